@@ -5,8 +5,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use generated::models::{two_puma, two_puma_baked, two_puma6};
-use generated::{Kinematics, Linearization};
+use generated::models::{trio_platform, trio_platform_baked, two_puma, two_puma_baked, two_puma6};
+use generated::{Dynamics, Kinematics, Linearization};
 
 const STATES: usize = 16;
 
@@ -30,6 +30,11 @@ fn median_ns(mut f: impl FnMut(usize)) -> f64 {
 
 /// The same states as the C++ side: q_i = 0.3 sin(k + i) (+0.55 on z), qd_i = cos(0.7 k + i).
 fn states() -> Vec<([f64; 12], [f64; 12])> {
+    states_of()
+}
+
+/// [`states`] for a model of `N` coordinates.
+fn states_of<const N: usize>() -> Vec<([f64; N], [f64; N])> {
     (0..STATES)
         .map(|k| {
             let x = k as f64;
@@ -358,6 +363,141 @@ fn time_constrained() {
     println!("two_puma6/forward_dynamics {free:.1}");
 }
 
+/// The dynamics rows of a model of any size (the trio's): H, C + G, H + C + G fused and in
+/// three calls, the forward and the inverse dynamics, printed as `label/function ns`.
+fn time_dynamics<M: Dynamics<N, R>, const N: usize, const R: usize>(label: &str) {
+    let p = M::Params::default();
+    type Vector<const N: usize> = [f64; N];
+    let mass_matrix: fn(&M::Params, &Vector<N>, &mut [[f64; N]; N]) = black_box(M::mass_matrix);
+    let velocity_terms: fn(&M::Params, &Vector<N>, &Vector<N>, &[f64; R], &mut Vector<N>) =
+        black_box(M::velocity_terms);
+    let gravity_terms: fn(&M::Params, &Vector<N>, &[f64; R], &mut Vector<N>) =
+        black_box(M::gravity_terms);
+    #[allow(clippy::type_complexity)]
+    let dynamics_terms: fn(
+        &M::Params,
+        &Vector<N>,
+        &Vector<N>,
+        &[f64; R],
+        &[f64; R],
+        &mut [[f64; N]; N],
+        &mut Vector<N>,
+        &mut Vector<N>,
+    ) = black_box(M::dynamics_terms);
+    #[allow(clippy::type_complexity)]
+    let forward_dynamics: fn(
+        &M::Params,
+        &Vector<N>,
+        &Vector<N>,
+        &Vector<N>,
+        &[f64; R],
+        &[f64; R],
+        &mut Vector<N>,
+    ) = black_box(M::forward_dynamics);
+    #[allow(clippy::type_complexity)]
+    let inverse_dynamics: fn(
+        &M::Params,
+        &Vector<N>,
+        &Vector<N>,
+        &Vector<N>,
+        &[f64; R],
+        &[f64; R],
+        &mut Vector<N>,
+    ) = black_box(M::inverse_dynamics);
+    let s = states_of::<N>();
+    let (road, rate) = ([0.01; R], [0.1; R]);
+    let (mut h, mut c, mut g, mut out) = ([[0.0; N]; N], [0.0; N], [0.0; N], [0.0; N]);
+    let (tau, qdd) = ([10.0; N], [0.5; N]);
+    let report = |name: &str, ns: f64| println!("{label}/{name} {ns:.1}");
+    report(
+        "mass_matrix",
+        median_ns(|i| {
+            mass_matrix(black_box(&p), black_box(&s[i % STATES].0), &mut h);
+            black_box(&h);
+        }),
+    );
+    report(
+        "c_plus_g",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            velocity_terms(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&rate),
+                &mut c,
+            );
+            gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
+            black_box((&c, &g));
+        }),
+    );
+    report(
+        "h_c_g_separately",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            mass_matrix(black_box(&p), black_box(q), &mut h);
+            velocity_terms(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&rate),
+                &mut c,
+            );
+            gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
+            black_box((&h, &c, &g));
+        }),
+    );
+    report(
+        "h_c_g_fused",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            dynamics_terms(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&road),
+                black_box(&rate),
+                &mut h,
+                &mut c,
+                &mut g,
+            );
+            black_box((&h, &c, &g));
+        }),
+    );
+    report(
+        "forward_dynamics",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            forward_dynamics(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&tau),
+                black_box(&road),
+                black_box(&rate),
+                &mut out,
+            );
+            black_box(&out);
+        }),
+    );
+    report(
+        "inverse_dynamics",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            inverse_dynamics(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&qdd),
+                black_box(&road),
+                black_box(&rate),
+                &mut out,
+            );
+            black_box(&out);
+        }),
+    );
+}
+
 /// two_puma's inverse dynamics regressor (runtime parameters; the baked model has none), on
 /// the states of `time_model` with `qdd = 0.5`.
 fn time_regressor() {
@@ -387,4 +527,12 @@ fn main() {
     time_model::<two_puma_baked::TwoPumaBaked>("baked");
     time_regressor();
     time_constrained();
+    time_dynamics::<trio_platform::TrioPlatform, { trio_platform::DOF }, { trio_platform::CORNERS }>(
+        "trio_runtime",
+    );
+    time_dynamics::<
+        trio_platform_baked::TrioPlatformBaked,
+        { trio_platform_baked::DOF },
+        { trio_platform_baked::CORNERS },
+    >("trio_baked");
 }

@@ -540,19 +540,33 @@ impl Context<'_> {
             let unused = if used { "" } else { "_" };
             args.push(format!("{unused}{arg}: &{ty}"));
         }
-        let mut body: Vec<Statement> = schedule
+        let computed: Vec<Statement> = schedule
             .bindings()
             .into_iter()
             .chain(schedule.statements.iter().cloned())
             .map(Statement::Line)
             .collect();
         let mut returns = false;
+        let mut written_code = Vec::new();
         for output in &spec.outputs {
             let written = self.output(output, &schedule);
             args.extend(written.arguments);
             returns |= written.returns;
-            body.extend(written.code);
+            written_code.extend(written.code);
         }
+        // Plain stores run as soon as their values are there (see `stores`); a solve or a
+        // returned value reads the outputs it computes, so those stay where they are.
+        let plain = spec.outputs.iter().all(|o| {
+            matches!(
+                o,
+                Output::Vector(..) | Output::Array { .. } | Output::Matrix { .. }
+            )
+        });
+        let body = if plain {
+            super::stores::early(computed, written_code)
+        } else {
+            computed.into_iter().chain(written_code).collect()
+        };
         let mut out = String::new();
         for line in spec.doc.lines() {
             out.push_str(&format!("/// {line}\n"));

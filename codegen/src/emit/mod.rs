@@ -16,6 +16,7 @@ mod pairs;
 mod rewrite;
 mod schedule;
 mod scopes;
+mod stores;
 mod text;
 
 use std::fmt;

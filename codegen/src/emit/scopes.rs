@@ -118,7 +118,7 @@ impl Uses {
 }
 
 /// The local a top-level statement assigns to, if it is an assignment to a local.
-fn assigned(statement: &Statement) -> Option<String> {
+pub(super) fn assigned(statement: &Statement) -> Option<String> {
     let Statement::Line(line) = statement else {
         return None;
     };
@@ -138,7 +138,7 @@ fn ends_statement(statement: &Statement) -> bool {
 }
 
 /// The names a top-level statement binds, with whether each is mutable.
-fn defined(statement: &Statement) -> Vec<(String, bool)> {
+pub(super) fn defined(statement: &Statement) -> Vec<(String, bool)> {
     let Statement::Line(line) = statement else {
         return Vec::new();
     };
@@ -160,7 +160,7 @@ fn defined(statement: &Statement) -> Vec<(String, bool)> {
 
 /// The identifiers a statement reads from the scope around it: a block's own locals (a solve's
 /// `x_i`, which shadow any outer ones) are its own.
-fn for_each_identifier(statement: &Statement, f: &mut dyn FnMut(&str)) {
+pub(super) fn for_each_identifier(statement: &Statement, f: &mut dyn FnMut(&str)) {
     match statement {
         Statement::Line(line) => identifiers(line, f),
         Statement::Block(inner) | Statement::Scope { body: inner, .. } => {

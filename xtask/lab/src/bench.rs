@@ -18,8 +18,9 @@ const PIN: &str = "pin==4.1.0";
 const EIGEN: &str = "cmeel-eigen==3.4.1";
 const SOURCE: &str = "xtask/lab/bench/pinocchio_bench.cpp";
 
-/// Runs both benchmarks on models/two_puma.toml (and the constrained dynamics on
-/// models/two_puma6.toml) and prints the tables.
+/// Runs both benchmarks on models/two_puma.toml (the constrained dynamics on
+/// models/two_puma6.toml, the dynamics of the 25-coordinate models/trio_platform.toml) and
+/// prints the tables.
 pub fn run(root: &Path) -> Result<()> {
     let dir = root.join("target/bench");
     std::fs::create_dir_all(&dir)?;
@@ -29,6 +30,9 @@ pub fn run(root: &Path) -> Result<()> {
     let six = codegen::model::load(&root.join("models/two_puma6.toml"))?;
     let six_description = dir.join("two_puma6.txt");
     std::fs::write(&six_description, describe(&six))?;
+    let trio = codegen::model::load(&root.join("models/trio_platform.toml"))?;
+    let trio_description = dir.join("trio_platform.txt");
+    std::fs::write(&trio_description, describe(&trio))?;
     let prefix = pinocchio_prefix(&dir)?;
     let pinocchio = build_pinocchio_bench(root, &dir, &prefix)?;
     eprintln!("bench: building ours for this CPU");
@@ -36,6 +40,9 @@ pub fn run(root: &Path) -> Result<()> {
     eprintln!("bench: timing, one core");
     let ours = parse(&run_pinned(&ours_binary, &["--bench"])?)?;
     let six_path = six_description.to_str().unwrap_or_default();
+    let trio_path = trio_description.to_str().unwrap_or_default();
+    let trio_chain = parse(&run_pinned(&pinocchio, &[trio_path, "chain"])?)?;
+    let trio_free = parse(&run_pinned(&pinocchio, &[trio_path, "freeflyer"])?)?;
     let six_chain = parse(&run_pinned(&pinocchio, &[six_path, "chain"])?)?;
     let six_free = parse(&run_pinned(&pinocchio, &[six_path, "freeflyer"])?)?;
     let chain = parse(&run_pinned(
@@ -61,7 +68,53 @@ pub fn run(root: &Path) -> Result<()> {
         regressor / f
     );
     print!("{}", constrained_table(&ours, &six_chain, &six_free)?);
+    print!("{}", trio_table(&ours, &trio_chain, &trio_free)?);
     Ok(())
+}
+
+/// The dynamics of trio_platform (25 coordinates: a UR5, a Jaco and an xArm7 from their URDF
+/// files), runtime and baked parameters, against Pinocchio on the same model.
+fn trio_table(
+    ours: &[(String, f64)],
+    chain: &[(String, f64)],
+    free: &[(String, f64)],
+) -> Result<String> {
+    let rows = [
+        ("H", "mass_matrix", "crba", "crba"),
+        ("C + G", "c_plus_g", "nle", "nle"),
+        ("H + C + G (fused)", "h_c_g_fused", "crba_nle", "crba + nle"),
+        (
+            "H + C + G (3 calls)",
+            "h_c_g_separately",
+            "crba_nle",
+            "crba + nle",
+        ),
+        ("forward dynamics", "forward_dynamics", "aba", "aba"),
+        ("inverse dynamics", "inverse_dynamics", "rnea", "rnea"),
+    ];
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "
+trio_platform (25 coordinates, UR5 + Jaco + xArm7 from URDF), nanoseconds per call (median)"
+    );
+    let _ = writeln!(
+        out,
+        "{:<20} {:>9} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
+        "ours", "runtime p", "baked", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
+    );
+    for (label, ours_name, pin_name, pin_label) in rows {
+        let runtime = find(ours, &format!("trio_runtime/{ours_name}"))?;
+        let baked = find(ours, &format!("trio_baked/{ours_name}"))?;
+        let (c, f) = (find(chain, pin_name)?, find(free, pin_name)?);
+        let _ = writeln!(
+            out,
+            "{label:<20} {runtime:>9.0} {baked:>9.0} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
+            baked / c,
+            baked / f
+        );
+    }
+    Ok(out)
 }
 
 /// The timing named `name` of a benchmark's output.

@@ -16,7 +16,7 @@
 //   dynamics_terms     3767 add  4667 mul   0 div  34 sin/cos
 //   inverse_dynamics   1571 add  1922 mul   0 div  34 sin/cos
 //   forward_dynamics   4883 add  5918 mul  21 div  34 sin/cos
-// Content sha256: 94056d20609bb33345dabee79198aac16616fc8992498ed182c40807590a9226
+// Content sha256: 7ea0abfe6922b3f9d085d0bf4bcc9a36c850ce9e084dcf258b89dfb25a277cd8
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -27,24 +27,138 @@ use crate::math::sincos;
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let (
-        s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t0, t1, t2, s_right_right_s0,
-        c_right_right_s0, s_right_right_s1, c_right_right_s1, s_right_right_e0, c_right_right_e0,
-        t66, t67, t68, t69, s_right_right_e1, c_right_right_e1, t74, t75, t76, s_right_right_w0,
-        c_right_right_w0, t82, t83, t84, t85, s_right_right_w1, c_right_right_w1, t90, t91, t92,
-        s_right_right_w2, c_right_right_w2, t96, t99, t100, t101, t102, t103, t108, t110, t115,
-        t117, t146, t147, t148, t149, t163, t177, t181, t185, t188, t196, t202, t203, t212, t226,
-        t229, t230, t239, t267, t294, t327, t360, t418, t445, t473, t500, t533, t566, t603, t606,
-        t608, t609, t613, t614, t615, t616, t617, t618, t619, t620, t621, t622, t623, t624, t625,
-        t629, t630, t631, t632, t633, t634, t640, t646, t647, t648, t649, t650, t651, t652, t660,
-        t666, t672, t673, t674, t675, t676, t677, t678, t684, t696, t702, t708, t709, t710, t711,
-        t712, t713, t714, t719, t725, t737, t743, t749, t750, t751, t752, t753, t754, t755, t761,
-        t769, t775, t787, t793, t799, t800, t801, t802, t803, t804, t805, t807, t810, t814, t817,
-        t823, t826, t829, t830, t831, t835, t836, t837, t838, t839, t840, t846, t852, t853, t854,
-        t855, t856, t857, t858, t866, t872, t878, t879, t880, t881, t882, t883, t884, t890, t902,
-        t908, t914, t915, t916, t917, t918, t919, t920, t925, t931, t943, t949, t955, t956, t957,
-        t958, t959, t960, t961, t962, t963, t964,
+        s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, s_right_right_s0, c_right_right_s0,
+        s_right_right_s1, c_right_right_s1, s_right_right_e0, c_right_right_e0, t66, t67, t68, t69,
+        s_right_right_e1, c_right_right_e1, t74, t75, t76, s_right_right_w0, c_right_right_w0, t82,
+        t83, t84, t85, s_right_right_w1, c_right_right_w1, t90, t91, t92, s_right_right_w2,
+        c_right_right_w2, t96, t99, t100, t101, t102, t103, t108, t110, t115, t117, t177, t181,
+        t188, t196, t202, t203, t215, t216, t218, t221, t226, t229, t230, t242, t243, t251, t257,
+        t258, t898, t901, t902, t903, t904, t905, t906,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        h[0][1] = 0.0;
+        h[1][0] = 0.0;
+        h[0][2] = 0.0;
+        h[2][0] = 0.0;
+        h[1][2] = 0.0;
+        h[2][1] = 0.0;
+        h[2][3] = 0.0;
+        h[3][2] = 0.0;
+        h[6][13] = 0.0;
+        h[13][6] = 0.0;
+        h[6][14] = 0.0;
+        h[14][6] = 0.0;
+        h[6][15] = 0.0;
+        h[15][6] = 0.0;
+        h[6][16] = 0.0;
+        h[16][6] = 0.0;
+        h[6][17] = 0.0;
+        h[17][6] = 0.0;
+        h[6][18] = 0.0;
+        h[18][6] = 0.0;
+        h[6][19] = 0.0;
+        h[19][6] = 0.0;
+        h[6][20] = 0.0;
+        h[20][6] = 0.0;
+        h[7][13] = 0.0;
+        h[13][7] = 0.0;
+        h[7][14] = 0.0;
+        h[14][7] = 0.0;
+        h[7][15] = 0.0;
+        h[15][7] = 0.0;
+        h[7][16] = 0.0;
+        h[16][7] = 0.0;
+        h[7][17] = 0.0;
+        h[17][7] = 0.0;
+        h[7][18] = 0.0;
+        h[18][7] = 0.0;
+        h[7][19] = 0.0;
+        h[19][7] = 0.0;
+        h[7][20] = 0.0;
+        h[20][7] = 0.0;
+        h[8][13] = 0.0;
+        h[13][8] = 0.0;
+        h[8][14] = 0.0;
+        h[14][8] = 0.0;
+        h[8][15] = 0.0;
+        h[15][8] = 0.0;
+        h[8][16] = 0.0;
+        h[16][8] = 0.0;
+        h[8][17] = 0.0;
+        h[17][8] = 0.0;
+        h[8][18] = 0.0;
+        h[18][8] = 0.0;
+        h[8][19] = 0.0;
+        h[19][8] = 0.0;
+        h[8][20] = 0.0;
+        h[20][8] = 0.0;
+        h[9][13] = 0.0;
+        h[13][9] = 0.0;
+        h[9][14] = 0.0;
+        h[14][9] = 0.0;
+        h[9][15] = 0.0;
+        h[15][9] = 0.0;
+        h[9][16] = 0.0;
+        h[16][9] = 0.0;
+        h[9][17] = 0.0;
+        h[17][9] = 0.0;
+        h[9][18] = 0.0;
+        h[18][9] = 0.0;
+        h[9][19] = 0.0;
+        h[19][9] = 0.0;
+        h[9][20] = 0.0;
+        h[20][9] = 0.0;
+        h[10][13] = 0.0;
+        h[13][10] = 0.0;
+        h[10][14] = 0.0;
+        h[14][10] = 0.0;
+        h[10][15] = 0.0;
+        h[15][10] = 0.0;
+        h[10][16] = 0.0;
+        h[16][10] = 0.0;
+        h[10][17] = 0.0;
+        h[17][10] = 0.0;
+        h[10][18] = 0.0;
+        h[18][10] = 0.0;
+        h[10][19] = 0.0;
+        h[19][10] = 0.0;
+        h[10][20] = 0.0;
+        h[20][10] = 0.0;
+        h[11][13] = 0.0;
+        h[13][11] = 0.0;
+        h[11][14] = 0.0;
+        h[14][11] = 0.0;
+        h[11][15] = 0.0;
+        h[15][11] = 0.0;
+        h[11][16] = 0.0;
+        h[16][11] = 0.0;
+        h[11][17] = 0.0;
+        h[17][11] = 0.0;
+        h[11][18] = 0.0;
+        h[18][11] = 0.0;
+        h[11][19] = 0.0;
+        h[19][11] = 0.0;
+        h[11][20] = 0.0;
+        h[20][11] = 0.0;
+        h[12][13] = 0.0;
+        h[13][12] = 0.0;
+        h[12][14] = 0.0;
+        h[14][12] = 0.0;
+        h[12][15] = 0.0;
+        h[15][12] = 0.0;
+        h[12][16] = 0.0;
+        h[16][12] = 0.0;
+        h[12][17] = 0.0;
+        h[17][12] = 0.0;
+        h[12][18] = 0.0;
+        h[18][12] = 0.0;
+        h[12][19] = 0.0;
+        h[19][12] = 0.0;
+        h[12][20] = 0.0;
+        h[20][12] = 0.0;
+        h[19][20] = 0.0;
+        h[20][19] = 0.0;
+        h[20][20] = p.right_r_gripper_l_finger_joint_mass + p.right_r_gripper_r_finger_joint_mass;
         let yaw = q[3];
         let roll = q[4];
         let pitch = q[5];
@@ -231,7 +345,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t146 = s_pitch * t140 + c_pitch * t145;
         let t147 = 0.7071054825112363 * t143 + 0.7071080798594735 * t144;
         let t148 = c_pitch * t140 - s_pitch * t145;
+        let h_2_12 = c_roll * t148 + s_roll * t147;
+        h[2][12] = h_2_12;
+        h[12][2] = h_2_12;
         let t149 = c_roll * t147 - s_roll * t148;
+        let h_0_12 = c_yaw * t146 - s_yaw * t149;
+        h[0][12] = h_0_12;
+        h[12][0] = h_0_12;
+        let h_1_12 = c_yaw * t149 + s_yaw * t146;
+        h[1][12] = h_1_12;
+        h[12][1] = h_1_12;
         let t150 = p.left_left_w2_inertia_yz - p.left_left_w2_com_z * t53;
         let t151 = p.left_left_w2_inertia_xz - p.left_left_w2_com_z * t52;
         let t152 = p.right_right_w2_inertia_xz - p.right_right_w2_com_z * t103;
@@ -260,6 +383,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t161 = p.left_left_w2_inertia_xy - p.left_left_w2_com_y * t52;
         let t162 = p.left_left_w2_inertia_yy - p.left_left_w2_com_y * t53 + t159;
         let t163 = p.left_left_w2_inertia_zz + t159 - p.left_left_w2_com_z * t54;
+        h[12][12] = t163;
         let t164 = p.right_right_s0_mass * (p.right_right_s0_com_x * p.right_right_s0_com_x
                 + p.right_right_s0_com_y * p.right_right_s0_com_y
                 + p.right_right_s0_com_z * p.right_right_s0_com_z);
@@ -324,6 +448,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + ((p.right_r_gripper_l_finger_joint_inertia_zz + t172
                         - p.right_r_gripper_l_finger_joint_com_z * t112)
                     - p.right_r_gripper_l_finger_joint_origin_z * t107 - 2.0 * t179 + t180);
+        h[19][19] = t185;
         let t186 = p.right_r_gripper_l_finger_joint_mass
             + (p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass);
         let t187 = p.right_right_w2_origin_x * t186;
@@ -364,6 +489,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + c_right_right_w2 * (t199 + s_right_right_w2 * t171
                                 + c_right_right_w2 * t183))
                     + t206);
+        h[18][18] = t212;
         let t213 = p.right_right_w1_mass + t186;
         let t214 = p.right_right_w1_origin_x * t213;
         let t215 = t93 + (t190 + t187);
@@ -417,6 +543,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + t92 * (0.000000000000000000000023976582465313225 * t211 + t223
                                 + t92 * t210))
                     - t213 * t89 - 2.0 * t232 + t233);
+        h[17][17] = t239;
         let t240 = p.right_right_w0_mass + t213;
         let t241 = p.right_right_w0_origin_x * t240;
         let t242 = t86 + (t219 + t214);
@@ -457,6 +584,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + c_right_right_w0 * (t254 + s_right_right_w0 * t235
                                 + c_right_right_w0 * t237))
                     + t261);
+        h[16][16] = t267;
         let t268 = p.right_right_e1_mass + t240;
         let t269 = p.right_right_e1_origin_x * t268;
         let t270 = t77 + (t245 + t241);
@@ -510,6 +638,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + t76 * (0.000000000000000000000023976582465313225 * t266 + t278
                                 + t76 * t265))
                     - t268 * t73 - 2.0 * t287 + t288);
+        h[15][15] = t294;
         let t295 = p.right_right_e0_mass + t268;
         let t296 = p.right_right_e0_origin_x * t295;
         let t297 = t70 + (t274 + t269);
@@ -555,6 +684,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + c_right_right_e0 * (t310 + s_right_right_e0 * t290
                                 + c_right_right_e0 * t292))
                     + t317);
+        h[14][14] = t327;
         let t328 = p.right_right_s1_mass + t295;
         let t329 = p.right_right_s1_origin_x * t328;
         let t330 = t61 + (t300 + t296);
@@ -603,6 +733,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         - s_right_right_s1 * (0.0000000000048965888601467475 * t321 - t344 - t319)
                         - c_right_right_s1 * (0.0000000000048965888601467475 * t325 - t341 - t324))
                     - t328 * t60 - 2.0 * t353 + t354);
+        h[13][13] = t360;
         let t361 = p.right_right_s0_mass + t328;
         let t362 = p.right_mount_x * t361;
         let t363 = p.right_mount_y * t361;
@@ -679,6 +810,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + s_left_left_w2 * (t403 + s_left_left_w2 * t160 + c_left_left_w2 * t161)
                         + c_left_left_w2 * (t405 + s_left_left_w2 * t161 + c_left_left_w2 * t162))
                     + t412);
+        h[11][11] = t418;
         let t419 = p.left_left_w1_mass + p.left_left_w2_mass;
         let t420 = p.left_left_w1_origin_x * t419;
         let t421 = t42 + (t396 + t51);
@@ -732,6 +864,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + t41 * (0.000000000000000000000023976582465313225 * t417 + t429
                                 + t41 * t416))
                     - t419 * t38 - 2.0 * t438 + t439);
+        h[10][10] = t445;
         let t446 = p.left_left_w0_mass + t419;
         let t447 = p.left_left_w0_origin_x * t446;
         let t448 = t35 + (t425 + t420);
@@ -770,6 +903,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + s_left_left_w0 * (t458 + s_left_left_w0 * t440 + c_left_left_w0 * t441)
                         + c_left_left_w0 * (t460 + s_left_left_w0 * t441 + c_left_left_w0 * t443))
                     + t467);
+        h[9][9] = t473;
         let t474 = p.left_left_e1_mass + t446;
         let t475 = p.left_left_e1_origin_x * t474;
         let t476 = t26 + (t451 + t447);
@@ -823,6 +957,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + t25 * (0.000000000000000000000023976582465313225 * t472 + t484
                                 + t25 * t471))
                     - t474 * t22 - 2.0 * t493 + t494);
+        h[8][8] = t500;
         let t501 = p.left_left_e0_mass + t474;
         let t502 = p.left_left_e0_origin_x * t501;
         let t503 = t19 + (t480 + t475);
@@ -866,6 +1001,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + s_left_left_e0 * (t514 + s_left_left_e0 * t495 + c_left_left_e0 * t496)
                         + c_left_left_e0 * (t516 + s_left_left_e0 * t496 + c_left_left_e0 * t498))
                     + t523);
+        h[7][7] = t533;
         let t534 = p.left_left_s1_mass + t501;
         let t535 = p.left_left_s1_origin_x * t534;
         let t536 = t10 + (t506 + t502);
@@ -914,6 +1050,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         - s_left_left_s1 * (0.0000000000048965888601467475 * t527 - t550 - t525)
                         - c_left_left_s1 * (0.0000000000048965888601467475 * t531 - t547 - t530))
                     - t534 * t9 - 2.0 * t559 + t560);
+        h[6][6] = t566;
         let t567 = p.left_left_s0_mass + t534;
         let t568 = p.left_left_s0_origin_x * t567;
         let t569 = t6 + (t543 + t535);
@@ -977,6 +1114,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + ((0.7071080798594735 * (t597 + 0.7071080798594735 * t588)
                         + 0.7071054825112363 * (t595 + 0.7071054825112363 * t589))
                     - p.left_mount_y * t592 - 2.0 * t600 + t602);
+        h[5][5] = t606;
         let t607 = ((-0.7071080798594735 * t381 + 0.7071054825112363 * t383)
                 - p.right_mount_z * t363 - p.right_mount_y * t385 - p.right_mount_z * t387)
             + ((0.7071080798594735 * t584 + 0.7071054825112363 * t585) - p.left_mount_z * t592
@@ -986,6 +1124,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + ((p.left_base_inertia_zz + (t566 - t567 * t5 - 2.0 * t580 + t581)) - t590 * t4
                     - 2.0 * t601 + t602);
         let t609 = (p.platform_mass + t361) + t590;
+        h[0][0] = t609;
+        h[1][1] = t609;
+        h[2][2] = t609;
         let t610 = (t386 + t362) + (t593 + t591);
         let t611 = (t387 + t363) + (t594 + t592);
         let t612 = (t385 + p.right_mount_z * t361) + (t587 + p.left_mount_z * t590);
@@ -994,29 +1135,83 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t615 = s_pitch * t605;
         let t616 = c_pitch * t603 + t615;
         let t617 = c_pitch * t604 + s_pitch * t607;
+        h[4][5] = t617;
+        h[5][4] = t617;
         let t618 = c_pitch * t605;
         let t619 = t618 + s_pitch * t608;
+        let h_3_4 = s_roll * t617 + c_roll * (c_pitch * t619 - s_pitch * t616);
+        h[3][4] = h_3_4;
+        h[4][3] = h_3_4;
+        h[4][4] = c_pitch * t616 + s_pitch * t619;
         let t620 = c_pitch * t607 - s_pitch * t604;
         let t621 = c_roll * t611 - s_roll * t614;
+        let h_0_3 = -s_yaw * t613 - c_yaw * t621;
+        h[0][3] = h_0_3;
+        h[3][0] = h_0_3;
+        let h_1_3 = c_yaw * t613 - s_yaw * t621;
+        h[1][3] = h_1_3;
+        h[3][1] = h_1_3;
+        h[2][4] = t621;
+        h[4][2] = t621;
         let t622 = c_roll * t620 + s_roll * t606;
+        h[3][3] = s_roll * t622
+            + c_roll * (s_roll * t620
+                    + c_roll * (c_pitch * (-t615 + c_pitch * t608)
+                            - s_pitch * (t618 - s_pitch * t603)));
+        h[3][5] = t622;
+        h[5][3] = t622;
         let t623 = -s_roll * t611 - c_roll * t614;
+        let h_0_4 = -s_yaw * t623;
+        h[0][4] = h_0_4;
+        h[4][0] = h_0_4;
+        let h_1_4 = c_yaw * t623;
+        h[1][4] = h_1_4;
+        h[4][1] = h_1_4;
         let t624 = -t613;
+        let h_2_5 = c_roll * t624;
+        h[2][5] = h_2_5;
+        h[5][2] = h_2_5;
         let t625 = s_roll * t624;
+        let h_0_5 = c_yaw * t614 + s_yaw * t625;
+        h[0][5] = h_0_5;
+        h[5][0] = h_0_5;
+        let h_1_5 = s_yaw * t614 - c_yaw * t625;
+        h[1][5] = h_1_5;
+        h[5][1] = h_1_5;
         let t626 = -t573;
         let t627 = t583;
         let t628 = t578 + p.left_left_s0_origin_z * t626;
         let t629 = -0.7071080798594735 * t572 + 0.7071054825112363 * t626;
         let t630 = 0.7071054825112363 * t572 + 0.7071080798594735 * t626;
+        let h_2_6 = s_roll * t630 - t629 * t2;
+        h[2][6] = h_2_6;
+        h[6][2] = h_2_6;
         let t631 = (0.7071054825112363 * t627 - 0.7071080798594735 * t628) - p.left_mount_z * t630;
         let t632 = (0.7071080798594735 * t627 + 0.7071054825112363 * t628) + p.left_mount_z * t629;
+        h[5][6] = t632;
+        h[6][5] = t632;
         let t633 = (t566 + t579) + (p.left_mount_x * t630 - p.left_mount_y * t629);
+        let h_3_6 = s_roll * t632 + c_roll * (c_pitch * t633 - s_pitch * t631);
+        h[3][6] = h_3_6;
+        h[6][3] = h_3_6;
+        let h_4_6 = c_pitch * t631 + s_pitch * t633;
+        h[4][6] = h_4_6;
+        h[6][4] = h_4_6;
         let t634 = c_roll * t630 + t629 * t3;
+        let h_0_6 = t629 * t0 - s_yaw * t634;
+        h[0][6] = h_0_6;
+        h[6][0] = h_0_6;
+        let h_1_6 = t629 * t1 + c_yaw * t634;
+        h[1][6] = h_1_6;
+        h[6][1] = h_1_6;
         let t635 = -t544;
         let t636 = 0.0000000000048965888601467475 * (t541 - t542);
         let t637 = -t543;
         let t638 = t553 - p.left_left_s1_origin_z * t636;
         let t639 = t556 + (p.left_left_s1_origin_z * t635 - p.left_left_s1_origin_x * t637);
         let t640 = t557 + p.left_left_s1_origin_x * t636;
+        h[6][7] = t640;
+        h[7][6] = t640;
         let t641 = c_left_left_s0 * t635 - s_left_left_s0 * t636;
         let t642 = s_left_left_s0 * t635 + c_left_left_s0 * t636;
         let t643 = (c_left_left_s0 * t638 - s_left_left_s0 * t639) - p.left_left_s0_origin_z * t642;
@@ -1028,11 +1223,28 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_mount_y * t637 - p.left_mount_z * t646);
         let t648 = (0.7071080798594735 * t643 + 0.7071054825112363 * t644)
             + (p.left_mount_z * t645 - p.left_mount_x * t637);
+        h[5][7] = t648;
+        h[7][5] = t648;
         let t649 = (t640 + p.left_left_s0_origin_x * t642)
             + (p.left_mount_x * t646 - p.left_mount_y * t645);
+        let h_3_7 = s_roll * t648 + c_roll * (c_pitch * t649 - s_pitch * t647);
+        h[3][7] = h_3_7;
+        h[7][3] = h_3_7;
+        let h_4_7 = c_pitch * t647 + s_pitch * t649;
+        h[4][7] = h_4_7;
+        h[7][4] = h_4_7;
         let t650 = c_pitch * t645 + s_pitch * t637;
         let t651 = c_pitch * t637 - s_pitch * t645;
+        let h_2_7 = s_roll * t646 + c_roll * t651;
+        h[2][7] = h_2_7;
+        h[7][2] = h_2_7;
         let t652 = c_roll * t646 - s_roll * t651;
+        let h_0_7 = c_yaw * t650 - s_yaw * t652;
+        h[0][7] = h_0_7;
+        h[7][0] = h_0_7;
+        let h_1_7 = s_yaw * t650 + c_yaw * t652;
+        h[1][7] = h_1_7;
+        h[7][1] = h_1_7;
         let t653 = t16 * t503 - t15 * t504;
         let t654 = s_left_left_s1 * t653;
         let t655 = t18 * t503 - t17 * t504;
@@ -1041,6 +1253,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t658 = t519 - p.left_left_e0_origin_x * t657;
         let t659 = c_left_left_s1 * t658;
         let t660 = t520 + p.left_left_e0_origin_x * t655;
+        h[7][8] = t660;
+        h[8][7] = t660;
         let t661 = c_left_left_s1 * t653 - s_left_left_s1 * t655;
         let t662 = t657 + 0.0000000000048965888601467475 * (t654 + t656);
         let t663 = 0.0000000000048965888601467475 * t657 - t654 - t656;
@@ -1049,6 +1263,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_s1_origin_z * t661 - p.left_left_s1_origin_x * t663);
         let t666 = (0.0000000000048965888601467475 * t660 - t513 - t659)
             + p.left_left_s1_origin_x * t662;
+        h[6][8] = t666;
+        h[8][6] = t666;
         let t667 = c_left_left_s0 * t661 - s_left_left_s0 * t662;
         let t668 = s_left_left_s0 * t661 + c_left_left_s0 * t662;
         let t669 = (c_left_left_s0 * t664 - s_left_left_s0 * t665) - p.left_left_s0_origin_z * t668;
@@ -1060,17 +1276,36 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_mount_y * t663 - p.left_mount_z * t672);
         let t674 = (0.7071080798594735 * t669 + 0.7071054825112363 * t670)
             + (p.left_mount_z * t671 - p.left_mount_x * t663);
+        h[5][8] = t674;
+        h[8][5] = t674;
         let t675 = (t666 + p.left_left_s0_origin_x * t668)
             + (p.left_mount_x * t672 - p.left_mount_y * t671);
+        let h_3_8 = s_roll * t674 + c_roll * (c_pitch * t675 - s_pitch * t673);
+        h[3][8] = h_3_8;
+        h[8][3] = h_3_8;
+        let h_4_8 = c_pitch * t673 + s_pitch * t675;
+        h[4][8] = h_4_8;
+        h[8][4] = h_4_8;
         let t676 = c_pitch * t671 + s_pitch * t663;
         let t677 = c_pitch * t663 - s_pitch * t671;
+        let h_2_8 = s_roll * t672 + c_roll * t677;
+        h[2][8] = h_2_8;
+        h[8][2] = h_2_8;
         let t678 = c_roll * t672 - s_roll * t677;
+        let h_0_8 = c_yaw * t676 - s_yaw * t678;
+        h[0][8] = h_0_8;
+        h[8][0] = h_0_8;
+        let h_1_8 = s_yaw * t676 + c_yaw * t678;
+        h[1][8] = h_1_8;
+        h[8][1] = h_1_8;
         let t679 = t482 - t23 * t477;
         let t680 = -0.0000000000048965888601467475 * (s_left_left_e1 * t477 - c_left_left_e1 * t476);
         let t681 = -t479 + t25 * t476;
         let t682 = t487 - p.left_left_e1_origin_z * t680;
         let t683 = t490 + (p.left_left_e1_origin_z * t679 - p.left_left_e1_origin_x * t681);
         let t684 = t491 + p.left_left_e1_origin_x * t680;
+        h[8][9] = t684;
+        h[9][8] = t684;
         let t685 = t681 + t15 * t679 + t16 * t680;
         let t686 = s_left_left_s1 * t685;
         let t687 = 0.0000000000048965888601467475 * t681;
@@ -1084,6 +1319,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t695 = c_left_left_s1 * t694;
         let t696 = (t693 + s_left_left_e0 * t682 + c_left_left_e0 * t683)
             + p.left_left_e0_origin_x * t688;
+        h[7][9] = t696;
+        h[9][7] = t696;
         let t697 = c_left_left_s1 * t685 - s_left_left_s1 * t688;
         let t698 = t690 + 0.0000000000048965888601467475 * (t686 + t689);
         let t699 = 0.0000000000048965888601467475 * t690 - t686 - t689;
@@ -1092,6 +1329,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_s1_origin_z * t697 - p.left_left_s1_origin_x * t699);
         let t702 = (0.0000000000048965888601467475 * t696 - t692 - t695)
             + p.left_left_s1_origin_x * t698;
+        h[6][9] = t702;
+        h[9][6] = t702;
         let t703 = c_left_left_s0 * t697 - s_left_left_s0 * t698;
         let t704 = s_left_left_s0 * t697 + c_left_left_s0 * t698;
         let t705 = (c_left_left_s0 * t700 - s_left_left_s0 * t701) - p.left_left_s0_origin_z * t704;
@@ -1103,16 +1342,35 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_mount_y * t699 - p.left_mount_z * t708);
         let t710 = (0.7071080798594735 * t705 + 0.7071054825112363 * t706)
             + (p.left_mount_z * t707 - p.left_mount_x * t699);
+        h[5][9] = t710;
+        h[9][5] = t710;
         let t711 = (t702 + p.left_left_s0_origin_x * t704)
             + (p.left_mount_x * t708 - p.left_mount_y * t707);
+        let h_3_9 = s_roll * t710 + c_roll * (c_pitch * t711 - s_pitch * t709);
+        h[3][9] = h_3_9;
+        h[9][3] = h_3_9;
+        let h_4_9 = c_pitch * t709 + s_pitch * t711;
+        h[4][9] = h_4_9;
+        h[9][4] = h_4_9;
         let t712 = c_pitch * t707 + s_pitch * t699;
         let t713 = c_pitch * t699 - s_pitch * t707;
+        let h_2_9 = s_roll * t708 + c_roll * t713;
+        h[2][9] = h_2_9;
+        h[9][2] = h_2_9;
         let t714 = c_roll * t708 - s_roll * t713;
+        let h_0_9 = c_yaw * t712 - s_yaw * t714;
+        h[0][9] = h_0_9;
+        h[9][0] = h_0_9;
+        let h_1_9 = s_yaw * t712 + c_yaw * t714;
+        h[1][9] = h_1_9;
+        h[9][1] = h_1_9;
         let t715 = t32 * t448 - t31 * t449;
         let t716 = t34 * t448 - t33 * t449;
         let t717 = c_left_left_w0 * t448 - s_left_left_w0 * t449;
         let t718 = t463 - p.left_left_w0_origin_x * t717;
         let t719 = t464 + p.left_left_w0_origin_x * t716;
+        h[9][10] = t719;
+        h[10][9] = t719;
         let t720 = -0.0000000000048965888601467475 * t717 + t23 * t715 + t24 * t716;
         let t721 = t717
             + 0.0000000000048965888601467475 * (s_left_left_e1 * t715 + c_left_left_e1 * t716);
@@ -1124,6 +1382,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_e1_origin_z * t720 - p.left_left_e1_origin_x * t722);
         let t725 = (0.000000000000000000000023976582465313225 * t719 + t24 * t457 + t25 * t718)
             + p.left_left_e1_origin_x * t721;
+        h[8][10] = t725;
+        h[10][8] = t725;
         let t726 = t722 + t15 * t720 + t16 * t721;
         let t727 = s_left_left_s1 * t726;
         let t728 = 0.0000000000048965888601467475 * t722;
@@ -1137,6 +1397,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t736 = c_left_left_s1 * t735;
         let t737 = (t734 + s_left_left_e0 * t723 + c_left_left_e0 * t724)
             + p.left_left_e0_origin_x * t729;
+        h[7][10] = t737;
+        h[10][7] = t737;
         let t738 = c_left_left_s1 * t726 - s_left_left_s1 * t729;
         let t739 = t731 + 0.0000000000048965888601467475 * (t727 + t730);
         let t740 = 0.0000000000048965888601467475 * t731 - t727 - t730;
@@ -1145,6 +1407,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_s1_origin_z * t738 - p.left_left_s1_origin_x * t740);
         let t743 = (0.0000000000048965888601467475 * t737 - t733 - t736)
             + p.left_left_s1_origin_x * t739;
+        h[6][10] = t743;
+        h[10][6] = t743;
         let t744 = c_left_left_s0 * t738 - s_left_left_s0 * t739;
         let t745 = s_left_left_s0 * t738 + c_left_left_s0 * t739;
         let t746 = (c_left_left_s0 * t741 - s_left_left_s0 * t742) - p.left_left_s0_origin_z * t745;
@@ -1156,17 +1420,36 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_mount_y * t740 - p.left_mount_z * t749);
         let t751 = (0.7071080798594735 * t746 + 0.7071054825112363 * t747)
             + (p.left_mount_z * t748 - p.left_mount_x * t740);
+        h[5][10] = t751;
+        h[10][5] = t751;
         let t752 = (t743 + p.left_left_s0_origin_x * t745)
             + (p.left_mount_x * t749 - p.left_mount_y * t748);
+        let h_3_10 = s_roll * t751 + c_roll * (c_pitch * t752 - s_pitch * t750);
+        h[3][10] = h_3_10;
+        h[10][3] = h_3_10;
+        let h_4_10 = c_pitch * t750 + s_pitch * t752;
+        h[4][10] = h_4_10;
+        h[10][4] = h_4_10;
         let t753 = c_pitch * t748 + s_pitch * t740;
         let t754 = c_pitch * t740 - s_pitch * t748;
+        let h_2_10 = s_roll * t749 + c_roll * t754;
+        h[2][10] = h_2_10;
+        h[10][2] = h_2_10;
         let t755 = c_roll * t749 - s_roll * t754;
+        let h_0_10 = c_yaw * t753 - s_yaw * t755;
+        h[0][10] = h_0_10;
+        h[10][0] = h_0_10;
+        let h_1_10 = s_yaw * t753 + c_yaw * t755;
+        h[1][10] = h_1_10;
+        h[10][1] = h_1_10;
         let t756 = t427 - t39 * t422;
         let t757 = -0.0000000000048965888601467475 * (s_left_left_w1 * t422 - c_left_left_w1 * t421);
         let t758 = -t424 + t41 * t421;
         let t759 = t432 - p.left_left_w1_origin_z * t757;
         let t760 = t435 + (p.left_left_w1_origin_z * t756 - p.left_left_w1_origin_x * t758);
         let t761 = t436 + p.left_left_w1_origin_x * t757;
+        h[10][11] = t761;
+        h[11][10] = t761;
         let t762 = t758 + t31 * t756 + t32 * t757;
         let t763 = 0.0000000000048965888601467475 * t758;
         let t764 = -t763 + t33 * t756 + t34 * t757;
@@ -1176,6 +1459,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t768 = (-t767 + t33 * t759 + t34 * t760) - p.left_left_w0_origin_x * t765;
         let t769 = (t767 + s_left_left_w0 * t759 + c_left_left_w0 * t760)
             + p.left_left_w0_origin_x * t764;
+        h[9][11] = t769;
+        h[11][9] = t769;
         let t770 = -0.0000000000048965888601467475 * t765 + t23 * t762 + t24 * t764;
         let t771 = t765
             + 0.0000000000048965888601467475 * (s_left_left_e1 * t762 + c_left_left_e1 * t764);
@@ -1187,6 +1472,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_e1_origin_z * t770 - p.left_left_e1_origin_x * t772);
         let t775 = (0.000000000000000000000023976582465313225 * t769 + t24 * t766 + t25 * t768)
             + p.left_left_e1_origin_x * t771;
+        h[8][11] = t775;
+        h[11][8] = t775;
         let t776 = t772 + t15 * t770 + t16 * t771;
         let t777 = s_left_left_s1 * t776;
         let t778 = 0.0000000000048965888601467475 * t772;
@@ -1200,6 +1487,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t786 = c_left_left_s1 * t785;
         let t787 = (t784 + s_left_left_e0 * t773 + c_left_left_e0 * t774)
             + p.left_left_e0_origin_x * t779;
+        h[7][11] = t787;
+        h[11][7] = t787;
         let t788 = c_left_left_s1 * t776 - s_left_left_s1 * t779;
         let t789 = t781 + 0.0000000000048965888601467475 * (t777 + t780);
         let t790 = 0.0000000000048965888601467475 * t781 - t777 - t780;
@@ -1208,6 +1497,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_s1_origin_z * t788 - p.left_left_s1_origin_x * t790);
         let t793 = (0.0000000000048965888601467475 * t787 - t783 - t786)
             + p.left_left_s1_origin_x * t789;
+        h[6][11] = t793;
+        h[11][6] = t793;
         let t794 = c_left_left_s0 * t788 - s_left_left_s0 * t789;
         let t795 = s_left_left_s0 * t788 + c_left_left_s0 * t789;
         let t796 = (c_left_left_s0 * t791 - s_left_left_s0 * t792) - p.left_left_s0_origin_z * t795;
@@ -1219,13 +1510,32 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_mount_y * t790 - p.left_mount_z * t799);
         let t801 = (0.7071080798594735 * t796 + 0.7071054825112363 * t797)
             + (p.left_mount_z * t798 - p.left_mount_x * t790);
+        h[5][11] = t801;
+        h[11][5] = t801;
         let t802 = (t793 + p.left_left_s0_origin_x * t795)
             + (p.left_mount_x * t799 - p.left_mount_y * t798);
+        let h_3_11 = s_roll * t801 + c_roll * (c_pitch * t802 - s_pitch * t800);
+        h[3][11] = h_3_11;
+        h[11][3] = h_3_11;
+        let h_4_11 = c_pitch * t800 + s_pitch * t802;
+        h[4][11] = h_4_11;
+        h[11][4] = h_4_11;
         let t803 = c_pitch * t798 + s_pitch * t790;
         let t804 = c_pitch * t790 - s_pitch * t798;
+        let h_2_11 = s_roll * t799 + c_roll * t804;
+        h[2][11] = h_2_11;
+        h[11][2] = h_2_11;
         let t805 = c_roll * t799 - s_roll * t804;
+        let h_0_11 = c_yaw * t803 - s_yaw * t805;
+        h[0][11] = h_0_11;
+        h[11][0] = h_0_11;
+        let h_1_11 = s_yaw * t803 + c_yaw * t805;
+        h[1][11] = h_1_11;
+        h[11][1] = h_1_11;
         let t806 = -p.left_left_w2_origin_x * t121 + t408;
         let t807 = p.left_left_w2_origin_x * t122 + t409;
+        h[11][12] = t807;
+        h[12][11] = t807;
         let t808 = -p.left_left_w1_origin_z * t126
             + (-0.0000000000048965888601467475 * t807 + t39 * t402 + t40 * t806);
         let t809 = (t807
@@ -1233,11 +1543,15 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_w1_origin_z * t127 - p.left_left_w1_origin_x * t124);
         let t810 = p.left_left_w1_origin_x * t126
             + (0.000000000000000000000023976582465313225 * t807 + t40 * t402 + t41 * t806);
+        h[10][12] = t810;
+        h[12][10] = t810;
         let t811 = t810 + t31 * t808 + t32 * t809;
         let t812 = 0.0000000000048965888601467475 * t810;
         let t813 = -p.left_left_w0_origin_x * t128 + (-t812 + t33 * t808 + t34 * t809);
         let t814 = p.left_left_w0_origin_x * t129
             + (t812 + s_left_left_w0 * t808 + c_left_left_w0 * t809);
+        h[9][12] = t814;
+        h[12][9] = t814;
         let t815 = -p.left_left_e1_origin_z * t133
             + (-0.0000000000048965888601467475 * t814 + t23 * t811 + t24 * t813);
         let t816 = (t814
@@ -1245,6 +1559,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_left_e1_origin_z * t134 - p.left_left_e1_origin_x * t131);
         let t817 = p.left_left_e1_origin_x * t133
             + (0.000000000000000000000023976582465313225 * t814 + t24 * t811 + t25 * t813);
+        h[8][12] = t817;
+        h[12][8] = t817;
         let t818 = t817 + t15 * t815 + t16 * t816;
         let t819 = s_left_left_s1 * t818;
         let t820 = 0.0000000000048965888601467475 * t817;
@@ -1252,12 +1568,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t822 = c_left_left_s1 * t821;
         let t823 = p.left_left_e0_origin_x * t136
             + (t820 + s_left_left_e0 * t815 + c_left_left_e0 * t816);
+        h[7][12] = t823;
+        h[12][7] = t823;
         let t824 = -p.left_left_s1_origin_z * t141
             + (c_left_left_s1 * t818 - s_left_left_s1 * t821);
         let t825 = (t823 + 0.0000000000048965888601467475 * (t819 + t822))
             + (p.left_left_s1_origin_z * t142 - p.left_left_s1_origin_x * t140);
         let t826 = p.left_left_s1_origin_x * t141
             + (0.0000000000048965888601467475 * t823 - t819 - t822);
+        h[6][12] = t826;
+        h[12][6] = t826;
         let t827 = -p.left_left_s0_origin_z * t143
             + (c_left_left_s0 * t824 - s_left_left_s0 * t825);
         let t828 = (s_left_left_s0 * t824 + c_left_left_s0 * t825)
@@ -1266,24 +1586,51 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.left_mount_y * t140 - p.left_mount_z * t147);
         let t830 = (0.7071080798594735 * t827 + 0.7071054825112363 * t828)
             + (p.left_mount_z * t145 - p.left_mount_x * t140);
+        h[5][12] = t830;
+        h[12][5] = t830;
         let t831 = (p.left_left_s0_origin_x * t143 + t826)
             + (p.left_mount_x * t147 - p.left_mount_y * t145);
+        let h_3_12 = s_roll * t830 + c_roll * (c_pitch * t831 - s_pitch * t829);
+        h[3][12] = h_3_12;
+        h[12][3] = h_3_12;
+        let h_4_12 = c_pitch * t829 + s_pitch * t831;
+        h[4][12] = h_4_12;
+        h[12][4] = h_4_12;
         let t832 = -t369;
         let t833 = t380;
         let t834 = t374 + p.right_right_s0_origin_z * t832;
         let t835 = 0.7071080798594735 * t368 + 0.7071054825112363 * t832;
         let t836 = 0.7071054825112363 * t368 - 0.7071080798594735 * t832;
+        let h_2_13 = s_roll * t836 - t835 * t2;
+        h[2][13] = h_2_13;
+        h[13][2] = h_2_13;
         let t837 = (0.7071054825112363 * t833 + 0.7071080798594735 * t834) - p.right_mount_z * t836;
         let t838 = (-0.7071080798594735 * t833 + 0.7071054825112363 * t834)
             + p.right_mount_z * t835;
+        h[5][13] = t838;
+        h[13][5] = t838;
         let t839 = (t360 + t375) + (p.right_mount_x * t836 - p.right_mount_y * t835);
+        let h_3_13 = s_roll * t838 + c_roll * (c_pitch * t839 - s_pitch * t837);
+        h[3][13] = h_3_13;
+        h[13][3] = h_3_13;
+        let h_4_13 = c_pitch * t837 + s_pitch * t839;
+        h[4][13] = h_4_13;
+        h[13][4] = h_4_13;
         let t840 = c_roll * t836 + t835 * t3;
+        let h_0_13 = t835 * t0 - s_yaw * t840;
+        h[0][13] = h_0_13;
+        h[13][0] = h_0_13;
+        let h_1_13 = t835 * t1 + c_yaw * t840;
+        h[1][13] = h_1_13;
+        h[13][1] = h_1_13;
         let t841 = -t338;
         let t842 = 0.0000000000048965888601467475 * (t335 - t336);
         let t843 = -t337;
         let t844 = t347 - p.right_right_s1_origin_z * t842;
         let t845 = t350 + (p.right_right_s1_origin_z * t841 - p.right_right_s1_origin_x * t843);
         let t846 = t351 + p.right_right_s1_origin_x * t842;
+        h[13][14] = t846;
+        h[14][13] = t846;
         let t847 = c_right_right_s0 * t841 - s_right_right_s0 * t842;
         let t848 = s_right_right_s0 * t841 + c_right_right_s0 * t842;
         let t849 = (c_right_right_s0 * t844 - s_right_right_s0 * t845)
@@ -1296,11 +1643,28 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.right_mount_y * t843 - p.right_mount_z * t852);
         let t854 = (-0.7071080798594735 * t849 + 0.7071054825112363 * t850)
             + (p.right_mount_z * t851 - p.right_mount_x * t843);
+        h[5][14] = t854;
+        h[14][5] = t854;
         let t855 = (t846 + p.right_right_s0_origin_x * t848)
             + (p.right_mount_x * t852 - p.right_mount_y * t851);
+        let h_3_14 = s_roll * t854 + c_roll * (c_pitch * t855 - s_pitch * t853);
+        h[3][14] = h_3_14;
+        h[14][3] = h_3_14;
+        let h_4_14 = c_pitch * t853 + s_pitch * t855;
+        h[4][14] = h_4_14;
+        h[14][4] = h_4_14;
         let t856 = c_pitch * t851 + s_pitch * t843;
         let t857 = c_pitch * t843 - s_pitch * t851;
+        let h_2_14 = s_roll * t852 + c_roll * t857;
+        h[2][14] = h_2_14;
+        h[14][2] = h_2_14;
         let t858 = c_roll * t852 - s_roll * t857;
+        let h_0_14 = c_yaw * t856 - s_yaw * t858;
+        h[0][14] = h_0_14;
+        h[14][0] = h_0_14;
+        let h_1_14 = s_yaw * t856 + c_yaw * t858;
+        h[1][14] = h_1_14;
+        h[14][1] = h_1_14;
         let t859 = t67 * t297 - t66 * t298;
         let t860 = s_right_right_s1 * t859;
         let t861 = t69 * t297 - t68 * t298;
@@ -1309,6 +1673,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t864 = t313 - p.right_right_e0_origin_x * t863;
         let t865 = c_right_right_s1 * t864;
         let t866 = t314 + p.right_right_e0_origin_x * t861;
+        h[14][15] = t866;
+        h[15][14] = t866;
         let t867 = c_right_right_s1 * t859 - s_right_right_s1 * t861;
         let t868 = t863 + 0.0000000000048965888601467475 * (t860 + t862);
         let t869 = 0.0000000000048965888601467475 * t863 - t860 - t862;
@@ -1318,6 +1684,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.right_right_s1_origin_z * t867 - p.right_right_s1_origin_x * t869);
         let t872 = (0.0000000000048965888601467475 * t866 - t307 - t865)
             + p.right_right_s1_origin_x * t868;
+        h[13][15] = t872;
+        h[15][13] = t872;
         let t873 = c_right_right_s0 * t867 - s_right_right_s0 * t868;
         let t874 = s_right_right_s0 * t867 + c_right_right_s0 * t868;
         let t875 = (c_right_right_s0 * t870 - s_right_right_s0 * t871)
@@ -1330,11 +1698,28 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.right_mount_y * t869 - p.right_mount_z * t878);
         let t880 = (-0.7071080798594735 * t875 + 0.7071054825112363 * t876)
             + (p.right_mount_z * t877 - p.right_mount_x * t869);
+        h[5][15] = t880;
+        h[15][5] = t880;
         let t881 = (t872 + p.right_right_s0_origin_x * t874)
             + (p.right_mount_x * t878 - p.right_mount_y * t877);
+        let h_3_15 = s_roll * t880 + c_roll * (c_pitch * t881 - s_pitch * t879);
+        h[3][15] = h_3_15;
+        h[15][3] = h_3_15;
+        let h_4_15 = c_pitch * t879 + s_pitch * t881;
+        h[4][15] = h_4_15;
+        h[15][4] = h_4_15;
         let t882 = c_pitch * t877 + s_pitch * t869;
         let t883 = c_pitch * t869 - s_pitch * t877;
+        let h_2_15 = s_roll * t878 + c_roll * t883;
+        h[2][15] = h_2_15;
+        h[15][2] = h_2_15;
         let t884 = c_roll * t878 - s_roll * t883;
+        let h_0_15 = c_yaw * t882 - s_yaw * t884;
+        h[0][15] = h_0_15;
+        h[15][0] = h_0_15;
+        let h_1_15 = s_yaw * t882 + c_yaw * t884;
+        h[1][15] = h_1_15;
+        h[15][1] = h_1_15;
         let t885 = t276 - t74 * t271;
         let t886 = -0.0000000000048965888601467475 * (s_right_right_e1 * t271
                 - c_right_right_e1 * t270);
@@ -1342,6 +1727,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t888 = t281 - p.right_right_e1_origin_z * t886;
         let t889 = t284 + (p.right_right_e1_origin_z * t885 - p.right_right_e1_origin_x * t887);
         let t890 = t285 + p.right_right_e1_origin_x * t886;
+        h[15][16] = t890;
+        h[16][15] = t890;
         let t891 = t887 + t66 * t885 + t67 * t886;
         let t892 = s_right_right_s1 * t891;
         let t893 = 0.0000000000048965888601467475 * t887;
@@ -1355,115 +1742,151 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t901 = c_right_right_s1 * t900;
         let t902 = (t899 + s_right_right_e0 * t888 + c_right_right_e0 * t889)
             + p.right_right_e0_origin_x * t894;
+        h[14][16] = t902;
+        h[16][14] = t902;
         let t903 = c_right_right_s1 * t891 - s_right_right_s1 * t894;
         let t904 = t896 + 0.0000000000048965888601467475 * (t892 + t895);
         let t905 = 0.0000000000048965888601467475 * t896 - t892 - t895;
         let t906 = (c_right_right_s1 * t897 - s_right_right_s1 * t900)
             - p.right_right_s1_origin_z * t904;
-        let t907 = (t902 + 0.0000000000048965888601467475 * (t898 + t901))
-            + (p.right_right_s1_origin_z * t903 - p.right_right_s1_origin_x * t905);
-        let t908 = (0.0000000000048965888601467475 * t902 - t898 - t901)
-            + p.right_right_s1_origin_x * t904;
-        let t909 = c_right_right_s0 * t903 - s_right_right_s0 * t904;
-        let t910 = s_right_right_s0 * t903 + c_right_right_s0 * t904;
-        let t911 = (c_right_right_s0 * t906 - s_right_right_s0 * t907)
-            - p.right_right_s0_origin_z * t910;
-        let t912 = (s_right_right_s0 * t906 + c_right_right_s0 * t907)
-            + (p.right_right_s0_origin_z * t909 - p.right_right_s0_origin_x * t905);
-        let t913 = 0.7071054825112363 * t909 + 0.7071080798594735 * t910;
-        let t914 = -0.7071080798594735 * t909 + 0.7071054825112363 * t910;
-        let t915 = (0.7071054825112363 * t911 + 0.7071080798594735 * t912)
-            + (p.right_mount_y * t905 - p.right_mount_z * t914);
-        let t916 = (-0.7071080798594735 * t911 + 0.7071054825112363 * t912)
-            + (p.right_mount_z * t913 - p.right_mount_x * t905);
-        let t917 = (t908 + p.right_right_s0_origin_x * t910)
-            + (p.right_mount_x * t914 - p.right_mount_y * t913);
-        let t918 = c_pitch * t913 + s_pitch * t905;
-        let t919 = c_pitch * t905 - s_pitch * t913;
-        let t920 = c_roll * t914 - s_roll * t919;
-        let t921 = t83 * t242 - t82 * t243;
-        let t922 = t85 * t242 - t84 * t243;
-        let t923 = c_right_right_w0 * t242 - s_right_right_w0 * t243;
-        let t924 = t257 - p.right_right_w0_origin_x * t923;
-        let t925 = t258 + p.right_right_w0_origin_x * t922;
-        let t926 = -0.0000000000048965888601467475 * t923 + t74 * t921 + t75 * t922;
-        let t927 = t923
-            + 0.0000000000048965888601467475 * (s_right_right_e1 * t921 + c_right_right_e1 * t922);
-        let t928 = 0.000000000000000000000023976582465313225 * t923 + t75 * t921 + t76 * t922;
-        let t929 = (-0.0000000000048965888601467475 * t925 + t74 * t251 + t75 * t924)
-            - p.right_right_e1_origin_z * t927;
-        let t930 = (t925
-                + 0.0000000000048965888601467475 * (s_right_right_e1 * t251
-                        + c_right_right_e1 * t924))
-            + (p.right_right_e1_origin_z * t926 - p.right_right_e1_origin_x * t928);
-        let t931 = (0.000000000000000000000023976582465313225 * t925 + t75 * t251 + t76 * t924)
-            + p.right_right_e1_origin_x * t927;
-        let t932 = t928 + t66 * t926 + t67 * t927;
-        let t933 = s_right_right_s1 * t932;
-        let t934 = 0.0000000000048965888601467475 * t928;
-        let t935 = -t934 + t68 * t926 + t69 * t927;
-        let t936 = c_right_right_s1 * t935;
-        let t937 = t934 + s_right_right_e0 * t926 + c_right_right_e0 * t927;
-        let t938 = t931 + t66 * t929 + t67 * t930;
-        let t939 = s_right_right_s1 * t938;
-        let t940 = 0.0000000000048965888601467475 * t931;
-        let t941 = (-t940 + t68 * t929 + t69 * t930) - p.right_right_e0_origin_x * t937;
-        let t942 = c_right_right_s1 * t941;
-        let t943 = (t940 + s_right_right_e0 * t929 + c_right_right_e0 * t930)
-            + p.right_right_e0_origin_x * t935;
-        let t944 = c_right_right_s1 * t932 - s_right_right_s1 * t935;
-        let t945 = t937 + 0.0000000000048965888601467475 * (t933 + t936);
-        let t946 = 0.0000000000048965888601467475 * t937 - t933 - t936;
-        let t947 = (c_right_right_s1 * t938 - s_right_right_s1 * t941)
-            - p.right_right_s1_origin_z * t945;
-        let t948 = (t943 + 0.0000000000048965888601467475 * (t939 + t942))
-            + (p.right_right_s1_origin_z * t944 - p.right_right_s1_origin_x * t946);
-        let t949 = (0.0000000000048965888601467475 * t943 - t939 - t942)
-            + p.right_right_s1_origin_x * t945;
-        let t950 = c_right_right_s0 * t944 - s_right_right_s0 * t945;
-        let t951 = s_right_right_s0 * t944 + c_right_right_s0 * t945;
-        let t952 = (c_right_right_s0 * t947 - s_right_right_s0 * t948)
-            - p.right_right_s0_origin_z * t951;
-        let t953 = (s_right_right_s0 * t947 + c_right_right_s0 * t948)
-            + (p.right_right_s0_origin_z * t950 - p.right_right_s0_origin_x * t946);
-        let t954 = 0.7071054825112363 * t950 + 0.7071080798594735 * t951;
-        let t955 = -0.7071080798594735 * t950 + 0.7071054825112363 * t951;
-        let t956 = (0.7071054825112363 * t952 + 0.7071080798594735 * t953)
-            + (p.right_mount_y * t946 - p.right_mount_z * t955);
-        let t957 = (-0.7071080798594735 * t952 + 0.7071054825112363 * t953)
-            + (p.right_mount_z * t954 - p.right_mount_x * t946);
-        let t958 = (t949 + p.right_right_s0_origin_x * t951)
-            + (p.right_mount_x * t955 - p.right_mount_y * t954);
-        let t959 = c_pitch * t954 + s_pitch * t946;
-        let t960 = c_pitch * t946 - s_pitch * t954;
-        let t961 = c_roll * t955 - s_roll * t960;
-        let t962 = t221 - t90 * t216;
-        let t963 = -0.0000000000048965888601467475 * (s_right_right_w1 * t216
-                - c_right_right_w1 * t215);
-        let t964 = -t218 + t92 * t215;
         (
-            s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t0, t1, t2, s_right_right_s0,
-            c_right_right_s0, s_right_right_s1, c_right_right_s1, s_right_right_e0,
-            c_right_right_e0, t66, t67, t68, t69, s_right_right_e1, c_right_right_e1, t74, t75, t76,
-            s_right_right_w0, c_right_right_w0, t82, t83, t84, t85, s_right_right_w1,
-            c_right_right_w1, t90, t91, t92, s_right_right_w2, c_right_right_w2, t96, t99, t100,
-            t101, t102, t103, t108, t110, t115, t117, t146, t147, t148, t149, t163, t177, t181,
-            t185, t188, t196, t202, t203, t212, t226, t229, t230, t239, t267, t294, t327, t360,
-            t418, t445, t473, t500, t533, t566, t603, t606, t608, t609, t613, t614, t615, t616,
-            t617, t618, t619, t620, t621, t622, t623, t624, t625, t629, t630, t631, t632, t633,
-            t634, t640, t646, t647, t648, t649, t650, t651, t652, t660, t666, t672, t673, t674,
-            t675, t676, t677, t678, t684, t696, t702, t708, t709, t710, t711, t712, t713, t714,
-            t719, t725, t737, t743, t749, t750, t751, t752, t753, t754, t755, t761, t769, t775,
-            t787, t793, t799, t800, t801, t802, t803, t804, t805, t807, t810, t814, t817, t823,
-            t826, t829, t830, t831, t835, t836, t837, t838, t839, t840, t846, t852, t853, t854,
-            t855, t856, t857, t858, t866, t872, t878, t879, t880, t881, t882, t883, t884, t890,
-            t902, t908, t914, t915, t916, t917, t918, t919, t920, t925, t931, t943, t949, t955,
-            t956, t957, t958, t959, t960, t961, t962, t963, t964,
+            s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, s_right_right_s0, c_right_right_s0,
+            s_right_right_s1, c_right_right_s1, s_right_right_e0, c_right_right_e0, t66, t67, t68,
+            t69, s_right_right_e1, c_right_right_e1, t74, t75, t76, s_right_right_w0,
+            c_right_right_w0, t82, t83, t84, t85, s_right_right_w1, c_right_right_w1, t90, t91, t92,
+            s_right_right_w2, c_right_right_w2, t96, t99, t100, t101, t102, t103, t108, t110, t115,
+            t117, t177, t181, t188, t196, t202, t203, t215, t216, t218, t221, t226, t229, t230,
+            t242, t243, t251, t257, t258, t898, t901, t902, t903, t904, t905, t906,
         )
     };
+    let t907 = (t902 + 0.0000000000048965888601467475 * (t898 + t901))
+        + (p.right_right_s1_origin_z * t903 - p.right_right_s1_origin_x * t905);
+    let t908 = (0.0000000000048965888601467475 * t902 - t898 - t901)
+        + p.right_right_s1_origin_x * t904;
+    h[13][16] = t908;
+    h[16][13] = t908;
+    let t909 = c_right_right_s0 * t903 - s_right_right_s0 * t904;
+    let t910 = s_right_right_s0 * t903 + c_right_right_s0 * t904;
+    let t911 = (c_right_right_s0 * t906 - s_right_right_s0 * t907)
+        - p.right_right_s0_origin_z * t910;
+    let t912 = (s_right_right_s0 * t906 + c_right_right_s0 * t907)
+        + (p.right_right_s0_origin_z * t909 - p.right_right_s0_origin_x * t905);
+    let t913 = 0.7071054825112363 * t909 + 0.7071080798594735 * t910;
+    let t914 = -0.7071080798594735 * t909 + 0.7071054825112363 * t910;
+    let t915 = (0.7071054825112363 * t911 + 0.7071080798594735 * t912)
+        + (p.right_mount_y * t905 - p.right_mount_z * t914);
+    let t916 = (-0.7071080798594735 * t911 + 0.7071054825112363 * t912)
+        + (p.right_mount_z * t913 - p.right_mount_x * t905);
+    h[5][16] = t916;
+    h[16][5] = t916;
+    let t917 = (t908 + p.right_right_s0_origin_x * t910)
+        + (p.right_mount_x * t914 - p.right_mount_y * t913);
+    let h_3_16 = s_roll * t916 + c_roll * (c_pitch * t917 - s_pitch * t915);
+    h[3][16] = h_3_16;
+    h[16][3] = h_3_16;
+    let h_4_16 = c_pitch * t915 + s_pitch * t917;
+    h[4][16] = h_4_16;
+    h[16][4] = h_4_16;
+    let t918 = c_pitch * t913 + s_pitch * t905;
+    let t919 = c_pitch * t905 - s_pitch * t913;
+    let h_2_16 = s_roll * t914 + c_roll * t919;
+    h[2][16] = h_2_16;
+    h[16][2] = h_2_16;
+    let t920 = c_roll * t914 - s_roll * t919;
+    let h_0_16 = c_yaw * t918 - s_yaw * t920;
+    h[0][16] = h_0_16;
+    h[16][0] = h_0_16;
+    let h_1_16 = s_yaw * t918 + c_yaw * t920;
+    h[1][16] = h_1_16;
+    h[16][1] = h_1_16;
+    let t921 = t83 * t242 - t82 * t243;
+    let t922 = t85 * t242 - t84 * t243;
+    let t923 = c_right_right_w0 * t242 - s_right_right_w0 * t243;
+    let t924 = t257 - p.right_right_w0_origin_x * t923;
+    let t925 = t258 + p.right_right_w0_origin_x * t922;
+    h[16][17] = t925;
+    h[17][16] = t925;
+    let t926 = -0.0000000000048965888601467475 * t923 + t74 * t921 + t75 * t922;
+    let t927 = t923
+        + 0.0000000000048965888601467475 * (s_right_right_e1 * t921 + c_right_right_e1 * t922);
+    let t928 = 0.000000000000000000000023976582465313225 * t923 + t75 * t921 + t76 * t922;
+    let t929 = (-0.0000000000048965888601467475 * t925 + t74 * t251 + t75 * t924)
+        - p.right_right_e1_origin_z * t927;
+    let t930 = (t925
+            + 0.0000000000048965888601467475 * (s_right_right_e1 * t251 + c_right_right_e1 * t924))
+        + (p.right_right_e1_origin_z * t926 - p.right_right_e1_origin_x * t928);
+    let t931 = (0.000000000000000000000023976582465313225 * t925 + t75 * t251 + t76 * t924)
+        + p.right_right_e1_origin_x * t927;
+    h[15][17] = t931;
+    h[17][15] = t931;
+    let t932 = t928 + t66 * t926 + t67 * t927;
+    let t933 = s_right_right_s1 * t932;
+    let t934 = 0.0000000000048965888601467475 * t928;
+    let t935 = -t934 + t68 * t926 + t69 * t927;
+    let t936 = c_right_right_s1 * t935;
+    let t937 = t934 + s_right_right_e0 * t926 + c_right_right_e0 * t927;
+    let t938 = t931 + t66 * t929 + t67 * t930;
+    let t939 = s_right_right_s1 * t938;
+    let t940 = 0.0000000000048965888601467475 * t931;
+    let t941 = (-t940 + t68 * t929 + t69 * t930) - p.right_right_e0_origin_x * t937;
+    let t942 = c_right_right_s1 * t941;
+    let t943 = (t940 + s_right_right_e0 * t929 + c_right_right_e0 * t930)
+        + p.right_right_e0_origin_x * t935;
+    h[14][17] = t943;
+    h[17][14] = t943;
+    let t944 = c_right_right_s1 * t932 - s_right_right_s1 * t935;
+    let t945 = t937 + 0.0000000000048965888601467475 * (t933 + t936);
+    let t946 = 0.0000000000048965888601467475 * t937 - t933 - t936;
+    let t947 = (c_right_right_s1 * t938 - s_right_right_s1 * t941)
+        - p.right_right_s1_origin_z * t945;
+    let t948 = (t943 + 0.0000000000048965888601467475 * (t939 + t942))
+        + (p.right_right_s1_origin_z * t944 - p.right_right_s1_origin_x * t946);
+    let t949 = (0.0000000000048965888601467475 * t943 - t939 - t942)
+        + p.right_right_s1_origin_x * t945;
+    h[13][17] = t949;
+    h[17][13] = t949;
+    let t950 = c_right_right_s0 * t944 - s_right_right_s0 * t945;
+    let t951 = s_right_right_s0 * t944 + c_right_right_s0 * t945;
+    let t952 = (c_right_right_s0 * t947 - s_right_right_s0 * t948)
+        - p.right_right_s0_origin_z * t951;
+    let t953 = (s_right_right_s0 * t947 + c_right_right_s0 * t948)
+        + (p.right_right_s0_origin_z * t950 - p.right_right_s0_origin_x * t946);
+    let t954 = 0.7071054825112363 * t950 + 0.7071080798594735 * t951;
+    let t955 = -0.7071080798594735 * t950 + 0.7071054825112363 * t951;
+    let t956 = (0.7071054825112363 * t952 + 0.7071080798594735 * t953)
+        + (p.right_mount_y * t946 - p.right_mount_z * t955);
+    let t957 = (-0.7071080798594735 * t952 + 0.7071054825112363 * t953)
+        + (p.right_mount_z * t954 - p.right_mount_x * t946);
+    h[5][17] = t957;
+    h[17][5] = t957;
+    let t958 = (t949 + p.right_right_s0_origin_x * t951)
+        + (p.right_mount_x * t955 - p.right_mount_y * t954);
+    let h_3_17 = s_roll * t957 + c_roll * (c_pitch * t958 - s_pitch * t956);
+    h[3][17] = h_3_17;
+    h[17][3] = h_3_17;
+    let h_4_17 = c_pitch * t956 + s_pitch * t958;
+    h[4][17] = h_4_17;
+    h[17][4] = h_4_17;
+    let t959 = c_pitch * t954 + s_pitch * t946;
+    let t960 = c_pitch * t946 - s_pitch * t954;
+    let h_2_17 = s_roll * t955 + c_roll * t960;
+    h[2][17] = h_2_17;
+    h[17][2] = h_2_17;
+    let t961 = c_roll * t955 - s_roll * t960;
+    let h_0_17 = c_yaw * t959 - s_yaw * t961;
+    h[0][17] = h_0_17;
+    h[17][0] = h_0_17;
+    let h_1_17 = s_yaw * t959 + c_yaw * t961;
+    h[1][17] = h_1_17;
+    h[17][1] = h_1_17;
+    let t962 = t221 - t90 * t216;
+    let t963 = -0.0000000000048965888601467475 * (s_right_right_w1 * t216 - c_right_right_w1 * t215);
+    let t964 = -t218 + t92 * t215;
     let t965 = t226 - p.right_right_w1_origin_z * t963;
     let t966 = t229 + (p.right_right_w1_origin_z * t962 - p.right_right_w1_origin_x * t964);
     let t967 = t230 + p.right_right_w1_origin_x * t963;
+    h[17][18] = t967;
+    h[18][17] = t967;
     let t968 = t964 + t82 * t962 + t83 * t963;
     let t969 = 0.0000000000048965888601467475 * t964;
     let t970 = -t969 + t84 * t962 + t85 * t963;
@@ -1473,6 +1896,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t974 = (-t973 + t84 * t965 + t85 * t966) - p.right_right_w0_origin_x * t971;
     let t975 = (t973 + s_right_right_w0 * t965 + c_right_right_w0 * t966)
         + p.right_right_w0_origin_x * t970;
+    h[16][18] = t975;
+    h[18][16] = t975;
     let t976 = -0.0000000000048965888601467475 * t971 + t74 * t968 + t75 * t970;
     let t977 = t971
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t968 + c_right_right_e1 * t970);
@@ -1484,6 +1909,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_e1_origin_z * t976 - p.right_right_e1_origin_x * t978);
     let t981 = (0.000000000000000000000023976582465313225 * t975 + t75 * t972 + t76 * t974)
         + p.right_right_e1_origin_x * t977;
+    h[15][18] = t981;
+    h[18][15] = t981;
     let t982 = t978 + t66 * t976 + t67 * t977;
     let t983 = s_right_right_s1 * t982;
     let t984 = 0.0000000000048965888601467475 * t978;
@@ -1497,6 +1924,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t992 = c_right_right_s1 * t991;
     let t993 = (t990 + s_right_right_e0 * t979 + c_right_right_e0 * t980)
         + p.right_right_e0_origin_x * t985;
+    h[14][18] = t993;
+    h[18][14] = t993;
     let t994 = c_right_right_s1 * t982 - s_right_right_s1 * t985;
     let t995 = t987 + 0.0000000000048965888601467475 * (t983 + t986);
     let t996 = 0.0000000000048965888601467475 * t987 - t983 - t986;
@@ -1506,6 +1935,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_s1_origin_z * t994 - p.right_right_s1_origin_x * t996);
     let t999 = (0.0000000000048965888601467475 * t993 - t989 - t992)
         + p.right_right_s1_origin_x * t995;
+    h[13][18] = t999;
+    h[18][13] = t999;
     let t1000 = c_right_right_s0 * t994 - s_right_right_s0 * t995;
     let t1001 = s_right_right_s0 * t994 + c_right_right_s0 * t995;
     let t1002 = (c_right_right_s0 * t997 - s_right_right_s0 * t998)
@@ -1518,16 +1949,35 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_mount_y * t996 - p.right_mount_z * t1005);
     let t1007 = (-0.7071080798594735 * t1002 + 0.7071054825112363 * t1003)
         + (p.right_mount_z * t1004 - p.right_mount_x * t996);
+    h[5][18] = t1007;
+    h[18][5] = t1007;
     let t1008 = (t999 + p.right_right_s0_origin_x * t1001)
         + (p.right_mount_x * t1005 - p.right_mount_y * t1004);
+    let h_3_18 = s_roll * t1007 + c_roll * (c_pitch * t1008 - s_pitch * t1006);
+    h[3][18] = h_3_18;
+    h[18][3] = h_3_18;
+    let h_4_18 = c_pitch * t1006 + s_pitch * t1008;
+    h[4][18] = h_4_18;
+    h[18][4] = h_4_18;
     let t1009 = c_pitch * t1004 + s_pitch * t996;
     let t1010 = c_pitch * t996 - s_pitch * t1004;
+    let h_2_18 = s_roll * t1005 + c_roll * t1010;
+    h[2][18] = h_2_18;
+    h[18][2] = h_2_18;
     let t1011 = c_roll * t1005 - s_roll * t1010;
+    let h_0_18 = c_yaw * t1009 - s_yaw * t1011;
+    h[0][18] = h_0_18;
+    h[18][0] = h_0_18;
+    let h_1_18 = s_yaw * t1009 + c_yaw * t1011;
+    h[1][18] = h_1_18;
+    h[18][1] = h_1_18;
     let t1012 = t100 * t103 - t99 * t188;
     let t1013 = t102 * t103 - t101 * t188;
     let t1014 = c_right_right_w2 * t103 - s_right_right_w2 * t188;
     let t1015 = t202 - p.right_right_w2_origin_x * t1014;
     let t1016 = t203 + p.right_right_w2_origin_x * t1013;
+    h[18][19] = t1016;
+    h[19][18] = t1016;
     let t1017 = -0.0000000000048965888601467475 * t1014 + t90 * t1012 + t91 * t1013;
     let t1018 = t1014
         + 0.0000000000048965888601467475 * (s_right_right_w1 * t1012 + c_right_right_w1 * t1013);
@@ -1539,6 +1989,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_w1_origin_z * t1017 - p.right_right_w1_origin_x * t1019);
     let t1022 = (0.000000000000000000000023976582465313225 * t1016 + t91 * t196 + t92 * t1015)
         + p.right_right_w1_origin_x * t1018;
+    h[17][19] = t1022;
+    h[19][17] = t1022;
     let t1023 = t1019 + t82 * t1017 + t83 * t1018;
     let t1024 = 0.0000000000048965888601467475 * t1019;
     let t1025 = -t1024 + t84 * t1017 + t85 * t1018;
@@ -1548,6 +2000,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1029 = (-t1028 + t84 * t1020 + t85 * t1021) - p.right_right_w0_origin_x * t1026;
     let t1030 = (t1028 + s_right_right_w0 * t1020 + c_right_right_w0 * t1021)
         + p.right_right_w0_origin_x * t1025;
+    h[16][19] = t1030;
+    h[19][16] = t1030;
     let t1031 = -0.0000000000048965888601467475 * t1026 + t74 * t1023 + t75 * t1025;
     let t1032 = t1026
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t1023 + c_right_right_e1 * t1025);
@@ -1559,6 +2013,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_e1_origin_z * t1031 - p.right_right_e1_origin_x * t1033);
     let t1036 = (0.000000000000000000000023976582465313225 * t1030 + t75 * t1027 + t76 * t1029)
         + p.right_right_e1_origin_x * t1032;
+    h[15][19] = t1036;
+    h[19][15] = t1036;
     let t1037 = t1033 + t66 * t1031 + t67 * t1032;
     let t1038 = s_right_right_s1 * t1037;
     let t1039 = 0.0000000000048965888601467475 * t1033;
@@ -1572,6 +2028,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1047 = c_right_right_s1 * t1046;
     let t1048 = (t1045 + s_right_right_e0 * t1034 + c_right_right_e0 * t1035)
         + p.right_right_e0_origin_x * t1040;
+    h[14][19] = t1048;
+    h[19][14] = t1048;
     let t1049 = c_right_right_s1 * t1037 - s_right_right_s1 * t1040;
     let t1050 = t1042 + 0.0000000000048965888601467475 * (t1038 + t1041);
     let t1051 = 0.0000000000048965888601467475 * t1042 - t1038 - t1041;
@@ -1581,6 +2039,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_s1_origin_z * t1049 - p.right_right_s1_origin_x * t1051);
     let t1054 = (0.0000000000048965888601467475 * t1048 - t1044 - t1047)
         + p.right_right_s1_origin_x * t1050;
+    h[13][19] = t1054;
+    h[19][13] = t1054;
     let t1055 = c_right_right_s0 * t1049 - s_right_right_s0 * t1050;
     let t1056 = s_right_right_s0 * t1049 + c_right_right_s0 * t1050;
     let t1057 = (c_right_right_s0 * t1052 - s_right_right_s0 * t1053)
@@ -1593,11 +2053,28 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_mount_y * t1051 - p.right_mount_z * t1060);
     let t1062 = (-0.7071080798594735 * t1057 + 0.7071054825112363 * t1058)
         + (p.right_mount_z * t1059 - p.right_mount_x * t1051);
+    h[5][19] = t1062;
+    h[19][5] = t1062;
     let t1063 = (t1054 + p.right_right_s0_origin_x * t1056)
         + (p.right_mount_x * t1060 - p.right_mount_y * t1059);
+    let h_3_19 = s_roll * t1062 + c_roll * (c_pitch * t1063 - s_pitch * t1061);
+    h[3][19] = h_3_19;
+    h[19][3] = h_3_19;
+    let h_4_19 = c_pitch * t1061 + s_pitch * t1063;
+    h[4][19] = h_4_19;
+    h[19][4] = h_4_19;
     let t1064 = c_pitch * t1059 + s_pitch * t1051;
     let t1065 = c_pitch * t1051 - s_pitch * t1059;
+    let h_2_19 = s_roll * t1060 + c_roll * t1065;
+    h[2][19] = h_2_19;
+    h[19][2] = h_2_19;
     let t1066 = c_roll * t1060 - s_roll * t1065;
+    let h_0_19 = c_yaw * t1064 - s_yaw * t1066;
+    h[0][19] = h_0_19;
+    h[19][0] = h_0_19;
+    let h_1_19 = s_yaw * t1064 + c_yaw * t1066;
+    h[1][19] = h_1_19;
+    h[19][1] = h_1_19;
     let t1067 = -t181;
     let t1068 = t99 * t1067;
     let t1069 = c_right_right_w2 * p.right_r_gripper_l_finger_joint_mass;
@@ -1678,6 +2155,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1124 = c_right_right_w2 * p.right_r_gripper_r_finger_joint_mass;
     let t1125 = t101 * t1122 - p.right_r_gripper_r_finger_joint_mass * t96;
     let t1126 = s_right_right_w2 * t1122 + p.right_right_w2_origin_x * t115;
+    let h_18_20 = t1071 - t1126;
+    h[18][20] = h_18_20;
+    h[20][18] = h_18_20;
     let t1127 = -0.0000000000048965888601467475 * t1124 + t90 * t117 + t91 * t115;
     let t1128 = t1124
         + 0.0000000000048965888601467475 * (s_right_right_w1 * t117 + c_right_right_w1 * t115);
@@ -1689,6 +2169,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_w1_origin_z * t1127 - p.right_right_w1_origin_x * t1129);
     let t1132 = (0.000000000000000000000023976582465313225 * t1126 + t91 * t1123 + t92 * t1125)
         + p.right_right_w1_origin_x * t1128;
+    let h_17_20 = t1077 - t1132;
+    h[17][20] = h_17_20;
+    h[20][17] = h_17_20;
     let t1133 = t1129 + t82 * t1127 + t83 * t1128;
     let t1134 = 0.0000000000048965888601467475 * t1129;
     let t1135 = -t1134 + t84 * t1127 + t85 * t1128;
@@ -1698,6 +2181,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1139 = (-t1138 + t84 * t1130 + t85 * t1131) - p.right_right_w0_origin_x * t1136;
     let t1140 = (t1138 + s_right_right_w0 * t1130 + c_right_right_w0 * t1131)
         + p.right_right_w0_origin_x * t1135;
+    let h_16_20 = t1085 - t1140;
+    h[16][20] = h_16_20;
+    h[20][16] = h_16_20;
     let t1141 = -0.0000000000048965888601467475 * t1136 + t74 * t1133 + t75 * t1135;
     let t1142 = t1136
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t1133 + c_right_right_e1 * t1135);
@@ -1709,6 +2195,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_e1_origin_z * t1141 - p.right_right_e1_origin_x * t1143);
     let t1146 = (0.000000000000000000000023976582465313225 * t1140 + t75 * t1137 + t76 * t1139)
         + p.right_right_e1_origin_x * t1142;
+    let h_15_20 = t1091 - t1146;
+    h[15][20] = h_15_20;
+    h[20][15] = h_15_20;
     let t1147 = t1143 + t66 * t1141 + t67 * t1142;
     let t1148 = s_right_right_s1 * t1147;
     let t1149 = 0.0000000000048965888601467475 * t1143;
@@ -1722,6 +2211,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1157 = c_right_right_s1 * t1156;
     let t1158 = (t1155 + s_right_right_e0 * t1144 + c_right_right_e0 * t1145)
         + p.right_right_e0_origin_x * t1150;
+    let h_14_20 = t1103 - t1158;
+    h[14][20] = h_14_20;
+    h[20][14] = h_14_20;
     let t1159 = c_right_right_s1 * t1147 - s_right_right_s1 * t1150;
     let t1160 = t1152 + 0.0000000000048965888601467475 * (t1148 + t1151);
     let t1161 = 0.0000000000048965888601467475 * t1152 - t1148 - t1151;
@@ -1731,6 +2223,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_right_s1_origin_z * t1159 - p.right_right_s1_origin_x * t1161);
     let t1164 = (0.0000000000048965888601467475 * t1158 - t1154 - t1157)
         + p.right_right_s1_origin_x * t1160;
+    let h_13_20 = t1109 - t1164;
+    h[13][20] = h_13_20;
+    h[20][13] = h_13_20;
     let t1165 = c_right_right_s0 * t1159 - s_right_right_s0 * t1160;
     let t1166 = s_right_right_s0 * t1159 + c_right_right_s0 * t1160;
     let t1167 = (c_right_right_s0 * t1162 - s_right_right_s0 * t1163)
@@ -1743,545 +2238,30 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.right_mount_y * t1161 - p.right_mount_z * t1170);
     let t1172 = (-0.7071080798594735 * t1167 + 0.7071054825112363 * t1168)
         + (p.right_mount_z * t1169 - p.right_mount_x * t1161);
+    let h_5_20 = t1117 - t1172;
+    h[5][20] = h_5_20;
+    h[20][5] = h_5_20;
     let t1173 = (t1164 + p.right_right_s0_origin_x * t1166)
         + (p.right_mount_x * t1170 - p.right_mount_y * t1169);
-    let t1174 = c_pitch * t1169 + s_pitch * t1161;
-    let t1175 = c_pitch * t1161 - s_pitch * t1169;
-    let t1176 = c_roll * t1170 - s_roll * t1175;
-    h[0][0] = t609;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t613 - c_yaw * t621;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t623;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t614 + s_yaw * t625;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t629 * t0 - s_yaw * t634;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t650 - s_yaw * t652;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t676 - s_yaw * t678;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t712 - s_yaw * t714;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t753 - s_yaw * t755;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t803 - s_yaw * t805;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = c_yaw * t146 - s_yaw * t149;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = t835 * t0 - s_yaw * t840;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = c_yaw * t856 - s_yaw * t858;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    let h_0_15 = c_yaw * t882 - s_yaw * t884;
-    h[0][15] = h_0_15;
-    h[15][0] = h_0_15;
-    let h_0_16 = c_yaw * t918 - s_yaw * t920;
-    h[0][16] = h_0_16;
-    h[16][0] = h_0_16;
-    let h_0_17 = c_yaw * t959 - s_yaw * t961;
-    h[0][17] = h_0_17;
-    h[17][0] = h_0_17;
-    let h_0_18 = c_yaw * t1009 - s_yaw * t1011;
-    h[0][18] = h_0_18;
-    h[18][0] = h_0_18;
-    let h_0_19 = c_yaw * t1064 - s_yaw * t1066;
-    h[0][19] = h_0_19;
-    h[19][0] = h_0_19;
-    let h_0_20 = (c_yaw * t1119 - s_yaw * t1121) - (c_yaw * t1174 - s_yaw * t1176);
-    h[0][20] = h_0_20;
-    h[20][0] = h_0_20;
-    h[1][1] = t609;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t613 - s_yaw * t621;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t623;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t614 - c_yaw * t625;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = t629 * t1 + c_yaw * t634;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t650 + c_yaw * t652;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t676 + c_yaw * t678;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t712 + c_yaw * t714;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t753 + c_yaw * t755;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = s_yaw * t803 + c_yaw * t805;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = c_yaw * t149 + s_yaw * t146;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = t835 * t1 + c_yaw * t840;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = s_yaw * t856 + c_yaw * t858;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    let h_1_15 = s_yaw * t882 + c_yaw * t884;
-    h[1][15] = h_1_15;
-    h[15][1] = h_1_15;
-    let h_1_16 = s_yaw * t918 + c_yaw * t920;
-    h[1][16] = h_1_16;
-    h[16][1] = h_1_16;
-    let h_1_17 = s_yaw * t959 + c_yaw * t961;
-    h[1][17] = h_1_17;
-    h[17][1] = h_1_17;
-    let h_1_18 = s_yaw * t1009 + c_yaw * t1011;
-    h[1][18] = h_1_18;
-    h[18][1] = h_1_18;
-    let h_1_19 = s_yaw * t1064 + c_yaw * t1066;
-    h[1][19] = h_1_19;
-    h[19][1] = h_1_19;
-    let h_1_20 = (s_yaw * t1119 + c_yaw * t1121) - (s_yaw * t1174 + c_yaw * t1176);
-    h[1][20] = h_1_20;
-    h[20][1] = h_1_20;
-    h[2][2] = t609;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t621;
-    h[4][2] = t621;
-    let h_2_5 = c_roll * t624;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t630 - t629 * t2;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t646 + c_roll * t651;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t672 + c_roll * t677;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t708 + c_roll * t713;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t749 + c_roll * t754;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = s_roll * t799 + c_roll * t804;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = c_roll * t148 + s_roll * t147;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = s_roll * t836 - t835 * t2;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = s_roll * t852 + c_roll * t857;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    let h_2_15 = s_roll * t878 + c_roll * t883;
-    h[2][15] = h_2_15;
-    h[15][2] = h_2_15;
-    let h_2_16 = s_roll * t914 + c_roll * t919;
-    h[2][16] = h_2_16;
-    h[16][2] = h_2_16;
-    let h_2_17 = s_roll * t955 + c_roll * t960;
-    h[2][17] = h_2_17;
-    h[17][2] = h_2_17;
-    let h_2_18 = s_roll * t1005 + c_roll * t1010;
-    h[2][18] = h_2_18;
-    h[18][2] = h_2_18;
-    let h_2_19 = s_roll * t1060 + c_roll * t1065;
-    h[2][19] = h_2_19;
-    h[19][2] = h_2_19;
-    let h_2_20 = (s_roll * t1115 + c_roll * t1120) - (s_roll * t1170 + c_roll * t1175);
-    h[2][20] = h_2_20;
-    h[20][2] = h_2_20;
-    h[3][3] = s_roll * t622
-        + c_roll * (s_roll * t620
-                + c_roll * (c_pitch * (-t615 + c_pitch * t608) - s_pitch * (t618 - s_pitch * t603)));
-    let h_3_4 = s_roll * t617 + c_roll * (c_pitch * t619 - s_pitch * t616);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t622;
-    h[5][3] = t622;
-    let h_3_6 = s_roll * t632 + c_roll * (c_pitch * t633 - s_pitch * t631);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t648 + c_roll * (c_pitch * t649 - s_pitch * t647);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t674 + c_roll * (c_pitch * t675 - s_pitch * t673);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t710 + c_roll * (c_pitch * t711 - s_pitch * t709);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t751 + c_roll * (c_pitch * t752 - s_pitch * t750);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t801 + c_roll * (c_pitch * t802 - s_pitch * t800);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_roll * t830 + c_roll * (c_pitch * t831 - s_pitch * t829);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_roll * t838 + c_roll * (c_pitch * t839 - s_pitch * t837);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_roll * t854 + c_roll * (c_pitch * t855 - s_pitch * t853);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    let h_3_15 = s_roll * t880 + c_roll * (c_pitch * t881 - s_pitch * t879);
-    h[3][15] = h_3_15;
-    h[15][3] = h_3_15;
-    let h_3_16 = s_roll * t916 + c_roll * (c_pitch * t917 - s_pitch * t915);
-    h[3][16] = h_3_16;
-    h[16][3] = h_3_16;
-    let h_3_17 = s_roll * t957 + c_roll * (c_pitch * t958 - s_pitch * t956);
-    h[3][17] = h_3_17;
-    h[17][3] = h_3_17;
-    let h_3_18 = s_roll * t1007 + c_roll * (c_pitch * t1008 - s_pitch * t1006);
-    h[3][18] = h_3_18;
-    h[18][3] = h_3_18;
-    let h_3_19 = s_roll * t1062 + c_roll * (c_pitch * t1063 - s_pitch * t1061);
-    h[3][19] = h_3_19;
-    h[19][3] = h_3_19;
     let h_3_20 = (s_roll * t1117 + c_roll * (c_pitch * t1118 - s_pitch * t1116))
         - (s_roll * t1172 + c_roll * (c_pitch * t1173 - s_pitch * t1171));
     h[3][20] = h_3_20;
     h[20][3] = h_3_20;
-    h[4][4] = c_pitch * t616 + s_pitch * t619;
-    h[4][5] = t617;
-    h[5][4] = t617;
-    let h_4_6 = c_pitch * t631 + s_pitch * t633;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t647 + s_pitch * t649;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t673 + s_pitch * t675;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t709 + s_pitch * t711;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t750 + s_pitch * t752;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = c_pitch * t800 + s_pitch * t802;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_pitch * t829 + s_pitch * t831;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
-    let h_4_13 = c_pitch * t837 + s_pitch * t839;
-    h[4][13] = h_4_13;
-    h[13][4] = h_4_13;
-    let h_4_14 = c_pitch * t853 + s_pitch * t855;
-    h[4][14] = h_4_14;
-    h[14][4] = h_4_14;
-    let h_4_15 = c_pitch * t879 + s_pitch * t881;
-    h[4][15] = h_4_15;
-    h[15][4] = h_4_15;
-    let h_4_16 = c_pitch * t915 + s_pitch * t917;
-    h[4][16] = h_4_16;
-    h[16][4] = h_4_16;
-    let h_4_17 = c_pitch * t956 + s_pitch * t958;
-    h[4][17] = h_4_17;
-    h[17][4] = h_4_17;
-    let h_4_18 = c_pitch * t1006 + s_pitch * t1008;
-    h[4][18] = h_4_18;
-    h[18][4] = h_4_18;
-    let h_4_19 = c_pitch * t1061 + s_pitch * t1063;
-    h[4][19] = h_4_19;
-    h[19][4] = h_4_19;
     let h_4_20 = (c_pitch * t1116 + s_pitch * t1118) - (c_pitch * t1171 + s_pitch * t1173);
     h[4][20] = h_4_20;
     h[20][4] = h_4_20;
-    h[5][5] = t606;
-    h[5][6] = t632;
-    h[6][5] = t632;
-    h[5][7] = t648;
-    h[7][5] = t648;
-    h[5][8] = t674;
-    h[8][5] = t674;
-    h[5][9] = t710;
-    h[9][5] = t710;
-    h[5][10] = t751;
-    h[10][5] = t751;
-    h[5][11] = t801;
-    h[11][5] = t801;
-    h[5][12] = t830;
-    h[12][5] = t830;
-    h[5][13] = t838;
-    h[13][5] = t838;
-    h[5][14] = t854;
-    h[14][5] = t854;
-    h[5][15] = t880;
-    h[15][5] = t880;
-    h[5][16] = t916;
-    h[16][5] = t916;
-    h[5][17] = t957;
-    h[17][5] = t957;
-    h[5][18] = t1007;
-    h[18][5] = t1007;
-    h[5][19] = t1062;
-    h[19][5] = t1062;
-    let h_5_20 = t1117 - t1172;
-    h[5][20] = h_5_20;
-    h[20][5] = h_5_20;
-    h[6][6] = t566;
-    h[6][7] = t640;
-    h[7][6] = t640;
-    h[6][8] = t666;
-    h[8][6] = t666;
-    h[6][9] = t702;
-    h[9][6] = t702;
-    h[6][10] = t743;
-    h[10][6] = t743;
-    h[6][11] = t793;
-    h[11][6] = t793;
-    h[6][12] = t826;
-    h[12][6] = t826;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[6][15] = 0.0;
-    h[15][6] = 0.0;
-    h[6][16] = 0.0;
-    h[16][6] = 0.0;
-    h[6][17] = 0.0;
-    h[17][6] = 0.0;
-    h[6][18] = 0.0;
-    h[18][6] = 0.0;
-    h[6][19] = 0.0;
-    h[19][6] = 0.0;
-    h[6][20] = 0.0;
-    h[20][6] = 0.0;
-    h[7][7] = t533;
-    h[7][8] = t660;
-    h[8][7] = t660;
-    h[7][9] = t696;
-    h[9][7] = t696;
-    h[7][10] = t737;
-    h[10][7] = t737;
-    h[7][11] = t787;
-    h[11][7] = t787;
-    h[7][12] = t823;
-    h[12][7] = t823;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[7][15] = 0.0;
-    h[15][7] = 0.0;
-    h[7][16] = 0.0;
-    h[16][7] = 0.0;
-    h[7][17] = 0.0;
-    h[17][7] = 0.0;
-    h[7][18] = 0.0;
-    h[18][7] = 0.0;
-    h[7][19] = 0.0;
-    h[19][7] = 0.0;
-    h[7][20] = 0.0;
-    h[20][7] = 0.0;
-    h[8][8] = t500;
-    h[8][9] = t684;
-    h[9][8] = t684;
-    h[8][10] = t725;
-    h[10][8] = t725;
-    h[8][11] = t775;
-    h[11][8] = t775;
-    h[8][12] = t817;
-    h[12][8] = t817;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[8][15] = 0.0;
-    h[15][8] = 0.0;
-    h[8][16] = 0.0;
-    h[16][8] = 0.0;
-    h[8][17] = 0.0;
-    h[17][8] = 0.0;
-    h[8][18] = 0.0;
-    h[18][8] = 0.0;
-    h[8][19] = 0.0;
-    h[19][8] = 0.0;
-    h[8][20] = 0.0;
-    h[20][8] = 0.0;
-    h[9][9] = t473;
-    h[9][10] = t719;
-    h[10][9] = t719;
-    h[9][11] = t769;
-    h[11][9] = t769;
-    h[9][12] = t814;
-    h[12][9] = t814;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[9][15] = 0.0;
-    h[15][9] = 0.0;
-    h[9][16] = 0.0;
-    h[16][9] = 0.0;
-    h[9][17] = 0.0;
-    h[17][9] = 0.0;
-    h[9][18] = 0.0;
-    h[18][9] = 0.0;
-    h[9][19] = 0.0;
-    h[19][9] = 0.0;
-    h[9][20] = 0.0;
-    h[20][9] = 0.0;
-    h[10][10] = t445;
-    h[10][11] = t761;
-    h[11][10] = t761;
-    h[10][12] = t810;
-    h[12][10] = t810;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[10][15] = 0.0;
-    h[15][10] = 0.0;
-    h[10][16] = 0.0;
-    h[16][10] = 0.0;
-    h[10][17] = 0.0;
-    h[17][10] = 0.0;
-    h[10][18] = 0.0;
-    h[18][10] = 0.0;
-    h[10][19] = 0.0;
-    h[19][10] = 0.0;
-    h[10][20] = 0.0;
-    h[20][10] = 0.0;
-    h[11][11] = t418;
-    h[11][12] = t807;
-    h[12][11] = t807;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[11][15] = 0.0;
-    h[15][11] = 0.0;
-    h[11][16] = 0.0;
-    h[16][11] = 0.0;
-    h[11][17] = 0.0;
-    h[17][11] = 0.0;
-    h[11][18] = 0.0;
-    h[18][11] = 0.0;
-    h[11][19] = 0.0;
-    h[19][11] = 0.0;
-    h[11][20] = 0.0;
-    h[20][11] = 0.0;
-    h[12][12] = t163;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[12][14] = 0.0;
-    h[14][12] = 0.0;
-    h[12][15] = 0.0;
-    h[15][12] = 0.0;
-    h[12][16] = 0.0;
-    h[16][12] = 0.0;
-    h[12][17] = 0.0;
-    h[17][12] = 0.0;
-    h[12][18] = 0.0;
-    h[18][12] = 0.0;
-    h[12][19] = 0.0;
-    h[19][12] = 0.0;
-    h[12][20] = 0.0;
-    h[20][12] = 0.0;
-    h[13][13] = t360;
-    h[13][14] = t846;
-    h[14][13] = t846;
-    h[13][15] = t872;
-    h[15][13] = t872;
-    h[13][16] = t908;
-    h[16][13] = t908;
-    h[13][17] = t949;
-    h[17][13] = t949;
-    h[13][18] = t999;
-    h[18][13] = t999;
-    h[13][19] = t1054;
-    h[19][13] = t1054;
-    let h_13_20 = t1109 - t1164;
-    h[13][20] = h_13_20;
-    h[20][13] = h_13_20;
-    h[14][14] = t327;
-    h[14][15] = t866;
-    h[15][14] = t866;
-    h[14][16] = t902;
-    h[16][14] = t902;
-    h[14][17] = t943;
-    h[17][14] = t943;
-    h[14][18] = t993;
-    h[18][14] = t993;
-    h[14][19] = t1048;
-    h[19][14] = t1048;
-    let h_14_20 = t1103 - t1158;
-    h[14][20] = h_14_20;
-    h[20][14] = h_14_20;
-    h[15][15] = t294;
-    h[15][16] = t890;
-    h[16][15] = t890;
-    h[15][17] = t931;
-    h[17][15] = t931;
-    h[15][18] = t981;
-    h[18][15] = t981;
-    h[15][19] = t1036;
-    h[19][15] = t1036;
-    let h_15_20 = t1091 - t1146;
-    h[15][20] = h_15_20;
-    h[20][15] = h_15_20;
-    h[16][16] = t267;
-    h[16][17] = t925;
-    h[17][16] = t925;
-    h[16][18] = t975;
-    h[18][16] = t975;
-    h[16][19] = t1030;
-    h[19][16] = t1030;
-    let h_16_20 = t1085 - t1140;
-    h[16][20] = h_16_20;
-    h[20][16] = h_16_20;
-    h[17][17] = t239;
-    h[17][18] = t967;
-    h[18][17] = t967;
-    h[17][19] = t1022;
-    h[19][17] = t1022;
-    let h_17_20 = t1077 - t1132;
-    h[17][20] = h_17_20;
-    h[20][17] = h_17_20;
-    h[18][18] = t212;
-    h[18][19] = t1016;
-    h[19][18] = t1016;
-    let h_18_20 = t1071 - t1126;
-    h[18][20] = h_18_20;
-    h[20][18] = h_18_20;
-    h[19][19] = t185;
-    h[19][20] = 0.0;
-    h[20][19] = 0.0;
-    h[20][20] = p.right_r_gripper_l_finger_joint_mass + p.right_r_gripper_r_finger_joint_mass;
+    let t1174 = c_pitch * t1169 + s_pitch * t1161;
+    let t1175 = c_pitch * t1161 - s_pitch * t1169;
+    let h_2_20 = (s_roll * t1115 + c_roll * t1120) - (s_roll * t1170 + c_roll * t1175);
+    h[2][20] = h_2_20;
+    h[20][2] = h_2_20;
+    let t1176 = c_roll * t1170 - s_roll * t1175;
+    let h_0_20 = (c_yaw * t1119 - s_yaw * t1121) - (c_yaw * t1174 - s_yaw * t1176);
+    h[0][20] = h_0_20;
+    h[20][0] = h_0_20;
+    let h_1_20 = (s_yaw * t1119 + c_yaw * t1121) - (s_yaw * t1174 + c_yaw * t1176);
+    h[1][20] = h_1_20;
+    h[20][1] = h_1_20;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -3010,6 +2990,7 @@ pub fn velocity_terms(
         + ((p.left_left_w2_inertia_xz * t223 + p.left_left_w2_inertia_yz * t224
                     + p.left_left_w2_inertia_zz * t222)
                 + (w_left_left_w2_x * t333 - w_left_left_w2_y * t332));
+    c[12] = left_left_w2_dot * p.left_left_w2_damping + t337;
     let t338 = p.right_right_s0_mass * ((w_right_right_s0_y * t126 - w_right_right_s0_z * t125)
             + (t234 + (p.right_right_s0_com_z * t233 - p.right_right_s0_com_y * t156)));
     let t339 = p.right_right_s0_mass * ((w_right_right_s0_z * t124 - w_right_right_s0_x * t126)
@@ -3163,6 +3144,9 @@ pub fn velocity_terms(
                                 + (t289 + t101 * t285)))
                     + p.right_r_gripper_r_finger_joint_com_y * t285));
     let t389 = t387;
+    c[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
+            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
+        + (t383 - t389);
     let t390 = w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz
         + w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yy;
     let t391 = w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz
@@ -3216,6 +3200,7 @@ pub fn velocity_terms(
                             + (w_right_right_w2_x * t384
                                     - p.right_r_gripper_l_finger_joint_inertia_xx * t97)))
                 - t99 * t380);
+    c[19] = right_right_w2_dot * p.right_right_w2_damping + t397;
     let t398 = 0.0000000000048965888601467475 * t394;
     let t399 = -t398 + t94 * t392 + t95 * t393;
     let t400 = t398 + s_right_right_w2 * t392 + c_right_right_w2 * t393;
@@ -3239,6 +3224,7 @@ pub fn velocity_terms(
                     + (w_right_right_w1_x * t372 - w_right_right_w1_y * t371)))
         + ((t401 + s_right_right_w2 * t395 + c_right_right_w2 * t396)
                 + p.right_right_w2_origin_x * t399);
+    c[18] = right_right_w1_dot * p.right_right_w1_damping + t407;
     let t408 = -0.0000000000048965888601467475 * t404 + t85 * t402 + t86 * t403;
     let t409 = t404
         + 0.0000000000048965888601467475 * (s_right_right_w1 * t402 + c_right_right_w1 * t403);
@@ -3266,6 +3252,7 @@ pub fn velocity_terms(
                     + (w_right_right_w0_x * t366 - w_right_right_w0_y * t365)))
         + ((0.000000000000000000000023976582465313225 * t407 + t86 * t405 + t87 * t406)
                 + p.right_right_w1_origin_x * t409);
+    c[17] = right_right_w0_dot * p.right_right_w0_damping + t416;
     let t417 = 0.0000000000048965888601467475 * t413;
     let t418 = -t417 + t82 * t411 + t83 * t412;
     let t419 = t417 + s_right_right_w0 * t411 + c_right_right_w0 * t412;
@@ -3289,6 +3276,7 @@ pub fn velocity_terms(
                     + (w_right_right_e1_x * t360 - w_right_right_e1_y * t359)))
         + ((t420 + s_right_right_w0 * t414 + c_right_right_w0 * t415)
                 + p.right_right_w0_origin_x * t418);
+    c[16] = right_right_e1_dot * p.right_right_e1_damping + t426;
     let t427 = -0.0000000000048965888601467475 * t423 + t73 * t421 + t74 * t422;
     let t428 = t423
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t421 + c_right_right_e1 * t422);
@@ -3316,6 +3304,7 @@ pub fn velocity_terms(
                     + (w_right_right_e0_x * t354 - w_right_right_e0_y * t353)))
         + ((0.000000000000000000000023976582465313225 * t426 + t74 * t424 + t75 * t425)
                 + p.right_right_e1_origin_x * t428);
+    c[15] = right_right_e0_dot * p.right_right_e0_damping + t435;
     let t436 = 0.0000000000048965888601467475 * t432;
     let t437 = -t436 + t70 * t430 + t71 * t431;
     let t438 = t436 + s_right_right_e0 * t430 + c_right_right_e0 * t431;
@@ -3343,6 +3332,7 @@ pub fn velocity_terms(
                     + (w_right_right_s1_x * t348 - w_right_right_s1_y * t347)))
         + ((t439 + s_right_right_e0 * t433 + c_right_right_e0 * t434)
                 + p.right_right_e0_origin_x * t437);
+    c[14] = right_right_s1_dot * p.right_right_s1_damping + t449;
     let t450 = c_right_right_s1 * t440 - s_right_right_s1 * t442;
     let t451 = t444 + 0.0000000000048965888601467475 * (t441 + t443);
     let t452 = 0.0000000000048965888601467475 * t444 - t441 - t443;
@@ -3365,6 +3355,7 @@ pub fn velocity_terms(
                         + p.right_right_s0_inertia_zz * t156)
                     + (w_right_right_s0_x * t342 - w_right_right_s0_y * t341)))
         + ((0.0000000000048965888601467475 * t449 - t446 - t448) + p.right_right_s1_origin_x * t451);
+    c[13] = right_right_s0_dot * p.right_right_s0_damping + t458;
     let t459 = c_right_right_s0 * t453 - s_right_right_s0 * t454;
     let t460 = s_right_right_s0 * t453 + c_right_right_s0 * t454;
     let t461 = (c_right_right_s0 * t456 - s_right_right_s0 * t457)
@@ -3395,6 +3386,7 @@ pub fn velocity_terms(
                         + p.left_left_w1_inertia_zz * t213)
                     + (w_left_left_w1_x * t326 - w_left_left_w1_y * t325)))
         + ((t468 + s_left_left_w2 * t335 + c_left_left_w2 * t336) + p.left_left_w2_origin_x * t466);
+    c[11] = left_left_w1_dot * p.left_left_w1_damping + t474;
     let t475 = -0.0000000000048965888601467475 * t471 + t45 * t469 + t46 * t470;
     let t476 = t471
         + 0.0000000000048965888601467475 * (s_left_left_w1 * t469 + c_left_left_w1 * t470);
@@ -3422,6 +3414,7 @@ pub fn velocity_terms(
                     + (w_left_left_w0_x * t320 - w_left_left_w0_y * t319)))
         + ((0.000000000000000000000023976582465313225 * t474 + t46 * t472 + t47 * t473)
                 + p.left_left_w1_origin_x * t476);
+    c[10] = left_left_w0_dot * p.left_left_w0_damping + t483;
     let t484 = 0.0000000000048965888601467475 * t480;
     let t485 = -t484 + t42 * t478 + t43 * t479;
     let t486 = t484 + s_left_left_w0 * t478 + c_left_left_w0 * t479;
@@ -3444,6 +3437,7 @@ pub fn velocity_terms(
                         + p.left_left_e1_inertia_zz * t195)
                     + (w_left_left_e1_x * t314 - w_left_left_e1_y * t313)))
         + ((t487 + s_left_left_w0 * t481 + c_left_left_w0 * t482) + p.left_left_w0_origin_x * t485);
+    c[9] = left_left_e1_dot * p.left_left_e1_damping + t493;
     let t494 = -0.0000000000048965888601467475 * t490 + t33 * t488 + t34 * t489;
     let t495 = t490
         + 0.0000000000048965888601467475 * (s_left_left_e1 * t488 + c_left_left_e1 * t489);
@@ -3471,6 +3465,7 @@ pub fn velocity_terms(
                     + (w_left_left_e0_x * t308 - w_left_left_e0_y * t307)))
         + ((0.000000000000000000000023976582465313225 * t493 + t34 * t491 + t35 * t492)
                 + p.left_left_e1_origin_x * t495);
+    c[8] = left_left_e0_dot * p.left_left_e0_damping + t502;
     let t503 = 0.0000000000048965888601467475 * t499;
     let t504 = -t503 + t30 * t497 + t31 * t498;
     let t505 = t503 + s_left_left_e0 * t497 + c_left_left_e0 * t498;
@@ -3497,6 +3492,7 @@ pub fn velocity_terms(
                         + p.left_left_s1_inertia_zz * t177)
                     + (w_left_left_s1_x * t302 - w_left_left_s1_y * t301)))
         + ((t506 + s_left_left_e0 * t500 + c_left_left_e0 * t501) + p.left_left_e0_origin_x * t504);
+    c[7] = left_left_s1_dot * p.left_left_s1_damping + t516;
     let t517 = c_left_left_s1 * t507 - s_left_left_s1 * t509;
     let t518 = t511 + 0.0000000000048965888601467475 * (t508 + t510);
     let t519 = 0.0000000000048965888601467475 * t511 - t508 - t510;
@@ -3519,6 +3515,7 @@ pub fn velocity_terms(
                         + p.left_left_s0_inertia_zz * t156)
                     + (w_left_left_s0_x * t296 - w_left_left_s0_y * t295)))
         + ((0.0000000000048965888601467475 * t516 - t513 - t515) + p.left_left_s1_origin_x * t518);
+    c[6] = left_left_s0_dot * p.left_left_s0_damping + t525;
     let t526 = c_left_left_s0 * t520 - s_left_left_s0 * t521;
     let t527 = s_left_left_s0 * t520 + c_left_left_s0 * t521;
     let t528 = p.left_base_mass * t164 + t526;
@@ -3548,6 +3545,11 @@ pub fn velocity_terms(
                     + (p.right_mount_z * t463 - p.right_mount_x * t455)))
         + ((0.7071080798594735 * t531 + 0.7071054825112363 * t532)
                 + (p.left_mount_z * t533 - p.left_mount_x * t530));
+    c[5] = (p.rear_right_point_x * t2 * t150 + p.rear_right_point_z * t4 * t150
+            + p.rear_left_point_x * t2 * t149 + p.rear_left_point_z * t4 * t149
+            + p.front_right_point_x * t2 * t148 + p.front_right_point_z * t4 * t148
+            + p.front_left_point_x * t2 * t147 + p.front_left_point_z * t4 * t147)
+        + t539;
     let t540 = ((p.platform_inertia_zz * t156
                 + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
             + ((t458 + p.right_right_s0_origin_x * t460)
@@ -3556,12 +3558,6 @@ pub fn velocity_terms(
                         + (p.left_base_inertia_yy * t17 - p.left_base_inertia_xx * t17))
                     + (t525 + p.left_left_s0_origin_x * t527))
                 + (p.left_mount_x * t534 - p.left_mount_y * t533));
-    let t541 = c_pitch * t535 + s_pitch * t537;
-    let t542 = c_pitch * t537 - s_pitch * t535;
-    let t543 = c_roll * t536 - s_roll * t542;
-    c[0] = c_yaw * t541 - s_yaw * t543;
-    c[1] = s_yaw * t541 + c_yaw * t543;
-    c[2] = (-t150 - t149 - t148 - t147) + (s_roll * t536 + c_roll * t542);
     c[3] = s_roll * t539 + c_roll * (c_pitch * t540 - s_pitch * t538);
     c[4] = (p.rear_right_point_z * t3 * t150 + p.rear_left_point_z * t3 * t149
             + p.front_right_point_z * t3 * t148 + p.front_left_point_z * t3 * t147
@@ -3570,33 +3566,20 @@ pub fn velocity_terms(
             - p.front_right_point_x * t5 * t148 - c_roll * p.front_right_point_y * t148
             - p.front_left_point_x * t5 * t147 - c_roll * p.front_left_point_y * t147)
         + (c_pitch * t538 + s_pitch * t540);
-    c[5] = (p.rear_right_point_x * t2 * t150 + p.rear_right_point_z * t4 * t150
-            + p.rear_left_point_x * t2 * t149 + p.rear_left_point_z * t4 * t149
-            + p.front_right_point_x * t2 * t148 + p.front_right_point_z * t4 * t148
-            + p.front_left_point_x * t2 * t147 + p.front_left_point_z * t4 * t147)
-        + t539;
-    c[6] = left_left_s0_dot * p.left_left_s0_damping + t525;
-    c[7] = left_left_s1_dot * p.left_left_s1_damping + t516;
-    c[8] = left_left_e0_dot * p.left_left_e0_damping + t502;
-    c[9] = left_left_e1_dot * p.left_left_e1_damping + t493;
-    c[10] = left_left_w0_dot * p.left_left_w0_damping + t483;
-    c[11] = left_left_w1_dot * p.left_left_w1_damping + t474;
-    c[12] = left_left_w2_dot * p.left_left_w2_damping + t337;
-    c[13] = right_right_s0_dot * p.right_right_s0_damping + t458;
-    c[14] = right_right_s1_dot * p.right_right_s1_damping + t449;
-    c[15] = right_right_e0_dot * p.right_right_e0_damping + t435;
-    c[16] = right_right_e1_dot * p.right_right_e1_damping + t426;
-    c[17] = right_right_w0_dot * p.right_right_w0_damping + t416;
-    c[18] = right_right_w1_dot * p.right_right_w1_damping + t407;
-    c[19] = right_right_w2_dot * p.right_right_w2_damping + t397;
-    c[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
-            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
-        + (t383 - t389);
+    let t541 = c_pitch * t535 + s_pitch * t537;
+    let t542 = c_pitch * t537 - s_pitch * t535;
+    c[2] = (-t150 - t149 - t148 - t147) + (s_roll * t536 + c_roll * t542);
+    let t543 = c_roll * t536 - s_roll * t542;
+    c[0] = c_yaw * t541 - s_yaw * t543;
+    c[1] = s_yaw * t541 + c_yaw * t543;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let z = q[2];
     let roll = q[4];
     let pitch = q[5];
@@ -3687,6 +3670,8 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t52 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
     let t53 = p.left_left_w2_mass * p.left_left_w2_com_x;
     let t54 = p.left_left_w2_mass * p.left_left_w2_com_y;
+    g[12] = -((t44 * t50 + t45 * t52 + t46 * c_left_left_w2) * t53
+            - (t44 * t49 + t45 * t51 + t46 * s_left_left_w2) * t54);
     let t55 = -t5 - t6;
     let t56 = t9 - t8;
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
@@ -3742,6 +3727,8 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t96 = c_right_right_w2 + 0.000000000000000000000023976582465313225 * s_right_right_w2;
     let t97 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
     let t98 = t89 * t95 + t90 * t97 + t91 * c_right_right_w2;
+    g[20] = -t98 * p.right_r_gripper_l_finger_joint_mass
+        + t98 * p.right_r_gripper_r_finger_joint_mass;
     let t99 = p.right_right_w2_mass * p.right_right_w2_com_x;
     let t100 = p.front_left_stiffness * (-(z
                 + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
@@ -3767,6 +3754,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                     + (-right_r_gripper_l_finger_joint + p.right_r_gripper_r_finger_joint_origin_y) * p.right_r_gripper_r_finger_joint_mass))
         + (p.right_r_gripper_l_finger_joint_mass * p.right_r_gripper_l_finger_joint_com_y
                 + (right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y) * p.right_r_gripper_l_finger_joint_mass);
+    g[19] = -(t98 * t99 - (t89 * t94 + t90 * t96 + t91 * s_right_right_w2) * t106);
     let t107 = (p.right_right_w2_mass * p.right_right_w2_com_z
             + (p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_z
                     + p.right_r_gripper_r_finger_joint_origin_z * p.right_r_gripper_r_finger_joint_mass))
@@ -3777,6 +3765,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t110 = p.right_right_w1_mass * p.right_right_w1_com_x
         + ((t107 + t94 * t99 + t95 * t106) + p.right_right_w2_origin_x * t105);
     let t111 = p.right_right_w1_mass * p.right_right_w1_com_y + (-t108 + t96 * t99 + t97 * t106);
+    g[18] = -(t90 * t110 - t89 * t111);
     let t112 = p.right_right_w1_mass * p.right_right_w1_com_z
         + (t108 + s_right_right_w2 * t99 + c_right_right_w2 * t106);
     let t113 = p.right_right_w0_mass + t109;
@@ -3787,6 +3776,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + (t112
                 + 0.0000000000048965888601467475 * (s_right_right_w1 * t110
                         + c_right_right_w1 * t111));
+    g[17] = -(t84 * t114 - t83 * t115);
     let t116 = p.right_right_w0_mass * p.right_right_w0_com_z
         + ((0.000000000000000000000023976582465313225 * t112 + t87 * t110 + t88 * t111)
                 + p.right_right_w1_origin_z * t109);
@@ -3795,6 +3785,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t119 = p.right_right_e1_mass * p.right_right_e1_com_x
         + ((t116 + t79 * t114 + t80 * t115) + p.right_right_w0_origin_x * t113);
     let t120 = p.right_right_e1_mass * p.right_right_e1_com_y + (-t117 + t81 * t114 + t82 * t115);
+    g[16] = -(t75 * t119 - t74 * t120);
     let t121 = p.right_right_e1_mass * p.right_right_e1_com_z
         + (t117 + s_right_right_w0 * t114 + c_right_right_w0 * t115);
     let t122 = p.right_right_e0_mass + t118;
@@ -3805,6 +3796,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + (t121
                 + 0.0000000000048965888601467475 * (s_right_right_e1 * t119
                         + c_right_right_e1 * t120));
+    g[15] = -(t69 * t123 - t68 * t124);
     let t125 = p.right_right_e0_mass * p.right_right_e0_com_z
         + ((0.000000000000000000000023976582465313225 * t121 + t72 * t119 + t73 * t120)
                 + p.right_right_e1_origin_z * t118);
@@ -3814,6 +3806,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + ((t125 + t64 * t123 + t65 * t124) + p.right_right_e0_origin_x * t122);
     let t129 = s_right_right_s1 * t128;
     let t130 = p.right_right_s1_mass * p.right_right_s1_com_y + (-t126 + t66 * t123 + t67 * t124);
+    g[14] = -(t60 * t128 - t59 * t130);
     let t131 = c_right_right_s1 * t130;
     let t132 = p.right_right_s1_mass * p.right_right_s1_com_z
         + (t126 + s_right_right_e0 * t123 + c_right_right_e0 * t124);
@@ -3822,6 +3815,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + ((c_right_right_s1 * t128 - s_right_right_s1 * t130) + p.right_right_s1_origin_x * t127);
     let t135 = p.right_right_s0_mass * p.right_right_s0_com_y
         + (t132 + 0.0000000000048965888601467475 * (t129 + t131));
+    g[13] = -(t58 * t134 - t57 * t135);
     let t136 = s_right_right_s0 * t134 + c_right_right_s0 * t135;
     let t137 = (c_right_right_s0 * t134 - s_right_right_s0 * t135)
         + p.right_right_s0_origin_x * t133;
@@ -3830,6 +3824,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t140 = p.left_left_w1_mass * p.left_left_w1_com_x
         + ((t104 + t49 * t53 + t50 * t54) + p.left_left_w2_origin_x * p.left_left_w2_mass);
     let t141 = p.left_left_w1_mass * p.left_left_w1_com_y + (-t138 + t51 * t53 + t52 * t54);
+    g[11] = -(t45 * t140 - t44 * t141);
     let t142 = p.left_left_w1_mass * p.left_left_w1_com_z
         + (t138 + s_left_left_w2 * t53 + c_left_left_w2 * t54);
     let t143 = p.left_left_w0_mass + t139;
@@ -3838,6 +3833,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 + p.left_left_w1_origin_x * t139);
     let t145 = p.left_left_w0_mass * p.left_left_w0_com_y
         + (t142 + 0.0000000000048965888601467475 * (s_left_left_w1 * t140 + c_left_left_w1 * t141));
+    g[10] = -(t39 * t144 - t38 * t145);
     let t146 = p.left_left_w0_mass * p.left_left_w0_com_z
         + ((0.000000000000000000000023976582465313225 * t142 + t42 * t140 + t43 * t141)
                 + p.left_left_w1_origin_z * t139);
@@ -3846,6 +3842,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t149 = p.left_left_e1_mass * p.left_left_e1_com_x
         + ((t146 + t34 * t144 + t35 * t145) + p.left_left_w0_origin_x * t143);
     let t150 = p.left_left_e1_mass * p.left_left_e1_com_y + (-t147 + t36 * t144 + t37 * t145);
+    g[9] = -(t30 * t149 - t29 * t150);
     let t151 = p.left_left_e1_mass * p.left_left_e1_com_z
         + (t147 + s_left_left_w0 * t144 + c_left_left_w0 * t145);
     let t152 = p.left_left_e0_mass + t148;
@@ -3854,6 +3851,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 + p.left_left_e1_origin_x * t148);
     let t154 = p.left_left_e0_mass * p.left_left_e0_com_y
         + (t151 + 0.0000000000048965888601467475 * (s_left_left_e1 * t149 + c_left_left_e1 * t150));
+    g[8] = -(t24 * t153 - t23 * t154);
     let t155 = p.left_left_e0_mass * p.left_left_e0_com_z
         + ((0.000000000000000000000023976582465313225 * t151 + t27 * t149 + t28 * t150)
                 + p.left_left_e1_origin_z * t148);
@@ -3863,6 +3861,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + ((t155 + t19 * t153 + t20 * t154) + p.left_left_e0_origin_x * t152);
     let t159 = s_left_left_s1 * t158;
     let t160 = p.left_left_s1_mass * p.left_left_s1_com_y + (-t156 + t21 * t153 + t22 * t154);
+    g[7] = -(t14 * t158 - t13 * t160);
     let t161 = c_left_left_s1 * t160;
     let t162 = p.left_left_s1_mass * p.left_left_s1_com_z
         + (t156 + s_left_left_e0 * t153 + c_left_left_e0 * t154);
@@ -3871,9 +3870,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + ((c_left_left_s1 * t158 - s_left_left_s1 * t160) + p.left_left_s1_origin_x * t157);
     let t165 = p.left_left_s0_mass * p.left_left_s0_com_y
         + (t162 + 0.0000000000048965888601467475 * (t159 + t161));
+    g[6] = -(t12 * t164 - t11 * t165);
     let t166 = s_left_left_s0 * t164 + c_left_left_s0 * t165;
     let t167 = (c_left_left_s0 * t164 - s_left_left_s0 * t165) + p.left_left_s0_origin_x * t163;
     let t168 = p.left_base_mass + t163;
+    g[2] = -p.gravity_z * ((p.platform_mass + t133) + t168) + (-t103 - t102 - t101 - t100);
     let t169 = ((0.7071080798594735 * t136 + 0.7071054825112363 * t137) + p.right_mount_x * t133)
         + ((-0.7071080798594735 * t166 + 0.7071054825112363 * t167) + p.left_mount_x * t168);
     let t170 = (((p.right_right_s0_mass * p.right_right_s0_com_z
@@ -3886,10 +3887,6 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                                 + p.left_left_s1_origin_z * t157))
                     + p.left_left_s0_origin_z * t163)
                 + p.left_mount_z * t168);
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * ((p.platform_mass + t133) + t168) + (-t103 - t102 - t101 - t100);
-    g[3] = 0.0;
     g[4] = -(p.gravity_z * c_roll * (((0.7071054825112363 * t136 - 0.7071080798594735 * t137)
                     + p.right_mount_y * t133)
                 + ((0.7071054825112363 * t166 + 0.7071080798594735 * t167) + p.left_mount_y * t168))
@@ -3911,32 +3908,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                         - c_roll * p.rear_left_point_z * t102
                         - c_roll * p.front_right_point_z * t101
                         - c_roll * p.front_left_point_z * t100));
-    g[6] = -(t12 * t164 - t11 * t165);
-    g[7] = -(t14 * t158 - t13 * t160);
-    g[8] = -(t24 * t153 - t23 * t154);
-    g[9] = -(t30 * t149 - t29 * t150);
-    g[10] = -(t39 * t144 - t38 * t145);
-    g[11] = -(t45 * t140 - t44 * t141);
-    g[12] = -((t44 * t50 + t45 * t52 + t46 * c_left_left_w2) * t53
-            - (t44 * t49 + t45 * t51 + t46 * s_left_left_w2) * t54);
-    g[13] = -(t58 * t134 - t57 * t135);
-    g[14] = -(t60 * t128 - t59 * t130);
-    g[15] = -(t69 * t123 - t68 * t124);
-    g[16] = -(t75 * t119 - t74 * t120);
-    g[17] = -(t84 * t114 - t83 * t115);
-    g[18] = -(t90 * t110 - t89 * t111);
-    g[19] = -(t98 * t99 - (t89 * t94 + t90 * t96 + t91 * s_right_right_w2) * t106);
-    g[20] = -t98 * p.right_r_gripper_l_finger_joint_mass
-        + t98 * p.right_r_gripper_r_finger_joint_mass;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    let yaw = q[3];
-    let roll = q[4];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
     jb[0][0] = 1.0;
     jb[0][1] = 0.0;
     jb[0][2] = 0.0;
@@ -4004,8 +3980,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[3][1] = 0.0;
     jb[3][2] = 0.0;
     jb[3][3] = 0.0;
-    jb[3][4] = c_yaw;
-    jb[3][5] = -s_yaw * c_roll;
     jb[3][6] = 0.0;
     jb[3][7] = 0.0;
     jb[3][8] = 0.0;
@@ -4025,8 +3999,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[4][1] = 0.0;
     jb[4][2] = 0.0;
     jb[4][3] = 0.0;
-    jb[4][4] = s_yaw;
-    jb[4][5] = c_yaw * c_roll;
     jb[4][6] = 0.0;
     jb[4][7] = 0.0;
     jb[4][8] = 0.0;
@@ -4047,7 +4019,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][2] = 0.0;
     jb[5][3] = 1.0;
     jb[5][4] = 0.0;
-    jb[5][5] = s_roll;
     jb[5][6] = 0.0;
     jb[5][7] = 0.0;
     jb[5][8] = 0.0;
@@ -4063,6 +4034,15 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][18] = 0.0;
     jb[5][19] = 0.0;
     jb[5][20] = 0.0;
+    let yaw = q[3];
+    let roll = q[4];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jb[3][4] = c_yaw;
+    jb[4][4] = s_yaw;
+    let (s_roll, c_roll) = sincos(roll);
+    jb[3][5] = -s_yaw * c_roll;
+    jb[4][5] = c_yaw * c_roll;
+    jb[5][5] = s_roll;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -4978,50 +4958,168 @@ pub fn dynamics_terms(
         left_left_e1_dot, left_left_w0_dot, left_left_w1_dot, left_left_w2_dot, right_right_s0_dot,
         right_right_s1_dot, right_right_e0_dot, right_right_e1_dot, right_right_w0_dot,
         right_right_w1_dot, right_right_w2_dot, right_r_gripper_l_finger_joint_dot, s_yaw, c_yaw,
-        s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x,
-        w_platform_z, t9, w_platform_y, t10, t11, t12, t13, t17, t18, t22, t23, t24, t25, t26, t27,
+        s_roll, c_roll, t0, t2, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x,
+        w_platform_z, t9, w_platform_y, t10, t11, t17, t18, t22, t23, t24, t25, t26, t27,
         s_left_left_s0, c_left_left_s0, w_left_left_s0_x, w_left_left_s0_y, t35, w_left_left_s0_z,
-        t36, t37, t38, t39, t40, t41, s_left_left_s1, c_left_left_s1, w_left_left_s1_x,
-        w_left_left_s1_y, w_left_left_s1_z, t43, t44, t45, t48, t49, t50, t51, s_left_left_e0,
-        c_left_left_e0, t54, t55, t56, t57, w_left_left_e0_x, w_left_left_e0_y, t58,
-        w_left_left_e0_z, t59, t60, t62, t63, t64, s_left_left_e1, c_left_left_e1, t66, t67, t68,
-        w_left_left_e1_x, w_left_left_e1_y, w_left_left_e1_z, t69, t70, t71, t73, t74, t75, t76,
-        s_left_left_w0, c_left_left_w0, t79, t80, t81, t82, w_left_left_w0_x, w_left_left_w0_y, t83,
-        w_left_left_w0_z, t84, t85, t87, t88, t89, s_left_left_w1, c_left_left_w1, t91, t92, t93,
-        w_left_left_w1_x, w_left_left_w1_y, w_left_left_w1_z, t94, t95, t96, t97, t98, t99, t100,
-        t101, s_left_left_w2, c_left_left_w2, t104, t105, t106, t107, w_left_left_w2_x,
-        w_left_left_w2_y, w_left_left_w2_z, t109, t110, t111, t113, t114, t115, t116, t117, t118,
-        s_right_right_s0, c_right_right_s0, w_right_right_s0_x, w_right_right_s0_y, t122,
-        w_right_right_s0_z, t123, t124, t125, t126, t127, t128, s_right_right_s1, c_right_right_s1,
-        w_right_right_s1_x, w_right_right_s1_y, w_right_right_s1_z, t130, t131, t132, t134, t135,
-        t136, t137, s_right_right_e0, c_right_right_e0, t140, t141, t142, t143, w_right_right_e0_x,
-        w_right_right_e0_y, t144, w_right_right_e0_z, t145, t146, t148, t149, t150,
+        t36, t39, t40, t41, s_left_left_s1, c_left_left_s1, w_left_left_s1_x, w_left_left_s1_y,
+        w_left_left_s1_z, t43, t48, t49, t50, t51, s_left_left_e0, c_left_left_e0, t54, t55, t56,
+        t57, w_left_left_e0_x, w_left_left_e0_y, t58, w_left_left_e0_z, t62, t63, t64,
+        s_left_left_e1, c_left_left_e1, t66, t67, t68, w_left_left_e1_x, w_left_left_e1_y,
+        w_left_left_e1_z, t69, t73, t74, t75, t76, s_left_left_w0, c_left_left_w0, t79, t80, t81,
+        t82, w_left_left_w0_x, w_left_left_w0_y, t83, w_left_left_w0_z, t87, t88, t89,
+        s_left_left_w1, c_left_left_w1, t91, t92, t93, w_left_left_w1_x, w_left_left_w1_y,
+        w_left_left_w1_z, t94, t98, t99, t100, t101, s_left_left_w2, c_left_left_w2, t104, t105,
+        t106, t107, w_left_left_w2_x, w_left_left_w2_y, w_left_left_w2_z, t109, t110, t111, t113,
+        t114, t115, t116, t117, t118, s_right_right_s0, c_right_right_s0, w_right_right_s0_x,
+        w_right_right_s0_y, t122, w_right_right_s0_z, t123, t126, t127, t128, s_right_right_s1,
+        c_right_right_s1, w_right_right_s1_x, w_right_right_s1_y, w_right_right_s1_z, t130, t134,
+        t135, t136, t137, s_right_right_e0, c_right_right_e0, t140, t141, t142, t143,
+        w_right_right_e0_x, w_right_right_e0_y, t144, w_right_right_e0_z, t148, t149, t150,
         s_right_right_e1, c_right_right_e1, t152, t153, t154, w_right_right_e1_x,
-        w_right_right_e1_y, w_right_right_e1_z, t155, t156, t157, t159, t160, t161, t162,
-        s_right_right_w0, c_right_right_w0, t165, t166, t167, t168, w_right_right_w0_x,
-        w_right_right_w0_y, t169, w_right_right_w0_z, t170, t171, t173, t174, t175,
-        s_right_right_w1, c_right_right_w1, t177, t178, t179, w_right_right_w1_x,
-        w_right_right_w1_y, w_right_right_w1_z, t180, t181, t182, t183, t184, t185, t186, t187,
+        w_right_right_e1_y, w_right_right_e1_z, t155, t159, t160, t161, t162, s_right_right_w0,
+        c_right_right_w0, t165, t166, t167, t168, w_right_right_w0_x, w_right_right_w0_y, t169,
+        w_right_right_w0_z, t173, t174, t175, s_right_right_w1, c_right_right_w1, t177, t178, t179,
+        w_right_right_w1_x, w_right_right_w1_y, w_right_right_w1_z, t180, t184, t185, t186, t187,
         s_right_right_w2, c_right_right_w2, t188, t191, t192, t193, t194, w_right_right_w2_x, t195,
-        w_right_right_w2_y, t196, w_right_right_w2_z, t197, t198, t199, t200, t201, t202, t203,
-        t204, t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218,
-        t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233,
-        t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248,
-        t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263,
-        t264, t265, t266, t267, t268, t269, t271, t272, t274, t276, t277, t278, t279, t281, t283,
-        t284, t285, t286, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t313, t327,
-        t331, t335, t338, t346, t352, t353, t362, t365, t366, t368, t371, t376, t379, t380, t389,
-        t392, t393, t401, t407, t408, t417, t420, t421, t423, t426, t431, t434, t435, t444, t447,
-        t448, t456, t457, t463, t464, t477, t480, t482, t485, t486, t487, t488, t497, t500, t501,
-        t510, t515, t516, t518, t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574,
-        t577, t582, t585, t586, t595, t598, t599, t623, t626, t627, t650, t653, t654, t683, t686,
-        t688, t716, t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766, t767,
-        t768, t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784, t785,
-        t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825, t826, t827,
-        t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865, t870, t876, t883,
-        t884, t886, t887, t888, t889, t890, t891,
+        w_right_right_w2_y, t196, w_right_right_w2_z, t197, t199, t200, t201, t202, t203, t204,
+        t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218, t219,
+        t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234,
+        t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249,
+        t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t263, t265, t267,
+        t269, t271, t272, t274, t276, t277, t278, t279, t281, t283, t284, t285, t286, t290, t291,
+        t292, t293, t294, t295, t297, t327, t331, t338, t346, t352, t353, t365, t366, t368, t371,
+        t376, t379, t380, t392, t393, t401, t407, t408, t420, t421, t423, t426, t431, t434, t435,
+        t447, t448, t456, t457, t463, t464, t485, t486, t487, t488, t497, t500, t501, t510, t518,
+        t519, t524, t525, t530, t552, t558, t559, t571, t572, t574, t577, t582, t585, t586, t598,
+        t599, t607, t613, t614, t850, t858, t859, t863,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        h[0][1] = 0.0;
+        h[1][0] = 0.0;
+        h[0][2] = 0.0;
+        h[2][0] = 0.0;
+        h[1][2] = 0.0;
+        h[2][1] = 0.0;
+        h[2][3] = 0.0;
+        h[3][2] = 0.0;
+        h[6][13] = 0.0;
+        h[13][6] = 0.0;
+        h[6][14] = 0.0;
+        h[14][6] = 0.0;
+        h[6][15] = 0.0;
+        h[15][6] = 0.0;
+        h[6][16] = 0.0;
+        h[16][6] = 0.0;
+        h[6][17] = 0.0;
+        h[17][6] = 0.0;
+        h[6][18] = 0.0;
+        h[18][6] = 0.0;
+        h[6][19] = 0.0;
+        h[19][6] = 0.0;
+        h[6][20] = 0.0;
+        h[20][6] = 0.0;
+        h[7][13] = 0.0;
+        h[13][7] = 0.0;
+        h[7][14] = 0.0;
+        h[14][7] = 0.0;
+        h[7][15] = 0.0;
+        h[15][7] = 0.0;
+        h[7][16] = 0.0;
+        h[16][7] = 0.0;
+        h[7][17] = 0.0;
+        h[17][7] = 0.0;
+        h[7][18] = 0.0;
+        h[18][7] = 0.0;
+        h[7][19] = 0.0;
+        h[19][7] = 0.0;
+        h[7][20] = 0.0;
+        h[20][7] = 0.0;
+        h[8][13] = 0.0;
+        h[13][8] = 0.0;
+        h[8][14] = 0.0;
+        h[14][8] = 0.0;
+        h[8][15] = 0.0;
+        h[15][8] = 0.0;
+        h[8][16] = 0.0;
+        h[16][8] = 0.0;
+        h[8][17] = 0.0;
+        h[17][8] = 0.0;
+        h[8][18] = 0.0;
+        h[18][8] = 0.0;
+        h[8][19] = 0.0;
+        h[19][8] = 0.0;
+        h[8][20] = 0.0;
+        h[20][8] = 0.0;
+        h[9][13] = 0.0;
+        h[13][9] = 0.0;
+        h[9][14] = 0.0;
+        h[14][9] = 0.0;
+        h[9][15] = 0.0;
+        h[15][9] = 0.0;
+        h[9][16] = 0.0;
+        h[16][9] = 0.0;
+        h[9][17] = 0.0;
+        h[17][9] = 0.0;
+        h[9][18] = 0.0;
+        h[18][9] = 0.0;
+        h[9][19] = 0.0;
+        h[19][9] = 0.0;
+        h[9][20] = 0.0;
+        h[20][9] = 0.0;
+        h[10][13] = 0.0;
+        h[13][10] = 0.0;
+        h[10][14] = 0.0;
+        h[14][10] = 0.0;
+        h[10][15] = 0.0;
+        h[15][10] = 0.0;
+        h[10][16] = 0.0;
+        h[16][10] = 0.0;
+        h[10][17] = 0.0;
+        h[17][10] = 0.0;
+        h[10][18] = 0.0;
+        h[18][10] = 0.0;
+        h[10][19] = 0.0;
+        h[19][10] = 0.0;
+        h[10][20] = 0.0;
+        h[20][10] = 0.0;
+        h[11][13] = 0.0;
+        h[13][11] = 0.0;
+        h[11][14] = 0.0;
+        h[14][11] = 0.0;
+        h[11][15] = 0.0;
+        h[15][11] = 0.0;
+        h[11][16] = 0.0;
+        h[16][11] = 0.0;
+        h[11][17] = 0.0;
+        h[17][11] = 0.0;
+        h[11][18] = 0.0;
+        h[18][11] = 0.0;
+        h[11][19] = 0.0;
+        h[19][11] = 0.0;
+        h[11][20] = 0.0;
+        h[20][11] = 0.0;
+        h[12][13] = 0.0;
+        h[13][12] = 0.0;
+        h[12][14] = 0.0;
+        h[14][12] = 0.0;
+        h[12][15] = 0.0;
+        h[15][12] = 0.0;
+        h[12][16] = 0.0;
+        h[16][12] = 0.0;
+        h[12][17] = 0.0;
+        h[17][12] = 0.0;
+        h[12][18] = 0.0;
+        h[18][12] = 0.0;
+        h[12][19] = 0.0;
+        h[19][12] = 0.0;
+        h[12][20] = 0.0;
+        h[20][12] = 0.0;
+        h[19][20] = 0.0;
+        h[20][19] = 0.0;
+        h[20][20] = p.right_r_gripper_l_finger_joint_mass + p.right_r_gripper_r_finger_joint_mass;
+        g[0] = 0.0;
+        g[1] = 0.0;
+        g[3] = 0.0;
         let z = q[2];
         let yaw = q[3];
         let roll = q[4];
@@ -5245,6 +5343,8 @@ pub fn dynamics_terms(
         let t108 = p.left_left_w2_origin_x * p.left_left_w2_mass;
         let t109 = p.left_left_w2_mass * p.left_left_w2_com_x;
         let t110 = p.left_left_w2_mass * p.left_left_w2_com_y;
+        g[12] = -((t95 * t105 + t96 * t107 + t97 * c_left_left_w2) * t109
+                - (t95 * t104 + t96 * t106 + t97 * s_left_left_w2) * t110);
         let t111 = p.left_left_w2_mass * p.left_left_w2_com_z;
         let t112 = p.right_mount_z * p.right_mount_z;
         let t113 = t15 - t16;
@@ -5397,6 +5497,8 @@ pub fn dynamics_terms(
                     - 0.0000000000048965888601467475 * (w_right_right_w1_y - w_right_right_w1_z));
         let t197 = w_right_right_w2_x * w_right_right_w2_z;
         let t198 = t181 * t192 + t182 * t194 + t183 * c_right_right_w2;
+        g[20] = -t198 * p.right_r_gripper_l_finger_joint_mass
+            + t198 * p.right_r_gripper_r_finger_joint_mass;
         let t199 = p.right_right_w2_mass * p.right_right_w2_com_x;
         let t200 = p.right_right_w2_mass * p.right_right_w2_com_y;
         let t201 = p.right_right_w2_mass * p.right_right_w2_com_z;
@@ -5581,7 +5683,16 @@ pub fn dynamics_terms(
         let t296 = s_pitch * t290 + c_pitch * t295;
         let t297 = 0.7071054825112363 * t293 + 0.7071080798594735 * t294;
         let t298 = c_pitch * t290 - s_pitch * t295;
+        let h_2_12 = c_roll * t298 + s_roll * t297;
+        h[2][12] = h_2_12;
+        h[12][2] = h_2_12;
         let t299 = c_roll * t297 - s_roll * t298;
+        let h_0_12 = c_yaw * t296 - s_yaw * t299;
+        h[0][12] = h_0_12;
+        h[12][0] = h_0_12;
+        let h_1_12 = c_yaw * t299 + s_yaw * t296;
+        h[1][12] = h_1_12;
+        h[12][1] = h_1_12;
         let t300 = p.left_left_w2_inertia_yz - p.left_left_w2_com_z * t110;
         let t301 = p.left_left_w2_inertia_xz - p.left_left_w2_com_z * t109;
         let t302 = p.right_right_w2_inertia_xz - p.right_right_w2_com_z * t199;
@@ -5610,6 +5721,7 @@ pub fn dynamics_terms(
         let t311 = p.left_left_w2_inertia_xy - p.left_left_w2_com_y * t109;
         let t312 = p.left_left_w2_inertia_yy - p.left_left_w2_com_y * t110 + t309;
         let t313 = p.left_left_w2_inertia_zz + t309 - p.left_left_w2_com_z * t111;
+        h[12][12] = t313;
         let t314 = p.right_right_s0_mass * (p.right_right_s0_com_x * p.right_right_s0_com_x
                 + p.right_right_s0_com_y * p.right_right_s0_com_y
                 + p.right_right_s0_com_z * p.right_right_s0_com_z);
@@ -5674,10 +5786,12 @@ pub fn dynamics_terms(
             + ((p.right_r_gripper_l_finger_joint_inertia_zz + t322
                         - p.right_r_gripper_l_finger_joint_com_z * t209)
                     - p.right_r_gripper_l_finger_joint_origin_z * t204 - 2.0 * t329 + t330);
+        h[19][19] = t335;
         let t336 = p.right_r_gripper_l_finger_joint_mass
             + (p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass);
         let t337 = p.right_right_w2_origin_x * t336;
         let t338 = (t200 + (t216 + t213)) + (t208 + t205);
+        g[19] = -(t198 * t199 - (t181 * t191 + t182 * t193 + t183 * s_right_right_w2) * t338);
         let t339 = (t201 + t327) + t331;
         let t340 = t339 + t191 * t199 + t192 * t338;
         let t341 = 0.0000000000048965888601467475 * t339;
@@ -5714,10 +5828,12 @@ pub fn dynamics_terms(
                         + c_right_right_w2 * (t349 + s_right_right_w2 * t321
                                 + c_right_right_w2 * t333))
                     + t356);
+        h[18][18] = t362;
         let t363 = p.right_right_w1_mass + t336;
         let t364 = p.right_right_w1_origin_x * t363;
         let t365 = t184 + (t340 + t337);
         let t366 = t185 + t342;
+        g[18] = -(t182 * t365 - t181 * t366);
         let t367 = t186 + t343;
         let t368 = t178 * t366;
         let t369 = -0.0000000000048965888601467475 * t367 + t177 * t365 + t368;
@@ -5767,10 +5883,12 @@ pub fn dynamics_terms(
                         + t179 * (0.000000000000000000000023976582465313225 * t361 + t373
                                 + t179 * t360))
                     - t363 * t176 - 2.0 * t382 + t383);
+        h[17][17] = t389;
         let t390 = p.right_right_w0_mass + t363;
         let t391 = p.right_right_w0_origin_x * t390;
         let t392 = t173 + (t369 + t364);
         let t393 = t174 + t370;
+        g[17] = -(t171 * t392 - t170 * t393);
         let t394 = t175 + (t372 + p.right_right_w1_origin_z * t363);
         let t395 = t394 + t165 * t392 + t166 * t393;
         let t396 = 0.0000000000048965888601467475 * t394;
@@ -5807,10 +5925,12 @@ pub fn dynamics_terms(
                         + c_right_right_w0 * (t404 + s_right_right_w0 * t385
                                 + c_right_right_w0 * t387))
                     + t411);
+        h[16][16] = t417;
         let t418 = p.right_right_e1_mass + t390;
         let t419 = p.right_right_e1_origin_x * t418;
         let t420 = t159 + (t395 + t391);
         let t421 = t160 + t397;
+        g[16] = -(t157 * t420 - t156 * t421);
         let t422 = t161 + t398;
         let t423 = t153 * t421;
         let t424 = -0.0000000000048965888601467475 * t422 + t152 * t420 + t423;
@@ -5860,10 +5980,12 @@ pub fn dynamics_terms(
                         + t154 * (0.000000000000000000000023976582465313225 * t416 + t428
                                 + t154 * t415))
                     - t418 * t151 - 2.0 * t437 + t438);
+        h[15][15] = t444;
         let t445 = p.right_right_e0_mass + t418;
         let t446 = p.right_right_e0_origin_x * t445;
         let t447 = t148 + (t424 + t419);
         let t448 = t149 + t425;
+        g[15] = -(t146 * t447 - t145 * t448);
         let t449 = t150 + (t427 + p.right_right_e1_origin_z * t418);
         let t450 = t449 + t140 * t447 + t141 * t448;
         let t451 = 0.0000000000048965888601467475 * t449;
@@ -5905,11 +6027,13 @@ pub fn dynamics_terms(
                         + c_right_right_e0 * (t460 + s_right_right_e0 * t440
                                 + c_right_right_e0 * t442))
                     + t467);
+        h[14][14] = t477;
         let t478 = p.right_right_s1_mass + t445;
         let t479 = p.right_right_s1_origin_x * t478;
         let t480 = t134 + (t450 + t446);
         let t481 = s_right_right_s1 * t480;
         let t482 = t135 + t452;
+        g[14] = -(t132 * t480 - t131 * t482);
         let t483 = c_right_right_s1 * t482;
         let t484 = t136 + t453;
         let t485 = c_right_right_s1 * t480;
@@ -5953,12 +6077,14 @@ pub fn dynamics_terms(
                         - s_right_right_s1 * (0.0000000000048965888601467475 * t471 - t494 - t469)
                         - c_right_right_s1 * (0.0000000000048965888601467475 * t475 - t491 - t474))
                     - t478 * t129 - 2.0 * t503 + t504);
+        h[13][13] = t510;
         let t511 = p.right_right_s0_mass + t478;
         let t512 = p.right_mount_x * t511;
         let t513 = p.right_mount_y * t511;
         let t514 = p.right_right_s0_origin_x * t511;
         let t515 = t126 + (t487 + t479);
         let t516 = t127 + t489;
+        g[13] = -(t125 * t515 - t124 * t516);
         let t517 = t128 + (t490 + p.right_right_s1_origin_z * t478);
         let t518 = c_right_right_s0 * t515 - s_right_right_s0 * t516;
         let t519 = s_right_right_s0 * t515 + c_right_right_s0 * t516;
@@ -6029,10 +6155,12 @@ pub fn dynamics_terms(
                         + s_left_left_w2 * (t553 + s_left_left_w2 * t310 + c_left_left_w2 * t311)
                         + c_left_left_w2 * (t555 + s_left_left_w2 * t311 + c_left_left_w2 * t312))
                     + t562);
+        h[11][11] = t568;
         let t569 = p.left_left_w1_mass + p.left_left_w2_mass;
         let t570 = p.left_left_w1_origin_x * t569;
         let t571 = t98 + (t546 + t108);
         let t572 = t99 + t548;
+        g[11] = -(t96 * t571 - t95 * t572);
         let t573 = t100 + t549;
         let t574 = t92 * t572;
         let t575 = -0.0000000000048965888601467475 * t573 + t91 * t571 + t574;
@@ -6082,10 +6210,12 @@ pub fn dynamics_terms(
                         + t93 * (0.000000000000000000000023976582465313225 * t567 + t579
                                 + t93 * t566))
                     - t569 * t90 - 2.0 * t588 + t589);
+        h[10][10] = t595;
         let t596 = p.left_left_w0_mass + t569;
         let t597 = p.left_left_w0_origin_x * t596;
         let t598 = t87 + (t575 + t570);
         let t599 = t88 + t576;
+        g[10] = -(t85 * t598 - t84 * t599);
         let t600 = t89 + (t578 + p.left_left_w1_origin_z * t569);
         let t601 = t600 + t79 * t598 + t80 * t599;
         let t602 = 0.0000000000048965888601467475 * t600;
@@ -6120,10 +6250,12 @@ pub fn dynamics_terms(
                         + s_left_left_w0 * (t608 + s_left_left_w0 * t590 + c_left_left_w0 * t591)
                         + c_left_left_w0 * (t610 + s_left_left_w0 * t591 + c_left_left_w0 * t593))
                     + t617);
+        h[9][9] = t623;
         let t624 = p.left_left_e1_mass + t596;
         let t625 = p.left_left_e1_origin_x * t624;
         let t626 = t73 + (t601 + t597);
         let t627 = t74 + t603;
+        g[9] = -(t71 * t626 - t70 * t627);
         let t628 = t75 + t604;
         let t629 = t67 * t627;
         let t630 = -0.0000000000048965888601467475 * t628 + t66 * t626 + t629;
@@ -6173,10 +6305,12 @@ pub fn dynamics_terms(
                         + t68 * (0.000000000000000000000023976582465313225 * t622 + t634
                                 + t68 * t621))
                     - t624 * t65 - 2.0 * t643 + t644);
+        h[8][8] = t650;
         let t651 = p.left_left_e0_mass + t624;
         let t652 = p.left_left_e0_origin_x * t651;
         let t653 = t62 + (t630 + t625);
         let t654 = t63 + t631;
+        g[8] = -(t60 * t653 - t59 * t654);
         let t655 = t64 + (t633 + p.left_left_e1_origin_z * t624);
         let t656 = t655 + t54 * t653 + t55 * t654;
         let t657 = 0.0000000000048965888601467475 * t655;
@@ -6216,11 +6350,13 @@ pub fn dynamics_terms(
                         + s_left_left_e0 * (t664 + s_left_left_e0 * t645 + c_left_left_e0 * t646)
                         + c_left_left_e0 * (t666 + s_left_left_e0 * t646 + c_left_left_e0 * t648))
                     + t673);
+        h[7][7] = t683;
         let t684 = p.left_left_s1_mass + t651;
         let t685 = p.left_left_s1_origin_x * t684;
         let t686 = t48 + (t656 + t652);
         let t687 = s_left_left_s1 * t686;
         let t688 = t49 + t658;
+        g[7] = -(t45 * t686 - t44 * t688);
         let t689 = c_left_left_s1 * t688;
         let t690 = t50 + t659;
         let t691 = c_left_left_s1 * t686;
@@ -6264,10 +6400,12 @@ pub fn dynamics_terms(
                         - s_left_left_s1 * (0.0000000000048965888601467475 * t677 - t700 - t675)
                         - c_left_left_s1 * (0.0000000000048965888601467475 * t681 - t697 - t680))
                     - t684 * t42 - 2.0 * t709 + t710);
+        h[6][6] = t716;
         let t717 = p.left_left_s0_mass + t684;
         let t718 = p.left_left_s0_origin_x * t717;
         let t719 = t39 + (t693 + t685);
         let t720 = t40 + t695;
+        g[6] = -(t38 * t719 - t37 * t720);
         let t721 = t41 + (t696 + p.left_left_s1_origin_z * t684);
         let t722 = c_left_left_s0 * t719 - s_left_left_s0 * t720;
         let t723 = s_left_left_s0 * t719 + c_left_left_s0 * t720;
@@ -6327,6 +6465,7 @@ pub fn dynamics_terms(
             + ((0.7071080798594735 * (t747 + 0.7071080798594735 * t738)
                         + 0.7071054825112363 * (t745 + 0.7071054825112363 * t739))
                     - p.left_mount_y * t742 - 2.0 * t750 + t752);
+        h[5][5] = t756;
         let t757 = ((-0.7071080798594735 * t531 + 0.7071054825112363 * t533)
                 - p.right_mount_z * t513 - p.right_mount_y * t535 - p.right_mount_z * t537)
             + ((0.7071080798594735 * t734 + 0.7071054825112363 * t735) - p.left_mount_z * t742
@@ -6336,38 +6475,116 @@ pub fn dynamics_terms(
             + ((p.left_base_inertia_zz + (t716 - t717 * t34 - 2.0 * t730 + t731)) - t740 * t14
                     - 2.0 * t751 + t752);
         let t759 = (p.platform_mass + t511) + t740;
+        h[0][0] = t759;
+        h[1][1] = t759;
+        h[2][2] = t759;
+        g[2] = -p.gravity_z * t759 + (-t268 - t266 - t264 - t262);
         let t760 = (t536 + t512) + (t743 + t741);
         let t761 = (t537 + t513) + (t744 + t742);
         let t762 = c_roll * t761;
         let t763 = (t535 + p.right_mount_z * t511) + (t737 + p.left_mount_z * t740);
+        g[5] = -(-t13 * t760 - t12 * t763)
+            + (c_pitch * (c_roll * p.rear_right_point_x * t268
+                        + c_roll * p.rear_left_point_x * t266
+                        + c_roll * p.front_right_point_x * t264
+                        + c_roll * p.front_left_point_x * t262)
+                    - s_pitch * (-c_roll * p.rear_right_point_z * t268
+                            - c_roll * p.rear_left_point_z * t266
+                            - c_roll * p.front_right_point_z * t264
+                            - c_roll * p.front_left_point_z * t262));
         let t764 = c_pitch * t760 + s_pitch * t763;
         let t765 = c_pitch * t763 - s_pitch * t760;
+        g[4] = -(p.gravity_z * t762 - t765 * t1)
+            + (c_roll * (-p.rear_right_point_y * t268 - p.rear_left_point_y * t266
+                        - p.front_right_point_y * t264 - p.front_left_point_y * t262)
+                    - s_roll * (s_pitch * p.rear_right_point_x * t268
+                            + s_pitch * p.rear_left_point_x * t266
+                            + s_pitch * p.front_right_point_x * t264
+                            + s_pitch * p.front_left_point_x * t262
+                            - c_pitch * p.rear_right_point_z * t268
+                            - c_pitch * p.rear_left_point_z * t266
+                            - c_pitch * p.front_right_point_z * t264
+                            - c_pitch * p.front_left_point_z * t262));
         let t766 = s_pitch * t755;
         let t767 = c_pitch * t753 + t766;
         let t768 = c_pitch * t754 + s_pitch * t757;
+        h[4][5] = t768;
+        h[5][4] = t768;
         let t769 = c_pitch * t755;
         let t770 = t769 + s_pitch * t758;
+        let h_3_4 = s_roll * t768 + c_roll * (c_pitch * t770 - s_pitch * t767);
+        h[3][4] = h_3_4;
+        h[4][3] = h_3_4;
+        h[4][4] = c_pitch * t767 + s_pitch * t770;
         let t771 = c_pitch * t757 - s_pitch * t754;
         let t772 = t762 - s_roll * t765;
+        let h_0_3 = -s_yaw * t764 - c_yaw * t772;
+        h[0][3] = h_0_3;
+        h[3][0] = h_0_3;
+        let h_1_3 = c_yaw * t764 - s_yaw * t772;
+        h[1][3] = h_1_3;
+        h[3][1] = h_1_3;
+        h[2][4] = t772;
+        h[4][2] = t772;
         let t773 = c_roll * t771 + s_roll * t756;
+        h[3][3] = s_roll * t773
+            + c_roll * (s_roll * t771
+                    + c_roll * (c_pitch * (-t766 + c_pitch * t758)
+                            - s_pitch * (t769 - s_pitch * t753)));
+        h[3][5] = t773;
+        h[5][3] = t773;
         let t774 = -s_roll * t761 - c_roll * t765;
+        let h_0_4 = -s_yaw * t774;
+        h[0][4] = h_0_4;
+        h[4][0] = h_0_4;
+        let h_1_4 = c_yaw * t774;
+        h[1][4] = h_1_4;
+        h[4][1] = h_1_4;
         let t775 = -t764;
+        let h_2_5 = c_roll * t775;
+        h[2][5] = h_2_5;
+        h[5][2] = h_2_5;
         let t776 = s_roll * t775;
+        let h_0_5 = c_yaw * t765 + s_yaw * t776;
+        h[0][5] = h_0_5;
+        h[5][0] = h_0_5;
+        let h_1_5 = s_yaw * t765 - c_yaw * t776;
+        h[1][5] = h_1_5;
+        h[5][1] = h_1_5;
         let t777 = -t723;
         let t778 = t733;
         let t779 = t728 + p.left_left_s0_origin_z * t777;
         let t780 = -0.7071080798594735 * t722 + 0.7071054825112363 * t777;
         let t781 = 0.7071054825112363 * t722 + 0.7071080798594735 * t777;
+        let h_2_6 = s_roll * t781 - t780 * t7;
+        h[2][6] = h_2_6;
+        h[6][2] = h_2_6;
         let t782 = (0.7071054825112363 * t778 - 0.7071080798594735 * t779) - p.left_mount_z * t781;
         let t783 = (0.7071080798594735 * t778 + 0.7071054825112363 * t779) + p.left_mount_z * t780;
+        h[5][6] = t783;
+        h[6][5] = t783;
         let t784 = (t716 + t729) + (p.left_mount_x * t781 - p.left_mount_y * t780);
+        let h_3_6 = s_roll * t783 + c_roll * (c_pitch * t784 - s_pitch * t782);
+        h[3][6] = h_3_6;
+        h[6][3] = h_3_6;
+        let h_4_6 = c_pitch * t782 + s_pitch * t784;
+        h[4][6] = h_4_6;
+        h[6][4] = h_4_6;
         let t785 = c_roll * t781 + t780 * t8;
+        let h_0_6 = t780 * t5 - s_yaw * t785;
+        h[0][6] = h_0_6;
+        h[6][0] = h_0_6;
+        let h_1_6 = t780 * t6 + c_yaw * t785;
+        h[1][6] = h_1_6;
+        h[6][1] = h_1_6;
         let t786 = -t694;
         let t787 = 0.0000000000048965888601467475 * (t691 - t692);
         let t788 = -t693;
         let t789 = t703 - p.left_left_s1_origin_z * t787;
         let t790 = t706 + (p.left_left_s1_origin_z * t786 - p.left_left_s1_origin_x * t788);
         let t791 = t707 + p.left_left_s1_origin_x * t787;
+        h[6][7] = t791;
+        h[7][6] = t791;
         let t792 = c_left_left_s0 * t786 - s_left_left_s0 * t787;
         let t793 = s_left_left_s0 * t786 + c_left_left_s0 * t787;
         let t794 = (c_left_left_s0 * t789 - s_left_left_s0 * t790) - p.left_left_s0_origin_z * t793;
@@ -6379,11 +6596,28 @@ pub fn dynamics_terms(
             + (p.left_mount_y * t788 - p.left_mount_z * t797);
         let t799 = (0.7071080798594735 * t794 + 0.7071054825112363 * t795)
             + (p.left_mount_z * t796 - p.left_mount_x * t788);
+        h[5][7] = t799;
+        h[7][5] = t799;
         let t800 = (t791 + p.left_left_s0_origin_x * t793)
             + (p.left_mount_x * t797 - p.left_mount_y * t796);
+        let h_3_7 = s_roll * t799 + c_roll * (c_pitch * t800 - s_pitch * t798);
+        h[3][7] = h_3_7;
+        h[7][3] = h_3_7;
+        let h_4_7 = c_pitch * t798 + s_pitch * t800;
+        h[4][7] = h_4_7;
+        h[7][4] = h_4_7;
         let t801 = c_pitch * t796 + s_pitch * t788;
         let t802 = c_pitch * t788 - s_pitch * t796;
+        let h_2_7 = s_roll * t797 + c_roll * t802;
+        h[2][7] = h_2_7;
+        h[7][2] = h_2_7;
         let t803 = c_roll * t797 - s_roll * t802;
+        let h_0_7 = c_yaw * t801 - s_yaw * t803;
+        h[0][7] = h_0_7;
+        h[7][0] = h_0_7;
+        let h_1_7 = s_yaw * t801 + c_yaw * t803;
+        h[1][7] = h_1_7;
+        h[7][1] = h_1_7;
         let t804 = t55 * t653 - t54 * t654;
         let t805 = s_left_left_s1 * t804;
         let t806 = t57 * t653 - t56 * t654;
@@ -6392,6 +6626,8 @@ pub fn dynamics_terms(
         let t809 = t669 - p.left_left_e0_origin_x * t808;
         let t810 = c_left_left_s1 * t809;
         let t811 = t670 + p.left_left_e0_origin_x * t806;
+        h[7][8] = t811;
+        h[8][7] = t811;
         let t812 = c_left_left_s1 * t804 - s_left_left_s1 * t806;
         let t813 = t808 + 0.0000000000048965888601467475 * (t805 + t807);
         let t814 = 0.0000000000048965888601467475 * t808 - t805 - t807;
@@ -6400,6 +6636,8 @@ pub fn dynamics_terms(
             + (p.left_left_s1_origin_z * t812 - p.left_left_s1_origin_x * t814);
         let t817 = (0.0000000000048965888601467475 * t811 - t663 - t810)
             + p.left_left_s1_origin_x * t813;
+        h[6][8] = t817;
+        h[8][6] = t817;
         let t818 = c_left_left_s0 * t812 - s_left_left_s0 * t813;
         let t819 = s_left_left_s0 * t812 + c_left_left_s0 * t813;
         let t820 = (c_left_left_s0 * t815 - s_left_left_s0 * t816) - p.left_left_s0_origin_z * t819;
@@ -6411,17 +6649,36 @@ pub fn dynamics_terms(
             + (p.left_mount_y * t814 - p.left_mount_z * t823);
         let t825 = (0.7071080798594735 * t820 + 0.7071054825112363 * t821)
             + (p.left_mount_z * t822 - p.left_mount_x * t814);
+        h[5][8] = t825;
+        h[8][5] = t825;
         let t826 = (t817 + p.left_left_s0_origin_x * t819)
             + (p.left_mount_x * t823 - p.left_mount_y * t822);
+        let h_3_8 = s_roll * t825 + c_roll * (c_pitch * t826 - s_pitch * t824);
+        h[3][8] = h_3_8;
+        h[8][3] = h_3_8;
+        let h_4_8 = c_pitch * t824 + s_pitch * t826;
+        h[4][8] = h_4_8;
+        h[8][4] = h_4_8;
         let t827 = c_pitch * t822 + s_pitch * t814;
         let t828 = c_pitch * t814 - s_pitch * t822;
+        let h_2_8 = s_roll * t823 + c_roll * t828;
+        h[2][8] = h_2_8;
+        h[8][2] = h_2_8;
         let t829 = c_roll * t823 - s_roll * t828;
+        let h_0_8 = c_yaw * t827 - s_yaw * t829;
+        h[0][8] = h_0_8;
+        h[8][0] = h_0_8;
+        let h_1_8 = s_yaw * t827 + c_yaw * t829;
+        h[1][8] = h_1_8;
+        h[8][1] = h_1_8;
         let t830 = t632 - t66 * t627;
         let t831 = -0.0000000000048965888601467475 * (s_left_left_e1 * t627 - c_left_left_e1 * t626);
         let t832 = -t629 + t68 * t626;
         let t833 = t637 - p.left_left_e1_origin_z * t831;
         let t834 = t640 + (p.left_left_e1_origin_z * t830 - p.left_left_e1_origin_x * t832);
         let t835 = t641 + p.left_left_e1_origin_x * t831;
+        h[8][9] = t835;
+        h[9][8] = t835;
         let t836 = t832 + t54 * t830 + t55 * t831;
         let t837 = s_left_left_s1 * t836;
         let t838 = 0.0000000000048965888601467475 * t832;
@@ -6435,6 +6692,8 @@ pub fn dynamics_terms(
         let t846 = c_left_left_s1 * t845;
         let t847 = (t844 + s_left_left_e0 * t833 + c_left_left_e0 * t834)
             + p.left_left_e0_origin_x * t839;
+        h[7][9] = t847;
+        h[9][7] = t847;
         let t848 = c_left_left_s1 * t836 - s_left_left_s1 * t839;
         let t849 = t841 + 0.0000000000048965888601467475 * (t837 + t840);
         let t850 = 0.0000000000048965888601467475 * t841 - t837 - t840;
@@ -6443,6 +6702,8 @@ pub fn dynamics_terms(
             + (p.left_left_s1_origin_z * t848 - p.left_left_s1_origin_x * t850);
         let t853 = (0.0000000000048965888601467475 * t847 - t843 - t846)
             + p.left_left_s1_origin_x * t849;
+        h[6][9] = t853;
+        h[9][6] = t853;
         let t854 = c_left_left_s0 * t848 - s_left_left_s0 * t849;
         let t855 = s_left_left_s0 * t848 + c_left_left_s0 * t849;
         let t856 = (c_left_left_s0 * t851 - s_left_left_s0 * t852) - p.left_left_s0_origin_z * t855;
@@ -6454,99 +6715,117 @@ pub fn dynamics_terms(
             + (p.left_mount_y * t850 - p.left_mount_z * t859);
         let t861 = (0.7071080798594735 * t856 + 0.7071054825112363 * t857)
             + (p.left_mount_z * t858 - p.left_mount_x * t850);
+        h[5][9] = t861;
+        h[9][5] = t861;
         let t862 = (t853 + p.left_left_s0_origin_x * t855)
             + (p.left_mount_x * t859 - p.left_mount_y * t858);
+        let h_3_9 = s_roll * t861 + c_roll * (c_pitch * t862 - s_pitch * t860);
+        h[3][9] = h_3_9;
+        h[9][3] = h_3_9;
+        let h_4_9 = c_pitch * t860 + s_pitch * t862;
+        h[4][9] = h_4_9;
+        h[9][4] = h_4_9;
         let t863 = c_pitch * t858 + s_pitch * t850;
-        let t864 = c_pitch * t850 - s_pitch * t858;
-        let t865 = c_roll * t859 - s_roll * t864;
-        let t866 = t80 * t598 - t79 * t599;
-        let t867 = t82 * t598 - t81 * t599;
-        let t868 = c_left_left_w0 * t598 - s_left_left_w0 * t599;
-        let t869 = t613 - p.left_left_w0_origin_x * t868;
-        let t870 = t614 + p.left_left_w0_origin_x * t867;
-        let t871 = -0.0000000000048965888601467475 * t868 + t66 * t866 + t67 * t867;
-        let t872 = t868
-            + 0.0000000000048965888601467475 * (s_left_left_e1 * t866 + c_left_left_e1 * t867);
-        let t873 = 0.000000000000000000000023976582465313225 * t868 + t67 * t866 + t68 * t867;
-        let t874 = (-0.0000000000048965888601467475 * t870 + t66 * t607 + t67 * t869)
-            - p.left_left_e1_origin_z * t872;
-        let t875 = (t870
-                + 0.0000000000048965888601467475 * (s_left_left_e1 * t607 + c_left_left_e1 * t869))
-            + (p.left_left_e1_origin_z * t871 - p.left_left_e1_origin_x * t873);
-        let t876 = (0.000000000000000000000023976582465313225 * t870 + t67 * t607 + t68 * t869)
-            + p.left_left_e1_origin_x * t872;
-        let t877 = t873 + t54 * t871 + t55 * t872;
-        let t878 = s_left_left_s1 * t877;
-        let t879 = 0.0000000000048965888601467475 * t873;
-        let t880 = -t879 + t56 * t871 + t57 * t872;
-        let t881 = c_left_left_s1 * t880;
-        let t882 = t879 + s_left_left_e0 * t871 + c_left_left_e0 * t872;
-        let t883 = t876 + t54 * t874 + t55 * t875;
-        let t884 = s_left_left_s1 * t883;
-        let t885 = 0.0000000000048965888601467475 * t876;
-        let t886 = (-t885 + t56 * t874 + t57 * t875) - p.left_left_e0_origin_x * t882;
-        let t887 = c_left_left_s1 * t886;
-        let t888 = (t885 + s_left_left_e0 * t874 + c_left_left_e0 * t875)
-            + p.left_left_e0_origin_x * t880;
-        let t889 = c_left_left_s1 * t877 - s_left_left_s1 * t880;
-        let t890 = t882 + 0.0000000000048965888601467475 * (t878 + t881);
-        let t891 = 0.0000000000048965888601467475 * t882 - t878 - t881;
         (
             yaw_dot, roll_dot, pitch_dot, left_left_s0_dot, left_left_s1_dot, left_left_e0_dot,
             left_left_e1_dot, left_left_w0_dot, left_left_w1_dot, left_left_w2_dot,
             right_right_s0_dot, right_right_s1_dot, right_right_e0_dot, right_right_e1_dot,
             right_right_w0_dot, right_right_w1_dot, right_right_w2_dot,
-            right_r_gripper_l_finger_joint_dot, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, s_pitch,
+            right_r_gripper_l_finger_joint_dot, s_yaw, c_yaw, s_roll, c_roll, t0, t2, s_pitch,
             c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x, w_platform_z, t9, w_platform_y, t10, t11,
-            t12, t13, t17, t18, t22, t23, t24, t25, t26, t27, s_left_left_s0, c_left_left_s0,
-            w_left_left_s0_x, w_left_left_s0_y, t35, w_left_left_s0_z, t36, t37, t38, t39, t40, t41,
+            t17, t18, t22, t23, t24, t25, t26, t27, s_left_left_s0, c_left_left_s0,
+            w_left_left_s0_x, w_left_left_s0_y, t35, w_left_left_s0_z, t36, t39, t40, t41,
             s_left_left_s1, c_left_left_s1, w_left_left_s1_x, w_left_left_s1_y, w_left_left_s1_z,
-            t43, t44, t45, t48, t49, t50, t51, s_left_left_e0, c_left_left_e0, t54, t55, t56, t57,
-            w_left_left_e0_x, w_left_left_e0_y, t58, w_left_left_e0_z, t59, t60, t62, t63, t64,
+            t43, t48, t49, t50, t51, s_left_left_e0, c_left_left_e0, t54, t55, t56, t57,
+            w_left_left_e0_x, w_left_left_e0_y, t58, w_left_left_e0_z, t62, t63, t64,
             s_left_left_e1, c_left_left_e1, t66, t67, t68, w_left_left_e1_x, w_left_left_e1_y,
-            w_left_left_e1_z, t69, t70, t71, t73, t74, t75, t76, s_left_left_w0, c_left_left_w0,
-            t79, t80, t81, t82, w_left_left_w0_x, w_left_left_w0_y, t83, w_left_left_w0_z, t84, t85,
-            t87, t88, t89, s_left_left_w1, c_left_left_w1, t91, t92, t93, w_left_left_w1_x,
-            w_left_left_w1_y, w_left_left_w1_z, t94, t95, t96, t97, t98, t99, t100, t101,
-            s_left_left_w2, c_left_left_w2, t104, t105, t106, t107, w_left_left_w2_x,
-            w_left_left_w2_y, w_left_left_w2_z, t109, t110, t111, t113, t114, t115, t116, t117,
-            t118, s_right_right_s0, c_right_right_s0, w_right_right_s0_x, w_right_right_s0_y, t122,
-            w_right_right_s0_z, t123, t124, t125, t126, t127, t128, s_right_right_s1,
-            c_right_right_s1, w_right_right_s1_x, w_right_right_s1_y, w_right_right_s1_z, t130,
-            t131, t132, t134, t135, t136, t137, s_right_right_e0, c_right_right_e0, t140, t141,
-            t142, t143, w_right_right_e0_x, w_right_right_e0_y, t144, w_right_right_e0_z, t145,
-            t146, t148, t149, t150, s_right_right_e1, c_right_right_e1, t152, t153, t154,
-            w_right_right_e1_x, w_right_right_e1_y, w_right_right_e1_z, t155, t156, t157, t159,
-            t160, t161, t162, s_right_right_w0, c_right_right_w0, t165, t166, t167, t168,
-            w_right_right_w0_x, w_right_right_w0_y, t169, w_right_right_w0_z, t170, t171, t173,
-            t174, t175, s_right_right_w1, c_right_right_w1, t177, t178, t179, w_right_right_w1_x,
-            w_right_right_w1_y, w_right_right_w1_z, t180, t181, t182, t183, t184, t185, t186, t187,
-            s_right_right_w2, c_right_right_w2, t188, t191, t192, t193, t194, w_right_right_w2_x,
-            t195, w_right_right_w2_y, t196, w_right_right_w2_z, t197, t198, t199, t200, t201, t202,
-            t203, t204, t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t215, t216,
-            t217, t218, t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230,
-            t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244,
-            t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258,
-            t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t271, t272, t274,
-            t276, t277, t278, t279, t281, t283, t284, t285, t286, t290, t291, t292, t293, t294,
-            t295, t296, t297, t298, t299, t313, t327, t331, t335, t338, t346, t352, t353, t362,
-            t365, t366, t368, t371, t376, t379, t380, t389, t392, t393, t401, t407, t408, t417,
-            t420, t421, t423, t426, t431, t434, t435, t444, t447, t448, t456, t457, t463, t464,
-            t477, t480, t482, t485, t486, t487, t488, t497, t500, t501, t510, t515, t516, t518,
-            t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574, t577, t582, t585,
-            t586, t595, t598, t599, t623, t626, t627, t650, t653, t654, t683, t686, t688, t716,
-            t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766, t767, t768,
-            t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784, t785,
-            t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825, t826,
-            t827, t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865, t870,
-            t876, t883, t884, t886, t887, t888, t889, t890, t891,
+            w_left_left_e1_z, t69, t73, t74, t75, t76, s_left_left_w0, c_left_left_w0, t79, t80,
+            t81, t82, w_left_left_w0_x, w_left_left_w0_y, t83, w_left_left_w0_z, t87, t88, t89,
+            s_left_left_w1, c_left_left_w1, t91, t92, t93, w_left_left_w1_x, w_left_left_w1_y,
+            w_left_left_w1_z, t94, t98, t99, t100, t101, s_left_left_w2, c_left_left_w2, t104, t105,
+            t106, t107, w_left_left_w2_x, w_left_left_w2_y, w_left_left_w2_z, t109, t110, t111,
+            t113, t114, t115, t116, t117, t118, s_right_right_s0, c_right_right_s0,
+            w_right_right_s0_x, w_right_right_s0_y, t122, w_right_right_s0_z, t123, t126, t127,
+            t128, s_right_right_s1, c_right_right_s1, w_right_right_s1_x, w_right_right_s1_y,
+            w_right_right_s1_z, t130, t134, t135, t136, t137, s_right_right_e0, c_right_right_e0,
+            t140, t141, t142, t143, w_right_right_e0_x, w_right_right_e0_y, t144,
+            w_right_right_e0_z, t148, t149, t150, s_right_right_e1, c_right_right_e1, t152, t153,
+            t154, w_right_right_e1_x, w_right_right_e1_y, w_right_right_e1_z, t155, t159, t160,
+            t161, t162, s_right_right_w0, c_right_right_w0, t165, t166, t167, t168,
+            w_right_right_w0_x, w_right_right_w0_y, t169, w_right_right_w0_z, t173, t174, t175,
+            s_right_right_w1, c_right_right_w1, t177, t178, t179, w_right_right_w1_x,
+            w_right_right_w1_y, w_right_right_w1_z, t180, t184, t185, t186, t187, s_right_right_w2,
+            c_right_right_w2, t188, t191, t192, t193, t194, w_right_right_w2_x, t195,
+            w_right_right_w2_y, t196, w_right_right_w2_z, t197, t199, t200, t201, t202, t203, t204,
+            t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218,
+            t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232,
+            t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246,
+            t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260,
+            t261, t263, t265, t267, t269, t271, t272, t274, t276, t277, t278, t279, t281, t283,
+            t284, t285, t286, t290, t291, t292, t293, t294, t295, t297, t327, t331, t338, t346,
+            t352, t353, t365, t366, t368, t371, t376, t379, t380, t392, t393, t401, t407, t408,
+            t420, t421, t423, t426, t431, t434, t435, t447, t448, t456, t457, t463, t464, t485,
+            t486, t487, t488, t497, t500, t501, t510, t518, t519, t524, t525, t530, t552, t558,
+            t559, t571, t572, t574, t577, t582, t585, t586, t598, t599, t607, t613, t614, t850,
+            t858, t859, t863,
         )
     };
+    let t864 = c_pitch * t850 - s_pitch * t858;
+    let h_2_9 = s_roll * t859 + c_roll * t864;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t865 = c_roll * t859 - s_roll * t864;
+    let h_0_9 = c_yaw * t863 - s_yaw * t865;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = s_yaw * t863 + c_yaw * t865;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
+    let t866 = t80 * t598 - t79 * t599;
+    let t867 = t82 * t598 - t81 * t599;
+    let t868 = c_left_left_w0 * t598 - s_left_left_w0 * t599;
+    let t869 = t613 - p.left_left_w0_origin_x * t868;
+    let t870 = t614 + p.left_left_w0_origin_x * t867;
+    h[9][10] = t870;
+    h[10][9] = t870;
+    let t871 = -0.0000000000048965888601467475 * t868 + t66 * t866 + t67 * t867;
+    let t872 = t868
+        + 0.0000000000048965888601467475 * (s_left_left_e1 * t866 + c_left_left_e1 * t867);
+    let t873 = 0.000000000000000000000023976582465313225 * t868 + t67 * t866 + t68 * t867;
+    let t874 = (-0.0000000000048965888601467475 * t870 + t66 * t607 + t67 * t869)
+        - p.left_left_e1_origin_z * t872;
+    let t875 = (t870
+            + 0.0000000000048965888601467475 * (s_left_left_e1 * t607 + c_left_left_e1 * t869))
+        + (p.left_left_e1_origin_z * t871 - p.left_left_e1_origin_x * t873);
+    let t876 = (0.000000000000000000000023976582465313225 * t870 + t67 * t607 + t68 * t869)
+        + p.left_left_e1_origin_x * t872;
+    h[8][10] = t876;
+    h[10][8] = t876;
+    let t877 = t873 + t54 * t871 + t55 * t872;
+    let t878 = s_left_left_s1 * t877;
+    let t879 = 0.0000000000048965888601467475 * t873;
+    let t880 = -t879 + t56 * t871 + t57 * t872;
+    let t881 = c_left_left_s1 * t880;
+    let t882 = t879 + s_left_left_e0 * t871 + c_left_left_e0 * t872;
+    let t883 = t876 + t54 * t874 + t55 * t875;
+    let t884 = s_left_left_s1 * t883;
+    let t885 = 0.0000000000048965888601467475 * t876;
+    let t886 = (-t885 + t56 * t874 + t57 * t875) - p.left_left_e0_origin_x * t882;
+    let t887 = c_left_left_s1 * t886;
+    let t888 = (t885 + s_left_left_e0 * t874 + c_left_left_e0 * t875)
+        + p.left_left_e0_origin_x * t880;
+    h[7][10] = t888;
+    h[10][7] = t888;
+    let t889 = c_left_left_s1 * t877 - s_left_left_s1 * t880;
+    let t890 = t882 + 0.0000000000048965888601467475 * (t878 + t881);
+    let t891 = 0.0000000000048965888601467475 * t882 - t878 - t881;
     let t892 = (c_left_left_s1 * t883 - s_left_left_s1 * t886) - p.left_left_s1_origin_z * t890;
     let t893 = (t888 + 0.0000000000048965888601467475 * (t884 + t887))
         + (p.left_left_s1_origin_z * t889 - p.left_left_s1_origin_x * t891);
     let t894 = (0.0000000000048965888601467475 * t888 - t884 - t887)
         + p.left_left_s1_origin_x * t890;
+    h[6][10] = t894;
+    h[10][6] = t894;
     let t895 = c_left_left_s0 * t889 - s_left_left_s0 * t890;
     let t896 = s_left_left_s0 * t889 + c_left_left_s0 * t890;
     let t897 = (c_left_left_s0 * t892 - s_left_left_s0 * t893) - p.left_left_s0_origin_z * t896;
@@ -6558,17 +6837,36 @@ pub fn dynamics_terms(
         + (p.left_mount_y * t891 - p.left_mount_z * t900);
     let t902 = (0.7071080798594735 * t897 + 0.7071054825112363 * t898)
         + (p.left_mount_z * t899 - p.left_mount_x * t891);
+    h[5][10] = t902;
+    h[10][5] = t902;
     let t903 = (t894 + p.left_left_s0_origin_x * t896)
         + (p.left_mount_x * t900 - p.left_mount_y * t899);
+    let h_3_10 = s_roll * t902 + c_roll * (c_pitch * t903 - s_pitch * t901);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = c_pitch * t901 + s_pitch * t903;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t904 = c_pitch * t899 + s_pitch * t891;
     let t905 = c_pitch * t891 - s_pitch * t899;
+    let h_2_10 = s_roll * t900 + c_roll * t905;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t906 = c_roll * t900 - s_roll * t905;
+    let h_0_10 = c_yaw * t904 - s_yaw * t906;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = s_yaw * t904 + c_yaw * t906;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
     let t907 = t577 - t91 * t572;
     let t908 = -0.0000000000048965888601467475 * (s_left_left_w1 * t572 - c_left_left_w1 * t571);
     let t909 = -t574 + t93 * t571;
     let t910 = t582 - p.left_left_w1_origin_z * t908;
     let t911 = t585 + (p.left_left_w1_origin_z * t907 - p.left_left_w1_origin_x * t909);
     let t912 = t586 + p.left_left_w1_origin_x * t908;
+    h[10][11] = t912;
+    h[11][10] = t912;
     let t913 = t909 + t79 * t907 + t80 * t908;
     let t914 = 0.0000000000048965888601467475 * t909;
     let t915 = -t914 + t81 * t907 + t82 * t908;
@@ -6578,6 +6876,8 @@ pub fn dynamics_terms(
     let t919 = (-t918 + t81 * t910 + t82 * t911) - p.left_left_w0_origin_x * t916;
     let t920 = (t918 + s_left_left_w0 * t910 + c_left_left_w0 * t911)
         + p.left_left_w0_origin_x * t915;
+    h[9][11] = t920;
+    h[11][9] = t920;
     let t921 = -0.0000000000048965888601467475 * t916 + t66 * t913 + t67 * t915;
     let t922 = t916
         + 0.0000000000048965888601467475 * (s_left_left_e1 * t913 + c_left_left_e1 * t915);
@@ -6589,6 +6889,8 @@ pub fn dynamics_terms(
         + (p.left_left_e1_origin_z * t921 - p.left_left_e1_origin_x * t923);
     let t926 = (0.000000000000000000000023976582465313225 * t920 + t67 * t917 + t68 * t919)
         + p.left_left_e1_origin_x * t922;
+    h[8][11] = t926;
+    h[11][8] = t926;
     let t927 = t923 + t54 * t921 + t55 * t922;
     let t928 = s_left_left_s1 * t927;
     let t929 = 0.0000000000048965888601467475 * t923;
@@ -6602,6 +6904,8 @@ pub fn dynamics_terms(
     let t937 = c_left_left_s1 * t936;
     let t938 = (t935 + s_left_left_e0 * t924 + c_left_left_e0 * t925)
         + p.left_left_e0_origin_x * t930;
+    h[7][11] = t938;
+    h[11][7] = t938;
     let t939 = c_left_left_s1 * t927 - s_left_left_s1 * t930;
     let t940 = t932 + 0.0000000000048965888601467475 * (t928 + t931);
     let t941 = 0.0000000000048965888601467475 * t932 - t928 - t931;
@@ -6610,6 +6914,8 @@ pub fn dynamics_terms(
         + (p.left_left_s1_origin_z * t939 - p.left_left_s1_origin_x * t941);
     let t944 = (0.0000000000048965888601467475 * t938 - t934 - t937)
         + p.left_left_s1_origin_x * t940;
+    h[6][11] = t944;
+    h[11][6] = t944;
     let t945 = c_left_left_s0 * t939 - s_left_left_s0 * t940;
     let t946 = s_left_left_s0 * t939 + c_left_left_s0 * t940;
     let t947 = (c_left_left_s0 * t942 - s_left_left_s0 * t943) - p.left_left_s0_origin_z * t946;
@@ -6621,13 +6927,32 @@ pub fn dynamics_terms(
         + (p.left_mount_y * t941 - p.left_mount_z * t950);
     let t952 = (0.7071080798594735 * t947 + 0.7071054825112363 * t948)
         + (p.left_mount_z * t949 - p.left_mount_x * t941);
+    h[5][11] = t952;
+    h[11][5] = t952;
     let t953 = (t944 + p.left_left_s0_origin_x * t946)
         + (p.left_mount_x * t950 - p.left_mount_y * t949);
+    let h_3_11 = s_roll * t952 + c_roll * (c_pitch * t953 - s_pitch * t951);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    let h_4_11 = c_pitch * t951 + s_pitch * t953;
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
     let t954 = c_pitch * t949 + s_pitch * t941;
     let t955 = c_pitch * t941 - s_pitch * t949;
+    let h_2_11 = s_roll * t950 + c_roll * t955;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t956 = c_roll * t950 - s_roll * t955;
+    let h_0_11 = c_yaw * t954 - s_yaw * t956;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = s_yaw * t954 + c_yaw * t956;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t957 = -p.left_left_w2_origin_x * t271 + t558;
     let t958 = p.left_left_w2_origin_x * t272 + t559;
+    h[11][12] = t958;
+    h[12][11] = t958;
     let t959 = -p.left_left_w1_origin_z * t276
         + (-0.0000000000048965888601467475 * t958 + t91 * t552 + t92 * t957);
     let t960 = (t958
@@ -6635,11 +6960,15 @@ pub fn dynamics_terms(
         + (p.left_left_w1_origin_z * t277 - p.left_left_w1_origin_x * t274);
     let t961 = p.left_left_w1_origin_x * t276
         + (0.000000000000000000000023976582465313225 * t958 + t92 * t552 + t93 * t957);
+    h[10][12] = t961;
+    h[12][10] = t961;
     let t962 = t961 + t79 * t959 + t80 * t960;
     let t963 = 0.0000000000048965888601467475 * t961;
     let t964 = -p.left_left_w0_origin_x * t278 + (-t963 + t81 * t959 + t82 * t960);
     let t965 = p.left_left_w0_origin_x * t279
         + (t963 + s_left_left_w0 * t959 + c_left_left_w0 * t960);
+    h[9][12] = t965;
+    h[12][9] = t965;
     let t966 = -p.left_left_e1_origin_z * t283
         + (-0.0000000000048965888601467475 * t965 + t66 * t962 + t67 * t964);
     let t967 = (t965
@@ -6647,6 +6976,8 @@ pub fn dynamics_terms(
         + (p.left_left_e1_origin_z * t284 - p.left_left_e1_origin_x * t281);
     let t968 = p.left_left_e1_origin_x * t283
         + (0.000000000000000000000023976582465313225 * t965 + t67 * t962 + t68 * t964);
+    h[8][12] = t968;
+    h[12][8] = t968;
     let t969 = t968 + t54 * t966 + t55 * t967;
     let t970 = s_left_left_s1 * t969;
     let t971 = 0.0000000000048965888601467475 * t968;
@@ -6654,11 +6985,15 @@ pub fn dynamics_terms(
     let t973 = c_left_left_s1 * t972;
     let t974 = p.left_left_e0_origin_x * t286
         + (t971 + s_left_left_e0 * t966 + c_left_left_e0 * t967);
+    h[7][12] = t974;
+    h[12][7] = t974;
     let t975 = -p.left_left_s1_origin_z * t291 + (c_left_left_s1 * t969 - s_left_left_s1 * t972);
     let t976 = (t974 + 0.0000000000048965888601467475 * (t970 + t973))
         + (p.left_left_s1_origin_z * t292 - p.left_left_s1_origin_x * t290);
     let t977 = p.left_left_s1_origin_x * t291
         + (0.0000000000048965888601467475 * t974 - t970 - t973);
+    h[6][12] = t977;
+    h[12][6] = t977;
     let t978 = -p.left_left_s0_origin_z * t293 + (c_left_left_s0 * t975 - s_left_left_s0 * t976);
     let t979 = (s_left_left_s0 * t975 + c_left_left_s0 * t976)
         + (p.left_left_s0_origin_z * t294 - p.left_left_s0_origin_x * t290);
@@ -6666,23 +7001,50 @@ pub fn dynamics_terms(
         + (p.left_mount_y * t290 - p.left_mount_z * t297);
     let t981 = (0.7071080798594735 * t978 + 0.7071054825112363 * t979)
         + (p.left_mount_z * t295 - p.left_mount_x * t290);
+    h[5][12] = t981;
+    h[12][5] = t981;
     let t982 = (p.left_left_s0_origin_x * t293 + t977)
         + (p.left_mount_x * t297 - p.left_mount_y * t295);
+    let h_3_12 = s_roll * t981 + c_roll * (c_pitch * t982 - s_pitch * t980);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
+    let h_4_12 = c_pitch * t980 + s_pitch * t982;
+    h[4][12] = h_4_12;
+    h[12][4] = h_4_12;
     let t983 = -t519;
     let t984 = t530;
     let t985 = t524 + p.right_right_s0_origin_z * t983;
     let t986 = 0.7071080798594735 * t518 + 0.7071054825112363 * t983;
     let t987 = 0.7071054825112363 * t518 - 0.7071080798594735 * t983;
+    let h_2_13 = s_roll * t987 - t986 * t7;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
     let t988 = (0.7071054825112363 * t984 + 0.7071080798594735 * t985) - p.right_mount_z * t987;
     let t989 = (-0.7071080798594735 * t984 + 0.7071054825112363 * t985) + p.right_mount_z * t986;
+    h[5][13] = t989;
+    h[13][5] = t989;
     let t990 = (t510 + t525) + (p.right_mount_x * t987 - p.right_mount_y * t986);
+    let h_3_13 = s_roll * t989 + c_roll * (c_pitch * t990 - s_pitch * t988);
+    h[3][13] = h_3_13;
+    h[13][3] = h_3_13;
+    let h_4_13 = c_pitch * t988 + s_pitch * t990;
+    h[4][13] = h_4_13;
+    h[13][4] = h_4_13;
     let t991 = c_roll * t987 + t986 * t8;
+    let h_0_13 = t986 * t5 - s_yaw * t991;
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = t986 * t6 + c_yaw * t991;
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
     let t992 = -t488;
     let t993 = 0.0000000000048965888601467475 * (t485 - t486);
     let t994 = -t487;
     let t995 = t497 - p.right_right_s1_origin_z * t993;
     let t996 = t500 + (p.right_right_s1_origin_z * t992 - p.right_right_s1_origin_x * t994);
     let t997 = t501 + p.right_right_s1_origin_x * t993;
+    h[13][14] = t997;
+    h[14][13] = t997;
     let t998 = c_right_right_s0 * t992 - s_right_right_s0 * t993;
     let t999 = s_right_right_s0 * t992 + c_right_right_s0 * t993;
     let t1000 = (c_right_right_s0 * t995 - s_right_right_s0 * t996)
@@ -6695,11 +7057,28 @@ pub fn dynamics_terms(
         + (p.right_mount_y * t994 - p.right_mount_z * t1003);
     let t1005 = (-0.7071080798594735 * t1000 + 0.7071054825112363 * t1001)
         + (p.right_mount_z * t1002 - p.right_mount_x * t994);
+    h[5][14] = t1005;
+    h[14][5] = t1005;
     let t1006 = (t997 + p.right_right_s0_origin_x * t999)
         + (p.right_mount_x * t1003 - p.right_mount_y * t1002);
+    let h_3_14 = s_roll * t1005 + c_roll * (c_pitch * t1006 - s_pitch * t1004);
+    h[3][14] = h_3_14;
+    h[14][3] = h_3_14;
+    let h_4_14 = c_pitch * t1004 + s_pitch * t1006;
+    h[4][14] = h_4_14;
+    h[14][4] = h_4_14;
     let t1007 = c_pitch * t1002 + s_pitch * t994;
     let t1008 = c_pitch * t994 - s_pitch * t1002;
+    let h_2_14 = s_roll * t1003 + c_roll * t1008;
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
     let t1009 = c_roll * t1003 - s_roll * t1008;
+    let h_0_14 = c_yaw * t1007 - s_yaw * t1009;
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = s_yaw * t1007 + c_yaw * t1009;
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
     let t1010 = t141 * t447 - t140 * t448;
     let t1011 = s_right_right_s1 * t1010;
     let t1012 = t143 * t447 - t142 * t448;
@@ -6708,6 +7087,8 @@ pub fn dynamics_terms(
     let t1015 = t463 - p.right_right_e0_origin_x * t1014;
     let t1016 = c_right_right_s1 * t1015;
     let t1017 = t464 + p.right_right_e0_origin_x * t1012;
+    h[14][15] = t1017;
+    h[15][14] = t1017;
     let t1018 = c_right_right_s1 * t1010 - s_right_right_s1 * t1012;
     let t1019 = t1014 + 0.0000000000048965888601467475 * (t1011 + t1013);
     let t1020 = 0.0000000000048965888601467475 * t1014 - t1011 - t1013;
@@ -6717,6 +7098,8 @@ pub fn dynamics_terms(
         + (p.right_right_s1_origin_z * t1018 - p.right_right_s1_origin_x * t1020);
     let t1023 = (0.0000000000048965888601467475 * t1017 - t457 - t1016)
         + p.right_right_s1_origin_x * t1019;
+    h[13][15] = t1023;
+    h[15][13] = t1023;
     let t1024 = c_right_right_s0 * t1018 - s_right_right_s0 * t1019;
     let t1025 = s_right_right_s0 * t1018 + c_right_right_s0 * t1019;
     let t1026 = (c_right_right_s0 * t1021 - s_right_right_s0 * t1022)
@@ -6729,17 +7112,36 @@ pub fn dynamics_terms(
         + (p.right_mount_y * t1020 - p.right_mount_z * t1029);
     let t1031 = (-0.7071080798594735 * t1026 + 0.7071054825112363 * t1027)
         + (p.right_mount_z * t1028 - p.right_mount_x * t1020);
+    h[5][15] = t1031;
+    h[15][5] = t1031;
     let t1032 = (t1023 + p.right_right_s0_origin_x * t1025)
         + (p.right_mount_x * t1029 - p.right_mount_y * t1028);
+    let h_3_15 = s_roll * t1031 + c_roll * (c_pitch * t1032 - s_pitch * t1030);
+    h[3][15] = h_3_15;
+    h[15][3] = h_3_15;
+    let h_4_15 = c_pitch * t1030 + s_pitch * t1032;
+    h[4][15] = h_4_15;
+    h[15][4] = h_4_15;
     let t1033 = c_pitch * t1028 + s_pitch * t1020;
     let t1034 = c_pitch * t1020 - s_pitch * t1028;
+    let h_2_15 = s_roll * t1029 + c_roll * t1034;
+    h[2][15] = h_2_15;
+    h[15][2] = h_2_15;
     let t1035 = c_roll * t1029 - s_roll * t1034;
+    let h_0_15 = c_yaw * t1033 - s_yaw * t1035;
+    h[0][15] = h_0_15;
+    h[15][0] = h_0_15;
+    let h_1_15 = s_yaw * t1033 + c_yaw * t1035;
+    h[1][15] = h_1_15;
+    h[15][1] = h_1_15;
     let t1036 = t426 - t152 * t421;
     let t1037 = -0.0000000000048965888601467475 * (s_right_right_e1 * t421 - c_right_right_e1 * t420);
     let t1038 = -t423 + t154 * t420;
     let t1039 = t431 - p.right_right_e1_origin_z * t1037;
     let t1040 = t434 + (p.right_right_e1_origin_z * t1036 - p.right_right_e1_origin_x * t1038);
     let t1041 = t435 + p.right_right_e1_origin_x * t1037;
+    h[15][16] = t1041;
+    h[16][15] = t1041;
     let t1042 = t1038 + t140 * t1036 + t141 * t1037;
     let t1043 = s_right_right_s1 * t1042;
     let t1044 = 0.0000000000048965888601467475 * t1038;
@@ -6753,6 +7155,8 @@ pub fn dynamics_terms(
     let t1052 = c_right_right_s1 * t1051;
     let t1053 = (t1050 + s_right_right_e0 * t1039 + c_right_right_e0 * t1040)
         + p.right_right_e0_origin_x * t1045;
+    h[14][16] = t1053;
+    h[16][14] = t1053;
     let t1054 = c_right_right_s1 * t1042 - s_right_right_s1 * t1045;
     let t1055 = t1047 + 0.0000000000048965888601467475 * (t1043 + t1046);
     let t1056 = 0.0000000000048965888601467475 * t1047 - t1043 - t1046;
@@ -6762,6 +7166,8 @@ pub fn dynamics_terms(
         + (p.right_right_s1_origin_z * t1054 - p.right_right_s1_origin_x * t1056);
     let t1059 = (0.0000000000048965888601467475 * t1053 - t1049 - t1052)
         + p.right_right_s1_origin_x * t1055;
+    h[13][16] = t1059;
+    h[16][13] = t1059;
     let t1060 = c_right_right_s0 * t1054 - s_right_right_s0 * t1055;
     let t1061 = s_right_right_s0 * t1054 + c_right_right_s0 * t1055;
     let t1062 = (c_right_right_s0 * t1057 - s_right_right_s0 * t1058)
@@ -6774,16 +7180,35 @@ pub fn dynamics_terms(
         + (p.right_mount_y * t1056 - p.right_mount_z * t1065);
     let t1067 = (-0.7071080798594735 * t1062 + 0.7071054825112363 * t1063)
         + (p.right_mount_z * t1064 - p.right_mount_x * t1056);
+    h[5][16] = t1067;
+    h[16][5] = t1067;
     let t1068 = (t1059 + p.right_right_s0_origin_x * t1061)
         + (p.right_mount_x * t1065 - p.right_mount_y * t1064);
+    let h_3_16 = s_roll * t1067 + c_roll * (c_pitch * t1068 - s_pitch * t1066);
+    h[3][16] = h_3_16;
+    h[16][3] = h_3_16;
+    let h_4_16 = c_pitch * t1066 + s_pitch * t1068;
+    h[4][16] = h_4_16;
+    h[16][4] = h_4_16;
     let t1069 = c_pitch * t1064 + s_pitch * t1056;
     let t1070 = c_pitch * t1056 - s_pitch * t1064;
+    let h_2_16 = s_roll * t1065 + c_roll * t1070;
+    h[2][16] = h_2_16;
+    h[16][2] = h_2_16;
     let t1071 = c_roll * t1065 - s_roll * t1070;
+    let h_0_16 = c_yaw * t1069 - s_yaw * t1071;
+    h[0][16] = h_0_16;
+    h[16][0] = h_0_16;
+    let h_1_16 = s_yaw * t1069 + c_yaw * t1071;
+    h[1][16] = h_1_16;
+    h[16][1] = h_1_16;
     let t1072 = t166 * t392 - t165 * t393;
     let t1073 = t168 * t392 - t167 * t393;
     let t1074 = c_right_right_w0 * t392 - s_right_right_w0 * t393;
     let t1075 = t407 - p.right_right_w0_origin_x * t1074;
     let t1076 = t408 + p.right_right_w0_origin_x * t1073;
+    h[16][17] = t1076;
+    h[17][16] = t1076;
     let t1077 = -0.0000000000048965888601467475 * t1074 + t152 * t1072 + t153 * t1073;
     let t1078 = t1074
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t1072 + c_right_right_e1 * t1073);
@@ -6795,6 +7220,8 @@ pub fn dynamics_terms(
         + (p.right_right_e1_origin_z * t1077 - p.right_right_e1_origin_x * t1079);
     let t1082 = (0.000000000000000000000023976582465313225 * t1076 + t153 * t401 + t154 * t1075)
         + p.right_right_e1_origin_x * t1078;
+    h[15][17] = t1082;
+    h[17][15] = t1082;
     let t1083 = t1079 + t140 * t1077 + t141 * t1078;
     let t1084 = s_right_right_s1 * t1083;
     let t1085 = 0.0000000000048965888601467475 * t1079;
@@ -6808,6 +7235,8 @@ pub fn dynamics_terms(
     let t1093 = c_right_right_s1 * t1092;
     let t1094 = (t1091 + s_right_right_e0 * t1080 + c_right_right_e0 * t1081)
         + p.right_right_e0_origin_x * t1086;
+    h[14][17] = t1094;
+    h[17][14] = t1094;
     let t1095 = c_right_right_s1 * t1083 - s_right_right_s1 * t1086;
     let t1096 = t1088 + 0.0000000000048965888601467475 * (t1084 + t1087);
     let t1097 = 0.0000000000048965888601467475 * t1088 - t1084 - t1087;
@@ -6817,6 +7246,8 @@ pub fn dynamics_terms(
         + (p.right_right_s1_origin_z * t1095 - p.right_right_s1_origin_x * t1097);
     let t1100 = (0.0000000000048965888601467475 * t1094 - t1090 - t1093)
         + p.right_right_s1_origin_x * t1096;
+    h[13][17] = t1100;
+    h[17][13] = t1100;
     let t1101 = c_right_right_s0 * t1095 - s_right_right_s0 * t1096;
     let t1102 = s_right_right_s0 * t1095 + c_right_right_s0 * t1096;
     let t1103 = (c_right_right_s0 * t1098 - s_right_right_s0 * t1099)
@@ -6829,17 +7260,36 @@ pub fn dynamics_terms(
         + (p.right_mount_y * t1097 - p.right_mount_z * t1106);
     let t1108 = (-0.7071080798594735 * t1103 + 0.7071054825112363 * t1104)
         + (p.right_mount_z * t1105 - p.right_mount_x * t1097);
+    h[5][17] = t1108;
+    h[17][5] = t1108;
     let t1109 = (t1100 + p.right_right_s0_origin_x * t1102)
         + (p.right_mount_x * t1106 - p.right_mount_y * t1105);
+    let h_3_17 = s_roll * t1108 + c_roll * (c_pitch * t1109 - s_pitch * t1107);
+    h[3][17] = h_3_17;
+    h[17][3] = h_3_17;
+    let h_4_17 = c_pitch * t1107 + s_pitch * t1109;
+    h[4][17] = h_4_17;
+    h[17][4] = h_4_17;
     let t1110 = c_pitch * t1105 + s_pitch * t1097;
     let t1111 = c_pitch * t1097 - s_pitch * t1105;
+    let h_2_17 = s_roll * t1106 + c_roll * t1111;
+    h[2][17] = h_2_17;
+    h[17][2] = h_2_17;
     let t1112 = c_roll * t1106 - s_roll * t1111;
+    let h_0_17 = c_yaw * t1110 - s_yaw * t1112;
+    h[0][17] = h_0_17;
+    h[17][0] = h_0_17;
+    let h_1_17 = s_yaw * t1110 + c_yaw * t1112;
+    h[1][17] = h_1_17;
+    h[17][1] = h_1_17;
     let t1113 = t371 - t177 * t366;
     let t1114 = -0.0000000000048965888601467475 * (s_right_right_w1 * t366 - c_right_right_w1 * t365);
     let t1115 = -t368 + t179 * t365;
     let t1116 = t376 - p.right_right_w1_origin_z * t1114;
     let t1117 = t379 + (p.right_right_w1_origin_z * t1113 - p.right_right_w1_origin_x * t1115);
     let t1118 = t380 + p.right_right_w1_origin_x * t1114;
+    h[17][18] = t1118;
+    h[18][17] = t1118;
     let t1119 = t1115 + t165 * t1113 + t166 * t1114;
     let t1120 = 0.0000000000048965888601467475 * t1115;
     let t1121 = -t1120 + t167 * t1113 + t168 * t1114;
@@ -6849,6 +7299,8 @@ pub fn dynamics_terms(
     let t1125 = (-t1124 + t167 * t1116 + t168 * t1117) - p.right_right_w0_origin_x * t1122;
     let t1126 = (t1124 + s_right_right_w0 * t1116 + c_right_right_w0 * t1117)
         + p.right_right_w0_origin_x * t1121;
+    h[16][18] = t1126;
+    h[18][16] = t1126;
     let t1127 = -0.0000000000048965888601467475 * t1122 + t152 * t1119 + t153 * t1121;
     let t1128 = t1122
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t1119 + c_right_right_e1 * t1121);
@@ -6860,6 +7312,8 @@ pub fn dynamics_terms(
         + (p.right_right_e1_origin_z * t1127 - p.right_right_e1_origin_x * t1129);
     let t1132 = (0.000000000000000000000023976582465313225 * t1126 + t153 * t1123 + t154 * t1125)
         + p.right_right_e1_origin_x * t1128;
+    h[15][18] = t1132;
+    h[18][15] = t1132;
     let t1133 = t1129 + t140 * t1127 + t141 * t1128;
     let t1134 = s_right_right_s1 * t1133;
     let t1135 = 0.0000000000048965888601467475 * t1129;
@@ -6873,6 +7327,8 @@ pub fn dynamics_terms(
     let t1143 = c_right_right_s1 * t1142;
     let t1144 = (t1141 + s_right_right_e0 * t1130 + c_right_right_e0 * t1131)
         + p.right_right_e0_origin_x * t1136;
+    h[14][18] = t1144;
+    h[18][14] = t1144;
     let t1145 = c_right_right_s1 * t1133 - s_right_right_s1 * t1136;
     let t1146 = t1138 + 0.0000000000048965888601467475 * (t1134 + t1137);
     let t1147 = 0.0000000000048965888601467475 * t1138 - t1134 - t1137;
@@ -6882,6 +7338,8 @@ pub fn dynamics_terms(
         + (p.right_right_s1_origin_z * t1145 - p.right_right_s1_origin_x * t1147);
     let t1150 = (0.0000000000048965888601467475 * t1144 - t1140 - t1143)
         + p.right_right_s1_origin_x * t1146;
+    h[13][18] = t1150;
+    h[18][13] = t1150;
     let t1151 = c_right_right_s0 * t1145 - s_right_right_s0 * t1146;
     let t1152 = s_right_right_s0 * t1145 + c_right_right_s0 * t1146;
     let t1153 = (c_right_right_s0 * t1148 - s_right_right_s0 * t1149)
@@ -6894,16 +7352,35 @@ pub fn dynamics_terms(
         + (p.right_mount_y * t1147 - p.right_mount_z * t1156);
     let t1158 = (-0.7071080798594735 * t1153 + 0.7071054825112363 * t1154)
         + (p.right_mount_z * t1155 - p.right_mount_x * t1147);
+    h[5][18] = t1158;
+    h[18][5] = t1158;
     let t1159 = (t1150 + p.right_right_s0_origin_x * t1152)
         + (p.right_mount_x * t1156 - p.right_mount_y * t1155);
+    let h_3_18 = s_roll * t1158 + c_roll * (c_pitch * t1159 - s_pitch * t1157);
+    h[3][18] = h_3_18;
+    h[18][3] = h_3_18;
+    let h_4_18 = c_pitch * t1157 + s_pitch * t1159;
+    h[4][18] = h_4_18;
+    h[18][4] = h_4_18;
     let t1160 = c_pitch * t1155 + s_pitch * t1147;
     let t1161 = c_pitch * t1147 - s_pitch * t1155;
+    let h_2_18 = s_roll * t1156 + c_roll * t1161;
+    h[2][18] = h_2_18;
+    h[18][2] = h_2_18;
     let t1162 = c_roll * t1156 - s_roll * t1161;
+    let h_0_18 = c_yaw * t1160 - s_yaw * t1162;
+    h[0][18] = h_0_18;
+    h[18][0] = h_0_18;
+    let h_1_18 = s_yaw * t1160 + c_yaw * t1162;
+    h[1][18] = h_1_18;
+    h[18][1] = h_1_18;
     let t1163 = t192 * t199 - t191 * t338;
     let t1164 = t194 * t199 - t193 * t338;
     let t1165 = c_right_right_w2 * t199 - s_right_right_w2 * t338;
     let t1166 = t352 - p.right_right_w2_origin_x * t1165;
     let t1167 = t353 + p.right_right_w2_origin_x * t1164;
+    h[18][19] = t1167;
+    h[19][18] = t1167;
     let t1168 = -0.0000000000048965888601467475 * t1165 + t177 * t1163 + t178 * t1164;
     let t1169 = t1165
         + 0.0000000000048965888601467475 * (s_right_right_w1 * t1163 + c_right_right_w1 * t1164);
@@ -6915,6 +7392,8 @@ pub fn dynamics_terms(
         + (p.right_right_w1_origin_z * t1168 - p.right_right_w1_origin_x * t1170);
     let t1173 = (0.000000000000000000000023976582465313225 * t1167 + t178 * t346 + t179 * t1166)
         + p.right_right_w1_origin_x * t1169;
+    h[17][19] = t1173;
+    h[19][17] = t1173;
     let t1174 = t1170 + t165 * t1168 + t166 * t1169;
     let t1175 = 0.0000000000048965888601467475 * t1170;
     let t1176 = -t1175 + t167 * t1168 + t168 * t1169;
@@ -6924,6 +7403,8 @@ pub fn dynamics_terms(
     let t1180 = (-t1179 + t167 * t1171 + t168 * t1172) - p.right_right_w0_origin_x * t1177;
     let t1181 = (t1179 + s_right_right_w0 * t1171 + c_right_right_w0 * t1172)
         + p.right_right_w0_origin_x * t1176;
+    h[16][19] = t1181;
+    h[19][16] = t1181;
     let t1182 = -0.0000000000048965888601467475 * t1177 + t152 * t1174 + t153 * t1176;
     let t1183 = t1177
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t1174 + c_right_right_e1 * t1176);
@@ -6935,6 +7416,8 @@ pub fn dynamics_terms(
         + (p.right_right_e1_origin_z * t1182 - p.right_right_e1_origin_x * t1184);
     let t1187 = (0.000000000000000000000023976582465313225 * t1181 + t153 * t1178 + t154 * t1180)
         + p.right_right_e1_origin_x * t1183;
+    h[15][19] = t1187;
+    h[19][15] = t1187;
     let t1188 = t1184 + t140 * t1182 + t141 * t1183;
     let t1189 = s_right_right_s1 * t1188;
     let t1190 = 0.0000000000048965888601467475 * t1184;
@@ -6948,6 +7431,8 @@ pub fn dynamics_terms(
     let t1198 = c_right_right_s1 * t1197;
     let t1199 = (t1196 + s_right_right_e0 * t1185 + c_right_right_e0 * t1186)
         + p.right_right_e0_origin_x * t1191;
+    h[14][19] = t1199;
+    h[19][14] = t1199;
     let t1200 = c_right_right_s1 * t1188 - s_right_right_s1 * t1191;
     let t1201 = t1193 + 0.0000000000048965888601467475 * (t1189 + t1192);
     let t1202 = 0.0000000000048965888601467475 * t1193 - t1189 - t1192;
@@ -6957,6 +7442,8 @@ pub fn dynamics_terms(
         + (p.right_right_s1_origin_z * t1200 - p.right_right_s1_origin_x * t1202);
     let t1205 = (0.0000000000048965888601467475 * t1199 - t1195 - t1198)
         + p.right_right_s1_origin_x * t1201;
+    h[13][19] = t1205;
+    h[19][13] = t1205;
     let t1206 = c_right_right_s0 * t1200 - s_right_right_s0 * t1201;
     let t1207 = s_right_right_s0 * t1200 + c_right_right_s0 * t1201;
     let t1208 = (c_right_right_s0 * t1203 - s_right_right_s0 * t1204)
@@ -6969,11 +7456,28 @@ pub fn dynamics_terms(
         + (p.right_mount_y * t1202 - p.right_mount_z * t1211);
     let t1213 = (-0.7071080798594735 * t1208 + 0.7071054825112363 * t1209)
         + (p.right_mount_z * t1210 - p.right_mount_x * t1202);
+    h[5][19] = t1213;
+    h[19][5] = t1213;
     let t1214 = (t1205 + p.right_right_s0_origin_x * t1207)
         + (p.right_mount_x * t1211 - p.right_mount_y * t1210);
+    let h_3_19 = s_roll * t1213 + c_roll * (c_pitch * t1214 - s_pitch * t1212);
+    h[3][19] = h_3_19;
+    h[19][3] = h_3_19;
+    let h_4_19 = c_pitch * t1212 + s_pitch * t1214;
+    h[4][19] = h_4_19;
+    h[19][4] = h_4_19;
     let t1215 = c_pitch * t1210 + s_pitch * t1202;
     let t1216 = c_pitch * t1202 - s_pitch * t1210;
+    let h_2_19 = s_roll * t1211 + c_roll * t1216;
+    h[2][19] = h_2_19;
+    h[19][2] = h_2_19;
     let t1217 = c_roll * t1211 - s_roll * t1216;
+    let h_0_19 = c_yaw * t1215 - s_yaw * t1217;
+    h[0][19] = h_0_19;
+    h[19][0] = h_0_19;
+    let h_1_19 = s_yaw * t1215 + c_yaw * t1217;
+    h[1][19] = h_1_19;
+    h[19][1] = h_1_19;
     let t1218 = -t331;
     let t1219 = t191 * t1218;
     let t1220 = c_right_right_w2 * p.right_r_gripper_l_finger_joint_mass;
@@ -7054,6 +7558,9 @@ pub fn dynamics_terms(
     let t1275 = c_right_right_w2 * p.right_r_gripper_r_finger_joint_mass;
     let t1276 = t193 * t1273 - p.right_r_gripper_r_finger_joint_mass * t188;
     let t1277 = s_right_right_w2 * t1273 + p.right_right_w2_origin_x * t214;
+    let h_18_20 = t1222 - t1277;
+    h[18][20] = h_18_20;
+    h[20][18] = h_18_20;
     let t1278 = -0.0000000000048965888601467475 * t1275 + t177 * t215 + t178 * t214;
     let t1279 = t1275
         + 0.0000000000048965888601467475 * (s_right_right_w1 * t215 + c_right_right_w1 * t214);
@@ -7065,6 +7572,9 @@ pub fn dynamics_terms(
         + (p.right_right_w1_origin_z * t1278 - p.right_right_w1_origin_x * t1280);
     let t1283 = (0.000000000000000000000023976582465313225 * t1277 + t178 * t1274 + t179 * t1276)
         + p.right_right_w1_origin_x * t1279;
+    let h_17_20 = t1228 - t1283;
+    h[17][20] = h_17_20;
+    h[20][17] = h_17_20;
     let t1284 = t1280 + t165 * t1278 + t166 * t1279;
     let t1285 = 0.0000000000048965888601467475 * t1280;
     let t1286 = -t1285 + t167 * t1278 + t168 * t1279;
@@ -7074,6 +7584,9 @@ pub fn dynamics_terms(
     let t1290 = (-t1289 + t167 * t1281 + t168 * t1282) - p.right_right_w0_origin_x * t1287;
     let t1291 = (t1289 + s_right_right_w0 * t1281 + c_right_right_w0 * t1282)
         + p.right_right_w0_origin_x * t1286;
+    let h_16_20 = t1236 - t1291;
+    h[16][20] = h_16_20;
+    h[20][16] = h_16_20;
     let t1292 = -0.0000000000048965888601467475 * t1287 + t152 * t1284 + t153 * t1286;
     let t1293 = t1287
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t1284 + c_right_right_e1 * t1286);
@@ -7085,6 +7598,9 @@ pub fn dynamics_terms(
         + (p.right_right_e1_origin_z * t1292 - p.right_right_e1_origin_x * t1294);
     let t1297 = (0.000000000000000000000023976582465313225 * t1291 + t153 * t1288 + t154 * t1290)
         + p.right_right_e1_origin_x * t1293;
+    let h_15_20 = t1242 - t1297;
+    h[15][20] = h_15_20;
+    h[20][15] = h_15_20;
     let t1298 = t1294 + t140 * t1292 + t141 * t1293;
     let t1299 = s_right_right_s1 * t1298;
     let t1300 = 0.0000000000048965888601467475 * t1294;
@@ -7098,6 +7614,9 @@ pub fn dynamics_terms(
     let t1308 = c_right_right_s1 * t1307;
     let t1309 = (t1306 + s_right_right_e0 * t1295 + c_right_right_e0 * t1296)
         + p.right_right_e0_origin_x * t1301;
+    let h_14_20 = t1254 - t1309;
+    h[14][20] = h_14_20;
+    h[20][14] = h_14_20;
     let t1310 = c_right_right_s1 * t1298 - s_right_right_s1 * t1301;
     let t1311 = t1303 + 0.0000000000048965888601467475 * (t1299 + t1302);
     let t1312 = 0.0000000000048965888601467475 * t1303 - t1299 - t1302;
@@ -7107,6 +7626,9 @@ pub fn dynamics_terms(
         + (p.right_right_s1_origin_z * t1310 - p.right_right_s1_origin_x * t1312);
     let t1315 = (0.0000000000048965888601467475 * t1309 - t1305 - t1308)
         + p.right_right_s1_origin_x * t1311;
+    let h_13_20 = t1260 - t1315;
+    h[13][20] = h_13_20;
+    h[20][13] = h_13_20;
     let t1316 = c_right_right_s0 * t1310 - s_right_right_s0 * t1311;
     let t1317 = s_right_right_s0 * t1310 + c_right_right_s0 * t1311;
     let t1318 = (c_right_right_s0 * t1313 - s_right_right_s0 * t1314)
@@ -7119,11 +7641,30 @@ pub fn dynamics_terms(
         + (p.right_mount_y * t1312 - p.right_mount_z * t1321);
     let t1323 = (-0.7071080798594735 * t1318 + 0.7071054825112363 * t1319)
         + (p.right_mount_z * t1320 - p.right_mount_x * t1312);
+    let h_5_20 = t1268 - t1323;
+    h[5][20] = h_5_20;
+    h[20][5] = h_5_20;
     let t1324 = (t1315 + p.right_right_s0_origin_x * t1317)
         + (p.right_mount_x * t1321 - p.right_mount_y * t1320);
+    let h_3_20 = (s_roll * t1268 + c_roll * (c_pitch * t1269 - s_pitch * t1267))
+        - (s_roll * t1323 + c_roll * (c_pitch * t1324 - s_pitch * t1322));
+    h[3][20] = h_3_20;
+    h[20][3] = h_3_20;
+    let h_4_20 = (c_pitch * t1267 + s_pitch * t1269) - (c_pitch * t1322 + s_pitch * t1324);
+    h[4][20] = h_4_20;
+    h[20][4] = h_4_20;
     let t1325 = c_pitch * t1320 + s_pitch * t1312;
     let t1326 = c_pitch * t1312 - s_pitch * t1320;
+    let h_2_20 = (s_roll * t1266 + c_roll * t1271) - (s_roll * t1321 + c_roll * t1326);
+    h[2][20] = h_2_20;
+    h[20][2] = h_2_20;
     let t1327 = c_roll * t1321 - s_roll * t1326;
+    let h_0_20 = (c_yaw * t1270 - s_yaw * t1272) - (c_yaw * t1325 - s_yaw * t1327);
+    h[0][20] = h_0_20;
+    h[20][0] = h_0_20;
+    let h_1_20 = (s_yaw * t1270 + c_yaw * t1272) - (s_yaw * t1325 + c_yaw * t1327);
+    h[1][20] = h_1_20;
+    h[20][1] = h_1_20;
     let t1328 = yaw_dot * t0;
     let t1329 = 0.7071054825112363 * t1328;
     let t1330 = 0.7071080798594735 * t1328;
@@ -7492,6 +8033,7 @@ pub fn dynamics_terms(
         + ((p.left_left_w2_inertia_xz * t1400 + p.left_left_w2_inertia_yz * t1401
                     + p.left_left_w2_inertia_zz * t1399)
                 + (w_left_left_w2_x * t1512 - w_left_left_w2_y * t1511));
+    c[12] = left_left_w2_dot * p.left_left_w2_damping + t1516;
     let t1517 = (w_right_right_s0_y * t241 - w_right_right_s0_z * t240)
         + (t1411 + (p.right_right_s0_com_z * t1410 - p.right_right_s0_com_y * t1333));
     let t1518 = (w_right_right_s0_z * t239 - w_right_right_s0_x * t241)
@@ -7641,6 +8183,9 @@ pub fn dynamics_terms(
                             + (t1466 + t210 * t1462)))
                 + p.right_r_gripper_r_finger_joint_com_y * t1462);
     let t1568 = p.right_r_gripper_r_finger_joint_mass * t1566;
+    c[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
+            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
+        + (t1562 - t1568);
     let t1569 = w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz
         + w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yy;
     let t1570 = w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz
@@ -7694,6 +8239,7 @@ pub fn dynamics_terms(
                             + (w_right_right_w2_x * t1563
                                     - p.right_r_gripper_l_finger_joint_inertia_xx * t196)))
                 - t1559 * t205);
+    c[19] = right_right_w2_dot * p.right_right_w2_damping + t1576;
     let t1577 = 0.0000000000048965888601467475 * t1573;
     let t1578 = -t1577 + t193 * t1571 + t194 * t1572;
     let t1579 = t1577 + s_right_right_w2 * t1571 + c_right_right_w2 * t1572;
@@ -7717,6 +8263,7 @@ pub fn dynamics_terms(
                     + (w_right_right_w1_x * t1551 - w_right_right_w1_y * t1550)))
         + ((t1580 + s_right_right_w2 * t1574 + c_right_right_w2 * t1575)
                 + p.right_right_w2_origin_x * t1578);
+    c[18] = right_right_w1_dot * p.right_right_w1_damping + t1586;
     let t1587 = -0.0000000000048965888601467475 * t1583 + t177 * t1581 + t178 * t1582;
     let t1588 = t1583
         + 0.0000000000048965888601467475 * (s_right_right_w1 * t1581 + c_right_right_w1 * t1582);
@@ -7744,6 +8291,7 @@ pub fn dynamics_terms(
                     + (w_right_right_w0_x * t1545 - w_right_right_w0_y * t1544)))
         + ((0.000000000000000000000023976582465313225 * t1586 + t178 * t1584 + t179 * t1585)
                 + p.right_right_w1_origin_x * t1588);
+    c[17] = right_right_w0_dot * p.right_right_w0_damping + t1595;
     let t1596 = 0.0000000000048965888601467475 * t1592;
     let t1597 = -t1596 + t167 * t1590 + t168 * t1591;
     let t1598 = t1596 + s_right_right_w0 * t1590 + c_right_right_w0 * t1591;
@@ -7767,6 +8315,7 @@ pub fn dynamics_terms(
                     + (w_right_right_e1_x * t1539 - w_right_right_e1_y * t1538)))
         + ((t1599 + s_right_right_w0 * t1593 + c_right_right_w0 * t1594)
                 + p.right_right_w0_origin_x * t1597);
+    c[16] = right_right_e1_dot * p.right_right_e1_damping + t1605;
     let t1606 = -0.0000000000048965888601467475 * t1602 + t152 * t1600 + t153 * t1601;
     let t1607 = t1602
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t1600 + c_right_right_e1 * t1601);
@@ -7794,6 +8343,7 @@ pub fn dynamics_terms(
                     + (w_right_right_e0_x * t1533 - w_right_right_e0_y * t1532)))
         + ((0.000000000000000000000023976582465313225 * t1605 + t153 * t1603 + t154 * t1604)
                 + p.right_right_e1_origin_x * t1607);
+    c[15] = right_right_e0_dot * p.right_right_e0_damping + t1614;
     let t1615 = 0.0000000000048965888601467475 * t1611;
     let t1616 = -t1615 + t142 * t1609 + t143 * t1610;
     let t1617 = t1615 + s_right_right_e0 * t1609 + c_right_right_e0 * t1610;
@@ -7821,6 +8371,7 @@ pub fn dynamics_terms(
                     + (w_right_right_s1_x * t1527 - w_right_right_s1_y * t1526)))
         + ((t1618 + s_right_right_e0 * t1612 + c_right_right_e0 * t1613)
                 + p.right_right_e0_origin_x * t1616);
+    c[14] = right_right_s1_dot * p.right_right_s1_damping + t1628;
     let t1629 = c_right_right_s1 * t1619 - s_right_right_s1 * t1621;
     let t1630 = t1623 + 0.0000000000048965888601467475 * (t1620 + t1622);
     let t1631 = 0.0000000000048965888601467475 * t1623 - t1620 - t1622;
@@ -7845,6 +8396,7 @@ pub fn dynamics_terms(
                     + (w_right_right_s0_x * t1521 - w_right_right_s0_y * t1520)))
         + ((0.0000000000048965888601467475 * t1628 - t1625 - t1627)
                 + p.right_right_s1_origin_x * t1630);
+    c[13] = right_right_s0_dot * p.right_right_s0_damping + t1637;
     let t1638 = c_right_right_s0 * t1632 - s_right_right_s0 * t1633;
     let t1639 = s_right_right_s0 * t1632 + c_right_right_s0 * t1633;
     let t1640 = (c_right_right_s0 * t1635 - s_right_right_s0 * t1636)
@@ -7876,6 +8428,7 @@ pub fn dynamics_terms(
                     + (w_left_left_w1_x * t1503 - w_left_left_w1_y * t1502)))
         + ((t1647 + s_left_left_w2 * t1514 + c_left_left_w2 * t1515)
                 + p.left_left_w2_origin_x * t1645);
+    c[11] = left_left_w1_dot * p.left_left_w1_damping + t1653;
     let t1654 = -0.0000000000048965888601467475 * t1650 + t91 * t1648 + t92 * t1649;
     let t1655 = t1650
         + 0.0000000000048965888601467475 * (s_left_left_w1 * t1648 + c_left_left_w1 * t1649);
@@ -7903,6 +8456,7 @@ pub fn dynamics_terms(
                     + (w_left_left_w0_x * t1497 - w_left_left_w0_y * t1496)))
         + ((0.000000000000000000000023976582465313225 * t1653 + t92 * t1651 + t93 * t1652)
                 + p.left_left_w1_origin_x * t1655);
+    c[10] = left_left_w0_dot * p.left_left_w0_damping + t1662;
     let t1663 = 0.0000000000048965888601467475 * t1659;
     let t1664 = -t1663 + t81 * t1657 + t82 * t1658;
     let t1665 = t1663 + s_left_left_w0 * t1657 + c_left_left_w0 * t1658;
@@ -7926,6 +8480,7 @@ pub fn dynamics_terms(
                     + (w_left_left_e1_x * t1491 - w_left_left_e1_y * t1490)))
         + ((t1666 + s_left_left_w0 * t1660 + c_left_left_w0 * t1661)
                 + p.left_left_w0_origin_x * t1664);
+    c[9] = left_left_e1_dot * p.left_left_e1_damping + t1672;
     let t1673 = -0.0000000000048965888601467475 * t1669 + t66 * t1667 + t67 * t1668;
     let t1674 = t1669
         + 0.0000000000048965888601467475 * (s_left_left_e1 * t1667 + c_left_left_e1 * t1668);
@@ -7953,6 +8508,7 @@ pub fn dynamics_terms(
                     + (w_left_left_e0_x * t1485 - w_left_left_e0_y * t1484)))
         + ((0.000000000000000000000023976582465313225 * t1672 + t67 * t1670 + t68 * t1671)
                 + p.left_left_e1_origin_x * t1674);
+    c[8] = left_left_e0_dot * p.left_left_e0_damping + t1681;
     let t1682 = 0.0000000000048965888601467475 * t1678;
     let t1683 = -t1682 + t56 * t1676 + t57 * t1677;
     let t1684 = t1682 + s_left_left_e0 * t1676 + c_left_left_e0 * t1677;
@@ -7980,6 +8536,7 @@ pub fn dynamics_terms(
                     + (w_left_left_s1_x * t1479 - w_left_left_s1_y * t1478)))
         + ((t1685 + s_left_left_e0 * t1679 + c_left_left_e0 * t1680)
                 + p.left_left_e0_origin_x * t1683);
+    c[7] = left_left_s1_dot * p.left_left_s1_damping + t1695;
     let t1696 = c_left_left_s1 * t1686 - s_left_left_s1 * t1688;
     let t1697 = t1690 + 0.0000000000048965888601467475 * (t1687 + t1689);
     let t1698 = 0.0000000000048965888601467475 * t1690 - t1687 - t1689;
@@ -8003,6 +8560,7 @@ pub fn dynamics_terms(
                     + (w_left_left_s0_x * t1473 - w_left_left_s0_y * t1472)))
         + ((0.0000000000048965888601467475 * t1695 - t1692 - t1694)
                 + p.left_left_s1_origin_x * t1697);
+    c[6] = left_left_s0_dot * p.left_left_s0_damping + t1704;
     let t1705 = c_left_left_s0 * t1699 - s_left_left_s0 * t1700;
     let t1706 = s_left_left_s0 * t1699 + c_left_left_s0 * t1700;
     let t1707 = p.left_base_mass * t1341 + t1705;
@@ -8032,6 +8590,11 @@ pub fn dynamics_terms(
                     + (p.right_mount_z * t1642 - p.right_mount_x * t1634)))
         + ((0.7071080798594735 * t1710 + 0.7071054825112363 * t1711)
                 + (p.left_mount_z * t1712 - p.left_mount_x * t1709));
+    c[5] = (p.rear_right_point_x * t3 * t269 + p.rear_right_point_z * t7 * t269
+            + p.rear_left_point_x * t3 * t267 + p.rear_left_point_z * t7 * t267
+            + p.front_right_point_x * t3 * t265 + p.front_right_point_z * t7 * t265
+            + p.front_left_point_x * t3 * t263 + p.front_left_point_z * t7 * t263)
+        + t1718;
     let t1719 = ((p.platform_inertia_zz * t1333
                 + (p.platform_inertia_yy * t10 - p.platform_inertia_xx * t10))
             + ((t1637 + p.right_right_s0_origin_x * t1639)
@@ -8040,546 +8603,6 @@ pub fn dynamics_terms(
                         + (p.left_base_inertia_yy * t23 - p.left_base_inertia_xx * t23))
                     + (t1704 + p.left_left_s0_origin_x * t1706))
                 + (p.left_mount_x * t1713 - p.left_mount_y * t1712));
-    let t1720 = c_pitch * t1714 + s_pitch * t1716;
-    let t1721 = c_pitch * t1716 - s_pitch * t1714;
-    let t1722 = c_roll * t1715 - s_roll * t1721;
-    h[0][0] = t759;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t764 - c_yaw * t772;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t774;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t765 + s_yaw * t776;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t780 * t5 - s_yaw * t785;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t801 - s_yaw * t803;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t827 - s_yaw * t829;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t863 - s_yaw * t865;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t904 - s_yaw * t906;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t954 - s_yaw * t956;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = c_yaw * t296 - s_yaw * t299;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = t986 * t5 - s_yaw * t991;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = c_yaw * t1007 - s_yaw * t1009;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    let h_0_15 = c_yaw * t1033 - s_yaw * t1035;
-    h[0][15] = h_0_15;
-    h[15][0] = h_0_15;
-    let h_0_16 = c_yaw * t1069 - s_yaw * t1071;
-    h[0][16] = h_0_16;
-    h[16][0] = h_0_16;
-    let h_0_17 = c_yaw * t1110 - s_yaw * t1112;
-    h[0][17] = h_0_17;
-    h[17][0] = h_0_17;
-    let h_0_18 = c_yaw * t1160 - s_yaw * t1162;
-    h[0][18] = h_0_18;
-    h[18][0] = h_0_18;
-    let h_0_19 = c_yaw * t1215 - s_yaw * t1217;
-    h[0][19] = h_0_19;
-    h[19][0] = h_0_19;
-    let h_0_20 = (c_yaw * t1270 - s_yaw * t1272) - (c_yaw * t1325 - s_yaw * t1327);
-    h[0][20] = h_0_20;
-    h[20][0] = h_0_20;
-    h[1][1] = t759;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t764 - s_yaw * t772;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t774;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t765 - c_yaw * t776;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = t780 * t6 + c_yaw * t785;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t801 + c_yaw * t803;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t827 + c_yaw * t829;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t863 + c_yaw * t865;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t904 + c_yaw * t906;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = s_yaw * t954 + c_yaw * t956;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = c_yaw * t299 + s_yaw * t296;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = t986 * t6 + c_yaw * t991;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = s_yaw * t1007 + c_yaw * t1009;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    let h_1_15 = s_yaw * t1033 + c_yaw * t1035;
-    h[1][15] = h_1_15;
-    h[15][1] = h_1_15;
-    let h_1_16 = s_yaw * t1069 + c_yaw * t1071;
-    h[1][16] = h_1_16;
-    h[16][1] = h_1_16;
-    let h_1_17 = s_yaw * t1110 + c_yaw * t1112;
-    h[1][17] = h_1_17;
-    h[17][1] = h_1_17;
-    let h_1_18 = s_yaw * t1160 + c_yaw * t1162;
-    h[1][18] = h_1_18;
-    h[18][1] = h_1_18;
-    let h_1_19 = s_yaw * t1215 + c_yaw * t1217;
-    h[1][19] = h_1_19;
-    h[19][1] = h_1_19;
-    let h_1_20 = (s_yaw * t1270 + c_yaw * t1272) - (s_yaw * t1325 + c_yaw * t1327);
-    h[1][20] = h_1_20;
-    h[20][1] = h_1_20;
-    h[2][2] = t759;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t772;
-    h[4][2] = t772;
-    let h_2_5 = c_roll * t775;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t781 - t780 * t7;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t797 + c_roll * t802;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t823 + c_roll * t828;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t859 + c_roll * t864;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t900 + c_roll * t905;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = s_roll * t950 + c_roll * t955;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = c_roll * t298 + s_roll * t297;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = s_roll * t987 - t986 * t7;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = s_roll * t1003 + c_roll * t1008;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    let h_2_15 = s_roll * t1029 + c_roll * t1034;
-    h[2][15] = h_2_15;
-    h[15][2] = h_2_15;
-    let h_2_16 = s_roll * t1065 + c_roll * t1070;
-    h[2][16] = h_2_16;
-    h[16][2] = h_2_16;
-    let h_2_17 = s_roll * t1106 + c_roll * t1111;
-    h[2][17] = h_2_17;
-    h[17][2] = h_2_17;
-    let h_2_18 = s_roll * t1156 + c_roll * t1161;
-    h[2][18] = h_2_18;
-    h[18][2] = h_2_18;
-    let h_2_19 = s_roll * t1211 + c_roll * t1216;
-    h[2][19] = h_2_19;
-    h[19][2] = h_2_19;
-    let h_2_20 = (s_roll * t1266 + c_roll * t1271) - (s_roll * t1321 + c_roll * t1326);
-    h[2][20] = h_2_20;
-    h[20][2] = h_2_20;
-    h[3][3] = s_roll * t773
-        + c_roll * (s_roll * t771
-                + c_roll * (c_pitch * (-t766 + c_pitch * t758) - s_pitch * (t769 - s_pitch * t753)));
-    let h_3_4 = s_roll * t768 + c_roll * (c_pitch * t770 - s_pitch * t767);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t773;
-    h[5][3] = t773;
-    let h_3_6 = s_roll * t783 + c_roll * (c_pitch * t784 - s_pitch * t782);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t799 + c_roll * (c_pitch * t800 - s_pitch * t798);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t825 + c_roll * (c_pitch * t826 - s_pitch * t824);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t861 + c_roll * (c_pitch * t862 - s_pitch * t860);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t902 + c_roll * (c_pitch * t903 - s_pitch * t901);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t952 + c_roll * (c_pitch * t953 - s_pitch * t951);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_roll * t981 + c_roll * (c_pitch * t982 - s_pitch * t980);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_roll * t989 + c_roll * (c_pitch * t990 - s_pitch * t988);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_roll * t1005 + c_roll * (c_pitch * t1006 - s_pitch * t1004);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    let h_3_15 = s_roll * t1031 + c_roll * (c_pitch * t1032 - s_pitch * t1030);
-    h[3][15] = h_3_15;
-    h[15][3] = h_3_15;
-    let h_3_16 = s_roll * t1067 + c_roll * (c_pitch * t1068 - s_pitch * t1066);
-    h[3][16] = h_3_16;
-    h[16][3] = h_3_16;
-    let h_3_17 = s_roll * t1108 + c_roll * (c_pitch * t1109 - s_pitch * t1107);
-    h[3][17] = h_3_17;
-    h[17][3] = h_3_17;
-    let h_3_18 = s_roll * t1158 + c_roll * (c_pitch * t1159 - s_pitch * t1157);
-    h[3][18] = h_3_18;
-    h[18][3] = h_3_18;
-    let h_3_19 = s_roll * t1213 + c_roll * (c_pitch * t1214 - s_pitch * t1212);
-    h[3][19] = h_3_19;
-    h[19][3] = h_3_19;
-    let h_3_20 = (s_roll * t1268 + c_roll * (c_pitch * t1269 - s_pitch * t1267))
-        - (s_roll * t1323 + c_roll * (c_pitch * t1324 - s_pitch * t1322));
-    h[3][20] = h_3_20;
-    h[20][3] = h_3_20;
-    h[4][4] = c_pitch * t767 + s_pitch * t770;
-    h[4][5] = t768;
-    h[5][4] = t768;
-    let h_4_6 = c_pitch * t782 + s_pitch * t784;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t798 + s_pitch * t800;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t824 + s_pitch * t826;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t860 + s_pitch * t862;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t901 + s_pitch * t903;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = c_pitch * t951 + s_pitch * t953;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_pitch * t980 + s_pitch * t982;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
-    let h_4_13 = c_pitch * t988 + s_pitch * t990;
-    h[4][13] = h_4_13;
-    h[13][4] = h_4_13;
-    let h_4_14 = c_pitch * t1004 + s_pitch * t1006;
-    h[4][14] = h_4_14;
-    h[14][4] = h_4_14;
-    let h_4_15 = c_pitch * t1030 + s_pitch * t1032;
-    h[4][15] = h_4_15;
-    h[15][4] = h_4_15;
-    let h_4_16 = c_pitch * t1066 + s_pitch * t1068;
-    h[4][16] = h_4_16;
-    h[16][4] = h_4_16;
-    let h_4_17 = c_pitch * t1107 + s_pitch * t1109;
-    h[4][17] = h_4_17;
-    h[17][4] = h_4_17;
-    let h_4_18 = c_pitch * t1157 + s_pitch * t1159;
-    h[4][18] = h_4_18;
-    h[18][4] = h_4_18;
-    let h_4_19 = c_pitch * t1212 + s_pitch * t1214;
-    h[4][19] = h_4_19;
-    h[19][4] = h_4_19;
-    let h_4_20 = (c_pitch * t1267 + s_pitch * t1269) - (c_pitch * t1322 + s_pitch * t1324);
-    h[4][20] = h_4_20;
-    h[20][4] = h_4_20;
-    h[5][5] = t756;
-    h[5][6] = t783;
-    h[6][5] = t783;
-    h[5][7] = t799;
-    h[7][5] = t799;
-    h[5][8] = t825;
-    h[8][5] = t825;
-    h[5][9] = t861;
-    h[9][5] = t861;
-    h[5][10] = t902;
-    h[10][5] = t902;
-    h[5][11] = t952;
-    h[11][5] = t952;
-    h[5][12] = t981;
-    h[12][5] = t981;
-    h[5][13] = t989;
-    h[13][5] = t989;
-    h[5][14] = t1005;
-    h[14][5] = t1005;
-    h[5][15] = t1031;
-    h[15][5] = t1031;
-    h[5][16] = t1067;
-    h[16][5] = t1067;
-    h[5][17] = t1108;
-    h[17][5] = t1108;
-    h[5][18] = t1158;
-    h[18][5] = t1158;
-    h[5][19] = t1213;
-    h[19][5] = t1213;
-    let h_5_20 = t1268 - t1323;
-    h[5][20] = h_5_20;
-    h[20][5] = h_5_20;
-    h[6][6] = t716;
-    h[6][7] = t791;
-    h[7][6] = t791;
-    h[6][8] = t817;
-    h[8][6] = t817;
-    h[6][9] = t853;
-    h[9][6] = t853;
-    h[6][10] = t894;
-    h[10][6] = t894;
-    h[6][11] = t944;
-    h[11][6] = t944;
-    h[6][12] = t977;
-    h[12][6] = t977;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[6][15] = 0.0;
-    h[15][6] = 0.0;
-    h[6][16] = 0.0;
-    h[16][6] = 0.0;
-    h[6][17] = 0.0;
-    h[17][6] = 0.0;
-    h[6][18] = 0.0;
-    h[18][6] = 0.0;
-    h[6][19] = 0.0;
-    h[19][6] = 0.0;
-    h[6][20] = 0.0;
-    h[20][6] = 0.0;
-    h[7][7] = t683;
-    h[7][8] = t811;
-    h[8][7] = t811;
-    h[7][9] = t847;
-    h[9][7] = t847;
-    h[7][10] = t888;
-    h[10][7] = t888;
-    h[7][11] = t938;
-    h[11][7] = t938;
-    h[7][12] = t974;
-    h[12][7] = t974;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[7][15] = 0.0;
-    h[15][7] = 0.0;
-    h[7][16] = 0.0;
-    h[16][7] = 0.0;
-    h[7][17] = 0.0;
-    h[17][7] = 0.0;
-    h[7][18] = 0.0;
-    h[18][7] = 0.0;
-    h[7][19] = 0.0;
-    h[19][7] = 0.0;
-    h[7][20] = 0.0;
-    h[20][7] = 0.0;
-    h[8][8] = t650;
-    h[8][9] = t835;
-    h[9][8] = t835;
-    h[8][10] = t876;
-    h[10][8] = t876;
-    h[8][11] = t926;
-    h[11][8] = t926;
-    h[8][12] = t968;
-    h[12][8] = t968;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[8][15] = 0.0;
-    h[15][8] = 0.0;
-    h[8][16] = 0.0;
-    h[16][8] = 0.0;
-    h[8][17] = 0.0;
-    h[17][8] = 0.0;
-    h[8][18] = 0.0;
-    h[18][8] = 0.0;
-    h[8][19] = 0.0;
-    h[19][8] = 0.0;
-    h[8][20] = 0.0;
-    h[20][8] = 0.0;
-    h[9][9] = t623;
-    h[9][10] = t870;
-    h[10][9] = t870;
-    h[9][11] = t920;
-    h[11][9] = t920;
-    h[9][12] = t965;
-    h[12][9] = t965;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[9][15] = 0.0;
-    h[15][9] = 0.0;
-    h[9][16] = 0.0;
-    h[16][9] = 0.0;
-    h[9][17] = 0.0;
-    h[17][9] = 0.0;
-    h[9][18] = 0.0;
-    h[18][9] = 0.0;
-    h[9][19] = 0.0;
-    h[19][9] = 0.0;
-    h[9][20] = 0.0;
-    h[20][9] = 0.0;
-    h[10][10] = t595;
-    h[10][11] = t912;
-    h[11][10] = t912;
-    h[10][12] = t961;
-    h[12][10] = t961;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[10][15] = 0.0;
-    h[15][10] = 0.0;
-    h[10][16] = 0.0;
-    h[16][10] = 0.0;
-    h[10][17] = 0.0;
-    h[17][10] = 0.0;
-    h[10][18] = 0.0;
-    h[18][10] = 0.0;
-    h[10][19] = 0.0;
-    h[19][10] = 0.0;
-    h[10][20] = 0.0;
-    h[20][10] = 0.0;
-    h[11][11] = t568;
-    h[11][12] = t958;
-    h[12][11] = t958;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[11][15] = 0.0;
-    h[15][11] = 0.0;
-    h[11][16] = 0.0;
-    h[16][11] = 0.0;
-    h[11][17] = 0.0;
-    h[17][11] = 0.0;
-    h[11][18] = 0.0;
-    h[18][11] = 0.0;
-    h[11][19] = 0.0;
-    h[19][11] = 0.0;
-    h[11][20] = 0.0;
-    h[20][11] = 0.0;
-    h[12][12] = t313;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[12][14] = 0.0;
-    h[14][12] = 0.0;
-    h[12][15] = 0.0;
-    h[15][12] = 0.0;
-    h[12][16] = 0.0;
-    h[16][12] = 0.0;
-    h[12][17] = 0.0;
-    h[17][12] = 0.0;
-    h[12][18] = 0.0;
-    h[18][12] = 0.0;
-    h[12][19] = 0.0;
-    h[19][12] = 0.0;
-    h[12][20] = 0.0;
-    h[20][12] = 0.0;
-    h[13][13] = t510;
-    h[13][14] = t997;
-    h[14][13] = t997;
-    h[13][15] = t1023;
-    h[15][13] = t1023;
-    h[13][16] = t1059;
-    h[16][13] = t1059;
-    h[13][17] = t1100;
-    h[17][13] = t1100;
-    h[13][18] = t1150;
-    h[18][13] = t1150;
-    h[13][19] = t1205;
-    h[19][13] = t1205;
-    let h_13_20 = t1260 - t1315;
-    h[13][20] = h_13_20;
-    h[20][13] = h_13_20;
-    h[14][14] = t477;
-    h[14][15] = t1017;
-    h[15][14] = t1017;
-    h[14][16] = t1053;
-    h[16][14] = t1053;
-    h[14][17] = t1094;
-    h[17][14] = t1094;
-    h[14][18] = t1144;
-    h[18][14] = t1144;
-    h[14][19] = t1199;
-    h[19][14] = t1199;
-    let h_14_20 = t1254 - t1309;
-    h[14][20] = h_14_20;
-    h[20][14] = h_14_20;
-    h[15][15] = t444;
-    h[15][16] = t1041;
-    h[16][15] = t1041;
-    h[15][17] = t1082;
-    h[17][15] = t1082;
-    h[15][18] = t1132;
-    h[18][15] = t1132;
-    h[15][19] = t1187;
-    h[19][15] = t1187;
-    let h_15_20 = t1242 - t1297;
-    h[15][20] = h_15_20;
-    h[20][15] = h_15_20;
-    h[16][16] = t417;
-    h[16][17] = t1076;
-    h[17][16] = t1076;
-    h[16][18] = t1126;
-    h[18][16] = t1126;
-    h[16][19] = t1181;
-    h[19][16] = t1181;
-    let h_16_20 = t1236 - t1291;
-    h[16][20] = h_16_20;
-    h[20][16] = h_16_20;
-    h[17][17] = t389;
-    h[17][18] = t1118;
-    h[18][17] = t1118;
-    h[17][19] = t1173;
-    h[19][17] = t1173;
-    let h_17_20 = t1228 - t1283;
-    h[17][20] = h_17_20;
-    h[20][17] = h_17_20;
-    h[18][18] = t362;
-    h[18][19] = t1167;
-    h[19][18] = t1167;
-    let h_18_20 = t1222 - t1277;
-    h[18][20] = h_18_20;
-    h[20][18] = h_18_20;
-    h[19][19] = t335;
-    h[19][20] = 0.0;
-    h[20][19] = 0.0;
-    h[20][20] = p.right_r_gripper_l_finger_joint_mass + p.right_r_gripper_r_finger_joint_mass;
-    c[0] = c_yaw * t1720 - s_yaw * t1722;
-    c[1] = s_yaw * t1720 + c_yaw * t1722;
-    c[2] = (-t269 - t267 - t265 - t263) + (s_roll * t1715 + c_roll * t1721);
     c[3] = s_roll * t1718 + c_roll * (c_pitch * t1719 - s_pitch * t1717);
     c[4] = (p.rear_right_point_z * t4 * t269 + p.rear_left_point_z * t4 * t267
             + p.front_right_point_z * t4 * t265 + p.front_left_point_z * t4 * t263
@@ -8588,67 +8611,12 @@ pub fn dynamics_terms(
             - p.front_right_point_x * t8 * t265 - c_roll * p.front_right_point_y * t265
             - p.front_left_point_x * t8 * t263 - c_roll * p.front_left_point_y * t263)
         + (c_pitch * t1717 + s_pitch * t1719);
-    c[5] = (p.rear_right_point_x * t3 * t269 + p.rear_right_point_z * t7 * t269
-            + p.rear_left_point_x * t3 * t267 + p.rear_left_point_z * t7 * t267
-            + p.front_right_point_x * t3 * t265 + p.front_right_point_z * t7 * t265
-            + p.front_left_point_x * t3 * t263 + p.front_left_point_z * t7 * t263)
-        + t1718;
-    c[6] = left_left_s0_dot * p.left_left_s0_damping + t1704;
-    c[7] = left_left_s1_dot * p.left_left_s1_damping + t1695;
-    c[8] = left_left_e0_dot * p.left_left_e0_damping + t1681;
-    c[9] = left_left_e1_dot * p.left_left_e1_damping + t1672;
-    c[10] = left_left_w0_dot * p.left_left_w0_damping + t1662;
-    c[11] = left_left_w1_dot * p.left_left_w1_damping + t1653;
-    c[12] = left_left_w2_dot * p.left_left_w2_damping + t1516;
-    c[13] = right_right_s0_dot * p.right_right_s0_damping + t1637;
-    c[14] = right_right_s1_dot * p.right_right_s1_damping + t1628;
-    c[15] = right_right_e0_dot * p.right_right_e0_damping + t1614;
-    c[16] = right_right_e1_dot * p.right_right_e1_damping + t1605;
-    c[17] = right_right_w0_dot * p.right_right_w0_damping + t1595;
-    c[18] = right_right_w1_dot * p.right_right_w1_damping + t1586;
-    c[19] = right_right_w2_dot * p.right_right_w2_damping + t1576;
-    c[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
-            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
-        + (t1562 - t1568);
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * t759 + (-t268 - t266 - t264 - t262);
-    g[3] = 0.0;
-    g[4] = -(p.gravity_z * t762 - t765 * t1)
-        + (c_roll * (-p.rear_right_point_y * t268 - p.rear_left_point_y * t266
-                    - p.front_right_point_y * t264 - p.front_left_point_y * t262)
-                - s_roll * (s_pitch * p.rear_right_point_x * t268
-                        + s_pitch * p.rear_left_point_x * t266
-                        + s_pitch * p.front_right_point_x * t264
-                        + s_pitch * p.front_left_point_x * t262
-                        - c_pitch * p.rear_right_point_z * t268
-                        - c_pitch * p.rear_left_point_z * t266
-                        - c_pitch * p.front_right_point_z * t264
-                        - c_pitch * p.front_left_point_z * t262));
-    g[5] = -(-t13 * t760 - t12 * t763)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t268 + c_roll * p.rear_left_point_x * t266
-                    + c_roll * p.front_right_point_x * t264 + c_roll * p.front_left_point_x * t262)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t268
-                        - c_roll * p.rear_left_point_z * t266
-                        - c_roll * p.front_right_point_z * t264
-                        - c_roll * p.front_left_point_z * t262));
-    g[6] = -(t38 * t719 - t37 * t720);
-    g[7] = -(t45 * t686 - t44 * t688);
-    g[8] = -(t60 * t653 - t59 * t654);
-    g[9] = -(t71 * t626 - t70 * t627);
-    g[10] = -(t85 * t598 - t84 * t599);
-    g[11] = -(t96 * t571 - t95 * t572);
-    g[12] = -((t95 * t105 + t96 * t107 + t97 * c_left_left_w2) * t109
-            - (t95 * t104 + t96 * t106 + t97 * s_left_left_w2) * t110);
-    g[13] = -(t125 * t515 - t124 * t516);
-    g[14] = -(t132 * t480 - t131 * t482);
-    g[15] = -(t146 * t447 - t145 * t448);
-    g[16] = -(t157 * t420 - t156 * t421);
-    g[17] = -(t171 * t392 - t170 * t393);
-    g[18] = -(t182 * t365 - t181 * t366);
-    g[19] = -(t198 * t199 - (t181 * t191 + t182 * t193 + t183 * s_right_right_w2) * t338);
-    g[20] = -t198 * p.right_r_gripper_l_finger_joint_mass
-        + t198 * p.right_r_gripper_r_finger_joint_mass;
+    let t1720 = c_pitch * t1714 + s_pitch * t1716;
+    let t1721 = c_pitch * t1716 - s_pitch * t1714;
+    c[2] = (-t269 - t267 - t265 - t263) + (s_roll * t1715 + c_roll * t1721);
+    let t1722 = c_roll * t1715 - s_roll * t1721;
+    c[0] = c_yaw * t1720 - s_yaw * t1722;
+    c[1] = s_yaw * t1720 + c_yaw * t1722;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -9504,6 +9472,7 @@ pub fn inverse_dynamics(
         + ((w_left_left_w2_x * t184 - w_left_left_w2_y * t183)
                 + (p.left_left_w2_inertia_xz * t289 + p.left_left_w2_inertia_yz * t290
                         + p.left_left_w2_inertia_zz * t291));
+    tau[12] = left_left_w2_dot * p.left_left_w2_damping + t382;
     let t383 = p.right_right_s0_mass * ((w_right_right_s0_y * t134 - w_right_right_s0_z * t133)
             + (t301 + (p.right_right_s0_com_z * t300 - p.right_right_s0_com_y * t303)));
     let t384 = p.right_right_s0_mass * ((w_right_right_s0_z * t132 - w_right_right_s0_x * t134)
@@ -9592,6 +9561,9 @@ pub fn inverse_dynamics(
                                 + (t356 + t109 * t352)))
                     + p.right_r_gripper_r_finger_joint_com_y * t352));
     let t411 = t409;
+    tau[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
+            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
+        + (t407 - t411);
     let t412 = t404 + (t401 + t408);
     let t413 = t407 + (t402 + t411);
     let t414 = t406 + (t403 + t410);
@@ -9641,6 +9613,7 @@ pub fn inverse_dynamics(
                             + (p.right_r_gripper_l_finger_joint_inertia_yz * t353
                                     + p.right_r_gripper_l_finger_joint_inertia_zz * t357)))
                 - t107 * t404);
+    tau[19] = right_right_w2_dot * p.right_right_w2_damping + t417;
     let t418 = 0.0000000000048965888601467475 * t414;
     let t419 = -t418 + t102 * t412 + t103 * t413;
     let t420 = t418 + s_right_right_w2 * t412 + c_right_right_w2 * t413;
@@ -9664,6 +9637,7 @@ pub fn inverse_dynamics(
                             + p.right_right_w1_inertia_zz * t348)))
         + ((t421 + s_right_right_w2 * t415 + c_right_right_w2 * t416)
                 + p.right_right_w2_origin_x * t419);
+    tau[18] = right_right_w1_dot * p.right_right_w1_damping + t427;
     let t428 = -0.0000000000048965888601467475 * t424 + t93 * t422 + t94 * t423;
     let t429 = t424
         + 0.0000000000048965888601467475 * (s_right_right_w1 * t422 + c_right_right_w1 * t423);
@@ -9691,6 +9665,7 @@ pub fn inverse_dynamics(
                             + p.right_right_w0_inertia_zz * t339)))
         + ((0.000000000000000000000023976582465313225 * t427 + t94 * t425 + t95 * t426)
                 + p.right_right_w1_origin_x * t429);
+    tau[17] = right_right_w0_dot * p.right_right_w0_damping + t436;
     let t437 = 0.0000000000048965888601467475 * t433;
     let t438 = -t437 + t90 * t431 + t91 * t432;
     let t439 = t437 + s_right_right_w0 * t431 + c_right_right_w0 * t432;
@@ -9714,6 +9689,7 @@ pub fn inverse_dynamics(
                             + p.right_right_e1_inertia_zz * t330)))
         + ((t440 + s_right_right_w0 * t434 + c_right_right_w0 * t435)
                 + p.right_right_w0_origin_x * t438);
+    tau[16] = right_right_e1_dot * p.right_right_e1_damping + t446;
     let t447 = -0.0000000000048965888601467475 * t443 + t81 * t441 + t82 * t442;
     let t448 = t443
         + 0.0000000000048965888601467475 * (s_right_right_e1 * t441 + c_right_right_e1 * t442);
@@ -9741,6 +9717,7 @@ pub fn inverse_dynamics(
                             + p.right_right_e0_inertia_zz * t321)))
         + ((0.000000000000000000000023976582465313225 * t446 + t82 * t444 + t83 * t445)
                 + p.right_right_e1_origin_x * t448);
+    tau[15] = right_right_e0_dot * p.right_right_e0_damping + t455;
     let t456 = 0.0000000000048965888601467475 * t452;
     let t457 = -t456 + t78 * t450 + t79 * t451;
     let t458 = t456 + s_right_right_e0 * t450 + c_right_right_e0 * t451;
@@ -9768,6 +9745,7 @@ pub fn inverse_dynamics(
                             + p.right_right_s1_inertia_zz * t312)))
         + ((t459 + s_right_right_e0 * t453 + c_right_right_e0 * t454)
                 + p.right_right_e0_origin_x * t457);
+    tau[14] = right_right_s1_dot * p.right_right_s1_damping + t469;
     let t470 = c_right_right_s1 * t460 - s_right_right_s1 * t462;
     let t471 = t464 + 0.0000000000048965888601467475 * (t461 + t463);
     let t472 = 0.0000000000048965888601467475 * t464 - t461 - t463;
@@ -9790,6 +9768,7 @@ pub fn inverse_dynamics(
                     + (p.right_right_s0_inertia_xz * t299 + p.right_right_s0_inertia_yz * t300
                             + p.right_right_s0_inertia_zz * t303)))
         + ((0.0000000000048965888601467475 * t469 - t466 - t468) + p.right_right_s1_origin_x * t471);
+    tau[13] = right_right_s0_dot * p.right_right_s0_damping + t478;
     let t479 = c_right_right_s0 * t473 - s_right_right_s0 * t474;
     let t480 = s_right_right_s0 * t473 + c_right_right_s0 * t474;
     let t481 = (c_right_right_s0 * t476 - s_right_right_s0 * t477)
@@ -9820,6 +9799,7 @@ pub fn inverse_dynamics(
                     + (p.left_left_w1_inertia_xz * t280 + p.left_left_w1_inertia_yz * t281
                             + p.left_left_w1_inertia_zz * t285)))
         + ((t488 + s_left_left_w2 * t380 + c_left_left_w2 * t381) + p.left_left_w2_origin_x * t486);
+    tau[11] = left_left_w1_dot * p.left_left_w1_damping + t494;
     let t495 = -0.0000000000048965888601467475 * t491 + t53 * t489 + t54 * t490;
     let t496 = t491
         + 0.0000000000048965888601467475 * (s_left_left_w1 * t489 + c_left_left_w1 * t490);
@@ -9847,6 +9827,7 @@ pub fn inverse_dynamics(
                             + p.left_left_w0_inertia_zz * t276)))
         + ((0.000000000000000000000023976582465313225 * t494 + t54 * t492 + t55 * t493)
                 + p.left_left_w1_origin_x * t496);
+    tau[10] = left_left_w0_dot * p.left_left_w0_damping + t503;
     let t504 = 0.0000000000048965888601467475 * t500;
     let t505 = -t504 + t50 * t498 + t51 * t499;
     let t506 = t504 + s_left_left_w0 * t498 + c_left_left_w0 * t499;
@@ -9869,6 +9850,7 @@ pub fn inverse_dynamics(
                     + (p.left_left_e1_inertia_xz * t262 + p.left_left_e1_inertia_yz * t263
                             + p.left_left_e1_inertia_zz * t267)))
         + ((t507 + s_left_left_w0 * t501 + c_left_left_w0 * t502) + p.left_left_w0_origin_x * t505);
+    tau[9] = left_left_e1_dot * p.left_left_e1_damping + t513;
     let t514 = -0.0000000000048965888601467475 * t510 + t41 * t508 + t42 * t509;
     let t515 = t510
         + 0.0000000000048965888601467475 * (s_left_left_e1 * t508 + c_left_left_e1 * t509);
@@ -9896,6 +9878,7 @@ pub fn inverse_dynamics(
                             + p.left_left_e0_inertia_zz * t258)))
         + ((0.000000000000000000000023976582465313225 * t513 + t42 * t511 + t43 * t512)
                 + p.left_left_e1_origin_x * t515);
+    tau[8] = left_left_e0_dot * p.left_left_e0_damping + t522;
     let t523 = 0.0000000000048965888601467475 * t519;
     let t524 = -t523 + t38 * t517 + t39 * t518;
     let t525 = t523 + s_left_left_e0 * t517 + c_left_left_e0 * t518;
@@ -9922,6 +9905,7 @@ pub fn inverse_dynamics(
                     + (p.left_left_s1_inertia_xz * t244 + p.left_left_s1_inertia_yz * t245
                             + p.left_left_s1_inertia_zz * t249)))
         + ((t526 + s_left_left_e0 * t520 + c_left_left_e0 * t521) + p.left_left_e0_origin_x * t524);
+    tau[7] = left_left_s1_dot * p.left_left_s1_damping + t536;
     let t537 = c_left_left_s1 * t527 - s_left_left_s1 * t529;
     let t538 = t531 + 0.0000000000048965888601467475 * (t528 + t530);
     let t539 = 0.0000000000048965888601467475 * t531 - t528 - t530;
@@ -9944,6 +9928,7 @@ pub fn inverse_dynamics(
                     + (p.left_left_s0_inertia_xz * t236 + p.left_left_s0_inertia_yz * t237
                             + p.left_left_s0_inertia_zz * t240)))
         + ((0.0000000000048965888601467475 * t536 - t533 - t535) + p.left_left_s1_origin_x * t538);
+    tau[6] = left_left_s0_dot * p.left_left_s0_damping + t545;
     let t546 = c_left_left_s0 * t540 - s_left_left_s0 * t541;
     let t547 = s_left_left_s0 * t540 + c_left_left_s0 * t541;
     let t548 = p.left_base_mass * t231 + t546;
@@ -9973,6 +9958,17 @@ pub fn inverse_dynamics(
                     + (p.right_mount_z * t483 - p.right_mount_x * t475)))
         + ((0.7071080798594735 * t551 + 0.7071054825112363 * t552)
                 + (p.left_mount_z * t553 - p.left_mount_x * t550));
+    tau[5] = (p.rear_right_point_x * t2 * t162 + p.rear_right_point_z * t4 * t162
+            + p.rear_left_point_x * t2 * t160 + p.rear_left_point_z * t4 * t160
+            + p.front_right_point_x * t2 * t158 + p.front_right_point_z * t4 * t158
+            + p.front_left_point_x * t2 * t156 + p.front_left_point_z * t4 * t156)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t161 + c_roll * p.rear_left_point_x * t159
+                    + c_roll * p.front_right_point_x * t157 + c_roll * p.front_left_point_x * t155)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t161
+                        - c_roll * p.rear_left_point_z * t159
+                        - c_roll * p.front_right_point_z * t157
+                        - c_roll * p.front_left_point_z * t155))
+        + t559;
     let t560 = (((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
                 + p.platform_inertia_zz * t218)
             + ((t478 + p.right_right_s0_origin_x * t480)
@@ -9981,13 +9977,6 @@ pub fn inverse_dynamics(
                         + p.left_base_inertia_zz * t218)
                     + (t545 + p.left_left_s0_origin_x * t547))
                 + (p.left_mount_x * t554 - p.left_mount_y * t553));
-    let t561 = c_pitch * t555 + s_pitch * t557;
-    let t562 = c_pitch * t557 - s_pitch * t555;
-    let t563 = c_roll * t556 - s_roll * t562;
-    tau[0] = c_yaw * t561 - s_yaw * t563;
-    tau[1] = s_yaw * t561 + c_yaw * t563;
-    tau[2] = (-t162 - t160 - t158 - t156) + (-t161 - t159 - t157 - t155)
-        + (s_roll * t556 + c_roll * t562);
     tau[3] = s_roll * t559 + c_roll * (c_pitch * t560 - s_pitch * t558);
     tau[4] = (p.rear_right_point_z * t3 * t162 + p.rear_left_point_z * t3 * t160
             + p.front_right_point_z * t3 * t158 + p.front_left_point_z * t3 * t156
@@ -10000,34 +9989,13 @@ pub fn inverse_dynamics(
                 - s_roll * (t161 * t15 + t159 * t13 + t157 * t11 + t155 * t9 - t161 * t16
                         - t159 * t14 - t157 * t12 - t155 * t10))
         + (c_pitch * t558 + s_pitch * t560);
-    tau[5] = (p.rear_right_point_x * t2 * t162 + p.rear_right_point_z * t4 * t162
-            + p.rear_left_point_x * t2 * t160 + p.rear_left_point_z * t4 * t160
-            + p.front_right_point_x * t2 * t158 + p.front_right_point_z * t4 * t158
-            + p.front_left_point_x * t2 * t156 + p.front_left_point_z * t4 * t156)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t161 + c_roll * p.rear_left_point_x * t159
-                    + c_roll * p.front_right_point_x * t157 + c_roll * p.front_left_point_x * t155)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t161
-                        - c_roll * p.rear_left_point_z * t159
-                        - c_roll * p.front_right_point_z * t157
-                        - c_roll * p.front_left_point_z * t155))
-        + t559;
-    tau[6] = left_left_s0_dot * p.left_left_s0_damping + t545;
-    tau[7] = left_left_s1_dot * p.left_left_s1_damping + t536;
-    tau[8] = left_left_e0_dot * p.left_left_e0_damping + t522;
-    tau[9] = left_left_e1_dot * p.left_left_e1_damping + t513;
-    tau[10] = left_left_w0_dot * p.left_left_w0_damping + t503;
-    tau[11] = left_left_w1_dot * p.left_left_w1_damping + t494;
-    tau[12] = left_left_w2_dot * p.left_left_w2_damping + t382;
-    tau[13] = right_right_s0_dot * p.right_right_s0_damping + t478;
-    tau[14] = right_right_s1_dot * p.right_right_s1_damping + t469;
-    tau[15] = right_right_e0_dot * p.right_right_e0_damping + t455;
-    tau[16] = right_right_e1_dot * p.right_right_e1_damping + t446;
-    tau[17] = right_right_w0_dot * p.right_right_w0_damping + t436;
-    tau[18] = right_right_w1_dot * p.right_right_w1_damping + t427;
-    tau[19] = right_right_w2_dot * p.right_right_w2_damping + t417;
-    tau[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
-            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
-        + (t407 - t411);
+    let t561 = c_pitch * t555 + s_pitch * t557;
+    let t562 = c_pitch * t557 - s_pitch * t555;
+    tau[2] = (-t162 - t160 - t158 - t156) + (-t161 - t159 - t157 - t155)
+        + (s_roll * t556 + c_roll * t562);
+    let t563 = c_roll * t556 - s_roll * t562;
+    tau[0] = c_yaw * t561 - s_yaw * t563;
+    tau[1] = s_yaw * t561 + c_yaw * t563;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

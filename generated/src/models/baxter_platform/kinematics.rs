@@ -14,7 +14,7 @@
 //   center_of_mass            1463 add  1629 mul  62 div  34 sin/cos
 //   total_mass                  17 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: fbe97368c056b55faaed1d60956d010c754840edb3bfaffd50a26fd0909310d9
+// Content sha256: 30439dbe93f4a80175b75de95d5583b12751e6fcaa42a7f7a4ab6976f1ec1716
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -123,8 +123,14 @@ pub fn frame_poses(
     let t56 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
     let t57 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
     let t58 = t49 * t54 + t50 * t56 + t51 * s_left_left_w2;
+    rotation[0][2][0] = t58;
     let t59 = t49 * t55 + t50 * t57 + t51 * c_left_left_w2;
+    rotation[0][2][1] = t59;
+    rotation[2][2][0] = -0.000000003205103454691839 * t58 - t59;
+    rotation[2][2][1] = t58 - 0.000000003205103454691839 * t59;
     let t60 = t49 - 0.0000000000048965888601467475 * (t50 - t51);
+    rotation[0][2][2] = t60;
+    rotation[2][2][2] = t60;
     let t61 = (((((((z
                                     + (s_roll * p.left_mount_y + p.left_mount_z * t4
                                             - p.left_mount_x * t5))
@@ -135,6 +141,10 @@ pub fn frame_poses(
                 + t34 * p.left_left_w0_origin_x)
             + (t43 * p.left_left_w1_origin_x + t45 * p.left_left_w1_origin_z))
         + t49 * p.left_left_w2_origin_x;
+    position[0][2] = t61 + t60 * p.left_tool_position_z;
+    position[2][2] = t61
+        + (t58 * p.left_camera_position_x + t59 * p.left_camera_position_y
+                + t60 * p.left_camera_position_z);
     let t62 = -t10 - t11;
     let t63 = t14 - t13;
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
@@ -188,10 +198,27 @@ pub fn frame_poses(
     let t101 = t99 - t100;
     let t102 = -t99 - t100;
     let t103 = c_right_right_w2 + 0.000000000000000000000023976582465313225 * s_right_right_w2;
+    rotation[1][2][0] = t96 * t101 + t97 * t103 + t98 * s_right_right_w2;
     let t104 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
     let t105 = t96 * t102 + t97 * t104 + t98 * c_right_right_w2;
+    rotation[1][2][1] = t105;
     let t106 = t96 - 0.0000000000048965888601467475 * (t97 - t98);
+    rotation[1][2][2] = t106;
     let t107 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
+    position[1][2] = (((((((((z
+                                            + (s_roll * p.right_mount_y + p.right_mount_z * t4
+                                                    - p.right_mount_x * t5))
+                                        + (t62 * p.right_right_s0_origin_x
+                                                + p.right_right_s0_origin_z * t4))
+                                    + (t64 * p.right_right_s1_origin_x
+                                            + p.right_right_s1_origin_z * t4))
+                                + t66 * p.right_right_e0_origin_x)
+                            + (t75 * p.right_right_e1_origin_x + t77 * p.right_right_e1_origin_z))
+                        + t81 * p.right_right_w0_origin_x)
+                    + (t90 * p.right_right_w1_origin_x + t92 * p.right_right_w1_origin_z))
+                + t96 * p.right_right_w2_origin_x)
+            + (t105 * t107 + t106 * p.right_r_gripper_l_finger_joint_origin_z))
+        + (t105 * p.right_fingertip_position_y + t106 * p.right_fingertip_position_z);
     let t108 = 0.7071080798594735 * t6;
     let t109 = 0.7071054825112363 * t1;
     let t110 = -t109 + t108;
@@ -220,8 +247,25 @@ pub fn frame_poses(
         - 0.0000000000048965888601467475 * t127 + t128;
     let t130 = t93 * t127 + t94 * t126 + 0.0000000000048965888601467475 * s_right_right_w1 * t128;
     let t131 = t94 * t127 + t95 * t126 + 0.0000000000048965888601467475 * c_right_right_w1 * t128;
+    rotation[1][0][0] = t101 * t130 + t103 * t131 + s_right_right_w2 * t129;
     let t132 = t130 + 0.0000000000048965888601467475 * (t129 - t131);
+    rotation[1][0][2] = t132;
     let t133 = t102 * t130 + t104 * t131 + c_right_right_w2 * t129;
+    position[1][0] = (((((((((x
+                                            + (t6 * p.right_mount_x + t7 * p.right_mount_z
+                                                    - p.right_mount_y * t1))
+                                        + (p.right_right_s0_origin_x * t113
+                                                + t7 * p.right_right_s0_origin_z))
+                                    + (p.right_right_s1_origin_x * t117
+                                            + t7 * p.right_right_s1_origin_z))
+                                + p.right_right_e0_origin_x * t118)
+                            + (p.right_right_e1_origin_x * t121 + p.right_right_e1_origin_z * t120))
+                        + p.right_right_w0_origin_x * t124)
+                    + (p.right_right_w1_origin_x * t127 + p.right_right_w1_origin_z * t126))
+                + p.right_right_w2_origin_x * t130)
+            + (t107 * t133 + p.right_r_gripper_l_finger_joint_origin_z * t132))
+        + (t133 * p.right_fingertip_position_y + t132 * p.right_fingertip_position_z);
+    rotation[1][0][1] = t133;
     let t134 = -t109 - t108;
     let t135 = -t112 + t111;
     let t136 = c_left_left_s0 * t134 - s_left_left_s0 * t135;
@@ -246,8 +290,14 @@ pub fn frame_poses(
     let t151 = t46 * t148 + t47 * t147 + 0.0000000000048965888601467475 * s_left_left_w1 * t149;
     let t152 = t47 * t148 + t48 * t147 + 0.0000000000048965888601467475 * c_left_left_w1 * t149;
     let t153 = t151 + 0.0000000000048965888601467475 * (t150 - t152);
+    rotation[0][0][2] = t153;
+    rotation[2][0][2] = t153;
     let t154 = t55 * t151 + t57 * t152 + c_left_left_w2 * t150;
+    rotation[0][0][1] = t154;
     let t155 = t54 * t151 + t56 * t152 + s_left_left_w2 * t150;
+    rotation[0][0][0] = t155;
+    rotation[2][0][0] = -t154 - 0.000000003205103454691839 * t155;
+    rotation[2][0][1] = -0.000000003205103454691839 * t154 + t155;
     let t156 = 0.7071080798594735 * t8;
     let t157 = 0.7071054825112363 * t0;
     let t158 = t157 + t156;
@@ -276,8 +326,25 @@ pub fn frame_poses(
         - 0.0000000000048965888601467475 * t175 + t176;
     let t178 = t93 * t175 + t94 * t174 + 0.0000000000048965888601467475 * s_right_right_w1 * t176;
     let t179 = t94 * t175 + t95 * t174 + 0.0000000000048965888601467475 * c_right_right_w1 * t176;
+    rotation[1][1][0] = t101 * t178 + t103 * t179 + s_right_right_w2 * t177;
     let t180 = t178 + 0.0000000000048965888601467475 * (t177 - t179);
+    rotation[1][1][2] = t180;
     let t181 = t102 * t178 + t104 * t179 + c_right_right_w2 * t177;
+    position[1][1] = (((((((((y
+                                            + (t8 * p.right_mount_x + p.right_mount_y * t0
+                                                    + t9 * p.right_mount_z))
+                                        + (p.right_right_s0_origin_x * t161
+                                                + t9 * p.right_right_s0_origin_z))
+                                    + (p.right_right_s1_origin_x * t165
+                                            + t9 * p.right_right_s1_origin_z))
+                                + p.right_right_e0_origin_x * t166)
+                            + (p.right_right_e1_origin_x * t169 + p.right_right_e1_origin_z * t168))
+                        + p.right_right_w0_origin_x * t172)
+                    + (p.right_right_w1_origin_x * t175 + p.right_right_w1_origin_z * t174))
+                + p.right_right_w2_origin_x * t178)
+            + (t107 * t181 + p.right_r_gripper_l_finger_joint_origin_z * t180))
+        + (t181 * p.right_fingertip_position_y + t180 * p.right_fingertip_position_z);
+    rotation[1][1][1] = t181;
     let t182 = t157 - t156;
     let t183 = t160 + t159;
     let t184 = c_left_left_s0 * t182 - s_left_left_s0 * t183;
@@ -302,8 +369,14 @@ pub fn frame_poses(
     let t199 = t46 * t196 + t47 * t195 + 0.0000000000048965888601467475 * s_left_left_w1 * t197;
     let t200 = t47 * t196 + t48 * t195 + 0.0000000000048965888601467475 * c_left_left_w1 * t197;
     let t201 = t199 + 0.0000000000048965888601467475 * (t198 - t200);
+    rotation[0][1][2] = t201;
+    rotation[2][1][2] = t201;
     let t202 = t55 * t199 + t57 * t200 + c_left_left_w2 * t198;
+    rotation[0][1][1] = t202;
     let t203 = t54 * t199 + t56 * t200 + s_left_left_w2 * t198;
+    rotation[0][1][0] = t203;
+    rotation[2][1][0] = -t202 - 0.000000003205103454691839 * t203;
+    rotation[2][1][1] = -0.000000003205103454691839 * t202 + t203;
     let t204 = (((((((x + (t6 * p.left_mount_x + t7 * p.left_mount_z - p.left_mount_y * t1))
                                 + (p.left_left_s0_origin_x * t135 + t7 * p.left_left_s0_origin_z))
                             + (p.left_left_s1_origin_x * t138 + t7 * p.left_left_s1_origin_z))
@@ -312,6 +385,10 @@ pub fn frame_poses(
                 + p.left_left_w0_origin_x * t145)
             + (p.left_left_w1_origin_x * t148 + p.left_left_w1_origin_z * t147))
         + p.left_left_w2_origin_x * t151;
+    position[0][0] = t204 + t153 * p.left_tool_position_z;
+    position[2][0] = t204
+        + (t155 * p.left_camera_position_x + t154 * p.left_camera_position_y
+                + t153 * p.left_camera_position_z);
     let t205 = (((((((y + (t8 * p.left_mount_x + p.left_mount_y * t0 + t9 * p.left_mount_z))
                                 + (p.left_left_s0_origin_x * t183 + t9 * p.left_left_s0_origin_z))
                             + (p.left_left_s1_origin_x * t186 + t9 * p.left_left_s1_origin_z))
@@ -320,92 +397,225 @@ pub fn frame_poses(
                 + p.left_left_w0_origin_x * t193)
             + (p.left_left_w1_origin_x * t196 + p.left_left_w1_origin_z * t195))
         + p.left_left_w2_origin_x * t199;
-    position[0][0] = t204 + t153 * p.left_tool_position_z;
     position[0][1] = t205 + t201 * p.left_tool_position_z;
-    position[0][2] = t61 + t60 * p.left_tool_position_z;
-    position[1][0] = (((((((((x
-                                            + (t6 * p.right_mount_x + t7 * p.right_mount_z
-                                                    - p.right_mount_y * t1))
-                                        + (p.right_right_s0_origin_x * t113
-                                                + t7 * p.right_right_s0_origin_z))
-                                    + (p.right_right_s1_origin_x * t117
-                                            + t7 * p.right_right_s1_origin_z))
-                                + p.right_right_e0_origin_x * t118)
-                            + (p.right_right_e1_origin_x * t121 + p.right_right_e1_origin_z * t120))
-                        + p.right_right_w0_origin_x * t124)
-                    + (p.right_right_w1_origin_x * t127 + p.right_right_w1_origin_z * t126))
-                + p.right_right_w2_origin_x * t130)
-            + (t107 * t133 + p.right_r_gripper_l_finger_joint_origin_z * t132))
-        + (t133 * p.right_fingertip_position_y + t132 * p.right_fingertip_position_z);
-    position[1][1] = (((((((((y
-                                            + (t8 * p.right_mount_x + p.right_mount_y * t0
-                                                    + t9 * p.right_mount_z))
-                                        + (p.right_right_s0_origin_x * t161
-                                                + t9 * p.right_right_s0_origin_z))
-                                    + (p.right_right_s1_origin_x * t165
-                                            + t9 * p.right_right_s1_origin_z))
-                                + p.right_right_e0_origin_x * t166)
-                            + (p.right_right_e1_origin_x * t169 + p.right_right_e1_origin_z * t168))
-                        + p.right_right_w0_origin_x * t172)
-                    + (p.right_right_w1_origin_x * t175 + p.right_right_w1_origin_z * t174))
-                + p.right_right_w2_origin_x * t178)
-            + (t107 * t181 + p.right_r_gripper_l_finger_joint_origin_z * t180))
-        + (t181 * p.right_fingertip_position_y + t180 * p.right_fingertip_position_z);
-    position[1][2] = (((((((((z
-                                            + (s_roll * p.right_mount_y + p.right_mount_z * t4
-                                                    - p.right_mount_x * t5))
-                                        + (t62 * p.right_right_s0_origin_x
-                                                + p.right_right_s0_origin_z * t4))
-                                    + (t64 * p.right_right_s1_origin_x
-                                            + p.right_right_s1_origin_z * t4))
-                                + t66 * p.right_right_e0_origin_x)
-                            + (t75 * p.right_right_e1_origin_x + t77 * p.right_right_e1_origin_z))
-                        + t81 * p.right_right_w0_origin_x)
-                    + (t90 * p.right_right_w1_origin_x + t92 * p.right_right_w1_origin_z))
-                + t96 * p.right_right_w2_origin_x)
-            + (t105 * t107 + t106 * p.right_r_gripper_l_finger_joint_origin_z))
-        + (t105 * p.right_fingertip_position_y + t106 * p.right_fingertip_position_z);
-    position[2][0] = t204
-        + (t155 * p.left_camera_position_x + t154 * p.left_camera_position_y
-                + t153 * p.left_camera_position_z);
     position[2][1] = t205
         + (t203 * p.left_camera_position_x + t202 * p.left_camera_position_y
                 + t201 * p.left_camera_position_z);
-    position[2][2] = t61
-        + (t58 * p.left_camera_position_x + t59 * p.left_camera_position_y
-                + t60 * p.left_camera_position_z);
-    rotation[0][0][0] = t155;
-    rotation[0][0][1] = t154;
-    rotation[0][0][2] = t153;
-    rotation[0][1][0] = t203;
-    rotation[0][1][1] = t202;
-    rotation[0][1][2] = t201;
-    rotation[0][2][0] = t58;
-    rotation[0][2][1] = t59;
-    rotation[0][2][2] = t60;
-    rotation[1][0][0] = t101 * t130 + t103 * t131 + s_right_right_w2 * t129;
-    rotation[1][0][1] = t133;
-    rotation[1][0][2] = t132;
-    rotation[1][1][0] = t101 * t178 + t103 * t179 + s_right_right_w2 * t177;
-    rotation[1][1][1] = t181;
-    rotation[1][1][2] = t180;
-    rotation[1][2][0] = t96 * t101 + t97 * t103 + t98 * s_right_right_w2;
-    rotation[1][2][1] = t105;
-    rotation[1][2][2] = t106;
-    rotation[2][0][0] = -t154 - 0.000000003205103454691839 * t155;
-    rotation[2][0][1] = -0.000000003205103454691839 * t154 + t155;
-    rotation[2][0][2] = t153;
-    rotation[2][1][0] = -t202 - 0.000000003205103454691839 * t203;
-    rotation[2][1][1] = -0.000000003205103454691839 * t202 + t203;
-    rotation[2][1][2] = t201;
-    rotation[2][2][0] = -0.000000003205103454691839 * t58 - t59;
-    rotation[2][2][1] = t58 - 0.000000003205103454691839 * t59;
-    rotation[2][2][2] = t60;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][13] = 0.0;
+    jacobian[0][0][14] = 0.0;
+    jacobian[0][0][15] = 0.0;
+    jacobian[0][0][16] = 0.0;
+    jacobian[0][0][17] = 0.0;
+    jacobian[0][0][18] = 0.0;
+    jacobian[0][0][19] = 0.0;
+    jacobian[0][0][20] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][13] = 0.0;
+    jacobian[0][1][14] = 0.0;
+    jacobian[0][1][15] = 0.0;
+    jacobian[0][1][16] = 0.0;
+    jacobian[0][1][17] = 0.0;
+    jacobian[0][1][18] = 0.0;
+    jacobian[0][1][19] = 0.0;
+    jacobian[0][1][20] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][13] = 0.0;
+    jacobian[0][2][14] = 0.0;
+    jacobian[0][2][15] = 0.0;
+    jacobian[0][2][16] = 0.0;
+    jacobian[0][2][17] = 0.0;
+    jacobian[0][2][18] = 0.0;
+    jacobian[0][2][19] = 0.0;
+    jacobian[0][2][20] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][13] = 0.0;
+    jacobian[0][3][14] = 0.0;
+    jacobian[0][3][15] = 0.0;
+    jacobian[0][3][16] = 0.0;
+    jacobian[0][3][17] = 0.0;
+    jacobian[0][3][18] = 0.0;
+    jacobian[0][3][19] = 0.0;
+    jacobian[0][3][20] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][13] = 0.0;
+    jacobian[0][4][14] = 0.0;
+    jacobian[0][4][15] = 0.0;
+    jacobian[0][4][16] = 0.0;
+    jacobian[0][4][17] = 0.0;
+    jacobian[0][4][18] = 0.0;
+    jacobian[0][4][19] = 0.0;
+    jacobian[0][4][20] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][13] = 0.0;
+    jacobian[0][5][14] = 0.0;
+    jacobian[0][5][15] = 0.0;
+    jacobian[0][5][16] = 0.0;
+    jacobian[0][5][17] = 0.0;
+    jacobian[0][5][18] = 0.0;
+    jacobian[0][5][19] = 0.0;
+    jacobian[0][5][20] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][0][6] = 0.0;
+    jacobian[1][0][7] = 0.0;
+    jacobian[1][0][8] = 0.0;
+    jacobian[1][0][9] = 0.0;
+    jacobian[1][0][10] = 0.0;
+    jacobian[1][0][11] = 0.0;
+    jacobian[1][0][12] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][1][6] = 0.0;
+    jacobian[1][1][7] = 0.0;
+    jacobian[1][1][8] = 0.0;
+    jacobian[1][1][9] = 0.0;
+    jacobian[1][1][10] = 0.0;
+    jacobian[1][1][11] = 0.0;
+    jacobian[1][1][12] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][2][6] = 0.0;
+    jacobian[1][2][7] = 0.0;
+    jacobian[1][2][8] = 0.0;
+    jacobian[1][2][9] = 0.0;
+    jacobian[1][2][10] = 0.0;
+    jacobian[1][2][11] = 0.0;
+    jacobian[1][2][12] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][6] = 0.0;
+    jacobian[1][3][7] = 0.0;
+    jacobian[1][3][8] = 0.0;
+    jacobian[1][3][9] = 0.0;
+    jacobian[1][3][10] = 0.0;
+    jacobian[1][3][11] = 0.0;
+    jacobian[1][3][12] = 0.0;
+    jacobian[1][3][20] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][6] = 0.0;
+    jacobian[1][4][7] = 0.0;
+    jacobian[1][4][8] = 0.0;
+    jacobian[1][4][9] = 0.0;
+    jacobian[1][4][10] = 0.0;
+    jacobian[1][4][11] = 0.0;
+    jacobian[1][4][12] = 0.0;
+    jacobian[1][4][20] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][6] = 0.0;
+    jacobian[1][5][7] = 0.0;
+    jacobian[1][5][8] = 0.0;
+    jacobian[1][5][9] = 0.0;
+    jacobian[1][5][10] = 0.0;
+    jacobian[1][5][11] = 0.0;
+    jacobian[1][5][12] = 0.0;
+    jacobian[1][5][20] = 0.0;
+    jacobian[2][0][0] = 1.0;
+    jacobian[2][0][1] = 0.0;
+    jacobian[2][0][2] = 0.0;
+    jacobian[2][0][13] = 0.0;
+    jacobian[2][0][14] = 0.0;
+    jacobian[2][0][15] = 0.0;
+    jacobian[2][0][16] = 0.0;
+    jacobian[2][0][17] = 0.0;
+    jacobian[2][0][18] = 0.0;
+    jacobian[2][0][19] = 0.0;
+    jacobian[2][0][20] = 0.0;
+    jacobian[2][1][0] = 0.0;
+    jacobian[2][1][1] = 1.0;
+    jacobian[2][1][2] = 0.0;
+    jacobian[2][1][13] = 0.0;
+    jacobian[2][1][14] = 0.0;
+    jacobian[2][1][15] = 0.0;
+    jacobian[2][1][16] = 0.0;
+    jacobian[2][1][17] = 0.0;
+    jacobian[2][1][18] = 0.0;
+    jacobian[2][1][19] = 0.0;
+    jacobian[2][1][20] = 0.0;
+    jacobian[2][2][0] = 0.0;
+    jacobian[2][2][1] = 0.0;
+    jacobian[2][2][2] = 1.0;
+    jacobian[2][2][3] = 0.0;
+    jacobian[2][2][13] = 0.0;
+    jacobian[2][2][14] = 0.0;
+    jacobian[2][2][15] = 0.0;
+    jacobian[2][2][16] = 0.0;
+    jacobian[2][2][17] = 0.0;
+    jacobian[2][2][18] = 0.0;
+    jacobian[2][2][19] = 0.0;
+    jacobian[2][2][20] = 0.0;
+    jacobian[2][3][0] = 0.0;
+    jacobian[2][3][1] = 0.0;
+    jacobian[2][3][2] = 0.0;
+    jacobian[2][3][3] = 0.0;
+    jacobian[2][3][13] = 0.0;
+    jacobian[2][3][14] = 0.0;
+    jacobian[2][3][15] = 0.0;
+    jacobian[2][3][16] = 0.0;
+    jacobian[2][3][17] = 0.0;
+    jacobian[2][3][18] = 0.0;
+    jacobian[2][3][19] = 0.0;
+    jacobian[2][3][20] = 0.0;
+    jacobian[2][4][0] = 0.0;
+    jacobian[2][4][1] = 0.0;
+    jacobian[2][4][2] = 0.0;
+    jacobian[2][4][3] = 0.0;
+    jacobian[2][4][13] = 0.0;
+    jacobian[2][4][14] = 0.0;
+    jacobian[2][4][15] = 0.0;
+    jacobian[2][4][16] = 0.0;
+    jacobian[2][4][17] = 0.0;
+    jacobian[2][4][18] = 0.0;
+    jacobian[2][4][19] = 0.0;
+    jacobian[2][4][20] = 0.0;
+    jacobian[2][5][0] = 0.0;
+    jacobian[2][5][1] = 0.0;
+    jacobian[2][5][2] = 0.0;
+    jacobian[2][5][3] = 1.0;
+    jacobian[2][5][4] = 0.0;
+    jacobian[2][5][13] = 0.0;
+    jacobian[2][5][14] = 0.0;
+    jacobian[2][5][15] = 0.0;
+    jacobian[2][5][16] = 0.0;
+    jacobian[2][5][17] = 0.0;
+    jacobian[2][5][18] = 0.0;
+    jacobian[2][5][19] = 0.0;
+    jacobian[2][5][20] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -428,21 +638,45 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let right_right_w2 = q[19];
     let right_r_gripper_l_finger_joint = q[20];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[2][3][4] = c_yaw;
+    jacobian[2][4][4] = s_yaw;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
+    jacobian[2][5][5] = s_roll;
     let t0 = s_yaw * c_roll;
     let t1 = c_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
     let t4 = -t0;
+    jacobian[0][3][5] = t4;
+    jacobian[1][3][5] = t4;
+    jacobian[2][3][5] = t4;
     let t5 = t1;
+    jacobian[0][4][5] = t5;
+    jacobian[1][4][5] = t5;
+    jacobian[2][4][5] = t5;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
     let t8 = c_yaw * c_pitch - s_pitch * t3;
     let t9 = c_yaw * s_pitch + c_pitch * t3;
+    jacobian[0][3][6] = t9;
+    jacobian[1][3][13] = t9;
+    jacobian[2][3][6] = t9;
     let t10 = s_yaw * c_pitch + s_pitch * t2;
     let t11 = s_yaw * s_pitch - c_pitch * t2;
+    jacobian[0][4][6] = t11;
+    jacobian[1][4][13] = t11;
+    jacobian[2][4][6] = t11;
     let t12 = t6;
+    jacobian[0][5][6] = t12;
+    jacobian[1][5][13] = t12;
+    jacobian[2][5][6] = t12;
     let t13 = 0.7071080798594735 * s_roll;
     let t14 = 0.7071054825112363 * t7;
     let t15 = t13 - t14;
@@ -461,6 +695,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         - c_left_left_s1 * t6;
     let t24 = 0.0000000000048965888601467475 * t12;
     let t25 = t24 + t20;
+    jacobian[0][5][7] = t25;
+    jacobian[2][5][7] = t25;
     let t26 = t21 + (t19 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t6);
     let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
     let t27 = 0.0000000000048965888601467475 * c_left_left_e0;
@@ -472,6 +708,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t33 = t22 * t29 + t23 * t31 + t25 * s_left_left_e0;
     let t34 = t22 * t30 + t23 * t32 + t25 * c_left_left_e0;
     let t35 = t22 - 0.0000000000048965888601467475 * (t23 - t25);
+    jacobian[0][5][8] = t35;
+    jacobian[2][5][8] = t35;
     let t36 = t26 + t22 * p.left_left_e0_origin_x;
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
     let t37 = 0.0000000000048965888601467475 * c_left_left_e1 + s_left_left_e1;
@@ -481,6 +719,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t41 = t33 * t38 + t35 * t39 + 0.0000000000048965888601467475 * t34 * c_left_left_e1;
     let t42 = -0.0000000000048965888601467475 * t33 + t34
         + 0.000000000000000000000023976582465313225 * t35;
+    jacobian[0][5][9] = t42;
+    jacobian[2][5][9] = t42;
     let t43 = t36 + (t33 * p.left_left_e1_origin_x + t35 * p.left_left_e1_origin_z);
     let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
     let t44 = 0.0000000000048965888601467475 * c_left_left_w0;
@@ -492,6 +732,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t50 = t40 * t46 + t41 * t48 + t42 * s_left_left_w0;
     let t51 = t40 * t47 + t41 * t49 + t42 * c_left_left_w0;
     let t52 = t40 - 0.0000000000048965888601467475 * (t41 - t42);
+    jacobian[0][5][10] = t52;
+    jacobian[2][5][10] = t52;
     let t53 = t43 + t40 * p.left_left_w0_origin_x;
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
     let t54 = 0.0000000000048965888601467475 * c_left_left_w1 + s_left_left_w1;
@@ -501,6 +743,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t58 = t50 * t55 + t52 * t56 + 0.0000000000048965888601467475 * t51 * c_left_left_w1;
     let t59 = -0.0000000000048965888601467475 * t50 + t51
         + 0.000000000000000000000023976582465313225 * t52;
+    jacobian[0][5][11] = t59;
+    jacobian[2][5][11] = t59;
     let t60 = t53 + (t50 * p.left_left_w1_origin_x + t52 * p.left_left_w1_origin_z);
     let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
     let t61 = 0.0000000000048965888601467475 * c_left_left_w2;
@@ -510,6 +754,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t65 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
     let t66 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
     let t67 = t57 - 0.0000000000048965888601467475 * (t58 - t59);
+    jacobian[0][5][12] = t67;
+    jacobian[2][5][12] = t67;
     let t68 = t60 + t57 * p.left_left_w2_origin_x;
     let t69 = -t13 - t14;
     let t70 = t17 - t16;
@@ -524,6 +770,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t75 = -t71 * s_right_right_s1 + 0.0000000000048965888601467475 * t72 * c_right_right_s1
         - c_right_right_s1 * t6;
     let t76 = t24 + t72;
+    jacobian[1][5][14] = t76;
     let t77 = t73 + (t71 * p.right_right_s1_origin_x + p.right_right_s1_origin_z * t6);
     let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
     let t78 = 0.0000000000048965888601467475 * c_right_right_e0;
@@ -535,6 +782,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t84 = t74 * t80 + t75 * t82 + t76 * s_right_right_e0;
     let t85 = t74 * t81 + t75 * t83 + t76 * c_right_right_e0;
     let t86 = t74 - 0.0000000000048965888601467475 * (t75 - t76);
+    jacobian[1][5][15] = t86;
     let t87 = t77 + t74 * p.right_right_e0_origin_x;
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
     let t88 = 0.0000000000048965888601467475 * c_right_right_e1 + s_right_right_e1;
@@ -544,6 +792,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t92 = t84 * t89 + t86 * t90 + 0.0000000000048965888601467475 * t85 * c_right_right_e1;
     let t93 = -0.0000000000048965888601467475 * t84 + t85
         + 0.000000000000000000000023976582465313225 * t86;
+    jacobian[1][5][16] = t93;
     let t94 = t87 + (t84 * p.right_right_e1_origin_x + t86 * p.right_right_e1_origin_z);
     let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
     let t95 = 0.0000000000048965888601467475 * c_right_right_w0;
@@ -555,6 +804,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t101 = t91 * t97 + t92 * t99 + t93 * s_right_right_w0;
     let t102 = t91 * t98 + t92 * t100 + t93 * c_right_right_w0;
     let t103 = t91 - 0.0000000000048965888601467475 * (t92 - t93);
+    jacobian[1][5][17] = t103;
     let t104 = t94 + t91 * p.right_right_w0_origin_x;
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
     let t105 = 0.0000000000048965888601467475 * c_right_right_w1 + s_right_right_w1;
@@ -564,12 +814,15 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t109 = t101 * t106 + t103 * t107 + 0.0000000000048965888601467475 * t102 * c_right_right_w1;
     let t110 = -0.0000000000048965888601467475 * t101 + t102
         + 0.000000000000000000000023976582465313225 * t103;
+    jacobian[1][5][18] = t110;
     let t111 = t104 + (t101 * p.right_right_w1_origin_x + t103 * p.right_right_w1_origin_z);
     let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
     let t112 = -0.0000000000048965888601467475 * (c_right_right_w2 + s_right_right_w2);
     let t113 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
     let t114 = t108 * t112 + t109 * t113 + t110 * c_right_right_w2;
+    jacobian[1][2][20] = t114;
     let t115 = t108 - 0.0000000000048965888601467475 * (t109 - t110);
+    jacobian[1][5][19] = t115;
     let t116 = t111 + t108 * p.right_right_w2_origin_x;
     let t117 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
     let t118 = 0.7071080798594735 * t8;
@@ -581,51 +834,70 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t124 = c_right_right_s0 * t120 - s_right_right_s0 * t123;
     let t125 = 0.0000000000048965888601467475 * t9;
     let t126 = t125 + t124;
+    jacobian[1][3][14] = t126;
     let t127 = c_right_right_s0 * t123 + s_right_right_s0 * t120;
     let t128 = c_right_right_s1 * t127 + 0.0000000000048965888601467475 * s_right_right_s1 * t124
         - t9 * s_right_right_s1;
     let t129 = -s_right_right_s1 * t127 + 0.0000000000048965888601467475 * c_right_right_s1 * t124
         - t9 * c_right_right_s1;
     let t130 = t128 + 0.0000000000048965888601467475 * (t126 - t129);
+    jacobian[1][3][15] = t130;
     let t131 = t80 * t128 + t82 * t129 + s_right_right_e0 * t126;
     let t132 = t81 * t128 + t83 * t129 + c_right_right_e0 * t126;
     let t133 = 0.000000000000000000000023976582465313225 * t130
         - 0.0000000000048965888601467475 * t131 + t132;
+    jacobian[1][3][16] = t133;
     let t134 = t88 * t131 + t89 * t130 + 0.0000000000048965888601467475 * s_right_right_e1 * t132;
     let t135 = t89 * t131 + t90 * t130 + 0.0000000000048965888601467475 * c_right_right_e1 * t132;
     let t136 = t134 + 0.0000000000048965888601467475 * (t133 - t135);
+    jacobian[1][3][17] = t136;
     let t137 = t97 * t134 + t99 * t135 + s_right_right_w0 * t133;
     let t138 = t98 * t134 + t100 * t135 + c_right_right_w0 * t133;
     let t139 = 0.000000000000000000000023976582465313225 * t136
         - 0.0000000000048965888601467475 * t137 + t138;
+    jacobian[1][3][18] = t139;
     let t140 = t105 * t137 + t106 * t136 + 0.0000000000048965888601467475 * s_right_right_w1 * t138;
     let t141 = t106 * t137 + t107 * t136 + 0.0000000000048965888601467475 * c_right_right_w1 * t138;
     let t142 = t140 + 0.0000000000048965888601467475 * (t139 - t141);
+    jacobian[1][3][19] = t142;
     let t143 = t112 * t140 + t113 * t141 + c_right_right_w2 * t139;
+    jacobian[1][0][20] = t143;
     let t144 = -t119 - t118;
     let t145 = -t122 + t121;
     let t146 = c_left_left_s0 * t144 - s_left_left_s0 * t145;
     let t147 = t125 + t146;
+    jacobian[0][3][7] = t147;
+    jacobian[2][3][7] = t147;
     let t148 = c_left_left_s0 * t145 + s_left_left_s0 * t144;
     let t149 = c_left_left_s1 * t148 + 0.0000000000048965888601467475 * s_left_left_s1 * t146
         - t9 * s_left_left_s1;
     let t150 = -s_left_left_s1 * t148 + 0.0000000000048965888601467475 * c_left_left_s1 * t146
         - t9 * c_left_left_s1;
     let t151 = t149 + 0.0000000000048965888601467475 * (t147 - t150);
+    jacobian[0][3][8] = t151;
+    jacobian[2][3][8] = t151;
     let t152 = t29 * t149 + t31 * t150 + s_left_left_e0 * t147;
     let t153 = t30 * t149 + t32 * t150 + c_left_left_e0 * t147;
     let t154 = 0.000000000000000000000023976582465313225 * t151
         - 0.0000000000048965888601467475 * t152 + t153;
+    jacobian[0][3][9] = t154;
+    jacobian[2][3][9] = t154;
     let t155 = t37 * t152 + t38 * t151 + 0.0000000000048965888601467475 * s_left_left_e1 * t153;
     let t156 = t38 * t152 + t39 * t151 + 0.0000000000048965888601467475 * c_left_left_e1 * t153;
     let t157 = t155 + 0.0000000000048965888601467475 * (t154 - t156);
+    jacobian[0][3][10] = t157;
+    jacobian[2][3][10] = t157;
     let t158 = t46 * t155 + t48 * t156 + s_left_left_w0 * t154;
     let t159 = t47 * t155 + t49 * t156 + c_left_left_w0 * t154;
     let t160 = 0.000000000000000000000023976582465313225 * t157
         - 0.0000000000048965888601467475 * t158 + t159;
+    jacobian[0][3][11] = t160;
+    jacobian[2][3][11] = t160;
     let t161 = t54 * t158 + t55 * t157 + 0.0000000000048965888601467475 * s_left_left_w1 * t159;
     let t162 = t55 * t158 + t56 * t157 + 0.0000000000048965888601467475 * c_left_left_w1 * t159;
     let t163 = t161 + 0.0000000000048965888601467475 * (t160 - t162);
+    jacobian[0][3][12] = t163;
+    jacobian[2][3][12] = t163;
     let t164 = 0.7071080798594735 * t10;
     let t165 = 0.7071054825112363 * t5;
     let t166 = t165 + t164;
@@ -635,51 +907,70 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t170 = c_right_right_s0 * t166 - s_right_right_s0 * t169;
     let t171 = 0.0000000000048965888601467475 * t11;
     let t172 = t171 + t170;
+    jacobian[1][4][14] = t172;
     let t173 = c_right_right_s0 * t169 + s_right_right_s0 * t166;
     let t174 = c_right_right_s1 * t173 + 0.0000000000048965888601467475 * s_right_right_s1 * t170
         - t11 * s_right_right_s1;
     let t175 = -s_right_right_s1 * t173 + 0.0000000000048965888601467475 * c_right_right_s1 * t170
         - t11 * c_right_right_s1;
     let t176 = t174 + 0.0000000000048965888601467475 * (t172 - t175);
+    jacobian[1][4][15] = t176;
     let t177 = t80 * t174 + t82 * t175 + s_right_right_e0 * t172;
     let t178 = t81 * t174 + t83 * t175 + c_right_right_e0 * t172;
     let t179 = 0.000000000000000000000023976582465313225 * t176
         - 0.0000000000048965888601467475 * t177 + t178;
+    jacobian[1][4][16] = t179;
     let t180 = t88 * t177 + t89 * t176 + 0.0000000000048965888601467475 * s_right_right_e1 * t178;
     let t181 = t89 * t177 + t90 * t176 + 0.0000000000048965888601467475 * c_right_right_e1 * t178;
     let t182 = t180 + 0.0000000000048965888601467475 * (t179 - t181);
+    jacobian[1][4][17] = t182;
     let t183 = t97 * t180 + t99 * t181 + s_right_right_w0 * t179;
     let t184 = t98 * t180 + t100 * t181 + c_right_right_w0 * t179;
     let t185 = 0.000000000000000000000023976582465313225 * t182
         - 0.0000000000048965888601467475 * t183 + t184;
+    jacobian[1][4][18] = t185;
     let t186 = t105 * t183 + t106 * t182 + 0.0000000000048965888601467475 * s_right_right_w1 * t184;
     let t187 = t106 * t183 + t107 * t182 + 0.0000000000048965888601467475 * c_right_right_w1 * t184;
     let t188 = t186 + 0.0000000000048965888601467475 * (t185 - t187);
+    jacobian[1][4][19] = t188;
     let t189 = t112 * t186 + t113 * t187 + c_right_right_w2 * t185;
+    jacobian[1][1][20] = t189;
     let t190 = t165 - t164;
     let t191 = t168 + t167;
     let t192 = c_left_left_s0 * t190 - s_left_left_s0 * t191;
     let t193 = t171 + t192;
+    jacobian[0][4][7] = t193;
+    jacobian[2][4][7] = t193;
     let t194 = c_left_left_s0 * t191 + s_left_left_s0 * t190;
     let t195 = c_left_left_s1 * t194 + 0.0000000000048965888601467475 * s_left_left_s1 * t192
         - t11 * s_left_left_s1;
     let t196 = -s_left_left_s1 * t194 + 0.0000000000048965888601467475 * c_left_left_s1 * t192
         - t11 * c_left_left_s1;
     let t197 = t195 + 0.0000000000048965888601467475 * (t193 - t196);
+    jacobian[0][4][8] = t197;
+    jacobian[2][4][8] = t197;
     let t198 = t29 * t195 + t31 * t196 + s_left_left_e0 * t193;
     let t199 = t30 * t195 + t32 * t196 + c_left_left_e0 * t193;
     let t200 = 0.000000000000000000000023976582465313225 * t197
         - 0.0000000000048965888601467475 * t198 + t199;
+    jacobian[0][4][9] = t200;
+    jacobian[2][4][9] = t200;
     let t201 = t37 * t198 + t38 * t197 + 0.0000000000048965888601467475 * s_left_left_e1 * t199;
     let t202 = t38 * t198 + t39 * t197 + 0.0000000000048965888601467475 * c_left_left_e1 * t199;
     let t203 = t201 + 0.0000000000048965888601467475 * (t200 - t202);
+    jacobian[0][4][10] = t203;
+    jacobian[2][4][10] = t203;
     let t204 = t46 * t201 + t48 * t202 + s_left_left_w0 * t200;
     let t205 = t47 * t201 + t49 * t202 + c_left_left_w0 * t200;
     let t206 = 0.000000000000000000000023976582465313225 * t203
         - 0.0000000000048965888601467475 * t204 + t205;
+    jacobian[0][4][11] = t206;
+    jacobian[2][4][11] = t206;
     let t207 = t54 * t204 + t55 * t203 + 0.0000000000048965888601467475 * s_left_left_w1 * t205;
     let t208 = t55 * t204 + t56 * t203 + 0.0000000000048965888601467475 * c_left_left_w1 * t205;
     let t209 = t207 + 0.0000000000048965888601467475 * (t206 - t208);
+    jacobian[0][4][12] = t209;
+    jacobian[2][4][12] = t209;
     let t210 = (x + (t8 * p.left_mount_x + t9 * p.left_mount_z - p.left_mount_y * t0))
         + (p.left_left_s0_origin_x * t145 + t9 * p.left_left_s0_origin_z);
     let t211 = (y + (t10 * p.left_mount_x + p.left_mount_y * t1 + t11 * p.left_mount_z))
@@ -717,28 +1008,57 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t240 = t68 + t67 * p.left_tool_position_z;
     let t241 = -t222 + t238;
     let t242 = -t223 + t239;
+    jacobian[0][2][12] = t163 * t242 - t209 * t241;
     let t243 = -t68 + t240;
+    jacobian[0][0][12] = t209 * t243 - t67 * t242;
+    jacobian[0][1][12] = t67 * t241 - t163 * t243;
     let t244 = -t220 + t238;
     let t245 = -t221 + t239;
+    jacobian[0][2][11] = t160 * t245 - t206 * t244;
     let t246 = -t60 + t240;
+    jacobian[0][0][11] = t206 * t246 - t59 * t245;
+    jacobian[0][1][11] = t59 * t244 - t160 * t246;
     let t247 = -t218 + t238;
     let t248 = -t219 + t239;
+    jacobian[0][2][10] = t157 * t248 - t203 * t247;
     let t249 = -t53 + t240;
+    jacobian[0][0][10] = t203 * t249 - t52 * t248;
+    jacobian[0][1][10] = t52 * t247 - t157 * t249;
     let t250 = -t216 + t238;
     let t251 = -t217 + t239;
+    jacobian[0][2][9] = t154 * t251 - t200 * t250;
     let t252 = -t43 + t240;
+    jacobian[0][0][9] = t200 * t252 - t42 * t251;
+    jacobian[0][1][9] = t42 * t250 - t154 * t252;
     let t253 = -t214 + t238;
     let t254 = -t215 + t239;
+    jacobian[0][2][8] = t151 * t254 - t197 * t253;
     let t255 = -t36 + t240;
+    jacobian[0][0][8] = t197 * t255 - t35 * t254;
+    jacobian[0][1][8] = t35 * t253 - t151 * t255;
     let t256 = -t212 + t238;
     let t257 = -t213 + t239;
+    jacobian[0][2][7] = t147 * t257 - t193 * t256;
     let t258 = -t26 + t240;
+    jacobian[0][0][7] = t193 * t258 - t25 * t257;
+    jacobian[0][1][7] = t25 * t256 - t147 * t258;
     let t259 = -t210 + t238;
     let t260 = -t211 + t239;
+    jacobian[0][2][6] = t9 * t260 - t11 * t259;
     let t261 = -t21 + t240;
+    jacobian[0][0][6] = t11 * t261 - t260 * t6;
+    jacobian[0][1][6] = t259 * t6 - t9 * t261;
     let t262 = -x + t238;
+    jacobian[0][1][3] = t262;
     let t263 = -y + t239;
+    jacobian[0][0][3] = -t263;
+    jacobian[0][2][4] = c_yaw * t263 - s_yaw * t262;
+    jacobian[0][2][5] = -t262 * t1 - t263 * t0;
     let t264 = -z + t240;
+    jacobian[0][0][4] = s_yaw * t264;
+    jacobian[0][0][5] = t264 * t1 - s_roll * t263;
+    jacobian[0][1][4] = -c_yaw * t264;
+    jacobian[0][1][5] = s_roll * t262 + t264 * t0;
     let t265 = (t236 + (t117 * t143 + p.right_r_gripper_l_finger_joint_origin_z * t142))
         + (t143 * p.right_fingertip_position_y + t142 * p.right_fingertip_position_z);
     let t266 = (t237 + (t117 * t189 + p.right_r_gripper_l_finger_joint_origin_z * t188))
@@ -747,28 +1067,57 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         + (t114 * p.right_fingertip_position_y + t115 * p.right_fingertip_position_z);
     let t268 = -t236 + t265;
     let t269 = -t237 + t266;
+    jacobian[1][2][19] = t142 * t269 - t188 * t268;
     let t270 = -t116 + t267;
+    jacobian[1][0][19] = t188 * t270 - t115 * t269;
+    jacobian[1][1][19] = t115 * t268 - t142 * t270;
     let t271 = -t234 + t265;
     let t272 = -t235 + t266;
+    jacobian[1][2][18] = t139 * t272 - t185 * t271;
     let t273 = -t111 + t267;
+    jacobian[1][0][18] = t185 * t273 - t110 * t272;
+    jacobian[1][1][18] = t110 * t271 - t139 * t273;
     let t274 = -t232 + t265;
     let t275 = -t233 + t266;
+    jacobian[1][2][17] = t136 * t275 - t182 * t274;
     let t276 = -t104 + t267;
+    jacobian[1][0][17] = t182 * t276 - t103 * t275;
+    jacobian[1][1][17] = t103 * t274 - t136 * t276;
     let t277 = -t230 + t265;
     let t278 = -t231 + t266;
+    jacobian[1][2][16] = t133 * t278 - t179 * t277;
     let t279 = -t94 + t267;
+    jacobian[1][0][16] = t179 * t279 - t93 * t278;
+    jacobian[1][1][16] = t93 * t277 - t133 * t279;
     let t280 = -t228 + t265;
     let t281 = -t229 + t266;
+    jacobian[1][2][15] = t130 * t281 - t176 * t280;
     let t282 = -t87 + t267;
+    jacobian[1][0][15] = t176 * t282 - t86 * t281;
+    jacobian[1][1][15] = t86 * t280 - t130 * t282;
     let t283 = -t226 + t265;
     let t284 = -t227 + t266;
+    jacobian[1][2][14] = t126 * t284 - t172 * t283;
     let t285 = -t77 + t267;
+    jacobian[1][0][14] = t172 * t285 - t76 * t284;
+    jacobian[1][1][14] = t76 * t283 - t126 * t285;
     let t286 = -t224 + t265;
     let t287 = -t225 + t266;
+    jacobian[1][2][13] = t9 * t287 - t11 * t286;
     let t288 = -t73 + t267;
+    jacobian[1][0][13] = t11 * t288 - t287 * t6;
+    jacobian[1][1][13] = t286 * t6 - t9 * t288;
     let t289 = -x + t265;
+    jacobian[1][1][3] = t289;
     let t290 = -y + t266;
+    jacobian[1][0][3] = -t290;
+    jacobian[1][2][4] = c_yaw * t290 - s_yaw * t289;
+    jacobian[1][2][5] = -t289 * t1 - t290 * t0;
     let t291 = -z + t267;
+    jacobian[1][0][4] = s_yaw * t291;
+    jacobian[1][0][5] = t291 * t1 - s_roll * t290;
+    jacobian[1][1][4] = -c_yaw * t291;
+    jacobian[1][1][5] = s_roll * t289 + t291 * t0;
     let t292 = t222
         + ((t63 * t161 + t65 * t162 + s_left_left_w2 * t160) * p.left_camera_position_x
                 + (t64 * t161 + t66 * t162 + c_left_left_w2 * t160) * p.left_camera_position_y
@@ -783,406 +1132,57 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
                 + t67 * p.left_camera_position_z);
     let t295 = -t222 + t292;
     let t296 = -t223 + t293;
+    jacobian[2][2][12] = t163 * t296 - t209 * t295;
     let t297 = -t68 + t294;
+    jacobian[2][0][12] = t209 * t297 - t67 * t296;
+    jacobian[2][1][12] = t67 * t295 - t163 * t297;
     let t298 = -t220 + t292;
     let t299 = -t221 + t293;
+    jacobian[2][2][11] = t160 * t299 - t206 * t298;
     let t300 = -t60 + t294;
+    jacobian[2][0][11] = t206 * t300 - t59 * t299;
+    jacobian[2][1][11] = t59 * t298 - t160 * t300;
     let t301 = -t218 + t292;
     let t302 = -t219 + t293;
+    jacobian[2][2][10] = t157 * t302 - t203 * t301;
     let t303 = -t53 + t294;
+    jacobian[2][0][10] = t203 * t303 - t52 * t302;
+    jacobian[2][1][10] = t52 * t301 - t157 * t303;
     let t304 = -t216 + t292;
     let t305 = -t217 + t293;
+    jacobian[2][2][9] = t154 * t305 - t200 * t304;
     let t306 = -t43 + t294;
+    jacobian[2][0][9] = t200 * t306 - t42 * t305;
+    jacobian[2][1][9] = t42 * t304 - t154 * t306;
     let t307 = -t214 + t292;
     let t308 = -t215 + t293;
+    jacobian[2][2][8] = t151 * t308 - t197 * t307;
     let t309 = -t36 + t294;
+    jacobian[2][0][8] = t197 * t309 - t35 * t308;
+    jacobian[2][1][8] = t35 * t307 - t151 * t309;
     let t310 = -t212 + t292;
     let t311 = -t213 + t293;
+    jacobian[2][2][7] = t147 * t311 - t193 * t310;
     let t312 = -t26 + t294;
+    jacobian[2][0][7] = t193 * t312 - t25 * t311;
+    jacobian[2][1][7] = t25 * t310 - t147 * t312;
     let t313 = -t210 + t292;
     let t314 = -t211 + t293;
+    jacobian[2][2][6] = t9 * t314 - t11 * t313;
     let t315 = -t21 + t294;
-    let t316 = -x + t292;
-    let t317 = -y + t293;
-    let t318 = -z + t294;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t263;
-    jacobian[0][0][4] = s_yaw * t264;
-    jacobian[0][0][5] = t264 * t1 - s_roll * t263;
-    jacobian[0][0][6] = t11 * t261 - t260 * t6;
-    jacobian[0][0][7] = t193 * t258 - t25 * t257;
-    jacobian[0][0][8] = t197 * t255 - t35 * t254;
-    jacobian[0][0][9] = t200 * t252 - t42 * t251;
-    jacobian[0][0][10] = t203 * t249 - t52 * t248;
-    jacobian[0][0][11] = t206 * t246 - t59 * t245;
-    jacobian[0][0][12] = t209 * t243 - t67 * t242;
-    jacobian[0][0][13] = 0.0;
-    jacobian[0][0][14] = 0.0;
-    jacobian[0][0][15] = 0.0;
-    jacobian[0][0][16] = 0.0;
-    jacobian[0][0][17] = 0.0;
-    jacobian[0][0][18] = 0.0;
-    jacobian[0][0][19] = 0.0;
-    jacobian[0][0][20] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t262;
-    jacobian[0][1][4] = -c_yaw * t264;
-    jacobian[0][1][5] = s_roll * t262 + t264 * t0;
-    jacobian[0][1][6] = t259 * t6 - t9 * t261;
-    jacobian[0][1][7] = t25 * t256 - t147 * t258;
-    jacobian[0][1][8] = t35 * t253 - t151 * t255;
-    jacobian[0][1][9] = t42 * t250 - t154 * t252;
-    jacobian[0][1][10] = t52 * t247 - t157 * t249;
-    jacobian[0][1][11] = t59 * t244 - t160 * t246;
-    jacobian[0][1][12] = t67 * t241 - t163 * t243;
-    jacobian[0][1][13] = 0.0;
-    jacobian[0][1][14] = 0.0;
-    jacobian[0][1][15] = 0.0;
-    jacobian[0][1][16] = 0.0;
-    jacobian[0][1][17] = 0.0;
-    jacobian[0][1][18] = 0.0;
-    jacobian[0][1][19] = 0.0;
-    jacobian[0][1][20] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t263 - s_yaw * t262;
-    jacobian[0][2][5] = -t262 * t1 - t263 * t0;
-    jacobian[0][2][6] = t9 * t260 - t11 * t259;
-    jacobian[0][2][7] = t147 * t257 - t193 * t256;
-    jacobian[0][2][8] = t151 * t254 - t197 * t253;
-    jacobian[0][2][9] = t154 * t251 - t200 * t250;
-    jacobian[0][2][10] = t157 * t248 - t203 * t247;
-    jacobian[0][2][11] = t160 * t245 - t206 * t244;
-    jacobian[0][2][12] = t163 * t242 - t209 * t241;
-    jacobian[0][2][13] = 0.0;
-    jacobian[0][2][14] = 0.0;
-    jacobian[0][2][15] = 0.0;
-    jacobian[0][2][16] = 0.0;
-    jacobian[0][2][17] = 0.0;
-    jacobian[0][2][18] = 0.0;
-    jacobian[0][2][19] = 0.0;
-    jacobian[0][2][20] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t4;
-    jacobian[0][3][6] = t9;
-    jacobian[0][3][7] = t147;
-    jacobian[0][3][8] = t151;
-    jacobian[0][3][9] = t154;
-    jacobian[0][3][10] = t157;
-    jacobian[0][3][11] = t160;
-    jacobian[0][3][12] = t163;
-    jacobian[0][3][13] = 0.0;
-    jacobian[0][3][14] = 0.0;
-    jacobian[0][3][15] = 0.0;
-    jacobian[0][3][16] = 0.0;
-    jacobian[0][3][17] = 0.0;
-    jacobian[0][3][18] = 0.0;
-    jacobian[0][3][19] = 0.0;
-    jacobian[0][3][20] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t5;
-    jacobian[0][4][6] = t11;
-    jacobian[0][4][7] = t193;
-    jacobian[0][4][8] = t197;
-    jacobian[0][4][9] = t200;
-    jacobian[0][4][10] = t203;
-    jacobian[0][4][11] = t206;
-    jacobian[0][4][12] = t209;
-    jacobian[0][4][13] = 0.0;
-    jacobian[0][4][14] = 0.0;
-    jacobian[0][4][15] = 0.0;
-    jacobian[0][4][16] = 0.0;
-    jacobian[0][4][17] = 0.0;
-    jacobian[0][4][18] = 0.0;
-    jacobian[0][4][19] = 0.0;
-    jacobian[0][4][20] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t12;
-    jacobian[0][5][7] = t25;
-    jacobian[0][5][8] = t35;
-    jacobian[0][5][9] = t42;
-    jacobian[0][5][10] = t52;
-    jacobian[0][5][11] = t59;
-    jacobian[0][5][12] = t67;
-    jacobian[0][5][13] = 0.0;
-    jacobian[0][5][14] = 0.0;
-    jacobian[0][5][15] = 0.0;
-    jacobian[0][5][16] = 0.0;
-    jacobian[0][5][17] = 0.0;
-    jacobian[0][5][18] = 0.0;
-    jacobian[0][5][19] = 0.0;
-    jacobian[0][5][20] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t290;
-    jacobian[1][0][4] = s_yaw * t291;
-    jacobian[1][0][5] = t291 * t1 - s_roll * t290;
-    jacobian[1][0][6] = 0.0;
-    jacobian[1][0][7] = 0.0;
-    jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = 0.0;
-    jacobian[1][0][10] = 0.0;
-    jacobian[1][0][11] = 0.0;
-    jacobian[1][0][12] = 0.0;
-    jacobian[1][0][13] = t11 * t288 - t287 * t6;
-    jacobian[1][0][14] = t172 * t285 - t76 * t284;
-    jacobian[1][0][15] = t176 * t282 - t86 * t281;
-    jacobian[1][0][16] = t179 * t279 - t93 * t278;
-    jacobian[1][0][17] = t182 * t276 - t103 * t275;
-    jacobian[1][0][18] = t185 * t273 - t110 * t272;
-    jacobian[1][0][19] = t188 * t270 - t115 * t269;
-    jacobian[1][0][20] = t143;
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t289;
-    jacobian[1][1][4] = -c_yaw * t291;
-    jacobian[1][1][5] = s_roll * t289 + t291 * t0;
-    jacobian[1][1][6] = 0.0;
-    jacobian[1][1][7] = 0.0;
-    jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = 0.0;
-    jacobian[1][1][10] = 0.0;
-    jacobian[1][1][11] = 0.0;
-    jacobian[1][1][12] = 0.0;
-    jacobian[1][1][13] = t286 * t6 - t9 * t288;
-    jacobian[1][1][14] = t76 * t283 - t126 * t285;
-    jacobian[1][1][15] = t86 * t280 - t130 * t282;
-    jacobian[1][1][16] = t93 * t277 - t133 * t279;
-    jacobian[1][1][17] = t103 * t274 - t136 * t276;
-    jacobian[1][1][18] = t110 * t271 - t139 * t273;
-    jacobian[1][1][19] = t115 * t268 - t142 * t270;
-    jacobian[1][1][20] = t189;
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t290 - s_yaw * t289;
-    jacobian[1][2][5] = -t289 * t1 - t290 * t0;
-    jacobian[1][2][6] = 0.0;
-    jacobian[1][2][7] = 0.0;
-    jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = 0.0;
-    jacobian[1][2][10] = 0.0;
-    jacobian[1][2][11] = 0.0;
-    jacobian[1][2][12] = 0.0;
-    jacobian[1][2][13] = t9 * t287 - t11 * t286;
-    jacobian[1][2][14] = t126 * t284 - t172 * t283;
-    jacobian[1][2][15] = t130 * t281 - t176 * t280;
-    jacobian[1][2][16] = t133 * t278 - t179 * t277;
-    jacobian[1][2][17] = t136 * t275 - t182 * t274;
-    jacobian[1][2][18] = t139 * t272 - t185 * t271;
-    jacobian[1][2][19] = t142 * t269 - t188 * t268;
-    jacobian[1][2][20] = t114;
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t4;
-    jacobian[1][3][6] = 0.0;
-    jacobian[1][3][7] = 0.0;
-    jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = 0.0;
-    jacobian[1][3][10] = 0.0;
-    jacobian[1][3][11] = 0.0;
-    jacobian[1][3][12] = 0.0;
-    jacobian[1][3][13] = t9;
-    jacobian[1][3][14] = t126;
-    jacobian[1][3][15] = t130;
-    jacobian[1][3][16] = t133;
-    jacobian[1][3][17] = t136;
-    jacobian[1][3][18] = t139;
-    jacobian[1][3][19] = t142;
-    jacobian[1][3][20] = 0.0;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t5;
-    jacobian[1][4][6] = 0.0;
-    jacobian[1][4][7] = 0.0;
-    jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = 0.0;
-    jacobian[1][4][10] = 0.0;
-    jacobian[1][4][11] = 0.0;
-    jacobian[1][4][12] = 0.0;
-    jacobian[1][4][13] = t11;
-    jacobian[1][4][14] = t172;
-    jacobian[1][4][15] = t176;
-    jacobian[1][4][16] = t179;
-    jacobian[1][4][17] = t182;
-    jacobian[1][4][18] = t185;
-    jacobian[1][4][19] = t188;
-    jacobian[1][4][20] = 0.0;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = 0.0;
-    jacobian[1][5][7] = 0.0;
-    jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = 0.0;
-    jacobian[1][5][10] = 0.0;
-    jacobian[1][5][11] = 0.0;
-    jacobian[1][5][12] = 0.0;
-    jacobian[1][5][13] = t12;
-    jacobian[1][5][14] = t76;
-    jacobian[1][5][15] = t86;
-    jacobian[1][5][16] = t93;
-    jacobian[1][5][17] = t103;
-    jacobian[1][5][18] = t110;
-    jacobian[1][5][19] = t115;
-    jacobian[1][5][20] = 0.0;
-    jacobian[2][0][0] = 1.0;
-    jacobian[2][0][1] = 0.0;
-    jacobian[2][0][2] = 0.0;
-    jacobian[2][0][3] = -t317;
-    jacobian[2][0][4] = s_yaw * t318;
-    jacobian[2][0][5] = t318 * t1 - s_roll * t317;
     jacobian[2][0][6] = t11 * t315 - t314 * t6;
-    jacobian[2][0][7] = t193 * t312 - t25 * t311;
-    jacobian[2][0][8] = t197 * t309 - t35 * t308;
-    jacobian[2][0][9] = t200 * t306 - t42 * t305;
-    jacobian[2][0][10] = t203 * t303 - t52 * t302;
-    jacobian[2][0][11] = t206 * t300 - t59 * t299;
-    jacobian[2][0][12] = t209 * t297 - t67 * t296;
-    jacobian[2][0][13] = 0.0;
-    jacobian[2][0][14] = 0.0;
-    jacobian[2][0][15] = 0.0;
-    jacobian[2][0][16] = 0.0;
-    jacobian[2][0][17] = 0.0;
-    jacobian[2][0][18] = 0.0;
-    jacobian[2][0][19] = 0.0;
-    jacobian[2][0][20] = 0.0;
-    jacobian[2][1][0] = 0.0;
-    jacobian[2][1][1] = 1.0;
-    jacobian[2][1][2] = 0.0;
-    jacobian[2][1][3] = t316;
-    jacobian[2][1][4] = -c_yaw * t318;
-    jacobian[2][1][5] = s_roll * t316 + t318 * t0;
     jacobian[2][1][6] = t313 * t6 - t9 * t315;
-    jacobian[2][1][7] = t25 * t310 - t147 * t312;
-    jacobian[2][1][8] = t35 * t307 - t151 * t309;
-    jacobian[2][1][9] = t42 * t304 - t154 * t306;
-    jacobian[2][1][10] = t52 * t301 - t157 * t303;
-    jacobian[2][1][11] = t59 * t298 - t160 * t300;
-    jacobian[2][1][12] = t67 * t295 - t163 * t297;
-    jacobian[2][1][13] = 0.0;
-    jacobian[2][1][14] = 0.0;
-    jacobian[2][1][15] = 0.0;
-    jacobian[2][1][16] = 0.0;
-    jacobian[2][1][17] = 0.0;
-    jacobian[2][1][18] = 0.0;
-    jacobian[2][1][19] = 0.0;
-    jacobian[2][1][20] = 0.0;
-    jacobian[2][2][0] = 0.0;
-    jacobian[2][2][1] = 0.0;
-    jacobian[2][2][2] = 1.0;
-    jacobian[2][2][3] = 0.0;
+    let t316 = -x + t292;
+    jacobian[2][1][3] = t316;
+    let t317 = -y + t293;
+    jacobian[2][0][3] = -t317;
     jacobian[2][2][4] = c_yaw * t317 - s_yaw * t316;
     jacobian[2][2][5] = -t316 * t1 - t317 * t0;
-    jacobian[2][2][6] = t9 * t314 - t11 * t313;
-    jacobian[2][2][7] = t147 * t311 - t193 * t310;
-    jacobian[2][2][8] = t151 * t308 - t197 * t307;
-    jacobian[2][2][9] = t154 * t305 - t200 * t304;
-    jacobian[2][2][10] = t157 * t302 - t203 * t301;
-    jacobian[2][2][11] = t160 * t299 - t206 * t298;
-    jacobian[2][2][12] = t163 * t296 - t209 * t295;
-    jacobian[2][2][13] = 0.0;
-    jacobian[2][2][14] = 0.0;
-    jacobian[2][2][15] = 0.0;
-    jacobian[2][2][16] = 0.0;
-    jacobian[2][2][17] = 0.0;
-    jacobian[2][2][18] = 0.0;
-    jacobian[2][2][19] = 0.0;
-    jacobian[2][2][20] = 0.0;
-    jacobian[2][3][0] = 0.0;
-    jacobian[2][3][1] = 0.0;
-    jacobian[2][3][2] = 0.0;
-    jacobian[2][3][3] = 0.0;
-    jacobian[2][3][4] = c_yaw;
-    jacobian[2][3][5] = t4;
-    jacobian[2][3][6] = t9;
-    jacobian[2][3][7] = t147;
-    jacobian[2][3][8] = t151;
-    jacobian[2][3][9] = t154;
-    jacobian[2][3][10] = t157;
-    jacobian[2][3][11] = t160;
-    jacobian[2][3][12] = t163;
-    jacobian[2][3][13] = 0.0;
-    jacobian[2][3][14] = 0.0;
-    jacobian[2][3][15] = 0.0;
-    jacobian[2][3][16] = 0.0;
-    jacobian[2][3][17] = 0.0;
-    jacobian[2][3][18] = 0.0;
-    jacobian[2][3][19] = 0.0;
-    jacobian[2][3][20] = 0.0;
-    jacobian[2][4][0] = 0.0;
-    jacobian[2][4][1] = 0.0;
-    jacobian[2][4][2] = 0.0;
-    jacobian[2][4][3] = 0.0;
-    jacobian[2][4][4] = s_yaw;
-    jacobian[2][4][5] = t5;
-    jacobian[2][4][6] = t11;
-    jacobian[2][4][7] = t193;
-    jacobian[2][4][8] = t197;
-    jacobian[2][4][9] = t200;
-    jacobian[2][4][10] = t203;
-    jacobian[2][4][11] = t206;
-    jacobian[2][4][12] = t209;
-    jacobian[2][4][13] = 0.0;
-    jacobian[2][4][14] = 0.0;
-    jacobian[2][4][15] = 0.0;
-    jacobian[2][4][16] = 0.0;
-    jacobian[2][4][17] = 0.0;
-    jacobian[2][4][18] = 0.0;
-    jacobian[2][4][19] = 0.0;
-    jacobian[2][4][20] = 0.0;
-    jacobian[2][5][0] = 0.0;
-    jacobian[2][5][1] = 0.0;
-    jacobian[2][5][2] = 0.0;
-    jacobian[2][5][3] = 1.0;
-    jacobian[2][5][4] = 0.0;
-    jacobian[2][5][5] = s_roll;
-    jacobian[2][5][6] = t12;
-    jacobian[2][5][7] = t25;
-    jacobian[2][5][8] = t35;
-    jacobian[2][5][9] = t42;
-    jacobian[2][5][10] = t52;
-    jacobian[2][5][11] = t59;
-    jacobian[2][5][12] = t67;
-    jacobian[2][5][13] = 0.0;
-    jacobian[2][5][14] = 0.0;
-    jacobian[2][5][15] = 0.0;
-    jacobian[2][5][16] = 0.0;
-    jacobian[2][5][17] = 0.0;
-    jacobian[2][5][18] = 0.0;
-    jacobian[2][5][19] = 0.0;
-    jacobian[2][5][20] = 0.0;
+    let t318 = -z + t294;
+    jacobian[2][0][4] = s_yaw * t318;
+    jacobian[2][0][5] = t318 * t1 - s_roll * t317;
+    jacobian[2][1][4] = -c_yaw * t318;
+    jacobian[2][1][5] = s_roll * t316 + t318 * t0;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -1560,8 +1560,14 @@ pub fn frame_velocities(
             + (t231 * t259 - t230 * t260))
         + (t262 * t219 - t263 * t167);
     let t268 = t262 + left_left_w2_dot * t169;
+    velocity[0][3] = t268;
+    velocity[2][3] = t268;
     let t269 = t263 + left_left_w2_dot * t221;
+    velocity[0][4] = t269;
+    velocity[2][4] = t269;
     let t270 = t264 + left_left_w2_dot * t66;
+    velocity[0][5] = t270;
+    velocity[2][5] = t270;
     let t271 = t244 + t7 * right_right_s0_dot;
     let t272 = t245 + t9 * right_right_s0_dot;
     let t273 = t246 + right_right_s0_dot * t4;
@@ -1581,29 +1587,31 @@ pub fn frame_velocities(
     let t287 = t284 + right_right_w1_dot * t193;
     let t288 = t285 + right_right_w1_dot * t109;
     let t289 = t286 + right_right_w2_dot * t145;
+    velocity[1][3] = t289;
     let t290 = t287 + right_right_w2_dot * t197;
+    velocity[1][4] = t290;
     let t291 = t288 + right_right_w2_dot * t115;
+    velocity[1][5] = t291;
     let t292 = t66 * p.left_tool_position_z;
     let t293 = t169 * p.left_tool_position_z;
+    velocity[0][1] = t266 + (t270 * t293 - t268 * t292);
     let t294 = t221 * p.left_tool_position_z;
+    velocity[0][0] = t265 + (t269 * t292 - t270 * t294);
+    velocity[0][2] = t267 + (t268 * t294 - t269 * t293);
     let t295 = t146 * p.right_fingertip_position_y + t145 * p.right_fingertip_position_z;
     let t296 = t198 * p.right_fingertip_position_y + t197 * p.right_fingertip_position_z;
+    velocity[1][2] = ((((((((((z_dot + (t233 * t244 - t232 * t245))
+                                            + (t235 * t244 - t234 * t245))
+                                        + (t237 * t271 - t236 * t272))
+                                    + (t274 * t181 - t275 * t129))
+                                + (t239 * t277 - t238 * t278))
+                            + (t280 * t188 - t281 * t136))
+                        + (t241 * t283 - t240 * t284))
+                    + (t286 * t195 - t287 * t143))
+                + (t243 * t289 - t242 * t290))
+            + t114 * right_r_gripper_l_finger_joint_dot)
+        + (t289 * t296 - t290 * t295);
     let t297 = t114 * p.right_fingertip_position_y + t115 * p.right_fingertip_position_z;
-    let t298 = (t62 * t166 + t64 * t168 + s_left_left_w2 * t165) * p.left_camera_position_x
-        + (t63 * t166 + t65 * t168 + c_left_left_w2 * t165) * p.left_camera_position_y
-        + t169 * p.left_camera_position_z;
-    let t299 = (t62 * t218 + t64 * t220 + s_left_left_w2 * t217) * p.left_camera_position_x
-        + (t63 * t218 + t65 * t220 + c_left_left_w2 * t217) * p.left_camera_position_y
-        + t221 * p.left_camera_position_z;
-    let t300 = (t55 * t62 + t56 * t64 + t57 * s_left_left_w2) * p.left_camera_position_x
-        + (t55 * t63 + t56 * t65 + t57 * c_left_left_w2) * p.left_camera_position_y
-        + t66 * p.left_camera_position_z;
-    velocity[0][0] = t265 + (t269 * t292 - t270 * t294);
-    velocity[0][1] = t266 + (t270 * t293 - t268 * t292);
-    velocity[0][2] = t267 + (t268 * t294 - t269 * t293);
-    velocity[0][3] = t268;
-    velocity[0][4] = t269;
-    velocity[0][5] = t270;
     velocity[1][0] = ((((((((((x_dot + (t69 * t245 - t233 * t246))
                                             + (t72 * t245 - t235 * t246))
                                         + (t76 * t272 - t237 * t273))
@@ -1626,26 +1634,18 @@ pub fn frame_velocities(
                 + (t242 * t291 - t117 * t289))
             + right_r_gripper_l_finger_joint_dot * t198)
         + (t291 * t295 - t289 * t297);
-    velocity[1][2] = ((((((((((z_dot + (t233 * t244 - t232 * t245))
-                                            + (t235 * t244 - t234 * t245))
-                                        + (t237 * t271 - t236 * t272))
-                                    + (t274 * t181 - t275 * t129))
-                                + (t239 * t277 - t238 * t278))
-                            + (t280 * t188 - t281 * t136))
-                        + (t241 * t283 - t240 * t284))
-                    + (t286 * t195 - t287 * t143))
-                + (t243 * t289 - t242 * t290))
-            + t114 * right_r_gripper_l_finger_joint_dot)
-        + (t289 * t296 - t290 * t295);
-    velocity[1][3] = t289;
-    velocity[1][4] = t290;
-    velocity[1][5] = t291;
+    let t298 = (t62 * t166 + t64 * t168 + s_left_left_w2 * t165) * p.left_camera_position_x
+        + (t63 * t166 + t65 * t168 + c_left_left_w2 * t165) * p.left_camera_position_y
+        + t169 * p.left_camera_position_z;
+    let t299 = (t62 * t218 + t64 * t220 + s_left_left_w2 * t217) * p.left_camera_position_x
+        + (t63 * t218 + t65 * t220 + c_left_left_w2 * t217) * p.left_camera_position_y
+        + t221 * p.left_camera_position_z;
+    velocity[2][2] = t267 + (t268 * t299 - t269 * t298);
+    let t300 = (t55 * t62 + t56 * t64 + t57 * s_left_left_w2) * p.left_camera_position_x
+        + (t55 * t63 + t56 * t65 + t57 * c_left_left_w2) * p.left_camera_position_y
+        + t66 * p.left_camera_position_z;
     velocity[2][0] = t265 + (t269 * t300 - t270 * t299);
     velocity[2][1] = t266 + (t270 * t298 - t268 * t300);
-    velocity[2][2] = t267 + (t268 * t299 - t269 * t298);
-    velocity[2][3] = t268;
-    velocity[2][4] = t269;
-    velocity[2][5] = t270;
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -2120,8 +2120,14 @@ pub fn frame_bias_accelerations(
     let t363 = t351 + t267;
     let t364 = t352 + t77;
     let t365 = t353 + (t351 * t77 - t352 * t267);
+    bias[0][3] = t365;
+    bias[2][3] = t365;
     let t366 = t354 + (t352 * t202 - t350 * t77);
+    bias[0][4] = t366;
+    bias[2][4] = t366;
     let t367 = t355 + (t350 * t267 - t351 * t202);
+    bias[0][5] = t367;
+    bias[2][5] = t367;
     let t368 = t80 * t294 - t279 * t295;
     let t369 = t278 * t295 - t80 * t293;
     let t370 = t279 * t293 - t278 * t294;
@@ -2187,8 +2193,11 @@ pub fn frame_bias_accelerations(
     let t430 = t421 + t236;
     let t431 = t422 + t134;
     let t432 = t423 + (t421 * t134 - t422 * t236);
+    bias[1][3] = t432;
     let t433 = t424 + (t422 * t171 - t420 * t134);
+    bias[1][4] = t433;
     let t434 = t425 + (t420 * t236 - t421 * t171);
+    bias[1][5] = t434;
     let t435 = t137 * t430 - t289 * t431;
     let t436 = t288 * t431 - t137 * t429;
     let t437 = t289 * t429 - t288 * t430;
@@ -2197,31 +2206,29 @@ pub fn frame_bias_accelerations(
     let t440 = t266 * p.left_tool_position_z;
     let t441 = t363 * t438 - t364 * t440;
     let t442 = t364 * t439 - t362 * t438;
+    bias[0][2] = t361 + ((t365 * t440 - t366 * t439) + (t362 * t442 - t363 * t441));
     let t443 = t362 * t440 - t363 * t439;
+    bias[0][0] = t359 + ((t366 * t438 - t367 * t440) + (t363 * t443 - t364 * t442));
+    bias[0][1] = t360 + ((t367 * t439 - t365 * t438) + (t364 * t441 - t362 * t443));
     let t444 = t172 * p.right_fingertip_position_y + t170 * p.right_fingertip_position_z;
     let t445 = t237 * p.right_fingertip_position_y + t235 * p.right_fingertip_position_z;
     let t446 = t132 * p.right_fingertip_position_y + t133 * p.right_fingertip_position_z;
     let t447 = t430 * t446 - t431 * t445;
     let t448 = t431 * t444 - t429 * t446;
+    bias[1][2] = (((((((((((t279 * t296 - t278 * t297) + (t293 * t369 - t294 * t368))
+                                            + ((t281 * t296 - t280 * t297)
+                                                    + (t293 * t372 - t294 * t371)))
+                                        + ((t283 * t378 - t282 * t379)
+                                                + (t375 * t382 - t376 * t381)))
+                                    + ((t387 * t215 - t388 * t150) + (t384 * t391 - t385 * t390)))
+                                + ((t285 * t396 - t284 * t397) + (t393 * t400 - t394 * t399)))
+                            + ((t405 * t224 - t406 * t159) + (t402 * t409 - t403 * t408)))
+                        + ((t287 * t414 - t286 * t415) + (t411 * t418 - t412 * t417)))
+                    + ((t423 * t233 - t424 * t168) + (t420 * t427 - t421 * t426)))
+                + ((t289 * t432 - t288 * t433) + (t429 * t436 - t430 * t435)))
+            + 2.0 * (t429 * t238 - t430 * t173))
+        + ((t432 * t445 - t433 * t444) + (t429 * t448 - t430 * t447));
     let t449 = t429 * t445 - t430 * t444;
-    let t450 = (t72 * t198 + t74 * t200 + s_left_left_w2 * t196) * p.left_camera_position_x
-        + (t73 * t198 + t75 * t200 + c_left_left_w2 * t196) * p.left_camera_position_y
-        + t201 * p.left_camera_position_z;
-    let t451 = (t72 * t263 + t74 * t265 + s_left_left_w2 * t261) * p.left_camera_position_x
-        + (t73 * t263 + t75 * t265 + c_left_left_w2 * t261) * p.left_camera_position_y
-        + t266 * p.left_camera_position_z;
-    let t452 = (t64 * t72 + t65 * t74 + t66 * s_left_left_w2) * p.left_camera_position_x
-        + (t64 * t73 + t65 * t75 + t66 * c_left_left_w2) * p.left_camera_position_y
-        + t76 * p.left_camera_position_z;
-    let t453 = t363 * t452 - t364 * t451;
-    let t454 = t364 * t450 - t362 * t452;
-    let t455 = t362 * t451 - t363 * t450;
-    bias[0][0] = t359 + ((t366 * t438 - t367 * t440) + (t363 * t443 - t364 * t442));
-    bias[0][1] = t360 + ((t367 * t439 - t365 * t438) + (t364 * t441 - t362 * t443));
-    bias[0][2] = t361 + ((t365 * t440 - t366 * t439) + (t362 * t442 - t363 * t441));
-    bias[0][3] = t365;
-    bias[0][4] = t366;
-    bias[0][5] = t367;
     bias[1][0] = (((((((((((t80 * t297 - t279 * t292) + (t294 * t370 - t295 * t369))
                                             + ((t85 * t297 - t281 * t292)
                                                     + (t294 * t373 - t295 * t372)))
@@ -2246,28 +2253,21 @@ pub fn frame_bias_accelerations(
                 + ((t288 * t434 - t137 * t432) + (t431 * t435 - t429 * t437)))
             + 2.0 * (t431 * t173 - t429 * t135))
         + ((t434 * t444 - t432 * t446) + (t431 * t447 - t429 * t449));
-    bias[1][2] = (((((((((((t279 * t296 - t278 * t297) + (t293 * t369 - t294 * t368))
-                                            + ((t281 * t296 - t280 * t297)
-                                                    + (t293 * t372 - t294 * t371)))
-                                        + ((t283 * t378 - t282 * t379)
-                                                + (t375 * t382 - t376 * t381)))
-                                    + ((t387 * t215 - t388 * t150) + (t384 * t391 - t385 * t390)))
-                                + ((t285 * t396 - t284 * t397) + (t393 * t400 - t394 * t399)))
-                            + ((t405 * t224 - t406 * t159) + (t402 * t409 - t403 * t408)))
-                        + ((t287 * t414 - t286 * t415) + (t411 * t418 - t412 * t417)))
-                    + ((t423 * t233 - t424 * t168) + (t420 * t427 - t421 * t426)))
-                + ((t289 * t432 - t288 * t433) + (t429 * t436 - t430 * t435)))
-            + 2.0 * (t429 * t238 - t430 * t173))
-        + ((t432 * t445 - t433 * t444) + (t429 * t448 - t430 * t447));
-    bias[1][3] = t432;
-    bias[1][4] = t433;
-    bias[1][5] = t434;
+    let t450 = (t72 * t198 + t74 * t200 + s_left_left_w2 * t196) * p.left_camera_position_x
+        + (t73 * t198 + t75 * t200 + c_left_left_w2 * t196) * p.left_camera_position_y
+        + t201 * p.left_camera_position_z;
+    let t451 = (t72 * t263 + t74 * t265 + s_left_left_w2 * t261) * p.left_camera_position_x
+        + (t73 * t263 + t75 * t265 + c_left_left_w2 * t261) * p.left_camera_position_y
+        + t266 * p.left_camera_position_z;
+    let t452 = (t64 * t72 + t65 * t74 + t66 * s_left_left_w2) * p.left_camera_position_x
+        + (t64 * t73 + t65 * t75 + t66 * c_left_left_w2) * p.left_camera_position_y
+        + t76 * p.left_camera_position_z;
+    let t453 = t363 * t452 - t364 * t451;
+    let t454 = t364 * t450 - t362 * t452;
+    bias[2][2] = t361 + ((t365 * t451 - t366 * t450) + (t362 * t454 - t363 * t453));
+    let t455 = t362 * t451 - t363 * t450;
     bias[2][0] = t359 + ((t366 * t452 - t367 * t451) + (t363 * t455 - t364 * t454));
     bias[2][1] = t360 + ((t367 * t450 - t365 * t452) + (t364 * t453 - t362 * t455));
-    bias[2][2] = t361 + ((t365 * t451 - t366 * t450) + (t362 * t454 - t363 * t453));
-    bias[2][3] = t365;
-    bias[2][4] = t366;
-    bias[2][5] = t367;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -2281,6 +2281,216 @@ pub fn frame_kinematics(
     jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
     bias: &mut [[f64; 6]; FRAMES],
 ) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][13] = 0.0;
+    jacobian[0][0][14] = 0.0;
+    jacobian[0][0][15] = 0.0;
+    jacobian[0][0][16] = 0.0;
+    jacobian[0][0][17] = 0.0;
+    jacobian[0][0][18] = 0.0;
+    jacobian[0][0][19] = 0.0;
+    jacobian[0][0][20] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][13] = 0.0;
+    jacobian[0][1][14] = 0.0;
+    jacobian[0][1][15] = 0.0;
+    jacobian[0][1][16] = 0.0;
+    jacobian[0][1][17] = 0.0;
+    jacobian[0][1][18] = 0.0;
+    jacobian[0][1][19] = 0.0;
+    jacobian[0][1][20] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][13] = 0.0;
+    jacobian[0][2][14] = 0.0;
+    jacobian[0][2][15] = 0.0;
+    jacobian[0][2][16] = 0.0;
+    jacobian[0][2][17] = 0.0;
+    jacobian[0][2][18] = 0.0;
+    jacobian[0][2][19] = 0.0;
+    jacobian[0][2][20] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][13] = 0.0;
+    jacobian[0][3][14] = 0.0;
+    jacobian[0][3][15] = 0.0;
+    jacobian[0][3][16] = 0.0;
+    jacobian[0][3][17] = 0.0;
+    jacobian[0][3][18] = 0.0;
+    jacobian[0][3][19] = 0.0;
+    jacobian[0][3][20] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][13] = 0.0;
+    jacobian[0][4][14] = 0.0;
+    jacobian[0][4][15] = 0.0;
+    jacobian[0][4][16] = 0.0;
+    jacobian[0][4][17] = 0.0;
+    jacobian[0][4][18] = 0.0;
+    jacobian[0][4][19] = 0.0;
+    jacobian[0][4][20] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][13] = 0.0;
+    jacobian[0][5][14] = 0.0;
+    jacobian[0][5][15] = 0.0;
+    jacobian[0][5][16] = 0.0;
+    jacobian[0][5][17] = 0.0;
+    jacobian[0][5][18] = 0.0;
+    jacobian[0][5][19] = 0.0;
+    jacobian[0][5][20] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][0][6] = 0.0;
+    jacobian[1][0][7] = 0.0;
+    jacobian[1][0][8] = 0.0;
+    jacobian[1][0][9] = 0.0;
+    jacobian[1][0][10] = 0.0;
+    jacobian[1][0][11] = 0.0;
+    jacobian[1][0][12] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][1][6] = 0.0;
+    jacobian[1][1][7] = 0.0;
+    jacobian[1][1][8] = 0.0;
+    jacobian[1][1][9] = 0.0;
+    jacobian[1][1][10] = 0.0;
+    jacobian[1][1][11] = 0.0;
+    jacobian[1][1][12] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][2][6] = 0.0;
+    jacobian[1][2][7] = 0.0;
+    jacobian[1][2][8] = 0.0;
+    jacobian[1][2][9] = 0.0;
+    jacobian[1][2][10] = 0.0;
+    jacobian[1][2][11] = 0.0;
+    jacobian[1][2][12] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][6] = 0.0;
+    jacobian[1][3][7] = 0.0;
+    jacobian[1][3][8] = 0.0;
+    jacobian[1][3][9] = 0.0;
+    jacobian[1][3][10] = 0.0;
+    jacobian[1][3][11] = 0.0;
+    jacobian[1][3][12] = 0.0;
+    jacobian[1][3][20] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][6] = 0.0;
+    jacobian[1][4][7] = 0.0;
+    jacobian[1][4][8] = 0.0;
+    jacobian[1][4][9] = 0.0;
+    jacobian[1][4][10] = 0.0;
+    jacobian[1][4][11] = 0.0;
+    jacobian[1][4][12] = 0.0;
+    jacobian[1][4][20] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][6] = 0.0;
+    jacobian[1][5][7] = 0.0;
+    jacobian[1][5][8] = 0.0;
+    jacobian[1][5][9] = 0.0;
+    jacobian[1][5][10] = 0.0;
+    jacobian[1][5][11] = 0.0;
+    jacobian[1][5][12] = 0.0;
+    jacobian[1][5][20] = 0.0;
+    jacobian[2][0][0] = 1.0;
+    jacobian[2][0][1] = 0.0;
+    jacobian[2][0][2] = 0.0;
+    jacobian[2][0][13] = 0.0;
+    jacobian[2][0][14] = 0.0;
+    jacobian[2][0][15] = 0.0;
+    jacobian[2][0][16] = 0.0;
+    jacobian[2][0][17] = 0.0;
+    jacobian[2][0][18] = 0.0;
+    jacobian[2][0][19] = 0.0;
+    jacobian[2][0][20] = 0.0;
+    jacobian[2][1][0] = 0.0;
+    jacobian[2][1][1] = 1.0;
+    jacobian[2][1][2] = 0.0;
+    jacobian[2][1][13] = 0.0;
+    jacobian[2][1][14] = 0.0;
+    jacobian[2][1][15] = 0.0;
+    jacobian[2][1][16] = 0.0;
+    jacobian[2][1][17] = 0.0;
+    jacobian[2][1][18] = 0.0;
+    jacobian[2][1][19] = 0.0;
+    jacobian[2][1][20] = 0.0;
+    jacobian[2][2][0] = 0.0;
+    jacobian[2][2][1] = 0.0;
+    jacobian[2][2][2] = 1.0;
+    jacobian[2][2][3] = 0.0;
+    jacobian[2][2][13] = 0.0;
+    jacobian[2][2][14] = 0.0;
+    jacobian[2][2][15] = 0.0;
+    jacobian[2][2][16] = 0.0;
+    jacobian[2][2][17] = 0.0;
+    jacobian[2][2][18] = 0.0;
+    jacobian[2][2][19] = 0.0;
+    jacobian[2][2][20] = 0.0;
+    jacobian[2][3][0] = 0.0;
+    jacobian[2][3][1] = 0.0;
+    jacobian[2][3][2] = 0.0;
+    jacobian[2][3][3] = 0.0;
+    jacobian[2][3][13] = 0.0;
+    jacobian[2][3][14] = 0.0;
+    jacobian[2][3][15] = 0.0;
+    jacobian[2][3][16] = 0.0;
+    jacobian[2][3][17] = 0.0;
+    jacobian[2][3][18] = 0.0;
+    jacobian[2][3][19] = 0.0;
+    jacobian[2][3][20] = 0.0;
+    jacobian[2][4][0] = 0.0;
+    jacobian[2][4][1] = 0.0;
+    jacobian[2][4][2] = 0.0;
+    jacobian[2][4][3] = 0.0;
+    jacobian[2][4][13] = 0.0;
+    jacobian[2][4][14] = 0.0;
+    jacobian[2][4][15] = 0.0;
+    jacobian[2][4][16] = 0.0;
+    jacobian[2][4][17] = 0.0;
+    jacobian[2][4][18] = 0.0;
+    jacobian[2][4][19] = 0.0;
+    jacobian[2][4][20] = 0.0;
+    jacobian[2][5][0] = 0.0;
+    jacobian[2][5][1] = 0.0;
+    jacobian[2][5][2] = 0.0;
+    jacobian[2][5][3] = 1.0;
+    jacobian[2][5][4] = 0.0;
+    jacobian[2][5][13] = 0.0;
+    jacobian[2][5][14] = 0.0;
+    jacobian[2][5][15] = 0.0;
+    jacobian[2][5][16] = 0.0;
+    jacobian[2][5][17] = 0.0;
+    jacobian[2][5][18] = 0.0;
+    jacobian[2][5][19] = 0.0;
+    jacobian[2][5][20] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -2321,24 +2531,48 @@ pub fn frame_kinematics(
     let right_right_w2_dot = qd[19];
     let right_r_gripper_l_finger_joint_dot = qd[20];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[2][3][4] = c_yaw;
+    jacobian[2][4][4] = s_yaw;
     let t0 = c_yaw * roll_dot;
     let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
+    jacobian[2][5][5] = s_roll;
     let t2 = s_yaw * c_roll;
     let t3 = c_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
     let t6 = -t2;
+    jacobian[0][3][5] = t6;
+    jacobian[1][3][5] = t6;
+    jacobian[2][3][5] = t6;
     let t7 = t3;
+    jacobian[0][4][5] = t7;
+    jacobian[1][4][5] = t7;
+    jacobian[2][4][5] = t7;
     let t8 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
     let t11 = c_yaw * c_pitch - s_pitch * t5;
     let t12 = c_yaw * s_pitch + c_pitch * t5;
+    jacobian[0][3][6] = t12;
+    jacobian[1][3][13] = t12;
+    jacobian[2][3][6] = t12;
     let t13 = s_yaw * c_pitch + s_pitch * t4;
     let t14 = s_yaw * s_pitch - c_pitch * t4;
+    jacobian[0][4][6] = t14;
+    jacobian[1][4][13] = t14;
+    jacobian[2][4][6] = t14;
     let t15 = t9;
+    jacobian[0][5][6] = t15;
+    jacobian[1][5][13] = t15;
+    jacobian[2][5][6] = t15;
     let t16 = 0.7071080798594735 * s_roll;
     let t17 = 0.7071054825112363 * t10;
     let t18 = t16 - t17;
@@ -2360,6 +2594,8 @@ pub fn frame_kinematics(
         - c_left_left_s1 * t9;
     let t31 = 0.0000000000048965888601467475 * t15;
     let t32 = t31 + t26;
+    jacobian[0][5][7] = t32;
+    jacobian[2][5][7] = t32;
     let t33 = left_left_s1_dot * t32;
     let t34 = t25 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t9;
     let t35 = t28 + t34;
@@ -2374,6 +2610,8 @@ pub fn frame_kinematics(
     let t43 = t29 * t39 + t30 * t41 + t32 * s_left_left_e0;
     let t44 = t29 * t40 + t30 * t42 + t32 * c_left_left_e0;
     let t45 = t29 - 0.0000000000048965888601467475 * (t30 - t32);
+    jacobian[0][5][8] = t45;
+    jacobian[2][5][8] = t45;
     let t46 = left_left_e0_dot * t45;
     let t47 = t35 + t36;
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
@@ -2384,6 +2622,8 @@ pub fn frame_kinematics(
     let t52 = t43 * t49 + t45 * t50 + 0.0000000000048965888601467475 * t44 * c_left_left_e1;
     let t53 = -0.0000000000048965888601467475 * t43 + t44
         + 0.000000000000000000000023976582465313225 * t45;
+    jacobian[0][5][9] = t53;
+    jacobian[2][5][9] = t53;
     let t54 = left_left_e1_dot * t53;
     let t55 = t43 * p.left_left_e1_origin_x + t45 * p.left_left_e1_origin_z;
     let t56 = t47 + t55;
@@ -2398,6 +2638,8 @@ pub fn frame_kinematics(
     let t64 = t51 * t60 + t52 * t62 + t53 * s_left_left_w0;
     let t65 = t51 * t61 + t52 * t63 + t53 * c_left_left_w0;
     let t66 = t51 - 0.0000000000048965888601467475 * (t52 - t53);
+    jacobian[0][5][10] = t66;
+    jacobian[2][5][10] = t66;
     let t67 = left_left_w0_dot * t66;
     let t68 = t56 + t57;
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
@@ -2408,6 +2650,8 @@ pub fn frame_kinematics(
     let t73 = t64 * t70 + t66 * t71 + 0.0000000000048965888601467475 * t65 * c_left_left_w1;
     let t74 = -0.0000000000048965888601467475 * t64 + t65
         + 0.000000000000000000000023976582465313225 * t66;
+    jacobian[0][5][11] = t74;
+    jacobian[2][5][11] = t74;
     let t75 = left_left_w1_dot * t74;
     let t76 = t64 * p.left_left_w1_origin_x + t66 * p.left_left_w1_origin_z;
     let t77 = t68 + t76;
@@ -2420,8 +2664,16 @@ pub fn frame_kinematics(
     let t83 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
     let t84 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
     let t85 = t72 * t81 + t73 * t83 + t74 * s_left_left_w2;
+    rotation[0][2][0] = t85;
     let t86 = t72 * t82 + t73 * t84 + t74 * c_left_left_w2;
+    rotation[0][2][1] = t86;
+    rotation[2][2][0] = -0.000000003205103454691839 * t85 - t86;
+    rotation[2][2][1] = t85 - 0.000000003205103454691839 * t86;
     let t87 = t72 - 0.0000000000048965888601467475 * (t73 - t74);
+    rotation[0][2][2] = t87;
+    rotation[2][2][2] = t87;
+    jacobian[0][5][12] = t87;
+    jacobian[2][5][12] = t87;
     let t88 = left_left_w2_dot * t87;
     let t89 = t77 + t78;
     let t90 = -t16 - t17;
@@ -2440,6 +2692,7 @@ pub fn frame_kinematics(
     let t100 = -t95 * s_right_right_s1 + 0.0000000000048965888601467475 * t96 * c_right_right_s1
         - c_right_right_s1 * t9;
     let t101 = t31 + t96;
+    jacobian[1][5][14] = t101;
     let t102 = right_right_s1_dot * t101;
     let t103 = t95 * p.right_right_s1_origin_x + p.right_right_s1_origin_z * t9;
     let t104 = t98 + t103;
@@ -2454,6 +2707,7 @@ pub fn frame_kinematics(
     let t112 = t99 * t108 + t100 * t110 + t101 * s_right_right_e0;
     let t113 = t99 * t109 + t100 * t111 + t101 * c_right_right_e0;
     let t114 = t99 - 0.0000000000048965888601467475 * (t100 - t101);
+    jacobian[1][5][15] = t114;
     let t115 = right_right_e0_dot * t114;
     let t116 = t104 + t105;
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
@@ -2464,6 +2718,7 @@ pub fn frame_kinematics(
     let t121 = t112 * t118 + t114 * t119 + 0.0000000000048965888601467475 * t113 * c_right_right_e1;
     let t122 = -0.0000000000048965888601467475 * t112 + t113
         + 0.000000000000000000000023976582465313225 * t114;
+    jacobian[1][5][16] = t122;
     let t123 = right_right_e1_dot * t122;
     let t124 = t112 * p.right_right_e1_origin_x + t114 * p.right_right_e1_origin_z;
     let t125 = t116 + t124;
@@ -2478,6 +2733,7 @@ pub fn frame_kinematics(
     let t133 = t120 * t129 + t121 * t131 + t122 * s_right_right_w0;
     let t134 = t120 * t130 + t121 * t132 + t122 * c_right_right_w0;
     let t135 = t120 - 0.0000000000048965888601467475 * (t121 - t122);
+    jacobian[1][5][17] = t135;
     let t136 = right_right_w0_dot * t135;
     let t137 = t125 + t126;
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
@@ -2488,6 +2744,7 @@ pub fn frame_kinematics(
     let t142 = t133 * t139 + t135 * t140 + 0.0000000000048965888601467475 * t134 * c_right_right_w1;
     let t143 = -0.0000000000048965888601467475 * t133 + t134
         + 0.000000000000000000000023976582465313225 * t135;
+    jacobian[1][5][18] = t143;
     let t144 = right_right_w1_dot * t143;
     let t145 = t133 * p.right_right_w1_origin_x + t135 * p.right_right_w1_origin_z;
     let t146 = t137 + t145;
@@ -2498,9 +2755,14 @@ pub fn frame_kinematics(
     let t150 = t148 - t149;
     let t151 = -t148 - t149;
     let t152 = c_right_right_w2 + 0.000000000000000000000023976582465313225 * s_right_right_w2;
+    rotation[1][2][0] = t141 * t150 + t142 * t152 + t143 * s_right_right_w2;
     let t153 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
     let t154 = t141 * t151 + t142 * t153 + t143 * c_right_right_w2;
+    rotation[1][2][1] = t154;
+    jacobian[1][2][20] = t154;
     let t155 = t141 - 0.0000000000048965888601467475 * (t142 - t143);
+    rotation[1][2][2] = t155;
+    jacobian[1][5][19] = t155;
     let t156 = right_right_w2_dot * t155;
     let t157 = t146 + t147;
     let t158 = t154 * right_r_gripper_l_finger_joint_dot;
@@ -2515,6 +2777,7 @@ pub fn frame_kinematics(
     let t167 = c_right_right_s0 * t163 - s_right_right_s0 * t166;
     let t168 = 0.0000000000048965888601467475 * t12;
     let t169 = t168 + t167;
+    jacobian[1][3][14] = t169;
     let t170 = right_right_s1_dot * t169;
     let t171 = c_right_right_s0 * t166 + s_right_right_s0 * t163;
     let t172 = c_right_right_s1 * t171 + 0.0000000000048965888601467475 * s_right_right_s1 * t167
@@ -2523,33 +2786,44 @@ pub fn frame_kinematics(
     let t174 = -s_right_right_s1 * t171 + 0.0000000000048965888601467475 * c_right_right_s1 * t167
         - t12 * c_right_right_s1;
     let t175 = t172 + 0.0000000000048965888601467475 * (t169 - t174);
+    jacobian[1][3][15] = t175;
     let t176 = right_right_e0_dot * t175;
     let t177 = t108 * t172 + t110 * t174 + s_right_right_e0 * t169;
     let t178 = t109 * t172 + t111 * t174 + c_right_right_e0 * t169;
     let t179 = 0.000000000000000000000023976582465313225 * t175
         - 0.0000000000048965888601467475 * t177 + t178;
+    jacobian[1][3][16] = t179;
     let t180 = right_right_e1_dot * t179;
     let t181 = t117 * t177 + t118 * t175 + 0.0000000000048965888601467475 * s_right_right_e1 * t178;
     let t182 = p.right_right_w0_origin_x * t181;
     let t183 = t118 * t177 + t119 * t175 + 0.0000000000048965888601467475 * c_right_right_e1 * t178;
     let t184 = t181 + 0.0000000000048965888601467475 * (t179 - t183);
+    jacobian[1][3][17] = t184;
     let t185 = right_right_w0_dot * t184;
     let t186 = t129 * t181 + t131 * t183 + s_right_right_w0 * t179;
     let t187 = t130 * t181 + t132 * t183 + c_right_right_w0 * t179;
     let t188 = 0.000000000000000000000023976582465313225 * t184
         - 0.0000000000048965888601467475 * t186 + t187;
+    jacobian[1][3][18] = t188;
     let t189 = right_right_w1_dot * t188;
     let t190 = t138 * t186 + t139 * t184 + 0.0000000000048965888601467475 * s_right_right_w1 * t187;
     let t191 = p.right_right_w2_origin_x * t190;
     let t192 = t139 * t186 + t140 * t184 + 0.0000000000048965888601467475 * c_right_right_w1 * t187;
+    rotation[1][0][0] = t150 * t190 + t152 * t192 + s_right_right_w2 * t188;
     let t193 = t190 + 0.0000000000048965888601467475 * (t188 - t192);
+    rotation[1][0][2] = t193;
+    jacobian[1][3][19] = t193;
     let t194 = right_right_w2_dot * t193;
     let t195 = t151 * t190 + t153 * t192 + c_right_right_w2 * t188;
+    rotation[1][0][1] = t195;
+    jacobian[1][0][20] = t195;
     let t196 = right_r_gripper_l_finger_joint_dot * t195;
     let t197 = -t162 - t161;
     let t198 = -t165 + t164;
     let t199 = c_left_left_s0 * t197 - s_left_left_s0 * t198;
     let t200 = t168 + t199;
+    jacobian[0][3][7] = t200;
+    jacobian[2][3][7] = t200;
     let t201 = left_left_s1_dot * t200;
     let t202 = c_left_left_s0 * t198 + s_left_left_s0 * t197;
     let t203 = c_left_left_s1 * t202 + 0.0000000000048965888601467475 * s_left_left_s1 * t199
@@ -2558,29 +2832,45 @@ pub fn frame_kinematics(
     let t205 = -s_left_left_s1 * t202 + 0.0000000000048965888601467475 * c_left_left_s1 * t199
         - t12 * c_left_left_s1;
     let t206 = t203 + 0.0000000000048965888601467475 * (t200 - t205);
+    jacobian[0][3][8] = t206;
+    jacobian[2][3][8] = t206;
     let t207 = left_left_e0_dot * t206;
     let t208 = t39 * t203 + t41 * t205 + s_left_left_e0 * t200;
     let t209 = t40 * t203 + t42 * t205 + c_left_left_e0 * t200;
     let t210 = 0.000000000000000000000023976582465313225 * t206
         - 0.0000000000048965888601467475 * t208 + t209;
+    jacobian[0][3][9] = t210;
+    jacobian[2][3][9] = t210;
     let t211 = left_left_e1_dot * t210;
     let t212 = t48 * t208 + t49 * t206 + 0.0000000000048965888601467475 * s_left_left_e1 * t209;
     let t213 = p.left_left_w0_origin_x * t212;
     let t214 = t49 * t208 + t50 * t206 + 0.0000000000048965888601467475 * c_left_left_e1 * t209;
     let t215 = t212 + 0.0000000000048965888601467475 * (t210 - t214);
+    jacobian[0][3][10] = t215;
+    jacobian[2][3][10] = t215;
     let t216 = left_left_w0_dot * t215;
     let t217 = t60 * t212 + t62 * t214 + s_left_left_w0 * t210;
     let t218 = t61 * t212 + t63 * t214 + c_left_left_w0 * t210;
     let t219 = 0.000000000000000000000023976582465313225 * t215
         - 0.0000000000048965888601467475 * t217 + t218;
+    jacobian[0][3][11] = t219;
+    jacobian[2][3][11] = t219;
     let t220 = left_left_w1_dot * t219;
     let t221 = t69 * t217 + t70 * t215 + 0.0000000000048965888601467475 * s_left_left_w1 * t218;
     let t222 = p.left_left_w2_origin_x * t221;
     let t223 = t70 * t217 + t71 * t215 + 0.0000000000048965888601467475 * c_left_left_w1 * t218;
     let t224 = t221 + 0.0000000000048965888601467475 * (t219 - t223);
+    rotation[0][0][2] = t224;
+    rotation[2][0][2] = t224;
+    jacobian[0][3][12] = t224;
+    jacobian[2][3][12] = t224;
     let t225 = left_left_w2_dot * t224;
     let t226 = t82 * t221 + t84 * t223 + c_left_left_w2 * t219;
+    rotation[0][0][1] = t226;
     let t227 = t81 * t221 + t83 * t223 + s_left_left_w2 * t219;
+    rotation[0][0][0] = t227;
+    rotation[2][0][0] = -t226 - 0.000000003205103454691839 * t227;
+    rotation[2][0][1] = -0.000000003205103454691839 * t226 + t227;
     let t228 = 0.7071080798594735 * t13;
     let t229 = 0.7071054825112363 * t7;
     let t230 = t229 + t228;
@@ -2590,6 +2880,7 @@ pub fn frame_kinematics(
     let t234 = c_right_right_s0 * t230 - s_right_right_s0 * t233;
     let t235 = 0.0000000000048965888601467475 * t14;
     let t236 = t235 + t234;
+    jacobian[1][4][14] = t236;
     let t237 = right_right_s1_dot * t236;
     let t238 = c_right_right_s0 * t233 + s_right_right_s0 * t230;
     let t239 = c_right_right_s1 * t238 + 0.0000000000048965888601467475 * s_right_right_s1 * t234
@@ -2598,33 +2889,44 @@ pub fn frame_kinematics(
     let t241 = -s_right_right_s1 * t238 + 0.0000000000048965888601467475 * c_right_right_s1 * t234
         - t14 * c_right_right_s1;
     let t242 = t239 + 0.0000000000048965888601467475 * (t236 - t241);
+    jacobian[1][4][15] = t242;
     let t243 = right_right_e0_dot * t242;
     let t244 = t108 * t239 + t110 * t241 + s_right_right_e0 * t236;
     let t245 = t109 * t239 + t111 * t241 + c_right_right_e0 * t236;
     let t246 = 0.000000000000000000000023976582465313225 * t242
         - 0.0000000000048965888601467475 * t244 + t245;
+    jacobian[1][4][16] = t246;
     let t247 = right_right_e1_dot * t246;
     let t248 = t117 * t244 + t118 * t242 + 0.0000000000048965888601467475 * s_right_right_e1 * t245;
     let t249 = p.right_right_w0_origin_x * t248;
     let t250 = t118 * t244 + t119 * t242 + 0.0000000000048965888601467475 * c_right_right_e1 * t245;
     let t251 = t248 + 0.0000000000048965888601467475 * (t246 - t250);
+    jacobian[1][4][17] = t251;
     let t252 = right_right_w0_dot * t251;
     let t253 = t129 * t248 + t131 * t250 + s_right_right_w0 * t246;
     let t254 = t130 * t248 + t132 * t250 + c_right_right_w0 * t246;
     let t255 = 0.000000000000000000000023976582465313225 * t251
         - 0.0000000000048965888601467475 * t253 + t254;
+    jacobian[1][4][18] = t255;
     let t256 = right_right_w1_dot * t255;
     let t257 = t138 * t253 + t139 * t251 + 0.0000000000048965888601467475 * s_right_right_w1 * t254;
     let t258 = p.right_right_w2_origin_x * t257;
     let t259 = t139 * t253 + t140 * t251 + 0.0000000000048965888601467475 * c_right_right_w1 * t254;
+    rotation[1][1][0] = t150 * t257 + t152 * t259 + s_right_right_w2 * t255;
     let t260 = t257 + 0.0000000000048965888601467475 * (t255 - t259);
+    rotation[1][1][2] = t260;
+    jacobian[1][4][19] = t260;
     let t261 = right_right_w2_dot * t260;
     let t262 = t151 * t257 + t153 * t259 + c_right_right_w2 * t255;
+    rotation[1][1][1] = t262;
+    jacobian[1][1][20] = t262;
     let t263 = right_r_gripper_l_finger_joint_dot * t262;
     let t264 = t229 - t228;
     let t265 = t232 + t231;
     let t266 = c_left_left_s0 * t264 - s_left_left_s0 * t265;
     let t267 = t235 + t266;
+    jacobian[0][4][7] = t267;
+    jacobian[2][4][7] = t267;
     let t268 = left_left_s1_dot * t267;
     let t269 = c_left_left_s0 * t265 + s_left_left_s0 * t264;
     let t270 = c_left_left_s1 * t269 + 0.0000000000048965888601467475 * s_left_left_s1 * t266
@@ -2633,29 +2935,45 @@ pub fn frame_kinematics(
     let t272 = -s_left_left_s1 * t269 + 0.0000000000048965888601467475 * c_left_left_s1 * t266
         - t14 * c_left_left_s1;
     let t273 = t270 + 0.0000000000048965888601467475 * (t267 - t272);
+    jacobian[0][4][8] = t273;
+    jacobian[2][4][8] = t273;
     let t274 = left_left_e0_dot * t273;
     let t275 = t39 * t270 + t41 * t272 + s_left_left_e0 * t267;
     let t276 = t40 * t270 + t42 * t272 + c_left_left_e0 * t267;
     let t277 = 0.000000000000000000000023976582465313225 * t273
         - 0.0000000000048965888601467475 * t275 + t276;
+    jacobian[0][4][9] = t277;
+    jacobian[2][4][9] = t277;
     let t278 = left_left_e1_dot * t277;
     let t279 = t48 * t275 + t49 * t273 + 0.0000000000048965888601467475 * s_left_left_e1 * t276;
     let t280 = p.left_left_w0_origin_x * t279;
     let t281 = t49 * t275 + t50 * t273 + 0.0000000000048965888601467475 * c_left_left_e1 * t276;
     let t282 = t279 + 0.0000000000048965888601467475 * (t277 - t281);
+    jacobian[0][4][10] = t282;
+    jacobian[2][4][10] = t282;
     let t283 = left_left_w0_dot * t282;
     let t284 = t60 * t279 + t62 * t281 + s_left_left_w0 * t277;
     let t285 = t61 * t279 + t63 * t281 + c_left_left_w0 * t277;
     let t286 = 0.000000000000000000000023976582465313225 * t282
         - 0.0000000000048965888601467475 * t284 + t285;
+    jacobian[0][4][11] = t286;
+    jacobian[2][4][11] = t286;
     let t287 = left_left_w1_dot * t286;
     let t288 = t69 * t284 + t70 * t282 + 0.0000000000048965888601467475 * s_left_left_w1 * t285;
     let t289 = p.left_left_w2_origin_x * t288;
     let t290 = t70 * t284 + t71 * t282 + 0.0000000000048965888601467475 * c_left_left_w1 * t285;
     let t291 = t288 + 0.0000000000048965888601467475 * (t286 - t290);
+    rotation[0][1][2] = t291;
+    rotation[2][1][2] = t291;
+    jacobian[0][4][12] = t291;
+    jacobian[2][4][12] = t291;
     let t292 = left_left_w2_dot * t291;
     let t293 = t82 * t288 + t84 * t290 + c_left_left_w2 * t286;
+    rotation[0][1][1] = t293;
     let t294 = t81 * t288 + t83 * t290 + s_left_left_w2 * t286;
+    rotation[0][1][0] = t294;
+    rotation[2][1][0] = -t293 - 0.000000003205103454691839 * t294;
+    rotation[2][1][1] = -0.000000003205103454691839 * t293 + t294;
     let t295 = t11 * p.left_mount_x + t12 * p.left_mount_z - p.left_mount_y * t2;
     let t296 = t13 * p.left_mount_x + p.left_mount_y * t3 + t14 * p.left_mount_z;
     let t297 = p.left_left_s0_origin_x * t198 + t12 * p.left_left_s0_origin_z;
@@ -2803,8 +3121,14 @@ pub fn frame_kinematics(
     let t418 = t406 + t292;
     let t419 = t407 + t88;
     let t420 = t408 + (t406 * t88 - t407 * t292);
+    bias[0][3] = t420;
+    bias[2][3] = t420;
     let t421 = t409 + (t407 * t225 - t405 * t88);
+    bias[0][4] = t421;
+    bias[2][4] = t421;
     let t422 = t410 + (t405 * t292 - t406 * t225);
+    bias[0][5] = t422;
+    bias[2][5] = t422;
     let t423 = t92 * t349 - t320 * t350;
     let t424 = t319 * t350 - t92 * t348;
     let t425 = t320 * t348 - t319 * t349;
@@ -2870,8 +3194,11 @@ pub fn frame_kinematics(
     let t485 = t476 + t261;
     let t486 = t477 + t156;
     let t487 = t478 + (t476 * t156 - t477 * t261);
+    bias[1][3] = t487;
     let t488 = t479 + (t477 * t194 - t475 * t156);
+    bias[1][4] = t488;
     let t489 = t480 + (t475 * t261 - t476 * t194);
+    bias[1][5] = t489;
     let t490 = t160 * t485 - t344 * t486;
     let t491 = t343 * t486 - t160 * t484;
     let t492 = t344 * t484 - t343 * t485;
@@ -2879,524 +3206,95 @@ pub fn frame_kinematics(
     let t494 = t224 * p.left_tool_position_z;
     let t495 = t291 * p.left_tool_position_z;
     let t496 = t317 + t494;
+    position[0][0] = t496;
     let t497 = t318 + t495;
+    position[0][1] = t497;
     let t498 = t89 + t493;
+    position[0][2] = t498;
     let t499 = t418 * t493 - t419 * t495;
     let t500 = t419 * t494 - t417 * t493;
+    bias[0][2] = t416 + ((t420 * t495 - t421 * t494) + (t417 * t500 - t418 * t499));
     let t501 = t417 * t495 - t418 * t494;
+    bias[0][0] = t414 + ((t421 * t493 - t422 * t495) + (t418 * t501 - t419 * t500));
+    bias[0][1] = t415 + ((t422 * t494 - t420 * t493) + (t419 * t499 - t417 * t501));
     let t502 = -t317 + t496;
     let t503 = -t318 + t497;
+    jacobian[0][2][12] = t224 * t503 - t291 * t502;
     let t504 = -t89 + t498;
+    jacobian[0][0][12] = t291 * t504 - t87 * t503;
+    jacobian[0][1][12] = t87 * t502 - t224 * t504;
     let t505 = -t315 + t496;
     let t506 = -t316 + t497;
+    jacobian[0][2][11] = t219 * t506 - t286 * t505;
     let t507 = -t77 + t498;
+    jacobian[0][0][11] = t286 * t507 - t74 * t506;
+    jacobian[0][1][11] = t74 * t505 - t219 * t507;
     let t508 = -t311 + t496;
     let t509 = -t312 + t497;
+    jacobian[0][2][10] = t215 * t509 - t282 * t508;
     let t510 = -t68 + t498;
+    jacobian[0][0][10] = t282 * t510 - t66 * t509;
+    jacobian[0][1][10] = t66 * t508 - t215 * t510;
     let t511 = -t309 + t496;
     let t512 = -t310 + t497;
+    jacobian[0][2][9] = t210 * t512 - t277 * t511;
     let t513 = -t56 + t498;
+    jacobian[0][0][9] = t277 * t513 - t53 * t512;
+    jacobian[0][1][9] = t53 * t511 - t210 * t513;
     let t514 = -t305 + t496;
     let t515 = -t306 + t497;
+    jacobian[0][2][8] = t206 * t515 - t273 * t514;
     let t516 = -t47 + t498;
+    jacobian[0][0][8] = t273 * t516 - t45 * t515;
+    jacobian[0][1][8] = t45 * t514 - t206 * t516;
     let t517 = -t303 + t496;
     let t518 = -t304 + t497;
+    jacobian[0][2][7] = t200 * t518 - t267 * t517;
     let t519 = -t35 + t498;
+    jacobian[0][0][7] = t267 * t519 - t32 * t518;
+    jacobian[0][1][7] = t32 * t517 - t200 * t519;
     let t520 = -t299 + t496;
     let t521 = -t300 + t497;
+    jacobian[0][2][6] = t12 * t521 - t14 * t520;
     let t522 = -t28 + t498;
+    jacobian[0][0][6] = t14 * t522 - t521 * t9;
+    jacobian[0][1][6] = t520 * t9 - t12 * t522;
     let t523 = -x + t496;
+    jacobian[0][1][3] = t523;
     let t524 = -y + t497;
+    jacobian[0][0][3] = -t524;
+    jacobian[0][2][4] = c_yaw * t524 - s_yaw * t523;
+    jacobian[0][2][5] = -t523 * t3 - t524 * t2;
     let t525 = -z + t498;
+    jacobian[0][0][4] = s_yaw * t525;
+    jacobian[0][0][5] = t525 * t3 - s_roll * t524;
+    jacobian[0][1][4] = -c_yaw * t525;
+    jacobian[0][1][5] = s_roll * t523 + t525 * t2;
     let t526 = t195 * p.right_fingertip_position_y + t193 * p.right_fingertip_position_z;
     let t527 = t262 * p.right_fingertip_position_y + t260 * p.right_fingertip_position_z;
     let t528 = t154 * p.right_fingertip_position_y + t155 * p.right_fingertip_position_z;
     let t529 = (t341 + t343) + t526;
+    position[1][0] = t529;
     let t530 = (t342 + t344) + t527;
+    position[1][1] = t530;
     let t531 = (t157 + t160) + t528;
+    position[1][2] = t531;
     let t532 = t485 * t528 - t486 * t527;
     let t533 = t486 * t526 - t484 * t528;
+    bias[1][2] = (((((((((((t320 * t351 - t319 * t352) + (t348 * t424 - t349 * t423))
+                                            + ((t322 * t351 - t321 * t352)
+                                                    + (t348 * t427 - t349 * t426)))
+                                        + ((t326 * t433 - t325 * t434)
+                                                + (t430 * t437 - t431 * t436)))
+                                    + ((t442 * t240 - t443 * t173) + (t439 * t446 - t440 * t445)))
+                                + ((t332 * t451 - t331 * t452) + (t448 * t455 - t449 * t454)))
+                            + ((t460 * t249 - t461 * t182) + (t457 * t464 - t458 * t463)))
+                        + ((t338 * t469 - t337 * t470) + (t466 * t473 - t467 * t472)))
+                    + ((t478 * t258 - t479 * t191) + (t475 * t482 - t476 * t481)))
+                + ((t344 * t487 - t343 * t488) + (t484 * t491 - t485 * t490)))
+            + 2.0 * (t484 * t263 - t485 * t196))
+        + ((t487 * t527 - t488 * t526) + (t484 * t533 - t485 * t532));
     let t534 = t484 * t527 - t485 * t526;
-    let t535 = -t341 + t529;
-    let t536 = -t342 + t530;
-    let t537 = -t157 + t531;
-    let t538 = -t339 + t529;
-    let t539 = -t340 + t530;
-    let t540 = -t146 + t531;
-    let t541 = -t335 + t529;
-    let t542 = -t336 + t530;
-    let t543 = -t137 + t531;
-    let t544 = -t333 + t529;
-    let t545 = -t334 + t530;
-    let t546 = -t125 + t531;
-    let t547 = -t329 + t529;
-    let t548 = -t330 + t530;
-    let t549 = -t116 + t531;
-    let t550 = -t327 + t529;
-    let t551 = -t328 + t530;
-    let t552 = -t104 + t531;
-    let t553 = -t323 + t529;
-    let t554 = -t324 + t530;
-    let t555 = -t98 + t531;
-    let t556 = -x + t529;
-    let t557 = -y + t530;
-    let t558 = -z + t531;
-    let t559 = t227 * p.left_camera_position_x + t226 * p.left_camera_position_y
-        + t224 * p.left_camera_position_z;
-    let t560 = t294 * p.left_camera_position_x + t293 * p.left_camera_position_y
-        + t291 * p.left_camera_position_z;
-    let t561 = t85 * p.left_camera_position_x + t86 * p.left_camera_position_y
-        + t87 * p.left_camera_position_z;
-    let t562 = t317 + t559;
-    let t563 = t318 + t560;
-    let t564 = t89 + t561;
-    let t565 = t418 * t561 - t419 * t560;
-    let t566 = t419 * t559 - t417 * t561;
-    let t567 = t417 * t560 - t418 * t559;
-    let t568 = -t317 + t562;
-    let t569 = -t318 + t563;
-    let t570 = -t89 + t564;
-    let t571 = -t315 + t562;
-    let t572 = -t316 + t563;
-    let t573 = -t77 + t564;
-    let t574 = -t311 + t562;
-    let t575 = -t312 + t563;
-    let t576 = -t68 + t564;
-    let t577 = -t309 + t562;
-    let t578 = -t310 + t563;
-    let t579 = -t56 + t564;
-    let t580 = -t305 + t562;
-    let t581 = -t306 + t563;
-    let t582 = -t47 + t564;
-    let t583 = -t303 + t562;
-    let t584 = -t304 + t563;
-    let t585 = -t35 + t564;
-    let t586 = -t299 + t562;
-    let t587 = -t300 + t563;
-    let t588 = -t28 + t564;
-    let t589 = -x + t562;
-    let t590 = -y + t563;
-    let t591 = -z + t564;
-    position[0][0] = t496;
-    position[0][1] = t497;
-    position[0][2] = t498;
-    position[1][0] = t529;
-    position[1][1] = t530;
-    position[1][2] = t531;
-    position[2][0] = t562;
-    position[2][1] = t563;
-    position[2][2] = t564;
-    rotation[0][0][0] = t227;
-    rotation[0][0][1] = t226;
-    rotation[0][0][2] = t224;
-    rotation[0][1][0] = t294;
-    rotation[0][1][1] = t293;
-    rotation[0][1][2] = t291;
-    rotation[0][2][0] = t85;
-    rotation[0][2][1] = t86;
-    rotation[0][2][2] = t87;
-    rotation[1][0][0] = t150 * t190 + t152 * t192 + s_right_right_w2 * t188;
-    rotation[1][0][1] = t195;
-    rotation[1][0][2] = t193;
-    rotation[1][1][0] = t150 * t257 + t152 * t259 + s_right_right_w2 * t255;
-    rotation[1][1][1] = t262;
-    rotation[1][1][2] = t260;
-    rotation[1][2][0] = t141 * t150 + t142 * t152 + t143 * s_right_right_w2;
-    rotation[1][2][1] = t154;
-    rotation[1][2][2] = t155;
-    rotation[2][0][0] = -t226 - 0.000000003205103454691839 * t227;
-    rotation[2][0][1] = -0.000000003205103454691839 * t226 + t227;
-    rotation[2][0][2] = t224;
-    rotation[2][1][0] = -t293 - 0.000000003205103454691839 * t294;
-    rotation[2][1][1] = -0.000000003205103454691839 * t293 + t294;
-    rotation[2][1][2] = t291;
-    rotation[2][2][0] = -0.000000003205103454691839 * t85 - t86;
-    rotation[2][2][1] = t85 - 0.000000003205103454691839 * t86;
-    rotation[2][2][2] = t87;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t524;
-    jacobian[0][0][4] = s_yaw * t525;
-    jacobian[0][0][5] = t525 * t3 - s_roll * t524;
-    jacobian[0][0][6] = t14 * t522 - t521 * t9;
-    jacobian[0][0][7] = t267 * t519 - t32 * t518;
-    jacobian[0][0][8] = t273 * t516 - t45 * t515;
-    jacobian[0][0][9] = t277 * t513 - t53 * t512;
-    jacobian[0][0][10] = t282 * t510 - t66 * t509;
-    jacobian[0][0][11] = t286 * t507 - t74 * t506;
-    jacobian[0][0][12] = t291 * t504 - t87 * t503;
-    jacobian[0][0][13] = 0.0;
-    jacobian[0][0][14] = 0.0;
-    jacobian[0][0][15] = 0.0;
-    jacobian[0][0][16] = 0.0;
-    jacobian[0][0][17] = 0.0;
-    jacobian[0][0][18] = 0.0;
-    jacobian[0][0][19] = 0.0;
-    jacobian[0][0][20] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t523;
-    jacobian[0][1][4] = -c_yaw * t525;
-    jacobian[0][1][5] = s_roll * t523 + t525 * t2;
-    jacobian[0][1][6] = t520 * t9 - t12 * t522;
-    jacobian[0][1][7] = t32 * t517 - t200 * t519;
-    jacobian[0][1][8] = t45 * t514 - t206 * t516;
-    jacobian[0][1][9] = t53 * t511 - t210 * t513;
-    jacobian[0][1][10] = t66 * t508 - t215 * t510;
-    jacobian[0][1][11] = t74 * t505 - t219 * t507;
-    jacobian[0][1][12] = t87 * t502 - t224 * t504;
-    jacobian[0][1][13] = 0.0;
-    jacobian[0][1][14] = 0.0;
-    jacobian[0][1][15] = 0.0;
-    jacobian[0][1][16] = 0.0;
-    jacobian[0][1][17] = 0.0;
-    jacobian[0][1][18] = 0.0;
-    jacobian[0][1][19] = 0.0;
-    jacobian[0][1][20] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t524 - s_yaw * t523;
-    jacobian[0][2][5] = -t523 * t3 - t524 * t2;
-    jacobian[0][2][6] = t12 * t521 - t14 * t520;
-    jacobian[0][2][7] = t200 * t518 - t267 * t517;
-    jacobian[0][2][8] = t206 * t515 - t273 * t514;
-    jacobian[0][2][9] = t210 * t512 - t277 * t511;
-    jacobian[0][2][10] = t215 * t509 - t282 * t508;
-    jacobian[0][2][11] = t219 * t506 - t286 * t505;
-    jacobian[0][2][12] = t224 * t503 - t291 * t502;
-    jacobian[0][2][13] = 0.0;
-    jacobian[0][2][14] = 0.0;
-    jacobian[0][2][15] = 0.0;
-    jacobian[0][2][16] = 0.0;
-    jacobian[0][2][17] = 0.0;
-    jacobian[0][2][18] = 0.0;
-    jacobian[0][2][19] = 0.0;
-    jacobian[0][2][20] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t6;
-    jacobian[0][3][6] = t12;
-    jacobian[0][3][7] = t200;
-    jacobian[0][3][8] = t206;
-    jacobian[0][3][9] = t210;
-    jacobian[0][3][10] = t215;
-    jacobian[0][3][11] = t219;
-    jacobian[0][3][12] = t224;
-    jacobian[0][3][13] = 0.0;
-    jacobian[0][3][14] = 0.0;
-    jacobian[0][3][15] = 0.0;
-    jacobian[0][3][16] = 0.0;
-    jacobian[0][3][17] = 0.0;
-    jacobian[0][3][18] = 0.0;
-    jacobian[0][3][19] = 0.0;
-    jacobian[0][3][20] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t7;
-    jacobian[0][4][6] = t14;
-    jacobian[0][4][7] = t267;
-    jacobian[0][4][8] = t273;
-    jacobian[0][4][9] = t277;
-    jacobian[0][4][10] = t282;
-    jacobian[0][4][11] = t286;
-    jacobian[0][4][12] = t291;
-    jacobian[0][4][13] = 0.0;
-    jacobian[0][4][14] = 0.0;
-    jacobian[0][4][15] = 0.0;
-    jacobian[0][4][16] = 0.0;
-    jacobian[0][4][17] = 0.0;
-    jacobian[0][4][18] = 0.0;
-    jacobian[0][4][19] = 0.0;
-    jacobian[0][4][20] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t15;
-    jacobian[0][5][7] = t32;
-    jacobian[0][5][8] = t45;
-    jacobian[0][5][9] = t53;
-    jacobian[0][5][10] = t66;
-    jacobian[0][5][11] = t74;
-    jacobian[0][5][12] = t87;
-    jacobian[0][5][13] = 0.0;
-    jacobian[0][5][14] = 0.0;
-    jacobian[0][5][15] = 0.0;
-    jacobian[0][5][16] = 0.0;
-    jacobian[0][5][17] = 0.0;
-    jacobian[0][5][18] = 0.0;
-    jacobian[0][5][19] = 0.0;
-    jacobian[0][5][20] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t557;
-    jacobian[1][0][4] = s_yaw * t558;
-    jacobian[1][0][5] = t558 * t3 - s_roll * t557;
-    jacobian[1][0][6] = 0.0;
-    jacobian[1][0][7] = 0.0;
-    jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = 0.0;
-    jacobian[1][0][10] = 0.0;
-    jacobian[1][0][11] = 0.0;
-    jacobian[1][0][12] = 0.0;
-    jacobian[1][0][13] = t14 * t555 - t554 * t9;
-    jacobian[1][0][14] = t236 * t552 - t101 * t551;
-    jacobian[1][0][15] = t242 * t549 - t114 * t548;
-    jacobian[1][0][16] = t246 * t546 - t122 * t545;
-    jacobian[1][0][17] = t251 * t543 - t135 * t542;
-    jacobian[1][0][18] = t255 * t540 - t143 * t539;
-    jacobian[1][0][19] = t260 * t537 - t155 * t536;
-    jacobian[1][0][20] = t195;
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t556;
-    jacobian[1][1][4] = -c_yaw * t558;
-    jacobian[1][1][5] = s_roll * t556 + t558 * t2;
-    jacobian[1][1][6] = 0.0;
-    jacobian[1][1][7] = 0.0;
-    jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = 0.0;
-    jacobian[1][1][10] = 0.0;
-    jacobian[1][1][11] = 0.0;
-    jacobian[1][1][12] = 0.0;
-    jacobian[1][1][13] = t553 * t9 - t12 * t555;
-    jacobian[1][1][14] = t101 * t550 - t169 * t552;
-    jacobian[1][1][15] = t114 * t547 - t175 * t549;
-    jacobian[1][1][16] = t122 * t544 - t179 * t546;
-    jacobian[1][1][17] = t135 * t541 - t184 * t543;
-    jacobian[1][1][18] = t143 * t538 - t188 * t540;
-    jacobian[1][1][19] = t155 * t535 - t193 * t537;
-    jacobian[1][1][20] = t262;
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t557 - s_yaw * t556;
-    jacobian[1][2][5] = -t556 * t3 - t557 * t2;
-    jacobian[1][2][6] = 0.0;
-    jacobian[1][2][7] = 0.0;
-    jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = 0.0;
-    jacobian[1][2][10] = 0.0;
-    jacobian[1][2][11] = 0.0;
-    jacobian[1][2][12] = 0.0;
-    jacobian[1][2][13] = t12 * t554 - t14 * t553;
-    jacobian[1][2][14] = t169 * t551 - t236 * t550;
-    jacobian[1][2][15] = t175 * t548 - t242 * t547;
-    jacobian[1][2][16] = t179 * t545 - t246 * t544;
-    jacobian[1][2][17] = t184 * t542 - t251 * t541;
-    jacobian[1][2][18] = t188 * t539 - t255 * t538;
-    jacobian[1][2][19] = t193 * t536 - t260 * t535;
-    jacobian[1][2][20] = t154;
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t6;
-    jacobian[1][3][6] = 0.0;
-    jacobian[1][3][7] = 0.0;
-    jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = 0.0;
-    jacobian[1][3][10] = 0.0;
-    jacobian[1][3][11] = 0.0;
-    jacobian[1][3][12] = 0.0;
-    jacobian[1][3][13] = t12;
-    jacobian[1][3][14] = t169;
-    jacobian[1][3][15] = t175;
-    jacobian[1][3][16] = t179;
-    jacobian[1][3][17] = t184;
-    jacobian[1][3][18] = t188;
-    jacobian[1][3][19] = t193;
-    jacobian[1][3][20] = 0.0;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t7;
-    jacobian[1][4][6] = 0.0;
-    jacobian[1][4][7] = 0.0;
-    jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = 0.0;
-    jacobian[1][4][10] = 0.0;
-    jacobian[1][4][11] = 0.0;
-    jacobian[1][4][12] = 0.0;
-    jacobian[1][4][13] = t14;
-    jacobian[1][4][14] = t236;
-    jacobian[1][4][15] = t242;
-    jacobian[1][4][16] = t246;
-    jacobian[1][4][17] = t251;
-    jacobian[1][4][18] = t255;
-    jacobian[1][4][19] = t260;
-    jacobian[1][4][20] = 0.0;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = 0.0;
-    jacobian[1][5][7] = 0.0;
-    jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = 0.0;
-    jacobian[1][5][10] = 0.0;
-    jacobian[1][5][11] = 0.0;
-    jacobian[1][5][12] = 0.0;
-    jacobian[1][5][13] = t15;
-    jacobian[1][5][14] = t101;
-    jacobian[1][5][15] = t114;
-    jacobian[1][5][16] = t122;
-    jacobian[1][5][17] = t135;
-    jacobian[1][5][18] = t143;
-    jacobian[1][5][19] = t155;
-    jacobian[1][5][20] = 0.0;
-    jacobian[2][0][0] = 1.0;
-    jacobian[2][0][1] = 0.0;
-    jacobian[2][0][2] = 0.0;
-    jacobian[2][0][3] = -t590;
-    jacobian[2][0][4] = s_yaw * t591;
-    jacobian[2][0][5] = t591 * t3 - s_roll * t590;
-    jacobian[2][0][6] = t14 * t588 - t587 * t9;
-    jacobian[2][0][7] = t267 * t585 - t32 * t584;
-    jacobian[2][0][8] = t273 * t582 - t45 * t581;
-    jacobian[2][0][9] = t277 * t579 - t53 * t578;
-    jacobian[2][0][10] = t282 * t576 - t66 * t575;
-    jacobian[2][0][11] = t286 * t573 - t74 * t572;
-    jacobian[2][0][12] = t291 * t570 - t87 * t569;
-    jacobian[2][0][13] = 0.0;
-    jacobian[2][0][14] = 0.0;
-    jacobian[2][0][15] = 0.0;
-    jacobian[2][0][16] = 0.0;
-    jacobian[2][0][17] = 0.0;
-    jacobian[2][0][18] = 0.0;
-    jacobian[2][0][19] = 0.0;
-    jacobian[2][0][20] = 0.0;
-    jacobian[2][1][0] = 0.0;
-    jacobian[2][1][1] = 1.0;
-    jacobian[2][1][2] = 0.0;
-    jacobian[2][1][3] = t589;
-    jacobian[2][1][4] = -c_yaw * t591;
-    jacobian[2][1][5] = s_roll * t589 + t591 * t2;
-    jacobian[2][1][6] = t586 * t9 - t12 * t588;
-    jacobian[2][1][7] = t32 * t583 - t200 * t585;
-    jacobian[2][1][8] = t45 * t580 - t206 * t582;
-    jacobian[2][1][9] = t53 * t577 - t210 * t579;
-    jacobian[2][1][10] = t66 * t574 - t215 * t576;
-    jacobian[2][1][11] = t74 * t571 - t219 * t573;
-    jacobian[2][1][12] = t87 * t568 - t224 * t570;
-    jacobian[2][1][13] = 0.0;
-    jacobian[2][1][14] = 0.0;
-    jacobian[2][1][15] = 0.0;
-    jacobian[2][1][16] = 0.0;
-    jacobian[2][1][17] = 0.0;
-    jacobian[2][1][18] = 0.0;
-    jacobian[2][1][19] = 0.0;
-    jacobian[2][1][20] = 0.0;
-    jacobian[2][2][0] = 0.0;
-    jacobian[2][2][1] = 0.0;
-    jacobian[2][2][2] = 1.0;
-    jacobian[2][2][3] = 0.0;
-    jacobian[2][2][4] = c_yaw * t590 - s_yaw * t589;
-    jacobian[2][2][5] = -t589 * t3 - t590 * t2;
-    jacobian[2][2][6] = t12 * t587 - t14 * t586;
-    jacobian[2][2][7] = t200 * t584 - t267 * t583;
-    jacobian[2][2][8] = t206 * t581 - t273 * t580;
-    jacobian[2][2][9] = t210 * t578 - t277 * t577;
-    jacobian[2][2][10] = t215 * t575 - t282 * t574;
-    jacobian[2][2][11] = t219 * t572 - t286 * t571;
-    jacobian[2][2][12] = t224 * t569 - t291 * t568;
-    jacobian[2][2][13] = 0.0;
-    jacobian[2][2][14] = 0.0;
-    jacobian[2][2][15] = 0.0;
-    jacobian[2][2][16] = 0.0;
-    jacobian[2][2][17] = 0.0;
-    jacobian[2][2][18] = 0.0;
-    jacobian[2][2][19] = 0.0;
-    jacobian[2][2][20] = 0.0;
-    jacobian[2][3][0] = 0.0;
-    jacobian[2][3][1] = 0.0;
-    jacobian[2][3][2] = 0.0;
-    jacobian[2][3][3] = 0.0;
-    jacobian[2][3][4] = c_yaw;
-    jacobian[2][3][5] = t6;
-    jacobian[2][3][6] = t12;
-    jacobian[2][3][7] = t200;
-    jacobian[2][3][8] = t206;
-    jacobian[2][3][9] = t210;
-    jacobian[2][3][10] = t215;
-    jacobian[2][3][11] = t219;
-    jacobian[2][3][12] = t224;
-    jacobian[2][3][13] = 0.0;
-    jacobian[2][3][14] = 0.0;
-    jacobian[2][3][15] = 0.0;
-    jacobian[2][3][16] = 0.0;
-    jacobian[2][3][17] = 0.0;
-    jacobian[2][3][18] = 0.0;
-    jacobian[2][3][19] = 0.0;
-    jacobian[2][3][20] = 0.0;
-    jacobian[2][4][0] = 0.0;
-    jacobian[2][4][1] = 0.0;
-    jacobian[2][4][2] = 0.0;
-    jacobian[2][4][3] = 0.0;
-    jacobian[2][4][4] = s_yaw;
-    jacobian[2][4][5] = t7;
-    jacobian[2][4][6] = t14;
-    jacobian[2][4][7] = t267;
-    jacobian[2][4][8] = t273;
-    jacobian[2][4][9] = t277;
-    jacobian[2][4][10] = t282;
-    jacobian[2][4][11] = t286;
-    jacobian[2][4][12] = t291;
-    jacobian[2][4][13] = 0.0;
-    jacobian[2][4][14] = 0.0;
-    jacobian[2][4][15] = 0.0;
-    jacobian[2][4][16] = 0.0;
-    jacobian[2][4][17] = 0.0;
-    jacobian[2][4][18] = 0.0;
-    jacobian[2][4][19] = 0.0;
-    jacobian[2][4][20] = 0.0;
-    jacobian[2][5][0] = 0.0;
-    jacobian[2][5][1] = 0.0;
-    jacobian[2][5][2] = 0.0;
-    jacobian[2][5][3] = 1.0;
-    jacobian[2][5][4] = 0.0;
-    jacobian[2][5][5] = s_roll;
-    jacobian[2][5][6] = t15;
-    jacobian[2][5][7] = t32;
-    jacobian[2][5][8] = t45;
-    jacobian[2][5][9] = t53;
-    jacobian[2][5][10] = t66;
-    jacobian[2][5][11] = t74;
-    jacobian[2][5][12] = t87;
-    jacobian[2][5][13] = 0.0;
-    jacobian[2][5][14] = 0.0;
-    jacobian[2][5][15] = 0.0;
-    jacobian[2][5][16] = 0.0;
-    jacobian[2][5][17] = 0.0;
-    jacobian[2][5][18] = 0.0;
-    jacobian[2][5][19] = 0.0;
-    jacobian[2][5][20] = 0.0;
-    bias[0][0] = t414 + ((t421 * t493 - t422 * t495) + (t418 * t501 - t419 * t500));
-    bias[0][1] = t415 + ((t422 * t494 - t420 * t493) + (t419 * t499 - t417 * t501));
-    bias[0][2] = t416 + ((t420 * t495 - t421 * t494) + (t417 * t500 - t418 * t499));
-    bias[0][3] = t420;
-    bias[0][4] = t421;
-    bias[0][5] = t422;
     bias[1][0] = (((((((((((t92 * t352 - t320 * t347) + (t349 * t425 - t350 * t424))
                                             + ((t97 * t352 - t322 * t347)
                                                     + (t349 * t428 - t350 * t427)))
@@ -3423,28 +3321,130 @@ pub fn frame_kinematics(
                 + ((t343 * t489 - t160 * t487) + (t486 * t490 - t484 * t492)))
             + 2.0 * (t486 * t196 - t484 * t158))
         + ((t489 * t526 - t487 * t528) + (t486 * t532 - t484 * t534));
-    bias[1][2] = (((((((((((t320 * t351 - t319 * t352) + (t348 * t424 - t349 * t423))
-                                            + ((t322 * t351 - t321 * t352)
-                                                    + (t348 * t427 - t349 * t426)))
-                                        + ((t326 * t433 - t325 * t434)
-                                                + (t430 * t437 - t431 * t436)))
-                                    + ((t442 * t240 - t443 * t173) + (t439 * t446 - t440 * t445)))
-                                + ((t332 * t451 - t331 * t452) + (t448 * t455 - t449 * t454)))
-                            + ((t460 * t249 - t461 * t182) + (t457 * t464 - t458 * t463)))
-                        + ((t338 * t469 - t337 * t470) + (t466 * t473 - t467 * t472)))
-                    + ((t478 * t258 - t479 * t191) + (t475 * t482 - t476 * t481)))
-                + ((t344 * t487 - t343 * t488) + (t484 * t491 - t485 * t490)))
-            + 2.0 * (t484 * t263 - t485 * t196))
-        + ((t487 * t527 - t488 * t526) + (t484 * t533 - t485 * t532));
-    bias[1][3] = t487;
-    bias[1][4] = t488;
-    bias[1][5] = t489;
+    let t535 = -t341 + t529;
+    let t536 = -t342 + t530;
+    jacobian[1][2][19] = t193 * t536 - t260 * t535;
+    let t537 = -t157 + t531;
+    jacobian[1][0][19] = t260 * t537 - t155 * t536;
+    jacobian[1][1][19] = t155 * t535 - t193 * t537;
+    let t538 = -t339 + t529;
+    let t539 = -t340 + t530;
+    jacobian[1][2][18] = t188 * t539 - t255 * t538;
+    let t540 = -t146 + t531;
+    jacobian[1][0][18] = t255 * t540 - t143 * t539;
+    jacobian[1][1][18] = t143 * t538 - t188 * t540;
+    let t541 = -t335 + t529;
+    let t542 = -t336 + t530;
+    jacobian[1][2][17] = t184 * t542 - t251 * t541;
+    let t543 = -t137 + t531;
+    jacobian[1][0][17] = t251 * t543 - t135 * t542;
+    jacobian[1][1][17] = t135 * t541 - t184 * t543;
+    let t544 = -t333 + t529;
+    let t545 = -t334 + t530;
+    jacobian[1][2][16] = t179 * t545 - t246 * t544;
+    let t546 = -t125 + t531;
+    jacobian[1][0][16] = t246 * t546 - t122 * t545;
+    jacobian[1][1][16] = t122 * t544 - t179 * t546;
+    let t547 = -t329 + t529;
+    let t548 = -t330 + t530;
+    jacobian[1][2][15] = t175 * t548 - t242 * t547;
+    let t549 = -t116 + t531;
+    jacobian[1][0][15] = t242 * t549 - t114 * t548;
+    jacobian[1][1][15] = t114 * t547 - t175 * t549;
+    let t550 = -t327 + t529;
+    let t551 = -t328 + t530;
+    jacobian[1][2][14] = t169 * t551 - t236 * t550;
+    let t552 = -t104 + t531;
+    jacobian[1][0][14] = t236 * t552 - t101 * t551;
+    jacobian[1][1][14] = t101 * t550 - t169 * t552;
+    let t553 = -t323 + t529;
+    let t554 = -t324 + t530;
+    jacobian[1][2][13] = t12 * t554 - t14 * t553;
+    let t555 = -t98 + t531;
+    jacobian[1][0][13] = t14 * t555 - t554 * t9;
+    jacobian[1][1][13] = t553 * t9 - t12 * t555;
+    let t556 = -x + t529;
+    jacobian[1][1][3] = t556;
+    let t557 = -y + t530;
+    jacobian[1][0][3] = -t557;
+    jacobian[1][2][4] = c_yaw * t557 - s_yaw * t556;
+    jacobian[1][2][5] = -t556 * t3 - t557 * t2;
+    let t558 = -z + t531;
+    jacobian[1][0][4] = s_yaw * t558;
+    jacobian[1][0][5] = t558 * t3 - s_roll * t557;
+    jacobian[1][1][4] = -c_yaw * t558;
+    jacobian[1][1][5] = s_roll * t556 + t558 * t2;
+    let t559 = t227 * p.left_camera_position_x + t226 * p.left_camera_position_y
+        + t224 * p.left_camera_position_z;
+    let t560 = t294 * p.left_camera_position_x + t293 * p.left_camera_position_y
+        + t291 * p.left_camera_position_z;
+    let t561 = t85 * p.left_camera_position_x + t86 * p.left_camera_position_y
+        + t87 * p.left_camera_position_z;
+    let t562 = t317 + t559;
+    position[2][0] = t562;
+    let t563 = t318 + t560;
+    position[2][1] = t563;
+    let t564 = t89 + t561;
+    position[2][2] = t564;
+    let t565 = t418 * t561 - t419 * t560;
+    let t566 = t419 * t559 - t417 * t561;
+    bias[2][2] = t416 + ((t420 * t560 - t421 * t559) + (t417 * t566 - t418 * t565));
+    let t567 = t417 * t560 - t418 * t559;
     bias[2][0] = t414 + ((t421 * t561 - t422 * t560) + (t418 * t567 - t419 * t566));
     bias[2][1] = t415 + ((t422 * t559 - t420 * t561) + (t419 * t565 - t417 * t567));
-    bias[2][2] = t416 + ((t420 * t560 - t421 * t559) + (t417 * t566 - t418 * t565));
-    bias[2][3] = t420;
-    bias[2][4] = t421;
-    bias[2][5] = t422;
+    let t568 = -t317 + t562;
+    let t569 = -t318 + t563;
+    jacobian[2][2][12] = t224 * t569 - t291 * t568;
+    let t570 = -t89 + t564;
+    jacobian[2][0][12] = t291 * t570 - t87 * t569;
+    jacobian[2][1][12] = t87 * t568 - t224 * t570;
+    let t571 = -t315 + t562;
+    let t572 = -t316 + t563;
+    jacobian[2][2][11] = t219 * t572 - t286 * t571;
+    let t573 = -t77 + t564;
+    jacobian[2][0][11] = t286 * t573 - t74 * t572;
+    jacobian[2][1][11] = t74 * t571 - t219 * t573;
+    let t574 = -t311 + t562;
+    let t575 = -t312 + t563;
+    jacobian[2][2][10] = t215 * t575 - t282 * t574;
+    let t576 = -t68 + t564;
+    jacobian[2][0][10] = t282 * t576 - t66 * t575;
+    jacobian[2][1][10] = t66 * t574 - t215 * t576;
+    let t577 = -t309 + t562;
+    let t578 = -t310 + t563;
+    jacobian[2][2][9] = t210 * t578 - t277 * t577;
+    let t579 = -t56 + t564;
+    jacobian[2][0][9] = t277 * t579 - t53 * t578;
+    jacobian[2][1][9] = t53 * t577 - t210 * t579;
+    let t580 = -t305 + t562;
+    let t581 = -t306 + t563;
+    jacobian[2][2][8] = t206 * t581 - t273 * t580;
+    let t582 = -t47 + t564;
+    jacobian[2][0][8] = t273 * t582 - t45 * t581;
+    jacobian[2][1][8] = t45 * t580 - t206 * t582;
+    let t583 = -t303 + t562;
+    let t584 = -t304 + t563;
+    jacobian[2][2][7] = t200 * t584 - t267 * t583;
+    let t585 = -t35 + t564;
+    jacobian[2][0][7] = t267 * t585 - t32 * t584;
+    jacobian[2][1][7] = t32 * t583 - t200 * t585;
+    let t586 = -t299 + t562;
+    let t587 = -t300 + t563;
+    jacobian[2][2][6] = t12 * t587 - t14 * t586;
+    let t588 = -t28 + t564;
+    jacobian[2][0][6] = t14 * t588 - t587 * t9;
+    jacobian[2][1][6] = t586 * t9 - t12 * t588;
+    let t589 = -x + t562;
+    jacobian[2][1][3] = t589;
+    let t590 = -y + t563;
+    jacobian[2][0][3] = -t590;
+    jacobian[2][2][4] = c_yaw * t590 - s_yaw * t589;
+    jacobian[2][2][5] = -t589 * t3 - t590 * t2;
+    let t591 = -z + t564;
+    jacobian[2][0][4] = s_yaw * t591;
+    jacobian[2][0][5] = t591 * t3 - s_roll * t590;
+    jacobian[2][1][4] = -c_yaw * t591;
+    jacobian[2][1][5] = s_roll * t589 + t591 * t2;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -3457,6 +3457,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -4275,136 +4285,10 @@ pub fn center_of_mass(
     let t684 = t529 * t674 - t530 * t673;
     let t685 = p.platform_mass + p.left_base_mass + p.left_left_s0_mass + p.right_right_s0_mass
         + t162 + t88 + t165 + t68 + t138 + t46 + t116;
-    let t686 = x * p.platform_mass + p.left_base_mass * t299 + t547 + t610 + t667 + t599 + t677
-        + t581 + t644 + t563 + t626;
-    let t687 = y * p.platform_mass + p.left_base_mass * t300 + t548 + t611 + t668 + t601 + t679
-        + t583 + t646 + t565 + t628;
-    let t688 = z * p.platform_mass + t20 * p.left_base_mass + t549 + t612 + t669 + t603 + t681
-        + t585 + t648 + t567 + t630;
-    let t689 = t686 - x * t685;
-    let t690 = t687 - y * t685;
-    let t691 = t688 - z * t685;
-    let t692 = p.left_left_s0_mass + t88 + t68 + t46;
-    let t693 = (t547 + t599 + t581 + t563) - t303 * t692;
-    let t694 = (t548 + t601 + t583 + t565) - t304 * t692;
-    let t695 = (t549 + t603 + t585 + t567) - t26 * t692;
-    let t696 = t88 + t68 + t46;
-    let t697 = (t599 + t581 + t563) - t307 * t696;
-    let t698 = (t601 + t583 + t565) - t308 * t696;
-    let t699 = (t603 + t585 + t567) - t33 * t696;
-    let t700 = p.left_left_e0_mass + t88 + t68;
-    let t701 = (t562 + t599 + t581) - t309 * t700;
-    let t702 = (t564 + t601 + t583) - t310 * t700;
-    let t703 = (t566 + t603 + t585) - t45 * t700;
-    let t704 = t88 + t68;
-    let t705 = (t599 + t581) - t313 * t704;
-    let t706 = (t601 + t583) - t314 * t704;
-    let t707 = (t603 + t585) - t55 * t704;
-    let t708 = p.left_left_w0_mass + t88;
-    let t709 = (t580 + t599) - t315 * t708;
-    let t710 = (t582 + t601) - t316 * t708;
-    let t711 = (t584 + t603) - t67 * t708;
-    let t712 = (t599) - t296 * t319;
-    let t713 = (t601) - t296 * t320;
-    let t714 = (t603) - t77 * t296;
-    let t715 = t598 - p.left_left_w2_mass * t321;
-    let t716 = t600 - p.left_left_w2_mass * t322;
-    let t717 = t602 - t87 * p.left_left_w2_mass;
-    let t718 = p.right_right_s0_mass + t162 + t165 + t138 + t116;
-    let t719 = (t610 + t667 + t677 + t644 + t626) - t327 * t718;
-    let t720 = (t611 + t668 + t679 + t646 + t628) - t328 * t718;
-    let t721 = (t612 + t669 + t681 + t648 + t630) - t97 * t718;
-    let t722 = t162 + t165 + t138 + t116;
-    let t723 = (t667 + t677 + t644 + t626) - t331 * t722;
-    let t724 = (t668 + t679 + t646 + t628) - t332 * t722;
-    let t725 = (t669 + t681 + t648 + t630) - t103 * t722;
-    let t726 = p.right_right_e0_mass + t162 + t165 + t138;
-    let t727 = (t625 + t667 + t677 + t644) - t333 * t726;
-    let t728 = (t627 + t668 + t679 + t646) - t334 * t726;
-    let t729 = (t629 + t669 + t681 + t648) - t115 * t726;
-    let t730 = t162 + t165 + t138;
-    let t731 = (t667 + t677 + t644) - t337 * t730;
-    let t732 = (t668 + t679 + t646) - t338 * t730;
-    let t733 = (t669 + t681 + t648) - t125 * t730;
-    let t734 = p.right_right_w0_mass + t162 + t165;
-    let t735 = (t643 + t667 + t677) - t339 * t734;
-    let t736 = (t645 + t668 + t679) - t340 * t734;
-    let t737 = (t647 + t669 + t681) - t137 * t734;
-    let t738 = t162 + t165;
-    let t739 = (t667 + t677) - t343 * t738;
-    let t740 = (t668 + t679) - t344 * t738;
-    let t741 = (t669 + t681) - t147 * t738;
-    let t742 = p.right_r_gripper_r_finger_joint_mass + t162;
-    let t743 = (t676 + t667) - t345 * t742;
-    let t744 = (t678 + t668) - t346 * t742;
-    let t745 = (t680 + t669) - t158 * t742;
-    com[0] = t686 / t685;
-    com[1] = t687 / t685;
-    com[2] = t688 / t685;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -t690 / t685;
-    com_jacobian[0][4] = s_yaw * t691 / t685;
-    com_jacobian[0][5] = (t691 * t2 - s_roll * t690) / t685;
-    com_jacobian[0][6] = (t12 * t695 - t694 * t7) / t685;
-    com_jacobian[0][7] = (t270 * t699 - t30 * t698) / t685;
-    com_jacobian[0][8] = (t276 * t703 - t43 * t702) / t685;
-    com_jacobian[0][9] = (t280 * t707 - t52 * t706) / t685;
-    com_jacobian[0][10] = (t285 * t711 - t65 * t710) / t685;
-    com_jacobian[0][11] = (t289 * t714 - t74 * t713) / t685;
-    com_jacobian[0][12] = (t294 * t717 - t85 * t716) / t685;
-    com_jacobian[0][13] = (t12 * t721 - t720 * t7) / t685;
-    com_jacobian[0][14] = (t239 * t725 - t100 * t724) / t685;
-    com_jacobian[0][15] = (t245 * t729 - t113 * t728) / t685;
-    com_jacobian[0][16] = (t249 * t733 - t122 * t732) / t685;
-    com_jacobian[0][17] = (t254 * t737 - t135 * t736) / t685;
-    com_jacobian[0][18] = (t258 * t741 - t144 * t740) / t685;
-    com_jacobian[0][19] = (t263 * t745 - t156 * t744) / t685;
     com_jacobian[0][20] = p.right_r_gripper_l_finger_joint_mass * t200 / t685
         - p.right_r_gripper_r_finger_joint_mass * t200 / t685;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = t689 / t685;
-    com_jacobian[1][4] = -c_yaw * t691 / t685;
-    com_jacobian[1][5] = (s_roll * t689 + t691 * t3) / t685;
-    com_jacobian[1][6] = (t693 * t7 - t10 * t695) / t685;
-    com_jacobian[1][7] = (t30 * t697 - t205 * t699) / t685;
-    com_jacobian[1][8] = (t43 * t701 - t211 * t703) / t685;
-    com_jacobian[1][9] = (t52 * t705 - t215 * t707) / t685;
-    com_jacobian[1][10] = (t65 * t709 - t220 * t711) / t685;
-    com_jacobian[1][11] = (t74 * t712 - t224 * t714) / t685;
-    com_jacobian[1][12] = (t85 * t715 - t229 * t717) / t685;
-    com_jacobian[1][13] = (t719 * t7 - t10 * t721) / t685;
-    com_jacobian[1][14] = (t100 * t723 - t174 * t725) / t685;
-    com_jacobian[1][15] = (t113 * t727 - t180 * t729) / t685;
-    com_jacobian[1][16] = (t122 * t731 - t184 * t733) / t685;
-    com_jacobian[1][17] = (t135 * t735 - t189 * t737) / t685;
-    com_jacobian[1][18] = (t144 * t739 - t193 * t741) / t685;
-    com_jacobian[1][19] = (t156 * t743 - t198 * t745) / t685;
     com_jacobian[1][20] = p.right_r_gripper_l_finger_joint_mass * t265 / t685
         - p.right_r_gripper_r_finger_joint_mass * t265 / t685;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (c_yaw * t690 - s_yaw * t689) / t685;
-    com_jacobian[2][5] = (-t689 * t2 - t690 * t3) / t685;
-    com_jacobian[2][6] = (t10 * t694 - t12 * t693) / t685;
-    com_jacobian[2][7] = (t205 * t698 - t270 * t697) / t685;
-    com_jacobian[2][8] = (t211 * t702 - t276 * t701) / t685;
-    com_jacobian[2][9] = (t215 * t706 - t280 * t705) / t685;
-    com_jacobian[2][10] = (t220 * t710 - t285 * t709) / t685;
-    com_jacobian[2][11] = (t224 * t713 - t289 * t712) / t685;
-    com_jacobian[2][12] = (t229 * t716 - t294 * t715) / t685;
-    com_jacobian[2][13] = (t10 * t720 - t12 * t719) / t685;
-    com_jacobian[2][14] = (t174 * t724 - t239 * t723) / t685;
-    com_jacobian[2][15] = (t180 * t728 - t245 * t727) / t685;
-    com_jacobian[2][16] = (t184 * t732 - t249 * t731) / t685;
-    com_jacobian[2][17] = (t189 * t736 - t254 * t735) / t685;
-    com_jacobian[2][18] = (t193 * t740 - t258 * t739) / t685;
-    com_jacobian[2][19] = (t198 * t744 - t263 * t743) / t685;
     com_jacobian[2][20] = t155 * p.right_r_gripper_l_finger_joint_mass / t685
         - t155 * p.right_r_gripper_r_finger_joint_mass / t685;
     com_bias[0] = (p.left_base_mass * t362
@@ -4521,6 +4405,122 @@ pub fn center_of_mass(
                             + ((t350 * t532 - t349 * t533) + (t529 * t542 - t530 * t541)))
                         + 2.0 * (-t540))
                     + ((t532 * t674 - t533 * t673) + (t529 * t683 - t530 * t682)))) / t685;
+    let t686 = x * p.platform_mass + p.left_base_mass * t299 + t547 + t610 + t667 + t599 + t677
+        + t581 + t644 + t563 + t626;
+    com[0] = t686 / t685;
+    let t687 = y * p.platform_mass + p.left_base_mass * t300 + t548 + t611 + t668 + t601 + t679
+        + t583 + t646 + t565 + t628;
+    com[1] = t687 / t685;
+    let t688 = z * p.platform_mass + t20 * p.left_base_mass + t549 + t612 + t669 + t603 + t681
+        + t585 + t648 + t567 + t630;
+    com[2] = t688 / t685;
+    let t689 = t686 - x * t685;
+    com_jacobian[1][3] = t689 / t685;
+    let t690 = t687 - y * t685;
+    com_jacobian[0][3] = -t690 / t685;
+    com_jacobian[2][4] = (c_yaw * t690 - s_yaw * t689) / t685;
+    com_jacobian[2][5] = (-t689 * t2 - t690 * t3) / t685;
+    let t691 = t688 - z * t685;
+    com_jacobian[0][4] = s_yaw * t691 / t685;
+    com_jacobian[0][5] = (t691 * t2 - s_roll * t690) / t685;
+    com_jacobian[1][4] = -c_yaw * t691 / t685;
+    com_jacobian[1][5] = (s_roll * t689 + t691 * t3) / t685;
+    let t692 = p.left_left_s0_mass + t88 + t68 + t46;
+    let t693 = (t547 + t599 + t581 + t563) - t303 * t692;
+    let t694 = (t548 + t601 + t583 + t565) - t304 * t692;
+    com_jacobian[2][6] = (t10 * t694 - t12 * t693) / t685;
+    let t695 = (t549 + t603 + t585 + t567) - t26 * t692;
+    com_jacobian[0][6] = (t12 * t695 - t694 * t7) / t685;
+    com_jacobian[1][6] = (t693 * t7 - t10 * t695) / t685;
+    let t696 = t88 + t68 + t46;
+    let t697 = (t599 + t581 + t563) - t307 * t696;
+    let t698 = (t601 + t583 + t565) - t308 * t696;
+    com_jacobian[2][7] = (t205 * t698 - t270 * t697) / t685;
+    let t699 = (t603 + t585 + t567) - t33 * t696;
+    com_jacobian[0][7] = (t270 * t699 - t30 * t698) / t685;
+    com_jacobian[1][7] = (t30 * t697 - t205 * t699) / t685;
+    let t700 = p.left_left_e0_mass + t88 + t68;
+    let t701 = (t562 + t599 + t581) - t309 * t700;
+    let t702 = (t564 + t601 + t583) - t310 * t700;
+    com_jacobian[2][8] = (t211 * t702 - t276 * t701) / t685;
+    let t703 = (t566 + t603 + t585) - t45 * t700;
+    com_jacobian[0][8] = (t276 * t703 - t43 * t702) / t685;
+    com_jacobian[1][8] = (t43 * t701 - t211 * t703) / t685;
+    let t704 = t88 + t68;
+    let t705 = (t599 + t581) - t313 * t704;
+    let t706 = (t601 + t583) - t314 * t704;
+    com_jacobian[2][9] = (t215 * t706 - t280 * t705) / t685;
+    let t707 = (t603 + t585) - t55 * t704;
+    com_jacobian[0][9] = (t280 * t707 - t52 * t706) / t685;
+    com_jacobian[1][9] = (t52 * t705 - t215 * t707) / t685;
+    let t708 = p.left_left_w0_mass + t88;
+    let t709 = (t580 + t599) - t315 * t708;
+    let t710 = (t582 + t601) - t316 * t708;
+    com_jacobian[2][10] = (t220 * t710 - t285 * t709) / t685;
+    let t711 = (t584 + t603) - t67 * t708;
+    com_jacobian[0][10] = (t285 * t711 - t65 * t710) / t685;
+    com_jacobian[1][10] = (t65 * t709 - t220 * t711) / t685;
+    let t712 = (t599) - t296 * t319;
+    let t713 = (t601) - t296 * t320;
+    com_jacobian[2][11] = (t224 * t713 - t289 * t712) / t685;
+    let t714 = (t603) - t77 * t296;
+    com_jacobian[0][11] = (t289 * t714 - t74 * t713) / t685;
+    com_jacobian[1][11] = (t74 * t712 - t224 * t714) / t685;
+    let t715 = t598 - p.left_left_w2_mass * t321;
+    let t716 = t600 - p.left_left_w2_mass * t322;
+    com_jacobian[2][12] = (t229 * t716 - t294 * t715) / t685;
+    let t717 = t602 - t87 * p.left_left_w2_mass;
+    com_jacobian[0][12] = (t294 * t717 - t85 * t716) / t685;
+    com_jacobian[1][12] = (t85 * t715 - t229 * t717) / t685;
+    let t718 = p.right_right_s0_mass + t162 + t165 + t138 + t116;
+    let t719 = (t610 + t667 + t677 + t644 + t626) - t327 * t718;
+    let t720 = (t611 + t668 + t679 + t646 + t628) - t328 * t718;
+    com_jacobian[2][13] = (t10 * t720 - t12 * t719) / t685;
+    let t721 = (t612 + t669 + t681 + t648 + t630) - t97 * t718;
+    com_jacobian[0][13] = (t12 * t721 - t720 * t7) / t685;
+    com_jacobian[1][13] = (t719 * t7 - t10 * t721) / t685;
+    let t722 = t162 + t165 + t138 + t116;
+    let t723 = (t667 + t677 + t644 + t626) - t331 * t722;
+    let t724 = (t668 + t679 + t646 + t628) - t332 * t722;
+    com_jacobian[2][14] = (t174 * t724 - t239 * t723) / t685;
+    let t725 = (t669 + t681 + t648 + t630) - t103 * t722;
+    com_jacobian[0][14] = (t239 * t725 - t100 * t724) / t685;
+    com_jacobian[1][14] = (t100 * t723 - t174 * t725) / t685;
+    let t726 = p.right_right_e0_mass + t162 + t165 + t138;
+    let t727 = (t625 + t667 + t677 + t644) - t333 * t726;
+    let t728 = (t627 + t668 + t679 + t646) - t334 * t726;
+    com_jacobian[2][15] = (t180 * t728 - t245 * t727) / t685;
+    let t729 = (t629 + t669 + t681 + t648) - t115 * t726;
+    com_jacobian[0][15] = (t245 * t729 - t113 * t728) / t685;
+    com_jacobian[1][15] = (t113 * t727 - t180 * t729) / t685;
+    let t730 = t162 + t165 + t138;
+    let t731 = (t667 + t677 + t644) - t337 * t730;
+    let t732 = (t668 + t679 + t646) - t338 * t730;
+    com_jacobian[2][16] = (t184 * t732 - t249 * t731) / t685;
+    let t733 = (t669 + t681 + t648) - t125 * t730;
+    com_jacobian[0][16] = (t249 * t733 - t122 * t732) / t685;
+    com_jacobian[1][16] = (t122 * t731 - t184 * t733) / t685;
+    let t734 = p.right_right_w0_mass + t162 + t165;
+    let t735 = (t643 + t667 + t677) - t339 * t734;
+    let t736 = (t645 + t668 + t679) - t340 * t734;
+    com_jacobian[2][17] = (t189 * t736 - t254 * t735) / t685;
+    let t737 = (t647 + t669 + t681) - t137 * t734;
+    com_jacobian[0][17] = (t254 * t737 - t135 * t736) / t685;
+    com_jacobian[1][17] = (t135 * t735 - t189 * t737) / t685;
+    let t738 = t162 + t165;
+    let t739 = (t667 + t677) - t343 * t738;
+    let t740 = (t668 + t679) - t344 * t738;
+    com_jacobian[2][18] = (t193 * t740 - t258 * t739) / t685;
+    let t741 = (t669 + t681) - t147 * t738;
+    com_jacobian[0][18] = (t258 * t741 - t144 * t740) / t685;
+    com_jacobian[1][18] = (t144 * t739 - t193 * t741) / t685;
+    let t742 = p.right_r_gripper_r_finger_joint_mass + t162;
+    let t743 = (t676 + t667) - t345 * t742;
+    let t744 = (t678 + t668) - t346 * t742;
+    com_jacobian[2][19] = (t198 * t744 - t263 * t743) / t685;
+    let t745 = (t680 + t669) - t158 * t742;
+    com_jacobian[0][19] = (t263 * t745 - t156 * t744) / t685;
+    com_jacobian[1][19] = (t156 * t743 - t198 * t745) / t685;
 }
 
 /// Total mass of the platform and every link, kg.

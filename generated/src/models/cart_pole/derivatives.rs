@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
-// Content sha256: db47b0eac5aea2b594ccc6db36056c92c237f7469f52b000c21a86d920d3e9e1
+// Content sha256: d62476c4ebd6a175a728579aa90fa59155ec00660722df7566e10e1ba2355a27
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -29,6 +29,12 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd: &mut [[f64; DOF]; DOF],
     dtau_dqdd: &mut [[f64; DOF]; DOF],
 ) {
+    dtau_dq[0][0] = 0.0;
+    dtau_dq[1][0] = 0.0;
+    dtau_dqd[0][0] = 0.0;
+    dtau_dqd[1][0] = 0.0;
+    dtau_dqd[1][1] = 0.0;
+    dtau_dqdd[0][0] = p.cart_x_mass + p.cart_theta_mass;
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
     let cart_x_ddot = qdd[0];
@@ -37,26 +43,20 @@ pub fn inverse_dynamics_derivatives(
     let t0 = c_cart_theta * p.cart_theta_mass;
     let t1 = s_cart_theta * p.cart_theta_mass;
     let t2 = p.cart_theta_mass * p.cart_theta_com_z;
-    let t3 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
-    let t4 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
-    let t5 = t3 + p.cart_theta_com_z * cart_theta_ddot;
-    let t6 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + t4;
-    let t7 = -t4;
-    tau[0] = p.cart_x_mass * cart_x_ddot + (t5 * t0 + t6 * t1);
-    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + t5 * t2;
-    dtau_dq[0][0] = 0.0;
-    dtau_dq[0][1] = (-t5 * t1 + t7 * t0) + (t6 * t0 + t3 * t1);
-    dtau_dq[1][0] = 0.0;
-    dtau_dq[1][1] = t7 * t2;
-    dtau_dqd[0][0] = 0.0;
     dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * t2;
-    dtau_dqd[1][0] = 0.0;
-    dtau_dqd[1][1] = 0.0;
-    dtau_dqdd[0][0] = p.cart_x_mass + p.cart_theta_mass;
     let dtau_dqdd_0_1 = c_cart_theta * t2;
     dtau_dqdd[0][1] = dtau_dqdd_0_1;
     dtau_dqdd[1][0] = dtau_dqdd_0_1;
     dtau_dqdd[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t2;
+    let t3 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
+    let t4 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
+    let t5 = t3 + p.cart_theta_com_z * cart_theta_ddot;
+    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + t5 * t2;
+    let t6 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + t4;
+    tau[0] = p.cart_x_mass * cart_x_ddot + (t5 * t0 + t6 * t1);
+    let t7 = -t4;
+    dtau_dq[0][1] = (-t5 * t1 + t7 * t0) + (t6 * t0 + t3 * t1);
+    dtau_dq[1][1] = t7 * t2;
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.

@@ -15,7 +15,7 @@
 //   dynamics_terms        2 add     8 mul   0 div   2 sin/cos
 //   inverse_dynamics      7 add    14 mul   0 div   2 sin/cos
 //   forward_dynamics      7 add    14 mul   2 div   2 sin/cos
-// Content sha256: 7aed8a7b71ce4f26425d183bd4662e9ceb7f27b04a78070bb46618a019b93188
+// Content sha256: ba480a7389af0fc89216e7007628205409bbaf0725816ac6c14db94f6aa445d2
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -25,10 +25,10 @@ use crate::math::{cos, sin, sincos};
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+    h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     let cart_theta = q[1];
     let c_cart_theta = cos(cart_theta);
     let t0 = p.cart_theta_mass * p.cart_theta_com_z;
-    h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     let h_0_1 = c_cart_theta * t0;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
@@ -44,19 +44,19 @@ pub fn velocity_terms(
     _road_rate: &[f64; CORNERS],
     c: &mut [f64; DOF],
 ) {
+    c[1] = 0.0;
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
     let s_cart_theta = sin(cart_theta);
     c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z;
-    c[1] = 0.0;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
     let cart_theta = q[1];
     let s_cart_theta = sin(cart_theta);
-    g[0] = 0.0;
     g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
 }
 
@@ -122,18 +122,18 @@ pub fn dynamics_terms(
     c: &mut [f64; DOF],
     g: &mut [f64; DOF],
 ) {
+    h[0][0] = p.cart_x_mass + p.cart_theta_mass;
+    c[1] = 0.0;
+    g[0] = 0.0;
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t0 = p.cart_theta_mass * p.cart_theta_com_z;
-    h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     let h_0_1 = c_cart_theta * t0;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
     h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
     c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * t0;
-    c[1] = 0.0;
-    g[0] = 0.0;
     g[1] = p.gravity_z * s_cart_theta * t0;
 }
 

@@ -13,7 +13,7 @@
 //   center_of_mass               4 add    12 mul   5 div   2 sin/cos
 //   total_mass                   1 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: d2f97f0f6d04b72929b4c84bb1f8dbf435f9592d8b88a55a9ac4942fc09a49bf
+// Content sha256: 39ae53d21d2fa3004b28209f0d8e5357efc002dea1701ac57aeda637fefb6cd9
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -78,6 +78,12 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com[1] = 0.0;
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_bias[1] = 0.0;
     let cart_x = q[0];
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
@@ -85,20 +91,14 @@ pub fn center_of_mass(
     let t0 = cart_theta_dot * p.cart_theta_mass;
     let t1 = cart_theta_dot * p.cart_theta_com_z;
     let t2 = p.cart_x_mass + p.cart_theta_mass;
-    let t3 = p.cart_theta_mass * (cart_x + s_cart_theta * p.cart_theta_com_z);
-    let t4 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z / t2;
-    com[0] = (cart_x * p.cart_x_mass + t3) / t2;
-    com[1] = 0.0;
-    com[2] = t4;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = t4;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 0.0;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = -(t3 - cart_x * p.cart_theta_mass) / t2;
     com_bias[0] = -s_cart_theta * t1 * t0 / t2;
-    com_bias[1] = 0.0;
     com_bias[2] = -c_cart_theta * t1 * t0 / t2;
+    let t3 = p.cart_theta_mass * (cart_x + s_cart_theta * p.cart_theta_com_z);
+    com[0] = (cart_x * p.cart_x_mass + t3) / t2;
+    com_jacobian[2][1] = -(t3 - cart_x * p.cart_theta_mass) / t2;
+    let t4 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z / t2;
+    com[2] = t4;
+    com_jacobian[0][1] = t4;
 }
 
 /// Total mass of the platform and every link, kg.

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
-// Content sha256: b1fd90f3a33f748b44c5c7841a0b91c762eb66d71ae26d3248d2309c4d44bb94
+// Content sha256: 9c5490751b66158f3e3412d951756b593d72355af306e96da697793c86670232
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -29,6 +29,7 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd: &mut [[f64; DOF]; DOF],
     dtau_dqdd: &mut [[f64; DOF]; DOF],
 ) {
+    dtau_dqd[1][1] = 0.0;
     let arm_q1 = q[0];
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
@@ -47,9 +48,16 @@ pub fn inverse_dynamics_derivatives(
     let t5 = c_arm_q2 * p.arm_q2_mass;
     let t6 = s_arm_q2 * p.arm_q2_mass;
     let t7 = p.arm_q2_mass * p.arm_q2_com_x;
+    dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t7;
     let t8 = w_arm_q2_y * p.arm_q2_com_x;
     let t9 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t7;
+    dtau_dqdd[1][1] = t9;
     let t10 = p.arm_q2_origin_x * c_arm_q2 * t7;
+    dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
+        + (t9 + 2.0 * t10 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    let dtau_dqdd_0_1 = t9 + t10;
+    dtau_dqdd[0][1] = dtau_dqdd_0_1;
+    dtau_dqdd[1][0] = dtau_dqdd_0_1;
     let t11 = -t2 - p.arm_q2_origin_x * arm_q1_ddot;
     let t12 = t1 - arm_q1_dot * t4;
     let t13 = c_arm_q2 * t12 - s_arm_q2 * t11;
@@ -58,29 +66,21 @@ pub fn inverse_dynamics_derivatives(
     let t16 = t14 - p.arm_q2_com_x * t15;
     let t17 = -w_arm_q2_y * t8 + t13;
     let t18 = p.arm_q2_inertia_yy * t15 - t16 * t7;
-    let t19 = c_arm_q2 * t1 + s_arm_q2 * t0;
-    let t20 = t19 * t7;
-    let t21 = t13 * t7;
-    let t22 = 2.0 * v_arm_q2_x * t7;
     tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot - (-t2 - p.arm_q1_com_x * arm_q1_ddot) * t3)
         + (t18 - p.arm_q2_origin_x * (t16 * t5 - t17 * t6));
     tau[1] = t18;
+    let t19 = c_arm_q2 * t1 + s_arm_q2 * t0;
+    let t20 = t19 * t7;
     dtau_dq[0][0] = -t1 * t3
         + (-t20 - p.arm_q2_origin_x * (t19 * t5 - (c_arm_q2 * t0 - s_arm_q2 * t1) * t6));
-    dtau_dq[0][1] = -t21 - p.arm_q2_origin_x * ((-t16 * t6 + t13 * t5) - (t17 * t5 + (-t14) * t6));
     dtau_dq[1][0] = -t20;
+    let t21 = t13 * t7;
+    dtau_dq[0][1] = -t21 - p.arm_q2_origin_x * ((-t16 * t6 + t13 * t5) - (t17 * t5 + (-t14) * t6));
     dtau_dq[1][1] = -t21;
+    let t22 = 2.0 * v_arm_q2_x * t7;
     dtau_dqd[0][0] = t22
         - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t4 + t8)) * t6);
-    dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t7;
     dtau_dqd[1][0] = t22;
-    dtau_dqd[1][1] = 0.0;
-    dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
-        + (t9 + 2.0 * t10 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    let dtau_dqdd_0_1 = t9 + t10;
-    dtau_dqdd[0][1] = dtau_dqdd_0_1;
-    dtau_dqdd[1][0] = dtau_dqdd_0_1;
-    dtau_dqdd[1][1] = t9;
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.

@@ -15,7 +15,7 @@
 //   dynamics_terms       14 add    30 mul   0 div   4 sin/cos
 //   inverse_dynamics     14 add    23 mul   0 div   4 sin/cos
 //   forward_dynamics     21 add    36 mul   2 div   4 sin/cos
-// Content sha256: 79b8933cc5f03742dbd003f7c2f99ff82751f90563318eaa71419908c6d5f03d
+// Content sha256: 5b02410cce1faed22b347be2b3767e33de53f9d88e1cda72234cb22e84e096e6
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -29,13 +29,13 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let c_arm_q2 = cos(arm_q2);
     let t0 = p.arm_q2_mass * p.arm_q2_com_x;
     let t1 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t0;
+    h[1][1] = t1;
     let t2 = p.arm_q2_origin_x * c_arm_q2 * t0;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
         + (t1 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
     let h_0_1 = t1 + t2;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
-    h[1][1] = t1;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -161,24 +161,24 @@ pub fn dynamics_terms(
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t4 = p.arm_q2_origin_x * p.arm_q2_mass;
     let t5 = p.arm_q2_mass * p.arm_q2_com_x;
+    g[1] = (c_arm_q2 * t1 - s_arm_q2 * t2) * t5;
     let t6 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t5;
+    h[1][1] = t6;
     let t7 = c_arm_q2 * t5;
+    g[0] = -(s_arm_q2 * t5 * t2 - (t3 + (t7 + t4)) * t1);
     let t8 = p.arm_q2_origin_x * t7;
-    let t9 = p.arm_q2_origin_x * s_arm_q2 * t0;
-    let t10 = t9 * t5;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
         + (t6 + 2.0 * t8 + p.arm_q2_origin_x * t4);
     let h_0_1 = t6 + t8;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
-    h[1][1] = t6;
+    let t9 = p.arm_q2_origin_x * s_arm_q2 * t0;
+    let t10 = t9 * t5;
     c[0] = t10
         - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
                 - c_arm_q2 * p.arm_q2_mass * t9);
     c[1] = t10;
-    g[0] = -(s_arm_q2 * t5 * t2 - (t3 + (t7 + t4)) * t1);
-    g[1] = (c_arm_q2 * t1 - s_arm_q2 * t2) * t5;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.

@@ -13,7 +13,7 @@
 //   center_of_mass              14 add    32 mul   7 div   4 sin/cos
 //   total_mass                   1 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: de8c6762339b8181923539364e96a3f3a9b585a5879a0aa3b72a6e4da100abc7
+// Content sha256: f4b247b6bd2183a8e23a46392618b2382cba09d4c43cc9fbead8fa826d64b743
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -78,6 +78,10 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com[1] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 0.0;
+    com_bias[1] = 0.0;
     let arm_q1 = q[0];
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
@@ -94,24 +98,20 @@ pub fn center_of_mass(
     let t6 = c_arm_q1 * c_arm_q2 - s_arm_q1 * s_arm_q2;
     let t7 = w_arm_q2_y * p.arm_q2_com_x;
     let t8 = p.arm_q1_mass + p.arm_q2_mass;
-    let t9 = p.arm_q2_mass * (t3 + t6 * p.arm_q2_com_x);
-    let t10 = p.arm_q2_mass * (-t4 + t5 * p.arm_q2_com_x);
-    let t11 = c_arm_q1 * t2 + t9;
-    let t12 = (t10 - s_arm_q1 * t2) / t8;
-    com[0] = t11 / t8;
-    com[1] = 0.0;
-    com[2] = t12;
-    com_jacobian[0][0] = t12;
-    com_jacobian[0][1] = (t10 + p.arm_q2_mass * t4) / t8;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 0.0;
-    com_jacobian[2][0] = -t11 / t8;
-    com_jacobian[2][1] = -(t9 - p.arm_q2_mass * t3) / t8;
     com_bias[0] = (p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * t3 - w_arm_q2_y * t6 * t7)
             - c_arm_q1 * t1 * t0) / t8;
-    com_bias[1] = 0.0;
     com_bias[2] = (s_arm_q1 * t1 * t0
             + p.arm_q2_mass * (arm_q1_dot * arm_q1_dot * t4 - w_arm_q2_y * t5 * t7)) / t8;
+    let t9 = p.arm_q2_mass * (t3 + t6 * p.arm_q2_com_x);
+    com_jacobian[2][1] = -(t9 - p.arm_q2_mass * t3) / t8;
+    let t10 = p.arm_q2_mass * (-t4 + t5 * p.arm_q2_com_x);
+    com_jacobian[0][1] = (t10 + p.arm_q2_mass * t4) / t8;
+    let t11 = c_arm_q1 * t2 + t9;
+    com[0] = t11 / t8;
+    com_jacobian[2][0] = -t11 / t8;
+    let t12 = (t10 - s_arm_q1 * t2) / t8;
+    com[2] = t12;
+    com_jacobian[0][0] = t12;
 }
 
 /// Total mass of the platform and every link, kg.

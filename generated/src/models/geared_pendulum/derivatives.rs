@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives     9 add    15 mul   0 div   3 sin/cos
 //   forward_dynamics_derivatives     7 add    16 mul   1 div   3 sin/cos
-// Content sha256: e5c63bb74a87516b9b6c3cc5e1441c555ef9fd1a77ac3bf1790f05e7fcb9c79e
+// Content sha256: f6967f4c27f52076b88767a0cd662b387725b131c36aae38365c26f150c3e5f2
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -34,13 +34,13 @@ pub fn inverse_dynamics_derivatives(
     let arm_q_ddot = qdd[0];
     let (s_arm_q, c_arm_q) = sincos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
+    dtau_dq[0][0] = -p.gravity_z * s_arm_q * t0;
+    dtau_dqdd[0][0] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
     let t1 = tanh(20.0 * arm_q_dot);
     tau[0] = p.arm_q_armature * arm_q_ddot + p.arm_q_friction * t1 + arm_q_dot * p.arm_q_damping
         + (p.arm_q_inertia_yy * arm_q_ddot
                 - (-p.gravity_z * c_arm_q - p.arm_q_com_x * arm_q_ddot) * t0);
-    dtau_dq[0][0] = -p.gravity_z * s_arm_q * t0;
     dtau_dqd[0][0] = p.arm_q_damping + 20.0 * p.arm_q_friction * (-t1 * t1 + 1.0);
-    dtau_dqdd[0][0] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.

@@ -15,7 +15,7 @@
 //   dynamics_terms        3 add     7 mul   0 div   2 sin/cos
 //   inverse_dynamics      5 add     9 mul   0 div   2 sin/cos
 //   forward_dynamics      5 add     8 mul   1 div   2 sin/cos
-// Content sha256: a46845d347d88bb8cf4b8b73bb399b294d53c7467e41b6221463de77af0fca61
+// Content sha256: de6e0bd1e525ec46595e490bf8748feef18429a41f2ef2efe4551b9448a73c9c
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -108,10 +108,10 @@ pub fn dynamics_terms(
     let arm_q_dot = qd[0];
     let c_arm_q = cos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
-    let t1 = tanh(20.0 * arm_q_dot);
     h[0][0] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
-    c[0] = p.arm_q_friction * t1 + arm_q_dot * p.arm_q_damping;
     g[0] = p.gravity_z * c_arm_q * t0;
+    let t1 = tanh(20.0 * arm_q_dot);
+    c[0] = p.arm_q_friction * t1 + arm_q_dot * p.arm_q_damping;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.

@@ -9,7 +9,7 @@
 //   standard_parameters            2 add     2 mul   0 div   0 sin/cos
 //   base_regressor                 0 add     3 mul   0 div   3 sin/cos
 //   base_parameters                2 add     2 mul   0 div   0 sin/cos
-// Content sha256: 8ab18f4492ed8c704d504be6c228480f6787f04883a8f7d091bfcf3de208d118
+// Content sha256: e7cd16ba5c0e205f2f2e4115d308dc05f2cca878ce19c02546fb6f3c4fa9e943
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
@@ -27,44 +27,44 @@ pub fn inverse_dynamics_regressor(
     _road_rate: &[f64; CORNERS],
     y: &mut [[f64; PARAMETERS]; DOF],
 ) {
-    let arm_q = q[0];
-    let arm_q_dot = qd[0];
-    let arm_q_ddot = qdd[0];
-    let (s_arm_q, c_arm_q) = sincos(arm_q);
-    let t0 = tanh(20.0 * arm_q_dot);
     y[0][0] = 0.0;
-    y[0][1] = p.gravity_z * c_arm_q;
     y[0][2] = 0.0;
-    y[0][3] = p.gravity_z * s_arm_q;
     y[0][4] = 0.0;
     y[0][5] = 0.0;
     y[0][6] = 0.0;
-    y[0][7] = arm_q_ddot;
     y[0][8] = 0.0;
     y[0][9] = 0.0;
-    y[0][10] = arm_q_ddot;
+    let arm_q = q[0];
+    let arm_q_dot = qd[0];
     y[0][11] = arm_q_dot;
+    let arm_q_ddot = qdd[0];
+    y[0][7] = arm_q_ddot;
+    y[0][10] = arm_q_ddot;
+    let (s_arm_q, c_arm_q) = sincos(arm_q);
+    y[0][1] = p.gravity_z * c_arm_q;
+    y[0][3] = p.gravity_z * s_arm_q;
+    let t0 = tanh(20.0 * arm_q_dot);
     y[0][12] = t0;
 }
 
 /// The standard parameters `π` (`PARAMETER_NAMES`) of a `Params`: `m`, `m c`, `J = I_c + m (|c|² E - c cᵀ)` of each body, `K`, `K l0`, `C` of each corner, the drives of each joint.
 #[inline]
 pub fn standard_parameters(p: &Params, pi: &mut [f64; PARAMETERS]) {
-    let t0 = p.arm_q_mass * p.arm_q_com_x;
-    let t1 = p.arm_q_com_x * t0;
     pi[0] = p.arm_q_mass;
-    pi[1] = t0;
     pi[2] = 0.0;
     pi[3] = 0.0;
     pi[4] = p.arm_q_inertia_xx;
     pi[5] = 0.0;
     pi[6] = 0.0;
-    pi[7] = p.arm_q_inertia_yy + t1;
     pi[8] = 0.0;
-    pi[9] = p.arm_q_inertia_zz + t1;
     pi[10] = p.arm_q_armature;
     pi[11] = p.arm_q_damping;
     pi[12] = p.arm_q_friction;
+    let t0 = p.arm_q_mass * p.arm_q_com_x;
+    pi[1] = t0;
+    let t1 = p.arm_q_com_x * t0;
+    pi[7] = p.arm_q_inertia_yy + t1;
+    pi[9] = p.arm_q_inertia_zz + t1;
 }
 
 /// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs.
@@ -80,23 +80,23 @@ pub fn base_regressor(
 ) {
     let arm_q = q[0];
     let arm_q_dot = qd[0];
+    y[0][3] = arm_q_dot;
     let arm_q_ddot = qdd[0];
+    y[0][2] = arm_q_ddot;
     let (s_arm_q, c_arm_q) = sincos(arm_q);
-    let t0 = tanh(20.0 * arm_q_dot);
     y[0][0] = p.gravity_z * c_arm_q;
     y[0][1] = p.gravity_z * s_arm_q;
-    y[0][2] = arm_q_ddot;
-    y[0][3] = arm_q_dot;
+    let t0 = tanh(20.0 * arm_q_dot);
     y[0][4] = t0;
 }
 
 /// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.
 #[inline]
 pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
-    let t0 = p.arm_q_mass * p.arm_q_com_x;
-    beta[0] = t0;
     beta[1] = 0.0;
-    beta[2] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
     beta[3] = p.arm_q_damping;
     beta[4] = p.arm_q_friction;
+    let t0 = p.arm_q_mass * p.arm_q_com_x;
+    beta[0] = t0;
+    beta[2] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
 }

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 10661 add 12675 mul  15 div  24 sin/cos
-// Content sha256: bfba1f877e22591f89b021645d954436c492746ebb15af71a9bc6d5b85040ba6
+// Content sha256: 2945ef024bbc8f495f58f95b9ea31510d021e3a406ff9229b1c0a3936d9ef2a6
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -31,65 +31,367 @@ pub fn inverse_dynamics_derivatives(
 ) {
     let (
         yaw_dot, cos_dot, sincos_dot, c_yaw_dot, x_0_dot_dot, h_front_dot, tau_t0_dot,
-        w_platform_x_dot, road_rate_dot, s_c_yaw_dot, inv_d_0_dot, deflection_front_dot,
-        h_front_ddot, tau_t0_ddot, w_platform_x_ddot, road_rate_ddot, s_c_yaw_ddot, inv_d_0_ddot,
-        deflection_front_ddot, s_yaw, c_yaw_2, s_cos, c_cos, t0, t1, t2, t3, t4, t5, s_sincos,
-        c_sincos, t6, t7, t8, t9, t10, t11, t12, t13, t14, t15, w_platform_x_2, t16, t17, t18,
-        w_platform_z, t19, t20, t21, t22, w_platform_y, t23, t24, t25, t26, t27, t28, t29, t30, t31,
-        t32, t33, t34, t35, t36, t37, t38, t39, t40, t41, t42, t43, t44, t46, t47, t48, t49, t50,
-        t51, t52, t53, t54, t55, s_c_yaw_2, c_c_yaw, t56, t57, w_c_yaw_x, w_c_yaw_y, w_c_yaw_z, t58,
-        t59, t60, t61, t62, t63, t64, t65, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77,
-        t78, t79, t80, t81, t83, t84, t85, t86, t87, t88, t89, t90, t91, t92, s_x_0_dot, c_x_0_dot,
-        t93, w_x_0_dot_x, t94, w_x_0_dot_z, w_x_0_dot_y, t95, t96, t97, t98, t99, t100, t101, t102,
-        t103, t104, t105, t106, t107, t108, t109, t110, t111, t112, t113, t114, t115, t116, t117,
-        t118, t120, t121, t122, t123, t124, t125, t126, t127, t128, t129, s_h_front, c_h_front,
-        t130, t131, t132, t133, w_h_front_y, w_h_front_z, w_h_front_x, t134, t135, t136, t137, t138,
-        t139, t140, t141, t142, t143, t144, t145, t146, t147, t148, t149, t150, t151, t152, t153,
-        t154, t155, t156, t157, t159, t160, t161, t162, t163, t164, t165, t166, t167, t168,
-        s_tau_t0, c_tau_t0, t169, t170, w_tau_t0_x, w_tau_t0_y, w_tau_t0_z, t171, t172, t173, t174,
-        t175, t176, t177, t178, t180, t181, t182, t183, t184, t185, t186, t187, t188, t189, t190,
-        t191, t192, t193, t194, t195, t196, t198, t199, t200, t201, t202, t203, t204, t205,
-        s_w_platform_x, c_w_platform_x, t206, w_w_platform_x_x, t207, w_w_platform_x_z,
-        w_w_platform_x_y, t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218, t219,
-        t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t232, t233, t234, t235,
-        t236, t237, t238, t239, t240, t241, s_road_rate, c_road_rate, t242, t243, t244, t245,
-        w_road_rate_y, w_road_rate_z, w_road_rate_x, t246, t247, t248, t249, t250, t251, t252, t253,
-        t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t268,
-        t269, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, s_s_c_yaw, c_s_c_yaw,
-        t281, t282, w_s_c_yaw_x, w_s_c_yaw_y, w_s_c_yaw_z, t283, t284, t285, t286, t287, t288, t289,
-        t290, t292, t293, t294, t295, t296, t297, t298, t299, t300, t301, t302, t303, t304, t305,
-        t306, t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, s_inv_d_0, c_inv_d_0,
-        t318, w_inv_d_0_x, t319, w_inv_d_0_z, w_inv_d_0_y, t320, t321, t322, t323, t324, t325, t326,
-        t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337, t338, t339, t340, t341,
-        t342, t343, t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, s_deflection_front,
-        c_deflection_front, t355, t356, t357, t358, w_deflection_front_y, w_deflection_front_z,
-        w_deflection_front_x, t359, t360, t361, t362, t363, t364, t365, t366, t367, t368, t369,
-        t370, t371, t372, t373, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383, t384,
-        t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396, t397, t398, t399,
-        t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t414,
-        t415, t416, t417, t418, t419, t420, t421, t422, t423, t424, t425, t426, t427, t428, t429,
-        t430, t431, t432, t433, t434, t435, t436, t437, t438, t439, t440, t441, t442, t443, t444,
-        t445, t446, t447, t448, t449, t450, t451, t452, t453, t454, t455, t456, t457, t458, t459,
-        t460, t461, t462, t463, t464, t465, t466, t467, t468, t469, t470, t471, t472, t473, t474,
-        t475, t476, t477, t478, t479, t480, t481, t482, t483, t484, t485, t486, t487, t488, t489,
-        t490, t491, t492, t493, t494, t495, t496, t497, t498, t499, t500, t501, t502, t503, t504,
-        t505, t506, t507, t508, t509, t510, t511, t512, t513, t514, t515, t516, t517, t518, t519,
-        t520, t521, t522, t523, t524, t525, t526, t527, t528, t529, t530, t531, t532, t533, t534,
-        t535, t536, t537, t538, t539, t540, t541, t542, t543, t544, t545, t546, t547, t548, t554,
-        t555, t559, t560, t561, t565, t566, t567, t573, t574, t578, t579, t580, t584, t585, t586,
-        t592, t593, t597, t598, t599, t607, t611, t614, t622, t626, t629, t637, t641, t644, t758,
-        t761, t763, t764, t768, t769, t770, t771, t772, t773, t774, t775, t776, t777, t778, t779,
-        t780, t781, t782, t783, t784, t785, t786, t787, t788, t789, t790, t791, t792, t793, t794,
-        t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809,
-        t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824,
-        t825, t826, t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t838, t839,
-        t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854,
-        t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869,
-        t870, t871, t872, t873, t874, t875, t876, t878, t879, t880, t881, t882, t883, t884, t885,
-        t886, t887, t888, t889, t890, t893, t894, t895, t896, t897, t898, t899, t902, t903, t904,
-        t905, t906, t907, t908, t909, t910, t911, t912,
+        w_platform_x_dot, road_rate_dot, s_c_yaw_dot, inv_d_0_dot, deflection_front_dot, t0_ddot,
+        x_0_ddot, p_ddot, yaw_ddot, cos_ddot, sincos_ddot, c_yaw_ddot, x_0_dot_ddot, h_front_ddot,
+        tau_t0_ddot, w_platform_x_ddot, road_rate_ddot, s_c_yaw_ddot, inv_d_0_ddot,
+        deflection_front_ddot, s_yaw, c_yaw_2, s_cos, c_cos, t0, t1, t2, t5, s_sincos, c_sincos, t6,
+        t7, t10, t11, t12, t15, w_platform_x_2, t16, t17, t18, w_platform_z, t19, t20, t21, t22,
+        w_platform_y, t23, t24, t25, t26, t27, t28, t29, t30, t31, t32, t33, t34, t35, t36, t37,
+        t38, t39, t40, t41, t42, t43, t44, t46, t47, t48, t49, t50, t51, t52, t53, t54, t55,
+        s_c_yaw_2, c_c_yaw, t56, t57, w_c_yaw_x, w_c_yaw_y, w_c_yaw_z, t58, t59, t60, t61, t62, t63,
+        t64, t65, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77, t78, t79, t80, t81, t83,
+        t84, t85, t86, t87, t88, t89, t90, t91, t92, s_x_0_dot, c_x_0_dot, t93, w_x_0_dot_x, t94,
+        w_x_0_dot_z, w_x_0_dot_y, t95, t96, t97, t98, t99, t100, t101, t102, t103, t104, t105, t106,
+        t107, t108, t109, t110, t111, t112, t113, t114, t115, t116, t117, t118, t120, t121, t122,
+        t123, t124, t125, t126, t127, t128, t129, s_h_front, c_h_front, t130, t131, t132, t133,
+        w_h_front_y, w_h_front_z, w_h_front_x, t134, t135, t136, t137, t138, t139, t140, t141, t142,
+        t143, t144, t145, t146, t147, t148, t149, t150, t151, t152, t153, t154, t155, t156, t157,
+        t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, s_tau_t0, c_tau_t0, t169, t170,
+        w_tau_t0_x, w_tau_t0_y, w_tau_t0_z, t171, t172, t173, t174, t175, t176, t177, t178, t180,
+        t181, t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194, t195,
+        t196, t198, t199, t200, t201, t202, t203, t204, t205, s_w_platform_x, c_w_platform_x, t206,
+        w_w_platform_x_x, t207, w_w_platform_x_z, w_w_platform_x_y, t208, t209, t210, t211, t212,
+        t213, t214, t215, t216, t217, t218, t219, t220, t221, t222, t223, t224, t225, t226, t227,
+        t228, t229, t230, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, s_road_rate,
+        c_road_rate, t242, t243, t244, t245, w_road_rate_y, w_road_rate_z, w_road_rate_x, t246,
+        t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261,
+        t262, t263, t264, t265, t266, t267, t268, t269, t271, t272, t273, t274, t275, t276, t277,
+        t278, t279, t280, s_s_c_yaw, c_s_c_yaw, t281, t282, w_s_c_yaw_x, w_s_c_yaw_y, w_s_c_yaw_z,
+        t283, t284, t285, t286, t287, t288, t289, t290, t292, t293, t294, t295, t296, t297, t298,
+        t299, t300, t301, t302, t303, t304, t305, t306, t308, t309, t310, t311, t312, t313, t314,
+        t315, t316, t317, s_inv_d_0, c_inv_d_0, t318, w_inv_d_0_x, t319, w_inv_d_0_z, w_inv_d_0_y,
+        t320, t321, t322, t323, t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334,
+        t335, t336, t337, t338, t339, t340, t341, t342, t343, t345, t346, t347, t348, t349, t350,
+        t351, t352, t353, t354, s_deflection_front, c_deflection_front, t355, t356, t357, t358,
+        w_deflection_front_y, w_deflection_front_z, w_deflection_front_x, t359, t360, t361, t362,
+        t363, t364, t365, t366, t367, t368, t369, t370, t371, t372, t373, t374, t375, t376, t377,
+        t378, t379, t380, t381, t382, t383, t384, t385, t386, t387, t388, t389, t390, t391, t392,
+        t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403, t404, t405, t406, t407,
+        t408, t409, t410, t411, t412, t413, t414, t415, t416, t417, t418, t419, t420, t421, t422,
+        t423, t424, t425, t426, t427, t428, t429, t430, t431, t432, t433, t434, t435, t436, t437,
+        t438, t439, t440, t441, t442, t443, t444, t445, t446, t447, t448, t449, t450, t451, t452,
+        t453, t454, t455, t456, t457, t458, t459, t460, t461, t462, t463, t464, t465, t466, t467,
+        t468, t469, t470, t471, t472, t473, t474, t475, t476, t477, t478, t479, t480, t481, t482,
+        t483, t484, t485, t486, t487, t488, t489, t490, t491, t492, t493, t494, t495, t496, t497,
+        t498, t499, t500, t501, t502, t503, t504, t505, t506, t507, t508, t509, t510, t511, t512,
+        t513, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523, t524, t525, t526, t527,
+        t528, t529, t530, t531, t532, t533, t534, t535, t536, t537, t538, t539, t540, t541, t542,
+        t543, t544, t545, t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818,
+        t819, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t833,
+        t834, t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848,
+        t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        dtau_dq[0][0] = 0.0;
+        dtau_dq[0][1] = 0.0;
+        dtau_dq[0][2] = 0.0;
+        dtau_dq[1][0] = 0.0;
+        dtau_dq[1][1] = 0.0;
+        dtau_dq[1][2] = 0.0;
+        dtau_dq[2][0] = 0.0;
+        dtau_dq[2][1] = 0.0;
+        dtau_dq[2][2] = p.front_stiffness + p.rear_stiffness;
+        dtau_dq[3][0] = 0.0;
+        dtau_dq[3][1] = 0.0;
+        dtau_dq[3][2] = 0.0;
+        dtau_dq[4][0] = 0.0;
+        dtau_dq[4][1] = 0.0;
+        dtau_dq[5][0] = 0.0;
+        dtau_dq[5][1] = 0.0;
+        dtau_dq[6][0] = 0.0;
+        dtau_dq[6][1] = 0.0;
+        dtau_dq[6][2] = 0.0;
+        dtau_dq[6][7] = 0.0;
+        dtau_dq[6][8] = 0.0;
+        dtau_dq[6][9] = 0.0;
+        dtau_dq[6][10] = 0.0;
+        dtau_dq[6][11] = 0.0;
+        dtau_dq[6][12] = 0.0;
+        dtau_dq[6][13] = 0.0;
+        dtau_dq[6][14] = 0.0;
+        dtau_dq[7][0] = 0.0;
+        dtau_dq[7][1] = 0.0;
+        dtau_dq[7][2] = 0.0;
+        dtau_dq[7][6] = 0.0;
+        dtau_dq[7][8] = 0.0;
+        dtau_dq[7][9] = 0.0;
+        dtau_dq[7][10] = 0.0;
+        dtau_dq[7][11] = 0.0;
+        dtau_dq[7][12] = 0.0;
+        dtau_dq[7][13] = 0.0;
+        dtau_dq[7][14] = 0.0;
+        dtau_dq[8][0] = 0.0;
+        dtau_dq[8][1] = 0.0;
+        dtau_dq[8][2] = 0.0;
+        dtau_dq[8][6] = 0.0;
+        dtau_dq[8][7] = 0.0;
+        dtau_dq[8][9] = 0.0;
+        dtau_dq[8][10] = 0.0;
+        dtau_dq[8][11] = 0.0;
+        dtau_dq[8][12] = 0.0;
+        dtau_dq[8][13] = 0.0;
+        dtau_dq[8][14] = 0.0;
+        dtau_dq[9][0] = 0.0;
+        dtau_dq[9][1] = 0.0;
+        dtau_dq[9][2] = 0.0;
+        dtau_dq[9][6] = 0.0;
+        dtau_dq[9][7] = 0.0;
+        dtau_dq[9][8] = 0.0;
+        dtau_dq[9][10] = 0.0;
+        dtau_dq[9][11] = 0.0;
+        dtau_dq[9][12] = 0.0;
+        dtau_dq[9][13] = 0.0;
+        dtau_dq[9][14] = 0.0;
+        dtau_dq[10][0] = 0.0;
+        dtau_dq[10][1] = 0.0;
+        dtau_dq[10][2] = 0.0;
+        dtau_dq[10][6] = 0.0;
+        dtau_dq[10][7] = 0.0;
+        dtau_dq[10][8] = 0.0;
+        dtau_dq[10][9] = 0.0;
+        dtau_dq[10][11] = 0.0;
+        dtau_dq[10][12] = 0.0;
+        dtau_dq[10][13] = 0.0;
+        dtau_dq[10][14] = 0.0;
+        dtau_dq[11][0] = 0.0;
+        dtau_dq[11][1] = 0.0;
+        dtau_dq[11][2] = 0.0;
+        dtau_dq[11][6] = 0.0;
+        dtau_dq[11][7] = 0.0;
+        dtau_dq[11][8] = 0.0;
+        dtau_dq[11][9] = 0.0;
+        dtau_dq[11][10] = 0.0;
+        dtau_dq[11][12] = 0.0;
+        dtau_dq[11][13] = 0.0;
+        dtau_dq[11][14] = 0.0;
+        dtau_dq[12][0] = 0.0;
+        dtau_dq[12][1] = 0.0;
+        dtau_dq[12][2] = 0.0;
+        dtau_dq[12][6] = 0.0;
+        dtau_dq[12][7] = 0.0;
+        dtau_dq[12][8] = 0.0;
+        dtau_dq[12][9] = 0.0;
+        dtau_dq[12][10] = 0.0;
+        dtau_dq[12][11] = 0.0;
+        dtau_dq[12][13] = 0.0;
+        dtau_dq[12][14] = 0.0;
+        dtau_dq[13][0] = 0.0;
+        dtau_dq[13][1] = 0.0;
+        dtau_dq[13][2] = 0.0;
+        dtau_dq[13][6] = 0.0;
+        dtau_dq[13][7] = 0.0;
+        dtau_dq[13][8] = 0.0;
+        dtau_dq[13][9] = 0.0;
+        dtau_dq[13][10] = 0.0;
+        dtau_dq[13][11] = 0.0;
+        dtau_dq[13][12] = 0.0;
+        dtau_dq[13][14] = 0.0;
+        dtau_dq[14][0] = 0.0;
+        dtau_dq[14][1] = 0.0;
+        dtau_dq[14][2] = 0.0;
+        dtau_dq[14][6] = 0.0;
+        dtau_dq[14][7] = 0.0;
+        dtau_dq[14][8] = 0.0;
+        dtau_dq[14][9] = 0.0;
+        dtau_dq[14][10] = 0.0;
+        dtau_dq[14][11] = 0.0;
+        dtau_dq[14][12] = 0.0;
+        dtau_dq[14][13] = 0.0;
+        dtau_dqd[0][0] = 0.0;
+        dtau_dqd[0][1] = 0.0;
+        dtau_dqd[0][2] = 0.0;
+        dtau_dqd[1][0] = 0.0;
+        dtau_dqd[1][1] = 0.0;
+        dtau_dqd[1][2] = 0.0;
+        dtau_dqd[2][0] = 0.0;
+        dtau_dqd[2][1] = 0.0;
+        dtau_dqd[2][2] = p.front_damping + p.rear_damping;
+        dtau_dqd[3][0] = 0.0;
+        dtau_dqd[3][1] = 0.0;
+        dtau_dqd[3][2] = 0.0;
+        dtau_dqd[4][0] = 0.0;
+        dtau_dqd[4][1] = 0.0;
+        dtau_dqd[5][0] = 0.0;
+        dtau_dqd[5][1] = 0.0;
+        dtau_dqd[6][0] = 0.0;
+        dtau_dqd[6][1] = 0.0;
+        dtau_dqd[6][2] = 0.0;
+        dtau_dqd[6][7] = 0.0;
+        dtau_dqd[6][8] = 0.0;
+        dtau_dqd[6][9] = 0.0;
+        dtau_dqd[6][10] = 0.0;
+        dtau_dqd[6][11] = 0.0;
+        dtau_dqd[6][12] = 0.0;
+        dtau_dqd[6][13] = 0.0;
+        dtau_dqd[6][14] = 0.0;
+        dtau_dqd[7][0] = 0.0;
+        dtau_dqd[7][1] = 0.0;
+        dtau_dqd[7][2] = 0.0;
+        dtau_dqd[7][6] = 0.0;
+        dtau_dqd[7][8] = 0.0;
+        dtau_dqd[7][9] = 0.0;
+        dtau_dqd[7][10] = 0.0;
+        dtau_dqd[7][11] = 0.0;
+        dtau_dqd[7][12] = 0.0;
+        dtau_dqd[7][13] = 0.0;
+        dtau_dqd[7][14] = 0.0;
+        dtau_dqd[8][0] = 0.0;
+        dtau_dqd[8][1] = 0.0;
+        dtau_dqd[8][2] = 0.0;
+        dtau_dqd[8][6] = 0.0;
+        dtau_dqd[8][7] = 0.0;
+        dtau_dqd[8][9] = 0.0;
+        dtau_dqd[8][10] = 0.0;
+        dtau_dqd[8][11] = 0.0;
+        dtau_dqd[8][12] = 0.0;
+        dtau_dqd[8][13] = 0.0;
+        dtau_dqd[8][14] = 0.0;
+        dtau_dqd[9][0] = 0.0;
+        dtau_dqd[9][1] = 0.0;
+        dtau_dqd[9][2] = 0.0;
+        dtau_dqd[9][6] = 0.0;
+        dtau_dqd[9][7] = 0.0;
+        dtau_dqd[9][8] = 0.0;
+        dtau_dqd[9][10] = 0.0;
+        dtau_dqd[9][11] = 0.0;
+        dtau_dqd[9][12] = 0.0;
+        dtau_dqd[9][13] = 0.0;
+        dtau_dqd[9][14] = 0.0;
+        dtau_dqd[10][0] = 0.0;
+        dtau_dqd[10][1] = 0.0;
+        dtau_dqd[10][2] = 0.0;
+        dtau_dqd[10][6] = 0.0;
+        dtau_dqd[10][7] = 0.0;
+        dtau_dqd[10][8] = 0.0;
+        dtau_dqd[10][9] = 0.0;
+        dtau_dqd[10][11] = 0.0;
+        dtau_dqd[10][12] = 0.0;
+        dtau_dqd[10][13] = 0.0;
+        dtau_dqd[10][14] = 0.0;
+        dtau_dqd[11][0] = 0.0;
+        dtau_dqd[11][1] = 0.0;
+        dtau_dqd[11][2] = 0.0;
+        dtau_dqd[11][6] = 0.0;
+        dtau_dqd[11][7] = 0.0;
+        dtau_dqd[11][8] = 0.0;
+        dtau_dqd[11][9] = 0.0;
+        dtau_dqd[11][10] = 0.0;
+        dtau_dqd[11][12] = 0.0;
+        dtau_dqd[11][13] = 0.0;
+        dtau_dqd[11][14] = 0.0;
+        dtau_dqd[12][0] = 0.0;
+        dtau_dqd[12][1] = 0.0;
+        dtau_dqd[12][2] = 0.0;
+        dtau_dqd[12][6] = 0.0;
+        dtau_dqd[12][7] = 0.0;
+        dtau_dqd[12][8] = 0.0;
+        dtau_dqd[12][9] = 0.0;
+        dtau_dqd[12][10] = 0.0;
+        dtau_dqd[12][11] = 0.0;
+        dtau_dqd[12][13] = 0.0;
+        dtau_dqd[12][14] = 0.0;
+        dtau_dqd[13][0] = 0.0;
+        dtau_dqd[13][1] = 0.0;
+        dtau_dqd[13][2] = 0.0;
+        dtau_dqd[13][6] = 0.0;
+        dtau_dqd[13][7] = 0.0;
+        dtau_dqd[13][8] = 0.0;
+        dtau_dqd[13][9] = 0.0;
+        dtau_dqd[13][10] = 0.0;
+        dtau_dqd[13][11] = 0.0;
+        dtau_dqd[13][12] = 0.0;
+        dtau_dqd[13][14] = 0.0;
+        dtau_dqd[14][0] = 0.0;
+        dtau_dqd[14][1] = 0.0;
+        dtau_dqd[14][2] = 0.0;
+        dtau_dqd[14][6] = 0.0;
+        dtau_dqd[14][7] = 0.0;
+        dtau_dqd[14][8] = 0.0;
+        dtau_dqd[14][9] = 0.0;
+        dtau_dqd[14][10] = 0.0;
+        dtau_dqd[14][11] = 0.0;
+        dtau_dqd[14][12] = 0.0;
+        dtau_dqd[14][13] = 0.0;
+        dtau_dqdd[0][1] = 0.0;
+        dtau_dqdd[1][0] = 0.0;
+        dtau_dqdd[0][2] = 0.0;
+        dtau_dqdd[2][0] = 0.0;
+        dtau_dqdd[1][2] = 0.0;
+        dtau_dqdd[2][1] = 0.0;
+        dtau_dqdd[2][3] = 0.0;
+        dtau_dqdd[3][2] = 0.0;
+        dtau_dqdd[6][7] = 0.0;
+        dtau_dqdd[7][6] = 0.0;
+        dtau_dqdd[6][8] = 0.0;
+        dtau_dqdd[8][6] = 0.0;
+        dtau_dqdd[6][9] = 0.0;
+        dtau_dqdd[9][6] = 0.0;
+        dtau_dqdd[6][10] = 0.0;
+        dtau_dqdd[10][6] = 0.0;
+        dtau_dqdd[6][11] = 0.0;
+        dtau_dqdd[11][6] = 0.0;
+        dtau_dqdd[6][12] = 0.0;
+        dtau_dqdd[12][6] = 0.0;
+        dtau_dqdd[6][13] = 0.0;
+        dtau_dqdd[13][6] = 0.0;
+        dtau_dqdd[6][14] = 0.0;
+        dtau_dqdd[14][6] = 0.0;
+        dtau_dqdd[7][8] = 0.0;
+        dtau_dqdd[8][7] = 0.0;
+        dtau_dqdd[7][9] = 0.0;
+        dtau_dqdd[9][7] = 0.0;
+        dtau_dqdd[7][10] = 0.0;
+        dtau_dqdd[10][7] = 0.0;
+        dtau_dqdd[7][11] = 0.0;
+        dtau_dqdd[11][7] = 0.0;
+        dtau_dqdd[7][12] = 0.0;
+        dtau_dqdd[12][7] = 0.0;
+        dtau_dqdd[7][13] = 0.0;
+        dtau_dqdd[13][7] = 0.0;
+        dtau_dqdd[7][14] = 0.0;
+        dtau_dqdd[14][7] = 0.0;
+        dtau_dqdd[8][9] = 0.0;
+        dtau_dqdd[9][8] = 0.0;
+        dtau_dqdd[8][10] = 0.0;
+        dtau_dqdd[10][8] = 0.0;
+        dtau_dqdd[8][11] = 0.0;
+        dtau_dqdd[11][8] = 0.0;
+        dtau_dqdd[8][12] = 0.0;
+        dtau_dqdd[12][8] = 0.0;
+        dtau_dqdd[8][13] = 0.0;
+        dtau_dqdd[13][8] = 0.0;
+        dtau_dqdd[8][14] = 0.0;
+        dtau_dqdd[14][8] = 0.0;
+        dtau_dqdd[9][10] = 0.0;
+        dtau_dqdd[10][9] = 0.0;
+        dtau_dqdd[9][11] = 0.0;
+        dtau_dqdd[11][9] = 0.0;
+        dtau_dqdd[9][12] = 0.0;
+        dtau_dqdd[12][9] = 0.0;
+        dtau_dqdd[9][13] = 0.0;
+        dtau_dqdd[13][9] = 0.0;
+        dtau_dqdd[9][14] = 0.0;
+        dtau_dqdd[14][9] = 0.0;
+        dtau_dqdd[10][11] = 0.0;
+        dtau_dqdd[11][10] = 0.0;
+        dtau_dqdd[10][12] = 0.0;
+        dtau_dqdd[12][10] = 0.0;
+        dtau_dqdd[10][13] = 0.0;
+        dtau_dqdd[13][10] = 0.0;
+        dtau_dqdd[10][14] = 0.0;
+        dtau_dqdd[14][10] = 0.0;
+        dtau_dqdd[11][12] = 0.0;
+        dtau_dqdd[12][11] = 0.0;
+        dtau_dqdd[11][13] = 0.0;
+        dtau_dqdd[13][11] = 0.0;
+        dtau_dqdd[11][14] = 0.0;
+        dtau_dqdd[14][11] = 0.0;
+        dtau_dqdd[12][13] = 0.0;
+        dtau_dqdd[13][12] = 0.0;
+        dtau_dqdd[12][14] = 0.0;
+        dtau_dqdd[14][12] = 0.0;
+        dtau_dqdd[13][14] = 0.0;
+        dtau_dqdd[14][13] = 0.0;
         let p_2 = q[2];
         let yaw = q[3];
         let cos_2 = q[4];
@@ -738,7 +1040,16 @@ pub fn inverse_dynamics_derivatives(
         let t545 = c_h_front * p.h_front_com_z + s_h_front * p.h_front_com_y;
         let t546 = -c_c_yaw * t68 - s_c_yaw_2 * t67;
         let t547 = c_c_yaw * t67 - s_c_yaw_2 * t68;
+        let dtau_dqdd_2_6 = -t546 * t11 + s_cos * t547;
+        dtau_dqdd[2][6] = dtau_dqdd_2_6;
+        dtau_dqdd[6][2] = dtau_dqdd_2_6;
         let t548 = c_cos * t547 + t546 * t12;
+        let dtau_dqdd_0_6 = t546 * t8 - s_yaw * t548;
+        dtau_dqdd[0][6] = dtau_dqdd_0_6;
+        dtau_dqdd[6][0] = dtau_dqdd_0_6;
+        let dtau_dqdd_1_6 = c_yaw_2 * t548 + t546 * t9;
+        dtau_dqdd[1][6] = dtau_dqdd_1_6;
+        dtau_dqdd[6][1] = dtau_dqdd_1_6;
         let t549 = p.c_mount_x * t547;
         let t550 = p.c_yaw_com_z * t68;
         let t551 = p.c_yaw_com_z * t67;
@@ -746,18 +1057,45 @@ pub fn inverse_dynamics_derivatives(
         let t553 = -s_x_0_dot * t104 + c_x_0_dot * t109;
         let t554 = s_sincos * t552 + c_sincos * t553;
         let t555 = c_sincos * t552 - s_sincos * t553;
+        let dtau_dqdd_0_7 = c_yaw_2 * t554 + t555 * t4;
+        dtau_dqdd[0][7] = dtau_dqdd_0_7;
+        dtau_dqdd[7][0] = dtau_dqdd_0_7;
+        let dtau_dqdd_1_7 = -t555 * t3 + s_yaw * t554;
+        dtau_dqdd[1][7] = dtau_dqdd_1_7;
+        dtau_dqdd[7][1] = dtau_dqdd_1_7;
+        let dtau_dqdd_2_7 = c_cos * t555;
+        dtau_dqdd[2][7] = dtau_dqdd_2_7;
+        dtau_dqdd[7][2] = dtau_dqdd_2_7;
         let t556 = p.x_0_dot_com_z * t105;
         let t557 = p.x_0_dot_com_x * t105;
         let t558 = p.x_0_dot_origin_z * t553;
         let t559 = c_h_front * t147 - s_h_front * t148;
         let t560 = -c_h_front * t148 - s_h_front * t147;
+        let dtau_dqdd_2_8 = t559 * t6 + s_cos * t560;
+        dtau_dqdd[2][8] = dtau_dqdd_2_8;
+        dtau_dqdd[8][2] = dtau_dqdd_2_8;
         let t561 = c_cos * t560 - t559 * t7;
+        let dtau_dqdd_0_8 = t559 * t13 - s_yaw * t561;
+        dtau_dqdd[0][8] = dtau_dqdd_0_8;
+        dtau_dqdd[8][0] = dtau_dqdd_0_8;
+        let dtau_dqdd_1_8 = c_yaw_2 * t561 + t559 * t14;
+        dtau_dqdd[1][8] = dtau_dqdd_1_8;
+        dtau_dqdd[8][1] = dtau_dqdd_1_8;
         let t562 = p.h_front_com_z * t143;
         let t563 = p.h_front_com_y * t143;
         let t564 = p.h_mount_y * t559;
         let t565 = -c_tau_t0 * t181 - s_tau_t0 * t180;
         let t566 = c_tau_t0 * t180 - s_tau_t0 * t181;
+        let dtau_dqdd_2_9 = -t565 * t11 + s_cos * t566;
+        dtau_dqdd[2][9] = dtau_dqdd_2_9;
+        dtau_dqdd[9][2] = dtau_dqdd_2_9;
         let t567 = c_cos * t566 + t565 * t12;
+        let dtau_dqdd_0_9 = t565 * t8 - s_yaw * t567;
+        dtau_dqdd[0][9] = dtau_dqdd_0_9;
+        dtau_dqdd[9][0] = dtau_dqdd_0_9;
+        let dtau_dqdd_1_9 = c_yaw_2 * t567 + t565 * t9;
+        dtau_dqdd[1][9] = dtau_dqdd_1_9;
+        dtau_dqdd[9][1] = dtau_dqdd_1_9;
         let t568 = p.tau_mount_x * t566;
         let t569 = p.tau_t0_com_z * t181;
         let t570 = p.tau_t0_com_z * t180;
@@ -765,18 +1103,45 @@ pub fn inverse_dynamics_derivatives(
         let t572 = -s_w_platform_x * t216 + c_w_platform_x * t221;
         let t573 = s_sincos * t571 + c_sincos * t572;
         let t574 = c_sincos * t571 - s_sincos * t572;
+        let dtau_dqdd_0_10 = c_yaw_2 * t573 + t574 * t4;
+        dtau_dqdd[0][10] = dtau_dqdd_0_10;
+        dtau_dqdd[10][0] = dtau_dqdd_0_10;
+        let dtau_dqdd_1_10 = -t574 * t3 + s_yaw * t573;
+        dtau_dqdd[1][10] = dtau_dqdd_1_10;
+        dtau_dqdd[10][1] = dtau_dqdd_1_10;
+        let dtau_dqdd_2_10 = c_cos * t574;
+        dtau_dqdd[2][10] = dtau_dqdd_2_10;
+        dtau_dqdd[10][2] = dtau_dqdd_2_10;
         let t575 = p.w_platform_x_com_z * t217;
         let t576 = p.w_platform_x_com_x * t217;
         let t577 = p.w_platform_x_origin_z * t572;
         let t578 = c_road_rate * t259 - s_road_rate * t260;
         let t579 = -c_road_rate * t260 - s_road_rate * t259;
+        let dtau_dqdd_2_11 = t578 * t6 + s_cos * t579;
+        dtau_dqdd[2][11] = dtau_dqdd_2_11;
+        dtau_dqdd[11][2] = dtau_dqdd_2_11;
         let t580 = c_cos * t579 - t578 * t7;
+        let dtau_dqdd_0_11 = t578 * t13 - s_yaw * t580;
+        dtau_dqdd[0][11] = dtau_dqdd_0_11;
+        dtau_dqdd[11][0] = dtau_dqdd_0_11;
+        let dtau_dqdd_1_11 = c_yaw_2 * t580 + t578 * t14;
+        dtau_dqdd[1][11] = dtau_dqdd_1_11;
+        dtau_dqdd[11][1] = dtau_dqdd_1_11;
         let t581 = p.road_rate_com_z * t255;
         let t582 = p.road_rate_com_y * t255;
         let t583 = p.road_mount_y * t578;
         let t584 = -c_s_c_yaw * t293 - s_s_c_yaw * t292;
         let t585 = c_s_c_yaw * t292 - s_s_c_yaw * t293;
+        let dtau_dqdd_2_12 = -t584 * t11 + s_cos * t585;
+        dtau_dqdd[2][12] = dtau_dqdd_2_12;
+        dtau_dqdd[12][2] = dtau_dqdd_2_12;
         let t586 = c_cos * t585 + t584 * t12;
+        let dtau_dqdd_0_12 = t584 * t8 - s_yaw * t586;
+        dtau_dqdd[0][12] = dtau_dqdd_0_12;
+        dtau_dqdd[12][0] = dtau_dqdd_0_12;
+        let dtau_dqdd_1_12 = c_yaw_2 * t586 + t584 * t9;
+        dtau_dqdd[1][12] = dtau_dqdd_1_12;
+        dtau_dqdd[12][1] = dtau_dqdd_1_12;
         let t587 = p.s_mount_x * t585;
         let t588 = p.s_c_yaw_com_z * t293;
         let t589 = p.s_c_yaw_com_z * t292;
@@ -784,12 +1149,30 @@ pub fn inverse_dynamics_derivatives(
         let t591 = -s_inv_d_0 * t329 + c_inv_d_0 * t334;
         let t592 = s_sincos * t590 + c_sincos * t591;
         let t593 = c_sincos * t590 - s_sincos * t591;
+        let dtau_dqdd_0_13 = c_yaw_2 * t592 + t593 * t4;
+        dtau_dqdd[0][13] = dtau_dqdd_0_13;
+        dtau_dqdd[13][0] = dtau_dqdd_0_13;
+        let dtau_dqdd_1_13 = -t593 * t3 + s_yaw * t592;
+        dtau_dqdd[1][13] = dtau_dqdd_1_13;
+        dtau_dqdd[13][1] = dtau_dqdd_1_13;
+        let dtau_dqdd_2_13 = c_cos * t593;
+        dtau_dqdd[2][13] = dtau_dqdd_2_13;
+        dtau_dqdd[13][2] = dtau_dqdd_2_13;
         let t594 = p.inv_d_0_com_z * t330;
         let t595 = p.inv_d_0_com_x * t330;
         let t596 = p.inv_d_0_origin_z * t591;
         let t597 = c_deflection_front * t372 - s_deflection_front * t373;
         let t598 = -c_deflection_front * t373 - s_deflection_front * t372;
+        let dtau_dqdd_2_14 = t597 * t6 + s_cos * t598;
+        dtau_dqdd[2][14] = dtau_dqdd_2_14;
+        dtau_dqdd[14][2] = dtau_dqdd_2_14;
         let t599 = c_cos * t598 - t597 * t7;
+        let dtau_dqdd_0_14 = t597 * t13 - s_yaw * t599;
+        dtau_dqdd[0][14] = dtau_dqdd_0_14;
+        dtau_dqdd[14][0] = dtau_dqdd_0_14;
+        let dtau_dqdd_1_14 = c_yaw_2 * t599 + t597 * t14;
+        dtau_dqdd[1][14] = dtau_dqdd_1_14;
+        dtau_dqdd[14][1] = dtau_dqdd_1_14;
         let t600 = p.deflection_front_com_z * t368;
         let t601 = p.deflection_front_com_y * t368;
         let t602 = p.deflection_mount_y * t597;
@@ -799,15 +1182,18 @@ pub fn inverse_dynamics_derivatives(
         let t605 = p.c_yaw_com_y * t67;
         let t606 = p.c_yaw_inertia_yy - p.c_yaw_com_y * t68 + t603;
         let t607 = p.c_yaw_inertia_zz + t603 - p.c_yaw_com_z * t69;
+        dtau_dqdd[6][6] = t607;
         let t608 = p.x_0_dot_mass * (p.x_0_dot_com_x * p.x_0_dot_com_x
                 + p.x_0_dot_com_y * p.x_0_dot_com_y + p.x_0_dot_com_z * p.x_0_dot_com_z);
         let t609 = p.x_0_dot_inertia_xx - p.x_0_dot_com_x * t104 + t608;
         let t610 = p.x_0_dot_com_z * t104;
         let t611 = p.x_0_dot_inertia_yy + t608 - p.x_0_dot_com_y * t105;
+        dtau_dqdd[7][7] = t611;
         let t612 = p.x_0_dot_inertia_zz - p.x_0_dot_com_z * t109 + t608;
         let t613 = p.h_front_mass * (p.h_front_com_x * p.h_front_com_x
                 + p.h_front_com_y * p.h_front_com_y + p.h_front_com_z * p.h_front_com_z);
         let t614 = p.h_front_inertia_xx - p.h_front_com_x * t143 + t613;
+        dtau_dqdd[8][8] = t614;
         let t615 = p.h_front_inertia_yy - p.h_front_com_y * t147 + t613;
         let t616 = p.h_front_com_z * t147;
         let t617 = p.h_front_inertia_zz - p.h_front_com_z * t148 + t613;
@@ -817,16 +1203,19 @@ pub fn inverse_dynamics_derivatives(
         let t620 = p.tau_t0_com_y * t180;
         let t621 = p.tau_t0_inertia_yy - p.tau_t0_com_y * t181 + t618;
         let t622 = p.tau_t0_inertia_zz + t618 - p.tau_t0_com_z * t182;
+        dtau_dqdd[9][9] = t622;
         let t623 = p.w_platform_x_mass * (p.w_platform_x_com_x * p.w_platform_x_com_x
                 + p.w_platform_x_com_y * p.w_platform_x_com_y
                 + p.w_platform_x_com_z * p.w_platform_x_com_z);
         let t624 = p.w_platform_x_inertia_xx - p.w_platform_x_com_x * t216 + t623;
         let t625 = p.w_platform_x_com_z * t216;
         let t626 = p.w_platform_x_inertia_yy + t623 - p.w_platform_x_com_y * t217;
+        dtau_dqdd[10][10] = t626;
         let t627 = p.w_platform_x_inertia_zz - p.w_platform_x_com_z * t221 + t623;
         let t628 = p.road_rate_mass * (p.road_rate_com_x * p.road_rate_com_x
                 + p.road_rate_com_y * p.road_rate_com_y + p.road_rate_com_z * p.road_rate_com_z);
         let t629 = p.road_rate_inertia_xx - p.road_rate_com_x * t255 + t628;
+        dtau_dqdd[11][11] = t629;
         let t630 = p.road_rate_inertia_yy - p.road_rate_com_y * t259 + t628;
         let t631 = p.road_rate_com_z * t259;
         let t632 = p.road_rate_inertia_zz - p.road_rate_com_z * t260 + t628;
@@ -836,16 +1225,19 @@ pub fn inverse_dynamics_derivatives(
         let t635 = p.s_c_yaw_com_y * t292;
         let t636 = p.s_c_yaw_inertia_yy - p.s_c_yaw_com_y * t293 + t633;
         let t637 = p.s_c_yaw_inertia_zz + t633 - p.s_c_yaw_com_z * t294;
+        dtau_dqdd[12][12] = t637;
         let t638 = p.inv_d_0_mass * (p.inv_d_0_com_x * p.inv_d_0_com_x
                 + p.inv_d_0_com_y * p.inv_d_0_com_y + p.inv_d_0_com_z * p.inv_d_0_com_z);
         let t639 = p.inv_d_0_inertia_xx - p.inv_d_0_com_x * t329 + t638;
         let t640 = p.inv_d_0_com_z * t329;
         let t641 = p.inv_d_0_inertia_yy + t638 - p.inv_d_0_com_y * t330;
+        dtau_dqdd[13][13] = t641;
         let t642 = p.inv_d_0_inertia_zz - p.inv_d_0_com_z * t334 + t638;
         let t643 = p.deflection_front_mass * (p.deflection_front_com_x * p.deflection_front_com_x
                 + p.deflection_front_com_y * p.deflection_front_com_y
                 + p.deflection_front_com_z * p.deflection_front_com_z);
         let t644 = p.deflection_front_inertia_xx - p.deflection_front_com_x * t368 + t643;
+        dtau_dqdd[14][14] = t644;
         let t645 = p.deflection_front_inertia_yy - p.deflection_front_com_y * t372 + t643;
         let t646 = p.deflection_front_com_z * t372;
         let t647 = p.deflection_front_inertia_zz - p.deflection_front_com_z * t373 + t643;
@@ -1051,6 +1443,7 @@ pub fn inverse_dynamics_derivatives(
             + (((s_c_yaw_2 * (-t749 + s_c_yaw_2 * t604) + c_c_yaw * (-t747 + c_c_yaw * t606))
                         + t752)
                     - p.c_mount_y * t63 - 2.0 * t755 + t757);
+        dtau_dqdd[5][5] = t761;
         let t762 = ((((((((((s_deflection_front * t651 + c_deflection_front * t653)
                                                 - p.deflection_front_origin_z * t597)
                                             - p.deflection_mount_z * t363
@@ -1109,6 +1502,9 @@ pub fn inverse_dynamics_derivatives(
                                                             + (p.inv_d_0_mass
                                                                     + (p.platform_mass
                                                                             + p.deflection_front_mass))))))));
+        dtau_dqdd[0][0] = t764;
+        dtau_dqdd[1][1] = t764;
+        dtau_dqdd[2][2] = t764;
         let t765 = ((((((((t368 + p.deflection_mount_x * p.deflection_front_mass)
                                         + (t324 + t660))
                                     + (t287 + t585))
@@ -1139,41 +1535,148 @@ pub fn inverse_dynamics_derivatives(
         let t770 = s_sincos * t760;
         let t771 = c_sincos * t758 + t770;
         let t772 = c_sincos * t759 + s_sincos * t762;
+        dtau_dqdd[4][5] = t772;
+        dtau_dqdd[5][4] = t772;
         let t773 = c_sincos * t760;
         let t774 = t773 + s_sincos * t763;
+        let dtau_dqdd_3_4 = s_cos * t772 + c_cos * (c_sincos * t774 - s_sincos * t771);
+        dtau_dqdd[3][4] = dtau_dqdd_3_4;
+        dtau_dqdd[4][3] = dtau_dqdd_3_4;
+        dtau_dqdd[4][4] = c_sincos * t771 + s_sincos * t774;
         let t775 = c_sincos * t762 - s_sincos * t759;
         let t776 = c_cos * t766 - s_cos * t769;
+        let dtau_dqdd_0_3 = -s_yaw * t768 - c_yaw_2 * t776;
+        dtau_dqdd[0][3] = dtau_dqdd_0_3;
+        dtau_dqdd[3][0] = dtau_dqdd_0_3;
+        let dtau_dqdd_1_3 = c_yaw_2 * t768 - s_yaw * t776;
+        dtau_dqdd[1][3] = dtau_dqdd_1_3;
+        dtau_dqdd[3][1] = dtau_dqdd_1_3;
+        dtau_dqdd[2][4] = t776;
+        dtau_dqdd[4][2] = t776;
         let t777 = c_cos * t775 + s_cos * t761;
+        dtau_dqdd[3][3] = s_cos * t777
+            + c_cos * (s_cos * t775
+                    + c_cos * (c_sincos * (-t770 + c_sincos * t763)
+                            - s_sincos * (t773 - s_sincos * t758)));
+        dtau_dqdd[3][5] = t777;
+        dtau_dqdd[5][3] = t777;
         let t778 = -s_cos * t766 - c_cos * t769;
+        let dtau_dqdd_0_4 = -s_yaw * t778;
+        dtau_dqdd[0][4] = dtau_dqdd_0_4;
+        dtau_dqdd[4][0] = dtau_dqdd_0_4;
+        let dtau_dqdd_1_4 = c_yaw_2 * t778;
+        dtau_dqdd[1][4] = dtau_dqdd_1_4;
+        dtau_dqdd[4][1] = dtau_dqdd_1_4;
         let t779 = -t768;
+        let dtau_dqdd_0_5 = c_yaw_2 * t769 + t779 * t4;
+        dtau_dqdd[0][5] = dtau_dqdd_0_5;
+        dtau_dqdd[5][0] = dtau_dqdd_0_5;
+        let dtau_dqdd_1_5 = s_yaw * t769 - t779 * t3;
+        dtau_dqdd[1][5] = dtau_dqdd_1_5;
+        dtau_dqdd[5][1] = dtau_dqdd_1_5;
+        let dtau_dqdd_2_5 = c_cos * t779;
+        dtau_dqdd[2][5] = dtau_dqdd_2_5;
+        dtau_dqdd[5][2] = dtau_dqdd_2_5;
         let t780 = -t753;
         let t781 = p.c_mount_z * t546 + (p.c_yaw_origin_z * t546 + t751);
+        dtau_dqdd[5][6] = t781;
+        dtau_dqdd[6][5] = t781;
         let t782 = t607 + (t549 - p.c_mount_y * t546);
+        let dtau_dqdd_3_6 = s_cos * t781 + c_cos * (c_sincos * t782 - s_sincos * t780);
+        dtau_dqdd[3][6] = dtau_dqdd_3_6;
+        dtau_dqdd[6][3] = dtau_dqdd_3_6;
+        let dtau_dqdd_4_6 = c_sincos * t780 + s_sincos * t782;
+        dtau_dqdd[4][6] = dtau_dqdd_4_6;
+        dtau_dqdd[6][4] = dtau_dqdd_4_6;
         let t783 = p.x_0_mount_y * t552 + t736;
         let t784 = (t558 + t611) + (p.x_0_mount_z * t553 - p.x_0_mount_x * t552);
+        dtau_dqdd[5][7] = t784;
+        dtau_dqdd[7][5] = t784;
         let t785 = -p.x_0_mount_y * t553 + t739;
+        let dtau_dqdd_3_7 = s_cos * t784 + c_cos * (c_sincos * t785 - s_sincos * t783);
+        dtau_dqdd[3][7] = dtau_dqdd_3_7;
+        dtau_dqdd[7][3] = dtau_dqdd_3_7;
+        let dtau_dqdd_4_7 = c_sincos * t783 + s_sincos * t785;
+        dtau_dqdd[4][7] = dtau_dqdd_4_7;
+        dtau_dqdd[7][4] = dtau_dqdd_4_7;
         let t786 = (-p.h_front_origin_z * t560 + t614) + (t564 - p.h_mount_z * t560);
         let t787 = -t722;
+        dtau_dqdd[5][8] = t787;
+        dtau_dqdd[8][5] = t787;
         let t788 = p.h_mount_x * t560 + t727;
+        let dtau_dqdd_3_8 = s_cos * t787 + c_cos * (c_sincos * t788 - s_sincos * t786);
+        dtau_dqdd[3][8] = dtau_dqdd_3_8;
+        dtau_dqdd[8][3] = dtau_dqdd_3_8;
+        let dtau_dqdd_4_8 = c_sincos * t786 + s_sincos * t788;
+        dtau_dqdd[4][8] = dtau_dqdd_4_8;
+        dtau_dqdd[8][4] = dtau_dqdd_4_8;
         let t789 = -t716;
         let t790 = p.tau_mount_z * t565 + (p.tau_t0_origin_z * t565 + t714);
+        dtau_dqdd[5][9] = t790;
+        dtau_dqdd[9][5] = t790;
         let t791 = t622 + (t568 - p.tau_mount_y * t565);
+        let dtau_dqdd_3_9 = s_cos * t790 + c_cos * (c_sincos * t791 - s_sincos * t789);
+        dtau_dqdd[3][9] = dtau_dqdd_3_9;
+        dtau_dqdd[9][3] = dtau_dqdd_3_9;
+        let dtau_dqdd_4_9 = c_sincos * t789 + s_sincos * t791;
+        dtau_dqdd[4][9] = dtau_dqdd_4_9;
+        dtau_dqdd[9][4] = dtau_dqdd_4_9;
         let t792 = p.w_mount_y * t571 + t700;
         let t793 = p.w_mount_z * t572 + (t577 + t626);
+        dtau_dqdd[5][10] = t793;
+        dtau_dqdd[10][5] = t793;
         let t794 = -p.w_mount_y * t572 + t703;
+        let dtau_dqdd_3_10 = s_cos * t793 + c_cos * (c_sincos * t794 - s_sincos * t792);
+        dtau_dqdd[3][10] = dtau_dqdd_3_10;
+        dtau_dqdd[10][3] = dtau_dqdd_3_10;
+        let dtau_dqdd_4_10 = c_sincos * t792 + s_sincos * t794;
+        dtau_dqdd[4][10] = dtau_dqdd_4_10;
+        dtau_dqdd[10][4] = dtau_dqdd_4_10;
         let t795 = (-p.road_rate_origin_z * t579 + t629) + (t583 - p.road_mount_z * t579);
         let t796 = -t686;
+        dtau_dqdd[5][11] = t796;
+        dtau_dqdd[11][5] = t796;
         let t797 = p.road_mount_x * t579 + t691;
+        let dtau_dqdd_3_11 = s_cos * t796 + c_cos * (c_sincos * t797 - s_sincos * t795);
+        dtau_dqdd[3][11] = dtau_dqdd_3_11;
+        dtau_dqdd[11][3] = dtau_dqdd_3_11;
+        let dtau_dqdd_4_11 = c_sincos * t795 + s_sincos * t797;
+        dtau_dqdd[4][11] = dtau_dqdd_4_11;
+        dtau_dqdd[11][4] = dtau_dqdd_4_11;
         let t798 = -t680;
         let t799 = p.s_mount_z * t584 + (p.s_c_yaw_origin_z * t584 + t678);
+        dtau_dqdd[5][12] = t799;
+        dtau_dqdd[12][5] = t799;
         let t800 = t637 + (t587 - p.s_mount_y * t584);
+        let dtau_dqdd_3_12 = s_cos * t799 + c_cos * (c_sincos * t800 - s_sincos * t798);
+        dtau_dqdd[3][12] = dtau_dqdd_3_12;
+        dtau_dqdd[12][3] = dtau_dqdd_3_12;
+        let dtau_dqdd_4_12 = c_sincos * t798 + s_sincos * t800;
+        dtau_dqdd[4][12] = dtau_dqdd_4_12;
+        dtau_dqdd[12][4] = dtau_dqdd_4_12;
         let t801 = p.inv_mount_y * t590 + t663;
         let t802 = (t596 + t641) + (p.inv_mount_z * t591 - p.inv_mount_x * t590);
+        dtau_dqdd[5][13] = t802;
+        dtau_dqdd[13][5] = t802;
         let t803 = -p.inv_mount_y * t591 + t666;
+        let dtau_dqdd_3_13 = s_cos * t802 + c_cos * (c_sincos * t803 - s_sincos * t801);
+        dtau_dqdd[3][13] = dtau_dqdd_3_13;
+        dtau_dqdd[13][3] = dtau_dqdd_3_13;
+        let dtau_dqdd_4_13 = c_sincos * t801 + s_sincos * t803;
+        dtau_dqdd[4][13] = dtau_dqdd_4_13;
+        dtau_dqdd[13][4] = dtau_dqdd_4_13;
         let t804 = (-p.deflection_front_origin_z * t598 + t644)
             + (t602 - p.deflection_mount_z * t598);
         let t805 = -t649;
+        dtau_dqdd[5][14] = t805;
+        dtau_dqdd[14][5] = t805;
         let t806 = p.deflection_mount_x * t598 + t654;
+        let dtau_dqdd_3_14 = s_cos * t805 + c_cos * (c_sincos * t806 - s_sincos * t804);
+        dtau_dqdd[3][14] = dtau_dqdd_3_14;
+        dtau_dqdd[14][3] = dtau_dqdd_3_14;
+        let dtau_dqdd_4_14 = c_sincos * t804 + s_sincos * t806;
+        dtau_dqdd[4][14] = dtau_dqdd_4_14;
+        dtau_dqdd[14][4] = dtau_dqdd_4_14;
         let t807 = p.rear_point_x * t12;
         let t808 = p.rear_damping * t807;
         let t809 = p.rear_point_x * t6;
@@ -1188,6 +1691,7 @@ pub fn inverse_dynamics_derivatives(
         let t818 = p.front_damping * t817;
         let t819 = p.front_point_z * t11;
         let t820 = p.front_damping * t819;
+        dtau_dqd[5][2] = -t810 - t812 - t818 - t820;
         let t821 = p.front_point_z * t7;
         let t822 = p.front_damping * t821;
         let t823 = sincos_dot * w_platform_x_2;
@@ -1227,6 +1731,73 @@ pub fn inverse_dynamics_derivatives(
         let t857 = w_x_0_dot_x * t393;
         let t858 = w_x_0_dot_x * t113;
         let t859 = w_h_front_z * t397;
+        (
+            yaw_dot, cos_dot, sincos_dot, c_yaw_dot, x_0_dot_dot, h_front_dot, tau_t0_dot,
+            w_platform_x_dot, road_rate_dot, s_c_yaw_dot, inv_d_0_dot, deflection_front_dot,
+            t0_ddot, x_0_ddot, p_ddot, yaw_ddot, cos_ddot, sincos_ddot, c_yaw_ddot, x_0_dot_ddot,
+            h_front_ddot, tau_t0_ddot, w_platform_x_ddot, road_rate_ddot, s_c_yaw_ddot,
+            inv_d_0_ddot, deflection_front_ddot, s_yaw, c_yaw_2, s_cos, c_cos, t0, t1, t2, t5,
+            s_sincos, c_sincos, t6, t7, t10, t11, t12, t15, w_platform_x_2, t16, t17, t18,
+            w_platform_z, t19, t20, t21, t22, w_platform_y, t23, t24, t25, t26, t27, t28, t29, t30,
+            t31, t32, t33, t34, t35, t36, t37, t38, t39, t40, t41, t42, t43, t44, t46, t47, t48,
+            t49, t50, t51, t52, t53, t54, t55, s_c_yaw_2, c_c_yaw, t56, t57, w_c_yaw_x, w_c_yaw_y,
+            w_c_yaw_z, t58, t59, t60, t61, t62, t63, t64, t65, t67, t68, t69, t70, t71, t72, t73,
+            t74, t75, t76, t77, t78, t79, t80, t81, t83, t84, t85, t86, t87, t88, t89, t90, t91,
+            t92, s_x_0_dot, c_x_0_dot, t93, w_x_0_dot_x, t94, w_x_0_dot_z, w_x_0_dot_y, t95, t96,
+            t97, t98, t99, t100, t101, t102, t103, t104, t105, t106, t107, t108, t109, t110, t111,
+            t112, t113, t114, t115, t116, t117, t118, t120, t121, t122, t123, t124, t125, t126,
+            t127, t128, t129, s_h_front, c_h_front, t130, t131, t132, t133, w_h_front_y,
+            w_h_front_z, w_h_front_x, t134, t135, t136, t137, t138, t139, t140, t141, t142, t143,
+            t144, t145, t146, t147, t148, t149, t150, t151, t152, t153, t154, t155, t156, t157,
+            t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, s_tau_t0, c_tau_t0, t169,
+            t170, w_tau_t0_x, w_tau_t0_y, w_tau_t0_z, t171, t172, t173, t174, t175, t176, t177,
+            t178, t180, t181, t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192,
+            t193, t194, t195, t196, t198, t199, t200, t201, t202, t203, t204, t205, s_w_platform_x,
+            c_w_platform_x, t206, w_w_platform_x_x, t207, w_w_platform_x_z, w_w_platform_x_y, t208,
+            t209, t210, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221, t222,
+            t223, t224, t225, t226, t227, t228, t229, t230, t232, t233, t234, t235, t236, t237,
+            t238, t239, t240, t241, s_road_rate, c_road_rate, t242, t243, t244, t245, w_road_rate_y,
+            w_road_rate_z, w_road_rate_x, t246, t247, t248, t249, t250, t251, t252, t253, t254,
+            t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t268,
+            t269, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, s_s_c_yaw, c_s_c_yaw,
+            t281, t282, w_s_c_yaw_x, w_s_c_yaw_y, w_s_c_yaw_z, t283, t284, t285, t286, t287, t288,
+            t289, t290, t292, t293, t294, t295, t296, t297, t298, t299, t300, t301, t302, t303,
+            t304, t305, t306, t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, s_inv_d_0,
+            c_inv_d_0, t318, w_inv_d_0_x, t319, w_inv_d_0_z, w_inv_d_0_y, t320, t321, t322, t323,
+            t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337,
+            t338, t339, t340, t341, t342, t343, t345, t346, t347, t348, t349, t350, t351, t352,
+            t353, t354, s_deflection_front, c_deflection_front, t355, t356, t357, t358,
+            w_deflection_front_y, w_deflection_front_z, w_deflection_front_x, t359, t360, t361,
+            t362, t363, t364, t365, t366, t367, t368, t369, t370, t371, t372, t373, t374, t375,
+            t376, t377, t378, t379, t380, t381, t382, t383, t384, t385, t386, t387, t388, t389,
+            t390, t391, t392, t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403,
+            t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t414, t415, t416, t417,
+            t418, t419, t420, t421, t422, t423, t424, t425, t426, t427, t428, t429, t430, t431,
+            t432, t433, t434, t435, t436, t437, t438, t439, t440, t441, t442, t443, t444, t445,
+            t446, t447, t448, t449, t450, t451, t452, t453, t454, t455, t456, t457, t458, t459,
+            t460, t461, t462, t463, t464, t465, t466, t467, t468, t469, t470, t471, t472, t473,
+            t474, t475, t476, t477, t478, t479, t480, t481, t482, t483, t484, t485, t486, t487,
+            t488, t489, t490, t491, t492, t493, t494, t495, t496, t497, t498, t499, t500, t501,
+            t502, t503, t504, t505, t506, t507, t508, t509, t510, t511, t512, t513, t514, t515,
+            t516, t517, t518, t519, t520, t521, t522, t523, t524, t525, t526, t527, t528, t529,
+            t530, t531, t532, t533, t534, t535, t536, t537, t538, t539, t540, t541, t542, t543,
+            t544, t545, t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818,
+            t819, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832,
+            t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846,
+            t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859,
+        )
+    };
+    let (
+        t1227, t1228, t1232, t1236, t1239, t1240, t1252, t1255, t1258, t1259, t1265, t1268, t1271,
+        t1272, t1279, t1283, t1284, t1288, t1295, t1300, t1302, t1306, t1307, t1311, t1321, t1325,
+        t1327, t1332, t1337, t1339, t1343, t1344, t1348, t1358, t1362, t1363, t1367, t1372, t1377,
+        t1379, t1383, t1384, t1388, t1402, t1411, t1420, t1444, t1445, t1446, t1464, t1483, t1485,
+        t1506, t1515, t1522, t1530, t1541, t1543, t1549, t1565, t1567, t1573, t1581, t1591, t1593,
+        t1599, t1645, t1646, t1678, t1696, t1697, t1698, t1719, t1735, t1753, t1754, t1755, t1776,
+        t1792, t1810, t1811, t1812, t1833, t1848, t1849, t1850, t1851, t1852, t1853, t1854, t1855,
+        t1856, t1857, t1858, t1859,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let t860 = w_h_front_z * t149;
         let t861 = w_tau_t0_y * t410;
         let t862 = w_tau_t0_y * t192;
@@ -1294,98 +1865,6 @@ pub fn inverse_dynamics_derivatives(
             + ((t830 - w_platform_y * t122) + (t889 + (p.h_mount_y * t886 - p.h_mount_x * t890)));
         let t911 = c_h_front * t890 + s_h_front * t887;
         let t912 = c_h_front * t887 - s_h_front * t890;
-        (
-            yaw_dot, cos_dot, sincos_dot, c_yaw_dot, x_0_dot_dot, h_front_dot, tau_t0_dot,
-            w_platform_x_dot, road_rate_dot, s_c_yaw_dot, inv_d_0_dot, deflection_front_dot,
-            h_front_ddot, tau_t0_ddot, w_platform_x_ddot, road_rate_ddot, s_c_yaw_ddot,
-            inv_d_0_ddot, deflection_front_ddot, s_yaw, c_yaw_2, s_cos, c_cos, t0, t1, t2, t3, t4,
-            t5, s_sincos, c_sincos, t6, t7, t8, t9, t10, t11, t12, t13, t14, t15, w_platform_x_2,
-            t16, t17, t18, w_platform_z, t19, t20, t21, t22, w_platform_y, t23, t24, t25, t26, t27,
-            t28, t29, t30, t31, t32, t33, t34, t35, t36, t37, t38, t39, t40, t41, t42, t43, t44,
-            t46, t47, t48, t49, t50, t51, t52, t53, t54, t55, s_c_yaw_2, c_c_yaw, t56, t57,
-            w_c_yaw_x, w_c_yaw_y, w_c_yaw_z, t58, t59, t60, t61, t62, t63, t64, t65, t67, t68, t69,
-            t70, t71, t72, t73, t74, t75, t76, t77, t78, t79, t80, t81, t83, t84, t85, t86, t87,
-            t88, t89, t90, t91, t92, s_x_0_dot, c_x_0_dot, t93, w_x_0_dot_x, t94, w_x_0_dot_z,
-            w_x_0_dot_y, t95, t96, t97, t98, t99, t100, t101, t102, t103, t104, t105, t106, t107,
-            t108, t109, t110, t111, t112, t113, t114, t115, t116, t117, t118, t120, t121, t122,
-            t123, t124, t125, t126, t127, t128, t129, s_h_front, c_h_front, t130, t131, t132, t133,
-            w_h_front_y, w_h_front_z, w_h_front_x, t134, t135, t136, t137, t138, t139, t140, t141,
-            t142, t143, t144, t145, t146, t147, t148, t149, t150, t151, t152, t153, t154, t155,
-            t156, t157, t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, s_tau_t0,
-            c_tau_t0, t169, t170, w_tau_t0_x, w_tau_t0_y, w_tau_t0_z, t171, t172, t173, t174, t175,
-            t176, t177, t178, t180, t181, t182, t183, t184, t185, t186, t187, t188, t189, t190,
-            t191, t192, t193, t194, t195, t196, t198, t199, t200, t201, t202, t203, t204, t205,
-            s_w_platform_x, c_w_platform_x, t206, w_w_platform_x_x, t207, w_w_platform_x_z,
-            w_w_platform_x_y, t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218,
-            t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t232, t233,
-            t234, t235, t236, t237, t238, t239, t240, t241, s_road_rate, c_road_rate, t242, t243,
-            t244, t245, w_road_rate_y, w_road_rate_z, w_road_rate_x, t246, t247, t248, t249, t250,
-            t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264,
-            t265, t266, t267, t268, t269, t271, t272, t273, t274, t275, t276, t277, t278, t279,
-            t280, s_s_c_yaw, c_s_c_yaw, t281, t282, w_s_c_yaw_x, w_s_c_yaw_y, w_s_c_yaw_z, t283,
-            t284, t285, t286, t287, t288, t289, t290, t292, t293, t294, t295, t296, t297, t298,
-            t299, t300, t301, t302, t303, t304, t305, t306, t308, t309, t310, t311, t312, t313,
-            t314, t315, t316, t317, s_inv_d_0, c_inv_d_0, t318, w_inv_d_0_x, t319, w_inv_d_0_z,
-            w_inv_d_0_y, t320, t321, t322, t323, t324, t325, t326, t327, t328, t329, t330, t331,
-            t332, t333, t334, t335, t336, t337, t338, t339, t340, t341, t342, t343, t345, t346,
-            t347, t348, t349, t350, t351, t352, t353, t354, s_deflection_front, c_deflection_front,
-            t355, t356, t357, t358, w_deflection_front_y, w_deflection_front_z,
-            w_deflection_front_x, t359, t360, t361, t362, t363, t364, t365, t366, t367, t368, t369,
-            t370, t371, t372, t373, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383,
-            t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396, t397,
-            t398, t399, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411,
-            t412, t413, t414, t415, t416, t417, t418, t419, t420, t421, t422, t423, t424, t425,
-            t426, t427, t428, t429, t430, t431, t432, t433, t434, t435, t436, t437, t438, t439,
-            t440, t441, t442, t443, t444, t445, t446, t447, t448, t449, t450, t451, t452, t453,
-            t454, t455, t456, t457, t458, t459, t460, t461, t462, t463, t464, t465, t466, t467,
-            t468, t469, t470, t471, t472, t473, t474, t475, t476, t477, t478, t479, t480, t481,
-            t482, t483, t484, t485, t486, t487, t488, t489, t490, t491, t492, t493, t494, t495,
-            t496, t497, t498, t499, t500, t501, t502, t503, t504, t505, t506, t507, t508, t509,
-            t510, t511, t512, t513, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523,
-            t524, t525, t526, t527, t528, t529, t530, t531, t532, t533, t534, t535, t536, t537,
-            t538, t539, t540, t541, t542, t543, t544, t545, t546, t547, t548, t554, t555, t559,
-            t560, t561, t565, t566, t567, t573, t574, t578, t579, t580, t584, t585, t586, t592,
-            t593, t597, t598, t599, t607, t611, t614, t622, t626, t629, t637, t641, t644, t758,
-            t761, t763, t764, t768, t769, t770, t771, t772, t773, t774, t775, t776, t777, t778,
-            t779, t780, t781, t782, t783, t784, t785, t786, t787, t788, t789, t790, t791, t792,
-            t793, t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t805, t806,
-            t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820,
-            t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t833, t834,
-            t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848,
-            t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862,
-            t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876,
-            t878, t879, t880, t881, t882, t883, t884, t885, t886, t887, t888, t889, t890, t893,
-            t894, t895, t896, t897, t898, t899, t902, t903, t904, t905, t906, t907, t908, t909,
-            t910, t911, t912,
-        )
-    };
-    let (
-        t978, t983, t988, t996, t1001, t1006, t1014, t1019, t1024, t1121, t1129, t1130, t1131,
-        t1132, t1133, t1134, t1135, t1137, t1138, t1139, t1140, t1141, t1142, t1143, t1144, t1145,
-        t1146, t1147, t1148, t1149, t1150, t1187, t1194, t1195, t1196, t1199, t1204, t1209, t1212,
-        t1215, t1218, t1221, t1222, t1223, t1224, t1225, t1226, t1227, t1228, t1232, t1236, t1239,
-        t1240, t1252, t1255, t1258, t1259, t1265, t1268, t1271, t1272, t1279, t1283, t1284, t1288,
-        t1295, t1300, t1302, t1306, t1307, t1311, t1321, t1325, t1327, t1332, t1337, t1339, t1343,
-        t1344, t1348, t1358, t1362, t1363, t1367, t1372, t1377, t1379, t1383, t1384, t1388, t1402,
-        t1411, t1420, t1429, t1439, t1440, t1441, t1442, t1443, t1444, t1445, t1446, t1450, t1455,
-        t1460, t1463, t1464, t1468, t1471, t1474, t1475, t1476, t1477, t1478, t1479, t1480, t1481,
-        t1482, t1483, t1484, t1485, t1486, t1487, t1488, t1489, t1490, t1491, t1492, t1493, t1506,
-        t1515, t1522, t1530, t1541, t1543, t1549, t1565, t1567, t1573, t1581, t1591, t1593, t1599,
-        t1630, t1640, t1641, t1642, t1643, t1644, t1645, t1646, t1649, t1654, t1659, t1662, t1665,
-        t1668, t1671, t1672, t1673, t1674, t1675, t1676, t1678, t1686, t1687, t1688, t1689, t1692,
-        t1693, t1694, t1695, t1696, t1697, t1698, t1705, t1706, t1707, t1708, t1709, t1710, t1713,
-        t1714, t1719, t1724, t1725, t1726, t1727, t1730, t1731, t1732, t1733, t1735, t1743, t1744,
-        t1745, t1746, t1749, t1750, t1751, t1752, t1753, t1754, t1755, t1762, t1763, t1764, t1765,
-        t1766, t1767, t1770, t1771, t1776, t1781, t1782, t1783, t1784, t1787, t1788, t1789, t1790,
-        t1792, t1800, t1801, t1802, t1803, t1806, t1807, t1808, t1809, t1810, t1811, t1812, t1819,
-        t1820, t1821, t1822, t1823, t1824, t1827, t1828, t1833, t1838, t1839, t1840, t1841, t1844,
-        t1845, t1846, t1847, t1848, t1849, t1850, t1851, t1852, t1853, t1854, t1855, t1856, t1857,
-        t1859, t1861, t1862, t1863, t1864, t1865, t1868, t1869, t1870, t1871, t1872, t1875, t1876,
-        t1877, t1878, t1879, t1882, t1883, t1884, t1885, t1886, t1889, t1890, t1891, t1892, t1893,
-        t1896, t1897, t1898, t1899, t1900, t1901, t1902, t1903, t1904, t1907, t1908, t1909, t1910,
-        t1911, t1912,
-    ) = {
-        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let t913 = t832 + t911;
         let t914 = -h_front_dot * w_h_front_y + t912;
         let t915 = c_h_front * t909 + s_h_front * t910;
@@ -1491,6 +1970,7 @@ pub fn inverse_dynamics_derivatives(
             + ((w_c_yaw_z * t73 - w_c_yaw_x * t79) + p.c_yaw_inertia_yy * t896);
         let t978 = (t974 * t67 - t973 * t68)
             + ((w_c_yaw_x * t76 - w_c_yaw_y * t73) + p.c_yaw_inertia_zz * t899);
+        tau[6] = t978;
         let t979 = (w_x_0_dot_y * t396 - w_x_0_dot_z * t393)
             + (t906 + (p.x_0_dot_com_z * t908 - p.x_0_dot_com_y * t905));
         let t980 = (w_x_0_dot_z * t392 - w_x_0_dot_x * t396)
@@ -1505,6 +1985,7 @@ pub fn inverse_dynamics_derivatives(
             + ((w_x_0_dot_y * t116 - w_x_0_dot_z * t113) + p.x_0_dot_inertia_xx * t904);
         let t983 = (t979 * t109 - t981 * t104)
             + ((w_x_0_dot_z * t110 - w_x_0_dot_x * t116) + p.x_0_dot_inertia_yy * t908);
+        tau[7] = t983;
         let t984 = (t980 * t104 - t979 * t105)
             + ((t858 - w_x_0_dot_y * t110) + p.x_0_dot_inertia_zz * t905);
         let t985 = (w_h_front_y * t403 - w_h_front_z * t400)
@@ -1519,6 +2000,7 @@ pub fn inverse_dynamics_derivatives(
             + (t916 + (p.h_front_com_y * t917 - p.h_front_com_x * t913));
         let t988 = (t987 * t147 - t986 * t148)
             + ((w_h_front_y * t155 - w_h_front_z * t152) + p.h_front_inertia_xx * t917);
+        tau[8] = t988;
         let t989 = (t985 * t148 - t987 * t143)
             + ((t860 - w_h_front_x * t155) + p.h_front_inertia_yy * t913);
         let t990 = (t986 * t143 - t985 * t147)
@@ -1538,6 +2020,7 @@ pub fn inverse_dynamics_derivatives(
             + ((w_tau_t0_z * t186 - w_tau_t0_x * t192) + p.tau_t0_inertia_yy * t923);
         let t996 = (t992 * t180 - t991 * t181)
             + ((w_tau_t0_x * t189 - w_tau_t0_y * t186) + p.tau_t0_inertia_zz * t926);
+        tau[9] = t996;
         let t997 = (w_w_platform_x_y * t417 - w_w_platform_x_z * t414)
             + (t933 + (p.w_platform_x_com_z * t935 - p.w_platform_x_com_y * t932));
         let t998 = (w_w_platform_x_z * t413 - w_w_platform_x_x * t417)
@@ -1554,6 +2037,7 @@ pub fn inverse_dynamics_derivatives(
         let t1001 = (t997 * t221 - t999 * t216)
             + ((w_w_platform_x_z * t222 - w_w_platform_x_x * t228)
                     + p.w_platform_x_inertia_yy * t935);
+        tau[10] = t1001;
         let t1002 = (t998 * t216 - t997 * t217)
             + ((t864 - w_w_platform_x_y * t222) + p.w_platform_x_inertia_zz * t932);
         let t1003 = (w_road_rate_y * t424 - w_road_rate_z * t421)
@@ -1568,6 +2052,7 @@ pub fn inverse_dynamics_derivatives(
             + (t943 + (p.road_rate_com_y * t944 - p.road_rate_com_x * t940));
         let t1006 = (t1005 * t259 - t1004 * t260)
             + ((w_road_rate_y * t267 - w_road_rate_z * t264) + p.road_rate_inertia_xx * t944);
+        tau[11] = t1006;
         let t1007 = (t1003 * t260 - t1005 * t255)
             + ((t866 - w_road_rate_x * t267) + p.road_rate_inertia_yy * t940);
         let t1008 = (t1004 * t255 - t1003 * t259)
@@ -1587,6 +2072,7 @@ pub fn inverse_dynamics_derivatives(
             + ((w_s_c_yaw_z * t298 - w_s_c_yaw_x * t304) + p.s_c_yaw_inertia_yy * t950);
         let t1014 = (t1010 * t292 - t1009 * t293)
             + ((w_s_c_yaw_x * t301 - w_s_c_yaw_y * t298) + p.s_c_yaw_inertia_zz * t953);
+        tau[12] = t1014;
         let t1015 = (w_inv_d_0_y * t438 - w_inv_d_0_z * t435)
             + (t960 + (p.inv_d_0_com_z * t962 - p.inv_d_0_com_y * t959));
         let t1016 = (w_inv_d_0_z * t434 - w_inv_d_0_x * t438)
@@ -1601,6 +2087,7 @@ pub fn inverse_dynamics_derivatives(
             + ((w_inv_d_0_y * t341 - w_inv_d_0_z * t338) + p.inv_d_0_inertia_xx * t958);
         let t1019 = (t1015 * t334 - t1017 * t329)
             + ((w_inv_d_0_z * t335 - w_inv_d_0_x * t341) + p.inv_d_0_inertia_yy * t962);
+        tau[13] = t1019;
         let t1020 = (t1016 * t329 - t1015 * t330)
             + ((t870 - w_inv_d_0_y * t335) + p.inv_d_0_inertia_zz * t959);
         let t1021 = (w_deflection_front_y * t445 - w_deflection_front_z * t442)
@@ -1618,6 +2105,7 @@ pub fn inverse_dynamics_derivatives(
         let t1024 = (t1023 * t372 - t1022 * t373)
             + ((w_deflection_front_y * t380 - w_deflection_front_z * t377)
                     + p.deflection_front_inertia_xx * t971);
+        tau[14] = t1024;
         let t1025 = (t1021 * t373 - t1023 * t368)
             + ((t872 - w_deflection_front_x * t380) + p.deflection_front_inertia_yy * t967);
         let t1026 = (t1022 * t368 - t1021 * t372)
@@ -1774,6 +2262,8 @@ pub fn inverse_dynamics_derivatives(
                 + ((t983 + p.x_0_dot_origin_z * t1099)
                         + (p.x_0_mount_z * t1099 - p.x_0_mount_x * t1102)))
             + (((t1115 + t1116) + p.c_yaw_origin_z * t1109) + (p.c_mount_z * t1109 - t975 * t62));
+        tau[5] = (t809 * t451 + t811 * t451 + t817 * t448 + t819 * t448)
+            + (c_sincos * t873 - s_sincos * t874) + t1121;
         let t1122 = ((((((((((t854 - w_platform_y * t852)
                                                 + p.platform_inertia_zz * t887)
                                             + ((t1035 + t1036)
@@ -1794,26 +2284,34 @@ pub fn inverse_dynamics_derivatives(
         let t1128 = t1126 - t1127;
         let t1129 = c_sincos * t1120;
         let t1130 = s_sincos * t1122;
+        tau[4] = (t813 * t451 + t821 * t448 - t807 * t451 - t451 * t40 - t815 * t448 - t448 * t33)
+            + (c_cos * t875 - s_cos * t876) + (t1129 + t1130);
         let t1131 = c_sincos * t1122;
         let t1132 = s_sincos * t1120;
         let t1133 = t1131 - t1132;
+        tau[3] = s_cos * t1121 + c_cos * t1133;
         let t1134 = c_cos * t1118;
         let t1135 = s_cos * t1128;
         let t1136 = t1134 - t1135;
         let t1137 = s_cos * t1118;
         let t1138 = c_cos * t1128;
+        tau[2] = (-t451 - t448) + (-t450 - t447) + (t1137 + t1138);
         let t1139 = c_yaw_2 * t1125;
         let t1140 = s_yaw * t1136;
+        tau[0] = t1139 - t1140;
         let t1141 = s_yaw * t1125;
         let t1142 = c_yaw_2 * t1136;
+        tau[1] = t1141 + t1142;
         let t1143 = p.rear_stiffness * t38;
         let t1144 = p.front_stiffness * t31;
         let t1145 = p.rear_stiffness * t41;
         let t1146 = p.front_stiffness * t34;
+        dtau_dq[4][2] = c_cos * (t449 + t446) - s_cos * (-t1143 - t1144 + t1145 + t1146);
         let t1147 = p.rear_stiffness * t39;
         let t1148 = p.front_stiffness * t32;
         let t1149 = p.rear_stiffness * t42;
         let t1150 = p.front_stiffness * t35;
+        dtau_dq[5][2] = c_sincos * (-t1147 - t1148) - s_sincos * (t1149 + t1150);
         let t1151 = -t878;
         let t1152 = c_cos * t1151;
         let t1153 = c_sincos * t879 + t1151 * t12;
@@ -1882,20 +2380,26 @@ pub fn inverse_dynamics_derivatives(
                         + t1192))
             + t1193;
         let t1195 = c_sincos * t1186 - s_sincos * t1173;
+        dtau_dq[2][3] = s_cos * t1194 + c_cos * t1195;
         let t1196 = c_cos * t1194 - s_cos * t1195;
+        dtau_dq[0][3] = (-t1141 + c_yaw_2 * t1187) - (t1142 + s_yaw * t1196);
+        dtau_dq[1][3] = (t1139 + s_yaw * t1187) + (-t1140 + c_yaw_2 * t1196);
         let t1197 = t1153 * t373 - t1175 * t368;
         let t1198 = t1174 * t368 - t1153 * t372;
         let t1199 = t1155 * t334 - t1156 * t329;
+        dtau_dq[13][3] = t1199;
         let t1200 = t1154 * t293 - t1159 * t294;
         let t1201 = t1158 * t294 - t1154 * t292;
         let t1202 = t1153 * t260 - t1179 * t255;
         let t1203 = t1178 * t255 - t1153 * t259;
         let t1204 = t1161 * t221 - t1162 * t216;
+        dtau_dq[10][3] = t1204;
         let t1205 = t1154 * t181 - t1165 * t182;
         let t1206 = t1164 * t182 - t1154 * t180;
         let t1207 = t1153 * t148 - t1183 * t143;
         let t1208 = t1182 * t143 - t1153 * t147;
         let t1209 = t1167 * t109 - t1168 * t104;
+        dtau_dq[7][3] = t1209;
         let t1210 = t1154 * t68 - t1171 * t69;
         let t1211 = t1170 * t69 - t1154 * t67;
         let t1212 = ((((((((((c_deflection_front * t1197
@@ -1918,15 +2422,19 @@ pub fn inverse_dynamics_derivatives(
                         + (p.x_0_mount_z * t1169 - p.x_0_mount_x * t1185)))
             + (((s_c_yaw_2 * t1210 + c_c_yaw * t1211) + p.c_yaw_origin_z * t1172)
                     + (p.c_mount_z * t1172 - t1154 * t62));
+        dtau_dq[5][3] = t1212;
         let t1213 = t1152 * t329 - t1155 * t330;
         let t1214 = t1156 * t330 - t1152 * t334;
         let t1215 = t1159 * t292 - t1158 * t293;
+        dtau_dq[12][3] = t1215;
         let t1216 = t1152 * t216 - t1161 * t217;
         let t1217 = t1162 * t217 - t1152 * t221;
         let t1218 = t1165 * t180 - t1164 * t181;
+        dtau_dq[9][3] = t1218;
         let t1219 = t1152 * t104 - t1167 * t105;
         let t1220 = t1168 * t105 - t1152 * t109;
         let t1221 = t1171 * t67 - t1170 * t68;
+        dtau_dq[6][3] = t1221;
         let t1222 = (((((((((s_deflection_front * t1197 + c_deflection_front * t1198)
                                             + (p.deflection_mount_x * t1188 - t1153 * t363))
                                         + ((c_inv_d_0 * t1213 - s_inv_d_0 * t1214)
@@ -1942,8 +2450,11 @@ pub fn inverse_dynamics_derivatives(
                 + ((c_x_0_dot * t1219 - s_x_0_dot * t1220) + (t1152 * t99 - p.x_0_mount_y * t1169)))
             + (t1221 + (p.c_mount_x * t1193 - p.c_mount_y * t1172));
         let t1223 = t1175 * t372 - t1174 * t373;
+        dtau_dq[14][3] = t1223;
         let t1224 = t1179 * t259 - t1178 * t260;
+        dtau_dq[11][3] = t1224;
         let t1225 = t1183 * t147 - t1182 * t148;
+        dtau_dq[8][3] = t1225;
         let t1226 = (((((((((t1223 - p.deflection_front_origin_z * t1188)
                                             + (p.deflection_mount_y * t1176
                                                     - p.deflection_mount_z * t1188))
@@ -1964,6 +2475,8 @@ pub fn inverse_dynamics_derivatives(
                         + (p.x_0_mount_y * t1185 - t1152 * t100)))
             + (((c_c_yaw * t1210 - s_c_yaw_2 * t1211) - p.c_yaw_origin_z * t1193)
                     + (t1154 * t63 - p.c_mount_z * t1193));
+        dtau_dq[3][3] = s_cos * t1212 + c_cos * (c_sincos * t1222 - s_sincos * t1226);
+        dtau_dq[4][3] = c_sincos * t1226 + s_sincos * t1222;
         let t1227 = c_h_front * t0;
         let t1228 = yaw_dot * t7;
         let t1229 = w_platform_x_2 * t1228;
@@ -2351,12 +2864,17 @@ pub fn inverse_dynamics_derivatives(
             + t1438;
         let t1440 = c_sincos * t1428 - s_sincos * t1397;
         let t1441 = (-t1137 + c_cos * t1439) - (t1138 + s_cos * t1440);
+        dtau_dq[0][4] = c_yaw_2 * t1429 - s_yaw * t1441;
+        dtau_dq[1][4] = s_yaw * t1429 + c_yaw_2 * t1441;
         let t1442 = -p.rear_point_y * t2 + (-c_cos * cos_dot * t41 + s_cos * p.rear_point_z * t15)
             - (-s_cos * p.rear_point_x * t10 - c_cos * cos_dot * t38);
         let t1443 = -p.front_point_y * t2 + (-c_cos * cos_dot * t34 + s_cos * p.front_point_z * t15)
             - (-s_cos * p.front_point_x * t10 - c_cos * cos_dot * t31);
         let t1444 = t807 - t813 + t40;
         let t1445 = t815 - t821 + t33;
+        dtau_dq[2][4] = (p.rear_damping * t1442 + p.front_damping * t1443)
+            + (p.rear_stiffness * t1444 + p.front_stiffness * t1445)
+            + ((t1134 + s_cos * t1439) + (-t1135 + c_cos * t1440));
         let t1446 = p.platform_inertia_xy * t0;
         let t1447 = t1446 + p.platform_inertia_xx * t1232;
         let t1448 = (t1277 * t373 - t1407 * t368)
@@ -2368,6 +2886,7 @@ pub fn inverse_dynamics_derivatives(
         let t1450 = (t1294 * t334 - t1298 * t329)
             + (((t1278 * t336 + t1281 * t335) - (t1278 * t341 + t1281 * t342))
                     + p.inv_d_0_inertia_yy * t881);
+        dtau_dq[13][4] = t1450;
         let t1451 = (t1400 * t293 - t1318 * t294)
             + (((t1301 * t304 - t1228 * t306) - (t1301 * t303 - t1228 * t301))
                     + p.s_c_yaw_inertia_xx * t1317);
@@ -2383,6 +2902,7 @@ pub fn inverse_dynamics_derivatives(
         let t1455 = (t1331 * t221 - t1335 * t216)
             + (((t1320 * t223 + t1323 * t222) - (t1320 * t228 + t1323 * t229))
                     + p.w_platform_x_inertia_yy * t881);
+        dtau_dq[10][4] = t1455;
         let t1456 = (t1399 * t181 - t1355 * t182)
             + (((t1338 * t192 - t1228 * t194) - (t1338 * t191 - t1228 * t189))
                     + p.tau_t0_inertia_xx * t1354);
@@ -2398,6 +2918,7 @@ pub fn inverse_dynamics_derivatives(
         let t1460 = (t1371 * t109 - t1375 * t104)
             + (((t1357 * t111 + t1360 * t110) - (t1357 * t116 + t1360 * t117))
                     + p.x_0_dot_inertia_yy * t881);
+        dtau_dq[7][4] = t1460;
         let t1461 = (t1398 * t68 - t1395 * t69)
             + (((t1378 * t79 - t1228 * t81) - (t1378 * t78 - t1228 * t76))
                     + p.c_yaw_inertia_xx * t1394);
@@ -2440,6 +2961,7 @@ pub fn inverse_dynamics_derivatives(
         let t1468 = (t1318 * t292 - t1315 * t293)
             + (((t1303 * t301 + t1301 * t302) - (t1303 * t299 + t1301 * t298))
                     + p.s_c_yaw_inertia_zz * t1248);
+        dtau_dq[12][4] = t1468;
         let t1469 = (t1431 * t216 - t1331 * t217)
             + (((t1320 * t225 + t0 * t226) - (t1320 * t224 + t0 * t222))
                     + p.w_platform_x_inertia_zz * t1330);
@@ -2449,6 +2971,7 @@ pub fn inverse_dynamics_derivatives(
         let t1471 = (t1355 * t180 - t1352 * t181)
             + (((t1340 * t189 + t1338 * t190) - (t1340 * t187 + t1338 * t186))
                     + p.tau_t0_inertia_zz * t1248);
+        dtau_dq[9][4] = t1471;
         let t1472 = (t1430 * t104 - t1371 * t105)
             + (((t1357 * t113 + t0 * t114) - (t1357 * t112 + t0 * t110))
                     + p.x_0_dot_inertia_zz * t1370);
@@ -2458,6 +2981,7 @@ pub fn inverse_dynamics_derivatives(
         let t1474 = (t1395 * t67 - t1392 * t68)
             + (((t1380 * t76 + t1378 * t77) - (t1380 * t74 + t1378 * t73))
                     + p.c_yaw_inertia_zz * t1248);
+        dtau_dq[6][4] = t1474;
         let t1475 = (((((((((((t853 * t1232 + w_platform_x_2 * t1465)
                                                     - (t852 * t0 + w_platform_y * t1447))
                                                 + p.platform_inertia_zz * t1248)
@@ -2479,12 +3003,15 @@ pub fn inverse_dynamics_derivatives(
         let t1476 = (t1407 * t372 - t1406 * t373)
             + (((t1266 * t380 + t1269 * t381) - (t1266 * t378 + t1269 * t377))
                     + p.deflection_front_inertia_xx * t1291);
+        dtau_dq[14][4] = t1476;
         let t1477 = (t1416 * t259 - t1415 * t260)
             + (((t1253 * t267 + t1256 * t268) - (t1253 * t265 + t1256 * t264))
                     + p.road_rate_inertia_xx * t1291);
+        dtau_dq[11][4] = t1477;
         let t1478 = (t1425 * t147 - t1424 * t148)
             + (((t1231 * t155 + t1237 * t156) - (t1231 * t153 + t1237 * t152))
                     + p.h_front_inertia_xx * t1291);
+        dtau_dq[8][4] = t1478;
         let t1479 = (((((((((((t0 * t29 - p.platform_inertia_zz * t1230)
                                                     - (w_platform_z * t1465 - t853 * t1228))
                                                 + (p.platform_inertia_xx * t1291
@@ -2509,12 +3036,23 @@ pub fn inverse_dynamics_derivatives(
                         + (p.x_0_mount_y * t1427 - t1430 * t100)))
             + (((c_c_yaw * t1461 - s_c_yaw_2 * t1462) - p.c_yaw_origin_z * t1438)
                     + (t1398 * t63 - p.c_mount_z * t1438));
+        dtau_dq[3][4] = (c_cos * t1121 + s_cos * t1463)
+            + (-s_cos * t1133 + c_cos * (c_sincos * t1475 - s_sincos * t1479));
         let t1480 = t43 * t451;
         let t1481 = t36 * t448;
         let t1482 = t44 * t451;
         let t1483 = p.rear_damping * t40;
         let t1484 = t37 * t448;
         let t1485 = p.front_damping * t33;
+        dtau_dq[4][4] = ((t1480 - t1442 * t814) + (t1481 - t1443 * t822) - (t1482 - t1442 * t808)
+                - (-s_cos * p.rear_point_y * t451 - t1442 * t1483) - (t1484 - t1443 * t816)
+                - (-s_cos * p.front_point_y * t448 - t1443 * t1485))
+            + ((c_cos * (t1444 * t449 + t1445 * t446) - s_cos * t875)
+                    - (c_cos * t876
+                            + s_cos * (-t1143 * t1444 - t1144 * t1445 + t1145 * t1444
+                                    + t1146 * t1445)))
+            + (c_sincos * t1479 + s_sincos * t1475);
+        dtau_dqd[4][2] = -t814 - t822 + t808 + t1483 + t816 + t1485;
         let t1486 = p.rear_point_x * t7 * t451;
         let t1487 = p.rear_point_z * t12 * t451;
         let t1488 = p.front_point_x * t7 * t448;
@@ -2523,6 +3061,12 @@ pub fn inverse_dynamics_derivatives(
         let t1491 = p.front_point_x * t447;
         let t1492 = p.rear_point_z * t450;
         let t1493 = p.front_point_z * t447;
+        dtau_dq[5][4] = t1463
+            + ((-t1442 * t810 - t1486) + (-t1442 * t812 - t1487) + (-t1443 * t818 - t1488)
+                    + (-t1443 * t820 - t1489))
+            + (c_sincos * ((-s_cos * t1490 - t1147 * t1444) + (-s_cos * t1491 - t1148 * t1445))
+                    - s_sincos * (-(-s_cos * t1492 - t1149 * t1444)
+                            - (-s_cos * t1493 - t1150 * t1445)));
         let t1494 = -w_platform_z;
         let t1495 = w_platform_x_2 * t1494;
         let t1496 = w_platform_z * t1494;
@@ -2818,12 +3362,17 @@ pub fn inverse_dynamics_derivatives(
             + t1639;
         let t1641 = (-t1124 + c_sincos * t1629) - (t1123 + s_sincos * t1604);
         let t1642 = c_cos * t1640 - s_cos * t1641;
+        dtau_dq[0][5] = c_yaw_2 * t1630 - s_yaw * t1642;
+        dtau_dq[1][5] = s_yaw * t1630 + c_yaw_2 * t1642;
         let t1643 = (s_sincos * p.rear_point_z * t2 - c_sincos * p.rear_point_z * t5)
             - (-s_sincos * p.rear_point_x * t5 - c_sincos * p.rear_point_x * t2);
         let t1644 = (s_sincos * p.front_point_z * t2 - c_sincos * p.front_point_z * t5)
             - (-s_sincos * p.front_point_x * t5 - c_sincos * p.front_point_x * t2);
         let t1645 = -t809 - t811;
         let t1646 = -t817 - t819;
+        dtau_dq[2][5] = (p.rear_damping * t1643 + p.front_damping * t1644)
+            + (p.rear_stiffness * t1645 + p.front_stiffness * t1646)
+            + (s_cos * t1640 + c_cos * t1641);
         let t1647 = (t1526 * t373 - t1612 * t368)
             + (((t374 * t355 + t1494 * t376) - (t355 * t382 + t1494 * t380))
                     + p.deflection_front_inertia_yy * t1524);
@@ -2832,6 +3381,7 @@ pub fn inverse_dynamics_derivatives(
                     + p.deflection_front_inertia_zz * t1525);
         let t1649 = (t1536 * t334 - t1538 * t329)
             + ((t1527 * t336 + t1528 * t335) - (t1527 * t341 + t1528 * t342));
+        dtau_dq[13][5] = t1649;
         let t1650 = (t1607 * t293 - t1552 * t294)
             + (((w_platform_x_2 * t306 - t304 * t1503) - (w_platform_x_2 * t301 - t1503 * t303))
                     + p.s_c_yaw_inertia_xx * t1551);
@@ -2846,6 +3396,7 @@ pub fn inverse_dynamics_derivatives(
                     + p.road_rate_inertia_zz * t1518);
         let t1654 = (t1560 * t221 - t1562 * t216)
             + ((t1554 * t223 + t1555 * t222) - (t1554 * t228 + t1555 * t229));
+        dtau_dq[10][5] = t1654;
         let t1655 = (t1606 * t181 - t1576 * t182)
             + (((w_platform_x_2 * t194 - t192 * t1501) - (w_platform_x_2 * t189 - t1501 * t191))
                     + p.tau_t0_inertia_xx * t1575);
@@ -2860,6 +3411,7 @@ pub fn inverse_dynamics_derivatives(
                     + p.h_front_inertia_zz * t1511);
         let t1659 = (t1586 * t109 - t1588 * t104)
             + ((t1578 * t111 + t1579 * t110) - (t1578 * t116 + t1579 * t117));
+        dtau_dq[7][5] = t1659;
         let t1660 = (t1605 * t68 - t1602 * t69)
             + (((w_platform_x_2 * t81 - t79 * t1499) - (w_platform_x_2 * t76 - t1499 * t78))
                     + p.c_yaw_inertia_xx * t1601);
@@ -2891,6 +3443,11 @@ pub fn inverse_dynamics_derivatives(
                         + (p.x_0_mount_z * t1589 - p.x_0_mount_x * t1628)))
             + (((s_c_yaw_2 * t1660 + c_c_yaw * t1661) + p.c_yaw_origin_z * t1603)
                     + (p.c_mount_z * t1603 - t1605 * t62));
+        dtau_dq[5][5] = t1662
+            + ((-t1482 - t1643 * t810) + (t1480 - t1643 * t812) + (-t1484 - t1644 * t818)
+                    + (t1481 - t1644 * t820))
+            + ((c_sincos * (-t1147 * t1645 - t1148 * t1646) - s_sincos * t873)
+                    - (c_sincos * t874 + s_sincos * (t1149 * t1645 + t1150 * t1646)));
         let t1663 = (t1633 * t329 - t1536 * t330)
             + ((t1527 * t338 - t1527 * t337) + p.inv_d_0_inertia_zz * t1535);
         let t1664 = (t1538 * t330 - t1633 * t334)
@@ -2898,6 +3455,7 @@ pub fn inverse_dynamics_derivatives(
         let t1665 = (t1552 * t292 - t1548 * t293)
             + (((t301 * t1502 - t1503 * t302) - (t1502 * t299 - t298 * t1503))
                     + p.s_c_yaw_inertia_zz * t1509);
+        dtau_dq[12][5] = t1665;
         let t1666 = (t1632 * t216 - t1560 * t217)
             + ((t1554 * t225 - t1554 * t224) + p.w_platform_x_inertia_zz * t1559);
         let t1667 = (t1562 * t217 - t1632 * t221)
@@ -2905,6 +3463,7 @@ pub fn inverse_dynamics_derivatives(
         let t1668 = (t1576 * t180 - t1572 * t181)
             + (((t189 * t1500 - t1501 * t190) - (t1500 * t187 - t186 * t1501))
                     + p.tau_t0_inertia_zz * t1509);
+        dtau_dq[9][5] = t1668;
         let t1669 = (t1631 * t104 - t1586 * t105)
             + ((t1578 * t113 - t1578 * t112) + p.x_0_dot_inertia_zz * t1585);
         let t1670 = (t1588 * t105 - t1631 * t109)
@@ -2912,6 +3471,7 @@ pub fn inverse_dynamics_derivatives(
         let t1671 = (t1602 * t67 - t1598 * t68)
             + (((t76 * t1498 - t1499 * t77) - (t1498 * t74 - t73 * t1499))
                     + p.c_yaw_inertia_zz * t1509);
+        dtau_dq[6][5] = t1671;
         let t1672 = (((((((((((t853 * t1494 + p.platform_inertia_xy * t1495)
                                                     - p.platform_inertia_xx * t1497)
                                                 + p.platform_inertia_zz * t1509)
@@ -2933,12 +3493,15 @@ pub fn inverse_dynamics_derivatives(
         let t1673 = (t1612 * t372 - t1611 * t373)
             + (((t380 * t357 + t355 * t381) - (t357 * t378 + t377 * t355))
                     + p.deflection_front_inertia_xx * t1533);
+        dtau_dq[14][5] = t1673;
         let t1674 = (t1619 * t259 - t1618 * t260)
             + (((t267 * t244 + t242 * t268) - (t244 * t265 + t264 * t242))
                     + p.road_rate_inertia_xx * t1533);
+        dtau_dq[11][5] = t1674;
         let t1675 = (t1626 * t147 - t1625 * t148)
             + (((t155 * t132 + t130 * t156) - (t132 * t153 + t152 * t130))
                     + p.h_front_inertia_xx * t1533);
+        dtau_dq[8][5] = t1675;
         let t1676 = ((((((((((p.platform_inertia_zz * t24
                                                     - (t854 + p.platform_inertia_xy * t1496))
                                                 + p.platform_inertia_xx * t1533)
@@ -2962,6 +3525,16 @@ pub fn inverse_dynamics_derivatives(
                         + (p.x_0_mount_y * t1628 - t1631 * t100)))
             + (((c_c_yaw * t1660 - s_c_yaw_2 * t1661) - p.c_yaw_origin_z * t1639)
                     + (t1605 * t63 - p.c_mount_z * t1639));
+        dtau_dq[3][5] = s_cos * t1662
+            + c_cos * ((-t1130 + c_sincos * t1672) - (t1129 + s_sincos * t1676));
+        dtau_dq[4][5] = ((-t1487 - t1643 * t814) + (-t1489 - t1644 * t822) - (t1486 - t1643 * t808)
+                + t1483 * t1643 - (t1488 - t1644 * t816) + t1485 * t1644)
+            + (c_cos * (t1645 * t449 + t1646 * t446)
+                    - s_cos * ((c_sincos * t1490 - t1143 * t1645)
+                            + (c_sincos * t1491 - t1144 * t1646)
+                            - (-s_sincos * t1492 - t1145 * t1645)
+                            - (-s_sincos * t1493 - t1146 * t1646)))
+            + ((-t1132 + c_sincos * t1676) + (t1131 + s_sincos * t1672));
         let t1677 = -w_c_yaw_x;
         let t1678 = w_c_yaw_y * p.c_yaw_com_y;
         let t1679 = t1678 - p.c_yaw_com_x * t1677;
@@ -2976,7 +3549,10 @@ pub fn inverse_dynamics_derivatives(
         let t1686 = c_sincos * t1684 + t1685 * t65;
         let t1687 = (t1107 + t1681 * t61) + (-t1108 + t1683 * t60);
         let t1688 = t1685 * t64 - s_sincos * t1684;
+        dtau_dq[2][6] = s_cos * t1687 + c_cos * t1688;
         let t1689 = c_cos * t1687 - s_cos * t1688;
+        dtau_dq[0][6] = c_yaw_2 * t1686 - s_yaw * t1689;
+        dtau_dq[1][6] = s_yaw * t1686 + c_yaw_2 * t1689;
         let t1690 = (t1685 * t68 - t1683 * t69)
             + ((t1677 * t79 - t1677 * t78) + p.c_yaw_inertia_xx * t1682);
         let t1691 = (t1681 * t69 - t1685 * t67)
@@ -2984,12 +3560,16 @@ pub fn inverse_dynamics_derivatives(
         let t1692 = (((t1113 + s_c_yaw_2 * t1690) + (-t1114 + c_c_yaw * t1691))
                 + p.c_yaw_origin_z * t1684)
             + (p.c_mount_z * t1684 - t1685 * t62);
+        dtau_dq[5][6] = t1692;
         let t1693 = (t1683 * t67 - t1681 * t68)
             + ((w_c_yaw_y * t76 + t1677 * t77) - (w_c_yaw_y * t74 + t1677 * t73));
+        dtau_dq[6][6] = t1693;
         let t1694 = t1693 + (p.c_mount_x * t1687 - p.c_mount_y * t1684);
         let t1695 = (((-t1115 + c_c_yaw * t1690) - (t1116 + s_c_yaw_2 * t1691))
                 - p.c_yaw_origin_z * t1687)
             + (t1685 * t63 - p.c_mount_z * t1687);
+        dtau_dq[3][6] = s_cos * t1692 + c_cos * (c_sincos * t1694 - s_sincos * t1695);
+        dtau_dq[4][6] = c_sincos * t1695 + s_sincos * t1694;
         let t1696 = -w_x_0_dot_z;
         let t1697 = w_x_0_dot_x * p.x_0_dot_com_x;
         let t1698 = t1697 - p.x_0_dot_com_z * t1696;
@@ -3005,11 +3585,16 @@ pub fn inverse_dynamics_derivatives(
         let t1706 = ((w_x_0_dot_x * t392 - w_x_0_dot_z * t106) - (t396 * t1696 + t1696 * t106))
             + (p.x_0_dot_com_x * t1699 - p.x_0_dot_com_z * t1701);
         let t1707 = c_sincos * t1704 - s_sincos * t1703;
+        dtau_dq[2][7] = t1706 * t103 + c_cos * t1707;
         let t1708 = t1706 * t102 - s_cos * t1707;
+        dtau_dq[0][7] = c_yaw_2 * t1705 - s_yaw * t1708;
+        dtau_dq[1][7] = s_yaw * t1705 + c_yaw_2 * t1708;
         let t1709 = (t1700 * t109 - t1702 * t104)
             + ((w_x_0_dot_x * t110 + t1696 * t111) - (t1696 * t116 + w_x_0_dot_x * t117));
+        dtau_dq[7][7] = t1709;
         let t1710 = (t1709 + p.x_0_dot_origin_z * t1703)
             + (p.x_0_mount_z * t1703 - p.x_0_mount_x * t1704);
+        dtau_dq[5][7] = t1710;
         let t1711 = (t1706 * t104 - t1700 * t105)
             + ((t1696 * t113 - t1696 * t112) + p.x_0_dot_inertia_zz * t1699);
         let t1712 = (t1702 * t105 - t1706 * t109)
@@ -3018,6 +3603,8 @@ pub fn inverse_dynamics_derivatives(
             + (t1706 * t99 - p.x_0_mount_y * t1703);
         let t1714 = (((-t1106 + c_x_0_dot * t1712) + (t1105 + s_x_0_dot * t1711)) - t1706 * t101)
             + (p.x_0_mount_y * t1704 - t1706 * t100);
+        dtau_dq[3][7] = s_cos * t1710 + c_cos * (c_sincos * t1713 - s_sincos * t1714);
+        dtau_dq[4][7] = c_sincos * t1714 + s_sincos * t1713;
         let t1715 = -w_h_front_y;
         let t1716 = t912 + h_front_dot * t1715;
         let t1717 = -t832 - t911;
@@ -3033,19 +3620,26 @@ pub fn inverse_dynamics_derivatives(
         let t1724 = t1718 * t141 + s_sincos * t1723;
         let t1725 = (-t1090 + t1721 * t136) - (t1091 + t1722 * t137);
         let t1726 = c_sincos * t1723 - t1718 * t142;
+        dtau_dq[2][8] = s_cos * t1725 + c_cos * t1726;
         let t1727 = c_cos * t1725 - s_cos * t1726;
+        dtau_dq[0][8] = c_yaw_2 * t1724 - s_yaw * t1727;
+        dtau_dq[1][8] = s_yaw * t1724 + c_yaw_2 * t1727;
         let t1728 = (t1718 * t148 - t1722 * t143)
             + ((t1715 * t149 - t1715 * t157) + p.h_front_inertia_yy * t1716);
         let t1729 = (t1721 * t143 - t1718 * t147)
             + ((-t860 + w_h_front_x * t153) + p.h_front_inertia_zz * t1717);
         let t1730 = (((-t1095 + c_h_front * t1728) - (t1096 + s_h_front * t1729)) + t1718 * t140)
             + (t1718 * t139 - p.h_mount_x * t1723);
+        dtau_dq[5][8] = t1730;
         let t1731 = ((t1093 + s_h_front * t1728) + (-t1094 + c_h_front * t1729))
             + (p.h_mount_x * t1725 - t1718 * t138);
         let t1732 = (t1722 * t147 - t1721 * t148)
             + ((w_h_front_z * t155 + t1715 * t156) - (w_h_front_z * t153 + t1715 * t152));
+        dtau_dq[8][8] = t1732;
         let t1733 = (t1732 - p.h_front_origin_z * t1725)
             + (p.h_mount_y * t1723 - p.h_mount_z * t1725);
+        dtau_dq[3][8] = s_cos * t1730 + c_cos * (c_sincos * t1731 - s_sincos * t1733);
+        dtau_dq[4][8] = c_sincos * t1733 + s_sincos * t1731;
         let t1734 = -w_tau_t0_x;
         let t1735 = w_tau_t0_y * p.tau_t0_com_y;
         let t1736 = t1735 - p.tau_t0_com_x * t1734;
@@ -3060,7 +3654,10 @@ pub fn inverse_dynamics_derivatives(
         let t1743 = c_sincos * t1741 + t1742 * t178;
         let t1744 = (t1077 + t1738 * t174) + (-t1078 + t1740 * t173);
         let t1745 = t1742 * t177 - s_sincos * t1741;
+        dtau_dq[2][9] = s_cos * t1744 + c_cos * t1745;
         let t1746 = c_cos * t1744 - s_cos * t1745;
+        dtau_dq[0][9] = c_yaw_2 * t1743 - s_yaw * t1746;
+        dtau_dq[1][9] = s_yaw * t1743 + c_yaw_2 * t1746;
         let t1747 = (t1742 * t181 - t1740 * t182)
             + ((t1734 * t192 - t1734 * t191) + p.tau_t0_inertia_xx * t1739);
         let t1748 = (t1738 * t182 - t1742 * t180)
@@ -3068,12 +3665,16 @@ pub fn inverse_dynamics_derivatives(
         let t1749 = (((t1083 + s_tau_t0 * t1747) + (-t1084 + c_tau_t0 * t1748))
                 + p.tau_t0_origin_z * t1741)
             + (p.tau_mount_z * t1741 - t1742 * t175);
+        dtau_dq[5][9] = t1749;
         let t1750 = (t1740 * t180 - t1738 * t181)
             + ((w_tau_t0_y * t189 + t1734 * t190) - (w_tau_t0_y * t187 + t1734 * t186));
+        dtau_dq[9][9] = t1750;
         let t1751 = t1750 + (p.tau_mount_x * t1744 - p.tau_mount_y * t1741);
         let t1752 = (((-t1085 + c_tau_t0 * t1747) - (t1086 + s_tau_t0 * t1748))
                 - p.tau_t0_origin_z * t1744)
             + (t1742 * t176 - p.tau_mount_z * t1744);
+        dtau_dq[3][9] = s_cos * t1749 + c_cos * (c_sincos * t1751 - s_sincos * t1752);
+        dtau_dq[4][9] = c_sincos * t1752 + s_sincos * t1751;
         let t1753 = -w_w_platform_x_z;
         let t1754 = w_w_platform_x_x * p.w_platform_x_com_x;
         let t1755 = t1754 - p.w_platform_x_com_z * t1753;
@@ -3090,10 +3691,15 @@ pub fn inverse_dynamics_derivatives(
                 - (t417 * t1753 + t1753 * t218))
             + (p.w_platform_x_com_x * t1756 - p.w_platform_x_com_z * t1758);
         let t1764 = c_sincos * t1761 - s_sincos * t1760;
+        dtau_dq[2][10] = t1763 * t215 + c_cos * t1764;
         let t1765 = t1763 * t214 - s_cos * t1764;
+        dtau_dq[0][10] = c_yaw_2 * t1762 - s_yaw * t1765;
+        dtau_dq[1][10] = s_yaw * t1762 + c_yaw_2 * t1765;
         let t1766 = (t1757 * t221 - t1759 * t216)
             + ((w_w_platform_x_x * t222 + t1753 * t223) - (t1753 * t228 + w_w_platform_x_x * t229));
+        dtau_dq[10][10] = t1766;
         let t1767 = (t1766 + p.w_platform_x_origin_z * t1760) + p.w_mount_z * t1760;
+        dtau_dq[5][10] = t1767;
         let t1768 = (t1763 * t216 - t1757 * t217)
             + ((t1753 * t225 - t1753 * t224) + p.w_platform_x_inertia_zz * t1756);
         let t1769 = (t1759 * t217 - t1763 * t221)
@@ -3103,6 +3709,8 @@ pub fn inverse_dynamics_derivatives(
         let t1771 = (((-t1076 + c_w_platform_x * t1769) + (t1075 + s_w_platform_x * t1768))
                 - t1763 * t213)
             + (p.w_mount_y * t1761 - t1763 * t212);
+        dtau_dq[3][10] = s_cos * t1767 + c_cos * (c_sincos * t1770 - s_sincos * t1771);
+        dtau_dq[4][10] = c_sincos * t1771 + s_sincos * t1770;
         let t1772 = -w_road_rate_y;
         let t1773 = t939 + road_rate_dot * t1772;
         let t1774 = -t842 - t938;
@@ -3118,19 +3726,26 @@ pub fn inverse_dynamics_derivatives(
         let t1781 = t1775 * t253 + s_sincos * t1780;
         let t1782 = (-t1060 + t1778 * t248) - (t1061 + t1779 * t249);
         let t1783 = c_sincos * t1780 - t1775 * t254;
+        dtau_dq[2][11] = s_cos * t1782 + c_cos * t1783;
         let t1784 = c_cos * t1782 - s_cos * t1783;
+        dtau_dq[0][11] = c_yaw_2 * t1781 - s_yaw * t1784;
+        dtau_dq[1][11] = s_yaw * t1781 + c_yaw_2 * t1784;
         let t1785 = (t1775 * t260 - t1779 * t255)
             + ((t1772 * t261 - t1772 * t269) + p.road_rate_inertia_yy * t1773);
         let t1786 = (t1778 * t255 - t1775 * t259)
             + ((-t866 + w_road_rate_x * t265) + p.road_rate_inertia_zz * t1774);
         let t1787 = (((-t1065 + c_road_rate * t1785) - (t1066 + s_road_rate * t1786)) + t1775 * t252)
             + (t1775 * t251 - p.road_mount_x * t1780);
+        dtau_dq[5][11] = t1787;
         let t1788 = ((t1063 + s_road_rate * t1785) + (-t1064 + c_road_rate * t1786))
             + (p.road_mount_x * t1782 - t1775 * t250);
         let t1789 = (t1779 * t259 - t1778 * t260)
             + ((w_road_rate_z * t267 + t1772 * t268) - (w_road_rate_z * t265 + t1772 * t264));
+        dtau_dq[11][11] = t1789;
         let t1790 = (t1789 - p.road_rate_origin_z * t1782)
             + (p.road_mount_y * t1780 - p.road_mount_z * t1782);
+        dtau_dq[3][11] = s_cos * t1787 + c_cos * (c_sincos * t1788 - s_sincos * t1790);
+        dtau_dq[4][11] = c_sincos * t1790 + s_sincos * t1788;
         let t1791 = -w_s_c_yaw_x;
         let t1792 = w_s_c_yaw_y * p.s_c_yaw_com_y;
         let t1793 = t1792 - p.s_c_yaw_com_x * t1791;
@@ -3146,7 +3761,10 @@ pub fn inverse_dynamics_derivatives(
         let t1800 = c_sincos * t1798 + t1799 * t290;
         let t1801 = (t1047 + t1795 * t286) + (-t1048 + t1797 * t285);
         let t1802 = t1799 * t289 - s_sincos * t1798;
+        dtau_dq[2][12] = s_cos * t1801 + c_cos * t1802;
         let t1803 = c_cos * t1801 - s_cos * t1802;
+        dtau_dq[0][12] = c_yaw_2 * t1800 - s_yaw * t1803;
+        dtau_dq[1][12] = s_yaw * t1800 + c_yaw_2 * t1803;
         let t1804 = (t1799 * t293 - t1797 * t294)
             + ((t1791 * t304 - t1791 * t303) + p.s_c_yaw_inertia_xx * t1796);
         let t1805 = (t1795 * t294 - t1799 * t292)
@@ -3154,12 +3772,16 @@ pub fn inverse_dynamics_derivatives(
         let t1806 = (((t1053 + s_s_c_yaw * t1804) + (-t1054 + c_s_c_yaw * t1805))
                 + p.s_c_yaw_origin_z * t1798)
             + (p.s_mount_z * t1798 - t1799 * t287);
+        dtau_dq[5][12] = t1806;
         let t1807 = (t1797 * t292 - t1795 * t293)
             + ((w_s_c_yaw_y * t301 + t1791 * t302) - (w_s_c_yaw_y * t299 + t1791 * t298));
+        dtau_dq[12][12] = t1807;
         let t1808 = t1807 + (p.s_mount_x * t1801 - p.s_mount_y * t1798);
         let t1809 = (((-t1055 + c_s_c_yaw * t1804) - (t1056 + s_s_c_yaw * t1805))
                 - p.s_c_yaw_origin_z * t1801)
             + (t1799 * t288 - p.s_mount_z * t1801);
+        dtau_dq[3][12] = s_cos * t1806 + c_cos * (c_sincos * t1808 - s_sincos * t1809);
+        dtau_dq[4][12] = c_sincos * t1809 + s_sincos * t1808;
         let t1810 = -w_inv_d_0_z;
         let t1811 = w_inv_d_0_x * p.inv_d_0_com_x;
         let t1812 = t1811 - p.inv_d_0_com_z * t1810;
@@ -3175,11 +3797,16 @@ pub fn inverse_dynamics_derivatives(
         let t1820 = ((w_inv_d_0_x * t434 - w_inv_d_0_z * t331) - (t438 * t1810 + t1810 * t331))
             + (p.inv_d_0_com_x * t1813 - p.inv_d_0_com_z * t1815);
         let t1821 = c_sincos * t1818 - s_sincos * t1817;
+        dtau_dq[2][13] = t1820 * t328 + c_cos * t1821;
         let t1822 = t1820 * t327 - s_cos * t1821;
+        dtau_dq[0][13] = c_yaw_2 * t1819 - s_yaw * t1822;
+        dtau_dq[1][13] = s_yaw * t1819 + c_yaw_2 * t1822;
         let t1823 = (t1814 * t334 - t1816 * t329)
             + ((w_inv_d_0_x * t335 + t1810 * t336) - (t1810 * t341 + w_inv_d_0_x * t342));
+        dtau_dq[13][13] = t1823;
         let t1824 = (t1823 + p.inv_d_0_origin_z * t1817)
             + (p.inv_mount_z * t1817 - p.inv_mount_x * t1818);
+        dtau_dq[5][13] = t1824;
         let t1825 = (t1820 * t329 - t1814 * t330)
             + ((t1810 * t338 - t1810 * t337) + p.inv_d_0_inertia_zz * t1813);
         let t1826 = (t1816 * t330 - t1820 * t334)
@@ -3188,6 +3815,8 @@ pub fn inverse_dynamics_derivatives(
             + (t1820 * t324 - p.inv_mount_y * t1817);
         let t1828 = (((-t1046 + c_inv_d_0 * t1826) + (t1045 + s_inv_d_0 * t1825)) - t1820 * t326)
             + (p.inv_mount_y * t1818 - t1820 * t325);
+        dtau_dq[3][13] = s_cos * t1824 + c_cos * (c_sincos * t1827 - s_sincos * t1828);
+        dtau_dq[4][13] = c_sincos * t1828 + s_sincos * t1827;
         let t1829 = -w_deflection_front_y;
         let t1830 = t966 + deflection_front_dot * t1829;
         let t1831 = -t851 - t965;
@@ -3204,7 +3833,10 @@ pub fn inverse_dynamics_derivatives(
         let t1838 = t1832 * t366 + s_sincos * t1837;
         let t1839 = (-t1030 + t1835 * t361) - (t1031 + t1836 * t362);
         let t1840 = c_sincos * t1837 - t1832 * t367;
+        dtau_dq[2][14] = s_cos * t1839 + c_cos * t1840;
         let t1841 = c_cos * t1839 - s_cos * t1840;
+        dtau_dq[0][14] = c_yaw_2 * t1838 - s_yaw * t1841;
+        dtau_dq[1][14] = s_yaw * t1838 + c_yaw_2 * t1841;
         let t1842 = (t1832 * t373 - t1836 * t368)
             + ((t1829 * t374 - t1829 * t382) + p.deflection_front_inertia_yy * t1830);
         let t1843 = (t1835 * t368 - t1832 * t372)
@@ -3212,13 +3844,17 @@ pub fn inverse_dynamics_derivatives(
         let t1844 = (((-t1035 + c_deflection_front * t1842) - (t1036 + s_deflection_front * t1843))
                 + t1832 * t365)
             + (t1832 * t364 - p.deflection_mount_x * t1837);
+        dtau_dq[5][14] = t1844;
         let t1845 = ((t1033 + s_deflection_front * t1842) + (-t1034 + c_deflection_front * t1843))
             + (p.deflection_mount_x * t1839 - t1832 * t363);
         let t1846 = (t1836 * t372 - t1835 * t373)
             + ((w_deflection_front_z * t380 + t1829 * t381)
                     - (w_deflection_front_z * t378 + t1829 * t377));
+        dtau_dq[14][14] = t1846;
         let t1847 = (t1846 - p.deflection_front_origin_z * t1839)
             + (p.deflection_mount_y * t1837 - p.deflection_mount_z * t1839);
+        dtau_dq[3][14] = s_cos * t1844 + c_cos * (c_sincos * t1845 - s_sincos * t1847);
+        dtau_dq[4][14] = c_sincos * t1847 + s_sincos * t1845;
         let t1848 = -sincos_dot * t11 - c_sincos * t2;
         let t1849 = h_front_dot * t135 + (c_h_front * t1 + s_h_front * t1848);
         let t1850 = -h_front_dot * t134 + (c_h_front * t1848 - s_h_front * t1);
@@ -3255,179 +3891,157 @@ pub fn inverse_dynamics_derivatives(
                         + (p.inv_mount_z * t1 - p.inv_mount_y * t1848))
                     + p.inv_d_0_origin_z * t1);
         let t1859 = s_sincos * t2 - sincos_dot * t6;
-        let t1860 = (-2.0 * (p.inv_d_0_origin_z * t27 - t11 * t317))
-            + (((w_platform_x_2 * t500 - t311 * t11) - (s_cos * t310 + w_platform_y * t463))
-                    + (p.inv_mount_y * t1859 - p.inv_mount_x * t1));
-        let t1861 = inv_d_0_dot * t320 + (s_inv_d_0 * t1859 + c_inv_d_0 * t1848);
-        let t1862 = ((s_cos * t438 + w_inv_d_0_y * t465) - (t321 * t435 + w_inv_d_0_z * t501))
-            + ((c_inv_d_0 * t1858 - s_inv_d_0 * t1860)
-                    + (p.inv_d_0_com_z * t1 - p.inv_d_0_com_y * t1861));
-        let t1863 = -inv_d_0_dot * t321 + (c_inv_d_0 * t1859 - s_inv_d_0 * t1848);
-        let t1864 = ((t320 * t435 + w_inv_d_0_x * t501) - (s_cos * t434 + w_inv_d_0_y * t466))
-            + ((s_inv_d_0 * t1858 + c_inv_d_0 * t1860)
-                    + (p.inv_d_0_com_y * t1863 - p.inv_d_0_com_x * t1));
-        let t1865 = t1862 * t322 + t1864 * t323;
-        let t1866 = (t6 * t280 - t11 * t278)
-            + ((((s_cos * t277 + w_platform_y * t453) - (t274 * t6 + w_platform_z * t489))
-                        + (p.s_mount_z * t1 - p.s_mount_y * t1848))
-                    + p.s_c_yaw_origin_z * t1);
-        let t1867 = (t6 * t279 + p.s_c_yaw_origin_z * t21)
-            + ((((t273 * t6 + w_platform_z * t488) - (w_platform_x_2 * t453 - t277 * t11))
-                        + (p.s_mount_x * t1848 - p.s_mount_z * t1859))
-                    - p.s_c_yaw_origin_z * t1859);
-        let t1868 = -s_c_yaw_dot * t283 + (c_s_c_yaw * t1 - s_s_c_yaw * t1859);
-        let t1869 = ((t284 * t431 + w_s_c_yaw_y * t454) - (t430 * t6 + w_s_c_yaw_z * t491))
-            + ((c_s_c_yaw * t1866 + s_s_c_yaw * t1867)
-                    + (p.s_c_yaw_com_z * t1868 - p.s_c_yaw_com_y * t1848));
-        let t1870 = s_c_yaw_dot * t284 + (c_s_c_yaw * t1859 + s_s_c_yaw * t1);
-        let t1871 = ((t427 * t6 + w_s_c_yaw_z * t490) - (t283 * t431 + w_s_c_yaw_x * t454))
-            + ((c_s_c_yaw * t1867 - s_s_c_yaw * t1866)
-                    + (p.s_c_yaw_com_x * t1848 - p.s_c_yaw_com_z * t1870));
-        let t1872 = t1869 * t285 - t1871 * t286;
-        let t1873 = (t6 * t205 - t11 * t203)
-            + ((((s_cos * t195 - t11 * t196) + (t6 * t198 - t11 * t199))
-                        + (p.w_mount_z * t1 - p.w_mount_y * t1848))
-                    + p.w_platform_x_origin_z * t1);
-        let t1874 = (-2.0 * (p.w_platform_x_origin_z * t27 - t11 * t205))
-            + ((-(s_cos * t202 + w_platform_y * t471) + 2.0 * t11 * t198) + p.w_mount_y * t1859);
-        let t1875 = w_platform_x_dot * t208 + (s_w_platform_x * t1859 + c_w_platform_x * t1848);
-        let t1876 = ((s_cos * t417 + w_w_platform_x_y * t472)
-                - (t209 * t414 + w_w_platform_x_z * t502))
-            + ((c_w_platform_x * t1873 - s_w_platform_x * t1874)
-                    + (p.w_platform_x_com_z * t1 - p.w_platform_x_com_y * t1875));
-        let t1877 = -w_platform_x_dot * t209 + (c_w_platform_x * t1859 - s_w_platform_x * t1848);
-        let t1878 = ((t208 * t414 + w_w_platform_x_x * t502)
-                - (s_cos * t413 + w_w_platform_x_y * t473))
-            + ((s_w_platform_x * t1873 + c_w_platform_x * t1874)
-                    + (p.w_platform_x_com_y * t1877 - p.w_platform_x_com_x * t1));
-        let t1879 = t1876 * t210 + t1878 * t211;
-        let t1880 = (t6 * t168 - t11 * t166)
-            + ((((s_cos * t165 + w_platform_y * t455) - (t162 * t6 + w_platform_z * t493))
-                        + (p.tau_mount_z * t1 - p.tau_mount_y * t1848))
-                    + p.tau_t0_origin_z * t1);
-        let t1881 = (t6 * t167 + p.tau_t0_origin_z * t21)
-            + ((((t161 * t6 + w_platform_z * t492) - (w_platform_x_2 * t455 - t165 * t11))
-                        + (p.tau_mount_x * t1848 - p.tau_mount_z * t1859))
-                    - p.tau_t0_origin_z * t1859);
-        let t1882 = -tau_t0_dot * t171 + (c_tau_t0 * t1 - s_tau_t0 * t1859);
-        let t1883 = ((t172 * t410 + w_tau_t0_y * t456) - (t409 * t6 + w_tau_t0_z * t495))
-            + ((c_tau_t0 * t1880 + s_tau_t0 * t1881)
-                    + (p.tau_t0_com_z * t1882 - p.tau_t0_com_y * t1848));
-        let t1884 = tau_t0_dot * t172 + (c_tau_t0 * t1859 + s_tau_t0 * t1);
-        let t1885 = ((t406 * t6 + w_tau_t0_z * t494) - (t171 * t410 + w_tau_t0_x * t456))
-            + ((c_tau_t0 * t1881 - s_tau_t0 * t1880)
-                    + (p.tau_t0_com_x * t1848 - p.tau_t0_com_z * t1884));
-        let t1886 = t1883 * t173 - t1885 * t174;
-        let t1887 = (t6 * t92 - t11 * t90)
-            + ((((s_cos * t89 + w_platform_y * t479) - (t86 * t6 + w_platform_z * t503))
-                        + (p.x_0_mount_z * t1 - p.x_0_mount_y * t1848))
-                    + p.x_0_dot_origin_z * t1);
-        let t1888 = (-2.0 * (p.x_0_dot_origin_z * t27 - t11 * t92))
-            + (((w_platform_x_2 * t503 - t86 * t11) - (s_cos * t85 + w_platform_y * t478))
-                    + (p.x_0_mount_y * t1859 - p.x_0_mount_x * t1));
-        let t1889 = x_0_dot_dot * t95 + (s_x_0_dot * t1859 + c_x_0_dot * t1848);
-        let t1890 = ((s_cos * t396 + w_x_0_dot_y * t480) - (t96 * t393 + w_x_0_dot_z * t504))
-            + ((c_x_0_dot * t1887 - s_x_0_dot * t1888)
-                    + (p.x_0_dot_com_z * t1 - p.x_0_dot_com_y * t1889));
-        let t1891 = -x_0_dot_dot * t96 + (c_x_0_dot * t1859 - s_x_0_dot * t1848);
-        let t1892 = ((t95 * t393 + w_x_0_dot_x * t504) - (s_cos * t392 + w_x_0_dot_y * t481))
-            + ((s_x_0_dot * t1887 + c_x_0_dot * t1888)
-                    + (p.x_0_dot_com_y * t1891 - p.x_0_dot_com_x * t1));
-        let t1893 = t1890 * t97 + t1892 * t98;
-        let t1894 = (t6 * t55 - t11 * t53)
-            + ((((s_cos * t52 + w_platform_y * t457) - (t49 * t6 + w_platform_z * t497))
-                        + (p.c_mount_z * t1 - p.c_mount_y * t1848))
-                    + p.c_yaw_origin_z * t1);
-        let t1895 = (t6 * t54 + p.c_yaw_origin_z * t21)
-            + ((((t48 * t6 + w_platform_z * t496) - (w_platform_x_2 * t457 - t52 * t11))
-                        + (p.c_mount_x * t1848 - p.c_mount_z * t1859))
-                    - p.c_yaw_origin_z * t1859);
-        let t1896 = -c_yaw_dot * t58 + (c_c_yaw * t1 - s_c_yaw_2 * t1859);
-        let t1897 = ((t59 * t389 + w_c_yaw_y * t458) - (t388 * t6 + w_c_yaw_z * t499))
-            + ((c_c_yaw * t1894 + s_c_yaw_2 * t1895)
-                    + (p.c_yaw_com_z * t1896 - p.c_yaw_com_y * t1848));
-        let t1898 = c_yaw_dot * t59 + (c_c_yaw * t1859 + s_c_yaw_2 * t1);
-        let t1899 = ((t385 * t6 + w_c_yaw_z * t498) - (t58 * t389 + w_c_yaw_x * t458))
-            + ((c_c_yaw * t1895 - s_c_yaw_2 * t1894)
-                    + (p.c_yaw_com_x * t1848 - p.c_yaw_com_z * t1898));
-        let t1900 = t1897 * t60 - t1899 * t61;
-        let t1901 = ((p.h_front_mass * t1851
-                    + (((p.road_rate_mass * t1854
-                                    + ((p.deflection_front_mass * t1857 + t1865) + t1872))
-                                + t1879)
-                            + t1886))
-                + t1893)
-            + t1900;
-        let t1902 = ((t58 * t388 + w_c_yaw_x * t499) - (t59 * t385 + w_c_yaw_y * t498))
-            + (((-2.0 * (p.c_yaw_origin_z * t27 - t11 * t55))
-                        + (((w_platform_x_2 * t497 - t49 * t11)
-                                    - (s_cos * t48 + w_platform_y * t496))
-                                + (p.c_mount_y * t1859 - p.c_mount_x * t1)))
-                    + (p.c_yaw_com_y * t1898 - p.c_yaw_com_x * t1896));
-        let t1903 = ((t171 * t409 + w_tau_t0_x * t495) - (t172 * t406 + w_tau_t0_y * t494))
-            + (((-2.0 * (p.tau_t0_origin_z * t27 - t11 * t168))
-                        + (((w_platform_x_2 * t493 - t162 * t11)
-                                    - (s_cos * t161 + w_platform_y * t492))
-                                + (p.tau_mount_y * t1859 - p.tau_mount_x * t1)))
-                    + (p.tau_t0_com_y * t1884 - p.tau_t0_com_x * t1882));
-        let t1904 = ((t283 * t430 + w_s_c_yaw_x * t491) - (t284 * t427 + w_s_c_yaw_y * t490))
-            + (((-2.0 * (p.s_c_yaw_origin_z * t27 - t11 * t280))
-                        + (((w_platform_x_2 * t489 - t274 * t11)
-                                    - (s_cos * t273 + w_platform_y * t488))
-                                + (p.s_mount_y * t1859 - p.s_mount_x * t1)))
-                    + (p.s_c_yaw_com_y * t1870 - p.s_c_yaw_com_x * t1868));
-        let t1905 = (t6 * t353 + p.deflection_front_origin_z * t21)
-            + ((((t347 * t6 + w_platform_z * t482) - (w_platform_x_2 * t459 - t351 * t11))
-                        + (p.deflection_mount_x * t1848 - p.deflection_mount_z * t1859))
-                    - p.deflection_front_origin_z * t1859);
-        let t1906 = (-2.0 * (p.deflection_front_origin_z * t27 - t11 * t354))
-            + (((w_platform_x_2 * t460 - t348 * t11) - (s_cos * t347 + w_platform_y * t482))
-                    + (p.deflection_mount_y * t1859 - p.deflection_mount_x * t1));
-        let t1907 = ((t360 * t439 + w_deflection_front_z * t483)
-                - (w_deflection_front_x * t461 - t445 * t11))
-            + ((c_deflection_front * t1905 + s_deflection_front * t1906)
-                    + (p.deflection_front_com_x * t1856 - p.deflection_front_com_z * t1859));
-        let t1908 = ((w_deflection_front_x * t462 - t442 * t11)
-                - (t359 * t439 + w_deflection_front_y * t483))
-            + ((c_deflection_front * t1906 - s_deflection_front * t1905)
-                    + (p.deflection_front_com_y * t1859 - p.deflection_front_com_x * t1855));
-        let t1909 = t1907 * t362 + t1908 * t361;
-        let t1910 = t1864 * t322 - t1862 * t323;
-        let t1911 = (t6 * t240 + p.road_rate_origin_z * t21)
-            + ((((t234 * t6 + w_platform_z * t484) - (w_platform_x_2 * t467 - t238 * t11))
-                        + (p.road_mount_x * t1848 - p.road_mount_z * t1859))
-                    - p.road_rate_origin_z * t1859);
-        let t1912 = (-2.0 * (p.road_rate_origin_z * t27 - t11 * t241))
-            + (((w_platform_x_2 * t468 - t235 * t11) - (s_cos * t234 + w_platform_y * t484))
-                    + (p.road_mount_y * t1859 - p.road_mount_x * t1));
         (
-            t978, t983, t988, t996, t1001, t1006, t1014, t1019, t1024, t1121, t1129, t1130, t1131,
-            t1132, t1133, t1134, t1135, t1137, t1138, t1139, t1140, t1141, t1142, t1143, t1144,
-            t1145, t1146, t1147, t1148, t1149, t1150, t1187, t1194, t1195, t1196, t1199, t1204,
-            t1209, t1212, t1215, t1218, t1221, t1222, t1223, t1224, t1225, t1226, t1227, t1228,
-            t1232, t1236, t1239, t1240, t1252, t1255, t1258, t1259, t1265, t1268, t1271, t1272,
-            t1279, t1283, t1284, t1288, t1295, t1300, t1302, t1306, t1307, t1311, t1321, t1325,
-            t1327, t1332, t1337, t1339, t1343, t1344, t1348, t1358, t1362, t1363, t1367, t1372,
-            t1377, t1379, t1383, t1384, t1388, t1402, t1411, t1420, t1429, t1439, t1440, t1441,
-            t1442, t1443, t1444, t1445, t1446, t1450, t1455, t1460, t1463, t1464, t1468, t1471,
-            t1474, t1475, t1476, t1477, t1478, t1479, t1480, t1481, t1482, t1483, t1484, t1485,
-            t1486, t1487, t1488, t1489, t1490, t1491, t1492, t1493, t1506, t1515, t1522, t1530,
-            t1541, t1543, t1549, t1565, t1567, t1573, t1581, t1591, t1593, t1599, t1630, t1640,
-            t1641, t1642, t1643, t1644, t1645, t1646, t1649, t1654, t1659, t1662, t1665, t1668,
-            t1671, t1672, t1673, t1674, t1675, t1676, t1678, t1686, t1687, t1688, t1689, t1692,
-            t1693, t1694, t1695, t1696, t1697, t1698, t1705, t1706, t1707, t1708, t1709, t1710,
-            t1713, t1714, t1719, t1724, t1725, t1726, t1727, t1730, t1731, t1732, t1733, t1735,
-            t1743, t1744, t1745, t1746, t1749, t1750, t1751, t1752, t1753, t1754, t1755, t1762,
-            t1763, t1764, t1765, t1766, t1767, t1770, t1771, t1776, t1781, t1782, t1783, t1784,
-            t1787, t1788, t1789, t1790, t1792, t1800, t1801, t1802, t1803, t1806, t1807, t1808,
-            t1809, t1810, t1811, t1812, t1819, t1820, t1821, t1822, t1823, t1824, t1827, t1828,
-            t1833, t1838, t1839, t1840, t1841, t1844, t1845, t1846, t1847, t1848, t1849, t1850,
-            t1851, t1852, t1853, t1854, t1855, t1856, t1857, t1859, t1861, t1862, t1863, t1864,
-            t1865, t1868, t1869, t1870, t1871, t1872, t1875, t1876, t1877, t1878, t1879, t1882,
-            t1883, t1884, t1885, t1886, t1889, t1890, t1891, t1892, t1893, t1896, t1897, t1898,
-            t1899, t1900, t1901, t1902, t1903, t1904, t1907, t1908, t1909, t1910, t1911, t1912,
+            t1227, t1228, t1232, t1236, t1239, t1240, t1252, t1255, t1258, t1259, t1265, t1268,
+            t1271, t1272, t1279, t1283, t1284, t1288, t1295, t1300, t1302, t1306, t1307, t1311,
+            t1321, t1325, t1327, t1332, t1337, t1339, t1343, t1344, t1348, t1358, t1362, t1363,
+            t1367, t1372, t1377, t1379, t1383, t1384, t1388, t1402, t1411, t1420, t1444, t1445,
+            t1446, t1464, t1483, t1485, t1506, t1515, t1522, t1530, t1541, t1543, t1549, t1565,
+            t1567, t1573, t1581, t1591, t1593, t1599, t1645, t1646, t1678, t1696, t1697, t1698,
+            t1719, t1735, t1753, t1754, t1755, t1776, t1792, t1810, t1811, t1812, t1833, t1848,
+            t1849, t1850, t1851, t1852, t1853, t1854, t1855, t1856, t1857, t1858, t1859,
         )
     };
+    let t1860 = (-2.0 * (p.inv_d_0_origin_z * t27 - t11 * t317))
+        + (((w_platform_x_2 * t500 - t311 * t11) - (s_cos * t310 + w_platform_y * t463))
+                + (p.inv_mount_y * t1859 - p.inv_mount_x * t1));
+    let t1861 = inv_d_0_dot * t320 + (s_inv_d_0 * t1859 + c_inv_d_0 * t1848);
+    let t1862 = ((s_cos * t438 + w_inv_d_0_y * t465) - (t321 * t435 + w_inv_d_0_z * t501))
+        + ((c_inv_d_0 * t1858 - s_inv_d_0 * t1860)
+                + (p.inv_d_0_com_z * t1 - p.inv_d_0_com_y * t1861));
+    let t1863 = -inv_d_0_dot * t321 + (c_inv_d_0 * t1859 - s_inv_d_0 * t1848);
+    let t1864 = ((t320 * t435 + w_inv_d_0_x * t501) - (s_cos * t434 + w_inv_d_0_y * t466))
+        + ((s_inv_d_0 * t1858 + c_inv_d_0 * t1860)
+                + (p.inv_d_0_com_y * t1863 - p.inv_d_0_com_x * t1));
+    let t1865 = t1862 * t322 + t1864 * t323;
+    let t1866 = (t6 * t280 - t11 * t278)
+        + ((((s_cos * t277 + w_platform_y * t453) - (t274 * t6 + w_platform_z * t489))
+                    + (p.s_mount_z * t1 - p.s_mount_y * t1848))
+                + p.s_c_yaw_origin_z * t1);
+    let t1867 = (t6 * t279 + p.s_c_yaw_origin_z * t21)
+        + ((((t273 * t6 + w_platform_z * t488) - (w_platform_x_2 * t453 - t277 * t11))
+                    + (p.s_mount_x * t1848 - p.s_mount_z * t1859))
+                - p.s_c_yaw_origin_z * t1859);
+    let t1868 = -s_c_yaw_dot * t283 + (c_s_c_yaw * t1 - s_s_c_yaw * t1859);
+    let t1869 = ((t284 * t431 + w_s_c_yaw_y * t454) - (t430 * t6 + w_s_c_yaw_z * t491))
+        + ((c_s_c_yaw * t1866 + s_s_c_yaw * t1867)
+                + (p.s_c_yaw_com_z * t1868 - p.s_c_yaw_com_y * t1848));
+    let t1870 = s_c_yaw_dot * t284 + (c_s_c_yaw * t1859 + s_s_c_yaw * t1);
+    let t1871 = ((t427 * t6 + w_s_c_yaw_z * t490) - (t283 * t431 + w_s_c_yaw_x * t454))
+        + ((c_s_c_yaw * t1867 - s_s_c_yaw * t1866)
+                + (p.s_c_yaw_com_x * t1848 - p.s_c_yaw_com_z * t1870));
+    let t1872 = t1869 * t285 - t1871 * t286;
+    let t1873 = (t6 * t205 - t11 * t203)
+        + ((((s_cos * t195 - t11 * t196) + (t6 * t198 - t11 * t199))
+                    + (p.w_mount_z * t1 - p.w_mount_y * t1848))
+                + p.w_platform_x_origin_z * t1);
+    let t1874 = (-2.0 * (p.w_platform_x_origin_z * t27 - t11 * t205))
+        + ((-(s_cos * t202 + w_platform_y * t471) + 2.0 * t11 * t198) + p.w_mount_y * t1859);
+    let t1875 = w_platform_x_dot * t208 + (s_w_platform_x * t1859 + c_w_platform_x * t1848);
+    let t1876 = ((s_cos * t417 + w_w_platform_x_y * t472) - (t209 * t414 + w_w_platform_x_z * t502))
+        + ((c_w_platform_x * t1873 - s_w_platform_x * t1874)
+                + (p.w_platform_x_com_z * t1 - p.w_platform_x_com_y * t1875));
+    let t1877 = -w_platform_x_dot * t209 + (c_w_platform_x * t1859 - s_w_platform_x * t1848);
+    let t1878 = ((t208 * t414 + w_w_platform_x_x * t502) - (s_cos * t413 + w_w_platform_x_y * t473))
+        + ((s_w_platform_x * t1873 + c_w_platform_x * t1874)
+                + (p.w_platform_x_com_y * t1877 - p.w_platform_x_com_x * t1));
+    let t1879 = t1876 * t210 + t1878 * t211;
+    let t1880 = (t6 * t168 - t11 * t166)
+        + ((((s_cos * t165 + w_platform_y * t455) - (t162 * t6 + w_platform_z * t493))
+                    + (p.tau_mount_z * t1 - p.tau_mount_y * t1848))
+                + p.tau_t0_origin_z * t1);
+    let t1881 = (t6 * t167 + p.tau_t0_origin_z * t21)
+        + ((((t161 * t6 + w_platform_z * t492) - (w_platform_x_2 * t455 - t165 * t11))
+                    + (p.tau_mount_x * t1848 - p.tau_mount_z * t1859))
+                - p.tau_t0_origin_z * t1859);
+    let t1882 = -tau_t0_dot * t171 + (c_tau_t0 * t1 - s_tau_t0 * t1859);
+    let t1883 = ((t172 * t410 + w_tau_t0_y * t456) - (t409 * t6 + w_tau_t0_z * t495))
+        + ((c_tau_t0 * t1880 + s_tau_t0 * t1881)
+                + (p.tau_t0_com_z * t1882 - p.tau_t0_com_y * t1848));
+    let t1884 = tau_t0_dot * t172 + (c_tau_t0 * t1859 + s_tau_t0 * t1);
+    let t1885 = ((t406 * t6 + w_tau_t0_z * t494) - (t171 * t410 + w_tau_t0_x * t456))
+        + ((c_tau_t0 * t1881 - s_tau_t0 * t1880)
+                + (p.tau_t0_com_x * t1848 - p.tau_t0_com_z * t1884));
+    let t1886 = t1883 * t173 - t1885 * t174;
+    let t1887 = (t6 * t92 - t11 * t90)
+        + ((((s_cos * t89 + w_platform_y * t479) - (t86 * t6 + w_platform_z * t503))
+                    + (p.x_0_mount_z * t1 - p.x_0_mount_y * t1848))
+                + p.x_0_dot_origin_z * t1);
+    let t1888 = (-2.0 * (p.x_0_dot_origin_z * t27 - t11 * t92))
+        + (((w_platform_x_2 * t503 - t86 * t11) - (s_cos * t85 + w_platform_y * t478))
+                + (p.x_0_mount_y * t1859 - p.x_0_mount_x * t1));
+    let t1889 = x_0_dot_dot * t95 + (s_x_0_dot * t1859 + c_x_0_dot * t1848);
+    let t1890 = ((s_cos * t396 + w_x_0_dot_y * t480) - (t96 * t393 + w_x_0_dot_z * t504))
+        + ((c_x_0_dot * t1887 - s_x_0_dot * t1888)
+                + (p.x_0_dot_com_z * t1 - p.x_0_dot_com_y * t1889));
+    let t1891 = -x_0_dot_dot * t96 + (c_x_0_dot * t1859 - s_x_0_dot * t1848);
+    let t1892 = ((t95 * t393 + w_x_0_dot_x * t504) - (s_cos * t392 + w_x_0_dot_y * t481))
+        + ((s_x_0_dot * t1887 + c_x_0_dot * t1888)
+                + (p.x_0_dot_com_y * t1891 - p.x_0_dot_com_x * t1));
+    let t1893 = t1890 * t97 + t1892 * t98;
+    let t1894 = (t6 * t55 - t11 * t53)
+        + ((((s_cos * t52 + w_platform_y * t457) - (t49 * t6 + w_platform_z * t497))
+                    + (p.c_mount_z * t1 - p.c_mount_y * t1848))
+                + p.c_yaw_origin_z * t1);
+    let t1895 = (t6 * t54 + p.c_yaw_origin_z * t21)
+        + ((((t48 * t6 + w_platform_z * t496) - (w_platform_x_2 * t457 - t52 * t11))
+                    + (p.c_mount_x * t1848 - p.c_mount_z * t1859))
+                - p.c_yaw_origin_z * t1859);
+    let t1896 = -c_yaw_dot * t58 + (c_c_yaw * t1 - s_c_yaw_2 * t1859);
+    let t1897 = ((t59 * t389 + w_c_yaw_y * t458) - (t388 * t6 + w_c_yaw_z * t499))
+        + ((c_c_yaw * t1894 + s_c_yaw_2 * t1895) + (p.c_yaw_com_z * t1896 - p.c_yaw_com_y * t1848));
+    let t1898 = c_yaw_dot * t59 + (c_c_yaw * t1859 + s_c_yaw_2 * t1);
+    let t1899 = ((t385 * t6 + w_c_yaw_z * t498) - (t58 * t389 + w_c_yaw_x * t458))
+        + ((c_c_yaw * t1895 - s_c_yaw_2 * t1894) + (p.c_yaw_com_x * t1848 - p.c_yaw_com_z * t1898));
+    let t1900 = t1897 * t60 - t1899 * t61;
+    let t1901 = ((p.h_front_mass * t1851
+                + (((p.road_rate_mass * t1854
+                                + ((p.deflection_front_mass * t1857 + t1865) + t1872))
+                            + t1879)
+                        + t1886))
+            + t1893)
+        + t1900;
+    let t1902 = ((t58 * t388 + w_c_yaw_x * t499) - (t59 * t385 + w_c_yaw_y * t498))
+        + (((-2.0 * (p.c_yaw_origin_z * t27 - t11 * t55))
+                    + (((w_platform_x_2 * t497 - t49 * t11) - (s_cos * t48 + w_platform_y * t496))
+                            + (p.c_mount_y * t1859 - p.c_mount_x * t1)))
+                + (p.c_yaw_com_y * t1898 - p.c_yaw_com_x * t1896));
+    let t1903 = ((t171 * t409 + w_tau_t0_x * t495) - (t172 * t406 + w_tau_t0_y * t494))
+        + (((-2.0 * (p.tau_t0_origin_z * t27 - t11 * t168))
+                    + (((w_platform_x_2 * t493 - t162 * t11)
+                                - (s_cos * t161 + w_platform_y * t492))
+                            + (p.tau_mount_y * t1859 - p.tau_mount_x * t1)))
+                + (p.tau_t0_com_y * t1884 - p.tau_t0_com_x * t1882));
+    let t1904 = ((t283 * t430 + w_s_c_yaw_x * t491) - (t284 * t427 + w_s_c_yaw_y * t490))
+        + (((-2.0 * (p.s_c_yaw_origin_z * t27 - t11 * t280))
+                    + (((w_platform_x_2 * t489 - t274 * t11)
+                                - (s_cos * t273 + w_platform_y * t488))
+                            + (p.s_mount_y * t1859 - p.s_mount_x * t1)))
+                + (p.s_c_yaw_com_y * t1870 - p.s_c_yaw_com_x * t1868));
+    let t1905 = (t6 * t353 + p.deflection_front_origin_z * t21)
+        + ((((t347 * t6 + w_platform_z * t482) - (w_platform_x_2 * t459 - t351 * t11))
+                    + (p.deflection_mount_x * t1848 - p.deflection_mount_z * t1859))
+                - p.deflection_front_origin_z * t1859);
+    let t1906 = (-2.0 * (p.deflection_front_origin_z * t27 - t11 * t354))
+        + (((w_platform_x_2 * t460 - t348 * t11) - (s_cos * t347 + w_platform_y * t482))
+                + (p.deflection_mount_y * t1859 - p.deflection_mount_x * t1));
+    let t1907 = ((t360 * t439 + w_deflection_front_z * t483)
+            - (w_deflection_front_x * t461 - t445 * t11))
+        + ((c_deflection_front * t1905 + s_deflection_front * t1906)
+                + (p.deflection_front_com_x * t1856 - p.deflection_front_com_z * t1859));
+    let t1908 = ((w_deflection_front_x * t462 - t442 * t11)
+            - (t359 * t439 + w_deflection_front_y * t483))
+        + ((c_deflection_front * t1906 - s_deflection_front * t1905)
+                + (p.deflection_front_com_y * t1859 - p.deflection_front_com_x * t1855));
+    let t1909 = t1907 * t362 + t1908 * t361;
+    let t1910 = t1864 * t322 - t1862 * t323;
+    let t1911 = (t6 * t240 + p.road_rate_origin_z * t21)
+        + ((((t234 * t6 + w_platform_z * t484) - (w_platform_x_2 * t467 - t238 * t11))
+                    + (p.road_mount_x * t1848 - p.road_mount_z * t1859))
+                - p.road_rate_origin_z * t1859);
+    let t1912 = (-2.0 * (p.road_rate_origin_z * t27 - t11 * t241))
+        + (((w_platform_x_2 * t468 - t235 * t11) - (s_cos * t234 + w_platform_y * t484))
+                + (p.road_mount_y * t1859 - p.road_mount_x * t1));
     let t1913 = ((t247 * t418 + w_road_rate_z * t485) - (w_road_rate_x * t469 - t424 * t11))
         + ((c_road_rate * t1911 + s_road_rate * t1912)
                 + (p.road_rate_com_x * t1853 - p.road_rate_com_z * t1859));
@@ -3489,7 +4103,10 @@ pub fn inverse_dynamics_derivatives(
                     + t1932))
         + t1933;
     let t1935 = c_sincos * t1923 - s_sincos * t1901;
+    dtau_dqd[2][3] = s_cos * t1934 + c_cos * t1935;
     let t1936 = c_cos * t1934 - s_cos * t1935;
+    dtau_dqd[0][3] = c_yaw_2 * t1924 - s_yaw * t1936;
+    dtau_dqd[1][3] = s_yaw * t1924 + c_yaw_2 * t1936;
     let t1937 = s_cos * p.platform_inertia_xy - p.platform_inertia_xx * t11;
     let t1938 = (t1857 * t373 - t1908 * t368)
         + (((t360 * t374 - t11 * t376) - (t360 * t382 - t11 * t380))
@@ -3499,6 +4116,7 @@ pub fn inverse_dynamics_derivatives(
                 + p.deflection_front_inertia_zz * t1856);
     let t1940 = (t1862 * t334 - t1864 * t329)
         + (((t320 * t336 + t321 * t335) - (t320 * t341 + t321 * t342)) + p.inv_d_0_inertia_yy * t1);
+    dtau_dqd[13][3] = t1940;
     let t1941 = (t1904 * t293 - t1871 * t294)
         + (((t284 * t304 + t6 * t306) - (t284 * t303 + t6 * t301)) + p.s_c_yaw_inertia_xx * t1870);
     let t1942 = (t1869 * t294 - t1904 * t292)
@@ -3512,6 +4130,7 @@ pub fn inverse_dynamics_derivatives(
     let t1945 = (t1876 * t221 - t1878 * t216)
         + (((t208 * t223 + t209 * t222) - (t208 * t228 + t209 * t229))
                 + p.w_platform_x_inertia_yy * t1);
+    dtau_dqd[10][3] = t1945;
     let t1946 = (t1903 * t181 - t1885 * t182)
         + (((t172 * t192 + t6 * t194) - (t172 * t191 + t6 * t189)) + p.tau_t0_inertia_xx * t1884);
     let t1947 = (t1883 * t182 - t1903 * t180)
@@ -3522,6 +4141,7 @@ pub fn inverse_dynamics_derivatives(
         + (((t134 * t154 - t11 * t152) - (t134 * t149 - t11 * t150)) + p.h_front_inertia_zz * t1850);
     let t1950 = (t1890 * t109 - t1892 * t104)
         + (((t95 * t111 + t96 * t110) - (t95 * t116 + t96 * t117)) + p.x_0_dot_inertia_yy * t1);
+    dtau_dqd[7][3] = t1950;
     let t1951 = (t1902 * t68 - t1899 * t69)
         + (((t59 * t79 + t6 * t81) - (t59 * t78 + t6 * t76)) + p.c_yaw_inertia_xx * t1898);
     let t1952 = (t1897 * t69 - t1902 * t67)
@@ -3550,6 +4170,7 @@ pub fn inverse_dynamics_derivatives(
                     + (p.x_0_mount_z * t1893 - p.x_0_mount_x * t1922)))
         + (((s_c_yaw_2 * t1951 + c_c_yaw * t1952) + p.c_yaw_origin_z * t1900)
                 + (p.c_mount_z * t1900 - t1902 * t62));
+    dtau_dqd[5][3] = t1953;
     let t1954 = s_cos * p.platform_inertia_yy - p.platform_inertia_xy * t11;
     let t1955 = (t1927 * t329 - t1862 * t330)
         + (((t320 * t338 + s_cos * t339) - (t320 * t337 + s_cos * t335))
@@ -3560,6 +4181,7 @@ pub fn inverse_dynamics_derivatives(
     let t1957 = (t1871 * t292 - t1869 * t293)
         + (((t283 * t301 + t284 * t302) - (t283 * t299 + t284 * t298))
                 + p.s_c_yaw_inertia_zz * t1848);
+    dtau_dqd[12][3] = t1957;
     let t1958 = (t1926 * t216 - t1876 * t217)
         + (((t208 * t225 + s_cos * t226) - (t208 * t224 + s_cos * t222))
                 + p.w_platform_x_inertia_zz * t1875);
@@ -3569,6 +4191,7 @@ pub fn inverse_dynamics_derivatives(
     let t1960 = (t1885 * t180 - t1883 * t181)
         + (((t171 * t189 + t172 * t190) - (t171 * t187 + t172 * t186))
                 + p.tau_t0_inertia_zz * t1848);
+    dtau_dqd[9][3] = t1960;
     let t1961 = (t1925 * t104 - t1890 * t105)
         + (((t95 * t113 + s_cos * t114) - (t95 * t112 + s_cos * t110))
                 + p.x_0_dot_inertia_zz * t1889);
@@ -3577,6 +4200,7 @@ pub fn inverse_dynamics_derivatives(
                 + p.x_0_dot_inertia_xx * t1891);
     let t1963 = (t1899 * t67 - t1897 * t68)
         + (((t58 * t76 + t59 * t77) - (t58 * t74 + t59 * t73)) + p.c_yaw_inertia_zz * t1848);
+    dtau_dqd[6][3] = t1963;
     let t1964 = (((((((((((w_platform_x_2 * t1954 - t853 * t11)
                                                 - (s_cos * t852 + w_platform_y * t1937))
                                             + p.platform_inertia_zz * t1848)
@@ -3596,12 +4220,15 @@ pub fn inverse_dynamics_derivatives(
     let t1965 = (t1908 * t372 - t1907 * t373)
         + (((t359 * t380 + t360 * t381) - (t359 * t378 + t360 * t377))
                 + p.deflection_front_inertia_xx * t1859);
+    dtau_dqd[14][3] = t1965;
     let t1966 = (t1914 * t259 - t1913 * t260)
         + (((t246 * t267 + t247 * t268) - (t246 * t265 + t247 * t264))
                 + p.road_rate_inertia_xx * t1859);
+    dtau_dqd[11][3] = t1966;
     let t1967 = (t1920 * t147 - t1919 * t148)
         + (((t134 * t155 + t135 * t156) - (t134 * t153 + t135 * t152))
                 + p.h_front_inertia_xx * t1859);
+    dtau_dqd[8][3] = t1967;
     let t1968 = (((((((((((w_platform_y * p.platform_inertia_zz * t6
                                                     + p.platform_inertia_zz * t21)
                                                 - (t853 * t6 + w_platform_z * t1954))
@@ -3627,6 +4254,8 @@ pub fn inverse_dynamics_derivatives(
                     + (p.x_0_mount_y * t1922 - t1925 * t100)))
         + (((c_c_yaw * t1951 - s_c_yaw_2 * t1952) - p.c_yaw_origin_z * t1933)
                 + (t1902 * t63 - p.c_mount_z * t1933));
+    dtau_dqd[3][3] = s_cos * t1953 + c_cos * (c_sincos * t1964 - s_sincos * t1968);
+    dtau_dqd[4][3] = c_sincos * t1968 + s_sincos * t1964;
     let t1969 = t10 - t1228;
     let t1970 = h_front_dot * t131 + (t1227 + s_h_front * t1969);
     let t1971 = -h_front_dot * t133 + (-t1236 + c_h_front * t1969);
@@ -3856,7 +4485,11 @@ pub fn inverse_dynamics_derivatives(
                     + t2053))
         + t2054;
     let t2056 = c_sincos * t2044 - s_sincos * t2022;
+    dtau_dqd[2][4] = (p.rear_damping * t1444 + p.front_damping * t1445)
+        + (s_cos * t2055 + c_cos * t2056);
     let t2057 = c_cos * t2055 - s_cos * t2056;
+    dtau_dqd[0][4] = c_yaw_2 * t2045 - s_yaw * t2057;
+    dtau_dqd[1][4] = s_yaw * t2045 + c_yaw_2 * t2057;
     let t2058 = (t1978 * t373 - t2029 * t368)
         + (((t374 * t356 + c_sincos * t376) - (t356 * t382 + c_sincos * t380))
                 + p.deflection_front_inertia_yy * t1976);
@@ -3865,6 +4498,7 @@ pub fn inverse_dynamics_derivatives(
                 + p.deflection_front_inertia_zz * t1977);
     let t2060 = (t1983 * t334 - t1985 * t329)
         + (((t511 * t336 + t512 * t335) - (t511 * t341 + t512 * t342)) + p.inv_d_0_inertia_yy * t0);
+    dtau_dqd[13][4] = t2060;
     let t2061 = (t2025 * t293 - t1992 * t294)
         + (((s_sincos * t306 - t304 * t282) - (s_sincos * t301 - t282 * t303))
                 + p.s_c_yaw_inertia_xx * t1991);
@@ -3880,6 +4514,7 @@ pub fn inverse_dynamics_derivatives(
     let t2065 = (t1997 * t221 - t1999 * t216)
         + (((t516 * t223 + t517 * t222) - (t516 * t228 + t517 * t229))
                 + p.w_platform_x_inertia_yy * t0);
+    dtau_dqd[10][4] = t2065;
     let t2066 = (t2024 * t181 - t2006 * t182)
         + (((s_sincos * t194 - t192 * t170) - (s_sincos * t189 - t170 * t191))
                 + p.tau_t0_inertia_xx * t2005);
@@ -3894,6 +4529,7 @@ pub fn inverse_dynamics_derivatives(
                 + p.h_front_inertia_zz * t1971);
     let t2070 = (t2011 * t109 - t2013 * t104)
         + (((t521 * t111 + t522 * t110) - (t521 * t116 + t522 * t117)) + p.x_0_dot_inertia_yy * t0);
+    dtau_dqd[7][4] = t2070;
     let t2071 = (t2023 * t68 - t2020 * t69)
         + (((s_sincos * t81 - t79 * t57) - (s_sincos * t76 - t57 * t78))
                 + p.c_yaw_inertia_xx * t2019);
@@ -3924,6 +4560,7 @@ pub fn inverse_dynamics_derivatives(
                     + (p.x_0_mount_z * t2014 - p.x_0_mount_x * t2043)))
         + (((s_c_yaw_2 * t2071 + c_c_yaw * t2072) + p.c_yaw_origin_z * t2021)
                 + (p.c_mount_z * t2021 - t2023 * t62));
+    dtau_dqd[5][4] = t2073 + (-t1444 * t810 - t1444 * t812 - t1445 * t818 - t1445 * t820);
     let t2074 = (t2048 * t329 - t1983 * t330)
         + ((t511 * t338 - t511 * t337) + p.inv_d_0_inertia_zz * t1982);
     let t2075 = (t1985 * t330 - t2048 * t334)
@@ -3931,6 +4568,7 @@ pub fn inverse_dynamics_derivatives(
     let t2076 = (t1992 * t292 - t1990 * t293)
         + (((t301 * t281 - t282 * t302) - (t281 * t299 - t298 * t282))
                 + p.s_c_yaw_inertia_zz * t1969);
+    dtau_dqd[12][4] = t2076;
     let t2077 = (t2047 * t216 - t1997 * t217)
         + ((t516 * t225 - t516 * t224) + p.w_platform_x_inertia_zz * t1996);
     let t2078 = (t1999 * t217 - t2047 * t221)
@@ -3938,12 +4576,14 @@ pub fn inverse_dynamics_derivatives(
     let t2079 = (t2006 * t180 - t2004 * t181)
         + (((t189 * t169 - t170 * t190) - (t169 * t187 - t186 * t170))
                 + p.tau_t0_inertia_zz * t1969);
+    dtau_dqd[9][4] = t2079;
     let t2080 = (t2046 * t104 - t2011 * t105)
         + ((t521 * t113 - t521 * t112) + p.x_0_dot_inertia_zz * t2010);
     let t2081 = (t2013 * t105 - t2046 * t109)
         + ((t522 * t118 - t522 * t113) + p.x_0_dot_inertia_xx * t2012);
     let t2082 = (t2020 * t67 - t2018 * t68)
         + (((t76 * t56 - t57 * t77) - (t56 * t74 - t73 * t57)) + p.c_yaw_inertia_zz * t1969);
+    dtau_dqd[6][4] = t2082;
     let t2083 = (((((((((((c_sincos * t853 + p.platform_inertia_xy * t16)
                                                 - p.platform_inertia_xx * t25)
                                             + p.platform_inertia_zz * t1969)
@@ -3963,12 +4603,15 @@ pub fn inverse_dynamics_derivatives(
     let t2084 = (t2029 * t372 - t2028 * t373)
         + (((t380 * t358 + t356 * t381) - (t358 * t378 + t377 * t356))
                 + p.deflection_front_inertia_xx * t1980);
+    dtau_dqd[14][4] = t2084;
     let t2085 = (t2035 * t259 - t2034 * t260)
         + (((t267 * t245 + t243 * t268) - (t245 * t265 + t264 * t243))
                 + p.road_rate_inertia_xx * t1980);
+    dtau_dqd[11][4] = t2085;
     let t2086 = (t2041 * t147 - t2040 * t148)
         + (((t155 * t133 + t131 * t156) - (t133 * t153 + t152 * t131))
                 + p.h_front_inertia_xx * t1980);
+    dtau_dqd[8][4] = t2086;
     let t2087 = ((((((((((p.platform_inertia_zz * t23
                                                 - (s_sincos * t853 + p.platform_inertia_xy * t20))
                                             + (t1446 + p.platform_inertia_xx * t1980))
@@ -3992,6 +4635,10 @@ pub fn inverse_dynamics_derivatives(
                     + (p.x_0_mount_y * t2043 - t2046 * t100)))
         + (((c_c_yaw * t2071 - s_c_yaw_2 * t2072) - p.c_yaw_origin_z * t2054)
                 + (t2023 * t63 - p.c_mount_z * t2054));
+    dtau_dqd[3][4] = s_cos * t2073 + c_cos * (c_sincos * t2083 - s_sincos * t2087);
+    dtau_dqd[4][4] = (-t1444 * t814 - t1445 * t822 + t1444 * t808 + t1444 * t1483 + t1445 * t816
+            + t1445 * t1485)
+        + (c_sincos * t2087 + s_sincos * t2083);
     let t2088 = t132 - h_front_dot * s_h_front;
     let t2089 = -h_front_dot * c_h_front + t130;
     let t2090 = ((c_h_front * t403 - c_h_front * t146) - (-s_h_front * t400 - s_h_front * t144))
@@ -4126,7 +4773,11 @@ pub fn inverse_dynamics_derivatives(
                     + t2172))
         + t2173;
     let t2175 = c_sincos * t2160 - s_sincos * t2138;
+    dtau_dqd[2][5] = (p.rear_damping * t1645 + p.front_damping * t1646)
+        + (s_cos * t2174 + c_cos * t2175);
     let t2176 = c_cos * t2174 - s_cos * t2175;
+    dtau_dqd[0][5] = c_yaw_2 * t2161 - s_yaw * t2176;
+    dtau_dqd[1][5] = s_yaw * t2161 + c_yaw_2 * t2176;
     let t2177 = (t2096 * t373 - t2145 * t368)
         + ((-s_deflection_front * t374 + s_deflection_front * t382)
                 + p.deflection_front_inertia_yy * t2094);
@@ -4134,6 +4785,7 @@ pub fn inverse_dynamics_derivatives(
         + ((c_deflection_front * t379 - c_deflection_front * t374)
                 + p.deflection_front_inertia_zz * t2095);
     let t2179 = t2100 * t334 - t2102 * t329;
+    dtau_dqd[13][5] = t2179;
     let t2180 = (t2141 * t293 - t2109 * t294)
         + ((c_s_c_yaw * t304 - c_s_c_yaw * t303) + p.s_c_yaw_inertia_xx * t2108);
     let t2181 = (t2107 * t294 - t2141 * t292)
@@ -4143,6 +4795,7 @@ pub fn inverse_dynamics_derivatives(
     let t2183 = (t2150 * t255 - t2093 * t259)
         + ((c_road_rate * t266 - c_road_rate * t261) + p.road_rate_inertia_zz * t2092);
     let t2184 = t2113 * t221 - t2115 * t216;
+    dtau_dqd[10][5] = t2184;
     let t2185 = (t2140 * t181 - t2122 * t182)
         + ((c_tau_t0 * t192 - c_tau_t0 * t191) + p.tau_t0_inertia_xx * t2121);
     let t2186 = (t2120 * t182 - t2140 * t180)
@@ -4152,6 +4805,7 @@ pub fn inverse_dynamics_derivatives(
     let t2188 = (t2156 * t143 - t2090 * t147)
         + ((c_h_front * t154 - c_h_front * t149) + p.h_front_inertia_zz * t2089);
     let t2189 = t2127 * t109 - t2129 * t104;
+    dtau_dqd[7][5] = t2189;
     let t2190 = (t2139 * t68 - t2136 * t69)
         + ((c_c_yaw * t79 - c_c_yaw * t78) + p.c_yaw_inertia_xx * t2135);
     let t2191 = (t2134 * t69 - t2139 * t67)
@@ -4175,6 +4829,7 @@ pub fn inverse_dynamics_derivatives(
                     + (p.x_0_mount_z * t2130 - p.x_0_mount_x * t2159)))
         + (((s_c_yaw_2 * t2190 + c_c_yaw * t2191) + p.c_yaw_origin_z * t2137)
                 + (p.c_mount_z * t2137 - t2139 * t62));
+    dtau_dqd[5][5] = t2192 + (-t1645 * t810 - t1645 * t812 - t1646 * t818 - t1646 * t820);
     let t2193 = t342 + (-t335 + t339);
     let t2194 = (t2167 * t329 - t2100 * t330) + t2193;
     let t2195 = t341 - t340;
@@ -4182,6 +4837,7 @@ pub fn inverse_dynamics_derivatives(
     let t2197 = (t2109 * t292 - t2107 * t293)
         + (((s_s_c_yaw * t301 + c_s_c_yaw * t302) - (s_s_c_yaw * t299 + c_s_c_yaw * t298))
                 + w_platform_x_2 * p.s_c_yaw_inertia_zz);
+    dtau_dqd[12][5] = t2197;
     let t2198 = t229 + (-t222 + t226);
     let t2199 = (t2165 * t216 - t2113 * t217) + t2198;
     let t2200 = t228 - t227;
@@ -4189,6 +4845,7 @@ pub fn inverse_dynamics_derivatives(
     let t2202 = (t2122 * t180 - t2120 * t181)
         + (((s_tau_t0 * t189 + c_tau_t0 * t190) - (s_tau_t0 * t187 + c_tau_t0 * t186))
                 + w_platform_x_2 * p.tau_t0_inertia_zz);
+    dtau_dqd[9][5] = t2202;
     let t2203 = t117 + (-t110 + t114);
     let t2204 = (t2163 * t104 - t2127 * t105) + t2203;
     let t2205 = t116 - t115;
@@ -4196,6 +4853,7 @@ pub fn inverse_dynamics_derivatives(
     let t2207 = (t2136 * t67 - t2134 * t68)
         + (((s_c_yaw_2 * t76 + c_c_yaw * t77) - (s_c_yaw_2 * t74 + c_c_yaw * t73))
                 + w_platform_x_2 * p.c_yaw_inertia_zz);
+    dtau_dqd[6][5] = t2207;
     let t2208 = (((((((((t30 + (w_platform_x_2 * p.platform_inertia_yy - (t452 + t852)))
                                         + ((s_deflection_front * t2177
                                                     + c_deflection_front * t2178)
@@ -4214,12 +4872,15 @@ pub fn inverse_dynamics_derivatives(
         + (((c_deflection_front * t380 - s_deflection_front * t381)
                     - (c_deflection_front * t378 - s_deflection_front * t377))
                 - w_platform_z * p.deflection_front_inertia_xx);
+    dtau_dqd[14][5] = t2209;
     let t2210 = (t2151 * t259 - t2150 * t260)
         + (((c_road_rate * t267 - s_road_rate * t268) - (c_road_rate * t265 - s_road_rate * t264))
                 - w_platform_z * p.road_rate_inertia_xx);
+    dtau_dqd[11][5] = t2210;
     let t2211 = (t2157 * t147 - t2156 * t148)
         + (((c_h_front * t155 - s_h_front * t156) - (c_h_front * t153 - s_h_front * t152))
                 - w_platform_z * p.h_front_inertia_xx);
+    dtau_dqd[8][5] = t2211;
     let t2212 = ((((((((((t29 - w_platform_z * p.platform_inertia_yy)
                                             - w_platform_z * p.platform_inertia_xx)
                                         + ((t2209 - p.deflection_front_origin_z * t2168)
@@ -4242,6 +4903,10 @@ pub fn inverse_dynamics_derivatives(
                     + (p.x_0_mount_y * t2159 - t2163 * t100)))
         + (((c_c_yaw * t2190 - s_c_yaw_2 * t2191) - p.c_yaw_origin_z * t2173)
                 + (t2139 * t63 - p.c_mount_z * t2173));
+    dtau_dqd[3][5] = s_cos * t2192 + c_cos * (c_sincos * t2208 - s_sincos * t2212);
+    dtau_dqd[4][5] = (-t1645 * t814 - t1646 * t822 + t1645 * t808 + t1483 * t1645 + t1646 * t816
+            + t1485 * t1646)
+        + (c_sincos * t2212 + s_sincos * t2208);
     let t2213 = -t387 - (t386 + t388);
     let t2214 = -t383 + (-t384 + t385);
     let t2215 = t2213 * t60 - t2214 * t61;
@@ -4249,31 +4914,45 @@ pub fn inverse_dynamics_derivatives(
     let t2217 = c_sincos * t2215 + 2.0 * t2216 * t65;
     let t2218 = t2213 * t61 + t2214 * t60;
     let t2219 = 2.0 * t2216 * t64 - s_sincos * t2215;
+    dtau_dqd[2][6] = s_cos * t2218 + c_cos * t2219;
     let t2220 = c_cos * t2218 - s_cos * t2219;
+    dtau_dqd[0][6] = c_yaw_2 * t2217 - s_yaw * t2220;
+    dtau_dqd[1][6] = s_yaw * t2217 + c_yaw_2 * t2220;
     let t2221 = (2.0 * t2216 * t68 - t2214 * t69) + (t74 + (-t76 + t81));
     let t2222 = (t2213 * t69 - 2.0 * t2216 * t67) + (-t77 + (t73 - t80));
     let t2223 = ((s_c_yaw_2 * t2221 + c_c_yaw * t2222) + p.c_yaw_origin_z * t2215)
         + (p.c_mount_z * t2215 - 2.0 * t2216 * t62);
+    dtau_dqd[5][6] = t2223;
     let t2224 = t2214 * t67 - t2213 * t68;
+    dtau_dqd[6][6] = t2224;
     let t2225 = t2224 + (p.c_mount_x * t2218 - p.c_mount_y * t2215);
     let t2226 = ((c_c_yaw * t2221 - s_c_yaw_2 * t2222) - p.c_yaw_origin_z * t2218)
         + (2.0 * t2216 * t63 - p.c_mount_z * t2218);
+    dtau_dqd[3][6] = s_cos * t2223 + c_cos * (c_sincos * t2225 - s_sincos * t2226);
+    dtau_dqd[4][6] = c_sincos * t2226 + s_sincos * t2225;
     let t2227 = -t394 + t2124;
     let t2228 = -t391 - t2128;
     let t2229 = t2227 * t97 + t2228 * t98;
     let t2230 = t2228 * t97 - t2227 * t98;
     let t2231 = c_sincos * t2229 + s_sincos * t2230;
     let t2232 = c_sincos * t2230 - s_sincos * t2229;
+    dtau_dqd[2][7] = 2.0 * t2162 * t103 + c_cos * t2232;
     let t2233 = 2.0 * t2162 * t102 - s_cos * t2232;
+    dtau_dqd[0][7] = c_yaw_2 * t2231 - s_yaw * t2233;
+    dtau_dqd[1][7] = s_yaw * t2231 + c_yaw_2 * t2233;
     let t2234 = t2227 * t109 - t2228 * t104;
+    dtau_dqd[7][7] = t2234;
     let t2235 = (t2234 + p.x_0_dot_origin_z * t2229)
         + (p.x_0_mount_z * t2229 - p.x_0_mount_x * t2230);
+    dtau_dqd[5][7] = t2235;
     let t2236 = t2203 + (2.0 * t2162 * t104 - t2227 * t105);
     let t2237 = (t2228 * t105 - 2.0 * t2162 * t109) + (-t111 + t2205);
     let t2238 = (c_x_0_dot * t2236 - s_x_0_dot * t2237)
         + (2.0 * t2162 * t99 - p.x_0_mount_y * t2229);
     let t2239 = ((c_x_0_dot * t2237 + s_x_0_dot * t2236) - 2.0 * t2162 * t101)
         + (p.x_0_mount_y * t2230 - 2.0 * t2162 * t100);
+    dtau_dqd[3][7] = s_cos * t2235 + c_cos * (c_sincos * t2238 - s_sincos * t2239);
+    dtau_dqd[4][7] = c_sincos * t2239 + s_sincos * t2238;
     let t2240 = t1719 + w_h_front_y * p.h_front_com_y;
     let t2241 = -t402 - (t401 + t403);
     let t2242 = -t398 + (-t399 + t400);
@@ -4281,15 +4960,22 @@ pub fn inverse_dynamics_derivatives(
     let t2244 = 2.0 * t2240 * t141 + s_sincos * t2243;
     let t2245 = t2241 * t136 - t2242 * t137;
     let t2246 = c_sincos * t2243 - 2.0 * t2240 * t142;
+    dtau_dqd[2][8] = s_cos * t2245 + c_cos * t2246;
     let t2247 = c_cos * t2245 - s_cos * t2246;
+    dtau_dqd[0][8] = c_yaw_2 * t2244 - s_yaw * t2247;
+    dtau_dqd[1][8] = s_yaw * t2244 + c_yaw_2 * t2247;
     let t2248 = (2.0 * t2240 * t148 - t2242 * t143) + (t153 + (-t155 + t151));
     let t2249 = (t2241 * t143 - 2.0 * t2240 * t147) + (-t156 + (t152 - t150));
     let t2250 = ((c_h_front * t2248 - s_h_front * t2249) + 2.0 * t2240 * t140)
         + (2.0 * t2240 * t139 - p.h_mount_x * t2243);
+    dtau_dqd[5][8] = t2250;
     let t2251 = (s_h_front * t2248 + c_h_front * t2249)
         + (p.h_mount_x * t2245 - 2.0 * t2240 * t138);
     let t2252 = t2242 * t147 - t2241 * t148;
+    dtau_dqd[8][8] = t2252;
     let t2253 = (t2252 - p.h_front_origin_z * t2245) + (p.h_mount_y * t2243 - p.h_mount_z * t2245);
+    dtau_dqd[3][8] = s_cos * t2250 + c_cos * (c_sincos * t2251 - s_sincos * t2253);
+    dtau_dqd[4][8] = c_sincos * t2253 + s_sincos * t2251;
     let t2254 = -t408 - (t407 + t409);
     let t2255 = -t404 + (-t405 + t406);
     let t2256 = t2254 * t173 - t2255 * t174;
@@ -4297,29 +4983,43 @@ pub fn inverse_dynamics_derivatives(
     let t2258 = c_sincos * t2256 + 2.0 * t2257 * t178;
     let t2259 = t2254 * t174 + t2255 * t173;
     let t2260 = 2.0 * t2257 * t177 - s_sincos * t2256;
+    dtau_dqd[2][9] = s_cos * t2259 + c_cos * t2260;
     let t2261 = c_cos * t2259 - s_cos * t2260;
+    dtau_dqd[0][9] = c_yaw_2 * t2258 - s_yaw * t2261;
+    dtau_dqd[1][9] = s_yaw * t2258 + c_yaw_2 * t2261;
     let t2262 = (2.0 * t2257 * t181 - t2255 * t182) + (t187 + (-t189 + t194));
     let t2263 = (t2254 * t182 - 2.0 * t2257 * t180) + (-t190 + (t186 - t193));
     let t2264 = ((s_tau_t0 * t2262 + c_tau_t0 * t2263) + p.tau_t0_origin_z * t2256)
         + (p.tau_mount_z * t2256 - 2.0 * t2257 * t175);
+    dtau_dqd[5][9] = t2264;
     let t2265 = t2255 * t180 - t2254 * t181;
+    dtau_dqd[9][9] = t2265;
     let t2266 = t2265 + (p.tau_mount_x * t2259 - p.tau_mount_y * t2256);
     let t2267 = ((c_tau_t0 * t2262 - s_tau_t0 * t2263) - p.tau_t0_origin_z * t2259)
         + (2.0 * t2257 * t176 - p.tau_mount_z * t2259);
+    dtau_dqd[3][9] = s_cos * t2264 + c_cos * (c_sincos * t2266 - s_sincos * t2267);
+    dtau_dqd[4][9] = c_sincos * t2267 + s_sincos * t2266;
     let t2268 = -t415 + t2111;
     let t2269 = -t412 - t2114;
     let t2270 = t2268 * t210 + t2269 * t211;
     let t2271 = t2269 * t210 - t2268 * t211;
     let t2272 = c_sincos * t2270 + s_sincos * t2271;
     let t2273 = c_sincos * t2271 - s_sincos * t2270;
+    dtau_dqd[2][10] = 2.0 * t2164 * t215 + c_cos * t2273;
     let t2274 = 2.0 * t2164 * t214 - s_cos * t2273;
+    dtau_dqd[0][10] = c_yaw_2 * t2272 - s_yaw * t2274;
+    dtau_dqd[1][10] = s_yaw * t2272 + c_yaw_2 * t2274;
     let t2275 = t2268 * t221 - t2269 * t216;
+    dtau_dqd[10][10] = t2275;
     let t2276 = (t2275 + p.w_platform_x_origin_z * t2270) + p.w_mount_z * t2270;
+    dtau_dqd[5][10] = t2276;
     let t2277 = t2198 + (2.0 * t2164 * t216 - t2268 * t217);
     let t2278 = (t2269 * t217 - 2.0 * t2164 * t221) + (-t223 + t2200);
     let t2279 = (c_w_platform_x * t2277 - s_w_platform_x * t2278) - p.w_mount_y * t2270;
     let t2280 = ((c_w_platform_x * t2278 + s_w_platform_x * t2277) - 2.0 * t2164 * t213)
         + (p.w_mount_y * t2271 - 2.0 * t2164 * t212);
+    dtau_dqd[3][10] = s_cos * t2276 + c_cos * (c_sincos * t2279 - s_sincos * t2280);
+    dtau_dqd[4][10] = c_sincos * t2280 + s_sincos * t2279;
     let t2281 = t1776 + w_road_rate_y * p.road_rate_com_y;
     let t2282 = -t423 - (t422 + t424);
     let t2283 = -t419 + (-t420 + t421);
@@ -4327,16 +5027,23 @@ pub fn inverse_dynamics_derivatives(
     let t2285 = 2.0 * t2281 * t253 + s_sincos * t2284;
     let t2286 = t2282 * t248 - t2283 * t249;
     let t2287 = c_sincos * t2284 - 2.0 * t2281 * t254;
+    dtau_dqd[2][11] = s_cos * t2286 + c_cos * t2287;
     let t2288 = c_cos * t2286 - s_cos * t2287;
+    dtau_dqd[0][11] = c_yaw_2 * t2285 - s_yaw * t2288;
+    dtau_dqd[1][11] = s_yaw * t2285 + c_yaw_2 * t2288;
     let t2289 = (2.0 * t2281 * t260 - t2283 * t255) + (t265 + (-t267 + t263));
     let t2290 = (t2282 * t255 - 2.0 * t2281 * t259) + (-t268 + (t264 - t262));
     let t2291 = ((c_road_rate * t2289 - s_road_rate * t2290) + 2.0 * t2281 * t252)
         + (2.0 * t2281 * t251 - p.road_mount_x * t2284);
+    dtau_dqd[5][11] = t2291;
     let t2292 = (s_road_rate * t2289 + c_road_rate * t2290)
         + (p.road_mount_x * t2286 - 2.0 * t2281 * t250);
     let t2293 = t2283 * t259 - t2282 * t260;
+    dtau_dqd[11][11] = t2293;
     let t2294 = (t2293 - p.road_rate_origin_z * t2286)
         + (p.road_mount_y * t2284 - p.road_mount_z * t2286);
+    dtau_dqd[3][11] = s_cos * t2291 + c_cos * (c_sincos * t2292 - s_sincos * t2294);
+    dtau_dqd[4][11] = c_sincos * t2294 + s_sincos * t2292;
     let t2295 = -t429 - (t428 + t430);
     let t2296 = -t425 + (-t426 + t427);
     let t2297 = t2295 * t285 - t2296 * t286;
@@ -4344,31 +5051,45 @@ pub fn inverse_dynamics_derivatives(
     let t2299 = c_sincos * t2297 + 2.0 * t2298 * t290;
     let t2300 = t2295 * t286 + t2296 * t285;
     let t2301 = 2.0 * t2298 * t289 - s_sincos * t2297;
+    dtau_dqd[2][12] = s_cos * t2300 + c_cos * t2301;
     let t2302 = c_cos * t2300 - s_cos * t2301;
+    dtau_dqd[0][12] = c_yaw_2 * t2299 - s_yaw * t2302;
+    dtau_dqd[1][12] = s_yaw * t2299 + c_yaw_2 * t2302;
     let t2303 = (2.0 * t2298 * t293 - t2296 * t294) + (t299 + (-t301 + t306));
     let t2304 = (t2295 * t294 - 2.0 * t2298 * t292) + (-t302 + (t298 - t305));
     let t2305 = ((s_s_c_yaw * t2303 + c_s_c_yaw * t2304) + p.s_c_yaw_origin_z * t2297)
         + (p.s_mount_z * t2297 - 2.0 * t2298 * t287);
+    dtau_dqd[5][12] = t2305;
     let t2306 = t2296 * t292 - t2295 * t293;
+    dtau_dqd[12][12] = t2306;
     let t2307 = t2306 + (p.s_mount_x * t2300 - p.s_mount_y * t2297);
     let t2308 = ((c_s_c_yaw * t2303 - s_s_c_yaw * t2304) - p.s_c_yaw_origin_z * t2300)
         + (2.0 * t2298 * t288 - p.s_mount_z * t2300);
+    dtau_dqd[3][12] = s_cos * t2305 + c_cos * (c_sincos * t2307 - s_sincos * t2308);
+    dtau_dqd[4][12] = c_sincos * t2308 + s_sincos * t2307;
     let t2309 = -t436 + t2097;
     let t2310 = -t433 - t2101;
     let t2311 = t2309 * t322 + t2310 * t323;
     let t2312 = t2310 * t322 - t2309 * t323;
     let t2313 = c_sincos * t2311 + s_sincos * t2312;
     let t2314 = c_sincos * t2312 - s_sincos * t2311;
+    dtau_dqd[2][13] = 2.0 * t2166 * t328 + c_cos * t2314;
     let t2315 = 2.0 * t2166 * t327 - s_cos * t2314;
+    dtau_dqd[0][13] = c_yaw_2 * t2313 - s_yaw * t2315;
+    dtau_dqd[1][13] = s_yaw * t2313 + c_yaw_2 * t2315;
     let t2316 = t2309 * t334 - t2310 * t329;
+    dtau_dqd[13][13] = t2316;
     let t2317 = (t2316 + p.inv_d_0_origin_z * t2311)
         + (p.inv_mount_z * t2311 - p.inv_mount_x * t2312);
+    dtau_dqd[5][13] = t2317;
     let t2318 = t2193 + (2.0 * t2166 * t329 - t2309 * t330);
     let t2319 = (t2310 * t330 - 2.0 * t2166 * t334) + (-t336 + t2195);
     let t2320 = (c_inv_d_0 * t2318 - s_inv_d_0 * t2319)
         + (2.0 * t2166 * t324 - p.inv_mount_y * t2311);
     let t2321 = ((c_inv_d_0 * t2319 + s_inv_d_0 * t2318) - 2.0 * t2166 * t326)
         + (p.inv_mount_y * t2312 - 2.0 * t2166 * t325);
+    dtau_dqd[3][13] = s_cos * t2317 + c_cos * (c_sincos * t2320 - s_sincos * t2321);
+    dtau_dqd[4][13] = c_sincos * t2321 + s_sincos * t2320;
     let t2322 = t1833 + w_deflection_front_y * p.deflection_front_com_y;
     let t2323 = -t444 - (t443 + t445);
     let t2324 = -t440 + (-t441 + t442);
@@ -4376,794 +5097,23 @@ pub fn inverse_dynamics_derivatives(
     let t2326 = 2.0 * t2322 * t366 + s_sincos * t2325;
     let t2327 = t2323 * t361 - t2324 * t362;
     let t2328 = c_sincos * t2325 - 2.0 * t2322 * t367;
+    dtau_dqd[2][14] = s_cos * t2327 + c_cos * t2328;
     let t2329 = c_cos * t2327 - s_cos * t2328;
+    dtau_dqd[0][14] = c_yaw_2 * t2326 - s_yaw * t2329;
+    dtau_dqd[1][14] = s_yaw * t2326 + c_yaw_2 * t2329;
     let t2330 = (2.0 * t2322 * t373 - t2324 * t368) + (t378 + (-t380 + t376));
     let t2331 = (t2323 * t368 - 2.0 * t2322 * t372) + (-t381 + (t377 - t375));
     let t2332 = ((c_deflection_front * t2330 - s_deflection_front * t2331) + 2.0 * t2322 * t365)
         + (2.0 * t2322 * t364 - p.deflection_mount_x * t2325);
+    dtau_dqd[5][14] = t2332;
     let t2333 = (s_deflection_front * t2330 + c_deflection_front * t2331)
         + (p.deflection_mount_x * t2327 - 2.0 * t2322 * t363);
     let t2334 = t2324 * t372 - t2323 * t373;
+    dtau_dqd[14][14] = t2334;
     let t2335 = (t2334 - p.deflection_front_origin_z * t2327)
         + (p.deflection_mount_y * t2325 - p.deflection_mount_z * t2327);
-    tau[0] = t1139 - t1140;
-    tau[1] = t1141 + t1142;
-    tau[2] = (-t451 - t448) + (-t450 - t447) + (t1137 + t1138);
-    tau[3] = s_cos * t1121 + c_cos * t1133;
-    tau[4] = (t813 * t451 + t821 * t448 - t807 * t451 - t451 * t40 - t815 * t448 - t448 * t33)
-        + (c_cos * t875 - s_cos * t876) + (t1129 + t1130);
-    tau[5] = (t809 * t451 + t811 * t451 + t817 * t448 + t819 * t448)
-        + (c_sincos * t873 - s_sincos * t874) + t1121;
-    tau[6] = t978;
-    tau[7] = t983;
-    tau[8] = t988;
-    tau[9] = t996;
-    tau[10] = t1001;
-    tau[11] = t1006;
-    tau[12] = t1014;
-    tau[13] = t1019;
-    tau[14] = t1024;
-    dtau_dq[0][0] = 0.0;
-    dtau_dq[0][1] = 0.0;
-    dtau_dq[0][2] = 0.0;
-    dtau_dq[0][3] = (-t1141 + c_yaw_2 * t1187) - (t1142 + s_yaw * t1196);
-    dtau_dq[0][4] = c_yaw_2 * t1429 - s_yaw * t1441;
-    dtau_dq[0][5] = c_yaw_2 * t1630 - s_yaw * t1642;
-    dtau_dq[0][6] = c_yaw_2 * t1686 - s_yaw * t1689;
-    dtau_dq[0][7] = c_yaw_2 * t1705 - s_yaw * t1708;
-    dtau_dq[0][8] = c_yaw_2 * t1724 - s_yaw * t1727;
-    dtau_dq[0][9] = c_yaw_2 * t1743 - s_yaw * t1746;
-    dtau_dq[0][10] = c_yaw_2 * t1762 - s_yaw * t1765;
-    dtau_dq[0][11] = c_yaw_2 * t1781 - s_yaw * t1784;
-    dtau_dq[0][12] = c_yaw_2 * t1800 - s_yaw * t1803;
-    dtau_dq[0][13] = c_yaw_2 * t1819 - s_yaw * t1822;
-    dtau_dq[0][14] = c_yaw_2 * t1838 - s_yaw * t1841;
-    dtau_dq[1][0] = 0.0;
-    dtau_dq[1][1] = 0.0;
-    dtau_dq[1][2] = 0.0;
-    dtau_dq[1][3] = (t1139 + s_yaw * t1187) + (-t1140 + c_yaw_2 * t1196);
-    dtau_dq[1][4] = s_yaw * t1429 + c_yaw_2 * t1441;
-    dtau_dq[1][5] = s_yaw * t1630 + c_yaw_2 * t1642;
-    dtau_dq[1][6] = s_yaw * t1686 + c_yaw_2 * t1689;
-    dtau_dq[1][7] = s_yaw * t1705 + c_yaw_2 * t1708;
-    dtau_dq[1][8] = s_yaw * t1724 + c_yaw_2 * t1727;
-    dtau_dq[1][9] = s_yaw * t1743 + c_yaw_2 * t1746;
-    dtau_dq[1][10] = s_yaw * t1762 + c_yaw_2 * t1765;
-    dtau_dq[1][11] = s_yaw * t1781 + c_yaw_2 * t1784;
-    dtau_dq[1][12] = s_yaw * t1800 + c_yaw_2 * t1803;
-    dtau_dq[1][13] = s_yaw * t1819 + c_yaw_2 * t1822;
-    dtau_dq[1][14] = s_yaw * t1838 + c_yaw_2 * t1841;
-    dtau_dq[2][0] = 0.0;
-    dtau_dq[2][1] = 0.0;
-    dtau_dq[2][2] = p.front_stiffness + p.rear_stiffness;
-    dtau_dq[2][3] = s_cos * t1194 + c_cos * t1195;
-    dtau_dq[2][4] = (p.rear_damping * t1442 + p.front_damping * t1443)
-        + (p.rear_stiffness * t1444 + p.front_stiffness * t1445)
-        + ((t1134 + s_cos * t1439) + (-t1135 + c_cos * t1440));
-    dtau_dq[2][5] = (p.rear_damping * t1643 + p.front_damping * t1644)
-        + (p.rear_stiffness * t1645 + p.front_stiffness * t1646) + (s_cos * t1640 + c_cos * t1641);
-    dtau_dq[2][6] = s_cos * t1687 + c_cos * t1688;
-    dtau_dq[2][7] = t1706 * t103 + c_cos * t1707;
-    dtau_dq[2][8] = s_cos * t1725 + c_cos * t1726;
-    dtau_dq[2][9] = s_cos * t1744 + c_cos * t1745;
-    dtau_dq[2][10] = t1763 * t215 + c_cos * t1764;
-    dtau_dq[2][11] = s_cos * t1782 + c_cos * t1783;
-    dtau_dq[2][12] = s_cos * t1801 + c_cos * t1802;
-    dtau_dq[2][13] = t1820 * t328 + c_cos * t1821;
-    dtau_dq[2][14] = s_cos * t1839 + c_cos * t1840;
-    dtau_dq[3][0] = 0.0;
-    dtau_dq[3][1] = 0.0;
-    dtau_dq[3][2] = 0.0;
-    dtau_dq[3][3] = s_cos * t1212 + c_cos * (c_sincos * t1222 - s_sincos * t1226);
-    dtau_dq[3][4] = (c_cos * t1121 + s_cos * t1463)
-        + (-s_cos * t1133 + c_cos * (c_sincos * t1475 - s_sincos * t1479));
-    dtau_dq[3][5] = s_cos * t1662
-        + c_cos * ((-t1130 + c_sincos * t1672) - (t1129 + s_sincos * t1676));
-    dtau_dq[3][6] = s_cos * t1692 + c_cos * (c_sincos * t1694 - s_sincos * t1695);
-    dtau_dq[3][7] = s_cos * t1710 + c_cos * (c_sincos * t1713 - s_sincos * t1714);
-    dtau_dq[3][8] = s_cos * t1730 + c_cos * (c_sincos * t1731 - s_sincos * t1733);
-    dtau_dq[3][9] = s_cos * t1749 + c_cos * (c_sincos * t1751 - s_sincos * t1752);
-    dtau_dq[3][10] = s_cos * t1767 + c_cos * (c_sincos * t1770 - s_sincos * t1771);
-    dtau_dq[3][11] = s_cos * t1787 + c_cos * (c_sincos * t1788 - s_sincos * t1790);
-    dtau_dq[3][12] = s_cos * t1806 + c_cos * (c_sincos * t1808 - s_sincos * t1809);
-    dtau_dq[3][13] = s_cos * t1824 + c_cos * (c_sincos * t1827 - s_sincos * t1828);
-    dtau_dq[3][14] = s_cos * t1844 + c_cos * (c_sincos * t1845 - s_sincos * t1847);
-    dtau_dq[4][0] = 0.0;
-    dtau_dq[4][1] = 0.0;
-    dtau_dq[4][2] = c_cos * (t449 + t446) - s_cos * (-t1143 - t1144 + t1145 + t1146);
-    dtau_dq[4][3] = c_sincos * t1226 + s_sincos * t1222;
-    dtau_dq[4][4] = ((t1480 - t1442 * t814) + (t1481 - t1443 * t822) - (t1482 - t1442 * t808)
-            - (-s_cos * p.rear_point_y * t451 - t1442 * t1483) - (t1484 - t1443 * t816)
-            - (-s_cos * p.front_point_y * t448 - t1443 * t1485))
-        + ((c_cos * (t1444 * t449 + t1445 * t446) - s_cos * t875)
-                - (c_cos * t876
-                        + s_cos * (-t1143 * t1444 - t1144 * t1445 + t1145 * t1444 + t1146 * t1445)))
-        + (c_sincos * t1479 + s_sincos * t1475);
-    dtau_dq[4][5] = ((-t1487 - t1643 * t814) + (-t1489 - t1644 * t822) - (t1486 - t1643 * t808)
-            + t1483 * t1643 - (t1488 - t1644 * t816) + t1485 * t1644)
-        + (c_cos * (t1645 * t449 + t1646 * t446)
-                - s_cos * ((c_sincos * t1490 - t1143 * t1645) + (c_sincos * t1491 - t1144 * t1646)
-                        - (-s_sincos * t1492 - t1145 * t1645) - (-s_sincos * t1493 - t1146 * t1646)))
-        + ((-t1132 + c_sincos * t1676) + (t1131 + s_sincos * t1672));
-    dtau_dq[4][6] = c_sincos * t1695 + s_sincos * t1694;
-    dtau_dq[4][7] = c_sincos * t1714 + s_sincos * t1713;
-    dtau_dq[4][8] = c_sincos * t1733 + s_sincos * t1731;
-    dtau_dq[4][9] = c_sincos * t1752 + s_sincos * t1751;
-    dtau_dq[4][10] = c_sincos * t1771 + s_sincos * t1770;
-    dtau_dq[4][11] = c_sincos * t1790 + s_sincos * t1788;
-    dtau_dq[4][12] = c_sincos * t1809 + s_sincos * t1808;
-    dtau_dq[4][13] = c_sincos * t1828 + s_sincos * t1827;
-    dtau_dq[4][14] = c_sincos * t1847 + s_sincos * t1845;
-    dtau_dq[5][0] = 0.0;
-    dtau_dq[5][1] = 0.0;
-    dtau_dq[5][2] = c_sincos * (-t1147 - t1148) - s_sincos * (t1149 + t1150);
-    dtau_dq[5][3] = t1212;
-    dtau_dq[5][4] = t1463
-        + ((-t1442 * t810 - t1486) + (-t1442 * t812 - t1487) + (-t1443 * t818 - t1488)
-                + (-t1443 * t820 - t1489))
-        + (c_sincos * ((-s_cos * t1490 - t1147 * t1444) + (-s_cos * t1491 - t1148 * t1445))
-                - s_sincos * (-(-s_cos * t1492 - t1149 * t1444) - (-s_cos * t1493 - t1150 * t1445)));
-    dtau_dq[5][5] = t1662
-        + ((-t1482 - t1643 * t810) + (t1480 - t1643 * t812) + (-t1484 - t1644 * t818)
-                + (t1481 - t1644 * t820))
-        + ((c_sincos * (-t1147 * t1645 - t1148 * t1646) - s_sincos * t873)
-                - (c_sincos * t874 + s_sincos * (t1149 * t1645 + t1150 * t1646)));
-    dtau_dq[5][6] = t1692;
-    dtau_dq[5][7] = t1710;
-    dtau_dq[5][8] = t1730;
-    dtau_dq[5][9] = t1749;
-    dtau_dq[5][10] = t1767;
-    dtau_dq[5][11] = t1787;
-    dtau_dq[5][12] = t1806;
-    dtau_dq[5][13] = t1824;
-    dtau_dq[5][14] = t1844;
-    dtau_dq[6][0] = 0.0;
-    dtau_dq[6][1] = 0.0;
-    dtau_dq[6][2] = 0.0;
-    dtau_dq[6][3] = t1221;
-    dtau_dq[6][4] = t1474;
-    dtau_dq[6][5] = t1671;
-    dtau_dq[6][6] = t1693;
-    dtau_dq[6][7] = 0.0;
-    dtau_dq[6][8] = 0.0;
-    dtau_dq[6][9] = 0.0;
-    dtau_dq[6][10] = 0.0;
-    dtau_dq[6][11] = 0.0;
-    dtau_dq[6][12] = 0.0;
-    dtau_dq[6][13] = 0.0;
-    dtau_dq[6][14] = 0.0;
-    dtau_dq[7][0] = 0.0;
-    dtau_dq[7][1] = 0.0;
-    dtau_dq[7][2] = 0.0;
-    dtau_dq[7][3] = t1209;
-    dtau_dq[7][4] = t1460;
-    dtau_dq[7][5] = t1659;
-    dtau_dq[7][6] = 0.0;
-    dtau_dq[7][7] = t1709;
-    dtau_dq[7][8] = 0.0;
-    dtau_dq[7][9] = 0.0;
-    dtau_dq[7][10] = 0.0;
-    dtau_dq[7][11] = 0.0;
-    dtau_dq[7][12] = 0.0;
-    dtau_dq[7][13] = 0.0;
-    dtau_dq[7][14] = 0.0;
-    dtau_dq[8][0] = 0.0;
-    dtau_dq[8][1] = 0.0;
-    dtau_dq[8][2] = 0.0;
-    dtau_dq[8][3] = t1225;
-    dtau_dq[8][4] = t1478;
-    dtau_dq[8][5] = t1675;
-    dtau_dq[8][6] = 0.0;
-    dtau_dq[8][7] = 0.0;
-    dtau_dq[8][8] = t1732;
-    dtau_dq[8][9] = 0.0;
-    dtau_dq[8][10] = 0.0;
-    dtau_dq[8][11] = 0.0;
-    dtau_dq[8][12] = 0.0;
-    dtau_dq[8][13] = 0.0;
-    dtau_dq[8][14] = 0.0;
-    dtau_dq[9][0] = 0.0;
-    dtau_dq[9][1] = 0.0;
-    dtau_dq[9][2] = 0.0;
-    dtau_dq[9][3] = t1218;
-    dtau_dq[9][4] = t1471;
-    dtau_dq[9][5] = t1668;
-    dtau_dq[9][6] = 0.0;
-    dtau_dq[9][7] = 0.0;
-    dtau_dq[9][8] = 0.0;
-    dtau_dq[9][9] = t1750;
-    dtau_dq[9][10] = 0.0;
-    dtau_dq[9][11] = 0.0;
-    dtau_dq[9][12] = 0.0;
-    dtau_dq[9][13] = 0.0;
-    dtau_dq[9][14] = 0.0;
-    dtau_dq[10][0] = 0.0;
-    dtau_dq[10][1] = 0.0;
-    dtau_dq[10][2] = 0.0;
-    dtau_dq[10][3] = t1204;
-    dtau_dq[10][4] = t1455;
-    dtau_dq[10][5] = t1654;
-    dtau_dq[10][6] = 0.0;
-    dtau_dq[10][7] = 0.0;
-    dtau_dq[10][8] = 0.0;
-    dtau_dq[10][9] = 0.0;
-    dtau_dq[10][10] = t1766;
-    dtau_dq[10][11] = 0.0;
-    dtau_dq[10][12] = 0.0;
-    dtau_dq[10][13] = 0.0;
-    dtau_dq[10][14] = 0.0;
-    dtau_dq[11][0] = 0.0;
-    dtau_dq[11][1] = 0.0;
-    dtau_dq[11][2] = 0.0;
-    dtau_dq[11][3] = t1224;
-    dtau_dq[11][4] = t1477;
-    dtau_dq[11][5] = t1674;
-    dtau_dq[11][6] = 0.0;
-    dtau_dq[11][7] = 0.0;
-    dtau_dq[11][8] = 0.0;
-    dtau_dq[11][9] = 0.0;
-    dtau_dq[11][10] = 0.0;
-    dtau_dq[11][11] = t1789;
-    dtau_dq[11][12] = 0.0;
-    dtau_dq[11][13] = 0.0;
-    dtau_dq[11][14] = 0.0;
-    dtau_dq[12][0] = 0.0;
-    dtau_dq[12][1] = 0.0;
-    dtau_dq[12][2] = 0.0;
-    dtau_dq[12][3] = t1215;
-    dtau_dq[12][4] = t1468;
-    dtau_dq[12][5] = t1665;
-    dtau_dq[12][6] = 0.0;
-    dtau_dq[12][7] = 0.0;
-    dtau_dq[12][8] = 0.0;
-    dtau_dq[12][9] = 0.0;
-    dtau_dq[12][10] = 0.0;
-    dtau_dq[12][11] = 0.0;
-    dtau_dq[12][12] = t1807;
-    dtau_dq[12][13] = 0.0;
-    dtau_dq[12][14] = 0.0;
-    dtau_dq[13][0] = 0.0;
-    dtau_dq[13][1] = 0.0;
-    dtau_dq[13][2] = 0.0;
-    dtau_dq[13][3] = t1199;
-    dtau_dq[13][4] = t1450;
-    dtau_dq[13][5] = t1649;
-    dtau_dq[13][6] = 0.0;
-    dtau_dq[13][7] = 0.0;
-    dtau_dq[13][8] = 0.0;
-    dtau_dq[13][9] = 0.0;
-    dtau_dq[13][10] = 0.0;
-    dtau_dq[13][11] = 0.0;
-    dtau_dq[13][12] = 0.0;
-    dtau_dq[13][13] = t1823;
-    dtau_dq[13][14] = 0.0;
-    dtau_dq[14][0] = 0.0;
-    dtau_dq[14][1] = 0.0;
-    dtau_dq[14][2] = 0.0;
-    dtau_dq[14][3] = t1223;
-    dtau_dq[14][4] = t1476;
-    dtau_dq[14][5] = t1673;
-    dtau_dq[14][6] = 0.0;
-    dtau_dq[14][7] = 0.0;
-    dtau_dq[14][8] = 0.0;
-    dtau_dq[14][9] = 0.0;
-    dtau_dq[14][10] = 0.0;
-    dtau_dq[14][11] = 0.0;
-    dtau_dq[14][12] = 0.0;
-    dtau_dq[14][13] = 0.0;
-    dtau_dq[14][14] = t1846;
-    dtau_dqd[0][0] = 0.0;
-    dtau_dqd[0][1] = 0.0;
-    dtau_dqd[0][2] = 0.0;
-    dtau_dqd[0][3] = c_yaw_2 * t1924 - s_yaw * t1936;
-    dtau_dqd[0][4] = c_yaw_2 * t2045 - s_yaw * t2057;
-    dtau_dqd[0][5] = c_yaw_2 * t2161 - s_yaw * t2176;
-    dtau_dqd[0][6] = c_yaw_2 * t2217 - s_yaw * t2220;
-    dtau_dqd[0][7] = c_yaw_2 * t2231 - s_yaw * t2233;
-    dtau_dqd[0][8] = c_yaw_2 * t2244 - s_yaw * t2247;
-    dtau_dqd[0][9] = c_yaw_2 * t2258 - s_yaw * t2261;
-    dtau_dqd[0][10] = c_yaw_2 * t2272 - s_yaw * t2274;
-    dtau_dqd[0][11] = c_yaw_2 * t2285 - s_yaw * t2288;
-    dtau_dqd[0][12] = c_yaw_2 * t2299 - s_yaw * t2302;
-    dtau_dqd[0][13] = c_yaw_2 * t2313 - s_yaw * t2315;
-    dtau_dqd[0][14] = c_yaw_2 * t2326 - s_yaw * t2329;
-    dtau_dqd[1][0] = 0.0;
-    dtau_dqd[1][1] = 0.0;
-    dtau_dqd[1][2] = 0.0;
-    dtau_dqd[1][3] = s_yaw * t1924 + c_yaw_2 * t1936;
-    dtau_dqd[1][4] = s_yaw * t2045 + c_yaw_2 * t2057;
-    dtau_dqd[1][5] = s_yaw * t2161 + c_yaw_2 * t2176;
-    dtau_dqd[1][6] = s_yaw * t2217 + c_yaw_2 * t2220;
-    dtau_dqd[1][7] = s_yaw * t2231 + c_yaw_2 * t2233;
-    dtau_dqd[1][8] = s_yaw * t2244 + c_yaw_2 * t2247;
-    dtau_dqd[1][9] = s_yaw * t2258 + c_yaw_2 * t2261;
-    dtau_dqd[1][10] = s_yaw * t2272 + c_yaw_2 * t2274;
-    dtau_dqd[1][11] = s_yaw * t2285 + c_yaw_2 * t2288;
-    dtau_dqd[1][12] = s_yaw * t2299 + c_yaw_2 * t2302;
-    dtau_dqd[1][13] = s_yaw * t2313 + c_yaw_2 * t2315;
-    dtau_dqd[1][14] = s_yaw * t2326 + c_yaw_2 * t2329;
-    dtau_dqd[2][0] = 0.0;
-    dtau_dqd[2][1] = 0.0;
-    dtau_dqd[2][2] = p.front_damping + p.rear_damping;
-    dtau_dqd[2][3] = s_cos * t1934 + c_cos * t1935;
-    dtau_dqd[2][4] = (p.rear_damping * t1444 + p.front_damping * t1445)
-        + (s_cos * t2055 + c_cos * t2056);
-    dtau_dqd[2][5] = (p.rear_damping * t1645 + p.front_damping * t1646)
-        + (s_cos * t2174 + c_cos * t2175);
-    dtau_dqd[2][6] = s_cos * t2218 + c_cos * t2219;
-    dtau_dqd[2][7] = 2.0 * t2162 * t103 + c_cos * t2232;
-    dtau_dqd[2][8] = s_cos * t2245 + c_cos * t2246;
-    dtau_dqd[2][9] = s_cos * t2259 + c_cos * t2260;
-    dtau_dqd[2][10] = 2.0 * t2164 * t215 + c_cos * t2273;
-    dtau_dqd[2][11] = s_cos * t2286 + c_cos * t2287;
-    dtau_dqd[2][12] = s_cos * t2300 + c_cos * t2301;
-    dtau_dqd[2][13] = 2.0 * t2166 * t328 + c_cos * t2314;
-    dtau_dqd[2][14] = s_cos * t2327 + c_cos * t2328;
-    dtau_dqd[3][0] = 0.0;
-    dtau_dqd[3][1] = 0.0;
-    dtau_dqd[3][2] = 0.0;
-    dtau_dqd[3][3] = s_cos * t1953 + c_cos * (c_sincos * t1964 - s_sincos * t1968);
-    dtau_dqd[3][4] = s_cos * t2073 + c_cos * (c_sincos * t2083 - s_sincos * t2087);
-    dtau_dqd[3][5] = s_cos * t2192 + c_cos * (c_sincos * t2208 - s_sincos * t2212);
-    dtau_dqd[3][6] = s_cos * t2223 + c_cos * (c_sincos * t2225 - s_sincos * t2226);
-    dtau_dqd[3][7] = s_cos * t2235 + c_cos * (c_sincos * t2238 - s_sincos * t2239);
-    dtau_dqd[3][8] = s_cos * t2250 + c_cos * (c_sincos * t2251 - s_sincos * t2253);
-    dtau_dqd[3][9] = s_cos * t2264 + c_cos * (c_sincos * t2266 - s_sincos * t2267);
-    dtau_dqd[3][10] = s_cos * t2276 + c_cos * (c_sincos * t2279 - s_sincos * t2280);
-    dtau_dqd[3][11] = s_cos * t2291 + c_cos * (c_sincos * t2292 - s_sincos * t2294);
-    dtau_dqd[3][12] = s_cos * t2305 + c_cos * (c_sincos * t2307 - s_sincos * t2308);
-    dtau_dqd[3][13] = s_cos * t2317 + c_cos * (c_sincos * t2320 - s_sincos * t2321);
     dtau_dqd[3][14] = s_cos * t2332 + c_cos * (c_sincos * t2333 - s_sincos * t2335);
-    dtau_dqd[4][0] = 0.0;
-    dtau_dqd[4][1] = 0.0;
-    dtau_dqd[4][2] = -t814 - t822 + t808 + t1483 + t816 + t1485;
-    dtau_dqd[4][3] = c_sincos * t1968 + s_sincos * t1964;
-    dtau_dqd[4][4] = (-t1444 * t814 - t1445 * t822 + t1444 * t808 + t1444 * t1483 + t1445 * t816
-            + t1445 * t1485)
-        + (c_sincos * t2087 + s_sincos * t2083);
-    dtau_dqd[4][5] = (-t1645 * t814 - t1646 * t822 + t1645 * t808 + t1483 * t1645 + t1646 * t816
-            + t1485 * t1646)
-        + (c_sincos * t2212 + s_sincos * t2208);
-    dtau_dqd[4][6] = c_sincos * t2226 + s_sincos * t2225;
-    dtau_dqd[4][7] = c_sincos * t2239 + s_sincos * t2238;
-    dtau_dqd[4][8] = c_sincos * t2253 + s_sincos * t2251;
-    dtau_dqd[4][9] = c_sincos * t2267 + s_sincos * t2266;
-    dtau_dqd[4][10] = c_sincos * t2280 + s_sincos * t2279;
-    dtau_dqd[4][11] = c_sincos * t2294 + s_sincos * t2292;
-    dtau_dqd[4][12] = c_sincos * t2308 + s_sincos * t2307;
-    dtau_dqd[4][13] = c_sincos * t2321 + s_sincos * t2320;
     dtau_dqd[4][14] = c_sincos * t2335 + s_sincos * t2333;
-    dtau_dqd[5][0] = 0.0;
-    dtau_dqd[5][1] = 0.0;
-    dtau_dqd[5][2] = -t810 - t812 - t818 - t820;
-    dtau_dqd[5][3] = t1953;
-    dtau_dqd[5][4] = t2073 + (-t1444 * t810 - t1444 * t812 - t1445 * t818 - t1445 * t820);
-    dtau_dqd[5][5] = t2192 + (-t1645 * t810 - t1645 * t812 - t1646 * t818 - t1646 * t820);
-    dtau_dqd[5][6] = t2223;
-    dtau_dqd[5][7] = t2235;
-    dtau_dqd[5][8] = t2250;
-    dtau_dqd[5][9] = t2264;
-    dtau_dqd[5][10] = t2276;
-    dtau_dqd[5][11] = t2291;
-    dtau_dqd[5][12] = t2305;
-    dtau_dqd[5][13] = t2317;
-    dtau_dqd[5][14] = t2332;
-    dtau_dqd[6][0] = 0.0;
-    dtau_dqd[6][1] = 0.0;
-    dtau_dqd[6][2] = 0.0;
-    dtau_dqd[6][3] = t1963;
-    dtau_dqd[6][4] = t2082;
-    dtau_dqd[6][5] = t2207;
-    dtau_dqd[6][6] = t2224;
-    dtau_dqd[6][7] = 0.0;
-    dtau_dqd[6][8] = 0.0;
-    dtau_dqd[6][9] = 0.0;
-    dtau_dqd[6][10] = 0.0;
-    dtau_dqd[6][11] = 0.0;
-    dtau_dqd[6][12] = 0.0;
-    dtau_dqd[6][13] = 0.0;
-    dtau_dqd[6][14] = 0.0;
-    dtau_dqd[7][0] = 0.0;
-    dtau_dqd[7][1] = 0.0;
-    dtau_dqd[7][2] = 0.0;
-    dtau_dqd[7][3] = t1950;
-    dtau_dqd[7][4] = t2070;
-    dtau_dqd[7][5] = t2189;
-    dtau_dqd[7][6] = 0.0;
-    dtau_dqd[7][7] = t2234;
-    dtau_dqd[7][8] = 0.0;
-    dtau_dqd[7][9] = 0.0;
-    dtau_dqd[7][10] = 0.0;
-    dtau_dqd[7][11] = 0.0;
-    dtau_dqd[7][12] = 0.0;
-    dtau_dqd[7][13] = 0.0;
-    dtau_dqd[7][14] = 0.0;
-    dtau_dqd[8][0] = 0.0;
-    dtau_dqd[8][1] = 0.0;
-    dtau_dqd[8][2] = 0.0;
-    dtau_dqd[8][3] = t1967;
-    dtau_dqd[8][4] = t2086;
-    dtau_dqd[8][5] = t2211;
-    dtau_dqd[8][6] = 0.0;
-    dtau_dqd[8][7] = 0.0;
-    dtau_dqd[8][8] = t2252;
-    dtau_dqd[8][9] = 0.0;
-    dtau_dqd[8][10] = 0.0;
-    dtau_dqd[8][11] = 0.0;
-    dtau_dqd[8][12] = 0.0;
-    dtau_dqd[8][13] = 0.0;
-    dtau_dqd[8][14] = 0.0;
-    dtau_dqd[9][0] = 0.0;
-    dtau_dqd[9][1] = 0.0;
-    dtau_dqd[9][2] = 0.0;
-    dtau_dqd[9][3] = t1960;
-    dtau_dqd[9][4] = t2079;
-    dtau_dqd[9][5] = t2202;
-    dtau_dqd[9][6] = 0.0;
-    dtau_dqd[9][7] = 0.0;
-    dtau_dqd[9][8] = 0.0;
-    dtau_dqd[9][9] = t2265;
-    dtau_dqd[9][10] = 0.0;
-    dtau_dqd[9][11] = 0.0;
-    dtau_dqd[9][12] = 0.0;
-    dtau_dqd[9][13] = 0.0;
-    dtau_dqd[9][14] = 0.0;
-    dtau_dqd[10][0] = 0.0;
-    dtau_dqd[10][1] = 0.0;
-    dtau_dqd[10][2] = 0.0;
-    dtau_dqd[10][3] = t1945;
-    dtau_dqd[10][4] = t2065;
-    dtau_dqd[10][5] = t2184;
-    dtau_dqd[10][6] = 0.0;
-    dtau_dqd[10][7] = 0.0;
-    dtau_dqd[10][8] = 0.0;
-    dtau_dqd[10][9] = 0.0;
-    dtau_dqd[10][10] = t2275;
-    dtau_dqd[10][11] = 0.0;
-    dtau_dqd[10][12] = 0.0;
-    dtau_dqd[10][13] = 0.0;
-    dtau_dqd[10][14] = 0.0;
-    dtau_dqd[11][0] = 0.0;
-    dtau_dqd[11][1] = 0.0;
-    dtau_dqd[11][2] = 0.0;
-    dtau_dqd[11][3] = t1966;
-    dtau_dqd[11][4] = t2085;
-    dtau_dqd[11][5] = t2210;
-    dtau_dqd[11][6] = 0.0;
-    dtau_dqd[11][7] = 0.0;
-    dtau_dqd[11][8] = 0.0;
-    dtau_dqd[11][9] = 0.0;
-    dtau_dqd[11][10] = 0.0;
-    dtau_dqd[11][11] = t2293;
-    dtau_dqd[11][12] = 0.0;
-    dtau_dqd[11][13] = 0.0;
-    dtau_dqd[11][14] = 0.0;
-    dtau_dqd[12][0] = 0.0;
-    dtau_dqd[12][1] = 0.0;
-    dtau_dqd[12][2] = 0.0;
-    dtau_dqd[12][3] = t1957;
-    dtau_dqd[12][4] = t2076;
-    dtau_dqd[12][5] = t2197;
-    dtau_dqd[12][6] = 0.0;
-    dtau_dqd[12][7] = 0.0;
-    dtau_dqd[12][8] = 0.0;
-    dtau_dqd[12][9] = 0.0;
-    dtau_dqd[12][10] = 0.0;
-    dtau_dqd[12][11] = 0.0;
-    dtau_dqd[12][12] = t2306;
-    dtau_dqd[12][13] = 0.0;
-    dtau_dqd[12][14] = 0.0;
-    dtau_dqd[13][0] = 0.0;
-    dtau_dqd[13][1] = 0.0;
-    dtau_dqd[13][2] = 0.0;
-    dtau_dqd[13][3] = t1940;
-    dtau_dqd[13][4] = t2060;
-    dtau_dqd[13][5] = t2179;
-    dtau_dqd[13][6] = 0.0;
-    dtau_dqd[13][7] = 0.0;
-    dtau_dqd[13][8] = 0.0;
-    dtau_dqd[13][9] = 0.0;
-    dtau_dqd[13][10] = 0.0;
-    dtau_dqd[13][11] = 0.0;
-    dtau_dqd[13][12] = 0.0;
-    dtau_dqd[13][13] = t2316;
-    dtau_dqd[13][14] = 0.0;
-    dtau_dqd[14][0] = 0.0;
-    dtau_dqd[14][1] = 0.0;
-    dtau_dqd[14][2] = 0.0;
-    dtau_dqd[14][3] = t1965;
-    dtau_dqd[14][4] = t2084;
-    dtau_dqd[14][5] = t2209;
-    dtau_dqd[14][6] = 0.0;
-    dtau_dqd[14][7] = 0.0;
-    dtau_dqd[14][8] = 0.0;
-    dtau_dqd[14][9] = 0.0;
-    dtau_dqd[14][10] = 0.0;
-    dtau_dqd[14][11] = 0.0;
-    dtau_dqd[14][12] = 0.0;
-    dtau_dqd[14][13] = 0.0;
-    dtau_dqd[14][14] = t2334;
-    dtau_dqdd[0][0] = t764;
-    dtau_dqdd[0][1] = 0.0;
-    dtau_dqdd[1][0] = 0.0;
-    dtau_dqdd[0][2] = 0.0;
-    dtau_dqdd[2][0] = 0.0;
-    let dtau_dqdd_0_3 = -s_yaw * t768 - c_yaw_2 * t776;
-    dtau_dqdd[0][3] = dtau_dqdd_0_3;
-    dtau_dqdd[3][0] = dtau_dqdd_0_3;
-    let dtau_dqdd_0_4 = -s_yaw * t778;
-    dtau_dqdd[0][4] = dtau_dqdd_0_4;
-    dtau_dqdd[4][0] = dtau_dqdd_0_4;
-    let dtau_dqdd_0_5 = c_yaw_2 * t769 + t779 * t4;
-    dtau_dqdd[0][5] = dtau_dqdd_0_5;
-    dtau_dqdd[5][0] = dtau_dqdd_0_5;
-    let dtau_dqdd_0_6 = t546 * t8 - s_yaw * t548;
-    dtau_dqdd[0][6] = dtau_dqdd_0_6;
-    dtau_dqdd[6][0] = dtau_dqdd_0_6;
-    let dtau_dqdd_0_7 = c_yaw_2 * t554 + t555 * t4;
-    dtau_dqdd[0][7] = dtau_dqdd_0_7;
-    dtau_dqdd[7][0] = dtau_dqdd_0_7;
-    let dtau_dqdd_0_8 = t559 * t13 - s_yaw * t561;
-    dtau_dqdd[0][8] = dtau_dqdd_0_8;
-    dtau_dqdd[8][0] = dtau_dqdd_0_8;
-    let dtau_dqdd_0_9 = t565 * t8 - s_yaw * t567;
-    dtau_dqdd[0][9] = dtau_dqdd_0_9;
-    dtau_dqdd[9][0] = dtau_dqdd_0_9;
-    let dtau_dqdd_0_10 = c_yaw_2 * t573 + t574 * t4;
-    dtau_dqdd[0][10] = dtau_dqdd_0_10;
-    dtau_dqdd[10][0] = dtau_dqdd_0_10;
-    let dtau_dqdd_0_11 = t578 * t13 - s_yaw * t580;
-    dtau_dqdd[0][11] = dtau_dqdd_0_11;
-    dtau_dqdd[11][0] = dtau_dqdd_0_11;
-    let dtau_dqdd_0_12 = t584 * t8 - s_yaw * t586;
-    dtau_dqdd[0][12] = dtau_dqdd_0_12;
-    dtau_dqdd[12][0] = dtau_dqdd_0_12;
-    let dtau_dqdd_0_13 = c_yaw_2 * t592 + t593 * t4;
-    dtau_dqdd[0][13] = dtau_dqdd_0_13;
-    dtau_dqdd[13][0] = dtau_dqdd_0_13;
-    let dtau_dqdd_0_14 = t597 * t13 - s_yaw * t599;
-    dtau_dqdd[0][14] = dtau_dqdd_0_14;
-    dtau_dqdd[14][0] = dtau_dqdd_0_14;
-    dtau_dqdd[1][1] = t764;
-    dtau_dqdd[1][2] = 0.0;
-    dtau_dqdd[2][1] = 0.0;
-    let dtau_dqdd_1_3 = c_yaw_2 * t768 - s_yaw * t776;
-    dtau_dqdd[1][3] = dtau_dqdd_1_3;
-    dtau_dqdd[3][1] = dtau_dqdd_1_3;
-    let dtau_dqdd_1_4 = c_yaw_2 * t778;
-    dtau_dqdd[1][4] = dtau_dqdd_1_4;
-    dtau_dqdd[4][1] = dtau_dqdd_1_4;
-    let dtau_dqdd_1_5 = s_yaw * t769 - t779 * t3;
-    dtau_dqdd[1][5] = dtau_dqdd_1_5;
-    dtau_dqdd[5][1] = dtau_dqdd_1_5;
-    let dtau_dqdd_1_6 = c_yaw_2 * t548 + t546 * t9;
-    dtau_dqdd[1][6] = dtau_dqdd_1_6;
-    dtau_dqdd[6][1] = dtau_dqdd_1_6;
-    let dtau_dqdd_1_7 = -t555 * t3 + s_yaw * t554;
-    dtau_dqdd[1][7] = dtau_dqdd_1_7;
-    dtau_dqdd[7][1] = dtau_dqdd_1_7;
-    let dtau_dqdd_1_8 = c_yaw_2 * t561 + t559 * t14;
-    dtau_dqdd[1][8] = dtau_dqdd_1_8;
-    dtau_dqdd[8][1] = dtau_dqdd_1_8;
-    let dtau_dqdd_1_9 = c_yaw_2 * t567 + t565 * t9;
-    dtau_dqdd[1][9] = dtau_dqdd_1_9;
-    dtau_dqdd[9][1] = dtau_dqdd_1_9;
-    let dtau_dqdd_1_10 = -t574 * t3 + s_yaw * t573;
-    dtau_dqdd[1][10] = dtau_dqdd_1_10;
-    dtau_dqdd[10][1] = dtau_dqdd_1_10;
-    let dtau_dqdd_1_11 = c_yaw_2 * t580 + t578 * t14;
-    dtau_dqdd[1][11] = dtau_dqdd_1_11;
-    dtau_dqdd[11][1] = dtau_dqdd_1_11;
-    let dtau_dqdd_1_12 = c_yaw_2 * t586 + t584 * t9;
-    dtau_dqdd[1][12] = dtau_dqdd_1_12;
-    dtau_dqdd[12][1] = dtau_dqdd_1_12;
-    let dtau_dqdd_1_13 = -t593 * t3 + s_yaw * t592;
-    dtau_dqdd[1][13] = dtau_dqdd_1_13;
-    dtau_dqdd[13][1] = dtau_dqdd_1_13;
-    let dtau_dqdd_1_14 = c_yaw_2 * t599 + t597 * t14;
-    dtau_dqdd[1][14] = dtau_dqdd_1_14;
-    dtau_dqdd[14][1] = dtau_dqdd_1_14;
-    dtau_dqdd[2][2] = t764;
-    dtau_dqdd[2][3] = 0.0;
-    dtau_dqdd[3][2] = 0.0;
-    dtau_dqdd[2][4] = t776;
-    dtau_dqdd[4][2] = t776;
-    let dtau_dqdd_2_5 = c_cos * t779;
-    dtau_dqdd[2][5] = dtau_dqdd_2_5;
-    dtau_dqdd[5][2] = dtau_dqdd_2_5;
-    let dtau_dqdd_2_6 = -t546 * t11 + s_cos * t547;
-    dtau_dqdd[2][6] = dtau_dqdd_2_6;
-    dtau_dqdd[6][2] = dtau_dqdd_2_6;
-    let dtau_dqdd_2_7 = c_cos * t555;
-    dtau_dqdd[2][7] = dtau_dqdd_2_7;
-    dtau_dqdd[7][2] = dtau_dqdd_2_7;
-    let dtau_dqdd_2_8 = t559 * t6 + s_cos * t560;
-    dtau_dqdd[2][8] = dtau_dqdd_2_8;
-    dtau_dqdd[8][2] = dtau_dqdd_2_8;
-    let dtau_dqdd_2_9 = -t565 * t11 + s_cos * t566;
-    dtau_dqdd[2][9] = dtau_dqdd_2_9;
-    dtau_dqdd[9][2] = dtau_dqdd_2_9;
-    let dtau_dqdd_2_10 = c_cos * t574;
-    dtau_dqdd[2][10] = dtau_dqdd_2_10;
-    dtau_dqdd[10][2] = dtau_dqdd_2_10;
-    let dtau_dqdd_2_11 = t578 * t6 + s_cos * t579;
-    dtau_dqdd[2][11] = dtau_dqdd_2_11;
-    dtau_dqdd[11][2] = dtau_dqdd_2_11;
-    let dtau_dqdd_2_12 = -t584 * t11 + s_cos * t585;
-    dtau_dqdd[2][12] = dtau_dqdd_2_12;
-    dtau_dqdd[12][2] = dtau_dqdd_2_12;
-    let dtau_dqdd_2_13 = c_cos * t593;
-    dtau_dqdd[2][13] = dtau_dqdd_2_13;
-    dtau_dqdd[13][2] = dtau_dqdd_2_13;
-    let dtau_dqdd_2_14 = t597 * t6 + s_cos * t598;
-    dtau_dqdd[2][14] = dtau_dqdd_2_14;
-    dtau_dqdd[14][2] = dtau_dqdd_2_14;
-    dtau_dqdd[3][3] = s_cos * t777
-        + c_cos * (s_cos * t775
-                + c_cos * (c_sincos * (-t770 + c_sincos * t763)
-                        - s_sincos * (t773 - s_sincos * t758)));
-    let dtau_dqdd_3_4 = s_cos * t772 + c_cos * (c_sincos * t774 - s_sincos * t771);
-    dtau_dqdd[3][4] = dtau_dqdd_3_4;
-    dtau_dqdd[4][3] = dtau_dqdd_3_4;
-    dtau_dqdd[3][5] = t777;
-    dtau_dqdd[5][3] = t777;
-    let dtau_dqdd_3_6 = s_cos * t781 + c_cos * (c_sincos * t782 - s_sincos * t780);
-    dtau_dqdd[3][6] = dtau_dqdd_3_6;
-    dtau_dqdd[6][3] = dtau_dqdd_3_6;
-    let dtau_dqdd_3_7 = s_cos * t784 + c_cos * (c_sincos * t785 - s_sincos * t783);
-    dtau_dqdd[3][7] = dtau_dqdd_3_7;
-    dtau_dqdd[7][3] = dtau_dqdd_3_7;
-    let dtau_dqdd_3_8 = s_cos * t787 + c_cos * (c_sincos * t788 - s_sincos * t786);
-    dtau_dqdd[3][8] = dtau_dqdd_3_8;
-    dtau_dqdd[8][3] = dtau_dqdd_3_8;
-    let dtau_dqdd_3_9 = s_cos * t790 + c_cos * (c_sincos * t791 - s_sincos * t789);
-    dtau_dqdd[3][9] = dtau_dqdd_3_9;
-    dtau_dqdd[9][3] = dtau_dqdd_3_9;
-    let dtau_dqdd_3_10 = s_cos * t793 + c_cos * (c_sincos * t794 - s_sincos * t792);
-    dtau_dqdd[3][10] = dtau_dqdd_3_10;
-    dtau_dqdd[10][3] = dtau_dqdd_3_10;
-    let dtau_dqdd_3_11 = s_cos * t796 + c_cos * (c_sincos * t797 - s_sincos * t795);
-    dtau_dqdd[3][11] = dtau_dqdd_3_11;
-    dtau_dqdd[11][3] = dtau_dqdd_3_11;
-    let dtau_dqdd_3_12 = s_cos * t799 + c_cos * (c_sincos * t800 - s_sincos * t798);
-    dtau_dqdd[3][12] = dtau_dqdd_3_12;
-    dtau_dqdd[12][3] = dtau_dqdd_3_12;
-    let dtau_dqdd_3_13 = s_cos * t802 + c_cos * (c_sincos * t803 - s_sincos * t801);
-    dtau_dqdd[3][13] = dtau_dqdd_3_13;
-    dtau_dqdd[13][3] = dtau_dqdd_3_13;
-    let dtau_dqdd_3_14 = s_cos * t805 + c_cos * (c_sincos * t806 - s_sincos * t804);
-    dtau_dqdd[3][14] = dtau_dqdd_3_14;
-    dtau_dqdd[14][3] = dtau_dqdd_3_14;
-    dtau_dqdd[4][4] = c_sincos * t771 + s_sincos * t774;
-    dtau_dqdd[4][5] = t772;
-    dtau_dqdd[5][4] = t772;
-    let dtau_dqdd_4_6 = c_sincos * t780 + s_sincos * t782;
-    dtau_dqdd[4][6] = dtau_dqdd_4_6;
-    dtau_dqdd[6][4] = dtau_dqdd_4_6;
-    let dtau_dqdd_4_7 = c_sincos * t783 + s_sincos * t785;
-    dtau_dqdd[4][7] = dtau_dqdd_4_7;
-    dtau_dqdd[7][4] = dtau_dqdd_4_7;
-    let dtau_dqdd_4_8 = c_sincos * t786 + s_sincos * t788;
-    dtau_dqdd[4][8] = dtau_dqdd_4_8;
-    dtau_dqdd[8][4] = dtau_dqdd_4_8;
-    let dtau_dqdd_4_9 = c_sincos * t789 + s_sincos * t791;
-    dtau_dqdd[4][9] = dtau_dqdd_4_9;
-    dtau_dqdd[9][4] = dtau_dqdd_4_9;
-    let dtau_dqdd_4_10 = c_sincos * t792 + s_sincos * t794;
-    dtau_dqdd[4][10] = dtau_dqdd_4_10;
-    dtau_dqdd[10][4] = dtau_dqdd_4_10;
-    let dtau_dqdd_4_11 = c_sincos * t795 + s_sincos * t797;
-    dtau_dqdd[4][11] = dtau_dqdd_4_11;
-    dtau_dqdd[11][4] = dtau_dqdd_4_11;
-    let dtau_dqdd_4_12 = c_sincos * t798 + s_sincos * t800;
-    dtau_dqdd[4][12] = dtau_dqdd_4_12;
-    dtau_dqdd[12][4] = dtau_dqdd_4_12;
-    let dtau_dqdd_4_13 = c_sincos * t801 + s_sincos * t803;
-    dtau_dqdd[4][13] = dtau_dqdd_4_13;
-    dtau_dqdd[13][4] = dtau_dqdd_4_13;
-    let dtau_dqdd_4_14 = c_sincos * t804 + s_sincos * t806;
-    dtau_dqdd[4][14] = dtau_dqdd_4_14;
-    dtau_dqdd[14][4] = dtau_dqdd_4_14;
-    dtau_dqdd[5][5] = t761;
-    dtau_dqdd[5][6] = t781;
-    dtau_dqdd[6][5] = t781;
-    dtau_dqdd[5][7] = t784;
-    dtau_dqdd[7][5] = t784;
-    dtau_dqdd[5][8] = t787;
-    dtau_dqdd[8][5] = t787;
-    dtau_dqdd[5][9] = t790;
-    dtau_dqdd[9][5] = t790;
-    dtau_dqdd[5][10] = t793;
-    dtau_dqdd[10][5] = t793;
-    dtau_dqdd[5][11] = t796;
-    dtau_dqdd[11][5] = t796;
-    dtau_dqdd[5][12] = t799;
-    dtau_dqdd[12][5] = t799;
-    dtau_dqdd[5][13] = t802;
-    dtau_dqdd[13][5] = t802;
-    dtau_dqdd[5][14] = t805;
-    dtau_dqdd[14][5] = t805;
-    dtau_dqdd[6][6] = t607;
-    dtau_dqdd[6][7] = 0.0;
-    dtau_dqdd[7][6] = 0.0;
-    dtau_dqdd[6][8] = 0.0;
-    dtau_dqdd[8][6] = 0.0;
-    dtau_dqdd[6][9] = 0.0;
-    dtau_dqdd[9][6] = 0.0;
-    dtau_dqdd[6][10] = 0.0;
-    dtau_dqdd[10][6] = 0.0;
-    dtau_dqdd[6][11] = 0.0;
-    dtau_dqdd[11][6] = 0.0;
-    dtau_dqdd[6][12] = 0.0;
-    dtau_dqdd[12][6] = 0.0;
-    dtau_dqdd[6][13] = 0.0;
-    dtau_dqdd[13][6] = 0.0;
-    dtau_dqdd[6][14] = 0.0;
-    dtau_dqdd[14][6] = 0.0;
-    dtau_dqdd[7][7] = t611;
-    dtau_dqdd[7][8] = 0.0;
-    dtau_dqdd[8][7] = 0.0;
-    dtau_dqdd[7][9] = 0.0;
-    dtau_dqdd[9][7] = 0.0;
-    dtau_dqdd[7][10] = 0.0;
-    dtau_dqdd[10][7] = 0.0;
-    dtau_dqdd[7][11] = 0.0;
-    dtau_dqdd[11][7] = 0.0;
-    dtau_dqdd[7][12] = 0.0;
-    dtau_dqdd[12][7] = 0.0;
-    dtau_dqdd[7][13] = 0.0;
-    dtau_dqdd[13][7] = 0.0;
-    dtau_dqdd[7][14] = 0.0;
-    dtau_dqdd[14][7] = 0.0;
-    dtau_dqdd[8][8] = t614;
-    dtau_dqdd[8][9] = 0.0;
-    dtau_dqdd[9][8] = 0.0;
-    dtau_dqdd[8][10] = 0.0;
-    dtau_dqdd[10][8] = 0.0;
-    dtau_dqdd[8][11] = 0.0;
-    dtau_dqdd[11][8] = 0.0;
-    dtau_dqdd[8][12] = 0.0;
-    dtau_dqdd[12][8] = 0.0;
-    dtau_dqdd[8][13] = 0.0;
-    dtau_dqdd[13][8] = 0.0;
-    dtau_dqdd[8][14] = 0.0;
-    dtau_dqdd[14][8] = 0.0;
-    dtau_dqdd[9][9] = t622;
-    dtau_dqdd[9][10] = 0.0;
-    dtau_dqdd[10][9] = 0.0;
-    dtau_dqdd[9][11] = 0.0;
-    dtau_dqdd[11][9] = 0.0;
-    dtau_dqdd[9][12] = 0.0;
-    dtau_dqdd[12][9] = 0.0;
-    dtau_dqdd[9][13] = 0.0;
-    dtau_dqdd[13][9] = 0.0;
-    dtau_dqdd[9][14] = 0.0;
-    dtau_dqdd[14][9] = 0.0;
-    dtau_dqdd[10][10] = t626;
-    dtau_dqdd[10][11] = 0.0;
-    dtau_dqdd[11][10] = 0.0;
-    dtau_dqdd[10][12] = 0.0;
-    dtau_dqdd[12][10] = 0.0;
-    dtau_dqdd[10][13] = 0.0;
-    dtau_dqdd[13][10] = 0.0;
-    dtau_dqdd[10][14] = 0.0;
-    dtau_dqdd[14][10] = 0.0;
-    dtau_dqdd[11][11] = t629;
-    dtau_dqdd[11][12] = 0.0;
-    dtau_dqdd[12][11] = 0.0;
-    dtau_dqdd[11][13] = 0.0;
-    dtau_dqdd[13][11] = 0.0;
-    dtau_dqdd[11][14] = 0.0;
-    dtau_dqdd[14][11] = 0.0;
-    dtau_dqdd[12][12] = t637;
-    dtau_dqdd[12][13] = 0.0;
-    dtau_dqdd[13][12] = 0.0;
-    dtau_dqdd[12][14] = 0.0;
-    dtau_dqdd[14][12] = 0.0;
-    dtau_dqdd[13][13] = t641;
-    dtau_dqdd[13][14] = 0.0;
-    dtau_dqdd[14][13] = 0.0;
-    dtau_dqdd[14][14] = t644;
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.

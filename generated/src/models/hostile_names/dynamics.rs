@@ -15,7 +15,7 @@
 //   dynamics_terms     1395 add  1798 mul   0 div  24 sin/cos
 //   inverse_dynamics    760 add   967 mul   0 div  24 sin/cos
 //   forward_dynamics   1784 add  2244 mul  15 div  24 sin/cos
-// Content sha256: 3ad450e64272a27172902d03bf37bca519d01b5189f0717238d2aa4a66ddb62d
+// Content sha256: f4b6a9b6e81cdd5cd9187f71655f3d5678031104b6f2ac749a19f8f81f7603cd
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -25,6 +25,86 @@ use crate::math::sincos;
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[6][7] = 0.0;
+    h[7][6] = 0.0;
+    h[6][8] = 0.0;
+    h[8][6] = 0.0;
+    h[6][9] = 0.0;
+    h[9][6] = 0.0;
+    h[6][10] = 0.0;
+    h[10][6] = 0.0;
+    h[6][11] = 0.0;
+    h[11][6] = 0.0;
+    h[6][12] = 0.0;
+    h[12][6] = 0.0;
+    h[6][13] = 0.0;
+    h[13][6] = 0.0;
+    h[6][14] = 0.0;
+    h[14][6] = 0.0;
+    h[7][8] = 0.0;
+    h[8][7] = 0.0;
+    h[7][9] = 0.0;
+    h[9][7] = 0.0;
+    h[7][10] = 0.0;
+    h[10][7] = 0.0;
+    h[7][11] = 0.0;
+    h[11][7] = 0.0;
+    h[7][12] = 0.0;
+    h[12][7] = 0.0;
+    h[7][13] = 0.0;
+    h[13][7] = 0.0;
+    h[7][14] = 0.0;
+    h[14][7] = 0.0;
+    h[8][9] = 0.0;
+    h[9][8] = 0.0;
+    h[8][10] = 0.0;
+    h[10][8] = 0.0;
+    h[8][11] = 0.0;
+    h[11][8] = 0.0;
+    h[8][12] = 0.0;
+    h[12][8] = 0.0;
+    h[8][13] = 0.0;
+    h[13][8] = 0.0;
+    h[8][14] = 0.0;
+    h[14][8] = 0.0;
+    h[9][10] = 0.0;
+    h[10][9] = 0.0;
+    h[9][11] = 0.0;
+    h[11][9] = 0.0;
+    h[9][12] = 0.0;
+    h[12][9] = 0.0;
+    h[9][13] = 0.0;
+    h[13][9] = 0.0;
+    h[9][14] = 0.0;
+    h[14][9] = 0.0;
+    h[10][11] = 0.0;
+    h[11][10] = 0.0;
+    h[10][12] = 0.0;
+    h[12][10] = 0.0;
+    h[10][13] = 0.0;
+    h[13][10] = 0.0;
+    h[10][14] = 0.0;
+    h[14][10] = 0.0;
+    h[11][12] = 0.0;
+    h[12][11] = 0.0;
+    h[11][13] = 0.0;
+    h[13][11] = 0.0;
+    h[11][14] = 0.0;
+    h[14][11] = 0.0;
+    h[12][13] = 0.0;
+    h[13][12] = 0.0;
+    h[12][14] = 0.0;
+    h[14][12] = 0.0;
+    h[13][14] = 0.0;
+    h[14][13] = 0.0;
     let yaw = q[3];
     let cos_2 = q[4];
     let sincos_2 = q[5];
@@ -123,7 +203,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t71 = p.deflection_front_mass * p.deflection_front_com_z;
     let t72 = -c_c_yaw * t15 - s_c_yaw_2 * t14;
     let t73 = c_c_yaw * t14 - s_c_yaw_2 * t15;
+    let h_2_6 = -t72 * t8 + s_cos * t73;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t74 = c_cos * t73 + t72 * t9;
+    let h_0_6 = t72 * t2 - s_yaw * t74;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = c_yaw_2 * t74 + t72 * t3;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t75 = p.c_mount_x * t73;
     let t76 = p.c_yaw_com_z * t15;
     let t77 = p.c_yaw_com_z * t14;
@@ -131,18 +220,45 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t79 = -s_x_0_dot * t21 + c_x_0_dot * t23;
     let t80 = s_sincos * t78 + c_sincos * t79;
     let t81 = c_sincos * t78 - s_sincos * t79;
+    let h_0_7 = c_yaw_2 * t80 + t81 * t1;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = -t81 * t0 + s_yaw * t80;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
+    let h_2_7 = c_cos * t81;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t82 = p.x_0_dot_com_z * t22;
     let t83 = p.x_0_dot_com_x * t22;
     let t84 = p.x_0_dot_origin_z * t79;
     let t85 = c_h_front * t29 - s_h_front * t30;
     let t86 = -c_h_front * t30 - s_h_front * t29;
+    let h_2_8 = t85 * t4 + s_cos * t86;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t87 = c_cos * t86 - t85 * t5;
+    let h_0_8 = t85 * t6 - s_yaw * t87;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = c_yaw_2 * t87 + t85 * t7;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t88 = p.h_front_com_z * t28;
     let t89 = p.h_front_com_y * t28;
     let t90 = p.h_mount_y * t85;
     let t91 = -c_tau_t0 * t36 - s_tau_t0 * t35;
     let t92 = c_tau_t0 * t35 - s_tau_t0 * t36;
+    let h_2_9 = -t91 * t8 + s_cos * t92;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t93 = c_cos * t92 + t91 * t9;
+    let h_0_9 = t91 * t2 - s_yaw * t93;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = c_yaw_2 * t93 + t91 * t3;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t94 = p.tau_mount_x * t92;
     let t95 = p.tau_t0_com_z * t36;
     let t96 = p.tau_t0_com_z * t35;
@@ -150,18 +266,45 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t98 = -s_w_platform_x * t41 + c_w_platform_x * t43;
     let t99 = s_sincos * t97 + c_sincos * t98;
     let t100 = c_sincos * t97 - s_sincos * t98;
+    let h_0_10 = c_yaw_2 * t99 + t100 * t1;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = -t100 * t0 + s_yaw * t99;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let h_2_10 = c_cos * t100;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t101 = p.w_platform_x_com_z * t42;
     let t102 = p.w_platform_x_com_x * t42;
     let t103 = p.w_platform_x_origin_z * t98;
     let t104 = c_road_rate * t49 - s_road_rate * t50;
     let t105 = -c_road_rate * t50 - s_road_rate * t49;
+    let h_2_11 = t104 * t4 + s_cos * t105;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t106 = c_cos * t105 - t104 * t5;
+    let h_0_11 = t104 * t6 - s_yaw * t106;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_yaw_2 * t106 + t104 * t7;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t107 = p.road_rate_com_z * t48;
     let t108 = p.road_rate_com_y * t48;
     let t109 = p.road_mount_y * t104;
     let t110 = -c_s_c_yaw * t56 - s_s_c_yaw * t55;
     let t111 = c_s_c_yaw * t55 - s_s_c_yaw * t56;
+    let h_2_12 = -t110 * t8 + s_cos * t111;
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
     let t112 = c_cos * t111 + t110 * t9;
+    let h_0_12 = t110 * t2 - s_yaw * t112;
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = c_yaw_2 * t112 + t110 * t3;
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
     let t113 = p.s_mount_x * t111;
     let t114 = p.s_c_yaw_com_z * t56;
     let t115 = p.s_c_yaw_com_z * t55;
@@ -169,12 +312,30 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t117 = -s_inv_d_0 * t62 + c_inv_d_0 * t64;
     let t118 = s_sincos * t116 + c_sincos * t117;
     let t119 = c_sincos * t116 - s_sincos * t117;
+    let h_0_13 = c_yaw_2 * t118 + t119 * t1;
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = -t119 * t0 + s_yaw * t118;
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
+    let h_2_13 = c_cos * t119;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
     let t120 = p.inv_d_0_com_z * t63;
     let t121 = p.inv_d_0_com_x * t63;
     let t122 = p.inv_d_0_origin_z * t117;
     let t123 = c_deflection_front * t70 - s_deflection_front * t71;
     let t124 = -c_deflection_front * t71 - s_deflection_front * t70;
+    let h_2_14 = t123 * t4 + s_cos * t124;
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
     let t125 = c_cos * t124 - t123 * t5;
+    let h_0_14 = t123 * t6 - s_yaw * t125;
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = c_yaw_2 * t125 + t123 * t7;
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
     let t126 = p.deflection_front_com_z * t69;
     let t127 = p.deflection_front_com_y * t69;
     let t128 = p.deflection_mount_y * t123;
@@ -184,15 +345,18 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t131 = p.c_yaw_com_y * t14;
     let t132 = p.c_yaw_inertia_yy - p.c_yaw_com_y * t15 + t129;
     let t133 = p.c_yaw_inertia_zz + t129 - p.c_yaw_com_z * t16;
+    h[6][6] = t133;
     let t134 = p.x_0_dot_mass * (p.x_0_dot_com_x * p.x_0_dot_com_x
             + p.x_0_dot_com_y * p.x_0_dot_com_y + p.x_0_dot_com_z * p.x_0_dot_com_z);
     let t135 = p.x_0_dot_inertia_xx - p.x_0_dot_com_x * t21 + t134;
     let t136 = p.x_0_dot_com_z * t21;
     let t137 = p.x_0_dot_inertia_yy + t134 - p.x_0_dot_com_y * t22;
+    h[7][7] = t137;
     let t138 = p.x_0_dot_inertia_zz - p.x_0_dot_com_z * t23 + t134;
     let t139 = p.h_front_mass * (p.h_front_com_x * p.h_front_com_x
             + p.h_front_com_y * p.h_front_com_y + p.h_front_com_z * p.h_front_com_z);
     let t140 = p.h_front_inertia_xx - p.h_front_com_x * t28 + t139;
+    h[8][8] = t140;
     let t141 = p.h_front_inertia_yy - p.h_front_com_y * t29 + t139;
     let t142 = p.h_front_com_z * t29;
     let t143 = p.h_front_inertia_zz - p.h_front_com_z * t30 + t139;
@@ -202,16 +366,19 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t146 = p.tau_t0_com_y * t35;
     let t147 = p.tau_t0_inertia_yy - p.tau_t0_com_y * t36 + t144;
     let t148 = p.tau_t0_inertia_zz + t144 - p.tau_t0_com_z * t37;
+    h[9][9] = t148;
     let t149 = p.w_platform_x_mass * (p.w_platform_x_com_x * p.w_platform_x_com_x
             + p.w_platform_x_com_y * p.w_platform_x_com_y
             + p.w_platform_x_com_z * p.w_platform_x_com_z);
     let t150 = p.w_platform_x_inertia_xx - p.w_platform_x_com_x * t41 + t149;
     let t151 = p.w_platform_x_com_z * t41;
     let t152 = p.w_platform_x_inertia_yy + t149 - p.w_platform_x_com_y * t42;
+    h[10][10] = t152;
     let t153 = p.w_platform_x_inertia_zz - p.w_platform_x_com_z * t43 + t149;
     let t154 = p.road_rate_mass * (p.road_rate_com_x * p.road_rate_com_x
             + p.road_rate_com_y * p.road_rate_com_y + p.road_rate_com_z * p.road_rate_com_z);
     let t155 = p.road_rate_inertia_xx - p.road_rate_com_x * t48 + t154;
+    h[11][11] = t155;
     let t156 = p.road_rate_inertia_yy - p.road_rate_com_y * t49 + t154;
     let t157 = p.road_rate_com_z * t49;
     let t158 = p.road_rate_inertia_zz - p.road_rate_com_z * t50 + t154;
@@ -221,16 +388,19 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t161 = p.s_c_yaw_com_y * t55;
     let t162 = p.s_c_yaw_inertia_yy - p.s_c_yaw_com_y * t56 + t159;
     let t163 = p.s_c_yaw_inertia_zz + t159 - p.s_c_yaw_com_z * t57;
+    h[12][12] = t163;
     let t164 = p.inv_d_0_mass * (p.inv_d_0_com_x * p.inv_d_0_com_x
             + p.inv_d_0_com_y * p.inv_d_0_com_y + p.inv_d_0_com_z * p.inv_d_0_com_z);
     let t165 = p.inv_d_0_inertia_xx - p.inv_d_0_com_x * t62 + t164;
     let t166 = p.inv_d_0_com_z * t62;
     let t167 = p.inv_d_0_inertia_yy + t164 - p.inv_d_0_com_y * t63;
+    h[13][13] = t167;
     let t168 = p.inv_d_0_inertia_zz - p.inv_d_0_com_z * t64 + t164;
     let t169 = p.deflection_front_mass * (p.deflection_front_com_x * p.deflection_front_com_x
             + p.deflection_front_com_y * p.deflection_front_com_y
             + p.deflection_front_com_z * p.deflection_front_com_z);
     let t170 = p.deflection_front_inertia_xx - p.deflection_front_com_x * t69 + t169;
+    h[14][14] = t170;
     let t171 = p.deflection_front_inertia_yy - p.deflection_front_com_y * t70 + t169;
     let t172 = p.deflection_front_com_z * t70;
     let t173 = p.deflection_front_inertia_zz - p.deflection_front_com_z * t71 + t169;
@@ -428,6 +598,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + ((t137 + t266) - p.x_0_mount_y * t19 - 2.0 * t269 + t271))
         + (((s_c_yaw_2 * (-t275 + s_c_yaw_2 * t130) + c_c_yaw * (-t273 + c_c_yaw * t132)) + t278)
                 - p.c_mount_y * t12 - 2.0 * t281 + t283);
+    h[5][5] = t287;
     let t288 = ((((((((((s_deflection_front * t177 + c_deflection_front * t179)
                                             - p.deflection_front_origin_z * t123)
                                         - p.deflection_mount_z * t67 - p.deflection_mount_y * t182
@@ -483,6 +654,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                                                         + (p.inv_d_0_mass
                                                                 + (p.platform_mass
                                                                         + p.deflection_front_mass))))))));
+    h[0][0] = t290;
+    h[1][1] = t290;
+    h[2][2] = t290;
     let t291 = ((((((((t69 + t66) + (t59 + t186)) + (t52 + t111)) + (t48 + t45)) + t223)
                     + (t32 + t92))
                 + (t28 + t25))
@@ -507,321 +681,147 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t296 = s_sincos * t286;
     let t297 = c_sincos * t284 + t296;
     let t298 = c_sincos * t285 + s_sincos * t288;
+    h[4][5] = t298;
+    h[5][4] = t298;
     let t299 = c_sincos * t286;
     let t300 = t299 + s_sincos * t289;
+    let h_3_4 = s_cos * t298 + c_cos * (c_sincos * t300 - s_sincos * t297);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_sincos * t297 + s_sincos * t300;
     let t301 = c_sincos * t288 - s_sincos * t285;
     let t302 = c_cos * t292 - s_cos * t295;
-    let t303 = c_cos * t301 + s_cos * t287;
-    let t304 = -s_cos * t292 - c_cos * t295;
-    let t305 = -t294;
-    let t306 = -t279;
-    let t307 = p.c_mount_z * t72 + (p.c_yaw_origin_z * t72 + t277);
-    let t308 = t133 + (t75 - p.c_mount_y * t72);
-    let t309 = p.x_0_mount_y * t78 + t262;
-    let t310 = (t84 + t137) + (p.x_0_mount_z * t79 - p.x_0_mount_x * t78);
-    let t311 = -p.x_0_mount_y * t79 + t265;
-    let t312 = (-p.h_front_origin_z * t86 + t140) + (t90 - p.h_mount_z * t86);
-    let t313 = -t248;
-    let t314 = p.h_mount_x * t86 + t253;
-    let t315 = -t242;
-    let t316 = p.tau_mount_z * t91 + (p.tau_t0_origin_z * t91 + t240);
-    let t317 = t148 + (t94 - p.tau_mount_y * t91);
-    let t318 = p.w_mount_y * t97 + t226;
-    let t319 = p.w_mount_z * t98 + (t103 + t152);
-    let t320 = -p.w_mount_y * t98 + t229;
-    let t321 = (-p.road_rate_origin_z * t105 + t155) + (t109 - p.road_mount_z * t105);
-    let t322 = -t212;
-    let t323 = p.road_mount_x * t105 + t217;
-    let t324 = -t206;
-    let t325 = p.s_mount_z * t110 + (p.s_c_yaw_origin_z * t110 + t204);
-    let t326 = t163 + (t113 - p.s_mount_y * t110);
-    let t327 = p.inv_mount_y * t116 + t189;
-    let t328 = (t122 + t167) + (p.inv_mount_z * t117 - p.inv_mount_x * t116);
-    let t329 = -p.inv_mount_y * t117 + t192;
-    let t330 = (-p.deflection_front_origin_z * t124 + t170) + (t128 - p.deflection_mount_z * t124);
-    let t331 = -t175;
-    let t332 = p.deflection_mount_x * t124 + t180;
-    h[0][0] = t290;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
     let h_0_3 = -s_yaw * t294 - c_yaw_2 * t302;
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t304;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw_2 * t295 + t305 * t1;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t72 * t2 - s_yaw * t74;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw_2 * t80 + t81 * t1;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = t85 * t6 - s_yaw * t87;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = t91 * t2 - s_yaw * t93;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw_2 * t99 + t100 * t1;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = t104 * t6 - s_yaw * t106;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = t110 * t2 - s_yaw * t112;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = c_yaw_2 * t118 + t119 * t1;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = t123 * t6 - s_yaw * t125;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    h[1][1] = t290;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
     let h_1_3 = c_yaw_2 * t294 - s_yaw * t302;
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    let h_1_4 = c_yaw_2 * t304;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t295 - t305 * t0;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = c_yaw_2 * t74 + t72 * t3;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = -t81 * t0 + s_yaw * t80;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = c_yaw_2 * t87 + t85 * t7;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = c_yaw_2 * t93 + t91 * t3;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = -t100 * t0 + s_yaw * t99;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_yaw_2 * t106 + t104 * t7;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = c_yaw_2 * t112 + t110 * t3;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = -t119 * t0 + s_yaw * t118;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = c_yaw_2 * t125 + t123 * t7;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    h[2][2] = t290;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
     h[2][4] = t302;
     h[4][2] = t302;
-    let h_2_5 = c_cos * t305;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = -t72 * t8 + s_cos * t73;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = c_cos * t81;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = t85 * t4 + s_cos * t86;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = -t91 * t8 + s_cos * t92;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = c_cos * t100;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = t104 * t4 + s_cos * t105;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = -t110 * t8 + s_cos * t111;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = c_cos * t119;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = t123 * t4 + s_cos * t124;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
+    let t303 = c_cos * t301 + s_cos * t287;
     h[3][3] = s_cos * t303
         + c_cos * (s_cos * t301
                 + c_cos * (c_sincos * (-t296 + c_sincos * t289)
                         - s_sincos * (t299 - s_sincos * t284)));
-    let h_3_4 = s_cos * t298 + c_cos * (c_sincos * t300 - s_sincos * t297);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
     h[3][5] = t303;
     h[5][3] = t303;
+    let t304 = -s_cos * t292 - c_cos * t295;
+    let h_0_4 = -s_yaw * t304;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw_2 * t304;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
+    let t305 = -t294;
+    let h_0_5 = c_yaw_2 * t295 + t305 * t1;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t295 - t305 * t0;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
+    let h_2_5 = c_cos * t305;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
+    let t306 = -t279;
+    let t307 = p.c_mount_z * t72 + (p.c_yaw_origin_z * t72 + t277);
+    h[5][6] = t307;
+    h[6][5] = t307;
+    let t308 = t133 + (t75 - p.c_mount_y * t72);
     let h_3_6 = s_cos * t307 + c_cos * (c_sincos * t308 - s_sincos * t306);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_3_7 = s_cos * t310 + c_cos * (c_sincos * t311 - s_sincos * t309);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_cos * t313 + c_cos * (c_sincos * t314 - s_sincos * t312);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_cos * t316 + c_cos * (c_sincos * t317 - s_sincos * t315);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_cos * t319 + c_cos * (c_sincos * t320 - s_sincos * t318);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_cos * t322 + c_cos * (c_sincos * t323 - s_sincos * t321);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_cos * t325 + c_cos * (c_sincos * t326 - s_sincos * t324);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_cos * t328 + c_cos * (c_sincos * t329 - s_sincos * t327);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_cos * t331 + c_cos * (c_sincos * t332 - s_sincos * t330);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    h[4][4] = c_sincos * t297 + s_sincos * t300;
-    h[4][5] = t298;
-    h[5][4] = t298;
     let h_4_6 = c_sincos * t306 + s_sincos * t308;
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
+    let t309 = p.x_0_mount_y * t78 + t262;
+    let t310 = (t84 + t137) + (p.x_0_mount_z * t79 - p.x_0_mount_x * t78);
+    h[5][7] = t310;
+    h[7][5] = t310;
+    let t311 = -p.x_0_mount_y * t79 + t265;
+    let h_3_7 = s_cos * t310 + c_cos * (c_sincos * t311 - s_sincos * t309);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
     let h_4_7 = c_sincos * t309 + s_sincos * t311;
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
+    let t312 = (-p.h_front_origin_z * t86 + t140) + (t90 - p.h_mount_z * t86);
+    let t313 = -t248;
+    h[5][8] = t313;
+    h[8][5] = t313;
+    let t314 = p.h_mount_x * t86 + t253;
+    let h_3_8 = s_cos * t313 + c_cos * (c_sincos * t314 - s_sincos * t312);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
     let h_4_8 = c_sincos * t312 + s_sincos * t314;
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
+    let t315 = -t242;
+    let t316 = p.tau_mount_z * t91 + (p.tau_t0_origin_z * t91 + t240);
+    h[5][9] = t316;
+    h[9][5] = t316;
+    let t317 = t148 + (t94 - p.tau_mount_y * t91);
+    let h_3_9 = s_cos * t316 + c_cos * (c_sincos * t317 - s_sincos * t315);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
     let h_4_9 = c_sincos * t315 + s_sincos * t317;
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
+    let t318 = p.w_mount_y * t97 + t226;
+    let t319 = p.w_mount_z * t98 + (t103 + t152);
+    h[5][10] = t319;
+    h[10][5] = t319;
+    let t320 = -p.w_mount_y * t98 + t229;
+    let h_3_10 = s_cos * t319 + c_cos * (c_sincos * t320 - s_sincos * t318);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
     let h_4_10 = c_sincos * t318 + s_sincos * t320;
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
+    let t321 = (-p.road_rate_origin_z * t105 + t155) + (t109 - p.road_mount_z * t105);
+    let t322 = -t212;
+    h[5][11] = t322;
+    h[11][5] = t322;
+    let t323 = p.road_mount_x * t105 + t217;
+    let h_3_11 = s_cos * t322 + c_cos * (c_sincos * t323 - s_sincos * t321);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
     let h_4_11 = c_sincos * t321 + s_sincos * t323;
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
+    let t324 = -t206;
+    let t325 = p.s_mount_z * t110 + (p.s_c_yaw_origin_z * t110 + t204);
+    h[5][12] = t325;
+    h[12][5] = t325;
+    let t326 = t163 + (t113 - p.s_mount_y * t110);
+    let h_3_12 = s_cos * t325 + c_cos * (c_sincos * t326 - s_sincos * t324);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
     let h_4_12 = c_sincos * t324 + s_sincos * t326;
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
+    let t327 = p.inv_mount_y * t116 + t189;
+    let t328 = (t122 + t167) + (p.inv_mount_z * t117 - p.inv_mount_x * t116);
+    h[5][13] = t328;
+    h[13][5] = t328;
+    let t329 = -p.inv_mount_y * t117 + t192;
+    let h_3_13 = s_cos * t328 + c_cos * (c_sincos * t329 - s_sincos * t327);
+    h[3][13] = h_3_13;
+    h[13][3] = h_3_13;
     let h_4_13 = c_sincos * t327 + s_sincos * t329;
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
+    let t330 = (-p.deflection_front_origin_z * t124 + t170) + (t128 - p.deflection_mount_z * t124);
+    let t331 = -t175;
+    h[5][14] = t331;
+    h[14][5] = t331;
+    let t332 = p.deflection_mount_x * t124 + t180;
+    let h_3_14 = s_cos * t331 + c_cos * (c_sincos * t332 - s_sincos * t330);
+    h[3][14] = h_3_14;
+    h[14][3] = h_3_14;
     let h_4_14 = c_sincos * t330 + s_sincos * t332;
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
-    h[5][5] = t287;
-    h[5][6] = t307;
-    h[6][5] = t307;
-    h[5][7] = t310;
-    h[7][5] = t310;
-    h[5][8] = t313;
-    h[8][5] = t313;
-    h[5][9] = t316;
-    h[9][5] = t316;
-    h[5][10] = t319;
-    h[10][5] = t319;
-    h[5][11] = t322;
-    h[11][5] = t322;
-    h[5][12] = t325;
-    h[12][5] = t325;
-    h[5][13] = t328;
-    h[13][5] = t328;
-    h[5][14] = t331;
-    h[14][5] = t331;
-    h[6][6] = t133;
-    h[6][7] = 0.0;
-    h[7][6] = 0.0;
-    h[6][8] = 0.0;
-    h[8][6] = 0.0;
-    h[6][9] = 0.0;
-    h[9][6] = 0.0;
-    h[6][10] = 0.0;
-    h[10][6] = 0.0;
-    h[6][11] = 0.0;
-    h[11][6] = 0.0;
-    h[6][12] = 0.0;
-    h[12][6] = 0.0;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[7][7] = t137;
-    h[7][8] = 0.0;
-    h[8][7] = 0.0;
-    h[7][9] = 0.0;
-    h[9][7] = 0.0;
-    h[7][10] = 0.0;
-    h[10][7] = 0.0;
-    h[7][11] = 0.0;
-    h[11][7] = 0.0;
-    h[7][12] = 0.0;
-    h[12][7] = 0.0;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[8][8] = t140;
-    h[8][9] = 0.0;
-    h[9][8] = 0.0;
-    h[8][10] = 0.0;
-    h[10][8] = 0.0;
-    h[8][11] = 0.0;
-    h[11][8] = 0.0;
-    h[8][12] = 0.0;
-    h[12][8] = 0.0;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[9][9] = t148;
-    h[9][10] = 0.0;
-    h[10][9] = 0.0;
-    h[9][11] = 0.0;
-    h[11][9] = 0.0;
-    h[9][12] = 0.0;
-    h[12][9] = 0.0;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[10][10] = t152;
-    h[10][11] = 0.0;
-    h[11][10] = 0.0;
-    h[10][12] = 0.0;
-    h[12][10] = 0.0;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[11][11] = t155;
-    h[11][12] = 0.0;
-    h[12][11] = 0.0;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[12][12] = t163;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[12][14] = 0.0;
-    h[14][12] = 0.0;
-    h[13][13] = t167;
-    h[13][14] = 0.0;
-    h[14][13] = 0.0;
-    h[14][14] = t170;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1109,6 +1109,7 @@ pub fn velocity_terms(
         + (p.c_yaw_inertia_yy * t98 + (p.c_yaw_inertia_xx * t14 - p.c_yaw_inertia_zz * t14));
     let t138 = (p.c_yaw_com_x * t134 - p.c_yaw_com_y * t133)
         + (p.c_yaw_inertia_zz * t94 + (p.c_yaw_inertia_yy * t13 - p.c_yaw_inertia_xx * t13));
+    c[6] = t138;
     let t139 = p.x_0_dot_mass * ((w_x_0_dot_y * t67 - w_x_0_dot_z * t66)
             + ((c_x_0_dot * t99 - s_x_0_dot * t100)
                     + (p.x_0_dot_com_z * t91 - p.x_0_dot_com_y * t102)));
@@ -1125,6 +1126,7 @@ pub fn velocity_terms(
         + (p.x_0_dot_inertia_xx * t101 + (p.x_0_dot_inertia_zz * t21 - p.x_0_dot_inertia_yy * t21));
     let t143 = (p.x_0_dot_com_z * t139 - p.x_0_dot_com_x * t141)
         + (p.x_0_dot_inertia_yy * t91 + (p.x_0_dot_inertia_xx * t19 - p.x_0_dot_inertia_zz * t19));
+    c[7] = t143;
     let t144 = (p.x_0_dot_com_x * t140 - p.x_0_dot_com_y * t139)
         + (p.x_0_dot_inertia_zz * t102 + (p.x_0_dot_inertia_yy * t20 - p.x_0_dot_inertia_xx * t20));
     let t145 = p.h_front_mass * ((w_h_front_y * t70 - w_h_front_z * t69)
@@ -1141,6 +1143,7 @@ pub fn velocity_terms(
                     + (p.h_front_com_y * t93 - p.h_front_com_x * t105)));
     let t148 = (p.h_front_com_y * t147 - p.h_front_com_z * t146)
         + (p.h_front_inertia_xx * t93 + (p.h_front_inertia_zz * t25 - p.h_front_inertia_yy * t25));
+    c[8] = t148;
     let t149 = (p.h_front_com_z * t145 - p.h_front_com_x * t147)
         + (p.h_front_inertia_yy * t105 + (p.h_front_inertia_xx * t27 - p.h_front_inertia_zz * t27));
     let t150 = (p.h_front_com_x * t146 - p.h_front_com_y * t145)
@@ -1160,6 +1163,7 @@ pub fn velocity_terms(
         + (p.tau_t0_inertia_yy * t110 + (p.tau_t0_inertia_xx * t32 - p.tau_t0_inertia_zz * t32));
     let t156 = (p.tau_t0_com_x * t152 - p.tau_t0_com_y * t151)
         + (p.tau_t0_inertia_zz * t94 + (p.tau_t0_inertia_yy * t31 - p.tau_t0_inertia_xx * t31));
+    c[9] = t156;
     let t157 = p.w_platform_x_mass * ((w_w_platform_x_y * t76 - w_w_platform_x_z * t75)
             + ((c_w_platform_x * t111 - s_w_platform_x * t112)
                     + (p.w_platform_x_com_z * t91 - p.w_platform_x_com_y * t114)));
@@ -1177,6 +1181,7 @@ pub fn velocity_terms(
     let t161 = (p.w_platform_x_com_z * t157 - p.w_platform_x_com_x * t159)
         + (p.w_platform_x_inertia_yy * t91
                 + (p.w_platform_x_inertia_xx * t35 - p.w_platform_x_inertia_zz * t35));
+    c[10] = t161;
     let t162 = (p.w_platform_x_com_x * t158 - p.w_platform_x_com_y * t157)
         + (p.w_platform_x_inertia_zz * t114
                 + (p.w_platform_x_inertia_yy * t36 - p.w_platform_x_inertia_xx * t36));
@@ -1195,6 +1200,7 @@ pub fn velocity_terms(
     let t166 = (p.road_rate_com_y * t165 - p.road_rate_com_z * t164)
         + (p.road_rate_inertia_xx * t93
                 + (p.road_rate_inertia_zz * t41 - p.road_rate_inertia_yy * t41));
+    c[11] = t166;
     let t167 = (p.road_rate_com_z * t163 - p.road_rate_com_x * t165)
         + (p.road_rate_inertia_yy * t117
                 + (p.road_rate_inertia_xx * t43 - p.road_rate_inertia_zz * t43));
@@ -1218,6 +1224,7 @@ pub fn velocity_terms(
         + (p.s_c_yaw_inertia_yy * t122 + (p.s_c_yaw_inertia_xx * t48 - p.s_c_yaw_inertia_zz * t48));
     let t174 = (p.s_c_yaw_com_x * t170 - p.s_c_yaw_com_y * t169)
         + (p.s_c_yaw_inertia_zz * t94 + (p.s_c_yaw_inertia_yy * t47 - p.s_c_yaw_inertia_xx * t47));
+    c[12] = t174;
     let t175 = p.inv_d_0_mass * ((w_inv_d_0_y * t85 - w_inv_d_0_z * t84)
             + ((c_inv_d_0 * t123 - s_inv_d_0 * t124)
                     + (p.inv_d_0_com_z * t91 - p.inv_d_0_com_y * t126)));
@@ -1234,6 +1241,7 @@ pub fn velocity_terms(
         + (p.inv_d_0_inertia_xx * t125 + (p.inv_d_0_inertia_zz * t55 - p.inv_d_0_inertia_yy * t55));
     let t179 = (p.inv_d_0_com_z * t175 - p.inv_d_0_com_x * t177)
         + (p.inv_d_0_inertia_yy * t91 + (p.inv_d_0_inertia_xx * t53 - p.inv_d_0_inertia_zz * t53));
+    c[13] = t179;
     let t180 = (p.inv_d_0_com_x * t176 - p.inv_d_0_com_y * t175)
         + (p.inv_d_0_inertia_zz * t126 + (p.inv_d_0_inertia_yy * t54 - p.inv_d_0_inertia_xx * t54));
     let t181 = p.deflection_front_mass * ((w_deflection_front_y * t88 - w_deflection_front_z * t87)
@@ -1251,6 +1259,7 @@ pub fn velocity_terms(
     let t184 = (p.deflection_front_com_y * t183 - p.deflection_front_com_z * t182)
         + (p.deflection_front_inertia_xx * t93
                 + (p.deflection_front_inertia_zz * t59 - p.deflection_front_inertia_yy * t59));
+    c[14] = t184;
     let t185 = (p.deflection_front_com_z * t181 - p.deflection_front_com_x * t183)
         + (p.deflection_front_inertia_yy * t129
                 + (p.deflection_front_inertia_xx * t61 - p.deflection_front_inertia_zz * t61));
@@ -1324,6 +1333,9 @@ pub fn velocity_terms(
             + ((t143 + p.x_0_dot_origin_z * t201) + (p.x_0_mount_z * t201 - p.x_0_mount_x * t202)))
         + (((s_c_yaw_2 * t136 + c_c_yaw * t137) + p.c_yaw_origin_z * t203)
                 + (p.c_mount_z * t203 - p.c_mount_x * t135));
+    c[5] = (p.rear_point_x * t2 * t90 + p.rear_point_z * t4 * t90 + p.front_point_x * t2 * t89
+            + p.front_point_z * t4 * t89)
+        + t209;
     let t210 = (((((((((p.platform_inertia_zz * t94
                                             + (w_platform_x_2 * t132 - w_platform_y * t131))
                                         + ((s_deflection_front * t185 + c_deflection_front * t186)
@@ -1341,34 +1353,25 @@ pub fn velocity_terms(
             + ((c_x_0_dot * t144 - s_x_0_dot * t142)
                     + (p.x_0_mount_x * t140 - p.x_0_mount_y * t201)))
         + (t138 + (p.c_mount_x * t204 - p.c_mount_y * t203));
-    let t211 = c_sincos * t205 + s_sincos * t207;
-    let t212 = c_sincos * t207 - s_sincos * t205;
-    let t213 = c_cos * t206 - s_cos * t212;
-    c[0] = c_yaw_2 * t211 - s_yaw * t213;
-    c[1] = s_yaw * t211 + c_yaw_2 * t213;
-    c[2] = (-t90 - t89) + (s_cos * t206 + c_cos * t212);
     c[3] = s_cos * t209 + c_cos * (c_sincos * t210 - s_sincos * t208);
     c[4] = (p.rear_point_z * t3 * t90 + p.front_point_z * t3 * t89 - p.rear_point_x * t5 * t90
             - c_cos * p.rear_point_y * t90 - p.front_point_x * t5 * t89
             - c_cos * p.front_point_y * t89)
         + (c_sincos * t208 + s_sincos * t210);
-    c[5] = (p.rear_point_x * t2 * t90 + p.rear_point_z * t4 * t90 + p.front_point_x * t2 * t89
-            + p.front_point_z * t4 * t89)
-        + t209;
-    c[6] = t138;
-    c[7] = t143;
-    c[8] = t148;
-    c[9] = t156;
-    c[10] = t161;
-    c[11] = t166;
-    c[12] = t174;
-    c[13] = t179;
-    c[14] = t184;
+    let t211 = c_sincos * t205 + s_sincos * t207;
+    let t212 = c_sincos * t207 - s_sincos * t205;
+    c[2] = (-t90 - t89) + (s_cos * t206 + c_cos * t212);
+    let t213 = c_cos * t206 - s_cos * t212;
+    c[0] = c_yaw_2 * t211 - s_yaw * t213;
+    c[1] = s_yaw * t211 + c_yaw_2 * t213;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let p_2 = q[2];
     let cos_2 = q[4];
     let sincos_2 = q[5];
@@ -1394,36 +1397,59 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let (s_c_yaw_2, c_c_yaw) = sincos(c_yaw);
     let t6 = p.c_yaw_mass * p.c_yaw_com_x;
     let t7 = p.c_yaw_mass * p.c_yaw_com_y;
+    g[6] = -((t4 * s_c_yaw_2 + c_c_yaw * t1) * t6 - (s_c_yaw_2 * t1 - t4 * c_c_yaw) * t7);
     let (s_x_0_dot, c_x_0_dot) = sincos(x_0_dot);
     let t8 = p.x_0_dot_mass * p.x_0_dot_com_x;
     let t9 = p.x_0_dot_mass * p.x_0_dot_com_z;
+    g[7] = -((-t4 * c_x_0_dot - t5 * s_x_0_dot) * t9 - (t5 * c_x_0_dot - t4 * s_x_0_dot) * t8);
     let (s_h_front, c_h_front) = sincos(h_front);
     let t10 = p.h_front_mass * p.h_front_com_y;
     let t11 = p.h_front_mass * p.h_front_com_z;
+    g[8] = -((t5 * c_h_front - s_h_front * t1) * t10 - (c_h_front * t1 + t5 * s_h_front) * t11);
     let (s_tau_t0, c_tau_t0) = sincos(tau_t0);
     let t12 = p.tau_t0_mass * p.tau_t0_com_x;
     let t13 = p.tau_t0_mass * p.tau_t0_com_y;
+    g[9] = -((t4 * s_tau_t0 + c_tau_t0 * t1) * t12 - (s_tau_t0 * t1 - t4 * c_tau_t0) * t13);
     let (s_w_platform_x, c_w_platform_x) = sincos(w_platform_x);
     let t14 = p.w_platform_x_mass * p.w_platform_x_com_x;
     let t15 = p.w_platform_x_mass * p.w_platform_x_com_z;
+    g[10] = -((-t4 * c_w_platform_x - t5 * s_w_platform_x) * t15
+            - (t5 * c_w_platform_x - t4 * s_w_platform_x) * t14);
     let (s_road_rate, c_road_rate) = sincos(road_rate_2);
     let t16 = p.road_rate_mass * p.road_rate_com_y;
     let t17 = p.road_rate_mass * p.road_rate_com_z;
+    g[11] = -((t5 * c_road_rate - s_road_rate * t1) * t16
+            - (c_road_rate * t1 + t5 * s_road_rate) * t17);
     let (s_s_c_yaw, c_s_c_yaw) = sincos(s_c_yaw);
     let t18 = p.s_c_yaw_mass * p.s_c_yaw_com_x;
     let t19 = p.s_c_yaw_mass * p.s_c_yaw_com_y;
+    g[12] = -((t4 * s_s_c_yaw + c_s_c_yaw * t1) * t18 - (s_s_c_yaw * t1 - t4 * c_s_c_yaw) * t19);
     let (s_inv_d_0, c_inv_d_0) = sincos(inv_d_0);
     let t20 = p.inv_d_0_mass * p.inv_d_0_com_x;
     let t21 = p.inv_d_0_mass * p.inv_d_0_com_z;
+    g[13] = -((-t4 * c_inv_d_0 - t5 * s_inv_d_0) * t21 - (t5 * c_inv_d_0 - t4 * s_inv_d_0) * t20);
     let (s_deflection_front, c_deflection_front) = sincos(deflection_front);
     let t22 = p.deflection_front_mass * p.deflection_front_com_y;
     let t23 = p.deflection_front_mass * p.deflection_front_com_z;
+    g[14] = -((t5 * c_deflection_front - s_deflection_front * t1) * t22
+            - (c_deflection_front * t1 + t5 * s_deflection_front) * t23);
     let t24 = p.front_stiffness * (-(p_2
                 + (s_cos * p.front_point_y + p.front_point_z * t2 - p.front_point_x * t3))
             + p.front_free_length + h_front_2);
     let t25 = p.rear_stiffness * (-(p_2
                 + (s_cos * p.rear_point_y + p.rear_point_z * t2 - p.rear_point_x * t3))
             + p.rear_free_length + h_rear);
+    g[2] = -p.gravity_z * (p.c_yaw_mass
+            + (p.x_0_dot_mass
+                    + (p.h_front_mass
+                            + (p.tau_t0_mass
+                                    + (p.w_platform_x_mass
+                                            + (p.road_rate_mass
+                                                    + (p.s_c_yaw_mass
+                                                            + (p.inv_d_0_mass
+                                                                    + (p.platform_mass
+                                                                            + p.deflection_front_mass)))))))))
+        + (-t25 - t24);
     let t26 = ((((((((p.deflection_front_mass * p.deflection_front_com_x
                                         + p.deflection_mount_x * p.deflection_front_mass)
                                     + (p.inv_mount_x * p.inv_d_0_mass
@@ -1462,20 +1488,6 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                     + (p.x_0_dot_origin_z * p.x_0_dot_mass + (-s_x_0_dot * t8 + c_x_0_dot * t9))))
         + ((p.c_yaw_mass * p.c_yaw_com_z + p.c_yaw_origin_z * p.c_yaw_mass)
                 + p.c_mount_z * p.c_yaw_mass);
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * (p.c_yaw_mass
-            + (p.x_0_dot_mass
-                    + (p.h_front_mass
-                            + (p.tau_t0_mass
-                                    + (p.w_platform_x_mass
-                                            + (p.road_rate_mass
-                                                    + (p.s_c_yaw_mass
-                                                            + (p.inv_d_0_mass
-                                                                    + (p.platform_mass
-                                                                            + p.deflection_front_mass)))))))))
-        + (-t25 - t24);
-    g[3] = 0.0;
     g[4] = -((((((((((p.deflection_mount_y * p.deflection_front_mass
                                                 + (c_deflection_front * t22
                                                         - s_deflection_front * t23))
@@ -1498,27 +1510,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     g[5] = -(-t5 * t26 - t4 * t27)
         + (c_sincos * (c_cos * p.rear_point_x * t25 + c_cos * p.front_point_x * t24)
                 - s_sincos * (-c_cos * p.rear_point_z * t25 - c_cos * p.front_point_z * t24));
-    g[6] = -((t4 * s_c_yaw_2 + c_c_yaw * t1) * t6 - (s_c_yaw_2 * t1 - t4 * c_c_yaw) * t7);
-    g[7] = -((-t4 * c_x_0_dot - t5 * s_x_0_dot) * t9 - (t5 * c_x_0_dot - t4 * s_x_0_dot) * t8);
-    g[8] = -((t5 * c_h_front - s_h_front * t1) * t10 - (c_h_front * t1 + t5 * s_h_front) * t11);
-    g[9] = -((t4 * s_tau_t0 + c_tau_t0 * t1) * t12 - (s_tau_t0 * t1 - t4 * c_tau_t0) * t13);
-    g[10] = -((-t4 * c_w_platform_x - t5 * s_w_platform_x) * t15
-            - (t5 * c_w_platform_x - t4 * s_w_platform_x) * t14);
-    g[11] = -((t5 * c_road_rate - s_road_rate * t1) * t16
-            - (c_road_rate * t1 + t5 * s_road_rate) * t17);
-    g[12] = -((t4 * s_s_c_yaw + c_s_c_yaw * t1) * t18 - (s_s_c_yaw * t1 - t4 * c_s_c_yaw) * t19);
-    g[13] = -((-t4 * c_inv_d_0 - t5 * s_inv_d_0) * t21 - (t5 * c_inv_d_0 - t4 * s_inv_d_0) * t20);
-    g[14] = -((t5 * c_deflection_front - s_deflection_front * t1) * t22
-            - (c_deflection_front * t1 + t5 * s_deflection_front) * t23);
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    let yaw = q[3];
-    let cos_2 = q[4];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_cos, c_cos) = sincos(cos_2);
     jb[0][0] = 1.0;
     jb[0][1] = 0.0;
     jb[0][2] = 0.0;
@@ -1568,8 +1564,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[3][1] = 0.0;
     jb[3][2] = 0.0;
     jb[3][3] = 0.0;
-    jb[3][4] = c_yaw;
-    jb[3][5] = -s_yaw * c_cos;
     jb[3][6] = 0.0;
     jb[3][7] = 0.0;
     jb[3][8] = 0.0;
@@ -1583,8 +1577,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[4][1] = 0.0;
     jb[4][2] = 0.0;
     jb[4][3] = 0.0;
-    jb[4][4] = s_yaw;
-    jb[4][5] = c_yaw * c_cos;
     jb[4][6] = 0.0;
     jb[4][7] = 0.0;
     jb[4][8] = 0.0;
@@ -1599,7 +1591,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][2] = 0.0;
     jb[5][3] = 1.0;
     jb[5][4] = 0.0;
-    jb[5][5] = s_cos;
     jb[5][6] = 0.0;
     jb[5][7] = 0.0;
     jb[5][8] = 0.0;
@@ -1609,6 +1600,15 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][12] = 0.0;
     jb[5][13] = 0.0;
     jb[5][14] = 0.0;
+    let yaw = q[3];
+    let cos_2 = q[4];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jb[3][4] = c_yaw;
+    jb[4][4] = s_yaw;
+    let (s_cos, c_cos) = sincos(cos_2);
+    jb[3][5] = -s_yaw * c_cos;
+    jb[4][5] = c_yaw * c_cos;
+    jb[5][5] = s_cos;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -1971,6 +1971,89 @@ pub fn dynamics_terms(
     c: &mut [f64; DOF],
     g: &mut [f64; DOF],
 ) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[6][7] = 0.0;
+    h[7][6] = 0.0;
+    h[6][8] = 0.0;
+    h[8][6] = 0.0;
+    h[6][9] = 0.0;
+    h[9][6] = 0.0;
+    h[6][10] = 0.0;
+    h[10][6] = 0.0;
+    h[6][11] = 0.0;
+    h[11][6] = 0.0;
+    h[6][12] = 0.0;
+    h[12][6] = 0.0;
+    h[6][13] = 0.0;
+    h[13][6] = 0.0;
+    h[6][14] = 0.0;
+    h[14][6] = 0.0;
+    h[7][8] = 0.0;
+    h[8][7] = 0.0;
+    h[7][9] = 0.0;
+    h[9][7] = 0.0;
+    h[7][10] = 0.0;
+    h[10][7] = 0.0;
+    h[7][11] = 0.0;
+    h[11][7] = 0.0;
+    h[7][12] = 0.0;
+    h[12][7] = 0.0;
+    h[7][13] = 0.0;
+    h[13][7] = 0.0;
+    h[7][14] = 0.0;
+    h[14][7] = 0.0;
+    h[8][9] = 0.0;
+    h[9][8] = 0.0;
+    h[8][10] = 0.0;
+    h[10][8] = 0.0;
+    h[8][11] = 0.0;
+    h[11][8] = 0.0;
+    h[8][12] = 0.0;
+    h[12][8] = 0.0;
+    h[8][13] = 0.0;
+    h[13][8] = 0.0;
+    h[8][14] = 0.0;
+    h[14][8] = 0.0;
+    h[9][10] = 0.0;
+    h[10][9] = 0.0;
+    h[9][11] = 0.0;
+    h[11][9] = 0.0;
+    h[9][12] = 0.0;
+    h[12][9] = 0.0;
+    h[9][13] = 0.0;
+    h[13][9] = 0.0;
+    h[9][14] = 0.0;
+    h[14][9] = 0.0;
+    h[10][11] = 0.0;
+    h[11][10] = 0.0;
+    h[10][12] = 0.0;
+    h[12][10] = 0.0;
+    h[10][13] = 0.0;
+    h[13][10] = 0.0;
+    h[10][14] = 0.0;
+    h[14][10] = 0.0;
+    h[11][12] = 0.0;
+    h[12][11] = 0.0;
+    h[11][13] = 0.0;
+    h[13][11] = 0.0;
+    h[11][14] = 0.0;
+    h[14][11] = 0.0;
+    h[12][13] = 0.0;
+    h[13][12] = 0.0;
+    h[12][14] = 0.0;
+    h[14][12] = 0.0;
+    h[13][14] = 0.0;
+    h[14][13] = 0.0;
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let p_2 = q[2];
     let yaw = q[3];
     let cos_2 = q[4];
@@ -2044,6 +2127,7 @@ pub fn dynamics_terms(
     let t30 = s_c_yaw_2 * p.c_yaw_mass;
     let t31 = p.c_yaw_mass * p.c_yaw_com_x;
     let t32 = p.c_yaw_mass * p.c_yaw_com_y;
+    g[6] = -((t17 * s_c_yaw_2 + c_c_yaw * t1) * t31 - (s_c_yaw_2 * t1 - t17 * c_c_yaw) * t32);
     let t33 = p.c_yaw_mass * p.c_yaw_com_z;
     let t34 = p.x_0_mount_y * p.x_0_mount_y;
     let t35 = w_platform_y * p.x_0_mount_z - w_platform_z * p.x_0_mount_y;
@@ -2064,6 +2148,7 @@ pub fn dynamics_terms(
     let t46 = p.x_0_dot_mass * p.x_0_dot_com_x;
     let t47 = p.x_0_dot_mass * p.x_0_dot_com_y;
     let t48 = p.x_0_dot_mass * p.x_0_dot_com_z;
+    g[7] = -((-t17 * c_x_0_dot - t18 * s_x_0_dot) * t48 - (t18 * c_x_0_dot - t17 * s_x_0_dot) * t46);
     let t49 = p.h_mount_x * p.h_mount_x;
     let t50 = w_platform_y * p.h_mount_z - w_platform_z * p.h_mount_y;
     let t51 = w_platform_z * p.h_mount_x - w_platform_x_2 * p.h_mount_z;
@@ -2083,6 +2168,7 @@ pub fn dynamics_terms(
     let t61 = p.h_front_mass * p.h_front_com_x;
     let t62 = p.h_front_mass * p.h_front_com_y;
     let t63 = p.h_front_mass * p.h_front_com_z;
+    g[8] = -((t18 * c_h_front - s_h_front * t1) * t62 - (c_h_front * t1 + t18 * s_h_front) * t63);
     let t64 = p.tau_mount_z * p.tau_mount_z;
     let t65 = w_platform_y * p.tau_mount_z - w_platform_z * p.tau_mount_y;
     let t66 = w_platform_z * p.tau_mount_x - w_platform_x_2 * p.tau_mount_z;
@@ -2101,6 +2187,7 @@ pub fn dynamics_terms(
     let t75 = s_tau_t0 * p.tau_t0_mass;
     let t76 = p.tau_t0_mass * p.tau_t0_com_x;
     let t77 = p.tau_t0_mass * p.tau_t0_com_y;
+    g[9] = -((t17 * s_tau_t0 + c_tau_t0 * t1) * t76 - (s_tau_t0 * t1 - t17 * c_tau_t0) * t77);
     let t78 = p.tau_t0_mass * p.tau_t0_com_z;
     let t79 = p.w_mount_y * p.w_mount_y;
     let t80 = w_platform_y * p.w_mount_z - w_platform_z * p.w_mount_y;
@@ -2118,6 +2205,8 @@ pub fn dynamics_terms(
     let t88 = p.w_platform_x_mass * p.w_platform_x_com_x;
     let t89 = p.w_platform_x_mass * p.w_platform_x_com_y;
     let t90 = p.w_platform_x_mass * p.w_platform_x_com_z;
+    g[10] = -((-t17 * c_w_platform_x - t18 * s_w_platform_x) * t90
+            - (t18 * c_w_platform_x - t17 * s_w_platform_x) * t88);
     let t91 = p.road_mount_x * p.road_mount_x;
     let t92 = w_platform_y * p.road_mount_z - w_platform_z * p.road_mount_y;
     let t93 = w_platform_z * p.road_mount_x - w_platform_x_2 * p.road_mount_z;
@@ -2137,6 +2226,8 @@ pub fn dynamics_terms(
     let t103 = p.road_rate_mass * p.road_rate_com_x;
     let t104 = p.road_rate_mass * p.road_rate_com_y;
     let t105 = p.road_rate_mass * p.road_rate_com_z;
+    g[11] = -((t18 * c_road_rate - s_road_rate * t1) * t104
+            - (c_road_rate * t1 + t18 * s_road_rate) * t105);
     let t106 = p.s_mount_z * p.s_mount_z;
     let t107 = w_platform_y * p.s_mount_z - w_platform_z * p.s_mount_y;
     let t108 = w_platform_z * p.s_mount_x - w_platform_x_2 * p.s_mount_z;
@@ -2155,6 +2246,7 @@ pub fn dynamics_terms(
     let t117 = s_s_c_yaw * p.s_c_yaw_mass;
     let t118 = p.s_c_yaw_mass * p.s_c_yaw_com_x;
     let t119 = p.s_c_yaw_mass * p.s_c_yaw_com_y;
+    g[12] = -((t17 * s_s_c_yaw + c_s_c_yaw * t1) * t118 - (s_s_c_yaw * t1 - t17 * c_s_c_yaw) * t119);
     let t120 = p.s_c_yaw_mass * p.s_c_yaw_com_z;
     let t121 = p.inv_mount_y * p.inv_mount_y;
     let t122 = w_platform_y * p.inv_mount_z - w_platform_z * p.inv_mount_y;
@@ -2175,6 +2267,8 @@ pub fn dynamics_terms(
     let t133 = p.inv_d_0_mass * p.inv_d_0_com_x;
     let t134 = p.inv_d_0_mass * p.inv_d_0_com_y;
     let t135 = p.inv_d_0_mass * p.inv_d_0_com_z;
+    g[13] = -((-t17 * c_inv_d_0 - t18 * s_inv_d_0) * t135
+            - (t18 * c_inv_d_0 - t17 * s_inv_d_0) * t133);
     let t136 = p.deflection_mount_x * p.deflection_mount_x;
     let t137 = w_platform_y * p.deflection_mount_z - w_platform_z * p.deflection_mount_y;
     let t138 = w_platform_z * p.deflection_mount_x - w_platform_x_2 * p.deflection_mount_z;
@@ -2196,6 +2290,8 @@ pub fn dynamics_terms(
     let t148 = p.deflection_front_mass * p.deflection_front_com_x;
     let t149 = p.deflection_front_mass * p.deflection_front_com_y;
     let t150 = p.deflection_front_mass * p.deflection_front_com_z;
+    g[14] = -((t18 * c_deflection_front - s_deflection_front * t1) * t149
+            - (c_deflection_front * t1 + t18 * s_deflection_front) * t150);
     let t151 = w_c_yaw_y * p.c_yaw_com_z - w_c_yaw_z * p.c_yaw_com_y;
     let t152 = w_c_yaw_z * p.c_yaw_com_x - w_c_yaw_x * p.c_yaw_com_z;
     let t153 = w_c_yaw_x * p.c_yaw_com_y - w_c_yaw_y * p.c_yaw_com_x;
@@ -2244,7 +2340,16 @@ pub fn dynamics_terms(
                             - (sincos_dot * p.rear_point_x * t5 - cos_dot * p.rear_point_x * t10))));
     let t182 = -c_c_yaw * t32 - s_c_yaw_2 * t31;
     let t183 = c_c_yaw * t31 - s_c_yaw_2 * t32;
+    let h_2_6 = -t182 * t9 + s_cos * t183;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t184 = c_cos * t183 + t182 * t10;
+    let h_0_6 = t182 * t7 - s_yaw * t184;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = c_yaw_2 * t184 + t182 * t8;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t185 = p.c_mount_x * t183;
     let t186 = p.c_yaw_com_z * t32;
     let t187 = p.c_yaw_com_z * t31;
@@ -2252,18 +2357,45 @@ pub fn dynamics_terms(
     let t189 = -s_x_0_dot * t46 + c_x_0_dot * t48;
     let t190 = s_sincos * t188 + c_sincos * t189;
     let t191 = c_sincos * t188 - s_sincos * t189;
+    let h_0_7 = c_yaw_2 * t190 + t191 * t3;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = -t191 * t2 + s_yaw * t190;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
+    let h_2_7 = c_cos * t191;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t192 = p.x_0_dot_com_z * t47;
     let t193 = p.x_0_dot_com_x * t47;
     let t194 = p.x_0_dot_origin_z * t189;
     let t195 = c_h_front * t62 - s_h_front * t63;
     let t196 = -c_h_front * t63 - s_h_front * t62;
+    let h_2_8 = t195 * t5 + s_cos * t196;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t197 = c_cos * t196 - t195 * t6;
+    let h_0_8 = t195 * t11 - s_yaw * t197;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = c_yaw_2 * t197 + t195 * t12;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t198 = p.h_front_com_z * t61;
     let t199 = p.h_front_com_y * t61;
     let t200 = p.h_mount_y * t195;
     let t201 = -c_tau_t0 * t77 - s_tau_t0 * t76;
     let t202 = c_tau_t0 * t76 - s_tau_t0 * t77;
+    let h_2_9 = -t201 * t9 + s_cos * t202;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t203 = c_cos * t202 + t201 * t10;
+    let h_0_9 = t201 * t7 - s_yaw * t203;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = c_yaw_2 * t203 + t201 * t8;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t204 = p.tau_mount_x * t202;
     let t205 = p.tau_t0_com_z * t77;
     let t206 = p.tau_t0_com_z * t76;
@@ -2271,18 +2403,45 @@ pub fn dynamics_terms(
     let t208 = -s_w_platform_x * t88 + c_w_platform_x * t90;
     let t209 = s_sincos * t207 + c_sincos * t208;
     let t210 = c_sincos * t207 - s_sincos * t208;
+    let h_0_10 = c_yaw_2 * t209 + t210 * t3;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = -t210 * t2 + s_yaw * t209;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let h_2_10 = c_cos * t210;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t211 = p.w_platform_x_com_z * t89;
     let t212 = p.w_platform_x_com_x * t89;
     let t213 = p.w_platform_x_origin_z * t208;
     let t214 = c_road_rate * t104 - s_road_rate * t105;
     let t215 = -c_road_rate * t105 - s_road_rate * t104;
+    let h_2_11 = t214 * t5 + s_cos * t215;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t216 = c_cos * t215 - t214 * t6;
+    let h_0_11 = t214 * t11 - s_yaw * t216;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_yaw_2 * t216 + t214 * t12;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t217 = p.road_rate_com_z * t103;
     let t218 = p.road_rate_com_y * t103;
     let t219 = p.road_mount_y * t214;
     let t220 = -c_s_c_yaw * t119 - s_s_c_yaw * t118;
     let t221 = c_s_c_yaw * t118 - s_s_c_yaw * t119;
+    let h_2_12 = -t220 * t9 + s_cos * t221;
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
     let t222 = c_cos * t221 + t220 * t10;
+    let h_0_12 = t220 * t7 - s_yaw * t222;
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = c_yaw_2 * t222 + t220 * t8;
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
     let t223 = p.s_mount_x * t221;
     let t224 = p.s_c_yaw_com_z * t119;
     let t225 = p.s_c_yaw_com_z * t118;
@@ -2290,12 +2449,30 @@ pub fn dynamics_terms(
     let t227 = -s_inv_d_0 * t133 + c_inv_d_0 * t135;
     let t228 = s_sincos * t226 + c_sincos * t227;
     let t229 = c_sincos * t226 - s_sincos * t227;
+    let h_0_13 = c_yaw_2 * t228 + t229 * t3;
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = -t229 * t2 + s_yaw * t228;
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
+    let h_2_13 = c_cos * t229;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
     let t230 = p.inv_d_0_com_z * t134;
     let t231 = p.inv_d_0_com_x * t134;
     let t232 = p.inv_d_0_origin_z * t227;
     let t233 = c_deflection_front * t149 - s_deflection_front * t150;
     let t234 = -c_deflection_front * t150 - s_deflection_front * t149;
+    let h_2_14 = t233 * t5 + s_cos * t234;
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
     let t235 = c_cos * t234 - t233 * t6;
+    let h_0_14 = t233 * t11 - s_yaw * t235;
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = c_yaw_2 * t235 + t233 * t12;
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
     let t236 = p.deflection_front_com_z * t148;
     let t237 = p.deflection_front_com_y * t148;
     let t238 = p.deflection_mount_y * t233;
@@ -2305,15 +2482,18 @@ pub fn dynamics_terms(
     let t241 = p.c_yaw_com_y * t31;
     let t242 = p.c_yaw_inertia_yy - p.c_yaw_com_y * t32 + t239;
     let t243 = p.c_yaw_inertia_zz + t239 - p.c_yaw_com_z * t33;
+    h[6][6] = t243;
     let t244 = p.x_0_dot_mass * (p.x_0_dot_com_x * p.x_0_dot_com_x
             + p.x_0_dot_com_y * p.x_0_dot_com_y + p.x_0_dot_com_z * p.x_0_dot_com_z);
     let t245 = p.x_0_dot_inertia_xx - p.x_0_dot_com_x * t46 + t244;
     let t246 = p.x_0_dot_com_z * t46;
     let t247 = p.x_0_dot_inertia_yy + t244 - p.x_0_dot_com_y * t47;
+    h[7][7] = t247;
     let t248 = p.x_0_dot_inertia_zz - p.x_0_dot_com_z * t48 + t244;
     let t249 = p.h_front_mass * (p.h_front_com_x * p.h_front_com_x
             + p.h_front_com_y * p.h_front_com_y + p.h_front_com_z * p.h_front_com_z);
     let t250 = p.h_front_inertia_xx - p.h_front_com_x * t61 + t249;
+    h[8][8] = t250;
     let t251 = p.h_front_inertia_yy - p.h_front_com_y * t62 + t249;
     let t252 = p.h_front_com_z * t62;
     let t253 = p.h_front_inertia_zz - p.h_front_com_z * t63 + t249;
@@ -2323,16 +2503,19 @@ pub fn dynamics_terms(
     let t256 = p.tau_t0_com_y * t76;
     let t257 = p.tau_t0_inertia_yy - p.tau_t0_com_y * t77 + t254;
     let t258 = p.tau_t0_inertia_zz + t254 - p.tau_t0_com_z * t78;
+    h[9][9] = t258;
     let t259 = p.w_platform_x_mass * (p.w_platform_x_com_x * p.w_platform_x_com_x
             + p.w_platform_x_com_y * p.w_platform_x_com_y
             + p.w_platform_x_com_z * p.w_platform_x_com_z);
     let t260 = p.w_platform_x_inertia_xx - p.w_platform_x_com_x * t88 + t259;
     let t261 = p.w_platform_x_com_z * t88;
     let t262 = p.w_platform_x_inertia_yy + t259 - p.w_platform_x_com_y * t89;
+    h[10][10] = t262;
     let t263 = p.w_platform_x_inertia_zz - p.w_platform_x_com_z * t90 + t259;
     let t264 = p.road_rate_mass * (p.road_rate_com_x * p.road_rate_com_x
             + p.road_rate_com_y * p.road_rate_com_y + p.road_rate_com_z * p.road_rate_com_z);
     let t265 = p.road_rate_inertia_xx - p.road_rate_com_x * t103 + t264;
+    h[11][11] = t265;
     let t266 = p.road_rate_inertia_yy - p.road_rate_com_y * t104 + t264;
     let t267 = p.road_rate_com_z * t104;
     let t268 = p.road_rate_inertia_zz - p.road_rate_com_z * t105 + t264;
@@ -2342,16 +2525,19 @@ pub fn dynamics_terms(
     let t271 = p.s_c_yaw_com_y * t118;
     let t272 = p.s_c_yaw_inertia_yy - p.s_c_yaw_com_y * t119 + t269;
     let t273 = p.s_c_yaw_inertia_zz + t269 - p.s_c_yaw_com_z * t120;
+    h[12][12] = t273;
     let t274 = p.inv_d_0_mass * (p.inv_d_0_com_x * p.inv_d_0_com_x
             + p.inv_d_0_com_y * p.inv_d_0_com_y + p.inv_d_0_com_z * p.inv_d_0_com_z);
     let t275 = p.inv_d_0_inertia_xx - p.inv_d_0_com_x * t133 + t274;
     let t276 = p.inv_d_0_com_z * t133;
     let t277 = p.inv_d_0_inertia_yy + t274 - p.inv_d_0_com_y * t134;
+    h[13][13] = t277;
     let t278 = p.inv_d_0_inertia_zz - p.inv_d_0_com_z * t135 + t274;
     let t279 = p.deflection_front_mass * (p.deflection_front_com_x * p.deflection_front_com_x
             + p.deflection_front_com_y * p.deflection_front_com_y
             + p.deflection_front_com_z * p.deflection_front_com_z);
     let t280 = p.deflection_front_inertia_xx - p.deflection_front_com_x * t148 + t279;
+    h[14][14] = t280;
     let t281 = p.deflection_front_inertia_yy - p.deflection_front_com_y * t149 + t279;
     let t282 = p.deflection_front_com_z * t149;
     let t283 = p.deflection_front_inertia_zz - p.deflection_front_com_z * t150 + t279;
@@ -2551,6 +2737,7 @@ pub fn dynamics_terms(
             + ((t247 + t376) - p.x_0_dot_mass * t34 - 2.0 * t379 + t381))
         + (((s_c_yaw_2 * (-t385 + s_c_yaw_2 * t240) + c_c_yaw * (-t383 + c_c_yaw * t242)) + t388)
                 - p.c_mount_y * t27 - 2.0 * t391 + t393);
+    h[5][5] = t397;
     let t398 = ((((((((((s_deflection_front * t287 + c_deflection_front * t289)
                                             - p.deflection_front_origin_z * t233)
                                         - p.deflection_mount_z * t143 - p.deflection_mount_y * t292
@@ -2606,6 +2793,10 @@ pub fn dynamics_terms(
                                                         + (p.inv_d_0_mass
                                                                 + (p.platform_mass
                                                                         + p.deflection_front_mass))))))));
+    h[0][0] = t400;
+    h[1][1] = t400;
+    h[2][2] = t400;
+    g[2] = -p.gravity_z * t400 + (-t180 - t178);
     let t401 = ((((((((t148 + p.deflection_mount_x * p.deflection_front_mass)
                                     + (t128 + t296))
                                 + (t113 + t221))
@@ -2630,45 +2821,159 @@ pub fn dynamics_terms(
                 + (t57 + t365))
             + (t42 + t377))
         + (t390 + p.c_mount_z * p.c_yaw_mass);
+    g[5] = -(-t18 * t401 - t17 * t404)
+        + (c_sincos * (c_cos * p.rear_point_x * t180 + c_cos * p.front_point_x * t178)
+                - s_sincos * (-c_cos * p.rear_point_z * t180 - c_cos * p.front_point_z * t178));
     let t405 = c_sincos * t401 + s_sincos * t404;
     let t406 = c_sincos * t404 - s_sincos * t401;
+    g[4] = -(p.gravity_z * t403 - t406 * t1)
+        + (c_cos * (-p.rear_point_y * t180 - p.front_point_y * t178)
+                - s_cos * (s_sincos * p.rear_point_x * t180 + s_sincos * p.front_point_x * t178
+                        - c_sincos * p.rear_point_z * t180 - c_sincos * p.front_point_z * t178));
     let t407 = s_sincos * t396;
     let t408 = c_sincos * t394 + t407;
     let t409 = c_sincos * t395 + s_sincos * t398;
+    h[4][5] = t409;
+    h[5][4] = t409;
     let t410 = c_sincos * t396;
     let t411 = t410 + s_sincos * t399;
+    let h_3_4 = s_cos * t409 + c_cos * (c_sincos * t411 - s_sincos * t408);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_sincos * t408 + s_sincos * t411;
     let t412 = c_sincos * t398 - s_sincos * t395;
     let t413 = t403 - s_cos * t406;
+    let h_0_3 = -s_yaw * t405 - c_yaw_2 * t413;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_yaw_2 * t405 - s_yaw * t413;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t413;
+    h[4][2] = t413;
     let t414 = c_cos * t412 + s_cos * t397;
+    h[3][3] = s_cos * t414
+        + c_cos * (s_cos * t412
+                + c_cos * (c_sincos * (-t407 + c_sincos * t399)
+                        - s_sincos * (t410 - s_sincos * t394)));
+    h[3][5] = t414;
+    h[5][3] = t414;
     let t415 = -s_cos * t402 - c_cos * t406;
+    let h_0_4 = -s_yaw * t415;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw_2 * t415;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t416 = -t405;
+    let h_0_5 = c_yaw_2 * t406 + t416 * t3;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t406 - t416 * t2;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
+    let h_2_5 = c_cos * t416;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t417 = -t389;
     let t418 = p.c_mount_z * t182 + (p.c_yaw_origin_z * t182 + t387);
+    h[5][6] = t418;
+    h[6][5] = t418;
     let t419 = t243 + (t185 - p.c_mount_y * t182);
+    let h_3_6 = s_cos * t418 + c_cos * (c_sincos * t419 - s_sincos * t417);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_sincos * t417 + s_sincos * t419;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t420 = p.x_0_mount_y * t188 + t372;
     let t421 = (t194 + t247) + (p.x_0_mount_z * t189 - p.x_0_mount_x * t188);
+    h[5][7] = t421;
+    h[7][5] = t421;
     let t422 = -p.x_0_mount_y * t189 + t375;
+    let h_3_7 = s_cos * t421 + c_cos * (c_sincos * t422 - s_sincos * t420);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    let h_4_7 = c_sincos * t420 + s_sincos * t422;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t423 = (-p.h_front_origin_z * t196 + t250) + (t200 - p.h_mount_z * t196);
     let t424 = -t358;
+    h[5][8] = t424;
+    h[8][5] = t424;
     let t425 = p.h_mount_x * t196 + t363;
+    let h_3_8 = s_cos * t424 + c_cos * (c_sincos * t425 - s_sincos * t423);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = c_sincos * t423 + s_sincos * t425;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t426 = -t352;
     let t427 = p.tau_mount_z * t201 + (p.tau_t0_origin_z * t201 + t350);
+    h[5][9] = t427;
+    h[9][5] = t427;
     let t428 = t258 + (t204 - p.tau_mount_y * t201);
+    let h_3_9 = s_cos * t427 + c_cos * (c_sincos * t428 - s_sincos * t426);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_sincos * t426 + s_sincos * t428;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t429 = p.w_mount_y * t207 + t336;
     let t430 = p.w_mount_z * t208 + (t213 + t262);
+    h[5][10] = t430;
+    h[10][5] = t430;
     let t431 = -p.w_mount_y * t208 + t339;
+    let h_3_10 = s_cos * t430 + c_cos * (c_sincos * t431 - s_sincos * t429);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = c_sincos * t429 + s_sincos * t431;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t432 = (-p.road_rate_origin_z * t215 + t265) + (t219 - p.road_mount_z * t215);
     let t433 = -t322;
+    h[5][11] = t433;
+    h[11][5] = t433;
     let t434 = p.road_mount_x * t215 + t327;
+    let h_3_11 = s_cos * t433 + c_cos * (c_sincos * t434 - s_sincos * t432);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    let h_4_11 = c_sincos * t432 + s_sincos * t434;
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
     let t435 = -t316;
     let t436 = p.s_mount_z * t220 + (p.s_c_yaw_origin_z * t220 + t314);
+    h[5][12] = t436;
+    h[12][5] = t436;
     let t437 = t273 + (t223 - p.s_mount_y * t220);
+    let h_3_12 = s_cos * t436 + c_cos * (c_sincos * t437 - s_sincos * t435);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
+    let h_4_12 = c_sincos * t435 + s_sincos * t437;
+    h[4][12] = h_4_12;
+    h[12][4] = h_4_12;
     let t438 = p.inv_mount_y * t226 + t299;
     let t439 = (t232 + t277) + (p.inv_mount_z * t227 - p.inv_mount_x * t226);
+    h[5][13] = t439;
+    h[13][5] = t439;
     let t440 = -p.inv_mount_y * t227 + t302;
+    let h_3_13 = s_cos * t439 + c_cos * (c_sincos * t440 - s_sincos * t438);
+    h[3][13] = h_3_13;
+    h[13][3] = h_3_13;
+    let h_4_13 = c_sincos * t438 + s_sincos * t440;
+    h[4][13] = h_4_13;
+    h[13][4] = h_4_13;
     let t441 = (-p.deflection_front_origin_z * t234 + t280) + (t238 - p.deflection_mount_z * t234);
     let t442 = -t285;
+    h[5][14] = t442;
+    h[14][5] = t442;
     let t443 = p.deflection_mount_x * t234 + t290;
+    let h_3_14 = s_cos * t442 + c_cos * (c_sincos * t443 - s_sincos * t441);
+    h[3][14] = h_3_14;
+    h[14][3] = h_3_14;
+    let h_4_14 = c_sincos * t441 + s_sincos * t443;
+    h[4][14] = h_4_14;
+    h[14][4] = h_4_14;
     let t444 = yaw_dot * t0;
     let t445 = cos_dot * t4;
     let t446 = s_sincos * t445 - sincos_dot * w_platform_z;
@@ -2777,6 +3082,7 @@ pub fn dynamics_terms(
         + (p.c_yaw_inertia_yy * t451 + (p.c_yaw_inertia_xx * t24 - p.c_yaw_inertia_zz * t24));
     let t491 = (t487 * t31 - t486 * t32)
         + (p.c_yaw_inertia_zz * t447 + (p.c_yaw_inertia_yy * t23 - p.c_yaw_inertia_xx * t23));
+    c[6] = t491;
     let t492 = (w_x_0_dot_y * t156 - w_x_0_dot_z * t155)
         + ((c_x_0_dot * t452 - s_x_0_dot * t453)
                 + (p.x_0_dot_com_z * t444 - p.x_0_dot_com_y * t455));
@@ -2793,6 +3099,7 @@ pub fn dynamics_terms(
         + (p.x_0_dot_inertia_xx * t454 + (p.x_0_dot_inertia_zz * t40 - p.x_0_dot_inertia_yy * t40));
     let t496 = (t492 * t48 - t494 * t46)
         + (p.x_0_dot_inertia_yy * t444 + (p.x_0_dot_inertia_xx * t38 - p.x_0_dot_inertia_zz * t38));
+    c[7] = t496;
     let t497 = (t493 * t46 - t492 * t47)
         + (p.x_0_dot_inertia_zz * t455 + (p.x_0_dot_inertia_yy * t39 - p.x_0_dot_inertia_xx * t39));
     let t498 = (w_h_front_y * t159 - w_h_front_z * t158)
@@ -2809,6 +3116,7 @@ pub fn dynamics_terms(
                 + (p.h_front_com_y * t446 - p.h_front_com_x * t458));
     let t501 = (t500 * t62 - t499 * t63)
         + (p.h_front_inertia_xx * t446 + (p.h_front_inertia_zz * t53 - p.h_front_inertia_yy * t53));
+    c[8] = t501;
     let t502 = (t498 * t63 - t500 * t61)
         + (p.h_front_inertia_yy * t458 + (p.h_front_inertia_xx * t55 - p.h_front_inertia_zz * t55));
     let t503 = (t499 * t61 - t498 * t62)
@@ -2828,6 +3136,7 @@ pub fn dynamics_terms(
         + (p.tau_t0_inertia_yy * t463 + (p.tau_t0_inertia_xx * t69 - p.tau_t0_inertia_zz * t69));
     let t509 = (t505 * t76 - t504 * t77)
         + (p.tau_t0_inertia_zz * t447 + (p.tau_t0_inertia_yy * t68 - p.tau_t0_inertia_xx * t68));
+    c[9] = t509;
     let t510 = (w_w_platform_x_y * t165 - w_w_platform_x_z * t164)
         + ((c_w_platform_x * t464 - s_w_platform_x * t465)
                 + (p.w_platform_x_com_z * t444 - p.w_platform_x_com_y * t467));
@@ -2845,6 +3154,7 @@ pub fn dynamics_terms(
     let t514 = (t510 * t90 - t512 * t88)
         + (p.w_platform_x_inertia_yy * t444
                 + (p.w_platform_x_inertia_xx * t81 - p.w_platform_x_inertia_zz * t81));
+    c[10] = t514;
     let t515 = (t511 * t88 - t510 * t89)
         + (p.w_platform_x_inertia_zz * t467
                 + (p.w_platform_x_inertia_yy * t82 - p.w_platform_x_inertia_xx * t82));
@@ -2863,6 +3173,7 @@ pub fn dynamics_terms(
     let t519 = (t518 * t104 - t517 * t105)
         + (p.road_rate_inertia_xx * t446
                 + (p.road_rate_inertia_zz * t95 - p.road_rate_inertia_yy * t95));
+    c[11] = t519;
     let t520 = (t516 * t105 - t518 * t103)
         + (p.road_rate_inertia_yy * t470
                 + (p.road_rate_inertia_xx * t97 - p.road_rate_inertia_zz * t97));
@@ -2889,6 +3200,7 @@ pub fn dynamics_terms(
     let t527 = (t523 * t118 - t522 * t119)
         + (p.s_c_yaw_inertia_zz * t447
                 + (p.s_c_yaw_inertia_yy * t110 - p.s_c_yaw_inertia_xx * t110));
+    c[12] = t527;
     let t528 = (w_inv_d_0_y * t174 - w_inv_d_0_z * t173)
         + ((c_inv_d_0 * t476 - s_inv_d_0 * t477)
                 + (p.inv_d_0_com_z * t444 - p.inv_d_0_com_y * t479));
@@ -2907,6 +3219,7 @@ pub fn dynamics_terms(
     let t532 = (t528 * t135 - t530 * t133)
         + (p.inv_d_0_inertia_yy * t444
                 + (p.inv_d_0_inertia_xx * t125 - p.inv_d_0_inertia_zz * t125));
+    c[13] = t532;
     let t533 = (t529 * t133 - t528 * t134)
         + (p.inv_d_0_inertia_zz * t479
                 + (p.inv_d_0_inertia_yy * t126 - p.inv_d_0_inertia_xx * t126));
@@ -2925,6 +3238,7 @@ pub fn dynamics_terms(
     let t537 = (t536 * t149 - t535 * t150)
         + (p.deflection_front_inertia_xx * t446
                 + (p.deflection_front_inertia_zz * t140 - p.deflection_front_inertia_yy * t140));
+    c[14] = t537;
     let t538 = (t534 * t150 - t536 * t148)
         + (p.deflection_front_inertia_yy * t482
                 + (p.deflection_front_inertia_xx * t142 - p.deflection_front_inertia_zz * t142));
@@ -3008,6 +3322,9 @@ pub fn dynamics_terms(
             + ((t496 + p.x_0_dot_origin_z * t554) + (p.x_0_mount_z * t554 - p.x_0_mount_x * t555)))
         + (((s_c_yaw_2 * t489 + c_c_yaw * t490) + p.c_yaw_origin_z * t556)
                 + (p.c_mount_z * t556 - t488 * t26));
+    c[5] = (p.rear_point_x * t5 * t181 + p.rear_point_z * t9 * t181 + p.front_point_x * t5 * t179
+            + p.front_point_z * t9 * t179)
+        + t562;
     let t563 = (((((((((p.platform_inertia_zz * t447
                                             + (w_platform_x_2 * t485 - w_platform_y * t484))
                                         + ((s_deflection_front * t538 + c_deflection_front * t539)
@@ -3022,334 +3339,17 @@ pub fn dynamics_terms(
                 + ((s_h_front * t502 + c_h_front * t503) + (p.h_mount_x * t552 - t498 * t56)))
             + ((c_x_0_dot * t497 - s_x_0_dot * t495) + (t493 * t41 - p.x_0_mount_y * t554)))
         + (t491 + (p.c_mount_x * t557 - p.c_mount_y * t556));
-    let t564 = c_sincos * t558 + s_sincos * t560;
-    let t565 = c_sincos * t560 - s_sincos * t558;
-    let t566 = c_cos * t559 - s_cos * t565;
-    h[0][0] = t400;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t405 - c_yaw_2 * t413;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t415;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw_2 * t406 + t416 * t3;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t182 * t7 - s_yaw * t184;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw_2 * t190 + t191 * t3;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = t195 * t11 - s_yaw * t197;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = t201 * t7 - s_yaw * t203;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw_2 * t209 + t210 * t3;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = t214 * t11 - s_yaw * t216;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = t220 * t7 - s_yaw * t222;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = c_yaw_2 * t228 + t229 * t3;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = t233 * t11 - s_yaw * t235;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    h[1][1] = t400;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw_2 * t405 - s_yaw * t413;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw_2 * t415;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t406 - t416 * t2;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = c_yaw_2 * t184 + t182 * t8;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = -t191 * t2 + s_yaw * t190;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = c_yaw_2 * t197 + t195 * t12;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = c_yaw_2 * t203 + t201 * t8;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = -t210 * t2 + s_yaw * t209;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_yaw_2 * t216 + t214 * t12;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = c_yaw_2 * t222 + t220 * t8;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = -t229 * t2 + s_yaw * t228;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = c_yaw_2 * t235 + t233 * t12;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    h[2][2] = t400;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t413;
-    h[4][2] = t413;
-    let h_2_5 = c_cos * t416;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = -t182 * t9 + s_cos * t183;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = c_cos * t191;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = t195 * t5 + s_cos * t196;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = -t201 * t9 + s_cos * t202;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = c_cos * t210;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = t214 * t5 + s_cos * t215;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = -t220 * t9 + s_cos * t221;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = c_cos * t229;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = t233 * t5 + s_cos * t234;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    h[3][3] = s_cos * t414
-        + c_cos * (s_cos * t412
-                + c_cos * (c_sincos * (-t407 + c_sincos * t399)
-                        - s_sincos * (t410 - s_sincos * t394)));
-    let h_3_4 = s_cos * t409 + c_cos * (c_sincos * t411 - s_sincos * t408);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t414;
-    h[5][3] = t414;
-    let h_3_6 = s_cos * t418 + c_cos * (c_sincos * t419 - s_sincos * t417);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_cos * t421 + c_cos * (c_sincos * t422 - s_sincos * t420);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_cos * t424 + c_cos * (c_sincos * t425 - s_sincos * t423);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_cos * t427 + c_cos * (c_sincos * t428 - s_sincos * t426);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_cos * t430 + c_cos * (c_sincos * t431 - s_sincos * t429);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_cos * t433 + c_cos * (c_sincos * t434 - s_sincos * t432);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_cos * t436 + c_cos * (c_sincos * t437 - s_sincos * t435);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_cos * t439 + c_cos * (c_sincos * t440 - s_sincos * t438);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_cos * t442 + c_cos * (c_sincos * t443 - s_sincos * t441);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    h[4][4] = c_sincos * t408 + s_sincos * t411;
-    h[4][5] = t409;
-    h[5][4] = t409;
-    let h_4_6 = c_sincos * t417 + s_sincos * t419;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_sincos * t420 + s_sincos * t422;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_sincos * t423 + s_sincos * t425;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_sincos * t426 + s_sincos * t428;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_sincos * t429 + s_sincos * t431;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = c_sincos * t432 + s_sincos * t434;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_sincos * t435 + s_sincos * t437;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
-    let h_4_13 = c_sincos * t438 + s_sincos * t440;
-    h[4][13] = h_4_13;
-    h[13][4] = h_4_13;
-    let h_4_14 = c_sincos * t441 + s_sincos * t443;
-    h[4][14] = h_4_14;
-    h[14][4] = h_4_14;
-    h[5][5] = t397;
-    h[5][6] = t418;
-    h[6][5] = t418;
-    h[5][7] = t421;
-    h[7][5] = t421;
-    h[5][8] = t424;
-    h[8][5] = t424;
-    h[5][9] = t427;
-    h[9][5] = t427;
-    h[5][10] = t430;
-    h[10][5] = t430;
-    h[5][11] = t433;
-    h[11][5] = t433;
-    h[5][12] = t436;
-    h[12][5] = t436;
-    h[5][13] = t439;
-    h[13][5] = t439;
-    h[5][14] = t442;
-    h[14][5] = t442;
-    h[6][6] = t243;
-    h[6][7] = 0.0;
-    h[7][6] = 0.0;
-    h[6][8] = 0.0;
-    h[8][6] = 0.0;
-    h[6][9] = 0.0;
-    h[9][6] = 0.0;
-    h[6][10] = 0.0;
-    h[10][6] = 0.0;
-    h[6][11] = 0.0;
-    h[11][6] = 0.0;
-    h[6][12] = 0.0;
-    h[12][6] = 0.0;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[7][7] = t247;
-    h[7][8] = 0.0;
-    h[8][7] = 0.0;
-    h[7][9] = 0.0;
-    h[9][7] = 0.0;
-    h[7][10] = 0.0;
-    h[10][7] = 0.0;
-    h[7][11] = 0.0;
-    h[11][7] = 0.0;
-    h[7][12] = 0.0;
-    h[12][7] = 0.0;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[8][8] = t250;
-    h[8][9] = 0.0;
-    h[9][8] = 0.0;
-    h[8][10] = 0.0;
-    h[10][8] = 0.0;
-    h[8][11] = 0.0;
-    h[11][8] = 0.0;
-    h[8][12] = 0.0;
-    h[12][8] = 0.0;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[9][9] = t258;
-    h[9][10] = 0.0;
-    h[10][9] = 0.0;
-    h[9][11] = 0.0;
-    h[11][9] = 0.0;
-    h[9][12] = 0.0;
-    h[12][9] = 0.0;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[10][10] = t262;
-    h[10][11] = 0.0;
-    h[11][10] = 0.0;
-    h[10][12] = 0.0;
-    h[12][10] = 0.0;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[11][11] = t265;
-    h[11][12] = 0.0;
-    h[12][11] = 0.0;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[12][12] = t273;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[12][14] = 0.0;
-    h[14][12] = 0.0;
-    h[13][13] = t277;
-    h[13][14] = 0.0;
-    h[14][13] = 0.0;
-    h[14][14] = t280;
-    c[0] = c_yaw_2 * t564 - s_yaw * t566;
-    c[1] = s_yaw * t564 + c_yaw_2 * t566;
-    c[2] = (-t181 - t179) + (s_cos * t559 + c_cos * t565);
     c[3] = s_cos * t562 + c_cos * (c_sincos * t563 - s_sincos * t561);
     c[4] = (p.rear_point_z * t6 * t181 + p.front_point_z * t6 * t179 - p.rear_point_x * t10 * t181
             - c_cos * p.rear_point_y * t181 - p.front_point_x * t10 * t179
             - c_cos * p.front_point_y * t179)
         + (c_sincos * t561 + s_sincos * t563);
-    c[5] = (p.rear_point_x * t5 * t181 + p.rear_point_z * t9 * t181 + p.front_point_x * t5 * t179
-            + p.front_point_z * t9 * t179)
-        + t562;
-    c[6] = t491;
-    c[7] = t496;
-    c[8] = t501;
-    c[9] = t509;
-    c[10] = t514;
-    c[11] = t519;
-    c[12] = t527;
-    c[13] = t532;
-    c[14] = t537;
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * t400 + (-t180 - t178);
-    g[3] = 0.0;
-    g[4] = -(p.gravity_z * t403 - t406 * t1)
-        + (c_cos * (-p.rear_point_y * t180 - p.front_point_y * t178)
-                - s_cos * (s_sincos * p.rear_point_x * t180 + s_sincos * p.front_point_x * t178
-                        - c_sincos * p.rear_point_z * t180 - c_sincos * p.front_point_z * t178));
-    g[5] = -(-t18 * t401 - t17 * t404)
-        + (c_sincos * (c_cos * p.rear_point_x * t180 + c_cos * p.front_point_x * t178)
-                - s_sincos * (-c_cos * p.rear_point_z * t180 - c_cos * p.front_point_z * t178));
-    g[6] = -((t17 * s_c_yaw_2 + c_c_yaw * t1) * t31 - (s_c_yaw_2 * t1 - t17 * c_c_yaw) * t32);
-    g[7] = -((-t17 * c_x_0_dot - t18 * s_x_0_dot) * t48 - (t18 * c_x_0_dot - t17 * s_x_0_dot) * t46);
-    g[8] = -((t18 * c_h_front - s_h_front * t1) * t62 - (c_h_front * t1 + t18 * s_h_front) * t63);
-    g[9] = -((t17 * s_tau_t0 + c_tau_t0 * t1) * t76 - (s_tau_t0 * t1 - t17 * c_tau_t0) * t77);
-    g[10] = -((-t17 * c_w_platform_x - t18 * s_w_platform_x) * t90
-            - (t18 * c_w_platform_x - t17 * s_w_platform_x) * t88);
-    g[11] = -((t18 * c_road_rate - s_road_rate * t1) * t104
-            - (c_road_rate * t1 + t18 * s_road_rate) * t105);
-    g[12] = -((t17 * s_s_c_yaw + c_s_c_yaw * t1) * t118 - (s_s_c_yaw * t1 - t17 * c_s_c_yaw) * t119);
-    g[13] = -((-t17 * c_inv_d_0 - t18 * s_inv_d_0) * t135
-            - (t18 * c_inv_d_0 - t17 * s_inv_d_0) * t133);
-    g[14] = -((t18 * c_deflection_front - s_deflection_front * t1) * t149
-            - (c_deflection_front * t1 + t18 * s_deflection_front) * t150);
+    let t564 = c_sincos * t558 + s_sincos * t560;
+    let t565 = c_sincos * t560 - s_sincos * t558;
+    c[2] = (-t181 - t179) + (s_cos * t559 + c_cos * t565);
+    let t566 = c_cos * t559 - s_cos * t565;
+    c[0] = c_yaw_2 * t564 - s_yaw * t566;
+    c[1] = s_yaw * t564 + c_yaw_2 * t566;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3684,6 +3684,7 @@ pub fn inverse_dynamics(
         + ((p.c_yaw_inertia_xx * t16 - p.c_yaw_inertia_zz * t16) + p.c_yaw_inertia_yy * t111);
     let t158 = (p.c_yaw_com_x * t154 - p.c_yaw_com_y * t153)
         + ((p.c_yaw_inertia_yy * t15 - p.c_yaw_inertia_xx * t15) + p.c_yaw_inertia_zz * t112);
+    tau[6] = t158;
     let t159 = p.x_0_dot_mass * ((w_x_0_dot_y * t69 - w_x_0_dot_z * t68)
             + ((c_x_0_dot * t113 - s_x_0_dot * t114)
                     + (p.x_0_dot_com_z * t117 - p.x_0_dot_com_y * t116)));
@@ -3700,6 +3701,7 @@ pub fn inverse_dynamics(
         + ((p.x_0_dot_inertia_zz * t23 - p.x_0_dot_inertia_yy * t23) + p.x_0_dot_inertia_xx * t115);
     let t163 = (p.x_0_dot_com_z * t159 - p.x_0_dot_com_x * t161)
         + ((p.x_0_dot_inertia_xx * t21 - p.x_0_dot_inertia_zz * t21) + p.x_0_dot_inertia_yy * t117);
+    tau[7] = t163;
     let t164 = (p.x_0_dot_com_x * t160 - p.x_0_dot_com_y * t159)
         + ((p.x_0_dot_inertia_yy * t22 - p.x_0_dot_inertia_xx * t22) + p.x_0_dot_inertia_zz * t116);
     let t165 = p.h_front_mass * ((w_h_front_y * t72 - w_h_front_z * t71)
@@ -3716,6 +3718,7 @@ pub fn inverse_dynamics(
                     + (p.h_front_com_y * t122 - p.h_front_com_x * t120)));
     let t168 = (p.h_front_com_y * t167 - p.h_front_com_z * t166)
         + ((p.h_front_inertia_zz * t27 - p.h_front_inertia_yy * t27) + p.h_front_inertia_xx * t122);
+    tau[8] = t168;
     let t169 = (p.h_front_com_z * t165 - p.h_front_com_x * t167)
         + ((p.h_front_inertia_xx * t29 - p.h_front_inertia_zz * t29) + p.h_front_inertia_yy * t120);
     let t170 = (p.h_front_com_x * t166 - p.h_front_com_y * t165)
@@ -3737,6 +3740,7 @@ pub fn inverse_dynamics(
         + ((p.tau_t0_inertia_xx * t34 - p.tau_t0_inertia_zz * t34) + p.tau_t0_inertia_yy * t126);
     let t176 = (p.tau_t0_com_x * t172 - p.tau_t0_com_y * t171)
         + ((p.tau_t0_inertia_yy * t33 - p.tau_t0_inertia_xx * t33) + p.tau_t0_inertia_zz * t127);
+    tau[9] = t176;
     let t177 = p.w_platform_x_mass * ((w_w_platform_x_y * t78 - w_w_platform_x_z * t77)
             + ((c_w_platform_x * t128 - s_w_platform_x * t129)
                     + (p.w_platform_x_com_z * t132 - p.w_platform_x_com_y * t131)));
@@ -3754,6 +3758,7 @@ pub fn inverse_dynamics(
     let t181 = (p.w_platform_x_com_z * t177 - p.w_platform_x_com_x * t179)
         + ((p.w_platform_x_inertia_xx * t37 - p.w_platform_x_inertia_zz * t37)
                 + p.w_platform_x_inertia_yy * t132);
+    tau[10] = t181;
     let t182 = (p.w_platform_x_com_x * t178 - p.w_platform_x_com_y * t177)
         + ((p.w_platform_x_inertia_yy * t38 - p.w_platform_x_inertia_xx * t38)
                 + p.w_platform_x_inertia_zz * t131);
@@ -3772,6 +3777,7 @@ pub fn inverse_dynamics(
     let t186 = (p.road_rate_com_y * t185 - p.road_rate_com_z * t184)
         + ((p.road_rate_inertia_zz * t43 - p.road_rate_inertia_yy * t43)
                 + p.road_rate_inertia_xx * t137);
+    tau[11] = t186;
     let t187 = (p.road_rate_com_z * t183 - p.road_rate_com_x * t185)
         + ((p.road_rate_inertia_xx * t45 - p.road_rate_inertia_zz * t45)
                 + p.road_rate_inertia_yy * t135);
@@ -3795,6 +3801,7 @@ pub fn inverse_dynamics(
         + ((p.s_c_yaw_inertia_xx * t50 - p.s_c_yaw_inertia_zz * t50) + p.s_c_yaw_inertia_yy * t141);
     let t194 = (p.s_c_yaw_com_x * t190 - p.s_c_yaw_com_y * t189)
         + ((p.s_c_yaw_inertia_yy * t49 - p.s_c_yaw_inertia_xx * t49) + p.s_c_yaw_inertia_zz * t142);
+    tau[12] = t194;
     let t195 = p.inv_d_0_mass * ((w_inv_d_0_y * t87 - w_inv_d_0_z * t86)
             + ((c_inv_d_0 * t143 - s_inv_d_0 * t144)
                     + (p.inv_d_0_com_z * t147 - p.inv_d_0_com_y * t146)));
@@ -3811,6 +3818,7 @@ pub fn inverse_dynamics(
         + ((p.inv_d_0_inertia_zz * t57 - p.inv_d_0_inertia_yy * t57) + p.inv_d_0_inertia_xx * t145);
     let t199 = (p.inv_d_0_com_z * t195 - p.inv_d_0_com_x * t197)
         + ((p.inv_d_0_inertia_xx * t55 - p.inv_d_0_inertia_zz * t55) + p.inv_d_0_inertia_yy * t147);
+    tau[13] = t199;
     let t200 = (p.inv_d_0_com_x * t196 - p.inv_d_0_com_y * t195)
         + ((p.inv_d_0_inertia_yy * t56 - p.inv_d_0_inertia_xx * t56) + p.inv_d_0_inertia_zz * t146);
     let t201 = p.deflection_front_mass * ((w_deflection_front_y * t90 - w_deflection_front_z * t89)
@@ -3830,6 +3838,7 @@ pub fn inverse_dynamics(
     let t204 = (p.deflection_front_com_y * t203 - p.deflection_front_com_z * t202)
         + ((p.deflection_front_inertia_zz * t61 - p.deflection_front_inertia_yy * t61)
                 + p.deflection_front_inertia_xx * t152);
+    tau[14] = t204;
     let t205 = (p.deflection_front_com_z * t201 - p.deflection_front_com_x * t203)
         + ((p.deflection_front_inertia_xx * t63 - p.deflection_front_inertia_zz * t63)
                 + p.deflection_front_inertia_yy * t150);
@@ -3911,6 +3920,11 @@ pub fn inverse_dynamics(
             + ((t163 + p.x_0_dot_origin_z * t221) + (p.x_0_mount_z * t221 - p.x_0_mount_x * t222)))
         + (((s_c_yaw_2 * t156 + c_c_yaw * t157) + p.c_yaw_origin_z * t223)
                 + (p.c_mount_z * t223 - p.c_mount_x * t155));
+    tau[5] = (p.rear_point_x * t2 * t94 + p.rear_point_z * t3 * t94 + p.front_point_x * t2 * t92
+            + p.front_point_z * t3 * t92)
+        + (c_sincos * (c_cos * p.rear_point_x * t93 + c_cos * p.front_point_x * t91)
+                - s_sincos * (-c_cos * p.rear_point_z * t93 - c_cos * p.front_point_z * t91))
+        + t229;
     let t230 = ((((((((((w_platform_x_2 * t96 - w_platform_y * t95)
                                             + p.platform_inertia_zz * t104)
                                         + ((s_deflection_front * t205 + c_deflection_front * t206)
@@ -3928,32 +3942,18 @@ pub fn inverse_dynamics(
             + ((c_x_0_dot * t164 - s_x_0_dot * t162)
                     + (p.x_0_mount_x * t160 - p.x_0_mount_y * t221)))
         + (t158 + (p.c_mount_x * t224 - p.c_mount_y * t223));
-    let t231 = c_sincos * t225 + s_sincos * t227;
-    let t232 = c_sincos * t227 - s_sincos * t225;
-    let t233 = c_cos * t226 - s_cos * t232;
-    tau[0] = c_yaw_2 * t231 - s_yaw * t233;
-    tau[1] = s_yaw * t231 + c_yaw_2 * t233;
-    tau[2] = (-t94 - t92) + (-t93 - t91) + (s_cos * t226 + c_cos * t232);
     tau[3] = s_cos * t229 + c_cos * (c_sincos * t230 - s_sincos * t228);
     tau[4] = (s_cos * t11 * t94 + s_cos * t9 * t92 - s_cos * t10 * t94
             - c_cos * p.rear_point_y * t94 - s_cos * t8 * t92 - c_cos * p.front_point_y * t92)
         + (c_cos * (-p.rear_point_y * t93 - p.front_point_y * t91)
                 - s_cos * (t93 * t10 + t91 * t8 - t93 * t11 - t91 * t9))
         + (c_sincos * t228 + s_sincos * t230);
-    tau[5] = (p.rear_point_x * t2 * t94 + p.rear_point_z * t3 * t94 + p.front_point_x * t2 * t92
-            + p.front_point_z * t3 * t92)
-        + (c_sincos * (c_cos * p.rear_point_x * t93 + c_cos * p.front_point_x * t91)
-                - s_sincos * (-c_cos * p.rear_point_z * t93 - c_cos * p.front_point_z * t91))
-        + t229;
-    tau[6] = t158;
-    tau[7] = t163;
-    tau[8] = t168;
-    tau[9] = t176;
-    tau[10] = t181;
-    tau[11] = t186;
-    tau[12] = t194;
-    tau[13] = t199;
-    tau[14] = t204;
+    let t231 = c_sincos * t225 + s_sincos * t227;
+    let t232 = c_sincos * t227 - s_sincos * t225;
+    tau[2] = (-t94 - t92) + (-t93 - t91) + (s_cos * t226 + c_cos * t232);
+    let t233 = c_cos * t226 - s_cos * t232;
+    tau[0] = c_yaw_2 * t231 - s_yaw * t233;
+    tau[1] = s_yaw * t231 + c_yaw_2 * t233;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,7 +13,7 @@
 //   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: 68e79a8d0ddf8617f17507e3c913870bac6584e55f5098c9e44482a636402163
+// Content sha256: 5a8e31aa02b16ba5ee5de8f592e26b3bc0ff034bbd592166fa31eda8bab53360
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -78,6 +78,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let t0 = q[0];
     let x_0 = q[1];
     let p_2 = q[2];
@@ -455,87 +465,6 @@ pub fn center_of_mass(
     let t303 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
         + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
         + p.deflection_front_mass;
-    let t304 = t0 * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
-    let t305 = x_0 * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
-    let t306 = p_2 * p.platform_mass + t227 + t236 + t245 + t254 + t263 + t272 + t281 + t290 + t299;
-    let t307 = t304 - t0 * t303;
-    let t308 = t305 - x_0 * t303;
-    let t309 = t306 - p_2 * t303;
-    let t310 = t225 - p.c_yaw_mass * t52;
-    let t311 = t226 - p.c_yaw_mass * t53;
-    let t312 = t227 - t16 * p.c_yaw_mass;
-    let t313 = t234 - p.x_0_dot_mass * t56;
-    let t314 = t235 - p.x_0_dot_mass * t57;
-    let t315 = t236 - t20 * p.x_0_dot_mass;
-    let t316 = t243 - p.h_front_mass * t60;
-    let t317 = t244 - p.h_front_mass * t61;
-    let t318 = t245 - t25 * p.h_front_mass;
-    let t319 = t252 - p.tau_t0_mass * t64;
-    let t320 = t253 - p.tau_t0_mass * t65;
-    let t321 = t254 - t28 * p.tau_t0_mass;
-    let t322 = t261 - p.w_platform_x_mass * t68;
-    let t323 = t262 - p.w_platform_x_mass * t69;
-    let t324 = t263 - t32 * p.w_platform_x_mass;
-    let t325 = t270 - p.road_rate_mass * t72;
-    let t326 = t271 - p.road_rate_mass * t73;
-    let t327 = t272 - t37 * p.road_rate_mass;
-    let t328 = t279 - p.s_c_yaw_mass * t76;
-    let t329 = t280 - p.s_c_yaw_mass * t77;
-    let t330 = t281 - t40 * p.s_c_yaw_mass;
-    let t331 = t288 - p.inv_d_0_mass * t80;
-    let t332 = t289 - p.inv_d_0_mass * t81;
-    let t333 = t290 - t44 * p.inv_d_0_mass;
-    let t334 = t297 - p.deflection_front_mass * t84;
-    let t335 = t298 - p.deflection_front_mass * t85;
-    let t336 = t299 - t49 * p.deflection_front_mass;
-    com[0] = t304 / t303;
-    com[1] = t305 / t303;
-    com[2] = t306 / t303;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -t308 / t303;
-    com_jacobian[0][4] = s_yaw * t309 / t303;
-    com_jacobian[0][5] = (t309 * t3 - s_cos * t308) / t303;
-    com_jacobian[0][6] = (t13 * t312 - t311 * t8) / t303;
-    com_jacobian[0][7] = (t315 * t3 - s_cos * t314) / t303;
-    com_jacobian[0][8] = (t12 * t318 + t317 * t9) / t303;
-    com_jacobian[0][9] = (t13 * t321 - t320 * t8) / t303;
-    com_jacobian[0][10] = (t324 * t3 - s_cos * t323) / t303;
-    com_jacobian[0][11] = (t12 * t327 + t326 * t9) / t303;
-    com_jacobian[0][12] = (t13 * t330 - t329 * t8) / t303;
-    com_jacobian[0][13] = (t333 * t3 - s_cos * t332) / t303;
-    com_jacobian[0][14] = (t12 * t336 + t335 * t9) / t303;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = t307 / t303;
-    com_jacobian[1][4] = -c_yaw_2 * t309 / t303;
-    com_jacobian[1][5] = (s_cos * t307 + t309 * t4) / t303;
-    com_jacobian[1][6] = (t310 * t8 - t11 * t312) / t303;
-    com_jacobian[1][7] = (s_cos * t313 + t315 * t4) / t303;
-    com_jacobian[1][8] = (-t10 * t318 - t316 * t9) / t303;
-    com_jacobian[1][9] = (t319 * t8 - t11 * t321) / t303;
-    com_jacobian[1][10] = (s_cos * t322 + t324 * t4) / t303;
-    com_jacobian[1][11] = (-t10 * t327 - t325 * t9) / t303;
-    com_jacobian[1][12] = (t328 * t8 - t11 * t330) / t303;
-    com_jacobian[1][13] = (s_cos * t331 + t333 * t4) / t303;
-    com_jacobian[1][14] = (-t10 * t336 - t334 * t9) / t303;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (c_yaw_2 * t308 - s_yaw * t307) / t303;
-    com_jacobian[2][5] = (-t307 * t3 - t308 * t4) / t303;
-    com_jacobian[2][6] = (t11 * t311 - t13 * t310) / t303;
-    com_jacobian[2][7] = (-t313 * t3 - t314 * t4) / t303;
-    com_jacobian[2][8] = (t10 * t317 - t12 * t316) / t303;
-    com_jacobian[2][9] = (t11 * t320 - t13 * t319) / t303;
-    com_jacobian[2][10] = (-t322 * t3 - t323 * t4) / t303;
-    com_jacobian[2][11] = (t10 * t326 - t12 * t325) / t303;
-    com_jacobian[2][12] = (t11 * t329 - t13 * t328) / t303;
-    com_jacobian[2][13] = (-t331 * t3 - t332 * t4) / t303;
-    com_jacobian[2][14] = (t10 * t335 - t12 * t334) / t303;
     com_bias[0] = (p.c_yaw_mass * ((((t14 * t100 - t51 * t88) + (t93 * t104 - t95 * t103))
                     + ((t15 * t100 - p.c_yaw_origin_z * t90) + (t93 * t107 - t95 * t106)))
                 + ((t113 * t224 - t114 * t223) + (t110 * t230 - t111 * t229)))
@@ -628,6 +557,77 @@ pub fn center_of_mass(
                         + ((p.deflection_front_origin_z * t99 - p.deflection_front_origin_z * t101)
                                 + (t91 * t213 - t93 * t212)))
                     + ((t219 * t295 - t220 * t294) + (t216 * t301 - t217 * t300)))) / t303;
+    let t304 = t0 * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
+    com[0] = t304 / t303;
+    let t305 = x_0 * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
+    com[1] = t305 / t303;
+    let t306 = p_2 * p.platform_mass + t227 + t236 + t245 + t254 + t263 + t272 + t281 + t290 + t299;
+    com[2] = t306 / t303;
+    let t307 = t304 - t0 * t303;
+    com_jacobian[1][3] = t307 / t303;
+    let t308 = t305 - x_0 * t303;
+    com_jacobian[0][3] = -t308 / t303;
+    com_jacobian[2][4] = (c_yaw_2 * t308 - s_yaw * t307) / t303;
+    com_jacobian[2][5] = (-t307 * t3 - t308 * t4) / t303;
+    let t309 = t306 - p_2 * t303;
+    com_jacobian[0][4] = s_yaw * t309 / t303;
+    com_jacobian[0][5] = (t309 * t3 - s_cos * t308) / t303;
+    com_jacobian[1][4] = -c_yaw_2 * t309 / t303;
+    com_jacobian[1][5] = (s_cos * t307 + t309 * t4) / t303;
+    let t310 = t225 - p.c_yaw_mass * t52;
+    let t311 = t226 - p.c_yaw_mass * t53;
+    com_jacobian[2][6] = (t11 * t311 - t13 * t310) / t303;
+    let t312 = t227 - t16 * p.c_yaw_mass;
+    com_jacobian[0][6] = (t13 * t312 - t311 * t8) / t303;
+    com_jacobian[1][6] = (t310 * t8 - t11 * t312) / t303;
+    let t313 = t234 - p.x_0_dot_mass * t56;
+    let t314 = t235 - p.x_0_dot_mass * t57;
+    com_jacobian[2][7] = (-t313 * t3 - t314 * t4) / t303;
+    let t315 = t236 - t20 * p.x_0_dot_mass;
+    com_jacobian[0][7] = (t315 * t3 - s_cos * t314) / t303;
+    com_jacobian[1][7] = (s_cos * t313 + t315 * t4) / t303;
+    let t316 = t243 - p.h_front_mass * t60;
+    let t317 = t244 - p.h_front_mass * t61;
+    com_jacobian[2][8] = (t10 * t317 - t12 * t316) / t303;
+    let t318 = t245 - t25 * p.h_front_mass;
+    com_jacobian[0][8] = (t12 * t318 + t317 * t9) / t303;
+    com_jacobian[1][8] = (-t10 * t318 - t316 * t9) / t303;
+    let t319 = t252 - p.tau_t0_mass * t64;
+    let t320 = t253 - p.tau_t0_mass * t65;
+    com_jacobian[2][9] = (t11 * t320 - t13 * t319) / t303;
+    let t321 = t254 - t28 * p.tau_t0_mass;
+    com_jacobian[0][9] = (t13 * t321 - t320 * t8) / t303;
+    com_jacobian[1][9] = (t319 * t8 - t11 * t321) / t303;
+    let t322 = t261 - p.w_platform_x_mass * t68;
+    let t323 = t262 - p.w_platform_x_mass * t69;
+    com_jacobian[2][10] = (-t322 * t3 - t323 * t4) / t303;
+    let t324 = t263 - t32 * p.w_platform_x_mass;
+    com_jacobian[0][10] = (t324 * t3 - s_cos * t323) / t303;
+    com_jacobian[1][10] = (s_cos * t322 + t324 * t4) / t303;
+    let t325 = t270 - p.road_rate_mass * t72;
+    let t326 = t271 - p.road_rate_mass * t73;
+    com_jacobian[2][11] = (t10 * t326 - t12 * t325) / t303;
+    let t327 = t272 - t37 * p.road_rate_mass;
+    com_jacobian[0][11] = (t12 * t327 + t326 * t9) / t303;
+    com_jacobian[1][11] = (-t10 * t327 - t325 * t9) / t303;
+    let t328 = t279 - p.s_c_yaw_mass * t76;
+    let t329 = t280 - p.s_c_yaw_mass * t77;
+    com_jacobian[2][12] = (t11 * t329 - t13 * t328) / t303;
+    let t330 = t281 - t40 * p.s_c_yaw_mass;
+    com_jacobian[0][12] = (t13 * t330 - t329 * t8) / t303;
+    com_jacobian[1][12] = (t328 * t8 - t11 * t330) / t303;
+    let t331 = t288 - p.inv_d_0_mass * t80;
+    let t332 = t289 - p.inv_d_0_mass * t81;
+    com_jacobian[2][13] = (-t331 * t3 - t332 * t4) / t303;
+    let t333 = t290 - t44 * p.inv_d_0_mass;
+    com_jacobian[0][13] = (t333 * t3 - s_cos * t332) / t303;
+    com_jacobian[1][13] = (s_cos * t331 + t333 * t4) / t303;
+    let t334 = t297 - p.deflection_front_mass * t84;
+    let t335 = t298 - p.deflection_front_mass * t85;
+    com_jacobian[2][14] = (t10 * t335 - t12 * t334) / t303;
+    let t336 = t299 - t49 * p.deflection_front_mass;
+    com_jacobian[0][14] = (t12 * t336 + t335 * t9) / t303;
+    com_jacobian[1][14] = (-t10 * t336 - t334 * t9) / t303;
 }
 
 /// Total mass of the platform and every link, kg.

@@ -15,7 +15,7 @@
 //   dynamics_terms     1327 add  1734 mul   0 div  18 sin/cos
 //   inverse_dynamics    598 add   775 mul   0 div  18 sin/cos
 //   forward_dynamics   1766 add  2230 mul  12 div  18 sin/cos
-// Content sha256: 83960ce14ff638c03eeb66b932bd1e1fb8853934f17a10b03b4b28b719e5c4bb
+// Content sha256: 763c4875ddca7a810e95ece602b410597ae29c697e5ce82b39919e8148cf1d63
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -25,6 +25,14 @@ use crate::math::sincos;
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -123,7 +131,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t56 = s_pitch * t54 + c_pitch * t55;
     let t57 = -0.00000000000020682310711021444 * t51 + t3 * t52 + t2 * t53;
     let t58 = c_pitch * t54 - s_pitch * t55;
+    let h_2_11 = c_roll * t58 + s_roll * t57;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t59 = c_roll * t57 - s_roll * t58;
+    let h_0_11 = c_yaw * t56 - s_yaw * t59;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_yaw * t59 + s_yaw * t56;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t60 = p.jaco_j2s6s200_joint_6_inertia_yz - p.jaco_j2s6s200_joint_6_com_z * t34;
     let t61 = p.jaco_j2s6s200_joint_6_inertia_xz - p.jaco_j2s6s200_joint_6_com_z * t33;
     let t62 = p.jaco_j2s6s200_joint_1_mass * (p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y
@@ -143,6 +160,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t69 = p.jaco_j2s6s200_joint_6_inertia_xy - p.jaco_j2s6s200_joint_6_com_y * t33;
     let t70 = p.jaco_j2s6s200_joint_6_inertia_yy - p.jaco_j2s6s200_joint_6_com_y * t34 + t67;
     let t71 = p.jaco_j2s6s200_joint_6_inertia_zz + t67 - p.jaco_j2s6s200_joint_6_com_z * t35;
+    h[11][11] = t71;
     let t72 = 0.00000000000020682310711021444 * t36 + t28 * t33 + t29 * t34;
     let t73 = -t36 + t30 * t33 + t31 * t34;
     let t74 = 0.0000000000048965888601467475 * t36 - s_jaco_j2s6s200_joint_6 * t33
@@ -174,6 +192,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     - c_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t60
                             - s_jaco_j2s6s200_joint_6 * t69 - c_jaco_j2s6s200_joint_6 * t70))
                 + t83);
+    h[10][10] = t88;
     let t89 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
     let t90 = p.jaco_j2s6s200_joint_5_origin_z * t89;
     let t91 = t26 + (t73 + t32);
@@ -190,6 +209,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t101 = t88 + t24 * t82 + t25 * t87;
     let t102 = 0.0000000000048965888601467475 * t88 + s_jaco_j2s6s200_joint_5 * t82
         + c_jaco_j2s6s200_joint_5 * t87;
+    h[9][10] = t102;
+    h[10][9] = t102;
     let t103 = t98 + t24 * t96 + t25 * t97;
     let t104 = 0.0000000000048965888601467475 * t102;
     let t105 = p.jaco_j2s6s200_joint_5_origin_z * t90
@@ -211,6 +232,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                         + s_jaco_j2s6s200_joint_5 * t85 + c_jaco_j2s6s200_joint_5 * t84)
                 + c_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t87
                         + s_jaco_j2s6s200_joint_5 * t84 + c_jaco_j2s6s200_joint_5 * t86));
+    h[9][9] = t110;
     let t111 = p.jaco_j2s6s200_joint_4_mass + t89;
     let t112 = p.jaco_j2s6s200_joint_4_origin_y * t111;
     let t113 = t20 + t94;
@@ -252,6 +274,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     - c_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t109
                             - s_jaco_j2s6s200_joint_4 * t103 - c_jaco_j2s6s200_joint_4 * t108))
                 - t111 * t15 - 2.0 * t126 + t127);
+    h[8][8] = t133;
     let t134 = p.jaco_j2s6s200_joint_3_mass + t111;
     let t135 = p.jaco_j2s6s200_joint_3_origin_y * t134;
     let t136 = t13 + (t116 + t112);
@@ -300,6 +323,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                             - s_jaco_j2s6s200_joint_3 * (-t132
                                     - 0.00000000000020682310711021444 * (t149 - t150))))
                 + t163);
+    h[7][7] = t168;
     let t169 = p.jaco_j2s6s200_joint_2_mass + t134;
     let t170 = p.jaco_j2s6s200_joint_2_origin_y * t169;
     let t171 = t11 + (t144 + t135);
@@ -341,6 +365,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     - c_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t167
                             - s_jaco_j2s6s200_joint_2 * t164 - c_jaco_j2s6s200_joint_2 * t166))
                 - t169 * t6 - 2.0 * t184 + t185);
+    h[6][6] = t191;
     let t192 = p.jaco_j2s6s200_joint_1_mass + t169;
     let t193 = p.jaco_mount_x * t192;
     let t194 = p.jaco_j2s6s200_joint_1_origin_z * t192;
@@ -388,6 +413,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 - p.jaco_mount_x * t193 - 2.0 * t212 + t214);
     let t221 = p.platform_inertia_yy
         + (((-0.00000000000020682310711021444 * t208 + t2 * t206 + t3 * t207) + t210) + t214);
+    h[5][5] = t221;
     let t222 = p.platform_inertia_zz
         + ((-t209
                     + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * (-t187
@@ -398,19 +424,56 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                                             - s_jaco_j2s6s200_joint_1 * t189))))
                 - t192 * t0 - 2.0 * t213 + t214);
     let t223 = p.platform_mass + t192;
+    h[0][0] = t223;
+    h[1][1] = t223;
+    h[2][2] = t223;
     let t224 = c_pitch * t218 + s_pitch * t219;
     let t225 = c_pitch * t219 - s_pitch * t218;
     let t226 = s_pitch * t216;
     let t227 = c_pitch * t220 + t226;
     let t228 = c_pitch * t215 + s_pitch * t217;
+    h[4][5] = t228;
+    h[5][4] = t228;
     let t229 = c_pitch * t216;
     let t230 = t229 + s_pitch * t222;
+    let h_3_4 = s_roll * t228 + c_roll * (c_pitch * t230 - s_pitch * t227);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_pitch * t227 + s_pitch * t230;
     let t231 = c_pitch * t217 - s_pitch * t215;
     let t232 = c_roll * t200 - s_roll * t225;
+    let h_0_3 = -s_yaw * t224 - c_yaw * t232;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_yaw * t224 - s_yaw * t232;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t232;
+    h[4][2] = t232;
     let t233 = c_roll * t231 + s_roll * t221;
+    h[3][3] = s_roll * t233
+        + c_roll * (s_roll * t231
+                + c_roll * (c_pitch * (-t226 + c_pitch * t222) - s_pitch * (t229 - s_pitch * t220)));
+    h[3][5] = t233;
+    h[5][3] = t233;
     let t234 = -s_roll * t200 - c_roll * t225;
+    let h_0_4 = -s_yaw * t234;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw * t234;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t235 = -t224;
+    let h_2_5 = c_roll * t235;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t236 = s_roll * t235;
+    let h_0_5 = c_yaw * t225 + s_yaw * t236;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t225 - c_yaw * t236;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
     let t237 = t199 - t1 * t195;
     let t238 = -t197 + t3 * t173;
     let t239 = -0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t195
@@ -418,10 +481,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t240 = (t205 - p.jaco_j2s6s200_joint_1_origin_z * t238) - p.jaco_mount_z * t238;
     let t241 = (t208 + p.jaco_j2s6s200_joint_1_origin_z * t237)
         + (p.jaco_mount_z * t237 - p.jaco_mount_x * t239);
+    h[5][6] = t241;
+    h[6][5] = t241;
     let t242 = t209 + p.jaco_mount_x * t238;
+    let h_3_6 = s_roll * t241 + c_roll * (c_pitch * t242 - s_pitch * t240);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_pitch * t240 + s_pitch * t242;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t243 = c_pitch * t237 + s_pitch * t239;
     let t244 = c_pitch * t239 - s_pitch * t237;
+    let h_2_6 = s_roll * t238 + c_roll * t244;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t245 = c_roll * t238 - s_roll * t244;
+    let h_0_6 = c_yaw * t243 - s_yaw * t245;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = s_yaw * t243 + c_yaw * t245;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t246 = t8 * t141 - t7 * t171;
     let t247 = t10 * t141 - t9 * t171;
     let t248 = s_jaco_j2s6s200_joint_2 * t171 - c_jaco_j2s6s200_joint_2 * t141;
@@ -429,6 +509,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.jaco_j2s6s200_joint_2_origin_y * t248 - p.jaco_j2s6s200_joint_2_origin_z * t247);
     let t250 = t181 + p.jaco_j2s6s200_joint_2_origin_z * t246;
     let t251 = t182 - p.jaco_j2s6s200_joint_2_origin_y * t246;
+    h[6][7] = t251;
+    h[7][6] = t251;
     let t252 = -0.0000000000000000000000010127277222968137 * t248 + t1 * t246 + t2 * t247;
     let t253 = -0.00000000000020682310711021444 * t248 + t2 * t246 + t3 * t247;
     let t254 = -t248
@@ -440,17 +522,36 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t256 = ((-0.00000000000020682310711021444 * t251 + t2 * t249 + t3 * t250)
             + p.jaco_j2s6s200_joint_1_origin_z * t252)
         + (p.jaco_mount_z * t252 - p.jaco_mount_x * t254);
+    h[5][7] = t256;
+    h[7][5] = t256;
     let t257 = (-t251
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t249
                     - s_jaco_j2s6s200_joint_1 * t250))
         + p.jaco_mount_x * t253;
+    let h_3_7 = s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    let h_4_7 = c_pitch * t255 + s_pitch * t257;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t258 = c_pitch * t252 + s_pitch * t254;
     let t259 = c_pitch * t254 - s_pitch * t252;
+    let h_2_7 = s_roll * t253 + c_roll * t259;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t260 = c_roll * t253 - s_roll * t259;
+    let h_0_7 = c_yaw * t258 - s_yaw * t260;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = s_yaw * t258 + c_yaw * t260;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
     let t261 = -t140;
     let t262 = -0.00000000000020682310711021444 * (t142 + t143);
     let t263 = t154 + p.jaco_j2s6s200_joint_3_origin_y * t262;
     let t264 = t158 - t162;
+    h[7][8] = t264;
+    h[8][7] = t264;
     let t265 = 0.00000000000020682310711021444 * t262 + t7 * t144 + t8 * t261;
     let t266 = -t262 + t9 * t144 + t10 * t261;
     let t267 = 0.0000000000048965888601467475 * t262 - s_jaco_j2s6s200_joint_2 * t144
@@ -461,6 +562,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t270 = (0.0000000000048965888601467475 * t264 - s_jaco_j2s6s200_joint_2 * t263
             - c_jaco_j2s6s200_joint_2 * t157)
         - p.jaco_j2s6s200_joint_2_origin_y * t265;
+    h[6][8] = t270;
+    h[8][6] = t270;
     let t271 = -0.0000000000000000000000010127277222968137 * t267 + t1 * t265 + t2 * t266;
     let t272 = -0.00000000000020682310711021444 * t267 + t2 * t265 + t3 * t266;
     let t273 = -t267
@@ -472,13 +575,30 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t275 = ((-0.00000000000020682310711021444 * t270 + t2 * t268 + t3 * t269)
             + p.jaco_j2s6s200_joint_1_origin_z * t271)
         + (p.jaco_mount_z * t271 - p.jaco_mount_x * t273);
+    h[5][8] = t275;
+    h[8][5] = t275;
     let t276 = (-t270
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t268
                     - s_jaco_j2s6s200_joint_1 * t269))
         + p.jaco_mount_x * t272;
+    let h_3_8 = s_roll * t275 + c_roll * (c_pitch * t276 - s_pitch * t274);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = c_pitch * t274 + s_pitch * t276;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t277 = c_pitch * t271 + s_pitch * t273;
     let t278 = c_pitch * t273 - s_pitch * t271;
+    let h_2_8 = s_roll * t272 + c_roll * t278;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t279 = c_roll * t272 - s_roll * t278;
+    let h_0_8 = c_yaw * t277 - s_yaw * t279;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = s_yaw * t277 + c_yaw * t279;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t280 = t17 * t93 - t16 * t113;
     let t281 = t19 * t93 - t18 * t113;
     let t282 = s_jaco_j2s6s200_joint_4 * t113 - c_jaco_j2s6s200_joint_4 * t93;
@@ -486,6 +606,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (p.jaco_j2s6s200_joint_4_origin_y * t282 - p.jaco_j2s6s200_joint_4_origin_z * t281);
     let t284 = t123 + p.jaco_j2s6s200_joint_4_origin_z * t280;
     let t285 = t124 - p.jaco_j2s6s200_joint_4_origin_y * t280;
+    h[8][9] = t285;
+    h[9][8] = t285;
     let t286 = s_jaco_j2s6s200_joint_3 * t281;
     let t287 = c_jaco_j2s6s200_joint_3 * t280;
     let t288 = -0.00000000000020682310711021444 * t282 + t286 - t287;
@@ -498,6 +620,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + p.jaco_j2s6s200_joint_3_origin_y * t290;
     let t295 = (-t285 - 0.00000000000020682310711021444 * (t291 - t292))
         - p.jaco_j2s6s200_joint_3_origin_y * t288;
+    h[7][9] = t295;
+    h[9][7] = t295;
     let t296 = 0.00000000000020682310711021444 * t290 + t7 * t288 + t8 * t289;
     let t297 = -t290 + t9 * t288 + t10 * t289;
     let t298 = 0.0000000000048965888601467475 * t290 - s_jaco_j2s6s200_joint_2 * t288
@@ -508,6 +632,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t301 = (0.0000000000048965888601467475 * t295 - s_jaco_j2s6s200_joint_2 * t294
             - c_jaco_j2s6s200_joint_2 * t293)
         - p.jaco_j2s6s200_joint_2_origin_y * t296;
+    h[6][9] = t301;
+    h[9][6] = t301;
     let t302 = -0.0000000000000000000000010127277222968137 * t298 + t1 * t296 + t2 * t297;
     let t303 = -0.00000000000020682310711021444 * t298 + t2 * t296 + t3 * t297;
     let t304 = -t298
@@ -519,13 +645,30 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t306 = ((-0.00000000000020682310711021444 * t301 + t2 * t299 + t3 * t300)
             + p.jaco_j2s6s200_joint_1_origin_z * t302)
         + (p.jaco_mount_z * t302 - p.jaco_mount_x * t304);
+    h[5][9] = t306;
+    h[9][5] = t306;
     let t307 = (-t301
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t299
                     - s_jaco_j2s6s200_joint_1 * t300))
         + p.jaco_mount_x * t303;
+    let h_3_9 = s_roll * t306 + c_roll * (c_pitch * t307 - s_pitch * t305);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_pitch * t305 + s_pitch * t307;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t308 = c_pitch * t302 + s_pitch * t304;
     let t309 = c_pitch * t304 - s_pitch * t302;
+    let h_2_9 = s_roll * t303 + c_roll * t309;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t310 = c_roll * t303 - s_roll * t309;
+    let h_0_9 = c_yaw * t308 - s_yaw * t310;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = s_yaw * t308 + c_yaw * t310;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t311 = t23 * t72 - t22 * t91;
     let t312 = t25 * t72 - t24 * t91;
     let t313 = c_jaco_j2s6s200_joint_5 * t72 - s_jaco_j2s6s200_joint_5 * t91;
@@ -540,6 +683,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t320 = (-t102 + t18 * t314 + t19 * t315) + p.jaco_j2s6s200_joint_4_origin_z * t316;
     let t321 = (t104 - s_jaco_j2s6s200_joint_4 * t314 - c_jaco_j2s6s200_joint_4 * t315)
         - p.jaco_j2s6s200_joint_4_origin_y * t316;
+    h[8][10] = t321;
+    h[10][8] = t321;
     let t322 = s_jaco_j2s6s200_joint_3 * t317;
     let t323 = c_jaco_j2s6s200_joint_3 * t316;
     let t324 = -0.00000000000020682310711021444 * t318 + t322 - t323;
@@ -552,6 +697,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + p.jaco_j2s6s200_joint_3_origin_y * t326;
     let t331 = (-t321 - 0.00000000000020682310711021444 * (t327 - t328))
         - p.jaco_j2s6s200_joint_3_origin_y * t324;
+    h[7][10] = t331;
+    h[10][7] = t331;
     let t332 = 0.00000000000020682310711021444 * t326 + t7 * t324 + t8 * t325;
     let t333 = -t326 + t9 * t324 + t10 * t325;
     let t334 = 0.0000000000048965888601467475 * t326 - s_jaco_j2s6s200_joint_2 * t324
@@ -562,6 +709,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t337 = (0.0000000000048965888601467475 * t331 - s_jaco_j2s6s200_joint_2 * t330
             - c_jaco_j2s6s200_joint_2 * t329)
         - p.jaco_j2s6s200_joint_2_origin_y * t332;
+    h[6][10] = t337;
+    h[10][6] = t337;
     let t338 = -0.0000000000000000000000010127277222968137 * t334 + t1 * t332 + t2 * t333;
     let t339 = -0.00000000000020682310711021444 * t334 + t2 * t332 + t3 * t333;
     let t340 = -t334
@@ -573,17 +722,38 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t342 = ((-0.00000000000020682310711021444 * t337 + t2 * t335 + t3 * t336)
             + p.jaco_j2s6s200_joint_1_origin_z * t338)
         + (p.jaco_mount_z * t338 - p.jaco_mount_x * t340);
+    h[5][10] = t342;
+    h[10][5] = t342;
     let t343 = (-t337
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t335
                     - s_jaco_j2s6s200_joint_1 * t336))
         + p.jaco_mount_x * t339;
+    let h_3_10 = s_roll * t342 + c_roll * (c_pitch * t343 - s_pitch * t341);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = c_pitch * t341 + s_pitch * t343;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t344 = c_pitch * t338 + s_pitch * t340;
     let t345 = c_pitch * t340 - s_pitch * t338;
+    let h_2_10 = s_roll * t339 + c_roll * t345;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t346 = c_roll * t339 - s_roll * t345;
+    let h_0_10 = c_yaw * t344 - s_yaw * t346;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = s_yaw * t344 + c_yaw * t346;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
     let t347 = p.jaco_j2s6s200_joint_6_origin_y * t37 + t77;
     let t348 = -p.jaco_j2s6s200_joint_6_origin_y * t39 + t81;
+    h[10][11] = t348;
+    h[11][10] = t348;
     let t349 = 0.0000000000048965888601467475 * t348 + s_jaco_j2s6s200_joint_5 * t347
         + c_jaco_j2s6s200_joint_5 * t80;
+    h[9][11] = t349;
+    h[11][9] = t349;
     let t350 = -p.jaco_j2s6s200_joint_5_origin_z * t41
         + (-0.00000000000020682310711021444 * t348 + t22 * t347 + t23 * t80);
     let t351 = p.jaco_j2s6s200_joint_5_origin_z * t42 + (t348 + t24 * t347 + t25 * t80);
@@ -593,6 +763,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t354 = -p.jaco_j2s6s200_joint_4_origin_y * t46
         + (0.0000000000048965888601467475 * t349 - s_jaco_j2s6s200_joint_4 * t350
                 - c_jaco_j2s6s200_joint_4 * t351);
+    h[8][11] = t354;
+    h[11][8] = t354;
     let t355 = s_jaco_j2s6s200_joint_3 * t353;
     let t356 = c_jaco_j2s6s200_joint_3 * t352;
     let t357 = s_jaco_j2s6s200_joint_3 * t352 + c_jaco_j2s6s200_joint_3 * t353;
@@ -600,206 +772,34 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (-0.00000000000020682310711021444 * t354 + t355 - t356);
     let t359 = -p.jaco_j2s6s200_joint_3_origin_y * t50
         + (-t354 - 0.00000000000020682310711021444 * (t355 - t356));
+    h[7][11] = t359;
+    h[11][7] = t359;
     let t360 = (0.00000000000020682310711021444 * t359 + t7 * t358 + t8 * t357)
         + (p.jaco_j2s6s200_joint_2_origin_y * t51 - p.jaco_j2s6s200_joint_2_origin_z * t52);
     let t361 = p.jaco_j2s6s200_joint_2_origin_z * t53 + (-t359 + t9 * t358 + t10 * t357);
     let t362 = -p.jaco_j2s6s200_joint_2_origin_y * t53
         + (0.0000000000048965888601467475 * t359 - s_jaco_j2s6s200_joint_2 * t358
                 - c_jaco_j2s6s200_joint_2 * t357);
+    h[6][11] = t362;
+    h[11][6] = t362;
     let t363 = -p.jaco_mount_z * t57
         + (-p.jaco_j2s6s200_joint_1_origin_z * t57
                 + (-0.0000000000000000000000010127277222968137 * t362 + t1 * t360 + t2 * t361));
     let t364 = (p.jaco_j2s6s200_joint_1_origin_z * t55
             + (-0.00000000000020682310711021444 * t362 + t2 * t360 + t3 * t361))
         + (p.jaco_mount_z * t55 - p.jaco_mount_x * t54);
+    h[5][11] = t364;
+    h[11][5] = t364;
     let t365 = p.jaco_mount_x * t57
         + (-t362
                 + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t360
                         - s_jaco_j2s6s200_joint_1 * t361));
-    h[0][0] = t223;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t224 - c_yaw * t232;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t234;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t225 + s_yaw * t236;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = c_yaw * t243 - s_yaw * t245;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t258 - s_yaw * t260;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t277 - s_yaw * t279;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t308 - s_yaw * t310;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t344 - s_yaw * t346;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t56 - s_yaw * t59;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    h[1][1] = t223;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t224 - s_yaw * t232;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t234;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t225 - c_yaw * t236;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = s_yaw * t243 + c_yaw * t245;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t258 + c_yaw * t260;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t277 + c_yaw * t279;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t308 + c_yaw * t310;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t344 + c_yaw * t346;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_yaw * t59 + s_yaw * t56;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    h[2][2] = t223;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t232;
-    h[4][2] = t232;
-    let h_2_5 = c_roll * t235;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t238 + c_roll * t244;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t253 + c_roll * t259;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t272 + c_roll * t278;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t303 + c_roll * t309;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t339 + c_roll * t345;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = c_roll * t58 + s_roll * t57;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    h[3][3] = s_roll * t233
-        + c_roll * (s_roll * t231
-                + c_roll * (c_pitch * (-t226 + c_pitch * t222) - s_pitch * (t229 - s_pitch * t220)));
-    let h_3_4 = s_roll * t228 + c_roll * (c_pitch * t230 - s_pitch * t227);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t233;
-    h[5][3] = t233;
-    let h_3_6 = s_roll * t241 + c_roll * (c_pitch * t242 - s_pitch * t240);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t275 + c_roll * (c_pitch * t276 - s_pitch * t274);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t306 + c_roll * (c_pitch * t307 - s_pitch * t305);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t342 + c_roll * (c_pitch * t343 - s_pitch * t341);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
     let h_3_11 = s_roll * t364 + c_roll * (c_pitch * t365 - s_pitch * t363);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    h[4][4] = c_pitch * t227 + s_pitch * t230;
-    h[4][5] = t228;
-    h[5][4] = t228;
-    let h_4_6 = c_pitch * t240 + s_pitch * t242;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t255 + s_pitch * t257;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t274 + s_pitch * t276;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t305 + s_pitch * t307;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t341 + s_pitch * t343;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
     let h_4_11 = c_pitch * t363 + s_pitch * t365;
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    h[5][5] = t221;
-    h[5][6] = t241;
-    h[6][5] = t241;
-    h[5][7] = t256;
-    h[7][5] = t256;
-    h[5][8] = t275;
-    h[8][5] = t275;
-    h[5][9] = t306;
-    h[9][5] = t306;
-    h[5][10] = t342;
-    h[10][5] = t342;
-    h[5][11] = t364;
-    h[11][5] = t364;
-    h[6][6] = t191;
-    h[6][7] = t251;
-    h[7][6] = t251;
-    h[6][8] = t270;
-    h[8][6] = t270;
-    h[6][9] = t301;
-    h[9][6] = t301;
-    h[6][10] = t337;
-    h[10][6] = t337;
-    h[6][11] = t362;
-    h[11][6] = t362;
-    h[7][7] = t168;
-    h[7][8] = t264;
-    h[8][7] = t264;
-    h[7][9] = t295;
-    h[9][7] = t295;
-    h[7][10] = t331;
-    h[10][7] = t331;
-    h[7][11] = t359;
-    h[11][7] = t359;
-    h[8][8] = t133;
-    h[8][9] = t285;
-    h[9][8] = t285;
-    h[8][10] = t321;
-    h[10][8] = t321;
-    h[8][11] = t354;
-    h[11][8] = t354;
-    h[9][9] = t110;
-    h[9][10] = t102;
-    h[10][9] = t102;
-    h[9][11] = t349;
-    h[11][9] = t349;
-    h[10][10] = t88;
-    h[10][11] = t348;
-    h[11][10] = t348;
-    h[11][11] = t71;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1190,6 +1190,7 @@ pub fn velocity_terms(
                     + p.jaco_j2s6s200_joint_6_inertia_yz * t118
                     + p.jaco_j2s6s200_joint_6_inertia_zz * t116)
                 + (w_jaco_j2s6s200_joint_6_x * t139 - w_jaco_j2s6s200_joint_6_y * t138));
+    c[11] = t143;
     let t144 = 0.00000000000020682310711021444 * t137 + t48 * t134 + t49 * t135;
     let t145 = 0.0000000000048965888601467475 * t137 - s_jaco_j2s6s200_joint_6 * t134
         - c_jaco_j2s6s200_joint_6 * t135;
@@ -1214,6 +1215,7 @@ pub fn velocity_terms(
         + ((0.0000000000048965888601467475 * t143 - s_jaco_j2s6s200_joint_6 * t141
                     - c_jaco_j2s6s200_joint_6 * t142)
                 - p.jaco_j2s6s200_joint_6_origin_y * t144);
+    c[10] = t151;
     let t152 = -0.00000000000020682310711021444 * t148 + t40 * t146 + t41 * t147;
     let t153 = t148 + t42 * t146 + t43 * t147;
     let t154 = t128 + t152;
@@ -1238,6 +1240,7 @@ pub fn velocity_terms(
                             - p.jaco_j2s6s200_joint_4_inertia_xx * t36)))
         + (0.0000000000048965888601467475 * t151 + s_jaco_j2s6s200_joint_5 * t149
                 + c_jaco_j2s6s200_joint_5 * t150);
+    c[9] = t159;
     let t160 = 0.00000000000020682310711021444 * t156 + t31 * t154 + t32 * t155;
     let t161 = -t156 + t33 * t154 + t34 * t155;
     let t162 = 0.0000000000048965888601467475 * t156 - s_jaco_j2s6s200_joint_4 * t154
@@ -1264,6 +1267,7 @@ pub fn velocity_terms(
         + ((0.0000000000048965888601467475 * t159 - s_jaco_j2s6s200_joint_4 * t157
                     - c_jaco_j2s6s200_joint_4 * t158)
                 - p.jaco_j2s6s200_joint_4_origin_y * t160);
+    c[8] = t168;
     let t169 = s_jaco_j2s6s200_joint_3 * t164;
     let t170 = c_jaco_j2s6s200_joint_3 * t163;
     let t171 = -0.00000000000020682310711021444 * t165 + t169 - t170;
@@ -1290,6 +1294,7 @@ pub fn velocity_terms(
                             - p.jaco_j2s6s200_joint_2_inertia_xx * t23)))
         + ((-t168 - 0.00000000000020682310711021444 * (t173 - t174))
                 - p.jaco_j2s6s200_joint_3_origin_y * t171);
+    c[7] = t180;
     let t181 = 0.00000000000020682310711021444 * t177 + t18 * t175 + t19 * t176;
     let t182 = -t177 + t20 * t175 + t21 * t176;
     let t183 = 0.0000000000048965888601467475 * t177 - s_jaco_j2s6s200_joint_2 * t175
@@ -1316,6 +1321,7 @@ pub fn velocity_terms(
         + ((0.0000000000048965888601467475 * t180 - s_jaco_j2s6s200_joint_2 * t178
                     - c_jaco_j2s6s200_joint_2 * t179)
                 - p.jaco_j2s6s200_joint_2_origin_y * t181);
+    c[6] = t189;
     let t190 = -0.0000000000000000000000010127277222968137 * t186 + t11 * t184 + t12 * t185;
     let t191 = -0.00000000000020682310711021444 * t186 + t12 * t184 + t13 * t185;
     let t192 = -t186
@@ -1331,18 +1337,17 @@ pub fn velocity_terms(
         + (((-0.00000000000020682310711021444 * t189 + t12 * t187 + t13 * t188)
                     + p.jaco_j2s6s200_joint_1_origin_z * t190)
                 + (p.jaco_mount_z * t190 - p.jaco_mount_x * t192));
+    c[5] = (p.rear_right_point_x * t2 * t63 + p.rear_right_point_z * t4 * t63
+            + p.rear_left_point_x * t2 * t62 + p.rear_left_point_z * t4 * t62
+            + p.front_right_point_x * t2 * t61 + p.front_right_point_z * t4 * t61
+            + p.front_left_point_x * t2 * t60 + p.front_left_point_z * t4 * t60)
+        + t194;
     let t195 = (p.platform_inertia_zz * t67
             + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
         + ((-t189
                     + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t187
                             - s_jaco_j2s6s200_joint_1 * t188))
                 + p.jaco_mount_x * t191);
-    let t196 = c_pitch * t190 + s_pitch * t192;
-    let t197 = c_pitch * t192 - s_pitch * t190;
-    let t198 = c_roll * t191 - s_roll * t197;
-    c[0] = c_yaw * t196 - s_yaw * t198;
-    c[1] = s_yaw * t196 + c_yaw * t198;
-    c[2] = (-t63 - t62 - t61 - t60) + (s_roll * t191 + c_roll * t197);
     c[3] = s_roll * t194 + c_roll * (c_pitch * t195 - s_pitch * t193);
     c[4] = (p.rear_right_point_z * t3 * t63 + p.rear_left_point_z * t3 * t62
             + p.front_right_point_z * t3 * t61 + p.front_left_point_z * t3 * t60
@@ -1351,22 +1356,20 @@ pub fn velocity_terms(
             - p.front_right_point_x * t5 * t61 - c_roll * p.front_right_point_y * t61
             - p.front_left_point_x * t5 * t60 - c_roll * p.front_left_point_y * t60)
         + (c_pitch * t193 + s_pitch * t195);
-    c[5] = (p.rear_right_point_x * t2 * t63 + p.rear_right_point_z * t4 * t63
-            + p.rear_left_point_x * t2 * t62 + p.rear_left_point_z * t4 * t62
-            + p.front_right_point_x * t2 * t61 + p.front_right_point_z * t4 * t61
-            + p.front_left_point_x * t2 * t60 + p.front_left_point_z * t4 * t60)
-        + t194;
-    c[6] = t189;
-    c[7] = t180;
-    c[8] = t168;
-    c[9] = t159;
-    c[10] = t151;
-    c[11] = t143;
+    let t196 = c_pitch * t190 + s_pitch * t192;
+    let t197 = c_pitch * t192 - s_pitch * t190;
+    c[2] = (-t63 - t62 - t61 - t60) + (s_roll * t191 + c_roll * t197);
+    let t198 = c_roll * t191 - s_roll * t197;
+    c[0] = c_yaw * t196 - s_yaw * t198;
+    c[1] = s_yaw * t196 + c_yaw * t198;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let z = q[2];
     let roll = q[4];
     let pitch = q[5];
@@ -1448,6 +1451,8 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
     let t39 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t40 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
+    g[11] = -((t32 * t36 + t33 * t38 - t34 * c_jaco_j2s6s200_joint_6) * t39
+            - (t32 * t35 + t33 * t37 - t34 * s_jaco_j2s6s200_joint_6) * t40);
     let t41 = p.front_left_stiffness * (-(z
                 + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
                         - p.front_left_point_x * t2))
@@ -1470,6 +1475,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t48 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_y
         + ((-t45 + t37 * t39 + t38 * t40)
                 + p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass);
+    g[10] = -(t33 * t46 - t32 * t48);
     let t49 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_z
         + (0.0000000000048965888601467475 * t45 - s_jaco_j2s6s200_joint_6 * t39
                 - c_jaco_j2s6s200_joint_6 * t40);
@@ -1477,6 +1483,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t51 = p.jaco_j2s6s200_joint_4_mass + t47;
     let t52 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_y
         + (t49 + t30 * t46 + t31 * t48);
+    g[9] = -(t26 * t50 - t25 * t52);
     let t53 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_z
         + ((0.0000000000048965888601467475 * t49 + s_jaco_j2s6s200_joint_5 * t46
                     + c_jaco_j2s6s200_joint_5 * t48)
@@ -1485,6 +1492,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t55 = p.jaco_j2s6s200_joint_3_mass + t51;
     let t56 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_y
         + ((-t53 + t23 * t50 + t24 * t52) + p.jaco_j2s6s200_joint_4_origin_y * t51);
+    g[8] = -(t19 * t54 - t18 * t56);
     let t57 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_z
         + ((0.0000000000048965888601467475 * t53 - s_jaco_j2s6s200_joint_4 * t50
                     - c_jaco_j2s6s200_joint_4 * t52)
@@ -1496,12 +1504,15 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t62 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_y
         + ((s_jaco_j2s6s200_joint_3 * t54 + c_jaco_j2s6s200_joint_3 * t56)
                 + p.jaco_j2s6s200_joint_3_origin_y * t55);
+    g[7] = -(t16 * t60 - t15 * t62);
     let t63 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_z
         + (-t57 - 0.00000000000020682310711021444 * (t58 - t59));
     let t64 = 0.00000000000020682310711021444 * t63 + t11 * t60 + t12 * t62;
     let t65 = p.jaco_j2s6s200_joint_1_mass + t61;
+    g[2] = -p.gravity_z * (p.platform_mass + t65) + (-t44 - t43 - t42 - t41);
     let t66 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_y
         + ((-t63 + t13 * t60 + t14 * t62) + p.jaco_j2s6s200_joint_2_origin_y * t61);
+    g[6] = -(t9 * t64 - t8 * t66);
     let t67 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_z
         + ((0.0000000000048965888601467475 * t63 - s_jaco_j2s6s200_joint_2 * t60
                     - c_jaco_j2s6s200_joint_2 * t62)
@@ -1513,10 +1524,6 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                         - s_jaco_j2s6s200_joint_1 * t66))
             + p.jaco_j2s6s200_joint_1_origin_z * t65)
         + p.jaco_mount_z * t65;
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * (p.platform_mass + t65) + (-t44 - t43 - t42 - t41);
-    g[3] = 0.0;
     g[4] = -(p.gravity_z * c_roll * (-0.00000000000020682310711021444 * t67 + t6 * t64 + t7 * t66)
             - (c_pitch * t69 - s_pitch * t68) * t0)
         + (c_roll * (-p.rear_right_point_y * t44 - p.rear_left_point_y * t43
@@ -1534,22 +1541,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 - s_pitch * (-c_roll * p.rear_right_point_z * t44
                         - c_roll * p.rear_left_point_z * t43 - c_roll * p.front_right_point_z * t42
                         - c_roll * p.front_left_point_z * t41));
-    g[6] = -(t9 * t64 - t8 * t66);
-    g[7] = -(t16 * t60 - t15 * t62);
-    g[8] = -(t19 * t54 - t18 * t56);
-    g[9] = -(t26 * t50 - t25 * t52);
-    g[10] = -(t33 * t46 - t32 * t48);
-    g[11] = -((t32 * t36 + t33 * t38 - t34 * c_jaco_j2s6s200_joint_6) * t39
-            - (t32 * t35 + t33 * t37 - t34 * s_jaco_j2s6s200_joint_6) * t40);
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    let yaw = q[3];
-    let roll = q[4];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
     jb[0][0] = 1.0;
     jb[0][1] = 0.0;
     jb[0][2] = 0.0;
@@ -1590,8 +1586,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[3][1] = 0.0;
     jb[3][2] = 0.0;
     jb[3][3] = 0.0;
-    jb[3][4] = c_yaw;
-    jb[3][5] = -s_yaw * c_roll;
     jb[3][6] = 0.0;
     jb[3][7] = 0.0;
     jb[3][8] = 0.0;
@@ -1602,8 +1596,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[4][1] = 0.0;
     jb[4][2] = 0.0;
     jb[4][3] = 0.0;
-    jb[4][4] = s_yaw;
-    jb[4][5] = c_yaw * c_roll;
     jb[4][6] = 0.0;
     jb[4][7] = 0.0;
     jb[4][8] = 0.0;
@@ -1615,13 +1607,21 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][2] = 0.0;
     jb[5][3] = 1.0;
     jb[5][4] = 0.0;
-    jb[5][5] = s_roll;
     jb[5][6] = 0.0;
     jb[5][7] = 0.0;
     jb[5][8] = 0.0;
     jb[5][9] = 0.0;
     jb[5][10] = 0.0;
     jb[5][11] = 0.0;
+    let yaw = q[3];
+    let roll = q[4];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jb[3][4] = c_yaw;
+    jb[4][4] = s_yaw;
+    let (s_roll, c_roll) = sincos(roll);
+    jb[3][5] = -s_yaw * c_roll;
+    jb[4][5] = c_yaw * c_roll;
+    jb[5][5] = s_roll;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -2065,6 +2065,17 @@ pub fn dynamics_terms(
     c: &mut [f64; DOF],
     g: &mut [f64; DOF],
 ) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let z = q[2];
     let yaw = q[3];
     let roll = q[4];
@@ -2265,6 +2276,8 @@ pub fn dynamics_terms(
     let t91 = p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass;
     let t92 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t93 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
+    g[11] = -((t82 * t88 + t83 * t90 - t84 * c_jaco_j2s6s200_joint_6) * t92
+            - (t82 * t87 + t83 * t89 - t84 * s_jaco_j2s6s200_joint_6) * t93);
     let t94 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
     let t95 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z
         - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_1_com_y;
@@ -2346,7 +2359,16 @@ pub fn dynamics_terms(
     let t131 = s_pitch * t129 + c_pitch * t130;
     let t132 = -0.00000000000020682310711021444 * t126 + t25 * t127 + t24 * t128;
     let t133 = c_pitch * t129 - s_pitch * t130;
+    let h_2_11 = c_roll * t133 + s_roll * t132;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t134 = c_roll * t132 - s_roll * t133;
+    let h_0_11 = c_yaw * t131 - s_yaw * t134;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_yaw * t134 + s_yaw * t131;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t135 = p.jaco_j2s6s200_joint_6_inertia_yz - p.jaco_j2s6s200_joint_6_com_z * t93;
     let t136 = p.jaco_j2s6s200_joint_6_inertia_xz - p.jaco_j2s6s200_joint_6_com_z * t92;
     let t137 = p.jaco_j2s6s200_joint_1_mass * (p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y
@@ -2366,6 +2388,7 @@ pub fn dynamics_terms(
     let t144 = p.jaco_j2s6s200_joint_6_inertia_xy - p.jaco_j2s6s200_joint_6_com_y * t92;
     let t145 = p.jaco_j2s6s200_joint_6_inertia_yy - p.jaco_j2s6s200_joint_6_com_y * t93 + t142;
     let t146 = p.jaco_j2s6s200_joint_6_inertia_zz + t142 - p.jaco_j2s6s200_joint_6_com_z * t94;
+    h[11][11] = t146;
     let t147 = 0.00000000000020682310711021444 * t111 + t87 * t92 + t88 * t93;
     let t148 = -t111 + t89 * t92 + t90 * t93;
     let t149 = 0.0000000000048965888601467475 * t111 - s_jaco_j2s6s200_joint_6 * t92
@@ -2398,9 +2421,11 @@ pub fn dynamics_terms(
                     - c_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t135
                             - s_jaco_j2s6s200_joint_6 * t144 - c_jaco_j2s6s200_joint_6 * t145))
                 + t158);
+    h[10][10] = t163;
     let t164 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
     let t165 = p.jaco_j2s6s200_joint_5_origin_z * t164;
     let t166 = t85 + (t148 + t91);
+    g[10] = -(t83 * t147 - t82 * t166);
     let t167 = t86 + t149;
     let t168 = -0.00000000000020682310711021444 * t167 + t74 * t147 + t75 * t166;
     let t169 = t167 + t76 * t147 + t77 * t166;
@@ -2414,6 +2439,8 @@ pub fn dynamics_terms(
     let t176 = t163 + t76 * t157 + t77 * t162;
     let t177 = 0.0000000000048965888601467475 * t163 + s_jaco_j2s6s200_joint_5 * t157
         + c_jaco_j2s6s200_joint_5 * t162;
+    h[9][10] = t177;
+    h[10][9] = t177;
     let t178 = t173 + t76 * t171 + t77 * t172;
     let t179 = 0.0000000000048965888601467475 * t177;
     let t180 = p.jaco_j2s6s200_joint_5_origin_z * t165
@@ -2435,9 +2462,11 @@ pub fn dynamics_terms(
                         + s_jaco_j2s6s200_joint_5 * t160 + c_jaco_j2s6s200_joint_5 * t159)
                 + c_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t162
                         + s_jaco_j2s6s200_joint_5 * t159 + c_jaco_j2s6s200_joint_5 * t161));
+    h[9][9] = t185;
     let t186 = p.jaco_j2s6s200_joint_4_mass + t164;
     let t187 = p.jaco_j2s6s200_joint_4_origin_y * t186;
     let t188 = t72 + t169;
+    g[9] = -(t70 * t168 - t69 * t188);
     let t189 = t73 + (t170 + t165);
     let t190 = 0.00000000000020682310711021444 * t189 + t60 * t168 + t61 * t188;
     let t191 = -t189 + t62 * t168 + t63 * t188;
@@ -2476,9 +2505,11 @@ pub fn dynamics_terms(
                     - c_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t184
                             - s_jaco_j2s6s200_joint_4 * t178 - c_jaco_j2s6s200_joint_4 * t183))
                 - t186 * t59 - 2.0 * t201 + t202);
+    h[8][8] = t208;
     let t209 = p.jaco_j2s6s200_joint_3_mass + t186;
     let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
     let t211 = t57 + (t191 + t187);
+    g[8] = -(t55 * t190 - t54 * t211);
     let t212 = t58 + (t192 + p.jaco_j2s6s200_joint_4_origin_z * t186);
     let t213 = s_jaco_j2s6s200_joint_3 * t211;
     let t214 = c_jaco_j2s6s200_joint_3 * t190;
@@ -2524,9 +2555,11 @@ pub fn dynamics_terms(
                             - s_jaco_j2s6s200_joint_3 * (-t207
                                     - 0.00000000000020682310711021444 * (t224 - t225))))
                 + t238);
+    h[7][7] = t243;
     let t244 = p.jaco_j2s6s200_joint_2_mass + t209;
     let t245 = p.jaco_j2s6s200_joint_2_origin_y * t244;
     let t246 = t48 + (t219 + t210);
+    g[7] = -(t46 * t216 - t45 * t246);
     let t247 = t49 + t220;
     let t248 = 0.00000000000020682310711021444 * t247 + t36 * t216 + t37 * t246;
     let t249 = -t247 + t38 * t216 + t39 * t246;
@@ -2565,10 +2598,12 @@ pub fn dynamics_terms(
                     - c_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t242
                             - s_jaco_j2s6s200_joint_2 * t239 - c_jaco_j2s6s200_joint_2 * t241))
                 - t244 * t35 - 2.0 * t259 + t260);
+    h[6][6] = t266;
     let t267 = p.jaco_j2s6s200_joint_1_mass + t244;
     let t268 = p.jaco_mount_x * t267;
     let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
     let t270 = t33 + (t249 + t245);
+    g[6] = -(t31 * t248 - t30 * t270);
     let t271 = t34 + (t250 + p.jaco_j2s6s200_joint_2_origin_z * t244);
     let t272 = t24 * t270;
     let t273 = -0.0000000000000000000000010127277222968137 * t271 + t23 * t248 + t272;
@@ -2608,11 +2643,19 @@ pub fn dynamics_terms(
         - p.jaco_mount_z * t275;
     let t294 = t273 + t268;
     let t295 = t287 + p.jaco_mount_z * t267;
+    g[5] = -(-t12 * t294 - t11 * t295)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t109 + c_roll * p.rear_left_point_x * t107
+                    + c_roll * p.front_right_point_x * t105 + c_roll * p.front_left_point_x * t103)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t109
+                        - c_roll * p.rear_left_point_z * t107
+                        - c_roll * p.front_right_point_z * t105
+                        - c_roll * p.front_left_point_z * t103));
     let t296 = p.platform_inertia_xx
         + (((-0.0000000000000000000000010127277222968137 * t281 + t23 * t279 + t24 * t280) + t286)
                 - p.jaco_mount_x * t268 - 2.0 * t288 + t290);
     let t297 = p.platform_inertia_yy
         + (((-0.00000000000020682310711021444 * t284 + t24 * t282 + t25 * t283) + t286) + t290);
+    h[5][5] = t297;
     let t298 = p.platform_inertia_zz
         + ((-t285
                     + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * (-t262
@@ -2623,19 +2666,62 @@ pub fn dynamics_terms(
                                             - s_jaco_j2s6s200_joint_1 * t264))))
                 - t267 * t21 - 2.0 * t289 + t290);
     let t299 = p.platform_mass + t267;
+    h[0][0] = t299;
+    h[1][1] = t299;
+    h[2][2] = t299;
+    g[2] = -p.gravity_z * t299 + (-t109 - t107 - t105 - t103);
     let t300 = c_pitch * t294 + s_pitch * t295;
     let t301 = c_pitch * t295 - s_pitch * t294;
+    g[4] = -(p.gravity_z * t276 - t301 * t2)
+        + (c_roll * (-p.rear_right_point_y * t109 - p.rear_left_point_y * t107
+                    - p.front_right_point_y * t105 - p.front_left_point_y * t103)
+                - s_roll * (t109 * t19 + t107 * t17 + t105 * t15 + t103 * t13 - t109 * t20
+                        - t107 * t18 - t105 * t16 - t103 * t14));
     let t302 = s_pitch * t292;
     let t303 = c_pitch * t296 + t302;
     let t304 = c_pitch * t291 + s_pitch * t293;
+    h[4][5] = t304;
+    h[5][4] = t304;
     let t305 = c_pitch * t292;
     let t306 = t305 + s_pitch * t298;
+    let h_3_4 = s_roll * t304 + c_roll * (c_pitch * t306 - s_pitch * t303);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_pitch * t303 + s_pitch * t306;
     let t307 = c_pitch * t293 - s_pitch * t291;
     let t308 = t276 - s_roll * t301;
+    let h_0_3 = -s_yaw * t300 - c_yaw * t308;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_yaw * t300 - s_yaw * t308;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t308;
+    h[4][2] = t308;
     let t309 = c_roll * t307 + s_roll * t297;
+    h[3][3] = s_roll * t309
+        + c_roll * (s_roll * t307
+                + c_roll * (c_pitch * (-t302 + c_pitch * t298) - s_pitch * (t305 - s_pitch * t296)));
+    h[3][5] = t309;
+    h[5][3] = t309;
     let t310 = -s_roll * t275 - c_roll * t301;
+    let h_0_4 = -s_yaw * t310;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw * t310;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t311 = -t300;
+    let h_2_5 = c_roll * t311;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t312 = s_roll * t311;
+    let h_0_5 = c_yaw * t301 + s_yaw * t312;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t301 - c_yaw * t312;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
     let t313 = t274 - t23 * t270;
     let t314 = -t272 + t25 * t248;
     let t315 = -0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t270
@@ -2643,10 +2729,27 @@ pub fn dynamics_terms(
     let t316 = (t281 - p.jaco_j2s6s200_joint_1_origin_z * t314) - p.jaco_mount_z * t314;
     let t317 = (t284 + p.jaco_j2s6s200_joint_1_origin_z * t313)
         + (p.jaco_mount_z * t313 - p.jaco_mount_x * t315);
+    h[5][6] = t317;
+    h[6][5] = t317;
     let t318 = t285 + p.jaco_mount_x * t314;
+    let h_3_6 = s_roll * t317 + c_roll * (c_pitch * t318 - s_pitch * t316);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_pitch * t316 + s_pitch * t318;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t319 = c_pitch * t313 + s_pitch * t315;
     let t320 = c_pitch * t315 - s_pitch * t313;
+    let h_2_6 = s_roll * t314 + c_roll * t320;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t321 = c_roll * t314 - s_roll * t320;
+    let h_0_6 = c_yaw * t319 - s_yaw * t321;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = s_yaw * t319 + c_yaw * t321;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t322 = t37 * t216 - t36 * t246;
     let t323 = t39 * t216 - t38 * t246;
     let t324 = s_jaco_j2s6s200_joint_2 * t246 - c_jaco_j2s6s200_joint_2 * t216;
@@ -2654,6 +2757,8 @@ pub fn dynamics_terms(
         + (p.jaco_j2s6s200_joint_2_origin_y * t324 - p.jaco_j2s6s200_joint_2_origin_z * t323);
     let t326 = t256 + p.jaco_j2s6s200_joint_2_origin_z * t322;
     let t327 = t257 - p.jaco_j2s6s200_joint_2_origin_y * t322;
+    h[6][7] = t327;
+    h[7][6] = t327;
     let t328 = -0.0000000000000000000000010127277222968137 * t324 + t23 * t322 + t24 * t323;
     let t329 = -0.00000000000020682310711021444 * t324 + t24 * t322 + t25 * t323;
     let t330 = -t324
@@ -2665,17 +2770,36 @@ pub fn dynamics_terms(
     let t332 = ((-0.00000000000020682310711021444 * t327 + t24 * t325 + t25 * t326)
             + p.jaco_j2s6s200_joint_1_origin_z * t328)
         + (p.jaco_mount_z * t328 - p.jaco_mount_x * t330);
+    h[5][7] = t332;
+    h[7][5] = t332;
     let t333 = (-t327
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t325
                     - s_jaco_j2s6s200_joint_1 * t326))
         + p.jaco_mount_x * t329;
+    let h_3_7 = s_roll * t332 + c_roll * (c_pitch * t333 - s_pitch * t331);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    let h_4_7 = c_pitch * t331 + s_pitch * t333;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t334 = c_pitch * t328 + s_pitch * t330;
     let t335 = c_pitch * t330 - s_pitch * t328;
+    let h_2_7 = s_roll * t329 + c_roll * t335;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t336 = c_roll * t329 - s_roll * t335;
+    let h_0_7 = c_yaw * t334 - s_yaw * t336;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = s_yaw * t334 + c_yaw * t336;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
     let t337 = -t215;
     let t338 = -0.00000000000020682310711021444 * (t217 + t218);
     let t339 = t229 + p.jaco_j2s6s200_joint_3_origin_y * t338;
     let t340 = t233 - t237;
+    h[7][8] = t340;
+    h[8][7] = t340;
     let t341 = 0.00000000000020682310711021444 * t338 + t36 * t219 + t37 * t337;
     let t342 = -t338 + t38 * t219 + t39 * t337;
     let t343 = 0.0000000000048965888601467475 * t338 - s_jaco_j2s6s200_joint_2 * t219
@@ -2686,6 +2810,8 @@ pub fn dynamics_terms(
     let t346 = (0.0000000000048965888601467475 * t340 - s_jaco_j2s6s200_joint_2 * t339
             - c_jaco_j2s6s200_joint_2 * t232)
         - p.jaco_j2s6s200_joint_2_origin_y * t341;
+    h[6][8] = t346;
+    h[8][6] = t346;
     let t347 = -0.0000000000000000000000010127277222968137 * t343 + t23 * t341 + t24 * t342;
     let t348 = -0.00000000000020682310711021444 * t343 + t24 * t341 + t25 * t342;
     let t349 = -t343
@@ -2697,13 +2823,30 @@ pub fn dynamics_terms(
     let t351 = ((-0.00000000000020682310711021444 * t346 + t24 * t344 + t25 * t345)
             + p.jaco_j2s6s200_joint_1_origin_z * t347)
         + (p.jaco_mount_z * t347 - p.jaco_mount_x * t349);
+    h[5][8] = t351;
+    h[8][5] = t351;
     let t352 = (-t346
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t344
                     - s_jaco_j2s6s200_joint_1 * t345))
         + p.jaco_mount_x * t348;
+    let h_3_8 = s_roll * t351 + c_roll * (c_pitch * t352 - s_pitch * t350);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = c_pitch * t350 + s_pitch * t352;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t353 = c_pitch * t347 + s_pitch * t349;
     let t354 = c_pitch * t349 - s_pitch * t347;
+    let h_2_8 = s_roll * t348 + c_roll * t354;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t355 = c_roll * t348 - s_roll * t354;
+    let h_0_8 = c_yaw * t353 - s_yaw * t355;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = s_yaw * t353 + c_yaw * t355;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t356 = t61 * t168 - t60 * t188;
     let t357 = t63 * t168 - t62 * t188;
     let t358 = s_jaco_j2s6s200_joint_4 * t188 - c_jaco_j2s6s200_joint_4 * t168;
@@ -2711,6 +2854,8 @@ pub fn dynamics_terms(
         + (p.jaco_j2s6s200_joint_4_origin_y * t358 - p.jaco_j2s6s200_joint_4_origin_z * t357);
     let t360 = t198 + p.jaco_j2s6s200_joint_4_origin_z * t356;
     let t361 = t199 - p.jaco_j2s6s200_joint_4_origin_y * t356;
+    h[8][9] = t361;
+    h[9][8] = t361;
     let t362 = s_jaco_j2s6s200_joint_3 * t357;
     let t363 = c_jaco_j2s6s200_joint_3 * t356;
     let t364 = -0.00000000000020682310711021444 * t358 + t362 - t363;
@@ -2723,6 +2868,8 @@ pub fn dynamics_terms(
         + p.jaco_j2s6s200_joint_3_origin_y * t366;
     let t371 = (-t361 - 0.00000000000020682310711021444 * (t367 - t368))
         - p.jaco_j2s6s200_joint_3_origin_y * t364;
+    h[7][9] = t371;
+    h[9][7] = t371;
     let t372 = 0.00000000000020682310711021444 * t366 + t36 * t364 + t37 * t365;
     let t373 = -t366 + t38 * t364 + t39 * t365;
     let t374 = 0.0000000000048965888601467475 * t366 - s_jaco_j2s6s200_joint_2 * t364
@@ -2733,6 +2880,8 @@ pub fn dynamics_terms(
     let t377 = (0.0000000000048965888601467475 * t371 - s_jaco_j2s6s200_joint_2 * t370
             - c_jaco_j2s6s200_joint_2 * t369)
         - p.jaco_j2s6s200_joint_2_origin_y * t372;
+    h[6][9] = t377;
+    h[9][6] = t377;
     let t378 = -0.0000000000000000000000010127277222968137 * t374 + t23 * t372 + t24 * t373;
     let t379 = -0.00000000000020682310711021444 * t374 + t24 * t372 + t25 * t373;
     let t380 = -t374
@@ -2744,13 +2893,30 @@ pub fn dynamics_terms(
     let t382 = ((-0.00000000000020682310711021444 * t377 + t24 * t375 + t25 * t376)
             + p.jaco_j2s6s200_joint_1_origin_z * t378)
         + (p.jaco_mount_z * t378 - p.jaco_mount_x * t380);
+    h[5][9] = t382;
+    h[9][5] = t382;
     let t383 = (-t377
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t375
                     - s_jaco_j2s6s200_joint_1 * t376))
         + p.jaco_mount_x * t379;
+    let h_3_9 = s_roll * t382 + c_roll * (c_pitch * t383 - s_pitch * t381);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_pitch * t381 + s_pitch * t383;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t384 = c_pitch * t378 + s_pitch * t380;
     let t385 = c_pitch * t380 - s_pitch * t378;
+    let h_2_9 = s_roll * t379 + c_roll * t385;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t386 = c_roll * t379 - s_roll * t385;
+    let h_0_9 = c_yaw * t384 - s_yaw * t386;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = s_yaw * t384 + c_yaw * t386;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t387 = t75 * t147 - t74 * t166;
     let t388 = t77 * t147 - t76 * t166;
     let t389 = c_jaco_j2s6s200_joint_5 * t147 - s_jaco_j2s6s200_joint_5 * t166;
@@ -2765,6 +2931,8 @@ pub fn dynamics_terms(
     let t396 = (-t177 + t62 * t390 + t63 * t391) + p.jaco_j2s6s200_joint_4_origin_z * t392;
     let t397 = (t179 - s_jaco_j2s6s200_joint_4 * t390 - c_jaco_j2s6s200_joint_4 * t391)
         - p.jaco_j2s6s200_joint_4_origin_y * t392;
+    h[8][10] = t397;
+    h[10][8] = t397;
     let t398 = s_jaco_j2s6s200_joint_3 * t393;
     let t399 = c_jaco_j2s6s200_joint_3 * t392;
     let t400 = -0.00000000000020682310711021444 * t394 + t398 - t399;
@@ -2777,6 +2945,8 @@ pub fn dynamics_terms(
         + p.jaco_j2s6s200_joint_3_origin_y * t402;
     let t407 = (-t397 - 0.00000000000020682310711021444 * (t403 - t404))
         - p.jaco_j2s6s200_joint_3_origin_y * t400;
+    h[7][10] = t407;
+    h[10][7] = t407;
     let t408 = 0.00000000000020682310711021444 * t402 + t36 * t400 + t37 * t401;
     let t409 = -t402 + t38 * t400 + t39 * t401;
     let t410 = 0.0000000000048965888601467475 * t402 - s_jaco_j2s6s200_joint_2 * t400
@@ -2787,6 +2957,8 @@ pub fn dynamics_terms(
     let t413 = (0.0000000000048965888601467475 * t407 - s_jaco_j2s6s200_joint_2 * t406
             - c_jaco_j2s6s200_joint_2 * t405)
         - p.jaco_j2s6s200_joint_2_origin_y * t408;
+    h[6][10] = t413;
+    h[10][6] = t413;
     let t414 = -0.0000000000000000000000010127277222968137 * t410 + t23 * t408 + t24 * t409;
     let t415 = -0.00000000000020682310711021444 * t410 + t24 * t408 + t25 * t409;
     let t416 = -t410
@@ -2798,17 +2970,38 @@ pub fn dynamics_terms(
     let t418 = ((-0.00000000000020682310711021444 * t413 + t24 * t411 + t25 * t412)
             + p.jaco_j2s6s200_joint_1_origin_z * t414)
         + (p.jaco_mount_z * t414 - p.jaco_mount_x * t416);
+    h[5][10] = t418;
+    h[10][5] = t418;
     let t419 = (-t413
             + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t411
                     - s_jaco_j2s6s200_joint_1 * t412))
         + p.jaco_mount_x * t415;
+    let h_3_10 = s_roll * t418 + c_roll * (c_pitch * t419 - s_pitch * t417);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = c_pitch * t417 + s_pitch * t419;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t420 = c_pitch * t414 + s_pitch * t416;
     let t421 = c_pitch * t416 - s_pitch * t414;
+    let h_2_10 = s_roll * t415 + c_roll * t421;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t422 = c_roll * t415 - s_roll * t421;
+    let h_0_10 = c_yaw * t420 - s_yaw * t422;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = s_yaw * t420 + c_yaw * t422;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
     let t423 = p.jaco_j2s6s200_joint_6_origin_y * t112 + t152;
     let t424 = -p.jaco_j2s6s200_joint_6_origin_y * t114 + t156;
+    h[10][11] = t424;
+    h[11][10] = t424;
     let t425 = 0.0000000000048965888601467475 * t424 + s_jaco_j2s6s200_joint_5 * t423
         + c_jaco_j2s6s200_joint_5 * t155;
+    h[9][11] = t425;
+    h[11][9] = t425;
     let t426 = -p.jaco_j2s6s200_joint_5_origin_z * t116
         + (-0.00000000000020682310711021444 * t424 + t74 * t423 + t75 * t155);
     let t427 = p.jaco_j2s6s200_joint_5_origin_z * t117 + (t424 + t76 * t423 + t77 * t155);
@@ -2818,6 +3011,8 @@ pub fn dynamics_terms(
     let t430 = -p.jaco_j2s6s200_joint_4_origin_y * t121
         + (0.0000000000048965888601467475 * t425 - s_jaco_j2s6s200_joint_4 * t426
                 - c_jaco_j2s6s200_joint_4 * t427);
+    h[8][11] = t430;
+    h[11][8] = t430;
     let t431 = s_jaco_j2s6s200_joint_3 * t429;
     let t432 = c_jaco_j2s6s200_joint_3 * t428;
     let t433 = s_jaco_j2s6s200_joint_3 * t428 + c_jaco_j2s6s200_joint_3 * t429;
@@ -2825,22 +3020,34 @@ pub fn dynamics_terms(
         + (-0.00000000000020682310711021444 * t430 + t431 - t432);
     let t435 = -p.jaco_j2s6s200_joint_3_origin_y * t125
         + (-t430 - 0.00000000000020682310711021444 * (t431 - t432));
+    h[7][11] = t435;
+    h[11][7] = t435;
     let t436 = (0.00000000000020682310711021444 * t435 + t36 * t434 + t37 * t433)
         + (p.jaco_j2s6s200_joint_2_origin_y * t126 - p.jaco_j2s6s200_joint_2_origin_z * t127);
     let t437 = p.jaco_j2s6s200_joint_2_origin_z * t128 + (-t435 + t38 * t434 + t39 * t433);
     let t438 = -p.jaco_j2s6s200_joint_2_origin_y * t128
         + (0.0000000000048965888601467475 * t435 - s_jaco_j2s6s200_joint_2 * t434
                 - c_jaco_j2s6s200_joint_2 * t433);
+    h[6][11] = t438;
+    h[11][6] = t438;
     let t439 = -p.jaco_mount_z * t132
         + (-p.jaco_j2s6s200_joint_1_origin_z * t132
                 + (-0.0000000000000000000000010127277222968137 * t438 + t23 * t436 + t24 * t437));
     let t440 = (p.jaco_j2s6s200_joint_1_origin_z * t130
             + (-0.00000000000020682310711021444 * t438 + t24 * t436 + t25 * t437))
         + (p.jaco_mount_z * t130 - p.jaco_mount_x * t129);
+    h[5][11] = t440;
+    h[11][5] = t440;
     let t441 = p.jaco_mount_x * t132
         + (-t438
                 + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t436
                         - s_jaco_j2s6s200_joint_1 * t437));
+    let h_3_11 = s_roll * t440 + c_roll * (c_pitch * t441 - s_pitch * t439);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    let h_4_11 = c_pitch * t439 + s_pitch * t441;
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
     let t442 = yaw_dot * t0;
     let t443 = yaw_dot * t1;
     let t444 = s_pitch * t443 - pitch_dot * w_platform_z;
@@ -3020,6 +3227,7 @@ pub fn dynamics_terms(
                     + p.jaco_j2s6s200_joint_6_inertia_yz * t496
                     + p.jaco_j2s6s200_joint_6_inertia_zz * t494)
                 + (w_jaco_j2s6s200_joint_6_x * t519 - w_jaco_j2s6s200_joint_6_y * t518));
+    c[11] = t523;
     let t524 = 0.00000000000020682310711021444 * t517 + t87 * t513 + t88 * t515;
     let t525 = 0.0000000000048965888601467475 * t517 - s_jaco_j2s6s200_joint_6 * t513
         - c_jaco_j2s6s200_joint_6 * t515;
@@ -3044,6 +3252,7 @@ pub fn dynamics_terms(
         + ((0.0000000000048965888601467475 * t523 - s_jaco_j2s6s200_joint_6 * t521
                     - c_jaco_j2s6s200_joint_6 * t522)
                 - p.jaco_j2s6s200_joint_6_origin_y * t524);
+    c[10] = t531;
     let t532 = -0.00000000000020682310711021444 * t528 + t74 * t526 + t75 * t527;
     let t533 = t528 + t76 * t526 + t77 * t527;
     let t534 = p.jaco_j2s6s200_joint_4_mass * t506 + t532;
@@ -3068,6 +3277,7 @@ pub fn dynamics_terms(
                             - p.jaco_j2s6s200_joint_4_inertia_xx * t65)))
         + (0.0000000000048965888601467475 * t531 + s_jaco_j2s6s200_joint_5 * t529
                 + c_jaco_j2s6s200_joint_5 * t530);
+    c[9] = t539;
     let t540 = 0.00000000000020682310711021444 * t536 + t60 * t534 + t61 * t535;
     let t541 = -t536 + t62 * t534 + t63 * t535;
     let t542 = 0.0000000000048965888601467475 * t536 - s_jaco_j2s6s200_joint_4 * t534
@@ -3094,6 +3304,7 @@ pub fn dynamics_terms(
         + ((0.0000000000048965888601467475 * t539 - s_jaco_j2s6s200_joint_4 * t537
                     - c_jaco_j2s6s200_joint_4 * t538)
                 - p.jaco_j2s6s200_joint_4_origin_y * t540);
+    c[8] = t548;
     let t549 = s_jaco_j2s6s200_joint_3 * t544;
     let t550 = c_jaco_j2s6s200_joint_3 * t543;
     let t551 = -0.00000000000020682310711021444 * t545 + t549 - t550;
@@ -3121,6 +3332,7 @@ pub fn dynamics_terms(
                             - p.jaco_j2s6s200_joint_2_inertia_xx * t41)))
         + ((-t548 - 0.00000000000020682310711021444 * (t553 - t554))
                 - p.jaco_j2s6s200_joint_3_origin_y * t551);
+    c[7] = t560;
     let t561 = 0.00000000000020682310711021444 * t557 + t36 * t555 + t37 * t556;
     let t562 = -t557 + t38 * t555 + t39 * t556;
     let t563 = 0.0000000000048965888601467475 * t557 - s_jaco_j2s6s200_joint_2 * t555
@@ -3147,6 +3359,7 @@ pub fn dynamics_terms(
         + ((0.0000000000048965888601467475 * t560 - s_jaco_j2s6s200_joint_2 * t558
                     - c_jaco_j2s6s200_joint_2 * t559)
                 - p.jaco_j2s6s200_joint_2_origin_y * t561);
+    c[6] = t569;
     let t570 = -0.0000000000000000000000010127277222968137 * t566 + t23 * t564 + t24 * t565;
     let t571 = -0.00000000000020682310711021444 * t566 + t24 * t564 + t25 * t565;
     let t572 = -t566
@@ -3162,202 +3375,17 @@ pub fn dynamics_terms(
         + (((-0.00000000000020682310711021444 * t569 + t24 * t567 + t25 * t568)
                     + p.jaco_j2s6s200_joint_1_origin_z * t570)
                 + (p.jaco_mount_z * t570 - p.jaco_mount_x * t572));
+    c[5] = (p.rear_right_point_x * t3 * t110 + p.rear_right_point_z * t5 * t110
+            + p.rear_left_point_x * t3 * t108 + p.rear_left_point_z * t5 * t108
+            + p.front_right_point_x * t3 * t106 + p.front_right_point_z * t5 * t106
+            + p.front_left_point_x * t3 * t104 + p.front_left_point_z * t5 * t104)
+        + t574;
     let t575 = (p.platform_inertia_zz * t445
             + (p.platform_inertia_yy * t9 - p.platform_inertia_xx * t9))
         + ((-t569
                     + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t567
                             - s_jaco_j2s6s200_joint_1 * t568))
                 + p.jaco_mount_x * t571);
-    let t576 = c_pitch * t570 + s_pitch * t572;
-    let t577 = c_pitch * t572 - s_pitch * t570;
-    let t578 = c_roll * t571 - s_roll * t577;
-    h[0][0] = t299;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t300 - c_yaw * t308;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t310;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t301 + s_yaw * t312;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = c_yaw * t319 - s_yaw * t321;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t334 - s_yaw * t336;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t353 - s_yaw * t355;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t384 - s_yaw * t386;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t420 - s_yaw * t422;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t131 - s_yaw * t134;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    h[1][1] = t299;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t300 - s_yaw * t308;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t310;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t301 - c_yaw * t312;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = s_yaw * t319 + c_yaw * t321;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t334 + c_yaw * t336;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t353 + c_yaw * t355;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t384 + c_yaw * t386;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t420 + c_yaw * t422;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_yaw * t134 + s_yaw * t131;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    h[2][2] = t299;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t308;
-    h[4][2] = t308;
-    let h_2_5 = c_roll * t311;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t314 + c_roll * t320;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t329 + c_roll * t335;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t348 + c_roll * t354;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t379 + c_roll * t385;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t415 + c_roll * t421;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = c_roll * t133 + s_roll * t132;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    h[3][3] = s_roll * t309
-        + c_roll * (s_roll * t307
-                + c_roll * (c_pitch * (-t302 + c_pitch * t298) - s_pitch * (t305 - s_pitch * t296)));
-    let h_3_4 = s_roll * t304 + c_roll * (c_pitch * t306 - s_pitch * t303);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t309;
-    h[5][3] = t309;
-    let h_3_6 = s_roll * t317 + c_roll * (c_pitch * t318 - s_pitch * t316);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t332 + c_roll * (c_pitch * t333 - s_pitch * t331);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t351 + c_roll * (c_pitch * t352 - s_pitch * t350);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t382 + c_roll * (c_pitch * t383 - s_pitch * t381);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t418 + c_roll * (c_pitch * t419 - s_pitch * t417);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t440 + c_roll * (c_pitch * t441 - s_pitch * t439);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    h[4][4] = c_pitch * t303 + s_pitch * t306;
-    h[4][5] = t304;
-    h[5][4] = t304;
-    let h_4_6 = c_pitch * t316 + s_pitch * t318;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t331 + s_pitch * t333;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t350 + s_pitch * t352;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t381 + s_pitch * t383;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t417 + s_pitch * t419;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = c_pitch * t439 + s_pitch * t441;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    h[5][5] = t297;
-    h[5][6] = t317;
-    h[6][5] = t317;
-    h[5][7] = t332;
-    h[7][5] = t332;
-    h[5][8] = t351;
-    h[8][5] = t351;
-    h[5][9] = t382;
-    h[9][5] = t382;
-    h[5][10] = t418;
-    h[10][5] = t418;
-    h[5][11] = t440;
-    h[11][5] = t440;
-    h[6][6] = t266;
-    h[6][7] = t327;
-    h[7][6] = t327;
-    h[6][8] = t346;
-    h[8][6] = t346;
-    h[6][9] = t377;
-    h[9][6] = t377;
-    h[6][10] = t413;
-    h[10][6] = t413;
-    h[6][11] = t438;
-    h[11][6] = t438;
-    h[7][7] = t243;
-    h[7][8] = t340;
-    h[8][7] = t340;
-    h[7][9] = t371;
-    h[9][7] = t371;
-    h[7][10] = t407;
-    h[10][7] = t407;
-    h[7][11] = t435;
-    h[11][7] = t435;
-    h[8][8] = t208;
-    h[8][9] = t361;
-    h[9][8] = t361;
-    h[8][10] = t397;
-    h[10][8] = t397;
-    h[8][11] = t430;
-    h[11][8] = t430;
-    h[9][9] = t185;
-    h[9][10] = t177;
-    h[10][9] = t177;
-    h[9][11] = t425;
-    h[11][9] = t425;
-    h[10][10] = t163;
-    h[10][11] = t424;
-    h[11][10] = t424;
-    h[11][11] = t146;
-    c[0] = c_yaw * t576 - s_yaw * t578;
-    c[1] = s_yaw * t576 + c_yaw * t578;
-    c[2] = (-t110 - t108 - t106 - t104) + (s_roll * t571 + c_roll * t577);
     c[3] = s_roll * t574 + c_roll * (c_pitch * t575 - s_pitch * t573);
     c[4] = (p.rear_right_point_z * t4 * t110 + p.rear_left_point_z * t4 * t108
             + p.front_right_point_z * t4 * t106 + p.front_left_point_z * t4 * t104
@@ -3366,40 +3394,12 @@ pub fn dynamics_terms(
             - p.front_right_point_x * t6 * t106 - c_roll * p.front_right_point_y * t106
             - p.front_left_point_x * t6 * t104 - c_roll * p.front_left_point_y * t104)
         + (c_pitch * t573 + s_pitch * t575);
-    c[5] = (p.rear_right_point_x * t3 * t110 + p.rear_right_point_z * t5 * t110
-            + p.rear_left_point_x * t3 * t108 + p.rear_left_point_z * t5 * t108
-            + p.front_right_point_x * t3 * t106 + p.front_right_point_z * t5 * t106
-            + p.front_left_point_x * t3 * t104 + p.front_left_point_z * t5 * t104)
-        + t574;
-    c[6] = t569;
-    c[7] = t560;
-    c[8] = t548;
-    c[9] = t539;
-    c[10] = t531;
-    c[11] = t523;
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * t299 + (-t109 - t107 - t105 - t103);
-    g[3] = 0.0;
-    g[4] = -(p.gravity_z * t276 - t301 * t2)
-        + (c_roll * (-p.rear_right_point_y * t109 - p.rear_left_point_y * t107
-                    - p.front_right_point_y * t105 - p.front_left_point_y * t103)
-                - s_roll * (t109 * t19 + t107 * t17 + t105 * t15 + t103 * t13 - t109 * t20
-                        - t107 * t18 - t105 * t16 - t103 * t14));
-    g[5] = -(-t12 * t294 - t11 * t295)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t109 + c_roll * p.rear_left_point_x * t107
-                    + c_roll * p.front_right_point_x * t105 + c_roll * p.front_left_point_x * t103)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t109
-                        - c_roll * p.rear_left_point_z * t107
-                        - c_roll * p.front_right_point_z * t105
-                        - c_roll * p.front_left_point_z * t103));
-    g[6] = -(t31 * t248 - t30 * t270);
-    g[7] = -(t46 * t216 - t45 * t246);
-    g[8] = -(t55 * t190 - t54 * t211);
-    g[9] = -(t70 * t168 - t69 * t188);
-    g[10] = -(t83 * t147 - t82 * t166);
-    g[11] = -((t82 * t88 + t83 * t90 - t84 * c_jaco_j2s6s200_joint_6) * t92
-            - (t82 * t87 + t83 * t89 - t84 * s_jaco_j2s6s200_joint_6) * t93);
+    let t576 = c_pitch * t570 + s_pitch * t572;
+    let t577 = c_pitch * t572 - s_pitch * t570;
+    c[2] = (-t110 - t108 - t106 - t104) + (s_roll * t571 + c_roll * t577);
+    let t578 = c_roll * t571 - s_roll * t577;
+    c[0] = c_yaw * t576 - s_yaw * t578;
+    c[1] = s_yaw * t576 + c_yaw * t578;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3840,6 +3840,7 @@ pub fn inverse_dynamics(
                 + (p.jaco_j2s6s200_joint_6_inertia_xz * t138
                         + p.jaco_j2s6s200_joint_6_inertia_yz * t139
                         + p.jaco_j2s6s200_joint_6_inertia_zz * t140));
+    tau[11] = t162;
     let t163 = 0.00000000000020682310711021444 * t159 + t56 * t156 + t57 * t157;
     let t164 = 0.0000000000048965888601467475 * t159 - s_jaco_j2s6s200_joint_6 * t156
         - c_jaco_j2s6s200_joint_6 * t157;
@@ -3864,6 +3865,7 @@ pub fn inverse_dynamics(
         + ((0.0000000000048965888601467475 * t162 - s_jaco_j2s6s200_joint_6 * t160
                     - c_jaco_j2s6s200_joint_6 * t161)
                 - p.jaco_j2s6s200_joint_6_origin_y * t163);
+    tau[10] = t170;
     let t171 = -0.00000000000020682310711021444 * t167 + t48 * t165 + t49 * t166;
     let t172 = t167 + t50 * t165 + t51 * t166;
     let t173 = t150 + t171;
@@ -3888,6 +3890,7 @@ pub fn inverse_dynamics(
                     + p.jaco_j2s6s200_joint_4_inertia_zz * t125))
         + (0.0000000000048965888601467475 * t170 + s_jaco_j2s6s200_joint_5 * t168
                 + c_jaco_j2s6s200_joint_5 * t169);
+    tau[9] = t178;
     let t179 = 0.00000000000020682310711021444 * t175 + t39 * t173 + t40 * t174;
     let t180 = -t175 + t41 * t173 + t42 * t174;
     let t181 = 0.0000000000048965888601467475 * t175 - s_jaco_j2s6s200_joint_4 * t173
@@ -3914,6 +3917,7 @@ pub fn inverse_dynamics(
         + ((0.0000000000048965888601467475 * t178 - s_jaco_j2s6s200_joint_4 * t176
                     - c_jaco_j2s6s200_joint_4 * t177)
                 - p.jaco_j2s6s200_joint_4_origin_y * t179);
+    tau[8] = t187;
     let t188 = s_jaco_j2s6s200_joint_3 * t183;
     let t189 = c_jaco_j2s6s200_joint_3 * t182;
     let t190 = -0.00000000000020682310711021444 * t184 + t188 - t189;
@@ -3940,6 +3944,7 @@ pub fn inverse_dynamics(
                     + p.jaco_j2s6s200_joint_2_inertia_zz * t107))
         + ((-t187 - 0.00000000000020682310711021444 * (t192 - t193))
                 - p.jaco_j2s6s200_joint_3_origin_y * t190);
+    tau[7] = t199;
     let t200 = 0.00000000000020682310711021444 * t196 + t26 * t194 + t27 * t195;
     let t201 = -t196 + t28 * t194 + t29 * t195;
     let t202 = 0.0000000000048965888601467475 * t196 - s_jaco_j2s6s200_joint_2 * t194
@@ -3966,6 +3971,7 @@ pub fn inverse_dynamics(
         + ((0.0000000000048965888601467475 * t199 - s_jaco_j2s6s200_joint_2 * t197
                     - c_jaco_j2s6s200_joint_2 * t198)
                 - p.jaco_j2s6s200_joint_2_origin_y * t200);
+    tau[6] = t208;
     let t209 = -0.0000000000000000000000010127277222968137 * t205 + t19 * t203 + t20 * t204;
     let t210 = -0.00000000000020682310711021444 * t205 + t20 * t203 + t21 * t204;
     let t211 = -t205
@@ -3984,18 +3990,22 @@ pub fn inverse_dynamics(
         + (((-0.00000000000020682310711021444 * t208 + t20 * t206 + t21 * t207)
                     + p.jaco_j2s6s200_joint_1_origin_z * t209)
                 + (p.jaco_mount_z * t209 - p.jaco_mount_x * t211));
+    tau[5] = (p.rear_right_point_x * t2 * t75 + p.rear_right_point_z * t4 * t75
+            + p.rear_left_point_x * t2 * t73 + p.rear_left_point_z * t4 * t73
+            + p.front_right_point_x * t2 * t71 + p.front_right_point_z * t4 * t71
+            + p.front_left_point_x * t2 * t69 + p.front_left_point_z * t4 * t69)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t74 + c_roll * p.rear_left_point_x * t72
+                    + c_roll * p.front_right_point_x * t70 + c_roll * p.front_left_point_x * t68)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t74
+                        - c_roll * p.rear_left_point_z * t72 - c_roll * p.front_right_point_z * t70
+                        - c_roll * p.front_left_point_z * t68))
+        + t216;
     let t217 = ((p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8)
             + p.platform_inertia_zz * t86)
         + ((-t208
                     + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t206
                             - s_jaco_j2s6s200_joint_1 * t207))
                 + p.jaco_mount_x * t210);
-    let t218 = c_pitch * t212 + s_pitch * t214;
-    let t219 = c_pitch * t214 - s_pitch * t212;
-    let t220 = c_roll * t213 - s_roll * t219;
-    tau[0] = c_yaw * t218 - s_yaw * t220;
-    tau[1] = s_yaw * t218 + c_yaw * t220;
-    tau[2] = (-t75 - t73 - t71 - t69) + (-t74 - t72 - t70 - t68) + (s_roll * t213 + c_roll * t219);
     tau[3] = s_roll * t216 + c_roll * (c_pitch * t217 - s_pitch * t215);
     tau[4] = (p.rear_right_point_z * t3 * t75 + p.rear_left_point_z * t3 * t73
             + p.front_right_point_z * t3 * t71 + p.front_left_point_z * t3 * t69
@@ -4008,22 +4018,12 @@ pub fn inverse_dynamics(
                 - s_roll * (t74 * t16 + t72 * t14 + t70 * t12 + t68 * t10 - t74 * t17 - t72 * t15
                         - t70 * t13 - t68 * t11))
         + (c_pitch * t215 + s_pitch * t217);
-    tau[5] = (p.rear_right_point_x * t2 * t75 + p.rear_right_point_z * t4 * t75
-            + p.rear_left_point_x * t2 * t73 + p.rear_left_point_z * t4 * t73
-            + p.front_right_point_x * t2 * t71 + p.front_right_point_z * t4 * t71
-            + p.front_left_point_x * t2 * t69 + p.front_left_point_z * t4 * t69)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t74 + c_roll * p.rear_left_point_x * t72
-                    + c_roll * p.front_right_point_x * t70 + c_roll * p.front_left_point_x * t68)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t74
-                        - c_roll * p.rear_left_point_z * t72 - c_roll * p.front_right_point_z * t70
-                        - c_roll * p.front_left_point_z * t68))
-        + t216;
-    tau[6] = t208;
-    tau[7] = t199;
-    tau[8] = t187;
-    tau[9] = t178;
-    tau[10] = t170;
-    tau[11] = t162;
+    let t218 = c_pitch * t212 + s_pitch * t214;
+    let t219 = c_pitch * t214 - s_pitch * t212;
+    tau[2] = (-t75 - t73 - t71 - t69) + (-t74 - t72 - t70 - t68) + (s_roll * t213 + c_roll * t219);
+    let t220 = c_roll * t213 - s_roll * t219;
+    tau[0] = c_yaw * t218 - s_yaw * t220;
+    tau[1] = s_yaw * t218 + c_yaw * t220;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,7 +13,7 @@
 //   center_of_mass             556 add   669 mul  32 div  18 sin/cos
 //   total_mass                   6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 2ff561ec1a5b2fb12287d1ebe1ad8bedcabb6689b31ebe09c81dace40b69e17a
+// Content sha256: a0f5e4b6f639f225b98653abf027b4174454192a53b58f4de7d51fcbeffcb5cd
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -117,6 +117,21 @@ pub fn frame_poses(
     let t44 = t37 * t40 + t38 * t42 - t39 * s_jaco_j2s6s200_joint_6;
     let t45 = t37 * t41 + t38 * t43 - t39 * c_jaco_j2s6s200_joint_6;
     let t46 = 0.00000000000020682310711021444 * t37 - t38 + 0.0000000000048965888601467475 * t39;
+    position[0][2] = (((((((z + (p.jaco_mount_z * t4 - p.jaco_mount_x * t5))
+                                + p.jaco_j2s6s200_joint_1_origin_z * t4)
+                            + (t14 * p.jaco_j2s6s200_joint_2_origin_y
+                                    + t15 * p.jaco_j2s6s200_joint_2_origin_z))
+                        + t21 * p.jaco_j2s6s200_joint_3_origin_y)
+                    + (t24 * p.jaco_j2s6s200_joint_4_origin_y
+                            + t25 * p.jaco_j2s6s200_joint_4_origin_z))
+                + t32 * p.jaco_j2s6s200_joint_5_origin_z)
+            + t38 * p.jaco_j2s6s200_joint_6_origin_y)
+        + t46 * p.tool_position_z;
+    rotation[0][2][0] = 0.0000000000048965888601467475 * t44 - t46;
+    rotation[0][2][1] = -0.00000000000020682310711021444 * t44 - t45
+        - 0.0000000000000000000000010127277222968137 * t46;
+    rotation[0][2][2] = -t44 + 0.00000000000020682310711021444 * t45
+        - 0.0000000000048965888601467475 * t46;
     let t47 = 0.00000000000020682310711021444 * t1 - 0.0000000000000000000000010127277222968137 * t6
         - t7;
     let t48 = t6 * t10 - t11 * t1 + 0.00000000000020682310711021444 * t7 * c_jaco_j2s6s200_joint_1;
@@ -136,8 +151,23 @@ pub fn frame_poses(
     let t60 = t34 * t57 + t36 * t58 + c_jaco_j2s6s200_joint_5 * t56;
     let t61 = t33 * t57 + t35 * t58 + s_jaco_j2s6s200_joint_5 * t56;
     let t62 = 0.0000000000048965888601467475 * t59 - t60 + 0.00000000000020682310711021444 * t61;
+    position[0][0] = (((((((x + (t6 * p.jaco_mount_x + t7 * p.jaco_mount_z))
+                                + t7 * p.jaco_j2s6s200_joint_1_origin_z)
+                            + (p.jaco_j2s6s200_joint_2_origin_y * t49
+                                    + p.jaco_j2s6s200_joint_2_origin_z * t47))
+                        + p.jaco_j2s6s200_joint_3_origin_y * t53)
+                    + (p.jaco_j2s6s200_joint_4_origin_y * t55
+                            + p.jaco_j2s6s200_joint_4_origin_z * t52))
+                + p.jaco_j2s6s200_joint_5_origin_z * t56)
+            + p.jaco_j2s6s200_joint_6_origin_y * t60)
+        + t62 * p.tool_position_z;
     let t63 = t41 * t61 + t43 * t60 - c_jaco_j2s6s200_joint_6 * t59;
     let t64 = t40 * t61 + t42 * t60 - s_jaco_j2s6s200_joint_6 * t59;
+    rotation[0][0][0] = -t62 + 0.0000000000048965888601467475 * t64;
+    rotation[0][0][1] = -0.0000000000000000000000010127277222968137 * t62 - t63
+        - 0.00000000000020682310711021444 * t64;
+    rotation[0][0][2] = -0.0000000000048965888601467475 * t62
+        + 0.00000000000020682310711021444 * t63 - t64;
     let t65 = -0.00000000000020682310711021444 * t0
         - 0.0000000000000000000000010127277222968137 * t8 - t9;
     let t66 = t8 * t10 + t11 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
@@ -157,18 +187,6 @@ pub fn frame_poses(
     let t78 = t34 * t75 + t36 * t76 + c_jaco_j2s6s200_joint_5 * t74;
     let t79 = t33 * t75 + t35 * t76 + s_jaco_j2s6s200_joint_5 * t74;
     let t80 = 0.0000000000048965888601467475 * t77 - t78 + 0.00000000000020682310711021444 * t79;
-    let t81 = t41 * t79 + t43 * t78 - c_jaco_j2s6s200_joint_6 * t77;
-    let t82 = t40 * t79 + t42 * t78 - s_jaco_j2s6s200_joint_6 * t77;
-    position[0][0] = (((((((x + (t6 * p.jaco_mount_x + t7 * p.jaco_mount_z))
-                                + t7 * p.jaco_j2s6s200_joint_1_origin_z)
-                            + (p.jaco_j2s6s200_joint_2_origin_y * t49
-                                    + p.jaco_j2s6s200_joint_2_origin_z * t47))
-                        + p.jaco_j2s6s200_joint_3_origin_y * t53)
-                    + (p.jaco_j2s6s200_joint_4_origin_y * t55
-                            + p.jaco_j2s6s200_joint_4_origin_z * t52))
-                + p.jaco_j2s6s200_joint_5_origin_z * t56)
-            + p.jaco_j2s6s200_joint_6_origin_y * t60)
-        + t62 * p.tool_position_z;
     position[0][1] = (((((((y + (t8 * p.jaco_mount_x + t9 * p.jaco_mount_z))
                                 + t9 * p.jaco_j2s6s200_joint_1_origin_z)
                             + (p.jaco_j2s6s200_joint_2_origin_y * t67
@@ -179,36 +197,41 @@ pub fn frame_poses(
                 + p.jaco_j2s6s200_joint_5_origin_z * t74)
             + p.jaco_j2s6s200_joint_6_origin_y * t78)
         + t80 * p.tool_position_z;
-    position[0][2] = (((((((z + (p.jaco_mount_z * t4 - p.jaco_mount_x * t5))
-                                + p.jaco_j2s6s200_joint_1_origin_z * t4)
-                            + (t14 * p.jaco_j2s6s200_joint_2_origin_y
-                                    + t15 * p.jaco_j2s6s200_joint_2_origin_z))
-                        + t21 * p.jaco_j2s6s200_joint_3_origin_y)
-                    + (t24 * p.jaco_j2s6s200_joint_4_origin_y
-                            + t25 * p.jaco_j2s6s200_joint_4_origin_z))
-                + t32 * p.jaco_j2s6s200_joint_5_origin_z)
-            + t38 * p.jaco_j2s6s200_joint_6_origin_y)
-        + t46 * p.tool_position_z;
-    rotation[0][0][0] = -t62 + 0.0000000000048965888601467475 * t64;
-    rotation[0][0][1] = -0.0000000000000000000000010127277222968137 * t62 - t63
-        - 0.00000000000020682310711021444 * t64;
-    rotation[0][0][2] = -0.0000000000048965888601467475 * t62
-        + 0.00000000000020682310711021444 * t63 - t64;
+    let t81 = t41 * t79 + t43 * t78 - c_jaco_j2s6s200_joint_6 * t77;
+    let t82 = t40 * t79 + t42 * t78 - s_jaco_j2s6s200_joint_6 * t77;
     rotation[0][1][0] = -t80 + 0.0000000000048965888601467475 * t82;
     rotation[0][1][1] = -0.0000000000000000000000010127277222968137 * t80 - t81
         - 0.00000000000020682310711021444 * t82;
     rotation[0][1][2] = -0.0000000000048965888601467475 * t80
         + 0.00000000000020682310711021444 * t81 - t82;
-    rotation[0][2][0] = 0.0000000000048965888601467475 * t44 - t46;
-    rotation[0][2][1] = -0.00000000000020682310711021444 * t44 - t45
-        - 0.0000000000000000000000010127277222968137 * t46;
-    rotation[0][2][2] = -t44 + 0.00000000000020682310711021444 * t45
-        - 0.0000000000048965888601467475 * t46;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -221,12 +244,17 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let jaco_j2s6s200_joint_4 = q[9];
     let jaco_j2s6s200_joint_5 = q[10];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
     let t0 = s_yaw * c_roll;
+    jacobian[0][3][5] = -t0;
     let t1 = c_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
     let t4 = t1;
+    jacobian[0][4][5] = t4;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t5 = c_roll * c_pitch;
     let t6 = c_roll * s_pitch;
@@ -244,6 +272,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t5;
     let t16 = -0.00000000000020682310711021444 * s_roll
         + 0.0000000000000000000000010127277222968137 * t6 - t5;
+    jacobian[0][5][6] = t16;
     let t17 = (z + (p.jaco_mount_z * t5 - p.jaco_mount_x * t6))
         + p.jaco_j2s6s200_joint_1_origin_z * t5;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
@@ -258,6 +287,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t22 = t14 * t18 + t15 * t20 - t16 * s_jaco_j2s6s200_joint_2;
     let t23 = t14 * t19 + t15 * t21 - t16 * c_jaco_j2s6s200_joint_2;
     let t24 = 0.00000000000020682310711021444 * t14 - t15 + 0.0000000000048965888601467475 * t16;
+    jacobian[0][5][7] = t24;
     let t25 = t17
         + (t15 * p.jaco_j2s6s200_joint_2_origin_y + t16 * p.jaco_j2s6s200_joint_2_origin_z);
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
@@ -266,6 +296,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t27 = t22 * s_jaco_j2s6s200_joint_3 + t23 * c_jaco_j2s6s200_joint_3
         - 0.00000000000020682310711021444 * t24 * s_jaco_j2s6s200_joint_3;
     let t28 = -0.00000000000020682310711021444 * t22 - t24;
+    jacobian[0][5][8] = t28;
     let t29 = t25 + t23 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
     let t30 = -c_jaco_j2s6s200_joint_4
@@ -279,6 +310,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t34 = t26 * t30 + t27 * t32 - t28 * s_jaco_j2s6s200_joint_4;
     let t35 = t26 * t31 + t27 * t33 - t28 * c_jaco_j2s6s200_joint_4;
     let t36 = 0.00000000000020682310711021444 * t26 - t27 + 0.0000000000048965888601467475 * t28;
+    jacobian[0][5][9] = t36;
     let t37 = t29
         + (t27 * p.jaco_j2s6s200_joint_4_origin_y + t28 * p.jaco_j2s6s200_joint_4_origin_z);
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
@@ -292,49 +324,63 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
     let t42 = t34 * t39 + t35 * t41 + t36 * c_jaco_j2s6s200_joint_5;
     let t43 = -0.00000000000020682310711021444 * t34 + t35 + 0.0000000000048965888601467475 * t36;
+    jacobian[0][5][10] = t43;
     let t44 = t37 + t36 * p.jaco_j2s6s200_joint_5_origin_z;
     let t45 = 0.00000000000020682310711021444 * (t34 * t38 + t35 * t40
             + t36 * s_jaco_j2s6s200_joint_5)
         - t42 + 0.0000000000048965888601467475 * t43;
+    jacobian[0][5][11] = t45;
     let t46 = t44 + t42 * p.jaco_j2s6s200_joint_6_origin_y;
     let t47 = 0.00000000000020682310711021444 * t0 - 0.0000000000000000000000010127277222968137 * t7
         - t8;
+    jacobian[0][3][6] = t47;
     let t48 = t7 * t11 - t12 * t0 + 0.00000000000020682310711021444 * t8 * c_jaco_j2s6s200_joint_1;
     let t49 = t7 * t12 - t13 * t0 - 0.00000000000020682310711021444 * t8 * s_jaco_j2s6s200_joint_1;
     let t50 = 0.0000000000048965888601467475 * t47 + 0.00000000000020682310711021444 * t48 - t49;
+    jacobian[0][3][7] = t50;
     let t51 = t18 * t48 + t20 * t49 - s_jaco_j2s6s200_joint_2 * t47;
     let t52 = -t50 - 0.00000000000020682310711021444 * t51;
+    jacobian[0][3][8] = t52;
     let t53 = t19 * t48 + t21 * t49 - c_jaco_j2s6s200_joint_2 * t47;
     let t54 = s_jaco_j2s6s200_joint_3 * t53 - c_jaco_j2s6s200_joint_3 * t51
         + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t50;
     let t55 = s_jaco_j2s6s200_joint_3 * t51 + c_jaco_j2s6s200_joint_3 * t53
         - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t50;
     let t56 = 0.0000000000048965888601467475 * t52 + 0.00000000000020682310711021444 * t54 - t55;
+    jacobian[0][3][9] = t56;
     let t57 = t30 * t54 + t32 * t55 - s_jaco_j2s6s200_joint_4 * t52;
     let t58 = t31 * t54 + t33 * t55 - c_jaco_j2s6s200_joint_4 * t52;
     let t59 = 0.0000000000048965888601467475 * t56 - 0.00000000000020682310711021444 * t57 + t58;
+    jacobian[0][3][10] = t59;
     let t60 = t39 * t57 + t41 * t58 + c_jaco_j2s6s200_joint_5 * t56;
     let t61 = 0.0000000000048965888601467475 * t59 - t60
         + 0.00000000000020682310711021444 * (t38 * t57 + t40 * t58 + s_jaco_j2s6s200_joint_5 * t56);
+    jacobian[0][3][11] = t61;
     let t62 = -0.00000000000020682310711021444 * t4
         - 0.0000000000000000000000010127277222968137 * t9 - t10;
+    jacobian[0][4][6] = t62;
     let t63 = t9 * t11 + t12 * t1 + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
     let t64 = t9 * t12 + t13 * t1 - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
     let t65 = 0.0000000000048965888601467475 * t62 + 0.00000000000020682310711021444 * t63 - t64;
+    jacobian[0][4][7] = t65;
     let t66 = t18 * t63 + t20 * t64 - s_jaco_j2s6s200_joint_2 * t62;
     let t67 = -t65 - 0.00000000000020682310711021444 * t66;
+    jacobian[0][4][8] = t67;
     let t68 = t19 * t63 + t21 * t64 - c_jaco_j2s6s200_joint_2 * t62;
     let t69 = s_jaco_j2s6s200_joint_3 * t68 - c_jaco_j2s6s200_joint_3 * t66
         + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t65;
     let t70 = s_jaco_j2s6s200_joint_3 * t66 + c_jaco_j2s6s200_joint_3 * t68
         - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t65;
     let t71 = 0.0000000000048965888601467475 * t67 + 0.00000000000020682310711021444 * t69 - t70;
+    jacobian[0][4][9] = t71;
     let t72 = t30 * t69 + t32 * t70 - s_jaco_j2s6s200_joint_4 * t67;
     let t73 = t31 * t69 + t33 * t70 - c_jaco_j2s6s200_joint_4 * t67;
     let t74 = 0.0000000000048965888601467475 * t71 - 0.00000000000020682310711021444 * t72 + t73;
+    jacobian[0][4][10] = t74;
     let t75 = t39 * t72 + t41 * t73 + c_jaco_j2s6s200_joint_5 * t71;
     let t76 = 0.0000000000048965888601467475 * t74 - t75
         + 0.00000000000020682310711021444 * (t38 * t72 + t40 * t73 + s_jaco_j2s6s200_joint_5 * t71);
+    jacobian[0][4][11] = t76;
     let t77 = (x + (t7 * p.jaco_mount_x + t8 * p.jaco_mount_z))
         + t8 * p.jaco_j2s6s200_joint_1_origin_z;
     let t78 = (y + (t9 * p.jaco_mount_x + t10 * p.jaco_mount_z))
@@ -358,97 +404,51 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t91 = t46 + t45 * p.tool_position_z;
     let t92 = -t87 + t89;
     let t93 = -t88 + t90;
+    jacobian[0][2][11] = t61 * t93 - t76 * t92;
     let t94 = -t46 + t91;
+    jacobian[0][0][11] = t76 * t94 - t45 * t93;
+    jacobian[0][1][11] = t45 * t92 - t61 * t94;
     let t95 = -t85 + t89;
     let t96 = -t86 + t90;
+    jacobian[0][2][10] = t59 * t96 - t74 * t95;
     let t97 = -t44 + t91;
+    jacobian[0][0][10] = t74 * t97 - t43 * t96;
+    jacobian[0][1][10] = t43 * t95 - t59 * t97;
     let t98 = -t83 + t89;
     let t99 = -t84 + t90;
+    jacobian[0][2][9] = t56 * t99 - t71 * t98;
     let t100 = -t37 + t91;
+    jacobian[0][0][9] = t71 * t100 - t36 * t99;
+    jacobian[0][1][9] = t36 * t98 - t56 * t100;
     let t101 = -t81 + t89;
     let t102 = -t82 + t90;
+    jacobian[0][2][8] = t52 * t102 - t67 * t101;
     let t103 = -t29 + t91;
+    jacobian[0][0][8] = t67 * t103 - t28 * t102;
+    jacobian[0][1][8] = t28 * t101 - t52 * t103;
     let t104 = -t79 + t89;
     let t105 = -t80 + t90;
+    jacobian[0][2][7] = t50 * t105 - t65 * t104;
     let t106 = -t25 + t91;
+    jacobian[0][0][7] = t65 * t106 - t24 * t105;
+    jacobian[0][1][7] = t24 * t104 - t50 * t106;
     let t107 = -t77 + t89;
     let t108 = -t78 + t90;
+    jacobian[0][2][6] = t47 * t108 - t62 * t107;
     let t109 = -t17 + t91;
-    let t110 = -x + t89;
-    let t111 = -y + t90;
-    let t112 = -z + t91;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t111;
-    jacobian[0][0][4] = s_yaw * t112;
-    jacobian[0][0][5] = t112 * t1 - s_roll * t111;
     jacobian[0][0][6] = t62 * t109 - t16 * t108;
-    jacobian[0][0][7] = t65 * t106 - t24 * t105;
-    jacobian[0][0][8] = t67 * t103 - t28 * t102;
-    jacobian[0][0][9] = t71 * t100 - t36 * t99;
-    jacobian[0][0][10] = t74 * t97 - t43 * t96;
-    jacobian[0][0][11] = t76 * t94 - t45 * t93;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t110;
-    jacobian[0][1][4] = -c_yaw * t112;
-    jacobian[0][1][5] = s_roll * t110 + t112 * t0;
     jacobian[0][1][6] = t16 * t107 - t47 * t109;
-    jacobian[0][1][7] = t24 * t104 - t50 * t106;
-    jacobian[0][1][8] = t28 * t101 - t52 * t103;
-    jacobian[0][1][9] = t36 * t98 - t56 * t100;
-    jacobian[0][1][10] = t43 * t95 - t59 * t97;
-    jacobian[0][1][11] = t45 * t92 - t61 * t94;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
+    let t110 = -x + t89;
+    jacobian[0][1][3] = t110;
+    let t111 = -y + t90;
+    jacobian[0][0][3] = -t111;
     jacobian[0][2][4] = c_yaw * t111 - s_yaw * t110;
     jacobian[0][2][5] = -t110 * t1 - t111 * t0;
-    jacobian[0][2][6] = t47 * t108 - t62 * t107;
-    jacobian[0][2][7] = t50 * t105 - t65 * t104;
-    jacobian[0][2][8] = t52 * t102 - t67 * t101;
-    jacobian[0][2][9] = t56 * t99 - t71 * t98;
-    jacobian[0][2][10] = t59 * t96 - t74 * t95;
-    jacobian[0][2][11] = t61 * t93 - t76 * t92;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = -t0;
-    jacobian[0][3][6] = t47;
-    jacobian[0][3][7] = t50;
-    jacobian[0][3][8] = t52;
-    jacobian[0][3][9] = t56;
-    jacobian[0][3][10] = t59;
-    jacobian[0][3][11] = t61;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t4;
-    jacobian[0][4][6] = t62;
-    jacobian[0][4][7] = t65;
-    jacobian[0][4][8] = t67;
-    jacobian[0][4][9] = t71;
-    jacobian[0][4][10] = t74;
-    jacobian[0][4][11] = t76;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t16;
-    jacobian[0][5][7] = t24;
-    jacobian[0][5][8] = t28;
-    jacobian[0][5][9] = t36;
-    jacobian[0][5][10] = t43;
-    jacobian[0][5][11] = t45;
+    let t112 = -z + t91;
+    jacobian[0][0][4] = s_yaw * t112;
+    jacobian[0][0][5] = t112 * t1 - s_roll * t111;
+    jacobian[0][1][4] = -c_yaw * t112;
+    jacobian[0][1][5] = s_roll * t110 + t112 * t0;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -624,10 +624,20 @@ pub fn frame_velocities(
     let t107 = t104 + jaco_j2s6s200_joint_5_dot * t81;
     let t108 = t105 + jaco_j2s6s200_joint_5_dot * t46;
     let t109 = t106 + jaco_j2s6s200_joint_6_dot * t66;
+    velocity[0][3] = t109;
     let t110 = t107 + jaco_j2s6s200_joint_6_dot * t84;
+    velocity[0][4] = t110;
     let t111 = t108 + jaco_j2s6s200_joint_6_dot * t48;
+    velocity[0][5] = t111;
     let t112 = t48 * p.tool_position_z;
     let t113 = t66 * p.tool_position_z;
+    velocity[0][1] = (((((((y_dot + (t85 * t93 - t10 * t91)) + (t93 * t11 - t19 * t91))
+                            + (t87 * t96 - t27 * t94))
+                        + (t99 * t56 - t97 * t28))
+                    + (t89 * t102 - t39 * t100))
+                + (t105 * t60 - t103 * t40))
+            + (t108 * t65 - t106 * t47))
+        + (t111 * t113 - t109 * t112);
     let t114 = t84 * p.tool_position_z;
     velocity[0][0] = (((((((x_dot + (t10 * t92 - t86 * t93)) + (t19 * t92 - t93 * t12))
                             + (t27 * t95 - t88 * t96))
@@ -636,13 +646,6 @@ pub fn frame_velocities(
                 + (t104 * t40 - t105 * t78))
             + (t107 * t47 - t108 * t83))
         + (t110 * t112 - t111 * t114);
-    velocity[0][1] = (((((((y_dot + (t85 * t93 - t10 * t91)) + (t93 * t11 - t19 * t91))
-                            + (t87 * t96 - t27 * t94))
-                        + (t99 * t56 - t97 * t28))
-                    + (t89 * t102 - t39 * t100))
-                + (t105 * t60 - t103 * t40))
-            + (t108 * t65 - t106 * t47))
-        + (t111 * t113 - t109 * t112);
     velocity[0][2] = (((((((z_dot + (t86 * t91 - t85 * t92)) + (t91 * t12 - t92 * t11))
                             + (t88 * t94 - t87 * t95))
                         + (t97 * t74 - t98 * t56))
@@ -650,9 +653,6 @@ pub fn frame_velocities(
                 + (t103 * t78 - t104 * t60))
             + (t106 * t83 - t107 * t65))
         + (t109 * t114 - t110 * t113);
-    velocity[0][3] = t109;
-    velocity[0][4] = t110;
-    velocity[0][5] = t111;
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -892,13 +892,24 @@ pub fn frame_bias_accelerations(
     let t172 = t163 + t105;
     let t173 = t164 + t57;
     let t174 = t165 + (t163 * t57 - t164 * t105);
+    bias[0][3] = t174;
     let t175 = t166 + (t164 * t81 - t162 * t57);
+    bias[0][4] = t175;
     let t176 = t167 + (t162 * t105 - t163 * t81);
+    bias[0][5] = t176;
     let t177 = t56 * p.tool_position_z;
     let t178 = t80 * p.tool_position_z;
     let t179 = t104 * p.tool_position_z;
     let t180 = t172 * t177 - t173 * t179;
     let t181 = t173 * t178 - t171 * t177;
+    bias[0][2] = ((((((((t107 * t118 - t106 * t119) + (t115 * t121 - t116 * t120))
+                                + ((t118 * t15 - t119 * t14) + (t115 * t124 - t116 * t123)))
+                            + ((t109 * t129 - t108 * t130) + (t126 * t133 - t127 * t132)))
+                        + ((t138 * t92 - t139 * t68) + (t135 * t142 - t136 * t141)))
+                    + ((t111 * t147 - t110 * t148) + (t144 * t151 - t145 * t150)))
+                + ((t156 * t96 - t157 * t72) + (t153 * t160 - t154 * t159)))
+            + ((t165 * t103 - t166 * t79) + (t162 * t169 - t163 * t168)))
+        + ((t174 * t179 - t175 * t178) + (t171 * t181 - t172 * t180));
     let t182 = t171 * t179 - t172 * t178;
     bias[0][0] = ((((((((t13 * t119 - t107 * t114) + (t116 * t122 - t117 * t121))
                                 + ((t23 * t119 - t114 * t15) + (t116 * t125 - t117 * t124)))
@@ -916,17 +927,6 @@ pub fn frame_bias_accelerations(
                 + ((t158 * t72 - t156 * t47) + (t155 * t159 - t153 * t161)))
             + ((t167 * t79 - t165 * t55) + (t164 * t168 - t162 * t170)))
         + ((t176 * t178 - t174 * t177) + (t173 * t180 - t171 * t182));
-    bias[0][2] = ((((((((t107 * t118 - t106 * t119) + (t115 * t121 - t116 * t120))
-                                + ((t118 * t15 - t119 * t14) + (t115 * t124 - t116 * t123)))
-                            + ((t109 * t129 - t108 * t130) + (t126 * t133 - t127 * t132)))
-                        + ((t138 * t92 - t139 * t68) + (t135 * t142 - t136 * t141)))
-                    + ((t111 * t147 - t110 * t148) + (t144 * t151 - t145 * t150)))
-                + ((t156 * t96 - t157 * t72) + (t153 * t160 - t154 * t159)))
-            + ((t165 * t103 - t166 * t79) + (t162 * t169 - t163 * t168)))
-        + ((t174 * t179 - t175 * t178) + (t171 * t181 - t172 * t180));
-    bias[0][3] = t174;
-    bias[0][4] = t175;
-    bias[0][5] = t176;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -940,6 +940,29 @@ pub fn frame_kinematics(
     jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
     bias: &mut [[f64; 6]; FRAMES],
 ) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -962,14 +985,19 @@ pub fn frame_kinematics(
     let jaco_j2s6s200_joint_5_dot = qd[10];
     let jaco_j2s6s200_joint_6_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
     let t0 = c_yaw * roll_dot;
     let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
     let t2 = s_yaw * c_roll;
+    jacobian[0][3][5] = -t2;
     let t3 = c_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
     let t6 = t3;
+    jacobian[0][4][5] = t6;
     let t7 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t8 = c_roll * c_pitch;
@@ -991,6 +1019,7 @@ pub fn frame_kinematics(
         - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t8;
     let t22 = -0.00000000000020682310711021444 * s_roll
         + 0.0000000000000000000000010127277222968137 * t9 - t8;
+    jacobian[0][5][6] = t22;
     let t23 = jaco_j2s6s200_joint_1_dot * t22;
     let t24 = p.jaco_j2s6s200_joint_1_origin_z * t8;
     let t25 = (z + t14) + t24;
@@ -1006,6 +1035,7 @@ pub fn frame_kinematics(
     let t30 = t20 * t26 + t21 * t28 - t22 * s_jaco_j2s6s200_joint_2;
     let t31 = t20 * t27 + t21 * t29 - t22 * c_jaco_j2s6s200_joint_2;
     let t32 = 0.00000000000020682310711021444 * t20 - t21 + 0.0000000000048965888601467475 * t22;
+    jacobian[0][5][7] = t32;
     let t33 = jaco_j2s6s200_joint_2_dot * t32;
     let t34 = t21 * p.jaco_j2s6s200_joint_2_origin_y + t22 * p.jaco_j2s6s200_joint_2_origin_z;
     let t35 = t25 + t34;
@@ -1016,6 +1046,7 @@ pub fn frame_kinematics(
     let t38 = t30 * s_jaco_j2s6s200_joint_3 + t31 * c_jaco_j2s6s200_joint_3
         - 0.00000000000020682310711021444 * t32 * s_jaco_j2s6s200_joint_3;
     let t39 = -0.00000000000020682310711021444 * t30 - t32;
+    jacobian[0][5][8] = t39;
     let t40 = jaco_j2s6s200_joint_3_dot * t39;
     let t41 = t35 + t36;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
@@ -1030,6 +1061,7 @@ pub fn frame_kinematics(
     let t46 = t37 * t42 + t38 * t44 - t39 * s_jaco_j2s6s200_joint_4;
     let t47 = t37 * t43 + t38 * t45 - t39 * c_jaco_j2s6s200_joint_4;
     let t48 = 0.00000000000020682310711021444 * t37 - t38 + 0.0000000000048965888601467475 * t39;
+    jacobian[0][5][9] = t48;
     let t49 = jaco_j2s6s200_joint_4_dot * t48;
     let t50 = t38 * p.jaco_j2s6s200_joint_4_origin_y + t39 * p.jaco_j2s6s200_joint_4_origin_z;
     let t51 = t41 + t50;
@@ -1046,6 +1078,7 @@ pub fn frame_kinematics(
     let t57 = t46 * t53 + t47 * t55 + t48 * s_jaco_j2s6s200_joint_5;
     let t58 = t46 * t54 + t47 * t56 + t48 * c_jaco_j2s6s200_joint_5;
     let t59 = -0.00000000000020682310711021444 * t46 + t47 + 0.0000000000048965888601467475 * t48;
+    jacobian[0][5][10] = t59;
     let t60 = jaco_j2s6s200_joint_5_dot * t59;
     let t61 = t51 + t52;
     let t62 = t58 * p.jaco_j2s6s200_joint_6_origin_y;
@@ -1061,19 +1094,28 @@ pub fn frame_kinematics(
     let t67 = t57 * t63 + t58 * t65 - t59 * s_jaco_j2s6s200_joint_6;
     let t68 = t57 * t64 + t58 * t66 - t59 * c_jaco_j2s6s200_joint_6;
     let t69 = 0.00000000000020682310711021444 * t57 - t58 + 0.0000000000048965888601467475 * t59;
+    rotation[0][2][0] = 0.0000000000048965888601467475 * t67 - t69;
+    rotation[0][2][1] = -0.00000000000020682310711021444 * t67 - t68
+        - 0.0000000000000000000000010127277222968137 * t69;
+    rotation[0][2][2] = -t67 + 0.00000000000020682310711021444 * t68
+        - 0.0000000000048965888601467475 * t69;
+    jacobian[0][5][11] = t69;
     let t70 = jaco_j2s6s200_joint_6_dot * t69;
     let t71 = t61 + t62;
     let t72 = 0.00000000000020682310711021444 * t2
         - 0.0000000000000000000000010127277222968137 * t10 - t11;
+    jacobian[0][3][6] = t72;
     let t73 = jaco_j2s6s200_joint_1_dot * t72;
     let t74 = t10 * t17 - t18 * t2
         + 0.00000000000020682310711021444 * t11 * c_jaco_j2s6s200_joint_1;
     let t75 = t10 * t18 - t19 * t2
         - 0.00000000000020682310711021444 * t11 * s_jaco_j2s6s200_joint_1;
     let t76 = 0.0000000000048965888601467475 * t72 + 0.00000000000020682310711021444 * t74 - t75;
+    jacobian[0][3][7] = t76;
     let t77 = jaco_j2s6s200_joint_2_dot * t76;
     let t78 = t26 * t74 + t28 * t75 - s_jaco_j2s6s200_joint_2 * t72;
     let t79 = -t76 - 0.00000000000020682310711021444 * t78;
+    jacobian[0][3][8] = t79;
     let t80 = jaco_j2s6s200_joint_3_dot * t79;
     let t81 = t27 * t74 + t29 * t75 - c_jaco_j2s6s200_joint_2 * t72;
     let t82 = p.jaco_j2s6s200_joint_3_origin_y * t81;
@@ -1082,30 +1124,41 @@ pub fn frame_kinematics(
     let t84 = s_jaco_j2s6s200_joint_3 * t78 + c_jaco_j2s6s200_joint_3 * t81
         - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t76;
     let t85 = 0.0000000000048965888601467475 * t79 + 0.00000000000020682310711021444 * t83 - t84;
+    jacobian[0][3][9] = t85;
     let t86 = p.jaco_j2s6s200_joint_5_origin_z * t85;
     let t87 = jaco_j2s6s200_joint_4_dot * t85;
     let t88 = t42 * t83 + t44 * t84 - s_jaco_j2s6s200_joint_4 * t79;
     let t89 = t43 * t83 + t45 * t84 - c_jaco_j2s6s200_joint_4 * t79;
     let t90 = 0.0000000000048965888601467475 * t85 - 0.00000000000020682310711021444 * t88 + t89;
+    jacobian[0][3][10] = t90;
     let t91 = jaco_j2s6s200_joint_5_dot * t90;
     let t92 = t54 * t88 + t56 * t89 + c_jaco_j2s6s200_joint_5 * t85;
     let t93 = p.jaco_j2s6s200_joint_6_origin_y * t92;
     let t94 = t53 * t88 + t55 * t89 + s_jaco_j2s6s200_joint_5 * t85;
     let t95 = 0.0000000000048965888601467475 * t90 - t92 + 0.00000000000020682310711021444 * t94;
+    jacobian[0][3][11] = t95;
     let t96 = jaco_j2s6s200_joint_6_dot * t95;
     let t97 = t64 * t94 + t66 * t92 - c_jaco_j2s6s200_joint_6 * t90;
     let t98 = t63 * t94 + t65 * t92 - s_jaco_j2s6s200_joint_6 * t90;
+    rotation[0][0][0] = -t95 + 0.0000000000048965888601467475 * t98;
+    rotation[0][0][1] = -0.0000000000000000000000010127277222968137 * t95 - t97
+        - 0.00000000000020682310711021444 * t98;
+    rotation[0][0][2] = -0.0000000000048965888601467475 * t95
+        + 0.00000000000020682310711021444 * t97 - t98;
     let t99 = -0.00000000000020682310711021444 * t6
         - 0.0000000000000000000000010127277222968137 * t12 - t13;
+    jacobian[0][4][6] = t99;
     let t100 = jaco_j2s6s200_joint_1_dot * t99;
     let t101 = t12 * t17 + t18 * t3
         + 0.00000000000020682310711021444 * t13 * c_jaco_j2s6s200_joint_1;
     let t102 = t12 * t18 + t19 * t3
         - 0.00000000000020682310711021444 * t13 * s_jaco_j2s6s200_joint_1;
     let t103 = 0.0000000000048965888601467475 * t99 + 0.00000000000020682310711021444 * t101 - t102;
+    jacobian[0][4][7] = t103;
     let t104 = jaco_j2s6s200_joint_2_dot * t103;
     let t105 = t26 * t101 + t28 * t102 - s_jaco_j2s6s200_joint_2 * t99;
     let t106 = -t103 - 0.00000000000020682310711021444 * t105;
+    jacobian[0][4][8] = t106;
     let t107 = jaco_j2s6s200_joint_3_dot * t106;
     let t108 = t27 * t101 + t29 * t102 - c_jaco_j2s6s200_joint_2 * t99;
     let t109 = p.jaco_j2s6s200_joint_3_origin_y * t108;
@@ -1115,21 +1168,29 @@ pub fn frame_kinematics(
         - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t103;
     let t112 = 0.0000000000048965888601467475 * t106 + 0.00000000000020682310711021444 * t110
         - t111;
+    jacobian[0][4][9] = t112;
     let t113 = p.jaco_j2s6s200_joint_5_origin_z * t112;
     let t114 = jaco_j2s6s200_joint_4_dot * t112;
     let t115 = t42 * t110 + t44 * t111 - s_jaco_j2s6s200_joint_4 * t106;
     let t116 = t43 * t110 + t45 * t111 - c_jaco_j2s6s200_joint_4 * t106;
     let t117 = 0.0000000000048965888601467475 * t112 - 0.00000000000020682310711021444 * t115
         + t116;
+    jacobian[0][4][10] = t117;
     let t118 = jaco_j2s6s200_joint_5_dot * t117;
     let t119 = t54 * t115 + t56 * t116 + c_jaco_j2s6s200_joint_5 * t112;
     let t120 = p.jaco_j2s6s200_joint_6_origin_y * t119;
     let t121 = t53 * t115 + t55 * t116 + s_jaco_j2s6s200_joint_5 * t112;
     let t122 = 0.0000000000048965888601467475 * t117 - t119
         + 0.00000000000020682310711021444 * t121;
+    jacobian[0][4][11] = t122;
     let t123 = jaco_j2s6s200_joint_6_dot * t122;
     let t124 = t64 * t121 + t66 * t119 - c_jaco_j2s6s200_joint_6 * t117;
     let t125 = t63 * t121 + t65 * t119 - s_jaco_j2s6s200_joint_6 * t117;
+    rotation[0][1][0] = -t122 + 0.0000000000048965888601467475 * t125;
+    rotation[0][1][1] = -0.0000000000000000000000010127277222968137 * t122 - t124
+        - 0.00000000000020682310711021444 * t125;
+    rotation[0][1][2] = -0.0000000000048965888601467475 * t122
+        + 0.00000000000020682310711021444 * t124 - t125;
     let t126 = t10 * p.jaco_mount_x + t11 * p.jaco_mount_z;
     let t127 = t12 * p.jaco_mount_x + t13 * p.jaco_mount_z;
     let t128 = (x + t126) + t15;
@@ -1211,128 +1272,31 @@ pub fn frame_kinematics(
     let t204 = t195 + t123;
     let t205 = t196 + t70;
     let t206 = t197 + (t195 * t70 - t196 * t123);
+    bias[0][3] = t206;
     let t207 = t198 + (t196 * t96 - t194 * t70);
+    bias[0][4] = t207;
     let t208 = t199 + (t194 * t123 - t195 * t96);
+    bias[0][5] = t208;
     let t209 = t69 * p.tool_position_z;
     let t210 = t95 * p.tool_position_z;
     let t211 = t122 * p.tool_position_z;
     let t212 = t142 + t210;
+    position[0][0] = t212;
     let t213 = t143 + t211;
+    position[0][1] = t213;
     let t214 = t71 + t209;
+    position[0][2] = t214;
     let t215 = t204 * t209 - t205 * t211;
     let t216 = t205 * t210 - t203 * t209;
+    bias[0][2] = ((((((((t127 * t150 - t126 * t151) + (t147 * t153 - t148 * t152))
+                                + ((t150 * t16 - t151 * t15) + (t147 * t156 - t148 * t155)))
+                            + ((t131 * t161 - t130 * t162) + (t158 * t165 - t159 * t164)))
+                        + ((t170 * t109 - t171 * t82) + (t167 * t174 - t168 * t173)))
+                    + ((t137 * t179 - t136 * t180) + (t176 * t183 - t177 * t182)))
+                + ((t188 * t113 - t189 * t86) + (t185 * t192 - t186 * t191)))
+            + ((t197 * t120 - t198 * t93) + (t194 * t201 - t195 * t200)))
+        + ((t206 * t211 - t207 * t210) + (t203 * t216 - t204 * t215));
     let t217 = t203 * t211 - t204 * t210;
-    let t218 = -t142 + t212;
-    let t219 = -t143 + t213;
-    let t220 = -t71 + t214;
-    let t221 = -t140 + t212;
-    let t222 = -t141 + t213;
-    let t223 = -t61 + t214;
-    let t224 = -t138 + t212;
-    let t225 = -t139 + t213;
-    let t226 = -t51 + t214;
-    let t227 = -t134 + t212;
-    let t228 = -t135 + t213;
-    let t229 = -t41 + t214;
-    let t230 = -t132 + t212;
-    let t231 = -t133 + t213;
-    let t232 = -t35 + t214;
-    let t233 = -t128 + t212;
-    let t234 = -t129 + t213;
-    let t235 = -t25 + t214;
-    let t236 = -x + t212;
-    let t237 = -y + t213;
-    let t238 = -z + t214;
-    position[0][0] = t212;
-    position[0][1] = t213;
-    position[0][2] = t214;
-    rotation[0][0][0] = -t95 + 0.0000000000048965888601467475 * t98;
-    rotation[0][0][1] = -0.0000000000000000000000010127277222968137 * t95 - t97
-        - 0.00000000000020682310711021444 * t98;
-    rotation[0][0][2] = -0.0000000000048965888601467475 * t95
-        + 0.00000000000020682310711021444 * t97 - t98;
-    rotation[0][1][0] = -t122 + 0.0000000000048965888601467475 * t125;
-    rotation[0][1][1] = -0.0000000000000000000000010127277222968137 * t122 - t124
-        - 0.00000000000020682310711021444 * t125;
-    rotation[0][1][2] = -0.0000000000048965888601467475 * t122
-        + 0.00000000000020682310711021444 * t124 - t125;
-    rotation[0][2][0] = 0.0000000000048965888601467475 * t67 - t69;
-    rotation[0][2][1] = -0.00000000000020682310711021444 * t67 - t68
-        - 0.0000000000000000000000010127277222968137 * t69;
-    rotation[0][2][2] = -t67 + 0.00000000000020682310711021444 * t68
-        - 0.0000000000048965888601467475 * t69;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t237;
-    jacobian[0][0][4] = s_yaw * t238;
-    jacobian[0][0][5] = t238 * t3 - s_roll * t237;
-    jacobian[0][0][6] = t99 * t235 - t22 * t234;
-    jacobian[0][0][7] = t103 * t232 - t32 * t231;
-    jacobian[0][0][8] = t106 * t229 - t39 * t228;
-    jacobian[0][0][9] = t112 * t226 - t48 * t225;
-    jacobian[0][0][10] = t117 * t223 - t59 * t222;
-    jacobian[0][0][11] = t122 * t220 - t69 * t219;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t236;
-    jacobian[0][1][4] = -c_yaw * t238;
-    jacobian[0][1][5] = s_roll * t236 + t238 * t2;
-    jacobian[0][1][6] = t22 * t233 - t72 * t235;
-    jacobian[0][1][7] = t32 * t230 - t76 * t232;
-    jacobian[0][1][8] = t39 * t227 - t79 * t229;
-    jacobian[0][1][9] = t48 * t224 - t85 * t226;
-    jacobian[0][1][10] = t59 * t221 - t90 * t223;
-    jacobian[0][1][11] = t69 * t218 - t95 * t220;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t237 - s_yaw * t236;
-    jacobian[0][2][5] = -t236 * t3 - t237 * t2;
-    jacobian[0][2][6] = t72 * t234 - t99 * t233;
-    jacobian[0][2][7] = t76 * t231 - t103 * t230;
-    jacobian[0][2][8] = t79 * t228 - t106 * t227;
-    jacobian[0][2][9] = t85 * t225 - t112 * t224;
-    jacobian[0][2][10] = t90 * t222 - t117 * t221;
-    jacobian[0][2][11] = t95 * t219 - t122 * t218;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = -t2;
-    jacobian[0][3][6] = t72;
-    jacobian[0][3][7] = t76;
-    jacobian[0][3][8] = t79;
-    jacobian[0][3][9] = t85;
-    jacobian[0][3][10] = t90;
-    jacobian[0][3][11] = t95;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t6;
-    jacobian[0][4][6] = t99;
-    jacobian[0][4][7] = t103;
-    jacobian[0][4][8] = t106;
-    jacobian[0][4][9] = t112;
-    jacobian[0][4][10] = t117;
-    jacobian[0][4][11] = t122;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t22;
-    jacobian[0][5][7] = t32;
-    jacobian[0][5][8] = t39;
-    jacobian[0][5][9] = t48;
-    jacobian[0][5][10] = t59;
-    jacobian[0][5][11] = t69;
     bias[0][0] = ((((((((t14 * t151 - t127 * t146) + (t148 * t154 - t149 * t153))
                                 + ((t24 * t151 - t146 * t16) + (t148 * t157 - t149 * t156)))
                             + ((t34 * t162 - t131 * t163) + (t159 * t166 - t160 * t165)))
@@ -1349,17 +1313,53 @@ pub fn frame_kinematics(
                 + ((t190 * t86 - t188 * t52) + (t187 * t191 - t185 * t193)))
             + ((t199 * t93 - t197 * t62) + (t196 * t200 - t194 * t202)))
         + ((t208 * t210 - t206 * t209) + (t205 * t215 - t203 * t217));
-    bias[0][2] = ((((((((t127 * t150 - t126 * t151) + (t147 * t153 - t148 * t152))
-                                + ((t150 * t16 - t151 * t15) + (t147 * t156 - t148 * t155)))
-                            + ((t131 * t161 - t130 * t162) + (t158 * t165 - t159 * t164)))
-                        + ((t170 * t109 - t171 * t82) + (t167 * t174 - t168 * t173)))
-                    + ((t137 * t179 - t136 * t180) + (t176 * t183 - t177 * t182)))
-                + ((t188 * t113 - t189 * t86) + (t185 * t192 - t186 * t191)))
-            + ((t197 * t120 - t198 * t93) + (t194 * t201 - t195 * t200)))
-        + ((t206 * t211 - t207 * t210) + (t203 * t216 - t204 * t215));
-    bias[0][3] = t206;
-    bias[0][4] = t207;
-    bias[0][5] = t208;
+    let t218 = -t142 + t212;
+    let t219 = -t143 + t213;
+    jacobian[0][2][11] = t95 * t219 - t122 * t218;
+    let t220 = -t71 + t214;
+    jacobian[0][0][11] = t122 * t220 - t69 * t219;
+    jacobian[0][1][11] = t69 * t218 - t95 * t220;
+    let t221 = -t140 + t212;
+    let t222 = -t141 + t213;
+    jacobian[0][2][10] = t90 * t222 - t117 * t221;
+    let t223 = -t61 + t214;
+    jacobian[0][0][10] = t117 * t223 - t59 * t222;
+    jacobian[0][1][10] = t59 * t221 - t90 * t223;
+    let t224 = -t138 + t212;
+    let t225 = -t139 + t213;
+    jacobian[0][2][9] = t85 * t225 - t112 * t224;
+    let t226 = -t51 + t214;
+    jacobian[0][0][9] = t112 * t226 - t48 * t225;
+    jacobian[0][1][9] = t48 * t224 - t85 * t226;
+    let t227 = -t134 + t212;
+    let t228 = -t135 + t213;
+    jacobian[0][2][8] = t79 * t228 - t106 * t227;
+    let t229 = -t41 + t214;
+    jacobian[0][0][8] = t106 * t229 - t39 * t228;
+    jacobian[0][1][8] = t39 * t227 - t79 * t229;
+    let t230 = -t132 + t212;
+    let t231 = -t133 + t213;
+    jacobian[0][2][7] = t76 * t231 - t103 * t230;
+    let t232 = -t35 + t214;
+    jacobian[0][0][7] = t103 * t232 - t32 * t231;
+    jacobian[0][1][7] = t32 * t230 - t76 * t232;
+    let t233 = -t128 + t212;
+    let t234 = -t129 + t213;
+    jacobian[0][2][6] = t72 * t234 - t99 * t233;
+    let t235 = -t25 + t214;
+    jacobian[0][0][6] = t99 * t235 - t22 * t234;
+    jacobian[0][1][6] = t22 * t233 - t72 * t235;
+    let t236 = -x + t212;
+    jacobian[0][1][3] = t236;
+    let t237 = -y + t213;
+    jacobian[0][0][3] = -t237;
+    jacobian[0][2][4] = c_yaw * t237 - s_yaw * t236;
+    jacobian[0][2][5] = -t236 * t3 - t237 * t2;
+    let t238 = -z + t214;
+    jacobian[0][0][4] = s_yaw * t238;
+    jacobian[0][0][5] = t238 * t3 - s_roll * t237;
+    jacobian[0][1][4] = -c_yaw * t238;
+    jacobian[0][1][5] = s_roll * t236 + t238 * t2;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1372,6 +1372,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -1721,73 +1731,6 @@ pub fn center_of_mass(
     let t273 = t217 * t263 - t215 * t265;
     let t274 = t215 * t264 - t216 * t263;
     let t275 = p.platform_mass + t71 + t52 + t35;
-    let t276 = x * p.platform_mass + t267 + t249 + t231;
-    let t277 = y * p.platform_mass + t269 + t251 + t233;
-    let t278 = z * p.platform_mass + t271 + t253 + t235;
-    let t279 = t276 - x * t275;
-    let t280 = t277 - y * t275;
-    let t281 = t278 - z * t275;
-    let t282 = t71 + t52 + t35;
-    let t283 = (t267 + t249 + t231) - t125 * t282;
-    let t284 = (t269 + t251 + t233) - t126 * t282;
-    let t285 = (t271 + t253 + t235) - t24 * t282;
-    let t286 = p.jaco_j2s6s200_joint_2_mass + t71 + t52;
-    let t287 = (t230 + t267 + t249) - t129 * t286;
-    let t288 = (t232 + t269 + t251) - t130 * t286;
-    let t289 = (t234 + t271 + t253) - t34 * t286;
-    let t290 = t71 + t52;
-    let t291 = (t267 + t249) - t131 * t290;
-    let t292 = (t269 + t251) - t132 * t290;
-    let t293 = (t271 + t253) - t41 * t290;
-    let t294 = p.jaco_j2s6s200_joint_4_mass + t71;
-    let t295 = (t248 + t267) - t135 * t294;
-    let t296 = (t250 + t269) - t136 * t294;
-    let t297 = (t252 + t271) - t51 * t294;
-    let t298 = (t267) - t122 * t137;
-    let t299 = (t269) - t122 * t138;
-    let t300 = (t271) - t62 * t122;
-    let t301 = t266 - p.jaco_j2s6s200_joint_6_mass * t139;
-    let t302 = t268 - p.jaco_j2s6s200_joint_6_mass * t140;
-    let t303 = t270 - t70 * p.jaco_j2s6s200_joint_6_mass;
-    com[0] = t276 / t275;
-    com[1] = t277 / t275;
-    com[2] = t278 / t275;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -t280 / t275;
-    com_jacobian[0][4] = s_yaw * t281 / t275;
-    com_jacobian[0][5] = (t281 * t2 - s_roll * t280) / t275;
-    com_jacobian[0][6] = (t97 * t285 - t21 * t284) / t275;
-    com_jacobian[0][7] = (t101 * t289 - t31 * t288) / t275;
-    com_jacobian[0][8] = (t104 * t293 - t39 * t292) / t275;
-    com_jacobian[0][9] = (t110 * t297 - t48 * t296) / t275;
-    com_jacobian[0][10] = (t115 * t300 - t60 * t299) / t275;
-    com_jacobian[0][11] = (t120 * t303 - t68 * t302) / t275;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = t279 / t275;
-    com_jacobian[1][4] = -c_yaw * t281 / t275;
-    com_jacobian[1][5] = (s_roll * t279 + t281 * t3) / t275;
-    com_jacobian[1][6] = (t21 * t283 - t72 * t285) / t275;
-    com_jacobian[1][7] = (t31 * t287 - t76 * t289) / t275;
-    com_jacobian[1][8] = (t39 * t291 - t79 * t293) / t275;
-    com_jacobian[1][9] = (t48 * t295 - t85 * t297) / t275;
-    com_jacobian[1][10] = (t60 * t298 - t90 * t300) / t275;
-    com_jacobian[1][11] = (t68 * t301 - t95 * t303) / t275;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (c_yaw * t280 - s_yaw * t279) / t275;
-    com_jacobian[2][5] = (-t279 * t2 - t280 * t3) / t275;
-    com_jacobian[2][6] = (t72 * t284 - t97 * t283) / t275;
-    com_jacobian[2][7] = (t76 * t288 - t101 * t287) / t275;
-    com_jacobian[2][8] = (t79 * t292 - t104 * t291) / t275;
-    com_jacobian[2][9] = (t85 * t296 - t110 * t295) / t275;
-    com_jacobian[2][10] = (t90 * t299 - t115 * t298) / t275;
-    com_jacobian[2][11] = (t95 * t302 - t120 * t301) / t275;
     com_bias[0] = (p.jaco_j2s6s200_joint_1_mass * (t155
                 + ((t162 * t223 - t163 * t222) + (t159 * t226 - t160 * t225)))
             + p.jaco_j2s6s200_joint_2_mass * (t167
@@ -1827,6 +1770,63 @@ pub fn center_of_mass(
             + p.jaco_j2s6s200_joint_6_mass * ((t205
                         + ((t209 * t118 - t210 * t93) + (t206 * t213 - t207 * t212)))
                     + ((t218 * t264 - t219 * t263) + (t215 * t273 - t216 * t272)))) / t275;
+    let t276 = x * p.platform_mass + t267 + t249 + t231;
+    com[0] = t276 / t275;
+    let t277 = y * p.platform_mass + t269 + t251 + t233;
+    com[1] = t277 / t275;
+    let t278 = z * p.platform_mass + t271 + t253 + t235;
+    com[2] = t278 / t275;
+    let t279 = t276 - x * t275;
+    com_jacobian[1][3] = t279 / t275;
+    let t280 = t277 - y * t275;
+    com_jacobian[0][3] = -t280 / t275;
+    com_jacobian[2][4] = (c_yaw * t280 - s_yaw * t279) / t275;
+    com_jacobian[2][5] = (-t279 * t2 - t280 * t3) / t275;
+    let t281 = t278 - z * t275;
+    com_jacobian[0][4] = s_yaw * t281 / t275;
+    com_jacobian[0][5] = (t281 * t2 - s_roll * t280) / t275;
+    com_jacobian[1][4] = -c_yaw * t281 / t275;
+    com_jacobian[1][5] = (s_roll * t279 + t281 * t3) / t275;
+    let t282 = t71 + t52 + t35;
+    let t283 = (t267 + t249 + t231) - t125 * t282;
+    let t284 = (t269 + t251 + t233) - t126 * t282;
+    com_jacobian[2][6] = (t72 * t284 - t97 * t283) / t275;
+    let t285 = (t271 + t253 + t235) - t24 * t282;
+    com_jacobian[0][6] = (t97 * t285 - t21 * t284) / t275;
+    com_jacobian[1][6] = (t21 * t283 - t72 * t285) / t275;
+    let t286 = p.jaco_j2s6s200_joint_2_mass + t71 + t52;
+    let t287 = (t230 + t267 + t249) - t129 * t286;
+    let t288 = (t232 + t269 + t251) - t130 * t286;
+    com_jacobian[2][7] = (t76 * t288 - t101 * t287) / t275;
+    let t289 = (t234 + t271 + t253) - t34 * t286;
+    com_jacobian[0][7] = (t101 * t289 - t31 * t288) / t275;
+    com_jacobian[1][7] = (t31 * t287 - t76 * t289) / t275;
+    let t290 = t71 + t52;
+    let t291 = (t267 + t249) - t131 * t290;
+    let t292 = (t269 + t251) - t132 * t290;
+    com_jacobian[2][8] = (t79 * t292 - t104 * t291) / t275;
+    let t293 = (t271 + t253) - t41 * t290;
+    com_jacobian[0][8] = (t104 * t293 - t39 * t292) / t275;
+    com_jacobian[1][8] = (t39 * t291 - t79 * t293) / t275;
+    let t294 = p.jaco_j2s6s200_joint_4_mass + t71;
+    let t295 = (t248 + t267) - t135 * t294;
+    let t296 = (t250 + t269) - t136 * t294;
+    com_jacobian[2][9] = (t85 * t296 - t110 * t295) / t275;
+    let t297 = (t252 + t271) - t51 * t294;
+    com_jacobian[0][9] = (t110 * t297 - t48 * t296) / t275;
+    com_jacobian[1][9] = (t48 * t295 - t85 * t297) / t275;
+    let t298 = (t267) - t122 * t137;
+    let t299 = (t269) - t122 * t138;
+    com_jacobian[2][10] = (t90 * t299 - t115 * t298) / t275;
+    let t300 = (t271) - t62 * t122;
+    com_jacobian[0][10] = (t115 * t300 - t60 * t299) / t275;
+    com_jacobian[1][10] = (t60 * t298 - t90 * t300) / t275;
+    let t301 = t266 - p.jaco_j2s6s200_joint_6_mass * t139;
+    let t302 = t268 - p.jaco_j2s6s200_joint_6_mass * t140;
+    com_jacobian[2][11] = (t95 * t302 - t120 * t301) / t275;
+    let t303 = t270 - t70 * p.jaco_j2s6s200_joint_6_mass;
+    com_jacobian[0][11] = (t120 * t303 - t68 * t302) / t275;
+    com_jacobian[1][11] = (t68 * t301 - t95 * t303) / t275;
 }
 
 /// Total mass of the platform and every link, kg.

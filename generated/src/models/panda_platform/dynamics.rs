@@ -16,7 +16,7 @@
 //   dynamics_terms     1883 add  2398 mul   0 div  20 sin/cos
 //   inverse_dynamics    843 add  1098 mul   0 div  20 sin/cos
 //   forward_dynamics   2530 add  3124 mul  14 div  20 sin/cos
-// Content sha256: 1ea935c0ca7e38c87e417c1cf5436a4e5016c371d0ec4d2d17ba135af8abde30
+// Content sha256: 0cc8dcad740b2f2c3b103be8ee5861e351115030d4d8e768618fe1ebc16b3b87
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -26,6 +26,17 @@ use crate::math::sincos;
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[12][13] = 0.0;
+    h[13][12] = 0.0;
+    h[13][13] = p.arm_panda_finger_joint1_mass + p.arm_panda_finger_joint2_mass;
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -146,6 +157,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             + (p.arm_panda_finger_joint2_inertia_zz + t46
                     - p.arm_panda_finger_joint2_origin_z * t31))
         + (p.arm_panda_finger_joint1_inertia_zz + t47 - p.arm_panda_finger_joint1_origin_z * t27);
+    h[12][12] = t57;
     let t58 = p.arm_panda_finger_joint1_mass
         + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
     let t59 = p.arm_panda_joint7_origin_x * t58;
@@ -195,6 +207,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     + s_arm_panda_joint7 * (0.00000000000000006123233995736766 * t51 + t74 + t49)
                     + c_arm_panda_joint7 * (0.00000000000000006123233995736766 * t55 + t71 + t54))
                 + t84);
+    h[11][11] = t94;
     let t95 = t20 + (t67 + t59);
     let t96 = s_arm_panda_joint6 * t95;
     let t97 = t21 + t69;
@@ -217,6 +230,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t114 = -t94 + 0.00000000000000006123233995736766 * (t89 + t93);
     let t115 = c_arm_panda_joint5 * t114;
     let t116 = 0.00000000000000006123233995736766 * t94 + t89 + t93;
+    h[10][11] = t116;
+    h[11][10] = t116;
     let t117 = 0.00000000000000006123233995736766 * t116;
     let t118 = (p.arm_panda_joint5_inertia_xx - p.arm_panda_joint5_com_x * t17 + t42)
         + (c_arm_panda_joint6 * t105 - s_arm_panda_joint6 * t108);
@@ -235,6 +250,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t127 = (p.arm_panda_joint5_inertia_zz + t42 - p.arm_panda_joint5_com_z * t19)
         + (t117 + s_arm_panda_joint6 * (0.00000000000000006123233995736766 * t88 + t107 + t86)
                 + c_arm_panda_joint6 * (0.00000000000000006123233995736766 * t92 + t104 + t91));
+    h[10][10] = t127;
     let t128 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t58);
     let t129 = p.arm_panda_joint5_origin_x * t128;
     let t130 = t17 + t102;
@@ -288,6 +304,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     - s_arm_panda_joint5 * (0.00000000000000006123233995736766 * t121 - t144 - t119)
                     - c_arm_panda_joint5 * (0.00000000000000006123233995736766 * t125 - t141 - t124))
                 + t154);
+    h[9][9] = t164;
     let t165 = p.arm_panda_joint4_mass + t128;
     let t166 = p.arm_panda_joint4_origin_x * t165;
     let t167 = t13 + (t137 + t129);
@@ -336,6 +353,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     + s_arm_panda_joint4 * (0.00000000000000006123233995736766 * t158 + t181 + t156)
                     + c_arm_panda_joint4 * (0.00000000000000006123233995736766 * t162 + t178 + t161))
                 + t191);
+    h[8][8] = t201;
     let t202 = p.arm_panda_joint3_mass + t165;
     let t203 = p.arm_panda_joint3_origin_y * t202;
     let t204 = t10 + (t174 + t166);
@@ -383,6 +401,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     + s_arm_panda_joint3 * (0.00000000000000006123233995736766 * t195 + t218 + t193)
                     + c_arm_panda_joint3 * (0.00000000000000006123233995736766 * t199 + t215 + t198))
                 + t227);
+    h[7][7] = t238;
     let t239 = t7 + t211;
     let t240 = s_arm_panda_joint2 * t239;
     let t241 = t8 + (t213 + t203);
@@ -403,6 +422,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t256 = c_arm_panda_joint2 * (t236 + 0.00000000000000006123233995736766 * (t248 + t235));
     let t257 = t238 + 0.00000000000000006123233995736766 * (t233 + t237);
     let t258 = 0.00000000000000006123233995736766 * t238 - t233 - t237;
+    h[6][7] = t258;
+    h[7][6] = t258;
     let t259 = (p.arm_panda_joint1_inertia_xx - p.arm_panda_joint1_com_x * t4 + t38)
         + (c_arm_panda_joint2 * t249 - s_arm_panda_joint2 * t252);
     let t260 = (p.arm_panda_joint1_inertia_xy - p.arm_panda_joint1_com_y * t4)
@@ -417,6 +438,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (0.00000000000000006123233995736766 * t258
                 - s_arm_panda_joint2 * (0.00000000000000006123233995736766 * t232 - t251 - t230)
                 - c_arm_panda_joint2 * (0.00000000000000006123233995736766 * t236 - t248 - t235));
+    h[6][6] = t264;
     let t265 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t202);
     let t266 = p.arm_panda_joint1_origin_z * t265;
     let t267 = t4 + t246;
@@ -470,33 +492,88 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + ((0.29552020666133955 * (0.29552020666133955 * t279 + t293)
                     + 0.955336489125606 * (t291 + 0.955336489125606 * t282))
                 + t297);
+    h[5][5] = t304;
     let t305 = p.platform_inertia_zz
         + (((p.arm_base_inertia_zz + t37 - p.arm_base_com_z * t3) + t264) - t284 * t0 - 2.0 * t296
                 + t297);
     let t306 = p.platform_mass + t284;
+    h[0][0] = t306;
+    h[1][1] = t306;
+    h[2][2] = t306;
     let t307 = c_pitch * t301 + s_pitch * t302;
     let t308 = c_pitch * t302 - s_pitch * t301;
     let t309 = s_pitch * t299;
     let t310 = c_pitch * t303 + t309;
     let t311 = c_pitch * t298 + s_pitch * t300;
+    h[4][5] = t311;
+    h[5][4] = t311;
     let t312 = c_pitch * t299;
     let t313 = t312 + s_pitch * t305;
+    let h_3_4 = s_roll * t311 + c_roll * (c_pitch * t313 - s_pitch * t310);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_pitch * t310 + s_pitch * t313;
     let t314 = c_pitch * t300 - s_pitch * t298;
     let t315 = c_roll * t290 - s_roll * t308;
+    let h_0_3 = -s_yaw * t307 - c_yaw * t315;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_yaw * t307 - s_yaw * t315;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t315;
+    h[4][2] = t315;
     let t316 = c_roll * t314 + s_roll * t304;
+    h[3][3] = s_roll * t316
+        + c_roll * (s_roll * t314
+                + c_roll * (c_pitch * (-t309 + c_pitch * t305) - s_pitch * (t312 - s_pitch * t303)));
+    h[3][5] = t316;
+    h[5][3] = t316;
     let t317 = -s_roll * t290 - c_roll * t308;
+    let h_0_4 = -s_yaw * t317;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw * t317;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t318 = -t307;
+    let h_2_5 = c_roll * t318;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t319 = s_roll * t318;
+    let h_0_5 = c_yaw * t308 + s_yaw * t319;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t308 - c_yaw * t319;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
     let t320 = -t271;
     let t321 = t276 + p.arm_panda_joint1_origin_z * t320;
     let t322 = -0.29552020666133955 * t270 + 0.955336489125606 * t320;
     let t323 = c_pitch * t322;
     let t324 = s_pitch * t322;
     let t325 = 0.955336489125606 * t270 + 0.29552020666133955 * t320;
+    let h_2_6 = s_roll * t325 - c_roll * t324;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t326 = (0.955336489125606 * t278 - 0.29552020666133955 * t321) - p.arm_mount_z * t325;
     let t327 = (0.29552020666133955 * t278 + 0.955336489125606 * t321) + p.arm_mount_z * t322;
+    h[5][6] = t327;
+    h[6][5] = t327;
     let t328 = t264 + p.arm_mount_x * t325;
+    let h_3_6 = s_roll * t327 + c_roll * (c_pitch * t328 - s_pitch * t326);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_pitch * t326 + s_pitch * t328;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t329 = c_roll * t325 + s_roll * t324;
+    let h_0_6 = c_yaw * t323 - s_yaw * t329;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = s_yaw * t323 + c_yaw * t329;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t330 = -t247;
     let t331 = 0.00000000000000006123233995736766 * (t244 - t245);
     let t332 = -t246;
@@ -511,10 +588,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t339 = (0.955336489125606 * t335 - 0.29552020666133955 * t336) - p.arm_mount_z * t338;
     let t340 = (0.29552020666133955 * t335 + 0.955336489125606 * t336)
         + (p.arm_mount_z * t337 - p.arm_mount_x * t332);
+    h[5][7] = t340;
+    h[7][5] = t340;
     let t341 = t258 + p.arm_mount_x * t338;
+    let h_3_7 = s_roll * t340 + c_roll * (c_pitch * t341 - s_pitch * t339);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    let h_4_7 = c_pitch * t339 + s_pitch * t341;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t342 = c_pitch * t337 + s_pitch * t332;
     let t343 = c_pitch * t332 - s_pitch * t337;
+    let h_2_7 = s_roll * t338 + c_roll * t343;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t344 = c_roll * t338 - s_roll * t343;
+    let h_0_7 = c_yaw * t342 - s_yaw * t344;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = s_yaw * t342 + c_yaw * t344;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
     let t345 = -t212;
     let t346 = s_arm_panda_joint2 * t345;
     let t347 = 0.00000000000000006123233995736766 * (t209 - t210);
@@ -522,12 +616,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t349 = t221 + t228;
     let t350 = s_arm_panda_joint2 * t349;
     let t351 = t226 - p.arm_panda_joint3_origin_y * t345;
+    h[7][8] = t351;
+    h[8][7] = t351;
     let t352 = c_arm_panda_joint2 * t345 - s_arm_panda_joint2 * t347;
     let t353 = t211 + 0.00000000000000006123233995736766 * (t346 + t348);
     let t354 = 0.00000000000000006123233995736766 * t211 - t346 - t348;
     let t355 = c_arm_panda_joint2 * t349 - s_arm_panda_joint2 * t224;
     let t356 = t351 + 0.00000000000000006123233995736766 * (t350 + t225);
     let t357 = 0.00000000000000006123233995736766 * t351 - t350 - t225;
+    h[6][8] = t357;
+    h[8][6] = t357;
     let t358 = c_arm_panda_joint1 * t352 - s_arm_panda_joint1 * t353;
     let t359 = s_arm_panda_joint1 * t352 + c_arm_panda_joint1 * t353;
     let t360 = (c_arm_panda_joint1 * t355 - s_arm_panda_joint1 * t356)
@@ -539,10 +637,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t364 = (0.955336489125606 * t360 - 0.29552020666133955 * t361) - p.arm_mount_z * t363;
     let t365 = (0.29552020666133955 * t360 + 0.955336489125606 * t361)
         + (p.arm_mount_z * t362 - p.arm_mount_x * t354);
+    h[5][8] = t365;
+    h[8][5] = t365;
     let t366 = t357 + p.arm_mount_x * t363;
+    let h_3_8 = s_roll * t365 + c_roll * (c_pitch * t366 - s_pitch * t364);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = c_pitch * t364 + s_pitch * t366;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t367 = c_pitch * t362 + s_pitch * t354;
     let t368 = c_pitch * t354 - s_pitch * t362;
+    let h_2_8 = s_roll * t363 + c_roll * t368;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t369 = c_roll * t363 - s_roll * t368;
+    let h_0_8 = c_yaw * t367 - s_yaw * t369;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = s_yaw * t367 + c_yaw * t369;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t370 = -t175;
     let t371 = s_arm_panda_joint3 * t370;
     let t372 = 0.00000000000000006123233995736766 * (t172 - t173);
@@ -550,6 +665,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t374 = t188 - t190;
     let t375 = c_arm_panda_joint3 * t374;
     let t376 = t189 + p.arm_panda_joint4_origin_x * t372;
+    h[8][9] = t376;
+    h[9][8] = t376;
     let t377 = c_arm_panda_joint3 * t370 - s_arm_panda_joint3 * t372;
     let t378 = s_arm_panda_joint2 * t377;
     let t379 = -t174 + 0.00000000000000006123233995736766 * (t371 + t373);
@@ -562,12 +679,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t385 = s_arm_panda_joint2 * t384;
     let t386 = (0.00000000000000006123233995736766 * t376 + t185 + t375)
         - p.arm_panda_joint3_origin_y * t377;
+    h[7][9] = t386;
+    h[9][7] = t386;
     let t387 = c_arm_panda_joint2 * t377 - s_arm_panda_joint2 * t379;
     let t388 = t381 + 0.00000000000000006123233995736766 * (t378 + t380);
     let t389 = 0.00000000000000006123233995736766 * t381 - t378 - t380;
     let t390 = c_arm_panda_joint2 * t384 - s_arm_panda_joint2 * t382;
     let t391 = t386 + 0.00000000000000006123233995736766 * (t385 + t383);
     let t392 = 0.00000000000000006123233995736766 * t386 - t385 - t383;
+    h[6][9] = t392;
+    h[9][6] = t392;
     let t393 = c_arm_panda_joint1 * t387 - s_arm_panda_joint1 * t388;
     let t394 = s_arm_panda_joint1 * t387 + c_arm_panda_joint1 * t388;
     let t395 = (c_arm_panda_joint1 * t390 - s_arm_panda_joint1 * t391)
@@ -579,10 +700,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t399 = (0.955336489125606 * t395 - 0.29552020666133955 * t396) - p.arm_mount_z * t398;
     let t400 = (0.29552020666133955 * t395 + 0.955336489125606 * t396)
         + (p.arm_mount_z * t397 - p.arm_mount_x * t389);
+    h[5][9] = t400;
+    h[9][5] = t400;
     let t401 = t392 + p.arm_mount_x * t398;
+    let h_3_9 = s_roll * t400 + c_roll * (c_pitch * t401 - s_pitch * t399);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_pitch * t399 + s_pitch * t401;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t402 = c_pitch * t397 + s_pitch * t389;
     let t403 = c_pitch * t389 - s_pitch * t397;
+    let h_2_9 = s_roll * t398 + c_roll * t403;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t404 = c_roll * t398 - s_roll * t403;
+    let h_0_9 = c_yaw * t402 - s_yaw * t404;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = s_yaw * t402 + c_yaw * t404;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t405 = -t138;
     let t406 = s_arm_panda_joint4 * t405;
     let t407 = 0.00000000000000006123233995736766 * (t135 - t136);
@@ -593,6 +731,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t412 = t150 - p.arm_panda_joint5_origin_x * t409;
     let t413 = c_arm_panda_joint4 * t412;
     let t414 = t151 + (p.arm_panda_joint5_origin_x * t407 - p.arm_panda_joint5_origin_y * t405);
+    h[9][10] = t414;
+    h[10][9] = t414;
     let t415 = c_arm_panda_joint4 * t405 - s_arm_panda_joint4 * t407;
     let t416 = s_arm_panda_joint3 * t415;
     let t417 = -t409 + 0.00000000000000006123233995736766 * (t406 + t408);
@@ -605,6 +745,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t423 = c_arm_panda_joint3 * t422;
     let t424 = (0.00000000000000006123233995736766 * t414 + t411 + t413)
         + p.arm_panda_joint4_origin_x * t417;
+    h[8][10] = t424;
+    h[10][8] = t424;
     let t425 = c_arm_panda_joint3 * t415 - s_arm_panda_joint3 * t417;
     let t426 = s_arm_panda_joint2 * t425;
     let t427 = -t419 + 0.00000000000000006123233995736766 * (t416 + t418);
@@ -617,12 +759,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t433 = s_arm_panda_joint2 * t432;
     let t434 = (0.00000000000000006123233995736766 * t424 + t421 + t423)
         - p.arm_panda_joint3_origin_y * t425;
+    h[7][10] = t434;
+    h[10][7] = t434;
     let t435 = c_arm_panda_joint2 * t425 - s_arm_panda_joint2 * t427;
     let t436 = t429 + 0.00000000000000006123233995736766 * (t426 + t428);
     let t437 = 0.00000000000000006123233995736766 * t429 - t426 - t428;
     let t438 = c_arm_panda_joint2 * t432 - s_arm_panda_joint2 * t430;
     let t439 = t434 + 0.00000000000000006123233995736766 * (t433 + t431);
     let t440 = 0.00000000000000006123233995736766 * t434 - t433 - t431;
+    h[6][10] = t440;
+    h[10][6] = t440;
     let t441 = c_arm_panda_joint1 * t435 - s_arm_panda_joint1 * t436;
     let t442 = s_arm_panda_joint1 * t435 + c_arm_panda_joint1 * t436;
     let t443 = (c_arm_panda_joint1 * t438 - s_arm_panda_joint1 * t439)
@@ -634,10 +780,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t447 = (0.955336489125606 * t443 - 0.29552020666133955 * t444) - p.arm_mount_z * t446;
     let t448 = (0.29552020666133955 * t443 + 0.955336489125606 * t444)
         + (p.arm_mount_z * t445 - p.arm_mount_x * t437);
+    h[5][10] = t448;
+    h[10][5] = t448;
     let t449 = t440 + p.arm_mount_x * t446;
+    let h_3_10 = s_roll * t448 + c_roll * (c_pitch * t449 - s_pitch * t447);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = c_pitch * t447 + s_pitch * t449;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t450 = c_pitch * t445 + s_pitch * t437;
     let t451 = c_pitch * t437 - s_pitch * t445;
+    let h_2_10 = s_roll * t446 + c_roll * t451;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t452 = c_roll * t446 - s_roll * t451;
+    let h_0_10 = c_yaw * t450 - s_yaw * t452;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = s_yaw * t450 + c_yaw * t452;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
     let t453 = -t103;
     let t454 = s_arm_panda_joint5 * t453;
     let t455 = 0.00000000000000006123233995736766 * (t100 - t101);
@@ -655,6 +818,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t465 = c_arm_panda_joint4 * t464;
     let t466 = (t117 - t111 - t115)
         + (p.arm_panda_joint5_origin_x * t459 - p.arm_panda_joint5_origin_y * t457);
+    h[9][11] = t466;
+    h[11][9] = t466;
     let t467 = c_arm_panda_joint4 * t457 - s_arm_panda_joint4 * t459;
     let t468 = s_arm_panda_joint3 * t467;
     let t469 = -t461 + 0.00000000000000006123233995736766 * (t458 + t460);
@@ -667,6 +832,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t475 = c_arm_panda_joint3 * t474;
     let t476 = (0.00000000000000006123233995736766 * t466 + t463 + t465)
         + p.arm_panda_joint4_origin_x * t469;
+    h[8][11] = t476;
+    h[11][8] = t476;
     let t477 = c_arm_panda_joint3 * t467 - s_arm_panda_joint3 * t469;
     let t478 = s_arm_panda_joint2 * t477;
     let t479 = -t471 + 0.00000000000000006123233995736766 * (t468 + t470);
@@ -679,12 +846,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t485 = s_arm_panda_joint2 * t484;
     let t486 = (0.00000000000000006123233995736766 * t476 + t473 + t475)
         - p.arm_panda_joint3_origin_y * t477;
+    h[7][11] = t486;
+    h[11][7] = t486;
     let t487 = c_arm_panda_joint2 * t477 - s_arm_panda_joint2 * t479;
     let t488 = t481 + 0.00000000000000006123233995736766 * (t478 + t480);
     let t489 = 0.00000000000000006123233995736766 * t481 - t478 - t480;
     let t490 = c_arm_panda_joint2 * t484 - s_arm_panda_joint2 * t482;
     let t491 = t486 + 0.00000000000000006123233995736766 * (t485 + t483);
     let t492 = 0.00000000000000006123233995736766 * t486 - t485 - t483;
+    h[6][11] = t492;
+    h[11][6] = t492;
     let t493 = c_arm_panda_joint1 * t487 - s_arm_panda_joint1 * t488;
     let t494 = s_arm_panda_joint1 * t487 + c_arm_panda_joint1 * t488;
     let t495 = (c_arm_panda_joint1 * t490 - s_arm_panda_joint1 * t491)
@@ -696,10 +867,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t499 = (0.955336489125606 * t495 - 0.29552020666133955 * t496) - p.arm_mount_z * t498;
     let t500 = (0.29552020666133955 * t495 + 0.955336489125606 * t496)
         + (p.arm_mount_z * t497 - p.arm_mount_x * t489);
+    h[5][11] = t500;
+    h[11][5] = t500;
     let t501 = t492 + p.arm_mount_x * t498;
+    let h_3_11 = s_roll * t500 + c_roll * (c_pitch * t501 - s_pitch * t499);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    let h_4_11 = c_pitch * t499 + s_pitch * t501;
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
     let t502 = c_pitch * t497 + s_pitch * t489;
     let t503 = c_pitch * t489 - s_pitch * t497;
+    let h_2_11 = s_roll * t498 + c_roll * t503;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t504 = c_roll * t498 - s_roll * t503;
+    let h_0_11 = c_yaw * t502 - s_yaw * t504;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = s_yaw * t502 + c_yaw * t504;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t505 = -t68;
     let t506 = s_arm_panda_joint6 * t505;
     let t507 = 0.00000000000000006123233995736766 * (t65 - t66);
@@ -707,6 +895,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t509 = t81 - t83;
     let t510 = c_arm_panda_joint6 * t509;
     let t511 = t82 + p.arm_panda_joint7_origin_x * t507;
+    h[11][12] = t511;
+    h[12][11] = t511;
     let t512 = c_arm_panda_joint6 * t505 - s_arm_panda_joint6 * t507;
     let t513 = s_arm_panda_joint5 * t512;
     let t514 = -t67 + 0.00000000000000006123233995736766 * (t506 + t508);
@@ -717,6 +907,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t519 = -t511 + 0.00000000000000006123233995736766 * (t78 + t510);
     let t520 = c_arm_panda_joint5 * t519;
     let t521 = 0.00000000000000006123233995736766 * t511 + t78 + t510;
+    h[10][12] = t521;
+    h[12][10] = t521;
     let t522 = c_arm_panda_joint5 * t512 - s_arm_panda_joint5 * t514;
     let t523 = s_arm_panda_joint4 * t522;
     let t524 = t516 + 0.00000000000000006123233995736766 * (t513 + t515);
@@ -730,6 +922,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t530 = c_arm_panda_joint4 * t529;
     let t531 = (0.00000000000000006123233995736766 * t521 - t518 - t520)
         + (p.arm_panda_joint5_origin_x * t524 - p.arm_panda_joint5_origin_y * t522);
+    h[9][12] = t531;
+    h[12][9] = t531;
     let t532 = c_arm_panda_joint4 * t522 - s_arm_panda_joint4 * t524;
     let t533 = s_arm_panda_joint3 * t532;
     let t534 = -t526 + 0.00000000000000006123233995736766 * (t523 + t525);
@@ -742,6 +936,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t540 = c_arm_panda_joint3 * t539;
     let t541 = (0.00000000000000006123233995736766 * t531 + t528 + t530)
         + p.arm_panda_joint4_origin_x * t534;
+    h[8][12] = t541;
+    h[12][8] = t541;
     let t542 = c_arm_panda_joint3 * t532 - s_arm_panda_joint3 * t534;
     let t543 = s_arm_panda_joint2 * t542;
     let t544 = -t536 + 0.00000000000000006123233995736766 * (t533 + t535);
@@ -754,12 +950,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t550 = s_arm_panda_joint2 * t549;
     let t551 = (0.00000000000000006123233995736766 * t541 + t538 + t540)
         - p.arm_panda_joint3_origin_y * t542;
+    h[7][12] = t551;
+    h[12][7] = t551;
     let t552 = c_arm_panda_joint2 * t542 - s_arm_panda_joint2 * t544;
     let t553 = t546 + 0.00000000000000006123233995736766 * (t543 + t545);
     let t554 = 0.00000000000000006123233995736766 * t546 - t543 - t545;
     let t555 = c_arm_panda_joint2 * t549 - s_arm_panda_joint2 * t547;
     let t556 = t551 + 0.00000000000000006123233995736766 * (t550 + t548);
     let t557 = 0.00000000000000006123233995736766 * t551 - t550 - t548;
+    h[6][12] = t557;
+    h[12][6] = t557;
     let t558 = c_arm_panda_joint1 * t552 - s_arm_panda_joint1 * t553;
     let t559 = s_arm_panda_joint1 * t552 + c_arm_panda_joint1 * t553;
     let t560 = (c_arm_panda_joint1 * t555 - s_arm_panda_joint1 * t556)
@@ -771,10 +971,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t564 = (0.955336489125606 * t560 - 0.29552020666133955 * t561) - p.arm_mount_z * t563;
     let t565 = (0.29552020666133955 * t560 + 0.955336489125606 * t561)
         + (p.arm_mount_z * t562 - p.arm_mount_x * t554);
+    h[5][12] = t565;
+    h[12][5] = t565;
     let t566 = t557 + p.arm_mount_x * t563;
+    let h_3_12 = s_roll * t565 + c_roll * (c_pitch * t566 - s_pitch * t564);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
+    let h_4_12 = c_pitch * t564 + s_pitch * t566;
+    h[4][12] = h_4_12;
+    h[12][4] = h_4_12;
     let t567 = c_pitch * t562 + s_pitch * t554;
     let t568 = c_pitch * t554 - s_pitch * t562;
+    let h_2_12 = s_roll * t563 + c_roll * t568;
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
     let t569 = c_roll * t563 - s_roll * t568;
+    let h_0_12 = c_yaw * t567 - s_yaw * t569;
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = s_yaw * t567 + c_yaw * t569;
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
     let t570 = 0.7071067811865475 * t28 - 0.7071067811865476 * t29;
     let t571 = s_arm_panda_joint6 * t570;
     let t572 = 0.00000000000000004329780281177467 * t28 + 0.00000000000000004329780281177466 * t29;
@@ -873,6 +1090,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t650 = c_arm_panda_joint6 * t649;
     let t651 = (-0.7071067811865475 * t645 + 0.7071067811865476 * t646)
         + p.arm_panda_joint7_origin_x * t642;
+    let h_11_13 = t581 + t651;
+    h[11][13] = h_11_13;
+    h[13][11] = h_11_13;
     let t652 = c_arm_panda_joint6 * t640 - s_arm_panda_joint6 * t642;
     let t653 = s_arm_panda_joint5 * t652;
     let t654 = -t644 + 0.00000000000000006123233995736766 * (t641 + t643);
@@ -883,6 +1103,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t659 = -t651 + 0.00000000000000006123233995736766 * (t648 + t650);
     let t660 = c_arm_panda_joint5 * t659;
     let t661 = 0.00000000000000006123233995736766 * t651 + t648 + t650;
+    let h_10_13 = t591 + t661;
+    h[10][13] = h_10_13;
+    h[13][10] = h_10_13;
     let t662 = c_arm_panda_joint5 * t652 - s_arm_panda_joint5 * t654;
     let t663 = s_arm_panda_joint4 * t662;
     let t664 = t656 + 0.00000000000000006123233995736766 * (t653 + t655);
@@ -896,6 +1119,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t670 = c_arm_panda_joint4 * t669;
     let t671 = (0.00000000000000006123233995736766 * t661 - t658 - t660)
         + (p.arm_panda_joint5_origin_x * t664 - p.arm_panda_joint5_origin_y * t662);
+    let h_9_13 = t601 + t671;
+    h[9][13] = h_9_13;
+    h[13][9] = h_9_13;
     let t672 = c_arm_panda_joint4 * t662 - s_arm_panda_joint4 * t664;
     let t673 = s_arm_panda_joint3 * t672;
     let t674 = -t666 + 0.00000000000000006123233995736766 * (t663 + t665);
@@ -908,6 +1134,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t680 = c_arm_panda_joint3 * t679;
     let t681 = (0.00000000000000006123233995736766 * t671 + t668 + t670)
         + p.arm_panda_joint4_origin_x * t674;
+    let h_8_13 = t611 + t681;
+    h[8][13] = h_8_13;
+    h[13][8] = h_8_13;
     let t682 = c_arm_panda_joint3 * t672 - s_arm_panda_joint3 * t674;
     let t683 = s_arm_panda_joint2 * t682;
     let t684 = -t676 + 0.00000000000000006123233995736766 * (t673 + t675);
@@ -920,12 +1149,18 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t690 = s_arm_panda_joint2 * t689;
     let t691 = (0.00000000000000006123233995736766 * t681 + t678 + t680)
         - p.arm_panda_joint3_origin_y * t682;
+    let h_7_13 = t621 + t691;
+    h[7][13] = h_7_13;
+    h[13][7] = h_7_13;
     let t692 = c_arm_panda_joint2 * t682 - s_arm_panda_joint2 * t684;
     let t693 = t686 + 0.00000000000000006123233995736766 * (t683 + t685);
     let t694 = 0.00000000000000006123233995736766 * t686 - t683 - t685;
     let t695 = c_arm_panda_joint2 * t689 - s_arm_panda_joint2 * t687;
     let t696 = t691 + 0.00000000000000006123233995736766 * (t690 + t688);
     let t697 = 0.00000000000000006123233995736766 * t691 - t690 - t688;
+    let h_6_13 = t627 + t697;
+    h[6][13] = h_6_13;
+    h[13][6] = h_6_13;
     let t698 = c_arm_panda_joint1 * t692 - s_arm_panda_joint1 * t693;
     let t699 = s_arm_panda_joint1 * t692 + c_arm_panda_joint1 * t693;
     let t700 = (c_arm_panda_joint1 * t695 - s_arm_panda_joint1 * t696)
@@ -937,264 +1172,29 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t704 = (0.955336489125606 * t700 - 0.29552020666133955 * t701) - p.arm_mount_z * t703;
     let t705 = (0.29552020666133955 * t700 + 0.955336489125606 * t701)
         + (p.arm_mount_z * t702 - p.arm_mount_x * t694);
+    let h_5_13 = t635 + t705;
+    h[5][13] = h_5_13;
+    h[13][5] = h_5_13;
     let t706 = t697 + p.arm_mount_x * t703;
-    let t707 = c_pitch * t702 + s_pitch * t694;
-    let t708 = c_pitch * t694 - s_pitch * t702;
-    let t709 = c_roll * t703 - s_roll * t708;
-    h[0][0] = t306;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t307 - c_yaw * t315;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t317;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t308 + s_yaw * t319;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = c_yaw * t323 - s_yaw * t329;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t342 - s_yaw * t344;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t367 - s_yaw * t369;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t402 - s_yaw * t404;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t450 - s_yaw * t452;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t502 - s_yaw * t504;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = c_yaw * t567 - s_yaw * t569;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = (c_yaw * t637 - s_yaw * t639) + (c_yaw * t707 - s_yaw * t709);
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    h[1][1] = t306;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t307 - s_yaw * t315;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t317;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t308 - c_yaw * t319;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = s_yaw * t323 + c_yaw * t329;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t342 + c_yaw * t344;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t367 + c_yaw * t369;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t402 + c_yaw * t404;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t450 + c_yaw * t452;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = s_yaw * t502 + c_yaw * t504;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = s_yaw * t567 + c_yaw * t569;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = (s_yaw * t637 + c_yaw * t639) + (s_yaw * t707 + c_yaw * t709);
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    h[2][2] = t306;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t315;
-    h[4][2] = t315;
-    let h_2_5 = c_roll * t318;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t325 - c_roll * t324;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t338 + c_roll * t343;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t363 + c_roll * t368;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t398 + c_roll * t403;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t446 + c_roll * t451;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = s_roll * t498 + c_roll * t503;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = s_roll * t563 + c_roll * t568;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = (s_roll * t633 + c_roll * t638) + (s_roll * t703 + c_roll * t708);
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    h[3][3] = s_roll * t316
-        + c_roll * (s_roll * t314
-                + c_roll * (c_pitch * (-t309 + c_pitch * t305) - s_pitch * (t312 - s_pitch * t303)));
-    let h_3_4 = s_roll * t311 + c_roll * (c_pitch * t313 - s_pitch * t310);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t316;
-    h[5][3] = t316;
-    let h_3_6 = s_roll * t327 + c_roll * (c_pitch * t328 - s_pitch * t326);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t340 + c_roll * (c_pitch * t341 - s_pitch * t339);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t365 + c_roll * (c_pitch * t366 - s_pitch * t364);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t400 + c_roll * (c_pitch * t401 - s_pitch * t399);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t448 + c_roll * (c_pitch * t449 - s_pitch * t447);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t500 + c_roll * (c_pitch * t501 - s_pitch * t499);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_roll * t565 + c_roll * (c_pitch * t566 - s_pitch * t564);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
     let h_3_13 = (s_roll * t635 + c_roll * (c_pitch * t636 - s_pitch * t634))
         + (s_roll * t705 + c_roll * (c_pitch * t706 - s_pitch * t704));
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    h[4][4] = c_pitch * t310 + s_pitch * t313;
-    h[4][5] = t311;
-    h[5][4] = t311;
-    let h_4_6 = c_pitch * t326 + s_pitch * t328;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t339 + s_pitch * t341;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t364 + s_pitch * t366;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t399 + s_pitch * t401;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t447 + s_pitch * t449;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = c_pitch * t499 + s_pitch * t501;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_pitch * t564 + s_pitch * t566;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
     let h_4_13 = (c_pitch * t634 + s_pitch * t636) + (c_pitch * t704 + s_pitch * t706);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    h[5][5] = t304;
-    h[5][6] = t327;
-    h[6][5] = t327;
-    h[5][7] = t340;
-    h[7][5] = t340;
-    h[5][8] = t365;
-    h[8][5] = t365;
-    h[5][9] = t400;
-    h[9][5] = t400;
-    h[5][10] = t448;
-    h[10][5] = t448;
-    h[5][11] = t500;
-    h[11][5] = t500;
-    h[5][12] = t565;
-    h[12][5] = t565;
-    let h_5_13 = t635 + t705;
-    h[5][13] = h_5_13;
-    h[13][5] = h_5_13;
-    h[6][6] = t264;
-    h[6][7] = t258;
-    h[7][6] = t258;
-    h[6][8] = t357;
-    h[8][6] = t357;
-    h[6][9] = t392;
-    h[9][6] = t392;
-    h[6][10] = t440;
-    h[10][6] = t440;
-    h[6][11] = t492;
-    h[11][6] = t492;
-    h[6][12] = t557;
-    h[12][6] = t557;
-    let h_6_13 = t627 + t697;
-    h[6][13] = h_6_13;
-    h[13][6] = h_6_13;
-    h[7][7] = t238;
-    h[7][8] = t351;
-    h[8][7] = t351;
-    h[7][9] = t386;
-    h[9][7] = t386;
-    h[7][10] = t434;
-    h[10][7] = t434;
-    h[7][11] = t486;
-    h[11][7] = t486;
-    h[7][12] = t551;
-    h[12][7] = t551;
-    let h_7_13 = t621 + t691;
-    h[7][13] = h_7_13;
-    h[13][7] = h_7_13;
-    h[8][8] = t201;
-    h[8][9] = t376;
-    h[9][8] = t376;
-    h[8][10] = t424;
-    h[10][8] = t424;
-    h[8][11] = t476;
-    h[11][8] = t476;
-    h[8][12] = t541;
-    h[12][8] = t541;
-    let h_8_13 = t611 + t681;
-    h[8][13] = h_8_13;
-    h[13][8] = h_8_13;
-    h[9][9] = t164;
-    h[9][10] = t414;
-    h[10][9] = t414;
-    h[9][11] = t466;
-    h[11][9] = t466;
-    h[9][12] = t531;
-    h[12][9] = t531;
-    let h_9_13 = t601 + t671;
-    h[9][13] = h_9_13;
-    h[13][9] = h_9_13;
-    h[10][10] = t127;
-    h[10][11] = t116;
-    h[11][10] = t116;
-    h[10][12] = t521;
-    h[12][10] = t521;
-    let h_10_13 = t591 + t661;
-    h[10][13] = h_10_13;
-    h[13][10] = h_10_13;
-    h[11][11] = t94;
-    h[11][12] = t511;
-    h[12][11] = t511;
-    let h_11_13 = t581 + t651;
-    h[11][13] = h_11_13;
-    h[13][11] = h_11_13;
-    h[12][12] = t57;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[13][13] = p.arm_panda_finger_joint1_mass + p.arm_panda_finger_joint2_mass;
+    let t707 = c_pitch * t702 + s_pitch * t694;
+    let t708 = c_pitch * t694 - s_pitch * t702;
+    let h_2_13 = (s_roll * t633 + c_roll * t638) + (s_roll * t703 + c_roll * t708);
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
+    let t709 = c_roll * t703 - s_roll * t708;
+    let h_0_13 = (c_yaw * t637 - s_yaw * t639) + (c_yaw * t707 - s_yaw * t709);
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = (s_yaw * t637 + c_yaw * t639) + (s_yaw * t707 + c_yaw * t709);
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1689,6 +1689,9 @@ pub fn velocity_terms(
         + (p.arm_panda_finger_joint1_inertia_xx * t22 - p.arm_panda_finger_joint1_inertia_zz * t22);
     let t195 = p.arm_panda_finger_joint2_mass * (0.7071067811865475 * t140
             + 0.7071067811865476 * t141);
+    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
+            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (t192 - t195);
     let t196 = p.arm_panda_finger_joint2_inertia_xx * t131
         + (p.arm_panda_finger_joint2_inertia_zz * t23 - p.arm_panda_finger_joint2_inertia_yy * t23);
     let t197 = p.arm_panda_finger_joint2_inertia_yy * t132
@@ -1736,6 +1739,7 @@ pub fn velocity_terms(
                             - p.arm_panda_finger_joint1_inertia_xx * t24))
                 + (0.7071067811865475 * arm_panda_finger_joint1 * t202
                         - 0.7071067811865476 * arm_panda_finger_joint1 * t201));
+    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t213;
     let t214 = -t208 + 0.00000000000000006123233995736766 * (t205 + t207);
     let t215 = 0.00000000000000006123233995736766 * t208 + t205 + t207;
     let t216 = t180 + (c_arm_panda_joint7 * t204 - s_arm_panda_joint7 * t206);
@@ -1762,6 +1766,7 @@ pub fn velocity_terms(
                     + (w_arm_panda_joint6_x * t184 - w_arm_panda_joint6_y * t183)))
         + ((0.00000000000000006123233995736766 * t213 + t210 + t212)
                 + p.arm_panda_joint7_origin_x * t214);
+    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t225;
     let t226 = t174 + (c_arm_panda_joint6 * t216 - s_arm_panda_joint6 * t218);
     let t227 = s_arm_panda_joint5 * t226;
     let t228 = t175 + (-t220 + 0.00000000000000006123233995736766 * (t217 + t219));
@@ -1784,6 +1789,7 @@ pub fn velocity_terms(
                         + p.arm_panda_joint5_inertia_zz * t106)
                     + (w_arm_panda_joint5_x * t178 - w_arm_panda_joint5_y * t177)))
         + (0.00000000000000006123233995736766 * t225 + t222 + t224);
+    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t235;
     let t236 = c_arm_panda_joint5 * t226 - s_arm_panda_joint5 * t228;
     let t237 = t230 + 0.00000000000000006123233995736766 * (t227 + t229);
     let t238 = 0.00000000000000006123233995736766 * t230 - t227 - t229;
@@ -1812,6 +1818,7 @@ pub fn velocity_terms(
                     + (w_arm_panda_joint4_x * t172 - w_arm_panda_joint4_y * t171)))
         + ((0.00000000000000006123233995736766 * t235 - t232 - t234)
                 + (p.arm_panda_joint5_origin_x * t237 - p.arm_panda_joint5_origin_y * t236));
+    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t248;
     let t249 = -t243 + 0.00000000000000006123233995736766 * (t240 + t242);
     let t250 = 0.00000000000000006123233995736766 * t243 + t240 + t242;
     let t251 = t162 + (c_arm_panda_joint4 * t239 - s_arm_panda_joint4 * t241);
@@ -1838,6 +1845,7 @@ pub fn velocity_terms(
                     + (w_arm_panda_joint3_x * t166 - w_arm_panda_joint3_y * t165)))
         + ((0.00000000000000006123233995736766 * t248 + t245 + t247)
                 + p.arm_panda_joint4_origin_x * t249);
+    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t260;
     let t261 = c_arm_panda_joint3 * t251 - s_arm_panda_joint3 * t253;
     let t262 = 0.00000000000000006123233995736766 * t255 + t252 + t254;
     let t263 = t156 + t261;
@@ -1864,6 +1872,7 @@ pub fn velocity_terms(
                     + (w_arm_panda_joint2_x * t160 - w_arm_panda_joint2_y * t159)))
         + ((0.00000000000000006123233995736766 * t260 + t257 + t259)
                 - p.arm_panda_joint3_origin_y * t261);
+    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t272;
     let t273 = t150 + (c_arm_panda_joint2 * t263 - s_arm_panda_joint2 * t265);
     let t274 = t151 + (t267 + 0.00000000000000006123233995736766 * (t264 + t266));
     let t275 = ((p.arm_panda_joint1_com_y * t152 - p.arm_panda_joint1_com_z * t151)
@@ -1881,6 +1890,7 @@ pub fn velocity_terms(
                         + p.arm_panda_joint1_inertia_zz * t64)
                     + (w_arm_panda_joint1_x * t154 - w_arm_panda_joint1_y * t153)))
         + (0.00000000000000006123233995736766 * t272 - t269 - t271);
+    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t277;
     let t278 = c_arm_panda_joint1 * t273 - s_arm_panda_joint1 * t274;
     let t279 = s_arm_panda_joint1 * t273 + c_arm_panda_joint1 * t274;
     let t280 = t144 + t278;
@@ -1907,6 +1917,11 @@ pub fn velocity_terms(
             + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
         + ((0.29552020666133955 * t283 + 0.955336489125606 * t284)
                 + (p.arm_mount_z * t285 - p.arm_mount_x * t282));
+    c[5] = (p.rear_right_point_x * t2 * t60 + p.rear_right_point_z * t4 * t60
+            + p.rear_left_point_x * t2 * t59 + p.rear_left_point_z * t4 * t59
+            + p.front_right_point_x * t2 * t58 + p.front_right_point_z * t4 * t58
+            + p.front_left_point_x * t2 * t57 + p.front_left_point_z * t4 * t57)
+        + t288;
     let t289 = (p.platform_inertia_zz * t64
             + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
         + ((((p.arm_base_com_x * t145 - p.arm_base_com_y * t144)
@@ -1915,12 +1930,6 @@ pub fn velocity_terms(
                                 + (t10 * t148 - t11 * t147)))
                     + t277)
                 + p.arm_mount_x * t286);
-    let t290 = c_pitch * t285 + s_pitch * t282;
-    let t291 = c_pitch * t282 - s_pitch * t285;
-    let t292 = c_roll * t286 - s_roll * t291;
-    c[0] = c_yaw * t290 - s_yaw * t292;
-    c[1] = s_yaw * t290 + c_yaw * t292;
-    c[2] = (-t60 - t59 - t58 - t57) + (s_roll * t286 + c_roll * t291);
     c[3] = s_roll * t288 + c_roll * (c_pitch * t289 - s_pitch * t287);
     c[4] = (p.rear_right_point_z * t3 * t60 + p.rear_left_point_z * t3 * t59
             + p.front_right_point_z * t3 * t58 + p.front_left_point_z * t3 * t57
@@ -1929,26 +1938,20 @@ pub fn velocity_terms(
             - p.front_right_point_x * t5 * t58 - c_roll * p.front_right_point_y * t58
             - p.front_left_point_x * t5 * t57 - c_roll * p.front_left_point_y * t57)
         + (c_pitch * t287 + s_pitch * t289);
-    c[5] = (p.rear_right_point_x * t2 * t60 + p.rear_right_point_z * t4 * t60
-            + p.rear_left_point_x * t2 * t59 + p.rear_left_point_z * t4 * t59
-            + p.front_right_point_x * t2 * t58 + p.front_right_point_z * t4 * t58
-            + p.front_left_point_x * t2 * t57 + p.front_left_point_z * t4 * t57)
-        + t288;
-    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t277;
-    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t272;
-    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t260;
-    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t248;
-    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t235;
-    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t225;
-    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t213;
-    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
-            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
-        + (t192 - t195);
+    let t290 = c_pitch * t285 + s_pitch * t282;
+    let t291 = c_pitch * t282 - s_pitch * t285;
+    c[2] = (-t60 - t59 - t58 - t57) + (s_roll * t286 + c_roll * t291);
+    let t292 = c_roll * t286 - s_roll * t291;
+    c[0] = c_yaw * t290 - s_yaw * t292;
+    c[1] = s_yaw * t290 + c_yaw * t292;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let z = q[2];
     let roll = q[4];
     let pitch = q[5];
@@ -2012,6 +2015,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t25 = t23 * c_arm_panda_joint7 - t21 * s_arm_panda_joint7
         + 0.00000000000000006123233995736766 * t22 * c_arm_panda_joint7;
     let t26 = 0.7071067811865475 * t24 + 0.7071067811865476 * t25;
+    g[13] = -t26 * p.arm_panda_finger_joint1_mass + t26 * p.arm_panda_finger_joint2_mass;
     let t27 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
     let t28 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
     let t29 = p.front_left_stiffness * (-(z
@@ -2037,6 +2041,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t35 = s_arm_panda_joint7 * t34;
     let t36 = 0.7071067811865476 * t27
         + (p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y - 0.7071067811865476 * t28);
+    g[12] = -(t25 * t34 - t24 * t36);
     let t37 = c_arm_panda_joint7 * t36;
     let t38 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_mass
         + (p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z
@@ -2047,6 +2052,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t40 = s_arm_panda_joint6 * t39;
     let t41 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y
         + (-t38 + 0.00000000000000006123233995736766 * (t35 + t37));
+    g[11] = -(t22 * t39 - t21 * t41);
     let t42 = c_arm_panda_joint6 * t41;
     let t43 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z
         + (0.00000000000000006123233995736766 * t38 + t35 + t37);
@@ -2056,6 +2062,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t46 = s_arm_panda_joint5 * t45;
     let t47 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y
         + (-t43 + 0.00000000000000006123233995736766 * (t40 + t42));
+    g[10] = -(t19 * t45 - t18 * t47);
     let t48 = c_arm_panda_joint5 * t47;
     let t49 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z
         + (0.00000000000000006123233995736766 * t43 + t40 + t42);
@@ -2067,6 +2074,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t53 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y
         + ((t49 + 0.00000000000000006123233995736766 * (t46 + t48))
                 + p.arm_panda_joint5_origin_y * t44);
+    g[9] = -(t16 * t51 - t15 * t53);
     let t54 = c_arm_panda_joint4 * t53;
     let t55 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z
         + (0.00000000000000006123233995736766 * t49 - t46 - t48);
@@ -2077,6 +2085,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t58 = s_arm_panda_joint3 * t57;
     let t59 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y
         + (-t55 + 0.00000000000000006123233995736766 * (t52 + t54));
+    g[8] = -(t13 * t57 - t12 * t59);
     let t60 = c_arm_panda_joint3 * t59;
     let t61 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z
         + (0.00000000000000006123233995736766 * t55 + t52 + t54);
@@ -2086,6 +2095,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t64 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y
         + ((-t61 + 0.00000000000000006123233995736766 * (t58 + t60))
                 + p.arm_panda_joint3_origin_y * t56);
+    g[7] = -(t10 * t62 - t9 * t64);
     let t65 = c_arm_panda_joint2 * t64;
     let t66 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z
         + (0.00000000000000006123233995736766 * t61 + t58 + t60);
@@ -2094,7 +2104,9 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + (c_arm_panda_joint2 * t62 - s_arm_panda_joint2 * t64);
     let t69 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y
         + (t66 + 0.00000000000000006123233995736766 * (t63 + t65));
+    g[6] = -(t8 * t68 - t7 * t69);
     let t70 = p.arm_base_mass + t67;
+    g[2] = -p.gravity_z * (p.platform_mass + t70) + (-t32 - t31 - t30 - t29);
     let t71 = p.arm_base_mass * p.arm_base_com_x
         + (c_arm_panda_joint1 * t68 - s_arm_panda_joint1 * t69);
     let t72 = p.arm_base_mass * p.arm_base_com_y
@@ -2105,10 +2117,6 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                         + (0.00000000000000006123233995736766 * t66 - t63 - t65))
                     + p.arm_panda_joint1_origin_z * t67))
         + p.arm_mount_z * t70;
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * (p.platform_mass + t70) + (-t32 - t31 - t30 - t29);
-    g[3] = 0.0;
     g[4] = -(p.gravity_z * c_roll * (0.29552020666133955 * t71 + 0.955336489125606 * t72)
             - (c_pitch * t74 - s_pitch * t73) * t0)
         + (c_roll * (-p.rear_right_point_y * t32 - p.rear_left_point_y * t31
@@ -2126,23 +2134,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 - s_pitch * (-c_roll * p.rear_right_point_z * t32
                         - c_roll * p.rear_left_point_z * t31 - c_roll * p.front_right_point_z * t30
                         - c_roll * p.front_left_point_z * t29));
-    g[6] = -(t8 * t68 - t7 * t69);
-    g[7] = -(t10 * t62 - t9 * t64);
-    g[8] = -(t13 * t57 - t12 * t59);
-    g[9] = -(t16 * t51 - t15 * t53);
-    g[10] = -(t19 * t45 - t18 * t47);
-    g[11] = -(t22 * t39 - t21 * t41);
-    g[12] = -(t25 * t34 - t24 * t36);
-    g[13] = -t26 * p.arm_panda_finger_joint1_mass + t26 * p.arm_panda_finger_joint2_mass;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    let yaw = q[3];
-    let roll = q[4];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
     jb[0][0] = 1.0;
     jb[0][1] = 0.0;
     jb[0][2] = 0.0;
@@ -2189,8 +2185,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[3][1] = 0.0;
     jb[3][2] = 0.0;
     jb[3][3] = 0.0;
-    jb[3][4] = c_yaw;
-    jb[3][5] = -s_yaw * c_roll;
     jb[3][6] = 0.0;
     jb[3][7] = 0.0;
     jb[3][8] = 0.0;
@@ -2203,8 +2197,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[4][1] = 0.0;
     jb[4][2] = 0.0;
     jb[4][3] = 0.0;
-    jb[4][4] = s_yaw;
-    jb[4][5] = c_yaw * c_roll;
     jb[4][6] = 0.0;
     jb[4][7] = 0.0;
     jb[4][8] = 0.0;
@@ -2218,7 +2210,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][2] = 0.0;
     jb[5][3] = 1.0;
     jb[5][4] = 0.0;
-    jb[5][5] = s_roll;
     jb[5][6] = 0.0;
     jb[5][7] = 0.0;
     jb[5][8] = 0.0;
@@ -2227,6 +2218,15 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][11] = 0.0;
     jb[5][12] = 0.0;
     jb[5][13] = 0.0;
+    let yaw = q[3];
+    let roll = q[4];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jb[3][4] = c_yaw;
+    jb[4][4] = s_yaw;
+    let (s_roll, c_roll) = sincos(roll);
+    jb[3][5] = -s_yaw * c_roll;
+    jb[4][5] = c_yaw * c_roll;
+    jb[5][5] = s_roll;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -2759,37 +2759,40 @@ pub fn dynamics_terms(
     let (
         arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot, arm_panda_joint3_dot,
         arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot, arm_panda_joint7_dot,
-        arm_panda_finger_joint1_dot, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4, t5,
-        t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t22, t23,
-        t27, t28, t29, s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x,
-        w_arm_panda_joint1_y, w_arm_panda_joint1_z, t31, t32, t33, t34, t35, s_arm_panda_joint2,
-        c_arm_panda_joint2, w_arm_panda_joint2_x, w_arm_panda_joint2_y, w_arm_panda_joint2_z, t36,
-        t37, t39, t40, t41, s_arm_panda_joint3, c_arm_panda_joint3, w_arm_panda_joint3_x,
-        w_arm_panda_joint3_y, w_arm_panda_joint3_z, t44, t45, t47, t48, t49, s_arm_panda_joint4,
-        c_arm_panda_joint4, w_arm_panda_joint4_x, w_arm_panda_joint4_y, w_arm_panda_joint4_z, t52,
-        t53, t55, t56, t57, s_arm_panda_joint5, c_arm_panda_joint5, w_arm_panda_joint5_x,
-        w_arm_panda_joint5_y, w_arm_panda_joint5_z, t60, t61, t63, t64, t65, s_arm_panda_joint6,
-        c_arm_panda_joint6, w_arm_panda_joint6_x, w_arm_panda_joint6_y, w_arm_panda_joint6_z, t66,
-        t67, t69, t70, t71, s_arm_panda_joint7, c_arm_panda_joint7, w_arm_panda_joint7_x,
-        w_arm_panda_joint7_y, w_arm_panda_joint7_z, t73, t74, t75, t76, t77, t81, t82, t83, t89,
-        t93, t100, t122, t123, t124, t125, t126, t127, t128, t129, t130, t131, t132, t155, t158,
-        t160, t192, t193, t195, t214, t225, t228, t230, t262, t265, t267, t299, t302, t304, t336,
-        t337, t339, t356, t362, t365, t366, t389, t400, t401, t402, t403, t404, t405, t406, t407,
-        t408, t409, t410, t411, t412, t413, t414, t415, t416, t417, t418, t421, t422, t423, t424,
-        t425, t426, t427, t436, t437, t438, t439, t440, t441, t442, t449, t455, t461, t462, t463,
-        t464, t465, t466, t467, t474, t484, t490, t496, t497, t498, t499, t500, t501, t502, t512,
-        t522, t532, t538, t544, t545, t546, t547, t548, t549, t550, t564, t574, t584, t590, t596,
-        t597, t598, t599, t600, t601, t602, t609, t619, t629, t639, t649, t655, t661, t662, t663,
-        t664, t665, t666, t667, t679, t689, t699, t709, t719, t725, t731, t732, t733, t734, t735,
-        t736, t737, t749, t759, t769, t779, t789, t795, t801, t802, t803, t804, t805, t806, t807,
-        t808, t810, t811, t815, t816, t822, t823, t826, t827, t828, t835, t836, t837, t844, t845,
-        t846, t853, t854, t855, t859, t860, t861, t868, t870, t871, t872, t873, t874, t878, t879,
-        t883, t884, t885, t886, t887, t888, t889, t890, t891, t892, t893, t894, t895, t896, t897,
-        t898, t899, t900, t901, t902, t903, t904, t905, t906, t907, t908, t909, t910, t911, t912,
-        t913, t914, t915, t916, t917, t918, t919, t920, t921, t922, t923, t924, t925, t926, t927,
-        t928, t929, t930, t931,
+        arm_panda_finger_joint1_dot, s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t3, t4, t5, t6,
+        w_platform_z, t7, t8, t9, t22, t23, t27, t28, t29, s_arm_panda_joint1, c_arm_panda_joint1,
+        w_arm_panda_joint1_x, w_arm_panda_joint1_y, w_arm_panda_joint1_z, t33, t34, t35,
+        s_arm_panda_joint2, c_arm_panda_joint2, w_arm_panda_joint2_x, w_arm_panda_joint2_y,
+        w_arm_panda_joint2_z, t39, t40, t41, s_arm_panda_joint3, c_arm_panda_joint3,
+        w_arm_panda_joint3_x, w_arm_panda_joint3_y, w_arm_panda_joint3_z, t47, t48, t49,
+        s_arm_panda_joint4, c_arm_panda_joint4, w_arm_panda_joint4_x, w_arm_panda_joint4_y,
+        w_arm_panda_joint4_z, t55, t56, t57, s_arm_panda_joint5, c_arm_panda_joint5,
+        w_arm_panda_joint5_x, w_arm_panda_joint5_y, w_arm_panda_joint5_z, t63, t64, t65,
+        s_arm_panda_joint6, c_arm_panda_joint6, w_arm_panda_joint6_x, w_arm_panda_joint6_y,
+        w_arm_panda_joint6_z, t69, t70, t71, s_arm_panda_joint7, c_arm_panda_joint7,
+        w_arm_panda_joint7_x, w_arm_panda_joint7_y, w_arm_panda_joint7_z, t75, t76, t77, t80, t81,
+        t82, t83, t85, t87, t88, t93, t94, t95, t96, t100, t101, t102, t103, t104, t105, t106, t107,
+        t108, t109, t110, t111, t112, t113, t114, t115, t116, t117, t118, t119, t120, t121, t122,
+        t123, t124, t126, t128, t130, t132, t808, t810, t811, t814, t815, t816, t817, t818, t821,
+        t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t835, t836, t837, t838, t839,
+        t840, t844, t845, t846, t847, t848, t849, t853, t854, t855, t856, t857, t858, t859, t860,
+        t861, t862, t863, t864, t868, t870, t871, t872, t873, t874, t875, t876,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        h[0][1] = 0.0;
+        h[1][0] = 0.0;
+        h[0][2] = 0.0;
+        h[2][0] = 0.0;
+        h[1][2] = 0.0;
+        h[2][1] = 0.0;
+        h[2][3] = 0.0;
+        h[3][2] = 0.0;
+        h[12][13] = 0.0;
+        h[13][12] = 0.0;
+        h[13][13] = p.arm_panda_finger_joint1_mass + p.arm_panda_finger_joint2_mass;
+        g[0] = 0.0;
+        g[1] = 0.0;
+        g[3] = 0.0;
         let z = q[2];
         let yaw = q[3];
         let roll = q[4];
@@ -2998,6 +3001,7 @@ pub fn dynamics_terms(
         let t88 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1
             - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1;
         let t89 = 0.7071067811865475 * t73 + 0.7071067811865476 * t74;
+        g[13] = -t89 * p.arm_panda_finger_joint1_mass + t89 * p.arm_panda_finger_joint2_mass;
         let t90 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_mass;
         let t91 = c_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
         let t92 = s_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
@@ -3156,12 +3160,14 @@ pub fn dynamics_terms(
                         - p.arm_panda_finger_joint2_origin_z * t97))
             + (p.arm_panda_finger_joint1_inertia_zz + t145
                     - p.arm_panda_finger_joint1_origin_z * t90);
+        h[12][12] = t155;
         let t156 = p.arm_panda_finger_joint1_mass
             + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
         let t157 = p.arm_panda_joint7_origin_x * t156;
         let t158 = 0.7071067811865475 * t93 + (t75 - 0.7071067811865475 * t100);
         let t159 = s_arm_panda_joint7 * t158;
         let t160 = 0.7071067811865476 * t93 + (t76 - 0.7071067811865476 * t100);
+        g[12] = -(t74 * t158 - t73 * t160);
         let t161 = c_arm_panda_joint7 * t160;
         let t162 = t90 + (t77 + t97);
         let t163 = c_arm_panda_joint7 * t158;
@@ -3207,9 +3213,11 @@ pub fn dynamics_terms(
                         + c_arm_panda_joint7 * (0.00000000000000006123233995736766 * t153 + t169
                                 + t152))
                     + t182);
+        h[11][11] = t192;
         let t193 = t69 + (t165 + t157);
         let t194 = s_arm_panda_joint6 * t193;
         let t195 = t70 + t167;
+        g[11] = -(t67 * t193 - t66 * t195);
         let t196 = c_arm_panda_joint6 * t195;
         let t197 = t71 + t168;
         let t198 = c_arm_panda_joint6 * t193;
@@ -3229,6 +3237,8 @@ pub fn dynamics_terms(
         let t212 = -t192 + 0.00000000000000006123233995736766 * (t187 + t191);
         let t213 = c_arm_panda_joint5 * t212;
         let t214 = 0.00000000000000006123233995736766 * t192 + t187 + t191;
+        h[10][11] = t214;
+        h[11][10] = t214;
         let t215 = 0.00000000000000006123233995736766 * t214;
         let t216 = (p.arm_panda_joint5_inertia_xx - p.arm_panda_joint5_com_x * t63 + t140)
             + (c_arm_panda_joint6 * t203 - s_arm_panda_joint6 * t206);
@@ -3248,11 +3258,13 @@ pub fn dynamics_terms(
             + (t215
                     + s_arm_panda_joint6 * (0.00000000000000006123233995736766 * t186 + t205 + t184)
                     + c_arm_panda_joint6 * (0.00000000000000006123233995736766 * t190 + t202 + t189));
+        h[10][10] = t225;
         let t226 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t156);
         let t227 = p.arm_panda_joint5_origin_x * t226;
         let t228 = t63 + t200;
         let t229 = s_arm_panda_joint5 * t228;
         let t230 = t64 + (-t197 + 0.00000000000000006123233995736766 * (t194 + t196));
+        g[10] = -(t61 * t228 - t60 * t230);
         let t231 = c_arm_panda_joint5 * t230;
         let t232 = t65 + (0.00000000000000006123233995736766 * t197 + t201);
         let t233 = c_arm_panda_joint5 * t228;
@@ -3303,11 +3315,13 @@ pub fn dynamics_terms(
                         - c_arm_panda_joint5 * (0.00000000000000006123233995736766 * t223 - t239
                                 - t222))
                     + t252);
+        h[9][9] = t262;
         let t263 = p.arm_panda_joint4_mass + t226;
         let t264 = p.arm_panda_joint4_origin_x * t263;
         let t265 = t55 + (t235 + t227);
         let t266 = s_arm_panda_joint4 * t265;
         let t267 = t56 + (t237 + p.arm_panda_joint5_origin_y * t226);
+        g[9] = -(t53 * t265 - t52 * t267);
         let t268 = c_arm_panda_joint4 * t267;
         let t269 = t57 + t238;
         let t270 = c_arm_panda_joint4 * t265;
@@ -3353,11 +3367,13 @@ pub fn dynamics_terms(
                         + c_arm_panda_joint4 * (0.00000000000000006123233995736766 * t260 + t276
                                 + t259))
                     + t289);
+        h[8][8] = t299;
         let t300 = p.arm_panda_joint3_mass + t263;
         let t301 = p.arm_panda_joint3_origin_y * t300;
         let t302 = t47 + (t272 + t264);
         let t303 = s_arm_panda_joint3 * t302;
         let t304 = t48 + t274;
+        g[8] = -(t45 * t302 - t44 * t304);
         let t305 = c_arm_panda_joint3 * t304;
         let t306 = t49 + t275;
         let t307 = c_arm_panda_joint3 * t302;
@@ -3402,9 +3418,11 @@ pub fn dynamics_terms(
                         + c_arm_panda_joint3 * (0.00000000000000006123233995736766 * t297 + t313
                                 + t296))
                     + t325);
+        h[7][7] = t336;
         let t337 = t39 + t309;
         let t338 = s_arm_panda_joint2 * t337;
         let t339 = t40 + (t311 + t301);
+        g[7] = -(t37 * t337 - t36 * t339);
         let t340 = c_arm_panda_joint2 * t339;
         let t341 = t41 + t312;
         let t342 = c_arm_panda_joint2 * t337;
@@ -3422,6 +3440,8 @@ pub fn dynamics_terms(
         let t354 = c_arm_panda_joint2 * (t334 + 0.00000000000000006123233995736766 * (t346 + t333));
         let t355 = t336 + 0.00000000000000006123233995736766 * (t331 + t335);
         let t356 = 0.00000000000000006123233995736766 * t336 - t331 - t335;
+        h[6][7] = t356;
+        h[7][6] = t356;
         let t357 = (p.arm_panda_joint1_inertia_xx - p.arm_panda_joint1_com_x * t33 + t136)
             + (c_arm_panda_joint2 * t347 - s_arm_panda_joint2 * t350);
         let t358 = (p.arm_panda_joint1_inertia_xy - p.arm_panda_joint1_com_y * t33)
@@ -3436,10 +3456,12 @@ pub fn dynamics_terms(
             + (0.00000000000000006123233995736766 * t356
                     - s_arm_panda_joint2 * (0.00000000000000006123233995736766 * t330 - t349 - t328)
                     - c_arm_panda_joint2 * (0.00000000000000006123233995736766 * t334 - t346 - t333));
+        h[6][6] = t362;
         let t363 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t300);
         let t364 = p.arm_panda_joint1_origin_z * t363;
         let t365 = t33 + t344;
         let t366 = t34 + (t341 + 0.00000000000000006123233995736766 * (t338 + t340));
+        g[6] = -(t32 * t365 - t31 * t366);
         let t367 = t35 + (0.00000000000000006123233995736766 * t341 - t345);
         let t368 = c_arm_panda_joint1 * t365 - s_arm_panda_joint1 * t366;
         let t369 = s_arm_panda_joint1 * t365 + c_arm_panda_joint1 * t366;
@@ -3483,6 +3505,15 @@ pub fn dynamics_terms(
         let t399 = (0.29552020666133955 * t379 + 0.955336489125606 * t381) - p.arm_mount_z * t388;
         let t400 = t387 + t383;
         let t401 = t386 + p.arm_mount_z * t382;
+        g[5] = -(-t12 * t400 - t11 * t401)
+            + (c_pitch * (c_roll * p.rear_right_point_x * t131
+                        + c_roll * p.rear_left_point_x * t129
+                        + c_roll * p.front_right_point_x * t127
+                        + c_roll * p.front_left_point_x * t125)
+                    - s_pitch * (-c_roll * p.rear_right_point_z * t131
+                            - c_roll * p.rear_left_point_z * t129
+                            - c_roll * p.front_right_point_z * t127
+                            - c_roll * p.front_left_point_z * t125));
         let t402 = p.platform_inertia_xx
             + ((0.955336489125606 * t391 - 0.29552020666133955 * t393) - p.arm_mount_x * t383
                     - 2.0 * t394 + t396);
@@ -3490,32 +3521,94 @@ pub fn dynamics_terms(
             + ((0.29552020666133955 * (0.29552020666133955 * t377 + t392)
                         + 0.955336489125606 * (t390 + 0.955336489125606 * t380))
                     + t396);
+        h[5][5] = t403;
         let t404 = p.platform_inertia_zz
             + (((p.arm_base_inertia_zz + t135 - p.arm_base_com_z * t29) + t362) - t382 * t21
                     - 2.0 * t395 + t396);
         let t405 = p.platform_mass + t382;
+        h[0][0] = t405;
+        h[1][1] = t405;
+        h[2][2] = t405;
+        g[2] = -p.gravity_z * t405 + (-t131 - t129 - t127 - t125);
         let t406 = c_pitch * t400 + s_pitch * t401;
         let t407 = c_pitch * t401 - s_pitch * t400;
+        g[4] = -(p.gravity_z * t389 - t407 * t2)
+            + (c_roll * (-p.rear_right_point_y * t131 - p.rear_left_point_y * t129
+                        - p.front_right_point_y * t127 - p.front_left_point_y * t125)
+                    - s_roll * (t131 * t19 + t129 * t17 + t127 * t15 + t125 * t13 - t131 * t20
+                            - t129 * t18 - t127 * t16 - t125 * t14));
         let t408 = s_pitch * t398;
         let t409 = c_pitch * t402 + t408;
         let t410 = c_pitch * t397 + s_pitch * t399;
+        h[4][5] = t410;
+        h[5][4] = t410;
         let t411 = c_pitch * t398;
         let t412 = t411 + s_pitch * t404;
+        let h_3_4 = s_roll * t410 + c_roll * (c_pitch * t412 - s_pitch * t409);
+        h[3][4] = h_3_4;
+        h[4][3] = h_3_4;
+        h[4][4] = c_pitch * t409 + s_pitch * t412;
         let t413 = c_pitch * t399 - s_pitch * t397;
         let t414 = t389 - s_roll * t407;
+        let h_0_3 = -s_yaw * t406 - c_yaw * t414;
+        h[0][3] = h_0_3;
+        h[3][0] = h_0_3;
+        let h_1_3 = c_yaw * t406 - s_yaw * t414;
+        h[1][3] = h_1_3;
+        h[3][1] = h_1_3;
+        h[2][4] = t414;
+        h[4][2] = t414;
         let t415 = c_roll * t413 + s_roll * t403;
+        h[3][3] = s_roll * t415
+            + c_roll * (s_roll * t413
+                    + c_roll * (c_pitch * (-t408 + c_pitch * t404)
+                            - s_pitch * (t411 - s_pitch * t402)));
+        h[3][5] = t415;
+        h[5][3] = t415;
         let t416 = -s_roll * t388 - c_roll * t407;
+        let h_0_4 = -s_yaw * t416;
+        h[0][4] = h_0_4;
+        h[4][0] = h_0_4;
+        let h_1_4 = c_yaw * t416;
+        h[1][4] = h_1_4;
+        h[4][1] = h_1_4;
         let t417 = -t406;
+        let h_2_5 = c_roll * t417;
+        h[2][5] = h_2_5;
+        h[5][2] = h_2_5;
         let t418 = s_roll * t417;
+        let h_0_5 = c_yaw * t407 + s_yaw * t418;
+        h[0][5] = h_0_5;
+        h[5][0] = h_0_5;
+        let h_1_5 = s_yaw * t407 - c_yaw * t418;
+        h[1][5] = h_1_5;
+        h[5][1] = h_1_5;
         let t419 = -t369;
         let t420 = t374 + p.arm_panda_joint1_origin_z * t419;
         let t421 = -0.29552020666133955 * t368 + 0.955336489125606 * t419;
         let t422 = c_pitch * t421;
         let t423 = 0.955336489125606 * t368 + 0.29552020666133955 * t419;
+        let h_2_6 = s_roll * t423 - t421 * t5;
+        h[2][6] = h_2_6;
+        h[6][2] = h_2_6;
         let t424 = (0.955336489125606 * t376 - 0.29552020666133955 * t420) - p.arm_mount_z * t423;
         let t425 = (0.29552020666133955 * t376 + 0.955336489125606 * t420) + p.arm_mount_z * t421;
+        h[5][6] = t425;
+        h[6][5] = t425;
         let t426 = t362 + p.arm_mount_x * t423;
+        let h_3_6 = s_roll * t425 + c_roll * (c_pitch * t426 - s_pitch * t424);
+        h[3][6] = h_3_6;
+        h[6][3] = h_3_6;
+        let h_4_6 = c_pitch * t424 + s_pitch * t426;
+        h[4][6] = h_4_6;
+        h[6][4] = h_4_6;
         let t427 = c_roll * t423 + t421 * t6;
+        let h_0_6 = c_yaw * t422 - s_yaw * t427;
+        h[0][6] = h_0_6;
+        h[6][0] = h_0_6;
+        let h_1_6 = s_yaw * t422 + c_yaw * t427;
+        h[1][6] = h_1_6;
+        h[6][1] = h_1_6;
         let t428 = -t345;
         let t429 = 0.00000000000000006123233995736766 * (t342 - t343);
         let t430 = -t344;
@@ -3530,10 +3623,27 @@ pub fn dynamics_terms(
         let t437 = (0.955336489125606 * t433 - 0.29552020666133955 * t434) - p.arm_mount_z * t436;
         let t438 = (0.29552020666133955 * t433 + 0.955336489125606 * t434)
             + (p.arm_mount_z * t435 - p.arm_mount_x * t430);
+        h[5][7] = t438;
+        h[7][5] = t438;
         let t439 = t356 + p.arm_mount_x * t436;
+        let h_3_7 = s_roll * t438 + c_roll * (c_pitch * t439 - s_pitch * t437);
+        h[3][7] = h_3_7;
+        h[7][3] = h_3_7;
+        let h_4_7 = c_pitch * t437 + s_pitch * t439;
+        h[4][7] = h_4_7;
+        h[7][4] = h_4_7;
         let t440 = c_pitch * t435 + s_pitch * t430;
         let t441 = c_pitch * t430 - s_pitch * t435;
+        let h_2_7 = s_roll * t436 + c_roll * t441;
+        h[2][7] = h_2_7;
+        h[7][2] = h_2_7;
         let t442 = c_roll * t436 - s_roll * t441;
+        let h_0_7 = c_yaw * t440 - s_yaw * t442;
+        h[0][7] = h_0_7;
+        h[7][0] = h_0_7;
+        let h_1_7 = s_yaw * t440 + c_yaw * t442;
+        h[1][7] = h_1_7;
+        h[7][1] = h_1_7;
         let t443 = -t310;
         let t444 = s_arm_panda_joint2 * t443;
         let t445 = 0.00000000000000006123233995736766 * (t307 - t308);
@@ -3541,12 +3651,16 @@ pub fn dynamics_terms(
         let t447 = t319 + t326;
         let t448 = s_arm_panda_joint2 * t447;
         let t449 = t324 - p.arm_panda_joint3_origin_y * t443;
+        h[7][8] = t449;
+        h[8][7] = t449;
         let t450 = c_arm_panda_joint2 * t443 - s_arm_panda_joint2 * t445;
         let t451 = t309 + 0.00000000000000006123233995736766 * (t444 + t446);
         let t452 = 0.00000000000000006123233995736766 * t309 - t444 - t446;
         let t453 = c_arm_panda_joint2 * t447 - s_arm_panda_joint2 * t322;
         let t454 = t449 + 0.00000000000000006123233995736766 * (t448 + t323);
         let t455 = 0.00000000000000006123233995736766 * t449 - t448 - t323;
+        h[6][8] = t455;
+        h[8][6] = t455;
         let t456 = c_arm_panda_joint1 * t450 - s_arm_panda_joint1 * t451;
         let t457 = s_arm_panda_joint1 * t450 + c_arm_panda_joint1 * t451;
         let t458 = (c_arm_panda_joint1 * t453 - s_arm_panda_joint1 * t454)
@@ -3558,10 +3672,27 @@ pub fn dynamics_terms(
         let t462 = (0.955336489125606 * t458 - 0.29552020666133955 * t459) - p.arm_mount_z * t461;
         let t463 = (0.29552020666133955 * t458 + 0.955336489125606 * t459)
             + (p.arm_mount_z * t460 - p.arm_mount_x * t452);
+        h[5][8] = t463;
+        h[8][5] = t463;
         let t464 = t455 + p.arm_mount_x * t461;
+        let h_3_8 = s_roll * t463 + c_roll * (c_pitch * t464 - s_pitch * t462);
+        h[3][8] = h_3_8;
+        h[8][3] = h_3_8;
+        let h_4_8 = c_pitch * t462 + s_pitch * t464;
+        h[4][8] = h_4_8;
+        h[8][4] = h_4_8;
         let t465 = c_pitch * t460 + s_pitch * t452;
         let t466 = c_pitch * t452 - s_pitch * t460;
+        let h_2_8 = s_roll * t461 + c_roll * t466;
+        h[2][8] = h_2_8;
+        h[8][2] = h_2_8;
         let t467 = c_roll * t461 - s_roll * t466;
+        let h_0_8 = c_yaw * t465 - s_yaw * t467;
+        h[0][8] = h_0_8;
+        h[8][0] = h_0_8;
+        let h_1_8 = s_yaw * t465 + c_yaw * t467;
+        h[1][8] = h_1_8;
+        h[8][1] = h_1_8;
         let t468 = -t273;
         let t469 = s_arm_panda_joint3 * t468;
         let t470 = 0.00000000000000006123233995736766 * (t270 - t271);
@@ -3569,6 +3700,8 @@ pub fn dynamics_terms(
         let t472 = t286 - t288;
         let t473 = c_arm_panda_joint3 * t472;
         let t474 = t287 + p.arm_panda_joint4_origin_x * t470;
+        h[8][9] = t474;
+        h[9][8] = t474;
         let t475 = c_arm_panda_joint3 * t468 - s_arm_panda_joint3 * t470;
         let t476 = s_arm_panda_joint2 * t475;
         let t477 = -t272 + 0.00000000000000006123233995736766 * (t469 + t471);
@@ -3581,12 +3714,16 @@ pub fn dynamics_terms(
         let t483 = s_arm_panda_joint2 * t482;
         let t484 = (0.00000000000000006123233995736766 * t474 + t283 + t473)
             - p.arm_panda_joint3_origin_y * t475;
+        h[7][9] = t484;
+        h[9][7] = t484;
         let t485 = c_arm_panda_joint2 * t475 - s_arm_panda_joint2 * t477;
         let t486 = t479 + 0.00000000000000006123233995736766 * (t476 + t478);
         let t487 = 0.00000000000000006123233995736766 * t479 - t476 - t478;
         let t488 = c_arm_panda_joint2 * t482 - s_arm_panda_joint2 * t480;
         let t489 = t484 + 0.00000000000000006123233995736766 * (t483 + t481);
         let t490 = 0.00000000000000006123233995736766 * t484 - t483 - t481;
+        h[6][9] = t490;
+        h[9][6] = t490;
         let t491 = c_arm_panda_joint1 * t485 - s_arm_panda_joint1 * t486;
         let t492 = s_arm_panda_joint1 * t485 + c_arm_panda_joint1 * t486;
         let t493 = (c_arm_panda_joint1 * t488 - s_arm_panda_joint1 * t489)
@@ -3598,10 +3735,27 @@ pub fn dynamics_terms(
         let t497 = (0.955336489125606 * t493 - 0.29552020666133955 * t494) - p.arm_mount_z * t496;
         let t498 = (0.29552020666133955 * t493 + 0.955336489125606 * t494)
             + (p.arm_mount_z * t495 - p.arm_mount_x * t487);
+        h[5][9] = t498;
+        h[9][5] = t498;
         let t499 = t490 + p.arm_mount_x * t496;
+        let h_3_9 = s_roll * t498 + c_roll * (c_pitch * t499 - s_pitch * t497);
+        h[3][9] = h_3_9;
+        h[9][3] = h_3_9;
+        let h_4_9 = c_pitch * t497 + s_pitch * t499;
+        h[4][9] = h_4_9;
+        h[9][4] = h_4_9;
         let t500 = c_pitch * t495 + s_pitch * t487;
         let t501 = c_pitch * t487 - s_pitch * t495;
+        let h_2_9 = s_roll * t496 + c_roll * t501;
+        h[2][9] = h_2_9;
+        h[9][2] = h_2_9;
         let t502 = c_roll * t496 - s_roll * t501;
+        let h_0_9 = c_yaw * t500 - s_yaw * t502;
+        h[0][9] = h_0_9;
+        h[9][0] = h_0_9;
+        let h_1_9 = s_yaw * t500 + c_yaw * t502;
+        h[1][9] = h_1_9;
+        h[9][1] = h_1_9;
         let t503 = -t236;
         let t504 = s_arm_panda_joint4 * t503;
         let t505 = 0.00000000000000006123233995736766 * (t233 - t234);
@@ -3612,6 +3766,8 @@ pub fn dynamics_terms(
         let t510 = t248 - p.arm_panda_joint5_origin_x * t507;
         let t511 = c_arm_panda_joint4 * t510;
         let t512 = t249 + (p.arm_panda_joint5_origin_x * t505 - p.arm_panda_joint5_origin_y * t503);
+        h[9][10] = t512;
+        h[10][9] = t512;
         let t513 = c_arm_panda_joint4 * t503 - s_arm_panda_joint4 * t505;
         let t514 = s_arm_panda_joint3 * t513;
         let t515 = -t507 + 0.00000000000000006123233995736766 * (t504 + t506);
@@ -3624,6 +3780,8 @@ pub fn dynamics_terms(
         let t521 = c_arm_panda_joint3 * t520;
         let t522 = (0.00000000000000006123233995736766 * t512 + t509 + t511)
             + p.arm_panda_joint4_origin_x * t515;
+        h[8][10] = t522;
+        h[10][8] = t522;
         let t523 = c_arm_panda_joint3 * t513 - s_arm_panda_joint3 * t515;
         let t524 = s_arm_panda_joint2 * t523;
         let t525 = -t517 + 0.00000000000000006123233995736766 * (t514 + t516);
@@ -3636,12 +3794,16 @@ pub fn dynamics_terms(
         let t531 = s_arm_panda_joint2 * t530;
         let t532 = (0.00000000000000006123233995736766 * t522 + t519 + t521)
             - p.arm_panda_joint3_origin_y * t523;
+        h[7][10] = t532;
+        h[10][7] = t532;
         let t533 = c_arm_panda_joint2 * t523 - s_arm_panda_joint2 * t525;
         let t534 = t527 + 0.00000000000000006123233995736766 * (t524 + t526);
         let t535 = 0.00000000000000006123233995736766 * t527 - t524 - t526;
         let t536 = c_arm_panda_joint2 * t530 - s_arm_panda_joint2 * t528;
         let t537 = t532 + 0.00000000000000006123233995736766 * (t531 + t529);
         let t538 = 0.00000000000000006123233995736766 * t532 - t531 - t529;
+        h[6][10] = t538;
+        h[10][6] = t538;
         let t539 = c_arm_panda_joint1 * t533 - s_arm_panda_joint1 * t534;
         let t540 = s_arm_panda_joint1 * t533 + c_arm_panda_joint1 * t534;
         let t541 = (c_arm_panda_joint1 * t536 - s_arm_panda_joint1 * t537)
@@ -3653,10 +3815,27 @@ pub fn dynamics_terms(
         let t545 = (0.955336489125606 * t541 - 0.29552020666133955 * t542) - p.arm_mount_z * t544;
         let t546 = (0.29552020666133955 * t541 + 0.955336489125606 * t542)
             + (p.arm_mount_z * t543 - p.arm_mount_x * t535);
+        h[5][10] = t546;
+        h[10][5] = t546;
         let t547 = t538 + p.arm_mount_x * t544;
+        let h_3_10 = s_roll * t546 + c_roll * (c_pitch * t547 - s_pitch * t545);
+        h[3][10] = h_3_10;
+        h[10][3] = h_3_10;
+        let h_4_10 = c_pitch * t545 + s_pitch * t547;
+        h[4][10] = h_4_10;
+        h[10][4] = h_4_10;
         let t548 = c_pitch * t543 + s_pitch * t535;
         let t549 = c_pitch * t535 - s_pitch * t543;
+        let h_2_10 = s_roll * t544 + c_roll * t549;
+        h[2][10] = h_2_10;
+        h[10][2] = h_2_10;
         let t550 = c_roll * t544 - s_roll * t549;
+        let h_0_10 = c_yaw * t548 - s_yaw * t550;
+        h[0][10] = h_0_10;
+        h[10][0] = h_0_10;
+        let h_1_10 = s_yaw * t548 + c_yaw * t550;
+        h[1][10] = h_1_10;
+        h[10][1] = h_1_10;
         let t551 = -t201;
         let t552 = s_arm_panda_joint5 * t551;
         let t553 = 0.00000000000000006123233995736766 * (t198 - t199);
@@ -3674,6 +3853,8 @@ pub fn dynamics_terms(
         let t563 = c_arm_panda_joint4 * t562;
         let t564 = (t215 - t209 - t213)
             + (p.arm_panda_joint5_origin_x * t557 - p.arm_panda_joint5_origin_y * t555);
+        h[9][11] = t564;
+        h[11][9] = t564;
         let t565 = c_arm_panda_joint4 * t555 - s_arm_panda_joint4 * t557;
         let t566 = s_arm_panda_joint3 * t565;
         let t567 = -t559 + 0.00000000000000006123233995736766 * (t556 + t558);
@@ -3686,6 +3867,8 @@ pub fn dynamics_terms(
         let t573 = c_arm_panda_joint3 * t572;
         let t574 = (0.00000000000000006123233995736766 * t564 + t561 + t563)
             + p.arm_panda_joint4_origin_x * t567;
+        h[8][11] = t574;
+        h[11][8] = t574;
         let t575 = c_arm_panda_joint3 * t565 - s_arm_panda_joint3 * t567;
         let t576 = s_arm_panda_joint2 * t575;
         let t577 = -t569 + 0.00000000000000006123233995736766 * (t566 + t568);
@@ -3698,12 +3881,16 @@ pub fn dynamics_terms(
         let t583 = s_arm_panda_joint2 * t582;
         let t584 = (0.00000000000000006123233995736766 * t574 + t571 + t573)
             - p.arm_panda_joint3_origin_y * t575;
+        h[7][11] = t584;
+        h[11][7] = t584;
         let t585 = c_arm_panda_joint2 * t575 - s_arm_panda_joint2 * t577;
         let t586 = t579 + 0.00000000000000006123233995736766 * (t576 + t578);
         let t587 = 0.00000000000000006123233995736766 * t579 - t576 - t578;
         let t588 = c_arm_panda_joint2 * t582 - s_arm_panda_joint2 * t580;
         let t589 = t584 + 0.00000000000000006123233995736766 * (t583 + t581);
         let t590 = 0.00000000000000006123233995736766 * t584 - t583 - t581;
+        h[6][11] = t590;
+        h[11][6] = t590;
         let t591 = c_arm_panda_joint1 * t585 - s_arm_panda_joint1 * t586;
         let t592 = s_arm_panda_joint1 * t585 + c_arm_panda_joint1 * t586;
         let t593 = (c_arm_panda_joint1 * t588 - s_arm_panda_joint1 * t589)
@@ -3715,10 +3902,27 @@ pub fn dynamics_terms(
         let t597 = (0.955336489125606 * t593 - 0.29552020666133955 * t594) - p.arm_mount_z * t596;
         let t598 = (0.29552020666133955 * t593 + 0.955336489125606 * t594)
             + (p.arm_mount_z * t595 - p.arm_mount_x * t587);
+        h[5][11] = t598;
+        h[11][5] = t598;
         let t599 = t590 + p.arm_mount_x * t596;
+        let h_3_11 = s_roll * t598 + c_roll * (c_pitch * t599 - s_pitch * t597);
+        h[3][11] = h_3_11;
+        h[11][3] = h_3_11;
+        let h_4_11 = c_pitch * t597 + s_pitch * t599;
+        h[4][11] = h_4_11;
+        h[11][4] = h_4_11;
         let t600 = c_pitch * t595 + s_pitch * t587;
         let t601 = c_pitch * t587 - s_pitch * t595;
+        let h_2_11 = s_roll * t596 + c_roll * t601;
+        h[2][11] = h_2_11;
+        h[11][2] = h_2_11;
         let t602 = c_roll * t596 - s_roll * t601;
+        let h_0_11 = c_yaw * t600 - s_yaw * t602;
+        h[0][11] = h_0_11;
+        h[11][0] = h_0_11;
+        let h_1_11 = s_yaw * t600 + c_yaw * t602;
+        h[1][11] = h_1_11;
+        h[11][1] = h_1_11;
         let t603 = -t166;
         let t604 = s_arm_panda_joint6 * t603;
         let t605 = 0.00000000000000006123233995736766 * (t163 - t164);
@@ -3726,6 +3930,8 @@ pub fn dynamics_terms(
         let t607 = t179 - t181;
         let t608 = c_arm_panda_joint6 * t607;
         let t609 = t180 + p.arm_panda_joint7_origin_x * t605;
+        h[11][12] = t609;
+        h[12][11] = t609;
         let t610 = c_arm_panda_joint6 * t603 - s_arm_panda_joint6 * t605;
         let t611 = s_arm_panda_joint5 * t610;
         let t612 = -t165 + 0.00000000000000006123233995736766 * (t604 + t606);
@@ -3736,6 +3942,8 @@ pub fn dynamics_terms(
         let t617 = -t609 + 0.00000000000000006123233995736766 * (t176 + t608);
         let t618 = c_arm_panda_joint5 * t617;
         let t619 = 0.00000000000000006123233995736766 * t609 + t176 + t608;
+        h[10][12] = t619;
+        h[12][10] = t619;
         let t620 = c_arm_panda_joint5 * t610 - s_arm_panda_joint5 * t612;
         let t621 = s_arm_panda_joint4 * t620;
         let t622 = t614 + 0.00000000000000006123233995736766 * (t611 + t613);
@@ -3749,6 +3957,8 @@ pub fn dynamics_terms(
         let t628 = c_arm_panda_joint4 * t627;
         let t629 = (0.00000000000000006123233995736766 * t619 - t616 - t618)
             + (p.arm_panda_joint5_origin_x * t622 - p.arm_panda_joint5_origin_y * t620);
+        h[9][12] = t629;
+        h[12][9] = t629;
         let t630 = c_arm_panda_joint4 * t620 - s_arm_panda_joint4 * t622;
         let t631 = s_arm_panda_joint3 * t630;
         let t632 = -t624 + 0.00000000000000006123233995736766 * (t621 + t623);
@@ -3761,6 +3971,8 @@ pub fn dynamics_terms(
         let t638 = c_arm_panda_joint3 * t637;
         let t639 = (0.00000000000000006123233995736766 * t629 + t626 + t628)
             + p.arm_panda_joint4_origin_x * t632;
+        h[8][12] = t639;
+        h[12][8] = t639;
         let t640 = c_arm_panda_joint3 * t630 - s_arm_panda_joint3 * t632;
         let t641 = s_arm_panda_joint2 * t640;
         let t642 = -t634 + 0.00000000000000006123233995736766 * (t631 + t633);
@@ -3773,12 +3985,16 @@ pub fn dynamics_terms(
         let t648 = s_arm_panda_joint2 * t647;
         let t649 = (0.00000000000000006123233995736766 * t639 + t636 + t638)
             - p.arm_panda_joint3_origin_y * t640;
+        h[7][12] = t649;
+        h[12][7] = t649;
         let t650 = c_arm_panda_joint2 * t640 - s_arm_panda_joint2 * t642;
         let t651 = t644 + 0.00000000000000006123233995736766 * (t641 + t643);
         let t652 = 0.00000000000000006123233995736766 * t644 - t641 - t643;
         let t653 = c_arm_panda_joint2 * t647 - s_arm_panda_joint2 * t645;
         let t654 = t649 + 0.00000000000000006123233995736766 * (t648 + t646);
         let t655 = 0.00000000000000006123233995736766 * t649 - t648 - t646;
+        h[6][12] = t655;
+        h[12][6] = t655;
         let t656 = c_arm_panda_joint1 * t650 - s_arm_panda_joint1 * t651;
         let t657 = s_arm_panda_joint1 * t650 + c_arm_panda_joint1 * t651;
         let t658 = (c_arm_panda_joint1 * t653 - s_arm_panda_joint1 * t654)
@@ -3790,10 +4006,27 @@ pub fn dynamics_terms(
         let t662 = (0.955336489125606 * t658 - 0.29552020666133955 * t659) - p.arm_mount_z * t661;
         let t663 = (0.29552020666133955 * t658 + 0.955336489125606 * t659)
             + (p.arm_mount_z * t660 - p.arm_mount_x * t652);
+        h[5][12] = t663;
+        h[12][5] = t663;
         let t664 = t655 + p.arm_mount_x * t661;
+        let h_3_12 = s_roll * t663 + c_roll * (c_pitch * t664 - s_pitch * t662);
+        h[3][12] = h_3_12;
+        h[12][3] = h_3_12;
+        let h_4_12 = c_pitch * t662 + s_pitch * t664;
+        h[4][12] = h_4_12;
+        h[12][4] = h_4_12;
         let t665 = c_pitch * t660 + s_pitch * t652;
         let t666 = c_pitch * t652 - s_pitch * t660;
+        let h_2_12 = s_roll * t661 + c_roll * t666;
+        h[2][12] = h_2_12;
+        h[12][2] = h_2_12;
         let t667 = c_roll * t661 - s_roll * t666;
+        let h_0_12 = c_yaw * t665 - s_yaw * t667;
+        h[0][12] = h_0_12;
+        h[12][0] = h_0_12;
+        let h_1_12 = s_yaw * t665 + c_yaw * t667;
+        h[1][12] = h_1_12;
+        h[12][1] = h_1_12;
         let t668 = 0.7071067811865475 * t91 - 0.7071067811865476 * t92;
         let t669 = s_arm_panda_joint6 * t668;
         let t670 = 0.00000000000000004329780281177467 * t91
@@ -3894,6 +4127,9 @@ pub fn dynamics_terms(
         let t748 = c_arm_panda_joint6 * t747;
         let t749 = (-0.7071067811865475 * t743 + 0.7071067811865476 * t744)
             + p.arm_panda_joint7_origin_x * t740;
+        let h_11_13 = t679 + t749;
+        h[11][13] = h_11_13;
+        h[13][11] = h_11_13;
         let t750 = c_arm_panda_joint6 * t738 - s_arm_panda_joint6 * t740;
         let t751 = s_arm_panda_joint5 * t750;
         let t752 = -t742 + 0.00000000000000006123233995736766 * (t739 + t741);
@@ -3904,6 +4140,9 @@ pub fn dynamics_terms(
         let t757 = -t749 + 0.00000000000000006123233995736766 * (t746 + t748);
         let t758 = c_arm_panda_joint5 * t757;
         let t759 = 0.00000000000000006123233995736766 * t749 + t746 + t748;
+        let h_10_13 = t689 + t759;
+        h[10][13] = h_10_13;
+        h[13][10] = h_10_13;
         let t760 = c_arm_panda_joint5 * t750 - s_arm_panda_joint5 * t752;
         let t761 = s_arm_panda_joint4 * t760;
         let t762 = t754 + 0.00000000000000006123233995736766 * (t751 + t753);
@@ -3917,6 +4156,9 @@ pub fn dynamics_terms(
         let t768 = c_arm_panda_joint4 * t767;
         let t769 = (0.00000000000000006123233995736766 * t759 - t756 - t758)
             + (p.arm_panda_joint5_origin_x * t762 - p.arm_panda_joint5_origin_y * t760);
+        let h_9_13 = t699 + t769;
+        h[9][13] = h_9_13;
+        h[13][9] = h_9_13;
         let t770 = c_arm_panda_joint4 * t760 - s_arm_panda_joint4 * t762;
         let t771 = s_arm_panda_joint3 * t770;
         let t772 = -t764 + 0.00000000000000006123233995736766 * (t761 + t763);
@@ -3929,6 +4171,9 @@ pub fn dynamics_terms(
         let t778 = c_arm_panda_joint3 * t777;
         let t779 = (0.00000000000000006123233995736766 * t769 + t766 + t768)
             + p.arm_panda_joint4_origin_x * t772;
+        let h_8_13 = t709 + t779;
+        h[8][13] = h_8_13;
+        h[13][8] = h_8_13;
         let t780 = c_arm_panda_joint3 * t770 - s_arm_panda_joint3 * t772;
         let t781 = s_arm_panda_joint2 * t780;
         let t782 = -t774 + 0.00000000000000006123233995736766 * (t771 + t773);
@@ -3941,12 +4186,18 @@ pub fn dynamics_terms(
         let t788 = s_arm_panda_joint2 * t787;
         let t789 = (0.00000000000000006123233995736766 * t779 + t776 + t778)
             - p.arm_panda_joint3_origin_y * t780;
+        let h_7_13 = t719 + t789;
+        h[7][13] = h_7_13;
+        h[13][7] = h_7_13;
         let t790 = c_arm_panda_joint2 * t780 - s_arm_panda_joint2 * t782;
         let t791 = t784 + 0.00000000000000006123233995736766 * (t781 + t783);
         let t792 = 0.00000000000000006123233995736766 * t784 - t781 - t783;
         let t793 = c_arm_panda_joint2 * t787 - s_arm_panda_joint2 * t785;
         let t794 = t789 + 0.00000000000000006123233995736766 * (t788 + t786);
         let t795 = 0.00000000000000006123233995736766 * t789 - t788 - t786;
+        let h_6_13 = t725 + t795;
+        h[6][13] = h_6_13;
+        h[13][6] = h_6_13;
         let t796 = c_arm_panda_joint1 * t790 - s_arm_panda_joint1 * t791;
         let t797 = s_arm_panda_joint1 * t790 + c_arm_panda_joint1 * t791;
         let t798 = (c_arm_panda_joint1 * t793 - s_arm_panda_joint1 * t794)
@@ -3958,10 +4209,29 @@ pub fn dynamics_terms(
         let t802 = (0.955336489125606 * t798 - 0.29552020666133955 * t799) - p.arm_mount_z * t801;
         let t803 = (0.29552020666133955 * t798 + 0.955336489125606 * t799)
             + (p.arm_mount_z * t800 - p.arm_mount_x * t792);
+        let h_5_13 = t733 + t803;
+        h[5][13] = h_5_13;
+        h[13][5] = h_5_13;
         let t804 = t795 + p.arm_mount_x * t801;
+        let h_3_13 = (s_roll * t733 + c_roll * (c_pitch * t734 - s_pitch * t732))
+            + (s_roll * t803 + c_roll * (c_pitch * t804 - s_pitch * t802));
+        h[3][13] = h_3_13;
+        h[13][3] = h_3_13;
+        let h_4_13 = (c_pitch * t732 + s_pitch * t734) + (c_pitch * t802 + s_pitch * t804);
+        h[4][13] = h_4_13;
+        h[13][4] = h_4_13;
         let t805 = c_pitch * t800 + s_pitch * t792;
         let t806 = c_pitch * t792 - s_pitch * t800;
+        let h_2_13 = (s_roll * t731 + c_roll * t736) + (s_roll * t801 + c_roll * t806);
+        h[2][13] = h_2_13;
+        h[13][2] = h_2_13;
         let t807 = c_roll * t801 - s_roll * t806;
+        let h_0_13 = (c_yaw * t735 - s_yaw * t737) + (c_yaw * t805 - s_yaw * t807);
+        h[0][13] = h_0_13;
+        h[13][0] = h_0_13;
+        let h_1_13 = (s_yaw * t735 + c_yaw * t737) + (s_yaw * t805 + c_yaw * t807);
+        h[1][13] = h_1_13;
+        h[13][1] = h_1_13;
         let t808 = yaw_dot * t0;
         let t809 = yaw_dot * t1;
         let t810 = s_pitch * t809 - pitch_dot * w_platform_z;
@@ -4087,168 +4357,157 @@ pub fn dynamics_terms(
         let t874 = -t866 + 0.00000000000000006123233995736766 * t867;
         let t875 = 0.7071067811865476 * t869;
         let t876 = 0.7071067811865475 * t869;
-        let t877 = 0.7071067811865476 * arm_panda_finger_joint1 * t870
-            - 0.7071067811865475 * arm_panda_finger_joint1 * t871;
-        let t878 = 0.7071067811865476 * t870 - 0.7071067811865475 * t871;
-        let t879 = 0.7071067811865475 * t870 + 0.7071067811865476 * t871;
-        let t880 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot
-            - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1_dot;
-        let t881 = 1.414213562373095 * t80;
-        let t882 = 1.4142135623730951 * t80;
-        let t883 = -t882
-            + ((w_arm_panda_joint7_y * t88 - w_arm_panda_joint7_z * t87)
-                    + (t872 + (p.arm_panda_finger_joint1_origin_z * t871 - t875)));
-        let t884 = t881
-            + ((w_arm_panda_joint7_z * t85 - w_arm_panda_joint7_x * t88)
-                    + (t873 + (t876 - p.arm_panda_finger_joint1_origin_z * t870)));
-        let t885 = ((w_arm_panda_joint7_x * t87 - w_arm_panda_joint7_y * t85) + (t874 + t877))
-            + 2.0 * t880;
-        let t886 = p.arm_panda_finger_joint1_mass * (0.7071067811865476 * t883
-                - 0.7071067811865475 * t884);
-        let t887 = t882
-            + ((w_arm_panda_joint7_y * t96 - w_arm_panda_joint7_z * t95)
-                    + (t872 + (t875 + p.arm_panda_finger_joint2_origin_z * t871)));
-        let t888 = -t881
-            + ((w_arm_panda_joint7_z * t94 - w_arm_panda_joint7_x * t96)
-                    + (t873 + (-t876 - p.arm_panda_finger_joint2_origin_z * t870)));
-        let t889 = ((w_arm_panda_joint7_x * t95 - w_arm_panda_joint7_y * t94) + (t874 - t877))
-            + 2.0 * (-t880);
-        let t890 = p.arm_panda_finger_joint2_mass * (0.7071067811865476 * t887
-                - 0.7071067811865475 * t888);
-        let t891 = (t23 * t103 - w_platform_z * t102)
-            + (t817 + (p.arm_base_com_z * t816 - p.arm_base_com_y * t811));
-        let t892 = (w_platform_z * t101 - t22 * t103)
-            + (t818 + (p.arm_base_com_x * t811 - p.arm_base_com_z * t815));
-        let t893 = (t22 * t102 - t23 * t101)
-            + (t814 + (p.arm_base_com_y * t815 - p.arm_base_com_x * t816));
-        let t894 = w_platform_z * p.arm_base_inertia_xz + t23 * p.arm_base_inertia_xy
-            + t22 * p.arm_base_inertia_xx;
-        let t895 = w_platform_z * p.arm_base_inertia_yz + t23 * p.arm_base_inertia_yy
-            + t22 * p.arm_base_inertia_xy;
-        let t896 = w_platform_z * p.arm_base_inertia_zz + t23 * p.arm_base_inertia_yz
-            + t22 * p.arm_base_inertia_xz;
-        let t897 = (w_arm_panda_joint1_y * t106 - w_arm_panda_joint1_z * t105)
-            + (t824 + (p.arm_panda_joint1_com_z * t823 - p.arm_panda_joint1_com_y * t811));
-        let t898 = (w_arm_panda_joint1_z * t104 - w_arm_panda_joint1_x * t106)
-            + (t825 + (p.arm_panda_joint1_com_x * t811 - p.arm_panda_joint1_com_z * t822));
-        let t899 = (w_arm_panda_joint1_x * t105 - w_arm_panda_joint1_y * t104)
-            + (t821 + (p.arm_panda_joint1_com_y * t822 - p.arm_panda_joint1_com_x * t823));
-        let t900 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz
-            + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy
-            + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx;
-        let t901 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz
-            + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yy
-            + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy;
-        let t902 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz
-            + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yz
-            + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz;
-        let t903 = (w_arm_panda_joint2_y * t109 - w_arm_panda_joint2_z * t108)
-            + (t829 + (p.arm_panda_joint2_com_z * t828 - p.arm_panda_joint2_com_y * t826));
-        let t904 = (w_arm_panda_joint2_z * t107 - w_arm_panda_joint2_x * t109)
-            + (t830 + (p.arm_panda_joint2_com_x * t826 - p.arm_panda_joint2_com_z * t827));
-        let t905 = (w_arm_panda_joint2_x * t108 - w_arm_panda_joint2_y * t107)
-            + (t831 + (p.arm_panda_joint2_com_y * t827 - p.arm_panda_joint2_com_x * t828));
-        let t906 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz
-            + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy
-            + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx;
-        let t907 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz
-            + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yy
-            + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy;
-        let t908 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz
-            + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yz
-            + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz;
-        let t909 = (w_arm_panda_joint3_y * t112 - w_arm_panda_joint3_z * t111)
-            + (t838 + (p.arm_panda_joint3_com_z * t837 - p.arm_panda_joint3_com_y * t835));
-        let t910 = (w_arm_panda_joint3_z * t110 - w_arm_panda_joint3_x * t112)
-            + (t839 + (p.arm_panda_joint3_com_x * t835 - p.arm_panda_joint3_com_z * t836));
-        let t911 = (w_arm_panda_joint3_x * t111 - w_arm_panda_joint3_y * t110)
-            + (t840 + (p.arm_panda_joint3_com_y * t836 - p.arm_panda_joint3_com_x * t837));
-        let t912 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz
-            + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy
-            + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx;
-        let t913 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz
-            + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yy
-            + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy;
-        let t914 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz
-            + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yz
-            + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz;
-        let t915 = (w_arm_panda_joint4_y * t115 - w_arm_panda_joint4_z * t114)
-            + (t847 + (p.arm_panda_joint4_com_z * t846 - p.arm_panda_joint4_com_y * t844));
-        let t916 = (w_arm_panda_joint4_z * t113 - w_arm_panda_joint4_x * t115)
-            + (t848 + (p.arm_panda_joint4_com_x * t844 - p.arm_panda_joint4_com_z * t845));
-        let t917 = (w_arm_panda_joint4_x * t114 - w_arm_panda_joint4_y * t113)
-            + (t849 + (p.arm_panda_joint4_com_y * t845 - p.arm_panda_joint4_com_x * t846));
-        let t918 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz
-            + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy
-            + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx;
-        let t919 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz
-            + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yy
-            + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy;
-        let t920 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz
-            + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yz
-            + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz;
-        let t921 = (w_arm_panda_joint5_y * t118 - w_arm_panda_joint5_z * t117)
-            + (t856 + (p.arm_panda_joint5_com_z * t855 - p.arm_panda_joint5_com_y * t853));
-        let t922 = (w_arm_panda_joint5_z * t116 - w_arm_panda_joint5_x * t118)
-            + (t857 + (p.arm_panda_joint5_com_x * t853 - p.arm_panda_joint5_com_z * t854));
-        let t923 = (w_arm_panda_joint5_x * t117 - w_arm_panda_joint5_y * t116)
-            + (t858 + (p.arm_panda_joint5_com_y * t854 - p.arm_panda_joint5_com_x * t855));
-        let t924 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz
-            + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy
-            + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx;
-        let t925 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz
-            + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yy
-            + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy;
-        let t926 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz
-            + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yz
-            + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz;
-        let t927 = (w_arm_panda_joint6_y * t121 - w_arm_panda_joint6_z * t120)
-            + (t862 + (p.arm_panda_joint6_com_z * t861 - p.arm_panda_joint6_com_y * t859));
-        let t928 = (w_arm_panda_joint6_z * t119 - w_arm_panda_joint6_x * t121)
-            + (t863 + (p.arm_panda_joint6_com_x * t859 - p.arm_panda_joint6_com_z * t860));
-        let t929 = (w_arm_panda_joint6_x * t120 - w_arm_panda_joint6_y * t119)
-            + (t864 + (p.arm_panda_joint6_com_y * t860 - p.arm_panda_joint6_com_x * t861));
-        let t930 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz
-            + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy
-            + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx;
-        let t931 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz
-            + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
-            + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy;
         (
             arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot,
             arm_panda_joint3_dot, arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot,
-            arm_panda_joint7_dot, arm_panda_finger_joint1_dot, s_yaw, c_yaw, s_roll, c_roll, t2,
-            s_pitch, c_pitch, t3, t4, t5, t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15,
-            t16, t17, t18, t19, t20, t22, t23, t27, t28, t29, s_arm_panda_joint1,
-            c_arm_panda_joint1, w_arm_panda_joint1_x, w_arm_panda_joint1_y, w_arm_panda_joint1_z,
-            t31, t32, t33, t34, t35, s_arm_panda_joint2, c_arm_panda_joint2, w_arm_panda_joint2_x,
-            w_arm_panda_joint2_y, w_arm_panda_joint2_z, t36, t37, t39, t40, t41, s_arm_panda_joint3,
-            c_arm_panda_joint3, w_arm_panda_joint3_x, w_arm_panda_joint3_y, w_arm_panda_joint3_z,
-            t44, t45, t47, t48, t49, s_arm_panda_joint4, c_arm_panda_joint4, w_arm_panda_joint4_x,
-            w_arm_panda_joint4_y, w_arm_panda_joint4_z, t52, t53, t55, t56, t57, s_arm_panda_joint5,
-            c_arm_panda_joint5, w_arm_panda_joint5_x, w_arm_panda_joint5_y, w_arm_panda_joint5_z,
-            t60, t61, t63, t64, t65, s_arm_panda_joint6, c_arm_panda_joint6, w_arm_panda_joint6_x,
-            w_arm_panda_joint6_y, w_arm_panda_joint6_z, t66, t67, t69, t70, t71, s_arm_panda_joint7,
-            c_arm_panda_joint7, w_arm_panda_joint7_x, w_arm_panda_joint7_y, w_arm_panda_joint7_z,
-            t73, t74, t75, t76, t77, t81, t82, t83, t89, t93, t100, t122, t123, t124, t125, t126,
-            t127, t128, t129, t130, t131, t132, t155, t158, t160, t192, t193, t195, t214, t225,
-            t228, t230, t262, t265, t267, t299, t302, t304, t336, t337, t339, t356, t362, t365,
-            t366, t389, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411,
-            t412, t413, t414, t415, t416, t417, t418, t421, t422, t423, t424, t425, t426, t427,
-            t436, t437, t438, t439, t440, t441, t442, t449, t455, t461, t462, t463, t464, t465,
-            t466, t467, t474, t484, t490, t496, t497, t498, t499, t500, t501, t502, t512, t522,
-            t532, t538, t544, t545, t546, t547, t548, t549, t550, t564, t574, t584, t590, t596,
-            t597, t598, t599, t600, t601, t602, t609, t619, t629, t639, t649, t655, t661, t662,
-            t663, t664, t665, t666, t667, t679, t689, t699, t709, t719, t725, t731, t732, t733,
-            t734, t735, t736, t737, t749, t759, t769, t779, t789, t795, t801, t802, t803, t804,
-            t805, t806, t807, t808, t810, t811, t815, t816, t822, t823, t826, t827, t828, t835,
-            t836, t837, t844, t845, t846, t853, t854, t855, t859, t860, t861, t868, t870, t871,
-            t872, t873, t874, t878, t879, t883, t884, t885, t886, t887, t888, t889, t890, t891,
-            t892, t893, t894, t895, t896, t897, t898, t899, t900, t901, t902, t903, t904, t905,
-            t906, t907, t908, t909, t910, t911, t912, t913, t914, t915, t916, t917, t918, t919,
-            t920, t921, t922, t923, t924, t925, t926, t927, t928, t929, t930, t931,
+            arm_panda_joint7_dot, arm_panda_finger_joint1_dot, s_yaw, c_yaw, s_roll, c_roll,
+            s_pitch, c_pitch, t3, t4, t5, t6, w_platform_z, t7, t8, t9, t22, t23, t27, t28, t29,
+            s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x, w_arm_panda_joint1_y,
+            w_arm_panda_joint1_z, t33, t34, t35, s_arm_panda_joint2, c_arm_panda_joint2,
+            w_arm_panda_joint2_x, w_arm_panda_joint2_y, w_arm_panda_joint2_z, t39, t40, t41,
+            s_arm_panda_joint3, c_arm_panda_joint3, w_arm_panda_joint3_x, w_arm_panda_joint3_y,
+            w_arm_panda_joint3_z, t47, t48, t49, s_arm_panda_joint4, c_arm_panda_joint4,
+            w_arm_panda_joint4_x, w_arm_panda_joint4_y, w_arm_panda_joint4_z, t55, t56, t57,
+            s_arm_panda_joint5, c_arm_panda_joint5, w_arm_panda_joint5_x, w_arm_panda_joint5_y,
+            w_arm_panda_joint5_z, t63, t64, t65, s_arm_panda_joint6, c_arm_panda_joint6,
+            w_arm_panda_joint6_x, w_arm_panda_joint6_y, w_arm_panda_joint6_z, t69, t70, t71,
+            s_arm_panda_joint7, c_arm_panda_joint7, w_arm_panda_joint7_x, w_arm_panda_joint7_y,
+            w_arm_panda_joint7_z, t75, t76, t77, t80, t81, t82, t83, t85, t87, t88, t93, t94, t95,
+            t96, t100, t101, t102, t103, t104, t105, t106, t107, t108, t109, t110, t111, t112, t113,
+            t114, t115, t116, t117, t118, t119, t120, t121, t122, t123, t124, t126, t128, t130,
+            t132, t808, t810, t811, t814, t815, t816, t817, t818, t821, t822, t823, t824, t825,
+            t826, t827, t828, t829, t830, t831, t835, t836, t837, t838, t839, t840, t844, t845,
+            t846, t847, t848, t849, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862,
+            t863, t864, t868, t870, t871, t872, t873, t874, t875, t876,
         )
     };
+    let t877 = 0.7071067811865476 * arm_panda_finger_joint1 * t870
+        - 0.7071067811865475 * arm_panda_finger_joint1 * t871;
+    let t878 = 0.7071067811865476 * t870 - 0.7071067811865475 * t871;
+    let t879 = 0.7071067811865475 * t870 + 0.7071067811865476 * t871;
+    let t880 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot
+        - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1_dot;
+    let t881 = 1.414213562373095 * t80;
+    let t882 = 1.4142135623730951 * t80;
+    let t883 = -t882
+        + ((w_arm_panda_joint7_y * t88 - w_arm_panda_joint7_z * t87)
+                + (t872 + (p.arm_panda_finger_joint1_origin_z * t871 - t875)));
+    let t884 = t881
+        + ((w_arm_panda_joint7_z * t85 - w_arm_panda_joint7_x * t88)
+                + (t873 + (t876 - p.arm_panda_finger_joint1_origin_z * t870)));
+    let t885 = ((w_arm_panda_joint7_x * t87 - w_arm_panda_joint7_y * t85) + (t874 + t877))
+        + 2.0 * t880;
+    let t886 = p.arm_panda_finger_joint1_mass * (0.7071067811865476 * t883
+            - 0.7071067811865475 * t884);
+    let t887 = t882
+        + ((w_arm_panda_joint7_y * t96 - w_arm_panda_joint7_z * t95)
+                + (t872 + (t875 + p.arm_panda_finger_joint2_origin_z * t871)));
+    let t888 = -t881
+        + ((w_arm_panda_joint7_z * t94 - w_arm_panda_joint7_x * t96)
+                + (t873 + (-t876 - p.arm_panda_finger_joint2_origin_z * t870)));
+    let t889 = ((w_arm_panda_joint7_x * t95 - w_arm_panda_joint7_y * t94) + (t874 - t877))
+        + 2.0 * (-t880);
+    let t890 = p.arm_panda_finger_joint2_mass * (0.7071067811865476 * t887
+            - 0.7071067811865475 * t888);
+    let t891 = (t23 * t103 - w_platform_z * t102)
+        + (t817 + (p.arm_base_com_z * t816 - p.arm_base_com_y * t811));
+    let t892 = (w_platform_z * t101 - t22 * t103)
+        + (t818 + (p.arm_base_com_x * t811 - p.arm_base_com_z * t815));
+    let t893 = (t22 * t102 - t23 * t101)
+        + (t814 + (p.arm_base_com_y * t815 - p.arm_base_com_x * t816));
+    let t894 = w_platform_z * p.arm_base_inertia_xz + t23 * p.arm_base_inertia_xy
+        + t22 * p.arm_base_inertia_xx;
+    let t895 = w_platform_z * p.arm_base_inertia_yz + t23 * p.arm_base_inertia_yy
+        + t22 * p.arm_base_inertia_xy;
+    let t896 = w_platform_z * p.arm_base_inertia_zz + t23 * p.arm_base_inertia_yz
+        + t22 * p.arm_base_inertia_xz;
+    let t897 = (w_arm_panda_joint1_y * t106 - w_arm_panda_joint1_z * t105)
+        + (t824 + (p.arm_panda_joint1_com_z * t823 - p.arm_panda_joint1_com_y * t811));
+    let t898 = (w_arm_panda_joint1_z * t104 - w_arm_panda_joint1_x * t106)
+        + (t825 + (p.arm_panda_joint1_com_x * t811 - p.arm_panda_joint1_com_z * t822));
+    let t899 = (w_arm_panda_joint1_x * t105 - w_arm_panda_joint1_y * t104)
+        + (t821 + (p.arm_panda_joint1_com_y * t822 - p.arm_panda_joint1_com_x * t823));
+    let t900 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz
+        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy
+        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx;
+    let t901 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz
+        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yy
+        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy;
+    let t902 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz
+        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yz
+        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz;
+    let t903 = (w_arm_panda_joint2_y * t109 - w_arm_panda_joint2_z * t108)
+        + (t829 + (p.arm_panda_joint2_com_z * t828 - p.arm_panda_joint2_com_y * t826));
+    let t904 = (w_arm_panda_joint2_z * t107 - w_arm_panda_joint2_x * t109)
+        + (t830 + (p.arm_panda_joint2_com_x * t826 - p.arm_panda_joint2_com_z * t827));
+    let t905 = (w_arm_panda_joint2_x * t108 - w_arm_panda_joint2_y * t107)
+        + (t831 + (p.arm_panda_joint2_com_y * t827 - p.arm_panda_joint2_com_x * t828));
+    let t906 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz
+        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy
+        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx;
+    let t907 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz
+        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yy
+        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy;
+    let t908 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz
+        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yz
+        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz;
+    let t909 = (w_arm_panda_joint3_y * t112 - w_arm_panda_joint3_z * t111)
+        + (t838 + (p.arm_panda_joint3_com_z * t837 - p.arm_panda_joint3_com_y * t835));
+    let t910 = (w_arm_panda_joint3_z * t110 - w_arm_panda_joint3_x * t112)
+        + (t839 + (p.arm_panda_joint3_com_x * t835 - p.arm_panda_joint3_com_z * t836));
+    let t911 = (w_arm_panda_joint3_x * t111 - w_arm_panda_joint3_y * t110)
+        + (t840 + (p.arm_panda_joint3_com_y * t836 - p.arm_panda_joint3_com_x * t837));
+    let t912 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz
+        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy
+        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx;
+    let t913 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz
+        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yy
+        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy;
+    let t914 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz
+        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yz
+        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz;
+    let t915 = (w_arm_panda_joint4_y * t115 - w_arm_panda_joint4_z * t114)
+        + (t847 + (p.arm_panda_joint4_com_z * t846 - p.arm_panda_joint4_com_y * t844));
+    let t916 = (w_arm_panda_joint4_z * t113 - w_arm_panda_joint4_x * t115)
+        + (t848 + (p.arm_panda_joint4_com_x * t844 - p.arm_panda_joint4_com_z * t845));
+    let t917 = (w_arm_panda_joint4_x * t114 - w_arm_panda_joint4_y * t113)
+        + (t849 + (p.arm_panda_joint4_com_y * t845 - p.arm_panda_joint4_com_x * t846));
+    let t918 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz
+        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy
+        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx;
+    let t919 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz
+        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yy
+        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy;
+    let t920 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz
+        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yz
+        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz;
+    let t921 = (w_arm_panda_joint5_y * t118 - w_arm_panda_joint5_z * t117)
+        + (t856 + (p.arm_panda_joint5_com_z * t855 - p.arm_panda_joint5_com_y * t853));
+    let t922 = (w_arm_panda_joint5_z * t116 - w_arm_panda_joint5_x * t118)
+        + (t857 + (p.arm_panda_joint5_com_x * t853 - p.arm_panda_joint5_com_z * t854));
+    let t923 = (w_arm_panda_joint5_x * t117 - w_arm_panda_joint5_y * t116)
+        + (t858 + (p.arm_panda_joint5_com_y * t854 - p.arm_panda_joint5_com_x * t855));
+    let t924 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz
+        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy
+        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx;
+    let t925 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz
+        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yy
+        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy;
+    let t926 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz
+        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yz
+        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz;
+    let t927 = (w_arm_panda_joint6_y * t121 - w_arm_panda_joint6_z * t120)
+        + (t862 + (p.arm_panda_joint6_com_z * t861 - p.arm_panda_joint6_com_y * t859));
+    let t928 = (w_arm_panda_joint6_z * t119 - w_arm_panda_joint6_x * t121)
+        + (t863 + (p.arm_panda_joint6_com_x * t859 - p.arm_panda_joint6_com_z * t860));
+    let t929 = (w_arm_panda_joint6_x * t120 - w_arm_panda_joint6_y * t119)
+        + (t864 + (p.arm_panda_joint6_com_y * t860 - p.arm_panda_joint6_com_x * t861));
+    let t930 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz
+        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy
+        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx;
+    let t931 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz
+        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
+        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy;
     let t932 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz
         + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yz
         + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz;
@@ -4275,6 +4534,9 @@ pub fn dynamics_terms(
         + (p.arm_panda_finger_joint1_inertia_xx * t81 - p.arm_panda_finger_joint1_inertia_zz * t81);
     let t942 = p.arm_panda_finger_joint2_mass * (0.7071067811865475 * t887
             + 0.7071067811865476 * t888);
+    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
+            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (t939 - t942);
     let t943 = p.arm_panda_finger_joint2_inertia_xx * t878
         + (p.arm_panda_finger_joint2_inertia_zz * t82 - p.arm_panda_finger_joint2_inertia_yy * t82);
     let t944 = p.arm_panda_finger_joint2_inertia_yy * t879
@@ -4323,6 +4585,7 @@ pub fn dynamics_terms(
                             - p.arm_panda_finger_joint1_inertia_xx * t83))
                 + (0.7071067811865475 * arm_panda_finger_joint1 * t949
                         - 0.7071067811865476 * arm_panda_finger_joint1 * t948));
+    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t960;
     let t961 = -t955 + 0.00000000000000006123233995736766 * (t952 + t954);
     let t962 = 0.00000000000000006123233995736766 * t955 + t952 + t954;
     let t963 = p.arm_panda_joint6_mass * t927
@@ -4350,6 +4613,7 @@ pub fn dynamics_terms(
                     + (w_arm_panda_joint6_x * t931 - w_arm_panda_joint6_y * t930)))
         + ((0.00000000000000006123233995736766 * t960 + t957 + t959)
                 + p.arm_panda_joint7_origin_x * t961);
+    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t972;
     let t973 = p.arm_panda_joint5_mass * t921
         + (c_arm_panda_joint6 * t963 - s_arm_panda_joint6 * t965);
     let t974 = s_arm_panda_joint5 * t973;
@@ -4375,6 +4639,7 @@ pub fn dynamics_terms(
                         + p.arm_panda_joint5_inertia_zz * t853)
                     + (w_arm_panda_joint5_x * t925 - w_arm_panda_joint5_y * t924)))
         + (0.00000000000000006123233995736766 * t972 + t969 + t971);
+    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t982;
     let t983 = c_arm_panda_joint5 * t973 - s_arm_panda_joint5 * t975;
     let t984 = t977 + 0.00000000000000006123233995736766 * (t974 + t976);
     let t985 = 0.00000000000000006123233995736766 * t977 - t974 - t976;
@@ -4403,6 +4668,7 @@ pub fn dynamics_terms(
                     + (w_arm_panda_joint4_x * t919 - w_arm_panda_joint4_y * t918)))
         + ((0.00000000000000006123233995736766 * t982 - t979 - t981)
                 + (p.arm_panda_joint5_origin_x * t984 - p.arm_panda_joint5_origin_y * t983));
+    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t995;
     let t996 = -t990 + 0.00000000000000006123233995736766 * (t987 + t989);
     let t997 = 0.00000000000000006123233995736766 * t990 + t987 + t989;
     let t998 = p.arm_panda_joint3_mass * t909
@@ -4430,6 +4696,7 @@ pub fn dynamics_terms(
                     + (w_arm_panda_joint3_x * t913 - w_arm_panda_joint3_y * t912)))
         + ((0.00000000000000006123233995736766 * t995 + t992 + t994)
                 + p.arm_panda_joint4_origin_x * t996);
+    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t1007;
     let t1008 = c_arm_panda_joint3 * t998 - s_arm_panda_joint3 * t1000;
     let t1009 = 0.00000000000000006123233995736766 * t1002 + t999 + t1001;
     let t1010 = p.arm_panda_joint2_mass * t903 + t1008;
@@ -4457,6 +4724,7 @@ pub fn dynamics_terms(
                     + (w_arm_panda_joint2_x * t907 - w_arm_panda_joint2_y * t906)))
         + ((0.00000000000000006123233995736766 * t1007 + t1004 + t1006)
                 - p.arm_panda_joint3_origin_y * t1008);
+    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t1019;
     let t1020 = p.arm_panda_joint1_mass * t897
         + (c_arm_panda_joint2 * t1010 - s_arm_panda_joint2 * t1012);
     let t1021 = p.arm_panda_joint1_mass * t898
@@ -4476,6 +4744,7 @@ pub fn dynamics_terms(
                         + p.arm_panda_joint1_inertia_zz * t811)
                     + (w_arm_panda_joint1_x * t901 - w_arm_panda_joint1_y * t900)))
         + (0.00000000000000006123233995736766 * t1019 - t1016 - t1018);
+    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t1024;
     let t1025 = c_arm_panda_joint1 * t1020 - s_arm_panda_joint1 * t1021;
     let t1026 = s_arm_panda_joint1 * t1020 + c_arm_panda_joint1 * t1021;
     let t1027 = p.arm_base_mass * t891 + t1025;
@@ -4504,6 +4773,11 @@ pub fn dynamics_terms(
             + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
         + ((0.29552020666133955 * t1030 + 0.955336489125606 * t1031)
                 + (p.arm_mount_z * t1032 - p.arm_mount_x * t1029));
+    c[5] = (p.rear_right_point_x * t3 * t132 + p.rear_right_point_z * t5 * t132
+            + p.rear_left_point_x * t3 * t130 + p.rear_left_point_z * t5 * t130
+            + p.front_right_point_x * t3 * t128 + p.front_right_point_z * t5 * t128
+            + p.front_left_point_x * t3 * t126 + p.front_left_point_z * t5 * t126)
+        + t1035;
     let t1036 = (p.platform_inertia_zz * t811
             + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
         + ((((t892 * t27 - t891 * t28)
@@ -4512,266 +4786,6 @@ pub fn dynamics_terms(
                                 + (t22 * t895 - t23 * t894)))
                     + t1024)
                 + p.arm_mount_x * t1033);
-    let t1037 = c_pitch * t1032 + s_pitch * t1029;
-    let t1038 = c_pitch * t1029 - s_pitch * t1032;
-    let t1039 = c_roll * t1033 - s_roll * t1038;
-    h[0][0] = t405;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t406 - c_yaw * t414;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t416;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t407 + s_yaw * t418;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = c_yaw * t422 - s_yaw * t427;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t440 - s_yaw * t442;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t465 - s_yaw * t467;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t500 - s_yaw * t502;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t548 - s_yaw * t550;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t600 - s_yaw * t602;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = c_yaw * t665 - s_yaw * t667;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = (c_yaw * t735 - s_yaw * t737) + (c_yaw * t805 - s_yaw * t807);
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    h[1][1] = t405;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t406 - s_yaw * t414;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t416;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t407 - c_yaw * t418;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = s_yaw * t422 + c_yaw * t427;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t440 + c_yaw * t442;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t465 + c_yaw * t467;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t500 + c_yaw * t502;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t548 + c_yaw * t550;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = s_yaw * t600 + c_yaw * t602;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = s_yaw * t665 + c_yaw * t667;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = (s_yaw * t735 + c_yaw * t737) + (s_yaw * t805 + c_yaw * t807);
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    h[2][2] = t405;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t414;
-    h[4][2] = t414;
-    let h_2_5 = c_roll * t417;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t423 - t421 * t5;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t436 + c_roll * t441;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t461 + c_roll * t466;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t496 + c_roll * t501;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t544 + c_roll * t549;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = s_roll * t596 + c_roll * t601;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = s_roll * t661 + c_roll * t666;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = (s_roll * t731 + c_roll * t736) + (s_roll * t801 + c_roll * t806);
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    h[3][3] = s_roll * t415
-        + c_roll * (s_roll * t413
-                + c_roll * (c_pitch * (-t408 + c_pitch * t404) - s_pitch * (t411 - s_pitch * t402)));
-    let h_3_4 = s_roll * t410 + c_roll * (c_pitch * t412 - s_pitch * t409);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t415;
-    h[5][3] = t415;
-    let h_3_6 = s_roll * t425 + c_roll * (c_pitch * t426 - s_pitch * t424);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t438 + c_roll * (c_pitch * t439 - s_pitch * t437);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t463 + c_roll * (c_pitch * t464 - s_pitch * t462);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t498 + c_roll * (c_pitch * t499 - s_pitch * t497);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t546 + c_roll * (c_pitch * t547 - s_pitch * t545);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t598 + c_roll * (c_pitch * t599 - s_pitch * t597);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_roll * t663 + c_roll * (c_pitch * t664 - s_pitch * t662);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = (s_roll * t733 + c_roll * (c_pitch * t734 - s_pitch * t732))
-        + (s_roll * t803 + c_roll * (c_pitch * t804 - s_pitch * t802));
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    h[4][4] = c_pitch * t409 + s_pitch * t412;
-    h[4][5] = t410;
-    h[5][4] = t410;
-    let h_4_6 = c_pitch * t424 + s_pitch * t426;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t437 + s_pitch * t439;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t462 + s_pitch * t464;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t497 + s_pitch * t499;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t545 + s_pitch * t547;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = c_pitch * t597 + s_pitch * t599;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_pitch * t662 + s_pitch * t664;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
-    let h_4_13 = (c_pitch * t732 + s_pitch * t734) + (c_pitch * t802 + s_pitch * t804);
-    h[4][13] = h_4_13;
-    h[13][4] = h_4_13;
-    h[5][5] = t403;
-    h[5][6] = t425;
-    h[6][5] = t425;
-    h[5][7] = t438;
-    h[7][5] = t438;
-    h[5][8] = t463;
-    h[8][5] = t463;
-    h[5][9] = t498;
-    h[9][5] = t498;
-    h[5][10] = t546;
-    h[10][5] = t546;
-    h[5][11] = t598;
-    h[11][5] = t598;
-    h[5][12] = t663;
-    h[12][5] = t663;
-    let h_5_13 = t733 + t803;
-    h[5][13] = h_5_13;
-    h[13][5] = h_5_13;
-    h[6][6] = t362;
-    h[6][7] = t356;
-    h[7][6] = t356;
-    h[6][8] = t455;
-    h[8][6] = t455;
-    h[6][9] = t490;
-    h[9][6] = t490;
-    h[6][10] = t538;
-    h[10][6] = t538;
-    h[6][11] = t590;
-    h[11][6] = t590;
-    h[6][12] = t655;
-    h[12][6] = t655;
-    let h_6_13 = t725 + t795;
-    h[6][13] = h_6_13;
-    h[13][6] = h_6_13;
-    h[7][7] = t336;
-    h[7][8] = t449;
-    h[8][7] = t449;
-    h[7][9] = t484;
-    h[9][7] = t484;
-    h[7][10] = t532;
-    h[10][7] = t532;
-    h[7][11] = t584;
-    h[11][7] = t584;
-    h[7][12] = t649;
-    h[12][7] = t649;
-    let h_7_13 = t719 + t789;
-    h[7][13] = h_7_13;
-    h[13][7] = h_7_13;
-    h[8][8] = t299;
-    h[8][9] = t474;
-    h[9][8] = t474;
-    h[8][10] = t522;
-    h[10][8] = t522;
-    h[8][11] = t574;
-    h[11][8] = t574;
-    h[8][12] = t639;
-    h[12][8] = t639;
-    let h_8_13 = t709 + t779;
-    h[8][13] = h_8_13;
-    h[13][8] = h_8_13;
-    h[9][9] = t262;
-    h[9][10] = t512;
-    h[10][9] = t512;
-    h[9][11] = t564;
-    h[11][9] = t564;
-    h[9][12] = t629;
-    h[12][9] = t629;
-    let h_9_13 = t699 + t769;
-    h[9][13] = h_9_13;
-    h[13][9] = h_9_13;
-    h[10][10] = t225;
-    h[10][11] = t214;
-    h[11][10] = t214;
-    h[10][12] = t619;
-    h[12][10] = t619;
-    let h_10_13 = t689 + t759;
-    h[10][13] = h_10_13;
-    h[13][10] = h_10_13;
-    h[11][11] = t192;
-    h[11][12] = t609;
-    h[12][11] = t609;
-    let h_11_13 = t679 + t749;
-    h[11][13] = h_11_13;
-    h[13][11] = h_11_13;
-    h[12][12] = t155;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[13][13] = p.arm_panda_finger_joint1_mass + p.arm_panda_finger_joint2_mass;
-    c[0] = c_yaw * t1037 - s_yaw * t1039;
-    c[1] = s_yaw * t1037 + c_yaw * t1039;
-    c[2] = (-t132 - t130 - t128 - t126) + (s_roll * t1033 + c_roll * t1038);
     c[3] = s_roll * t1035 + c_roll * (c_pitch * t1036 - s_pitch * t1034);
     c[4] = (p.rear_right_point_z * t4 * t132 + p.rear_left_point_z * t4 * t130
             + p.front_right_point_z * t4 * t128 + p.front_left_point_z * t4 * t126
@@ -4780,45 +4794,12 @@ pub fn dynamics_terms(
             - p.front_right_point_x * t6 * t128 - c_roll * p.front_right_point_y * t128
             - p.front_left_point_x * t6 * t126 - c_roll * p.front_left_point_y * t126)
         + (c_pitch * t1034 + s_pitch * t1036);
-    c[5] = (p.rear_right_point_x * t3 * t132 + p.rear_right_point_z * t5 * t132
-            + p.rear_left_point_x * t3 * t130 + p.rear_left_point_z * t5 * t130
-            + p.front_right_point_x * t3 * t128 + p.front_right_point_z * t5 * t128
-            + p.front_left_point_x * t3 * t126 + p.front_left_point_z * t5 * t126)
-        + t1035;
-    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t1024;
-    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t1019;
-    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t1007;
-    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t995;
-    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t982;
-    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t972;
-    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t960;
-    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
-            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
-        + (t939 - t942);
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * t405 + (-t131 - t129 - t127 - t125);
-    g[3] = 0.0;
-    g[4] = -(p.gravity_z * t389 - t407 * t2)
-        + (c_roll * (-p.rear_right_point_y * t131 - p.rear_left_point_y * t129
-                    - p.front_right_point_y * t127 - p.front_left_point_y * t125)
-                - s_roll * (t131 * t19 + t129 * t17 + t127 * t15 + t125 * t13 - t131 * t20
-                        - t129 * t18 - t127 * t16 - t125 * t14));
-    g[5] = -(-t12 * t400 - t11 * t401)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t131 + c_roll * p.rear_left_point_x * t129
-                    + c_roll * p.front_right_point_x * t127 + c_roll * p.front_left_point_x * t125)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t131
-                        - c_roll * p.rear_left_point_z * t129
-                        - c_roll * p.front_right_point_z * t127
-                        - c_roll * p.front_left_point_z * t125));
-    g[6] = -(t32 * t365 - t31 * t366);
-    g[7] = -(t37 * t337 - t36 * t339);
-    g[8] = -(t45 * t302 - t44 * t304);
-    g[9] = -(t53 * t265 - t52 * t267);
-    g[10] = -(t61 * t228 - t60 * t230);
-    g[11] = -(t67 * t193 - t66 * t195);
-    g[12] = -(t74 * t158 - t73 * t160);
-    g[13] = -t89 * p.arm_panda_finger_joint1_mass + t89 * p.arm_panda_finger_joint2_mass;
+    let t1037 = c_pitch * t1032 + s_pitch * t1029;
+    let t1038 = c_pitch * t1029 - s_pitch * t1032;
+    c[2] = (-t132 - t130 - t128 - t126) + (s_roll * t1033 + c_roll * t1038);
+    let t1039 = c_roll * t1033 - s_roll * t1038;
+    c[0] = c_yaw * t1037 - s_yaw * t1039;
+    c[1] = s_yaw * t1037 + c_yaw * t1039;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -5359,6 +5340,9 @@ pub fn inverse_dynamics(
         + p.arm_panda_finger_joint1_inertia_yy * t179;
     let t215 = p.arm_panda_finger_joint2_mass * (-arm_panda_finger_joint1_ddot
             + (0.7071067811865475 * t184 + 0.7071067811865476 * t185));
+    tau[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
+            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (t212 - t215);
     let t216 = (p.arm_panda_finger_joint2_inertia_zz * t31
             - p.arm_panda_finger_joint2_inertia_yy * t31)
         + p.arm_panda_finger_joint2_inertia_xx * t178;
@@ -5411,6 +5395,7 @@ pub fn inverse_dynamics(
                     + p.arm_panda_finger_joint1_inertia_zz * t173)
                 + (0.7071067811865475 * arm_panda_finger_joint1 * t222
                         - 0.7071067811865476 * arm_panda_finger_joint1 * t221));
+    tau[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t233;
     let t234 = -t228 + 0.00000000000000006123233995736766 * (t225 + t227);
     let t235 = 0.00000000000000006123233995736766 * t228 + t225 + t227;
     let t236 = t206 + (c_arm_panda_joint7 * t224 - s_arm_panda_joint7 * t226);
@@ -5437,6 +5422,7 @@ pub fn inverse_dynamics(
                             + p.arm_panda_joint6_inertia_zz * t164)))
         + ((0.00000000000000006123233995736766 * t233 + t230 + t232)
                 + p.arm_panda_joint7_origin_x * t234);
+    tau[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t245;
     let t246 = t203 + (c_arm_panda_joint6 * t236 - s_arm_panda_joint6 * t238);
     let t247 = s_arm_panda_joint5 * t246;
     let t248 = t204 + (-t240 + 0.00000000000000006123233995736766 * (t237 + t239));
@@ -5459,6 +5445,7 @@ pub fn inverse_dynamics(
                     + (p.arm_panda_joint5_inertia_xz * t153 + p.arm_panda_joint5_inertia_yz * t154
                             + p.arm_panda_joint5_inertia_zz * t158)))
         + (0.00000000000000006123233995736766 * t245 + t242 + t244);
+    tau[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t255;
     let t256 = c_arm_panda_joint5 * t246 - s_arm_panda_joint5 * t248;
     let t257 = t250 + 0.00000000000000006123233995736766 * (t247 + t249);
     let t258 = 0.00000000000000006123233995736766 * t250 - t247 - t249;
@@ -5487,6 +5474,7 @@ pub fn inverse_dynamics(
                             + p.arm_panda_joint4_inertia_zz * t149)))
         + ((0.00000000000000006123233995736766 * t255 - t252 - t254)
                 + (p.arm_panda_joint5_origin_x * t257 - p.arm_panda_joint5_origin_y * t256));
+    tau[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t268;
     let t269 = -t263 + 0.00000000000000006123233995736766 * (t260 + t262);
     let t270 = 0.00000000000000006123233995736766 * t263 + t260 + t262;
     let t271 = t197 + (c_arm_panda_joint4 * t259 - s_arm_panda_joint4 * t261);
@@ -5513,6 +5501,7 @@ pub fn inverse_dynamics(
                             + p.arm_panda_joint3_inertia_zz * t140)))
         + ((0.00000000000000006123233995736766 * t268 + t265 + t267)
                 + p.arm_panda_joint4_origin_x * t269);
+    tau[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t280;
     let t281 = c_arm_panda_joint3 * t271 - s_arm_panda_joint3 * t273;
     let t282 = 0.00000000000000006123233995736766 * t275 + t272 + t274;
     let t283 = t194 + t281;
@@ -5539,6 +5528,7 @@ pub fn inverse_dynamics(
                             + p.arm_panda_joint2_inertia_zz * t131)))
         + ((0.00000000000000006123233995736766 * t280 + t277 + t279)
                 - p.arm_panda_joint3_origin_y * t281);
+    tau[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t292;
     let t293 = t191 + (c_arm_panda_joint2 * t283 - s_arm_panda_joint2 * t285);
     let t294 = t192 + (t287 + 0.00000000000000006123233995736766 * (t284 + t286));
     let t295 = ((p.arm_panda_joint1_com_y * t193 - p.arm_panda_joint1_com_z * t192)
@@ -5556,6 +5546,7 @@ pub fn inverse_dynamics(
                     + (p.arm_panda_joint1_inertia_xz * t121 + p.arm_panda_joint1_inertia_yz * t122
                             + p.arm_panda_joint1_inertia_zz * t125)))
         + (0.00000000000000006123233995736766 * t292 - t289 - t291);
+    tau[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t297;
     let t298 = c_arm_panda_joint1 * t293 - s_arm_panda_joint1 * t294;
     let t299 = s_arm_panda_joint1 * t293 + c_arm_panda_joint1 * t294;
     let t300 = t188 + t298;
@@ -5585,6 +5576,16 @@ pub fn inverse_dynamics(
             + p.platform_inertia_yy * t110)
         + ((0.29552020666133955 * t303 + 0.955336489125606 * t304)
                 + (p.arm_mount_z * t305 - p.arm_mount_x * t302));
+    tau[5] = (p.rear_right_point_x * t2 * t72 + p.rear_right_point_z * t4 * t72
+            + p.rear_left_point_x * t2 * t70 + p.rear_left_point_z * t4 * t70
+            + p.front_right_point_x * t2 * t68 + p.front_right_point_z * t4 * t68
+            + p.front_left_point_x * t2 * t66 + p.front_left_point_z * t4 * t66)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t71 + c_roll * p.rear_left_point_x * t69
+                    + c_roll * p.front_right_point_x * t67 + c_roll * p.front_left_point_x * t65)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t71
+                        - c_roll * p.rear_left_point_z * t69 - c_roll * p.front_right_point_z * t67
+                        - c_roll * p.front_left_point_z * t65))
+        + t311;
     let t312 = ((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
             + p.platform_inertia_zz * t107)
         + ((((p.arm_base_com_x * t189 - p.arm_base_com_y * t188)
@@ -5593,12 +5594,6 @@ pub fn inverse_dynamics(
                                         + p.arm_base_inertia_zz * t107)))
                     + t297)
                 + p.arm_mount_x * t306);
-    let t313 = c_pitch * t307 + s_pitch * t309;
-    let t314 = c_pitch * t309 - s_pitch * t307;
-    let t315 = c_roll * t308 - s_roll * t314;
-    tau[0] = c_yaw * t313 - s_yaw * t315;
-    tau[1] = s_yaw * t313 + c_yaw * t315;
-    tau[2] = (-t72 - t70 - t68 - t66) + (-t71 - t69 - t67 - t65) + (s_roll * t308 + c_roll * t314);
     tau[3] = s_roll * t311 + c_roll * (c_pitch * t312 - s_pitch * t310);
     tau[4] = (p.rear_right_point_z * t3 * t72 + p.rear_left_point_z * t3 * t70
             + p.front_right_point_z * t3 * t68 + p.front_left_point_z * t3 * t66
@@ -5611,26 +5606,12 @@ pub fn inverse_dynamics(
                 - s_roll * (t71 * t16 + t69 * t14 + t67 * t12 + t65 * t10 - t71 * t17 - t69 * t15
                         - t67 * t13 - t65 * t11))
         + (c_pitch * t310 + s_pitch * t312);
-    tau[5] = (p.rear_right_point_x * t2 * t72 + p.rear_right_point_z * t4 * t72
-            + p.rear_left_point_x * t2 * t70 + p.rear_left_point_z * t4 * t70
-            + p.front_right_point_x * t2 * t68 + p.front_right_point_z * t4 * t68
-            + p.front_left_point_x * t2 * t66 + p.front_left_point_z * t4 * t66)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t71 + c_roll * p.rear_left_point_x * t69
-                    + c_roll * p.front_right_point_x * t67 + c_roll * p.front_left_point_x * t65)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t71
-                        - c_roll * p.rear_left_point_z * t69 - c_roll * p.front_right_point_z * t67
-                        - c_roll * p.front_left_point_z * t65))
-        + t311;
-    tau[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t297;
-    tau[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t292;
-    tau[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t280;
-    tau[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t268;
-    tau[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t255;
-    tau[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t245;
-    tau[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t233;
-    tau[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
-            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
-        + (t212 - t215);
+    let t313 = c_pitch * t307 + s_pitch * t309;
+    let t314 = c_pitch * t309 - s_pitch * t307;
+    tau[2] = (-t72 - t70 - t68 - t66) + (-t71 - t69 - t67 - t65) + (s_roll * t308 + c_roll * t314);
+    let t315 = c_roll * t308 - s_roll * t314;
+    tau[0] = c_yaw * t313 - s_yaw * t315;
+    tau[1] = s_yaw * t313 + c_yaw * t315;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -14,7 +14,7 @@
 //   center_of_mass             720 add   844 mul  41 div  20 sin/cos
 //   total_mass                  10 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 0b02532925436edc6977fa6df2b0ccd24a41cc606cd2dfd0186270d7d98f1018
+// Content sha256: 482d2e30074f25ccb4185d7185619fc0662ba9ee36d03704e8b88fce07158dd8
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -97,14 +97,26 @@ pub fn frame_poses(
     let t30 = t28 * c_arm_panda_joint7 - t26 * s_arm_panda_joint7
         + 0.00000000000000006123233995736766 * t27 * c_arm_panda_joint7;
     let t31 = -t27 + 0.00000000000000006123233995736766 * t28;
+    rotation[0][2][2] = t31;
+    rotation[1][2][2] = t31;
     let t32 = (((((z + (p.arm_mount_z * t4 - p.arm_mount_x * t5))
                         + p.arm_panda_joint1_origin_z * t4)
                     + t15 * p.arm_panda_joint3_origin_y)
                 + t17 * p.arm_panda_joint4_origin_x)
             + (t20 * p.arm_panda_joint5_origin_x + t21 * p.arm_panda_joint5_origin_y))
         + t26 * p.arm_panda_joint7_origin_x;
+    position[0][2] = t32 + t31 * p.tcp_position_z;
+    position[1][2] = (t32
+            + (-0.7071067811865475 * t29 * arm_panda_finger_joint1
+                    - 0.7071067811865476 * t30 * arm_panda_finger_joint1
+                    + t31 * p.arm_panda_finger_joint2_origin_z))
+        + t31 * p.right_finger_position_z;
     let t33 = 0.7071067811865476 * t29 - 0.7071067811865475 * t30;
+    rotation[0][2][0] = t33;
+    rotation[1][2][0] = t33;
     let t34 = 0.7071067811865475 * t29 + 0.7071067811865476 * t30;
+    rotation[0][2][1] = t34;
+    rotation[1][2][1] = t34;
     let t35 = -0.955336489125606 * t1 - 0.29552020666133955 * t6;
     let t36 = -0.29552020666133955 * t1 + 0.955336489125606 * t6;
     let t37 = c_arm_panda_joint1 * t35 - s_arm_panda_joint1 * t36;
@@ -133,6 +145,8 @@ pub fn frame_poses(
     let t52 = c_arm_panda_joint6 * t47 - s_arm_panda_joint6 * t51
         + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t49;
     let t53 = 0.00000000000000006123233995736766 * t50 - t52;
+    rotation[0][0][2] = t53;
+    rotation[1][0][2] = t53;
     let t54 = c_arm_panda_joint6 * t51 + s_arm_panda_joint6 * t47
         + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t49;
     let t55 = c_arm_panda_joint7 * t50 - s_arm_panda_joint7 * t54
@@ -140,7 +154,11 @@ pub fn frame_poses(
     let t56 = c_arm_panda_joint7 * t54 + s_arm_panda_joint7 * t50
         + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t52;
     let t57 = 0.7071067811865476 * t55 + 0.7071067811865475 * t56;
+    rotation[0][0][1] = t57;
+    rotation[1][0][1] = t57;
     let t58 = -0.7071067811865475 * t55 + 0.7071067811865476 * t56;
+    rotation[0][0][0] = t58;
+    rotation[1][0][0] = t58;
     let t59 = 0.955336489125606 * t0 - 0.29552020666133955 * t8;
     let t60 = 0.29552020666133955 * t0 + 0.955336489125606 * t8;
     let t61 = c_arm_panda_joint1 * t59 - s_arm_panda_joint1 * t60;
@@ -169,6 +187,8 @@ pub fn frame_poses(
     let t76 = c_arm_panda_joint6 * t71 - s_arm_panda_joint6 * t75
         + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t73;
     let t77 = 0.00000000000000006123233995736766 * t74 - t76;
+    rotation[0][1][2] = t77;
+    rotation[1][1][2] = t77;
     let t78 = c_arm_panda_joint6 * t75 + s_arm_panda_joint6 * t71
         + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t73;
     let t79 = c_arm_panda_joint7 * t74 - s_arm_panda_joint7 * t78
@@ -176,60 +196,95 @@ pub fn frame_poses(
     let t80 = c_arm_panda_joint7 * t78 + s_arm_panda_joint7 * t74
         + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t76;
     let t81 = 0.7071067811865476 * t79 + 0.7071067811865475 * t80;
+    rotation[0][1][1] = t81;
+    rotation[1][1][1] = t81;
     let t82 = -0.7071067811865475 * t79 + 0.7071067811865476 * t80;
+    rotation[0][1][0] = t82;
+    rotation[1][1][0] = t82;
     let t83 = (((((x + (t6 * p.arm_mount_x + t7 * p.arm_mount_z))
                         + t7 * p.arm_panda_joint1_origin_z)
                     + p.arm_panda_joint3_origin_y * t40)
                 + p.arm_panda_joint4_origin_x * t45)
             + (p.arm_panda_joint5_origin_x * t48 + p.arm_panda_joint5_origin_y * t46))
         + p.arm_panda_joint7_origin_x * t54;
+    position[0][0] = t83 + t53 * p.tcp_position_z;
+    position[1][0] = (t83
+            + (-0.7071067811865475 * arm_panda_finger_joint1 * t56
+                    - 0.7071067811865476 * arm_panda_finger_joint1 * t55
+                    + p.arm_panda_finger_joint2_origin_z * t53))
+        + t53 * p.right_finger_position_z;
     let t84 = (((((y + (t8 * p.arm_mount_x + t9 * p.arm_mount_z))
                         + t9 * p.arm_panda_joint1_origin_z)
                     + p.arm_panda_joint3_origin_y * t64)
                 + p.arm_panda_joint4_origin_x * t69)
             + (p.arm_panda_joint5_origin_x * t72 + p.arm_panda_joint5_origin_y * t70))
         + p.arm_panda_joint7_origin_x * t78;
-    position[0][0] = t83 + t53 * p.tcp_position_z;
     position[0][1] = t84 + t77 * p.tcp_position_z;
-    position[0][2] = t32 + t31 * p.tcp_position_z;
-    position[1][0] = (t83
-            + (-0.7071067811865475 * arm_panda_finger_joint1 * t56
-                    - 0.7071067811865476 * arm_panda_finger_joint1 * t55
-                    + p.arm_panda_finger_joint2_origin_z * t53))
-        + t53 * p.right_finger_position_z;
     position[1][1] = (t84
             + (-0.7071067811865475 * arm_panda_finger_joint1 * t80
                     - 0.7071067811865476 * arm_panda_finger_joint1 * t79
                     + p.arm_panda_finger_joint2_origin_z * t77))
         + t77 * p.right_finger_position_z;
-    position[1][2] = (t32
-            + (-0.7071067811865475 * t29 * arm_panda_finger_joint1
-                    - 0.7071067811865476 * t30 * arm_panda_finger_joint1
-                    + t31 * p.arm_panda_finger_joint2_origin_z))
-        + t31 * p.right_finger_position_z;
-    rotation[0][0][0] = t58;
-    rotation[0][0][1] = t57;
-    rotation[0][0][2] = t53;
-    rotation[0][1][0] = t82;
-    rotation[0][1][1] = t81;
-    rotation[0][1][2] = t77;
-    rotation[0][2][0] = t33;
-    rotation[0][2][1] = t34;
-    rotation[0][2][2] = t31;
-    rotation[1][0][0] = t58;
-    rotation[1][0][1] = t57;
-    rotation[1][0][2] = t53;
-    rotation[1][1][0] = t82;
-    rotation[1][1][1] = t81;
-    rotation[1][1][2] = t77;
-    rotation[1][2][0] = t33;
-    rotation[1][2][1] = t34;
-    rotation[1][2][2] = t31;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][13] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][13] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][13] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][13] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][13] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][13] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][13] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][13] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][13] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -245,21 +300,37 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let arm_panda_joint7 = q[12];
     let arm_panda_finger_joint1 = q[13];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
     let t0 = s_yaw * c_roll;
     let t1 = c_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
     let t4 = -t0;
+    jacobian[0][3][5] = t4;
+    jacobian[1][3][5] = t4;
     let t5 = t1;
+    jacobian[0][4][5] = t5;
+    jacobian[1][4][5] = t5;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
     let t8 = c_yaw * c_pitch - s_pitch * t3;
     let t9 = c_yaw * s_pitch + c_pitch * t3;
+    jacobian[0][3][6] = t9;
+    jacobian[1][3][6] = t9;
     let t10 = s_yaw * c_pitch + s_pitch * t2;
     let t11 = s_yaw * s_pitch - c_pitch * t2;
+    jacobian[0][4][6] = t11;
+    jacobian[1][4][6] = t11;
     let t12 = t6;
+    jacobian[0][5][6] = t12;
+    jacobian[1][5][6] = t12;
     let t13 = 0.29552020666133955 * s_roll - 0.955336489125606 * t7;
     let t14 = 0.955336489125606 * s_roll + 0.29552020666133955 * t7;
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
@@ -272,12 +343,16 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t19 = -t15 * s_arm_panda_joint2
         + 0.00000000000000006123233995736766 * t16 * c_arm_panda_joint2 - c_arm_panda_joint2 * t6;
     let t20 = 0.00000000000000006123233995736766 * t12 + t16;
+    jacobian[0][5][7] = t20;
+    jacobian[1][5][7] = t20;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
     let t21 = t18 * c_arm_panda_joint3 + t20 * s_arm_panda_joint3
         + 0.00000000000000006123233995736766 * t19 * s_arm_panda_joint3;
     let t22 = t20 * c_arm_panda_joint3 - t18 * s_arm_panda_joint3
         + 0.00000000000000006123233995736766 * t19 * c_arm_panda_joint3;
     let t23 = -t19 + 0.00000000000000006123233995736766 * t20;
+    jacobian[0][5][8] = t23;
+    jacobian[1][5][8] = t23;
     let t24 = t17 + t19 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
     let t25 = t21 * c_arm_panda_joint4 + t23 * s_arm_panda_joint4
@@ -285,6 +360,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t26 = t23 * c_arm_panda_joint4 - t21 * s_arm_panda_joint4
         + 0.00000000000000006123233995736766 * t22 * c_arm_panda_joint4;
     let t27 = -t22 + 0.00000000000000006123233995736766 * t23;
+    jacobian[0][5][9] = t27;
+    jacobian[1][5][9] = t27;
     let t28 = t24 + t21 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
     let t29 = t25 * c_arm_panda_joint5
@@ -292,6 +369,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t30 = -t25 * s_arm_panda_joint5
         + 0.00000000000000006123233995736766 * t26 * c_arm_panda_joint5 - t27 * c_arm_panda_joint5;
     let t31 = t26 + 0.00000000000000006123233995736766 * t27;
+    jacobian[0][5][10] = t31;
+    jacobian[1][5][10] = t31;
     let t32 = t28 + (t25 * p.arm_panda_joint5_origin_x + t26 * p.arm_panda_joint5_origin_y);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
     let t33 = t29 * c_arm_panda_joint6 + t31 * s_arm_panda_joint6
@@ -299,81 +378,112 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t34 = t31 * c_arm_panda_joint6 - t29 * s_arm_panda_joint6
         + 0.00000000000000006123233995736766 * t30 * c_arm_panda_joint6;
     let t35 = -t30 + 0.00000000000000006123233995736766 * t31;
+    jacobian[0][5][11] = t35;
+    jacobian[1][5][11] = t35;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
     let t36 = t33 * c_arm_panda_joint7 + t35 * s_arm_panda_joint7
         + 0.00000000000000006123233995736766 * t34 * s_arm_panda_joint7;
     let t37 = t35 * c_arm_panda_joint7 - t33 * s_arm_panda_joint7
         + 0.00000000000000006123233995736766 * t34 * c_arm_panda_joint7;
+    jacobian[1][2][13] = -(0.7071067811865475 * t36 + 0.7071067811865476 * t37);
     let t38 = -t34 + 0.00000000000000006123233995736766 * t35;
+    jacobian[0][5][12] = t38;
+    jacobian[1][5][12] = t38;
     let t39 = t32 + t33 * p.arm_panda_joint7_origin_x;
     let t40 = -0.955336489125606 * t0 - 0.29552020666133955 * t8;
     let t41 = -0.29552020666133955 * t0 + 0.955336489125606 * t8;
     let t42 = c_arm_panda_joint1 * t40 - s_arm_panda_joint1 * t41;
     let t43 = 0.00000000000000006123233995736766 * t9 + t42;
+    jacobian[0][3][7] = t43;
+    jacobian[1][3][7] = t43;
     let t44 = c_arm_panda_joint1 * t41 + s_arm_panda_joint1 * t40;
     let t45 = -s_arm_panda_joint2 * t44
         + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t42 - t9 * c_arm_panda_joint2;
     let t46 = 0.00000000000000006123233995736766 * t43 - t45;
+    jacobian[0][3][8] = t46;
+    jacobian[1][3][8] = t46;
     let t47 = c_arm_panda_joint2 * t44
         + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t42 - t9 * s_arm_panda_joint2;
     let t48 = c_arm_panda_joint3 * t43 - s_arm_panda_joint3 * t47
         + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t45;
     let t49 = 0.00000000000000006123233995736766 * t46 - t48;
+    jacobian[0][3][9] = t49;
+    jacobian[1][3][9] = t49;
     let t50 = c_arm_panda_joint3 * t47 + s_arm_panda_joint3 * t43
         + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t45;
     let t51 = c_arm_panda_joint4 * t46 - s_arm_panda_joint4 * t50
         + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t48;
     let t52 = 0.00000000000000006123233995736766 * t49 + t51;
+    jacobian[0][3][10] = t52;
+    jacobian[1][3][10] = t52;
     let t53 = c_arm_panda_joint4 * t50 + s_arm_panda_joint4 * t46
         + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t48;
     let t54 = -s_arm_panda_joint5 * t53
         + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t51 - c_arm_panda_joint5 * t49;
     let t55 = 0.00000000000000006123233995736766 * t52 - t54;
+    jacobian[0][3][11] = t55;
+    jacobian[1][3][11] = t55;
     let t56 = c_arm_panda_joint5 * t53
         + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t51 - s_arm_panda_joint5 * t49;
     let t57 = c_arm_panda_joint6 * t52 - s_arm_panda_joint6 * t56
         + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t54;
     let t58 = 0.00000000000000006123233995736766 * t55 - t57;
+    jacobian[0][3][12] = t58;
+    jacobian[1][3][12] = t58;
     let t59 = c_arm_panda_joint6 * t56 + s_arm_panda_joint6 * t52
         + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t54;
     let t60 = c_arm_panda_joint7 * t55 - s_arm_panda_joint7 * t59
         + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t57;
     let t61 = c_arm_panda_joint7 * t59 + s_arm_panda_joint7 * t55
         + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t57;
+    jacobian[1][0][13] = -(0.7071067811865476 * t60 + 0.7071067811865475 * t61);
     let t62 = 0.955336489125606 * t5 - 0.29552020666133955 * t10;
     let t63 = 0.29552020666133955 * t5 + 0.955336489125606 * t10;
     let t64 = c_arm_panda_joint1 * t62 - s_arm_panda_joint1 * t63;
     let t65 = 0.00000000000000006123233995736766 * t11 + t64;
+    jacobian[0][4][7] = t65;
+    jacobian[1][4][7] = t65;
     let t66 = c_arm_panda_joint1 * t63 + s_arm_panda_joint1 * t62;
     let t67 = -s_arm_panda_joint2 * t66
         + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t64 - t11 * c_arm_panda_joint2;
     let t68 = 0.00000000000000006123233995736766 * t65 - t67;
+    jacobian[0][4][8] = t68;
+    jacobian[1][4][8] = t68;
     let t69 = c_arm_panda_joint2 * t66
         + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t64 - t11 * s_arm_panda_joint2;
     let t70 = c_arm_panda_joint3 * t65 - s_arm_panda_joint3 * t69
         + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t67;
     let t71 = 0.00000000000000006123233995736766 * t68 - t70;
+    jacobian[0][4][9] = t71;
+    jacobian[1][4][9] = t71;
     let t72 = c_arm_panda_joint3 * t69 + s_arm_panda_joint3 * t65
         + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t67;
     let t73 = c_arm_panda_joint4 * t68 - s_arm_panda_joint4 * t72
         + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t70;
     let t74 = 0.00000000000000006123233995736766 * t71 + t73;
+    jacobian[0][4][10] = t74;
+    jacobian[1][4][10] = t74;
     let t75 = c_arm_panda_joint4 * t72 + s_arm_panda_joint4 * t68
         + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t70;
     let t76 = -s_arm_panda_joint5 * t75
         + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t73 - c_arm_panda_joint5 * t71;
     let t77 = 0.00000000000000006123233995736766 * t74 - t76;
+    jacobian[0][4][11] = t77;
+    jacobian[1][4][11] = t77;
     let t78 = c_arm_panda_joint5 * t75
         + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t73 - s_arm_panda_joint5 * t71;
     let t79 = c_arm_panda_joint6 * t74 - s_arm_panda_joint6 * t78
         + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t76;
     let t80 = 0.00000000000000006123233995736766 * t77 - t79;
+    jacobian[0][4][12] = t80;
+    jacobian[1][4][12] = t80;
     let t81 = c_arm_panda_joint6 * t78 + s_arm_panda_joint6 * t74
         + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t76;
     let t82 = c_arm_panda_joint7 * t77 - s_arm_panda_joint7 * t81
         + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t79;
     let t83 = c_arm_panda_joint7 * t81 + s_arm_panda_joint7 * t77
         + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t79;
+    jacobian[1][1][13] = -(0.7071067811865476 * t82 + 0.7071067811865475 * t83);
     let t84 = (x + (t8 * p.arm_mount_x + t9 * p.arm_mount_z)) + t9 * p.arm_panda_joint1_origin_z;
     let t85 = (y + (t10 * p.arm_mount_x + t11 * p.arm_mount_z)) + t11 * p.arm_panda_joint1_origin_z;
     let t86 = t84 + p.arm_panda_joint3_origin_y * t45;
@@ -389,22 +499,51 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t96 = t39 + t38 * p.tcp_position_z;
     let t97 = -t92 + t94;
     let t98 = -t93 + t95;
+    jacobian[0][2][12] = t58 * t98 - t80 * t97;
     let t99 = -t39 + t96;
+    jacobian[0][0][12] = t80 * t99 - t38 * t98;
+    jacobian[0][1][12] = t38 * t97 - t58 * t99;
     let t100 = -t90 + t94;
     let t101 = -t91 + t95;
+    jacobian[0][2][10] = t52 * t101 - t74 * t100;
+    jacobian[0][2][11] = t55 * t101 - t77 * t100;
     let t102 = -t32 + t96;
+    jacobian[0][0][10] = t74 * t102 - t31 * t101;
+    jacobian[0][0][11] = t77 * t102 - t35 * t101;
+    jacobian[0][1][10] = t31 * t100 - t52 * t102;
+    jacobian[0][1][11] = t35 * t100 - t55 * t102;
     let t103 = -t88 + t94;
     let t104 = -t89 + t95;
+    jacobian[0][2][9] = t49 * t104 - t71 * t103;
     let t105 = -t28 + t96;
+    jacobian[0][0][9] = t71 * t105 - t27 * t104;
+    jacobian[0][1][9] = t27 * t103 - t49 * t105;
     let t106 = -t86 + t94;
     let t107 = -t87 + t95;
+    jacobian[0][2][8] = t46 * t107 - t68 * t106;
     let t108 = -t24 + t96;
+    jacobian[0][0][8] = t68 * t108 - t23 * t107;
+    jacobian[0][1][8] = t23 * t106 - t46 * t108;
     let t109 = -t84 + t94;
     let t110 = -t85 + t95;
+    jacobian[0][2][6] = t9 * t110 - t11 * t109;
+    jacobian[0][2][7] = t43 * t110 - t65 * t109;
     let t111 = -t17 + t96;
+    jacobian[0][0][6] = t11 * t111 - t110 * t6;
+    jacobian[0][0][7] = t65 * t111 - t20 * t110;
+    jacobian[0][1][6] = t109 * t6 - t9 * t111;
+    jacobian[0][1][7] = t20 * t109 - t43 * t111;
     let t112 = -x + t94;
+    jacobian[0][1][3] = t112;
     let t113 = -y + t95;
+    jacobian[0][0][3] = -t113;
+    jacobian[0][2][4] = c_yaw * t113 - s_yaw * t112;
+    jacobian[0][2][5] = -t112 * t1 - t113 * t0;
     let t114 = -z + t96;
+    jacobian[0][0][4] = s_yaw * t114;
+    jacobian[0][0][5] = t114 * t1 - s_roll * t113;
+    jacobian[0][1][4] = -c_yaw * t114;
+    jacobian[0][1][5] = s_roll * t112 + t114 * t0;
     let t115 = (t92
             + (-0.7071067811865475 * arm_panda_finger_joint1 * t61
                     - 0.7071067811865476 * arm_panda_finger_joint1 * t60
@@ -422,190 +561,51 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         + t38 * p.right_finger_position_z;
     let t118 = -t92 + t115;
     let t119 = -t93 + t116;
+    jacobian[1][2][12] = t58 * t119 - t80 * t118;
     let t120 = -t39 + t117;
+    jacobian[1][0][12] = t80 * t120 - t38 * t119;
+    jacobian[1][1][12] = t38 * t118 - t58 * t120;
     let t121 = -t90 + t115;
     let t122 = -t91 + t116;
-    let t123 = -t32 + t117;
-    let t124 = -t88 + t115;
-    let t125 = -t89 + t116;
-    let t126 = -t28 + t117;
-    let t127 = -t86 + t115;
-    let t128 = -t87 + t116;
-    let t129 = -t24 + t117;
-    let t130 = -t84 + t115;
-    let t131 = -t85 + t116;
-    let t132 = -t17 + t117;
-    let t133 = -x + t115;
-    let t134 = -y + t116;
-    let t135 = -z + t117;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t113;
-    jacobian[0][0][4] = s_yaw * t114;
-    jacobian[0][0][5] = t114 * t1 - s_roll * t113;
-    jacobian[0][0][6] = t11 * t111 - t110 * t6;
-    jacobian[0][0][7] = t65 * t111 - t20 * t110;
-    jacobian[0][0][8] = t68 * t108 - t23 * t107;
-    jacobian[0][0][9] = t71 * t105 - t27 * t104;
-    jacobian[0][0][10] = t74 * t102 - t31 * t101;
-    jacobian[0][0][11] = t77 * t102 - t35 * t101;
-    jacobian[0][0][12] = t80 * t99 - t38 * t98;
-    jacobian[0][0][13] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t112;
-    jacobian[0][1][4] = -c_yaw * t114;
-    jacobian[0][1][5] = s_roll * t112 + t114 * t0;
-    jacobian[0][1][6] = t109 * t6 - t9 * t111;
-    jacobian[0][1][7] = t20 * t109 - t43 * t111;
-    jacobian[0][1][8] = t23 * t106 - t46 * t108;
-    jacobian[0][1][9] = t27 * t103 - t49 * t105;
-    jacobian[0][1][10] = t31 * t100 - t52 * t102;
-    jacobian[0][1][11] = t35 * t100 - t55 * t102;
-    jacobian[0][1][12] = t38 * t97 - t58 * t99;
-    jacobian[0][1][13] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t113 - s_yaw * t112;
-    jacobian[0][2][5] = -t112 * t1 - t113 * t0;
-    jacobian[0][2][6] = t9 * t110 - t11 * t109;
-    jacobian[0][2][7] = t43 * t110 - t65 * t109;
-    jacobian[0][2][8] = t46 * t107 - t68 * t106;
-    jacobian[0][2][9] = t49 * t104 - t71 * t103;
-    jacobian[0][2][10] = t52 * t101 - t74 * t100;
-    jacobian[0][2][11] = t55 * t101 - t77 * t100;
-    jacobian[0][2][12] = t58 * t98 - t80 * t97;
-    jacobian[0][2][13] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t4;
-    jacobian[0][3][6] = t9;
-    jacobian[0][3][7] = t43;
-    jacobian[0][3][8] = t46;
-    jacobian[0][3][9] = t49;
-    jacobian[0][3][10] = t52;
-    jacobian[0][3][11] = t55;
-    jacobian[0][3][12] = t58;
-    jacobian[0][3][13] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t5;
-    jacobian[0][4][6] = t11;
-    jacobian[0][4][7] = t65;
-    jacobian[0][4][8] = t68;
-    jacobian[0][4][9] = t71;
-    jacobian[0][4][10] = t74;
-    jacobian[0][4][11] = t77;
-    jacobian[0][4][12] = t80;
-    jacobian[0][4][13] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t12;
-    jacobian[0][5][7] = t20;
-    jacobian[0][5][8] = t23;
-    jacobian[0][5][9] = t27;
-    jacobian[0][5][10] = t31;
-    jacobian[0][5][11] = t35;
-    jacobian[0][5][12] = t38;
-    jacobian[0][5][13] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t134;
-    jacobian[1][0][4] = s_yaw * t135;
-    jacobian[1][0][5] = t135 * t1 - s_roll * t134;
-    jacobian[1][0][6] = t11 * t132 - t131 * t6;
-    jacobian[1][0][7] = t65 * t132 - t20 * t131;
-    jacobian[1][0][8] = t68 * t129 - t23 * t128;
-    jacobian[1][0][9] = t71 * t126 - t27 * t125;
-    jacobian[1][0][10] = t74 * t123 - t31 * t122;
-    jacobian[1][0][11] = t77 * t123 - t35 * t122;
-    jacobian[1][0][12] = t80 * t120 - t38 * t119;
-    jacobian[1][0][13] = -(0.7071067811865476 * t60 + 0.7071067811865475 * t61);
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t133;
-    jacobian[1][1][4] = -c_yaw * t135;
-    jacobian[1][1][5] = s_roll * t133 + t135 * t0;
-    jacobian[1][1][6] = t130 * t6 - t9 * t132;
-    jacobian[1][1][7] = t20 * t130 - t43 * t132;
-    jacobian[1][1][8] = t23 * t127 - t46 * t129;
-    jacobian[1][1][9] = t27 * t124 - t49 * t126;
-    jacobian[1][1][10] = t31 * t121 - t52 * t123;
-    jacobian[1][1][11] = t35 * t121 - t55 * t123;
-    jacobian[1][1][12] = t38 * t118 - t58 * t120;
-    jacobian[1][1][13] = -(0.7071067811865476 * t82 + 0.7071067811865475 * t83);
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t134 - s_yaw * t133;
-    jacobian[1][2][5] = -t133 * t1 - t134 * t0;
-    jacobian[1][2][6] = t9 * t131 - t11 * t130;
-    jacobian[1][2][7] = t43 * t131 - t65 * t130;
-    jacobian[1][2][8] = t46 * t128 - t68 * t127;
-    jacobian[1][2][9] = t49 * t125 - t71 * t124;
     jacobian[1][2][10] = t52 * t122 - t74 * t121;
     jacobian[1][2][11] = t55 * t122 - t77 * t121;
-    jacobian[1][2][12] = t58 * t119 - t80 * t118;
-    jacobian[1][2][13] = -(0.7071067811865475 * t36 + 0.7071067811865476 * t37);
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t4;
-    jacobian[1][3][6] = t9;
-    jacobian[1][3][7] = t43;
-    jacobian[1][3][8] = t46;
-    jacobian[1][3][9] = t49;
-    jacobian[1][3][10] = t52;
-    jacobian[1][3][11] = t55;
-    jacobian[1][3][12] = t58;
-    jacobian[1][3][13] = 0.0;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t5;
-    jacobian[1][4][6] = t11;
-    jacobian[1][4][7] = t65;
-    jacobian[1][4][8] = t68;
-    jacobian[1][4][9] = t71;
-    jacobian[1][4][10] = t74;
-    jacobian[1][4][11] = t77;
-    jacobian[1][4][12] = t80;
-    jacobian[1][4][13] = 0.0;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = t12;
-    jacobian[1][5][7] = t20;
-    jacobian[1][5][8] = t23;
-    jacobian[1][5][9] = t27;
-    jacobian[1][5][10] = t31;
-    jacobian[1][5][11] = t35;
-    jacobian[1][5][12] = t38;
-    jacobian[1][5][13] = 0.0;
+    let t123 = -t32 + t117;
+    jacobian[1][0][10] = t74 * t123 - t31 * t122;
+    jacobian[1][0][11] = t77 * t123 - t35 * t122;
+    jacobian[1][1][10] = t31 * t121 - t52 * t123;
+    jacobian[1][1][11] = t35 * t121 - t55 * t123;
+    let t124 = -t88 + t115;
+    let t125 = -t89 + t116;
+    jacobian[1][2][9] = t49 * t125 - t71 * t124;
+    let t126 = -t28 + t117;
+    jacobian[1][0][9] = t71 * t126 - t27 * t125;
+    jacobian[1][1][9] = t27 * t124 - t49 * t126;
+    let t127 = -t86 + t115;
+    let t128 = -t87 + t116;
+    jacobian[1][2][8] = t46 * t128 - t68 * t127;
+    let t129 = -t24 + t117;
+    jacobian[1][0][8] = t68 * t129 - t23 * t128;
+    jacobian[1][1][8] = t23 * t127 - t46 * t129;
+    let t130 = -t84 + t115;
+    let t131 = -t85 + t116;
+    jacobian[1][2][6] = t9 * t131 - t11 * t130;
+    jacobian[1][2][7] = t43 * t131 - t65 * t130;
+    let t132 = -t17 + t117;
+    jacobian[1][0][6] = t11 * t132 - t131 * t6;
+    jacobian[1][0][7] = t65 * t132 - t20 * t131;
+    jacobian[1][1][6] = t130 * t6 - t9 * t132;
+    jacobian[1][1][7] = t20 * t130 - t43 * t132;
+    let t133 = -x + t115;
+    jacobian[1][1][3] = t133;
+    let t134 = -y + t116;
+    jacobian[1][0][3] = -t134;
+    jacobian[1][2][4] = c_yaw * t134 - s_yaw * t133;
+    jacobian[1][2][5] = -t133 * t1 - t134 * t0;
+    let t135 = -z + t117;
+    jacobian[1][0][4] = s_yaw * t135;
+    jacobian[1][0][5] = t135 * t1 - s_roll * t134;
+    jacobian[1][1][4] = -c_yaw * t135;
+    jacobian[1][1][5] = s_roll * t133 + t135 * t0;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -821,35 +821,35 @@ pub fn frame_velocities(
             + (t94 * t106 - t93 * t107))
         + (t109 * t88 - t110 * t63);
     let t115 = t109 + arm_panda_joint7_dot * t61;
+    velocity[0][3] = t115;
+    velocity[1][3] = t115;
     let t116 = t39 * t115;
     let t117 = t86 * t115;
     let t118 = t110 + arm_panda_joint7_dot * t86;
+    velocity[0][4] = t118;
+    velocity[1][4] = t118;
     let t119 = t39 * t118;
     let t120 = t61 * t118;
-    let t121 = t111 + arm_panda_joint7_dot * t39;
-    let t122 = t61 * t121;
-    let t123 = t86 * t121;
-    velocity[0][0] = t112 + (p.tcp_position_z * t119 - p.tcp_position_z * t123);
-    velocity[0][1] = t113 + (p.tcp_position_z * t122 - p.tcp_position_z * t116);
     velocity[0][2] = t114 + (p.tcp_position_z * t117 - p.tcp_position_z * t120);
-    velocity[0][3] = t115;
-    velocity[0][4] = t118;
-    velocity[0][5] = t121;
-    velocity[1][0] = (-arm_panda_finger_joint1_dot * (0.7071067811865476 * t64
-                + 0.7071067811865475 * t65)
-            + (t112 + (t40 * t118 - t96 * t121)))
-        + (p.right_finger_position_z * t119 - p.right_finger_position_z * t123);
-    velocity[1][1] = (-arm_panda_finger_joint1_dot * (0.7071067811865476 * t89
-                + 0.7071067811865475 * t90)
-            + (t113 + (t95 * t121 - t40 * t115)))
-        + (p.right_finger_position_z * t122 - p.right_finger_position_z * t116);
     velocity[1][2] = (-arm_panda_finger_joint1_dot * (0.7071067811865475 * t37
                 + 0.7071067811865476 * t38)
             + (t114 + (t96 * t115 - t95 * t118)))
         + (p.right_finger_position_z * t117 - p.right_finger_position_z * t120);
-    velocity[1][3] = t115;
-    velocity[1][4] = t118;
+    let t121 = t111 + arm_panda_joint7_dot * t39;
+    velocity[0][5] = t121;
     velocity[1][5] = t121;
+    let t122 = t61 * t121;
+    velocity[0][1] = t113 + (p.tcp_position_z * t122 - p.tcp_position_z * t116);
+    velocity[1][1] = (-arm_panda_finger_joint1_dot * (0.7071067811865476 * t89
+                + 0.7071067811865475 * t90)
+            + (t113 + (t95 * t121 - t40 * t115)))
+        + (p.right_finger_position_z * t122 - p.right_finger_position_z * t116);
+    let t123 = t86 * t121;
+    velocity[0][0] = t112 + (p.tcp_position_z * t119 - p.tcp_position_z * t123);
+    velocity[1][0] = (-arm_panda_finger_joint1_dot * (0.7071067811865476 * t64
+                + 0.7071067811865475 * t65)
+            + (t112 + (t40 * t118 - t96 * t121)))
+        + (p.right_finger_position_z * t119 - p.right_finger_position_z * t123);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -1136,8 +1136,14 @@ pub fn frame_bias_accelerations(
     let t184 = t172 + t111;
     let t185 = t173 + t50;
     let t186 = t174 + (t172 * t50 - t173 * t111);
+    bias[0][3] = t186;
+    bias[1][3] = t186;
     let t187 = t175 + (t173 * t79 - t171 * t50);
+    bias[0][4] = t187;
+    bias[1][4] = t187;
     let t188 = t176 + (t171 * t111 - t172 * t79);
+    bias[0][5] = t188;
+    bias[1][5] = t188;
     let t189 = t52 * t184 - t122 * t185;
     let t190 = t121 * t185 - t52 * t183;
     let t191 = t122 * t183 - t121 * t184;
@@ -1146,31 +1152,25 @@ pub fn frame_bias_accelerations(
     let t194 = t110 * p.tcp_position_z;
     let t195 = t184 * t192 - t185 * t194;
     let t196 = t185 * t193 - t183 * t192;
+    bias[0][2] = t182 + ((t186 * t194 - t187 * t193) + (t183 * t196 - t184 * t195));
     let t197 = t183 * t194 - t184 * t193;
+    bias[0][0] = t180 + ((t187 * t192 - t188 * t194) + (t184 * t197 - t185 * t196));
+    bias[0][1] = t181 + ((t188 * t193 - t186 * t192) + (t185 * t195 - t183 * t197));
     let t198 = t49 * p.right_finger_position_z;
     let t199 = t78 * p.right_finger_position_z;
     let t200 = t110 * p.right_finger_position_z;
     let t201 = t184 * t198 - t185 * t200;
     let t202 = t185 * t199 - t183 * t198;
+    bias[1][2] = ((t182 + ((t122 * t186 - t121 * t187) + (t183 * t190 - t184 * t189)))
+            + 2.0 * (-t183 * t116 + t184 * t84))
+        + ((t186 * t200 - t187 * t199) + (t183 * t202 - t184 * t201));
     let t203 = t183 * t200 - t184 * t199;
-    bias[0][0] = t180 + ((t187 * t192 - t188 * t194) + (t184 * t197 - t185 * t196));
-    bias[0][1] = t181 + ((t188 * t193 - t186 * t192) + (t185 * t195 - t183 * t197));
-    bias[0][2] = t182 + ((t186 * t194 - t187 * t193) + (t183 * t196 - t184 * t195));
-    bias[0][3] = t186;
-    bias[0][4] = t187;
-    bias[0][5] = t188;
     bias[1][0] = ((t180 + ((t52 * t187 - t122 * t188) + (t184 * t191 - t185 * t190)))
             + 2.0 * (-t184 * t51 + t185 * t116))
         + ((t187 * t198 - t188 * t200) + (t184 * t203 - t185 * t202));
     bias[1][1] = ((t181 + ((t121 * t188 - t52 * t186) + (t185 * t189 - t183 * t191)))
             + 2.0 * (-t185 * t84 + t183 * t51))
         + ((t188 * t199 - t186 * t198) + (t185 * t201 - t183 * t203));
-    bias[1][2] = ((t182 + ((t122 * t186 - t121 * t187) + (t183 * t190 - t184 * t189)))
-            + 2.0 * (-t183 * t116 + t184 * t84))
-        + ((t186 * t200 - t187 * t199) + (t183 * t202 - t184 * t201));
-    bias[1][3] = t186;
-    bias[1][4] = t187;
-    bias[1][5] = t188;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -1184,6 +1184,61 @@ pub fn frame_kinematics(
     jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
     bias: &mut [[f64; 6]; FRAMES],
 ) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][13] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][13] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][13] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][13] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][13] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][13] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][13] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][13] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][13] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -1210,24 +1265,40 @@ pub fn frame_kinematics(
     let arm_panda_joint7_dot = qd[12];
     let arm_panda_finger_joint1_dot = qd[13];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
     let t0 = c_yaw * roll_dot;
     let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
     let t2 = s_yaw * c_roll;
     let t3 = c_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
     let t6 = -t2;
+    jacobian[0][3][5] = t6;
+    jacobian[1][3][5] = t6;
     let t7 = t3;
+    jacobian[0][4][5] = t7;
+    jacobian[1][4][5] = t7;
     let t8 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
     let t11 = c_yaw * c_pitch - s_pitch * t5;
     let t12 = c_yaw * s_pitch + c_pitch * t5;
+    jacobian[0][3][6] = t12;
+    jacobian[1][3][6] = t12;
     let t13 = s_yaw * c_pitch + s_pitch * t4;
     let t14 = s_yaw * s_pitch - c_pitch * t4;
+    jacobian[0][4][6] = t14;
+    jacobian[1][4][6] = t14;
     let t15 = t9;
+    jacobian[0][5][6] = t15;
+    jacobian[1][5][6] = t15;
     let t16 = 0.29552020666133955 * s_roll - 0.955336489125606 * t10;
     let t17 = 0.955336489125606 * s_roll + 0.29552020666133955 * t10;
     let t18 = p.arm_mount_z * t9 - p.arm_mount_x * t10;
@@ -1246,6 +1317,8 @@ pub fn frame_kinematics(
     let t28 = -t23 * s_arm_panda_joint2
         + 0.00000000000000006123233995736766 * t24 * c_arm_panda_joint2 - c_arm_panda_joint2 * t9;
     let t29 = 0.00000000000000006123233995736766 * t15 + t24;
+    jacobian[0][5][7] = t29;
+    jacobian[1][5][7] = t29;
     let t30 = arm_panda_joint2_dot * t29;
     let t31 = t28 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
@@ -1254,6 +1327,8 @@ pub fn frame_kinematics(
     let t33 = t29 * c_arm_panda_joint3 - t27 * s_arm_panda_joint3
         + 0.00000000000000006123233995736766 * t28 * c_arm_panda_joint3;
     let t34 = -t28 + 0.00000000000000006123233995736766 * t29;
+    jacobian[0][5][8] = t34;
+    jacobian[1][5][8] = t34;
     let t35 = arm_panda_joint3_dot * t34;
     let t36 = t26 + t31;
     let t37 = t32 * p.arm_panda_joint4_origin_x;
@@ -1263,6 +1338,8 @@ pub fn frame_kinematics(
     let t39 = t34 * c_arm_panda_joint4 - t32 * s_arm_panda_joint4
         + 0.00000000000000006123233995736766 * t33 * c_arm_panda_joint4;
     let t40 = -t33 + 0.00000000000000006123233995736766 * t34;
+    jacobian[0][5][9] = t40;
+    jacobian[1][5][9] = t40;
     let t41 = arm_panda_joint4_dot * t40;
     let t42 = t36 + t37;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
@@ -1271,6 +1348,8 @@ pub fn frame_kinematics(
     let t44 = -t38 * s_arm_panda_joint5
         + 0.00000000000000006123233995736766 * t39 * c_arm_panda_joint5 - t40 * c_arm_panda_joint5;
     let t45 = t39 + 0.00000000000000006123233995736766 * t40;
+    jacobian[0][5][10] = t45;
+    jacobian[1][5][10] = t45;
     let t46 = arm_panda_joint5_dot * t45;
     let t47 = t38 * p.arm_panda_joint5_origin_x + t39 * p.arm_panda_joint5_origin_y;
     let t48 = t42 + t47;
@@ -1280,6 +1359,8 @@ pub fn frame_kinematics(
     let t50 = t45 * c_arm_panda_joint6 - t43 * s_arm_panda_joint6
         + 0.00000000000000006123233995736766 * t44 * c_arm_panda_joint6;
     let t51 = -t44 + 0.00000000000000006123233995736766 * t45;
+    jacobian[0][5][11] = t51;
+    jacobian[1][5][11] = t51;
     let t52 = arm_panda_joint6_dot * t51;
     let t53 = t49 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
@@ -1288,10 +1369,19 @@ pub fn frame_kinematics(
     let t55 = t51 * c_arm_panda_joint7 - t49 * s_arm_panda_joint7
         + 0.00000000000000006123233995736766 * t50 * c_arm_panda_joint7;
     let t56 = -t50 + 0.00000000000000006123233995736766 * t51;
+    rotation[0][2][2] = t56;
+    rotation[1][2][2] = t56;
+    jacobian[0][5][12] = t56;
+    jacobian[1][5][12] = t56;
     let t57 = arm_panda_joint7_dot * t56;
     let t58 = t48 + t53;
     let t59 = 0.7071067811865476 * t54 - 0.7071067811865475 * t55;
+    rotation[0][2][0] = t59;
+    rotation[1][2][0] = t59;
     let t60 = 0.7071067811865475 * t54 + 0.7071067811865476 * t55;
+    rotation[0][2][1] = t60;
+    rotation[1][2][1] = t60;
+    jacobian[1][2][13] = -t60;
     let t61 = arm_panda_finger_joint1_dot * t60;
     let t62 = -0.7071067811865475 * t54 * arm_panda_finger_joint1
         - 0.7071067811865476 * t55 * arm_panda_finger_joint1
@@ -1300,18 +1390,24 @@ pub fn frame_kinematics(
     let t64 = -0.29552020666133955 * t2 + 0.955336489125606 * t11;
     let t65 = c_arm_panda_joint1 * t63 - s_arm_panda_joint1 * t64;
     let t66 = 0.00000000000000006123233995736766 * t12 + t65;
+    jacobian[0][3][7] = t66;
+    jacobian[1][3][7] = t66;
     let t67 = arm_panda_joint2_dot * t66;
     let t68 = c_arm_panda_joint1 * t64 + s_arm_panda_joint1 * t63;
     let t69 = -s_arm_panda_joint2 * t68
         + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t65 - t12 * c_arm_panda_joint2;
     let t70 = p.arm_panda_joint3_origin_y * t69;
     let t71 = 0.00000000000000006123233995736766 * t66 - t69;
+    jacobian[0][3][8] = t71;
+    jacobian[1][3][8] = t71;
     let t72 = arm_panda_joint3_dot * t71;
     let t73 = c_arm_panda_joint2 * t68
         + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t65 - t12 * s_arm_panda_joint2;
     let t74 = c_arm_panda_joint3 * t66 - s_arm_panda_joint3 * t73
         + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t69;
     let t75 = 0.00000000000000006123233995736766 * t71 - t74;
+    jacobian[0][3][9] = t75;
+    jacobian[1][3][9] = t75;
     let t76 = arm_panda_joint4_dot * t75;
     let t77 = c_arm_panda_joint3 * t73 + s_arm_panda_joint3 * t66
         + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t69;
@@ -1319,18 +1415,26 @@ pub fn frame_kinematics(
     let t79 = c_arm_panda_joint4 * t71 - s_arm_panda_joint4 * t77
         + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t74;
     let t80 = 0.00000000000000006123233995736766 * t75 + t79;
+    jacobian[0][3][10] = t80;
+    jacobian[1][3][10] = t80;
     let t81 = arm_panda_joint5_dot * t80;
     let t82 = c_arm_panda_joint4 * t77 + s_arm_panda_joint4 * t71
         + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t74;
     let t83 = -s_arm_panda_joint5 * t82
         + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t79 - c_arm_panda_joint5 * t75;
     let t84 = 0.00000000000000006123233995736766 * t80 - t83;
+    jacobian[0][3][11] = t84;
+    jacobian[1][3][11] = t84;
     let t85 = arm_panda_joint6_dot * t84;
     let t86 = c_arm_panda_joint5 * t82
         + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t79 - s_arm_panda_joint5 * t75;
     let t87 = c_arm_panda_joint6 * t80 - s_arm_panda_joint6 * t86
         + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t83;
     let t88 = 0.00000000000000006123233995736766 * t84 - t87;
+    rotation[0][0][2] = t88;
+    rotation[1][0][2] = t88;
+    jacobian[0][3][12] = t88;
+    jacobian[1][3][12] = t88;
     let t89 = arm_panda_joint7_dot * t88;
     let t90 = c_arm_panda_joint6 * t86 + s_arm_panda_joint6 * t80
         + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t83;
@@ -1340,24 +1444,35 @@ pub fn frame_kinematics(
     let t93 = c_arm_panda_joint7 * t90 + s_arm_panda_joint7 * t84
         + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t87;
     let t94 = 0.7071067811865476 * t92 + 0.7071067811865475 * t93;
+    rotation[0][0][1] = t94;
+    rotation[1][0][1] = t94;
+    jacobian[1][0][13] = -t94;
     let t95 = arm_panda_finger_joint1_dot * t94;
     let t96 = -0.7071067811865475 * t92 + 0.7071067811865476 * t93;
+    rotation[0][0][0] = t96;
+    rotation[1][0][0] = t96;
     let t97 = 0.955336489125606 * t7 - 0.29552020666133955 * t13;
     let t98 = 0.29552020666133955 * t7 + 0.955336489125606 * t13;
     let t99 = c_arm_panda_joint1 * t97 - s_arm_panda_joint1 * t98;
     let t100 = 0.00000000000000006123233995736766 * t14 + t99;
+    jacobian[0][4][7] = t100;
+    jacobian[1][4][7] = t100;
     let t101 = arm_panda_joint2_dot * t100;
     let t102 = c_arm_panda_joint1 * t98 + s_arm_panda_joint1 * t97;
     let t103 = -s_arm_panda_joint2 * t102
         + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t99 - t14 * c_arm_panda_joint2;
     let t104 = p.arm_panda_joint3_origin_y * t103;
     let t105 = 0.00000000000000006123233995736766 * t100 - t103;
+    jacobian[0][4][8] = t105;
+    jacobian[1][4][8] = t105;
     let t106 = arm_panda_joint3_dot * t105;
     let t107 = c_arm_panda_joint2 * t102
         + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t99 - t14 * s_arm_panda_joint2;
     let t108 = c_arm_panda_joint3 * t100 - s_arm_panda_joint3 * t107
         + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t103;
     let t109 = 0.00000000000000006123233995736766 * t105 - t108;
+    jacobian[0][4][9] = t109;
+    jacobian[1][4][9] = t109;
     let t110 = arm_panda_joint4_dot * t109;
     let t111 = c_arm_panda_joint3 * t107 + s_arm_panda_joint3 * t100
         + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t103;
@@ -1365,6 +1480,8 @@ pub fn frame_kinematics(
     let t113 = c_arm_panda_joint4 * t105 - s_arm_panda_joint4 * t111
         + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t108;
     let t114 = 0.00000000000000006123233995736766 * t109 + t113;
+    jacobian[0][4][10] = t114;
+    jacobian[1][4][10] = t114;
     let t115 = arm_panda_joint5_dot * t114;
     let t116 = c_arm_panda_joint4 * t111 + s_arm_panda_joint4 * t105
         + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t108;
@@ -1372,6 +1489,8 @@ pub fn frame_kinematics(
         + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t113
         - c_arm_panda_joint5 * t109;
     let t118 = 0.00000000000000006123233995736766 * t114 - t117;
+    jacobian[0][4][11] = t118;
+    jacobian[1][4][11] = t118;
     let t119 = arm_panda_joint6_dot * t118;
     let t120 = c_arm_panda_joint5 * t116
         + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t113
@@ -1379,6 +1498,10 @@ pub fn frame_kinematics(
     let t121 = c_arm_panda_joint6 * t114 - s_arm_panda_joint6 * t120
         + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t117;
     let t122 = 0.00000000000000006123233995736766 * t118 - t121;
+    rotation[0][1][2] = t122;
+    rotation[1][1][2] = t122;
+    jacobian[0][4][12] = t122;
+    jacobian[1][4][12] = t122;
     let t123 = arm_panda_joint7_dot * t122;
     let t124 = c_arm_panda_joint6 * t120 + s_arm_panda_joint6 * t114
         + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t117;
@@ -1388,8 +1511,13 @@ pub fn frame_kinematics(
     let t127 = c_arm_panda_joint7 * t124 + s_arm_panda_joint7 * t118
         + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t121;
     let t128 = 0.7071067811865476 * t126 + 0.7071067811865475 * t127;
+    rotation[0][1][1] = t128;
+    rotation[1][1][1] = t128;
+    jacobian[1][1][13] = -t128;
     let t129 = arm_panda_finger_joint1_dot * t128;
     let t130 = -0.7071067811865475 * t126 + 0.7071067811865476 * t127;
+    rotation[0][1][0] = t130;
+    rotation[1][1][0] = t130;
     let t131 = t11 * p.arm_mount_x + t12 * p.arm_mount_z;
     let t132 = t13 * p.arm_mount_x + t14 * p.arm_mount_z;
     let t133 = (x + t131) + t21;
@@ -1489,8 +1617,14 @@ pub fn frame_kinematics(
     let t208 = t196 + t123;
     let t209 = t197 + t57;
     let t210 = t198 + (t196 * t57 - t197 * t123);
+    bias[0][3] = t210;
+    bias[1][3] = t210;
     let t211 = t199 + (t197 * t89 - t195 * t57);
+    bias[0][4] = t211;
+    bias[1][4] = t211;
     let t212 = t200 + (t195 * t123 - t196 * t89);
+    bias[0][5] = t212;
+    bias[1][5] = t212;
     let t213 = t62 * t208 - t146 * t209;
     let t214 = t145 * t209 - t62 * t207;
     let t215 = t146 * t207 - t145 * t208;
@@ -1498,266 +1632,132 @@ pub fn frame_kinematics(
     let t217 = t88 * p.tcp_position_z;
     let t218 = t122 * p.tcp_position_z;
     let t219 = t143 + t217;
+    position[0][0] = t219;
     let t220 = t144 + t218;
+    position[0][1] = t220;
     let t221 = t58 + t216;
+    position[0][2] = t221;
     let t222 = t208 * t216 - t209 * t218;
     let t223 = t209 * t217 - t207 * t216;
+    bias[0][2] = t206 + ((t210 * t218 - t211 * t217) + (t207 * t223 - t208 * t222));
     let t224 = t207 * t218 - t208 * t217;
+    bias[0][0] = t204 + ((t211 * t216 - t212 * t218) + (t208 * t224 - t209 * t223));
+    bias[0][1] = t205 + ((t212 * t217 - t210 * t216) + (t209 * t222 - t207 * t224));
     let t225 = -t143 + t219;
     let t226 = -t144 + t220;
+    jacobian[0][2][12] = t88 * t226 - t122 * t225;
     let t227 = -t58 + t221;
+    jacobian[0][0][12] = t122 * t227 - t56 * t226;
+    jacobian[0][1][12] = t56 * t225 - t88 * t227;
     let t228 = -t141 + t219;
     let t229 = -t142 + t220;
+    jacobian[0][2][10] = t80 * t229 - t114 * t228;
+    jacobian[0][2][11] = t84 * t229 - t118 * t228;
     let t230 = -t48 + t221;
+    jacobian[0][0][10] = t114 * t230 - t45 * t229;
+    jacobian[0][0][11] = t118 * t230 - t51 * t229;
+    jacobian[0][1][10] = t45 * t228 - t80 * t230;
+    jacobian[0][1][11] = t51 * t228 - t84 * t230;
     let t231 = -t137 + t219;
     let t232 = -t138 + t220;
+    jacobian[0][2][9] = t75 * t232 - t109 * t231;
     let t233 = -t42 + t221;
+    jacobian[0][0][9] = t109 * t233 - t40 * t232;
+    jacobian[0][1][9] = t40 * t231 - t75 * t233;
     let t234 = -t135 + t219;
     let t235 = -t136 + t220;
+    jacobian[0][2][8] = t71 * t235 - t105 * t234;
     let t236 = -t36 + t221;
+    jacobian[0][0][8] = t105 * t236 - t34 * t235;
+    jacobian[0][1][8] = t34 * t234 - t71 * t236;
     let t237 = -t133 + t219;
     let t238 = -t134 + t220;
+    jacobian[0][2][6] = t12 * t238 - t14 * t237;
+    jacobian[0][2][7] = t66 * t238 - t100 * t237;
     let t239 = -t26 + t221;
+    jacobian[0][0][6] = t14 * t239 - t238 * t9;
+    jacobian[0][0][7] = t100 * t239 - t29 * t238;
+    jacobian[0][1][6] = t237 * t9 - t12 * t239;
+    jacobian[0][1][7] = t29 * t237 - t66 * t239;
     let t240 = -x + t219;
+    jacobian[0][1][3] = t240;
     let t241 = -y + t220;
+    jacobian[0][0][3] = -t241;
+    jacobian[0][2][4] = c_yaw * t241 - s_yaw * t240;
+    jacobian[0][2][5] = -t240 * t3 - t241 * t2;
     let t242 = -z + t221;
+    jacobian[0][0][4] = s_yaw * t242;
+    jacobian[0][0][5] = t242 * t3 - s_roll * t241;
+    jacobian[0][1][4] = -c_yaw * t242;
+    jacobian[0][1][5] = s_roll * t240 + t242 * t2;
     let t243 = t56 * p.right_finger_position_z;
     let t244 = t88 * p.right_finger_position_z;
     let t245 = t122 * p.right_finger_position_z;
     let t246 = (t143 + t145) + t244;
+    position[1][0] = t246;
     let t247 = (t144 + t146) + t245;
+    position[1][1] = t247;
     let t248 = (t58 + t62) + t243;
+    position[1][2] = t248;
     let t249 = t208 * t243 - t209 * t245;
     let t250 = t209 * t244 - t207 * t243;
+    bias[1][2] = ((t206 + ((t146 * t210 - t145 * t211) + (t207 * t214 - t208 * t213)))
+            + 2.0 * (-t207 * t129 + t208 * t95))
+        + ((t210 * t245 - t211 * t244) + (t207 * t250 - t208 * t249));
     let t251 = t207 * t245 - t208 * t244;
-    let t252 = -t143 + t246;
-    let t253 = -t144 + t247;
-    let t254 = -t58 + t248;
-    let t255 = -t141 + t246;
-    let t256 = -t142 + t247;
-    let t257 = -t48 + t248;
-    let t258 = -t137 + t246;
-    let t259 = -t138 + t247;
-    let t260 = -t42 + t248;
-    let t261 = -t135 + t246;
-    let t262 = -t136 + t247;
-    let t263 = -t36 + t248;
-    let t264 = -t133 + t246;
-    let t265 = -t134 + t247;
-    let t266 = -t26 + t248;
-    let t267 = -x + t246;
-    let t268 = -y + t247;
-    let t269 = -z + t248;
-    position[0][0] = t219;
-    position[0][1] = t220;
-    position[0][2] = t221;
-    position[1][0] = t246;
-    position[1][1] = t247;
-    position[1][2] = t248;
-    rotation[0][0][0] = t96;
-    rotation[0][0][1] = t94;
-    rotation[0][0][2] = t88;
-    rotation[0][1][0] = t130;
-    rotation[0][1][1] = t128;
-    rotation[0][1][2] = t122;
-    rotation[0][2][0] = t59;
-    rotation[0][2][1] = t60;
-    rotation[0][2][2] = t56;
-    rotation[1][0][0] = t96;
-    rotation[1][0][1] = t94;
-    rotation[1][0][2] = t88;
-    rotation[1][1][0] = t130;
-    rotation[1][1][1] = t128;
-    rotation[1][1][2] = t122;
-    rotation[1][2][0] = t59;
-    rotation[1][2][1] = t60;
-    rotation[1][2][2] = t56;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t241;
-    jacobian[0][0][4] = s_yaw * t242;
-    jacobian[0][0][5] = t242 * t3 - s_roll * t241;
-    jacobian[0][0][6] = t14 * t239 - t238 * t9;
-    jacobian[0][0][7] = t100 * t239 - t29 * t238;
-    jacobian[0][0][8] = t105 * t236 - t34 * t235;
-    jacobian[0][0][9] = t109 * t233 - t40 * t232;
-    jacobian[0][0][10] = t114 * t230 - t45 * t229;
-    jacobian[0][0][11] = t118 * t230 - t51 * t229;
-    jacobian[0][0][12] = t122 * t227 - t56 * t226;
-    jacobian[0][0][13] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t240;
-    jacobian[0][1][4] = -c_yaw * t242;
-    jacobian[0][1][5] = s_roll * t240 + t242 * t2;
-    jacobian[0][1][6] = t237 * t9 - t12 * t239;
-    jacobian[0][1][7] = t29 * t237 - t66 * t239;
-    jacobian[0][1][8] = t34 * t234 - t71 * t236;
-    jacobian[0][1][9] = t40 * t231 - t75 * t233;
-    jacobian[0][1][10] = t45 * t228 - t80 * t230;
-    jacobian[0][1][11] = t51 * t228 - t84 * t230;
-    jacobian[0][1][12] = t56 * t225 - t88 * t227;
-    jacobian[0][1][13] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t241 - s_yaw * t240;
-    jacobian[0][2][5] = -t240 * t3 - t241 * t2;
-    jacobian[0][2][6] = t12 * t238 - t14 * t237;
-    jacobian[0][2][7] = t66 * t238 - t100 * t237;
-    jacobian[0][2][8] = t71 * t235 - t105 * t234;
-    jacobian[0][2][9] = t75 * t232 - t109 * t231;
-    jacobian[0][2][10] = t80 * t229 - t114 * t228;
-    jacobian[0][2][11] = t84 * t229 - t118 * t228;
-    jacobian[0][2][12] = t88 * t226 - t122 * t225;
-    jacobian[0][2][13] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t6;
-    jacobian[0][3][6] = t12;
-    jacobian[0][3][7] = t66;
-    jacobian[0][3][8] = t71;
-    jacobian[0][3][9] = t75;
-    jacobian[0][3][10] = t80;
-    jacobian[0][3][11] = t84;
-    jacobian[0][3][12] = t88;
-    jacobian[0][3][13] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t7;
-    jacobian[0][4][6] = t14;
-    jacobian[0][4][7] = t100;
-    jacobian[0][4][8] = t105;
-    jacobian[0][4][9] = t109;
-    jacobian[0][4][10] = t114;
-    jacobian[0][4][11] = t118;
-    jacobian[0][4][12] = t122;
-    jacobian[0][4][13] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t15;
-    jacobian[0][5][7] = t29;
-    jacobian[0][5][8] = t34;
-    jacobian[0][5][9] = t40;
-    jacobian[0][5][10] = t45;
-    jacobian[0][5][11] = t51;
-    jacobian[0][5][12] = t56;
-    jacobian[0][5][13] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t268;
-    jacobian[1][0][4] = s_yaw * t269;
-    jacobian[1][0][5] = t269 * t3 - s_roll * t268;
-    jacobian[1][0][6] = t14 * t266 - t265 * t9;
-    jacobian[1][0][7] = t100 * t266 - t29 * t265;
-    jacobian[1][0][8] = t105 * t263 - t34 * t262;
-    jacobian[1][0][9] = t109 * t260 - t40 * t259;
-    jacobian[1][0][10] = t114 * t257 - t45 * t256;
-    jacobian[1][0][11] = t118 * t257 - t51 * t256;
-    jacobian[1][0][12] = t122 * t254 - t56 * t253;
-    jacobian[1][0][13] = -t94;
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t267;
-    jacobian[1][1][4] = -c_yaw * t269;
-    jacobian[1][1][5] = s_roll * t267 + t269 * t2;
-    jacobian[1][1][6] = t264 * t9 - t12 * t266;
-    jacobian[1][1][7] = t29 * t264 - t66 * t266;
-    jacobian[1][1][8] = t34 * t261 - t71 * t263;
-    jacobian[1][1][9] = t40 * t258 - t75 * t260;
-    jacobian[1][1][10] = t45 * t255 - t80 * t257;
-    jacobian[1][1][11] = t51 * t255 - t84 * t257;
-    jacobian[1][1][12] = t56 * t252 - t88 * t254;
-    jacobian[1][1][13] = -t128;
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t268 - s_yaw * t267;
-    jacobian[1][2][5] = -t267 * t3 - t268 * t2;
-    jacobian[1][2][6] = t12 * t265 - t14 * t264;
-    jacobian[1][2][7] = t66 * t265 - t100 * t264;
-    jacobian[1][2][8] = t71 * t262 - t105 * t261;
-    jacobian[1][2][9] = t75 * t259 - t109 * t258;
-    jacobian[1][2][10] = t80 * t256 - t114 * t255;
-    jacobian[1][2][11] = t84 * t256 - t118 * t255;
-    jacobian[1][2][12] = t88 * t253 - t122 * t252;
-    jacobian[1][2][13] = -t60;
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t6;
-    jacobian[1][3][6] = t12;
-    jacobian[1][3][7] = t66;
-    jacobian[1][3][8] = t71;
-    jacobian[1][3][9] = t75;
-    jacobian[1][3][10] = t80;
-    jacobian[1][3][11] = t84;
-    jacobian[1][3][12] = t88;
-    jacobian[1][3][13] = 0.0;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t7;
-    jacobian[1][4][6] = t14;
-    jacobian[1][4][7] = t100;
-    jacobian[1][4][8] = t105;
-    jacobian[1][4][9] = t109;
-    jacobian[1][4][10] = t114;
-    jacobian[1][4][11] = t118;
-    jacobian[1][4][12] = t122;
-    jacobian[1][4][13] = 0.0;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = t15;
-    jacobian[1][5][7] = t29;
-    jacobian[1][5][8] = t34;
-    jacobian[1][5][9] = t40;
-    jacobian[1][5][10] = t45;
-    jacobian[1][5][11] = t51;
-    jacobian[1][5][12] = t56;
-    jacobian[1][5][13] = 0.0;
-    bias[0][0] = t204 + ((t211 * t216 - t212 * t218) + (t208 * t224 - t209 * t223));
-    bias[0][1] = t205 + ((t212 * t217 - t210 * t216) + (t209 * t222 - t207 * t224));
-    bias[0][2] = t206 + ((t210 * t218 - t211 * t217) + (t207 * t223 - t208 * t222));
-    bias[0][3] = t210;
-    bias[0][4] = t211;
-    bias[0][5] = t212;
     bias[1][0] = ((t204 + ((t62 * t211 - t146 * t212) + (t208 * t215 - t209 * t214)))
             + 2.0 * (-t208 * t61 + t209 * t129))
         + ((t211 * t243 - t212 * t245) + (t208 * t251 - t209 * t250));
     bias[1][1] = ((t205 + ((t145 * t212 - t62 * t210) + (t209 * t213 - t207 * t215)))
             + 2.0 * (-t209 * t95 + t207 * t61))
         + ((t212 * t244 - t210 * t243) + (t209 * t249 - t207 * t251));
-    bias[1][2] = ((t206 + ((t146 * t210 - t145 * t211) + (t207 * t214 - t208 * t213)))
-            + 2.0 * (-t207 * t129 + t208 * t95))
-        + ((t210 * t245 - t211 * t244) + (t207 * t250 - t208 * t249));
-    bias[1][3] = t210;
-    bias[1][4] = t211;
-    bias[1][5] = t212;
+    let t252 = -t143 + t246;
+    let t253 = -t144 + t247;
+    jacobian[1][2][12] = t88 * t253 - t122 * t252;
+    let t254 = -t58 + t248;
+    jacobian[1][0][12] = t122 * t254 - t56 * t253;
+    jacobian[1][1][12] = t56 * t252 - t88 * t254;
+    let t255 = -t141 + t246;
+    let t256 = -t142 + t247;
+    jacobian[1][2][10] = t80 * t256 - t114 * t255;
+    jacobian[1][2][11] = t84 * t256 - t118 * t255;
+    let t257 = -t48 + t248;
+    jacobian[1][0][10] = t114 * t257 - t45 * t256;
+    jacobian[1][0][11] = t118 * t257 - t51 * t256;
+    jacobian[1][1][10] = t45 * t255 - t80 * t257;
+    jacobian[1][1][11] = t51 * t255 - t84 * t257;
+    let t258 = -t137 + t246;
+    let t259 = -t138 + t247;
+    jacobian[1][2][9] = t75 * t259 - t109 * t258;
+    let t260 = -t42 + t248;
+    jacobian[1][0][9] = t109 * t260 - t40 * t259;
+    jacobian[1][1][9] = t40 * t258 - t75 * t260;
+    let t261 = -t135 + t246;
+    let t262 = -t136 + t247;
+    jacobian[1][2][8] = t71 * t262 - t105 * t261;
+    let t263 = -t36 + t248;
+    jacobian[1][0][8] = t105 * t263 - t34 * t262;
+    jacobian[1][1][8] = t34 * t261 - t71 * t263;
+    let t264 = -t133 + t246;
+    let t265 = -t134 + t247;
+    jacobian[1][2][6] = t12 * t265 - t14 * t264;
+    jacobian[1][2][7] = t66 * t265 - t100 * t264;
+    let t266 = -t26 + t248;
+    jacobian[1][0][6] = t14 * t266 - t265 * t9;
+    jacobian[1][0][7] = t100 * t266 - t29 * t265;
+    jacobian[1][1][6] = t264 * t9 - t12 * t266;
+    jacobian[1][1][7] = t29 * t264 - t66 * t266;
+    let t267 = -x + t246;
+    jacobian[1][1][3] = t267;
+    let t268 = -y + t247;
+    jacobian[1][0][3] = -t268;
+    jacobian[1][2][4] = c_yaw * t268 - s_yaw * t267;
+    jacobian[1][2][5] = -t267 * t3 - t268 * t2;
+    let t269 = -z + t248;
+    jacobian[1][0][4] = s_yaw * t269;
+    jacobian[1][0][5] = t269 * t3 - s_roll * t268;
+    jacobian[1][1][4] = -c_yaw * t269;
+    jacobian[1][1][5] = s_roll * t267 + t269 * t2;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1770,6 +1770,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -2193,89 +2203,10 @@ pub fn center_of_mass(
     let t320 = (t58 + t64) * p.arm_panda_finger_joint2_mass;
     let t321 = p.arm_panda_joint6_mass * (t47 + t303) + t320;
     let t322 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
-    let t323 = x * p.platform_mass + p.arm_base_mass * (t134 + t250) + t259 + t313 + t317 + t293
-        + t275;
-    let t324 = y * p.platform_mass + p.arm_base_mass * (t135 + t251) + t260 + t314 + t319 + t295
-        + t277;
-    let t325 = z * p.platform_mass + p.arm_base_mass * (t16 + t252) + t261 + t315 + t321 + t297
-        + t279;
-    let t326 = t323 - x * t322;
-    let t327 = t324 - y * t322;
-    let t328 = t325 - z * t322;
-    let t329 = p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
-    let t330 = (t259 + t313 + t317 + t293 + t275) - t136 * t329;
-    let t331 = (t260 + t314 + t319 + t295 + t277) - t137 * t329;
-    let t332 = (t261 + t315 + t321 + t297 + t279) - t24 * t329;
-    let t333 = t63 + t65 + t48 + t35;
-    let t334 = (t313 + t317 + t293 + t275) - t136 * t333;
-    let t335 = (t314 + t319 + t295 + t277) - t137 * t333;
-    let t336 = (t315 + t321 + t297 + t279) - t24 * t333;
-    let t337 = p.arm_panda_joint3_mass + t63 + t65 + t48;
-    let t338 = (t274 + t313 + t317 + t293) - t138 * t337;
-    let t339 = (t276 + t314 + t319 + t295) - t139 * t337;
-    let t340 = (t278 + t315 + t321 + t297) - t34 * t337;
-    let t341 = t63 + t65 + t48;
-    let t342 = (t313 + t317 + t293) - t140 * t341;
-    let t343 = (t314 + t319 + t295) - t141 * t341;
-    let t344 = (t315 + t321 + t297) - t41 * t341;
-    let t345 = p.arm_panda_joint5_mass + t63 + t65;
-    let t346 = (t292 + t313 + t317) - t144 * t345;
-    let t347 = (t294 + t314 + t319) - t145 * t345;
-    let t348 = (t296 + t315 + t321) - t47 * t345;
-    let t349 = t63 + t65;
-    let t350 = (t313 + t317) - t144 * t349;
-    let t351 = (t314 + t319) - t145 * t349;
-    let t352 = (t315 + t321) - t47 * t349;
-    let t353 = p.arm_panda_finger_joint2_mass + t63;
-    let t354 = (t316 + t313) - t146 * t353;
-    let t355 = (t318 + t314) - t147 * t353;
-    let t356 = (t320 + t315) - t58 * t353;
-    com[0] = t323 / t322;
-    com[1] = t324 / t322;
-    com[2] = t325 / t322;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -t327 / t322;
-    com_jacobian[0][4] = s_yaw * t328 / t322;
-    com_jacobian[0][5] = (t328 * t2 - s_roll * t327) / t322;
-    com_jacobian[0][6] = (t12 * t332 - t331 * t7) / t322;
-    com_jacobian[0][7] = (t102 * t336 - t27 * t335) / t322;
-    com_jacobian[0][8] = (t107 * t340 - t32 * t339) / t322;
-    com_jacobian[0][9] = (t111 * t344 - t39 * t343) / t322;
-    com_jacobian[0][10] = (t116 * t348 - t44 * t347) / t322;
-    com_jacobian[0][11] = (t120 * t352 - t51 * t351) / t322;
-    com_jacobian[0][12] = (t124 * t356 - t56 * t355) / t322;
     com_jacobian[0][13] = p.arm_panda_finger_joint1_mass * t97 / t322
         - p.arm_panda_finger_joint2_mass * t97 / t322;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = t326 / t322;
-    com_jacobian[1][4] = -c_yaw * t328 / t322;
-    com_jacobian[1][5] = (s_roll * t326 + t328 * t3) / t322;
-    com_jacobian[1][6] = (t330 * t7 - t10 * t332) / t322;
-    com_jacobian[1][7] = (t27 * t334 - t69 * t336) / t322;
-    com_jacobian[1][8] = (t32 * t338 - t74 * t340) / t322;
-    com_jacobian[1][9] = (t39 * t342 - t78 * t344) / t322;
-    com_jacobian[1][10] = (t44 * t346 - t83 * t348) / t322;
-    com_jacobian[1][11] = (t51 * t350 - t87 * t352) / t322;
-    com_jacobian[1][12] = (t56 * t354 - t91 * t356) / t322;
     com_jacobian[1][13] = p.arm_panda_finger_joint1_mass * t130 / t322
         - p.arm_panda_finger_joint2_mass * t130 / t322;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (c_yaw * t327 - s_yaw * t326) / t322;
-    com_jacobian[2][5] = (-t326 * t2 - t327 * t3) / t322;
-    com_jacobian[2][6] = (t10 * t331 - t12 * t330) / t322;
-    com_jacobian[2][7] = (t69 * t335 - t102 * t334) / t322;
-    com_jacobian[2][8] = (t74 * t339 - t107 * t338) / t322;
-    com_jacobian[2][9] = (t78 * t343 - t111 * t342) / t322;
-    com_jacobian[2][10] = (t83 * t347 - t116 * t346) / t322;
-    com_jacobian[2][11] = (t87 * t351 - t120 * t350) / t322;
-    com_jacobian[2][12] = (t91 * t355 - t124 * t354) / t322;
     com_jacobian[2][13] = t59 * p.arm_panda_finger_joint1_mass / t322
         - t59 * p.arm_panda_finger_joint2_mass / t322;
     com_bias[0] = (p.arm_base_mass * (t165
@@ -2344,6 +2275,75 @@ pub fn center_of_mass(
             + p.arm_panda_finger_joint2_mass * ((t234
                         + ((t153 * t238 - t152 * t239) + (t235 * t248 - t236 * t247)))
                     + 2.0 * (-t246))) / t322;
+    let t323 = x * p.platform_mass + p.arm_base_mass * (t134 + t250) + t259 + t313 + t317 + t293
+        + t275;
+    com[0] = t323 / t322;
+    let t324 = y * p.platform_mass + p.arm_base_mass * (t135 + t251) + t260 + t314 + t319 + t295
+        + t277;
+    com[1] = t324 / t322;
+    let t325 = z * p.platform_mass + p.arm_base_mass * (t16 + t252) + t261 + t315 + t321 + t297
+        + t279;
+    com[2] = t325 / t322;
+    let t326 = t323 - x * t322;
+    com_jacobian[1][3] = t326 / t322;
+    let t327 = t324 - y * t322;
+    com_jacobian[0][3] = -t327 / t322;
+    com_jacobian[2][4] = (c_yaw * t327 - s_yaw * t326) / t322;
+    com_jacobian[2][5] = (-t326 * t2 - t327 * t3) / t322;
+    let t328 = t325 - z * t322;
+    com_jacobian[0][4] = s_yaw * t328 / t322;
+    com_jacobian[0][5] = (t328 * t2 - s_roll * t327) / t322;
+    com_jacobian[1][4] = -c_yaw * t328 / t322;
+    com_jacobian[1][5] = (s_roll * t326 + t328 * t3) / t322;
+    let t329 = p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
+    let t330 = (t259 + t313 + t317 + t293 + t275) - t136 * t329;
+    let t331 = (t260 + t314 + t319 + t295 + t277) - t137 * t329;
+    com_jacobian[2][6] = (t10 * t331 - t12 * t330) / t322;
+    let t332 = (t261 + t315 + t321 + t297 + t279) - t24 * t329;
+    com_jacobian[0][6] = (t12 * t332 - t331 * t7) / t322;
+    com_jacobian[1][6] = (t330 * t7 - t10 * t332) / t322;
+    let t333 = t63 + t65 + t48 + t35;
+    let t334 = (t313 + t317 + t293 + t275) - t136 * t333;
+    let t335 = (t314 + t319 + t295 + t277) - t137 * t333;
+    com_jacobian[2][7] = (t69 * t335 - t102 * t334) / t322;
+    let t336 = (t315 + t321 + t297 + t279) - t24 * t333;
+    com_jacobian[0][7] = (t102 * t336 - t27 * t335) / t322;
+    com_jacobian[1][7] = (t27 * t334 - t69 * t336) / t322;
+    let t337 = p.arm_panda_joint3_mass + t63 + t65 + t48;
+    let t338 = (t274 + t313 + t317 + t293) - t138 * t337;
+    let t339 = (t276 + t314 + t319 + t295) - t139 * t337;
+    com_jacobian[2][8] = (t74 * t339 - t107 * t338) / t322;
+    let t340 = (t278 + t315 + t321 + t297) - t34 * t337;
+    com_jacobian[0][8] = (t107 * t340 - t32 * t339) / t322;
+    com_jacobian[1][8] = (t32 * t338 - t74 * t340) / t322;
+    let t341 = t63 + t65 + t48;
+    let t342 = (t313 + t317 + t293) - t140 * t341;
+    let t343 = (t314 + t319 + t295) - t141 * t341;
+    com_jacobian[2][9] = (t78 * t343 - t111 * t342) / t322;
+    let t344 = (t315 + t321 + t297) - t41 * t341;
+    com_jacobian[0][9] = (t111 * t344 - t39 * t343) / t322;
+    com_jacobian[1][9] = (t39 * t342 - t78 * t344) / t322;
+    let t345 = p.arm_panda_joint5_mass + t63 + t65;
+    let t346 = (t292 + t313 + t317) - t144 * t345;
+    let t347 = (t294 + t314 + t319) - t145 * t345;
+    com_jacobian[2][10] = (t83 * t347 - t116 * t346) / t322;
+    let t348 = (t296 + t315 + t321) - t47 * t345;
+    com_jacobian[0][10] = (t116 * t348 - t44 * t347) / t322;
+    com_jacobian[1][10] = (t44 * t346 - t83 * t348) / t322;
+    let t349 = t63 + t65;
+    let t350 = (t313 + t317) - t144 * t349;
+    let t351 = (t314 + t319) - t145 * t349;
+    com_jacobian[2][11] = (t87 * t351 - t120 * t350) / t322;
+    let t352 = (t315 + t321) - t47 * t349;
+    com_jacobian[0][11] = (t120 * t352 - t51 * t351) / t322;
+    com_jacobian[1][11] = (t51 * t350 - t87 * t352) / t322;
+    let t353 = p.arm_panda_finger_joint2_mass + t63;
+    let t354 = (t316 + t313) - t146 * t353;
+    let t355 = (t318 + t314) - t147 * t353;
+    com_jacobian[2][12] = (t91 * t355 - t124 * t354) / t322;
+    let t356 = (t320 + t315) - t58 * t353;
+    com_jacobian[0][12] = (t124 * t356 - t56 * t355) / t322;
+    com_jacobian[1][12] = (t56 * t354 - t91 * t356) / t322;
 }
 
 /// Total mass of the platform and every link, kg.

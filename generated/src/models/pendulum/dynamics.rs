@@ -15,7 +15,7 @@
 //   dynamics_terms        1 add     4 mul   0 div   1 sin/cos
 //   inverse_dynamics      2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics      2 add     5 mul   1 div   1 sin/cos
-// Content sha256: 2a60b6e1be32127e908096ffc32bae799d69c3cbe28786e6c6c5e773cc9c91ce
+// Content sha256: 5831daf8286a6b6d8fa11eb3952692e4b51de62fde16c6ecf5d3c3afc678872f
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -99,11 +99,11 @@ pub fn dynamics_terms(
     c: &mut [f64; DOF],
     g: &mut [f64; DOF],
 ) {
+    c[0] = 0.0;
     let arm_q = q[0];
     let c_arm_q = cos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
     h[0][0] = p.arm_q_inertia_yy + p.arm_q_com_x * t0;
-    c[0] = 0.0;
     g[0] = p.gravity_z * c_arm_q * t0;
 }
 

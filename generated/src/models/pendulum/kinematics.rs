@@ -13,7 +13,7 @@
 //   center_of_mass               0 add     9 mul   5 div   2 sin/cos
 //   total_mass                   0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: 44d8e47827cb30eb3948e571c6bb20c04767c7aa70bf2e2ed3990230ab1a6712
+// Content sha256: 34b49c1f659ba3d974d98b0b78ab2400c54db297adec123f883d37898903023c
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -78,23 +78,23 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com[1] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_bias[1] = 0.0;
     let arm_q = q[0];
     let arm_q_dot = qd[0];
     let (s_arm_q, c_arm_q) = sincos(arm_q);
     let t0 = arm_q_dot * p.arm_q_mass;
     let t1 = arm_q_dot * p.arm_q_com_x;
+    com_bias[0] = -c_arm_q * t1 * t0 / p.arm_q_mass;
+    com_bias[2] = s_arm_q * t1 * t0 / p.arm_q_mass;
     let t2 = p.arm_q_mass * p.arm_q_com_x;
     let t3 = c_arm_q * t2;
-    let t4 = -s_arm_q * t2 / p.arm_q_mass;
     com[0] = t3 / p.arm_q_mass;
-    com[1] = 0.0;
+    com_jacobian[2][0] = -t3 / p.arm_q_mass;
+    let t4 = -s_arm_q * t2 / p.arm_q_mass;
     com[2] = t4;
     com_jacobian[0][0] = t4;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[2][0] = -t3 / p.arm_q_mass;
-    com_bias[0] = -c_arm_q * t1 * t0 / p.arm_q_mass;
-    com_bias[1] = 0.0;
-    com_bias[2] = s_arm_q * t1 * t0 / p.arm_q_mass;
 }
 
 /// Total mass of the platform and every link, kg.

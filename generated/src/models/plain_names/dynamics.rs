@@ -15,7 +15,7 @@
 //   dynamics_terms     1395 add  1798 mul   0 div  24 sin/cos
 //   inverse_dynamics    760 add   967 mul   0 div  24 sin/cos
 //   forward_dynamics   1784 add  2244 mul  15 div  24 sin/cos
-// Content sha256: c34c9f54fc2a220f20c0fe71418385cc7c51c2ecb29fa9e51c2a4ce3ea58a737
+// Content sha256: 7e7d20ba26414ab7b601546f2a2b65cf38443d1b91826571b9c84dfc08ece958
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -25,6 +25,86 @@ use crate::math::sincos;
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[6][7] = 0.0;
+    h[7][6] = 0.0;
+    h[6][8] = 0.0;
+    h[8][6] = 0.0;
+    h[6][9] = 0.0;
+    h[9][6] = 0.0;
+    h[6][10] = 0.0;
+    h[10][6] = 0.0;
+    h[6][11] = 0.0;
+    h[11][6] = 0.0;
+    h[6][12] = 0.0;
+    h[12][6] = 0.0;
+    h[6][13] = 0.0;
+    h[13][6] = 0.0;
+    h[6][14] = 0.0;
+    h[14][6] = 0.0;
+    h[7][8] = 0.0;
+    h[8][7] = 0.0;
+    h[7][9] = 0.0;
+    h[9][7] = 0.0;
+    h[7][10] = 0.0;
+    h[10][7] = 0.0;
+    h[7][11] = 0.0;
+    h[11][7] = 0.0;
+    h[7][12] = 0.0;
+    h[12][7] = 0.0;
+    h[7][13] = 0.0;
+    h[13][7] = 0.0;
+    h[7][14] = 0.0;
+    h[14][7] = 0.0;
+    h[8][9] = 0.0;
+    h[9][8] = 0.0;
+    h[8][10] = 0.0;
+    h[10][8] = 0.0;
+    h[8][11] = 0.0;
+    h[11][8] = 0.0;
+    h[8][12] = 0.0;
+    h[12][8] = 0.0;
+    h[8][13] = 0.0;
+    h[13][8] = 0.0;
+    h[8][14] = 0.0;
+    h[14][8] = 0.0;
+    h[9][10] = 0.0;
+    h[10][9] = 0.0;
+    h[9][11] = 0.0;
+    h[11][9] = 0.0;
+    h[9][12] = 0.0;
+    h[12][9] = 0.0;
+    h[9][13] = 0.0;
+    h[13][9] = 0.0;
+    h[9][14] = 0.0;
+    h[14][9] = 0.0;
+    h[10][11] = 0.0;
+    h[11][10] = 0.0;
+    h[10][12] = 0.0;
+    h[12][10] = 0.0;
+    h[10][13] = 0.0;
+    h[13][10] = 0.0;
+    h[10][14] = 0.0;
+    h[14][10] = 0.0;
+    h[11][12] = 0.0;
+    h[12][11] = 0.0;
+    h[11][13] = 0.0;
+    h[13][11] = 0.0;
+    h[11][14] = 0.0;
+    h[14][11] = 0.0;
+    h[12][13] = 0.0;
+    h[13][12] = 0.0;
+    h[12][14] = 0.0;
+    h[14][12] = 0.0;
+    h[13][14] = 0.0;
+    h[14][13] = 0.0;
     let ang_a = q[3];
     let ang_b = q[4];
     let ang_c = q[5];
@@ -123,7 +203,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t71 = p.arm_i_j_mass * p.arm_i_j_com_z;
     let t72 = -c_arm_a_j * t15 - s_arm_a_j * t14;
     let t73 = c_arm_a_j * t14 - s_arm_a_j * t15;
+    let h_2_6 = -t72 * t8 + s_ang_b * t73;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t74 = c_ang_b * t73 + t72 * t9;
+    let h_0_6 = t72 * t2 - s_ang_a * t74;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = c_ang_a * t74 + t72 * t3;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t75 = p.arm_a_mount_x * t73;
     let t76 = p.arm_a_j_com_z * t15;
     let t77 = p.arm_a_j_com_z * t14;
@@ -131,18 +220,45 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t79 = -s_arm_b_j * t21 + c_arm_b_j * t23;
     let t80 = s_ang_c * t78 + c_ang_c * t79;
     let t81 = c_ang_c * t78 - s_ang_c * t79;
+    let h_0_7 = c_ang_a * t80 + t81 * t1;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = -t81 * t0 + s_ang_a * t80;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
+    let h_2_7 = c_ang_b * t81;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t82 = p.arm_b_j_com_z * t22;
     let t83 = p.arm_b_j_com_x * t22;
     let t84 = p.arm_b_j_origin_z * t79;
     let t85 = c_arm_c_j * t29 - s_arm_c_j * t30;
     let t86 = -c_arm_c_j * t30 - s_arm_c_j * t29;
+    let h_2_8 = t85 * t4 + s_ang_b * t86;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t87 = c_ang_b * t86 - t85 * t5;
+    let h_0_8 = t85 * t6 - s_ang_a * t87;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = c_ang_a * t87 + t85 * t7;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t88 = p.arm_c_j_com_z * t28;
     let t89 = p.arm_c_j_com_y * t28;
     let t90 = p.arm_c_mount_y * t85;
     let t91 = -c_arm_d_j * t36 - s_arm_d_j * t35;
     let t92 = c_arm_d_j * t35 - s_arm_d_j * t36;
+    let h_2_9 = -t91 * t8 + s_ang_b * t92;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t93 = c_ang_b * t92 + t91 * t9;
+    let h_0_9 = t91 * t2 - s_ang_a * t93;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = c_ang_a * t93 + t91 * t3;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t94 = p.arm_d_mount_x * t92;
     let t95 = p.arm_d_j_com_z * t36;
     let t96 = p.arm_d_j_com_z * t35;
@@ -150,18 +266,45 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t98 = -s_arm_e_j * t41 + c_arm_e_j * t43;
     let t99 = s_ang_c * t97 + c_ang_c * t98;
     let t100 = c_ang_c * t97 - s_ang_c * t98;
+    let h_0_10 = c_ang_a * t99 + t100 * t1;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = -t100 * t0 + s_ang_a * t99;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let h_2_10 = c_ang_b * t100;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t101 = p.arm_e_j_com_z * t42;
     let t102 = p.arm_e_j_com_x * t42;
     let t103 = p.arm_e_j_origin_z * t98;
     let t104 = c_arm_f_j * t49 - s_arm_f_j * t50;
     let t105 = -c_arm_f_j * t50 - s_arm_f_j * t49;
+    let h_2_11 = t104 * t4 + s_ang_b * t105;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t106 = c_ang_b * t105 - t104 * t5;
+    let h_0_11 = t104 * t6 - s_ang_a * t106;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_ang_a * t106 + t104 * t7;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t107 = p.arm_f_j_com_z * t48;
     let t108 = p.arm_f_j_com_y * t48;
     let t109 = p.arm_f_mount_y * t104;
     let t110 = -c_arm_g_j * t56 - s_arm_g_j * t55;
     let t111 = c_arm_g_j * t55 - s_arm_g_j * t56;
+    let h_2_12 = -t110 * t8 + s_ang_b * t111;
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
     let t112 = c_ang_b * t111 + t110 * t9;
+    let h_0_12 = t110 * t2 - s_ang_a * t112;
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = c_ang_a * t112 + t110 * t3;
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
     let t113 = p.arm_g_mount_x * t111;
     let t114 = p.arm_g_j_com_z * t56;
     let t115 = p.arm_g_j_com_z * t55;
@@ -169,12 +312,30 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t117 = -s_arm_h_j * t62 + c_arm_h_j * t64;
     let t118 = s_ang_c * t116 + c_ang_c * t117;
     let t119 = c_ang_c * t116 - s_ang_c * t117;
+    let h_0_13 = c_ang_a * t118 + t119 * t1;
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = -t119 * t0 + s_ang_a * t118;
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
+    let h_2_13 = c_ang_b * t119;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
     let t120 = p.arm_h_j_com_z * t63;
     let t121 = p.arm_h_j_com_x * t63;
     let t122 = p.arm_h_j_origin_z * t117;
     let t123 = c_arm_i_j * t70 - s_arm_i_j * t71;
     let t124 = -c_arm_i_j * t71 - s_arm_i_j * t70;
+    let h_2_14 = t123 * t4 + s_ang_b * t124;
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
     let t125 = c_ang_b * t124 - t123 * t5;
+    let h_0_14 = t123 * t6 - s_ang_a * t125;
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = c_ang_a * t125 + t123 * t7;
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
     let t126 = p.arm_i_j_com_z * t69;
     let t127 = p.arm_i_j_com_y * t69;
     let t128 = p.arm_i_mount_y * t123;
@@ -184,15 +345,18 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t131 = p.arm_a_j_com_y * t14;
     let t132 = p.arm_a_j_inertia_yy - p.arm_a_j_com_y * t15 + t129;
     let t133 = p.arm_a_j_inertia_zz + t129 - p.arm_a_j_com_z * t16;
+    h[6][6] = t133;
     let t134 = p.arm_b_j_mass * (p.arm_b_j_com_x * p.arm_b_j_com_x
             + p.arm_b_j_com_y * p.arm_b_j_com_y + p.arm_b_j_com_z * p.arm_b_j_com_z);
     let t135 = p.arm_b_j_inertia_xx - p.arm_b_j_com_x * t21 + t134;
     let t136 = p.arm_b_j_com_z * t21;
     let t137 = p.arm_b_j_inertia_yy + t134 - p.arm_b_j_com_y * t22;
+    h[7][7] = t137;
     let t138 = p.arm_b_j_inertia_zz - p.arm_b_j_com_z * t23 + t134;
     let t139 = p.arm_c_j_mass * (p.arm_c_j_com_x * p.arm_c_j_com_x
             + p.arm_c_j_com_y * p.arm_c_j_com_y + p.arm_c_j_com_z * p.arm_c_j_com_z);
     let t140 = p.arm_c_j_inertia_xx - p.arm_c_j_com_x * t28 + t139;
+    h[8][8] = t140;
     let t141 = p.arm_c_j_inertia_yy - p.arm_c_j_com_y * t29 + t139;
     let t142 = p.arm_c_j_com_z * t29;
     let t143 = p.arm_c_j_inertia_zz - p.arm_c_j_com_z * t30 + t139;
@@ -202,15 +366,18 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t146 = p.arm_d_j_com_y * t35;
     let t147 = p.arm_d_j_inertia_yy - p.arm_d_j_com_y * t36 + t144;
     let t148 = p.arm_d_j_inertia_zz + t144 - p.arm_d_j_com_z * t37;
+    h[9][9] = t148;
     let t149 = p.arm_e_j_mass * (p.arm_e_j_com_x * p.arm_e_j_com_x
             + p.arm_e_j_com_y * p.arm_e_j_com_y + p.arm_e_j_com_z * p.arm_e_j_com_z);
     let t150 = p.arm_e_j_inertia_xx - p.arm_e_j_com_x * t41 + t149;
     let t151 = p.arm_e_j_com_z * t41;
     let t152 = p.arm_e_j_inertia_yy + t149 - p.arm_e_j_com_y * t42;
+    h[10][10] = t152;
     let t153 = p.arm_e_j_inertia_zz - p.arm_e_j_com_z * t43 + t149;
     let t154 = p.arm_f_j_mass * (p.arm_f_j_com_x * p.arm_f_j_com_x
             + p.arm_f_j_com_y * p.arm_f_j_com_y + p.arm_f_j_com_z * p.arm_f_j_com_z);
     let t155 = p.arm_f_j_inertia_xx - p.arm_f_j_com_x * t48 + t154;
+    h[11][11] = t155;
     let t156 = p.arm_f_j_inertia_yy - p.arm_f_j_com_y * t49 + t154;
     let t157 = p.arm_f_j_com_z * t49;
     let t158 = p.arm_f_j_inertia_zz - p.arm_f_j_com_z * t50 + t154;
@@ -220,15 +387,18 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t161 = p.arm_g_j_com_y * t55;
     let t162 = p.arm_g_j_inertia_yy - p.arm_g_j_com_y * t56 + t159;
     let t163 = p.arm_g_j_inertia_zz + t159 - p.arm_g_j_com_z * t57;
+    h[12][12] = t163;
     let t164 = p.arm_h_j_mass * (p.arm_h_j_com_x * p.arm_h_j_com_x
             + p.arm_h_j_com_y * p.arm_h_j_com_y + p.arm_h_j_com_z * p.arm_h_j_com_z);
     let t165 = p.arm_h_j_inertia_xx - p.arm_h_j_com_x * t62 + t164;
     let t166 = p.arm_h_j_com_z * t62;
     let t167 = p.arm_h_j_inertia_yy + t164 - p.arm_h_j_com_y * t63;
+    h[13][13] = t167;
     let t168 = p.arm_h_j_inertia_zz - p.arm_h_j_com_z * t64 + t164;
     let t169 = p.arm_i_j_mass * (p.arm_i_j_com_x * p.arm_i_j_com_x
             + p.arm_i_j_com_y * p.arm_i_j_com_y + p.arm_i_j_com_z * p.arm_i_j_com_z);
     let t170 = p.arm_i_j_inertia_xx - p.arm_i_j_com_x * t69 + t169;
+    h[14][14] = t170;
     let t171 = p.arm_i_j_inertia_yy - p.arm_i_j_com_y * t70 + t169;
     let t172 = p.arm_i_j_com_z * t70;
     let t173 = p.arm_i_j_inertia_zz - p.arm_i_j_com_z * t71 + t169;
@@ -429,6 +599,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (((s_arm_a_j * (-t275 + s_arm_a_j * t130) + c_arm_a_j * (-t273 + c_arm_a_j * t132))
                     + t278)
                 - p.arm_a_mount_y * t12 - 2.0 * t281 + t283);
+    h[5][5] = t287;
     let t288 = ((((((((((s_arm_i_j * t177 + c_arm_i_j * t179)
                                             - p.arm_i_j_origin_z * t123)
                                         - p.arm_i_mount_z * t67 - p.arm_i_mount_y * t182
@@ -480,6 +651,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                                                 + (p.arm_g_j_mass
                                                         + (p.arm_h_j_mass
                                                                 + (p.platform_mass + p.arm_i_j_mass))))))));
+    h[0][0] = t290;
+    h[1][1] = t290;
+    h[2][2] = t290;
     let t291 = ((((((((t69 + t66) + (t59 + t186)) + (t52 + t111)) + (t48 + t45)) + t223)
                     + (t32 + t92))
                 + (t28 + t25))
@@ -504,320 +678,146 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t296 = s_ang_c * t286;
     let t297 = c_ang_c * t284 + t296;
     let t298 = c_ang_c * t285 + s_ang_c * t288;
+    h[4][5] = t298;
+    h[5][4] = t298;
     let t299 = c_ang_c * t286;
     let t300 = t299 + s_ang_c * t289;
-    let t301 = c_ang_c * t288 - s_ang_c * t285;
-    let t302 = c_ang_b * t292 - s_ang_b * t295;
-    let t303 = c_ang_b * t301 + s_ang_b * t287;
-    let t304 = -s_ang_b * t292 - c_ang_b * t295;
-    let t305 = -t294;
-    let t306 = -t279;
-    let t307 = p.arm_a_mount_z * t72 + (p.arm_a_j_origin_z * t72 + t277);
-    let t308 = t133 + (t75 - p.arm_a_mount_y * t72);
-    let t309 = p.arm_b_mount_y * t78 + t262;
-    let t310 = (t84 + t137) + (p.arm_b_mount_z * t79 - p.arm_b_mount_x * t78);
-    let t311 = -p.arm_b_mount_y * t79 + t265;
-    let t312 = (-p.arm_c_j_origin_z * t86 + t140) + (t90 - p.arm_c_mount_z * t86);
-    let t313 = -t248;
-    let t314 = p.arm_c_mount_x * t86 + t253;
-    let t315 = -t242;
-    let t316 = p.arm_d_mount_z * t91 + (p.arm_d_j_origin_z * t91 + t240);
-    let t317 = t148 + (t94 - p.arm_d_mount_y * t91);
-    let t318 = p.arm_e_mount_y * t97 + t226;
-    let t319 = p.arm_e_mount_z * t98 + (t103 + t152);
-    let t320 = -p.arm_e_mount_y * t98 + t229;
-    let t321 = (-p.arm_f_j_origin_z * t105 + t155) + (t109 - p.arm_f_mount_z * t105);
-    let t322 = -t212;
-    let t323 = p.arm_f_mount_x * t105 + t217;
-    let t324 = -t206;
-    let t325 = p.arm_g_mount_z * t110 + (p.arm_g_j_origin_z * t110 + t204);
-    let t326 = t163 + (t113 - p.arm_g_mount_y * t110);
-    let t327 = p.arm_h_mount_y * t116 + t189;
-    let t328 = (t122 + t167) + (p.arm_h_mount_z * t117 - p.arm_h_mount_x * t116);
-    let t329 = -p.arm_h_mount_y * t117 + t192;
-    let t330 = (-p.arm_i_j_origin_z * t124 + t170) + (t128 - p.arm_i_mount_z * t124);
-    let t331 = -t175;
-    let t332 = p.arm_i_mount_x * t124 + t180;
-    h[0][0] = t290;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_ang_a * t294 - c_ang_a * t302;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_ang_a * t304;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_ang_a * t295 + t305 * t1;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t72 * t2 - s_ang_a * t74;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_ang_a * t80 + t81 * t1;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = t85 * t6 - s_ang_a * t87;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = t91 * t2 - s_ang_a * t93;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_ang_a * t99 + t100 * t1;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = t104 * t6 - s_ang_a * t106;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = t110 * t2 - s_ang_a * t112;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = c_ang_a * t118 + t119 * t1;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = t123 * t6 - s_ang_a * t125;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    h[1][1] = t290;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_ang_a * t294 - s_ang_a * t302;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_ang_a * t304;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_ang_a * t295 - t305 * t0;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = c_ang_a * t74 + t72 * t3;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = -t81 * t0 + s_ang_a * t80;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = c_ang_a * t87 + t85 * t7;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = c_ang_a * t93 + t91 * t3;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = -t100 * t0 + s_ang_a * t99;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_ang_a * t106 + t104 * t7;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = c_ang_a * t112 + t110 * t3;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = -t119 * t0 + s_ang_a * t118;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = c_ang_a * t125 + t123 * t7;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    h[2][2] = t290;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t302;
-    h[4][2] = t302;
-    let h_2_5 = c_ang_b * t305;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = -t72 * t8 + s_ang_b * t73;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = c_ang_b * t81;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = t85 * t4 + s_ang_b * t86;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = -t91 * t8 + s_ang_b * t92;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = c_ang_b * t100;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = t104 * t4 + s_ang_b * t105;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = -t110 * t8 + s_ang_b * t111;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = c_ang_b * t119;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = t123 * t4 + s_ang_b * t124;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    h[3][3] = s_ang_b * t303
-        + c_ang_b * (s_ang_b * t301
-                + c_ang_b * (c_ang_c * (-t296 + c_ang_c * t289) - s_ang_c * (t299 - s_ang_c * t284)));
     let h_3_4 = s_ang_b * t298 + c_ang_b * (c_ang_c * t300 - s_ang_c * t297);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
+    h[4][4] = c_ang_c * t297 + s_ang_c * t300;
+    let t301 = c_ang_c * t288 - s_ang_c * t285;
+    let t302 = c_ang_b * t292 - s_ang_b * t295;
+    let h_0_3 = -s_ang_a * t294 - c_ang_a * t302;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_ang_a * t294 - s_ang_a * t302;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t302;
+    h[4][2] = t302;
+    let t303 = c_ang_b * t301 + s_ang_b * t287;
+    h[3][3] = s_ang_b * t303
+        + c_ang_b * (s_ang_b * t301
+                + c_ang_b * (c_ang_c * (-t296 + c_ang_c * t289) - s_ang_c * (t299 - s_ang_c * t284)));
     h[3][5] = t303;
     h[5][3] = t303;
+    let t304 = -s_ang_b * t292 - c_ang_b * t295;
+    let h_0_4 = -s_ang_a * t304;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_ang_a * t304;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
+    let t305 = -t294;
+    let h_0_5 = c_ang_a * t295 + t305 * t1;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_ang_a * t295 - t305 * t0;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
+    let h_2_5 = c_ang_b * t305;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
+    let t306 = -t279;
+    let t307 = p.arm_a_mount_z * t72 + (p.arm_a_j_origin_z * t72 + t277);
+    h[5][6] = t307;
+    h[6][5] = t307;
+    let t308 = t133 + (t75 - p.arm_a_mount_y * t72);
     let h_3_6 = s_ang_b * t307 + c_ang_b * (c_ang_c * t308 - s_ang_c * t306);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_3_7 = s_ang_b * t310 + c_ang_b * (c_ang_c * t311 - s_ang_c * t309);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_ang_b * t313 + c_ang_b * (c_ang_c * t314 - s_ang_c * t312);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_ang_b * t316 + c_ang_b * (c_ang_c * t317 - s_ang_c * t315);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_ang_b * t319 + c_ang_b * (c_ang_c * t320 - s_ang_c * t318);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_ang_b * t322 + c_ang_b * (c_ang_c * t323 - s_ang_c * t321);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_ang_b * t325 + c_ang_b * (c_ang_c * t326 - s_ang_c * t324);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_ang_b * t328 + c_ang_b * (c_ang_c * t329 - s_ang_c * t327);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_ang_b * t331 + c_ang_b * (c_ang_c * t332 - s_ang_c * t330);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    h[4][4] = c_ang_c * t297 + s_ang_c * t300;
-    h[4][5] = t298;
-    h[5][4] = t298;
     let h_4_6 = c_ang_c * t306 + s_ang_c * t308;
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
+    let t309 = p.arm_b_mount_y * t78 + t262;
+    let t310 = (t84 + t137) + (p.arm_b_mount_z * t79 - p.arm_b_mount_x * t78);
+    h[5][7] = t310;
+    h[7][5] = t310;
+    let t311 = -p.arm_b_mount_y * t79 + t265;
+    let h_3_7 = s_ang_b * t310 + c_ang_b * (c_ang_c * t311 - s_ang_c * t309);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
     let h_4_7 = c_ang_c * t309 + s_ang_c * t311;
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
+    let t312 = (-p.arm_c_j_origin_z * t86 + t140) + (t90 - p.arm_c_mount_z * t86);
+    let t313 = -t248;
+    h[5][8] = t313;
+    h[8][5] = t313;
+    let t314 = p.arm_c_mount_x * t86 + t253;
+    let h_3_8 = s_ang_b * t313 + c_ang_b * (c_ang_c * t314 - s_ang_c * t312);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
     let h_4_8 = c_ang_c * t312 + s_ang_c * t314;
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
+    let t315 = -t242;
+    let t316 = p.arm_d_mount_z * t91 + (p.arm_d_j_origin_z * t91 + t240);
+    h[5][9] = t316;
+    h[9][5] = t316;
+    let t317 = t148 + (t94 - p.arm_d_mount_y * t91);
+    let h_3_9 = s_ang_b * t316 + c_ang_b * (c_ang_c * t317 - s_ang_c * t315);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
     let h_4_9 = c_ang_c * t315 + s_ang_c * t317;
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
+    let t318 = p.arm_e_mount_y * t97 + t226;
+    let t319 = p.arm_e_mount_z * t98 + (t103 + t152);
+    h[5][10] = t319;
+    h[10][5] = t319;
+    let t320 = -p.arm_e_mount_y * t98 + t229;
+    let h_3_10 = s_ang_b * t319 + c_ang_b * (c_ang_c * t320 - s_ang_c * t318);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
     let h_4_10 = c_ang_c * t318 + s_ang_c * t320;
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
+    let t321 = (-p.arm_f_j_origin_z * t105 + t155) + (t109 - p.arm_f_mount_z * t105);
+    let t322 = -t212;
+    h[5][11] = t322;
+    h[11][5] = t322;
+    let t323 = p.arm_f_mount_x * t105 + t217;
+    let h_3_11 = s_ang_b * t322 + c_ang_b * (c_ang_c * t323 - s_ang_c * t321);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
     let h_4_11 = c_ang_c * t321 + s_ang_c * t323;
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
+    let t324 = -t206;
+    let t325 = p.arm_g_mount_z * t110 + (p.arm_g_j_origin_z * t110 + t204);
+    h[5][12] = t325;
+    h[12][5] = t325;
+    let t326 = t163 + (t113 - p.arm_g_mount_y * t110);
+    let h_3_12 = s_ang_b * t325 + c_ang_b * (c_ang_c * t326 - s_ang_c * t324);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
     let h_4_12 = c_ang_c * t324 + s_ang_c * t326;
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
+    let t327 = p.arm_h_mount_y * t116 + t189;
+    let t328 = (t122 + t167) + (p.arm_h_mount_z * t117 - p.arm_h_mount_x * t116);
+    h[5][13] = t328;
+    h[13][5] = t328;
+    let t329 = -p.arm_h_mount_y * t117 + t192;
+    let h_3_13 = s_ang_b * t328 + c_ang_b * (c_ang_c * t329 - s_ang_c * t327);
+    h[3][13] = h_3_13;
+    h[13][3] = h_3_13;
     let h_4_13 = c_ang_c * t327 + s_ang_c * t329;
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
+    let t330 = (-p.arm_i_j_origin_z * t124 + t170) + (t128 - p.arm_i_mount_z * t124);
+    let t331 = -t175;
+    h[5][14] = t331;
+    h[14][5] = t331;
+    let t332 = p.arm_i_mount_x * t124 + t180;
+    let h_3_14 = s_ang_b * t331 + c_ang_b * (c_ang_c * t332 - s_ang_c * t330);
+    h[3][14] = h_3_14;
+    h[14][3] = h_3_14;
     let h_4_14 = c_ang_c * t330 + s_ang_c * t332;
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
-    h[5][5] = t287;
-    h[5][6] = t307;
-    h[6][5] = t307;
-    h[5][7] = t310;
-    h[7][5] = t310;
-    h[5][8] = t313;
-    h[8][5] = t313;
-    h[5][9] = t316;
-    h[9][5] = t316;
-    h[5][10] = t319;
-    h[10][5] = t319;
-    h[5][11] = t322;
-    h[11][5] = t322;
-    h[5][12] = t325;
-    h[12][5] = t325;
-    h[5][13] = t328;
-    h[13][5] = t328;
-    h[5][14] = t331;
-    h[14][5] = t331;
-    h[6][6] = t133;
-    h[6][7] = 0.0;
-    h[7][6] = 0.0;
-    h[6][8] = 0.0;
-    h[8][6] = 0.0;
-    h[6][9] = 0.0;
-    h[9][6] = 0.0;
-    h[6][10] = 0.0;
-    h[10][6] = 0.0;
-    h[6][11] = 0.0;
-    h[11][6] = 0.0;
-    h[6][12] = 0.0;
-    h[12][6] = 0.0;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[7][7] = t137;
-    h[7][8] = 0.0;
-    h[8][7] = 0.0;
-    h[7][9] = 0.0;
-    h[9][7] = 0.0;
-    h[7][10] = 0.0;
-    h[10][7] = 0.0;
-    h[7][11] = 0.0;
-    h[11][7] = 0.0;
-    h[7][12] = 0.0;
-    h[12][7] = 0.0;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[8][8] = t140;
-    h[8][9] = 0.0;
-    h[9][8] = 0.0;
-    h[8][10] = 0.0;
-    h[10][8] = 0.0;
-    h[8][11] = 0.0;
-    h[11][8] = 0.0;
-    h[8][12] = 0.0;
-    h[12][8] = 0.0;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[9][9] = t148;
-    h[9][10] = 0.0;
-    h[10][9] = 0.0;
-    h[9][11] = 0.0;
-    h[11][9] = 0.0;
-    h[9][12] = 0.0;
-    h[12][9] = 0.0;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[10][10] = t152;
-    h[10][11] = 0.0;
-    h[11][10] = 0.0;
-    h[10][12] = 0.0;
-    h[12][10] = 0.0;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[11][11] = t155;
-    h[11][12] = 0.0;
-    h[12][11] = 0.0;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[12][12] = t163;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[12][14] = 0.0;
-    h[14][12] = 0.0;
-    h[13][13] = t167;
-    h[13][14] = 0.0;
-    h[14][13] = 0.0;
-    h[14][14] = t170;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1107,6 +1107,7 @@ pub fn velocity_terms(
         + (p.arm_a_j_inertia_yy * t98 + (p.arm_a_j_inertia_xx * t14 - p.arm_a_j_inertia_zz * t14));
     let t138 = (p.arm_a_j_com_x * t134 - p.arm_a_j_com_y * t133)
         + (p.arm_a_j_inertia_zz * t94 + (p.arm_a_j_inertia_yy * t13 - p.arm_a_j_inertia_xx * t13));
+    c[6] = t138;
     let t139 = p.arm_b_j_mass * ((w_arm_b_j_y * t67 - w_arm_b_j_z * t66)
             + ((c_arm_b_j * t99 - s_arm_b_j * t100)
                     + (p.arm_b_j_com_z * t91 - p.arm_b_j_com_y * t102)));
@@ -1123,6 +1124,7 @@ pub fn velocity_terms(
         + (p.arm_b_j_inertia_xx * t101 + (p.arm_b_j_inertia_zz * t21 - p.arm_b_j_inertia_yy * t21));
     let t143 = (p.arm_b_j_com_z * t139 - p.arm_b_j_com_x * t141)
         + (p.arm_b_j_inertia_yy * t91 + (p.arm_b_j_inertia_xx * t19 - p.arm_b_j_inertia_zz * t19));
+    c[7] = t143;
     let t144 = (p.arm_b_j_com_x * t140 - p.arm_b_j_com_y * t139)
         + (p.arm_b_j_inertia_zz * t102 + (p.arm_b_j_inertia_yy * t20 - p.arm_b_j_inertia_xx * t20));
     let t145 = p.arm_c_j_mass * ((w_arm_c_j_y * t70 - w_arm_c_j_z * t69)
@@ -1139,6 +1141,7 @@ pub fn velocity_terms(
                     + (p.arm_c_j_com_y * t93 - p.arm_c_j_com_x * t105)));
     let t148 = (p.arm_c_j_com_y * t147 - p.arm_c_j_com_z * t146)
         + (p.arm_c_j_inertia_xx * t93 + (p.arm_c_j_inertia_zz * t25 - p.arm_c_j_inertia_yy * t25));
+    c[8] = t148;
     let t149 = (p.arm_c_j_com_z * t145 - p.arm_c_j_com_x * t147)
         + (p.arm_c_j_inertia_yy * t105 + (p.arm_c_j_inertia_xx * t27 - p.arm_c_j_inertia_zz * t27));
     let t150 = (p.arm_c_j_com_x * t146 - p.arm_c_j_com_y * t145)
@@ -1160,6 +1163,7 @@ pub fn velocity_terms(
         + (p.arm_d_j_inertia_yy * t110 + (p.arm_d_j_inertia_xx * t32 - p.arm_d_j_inertia_zz * t32));
     let t156 = (p.arm_d_j_com_x * t152 - p.arm_d_j_com_y * t151)
         + (p.arm_d_j_inertia_zz * t94 + (p.arm_d_j_inertia_yy * t31 - p.arm_d_j_inertia_xx * t31));
+    c[9] = t156;
     let t157 = p.arm_e_j_mass * ((w_arm_e_j_y * t76 - w_arm_e_j_z * t75)
             + ((c_arm_e_j * t111 - s_arm_e_j * t112)
                     + (p.arm_e_j_com_z * t91 - p.arm_e_j_com_y * t114)));
@@ -1175,6 +1179,7 @@ pub fn velocity_terms(
         + (p.arm_e_j_inertia_xx * t113 + (p.arm_e_j_inertia_zz * t37 - p.arm_e_j_inertia_yy * t37));
     let t161 = (p.arm_e_j_com_z * t157 - p.arm_e_j_com_x * t159)
         + (p.arm_e_j_inertia_yy * t91 + (p.arm_e_j_inertia_xx * t35 - p.arm_e_j_inertia_zz * t35));
+    c[10] = t161;
     let t162 = (p.arm_e_j_com_x * t158 - p.arm_e_j_com_y * t157)
         + (p.arm_e_j_inertia_zz * t114 + (p.arm_e_j_inertia_yy * t36 - p.arm_e_j_inertia_xx * t36));
     let t163 = p.arm_f_j_mass * ((w_arm_f_j_y * t79 - w_arm_f_j_z * t78)
@@ -1191,6 +1196,7 @@ pub fn velocity_terms(
                     + (p.arm_f_j_com_y * t93 - p.arm_f_j_com_x * t117)));
     let t166 = (p.arm_f_j_com_y * t165 - p.arm_f_j_com_z * t164)
         + (p.arm_f_j_inertia_xx * t93 + (p.arm_f_j_inertia_zz * t41 - p.arm_f_j_inertia_yy * t41));
+    c[11] = t166;
     let t167 = (p.arm_f_j_com_z * t163 - p.arm_f_j_com_x * t165)
         + (p.arm_f_j_inertia_yy * t117 + (p.arm_f_j_inertia_xx * t43 - p.arm_f_j_inertia_zz * t43));
     let t168 = (p.arm_f_j_com_x * t164 - p.arm_f_j_com_y * t163)
@@ -1212,6 +1218,7 @@ pub fn velocity_terms(
         + (p.arm_g_j_inertia_yy * t122 + (p.arm_g_j_inertia_xx * t48 - p.arm_g_j_inertia_zz * t48));
     let t174 = (p.arm_g_j_com_x * t170 - p.arm_g_j_com_y * t169)
         + (p.arm_g_j_inertia_zz * t94 + (p.arm_g_j_inertia_yy * t47 - p.arm_g_j_inertia_xx * t47));
+    c[12] = t174;
     let t175 = p.arm_h_j_mass * ((w_arm_h_j_y * t85 - w_arm_h_j_z * t84)
             + ((c_arm_h_j * t123 - s_arm_h_j * t124)
                     + (p.arm_h_j_com_z * t91 - p.arm_h_j_com_y * t126)));
@@ -1228,6 +1235,7 @@ pub fn velocity_terms(
         + (p.arm_h_j_inertia_xx * t125 + (p.arm_h_j_inertia_zz * t55 - p.arm_h_j_inertia_yy * t55));
     let t179 = (p.arm_h_j_com_z * t175 - p.arm_h_j_com_x * t177)
         + (p.arm_h_j_inertia_yy * t91 + (p.arm_h_j_inertia_xx * t53 - p.arm_h_j_inertia_zz * t53));
+    c[13] = t179;
     let t180 = (p.arm_h_j_com_x * t176 - p.arm_h_j_com_y * t175)
         + (p.arm_h_j_inertia_zz * t126 + (p.arm_h_j_inertia_yy * t54 - p.arm_h_j_inertia_xx * t54));
     let t181 = p.arm_i_j_mass * ((w_arm_i_j_y * t88 - w_arm_i_j_z * t87)
@@ -1244,6 +1252,7 @@ pub fn velocity_terms(
                     + (p.arm_i_j_com_y * t93 - p.arm_i_j_com_x * t129)));
     let t184 = (p.arm_i_j_com_y * t183 - p.arm_i_j_com_z * t182)
         + (p.arm_i_j_inertia_xx * t93 + (p.arm_i_j_inertia_zz * t59 - p.arm_i_j_inertia_yy * t59));
+    c[14] = t184;
     let t185 = (p.arm_i_j_com_z * t181 - p.arm_i_j_com_x * t183)
         + (p.arm_i_j_inertia_yy * t129 + (p.arm_i_j_inertia_xx * t61 - p.arm_i_j_inertia_zz * t61));
     let t186 = (p.arm_i_j_com_x * t182 - p.arm_i_j_com_y * t181)
@@ -1312,6 +1321,9 @@ pub fn velocity_terms(
                     + (p.arm_b_mount_z * t201 - p.arm_b_mount_x * t202)))
         + (((s_arm_a_j * t136 + c_arm_a_j * t137) + p.arm_a_j_origin_z * t203)
                 + (p.arm_a_mount_z * t203 - p.arm_a_mount_x * t135));
+    c[5] = (p.corner_two_point_x * t2 * t90 + p.corner_two_point_z * t4 * t90
+            + p.corner_one_point_x * t2 * t89 + p.corner_one_point_z * t4 * t89)
+        + t209;
     let t210 = (((((((((p.platform_inertia_zz * t94
                                             + (w_platform_x * t132 - w_platform_y * t131))
                                         + ((s_arm_i_j * t185 + c_arm_i_j * t186)
@@ -1328,34 +1340,25 @@ pub fn velocity_terms(
             + ((c_arm_b_j * t144 - s_arm_b_j * t142)
                     + (p.arm_b_mount_x * t140 - p.arm_b_mount_y * t201)))
         + (t138 + (p.arm_a_mount_x * t204 - p.arm_a_mount_y * t203));
-    let t211 = c_ang_c * t205 + s_ang_c * t207;
-    let t212 = c_ang_c * t207 - s_ang_c * t205;
-    let t213 = c_ang_b * t206 - s_ang_b * t212;
-    c[0] = c_ang_a * t211 - s_ang_a * t213;
-    c[1] = s_ang_a * t211 + c_ang_a * t213;
-    c[2] = (-t90 - t89) + (s_ang_b * t206 + c_ang_b * t212);
     c[3] = s_ang_b * t209 + c_ang_b * (c_ang_c * t210 - s_ang_c * t208);
     c[4] = (p.corner_two_point_z * t3 * t90 + p.corner_one_point_z * t3 * t89
             - p.corner_two_point_x * t5 * t90 - c_ang_b * p.corner_two_point_y * t90
             - p.corner_one_point_x * t5 * t89 - c_ang_b * p.corner_one_point_y * t89)
         + (c_ang_c * t208 + s_ang_c * t210);
-    c[5] = (p.corner_two_point_x * t2 * t90 + p.corner_two_point_z * t4 * t90
-            + p.corner_one_point_x * t2 * t89 + p.corner_one_point_z * t4 * t89)
-        + t209;
-    c[6] = t138;
-    c[7] = t143;
-    c[8] = t148;
-    c[9] = t156;
-    c[10] = t161;
-    c[11] = t166;
-    c[12] = t174;
-    c[13] = t179;
-    c[14] = t184;
+    let t211 = c_ang_c * t205 + s_ang_c * t207;
+    let t212 = c_ang_c * t207 - s_ang_c * t205;
+    c[2] = (-t90 - t89) + (s_ang_b * t206 + c_ang_b * t212);
+    let t213 = c_ang_b * t206 - s_ang_b * t212;
+    c[0] = c_ang_a * t211 - s_ang_a * t213;
+    c[1] = s_ang_a * t211 + c_ang_a * t213;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let pz = q[2];
     let ang_b = q[4];
     let ang_c = q[5];
@@ -1381,30 +1384,39 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
     let t6 = p.arm_a_j_mass * p.arm_a_j_com_x;
     let t7 = p.arm_a_j_mass * p.arm_a_j_com_y;
+    g[6] = -((t4 * s_arm_a_j + c_arm_a_j * t1) * t6 - (s_arm_a_j * t1 - t4 * c_arm_a_j) * t7);
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
     let t8 = p.arm_b_j_mass * p.arm_b_j_com_x;
     let t9 = p.arm_b_j_mass * p.arm_b_j_com_z;
+    g[7] = -((-t4 * c_arm_b_j - t5 * s_arm_b_j) * t9 - (t5 * c_arm_b_j - t4 * s_arm_b_j) * t8);
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
     let t10 = p.arm_c_j_mass * p.arm_c_j_com_y;
     let t11 = p.arm_c_j_mass * p.arm_c_j_com_z;
+    g[8] = -((t5 * c_arm_c_j - s_arm_c_j * t1) * t10 - (c_arm_c_j * t1 + t5 * s_arm_c_j) * t11);
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
     let t12 = p.arm_d_j_mass * p.arm_d_j_com_x;
     let t13 = p.arm_d_j_mass * p.arm_d_j_com_y;
+    g[9] = -((t4 * s_arm_d_j + c_arm_d_j * t1) * t12 - (s_arm_d_j * t1 - t4 * c_arm_d_j) * t13);
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
     let t14 = p.arm_e_j_mass * p.arm_e_j_com_x;
     let t15 = p.arm_e_j_mass * p.arm_e_j_com_z;
+    g[10] = -((-t4 * c_arm_e_j - t5 * s_arm_e_j) * t15 - (t5 * c_arm_e_j - t4 * s_arm_e_j) * t14);
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
     let t16 = p.arm_f_j_mass * p.arm_f_j_com_y;
     let t17 = p.arm_f_j_mass * p.arm_f_j_com_z;
+    g[11] = -((t5 * c_arm_f_j - s_arm_f_j * t1) * t16 - (c_arm_f_j * t1 + t5 * s_arm_f_j) * t17);
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
     let t18 = p.arm_g_j_mass * p.arm_g_j_com_x;
     let t19 = p.arm_g_j_mass * p.arm_g_j_com_y;
+    g[12] = -((t4 * s_arm_g_j + c_arm_g_j * t1) * t18 - (s_arm_g_j * t1 - t4 * c_arm_g_j) * t19);
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
     let t20 = p.arm_h_j_mass * p.arm_h_j_com_x;
     let t21 = p.arm_h_j_mass * p.arm_h_j_com_z;
+    g[13] = -((-t4 * c_arm_h_j - t5 * s_arm_h_j) * t21 - (t5 * c_arm_h_j - t4 * s_arm_h_j) * t20);
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
     let t22 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t23 = p.arm_i_j_mass * p.arm_i_j_com_z;
+    g[14] = -((t5 * c_arm_i_j - s_arm_i_j * t1) * t22 - (c_arm_i_j * t1 + t5 * s_arm_i_j) * t23);
     let t24 = p.corner_one_stiffness * (-(pz
                 + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t2
                         - p.corner_one_point_x * t3))
@@ -1413,6 +1425,17 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t2
                         - p.corner_two_point_x * t3))
             + p.corner_two_free_length + h_corner_two);
+    g[2] = -p.gravity_z * (p.arm_a_j_mass
+            + (p.arm_b_j_mass
+                    + (p.arm_c_j_mass
+                            + (p.arm_d_j_mass
+                                    + (p.arm_e_j_mass
+                                            + (p.arm_f_j_mass
+                                                    + (p.arm_g_j_mass
+                                                            + (p.arm_h_j_mass
+                                                                    + (p.platform_mass
+                                                                            + p.arm_i_j_mass)))))))))
+        + (-t25 - t24);
     let t26 = ((((((((p.arm_i_j_mass * p.arm_i_j_com_x
                                         + p.arm_i_mount_x * p.arm_i_j_mass)
                                     + (p.arm_h_mount_x * p.arm_h_j_mass
@@ -1449,20 +1472,6 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                     + (p.arm_b_j_origin_z * p.arm_b_j_mass + (-s_arm_b_j * t8 + c_arm_b_j * t9))))
         + ((p.arm_a_j_mass * p.arm_a_j_com_z + p.arm_a_j_origin_z * p.arm_a_j_mass)
                 + p.arm_a_mount_z * p.arm_a_j_mass);
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * (p.arm_a_j_mass
-            + (p.arm_b_j_mass
-                    + (p.arm_c_j_mass
-                            + (p.arm_d_j_mass
-                                    + (p.arm_e_j_mass
-                                            + (p.arm_f_j_mass
-                                                    + (p.arm_g_j_mass
-                                                            + (p.arm_h_j_mass
-                                                                    + (p.platform_mass
-                                                                            + p.arm_i_j_mass)))))))))
-        + (-t25 - t24);
-    g[3] = 0.0;
     g[4] = -((((((((((p.arm_i_mount_y * p.arm_i_j_mass
                                                 + (c_arm_i_j * t22 - s_arm_i_j * t23))
                                             + (p.arm_h_j_mass * p.arm_h_j_com_y
@@ -1488,24 +1497,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + (c_ang_c * (c_ang_b * p.corner_two_point_x * t25 + c_ang_b * p.corner_one_point_x * t24)
                 - s_ang_c * (-c_ang_b * p.corner_two_point_z * t25
                         - c_ang_b * p.corner_one_point_z * t24));
-    g[6] = -((t4 * s_arm_a_j + c_arm_a_j * t1) * t6 - (s_arm_a_j * t1 - t4 * c_arm_a_j) * t7);
-    g[7] = -((-t4 * c_arm_b_j - t5 * s_arm_b_j) * t9 - (t5 * c_arm_b_j - t4 * s_arm_b_j) * t8);
-    g[8] = -((t5 * c_arm_c_j - s_arm_c_j * t1) * t10 - (c_arm_c_j * t1 + t5 * s_arm_c_j) * t11);
-    g[9] = -((t4 * s_arm_d_j + c_arm_d_j * t1) * t12 - (s_arm_d_j * t1 - t4 * c_arm_d_j) * t13);
-    g[10] = -((-t4 * c_arm_e_j - t5 * s_arm_e_j) * t15 - (t5 * c_arm_e_j - t4 * s_arm_e_j) * t14);
-    g[11] = -((t5 * c_arm_f_j - s_arm_f_j * t1) * t16 - (c_arm_f_j * t1 + t5 * s_arm_f_j) * t17);
-    g[12] = -((t4 * s_arm_g_j + c_arm_g_j * t1) * t18 - (s_arm_g_j * t1 - t4 * c_arm_g_j) * t19);
-    g[13] = -((-t4 * c_arm_h_j - t5 * s_arm_h_j) * t21 - (t5 * c_arm_h_j - t4 * s_arm_h_j) * t20);
-    g[14] = -((t5 * c_arm_i_j - s_arm_i_j * t1) * t22 - (c_arm_i_j * t1 + t5 * s_arm_i_j) * t23);
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    let ang_a = q[3];
-    let ang_b = q[4];
-    let (s_ang_a, c_ang_a) = sincos(ang_a);
-    let (s_ang_b, c_ang_b) = sincos(ang_b);
     jb[0][0] = 1.0;
     jb[0][1] = 0.0;
     jb[0][2] = 0.0;
@@ -1555,8 +1551,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[3][1] = 0.0;
     jb[3][2] = 0.0;
     jb[3][3] = 0.0;
-    jb[3][4] = c_ang_a;
-    jb[3][5] = -s_ang_a * c_ang_b;
     jb[3][6] = 0.0;
     jb[3][7] = 0.0;
     jb[3][8] = 0.0;
@@ -1570,8 +1564,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[4][1] = 0.0;
     jb[4][2] = 0.0;
     jb[4][3] = 0.0;
-    jb[4][4] = s_ang_a;
-    jb[4][5] = c_ang_a * c_ang_b;
     jb[4][6] = 0.0;
     jb[4][7] = 0.0;
     jb[4][8] = 0.0;
@@ -1586,7 +1578,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][2] = 0.0;
     jb[5][3] = 1.0;
     jb[5][4] = 0.0;
-    jb[5][5] = s_ang_b;
     jb[5][6] = 0.0;
     jb[5][7] = 0.0;
     jb[5][8] = 0.0;
@@ -1596,6 +1587,15 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][12] = 0.0;
     jb[5][13] = 0.0;
     jb[5][14] = 0.0;
+    let ang_a = q[3];
+    let ang_b = q[4];
+    let (s_ang_a, c_ang_a) = sincos(ang_a);
+    jb[3][4] = c_ang_a;
+    jb[4][4] = s_ang_a;
+    let (s_ang_b, c_ang_b) = sincos(ang_b);
+    jb[3][5] = -s_ang_a * c_ang_b;
+    jb[4][5] = c_ang_a * c_ang_b;
+    jb[5][5] = s_ang_b;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -1965,6 +1965,89 @@ pub fn dynamics_terms(
     c: &mut [f64; DOF],
     g: &mut [f64; DOF],
 ) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[6][7] = 0.0;
+    h[7][6] = 0.0;
+    h[6][8] = 0.0;
+    h[8][6] = 0.0;
+    h[6][9] = 0.0;
+    h[9][6] = 0.0;
+    h[6][10] = 0.0;
+    h[10][6] = 0.0;
+    h[6][11] = 0.0;
+    h[11][6] = 0.0;
+    h[6][12] = 0.0;
+    h[12][6] = 0.0;
+    h[6][13] = 0.0;
+    h[13][6] = 0.0;
+    h[6][14] = 0.0;
+    h[14][6] = 0.0;
+    h[7][8] = 0.0;
+    h[8][7] = 0.0;
+    h[7][9] = 0.0;
+    h[9][7] = 0.0;
+    h[7][10] = 0.0;
+    h[10][7] = 0.0;
+    h[7][11] = 0.0;
+    h[11][7] = 0.0;
+    h[7][12] = 0.0;
+    h[12][7] = 0.0;
+    h[7][13] = 0.0;
+    h[13][7] = 0.0;
+    h[7][14] = 0.0;
+    h[14][7] = 0.0;
+    h[8][9] = 0.0;
+    h[9][8] = 0.0;
+    h[8][10] = 0.0;
+    h[10][8] = 0.0;
+    h[8][11] = 0.0;
+    h[11][8] = 0.0;
+    h[8][12] = 0.0;
+    h[12][8] = 0.0;
+    h[8][13] = 0.0;
+    h[13][8] = 0.0;
+    h[8][14] = 0.0;
+    h[14][8] = 0.0;
+    h[9][10] = 0.0;
+    h[10][9] = 0.0;
+    h[9][11] = 0.0;
+    h[11][9] = 0.0;
+    h[9][12] = 0.0;
+    h[12][9] = 0.0;
+    h[9][13] = 0.0;
+    h[13][9] = 0.0;
+    h[9][14] = 0.0;
+    h[14][9] = 0.0;
+    h[10][11] = 0.0;
+    h[11][10] = 0.0;
+    h[10][12] = 0.0;
+    h[12][10] = 0.0;
+    h[10][13] = 0.0;
+    h[13][10] = 0.0;
+    h[10][14] = 0.0;
+    h[14][10] = 0.0;
+    h[11][12] = 0.0;
+    h[12][11] = 0.0;
+    h[11][13] = 0.0;
+    h[13][11] = 0.0;
+    h[11][14] = 0.0;
+    h[14][11] = 0.0;
+    h[12][13] = 0.0;
+    h[13][12] = 0.0;
+    h[12][14] = 0.0;
+    h[14][12] = 0.0;
+    h[13][14] = 0.0;
+    h[14][13] = 0.0;
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let pz = q[2];
     let ang_a = q[3];
     let ang_b = q[4];
@@ -2038,6 +2121,7 @@ pub fn dynamics_terms(
     let t30 = s_arm_a_j * p.arm_a_j_mass;
     let t31 = p.arm_a_j_mass * p.arm_a_j_com_x;
     let t32 = p.arm_a_j_mass * p.arm_a_j_com_y;
+    g[6] = -((t17 * s_arm_a_j + c_arm_a_j * t1) * t31 - (s_arm_a_j * t1 - t17 * c_arm_a_j) * t32);
     let t33 = p.arm_a_j_mass * p.arm_a_j_com_z;
     let t34 = p.arm_b_mount_y * p.arm_b_mount_y;
     let t35 = w_platform_y * p.arm_b_mount_z - w_platform_z * p.arm_b_mount_y;
@@ -2058,6 +2142,7 @@ pub fn dynamics_terms(
     let t46 = p.arm_b_j_mass * p.arm_b_j_com_x;
     let t47 = p.arm_b_j_mass * p.arm_b_j_com_y;
     let t48 = p.arm_b_j_mass * p.arm_b_j_com_z;
+    g[7] = -((-t17 * c_arm_b_j - t18 * s_arm_b_j) * t48 - (t18 * c_arm_b_j - t17 * s_arm_b_j) * t46);
     let t49 = p.arm_c_mount_x * p.arm_c_mount_x;
     let t50 = w_platform_y * p.arm_c_mount_z - w_platform_z * p.arm_c_mount_y;
     let t51 = w_platform_z * p.arm_c_mount_x - w_platform_x * p.arm_c_mount_z;
@@ -2077,6 +2162,7 @@ pub fn dynamics_terms(
     let t61 = p.arm_c_j_mass * p.arm_c_j_com_x;
     let t62 = p.arm_c_j_mass * p.arm_c_j_com_y;
     let t63 = p.arm_c_j_mass * p.arm_c_j_com_z;
+    g[8] = -((t18 * c_arm_c_j - s_arm_c_j * t1) * t62 - (c_arm_c_j * t1 + t18 * s_arm_c_j) * t63);
     let t64 = p.arm_d_mount_z * p.arm_d_mount_z;
     let t65 = w_platform_y * p.arm_d_mount_z - w_platform_z * p.arm_d_mount_y;
     let t66 = w_platform_z * p.arm_d_mount_x - w_platform_x * p.arm_d_mount_z;
@@ -2095,6 +2181,7 @@ pub fn dynamics_terms(
     let t75 = s_arm_d_j * p.arm_d_j_mass;
     let t76 = p.arm_d_j_mass * p.arm_d_j_com_x;
     let t77 = p.arm_d_j_mass * p.arm_d_j_com_y;
+    g[9] = -((t17 * s_arm_d_j + c_arm_d_j * t1) * t76 - (s_arm_d_j * t1 - t17 * c_arm_d_j) * t77);
     let t78 = p.arm_d_j_mass * p.arm_d_j_com_z;
     let t79 = p.arm_e_mount_y * p.arm_e_mount_y;
     let t80 = w_platform_y * p.arm_e_mount_z - w_platform_z * p.arm_e_mount_y;
@@ -2112,6 +2199,7 @@ pub fn dynamics_terms(
     let t88 = p.arm_e_j_mass * p.arm_e_j_com_x;
     let t89 = p.arm_e_j_mass * p.arm_e_j_com_y;
     let t90 = p.arm_e_j_mass * p.arm_e_j_com_z;
+    g[10] = -((-t17 * c_arm_e_j - t18 * s_arm_e_j) * t90 - (t18 * c_arm_e_j - t17 * s_arm_e_j) * t88);
     let t91 = p.arm_f_mount_x * p.arm_f_mount_x;
     let t92 = w_platform_y * p.arm_f_mount_z - w_platform_z * p.arm_f_mount_y;
     let t93 = w_platform_z * p.arm_f_mount_x - w_platform_x * p.arm_f_mount_z;
@@ -2131,6 +2219,7 @@ pub fn dynamics_terms(
     let t103 = p.arm_f_j_mass * p.arm_f_j_com_x;
     let t104 = p.arm_f_j_mass * p.arm_f_j_com_y;
     let t105 = p.arm_f_j_mass * p.arm_f_j_com_z;
+    g[11] = -((t18 * c_arm_f_j - s_arm_f_j * t1) * t104 - (c_arm_f_j * t1 + t18 * s_arm_f_j) * t105);
     let t106 = p.arm_g_mount_z * p.arm_g_mount_z;
     let t107 = w_platform_y * p.arm_g_mount_z - w_platform_z * p.arm_g_mount_y;
     let t108 = w_platform_z * p.arm_g_mount_x - w_platform_x * p.arm_g_mount_z;
@@ -2149,6 +2238,7 @@ pub fn dynamics_terms(
     let t117 = s_arm_g_j * p.arm_g_j_mass;
     let t118 = p.arm_g_j_mass * p.arm_g_j_com_x;
     let t119 = p.arm_g_j_mass * p.arm_g_j_com_y;
+    g[12] = -((t17 * s_arm_g_j + c_arm_g_j * t1) * t118 - (s_arm_g_j * t1 - t17 * c_arm_g_j) * t119);
     let t120 = p.arm_g_j_mass * p.arm_g_j_com_z;
     let t121 = p.arm_h_mount_y * p.arm_h_mount_y;
     let t122 = w_platform_y * p.arm_h_mount_z - w_platform_z * p.arm_h_mount_y;
@@ -2169,6 +2259,8 @@ pub fn dynamics_terms(
     let t133 = p.arm_h_j_mass * p.arm_h_j_com_x;
     let t134 = p.arm_h_j_mass * p.arm_h_j_com_y;
     let t135 = p.arm_h_j_mass * p.arm_h_j_com_z;
+    g[13] = -((-t17 * c_arm_h_j - t18 * s_arm_h_j) * t135
+            - (t18 * c_arm_h_j - t17 * s_arm_h_j) * t133);
     let t136 = p.arm_i_mount_x * p.arm_i_mount_x;
     let t137 = w_platform_y * p.arm_i_mount_z - w_platform_z * p.arm_i_mount_y;
     let t138 = w_platform_z * p.arm_i_mount_x - w_platform_x * p.arm_i_mount_z;
@@ -2188,6 +2280,7 @@ pub fn dynamics_terms(
     let t148 = p.arm_i_j_mass * p.arm_i_j_com_x;
     let t149 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t150 = p.arm_i_j_mass * p.arm_i_j_com_z;
+    g[14] = -((t18 * c_arm_i_j - s_arm_i_j * t1) * t149 - (c_arm_i_j * t1 + t18 * s_arm_i_j) * t150);
     let t151 = w_arm_a_j_y * p.arm_a_j_com_z - w_arm_a_j_z * p.arm_a_j_com_y;
     let t152 = w_arm_a_j_z * p.arm_a_j_com_x - w_arm_a_j_x * p.arm_a_j_com_z;
     let t153 = w_arm_a_j_x * p.arm_a_j_com_y - w_arm_a_j_y * p.arm_a_j_com_x;
@@ -2239,7 +2332,16 @@ pub fn dynamics_terms(
                                     - ang_b_dot * p.corner_two_point_x * t10))));
     let t182 = -c_arm_a_j * t32 - s_arm_a_j * t31;
     let t183 = c_arm_a_j * t31 - s_arm_a_j * t32;
+    let h_2_6 = -t182 * t9 + s_ang_b * t183;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t184 = c_ang_b * t183 + t182 * t10;
+    let h_0_6 = t182 * t7 - s_ang_a * t184;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = c_ang_a * t184 + t182 * t8;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t185 = p.arm_a_mount_x * t183;
     let t186 = p.arm_a_j_com_z * t32;
     let t187 = p.arm_a_j_com_z * t31;
@@ -2247,18 +2349,45 @@ pub fn dynamics_terms(
     let t189 = -s_arm_b_j * t46 + c_arm_b_j * t48;
     let t190 = s_ang_c * t188 + c_ang_c * t189;
     let t191 = c_ang_c * t188 - s_ang_c * t189;
+    let h_0_7 = c_ang_a * t190 + t191 * t3;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = -t191 * t2 + s_ang_a * t190;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
+    let h_2_7 = c_ang_b * t191;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t192 = p.arm_b_j_com_z * t47;
     let t193 = p.arm_b_j_com_x * t47;
     let t194 = p.arm_b_j_origin_z * t189;
     let t195 = c_arm_c_j * t62 - s_arm_c_j * t63;
     let t196 = -c_arm_c_j * t63 - s_arm_c_j * t62;
+    let h_2_8 = t195 * t5 + s_ang_b * t196;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t197 = c_ang_b * t196 - t195 * t6;
+    let h_0_8 = t195 * t11 - s_ang_a * t197;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = c_ang_a * t197 + t195 * t12;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t198 = p.arm_c_j_com_z * t61;
     let t199 = p.arm_c_j_com_y * t61;
     let t200 = p.arm_c_mount_y * t195;
     let t201 = -c_arm_d_j * t77 - s_arm_d_j * t76;
     let t202 = c_arm_d_j * t76 - s_arm_d_j * t77;
+    let h_2_9 = -t201 * t9 + s_ang_b * t202;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t203 = c_ang_b * t202 + t201 * t10;
+    let h_0_9 = t201 * t7 - s_ang_a * t203;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = c_ang_a * t203 + t201 * t8;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t204 = p.arm_d_mount_x * t202;
     let t205 = p.arm_d_j_com_z * t77;
     let t206 = p.arm_d_j_com_z * t76;
@@ -2266,18 +2395,45 @@ pub fn dynamics_terms(
     let t208 = -s_arm_e_j * t88 + c_arm_e_j * t90;
     let t209 = s_ang_c * t207 + c_ang_c * t208;
     let t210 = c_ang_c * t207 - s_ang_c * t208;
+    let h_0_10 = c_ang_a * t209 + t210 * t3;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = -t210 * t2 + s_ang_a * t209;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let h_2_10 = c_ang_b * t210;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t211 = p.arm_e_j_com_z * t89;
     let t212 = p.arm_e_j_com_x * t89;
     let t213 = p.arm_e_j_origin_z * t208;
     let t214 = c_arm_f_j * t104 - s_arm_f_j * t105;
     let t215 = -c_arm_f_j * t105 - s_arm_f_j * t104;
+    let h_2_11 = t214 * t5 + s_ang_b * t215;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t216 = c_ang_b * t215 - t214 * t6;
+    let h_0_11 = t214 * t11 - s_ang_a * t216;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_ang_a * t216 + t214 * t12;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t217 = p.arm_f_j_com_z * t103;
     let t218 = p.arm_f_j_com_y * t103;
     let t219 = p.arm_f_mount_y * t214;
     let t220 = -c_arm_g_j * t119 - s_arm_g_j * t118;
     let t221 = c_arm_g_j * t118 - s_arm_g_j * t119;
+    let h_2_12 = -t220 * t9 + s_ang_b * t221;
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
     let t222 = c_ang_b * t221 + t220 * t10;
+    let h_0_12 = t220 * t7 - s_ang_a * t222;
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = c_ang_a * t222 + t220 * t8;
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
     let t223 = p.arm_g_mount_x * t221;
     let t224 = p.arm_g_j_com_z * t119;
     let t225 = p.arm_g_j_com_z * t118;
@@ -2285,12 +2441,30 @@ pub fn dynamics_terms(
     let t227 = -s_arm_h_j * t133 + c_arm_h_j * t135;
     let t228 = s_ang_c * t226 + c_ang_c * t227;
     let t229 = c_ang_c * t226 - s_ang_c * t227;
+    let h_0_13 = c_ang_a * t228 + t229 * t3;
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = -t229 * t2 + s_ang_a * t228;
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
+    let h_2_13 = c_ang_b * t229;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
     let t230 = p.arm_h_j_com_z * t134;
     let t231 = p.arm_h_j_com_x * t134;
     let t232 = p.arm_h_j_origin_z * t227;
     let t233 = c_arm_i_j * t149 - s_arm_i_j * t150;
     let t234 = -c_arm_i_j * t150 - s_arm_i_j * t149;
+    let h_2_14 = t233 * t5 + s_ang_b * t234;
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
     let t235 = c_ang_b * t234 - t233 * t6;
+    let h_0_14 = t233 * t11 - s_ang_a * t235;
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = c_ang_a * t235 + t233 * t12;
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
     let t236 = p.arm_i_j_com_z * t148;
     let t237 = p.arm_i_j_com_y * t148;
     let t238 = p.arm_i_mount_y * t233;
@@ -2300,15 +2474,18 @@ pub fn dynamics_terms(
     let t241 = p.arm_a_j_com_y * t31;
     let t242 = p.arm_a_j_inertia_yy - p.arm_a_j_com_y * t32 + t239;
     let t243 = p.arm_a_j_inertia_zz + t239 - p.arm_a_j_com_z * t33;
+    h[6][6] = t243;
     let t244 = p.arm_b_j_mass * (p.arm_b_j_com_x * p.arm_b_j_com_x
             + p.arm_b_j_com_y * p.arm_b_j_com_y + p.arm_b_j_com_z * p.arm_b_j_com_z);
     let t245 = p.arm_b_j_inertia_xx - p.arm_b_j_com_x * t46 + t244;
     let t246 = p.arm_b_j_com_z * t46;
     let t247 = p.arm_b_j_inertia_yy + t244 - p.arm_b_j_com_y * t47;
+    h[7][7] = t247;
     let t248 = p.arm_b_j_inertia_zz - p.arm_b_j_com_z * t48 + t244;
     let t249 = p.arm_c_j_mass * (p.arm_c_j_com_x * p.arm_c_j_com_x
             + p.arm_c_j_com_y * p.arm_c_j_com_y + p.arm_c_j_com_z * p.arm_c_j_com_z);
     let t250 = p.arm_c_j_inertia_xx - p.arm_c_j_com_x * t61 + t249;
+    h[8][8] = t250;
     let t251 = p.arm_c_j_inertia_yy - p.arm_c_j_com_y * t62 + t249;
     let t252 = p.arm_c_j_com_z * t62;
     let t253 = p.arm_c_j_inertia_zz - p.arm_c_j_com_z * t63 + t249;
@@ -2318,15 +2495,18 @@ pub fn dynamics_terms(
     let t256 = p.arm_d_j_com_y * t76;
     let t257 = p.arm_d_j_inertia_yy - p.arm_d_j_com_y * t77 + t254;
     let t258 = p.arm_d_j_inertia_zz + t254 - p.arm_d_j_com_z * t78;
+    h[9][9] = t258;
     let t259 = p.arm_e_j_mass * (p.arm_e_j_com_x * p.arm_e_j_com_x
             + p.arm_e_j_com_y * p.arm_e_j_com_y + p.arm_e_j_com_z * p.arm_e_j_com_z);
     let t260 = p.arm_e_j_inertia_xx - p.arm_e_j_com_x * t88 + t259;
     let t261 = p.arm_e_j_com_z * t88;
     let t262 = p.arm_e_j_inertia_yy + t259 - p.arm_e_j_com_y * t89;
+    h[10][10] = t262;
     let t263 = p.arm_e_j_inertia_zz - p.arm_e_j_com_z * t90 + t259;
     let t264 = p.arm_f_j_mass * (p.arm_f_j_com_x * p.arm_f_j_com_x
             + p.arm_f_j_com_y * p.arm_f_j_com_y + p.arm_f_j_com_z * p.arm_f_j_com_z);
     let t265 = p.arm_f_j_inertia_xx - p.arm_f_j_com_x * t103 + t264;
+    h[11][11] = t265;
     let t266 = p.arm_f_j_inertia_yy - p.arm_f_j_com_y * t104 + t264;
     let t267 = p.arm_f_j_com_z * t104;
     let t268 = p.arm_f_j_inertia_zz - p.arm_f_j_com_z * t105 + t264;
@@ -2336,15 +2516,18 @@ pub fn dynamics_terms(
     let t271 = p.arm_g_j_com_y * t118;
     let t272 = p.arm_g_j_inertia_yy - p.arm_g_j_com_y * t119 + t269;
     let t273 = p.arm_g_j_inertia_zz + t269 - p.arm_g_j_com_z * t120;
+    h[12][12] = t273;
     let t274 = p.arm_h_j_mass * (p.arm_h_j_com_x * p.arm_h_j_com_x
             + p.arm_h_j_com_y * p.arm_h_j_com_y + p.arm_h_j_com_z * p.arm_h_j_com_z);
     let t275 = p.arm_h_j_inertia_xx - p.arm_h_j_com_x * t133 + t274;
     let t276 = p.arm_h_j_com_z * t133;
     let t277 = p.arm_h_j_inertia_yy + t274 - p.arm_h_j_com_y * t134;
+    h[13][13] = t277;
     let t278 = p.arm_h_j_inertia_zz - p.arm_h_j_com_z * t135 + t274;
     let t279 = p.arm_i_j_mass * (p.arm_i_j_com_x * p.arm_i_j_com_x
             + p.arm_i_j_com_y * p.arm_i_j_com_y + p.arm_i_j_com_z * p.arm_i_j_com_z);
     let t280 = p.arm_i_j_inertia_xx - p.arm_i_j_com_x * t148 + t279;
+    h[14][14] = t280;
     let t281 = p.arm_i_j_inertia_yy - p.arm_i_j_com_y * t149 + t279;
     let t282 = p.arm_i_j_com_z * t149;
     let t283 = p.arm_i_j_inertia_zz - p.arm_i_j_com_z * t150 + t279;
@@ -2545,6 +2728,7 @@ pub fn dynamics_terms(
         + (((s_arm_a_j * (-t385 + s_arm_a_j * t240) + c_arm_a_j * (-t383 + c_arm_a_j * t242))
                     + t388)
                 - p.arm_a_mount_y * t27 - 2.0 * t391 + t393);
+    h[5][5] = t397;
     let t398 = ((((((((((s_arm_i_j * t287 + c_arm_i_j * t289)
                                             - p.arm_i_j_origin_z * t233)
                                         - p.arm_i_mount_z * t143 - p.arm_i_mount_y * t292
@@ -2596,6 +2780,10 @@ pub fn dynamics_terms(
                                                 + (p.arm_g_j_mass
                                                         + (p.arm_h_j_mass
                                                                 + (p.platform_mass + p.arm_i_j_mass))))))));
+    h[0][0] = t400;
+    h[1][1] = t400;
+    h[2][2] = t400;
+    g[2] = -p.gravity_z * t400 + (-t180 - t178);
     let t401 = ((((((((t148 + p.arm_i_mount_x * p.arm_i_j_mass) + (t128 + t296))
                                 + (t113 + t221))
                             + (t103 + p.arm_f_mount_x * p.arm_f_j_mass))
@@ -2621,45 +2809,161 @@ pub fn dynamics_terms(
                 + (t57 + t365))
             + (t42 + t377))
         + (t390 + p.arm_a_mount_z * p.arm_a_j_mass);
+    g[5] = -(-t18 * t401 - t17 * t404)
+        + (c_ang_c * (c_ang_b * p.corner_two_point_x * t180 + c_ang_b * p.corner_one_point_x * t178)
+                - s_ang_c * (-c_ang_b * p.corner_two_point_z * t180
+                        - c_ang_b * p.corner_one_point_z * t178));
     let t405 = c_ang_c * t401 + s_ang_c * t404;
     let t406 = c_ang_c * t404 - s_ang_c * t401;
+    g[4] = -(p.gravity_z * t403 - t406 * t1)
+        + (c_ang_b * (-p.corner_two_point_y * t180 - p.corner_one_point_y * t178)
+                - s_ang_b * (s_ang_c * p.corner_two_point_x * t180
+                        + s_ang_c * p.corner_one_point_x * t178
+                        - c_ang_c * p.corner_two_point_z * t180
+                        - c_ang_c * p.corner_one_point_z * t178));
     let t407 = s_ang_c * t396;
     let t408 = c_ang_c * t394 + t407;
     let t409 = c_ang_c * t395 + s_ang_c * t398;
+    h[4][5] = t409;
+    h[5][4] = t409;
     let t410 = c_ang_c * t396;
     let t411 = t410 + s_ang_c * t399;
+    let h_3_4 = s_ang_b * t409 + c_ang_b * (c_ang_c * t411 - s_ang_c * t408);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_ang_c * t408 + s_ang_c * t411;
     let t412 = c_ang_c * t398 - s_ang_c * t395;
     let t413 = t403 - s_ang_b * t406;
+    let h_0_3 = -s_ang_a * t405 - c_ang_a * t413;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_ang_a * t405 - s_ang_a * t413;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t413;
+    h[4][2] = t413;
     let t414 = c_ang_b * t412 + s_ang_b * t397;
+    h[3][3] = s_ang_b * t414
+        + c_ang_b * (s_ang_b * t412
+                + c_ang_b * (c_ang_c * (-t407 + c_ang_c * t399) - s_ang_c * (t410 - s_ang_c * t394)));
+    h[3][5] = t414;
+    h[5][3] = t414;
     let t415 = -s_ang_b * t402 - c_ang_b * t406;
+    let h_0_4 = -s_ang_a * t415;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_ang_a * t415;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t416 = -t405;
+    let h_0_5 = c_ang_a * t406 + t416 * t3;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_ang_a * t406 - t416 * t2;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
+    let h_2_5 = c_ang_b * t416;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t417 = -t389;
     let t418 = p.arm_a_mount_z * t182 + (p.arm_a_j_origin_z * t182 + t387);
+    h[5][6] = t418;
+    h[6][5] = t418;
     let t419 = t243 + (t185 - p.arm_a_mount_y * t182);
+    let h_3_6 = s_ang_b * t418 + c_ang_b * (c_ang_c * t419 - s_ang_c * t417);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_ang_c * t417 + s_ang_c * t419;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t420 = p.arm_b_mount_y * t188 + t372;
     let t421 = (t194 + t247) + (p.arm_b_mount_z * t189 - p.arm_b_mount_x * t188);
+    h[5][7] = t421;
+    h[7][5] = t421;
     let t422 = -p.arm_b_mount_y * t189 + t375;
+    let h_3_7 = s_ang_b * t421 + c_ang_b * (c_ang_c * t422 - s_ang_c * t420);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    let h_4_7 = c_ang_c * t420 + s_ang_c * t422;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t423 = (-p.arm_c_j_origin_z * t196 + t250) + (t200 - p.arm_c_mount_z * t196);
     let t424 = -t358;
+    h[5][8] = t424;
+    h[8][5] = t424;
     let t425 = p.arm_c_mount_x * t196 + t363;
+    let h_3_8 = s_ang_b * t424 + c_ang_b * (c_ang_c * t425 - s_ang_c * t423);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = c_ang_c * t423 + s_ang_c * t425;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t426 = -t352;
     let t427 = p.arm_d_mount_z * t201 + (p.arm_d_j_origin_z * t201 + t350);
+    h[5][9] = t427;
+    h[9][5] = t427;
     let t428 = t258 + (t204 - p.arm_d_mount_y * t201);
+    let h_3_9 = s_ang_b * t427 + c_ang_b * (c_ang_c * t428 - s_ang_c * t426);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_ang_c * t426 + s_ang_c * t428;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t429 = p.arm_e_mount_y * t207 + t336;
     let t430 = p.arm_e_mount_z * t208 + (t213 + t262);
+    h[5][10] = t430;
+    h[10][5] = t430;
     let t431 = -p.arm_e_mount_y * t208 + t339;
+    let h_3_10 = s_ang_b * t430 + c_ang_b * (c_ang_c * t431 - s_ang_c * t429);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = c_ang_c * t429 + s_ang_c * t431;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t432 = (-p.arm_f_j_origin_z * t215 + t265) + (t219 - p.arm_f_mount_z * t215);
     let t433 = -t322;
+    h[5][11] = t433;
+    h[11][5] = t433;
     let t434 = p.arm_f_mount_x * t215 + t327;
+    let h_3_11 = s_ang_b * t433 + c_ang_b * (c_ang_c * t434 - s_ang_c * t432);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    let h_4_11 = c_ang_c * t432 + s_ang_c * t434;
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
     let t435 = -t316;
     let t436 = p.arm_g_mount_z * t220 + (p.arm_g_j_origin_z * t220 + t314);
+    h[5][12] = t436;
+    h[12][5] = t436;
     let t437 = t273 + (t223 - p.arm_g_mount_y * t220);
+    let h_3_12 = s_ang_b * t436 + c_ang_b * (c_ang_c * t437 - s_ang_c * t435);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
+    let h_4_12 = c_ang_c * t435 + s_ang_c * t437;
+    h[4][12] = h_4_12;
+    h[12][4] = h_4_12;
     let t438 = p.arm_h_mount_y * t226 + t299;
     let t439 = (t232 + t277) + (p.arm_h_mount_z * t227 - p.arm_h_mount_x * t226);
+    h[5][13] = t439;
+    h[13][5] = t439;
     let t440 = -p.arm_h_mount_y * t227 + t302;
+    let h_3_13 = s_ang_b * t439 + c_ang_b * (c_ang_c * t440 - s_ang_c * t438);
+    h[3][13] = h_3_13;
+    h[13][3] = h_3_13;
+    let h_4_13 = c_ang_c * t438 + s_ang_c * t440;
+    h[4][13] = h_4_13;
+    h[13][4] = h_4_13;
     let t441 = (-p.arm_i_j_origin_z * t234 + t280) + (t238 - p.arm_i_mount_z * t234);
     let t442 = -t285;
+    h[5][14] = t442;
+    h[14][5] = t442;
     let t443 = p.arm_i_mount_x * t234 + t290;
+    let h_3_14 = s_ang_b * t442 + c_ang_b * (c_ang_c * t443 - s_ang_c * t441);
+    h[3][14] = h_3_14;
+    h[14][3] = h_3_14;
+    let h_4_14 = c_ang_c * t441 + s_ang_c * t443;
+    h[4][14] = h_4_14;
+    h[14][4] = h_4_14;
     let t444 = ang_a_dot * t0;
     let t445 = ang_b_dot * t4;
     let t446 = s_ang_c * t445 - ang_c_dot * w_platform_z;
@@ -2766,6 +3070,7 @@ pub fn dynamics_terms(
         + (p.arm_a_j_inertia_yy * t451 + (p.arm_a_j_inertia_xx * t24 - p.arm_a_j_inertia_zz * t24));
     let t491 = (t487 * t31 - t486 * t32)
         + (p.arm_a_j_inertia_zz * t447 + (p.arm_a_j_inertia_yy * t23 - p.arm_a_j_inertia_xx * t23));
+    c[6] = t491;
     let t492 = (w_arm_b_j_y * t156 - w_arm_b_j_z * t155)
         + ((c_arm_b_j * t452 - s_arm_b_j * t453)
                 + (p.arm_b_j_com_z * t444 - p.arm_b_j_com_y * t455));
@@ -2782,6 +3087,7 @@ pub fn dynamics_terms(
         + (p.arm_b_j_inertia_xx * t454 + (p.arm_b_j_inertia_zz * t40 - p.arm_b_j_inertia_yy * t40));
     let t496 = (t492 * t48 - t494 * t46)
         + (p.arm_b_j_inertia_yy * t444 + (p.arm_b_j_inertia_xx * t38 - p.arm_b_j_inertia_zz * t38));
+    c[7] = t496;
     let t497 = (t493 * t46 - t492 * t47)
         + (p.arm_b_j_inertia_zz * t455 + (p.arm_b_j_inertia_yy * t39 - p.arm_b_j_inertia_xx * t39));
     let t498 = (w_arm_c_j_y * t159 - w_arm_c_j_z * t158)
@@ -2798,6 +3104,7 @@ pub fn dynamics_terms(
                 + (p.arm_c_j_com_y * t446 - p.arm_c_j_com_x * t458));
     let t501 = (t500 * t62 - t499 * t63)
         + (p.arm_c_j_inertia_xx * t446 + (p.arm_c_j_inertia_zz * t53 - p.arm_c_j_inertia_yy * t53));
+    c[8] = t501;
     let t502 = (t498 * t63 - t500 * t61)
         + (p.arm_c_j_inertia_yy * t458 + (p.arm_c_j_inertia_xx * t55 - p.arm_c_j_inertia_zz * t55));
     let t503 = (t499 * t61 - t498 * t62)
@@ -2819,6 +3126,7 @@ pub fn dynamics_terms(
         + (p.arm_d_j_inertia_yy * t463 + (p.arm_d_j_inertia_xx * t69 - p.arm_d_j_inertia_zz * t69));
     let t509 = (t505 * t76 - t504 * t77)
         + (p.arm_d_j_inertia_zz * t447 + (p.arm_d_j_inertia_yy * t68 - p.arm_d_j_inertia_xx * t68));
+    c[9] = t509;
     let t510 = (w_arm_e_j_y * t165 - w_arm_e_j_z * t164)
         + ((c_arm_e_j * t464 - s_arm_e_j * t465)
                 + (p.arm_e_j_com_z * t444 - p.arm_e_j_com_y * t467));
@@ -2834,6 +3142,7 @@ pub fn dynamics_terms(
         + (p.arm_e_j_inertia_xx * t466 + (p.arm_e_j_inertia_zz * t83 - p.arm_e_j_inertia_yy * t83));
     let t514 = (t510 * t90 - t512 * t88)
         + (p.arm_e_j_inertia_yy * t444 + (p.arm_e_j_inertia_xx * t81 - p.arm_e_j_inertia_zz * t81));
+    c[10] = t514;
     let t515 = (t511 * t88 - t510 * t89)
         + (p.arm_e_j_inertia_zz * t467 + (p.arm_e_j_inertia_yy * t82 - p.arm_e_j_inertia_xx * t82));
     let t516 = (w_arm_f_j_y * t168 - w_arm_f_j_z * t167)
@@ -2850,6 +3159,7 @@ pub fn dynamics_terms(
                 + (p.arm_f_j_com_y * t446 - p.arm_f_j_com_x * t470));
     let t519 = (t518 * t104 - t517 * t105)
         + (p.arm_f_j_inertia_xx * t446 + (p.arm_f_j_inertia_zz * t95 - p.arm_f_j_inertia_yy * t95));
+    c[11] = t519;
     let t520 = (t516 * t105 - t518 * t103)
         + (p.arm_f_j_inertia_yy * t470 + (p.arm_f_j_inertia_xx * t97 - p.arm_f_j_inertia_zz * t97));
     let t521 = (t517 * t103 - t516 * t104)
@@ -2874,6 +3184,7 @@ pub fn dynamics_terms(
     let t527 = (t523 * t118 - t522 * t119)
         + (p.arm_g_j_inertia_zz * t447
                 + (p.arm_g_j_inertia_yy * t110 - p.arm_g_j_inertia_xx * t110));
+    c[12] = t527;
     let t528 = (w_arm_h_j_y * t174 - w_arm_h_j_z * t173)
         + ((c_arm_h_j * t476 - s_arm_h_j * t477)
                 + (p.arm_h_j_com_z * t444 - p.arm_h_j_com_y * t479));
@@ -2892,6 +3203,7 @@ pub fn dynamics_terms(
     let t532 = (t528 * t135 - t530 * t133)
         + (p.arm_h_j_inertia_yy * t444
                 + (p.arm_h_j_inertia_xx * t125 - p.arm_h_j_inertia_zz * t125));
+    c[13] = t532;
     let t533 = (t529 * t133 - t528 * t134)
         + (p.arm_h_j_inertia_zz * t479
                 + (p.arm_h_j_inertia_yy * t126 - p.arm_h_j_inertia_xx * t126));
@@ -2910,6 +3222,7 @@ pub fn dynamics_terms(
     let t537 = (t536 * t149 - t535 * t150)
         + (p.arm_i_j_inertia_xx * t446
                 + (p.arm_i_j_inertia_zz * t140 - p.arm_i_j_inertia_yy * t140));
+    c[14] = t537;
     let t538 = (t534 * t150 - t536 * t148)
         + (p.arm_i_j_inertia_yy * t482
                 + (p.arm_i_j_inertia_xx * t142 - p.arm_i_j_inertia_zz * t142));
@@ -2990,6 +3303,9 @@ pub fn dynamics_terms(
                     + (p.arm_b_mount_z * t554 - p.arm_b_mount_x * t555)))
         + (((s_arm_a_j * t489 + c_arm_a_j * t490) + p.arm_a_j_origin_z * t556)
                 + (p.arm_a_mount_z * t556 - t488 * t26));
+    c[5] = (p.corner_two_point_x * t5 * t181 + p.corner_two_point_z * t9 * t181
+            + p.corner_one_point_x * t5 * t179 + p.corner_one_point_z * t9 * t179)
+        + t562;
     let t563 = (((((((((p.platform_inertia_zz * t447
                                             + (w_platform_x * t485 - w_platform_y * t484))
                                         + ((s_arm_i_j * t538 + c_arm_i_j * t539)
@@ -3004,333 +3320,17 @@ pub fn dynamics_terms(
                 + ((s_arm_c_j * t502 + c_arm_c_j * t503) + (p.arm_c_mount_x * t552 - t498 * t56)))
             + ((c_arm_b_j * t497 - s_arm_b_j * t495) + (t493 * t41 - p.arm_b_mount_y * t554)))
         + (t491 + (p.arm_a_mount_x * t557 - p.arm_a_mount_y * t556));
-    let t564 = c_ang_c * t558 + s_ang_c * t560;
-    let t565 = c_ang_c * t560 - s_ang_c * t558;
-    let t566 = c_ang_b * t559 - s_ang_b * t565;
-    h[0][0] = t400;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_ang_a * t405 - c_ang_a * t413;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_ang_a * t415;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_ang_a * t406 + t416 * t3;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t182 * t7 - s_ang_a * t184;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_ang_a * t190 + t191 * t3;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = t195 * t11 - s_ang_a * t197;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = t201 * t7 - s_ang_a * t203;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_ang_a * t209 + t210 * t3;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = t214 * t11 - s_ang_a * t216;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_0_12 = t220 * t7 - s_ang_a * t222;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = c_ang_a * t228 + t229 * t3;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = t233 * t11 - s_ang_a * t235;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    h[1][1] = t400;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_ang_a * t405 - s_ang_a * t413;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_ang_a * t415;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_ang_a * t406 - t416 * t2;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = c_ang_a * t184 + t182 * t8;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = -t191 * t2 + s_ang_a * t190;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = c_ang_a * t197 + t195 * t12;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = c_ang_a * t203 + t201 * t8;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = -t210 * t2 + s_ang_a * t209;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_ang_a * t216 + t214 * t12;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let h_1_12 = c_ang_a * t222 + t220 * t8;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = -t229 * t2 + s_ang_a * t228;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = c_ang_a * t235 + t233 * t12;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    h[2][2] = t400;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t413;
-    h[4][2] = t413;
-    let h_2_5 = c_ang_b * t416;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = -t182 * t9 + s_ang_b * t183;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = c_ang_b * t191;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = t195 * t5 + s_ang_b * t196;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = -t201 * t9 + s_ang_b * t202;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = c_ang_b * t210;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = t214 * t5 + s_ang_b * t215;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let h_2_12 = -t220 * t9 + s_ang_b * t221;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = c_ang_b * t229;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = t233 * t5 + s_ang_b * t234;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    h[3][3] = s_ang_b * t414
-        + c_ang_b * (s_ang_b * t412
-                + c_ang_b * (c_ang_c * (-t407 + c_ang_c * t399) - s_ang_c * (t410 - s_ang_c * t394)));
-    let h_3_4 = s_ang_b * t409 + c_ang_b * (c_ang_c * t411 - s_ang_c * t408);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t414;
-    h[5][3] = t414;
-    let h_3_6 = s_ang_b * t418 + c_ang_b * (c_ang_c * t419 - s_ang_c * t417);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_ang_b * t421 + c_ang_b * (c_ang_c * t422 - s_ang_c * t420);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_ang_b * t424 + c_ang_b * (c_ang_c * t425 - s_ang_c * t423);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_ang_b * t427 + c_ang_b * (c_ang_c * t428 - s_ang_c * t426);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_ang_b * t430 + c_ang_b * (c_ang_c * t431 - s_ang_c * t429);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_ang_b * t433 + c_ang_b * (c_ang_c * t434 - s_ang_c * t432);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_ang_b * t436 + c_ang_b * (c_ang_c * t437 - s_ang_c * t435);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_ang_b * t439 + c_ang_b * (c_ang_c * t440 - s_ang_c * t438);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_ang_b * t442 + c_ang_b * (c_ang_c * t443 - s_ang_c * t441);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    h[4][4] = c_ang_c * t408 + s_ang_c * t411;
-    h[4][5] = t409;
-    h[5][4] = t409;
-    let h_4_6 = c_ang_c * t417 + s_ang_c * t419;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_ang_c * t420 + s_ang_c * t422;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_ang_c * t423 + s_ang_c * t425;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_ang_c * t426 + s_ang_c * t428;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_ang_c * t429 + s_ang_c * t431;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = c_ang_c * t432 + s_ang_c * t434;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_ang_c * t435 + s_ang_c * t437;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
-    let h_4_13 = c_ang_c * t438 + s_ang_c * t440;
-    h[4][13] = h_4_13;
-    h[13][4] = h_4_13;
-    let h_4_14 = c_ang_c * t441 + s_ang_c * t443;
-    h[4][14] = h_4_14;
-    h[14][4] = h_4_14;
-    h[5][5] = t397;
-    h[5][6] = t418;
-    h[6][5] = t418;
-    h[5][7] = t421;
-    h[7][5] = t421;
-    h[5][8] = t424;
-    h[8][5] = t424;
-    h[5][9] = t427;
-    h[9][5] = t427;
-    h[5][10] = t430;
-    h[10][5] = t430;
-    h[5][11] = t433;
-    h[11][5] = t433;
-    h[5][12] = t436;
-    h[12][5] = t436;
-    h[5][13] = t439;
-    h[13][5] = t439;
-    h[5][14] = t442;
-    h[14][5] = t442;
-    h[6][6] = t243;
-    h[6][7] = 0.0;
-    h[7][6] = 0.0;
-    h[6][8] = 0.0;
-    h[8][6] = 0.0;
-    h[6][9] = 0.0;
-    h[9][6] = 0.0;
-    h[6][10] = 0.0;
-    h[10][6] = 0.0;
-    h[6][11] = 0.0;
-    h[11][6] = 0.0;
-    h[6][12] = 0.0;
-    h[12][6] = 0.0;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[7][7] = t247;
-    h[7][8] = 0.0;
-    h[8][7] = 0.0;
-    h[7][9] = 0.0;
-    h[9][7] = 0.0;
-    h[7][10] = 0.0;
-    h[10][7] = 0.0;
-    h[7][11] = 0.0;
-    h[11][7] = 0.0;
-    h[7][12] = 0.0;
-    h[12][7] = 0.0;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[8][8] = t250;
-    h[8][9] = 0.0;
-    h[9][8] = 0.0;
-    h[8][10] = 0.0;
-    h[10][8] = 0.0;
-    h[8][11] = 0.0;
-    h[11][8] = 0.0;
-    h[8][12] = 0.0;
-    h[12][8] = 0.0;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[9][9] = t258;
-    h[9][10] = 0.0;
-    h[10][9] = 0.0;
-    h[9][11] = 0.0;
-    h[11][9] = 0.0;
-    h[9][12] = 0.0;
-    h[12][9] = 0.0;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[10][10] = t262;
-    h[10][11] = 0.0;
-    h[11][10] = 0.0;
-    h[10][12] = 0.0;
-    h[12][10] = 0.0;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[11][11] = t265;
-    h[11][12] = 0.0;
-    h[12][11] = 0.0;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[12][12] = t273;
-    h[12][13] = 0.0;
-    h[13][12] = 0.0;
-    h[12][14] = 0.0;
-    h[14][12] = 0.0;
-    h[13][13] = t277;
-    h[13][14] = 0.0;
-    h[14][13] = 0.0;
-    h[14][14] = t280;
-    c[0] = c_ang_a * t564 - s_ang_a * t566;
-    c[1] = s_ang_a * t564 + c_ang_a * t566;
-    c[2] = (-t181 - t179) + (s_ang_b * t559 + c_ang_b * t565);
     c[3] = s_ang_b * t562 + c_ang_b * (c_ang_c * t563 - s_ang_c * t561);
     c[4] = (p.corner_two_point_z * t6 * t181 + p.corner_one_point_z * t6 * t179
             - p.corner_two_point_x * t10 * t181 - c_ang_b * p.corner_two_point_y * t181
             - p.corner_one_point_x * t10 * t179 - c_ang_b * p.corner_one_point_y * t179)
         + (c_ang_c * t561 + s_ang_c * t563);
-    c[5] = (p.corner_two_point_x * t5 * t181 + p.corner_two_point_z * t9 * t181
-            + p.corner_one_point_x * t5 * t179 + p.corner_one_point_z * t9 * t179)
-        + t562;
-    c[6] = t491;
-    c[7] = t496;
-    c[8] = t501;
-    c[9] = t509;
-    c[10] = t514;
-    c[11] = t519;
-    c[12] = t527;
-    c[13] = t532;
-    c[14] = t537;
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * t400 + (-t180 - t178);
-    g[3] = 0.0;
-    g[4] = -(p.gravity_z * t403 - t406 * t1)
-        + (c_ang_b * (-p.corner_two_point_y * t180 - p.corner_one_point_y * t178)
-                - s_ang_b * (s_ang_c * p.corner_two_point_x * t180
-                        + s_ang_c * p.corner_one_point_x * t178
-                        - c_ang_c * p.corner_two_point_z * t180
-                        - c_ang_c * p.corner_one_point_z * t178));
-    g[5] = -(-t18 * t401 - t17 * t404)
-        + (c_ang_c * (c_ang_b * p.corner_two_point_x * t180 + c_ang_b * p.corner_one_point_x * t178)
-                - s_ang_c * (-c_ang_b * p.corner_two_point_z * t180
-                        - c_ang_b * p.corner_one_point_z * t178));
-    g[6] = -((t17 * s_arm_a_j + c_arm_a_j * t1) * t31 - (s_arm_a_j * t1 - t17 * c_arm_a_j) * t32);
-    g[7] = -((-t17 * c_arm_b_j - t18 * s_arm_b_j) * t48 - (t18 * c_arm_b_j - t17 * s_arm_b_j) * t46);
-    g[8] = -((t18 * c_arm_c_j - s_arm_c_j * t1) * t62 - (c_arm_c_j * t1 + t18 * s_arm_c_j) * t63);
-    g[9] = -((t17 * s_arm_d_j + c_arm_d_j * t1) * t76 - (s_arm_d_j * t1 - t17 * c_arm_d_j) * t77);
-    g[10] = -((-t17 * c_arm_e_j - t18 * s_arm_e_j) * t90 - (t18 * c_arm_e_j - t17 * s_arm_e_j) * t88);
-    g[11] = -((t18 * c_arm_f_j - s_arm_f_j * t1) * t104 - (c_arm_f_j * t1 + t18 * s_arm_f_j) * t105);
-    g[12] = -((t17 * s_arm_g_j + c_arm_g_j * t1) * t118 - (s_arm_g_j * t1 - t17 * c_arm_g_j) * t119);
-    g[13] = -((-t17 * c_arm_h_j - t18 * s_arm_h_j) * t135
-            - (t18 * c_arm_h_j - t17 * s_arm_h_j) * t133);
-    g[14] = -((t18 * c_arm_i_j - s_arm_i_j * t1) * t149 - (c_arm_i_j * t1 + t18 * s_arm_i_j) * t150);
+    let t564 = c_ang_c * t558 + s_ang_c * t560;
+    let t565 = c_ang_c * t560 - s_ang_c * t558;
+    c[2] = (-t181 - t179) + (s_ang_b * t559 + c_ang_b * t565);
+    let t566 = c_ang_b * t559 - s_ang_b * t565;
+    c[0] = c_ang_a * t564 - s_ang_a * t566;
+    c[1] = s_ang_a * t564 + c_ang_a * t566;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3662,6 +3662,7 @@ pub fn inverse_dynamics(
         + ((p.arm_a_j_inertia_xx * t16 - p.arm_a_j_inertia_zz * t16) + p.arm_a_j_inertia_yy * t111);
     let t158 = (p.arm_a_j_com_x * t154 - p.arm_a_j_com_y * t153)
         + ((p.arm_a_j_inertia_yy * t15 - p.arm_a_j_inertia_xx * t15) + p.arm_a_j_inertia_zz * t112);
+    tau[6] = t158;
     let t159 = p.arm_b_j_mass * ((w_arm_b_j_y * t69 - w_arm_b_j_z * t68)
             + ((c_arm_b_j * t113 - s_arm_b_j * t114)
                     + (p.arm_b_j_com_z * t117 - p.arm_b_j_com_y * t116)));
@@ -3678,6 +3679,7 @@ pub fn inverse_dynamics(
         + ((p.arm_b_j_inertia_zz * t23 - p.arm_b_j_inertia_yy * t23) + p.arm_b_j_inertia_xx * t115);
     let t163 = (p.arm_b_j_com_z * t159 - p.arm_b_j_com_x * t161)
         + ((p.arm_b_j_inertia_xx * t21 - p.arm_b_j_inertia_zz * t21) + p.arm_b_j_inertia_yy * t117);
+    tau[7] = t163;
     let t164 = (p.arm_b_j_com_x * t160 - p.arm_b_j_com_y * t159)
         + ((p.arm_b_j_inertia_yy * t22 - p.arm_b_j_inertia_xx * t22) + p.arm_b_j_inertia_zz * t116);
     let t165 = p.arm_c_j_mass * ((w_arm_c_j_y * t72 - w_arm_c_j_z * t71)
@@ -3694,6 +3696,7 @@ pub fn inverse_dynamics(
                     + (p.arm_c_j_com_y * t122 - p.arm_c_j_com_x * t120)));
     let t168 = (p.arm_c_j_com_y * t167 - p.arm_c_j_com_z * t166)
         + ((p.arm_c_j_inertia_zz * t27 - p.arm_c_j_inertia_yy * t27) + p.arm_c_j_inertia_xx * t122);
+    tau[8] = t168;
     let t169 = (p.arm_c_j_com_z * t165 - p.arm_c_j_com_x * t167)
         + ((p.arm_c_j_inertia_xx * t29 - p.arm_c_j_inertia_zz * t29) + p.arm_c_j_inertia_yy * t120);
     let t170 = (p.arm_c_j_com_x * t166 - p.arm_c_j_com_y * t165)
@@ -3715,6 +3718,7 @@ pub fn inverse_dynamics(
         + ((p.arm_d_j_inertia_xx * t34 - p.arm_d_j_inertia_zz * t34) + p.arm_d_j_inertia_yy * t126);
     let t176 = (p.arm_d_j_com_x * t172 - p.arm_d_j_com_y * t171)
         + ((p.arm_d_j_inertia_yy * t33 - p.arm_d_j_inertia_xx * t33) + p.arm_d_j_inertia_zz * t127);
+    tau[9] = t176;
     let t177 = p.arm_e_j_mass * ((w_arm_e_j_y * t78 - w_arm_e_j_z * t77)
             + ((c_arm_e_j * t128 - s_arm_e_j * t129)
                     + (p.arm_e_j_com_z * t132 - p.arm_e_j_com_y * t131)));
@@ -3731,6 +3735,7 @@ pub fn inverse_dynamics(
         + ((p.arm_e_j_inertia_zz * t39 - p.arm_e_j_inertia_yy * t39) + p.arm_e_j_inertia_xx * t130);
     let t181 = (p.arm_e_j_com_z * t177 - p.arm_e_j_com_x * t179)
         + ((p.arm_e_j_inertia_xx * t37 - p.arm_e_j_inertia_zz * t37) + p.arm_e_j_inertia_yy * t132);
+    tau[10] = t181;
     let t182 = (p.arm_e_j_com_x * t178 - p.arm_e_j_com_y * t177)
         + ((p.arm_e_j_inertia_yy * t38 - p.arm_e_j_inertia_xx * t38) + p.arm_e_j_inertia_zz * t131);
     let t183 = p.arm_f_j_mass * ((w_arm_f_j_y * t81 - w_arm_f_j_z * t80)
@@ -3747,6 +3752,7 @@ pub fn inverse_dynamics(
                     + (p.arm_f_j_com_y * t137 - p.arm_f_j_com_x * t135)));
     let t186 = (p.arm_f_j_com_y * t185 - p.arm_f_j_com_z * t184)
         + ((p.arm_f_j_inertia_zz * t43 - p.arm_f_j_inertia_yy * t43) + p.arm_f_j_inertia_xx * t137);
+    tau[11] = t186;
     let t187 = (p.arm_f_j_com_z * t183 - p.arm_f_j_com_x * t185)
         + ((p.arm_f_j_inertia_xx * t45 - p.arm_f_j_inertia_zz * t45) + p.arm_f_j_inertia_yy * t135);
     let t188 = (p.arm_f_j_com_x * t184 - p.arm_f_j_com_y * t183)
@@ -3768,6 +3774,7 @@ pub fn inverse_dynamics(
         + ((p.arm_g_j_inertia_xx * t50 - p.arm_g_j_inertia_zz * t50) + p.arm_g_j_inertia_yy * t141);
     let t194 = (p.arm_g_j_com_x * t190 - p.arm_g_j_com_y * t189)
         + ((p.arm_g_j_inertia_yy * t49 - p.arm_g_j_inertia_xx * t49) + p.arm_g_j_inertia_zz * t142);
+    tau[12] = t194;
     let t195 = p.arm_h_j_mass * ((w_arm_h_j_y * t87 - w_arm_h_j_z * t86)
             + ((c_arm_h_j * t143 - s_arm_h_j * t144)
                     + (p.arm_h_j_com_z * t147 - p.arm_h_j_com_y * t146)));
@@ -3784,6 +3791,7 @@ pub fn inverse_dynamics(
         + ((p.arm_h_j_inertia_zz * t57 - p.arm_h_j_inertia_yy * t57) + p.arm_h_j_inertia_xx * t145);
     let t199 = (p.arm_h_j_com_z * t195 - p.arm_h_j_com_x * t197)
         + ((p.arm_h_j_inertia_xx * t55 - p.arm_h_j_inertia_zz * t55) + p.arm_h_j_inertia_yy * t147);
+    tau[13] = t199;
     let t200 = (p.arm_h_j_com_x * t196 - p.arm_h_j_com_y * t195)
         + ((p.arm_h_j_inertia_yy * t56 - p.arm_h_j_inertia_xx * t56) + p.arm_h_j_inertia_zz * t146);
     let t201 = p.arm_i_j_mass * ((w_arm_i_j_y * t90 - w_arm_i_j_z * t89)
@@ -3800,6 +3808,7 @@ pub fn inverse_dynamics(
                     + (p.arm_i_j_com_y * t152 - p.arm_i_j_com_x * t150)));
     let t204 = (p.arm_i_j_com_y * t203 - p.arm_i_j_com_z * t202)
         + ((p.arm_i_j_inertia_zz * t61 - p.arm_i_j_inertia_yy * t61) + p.arm_i_j_inertia_xx * t152);
+    tau[14] = t204;
     let t205 = (p.arm_i_j_com_z * t201 - p.arm_i_j_com_x * t203)
         + ((p.arm_i_j_inertia_xx * t63 - p.arm_i_j_inertia_zz * t63) + p.arm_i_j_inertia_yy * t150);
     let t206 = (p.arm_i_j_com_x * t202 - p.arm_i_j_com_y * t201)
@@ -3876,6 +3885,12 @@ pub fn inverse_dynamics(
                     + (p.arm_b_mount_z * t221 - p.arm_b_mount_x * t222)))
         + (((s_arm_a_j * t156 + c_arm_a_j * t157) + p.arm_a_j_origin_z * t223)
                 + (p.arm_a_mount_z * t223 - p.arm_a_mount_x * t155));
+    tau[5] = (p.corner_two_point_x * t2 * t94 + p.corner_two_point_z * t3 * t94
+            + p.corner_one_point_x * t2 * t92 + p.corner_one_point_z * t3 * t92)
+        + (c_ang_c * (c_ang_b * p.corner_two_point_x * t93 + c_ang_b * p.corner_one_point_x * t91)
+                - s_ang_c * (-c_ang_b * p.corner_two_point_z * t93
+                        - c_ang_b * p.corner_one_point_z * t91))
+        + t229;
     let t230 = ((((((((((w_platform_x * t96 - w_platform_y * t95)
                                             + p.platform_inertia_zz * t104)
                                         + ((s_arm_i_j * t205 + c_arm_i_j * t206)
@@ -3892,12 +3907,6 @@ pub fn inverse_dynamics(
             + ((c_arm_b_j * t164 - s_arm_b_j * t162)
                     + (p.arm_b_mount_x * t160 - p.arm_b_mount_y * t221)))
         + (t158 + (p.arm_a_mount_x * t224 - p.arm_a_mount_y * t223));
-    let t231 = c_ang_c * t225 + s_ang_c * t227;
-    let t232 = c_ang_c * t227 - s_ang_c * t225;
-    let t233 = c_ang_b * t226 - s_ang_b * t232;
-    tau[0] = c_ang_a * t231 - s_ang_a * t233;
-    tau[1] = s_ang_a * t231 + c_ang_a * t233;
-    tau[2] = (-t94 - t92) + (-t93 - t91) + (s_ang_b * t226 + c_ang_b * t232);
     tau[3] = s_ang_b * t229 + c_ang_b * (c_ang_c * t230 - s_ang_c * t228);
     tau[4] = (s_ang_b * t11 * t94 + s_ang_b * t9 * t92 - s_ang_b * t10 * t94
             - c_ang_b * p.corner_two_point_y * t94 - s_ang_b * t8 * t92
@@ -3905,21 +3914,12 @@ pub fn inverse_dynamics(
         + (c_ang_b * (-p.corner_two_point_y * t93 - p.corner_one_point_y * t91)
                 - s_ang_b * (t93 * t10 + t91 * t8 - t93 * t11 - t91 * t9))
         + (c_ang_c * t228 + s_ang_c * t230);
-    tau[5] = (p.corner_two_point_x * t2 * t94 + p.corner_two_point_z * t3 * t94
-            + p.corner_one_point_x * t2 * t92 + p.corner_one_point_z * t3 * t92)
-        + (c_ang_c * (c_ang_b * p.corner_two_point_x * t93 + c_ang_b * p.corner_one_point_x * t91)
-                - s_ang_c * (-c_ang_b * p.corner_two_point_z * t93
-                        - c_ang_b * p.corner_one_point_z * t91))
-        + t229;
-    tau[6] = t158;
-    tau[7] = t163;
-    tau[8] = t168;
-    tau[9] = t176;
-    tau[10] = t181;
-    tau[11] = t186;
-    tau[12] = t194;
-    tau[13] = t199;
-    tau[14] = t204;
+    let t231 = c_ang_c * t225 + s_ang_c * t227;
+    let t232 = c_ang_c * t227 - s_ang_c * t225;
+    tau[2] = (-t94 - t92) + (-t93 - t91) + (s_ang_b * t226 + c_ang_b * t232);
+    let t233 = c_ang_b * t226 - s_ang_b * t232;
+    tau[0] = c_ang_a * t231 - s_ang_a * t233;
+    tau[1] = s_ang_a * t231 + c_ang_a * t233;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,7 +13,7 @@
 //   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: c4e9811b05a55d3ce13ee2e414c0907bdefb555cf3980dccfed627aeb637e6c2
+// Content sha256: e6a3a501ad18cec93013bafa22ead2d165f963bf095d14402ad5a4cd31cfddbf
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -78,6 +78,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let px = q[0];
     let py = q[1];
     let pz = q[2];
@@ -448,87 +458,6 @@ pub fn center_of_mass(
     let t301 = t215 * t294 - t216 * t293;
     let t302 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
         + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass;
-    let t303 = px * p.platform_mass + t224 + t233 + t242 + t251 + t260 + t269 + t278 + t287 + t296;
-    let t304 = py * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
-    let t305 = pz * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
-    let t306 = t303 - px * t302;
-    let t307 = t304 - py * t302;
-    let t308 = t305 - pz * t302;
-    let t309 = t224 - p.arm_a_j_mass * t51;
-    let t310 = t225 - p.arm_a_j_mass * t52;
-    let t311 = t226 - t15 * p.arm_a_j_mass;
-    let t312 = t233 - p.arm_b_j_mass * t55;
-    let t313 = t234 - p.arm_b_j_mass * t56;
-    let t314 = t235 - t19 * p.arm_b_j_mass;
-    let t315 = t242 - p.arm_c_j_mass * t59;
-    let t316 = t243 - p.arm_c_j_mass * t60;
-    let t317 = t244 - t24 * p.arm_c_j_mass;
-    let t318 = t251 - p.arm_d_j_mass * t63;
-    let t319 = t252 - p.arm_d_j_mass * t64;
-    let t320 = t253 - t27 * p.arm_d_j_mass;
-    let t321 = t260 - p.arm_e_j_mass * t67;
-    let t322 = t261 - p.arm_e_j_mass * t68;
-    let t323 = t262 - t31 * p.arm_e_j_mass;
-    let t324 = t269 - p.arm_f_j_mass * t71;
-    let t325 = t270 - p.arm_f_j_mass * t72;
-    let t326 = t271 - t36 * p.arm_f_j_mass;
-    let t327 = t278 - p.arm_g_j_mass * t75;
-    let t328 = t279 - p.arm_g_j_mass * t76;
-    let t329 = t280 - t39 * p.arm_g_j_mass;
-    let t330 = t287 - p.arm_h_j_mass * t79;
-    let t331 = t288 - p.arm_h_j_mass * t80;
-    let t332 = t289 - t43 * p.arm_h_j_mass;
-    let t333 = t296 - p.arm_i_j_mass * t83;
-    let t334 = t297 - p.arm_i_j_mass * t84;
-    let t335 = t298 - t48 * p.arm_i_j_mass;
-    com[0] = t303 / t302;
-    com[1] = t304 / t302;
-    com[2] = t305 / t302;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -t307 / t302;
-    com_jacobian[0][4] = s_ang_a * t308 / t302;
-    com_jacobian[0][5] = (t308 * t2 - s_ang_b * t307) / t302;
-    com_jacobian[0][6] = (t12 * t311 - t310 * t7) / t302;
-    com_jacobian[0][7] = (t314 * t2 - s_ang_b * t313) / t302;
-    com_jacobian[0][8] = (t11 * t317 + t316 * t8) / t302;
-    com_jacobian[0][9] = (t12 * t320 - t319 * t7) / t302;
-    com_jacobian[0][10] = (t323 * t2 - s_ang_b * t322) / t302;
-    com_jacobian[0][11] = (t11 * t326 + t325 * t8) / t302;
-    com_jacobian[0][12] = (t12 * t329 - t328 * t7) / t302;
-    com_jacobian[0][13] = (t332 * t2 - s_ang_b * t331) / t302;
-    com_jacobian[0][14] = (t11 * t335 + t334 * t8) / t302;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = t306 / t302;
-    com_jacobian[1][4] = -c_ang_a * t308 / t302;
-    com_jacobian[1][5] = (s_ang_b * t306 + t308 * t3) / t302;
-    com_jacobian[1][6] = (t309 * t7 - t10 * t311) / t302;
-    com_jacobian[1][7] = (s_ang_b * t312 + t314 * t3) / t302;
-    com_jacobian[1][8] = (-t9 * t317 - t315 * t8) / t302;
-    com_jacobian[1][9] = (t318 * t7 - t10 * t320) / t302;
-    com_jacobian[1][10] = (s_ang_b * t321 + t323 * t3) / t302;
-    com_jacobian[1][11] = (-t9 * t326 - t324 * t8) / t302;
-    com_jacobian[1][12] = (t327 * t7 - t10 * t329) / t302;
-    com_jacobian[1][13] = (s_ang_b * t330 + t332 * t3) / t302;
-    com_jacobian[1][14] = (-t9 * t335 - t333 * t8) / t302;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (c_ang_a * t307 - s_ang_a * t306) / t302;
-    com_jacobian[2][5] = (-t306 * t2 - t307 * t3) / t302;
-    com_jacobian[2][6] = (t10 * t310 - t12 * t309) / t302;
-    com_jacobian[2][7] = (-t312 * t2 - t313 * t3) / t302;
-    com_jacobian[2][8] = (t9 * t316 - t11 * t315) / t302;
-    com_jacobian[2][9] = (t10 * t319 - t12 * t318) / t302;
-    com_jacobian[2][10] = (-t321 * t2 - t322 * t3) / t302;
-    com_jacobian[2][11] = (t9 * t325 - t11 * t324) / t302;
-    com_jacobian[2][12] = (t10 * t328 - t12 * t327) / t302;
-    com_jacobian[2][13] = (-t330 * t2 - t331 * t3) / t302;
-    com_jacobian[2][14] = (t9 * t334 - t11 * t333) / t302;
     com_bias[0] = (p.arm_a_j_mass * ((((t13 * t99 - t50 * t87) + (t92 * t103 - t94 * t102))
                     + ((t14 * t99 - p.arm_a_j_origin_z * t89) + (t92 * t106 - t94 * t105)))
                 + ((t112 * t223 - t113 * t222) + (t109 * t229 - t110 * t228)))
@@ -619,6 +548,77 @@ pub fn center_of_mass(
                         + ((p.arm_i_j_origin_z * t98 - p.arm_i_j_origin_z * t100)
                                 + (t90 * t212 - t92 * t211)))
                     + ((t218 * t294 - t219 * t293) + (t215 * t300 - t216 * t299)))) / t302;
+    let t303 = px * p.platform_mass + t224 + t233 + t242 + t251 + t260 + t269 + t278 + t287 + t296;
+    com[0] = t303 / t302;
+    let t304 = py * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
+    com[1] = t304 / t302;
+    let t305 = pz * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
+    com[2] = t305 / t302;
+    let t306 = t303 - px * t302;
+    com_jacobian[1][3] = t306 / t302;
+    let t307 = t304 - py * t302;
+    com_jacobian[0][3] = -t307 / t302;
+    com_jacobian[2][4] = (c_ang_a * t307 - s_ang_a * t306) / t302;
+    com_jacobian[2][5] = (-t306 * t2 - t307 * t3) / t302;
+    let t308 = t305 - pz * t302;
+    com_jacobian[0][4] = s_ang_a * t308 / t302;
+    com_jacobian[0][5] = (t308 * t2 - s_ang_b * t307) / t302;
+    com_jacobian[1][4] = -c_ang_a * t308 / t302;
+    com_jacobian[1][5] = (s_ang_b * t306 + t308 * t3) / t302;
+    let t309 = t224 - p.arm_a_j_mass * t51;
+    let t310 = t225 - p.arm_a_j_mass * t52;
+    com_jacobian[2][6] = (t10 * t310 - t12 * t309) / t302;
+    let t311 = t226 - t15 * p.arm_a_j_mass;
+    com_jacobian[0][6] = (t12 * t311 - t310 * t7) / t302;
+    com_jacobian[1][6] = (t309 * t7 - t10 * t311) / t302;
+    let t312 = t233 - p.arm_b_j_mass * t55;
+    let t313 = t234 - p.arm_b_j_mass * t56;
+    com_jacobian[2][7] = (-t312 * t2 - t313 * t3) / t302;
+    let t314 = t235 - t19 * p.arm_b_j_mass;
+    com_jacobian[0][7] = (t314 * t2 - s_ang_b * t313) / t302;
+    com_jacobian[1][7] = (s_ang_b * t312 + t314 * t3) / t302;
+    let t315 = t242 - p.arm_c_j_mass * t59;
+    let t316 = t243 - p.arm_c_j_mass * t60;
+    com_jacobian[2][8] = (t9 * t316 - t11 * t315) / t302;
+    let t317 = t244 - t24 * p.arm_c_j_mass;
+    com_jacobian[0][8] = (t11 * t317 + t316 * t8) / t302;
+    com_jacobian[1][8] = (-t9 * t317 - t315 * t8) / t302;
+    let t318 = t251 - p.arm_d_j_mass * t63;
+    let t319 = t252 - p.arm_d_j_mass * t64;
+    com_jacobian[2][9] = (t10 * t319 - t12 * t318) / t302;
+    let t320 = t253 - t27 * p.arm_d_j_mass;
+    com_jacobian[0][9] = (t12 * t320 - t319 * t7) / t302;
+    com_jacobian[1][9] = (t318 * t7 - t10 * t320) / t302;
+    let t321 = t260 - p.arm_e_j_mass * t67;
+    let t322 = t261 - p.arm_e_j_mass * t68;
+    com_jacobian[2][10] = (-t321 * t2 - t322 * t3) / t302;
+    let t323 = t262 - t31 * p.arm_e_j_mass;
+    com_jacobian[0][10] = (t323 * t2 - s_ang_b * t322) / t302;
+    com_jacobian[1][10] = (s_ang_b * t321 + t323 * t3) / t302;
+    let t324 = t269 - p.arm_f_j_mass * t71;
+    let t325 = t270 - p.arm_f_j_mass * t72;
+    com_jacobian[2][11] = (t9 * t325 - t11 * t324) / t302;
+    let t326 = t271 - t36 * p.arm_f_j_mass;
+    com_jacobian[0][11] = (t11 * t326 + t325 * t8) / t302;
+    com_jacobian[1][11] = (-t9 * t326 - t324 * t8) / t302;
+    let t327 = t278 - p.arm_g_j_mass * t75;
+    let t328 = t279 - p.arm_g_j_mass * t76;
+    com_jacobian[2][12] = (t10 * t328 - t12 * t327) / t302;
+    let t329 = t280 - t39 * p.arm_g_j_mass;
+    com_jacobian[0][12] = (t12 * t329 - t328 * t7) / t302;
+    com_jacobian[1][12] = (t327 * t7 - t10 * t329) / t302;
+    let t330 = t287 - p.arm_h_j_mass * t79;
+    let t331 = t288 - p.arm_h_j_mass * t80;
+    com_jacobian[2][13] = (-t330 * t2 - t331 * t3) / t302;
+    let t332 = t289 - t43 * p.arm_h_j_mass;
+    com_jacobian[0][13] = (t332 * t2 - s_ang_b * t331) / t302;
+    com_jacobian[1][13] = (s_ang_b * t330 + t332 * t3) / t302;
+    let t333 = t296 - p.arm_i_j_mass * t83;
+    let t334 = t297 - p.arm_i_j_mass * t84;
+    com_jacobian[2][14] = (t9 * t334 - t11 * t333) / t302;
+    let t335 = t298 - t48 * p.arm_i_j_mass;
+    com_jacobian[0][14] = (t11 * t335 + t334 * t8) / t302;
+    com_jacobian[1][14] = (-t9 * t335 - t333 * t8) / t302;
 }
 
 /// Total mass of the platform and every link, kg.

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  6229 add  7842 mul  12 div  18 sin/cos
-// Content sha256: 508d360bd108788cc7d86a141d1ebb991ef83f910dd4b0f7ac3bfee326e73b7e
+// Content sha256: b29079e401adeca9038bf9caaf04d14160e42d34cc0e49f6e99326cbda3c5080
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -32,46 +32,178 @@ pub fn inverse_dynamics_derivatives(
     let (
         pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw, c_yaw,
         s_roll, c_roll, t0, t1, t2, t3, s_pitch, c_pitch, t4, t7, t8, t11, w_platform_x,
-        w_platform_z, t12, w_platform_y, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22, t23, t26,
-        t33, t40, t47, t52, t54, t55, t56, t57, t58, t59, t60, s_a1_q1, c_a1_q1, t61, t63,
-        w_a1_q1_x, w_a1_q1_y, w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77,
-        t78, t79, t80, s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z, w_a1_q2_y, t85,
-        t86, t87, t88, t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99, s_a1_q3, c_a1_q3,
-        t100, t102, w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106, t107, t108, t109, t110,
-        t111, t112, t113, t114, t115, t116, t117, t118, t119, t121, t122, t123, t124, t125, t126,
-        t127, s_a2_q1, c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z, t133, t134, t135, t136,
-        t137, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, s_a2_q2, c_a2_q2, t148,
-        t149, t150, t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y, t152, t153, t154, t155, t156, t157, t158,
-        t159, t160, t161, t162, t163, t164, t165, t166, s_a2_q3, c_a2_q3, t167, t169, w_a2_q3_x,
-        t170, w_a2_q3_z, w_a2_q3_y, t171, t172, t173, t174, t175, t176, t177, t178, t179, t180,
-        t181, t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194, t195,
-        t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207, t208, t209, t210,
-        t211, t212, t213, t214, t222, t224, t225, t226, t227, t229, t231, t233, t241, t243, t244,
-        t245, t246, t248, t250, t260, t266, t269, t275, t294, t300, t303, t309, t326, t329, t331,
-        t332, t336, t337, t338, t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349,
-        t350, t351, t352, t353, t354, t357, t358, t359, t360, t361, t362, t363, t364, t365, t366,
-        t367, t368, t369, t370, t373, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383,
-        t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396, t397, t398,
-        t399, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t415,
-        t416, t417, t418, t420, t421, t422, t423, t424, t425, t426, t427, t428, t430, t431, t432,
-        t433, t434, t436, t437, t438, t439, t440, t441, t442, t443, t444, t456, t462, t463, t466,
-        t467, t472, t473, t474, t475, t476, t477, t482, t483, t488, t489, t492, t493, t498, t499,
-        t500, t501, t502, t503, t508, t509, t511, t519, t528, t530, t531, t532, t533, t535, t536,
-        t541, t543, t544, t546, t547, t548, t549, t550, t551, t557, t558, t559, t561, t562, t564,
-        t565, t566, t567, t568, t569, t570, t571, t573, t574, t579, t581, t582, t584, t585, t586,
-        t587, t588, t589, t595, t596, t597, t599, t600, t602, t603, t604, t605, t610, t612, t613,
-        t615, t616, t618, t619, t620, t621, t622, t623, t624, t626, t627, t628, t629, t630, t631,
-        t632, t633, t634, t635, t636, t637, t638, t639, t640, t641, t642, t643, t644, t645, t646,
-        t647, t684, t687, t688, t689, t693, t694, t699, t700, t702, t703, t704, t705, t706, t711,
-        t712, t714, t715, t721, t729, t743, t762, t764, t768, t775, t788, t811, t814, t815, t816,
-        t817, t818, t819, t820, t821, t822, t823, t824, t830, t831, t838, t839, t841, t842, t843,
-        t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857, t858,
-        t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873,
-        t874, t875, t876, t877, t878, t879, t881, t883, t885, t888, t889, t890, t891, t893, t896,
-        t897, t898, t903, t904, t905, t906, t907, t908, t909, t910, t912, t913, t915, t916, t917,
-        t918, t919, t920, t921, t922, t923, t924, t925, t926, t927, t928, t929,
+        w_platform_z, t12, w_platform_y, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22, t23, t52,
+        t54, t55, t56, t57, t58, t59, t60, s_a1_q1, c_a1_q1, t61, t63, w_a1_q1_x, w_a1_q1_y,
+        w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77, t78, t79, t80,
+        s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z, w_a1_q2_y, t85, t86, t87, t88,
+        t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99, s_a1_q3, c_a1_q3, t100, t102,
+        w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106, t107, t108, t109, t110, t111, t112,
+        t113, t114, t115, t116, t117, t118, t119, t121, t122, t123, t124, t125, t126, t127, s_a2_q1,
+        c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z, t133, t134, t135, t136, t137, t138,
+        t139, t140, t141, t142, t143, t144, t145, t146, t147, s_a2_q2, c_a2_q2, t148, t149, t150,
+        t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y, t152, t153, t154, t155, t156, t157, t158, t159, t160,
+        t161, t162, t163, t164, t165, t166, s_a2_q3, c_a2_q3, t167, t169, w_a2_q3_x, t170,
+        w_a2_q3_z, w_a2_q3_y, t171, t172, t173, t174, t175, t176, t177, t178, t179, t180, t181,
+        t182, t183, t184, t185, t186, t189, t192, t195, t198, t199, t200, t201, t202, t203, t204,
+        t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t233, t382, t383, t384, t385,
+        t386, t388, t390, t391, t392, t393, t394, t396, t398, t399, t400, t401, t402, t404, t406,
+        t407, t408, t409, t410, t412, t414, t415, t416, t417, t418, t420, t421, t422, t423, t424,
+        t425, t426, t427, t428, t430, t431, t432, t433, t434, t436, t437, t438, t439, t440, t441,
+        t442, t456, t462, t463, t466, t467, t472, t473, t474, t475, t476, t477, t482, t483, t488,
+        t489, t492, t493, t498, t499, t500, t501, t502, t503, t508, t509, t511, t530, t531, t532,
+        t533, t535, t536, t543, t544, t546, t547, t548, t549, t550, t551, t558, t559, t561, t562,
+        t564, t565, t566, t567, t568, t569, t570, t571, t573, t574, t581, t582, t584, t585, t586,
+        t587, t588, t589, t596, t597, t599, t600, t602, t603, t604, t605, t612, t613, t615, t616,
+        t618, t619, t620, t621, t632, t633, t634, t635, t636, t637, t638, t639, t640, t641, t642,
+        t643, t644, t645, t646, t647, t711, t712, t714, t715, t721, t729, t743, t762, t764, t768,
+        t775, t788, t821, t822, t823, t824, t846, t847, t848, t849, t850, t851, t852, t853, t854,
+        t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869,
+        t870, t871, t872, t873, t874, t875, t876, t877, t878, t879, t880, t881, t882, t883, t884,
+        t885, t886, t887, t888, t889, t890, t891,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        dtau_dq[0][0] = 0.0;
+        dtau_dq[0][1] = 0.0;
+        dtau_dq[0][2] = 0.0;
+        dtau_dq[1][0] = 0.0;
+        dtau_dq[1][1] = 0.0;
+        dtau_dq[1][2] = 0.0;
+        dtau_dq[2][0] = 0.0;
+        dtau_dq[2][1] = 0.0;
+        dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
+            + p.rear_right_stiffness;
+        dtau_dq[3][0] = 0.0;
+        dtau_dq[3][1] = 0.0;
+        dtau_dq[3][2] = 0.0;
+        dtau_dq[4][0] = 0.0;
+        dtau_dq[4][1] = 0.0;
+        dtau_dq[5][0] = 0.0;
+        dtau_dq[5][1] = 0.0;
+        dtau_dq[6][0] = 0.0;
+        dtau_dq[6][1] = 0.0;
+        dtau_dq[6][2] = 0.0;
+        dtau_dq[6][9] = 0.0;
+        dtau_dq[6][10] = 0.0;
+        dtau_dq[6][11] = 0.0;
+        dtau_dq[7][0] = 0.0;
+        dtau_dq[7][1] = 0.0;
+        dtau_dq[7][2] = 0.0;
+        dtau_dq[7][9] = 0.0;
+        dtau_dq[7][10] = 0.0;
+        dtau_dq[7][11] = 0.0;
+        dtau_dq[8][0] = 0.0;
+        dtau_dq[8][1] = 0.0;
+        dtau_dq[8][2] = 0.0;
+        dtau_dq[8][9] = 0.0;
+        dtau_dq[8][10] = 0.0;
+        dtau_dq[8][11] = 0.0;
+        dtau_dq[9][0] = 0.0;
+        dtau_dq[9][1] = 0.0;
+        dtau_dq[9][2] = 0.0;
+        dtau_dq[9][6] = 0.0;
+        dtau_dq[9][7] = 0.0;
+        dtau_dq[9][8] = 0.0;
+        dtau_dq[10][0] = 0.0;
+        dtau_dq[10][1] = 0.0;
+        dtau_dq[10][2] = 0.0;
+        dtau_dq[10][6] = 0.0;
+        dtau_dq[10][7] = 0.0;
+        dtau_dq[10][8] = 0.0;
+        dtau_dq[11][0] = 0.0;
+        dtau_dq[11][1] = 0.0;
+        dtau_dq[11][2] = 0.0;
+        dtau_dq[11][6] = 0.0;
+        dtau_dq[11][7] = 0.0;
+        dtau_dq[11][8] = 0.0;
+        dtau_dqd[0][0] = 0.0;
+        dtau_dqd[0][1] = 0.0;
+        dtau_dqd[0][2] = 0.0;
+        dtau_dqd[1][0] = 0.0;
+        dtau_dqd[1][1] = 0.0;
+        dtau_dqd[1][2] = 0.0;
+        dtau_dqd[2][0] = 0.0;
+        dtau_dqd[2][1] = 0.0;
+        dtau_dqd[2][2] = p.front_left_damping + p.front_right_damping + p.rear_left_damping
+            + p.rear_right_damping;
+        dtau_dqd[3][0] = 0.0;
+        dtau_dqd[3][1] = 0.0;
+        dtau_dqd[3][2] = 0.0;
+        dtau_dqd[4][0] = 0.0;
+        dtau_dqd[4][1] = 0.0;
+        dtau_dqd[5][0] = 0.0;
+        dtau_dqd[5][1] = 0.0;
+        dtau_dqd[6][0] = 0.0;
+        dtau_dqd[6][1] = 0.0;
+        dtau_dqd[6][2] = 0.0;
+        dtau_dqd[6][9] = 0.0;
+        dtau_dqd[6][10] = 0.0;
+        dtau_dqd[6][11] = 0.0;
+        dtau_dqd[7][0] = 0.0;
+        dtau_dqd[7][1] = 0.0;
+        dtau_dqd[7][2] = 0.0;
+        dtau_dqd[7][9] = 0.0;
+        dtau_dqd[7][10] = 0.0;
+        dtau_dqd[7][11] = 0.0;
+        dtau_dqd[8][0] = 0.0;
+        dtau_dqd[8][1] = 0.0;
+        dtau_dqd[8][2] = 0.0;
+        dtau_dqd[8][8] = 0.0;
+        dtau_dqd[8][9] = 0.0;
+        dtau_dqd[8][10] = 0.0;
+        dtau_dqd[8][11] = 0.0;
+        dtau_dqd[9][0] = 0.0;
+        dtau_dqd[9][1] = 0.0;
+        dtau_dqd[9][2] = 0.0;
+        dtau_dqd[9][6] = 0.0;
+        dtau_dqd[9][7] = 0.0;
+        dtau_dqd[9][8] = 0.0;
+        dtau_dqd[10][0] = 0.0;
+        dtau_dqd[10][1] = 0.0;
+        dtau_dqd[10][2] = 0.0;
+        dtau_dqd[10][6] = 0.0;
+        dtau_dqd[10][7] = 0.0;
+        dtau_dqd[10][8] = 0.0;
+        dtau_dqd[11][0] = 0.0;
+        dtau_dqd[11][1] = 0.0;
+        dtau_dqd[11][2] = 0.0;
+        dtau_dqd[11][6] = 0.0;
+        dtau_dqd[11][7] = 0.0;
+        dtau_dqd[11][8] = 0.0;
+        dtau_dqd[11][11] = 0.0;
+        dtau_dqdd[0][1] = 0.0;
+        dtau_dqdd[1][0] = 0.0;
+        dtau_dqdd[0][2] = 0.0;
+        dtau_dqdd[2][0] = 0.0;
+        dtau_dqdd[1][2] = 0.0;
+        dtau_dqdd[2][1] = 0.0;
+        dtau_dqdd[2][3] = 0.0;
+        dtau_dqdd[3][2] = 0.0;
+        dtau_dqdd[6][7] = 0.0;
+        dtau_dqdd[7][6] = 0.0;
+        dtau_dqdd[6][8] = 0.0;
+        dtau_dqdd[8][6] = 0.0;
+        dtau_dqdd[6][9] = 0.0;
+        dtau_dqdd[9][6] = 0.0;
+        dtau_dqdd[6][10] = 0.0;
+        dtau_dqdd[10][6] = 0.0;
+        dtau_dqdd[6][11] = 0.0;
+        dtau_dqdd[11][6] = 0.0;
+        dtau_dqdd[7][9] = 0.0;
+        dtau_dqdd[9][7] = 0.0;
+        dtau_dqdd[7][10] = 0.0;
+        dtau_dqdd[10][7] = 0.0;
+        dtau_dqdd[7][11] = 0.0;
+        dtau_dqdd[11][7] = 0.0;
+        dtau_dqdd[8][9] = 0.0;
+        dtau_dqdd[9][8] = 0.0;
+        dtau_dqdd[8][10] = 0.0;
+        dtau_dqdd[10][8] = 0.0;
+        dtau_dqdd[8][11] = 0.0;
+        dtau_dqdd[11][8] = 0.0;
+        dtau_dqdd[9][10] = 0.0;
+        dtau_dqdd[10][9] = 0.0;
+        dtau_dqdd[9][11] = 0.0;
+        dtau_dqdd[11][9] = 0.0;
         let z = q[2];
         let yaw = q[3];
         let roll = q[4];
@@ -388,12 +520,24 @@ pub fn inverse_dynamics_derivatives(
         let t223 = c_a1_q1 * t221;
         let t224 = s_pitch * t219 + t221 * t61;
         let t225 = c_pitch * t219 - s_pitch * t223;
+        let dtau_dqdd_2_8 = c_roll * t225 + s_roll * t222;
+        dtau_dqdd[2][8] = dtau_dqdd_2_8;
+        dtau_dqdd[8][2] = dtau_dqdd_2_8;
         let t226 = c_roll * t222 - s_roll * t225;
+        let dtau_dqdd_0_8 = c_yaw * t224 - s_yaw * t226;
+        dtau_dqdd[0][8] = dtau_dqdd_0_8;
+        dtau_dqdd[8][0] = dtau_dqdd_0_8;
+        let dtau_dqdd_1_8 = c_yaw * t226 + s_yaw * t224;
+        dtau_dqdd[1][8] = dtau_dqdd_1_8;
+        dtau_dqdd[8][1] = dtau_dqdd_1_8;
         let t227 = p.a1_mount_x * t222 - p.a1_mount_y * t223;
         let t228 = p.a1_q3_com_x * t109;
         let t229 = p.a1_q3_inertia_yy + t228;
+        dtau_dqdd[8][8] = t229;
         let t230 = p.a1_q3_origin_x * t216;
         let t231 = t229 + t230;
+        dtau_dqdd[7][8] = t231;
+        dtau_dqdd[8][7] = t231;
         let t232 = p.a1_q2_origin_z * t221 + t231;
         let t233 = -t168 + c_a2_q2 * c_a2_q3;
         let t234 = p.a2_q2_com_x * t154;
@@ -407,12 +551,24 @@ pub fn inverse_dynamics_derivatives(
         let t242 = c_a2_q1 * t240;
         let t243 = s_pitch * t238 + t240 * t128;
         let t244 = c_pitch * t238 - s_pitch * t242;
+        let dtau_dqdd_2_11 = c_roll * t244 + s_roll * t241;
+        dtau_dqdd[2][11] = dtau_dqdd_2_11;
+        dtau_dqdd[11][2] = dtau_dqdd_2_11;
         let t245 = c_roll * t241 - s_roll * t244;
+        let dtau_dqdd_0_11 = c_yaw * t243 - s_yaw * t245;
+        dtau_dqdd[0][11] = dtau_dqdd_0_11;
+        dtau_dqdd[11][0] = dtau_dqdd_0_11;
+        let dtau_dqdd_1_11 = c_yaw * t245 + s_yaw * t243;
+        dtau_dqdd[1][11] = dtau_dqdd_1_11;
+        dtau_dqdd[11][1] = dtau_dqdd_1_11;
         let t246 = p.a2_mount_x * t241 - p.a2_mount_y * t242;
         let t247 = p.a2_q3_com_x * t176;
         let t248 = p.a2_q3_inertia_yy + t247;
+        dtau_dqdd[11][11] = t248;
         let t249 = p.a2_q3_origin_x * t235;
         let t250 = t248 + t249;
+        dtau_dqdd[10][11] = t250;
+        dtau_dqdd[11][10] = t250;
         let t251 = p.a2_q2_origin_z * t240 + t250;
         let t252 = p.a1_q1_com_z * t68;
         let t253 = p.a1_q3_inertia_zz + t228;
@@ -423,6 +579,7 @@ pub fn inverse_dynamics_derivatives(
         let t258 = c_a2_q3 * t257 + p.a2_q3_origin_x * t236;
         let t259 = p.a2_q3_origin_x * t175 + 2.0 * t249;
         let t260 = (p.a2_q2_inertia_yy + t234) + (t248 + t259);
+        dtau_dqdd[10][10] = t260;
         let t261 = (p.a2_q2_inertia_zz + t234) + (c_a2_q3 * c_a2_q3 * t256 + t259);
         let t262 = p.a2_q2_mass + p.a2_q3_mass;
         let t263 = p.a2_q2_origin_z * t262;
@@ -438,6 +595,7 @@ pub fn inverse_dynamics_derivatives(
         let t273 = c_a2_q2 * t258;
         let t274 = t273 + s_a2_q2 * t261;
         let t275 = c_a2_q2 * (-t271 + c_a2_q2 * t261) - s_a2_q2 * (t273 - t168 * t257);
+        dtau_dqdd[9][9] = t275;
         let t276 = p.a2_q2_origin_z * t268;
         let t277 = p.a2_q2_origin_z * t263 + 2.0 * t276;
         let t278 = (c_a2_q2 * t274 - s_a2_q2 * t272) - p.a2_q2_origin_z * t265;
@@ -458,6 +616,7 @@ pub fn inverse_dynamics_derivatives(
         let t292 = c_a1_q3 * t254 + p.a1_q3_origin_x * t217;
         let t293 = p.a1_q3_origin_x * t108 + 2.0 * t230;
         let t294 = (p.a1_q2_inertia_yy + t215) + (t229 + t293);
+        dtau_dqdd[7][7] = t294;
         let t295 = (p.a1_q2_inertia_zz + t215) + (c_a1_q3 * c_a1_q3 * t253 + t293);
         let t296 = p.a1_q2_mass + p.a1_q3_mass;
         let t297 = p.a1_q2_origin_z * t296;
@@ -473,6 +632,7 @@ pub fn inverse_dynamics_derivatives(
         let t307 = c_a1_q2 * t292;
         let t308 = t307 + s_a1_q2 * t295;
         let t309 = c_a1_q2 * (-t305 + c_a1_q2 * t295) - s_a1_q2 * (t307 - t101 * t254);
+        dtau_dqdd[6][6] = t309;
         let t310 = p.a1_q2_origin_z * t302;
         let t311 = p.a1_q2_origin_z * t297 + 2.0 * t310;
         let t312 = (c_a1_q2 * t308 - s_a1_q2 * t306) - p.a1_q2_origin_z * t299;
@@ -502,11 +662,15 @@ pub fn inverse_dynamics_derivatives(
         let t329 = (p.platform_inertia_yy
                 + ((t279 * t132 + t280 * t129) - p.a2_mount_y * t283 - 2.0 * t286 + t289))
             + ((t313 * t65 + t314 * t62) - p.a1_mount_y * t317 - 2.0 * t320 + t323);
+        dtau_dqdd[5][5] = t329;
         let t330 = (-p.a2_mount_z * t283 - p.a2_mount_y * t284 + t291)
             + (-p.a1_mount_z * t317 - p.a1_mount_y * t318 + t325);
         let t331 = (p.platform_inertia_zz + (t275 - t281 * t120 - 2.0 * t288 + t289))
             + (t309 - t315 * t53 - 2.0 * t322 + t323);
         let t332 = (p.platform_mass + t281) + t315;
+        dtau_dqdd[0][0] = t332;
+        dtau_dqdd[1][1] = t332;
+        dtau_dqdd[2][2] = t332;
         let t333 = (t266 + t282) + (t300 + t316);
         let t334 = (t267 + t283) + (t301 + t317);
         let t335 = (t284 + p.a2_mount_z * t281) + (t318 + p.a1_mount_z * t315);
@@ -515,46 +679,165 @@ pub fn inverse_dynamics_derivatives(
         let t338 = s_pitch * t328;
         let t339 = c_pitch * t326 + t338;
         let t340 = c_pitch * t327 + s_pitch * t330;
+        dtau_dqdd[4][5] = t340;
+        dtau_dqdd[5][4] = t340;
         let t341 = c_pitch * t328;
         let t342 = t341 + s_pitch * t331;
+        let dtau_dqdd_3_4 = s_roll * t340 + c_roll * (c_pitch * t342 - s_pitch * t339);
+        dtau_dqdd[3][4] = dtau_dqdd_3_4;
+        dtau_dqdd[4][3] = dtau_dqdd_3_4;
+        dtau_dqdd[4][4] = c_pitch * t339 + s_pitch * t342;
         let t343 = c_pitch * t330 - s_pitch * t327;
         let t344 = c_roll * t334 - s_roll * t337;
+        let dtau_dqdd_0_3 = -s_yaw * t336 - c_yaw * t344;
+        dtau_dqdd[0][3] = dtau_dqdd_0_3;
+        dtau_dqdd[3][0] = dtau_dqdd_0_3;
+        let dtau_dqdd_1_3 = c_yaw * t336 - s_yaw * t344;
+        dtau_dqdd[1][3] = dtau_dqdd_1_3;
+        dtau_dqdd[3][1] = dtau_dqdd_1_3;
+        dtau_dqdd[2][4] = t344;
+        dtau_dqdd[4][2] = t344;
         let t345 = c_roll * t343 + s_roll * t329;
+        dtau_dqdd[3][3] = s_roll * t345
+            + c_roll * (s_roll * t343
+                    + c_roll * (c_pitch * (-t338 + c_pitch * t331)
+                            - s_pitch * (t341 - s_pitch * t326)));
+        dtau_dqdd[3][5] = t345;
+        dtau_dqdd[5][3] = t345;
         let t346 = -s_roll * t334 - c_roll * t337;
+        let dtau_dqdd_0_4 = -s_yaw * t346;
+        dtau_dqdd[0][4] = dtau_dqdd_0_4;
+        dtau_dqdd[4][0] = dtau_dqdd_0_4;
+        let dtau_dqdd_1_4 = c_yaw * t346;
+        dtau_dqdd[1][4] = dtau_dqdd_1_4;
+        dtau_dqdd[4][1] = dtau_dqdd_1_4;
         let t347 = -t336;
+        let dtau_dqdd_2_5 = c_roll * t347;
+        dtau_dqdd[2][5] = dtau_dqdd_2_5;
+        dtau_dqdd[5][2] = dtau_dqdd_2_5;
         let t348 = s_roll * t347;
+        let dtau_dqdd_0_5 = c_yaw * t337 + s_yaw * t348;
+        dtau_dqdd[0][5] = dtau_dqdd_0_5;
+        dtau_dqdd[5][0] = dtau_dqdd_0_5;
+        let dtau_dqdd_1_5 = s_yaw * t337 - c_yaw * t348;
+        dtau_dqdd[1][5] = dtau_dqdd_1_5;
+        dtau_dqdd[5][1] = dtau_dqdd_1_5;
         let t349 = t324;
         let t350 = t325;
+        dtau_dqdd[5][6] = t350;
+        dtau_dqdd[6][5] = t350;
         let t351 = t309 + (t321);
+        let dtau_dqdd_3_6 = s_roll * t350 + c_roll * (c_pitch * t351 - s_pitch * t349);
+        dtau_dqdd[3][6] = dtau_dqdd_3_6;
+        dtau_dqdd[6][3] = dtau_dqdd_3_6;
+        let dtau_dqdd_4_6 = c_pitch * t349 + s_pitch * t351;
+        dtau_dqdd[4][6] = dtau_dqdd_4_6;
+        dtau_dqdd[6][4] = dtau_dqdd_4_6;
         let t352 = t299 * t63;
         let t353 = s_pitch * t301;
+        let dtau_dqdd_2_6 = s_roll * t300 + c_roll * t353;
+        dtau_dqdd[2][6] = dtau_dqdd_2_6;
+        dtau_dqdd[6][2] = dtau_dqdd_2_6;
         let t354 = c_roll * t300 - s_roll * t353;
+        let dtau_dqdd_0_6 = -c_yaw * t352 - s_yaw * t354;
+        dtau_dqdd[0][6] = dtau_dqdd_0_6;
+        dtau_dqdd[6][0] = dtau_dqdd_0_6;
+        let dtau_dqdd_1_6 = c_yaw * t354 - s_yaw * t352;
+        dtau_dqdd[1][6] = dtau_dqdd_1_6;
+        dtau_dqdd[6][1] = dtau_dqdd_1_6;
         let t355 = -t299;
         let t356 = t294 + t310;
         let t357 = p.a1_mount_x * t303 - p.a1_mount_y * t304;
         let t358 = -s_a1_q1 * t356 + (p.a1_mount_y * t355 - p.a1_mount_z * t303);
+        let dtau_dqdd_4_7 = c_pitch * t358 + s_pitch * t357;
+        dtau_dqdd[4][7] = dtau_dqdd_4_7;
+        dtau_dqdd[7][4] = dtau_dqdd_4_7;
         let t359 = c_a1_q1 * t356 + (p.a1_mount_z * t304 - p.a1_mount_x * t355);
+        let dtau_dqdd_3_7 = s_roll * t359 + c_roll * (c_pitch * t357 - s_pitch * t358);
+        dtau_dqdd[3][7] = dtau_dqdd_3_7;
+        dtau_dqdd[7][3] = dtau_dqdd_3_7;
+        dtau_dqdd[5][7] = t359;
+        dtau_dqdd[7][5] = t359;
         let t360 = t302 * t61 + s_pitch * t355;
         let t361 = c_pitch * t355 - s_pitch * t304;
+        let dtau_dqdd_2_7 = s_roll * t303 + c_roll * t361;
+        dtau_dqdd[2][7] = dtau_dqdd_2_7;
+        dtau_dqdd[7][2] = dtau_dqdd_2_7;
         let t362 = c_roll * t303 - s_roll * t361;
+        let dtau_dqdd_0_7 = c_yaw * t360 - s_yaw * t362;
+        dtau_dqdd[0][7] = dtau_dqdd_0_7;
+        dtau_dqdd[7][0] = dtau_dqdd_0_7;
+        let dtau_dqdd_1_7 = s_yaw * t360 + c_yaw * t362;
+        dtau_dqdd[1][7] = dtau_dqdd_1_7;
+        dtau_dqdd[7][1] = dtau_dqdd_1_7;
         let t363 = -s_a1_q1 * t232 + (p.a1_mount_y * t219 - p.a1_mount_z * t222);
+        let dtau_dqdd_4_8 = s_pitch * t227 + c_pitch * t363;
+        dtau_dqdd[4][8] = dtau_dqdd_4_8;
+        dtau_dqdd[8][4] = dtau_dqdd_4_8;
         let t364 = c_a1_q1 * t232 + (p.a1_mount_z * t223 - p.a1_mount_x * t219);
+        let dtau_dqdd_3_8 = s_roll * t364 + c_roll * (c_pitch * t227 - s_pitch * t363);
+        dtau_dqdd[3][8] = dtau_dqdd_3_8;
+        dtau_dqdd[8][3] = dtau_dqdd_3_8;
+        dtau_dqdd[5][8] = t364;
+        dtau_dqdd[8][5] = t364;
         let t365 = t290;
         let t366 = t291;
+        dtau_dqdd[5][9] = t366;
+        dtau_dqdd[9][5] = t366;
         let t367 = t275 + (t287);
+        let dtau_dqdd_3_9 = s_roll * t366 + c_roll * (c_pitch * t367 - s_pitch * t365);
+        dtau_dqdd[3][9] = dtau_dqdd_3_9;
+        dtau_dqdd[9][3] = dtau_dqdd_3_9;
+        let dtau_dqdd_4_9 = c_pitch * t365 + s_pitch * t367;
+        dtau_dqdd[4][9] = dtau_dqdd_4_9;
+        dtau_dqdd[9][4] = dtau_dqdd_4_9;
         let t368 = t265 * t130;
         let t369 = s_pitch * t267;
+        let dtau_dqdd_2_9 = s_roll * t266 + c_roll * t369;
+        dtau_dqdd[2][9] = dtau_dqdd_2_9;
+        dtau_dqdd[9][2] = dtau_dqdd_2_9;
         let t370 = c_roll * t266 - s_roll * t369;
+        let dtau_dqdd_0_9 = -c_yaw * t368 - s_yaw * t370;
+        dtau_dqdd[0][9] = dtau_dqdd_0_9;
+        dtau_dqdd[9][0] = dtau_dqdd_0_9;
+        let dtau_dqdd_1_9 = c_yaw * t370 - s_yaw * t368;
+        dtau_dqdd[1][9] = dtau_dqdd_1_9;
+        dtau_dqdd[9][1] = dtau_dqdd_1_9;
         let t371 = -t265;
         let t372 = t260 + t276;
         let t373 = p.a2_mount_x * t269 - p.a2_mount_y * t270;
         let t374 = -s_a2_q1 * t372 + (p.a2_mount_y * t371 - p.a2_mount_z * t269);
+        let dtau_dqdd_4_10 = c_pitch * t374 + s_pitch * t373;
+        dtau_dqdd[4][10] = dtau_dqdd_4_10;
+        dtau_dqdd[10][4] = dtau_dqdd_4_10;
         let t375 = c_a2_q1 * t372 + (p.a2_mount_z * t270 - p.a2_mount_x * t371);
+        let dtau_dqdd_3_10 = s_roll * t375 + c_roll * (c_pitch * t373 - s_pitch * t374);
+        dtau_dqdd[3][10] = dtau_dqdd_3_10;
+        dtau_dqdd[10][3] = dtau_dqdd_3_10;
+        dtau_dqdd[5][10] = t375;
+        dtau_dqdd[10][5] = t375;
         let t376 = t268 * t128 + s_pitch * t371;
         let t377 = c_pitch * t371 - s_pitch * t270;
+        let dtau_dqdd_2_10 = s_roll * t269 + c_roll * t377;
+        dtau_dqdd[2][10] = dtau_dqdd_2_10;
+        dtau_dqdd[10][2] = dtau_dqdd_2_10;
         let t378 = c_roll * t269 - s_roll * t377;
+        let dtau_dqdd_0_10 = c_yaw * t376 - s_yaw * t378;
+        dtau_dqdd[0][10] = dtau_dqdd_0_10;
+        dtau_dqdd[10][0] = dtau_dqdd_0_10;
+        let dtau_dqdd_1_10 = s_yaw * t376 + c_yaw * t378;
+        dtau_dqdd[1][10] = dtau_dqdd_1_10;
+        dtau_dqdd[10][1] = dtau_dqdd_1_10;
         let t379 = -s_a2_q1 * t251 + (p.a2_mount_y * t238 - p.a2_mount_z * t241);
+        let dtau_dqdd_4_11 = s_pitch * t246 + c_pitch * t379;
+        dtau_dqdd[4][11] = dtau_dqdd_4_11;
+        dtau_dqdd[11][4] = dtau_dqdd_4_11;
         let t380 = c_a2_q1 * t251 + (p.a2_mount_z * t242 - p.a2_mount_x * t238);
+        let dtau_dqdd_3_11 = s_roll * t380 + c_roll * (c_pitch * t246 - s_pitch * t379);
+        dtau_dqdd[3][11] = dtau_dqdd_3_11;
+        dtau_dqdd[11][3] = dtau_dqdd_3_11;
+        dtau_dqdd[5][11] = t380;
+        dtau_dqdd[11][5] = t380;
         let t381 = p.rear_right_point_x * t9;
         let t382 = p.rear_right_damping * t381;
         let t383 = p.rear_right_point_x * t4;
@@ -585,6 +868,7 @@ pub fn inverse_dynamics_derivatives(
         let t408 = p.front_left_damping * t407;
         let t409 = p.front_left_point_z * t8;
         let t410 = p.front_left_damping * t409;
+        dtau_dqd[5][2] = -t384 - t386 - t392 - t394 - t400 - t402 - t408 - t410;
         let t411 = p.front_left_point_z * t5;
         let t412 = p.front_left_damping * t411;
         let t413 = pitch_dot * w_platform_x;
@@ -703,6 +987,7 @@ pub fn inverse_dynamics_derivatives(
             + ((w_a1_q2_x * t97 + (t470 + p.a1_q3_origin_x * t475)) + p.a1_q3_com_x * t481);
         let t518 = t428 + (t483 - p.a1_q3_com_x * t484);
         let t519 = -t518 * t109 + (-w_a1_q3_x * t116 + p.a1_q3_inertia_yy * t484);
+        tau[8] = t519;
         let t520 = t517 * t109 + (t430 + p.a1_q3_inertia_zz * t481);
         let t521 = w_a2_q1_x * t137 + (t492 + p.a2_q1_com_z * t491);
         let t522 = t431 + (t493 - p.a2_q1_com_z * t490);
@@ -713,6 +998,7 @@ pub fn inverse_dynamics_derivatives(
             + ((w_a2_q2_x * t164 + (t496 + p.a2_q3_origin_x * t501)) + p.a2_q3_com_x * t507);
         let t527 = t434 + (t509 - p.a2_q3_com_x * t510);
         let t528 = -t527 * t176 + (-w_a2_q3_x * t183 + p.a2_q3_inertia_yy * t510);
+        tau[11] = t528;
         let t529 = t526 * t176 + (t436 + p.a2_q3_inertia_zz * t507);
         let t530 = t525 * t173;
         let t531 = t527 * t174;
@@ -727,6 +1013,7 @@ pub fn inverse_dynamics_derivatives(
         let t540 = (w_a2_q2_y * t161 - w_a2_q2_z * t158) + (t437 + t535);
         let t541 = (-t524 * t154 + (-w_a2_q2_x * t161 + p.a2_q2_inertia_yy * t504))
             + (t528 - p.a2_q3_origin_x * t534);
+        tau[10] = t541;
         let t542 = (t523 * t154 + (t433 + p.a2_q2_inertia_zz * t501))
             + ((-t438 + t536) + t526 * t175);
         let t543 = c_a2_q2 * t537;
@@ -746,6 +1033,7 @@ pub fn inverse_dynamics_derivatives(
         let t556 = (t521 * t135 + (w_a2_q1_z * t139 + p.a2_q1_inertia_yy * t491))
             + (t541 + p.a2_q2_origin_z * t545);
         let t557 = (w_a2_q1_x * t142 - w_a2_q1_y * t139) + (t550 - t551);
+        tau[9] = t557;
         let t558 = c_a2_q1 * t552;
         let t559 = s_a2_q1 * t553;
         let t560 = t558 - t559;
@@ -769,6 +1057,7 @@ pub fn inverse_dynamics_derivatives(
         let t578 = (w_a1_q2_y * t94 - w_a1_q2_z * t91) + (t439 + t573);
         let t579 = (-t515 * t87 + (-w_a1_q2_x * t94 + p.a1_q2_inertia_yy * t478))
             + (t519 - p.a1_q3_origin_x * t572);
+        tau[7] = t579;
         let t580 = (t514 * t87 + (t427 + p.a1_q2_inertia_zz * t475))
             + ((-t440 + t574) + t517 * t108);
         let t581 = c_a1_q2 * t575;
@@ -788,6 +1077,7 @@ pub fn inverse_dynamics_derivatives(
         let t594 = (t512 * t68 + (w_a1_q1_z * t72 + p.a1_q1_inertia_yy * t465))
             + (t579 + p.a1_q2_origin_z * t583);
         let t595 = (w_a1_q1_x * t75 - w_a1_q1_y * t72) + (t588 - t589);
+        tau[6] = t595;
         let t596 = c_a1_q1 * t590;
         let t597 = s_a1_q1 * t591;
         let t598 = t596 - t597;
@@ -807,6 +1097,9 @@ pub fn inverse_dynamics_derivatives(
         let t610 = (((w_platform_z * t15 - w_platform_x * t21) + p.platform_inertia_yy * t458)
                 + ((t566 + t567) + (p.a2_mount_z * t560 - p.a2_mount_x * t554)))
             + ((t604 + t605) + (p.a1_mount_z * t598 - p.a1_mount_x * t592));
+        tau[5] = (t383 * t197 + t385 * t197 + t391 * t194 + t393 * t194 + t399 * t191 + t401 * t191
+                + t407 * t188 + t409 * t188)
+            + (c_pitch * t441 - s_pitch * t442) + t610;
         let t611 = (((t424 - w_platform_y * t15) + p.platform_inertia_zz * t455)
                 + (t557 + (p.a2_mount_x * t563 - p.a2_mount_y * t560)))
             + (t595 + (p.a1_mount_x * t601 - p.a1_mount_y * t598));
@@ -818,18 +1111,25 @@ pub fn inverse_dynamics_derivatives(
         let t617 = t615 - t616;
         let t618 = c_pitch * t609;
         let t619 = s_pitch * t611;
+        tau[4] = (t387 * t197 + t395 * t194 + t403 * t191 + t411 * t188 - t381 * t197 - t197 * t47
+                - t389 * t194 - t194 * t40 - t397 * t191 - t191 * t33 - t405 * t188 - t188 * t26)
+            + (c_roll * t443 - s_roll * t444) + (t618 + t619);
         let t620 = c_pitch * t611;
         let t621 = s_pitch * t609;
         let t622 = t620 - t621;
+        tau[3] = s_roll * t610 + c_roll * t622;
         let t623 = c_roll * t607;
         let t624 = s_roll * t617;
         let t625 = t623 - t624;
         let t626 = s_roll * t607;
         let t627 = c_roll * t617;
+        tau[2] = (-t197 - t194 - t191 - t188) + (-t196 - t193 - t190 - t187) + (t626 + t627);
         let t628 = c_yaw * t614;
         let t629 = s_yaw * t625;
+        tau[0] = t628 - t629;
         let t630 = s_yaw * t614;
         let t631 = c_yaw * t625;
+        tau[1] = t630 + t631;
         let t632 = p.rear_right_stiffness * t45;
         let t633 = p.rear_left_stiffness * t38;
         let t634 = p.front_right_stiffness * t31;
@@ -838,6 +1138,8 @@ pub fn inverse_dynamics_derivatives(
         let t637 = p.rear_left_stiffness * t41;
         let t638 = p.front_right_stiffness * t34;
         let t639 = p.front_left_stiffness * t27;
+        dtau_dq[4][2] = c_roll * (t195 + t192 + t189 + t186)
+            - s_roll * (-t632 - t633 - t634 - t635 + t636 + t637 + t638 + t639);
         let t640 = p.rear_right_stiffness * t46;
         let t641 = p.rear_left_stiffness * t39;
         let t642 = p.front_right_stiffness * t32;
@@ -846,6 +1148,8 @@ pub fn inverse_dynamics_derivatives(
         let t645 = p.rear_left_stiffness * t42;
         let t646 = p.front_right_stiffness * t35;
         let t647 = p.front_left_stiffness * t28;
+        dtau_dq[5][2] = c_pitch * (-t640 - t641 - t642 - t643)
+            - s_pitch * (t644 + t645 + t646 + t647);
         let t648 = -t446;
         let t649 = c_roll * t648;
         let t650 = c_pitch * t447 + t648 * t9;
@@ -887,27 +1191,39 @@ pub fn inverse_dynamics_derivatives(
         let t686 = s_a1_q1 * t675 + c_a1_q1 * t678;
         let t687 = (p.platform_mass * t649 + t685) + t686;
         let t688 = c_pitch * t683 - s_pitch * t680;
+        dtau_dq[2][3] = s_roll * t687 + c_roll * t688;
         let t689 = c_roll * t687 - s_roll * t688;
+        dtau_dq[0][3] = (-t630 + c_yaw * t684) - (t631 + s_yaw * t689);
+        dtau_dq[1][3] = (t628 + s_yaw * t684) + (-t629 + c_yaw * t689);
         let t690 = t662 * t176;
         let t691 = t662 * t154 + (c_a2_q3 * t690 + t662 * t175);
         let t692 = -t662 * t135 + ((t690 * t167 + s_a2_q2 * t691) - p.a2_q2_origin_z * t663);
         let t693 = t656 * t176;
+        dtau_dq[11][3] = -t693;
         let t694 = -t654 * t154 + (-t693 - p.a2_q3_origin_x * t658);
+        dtau_dq[10][3] = t694;
         let t695 = t651 * t135 + (t694 + p.a2_q2_origin_z * t660);
         let t696 = t676 * t109;
         let t697 = t676 * t87 + (c_a1_q3 * t696 + t676 * t108);
         let t698 = -t676 * t68 + ((t696 * t100 + s_a1_q2 * t697) - p.a1_q2_origin_z * t677);
         let t699 = t670 * t109;
+        dtau_dq[8][3] = -t699;
         let t700 = -t668 * t87 + (-t699 - p.a1_q3_origin_x * t672);
+        dtau_dq[7][3] = t700;
         let t701 = t666 * t68 + (t700 + p.a1_q2_origin_z * t674);
         let t702 = ((s_a2_q1 * t692 + c_a2_q1 * t695) + (p.a2_mount_z * t665 - p.a2_mount_x * t681))
             + ((s_a1_q1 * t698 + c_a1_q1 * t701) + (p.a1_mount_z * t679 - p.a1_mount_x * t682));
+        dtau_dq[5][3] = t702;
         let t703 = c_a2_q2 * t691 - t690 * t168;
+        dtau_dq[9][3] = t703;
         let t704 = c_a1_q2 * t697 - t696 * t101;
+        dtau_dq[6][3] = t704;
         let t705 = (t703 + (p.a2_mount_x * t685 - p.a2_mount_y * t665))
             + (t704 + (p.a1_mount_x * t686 - p.a1_mount_y * t679));
         let t706 = ((c_a2_q1 * t692 - s_a2_q1 * t695) + (p.a2_mount_y * t681 - p.a2_mount_z * t685))
             + ((c_a1_q1 * t698 - s_a1_q1 * t701) + (p.a1_mount_y * t682 - p.a1_mount_z * t686));
+        dtau_dq[3][3] = s_roll * t702 + c_roll * (c_pitch * t705 - s_pitch * t706);
+        dtau_dq[4][3] = c_pitch * t706 + s_pitch * t705;
         let t707 = -t450;
         let t708 = c_pitch * t707;
         let t709 = s_pitch * t707;
@@ -1036,6 +1352,8 @@ pub fn inverse_dynamics_derivatives(
         let t814 = (p.platform_mass * t451 + t812) + t813;
         let t815 = c_pitch * t810 - s_pitch * t807;
         let t816 = (-t626 + c_roll * t814) - (t627 + s_roll * t815);
+        dtau_dq[0][4] = c_yaw * t811 - s_yaw * t816;
+        dtau_dq[1][4] = s_yaw * t811 + c_yaw * t816;
         let t817 = -p.rear_right_point_y * t2
             + (-c_roll * p.rear_right_point_z * t6 + s_roll * p.rear_right_point_z * t11)
             - (-s_roll * p.rear_right_point_x * t7 - c_roll * p.rear_right_point_x * t10);
@@ -1052,6 +1370,11 @@ pub fn inverse_dynamics_derivatives(
         let t822 = t389 - t395 + t40;
         let t823 = t397 - t403 + t33;
         let t824 = t405 - t411 + t26;
+        dtau_dq[2][4] = (p.rear_right_damping * t817 + p.rear_left_damping * t818
+                + p.front_right_damping * t819 + p.front_left_damping * t820)
+            + (p.rear_right_stiffness * t821 + p.rear_left_stiffness * t822
+                    + p.front_right_stiffness * t823 + p.front_left_stiffness * t824)
+            + ((t623 + s_roll * t814) + (-t624 + c_roll * t815));
         let t825 = (t737 * t185 + t730 * t183) - (t737 * t180 + t730 * t182);
         let t826 = t758 * t176 + ((t742 * t180 + t730 * t181) + p.a2_q3_inertia_zz * t757);
         let t827 = ((t728 * t163 + t730 * t161) - (t728 * t158 + t730 * t160))
@@ -1061,8 +1384,10 @@ pub fn inverse_dynamics_derivatives(
         let t829 = (-t753 * t135 + (-(t730 * t144 - t714 * t142) + p.a2_q1_inertia_xx * t752))
             + ((c_a2_q2 * t827 + s_a2_q2 * t828) - p.a2_q2_origin_z * t759);
         let t830 = -t744 * t176 + (-(t742 * t183 + t737 * t184) + p.a2_q3_inertia_yy * t726);
+        dtau_dq[11][4] = t830;
         let t831 = (-t746 * t154 + (-(t736 * t161 + t728 * t162) + p.a2_q2_inertia_yy * t726))
             + (t830 - p.a2_q3_origin_x * t747);
+        dtau_dq[10][4] = t831;
         let t832 = (t727 * t135 + ((t713 * t141 - t714 * t139) + p.a2_q1_inertia_yy * t726))
             + (t831 + p.a2_q2_origin_z * t749);
         let t833 = (t782 * t118 + t776 * t116) - (t782 * t113 + t776 * t115);
@@ -1074,8 +1399,10 @@ pub fn inverse_dynamics_derivatives(
         let t837 = (-t798 * t68 + (-(t776 * t77 - t714 * t75) + p.a1_q1_inertia_xx * t797))
             + ((c_a1_q2 * t835 + s_a1_q2 * t836) - p.a1_q2_origin_z * t804);
         let t838 = -t789 * t109 + (-(t787 * t116 + t782 * t117) + p.a1_q3_inertia_yy * t772);
+        dtau_dq[8][4] = t838;
         let t839 = (-t791 * t87 + (-(t781 * t94 + t774 * t95) + p.a1_q2_inertia_yy * t772))
             + (t838 - p.a1_q3_origin_x * t792);
+        dtau_dq[7][4] = t839;
         let t840 = (t773 * t68 + ((t763 * t74 - t714 * t72) + p.a1_q1_inertia_yy * t772))
             + (t839 + p.a1_q2_origin_z * t794);
         let t841 = ((((t711 * t16 - t714 * t15) - (t711 * t21 - t714 * t22))
@@ -1084,8 +1411,10 @@ pub fn inverse_dynamics_derivatives(
             + ((s_a1_q1 * t837 + c_a1_q1 * t840) + (p.a1_mount_z * t806 - p.a1_mount_x * t809));
         let t842 = ((t713 * t142 + t730 * t143) - (t713 * t140 + t730 * t139))
             + (c_a2_q2 * t828 - s_a2_q2 * t827);
+        dtau_dq[9][4] = t842;
         let t843 = ((t763 * t75 + t776 * t76) - (t763 * t73 + t776 * t72))
             + (c_a1_q2 * t836 - s_a1_q2 * t835);
+        dtau_dq[6][4] = t843;
         let t844 = ((((t711 * t18 + t0 * t19) - (t711 * t17 + t0 * t15))
                     + p.platform_inertia_zz * t719)
                 + (t842 + (p.a2_mount_x * t812 - p.a2_mount_y * t761)))
@@ -1094,6 +1423,8 @@ pub fn inverse_dynamics_derivatives(
                     + p.platform_inertia_xx * t723)
                 + ((c_a2_q1 * t829 - s_a2_q1 * t832) + (p.a2_mount_y * t808 - p.a2_mount_z * t812)))
             + ((c_a1_q1 * t837 - s_a1_q1 * t840) + (p.a1_mount_y * t809 - p.a1_mount_z * t813));
+        dtau_dq[3][4] = (c_roll * t610 + s_roll * t841)
+            + (-s_roll * t622 + c_roll * (c_pitch * t844 - s_pitch * t845));
         let t846 = t50 * t197;
         let t847 = t43 * t194;
         let t848 = t36 * t191;
@@ -1106,6 +1437,19 @@ pub fn inverse_dynamics_derivatives(
         let t855 = p.front_right_damping * t33;
         let t856 = t30 * t188;
         let t857 = p.front_left_damping * t26;
+        dtau_dq[4][4] = ((t846 - t817 * t388) + (t847 - t818 * t396) + (t848 - t819 * t404)
+                + (t849 - t820 * t412) - (t850 - t817 * t382)
+                - (-s_roll * p.rear_right_point_y * t197 - t817 * t851) - (t852 - t818 * t390)
+                - (-s_roll * p.rear_left_point_y * t194 - t818 * t853) - (t854 - t819 * t398)
+                - (-s_roll * p.front_right_point_y * t191 - t819 * t855) - (t856 - t820 * t406)
+                - (-s_roll * p.front_left_point_y * t188 - t820 * t857))
+            + ((c_roll * (t821 * t195 + t822 * t192 + t823 * t189 + t824 * t186) - s_roll * t443)
+                    - (c_roll * t444
+                            + s_roll * (-t632 * t821 - t633 * t822 - t634 * t823 - t635 * t824
+                                    + t636 * t821 + t637 * t822 + t638 * t823 + t639 * t824)))
+            + (c_pitch * t845 + s_pitch * t844);
+        dtau_dqd[4][2] = -t388 - t396 - t404 - t412 + t382 + t851 + t390 + t853 + t398 + t855 + t406
+            + t857;
         let t858 = p.rear_right_point_x * t5 * t197;
         let t859 = p.rear_right_point_z * t9 * t197;
         let t860 = p.rear_left_point_x * t5 * t194;
@@ -1122,6 +1466,14 @@ pub fn inverse_dynamics_derivatives(
         let t871 = p.rear_left_point_z * t193;
         let t872 = p.front_right_point_z * t190;
         let t873 = p.front_left_point_z * t187;
+        dtau_dq[5][4] = t841
+            + ((-t817 * t384 - t858) + (-t817 * t386 - t859) + (-t818 * t392 - t860)
+                    + (-t818 * t394 - t861) + (-t819 * t400 - t862) + (-t819 * t402 - t863)
+                    + (-t820 * t408 - t864) + (-t820 * t410 - t865))
+            + (c_pitch * ((-s_roll * t866 - t640 * t821) + (-s_roll * t867 - t641 * t822)
+                        + (-s_roll * t868 - t642 * t823) + (-s_roll * t869 - t643 * t824))
+                    - s_pitch * (-(-s_roll * t870 - t644 * t821) - (-s_roll * t871 - t645 * t822)
+                            - (-s_roll * t872 - t646 * t823) - (-s_roll * t873 - t647 * t824)));
         let t874 = -t457;
         let t875 = -w_platform_z;
         let t876 = s_a1_q1 * t875;
@@ -1142,98 +1494,85 @@ pub fn inverse_dynamics_derivatives(
         let t889 = (t137 * t879 + w_platform_x * t138) + (t887 + p.a2_q1_com_z * t888);
         let t890 = w_platform_x * c_a2_q2;
         let t891 = s_a2_q2 * t879 + t890;
-        let t892 = (t146 * t879 + w_platform_x * t147) + (t887 + p.a2_q2_origin_z * t888);
-        let t893 = ((t124 * t875 + w_platform_x * t882) + w_platform_y * t119)
-            + (t456 + p.a2_mount_y * t885);
-        let t894 = (2.0 * (t877 * t145 - t879 * t147)) + t893;
-        let t895 = c_a2_q2 * t892 - s_a2_q2 * t894;
-        let t896 = w_platform_x * s_a2_q2;
-        let t897 = c_a2_q2 * t879 - t896;
-        let t898 = s_a2_q3 * t897 + c_a2_q3 * t891;
-        let t899 = t895 + (-2.0 * (t891 * t165 - t877 * t164));
-        let t900 = s_a2_q2 * t892 + c_a2_q2 * t894;
-        let t901 = (t897 * t165 + t891 * t166) + (t900 - p.a2_q3_origin_x * t888);
-        let t902 = (-2.0 * (t898 * t178 - t877 * t179)) + (c_a2_q3 * t899 - s_a2_q3 * t901);
-        let t903 = c_a2_q3 * t897 - s_a2_q3 * t891;
-        let t904 = (t903 * t178 + t898 * t177)
-            + ((s_a2_q3 * t899 + c_a2_q3 * t901) - p.a2_q3_com_x * t888);
-        let t905 = p.a2_q2_mass * ((-2.0 * (t891 * t156 - t877 * t157)) + t895)
-            + (t902 * t173 + t904 * t174);
-        let t906 = (t897 * t156 + t891 * t155) + (t900 - p.a2_q2_com_x * t888);
-        let t907 = t904 * t173 - t902 * t174;
-        let t908 = p.a2_q2_mass * t906 + t907;
-        let t909 = c_a2_q2 * t905 + s_a2_q2 * t908;
-        let t910 = p.a2_q1_mass * t889 + t909;
-        let t911 = c_a2_q1 * t886 - s_a2_q1 * t884;
-        let t912 = -a2_q1_dot * t877 + c_a2_q1 * t885;
-        let t913 = (w_platform_x * t136 - t877 * t137) + (t911 - p.a2_q1_com_z * t912);
-        let t914 = (w_platform_x * t145 - t877 * t146) + (t911 - p.a2_q2_origin_z * t912);
-        let t915 = a2_q2_dot * t897 + (s_a2_q2 * t912 + c_a2_q2 * t883);
-        let t916 = (t897 * t157 - t877 * t155) + (t914 + p.a2_q2_com_x * t915);
-        let t917 = a2_q3_dot * t903
-            + (s_a2_q3 * (-a2_q2_dot * t891 + (c_a2_q2 * t912 - s_a2_q2 * t883)) + c_a2_q3 * t915);
-        let t918 = (t903 * t179 - t877 * t177)
-            + (((t897 * t164 - t877 * t166) + (t914 + p.a2_q3_origin_x * t915))
-                    + p.a2_q3_com_x * t917);
-        let t919 = p.a2_q2_mass * t916 + p.a2_q3_mass * t918;
-        let t920 = p.a2_q1_mass * t913 + t919;
-        let t921 = c_a2_q1 * t910 - s_a2_q1 * t920;
-        let t922 = w_platform_x * p.a1_mount_x;
-        let t923 = t922 - p.a1_mount_z * t875;
-        let t924 = (p.a1_mount_y * t880 - (t414 + w_platform_z * t923))
-            + (t874 - p.a1_mount_y * t883);
-        let t925 = ((w_platform_x * t56 - w_platform_z * t52) - (t60 * t875 + t875 * t52))
-            + (p.a1_mount_x * t883 - p.a1_mount_z * t885);
-        let t926 = c_a1_q1 * t924 + s_a1_q1 * t925;
-        let t927 = -a1_q1_dot * t878 - s_a1_q1 * t885;
-        let t928 = (t70 * t878 + w_platform_x * t71) + (t926 + p.a1_q1_com_z * t927);
-        let t929 = w_platform_x * c_a1_q2;
         (
             pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw,
             c_yaw, s_roll, c_roll, t0, t1, t2, t3, s_pitch, c_pitch, t4, t7, t8, t11, w_platform_x,
             w_platform_z, t12, w_platform_y, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22, t23,
-            t26, t33, t40, t47, t52, t54, t55, t56, t57, t58, t59, t60, s_a1_q1, c_a1_q1, t61, t63,
-            w_a1_q1_x, w_a1_q1_y, w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76,
-            t77, t78, t79, t80, s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z,
-            w_a1_q2_y, t85, t86, t87, t88, t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99,
-            s_a1_q3, c_a1_q3, t100, t102, w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106,
-            t107, t108, t109, t110, t111, t112, t113, t114, t115, t116, t117, t118, t119, t121,
-            t122, t123, t124, t125, t126, t127, s_a2_q1, c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y,
-            w_a2_q1_z, t133, t134, t135, t136, t137, t138, t139, t140, t141, t142, t143, t144, t145,
-            t146, t147, s_a2_q2, c_a2_q2, t148, t149, t150, t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y,
-            t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165,
-            t166, s_a2_q3, c_a2_q3, t167, t169, w_a2_q3_x, t170, w_a2_q3_z, w_a2_q3_y, t171, t172,
-            t173, t174, t175, t176, t177, t178, t179, t180, t181, t182, t183, t184, t185, t186,
-            t187, t188, t189, t190, t191, t192, t193, t194, t195, t196, t197, t198, t199, t200,
-            t201, t202, t203, t204, t205, t206, t207, t208, t209, t210, t211, t212, t213, t214,
-            t222, t224, t225, t226, t227, t229, t231, t233, t241, t243, t244, t245, t246, t248,
-            t250, t260, t266, t269, t275, t294, t300, t303, t309, t326, t329, t331, t332, t336,
-            t337, t338, t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350,
-            t351, t352, t353, t354, t357, t358, t359, t360, t361, t362, t363, t364, t365, t366,
-            t367, t368, t369, t370, t373, t374, t375, t376, t377, t378, t379, t380, t381, t382,
-            t383, t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396,
-            t397, t398, t399, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410,
-            t411, t412, t415, t416, t417, t418, t420, t421, t422, t423, t424, t425, t426, t427,
-            t428, t430, t431, t432, t433, t434, t436, t437, t438, t439, t440, t441, t442, t443,
-            t444, t456, t462, t463, t466, t467, t472, t473, t474, t475, t476, t477, t482, t483,
-            t488, t489, t492, t493, t498, t499, t500, t501, t502, t503, t508, t509, t511, t519,
-            t528, t530, t531, t532, t533, t535, t536, t541, t543, t544, t546, t547, t548, t549,
-            t550, t551, t557, t558, t559, t561, t562, t564, t565, t566, t567, t568, t569, t570,
-            t571, t573, t574, t579, t581, t582, t584, t585, t586, t587, t588, t589, t595, t596,
-            t597, t599, t600, t602, t603, t604, t605, t610, t612, t613, t615, t616, t618, t619,
-            t620, t621, t622, t623, t624, t626, t627, t628, t629, t630, t631, t632, t633, t634,
-            t635, t636, t637, t638, t639, t640, t641, t642, t643, t644, t645, t646, t647, t684,
-            t687, t688, t689, t693, t694, t699, t700, t702, t703, t704, t705, t706, t711, t712,
-            t714, t715, t721, t729, t743, t762, t764, t768, t775, t788, t811, t814, t815, t816,
-            t817, t818, t819, t820, t821, t822, t823, t824, t830, t831, t838, t839, t841, t842,
-            t843, t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856,
-            t857, t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869, t870,
-            t871, t872, t873, t874, t875, t876, t877, t878, t879, t881, t883, t885, t888, t889,
-            t890, t891, t893, t896, t897, t898, t903, t904, t905, t906, t907, t908, t909, t910,
-            t912, t913, t915, t916, t917, t918, t919, t920, t921, t922, t923, t924, t925, t926,
-            t927, t928, t929,
+            t52, t54, t55, t56, t57, t58, t59, t60, s_a1_q1, c_a1_q1, t61, t63, w_a1_q1_x,
+            w_a1_q1_y, w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77, t78,
+            t79, t80, s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z, w_a1_q2_y, t85,
+            t86, t87, t88, t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99, s_a1_q3, c_a1_q3,
+            t100, t102, w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106, t107, t108, t109,
+            t110, t111, t112, t113, t114, t115, t116, t117, t118, t119, t121, t122, t123, t124,
+            t125, t126, t127, s_a2_q1, c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z, t133,
+            t134, t135, t136, t137, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147,
+            s_a2_q2, c_a2_q2, t148, t149, t150, t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y, t152, t153,
+            t154, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, s_a2_q3,
+            c_a2_q3, t167, t169, w_a2_q3_x, t170, w_a2_q3_z, w_a2_q3_y, t171, t172, t173, t174,
+            t175, t176, t177, t178, t179, t180, t181, t182, t183, t184, t185, t186, t189, t192,
+            t195, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207, t208, t209, t210,
+            t211, t212, t213, t214, t233, t382, t383, t384, t385, t386, t388, t390, t391, t392,
+            t393, t394, t396, t398, t399, t400, t401, t402, t404, t406, t407, t408, t409, t410,
+            t412, t414, t415, t416, t417, t418, t420, t421, t422, t423, t424, t425, t426, t427,
+            t428, t430, t431, t432, t433, t434, t436, t437, t438, t439, t440, t441, t442, t456,
+            t462, t463, t466, t467, t472, t473, t474, t475, t476, t477, t482, t483, t488, t489,
+            t492, t493, t498, t499, t500, t501, t502, t503, t508, t509, t511, t530, t531, t532,
+            t533, t535, t536, t543, t544, t546, t547, t548, t549, t550, t551, t558, t559, t561,
+            t562, t564, t565, t566, t567, t568, t569, t570, t571, t573, t574, t581, t582, t584,
+            t585, t586, t587, t588, t589, t596, t597, t599, t600, t602, t603, t604, t605, t612,
+            t613, t615, t616, t618, t619, t620, t621, t632, t633, t634, t635, t636, t637, t638,
+            t639, t640, t641, t642, t643, t644, t645, t646, t647, t711, t712, t714, t715, t721,
+            t729, t743, t762, t764, t768, t775, t788, t821, t822, t823, t824, t846, t847, t848,
+            t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862,
+            t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876,
+            t877, t878, t879, t880, t881, t882, t883, t884, t885, t886, t887, t888, t889, t890,
+            t891,
         )
     };
+    let t892 = (t146 * t879 + w_platform_x * t147) + (t887 + p.a2_q2_origin_z * t888);
+    let t893 = ((t124 * t875 + w_platform_x * t882) + w_platform_y * t119)
+        + (t456 + p.a2_mount_y * t885);
+    let t894 = (2.0 * (t877 * t145 - t879 * t147)) + t893;
+    let t895 = c_a2_q2 * t892 - s_a2_q2 * t894;
+    let t896 = w_platform_x * s_a2_q2;
+    let t897 = c_a2_q2 * t879 - t896;
+    let t898 = s_a2_q3 * t897 + c_a2_q3 * t891;
+    let t899 = t895 + (-2.0 * (t891 * t165 - t877 * t164));
+    let t900 = s_a2_q2 * t892 + c_a2_q2 * t894;
+    let t901 = (t897 * t165 + t891 * t166) + (t900 - p.a2_q3_origin_x * t888);
+    let t902 = (-2.0 * (t898 * t178 - t877 * t179)) + (c_a2_q3 * t899 - s_a2_q3 * t901);
+    let t903 = c_a2_q3 * t897 - s_a2_q3 * t891;
+    let t904 = (t903 * t178 + t898 * t177)
+        + ((s_a2_q3 * t899 + c_a2_q3 * t901) - p.a2_q3_com_x * t888);
+    let t905 = p.a2_q2_mass * ((-2.0 * (t891 * t156 - t877 * t157)) + t895)
+        + (t902 * t173 + t904 * t174);
+    let t906 = (t897 * t156 + t891 * t155) + (t900 - p.a2_q2_com_x * t888);
+    let t907 = t904 * t173 - t902 * t174;
+    let t908 = p.a2_q2_mass * t906 + t907;
+    let t909 = c_a2_q2 * t905 + s_a2_q2 * t908;
+    let t910 = p.a2_q1_mass * t889 + t909;
+    let t911 = c_a2_q1 * t886 - s_a2_q1 * t884;
+    let t912 = -a2_q1_dot * t877 + c_a2_q1 * t885;
+    let t913 = (w_platform_x * t136 - t877 * t137) + (t911 - p.a2_q1_com_z * t912);
+    let t914 = (w_platform_x * t145 - t877 * t146) + (t911 - p.a2_q2_origin_z * t912);
+    let t915 = a2_q2_dot * t897 + (s_a2_q2 * t912 + c_a2_q2 * t883);
+    let t916 = (t897 * t157 - t877 * t155) + (t914 + p.a2_q2_com_x * t915);
+    let t917 = a2_q3_dot * t903
+        + (s_a2_q3 * (-a2_q2_dot * t891 + (c_a2_q2 * t912 - s_a2_q2 * t883)) + c_a2_q3 * t915);
+    let t918 = (t903 * t179 - t877 * t177)
+        + (((t897 * t164 - t877 * t166) + (t914 + p.a2_q3_origin_x * t915)) + p.a2_q3_com_x * t917);
+    let t919 = p.a2_q2_mass * t916 + p.a2_q3_mass * t918;
+    let t920 = p.a2_q1_mass * t913 + t919;
+    let t921 = c_a2_q1 * t910 - s_a2_q1 * t920;
+    let t922 = w_platform_x * p.a1_mount_x;
+    let t923 = t922 - p.a1_mount_z * t875;
+    let t924 = (p.a1_mount_y * t880 - (t414 + w_platform_z * t923)) + (t874 - p.a1_mount_y * t883);
+    let t925 = ((w_platform_x * t56 - w_platform_z * t52) - (t60 * t875 + t875 * t52))
+        + (p.a1_mount_x * t883 - p.a1_mount_z * t885);
+    let t926 = c_a1_q1 * t924 + s_a1_q1 * t925;
+    let t927 = -a1_q1_dot * t878 - s_a1_q1 * t885;
+    let t928 = (t70 * t878 + w_platform_x * t71) + (t926 + p.a1_q1_com_z * t927);
+    let t929 = w_platform_x * c_a1_q2;
     let t930 = s_a1_q2 * t878 + t929;
     let t931 = (t79 * t878 + w_platform_x * t80) + (t926 + p.a1_q2_origin_z * t927);
     let t932 = ((t57 * t875 + w_platform_x * t923) + w_platform_y * t52)
@@ -1282,6 +1621,8 @@ pub fn inverse_dynamics_derivatives(
     let t968 = t966 + t967;
     let t969 = (-t613 + c_pitch * t964) - (t612 + s_pitch * t961);
     let t970 = c_roll * t968 - s_roll * t969;
+    dtau_dq[0][5] = c_yaw * t965 - s_yaw * t970;
+    dtau_dq[1][5] = s_yaw * t965 + c_yaw * t970;
     let t971 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t3)
         - (-s_pitch * p.rear_right_point_x * t3 - c_pitch * p.rear_right_point_x * t2);
     let t972 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t3)
@@ -1294,6 +1635,11 @@ pub fn inverse_dynamics_derivatives(
     let t976 = -t391 - t393;
     let t977 = -t399 - t401;
     let t978 = -t407 - t409;
+    dtau_dq[2][5] = (p.rear_right_damping * t971 + p.rear_left_damping * t972
+            + p.front_right_damping * t973 + p.front_left_damping * t974)
+        + (p.rear_right_stiffness * t975 + p.rear_left_stiffness * t976
+                + p.front_right_stiffness * t977 + p.front_left_stiffness * t978)
+        + (s_roll * t968 + c_roll * t969);
     let t979 = (t898 * t185 - t877 * t183) - (t898 * t180 - t877 * t182);
     let t980 = t918 * t176 + ((t903 * t180 - t877 * t181) + p.a2_q3_inertia_zz * t917);
     let t981 = ((t891 * t163 - t877 * t161) - (t891 * t158 - t877 * t160))
@@ -1303,8 +1649,10 @@ pub fn inverse_dynamics_derivatives(
     let t983 = (-t913 * t135 + (-(w_platform_x * t142 - t877 * t144) + p.a2_q1_inertia_xx * t912))
         + ((c_a2_q2 * t981 + s_a2_q2 * t982) - p.a2_q2_origin_z * t919);
     let t984 = -t904 * t176 + (-(t903 * t183 + t898 * t184) + p.a2_q3_inertia_yy * t888);
+    dtau_dq[11][5] = t984;
     let t985 = (-t906 * t154 + (-(t897 * t161 + t891 * t162) + p.a2_q2_inertia_yy * t888))
         + (t984 - p.a2_q3_origin_x * t907);
+    dtau_dq[10][5] = t985;
     let t986 = (t889 * t135 + ((t879 * t141 + w_platform_x * t139) + p.a2_q1_inertia_yy * t888))
         + (t985 + p.a2_q2_origin_z * t909);
     let t987 = (t937 * t118 - t876 * t116) - (t937 * t113 - t876 * t115);
@@ -1316,23 +1664,44 @@ pub fn inverse_dynamics_derivatives(
     let t991 = (-t952 * t68 + (-(w_platform_x * t75 - t876 * t77) + p.a1_q1_inertia_xx * t951))
         + ((c_a1_q2 * t989 + s_a1_q2 * t990) - p.a1_q2_origin_z * t958);
     let t992 = -t943 * t109 + (-(t942 * t116 + t937 * t117) + p.a1_q3_inertia_yy * t927);
+    dtau_dq[8][5] = t992;
     let t993 = (-t945 * t87 + (-(t936 * t94 + t930 * t95) + p.a1_q2_inertia_yy * t927))
         + (t992 - p.a1_q3_origin_x * t946);
+    dtau_dq[7][5] = t993;
     let t994 = (t928 * t68 + ((t878 * t74 + w_platform_x * t72) + p.a1_q1_inertia_yy * t927))
         + (t993 + p.a1_q2_origin_z * t948);
     let t995 = (((w_platform_x * t15 + t875 * t16) - (t875 * t21 + w_platform_x * t22))
             + ((s_a2_q1 * t983 + c_a2_q1 * t986) + (p.a2_mount_z * t921 - p.a2_mount_x * t962)))
         + ((s_a1_q1 * t991 + c_a1_q1 * t994) + (p.a1_mount_z * t960 - p.a1_mount_x * t963));
+    dtau_dq[5][5] = t995
+        + ((-t850 - t971 * t384) + (t846 - t971 * t386) + (-t852 - t972 * t392)
+                + (t847 - t972 * t394) + (-t854 - t973 * t400) + (t848 - t973 * t402)
+                + (-t856 - t974 * t408) + (t849 - t974 * t410))
+        + ((c_pitch * (-t640 * t975 - t641 * t976 - t642 * t977 - t643 * t978) - s_pitch * t441)
+                - (c_pitch * t442
+                        + s_pitch * (t644 * t975 + t645 * t976 + t646 * t977 + t647 * t978)));
     let t996 = ((t142 * t879 - t877 * t143) - (t879 * t140 - t877 * t139))
         + (c_a2_q2 * t982 - s_a2_q2 * t981);
+    dtau_dq[9][5] = t996;
     let t997 = ((t75 * t878 - t876 * t76) - (t878 * t73 - t876 * t72))
         + (c_a1_q2 * t990 - s_a1_q2 * t989);
+    dtau_dq[6][5] = t997;
     let t998 = (((t875 * t18 - t875 * t17) + p.platform_inertia_zz * t883)
             + (t996 + (p.a2_mount_x * t966 - p.a2_mount_y * t921)))
         + (t997 + (p.a1_mount_x * t967 - p.a1_mount_y * t960));
     let t999 = (((-t424 + w_platform_y * t22) + p.platform_inertia_xx * t885)
             + ((c_a2_q1 * t983 - s_a2_q1 * t986) + (p.a2_mount_y * t962 - p.a2_mount_z * t966)))
         + ((c_a1_q1 * t991 - s_a1_q1 * t994) + (p.a1_mount_y * t963 - p.a1_mount_z * t967));
+    dtau_dq[3][5] = s_roll * t995 + c_roll * ((-t619 + c_pitch * t998) - (t618 + s_pitch * t999));
+    dtau_dq[4][5] = ((-t859 - t971 * t388) + (-t861 - t972 * t396) + (-t863 - t973 * t404)
+            + (-t865 - t974 * t412) - (t858 - t971 * t382) + t851 * t971 - (t860 - t972 * t390)
+            + t853 * t972 - (t862 - t973 * t398) + t855 * t973 - (t864 - t974 * t406) + t857 * t974)
+        + (c_roll * (t975 * t195 + t976 * t192 + t977 * t189 + t978 * t186)
+                - s_roll * ((c_pitch * t866 - t632 * t975) + (c_pitch * t867 - t633 * t976)
+                        + (c_pitch * t868 - t634 * t977) + (c_pitch * t869 - t635 * t978)
+                        - (-s_pitch * t870 - t636 * t975) - (-s_pitch * t871 - t637 * t976)
+                        - (-s_pitch * t872 - t638 * t977) - (-s_pitch * t873 - t639 * t978)))
+        + ((-t621 + c_pitch * t999) + (t620 + s_pitch * t998));
     let t1000 = -t415 - t462;
     let t1001 = t425 + (t467 + p.a1_q1_com_z * t1000);
     let t1002 = -w_a1_q1_x;
@@ -1372,7 +1741,10 @@ pub fn inverse_dynamics_derivatives(
     let t1031 = c_pitch * t1029 + s_pitch * t1030;
     let t1032 = (t596 + s_a1_q1 * t1018) + (-t597 + c_a1_q1 * t1028);
     let t1033 = c_pitch * t1030 - s_pitch * t1029;
+    dtau_dq[2][6] = s_roll * t1032 + c_roll * t1033;
     let t1034 = c_roll * t1032 - s_roll * t1033;
+    dtau_dq[0][6] = c_yaw * t1031 - s_yaw * t1034;
+    dtau_dq[1][6] = s_yaw * t1031 + c_yaw * t1034;
     let t1035 = (t1006 * t118 + t1002 * t116) - (t1006 * t113 + t1002 * t115);
     let t1036 = t1026 * t109 + ((t1011 * t113 + t1002 * t114) + p.a1_q3_inertia_zz * t1025);
     let t1037 = ((t83 * t96 + t1002 * t94) - (t91 * t83 + t1002 * t93))
@@ -1382,17 +1754,23 @@ pub fn inverse_dynamics_derivatives(
     let t1039 = (-t1021 * t68 + (-t1002 * t77 + p.a1_q1_inertia_xx * t1020))
         + ((c_a1_q2 * t1037 + s_a1_q2 * t1038) - p.a1_q2_origin_z * t1027);
     let t1040 = -t1012 * t109 + (-(t1011 * t116 + t1006 * t117) + p.a1_q3_inertia_yy * t1000);
+    dtau_dq[8][6] = t1040;
     let t1041 = (-t1014 * t87 + (-(t94 * t81 + t83 * t95) + p.a1_q2_inertia_yy * t1000))
         + (t1040 - p.a1_q3_origin_x * t1015);
+    dtau_dq[7][6] = t1041;
     let t1042 = (t1001 * t68 + (w_a1_q1_z * t73 + p.a1_q1_inertia_yy * t1000))
         + (t1041 + p.a1_q2_origin_z * t1017);
     let t1043 = ((t602 + s_a1_q1 * t1039) + (-t603 + c_a1_q1 * t1042))
         + (p.a1_mount_z * t1029 - p.a1_mount_x * t1030);
+    dtau_dq[5][6] = t1043;
     let t1044 = ((w_a1_q1_y * t75 + t1002 * t76) - (w_a1_q1_y * t73 + t1002 * t72))
         + (c_a1_q2 * t1038 - s_a1_q2 * t1037);
+    dtau_dq[6][6] = t1044;
     let t1045 = t1044 + (p.a1_mount_x * t1032 - p.a1_mount_y * t1029);
     let t1046 = ((-t604 + c_a1_q1 * t1039) - (t605 + s_a1_q1 * t1042))
         + (p.a1_mount_y * t1030 - p.a1_mount_z * t1032);
+    dtau_dq[3][6] = s_roll * t1043 + c_roll * (c_pitch * t1045 - s_pitch * t1046);
+    dtau_dq[4][6] = c_pitch * t1046 + s_pitch * t1045;
     let t1047 = -t477;
     let t1048 = -w_a1_q2_z;
     let t1049 = t102 + s_a1_q3 * t1048;
@@ -1416,7 +1794,10 @@ pub fn inverse_dynamics_derivatives(
     let t1067 = c_pitch * t1065 + s_pitch * t1066;
     let t1068 = s_a1_q1 * t1059 + c_a1_q1 * t1064;
     let t1069 = c_pitch * t1066 - s_pitch * t1065;
+    dtau_dq[2][7] = s_roll * t1068 + c_roll * t1069;
     let t1070 = c_roll * t1068 - s_roll * t1069;
+    dtau_dq[0][7] = c_yaw * t1067 - s_yaw * t1070;
+    dtau_dq[1][7] = s_yaw * t1067 + c_yaw * t1070;
     let t1071 = t1049 * t118 - t1049 * t113;
     let t1072 = t1063 * t109 + (t1053 * t113 + p.a1_q3_inertia_zz * t1062);
     let t1073 = (-t427 + w_a1_q2_y * t95) + (c_a1_q3 * t1071 + s_a1_q3 * t1072);
@@ -1424,13 +1805,19 @@ pub fn inverse_dynamics_derivatives(
         + ((-s_a1_q3 * t1071 + c_a1_q3 * t1072) + t1063 * t108);
     let t1075 = ((-t589 + c_a1_q2 * t1073) + (t588 + s_a1_q2 * t1074)) - p.a1_q2_origin_z * t1064;
     let t1076 = -t1054 * t109 - (t1053 * t116 + t1049 * t117);
+    dtau_dq[8][7] = t1076;
     let t1077 = (-t1056 * t87 - (t1048 * t94 + w_a1_q2_x * t95))
         + (t1076 - p.a1_q3_origin_x * t1057);
+    dtau_dq[7][7] = t1077;
     let t1078 = t1077 + p.a1_q2_origin_z * t1059;
     let t1079 = (s_a1_q1 * t1075 + c_a1_q1 * t1078) + (p.a1_mount_z * t1065 - p.a1_mount_x * t1066);
+    dtau_dq[5][7] = t1079;
     let t1080 = (-t587 + c_a1_q2 * t1074) - (t586 + s_a1_q2 * t1073);
+    dtau_dq[6][7] = t1080;
     let t1081 = t1080 + (p.a1_mount_x * t1068 - p.a1_mount_y * t1065);
     let t1082 = (c_a1_q1 * t1075 - s_a1_q1 * t1078) + (p.a1_mount_y * t1066 - p.a1_mount_z * t1068);
+    dtau_dq[3][7] = s_roll * t1079 + c_roll * (c_pitch * t1081 - s_pitch * t1082);
+    dtau_dq[4][7] = c_pitch * t1082 + s_pitch * t1081;
     let t1083 = -2.0 * t428 - t483;
     let t1084 = -w_a1_q3_z;
     let t1085 = t482 + (t1084 * t111 + w_a1_q3_x * t110);
@@ -1445,19 +1832,28 @@ pub fn inverse_dynamics_derivatives(
     let t1094 = c_pitch * t1092 + s_pitch * t1093;
     let t1095 = s_a1_q1 * t1088 + c_a1_q1 * t1091;
     let t1096 = c_pitch * t1093 - s_pitch * t1092;
+    dtau_dq[2][8] = s_roll * t1095 + c_roll * t1096;
     let t1097 = c_roll * t1095 - s_roll * t1096;
+    dtau_dq[0][8] = c_yaw * t1094 - s_yaw * t1097;
+    dtau_dq[1][8] = s_yaw * t1094 + c_yaw * t1097;
     let t1098 = -t430 + w_a1_q3_y * t117;
     let t1099 = t1090 * t109 + (t1084 * t113 + p.a1_q3_inertia_zz * t1089);
     let t1100 = (-t440 + c_a1_q3 * t1098) + (t574 + s_a1_q3 * t1099);
     let t1101 = (-(t439 + s_a1_q3 * t1098) + (-t573 + c_a1_q3 * t1099)) + t1090 * t108;
     let t1102 = (c_a1_q2 * t1100 + s_a1_q2 * t1101) - p.a1_q2_origin_z * t1091;
     let t1103 = -t1085 * t109 - (t1084 * t116 + w_a1_q3_x * t117);
+    dtau_dq[8][8] = t1103;
     let t1104 = t1103 - p.a1_q3_origin_x * t1087;
+    dtau_dq[7][8] = t1104;
     let t1105 = t1104 + p.a1_q2_origin_z * t1088;
     let t1106 = (s_a1_q1 * t1102 + c_a1_q1 * t1105) + (p.a1_mount_z * t1092 - p.a1_mount_x * t1093);
+    dtau_dq[5][8] = t1106;
     let t1107 = c_a1_q2 * t1101 - s_a1_q2 * t1100;
+    dtau_dq[6][8] = t1107;
     let t1108 = t1107 + (p.a1_mount_x * t1095 - p.a1_mount_y * t1092);
     let t1109 = (c_a1_q1 * t1102 - s_a1_q1 * t1105) + (p.a1_mount_y * t1093 - p.a1_mount_z * t1095);
+    dtau_dq[3][8] = s_roll * t1106 + c_roll * (c_pitch * t1108 - s_pitch * t1109);
+    dtau_dq[4][8] = c_pitch * t1109 + s_pitch * t1108;
     let t1110 = -t420 - t488;
     let t1111 = t431 + (t493 + p.a2_q1_com_z * t1110);
     let t1112 = -w_a2_q1_x;
@@ -1498,7 +1894,10 @@ pub fn inverse_dynamics_derivatives(
     let t1141 = c_pitch * t1139 + s_pitch * t1140;
     let t1142 = (t558 + s_a2_q1 * t1128) + (-t559 + c_a2_q1 * t1138);
     let t1143 = c_pitch * t1140 - s_pitch * t1139;
+    dtau_dq[2][9] = s_roll * t1142 + c_roll * t1143;
     let t1144 = c_roll * t1142 - s_roll * t1143;
+    dtau_dq[0][9] = c_yaw * t1141 - s_yaw * t1144;
+    dtau_dq[1][9] = s_yaw * t1141 + c_yaw * t1144;
     let t1145 = (t1116 * t185 + t1112 * t183) - (t1116 * t180 + t1112 * t182);
     let t1146 = t1136 * t176 + ((t1121 * t180 + t1112 * t181) + p.a2_q3_inertia_zz * t1135);
     let t1147 = ((t150 * t163 + t1112 * t161) - (t158 * t150 + t1112 * t160))
@@ -1508,17 +1907,23 @@ pub fn inverse_dynamics_derivatives(
     let t1149 = (-t1131 * t135 + (-t1112 * t144 + p.a2_q1_inertia_xx * t1130))
         + ((c_a2_q2 * t1147 + s_a2_q2 * t1148) - p.a2_q2_origin_z * t1137);
     let t1150 = -t1122 * t176 + (-(t1121 * t183 + t1116 * t184) + p.a2_q3_inertia_yy * t1110);
+    dtau_dq[11][9] = t1150;
     let t1151 = (-t1124 * t154 + (-(t161 * t148 + t150 * t162) + p.a2_q2_inertia_yy * t1110))
         + (t1150 - p.a2_q3_origin_x * t1125);
+    dtau_dq[10][9] = t1151;
     let t1152 = (t1111 * t135 + (w_a2_q1_z * t140 + p.a2_q1_inertia_yy * t1110))
         + (t1151 + p.a2_q2_origin_z * t1127);
     let t1153 = ((t564 + s_a2_q1 * t1149) + (-t565 + c_a2_q1 * t1152))
         + (p.a2_mount_z * t1139 - p.a2_mount_x * t1140);
+    dtau_dq[5][9] = t1153;
     let t1154 = ((w_a2_q1_y * t142 + t1112 * t143) - (w_a2_q1_y * t140 + t1112 * t139))
         + (c_a2_q2 * t1148 - s_a2_q2 * t1147);
+    dtau_dq[9][9] = t1154;
     let t1155 = t1154 + (p.a2_mount_x * t1142 - p.a2_mount_y * t1139);
     let t1156 = ((-t566 + c_a2_q1 * t1149) - (t567 + s_a2_q1 * t1152))
         + (p.a2_mount_y * t1140 - p.a2_mount_z * t1142);
+    dtau_dq[3][9] = s_roll * t1153 + c_roll * (c_pitch * t1155 - s_pitch * t1156);
+    dtau_dq[4][9] = c_pitch * t1156 + s_pitch * t1155;
     let t1157 = -t503;
     let t1158 = -w_a2_q2_z;
     let t1159 = t169 + s_a2_q3 * t1158;
@@ -1542,7 +1947,10 @@ pub fn inverse_dynamics_derivatives(
     let t1177 = c_pitch * t1175 + s_pitch * t1176;
     let t1178 = s_a2_q1 * t1169 + c_a2_q1 * t1174;
     let t1179 = c_pitch * t1176 - s_pitch * t1175;
+    dtau_dq[2][10] = s_roll * t1178 + c_roll * t1179;
     let t1180 = c_roll * t1178 - s_roll * t1179;
+    dtau_dq[0][10] = c_yaw * t1177 - s_yaw * t1180;
+    dtau_dq[1][10] = s_yaw * t1177 + c_yaw * t1180;
     let t1181 = t1159 * t185 - t1159 * t180;
     let t1182 = t1173 * t176 + (t1163 * t180 + p.a2_q3_inertia_zz * t1172);
     let t1183 = (-t433 + w_a2_q2_y * t162) + (c_a2_q3 * t1181 + s_a2_q3 * t1182);
@@ -1550,13 +1958,19 @@ pub fn inverse_dynamics_derivatives(
         + ((-s_a2_q3 * t1181 + c_a2_q3 * t1182) + t1173 * t175);
     let t1185 = ((-t551 + c_a2_q2 * t1183) + (t550 + s_a2_q2 * t1184)) - p.a2_q2_origin_z * t1174;
     let t1186 = -t1164 * t176 - (t1163 * t183 + t1159 * t184);
+    dtau_dq[11][10] = t1186;
     let t1187 = (-t1166 * t154 - (t1158 * t161 + w_a2_q2_x * t162))
         + (t1186 - p.a2_q3_origin_x * t1167);
+    dtau_dq[10][10] = t1187;
     let t1188 = t1187 + p.a2_q2_origin_z * t1169;
     let t1189 = (s_a2_q1 * t1185 + c_a2_q1 * t1188) + (p.a2_mount_z * t1175 - p.a2_mount_x * t1176);
+    dtau_dq[5][10] = t1189;
     let t1190 = (-t549 + c_a2_q2 * t1184) - (t548 + s_a2_q2 * t1183);
+    dtau_dq[9][10] = t1190;
     let t1191 = t1190 + (p.a2_mount_x * t1178 - p.a2_mount_y * t1175);
     let t1192 = (c_a2_q1 * t1185 - s_a2_q1 * t1188) + (p.a2_mount_y * t1176 - p.a2_mount_z * t1178);
+    dtau_dq[3][10] = s_roll * t1189 + c_roll * (c_pitch * t1191 - s_pitch * t1192);
+    dtau_dq[4][10] = c_pitch * t1192 + s_pitch * t1191;
     let t1193 = -2.0 * t434 - t509;
     let t1194 = -w_a2_q3_z;
     let t1195 = t508 + (t1194 * t178 + w_a2_q3_x * t177);
@@ -1571,19 +1985,28 @@ pub fn inverse_dynamics_derivatives(
     let t1204 = c_pitch * t1202 + s_pitch * t1203;
     let t1205 = s_a2_q1 * t1198 + c_a2_q1 * t1201;
     let t1206 = c_pitch * t1203 - s_pitch * t1202;
+    dtau_dq[2][11] = s_roll * t1205 + c_roll * t1206;
     let t1207 = c_roll * t1205 - s_roll * t1206;
+    dtau_dq[0][11] = c_yaw * t1204 - s_yaw * t1207;
+    dtau_dq[1][11] = s_yaw * t1204 + c_yaw * t1207;
     let t1208 = -t436 + w_a2_q3_y * t184;
     let t1209 = t1200 * t176 + (t1194 * t180 + p.a2_q3_inertia_zz * t1199);
     let t1210 = (-t438 + c_a2_q3 * t1208) + (t536 + s_a2_q3 * t1209);
     let t1211 = (-(t437 + s_a2_q3 * t1208) + (-t535 + c_a2_q3 * t1209)) + t1200 * t175;
     let t1212 = (c_a2_q2 * t1210 + s_a2_q2 * t1211) - p.a2_q2_origin_z * t1201;
     let t1213 = -t1195 * t176 - (t1194 * t183 + w_a2_q3_x * t184);
+    dtau_dq[11][11] = t1213;
     let t1214 = t1213 - p.a2_q3_origin_x * t1197;
+    dtau_dq[10][11] = t1214;
     let t1215 = t1214 + p.a2_q2_origin_z * t1198;
     let t1216 = (s_a2_q1 * t1212 + c_a2_q1 * t1215) + (p.a2_mount_z * t1202 - p.a2_mount_x * t1203);
+    dtau_dq[5][11] = t1216;
     let t1217 = c_a2_q2 * t1211 - s_a2_q2 * t1210;
+    dtau_dq[9][11] = t1217;
     let t1218 = t1217 + (p.a2_mount_x * t1205 - p.a2_mount_y * t1202);
     let t1219 = (c_a2_q1 * t1212 - s_a2_q1 * t1215) + (p.a2_mount_y * t1203 - p.a2_mount_z * t1205);
+    dtau_dq[3][11] = s_roll * t1216 + c_roll * (c_pitch * t1218 - s_pitch * t1219);
+    dtau_dq[4][11] = c_pitch * t1219 + s_pitch * t1218;
     let t1220 = -pitch_dot * t8 - c_pitch * t2;
     let t1221 = ((s_roll * t127 + w_platform_y * t198) - (t124 * t4 + w_platform_z * t200))
         + (p.a2_mount_z * t1 - p.a2_mount_y * t1220);
@@ -1674,7 +2097,10 @@ pub fn inverse_dynamics_derivatives(
     let t1290 = s_a1_q1 * t1272 + c_a1_q1 * t1282;
     let t1291 = t1289 + t1290;
     let t1292 = c_pitch * t1287 - s_pitch * t1284;
+    dtau_dqd[2][3] = s_roll * t1291 + c_roll * t1292;
     let t1293 = c_roll * t1291 - s_roll * t1292;
+    dtau_dqd[0][3] = c_yaw * t1288 - s_yaw * t1293;
+    dtau_dqd[1][3] = s_yaw * t1288 + c_yaw * t1293;
     let t1294 = (t172 * t185 + t134 * t183) - (t172 * t180 + t134 * t182);
     let t1295 = t1249 * t176 + ((t171 * t180 + t134 * t181) + p.a2_q3_inertia_zz * t1248);
     let t1296 = ((t153 * t163 + t134 * t161) - (t153 * t158 + t134 * t160))
@@ -1684,8 +2110,10 @@ pub fn inverse_dynamics_derivatives(
     let t1298 = (-t1244 * t135 + (-(t134 * t144 + t4 * t142) + p.a2_q1_inertia_xx * t1243))
         + ((c_a2_q2 * t1296 + s_a2_q2 * t1297) - p.a2_q2_origin_z * t1250);
     let t1299 = -t1235 * t176 + (-(t171 * t183 + t172 * t184) + p.a2_q3_inertia_yy * t1225);
+    dtau_dqd[11][3] = t1299;
     let t1300 = (-t1237 * t154 + (-(t152 * t161 + t153 * t162) + p.a2_q2_inertia_yy * t1225))
         + (t1299 - p.a2_q3_origin_x * t1238);
+    dtau_dqd[10][3] = t1300;
     let t1301 = (t1226 * t135 + ((t133 * t141 + t4 * t139) + p.a2_q1_inertia_yy * t1225))
         + (t1300 + p.a2_q2_origin_z * t1240);
     let t1302 = (t105 * t118 + t67 * t116) - (t105 * t113 + t67 * t115);
@@ -1697,17 +2125,22 @@ pub fn inverse_dynamics_derivatives(
     let t1306 = (-t1275 * t68 + (-(t67 * t77 + t4 * t75) + p.a1_q1_inertia_xx * t1274))
         + ((c_a1_q2 * t1304 + s_a1_q2 * t1305) - p.a1_q2_origin_z * t1281);
     let t1307 = -t1266 * t109 + (-(t104 * t116 + t105 * t117) + p.a1_q3_inertia_yy * t1256);
+    dtau_dqd[8][3] = t1307;
     let t1308 = (-t1268 * t87 + (-(t85 * t94 + t86 * t95) + p.a1_q2_inertia_yy * t1256))
         + (t1307 - p.a1_q3_origin_x * t1269);
+    dtau_dqd[7][3] = t1308;
     let t1309 = (t1257 * t68 + ((t66 * t74 + t4 * t72) + p.a1_q1_inertia_yy * t1256))
         + (t1308 + p.a1_q2_origin_z * t1271);
     let t1310 = ((((t4 * t15 - t8 * t16) - (t4 * t22 - t8 * t21)) + p.platform_inertia_yy * t1)
             + ((s_a2_q1 * t1298 + c_a2_q1 * t1301) + (p.a2_mount_z * t1252 - p.a2_mount_x * t1285)))
         + ((s_a1_q1 * t1306 + c_a1_q1 * t1309) + (p.a1_mount_z * t1283 - p.a1_mount_x * t1286));
+    dtau_dqd[5][3] = t1310;
     let t1311 = ((t133 * t142 + t134 * t143) - (t133 * t140 + t134 * t139))
         + (c_a2_q2 * t1297 - s_a2_q2 * t1296);
+    dtau_dqd[9][3] = t1311;
     let t1312 = ((t66 * t75 + t67 * t76) - (t66 * t73 + t67 * t72))
         + (c_a1_q2 * t1305 - s_a1_q2 * t1304);
+    dtau_dqd[6][3] = t1312;
     let t1313 = ((((s_roll * t19 - t8 * t18) - (s_roll * t15 - t8 * t17))
                 + p.platform_inertia_zz * t1220)
             + (t1311 + (p.a2_mount_x * t1289 - p.a2_mount_y * t1252)))
@@ -1716,6 +2149,8 @@ pub fn inverse_dynamics_derivatives(
                 + p.platform_inertia_xx * t1222)
             + ((c_a2_q1 * t1298 - s_a2_q1 * t1301) + (p.a2_mount_y * t1285 - p.a2_mount_z * t1289)))
         + ((c_a1_q1 * t1306 - s_a1_q1 * t1309) + (p.a1_mount_y * t1286 - p.a1_mount_z * t1290));
+    dtau_dqd[3][3] = s_roll * t1310 + c_roll * (c_pitch * t1313 - s_pitch * t1314);
+    dtau_dqd[4][3] = c_pitch * t1314 + s_pitch * t1313;
     let t1315 = t7 - t714;
     let t1316 = (p.a2_mount_y * t14 - (s_pitch * t124 + w_platform_z * t204))
         + (t721 - p.a2_mount_y * t1315);
@@ -1808,7 +2243,12 @@ pub fn inverse_dynamics_derivatives(
     let t1387 = s_a1_q1 * t1369 + c_a1_q1 * t1379;
     let t1388 = t1386 + t1387;
     let t1389 = c_pitch * t1384 - s_pitch * t1381;
+    dtau_dqd[2][4] = (p.rear_right_damping * t821 + p.rear_left_damping * t822
+            + p.front_right_damping * t823 + p.front_left_damping * t824)
+        + (s_roll * t1388 + c_roll * t1389);
     let t1390 = c_roll * t1388 - s_roll * t1389;
+    dtau_dqd[0][4] = c_yaw * t1385 - s_yaw * t1390;
+    dtau_dqd[1][4] = s_yaw * t1385 + c_yaw * t1390;
     let t1391 = (t208 * t185 - t130 * t183) - (t208 * t180 - t130 * t182);
     let t1392 = t1345 * t176 + ((t1330 * t180 - t130 * t181) + p.a2_q3_inertia_zz * t1344);
     let t1393 = ((t206 * t163 - t130 * t161) - (t206 * t158 - t130 * t160))
@@ -1818,8 +2258,10 @@ pub fn inverse_dynamics_derivatives(
     let t1395 = (-t1340 * t135 + (-(s_pitch * t142 - t130 * t144) + p.a2_q1_inertia_xx * t1339))
         + ((c_a2_q2 * t1393 + s_a2_q2 * t1394) - p.a2_q2_origin_z * t1346);
     let t1396 = -t1331 * t176 + (-(t1330 * t183 + t208 * t184) + p.a2_q3_inertia_yy * t1320);
+    dtau_dqd[11][4] = t1396;
     let t1397 = (-t1333 * t154 + (-(t207 * t161 + t206 * t162) + p.a2_q2_inertia_yy * t1320))
         + (t1396 - p.a2_q3_origin_x * t1334);
+    dtau_dqd[10][4] = t1397;
     let t1398 = (t1321 * t135 + ((t128 * t141 + s_pitch * t139) + p.a2_q1_inertia_yy * t1320))
         + (t1397 + p.a2_q2_origin_z * t1336);
     let t1399 = (t211 * t118 - t63 * t116) - (t211 * t113 - t63 * t115);
@@ -1831,24 +2273,36 @@ pub fn inverse_dynamics_derivatives(
     let t1403 = (-t1372 * t68 + (-(s_pitch * t75 - t63 * t77) + p.a1_q1_inertia_xx * t1371))
         + ((c_a1_q2 * t1401 + s_a1_q2 * t1402) - p.a1_q2_origin_z * t1378);
     let t1404 = -t1363 * t109 + (-(t1362 * t116 + t211 * t117) + p.a1_q3_inertia_yy * t1352);
+    dtau_dqd[8][4] = t1404;
     let t1405 = (-t1365 * t87 + (-(t210 * t94 + t209 * t95) + p.a1_q2_inertia_yy * t1352))
         + (t1404 - p.a1_q3_origin_x * t1366);
+    dtau_dqd[7][4] = t1405;
     let t1406 = (t1353 * t68 + ((t61 * t74 + s_pitch * t72) + p.a1_q1_inertia_yy * t1352))
         + (t1405 + p.a1_q2_origin_z * t1368);
     let t1407 = ((((c_pitch * t16 + s_pitch * t15) - (c_pitch * t21 + s_pitch * t22))
                 + p.platform_inertia_yy * t0)
             + ((s_a2_q1 * t1395 + c_a2_q1 * t1398) + (p.a2_mount_z * t1348 - p.a2_mount_x * t1382)))
         + ((s_a1_q1 * t1403 + c_a1_q1 * t1406) + (p.a1_mount_z * t1380 - p.a1_mount_x * t1383));
+    dtau_dqd[5][4] = t1407
+        + (-t821 * t384 - t821 * t386 - t822 * t392 - t822 * t394 - t823 * t400 - t823 * t402
+                - t824 * t408 - t824 * t410);
     let t1408 = ((t142 * t128 - t130 * t143) - (t128 * t140 - t130 * t139))
         + (c_a2_q2 * t1394 - s_a2_q2 * t1393);
+    dtau_dqd[9][4] = t1408;
     let t1409 = ((t75 * t61 - t63 * t76) - (t61 * t73 - t63 * t72))
         + (c_a1_q2 * t1402 - s_a1_q2 * t1401);
+    dtau_dqd[6][4] = t1409;
     let t1410 = (((c_pitch * t18 - c_pitch * t17) + p.platform_inertia_zz * t1315)
             + (t1408 + (p.a2_mount_x * t1386 - p.a2_mount_y * t1348)))
         + (t1409 + (p.a1_mount_x * t1387 - p.a1_mount_y * t1380));
     let t1411 = (((p.platform_inertia_zz * t13 - s_pitch * t18) + p.platform_inertia_xx * t1317)
             + ((c_a2_q1 * t1395 - s_a2_q1 * t1398) + (p.a2_mount_y * t1382 - p.a2_mount_z * t1386)))
         + ((c_a1_q1 * t1403 - s_a1_q1 * t1406) + (p.a1_mount_y * t1383 - p.a1_mount_z * t1387));
+    dtau_dqd[3][4] = s_roll * t1407 + c_roll * (c_pitch * t1410 - s_pitch * t1411);
+    dtau_dqd[4][4] = (-t821 * t388 - t822 * t396 - t823 * t404 - t824 * t412 + t821 * t382
+            + t821 * t851 + t822 * t390 + t822 * t853 + t823 * t398 + t823 * t855 + t824 * t406
+            + t824 * t857)
+        + (c_pitch * t1411 + s_pitch * t1410);
     let t1412 = -t125 + (-t126 + t127);
     let t1413 = t881 + w_platform_z * p.a2_mount_z;
     let t1414 = c_a2_q1 * t1412 + 2.0 * s_a2_q1 * t1413;
@@ -1934,7 +2388,12 @@ pub fn inverse_dynamics_derivatives(
     let t1482 = s_a1_q1 * t1464 + c_a1_q1 * t1474;
     let t1483 = t1481 + t1482;
     let t1484 = c_pitch * t1479 - s_pitch * t1476;
+    dtau_dqd[2][5] = (p.rear_right_damping * t975 + p.rear_left_damping * t976
+            + p.front_right_damping * t977 + p.front_left_damping * t978)
+        + (s_roll * t1483 + c_roll * t1484);
     let t1485 = c_roll * t1483 - s_roll * t1484;
+    dtau_dqd[0][5] = c_yaw * t1480 - s_yaw * t1485;
+    dtau_dqd[1][5] = s_yaw * t1480 + c_yaw * t1485;
     let t1486 = (t212 * t185 + c_a2_q1 * t183) - (t212 * t180 + c_a2_q1 * t182);
     let t1487 = t1440 * t176 + ((t1425 * t180 + c_a2_q1 * t181) + p.a2_q3_inertia_zz * t1439);
     let t1488 = ((t151 * t163 + c_a2_q1 * t161) - (t158 * t151 + c_a2_q1 * t160))
@@ -1944,8 +2403,10 @@ pub fn inverse_dynamics_derivatives(
     let t1490 = (-t1435 * t135 + (-c_a2_q1 * t144 + p.a2_q1_inertia_xx * t1434))
         + ((c_a2_q2 * t1488 + s_a2_q2 * t1489) - p.a2_q2_origin_z * t1441);
     let t1491 = -t1426 * t176 + (-(t1425 * t183 + t212 * t184) + p.a2_q3_inertia_yy * t1415);
+    dtau_dqd[11][5] = t1491;
     let t1492 = (-t1428 * t154 + (-(t161 * t149 + t151 * t162) + p.a2_q2_inertia_yy * t1415))
         + (t1491 - p.a2_q3_origin_x * t1429);
+    dtau_dqd[10][5] = t1492;
     let t1493 = (t1416 * t135 + (s_a2_q1 * t141 + p.a2_q1_inertia_yy * t1415))
         + (t1492 + p.a2_q2_origin_z * t1431);
     let t1494 = (t213 * t118 + c_a1_q1 * t116) - (t213 * t113 + c_a1_q1 * t115);
@@ -1957,21 +2418,33 @@ pub fn inverse_dynamics_derivatives(
     let t1498 = (-t1467 * t68 + (-c_a1_q1 * t77 + p.a1_q1_inertia_xx * t1466))
         + ((c_a1_q2 * t1496 + s_a1_q2 * t1497) - p.a1_q2_origin_z * t1473);
     let t1499 = -t1458 * t109 + (-(t1457 * t116 + t213 * t117) + p.a1_q3_inertia_yy * t1447);
+    dtau_dqd[8][5] = t1499;
     let t1500 = (-t1460 * t87 + (-(t94 * t82 + t84 * t95) + p.a1_q2_inertia_yy * t1447))
         + (t1499 - p.a1_q3_origin_x * t1461);
+    dtau_dqd[7][5] = t1500;
     let t1501 = (t1448 * t68 + (s_a1_q1 * t74 + p.a1_q1_inertia_yy * t1447))
         + (t1500 + p.a1_q2_origin_z * t1463);
     let t1502 = ((s_a2_q1 * t1490 + c_a2_q1 * t1493) + (p.a2_mount_z * t1443 - p.a2_mount_x * t1477))
         + ((s_a1_q1 * t1498 + c_a1_q1 * t1501) + (p.a1_mount_z * t1475 - p.a1_mount_x * t1478));
+    dtau_dqd[5][5] = t1502
+        + (-t975 * t384 - t975 * t386 - t976 * t392 - t976 * t394 - t977 * t400 - t977 * t402
+                - t978 * t408 - t978 * t410);
     let t1503 = ((s_a2_q1 * t142 + c_a2_q1 * t143) - (s_a2_q1 * t140 + c_a2_q1 * t139))
         + (c_a2_q2 * t1489 - s_a2_q2 * t1488);
+    dtau_dqd[9][5] = t1503;
     let t1504 = ((s_a1_q1 * t75 + c_a1_q1 * t76) - (s_a1_q1 * t73 + c_a1_q1 * t72))
         + (c_a1_q2 * t1497 - s_a1_q2 * t1496);
+    dtau_dqd[6][5] = t1504;
     let t1505 = ((t22 + (-t15 + t19)) + (t1503 + (p.a2_mount_x * t1481 - p.a2_mount_y * t1443)))
         + (t1504 + (p.a1_mount_x * t1482 - p.a1_mount_y * t1475));
     let t1506 = ((-t16 + (t21 - t20))
             + ((c_a2_q1 * t1490 - s_a2_q1 * t1493) + (p.a2_mount_y * t1477 - p.a2_mount_z * t1481)))
         + ((c_a1_q1 * t1498 - s_a1_q1 * t1501) + (p.a1_mount_y * t1478 - p.a1_mount_z * t1482));
+    dtau_dqd[3][5] = s_roll * t1502 + c_roll * (c_pitch * t1505 - s_pitch * t1506);
+    dtau_dqd[4][5] = (-t975 * t388 - t976 * t396 - t977 * t404 - t978 * t412 + t975 * t382
+            + t851 * t975 + t976 * t390 + t853 * t976 + t977 * t398 + t855 * t977 + t978 * t406
+            + t857 * t978)
+        + (c_pitch * t1506 + s_pitch * t1505);
     let t1507 = c_a1_q2 * t98;
     let t1508 = (c_a1_q2 * t99 - s_a1_q2 * t98) + w_a1_q1_x * p.a1_q3_origin_x;
     let t1509 = -2.0 * t214 * t111 + (-2.0 * c_a1_q3 * t1507 - s_a1_q3 * t1508);
@@ -1994,7 +2467,10 @@ pub fn inverse_dynamics_derivatives(
     let t1524 = c_pitch * t1522 + s_pitch * t1523;
     let t1525 = s_a1_q1 * t1516 + c_a1_q1 * t1521;
     let t1526 = c_pitch * t1523 - s_pitch * t1522;
+    dtau_dqd[2][6] = s_roll * t1525 + c_roll * t1526;
     let t1527 = c_roll * t1525 - s_roll * t1526;
+    dtau_dqd[0][6] = c_yaw * t1524 - s_yaw * t1527;
+    dtau_dqd[1][6] = s_yaw * t1524 + c_yaw * t1527;
     let t1528 = t214 * t118 - t214 * t113;
     let t1529 = t1520 * t109 + (t1510 * t113 + p.a1_q3_inertia_zz * t1519);
     let t1530 = (c_a1_q2 * t96 - c_a1_q2 * t91) + (c_a1_q3 * t1528 + s_a1_q3 * t1529);
@@ -2002,13 +2478,19 @@ pub fn inverse_dynamics_derivatives(
         + ((-s_a1_q3 * t1528 + c_a1_q3 * t1529) + t1520 * t108);
     let t1532 = (-t75 + t73) + ((c_a1_q2 * t1530 + s_a1_q2 * t1531) - p.a1_q2_origin_z * t1521);
     let t1533 = -t1511 * t109 + (-(t1510 * t116 + t214 * t117) - w_a1_q1_x * p.a1_q3_inertia_yy);
+    dtau_dqd[8][6] = t1533;
     let t1534 = (-t1513 * t87 + (-(c_a1_q2 * t95 - s_a1_q2 * t94) - w_a1_q1_x * p.a1_q2_inertia_yy))
         + (t1533 - p.a1_q3_origin_x * t1514);
+    dtau_dqd[7][6] = t1534;
     let t1535 = (t72 - t76) + (t1534 + p.a1_q2_origin_z * t1516);
     let t1536 = (s_a1_q1 * t1532 + c_a1_q1 * t1535) + (p.a1_mount_z * t1522 - p.a1_mount_x * t1523);
+    dtau_dqd[5][6] = t1536;
     let t1537 = c_a1_q2 * t1531 - s_a1_q2 * t1530;
+    dtau_dqd[6][6] = t1537;
     let t1538 = t1537 + (p.a1_mount_x * t1525 - p.a1_mount_y * t1522);
     let t1539 = (c_a1_q1 * t1532 - s_a1_q1 * t1535) + (p.a1_mount_y * t1523 - p.a1_mount_z * t1525);
+    dtau_dqd[3][6] = s_roll * t1536 + c_roll * (c_pitch * t1538 - s_pitch * t1539);
+    dtau_dqd[4][6] = c_pitch * t1539 + s_pitch * t1538;
     let t1540 = -2.0 * (t112 + c_a1_q3 * t97);
     let t1541 = s_a1_q3 * t97;
     let t1542 = -2.0 * w_a1_q2_y * t87 + (t1540 * t106 - 2.0 * t1541 * t107);
@@ -2021,7 +2503,10 @@ pub fn inverse_dynamics_derivatives(
     let t1549 = c_pitch * t1547 + s_pitch * t1548;
     let t1550 = s_a1_q1 * t1544 + c_a1_q1 * t1546;
     let t1551 = c_pitch * t1548 - s_pitch * t1547;
+    dtau_dqd[2][7] = s_roll * t1550 + c_roll * t1551;
     let t1552 = c_roll * t1550 - s_roll * t1551;
+    dtau_dqd[0][7] = c_yaw * t1549 - s_yaw * t1552;
+    dtau_dqd[1][7] = s_yaw * t1549 + c_yaw * t1552;
     let t1553 = t116 - t115;
     let t1554 = c_a1_q3 * t1553;
     let t1555 = t114 + t117;
@@ -2031,15 +2516,22 @@ pub fn inverse_dynamics_derivatives(
     let t1559 = (2.0 * t87 * t88 + (t92 + t95)) + ((-t1558 + c_a1_q3 * t1556) + t1545 * t108);
     let t1560 = (c_a1_q2 * t1557 + s_a1_q2 * t1559) - p.a1_q2_origin_z * t1546;
     let t1561 = 2.0 * t1541 * t109;
+    dtau_dqd[8][7] = t1561;
     let t1562 = t1561 - p.a1_q3_origin_x * t1543;
+    dtau_dqd[7][7] = t1562;
     let t1563 = t1562 + p.a1_q2_origin_z * t1544;
     let t1564 = (s_a1_q1 * t1560 + c_a1_q1 * t1563) + (p.a1_mount_z * t1547 - p.a1_mount_x * t1548);
+    dtau_dqd[5][7] = t1564;
     let t1565 = c_a1_q2 * t1559 - s_a1_q2 * t1557;
+    dtau_dqd[6][7] = t1565;
     let t1566 = t1565 + (p.a1_mount_x * t1550 - p.a1_mount_y * t1547);
     let t1567 = (c_a1_q1 * t1560 - s_a1_q1 * t1563) + (p.a1_mount_y * t1548 - p.a1_mount_z * t1550);
+    dtau_dqd[3][7] = s_roll * t1564 + c_roll * (c_pitch * t1566 - s_pitch * t1567);
+    dtau_dqd[4][7] = c_pitch * t1567 + s_pitch * t1566;
     let t1568 = c_a1_q3 * w_a1_q3_y * t109;
     let t1569 = s_a1_q3 * w_a1_q3_y * t109;
     let t1570 = p.a1_q3_origin_x * t1569;
+    dtau_dqd[7][8] = -2.0 * t1570;
     let t1571 = -2.0 * (c_a1_q2 * t1568 - s_a1_q2 * t1569);
     let t1572 = w_a1_q3_x * t109;
     let t1573 = c_a1_q1 * t1571 - 2.0 * s_a1_q1 * t1572;
@@ -2047,16 +2539,23 @@ pub fn inverse_dynamics_derivatives(
     let t1575 = c_pitch * t1573 + s_pitch * t1574;
     let t1576 = s_a1_q1 * t1571 + 2.0 * c_a1_q1 * t1572;
     let t1577 = c_pitch * t1574 - s_pitch * t1573;
+    dtau_dqd[2][8] = s_roll * t1576 + c_roll * t1577;
     let t1578 = c_roll * t1576 - s_roll * t1577;
+    dtau_dqd[0][8] = c_yaw * t1575 - s_yaw * t1578;
+    dtau_dqd[1][8] = s_yaw * t1575 + c_yaw * t1578;
     let t1579 = t1555 + 2.0 * t109 * t110;
     let t1580 = t1554 + s_a1_q3 * t1579;
     let t1581 = (-t1558 + c_a1_q3 * t1579) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t109;
     let t1582 = (c_a1_q2 * t1580 + s_a1_q2 * t1581) - 2.0 * p.a1_q2_origin_z * t1572;
     let t1583 = -2.0 * t1570 + p.a1_q2_origin_z * t1571;
     let t1584 = (s_a1_q1 * t1582 + c_a1_q1 * t1583) + (p.a1_mount_z * t1573 - p.a1_mount_x * t1574);
+    dtau_dqd[5][8] = t1584;
     let t1585 = c_a1_q2 * t1581 - s_a1_q2 * t1580;
+    dtau_dqd[6][8] = t1585;
     let t1586 = t1585 + (p.a1_mount_x * t1576 - p.a1_mount_y * t1573);
     let t1587 = (c_a1_q1 * t1582 - s_a1_q1 * t1583) + (p.a1_mount_y * t1574 - p.a1_mount_z * t1576);
+    dtau_dqd[3][8] = s_roll * t1584 + c_roll * (c_pitch * t1586 - s_pitch * t1587);
+    dtau_dqd[4][8] = c_pitch * t1587 + s_pitch * t1586;
     let t1588 = c_a2_q2 * t165;
     let t1589 = (c_a2_q2 * t166 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q3_origin_x;
     let t1590 = -2.0 * t233 * t178 + (-2.0 * c_a2_q3 * t1588 - s_a2_q3 * t1589);
@@ -2079,7 +2578,10 @@ pub fn inverse_dynamics_derivatives(
     let t1605 = c_pitch * t1603 + s_pitch * t1604;
     let t1606 = s_a2_q1 * t1597 + c_a2_q1 * t1602;
     let t1607 = c_pitch * t1604 - s_pitch * t1603;
+    dtau_dqd[2][9] = s_roll * t1606 + c_roll * t1607;
     let t1608 = c_roll * t1606 - s_roll * t1607;
+    dtau_dqd[0][9] = c_yaw * t1605 - s_yaw * t1608;
+    dtau_dqd[1][9] = s_yaw * t1605 + c_yaw * t1608;
     let t1609 = t233 * t185 - t233 * t180;
     let t1610 = t1601 * t176 + (t1591 * t180 + p.a2_q3_inertia_zz * t1600);
     let t1611 = (c_a2_q2 * t163 - c_a2_q2 * t158) + (c_a2_q3 * t1609 + s_a2_q3 * t1610);
@@ -2087,14 +2589,20 @@ pub fn inverse_dynamics_derivatives(
         + ((-s_a2_q3 * t1609 + c_a2_q3 * t1610) + t1601 * t175);
     let t1613 = (-t142 + t140) + ((c_a2_q2 * t1611 + s_a2_q2 * t1612) - p.a2_q2_origin_z * t1602);
     let t1614 = -t1592 * t176 + (-(t1591 * t183 + t233 * t184) - w_a2_q1_x * p.a2_q3_inertia_yy);
+    dtau_dqd[11][9] = t1614;
     let t1615 = (-t1594 * t154
             + (-(c_a2_q2 * t162 - s_a2_q2 * t161) - w_a2_q1_x * p.a2_q2_inertia_yy))
         + (t1614 - p.a2_q3_origin_x * t1595);
+    dtau_dqd[10][9] = t1615;
     let t1616 = (t139 - t143) + (t1615 + p.a2_q2_origin_z * t1597);
     let t1617 = (s_a2_q1 * t1613 + c_a2_q1 * t1616) + (p.a2_mount_z * t1603 - p.a2_mount_x * t1604);
+    dtau_dqd[5][9] = t1617;
     let t1618 = c_a2_q2 * t1612 - s_a2_q2 * t1611;
+    dtau_dqd[9][9] = t1618;
     let t1619 = t1618 + (p.a2_mount_x * t1606 - p.a2_mount_y * t1603);
     let t1620 = (c_a2_q1 * t1613 - s_a2_q1 * t1616) + (p.a2_mount_y * t1604 - p.a2_mount_z * t1606);
+    dtau_dqd[3][9] = s_roll * t1617 + c_roll * (c_pitch * t1619 - s_pitch * t1620);
+    dtau_dqd[4][9] = c_pitch * t1620 + s_pitch * t1619;
     let t1621 = -2.0 * (t179 + c_a2_q3 * t164);
     let t1622 = s_a2_q3 * t164;
     let t1623 = -2.0 * w_a2_q2_y * t154 + (t1621 * t173 - 2.0 * t1622 * t174);
@@ -2107,7 +2615,10 @@ pub fn inverse_dynamics_derivatives(
     let t1630 = c_pitch * t1628 + s_pitch * t1629;
     let t1631 = s_a2_q1 * t1625 + c_a2_q1 * t1627;
     let t1632 = c_pitch * t1629 - s_pitch * t1628;
+    dtau_dqd[2][10] = s_roll * t1631 + c_roll * t1632;
     let t1633 = c_roll * t1631 - s_roll * t1632;
+    dtau_dqd[0][10] = c_yaw * t1630 - s_yaw * t1633;
+    dtau_dqd[1][10] = s_yaw * t1630 + c_yaw * t1633;
     let t1634 = t183 - t182;
     let t1635 = c_a2_q3 * t1634;
     let t1636 = t181 + t184;
@@ -2117,15 +2628,22 @@ pub fn inverse_dynamics_derivatives(
     let t1640 = (2.0 * t154 * t155 + (t159 + t162)) + ((-t1639 + c_a2_q3 * t1637) + t1626 * t175);
     let t1641 = (c_a2_q2 * t1638 + s_a2_q2 * t1640) - p.a2_q2_origin_z * t1627;
     let t1642 = 2.0 * t1622 * t176;
+    dtau_dqd[11][10] = t1642;
     let t1643 = t1642 - p.a2_q3_origin_x * t1624;
+    dtau_dqd[10][10] = t1643;
     let t1644 = t1643 + p.a2_q2_origin_z * t1625;
     let t1645 = (s_a2_q1 * t1641 + c_a2_q1 * t1644) + (p.a2_mount_z * t1628 - p.a2_mount_x * t1629);
+    dtau_dqd[5][10] = t1645;
     let t1646 = c_a2_q2 * t1640 - s_a2_q2 * t1638;
+    dtau_dqd[9][10] = t1646;
     let t1647 = t1646 + (p.a2_mount_x * t1631 - p.a2_mount_y * t1628);
     let t1648 = (c_a2_q1 * t1641 - s_a2_q1 * t1644) + (p.a2_mount_y * t1629 - p.a2_mount_z * t1631);
+    dtau_dqd[3][10] = s_roll * t1645 + c_roll * (c_pitch * t1647 - s_pitch * t1648);
+    dtau_dqd[4][10] = c_pitch * t1648 + s_pitch * t1647;
     let t1649 = c_a2_q3 * w_a2_q3_y * t176;
     let t1650 = s_a2_q3 * w_a2_q3_y * t176;
     let t1651 = p.a2_q3_origin_x * t1650;
+    dtau_dqd[10][11] = -2.0 * t1651;
     let t1652 = -2.0 * (c_a2_q2 * t1649 - s_a2_q2 * t1650);
     let t1653 = w_a2_q3_x * t176;
     let t1654 = c_a2_q1 * t1652 - 2.0 * s_a2_q1 * t1653;
@@ -2133,562 +2651,23 @@ pub fn inverse_dynamics_derivatives(
     let t1656 = c_pitch * t1654 + s_pitch * t1655;
     let t1657 = s_a2_q1 * t1652 + 2.0 * c_a2_q1 * t1653;
     let t1658 = c_pitch * t1655 - s_pitch * t1654;
+    dtau_dqd[2][11] = s_roll * t1657 + c_roll * t1658;
     let t1659 = c_roll * t1657 - s_roll * t1658;
+    dtau_dqd[0][11] = c_yaw * t1656 - s_yaw * t1659;
+    dtau_dqd[1][11] = s_yaw * t1656 + c_yaw * t1659;
     let t1660 = t1636 + 2.0 * t176 * t177;
     let t1661 = t1635 + s_a2_q3 * t1660;
     let t1662 = (-t1639 + c_a2_q3 * t1660) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t176;
     let t1663 = (c_a2_q2 * t1661 + s_a2_q2 * t1662) - 2.0 * p.a2_q2_origin_z * t1653;
     let t1664 = -2.0 * t1651 + p.a2_q2_origin_z * t1652;
     let t1665 = (s_a2_q1 * t1663 + c_a2_q1 * t1664) + (p.a2_mount_z * t1654 - p.a2_mount_x * t1655);
+    dtau_dqd[5][11] = t1665;
     let t1666 = c_a2_q2 * t1662 - s_a2_q2 * t1661;
+    dtau_dqd[9][11] = t1666;
     let t1667 = t1666 + (p.a2_mount_x * t1657 - p.a2_mount_y * t1654);
     let t1668 = (c_a2_q1 * t1663 - s_a2_q1 * t1664) + (p.a2_mount_y * t1655 - p.a2_mount_z * t1657);
-    tau[0] = t628 - t629;
-    tau[1] = t630 + t631;
-    tau[2] = (-t197 - t194 - t191 - t188) + (-t196 - t193 - t190 - t187) + (t626 + t627);
-    tau[3] = s_roll * t610 + c_roll * t622;
-    tau[4] = (t387 * t197 + t395 * t194 + t403 * t191 + t411 * t188 - t381 * t197 - t197 * t47
-            - t389 * t194 - t194 * t40 - t397 * t191 - t191 * t33 - t405 * t188 - t188 * t26)
-        + (c_roll * t443 - s_roll * t444) + (t618 + t619);
-    tau[5] = (t383 * t197 + t385 * t197 + t391 * t194 + t393 * t194 + t399 * t191 + t401 * t191
-            + t407 * t188 + t409 * t188)
-        + (c_pitch * t441 - s_pitch * t442) + t610;
-    tau[6] = t595;
-    tau[7] = t579;
-    tau[8] = t519;
-    tau[9] = t557;
-    tau[10] = t541;
-    tau[11] = t528;
-    dtau_dq[0][0] = 0.0;
-    dtau_dq[0][1] = 0.0;
-    dtau_dq[0][2] = 0.0;
-    dtau_dq[0][3] = (-t630 + c_yaw * t684) - (t631 + s_yaw * t689);
-    dtau_dq[0][4] = c_yaw * t811 - s_yaw * t816;
-    dtau_dq[0][5] = c_yaw * t965 - s_yaw * t970;
-    dtau_dq[0][6] = c_yaw * t1031 - s_yaw * t1034;
-    dtau_dq[0][7] = c_yaw * t1067 - s_yaw * t1070;
-    dtau_dq[0][8] = c_yaw * t1094 - s_yaw * t1097;
-    dtau_dq[0][9] = c_yaw * t1141 - s_yaw * t1144;
-    dtau_dq[0][10] = c_yaw * t1177 - s_yaw * t1180;
-    dtau_dq[0][11] = c_yaw * t1204 - s_yaw * t1207;
-    dtau_dq[1][0] = 0.0;
-    dtau_dq[1][1] = 0.0;
-    dtau_dq[1][2] = 0.0;
-    dtau_dq[1][3] = (t628 + s_yaw * t684) + (-t629 + c_yaw * t689);
-    dtau_dq[1][4] = s_yaw * t811 + c_yaw * t816;
-    dtau_dq[1][5] = s_yaw * t965 + c_yaw * t970;
-    dtau_dq[1][6] = s_yaw * t1031 + c_yaw * t1034;
-    dtau_dq[1][7] = s_yaw * t1067 + c_yaw * t1070;
-    dtau_dq[1][8] = s_yaw * t1094 + c_yaw * t1097;
-    dtau_dq[1][9] = s_yaw * t1141 + c_yaw * t1144;
-    dtau_dq[1][10] = s_yaw * t1177 + c_yaw * t1180;
-    dtau_dq[1][11] = s_yaw * t1204 + c_yaw * t1207;
-    dtau_dq[2][0] = 0.0;
-    dtau_dq[2][1] = 0.0;
-    dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
-        + p.rear_right_stiffness;
-    dtau_dq[2][3] = s_roll * t687 + c_roll * t688;
-    dtau_dq[2][4] = (p.rear_right_damping * t817 + p.rear_left_damping * t818
-            + p.front_right_damping * t819 + p.front_left_damping * t820)
-        + (p.rear_right_stiffness * t821 + p.rear_left_stiffness * t822
-                + p.front_right_stiffness * t823 + p.front_left_stiffness * t824)
-        + ((t623 + s_roll * t814) + (-t624 + c_roll * t815));
-    dtau_dq[2][5] = (p.rear_right_damping * t971 + p.rear_left_damping * t972
-            + p.front_right_damping * t973 + p.front_left_damping * t974)
-        + (p.rear_right_stiffness * t975 + p.rear_left_stiffness * t976
-                + p.front_right_stiffness * t977 + p.front_left_stiffness * t978)
-        + (s_roll * t968 + c_roll * t969);
-    dtau_dq[2][6] = s_roll * t1032 + c_roll * t1033;
-    dtau_dq[2][7] = s_roll * t1068 + c_roll * t1069;
-    dtau_dq[2][8] = s_roll * t1095 + c_roll * t1096;
-    dtau_dq[2][9] = s_roll * t1142 + c_roll * t1143;
-    dtau_dq[2][10] = s_roll * t1178 + c_roll * t1179;
-    dtau_dq[2][11] = s_roll * t1205 + c_roll * t1206;
-    dtau_dq[3][0] = 0.0;
-    dtau_dq[3][1] = 0.0;
-    dtau_dq[3][2] = 0.0;
-    dtau_dq[3][3] = s_roll * t702 + c_roll * (c_pitch * t705 - s_pitch * t706);
-    dtau_dq[3][4] = (c_roll * t610 + s_roll * t841)
-        + (-s_roll * t622 + c_roll * (c_pitch * t844 - s_pitch * t845));
-    dtau_dq[3][5] = s_roll * t995 + c_roll * ((-t619 + c_pitch * t998) - (t618 + s_pitch * t999));
-    dtau_dq[3][6] = s_roll * t1043 + c_roll * (c_pitch * t1045 - s_pitch * t1046);
-    dtau_dq[3][7] = s_roll * t1079 + c_roll * (c_pitch * t1081 - s_pitch * t1082);
-    dtau_dq[3][8] = s_roll * t1106 + c_roll * (c_pitch * t1108 - s_pitch * t1109);
-    dtau_dq[3][9] = s_roll * t1153 + c_roll * (c_pitch * t1155 - s_pitch * t1156);
-    dtau_dq[3][10] = s_roll * t1189 + c_roll * (c_pitch * t1191 - s_pitch * t1192);
-    dtau_dq[3][11] = s_roll * t1216 + c_roll * (c_pitch * t1218 - s_pitch * t1219);
-    dtau_dq[4][0] = 0.0;
-    dtau_dq[4][1] = 0.0;
-    dtau_dq[4][2] = c_roll * (t195 + t192 + t189 + t186)
-        - s_roll * (-t632 - t633 - t634 - t635 + t636 + t637 + t638 + t639);
-    dtau_dq[4][3] = c_pitch * t706 + s_pitch * t705;
-    dtau_dq[4][4] = ((t846 - t817 * t388) + (t847 - t818 * t396) + (t848 - t819 * t404)
-            + (t849 - t820 * t412) - (t850 - t817 * t382)
-            - (-s_roll * p.rear_right_point_y * t197 - t817 * t851) - (t852 - t818 * t390)
-            - (-s_roll * p.rear_left_point_y * t194 - t818 * t853) - (t854 - t819 * t398)
-            - (-s_roll * p.front_right_point_y * t191 - t819 * t855) - (t856 - t820 * t406)
-            - (-s_roll * p.front_left_point_y * t188 - t820 * t857))
-        + ((c_roll * (t821 * t195 + t822 * t192 + t823 * t189 + t824 * t186) - s_roll * t443)
-                - (c_roll * t444
-                        + s_roll * (-t632 * t821 - t633 * t822 - t634 * t823 - t635 * t824
-                                + t636 * t821 + t637 * t822 + t638 * t823 + t639 * t824)))
-        + (c_pitch * t845 + s_pitch * t844);
-    dtau_dq[4][5] = ((-t859 - t971 * t388) + (-t861 - t972 * t396) + (-t863 - t973 * t404)
-            + (-t865 - t974 * t412) - (t858 - t971 * t382) + t851 * t971 - (t860 - t972 * t390)
-            + t853 * t972 - (t862 - t973 * t398) + t855 * t973 - (t864 - t974 * t406) + t857 * t974)
-        + (c_roll * (t975 * t195 + t976 * t192 + t977 * t189 + t978 * t186)
-                - s_roll * ((c_pitch * t866 - t632 * t975) + (c_pitch * t867 - t633 * t976)
-                        + (c_pitch * t868 - t634 * t977) + (c_pitch * t869 - t635 * t978)
-                        - (-s_pitch * t870 - t636 * t975) - (-s_pitch * t871 - t637 * t976)
-                        - (-s_pitch * t872 - t638 * t977) - (-s_pitch * t873 - t639 * t978)))
-        + ((-t621 + c_pitch * t999) + (t620 + s_pitch * t998));
-    dtau_dq[4][6] = c_pitch * t1046 + s_pitch * t1045;
-    dtau_dq[4][7] = c_pitch * t1082 + s_pitch * t1081;
-    dtau_dq[4][8] = c_pitch * t1109 + s_pitch * t1108;
-    dtau_dq[4][9] = c_pitch * t1156 + s_pitch * t1155;
-    dtau_dq[4][10] = c_pitch * t1192 + s_pitch * t1191;
-    dtau_dq[4][11] = c_pitch * t1219 + s_pitch * t1218;
-    dtau_dq[5][0] = 0.0;
-    dtau_dq[5][1] = 0.0;
-    dtau_dq[5][2] = c_pitch * (-t640 - t641 - t642 - t643) - s_pitch * (t644 + t645 + t646 + t647);
-    dtau_dq[5][3] = t702;
-    dtau_dq[5][4] = t841
-        + ((-t817 * t384 - t858) + (-t817 * t386 - t859) + (-t818 * t392 - t860)
-                + (-t818 * t394 - t861) + (-t819 * t400 - t862) + (-t819 * t402 - t863)
-                + (-t820 * t408 - t864) + (-t820 * t410 - t865))
-        + (c_pitch * ((-s_roll * t866 - t640 * t821) + (-s_roll * t867 - t641 * t822)
-                    + (-s_roll * t868 - t642 * t823) + (-s_roll * t869 - t643 * t824))
-                - s_pitch * (-(-s_roll * t870 - t644 * t821) - (-s_roll * t871 - t645 * t822)
-                        - (-s_roll * t872 - t646 * t823) - (-s_roll * t873 - t647 * t824)));
-    dtau_dq[5][5] = t995
-        + ((-t850 - t971 * t384) + (t846 - t971 * t386) + (-t852 - t972 * t392)
-                + (t847 - t972 * t394) + (-t854 - t973 * t400) + (t848 - t973 * t402)
-                + (-t856 - t974 * t408) + (t849 - t974 * t410))
-        + ((c_pitch * (-t640 * t975 - t641 * t976 - t642 * t977 - t643 * t978) - s_pitch * t441)
-                - (c_pitch * t442
-                        + s_pitch * (t644 * t975 + t645 * t976 + t646 * t977 + t647 * t978)));
-    dtau_dq[5][6] = t1043;
-    dtau_dq[5][7] = t1079;
-    dtau_dq[5][8] = t1106;
-    dtau_dq[5][9] = t1153;
-    dtau_dq[5][10] = t1189;
-    dtau_dq[5][11] = t1216;
-    dtau_dq[6][0] = 0.0;
-    dtau_dq[6][1] = 0.0;
-    dtau_dq[6][2] = 0.0;
-    dtau_dq[6][3] = t704;
-    dtau_dq[6][4] = t843;
-    dtau_dq[6][5] = t997;
-    dtau_dq[6][6] = t1044;
-    dtau_dq[6][7] = t1080;
-    dtau_dq[6][8] = t1107;
-    dtau_dq[6][9] = 0.0;
-    dtau_dq[6][10] = 0.0;
-    dtau_dq[6][11] = 0.0;
-    dtau_dq[7][0] = 0.0;
-    dtau_dq[7][1] = 0.0;
-    dtau_dq[7][2] = 0.0;
-    dtau_dq[7][3] = t700;
-    dtau_dq[7][4] = t839;
-    dtau_dq[7][5] = t993;
-    dtau_dq[7][6] = t1041;
-    dtau_dq[7][7] = t1077;
-    dtau_dq[7][8] = t1104;
-    dtau_dq[7][9] = 0.0;
-    dtau_dq[7][10] = 0.0;
-    dtau_dq[7][11] = 0.0;
-    dtau_dq[8][0] = 0.0;
-    dtau_dq[8][1] = 0.0;
-    dtau_dq[8][2] = 0.0;
-    dtau_dq[8][3] = -t699;
-    dtau_dq[8][4] = t838;
-    dtau_dq[8][5] = t992;
-    dtau_dq[8][6] = t1040;
-    dtau_dq[8][7] = t1076;
-    dtau_dq[8][8] = t1103;
-    dtau_dq[8][9] = 0.0;
-    dtau_dq[8][10] = 0.0;
-    dtau_dq[8][11] = 0.0;
-    dtau_dq[9][0] = 0.0;
-    dtau_dq[9][1] = 0.0;
-    dtau_dq[9][2] = 0.0;
-    dtau_dq[9][3] = t703;
-    dtau_dq[9][4] = t842;
-    dtau_dq[9][5] = t996;
-    dtau_dq[9][6] = 0.0;
-    dtau_dq[9][7] = 0.0;
-    dtau_dq[9][8] = 0.0;
-    dtau_dq[9][9] = t1154;
-    dtau_dq[9][10] = t1190;
-    dtau_dq[9][11] = t1217;
-    dtau_dq[10][0] = 0.0;
-    dtau_dq[10][1] = 0.0;
-    dtau_dq[10][2] = 0.0;
-    dtau_dq[10][3] = t694;
-    dtau_dq[10][4] = t831;
-    dtau_dq[10][5] = t985;
-    dtau_dq[10][6] = 0.0;
-    dtau_dq[10][7] = 0.0;
-    dtau_dq[10][8] = 0.0;
-    dtau_dq[10][9] = t1151;
-    dtau_dq[10][10] = t1187;
-    dtau_dq[10][11] = t1214;
-    dtau_dq[11][0] = 0.0;
-    dtau_dq[11][1] = 0.0;
-    dtau_dq[11][2] = 0.0;
-    dtau_dq[11][3] = -t693;
-    dtau_dq[11][4] = t830;
-    dtau_dq[11][5] = t984;
-    dtau_dq[11][6] = 0.0;
-    dtau_dq[11][7] = 0.0;
-    dtau_dq[11][8] = 0.0;
-    dtau_dq[11][9] = t1150;
-    dtau_dq[11][10] = t1186;
-    dtau_dq[11][11] = t1213;
-    dtau_dqd[0][0] = 0.0;
-    dtau_dqd[0][1] = 0.0;
-    dtau_dqd[0][2] = 0.0;
-    dtau_dqd[0][3] = c_yaw * t1288 - s_yaw * t1293;
-    dtau_dqd[0][4] = c_yaw * t1385 - s_yaw * t1390;
-    dtau_dqd[0][5] = c_yaw * t1480 - s_yaw * t1485;
-    dtau_dqd[0][6] = c_yaw * t1524 - s_yaw * t1527;
-    dtau_dqd[0][7] = c_yaw * t1549 - s_yaw * t1552;
-    dtau_dqd[0][8] = c_yaw * t1575 - s_yaw * t1578;
-    dtau_dqd[0][9] = c_yaw * t1605 - s_yaw * t1608;
-    dtau_dqd[0][10] = c_yaw * t1630 - s_yaw * t1633;
-    dtau_dqd[0][11] = c_yaw * t1656 - s_yaw * t1659;
-    dtau_dqd[1][0] = 0.0;
-    dtau_dqd[1][1] = 0.0;
-    dtau_dqd[1][2] = 0.0;
-    dtau_dqd[1][3] = s_yaw * t1288 + c_yaw * t1293;
-    dtau_dqd[1][4] = s_yaw * t1385 + c_yaw * t1390;
-    dtau_dqd[1][5] = s_yaw * t1480 + c_yaw * t1485;
-    dtau_dqd[1][6] = s_yaw * t1524 + c_yaw * t1527;
-    dtau_dqd[1][7] = s_yaw * t1549 + c_yaw * t1552;
-    dtau_dqd[1][8] = s_yaw * t1575 + c_yaw * t1578;
-    dtau_dqd[1][9] = s_yaw * t1605 + c_yaw * t1608;
-    dtau_dqd[1][10] = s_yaw * t1630 + c_yaw * t1633;
-    dtau_dqd[1][11] = s_yaw * t1656 + c_yaw * t1659;
-    dtau_dqd[2][0] = 0.0;
-    dtau_dqd[2][1] = 0.0;
-    dtau_dqd[2][2] = p.front_left_damping + p.front_right_damping + p.rear_left_damping
-        + p.rear_right_damping;
-    dtau_dqd[2][3] = s_roll * t1291 + c_roll * t1292;
-    dtau_dqd[2][4] = (p.rear_right_damping * t821 + p.rear_left_damping * t822
-            + p.front_right_damping * t823 + p.front_left_damping * t824)
-        + (s_roll * t1388 + c_roll * t1389);
-    dtau_dqd[2][5] = (p.rear_right_damping * t975 + p.rear_left_damping * t976
-            + p.front_right_damping * t977 + p.front_left_damping * t978)
-        + (s_roll * t1483 + c_roll * t1484);
-    dtau_dqd[2][6] = s_roll * t1525 + c_roll * t1526;
-    dtau_dqd[2][7] = s_roll * t1550 + c_roll * t1551;
-    dtau_dqd[2][8] = s_roll * t1576 + c_roll * t1577;
-    dtau_dqd[2][9] = s_roll * t1606 + c_roll * t1607;
-    dtau_dqd[2][10] = s_roll * t1631 + c_roll * t1632;
-    dtau_dqd[2][11] = s_roll * t1657 + c_roll * t1658;
-    dtau_dqd[3][0] = 0.0;
-    dtau_dqd[3][1] = 0.0;
-    dtau_dqd[3][2] = 0.0;
-    dtau_dqd[3][3] = s_roll * t1310 + c_roll * (c_pitch * t1313 - s_pitch * t1314);
-    dtau_dqd[3][4] = s_roll * t1407 + c_roll * (c_pitch * t1410 - s_pitch * t1411);
-    dtau_dqd[3][5] = s_roll * t1502 + c_roll * (c_pitch * t1505 - s_pitch * t1506);
-    dtau_dqd[3][6] = s_roll * t1536 + c_roll * (c_pitch * t1538 - s_pitch * t1539);
-    dtau_dqd[3][7] = s_roll * t1564 + c_roll * (c_pitch * t1566 - s_pitch * t1567);
-    dtau_dqd[3][8] = s_roll * t1584 + c_roll * (c_pitch * t1586 - s_pitch * t1587);
-    dtau_dqd[3][9] = s_roll * t1617 + c_roll * (c_pitch * t1619 - s_pitch * t1620);
-    dtau_dqd[3][10] = s_roll * t1645 + c_roll * (c_pitch * t1647 - s_pitch * t1648);
     dtau_dqd[3][11] = s_roll * t1665 + c_roll * (c_pitch * t1667 - s_pitch * t1668);
-    dtau_dqd[4][0] = 0.0;
-    dtau_dqd[4][1] = 0.0;
-    dtau_dqd[4][2] = -t388 - t396 - t404 - t412 + t382 + t851 + t390 + t853 + t398 + t855 + t406
-        + t857;
-    dtau_dqd[4][3] = c_pitch * t1314 + s_pitch * t1313;
-    dtau_dqd[4][4] = (-t821 * t388 - t822 * t396 - t823 * t404 - t824 * t412 + t821 * t382
-            + t821 * t851 + t822 * t390 + t822 * t853 + t823 * t398 + t823 * t855 + t824 * t406
-            + t824 * t857)
-        + (c_pitch * t1411 + s_pitch * t1410);
-    dtau_dqd[4][5] = (-t975 * t388 - t976 * t396 - t977 * t404 - t978 * t412 + t975 * t382
-            + t851 * t975 + t976 * t390 + t853 * t976 + t977 * t398 + t855 * t977 + t978 * t406
-            + t857 * t978)
-        + (c_pitch * t1506 + s_pitch * t1505);
-    dtau_dqd[4][6] = c_pitch * t1539 + s_pitch * t1538;
-    dtau_dqd[4][7] = c_pitch * t1567 + s_pitch * t1566;
-    dtau_dqd[4][8] = c_pitch * t1587 + s_pitch * t1586;
-    dtau_dqd[4][9] = c_pitch * t1620 + s_pitch * t1619;
-    dtau_dqd[4][10] = c_pitch * t1648 + s_pitch * t1647;
     dtau_dqd[4][11] = c_pitch * t1668 + s_pitch * t1667;
-    dtau_dqd[5][0] = 0.0;
-    dtau_dqd[5][1] = 0.0;
-    dtau_dqd[5][2] = -t384 - t386 - t392 - t394 - t400 - t402 - t408 - t410;
-    dtau_dqd[5][3] = t1310;
-    dtau_dqd[5][4] = t1407
-        + (-t821 * t384 - t821 * t386 - t822 * t392 - t822 * t394 - t823 * t400 - t823 * t402
-                - t824 * t408 - t824 * t410);
-    dtau_dqd[5][5] = t1502
-        + (-t975 * t384 - t975 * t386 - t976 * t392 - t976 * t394 - t977 * t400 - t977 * t402
-                - t978 * t408 - t978 * t410);
-    dtau_dqd[5][6] = t1536;
-    dtau_dqd[5][7] = t1564;
-    dtau_dqd[5][8] = t1584;
-    dtau_dqd[5][9] = t1617;
-    dtau_dqd[5][10] = t1645;
-    dtau_dqd[5][11] = t1665;
-    dtau_dqd[6][0] = 0.0;
-    dtau_dqd[6][1] = 0.0;
-    dtau_dqd[6][2] = 0.0;
-    dtau_dqd[6][3] = t1312;
-    dtau_dqd[6][4] = t1409;
-    dtau_dqd[6][5] = t1504;
-    dtau_dqd[6][6] = t1537;
-    dtau_dqd[6][7] = t1565;
-    dtau_dqd[6][8] = t1585;
-    dtau_dqd[6][9] = 0.0;
-    dtau_dqd[6][10] = 0.0;
-    dtau_dqd[6][11] = 0.0;
-    dtau_dqd[7][0] = 0.0;
-    dtau_dqd[7][1] = 0.0;
-    dtau_dqd[7][2] = 0.0;
-    dtau_dqd[7][3] = t1308;
-    dtau_dqd[7][4] = t1405;
-    dtau_dqd[7][5] = t1500;
-    dtau_dqd[7][6] = t1534;
-    dtau_dqd[7][7] = t1562;
-    dtau_dqd[7][8] = -2.0 * t1570;
-    dtau_dqd[7][9] = 0.0;
-    dtau_dqd[7][10] = 0.0;
-    dtau_dqd[7][11] = 0.0;
-    dtau_dqd[8][0] = 0.0;
-    dtau_dqd[8][1] = 0.0;
-    dtau_dqd[8][2] = 0.0;
-    dtau_dqd[8][3] = t1307;
-    dtau_dqd[8][4] = t1404;
-    dtau_dqd[8][5] = t1499;
-    dtau_dqd[8][6] = t1533;
-    dtau_dqd[8][7] = t1561;
-    dtau_dqd[8][8] = 0.0;
-    dtau_dqd[8][9] = 0.0;
-    dtau_dqd[8][10] = 0.0;
-    dtau_dqd[8][11] = 0.0;
-    dtau_dqd[9][0] = 0.0;
-    dtau_dqd[9][1] = 0.0;
-    dtau_dqd[9][2] = 0.0;
-    dtau_dqd[9][3] = t1311;
-    dtau_dqd[9][4] = t1408;
-    dtau_dqd[9][5] = t1503;
-    dtau_dqd[9][6] = 0.0;
-    dtau_dqd[9][7] = 0.0;
-    dtau_dqd[9][8] = 0.0;
-    dtau_dqd[9][9] = t1618;
-    dtau_dqd[9][10] = t1646;
-    dtau_dqd[9][11] = t1666;
-    dtau_dqd[10][0] = 0.0;
-    dtau_dqd[10][1] = 0.0;
-    dtau_dqd[10][2] = 0.0;
-    dtau_dqd[10][3] = t1300;
-    dtau_dqd[10][4] = t1397;
-    dtau_dqd[10][5] = t1492;
-    dtau_dqd[10][6] = 0.0;
-    dtau_dqd[10][7] = 0.0;
-    dtau_dqd[10][8] = 0.0;
-    dtau_dqd[10][9] = t1615;
-    dtau_dqd[10][10] = t1643;
-    dtau_dqd[10][11] = -2.0 * t1651;
-    dtau_dqd[11][0] = 0.0;
-    dtau_dqd[11][1] = 0.0;
-    dtau_dqd[11][2] = 0.0;
-    dtau_dqd[11][3] = t1299;
-    dtau_dqd[11][4] = t1396;
-    dtau_dqd[11][5] = t1491;
-    dtau_dqd[11][6] = 0.0;
-    dtau_dqd[11][7] = 0.0;
-    dtau_dqd[11][8] = 0.0;
-    dtau_dqd[11][9] = t1614;
-    dtau_dqd[11][10] = t1642;
-    dtau_dqd[11][11] = 0.0;
-    dtau_dqdd[0][0] = t332;
-    dtau_dqdd[0][1] = 0.0;
-    dtau_dqdd[1][0] = 0.0;
-    dtau_dqdd[0][2] = 0.0;
-    dtau_dqdd[2][0] = 0.0;
-    let dtau_dqdd_0_3 = -s_yaw * t336 - c_yaw * t344;
-    dtau_dqdd[0][3] = dtau_dqdd_0_3;
-    dtau_dqdd[3][0] = dtau_dqdd_0_3;
-    let dtau_dqdd_0_4 = -s_yaw * t346;
-    dtau_dqdd[0][4] = dtau_dqdd_0_4;
-    dtau_dqdd[4][0] = dtau_dqdd_0_4;
-    let dtau_dqdd_0_5 = c_yaw * t337 + s_yaw * t348;
-    dtau_dqdd[0][5] = dtau_dqdd_0_5;
-    dtau_dqdd[5][0] = dtau_dqdd_0_5;
-    let dtau_dqdd_0_6 = -c_yaw * t352 - s_yaw * t354;
-    dtau_dqdd[0][6] = dtau_dqdd_0_6;
-    dtau_dqdd[6][0] = dtau_dqdd_0_6;
-    let dtau_dqdd_0_7 = c_yaw * t360 - s_yaw * t362;
-    dtau_dqdd[0][7] = dtau_dqdd_0_7;
-    dtau_dqdd[7][0] = dtau_dqdd_0_7;
-    let dtau_dqdd_0_8 = c_yaw * t224 - s_yaw * t226;
-    dtau_dqdd[0][8] = dtau_dqdd_0_8;
-    dtau_dqdd[8][0] = dtau_dqdd_0_8;
-    let dtau_dqdd_0_9 = -c_yaw * t368 - s_yaw * t370;
-    dtau_dqdd[0][9] = dtau_dqdd_0_9;
-    dtau_dqdd[9][0] = dtau_dqdd_0_9;
-    let dtau_dqdd_0_10 = c_yaw * t376 - s_yaw * t378;
-    dtau_dqdd[0][10] = dtau_dqdd_0_10;
-    dtau_dqdd[10][0] = dtau_dqdd_0_10;
-    let dtau_dqdd_0_11 = c_yaw * t243 - s_yaw * t245;
-    dtau_dqdd[0][11] = dtau_dqdd_0_11;
-    dtau_dqdd[11][0] = dtau_dqdd_0_11;
-    dtau_dqdd[1][1] = t332;
-    dtau_dqdd[1][2] = 0.0;
-    dtau_dqdd[2][1] = 0.0;
-    let dtau_dqdd_1_3 = c_yaw * t336 - s_yaw * t344;
-    dtau_dqdd[1][3] = dtau_dqdd_1_3;
-    dtau_dqdd[3][1] = dtau_dqdd_1_3;
-    let dtau_dqdd_1_4 = c_yaw * t346;
-    dtau_dqdd[1][4] = dtau_dqdd_1_4;
-    dtau_dqdd[4][1] = dtau_dqdd_1_4;
-    let dtau_dqdd_1_5 = s_yaw * t337 - c_yaw * t348;
-    dtau_dqdd[1][5] = dtau_dqdd_1_5;
-    dtau_dqdd[5][1] = dtau_dqdd_1_5;
-    let dtau_dqdd_1_6 = c_yaw * t354 - s_yaw * t352;
-    dtau_dqdd[1][6] = dtau_dqdd_1_6;
-    dtau_dqdd[6][1] = dtau_dqdd_1_6;
-    let dtau_dqdd_1_7 = s_yaw * t360 + c_yaw * t362;
-    dtau_dqdd[1][7] = dtau_dqdd_1_7;
-    dtau_dqdd[7][1] = dtau_dqdd_1_7;
-    let dtau_dqdd_1_8 = c_yaw * t226 + s_yaw * t224;
-    dtau_dqdd[1][8] = dtau_dqdd_1_8;
-    dtau_dqdd[8][1] = dtau_dqdd_1_8;
-    let dtau_dqdd_1_9 = c_yaw * t370 - s_yaw * t368;
-    dtau_dqdd[1][9] = dtau_dqdd_1_9;
-    dtau_dqdd[9][1] = dtau_dqdd_1_9;
-    let dtau_dqdd_1_10 = s_yaw * t376 + c_yaw * t378;
-    dtau_dqdd[1][10] = dtau_dqdd_1_10;
-    dtau_dqdd[10][1] = dtau_dqdd_1_10;
-    let dtau_dqdd_1_11 = c_yaw * t245 + s_yaw * t243;
-    dtau_dqdd[1][11] = dtau_dqdd_1_11;
-    dtau_dqdd[11][1] = dtau_dqdd_1_11;
-    dtau_dqdd[2][2] = t332;
-    dtau_dqdd[2][3] = 0.0;
-    dtau_dqdd[3][2] = 0.0;
-    dtau_dqdd[2][4] = t344;
-    dtau_dqdd[4][2] = t344;
-    let dtau_dqdd_2_5 = c_roll * t347;
-    dtau_dqdd[2][5] = dtau_dqdd_2_5;
-    dtau_dqdd[5][2] = dtau_dqdd_2_5;
-    let dtau_dqdd_2_6 = s_roll * t300 + c_roll * t353;
-    dtau_dqdd[2][6] = dtau_dqdd_2_6;
-    dtau_dqdd[6][2] = dtau_dqdd_2_6;
-    let dtau_dqdd_2_7 = s_roll * t303 + c_roll * t361;
-    dtau_dqdd[2][7] = dtau_dqdd_2_7;
-    dtau_dqdd[7][2] = dtau_dqdd_2_7;
-    let dtau_dqdd_2_8 = c_roll * t225 + s_roll * t222;
-    dtau_dqdd[2][8] = dtau_dqdd_2_8;
-    dtau_dqdd[8][2] = dtau_dqdd_2_8;
-    let dtau_dqdd_2_9 = s_roll * t266 + c_roll * t369;
-    dtau_dqdd[2][9] = dtau_dqdd_2_9;
-    dtau_dqdd[9][2] = dtau_dqdd_2_9;
-    let dtau_dqdd_2_10 = s_roll * t269 + c_roll * t377;
-    dtau_dqdd[2][10] = dtau_dqdd_2_10;
-    dtau_dqdd[10][2] = dtau_dqdd_2_10;
-    let dtau_dqdd_2_11 = c_roll * t244 + s_roll * t241;
-    dtau_dqdd[2][11] = dtau_dqdd_2_11;
-    dtau_dqdd[11][2] = dtau_dqdd_2_11;
-    dtau_dqdd[3][3] = s_roll * t345
-        + c_roll * (s_roll * t343
-                + c_roll * (c_pitch * (-t338 + c_pitch * t331) - s_pitch * (t341 - s_pitch * t326)));
-    let dtau_dqdd_3_4 = s_roll * t340 + c_roll * (c_pitch * t342 - s_pitch * t339);
-    dtau_dqdd[3][4] = dtau_dqdd_3_4;
-    dtau_dqdd[4][3] = dtau_dqdd_3_4;
-    dtau_dqdd[3][5] = t345;
-    dtau_dqdd[5][3] = t345;
-    let dtau_dqdd_3_6 = s_roll * t350 + c_roll * (c_pitch * t351 - s_pitch * t349);
-    dtau_dqdd[3][6] = dtau_dqdd_3_6;
-    dtau_dqdd[6][3] = dtau_dqdd_3_6;
-    let dtau_dqdd_3_7 = s_roll * t359 + c_roll * (c_pitch * t357 - s_pitch * t358);
-    dtau_dqdd[3][7] = dtau_dqdd_3_7;
-    dtau_dqdd[7][3] = dtau_dqdd_3_7;
-    let dtau_dqdd_3_8 = s_roll * t364 + c_roll * (c_pitch * t227 - s_pitch * t363);
-    dtau_dqdd[3][8] = dtau_dqdd_3_8;
-    dtau_dqdd[8][3] = dtau_dqdd_3_8;
-    let dtau_dqdd_3_9 = s_roll * t366 + c_roll * (c_pitch * t367 - s_pitch * t365);
-    dtau_dqdd[3][9] = dtau_dqdd_3_9;
-    dtau_dqdd[9][3] = dtau_dqdd_3_9;
-    let dtau_dqdd_3_10 = s_roll * t375 + c_roll * (c_pitch * t373 - s_pitch * t374);
-    dtau_dqdd[3][10] = dtau_dqdd_3_10;
-    dtau_dqdd[10][3] = dtau_dqdd_3_10;
-    let dtau_dqdd_3_11 = s_roll * t380 + c_roll * (c_pitch * t246 - s_pitch * t379);
-    dtau_dqdd[3][11] = dtau_dqdd_3_11;
-    dtau_dqdd[11][3] = dtau_dqdd_3_11;
-    dtau_dqdd[4][4] = c_pitch * t339 + s_pitch * t342;
-    dtau_dqdd[4][5] = t340;
-    dtau_dqdd[5][4] = t340;
-    let dtau_dqdd_4_6 = c_pitch * t349 + s_pitch * t351;
-    dtau_dqdd[4][6] = dtau_dqdd_4_6;
-    dtau_dqdd[6][4] = dtau_dqdd_4_6;
-    let dtau_dqdd_4_7 = c_pitch * t358 + s_pitch * t357;
-    dtau_dqdd[4][7] = dtau_dqdd_4_7;
-    dtau_dqdd[7][4] = dtau_dqdd_4_7;
-    let dtau_dqdd_4_8 = s_pitch * t227 + c_pitch * t363;
-    dtau_dqdd[4][8] = dtau_dqdd_4_8;
-    dtau_dqdd[8][4] = dtau_dqdd_4_8;
-    let dtau_dqdd_4_9 = c_pitch * t365 + s_pitch * t367;
-    dtau_dqdd[4][9] = dtau_dqdd_4_9;
-    dtau_dqdd[9][4] = dtau_dqdd_4_9;
-    let dtau_dqdd_4_10 = c_pitch * t374 + s_pitch * t373;
-    dtau_dqdd[4][10] = dtau_dqdd_4_10;
-    dtau_dqdd[10][4] = dtau_dqdd_4_10;
-    let dtau_dqdd_4_11 = s_pitch * t246 + c_pitch * t379;
-    dtau_dqdd[4][11] = dtau_dqdd_4_11;
-    dtau_dqdd[11][4] = dtau_dqdd_4_11;
-    dtau_dqdd[5][5] = t329;
-    dtau_dqdd[5][6] = t350;
-    dtau_dqdd[6][5] = t350;
-    dtau_dqdd[5][7] = t359;
-    dtau_dqdd[7][5] = t359;
-    dtau_dqdd[5][8] = t364;
-    dtau_dqdd[8][5] = t364;
-    dtau_dqdd[5][9] = t366;
-    dtau_dqdd[9][5] = t366;
-    dtau_dqdd[5][10] = t375;
-    dtau_dqdd[10][5] = t375;
-    dtau_dqdd[5][11] = t380;
-    dtau_dqdd[11][5] = t380;
-    dtau_dqdd[6][6] = t309;
-    dtau_dqdd[6][7] = 0.0;
-    dtau_dqdd[7][6] = 0.0;
-    dtau_dqdd[6][8] = 0.0;
-    dtau_dqdd[8][6] = 0.0;
-    dtau_dqdd[6][9] = 0.0;
-    dtau_dqdd[9][6] = 0.0;
-    dtau_dqdd[6][10] = 0.0;
-    dtau_dqdd[10][6] = 0.0;
-    dtau_dqdd[6][11] = 0.0;
-    dtau_dqdd[11][6] = 0.0;
-    dtau_dqdd[7][7] = t294;
-    dtau_dqdd[7][8] = t231;
-    dtau_dqdd[8][7] = t231;
-    dtau_dqdd[7][9] = 0.0;
-    dtau_dqdd[9][7] = 0.0;
-    dtau_dqdd[7][10] = 0.0;
-    dtau_dqdd[10][7] = 0.0;
-    dtau_dqdd[7][11] = 0.0;
-    dtau_dqdd[11][7] = 0.0;
-    dtau_dqdd[8][8] = t229;
-    dtau_dqdd[8][9] = 0.0;
-    dtau_dqdd[9][8] = 0.0;
-    dtau_dqdd[8][10] = 0.0;
-    dtau_dqdd[10][8] = 0.0;
-    dtau_dqdd[8][11] = 0.0;
-    dtau_dqdd[11][8] = 0.0;
-    dtau_dqdd[9][9] = t275;
-    dtau_dqdd[9][10] = 0.0;
-    dtau_dqdd[10][9] = 0.0;
-    dtau_dqdd[9][11] = 0.0;
-    dtau_dqdd[11][9] = 0.0;
-    dtau_dqdd[10][10] = t260;
-    dtau_dqdd[10][11] = t250;
-    dtau_dqdd[11][10] = t250;
-    dtau_dqdd[11][11] = t248;
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.

@@ -15,7 +15,7 @@
 //   dynamics_terms      608 add   901 mul   0 div  18 sin/cos
 //   inverse_dynamics    380 add   536 mul   0 div  18 sin/cos
 //   forward_dynamics    910 add  1247 mul  12 div  18 sin/cos
-// Content sha256: f3f7dff78449dfa82f190f4ba6e4130aa76ef02cb72fbc1203bc6cbc6bd3a0b3
+// Content sha256: c7d9968a83d56d78822f861fa8bf8135f7c166d661b76b860c8233fe387064c4
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -25,6 +25,40 @@ use crate::math::sincos;
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[6][7] = 0.0;
+    h[7][6] = 0.0;
+    h[6][8] = 0.0;
+    h[8][6] = 0.0;
+    h[6][9] = 0.0;
+    h[9][6] = 0.0;
+    h[6][10] = 0.0;
+    h[10][6] = 0.0;
+    h[6][11] = 0.0;
+    h[11][6] = 0.0;
+    h[7][9] = 0.0;
+    h[9][7] = 0.0;
+    h[7][10] = 0.0;
+    h[10][7] = 0.0;
+    h[7][11] = 0.0;
+    h[11][7] = 0.0;
+    h[8][9] = 0.0;
+    h[9][8] = 0.0;
+    h[8][10] = 0.0;
+    h[10][8] = 0.0;
+    h[8][11] = 0.0;
+    h[11][8] = 0.0;
+    h[9][10] = 0.0;
+    h[10][9] = 0.0;
+    h[9][11] = 0.0;
+    h[11][9] = 0.0;
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -70,12 +104,24 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t24 = s_a1_q1 * t22;
     let t25 = s_pitch * t20 + c_pitch * t23;
     let t26 = c_pitch * t20 - s_pitch * t23;
+    let h_2_8 = c_roll * t26 + s_roll * t24;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t27 = c_roll * t24 - s_roll * t26;
+    let h_0_8 = c_yaw * t25 - s_yaw * t27;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = c_yaw * t27 + s_yaw * t25;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t28 = p.a1_mount_x * t24 - p.a1_mount_y * t23;
     let t29 = p.a1_q3_com_x * t7;
     let t30 = p.a1_q3_inertia_yy + t29;
+    h[8][8] = t30;
     let t31 = p.a1_q3_origin_x * t17;
     let t32 = t30 + t31;
+    h[7][8] = t32;
+    h[8][7] = t32;
     let t33 = p.a1_q2_origin_z * t22 + t32;
     let t34 = p.a2_q2_com_x * t13;
     let t35 = c_a2_q3 * t15;
@@ -88,12 +134,24 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t42 = s_a2_q1 * t40;
     let t43 = s_pitch * t38 + c_pitch * t41;
     let t44 = c_pitch * t38 - s_pitch * t41;
+    let h_2_11 = c_roll * t44 + s_roll * t42;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t45 = c_roll * t42 - s_roll * t44;
+    let h_0_11 = c_yaw * t43 - s_yaw * t45;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_yaw * t45 + s_yaw * t43;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t46 = p.a2_mount_x * t42 - p.a2_mount_y * t41;
     let t47 = p.a2_q3_com_x * t15;
     let t48 = p.a2_q3_inertia_yy + t47;
+    h[11][11] = t48;
     let t49 = p.a2_q3_origin_x * t35;
     let t50 = t48 + t49;
+    h[10][11] = t50;
+    h[11][10] = t50;
     let t51 = p.a2_q2_origin_z * t40 + t50;
     let t52 = p.a1_q1_com_z * t4;
     let t53 = p.a1_q3_inertia_zz + t29;
@@ -104,6 +162,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t58 = c_a2_q3 * t57 + p.a2_q3_origin_x * t36;
     let t59 = p.a2_q3_origin_x * t14 + 2.0 * t49;
     let t60 = (p.a2_q2_inertia_yy + t34) + (t48 + t59);
+    h[10][10] = t60;
     let t61 = (p.a2_q2_inertia_zz + t34) + (c_a2_q3 * c_a2_q3 * t56 + t59);
     let t62 = p.a2_q2_mass + p.a2_q3_mass;
     let t63 = p.a2_q2_origin_z * t62;
@@ -119,6 +178,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t73 = c_a2_q2 * t58;
     let t74 = t73 + s_a2_q2 * t61;
     let t75 = c_a2_q2 * (-t71 + c_a2_q2 * t61) - s_a2_q2 * (t73 - s_a2_q2 * s_a2_q3 * t57);
+    h[9][9] = t75;
     let t76 = p.a2_q2_origin_z * t68;
     let t77 = p.a2_q2_origin_z * t63 + 2.0 * t76;
     let t78 = (c_a2_q2 * t74 - s_a2_q2 * t72) - p.a2_q2_origin_z * t65;
@@ -139,6 +199,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t92 = c_a1_q3 * t54 + p.a1_q3_origin_x * t18;
     let t93 = p.a1_q3_origin_x * t6 + 2.0 * t31;
     let t94 = (p.a1_q2_inertia_yy + t16) + (t30 + t93);
+    h[7][7] = t94;
     let t95 = (p.a1_q2_inertia_zz + t16) + (c_a1_q3 * c_a1_q3 * t53 + t93);
     let t96 = p.a1_q2_mass + p.a1_q3_mass;
     let t97 = p.a1_q2_origin_z * t96;
@@ -154,6 +215,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t107 = c_a1_q2 * t92;
     let t108 = t107 + s_a1_q2 * t95;
     let t109 = c_a1_q2 * (-t105 + c_a1_q2 * t95) - s_a1_q2 * (t107 - s_a1_q2 * s_a1_q3 * t54);
+    h[6][6] = t109;
     let t110 = p.a1_q2_origin_z * t102;
     let t111 = p.a1_q2_origin_z * t97 + 2.0 * t110;
     let t112 = (c_a1_q2 * t108 - s_a1_q2 * t106) - p.a1_q2_origin_z * t99;
@@ -183,11 +245,15 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t129 = (p.platform_inertia_yy
             + ((t79 * t11 + t80 * t9) - p.a2_mount_y * t83 - 2.0 * t86 + t89))
         + ((t113 * t3 + t114 * t1) - p.a1_mount_y * t117 - 2.0 * t120 + t123);
+    h[5][5] = t129;
     let t130 = (-p.a2_mount_z * t83 - p.a2_mount_y * t84 + t91)
         + (-p.a1_mount_z * t117 - p.a1_mount_y * t118 + t125);
     let t131 = (p.platform_inertia_zz + (t75 - t81 * t8 - 2.0 * t88 + t89))
         + (t109 - t115 * t0 - 2.0 * t122 + t123);
     let t132 = (p.platform_mass + t81) + t115;
+    h[0][0] = t132;
+    h[1][1] = t132;
+    h[2][2] = t132;
     let t133 = (t66 + t82) + (t100 + t116);
     let t134 = (t67 + t83) + (t101 + t117);
     let t135 = (t84 + p.a2_mount_z * t81) + (t118 + p.a1_mount_z * t115);
@@ -196,230 +262,164 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t138 = s_pitch * t128;
     let t139 = c_pitch * t126 + t138;
     let t140 = c_pitch * t127 + s_pitch * t130;
+    h[4][5] = t140;
+    h[5][4] = t140;
     let t141 = c_pitch * t128;
     let t142 = t141 + s_pitch * t131;
+    let h_3_4 = s_roll * t140 + c_roll * (c_pitch * t142 - s_pitch * t139);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_pitch * t139 + s_pitch * t142;
     let t143 = c_pitch * t130 - s_pitch * t127;
     let t144 = c_roll * t134 - s_roll * t137;
+    let h_0_3 = -s_yaw * t136 - c_yaw * t144;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_yaw * t136 - s_yaw * t144;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t144;
+    h[4][2] = t144;
     let t145 = c_roll * t143 + s_roll * t129;
+    h[3][3] = s_roll * t145
+        + c_roll * (s_roll * t143
+                + c_roll * (c_pitch * (-t138 + c_pitch * t131) - s_pitch * (t141 - s_pitch * t126)));
+    h[3][5] = t145;
+    h[5][3] = t145;
     let t146 = -s_roll * t134 - c_roll * t137;
+    let h_0_4 = -s_yaw * t146;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw * t146;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t147 = -t136;
+    let h_2_5 = c_roll * t147;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t148 = s_roll * t147;
+    let h_0_5 = c_yaw * t137 + s_yaw * t148;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t137 - c_yaw * t148;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
     let t149 = t124;
     let t150 = t125;
+    h[5][6] = t150;
+    h[6][5] = t150;
     let t151 = t109 + (t121);
+    let h_3_6 = s_roll * t150 + c_roll * (c_pitch * t151 - s_pitch * t149);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_pitch * t149 + s_pitch * t151;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t152 = c_pitch * t101;
     let t153 = s_pitch * t101;
+    let h_2_6 = s_roll * t100 + c_roll * t153;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t154 = c_roll * t100 - s_roll * t153;
+    let h_0_6 = -c_yaw * t152 - s_yaw * t154;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = c_yaw * t154 - s_yaw * t152;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t155 = -t99;
     let t156 = t94 + t110;
     let t157 = p.a1_mount_x * t104 - p.a1_mount_y * t103;
     let t158 = -s_a1_q1 * t156 + (p.a1_mount_y * t155 - p.a1_mount_z * t104);
+    let h_4_7 = c_pitch * t158 + s_pitch * t157;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t159 = c_a1_q1 * t156 + (p.a1_mount_z * t103 - p.a1_mount_x * t155);
+    let h_3_7 = s_roll * t159 + c_roll * (c_pitch * t157 - s_pitch * t158);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    h[5][7] = t159;
+    h[7][5] = t159;
     let t160 = c_pitch * t103 + s_pitch * t155;
     let t161 = c_pitch * t155 - s_pitch * t103;
+    let h_2_7 = s_roll * t104 + c_roll * t161;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t162 = c_roll * t104 - s_roll * t161;
+    let h_0_7 = c_yaw * t160 - s_yaw * t162;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = s_yaw * t160 + c_yaw * t162;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
     let t163 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * t24);
+    let h_4_8 = s_pitch * t28 + c_pitch * t163;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t164 = c_a1_q1 * t33 + (p.a1_mount_z * t23 - p.a1_mount_x * t20);
+    let h_3_8 = s_roll * t164 + c_roll * (c_pitch * t28 - s_pitch * t163);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    h[5][8] = t164;
+    h[8][5] = t164;
     let t165 = t90;
     let t166 = t91;
+    h[5][9] = t166;
+    h[9][5] = t166;
     let t167 = t75 + (t87);
+    let h_3_9 = s_roll * t166 + c_roll * (c_pitch * t167 - s_pitch * t165);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_pitch * t165 + s_pitch * t167;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t168 = c_pitch * t67;
     let t169 = s_pitch * t67;
+    let h_2_9 = s_roll * t66 + c_roll * t169;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t170 = c_roll * t66 - s_roll * t169;
+    let h_0_9 = -c_yaw * t168 - s_yaw * t170;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = c_yaw * t170 - s_yaw * t168;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t171 = -t65;
     let t172 = t60 + t76;
     let t173 = p.a2_mount_x * t70 - p.a2_mount_y * t69;
     let t174 = -s_a2_q1 * t172 + (p.a2_mount_y * t171 - p.a2_mount_z * t70);
-    let t175 = c_a2_q1 * t172 + (p.a2_mount_z * t69 - p.a2_mount_x * t171);
-    let t176 = c_pitch * t69 + s_pitch * t171;
-    let t177 = c_pitch * t171 - s_pitch * t69;
-    let t178 = c_roll * t70 - s_roll * t177;
-    let t179 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
-    let t180 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
-    h[0][0] = t132;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t136 - c_yaw * t144;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t146;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t137 + s_yaw * t148;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = -c_yaw * t152 - s_yaw * t154;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t160 - s_yaw * t162;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t25 - s_yaw * t27;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = -c_yaw * t168 - s_yaw * t170;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t176 - s_yaw * t178;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t43 - s_yaw * t45;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    h[1][1] = t132;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t136 - s_yaw * t144;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t146;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t137 - c_yaw * t148;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = c_yaw * t154 - s_yaw * t152;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t160 + c_yaw * t162;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = c_yaw * t27 + s_yaw * t25;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = c_yaw * t170 - s_yaw * t168;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t176 + c_yaw * t178;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_yaw * t45 + s_yaw * t43;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    h[2][2] = t132;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t144;
-    h[4][2] = t144;
-    let h_2_5 = c_roll * t147;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t100 + c_roll * t153;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t104 + c_roll * t161;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = c_roll * t26 + s_roll * t24;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t66 + c_roll * t169;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t70 + c_roll * t177;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = c_roll * t44 + s_roll * t42;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    h[3][3] = s_roll * t145
-        + c_roll * (s_roll * t143
-                + c_roll * (c_pitch * (-t138 + c_pitch * t131) - s_pitch * (t141 - s_pitch * t126)));
-    let h_3_4 = s_roll * t140 + c_roll * (c_pitch * t142 - s_pitch * t139);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t145;
-    h[5][3] = t145;
-    let h_3_6 = s_roll * t150 + c_roll * (c_pitch * t151 - s_pitch * t149);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t159 + c_roll * (c_pitch * t157 - s_pitch * t158);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t164 + c_roll * (c_pitch * t28 - s_pitch * t163);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t166 + c_roll * (c_pitch * t167 - s_pitch * t165);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t175 + c_roll * (c_pitch * t173 - s_pitch * t174);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t180 + c_roll * (c_pitch * t46 - s_pitch * t179);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    h[4][4] = c_pitch * t139 + s_pitch * t142;
-    h[4][5] = t140;
-    h[5][4] = t140;
-    let h_4_6 = c_pitch * t149 + s_pitch * t151;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t158 + s_pitch * t157;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = s_pitch * t28 + c_pitch * t163;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t165 + s_pitch * t167;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
     let h_4_10 = c_pitch * t174 + s_pitch * t173;
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
+    let t175 = c_a2_q1 * t172 + (p.a2_mount_z * t69 - p.a2_mount_x * t171);
+    let h_3_10 = s_roll * t175 + c_roll * (c_pitch * t173 - s_pitch * t174);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    h[5][10] = t175;
+    h[10][5] = t175;
+    let t176 = c_pitch * t69 + s_pitch * t171;
+    let t177 = c_pitch * t171 - s_pitch * t69;
+    let h_2_10 = s_roll * t70 + c_roll * t177;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
+    let t178 = c_roll * t70 - s_roll * t177;
+    let h_0_10 = c_yaw * t176 - s_yaw * t178;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = s_yaw * t176 + c_yaw * t178;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let t179 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
     let h_4_11 = s_pitch * t46 + c_pitch * t179;
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    h[5][5] = t129;
-    h[5][6] = t150;
-    h[6][5] = t150;
-    h[5][7] = t159;
-    h[7][5] = t159;
-    h[5][8] = t164;
-    h[8][5] = t164;
-    h[5][9] = t166;
-    h[9][5] = t166;
-    h[5][10] = t175;
-    h[10][5] = t175;
+    let t180 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
+    let h_3_11 = s_roll * t180 + c_roll * (c_pitch * t46 - s_pitch * t179);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
     h[5][11] = t180;
     h[11][5] = t180;
-    h[6][6] = t109;
-    h[6][7] = 0.0;
-    h[7][6] = 0.0;
-    h[6][8] = 0.0;
-    h[8][6] = 0.0;
-    h[6][9] = 0.0;
-    h[9][6] = 0.0;
-    h[6][10] = 0.0;
-    h[10][6] = 0.0;
-    h[6][11] = 0.0;
-    h[11][6] = 0.0;
-    h[7][7] = t94;
-    h[7][8] = t32;
-    h[8][7] = t32;
-    h[7][9] = 0.0;
-    h[9][7] = 0.0;
-    h[7][10] = 0.0;
-    h[10][7] = 0.0;
-    h[7][11] = 0.0;
-    h[11][7] = 0.0;
-    h[8][8] = t30;
-    h[8][9] = 0.0;
-    h[9][8] = 0.0;
-    h[8][10] = 0.0;
-    h[10][8] = 0.0;
-    h[8][11] = 0.0;
-    h[11][8] = 0.0;
-    h[9][9] = t75;
-    h[9][10] = 0.0;
-    h[10][9] = 0.0;
-    h[9][11] = 0.0;
-    h[11][9] = 0.0;
-    h[10][10] = t60;
-    h[10][11] = t50;
-    h[11][10] = t50;
-    h[11][11] = t48;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -608,6 +608,7 @@ pub fn velocity_terms(
             + ((s_a1_q3 * t66 + c_a1_q3 * t67) - p.a1_q3_com_x * t57));
     let t92 = p.a1_q3_inertia_zz * t26 - p.a1_q3_inertia_yy * t26;
     let t93 = -p.a1_q3_com_x * t91 + (p.a1_q3_inertia_yy * t57 - p.a1_q3_inertia_zz * t24);
+    c[8] = t93;
     let t94 = p.a1_q3_com_x * t90 + (p.a1_q3_inertia_zz * t68 + p.a1_q3_inertia_yy * t25);
     let t95 = p.a2_q1_com_z * t33 + (t74 + p.a2_q1_com_z * t73);
     let t96 = p.a2_q1_com_z * t34 + (t75 - p.a2_q1_com_z * t72);
@@ -621,6 +622,7 @@ pub fn velocity_terms(
             + ((s_a2_q3 * t82 + c_a2_q3 * t83) - p.a2_q3_com_x * t73));
     let t102 = p.a2_q3_inertia_zz * t44 - p.a2_q3_inertia_yy * t44;
     let t103 = -p.a2_q3_com_x * t101 + (p.a2_q3_inertia_yy * t73 - p.a2_q3_inertia_zz * t42);
+    c[11] = t103;
     let t104 = p.a2_q3_com_x * t100 + (p.a2_q3_inertia_zz * t84 + p.a2_q3_inertia_yy * t43);
     let t105 = c_a2_q3 * t101 - s_a2_q3 * t99;
     let t106 = p.a2_q2_mass * (t80 + (-p.a2_q2_com_x * t37 - p.a2_q2_com_x * t40))
@@ -631,6 +633,7 @@ pub fn velocity_terms(
         + (c_a2_q3 * t102 + s_a2_q3 * t104);
     let t110 = (-t98 * t41 + (p.a2_q2_inertia_yy * t73 - p.a2_q2_inertia_zz * t36))
         + (t103 - p.a2_q3_origin_x * t105);
+    c[10] = t110;
     let t111 = (t97 * t41 + (p.a2_q2_inertia_zz * t79 + p.a2_q2_inertia_yy * t38))
         + ((c_a2_q3 * t104 - s_a2_q3 * t102) + p.a2_q3_origin_x * t100);
     let t112 = c_a2_q2 * t106 + s_a2_q2 * t108;
@@ -644,6 +647,7 @@ pub fn velocity_terms(
         + (t110 + p.a2_q2_origin_z * t112);
     let t118 = (p.a2_q1_inertia_yy * t31 - p.a2_q1_inertia_xx * t31)
         + (c_a2_q2 * t111 - s_a2_q2 * t109);
+    c[9] = t118;
     let t119 = c_a2_q1 * t113 - s_a2_q1 * t114;
     let t120 = s_a2_q1 * t113 + c_a2_q1 * t114;
     let t121 = c_a1_q3 * t91 - s_a1_q3 * t89;
@@ -655,6 +659,7 @@ pub fn velocity_terms(
         + (c_a1_q3 * t92 + s_a1_q3 * t94);
     let t126 = (-t88 * t23 + (p.a1_q2_inertia_yy * t57 - p.a1_q2_inertia_zz * t18))
         + (t93 - p.a1_q3_origin_x * t121);
+    c[7] = t126;
     let t127 = (t87 * t23 + (p.a1_q2_inertia_zz * t63 + p.a1_q2_inertia_yy * t20))
         + ((c_a1_q3 * t94 - s_a1_q3 * t92) + p.a1_q3_origin_x * t90);
     let t128 = c_a1_q2 * t122 + s_a1_q2 * t124;
@@ -668,6 +673,7 @@ pub fn velocity_terms(
         + (t126 + p.a1_q2_origin_z * t128);
     let t134 = (p.a1_q1_inertia_yy * t13 - p.a1_q1_inertia_xx * t13)
         + (c_a1_q2 * t127 - s_a1_q2 * t125);
+    c[6] = t134;
     let t135 = c_a1_q1 * t129 - s_a1_q1 * t130;
     let t136 = s_a1_q1 * t129 + c_a1_q1 * t130;
     let t137 = t119 + t135;
@@ -681,16 +687,15 @@ pub fn velocity_terms(
                 + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
             + ((s_a2_q1 * t116 + c_a2_q1 * t117) + (p.a2_mount_z * t119 - p.a2_mount_x * t115)))
         + ((s_a1_q1 * t132 + c_a1_q1 * t133) + (p.a1_mount_z * t135 - p.a1_mount_x * t131));
+    c[5] = (p.rear_right_point_x * t2 * t48 + p.rear_right_point_z * t4 * t48
+            + p.rear_left_point_x * t2 * t47 + p.rear_left_point_z * t4 * t47
+            + p.front_right_point_x * t2 * t46 + p.front_right_point_z * t4 * t46
+            + p.front_left_point_x * t2 * t45 + p.front_left_point_z * t4 * t45)
+        + t141;
     let t142 = ((p.platform_inertia_zz * t52
                 + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
             + (t118 + (p.a2_mount_x * t120 - p.a2_mount_y * t119)))
         + (t134 + (p.a1_mount_x * t136 - p.a1_mount_y * t135));
-    let t143 = c_pitch * t137 + s_pitch * t139;
-    let t144 = c_pitch * t139 - s_pitch * t137;
-    let t145 = c_roll * t138 - s_roll * t144;
-    c[0] = c_yaw * t143 - s_yaw * t145;
-    c[1] = s_yaw * t143 + c_yaw * t145;
-    c[2] = (-t48 - t47 - t46 - t45) + (s_roll * t138 + c_roll * t144);
     c[3] = s_roll * t141 + c_roll * (c_pitch * t142 - s_pitch * t140);
     c[4] = (p.rear_right_point_z * t3 * t48 + p.rear_left_point_z * t3 * t47
             + p.front_right_point_z * t3 * t46 + p.front_left_point_z * t3 * t45
@@ -699,22 +704,20 @@ pub fn velocity_terms(
             - p.front_right_point_x * t5 * t46 - c_roll * p.front_right_point_y * t46
             - p.front_left_point_x * t5 * t45 - c_roll * p.front_left_point_y * t45)
         + (c_pitch * t140 + s_pitch * t142);
-    c[5] = (p.rear_right_point_x * t2 * t48 + p.rear_right_point_z * t4 * t48
-            + p.rear_left_point_x * t2 * t47 + p.rear_left_point_z * t4 * t47
-            + p.front_right_point_x * t2 * t46 + p.front_right_point_z * t4 * t46
-            + p.front_left_point_x * t2 * t45 + p.front_left_point_z * t4 * t45)
-        + t141;
-    c[6] = t134;
-    c[7] = t126;
-    c[8] = t93;
-    c[9] = t118;
-    c[10] = t110;
-    c[11] = t103;
+    let t143 = c_pitch * t137 + s_pitch * t139;
+    let t144 = c_pitch * t139 - s_pitch * t137;
+    c[2] = (-t48 - t47 - t46 - t45) + (s_roll * t138 + c_roll * t144);
+    let t145 = c_roll * t138 - s_roll * t144;
+    c[0] = c_yaw * t143 - s_yaw * t145;
+    c[1] = s_yaw * t143 + c_yaw * t145;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let z = q[2];
     let roll = q[4];
     let pitch = q[5];
@@ -742,6 +745,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t7 = t5 * s_a1_q2 + t4 * c_a1_q2;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t8 = p.a1_q3_mass * p.a1_q3_com_x;
+    g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * t8;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t9 = s_a2_q1 * t0 - t3 * c_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
@@ -749,6 +753,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t11 = t9 * s_a2_q2 + t4 * c_a2_q2;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t12 = p.a2_q3_mass * p.a2_q3_com_x;
+    g[11] = (t10 * s_a2_q3 + t11 * c_a2_q3) * t12;
     let t13 = p.front_left_stiffness * (-(z
                 + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
                         - p.front_left_point_x * t2))
@@ -769,12 +774,17 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t18 = s_a2_q3 * t12;
     let t19 = p.a2_q2_mass + p.a2_q3_mass;
     let t20 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + c_a2_q3 * t12);
+    g[10] = -(-t11 * t20 - t10 * t18);
     let t21 = -s_a2_q2 * t18 + c_a2_q2 * t20;
+    g[9] = -(t3 * s_a2_q1 + c_a2_q1 * t0) * t21;
     let t22 = p.a2_q1_mass + t19;
     let t23 = p.a1_q2_mass + p.a1_q3_mass;
     let t24 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + c_a1_q3 * t8);
+    g[7] = -(-t7 * t24 - t6 * t17);
     let t25 = -s_a1_q2 * t17 + c_a1_q2 * t24;
+    g[6] = -(t3 * s_a1_q1 + c_a1_q1 * t0) * t25;
     let t26 = p.a1_q1_mass + t23;
+    g[2] = -p.gravity_z * ((p.platform_mass + t22) + t26) + (-t16 - t15 - t14 - t13);
     let t27 = (c_a2_q1 * t21 + p.a2_mount_x * t22) + (c_a1_q1 * t25 + p.a1_mount_x * t26);
     let t28 = ((p.a2_q1_mass * p.a2_q1_com_z
                 + ((-c_a2_q2 * t18 - s_a2_q2 * t20) + p.a2_q2_origin_z * t19))
@@ -782,10 +792,6 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         + ((p.a1_q1_mass * p.a1_q1_com_z
                     + ((-c_a1_q2 * t17 - s_a1_q2 * t24) + p.a1_q2_origin_z * t23))
                 + p.a1_mount_z * t26);
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * ((p.platform_mass + t22) + t26) + (-t16 - t15 - t14 - t13);
-    g[3] = 0.0;
     g[4] = -(p.gravity_z * c_roll * ((s_a2_q1 * t21 + p.a2_mount_y * t22)
                 + (s_a1_q1 * t25 + p.a1_mount_y * t26))
             - (c_pitch * t28 - s_pitch * t27) * t0)
@@ -804,21 +810,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 - s_pitch * (-c_roll * p.rear_right_point_z * t16
                         - c_roll * p.rear_left_point_z * t15 - c_roll * p.front_right_point_z * t14
                         - c_roll * p.front_left_point_z * t13));
-    g[6] = -(t3 * s_a1_q1 + c_a1_q1 * t0) * t25;
-    g[7] = -(-t7 * t24 - t6 * t17);
-    g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * t8;
-    g[9] = -(t3 * s_a2_q1 + c_a2_q1 * t0) * t21;
-    g[10] = -(-t11 * t20 - t10 * t18);
-    g[11] = (t10 * s_a2_q3 + t11 * c_a2_q3) * t12;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    let yaw = q[3];
-    let roll = q[4];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
     jb[0][0] = 1.0;
     jb[0][1] = 0.0;
     jb[0][2] = 0.0;
@@ -859,8 +855,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[3][1] = 0.0;
     jb[3][2] = 0.0;
     jb[3][3] = 0.0;
-    jb[3][4] = c_yaw;
-    jb[3][5] = -s_yaw * c_roll;
     jb[3][6] = 0.0;
     jb[3][7] = 0.0;
     jb[3][8] = 0.0;
@@ -871,8 +865,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[4][1] = 0.0;
     jb[4][2] = 0.0;
     jb[4][3] = 0.0;
-    jb[4][4] = s_yaw;
-    jb[4][5] = c_yaw * c_roll;
     jb[4][6] = 0.0;
     jb[4][7] = 0.0;
     jb[4][8] = 0.0;
@@ -884,13 +876,21 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][2] = 0.0;
     jb[5][3] = 1.0;
     jb[5][4] = 0.0;
-    jb[5][5] = s_roll;
     jb[5][6] = 0.0;
     jb[5][7] = 0.0;
     jb[5][8] = 0.0;
     jb[5][9] = 0.0;
     jb[5][10] = 0.0;
     jb[5][11] = 0.0;
+    let yaw = q[3];
+    let roll = q[4];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jb[3][4] = c_yaw;
+    jb[4][4] = s_yaw;
+    let (s_roll, c_roll) = sincos(roll);
+    jb[3][5] = -s_yaw * c_roll;
+    jb[4][5] = c_yaw * c_roll;
+    jb[5][5] = s_roll;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -1139,6 +1139,43 @@ pub fn dynamics_terms(
     c: &mut [f64; DOF],
     g: &mut [f64; DOF],
 ) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[6][7] = 0.0;
+    h[7][6] = 0.0;
+    h[6][8] = 0.0;
+    h[8][6] = 0.0;
+    h[6][9] = 0.0;
+    h[9][6] = 0.0;
+    h[6][10] = 0.0;
+    h[10][6] = 0.0;
+    h[6][11] = 0.0;
+    h[11][6] = 0.0;
+    h[7][9] = 0.0;
+    h[9][7] = 0.0;
+    h[7][10] = 0.0;
+    h[10][7] = 0.0;
+    h[7][11] = 0.0;
+    h[11][7] = 0.0;
+    h[8][9] = 0.0;
+    h[9][8] = 0.0;
+    h[8][10] = 0.0;
+    h[10][8] = 0.0;
+    h[8][11] = 0.0;
+    h[11][8] = 0.0;
+    h[9][10] = 0.0;
+    h[10][9] = 0.0;
+    h[9][11] = 0.0;
+    h[11][9] = 0.0;
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
     let z = q[2];
     let yaw = q[3];
     let roll = q[4];
@@ -1234,6 +1271,7 @@ pub fn dynamics_terms(
     let t46 = c_a1_q3 * p.a1_q3_mass;
     let t47 = s_a1_q3 * p.a1_q3_mass;
     let t48 = p.a1_q3_mass * p.a1_q3_com_x;
+    g[8] = (t39 * s_a1_q3 + t40 * c_a1_q3) * t48;
     let t49 = p.a2_mount_z * p.a2_mount_z;
     let t50 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
     let t51 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
@@ -1275,6 +1313,7 @@ pub fn dynamics_terms(
     let t75 = c_a2_q3 * p.a2_q3_mass;
     let t76 = s_a2_q3 * p.a2_q3_mass;
     let t77 = p.a2_q3_mass * p.a2_q3_com_x;
+    g[11] = (t68 * s_a2_q3 + t69 * c_a2_q3) * t77;
     let t78 = p.front_left_stiffness * (-(z
                 + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
                         - p.front_left_point_x * t5))
@@ -1322,12 +1361,24 @@ pub fn dynamics_terms(
     let t94 = s_a1_q1 * t92;
     let t95 = s_pitch * t90 + c_pitch * t93;
     let t96 = c_pitch * t90 - s_pitch * t93;
+    let h_2_8 = c_roll * t96 + s_roll * t94;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t97 = c_roll * t94 - s_roll * t96;
+    let h_0_8 = c_yaw * t95 - s_yaw * t97;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = c_yaw * t97 + s_yaw * t95;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t98 = p.a1_mount_x * t94 - p.a1_mount_y * t93;
     let t99 = p.a1_q3_com_x * t48;
     let t100 = p.a1_q3_inertia_yy + t99;
+    h[8][8] = t100;
     let t101 = p.a1_q3_origin_x * t87;
     let t102 = t100 + t101;
+    h[7][8] = t102;
+    h[8][7] = t102;
     let t103 = p.a1_q2_origin_z * t92 + t102;
     let t104 = p.a2_q2_com_x * t70;
     let t105 = c_a2_q3 * t77;
@@ -1340,12 +1391,24 @@ pub fn dynamics_terms(
     let t112 = s_a2_q1 * t110;
     let t113 = s_pitch * t108 + c_pitch * t111;
     let t114 = c_pitch * t108 - s_pitch * t111;
+    let h_2_11 = c_roll * t114 + s_roll * t112;
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
     let t115 = c_roll * t112 - s_roll * t114;
+    let h_0_11 = c_yaw * t113 - s_yaw * t115;
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = c_yaw * t115 + s_yaw * t113;
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t116 = p.a2_mount_x * t112 - p.a2_mount_y * t111;
     let t117 = p.a2_q3_com_x * t77;
     let t118 = p.a2_q3_inertia_yy + t117;
+    h[11][11] = t118;
     let t119 = p.a2_q3_origin_x * t105;
     let t120 = t118 + t119;
+    h[10][11] = t120;
+    h[11][10] = t120;
     let t121 = p.a2_q2_origin_z * t110 + t120;
     let t122 = p.a1_q1_com_z * t33;
     let t123 = p.a1_q3_inertia_zz + t99;
@@ -1356,11 +1419,14 @@ pub fn dynamics_terms(
     let t128 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
     let t129 = p.a2_q3_origin_x * t74 + 2.0 * t119;
     let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
+    h[10][10] = t130;
     let t131 = (p.a2_q2_inertia_zz + t104) + (c_a2_q3 * c_a2_q3 * t126 + t129);
     let t132 = p.a2_q2_mass + p.a2_q3_mass;
     let t133 = p.a2_q2_origin_z * t132;
     let t134 = t70 + (t74 + t105);
+    g[10] = -(-t69 * t134 - t68 * t106);
     let t135 = -t107 + c_a2_q2 * t134;
+    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t135;
     let t136 = c_a2_q1 * t135;
     let t137 = s_a2_q1 * t135;
     let t138 = -t109 - s_a2_q2 * t134;
@@ -1371,6 +1437,7 @@ pub fn dynamics_terms(
     let t143 = c_a2_q2 * t128;
     let t144 = t143 + s_a2_q2 * t131;
     let t145 = c_a2_q2 * (-t141 + c_a2_q2 * t131) - s_a2_q2 * (t143 - s_a2_q2 * s_a2_q3 * t127);
+    h[9][9] = t145;
     let t146 = p.a2_q2_origin_z * t138;
     let t147 = p.a2_q2_origin_z * t133 + 2.0 * t146;
     let t148 = (c_a2_q2 * t144 - s_a2_q2 * t142) - p.a2_q2_origin_z * t135;
@@ -1391,11 +1458,14 @@ pub fn dynamics_terms(
     let t162 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
     let t163 = p.a1_q3_origin_x * t45 + 2.0 * t101;
     let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
+    h[7][7] = t164;
     let t165 = (p.a1_q2_inertia_zz + t86) + (c_a1_q3 * c_a1_q3 * t123 + t163);
     let t166 = p.a1_q2_mass + p.a1_q3_mass;
     let t167 = p.a1_q2_origin_z * t166;
     let t168 = t41 + (t45 + t87);
+    g[7] = -(-t40 * t168 - t39 * t88);
     let t169 = -t89 + c_a1_q2 * t168;
+    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t169;
     let t170 = c_a1_q1 * t169;
     let t171 = s_a1_q1 * t169;
     let t172 = -t91 - s_a1_q2 * t168;
@@ -1406,6 +1476,7 @@ pub fn dynamics_terms(
     let t177 = c_a1_q2 * t162;
     let t178 = t177 + s_a1_q2 * t165;
     let t179 = c_a1_q2 * (-t175 + c_a1_q2 * t165) - s_a1_q2 * (t177 - s_a1_q2 * s_a1_q3 * t124);
+    h[6][6] = t179;
     let t180 = p.a1_q2_origin_z * t172;
     let t181 = p.a1_q2_origin_z * t167 + 2.0 * t180;
     let t182 = (c_a1_q2 * t178 - s_a1_q2 * t176) - p.a1_q2_origin_z * t169;
@@ -1435,60 +1506,194 @@ pub fn dynamics_terms(
     let t199 = (p.platform_inertia_yy
             + ((t149 * t55 + t150 * t53) - p.a2_mount_y * t153 - 2.0 * t156 + t159))
         + ((t183 * t26 + t184 * t24) - p.a1_mount_y * t187 - 2.0 * t190 + t193);
+    h[5][5] = t199;
     let t200 = (-p.a2_mount_z * t153 - p.a2_mount_y * t154 + t161)
         + (-p.a1_mount_z * t187 - p.a1_mount_y * t188 + t195);
     let t201 = (p.platform_inertia_zz + (t145 - t151 * t49 - 2.0 * t158 + t159))
         + (t179 - t185 * t20 - 2.0 * t192 + t193);
     let t202 = (p.platform_mass + t151) + t185;
+    h[0][0] = t202;
+    h[1][1] = t202;
+    h[2][2] = t202;
+    g[2] = -p.gravity_z * t202 + (-t84 - t82 - t80 - t78);
     let t203 = (t136 + t152) + (t170 + t186);
     let t204 = (t137 + t153) + (t171 + t187);
     let t205 = c_roll * t204;
     let t206 = (t154 + p.a2_mount_z * t151) + (t188 + p.a1_mount_z * t185);
+    g[5] = -(-t11 * t203 - t10 * t206)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t84 + c_roll * p.rear_left_point_x * t82
+                    + c_roll * p.front_right_point_x * t80 + c_roll * p.front_left_point_x * t78)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t84
+                        - c_roll * p.rear_left_point_z * t82 - c_roll * p.front_right_point_z * t80
+                        - c_roll * p.front_left_point_z * t78));
     let t207 = c_pitch * t203 + s_pitch * t206;
     let t208 = c_pitch * t206 - s_pitch * t203;
+    g[4] = -(p.gravity_z * t205 - t208 * t2)
+        + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
+                    - p.front_right_point_y * t80 - p.front_left_point_y * t78)
+                - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19 - t82 * t17
+                        - t80 * t15 - t78 * t13));
     let t209 = s_pitch * t198;
     let t210 = c_pitch * t196 + t209;
     let t211 = c_pitch * t197 + s_pitch * t200;
+    h[4][5] = t211;
+    h[5][4] = t211;
     let t212 = c_pitch * t198;
     let t213 = t212 + s_pitch * t201;
+    let h_3_4 = s_roll * t211 + c_roll * (c_pitch * t213 - s_pitch * t210);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_pitch * t210 + s_pitch * t213;
     let t214 = c_pitch * t200 - s_pitch * t197;
     let t215 = t205 - s_roll * t208;
+    let h_0_3 = -s_yaw * t207 - c_yaw * t215;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_yaw * t207 - s_yaw * t215;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t215;
+    h[4][2] = t215;
     let t216 = c_roll * t214 + s_roll * t199;
+    h[3][3] = s_roll * t216
+        + c_roll * (s_roll * t214
+                + c_roll * (c_pitch * (-t209 + c_pitch * t201) - s_pitch * (t212 - s_pitch * t196)));
+    h[3][5] = t216;
+    h[5][3] = t216;
     let t217 = -s_roll * t204 - c_roll * t208;
+    let h_0_4 = -s_yaw * t217;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw * t217;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t218 = -t207;
+    let h_2_5 = c_roll * t218;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t219 = s_roll * t218;
+    let h_0_5 = c_yaw * t208 + s_yaw * t219;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t208 - c_yaw * t219;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
     let t220 = t194;
     let t221 = t195;
+    h[5][6] = t221;
+    h[6][5] = t221;
     let t222 = t179 + (t191);
+    let h_3_6 = s_roll * t221 + c_roll * (c_pitch * t222 - s_pitch * t220);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_pitch * t220 + s_pitch * t222;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t223 = c_pitch * t171;
     let t224 = s_pitch * t171;
+    let h_2_6 = s_roll * t170 + c_roll * t224;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t225 = c_roll * t170 - s_roll * t224;
+    let h_0_6 = -c_yaw * t223 - s_yaw * t225;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = c_yaw * t225 - s_yaw * t223;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t226 = -t169;
     let t227 = t164 + t180;
     let t228 = p.a1_mount_x * t174 - p.a1_mount_y * t173;
     let t229 = -s_a1_q1 * t227 + (p.a1_mount_y * t226 - p.a1_mount_z * t174);
+    let h_4_7 = c_pitch * t229 + s_pitch * t228;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t230 = c_a1_q1 * t227 + (p.a1_mount_z * t173 - p.a1_mount_x * t226);
+    let h_3_7 = s_roll * t230 + c_roll * (c_pitch * t228 - s_pitch * t229);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    h[5][7] = t230;
+    h[7][5] = t230;
     let t231 = c_pitch * t173 + s_pitch * t226;
     let t232 = c_pitch * t226 - s_pitch * t173;
+    let h_2_7 = s_roll * t174 + c_roll * t232;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t233 = c_roll * t174 - s_roll * t232;
+    let h_0_7 = c_yaw * t231 - s_yaw * t233;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = s_yaw * t231 + c_yaw * t233;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
     let t234 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
+    let h_4_8 = s_pitch * t98 + c_pitch * t234;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t235 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let h_3_8 = s_roll * t235 + c_roll * (c_pitch * t98 - s_pitch * t234);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    h[5][8] = t235;
+    h[8][5] = t235;
     let t236 = t160;
     let t237 = t161;
+    h[5][9] = t237;
+    h[9][5] = t237;
     let t238 = t145 + (t157);
+    let h_3_9 = s_roll * t237 + c_roll * (c_pitch * t238 - s_pitch * t236);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_pitch * t236 + s_pitch * t238;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t239 = c_pitch * t137;
     let t240 = s_pitch * t137;
+    let h_2_9 = s_roll * t136 + c_roll * t240;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t241 = c_roll * t136 - s_roll * t240;
+    let h_0_9 = -c_yaw * t239 - s_yaw * t241;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = c_yaw * t241 - s_yaw * t239;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t242 = -t135;
     let t243 = t130 + t146;
     let t244 = p.a2_mount_x * t140 - p.a2_mount_y * t139;
     let t245 = -s_a2_q1 * t243 + (p.a2_mount_y * t242 - p.a2_mount_z * t140);
+    let h_4_10 = c_pitch * t245 + s_pitch * t244;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t246 = c_a2_q1 * t243 + (p.a2_mount_z * t139 - p.a2_mount_x * t242);
+    let h_3_10 = s_roll * t246 + c_roll * (c_pitch * t244 - s_pitch * t245);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    h[5][10] = t246;
+    h[10][5] = t246;
     let t247 = c_pitch * t139 + s_pitch * t242;
     let t248 = c_pitch * t242 - s_pitch * t139;
+    let h_2_10 = s_roll * t140 + c_roll * t248;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t249 = c_roll * t140 - s_roll * t248;
+    let h_0_10 = c_yaw * t247 - s_yaw * t249;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = s_yaw * t247 + c_yaw * t249;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
     let t250 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
+    let h_4_11 = s_pitch * t116 + c_pitch * t250;
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
     let t251 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let h_3_11 = s_roll * t251 + c_roll * (c_pitch * t116 - s_pitch * t250);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    h[5][11] = t251;
+    h[11][5] = t251;
     let t252 = yaw_dot * t0;
     let t253 = yaw_dot * t1;
     let t254 = s_pitch * t253 - pitch_dot * w_platform_z;
@@ -1546,6 +1751,7 @@ pub fn dynamics_terms(
     let t294 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t269 + c_a1_q3 * t270) - p.a1_q3_com_x * t260);
     let t295 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
     let t296 = -t294 * t48 + (p.a1_q3_inertia_yy * t260 - p.a1_q3_inertia_zz * t42);
+    c[8] = t296;
     let t297 = t293 * t48 + (p.a1_q3_inertia_zz * t271 + p.a1_q3_inertia_yy * t43);
     let t298 = p.a2_q1_com_z * t59 + (t277 + p.a2_q1_com_z * t276);
     let t299 = p.a2_q1_com_z * t60 + (t278 - p.a2_q1_com_z * t275);
@@ -1558,6 +1764,7 @@ pub fn dynamics_terms(
     let t304 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t285 + c_a2_q3 * t286) - p.a2_q3_com_x * t276);
     let t305 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
     let t306 = -t304 * t77 + (p.a2_q3_inertia_yy * t276 - p.a2_q3_inertia_zz * t71);
+    c[11] = t306;
     let t307 = t303 * t77 + (p.a2_q3_inertia_zz * t287 + p.a2_q3_inertia_yy * t72);
     let t308 = t304 * t75 - t302 * t76;
     let t309 = p.a2_q2_mass * (t283 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
@@ -1568,6 +1775,7 @@ pub fn dynamics_terms(
         + (c_a2_q3 * t305 + s_a2_q3 * t307);
     let t313 = (-t301 * t70 + (p.a2_q2_inertia_yy * t276 - p.a2_q2_inertia_zz * t63))
         + (t306 - p.a2_q3_origin_x * t308);
+    c[10] = t313;
     let t314 = (t300 * t70 + (p.a2_q2_inertia_zz * t282 + p.a2_q2_inertia_yy * t65))
         + ((c_a2_q3 * t307 - s_a2_q3 * t305) + t303 * t74);
     let t315 = c_a2_q2 * t309 + s_a2_q2 * t311;
@@ -1581,6 +1789,7 @@ pub fn dynamics_terms(
         + (t313 + p.a2_q2_origin_z * t315);
     let t321 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
         + (c_a2_q2 * t314 - s_a2_q2 * t312);
+    c[9] = t321;
     let t322 = c_a2_q1 * t316 - s_a2_q1 * t317;
     let t323 = s_a2_q1 * t316 + c_a2_q1 * t317;
     let t324 = t294 * t46 - t292 * t47;
@@ -1592,6 +1801,7 @@ pub fn dynamics_terms(
         + (c_a1_q3 * t295 + s_a1_q3 * t297);
     let t329 = (-t291 * t41 + (p.a1_q2_inertia_yy * t260 - p.a1_q2_inertia_zz * t34))
         + (t296 - p.a1_q3_origin_x * t324);
+    c[7] = t329;
     let t330 = (t290 * t41 + (p.a1_q2_inertia_zz * t266 + p.a1_q2_inertia_yy * t36))
         + ((c_a1_q3 * t297 - s_a1_q3 * t295) + t293 * t45);
     let t331 = c_a1_q2 * t325 + s_a1_q2 * t327;
@@ -1605,6 +1815,7 @@ pub fn dynamics_terms(
         + (t329 + p.a1_q2_origin_z * t331);
     let t337 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
         + (c_a1_q2 * t330 - s_a1_q2 * t328);
+    c[6] = t337;
     let t338 = c_a1_q1 * t332 - s_a1_q1 * t333;
     let t339 = s_a1_q1 * t332 + c_a1_q1 * t333;
     let t340 = t322 + t338;
@@ -1618,200 +1829,15 @@ pub fn dynamics_terms(
                 + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
             + ((s_a2_q1 * t319 + c_a2_q1 * t320) + (p.a2_mount_z * t322 - p.a2_mount_x * t318)))
         + ((s_a1_q1 * t335 + c_a1_q1 * t336) + (p.a1_mount_z * t338 - p.a1_mount_x * t334));
+    c[5] = (p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
+            + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
+            + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
+            + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
+        + t344;
     let t345 = ((p.platform_inertia_zz * t255
                 + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
             + (t321 + (p.a2_mount_x * t323 - p.a2_mount_y * t322)))
         + (t337 + (p.a1_mount_x * t339 - p.a1_mount_y * t338));
-    let t346 = c_pitch * t340 + s_pitch * t342;
-    let t347 = c_pitch * t342 - s_pitch * t340;
-    let t348 = c_roll * t341 - s_roll * t347;
-    h[0][0] = t202;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t207 - c_yaw * t215;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t217;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t208 + s_yaw * t219;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = -c_yaw * t223 - s_yaw * t225;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t231 - s_yaw * t233;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t95 - s_yaw * t97;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = -c_yaw * t239 - s_yaw * t241;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t247 - s_yaw * t249;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_0_11 = c_yaw * t113 - s_yaw * t115;
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    h[1][1] = t202;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t207 - s_yaw * t215;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t217;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t208 - c_yaw * t219;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = c_yaw * t225 - s_yaw * t223;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t231 + c_yaw * t233;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = c_yaw * t97 + s_yaw * t95;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = c_yaw * t241 - s_yaw * t239;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t247 + c_yaw * t249;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_1_11 = c_yaw * t115 + s_yaw * t113;
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    h[2][2] = t202;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t215;
-    h[4][2] = t215;
-    let h_2_5 = c_roll * t218;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t170 + c_roll * t224;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t174 + c_roll * t232;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = c_roll * t96 + s_roll * t94;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t136 + c_roll * t240;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t140 + c_roll * t248;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let h_2_11 = c_roll * t114 + s_roll * t112;
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    h[3][3] = s_roll * t216
-        + c_roll * (s_roll * t214
-                + c_roll * (c_pitch * (-t209 + c_pitch * t201) - s_pitch * (t212 - s_pitch * t196)));
-    let h_3_4 = s_roll * t211 + c_roll * (c_pitch * t213 - s_pitch * t210);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t216;
-    h[5][3] = t216;
-    let h_3_6 = s_roll * t221 + c_roll * (c_pitch * t222 - s_pitch * t220);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t230 + c_roll * (c_pitch * t228 - s_pitch * t229);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t235 + c_roll * (c_pitch * t98 - s_pitch * t234);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t237 + c_roll * (c_pitch * t238 - s_pitch * t236);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t246 + c_roll * (c_pitch * t244 - s_pitch * t245);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t251 + c_roll * (c_pitch * t116 - s_pitch * t250);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    h[4][4] = c_pitch * t210 + s_pitch * t213;
-    h[4][5] = t211;
-    h[5][4] = t211;
-    let h_4_6 = c_pitch * t220 + s_pitch * t222;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t229 + s_pitch * t228;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = s_pitch * t98 + c_pitch * t234;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t236 + s_pitch * t238;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t245 + s_pitch * t244;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = s_pitch * t116 + c_pitch * t250;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    h[5][5] = t199;
-    h[5][6] = t221;
-    h[6][5] = t221;
-    h[5][7] = t230;
-    h[7][5] = t230;
-    h[5][8] = t235;
-    h[8][5] = t235;
-    h[5][9] = t237;
-    h[9][5] = t237;
-    h[5][10] = t246;
-    h[10][5] = t246;
-    h[5][11] = t251;
-    h[11][5] = t251;
-    h[6][6] = t179;
-    h[6][7] = 0.0;
-    h[7][6] = 0.0;
-    h[6][8] = 0.0;
-    h[8][6] = 0.0;
-    h[6][9] = 0.0;
-    h[9][6] = 0.0;
-    h[6][10] = 0.0;
-    h[10][6] = 0.0;
-    h[6][11] = 0.0;
-    h[11][6] = 0.0;
-    h[7][7] = t164;
-    h[7][8] = t102;
-    h[8][7] = t102;
-    h[7][9] = 0.0;
-    h[9][7] = 0.0;
-    h[7][10] = 0.0;
-    h[10][7] = 0.0;
-    h[7][11] = 0.0;
-    h[11][7] = 0.0;
-    h[8][8] = t100;
-    h[8][9] = 0.0;
-    h[9][8] = 0.0;
-    h[8][10] = 0.0;
-    h[10][8] = 0.0;
-    h[8][11] = 0.0;
-    h[11][8] = 0.0;
-    h[9][9] = t145;
-    h[9][10] = 0.0;
-    h[10][9] = 0.0;
-    h[9][11] = 0.0;
-    h[11][9] = 0.0;
-    h[10][10] = t130;
-    h[10][11] = t120;
-    h[11][10] = t120;
-    h[11][11] = t118;
-    c[0] = c_yaw * t346 - s_yaw * t348;
-    c[1] = s_yaw * t346 + c_yaw * t348;
-    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t341 + c_roll * t347);
     c[3] = s_roll * t344 + c_roll * (c_pitch * t345 - s_pitch * t343);
     c[4] = (p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
             + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
@@ -1820,38 +1846,12 @@ pub fn dynamics_terms(
             - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
             - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
         + (c_pitch * t343 + s_pitch * t345);
-    c[5] = (p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
-            + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
-            + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
-            + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
-        + t344;
-    c[6] = t337;
-    c[7] = t329;
-    c[8] = t296;
-    c[9] = t321;
-    c[10] = t313;
-    c[11] = t306;
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * t202 + (-t84 - t82 - t80 - t78);
-    g[3] = 0.0;
-    g[4] = -(p.gravity_z * t205 - t208 * t2)
-        + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
-                    - p.front_right_point_y * t80 - p.front_left_point_y * t78)
-                - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19 - t82 * t17
-                        - t80 * t15 - t78 * t13));
-    g[5] = -(-t11 * t203 - t10 * t206)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t84 + c_roll * p.rear_left_point_x * t82
-                    + c_roll * p.front_right_point_x * t80 + c_roll * p.front_left_point_x * t78)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t84
-                        - c_roll * p.rear_left_point_z * t82 - c_roll * p.front_right_point_z * t80
-                        - c_roll * p.front_left_point_z * t78));
-    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t169;
-    g[7] = -(-t40 * t168 - t39 * t88);
-    g[8] = (t39 * s_a1_q3 + t40 * c_a1_q3) * t48;
-    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t135;
-    g[10] = -(-t69 * t134 - t68 * t106);
-    g[11] = (t68 * s_a2_q3 + t69 * c_a2_q3) * t77;
+    let t346 = c_pitch * t340 + s_pitch * t342;
+    let t347 = c_pitch * t342 - s_pitch * t340;
+    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t341 + c_roll * t347);
+    let t348 = c_roll * t341 - s_roll * t347;
+    c[0] = c_yaw * t346 - s_yaw * t348;
+    c[1] = s_yaw * t346 + c_yaw * t348;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2095,6 +2095,7 @@ pub fn inverse_dynamics(
     let t118 = p.a1_q3_mass * (p.a1_q3_com_x * t32
             + ((s_a1_q3 * t89 + c_a1_q3 * t90) - p.a1_q3_com_x * t92));
     let t119 = -p.a1_q3_com_x * t118 + (-p.a1_q3_inertia_zz * t32 + p.a1_q3_inertia_yy * t92);
+    tau[8] = t119;
     let t120 = p.a1_q3_com_x * t117 + (p.a1_q3_inertia_yy * t33 + p.a1_q3_inertia_zz * t91);
     let t121 = p.a2_q1_com_z * t41 + (t98 + p.a2_q1_com_z * t97);
     let t122 = p.a2_q1_com_z * t42 + (t99 - p.a2_q1_com_z * t96);
@@ -2108,6 +2109,7 @@ pub fn inverse_dynamics(
     let t127 = p.a2_q3_mass * (p.a2_q3_com_x * t50
             + ((s_a2_q3 * t108 + c_a2_q3 * t109) - p.a2_q3_com_x * t111));
     let t128 = -p.a2_q3_com_x * t127 + (-p.a2_q3_inertia_zz * t50 + p.a2_q3_inertia_yy * t111);
+    tau[11] = t128;
     let t129 = p.a2_q3_com_x * t126 + (p.a2_q3_inertia_yy * t51 + p.a2_q3_inertia_zz * t110);
     let t130 = c_a2_q3 * t127 - s_a2_q3 * t125;
     let t131 = p.a2_q2_mass * ((-p.a2_q2_com_x * t45 - p.a2_q2_com_x * t48) + t105)
@@ -2118,6 +2120,7 @@ pub fn inverse_dynamics(
         + (c_a2_q3 * t62 + s_a2_q3 * t129);
     let t135 = (-t124 * t49 + (-p.a2_q2_inertia_zz * t44 + p.a2_q2_inertia_yy * t107))
         + (t128 - p.a2_q3_origin_x * t130);
+    tau[10] = t135;
     let t136 = (t123 * t49 + (p.a2_q2_inertia_yy * t46 + p.a2_q2_inertia_zz * t104))
         + ((-s_a2_q3 * t62 + c_a2_q3 * t129) + p.a2_q3_origin_x * t126);
     let t137 = c_a2_q2 * t131 + s_a2_q2 * t133;
@@ -2131,6 +2134,7 @@ pub fn inverse_dynamics(
         + (t135 + p.a2_q2_origin_z * t137);
     let t143 = (p.a2_q1_inertia_yy * t39 - p.a2_q1_inertia_xx * t39)
         + (c_a2_q2 * t136 - s_a2_q2 * t134);
+    tau[9] = t143;
     let t144 = c_a2_q1 * t138 - s_a2_q1 * t139;
     let t145 = s_a2_q1 * t138 + c_a2_q1 * t139;
     let t146 = c_a1_q3 * t118 - s_a1_q3 * t116;
@@ -2142,6 +2146,7 @@ pub fn inverse_dynamics(
         + (c_a1_q3 * t61 + s_a1_q3 * t120);
     let t151 = (-t115 * t31 + (-p.a1_q2_inertia_zz * t26 + p.a1_q2_inertia_yy * t88))
         + (t119 - p.a1_q3_origin_x * t146);
+    tau[7] = t151;
     let t152 = (t114 * t31 + (p.a1_q2_inertia_yy * t28 + p.a1_q2_inertia_zz * t85))
         + ((-s_a1_q3 * t61 + c_a1_q3 * t120) + p.a1_q3_origin_x * t117);
     let t153 = c_a1_q2 * t147 + s_a1_q2 * t149;
@@ -2155,6 +2160,7 @@ pub fn inverse_dynamics(
         + (t151 + p.a1_q2_origin_z * t153);
     let t159 = (p.a1_q1_inertia_yy * t21 - p.a1_q1_inertia_xx * t21)
         + (c_a1_q2 * t152 - s_a1_q2 * t150);
+    tau[6] = t159;
     let t160 = c_a1_q1 * t154 - s_a1_q1 * t155;
     let t161 = s_a1_q1 * t154 + c_a1_q1 * t155;
     let t162 = (p.platform_mass * t71 + t144) + t160;
@@ -2168,16 +2174,20 @@ pub fn inverse_dynamics(
                 + p.platform_inertia_yy * t73)
             + ((s_a2_q1 * t141 + c_a2_q1 * t142) + (p.a2_mount_z * t144 - p.a2_mount_x * t140)))
         + ((s_a1_q1 * t157 + c_a1_q1 * t158) + (p.a1_mount_z * t160 - p.a1_mount_x * t156));
+    tau[5] = (p.rear_right_point_x * t2 * t60 + p.rear_right_point_z * t4 * t60
+            + p.rear_left_point_x * t2 * t58 + p.rear_left_point_z * t4 * t58
+            + p.front_right_point_x * t2 * t56 + p.front_right_point_z * t4 * t56
+            + p.front_left_point_x * t2 * t54 + p.front_left_point_z * t4 * t54)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t59 + c_roll * p.rear_left_point_x * t57
+                    + c_roll * p.front_right_point_x * t55 + c_roll * p.front_left_point_x * t53)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t59
+                        - c_roll * p.rear_left_point_z * t57 - c_roll * p.front_right_point_z * t55
+                        - c_roll * p.front_left_point_z * t53))
+        + t166;
     let t167 = (((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
                 + p.platform_inertia_zz * t70)
             + (t143 + (p.a2_mount_x * t145 - p.a2_mount_y * t144)))
         + (t159 + (p.a1_mount_x * t161 - p.a1_mount_y * t160));
-    let t168 = c_pitch * t162 + s_pitch * t164;
-    let t169 = c_pitch * t164 - s_pitch * t162;
-    let t170 = c_roll * t163 - s_roll * t169;
-    tau[0] = c_yaw * t168 - s_yaw * t170;
-    tau[1] = s_yaw * t168 + c_yaw * t170;
-    tau[2] = (-t60 - t58 - t56 - t54) + (-t59 - t57 - t55 - t53) + (s_roll * t163 + c_roll * t169);
     tau[3] = s_roll * t166 + c_roll * (c_pitch * t167 - s_pitch * t165);
     tau[4] = (p.rear_right_point_z * t3 * t60 + p.rear_left_point_z * t3 * t58
             + p.front_right_point_z * t3 * t56 + p.front_left_point_z * t3 * t54
@@ -2190,22 +2200,12 @@ pub fn inverse_dynamics(
                 - s_roll * (t59 * t15 + t57 * t13 + t55 * t11 + t53 * t9 - t59 * t16 - t57 * t14
                         - t55 * t12 - t53 * t10))
         + (c_pitch * t165 + s_pitch * t167);
-    tau[5] = (p.rear_right_point_x * t2 * t60 + p.rear_right_point_z * t4 * t60
-            + p.rear_left_point_x * t2 * t58 + p.rear_left_point_z * t4 * t58
-            + p.front_right_point_x * t2 * t56 + p.front_right_point_z * t4 * t56
-            + p.front_left_point_x * t2 * t54 + p.front_left_point_z * t4 * t54)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t59 + c_roll * p.rear_left_point_x * t57
-                    + c_roll * p.front_right_point_x * t55 + c_roll * p.front_left_point_x * t53)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t59
-                        - c_roll * p.rear_left_point_z * t57 - c_roll * p.front_right_point_z * t55
-                        - c_roll * p.front_left_point_z * t53))
-        + t166;
-    tau[6] = t159;
-    tau[7] = t151;
-    tau[8] = t119;
-    tau[9] = t143;
-    tau[10] = t135;
-    tau[11] = t128;
+    let t168 = c_pitch * t162 + s_pitch * t164;
+    let t169 = c_pitch * t164 - s_pitch * t162;
+    tau[2] = (-t60 - t58 - t56 - t54) + (-t59 - t57 - t55 - t53) + (s_roll * t163 + c_roll * t169);
+    let t170 = c_roll * t163 - s_roll * t169;
+    tau[0] = c_yaw * t168 - s_yaw * t170;
+    tau[1] = s_yaw * t168 + c_yaw * t170;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,7 +13,7 @@
 //   center_of_mass             408 add   511 mul  32 div  18 sin/cos
 //   total_mass                   6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 2c2ae400d650dff4d96489695a673a75544be1b24f01b1e15592c51d65829b20
+// Content sha256: 5918150eab27a728ee8831dcc710d15b2c41b52871b11db6bcc5662d38834559
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -54,82 +54,164 @@ pub fn frame_poses(
     let t8 = s_yaw * c_pitch + s_pitch * t2;
     let t9 = s_yaw * s_pitch - c_pitch * t2;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    rotation[0][0][1] = -c_a1_q1 * t1 - t6 * s_a1_q1;
+    rotation[0][1][1] = c_a1_q1 * t0 - t8 * s_a1_q1;
+    rotation[0][2][1] = s_a1_q1 * t5 + s_roll * c_a1_q1;
     let t10 = s_roll * s_a1_q1 - c_a1_q1 * t5;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let t11 = t10 * c_a1_q2 - s_a1_q2 * t4;
     let t12 = t10 * s_a1_q2 + c_a1_q2 * t4;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    rotation[0][2][2] = t11 * s_a1_q3 + t12 * c_a1_q3;
     let t13 = t11 * c_a1_q3 - t12 * s_a1_q3;
+    position[0][2] = (((z + (s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5))
+                + p.a1_q2_origin_z * t4)
+            + t11 * p.a1_q3_origin_x)
+        + t13 * p.a1_tool_position_x;
+    rotation[0][2][0] = t13;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    rotation[1][0][1] = -c_a2_q1 * t1 - t6 * s_a2_q1;
+    rotation[1][1][1] = c_a2_q1 * t0 - t8 * s_a2_q1;
+    rotation[1][2][1] = s_a2_q1 * t5 + s_roll * c_a2_q1;
     let t14 = s_roll * s_a2_q1 - c_a2_q1 * t5;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let t15 = t14 * c_a2_q2 - s_a2_q2 * t4;
     let t16 = t14 * s_a2_q2 + c_a2_q2 * t4;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    rotation[1][2][2] = t15 * s_a2_q3 + t16 * c_a2_q3;
     let t17 = t15 * c_a2_q3 - t16 * s_a2_q3;
-    let t18 = t6 * c_a2_q1 - s_a2_q1 * t1;
-    let t19 = s_a2_q2 * t18 + t7 * c_a2_q2;
-    let t20 = c_a2_q2 * t18 - t7 * s_a2_q2;
-    let t21 = c_a2_q3 * t20 - s_a2_q3 * t19;
-    let t22 = t6 * c_a1_q1 - s_a1_q1 * t1;
-    let t23 = s_a1_q2 * t22 + t7 * c_a1_q2;
-    let t24 = c_a1_q2 * t22 - t7 * s_a1_q2;
-    let t25 = c_a1_q3 * t24 - s_a1_q3 * t23;
-    let t26 = t8 * c_a2_q1 + s_a2_q1 * t0;
-    let t27 = s_a2_q2 * t26 + t9 * c_a2_q2;
-    let t28 = c_a2_q2 * t26 - t9 * s_a2_q2;
-    let t29 = c_a2_q3 * t28 - s_a2_q3 * t27;
-    let t30 = t8 * c_a1_q1 + s_a1_q1 * t0;
-    let t31 = s_a1_q2 * t30 + t9 * c_a1_q2;
-    let t32 = c_a1_q2 * t30 - t9 * s_a1_q2;
-    let t33 = c_a1_q3 * t32 - s_a1_q3 * t31;
-    position[0][0] = (((x + (t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1))
-                + t7 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t24)
-        + t25 * p.a1_tool_position_x;
-    position[0][1] = (((y + (t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z))
-                + t9 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t32)
-        + t33 * p.a1_tool_position_x;
-    position[0][2] = (((z + (s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5))
-                + p.a1_q2_origin_z * t4)
-            + t11 * p.a1_q3_origin_x)
-        + t13 * p.a1_tool_position_x;
-    position[1][0] = (((x + (t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1))
-                + t7 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t20)
-        + t21 * p.a2_tool_position_x;
-    position[1][1] = (((y + (t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z))
-                + t9 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t28)
-        + t29 * p.a2_tool_position_x;
     position[1][2] = (((z + (s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5))
                 + p.a2_q2_origin_z * t4)
             + t15 * p.a2_q3_origin_x)
         + t17 * p.a2_tool_position_x;
-    rotation[0][0][0] = t25;
-    rotation[0][0][1] = -c_a1_q1 * t1 - t6 * s_a1_q1;
-    rotation[0][0][2] = s_a1_q3 * t24 + c_a1_q3 * t23;
-    rotation[0][1][0] = t33;
-    rotation[0][1][1] = c_a1_q1 * t0 - t8 * s_a1_q1;
-    rotation[0][1][2] = s_a1_q3 * t32 + c_a1_q3 * t31;
-    rotation[0][2][0] = t13;
-    rotation[0][2][1] = s_a1_q1 * t5 + s_roll * c_a1_q1;
-    rotation[0][2][2] = t11 * s_a1_q3 + t12 * c_a1_q3;
-    rotation[1][0][0] = t21;
-    rotation[1][0][1] = -c_a2_q1 * t1 - t6 * s_a2_q1;
-    rotation[1][0][2] = s_a2_q3 * t20 + c_a2_q3 * t19;
-    rotation[1][1][0] = t29;
-    rotation[1][1][1] = c_a2_q1 * t0 - t8 * s_a2_q1;
-    rotation[1][1][2] = s_a2_q3 * t28 + c_a2_q3 * t27;
     rotation[1][2][0] = t17;
-    rotation[1][2][1] = s_a2_q1 * t5 + s_roll * c_a2_q1;
-    rotation[1][2][2] = t15 * s_a2_q3 + t16 * c_a2_q3;
+    let t18 = t6 * c_a2_q1 - s_a2_q1 * t1;
+    let t19 = s_a2_q2 * t18 + t7 * c_a2_q2;
+    let t20 = c_a2_q2 * t18 - t7 * s_a2_q2;
+    rotation[1][0][2] = s_a2_q3 * t20 + c_a2_q3 * t19;
+    let t21 = c_a2_q3 * t20 - s_a2_q3 * t19;
+    position[1][0] = (((x + (t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1))
+                + t7 * p.a2_q2_origin_z)
+            + p.a2_q3_origin_x * t20)
+        + t21 * p.a2_tool_position_x;
+    rotation[1][0][0] = t21;
+    let t22 = t6 * c_a1_q1 - s_a1_q1 * t1;
+    let t23 = s_a1_q2 * t22 + t7 * c_a1_q2;
+    let t24 = c_a1_q2 * t22 - t7 * s_a1_q2;
+    rotation[0][0][2] = s_a1_q3 * t24 + c_a1_q3 * t23;
+    let t25 = c_a1_q3 * t24 - s_a1_q3 * t23;
+    position[0][0] = (((x + (t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1))
+                + t7 * p.a1_q2_origin_z)
+            + p.a1_q3_origin_x * t24)
+        + t25 * p.a1_tool_position_x;
+    rotation[0][0][0] = t25;
+    let t26 = t8 * c_a2_q1 + s_a2_q1 * t0;
+    let t27 = s_a2_q2 * t26 + t9 * c_a2_q2;
+    let t28 = c_a2_q2 * t26 - t9 * s_a2_q2;
+    rotation[1][1][2] = s_a2_q3 * t28 + c_a2_q3 * t27;
+    let t29 = c_a2_q3 * t28 - s_a2_q3 * t27;
+    position[1][1] = (((y + (t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z))
+                + t9 * p.a2_q2_origin_z)
+            + p.a2_q3_origin_x * t28)
+        + t29 * p.a2_tool_position_x;
+    rotation[1][1][0] = t29;
+    let t30 = t8 * c_a1_q1 + s_a1_q1 * t0;
+    let t31 = s_a1_q2 * t30 + t9 * c_a1_q2;
+    let t32 = c_a1_q2 * t30 - t9 * s_a1_q2;
+    rotation[0][1][2] = s_a1_q3 * t32 + c_a1_q3 * t31;
+    let t33 = c_a1_q3 * t32 - s_a1_q3 * t31;
+    position[0][1] = (((y + (t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z))
+                + t9 * p.a1_q2_origin_z)
+            + p.a1_q3_origin_x * t32)
+        + t33 * p.a1_tool_position_x;
+    rotation[0][1][0] = t33;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][9] = 0.0;
+    jacobian[0][0][10] = 0.0;
+    jacobian[0][0][11] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][9] = 0.0;
+    jacobian[0][1][10] = 0.0;
+    jacobian[0][1][11] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][9] = 0.0;
+    jacobian[0][2][10] = 0.0;
+    jacobian[0][2][11] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][9] = 0.0;
+    jacobian[0][3][10] = 0.0;
+    jacobian[0][3][11] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][9] = 0.0;
+    jacobian[0][4][10] = 0.0;
+    jacobian[0][4][11] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][9] = 0.0;
+    jacobian[0][5][10] = 0.0;
+    jacobian[0][5][11] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][0][6] = 0.0;
+    jacobian[1][0][7] = 0.0;
+    jacobian[1][0][8] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][1][6] = 0.0;
+    jacobian[1][1][7] = 0.0;
+    jacobian[1][1][8] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][2][6] = 0.0;
+    jacobian[1][2][7] = 0.0;
+    jacobian[1][2][8] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][6] = 0.0;
+    jacobian[1][3][7] = 0.0;
+    jacobian[1][3][8] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][6] = 0.0;
+    jacobian[1][4][7] = 0.0;
+    jacobian[1][4][8] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][6] = 0.0;
+    jacobian[1][5][7] = 0.0;
+    jacobian[1][5][8] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -143,25 +225,43 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let a2_q2 = q[10];
     let a2_q3 = q[11];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
     let t0 = c_yaw * c_roll;
     let t1 = s_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
     let t4 = -t1;
+    jacobian[0][3][5] = t4;
+    jacobian[1][3][5] = t4;
     let t5 = t0;
+    jacobian[0][4][5] = t5;
+    jacobian[1][4][5] = t5;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
     let t8 = c_yaw * c_pitch - s_pitch * t3;
     let t9 = c_yaw * s_pitch + c_pitch * t3;
+    jacobian[0][3][6] = t9;
+    jacobian[1][3][9] = t9;
     let t10 = s_yaw * c_pitch + s_pitch * t2;
     let t11 = s_yaw * s_pitch - c_pitch * t2;
+    jacobian[0][4][6] = t11;
+    jacobian[1][4][9] = t11;
     let t12 = t6;
+    jacobian[0][5][6] = t12;
+    jacobian[1][5][9] = t12;
     let t13 = z + (s_roll * p.a1_mount_y + p.a1_mount_z * t6 - p.a1_mount_x * t7);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t14 = s_roll * s_a1_q1 - c_a1_q1 * t7;
     let t15 = s_a1_q1 * t7 + s_roll * c_a1_q1;
+    jacobian[0][5][7] = t15;
+    jacobian[0][5][8] = t15;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let t16 = t14 * c_a1_q2 - s_a1_q2 * t6;
     let t17 = t13 + p.a1_q2_origin_z * t6;
@@ -171,6 +271,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t20 = s_roll * s_a2_q1 - c_a2_q1 * t7;
     let t21 = s_a2_q1 * t7 + s_roll * c_a2_q1;
+    jacobian[1][5][10] = t21;
+    jacobian[1][5][11] = t21;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let t22 = t20 * c_a2_q2 - s_a2_q2 * t6;
     let t23 = t19 + p.a2_q2_origin_z * t6;
@@ -181,13 +283,21 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t27 = t8 * c_a1_q1 - s_a1_q1 * t1;
     let t28 = c_a1_q2 * t27 - t9 * s_a1_q2;
     let t29 = -c_a2_q1 * t1 - t8 * s_a2_q1;
+    jacobian[1][3][10] = t29;
+    jacobian[1][3][11] = t29;
     let t30 = -c_a1_q1 * t1 - t8 * s_a1_q1;
+    jacobian[0][3][7] = t30;
+    jacobian[0][3][8] = t30;
     let t31 = t10 * c_a2_q1 + s_a2_q1 * t0;
     let t32 = c_a2_q2 * t31 - t11 * s_a2_q2;
     let t33 = t10 * c_a1_q1 + s_a1_q1 * t0;
     let t34 = c_a1_q2 * t33 - t11 * s_a1_q2;
     let t35 = c_a2_q1 * t0 - t10 * s_a2_q1;
+    jacobian[1][4][10] = t35;
+    jacobian[1][4][11] = t35;
     let t36 = c_a1_q1 * t0 - t10 * s_a1_q1;
+    jacobian[0][4][7] = t36;
+    jacobian[0][4][8] = t36;
     let t37 = x + (t8 * p.a1_mount_x + t9 * p.a1_mount_z - p.a1_mount_y * t1);
     let t38 = y + (t10 * p.a1_mount_x + p.a1_mount_y * t0 + t11 * p.a1_mount_z);
     let t39 = t37 + t9 * p.a1_q2_origin_z;
@@ -208,16 +318,33 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         + (t16 * c_a1_q3 - (t14 * s_a1_q2 + c_a1_q2 * t6) * s_a1_q3) * p.a1_tool_position_x;
     let t52 = -t41 + t49;
     let t53 = -t42 + t50;
+    jacobian[0][2][8] = t30 * t53 - t36 * t52;
     let t54 = -t18 + t51;
+    jacobian[0][0][8] = t36 * t54 - t15 * t53;
+    jacobian[0][1][8] = t15 * t52 - t30 * t54;
     let t55 = -t39 + t49;
     let t56 = -t40 + t50;
+    jacobian[0][2][7] = t30 * t56 - t36 * t55;
     let t57 = -t17 + t51;
+    jacobian[0][0][7] = t36 * t57 - t15 * t56;
+    jacobian[0][1][7] = t15 * t55 - t30 * t57;
     let t58 = -t37 + t49;
     let t59 = -t38 + t50;
+    jacobian[0][2][6] = t9 * t59 - t11 * t58;
     let t60 = -t13 + t51;
+    jacobian[0][0][6] = t11 * t60 - t59 * t6;
+    jacobian[0][1][6] = t58 * t6 - t9 * t60;
     let t61 = -x + t49;
+    jacobian[0][1][3] = t61;
     let t62 = -y + t50;
+    jacobian[0][0][3] = -t62;
+    jacobian[0][2][4] = c_yaw * t62 - s_yaw * t61;
+    jacobian[0][2][5] = -t61 * t0 - t62 * t1;
     let t63 = -z + t51;
+    jacobian[0][0][4] = s_yaw * t63;
+    jacobian[0][0][5] = t63 * t0 - s_roll * t62;
+    jacobian[0][1][4] = -c_yaw * t63;
+    jacobian[0][1][5] = s_roll * t61 + t63 * t1;
     let t64 = t47
         + (c_a2_q3 * t26 - s_a2_q3 * (s_a2_q2 * t25 + t9 * c_a2_q2)) * p.a2_tool_position_x;
     let t65 = t48
@@ -226,160 +353,33 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         + (t22 * c_a2_q3 - (t20 * s_a2_q2 + c_a2_q2 * t6) * s_a2_q3) * p.a2_tool_position_x;
     let t67 = -t47 + t64;
     let t68 = -t48 + t65;
+    jacobian[1][2][11] = t29 * t68 - t35 * t67;
     let t69 = -t24 + t66;
+    jacobian[1][0][11] = t35 * t69 - t21 * t68;
+    jacobian[1][1][11] = t21 * t67 - t29 * t69;
     let t70 = -t45 + t64;
     let t71 = -t46 + t65;
+    jacobian[1][2][10] = t29 * t71 - t35 * t70;
     let t72 = -t23 + t66;
+    jacobian[1][0][10] = t35 * t72 - t21 * t71;
+    jacobian[1][1][10] = t21 * t70 - t29 * t72;
     let t73 = -t43 + t64;
     let t74 = -t44 + t65;
+    jacobian[1][2][9] = t9 * t74 - t11 * t73;
     let t75 = -t19 + t66;
-    let t76 = -x + t64;
-    let t77 = -y + t65;
-    let t78 = -z + t66;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t62;
-    jacobian[0][0][4] = s_yaw * t63;
-    jacobian[0][0][5] = t63 * t0 - s_roll * t62;
-    jacobian[0][0][6] = t11 * t60 - t59 * t6;
-    jacobian[0][0][7] = t36 * t57 - t15 * t56;
-    jacobian[0][0][8] = t36 * t54 - t15 * t53;
-    jacobian[0][0][9] = 0.0;
-    jacobian[0][0][10] = 0.0;
-    jacobian[0][0][11] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t61;
-    jacobian[0][1][4] = -c_yaw * t63;
-    jacobian[0][1][5] = s_roll * t61 + t63 * t1;
-    jacobian[0][1][6] = t58 * t6 - t9 * t60;
-    jacobian[0][1][7] = t15 * t55 - t30 * t57;
-    jacobian[0][1][8] = t15 * t52 - t30 * t54;
-    jacobian[0][1][9] = 0.0;
-    jacobian[0][1][10] = 0.0;
-    jacobian[0][1][11] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t62 - s_yaw * t61;
-    jacobian[0][2][5] = -t61 * t0 - t62 * t1;
-    jacobian[0][2][6] = t9 * t59 - t11 * t58;
-    jacobian[0][2][7] = t30 * t56 - t36 * t55;
-    jacobian[0][2][8] = t30 * t53 - t36 * t52;
-    jacobian[0][2][9] = 0.0;
-    jacobian[0][2][10] = 0.0;
-    jacobian[0][2][11] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t4;
-    jacobian[0][3][6] = t9;
-    jacobian[0][3][7] = t30;
-    jacobian[0][3][8] = t30;
-    jacobian[0][3][9] = 0.0;
-    jacobian[0][3][10] = 0.0;
-    jacobian[0][3][11] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t5;
-    jacobian[0][4][6] = t11;
-    jacobian[0][4][7] = t36;
-    jacobian[0][4][8] = t36;
-    jacobian[0][4][9] = 0.0;
-    jacobian[0][4][10] = 0.0;
-    jacobian[0][4][11] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t12;
-    jacobian[0][5][7] = t15;
-    jacobian[0][5][8] = t15;
-    jacobian[0][5][9] = 0.0;
-    jacobian[0][5][10] = 0.0;
-    jacobian[0][5][11] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t77;
-    jacobian[1][0][4] = s_yaw * t78;
-    jacobian[1][0][5] = t78 * t0 - s_roll * t77;
-    jacobian[1][0][6] = 0.0;
-    jacobian[1][0][7] = 0.0;
-    jacobian[1][0][8] = 0.0;
     jacobian[1][0][9] = t11 * t75 - t74 * t6;
-    jacobian[1][0][10] = t35 * t72 - t21 * t71;
-    jacobian[1][0][11] = t35 * t69 - t21 * t68;
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t76;
-    jacobian[1][1][4] = -c_yaw * t78;
-    jacobian[1][1][5] = s_roll * t76 + t78 * t1;
-    jacobian[1][1][6] = 0.0;
-    jacobian[1][1][7] = 0.0;
-    jacobian[1][1][8] = 0.0;
     jacobian[1][1][9] = t73 * t6 - t9 * t75;
-    jacobian[1][1][10] = t21 * t70 - t29 * t72;
-    jacobian[1][1][11] = t21 * t67 - t29 * t69;
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
+    let t76 = -x + t64;
+    jacobian[1][1][3] = t76;
+    let t77 = -y + t65;
+    jacobian[1][0][3] = -t77;
     jacobian[1][2][4] = c_yaw * t77 - s_yaw * t76;
     jacobian[1][2][5] = -t76 * t0 - t77 * t1;
-    jacobian[1][2][6] = 0.0;
-    jacobian[1][2][7] = 0.0;
-    jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t9 * t74 - t11 * t73;
-    jacobian[1][2][10] = t29 * t71 - t35 * t70;
-    jacobian[1][2][11] = t29 * t68 - t35 * t67;
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t4;
-    jacobian[1][3][6] = 0.0;
-    jacobian[1][3][7] = 0.0;
-    jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t9;
-    jacobian[1][3][10] = t29;
-    jacobian[1][3][11] = t29;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t5;
-    jacobian[1][4][6] = 0.0;
-    jacobian[1][4][7] = 0.0;
-    jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t11;
-    jacobian[1][4][10] = t35;
-    jacobian[1][4][11] = t35;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = 0.0;
-    jacobian[1][5][7] = 0.0;
-    jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t12;
-    jacobian[1][5][10] = t21;
-    jacobian[1][5][11] = t21;
+    let t78 = -z + t66;
+    jacobian[1][0][4] = s_yaw * t78;
+    jacobian[1][0][5] = t78 * t0 - s_roll * t77;
+    jacobian[1][1][4] = -c_yaw * t78;
+    jacobian[1][1][5] = s_roll * t76 + t78 * t1;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -476,8 +476,11 @@ pub fn frame_velocities(
     let t53 = t50 + a1_q2_dot * t41;
     let t54 = t51 + t12 * a1_q2_dot;
     let t55 = t52 + a1_q3_dot * t33;
+    velocity[0][3] = t55;
     let t56 = t53 + a1_q3_dot * t41;
+    velocity[0][4] = t56;
     let t57 = t54 + t12 * a1_q3_dot;
+    velocity[0][5] = t57;
     let t58 = t46 + t7 * a2_q1_dot;
     let t59 = t47 + t9 * a2_q1_dot;
     let t60 = t48 + a2_q1_dot * t4;
@@ -485,38 +488,35 @@ pub fn frame_velocities(
     let t62 = t59 + a2_q2_dot * t40;
     let t63 = t60 + t20 * a2_q2_dot;
     let t64 = t61 + a2_q3_dot * t32;
+    velocity[1][3] = t64;
     let t65 = t62 + a2_q3_dot * t40;
+    velocity[1][4] = t65;
     let t66 = t63 + t20 * a2_q3_dot;
+    velocity[1][5] = t66;
     let t67 = (t15 * c_a1_q3 - (t11 * s_a1_q2 + c_a1_q2 * t4) * s_a1_q3) * p.a1_tool_position_x;
     let t68 = (c_a1_q3 * t30 - s_a1_q3 * (s_a1_q2 * t29 + t7 * c_a1_q2)) * p.a1_tool_position_x;
-    let t69 = (c_a1_q3 * t38 - s_a1_q3 * (s_a1_q2 * t37 + t9 * c_a1_q2)) * p.a1_tool_position_x;
-    let t70 = (t23 * c_a2_q3 - (t19 * s_a2_q2 + c_a2_q2 * t4) * s_a2_q3) * p.a2_tool_position_x;
-    let t71 = (c_a2_q3 * t27 - s_a2_q3 * (s_a2_q2 * t26 + t7 * c_a2_q2)) * p.a2_tool_position_x;
-    let t72 = (c_a2_q3 * t35 - s_a2_q3 * (s_a2_q2 * t34 + t9 * c_a2_q2)) * p.a2_tool_position_x;
-    velocity[0][0] = (((x_dot + (t10 * t47 - t43 * t48)) + (t16 * t50 - t51 * t14))
-            + (t53 * t17 - t54 * t39))
-        + (t56 * t67 - t57 * t69);
     velocity[0][1] = (((y_dot + (t42 * t48 - t10 * t46)) + (t51 * t13 - t16 * t49))
             + (t54 * t31 - t52 * t17))
         + (t57 * t68 - t55 * t67);
+    let t69 = (c_a1_q3 * t38 - s_a1_q3 * (s_a1_q2 * t37 + t9 * c_a1_q2)) * p.a1_tool_position_x;
+    velocity[0][0] = (((x_dot + (t10 * t47 - t43 * t48)) + (t16 * t50 - t51 * t14))
+            + (t53 * t17 - t54 * t39))
+        + (t56 * t67 - t57 * t69);
     velocity[0][2] = (((z_dot + (t43 * t46 - t42 * t47)) + (t49 * t14 - t50 * t13))
             + (t52 * t39 - t53 * t31))
         + (t55 * t69 - t56 * t68);
-    velocity[0][3] = t55;
-    velocity[0][4] = t56;
-    velocity[0][5] = t57;
-    velocity[1][0] = (((x_dot + (t18 * t47 - t45 * t48)) + (t24 * t59 - t60 * t22))
-            + (t62 * t25 - t63 * t36))
-        + (t65 * t70 - t66 * t72);
+    let t70 = (t23 * c_a2_q3 - (t19 * s_a2_q2 + c_a2_q2 * t4) * s_a2_q3) * p.a2_tool_position_x;
+    let t71 = (c_a2_q3 * t27 - s_a2_q3 * (s_a2_q2 * t26 + t7 * c_a2_q2)) * p.a2_tool_position_x;
     velocity[1][1] = (((y_dot + (t44 * t48 - t18 * t46)) + (t60 * t21 - t24 * t58))
             + (t63 * t28 - t61 * t25))
         + (t66 * t71 - t64 * t70);
+    let t72 = (c_a2_q3 * t35 - s_a2_q3 * (s_a2_q2 * t34 + t9 * c_a2_q2)) * p.a2_tool_position_x;
+    velocity[1][0] = (((x_dot + (t18 * t47 - t45 * t48)) + (t24 * t59 - t60 * t22))
+            + (t62 * t25 - t63 * t36))
+        + (t65 * t70 - t66 * t72);
     velocity[1][2] = (((z_dot + (t45 * t46 - t44 * t47)) + (t58 * t22 - t59 * t21))
             + (t61 * t36 - t62 * t28))
         + (t64 * t72 - t65 * t71);
-    velocity[1][3] = t64;
-    velocity[1][4] = t65;
-    velocity[1][5] = t66;
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -653,8 +653,11 @@ pub fn frame_bias_accelerations(
     let t96 = t87 + t60;
     let t97 = t88 + t23;
     let t98 = t89 + (t87 * t23 - t88 * t60);
+    bias[0][3] = t98;
     let t99 = t90 + (t88 * t48 - t86 * t23);
+    bias[0][4] = t99;
     let t100 = t91 + (t86 * t60 - t87 * t48);
+    bias[0][5] = t100;
     let t101 = t25 * t69 - t64 * t70;
     let t102 = t63 * t70 - t25 * t68;
     let t103 = t64 * t68 - t63 * t69;
@@ -681,20 +684,21 @@ pub fn frame_bias_accelerations(
     let t124 = t115 + t57;
     let t125 = t116 + t35;
     let t126 = t117 + (t115 * t35 - t116 * t57);
+    bias[1][3] = t126;
     let t127 = t118 + (t116 * t45 - t114 * t35);
+    bias[1][4] = t127;
     let t128 = t119 + (t114 * t57 - t115 * t45);
+    bias[1][5] = t128;
     let t129 = (t21 * c_a1_q3 - (t16 * s_a1_q2 + c_a1_q2 * t7) * s_a1_q3) * p.a1_tool_position_x;
     let t130 = (c_a1_q3 * t41 - s_a1_q3 * (s_a1_q2 * t40 + t10 * c_a1_q2)) * p.a1_tool_position_x;
     let t131 = (c_a1_q3 * t53 - s_a1_q3 * (s_a1_q2 * t52 + t12 * c_a1_q2)) * p.a1_tool_position_x;
     let t132 = t96 * t129 - t97 * t131;
     let t133 = t97 * t130 - t95 * t129;
+    bias[0][2] = ((((t62 * t71 - t61 * t72) + (t68 * t74 - t69 * t73))
+                + ((t80 * t20 - t81 * t19) + (t77 * t84 - t78 * t83)))
+            + ((t89 * t54 - t90 * t42) + (t86 * t93 - t87 * t92)))
+        + ((t98 * t131 - t99 * t130) + (t95 * t133 - t96 * t132));
     let t134 = t95 * t131 - t96 * t130;
-    let t135 = (t33 * c_a2_q3 - (t28 * s_a2_q2 + c_a2_q2 * t7) * s_a2_q3) * p.a2_tool_position_x;
-    let t136 = (c_a2_q3 * t38 - s_a2_q3 * (s_a2_q2 * t37 + t10 * c_a2_q2)) * p.a2_tool_position_x;
-    let t137 = (c_a2_q3 * t50 - s_a2_q3 * (s_a2_q2 * t49 + t12 * c_a2_q2)) * p.a2_tool_position_x;
-    let t138 = t124 * t135 - t125 * t137;
-    let t139 = t125 * t136 - t123 * t135;
-    let t140 = t123 * t137 - t124 * t136;
     bias[0][0] = ((((t13 * t72 - t62 * t67) + (t69 * t75 - t70 * t74))
                 + ((t22 * t81 - t82 * t20) + (t78 * t85 - t79 * t84)))
             + ((t90 * t24 - t91 * t54) + (t87 * t94 - t88 * t93)))
@@ -703,13 +707,16 @@ pub fn frame_bias_accelerations(
                 + ((t82 * t19 - t22 * t80) + (t79 * t83 - t77 * t85)))
             + ((t91 * t42 - t89 * t24) + (t88 * t92 - t86 * t94)))
         + ((t100 * t130 - t98 * t129) + (t97 * t132 - t95 * t134));
-    bias[0][2] = ((((t62 * t71 - t61 * t72) + (t68 * t74 - t69 * t73))
-                + ((t80 * t20 - t81 * t19) + (t77 * t84 - t78 * t83)))
-            + ((t89 * t54 - t90 * t42) + (t86 * t93 - t87 * t92)))
-        + ((t98 * t131 - t99 * t130) + (t95 * t133 - t96 * t132));
-    bias[0][3] = t98;
-    bias[0][4] = t99;
-    bias[0][5] = t100;
+    let t135 = (t33 * c_a2_q3 - (t28 * s_a2_q2 + c_a2_q2 * t7) * s_a2_q3) * p.a2_tool_position_x;
+    let t136 = (c_a2_q3 * t38 - s_a2_q3 * (s_a2_q2 * t37 + t10 * c_a2_q2)) * p.a2_tool_position_x;
+    let t137 = (c_a2_q3 * t50 - s_a2_q3 * (s_a2_q2 * t49 + t12 * c_a2_q2)) * p.a2_tool_position_x;
+    let t138 = t124 * t135 - t125 * t137;
+    let t139 = t125 * t136 - t123 * t135;
+    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
+                + ((t108 * t32 - t109 * t31) + (t105 * t112 - t106 * t111)))
+            + ((t117 * t51 - t118 * t39) + (t114 * t121 - t115 * t120)))
+        + ((t126 * t137 - t127 * t136) + (t123 * t139 - t124 * t138));
+    let t140 = t123 * t137 - t124 * t136;
     bias[1][0] = ((((t25 * t72 - t64 * t67) + (t69 * t103 - t70 * t102))
                 + ((t34 * t109 - t110 * t32) + (t106 * t113 - t107 * t112)))
             + ((t118 * t36 - t119 * t51) + (t115 * t122 - t116 * t121)))
@@ -718,13 +725,6 @@ pub fn frame_bias_accelerations(
                 + ((t110 * t31 - t34 * t108) + (t107 * t111 - t105 * t113)))
             + ((t119 * t39 - t117 * t36) + (t116 * t120 - t114 * t122)))
         + ((t128 * t136 - t126 * t135) + (t125 * t138 - t123 * t140));
-    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
-                + ((t108 * t32 - t109 * t31) + (t105 * t112 - t106 * t111)))
-            + ((t117 * t51 - t118 * t39) + (t114 * t121 - t115 * t120)))
-        + ((t126 * t137 - t127 * t136) + (t123 * t139 - t124 * t138));
-    bias[1][3] = t126;
-    bias[1][4] = t127;
-    bias[1][5] = t128;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -738,6 +738,88 @@ pub fn frame_kinematics(
     jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
     bias: &mut [[f64; 6]; FRAMES],
 ) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][9] = 0.0;
+    jacobian[0][0][10] = 0.0;
+    jacobian[0][0][11] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][9] = 0.0;
+    jacobian[0][1][10] = 0.0;
+    jacobian[0][1][11] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][9] = 0.0;
+    jacobian[0][2][10] = 0.0;
+    jacobian[0][2][11] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][9] = 0.0;
+    jacobian[0][3][10] = 0.0;
+    jacobian[0][3][11] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][9] = 0.0;
+    jacobian[0][4][10] = 0.0;
+    jacobian[0][4][11] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][9] = 0.0;
+    jacobian[0][5][10] = 0.0;
+    jacobian[0][5][11] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][0][6] = 0.0;
+    jacobian[1][0][7] = 0.0;
+    jacobian[1][0][8] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][1][6] = 0.0;
+    jacobian[1][1][7] = 0.0;
+    jacobian[1][1][8] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][2][6] = 0.0;
+    jacobian[1][2][7] = 0.0;
+    jacobian[1][2][8] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][6] = 0.0;
+    jacobian[1][3][7] = 0.0;
+    jacobian[1][3][8] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][6] = 0.0;
+    jacobian[1][4][7] = 0.0;
+    jacobian[1][4][8] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][6] = 0.0;
+    jacobian[1][5][7] = 0.0;
+    jacobian[1][5][8] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -760,24 +842,40 @@ pub fn frame_kinematics(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
     let t0 = c_yaw * roll_dot;
     let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
     let t2 = c_yaw * c_roll;
     let t3 = s_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
     let t6 = -t3;
+    jacobian[0][3][5] = t6;
+    jacobian[1][3][5] = t6;
     let t7 = t2;
+    jacobian[0][4][5] = t7;
+    jacobian[1][4][5] = t7;
     let t8 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
     let t11 = c_yaw * c_pitch - s_pitch * t5;
     let t12 = c_yaw * s_pitch + c_pitch * t5;
+    jacobian[0][3][6] = t12;
+    jacobian[1][3][9] = t12;
     let t13 = s_yaw * c_pitch + s_pitch * t4;
     let t14 = s_yaw * s_pitch - c_pitch * t4;
+    jacobian[0][4][6] = t14;
+    jacobian[1][4][9] = t14;
     let t15 = t9;
+    jacobian[0][5][6] = t15;
+    jacobian[1][5][9] = t15;
     let t16 = s_roll * p.a1_mount_y + p.a1_mount_z * t9 - p.a1_mount_x * t10;
     let t17 = z + t16;
     let t18 = t12 * a1_q1_dot;
@@ -785,6 +883,9 @@ pub fn frame_kinematics(
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t20 = s_roll * s_a1_q1 - c_a1_q1 * t10;
     let t21 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    rotation[0][2][1] = t21;
+    jacobian[0][5][7] = t21;
+    jacobian[0][5][8] = t21;
     let t22 = t21 * a1_q2_dot;
     let t23 = t12 * p.a1_q2_origin_z;
     let t24 = t14 * p.a1_q2_origin_z;
@@ -796,7 +897,9 @@ pub fn frame_kinematics(
     let t29 = t21 * a1_q3_dot;
     let t30 = t25 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
     let t31 = t25 * c_a1_q3 - t26 * s_a1_q3;
+    rotation[0][2][0] = t31;
     let t32 = t28 + t30;
     let t33 = s_roll * p.a2_mount_y + p.a2_mount_z * t9 - p.a2_mount_x * t10;
     let t34 = z + t33;
@@ -805,6 +908,9 @@ pub fn frame_kinematics(
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t37 = s_roll * s_a2_q1 - c_a2_q1 * t10;
     let t38 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    rotation[1][2][1] = t38;
+    jacobian[1][5][10] = t38;
+    jacobian[1][5][11] = t38;
     let t39 = t38 * a2_q2_dot;
     let t40 = t12 * p.a2_q2_origin_z;
     let t41 = t14 * p.a2_q2_origin_z;
@@ -816,38 +922,60 @@ pub fn frame_kinematics(
     let t46 = t38 * a2_q3_dot;
     let t47 = t42 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    rotation[1][2][2] = t42 * s_a2_q3 + t43 * c_a2_q3;
     let t48 = t42 * c_a2_q3 - t43 * s_a2_q3;
+    rotation[1][2][0] = t48;
     let t49 = t45 + t47;
     let t50 = t11 * c_a2_q1 - s_a2_q1 * t3;
     let t51 = s_a2_q2 * t50 + t12 * c_a2_q2;
     let t52 = c_a2_q2 * t50 - t12 * s_a2_q2;
+    rotation[1][0][2] = s_a2_q3 * t52 + c_a2_q3 * t51;
     let t53 = p.a2_q3_origin_x * t52;
     let t54 = c_a2_q3 * t52 - s_a2_q3 * t51;
+    rotation[1][0][0] = t54;
     let t55 = t11 * c_a1_q1 - s_a1_q1 * t3;
     let t56 = s_a1_q2 * t55 + t12 * c_a1_q2;
     let t57 = c_a1_q2 * t55 - t12 * s_a1_q2;
+    rotation[0][0][2] = s_a1_q3 * t57 + c_a1_q3 * t56;
     let t58 = p.a1_q3_origin_x * t57;
     let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
+    rotation[0][0][0] = t59;
     let t60 = -c_a2_q1 * t3 - t11 * s_a2_q1;
+    rotation[1][0][1] = t60;
+    jacobian[1][3][10] = t60;
+    jacobian[1][3][11] = t60;
     let t61 = a2_q2_dot * t60;
     let t62 = a2_q3_dot * t60;
     let t63 = -c_a1_q1 * t3 - t11 * s_a1_q1;
+    rotation[0][0][1] = t63;
+    jacobian[0][3][7] = t63;
+    jacobian[0][3][8] = t63;
     let t64 = a1_q2_dot * t63;
     let t65 = a1_q3_dot * t63;
     let t66 = t13 * c_a2_q1 + s_a2_q1 * t2;
     let t67 = s_a2_q2 * t66 + t14 * c_a2_q2;
     let t68 = c_a2_q2 * t66 - t14 * s_a2_q2;
+    rotation[1][1][2] = s_a2_q3 * t68 + c_a2_q3 * t67;
     let t69 = p.a2_q3_origin_x * t68;
     let t70 = c_a2_q3 * t68 - s_a2_q3 * t67;
+    rotation[1][1][0] = t70;
     let t71 = t13 * c_a1_q1 + s_a1_q1 * t2;
     let t72 = s_a1_q2 * t71 + t14 * c_a1_q2;
     let t73 = c_a1_q2 * t71 - t14 * s_a1_q2;
+    rotation[0][1][2] = s_a1_q3 * t73 + c_a1_q3 * t72;
     let t74 = p.a1_q3_origin_x * t73;
     let t75 = c_a1_q3 * t73 - s_a1_q3 * t72;
+    rotation[0][1][0] = t75;
     let t76 = c_a2_q1 * t2 - t13 * s_a2_q1;
+    rotation[1][1][1] = t76;
+    jacobian[1][4][10] = t76;
+    jacobian[1][4][11] = t76;
     let t77 = a2_q2_dot * t76;
     let t78 = a2_q3_dot * t76;
     let t79 = c_a1_q1 * t2 - t13 * s_a1_q1;
+    rotation[0][1][1] = t79;
+    jacobian[0][4][7] = t79;
+    jacobian[0][4][8] = t79;
     let t80 = a1_q2_dot * t79;
     let t81 = a1_q3_dot * t79;
     let t82 = t11 * p.a1_mount_x + t12 * p.a1_mount_z - p.a1_mount_y * t3;
@@ -900,8 +1028,11 @@ pub fn frame_kinematics(
     let t129 = t120 + t81;
     let t130 = t121 + t29;
     let t131 = t122 + (t120 * t29 - t121 * t81);
+    bias[0][3] = t131;
     let t132 = t123 + (t121 * t65 - t119 * t29);
+    bias[0][4] = t132;
     let t133 = t124 + (t119 * t81 - t120 * t65);
+    bias[0][5] = t133;
     let t134 = t33 * t102 - t91 * t103;
     let t135 = t90 * t103 - t33 * t101;
     let t136 = t91 * t101 - t90 * t102;
@@ -928,218 +1059,27 @@ pub fn frame_kinematics(
     let t157 = t148 + t78;
     let t158 = t149 + t46;
     let t159 = t150 + (t148 * t46 - t149 * t78);
+    bias[1][3] = t159;
     let t160 = t151 + (t149 * t62 - t147 * t46);
+    bias[1][4] = t160;
     let t161 = t152 + (t147 * t78 - t148 * t62);
+    bias[1][5] = t161;
     let t162 = t31 * p.a1_tool_position_x;
     let t163 = t59 * p.a1_tool_position_x;
     let t164 = t75 * p.a1_tool_position_x;
     let t165 = t88 + t163;
+    position[0][0] = t165;
     let t166 = t89 + t164;
+    position[0][1] = t166;
     let t167 = t32 + t162;
+    position[0][2] = t167;
     let t168 = t129 * t162 - t130 * t164;
     let t169 = t130 * t163 - t128 * t162;
+    bias[0][2] = ((((t83 * t104 - t82 * t105) + (t101 * t107 - t102 * t106))
+                + ((t113 * t24 - t114 * t23) + (t110 * t117 - t111 * t116)))
+            + ((t122 * t74 - t123 * t58) + (t119 * t126 - t120 * t125)))
+        + ((t131 * t164 - t132 * t163) + (t128 * t169 - t129 * t168));
     let t170 = t128 * t164 - t129 * t163;
-    let t171 = -t88 + t165;
-    let t172 = -t89 + t166;
-    let t173 = -t32 + t167;
-    let t174 = -t86 + t165;
-    let t175 = -t87 + t166;
-    let t176 = -t28 + t167;
-    let t177 = -t84 + t165;
-    let t178 = -t85 + t166;
-    let t179 = -t17 + t167;
-    let t180 = -x + t165;
-    let t181 = -y + t166;
-    let t182 = -z + t167;
-    let t183 = t48 * p.a2_tool_position_x;
-    let t184 = t54 * p.a2_tool_position_x;
-    let t185 = t70 * p.a2_tool_position_x;
-    let t186 = t96 + t184;
-    let t187 = t97 + t185;
-    let t188 = t49 + t183;
-    let t189 = t157 * t183 - t158 * t185;
-    let t190 = t158 * t184 - t156 * t183;
-    let t191 = t156 * t185 - t157 * t184;
-    let t192 = -t96 + t186;
-    let t193 = -t97 + t187;
-    let t194 = -t49 + t188;
-    let t195 = -t94 + t186;
-    let t196 = -t95 + t187;
-    let t197 = -t45 + t188;
-    let t198 = -t92 + t186;
-    let t199 = -t93 + t187;
-    let t200 = -t34 + t188;
-    let t201 = -x + t186;
-    let t202 = -y + t187;
-    let t203 = -z + t188;
-    position[0][0] = t165;
-    position[0][1] = t166;
-    position[0][2] = t167;
-    position[1][0] = t186;
-    position[1][1] = t187;
-    position[1][2] = t188;
-    rotation[0][0][0] = t59;
-    rotation[0][0][1] = t63;
-    rotation[0][0][2] = s_a1_q3 * t57 + c_a1_q3 * t56;
-    rotation[0][1][0] = t75;
-    rotation[0][1][1] = t79;
-    rotation[0][1][2] = s_a1_q3 * t73 + c_a1_q3 * t72;
-    rotation[0][2][0] = t31;
-    rotation[0][2][1] = t21;
-    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
-    rotation[1][0][0] = t54;
-    rotation[1][0][1] = t60;
-    rotation[1][0][2] = s_a2_q3 * t52 + c_a2_q3 * t51;
-    rotation[1][1][0] = t70;
-    rotation[1][1][1] = t76;
-    rotation[1][1][2] = s_a2_q3 * t68 + c_a2_q3 * t67;
-    rotation[1][2][0] = t48;
-    rotation[1][2][1] = t38;
-    rotation[1][2][2] = t42 * s_a2_q3 + t43 * c_a2_q3;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t181;
-    jacobian[0][0][4] = s_yaw * t182;
-    jacobian[0][0][5] = t182 * t2 - s_roll * t181;
-    jacobian[0][0][6] = t14 * t179 - t178 * t9;
-    jacobian[0][0][7] = t79 * t176 - t21 * t175;
-    jacobian[0][0][8] = t79 * t173 - t21 * t172;
-    jacobian[0][0][9] = 0.0;
-    jacobian[0][0][10] = 0.0;
-    jacobian[0][0][11] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t180;
-    jacobian[0][1][4] = -c_yaw * t182;
-    jacobian[0][1][5] = s_roll * t180 + t182 * t3;
-    jacobian[0][1][6] = t177 * t9 - t12 * t179;
-    jacobian[0][1][7] = t21 * t174 - t63 * t176;
-    jacobian[0][1][8] = t21 * t171 - t63 * t173;
-    jacobian[0][1][9] = 0.0;
-    jacobian[0][1][10] = 0.0;
-    jacobian[0][1][11] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t181 - s_yaw * t180;
-    jacobian[0][2][5] = -t180 * t2 - t181 * t3;
-    jacobian[0][2][6] = t12 * t178 - t14 * t177;
-    jacobian[0][2][7] = t63 * t175 - t79 * t174;
-    jacobian[0][2][8] = t63 * t172 - t79 * t171;
-    jacobian[0][2][9] = 0.0;
-    jacobian[0][2][10] = 0.0;
-    jacobian[0][2][11] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t6;
-    jacobian[0][3][6] = t12;
-    jacobian[0][3][7] = t63;
-    jacobian[0][3][8] = t63;
-    jacobian[0][3][9] = 0.0;
-    jacobian[0][3][10] = 0.0;
-    jacobian[0][3][11] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t7;
-    jacobian[0][4][6] = t14;
-    jacobian[0][4][7] = t79;
-    jacobian[0][4][8] = t79;
-    jacobian[0][4][9] = 0.0;
-    jacobian[0][4][10] = 0.0;
-    jacobian[0][4][11] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t15;
-    jacobian[0][5][7] = t21;
-    jacobian[0][5][8] = t21;
-    jacobian[0][5][9] = 0.0;
-    jacobian[0][5][10] = 0.0;
-    jacobian[0][5][11] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t202;
-    jacobian[1][0][4] = s_yaw * t203;
-    jacobian[1][0][5] = t203 * t2 - s_roll * t202;
-    jacobian[1][0][6] = 0.0;
-    jacobian[1][0][7] = 0.0;
-    jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = t14 * t200 - t199 * t9;
-    jacobian[1][0][10] = t76 * t197 - t38 * t196;
-    jacobian[1][0][11] = t76 * t194 - t38 * t193;
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t201;
-    jacobian[1][1][4] = -c_yaw * t203;
-    jacobian[1][1][5] = s_roll * t201 + t203 * t3;
-    jacobian[1][1][6] = 0.0;
-    jacobian[1][1][7] = 0.0;
-    jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = t198 * t9 - t12 * t200;
-    jacobian[1][1][10] = t38 * t195 - t60 * t197;
-    jacobian[1][1][11] = t38 * t192 - t60 * t194;
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t202 - s_yaw * t201;
-    jacobian[1][2][5] = -t201 * t2 - t202 * t3;
-    jacobian[1][2][6] = 0.0;
-    jacobian[1][2][7] = 0.0;
-    jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t12 * t199 - t14 * t198;
-    jacobian[1][2][10] = t60 * t196 - t76 * t195;
-    jacobian[1][2][11] = t60 * t193 - t76 * t192;
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t6;
-    jacobian[1][3][6] = 0.0;
-    jacobian[1][3][7] = 0.0;
-    jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t12;
-    jacobian[1][3][10] = t60;
-    jacobian[1][3][11] = t60;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t7;
-    jacobian[1][4][6] = 0.0;
-    jacobian[1][4][7] = 0.0;
-    jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t14;
-    jacobian[1][4][10] = t76;
-    jacobian[1][4][11] = t76;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = 0.0;
-    jacobian[1][5][7] = 0.0;
-    jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t15;
-    jacobian[1][5][10] = t38;
-    jacobian[1][5][11] = t38;
     bias[0][0] = ((((t16 * t105 - t83 * t100) + (t102 * t108 - t103 * t107))
                 + ((t27 * t114 - t115 * t24) + (t111 * t118 - t112 * t117)))
             + ((t123 * t30 - t124 * t74) + (t120 * t127 - t121 * t126)))
@@ -1148,13 +1088,51 @@ pub fn frame_kinematics(
                 + ((t115 * t23 - t27 * t113) + (t112 * t116 - t110 * t118)))
             + ((t124 * t58 - t122 * t30) + (t121 * t125 - t119 * t127)))
         + ((t133 * t163 - t131 * t162) + (t130 * t168 - t128 * t170));
-    bias[0][2] = ((((t83 * t104 - t82 * t105) + (t101 * t107 - t102 * t106))
-                + ((t113 * t24 - t114 * t23) + (t110 * t117 - t111 * t116)))
-            + ((t122 * t74 - t123 * t58) + (t119 * t126 - t120 * t125)))
-        + ((t131 * t164 - t132 * t163) + (t128 * t169 - t129 * t168));
-    bias[0][3] = t131;
-    bias[0][4] = t132;
-    bias[0][5] = t133;
+    let t171 = -t88 + t165;
+    let t172 = -t89 + t166;
+    jacobian[0][2][8] = t63 * t172 - t79 * t171;
+    let t173 = -t32 + t167;
+    jacobian[0][0][8] = t79 * t173 - t21 * t172;
+    jacobian[0][1][8] = t21 * t171 - t63 * t173;
+    let t174 = -t86 + t165;
+    let t175 = -t87 + t166;
+    jacobian[0][2][7] = t63 * t175 - t79 * t174;
+    let t176 = -t28 + t167;
+    jacobian[0][0][7] = t79 * t176 - t21 * t175;
+    jacobian[0][1][7] = t21 * t174 - t63 * t176;
+    let t177 = -t84 + t165;
+    let t178 = -t85 + t166;
+    jacobian[0][2][6] = t12 * t178 - t14 * t177;
+    let t179 = -t17 + t167;
+    jacobian[0][0][6] = t14 * t179 - t178 * t9;
+    jacobian[0][1][6] = t177 * t9 - t12 * t179;
+    let t180 = -x + t165;
+    jacobian[0][1][3] = t180;
+    let t181 = -y + t166;
+    jacobian[0][0][3] = -t181;
+    jacobian[0][2][4] = c_yaw * t181 - s_yaw * t180;
+    jacobian[0][2][5] = -t180 * t2 - t181 * t3;
+    let t182 = -z + t167;
+    jacobian[0][0][4] = s_yaw * t182;
+    jacobian[0][0][5] = t182 * t2 - s_roll * t181;
+    jacobian[0][1][4] = -c_yaw * t182;
+    jacobian[0][1][5] = s_roll * t180 + t182 * t3;
+    let t183 = t48 * p.a2_tool_position_x;
+    let t184 = t54 * p.a2_tool_position_x;
+    let t185 = t70 * p.a2_tool_position_x;
+    let t186 = t96 + t184;
+    position[1][0] = t186;
+    let t187 = t97 + t185;
+    position[1][1] = t187;
+    let t188 = t49 + t183;
+    position[1][2] = t188;
+    let t189 = t157 * t183 - t158 * t185;
+    let t190 = t158 * t184 - t156 * t183;
+    bias[1][2] = ((((t91 * t104 - t90 * t105) + (t101 * t135 - t102 * t134))
+                + ((t141 * t41 - t142 * t40) + (t138 * t145 - t139 * t144)))
+            + ((t150 * t69 - t151 * t53) + (t147 * t154 - t148 * t153)))
+        + ((t159 * t185 - t160 * t184) + (t156 * t190 - t157 * t189));
+    let t191 = t156 * t185 - t157 * t184;
     bias[1][0] = ((((t33 * t105 - t91 * t100) + (t102 * t136 - t103 * t135))
                 + ((t44 * t142 - t143 * t41) + (t139 * t146 - t140 * t145)))
             + ((t151 * t47 - t152 * t69) + (t148 * t155 - t149 * t154)))
@@ -1163,13 +1141,35 @@ pub fn frame_kinematics(
                 + ((t143 * t40 - t44 * t141) + (t140 * t144 - t138 * t146)))
             + ((t152 * t53 - t150 * t47) + (t149 * t153 - t147 * t155)))
         + ((t161 * t184 - t159 * t183) + (t158 * t189 - t156 * t191));
-    bias[1][2] = ((((t91 * t104 - t90 * t105) + (t101 * t135 - t102 * t134))
-                + ((t141 * t41 - t142 * t40) + (t138 * t145 - t139 * t144)))
-            + ((t150 * t69 - t151 * t53) + (t147 * t154 - t148 * t153)))
-        + ((t159 * t185 - t160 * t184) + (t156 * t190 - t157 * t189));
-    bias[1][3] = t159;
-    bias[1][4] = t160;
-    bias[1][5] = t161;
+    let t192 = -t96 + t186;
+    let t193 = -t97 + t187;
+    jacobian[1][2][11] = t60 * t193 - t76 * t192;
+    let t194 = -t49 + t188;
+    jacobian[1][0][11] = t76 * t194 - t38 * t193;
+    jacobian[1][1][11] = t38 * t192 - t60 * t194;
+    let t195 = -t94 + t186;
+    let t196 = -t95 + t187;
+    jacobian[1][2][10] = t60 * t196 - t76 * t195;
+    let t197 = -t45 + t188;
+    jacobian[1][0][10] = t76 * t197 - t38 * t196;
+    jacobian[1][1][10] = t38 * t195 - t60 * t197;
+    let t198 = -t92 + t186;
+    let t199 = -t93 + t187;
+    jacobian[1][2][9] = t12 * t199 - t14 * t198;
+    let t200 = -t34 + t188;
+    jacobian[1][0][9] = t14 * t200 - t199 * t9;
+    jacobian[1][1][9] = t198 * t9 - t12 * t200;
+    let t201 = -x + t186;
+    jacobian[1][1][3] = t201;
+    let t202 = -y + t187;
+    jacobian[1][0][3] = -t202;
+    jacobian[1][2][4] = c_yaw * t202 - s_yaw * t201;
+    jacobian[1][2][5] = -t201 * t2 - t202 * t3;
+    let t203 = -z + t188;
+    jacobian[1][0][4] = s_yaw * t203;
+    jacobian[1][0][5] = t203 * t2 - s_roll * t202;
+    jacobian[1][1][4] = -c_yaw * t203;
+    jacobian[1][1][5] = s_roll * t201 + t203 * t3;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1182,6 +1182,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -1430,71 +1440,6 @@ pub fn center_of_mass(
     let t215 = t175 * t57 - t173 * t52;
     let t216 = t173 * t73 - t174 * t57;
     let t217 = p.platform_mass + p.a1_q1_mass + p.a2_q1_mass + t31 + t51;
-    let t218 = x * p.platform_mass + t180 + t199 + t190 + t209;
-    let t219 = y * p.platform_mass + t181 + t200 + t192 + t211;
-    let t220 = z * p.platform_mass + t182 + t201 + t194 + t213;
-    let t221 = t218 - x * t217;
-    let t222 = t219 - y * t217;
-    let t223 = t220 - z * t217;
-    let t224 = p.a1_q1_mass + t31;
-    let t225 = (t180 + t190) - t89 * t224;
-    let t226 = (t181 + t192) - t90 * t224;
-    let t227 = (t182 + t194) - t14 * t224;
-    let t228 = (t190) - t86 * t91;
-    let t229 = (t192) - t86 * t92;
-    let t230 = (t194) - t26 * t86;
-    let t231 = t189 - p.a1_q3_mass * t93;
-    let t232 = t191 - p.a1_q3_mass * t94;
-    let t233 = t193 - t30 * p.a1_q3_mass;
-    let t234 = p.a2_q1_mass + t51;
-    let t235 = (t199 + t209) - t97 * t234;
-    let t236 = (t200 + t211) - t98 * t234;
-    let t237 = (t201 + t213) - t34 * t234;
-    let t238 = (t209) - t85 * t99;
-    let t239 = (t211) - t85 * t100;
-    let t240 = (t213) - t46 * t85;
-    let t241 = t208 - p.a2_q3_mass * t101;
-    let t242 = t210 - p.a2_q3_mass * t102;
-    let t243 = t212 - t50 * p.a2_q3_mass;
-    com[0] = t218 / t217;
-    com[1] = t219 / t217;
-    com[2] = t220 / t217;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -t222 / t217;
-    com_jacobian[0][4] = s_yaw * t223 / t217;
-    com_jacobian[0][5] = (t223 * t2 - s_roll * t222) / t217;
-    com_jacobian[0][6] = (t12 * t227 - t226 * t7) / t217;
-    com_jacobian[0][7] = (t82 * t230 - t18 * t229) / t217;
-    com_jacobian[0][8] = (t82 * t233 - t18 * t232) / t217;
-    com_jacobian[0][9] = (t12 * t237 - t236 * t7) / t217;
-    com_jacobian[0][10] = (t79 * t240 - t38 * t239) / t217;
-    com_jacobian[0][11] = (t79 * t243 - t38 * t242) / t217;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = t221 / t217;
-    com_jacobian[1][4] = -c_yaw * t223 / t217;
-    com_jacobian[1][5] = (s_roll * t221 + t223 * t3) / t217;
-    com_jacobian[1][6] = (t225 * t7 - t10 * t227) / t217;
-    com_jacobian[1][7] = (t18 * t228 - t66 * t230) / t217;
-    com_jacobian[1][8] = (t18 * t231 - t66 * t233) / t217;
-    com_jacobian[1][9] = (t235 * t7 - t10 * t237) / t217;
-    com_jacobian[1][10] = (t38 * t238 - t63 * t240) / t217;
-    com_jacobian[1][11] = (t38 * t241 - t63 * t243) / t217;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (c_yaw * t222 - s_yaw * t221) / t217;
-    com_jacobian[2][5] = (-t221 * t2 - t222 * t3) / t217;
-    com_jacobian[2][6] = (t10 * t226 - t12 * t225) / t217;
-    com_jacobian[2][7] = (t66 * t229 - t82 * t228) / t217;
-    com_jacobian[2][8] = (t66 * t232 - t82 * t231) / t217;
-    com_jacobian[2][9] = (t10 * t236 - t12 * t235) / t217;
-    com_jacobian[2][10] = (t63 * t239 - t79 * t238) / t217;
-    com_jacobian[2][11] = (t63 * t242 - t79 * t241) / t217;
     com_bias[0] = (p.a1_q1_mass * (t114 + ((t122 * t179 - t123 * t20) + (t119 * t185 - t120 * t184)))
             + p.a1_q2_mass * (t127 + ((t134 * t27 - t135 * t76) + (t131 * t188 - t132 * t187)))
             + p.a1_q3_mass * ((t127 + ((t134 * t29 - t135 * t77) + (t131 * t138 - t132 * t137)))
@@ -1519,6 +1464,61 @@ pub fn center_of_mass(
             + p.a2_q2_mass * (t163 + ((t167 * t71 - t168 * t55) + (t164 * t206 - t165 * t205)))
             + p.a2_q3_mass * ((t163 + ((t167 * t72 - t168 * t56) + (t164 * t171 - t165 * t170)))
                     + ((t176 * t73 - t177 * t57) + (t173 * t215 - t174 * t214)))) / t217;
+    let t218 = x * p.platform_mass + t180 + t199 + t190 + t209;
+    com[0] = t218 / t217;
+    let t219 = y * p.platform_mass + t181 + t200 + t192 + t211;
+    com[1] = t219 / t217;
+    let t220 = z * p.platform_mass + t182 + t201 + t194 + t213;
+    com[2] = t220 / t217;
+    let t221 = t218 - x * t217;
+    com_jacobian[1][3] = t221 / t217;
+    let t222 = t219 - y * t217;
+    com_jacobian[0][3] = -t222 / t217;
+    com_jacobian[2][4] = (c_yaw * t222 - s_yaw * t221) / t217;
+    com_jacobian[2][5] = (-t221 * t2 - t222 * t3) / t217;
+    let t223 = t220 - z * t217;
+    com_jacobian[0][4] = s_yaw * t223 / t217;
+    com_jacobian[0][5] = (t223 * t2 - s_roll * t222) / t217;
+    com_jacobian[1][4] = -c_yaw * t223 / t217;
+    com_jacobian[1][5] = (s_roll * t221 + t223 * t3) / t217;
+    let t224 = p.a1_q1_mass + t31;
+    let t225 = (t180 + t190) - t89 * t224;
+    let t226 = (t181 + t192) - t90 * t224;
+    com_jacobian[2][6] = (t10 * t226 - t12 * t225) / t217;
+    let t227 = (t182 + t194) - t14 * t224;
+    com_jacobian[0][6] = (t12 * t227 - t226 * t7) / t217;
+    com_jacobian[1][6] = (t225 * t7 - t10 * t227) / t217;
+    let t228 = (t190) - t86 * t91;
+    let t229 = (t192) - t86 * t92;
+    com_jacobian[2][7] = (t66 * t229 - t82 * t228) / t217;
+    let t230 = (t194) - t26 * t86;
+    com_jacobian[0][7] = (t82 * t230 - t18 * t229) / t217;
+    com_jacobian[1][7] = (t18 * t228 - t66 * t230) / t217;
+    let t231 = t189 - p.a1_q3_mass * t93;
+    let t232 = t191 - p.a1_q3_mass * t94;
+    com_jacobian[2][8] = (t66 * t232 - t82 * t231) / t217;
+    let t233 = t193 - t30 * p.a1_q3_mass;
+    com_jacobian[0][8] = (t82 * t233 - t18 * t232) / t217;
+    com_jacobian[1][8] = (t18 * t231 - t66 * t233) / t217;
+    let t234 = p.a2_q1_mass + t51;
+    let t235 = (t199 + t209) - t97 * t234;
+    let t236 = (t200 + t211) - t98 * t234;
+    com_jacobian[2][9] = (t10 * t236 - t12 * t235) / t217;
+    let t237 = (t201 + t213) - t34 * t234;
+    com_jacobian[0][9] = (t12 * t237 - t236 * t7) / t217;
+    com_jacobian[1][9] = (t235 * t7 - t10 * t237) / t217;
+    let t238 = (t209) - t85 * t99;
+    let t239 = (t211) - t85 * t100;
+    com_jacobian[2][10] = (t63 * t239 - t79 * t238) / t217;
+    let t240 = (t213) - t46 * t85;
+    com_jacobian[0][10] = (t79 * t240 - t38 * t239) / t217;
+    com_jacobian[1][10] = (t38 * t238 - t63 * t240) / t217;
+    let t241 = t208 - p.a2_q3_mass * t101;
+    let t242 = t210 - p.a2_q3_mass * t102;
+    com_jacobian[2][11] = (t63 * t242 - t79 * t241) / t217;
+    let t243 = t212 - t50 * p.a2_q3_mass;
+    com_jacobian[0][11] = (t79 * t243 - t38 * t242) / t217;
+    com_jacobian[1][11] = (t38 * t241 - t63 * t243) / t217;
 }
 
 /// Total mass of the platform and every link, kg.

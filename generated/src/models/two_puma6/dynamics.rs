@@ -15,7 +15,7 @@
 //   dynamics_terms     1639 add  2180 mul   0 div  30 sin/cos
 //   inverse_dynamics    782 add  1054 mul   0 div  30 sin/cos
 //   forward_dynamics   2369 add  3008 mul  18 div  30 sin/cos
-// Content sha256: ee800bf9b59713fae62adc1e3b6f09d843ea6c4d3b0798be30f8356873360e6f
+// Content sha256: 6696f191def347599c1be188077c27438c718f4ca31698234db097ef3bd81381
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -25,6 +25,99 @@ use crate::math::sincos;
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+    h[0][1] = 0.0;
+    h[1][0] = 0.0;
+    h[0][2] = 0.0;
+    h[2][0] = 0.0;
+    h[0][11] = 0.0;
+    h[11][0] = 0.0;
+    h[0][17] = 0.0;
+    h[17][0] = 0.0;
+    h[1][2] = 0.0;
+    h[2][1] = 0.0;
+    h[1][11] = 0.0;
+    h[11][1] = 0.0;
+    h[1][17] = 0.0;
+    h[17][1] = 0.0;
+    h[2][3] = 0.0;
+    h[3][2] = 0.0;
+    h[2][11] = 0.0;
+    h[11][2] = 0.0;
+    h[2][17] = 0.0;
+    h[17][2] = 0.0;
+    h[6][12] = 0.0;
+    h[12][6] = 0.0;
+    h[6][13] = 0.0;
+    h[13][6] = 0.0;
+    h[6][14] = 0.0;
+    h[14][6] = 0.0;
+    h[6][15] = 0.0;
+    h[15][6] = 0.0;
+    h[6][16] = 0.0;
+    h[16][6] = 0.0;
+    h[6][17] = 0.0;
+    h[17][6] = 0.0;
+    h[7][12] = 0.0;
+    h[12][7] = 0.0;
+    h[7][13] = 0.0;
+    h[13][7] = 0.0;
+    h[7][14] = 0.0;
+    h[14][7] = 0.0;
+    h[7][15] = 0.0;
+    h[15][7] = 0.0;
+    h[7][16] = 0.0;
+    h[16][7] = 0.0;
+    h[7][17] = 0.0;
+    h[17][7] = 0.0;
+    h[8][12] = 0.0;
+    h[12][8] = 0.0;
+    h[8][13] = 0.0;
+    h[13][8] = 0.0;
+    h[8][14] = 0.0;
+    h[14][8] = 0.0;
+    h[8][15] = 0.0;
+    h[15][8] = 0.0;
+    h[8][16] = 0.0;
+    h[16][8] = 0.0;
+    h[8][17] = 0.0;
+    h[17][8] = 0.0;
+    h[9][12] = 0.0;
+    h[12][9] = 0.0;
+    h[9][13] = 0.0;
+    h[13][9] = 0.0;
+    h[9][14] = 0.0;
+    h[14][9] = 0.0;
+    h[9][15] = 0.0;
+    h[15][9] = 0.0;
+    h[9][16] = 0.0;
+    h[16][9] = 0.0;
+    h[9][17] = 0.0;
+    h[17][9] = 0.0;
+    h[10][12] = 0.0;
+    h[12][10] = 0.0;
+    h[10][13] = 0.0;
+    h[13][10] = 0.0;
+    h[10][14] = 0.0;
+    h[14][10] = 0.0;
+    h[10][15] = 0.0;
+    h[15][10] = 0.0;
+    h[10][16] = 0.0;
+    h[16][10] = 0.0;
+    h[10][17] = 0.0;
+    h[17][10] = 0.0;
+    h[11][12] = 0.0;
+    h[12][11] = 0.0;
+    h[11][13] = 0.0;
+    h[13][11] = 0.0;
+    h[11][14] = 0.0;
+    h[14][11] = 0.0;
+    h[11][15] = 0.0;
+    h[15][11] = 0.0;
+    h[11][16] = 0.0;
+    h[16][11] = 0.0;
+    h[11][17] = 0.0;
+    h[17][11] = 0.0;
+    h[17][17] = p.a2_q6_inertia_zz;
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -86,16 +179,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t28 = s_a2_q5 * p.a2_q6_inertia_zz;
     let t29 = p.object_mass * p.object_com_z;
     let t30 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+    h[16][17] = t30;
+    h[17][16] = t30;
     let t31 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+    h[11][11] = t31;
     let t32 = s_a1_q5 * t31;
     let t33 = 0.00000000000000006123233995736766 * t31;
+    h[10][11] = t33;
+    h[11][10] = t33;
     let t34 = 0.000000000000000000000000000000003749399456654644 * t31;
     let t35 = c_a1_q5 * t31;
     let t36 = t34 + t35;
+    h[9][11] = t36;
+    h[11][9] = t36;
     let t37 = -t33 + 0.00000000000000006123233995736766 * t35;
     let t38 = c_a1_q4 * t37;
     let t39 = s_a1_q4 * t32;
     let t40 = 0.00000000000000006123233995736766 * t36 - t38 + t39;
+    h[7][11] = t40;
+    h[11][7] = t40;
+    h[8][11] = t40;
+    h[11][8] = t40;
     let t41 = t36 + 0.00000000000000006123233995736766 * (t38 - t39);
     let t42 = -c_a1_q4 * t32 - s_a1_q4 * t37;
     let t43 = c_a1_q3 * t41 + s_a1_q3 * t42;
@@ -103,17 +207,33 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t45 = c_a1_q3 * t42 - s_a1_q3 * t41;
     let t46 = s_a1_q2 * t45;
     let t47 = 0.00000000000000006123233995736766 * t40 + t44 + t46;
+    h[6][11] = t47;
+    h[11][6] = t47;
     let t48 = -t40 + 0.00000000000000006123233995736766 * (t44 + t46);
     let t49 = c_a1_q2 * t45 - s_a1_q2 * t43;
     let t50 = c_a1_q1 * t48 + s_a1_q1 * t49;
+    h[5][11] = t50;
+    h[11][5] = t50;
     let t51 = c_a1_q1 * t49 - s_a1_q1 * t48;
+    let h_3_11 = s_roll * t50 + c_roll * (c_pitch * t47 - s_pitch * t51);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    let h_4_11 = s_pitch * t47 + c_pitch * t51;
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
     let t52 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
     let t53 = c_a2_q5 * p.a2_q6_inertia_zz;
     let t54 = t52 + t53;
+    h[15][17] = t54;
+    h[17][15] = t54;
     let t55 = -t30 + 0.00000000000000006123233995736766 * t53;
     let t56 = c_a2_q4 * t55;
     let t57 = s_a2_q4 * t28;
     let t58 = 0.00000000000000006123233995736766 * t54 - t56 + t57;
+    h[13][17] = t58;
+    h[17][13] = t58;
+    h[14][17] = t58;
+    h[17][14] = t58;
     let t59 = t54 + 0.00000000000000006123233995736766 * (t56 - t57);
     let t60 = -c_a2_q4 * t28 - s_a2_q4 * t55;
     let t61 = c_a2_q3 * t59 + s_a2_q3 * t60;
@@ -121,10 +241,20 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t63 = c_a2_q3 * t60 - s_a2_q3 * t59;
     let t64 = s_a2_q2 * t63;
     let t65 = 0.00000000000000006123233995736766 * t58 + t62 + t64;
+    h[12][17] = t65;
+    h[17][12] = t65;
     let t66 = -t58 + 0.00000000000000006123233995736766 * (t62 + t64);
     let t67 = c_a2_q2 * t63 - s_a2_q2 * t61;
     let t68 = c_a2_q1 * t66 + s_a2_q1 * t67;
+    h[5][17] = t68;
+    h[17][5] = t68;
     let t69 = c_a2_q1 * t67 - s_a2_q1 * t66;
+    let h_3_17 = s_roll * t68 + c_roll * (c_pitch * t65 - s_pitch * t69);
+    h[3][17] = h_3_17;
+    h[17][3] = h_3_17;
+    let h_4_17 = s_pitch * t65 + c_pitch * t69;
+    h[4][17] = h_4_17;
+    h[17][4] = h_4_17;
     let t70 = p.a1_q2_mass * (p.a1_q2_com_x * p.a1_q2_com_x + p.a1_q2_com_y * p.a1_q2_com_y
             + p.a1_q2_com_z * p.a1_q2_com_z);
     let t71 = p.a1_q3_mass * (p.a1_q3_com_y * p.a1_q3_com_y + p.a1_q3_com_z * p.a1_q3_com_z);
@@ -159,6 +289,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 + 0.000000000000000000000000000000003749399456654644 * (t78 * t25 + t79 * t24));
     let t98 = c_a2_q5 * t97;
     let t99 = p.a2_q5_inertia_zz + (t52 + t91 + t92);
+    h[16][16] = t99;
     let t100 = p.a2_q5_mass + p.a2_q6_mass;
     let t101 = p.a2_q5_origin_z * t100;
     let t102 = s_a2_q5 * t27;
@@ -177,6 +308,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t115 = c_a2_q5 * (-t93 + 0.00000000000000006123233995736766 * (t107 + t98));
     let t116 = -t99 + 0.00000000000000006123233995736766 * (t90 + t94);
     let t117 = 0.00000000000000006123233995736766 * t99 + t90 + t94;
+    h[15][16] = t117;
+    h[16][15] = t117;
     let t118 = -t113 + 0.00000000000000006123233995736766 * (t109 + t112);
     let t119 = 0.00000000000000006123233995736766 * t117;
     let t120 = p.a2_q5_origin_z * t101 + 2.0 * p.a2_q5_origin_z * t106;
@@ -193,6 +326,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t130 = p.a2_q4_inertia_zz
         + (t119 + s_a2_q5 * (0.00000000000000006123233995736766 * t89 + t110 + t96)
                 + c_a2_q5 * (0.00000000000000006123233995736766 * t93 + t107 + t98));
+    h[15][15] = t130;
     let t131 = p.a2_q4_mass + t100;
     let t132 = p.a2_q4_origin_x * t131;
     let t133 = t23 + (t106 + t101);
@@ -234,6 +368,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     - s_a2_q4 * (0.00000000000000006123233995736766 * t122 - t145 - t127)
                     - c_a2_q4 * (0.00000000000000006123233995736766 * t124 - t142 - t129))
                 - t131 * t22 - 2.0 * t154 + t155);
+    h[14][14] = t162;
     let t163 = p.a2_q3_mass + t131;
     let t164 = p.a2_q3_origin_x * t163;
     let t165 = t20 + t140;
@@ -262,6 +397,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t187 = -p.a2_q2_com_z * t18 + t176;
     let t188 = c_a2_q2 * t187;
     let t189 = (p.a2_q2_inertia_zz + t74 - p.a2_q2_com_z * t19) + (t162 + t179);
+    h[13][13] = t189;
     let t190 = p.a2_q2_mass + t163;
     let t191 = p.a2_mount_x * t190;
     let t192 = p.a2_mount_y * t190;
@@ -288,6 +424,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t213 = c_a2_q2 * (-t187 + 0.00000000000000006123233995736766 * (t205 + t186));
     let t214 = -t189 + 0.00000000000000006123233995736766 * (t184 + t188);
     let t215 = 0.00000000000000006123233995736766 * t189 + t184 + t188;
+    h[12][13] = t215;
+    h[13][12] = t215;
     let t216 = -t211 + 0.00000000000000006123233995736766 * (t207 + t210);
     let t217 = p.a2_q2_origin_z * t193 + 2.0 * p.a2_q2_origin_z * t204;
     let t218 = (c_a2_q2 * t206 - s_a2_q2 * t209) + t217;
@@ -299,6 +437,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (0.00000000000000006123233995736766 * t215
                 + s_a2_q2 * (0.00000000000000006123233995736766 * t183 + t208 + t181)
                 + c_a2_q2 * (0.00000000000000006123233995736766 * t187 + t205 + t186));
+    h[12][12] = t223;
     let t224 = c_a2_q1 * t201 - s_a2_q1 * t203;
     let t225 = s_a2_q1 * t201 + c_a2_q1 * t203;
     let t226 = s_a2_q1 * t216;
@@ -327,6 +466,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (t31 + 0.000000000000000000000000000000003749399456654644 * (t81 * t13 + t82 * t12));
     let t248 = c_a1_q5 * t247;
     let t249 = p.a1_q5_inertia_zz + (t34 + t241 + t242);
+    h[10][10] = t249;
     let t250 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
     let t251 = p.a1_q5_origin_z * t250;
     let t252 = t85;
@@ -344,6 +484,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t264 = c_a1_q5 * (-t243 + 0.00000000000000006123233995736766 * (t256 + t248));
     let t265 = -t249 + 0.00000000000000006123233995736766 * (t240 + t244);
     let t266 = 0.00000000000000006123233995736766 * t249 + t240 + t244;
+    h[9][10] = t266;
+    h[10][9] = t266;
     let t267 = -t262 + 0.00000000000000006123233995736766 * (t258 + t261);
     let t268 = 0.00000000000000006123233995736766 * t266;
     let t269 = p.a1_q5_origin_z * t251 + 2.0 * p.a1_q5_origin_z * t255;
@@ -360,6 +502,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t279 = p.a1_q4_inertia_zz
         + (t268 + s_a1_q5 * (0.00000000000000006123233995736766 * t239 + t259 + t246)
                 + c_a1_q5 * (0.00000000000000006123233995736766 * t243 + t256 + t248));
+    h[9][9] = t279;
     let t280 = p.a1_q4_mass + t250;
     let t281 = p.a1_q4_origin_x * t280;
     let t282 = t11 + (t255 + t251);
@@ -401,6 +544,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     - s_a1_q4 * (0.00000000000000006123233995736766 * t271 - t294 - t276)
                     - c_a1_q4 * (0.00000000000000006123233995736766 * t273 - t291 - t278))
                 - t280 * t10 - 2.0 * t303 + t304);
+    h[8][8] = t311;
     let t312 = p.a1_q3_mass + t280;
     let t313 = p.a1_q3_origin_x * t312;
     let t314 = t8 + t289;
@@ -429,6 +573,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t336 = -p.a1_q2_com_z * t6 + t325;
     let t337 = c_a1_q2 * t336;
     let t338 = (p.a1_q2_inertia_zz + t70 - p.a1_q2_com_z * t7) + (t311 + t328);
+    h[7][7] = t338;
     let t339 = p.a1_q2_mass + t312;
     let t340 = p.a1_mount_x * t339;
     let t341 = p.a1_mount_y * t339;
@@ -455,6 +600,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t362 = c_a1_q2 * (-t336 + 0.00000000000000006123233995736766 * (t354 + t335));
     let t363 = -t338 + 0.00000000000000006123233995736766 * (t333 + t337);
     let t364 = 0.00000000000000006123233995736766 * t338 + t333 + t337;
+    h[6][7] = t364;
+    h[7][6] = t364;
     let t365 = -t360 + 0.00000000000000006123233995736766 * (t356 + t359);
     let t366 = p.a1_q2_origin_z * t342 + 2.0 * p.a1_q2_origin_z * t353;
     let t367 = (c_a1_q2 * t355 - s_a1_q2 * t358) + t366;
@@ -466,6 +613,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         + (0.00000000000000006123233995736766 * t364
                 + s_a1_q2 * (0.00000000000000006123233995736766 * t332 + t357 + t330)
                 + c_a1_q2 * (0.00000000000000006123233995736766 * t336 + t354 + t335));
+    h[6][6] = t372;
     let t373 = c_a1_q1 * t350 - s_a1_q1 * t352;
     let t374 = s_a1_q1 * t350 + c_a1_q1 * t352;
     let t375 = s_a1_q1 * t365;
@@ -493,11 +641,15 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     - p.a2_mount_y * t192 - 2.0 * t232 + t234))
         + ((s_a1_q1 * (t377 + s_a1_q1 * t367) + c_a1_q1 * (t375 + c_a1_q1 * t369))
                 - p.a1_mount_y * t341 - 2.0 * t381 + t383);
+    h[5][5] = t388;
     let t389 = (t230 - p.a2_mount_z * t192 - p.a2_mount_y * t222 - p.a2_mount_z * t225)
         + (t379 - p.a1_mount_z * t341 - p.a1_mount_y * t371 - p.a1_mount_z * t374);
     let t390 = (p.platform_inertia_zz + (t223 - t190 * t16 - 2.0 * t233 + t234))
         + (t372 - t339 * t4 - 2.0 * t382 + t383);
     let t391 = (p.platform_mass + t190) + t339;
+    h[0][0] = t391;
+    h[1][1] = t391;
+    h[2][2] = t391;
     let t392 = (t224 + t191) + (t373 + t340);
     let t393 = (t225 + t192) + (t374 + t341);
     let t394 = (t222 + p.a2_mount_z * t190) + (t371 + p.a1_mount_z * t339);
@@ -506,19 +658,70 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t397 = s_pitch * t387;
     let t398 = c_pitch * t385 + t397;
     let t399 = c_pitch * t386 + s_pitch * t389;
+    h[4][5] = t399;
+    h[5][4] = t399;
     let t400 = c_pitch * t387;
     let t401 = t400 + s_pitch * t390;
+    let h_3_4 = s_roll * t399 + c_roll * (c_pitch * t401 - s_pitch * t398);
+    h[3][4] = h_3_4;
+    h[4][3] = h_3_4;
+    h[4][4] = c_pitch * t398 + s_pitch * t401;
     let t402 = c_pitch * t389 - s_pitch * t386;
     let t403 = c_roll * t393 - s_roll * t396;
+    let h_0_3 = -s_yaw * t395 - c_yaw * t403;
+    h[0][3] = h_0_3;
+    h[3][0] = h_0_3;
+    let h_1_3 = c_yaw * t395 - s_yaw * t403;
+    h[1][3] = h_1_3;
+    h[3][1] = h_1_3;
+    h[2][4] = t403;
+    h[4][2] = t403;
     let t404 = c_roll * t402 + s_roll * t388;
+    h[3][3] = s_roll * t404
+        + c_roll * (s_roll * t402
+                + c_roll * (c_pitch * (-t397 + c_pitch * t390) - s_pitch * (t400 - s_pitch * t385)));
+    h[3][5] = t404;
+    h[5][3] = t404;
     let t405 = -s_roll * t393 - c_roll * t396;
+    let h_0_4 = -s_yaw * t405;
+    h[0][4] = h_0_4;
+    h[4][0] = h_0_4;
+    let h_1_4 = c_yaw * t405;
+    h[1][4] = h_1_4;
+    h[4][1] = h_1_4;
     let t406 = -t395;
+    let h_2_5 = c_roll * t406;
+    h[2][5] = h_2_5;
+    h[5][2] = h_2_5;
     let t407 = s_roll * t406;
+    let h_0_5 = c_yaw * t396 + s_yaw * t407;
+    h[0][5] = h_0_5;
+    h[5][0] = h_0_5;
+    let h_1_5 = s_yaw * t396 - c_yaw * t407;
+    h[1][5] = h_1_5;
+    h[5][1] = h_1_5;
     let t408 = -t374;
+    let h_2_6 = s_roll * t373 - t408 * t2;
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
     let t409 = t384;
     let t410 = t379 + p.a1_mount_z * t408;
+    h[5][6] = t410;
+    h[6][5] = t410;
     let t411 = t372 + (t380 - p.a1_mount_y * t408);
+    let h_3_6 = s_roll * t410 + c_roll * (c_pitch * t411 - s_pitch * t409);
+    h[3][6] = h_3_6;
+    h[6][3] = h_3_6;
+    let h_4_6 = c_pitch * t409 + s_pitch * t411;
+    h[4][6] = h_4_6;
+    h[6][4] = h_4_6;
     let t412 = c_roll * t373 + t408 * t3;
+    let h_0_6 = t408 * t0 - s_yaw * t412;
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = t408 * t1 + c_yaw * t412;
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
     let t413 = -t351;
     let t414 = 0.00000000000000006123233995736766 * (t348 - t349);
     let t415 = t360 - p.a1_q2_origin_z * t414;
@@ -527,17 +730,38 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t418 = s_a1_q1 * t413 + c_a1_q1 * t414;
     let t419 = (c_a1_q1 * t415 - s_a1_q1 * t416) + (p.a1_mount_y * t350 - p.a1_mount_z * t418);
     let t420 = (s_a1_q1 * t415 + c_a1_q1 * t416) + (p.a1_mount_z * t417 - p.a1_mount_x * t350);
+    h[5][7] = t420;
+    h[7][5] = t420;
     let t421 = t364 + (p.a1_mount_x * t418 - p.a1_mount_y * t417);
+    let h_3_7 = s_roll * t420 + c_roll * (c_pitch * t421 - s_pitch * t419);
+    h[3][7] = h_3_7;
+    h[7][3] = h_3_7;
+    let h_4_7 = c_pitch * t419 + s_pitch * t421;
+    h[4][7] = h_4_7;
+    h[7][4] = h_4_7;
     let t422 = c_pitch * t417 + s_pitch * t350;
     let t423 = c_pitch * t350 - s_pitch * t417;
+    let h_2_7 = s_roll * t418 + c_roll * t423;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
     let t424 = c_roll * t418 - s_roll * t423;
+    let h_0_7 = c_yaw * t422 - s_yaw * t424;
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = s_yaw * t422 + c_yaw * t424;
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
     let t425 = -t318;
     let t426 = s_a1_q2 * t425;
     let t427 = t311 + t327;
+    h[7][8] = t427;
+    h[8][7] = t427;
     let t428 = c_a1_q2 * t425 - s_a1_q2 * t316;
     let t429 = 0.00000000000000006123233995736766 * (t426 + t317);
     let t430 = t426 + t317;
     let t431 = 0.00000000000000006123233995736766 * t427 + t324 + t326;
+    h[6][8] = t431;
+    h[8][6] = t431;
     let t432 = (c_a1_q2 * t323 - s_a1_q2 * t325) - p.a1_q2_origin_z * t429;
     let t433 = (-t427 + 0.00000000000000006123233995736766 * (t324 + t326))
         + p.a1_q2_origin_z * t428;
@@ -545,10 +769,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t435 = s_a1_q1 * t428 + c_a1_q1 * t429;
     let t436 = (c_a1_q1 * t432 - s_a1_q1 * t433) + (p.a1_mount_y * t430 - p.a1_mount_z * t435);
     let t437 = (s_a1_q1 * t432 + c_a1_q1 * t433) + (p.a1_mount_z * t434 - p.a1_mount_x * t430);
+    h[5][8] = t437;
+    h[8][5] = t437;
     let t438 = t431 + (p.a1_mount_x * t435 - p.a1_mount_y * t434);
+    let h_3_8 = s_roll * t437 + c_roll * (c_pitch * t438 - s_pitch * t436);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = c_pitch * t436 + s_pitch * t438;
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
     let t439 = c_pitch * t434 + s_pitch * t430;
     let t440 = c_pitch * t430 - s_pitch * t434;
+    let h_2_8 = s_roll * t435 + c_roll * t440;
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
     let t441 = c_roll * t435 - s_roll * t440;
+    let h_0_8 = c_yaw * t439 - s_yaw * t441;
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = s_yaw * t439 + c_yaw * t441;
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
     let t442 = t287;
     let t443 = 0.00000000000000006123233995736766 * t283;
     let t444 = -t443 - 0.00000000000000006123233995736766 * t284;
@@ -556,6 +797,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t446 = t297 - p.a1_q4_origin_z * t444;
     let t447 = t300 + (p.a1_q4_origin_z * t442 - p.a1_q4_origin_x * t445);
     let t448 = t301 + p.a1_q4_origin_x * t444;
+    h[8][9] = t448;
+    h[9][8] = t448;
     let t449 = c_a1_q3 * t442 - s_a1_q3 * t444;
     let t450 = s_a1_q2 * t449;
     let t451 = s_a1_q3 * t442 + c_a1_q3 * t444;
@@ -565,10 +808,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t455 = (s_a1_q3 * t446 + c_a1_q3 * t447) - p.a1_q3_origin_x * t445;
     let t456 = c_a1_q2 * t455;
     let t457 = t448 + p.a1_q3_origin_x * t451;
+    h[7][9] = t457;
+    h[9][7] = t457;
     let t458 = c_a1_q2 * t449 - s_a1_q2 * t451;
     let t459 = -t445 + 0.00000000000000006123233995736766 * (t450 + t452);
     let t460 = 0.00000000000000006123233995736766 * t445 + t450 + t452;
     let t461 = 0.00000000000000006123233995736766 * t457 + t454 + t456;
+    h[6][9] = t461;
+    h[9][6] = t461;
     let t462 = (c_a1_q2 * t453 - s_a1_q2 * t455) - p.a1_q2_origin_z * t459;
     let t463 = (-t457 + 0.00000000000000006123233995736766 * (t454 + t456))
         + p.a1_q2_origin_z * t458;
@@ -576,10 +823,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t465 = s_a1_q1 * t458 + c_a1_q1 * t459;
     let t466 = (c_a1_q1 * t462 - s_a1_q1 * t463) + (p.a1_mount_y * t460 - p.a1_mount_z * t465);
     let t467 = (s_a1_q1 * t462 + c_a1_q1 * t463) + (p.a1_mount_z * t464 - p.a1_mount_x * t460);
+    h[5][9] = t467;
+    h[9][5] = t467;
     let t468 = t461 + (p.a1_mount_x * t465 - p.a1_mount_y * t464);
+    let h_3_9 = s_roll * t467 + c_roll * (c_pitch * t468 - s_pitch * t466);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = c_pitch * t466 + s_pitch * t468;
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
     let t469 = c_pitch * t464 + s_pitch * t460;
     let t470 = c_pitch * t460 - s_pitch * t464;
+    let h_2_9 = s_roll * t465 + c_roll * t470;
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
     let t471 = c_roll * t465 - s_roll * t470;
+    let h_0_9 = c_yaw * t469 - s_yaw * t471;
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = s_yaw * t469 + c_yaw * t471;
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
     let t472 = t262 + 0.00000000000000006123233995736766 * t270;
     let t473 = s_a1_q4 * t472;
     let t474 = t265 - p.a1_q5_origin_z * t84;
@@ -593,6 +857,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t481 = (t266 + 0.00000000000000006123233995736766 * (t473 + t475))
         + (p.a1_q4_origin_z * t476 - p.a1_q4_origin_x * t479);
     let t482 = (t268 - t473 - t475) + p.a1_q4_origin_x * t478;
+    h[8][10] = t482;
+    h[10][8] = t482;
     let t483 = c_a1_q3 * t476 - s_a1_q3 * t478;
     let t484 = s_a1_q2 * t483;
     let t485 = s_a1_q3 * t476 + c_a1_q3 * t478;
@@ -602,10 +868,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t489 = (s_a1_q3 * t480 + c_a1_q3 * t481) - p.a1_q3_origin_x * t479;
     let t490 = c_a1_q2 * t489;
     let t491 = t482 + p.a1_q3_origin_x * t485;
+    h[7][10] = t491;
+    h[10][7] = t491;
     let t492 = c_a1_q2 * t483 - s_a1_q2 * t485;
     let t493 = -t479 + 0.00000000000000006123233995736766 * (t484 + t486);
     let t494 = 0.00000000000000006123233995736766 * t479 + t484 + t486;
     let t495 = 0.00000000000000006123233995736766 * t491 + t488 + t490;
+    h[6][10] = t495;
+    h[10][6] = t495;
     let t496 = (c_a1_q2 * t487 - s_a1_q2 * t489) - p.a1_q2_origin_z * t493;
     let t497 = (-t491 + 0.00000000000000006123233995736766 * (t488 + t490))
         + p.a1_q2_origin_z * t492;
@@ -613,15 +883,49 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t499 = s_a1_q1 * t492 + c_a1_q1 * t493;
     let t500 = (c_a1_q1 * t496 - s_a1_q1 * t497) + (p.a1_mount_y * t494 - p.a1_mount_z * t499);
     let t501 = (s_a1_q1 * t496 + c_a1_q1 * t497) + (p.a1_mount_z * t498 - p.a1_mount_x * t494);
+    h[5][10] = t501;
+    h[10][5] = t501;
     let t502 = t495 + (p.a1_mount_x * t499 - p.a1_mount_y * t498);
+    let h_3_10 = s_roll * t501 + c_roll * (c_pitch * t502 - s_pitch * t500);
+    h[3][10] = h_3_10;
+    h[10][3] = h_3_10;
+    let h_4_10 = c_pitch * t500 + s_pitch * t502;
+    h[4][10] = h_4_10;
+    h[10][4] = h_4_10;
     let t503 = c_pitch * t498 + s_pitch * t494;
     let t504 = c_pitch * t494 - s_pitch * t498;
+    let h_2_10 = s_roll * t499 + c_roll * t504;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
     let t505 = c_roll * t499 - s_roll * t504;
+    let h_0_10 = c_yaw * t503 - s_yaw * t505;
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = s_yaw * t503 + c_yaw * t505;
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
     let t506 = -t225;
+    let h_2_12 = s_roll * t224 - t506 * t2;
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
     let t507 = t235;
     let t508 = t230 + p.a2_mount_z * t506;
+    h[5][12] = t508;
+    h[12][5] = t508;
     let t509 = t223 + (t231 - p.a2_mount_y * t506);
+    let h_3_12 = s_roll * t508 + c_roll * (c_pitch * t509 - s_pitch * t507);
+    h[3][12] = h_3_12;
+    h[12][3] = h_3_12;
+    let h_4_12 = c_pitch * t507 + s_pitch * t509;
+    h[4][12] = h_4_12;
+    h[12][4] = h_4_12;
     let t510 = c_roll * t224 + t506 * t3;
+    let h_0_12 = t506 * t0 - s_yaw * t510;
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = t506 * t1 + c_yaw * t510;
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
     let t511 = -t202;
     let t512 = 0.00000000000000006123233995736766 * (t199 - t200);
     let t513 = t211 - p.a2_q2_origin_z * t512;
@@ -630,17 +934,38 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t516 = s_a2_q1 * t511 + c_a2_q1 * t512;
     let t517 = (c_a2_q1 * t513 - s_a2_q1 * t514) + (p.a2_mount_y * t201 - p.a2_mount_z * t516);
     let t518 = (s_a2_q1 * t513 + c_a2_q1 * t514) + (p.a2_mount_z * t515 - p.a2_mount_x * t201);
+    h[5][13] = t518;
+    h[13][5] = t518;
     let t519 = t215 + (p.a2_mount_x * t516 - p.a2_mount_y * t515);
+    let h_3_13 = s_roll * t518 + c_roll * (c_pitch * t519 - s_pitch * t517);
+    h[3][13] = h_3_13;
+    h[13][3] = h_3_13;
+    let h_4_13 = c_pitch * t517 + s_pitch * t519;
+    h[4][13] = h_4_13;
+    h[13][4] = h_4_13;
     let t520 = c_pitch * t515 + s_pitch * t201;
     let t521 = c_pitch * t201 - s_pitch * t515;
+    let h_2_13 = s_roll * t516 + c_roll * t521;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
     let t522 = c_roll * t516 - s_roll * t521;
+    let h_0_13 = c_yaw * t520 - s_yaw * t522;
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = s_yaw * t520 + c_yaw * t522;
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
     let t523 = -t169;
     let t524 = s_a2_q2 * t523;
     let t525 = t162 + t178;
+    h[13][14] = t525;
+    h[14][13] = t525;
     let t526 = c_a2_q2 * t523 - s_a2_q2 * t167;
     let t527 = 0.00000000000000006123233995736766 * (t524 + t168);
     let t528 = t524 + t168;
     let t529 = 0.00000000000000006123233995736766 * t525 + t175 + t177;
+    h[12][14] = t529;
+    h[14][12] = t529;
     let t530 = (c_a2_q2 * t174 - s_a2_q2 * t176) - p.a2_q2_origin_z * t527;
     let t531 = (-t525 + 0.00000000000000006123233995736766 * (t175 + t177))
         + p.a2_q2_origin_z * t526;
@@ -648,10 +973,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t533 = s_a2_q1 * t526 + c_a2_q1 * t527;
     let t534 = (c_a2_q1 * t530 - s_a2_q1 * t531) + (p.a2_mount_y * t528 - p.a2_mount_z * t533);
     let t535 = (s_a2_q1 * t530 + c_a2_q1 * t531) + (p.a2_mount_z * t532 - p.a2_mount_x * t528);
+    h[5][14] = t535;
+    h[14][5] = t535;
     let t536 = t529 + (p.a2_mount_x * t533 - p.a2_mount_y * t532);
+    let h_3_14 = s_roll * t535 + c_roll * (c_pitch * t536 - s_pitch * t534);
+    h[3][14] = h_3_14;
+    h[14][3] = h_3_14;
+    let h_4_14 = c_pitch * t534 + s_pitch * t536;
+    h[4][14] = h_4_14;
+    h[14][4] = h_4_14;
     let t537 = c_pitch * t532 + s_pitch * t528;
     let t538 = c_pitch * t528 - s_pitch * t532;
+    let h_2_14 = s_roll * t533 + c_roll * t538;
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
     let t539 = c_roll * t533 - s_roll * t538;
+    let h_0_14 = c_yaw * t537 - s_yaw * t539;
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = s_yaw * t537 + c_yaw * t539;
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
     let t540 = t138;
     let t541 = 0.00000000000000006123233995736766 * t134;
     let t542 = -t541 - 0.00000000000000006123233995736766 * t135;
@@ -659,6 +1001,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t544 = t148 - p.a2_q4_origin_z * t542;
     let t545 = t151 + (p.a2_q4_origin_z * t540 - p.a2_q4_origin_x * t543);
     let t546 = t152 + p.a2_q4_origin_x * t542;
+    h[14][15] = t546;
+    h[15][14] = t546;
     let t547 = c_a2_q3 * t540 - s_a2_q3 * t542;
     let t548 = s_a2_q2 * t547;
     let t549 = s_a2_q3 * t540 + c_a2_q3 * t542;
@@ -668,10 +1012,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t553 = (s_a2_q3 * t544 + c_a2_q3 * t545) - p.a2_q3_origin_x * t543;
     let t554 = c_a2_q2 * t553;
     let t555 = t546 + p.a2_q3_origin_x * t549;
+    h[13][15] = t555;
+    h[15][13] = t555;
     let t556 = c_a2_q2 * t547 - s_a2_q2 * t549;
     let t557 = -t543 + 0.00000000000000006123233995736766 * (t548 + t550);
     let t558 = 0.00000000000000006123233995736766 * t543 + t548 + t550;
     let t559 = 0.00000000000000006123233995736766 * t555 + t552 + t554;
+    h[12][15] = t559;
+    h[15][12] = t559;
     let t560 = (c_a2_q2 * t551 - s_a2_q2 * t553) - p.a2_q2_origin_z * t557;
     let t561 = (-t555 + 0.00000000000000006123233995736766 * (t552 + t554))
         + p.a2_q2_origin_z * t556;
@@ -679,10 +1027,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t563 = s_a2_q1 * t556 + c_a2_q1 * t557;
     let t564 = (c_a2_q1 * t560 - s_a2_q1 * t561) + (p.a2_mount_y * t558 - p.a2_mount_z * t563);
     let t565 = (s_a2_q1 * t560 + c_a2_q1 * t561) + (p.a2_mount_z * t562 - p.a2_mount_x * t558);
+    h[5][15] = t565;
+    h[15][5] = t565;
     let t566 = t559 + (p.a2_mount_x * t563 - p.a2_mount_y * t562);
+    let h_3_15 = s_roll * t565 + c_roll * (c_pitch * t566 - s_pitch * t564);
+    h[3][15] = h_3_15;
+    h[15][3] = h_3_15;
+    let h_4_15 = c_pitch * t564 + s_pitch * t566;
+    h[4][15] = h_4_15;
+    h[15][4] = h_4_15;
     let t567 = c_pitch * t562 + s_pitch * t558;
     let t568 = c_pitch * t558 - s_pitch * t562;
+    let h_2_15 = s_roll * t563 + c_roll * t568;
+    h[2][15] = h_2_15;
+    h[15][2] = h_2_15;
     let t569 = c_roll * t563 - s_roll * t568;
+    let h_0_15 = c_yaw * t567 - s_yaw * t569;
+    h[0][15] = h_0_15;
+    h[15][0] = h_0_15;
+    let h_1_15 = s_yaw * t567 + c_yaw * t569;
+    h[1][15] = h_1_15;
+    h[15][1] = h_1_15;
     let t570 = t113 + 0.00000000000000006123233995736766 * t121;
     let t571 = s_a2_q4 * t570;
     let t572 = t116 - p.a2_q5_origin_z * t103;
@@ -696,6 +1061,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t579 = (t117 + 0.00000000000000006123233995736766 * (t571 + t573))
         + (p.a2_q4_origin_z * t574 - p.a2_q4_origin_x * t577);
     let t580 = (t119 - t571 - t573) + p.a2_q4_origin_x * t576;
+    h[14][16] = t580;
+    h[16][14] = t580;
     let t581 = c_a2_q3 * t574 - s_a2_q3 * t576;
     let t582 = s_a2_q2 * t581;
     let t583 = s_a2_q3 * t574 + c_a2_q3 * t576;
@@ -705,10 +1072,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t587 = (s_a2_q3 * t578 + c_a2_q3 * t579) - p.a2_q3_origin_x * t577;
     let t588 = c_a2_q2 * t587;
     let t589 = t580 + p.a2_q3_origin_x * t583;
+    h[13][16] = t589;
+    h[16][13] = t589;
     let t590 = c_a2_q2 * t581 - s_a2_q2 * t583;
     let t591 = -t577 + 0.00000000000000006123233995736766 * (t582 + t584);
     let t592 = 0.00000000000000006123233995736766 * t577 + t582 + t584;
     let t593 = 0.00000000000000006123233995736766 * t589 + t586 + t588;
+    h[12][16] = t593;
+    h[16][12] = t593;
     let t594 = (c_a2_q2 * t585 - s_a2_q2 * t587) - p.a2_q2_origin_z * t591;
     let t595 = (-t589 + 0.00000000000000006123233995736766 * (t586 + t588))
         + p.a2_q2_origin_z * t590;
@@ -716,398 +1087,27 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t597 = s_a2_q1 * t590 + c_a2_q1 * t591;
     let t598 = (c_a2_q1 * t594 - s_a2_q1 * t595) + (p.a2_mount_y * t592 - p.a2_mount_z * t597);
     let t599 = (s_a2_q1 * t594 + c_a2_q1 * t595) + (p.a2_mount_z * t596 - p.a2_mount_x * t592);
+    h[5][16] = t599;
+    h[16][5] = t599;
     let t600 = t593 + (p.a2_mount_x * t597 - p.a2_mount_y * t596);
-    let t601 = c_pitch * t596 + s_pitch * t592;
-    let t602 = c_pitch * t592 - s_pitch * t596;
-    let t603 = c_roll * t597 - s_roll * t602;
-    h[0][0] = t391;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t395 - c_yaw * t403;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t405;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t396 + s_yaw * t407;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t408 * t0 - s_yaw * t412;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t422 - s_yaw * t424;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t439 - s_yaw * t441;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t469 - s_yaw * t471;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t503 - s_yaw * t505;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    h[0][11] = 0.0;
-    h[11][0] = 0.0;
-    let h_0_12 = t506 * t0 - s_yaw * t510;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = c_yaw * t520 - s_yaw * t522;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = c_yaw * t537 - s_yaw * t539;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    let h_0_15 = c_yaw * t567 - s_yaw * t569;
-    h[0][15] = h_0_15;
-    h[15][0] = h_0_15;
-    let h_0_16 = c_yaw * t601 - s_yaw * t603;
-    h[0][16] = h_0_16;
-    h[16][0] = h_0_16;
-    h[0][17] = 0.0;
-    h[17][0] = 0.0;
-    h[1][1] = t391;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t395 - s_yaw * t403;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t405;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t396 - c_yaw * t407;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = t408 * t1 + c_yaw * t412;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t422 + c_yaw * t424;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t439 + c_yaw * t441;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t469 + c_yaw * t471;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t503 + c_yaw * t505;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    h[1][11] = 0.0;
-    h[11][1] = 0.0;
-    let h_1_12 = t506 * t1 + c_yaw * t510;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = s_yaw * t520 + c_yaw * t522;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = s_yaw * t537 + c_yaw * t539;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    let h_1_15 = s_yaw * t567 + c_yaw * t569;
-    h[1][15] = h_1_15;
-    h[15][1] = h_1_15;
-    let h_1_16 = s_yaw * t601 + c_yaw * t603;
-    h[1][16] = h_1_16;
-    h[16][1] = h_1_16;
-    h[1][17] = 0.0;
-    h[17][1] = 0.0;
-    h[2][2] = t391;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t403;
-    h[4][2] = t403;
-    let h_2_5 = c_roll * t406;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t373 - t408 * t2;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t418 + c_roll * t423;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t435 + c_roll * t440;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t465 + c_roll * t470;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t499 + c_roll * t504;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    h[2][11] = 0.0;
-    h[11][2] = 0.0;
-    let h_2_12 = s_roll * t224 - t506 * t2;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = s_roll * t516 + c_roll * t521;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = s_roll * t533 + c_roll * t538;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    let h_2_15 = s_roll * t563 + c_roll * t568;
-    h[2][15] = h_2_15;
-    h[15][2] = h_2_15;
-    let h_2_16 = s_roll * t597 + c_roll * t602;
-    h[2][16] = h_2_16;
-    h[16][2] = h_2_16;
-    h[2][17] = 0.0;
-    h[17][2] = 0.0;
-    h[3][3] = s_roll * t404
-        + c_roll * (s_roll * t402
-                + c_roll * (c_pitch * (-t397 + c_pitch * t390) - s_pitch * (t400 - s_pitch * t385)));
-    let h_3_4 = s_roll * t399 + c_roll * (c_pitch * t401 - s_pitch * t398);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t404;
-    h[5][3] = t404;
-    let h_3_6 = s_roll * t410 + c_roll * (c_pitch * t411 - s_pitch * t409);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t420 + c_roll * (c_pitch * t421 - s_pitch * t419);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t437 + c_roll * (c_pitch * t438 - s_pitch * t436);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t467 + c_roll * (c_pitch * t468 - s_pitch * t466);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t501 + c_roll * (c_pitch * t502 - s_pitch * t500);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t50 + c_roll * (c_pitch * t47 - s_pitch * t51);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_roll * t508 + c_roll * (c_pitch * t509 - s_pitch * t507);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_roll * t518 + c_roll * (c_pitch * t519 - s_pitch * t517);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_roll * t535 + c_roll * (c_pitch * t536 - s_pitch * t534);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    let h_3_15 = s_roll * t565 + c_roll * (c_pitch * t566 - s_pitch * t564);
-    h[3][15] = h_3_15;
-    h[15][3] = h_3_15;
     let h_3_16 = s_roll * t599 + c_roll * (c_pitch * t600 - s_pitch * t598);
     h[3][16] = h_3_16;
     h[16][3] = h_3_16;
-    let h_3_17 = s_roll * t68 + c_roll * (c_pitch * t65 - s_pitch * t69);
-    h[3][17] = h_3_17;
-    h[17][3] = h_3_17;
-    h[4][4] = c_pitch * t398 + s_pitch * t401;
-    h[4][5] = t399;
-    h[5][4] = t399;
-    let h_4_6 = c_pitch * t409 + s_pitch * t411;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t419 + s_pitch * t421;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t436 + s_pitch * t438;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t466 + s_pitch * t468;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t500 + s_pitch * t502;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = s_pitch * t47 + c_pitch * t51;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_pitch * t507 + s_pitch * t509;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
-    let h_4_13 = c_pitch * t517 + s_pitch * t519;
-    h[4][13] = h_4_13;
-    h[13][4] = h_4_13;
-    let h_4_14 = c_pitch * t534 + s_pitch * t536;
-    h[4][14] = h_4_14;
-    h[14][4] = h_4_14;
-    let h_4_15 = c_pitch * t564 + s_pitch * t566;
-    h[4][15] = h_4_15;
-    h[15][4] = h_4_15;
     let h_4_16 = c_pitch * t598 + s_pitch * t600;
     h[4][16] = h_4_16;
     h[16][4] = h_4_16;
-    let h_4_17 = s_pitch * t65 + c_pitch * t69;
-    h[4][17] = h_4_17;
-    h[17][4] = h_4_17;
-    h[5][5] = t388;
-    h[5][6] = t410;
-    h[6][5] = t410;
-    h[5][7] = t420;
-    h[7][5] = t420;
-    h[5][8] = t437;
-    h[8][5] = t437;
-    h[5][9] = t467;
-    h[9][5] = t467;
-    h[5][10] = t501;
-    h[10][5] = t501;
-    h[5][11] = t50;
-    h[11][5] = t50;
-    h[5][12] = t508;
-    h[12][5] = t508;
-    h[5][13] = t518;
-    h[13][5] = t518;
-    h[5][14] = t535;
-    h[14][5] = t535;
-    h[5][15] = t565;
-    h[15][5] = t565;
-    h[5][16] = t599;
-    h[16][5] = t599;
-    h[5][17] = t68;
-    h[17][5] = t68;
-    h[6][6] = t372;
-    h[6][7] = t364;
-    h[7][6] = t364;
-    h[6][8] = t431;
-    h[8][6] = t431;
-    h[6][9] = t461;
-    h[9][6] = t461;
-    h[6][10] = t495;
-    h[10][6] = t495;
-    h[6][11] = t47;
-    h[11][6] = t47;
-    h[6][12] = 0.0;
-    h[12][6] = 0.0;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[6][15] = 0.0;
-    h[15][6] = 0.0;
-    h[6][16] = 0.0;
-    h[16][6] = 0.0;
-    h[6][17] = 0.0;
-    h[17][6] = 0.0;
-    h[7][7] = t338;
-    h[7][8] = t427;
-    h[8][7] = t427;
-    h[7][9] = t457;
-    h[9][7] = t457;
-    h[7][10] = t491;
-    h[10][7] = t491;
-    h[7][11] = t40;
-    h[11][7] = t40;
-    h[7][12] = 0.0;
-    h[12][7] = 0.0;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[7][15] = 0.0;
-    h[15][7] = 0.0;
-    h[7][16] = 0.0;
-    h[16][7] = 0.0;
-    h[7][17] = 0.0;
-    h[17][7] = 0.0;
-    h[8][8] = t311;
-    h[8][9] = t448;
-    h[9][8] = t448;
-    h[8][10] = t482;
-    h[10][8] = t482;
-    h[8][11] = t40;
-    h[11][8] = t40;
-    h[8][12] = 0.0;
-    h[12][8] = 0.0;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[8][15] = 0.0;
-    h[15][8] = 0.0;
-    h[8][16] = 0.0;
-    h[16][8] = 0.0;
-    h[8][17] = 0.0;
-    h[17][8] = 0.0;
-    h[9][9] = t279;
-    h[9][10] = t266;
-    h[10][9] = t266;
-    h[9][11] = t36;
-    h[11][9] = t36;
-    h[9][12] = 0.0;
-    h[12][9] = 0.0;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[9][15] = 0.0;
-    h[15][9] = 0.0;
-    h[9][16] = 0.0;
-    h[16][9] = 0.0;
-    h[9][17] = 0.0;
-    h[17][9] = 0.0;
-    h[10][10] = t249;
-    h[10][11] = t33;
-    h[11][10] = t33;
-    h[10][12] = 0.0;
-    h[12][10] = 0.0;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[10][15] = 0.0;
-    h[15][10] = 0.0;
-    h[10][16] = 0.0;
-    h[16][10] = 0.0;
-    h[10][17] = 0.0;
-    h[17][10] = 0.0;
-    h[11][11] = t31;
-    h[11][12] = 0.0;
-    h[12][11] = 0.0;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[11][15] = 0.0;
-    h[15][11] = 0.0;
-    h[11][16] = 0.0;
-    h[16][11] = 0.0;
-    h[11][17] = 0.0;
-    h[17][11] = 0.0;
-    h[12][12] = t223;
-    h[12][13] = t215;
-    h[13][12] = t215;
-    h[12][14] = t529;
-    h[14][12] = t529;
-    h[12][15] = t559;
-    h[15][12] = t559;
-    h[12][16] = t593;
-    h[16][12] = t593;
-    h[12][17] = t65;
-    h[17][12] = t65;
-    h[13][13] = t189;
-    h[13][14] = t525;
-    h[14][13] = t525;
-    h[13][15] = t555;
-    h[15][13] = t555;
-    h[13][16] = t589;
-    h[16][13] = t589;
-    h[13][17] = t58;
-    h[17][13] = t58;
-    h[14][14] = t162;
-    h[14][15] = t546;
-    h[15][14] = t546;
-    h[14][16] = t580;
-    h[16][14] = t580;
-    h[14][17] = t58;
-    h[17][14] = t58;
-    h[15][15] = t130;
-    h[15][16] = t117;
-    h[16][15] = t117;
-    h[15][17] = t54;
-    h[17][15] = t54;
-    h[16][16] = t99;
-    h[16][17] = t30;
-    h[17][16] = t30;
-    h[17][17] = p.a2_q6_inertia_zz;
+    let t601 = c_pitch * t596 + s_pitch * t592;
+    let t602 = c_pitch * t592 - s_pitch * t596;
+    let h_2_16 = s_roll * t597 + c_roll * t602;
+    h[2][16] = h_2_16;
+    h[16][2] = h_2_16;
+    let t603 = c_roll * t597 - s_roll * t602;
+    let h_0_16 = c_yaw * t601 - s_yaw * t603;
+    h[0][16] = h_0_16;
+    h[16][0] = h_0_16;
+    let h_1_16 = s_yaw * t601 + c_yaw * t603;
+    h[1][16] = h_1_16;
+    h[16][1] = h_1_16;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1505,6 +1505,7 @@ pub fn velocity_terms(
             + (-w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z - w_a2_q6_x * w_a2_q6_x * p.a2_q6_com_z));
     let t187 = p.a2_q6_inertia_zz * (0.00000000000000006123233995736766 * t158 + t160)
         + (p.a2_q6_inertia_yy * t61 - p.a2_q6_inertia_xx * t61);
+    c[17] = t187;
     let t188 = -p.a2_q6_com_z * t185
         + (p.a2_q6_inertia_xx * t164 + (p.a2_q6_inertia_zz * t63 - p.a2_q6_inertia_yy * t63));
     let t189 = s_a2_q6 * t188;
@@ -1533,6 +1534,7 @@ pub fn velocity_terms(
     let t202 = c_a1_q6 * t201;
     let t203 = (p.a1_q6_inertia_zz * t120 + (p.a1_q6_inertia_yy * t33 - p.a1_q6_inertia_xx * t33))
         + (p.object_inertia_zz * t120 + (p.object_inertia_yy * t33 - p.object_inertia_xx * t33));
+    c[11] = t203;
     let t204 = s_a2_q6 * t184;
     let t205 = c_a2_q6 * t185;
     let t206 = p.a2_q5_mass * t161 + (c_a2_q6 * t184 - s_a2_q6 * t185);
@@ -1548,6 +1550,7 @@ pub fn velocity_terms(
     let t214 = c_a2_q5 * t213;
     let t215 = (p.a2_q5_inertia_zz * t158 + (p.a2_q5_inertia_yy * t58 - p.a2_q5_inertia_xx * t58))
         + (0.00000000000000006123233995736766 * t187 - t189 - t191);
+    c[16] = t215;
     let t216 = c_a2_q5 * t206 - s_a2_q5 * t208;
     let t217 = -t210 + 0.00000000000000006123233995736766 * (t207 + t209);
     let t218 = p.a2_q4_mass * t182 + t216;
@@ -1566,6 +1569,7 @@ pub fn velocity_terms(
     let t226 = c_a2_q4 * t225;
     let t227 = (p.a2_q4_inertia_zz * t149 + (p.a2_q4_inertia_yy * t52 - p.a2_q4_inertia_xx * t52))
         + (0.00000000000000006123233995736766 * t215 + t212 + t214);
+    c[15] = t227;
     let t228 = c_a2_q4 * t218 - s_a2_q4 * t220;
     let t229 = t222 + 0.00000000000000006123233995736766 * (t219 + t221);
     let t230 = 0.00000000000000006123233995736766 * t222 - t219 - t221;
@@ -1582,6 +1586,7 @@ pub fn velocity_terms(
     let t236 = (-p.a2_q3_com_y * t179
             + (p.a2_q3_inertia_zz * t133 + (p.a2_q3_inertia_yy * t47 - p.a2_q3_inertia_xx * t47)))
         + ((0.00000000000000006123233995736766 * t227 - t224 - t226) + p.a2_q4_origin_x * t229);
+    c[14] = t236;
     let t237 = s_a2_q3 * t231 + c_a2_q3 * t232;
     let t238 = t176 + (c_a2_q3 * t231 - s_a2_q3 * t232);
     let t239 = s_a2_q2 * t238;
@@ -1599,6 +1604,7 @@ pub fn velocity_terms(
     let t247 = ((p.a2_q2_com_x * t177 - p.a2_q2_com_y * t176)
             + (p.a2_q2_inertia_zz * t133 + (p.a2_q2_inertia_yy * t43 - p.a2_q2_inertia_xx * t43)))
         + (t236 + p.a2_q3_origin_x * t237);
+    c[13] = t247;
     let t248 = c_a2_q2 * t238 - s_a2_q2 * t240;
     let t249 = -t242 + 0.00000000000000006123233995736766 * (t239 + t241);
     let t250 = 0.00000000000000006123233995736766 * t242 + t239 + t241;
@@ -1607,6 +1613,7 @@ pub fn velocity_terms(
     let t252 = -p.a2_q1_inertia_zz * t41
         + ((-t247 + 0.00000000000000006123233995736766 * (t244 + t246)) + p.a2_q2_origin_z * t248);
     let t253 = p.a2_q1_inertia_zz * t80 + (0.00000000000000006123233995736766 * t247 + t244 + t246);
+    c[12] = t253;
     let t254 = c_a2_q1 * t248 - s_a2_q1 * t249;
     let t255 = s_a2_q1 * t248 + c_a2_q1 * t249;
     let t256 = p.a1_q5_mass * t117 + (c_a1_q6 * t194 - s_a1_q6 * t196);
@@ -1622,6 +1629,7 @@ pub fn velocity_terms(
     let t264 = c_a1_q5 * t263;
     let t265 = (p.a1_q5_inertia_zz * t114 + (p.a1_q5_inertia_yy * t29 - p.a1_q5_inertia_xx * t29))
         + (0.00000000000000006123233995736766 * t203 - t200 - t202);
+    c[10] = t265;
     let t266 = c_a1_q5 * t256 - s_a1_q5 * t258;
     let t267 = -t260 + 0.00000000000000006123233995736766 * (t257 + t259);
     let t268 = p.a1_q4_mass * t172 + t266;
@@ -1640,6 +1648,7 @@ pub fn velocity_terms(
     let t276 = c_a1_q4 * t275;
     let t277 = (p.a1_q4_inertia_zz * t105 + (p.a1_q4_inertia_yy * t23 - p.a1_q4_inertia_xx * t23))
         + (0.00000000000000006123233995736766 * t265 + t262 + t264);
+    c[9] = t277;
     let t278 = c_a1_q4 * t268 - s_a1_q4 * t270;
     let t279 = t272 + 0.00000000000000006123233995736766 * (t269 + t271);
     let t280 = 0.00000000000000006123233995736766 * t272 - t269 - t271;
@@ -1656,6 +1665,7 @@ pub fn velocity_terms(
     let t286 = (-p.a1_q3_com_y * t169
             + (p.a1_q3_inertia_zz * t89 + (p.a1_q3_inertia_yy * t18 - p.a1_q3_inertia_xx * t18)))
         + ((0.00000000000000006123233995736766 * t277 - t274 - t276) + p.a1_q4_origin_x * t279);
+    c[8] = t286;
     let t287 = s_a1_q3 * t281 + c_a1_q3 * t282;
     let t288 = t166 + (c_a1_q3 * t281 - s_a1_q3 * t282);
     let t289 = s_a1_q2 * t288;
@@ -1673,6 +1683,7 @@ pub fn velocity_terms(
     let t297 = ((p.a1_q2_com_x * t167 - p.a1_q2_com_y * t166)
             + (p.a1_q2_inertia_zz * t89 + (p.a1_q2_inertia_yy * t14 - p.a1_q2_inertia_xx * t14)))
         + (t286 + p.a1_q3_origin_x * t287);
+    c[7] = t297;
     let t298 = c_a1_q2 * t288 - s_a1_q2 * t290;
     let t299 = -t292 + 0.00000000000000006123233995736766 * (t289 + t291);
     let t300 = 0.00000000000000006123233995736766 * t292 + t289 + t291;
@@ -1681,6 +1692,7 @@ pub fn velocity_terms(
     let t302 = -p.a1_q1_inertia_zz * t12
         + ((-t297 + 0.00000000000000006123233995736766 * (t294 + t296)) + p.a1_q2_origin_z * t298);
     let t303 = p.a1_q1_inertia_zz * t80 + (0.00000000000000006123233995736766 * t297 + t294 + t296);
+    c[6] = t303;
     let t304 = c_a1_q1 * t298 - s_a1_q1 * t299;
     let t305 = s_a1_q1 * t298 + c_a1_q1 * t299;
     let t306 = t254 + t304;
@@ -1694,16 +1706,15 @@ pub fn velocity_terms(
                 + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
             + ((s_a2_q1 * t251 + c_a2_q1 * t252) + (p.a2_mount_z * t254 - p.a2_mount_x * t250)))
         + ((s_a1_q1 * t301 + c_a1_q1 * t302) + (p.a1_mount_z * t304 - p.a1_mount_x * t300));
+    c[5] = (p.rear_right_point_x * t2 * t76 + p.rear_right_point_z * t4 * t76
+            + p.rear_left_point_x * t2 * t75 + p.rear_left_point_z * t4 * t75
+            + p.front_right_point_x * t2 * t74 + p.front_right_point_z * t4 * t74
+            + p.front_left_point_x * t2 * t73 + p.front_left_point_z * t4 * t73)
+        + t310;
     let t311 = ((p.platform_inertia_zz * t80
                 + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
             + (t253 + (p.a2_mount_x * t255 - p.a2_mount_y * t254)))
         + (t303 + (p.a1_mount_x * t305 - p.a1_mount_y * t304));
-    let t312 = c_pitch * t306 + s_pitch * t308;
-    let t313 = c_pitch * t308 - s_pitch * t306;
-    let t314 = c_roll * t307 - s_roll * t313;
-    c[0] = c_yaw * t312 - s_yaw * t314;
-    c[1] = s_yaw * t312 + c_yaw * t314;
-    c[2] = (-t76 - t75 - t74 - t73) + (s_roll * t307 + c_roll * t313);
     c[3] = s_roll * t310 + c_roll * (c_pitch * t311 - s_pitch * t309);
     c[4] = (p.rear_right_point_z * t3 * t76 + p.rear_left_point_z * t3 * t75
             + p.front_right_point_z * t3 * t74 + p.front_left_point_z * t3 * t73
@@ -1712,28 +1723,22 @@ pub fn velocity_terms(
             - p.front_right_point_x * t5 * t74 - c_roll * p.front_right_point_y * t74
             - p.front_left_point_x * t5 * t73 - c_roll * p.front_left_point_y * t73)
         + (c_pitch * t309 + s_pitch * t311);
-    c[5] = (p.rear_right_point_x * t2 * t76 + p.rear_right_point_z * t4 * t76
-            + p.rear_left_point_x * t2 * t75 + p.rear_left_point_z * t4 * t75
-            + p.front_right_point_x * t2 * t74 + p.front_right_point_z * t4 * t74
-            + p.front_left_point_x * t2 * t73 + p.front_left_point_z * t4 * t73)
-        + t310;
-    c[6] = t303;
-    c[7] = t297;
-    c[8] = t286;
-    c[9] = t277;
-    c[10] = t265;
-    c[11] = t203;
-    c[12] = t253;
-    c[13] = t247;
-    c[14] = t236;
-    c[15] = t227;
-    c[16] = t215;
-    c[17] = t187;
+    let t312 = c_pitch * t306 + s_pitch * t308;
+    let t313 = c_pitch * t308 - s_pitch * t306;
+    c[2] = (-t76 - t75 - t74 - t73) + (s_roll * t307 + c_roll * t313);
+    let t314 = c_roll * t307 - s_roll * t313;
+    c[0] = c_yaw * t312 - s_yaw * t314;
+    c[1] = s_yaw * t312 + c_yaw * t314;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+    g[0] = 0.0;
+    g[1] = 0.0;
+    g[3] = 0.0;
+    g[11] = 0.0;
+    g[17] = 0.0;
     let z = q[2];
     let roll = q[4];
     let pitch = q[5];
@@ -1788,6 +1793,8 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t23 = -t20 * s_a2_q4 + 0.00000000000000006123233995736766 * t21 * c_a2_q4 - t19 * c_a2_q4;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
     let t24 = p.a2_q6_mass * p.a2_q6_com_z;
+    g[16] = (t22 * c_a2_q5 + (0.00000000000000006123233995736766 * t19 + t21) * s_a2_q5
+            + 0.00000000000000006123233995736766 * t23 * s_a2_q5) * t24;
     let t25 = p.front_left_stiffness * (-(z
                 + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
                         - p.front_left_point_x * t2))
@@ -1805,12 +1812,15 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                         - p.rear_right_point_x * t2))
             + p.rear_right_free_length + h_rear_right);
     let t29 = p.object_mass * p.object_com_z + p.a1_q6_mass * p.a1_q6_com_z;
+    g[10] = (t13 * c_a1_q5 + (0.00000000000000006123233995736766 * t10 + t12) * s_a1_q5
+            + 0.00000000000000006123233995736766 * t14 * s_a1_q5) * t29;
     let t30 = s_a1_q5 * t29;
     let t31 = c_a1_q5 * t29;
     let t32 = p.a2_q5_mass + p.a2_q6_mass;
     let t33 = s_a2_q5 * t24;
     let t34 = c_a2_q5 * t24;
     let t35 = -0.00000000000000006123233995736766 * (t24 - t34);
+    g[15] = -(-t22 * t35 - t23 * t33);
     let t36 = c_a2_q4 * t35;
     let t37 = p.a2_q4_mass + t32;
     let t38 = p.a2_q4_mass * p.a2_q4_com_z
@@ -1821,19 +1831,23 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t41 = p.a2_q3_mass + t37;
     let t42 = p.a2_q3_mass * p.a2_q3_com_y
         + (t38 - 0.00000000000000006123233995736766 * (t39 - t36));
+    g[14] = -(t21 * t40 - t20 * t42);
     let t43 = p.a2_q2_mass + t41;
     let t44 = p.a2_q2_mass * p.a2_q2_com_x
         + ((c_a2_q3 * t40 - s_a2_q3 * t42) + p.a2_q3_origin_x * t41);
     let t45 = s_a2_q2 * t44;
     let t46 = p.a2_q2_mass * p.a2_q2_com_y + (s_a2_q3 * t40 + c_a2_q3 * t42);
+    g[13] = -(t18 * t44 - t17 * t46);
     let t47 = c_a2_q2 * t46;
     let t48 = p.a2_q2_mass * p.a2_q2_com_z
         + (p.a2_q3_mass * p.a2_q3_com_z
                 + ((0.00000000000000006123233995736766 * t38 + t39 - t36) + p.a2_q4_origin_z * t37));
     let t49 = c_a2_q2 * t44 - s_a2_q2 * t46;
     let t50 = -t48 + 0.00000000000000006123233995736766 * (t45 + t47);
+    g[12] = -(t16 * t49 - t15 * t50);
     let t51 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
     let t52 = -0.00000000000000006123233995736766 * (t29 - t31);
+    g[9] = -(-t13 * t52 - t14 * t30);
     let t53 = c_a1_q4 * t52;
     let t54 = p.a1_q4_mass + t51;
     let t55 = p.a1_q4_mass * p.a1_q4_com_z
@@ -1844,27 +1858,27 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t58 = p.a1_q3_mass + t54;
     let t59 = p.a1_q3_mass * p.a1_q3_com_y
         + (t55 - 0.00000000000000006123233995736766 * (t56 - t53));
+    g[8] = -(t12 * t57 - t11 * t59);
     let t60 = p.a1_q2_mass + t58;
+    g[2] = -p.gravity_z * ((p.platform_mass + t43) + t60) + (-t28 - t27 - t26 - t25);
     let t61 = p.a1_q2_mass * p.a1_q2_com_x
         + ((c_a1_q3 * t57 - s_a1_q3 * t59) + p.a1_q3_origin_x * t58);
     let t62 = s_a1_q2 * t61;
     let t63 = p.a1_q2_mass * p.a1_q2_com_y + (s_a1_q3 * t57 + c_a1_q3 * t59);
+    g[7] = -(t8 * t61 - t7 * t63);
     let t64 = c_a1_q2 * t63;
     let t65 = p.a1_q2_mass * p.a1_q2_com_z
         + (p.a1_q3_mass * p.a1_q3_com_z
                 + ((0.00000000000000006123233995736766 * t55 + t56 - t53) + p.a1_q4_origin_z * t54));
     let t66 = c_a1_q2 * t61 - s_a1_q2 * t63;
     let t67 = -t65 + 0.00000000000000006123233995736766 * (t62 + t64);
+    g[6] = -(t6 * t66 - t5 * t67);
     let t68 = ((c_a2_q1 * t49 - s_a2_q1 * t50) + p.a2_mount_x * t43)
         + ((c_a1_q1 * t66 - s_a1_q1 * t67) + p.a1_mount_x * t60);
     let t69 = (((0.00000000000000006123233995736766 * t48 + t45 + t47) + p.a2_q2_origin_z * t43)
             + p.a2_mount_z * t43)
         + (((0.00000000000000006123233995736766 * t65 + t62 + t64) + p.a1_q2_origin_z * t60)
                 + p.a1_mount_z * t60);
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * ((p.platform_mass + t43) + t60) + (-t28 - t27 - t26 - t25);
-    g[3] = 0.0;
     g[4] = -(p.gravity_z * c_roll * (((s_a2_q1 * t49 + c_a2_q1 * t50) + p.a2_mount_y * t43)
                 + ((s_a1_q1 * t66 + c_a1_q1 * t67) + p.a1_mount_y * t60))
             - (c_pitch * t69 - s_pitch * t68) * t0)
@@ -1883,29 +1897,11 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 - s_pitch * (-c_roll * p.rear_right_point_z * t28
                         - c_roll * p.rear_left_point_z * t27 - c_roll * p.front_right_point_z * t26
                         - c_roll * p.front_left_point_z * t25));
-    g[6] = -(t6 * t66 - t5 * t67);
-    g[7] = -(t8 * t61 - t7 * t63);
-    g[8] = -(t12 * t57 - t11 * t59);
-    g[9] = -(-t13 * t52 - t14 * t30);
-    g[10] = (t13 * c_a1_q5 + (0.00000000000000006123233995736766 * t10 + t12) * s_a1_q5
-            + 0.00000000000000006123233995736766 * t14 * s_a1_q5) * t29;
-    g[11] = 0.0;
-    g[12] = -(t16 * t49 - t15 * t50);
-    g[13] = -(t18 * t44 - t17 * t46);
-    g[14] = -(t21 * t40 - t20 * t42);
-    g[15] = -(-t22 * t35 - t23 * t33);
-    g[16] = (t22 * c_a2_q5 + (0.00000000000000006123233995736766 * t19 + t21) * s_a2_q5
-            + 0.00000000000000006123233995736766 * t23 * s_a2_q5) * t24;
-    g[17] = 0.0;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    let yaw = q[3];
-    let roll = q[4];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
     jb[0][0] = 1.0;
     jb[0][1] = 0.0;
     jb[0][2] = 0.0;
@@ -1964,8 +1960,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[3][1] = 0.0;
     jb[3][2] = 0.0;
     jb[3][3] = 0.0;
-    jb[3][4] = c_yaw;
-    jb[3][5] = -s_yaw * c_roll;
     jb[3][6] = 0.0;
     jb[3][7] = 0.0;
     jb[3][8] = 0.0;
@@ -1982,8 +1976,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[4][1] = 0.0;
     jb[4][2] = 0.0;
     jb[4][3] = 0.0;
-    jb[4][4] = s_yaw;
-    jb[4][5] = c_yaw * c_roll;
     jb[4][6] = 0.0;
     jb[4][7] = 0.0;
     jb[4][8] = 0.0;
@@ -2001,7 +1993,6 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][2] = 0.0;
     jb[5][3] = 1.0;
     jb[5][4] = 0.0;
-    jb[5][5] = s_roll;
     jb[5][6] = 0.0;
     jb[5][7] = 0.0;
     jb[5][8] = 0.0;
@@ -2014,6 +2005,15 @@ pub fn platform_jacobian(_p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) 
     jb[5][15] = 0.0;
     jb[5][16] = 0.0;
     jb[5][17] = 0.0;
+    let yaw = q[3];
+    let roll = q[4];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jb[3][4] = c_yaw;
+    jb[4][4] = s_yaw;
+    let (s_roll, c_roll) = sincos(roll);
+    jb[3][5] = -s_yaw * c_roll;
+    jb[4][5] = c_yaw * c_roll;
+    jb[5][5] = s_roll;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -2447,26 +2447,116 @@ pub fn dynamics_terms(
     g: &mut [f64; DOF],
 ) {
     let (
-        s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, t9, t10, t11,
-        t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22, t23, t24, t25, t26,
-        t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39, t40, s_a1_q4, c_a1_q4,
-        t48, t49, s_a1_q5, c_a1_q5, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96, t97,
-        s_a2_q5, c_a2_q5, t110, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130, t132,
-        t135, t139, t146, t149, t150, t153, t157, t164, t167, t168, t182, t184, t198, t201, t203,
-        t216, t229, t257, t261, t264, t288, t293, t295, t300, t302, t314, t322, t323, t348, t352,
-        t365, t378, t406, t410, t413, t437, t442, t444, t449, t451, t463, t471, t472, t484, t487,
-        t489, t490, t491, t493, t494, t495, t496, t497, t498, t499, t500, t501, t502, t503, t504,
-        t505, t506, t507, t508, t509, t510, t511, t512, t518, t519, t520, t521, t522, t523, t524,
-        t527, t531, t535, t536, t537, t538, t539, t540, t541, t548, t557, t561, t565, t566, t567,
-        t568, t569, t570, t571, t582, t591, t595, t599, t600, t601, t602, t603, t604, t605, t606,
-        t607, t608, t609, t610, t616, t617, t618, t619, t620, t621, t622, t625, t629, t633, t634,
-        t635, t636, t637, t638, t639, t646, t655, t659, t663, t664, t665, t666, t667, t668, t669,
-        t680, t689, t693, t697, t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717,
-        t718, t725, t726, t793, t794, t795, t796, t797, t798, t814, t830, t842, t854, t863, t874,
-        t877, t878, t879, t880, t881, t882, t892, t896, t898, t899, t900, t901, t902, t903, t904,
-        t905,
+        s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t3, t4, t7, t8, t9, t10, t11, s_a1_q1,
+        c_a1_q1, t18, t19, s_a1_q2, c_a1_q2, t22, t23, t24, t29, t30, t31, s_a1_q3, c_a1_q3, t33,
+        t35, t36, t39, t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t50, s_a1_q5, c_a1_q5, t51,
+        t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t67, t68, s_a2_q2, c_a2_q2, t71, t72, t73,
+        t77, t78, t79, s_a2_q3, c_a2_q3, t81, t83, t84, t87, t88, s_a2_q4, c_a2_q4, t90, t91, t92,
+        t93, t94, t98, s_a2_q5, c_a2_q5, t122, t124, t126, t128, t704, t706, t707, t716, t717, t718,
+        t725, t726, t732, t733, t734, t737, t741, t742, t743, t744, t745, t746, t760, t761, t762,
+        t769, t770, t776, t777, t778, t781, t793, t794, t795, t796, t797, t798, t799, t800, t803,
+        t804, t805, t806, t807, t808, t809, t810, t821, t822, t823, t824, t825, t826, t827, t828,
+        t829, t830, t834, t836, t837, t838, t839, t840, t841, t842, t843,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        h[0][1] = 0.0;
+        h[1][0] = 0.0;
+        h[0][2] = 0.0;
+        h[2][0] = 0.0;
+        h[0][11] = 0.0;
+        h[11][0] = 0.0;
+        h[0][17] = 0.0;
+        h[17][0] = 0.0;
+        h[1][2] = 0.0;
+        h[2][1] = 0.0;
+        h[1][11] = 0.0;
+        h[11][1] = 0.0;
+        h[1][17] = 0.0;
+        h[17][1] = 0.0;
+        h[2][3] = 0.0;
+        h[3][2] = 0.0;
+        h[2][11] = 0.0;
+        h[11][2] = 0.0;
+        h[2][17] = 0.0;
+        h[17][2] = 0.0;
+        h[6][12] = 0.0;
+        h[12][6] = 0.0;
+        h[6][13] = 0.0;
+        h[13][6] = 0.0;
+        h[6][14] = 0.0;
+        h[14][6] = 0.0;
+        h[6][15] = 0.0;
+        h[15][6] = 0.0;
+        h[6][16] = 0.0;
+        h[16][6] = 0.0;
+        h[6][17] = 0.0;
+        h[17][6] = 0.0;
+        h[7][12] = 0.0;
+        h[12][7] = 0.0;
+        h[7][13] = 0.0;
+        h[13][7] = 0.0;
+        h[7][14] = 0.0;
+        h[14][7] = 0.0;
+        h[7][15] = 0.0;
+        h[15][7] = 0.0;
+        h[7][16] = 0.0;
+        h[16][7] = 0.0;
+        h[7][17] = 0.0;
+        h[17][7] = 0.0;
+        h[8][12] = 0.0;
+        h[12][8] = 0.0;
+        h[8][13] = 0.0;
+        h[13][8] = 0.0;
+        h[8][14] = 0.0;
+        h[14][8] = 0.0;
+        h[8][15] = 0.0;
+        h[15][8] = 0.0;
+        h[8][16] = 0.0;
+        h[16][8] = 0.0;
+        h[8][17] = 0.0;
+        h[17][8] = 0.0;
+        h[9][12] = 0.0;
+        h[12][9] = 0.0;
+        h[9][13] = 0.0;
+        h[13][9] = 0.0;
+        h[9][14] = 0.0;
+        h[14][9] = 0.0;
+        h[9][15] = 0.0;
+        h[15][9] = 0.0;
+        h[9][16] = 0.0;
+        h[16][9] = 0.0;
+        h[9][17] = 0.0;
+        h[17][9] = 0.0;
+        h[10][12] = 0.0;
+        h[12][10] = 0.0;
+        h[10][13] = 0.0;
+        h[13][10] = 0.0;
+        h[10][14] = 0.0;
+        h[14][10] = 0.0;
+        h[10][15] = 0.0;
+        h[15][10] = 0.0;
+        h[10][16] = 0.0;
+        h[16][10] = 0.0;
+        h[10][17] = 0.0;
+        h[17][10] = 0.0;
+        h[11][12] = 0.0;
+        h[12][11] = 0.0;
+        h[11][13] = 0.0;
+        h[13][11] = 0.0;
+        h[11][14] = 0.0;
+        h[14][11] = 0.0;
+        h[11][15] = 0.0;
+        h[15][11] = 0.0;
+        h[11][16] = 0.0;
+        h[16][11] = 0.0;
+        h[11][17] = 0.0;
+        h[17][11] = 0.0;
+        h[17][17] = p.a2_q6_inertia_zz;
+        g[0] = 0.0;
+        g[1] = 0.0;
+        g[3] = 0.0;
+        g[11] = 0.0;
+        g[17] = 0.0;
         let z = q[2];
         let yaw = q[3];
         let roll = q[4];
@@ -2696,6 +2786,8 @@ pub fn dynamics_terms(
         let t108 = c_a2_q6 * p.a2_q6_mass;
         let t109 = s_a2_q6 * p.a2_q6_mass;
         let t110 = p.a2_q6_mass * p.a2_q6_com_z;
+        g[16] = (t96 * c_a2_q5 + (0.00000000000000006123233995736766 * t76 + t86) * s_a2_q5
+                + 0.00000000000000006123233995736766 * t97 * s_a2_q5) * t110;
         let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
         let t112 = p.object_mass * p.object_com_z;
         let t113 = w_a1_q2_y * p.a1_q2_com_z - w_a1_q2_z * p.a1_q2_com_y;
@@ -2751,16 +2843,27 @@ pub fn dynamics_terms(
                                 - (pitch_dot * p.rear_right_point_x * t3
                                         - roll_dot * p.rear_right_point_x * t8))));
         let t129 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+        h[16][17] = t129;
+        h[17][16] = t129;
         let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        h[11][11] = t130;
         let t131 = s_a1_q5 * t130;
         let t132 = 0.00000000000000006123233995736766 * t130;
+        h[10][11] = t132;
+        h[11][10] = t132;
         let t133 = 0.000000000000000000000000000000003749399456654644 * t130;
         let t134 = c_a1_q5 * t130;
         let t135 = t133 + t134;
+        h[9][11] = t135;
+        h[11][9] = t135;
         let t136 = -t132 + 0.00000000000000006123233995736766 * t134;
         let t137 = c_a1_q4 * t136;
         let t138 = s_a1_q4 * t131;
         let t139 = 0.00000000000000006123233995736766 * t135 - t137 + t138;
+        h[7][11] = t139;
+        h[11][7] = t139;
+        h[8][11] = t139;
+        h[11][8] = t139;
         let t140 = t135 + 0.00000000000000006123233995736766 * (t137 - t138);
         let t141 = -c_a1_q4 * t131 - s_a1_q4 * t136;
         let t142 = c_a1_q3 * t140 + s_a1_q3 * t141;
@@ -2768,17 +2871,33 @@ pub fn dynamics_terms(
         let t144 = c_a1_q3 * t141 - s_a1_q3 * t140;
         let t145 = s_a1_q2 * t144;
         let t146 = 0.00000000000000006123233995736766 * t139 + t143 + t145;
+        h[6][11] = t146;
+        h[11][6] = t146;
         let t147 = -t139 + 0.00000000000000006123233995736766 * (t143 + t145);
         let t148 = c_a1_q2 * t144 - s_a1_q2 * t142;
         let t149 = c_a1_q1 * t147 + s_a1_q1 * t148;
+        h[5][11] = t149;
+        h[11][5] = t149;
         let t150 = c_a1_q1 * t148 - s_a1_q1 * t147;
+        let h_3_11 = s_roll * t149 + c_roll * (c_pitch * t146 - s_pitch * t150);
+        h[3][11] = h_3_11;
+        h[11][3] = h_3_11;
+        let h_4_11 = s_pitch * t146 + c_pitch * t150;
+        h[4][11] = h_4_11;
+        h[11][4] = h_4_11;
         let t151 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
         let t152 = c_a2_q5 * p.a2_q6_inertia_zz;
         let t153 = t151 + t152;
+        h[15][17] = t153;
+        h[17][15] = t153;
         let t154 = -t129 + 0.00000000000000006123233995736766 * t152;
         let t155 = c_a2_q4 * t154;
         let t156 = s_a2_q4 * t111;
         let t157 = 0.00000000000000006123233995736766 * t153 - t155 + t156;
+        h[13][17] = t157;
+        h[17][13] = t157;
+        h[14][17] = t157;
+        h[17][14] = t157;
         let t158 = t153 + 0.00000000000000006123233995736766 * (t155 - t156);
         let t159 = -c_a2_q4 * t111 - s_a2_q4 * t154;
         let t160 = c_a2_q3 * t158 + s_a2_q3 * t159;
@@ -2786,10 +2905,20 @@ pub fn dynamics_terms(
         let t162 = c_a2_q3 * t159 - s_a2_q3 * t158;
         let t163 = s_a2_q2 * t162;
         let t164 = 0.00000000000000006123233995736766 * t157 + t161 + t163;
+        h[12][17] = t164;
+        h[17][12] = t164;
         let t165 = -t157 + 0.00000000000000006123233995736766 * (t161 + t163);
         let t166 = c_a2_q2 * t162 - s_a2_q2 * t160;
         let t167 = c_a2_q1 * t165 + s_a2_q1 * t166;
+        h[5][17] = t167;
+        h[17][5] = t167;
         let t168 = c_a2_q1 * t166 - s_a2_q1 * t165;
+        let h_3_17 = s_roll * t167 + c_roll * (c_pitch * t164 - s_pitch * t168);
+        h[3][17] = h_3_17;
+        h[17][3] = h_3_17;
+        let h_4_17 = s_pitch * t164 + c_pitch * t168;
+        h[4][17] = h_4_17;
+        h[17][4] = h_4_17;
         let t169 = p.a1_q2_mass * (p.a1_q2_com_x * p.a1_q2_com_x + p.a1_q2_com_y * p.a1_q2_com_y
                 + p.a1_q2_com_z * p.a1_q2_com_z);
         let t170 = p.a1_q3_mass * (p.a1_q3_com_y * p.a1_q3_com_y + p.a1_q3_com_z * p.a1_q3_com_z);
@@ -2806,6 +2935,8 @@ pub fn dynamics_terms(
         let t180 = (p.a1_q6_inertia_xx + t172) + (p.object_inertia_xx + t179);
         let t181 = (p.a1_q6_inertia_yy + t172) + (p.object_inertia_yy + t179);
         let t182 = t112 + t62;
+        g[10] = (t48 * c_a1_q5 + (0.00000000000000006123233995736766 * t28 + t38) * s_a1_q5
+                + 0.00000000000000006123233995736766 * t49 * s_a1_q5) * t182;
         let t183 = c_a1_q5 * t182;
         let t184 = s_a1_q5 * t182;
         let t185 = t177 * t104;
@@ -2825,11 +2956,13 @@ pub fn dynamics_terms(
                             + t178 * t102));
         let t197 = c_a2_q5 * t196;
         let t198 = p.a2_q5_inertia_zz + (t151 + t190 + t191);
+        h[16][16] = t198;
         let t199 = p.a2_q5_mass + p.a2_q6_mass;
         let t200 = p.a2_q5_origin_z * t199;
         let t201 = s_a2_q5 * t110;
         let t202 = c_a2_q5 * t110;
         let t203 = -0.00000000000000006123233995736766 * (t110 - t202);
+        g[15] = -(-t96 * t203 - t97 * t201);
         let t204 = c_a2_q4 * t203;
         let t205 = 0.000000000000000000000000000000003749399456654644 * t110 + t202;
         let t206 = s_a2_q5 * t187;
@@ -2843,6 +2976,8 @@ pub fn dynamics_terms(
         let t214 = c_a2_q5 * (-t192 + 0.00000000000000006123233995736766 * (t206 + t197));
         let t215 = -t198 + 0.00000000000000006123233995736766 * (t189 + t193);
         let t216 = 0.00000000000000006123233995736766 * t198 + t189 + t193;
+        h[15][16] = t216;
+        h[16][15] = t216;
         let t217 = -t212 + 0.00000000000000006123233995736766 * (t208 + t211);
         let t218 = 0.00000000000000006123233995736766 * t216;
         let t219 = p.a2_q5_origin_z * t200 + 2.0 * p.a2_q5_origin_z * t205;
@@ -2860,6 +2995,7 @@ pub fn dynamics_terms(
         let t229 = p.a2_q4_inertia_zz
             + (t218 + s_a2_q5 * (0.00000000000000006123233995736766 * t188 + t209 + t195)
                     + c_a2_q5 * (0.00000000000000006123233995736766 * t192 + t206 + t197));
+        h[15][15] = t229;
         let t230 = p.a2_q4_mass + t199;
         let t231 = p.a2_q4_origin_x * t230;
         let t232 = t98 + (t205 + t200);
@@ -2901,9 +3037,11 @@ pub fn dynamics_terms(
                         - s_a2_q4 * (0.00000000000000006123233995736766 * t221 - t244 - t226)
                         - c_a2_q4 * (0.00000000000000006123233995736766 * t223 - t241 - t228))
                     - t230 * t89 - 2.0 * t253 + t254);
+        h[14][14] = t261;
         let t262 = p.a2_q3_mass + t230;
         let t263 = p.a2_q3_origin_x * t262;
         let t264 = t87 + t239;
+        g[14] = -(t86 * t257 - t85 * t264);
         let t265 = t88 + (t240 + p.a2_q4_origin_z * t230);
         let t266 = c_a2_q3 * t257 - s_a2_q3 * t264;
         let t267 = c_a2_q2 * t266;
@@ -2931,6 +3069,7 @@ pub fn dynamics_terms(
         let t286 = -p.a2_q2_com_z * t78 + t275;
         let t287 = c_a2_q2 * t286;
         let t288 = (p.a2_q2_inertia_zz + t173 - p.a2_q2_com_z * t79) + (t261 + t278);
+        h[13][13] = t288;
         let t289 = p.a2_q2_mass + t262;
         let t290 = p.a2_mount_x * t289;
         let t291 = p.a2_mount_y * t289;
@@ -2938,6 +3077,7 @@ pub fn dynamics_terms(
         let t293 = t77 + (t266 + t263);
         let t294 = s_a2_q2 * t293;
         let t295 = t78 + t268;
+        g[13] = -(t75 * t293 - t74 * t295);
         let t296 = c_a2_q2 * t295;
         let t297 = t79 + t265;
         let t298 = c_a2_q2 * t293;
@@ -2945,6 +3085,7 @@ pub fn dynamics_terms(
         let t300 = t298 - t299;
         let t301 = t294 + t296;
         let t302 = -t297 + 0.00000000000000006123233995736766 * (t294 + t296);
+        g[12] = -(t70 * t300 - t69 * t302);
         let t303 = 0.00000000000000006123233995736766 * t297 + t301;
         let t304 = s_a2_q2 * t281;
         let t305 = c_a2_q2 * t279 - t304;
@@ -2957,6 +3098,8 @@ pub fn dynamics_terms(
         let t312 = c_a2_q2 * (-t286 + 0.00000000000000006123233995736766 * (t304 + t285));
         let t313 = -t288 + 0.00000000000000006123233995736766 * (t283 + t287);
         let t314 = 0.00000000000000006123233995736766 * t288 + t283 + t287;
+        h[12][13] = t314;
+        h[13][12] = t314;
         let t315 = -t310 + 0.00000000000000006123233995736766 * (t306 + t309);
         let t316 = p.a2_q2_origin_z * t292 + 2.0 * p.a2_q2_origin_z * t303;
         let t317 = (c_a2_q2 * t305 - s_a2_q2 * t308) + t316;
@@ -2970,6 +3113,7 @@ pub fn dynamics_terms(
             + (0.00000000000000006123233995736766 * t314
                     + s_a2_q2 * (0.00000000000000006123233995736766 * t282 + t307 + t280)
                     + c_a2_q2 * (0.00000000000000006123233995736766 * t286 + t304 + t285));
+        h[12][12] = t322;
         let t323 = c_a2_q1 * t300 - s_a2_q1 * t302;
         let t324 = s_a2_q1 * t300 + c_a2_q1 * t302;
         let t325 = s_a2_q1 * t315;
@@ -2999,10 +3143,12 @@ pub fn dynamics_terms(
                     + 0.000000000000000000000000000000003749399456654644 * (t180 * t55 + t181 * t54));
         let t347 = c_a1_q5 * t346;
         let t348 = p.a1_q5_inertia_zz + (t133 + t340 + t341);
+        h[10][10] = t348;
         let t349 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
         let t350 = p.a1_q5_origin_z * t349;
         let t351 = t184;
         let t352 = -0.00000000000000006123233995736766 * (t182 - t183);
+        g[9] = -(-t48 * t352 - t49 * t184);
         let t353 = c_a1_q4 * t352;
         let t354 = 0.000000000000000000000000000000003749399456654644 * t182 + t183;
         let t355 = s_a1_q5 * t337;
@@ -3016,6 +3162,8 @@ pub fn dynamics_terms(
         let t363 = c_a1_q5 * (-t342 + 0.00000000000000006123233995736766 * (t355 + t347));
         let t364 = -t348 + 0.00000000000000006123233995736766 * (t339 + t343);
         let t365 = 0.00000000000000006123233995736766 * t348 + t339 + t343;
+        h[9][10] = t365;
+        h[10][9] = t365;
         let t366 = -t361 + 0.00000000000000006123233995736766 * (t357 + t360);
         let t367 = 0.00000000000000006123233995736766 * t365;
         let t368 = p.a1_q5_origin_z * t350 + 2.0 * p.a1_q5_origin_z * t354;
@@ -3033,6 +3181,7 @@ pub fn dynamics_terms(
         let t378 = p.a1_q4_inertia_zz
             + (t367 + s_a1_q5 * (0.00000000000000006123233995736766 * t338 + t358 + t345)
                     + c_a1_q5 * (0.00000000000000006123233995736766 * t342 + t355 + t347));
+        h[9][9] = t378;
         let t379 = p.a1_q4_mass + t349;
         let t380 = p.a1_q4_origin_x * t379;
         let t381 = t50 + (t354 + t350);
@@ -3074,9 +3223,11 @@ pub fn dynamics_terms(
                         - s_a1_q4 * (0.00000000000000006123233995736766 * t370 - t393 - t375)
                         - c_a1_q4 * (0.00000000000000006123233995736766 * t372 - t390 - t377))
                     - t379 * t41 - 2.0 * t402 + t403);
+        h[8][8] = t410;
         let t411 = p.a1_q3_mass + t379;
         let t412 = p.a1_q3_origin_x * t411;
         let t413 = t39 + t388;
+        g[8] = -(t38 * t406 - t37 * t413);
         let t414 = t40 + (t389 + p.a1_q4_origin_z * t379);
         let t415 = c_a1_q3 * t406 - s_a1_q3 * t413;
         let t416 = c_a1_q2 * t415;
@@ -3104,6 +3255,7 @@ pub fn dynamics_terms(
         let t435 = -p.a1_q2_com_z * t30 + t424;
         let t436 = c_a1_q2 * t435;
         let t437 = (p.a1_q2_inertia_zz + t169 - p.a1_q2_com_z * t31) + (t410 + t427);
+        h[7][7] = t437;
         let t438 = p.a1_q2_mass + t411;
         let t439 = p.a1_mount_x * t438;
         let t440 = p.a1_mount_y * t438;
@@ -3111,6 +3263,7 @@ pub fn dynamics_terms(
         let t442 = t29 + (t415 + t412);
         let t443 = s_a1_q2 * t442;
         let t444 = t30 + t417;
+        g[7] = -(t26 * t442 - t25 * t444);
         let t445 = c_a1_q2 * t444;
         let t446 = t31 + t414;
         let t447 = c_a1_q2 * t442;
@@ -3118,6 +3271,7 @@ pub fn dynamics_terms(
         let t449 = t447 - t448;
         let t450 = t443 + t445;
         let t451 = -t446 + 0.00000000000000006123233995736766 * (t443 + t445);
+        g[6] = -(t21 * t449 - t20 * t451);
         let t452 = 0.00000000000000006123233995736766 * t446 + t450;
         let t453 = s_a1_q2 * t430;
         let t454 = c_a1_q2 * t428 - t453;
@@ -3130,6 +3284,8 @@ pub fn dynamics_terms(
         let t461 = c_a1_q2 * (-t435 + 0.00000000000000006123233995736766 * (t453 + t434));
         let t462 = -t437 + 0.00000000000000006123233995736766 * (t432 + t436);
         let t463 = 0.00000000000000006123233995736766 * t437 + t432 + t436;
+        h[6][7] = t463;
+        h[7][6] = t463;
         let t464 = -t459 + 0.00000000000000006123233995736766 * (t455 + t458);
         let t465 = p.a1_q2_origin_z * t441 + 2.0 * p.a1_q2_origin_z * t452;
         let t466 = (c_a1_q2 * t454 - s_a1_q2 * t457) + t465;
@@ -3143,6 +3299,7 @@ pub fn dynamics_terms(
             + (0.00000000000000006123233995736766 * t463
                     + s_a1_q2 * (0.00000000000000006123233995736766 * t431 + t456 + t429)
                     + c_a1_q2 * (0.00000000000000006123233995736766 * t435 + t453 + t434));
+        h[6][6] = t471;
         let t472 = c_a1_q1 * t449 - s_a1_q1 * t451;
         let t473 = s_a1_q1 * t449 + c_a1_q1 * t451;
         let t474 = s_a1_q1 * t464;
@@ -3170,33 +3327,110 @@ pub fn dynamics_terms(
                         - p.a2_mount_y * t291 - 2.0 * t331 + t333))
             + ((s_a1_q1 * (t476 + s_a1_q1 * t466) + c_a1_q1 * (t474 + c_a1_q1 * t468))
                     - p.a1_mount_y * t440 - 2.0 * t480 + t482);
+        h[5][5] = t487;
         let t488 = (t329 - p.a2_mount_z * t291 - p.a2_mount_y * t321 - p.a2_mount_z * t324)
             + (t478 - p.a1_mount_z * t440 - p.a1_mount_y * t470 - p.a1_mount_z * t473);
         let t489 = (p.platform_inertia_zz + (t322 - t289 * t63 - 2.0 * t332 + t333))
             + (t471 - t438 * t14 - 2.0 * t481 + t482);
         let t490 = (p.platform_mass + t289) + t438;
+        h[0][0] = t490;
+        h[1][1] = t490;
+        h[2][2] = t490;
+        g[2] = -p.gravity_z * t490 + (-t127 - t125 - t123 - t121);
         let t491 = (t323 + t290) + (t472 + t439);
         let t492 = (t324 + t291) + (t473 + t440);
         let t493 = c_roll * t492;
         let t494 = (t321 + p.a2_mount_z * t289) + (t470 + p.a1_mount_z * t438);
+        g[5] = -(-t13 * t491 - t12 * t494)
+            + (c_pitch * (c_roll * p.rear_right_point_x * t127
+                        + c_roll * p.rear_left_point_x * t125
+                        + c_roll * p.front_right_point_x * t123
+                        + c_roll * p.front_left_point_x * t121)
+                    - s_pitch * (-c_roll * p.rear_right_point_z * t127
+                            - c_roll * p.rear_left_point_z * t125
+                            - c_roll * p.front_right_point_z * t123
+                            - c_roll * p.front_left_point_z * t121));
         let t495 = c_pitch * t491 + s_pitch * t494;
         let t496 = c_pitch * t494 - s_pitch * t491;
+        g[4] = -(p.gravity_z * t493 - t496 * t1)
+            + (c_roll * (-p.rear_right_point_y * t127 - p.rear_left_point_y * t125
+                        - p.front_right_point_y * t123 - p.front_left_point_y * t121)
+                    - s_roll * (s_pitch * p.rear_right_point_x * t127
+                            + s_pitch * p.rear_left_point_x * t125
+                            + s_pitch * p.front_right_point_x * t123
+                            + s_pitch * p.front_left_point_x * t121
+                            - c_pitch * p.rear_right_point_z * t127
+                            - c_pitch * p.rear_left_point_z * t125
+                            - c_pitch * p.front_right_point_z * t123
+                            - c_pitch * p.front_left_point_z * t121));
         let t497 = s_pitch * t486;
         let t498 = c_pitch * t484 + t497;
         let t499 = c_pitch * t485 + s_pitch * t488;
+        h[4][5] = t499;
+        h[5][4] = t499;
         let t500 = c_pitch * t486;
         let t501 = t500 + s_pitch * t489;
+        let h_3_4 = s_roll * t499 + c_roll * (c_pitch * t501 - s_pitch * t498);
+        h[3][4] = h_3_4;
+        h[4][3] = h_3_4;
+        h[4][4] = c_pitch * t498 + s_pitch * t501;
         let t502 = c_pitch * t488 - s_pitch * t485;
         let t503 = t493 - s_roll * t496;
+        let h_0_3 = -s_yaw * t495 - c_yaw * t503;
+        h[0][3] = h_0_3;
+        h[3][0] = h_0_3;
+        let h_1_3 = c_yaw * t495 - s_yaw * t503;
+        h[1][3] = h_1_3;
+        h[3][1] = h_1_3;
+        h[2][4] = t503;
+        h[4][2] = t503;
         let t504 = c_roll * t502 + s_roll * t487;
+        h[3][3] = s_roll * t504
+            + c_roll * (s_roll * t502
+                    + c_roll * (c_pitch * (-t497 + c_pitch * t489)
+                            - s_pitch * (t500 - s_pitch * t484)));
+        h[3][5] = t504;
+        h[5][3] = t504;
         let t505 = -s_roll * t492 - c_roll * t496;
+        let h_0_4 = -s_yaw * t505;
+        h[0][4] = h_0_4;
+        h[4][0] = h_0_4;
+        let h_1_4 = c_yaw * t505;
+        h[1][4] = h_1_4;
+        h[4][1] = h_1_4;
         let t506 = -t495;
+        let h_2_5 = c_roll * t506;
+        h[2][5] = h_2_5;
+        h[5][2] = h_2_5;
         let t507 = s_roll * t506;
+        let h_0_5 = c_yaw * t496 + s_yaw * t507;
+        h[0][5] = h_0_5;
+        h[5][0] = h_0_5;
+        let h_1_5 = s_yaw * t496 - c_yaw * t507;
+        h[1][5] = h_1_5;
+        h[5][1] = h_1_5;
         let t508 = -t473;
+        let h_2_6 = s_roll * t472 - t508 * t7;
+        h[2][6] = h_2_6;
+        h[6][2] = h_2_6;
         let t509 = t483;
         let t510 = t478 + p.a1_mount_z * t508;
+        h[5][6] = t510;
+        h[6][5] = t510;
         let t511 = t471 + (t479 - p.a1_mount_y * t508);
+        let h_3_6 = s_roll * t510 + c_roll * (c_pitch * t511 - s_pitch * t509);
+        h[3][6] = h_3_6;
+        h[6][3] = h_3_6;
+        let h_4_6 = c_pitch * t509 + s_pitch * t511;
+        h[4][6] = h_4_6;
+        h[6][4] = h_4_6;
         let t512 = c_roll * t472 + t508 * t8;
+        let h_0_6 = t508 * t5 - s_yaw * t512;
+        h[0][6] = h_0_6;
+        h[6][0] = h_0_6;
+        let h_1_6 = t508 * t6 + c_yaw * t512;
+        h[1][6] = h_1_6;
+        h[6][1] = h_1_6;
         let t513 = -t450;
         let t514 = 0.00000000000000006123233995736766 * (t447 - t448);
         let t515 = t459 - p.a1_q2_origin_z * t514;
@@ -3205,17 +3439,38 @@ pub fn dynamics_terms(
         let t518 = s_a1_q1 * t513 + c_a1_q1 * t514;
         let t519 = (c_a1_q1 * t515 - s_a1_q1 * t516) + (p.a1_mount_y * t449 - p.a1_mount_z * t518);
         let t520 = (s_a1_q1 * t515 + c_a1_q1 * t516) + (p.a1_mount_z * t517 - p.a1_mount_x * t449);
+        h[5][7] = t520;
+        h[7][5] = t520;
         let t521 = t463 + (p.a1_mount_x * t518 - p.a1_mount_y * t517);
+        let h_3_7 = s_roll * t520 + c_roll * (c_pitch * t521 - s_pitch * t519);
+        h[3][7] = h_3_7;
+        h[7][3] = h_3_7;
+        let h_4_7 = c_pitch * t519 + s_pitch * t521;
+        h[4][7] = h_4_7;
+        h[7][4] = h_4_7;
         let t522 = c_pitch * t517 + s_pitch * t449;
         let t523 = c_pitch * t449 - s_pitch * t517;
+        let h_2_7 = s_roll * t518 + c_roll * t523;
+        h[2][7] = h_2_7;
+        h[7][2] = h_2_7;
         let t524 = c_roll * t518 - s_roll * t523;
+        let h_0_7 = c_yaw * t522 - s_yaw * t524;
+        h[0][7] = h_0_7;
+        h[7][0] = h_0_7;
+        let h_1_7 = s_yaw * t522 + c_yaw * t524;
+        h[1][7] = h_1_7;
+        h[7][1] = h_1_7;
         let t525 = -t417;
         let t526 = s_a1_q2 * t525;
         let t527 = t410 + t426;
+        h[7][8] = t527;
+        h[8][7] = t527;
         let t528 = c_a1_q2 * t525 - s_a1_q2 * t415;
         let t529 = 0.00000000000000006123233995736766 * (t526 + t416);
         let t530 = t526 + t416;
         let t531 = 0.00000000000000006123233995736766 * t527 + t423 + t425;
+        h[6][8] = t531;
+        h[8][6] = t531;
         let t532 = (c_a1_q2 * t422 - s_a1_q2 * t424) - p.a1_q2_origin_z * t529;
         let t533 = (-t527 + 0.00000000000000006123233995736766 * (t423 + t425))
             + p.a1_q2_origin_z * t528;
@@ -3223,10 +3478,27 @@ pub fn dynamics_terms(
         let t535 = s_a1_q1 * t528 + c_a1_q1 * t529;
         let t536 = (c_a1_q1 * t532 - s_a1_q1 * t533) + (p.a1_mount_y * t530 - p.a1_mount_z * t535);
         let t537 = (s_a1_q1 * t532 + c_a1_q1 * t533) + (p.a1_mount_z * t534 - p.a1_mount_x * t530);
+        h[5][8] = t537;
+        h[8][5] = t537;
         let t538 = t531 + (p.a1_mount_x * t535 - p.a1_mount_y * t534);
+        let h_3_8 = s_roll * t537 + c_roll * (c_pitch * t538 - s_pitch * t536);
+        h[3][8] = h_3_8;
+        h[8][3] = h_3_8;
+        let h_4_8 = c_pitch * t536 + s_pitch * t538;
+        h[4][8] = h_4_8;
+        h[8][4] = h_4_8;
         let t539 = c_pitch * t534 + s_pitch * t530;
         let t540 = c_pitch * t530 - s_pitch * t534;
+        let h_2_8 = s_roll * t535 + c_roll * t540;
+        h[2][8] = h_2_8;
+        h[8][2] = h_2_8;
         let t541 = c_roll * t535 - s_roll * t540;
+        let h_0_8 = c_yaw * t539 - s_yaw * t541;
+        h[0][8] = h_0_8;
+        h[8][0] = h_0_8;
+        let h_1_8 = s_yaw * t539 + c_yaw * t541;
+        h[1][8] = h_1_8;
+        h[8][1] = h_1_8;
         let t542 = t386;
         let t543 = 0.00000000000000006123233995736766 * t382;
         let t544 = -t543 - 0.00000000000000006123233995736766 * t383;
@@ -3234,6 +3506,8 @@ pub fn dynamics_terms(
         let t546 = t396 - p.a1_q4_origin_z * t544;
         let t547 = t399 + (p.a1_q4_origin_z * t542 - p.a1_q4_origin_x * t545);
         let t548 = t400 + p.a1_q4_origin_x * t544;
+        h[8][9] = t548;
+        h[9][8] = t548;
         let t549 = c_a1_q3 * t542 - s_a1_q3 * t544;
         let t550 = s_a1_q2 * t549;
         let t551 = s_a1_q3 * t542 + c_a1_q3 * t544;
@@ -3243,10 +3517,14 @@ pub fn dynamics_terms(
         let t555 = (s_a1_q3 * t546 + c_a1_q3 * t547) - p.a1_q3_origin_x * t545;
         let t556 = c_a1_q2 * t555;
         let t557 = t548 + p.a1_q3_origin_x * t551;
+        h[7][9] = t557;
+        h[9][7] = t557;
         let t558 = c_a1_q2 * t549 - s_a1_q2 * t551;
         let t559 = -t545 + 0.00000000000000006123233995736766 * (t550 + t552);
         let t560 = 0.00000000000000006123233995736766 * t545 + t550 + t552;
         let t561 = 0.00000000000000006123233995736766 * t557 + t554 + t556;
+        h[6][9] = t561;
+        h[9][6] = t561;
         let t562 = (c_a1_q2 * t553 - s_a1_q2 * t555) - p.a1_q2_origin_z * t559;
         let t563 = (-t557 + 0.00000000000000006123233995736766 * (t554 + t556))
             + p.a1_q2_origin_z * t558;
@@ -3254,10 +3532,27 @@ pub fn dynamics_terms(
         let t565 = s_a1_q1 * t558 + c_a1_q1 * t559;
         let t566 = (c_a1_q1 * t562 - s_a1_q1 * t563) + (p.a1_mount_y * t560 - p.a1_mount_z * t565);
         let t567 = (s_a1_q1 * t562 + c_a1_q1 * t563) + (p.a1_mount_z * t564 - p.a1_mount_x * t560);
+        h[5][9] = t567;
+        h[9][5] = t567;
         let t568 = t561 + (p.a1_mount_x * t565 - p.a1_mount_y * t564);
+        let h_3_9 = s_roll * t567 + c_roll * (c_pitch * t568 - s_pitch * t566);
+        h[3][9] = h_3_9;
+        h[9][3] = h_3_9;
+        let h_4_9 = c_pitch * t566 + s_pitch * t568;
+        h[4][9] = h_4_9;
+        h[9][4] = h_4_9;
         let t569 = c_pitch * t564 + s_pitch * t560;
         let t570 = c_pitch * t560 - s_pitch * t564;
+        let h_2_9 = s_roll * t565 + c_roll * t570;
+        h[2][9] = h_2_9;
+        h[9][2] = h_2_9;
         let t571 = c_roll * t565 - s_roll * t570;
+        let h_0_9 = c_yaw * t569 - s_yaw * t571;
+        h[0][9] = h_0_9;
+        h[9][0] = h_0_9;
+        let h_1_9 = s_yaw * t569 + c_yaw * t571;
+        h[1][9] = h_1_9;
+        h[9][1] = h_1_9;
         let t572 = t361 + 0.00000000000000006123233995736766 * t369;
         let t573 = s_a1_q4 * t572;
         let t574 = t364 - p.a1_q5_origin_z * t183;
@@ -3271,6 +3566,8 @@ pub fn dynamics_terms(
         let t581 = (t365 + 0.00000000000000006123233995736766 * (t573 + t575))
             + (p.a1_q4_origin_z * t576 - p.a1_q4_origin_x * t579);
         let t582 = (t367 - t573 - t575) + p.a1_q4_origin_x * t578;
+        h[8][10] = t582;
+        h[10][8] = t582;
         let t583 = c_a1_q3 * t576 - s_a1_q3 * t578;
         let t584 = s_a1_q2 * t583;
         let t585 = s_a1_q3 * t576 + c_a1_q3 * t578;
@@ -3280,10 +3577,14 @@ pub fn dynamics_terms(
         let t589 = (s_a1_q3 * t580 + c_a1_q3 * t581) - p.a1_q3_origin_x * t579;
         let t590 = c_a1_q2 * t589;
         let t591 = t582 + p.a1_q3_origin_x * t585;
+        h[7][10] = t591;
+        h[10][7] = t591;
         let t592 = c_a1_q2 * t583 - s_a1_q2 * t585;
         let t593 = -t579 + 0.00000000000000006123233995736766 * (t584 + t586);
         let t594 = 0.00000000000000006123233995736766 * t579 + t584 + t586;
         let t595 = 0.00000000000000006123233995736766 * t591 + t588 + t590;
+        h[6][10] = t595;
+        h[10][6] = t595;
         let t596 = (c_a1_q2 * t587 - s_a1_q2 * t589) - p.a1_q2_origin_z * t593;
         let t597 = (-t591 + 0.00000000000000006123233995736766 * (t588 + t590))
             + p.a1_q2_origin_z * t592;
@@ -3291,15 +3592,49 @@ pub fn dynamics_terms(
         let t599 = s_a1_q1 * t592 + c_a1_q1 * t593;
         let t600 = (c_a1_q1 * t596 - s_a1_q1 * t597) + (p.a1_mount_y * t594 - p.a1_mount_z * t599);
         let t601 = (s_a1_q1 * t596 + c_a1_q1 * t597) + (p.a1_mount_z * t598 - p.a1_mount_x * t594);
+        h[5][10] = t601;
+        h[10][5] = t601;
         let t602 = t595 + (p.a1_mount_x * t599 - p.a1_mount_y * t598);
+        let h_3_10 = s_roll * t601 + c_roll * (c_pitch * t602 - s_pitch * t600);
+        h[3][10] = h_3_10;
+        h[10][3] = h_3_10;
+        let h_4_10 = c_pitch * t600 + s_pitch * t602;
+        h[4][10] = h_4_10;
+        h[10][4] = h_4_10;
         let t603 = c_pitch * t598 + s_pitch * t594;
         let t604 = c_pitch * t594 - s_pitch * t598;
+        let h_2_10 = s_roll * t599 + c_roll * t604;
+        h[2][10] = h_2_10;
+        h[10][2] = h_2_10;
         let t605 = c_roll * t599 - s_roll * t604;
+        let h_0_10 = c_yaw * t603 - s_yaw * t605;
+        h[0][10] = h_0_10;
+        h[10][0] = h_0_10;
+        let h_1_10 = s_yaw * t603 + c_yaw * t605;
+        h[1][10] = h_1_10;
+        h[10][1] = h_1_10;
         let t606 = -t324;
+        let h_2_12 = s_roll * t323 - t606 * t7;
+        h[2][12] = h_2_12;
+        h[12][2] = h_2_12;
         let t607 = t334;
         let t608 = t329 + p.a2_mount_z * t606;
+        h[5][12] = t608;
+        h[12][5] = t608;
         let t609 = t322 + (t330 - p.a2_mount_y * t606);
+        let h_3_12 = s_roll * t608 + c_roll * (c_pitch * t609 - s_pitch * t607);
+        h[3][12] = h_3_12;
+        h[12][3] = h_3_12;
+        let h_4_12 = c_pitch * t607 + s_pitch * t609;
+        h[4][12] = h_4_12;
+        h[12][4] = h_4_12;
         let t610 = c_roll * t323 + t606 * t8;
+        let h_0_12 = t606 * t5 - s_yaw * t610;
+        h[0][12] = h_0_12;
+        h[12][0] = h_0_12;
+        let h_1_12 = t606 * t6 + c_yaw * t610;
+        h[1][12] = h_1_12;
+        h[12][1] = h_1_12;
         let t611 = -t301;
         let t612 = 0.00000000000000006123233995736766 * (t298 - t299);
         let t613 = t310 - p.a2_q2_origin_z * t612;
@@ -3308,17 +3643,38 @@ pub fn dynamics_terms(
         let t616 = s_a2_q1 * t611 + c_a2_q1 * t612;
         let t617 = (c_a2_q1 * t613 - s_a2_q1 * t614) + (p.a2_mount_y * t300 - p.a2_mount_z * t616);
         let t618 = (s_a2_q1 * t613 + c_a2_q1 * t614) + (p.a2_mount_z * t615 - p.a2_mount_x * t300);
+        h[5][13] = t618;
+        h[13][5] = t618;
         let t619 = t314 + (p.a2_mount_x * t616 - p.a2_mount_y * t615);
+        let h_3_13 = s_roll * t618 + c_roll * (c_pitch * t619 - s_pitch * t617);
+        h[3][13] = h_3_13;
+        h[13][3] = h_3_13;
+        let h_4_13 = c_pitch * t617 + s_pitch * t619;
+        h[4][13] = h_4_13;
+        h[13][4] = h_4_13;
         let t620 = c_pitch * t615 + s_pitch * t300;
         let t621 = c_pitch * t300 - s_pitch * t615;
+        let h_2_13 = s_roll * t616 + c_roll * t621;
+        h[2][13] = h_2_13;
+        h[13][2] = h_2_13;
         let t622 = c_roll * t616 - s_roll * t621;
+        let h_0_13 = c_yaw * t620 - s_yaw * t622;
+        h[0][13] = h_0_13;
+        h[13][0] = h_0_13;
+        let h_1_13 = s_yaw * t620 + c_yaw * t622;
+        h[1][13] = h_1_13;
+        h[13][1] = h_1_13;
         let t623 = -t268;
         let t624 = s_a2_q2 * t623;
         let t625 = t261 + t277;
+        h[13][14] = t625;
+        h[14][13] = t625;
         let t626 = c_a2_q2 * t623 - s_a2_q2 * t266;
         let t627 = 0.00000000000000006123233995736766 * (t624 + t267);
         let t628 = t624 + t267;
         let t629 = 0.00000000000000006123233995736766 * t625 + t274 + t276;
+        h[12][14] = t629;
+        h[14][12] = t629;
         let t630 = (c_a2_q2 * t273 - s_a2_q2 * t275) - p.a2_q2_origin_z * t627;
         let t631 = (-t625 + 0.00000000000000006123233995736766 * (t274 + t276))
             + p.a2_q2_origin_z * t626;
@@ -3326,10 +3682,27 @@ pub fn dynamics_terms(
         let t633 = s_a2_q1 * t626 + c_a2_q1 * t627;
         let t634 = (c_a2_q1 * t630 - s_a2_q1 * t631) + (p.a2_mount_y * t628 - p.a2_mount_z * t633);
         let t635 = (s_a2_q1 * t630 + c_a2_q1 * t631) + (p.a2_mount_z * t632 - p.a2_mount_x * t628);
+        h[5][14] = t635;
+        h[14][5] = t635;
         let t636 = t629 + (p.a2_mount_x * t633 - p.a2_mount_y * t632);
+        let h_3_14 = s_roll * t635 + c_roll * (c_pitch * t636 - s_pitch * t634);
+        h[3][14] = h_3_14;
+        h[14][3] = h_3_14;
+        let h_4_14 = c_pitch * t634 + s_pitch * t636;
+        h[4][14] = h_4_14;
+        h[14][4] = h_4_14;
         let t637 = c_pitch * t632 + s_pitch * t628;
         let t638 = c_pitch * t628 - s_pitch * t632;
+        let h_2_14 = s_roll * t633 + c_roll * t638;
+        h[2][14] = h_2_14;
+        h[14][2] = h_2_14;
         let t639 = c_roll * t633 - s_roll * t638;
+        let h_0_14 = c_yaw * t637 - s_yaw * t639;
+        h[0][14] = h_0_14;
+        h[14][0] = h_0_14;
+        let h_1_14 = s_yaw * t637 + c_yaw * t639;
+        h[1][14] = h_1_14;
+        h[14][1] = h_1_14;
         let t640 = t237;
         let t641 = 0.00000000000000006123233995736766 * t233;
         let t642 = -t641 - 0.00000000000000006123233995736766 * t234;
@@ -3337,6 +3710,8 @@ pub fn dynamics_terms(
         let t644 = t247 - p.a2_q4_origin_z * t642;
         let t645 = t250 + (p.a2_q4_origin_z * t640 - p.a2_q4_origin_x * t643);
         let t646 = t251 + p.a2_q4_origin_x * t642;
+        h[14][15] = t646;
+        h[15][14] = t646;
         let t647 = c_a2_q3 * t640 - s_a2_q3 * t642;
         let t648 = s_a2_q2 * t647;
         let t649 = s_a2_q3 * t640 + c_a2_q3 * t642;
@@ -3346,10 +3721,14 @@ pub fn dynamics_terms(
         let t653 = (s_a2_q3 * t644 + c_a2_q3 * t645) - p.a2_q3_origin_x * t643;
         let t654 = c_a2_q2 * t653;
         let t655 = t646 + p.a2_q3_origin_x * t649;
+        h[13][15] = t655;
+        h[15][13] = t655;
         let t656 = c_a2_q2 * t647 - s_a2_q2 * t649;
         let t657 = -t643 + 0.00000000000000006123233995736766 * (t648 + t650);
         let t658 = 0.00000000000000006123233995736766 * t643 + t648 + t650;
         let t659 = 0.00000000000000006123233995736766 * t655 + t652 + t654;
+        h[12][15] = t659;
+        h[15][12] = t659;
         let t660 = (c_a2_q2 * t651 - s_a2_q2 * t653) - p.a2_q2_origin_z * t657;
         let t661 = (-t655 + 0.00000000000000006123233995736766 * (t652 + t654))
             + p.a2_q2_origin_z * t656;
@@ -3357,10 +3736,27 @@ pub fn dynamics_terms(
         let t663 = s_a2_q1 * t656 + c_a2_q1 * t657;
         let t664 = (c_a2_q1 * t660 - s_a2_q1 * t661) + (p.a2_mount_y * t658 - p.a2_mount_z * t663);
         let t665 = (s_a2_q1 * t660 + c_a2_q1 * t661) + (p.a2_mount_z * t662 - p.a2_mount_x * t658);
+        h[5][15] = t665;
+        h[15][5] = t665;
         let t666 = t659 + (p.a2_mount_x * t663 - p.a2_mount_y * t662);
+        let h_3_15 = s_roll * t665 + c_roll * (c_pitch * t666 - s_pitch * t664);
+        h[3][15] = h_3_15;
+        h[15][3] = h_3_15;
+        let h_4_15 = c_pitch * t664 + s_pitch * t666;
+        h[4][15] = h_4_15;
+        h[15][4] = h_4_15;
         let t667 = c_pitch * t662 + s_pitch * t658;
         let t668 = c_pitch * t658 - s_pitch * t662;
+        let h_2_15 = s_roll * t663 + c_roll * t668;
+        h[2][15] = h_2_15;
+        h[15][2] = h_2_15;
         let t669 = c_roll * t663 - s_roll * t668;
+        let h_0_15 = c_yaw * t667 - s_yaw * t669;
+        h[0][15] = h_0_15;
+        h[15][0] = h_0_15;
+        let h_1_15 = s_yaw * t667 + c_yaw * t669;
+        h[1][15] = h_1_15;
+        h[15][1] = h_1_15;
         let t670 = t212 + 0.00000000000000006123233995736766 * t220;
         let t671 = s_a2_q4 * t670;
         let t672 = t215 - p.a2_q5_origin_z * t202;
@@ -3374,6 +3770,8 @@ pub fn dynamics_terms(
         let t679 = (t216 + 0.00000000000000006123233995736766 * (t671 + t673))
             + (p.a2_q4_origin_z * t674 - p.a2_q4_origin_x * t677);
         let t680 = (t218 - t671 - t673) + p.a2_q4_origin_x * t676;
+        h[14][16] = t680;
+        h[16][14] = t680;
         let t681 = c_a2_q3 * t674 - s_a2_q3 * t676;
         let t682 = s_a2_q2 * t681;
         let t683 = s_a2_q3 * t674 + c_a2_q3 * t676;
@@ -3383,10 +3781,14 @@ pub fn dynamics_terms(
         let t687 = (s_a2_q3 * t678 + c_a2_q3 * t679) - p.a2_q3_origin_x * t677;
         let t688 = c_a2_q2 * t687;
         let t689 = t680 + p.a2_q3_origin_x * t683;
+        h[13][16] = t689;
+        h[16][13] = t689;
         let t690 = c_a2_q2 * t681 - s_a2_q2 * t683;
         let t691 = -t677 + 0.00000000000000006123233995736766 * (t682 + t684);
         let t692 = 0.00000000000000006123233995736766 * t677 + t682 + t684;
         let t693 = 0.00000000000000006123233995736766 * t689 + t686 + t688;
+        h[12][16] = t693;
+        h[16][12] = t693;
         let t694 = (c_a2_q2 * t685 - s_a2_q2 * t687) - p.a2_q2_origin_z * t691;
         let t695 = (-t689 + 0.00000000000000006123233995736766 * (t686 + t688))
             + p.a2_q2_origin_z * t690;
@@ -3394,10 +3796,27 @@ pub fn dynamics_terms(
         let t697 = s_a2_q1 * t690 + c_a2_q1 * t691;
         let t698 = (c_a2_q1 * t694 - s_a2_q1 * t695) + (p.a2_mount_y * t692 - p.a2_mount_z * t697);
         let t699 = (s_a2_q1 * t694 + c_a2_q1 * t695) + (p.a2_mount_z * t696 - p.a2_mount_x * t692);
+        h[5][16] = t699;
+        h[16][5] = t699;
         let t700 = t693 + (p.a2_mount_x * t697 - p.a2_mount_y * t696);
+        let h_3_16 = s_roll * t699 + c_roll * (c_pitch * t700 - s_pitch * t698);
+        h[3][16] = h_3_16;
+        h[16][3] = h_3_16;
+        let h_4_16 = c_pitch * t698 + s_pitch * t700;
+        h[4][16] = h_4_16;
+        h[16][4] = h_4_16;
         let t701 = c_pitch * t696 + s_pitch * t692;
         let t702 = c_pitch * t692 - s_pitch * t696;
+        let h_2_16 = s_roll * t697 + c_roll * t702;
+        h[2][16] = h_2_16;
+        h[16][2] = h_2_16;
         let t703 = c_roll * t697 - s_roll * t702;
+        let h_0_16 = c_yaw * t701 - s_yaw * t703;
+        h[0][16] = h_0_16;
+        h[16][0] = h_0_16;
+        let h_1_16 = s_yaw * t701 + c_yaw * t703;
+        h[1][16] = h_1_16;
+        h[16][1] = h_1_16;
         let t704 = yaw_dot * t0;
         let t705 = roll_dot * t2;
         let t706 = s_pitch * t705 - pitch_dot * w_platform_z;
@@ -3587,6 +4006,7 @@ pub fn dynamics_terms(
                 + (-w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z - w_a2_q6_x * w_a2_q6_x * p.a2_q6_com_z));
         let t814 = p.a2_q6_inertia_zz * (0.00000000000000006123233995736766 * t785 + t787)
             + (p.a2_q6_inertia_yy * t105 - p.a2_q6_inertia_xx * t105);
+        c[17] = t814;
         let t815 = -t812 * t110
             + (p.a2_q6_inertia_xx * t791 + (p.a2_q6_inertia_zz * t107 - p.a2_q6_inertia_yy * t107));
         let t816 = s_a2_q6 * t815;
@@ -3618,6 +4038,7 @@ pub fn dynamics_terms(
         let t830 = (p.a1_q6_inertia_zz * t747
                 + (p.a1_q6_inertia_yy * t58 - p.a1_q6_inertia_xx * t58))
             + (p.object_inertia_zz * t747 + (p.object_inertia_yy * t58 - p.object_inertia_xx * t58));
+        c[11] = t830;
         let t831 = t811 * t109;
         let t832 = t812 * t108;
         let t833 = p.a2_q5_mass * t788 + (t811 * t108 - t812 * t109);
@@ -3637,141 +4058,121 @@ pub fn dynamics_terms(
         let t842 = (p.a2_q5_inertia_zz * t785
                 + (p.a2_q5_inertia_yy * t99 - p.a2_q5_inertia_xx * t99))
             + (0.00000000000000006123233995736766 * t814 - t816 - t818);
+        c[16] = t842;
         let t843 = c_a2_q5 * t833 - s_a2_q5 * t835;
-        let t844 = -t837 + 0.00000000000000006123233995736766 * (t834 + t836);
-        let t845 = p.a2_q4_mass * t809 + t843;
-        let t846 = s_a2_q4 * t845;
-        let t847 = p.a2_q4_mass * t810 + t844;
-        let t848 = c_a2_q4 * t847;
-        let t849 = p.a2_q4_mass * (t781 + (-p.a2_q4_com_z * t92 - p.a2_q4_com_z * t90))
-            + (0.00000000000000006123233995736766 * t837 + t834 + t836);
-        let t850 = (-t810 * t98
-                + (p.a2_q4_inertia_xx * t777
-                        + (p.a2_q4_inertia_zz * t94 - p.a2_q4_inertia_yy * t94)))
-            + ((c_a2_q5 * t838 - s_a2_q5 * t840) - p.a2_q5_origin_z * t844);
-        let t851 = s_a2_q4 * t850;
-        let t852 = (t809 * t98
-                + (p.a2_q4_inertia_yy * t778
-                        + (p.a2_q4_inertia_xx * t93 - p.a2_q4_inertia_zz * t93)))
-            + ((-t842 + 0.00000000000000006123233995736766 * (t839 + t841))
-                    + p.a2_q5_origin_z * t843);
-        let t853 = c_a2_q4 * t852;
-        let t854 = (p.a2_q4_inertia_zz * t776
-                + (p.a2_q4_inertia_yy * t91 - p.a2_q4_inertia_xx * t91))
-            + (0.00000000000000006123233995736766 * t842 + t839 + t841);
-        let t855 = c_a2_q4 * t845 - s_a2_q4 * t847;
-        let t856 = t849 + 0.00000000000000006123233995736766 * (t846 + t848);
-        let t857 = 0.00000000000000006123233995736766 * t849 - t846 - t848;
-        let t858 = p.a2_q3_mass * t806 + t855;
-        let t859 = p.a2_q3_mass * t807 + t856;
-        let t860 = p.a2_q3_mass * t808 + t857;
-        let t861 = ((t808 * t87 - t807 * t88)
-                + (p.a2_q3_inertia_xx * t769
-                        + (p.a2_q3_inertia_zz * t84 - p.a2_q3_inertia_yy * t84)))
-            + ((c_a2_q4 * t850 - s_a2_q4 * t852) - p.a2_q4_origin_z * t856);
-        let t862 = (t806 * t88
-                + (p.a2_q3_inertia_yy * t770
-                        + (p.a2_q3_inertia_xx * t83 - p.a2_q3_inertia_zz * t83)))
-            + ((t854 + 0.00000000000000006123233995736766 * (t851 + t853))
-                    + (p.a2_q4_origin_z * t855 - p.a2_q4_origin_x * t857));
-        let t863 = (-t806 * t87
-                + (p.a2_q3_inertia_zz * t760
-                        + (p.a2_q3_inertia_yy * t81 - p.a2_q3_inertia_xx * t81)))
-            + ((0.00000000000000006123233995736766 * t854 - t851 - t853) + p.a2_q4_origin_x * t856);
-        let t864 = s_a2_q3 * t858 + c_a2_q3 * t859;
-        let t865 = p.a2_q2_mass * t803 + (c_a2_q3 * t858 - s_a2_q3 * t859);
-        let t866 = s_a2_q2 * t865;
-        let t867 = p.a2_q2_mass * t804 + t864;
-        let t868 = c_a2_q2 * t867;
-        let t869 = p.a2_q2_mass * t805 + t860;
-        let t870 = ((t805 * t78 - t804 * t79)
-                + (p.a2_q2_inertia_xx * t761
-                        + (p.a2_q2_inertia_zz * t73 - p.a2_q2_inertia_yy * t73)))
-            + (c_a2_q3 * t861 - s_a2_q3 * t862);
-        let t871 = s_a2_q2 * t870;
-        let t872 = ((t803 * t79 - t805 * t77)
-                + (p.a2_q2_inertia_yy * t762
-                        + (p.a2_q2_inertia_xx * t72 - p.a2_q2_inertia_zz * t72)))
-            + ((s_a2_q3 * t861 + c_a2_q3 * t862) - p.a2_q3_origin_x * t860);
-        let t873 = c_a2_q2 * t872;
-        let t874 = ((t804 * t77 - t803 * t78)
-                + (p.a2_q2_inertia_zz * t760
-                        + (p.a2_q2_inertia_yy * t71 - p.a2_q2_inertia_xx * t71)))
-            + (t863 + p.a2_q3_origin_x * t864);
-        let t875 = c_a2_q2 * t865 - s_a2_q2 * t867;
-        let t876 = -t869 + 0.00000000000000006123233995736766 * (t866 + t868);
-        let t877 = 0.00000000000000006123233995736766 * t869 + t866 + t868;
-        let t878 = p.a2_q1_inertia_zz * t68
-            + ((c_a2_q2 * t870 - s_a2_q2 * t872) - p.a2_q2_origin_z * t876);
-        let t879 = -p.a2_q1_inertia_zz * t67
-            + ((-t874 + 0.00000000000000006123233995736766 * (t871 + t873))
-                    + p.a2_q2_origin_z * t875);
-        let t880 = p.a2_q1_inertia_zz * t707
-            + (0.00000000000000006123233995736766 * t874 + t871 + t873);
-        let t881 = c_a2_q1 * t875 - s_a2_q1 * t876;
-        let t882 = s_a2_q1 * t875 + c_a2_q1 * t876;
-        let t883 = p.a1_q5_mass * t744 + (c_a1_q6 * t821 - s_a1_q6 * t823);
-        let t884 = s_a1_q5 * t883;
-        let t885 = p.a1_q5_mass * t745
-            + (t825 + 0.00000000000000006123233995736766 * (t822 + t824));
-        let t886 = c_a1_q5 * t885;
-        let t887 = p.a1_q5_mass * t746 + (0.00000000000000006123233995736766 * t825 - t822 - t824);
-        let t888 = (p.a1_q5_inertia_xx * t742
-                + (p.a1_q5_inertia_zz * t53 - p.a1_q5_inertia_yy * t53))
-            + (c_a1_q6 * t826 - s_a1_q6 * t828);
-        let t889 = s_a1_q5 * t888;
-        let t890 = (p.a1_q5_inertia_yy * t743
-                + (p.a1_q5_inertia_xx * t52 - p.a1_q5_inertia_zz * t52))
-            + (t830 + 0.00000000000000006123233995736766 * (t827 + t829));
-        let t891 = c_a1_q5 * t890;
-        let t892 = (p.a1_q5_inertia_zz * t741
-                + (p.a1_q5_inertia_yy * t51 - p.a1_q5_inertia_xx * t51))
-            + (0.00000000000000006123233995736766 * t830 - t827 - t829);
-        let t893 = c_a1_q5 * t883 - s_a1_q5 * t885;
-        let t894 = -t887 + 0.00000000000000006123233995736766 * (t884 + t886);
-        let t895 = p.a1_q4_mass * t799 + t893;
-        let t896 = s_a1_q4 * t895;
-        let t897 = p.a1_q4_mass * t800 + t894;
-        let t898 = c_a1_q4 * t897;
-        let t899 = p.a1_q4_mass * (t737 + (-p.a1_q4_com_z * t44 - p.a1_q4_com_z * t42))
-            + (0.00000000000000006123233995736766 * t887 + t884 + t886);
-        let t900 = (-t800 * t50
-                + (p.a1_q4_inertia_xx * t733
-                        + (p.a1_q4_inertia_zz * t46 - p.a1_q4_inertia_yy * t46)))
-            + ((c_a1_q5 * t888 - s_a1_q5 * t890) - p.a1_q5_origin_z * t894);
-        let t901 = s_a1_q4 * t900;
-        let t902 = (t799 * t50
-                + (p.a1_q4_inertia_yy * t734
-                        + (p.a1_q4_inertia_xx * t45 - p.a1_q4_inertia_zz * t45)))
-            + ((-t892 + 0.00000000000000006123233995736766 * (t889 + t891))
-                    + p.a1_q5_origin_z * t893);
-        let t903 = c_a1_q4 * t902;
-        let t904 = (p.a1_q4_inertia_zz * t732
-                + (p.a1_q4_inertia_yy * t43 - p.a1_q4_inertia_xx * t43))
-            + (0.00000000000000006123233995736766 * t892 + t889 + t891);
-        let t905 = c_a1_q4 * t895 - s_a1_q4 * t897;
         (
-            s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, t9, t10,
-            t11, t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22, t23, t24,
-            t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39, t40,
-            s_a1_q4, c_a1_q4, t48, t49, s_a1_q5, c_a1_q5, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76,
-            t85, t86, t96, t97, s_a2_q5, c_a2_q5, t110, t121, t122, t123, t124, t125, t126, t127,
-            t128, t129, t130, t132, t135, t139, t146, t149, t150, t153, t157, t164, t167, t168,
-            t182, t184, t198, t201, t203, t216, t229, t257, t261, t264, t288, t293, t295, t300,
-            t302, t314, t322, t323, t348, t352, t365, t378, t406, t410, t413, t437, t442, t444,
-            t449, t451, t463, t471, t472, t484, t487, t489, t490, t491, t493, t494, t495, t496,
-            t497, t498, t499, t500, t501, t502, t503, t504, t505, t506, t507, t508, t509, t510,
-            t511, t512, t518, t519, t520, t521, t522, t523, t524, t527, t531, t535, t536, t537,
-            t538, t539, t540, t541, t548, t557, t561, t565, t566, t567, t568, t569, t570, t571,
-            t582, t591, t595, t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609,
-            t610, t616, t617, t618, t619, t620, t621, t622, t625, t629, t633, t634, t635, t636,
-            t637, t638, t639, t646, t655, t659, t663, t664, t665, t666, t667, t668, t669, t680,
-            t689, t693, t697, t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717,
-            t718, t725, t726, t793, t794, t795, t796, t797, t798, t814, t830, t842, t854, t863,
-            t874, t877, t878, t879, t880, t881, t882, t892, t896, t898, t899, t900, t901, t902,
-            t903, t904, t905,
+            s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t3, t4, t7, t8, t9, t10, t11, s_a1_q1,
+            c_a1_q1, t18, t19, s_a1_q2, c_a1_q2, t22, t23, t24, t29, t30, t31, s_a1_q3, c_a1_q3,
+            t33, t35, t36, t39, t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t50, s_a1_q5,
+            c_a1_q5, t51, t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t67, t68, s_a2_q2, c_a2_q2,
+            t71, t72, t73, t77, t78, t79, s_a2_q3, c_a2_q3, t81, t83, t84, t87, t88, s_a2_q4,
+            c_a2_q4, t90, t91, t92, t93, t94, t98, s_a2_q5, c_a2_q5, t122, t124, t126, t128, t704,
+            t706, t707, t716, t717, t718, t725, t726, t732, t733, t734, t737, t741, t742, t743,
+            t744, t745, t746, t760, t761, t762, t769, t770, t776, t777, t778, t781, t793, t794,
+            t795, t796, t797, t798, t799, t800, t803, t804, t805, t806, t807, t808, t809, t810,
+            t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t834, t836, t837, t838,
+            t839, t840, t841, t842, t843,
         )
     };
+    let t844 = -t837 + 0.00000000000000006123233995736766 * (t834 + t836);
+    let t845 = p.a2_q4_mass * t809 + t843;
+    let t846 = s_a2_q4 * t845;
+    let t847 = p.a2_q4_mass * t810 + t844;
+    let t848 = c_a2_q4 * t847;
+    let t849 = p.a2_q4_mass * (t781 + (-p.a2_q4_com_z * t92 - p.a2_q4_com_z * t90))
+        + (0.00000000000000006123233995736766 * t837 + t834 + t836);
+    let t850 = (-t810 * t98
+            + (p.a2_q4_inertia_xx * t777 + (p.a2_q4_inertia_zz * t94 - p.a2_q4_inertia_yy * t94)))
+        + ((c_a2_q5 * t838 - s_a2_q5 * t840) - p.a2_q5_origin_z * t844);
+    let t851 = s_a2_q4 * t850;
+    let t852 = (t809 * t98
+            + (p.a2_q4_inertia_yy * t778 + (p.a2_q4_inertia_xx * t93 - p.a2_q4_inertia_zz * t93)))
+        + ((-t842 + 0.00000000000000006123233995736766 * (t839 + t841)) + p.a2_q5_origin_z * t843);
+    let t853 = c_a2_q4 * t852;
+    let t854 = (p.a2_q4_inertia_zz * t776 + (p.a2_q4_inertia_yy * t91 - p.a2_q4_inertia_xx * t91))
+        + (0.00000000000000006123233995736766 * t842 + t839 + t841);
+    c[15] = t854;
+    let t855 = c_a2_q4 * t845 - s_a2_q4 * t847;
+    let t856 = t849 + 0.00000000000000006123233995736766 * (t846 + t848);
+    let t857 = 0.00000000000000006123233995736766 * t849 - t846 - t848;
+    let t858 = p.a2_q3_mass * t806 + t855;
+    let t859 = p.a2_q3_mass * t807 + t856;
+    let t860 = p.a2_q3_mass * t808 + t857;
+    let t861 = ((t808 * t87 - t807 * t88)
+            + (p.a2_q3_inertia_xx * t769 + (p.a2_q3_inertia_zz * t84 - p.a2_q3_inertia_yy * t84)))
+        + ((c_a2_q4 * t850 - s_a2_q4 * t852) - p.a2_q4_origin_z * t856);
+    let t862 = (t806 * t88
+            + (p.a2_q3_inertia_yy * t770 + (p.a2_q3_inertia_xx * t83 - p.a2_q3_inertia_zz * t83)))
+        + ((t854 + 0.00000000000000006123233995736766 * (t851 + t853))
+                + (p.a2_q4_origin_z * t855 - p.a2_q4_origin_x * t857));
+    let t863 = (-t806 * t87
+            + (p.a2_q3_inertia_zz * t760 + (p.a2_q3_inertia_yy * t81 - p.a2_q3_inertia_xx * t81)))
+        + ((0.00000000000000006123233995736766 * t854 - t851 - t853) + p.a2_q4_origin_x * t856);
+    c[14] = t863;
+    let t864 = s_a2_q3 * t858 + c_a2_q3 * t859;
+    let t865 = p.a2_q2_mass * t803 + (c_a2_q3 * t858 - s_a2_q3 * t859);
+    let t866 = s_a2_q2 * t865;
+    let t867 = p.a2_q2_mass * t804 + t864;
+    let t868 = c_a2_q2 * t867;
+    let t869 = p.a2_q2_mass * t805 + t860;
+    let t870 = ((t805 * t78 - t804 * t79)
+            + (p.a2_q2_inertia_xx * t761 + (p.a2_q2_inertia_zz * t73 - p.a2_q2_inertia_yy * t73)))
+        + (c_a2_q3 * t861 - s_a2_q3 * t862);
+    let t871 = s_a2_q2 * t870;
+    let t872 = ((t803 * t79 - t805 * t77)
+            + (p.a2_q2_inertia_yy * t762 + (p.a2_q2_inertia_xx * t72 - p.a2_q2_inertia_zz * t72)))
+        + ((s_a2_q3 * t861 + c_a2_q3 * t862) - p.a2_q3_origin_x * t860);
+    let t873 = c_a2_q2 * t872;
+    let t874 = ((t804 * t77 - t803 * t78)
+            + (p.a2_q2_inertia_zz * t760 + (p.a2_q2_inertia_yy * t71 - p.a2_q2_inertia_xx * t71)))
+        + (t863 + p.a2_q3_origin_x * t864);
+    c[13] = t874;
+    let t875 = c_a2_q2 * t865 - s_a2_q2 * t867;
+    let t876 = -t869 + 0.00000000000000006123233995736766 * (t866 + t868);
+    let t877 = 0.00000000000000006123233995736766 * t869 + t866 + t868;
+    let t878 = p.a2_q1_inertia_zz * t68
+        + ((c_a2_q2 * t870 - s_a2_q2 * t872) - p.a2_q2_origin_z * t876);
+    let t879 = -p.a2_q1_inertia_zz * t67
+        + ((-t874 + 0.00000000000000006123233995736766 * (t871 + t873)) + p.a2_q2_origin_z * t875);
+    let t880 = p.a2_q1_inertia_zz * t707
+        + (0.00000000000000006123233995736766 * t874 + t871 + t873);
+    c[12] = t880;
+    let t881 = c_a2_q1 * t875 - s_a2_q1 * t876;
+    let t882 = s_a2_q1 * t875 + c_a2_q1 * t876;
+    let t883 = p.a1_q5_mass * t744 + (c_a1_q6 * t821 - s_a1_q6 * t823);
+    let t884 = s_a1_q5 * t883;
+    let t885 = p.a1_q5_mass * t745 + (t825 + 0.00000000000000006123233995736766 * (t822 + t824));
+    let t886 = c_a1_q5 * t885;
+    let t887 = p.a1_q5_mass * t746 + (0.00000000000000006123233995736766 * t825 - t822 - t824);
+    let t888 = (p.a1_q5_inertia_xx * t742 + (p.a1_q5_inertia_zz * t53 - p.a1_q5_inertia_yy * t53))
+        + (c_a1_q6 * t826 - s_a1_q6 * t828);
+    let t889 = s_a1_q5 * t888;
+    let t890 = (p.a1_q5_inertia_yy * t743 + (p.a1_q5_inertia_xx * t52 - p.a1_q5_inertia_zz * t52))
+        + (t830 + 0.00000000000000006123233995736766 * (t827 + t829));
+    let t891 = c_a1_q5 * t890;
+    let t892 = (p.a1_q5_inertia_zz * t741 + (p.a1_q5_inertia_yy * t51 - p.a1_q5_inertia_xx * t51))
+        + (0.00000000000000006123233995736766 * t830 - t827 - t829);
+    c[10] = t892;
+    let t893 = c_a1_q5 * t883 - s_a1_q5 * t885;
+    let t894 = -t887 + 0.00000000000000006123233995736766 * (t884 + t886);
+    let t895 = p.a1_q4_mass * t799 + t893;
+    let t896 = s_a1_q4 * t895;
+    let t897 = p.a1_q4_mass * t800 + t894;
+    let t898 = c_a1_q4 * t897;
+    let t899 = p.a1_q4_mass * (t737 + (-p.a1_q4_com_z * t44 - p.a1_q4_com_z * t42))
+        + (0.00000000000000006123233995736766 * t887 + t884 + t886);
+    let t900 = (-t800 * t50
+            + (p.a1_q4_inertia_xx * t733 + (p.a1_q4_inertia_zz * t46 - p.a1_q4_inertia_yy * t46)))
+        + ((c_a1_q5 * t888 - s_a1_q5 * t890) - p.a1_q5_origin_z * t894);
+    let t901 = s_a1_q4 * t900;
+    let t902 = (t799 * t50
+            + (p.a1_q4_inertia_yy * t734 + (p.a1_q4_inertia_xx * t45 - p.a1_q4_inertia_zz * t45)))
+        + ((-t892 + 0.00000000000000006123233995736766 * (t889 + t891)) + p.a1_q5_origin_z * t893);
+    let t903 = c_a1_q4 * t902;
+    let t904 = (p.a1_q4_inertia_zz * t732 + (p.a1_q4_inertia_yy * t43 - p.a1_q4_inertia_xx * t43))
+        + (0.00000000000000006123233995736766 * t892 + t889 + t891);
+    c[9] = t904;
+    let t905 = c_a1_q4 * t895 - s_a1_q4 * t897;
     let t906 = t899 + 0.00000000000000006123233995736766 * (t896 + t898);
     let t907 = 0.00000000000000006123233995736766 * t899 - t896 - t898;
     let t908 = p.a1_q3_mass * t796 + t905;
@@ -3787,6 +4188,7 @@ pub fn dynamics_terms(
     let t913 = (-t796 * t39
             + (p.a1_q3_inertia_zz * t716 + (p.a1_q3_inertia_yy * t33 - p.a1_q3_inertia_xx * t33)))
         + ((0.00000000000000006123233995736766 * t904 - t901 - t903) + p.a1_q4_origin_x * t906);
+    c[8] = t913;
     let t914 = s_a1_q3 * t908 + c_a1_q3 * t909;
     let t915 = p.a1_q2_mass * t793 + (c_a1_q3 * t908 - s_a1_q3 * t909);
     let t916 = s_a1_q2 * t915;
@@ -3804,6 +4206,7 @@ pub fn dynamics_terms(
     let t924 = ((t794 * t29 - t793 * t30)
             + (p.a1_q2_inertia_zz * t716 + (p.a1_q2_inertia_yy * t22 - p.a1_q2_inertia_xx * t22)))
         + (t913 + p.a1_q3_origin_x * t914);
+    c[7] = t924;
     let t925 = c_a1_q2 * t915 - s_a1_q2 * t917;
     let t926 = -t919 + 0.00000000000000006123233995736766 * (t916 + t918);
     let t927 = 0.00000000000000006123233995736766 * t919 + t916 + t918;
@@ -3813,6 +4216,7 @@ pub fn dynamics_terms(
         + ((-t924 + 0.00000000000000006123233995736766 * (t921 + t923)) + p.a1_q2_origin_z * t925);
     let t930 = p.a1_q1_inertia_zz * t707
         + (0.00000000000000006123233995736766 * t924 + t921 + t923);
+    c[6] = t930;
     let t931 = c_a1_q1 * t925 - s_a1_q1 * t926;
     let t932 = s_a1_q1 * t925 + c_a1_q1 * t926;
     let t933 = t881 + t931;
@@ -3826,404 +4230,15 @@ pub fn dynamics_terms(
                 + (p.platform_inertia_xx * t9 - p.platform_inertia_zz * t9))
             + ((s_a2_q1 * t878 + c_a2_q1 * t879) + (p.a2_mount_z * t881 - p.a2_mount_x * t877)))
         + ((s_a1_q1 * t928 + c_a1_q1 * t929) + (p.a1_mount_z * t931 - p.a1_mount_x * t927));
+    c[5] = (p.rear_right_point_x * t3 * t128 + p.rear_right_point_z * t7 * t128
+            + p.rear_left_point_x * t3 * t126 + p.rear_left_point_z * t7 * t126
+            + p.front_right_point_x * t3 * t124 + p.front_right_point_z * t7 * t124
+            + p.front_left_point_x * t3 * t122 + p.front_left_point_z * t7 * t122)
+        + t937;
     let t938 = ((p.platform_inertia_zz * t707
                 + (p.platform_inertia_yy * t10 - p.platform_inertia_xx * t10))
             + (t880 + (p.a2_mount_x * t882 - p.a2_mount_y * t881)))
         + (t930 + (p.a1_mount_x * t932 - p.a1_mount_y * t931));
-    let t939 = c_pitch * t933 + s_pitch * t935;
-    let t940 = c_pitch * t935 - s_pitch * t933;
-    let t941 = c_roll * t934 - s_roll * t940;
-    h[0][0] = t490;
-    h[0][1] = 0.0;
-    h[1][0] = 0.0;
-    h[0][2] = 0.0;
-    h[2][0] = 0.0;
-    let h_0_3 = -s_yaw * t495 - c_yaw * t503;
-    h[0][3] = h_0_3;
-    h[3][0] = h_0_3;
-    let h_0_4 = -s_yaw * t505;
-    h[0][4] = h_0_4;
-    h[4][0] = h_0_4;
-    let h_0_5 = c_yaw * t496 + s_yaw * t507;
-    h[0][5] = h_0_5;
-    h[5][0] = h_0_5;
-    let h_0_6 = t508 * t5 - s_yaw * t512;
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_0_7 = c_yaw * t522 - s_yaw * t524;
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_0_8 = c_yaw * t539 - s_yaw * t541;
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_0_9 = c_yaw * t569 - s_yaw * t571;
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_0_10 = c_yaw * t603 - s_yaw * t605;
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    h[0][11] = 0.0;
-    h[11][0] = 0.0;
-    let h_0_12 = t606 * t5 - s_yaw * t610;
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_0_13 = c_yaw * t620 - s_yaw * t622;
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_0_14 = c_yaw * t637 - s_yaw * t639;
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    let h_0_15 = c_yaw * t667 - s_yaw * t669;
-    h[0][15] = h_0_15;
-    h[15][0] = h_0_15;
-    let h_0_16 = c_yaw * t701 - s_yaw * t703;
-    h[0][16] = h_0_16;
-    h[16][0] = h_0_16;
-    h[0][17] = 0.0;
-    h[17][0] = 0.0;
-    h[1][1] = t490;
-    h[1][2] = 0.0;
-    h[2][1] = 0.0;
-    let h_1_3 = c_yaw * t495 - s_yaw * t503;
-    h[1][3] = h_1_3;
-    h[3][1] = h_1_3;
-    let h_1_4 = c_yaw * t505;
-    h[1][4] = h_1_4;
-    h[4][1] = h_1_4;
-    let h_1_5 = s_yaw * t496 - c_yaw * t507;
-    h[1][5] = h_1_5;
-    h[5][1] = h_1_5;
-    let h_1_6 = t508 * t6 + c_yaw * t512;
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let h_1_7 = s_yaw * t522 + c_yaw * t524;
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_1_8 = s_yaw * t539 + c_yaw * t541;
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let h_1_9 = s_yaw * t569 + c_yaw * t571;
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let h_1_10 = s_yaw * t603 + c_yaw * t605;
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    h[1][11] = 0.0;
-    h[11][1] = 0.0;
-    let h_1_12 = t606 * t6 + c_yaw * t610;
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let h_1_13 = s_yaw * t620 + c_yaw * t622;
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_1_14 = s_yaw * t637 + c_yaw * t639;
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    let h_1_15 = s_yaw * t667 + c_yaw * t669;
-    h[1][15] = h_1_15;
-    h[15][1] = h_1_15;
-    let h_1_16 = s_yaw * t701 + c_yaw * t703;
-    h[1][16] = h_1_16;
-    h[16][1] = h_1_16;
-    h[1][17] = 0.0;
-    h[17][1] = 0.0;
-    h[2][2] = t490;
-    h[2][3] = 0.0;
-    h[3][2] = 0.0;
-    h[2][4] = t503;
-    h[4][2] = t503;
-    let h_2_5 = c_roll * t506;
-    h[2][5] = h_2_5;
-    h[5][2] = h_2_5;
-    let h_2_6 = s_roll * t472 - t508 * t7;
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let h_2_7 = s_roll * t518 + c_roll * t523;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let h_2_8 = s_roll * t535 + c_roll * t540;
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let h_2_9 = s_roll * t565 + c_roll * t570;
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let h_2_10 = s_roll * t599 + c_roll * t604;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    h[2][11] = 0.0;
-    h[11][2] = 0.0;
-    let h_2_12 = s_roll * t323 - t606 * t7;
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let h_2_13 = s_roll * t616 + c_roll * t621;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let h_2_14 = s_roll * t633 + c_roll * t638;
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    let h_2_15 = s_roll * t663 + c_roll * t668;
-    h[2][15] = h_2_15;
-    h[15][2] = h_2_15;
-    let h_2_16 = s_roll * t697 + c_roll * t702;
-    h[2][16] = h_2_16;
-    h[16][2] = h_2_16;
-    h[2][17] = 0.0;
-    h[17][2] = 0.0;
-    h[3][3] = s_roll * t504
-        + c_roll * (s_roll * t502
-                + c_roll * (c_pitch * (-t497 + c_pitch * t489) - s_pitch * (t500 - s_pitch * t484)));
-    let h_3_4 = s_roll * t499 + c_roll * (c_pitch * t501 - s_pitch * t498);
-    h[3][4] = h_3_4;
-    h[4][3] = h_3_4;
-    h[3][5] = t504;
-    h[5][3] = t504;
-    let h_3_6 = s_roll * t510 + c_roll * (c_pitch * t511 - s_pitch * t509);
-    h[3][6] = h_3_6;
-    h[6][3] = h_3_6;
-    let h_3_7 = s_roll * t520 + c_roll * (c_pitch * t521 - s_pitch * t519);
-    h[3][7] = h_3_7;
-    h[7][3] = h_3_7;
-    let h_3_8 = s_roll * t537 + c_roll * (c_pitch * t538 - s_pitch * t536);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_3_9 = s_roll * t567 + c_roll * (c_pitch * t568 - s_pitch * t566);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_3_10 = s_roll * t601 + c_roll * (c_pitch * t602 - s_pitch * t600);
-    h[3][10] = h_3_10;
-    h[10][3] = h_3_10;
-    let h_3_11 = s_roll * t149 + c_roll * (c_pitch * t146 - s_pitch * t150);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_3_12 = s_roll * t608 + c_roll * (c_pitch * t609 - s_pitch * t607);
-    h[3][12] = h_3_12;
-    h[12][3] = h_3_12;
-    let h_3_13 = s_roll * t618 + c_roll * (c_pitch * t619 - s_pitch * t617);
-    h[3][13] = h_3_13;
-    h[13][3] = h_3_13;
-    let h_3_14 = s_roll * t635 + c_roll * (c_pitch * t636 - s_pitch * t634);
-    h[3][14] = h_3_14;
-    h[14][3] = h_3_14;
-    let h_3_15 = s_roll * t665 + c_roll * (c_pitch * t666 - s_pitch * t664);
-    h[3][15] = h_3_15;
-    h[15][3] = h_3_15;
-    let h_3_16 = s_roll * t699 + c_roll * (c_pitch * t700 - s_pitch * t698);
-    h[3][16] = h_3_16;
-    h[16][3] = h_3_16;
-    let h_3_17 = s_roll * t167 + c_roll * (c_pitch * t164 - s_pitch * t168);
-    h[3][17] = h_3_17;
-    h[17][3] = h_3_17;
-    h[4][4] = c_pitch * t498 + s_pitch * t501;
-    h[4][5] = t499;
-    h[5][4] = t499;
-    let h_4_6 = c_pitch * t509 + s_pitch * t511;
-    h[4][6] = h_4_6;
-    h[6][4] = h_4_6;
-    let h_4_7 = c_pitch * t519 + s_pitch * t521;
-    h[4][7] = h_4_7;
-    h[7][4] = h_4_7;
-    let h_4_8 = c_pitch * t536 + s_pitch * t538;
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let h_4_9 = c_pitch * t566 + s_pitch * t568;
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let h_4_10 = c_pitch * t600 + s_pitch * t602;
-    h[4][10] = h_4_10;
-    h[10][4] = h_4_10;
-    let h_4_11 = s_pitch * t146 + c_pitch * t150;
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let h_4_12 = c_pitch * t607 + s_pitch * t609;
-    h[4][12] = h_4_12;
-    h[12][4] = h_4_12;
-    let h_4_13 = c_pitch * t617 + s_pitch * t619;
-    h[4][13] = h_4_13;
-    h[13][4] = h_4_13;
-    let h_4_14 = c_pitch * t634 + s_pitch * t636;
-    h[4][14] = h_4_14;
-    h[14][4] = h_4_14;
-    let h_4_15 = c_pitch * t664 + s_pitch * t666;
-    h[4][15] = h_4_15;
-    h[15][4] = h_4_15;
-    let h_4_16 = c_pitch * t698 + s_pitch * t700;
-    h[4][16] = h_4_16;
-    h[16][4] = h_4_16;
-    let h_4_17 = s_pitch * t164 + c_pitch * t168;
-    h[4][17] = h_4_17;
-    h[17][4] = h_4_17;
-    h[5][5] = t487;
-    h[5][6] = t510;
-    h[6][5] = t510;
-    h[5][7] = t520;
-    h[7][5] = t520;
-    h[5][8] = t537;
-    h[8][5] = t537;
-    h[5][9] = t567;
-    h[9][5] = t567;
-    h[5][10] = t601;
-    h[10][5] = t601;
-    h[5][11] = t149;
-    h[11][5] = t149;
-    h[5][12] = t608;
-    h[12][5] = t608;
-    h[5][13] = t618;
-    h[13][5] = t618;
-    h[5][14] = t635;
-    h[14][5] = t635;
-    h[5][15] = t665;
-    h[15][5] = t665;
-    h[5][16] = t699;
-    h[16][5] = t699;
-    h[5][17] = t167;
-    h[17][5] = t167;
-    h[6][6] = t471;
-    h[6][7] = t463;
-    h[7][6] = t463;
-    h[6][8] = t531;
-    h[8][6] = t531;
-    h[6][9] = t561;
-    h[9][6] = t561;
-    h[6][10] = t595;
-    h[10][6] = t595;
-    h[6][11] = t146;
-    h[11][6] = t146;
-    h[6][12] = 0.0;
-    h[12][6] = 0.0;
-    h[6][13] = 0.0;
-    h[13][6] = 0.0;
-    h[6][14] = 0.0;
-    h[14][6] = 0.0;
-    h[6][15] = 0.0;
-    h[15][6] = 0.0;
-    h[6][16] = 0.0;
-    h[16][6] = 0.0;
-    h[6][17] = 0.0;
-    h[17][6] = 0.0;
-    h[7][7] = t437;
-    h[7][8] = t527;
-    h[8][7] = t527;
-    h[7][9] = t557;
-    h[9][7] = t557;
-    h[7][10] = t591;
-    h[10][7] = t591;
-    h[7][11] = t139;
-    h[11][7] = t139;
-    h[7][12] = 0.0;
-    h[12][7] = 0.0;
-    h[7][13] = 0.0;
-    h[13][7] = 0.0;
-    h[7][14] = 0.0;
-    h[14][7] = 0.0;
-    h[7][15] = 0.0;
-    h[15][7] = 0.0;
-    h[7][16] = 0.0;
-    h[16][7] = 0.0;
-    h[7][17] = 0.0;
-    h[17][7] = 0.0;
-    h[8][8] = t410;
-    h[8][9] = t548;
-    h[9][8] = t548;
-    h[8][10] = t582;
-    h[10][8] = t582;
-    h[8][11] = t139;
-    h[11][8] = t139;
-    h[8][12] = 0.0;
-    h[12][8] = 0.0;
-    h[8][13] = 0.0;
-    h[13][8] = 0.0;
-    h[8][14] = 0.0;
-    h[14][8] = 0.0;
-    h[8][15] = 0.0;
-    h[15][8] = 0.0;
-    h[8][16] = 0.0;
-    h[16][8] = 0.0;
-    h[8][17] = 0.0;
-    h[17][8] = 0.0;
-    h[9][9] = t378;
-    h[9][10] = t365;
-    h[10][9] = t365;
-    h[9][11] = t135;
-    h[11][9] = t135;
-    h[9][12] = 0.0;
-    h[12][9] = 0.0;
-    h[9][13] = 0.0;
-    h[13][9] = 0.0;
-    h[9][14] = 0.0;
-    h[14][9] = 0.0;
-    h[9][15] = 0.0;
-    h[15][9] = 0.0;
-    h[9][16] = 0.0;
-    h[16][9] = 0.0;
-    h[9][17] = 0.0;
-    h[17][9] = 0.0;
-    h[10][10] = t348;
-    h[10][11] = t132;
-    h[11][10] = t132;
-    h[10][12] = 0.0;
-    h[12][10] = 0.0;
-    h[10][13] = 0.0;
-    h[13][10] = 0.0;
-    h[10][14] = 0.0;
-    h[14][10] = 0.0;
-    h[10][15] = 0.0;
-    h[15][10] = 0.0;
-    h[10][16] = 0.0;
-    h[16][10] = 0.0;
-    h[10][17] = 0.0;
-    h[17][10] = 0.0;
-    h[11][11] = t130;
-    h[11][12] = 0.0;
-    h[12][11] = 0.0;
-    h[11][13] = 0.0;
-    h[13][11] = 0.0;
-    h[11][14] = 0.0;
-    h[14][11] = 0.0;
-    h[11][15] = 0.0;
-    h[15][11] = 0.0;
-    h[11][16] = 0.0;
-    h[16][11] = 0.0;
-    h[11][17] = 0.0;
-    h[17][11] = 0.0;
-    h[12][12] = t322;
-    h[12][13] = t314;
-    h[13][12] = t314;
-    h[12][14] = t629;
-    h[14][12] = t629;
-    h[12][15] = t659;
-    h[15][12] = t659;
-    h[12][16] = t693;
-    h[16][12] = t693;
-    h[12][17] = t164;
-    h[17][12] = t164;
-    h[13][13] = t288;
-    h[13][14] = t625;
-    h[14][13] = t625;
-    h[13][15] = t655;
-    h[15][13] = t655;
-    h[13][16] = t689;
-    h[16][13] = t689;
-    h[13][17] = t157;
-    h[17][13] = t157;
-    h[14][14] = t261;
-    h[14][15] = t646;
-    h[15][14] = t646;
-    h[14][16] = t680;
-    h[16][14] = t680;
-    h[14][17] = t157;
-    h[17][14] = t157;
-    h[15][15] = t229;
-    h[15][16] = t216;
-    h[16][15] = t216;
-    h[15][17] = t153;
-    h[17][15] = t153;
-    h[16][16] = t198;
-    h[16][17] = t129;
-    h[17][16] = t129;
-    h[17][17] = p.a2_q6_inertia_zz;
-    c[0] = c_yaw * t939 - s_yaw * t941;
-    c[1] = s_yaw * t939 + c_yaw * t941;
-    c[2] = (-t128 - t126 - t124 - t122) + (s_roll * t934 + c_roll * t940);
     c[3] = s_roll * t937 + c_roll * (c_pitch * t938 - s_pitch * t936);
     c[4] = (p.rear_right_point_z * t4 * t128 + p.rear_left_point_z * t4 * t126
             + p.front_right_point_z * t4 * t124 + p.front_left_point_z * t4 * t122
@@ -4232,59 +4247,12 @@ pub fn dynamics_terms(
             - p.front_right_point_x * t8 * t124 - c_roll * p.front_right_point_y * t124
             - p.front_left_point_x * t8 * t122 - c_roll * p.front_left_point_y * t122)
         + (c_pitch * t936 + s_pitch * t938);
-    c[5] = (p.rear_right_point_x * t3 * t128 + p.rear_right_point_z * t7 * t128
-            + p.rear_left_point_x * t3 * t126 + p.rear_left_point_z * t7 * t126
-            + p.front_right_point_x * t3 * t124 + p.front_right_point_z * t7 * t124
-            + p.front_left_point_x * t3 * t122 + p.front_left_point_z * t7 * t122)
-        + t937;
-    c[6] = t930;
-    c[7] = t924;
-    c[8] = t913;
-    c[9] = t904;
-    c[10] = t892;
-    c[11] = t830;
-    c[12] = t880;
-    c[13] = t874;
-    c[14] = t863;
-    c[15] = t854;
-    c[16] = t842;
-    c[17] = t814;
-    g[0] = 0.0;
-    g[1] = 0.0;
-    g[2] = -p.gravity_z * t490 + (-t127 - t125 - t123 - t121);
-    g[3] = 0.0;
-    g[4] = -(p.gravity_z * t493 - t496 * t1)
-        + (c_roll * (-p.rear_right_point_y * t127 - p.rear_left_point_y * t125
-                    - p.front_right_point_y * t123 - p.front_left_point_y * t121)
-                - s_roll * (s_pitch * p.rear_right_point_x * t127
-                        + s_pitch * p.rear_left_point_x * t125
-                        + s_pitch * p.front_right_point_x * t123
-                        + s_pitch * p.front_left_point_x * t121
-                        - c_pitch * p.rear_right_point_z * t127
-                        - c_pitch * p.rear_left_point_z * t125
-                        - c_pitch * p.front_right_point_z * t123
-                        - c_pitch * p.front_left_point_z * t121));
-    g[5] = -(-t13 * t491 - t12 * t494)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t127 + c_roll * p.rear_left_point_x * t125
-                    + c_roll * p.front_right_point_x * t123 + c_roll * p.front_left_point_x * t121)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t127
-                        - c_roll * p.rear_left_point_z * t125
-                        - c_roll * p.front_right_point_z * t123
-                        - c_roll * p.front_left_point_z * t121));
-    g[6] = -(t21 * t449 - t20 * t451);
-    g[7] = -(t26 * t442 - t25 * t444);
-    g[8] = -(t38 * t406 - t37 * t413);
-    g[9] = -(-t48 * t352 - t49 * t184);
-    g[10] = (t48 * c_a1_q5 + (0.00000000000000006123233995736766 * t28 + t38) * s_a1_q5
-            + 0.00000000000000006123233995736766 * t49 * s_a1_q5) * t182;
-    g[11] = 0.0;
-    g[12] = -(t70 * t300 - t69 * t302);
-    g[13] = -(t75 * t293 - t74 * t295);
-    g[14] = -(t86 * t257 - t85 * t264);
-    g[15] = -(-t96 * t203 - t97 * t201);
-    g[16] = (t96 * c_a2_q5 + (0.00000000000000006123233995736766 * t76 + t86) * s_a2_q5
-            + 0.00000000000000006123233995736766 * t97 * s_a2_q5) * t110;
-    g[17] = 0.0;
+    let t939 = c_pitch * t933 + s_pitch * t935;
+    let t940 = c_pitch * t935 - s_pitch * t933;
+    c[2] = (-t128 - t126 - t124 - t122) + (s_roll * t934 + c_roll * t940);
+    let t941 = c_roll * t934 - s_roll * t940;
+    c[0] = c_yaw * t939 - s_yaw * t941;
+    c[1] = s_yaw * t939 + c_yaw * t941;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -4731,6 +4699,7 @@ pub fn inverse_dynamics(
             + (t183 + 0.00000000000000006123233995736766 * t184));
     let t209 = (p.a2_q6_inertia_yy * t69 - p.a2_q6_inertia_xx * t69)
         + p.a2_q6_inertia_zz * ((t181 + 0.00000000000000006123233995736766 * t185) + a2_q6_ddot);
+    tau[17] = t209;
     let t210 = -p.a2_q6_com_z * t207
         + ((p.a2_q6_inertia_zz * t71 - p.a2_q6_inertia_yy * t71) + p.a2_q6_inertia_xx * t186);
     let t211 = s_a2_q6 * t210;
@@ -4759,6 +4728,7 @@ pub fn inverse_dynamics(
     let t224 = c_a1_q6 * t223;
     let t225 = ((p.a1_q6_inertia_yy * t41 - p.a1_q6_inertia_xx * t41) + p.a1_q6_inertia_zz * t145)
         + ((p.object_inertia_yy * t41 - p.object_inertia_xx * t41) + p.object_inertia_zz * t145);
+    tau[11] = t225;
     let t226 = s_a2_q6 * t206;
     let t227 = c_a2_q6 * t207;
     let t228 = p.a2_q5_mass * t182 + (c_a2_q6 * t206 - s_a2_q6 * t207);
@@ -4774,6 +4744,7 @@ pub fn inverse_dynamics(
     let t236 = c_a2_q5 * t235;
     let t237 = ((p.a2_q5_inertia_yy * t66 - p.a2_q5_inertia_xx * t66) + p.a2_q5_inertia_zz * t185)
         + (0.00000000000000006123233995736766 * t209 - t211 - t213);
+    tau[16] = t237;
     let t238 = c_a2_q5 * t228 - s_a2_q5 * t230;
     let t239 = -t232 + 0.00000000000000006123233995736766 * (t229 + t231);
     let t240 = p.a2_q4_mass * t204 + t238;
@@ -4792,6 +4763,7 @@ pub fn inverse_dynamics(
     let t248 = c_a2_q4 * t247;
     let t249 = ((p.a2_q4_inertia_yy * t60 - p.a2_q4_inertia_xx * t60) + p.a2_q4_inertia_zz * t176)
         + (0.00000000000000006123233995736766 * t237 + t234 + t236);
+    tau[15] = t249;
     let t250 = c_a2_q4 * t240 - s_a2_q4 * t242;
     let t251 = t244 + 0.00000000000000006123233995736766 * (t241 + t243);
     let t252 = 0.00000000000000006123233995736766 * t244 - t241 - t243;
@@ -4808,6 +4780,7 @@ pub fn inverse_dynamics(
     let t258 = (-p.a2_q3_com_y * t201
             + ((p.a2_q3_inertia_yy * t55 - p.a2_q3_inertia_xx * t55) + p.a2_q3_inertia_zz * t167))
         + ((0.00000000000000006123233995736766 * t249 - t246 - t248) + p.a2_q4_origin_x * t251);
+    tau[14] = t258;
     let t259 = s_a2_q3 * t253 + c_a2_q3 * t254;
     let t260 = t198 + (c_a2_q3 * t253 - s_a2_q3 * t254);
     let t261 = s_a2_q2 * t260;
@@ -4825,6 +4798,7 @@ pub fn inverse_dynamics(
     let t269 = ((p.a2_q2_com_x * t199 - p.a2_q2_com_y * t198)
             + ((p.a2_q2_inertia_yy * t51 - p.a2_q2_inertia_xx * t51) + p.a2_q2_inertia_zz * t159))
         + (t258 + p.a2_q3_origin_x * t259);
+    tau[13] = t269;
     let t270 = c_a2_q2 * t260 - s_a2_q2 * t262;
     let t271 = -t264 + 0.00000000000000006123233995736766 * (t261 + t263);
     let t272 = 0.00000000000000006123233995736766 * t264 + t261 + t263;
@@ -4834,6 +4808,7 @@ pub fn inverse_dynamics(
         + ((-t269 + 0.00000000000000006123233995736766 * (t266 + t268)) + p.a2_q2_origin_z * t270);
     let t275 = p.a2_q1_inertia_zz * t150
         + (0.00000000000000006123233995736766 * t269 + t266 + t268);
+    tau[12] = t275;
     let t276 = c_a2_q1 * t270 - s_a2_q1 * t271;
     let t277 = s_a2_q1 * t270 + c_a2_q1 * t271;
     let t278 = p.a1_q5_mass * t136 + (c_a1_q6 * t216 - s_a1_q6 * t218);
@@ -4849,6 +4824,7 @@ pub fn inverse_dynamics(
     let t286 = c_a1_q5 * t285;
     let t287 = ((p.a1_q5_inertia_yy * t37 - p.a1_q5_inertia_xx * t37) + p.a1_q5_inertia_zz * t139)
         + (0.00000000000000006123233995736766 * t225 - t222 - t224);
+    tau[10] = t287;
     let t288 = c_a1_q5 * t278 - s_a1_q5 * t280;
     let t289 = -t282 + 0.00000000000000006123233995736766 * (t279 + t281);
     let t290 = p.a1_q4_mass * t194 + t288;
@@ -4867,6 +4843,7 @@ pub fn inverse_dynamics(
     let t298 = c_a1_q4 * t297;
     let t299 = ((p.a1_q4_inertia_yy * t31 - p.a1_q4_inertia_xx * t31) + p.a1_q4_inertia_zz * t130)
         + (0.00000000000000006123233995736766 * t287 + t284 + t286);
+    tau[9] = t299;
     let t300 = c_a1_q4 * t290 - s_a1_q4 * t292;
     let t301 = t294 + 0.00000000000000006123233995736766 * (t291 + t293);
     let t302 = 0.00000000000000006123233995736766 * t294 - t291 - t293;
@@ -4883,6 +4860,7 @@ pub fn inverse_dynamics(
     let t308 = (-p.a1_q3_com_y * t191
             + ((p.a1_q3_inertia_yy * t26 - p.a1_q3_inertia_xx * t26) + p.a1_q3_inertia_zz * t121))
         + ((0.00000000000000006123233995736766 * t299 - t296 - t298) + p.a1_q4_origin_x * t301);
+    tau[8] = t308;
     let t309 = s_a1_q3 * t303 + c_a1_q3 * t304;
     let t310 = t188 + (c_a1_q3 * t303 - s_a1_q3 * t304);
     let t311 = s_a1_q2 * t310;
@@ -4900,6 +4878,7 @@ pub fn inverse_dynamics(
     let t319 = ((p.a1_q2_com_x * t189 - p.a1_q2_com_y * t188)
             + ((p.a1_q2_inertia_yy * t22 - p.a1_q2_inertia_xx * t22) + p.a1_q2_inertia_zz * t113))
         + (t308 + p.a1_q3_origin_x * t309);
+    tau[7] = t319;
     let t320 = c_a1_q2 * t310 - s_a1_q2 * t312;
     let t321 = -t314 + 0.00000000000000006123233995736766 * (t311 + t313);
     let t322 = 0.00000000000000006123233995736766 * t314 + t311 + t313;
@@ -4909,6 +4888,7 @@ pub fn inverse_dynamics(
         + ((-t319 + 0.00000000000000006123233995736766 * (t316 + t318)) + p.a1_q2_origin_z * t320);
     let t325 = p.a1_q1_inertia_zz * t104
         + (0.00000000000000006123233995736766 * t319 + t316 + t318);
+    tau[6] = t325;
     let t326 = c_a1_q1 * t320 - s_a1_q1 * t321;
     let t327 = s_a1_q1 * t320 + c_a1_q1 * t321;
     let t328 = (p.platform_mass * t97 + t276) + t326;
@@ -4922,16 +4902,20 @@ pub fn inverse_dynamics(
                 + p.platform_inertia_yy * t99)
             + ((s_a2_q1 * t273 + c_a2_q1 * t274) + (p.a2_mount_z * t276 - p.a2_mount_x * t272)))
         + ((s_a1_q1 * t323 + c_a1_q1 * t324) + (p.a1_mount_z * t326 - p.a1_mount_x * t322));
+    tau[5] = (p.rear_right_point_x * t2 * t88 + p.rear_right_point_z * t4 * t88
+            + p.rear_left_point_x * t2 * t86 + p.rear_left_point_z * t4 * t86
+            + p.front_right_point_x * t2 * t84 + p.front_right_point_z * t4 * t84
+            + p.front_left_point_x * t2 * t82 + p.front_left_point_z * t4 * t82)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t87 + c_roll * p.rear_left_point_x * t85
+                    + c_roll * p.front_right_point_x * t83 + c_roll * p.front_left_point_x * t81)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t87
+                        - c_roll * p.rear_left_point_z * t85 - c_roll * p.front_right_point_z * t83
+                        - c_roll * p.front_left_point_z * t81))
+        + t332;
     let t333 = (((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
                 + p.platform_inertia_zz * t96)
             + (t275 + (p.a2_mount_x * t277 - p.a2_mount_y * t276)))
         + (t325 + (p.a1_mount_x * t327 - p.a1_mount_y * t326));
-    let t334 = c_pitch * t328 + s_pitch * t330;
-    let t335 = c_pitch * t330 - s_pitch * t328;
-    let t336 = c_roll * t329 - s_roll * t335;
-    tau[0] = c_yaw * t334 - s_yaw * t336;
-    tau[1] = s_yaw * t334 + c_yaw * t336;
-    tau[2] = (-t88 - t86 - t84 - t82) + (-t87 - t85 - t83 - t81) + (s_roll * t329 + c_roll * t335);
     tau[3] = s_roll * t332 + c_roll * (c_pitch * t333 - s_pitch * t331);
     tau[4] = (p.rear_right_point_z * t3 * t88 + p.rear_left_point_z * t3 * t86
             + p.front_right_point_z * t3 * t84 + p.front_left_point_z * t3 * t82
@@ -4944,28 +4928,12 @@ pub fn inverse_dynamics(
                 - s_roll * (t87 * t15 + t85 * t13 + t83 * t11 + t81 * t9 - t87 * t16 - t85 * t14
                         - t83 * t12 - t81 * t10))
         + (c_pitch * t331 + s_pitch * t333);
-    tau[5] = (p.rear_right_point_x * t2 * t88 + p.rear_right_point_z * t4 * t88
-            + p.rear_left_point_x * t2 * t86 + p.rear_left_point_z * t4 * t86
-            + p.front_right_point_x * t2 * t84 + p.front_right_point_z * t4 * t84
-            + p.front_left_point_x * t2 * t82 + p.front_left_point_z * t4 * t82)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t87 + c_roll * p.rear_left_point_x * t85
-                    + c_roll * p.front_right_point_x * t83 + c_roll * p.front_left_point_x * t81)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t87
-                        - c_roll * p.rear_left_point_z * t85 - c_roll * p.front_right_point_z * t83
-                        - c_roll * p.front_left_point_z * t81))
-        + t332;
-    tau[6] = t325;
-    tau[7] = t319;
-    tau[8] = t308;
-    tau[9] = t299;
-    tau[10] = t287;
-    tau[11] = t225;
-    tau[12] = t275;
-    tau[13] = t269;
-    tau[14] = t258;
-    tau[15] = t249;
-    tau[16] = t237;
-    tau[17] = t209;
+    let t334 = c_pitch * t328 + s_pitch * t330;
+    let t335 = c_pitch * t330 - s_pitch * t328;
+    tau[2] = (-t88 - t86 - t84 - t82) + (-t87 - t85 - t83 - t81) + (s_roll * t329 + c_roll * t335);
+    let t336 = c_roll * t329 - s_roll * t335;
+    tau[0] = c_yaw * t334 - s_yaw * t336;
+    tau[1] = s_yaw * t334 + c_yaw * t336;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,7 +13,7 @@
 //   center_of_mass             793 add   949 mul  50 div  26 sin/cos
 //   total_mass                  11 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: f61be27c350b1dfb4ee7523a89e3629688f9a0209a18d0e02f1414a30b2dea52
+// Content sha256: f3ac111dc8bfd5c24c6fe3dbea4776efc8aae0573e4fe7d8f119243c217db32b
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -29,8 +29,11 @@ pub fn frame_poses(
     rotation: &mut [[[f64; 3]; 3]; FRAMES],
 ) {
     let x = q[0];
+    position[2][0] = x;
     let y = q[1];
+    position[2][1] = y;
     let z = q[2];
+    position[2][2] = z;
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -48,18 +51,27 @@ pub fn frame_poses(
     let a2_q6 = q[17];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    rotation[2][2][1] = s_roll;
     let t0 = c_yaw * c_roll;
+    rotation[2][1][1] = t0;
     let t1 = s_yaw * c_roll;
+    rotation[2][0][1] = -t1;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
+    rotation[2][2][0] = -t5;
     let t6 = c_yaw * c_pitch - s_pitch * t3;
+    rotation[2][0][0] = t6;
     let t7 = c_yaw * s_pitch + c_pitch * t3;
+    rotation[2][0][2] = t7;
     let t8 = s_yaw * c_pitch + s_pitch * t2;
+    rotation[2][1][0] = t8;
     let t9 = s_yaw * s_pitch - c_pitch * t2;
+    rotation[2][1][2] = t9;
     let t10 = t4;
+    rotation[2][2][2] = t10;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t11 = s_roll * s_a1_q1 - c_a1_q1 * t5;
     let t12 = s_a1_q1 * t5 + s_roll * c_a1_q1;
@@ -75,11 +87,21 @@ pub fn frame_poses(
     let t19 = t17 * c_a1_q4 + 0.00000000000000006123233995736766 * t18 * s_a1_q4 - t16 * s_a1_q4;
     let t20 = -t17 * s_a1_q4 + 0.00000000000000006123233995736766 * t18 * c_a1_q4 - t16 * c_a1_q4;
     let t21 = 0.00000000000000006123233995736766 * t16 + t18;
+    position[0][2] = ((((z + (s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5))
+                    + p.a1_q2_origin_z * t4)
+                + t13 * p.a1_q3_origin_x)
+            + (t17 * p.a1_q4_origin_x + t16 * p.a1_q4_origin_z))
+        + t21 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
     let t22 = t19 * c_a1_q5 + t21 * s_a1_q5 + 0.00000000000000006123233995736766 * t20 * s_a1_q5;
     let t23 = t21 * c_a1_q5 - t19 * s_a1_q5 + 0.00000000000000006123233995736766 * t20 * c_a1_q5;
     let t24 = -t20 + 0.00000000000000006123233995736766 * t21;
+    rotation[0][2][2] = t23 + 0.00000000000000006123233995736766 * t24;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
+    rotation[0][2][0] = t22 * c_a1_q6 + 0.00000000000000006123233995736766 * t23 * s_a1_q6
+        - t24 * s_a1_q6;
+    rotation[0][2][1] = -t22 * s_a1_q6 + 0.00000000000000006123233995736766 * t23 * c_a1_q6
+        - t24 * c_a1_q6;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t25 = s_roll * s_a2_q1 - c_a2_q1 * t5;
     let t26 = s_a2_q1 * t5 + s_roll * c_a2_q1;
@@ -94,11 +116,21 @@ pub fn frame_poses(
     let t32 = t30 * c_a2_q4 + 0.00000000000000006123233995736766 * t31 * s_a2_q4 - t29 * s_a2_q4;
     let t33 = -t30 * s_a2_q4 + 0.00000000000000006123233995736766 * t31 * c_a2_q4 - t29 * c_a2_q4;
     let t34 = 0.00000000000000006123233995736766 * t29 + t31;
+    position[1][2] = ((((z + (s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5))
+                    + p.a2_q2_origin_z * t4)
+                + t27 * p.a2_q3_origin_x)
+            + (t30 * p.a2_q4_origin_x + t29 * p.a2_q4_origin_z))
+        + t34 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
     let t35 = t32 * c_a2_q5 + t34 * s_a2_q5 + 0.00000000000000006123233995736766 * t33 * s_a2_q5;
     let t36 = t34 * c_a2_q5 - t32 * s_a2_q5 + 0.00000000000000006123233995736766 * t33 * c_a2_q5;
     let t37 = -t33 + 0.00000000000000006123233995736766 * t34;
+    rotation[1][2][2] = t36 + 0.00000000000000006123233995736766 * t37;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
+    rotation[1][2][0] = t35 * c_a2_q6 + 0.00000000000000006123233995736766 * t36 * s_a2_q6
+        - t37 * s_a2_q6;
+    rotation[1][2][1] = -t35 * s_a2_q6 + 0.00000000000000006123233995736766 * t36 * c_a2_q6
+        - t37 * c_a2_q6;
     let t38 = 0.00000000000000006123233995736766 * t7;
     let t39 = -c_a2_q1 * t1 - t6 * s_a2_q1;
     let t40 = t38 - t39;
@@ -108,11 +140,21 @@ pub fn frame_poses(
     let t44 = c_a2_q3 * t42 - s_a2_q3 * t43;
     let t45 = 0.00000000000000006123233995736766 * t40 + t44;
     let t46 = c_a2_q3 * t43 + s_a2_q3 * t42;
+    position[1][0] = ((((x + (t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1))
+                    + t7 * p.a2_q2_origin_z)
+                + p.a2_q3_origin_x * t43)
+            + (p.a2_q4_origin_x * t46 + p.a2_q4_origin_z * t40))
+        + p.a2_q5_origin_z * t45;
     let t47 = c_a2_q4 * t46 + 0.00000000000000006123233995736766 * s_a2_q4 * t44 - s_a2_q4 * t40;
     let t48 = -s_a2_q4 * t46 + 0.00000000000000006123233995736766 * c_a2_q4 * t44 - c_a2_q4 * t40;
     let t49 = c_a2_q5 * t45 - s_a2_q5 * t47 + 0.00000000000000006123233995736766 * c_a2_q5 * t48;
     let t50 = 0.00000000000000006123233995736766 * t45 - t48;
+    rotation[1][0][2] = t49 + 0.00000000000000006123233995736766 * t50;
     let t51 = c_a2_q5 * t47 + s_a2_q5 * t45 + 0.00000000000000006123233995736766 * s_a2_q5 * t48;
+    rotation[1][0][0] = c_a2_q6 * t51 + 0.00000000000000006123233995736766 * s_a2_q6 * t49
+        - s_a2_q6 * t50;
+    rotation[1][0][1] = -s_a2_q6 * t51 + 0.00000000000000006123233995736766 * c_a2_q6 * t49
+        - c_a2_q6 * t50;
     let t52 = -c_a1_q1 * t1 - t6 * s_a1_q1;
     let t53 = t38 - t52;
     let t54 = t6 * c_a1_q1 - s_a1_q1 * t1;
@@ -121,11 +163,21 @@ pub fn frame_poses(
     let t57 = c_a1_q3 * t55 - s_a1_q3 * t56;
     let t58 = 0.00000000000000006123233995736766 * t53 + t57;
     let t59 = c_a1_q3 * t56 + s_a1_q3 * t55;
+    position[0][0] = ((((x + (t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1))
+                    + t7 * p.a1_q2_origin_z)
+                + p.a1_q3_origin_x * t56)
+            + (p.a1_q4_origin_x * t59 + p.a1_q4_origin_z * t53))
+        + p.a1_q5_origin_z * t58;
     let t60 = -s_a1_q4 * t59 + 0.00000000000000006123233995736766 * c_a1_q4 * t57 - c_a1_q4 * t53;
     let t61 = 0.00000000000000006123233995736766 * t58 - t60;
     let t62 = c_a1_q4 * t59 + 0.00000000000000006123233995736766 * s_a1_q4 * t57 - s_a1_q4 * t53;
     let t63 = c_a1_q5 * t58 - s_a1_q5 * t62 + 0.00000000000000006123233995736766 * c_a1_q5 * t60;
+    rotation[0][0][2] = 0.00000000000000006123233995736766 * t61 + t63;
     let t64 = c_a1_q5 * t62 + s_a1_q5 * t58 + 0.00000000000000006123233995736766 * s_a1_q5 * t60;
+    rotation[0][0][0] = c_a1_q6 * t64 + 0.00000000000000006123233995736766 * s_a1_q6 * t63
+        - s_a1_q6 * t61;
+    rotation[0][0][1] = -s_a1_q6 * t64 + 0.00000000000000006123233995736766 * c_a1_q6 * t63
+        - c_a1_q6 * t61;
     let t65 = 0.00000000000000006123233995736766 * t9;
     let t66 = c_a2_q1 * t0 - t8 * s_a2_q1;
     let t67 = t65 - t66;
@@ -135,11 +187,21 @@ pub fn frame_poses(
     let t71 = c_a2_q3 * t69 - s_a2_q3 * t70;
     let t72 = 0.00000000000000006123233995736766 * t67 + t71;
     let t73 = c_a2_q3 * t70 + s_a2_q3 * t69;
+    position[1][1] = ((((y + (t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z))
+                    + t9 * p.a2_q2_origin_z)
+                + p.a2_q3_origin_x * t70)
+            + (p.a2_q4_origin_x * t73 + p.a2_q4_origin_z * t67))
+        + p.a2_q5_origin_z * t72;
     let t74 = c_a2_q4 * t73 + 0.00000000000000006123233995736766 * s_a2_q4 * t71 - s_a2_q4 * t67;
     let t75 = -s_a2_q4 * t73 + 0.00000000000000006123233995736766 * c_a2_q4 * t71 - c_a2_q4 * t67;
     let t76 = c_a2_q5 * t72 - s_a2_q5 * t74 + 0.00000000000000006123233995736766 * c_a2_q5 * t75;
     let t77 = 0.00000000000000006123233995736766 * t72 - t75;
+    rotation[1][1][2] = t76 + 0.00000000000000006123233995736766 * t77;
     let t78 = c_a2_q5 * t74 + s_a2_q5 * t72 + 0.00000000000000006123233995736766 * s_a2_q5 * t75;
+    rotation[1][1][0] = c_a2_q6 * t78 + 0.00000000000000006123233995736766 * s_a2_q6 * t76
+        - s_a2_q6 * t77;
+    rotation[1][1][1] = -s_a2_q6 * t78 + 0.00000000000000006123233995736766 * c_a2_q6 * t76
+        - c_a2_q6 * t77;
     let t79 = c_a1_q1 * t0 - t8 * s_a1_q1;
     let t80 = t65 - t79;
     let t81 = t8 * c_a1_q1 + s_a1_q1 * t0;
@@ -148,263 +210,29 @@ pub fn frame_poses(
     let t84 = c_a1_q3 * t82 - s_a1_q3 * t83;
     let t85 = 0.00000000000000006123233995736766 * t80 + t84;
     let t86 = c_a1_q3 * t83 + s_a1_q3 * t82;
-    let t87 = -s_a1_q4 * t86 + 0.00000000000000006123233995736766 * c_a1_q4 * t84 - c_a1_q4 * t80;
-    let t88 = 0.00000000000000006123233995736766 * t85 - t87;
-    let t89 = c_a1_q4 * t86 + 0.00000000000000006123233995736766 * s_a1_q4 * t84 - s_a1_q4 * t80;
-    let t90 = c_a1_q5 * t85 - s_a1_q5 * t89 + 0.00000000000000006123233995736766 * c_a1_q5 * t87;
-    let t91 = c_a1_q5 * t89 + s_a1_q5 * t85 + 0.00000000000000006123233995736766 * s_a1_q5 * t87;
-    position[0][0] = ((((x + (t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1))
-                    + t7 * p.a1_q2_origin_z)
-                + p.a1_q3_origin_x * t56)
-            + (p.a1_q4_origin_x * t59 + p.a1_q4_origin_z * t53))
-        + p.a1_q5_origin_z * t58;
     position[0][1] = ((((y + (t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z))
                     + t9 * p.a1_q2_origin_z)
                 + p.a1_q3_origin_x * t83)
             + (p.a1_q4_origin_x * t86 + p.a1_q4_origin_z * t80))
         + p.a1_q5_origin_z * t85;
-    position[0][2] = ((((z + (s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5))
-                    + p.a1_q2_origin_z * t4)
-                + t13 * p.a1_q3_origin_x)
-            + (t17 * p.a1_q4_origin_x + t16 * p.a1_q4_origin_z))
-        + t21 * p.a1_q5_origin_z;
-    position[1][0] = ((((x + (t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1))
-                    + t7 * p.a2_q2_origin_z)
-                + p.a2_q3_origin_x * t43)
-            + (p.a2_q4_origin_x * t46 + p.a2_q4_origin_z * t40))
-        + p.a2_q5_origin_z * t45;
-    position[1][1] = ((((y + (t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z))
-                    + t9 * p.a2_q2_origin_z)
-                + p.a2_q3_origin_x * t70)
-            + (p.a2_q4_origin_x * t73 + p.a2_q4_origin_z * t67))
-        + p.a2_q5_origin_z * t72;
-    position[1][2] = ((((z + (s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5))
-                    + p.a2_q2_origin_z * t4)
-                + t27 * p.a2_q3_origin_x)
-            + (t30 * p.a2_q4_origin_x + t29 * p.a2_q4_origin_z))
-        + t34 * p.a2_q5_origin_z;
-    position[2][0] = x;
-    position[2][1] = y;
-    position[2][2] = z;
-    rotation[0][0][0] = c_a1_q6 * t64 + 0.00000000000000006123233995736766 * s_a1_q6 * t63
-        - s_a1_q6 * t61;
-    rotation[0][0][1] = -s_a1_q6 * t64 + 0.00000000000000006123233995736766 * c_a1_q6 * t63
-        - c_a1_q6 * t61;
-    rotation[0][0][2] = 0.00000000000000006123233995736766 * t61 + t63;
+    let t87 = -s_a1_q4 * t86 + 0.00000000000000006123233995736766 * c_a1_q4 * t84 - c_a1_q4 * t80;
+    let t88 = 0.00000000000000006123233995736766 * t85 - t87;
+    let t89 = c_a1_q4 * t86 + 0.00000000000000006123233995736766 * s_a1_q4 * t84 - s_a1_q4 * t80;
+    let t90 = c_a1_q5 * t85 - s_a1_q5 * t89 + 0.00000000000000006123233995736766 * c_a1_q5 * t87;
+    rotation[0][1][2] = 0.00000000000000006123233995736766 * t88 + t90;
+    let t91 = c_a1_q5 * t89 + s_a1_q5 * t85 + 0.00000000000000006123233995736766 * s_a1_q5 * t87;
     rotation[0][1][0] = c_a1_q6 * t91 + 0.00000000000000006123233995736766 * s_a1_q6 * t90
         - s_a1_q6 * t88;
     rotation[0][1][1] = -s_a1_q6 * t91 + 0.00000000000000006123233995736766 * c_a1_q6 * t90
         - c_a1_q6 * t88;
-    rotation[0][1][2] = 0.00000000000000006123233995736766 * t88 + t90;
-    rotation[0][2][0] = t22 * c_a1_q6 + 0.00000000000000006123233995736766 * t23 * s_a1_q6
-        - t24 * s_a1_q6;
-    rotation[0][2][1] = -t22 * s_a1_q6 + 0.00000000000000006123233995736766 * t23 * c_a1_q6
-        - t24 * c_a1_q6;
-    rotation[0][2][2] = t23 + 0.00000000000000006123233995736766 * t24;
-    rotation[1][0][0] = c_a2_q6 * t51 + 0.00000000000000006123233995736766 * s_a2_q6 * t49
-        - s_a2_q6 * t50;
-    rotation[1][0][1] = -s_a2_q6 * t51 + 0.00000000000000006123233995736766 * c_a2_q6 * t49
-        - c_a2_q6 * t50;
-    rotation[1][0][2] = t49 + 0.00000000000000006123233995736766 * t50;
-    rotation[1][1][0] = c_a2_q6 * t78 + 0.00000000000000006123233995736766 * s_a2_q6 * t76
-        - s_a2_q6 * t77;
-    rotation[1][1][1] = -s_a2_q6 * t78 + 0.00000000000000006123233995736766 * c_a2_q6 * t76
-        - c_a2_q6 * t77;
-    rotation[1][1][2] = t76 + 0.00000000000000006123233995736766 * t77;
-    rotation[1][2][0] = t35 * c_a2_q6 + 0.00000000000000006123233995736766 * t36 * s_a2_q6
-        - t37 * s_a2_q6;
-    rotation[1][2][1] = -t35 * s_a2_q6 + 0.00000000000000006123233995736766 * t36 * c_a2_q6
-        - t37 * c_a2_q6;
-    rotation[1][2][2] = t36 + 0.00000000000000006123233995736766 * t37;
-    rotation[2][0][0] = t6;
-    rotation[2][0][1] = -t1;
-    rotation[2][0][2] = t7;
-    rotation[2][1][0] = t8;
-    rotation[2][1][1] = t0;
-    rotation[2][1][2] = t9;
-    rotation[2][2][0] = -t5;
-    rotation[2][2][1] = s_roll;
-    rotation[2][2][2] = t10;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
-    let x = q[0];
-    let y = q[1];
-    let z = q[2];
-    let yaw = q[3];
-    let roll = q[4];
-    let pitch = q[5];
-    let a1_q1 = q[6];
-    let a1_q2 = q[7];
-    let a1_q3 = q[8];
-    let a1_q4 = q[9];
-    let a1_q5 = q[10];
-    let a2_q1 = q[12];
-    let a2_q2 = q[13];
-    let a2_q3 = q[14];
-    let a2_q4 = q[15];
-    let a2_q5 = q[16];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
-    let t0 = c_yaw * c_roll;
-    let t1 = s_yaw * c_roll;
-    let t2 = c_yaw * s_roll;
-    let t3 = s_yaw * s_roll;
-    let t4 = -t1;
-    let t5 = t0;
-    let (s_pitch, c_pitch) = sincos(pitch);
-    let t6 = c_roll * c_pitch;
-    let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
-    let t12 = t6;
-    let t13 = z + (s_roll * p.a1_mount_y + p.a1_mount_z * t6 - p.a1_mount_x * t7);
-    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t14 = s_roll * s_a1_q1 - c_a1_q1 * t7;
-    let t15 = s_a1_q1 * t7 + s_roll * c_a1_q1;
-    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t16 = t14 * c_a1_q2 + s_a1_q2 * t6 + 0.00000000000000006123233995736766 * t15 * s_a1_q2;
-    let t17 = c_a1_q2 * t6 - t14 * s_a1_q2 + 0.00000000000000006123233995736766 * t15 * c_a1_q2;
-    let t18 = 0.00000000000000006123233995736766 * t12;
-    let t19 = t18 - t15;
-    let t20 = t13 + p.a1_q2_origin_z * t6;
-    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t21 = t16 * c_a1_q3 + t17 * s_a1_q3;
-    let t22 = t17 * c_a1_q3 - t16 * s_a1_q3;
-    let t23 = t20 + t16 * p.a1_q3_origin_x;
-    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t24 = -t21 * s_a1_q4 + 0.00000000000000006123233995736766 * t22 * c_a1_q4 - t19 * c_a1_q4;
-    let t25 = 0.00000000000000006123233995736766 * t19 + t22;
-    let t26 = t23 + (t21 * p.a1_q4_origin_x + t19 * p.a1_q4_origin_z);
-    let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t27 = -t24 + 0.00000000000000006123233995736766 * t25;
-    let t28 = t26 + t25 * p.a1_q5_origin_z;
-    let t29 = z + (s_roll * p.a2_mount_y + p.a2_mount_z * t6 - p.a2_mount_x * t7);
-    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t30 = s_roll * s_a2_q1 - c_a2_q1 * t7;
-    let t31 = s_a2_q1 * t7 + s_roll * c_a2_q1;
-    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t32 = t30 * c_a2_q2 + s_a2_q2 * t6 + 0.00000000000000006123233995736766 * t31 * s_a2_q2;
-    let t33 = c_a2_q2 * t6 - t30 * s_a2_q2 + 0.00000000000000006123233995736766 * t31 * c_a2_q2;
-    let t34 = t18 - t31;
-    let t35 = t29 + p.a2_q2_origin_z * t6;
-    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t36 = t32 * c_a2_q3 + t33 * s_a2_q3;
-    let t37 = t33 * c_a2_q3 - t32 * s_a2_q3;
-    let t38 = t35 + t32 * p.a2_q3_origin_x;
-    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t39 = -t36 * s_a2_q4 + 0.00000000000000006123233995736766 * t37 * c_a2_q4 - t34 * c_a2_q4;
-    let t40 = 0.00000000000000006123233995736766 * t34 + t37;
-    let t41 = t38 + (t36 * p.a2_q4_origin_x + t34 * p.a2_q4_origin_z);
-    let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t42 = -t39 + 0.00000000000000006123233995736766 * t40;
-    let t43 = t41 + t40 * p.a2_q5_origin_z;
-    let t44 = 0.00000000000000006123233995736766 * t9;
-    let t45 = -c_a2_q1 * t1 - t8 * s_a2_q1;
-    let t46 = t44 - t45;
-    let t47 = t8 * c_a2_q1 - s_a2_q1 * t1;
-    let t48 = t9 * c_a2_q2 - s_a2_q2 * t47 + 0.00000000000000006123233995736766 * c_a2_q2 * t45;
-    let t49 = c_a2_q2 * t47 + t9 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t45;
-    let t50 = c_a2_q3 * t48 - s_a2_q3 * t49;
-    let t51 = 0.00000000000000006123233995736766 * t46 + t50;
-    let t52 = c_a2_q3 * t49 + s_a2_q3 * t48;
-    let t53 = -s_a2_q4 * t52 + 0.00000000000000006123233995736766 * c_a2_q4 * t50 - c_a2_q4 * t46;
-    let t54 = 0.00000000000000006123233995736766 * t51 - t53;
-    let t55 = -c_a1_q1 * t1 - t8 * s_a1_q1;
-    let t56 = t44 - t55;
-    let t57 = t8 * c_a1_q1 - s_a1_q1 * t1;
-    let t58 = t9 * c_a1_q2 - s_a1_q2 * t57 + 0.00000000000000006123233995736766 * c_a1_q2 * t55;
-    let t59 = c_a1_q2 * t57 + t9 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t55;
-    let t60 = c_a1_q3 * t58 - s_a1_q3 * t59;
-    let t61 = 0.00000000000000006123233995736766 * t56 + t60;
-    let t62 = c_a1_q3 * t59 + s_a1_q3 * t58;
-    let t63 = -s_a1_q4 * t62 + 0.00000000000000006123233995736766 * c_a1_q4 * t60 - c_a1_q4 * t56;
-    let t64 = 0.00000000000000006123233995736766 * t61 - t63;
-    let t65 = 0.00000000000000006123233995736766 * t11;
-    let t66 = c_a2_q1 * t0 - t10 * s_a2_q1;
-    let t67 = t65 - t66;
-    let t68 = t10 * c_a2_q1 + s_a2_q1 * t0;
-    let t69 = t11 * c_a2_q2 - s_a2_q2 * t68 + 0.00000000000000006123233995736766 * c_a2_q2 * t66;
-    let t70 = c_a2_q2 * t68 + t11 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t66;
-    let t71 = c_a2_q3 * t69 - s_a2_q3 * t70;
-    let t72 = 0.00000000000000006123233995736766 * t67 + t71;
-    let t73 = c_a2_q3 * t70 + s_a2_q3 * t69;
-    let t74 = -s_a2_q4 * t73 + 0.00000000000000006123233995736766 * c_a2_q4 * t71 - c_a2_q4 * t67;
-    let t75 = 0.00000000000000006123233995736766 * t72 - t74;
-    let t76 = c_a1_q1 * t0 - t10 * s_a1_q1;
-    let t77 = t65 - t76;
-    let t78 = t10 * c_a1_q1 + s_a1_q1 * t0;
-    let t79 = t11 * c_a1_q2 - s_a1_q2 * t78 + 0.00000000000000006123233995736766 * c_a1_q2 * t76;
-    let t80 = c_a1_q2 * t78 + t11 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t76;
-    let t81 = c_a1_q3 * t79 - s_a1_q3 * t80;
-    let t82 = 0.00000000000000006123233995736766 * t77 + t81;
-    let t83 = c_a1_q3 * t80 + s_a1_q3 * t79;
-    let t84 = -s_a1_q4 * t83 + 0.00000000000000006123233995736766 * c_a1_q4 * t81 - c_a1_q4 * t77;
-    let t85 = 0.00000000000000006123233995736766 * t82 - t84;
-    let t86 = x + (t8 * p.a1_mount_x + t9 * p.a1_mount_z - p.a1_mount_y * t1);
-    let t87 = y + (t10 * p.a1_mount_x + p.a1_mount_y * t0 + t11 * p.a1_mount_z);
-    let t88 = t86 + t9 * p.a1_q2_origin_z;
-    let t89 = t87 + t11 * p.a1_q2_origin_z;
-    let t90 = t88 + p.a1_q3_origin_x * t59;
-    let t91 = t89 + p.a1_q3_origin_x * t80;
-    let t92 = t90 + (p.a1_q4_origin_x * t62 + p.a1_q4_origin_z * t56);
-    let t93 = t91 + (p.a1_q4_origin_x * t83 + p.a1_q4_origin_z * t77);
-    let t94 = t92 + p.a1_q5_origin_z * t61;
-    let t95 = t93 + p.a1_q5_origin_z * t82;
-    let t96 = x + (t8 * p.a2_mount_x + t9 * p.a2_mount_z - p.a2_mount_y * t1);
-    let t97 = y + (t10 * p.a2_mount_x + p.a2_mount_y * t0 + t11 * p.a2_mount_z);
-    let t98 = t96 + t9 * p.a2_q2_origin_z;
-    let t99 = t97 + t11 * p.a2_q2_origin_z;
-    let t100 = t98 + p.a2_q3_origin_x * t49;
-    let t101 = t99 + p.a2_q3_origin_x * t70;
-    let t102 = t100 + (p.a2_q4_origin_x * t52 + p.a2_q4_origin_z * t46);
-    let t103 = t101 + (p.a2_q4_origin_x * t73 + p.a2_q4_origin_z * t67);
-    let t104 = t102 + p.a2_q5_origin_z * t51;
-    let t105 = t103 + p.a2_q5_origin_z * t72;
-    let t106 = -t92 + t94;
-    let t107 = -t93 + t95;
-    let t108 = -t26 + t28;
-    let t109 = -t90 + t94;
-    let t110 = -t91 + t95;
-    let t111 = -t23 + t28;
-    let t112 = -t88 + t94;
-    let t113 = -t89 + t95;
-    let t114 = -t20 + t28;
-    let t115 = -t86 + t94;
-    let t116 = -t87 + t95;
-    let t117 = -t13 + t28;
-    let t118 = -x + t94;
-    let t119 = -y + t95;
-    let t120 = -z + t28;
-    let t121 = -t102 + t104;
-    let t122 = -t103 + t105;
-    let t123 = -t41 + t43;
-    let t124 = -t100 + t104;
-    let t125 = -t101 + t105;
-    let t126 = -t38 + t43;
-    let t127 = -t98 + t104;
-    let t128 = -t99 + t105;
-    let t129 = -t35 + t43;
-    let t130 = -t96 + t104;
-    let t131 = -t97 + t105;
-    let t132 = -t29 + t43;
-    let t133 = -x + t104;
-    let t134 = -y + t105;
-    let t135 = -z + t43;
     jacobian[0][0][0] = 1.0;
     jacobian[0][0][1] = 0.0;
     jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t119;
-    jacobian[0][0][4] = s_yaw * t120;
-    jacobian[0][0][5] = t120 * t0 - s_roll * t119;
-    jacobian[0][0][6] = t11 * t117 - t116 * t6;
-    jacobian[0][0][7] = t77 * t114 - t19 * t113;
-    jacobian[0][0][8] = t77 * t111 - t19 * t110;
-    jacobian[0][0][9] = t82 * t108 - t25 * t107;
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][0][12] = 0.0;
@@ -416,13 +244,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][1][0] = 0.0;
     jacobian[0][1][1] = 1.0;
     jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t118;
-    jacobian[0][1][4] = -c_yaw * t120;
-    jacobian[0][1][5] = s_roll * t118 + t120 * t1;
-    jacobian[0][1][6] = t115 * t6 - t9 * t117;
-    jacobian[0][1][7] = t19 * t112 - t56 * t114;
-    jacobian[0][1][8] = t19 * t109 - t56 * t111;
-    jacobian[0][1][9] = t25 * t106 - t61 * t108;
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
     jacobian[0][1][12] = 0.0;
@@ -435,12 +256,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][2][1] = 0.0;
     jacobian[0][2][2] = 1.0;
     jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t119 - s_yaw * t118;
-    jacobian[0][2][5] = -t118 * t0 - t119 * t1;
-    jacobian[0][2][6] = t9 * t116 - t11 * t115;
-    jacobian[0][2][7] = t56 * t113 - t77 * t112;
-    jacobian[0][2][8] = t56 * t110 - t77 * t109;
-    jacobian[0][2][9] = t61 * t107 - t82 * t106;
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][2][12] = 0.0;
@@ -453,18 +268,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][3][1] = 0.0;
     jacobian[0][3][2] = 0.0;
     jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t4;
-    jacobian[0][3][6] = t9;
-    jacobian[0][3][7] = t56;
-    jacobian[0][3][8] = t56;
-    jacobian[0][3][9] = t61;
-    jacobian[0][3][10] = t64;
-    jacobian[0][3][11] = 0.00000000000000006123233995736766 * t64
-        + (c_a1_q5 * t61
-                - s_a1_q5 * (c_a1_q4 * t62 + 0.00000000000000006123233995736766 * s_a1_q4 * t60
-                        - s_a1_q4 * t56)
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t63);
     jacobian[0][3][12] = 0.0;
     jacobian[0][3][13] = 0.0;
     jacobian[0][3][14] = 0.0;
@@ -475,18 +278,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][4][1] = 0.0;
     jacobian[0][4][2] = 0.0;
     jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t5;
-    jacobian[0][4][6] = t11;
-    jacobian[0][4][7] = t77;
-    jacobian[0][4][8] = t77;
-    jacobian[0][4][9] = t82;
-    jacobian[0][4][10] = t85;
-    jacobian[0][4][11] = 0.00000000000000006123233995736766 * t85
-        + (c_a1_q5 * t82
-                - s_a1_q5 * (c_a1_q4 * t83 + 0.00000000000000006123233995736766 * s_a1_q4 * t81
-                        - s_a1_q4 * t77)
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t84);
     jacobian[0][4][12] = 0.0;
     jacobian[0][4][13] = 0.0;
     jacobian[0][4][14] = 0.0;
@@ -498,16 +289,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][5][2] = 0.0;
     jacobian[0][5][3] = 1.0;
     jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t12;
-    jacobian[0][5][7] = t19;
-    jacobian[0][5][8] = t19;
-    jacobian[0][5][9] = t25;
-    jacobian[0][5][10] = t27;
-    jacobian[0][5][11] = (t25 * c_a1_q5
-            - (t21 * c_a1_q4 + 0.00000000000000006123233995736766 * t22 * s_a1_q4 - t19 * s_a1_q4) * s_a1_q5
-            + 0.00000000000000006123233995736766 * t24 * c_a1_q5)
-        + 0.00000000000000006123233995736766 * t27;
     jacobian[0][5][12] = 0.0;
     jacobian[0][5][13] = 0.0;
     jacobian[0][5][14] = 0.0;
@@ -517,122 +298,68 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[1][0][0] = 1.0;
     jacobian[1][0][1] = 0.0;
     jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t134;
-    jacobian[1][0][4] = s_yaw * t135;
-    jacobian[1][0][5] = t135 * t0 - s_roll * t134;
     jacobian[1][0][6] = 0.0;
     jacobian[1][0][7] = 0.0;
     jacobian[1][0][8] = 0.0;
     jacobian[1][0][9] = 0.0;
     jacobian[1][0][10] = 0.0;
     jacobian[1][0][11] = 0.0;
-    jacobian[1][0][12] = t11 * t132 - t131 * t6;
-    jacobian[1][0][13] = t67 * t129 - t34 * t128;
-    jacobian[1][0][14] = t67 * t126 - t34 * t125;
-    jacobian[1][0][15] = t72 * t123 - t40 * t122;
     jacobian[1][0][16] = 0.0;
     jacobian[1][0][17] = 0.0;
     jacobian[1][1][0] = 0.0;
     jacobian[1][1][1] = 1.0;
     jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t133;
-    jacobian[1][1][4] = -c_yaw * t135;
-    jacobian[1][1][5] = s_roll * t133 + t135 * t1;
     jacobian[1][1][6] = 0.0;
     jacobian[1][1][7] = 0.0;
     jacobian[1][1][8] = 0.0;
     jacobian[1][1][9] = 0.0;
     jacobian[1][1][10] = 0.0;
     jacobian[1][1][11] = 0.0;
-    jacobian[1][1][12] = t130 * t6 - t9 * t132;
-    jacobian[1][1][13] = t34 * t127 - t46 * t129;
-    jacobian[1][1][14] = t34 * t124 - t46 * t126;
-    jacobian[1][1][15] = t40 * t121 - t51 * t123;
     jacobian[1][1][16] = 0.0;
     jacobian[1][1][17] = 0.0;
     jacobian[1][2][0] = 0.0;
     jacobian[1][2][1] = 0.0;
     jacobian[1][2][2] = 1.0;
     jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t134 - s_yaw * t133;
-    jacobian[1][2][5] = -t133 * t0 - t134 * t1;
     jacobian[1][2][6] = 0.0;
     jacobian[1][2][7] = 0.0;
     jacobian[1][2][8] = 0.0;
     jacobian[1][2][9] = 0.0;
     jacobian[1][2][10] = 0.0;
     jacobian[1][2][11] = 0.0;
-    jacobian[1][2][12] = t9 * t131 - t11 * t130;
-    jacobian[1][2][13] = t46 * t128 - t67 * t127;
-    jacobian[1][2][14] = t46 * t125 - t67 * t124;
-    jacobian[1][2][15] = t51 * t122 - t72 * t121;
     jacobian[1][2][16] = 0.0;
     jacobian[1][2][17] = 0.0;
     jacobian[1][3][0] = 0.0;
     jacobian[1][3][1] = 0.0;
     jacobian[1][3][2] = 0.0;
     jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t4;
     jacobian[1][3][6] = 0.0;
     jacobian[1][3][7] = 0.0;
     jacobian[1][3][8] = 0.0;
     jacobian[1][3][9] = 0.0;
     jacobian[1][3][10] = 0.0;
     jacobian[1][3][11] = 0.0;
-    jacobian[1][3][12] = t9;
-    jacobian[1][3][13] = t46;
-    jacobian[1][3][14] = t46;
-    jacobian[1][3][15] = t51;
-    jacobian[1][3][16] = t54;
-    jacobian[1][3][17] = (c_a2_q5 * t51
-            - s_a2_q5 * (c_a2_q4 * t52 + 0.00000000000000006123233995736766 * s_a2_q4 * t50
-                    - s_a2_q4 * t46)
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t53)
-        + 0.00000000000000006123233995736766 * t54;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
     jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t5;
     jacobian[1][4][6] = 0.0;
     jacobian[1][4][7] = 0.0;
     jacobian[1][4][8] = 0.0;
     jacobian[1][4][9] = 0.0;
     jacobian[1][4][10] = 0.0;
     jacobian[1][4][11] = 0.0;
-    jacobian[1][4][12] = t11;
-    jacobian[1][4][13] = t67;
-    jacobian[1][4][14] = t67;
-    jacobian[1][4][15] = t72;
-    jacobian[1][4][16] = t75;
-    jacobian[1][4][17] = (c_a2_q5 * t72
-            - s_a2_q5 * (c_a2_q4 * t73 + 0.00000000000000006123233995736766 * s_a2_q4 * t71
-                    - s_a2_q4 * t67)
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t74)
-        + 0.00000000000000006123233995736766 * t75;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
     jacobian[1][5][3] = 1.0;
     jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
     jacobian[1][5][6] = 0.0;
     jacobian[1][5][7] = 0.0;
     jacobian[1][5][8] = 0.0;
     jacobian[1][5][9] = 0.0;
     jacobian[1][5][10] = 0.0;
     jacobian[1][5][11] = 0.0;
-    jacobian[1][5][12] = t12;
-    jacobian[1][5][13] = t34;
-    jacobian[1][5][14] = t34;
-    jacobian[1][5][15] = t40;
-    jacobian[1][5][16] = t42;
-    jacobian[1][5][17] = (t40 * c_a2_q5
-            - (t36 * c_a2_q4 + 0.00000000000000006123233995736766 * t37 * s_a2_q4 - t34 * s_a2_q4) * s_a2_q5
-            + 0.00000000000000006123233995736766 * t39 * c_a2_q5)
-        + 0.00000000000000006123233995736766 * t42;
     jacobian[2][0][0] = 1.0;
     jacobian[2][0][1] = 0.0;
     jacobian[2][0][2] = 0.0;
@@ -691,8 +418,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[2][3][1] = 0.0;
     jacobian[2][3][2] = 0.0;
     jacobian[2][3][3] = 0.0;
-    jacobian[2][3][4] = c_yaw;
-    jacobian[2][3][5] = t4;
     jacobian[2][3][6] = 0.0;
     jacobian[2][3][7] = 0.0;
     jacobian[2][3][8] = 0.0;
@@ -709,8 +434,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[2][4][1] = 0.0;
     jacobian[2][4][2] = 0.0;
     jacobian[2][4][3] = 0.0;
-    jacobian[2][4][4] = s_yaw;
-    jacobian[2][4][5] = t5;
     jacobian[2][4][6] = 0.0;
     jacobian[2][4][7] = 0.0;
     jacobian[2][4][8] = 0.0;
@@ -728,7 +451,6 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[2][5][2] = 0.0;
     jacobian[2][5][3] = 1.0;
     jacobian[2][5][4] = 0.0;
-    jacobian[2][5][5] = s_roll;
     jacobian[2][5][6] = 0.0;
     jacobian[2][5][7] = 0.0;
     jacobian[2][5][8] = 0.0;
@@ -741,6 +463,284 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[2][5][15] = 0.0;
     jacobian[2][5][16] = 0.0;
     jacobian[2][5][17] = 0.0;
+    let x = q[0];
+    let y = q[1];
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a1_q4 = q[9];
+    let a1_q5 = q[10];
+    let a2_q1 = q[12];
+    let a2_q2 = q[13];
+    let a2_q3 = q[14];
+    let a2_q4 = q[15];
+    let a2_q5 = q[16];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[2][3][4] = c_yaw;
+    jacobian[2][4][4] = s_yaw;
+    let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
+    jacobian[2][5][5] = s_roll;
+    let t0 = c_yaw * c_roll;
+    let t1 = s_yaw * c_roll;
+    let t2 = c_yaw * s_roll;
+    let t3 = s_yaw * s_roll;
+    let t4 = -t1;
+    jacobian[0][3][5] = t4;
+    jacobian[1][3][5] = t4;
+    jacobian[2][3][5] = t4;
+    let t5 = t0;
+    jacobian[0][4][5] = t5;
+    jacobian[1][4][5] = t5;
+    jacobian[2][4][5] = t5;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t6 = c_roll * c_pitch;
+    let t7 = c_roll * s_pitch;
+    let t8 = c_yaw * c_pitch - s_pitch * t3;
+    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    jacobian[0][3][6] = t9;
+    jacobian[1][3][12] = t9;
+    let t10 = s_yaw * c_pitch + s_pitch * t2;
+    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    jacobian[0][4][6] = t11;
+    jacobian[1][4][12] = t11;
+    let t12 = t6;
+    jacobian[0][5][6] = t12;
+    jacobian[1][5][12] = t12;
+    let t13 = z + (s_roll * p.a1_mount_y + p.a1_mount_z * t6 - p.a1_mount_x * t7);
+    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t14 = s_roll * s_a1_q1 - c_a1_q1 * t7;
+    let t15 = s_a1_q1 * t7 + s_roll * c_a1_q1;
+    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let t16 = t14 * c_a1_q2 + s_a1_q2 * t6 + 0.00000000000000006123233995736766 * t15 * s_a1_q2;
+    let t17 = c_a1_q2 * t6 - t14 * s_a1_q2 + 0.00000000000000006123233995736766 * t15 * c_a1_q2;
+    let t18 = 0.00000000000000006123233995736766 * t12;
+    let t19 = t18 - t15;
+    jacobian[0][5][7] = t19;
+    jacobian[0][5][8] = t19;
+    let t20 = t13 + p.a1_q2_origin_z * t6;
+    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let t21 = t16 * c_a1_q3 + t17 * s_a1_q3;
+    let t22 = t17 * c_a1_q3 - t16 * s_a1_q3;
+    let t23 = t20 + t16 * p.a1_q3_origin_x;
+    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
+    let t24 = -t21 * s_a1_q4 + 0.00000000000000006123233995736766 * t22 * c_a1_q4 - t19 * c_a1_q4;
+    let t25 = 0.00000000000000006123233995736766 * t19 + t22;
+    jacobian[0][5][9] = t25;
+    let t26 = t23 + (t21 * p.a1_q4_origin_x + t19 * p.a1_q4_origin_z);
+    let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
+    let t27 = -t24 + 0.00000000000000006123233995736766 * t25;
+    jacobian[0][5][10] = t27;
+    jacobian[0][5][11] = (t25 * c_a1_q5
+            - (t21 * c_a1_q4 + 0.00000000000000006123233995736766 * t22 * s_a1_q4 - t19 * s_a1_q4) * s_a1_q5
+            + 0.00000000000000006123233995736766 * t24 * c_a1_q5)
+        + 0.00000000000000006123233995736766 * t27;
+    let t28 = t26 + t25 * p.a1_q5_origin_z;
+    let t29 = z + (s_roll * p.a2_mount_y + p.a2_mount_z * t6 - p.a2_mount_x * t7);
+    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t30 = s_roll * s_a2_q1 - c_a2_q1 * t7;
+    let t31 = s_a2_q1 * t7 + s_roll * c_a2_q1;
+    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let t32 = t30 * c_a2_q2 + s_a2_q2 * t6 + 0.00000000000000006123233995736766 * t31 * s_a2_q2;
+    let t33 = c_a2_q2 * t6 - t30 * s_a2_q2 + 0.00000000000000006123233995736766 * t31 * c_a2_q2;
+    let t34 = t18 - t31;
+    jacobian[1][5][13] = t34;
+    jacobian[1][5][14] = t34;
+    let t35 = t29 + p.a2_q2_origin_z * t6;
+    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    let t36 = t32 * c_a2_q3 + t33 * s_a2_q3;
+    let t37 = t33 * c_a2_q3 - t32 * s_a2_q3;
+    let t38 = t35 + t32 * p.a2_q3_origin_x;
+    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
+    let t39 = -t36 * s_a2_q4 + 0.00000000000000006123233995736766 * t37 * c_a2_q4 - t34 * c_a2_q4;
+    let t40 = 0.00000000000000006123233995736766 * t34 + t37;
+    jacobian[1][5][15] = t40;
+    let t41 = t38 + (t36 * p.a2_q4_origin_x + t34 * p.a2_q4_origin_z);
+    let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
+    let t42 = -t39 + 0.00000000000000006123233995736766 * t40;
+    jacobian[1][5][16] = t42;
+    jacobian[1][5][17] = (t40 * c_a2_q5
+            - (t36 * c_a2_q4 + 0.00000000000000006123233995736766 * t37 * s_a2_q4 - t34 * s_a2_q4) * s_a2_q5
+            + 0.00000000000000006123233995736766 * t39 * c_a2_q5)
+        + 0.00000000000000006123233995736766 * t42;
+    let t43 = t41 + t40 * p.a2_q5_origin_z;
+    let t44 = 0.00000000000000006123233995736766 * t9;
+    let t45 = -c_a2_q1 * t1 - t8 * s_a2_q1;
+    let t46 = t44 - t45;
+    jacobian[1][3][13] = t46;
+    jacobian[1][3][14] = t46;
+    let t47 = t8 * c_a2_q1 - s_a2_q1 * t1;
+    let t48 = t9 * c_a2_q2 - s_a2_q2 * t47 + 0.00000000000000006123233995736766 * c_a2_q2 * t45;
+    let t49 = c_a2_q2 * t47 + t9 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t45;
+    let t50 = c_a2_q3 * t48 - s_a2_q3 * t49;
+    let t51 = 0.00000000000000006123233995736766 * t46 + t50;
+    jacobian[1][3][15] = t51;
+    let t52 = c_a2_q3 * t49 + s_a2_q3 * t48;
+    let t53 = -s_a2_q4 * t52 + 0.00000000000000006123233995736766 * c_a2_q4 * t50 - c_a2_q4 * t46;
+    let t54 = 0.00000000000000006123233995736766 * t51 - t53;
+    jacobian[1][3][16] = t54;
+    jacobian[1][3][17] = (c_a2_q5 * t51
+            - s_a2_q5 * (c_a2_q4 * t52 + 0.00000000000000006123233995736766 * s_a2_q4 * t50
+                    - s_a2_q4 * t46)
+            + 0.00000000000000006123233995736766 * c_a2_q5 * t53)
+        + 0.00000000000000006123233995736766 * t54;
+    let t55 = -c_a1_q1 * t1 - t8 * s_a1_q1;
+    let t56 = t44 - t55;
+    jacobian[0][3][7] = t56;
+    jacobian[0][3][8] = t56;
+    let t57 = t8 * c_a1_q1 - s_a1_q1 * t1;
+    let t58 = t9 * c_a1_q2 - s_a1_q2 * t57 + 0.00000000000000006123233995736766 * c_a1_q2 * t55;
+    let t59 = c_a1_q2 * t57 + t9 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t55;
+    let t60 = c_a1_q3 * t58 - s_a1_q3 * t59;
+    let t61 = 0.00000000000000006123233995736766 * t56 + t60;
+    jacobian[0][3][9] = t61;
+    let t62 = c_a1_q3 * t59 + s_a1_q3 * t58;
+    let t63 = -s_a1_q4 * t62 + 0.00000000000000006123233995736766 * c_a1_q4 * t60 - c_a1_q4 * t56;
+    let t64 = 0.00000000000000006123233995736766 * t61 - t63;
+    jacobian[0][3][10] = t64;
+    jacobian[0][3][11] = 0.00000000000000006123233995736766 * t64
+        + (c_a1_q5 * t61
+                - s_a1_q5 * (c_a1_q4 * t62 + 0.00000000000000006123233995736766 * s_a1_q4 * t60
+                        - s_a1_q4 * t56)
+                + 0.00000000000000006123233995736766 * c_a1_q5 * t63);
+    let t65 = 0.00000000000000006123233995736766 * t11;
+    let t66 = c_a2_q1 * t0 - t10 * s_a2_q1;
+    let t67 = t65 - t66;
+    jacobian[1][4][13] = t67;
+    jacobian[1][4][14] = t67;
+    let t68 = t10 * c_a2_q1 + s_a2_q1 * t0;
+    let t69 = t11 * c_a2_q2 - s_a2_q2 * t68 + 0.00000000000000006123233995736766 * c_a2_q2 * t66;
+    let t70 = c_a2_q2 * t68 + t11 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t66;
+    let t71 = c_a2_q3 * t69 - s_a2_q3 * t70;
+    let t72 = 0.00000000000000006123233995736766 * t67 + t71;
+    jacobian[1][4][15] = t72;
+    let t73 = c_a2_q3 * t70 + s_a2_q3 * t69;
+    let t74 = -s_a2_q4 * t73 + 0.00000000000000006123233995736766 * c_a2_q4 * t71 - c_a2_q4 * t67;
+    let t75 = 0.00000000000000006123233995736766 * t72 - t74;
+    jacobian[1][4][16] = t75;
+    jacobian[1][4][17] = (c_a2_q5 * t72
+            - s_a2_q5 * (c_a2_q4 * t73 + 0.00000000000000006123233995736766 * s_a2_q4 * t71
+                    - s_a2_q4 * t67)
+            + 0.00000000000000006123233995736766 * c_a2_q5 * t74)
+        + 0.00000000000000006123233995736766 * t75;
+    let t76 = c_a1_q1 * t0 - t10 * s_a1_q1;
+    let t77 = t65 - t76;
+    jacobian[0][4][7] = t77;
+    jacobian[0][4][8] = t77;
+    let t78 = t10 * c_a1_q1 + s_a1_q1 * t0;
+    let t79 = t11 * c_a1_q2 - s_a1_q2 * t78 + 0.00000000000000006123233995736766 * c_a1_q2 * t76;
+    let t80 = c_a1_q2 * t78 + t11 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t76;
+    let t81 = c_a1_q3 * t79 - s_a1_q3 * t80;
+    let t82 = 0.00000000000000006123233995736766 * t77 + t81;
+    jacobian[0][4][9] = t82;
+    let t83 = c_a1_q3 * t80 + s_a1_q3 * t79;
+    let t84 = -s_a1_q4 * t83 + 0.00000000000000006123233995736766 * c_a1_q4 * t81 - c_a1_q4 * t77;
+    let t85 = 0.00000000000000006123233995736766 * t82 - t84;
+    jacobian[0][4][10] = t85;
+    jacobian[0][4][11] = 0.00000000000000006123233995736766 * t85
+        + (c_a1_q5 * t82
+                - s_a1_q5 * (c_a1_q4 * t83 + 0.00000000000000006123233995736766 * s_a1_q4 * t81
+                        - s_a1_q4 * t77)
+                + 0.00000000000000006123233995736766 * c_a1_q5 * t84);
+    let t86 = x + (t8 * p.a1_mount_x + t9 * p.a1_mount_z - p.a1_mount_y * t1);
+    let t87 = y + (t10 * p.a1_mount_x + p.a1_mount_y * t0 + t11 * p.a1_mount_z);
+    let t88 = t86 + t9 * p.a1_q2_origin_z;
+    let t89 = t87 + t11 * p.a1_q2_origin_z;
+    let t90 = t88 + p.a1_q3_origin_x * t59;
+    let t91 = t89 + p.a1_q3_origin_x * t80;
+    let t92 = t90 + (p.a1_q4_origin_x * t62 + p.a1_q4_origin_z * t56);
+    let t93 = t91 + (p.a1_q4_origin_x * t83 + p.a1_q4_origin_z * t77);
+    let t94 = t92 + p.a1_q5_origin_z * t61;
+    let t95 = t93 + p.a1_q5_origin_z * t82;
+    let t96 = x + (t8 * p.a2_mount_x + t9 * p.a2_mount_z - p.a2_mount_y * t1);
+    let t97 = y + (t10 * p.a2_mount_x + p.a2_mount_y * t0 + t11 * p.a2_mount_z);
+    let t98 = t96 + t9 * p.a2_q2_origin_z;
+    let t99 = t97 + t11 * p.a2_q2_origin_z;
+    let t100 = t98 + p.a2_q3_origin_x * t49;
+    let t101 = t99 + p.a2_q3_origin_x * t70;
+    let t102 = t100 + (p.a2_q4_origin_x * t52 + p.a2_q4_origin_z * t46);
+    let t103 = t101 + (p.a2_q4_origin_x * t73 + p.a2_q4_origin_z * t67);
+    let t104 = t102 + p.a2_q5_origin_z * t51;
+    let t105 = t103 + p.a2_q5_origin_z * t72;
+    let t106 = -t92 + t94;
+    let t107 = -t93 + t95;
+    jacobian[0][2][9] = t61 * t107 - t82 * t106;
+    let t108 = -t26 + t28;
+    jacobian[0][0][9] = t82 * t108 - t25 * t107;
+    jacobian[0][1][9] = t25 * t106 - t61 * t108;
+    let t109 = -t90 + t94;
+    let t110 = -t91 + t95;
+    jacobian[0][2][8] = t56 * t110 - t77 * t109;
+    let t111 = -t23 + t28;
+    jacobian[0][0][8] = t77 * t111 - t19 * t110;
+    jacobian[0][1][8] = t19 * t109 - t56 * t111;
+    let t112 = -t88 + t94;
+    let t113 = -t89 + t95;
+    jacobian[0][2][7] = t56 * t113 - t77 * t112;
+    let t114 = -t20 + t28;
+    jacobian[0][0][7] = t77 * t114 - t19 * t113;
+    jacobian[0][1][7] = t19 * t112 - t56 * t114;
+    let t115 = -t86 + t94;
+    let t116 = -t87 + t95;
+    jacobian[0][2][6] = t9 * t116 - t11 * t115;
+    let t117 = -t13 + t28;
+    jacobian[0][0][6] = t11 * t117 - t116 * t6;
+    jacobian[0][1][6] = t115 * t6 - t9 * t117;
+    let t118 = -x + t94;
+    jacobian[0][1][3] = t118;
+    let t119 = -y + t95;
+    jacobian[0][0][3] = -t119;
+    jacobian[0][2][4] = c_yaw * t119 - s_yaw * t118;
+    jacobian[0][2][5] = -t118 * t0 - t119 * t1;
+    let t120 = -z + t28;
+    jacobian[0][0][4] = s_yaw * t120;
+    jacobian[0][0][5] = t120 * t0 - s_roll * t119;
+    jacobian[0][1][4] = -c_yaw * t120;
+    jacobian[0][1][5] = s_roll * t118 + t120 * t1;
+    let t121 = -t102 + t104;
+    let t122 = -t103 + t105;
+    jacobian[1][2][15] = t51 * t122 - t72 * t121;
+    let t123 = -t41 + t43;
+    jacobian[1][0][15] = t72 * t123 - t40 * t122;
+    jacobian[1][1][15] = t40 * t121 - t51 * t123;
+    let t124 = -t100 + t104;
+    let t125 = -t101 + t105;
+    jacobian[1][2][14] = t46 * t125 - t67 * t124;
+    let t126 = -t38 + t43;
+    jacobian[1][0][14] = t67 * t126 - t34 * t125;
+    jacobian[1][1][14] = t34 * t124 - t46 * t126;
+    let t127 = -t98 + t104;
+    let t128 = -t99 + t105;
+    jacobian[1][2][13] = t46 * t128 - t67 * t127;
+    let t129 = -t35 + t43;
+    jacobian[1][0][13] = t67 * t129 - t34 * t128;
+    jacobian[1][1][13] = t34 * t127 - t46 * t129;
+    let t130 = -t96 + t104;
+    let t131 = -t97 + t105;
+    jacobian[1][2][12] = t9 * t131 - t11 * t130;
+    let t132 = -t29 + t43;
+    jacobian[1][0][12] = t11 * t132 - t131 * t6;
+    jacobian[1][1][12] = t130 * t6 - t9 * t132;
+    let t133 = -x + t104;
+    jacobian[1][1][3] = t133;
+    let t134 = -y + t105;
+    jacobian[1][0][3] = -t134;
+    jacobian[1][2][4] = c_yaw * t134 - s_yaw * t133;
+    jacobian[1][2][5] = -t133 * t0 - t134 * t1;
+    let t135 = -z + t43;
+    jacobian[1][0][4] = s_yaw * t135;
+    jacobian[1][0][5] = t135 * t0 - s_roll * t134;
+    jacobian[1][1][4] = -c_yaw * t135;
+    jacobian[1][1][5] = s_roll * t133 + t135 * t1;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -765,8 +765,11 @@ pub fn frame_velocities(
     let a2_q4 = q[15];
     let a2_q5 = q[16];
     let x_dot = qd[0];
+    velocity[2][0] = x_dot;
     let y_dot = qd[1];
+    velocity[2][1] = y_dot;
     let z_dot = qd[2];
+    velocity[2][2] = z_dot;
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
     let pitch_dot = qd[5];
@@ -899,8 +902,11 @@ pub fn frame_velocities(
     let t101 = p.a2_q4_origin_x * t55 + p.a2_q4_origin_z * t47;
     let t102 = p.a2_q4_origin_x * t80 + p.a2_q4_origin_z * t72;
     let t103 = c_yaw * roll_dot - pitch_dot * t1;
+    velocity[2][3] = t103;
     let t104 = s_yaw * roll_dot + pitch_dot * t0;
+    velocity[2][4] = t104;
     let t105 = yaw_dot + s_roll * pitch_dot;
+    velocity[2][5] = t105;
     let t106 = t103 + t7 * a1_q1_dot;
     let t107 = t104 + t9 * a1_q1_dot;
     let t108 = t105 + a1_q1_dot * t4;
@@ -911,8 +917,38 @@ pub fn frame_velocities(
     let t113 = t110 + a1_q3_dot * t84;
     let t114 = t111 + t18 * a1_q3_dot;
     let t115 = t112 + a1_q4_dot * t65;
+    velocity[0][3] = (t115 + a1_q5_dot * t69)
+        + a1_q6_dot * (0.00000000000000006123233995736766 * t69
+                + (c_a1_q5 * t65
+                        - s_a1_q5 * (c_a1_q4 * t67
+                                + 0.00000000000000006123233995736766 * s_a1_q4 * t64 - s_a1_q4 * t59)
+                        + 0.00000000000000006123233995736766 * c_a1_q5 * t68));
     let t116 = t113 + a1_q4_dot * t90;
+    velocity[0][2] = ((((z_dot + (t96 * t103 - t95 * t104)) + (t106 * t14 - t107 * t13))
+                + (t109 * t88 - t110 * t63))
+            + (t98 * t112 - t97 * t113))
+        + (t115 * t91 - t116 * t66);
+    velocity[0][4] = (t116 + a1_q5_dot * t94)
+        + a1_q6_dot * (0.00000000000000006123233995736766 * t94
+                + (c_a1_q5 * t90
+                        - s_a1_q5 * (c_a1_q4 * t92
+                                + 0.00000000000000006123233995736766 * s_a1_q4 * t89 - s_a1_q4 * t84)
+                        + 0.00000000000000006123233995736766 * c_a1_q5 * t93));
     let t117 = t114 + a1_q4_dot * t24;
+    velocity[0][0] = ((((x_dot + (t10 * t104 - t96 * t105)) + (t19 * t107 - t108 * t14))
+                + (t110 * t20 - t111 * t88))
+            + (t25 * t113 - t98 * t114))
+        + (t116 * t26 - t117 * t91);
+    velocity[0][1] = ((((y_dot + (t95 * t105 - t10 * t103)) + (t108 * t13 - t19 * t106))
+                + (t111 * t63 - t109 * t20))
+            + (t97 * t114 - t25 * t112))
+        + (t117 * t66 - t115 * t26);
+    velocity[0][5] = (t117 + a1_q5_dot * t27)
+        + a1_q6_dot * ((t24 * c_a1_q5
+                    - (t21 * c_a1_q4 + 0.00000000000000006123233995736766 * t22 * s_a1_q4
+                            - t18 * s_a1_q4) * s_a1_q5
+                    + 0.00000000000000006123233995736766 * t23 * c_a1_q5)
+                + 0.00000000000000006123233995736766 * t27);
     let t118 = t103 + t7 * a2_q1_dot;
     let t119 = t104 + t9 * a2_q1_dot;
     let t120 = t105 + a2_q1_dot * t4;
@@ -923,38 +959,24 @@ pub fn frame_velocities(
     let t125 = t122 + a2_q3_dot * t72;
     let t126 = t123 + t35 * a2_q3_dot;
     let t127 = t124 + a2_q4_dot * t53;
+    velocity[1][3] = (t127 + a2_q5_dot * t57)
+        + a2_q6_dot * ((c_a2_q5 * t53
+                    - s_a2_q5 * (c_a2_q4 * t55 + 0.00000000000000006123233995736766 * s_a2_q4 * t52
+                            - s_a2_q4 * t47)
+                    + 0.00000000000000006123233995736766 * c_a2_q5 * t56)
+                + 0.00000000000000006123233995736766 * t57);
     let t128 = t125 + a2_q4_dot * t78;
+    velocity[1][2] = ((((z_dot + (t100 * t103 - t99 * t104)) + (t118 * t32 - t119 * t31))
+                + (t121 * t76 - t122 * t51))
+            + (t102 * t124 - t101 * t125))
+        + (t127 * t79 - t128 * t54);
+    velocity[1][4] = (t128 + a2_q5_dot * t82)
+        + a2_q6_dot * ((c_a2_q5 * t78
+                    - s_a2_q5 * (c_a2_q4 * t80 + 0.00000000000000006123233995736766 * s_a2_q4 * t77
+                            - s_a2_q4 * t72)
+                    + 0.00000000000000006123233995736766 * c_a2_q5 * t81)
+                + 0.00000000000000006123233995736766 * t82);
     let t129 = t126 + a2_q4_dot * t41;
-    velocity[0][0] = ((((x_dot + (t10 * t104 - t96 * t105)) + (t19 * t107 - t108 * t14))
-                + (t110 * t20 - t111 * t88))
-            + (t25 * t113 - t98 * t114))
-        + (t116 * t26 - t117 * t91);
-    velocity[0][1] = ((((y_dot + (t95 * t105 - t10 * t103)) + (t108 * t13 - t19 * t106))
-                + (t111 * t63 - t109 * t20))
-            + (t97 * t114 - t25 * t112))
-        + (t117 * t66 - t115 * t26);
-    velocity[0][2] = ((((z_dot + (t96 * t103 - t95 * t104)) + (t106 * t14 - t107 * t13))
-                + (t109 * t88 - t110 * t63))
-            + (t98 * t112 - t97 * t113))
-        + (t115 * t91 - t116 * t66);
-    velocity[0][3] = (t115 + a1_q5_dot * t69)
-        + a1_q6_dot * (0.00000000000000006123233995736766 * t69
-                + (c_a1_q5 * t65
-                        - s_a1_q5 * (c_a1_q4 * t67
-                                + 0.00000000000000006123233995736766 * s_a1_q4 * t64 - s_a1_q4 * t59)
-                        + 0.00000000000000006123233995736766 * c_a1_q5 * t68));
-    velocity[0][4] = (t116 + a1_q5_dot * t94)
-        + a1_q6_dot * (0.00000000000000006123233995736766 * t94
-                + (c_a1_q5 * t90
-                        - s_a1_q5 * (c_a1_q4 * t92
-                                + 0.00000000000000006123233995736766 * s_a1_q4 * t89 - s_a1_q4 * t84)
-                        + 0.00000000000000006123233995736766 * c_a1_q5 * t93));
-    velocity[0][5] = (t117 + a1_q5_dot * t27)
-        + a1_q6_dot * ((t24 * c_a1_q5
-                    - (t21 * c_a1_q4 + 0.00000000000000006123233995736766 * t22 * s_a1_q4
-                            - t18 * s_a1_q4) * s_a1_q5
-                    + 0.00000000000000006123233995736766 * t23 * c_a1_q5)
-                + 0.00000000000000006123233995736766 * t27);
     velocity[1][0] = ((((x_dot + (t28 * t104 - t100 * t105)) + (t36 * t119 - t120 * t32))
                 + (t122 * t37 - t123 * t76))
             + (t42 * t125 - t102 * t126))
@@ -963,34 +985,12 @@ pub fn frame_velocities(
                 + (t123 * t51 - t121 * t37))
             + (t101 * t126 - t42 * t124))
         + (t129 * t54 - t127 * t43);
-    velocity[1][2] = ((((z_dot + (t100 * t103 - t99 * t104)) + (t118 * t32 - t119 * t31))
-                + (t121 * t76 - t122 * t51))
-            + (t102 * t124 - t101 * t125))
-        + (t127 * t79 - t128 * t54);
-    velocity[1][3] = (t127 + a2_q5_dot * t57)
-        + a2_q6_dot * ((c_a2_q5 * t53
-                    - s_a2_q5 * (c_a2_q4 * t55 + 0.00000000000000006123233995736766 * s_a2_q4 * t52
-                            - s_a2_q4 * t47)
-                    + 0.00000000000000006123233995736766 * c_a2_q5 * t56)
-                + 0.00000000000000006123233995736766 * t57);
-    velocity[1][4] = (t128 + a2_q5_dot * t82)
-        + a2_q6_dot * ((c_a2_q5 * t78
-                    - s_a2_q5 * (c_a2_q4 * t80 + 0.00000000000000006123233995736766 * s_a2_q4 * t77
-                            - s_a2_q4 * t72)
-                    + 0.00000000000000006123233995736766 * c_a2_q5 * t81)
-                + 0.00000000000000006123233995736766 * t82);
     velocity[1][5] = (t129 + a2_q5_dot * t44)
         + a2_q6_dot * ((t41 * c_a2_q5
                     - (t38 * c_a2_q4 + 0.00000000000000006123233995736766 * t39 * s_a2_q4
                             - t35 * s_a2_q4) * s_a2_q5
                     + 0.00000000000000006123233995736766 * t40 * c_a2_q5)
                 + 0.00000000000000006123233995736766 * t44);
-    velocity[2][0] = x_dot;
-    velocity[2][1] = y_dot;
-    velocity[2][2] = z_dot;
-    velocity[2][3] = t103;
-    velocity[2][4] = t104;
-    velocity[2][5] = t105;
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -1001,6 +1001,9 @@ pub fn frame_bias_accelerations(
     qd: &[f64; DOF],
     bias: &mut [[f64; 6]; FRAMES],
 ) {
+    bias[2][0] = 0.0;
+    bias[2][1] = 0.0;
+    bias[2][2] = 0.0;
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -1211,11 +1214,14 @@ pub fn frame_bias_accelerations(
     let t140 = pitch_dot * t2;
     let t141 = pitch_dot * t3;
     let t142 = t140 * t0 + t141 * t1;
+    bias[2][5] = t142;
     let t143 = t0 - t141;
     let t144 = t1 + t140;
     let t145 = yaw_dot + t6;
     let t146 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t140);
+    bias[2][3] = t146;
     let t147 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t141);
+    bias[2][4] = t147;
     let t148 = t13 * t144 - t133 * t145;
     let t149 = t132 * t145 - t13 * t143;
     let t150 = t133 * t143 - t132 * t144;
@@ -1255,10 +1261,28 @@ pub fn frame_bias_accelerations(
     let t184 = t175 + (t170 * t126 - t171 * t91);
     let t185 = t180 * t34 - t181 * t125;
     let t186 = t181 * t90 - t179 * t34;
+    bias[0][2] = (((((t133 * t146 - t132 * t147) + (t143 * t149 - t144 * t148))
+                    + ((t155 * t19 - t156 * t18) + (t152 * t159 - t153 * t158)))
+                + ((t164 * t122 - t165 * t87) + (t161 * t168 - t162 * t167)))
+            + ((t135 * t173 - t134 * t174) + (t170 * t177 - t171 * t176)))
+        + ((t182 * t125 - t183 * t90) + (t179 * t186 - t180 * t185));
     let t187 = t179 * t125 - t180 * t90;
+    bias[0][0] = (((((t13 * t147 - t133 * t142) + (t144 * t150 - t145 * t149))
+                    + ((t25 * t156 - t157 * t19) + (t153 * t160 - t154 * t159)))
+                + ((t165 * t27 - t166 * t122) + (t162 * t169 - t163 * t168)))
+            + ((t33 * t174 - t135 * t175) + (t171 * t178 - t172 * t177)))
+        + ((t183 * t34 - t184 * t125) + (t180 * t187 - t181 * t186));
+    bias[0][1] = (((((t132 * t142 - t13 * t146) + (t145 * t148 - t143 * t150))
+                    + ((t157 * t18 - t25 * t155) + (t154 * t158 - t152 * t160)))
+                + ((t166 * t87 - t164 * t27) + (t163 * t167 - t161 * t169)))
+            + ((t134 * t175 - t33 * t173) + (t172 * t176 - t170 * t178)))
+        + ((t184 * t90 - t182 * t34) + (t181 * t185 - t179 * t187));
     let t188 = t179 + t95;
     let t189 = t180 + t130;
+    bias[0][5] = (t184 + (t179 * t130 - t180 * t95)) + (t188 * t131 - t189 * t96);
     let t190 = t181 + t36;
+    bias[0][3] = (t182 + (t180 * t36 - t181 * t130)) + (t189 * t37 - t190 * t131);
+    bias[0][4] = (t183 + (t181 * t95 - t179 * t36)) + (t190 * t96 - t188 * t37);
     let t191 = t38 * t144 - t137 * t145;
     let t192 = t136 * t145 - t38 * t143;
     let t193 = t137 * t143 - t136 * t144;
@@ -1298,28 +1322,12 @@ pub fn frame_bias_accelerations(
     let t227 = t218 + (t213 * t109 - t214 * t74);
     let t228 = t223 * t58 - t224 * t108;
     let t229 = t224 * t73 - t222 * t58;
+    bias[1][2] = (((((t137 * t146 - t136 * t147) + (t143 * t192 - t144 * t191))
+                    + ((t198 * t44 - t199 * t43) + (t195 * t202 - t196 * t201)))
+                + ((t207 * t105 - t208 * t70) + (t204 * t211 - t205 * t210)))
+            + ((t139 * t216 - t138 * t217) + (t213 * t220 - t214 * t219)))
+        + ((t225 * t108 - t226 * t73) + (t222 * t229 - t223 * t228));
     let t230 = t222 * t108 - t223 * t73;
-    let t231 = t222 + t78;
-    let t232 = t223 + t113;
-    let t233 = t224 + t60;
-    bias[0][0] = (((((t13 * t147 - t133 * t142) + (t144 * t150 - t145 * t149))
-                    + ((t25 * t156 - t157 * t19) + (t153 * t160 - t154 * t159)))
-                + ((t165 * t27 - t166 * t122) + (t162 * t169 - t163 * t168)))
-            + ((t33 * t174 - t135 * t175) + (t171 * t178 - t172 * t177)))
-        + ((t183 * t34 - t184 * t125) + (t180 * t187 - t181 * t186));
-    bias[0][1] = (((((t132 * t142 - t13 * t146) + (t145 * t148 - t143 * t150))
-                    + ((t157 * t18 - t25 * t155) + (t154 * t158 - t152 * t160)))
-                + ((t166 * t87 - t164 * t27) + (t163 * t167 - t161 * t169)))
-            + ((t134 * t175 - t33 * t173) + (t172 * t176 - t170 * t178)))
-        + ((t184 * t90 - t182 * t34) + (t181 * t185 - t179 * t187));
-    bias[0][2] = (((((t133 * t146 - t132 * t147) + (t143 * t149 - t144 * t148))
-                    + ((t155 * t19 - t156 * t18) + (t152 * t159 - t153 * t158)))
-                + ((t164 * t122 - t165 * t87) + (t161 * t168 - t162 * t167)))
-            + ((t135 * t173 - t134 * t174) + (t170 * t177 - t171 * t176)))
-        + ((t182 * t125 - t183 * t90) + (t179 * t186 - t180 * t185));
-    bias[0][3] = (t182 + (t180 * t36 - t181 * t130)) + (t189 * t37 - t190 * t131);
-    bias[0][4] = (t183 + (t181 * t95 - t179 * t36)) + (t190 * t96 - t188 * t37);
-    bias[0][5] = (t184 + (t179 * t130 - t180 * t95)) + (t188 * t131 - t189 * t96);
     bias[1][0] = (((((t38 * t147 - t137 * t142) + (t144 * t193 - t145 * t192))
                     + ((t49 * t199 - t200 * t44) + (t196 * t203 - t197 * t202)))
                 + ((t208 * t51 - t209 * t105) + (t205 * t212 - t206 * t211)))
@@ -1330,20 +1338,12 @@ pub fn frame_bias_accelerations(
                 + ((t209 * t70 - t207 * t51) + (t206 * t210 - t204 * t212)))
             + ((t138 * t218 - t57 * t216) + (t215 * t219 - t213 * t221)))
         + ((t227 * t73 - t225 * t58) + (t224 * t228 - t222 * t230));
-    bias[1][2] = (((((t137 * t146 - t136 * t147) + (t143 * t192 - t144 * t191))
-                    + ((t198 * t44 - t199 * t43) + (t195 * t202 - t196 * t201)))
-                + ((t207 * t105 - t208 * t70) + (t204 * t211 - t205 * t210)))
-            + ((t139 * t216 - t138 * t217) + (t213 * t220 - t214 * t219)))
-        + ((t225 * t108 - t226 * t73) + (t222 * t229 - t223 * t228));
+    let t231 = t222 + t78;
+    let t232 = t223 + t113;
+    bias[1][5] = (t227 + (t222 * t113 - t223 * t78)) + (t231 * t114 - t232 * t79);
+    let t233 = t224 + t60;
     bias[1][3] = (t225 + (t223 * t60 - t224 * t113)) + (t232 * t61 - t233 * t114);
     bias[1][4] = (t226 + (t224 * t78 - t222 * t60)) + (t233 * t79 - t231 * t61);
-    bias[1][5] = (t227 + (t222 * t113 - t223 * t78)) + (t231 * t114 - t232 * t79);
-    bias[2][0] = 0.0;
-    bias[2][1] = 0.0;
-    bias[2][2] = 0.0;
-    bias[2][3] = t146;
-    bias[2][4] = t147;
-    bias[2][5] = t142;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -1357,445 +1357,9 @@ pub fn frame_kinematics(
     jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
     bias: &mut [[f64; 6]; FRAMES],
 ) {
-    let x = q[0];
-    let y = q[1];
-    let z = q[2];
-    let yaw = q[3];
-    let roll = q[4];
-    let pitch = q[5];
-    let a1_q1 = q[6];
-    let a1_q2 = q[7];
-    let a1_q3 = q[8];
-    let a1_q4 = q[9];
-    let a1_q5 = q[10];
-    let a1_q6 = q[11];
-    let a2_q1 = q[12];
-    let a2_q2 = q[13];
-    let a2_q3 = q[14];
-    let a2_q4 = q[15];
-    let a2_q5 = q[16];
-    let a2_q6 = q[17];
-    let yaw_dot = qd[3];
-    let roll_dot = qd[4];
-    let pitch_dot = qd[5];
-    let a1_q1_dot = qd[6];
-    let a1_q2_dot = qd[7];
-    let a1_q3_dot = qd[8];
-    let a1_q4_dot = qd[9];
-    let a1_q5_dot = qd[10];
-    let a1_q6_dot = qd[11];
-    let a2_q1_dot = qd[12];
-    let a2_q2_dot = qd[13];
-    let a2_q3_dot = qd[14];
-    let a2_q4_dot = qd[15];
-    let a2_q5_dot = qd[16];
-    let a2_q6_dot = qd[17];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = c_yaw * roll_dot;
-    let t1 = s_yaw * roll_dot;
-    let (s_roll, c_roll) = sincos(roll);
-    let t2 = c_yaw * c_roll;
-    let t3 = s_yaw * c_roll;
-    let t4 = c_yaw * s_roll;
-    let t5 = s_yaw * s_roll;
-    let t6 = -t3;
-    let t7 = t2;
-    let t8 = s_roll * pitch_dot;
-    let (s_pitch, c_pitch) = sincos(pitch);
-    let t9 = c_roll * c_pitch;
-    let t10 = c_roll * s_pitch;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
-    let t15 = t9;
-    let t16 = s_roll * p.a1_mount_y + p.a1_mount_z * t9 - p.a1_mount_x * t10;
-    let t17 = z + t16;
-    let t18 = t12 * a1_q1_dot;
-    let t19 = t14 * a1_q1_dot;
-    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t20 = s_roll * s_a1_q1 - c_a1_q1 * t10;
-    let t21 = s_a1_q1 * t10 + s_roll * c_a1_q1;
-    let t22 = t12 * p.a1_q2_origin_z;
-    let t23 = t14 * p.a1_q2_origin_z;
-    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t24 = t20 * c_a1_q2 + s_a1_q2 * t9 + 0.00000000000000006123233995736766 * t21 * s_a1_q2;
-    let t25 = c_a1_q2 * t9 - t20 * s_a1_q2 + 0.00000000000000006123233995736766 * t21 * c_a1_q2;
-    let t26 = 0.00000000000000006123233995736766 * t15;
-    let t27 = t26 - t21;
-    let t28 = a1_q2_dot * t27;
-    let t29 = p.a1_q2_origin_z * t9;
-    let t30 = t17 + t29;
-    let t31 = t27 * a1_q3_dot;
-    let t32 = t24 * p.a1_q3_origin_x;
-    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t33 = t24 * c_a1_q3 + t25 * s_a1_q3;
-    let t34 = t25 * c_a1_q3 - t24 * s_a1_q3;
-    let t35 = t30 + t32;
-    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t36 = t33 * c_a1_q4 + 0.00000000000000006123233995736766 * t34 * s_a1_q4 - t27 * s_a1_q4;
-    let t37 = -t33 * s_a1_q4 + 0.00000000000000006123233995736766 * t34 * c_a1_q4 - t27 * c_a1_q4;
-    let t38 = 0.00000000000000006123233995736766 * t27 + t34;
-    let t39 = a1_q4_dot * t38;
-    let t40 = t33 * p.a1_q4_origin_x + t27 * p.a1_q4_origin_z;
-    let t41 = t35 + t40;
-    let t42 = t38 * p.a1_q5_origin_z;
-    let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t43 = t36 * c_a1_q5 + t38 * s_a1_q5 + 0.00000000000000006123233995736766 * t37 * s_a1_q5;
-    let t44 = t38 * c_a1_q5 - t36 * s_a1_q5 + 0.00000000000000006123233995736766 * t37 * c_a1_q5;
-    let t45 = -t37 + 0.00000000000000006123233995736766 * t38;
-    let t46 = a1_q5_dot * t45;
-    let t47 = t41 + t42;
-    let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let t48 = t44 + 0.00000000000000006123233995736766 * t45;
-    let t49 = a1_q6_dot * t48;
-    let t50 = s_roll * p.a2_mount_y + p.a2_mount_z * t9 - p.a2_mount_x * t10;
-    let t51 = z + t50;
-    let t52 = t12 * a2_q1_dot;
-    let t53 = t14 * a2_q1_dot;
-    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t54 = s_roll * s_a2_q1 - c_a2_q1 * t10;
-    let t55 = s_a2_q1 * t10 + s_roll * c_a2_q1;
-    let t56 = t12 * p.a2_q2_origin_z;
-    let t57 = t14 * p.a2_q2_origin_z;
-    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t58 = t54 * c_a2_q2 + s_a2_q2 * t9 + 0.00000000000000006123233995736766 * t55 * s_a2_q2;
-    let t59 = c_a2_q2 * t9 - t54 * s_a2_q2 + 0.00000000000000006123233995736766 * t55 * c_a2_q2;
-    let t60 = t26 - t55;
-    let t61 = a2_q2_dot * t60;
-    let t62 = p.a2_q2_origin_z * t9;
-    let t63 = t51 + t62;
-    let t64 = t60 * a2_q3_dot;
-    let t65 = t58 * p.a2_q3_origin_x;
-    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t66 = t58 * c_a2_q3 + t59 * s_a2_q3;
-    let t67 = t59 * c_a2_q3 - t58 * s_a2_q3;
-    let t68 = t63 + t65;
-    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t69 = t66 * c_a2_q4 + 0.00000000000000006123233995736766 * t67 * s_a2_q4 - t60 * s_a2_q4;
-    let t70 = -t66 * s_a2_q4 + 0.00000000000000006123233995736766 * t67 * c_a2_q4 - t60 * c_a2_q4;
-    let t71 = 0.00000000000000006123233995736766 * t60 + t67;
-    let t72 = a2_q4_dot * t71;
-    let t73 = t66 * p.a2_q4_origin_x + t60 * p.a2_q4_origin_z;
-    let t74 = t68 + t73;
-    let t75 = t71 * p.a2_q5_origin_z;
-    let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t76 = t69 * c_a2_q5 + t71 * s_a2_q5 + 0.00000000000000006123233995736766 * t70 * s_a2_q5;
-    let t77 = t71 * c_a2_q5 - t69 * s_a2_q5 + 0.00000000000000006123233995736766 * t70 * c_a2_q5;
-    let t78 = -t70 + 0.00000000000000006123233995736766 * t71;
-    let t79 = a2_q5_dot * t78;
-    let t80 = t74 + t75;
-    let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let t81 = t77 + 0.00000000000000006123233995736766 * t78;
-    let t82 = a2_q6_dot * t81;
-    let t83 = 0.00000000000000006123233995736766 * t12;
-    let t84 = -c_a2_q1 * t3 - t11 * s_a2_q1;
-    let t85 = t83 - t84;
-    let t86 = a2_q2_dot * t85;
-    let t87 = a2_q3_dot * t85;
-    let t88 = t11 * c_a2_q1 - s_a2_q1 * t3;
-    let t89 = t12 * c_a2_q2 - s_a2_q2 * t88 + 0.00000000000000006123233995736766 * c_a2_q2 * t84;
-    let t90 = c_a2_q2 * t88 + t12 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t84;
-    let t91 = p.a2_q3_origin_x * t90;
-    let t92 = c_a2_q3 * t89 - s_a2_q3 * t90;
-    let t93 = 0.00000000000000006123233995736766 * t85 + t92;
-    let t94 = p.a2_q5_origin_z * t93;
-    let t95 = a2_q4_dot * t93;
-    let t96 = c_a2_q3 * t90 + s_a2_q3 * t89;
-    let t97 = c_a2_q4 * t96 + 0.00000000000000006123233995736766 * s_a2_q4 * t92 - s_a2_q4 * t85;
-    let t98 = -s_a2_q4 * t96 + 0.00000000000000006123233995736766 * c_a2_q4 * t92 - c_a2_q4 * t85;
-    let t99 = c_a2_q5 * t93 - s_a2_q5 * t97 + 0.00000000000000006123233995736766 * c_a2_q5 * t98;
-    let t100 = 0.00000000000000006123233995736766 * t93 - t98;
-    let t101 = a2_q5_dot * t100;
-    let t102 = t99 + 0.00000000000000006123233995736766 * t100;
-    let t103 = a2_q6_dot * t102;
-    let t104 = c_a2_q5 * t97 + s_a2_q5 * t93 + 0.00000000000000006123233995736766 * s_a2_q5 * t98;
-    let t105 = -c_a1_q1 * t3 - t11 * s_a1_q1;
-    let t106 = t83 - t105;
-    let t107 = a1_q2_dot * t106;
-    let t108 = a1_q3_dot * t106;
-    let t109 = t11 * c_a1_q1 - s_a1_q1 * t3;
-    let t110 = t12 * c_a1_q2 - s_a1_q2 * t109 + 0.00000000000000006123233995736766 * c_a1_q2 * t105;
-    let t111 = c_a1_q2 * t109 + t12 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t105;
-    let t112 = p.a1_q3_origin_x * t111;
-    let t113 = c_a1_q3 * t110 - s_a1_q3 * t111;
-    let t114 = 0.00000000000000006123233995736766 * t106 + t113;
-    let t115 = p.a1_q5_origin_z * t114;
-    let t116 = a1_q4_dot * t114;
-    let t117 = c_a1_q3 * t111 + s_a1_q3 * t110;
-    let t118 = -s_a1_q4 * t117 + 0.00000000000000006123233995736766 * c_a1_q4 * t113
-        - c_a1_q4 * t106;
-    let t119 = 0.00000000000000006123233995736766 * t114 - t118;
-    let t120 = a1_q5_dot * t119;
-    let t121 = c_a1_q4 * t117 + 0.00000000000000006123233995736766 * s_a1_q4 * t113
-        - s_a1_q4 * t106;
-    let t122 = c_a1_q5 * t114 - s_a1_q5 * t121
-        + 0.00000000000000006123233995736766 * c_a1_q5 * t118;
-    let t123 = 0.00000000000000006123233995736766 * t119 + t122;
-    let t124 = a1_q6_dot * t123;
-    let t125 = c_a1_q5 * t121 + s_a1_q5 * t114
-        + 0.00000000000000006123233995736766 * s_a1_q5 * t118;
-    let t126 = 0.00000000000000006123233995736766 * t14;
-    let t127 = c_a2_q1 * t2 - t13 * s_a2_q1;
-    let t128 = t126 - t127;
-    let t129 = a2_q2_dot * t128;
-    let t130 = a2_q3_dot * t128;
-    let t131 = t13 * c_a2_q1 + s_a2_q1 * t2;
-    let t132 = t14 * c_a2_q2 - s_a2_q2 * t131 + 0.00000000000000006123233995736766 * c_a2_q2 * t127;
-    let t133 = c_a2_q2 * t131 + t14 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t127;
-    let t134 = p.a2_q3_origin_x * t133;
-    let t135 = c_a2_q3 * t132 - s_a2_q3 * t133;
-    let t136 = 0.00000000000000006123233995736766 * t128 + t135;
-    let t137 = p.a2_q5_origin_z * t136;
-    let t138 = a2_q4_dot * t136;
-    let t139 = c_a2_q3 * t133 + s_a2_q3 * t132;
-    let t140 = c_a2_q4 * t139 + 0.00000000000000006123233995736766 * s_a2_q4 * t135
-        - s_a2_q4 * t128;
-    let t141 = -s_a2_q4 * t139 + 0.00000000000000006123233995736766 * c_a2_q4 * t135
-        - c_a2_q4 * t128;
-    let t142 = c_a2_q5 * t136 - s_a2_q5 * t140
-        + 0.00000000000000006123233995736766 * c_a2_q5 * t141;
-    let t143 = 0.00000000000000006123233995736766 * t136 - t141;
-    let t144 = a2_q5_dot * t143;
-    let t145 = t142 + 0.00000000000000006123233995736766 * t143;
-    let t146 = a2_q6_dot * t145;
-    let t147 = c_a2_q5 * t140 + s_a2_q5 * t136
-        + 0.00000000000000006123233995736766 * s_a2_q5 * t141;
-    let t148 = c_a1_q1 * t2 - t13 * s_a1_q1;
-    let t149 = t126 - t148;
-    let t150 = a1_q2_dot * t149;
-    let t151 = a1_q3_dot * t149;
-    let t152 = t13 * c_a1_q1 + s_a1_q1 * t2;
-    let t153 = t14 * c_a1_q2 - s_a1_q2 * t152 + 0.00000000000000006123233995736766 * c_a1_q2 * t148;
-    let t154 = c_a1_q2 * t152 + t14 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t148;
-    let t155 = p.a1_q3_origin_x * t154;
-    let t156 = c_a1_q3 * t153 - s_a1_q3 * t154;
-    let t157 = 0.00000000000000006123233995736766 * t149 + t156;
-    let t158 = p.a1_q5_origin_z * t157;
-    let t159 = a1_q4_dot * t157;
-    let t160 = c_a1_q3 * t154 + s_a1_q3 * t153;
-    let t161 = -s_a1_q4 * t160 + 0.00000000000000006123233995736766 * c_a1_q4 * t156
-        - c_a1_q4 * t149;
-    let t162 = 0.00000000000000006123233995736766 * t157 - t161;
-    let t163 = a1_q5_dot * t162;
-    let t164 = c_a1_q4 * t160 + 0.00000000000000006123233995736766 * s_a1_q4 * t156
-        - s_a1_q4 * t149;
-    let t165 = c_a1_q5 * t157 - s_a1_q5 * t164
-        + 0.00000000000000006123233995736766 * c_a1_q5 * t161;
-    let t166 = 0.00000000000000006123233995736766 * t162 + t165;
-    let t167 = a1_q6_dot * t166;
-    let t168 = c_a1_q5 * t164 + s_a1_q5 * t157
-        + 0.00000000000000006123233995736766 * s_a1_q5 * t161;
-    let t169 = t11 * p.a1_mount_x + t12 * p.a1_mount_z - p.a1_mount_y * t3;
-    let t170 = t13 * p.a1_mount_x + p.a1_mount_y * t2 + t14 * p.a1_mount_z;
-    let t171 = x + t169;
-    let t172 = y + t170;
-    let t173 = t171 + t22;
-    let t174 = t172 + t23;
-    let t175 = t173 + t112;
-    let t176 = t174 + t155;
-    let t177 = p.a1_q4_origin_x * t117 + p.a1_q4_origin_z * t106;
-    let t178 = p.a1_q4_origin_x * t160 + p.a1_q4_origin_z * t149;
-    let t179 = t175 + t177;
-    let t180 = t176 + t178;
-    let t181 = t179 + t115;
-    let t182 = t180 + t158;
-    let t183 = t11 * p.a2_mount_x + t12 * p.a2_mount_z - p.a2_mount_y * t3;
-    let t184 = t13 * p.a2_mount_x + p.a2_mount_y * t2 + t14 * p.a2_mount_z;
-    let t185 = x + t183;
-    let t186 = y + t184;
-    let t187 = t185 + t56;
-    let t188 = t186 + t57;
-    let t189 = t187 + t91;
-    let t190 = t188 + t134;
-    let t191 = p.a2_q4_origin_x * t96 + p.a2_q4_origin_z * t85;
-    let t192 = p.a2_q4_origin_x * t139 + p.a2_q4_origin_z * t128;
-    let t193 = t189 + t191;
-    let t194 = t190 + t192;
-    let t195 = t193 + t94;
-    let t196 = t194 + t137;
-    let t197 = pitch_dot * t2;
-    let t198 = pitch_dot * t3;
-    let t199 = t197 * t0 + t198 * t1;
-    let t200 = t0 - t198;
-    let t201 = t1 + t197;
-    let t202 = yaw_dot + t8;
-    let t203 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t197);
-    let t204 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t198);
-    let t205 = t16 * t201 - t170 * t202;
-    let t206 = t169 * t202 - t16 * t200;
-    let t207 = t170 * t200 - t169 * t201;
-    let t208 = a1_q1_dot * t9;
-    let t209 = t200 + t18;
-    let t210 = t201 + t19;
-    let t211 = t202 + t208;
-    let t212 = t203 + (t201 * t208 - t202 * t19);
-    let t213 = t204 + (t202 * t18 - t200 * t208);
-    let t214 = t199 + (t200 * t19 - t201 * t18);
-    let t215 = t29 * t210 - t211 * t23;
-    let t216 = t211 * t22 - t29 * t209;
-    let t217 = t209 * t23 - t210 * t22;
-    let t218 = t209 + t107;
-    let t219 = t210 + t150;
-    let t220 = t211 + t28;
-    let t221 = t212 + (t210 * t28 - t211 * t150);
-    let t222 = t213 + (t211 * t107 - t209 * t28);
-    let t223 = t214 + (t209 * t150 - t210 * t107);
-    let t224 = t219 * t32 - t220 * t155;
-    let t225 = t220 * t112 - t218 * t32;
-    let t226 = t218 * t155 - t219 * t112;
-    let t227 = t218 + t108;
-    let t228 = t219 + t151;
-    let t229 = t220 + t31;
-    let t230 = t221 + (t219 * t31 - t220 * t151);
-    let t231 = t222 + (t220 * t108 - t218 * t31);
-    let t232 = t223 + (t218 * t151 - t219 * t108);
-    let t233 = t40 * t228 - t178 * t229;
-    let t234 = t177 * t229 - t40 * t227;
-    let t235 = t178 * t227 - t177 * t228;
-    let t236 = t227 + t116;
-    let t237 = t228 + t159;
-    let t238 = t229 + t39;
-    let t239 = t230 + (t228 * t39 - t229 * t159);
-    let t240 = t231 + (t229 * t116 - t227 * t39);
-    let t241 = t232 + (t227 * t159 - t228 * t116);
-    let t242 = t237 * t42 - t238 * t158;
-    let t243 = t238 * t115 - t236 * t42;
-    let t244 = t236 * t158 - t237 * t115;
-    let t245 = t236 + t120;
-    let t246 = t237 + t163;
-    let t247 = t238 + t46;
-    let t248 = t50 * t201 - t184 * t202;
-    let t249 = t183 * t202 - t50 * t200;
-    let t250 = t184 * t200 - t183 * t201;
-    let t251 = a2_q1_dot * t9;
-    let t252 = t200 + t52;
-    let t253 = t201 + t53;
-    let t254 = t202 + t251;
-    let t255 = t203 + (t201 * t251 - t202 * t53);
-    let t256 = t204 + (t202 * t52 - t200 * t251);
-    let t257 = t199 + (t200 * t53 - t201 * t52);
-    let t258 = t62 * t253 - t254 * t57;
-    let t259 = t254 * t56 - t62 * t252;
-    let t260 = t252 * t57 - t253 * t56;
-    let t261 = t252 + t86;
-    let t262 = t253 + t129;
-    let t263 = t254 + t61;
-    let t264 = t255 + (t253 * t61 - t254 * t129);
-    let t265 = t256 + (t254 * t86 - t252 * t61);
-    let t266 = t257 + (t252 * t129 - t253 * t86);
-    let t267 = t262 * t65 - t263 * t134;
-    let t268 = t263 * t91 - t261 * t65;
-    let t269 = t261 * t134 - t262 * t91;
-    let t270 = t261 + t87;
-    let t271 = t262 + t130;
-    let t272 = t263 + t64;
-    let t273 = t264 + (t262 * t64 - t263 * t130);
-    let t274 = t265 + (t263 * t87 - t261 * t64);
-    let t275 = t266 + (t261 * t130 - t262 * t87);
-    let t276 = t73 * t271 - t192 * t272;
-    let t277 = t191 * t272 - t73 * t270;
-    let t278 = t192 * t270 - t191 * t271;
-    let t279 = t270 + t95;
-    let t280 = t271 + t138;
-    let t281 = t272 + t72;
-    let t282 = t273 + (t271 * t72 - t272 * t138);
-    let t283 = t274 + (t272 * t95 - t270 * t72);
-    let t284 = t275 + (t270 * t138 - t271 * t95);
-    let t285 = t280 * t75 - t281 * t137;
-    let t286 = t281 * t94 - t279 * t75;
-    let t287 = t279 * t137 - t280 * t94;
-    let t288 = t279 + t101;
-    let t289 = t280 + t144;
-    let t290 = t281 + t79;
-    let t291 = -t179 + t181;
-    let t292 = -t180 + t182;
-    let t293 = -t41 + t47;
-    let t294 = -t175 + t181;
-    let t295 = -t176 + t182;
-    let t296 = -t35 + t47;
-    let t297 = -t173 + t181;
-    let t298 = -t174 + t182;
-    let t299 = -t30 + t47;
-    let t300 = -t171 + t181;
-    let t301 = -t172 + t182;
-    let t302 = -t17 + t47;
-    let t303 = -x + t181;
-    let t304 = -y + t182;
-    let t305 = -z + t47;
-    let t306 = -t193 + t195;
-    let t307 = -t194 + t196;
-    let t308 = -t74 + t80;
-    let t309 = -t189 + t195;
-    let t310 = -t190 + t196;
-    let t311 = -t68 + t80;
-    let t312 = -t187 + t195;
-    let t313 = -t188 + t196;
-    let t314 = -t63 + t80;
-    let t315 = -t185 + t195;
-    let t316 = -t186 + t196;
-    let t317 = -t51 + t80;
-    let t318 = -x + t195;
-    let t319 = -y + t196;
-    let t320 = -z + t80;
-    position[0][0] = t181;
-    position[0][1] = t182;
-    position[0][2] = t47;
-    position[1][0] = t195;
-    position[1][1] = t196;
-    position[1][2] = t80;
-    position[2][0] = x;
-    position[2][1] = y;
-    position[2][2] = z;
-    rotation[0][0][0] = c_a1_q6 * t125 + 0.00000000000000006123233995736766 * s_a1_q6 * t122
-        - s_a1_q6 * t119;
-    rotation[0][0][1] = -s_a1_q6 * t125 + 0.00000000000000006123233995736766 * c_a1_q6 * t122
-        - c_a1_q6 * t119;
-    rotation[0][0][2] = t123;
-    rotation[0][1][0] = c_a1_q6 * t168 + 0.00000000000000006123233995736766 * s_a1_q6 * t165
-        - s_a1_q6 * t162;
-    rotation[0][1][1] = -s_a1_q6 * t168 + 0.00000000000000006123233995736766 * c_a1_q6 * t165
-        - c_a1_q6 * t162;
-    rotation[0][1][2] = t166;
-    rotation[0][2][0] = t43 * c_a1_q6 + 0.00000000000000006123233995736766 * t44 * s_a1_q6
-        - t45 * s_a1_q6;
-    rotation[0][2][1] = -t43 * s_a1_q6 + 0.00000000000000006123233995736766 * t44 * c_a1_q6
-        - t45 * c_a1_q6;
-    rotation[0][2][2] = t48;
-    rotation[1][0][0] = c_a2_q6 * t104 + 0.00000000000000006123233995736766 * s_a2_q6 * t99
-        - s_a2_q6 * t100;
-    rotation[1][0][1] = -s_a2_q6 * t104 + 0.00000000000000006123233995736766 * c_a2_q6 * t99
-        - c_a2_q6 * t100;
-    rotation[1][0][2] = t102;
-    rotation[1][1][0] = c_a2_q6 * t147 + 0.00000000000000006123233995736766 * s_a2_q6 * t142
-        - s_a2_q6 * t143;
-    rotation[1][1][1] = -s_a2_q6 * t147 + 0.00000000000000006123233995736766 * c_a2_q6 * t142
-        - c_a2_q6 * t143;
-    rotation[1][1][2] = t145;
-    rotation[1][2][0] = t76 * c_a2_q6 + 0.00000000000000006123233995736766 * t77 * s_a2_q6
-        - t78 * s_a2_q6;
-    rotation[1][2][1] = -t76 * s_a2_q6 + 0.00000000000000006123233995736766 * t77 * c_a2_q6
-        - t78 * c_a2_q6;
-    rotation[1][2][2] = t81;
-    rotation[2][0][0] = t11;
-    rotation[2][0][1] = t6;
-    rotation[2][0][2] = t12;
-    rotation[2][1][0] = t13;
-    rotation[2][1][1] = t7;
-    rotation[2][1][2] = t14;
-    rotation[2][2][0] = -t10;
-    rotation[2][2][1] = s_roll;
-    rotation[2][2][2] = t15;
     jacobian[0][0][0] = 1.0;
     jacobian[0][0][1] = 0.0;
     jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t304;
-    jacobian[0][0][4] = s_yaw * t305;
-    jacobian[0][0][5] = t305 * t2 - s_roll * t304;
-    jacobian[0][0][6] = t14 * t302 - t301 * t9;
-    jacobian[0][0][7] = t149 * t299 - t27 * t298;
-    jacobian[0][0][8] = t149 * t296 - t27 * t295;
-    jacobian[0][0][9] = t157 * t293 - t38 * t292;
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][0][12] = 0.0;
@@ -1807,13 +1371,6 @@ pub fn frame_kinematics(
     jacobian[0][1][0] = 0.0;
     jacobian[0][1][1] = 1.0;
     jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t303;
-    jacobian[0][1][4] = -c_yaw * t305;
-    jacobian[0][1][5] = s_roll * t303 + t305 * t3;
-    jacobian[0][1][6] = t300 * t9 - t12 * t302;
-    jacobian[0][1][7] = t27 * t297 - t106 * t299;
-    jacobian[0][1][8] = t27 * t294 - t106 * t296;
-    jacobian[0][1][9] = t38 * t291 - t114 * t293;
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
     jacobian[0][1][12] = 0.0;
@@ -1826,12 +1383,6 @@ pub fn frame_kinematics(
     jacobian[0][2][1] = 0.0;
     jacobian[0][2][2] = 1.0;
     jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t304 - s_yaw * t303;
-    jacobian[0][2][5] = -t303 * t2 - t304 * t3;
-    jacobian[0][2][6] = t12 * t301 - t14 * t300;
-    jacobian[0][2][7] = t106 * t298 - t149 * t297;
-    jacobian[0][2][8] = t106 * t295 - t149 * t294;
-    jacobian[0][2][9] = t114 * t292 - t157 * t291;
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][2][12] = 0.0;
@@ -1844,14 +1395,6 @@ pub fn frame_kinematics(
     jacobian[0][3][1] = 0.0;
     jacobian[0][3][2] = 0.0;
     jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t6;
-    jacobian[0][3][6] = t12;
-    jacobian[0][3][7] = t106;
-    jacobian[0][3][8] = t106;
-    jacobian[0][3][9] = t114;
-    jacobian[0][3][10] = t119;
-    jacobian[0][3][11] = t123;
     jacobian[0][3][12] = 0.0;
     jacobian[0][3][13] = 0.0;
     jacobian[0][3][14] = 0.0;
@@ -1862,14 +1405,6 @@ pub fn frame_kinematics(
     jacobian[0][4][1] = 0.0;
     jacobian[0][4][2] = 0.0;
     jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t7;
-    jacobian[0][4][6] = t14;
-    jacobian[0][4][7] = t149;
-    jacobian[0][4][8] = t149;
-    jacobian[0][4][9] = t157;
-    jacobian[0][4][10] = t162;
-    jacobian[0][4][11] = t166;
     jacobian[0][4][12] = 0.0;
     jacobian[0][4][13] = 0.0;
     jacobian[0][4][14] = 0.0;
@@ -1881,13 +1416,6 @@ pub fn frame_kinematics(
     jacobian[0][5][2] = 0.0;
     jacobian[0][5][3] = 1.0;
     jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t15;
-    jacobian[0][5][7] = t27;
-    jacobian[0][5][8] = t27;
-    jacobian[0][5][9] = t38;
-    jacobian[0][5][10] = t45;
-    jacobian[0][5][11] = t48;
     jacobian[0][5][12] = 0.0;
     jacobian[0][5][13] = 0.0;
     jacobian[0][5][14] = 0.0;
@@ -1897,111 +1425,68 @@ pub fn frame_kinematics(
     jacobian[1][0][0] = 1.0;
     jacobian[1][0][1] = 0.0;
     jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t319;
-    jacobian[1][0][4] = s_yaw * t320;
-    jacobian[1][0][5] = t320 * t2 - s_roll * t319;
     jacobian[1][0][6] = 0.0;
     jacobian[1][0][7] = 0.0;
     jacobian[1][0][8] = 0.0;
     jacobian[1][0][9] = 0.0;
     jacobian[1][0][10] = 0.0;
     jacobian[1][0][11] = 0.0;
-    jacobian[1][0][12] = t14 * t317 - t316 * t9;
-    jacobian[1][0][13] = t128 * t314 - t60 * t313;
-    jacobian[1][0][14] = t128 * t311 - t60 * t310;
-    jacobian[1][0][15] = t136 * t308 - t71 * t307;
     jacobian[1][0][16] = 0.0;
     jacobian[1][0][17] = 0.0;
     jacobian[1][1][0] = 0.0;
     jacobian[1][1][1] = 1.0;
     jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t318;
-    jacobian[1][1][4] = -c_yaw * t320;
-    jacobian[1][1][5] = s_roll * t318 + t320 * t3;
     jacobian[1][1][6] = 0.0;
     jacobian[1][1][7] = 0.0;
     jacobian[1][1][8] = 0.0;
     jacobian[1][1][9] = 0.0;
     jacobian[1][1][10] = 0.0;
     jacobian[1][1][11] = 0.0;
-    jacobian[1][1][12] = t315 * t9 - t12 * t317;
-    jacobian[1][1][13] = t60 * t312 - t85 * t314;
-    jacobian[1][1][14] = t60 * t309 - t85 * t311;
-    jacobian[1][1][15] = t71 * t306 - t93 * t308;
     jacobian[1][1][16] = 0.0;
     jacobian[1][1][17] = 0.0;
     jacobian[1][2][0] = 0.0;
     jacobian[1][2][1] = 0.0;
     jacobian[1][2][2] = 1.0;
     jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t319 - s_yaw * t318;
-    jacobian[1][2][5] = -t318 * t2 - t319 * t3;
     jacobian[1][2][6] = 0.0;
     jacobian[1][2][7] = 0.0;
     jacobian[1][2][8] = 0.0;
     jacobian[1][2][9] = 0.0;
     jacobian[1][2][10] = 0.0;
     jacobian[1][2][11] = 0.0;
-    jacobian[1][2][12] = t12 * t316 - t14 * t315;
-    jacobian[1][2][13] = t85 * t313 - t128 * t312;
-    jacobian[1][2][14] = t85 * t310 - t128 * t309;
-    jacobian[1][2][15] = t93 * t307 - t136 * t306;
     jacobian[1][2][16] = 0.0;
     jacobian[1][2][17] = 0.0;
     jacobian[1][3][0] = 0.0;
     jacobian[1][3][1] = 0.0;
     jacobian[1][3][2] = 0.0;
     jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t6;
     jacobian[1][3][6] = 0.0;
     jacobian[1][3][7] = 0.0;
     jacobian[1][3][8] = 0.0;
     jacobian[1][3][9] = 0.0;
     jacobian[1][3][10] = 0.0;
     jacobian[1][3][11] = 0.0;
-    jacobian[1][3][12] = t12;
-    jacobian[1][3][13] = t85;
-    jacobian[1][3][14] = t85;
-    jacobian[1][3][15] = t93;
-    jacobian[1][3][16] = t100;
-    jacobian[1][3][17] = t102;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
     jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t7;
     jacobian[1][4][6] = 0.0;
     jacobian[1][4][7] = 0.0;
     jacobian[1][4][8] = 0.0;
     jacobian[1][4][9] = 0.0;
     jacobian[1][4][10] = 0.0;
     jacobian[1][4][11] = 0.0;
-    jacobian[1][4][12] = t14;
-    jacobian[1][4][13] = t128;
-    jacobian[1][4][14] = t128;
-    jacobian[1][4][15] = t136;
-    jacobian[1][4][16] = t143;
-    jacobian[1][4][17] = t145;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
     jacobian[1][5][3] = 1.0;
     jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
     jacobian[1][5][6] = 0.0;
     jacobian[1][5][7] = 0.0;
     jacobian[1][5][8] = 0.0;
     jacobian[1][5][9] = 0.0;
     jacobian[1][5][10] = 0.0;
     jacobian[1][5][11] = 0.0;
-    jacobian[1][5][12] = t15;
-    jacobian[1][5][13] = t60;
-    jacobian[1][5][14] = t60;
-    jacobian[1][5][15] = t71;
-    jacobian[1][5][16] = t78;
-    jacobian[1][5][17] = t81;
     jacobian[2][0][0] = 1.0;
     jacobian[2][0][1] = 0.0;
     jacobian[2][0][2] = 0.0;
@@ -2060,8 +1545,6 @@ pub fn frame_kinematics(
     jacobian[2][3][1] = 0.0;
     jacobian[2][3][2] = 0.0;
     jacobian[2][3][3] = 0.0;
-    jacobian[2][3][4] = c_yaw;
-    jacobian[2][3][5] = t6;
     jacobian[2][3][6] = 0.0;
     jacobian[2][3][7] = 0.0;
     jacobian[2][3][8] = 0.0;
@@ -2078,8 +1561,6 @@ pub fn frame_kinematics(
     jacobian[2][4][1] = 0.0;
     jacobian[2][4][2] = 0.0;
     jacobian[2][4][3] = 0.0;
-    jacobian[2][4][4] = s_yaw;
-    jacobian[2][4][5] = t7;
     jacobian[2][4][6] = 0.0;
     jacobian[2][4][7] = 0.0;
     jacobian[2][4][8] = 0.0;
@@ -2097,7 +1578,6 @@ pub fn frame_kinematics(
     jacobian[2][5][2] = 0.0;
     jacobian[2][5][3] = 1.0;
     jacobian[2][5][4] = 0.0;
-    jacobian[2][5][5] = s_roll;
     jacobian[2][5][6] = 0.0;
     jacobian[2][5][7] = 0.0;
     jacobian[2][5][8] = 0.0;
@@ -2110,6 +1590,421 @@ pub fn frame_kinematics(
     jacobian[2][5][15] = 0.0;
     jacobian[2][5][16] = 0.0;
     jacobian[2][5][17] = 0.0;
+    bias[2][0] = 0.0;
+    bias[2][1] = 0.0;
+    bias[2][2] = 0.0;
+    let x = q[0];
+    position[2][0] = x;
+    let y = q[1];
+    position[2][1] = y;
+    let z = q[2];
+    position[2][2] = z;
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a1_q4 = q[9];
+    let a1_q5 = q[10];
+    let a1_q6 = q[11];
+    let a2_q1 = q[12];
+    let a2_q2 = q[13];
+    let a2_q3 = q[14];
+    let a2_q4 = q[15];
+    let a2_q5 = q[16];
+    let a2_q6 = q[17];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a1_q4_dot = qd[9];
+    let a1_q5_dot = qd[10];
+    let a1_q6_dot = qd[11];
+    let a2_q1_dot = qd[12];
+    let a2_q2_dot = qd[13];
+    let a2_q3_dot = qd[14];
+    let a2_q4_dot = qd[15];
+    let a2_q5_dot = qd[16];
+    let a2_q6_dot = qd[17];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[2][3][4] = c_yaw;
+    jacobian[2][4][4] = s_yaw;
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
+    let (s_roll, c_roll) = sincos(roll);
+    rotation[2][2][1] = s_roll;
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
+    jacobian[2][5][5] = s_roll;
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = -t3;
+    rotation[2][0][1] = t6;
+    jacobian[0][3][5] = t6;
+    jacobian[1][3][5] = t6;
+    jacobian[2][3][5] = t6;
+    let t7 = t2;
+    rotation[2][1][1] = t7;
+    jacobian[0][4][5] = t7;
+    jacobian[1][4][5] = t7;
+    jacobian[2][4][5] = t7;
+    let t8 = s_roll * pitch_dot;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t9 = c_roll * c_pitch;
+    let t10 = c_roll * s_pitch;
+    rotation[2][2][0] = -t10;
+    let t11 = c_yaw * c_pitch - s_pitch * t5;
+    rotation[2][0][0] = t11;
+    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    rotation[2][0][2] = t12;
+    jacobian[0][3][6] = t12;
+    jacobian[1][3][12] = t12;
+    let t13 = s_yaw * c_pitch + s_pitch * t4;
+    rotation[2][1][0] = t13;
+    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    rotation[2][1][2] = t14;
+    jacobian[0][4][6] = t14;
+    jacobian[1][4][12] = t14;
+    let t15 = t9;
+    rotation[2][2][2] = t15;
+    jacobian[0][5][6] = t15;
+    jacobian[1][5][12] = t15;
+    let t16 = s_roll * p.a1_mount_y + p.a1_mount_z * t9 - p.a1_mount_x * t10;
+    let t17 = z + t16;
+    let t18 = t12 * a1_q1_dot;
+    let t19 = t14 * a1_q1_dot;
+    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t20 = s_roll * s_a1_q1 - c_a1_q1 * t10;
+    let t21 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    let t22 = t12 * p.a1_q2_origin_z;
+    let t23 = t14 * p.a1_q2_origin_z;
+    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let t24 = t20 * c_a1_q2 + s_a1_q2 * t9 + 0.00000000000000006123233995736766 * t21 * s_a1_q2;
+    let t25 = c_a1_q2 * t9 - t20 * s_a1_q2 + 0.00000000000000006123233995736766 * t21 * c_a1_q2;
+    let t26 = 0.00000000000000006123233995736766 * t15;
+    let t27 = t26 - t21;
+    jacobian[0][5][7] = t27;
+    jacobian[0][5][8] = t27;
+    let t28 = a1_q2_dot * t27;
+    let t29 = p.a1_q2_origin_z * t9;
+    let t30 = t17 + t29;
+    let t31 = t27 * a1_q3_dot;
+    let t32 = t24 * p.a1_q3_origin_x;
+    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let t33 = t24 * c_a1_q3 + t25 * s_a1_q3;
+    let t34 = t25 * c_a1_q3 - t24 * s_a1_q3;
+    let t35 = t30 + t32;
+    let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
+    let t36 = t33 * c_a1_q4 + 0.00000000000000006123233995736766 * t34 * s_a1_q4 - t27 * s_a1_q4;
+    let t37 = -t33 * s_a1_q4 + 0.00000000000000006123233995736766 * t34 * c_a1_q4 - t27 * c_a1_q4;
+    let t38 = 0.00000000000000006123233995736766 * t27 + t34;
+    jacobian[0][5][9] = t38;
+    let t39 = a1_q4_dot * t38;
+    let t40 = t33 * p.a1_q4_origin_x + t27 * p.a1_q4_origin_z;
+    let t41 = t35 + t40;
+    let t42 = t38 * p.a1_q5_origin_z;
+    let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
+    let t43 = t36 * c_a1_q5 + t38 * s_a1_q5 + 0.00000000000000006123233995736766 * t37 * s_a1_q5;
+    let t44 = t38 * c_a1_q5 - t36 * s_a1_q5 + 0.00000000000000006123233995736766 * t37 * c_a1_q5;
+    let t45 = -t37 + 0.00000000000000006123233995736766 * t38;
+    jacobian[0][5][10] = t45;
+    let t46 = a1_q5_dot * t45;
+    let t47 = t41 + t42;
+    position[0][2] = t47;
+    let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
+    rotation[0][2][0] = t43 * c_a1_q6 + 0.00000000000000006123233995736766 * t44 * s_a1_q6
+        - t45 * s_a1_q6;
+    rotation[0][2][1] = -t43 * s_a1_q6 + 0.00000000000000006123233995736766 * t44 * c_a1_q6
+        - t45 * c_a1_q6;
+    let t48 = t44 + 0.00000000000000006123233995736766 * t45;
+    rotation[0][2][2] = t48;
+    jacobian[0][5][11] = t48;
+    let t49 = a1_q6_dot * t48;
+    let t50 = s_roll * p.a2_mount_y + p.a2_mount_z * t9 - p.a2_mount_x * t10;
+    let t51 = z + t50;
+    let t52 = t12 * a2_q1_dot;
+    let t53 = t14 * a2_q1_dot;
+    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t54 = s_roll * s_a2_q1 - c_a2_q1 * t10;
+    let t55 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    let t56 = t12 * p.a2_q2_origin_z;
+    let t57 = t14 * p.a2_q2_origin_z;
+    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let t58 = t54 * c_a2_q2 + s_a2_q2 * t9 + 0.00000000000000006123233995736766 * t55 * s_a2_q2;
+    let t59 = c_a2_q2 * t9 - t54 * s_a2_q2 + 0.00000000000000006123233995736766 * t55 * c_a2_q2;
+    let t60 = t26 - t55;
+    jacobian[1][5][13] = t60;
+    jacobian[1][5][14] = t60;
+    let t61 = a2_q2_dot * t60;
+    let t62 = p.a2_q2_origin_z * t9;
+    let t63 = t51 + t62;
+    let t64 = t60 * a2_q3_dot;
+    let t65 = t58 * p.a2_q3_origin_x;
+    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    let t66 = t58 * c_a2_q3 + t59 * s_a2_q3;
+    let t67 = t59 * c_a2_q3 - t58 * s_a2_q3;
+    let t68 = t63 + t65;
+    let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
+    let t69 = t66 * c_a2_q4 + 0.00000000000000006123233995736766 * t67 * s_a2_q4 - t60 * s_a2_q4;
+    let t70 = -t66 * s_a2_q4 + 0.00000000000000006123233995736766 * t67 * c_a2_q4 - t60 * c_a2_q4;
+    let t71 = 0.00000000000000006123233995736766 * t60 + t67;
+    jacobian[1][5][15] = t71;
+    let t72 = a2_q4_dot * t71;
+    let t73 = t66 * p.a2_q4_origin_x + t60 * p.a2_q4_origin_z;
+    let t74 = t68 + t73;
+    let t75 = t71 * p.a2_q5_origin_z;
+    let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
+    let t76 = t69 * c_a2_q5 + t71 * s_a2_q5 + 0.00000000000000006123233995736766 * t70 * s_a2_q5;
+    let t77 = t71 * c_a2_q5 - t69 * s_a2_q5 + 0.00000000000000006123233995736766 * t70 * c_a2_q5;
+    let t78 = -t70 + 0.00000000000000006123233995736766 * t71;
+    jacobian[1][5][16] = t78;
+    let t79 = a2_q5_dot * t78;
+    let t80 = t74 + t75;
+    position[1][2] = t80;
+    let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
+    rotation[1][2][0] = t76 * c_a2_q6 + 0.00000000000000006123233995736766 * t77 * s_a2_q6
+        - t78 * s_a2_q6;
+    rotation[1][2][1] = -t76 * s_a2_q6 + 0.00000000000000006123233995736766 * t77 * c_a2_q6
+        - t78 * c_a2_q6;
+    let t81 = t77 + 0.00000000000000006123233995736766 * t78;
+    rotation[1][2][2] = t81;
+    jacobian[1][5][17] = t81;
+    let t82 = a2_q6_dot * t81;
+    let t83 = 0.00000000000000006123233995736766 * t12;
+    let t84 = -c_a2_q1 * t3 - t11 * s_a2_q1;
+    let t85 = t83 - t84;
+    jacobian[1][3][13] = t85;
+    jacobian[1][3][14] = t85;
+    let t86 = a2_q2_dot * t85;
+    let t87 = a2_q3_dot * t85;
+    let t88 = t11 * c_a2_q1 - s_a2_q1 * t3;
+    let t89 = t12 * c_a2_q2 - s_a2_q2 * t88 + 0.00000000000000006123233995736766 * c_a2_q2 * t84;
+    let t90 = c_a2_q2 * t88 + t12 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t84;
+    let t91 = p.a2_q3_origin_x * t90;
+    let t92 = c_a2_q3 * t89 - s_a2_q3 * t90;
+    let t93 = 0.00000000000000006123233995736766 * t85 + t92;
+    jacobian[1][3][15] = t93;
+    let t94 = p.a2_q5_origin_z * t93;
+    let t95 = a2_q4_dot * t93;
+    let t96 = c_a2_q3 * t90 + s_a2_q3 * t89;
+    let t97 = c_a2_q4 * t96 + 0.00000000000000006123233995736766 * s_a2_q4 * t92 - s_a2_q4 * t85;
+    let t98 = -s_a2_q4 * t96 + 0.00000000000000006123233995736766 * c_a2_q4 * t92 - c_a2_q4 * t85;
+    let t99 = c_a2_q5 * t93 - s_a2_q5 * t97 + 0.00000000000000006123233995736766 * c_a2_q5 * t98;
+    let t100 = 0.00000000000000006123233995736766 * t93 - t98;
+    jacobian[1][3][16] = t100;
+    let t101 = a2_q5_dot * t100;
+    let t102 = t99 + 0.00000000000000006123233995736766 * t100;
+    rotation[1][0][2] = t102;
+    jacobian[1][3][17] = t102;
+    let t103 = a2_q6_dot * t102;
+    let t104 = c_a2_q5 * t97 + s_a2_q5 * t93 + 0.00000000000000006123233995736766 * s_a2_q5 * t98;
+    rotation[1][0][0] = c_a2_q6 * t104 + 0.00000000000000006123233995736766 * s_a2_q6 * t99
+        - s_a2_q6 * t100;
+    rotation[1][0][1] = -s_a2_q6 * t104 + 0.00000000000000006123233995736766 * c_a2_q6 * t99
+        - c_a2_q6 * t100;
+    let t105 = -c_a1_q1 * t3 - t11 * s_a1_q1;
+    let t106 = t83 - t105;
+    jacobian[0][3][7] = t106;
+    jacobian[0][3][8] = t106;
+    let t107 = a1_q2_dot * t106;
+    let t108 = a1_q3_dot * t106;
+    let t109 = t11 * c_a1_q1 - s_a1_q1 * t3;
+    let t110 = t12 * c_a1_q2 - s_a1_q2 * t109 + 0.00000000000000006123233995736766 * c_a1_q2 * t105;
+    let t111 = c_a1_q2 * t109 + t12 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t105;
+    let t112 = p.a1_q3_origin_x * t111;
+    let t113 = c_a1_q3 * t110 - s_a1_q3 * t111;
+    let t114 = 0.00000000000000006123233995736766 * t106 + t113;
+    jacobian[0][3][9] = t114;
+    let t115 = p.a1_q5_origin_z * t114;
+    let t116 = a1_q4_dot * t114;
+    let t117 = c_a1_q3 * t111 + s_a1_q3 * t110;
+    let t118 = -s_a1_q4 * t117 + 0.00000000000000006123233995736766 * c_a1_q4 * t113
+        - c_a1_q4 * t106;
+    let t119 = 0.00000000000000006123233995736766 * t114 - t118;
+    jacobian[0][3][10] = t119;
+    let t120 = a1_q5_dot * t119;
+    let t121 = c_a1_q4 * t117 + 0.00000000000000006123233995736766 * s_a1_q4 * t113
+        - s_a1_q4 * t106;
+    let t122 = c_a1_q5 * t114 - s_a1_q5 * t121
+        + 0.00000000000000006123233995736766 * c_a1_q5 * t118;
+    let t123 = 0.00000000000000006123233995736766 * t119 + t122;
+    rotation[0][0][2] = t123;
+    jacobian[0][3][11] = t123;
+    let t124 = a1_q6_dot * t123;
+    let t125 = c_a1_q5 * t121 + s_a1_q5 * t114
+        + 0.00000000000000006123233995736766 * s_a1_q5 * t118;
+    rotation[0][0][0] = c_a1_q6 * t125 + 0.00000000000000006123233995736766 * s_a1_q6 * t122
+        - s_a1_q6 * t119;
+    rotation[0][0][1] = -s_a1_q6 * t125 + 0.00000000000000006123233995736766 * c_a1_q6 * t122
+        - c_a1_q6 * t119;
+    let t126 = 0.00000000000000006123233995736766 * t14;
+    let t127 = c_a2_q1 * t2 - t13 * s_a2_q1;
+    let t128 = t126 - t127;
+    jacobian[1][4][13] = t128;
+    jacobian[1][4][14] = t128;
+    let t129 = a2_q2_dot * t128;
+    let t130 = a2_q3_dot * t128;
+    let t131 = t13 * c_a2_q1 + s_a2_q1 * t2;
+    let t132 = t14 * c_a2_q2 - s_a2_q2 * t131 + 0.00000000000000006123233995736766 * c_a2_q2 * t127;
+    let t133 = c_a2_q2 * t131 + t14 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t127;
+    let t134 = p.a2_q3_origin_x * t133;
+    let t135 = c_a2_q3 * t132 - s_a2_q3 * t133;
+    let t136 = 0.00000000000000006123233995736766 * t128 + t135;
+    jacobian[1][4][15] = t136;
+    let t137 = p.a2_q5_origin_z * t136;
+    let t138 = a2_q4_dot * t136;
+    let t139 = c_a2_q3 * t133 + s_a2_q3 * t132;
+    let t140 = c_a2_q4 * t139 + 0.00000000000000006123233995736766 * s_a2_q4 * t135
+        - s_a2_q4 * t128;
+    let t141 = -s_a2_q4 * t139 + 0.00000000000000006123233995736766 * c_a2_q4 * t135
+        - c_a2_q4 * t128;
+    let t142 = c_a2_q5 * t136 - s_a2_q5 * t140
+        + 0.00000000000000006123233995736766 * c_a2_q5 * t141;
+    let t143 = 0.00000000000000006123233995736766 * t136 - t141;
+    jacobian[1][4][16] = t143;
+    let t144 = a2_q5_dot * t143;
+    let t145 = t142 + 0.00000000000000006123233995736766 * t143;
+    rotation[1][1][2] = t145;
+    jacobian[1][4][17] = t145;
+    let t146 = a2_q6_dot * t145;
+    let t147 = c_a2_q5 * t140 + s_a2_q5 * t136
+        + 0.00000000000000006123233995736766 * s_a2_q5 * t141;
+    rotation[1][1][0] = c_a2_q6 * t147 + 0.00000000000000006123233995736766 * s_a2_q6 * t142
+        - s_a2_q6 * t143;
+    rotation[1][1][1] = -s_a2_q6 * t147 + 0.00000000000000006123233995736766 * c_a2_q6 * t142
+        - c_a2_q6 * t143;
+    let t148 = c_a1_q1 * t2 - t13 * s_a1_q1;
+    let t149 = t126 - t148;
+    jacobian[0][4][7] = t149;
+    jacobian[0][4][8] = t149;
+    let t150 = a1_q2_dot * t149;
+    let t151 = a1_q3_dot * t149;
+    let t152 = t13 * c_a1_q1 + s_a1_q1 * t2;
+    let t153 = t14 * c_a1_q2 - s_a1_q2 * t152 + 0.00000000000000006123233995736766 * c_a1_q2 * t148;
+    let t154 = c_a1_q2 * t152 + t14 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t148;
+    let t155 = p.a1_q3_origin_x * t154;
+    let t156 = c_a1_q3 * t153 - s_a1_q3 * t154;
+    let t157 = 0.00000000000000006123233995736766 * t149 + t156;
+    jacobian[0][4][9] = t157;
+    let t158 = p.a1_q5_origin_z * t157;
+    let t159 = a1_q4_dot * t157;
+    let t160 = c_a1_q3 * t154 + s_a1_q3 * t153;
+    let t161 = -s_a1_q4 * t160 + 0.00000000000000006123233995736766 * c_a1_q4 * t156
+        - c_a1_q4 * t149;
+    let t162 = 0.00000000000000006123233995736766 * t157 - t161;
+    jacobian[0][4][10] = t162;
+    let t163 = a1_q5_dot * t162;
+    let t164 = c_a1_q4 * t160 + 0.00000000000000006123233995736766 * s_a1_q4 * t156
+        - s_a1_q4 * t149;
+    let t165 = c_a1_q5 * t157 - s_a1_q5 * t164
+        + 0.00000000000000006123233995736766 * c_a1_q5 * t161;
+    let t166 = 0.00000000000000006123233995736766 * t162 + t165;
+    rotation[0][1][2] = t166;
+    jacobian[0][4][11] = t166;
+    let t167 = a1_q6_dot * t166;
+    let t168 = c_a1_q5 * t164 + s_a1_q5 * t157
+        + 0.00000000000000006123233995736766 * s_a1_q5 * t161;
+    rotation[0][1][0] = c_a1_q6 * t168 + 0.00000000000000006123233995736766 * s_a1_q6 * t165
+        - s_a1_q6 * t162;
+    rotation[0][1][1] = -s_a1_q6 * t168 + 0.00000000000000006123233995736766 * c_a1_q6 * t165
+        - c_a1_q6 * t162;
+    let t169 = t11 * p.a1_mount_x + t12 * p.a1_mount_z - p.a1_mount_y * t3;
+    let t170 = t13 * p.a1_mount_x + p.a1_mount_y * t2 + t14 * p.a1_mount_z;
+    let t171 = x + t169;
+    let t172 = y + t170;
+    let t173 = t171 + t22;
+    let t174 = t172 + t23;
+    let t175 = t173 + t112;
+    let t176 = t174 + t155;
+    let t177 = p.a1_q4_origin_x * t117 + p.a1_q4_origin_z * t106;
+    let t178 = p.a1_q4_origin_x * t160 + p.a1_q4_origin_z * t149;
+    let t179 = t175 + t177;
+    let t180 = t176 + t178;
+    let t181 = t179 + t115;
+    position[0][0] = t181;
+    let t182 = t180 + t158;
+    position[0][1] = t182;
+    let t183 = t11 * p.a2_mount_x + t12 * p.a2_mount_z - p.a2_mount_y * t3;
+    let t184 = t13 * p.a2_mount_x + p.a2_mount_y * t2 + t14 * p.a2_mount_z;
+    let t185 = x + t183;
+    let t186 = y + t184;
+    let t187 = t185 + t56;
+    let t188 = t186 + t57;
+    let t189 = t187 + t91;
+    let t190 = t188 + t134;
+    let t191 = p.a2_q4_origin_x * t96 + p.a2_q4_origin_z * t85;
+    let t192 = p.a2_q4_origin_x * t139 + p.a2_q4_origin_z * t128;
+    let t193 = t189 + t191;
+    let t194 = t190 + t192;
+    let t195 = t193 + t94;
+    position[1][0] = t195;
+    let t196 = t194 + t137;
+    position[1][1] = t196;
+    let t197 = pitch_dot * t2;
+    let t198 = pitch_dot * t3;
+    let t199 = t197 * t0 + t198 * t1;
+    bias[2][5] = t199;
+    let t200 = t0 - t198;
+    let t201 = t1 + t197;
+    let t202 = yaw_dot + t8;
+    let t203 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t197);
+    bias[2][3] = t203;
+    let t204 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t198);
+    bias[2][4] = t204;
+    let t205 = t16 * t201 - t170 * t202;
+    let t206 = t169 * t202 - t16 * t200;
+    let t207 = t170 * t200 - t169 * t201;
+    let t208 = a1_q1_dot * t9;
+    let t209 = t200 + t18;
+    let t210 = t201 + t19;
+    let t211 = t202 + t208;
+    let t212 = t203 + (t201 * t208 - t202 * t19);
+    let t213 = t204 + (t202 * t18 - t200 * t208);
+    let t214 = t199 + (t200 * t19 - t201 * t18);
+    let t215 = t29 * t210 - t211 * t23;
+    let t216 = t211 * t22 - t29 * t209;
+    let t217 = t209 * t23 - t210 * t22;
+    let t218 = t209 + t107;
+    let t219 = t210 + t150;
+    let t220 = t211 + t28;
+    let t221 = t212 + (t210 * t28 - t211 * t150);
+    let t222 = t213 + (t211 * t107 - t209 * t28);
+    let t223 = t214 + (t209 * t150 - t210 * t107);
+    let t224 = t219 * t32 - t220 * t155;
+    let t225 = t220 * t112 - t218 * t32;
+    let t226 = t218 * t155 - t219 * t112;
+    let t227 = t218 + t108;
+    let t228 = t219 + t151;
+    let t229 = t220 + t31;
+    let t230 = t221 + (t219 * t31 - t220 * t151);
+    let t231 = t222 + (t220 * t108 - t218 * t31);
+    let t232 = t223 + (t218 * t151 - t219 * t108);
+    let t233 = t40 * t228 - t178 * t229;
+    let t234 = t177 * t229 - t40 * t227;
+    let t235 = t178 * t227 - t177 * t228;
+    let t236 = t227 + t116;
+    let t237 = t228 + t159;
+    let t238 = t229 + t39;
+    let t239 = t230 + (t228 * t39 - t229 * t159);
+    let t240 = t231 + (t229 * t116 - t227 * t39);
+    let t241 = t232 + (t227 * t159 - t228 * t116);
+    let t242 = t237 * t42 - t238 * t158;
+    let t243 = t238 * t115 - t236 * t42;
+    bias[0][2] = (((((t170 * t203 - t169 * t204) + (t200 * t206 - t201 * t205))
+                    + ((t212 * t23 - t213 * t22) + (t209 * t216 - t210 * t215)))
+                + ((t221 * t155 - t222 * t112) + (t218 * t225 - t219 * t224)))
+            + ((t178 * t230 - t177 * t231) + (t227 * t234 - t228 * t233)))
+        + ((t239 * t158 - t240 * t115) + (t236 * t243 - t237 * t242));
+    let t244 = t236 * t158 - t237 * t115;
     bias[0][0] = (((((t16 * t204 - t170 * t199) + (t201 * t207 - t202 * t206))
                     + ((t29 * t213 - t214 * t23) + (t210 * t217 - t211 * t216)))
                 + ((t222 * t32 - t223 * t155) + (t219 * t226 - t220 * t225)))
@@ -2120,14 +2015,57 @@ pub fn frame_kinematics(
                 + ((t223 * t112 - t221 * t32) + (t220 * t224 - t218 * t226)))
             + ((t177 * t232 - t40 * t230) + (t229 * t233 - t227 * t235)))
         + ((t241 * t115 - t239 * t42) + (t238 * t242 - t236 * t244));
-    bias[0][2] = (((((t170 * t203 - t169 * t204) + (t200 * t206 - t201 * t205))
-                    + ((t212 * t23 - t213 * t22) + (t209 * t216 - t210 * t215)))
-                + ((t221 * t155 - t222 * t112) + (t218 * t225 - t219 * t224)))
-            + ((t178 * t230 - t177 * t231) + (t227 * t234 - t228 * t233)))
-        + ((t239 * t158 - t240 * t115) + (t236 * t243 - t237 * t242));
+    let t245 = t236 + t120;
+    let t246 = t237 + t163;
+    bias[0][5] = (t241 + (t236 * t163 - t237 * t120)) + (t245 * t167 - t246 * t124);
+    let t247 = t238 + t46;
     bias[0][3] = (t239 + (t237 * t46 - t238 * t163)) + (t246 * t49 - t247 * t167);
     bias[0][4] = (t240 + (t238 * t120 - t236 * t46)) + (t247 * t124 - t245 * t49);
-    bias[0][5] = (t241 + (t236 * t163 - t237 * t120)) + (t245 * t167 - t246 * t124);
+    let t248 = t50 * t201 - t184 * t202;
+    let t249 = t183 * t202 - t50 * t200;
+    let t250 = t184 * t200 - t183 * t201;
+    let t251 = a2_q1_dot * t9;
+    let t252 = t200 + t52;
+    let t253 = t201 + t53;
+    let t254 = t202 + t251;
+    let t255 = t203 + (t201 * t251 - t202 * t53);
+    let t256 = t204 + (t202 * t52 - t200 * t251);
+    let t257 = t199 + (t200 * t53 - t201 * t52);
+    let t258 = t62 * t253 - t254 * t57;
+    let t259 = t254 * t56 - t62 * t252;
+    let t260 = t252 * t57 - t253 * t56;
+    let t261 = t252 + t86;
+    let t262 = t253 + t129;
+    let t263 = t254 + t61;
+    let t264 = t255 + (t253 * t61 - t254 * t129);
+    let t265 = t256 + (t254 * t86 - t252 * t61);
+    let t266 = t257 + (t252 * t129 - t253 * t86);
+    let t267 = t262 * t65 - t263 * t134;
+    let t268 = t263 * t91 - t261 * t65;
+    let t269 = t261 * t134 - t262 * t91;
+    let t270 = t261 + t87;
+    let t271 = t262 + t130;
+    let t272 = t263 + t64;
+    let t273 = t264 + (t262 * t64 - t263 * t130);
+    let t274 = t265 + (t263 * t87 - t261 * t64);
+    let t275 = t266 + (t261 * t130 - t262 * t87);
+    let t276 = t73 * t271 - t192 * t272;
+    let t277 = t191 * t272 - t73 * t270;
+    let t278 = t192 * t270 - t191 * t271;
+    let t279 = t270 + t95;
+    let t280 = t271 + t138;
+    let t281 = t272 + t72;
+    let t282 = t273 + (t271 * t72 - t272 * t138);
+    let t283 = t274 + (t272 * t95 - t270 * t72);
+    let t284 = t275 + (t270 * t138 - t271 * t95);
+    let t285 = t280 * t75 - t281 * t137;
+    let t286 = t281 * t94 - t279 * t75;
+    bias[1][2] = (((((t184 * t203 - t183 * t204) + (t200 * t249 - t201 * t248))
+                    + ((t255 * t57 - t256 * t56) + (t252 * t259 - t253 * t258)))
+                + ((t264 * t134 - t265 * t91) + (t261 * t268 - t262 * t267)))
+            + ((t192 * t273 - t191 * t274) + (t270 * t277 - t271 * t276)))
+        + ((t282 * t137 - t283 * t94) + (t279 * t286 - t280 * t285));
+    let t287 = t279 * t137 - t280 * t94;
     bias[1][0] = (((((t50 * t204 - t184 * t199) + (t201 * t250 - t202 * t249))
                     + ((t62 * t256 - t257 * t57) + (t253 * t260 - t254 * t259)))
                 + ((t265 * t65 - t266 * t134) + (t262 * t269 - t263 * t268)))
@@ -2138,20 +2076,82 @@ pub fn frame_kinematics(
                 + ((t266 * t91 - t264 * t65) + (t263 * t267 - t261 * t269)))
             + ((t191 * t275 - t73 * t273) + (t272 * t276 - t270 * t278)))
         + ((t284 * t94 - t282 * t75) + (t281 * t285 - t279 * t287));
-    bias[1][2] = (((((t184 * t203 - t183 * t204) + (t200 * t249 - t201 * t248))
-                    + ((t255 * t57 - t256 * t56) + (t252 * t259 - t253 * t258)))
-                + ((t264 * t134 - t265 * t91) + (t261 * t268 - t262 * t267)))
-            + ((t192 * t273 - t191 * t274) + (t270 * t277 - t271 * t276)))
-        + ((t282 * t137 - t283 * t94) + (t279 * t286 - t280 * t285));
+    let t288 = t279 + t101;
+    let t289 = t280 + t144;
+    bias[1][5] = (t284 + (t279 * t144 - t280 * t101)) + (t288 * t146 - t289 * t103);
+    let t290 = t281 + t79;
     bias[1][3] = (t282 + (t280 * t79 - t281 * t144)) + (t289 * t82 - t290 * t146);
     bias[1][4] = (t283 + (t281 * t101 - t279 * t79)) + (t290 * t103 - t288 * t82);
-    bias[1][5] = (t284 + (t279 * t144 - t280 * t101)) + (t288 * t146 - t289 * t103);
-    bias[2][0] = 0.0;
-    bias[2][1] = 0.0;
-    bias[2][2] = 0.0;
-    bias[2][3] = t203;
-    bias[2][4] = t204;
-    bias[2][5] = t199;
+    let t291 = -t179 + t181;
+    let t292 = -t180 + t182;
+    jacobian[0][2][9] = t114 * t292 - t157 * t291;
+    let t293 = -t41 + t47;
+    jacobian[0][0][9] = t157 * t293 - t38 * t292;
+    jacobian[0][1][9] = t38 * t291 - t114 * t293;
+    let t294 = -t175 + t181;
+    let t295 = -t176 + t182;
+    jacobian[0][2][8] = t106 * t295 - t149 * t294;
+    let t296 = -t35 + t47;
+    jacobian[0][0][8] = t149 * t296 - t27 * t295;
+    jacobian[0][1][8] = t27 * t294 - t106 * t296;
+    let t297 = -t173 + t181;
+    let t298 = -t174 + t182;
+    jacobian[0][2][7] = t106 * t298 - t149 * t297;
+    let t299 = -t30 + t47;
+    jacobian[0][0][7] = t149 * t299 - t27 * t298;
+    jacobian[0][1][7] = t27 * t297 - t106 * t299;
+    let t300 = -t171 + t181;
+    let t301 = -t172 + t182;
+    jacobian[0][2][6] = t12 * t301 - t14 * t300;
+    let t302 = -t17 + t47;
+    jacobian[0][0][6] = t14 * t302 - t301 * t9;
+    jacobian[0][1][6] = t300 * t9 - t12 * t302;
+    let t303 = -x + t181;
+    jacobian[0][1][3] = t303;
+    let t304 = -y + t182;
+    jacobian[0][0][3] = -t304;
+    jacobian[0][2][4] = c_yaw * t304 - s_yaw * t303;
+    jacobian[0][2][5] = -t303 * t2 - t304 * t3;
+    let t305 = -z + t47;
+    jacobian[0][0][4] = s_yaw * t305;
+    jacobian[0][0][5] = t305 * t2 - s_roll * t304;
+    jacobian[0][1][4] = -c_yaw * t305;
+    jacobian[0][1][5] = s_roll * t303 + t305 * t3;
+    let t306 = -t193 + t195;
+    let t307 = -t194 + t196;
+    jacobian[1][2][15] = t93 * t307 - t136 * t306;
+    let t308 = -t74 + t80;
+    jacobian[1][0][15] = t136 * t308 - t71 * t307;
+    jacobian[1][1][15] = t71 * t306 - t93 * t308;
+    let t309 = -t189 + t195;
+    let t310 = -t190 + t196;
+    jacobian[1][2][14] = t85 * t310 - t128 * t309;
+    let t311 = -t68 + t80;
+    jacobian[1][0][14] = t128 * t311 - t60 * t310;
+    jacobian[1][1][14] = t60 * t309 - t85 * t311;
+    let t312 = -t187 + t195;
+    let t313 = -t188 + t196;
+    jacobian[1][2][13] = t85 * t313 - t128 * t312;
+    let t314 = -t63 + t80;
+    jacobian[1][0][13] = t128 * t314 - t60 * t313;
+    jacobian[1][1][13] = t60 * t312 - t85 * t314;
+    let t315 = -t185 + t195;
+    let t316 = -t186 + t196;
+    jacobian[1][2][12] = t12 * t316 - t14 * t315;
+    let t317 = -t51 + t80;
+    jacobian[1][0][12] = t14 * t317 - t316 * t9;
+    jacobian[1][1][12] = t315 * t9 - t12 * t317;
+    let t318 = -x + t195;
+    jacobian[1][1][3] = t318;
+    let t319 = -y + t196;
+    jacobian[1][0][3] = -t319;
+    jacobian[1][2][4] = c_yaw * t319 - s_yaw * t318;
+    jacobian[1][2][5] = -t318 * t2 - t319 * t3;
+    let t320 = -z + t80;
+    jacobian[1][0][4] = s_yaw * t320;
+    jacobian[1][0][5] = t320 * t2 - s_roll * t319;
+    jacobian[1][1][4] = -c_yaw * t320;
+    jacobian[1][1][5] = s_roll * t318 + t320 * t3;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -2164,6 +2164,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -2637,118 +2647,6 @@ pub fn center_of_mass(
     let t395 = t263 * t124 - t261 * t83;
     let t396 = t261 * t166 - t262 * t124;
     let t397 = p.platform_mass + p.a2_q2_mass + t82 + t80 + t44 + t72 + t33;
-    let t398 = x * p.platform_mass + t361 + t391 + t383 + t350 + t374 + t338;
-    let t399 = y * p.platform_mass + t362 + t392 + t385 + t352 + t376 + t340;
-    let t400 = z * p.platform_mass + t363 + t393 + t387 + t354 + t378 + t342;
-    let t401 = t391 + t350 + t338;
-    let t402 = t392 + t352 + t340;
-    let t403 = t393 + t354 + t342;
-    let t404 = t361 + t383 + t374;
-    let t405 = t362 + t385 + t376;
-    let t406 = t363 + t387 + t378;
-    let t407 = t398 - x * t397;
-    let t408 = t399 - y * t397;
-    let t409 = t400 - z * t397;
-    let t410 = t82 + t44 + t33;
-    let t411 = t401 - t172 * t410;
-    let t412 = t402 - t173 * t410;
-    let t413 = t403 - t14 * t410;
-    let t414 = t401 - t174 * t410;
-    let t415 = t402 - t175 * t410;
-    let t416 = t403 - t27 * t410;
-    let t417 = p.a1_q3_mass + t82 + t44;
-    let t418 = (t337 + t391 + t350) - t176 * t417;
-    let t419 = (t339 + t392 + t352) - t177 * t417;
-    let t420 = (t341 + t393 + t354) - t32 * t417;
-    let t421 = t82 + t44;
-    let t422 = (t391 + t350) - t180 * t421;
-    let t423 = (t392 + t352) - t181 * t421;
-    let t424 = (t393 + t354) - t38 * t421;
-    let t425 = p.a1_q5_mass + t82;
-    let t426 = (t349 + t391) - t182 * t425;
-    let t427 = (t351 + t392) - t183 * t425;
-    let t428 = (t353 + t393) - t43 * t425;
-    let t429 = (t391) - t168 * t182;
-    let t430 = (t392) - t168 * t183;
-    let t431 = (t393) - t43 * t168;
-    let t432 = p.a2_q2_mass + t80 + t72;
-    let t433 = t404 - t186 * t432;
-    let t434 = t405 - t187 * t432;
-    let t435 = t406 - t49 * t432;
-    let t436 = t404 - t188 * t432;
-    let t437 = t405 - t189 * t432;
-    let t438 = t406 - t61 * t432;
-    let t439 = t80 + t72;
-    let t440 = (t383 + t374) - t190 * t439;
-    let t441 = (t385 + t376) - t191 * t439;
-    let t442 = (t387 + t378) - t66 * t439;
-    let t443 = p.a2_q4_mass + t80;
-    let t444 = (t373 + t383) - t194 * t443;
-    let t445 = (t375 + t385) - t195 * t443;
-    let t446 = (t377 + t387) - t71 * t443;
-    let t447 = (t383) - t169 * t196;
-    let t448 = (t385) - t169 * t197;
-    let t449 = (t387) - t77 * t169;
-    let t450 = t382 - p.a2_q6_mass * t196;
-    let t451 = t384 - p.a2_q6_mass * t197;
-    let t452 = t386 - t77 * p.a2_q6_mass;
-    com[0] = t398 / t397;
-    com[1] = t399 / t397;
-    com[2] = t400 / t397;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -t408 / t397;
-    com_jacobian[0][4] = s_yaw * t409 / t397;
-    com_jacobian[0][5] = (t409 * t2 - s_roll * t408) / t397;
-    com_jacobian[0][6] = (t12 * t413 - t412 * t7) / t397;
-    com_jacobian[0][7] = (t148 * t416 - t24 * t415) / t397;
-    com_jacobian[0][8] = (t148 * t420 - t24 * t419) / t397;
-    com_jacobian[0][9] = (t156 * t424 - t35 * t423) / t397;
-    com_jacobian[0][10] = (t162 * t428 - t41 * t427) / t397;
-    com_jacobian[0][11] = (t164 * t431 - t45 * t430) / t397;
-    com_jacobian[0][12] = (t12 * t435 - t434 * t7) / t397;
-    com_jacobian[0][13] = (t128 * t438 - t58 * t437) / t397;
-    com_jacobian[0][14] = (t128 * t442 - t58 * t441) / t397;
-    com_jacobian[0][15] = (t136 * t446 - t68 * t445) / t397;
-    com_jacobian[0][16] = (t142 * t449 - t75 * t448) / t397;
-    com_jacobian[0][17] = (t144 * t452 - t78 * t451) / t397;
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = t407 / t397;
-    com_jacobian[1][4] = -c_yaw * t409 / t397;
-    com_jacobian[1][5] = (s_roll * t407 + t409 * t3) / t397;
-    com_jacobian[1][6] = (t411 * t7 - t10 * t413) / t397;
-    com_jacobian[1][7] = (t24 * t414 - t106 * t416) / t397;
-    com_jacobian[1][8] = (t24 * t418 - t106 * t420) / t397;
-    com_jacobian[1][9] = (t35 * t422 - t114 * t424) / t397;
-    com_jacobian[1][10] = (t41 * t426 - t120 * t428) / t397;
-    com_jacobian[1][11] = (t45 * t429 - t122 * t431) / t397;
-    com_jacobian[1][12] = (t433 * t7 - t10 * t435) / t397;
-    com_jacobian[1][13] = (t58 * t436 - t86 * t438) / t397;
-    com_jacobian[1][14] = (t58 * t440 - t86 * t442) / t397;
-    com_jacobian[1][15] = (t68 * t444 - t94 * t446) / t397;
-    com_jacobian[1][16] = (t75 * t447 - t100 * t449) / t397;
-    com_jacobian[1][17] = (t78 * t450 - t102 * t452) / t397;
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (c_yaw * t408 - s_yaw * t407) / t397;
-    com_jacobian[2][5] = (-t407 * t2 - t408 * t3) / t397;
-    com_jacobian[2][6] = (t10 * t412 - t12 * t411) / t397;
-    com_jacobian[2][7] = (t106 * t415 - t148 * t414) / t397;
-    com_jacobian[2][8] = (t106 * t419 - t148 * t418) / t397;
-    com_jacobian[2][9] = (t114 * t423 - t156 * t422) / t397;
-    com_jacobian[2][10] = (t120 * t427 - t162 * t426) / t397;
-    com_jacobian[2][11] = (t122 * t430 - t164 * t429) / t397;
-    com_jacobian[2][12] = (t10 * t434 - t12 * t433) / t397;
-    com_jacobian[2][13] = (t86 * t437 - t128 * t436) / t397;
-    com_jacobian[2][14] = (t86 * t441 - t128 * t440) / t397;
-    com_jacobian[2][15] = (t94 * t445 - t136 * t444) / t397;
-    com_jacobian[2][16] = (t100 * t448 - t142 * t447) / t397;
-    com_jacobian[2][17] = (t102 * t451 - t144 * t450) / t397;
     com_bias[0] = (p.a1_q2_mass * (t219
                 + ((t226 * t330 - t227 * t329) + (t223 * t333 - t224 * t332)))
             + p.a1_q3_mass * (t231 + ((t238 * t336 - t239 * t335) + (t235 * t345 - t236 * t344)))
@@ -2785,6 +2683,108 @@ pub fn center_of_mass(
             + p.a2_q5_mass * t318
             + p.a2_q6_mass * (t318 + ((t325 * t145 - t326 * t103) + (t322 * t389 - t323 * t388)))
             + p.object_mass * (t257 + ((t264 * t166 - t265 * t124) + (t261 * t395 - t262 * t394)))) / t397;
+    let t398 = x * p.platform_mass + t361 + t391 + t383 + t350 + t374 + t338;
+    com[0] = t398 / t397;
+    let t399 = y * p.platform_mass + t362 + t392 + t385 + t352 + t376 + t340;
+    com[1] = t399 / t397;
+    let t400 = z * p.platform_mass + t363 + t393 + t387 + t354 + t378 + t342;
+    com[2] = t400 / t397;
+    let t401 = t391 + t350 + t338;
+    let t402 = t392 + t352 + t340;
+    let t403 = t393 + t354 + t342;
+    let t404 = t361 + t383 + t374;
+    let t405 = t362 + t385 + t376;
+    let t406 = t363 + t387 + t378;
+    let t407 = t398 - x * t397;
+    com_jacobian[1][3] = t407 / t397;
+    let t408 = t399 - y * t397;
+    com_jacobian[0][3] = -t408 / t397;
+    com_jacobian[2][4] = (c_yaw * t408 - s_yaw * t407) / t397;
+    com_jacobian[2][5] = (-t407 * t2 - t408 * t3) / t397;
+    let t409 = t400 - z * t397;
+    com_jacobian[0][4] = s_yaw * t409 / t397;
+    com_jacobian[0][5] = (t409 * t2 - s_roll * t408) / t397;
+    com_jacobian[1][4] = -c_yaw * t409 / t397;
+    com_jacobian[1][5] = (s_roll * t407 + t409 * t3) / t397;
+    let t410 = t82 + t44 + t33;
+    let t411 = t401 - t172 * t410;
+    let t412 = t402 - t173 * t410;
+    com_jacobian[2][6] = (t10 * t412 - t12 * t411) / t397;
+    let t413 = t403 - t14 * t410;
+    com_jacobian[0][6] = (t12 * t413 - t412 * t7) / t397;
+    com_jacobian[1][6] = (t411 * t7 - t10 * t413) / t397;
+    let t414 = t401 - t174 * t410;
+    let t415 = t402 - t175 * t410;
+    com_jacobian[2][7] = (t106 * t415 - t148 * t414) / t397;
+    let t416 = t403 - t27 * t410;
+    com_jacobian[0][7] = (t148 * t416 - t24 * t415) / t397;
+    com_jacobian[1][7] = (t24 * t414 - t106 * t416) / t397;
+    let t417 = p.a1_q3_mass + t82 + t44;
+    let t418 = (t337 + t391 + t350) - t176 * t417;
+    let t419 = (t339 + t392 + t352) - t177 * t417;
+    com_jacobian[2][8] = (t106 * t419 - t148 * t418) / t397;
+    let t420 = (t341 + t393 + t354) - t32 * t417;
+    com_jacobian[0][8] = (t148 * t420 - t24 * t419) / t397;
+    com_jacobian[1][8] = (t24 * t418 - t106 * t420) / t397;
+    let t421 = t82 + t44;
+    let t422 = (t391 + t350) - t180 * t421;
+    let t423 = (t392 + t352) - t181 * t421;
+    com_jacobian[2][9] = (t114 * t423 - t156 * t422) / t397;
+    let t424 = (t393 + t354) - t38 * t421;
+    com_jacobian[0][9] = (t156 * t424 - t35 * t423) / t397;
+    com_jacobian[1][9] = (t35 * t422 - t114 * t424) / t397;
+    let t425 = p.a1_q5_mass + t82;
+    let t426 = (t349 + t391) - t182 * t425;
+    let t427 = (t351 + t392) - t183 * t425;
+    com_jacobian[2][10] = (t120 * t427 - t162 * t426) / t397;
+    let t428 = (t353 + t393) - t43 * t425;
+    com_jacobian[0][10] = (t162 * t428 - t41 * t427) / t397;
+    com_jacobian[1][10] = (t41 * t426 - t120 * t428) / t397;
+    let t429 = (t391) - t168 * t182;
+    let t430 = (t392) - t168 * t183;
+    com_jacobian[2][11] = (t122 * t430 - t164 * t429) / t397;
+    let t431 = (t393) - t43 * t168;
+    com_jacobian[0][11] = (t164 * t431 - t45 * t430) / t397;
+    com_jacobian[1][11] = (t45 * t429 - t122 * t431) / t397;
+    let t432 = p.a2_q2_mass + t80 + t72;
+    let t433 = t404 - t186 * t432;
+    let t434 = t405 - t187 * t432;
+    com_jacobian[2][12] = (t10 * t434 - t12 * t433) / t397;
+    let t435 = t406 - t49 * t432;
+    com_jacobian[0][12] = (t12 * t435 - t434 * t7) / t397;
+    com_jacobian[1][12] = (t433 * t7 - t10 * t435) / t397;
+    let t436 = t404 - t188 * t432;
+    let t437 = t405 - t189 * t432;
+    com_jacobian[2][13] = (t86 * t437 - t128 * t436) / t397;
+    let t438 = t406 - t61 * t432;
+    com_jacobian[0][13] = (t128 * t438 - t58 * t437) / t397;
+    com_jacobian[1][13] = (t58 * t436 - t86 * t438) / t397;
+    let t439 = t80 + t72;
+    let t440 = (t383 + t374) - t190 * t439;
+    let t441 = (t385 + t376) - t191 * t439;
+    com_jacobian[2][14] = (t86 * t441 - t128 * t440) / t397;
+    let t442 = (t387 + t378) - t66 * t439;
+    com_jacobian[0][14] = (t128 * t442 - t58 * t441) / t397;
+    com_jacobian[1][14] = (t58 * t440 - t86 * t442) / t397;
+    let t443 = p.a2_q4_mass + t80;
+    let t444 = (t373 + t383) - t194 * t443;
+    let t445 = (t375 + t385) - t195 * t443;
+    com_jacobian[2][15] = (t94 * t445 - t136 * t444) / t397;
+    let t446 = (t377 + t387) - t71 * t443;
+    com_jacobian[0][15] = (t136 * t446 - t68 * t445) / t397;
+    com_jacobian[1][15] = (t68 * t444 - t94 * t446) / t397;
+    let t447 = (t383) - t169 * t196;
+    let t448 = (t385) - t169 * t197;
+    com_jacobian[2][16] = (t100 * t448 - t142 * t447) / t397;
+    let t449 = (t387) - t77 * t169;
+    com_jacobian[0][16] = (t142 * t449 - t75 * t448) / t397;
+    com_jacobian[1][16] = (t75 * t447 - t100 * t449) / t397;
+    let t450 = t382 - p.a2_q6_mass * t196;
+    let t451 = t384 - p.a2_q6_mass * t197;
+    com_jacobian[2][17] = (t102 * t451 - t144 * t450) / t397;
+    let t452 = t386 - t77 * p.a2_q6_mass;
+    com_jacobian[0][17] = (t144 * t452 - t78 * t451) / t397;
+    com_jacobian[1][17] = (t78 * t450 - t102 * t452) / t397;
 }
 
 /// Total mass of the platform and every link, kg.

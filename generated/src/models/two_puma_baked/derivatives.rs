@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  5680 add  6669 mul  12 div  18 sin/cos
-// Content sha256: 2c9577172b2b5520dbfe1cc9c27a6127699bcbffa622e055966ce555bfca2366
+// Content sha256: badb31176fab90dfa3067eea5c42f16b25abdf5c322c87166dc4b3e3447678c1
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -31,42 +31,177 @@ pub fn inverse_dynamics_derivatives(
 ) {
     let (
         pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw, c_yaw,
-        s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x,
-        w_platform_z, w_platform_y, t10, t11, t12, t17, t18, t19, t20, t21, t22, t23, s_a1_q1,
-        c_a1_q1, t24, t26, w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t34, w_a1_q1_z, t35, t36, t37, t38,
-        t39, t40, t41, t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x, t47, t48, w_a1_q2_z,
-        w_a1_q2_y, t49, t50, t51, s_a1_q3, c_a1_q3, t52, t53, t54, t55, t56, t57, w_a1_q3_x, t58,
-        t59, t60, t61, w_a1_q3_z, w_a1_q3_y, t63, t65, t66, t67, t68, t69, t70, t71, s_a2_q1,
-        c_a2_q1, t72, t74, w_a2_q1_x, t77, t79, w_a2_q1_y, t80, t82, w_a2_q1_z, t83, t84, t85, t86,
-        t87, t88, t89, t90, s_a2_q2, c_a2_q2, t91, t92, t93, t94, w_a2_q2_x, t95, t96, w_a2_q2_z,
-        w_a2_q2_y, t97, t98, t99, s_a2_q3, c_a2_q3, t100, t101, t102, t103, t104, t105, w_a2_q3_x,
-        t106, t107, t108, t109, w_a2_q3_z, w_a2_q3_y, t111, t113, t114, t115, t116, t117, t118,
-        t123, t128, t129, t130, t131, t134, t135, t137, t138, t140, t143, t144, t145, t146, t147,
-        t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164,
-        t165, t166, t168, t169, t172, t175, t177, t178, t179, t180, t181, t184, t185, t188, t191,
-        t193, t194, t195, t196, t197, t203, t210, t227, t234, t247, t250, t252, t256, t257, t258,
-        t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t270, t271, t272, t273,
-        t274, t277, t281, t282, t283, t284, t285, t286, t287, t288, t289, t290, t291, t292, t293,
-        t294, t297, t301, t302, t303, t304, t305, t306, t307, t308, t315, t316, t318, t325, t327,
-        t328, t330, t331, t333, t334, t336, t337, t338, t339, t340, t341, t342, t343, t344, t351,
-        t352, t353, t354, t377, t378, t381, t382, t387, t388, t389, t390, t391, t392, t397, t398,
-        t403, t404, t407, t408, t413, t414, t415, t416, t417, t418, t423, t424, t426, t435, t436,
-        t445, t446, t447, t448, t449, t450, t455, t457, t458, t460, t461, t462, t463, t464, t465,
-        t466, t472, t473, t475, t476, t478, t479, t480, t481, t482, t483, t484, t485, t490, t492,
-        t493, t495, t496, t497, t498, t499, t500, t501, t507, t508, t510, t511, t513, t514, t515,
-        t516, t521, t523, t524, t526, t527, t529, t530, t531, t532, t533, t534, t535, t537, t538,
-        t539, t540, t541, t542, t551, t563, t576, t579, t580, t581, t584, t588, t590, t591, t592,
-        t593, t594, t597, t598, t602, t612, t618, t625, t655, t679, t693, t719, t747, t750, t751,
-        t752, t758, t759, t761, t762, t764, t766, t767, t768, t769, t770, t771, t773, t774, t776,
-        t781, t782, t788, t789, t791, t792, t793, t794, t795, t796, t797, t798, t799, t800, t801,
-        t802, t803, t804, t805, t810, t811, t812, t813, t814, t816, t820, t828, t830, t834, t835,
-        t839, t842, t846, t848, t849, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863,
-        t864, t865, t867, t868, t869, t871, t872, t873, t874, t875, t876, t877, t878, t879, t880,
-        t881, t882, t887, t889, t890, t893, t894, t895, t898, t902, t904, t905, t909, t910, t911,
-        t912, t913, t914, t915, t916, t917, t918, t919, t920, t921, t923, t924, t925, t926, t927,
-        t928, t929,
+        s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t8, w_platform_x, w_platform_z,
+        w_platform_y, t10, t11, t12, t17, t18, t19, t20, t21, t22, t23, s_a1_q1, c_a1_q1, t24, t26,
+        w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t33, t34, w_a1_q1_z, t35, t36, t37, t38, t39, t40, t41,
+        t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x, t47, t48, w_a1_q2_z, w_a1_q2_y, t49,
+        t50, t51, s_a1_q3, c_a1_q3, t52, t53, t54, t55, t56, t57, w_a1_q3_x, t58, t59, t60, t61,
+        w_a1_q3_z, w_a1_q3_y, t63, t65, t66, t67, t68, t69, t70, t71, s_a2_q1, c_a2_q1, t72, t74,
+        w_a2_q1_x, t77, t79, w_a2_q1_y, t80, t82, w_a2_q1_z, t83, t84, t85, t86, t87, t88, t89, t90,
+        s_a2_q2, c_a2_q2, t91, t92, t93, t94, w_a2_q2_x, t95, t96, w_a2_q2_z, w_a2_q2_y, t97, t98,
+        t99, s_a2_q3, c_a2_q3, t100, t101, t102, t103, t104, t105, w_a2_q3_x, t106, t107, t108,
+        t109, w_a2_q3_z, w_a2_q3_y, t111, t113, t114, t115, t116, t117, t118, t123, t128, t129,
+        t130, t131, t134, t135, t140, t143, t144, t145, t146, t147, t150, t151, t152, t153, t154,
+        t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, t168, t169, t172,
+        t184, t185, t188, t325, t327, t328, t330, t331, t333, t334, t336, t337, t338, t339, t340,
+        t341, t342, t343, t344, t351, t353, t366, t377, t378, t381, t382, t387, t388, t389, t390,
+        t391, t392, t397, t398, t403, t404, t407, t408, t413, t414, t415, t416, t417, t418, t423,
+        t424, t426, t436, t446, t447, t448, t449, t450, t457, t458, t460, t461, t462, t463, t464,
+        t465, t472, t473, t475, t476, t478, t479, t480, t481, t482, t483, t484, t485, t492, t493,
+        t495, t496, t497, t498, t499, t500, t507, t508, t510, t511, t513, t514, t515, t516, t523,
+        t524, t526, t527, t529, t530, t531, t532, t597, t598, t602, t612, t618, t625, t655, t679,
+        t693, t719, t766, t767, t768, t769, t796, t798, t802, t803, t804, t805, t806, t808, t810,
+        t811, t812, t813, t814, t816, t820, t828, t830, t834, t835, t836, t837, t838, t839, t842,
+        t846, t848, t849, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865,
+        t867, t868, t869, t871, t872, t873, t874, t875, t876, t877, t878, t879, t880, t881, t882,
+        t883, t884, t885, t886, t887, t888, t889,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        dtau_dq[0][0] = 0.0;
+        dtau_dq[0][1] = 0.0;
+        dtau_dq[0][2] = 0.0;
+        dtau_dq[1][0] = 0.0;
+        dtau_dq[1][1] = 0.0;
+        dtau_dq[1][2] = 0.0;
+        dtau_dq[2][0] = 0.0;
+        dtau_dq[2][1] = 0.0;
+        dtau_dq[2][2] = 720000.0;
+        dtau_dq[3][0] = 0.0;
+        dtau_dq[3][1] = 0.0;
+        dtau_dq[3][2] = 0.0;
+        dtau_dq[4][0] = 0.0;
+        dtau_dq[4][1] = 0.0;
+        dtau_dq[5][0] = 0.0;
+        dtau_dq[5][1] = 0.0;
+        dtau_dq[6][0] = 0.0;
+        dtau_dq[6][1] = 0.0;
+        dtau_dq[6][2] = 0.0;
+        dtau_dq[6][9] = 0.0;
+        dtau_dq[6][10] = 0.0;
+        dtau_dq[6][11] = 0.0;
+        dtau_dq[7][0] = 0.0;
+        dtau_dq[7][1] = 0.0;
+        dtau_dq[7][2] = 0.0;
+        dtau_dq[7][9] = 0.0;
+        dtau_dq[7][10] = 0.0;
+        dtau_dq[7][11] = 0.0;
+        dtau_dq[8][0] = 0.0;
+        dtau_dq[8][1] = 0.0;
+        dtau_dq[8][2] = 0.0;
+        dtau_dq[8][9] = 0.0;
+        dtau_dq[8][10] = 0.0;
+        dtau_dq[8][11] = 0.0;
+        dtau_dq[9][0] = 0.0;
+        dtau_dq[9][1] = 0.0;
+        dtau_dq[9][2] = 0.0;
+        dtau_dq[9][6] = 0.0;
+        dtau_dq[9][7] = 0.0;
+        dtau_dq[9][8] = 0.0;
+        dtau_dq[10][0] = 0.0;
+        dtau_dq[10][1] = 0.0;
+        dtau_dq[10][2] = 0.0;
+        dtau_dq[10][6] = 0.0;
+        dtau_dq[10][7] = 0.0;
+        dtau_dq[10][8] = 0.0;
+        dtau_dq[11][0] = 0.0;
+        dtau_dq[11][1] = 0.0;
+        dtau_dq[11][2] = 0.0;
+        dtau_dq[11][6] = 0.0;
+        dtau_dq[11][7] = 0.0;
+        dtau_dq[11][8] = 0.0;
+        dtau_dqd[0][0] = 0.0;
+        dtau_dqd[0][1] = 0.0;
+        dtau_dqd[0][2] = 0.0;
+        dtau_dqd[1][0] = 0.0;
+        dtau_dqd[1][1] = 0.0;
+        dtau_dqd[1][2] = 0.0;
+        dtau_dqd[2][0] = 0.0;
+        dtau_dqd[2][1] = 0.0;
+        dtau_dqd[2][2] = 36000.0;
+        dtau_dqd[3][0] = 0.0;
+        dtau_dqd[3][1] = 0.0;
+        dtau_dqd[3][2] = 0.0;
+        dtau_dqd[4][0] = 0.0;
+        dtau_dqd[4][1] = 0.0;
+        dtau_dqd[5][0] = 0.0;
+        dtau_dqd[5][1] = 0.0;
+        dtau_dqd[6][0] = 0.0;
+        dtau_dqd[6][1] = 0.0;
+        dtau_dqd[6][2] = 0.0;
+        dtau_dqd[6][9] = 0.0;
+        dtau_dqd[6][10] = 0.0;
+        dtau_dqd[6][11] = 0.0;
+        dtau_dqd[7][0] = 0.0;
+        dtau_dqd[7][1] = 0.0;
+        dtau_dqd[7][2] = 0.0;
+        dtau_dqd[7][9] = 0.0;
+        dtau_dqd[7][10] = 0.0;
+        dtau_dqd[7][11] = 0.0;
+        dtau_dqd[8][0] = 0.0;
+        dtau_dqd[8][1] = 0.0;
+        dtau_dqd[8][2] = 0.0;
+        dtau_dqd[8][8] = 0.0;
+        dtau_dqd[8][9] = 0.0;
+        dtau_dqd[8][10] = 0.0;
+        dtau_dqd[8][11] = 0.0;
+        dtau_dqd[9][0] = 0.0;
+        dtau_dqd[9][1] = 0.0;
+        dtau_dqd[9][2] = 0.0;
+        dtau_dqd[9][6] = 0.0;
+        dtau_dqd[9][7] = 0.0;
+        dtau_dqd[9][8] = 0.0;
+        dtau_dqd[10][0] = 0.0;
+        dtau_dqd[10][1] = 0.0;
+        dtau_dqd[10][2] = 0.0;
+        dtau_dqd[10][6] = 0.0;
+        dtau_dqd[10][7] = 0.0;
+        dtau_dqd[10][8] = 0.0;
+        dtau_dqd[11][0] = 0.0;
+        dtau_dqd[11][1] = 0.0;
+        dtau_dqd[11][2] = 0.0;
+        dtau_dqd[11][6] = 0.0;
+        dtau_dqd[11][7] = 0.0;
+        dtau_dqd[11][8] = 0.0;
+        dtau_dqd[11][11] = 0.0;
+        dtau_dqdd[0][0] = 3360.0;
+        dtau_dqdd[0][1] = 0.0;
+        dtau_dqdd[1][0] = 0.0;
+        dtau_dqdd[0][2] = 0.0;
+        dtau_dqdd[2][0] = 0.0;
+        dtau_dqdd[1][1] = 3360.0;
+        dtau_dqdd[1][2] = 0.0;
+        dtau_dqdd[2][1] = 0.0;
+        dtau_dqdd[2][2] = 3360.0;
+        dtau_dqdd[2][3] = 0.0;
+        dtau_dqdd[3][2] = 0.0;
+        dtau_dqdd[6][7] = 0.0;
+        dtau_dqdd[7][6] = 0.0;
+        dtau_dqdd[6][8] = 0.0;
+        dtau_dqdd[8][6] = 0.0;
+        dtau_dqdd[6][9] = 0.0;
+        dtau_dqdd[9][6] = 0.0;
+        dtau_dqdd[6][10] = 0.0;
+        dtau_dqdd[10][6] = 0.0;
+        dtau_dqdd[6][11] = 0.0;
+        dtau_dqdd[11][6] = 0.0;
+        dtau_dqdd[7][9] = 0.0;
+        dtau_dqdd[9][7] = 0.0;
+        dtau_dqdd[7][10] = 0.0;
+        dtau_dqdd[10][7] = 0.0;
+        dtau_dqdd[7][11] = 0.0;
+        dtau_dqdd[11][7] = 0.0;
+        dtau_dqdd[8][8] = 17.5;
+        dtau_dqdd[8][9] = 0.0;
+        dtau_dqdd[9][8] = 0.0;
+        dtau_dqdd[8][10] = 0.0;
+        dtau_dqdd[10][8] = 0.0;
+        dtau_dqdd[8][11] = 0.0;
+        dtau_dqdd[11][8] = 0.0;
+        dtau_dqdd[9][10] = 0.0;
+        dtau_dqdd[10][9] = 0.0;
+        dtau_dqdd[9][11] = 0.0;
+        dtau_dqdd[11][9] = 0.0;
+        dtau_dqdd[11][11] = 17.5;
         let z = q[2];
         let yaw = q[3];
         let roll = q[4];
@@ -115,9 +250,13 @@ pub fn inverse_dynamics_derivatives(
         let (s_pitch, c_pitch) = sincos(pitch);
         let t3 = c_roll * c_pitch;
         let t4 = s_roll * c_pitch;
+        dtau_dq[4][2] = 72000.0 * t4;
+        dtau_dqd[4][2] = 3600.0 * t4;
         let t5 = c_roll * s_pitch;
         let t6 = s_roll * s_pitch;
         let t7 = t5;
+        dtau_dq[5][2] = 72000.0 * t7;
+        dtau_dqd[5][2] = 3600.0 * t7;
         let t8 = t3;
         let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
         let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
@@ -189,6 +328,7 @@ pub fn inverse_dynamics_derivatives(
         let t62 = w_a1_q3_x * w_a1_q3_z;
         let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
         let t63 = s_a1_q3 * w_a1_q3_y;
+        dtau_dqd[7][8] = -50.0 * t63;
         let t64 = w_a1_q3_x * w_a1_q3_y;
         let t65 = t49 * c_a1_q3 - t51 * s_a1_q3;
         let t66 = w_a1_q3_z * t65;
@@ -249,6 +389,7 @@ pub fn inverse_dynamics_derivatives(
         let t110 = w_a2_q3_x * w_a2_q3_z;
         let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
         let t111 = s_a2_q3 * w_a2_q3_y;
+        dtau_dqd[10][11] = -50.0 * t111;
         let t112 = w_a2_q3_x * w_a2_q3_y;
         let t113 = t97 * c_a2_q3 - t99 * s_a2_q3;
         let t114 = w_a2_q3_z * t113;
@@ -275,7 +416,9 @@ pub fn inverse_dynamics_derivatives(
         let t135 = pitch_dot * t5;
         let t136 = -0.1 * (t134 + t135);
         let t137 = 50.0 * c_a2_q3;
+        dtau_dqdd[10][10] = t137 + 85.0;
         let t138 = 50.0 * c_a1_q3;
+        dtau_dqdd[7][7] = t138 + 85.0;
         let t139 = 0.25 * t7;
         let t140 = -t13 + t139;
         let t141 = 0.25 * t8;
@@ -316,9 +459,21 @@ pub fn inverse_dynamics_derivatives(
         let t176 = c_a1_q1 * t174;
         let t177 = s_pitch * t171 + t174 * t24;
         let t178 = c_pitch * t171 - s_pitch * t176;
+        let dtau_dqdd_2_8 = c_roll * t178 + s_roll * t175;
+        dtau_dqdd[2][8] = dtau_dqdd_2_8;
+        dtau_dqdd[8][2] = dtau_dqdd_2_8;
         let t179 = c_roll * t175 - s_roll * t178;
+        let dtau_dqdd_0_8 = c_yaw * t177 - s_yaw * t179;
+        dtau_dqdd[0][8] = dtau_dqdd_0_8;
+        dtau_dqdd[8][0] = dtau_dqdd_0_8;
+        let dtau_dqdd_1_8 = c_yaw * t179 + s_yaw * t177;
+        dtau_dqdd[1][8] = dtau_dqdd_1_8;
+        dtau_dqdd[8][1] = dtau_dqdd_1_8;
         let t180 = -0.25 * t176 + 0.5 * t175;
         let t181 = 25.0 * c_a1_q3;
+        let dtau_dqdd_7_8 = t181 + 17.5;
+        dtau_dqdd[7][8] = dtau_dqdd_7_8;
+        dtau_dqdd[8][7] = dtau_dqdd_7_8;
         let t182 = t174 + t181 + 17.5;
         let t183 = t100;
         let t184 = -t148 + t183;
@@ -332,9 +487,21 @@ pub fn inverse_dynamics_derivatives(
         let t192 = c_a2_q1 * t190;
         let t193 = s_pitch * t187 + t190 * t72;
         let t194 = c_pitch * t187 - s_pitch * t192;
+        let dtau_dqdd_2_11 = c_roll * t194 + s_roll * t191;
+        dtau_dqdd[2][11] = dtau_dqdd_2_11;
+        dtau_dqdd[11][2] = dtau_dqdd_2_11;
         let t195 = c_roll * t191 - s_roll * t194;
+        let dtau_dqdd_0_11 = c_yaw * t193 - s_yaw * t195;
+        dtau_dqdd[0][11] = dtau_dqdd_0_11;
+        dtau_dqdd[11][0] = dtau_dqdd_0_11;
+        let dtau_dqdd_1_11 = c_yaw * t195 + s_yaw * t193;
+        dtau_dqdd[1][11] = dtau_dqdd_1_11;
+        dtau_dqdd[11][1] = dtau_dqdd_1_11;
         let t196 = 0.25 * t192 + 0.5 * t191;
         let t197 = 25.0 * c_a2_q3;
+        let dtau_dqdd_10_11 = t197 + 17.5;
+        dtau_dqdd[10][11] = dtau_dqdd_10_11;
+        dtau_dqdd[11][10] = dtau_dqdd_10_11;
         let t198 = t190 + t197 + 17.5;
         let t199 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
         let t200 = (t137 + 17.5 * c_a2_q3 * c_a2_q3) + 67.5;
@@ -348,6 +515,7 @@ pub fn inverse_dynamics_derivatives(
         let t208 = c_a2_q2 * t199;
         let t209 = t208 + s_a2_q2 * t200;
         let t210 = c_a2_q2 * (-t206 + c_a2_q2 * t200) - s_a2_q2 * (t208 - 17.5 * s_a2_q3 * t103);
+        dtau_dqdd[9][9] = t210;
         let t211 = 2.0 * t205;
         let t212 = -t202 + (c_a2_q2 * t209 - s_a2_q2 * t207);
         let t213 = (t211 + (c_a2_q2 * t207 + s_a2_q2 * t209)) + 128.0;
@@ -372,6 +540,7 @@ pub fn inverse_dynamics_derivatives(
         let t232 = c_a1_q2 * t223;
         let t233 = t232 + s_a1_q2 * t224;
         let t234 = c_a1_q2 * (-t230 + c_a1_q2 * t224) - s_a1_q2 * (t232 - 17.5 * s_a1_q3 * t55);
+        dtau_dqdd[6][6] = t234;
         let t235 = 2.0 * t229;
         let t236 = -t226 + (c_a1_q2 * t233 - s_a1_q2 * t231);
         let t237 = (t235 + (c_a1_q2 * t231 + s_a1_q2 * t233)) + 128.0;
@@ -391,6 +560,7 @@ pub fn inverse_dynamics_derivatives(
         let t249 = (-0.5 * t215 + t221) + (-0.5 * t239 + t245) - 18.0;
         let t250 = (t220 + (t213 * t76 + t214 * t73) + t219)
             + (-t244 + (t237 * t28 + t238 * t25) + t243) + 1143.6;
+        dtau_dqdd[5][5] = t250;
         let t251 = (0.25 * t215 + t222) + (-0.25 * t239 + t246);
         let t252 = (t210 - 0.2 * t215 + t219) + (t234 - 0.2 * t239 + t243) + 1412.5;
         let t253 = t216 + t240 + 180.0;
@@ -401,20 +571,72 @@ pub fn inverse_dynamics_derivatives(
         let t258 = s_pitch * t249;
         let t259 = c_pitch * t247 + t258;
         let t260 = c_pitch * t248 + s_pitch * t251;
+        dtau_dqdd[4][5] = t260;
+        dtau_dqdd[5][4] = t260;
         let t261 = c_pitch * t249;
         let t262 = t261 + s_pitch * t252;
+        let dtau_dqdd_3_4 = s_roll * t260 + c_roll * (c_pitch * t262 - s_pitch * t259);
+        dtau_dqdd[3][4] = dtau_dqdd_3_4;
+        dtau_dqdd[4][3] = dtau_dqdd_3_4;
+        dtau_dqdd[4][4] = c_pitch * t259 + s_pitch * t262;
         let t263 = c_pitch * t251 - s_pitch * t248;
         let t264 = c_roll * t254 - s_roll * t257;
+        let dtau_dqdd_0_3 = -s_yaw * t256 - c_yaw * t264;
+        dtau_dqdd[0][3] = dtau_dqdd_0_3;
+        dtau_dqdd[3][0] = dtau_dqdd_0_3;
+        let dtau_dqdd_1_3 = c_yaw * t256 - s_yaw * t264;
+        dtau_dqdd[1][3] = dtau_dqdd_1_3;
+        dtau_dqdd[3][1] = dtau_dqdd_1_3;
+        dtau_dqdd[2][4] = t264;
+        dtau_dqdd[4][2] = t264;
         let t265 = c_roll * t263 + s_roll * t250;
+        dtau_dqdd[3][3] = s_roll * t265
+            + c_roll * (s_roll * t263
+                    + c_roll * (c_pitch * (-t258 + c_pitch * t252)
+                            - s_pitch * (t261 - s_pitch * t247)));
+        dtau_dqdd[3][5] = t265;
+        dtau_dqdd[5][3] = t265;
         let t266 = -s_roll * t254 - c_roll * t257;
+        let dtau_dqdd_0_4 = -s_yaw * t266;
+        dtau_dqdd[0][4] = dtau_dqdd_0_4;
+        dtau_dqdd[4][0] = dtau_dqdd_0_4;
+        let dtau_dqdd_1_4 = c_yaw * t266;
+        dtau_dqdd[1][4] = dtau_dqdd_1_4;
+        dtau_dqdd[4][1] = dtau_dqdd_1_4;
         let t267 = -t256;
+        let dtau_dqdd_2_5 = c_roll * t267;
+        dtau_dqdd[2][5] = dtau_dqdd_2_5;
+        dtau_dqdd[5][2] = dtau_dqdd_2_5;
         let t268 = s_roll * t267;
+        let dtau_dqdd_0_5 = c_yaw * t257 + s_yaw * t268;
+        dtau_dqdd[0][5] = dtau_dqdd_0_5;
+        dtau_dqdd[5][0] = dtau_dqdd_0_5;
+        let dtau_dqdd_1_5 = s_yaw * t257 - c_yaw * t268;
+        dtau_dqdd[1][5] = dtau_dqdd_1_5;
+        dtau_dqdd[5][1] = dtau_dqdd_1_5;
         let t269 = t245;
         let t270 = t246;
+        dtau_dqdd[5][6] = t270;
+        dtau_dqdd[6][5] = t270;
         let t271 = t234 + (t242);
+        let dtau_dqdd_3_6 = s_roll * t270 + c_roll * (c_pitch * t271 - s_pitch * t269);
+        dtau_dqdd[3][6] = dtau_dqdd_3_6;
+        dtau_dqdd[6][3] = dtau_dqdd_3_6;
+        let dtau_dqdd_4_6 = c_pitch * t269 + s_pitch * t271;
+        dtau_dqdd[4][6] = dtau_dqdd_4_6;
+        dtau_dqdd[6][4] = dtau_dqdd_4_6;
         let t272 = t226 * t26;
         let t273 = s_pitch * t228;
+        let dtau_dqdd_2_6 = s_roll * t227 + c_roll * t273;
+        dtau_dqdd[2][6] = dtau_dqdd_2_6;
+        dtau_dqdd[6][2] = dtau_dqdd_2_6;
         let t274 = c_roll * t227 - s_roll * t273;
+        let dtau_dqdd_0_6 = -c_yaw * t272 - s_yaw * t274;
+        dtau_dqdd[0][6] = dtau_dqdd_0_6;
+        dtau_dqdd[6][0] = dtau_dqdd_0_6;
+        let dtau_dqdd_1_6 = c_yaw * t274 - s_yaw * t272;
+        dtau_dqdd[1][6] = dtau_dqdd_1_6;
+        dtau_dqdd[6][1] = dtau_dqdd_1_6;
         let t275 = -t225;
         let t276 = -t173 + s_a1_q2 * t275;
         let t277 = s_a1_q1 * t276;
@@ -423,18 +645,60 @@ pub fn inverse_dynamics_derivatives(
         let t280 = t138 + t276 + 85.0;
         let t281 = -0.25 * t278 + 0.5 * t277;
         let t282 = -s_a1_q1 * t280 + (0.25 * t279 - 0.1 * t277);
+        let dtau_dqdd_4_7 = c_pitch * t282 + s_pitch * t281;
+        dtau_dqdd[4][7] = dtau_dqdd_4_7;
+        dtau_dqdd[7][4] = dtau_dqdd_4_7;
         let t283 = c_a1_q1 * t280 + (-0.5 * t279 + 0.1 * t278);
+        let dtau_dqdd_3_7 = s_roll * t283 + c_roll * (c_pitch * t281 - s_pitch * t282);
+        dtau_dqdd[3][7] = dtau_dqdd_3_7;
+        dtau_dqdd[7][3] = dtau_dqdd_3_7;
+        dtau_dqdd[5][7] = t283;
+        dtau_dqdd[7][5] = t283;
         let t284 = t276 * t24 + s_pitch * t279;
         let t285 = c_pitch * t279 - s_pitch * t278;
+        let dtau_dqdd_2_7 = s_roll * t277 + c_roll * t285;
+        dtau_dqdd[2][7] = dtau_dqdd_2_7;
+        dtau_dqdd[7][2] = dtau_dqdd_2_7;
         let t286 = c_roll * t277 - s_roll * t285;
+        let dtau_dqdd_0_7 = c_yaw * t284 - s_yaw * t286;
+        dtau_dqdd[0][7] = dtau_dqdd_0_7;
+        dtau_dqdd[7][0] = dtau_dqdd_0_7;
+        let dtau_dqdd_1_7 = s_yaw * t284 + c_yaw * t286;
+        dtau_dqdd[1][7] = dtau_dqdd_1_7;
+        dtau_dqdd[7][1] = dtau_dqdd_1_7;
         let t287 = -s_a1_q1 * t182 + (0.25 * t171 - 0.1 * t175);
+        let dtau_dqdd_4_8 = s_pitch * t180 + c_pitch * t287;
+        dtau_dqdd[4][8] = dtau_dqdd_4_8;
+        dtau_dqdd[8][4] = dtau_dqdd_4_8;
         let t288 = c_a1_q1 * t182 + (-0.5 * t171 + 0.1 * t176);
+        let dtau_dqdd_3_8 = s_roll * t288 + c_roll * (c_pitch * t180 - s_pitch * t287);
+        dtau_dqdd[3][8] = dtau_dqdd_3_8;
+        dtau_dqdd[8][3] = dtau_dqdd_3_8;
+        dtau_dqdd[5][8] = t288;
+        dtau_dqdd[8][5] = t288;
         let t289 = t221;
         let t290 = t222;
+        dtau_dqdd[5][9] = t290;
+        dtau_dqdd[9][5] = t290;
         let t291 = t210 + (t218);
+        let dtau_dqdd_3_9 = s_roll * t290 + c_roll * (c_pitch * t291 - s_pitch * t289);
+        dtau_dqdd[3][9] = dtau_dqdd_3_9;
+        dtau_dqdd[9][3] = dtau_dqdd_3_9;
+        let dtau_dqdd_4_9 = c_pitch * t289 + s_pitch * t291;
+        dtau_dqdd[4][9] = dtau_dqdd_4_9;
+        dtau_dqdd[9][4] = dtau_dqdd_4_9;
         let t292 = t202 * t74;
         let t293 = s_pitch * t204;
+        let dtau_dqdd_2_9 = s_roll * t203 + c_roll * t293;
+        dtau_dqdd[2][9] = dtau_dqdd_2_9;
+        dtau_dqdd[9][2] = dtau_dqdd_2_9;
         let t294 = c_roll * t203 - s_roll * t293;
+        let dtau_dqdd_0_9 = -c_yaw * t292 - s_yaw * t294;
+        dtau_dqdd[0][9] = dtau_dqdd_0_9;
+        dtau_dqdd[9][0] = dtau_dqdd_0_9;
+        let dtau_dqdd_1_9 = c_yaw * t294 - s_yaw * t292;
+        dtau_dqdd[1][9] = dtau_dqdd_1_9;
+        dtau_dqdd[9][1] = dtau_dqdd_1_9;
         let t295 = -t201;
         let t296 = -t189 + s_a2_q2 * t295;
         let t297 = s_a2_q1 * t296;
@@ -443,12 +707,37 @@ pub fn inverse_dynamics_derivatives(
         let t300 = t137 + t296 + 85.0;
         let t301 = 0.25 * t298 + 0.5 * t297;
         let t302 = -s_a2_q1 * t300 + (-0.25 * t299 - 0.1 * t297);
+        let dtau_dqdd_4_10 = c_pitch * t302 + s_pitch * t301;
+        dtau_dqdd[4][10] = dtau_dqdd_4_10;
+        dtau_dqdd[10][4] = dtau_dqdd_4_10;
         let t303 = c_a2_q1 * t300 + (-0.5 * t299 + 0.1 * t298);
+        let dtau_dqdd_3_10 = s_roll * t303 + c_roll * (c_pitch * t301 - s_pitch * t302);
+        dtau_dqdd[3][10] = dtau_dqdd_3_10;
+        dtau_dqdd[10][3] = dtau_dqdd_3_10;
+        dtau_dqdd[5][10] = t303;
+        dtau_dqdd[10][5] = t303;
         let t304 = t296 * t72 + s_pitch * t299;
         let t305 = c_pitch * t299 - s_pitch * t298;
+        let dtau_dqdd_2_10 = s_roll * t297 + c_roll * t305;
+        dtau_dqdd[2][10] = dtau_dqdd_2_10;
+        dtau_dqdd[10][2] = dtau_dqdd_2_10;
         let t306 = c_roll * t297 - s_roll * t305;
+        let dtau_dqdd_0_10 = c_yaw * t304 - s_yaw * t306;
+        dtau_dqdd[0][10] = dtau_dqdd_0_10;
+        dtau_dqdd[10][0] = dtau_dqdd_0_10;
+        let dtau_dqdd_1_10 = s_yaw * t304 + c_yaw * t306;
+        dtau_dqdd[1][10] = dtau_dqdd_1_10;
+        dtau_dqdd[10][1] = dtau_dqdd_1_10;
         let t307 = -s_a2_q1 * t198 + (-0.25 * t187 - 0.1 * t191);
+        let dtau_dqdd_4_11 = s_pitch * t196 + c_pitch * t307;
+        dtau_dqdd[4][11] = dtau_dqdd_4_11;
+        dtau_dqdd[11][4] = dtau_dqdd_4_11;
         let t308 = c_a2_q1 * t198 + (-0.5 * t187 + 0.1 * t192);
+        let dtau_dqdd_3_11 = s_roll * t308 + c_roll * (c_pitch * t196 - s_pitch * t307);
+        dtau_dqdd[3][11] = dtau_dqdd_3_11;
+        dtau_dqdd[11][3] = dtau_dqdd_3_11;
+        dtau_dqdd[5][11] = t308;
+        dtau_dqdd[11][5] = t308;
         let t309 = 9000.0 * (hd_rear_right - (z_dot + (-t136 - t133)));
         let t310 = 9000.0 * (hd_rear_left - (z_dot + (-t136 + t132)));
         let t311 = t309 + t310;
@@ -576,6 +865,7 @@ pub fn inverse_dynamics_derivatives(
         let t433 = 0.5 * t62 + (t398 - 0.5 * t399);
         let t434 = 50.0 * t432;
         let t435 = -25.0 * t433 + (-5.0 * (t340 - t399));
+        tau[8] = t435;
         let t436 = 25.0 * t432 + (5.0 * (t64 + t396));
         let t437 = 0.5 * t332 + (0.5 * t406 + t407);
         let t438 = t341 + (-0.5 * t405 + t408);
@@ -586,6 +876,7 @@ pub fn inverse_dynamics_derivatives(
         let t443 = 0.5 * t110 + (t424 - 0.5 * t425);
         let t444 = 50.0 * t442;
         let t445 = -25.0 * t443 + (-5.0 * (t344 - t425));
+        tau[11] = t445;
         let t446 = 25.0 * t442 + (5.0 * (t112 + t422));
         let t447 = 50.0 * c_a2_q3 * t441;
         let t448 = 50.0 * s_a2_q3 * t443;
@@ -596,6 +887,7 @@ pub fn inverse_dynamics_derivatives(
         let t453 = 50.0 * t439 + t444;
         let t454 = 50.0 * t440 + t451;
         let t455 = (-25.0 * t440 + (-5.0 * (t336 - t419))) + (t445 - t451);
+        tau[10] = t455;
         let t456 = (25.0 * t439 + (5.0 * (t335 + t416))) + (t444 + c_a2_q3 * t446);
         let t457 = c_a2_q2 * t452;
         let t458 = s_a2_q2 * t454;
@@ -607,6 +899,7 @@ pub fn inverse_dynamics_derivatives(
         let t464 = c_a2_q2 * t456;
         let t465 = t446 * t103;
         let t466 = t464 - t465;
+        tau[9] = t466;
         let t467 = 80.0 * t437 + t459;
         let t468 = 80.0 * t438 + t453;
         let t469 = 80.0 * ((-0.5 * (t124 + t125)) + t402) + (t460 - t461);
@@ -631,6 +924,7 @@ pub fn inverse_dynamics_derivatives(
         let t488 = 50.0 * t429 + t434;
         let t489 = 50.0 * t430 + t486;
         let t490 = (-25.0 * t430 + (-5.0 * (t330 - t393))) + (t435 - t486);
+        tau[7] = t490;
         let t491 = (25.0 * t429 + (5.0 * (t329 + t390))) + (t434 + c_a1_q3 * t436);
         let t492 = c_a1_q2 * t487;
         let t493 = s_a1_q2 * t489;
@@ -642,6 +936,7 @@ pub fn inverse_dynamics_derivatives(
         let t499 = c_a1_q2 * t491;
         let t500 = t436 * t55;
         let t501 = t499 - t500;
+        tau[6] = t501;
         let t502 = 80.0 * t427 + t494;
         let t503 = 80.0 * t428 + t488;
         let t504 = 80.0 * ((-0.5 * (t119 + t120)) + t376) + (t495 - t496);
@@ -665,6 +960,7 @@ pub fn inverse_dynamics_derivatives(
             + ((t513 - t514) + (0.25 * t504 - 0.1 * t512));
         let t521 = ((-1030.0 * t9 + 1050.0 * t368) + ((t480 + t481) + (-0.5 * t469 + 0.1 * t474)))
             + ((t515 + t516) + (-0.5 * t504 + 0.1 * t509));
+        tau[5] = (t316 * t3 - 0.1 * t315 * t5) + (t353 * t3 - 0.1 * t351 * t5) + t521;
         let t522 = ((780.0 * t10 + 1300.0 * t365) + (t466 + (0.25 * t474 + 0.5 * t477)))
             + (t501 + (-0.25 * t509 + 0.5 * t512));
         let t523 = c_pitch * t517;
@@ -675,18 +971,24 @@ pub fn inverse_dynamics_derivatives(
         let t528 = t526 - t527;
         let t529 = c_pitch * t520;
         let t530 = s_pitch * t522;
+        tau[4] = (-0.1 * t315 * t4 - t316 * t6 + 0.5 * c_roll * t318)
+            + (0.5 * c_roll * t352 - s_roll * t354) + (t529 + t530);
         let t531 = c_pitch * t522;
         let t532 = s_pitch * t520;
         let t533 = t531 - t532;
+        tau[3] = s_roll * t521 + c_roll * t533;
         let t534 = c_roll * t518;
         let t535 = s_roll * t528;
         let t536 = t534 - t535;
         let t537 = s_roll * t518;
         let t538 = c_roll * t528;
+        tau[2] = -t315 - t351 + (t537 + t538);
         let t539 = c_yaw * t525;
         let t540 = s_yaw * t536;
+        tau[0] = t539 - t540;
         let t541 = s_yaw * t525;
         let t542 = c_yaw * t536;
+        tau[1] = t541 + t542;
         let t543 = -t356;
         let t544 = c_roll * t543;
         let t545 = c_pitch * t357 + t543 * t6;
@@ -696,6 +998,7 @@ pub fn inverse_dynamics_derivatives(
         let t549 = s_a2_q2 * t546 + c_a2_q2 * t547;
         let t550 = c_a2_q3 * t548 - s_a2_q3 * t549;
         let t551 = s_a2_q3 * t548 + c_a2_q3 * t549;
+        dtau_dq[11][3] = -25.0 * t551;
         let t552 = 50.0 * t548 + (50.0 * (c_a2_q3 * t550 + s_a2_q3 * t551));
         let t553 = -50.0 * (s_a2_q3 * t550 - c_a2_q3 * t551);
         let t554 = 50.0 * t549 + t553;
@@ -708,6 +1011,7 @@ pub fn inverse_dynamics_derivatives(
         let t561 = s_a1_q2 * t559 + c_a1_q2 * t547;
         let t562 = c_a1_q3 * t560 - s_a1_q3 * t561;
         let t563 = s_a1_q3 * t560 + c_a1_q3 * t561;
+        dtau_dq[8][3] = -25.0 * t563;
         let t564 = 50.0 * t560 + (50.0 * (c_a1_q3 * t562 + s_a1_q3 * t563));
         let t565 = -50.0 * (s_a1_q3 * t562 - c_a1_q3 * t563);
         let t566 = 50.0 * t561 + t565;
@@ -725,22 +1029,32 @@ pub fn inverse_dynamics_derivatives(
         let t578 = s_a1_q1 * t568 + 180.0 * c_a1_q1 * t569;
         let t579 = (3000.0 * t544 + t577) + t578;
         let t580 = c_pitch * t575 - s_pitch * t571;
+        dtau_dq[2][3] = s_roll * t579 + c_roll * t580;
         let t581 = c_roll * t579 - s_roll * t580;
+        dtau_dq[0][3] = (-t541 + c_yaw * t576) - (t542 + s_yaw * t581);
+        dtau_dq[1][3] = (t539 + s_yaw * t576) + (-t540 + c_yaw * t581);
         let t582 = 25.0 * t557 + (50.0 * t557 + 25.0 * c_a2_q3 * t557);
         let t583 = -40.0 * t557 + (-100.0 * t557 + (25.0 * t557 * t102 + s_a2_q2 * t582));
         let t584 = -25.0 * t549 + (-25.0 * t551 - t553);
+        dtau_dq[10][3] = t584;
         let t585 = 40.0 * t546 + (t555 + t584);
         let t586 = 25.0 * t569 + (50.0 * t569 + 25.0 * c_a1_q3 * t569);
         let t587 = -40.0 * t569 + (-100.0 * t569 + (25.0 * t569 * t54 + s_a1_q2 * t586));
         let t588 = -25.0 * t561 + (-25.0 * t563 - t565);
+        dtau_dq[7][3] = t588;
         let t589 = 40.0 * t559 + (t567 + t588);
         let t590 = ((s_a2_q1 * t583 + c_a2_q1 * t585) + (0.1 * t558 - 0.5 * t573))
             + ((s_a1_q1 * t587 + c_a1_q1 * t589) + (0.1 * t570 - 0.5 * t574));
+        dtau_dq[5][3] = t590;
         let t591 = c_a2_q2 * t582 - 25.0 * t557 * t103;
+        dtau_dq[9][3] = t591;
         let t592 = c_a1_q2 * t586 - 25.0 * t569 * t55;
+        dtau_dq[6][3] = t592;
         let t593 = (t591 + (0.25 * t558 + 0.5 * t577)) + (t592 + (-0.25 * t570 + 0.5 * t578));
         let t594 = ((c_a2_q1 * t583 - s_a2_q1 * t585) + (-0.25 * t573 - 0.1 * t577))
             + ((c_a1_q1 * t587 - s_a1_q1 * t589) + (0.25 * t574 - 0.1 * t578));
+        dtau_dq[3][3] = s_roll * t590 + c_roll * (c_pitch * t593 - s_pitch * t594);
+        dtau_dq[4][3] = c_pitch * t594 + s_pitch * t593;
         let t595 = -t360;
         let t596 = s_pitch * t595;
         let t597 = yaw_dot * t6;
@@ -901,6 +1215,8 @@ pub fn inverse_dynamics_derivatives(
         let t750 = (3000.0 * t361 + t748) + t749;
         let t751 = c_pitch * t746 - s_pitch * t743;
         let t752 = (-t537 + c_roll * t750) - (t538 + s_roll * t751);
+        dtau_dq[0][4] = c_yaw * t747 - s_yaw * t752;
+        dtau_dq[1][4] = s_yaw * t747 + c_yaw * t752;
         let t753 = -pitch_dot * t4 - roll_dot * t5;
         let t754 = -0.1 * (roll_dot * t3 - pitch_dot * t6);
         let t755 = t753 + t754;
@@ -925,13 +1241,16 @@ pub fn inverse_dynamics_derivatives(
         let t774 = 180000.0 * t769;
         let t775 = t773 + t774;
         let t776 = t772 + t775;
+        dtau_dq[2][4] = t764 + t776 + ((t534 + s_roll * t750) + (-t535 + c_roll * t751));
         let t777 = 25.0 * t674 + (5.0 * t673 + (5.0 * (t654 + t630)));
         let t778 = (25.0 * t672 + (5.0 * t671 + (5.0 * (t668 + t669)))) + (t675 + c_a2_q3 * t777);
         let t779 = (-40.0 * t667 + (8.0 * t665 - (8.0 * (t663 - t664))))
             + (-t676 + (t777 * t102 + s_a2_q2 * t778));
         let t780 = 5.0 * t607;
         let t781 = -25.0 * t656 + (t780 - (5.0 * (t653 + t645)));
+        dtau_dq[11][4] = t781;
         let t782 = (-25.0 * t658 + (t780 - (5.0 * (t647 + t648)))) + (-t659 + t781);
+        dtau_dq[10][4] = t782;
         let t783 = (40.0 * t624 + (8.0 * t607 + (8.0 * (t603 - t604)))) + (t661 + t782);
         let t784 = 25.0 * t738 + (5.0 * t737 + (5.0 * (t718 + t698)));
         let t785 = (25.0 * t736 + (5.0 * t735 + (5.0 * (t732 + t733)))) + (t739 + c_a1_q3 * t784);
@@ -939,27 +1258,40 @@ pub fn inverse_dynamics_derivatives(
             + (-t740 + (t784 * t54 + s_a1_q2 * t785));
         let t787 = 5.0 * t685;
         let t788 = -25.0 * t720 + (t787 - (5.0 * (t717 + t709)));
+        dtau_dq[8][4] = t788;
         let t789 = (-25.0 * t722 + (t787 - (5.0 * (t711 + t712)))) + (-t723 + t788);
+        dtau_dq[7][4] = t789;
         let t790 = (40.0 * t692 + (8.0 * t685 + (8.0 * (t683 - t684)))) + (t725 + t789);
         let t791 = ((1050.0 * t359 - (1030.0 * (w_platform_z * t597 - w_platform_x * t602)))
                 + ((s_a2_q1 * t779 + c_a2_q1 * t783) + (0.1 * t678 - 0.5 * t744)))
             + ((s_a1_q1 * t786 + c_a1_q1 * t790) + (0.1 * t742 - 0.5 * t745));
         let t792 = c_a2_q2 * t778 - t777 * t103;
+        dtau_dq[9][4] = t792;
         let t793 = c_a1_q2 * t785 - t784 * t55;
+        dtau_dq[6][4] = t793;
         let t794 = ((1300.0 * t614 + (780.0 * (w_platform_y * t597 + w_platform_x * t0)))
                 + (t792 + (0.25 * t678 + 0.5 * t748)))
             + (t793 + (-0.25 * t742 + 0.5 * t749));
         let t795 = ((270.0 * t606 + (-250.0 * (w_platform_y * t602 - w_platform_z * t0)))
                 + ((c_a2_q1 * t779 - s_a2_q1 * t783) + (-0.25 * t744 - 0.1 * t748)))
             + ((c_a1_q1 * t786 - s_a1_q1 * t790) + (0.25 * t745 - 0.1 * t749));
+        dtau_dq[3][4] = (c_roll * t521 + s_roll * t791)
+            + (-s_roll * t533 + c_roll * (c_pitch * t794 - s_pitch * t795));
         let t796 = t315 * t3;
         let t797 = -t764;
         let t798 = t316 * t5;
         let t799 = -t760 + t763;
         let t800 = -t772 + t775;
         let t801 = -t776;
+        dtau_dq[4][4] = (-0.1 * (t796 + t797 * t4) - (t798 + t799 * t6)
+                + (-0.5 * (s_roll * t318 - c_roll * (t758 - t759 + t761 - t762))))
+            + ((-0.5 * (s_roll * t352 - c_roll * (t770 - t771 + t773 - t774)))
+                    - (c_roll * t354 + s_roll * (s_pitch * t800 + 0.1 * c_pitch * t801)))
+            + (c_pitch * t795 + s_pitch * t794);
         let t802 = t316 * t4;
         let t803 = t315 * t6;
+        dtau_dq[5][4] = t791 + ((t799 * t3 - t802) - 0.1 * (t797 * t5 - t803))
+            + ((t800 * t3 - t353 * t4) - 0.1 * (t801 * t5 - t351 * t6));
         let t804 = -t367;
         let t805 = -w_platform_z;
         let t806 = s_a1_q1 * t805;
@@ -1047,86 +1379,75 @@ pub fn inverse_dynamics_derivatives(
         let t887 = (0.5 * (t880 + t30)) + (t883 + t886);
         let t888 = w_a1_q2_y * t806;
         let t889 = w_platform_x * c_a1_q2;
-        let t890 = s_a1_q2 * t808 + t889;
-        let t891 = w_a1_q2_z * t890;
-        let t892 = (t880 + t881) + (t882 + t886);
-        let t893 = w_a1_q1_x * t808;
-        let t894 = w_a1_q1_y * t806;
-        let t895 = (t837 + t836) + (t366 + t838);
-        let t896 = (-2.0 * (t893 - t894)) + t895;
-        let t897 = c_a1_q2 * t892 - s_a1_q2 * t896;
-        let t898 = w_platform_x * s_a1_q2;
-        let t899 = c_a1_q2 * t808 - t898;
-        let t900 = w_a1_q2_y * t899;
-        let t901 = s_a1_q3 * t899 + c_a1_q3 * t890;
-        let t902 = w_a1_q3_x * t901;
-        let t903 = t897 + (2.0 * (t888 - t891));
-        let t904 = w_a1_q2_z * t899;
-        let t905 = w_a1_q2_x * t890;
-        let t906 = s_a1_q2 * t892 + c_a1_q2 * t896;
-        let t907 = (t904 + t905) + (-t882 + t906);
-        let t908 = (w_a1_q3_y * t806 - w_a1_q3_z * t901) + (c_a1_q3 * t903 - s_a1_q3 * t907);
-        let t909 = c_a1_q3 * t899 - s_a1_q3 * t890;
-        let t910 = w_a1_q3_z * t909;
-        let t911 = w_a1_q3_y * t909;
-        let t912 = (0.5 * (t910 + t902)) + (-t883 + (s_a1_q3 * t903 + c_a1_q3 * t907));
-        let t913 = 50.0 * ((t888 - t891) + t897) + (50.0 * (c_a1_q3 * t908 + s_a1_q3 * t912));
-        let t914 = (0.5 * (t904 + t905)) + (-t883 + t906);
-        let t915 = -50.0 * (s_a1_q3 * t908 - c_a1_q3 * t912);
-        let t916 = 50.0 * t914 + t915;
-        let t917 = c_a1_q2 * t913 + s_a1_q2 * t916;
-        let t918 = 80.0 * t887 + t917;
-        let t919 = w_a1_q1_z * t806;
-        let t920 = t33;
-        let t921 = -a1_q1_dot * t806 + c_a1_q1 * t813;
-        let t922 = c_a1_q1 * t885 - s_a1_q1 * t884;
-        let t923 = (-0.5 * (t919 - t33)) + (-0.5 * t921 + t922);
-        let t924 = t900;
-        let t925 = w_a1_q2_x * t806;
-        let t926 = (-t919 + t920) + (-t921 + t922);
-        let t927 = a1_q2_dot * t899 + (s_a1_q2 * t921 + c_a1_q2 * t820);
-        let t928 = (0.5 * (t900 - t925)) + (t926 + 0.5 * t927);
-        let t929 = w_a1_q3_x * t806;
         (
             pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw,
-            c_yaw, s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x,
+            c_yaw, s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t8, w_platform_x,
             w_platform_z, w_platform_y, t10, t11, t12, t17, t18, t19, t20, t21, t22, t23, s_a1_q1,
-            c_a1_q1, t24, t26, w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t34, w_a1_q1_z, t35, t36, t37,
-            t38, t39, t40, t41, t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x, t47, t48,
+            c_a1_q1, t24, t26, w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t33, t34, w_a1_q1_z, t35, t36,
+            t37, t38, t39, t40, t41, t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x, t47, t48,
             w_a1_q2_z, w_a1_q2_y, t49, t50, t51, s_a1_q3, c_a1_q3, t52, t53, t54, t55, t56, t57,
             w_a1_q3_x, t58, t59, t60, t61, w_a1_q3_z, w_a1_q3_y, t63, t65, t66, t67, t68, t69, t70,
             t71, s_a2_q1, c_a2_q1, t72, t74, w_a2_q1_x, t77, t79, w_a2_q1_y, t80, t82, w_a2_q1_z,
             t83, t84, t85, t86, t87, t88, t89, t90, s_a2_q2, c_a2_q2, t91, t92, t93, t94, w_a2_q2_x,
             t95, t96, w_a2_q2_z, w_a2_q2_y, t97, t98, t99, s_a2_q3, c_a2_q3, t100, t101, t102, t103,
             t104, t105, w_a2_q3_x, t106, t107, t108, t109, w_a2_q3_z, w_a2_q3_y, t111, t113, t114,
-            t115, t116, t117, t118, t123, t128, t129, t130, t131, t134, t135, t137, t138, t140,
-            t143, t144, t145, t146, t147, t150, t151, t152, t153, t154, t155, t156, t157, t158,
-            t159, t160, t161, t162, t163, t164, t165, t166, t168, t169, t172, t175, t177, t178,
-            t179, t180, t181, t184, t185, t188, t191, t193, t194, t195, t196, t197, t203, t210,
-            t227, t234, t247, t250, t252, t256, t257, t258, t259, t260, t261, t262, t263, t264,
-            t265, t266, t267, t268, t269, t270, t271, t272, t273, t274, t277, t281, t282, t283,
-            t284, t285, t286, t287, t288, t289, t290, t291, t292, t293, t294, t297, t301, t302,
-            t303, t304, t305, t306, t307, t308, t315, t316, t318, t325, t327, t328, t330, t331,
-            t333, t334, t336, t337, t338, t339, t340, t341, t342, t343, t344, t351, t352, t353,
-            t354, t377, t378, t381, t382, t387, t388, t389, t390, t391, t392, t397, t398, t403,
-            t404, t407, t408, t413, t414, t415, t416, t417, t418, t423, t424, t426, t435, t436,
-            t445, t446, t447, t448, t449, t450, t455, t457, t458, t460, t461, t462, t463, t464,
-            t465, t466, t472, t473, t475, t476, t478, t479, t480, t481, t482, t483, t484, t485,
-            t490, t492, t493, t495, t496, t497, t498, t499, t500, t501, t507, t508, t510, t511,
-            t513, t514, t515, t516, t521, t523, t524, t526, t527, t529, t530, t531, t532, t533,
-            t534, t535, t537, t538, t539, t540, t541, t542, t551, t563, t576, t579, t580, t581,
-            t584, t588, t590, t591, t592, t593, t594, t597, t598, t602, t612, t618, t625, t655,
-            t679, t693, t719, t747, t750, t751, t752, t758, t759, t761, t762, t764, t766, t767,
-            t768, t769, t770, t771, t773, t774, t776, t781, t782, t788, t789, t791, t792, t793,
-            t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t805, t810, t811,
-            t812, t813, t814, t816, t820, t828, t830, t834, t835, t839, t842, t846, t848, t849,
-            t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t867, t868,
-            t869, t871, t872, t873, t874, t875, t876, t877, t878, t879, t880, t881, t882, t887,
-            t889, t890, t893, t894, t895, t898, t902, t904, t905, t909, t910, t911, t912, t913,
-            t914, t915, t916, t917, t918, t919, t920, t921, t923, t924, t925, t926, t927, t928,
-            t929,
+            t115, t116, t117, t118, t123, t128, t129, t130, t131, t134, t135, t140, t143, t144,
+            t145, t146, t147, t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160,
+            t161, t162, t163, t164, t165, t166, t168, t169, t172, t184, t185, t188, t325, t327,
+            t328, t330, t331, t333, t334, t336, t337, t338, t339, t340, t341, t342, t343, t344,
+            t351, t353, t366, t377, t378, t381, t382, t387, t388, t389, t390, t391, t392, t397,
+            t398, t403, t404, t407, t408, t413, t414, t415, t416, t417, t418, t423, t424, t426,
+            t436, t446, t447, t448, t449, t450, t457, t458, t460, t461, t462, t463, t464, t465,
+            t472, t473, t475, t476, t478, t479, t480, t481, t482, t483, t484, t485, t492, t493,
+            t495, t496, t497, t498, t499, t500, t507, t508, t510, t511, t513, t514, t515, t516,
+            t523, t524, t526, t527, t529, t530, t531, t532, t597, t598, t602, t612, t618, t625,
+            t655, t679, t693, t719, t766, t767, t768, t769, t796, t798, t802, t803, t804, t805,
+            t806, t808, t810, t811, t812, t813, t814, t816, t820, t828, t830, t834, t835, t836,
+            t837, t838, t839, t842, t846, t848, t849, t854, t855, t856, t857, t858, t859, t860,
+            t861, t862, t863, t864, t865, t867, t868, t869, t871, t872, t873, t874, t875, t876,
+            t877, t878, t879, t880, t881, t882, t883, t884, t885, t886, t887, t888, t889,
         )
     };
+    let t890 = s_a1_q2 * t808 + t889;
+    let t891 = w_a1_q2_z * t890;
+    let t892 = (t880 + t881) + (t882 + t886);
+    let t893 = w_a1_q1_x * t808;
+    let t894 = w_a1_q1_y * t806;
+    let t895 = (t837 + t836) + (t366 + t838);
+    let t896 = (-2.0 * (t893 - t894)) + t895;
+    let t897 = c_a1_q2 * t892 - s_a1_q2 * t896;
+    let t898 = w_platform_x * s_a1_q2;
+    let t899 = c_a1_q2 * t808 - t898;
+    let t900 = w_a1_q2_y * t899;
+    let t901 = s_a1_q3 * t899 + c_a1_q3 * t890;
+    let t902 = w_a1_q3_x * t901;
+    let t903 = t897 + (2.0 * (t888 - t891));
+    let t904 = w_a1_q2_z * t899;
+    let t905 = w_a1_q2_x * t890;
+    let t906 = s_a1_q2 * t892 + c_a1_q2 * t896;
+    let t907 = (t904 + t905) + (-t882 + t906);
+    let t908 = (w_a1_q3_y * t806 - w_a1_q3_z * t901) + (c_a1_q3 * t903 - s_a1_q3 * t907);
+    let t909 = c_a1_q3 * t899 - s_a1_q3 * t890;
+    let t910 = w_a1_q3_z * t909;
+    let t911 = w_a1_q3_y * t909;
+    let t912 = (0.5 * (t910 + t902)) + (-t883 + (s_a1_q3 * t903 + c_a1_q3 * t907));
+    let t913 = 50.0 * ((t888 - t891) + t897) + (50.0 * (c_a1_q3 * t908 + s_a1_q3 * t912));
+    let t914 = (0.5 * (t904 + t905)) + (-t883 + t906);
+    let t915 = -50.0 * (s_a1_q3 * t908 - c_a1_q3 * t912);
+    let t916 = 50.0 * t914 + t915;
+    let t917 = c_a1_q2 * t913 + s_a1_q2 * t916;
+    let t918 = 80.0 * t887 + t917;
+    let t919 = w_a1_q1_z * t806;
+    let t920 = t33;
+    let t921 = -a1_q1_dot * t806 + c_a1_q1 * t813;
+    let t922 = c_a1_q1 * t885 - s_a1_q1 * t884;
+    let t923 = (-0.5 * (t919 - t33)) + (-0.5 * t921 + t922);
+    let t924 = t900;
+    let t925 = w_a1_q2_x * t806;
+    let t926 = (-t919 + t920) + (-t921 + t922);
+    let t927 = a1_q2_dot * t899 + (s_a1_q2 * t921 + c_a1_q2 * t820);
+    let t928 = (0.5 * (t900 - t925)) + (t926 + 0.5 * t927);
+    let t929 = w_a1_q3_x * t806;
     let t930 = a1_q3_dot * t909
         + (s_a1_q3 * (-a1_q2_dot * t890 + (c_a1_q2 * t921 - s_a1_q2 * t820)) + c_a1_q3 * t927);
     let t931 = (0.5 * (t911 - t929)) + (((t924 - t925) + (t926 + t927)) + 0.5 * t930);
@@ -1144,6 +1465,8 @@ pub fn inverse_dynamics_derivatives(
     let t943 = t941 + t942;
     let t944 = (-t524 + c_pitch * t939) - (t523 + s_pitch * t936);
     let t945 = c_roll * t943 - s_roll * t944;
+    dtau_dq[0][5] = c_yaw * t940 - s_yaw * t945;
+    dtau_dq[1][5] = s_yaw * t940 + c_yaw * t945;
     let t946 = -t134 - t135;
     let t947 = -0.1 * (t129 - t130);
     let t948 = 18000.0 * (-t946 - t947);
@@ -1154,13 +1477,16 @@ pub fn inverse_dynamics_derivatives(
     let t953 = 360000.0 * t951;
     let t954 = 360000.0 * t952;
     let t955 = t953 + t954;
+    dtau_dq[2][5] = t950 + t955 + (s_roll * t943 + c_roll * t944);
     let t956 = 25.0 * t875 + (5.0 * t874 + (5.0 * (t855 - t873)));
     let t957 = (25.0 * t872 + (5.0 * t871 + (5.0 * (t868 - t869)))) + (t876 + c_a2_q3 * t956);
     let t958 = (-40.0 * t867 + (8.0 * t865 - (-8.0 * (t863 - t864))))
         + (-t877 + (t956 * t102 + s_a2_q2 * t957));
     let t959 = 5.0 * t814;
     let t960 = -25.0 * t856 + (t959 - (5.0 * (t854 + t846)));
+    dtau_dq[11][5] = t960;
     let t961 = (-25.0 * t858 + (t959 - (5.0 * (t848 + t849)))) + (-t859 + t960);
+    dtau_dq[10][5] = t961;
     let t962 = (40.0 * t828 + (8.0 * t814 + (8.0 * (t811 + t812)))) + (t861 + t961);
     let t963 = 25.0 * t931 + (5.0 * t930 + (5.0 * (t911 - t929)));
     let t964 = (25.0 * t928 + (5.0 * t927 + (5.0 * (t924 - t925)))) + (t932 + c_a1_q3 * t963);
@@ -1168,22 +1494,32 @@ pub fn inverse_dynamics_derivatives(
         + (-t933 + (t963 * t54 + s_a1_q2 * t964));
     let t966 = 5.0 * t882;
     let t967 = -25.0 * t912 + (t966 - (5.0 * (t910 + t902)));
+    dtau_dq[8][5] = t967;
     let t968 = (-25.0 * t914 + (t966 - (5.0 * (t904 + t905)))) + (-t915 + t967);
+    dtau_dq[7][5] = t968;
     let t969 = (40.0 * t887 + (8.0 * t882 + (8.0 * (t880 + t881)))) + (t917 + t968);
     let t970 = (-(1030.0 * (w_platform_x * w_platform_x + w_platform_z * t805))
             + ((s_a2_q1 * t958 + c_a2_q1 * t962) + (0.1 * t879 - 0.5 * t937)))
         + ((s_a1_q1 * t965 + c_a1_q1 * t969) + (0.1 * t935 - 0.5 * t938));
     let t971 = c_a2_q2 * t957 - t956 * t103;
+    dtau_dq[9][5] = t971;
     let t972 = c_a1_q2 * t964 - t963 * t55;
+    dtau_dq[6][5] = t972;
     let t973 = ((780.0 * t810 + 1300.0 * t820) + (t971 + (0.25 * t879 + 0.5 * t941)))
         + (t972 + (-0.25 * t935 + 0.5 * t942));
     let t974 = ((250.0 * t10 + 270.0 * t813)
             + ((c_a2_q1 * t958 - s_a2_q1 * t962) + (-0.25 * t937 - 0.1 * t941)))
         + ((c_a1_q1 * t965 - s_a1_q1 * t969) + (0.25 * t938 - 0.1 * t942));
+    dtau_dq[3][5] = s_roll * t970 + c_roll * ((-t530 + c_pitch * t973) - (t529 + s_pitch * t974));
     let t975 = -t950;
     let t976 = -t948 + t949;
     let t977 = -t953 + t954;
     let t978 = -t955;
+    dtau_dq[4][5] = (-0.1 * (-t803 + t975 * t4) - (t802 + t976 * t6))
+        - s_roll * ((c_pitch * t353 + s_pitch * t977) + (-0.1 * (s_pitch * t351 - c_pitch * t978)))
+        + ((-t532 + c_pitch * t974) + (t531 + s_pitch * t973));
+    dtau_dq[5][5] = t970 + ((-t798 + t976 * t3) - 0.1 * (t796 + t975 * t5))
+        + ((t977 * t3 - t353 * t5) - 0.1 * (t351 * t3 + t978 * t5));
     let t979 = -t325 - t377;
     let t980 = 0.5 * t979;
     let t981 = t337 + (t382 + t980);
@@ -1235,7 +1571,10 @@ pub fn inverse_dynamics_derivatives(
     let t1026 = c_pitch * t1024 + s_pitch * t1025;
     let t1027 = (t507 + s_a1_q1 * t1009) + (-t508 + c_a1_q1 * t1023);
     let t1028 = c_pitch * t1025 - s_pitch * t1024;
+    dtau_dq[2][6] = s_roll * t1027 + c_roll * t1028;
     let t1029 = c_roll * t1027 - s_roll * t1028;
+    dtau_dq[0][6] = c_yaw * t1026 - s_yaw * t1029;
+    dtau_dq[1][6] = s_yaw * t1026 + c_yaw * t1029;
     let t1030 = 25.0 * t1020 + (5.0 * t1019 + (5.0 * (t1002 + t986)));
     let t1031 = (25.0 * t1018 + (5.0 * t1017 + (5.0 * (t1014 + t1015))))
         + (t1021 + c_a1_q3 * t1030);
@@ -1243,14 +1582,20 @@ pub fn inverse_dynamics_derivatives(
         + (-t1022 + (t1030 * t54 + s_a1_q2 * t1031));
     let t1033 = 5.0 * t979;
     let t1034 = -25.0 * t1003 + (t1033 - (5.0 * (t1001 + t993)));
+    dtau_dq[8][6] = t1034;
     let t1035 = (-25.0 * t1005 + (t1033 - (5.0 * (t995 + t996)))) + (-t1006 + t1034);
+    dtau_dq[7][6] = t1035;
     let t1036 = (40.0 * t981 + (t338 + 8.0 * t979)) + (t1008 + t1035);
     let t1037 = ((t513 + s_a1_q1 * t1032) + (-t514 + c_a1_q1 * t1036))
         + (0.1 * t1024 - 0.5 * t1025);
+    dtau_dq[5][6] = t1037;
     let t1038 = c_a1_q2 * t1031 - t1030 * t55;
+    dtau_dq[6][6] = t1038;
     let t1039 = t1038 + (-0.25 * t1024 + 0.5 * t1027);
     let t1040 = ((-t515 + c_a1_q1 * t1032) - (t516 + s_a1_q1 * t1036))
         + (0.25 * t1025 - 0.1 * t1027);
+    dtau_dq[3][6] = s_roll * t1037 + c_roll * (c_pitch * t1039 - s_pitch * t1040);
+    dtau_dq[4][6] = c_pitch * t1040 + s_pitch * t1039;
     let t1041 = -t392;
     let t1042 = -w_a1_q2_z;
     let t1043 = w_a1_q2_y * t1042;
@@ -1282,17 +1627,26 @@ pub fn inverse_dynamics_derivatives(
     let t1069 = c_pitch * t1067 + s_pitch * t1068;
     let t1070 = s_a1_q1 * t1059 + c_a1_q1 * t1066;
     let t1071 = c_pitch * t1068 - s_pitch * t1067;
+    dtau_dq[2][7] = s_roll * t1070 + c_roll * t1071;
     let t1072 = c_roll * t1070 - s_roll * t1071;
+    dtau_dq[0][7] = c_yaw * t1069 - s_yaw * t1072;
+    dtau_dq[1][7] = s_yaw * t1069 + c_yaw * t1072;
     let t1073 = 25.0 * t1064 + (5.0 * (t1053 + t1063));
     let t1074 = (25.0 * t1062 + (5.0 * (t1060 + t1061))) + (t1065 + c_a1_q3 * t1073);
     let t1075 = -t1066 + ((-t500 + t1073 * t54) + (t499 + s_a1_q2 * t1074));
     let t1076 = -25.0 * t1054 - (5.0 * (t1052 + t1045));
+    dtau_dq[8][7] = t1076;
     let t1077 = (-25.0 * t1056 - (5.0 * (t1047 + t1048))) + (-t1057 + t1076);
+    dtau_dq[7][7] = t1077;
     let t1078 = t1059 + t1077;
     let t1079 = (s_a1_q1 * t1075 + c_a1_q1 * t1078) + (0.1 * t1067 - 0.5 * t1068);
+    dtau_dq[5][7] = t1079;
     let t1080 = (-t498 + c_a1_q2 * t1074) - (t497 + t1073 * t55);
+    dtau_dq[6][7] = t1080;
     let t1081 = t1080 + (-0.25 * t1067 + 0.5 * t1070);
     let t1082 = (c_a1_q1 * t1075 - s_a1_q1 * t1078) + (0.25 * t1068 - 0.1 * t1070);
+    dtau_dq[3][7] = s_roll * t1079 + c_roll * (c_pitch * t1081 - s_pitch * t1082);
+    dtau_dq[4][7] = c_pitch * t1082 + s_pitch * t1081;
     let t1083 = -t340 - t398;
     let t1084 = -w_a1_q3_z;
     let t1085 = w_a1_q3_z * t1084;
@@ -1309,17 +1663,26 @@ pub fn inverse_dynamics_derivatives(
     let t1096 = c_pitch * t1094 + s_pitch * t1095;
     let t1097 = s_a1_q1 * t1090 + 50.0 * c_a1_q1 * t1092;
     let t1098 = c_pitch * t1095 - s_pitch * t1094;
+    dtau_dq[2][8] = s_roll * t1097 + c_roll * t1098;
     let t1099 = c_roll * t1097 - s_roll * t1098;
+    dtau_dq[0][8] = c_yaw * t1096 - s_yaw * t1099;
+    dtau_dq[1][8] = s_yaw * t1096 + c_yaw * t1099;
     let t1100 = 25.0 * t1092 + (5.0 * (t1086 + t1091));
     let t1101 = t1093 + (-s_a1_q3 * t436 + c_a1_q3 * t1100);
     let t1102 = -t1093 + ((t436 * t52 + t1100 * t54) + s_a1_q2 * t1101);
     let t1103 = -25.0 * t1087 - (5.0 * (t1085 + t60));
+    dtau_dq[8][8] = t1103;
     let t1104 = -t1089 + t1103;
+    dtau_dq[7][8] = t1104;
     let t1105 = t1090 + t1104;
     let t1106 = (s_a1_q1 * t1102 + c_a1_q1 * t1105) + (0.1 * t1094 - 0.5 * t1095);
+    dtau_dq[5][8] = t1106;
     let t1107 = c_a1_q2 * t1101 - (t436 * t53 + t1100 * t55);
+    dtau_dq[6][8] = t1107;
     let t1108 = t1107 + (-0.25 * t1094 + 0.5 * t1097);
     let t1109 = (c_a1_q1 * t1102 - s_a1_q1 * t1105) + (0.25 * t1095 - 0.1 * t1097);
+    dtau_dq[3][8] = s_roll * t1106 + c_roll * (c_pitch * t1108 - s_pitch * t1109);
+    dtau_dq[4][8] = c_pitch * t1109 + s_pitch * t1108;
     let t1110 = -t331 - t403;
     let t1111 = 0.5 * t1110;
     let t1112 = t341 + (t408 + t1111);
@@ -1371,7 +1734,10 @@ pub fn inverse_dynamics_derivatives(
     let t1157 = c_pitch * t1155 + s_pitch * t1156;
     let t1158 = (t472 + s_a2_q1 * t1140) + (-t473 + c_a2_q1 * t1154);
     let t1159 = c_pitch * t1156 - s_pitch * t1155;
+    dtau_dq[2][9] = s_roll * t1158 + c_roll * t1159;
     let t1160 = c_roll * t1158 - s_roll * t1159;
+    dtau_dq[0][9] = c_yaw * t1157 - s_yaw * t1160;
+    dtau_dq[1][9] = s_yaw * t1157 + c_yaw * t1160;
     let t1161 = 25.0 * t1151 + (5.0 * t1150 + (5.0 * (t1133 + t1117)));
     let t1162 = (25.0 * t1149 + (5.0 * t1148 + (5.0 * (t1145 + t1146))))
         + (t1152 + c_a2_q3 * t1161);
@@ -1379,14 +1745,20 @@ pub fn inverse_dynamics_derivatives(
         + (-t1153 + (t1161 * t102 + s_a2_q2 * t1162));
     let t1164 = 5.0 * t1110;
     let t1165 = -25.0 * t1134 + (t1164 - (5.0 * (t1132 + t1124)));
+    dtau_dq[11][9] = t1165;
     let t1166 = (-25.0 * t1136 + (t1164 - (5.0 * (t1126 + t1127)))) + (-t1137 + t1165);
+    dtau_dq[10][9] = t1166;
     let t1167 = (40.0 * t1112 + (t342 + 8.0 * t1110)) + (t1139 + t1166);
     let t1168 = ((t478 + s_a2_q1 * t1163) + (-t479 + c_a2_q1 * t1167))
         + (0.1 * t1155 - 0.5 * t1156);
+    dtau_dq[5][9] = t1168;
     let t1169 = c_a2_q2 * t1162 - t1161 * t103;
+    dtau_dq[9][9] = t1169;
     let t1170 = t1169 + (0.25 * t1155 + 0.5 * t1158);
     let t1171 = ((-t480 + c_a2_q1 * t1163) - (t481 + s_a2_q1 * t1167))
         + (-0.25 * t1156 - 0.1 * t1158);
+    dtau_dq[3][9] = s_roll * t1168 + c_roll * (c_pitch * t1170 - s_pitch * t1171);
+    dtau_dq[4][9] = c_pitch * t1171 + s_pitch * t1170;
     let t1172 = -t418;
     let t1173 = -w_a2_q2_z;
     let t1174 = w_a2_q2_y * t1173;
@@ -1418,17 +1790,26 @@ pub fn inverse_dynamics_derivatives(
     let t1200 = c_pitch * t1198 + s_pitch * t1199;
     let t1201 = s_a2_q1 * t1190 + c_a2_q1 * t1197;
     let t1202 = c_pitch * t1199 - s_pitch * t1198;
+    dtau_dq[2][10] = s_roll * t1201 + c_roll * t1202;
     let t1203 = c_roll * t1201 - s_roll * t1202;
+    dtau_dq[0][10] = c_yaw * t1200 - s_yaw * t1203;
+    dtau_dq[1][10] = s_yaw * t1200 + c_yaw * t1203;
     let t1204 = 25.0 * t1195 + (5.0 * (t1184 + t1194));
     let t1205 = (25.0 * t1193 + (5.0 * (t1191 + t1192))) + (t1196 + c_a2_q3 * t1204);
     let t1206 = -t1197 + ((-t465 + t1204 * t102) + (t464 + s_a2_q2 * t1205));
     let t1207 = -25.0 * t1185 - (5.0 * (t1183 + t1176));
+    dtau_dq[11][10] = t1207;
     let t1208 = (-25.0 * t1187 - (5.0 * (t1178 + t1179))) + (-t1188 + t1207);
+    dtau_dq[10][10] = t1208;
     let t1209 = t1190 + t1208;
     let t1210 = (s_a2_q1 * t1206 + c_a2_q1 * t1209) + (0.1 * t1198 - 0.5 * t1199);
+    dtau_dq[5][10] = t1210;
     let t1211 = (-t463 + c_a2_q2 * t1205) - (t462 + t1204 * t103);
+    dtau_dq[9][10] = t1211;
     let t1212 = t1211 + (0.25 * t1198 + 0.5 * t1201);
     let t1213 = (c_a2_q1 * t1206 - s_a2_q1 * t1209) + (-0.25 * t1199 - 0.1 * t1201);
+    dtau_dq[3][10] = s_roll * t1210 + c_roll * (c_pitch * t1212 - s_pitch * t1213);
+    dtau_dq[4][10] = c_pitch * t1213 + s_pitch * t1212;
     let t1214 = -t344 - t424;
     let t1215 = -w_a2_q3_z;
     let t1216 = w_a2_q3_z * t1215;
@@ -1445,17 +1826,26 @@ pub fn inverse_dynamics_derivatives(
     let t1227 = c_pitch * t1225 + s_pitch * t1226;
     let t1228 = s_a2_q1 * t1221 + 50.0 * c_a2_q1 * t1223;
     let t1229 = c_pitch * t1226 - s_pitch * t1225;
+    dtau_dq[2][11] = s_roll * t1228 + c_roll * t1229;
     let t1230 = c_roll * t1228 - s_roll * t1229;
+    dtau_dq[0][11] = c_yaw * t1227 - s_yaw * t1230;
+    dtau_dq[1][11] = s_yaw * t1227 + c_yaw * t1230;
     let t1231 = 25.0 * t1223 + (5.0 * (t1217 + t1222));
     let t1232 = t1224 + (-s_a2_q3 * t446 + c_a2_q3 * t1231);
     let t1233 = -t1224 + ((t446 * t100 + t1231 * t102) + s_a2_q2 * t1232);
     let t1234 = -25.0 * t1218 - (5.0 * (t1216 + t108));
+    dtau_dq[11][11] = t1234;
     let t1235 = -t1220 + t1234;
+    dtau_dq[10][11] = t1235;
     let t1236 = t1221 + t1235;
     let t1237 = (s_a2_q1 * t1233 + c_a2_q1 * t1236) + (0.1 * t1225 - 0.5 * t1226);
+    dtau_dq[5][11] = t1237;
     let t1238 = c_a2_q2 * t1232 - (t446 * t101 + t1231 * t103);
+    dtau_dq[9][11] = t1238;
     let t1239 = t1238 + (0.25 * t1225 + 0.5 * t1228);
     let t1240 = (c_a2_q1 * t1233 - s_a2_q1 * t1236) + (-0.25 * t1226 - 0.1 * t1228);
+    dtau_dq[3][11] = s_roll * t1237 + c_roll * (c_pitch * t1239 - s_pitch * t1240);
+    dtau_dq[4][11] = c_pitch * t1240 + s_pitch * t1239;
     let t1241 = t87;
     let t1242 = w_a2_q1_x * t3;
     let t1243 = -t131;
@@ -1560,7 +1950,10 @@ pub fn inverse_dynamics_derivatives(
     let t1340 = s_a1_q1 * t1317 + c_a1_q1 * t1332;
     let t1341 = t1339 + t1340;
     let t1342 = c_pitch * t1337 - s_pitch * t1334;
+    dtau_dqd[2][3] = s_roll * t1341 + c_roll * t1342;
     let t1343 = c_roll * t1341 - s_roll * t1342;
+    dtau_dqd[0][3] = c_yaw * t1338 - s_yaw * t1343;
+    dtau_dqd[1][3] = s_yaw * t1338 + c_yaw * t1343;
     let t1344 = 25.0 * t1286 + (5.0 * t1285 + (5.0 * (t115 + t107)));
     let t1345 = (25.0 * t1284 + (5.0 * t1283 + (5.0 * (t1280 + t1281))))
         + (t1287 + c_a2_q3 * t1344);
@@ -1568,7 +1961,9 @@ pub fn inverse_dynamics_derivatives(
         + (-t1288 + (t1344 * t102 + s_a2_q2 * t1345));
     let t1347 = 5.0 * t1244;
     let t1348 = -25.0 * t1268 + (t1347 - (5.0 * (t114 + t117)));
+    dtau_dqd[11][3] = t1348;
     let t1349 = (-25.0 * t1270 + (t1347 - (5.0 * (t1263 + t1264)))) + (-t1271 + t1348);
+    dtau_dqd[10][3] = t1349;
     let t1350 = (40.0 * t1253 + (8.0 * t1244 + (8.0 * (t1241 + t1242)))) + (t1273 + t1349);
     let t1351 = 25.0 * t1329 + (5.0 * t1328 + (5.0 * (t67 + t59)));
     let t1352 = (25.0 * t1327 + (5.0 * t1326 + (5.0 * (t1323 + t1324))))
@@ -1577,19 +1972,26 @@ pub fn inverse_dynamics_derivatives(
         + (-t1331 + (t1351 * t54 + s_a1_q2 * t1352));
     let t1354 = 5.0 * t1293;
     let t1355 = -25.0 * t1311 + (t1354 - (5.0 * (t66 + t69)));
+    dtau_dqd[8][3] = t1355;
     let t1356 = (-25.0 * t1313 + (t1354 - (5.0 * (t1306 + t1307)))) + (-t1314 + t1355);
+    dtau_dqd[7][3] = t1356;
     let t1357 = (40.0 * t1298 + (8.0 * t1293 + (8.0 * (t1291 + t1292)))) + (t1316 + t1356);
     let t1358 = ((1050.0 * t1 - (-1030.0 * (w_platform_z * t5 - w_platform_x * t3)))
             + ((s_a2_q1 * t1346 + c_a2_q1 * t1350) + (0.1 * t1290 - 0.5 * t1335)))
         + ((s_a1_q1 * t1353 + c_a1_q1 * t1357) + (0.1 * t1333 - 0.5 * t1336));
+    dtau_dqd[5][3] = t1358;
     let t1359 = c_a2_q2 * t1345 - t1344 * t103;
+    dtau_dqd[9][3] = t1359;
     let t1360 = c_a1_q2 * t1352 - t1351 * t55;
+    dtau_dqd[6][3] = t1360;
     let t1361 = ((1300.0 * t946 + (-780.0 * (w_platform_y * t5 - s_roll * w_platform_x)))
             + (t1359 + (0.25 * t1290 + 0.5 * t1339)))
         + (t1360 + (-0.25 * t1333 + 0.5 * t1340));
     let t1362 = ((270.0 * t1243 + (250.0 * (w_platform_y * t3 + s_roll * w_platform_z)))
             + ((c_a2_q1 * t1346 - s_a2_q1 * t1350) + (-0.25 * t1335 - 0.1 * t1339)))
         + ((c_a1_q1 * t1353 - s_a1_q1 * t1357) + (0.25 * t1336 - 0.1 * t1340));
+    dtau_dqd[3][3] = s_roll * t1358 + c_roll * (c_pitch * t1361 - s_pitch * t1362);
+    dtau_dqd[4][3] = c_pitch * t1362 + s_pitch * t1361;
     let t1363 = w_a2_q1_z * t72;
     let t1364 = t77;
     let t1365 = -pitch_dot * s_pitch + t597;
@@ -1711,6 +2113,8 @@ pub fn inverse_dynamics_derivatives(
     let t1479 = t1477 + t1478;
     let t1480 = c_pitch * t1475 - s_pitch * t1472;
     let t1481 = c_roll * t1479 - s_roll * t1480;
+    dtau_dqd[0][4] = c_yaw * t1476 - s_yaw * t1481;
+    dtau_dqd[1][4] = s_yaw * t1476 + c_yaw * t1481;
     let t1482 = 9000.0 * t766;
     let t1483 = 9000.0 * t767;
     let t1484 = t1482 + t1483;
@@ -1718,6 +2122,7 @@ pub fn inverse_dynamics_derivatives(
     let t1486 = 9000.0 * t769;
     let t1487 = t1485 + t1486;
     let t1488 = t1484 + t1487;
+    dtau_dqd[2][4] = t1488 + (s_roll * t1479 + c_roll * t1480);
     let t1489 = 25.0 * t1418 + (5.0 * t1417 + (5.0 * (t1398 - t1416)));
     let t1490 = (25.0 * t1415 + (5.0 * t1414 + (5.0 * (t1411 - t1412))))
         + (t1419 + c_a2_q3 * t1489);
@@ -1725,7 +2130,9 @@ pub fn inverse_dynamics_derivatives(
         + (-t1420 + (t1489 * t102 + s_a2_q2 * t1490));
     let t1492 = 5.0 * t1366;
     let t1493 = -25.0 * t1399 + (t1492 - (5.0 * (t1397 + t157)));
+    dtau_dqd[11][4] = t1493;
     let t1494 = (-25.0 * t1401 + (t1492 - (5.0 * (t1391 + t1392)))) + (-t1402 + t1493);
+    dtau_dqd[10][4] = t1494;
     let t1495 = (40.0 * t1378 + (8.0 * t1366 + (8.0 * (t1363 + t1364)))) + (t1404 + t1494);
     let t1496 = 25.0 * t1467 + (5.0 * t1466 + (5.0 * (t1447 - t1465)));
     let t1497 = (25.0 * t1464 + (5.0 * t1463 + (5.0 * (t1460 - t1461))))
@@ -1734,20 +2141,29 @@ pub fn inverse_dynamics_derivatives(
         + (-t1469 + (t1496 * t54 + s_a1_q2 * t1497));
     let t1499 = 5.0 * t1425;
     let t1500 = -25.0 * t1448 + (t1499 - (5.0 * (t1446 + t162)));
+    dtau_dqd[8][4] = t1500;
     let t1501 = (-25.0 * t1450 + (t1499 - (5.0 * (t1440 + t1441)))) + (-t1451 + t1500);
+    dtau_dqd[7][4] = t1501;
     let t1502 = (40.0 * t1430 + (8.0 * t1425 + (8.0 * (t1423 + t1424)))) + (t1453 + t1501);
     let t1503 = ((1050.0 * t0 - (1030.0 * (c_pitch * w_platform_z + s_pitch * w_platform_x)))
             + ((s_a2_q1 * t1491 + c_a2_q1 * t1495) + (0.1 * t1422 - 0.5 * t1473)))
         + ((s_a1_q1 * t1498 + c_a1_q1 * t1502) + (0.1 * t1471 - 0.5 * t1474));
     let t1504 = c_a2_q2 * t1490 - t1489 * t103;
+    dtau_dqd[9][4] = t1504;
     let t1505 = c_a1_q2 * t1497 - t1496 * t55;
+    dtau_dqd[6][4] = t1505;
     let t1506 = ((780.0 * t11 + 1300.0 * t1370) + (t1504 + (0.25 * t1422 + 0.5 * t1477)))
         + (t1505 + (-0.25 * t1471 + 0.5 * t1478));
     let t1507 = ((270.0 * t1365 + 250.0 * t12)
             + ((c_a2_q1 * t1491 - s_a2_q1 * t1495) + (-0.25 * t1473 - 0.1 * t1477)))
         + ((c_a1_q1 * t1498 - s_a1_q1 * t1502) + (0.25 * t1474 - 0.1 * t1478));
+    dtau_dqd[3][4] = s_roll * t1503 + c_roll * (c_pitch * t1506 - s_pitch * t1507);
     let t1508 = -t1488;
     let t1509 = -t1484 + t1487;
+    dtau_dqd[4][4] = (-0.1 * t1508 * t4 - t1509 * t6
+            + 0.5 * c_roll * (t1482 - t1483 + t1485 - t1486))
+        + (c_pitch * t1507 + s_pitch * t1506);
+    dtau_dqd[5][4] = t1503 + (t1509 * t3 - 0.1 * t1508 * t5);
     let t1510 = t84;
     let t1511 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
     let t1512 = 0.5 * t1511;
@@ -1847,9 +2263,12 @@ pub fn inverse_dynamics_derivatives(
     let t1604 = t1602 + t1603;
     let t1605 = c_pitch * t1600 - s_pitch * t1597;
     let t1606 = c_roll * t1604 - s_roll * t1605;
+    dtau_dqd[0][5] = c_yaw * t1601 - s_yaw * t1606;
+    dtau_dqd[1][5] = s_yaw * t1601 + c_yaw * t1606;
     let t1607 = 18000.0 * t951;
     let t1608 = 18000.0 * t952;
     let t1609 = t1607 + t1608;
+    dtau_dqd[2][5] = t1609 + (s_roll * t1604 + c_roll * t1605);
     let t1610 = 25.0 * t1549 + (5.0 * t1548 + (5.0 * (t1531 + t106)));
     let t1611 = (25.0 * t1547 + (5.0 * t1546 + (5.0 * (t1543 + t1544))))
         + (t1550 + c_a2_q3 * t1610);
@@ -1857,7 +2276,9 @@ pub fn inverse_dynamics_derivatives(
         + (-t1551 + (t1610 * t102 + s_a2_q2 * t1611));
     let t1613 = 5.0 * t1511;
     let t1614 = -25.0 * t1532 + (t1613 - (5.0 * (t1530 + t164)));
+    dtau_dqd[11][5] = t1614;
     let t1615 = (-25.0 * t1534 + (t1613 - (5.0 * (t1524 + t1525)))) + (-t1535 + t1614);
+    dtau_dqd[10][5] = t1615;
     let t1616 = (40.0 * t1516 + (8.0 * (t1510 + t1511))) + (t1537 + t1615);
     let t1617 = 25.0 * t1592 + (5.0 * t1591 + (5.0 * (t1574 + t58)));
     let t1618 = (25.0 * t1590 + (5.0 * t1589 + (5.0 * (t1586 + t1587))))
@@ -1866,19 +2287,26 @@ pub fn inverse_dynamics_derivatives(
         + (-t1594 + (t1617 * t54 + s_a1_q2 * t1618));
     let t1620 = 5.0 * t1555;
     let t1621 = -25.0 * t1575 + (t1620 - (5.0 * (t1573 + t166)));
+    dtau_dqd[8][5] = t1621;
     let t1622 = (-25.0 * t1577 + (t1620 - (5.0 * (t1567 + t1568)))) + (-t1578 + t1621);
+    dtau_dqd[7][5] = t1622;
     let t1623 = (40.0 * t1559 + (8.0 * (t1554 + t1555))) + (t1580 + t1622);
     let t1624 = ((s_a2_q1 * t1612 + c_a2_q1 * t1616) + (0.1 * t1553 - 0.5 * t1598))
         + ((s_a1_q1 * t1619 + c_a1_q1 * t1623) + (0.1 * t1596 - 0.5 * t1599));
     let t1625 = c_a2_q2 * t1611 - t1610 * t103;
+    dtau_dqd[9][5] = t1625;
     let t1626 = c_a1_q2 * t1618 - t1617 * t55;
+    dtau_dqd[6][5] = t1626;
     let t1627 = (2080.0 * w_platform_x + (t1625 + (0.25 * t1553 + 0.5 * t1602)))
         + (t1626 + (-0.25 * t1596 + 0.5 * t1603));
     let t1628 = (-20.0 * w_platform_z
             + ((c_a2_q1 * t1612 - s_a2_q1 * t1616) + (-0.25 * t1598 - 0.1 * t1602)))
         + ((c_a1_q1 * t1619 - s_a1_q1 * t1623) + (0.25 * t1599 - 0.1 * t1603));
+    dtau_dqd[3][5] = s_roll * t1624 + c_roll * (c_pitch * t1627 - s_pitch * t1628);
     let t1629 = -t1609;
     let t1630 = -t1607 + t1608;
+    dtau_dqd[4][5] = (-0.1 * t1629 * t4 - t1630 * t6) + (c_pitch * t1628 + s_pitch * t1627);
+    dtau_dqd[5][5] = t1624 + (t1630 * t3 - 0.1 * t1629 * t5);
     let t1631 = c_a1_q2 * w_a1_q2_x;
     let t1632 = s_a1_q2 * w_a1_q2_z;
     let t1633 = w_a1_q1_x + (t1631 - t1632);
@@ -1904,18 +2332,27 @@ pub fn inverse_dynamics_derivatives(
     let t1653 = c_pitch * t1651 + s_pitch * t1652;
     let t1654 = s_a1_q1 * t1643 + c_a1_q1 * t1650;
     let t1655 = c_pitch * t1652 - s_pitch * t1651;
+    dtau_dqd[2][6] = s_roll * t1654 + c_roll * t1655;
     let t1656 = c_roll * t1654 - s_roll * t1655;
+    dtau_dqd[0][6] = c_yaw * t1653 - s_yaw * t1656;
+    dtau_dqd[1][6] = s_yaw * t1653 + c_yaw * t1656;
     let t1657 = 25.0 * t1648 + (5.0 * (t1637 + t1647));
     let t1658 = (25.0 * t1646 + (-5.0 * (t1644 - t1645))) + (t1649 + c_a1_q3 * t1657);
     let t1659 = -t1650 + (t1657 * t54 + s_a1_q2 * t1658);
     let t1660 = 5.0 * w_a1_q1_x;
     let t1661 = -25.0 * t1638 + (-t1660 - (5.0 * (t1636 + t169)));
+    dtau_dqd[8][6] = t1661;
     let t1662 = (-25.0 * t1640 + (-t1660 - (5.0 * (t1631 - t1632)))) + (-t1641 + t1661);
+    dtau_dqd[7][6] = t1662;
     let t1663 = t1643 + t1662;
     let t1664 = (s_a1_q1 * t1659 + c_a1_q1 * t1663) + (0.1 * t1651 - 0.5 * t1652);
+    dtau_dqd[5][6] = t1664;
     let t1665 = c_a1_q2 * t1658 - t1657 * t55;
+    dtau_dqd[6][6] = t1665;
     let t1666 = t1665 + (-0.25 * t1651 + 0.5 * t1654);
     let t1667 = (c_a1_q1 * t1659 - s_a1_q1 * t1663) + (0.25 * t1652 - 0.1 * t1654);
+    dtau_dqd[3][6] = s_roll * t1664 + c_roll * (c_pitch * t1666 - s_pitch * t1667);
+    dtau_dqd[4][6] = c_pitch * t1667 + s_pitch * t1666;
     let t1668 = -w_a1_q3_y - 2.0 * w_a1_q2_y * c_a1_q3;
     let t1669 = -50.0 * w_a1_q2_y + (50.0 * c_a1_q3 * t1668 - 100.0 * s_a1_q3 * t56);
     let t1670 = -50.0 * s_a1_q3 * t1668 - 100.0 * c_a1_q3 * t56;
@@ -1928,17 +2365,26 @@ pub fn inverse_dynamics_derivatives(
     let t1677 = c_pitch * t1675 + s_pitch * t1676;
     let t1678 = s_a1_q1 * t1671 + c_a1_q1 * t1674;
     let t1679 = c_pitch * t1676 - s_pitch * t1675;
+    dtau_dqd[2][7] = s_roll * t1678 + c_roll * t1679;
     let t1680 = c_roll * t1678 - s_roll * t1679;
+    dtau_dqd[0][7] = c_yaw * t1677 - s_yaw * t1680;
+    dtau_dqd[1][7] = s_yaw * t1677 + c_yaw * t1680;
     let t1681 = 10.0 * w_a1_q3_x + 25.0 * t1672;
     let t1682 = 35.0 * w_a1_q2_x + (t1673 + c_a1_q3 * t1681);
     let t1683 = -t1674 + (t1681 * t54 + s_a1_q2 * t1682);
     let t1684 = 50.0 * t56;
+    dtau_dqd[8][7] = t1684;
     let t1685 = t1684 - t1670;
+    dtau_dqd[7][7] = t1685;
     let t1686 = t1671 + t1685;
     let t1687 = (s_a1_q1 * t1683 + c_a1_q1 * t1686) + (0.1 * t1675 - 0.5 * t1676);
+    dtau_dqd[5][7] = t1687;
     let t1688 = c_a1_q2 * t1682 - t1681 * t55;
+    dtau_dqd[6][7] = t1688;
     let t1689 = t1688 + (-0.25 * t1675 + 0.5 * t1678);
     let t1690 = (c_a1_q1 * t1683 - s_a1_q1 * t1686) + (0.25 * t1676 - 0.1 * t1678);
+    dtau_dqd[3][7] = s_roll * t1687 + c_roll * (c_pitch * t1689 - s_pitch * t1690);
+    dtau_dqd[4][7] = c_pitch * t1690 + s_pitch * t1689;
     let t1691 = -50.0 * (w_a1_q3_y * t52 - w_a1_q3_y * t55);
     let t1692 = 50.0 * w_a1_q3_x;
     let t1693 = c_a1_q1 * t1691 - 50.0 * s_a1_q1 * w_a1_q3_x;
@@ -1946,14 +2392,21 @@ pub fn inverse_dynamics_derivatives(
     let t1695 = c_pitch * t1693 + s_pitch * t1694;
     let t1696 = 50.0 * t58 + s_a1_q1 * t1691;
     let t1697 = c_pitch * t1694 - s_pitch * t1693;
+    dtau_dqd[2][8] = s_roll * t1696 + c_roll * t1697;
     let t1698 = c_roll * t1696 - s_roll * t1697;
+    dtau_dqd[0][8] = c_yaw * t1695 - s_yaw * t1698;
+    dtau_dqd[1][8] = s_yaw * t1695 + c_yaw * t1698;
     let t1699 = t1692 + 35.0 * c_a1_q3 * w_a1_q3_x;
     let t1700 = -t1692 + (35.0 * w_a1_q3_x * t54 + s_a1_q2 * t1699);
     let t1701 = -50.0 * t63 + t1691;
     let t1702 = (s_a1_q1 * t1700 + c_a1_q1 * t1701) + (0.1 * t1693 - 0.5 * t1694);
+    dtau_dqd[5][8] = t1702;
     let t1703 = c_a1_q2 * t1699 - 35.0 * w_a1_q3_x * t55;
+    dtau_dqd[6][8] = t1703;
     let t1704 = t1703 + (-0.25 * t1693 + 0.5 * t1696);
     let t1705 = (c_a1_q1 * t1700 - s_a1_q1 * t1701) + (0.25 * t1694 - 0.1 * t1696);
+    dtau_dqd[3][8] = s_roll * t1702 + c_roll * (c_pitch * t1704 - s_pitch * t1705);
+    dtau_dqd[4][8] = c_pitch * t1705 + s_pitch * t1704;
     let t1706 = c_a2_q2 * w_a2_q2_x;
     let t1707 = s_a2_q2 * w_a2_q2_z;
     let t1708 = w_a2_q1_x + (t1706 - t1707);
@@ -1979,18 +2432,27 @@ pub fn inverse_dynamics_derivatives(
     let t1728 = c_pitch * t1726 + s_pitch * t1727;
     let t1729 = s_a2_q1 * t1718 + c_a2_q1 * t1725;
     let t1730 = c_pitch * t1727 - s_pitch * t1726;
+    dtau_dqd[2][9] = s_roll * t1729 + c_roll * t1730;
     let t1731 = c_roll * t1729 - s_roll * t1730;
+    dtau_dqd[0][9] = c_yaw * t1728 - s_yaw * t1731;
+    dtau_dqd[1][9] = s_yaw * t1728 + c_yaw * t1731;
     let t1732 = 25.0 * t1723 + (5.0 * (t1712 + t1722));
     let t1733 = (25.0 * t1721 + (-5.0 * (t1719 - t1720))) + (t1724 + c_a2_q3 * t1732);
     let t1734 = -t1725 + (t1732 * t102 + s_a2_q2 * t1733);
     let t1735 = 5.0 * w_a2_q1_x;
     let t1736 = -25.0 * t1713 + (-t1735 - (5.0 * (t1711 + t185)));
+    dtau_dqd[11][9] = t1736;
     let t1737 = (-25.0 * t1715 + (-t1735 - (5.0 * (t1706 - t1707)))) + (-t1716 + t1736);
+    dtau_dqd[10][9] = t1737;
     let t1738 = t1718 + t1737;
     let t1739 = (s_a2_q1 * t1734 + c_a2_q1 * t1738) + (0.1 * t1726 - 0.5 * t1727);
+    dtau_dqd[5][9] = t1739;
     let t1740 = c_a2_q2 * t1733 - t1732 * t103;
+    dtau_dqd[9][9] = t1740;
     let t1741 = t1740 + (0.25 * t1726 + 0.5 * t1729);
     let t1742 = (c_a2_q1 * t1734 - s_a2_q1 * t1738) + (-0.25 * t1727 - 0.1 * t1729);
+    dtau_dqd[3][9] = s_roll * t1739 + c_roll * (c_pitch * t1741 - s_pitch * t1742);
+    dtau_dqd[4][9] = c_pitch * t1742 + s_pitch * t1741;
     let t1743 = -w_a2_q3_y - 2.0 * w_a2_q2_y * c_a2_q3;
     let t1744 = -50.0 * w_a2_q2_y + (50.0 * c_a2_q3 * t1743 - 100.0 * s_a2_q3 * t104);
     let t1745 = -50.0 * s_a2_q3 * t1743 - 100.0 * c_a2_q3 * t104;
@@ -2003,17 +2465,26 @@ pub fn inverse_dynamics_derivatives(
     let t1752 = c_pitch * t1750 + s_pitch * t1751;
     let t1753 = s_a2_q1 * t1746 + c_a2_q1 * t1749;
     let t1754 = c_pitch * t1751 - s_pitch * t1750;
+    dtau_dqd[2][10] = s_roll * t1753 + c_roll * t1754;
     let t1755 = c_roll * t1753 - s_roll * t1754;
+    dtau_dqd[0][10] = c_yaw * t1752 - s_yaw * t1755;
+    dtau_dqd[1][10] = s_yaw * t1752 + c_yaw * t1755;
     let t1756 = 10.0 * w_a2_q3_x + 25.0 * t1747;
     let t1757 = 35.0 * w_a2_q2_x + (t1748 + c_a2_q3 * t1756);
     let t1758 = -t1749 + (t1756 * t102 + s_a2_q2 * t1757);
     let t1759 = 50.0 * t104;
+    dtau_dqd[11][10] = t1759;
     let t1760 = t1759 - t1745;
+    dtau_dqd[10][10] = t1760;
     let t1761 = t1746 + t1760;
     let t1762 = (s_a2_q1 * t1758 + c_a2_q1 * t1761) + (0.1 * t1750 - 0.5 * t1751);
+    dtau_dqd[5][10] = t1762;
     let t1763 = c_a2_q2 * t1757 - t1756 * t103;
+    dtau_dqd[9][10] = t1763;
     let t1764 = t1763 + (0.25 * t1750 + 0.5 * t1753);
     let t1765 = (c_a2_q1 * t1758 - s_a2_q1 * t1761) + (-0.25 * t1751 - 0.1 * t1753);
+    dtau_dqd[3][10] = s_roll * t1762 + c_roll * (c_pitch * t1764 - s_pitch * t1765);
+    dtau_dqd[4][10] = c_pitch * t1765 + s_pitch * t1764;
     let t1766 = -50.0 * (w_a2_q3_y * t100 - w_a2_q3_y * t103);
     let t1767 = 50.0 * w_a2_q3_x;
     let t1768 = c_a2_q1 * t1766 - 50.0 * s_a2_q1 * w_a2_q3_x;
@@ -2021,512 +2492,21 @@ pub fn inverse_dynamics_derivatives(
     let t1770 = c_pitch * t1768 + s_pitch * t1769;
     let t1771 = 50.0 * t106 + s_a2_q1 * t1766;
     let t1772 = c_pitch * t1769 - s_pitch * t1768;
+    dtau_dqd[2][11] = s_roll * t1771 + c_roll * t1772;
     let t1773 = c_roll * t1771 - s_roll * t1772;
+    dtau_dqd[0][11] = c_yaw * t1770 - s_yaw * t1773;
+    dtau_dqd[1][11] = s_yaw * t1770 + c_yaw * t1773;
     let t1774 = t1767 + 35.0 * c_a2_q3 * w_a2_q3_x;
     let t1775 = -t1767 + (35.0 * w_a2_q3_x * t102 + s_a2_q2 * t1774);
     let t1776 = -50.0 * t111 + t1766;
     let t1777 = (s_a2_q1 * t1775 + c_a2_q1 * t1776) + (0.1 * t1768 - 0.5 * t1769);
+    dtau_dqd[5][11] = t1777;
     let t1778 = c_a2_q2 * t1774 - 35.0 * w_a2_q3_x * t103;
+    dtau_dqd[9][11] = t1778;
     let t1779 = t1778 + (0.25 * t1768 + 0.5 * t1771);
     let t1780 = (c_a2_q1 * t1775 - s_a2_q1 * t1776) + (-0.25 * t1769 - 0.1 * t1771);
-    tau[0] = t539 - t540;
-    tau[1] = t541 + t542;
-    tau[2] = -t315 - t351 + (t537 + t538);
-    tau[3] = s_roll * t521 + c_roll * t533;
-    tau[4] = (-0.1 * t315 * t4 - t316 * t6 + 0.5 * c_roll * t318)
-        + (0.5 * c_roll * t352 - s_roll * t354) + (t529 + t530);
-    tau[5] = (t316 * t3 - 0.1 * t315 * t5) + (t353 * t3 - 0.1 * t351 * t5) + t521;
-    tau[6] = t501;
-    tau[7] = t490;
-    tau[8] = t435;
-    tau[9] = t466;
-    tau[10] = t455;
-    tau[11] = t445;
-    dtau_dq[0][0] = 0.0;
-    dtau_dq[0][1] = 0.0;
-    dtau_dq[0][2] = 0.0;
-    dtau_dq[0][3] = (-t541 + c_yaw * t576) - (t542 + s_yaw * t581);
-    dtau_dq[0][4] = c_yaw * t747 - s_yaw * t752;
-    dtau_dq[0][5] = c_yaw * t940 - s_yaw * t945;
-    dtau_dq[0][6] = c_yaw * t1026 - s_yaw * t1029;
-    dtau_dq[0][7] = c_yaw * t1069 - s_yaw * t1072;
-    dtau_dq[0][8] = c_yaw * t1096 - s_yaw * t1099;
-    dtau_dq[0][9] = c_yaw * t1157 - s_yaw * t1160;
-    dtau_dq[0][10] = c_yaw * t1200 - s_yaw * t1203;
-    dtau_dq[0][11] = c_yaw * t1227 - s_yaw * t1230;
-    dtau_dq[1][0] = 0.0;
-    dtau_dq[1][1] = 0.0;
-    dtau_dq[1][2] = 0.0;
-    dtau_dq[1][3] = (t539 + s_yaw * t576) + (-t540 + c_yaw * t581);
-    dtau_dq[1][4] = s_yaw * t747 + c_yaw * t752;
-    dtau_dq[1][5] = s_yaw * t940 + c_yaw * t945;
-    dtau_dq[1][6] = s_yaw * t1026 + c_yaw * t1029;
-    dtau_dq[1][7] = s_yaw * t1069 + c_yaw * t1072;
-    dtau_dq[1][8] = s_yaw * t1096 + c_yaw * t1099;
-    dtau_dq[1][9] = s_yaw * t1157 + c_yaw * t1160;
-    dtau_dq[1][10] = s_yaw * t1200 + c_yaw * t1203;
-    dtau_dq[1][11] = s_yaw * t1227 + c_yaw * t1230;
-    dtau_dq[2][0] = 0.0;
-    dtau_dq[2][1] = 0.0;
-    dtau_dq[2][2] = 720000.0;
-    dtau_dq[2][3] = s_roll * t579 + c_roll * t580;
-    dtau_dq[2][4] = t764 + t776 + ((t534 + s_roll * t750) + (-t535 + c_roll * t751));
-    dtau_dq[2][5] = t950 + t955 + (s_roll * t943 + c_roll * t944);
-    dtau_dq[2][6] = s_roll * t1027 + c_roll * t1028;
-    dtau_dq[2][7] = s_roll * t1070 + c_roll * t1071;
-    dtau_dq[2][8] = s_roll * t1097 + c_roll * t1098;
-    dtau_dq[2][9] = s_roll * t1158 + c_roll * t1159;
-    dtau_dq[2][10] = s_roll * t1201 + c_roll * t1202;
-    dtau_dq[2][11] = s_roll * t1228 + c_roll * t1229;
-    dtau_dq[3][0] = 0.0;
-    dtau_dq[3][1] = 0.0;
-    dtau_dq[3][2] = 0.0;
-    dtau_dq[3][3] = s_roll * t590 + c_roll * (c_pitch * t593 - s_pitch * t594);
-    dtau_dq[3][4] = (c_roll * t521 + s_roll * t791)
-        + (-s_roll * t533 + c_roll * (c_pitch * t794 - s_pitch * t795));
-    dtau_dq[3][5] = s_roll * t970 + c_roll * ((-t530 + c_pitch * t973) - (t529 + s_pitch * t974));
-    dtau_dq[3][6] = s_roll * t1037 + c_roll * (c_pitch * t1039 - s_pitch * t1040);
-    dtau_dq[3][7] = s_roll * t1079 + c_roll * (c_pitch * t1081 - s_pitch * t1082);
-    dtau_dq[3][8] = s_roll * t1106 + c_roll * (c_pitch * t1108 - s_pitch * t1109);
-    dtau_dq[3][9] = s_roll * t1168 + c_roll * (c_pitch * t1170 - s_pitch * t1171);
-    dtau_dq[3][10] = s_roll * t1210 + c_roll * (c_pitch * t1212 - s_pitch * t1213);
-    dtau_dq[3][11] = s_roll * t1237 + c_roll * (c_pitch * t1239 - s_pitch * t1240);
-    dtau_dq[4][0] = 0.0;
-    dtau_dq[4][1] = 0.0;
-    dtau_dq[4][2] = 72000.0 * t4;
-    dtau_dq[4][3] = c_pitch * t594 + s_pitch * t593;
-    dtau_dq[4][4] = (-0.1 * (t796 + t797 * t4) - (t798 + t799 * t6)
-            + (-0.5 * (s_roll * t318 - c_roll * (t758 - t759 + t761 - t762))))
-        + ((-0.5 * (s_roll * t352 - c_roll * (t770 - t771 + t773 - t774)))
-                - (c_roll * t354 + s_roll * (s_pitch * t800 + 0.1 * c_pitch * t801)))
-        + (c_pitch * t795 + s_pitch * t794);
-    dtau_dq[4][5] = (-0.1 * (-t803 + t975 * t4) - (t802 + t976 * t6))
-        - s_roll * ((c_pitch * t353 + s_pitch * t977) + (-0.1 * (s_pitch * t351 - c_pitch * t978)))
-        + ((-t532 + c_pitch * t974) + (t531 + s_pitch * t973));
-    dtau_dq[4][6] = c_pitch * t1040 + s_pitch * t1039;
-    dtau_dq[4][7] = c_pitch * t1082 + s_pitch * t1081;
-    dtau_dq[4][8] = c_pitch * t1109 + s_pitch * t1108;
-    dtau_dq[4][9] = c_pitch * t1171 + s_pitch * t1170;
-    dtau_dq[4][10] = c_pitch * t1213 + s_pitch * t1212;
-    dtau_dq[4][11] = c_pitch * t1240 + s_pitch * t1239;
-    dtau_dq[5][0] = 0.0;
-    dtau_dq[5][1] = 0.0;
-    dtau_dq[5][2] = 72000.0 * t7;
-    dtau_dq[5][3] = t590;
-    dtau_dq[5][4] = t791 + ((t799 * t3 - t802) - 0.1 * (t797 * t5 - t803))
-        + ((t800 * t3 - t353 * t4) - 0.1 * (t801 * t5 - t351 * t6));
-    dtau_dq[5][5] = t970 + ((-t798 + t976 * t3) - 0.1 * (t796 + t975 * t5))
-        + ((t977 * t3 - t353 * t5) - 0.1 * (t351 * t3 + t978 * t5));
-    dtau_dq[5][6] = t1037;
-    dtau_dq[5][7] = t1079;
-    dtau_dq[5][8] = t1106;
-    dtau_dq[5][9] = t1168;
-    dtau_dq[5][10] = t1210;
-    dtau_dq[5][11] = t1237;
-    dtau_dq[6][0] = 0.0;
-    dtau_dq[6][1] = 0.0;
-    dtau_dq[6][2] = 0.0;
-    dtau_dq[6][3] = t592;
-    dtau_dq[6][4] = t793;
-    dtau_dq[6][5] = t972;
-    dtau_dq[6][6] = t1038;
-    dtau_dq[6][7] = t1080;
-    dtau_dq[6][8] = t1107;
-    dtau_dq[6][9] = 0.0;
-    dtau_dq[6][10] = 0.0;
-    dtau_dq[6][11] = 0.0;
-    dtau_dq[7][0] = 0.0;
-    dtau_dq[7][1] = 0.0;
-    dtau_dq[7][2] = 0.0;
-    dtau_dq[7][3] = t588;
-    dtau_dq[7][4] = t789;
-    dtau_dq[7][5] = t968;
-    dtau_dq[7][6] = t1035;
-    dtau_dq[7][7] = t1077;
-    dtau_dq[7][8] = t1104;
-    dtau_dq[7][9] = 0.0;
-    dtau_dq[7][10] = 0.0;
-    dtau_dq[7][11] = 0.0;
-    dtau_dq[8][0] = 0.0;
-    dtau_dq[8][1] = 0.0;
-    dtau_dq[8][2] = 0.0;
-    dtau_dq[8][3] = -25.0 * t563;
-    dtau_dq[8][4] = t788;
-    dtau_dq[8][5] = t967;
-    dtau_dq[8][6] = t1034;
-    dtau_dq[8][7] = t1076;
-    dtau_dq[8][8] = t1103;
-    dtau_dq[8][9] = 0.0;
-    dtau_dq[8][10] = 0.0;
-    dtau_dq[8][11] = 0.0;
-    dtau_dq[9][0] = 0.0;
-    dtau_dq[9][1] = 0.0;
-    dtau_dq[9][2] = 0.0;
-    dtau_dq[9][3] = t591;
-    dtau_dq[9][4] = t792;
-    dtau_dq[9][5] = t971;
-    dtau_dq[9][6] = 0.0;
-    dtau_dq[9][7] = 0.0;
-    dtau_dq[9][8] = 0.0;
-    dtau_dq[9][9] = t1169;
-    dtau_dq[9][10] = t1211;
-    dtau_dq[9][11] = t1238;
-    dtau_dq[10][0] = 0.0;
-    dtau_dq[10][1] = 0.0;
-    dtau_dq[10][2] = 0.0;
-    dtau_dq[10][3] = t584;
-    dtau_dq[10][4] = t782;
-    dtau_dq[10][5] = t961;
-    dtau_dq[10][6] = 0.0;
-    dtau_dq[10][7] = 0.0;
-    dtau_dq[10][8] = 0.0;
-    dtau_dq[10][9] = t1166;
-    dtau_dq[10][10] = t1208;
-    dtau_dq[10][11] = t1235;
-    dtau_dq[11][0] = 0.0;
-    dtau_dq[11][1] = 0.0;
-    dtau_dq[11][2] = 0.0;
-    dtau_dq[11][3] = -25.0 * t551;
-    dtau_dq[11][4] = t781;
-    dtau_dq[11][5] = t960;
-    dtau_dq[11][6] = 0.0;
-    dtau_dq[11][7] = 0.0;
-    dtau_dq[11][8] = 0.0;
-    dtau_dq[11][9] = t1165;
-    dtau_dq[11][10] = t1207;
-    dtau_dq[11][11] = t1234;
-    dtau_dqd[0][0] = 0.0;
-    dtau_dqd[0][1] = 0.0;
-    dtau_dqd[0][2] = 0.0;
-    dtau_dqd[0][3] = c_yaw * t1338 - s_yaw * t1343;
-    dtau_dqd[0][4] = c_yaw * t1476 - s_yaw * t1481;
-    dtau_dqd[0][5] = c_yaw * t1601 - s_yaw * t1606;
-    dtau_dqd[0][6] = c_yaw * t1653 - s_yaw * t1656;
-    dtau_dqd[0][7] = c_yaw * t1677 - s_yaw * t1680;
-    dtau_dqd[0][8] = c_yaw * t1695 - s_yaw * t1698;
-    dtau_dqd[0][9] = c_yaw * t1728 - s_yaw * t1731;
-    dtau_dqd[0][10] = c_yaw * t1752 - s_yaw * t1755;
-    dtau_dqd[0][11] = c_yaw * t1770 - s_yaw * t1773;
-    dtau_dqd[1][0] = 0.0;
-    dtau_dqd[1][1] = 0.0;
-    dtau_dqd[1][2] = 0.0;
-    dtau_dqd[1][3] = s_yaw * t1338 + c_yaw * t1343;
-    dtau_dqd[1][4] = s_yaw * t1476 + c_yaw * t1481;
-    dtau_dqd[1][5] = s_yaw * t1601 + c_yaw * t1606;
-    dtau_dqd[1][6] = s_yaw * t1653 + c_yaw * t1656;
-    dtau_dqd[1][7] = s_yaw * t1677 + c_yaw * t1680;
-    dtau_dqd[1][8] = s_yaw * t1695 + c_yaw * t1698;
-    dtau_dqd[1][9] = s_yaw * t1728 + c_yaw * t1731;
-    dtau_dqd[1][10] = s_yaw * t1752 + c_yaw * t1755;
-    dtau_dqd[1][11] = s_yaw * t1770 + c_yaw * t1773;
-    dtau_dqd[2][0] = 0.0;
-    dtau_dqd[2][1] = 0.0;
-    dtau_dqd[2][2] = 36000.0;
-    dtau_dqd[2][3] = s_roll * t1341 + c_roll * t1342;
-    dtau_dqd[2][4] = t1488 + (s_roll * t1479 + c_roll * t1480);
-    dtau_dqd[2][5] = t1609 + (s_roll * t1604 + c_roll * t1605);
-    dtau_dqd[2][6] = s_roll * t1654 + c_roll * t1655;
-    dtau_dqd[2][7] = s_roll * t1678 + c_roll * t1679;
-    dtau_dqd[2][8] = s_roll * t1696 + c_roll * t1697;
-    dtau_dqd[2][9] = s_roll * t1729 + c_roll * t1730;
-    dtau_dqd[2][10] = s_roll * t1753 + c_roll * t1754;
-    dtau_dqd[2][11] = s_roll * t1771 + c_roll * t1772;
-    dtau_dqd[3][0] = 0.0;
-    dtau_dqd[3][1] = 0.0;
-    dtau_dqd[3][2] = 0.0;
-    dtau_dqd[3][3] = s_roll * t1358 + c_roll * (c_pitch * t1361 - s_pitch * t1362);
-    dtau_dqd[3][4] = s_roll * t1503 + c_roll * (c_pitch * t1506 - s_pitch * t1507);
-    dtau_dqd[3][5] = s_roll * t1624 + c_roll * (c_pitch * t1627 - s_pitch * t1628);
-    dtau_dqd[3][6] = s_roll * t1664 + c_roll * (c_pitch * t1666 - s_pitch * t1667);
-    dtau_dqd[3][7] = s_roll * t1687 + c_roll * (c_pitch * t1689 - s_pitch * t1690);
-    dtau_dqd[3][8] = s_roll * t1702 + c_roll * (c_pitch * t1704 - s_pitch * t1705);
-    dtau_dqd[3][9] = s_roll * t1739 + c_roll * (c_pitch * t1741 - s_pitch * t1742);
-    dtau_dqd[3][10] = s_roll * t1762 + c_roll * (c_pitch * t1764 - s_pitch * t1765);
     dtau_dqd[3][11] = s_roll * t1777 + c_roll * (c_pitch * t1779 - s_pitch * t1780);
-    dtau_dqd[4][0] = 0.0;
-    dtau_dqd[4][1] = 0.0;
-    dtau_dqd[4][2] = 3600.0 * t4;
-    dtau_dqd[4][3] = c_pitch * t1362 + s_pitch * t1361;
-    dtau_dqd[4][4] = (-0.1 * t1508 * t4 - t1509 * t6
-            + 0.5 * c_roll * (t1482 - t1483 + t1485 - t1486))
-        + (c_pitch * t1507 + s_pitch * t1506);
-    dtau_dqd[4][5] = (-0.1 * t1629 * t4 - t1630 * t6) + (c_pitch * t1628 + s_pitch * t1627);
-    dtau_dqd[4][6] = c_pitch * t1667 + s_pitch * t1666;
-    dtau_dqd[4][7] = c_pitch * t1690 + s_pitch * t1689;
-    dtau_dqd[4][8] = c_pitch * t1705 + s_pitch * t1704;
-    dtau_dqd[4][9] = c_pitch * t1742 + s_pitch * t1741;
-    dtau_dqd[4][10] = c_pitch * t1765 + s_pitch * t1764;
     dtau_dqd[4][11] = c_pitch * t1780 + s_pitch * t1779;
-    dtau_dqd[5][0] = 0.0;
-    dtau_dqd[5][1] = 0.0;
-    dtau_dqd[5][2] = 3600.0 * t7;
-    dtau_dqd[5][3] = t1358;
-    dtau_dqd[5][4] = t1503 + (t1509 * t3 - 0.1 * t1508 * t5);
-    dtau_dqd[5][5] = t1624 + (t1630 * t3 - 0.1 * t1629 * t5);
-    dtau_dqd[5][6] = t1664;
-    dtau_dqd[5][7] = t1687;
-    dtau_dqd[5][8] = t1702;
-    dtau_dqd[5][9] = t1739;
-    dtau_dqd[5][10] = t1762;
-    dtau_dqd[5][11] = t1777;
-    dtau_dqd[6][0] = 0.0;
-    dtau_dqd[6][1] = 0.0;
-    dtau_dqd[6][2] = 0.0;
-    dtau_dqd[6][3] = t1360;
-    dtau_dqd[6][4] = t1505;
-    dtau_dqd[6][5] = t1626;
-    dtau_dqd[6][6] = t1665;
-    dtau_dqd[6][7] = t1688;
-    dtau_dqd[6][8] = t1703;
-    dtau_dqd[6][9] = 0.0;
-    dtau_dqd[6][10] = 0.0;
-    dtau_dqd[6][11] = 0.0;
-    dtau_dqd[7][0] = 0.0;
-    dtau_dqd[7][1] = 0.0;
-    dtau_dqd[7][2] = 0.0;
-    dtau_dqd[7][3] = t1356;
-    dtau_dqd[7][4] = t1501;
-    dtau_dqd[7][5] = t1622;
-    dtau_dqd[7][6] = t1662;
-    dtau_dqd[7][7] = t1685;
-    dtau_dqd[7][8] = -50.0 * t63;
-    dtau_dqd[7][9] = 0.0;
-    dtau_dqd[7][10] = 0.0;
-    dtau_dqd[7][11] = 0.0;
-    dtau_dqd[8][0] = 0.0;
-    dtau_dqd[8][1] = 0.0;
-    dtau_dqd[8][2] = 0.0;
-    dtau_dqd[8][3] = t1355;
-    dtau_dqd[8][4] = t1500;
-    dtau_dqd[8][5] = t1621;
-    dtau_dqd[8][6] = t1661;
-    dtau_dqd[8][7] = t1684;
-    dtau_dqd[8][8] = 0.0;
-    dtau_dqd[8][9] = 0.0;
-    dtau_dqd[8][10] = 0.0;
-    dtau_dqd[8][11] = 0.0;
-    dtau_dqd[9][0] = 0.0;
-    dtau_dqd[9][1] = 0.0;
-    dtau_dqd[9][2] = 0.0;
-    dtau_dqd[9][3] = t1359;
-    dtau_dqd[9][4] = t1504;
-    dtau_dqd[9][5] = t1625;
-    dtau_dqd[9][6] = 0.0;
-    dtau_dqd[9][7] = 0.0;
-    dtau_dqd[9][8] = 0.0;
-    dtau_dqd[9][9] = t1740;
-    dtau_dqd[9][10] = t1763;
-    dtau_dqd[9][11] = t1778;
-    dtau_dqd[10][0] = 0.0;
-    dtau_dqd[10][1] = 0.0;
-    dtau_dqd[10][2] = 0.0;
-    dtau_dqd[10][3] = t1349;
-    dtau_dqd[10][4] = t1494;
-    dtau_dqd[10][5] = t1615;
-    dtau_dqd[10][6] = 0.0;
-    dtau_dqd[10][7] = 0.0;
-    dtau_dqd[10][8] = 0.0;
-    dtau_dqd[10][9] = t1737;
-    dtau_dqd[10][10] = t1760;
-    dtau_dqd[10][11] = -50.0 * t111;
-    dtau_dqd[11][0] = 0.0;
-    dtau_dqd[11][1] = 0.0;
-    dtau_dqd[11][2] = 0.0;
-    dtau_dqd[11][3] = t1348;
-    dtau_dqd[11][4] = t1493;
-    dtau_dqd[11][5] = t1614;
-    dtau_dqd[11][6] = 0.0;
-    dtau_dqd[11][7] = 0.0;
-    dtau_dqd[11][8] = 0.0;
-    dtau_dqd[11][9] = t1736;
-    dtau_dqd[11][10] = t1759;
-    dtau_dqd[11][11] = 0.0;
-    dtau_dqdd[0][0] = 3360.0;
-    dtau_dqdd[0][1] = 0.0;
-    dtau_dqdd[1][0] = 0.0;
-    dtau_dqdd[0][2] = 0.0;
-    dtau_dqdd[2][0] = 0.0;
-    let dtau_dqdd_0_3 = -s_yaw * t256 - c_yaw * t264;
-    dtau_dqdd[0][3] = dtau_dqdd_0_3;
-    dtau_dqdd[3][0] = dtau_dqdd_0_3;
-    let dtau_dqdd_0_4 = -s_yaw * t266;
-    dtau_dqdd[0][4] = dtau_dqdd_0_4;
-    dtau_dqdd[4][0] = dtau_dqdd_0_4;
-    let dtau_dqdd_0_5 = c_yaw * t257 + s_yaw * t268;
-    dtau_dqdd[0][5] = dtau_dqdd_0_5;
-    dtau_dqdd[5][0] = dtau_dqdd_0_5;
-    let dtau_dqdd_0_6 = -c_yaw * t272 - s_yaw * t274;
-    dtau_dqdd[0][6] = dtau_dqdd_0_6;
-    dtau_dqdd[6][0] = dtau_dqdd_0_6;
-    let dtau_dqdd_0_7 = c_yaw * t284 - s_yaw * t286;
-    dtau_dqdd[0][7] = dtau_dqdd_0_7;
-    dtau_dqdd[7][0] = dtau_dqdd_0_7;
-    let dtau_dqdd_0_8 = c_yaw * t177 - s_yaw * t179;
-    dtau_dqdd[0][8] = dtau_dqdd_0_8;
-    dtau_dqdd[8][0] = dtau_dqdd_0_8;
-    let dtau_dqdd_0_9 = -c_yaw * t292 - s_yaw * t294;
-    dtau_dqdd[0][9] = dtau_dqdd_0_9;
-    dtau_dqdd[9][0] = dtau_dqdd_0_9;
-    let dtau_dqdd_0_10 = c_yaw * t304 - s_yaw * t306;
-    dtau_dqdd[0][10] = dtau_dqdd_0_10;
-    dtau_dqdd[10][0] = dtau_dqdd_0_10;
-    let dtau_dqdd_0_11 = c_yaw * t193 - s_yaw * t195;
-    dtau_dqdd[0][11] = dtau_dqdd_0_11;
-    dtau_dqdd[11][0] = dtau_dqdd_0_11;
-    dtau_dqdd[1][1] = 3360.0;
-    dtau_dqdd[1][2] = 0.0;
-    dtau_dqdd[2][1] = 0.0;
-    let dtau_dqdd_1_3 = c_yaw * t256 - s_yaw * t264;
-    dtau_dqdd[1][3] = dtau_dqdd_1_3;
-    dtau_dqdd[3][1] = dtau_dqdd_1_3;
-    let dtau_dqdd_1_4 = c_yaw * t266;
-    dtau_dqdd[1][4] = dtau_dqdd_1_4;
-    dtau_dqdd[4][1] = dtau_dqdd_1_4;
-    let dtau_dqdd_1_5 = s_yaw * t257 - c_yaw * t268;
-    dtau_dqdd[1][5] = dtau_dqdd_1_5;
-    dtau_dqdd[5][1] = dtau_dqdd_1_5;
-    let dtau_dqdd_1_6 = c_yaw * t274 - s_yaw * t272;
-    dtau_dqdd[1][6] = dtau_dqdd_1_6;
-    dtau_dqdd[6][1] = dtau_dqdd_1_6;
-    let dtau_dqdd_1_7 = s_yaw * t284 + c_yaw * t286;
-    dtau_dqdd[1][7] = dtau_dqdd_1_7;
-    dtau_dqdd[7][1] = dtau_dqdd_1_7;
-    let dtau_dqdd_1_8 = c_yaw * t179 + s_yaw * t177;
-    dtau_dqdd[1][8] = dtau_dqdd_1_8;
-    dtau_dqdd[8][1] = dtau_dqdd_1_8;
-    let dtau_dqdd_1_9 = c_yaw * t294 - s_yaw * t292;
-    dtau_dqdd[1][9] = dtau_dqdd_1_9;
-    dtau_dqdd[9][1] = dtau_dqdd_1_9;
-    let dtau_dqdd_1_10 = s_yaw * t304 + c_yaw * t306;
-    dtau_dqdd[1][10] = dtau_dqdd_1_10;
-    dtau_dqdd[10][1] = dtau_dqdd_1_10;
-    let dtau_dqdd_1_11 = c_yaw * t195 + s_yaw * t193;
-    dtau_dqdd[1][11] = dtau_dqdd_1_11;
-    dtau_dqdd[11][1] = dtau_dqdd_1_11;
-    dtau_dqdd[2][2] = 3360.0;
-    dtau_dqdd[2][3] = 0.0;
-    dtau_dqdd[3][2] = 0.0;
-    dtau_dqdd[2][4] = t264;
-    dtau_dqdd[4][2] = t264;
-    let dtau_dqdd_2_5 = c_roll * t267;
-    dtau_dqdd[2][5] = dtau_dqdd_2_5;
-    dtau_dqdd[5][2] = dtau_dqdd_2_5;
-    let dtau_dqdd_2_6 = s_roll * t227 + c_roll * t273;
-    dtau_dqdd[2][6] = dtau_dqdd_2_6;
-    dtau_dqdd[6][2] = dtau_dqdd_2_6;
-    let dtau_dqdd_2_7 = s_roll * t277 + c_roll * t285;
-    dtau_dqdd[2][7] = dtau_dqdd_2_7;
-    dtau_dqdd[7][2] = dtau_dqdd_2_7;
-    let dtau_dqdd_2_8 = c_roll * t178 + s_roll * t175;
-    dtau_dqdd[2][8] = dtau_dqdd_2_8;
-    dtau_dqdd[8][2] = dtau_dqdd_2_8;
-    let dtau_dqdd_2_9 = s_roll * t203 + c_roll * t293;
-    dtau_dqdd[2][9] = dtau_dqdd_2_9;
-    dtau_dqdd[9][2] = dtau_dqdd_2_9;
-    let dtau_dqdd_2_10 = s_roll * t297 + c_roll * t305;
-    dtau_dqdd[2][10] = dtau_dqdd_2_10;
-    dtau_dqdd[10][2] = dtau_dqdd_2_10;
-    let dtau_dqdd_2_11 = c_roll * t194 + s_roll * t191;
-    dtau_dqdd[2][11] = dtau_dqdd_2_11;
-    dtau_dqdd[11][2] = dtau_dqdd_2_11;
-    dtau_dqdd[3][3] = s_roll * t265
-        + c_roll * (s_roll * t263
-                + c_roll * (c_pitch * (-t258 + c_pitch * t252) - s_pitch * (t261 - s_pitch * t247)));
-    let dtau_dqdd_3_4 = s_roll * t260 + c_roll * (c_pitch * t262 - s_pitch * t259);
-    dtau_dqdd[3][4] = dtau_dqdd_3_4;
-    dtau_dqdd[4][3] = dtau_dqdd_3_4;
-    dtau_dqdd[3][5] = t265;
-    dtau_dqdd[5][3] = t265;
-    let dtau_dqdd_3_6 = s_roll * t270 + c_roll * (c_pitch * t271 - s_pitch * t269);
-    dtau_dqdd[3][6] = dtau_dqdd_3_6;
-    dtau_dqdd[6][3] = dtau_dqdd_3_6;
-    let dtau_dqdd_3_7 = s_roll * t283 + c_roll * (c_pitch * t281 - s_pitch * t282);
-    dtau_dqdd[3][7] = dtau_dqdd_3_7;
-    dtau_dqdd[7][3] = dtau_dqdd_3_7;
-    let dtau_dqdd_3_8 = s_roll * t288 + c_roll * (c_pitch * t180 - s_pitch * t287);
-    dtau_dqdd[3][8] = dtau_dqdd_3_8;
-    dtau_dqdd[8][3] = dtau_dqdd_3_8;
-    let dtau_dqdd_3_9 = s_roll * t290 + c_roll * (c_pitch * t291 - s_pitch * t289);
-    dtau_dqdd[3][9] = dtau_dqdd_3_9;
-    dtau_dqdd[9][3] = dtau_dqdd_3_9;
-    let dtau_dqdd_3_10 = s_roll * t303 + c_roll * (c_pitch * t301 - s_pitch * t302);
-    dtau_dqdd[3][10] = dtau_dqdd_3_10;
-    dtau_dqdd[10][3] = dtau_dqdd_3_10;
-    let dtau_dqdd_3_11 = s_roll * t308 + c_roll * (c_pitch * t196 - s_pitch * t307);
-    dtau_dqdd[3][11] = dtau_dqdd_3_11;
-    dtau_dqdd[11][3] = dtau_dqdd_3_11;
-    dtau_dqdd[4][4] = c_pitch * t259 + s_pitch * t262;
-    dtau_dqdd[4][5] = t260;
-    dtau_dqdd[5][4] = t260;
-    let dtau_dqdd_4_6 = c_pitch * t269 + s_pitch * t271;
-    dtau_dqdd[4][6] = dtau_dqdd_4_6;
-    dtau_dqdd[6][4] = dtau_dqdd_4_6;
-    let dtau_dqdd_4_7 = c_pitch * t282 + s_pitch * t281;
-    dtau_dqdd[4][7] = dtau_dqdd_4_7;
-    dtau_dqdd[7][4] = dtau_dqdd_4_7;
-    let dtau_dqdd_4_8 = s_pitch * t180 + c_pitch * t287;
-    dtau_dqdd[4][8] = dtau_dqdd_4_8;
-    dtau_dqdd[8][4] = dtau_dqdd_4_8;
-    let dtau_dqdd_4_9 = c_pitch * t289 + s_pitch * t291;
-    dtau_dqdd[4][9] = dtau_dqdd_4_9;
-    dtau_dqdd[9][4] = dtau_dqdd_4_9;
-    let dtau_dqdd_4_10 = c_pitch * t302 + s_pitch * t301;
-    dtau_dqdd[4][10] = dtau_dqdd_4_10;
-    dtau_dqdd[10][4] = dtau_dqdd_4_10;
-    let dtau_dqdd_4_11 = s_pitch * t196 + c_pitch * t307;
-    dtau_dqdd[4][11] = dtau_dqdd_4_11;
-    dtau_dqdd[11][4] = dtau_dqdd_4_11;
-    dtau_dqdd[5][5] = t250;
-    dtau_dqdd[5][6] = t270;
-    dtau_dqdd[6][5] = t270;
-    dtau_dqdd[5][7] = t283;
-    dtau_dqdd[7][5] = t283;
-    dtau_dqdd[5][8] = t288;
-    dtau_dqdd[8][5] = t288;
-    dtau_dqdd[5][9] = t290;
-    dtau_dqdd[9][5] = t290;
-    dtau_dqdd[5][10] = t303;
-    dtau_dqdd[10][5] = t303;
-    dtau_dqdd[5][11] = t308;
-    dtau_dqdd[11][5] = t308;
-    dtau_dqdd[6][6] = t234;
-    dtau_dqdd[6][7] = 0.0;
-    dtau_dqdd[7][6] = 0.0;
-    dtau_dqdd[6][8] = 0.0;
-    dtau_dqdd[8][6] = 0.0;
-    dtau_dqdd[6][9] = 0.0;
-    dtau_dqdd[9][6] = 0.0;
-    dtau_dqdd[6][10] = 0.0;
-    dtau_dqdd[10][6] = 0.0;
-    dtau_dqdd[6][11] = 0.0;
-    dtau_dqdd[11][6] = 0.0;
-    dtau_dqdd[7][7] = t138 + 85.0;
-    let dtau_dqdd_7_8 = t181 + 17.5;
-    dtau_dqdd[7][8] = dtau_dqdd_7_8;
-    dtau_dqdd[8][7] = dtau_dqdd_7_8;
-    dtau_dqdd[7][9] = 0.0;
-    dtau_dqdd[9][7] = 0.0;
-    dtau_dqdd[7][10] = 0.0;
-    dtau_dqdd[10][7] = 0.0;
-    dtau_dqdd[7][11] = 0.0;
-    dtau_dqdd[11][7] = 0.0;
-    dtau_dqdd[8][8] = 17.5;
-    dtau_dqdd[8][9] = 0.0;
-    dtau_dqdd[9][8] = 0.0;
-    dtau_dqdd[8][10] = 0.0;
-    dtau_dqdd[10][8] = 0.0;
-    dtau_dqdd[8][11] = 0.0;
-    dtau_dqdd[11][8] = 0.0;
-    dtau_dqdd[9][9] = t210;
-    dtau_dqdd[9][10] = 0.0;
-    dtau_dqdd[10][9] = 0.0;
-    dtau_dqdd[9][11] = 0.0;
-    dtau_dqdd[11][9] = 0.0;
-    dtau_dqdd[10][10] = t137 + 85.0;
-    let dtau_dqdd_10_11 = t197 + 17.5;
-    dtau_dqdd[10][11] = dtau_dqdd_10_11;
-    dtau_dqdd[11][10] = dtau_dqdd_10_11;
-    dtau_dqdd[11][11] = 17.5;
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.

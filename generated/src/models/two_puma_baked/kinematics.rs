@@ -13,7 +13,7 @@
 //   center_of_mass             397 add   495 mul   0 div  18 sin/cos
 //   total_mass                   0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 38 add    21 mul   0 div   4 sin/cos
-// Content sha256: 0b6b7525232c735d126c0b9f6f689e2ddc251db9264f9a9a8b15021be66f597d
+// Content sha256: 19b1b44db97166e7d0d5e587929306a1f78e949fa91cfdfcf2cce74609b9859b
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -57,68 +57,150 @@ pub fn frame_poses(
     let t11 = 0.25 * s_roll;
     let t12 = 0.1 * t10 - 0.5 * t5;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    rotation[0][0][1] = -c_a1_q1 * t1 - t6 * s_a1_q1;
+    rotation[0][1][1] = c_a1_q1 * t0 - t8 * s_a1_q1;
+    rotation[0][2][1] = s_a1_q1 * t5 + s_roll * c_a1_q1;
     let t13 = -c_a1_q1 * t5 + s_roll * s_a1_q1;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let t14 = -s_a1_q2 * t4 + t13 * c_a1_q2;
     let t15 = c_a1_q2 * t4 + t13 * s_a1_q2;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    rotation[0][2][2] = t14 * s_a1_q3 + t15 * c_a1_q3;
     let t16 = t14 * c_a1_q3 - t15 * s_a1_q3;
+    position[0][2] = t16 + (t14 + (t10 + (z + (t11 + t12))));
+    rotation[0][2][0] = t16;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    rotation[1][0][1] = -c_a2_q1 * t1 - t6 * s_a2_q1;
+    rotation[1][1][1] = c_a2_q1 * t0 - t8 * s_a2_q1;
+    rotation[1][2][1] = s_a2_q1 * t5 + s_roll * c_a2_q1;
     let t17 = -c_a2_q1 * t5 + s_roll * s_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let t18 = -s_a2_q2 * t4 + t17 * c_a2_q2;
     let t19 = c_a2_q2 * t4 + t17 * s_a2_q2;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    rotation[1][2][2] = t18 * s_a2_q3 + t19 * c_a2_q3;
     let t20 = t18 * c_a2_q3 - t19 * s_a2_q3;
+    position[1][2] = t20 + (t18 + (t10 + (z + (-t11 + t12))));
+    rotation[1][2][0] = t20;
     let t21 = t6 * c_a2_q1 - s_a2_q1 * t1;
     let t22 = s_a2_q2 * t21 + t7 * c_a2_q2;
     let t23 = c_a2_q2 * t21 - t7 * s_a2_q2;
+    rotation[1][0][2] = s_a2_q3 * t23 + c_a2_q3 * t22;
     let t24 = c_a2_q3 * t23 - s_a2_q3 * t22;
+    rotation[1][0][0] = t24;
     let t25 = t6 * c_a1_q1 - s_a1_q1 * t1;
     let t26 = s_a1_q2 * t25 + t7 * c_a1_q2;
     let t27 = c_a1_q2 * t25 - t7 * s_a1_q2;
+    rotation[0][0][2] = s_a1_q3 * t27 + c_a1_q3 * t26;
     let t28 = c_a1_q3 * t27 - s_a1_q3 * t26;
+    rotation[0][0][0] = t28;
     let t29 = t8 * c_a2_q1 + s_a2_q1 * t0;
     let t30 = s_a2_q2 * t29 + t9 * c_a2_q2;
     let t31 = c_a2_q2 * t29 - t9 * s_a2_q2;
+    rotation[1][1][2] = s_a2_q3 * t31 + c_a2_q3 * t30;
     let t32 = c_a2_q3 * t31 - s_a2_q3 * t30;
+    rotation[1][1][0] = t32;
     let t33 = t8 * c_a1_q1 + s_a1_q1 * t0;
     let t34 = s_a1_q2 * t33 + t9 * c_a1_q2;
     let t35 = c_a1_q2 * t33 - t9 * s_a1_q2;
+    rotation[0][1][2] = s_a1_q3 * t35 + c_a1_q3 * t34;
     let t36 = c_a1_q3 * t35 - s_a1_q3 * t34;
+    rotation[0][1][0] = t36;
     let t37 = 0.5 * t6 + 0.1 * t7;
     let t38 = 0.25 * t1;
+    position[0][0] = t28 + (t27 + (t7 + (x + (-t38 + t37))));
+    position[1][0] = t24 + (t23 + (t7 + (x + (t38 + t37))));
     let t39 = 0.25 * t0;
     let t40 = 0.5 * t8 + 0.1 * t9;
-    position[0][0] = t28 + (t27 + (t7 + (x + (-t38 + t37))));
     position[0][1] = t36 + (t35 + (t9 + (y + (t39 + t40))));
-    position[0][2] = t16 + (t14 + (t10 + (z + (t11 + t12))));
-    position[1][0] = t24 + (t23 + (t7 + (x + (t38 + t37))));
     position[1][1] = t32 + (t31 + (t9 + (y + (-t39 + t40))));
-    position[1][2] = t20 + (t18 + (t10 + (z + (-t11 + t12))));
-    rotation[0][0][0] = t28;
-    rotation[0][0][1] = -c_a1_q1 * t1 - t6 * s_a1_q1;
-    rotation[0][0][2] = s_a1_q3 * t27 + c_a1_q3 * t26;
-    rotation[0][1][0] = t36;
-    rotation[0][1][1] = c_a1_q1 * t0 - t8 * s_a1_q1;
-    rotation[0][1][2] = s_a1_q3 * t35 + c_a1_q3 * t34;
-    rotation[0][2][0] = t16;
-    rotation[0][2][1] = s_a1_q1 * t5 + s_roll * c_a1_q1;
-    rotation[0][2][2] = t14 * s_a1_q3 + t15 * c_a1_q3;
-    rotation[1][0][0] = t24;
-    rotation[1][0][1] = -c_a2_q1 * t1 - t6 * s_a2_q1;
-    rotation[1][0][2] = s_a2_q3 * t23 + c_a2_q3 * t22;
-    rotation[1][1][0] = t32;
-    rotation[1][1][1] = c_a2_q1 * t0 - t8 * s_a2_q1;
-    rotation[1][1][2] = s_a2_q3 * t31 + c_a2_q3 * t30;
-    rotation[1][2][0] = t20;
-    rotation[1][2][1] = s_a2_q1 * t5 + s_roll * c_a2_q1;
-    rotation[1][2][2] = t18 * s_a2_q3 + t19 * c_a2_q3;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][9] = 0.0;
+    jacobian[0][0][10] = 0.0;
+    jacobian[0][0][11] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][9] = 0.0;
+    jacobian[0][1][10] = 0.0;
+    jacobian[0][1][11] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][9] = 0.0;
+    jacobian[0][2][10] = 0.0;
+    jacobian[0][2][11] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][9] = 0.0;
+    jacobian[0][3][10] = 0.0;
+    jacobian[0][3][11] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][9] = 0.0;
+    jacobian[0][4][10] = 0.0;
+    jacobian[0][4][11] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][9] = 0.0;
+    jacobian[0][5][10] = 0.0;
+    jacobian[0][5][11] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][0][6] = 0.0;
+    jacobian[1][0][7] = 0.0;
+    jacobian[1][0][8] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][1][6] = 0.0;
+    jacobian[1][1][7] = 0.0;
+    jacobian[1][1][8] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][2][6] = 0.0;
+    jacobian[1][2][7] = 0.0;
+    jacobian[1][2][8] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][6] = 0.0;
+    jacobian[1][3][7] = 0.0;
+    jacobian[1][3][8] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][6] = 0.0;
+    jacobian[1][4][7] = 0.0;
+    jacobian[1][4][8] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][6] = 0.0;
+    jacobian[1][5][7] = 0.0;
+    jacobian[1][5][8] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -132,27 +214,45 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
     let t0 = s_yaw * c_roll;
     let t1 = c_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
     let t4 = -t0;
+    jacobian[0][3][5] = t4;
+    jacobian[1][3][5] = t4;
     let t5 = t1;
+    jacobian[0][4][5] = t5;
+    jacobian[1][4][5] = t5;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
     let t8 = c_yaw * c_pitch - s_pitch * t3;
     let t9 = c_yaw * s_pitch + c_pitch * t3;
+    jacobian[0][3][6] = t9;
+    jacobian[1][3][9] = t9;
     let t10 = s_yaw * c_pitch + s_pitch * t2;
     let t11 = s_yaw * s_pitch - c_pitch * t2;
+    jacobian[0][4][6] = t11;
+    jacobian[1][4][9] = t11;
     let t12 = t6;
+    jacobian[0][5][6] = t12;
+    jacobian[1][5][9] = t12;
     let t13 = 0.25 * s_roll;
     let t14 = 0.1 * t12 - 0.5 * t7;
     let t15 = z + (t13 + t14);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t16 = -c_a1_q1 * t7 + s_roll * s_a1_q1;
     let t17 = s_a1_q1 * t7 + s_roll * c_a1_q1;
+    jacobian[0][5][7] = t17;
+    jacobian[0][5][8] = t17;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let t18 = -s_a1_q2 * t6 + t16 * c_a1_q2;
     let t19 = t12 + t15;
@@ -162,6 +262,8 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t22 = -c_a2_q1 * t7 + s_roll * s_a2_q1;
     let t23 = s_a2_q1 * t7 + s_roll * c_a2_q1;
+    jacobian[1][5][10] = t23;
+    jacobian[1][5][11] = t23;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let t24 = -s_a2_q2 * t6 + t22 * c_a2_q2;
     let t25 = t12 + t21;
@@ -172,13 +274,21 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let t29 = t8 * c_a1_q1 - s_a1_q1 * t0;
     let t30 = c_a1_q2 * t29 - t9 * s_a1_q2;
     let t31 = -c_a2_q1 * t0 - t8 * s_a2_q1;
+    jacobian[1][3][10] = t31;
+    jacobian[1][3][11] = t31;
     let t32 = -c_a1_q1 * t0 - t8 * s_a1_q1;
+    jacobian[0][3][7] = t32;
+    jacobian[0][3][8] = t32;
     let t33 = t10 * c_a2_q1 + s_a2_q1 * t1;
     let t34 = c_a2_q2 * t33 - t11 * s_a2_q2;
     let t35 = t10 * c_a1_q1 + s_a1_q1 * t1;
     let t36 = c_a1_q2 * t35 - t11 * s_a1_q2;
     let t37 = c_a2_q1 * t1 - t10 * s_a2_q1;
+    jacobian[1][4][10] = t37;
+    jacobian[1][4][11] = t37;
     let t38 = c_a1_q1 * t1 - t10 * s_a1_q1;
+    jacobian[0][4][7] = t38;
+    jacobian[0][4][8] = t38;
     let t39 = 0.5 * t8 + 0.1 * t9;
     let t40 = 0.25 * t0;
     let t41 = 0.25 * t5;
@@ -200,175 +310,65 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let t57 = (t18 * c_a1_q3 - (c_a1_q2 * t6 + t16 * s_a1_q2) * s_a1_q3) + t20;
     let t58 = -t47 + t55;
     let t59 = -t48 + t56;
+    jacobian[0][2][8] = t32 * t59 - t38 * t58;
     let t60 = -t20 + t57;
+    jacobian[0][0][8] = t38 * t60 - t17 * t59;
+    jacobian[0][1][8] = t17 * t58 - t32 * t60;
     let t61 = -t45 + t55;
     let t62 = -t46 + t56;
+    jacobian[0][2][7] = t32 * t62 - t38 * t61;
     let t63 = -t19 + t57;
+    jacobian[0][0][7] = t38 * t63 - t17 * t62;
+    jacobian[0][1][7] = t17 * t61 - t32 * t63;
     let t64 = -t43 + t55;
     let t65 = -t44 + t56;
+    jacobian[0][2][6] = t9 * t65 - t11 * t64;
     let t66 = -t15 + t57;
+    jacobian[0][0][6] = t11 * t66 - t65 * t6;
+    jacobian[0][1][6] = t64 * t6 - t9 * t66;
     let t67 = -x + t55;
+    jacobian[0][1][3] = t67;
     let t68 = -y + t56;
+    jacobian[0][0][3] = -t68;
+    jacobian[0][2][4] = c_yaw * t68 - s_yaw * t67;
+    jacobian[0][2][5] = -t67 * t1 - t68 * t0;
     let t69 = -z + t57;
+    jacobian[0][0][4] = s_yaw * t69;
+    jacobian[0][0][5] = t69 * t1 - s_roll * t68;
+    jacobian[0][1][4] = -c_yaw * t69;
+    jacobian[0][1][5] = s_roll * t67 + t69 * t0;
     let t70 = (c_a2_q3 * t28 - s_a2_q3 * (s_a2_q2 * t27 + t9 * c_a2_q2)) + t53;
     let t71 = (c_a2_q3 * t34 - s_a2_q3 * (s_a2_q2 * t33 + t11 * c_a2_q2)) + t54;
     let t72 = (t24 * c_a2_q3 - (c_a2_q2 * t6 + t22 * s_a2_q2) * s_a2_q3) + t26;
     let t73 = -t53 + t70;
     let t74 = -t54 + t71;
+    jacobian[1][2][11] = t31 * t74 - t37 * t73;
     let t75 = -t26 + t72;
+    jacobian[1][0][11] = t37 * t75 - t23 * t74;
+    jacobian[1][1][11] = t23 * t73 - t31 * t75;
     let t76 = -t51 + t70;
     let t77 = -t52 + t71;
+    jacobian[1][2][10] = t31 * t77 - t37 * t76;
     let t78 = -t25 + t72;
+    jacobian[1][0][10] = t37 * t78 - t23 * t77;
+    jacobian[1][1][10] = t23 * t76 - t31 * t78;
     let t79 = -t49 + t70;
     let t80 = -t50 + t71;
+    jacobian[1][2][9] = t9 * t80 - t11 * t79;
     let t81 = -t21 + t72;
-    let t82 = -x + t70;
-    let t83 = -y + t71;
-    let t84 = -z + t72;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t68;
-    jacobian[0][0][4] = s_yaw * t69;
-    jacobian[0][0][5] = t69 * t1 - s_roll * t68;
-    jacobian[0][0][6] = t11 * t66 - t65 * t6;
-    jacobian[0][0][7] = t38 * t63 - t17 * t62;
-    jacobian[0][0][8] = t38 * t60 - t17 * t59;
-    jacobian[0][0][9] = 0.0;
-    jacobian[0][0][10] = 0.0;
-    jacobian[0][0][11] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t67;
-    jacobian[0][1][4] = -c_yaw * t69;
-    jacobian[0][1][5] = s_roll * t67 + t69 * t0;
-    jacobian[0][1][6] = t64 * t6 - t9 * t66;
-    jacobian[0][1][7] = t17 * t61 - t32 * t63;
-    jacobian[0][1][8] = t17 * t58 - t32 * t60;
-    jacobian[0][1][9] = 0.0;
-    jacobian[0][1][10] = 0.0;
-    jacobian[0][1][11] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t68 - s_yaw * t67;
-    jacobian[0][2][5] = -t67 * t1 - t68 * t0;
-    jacobian[0][2][6] = t9 * t65 - t11 * t64;
-    jacobian[0][2][7] = t32 * t62 - t38 * t61;
-    jacobian[0][2][8] = t32 * t59 - t38 * t58;
-    jacobian[0][2][9] = 0.0;
-    jacobian[0][2][10] = 0.0;
-    jacobian[0][2][11] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t4;
-    jacobian[0][3][6] = t9;
-    jacobian[0][3][7] = t32;
-    jacobian[0][3][8] = t32;
-    jacobian[0][3][9] = 0.0;
-    jacobian[0][3][10] = 0.0;
-    jacobian[0][3][11] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t5;
-    jacobian[0][4][6] = t11;
-    jacobian[0][4][7] = t38;
-    jacobian[0][4][8] = t38;
-    jacobian[0][4][9] = 0.0;
-    jacobian[0][4][10] = 0.0;
-    jacobian[0][4][11] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t12;
-    jacobian[0][5][7] = t17;
-    jacobian[0][5][8] = t17;
-    jacobian[0][5][9] = 0.0;
-    jacobian[0][5][10] = 0.0;
-    jacobian[0][5][11] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t83;
-    jacobian[1][0][4] = s_yaw * t84;
-    jacobian[1][0][5] = t84 * t1 - s_roll * t83;
-    jacobian[1][0][6] = 0.0;
-    jacobian[1][0][7] = 0.0;
-    jacobian[1][0][8] = 0.0;
     jacobian[1][0][9] = t11 * t81 - t80 * t6;
-    jacobian[1][0][10] = t37 * t78 - t23 * t77;
-    jacobian[1][0][11] = t37 * t75 - t23 * t74;
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t82;
-    jacobian[1][1][4] = -c_yaw * t84;
-    jacobian[1][1][5] = s_roll * t82 + t84 * t0;
-    jacobian[1][1][6] = 0.0;
-    jacobian[1][1][7] = 0.0;
-    jacobian[1][1][8] = 0.0;
     jacobian[1][1][9] = t79 * t6 - t9 * t81;
-    jacobian[1][1][10] = t23 * t76 - t31 * t78;
-    jacobian[1][1][11] = t23 * t73 - t31 * t75;
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
+    let t82 = -x + t70;
+    jacobian[1][1][3] = t82;
+    let t83 = -y + t71;
+    jacobian[1][0][3] = -t83;
     jacobian[1][2][4] = c_yaw * t83 - s_yaw * t82;
     jacobian[1][2][5] = -t82 * t1 - t83 * t0;
-    jacobian[1][2][6] = 0.0;
-    jacobian[1][2][7] = 0.0;
-    jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t9 * t80 - t11 * t79;
-    jacobian[1][2][10] = t31 * t77 - t37 * t76;
-    jacobian[1][2][11] = t31 * t74 - t37 * t73;
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t4;
-    jacobian[1][3][6] = 0.0;
-    jacobian[1][3][7] = 0.0;
-    jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t9;
-    jacobian[1][3][10] = t31;
-    jacobian[1][3][11] = t31;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t5;
-    jacobian[1][4][6] = 0.0;
-    jacobian[1][4][7] = 0.0;
-    jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t11;
-    jacobian[1][4][10] = t37;
-    jacobian[1][4][11] = t37;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = 0.0;
-    jacobian[1][5][7] = 0.0;
-    jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t12;
-    jacobian[1][5][10] = t23;
-    jacobian[1][5][11] = t23;
+    let t84 = -z + t72;
+    jacobian[1][0][4] = s_yaw * t84;
+    jacobian[1][0][5] = t84 * t1 - s_roll * t83;
+    jacobian[1][1][4] = -c_yaw * t84;
+    jacobian[1][1][5] = s_roll * t82 + t84 * t0;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -465,8 +465,20 @@ pub fn frame_velocities(
     let t53 = t50 + a1_q2_dot * t37;
     let t54 = t51 + t14 * a1_q2_dot;
     let t55 = t52 + a1_q3_dot * t29;
+    velocity[0][3] = t55;
     let t56 = t53 + a1_q3_dot * t37;
+    velocity[0][2] = (((z_dot + (t43 * t46 - t40 * t47)) + (t9 * t49 - t7 * t50))
+            + (t34 * t52 - t26 * t53))
+        + (t35 * t55 - t27 * t56);
+    velocity[0][4] = t56;
     let t57 = t54 + t14 * a1_q3_dot;
+    velocity[0][0] = (((x_dot + (t12 * t47 - t43 * t48)) + (t50 * t4 - t9 * t51))
+            + (t15 * t53 - t34 * t54))
+        + (t16 * t56 - t35 * t57);
+    velocity[0][1] = (((y_dot + (t40 * t48 - t12 * t46)) + (t7 * t51 - t49 * t4))
+            + (t26 * t54 - t15 * t52))
+        + (t27 * t57 - t16 * t55);
+    velocity[0][5] = t57;
     let t58 = t46 + t7 * a2_q1_dot;
     let t59 = t47 + t9 * a2_q1_dot;
     let t60 = t48 + a2_q1_dot * t4;
@@ -474,31 +486,19 @@ pub fn frame_velocities(
     let t62 = t59 + a2_q2_dot * t36;
     let t63 = t60 + t19 * a2_q2_dot;
     let t64 = t61 + a2_q3_dot * t28;
+    velocity[1][3] = t64;
     let t65 = t62 + a2_q3_dot * t36;
+    velocity[1][2] = (((z_dot + (t45 * t46 - t44 * t47)) + (t9 * t58 - t7 * t59))
+            + (t31 * t61 - t23 * t62))
+        + (t32 * t64 - t24 * t65);
+    velocity[1][4] = t65;
     let t66 = t63 + t19 * a2_q3_dot;
-    velocity[0][0] = (((x_dot + (t12 * t47 - t43 * t48)) + (t50 * t4 - t9 * t51))
-            + (t15 * t53 - t34 * t54))
-        + (t16 * t56 - t35 * t57);
-    velocity[0][1] = (((y_dot + (t40 * t48 - t12 * t46)) + (t7 * t51 - t49 * t4))
-            + (t26 * t54 - t15 * t52))
-        + (t27 * t57 - t16 * t55);
-    velocity[0][2] = (((z_dot + (t43 * t46 - t40 * t47)) + (t9 * t49 - t7 * t50))
-            + (t34 * t52 - t26 * t53))
-        + (t35 * t55 - t27 * t56);
-    velocity[0][3] = t55;
-    velocity[0][4] = t56;
-    velocity[0][5] = t57;
     velocity[1][0] = (((x_dot + (t17 * t47 - t45 * t48)) + (t59 * t4 - t9 * t60))
             + (t20 * t62 - t31 * t63))
         + (t21 * t65 - t32 * t66);
     velocity[1][1] = (((y_dot + (t44 * t48 - t17 * t46)) + (t7 * t60 - t58 * t4))
             + (t23 * t63 - t20 * t61))
         + (t24 * t66 - t21 * t64);
-    velocity[1][2] = (((z_dot + (t45 * t46 - t44 * t47)) + (t9 * t58 - t7 * t59))
-            + (t31 * t61 - t23 * t62))
-        + (t32 * t64 - t24 * t65);
-    velocity[1][3] = t64;
-    velocity[1][4] = t65;
     velocity[1][5] = t66;
 }
 
@@ -636,8 +636,11 @@ pub fn frame_bias_accelerations(
     let t96 = t87 + t56;
     let t97 = t88 + t22;
     let t98 = t89 + (t87 * t22 - t88 * t56);
+    bias[0][3] = t98;
     let t99 = t90 + (t88 * t44 - t86 * t22);
+    bias[0][4] = t99;
     let t100 = t91 + (t86 * t56 - t87 * t44);
+    bias[0][5] = t100;
     let t101 = t24 * t69 - t64 * t70;
     let t102 = t63 * t70 - t24 * t68;
     let t103 = t64 * t68 - t63 * t69;
@@ -664,14 +667,18 @@ pub fn frame_bias_accelerations(
     let t124 = t115 + t53;
     let t125 = t116 + t31;
     let t126 = t117 + (t115 * t31 - t116 * t53);
+    bias[1][3] = t126;
     let t127 = t118 + (t116 * t41 - t114 * t31);
+    bias[1][4] = t127;
     let t128 = t119 + (t114 * t53 - t115 * t41);
+    bias[1][5] = t128;
     let t129 = t23 * t96 - t50 * t97;
     let t130 = t38 * t97 - t23 * t95;
+    bias[0][2] = ((((t62 * t71 - t59 * t72) + (t68 * t74 - t69 * t73))
+                + ((t12 * t80 - t10 * t81) + (t77 * t84 - t78 * t83)))
+            + ((t49 * t89 - t37 * t90) + (t86 * t93 - t87 * t92)))
+        + ((t50 * t98 - t38 * t99) + (t95 * t130 - t96 * t129));
     let t131 = t50 * t95 - t38 * t96;
-    let t132 = t32 * t124 - t47 * t125;
-    let t133 = t35 * t125 - t32 * t123;
-    let t134 = t47 * t123 - t35 * t124;
     bias[0][0] = ((((t15 * t72 - t62 * t67) + (t69 * t75 - t70 * t74))
                 + ((t81 * t7 - t12 * t82) + (t78 * t85 - t79 * t84)))
             + ((t21 * t90 - t49 * t91) + (t87 * t94 - t88 * t93)))
@@ -680,13 +687,13 @@ pub fn frame_bias_accelerations(
                 + ((t10 * t82 - t80 * t7) + (t79 * t83 - t77 * t85)))
             + ((t37 * t91 - t21 * t89) + (t88 * t92 - t86 * t94)))
         + ((t38 * t100 - t23 * t98) + (t97 * t129 - t95 * t131));
-    bias[0][2] = ((((t62 * t71 - t59 * t72) + (t68 * t74 - t69 * t73))
-                + ((t12 * t80 - t10 * t81) + (t77 * t84 - t78 * t83)))
-            + ((t49 * t89 - t37 * t90) + (t86 * t93 - t87 * t92)))
-        + ((t50 * t98 - t38 * t99) + (t95 * t130 - t96 * t129));
-    bias[0][3] = t98;
-    bias[0][4] = t99;
-    bias[0][5] = t100;
+    let t132 = t32 * t124 - t47 * t125;
+    let t133 = t35 * t125 - t32 * t123;
+    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
+                + ((t12 * t108 - t10 * t109) + (t105 * t112 - t106 * t111)))
+            + ((t46 * t117 - t34 * t118) + (t114 * t121 - t115 * t120)))
+        + ((t47 * t126 - t35 * t127) + (t123 * t133 - t124 * t132));
+    let t134 = t47 * t123 - t35 * t124;
     bias[1][0] = ((((t24 * t72 - t64 * t67) + (t69 * t103 - t70 * t102))
                 + ((t109 * t7 - t12 * t110) + (t106 * t113 - t107 * t112)))
             + ((t30 * t118 - t46 * t119) + (t115 * t122 - t116 * t121)))
@@ -695,13 +702,6 @@ pub fn frame_bias_accelerations(
                 + ((t10 * t110 - t108 * t7) + (t107 * t111 - t105 * t113)))
             + ((t34 * t119 - t30 * t117) + (t116 * t120 - t114 * t122)))
         + ((t35 * t128 - t32 * t126) + (t125 * t132 - t123 * t134));
-    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
-                + ((t12 * t108 - t10 * t109) + (t105 * t112 - t106 * t111)))
-            + ((t46 * t117 - t34 * t118) + (t114 * t121 - t115 * t120)))
-        + ((t47 * t126 - t35 * t127) + (t123 * t133 - t124 * t132));
-    bias[1][3] = t126;
-    bias[1][4] = t127;
-    bias[1][5] = t128;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -715,6 +715,88 @@ pub fn frame_kinematics(
     jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
     bias: &mut [[f64; 6]; FRAMES],
 ) {
+    jacobian[0][0][0] = 1.0;
+    jacobian[0][0][1] = 0.0;
+    jacobian[0][0][2] = 0.0;
+    jacobian[0][0][9] = 0.0;
+    jacobian[0][0][10] = 0.0;
+    jacobian[0][0][11] = 0.0;
+    jacobian[0][1][0] = 0.0;
+    jacobian[0][1][1] = 1.0;
+    jacobian[0][1][2] = 0.0;
+    jacobian[0][1][9] = 0.0;
+    jacobian[0][1][10] = 0.0;
+    jacobian[0][1][11] = 0.0;
+    jacobian[0][2][0] = 0.0;
+    jacobian[0][2][1] = 0.0;
+    jacobian[0][2][2] = 1.0;
+    jacobian[0][2][3] = 0.0;
+    jacobian[0][2][9] = 0.0;
+    jacobian[0][2][10] = 0.0;
+    jacobian[0][2][11] = 0.0;
+    jacobian[0][3][0] = 0.0;
+    jacobian[0][3][1] = 0.0;
+    jacobian[0][3][2] = 0.0;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][9] = 0.0;
+    jacobian[0][3][10] = 0.0;
+    jacobian[0][3][11] = 0.0;
+    jacobian[0][4][0] = 0.0;
+    jacobian[0][4][1] = 0.0;
+    jacobian[0][4][2] = 0.0;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][9] = 0.0;
+    jacobian[0][4][10] = 0.0;
+    jacobian[0][4][11] = 0.0;
+    jacobian[0][5][0] = 0.0;
+    jacobian[0][5][1] = 0.0;
+    jacobian[0][5][2] = 0.0;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][9] = 0.0;
+    jacobian[0][5][10] = 0.0;
+    jacobian[0][5][11] = 0.0;
+    jacobian[1][0][0] = 1.0;
+    jacobian[1][0][1] = 0.0;
+    jacobian[1][0][2] = 0.0;
+    jacobian[1][0][6] = 0.0;
+    jacobian[1][0][7] = 0.0;
+    jacobian[1][0][8] = 0.0;
+    jacobian[1][1][0] = 0.0;
+    jacobian[1][1][1] = 1.0;
+    jacobian[1][1][2] = 0.0;
+    jacobian[1][1][6] = 0.0;
+    jacobian[1][1][7] = 0.0;
+    jacobian[1][1][8] = 0.0;
+    jacobian[1][2][0] = 0.0;
+    jacobian[1][2][1] = 0.0;
+    jacobian[1][2][2] = 1.0;
+    jacobian[1][2][3] = 0.0;
+    jacobian[1][2][6] = 0.0;
+    jacobian[1][2][7] = 0.0;
+    jacobian[1][2][8] = 0.0;
+    jacobian[1][3][0] = 0.0;
+    jacobian[1][3][1] = 0.0;
+    jacobian[1][3][2] = 0.0;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][6] = 0.0;
+    jacobian[1][3][7] = 0.0;
+    jacobian[1][3][8] = 0.0;
+    jacobian[1][4][0] = 0.0;
+    jacobian[1][4][1] = 0.0;
+    jacobian[1][4][2] = 0.0;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][6] = 0.0;
+    jacobian[1][4][7] = 0.0;
+    jacobian[1][4][8] = 0.0;
+    jacobian[1][5][0] = 0.0;
+    jacobian[1][5][1] = 0.0;
+    jacobian[1][5][2] = 0.0;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][6] = 0.0;
+    jacobian[1][5][7] = 0.0;
+    jacobian[1][5][8] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -737,24 +819,40 @@ pub fn frame_kinematics(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][4][4] = s_yaw;
     let t0 = c_yaw * roll_dot;
     let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
+    jacobian[0][5][5] = s_roll;
+    jacobian[1][5][5] = s_roll;
     let t2 = s_yaw * c_roll;
     let t3 = c_yaw * c_roll;
     let t4 = c_yaw * s_roll;
     let t5 = s_yaw * s_roll;
     let t6 = -t2;
+    jacobian[0][3][5] = t6;
+    jacobian[1][3][5] = t6;
     let t7 = t3;
+    jacobian[0][4][5] = t7;
+    jacobian[1][4][5] = t7;
     let t8 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
     let t11 = c_yaw * c_pitch - s_pitch * t5;
     let t12 = c_yaw * s_pitch + c_pitch * t5;
+    jacobian[0][3][6] = t12;
+    jacobian[1][3][9] = t12;
     let t13 = s_yaw * c_pitch + s_pitch * t4;
     let t14 = s_yaw * s_pitch - c_pitch * t4;
+    jacobian[0][4][6] = t14;
+    jacobian[1][4][9] = t14;
     let t15 = t9;
+    jacobian[0][5][6] = t15;
+    jacobian[1][5][9] = t15;
     let t16 = 0.25 * s_roll;
     let t17 = 0.1 * t15 - 0.5 * t10;
     let t18 = t16 + t17;
@@ -764,6 +862,9 @@ pub fn frame_kinematics(
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t22 = -c_a1_q1 * t10 + s_roll * s_a1_q1;
     let t23 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    rotation[0][2][1] = t23;
+    jacobian[0][5][7] = t23;
+    jacobian[0][5][8] = t23;
     let t24 = t23 * a1_q2_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let t25 = -s_a1_q2 * t9 + t22 * c_a1_q2;
@@ -771,7 +872,9 @@ pub fn frame_kinematics(
     let t27 = t15 + t19;
     let t28 = t23 * a1_q3_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
     let t29 = t25 * c_a1_q3 - t26 * s_a1_q3;
+    rotation[0][2][0] = t29;
     let t30 = t25 + t27;
     let t31 = -t16 + t17;
     let t32 = z + t31;
@@ -780,6 +883,9 @@ pub fn frame_kinematics(
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t35 = -c_a2_q1 * t10 + s_roll * s_a2_q1;
     let t36 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    rotation[1][2][1] = t36;
+    jacobian[1][5][10] = t36;
+    jacobian[1][5][11] = t36;
     let t37 = t36 * a2_q2_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let t38 = -s_a2_q2 * t9 + t35 * c_a2_q2;
@@ -787,34 +893,56 @@ pub fn frame_kinematics(
     let t40 = t15 + t32;
     let t41 = t36 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    rotation[1][2][2] = t38 * s_a2_q3 + t39 * c_a2_q3;
     let t42 = t38 * c_a2_q3 - t39 * s_a2_q3;
+    rotation[1][2][0] = t42;
     let t43 = t38 + t40;
     let t44 = t11 * c_a2_q1 - s_a2_q1 * t2;
     let t45 = s_a2_q2 * t44 + t12 * c_a2_q2;
     let t46 = c_a2_q2 * t44 - t12 * s_a2_q2;
+    rotation[1][0][2] = s_a2_q3 * t46 + c_a2_q3 * t45;
     let t47 = c_a2_q3 * t46 - s_a2_q3 * t45;
+    rotation[1][0][0] = t47;
     let t48 = t11 * c_a1_q1 - s_a1_q1 * t2;
     let t49 = s_a1_q2 * t48 + t12 * c_a1_q2;
     let t50 = c_a1_q2 * t48 - t12 * s_a1_q2;
+    rotation[0][0][2] = s_a1_q3 * t50 + c_a1_q3 * t49;
     let t51 = c_a1_q3 * t50 - s_a1_q3 * t49;
+    rotation[0][0][0] = t51;
     let t52 = -c_a2_q1 * t2 - t11 * s_a2_q1;
+    rotation[1][0][1] = t52;
+    jacobian[1][3][10] = t52;
+    jacobian[1][3][11] = t52;
     let t53 = a2_q2_dot * t52;
     let t54 = a2_q3_dot * t52;
     let t55 = -c_a1_q1 * t2 - t11 * s_a1_q1;
+    rotation[0][0][1] = t55;
+    jacobian[0][3][7] = t55;
+    jacobian[0][3][8] = t55;
     let t56 = a1_q2_dot * t55;
     let t57 = a1_q3_dot * t55;
     let t58 = t13 * c_a2_q1 + s_a2_q1 * t3;
     let t59 = s_a2_q2 * t58 + t14 * c_a2_q2;
     let t60 = c_a2_q2 * t58 - t14 * s_a2_q2;
+    rotation[1][1][2] = s_a2_q3 * t60 + c_a2_q3 * t59;
     let t61 = c_a2_q3 * t60 - s_a2_q3 * t59;
+    rotation[1][1][0] = t61;
     let t62 = t13 * c_a1_q1 + s_a1_q1 * t3;
     let t63 = s_a1_q2 * t62 + t14 * c_a1_q2;
     let t64 = c_a1_q2 * t62 - t14 * s_a1_q2;
+    rotation[0][1][2] = s_a1_q3 * t64 + c_a1_q3 * t63;
     let t65 = c_a1_q3 * t64 - s_a1_q3 * t63;
+    rotation[0][1][0] = t65;
     let t66 = c_a2_q1 * t3 - t13 * s_a2_q1;
+    rotation[1][1][1] = t66;
+    jacobian[1][4][10] = t66;
+    jacobian[1][4][11] = t66;
     let t67 = a2_q2_dot * t66;
     let t68 = a2_q3_dot * t66;
     let t69 = c_a1_q1 * t3 - t13 * s_a1_q1;
+    rotation[0][1][1] = t69;
+    jacobian[0][4][7] = t69;
+    jacobian[0][4][8] = t69;
     let t70 = a1_q2_dot * t69;
     let t71 = a1_q3_dot * t69;
     let t72 = 0.5 * t11 + 0.1 * t12;
@@ -871,8 +999,11 @@ pub fn frame_kinematics(
     let t123 = t114 + t71;
     let t124 = t115 + t28;
     let t125 = t116 + (t114 * t28 - t115 * t71);
+    bias[0][3] = t125;
     let t126 = t117 + (t115 * t57 - t113 * t28);
+    bias[0][4] = t126;
     let t127 = t118 + (t113 * t71 - t114 * t57);
+    bias[0][5] = t127;
     let t128 = t31 * t96 - t85 * t97;
     let t129 = t84 * t97 - t31 * t95;
     let t130 = t85 * t95 - t84 * t96;
@@ -899,212 +1030,24 @@ pub fn frame_kinematics(
     let t151 = t142 + t68;
     let t152 = t143 + t41;
     let t153 = t144 + (t142 * t41 - t143 * t68);
+    bias[1][3] = t153;
     let t154 = t145 + (t143 * t54 - t141 * t41);
+    bias[1][4] = t154;
     let t155 = t146 + (t141 * t68 - t142 * t54);
+    bias[1][5] = t155;
     let t156 = t51 + t82;
+    position[0][0] = t156;
     let t157 = t65 + t83;
+    position[0][1] = t157;
     let t158 = t29 + t30;
+    position[0][2] = t158;
     let t159 = t29 * t123 - t65 * t124;
     let t160 = t51 * t124 - t29 * t122;
+    bias[0][2] = ((((t77 * t98 - t74 * t99) + (t95 * t101 - t96 * t100))
+                + ((t14 * t107 - t12 * t108) + (t104 * t111 - t105 * t110)))
+            + ((t64 * t116 - t50 * t117) + (t113 * t120 - t114 * t119)))
+        + ((t65 * t125 - t51 * t126) + (t122 * t160 - t123 * t159));
     let t161 = t65 * t122 - t51 * t123;
-    let t162 = -t82 + t156;
-    let t163 = -t83 + t157;
-    let t164 = -t30 + t158;
-    let t165 = -t80 + t156;
-    let t166 = -t81 + t157;
-    let t167 = -t27 + t158;
-    let t168 = -t78 + t156;
-    let t169 = -t79 + t157;
-    let t170 = -t19 + t158;
-    let t171 = -x + t156;
-    let t172 = -y + t157;
-    let t173 = -z + t158;
-    let t174 = t47 + t90;
-    let t175 = t61 + t91;
-    let t176 = t42 + t43;
-    let t177 = t42 * t151 - t61 * t152;
-    let t178 = t47 * t152 - t42 * t150;
-    let t179 = t61 * t150 - t47 * t151;
-    let t180 = -t90 + t174;
-    let t181 = -t91 + t175;
-    let t182 = -t43 + t176;
-    let t183 = -t88 + t174;
-    let t184 = -t89 + t175;
-    let t185 = -t40 + t176;
-    let t186 = -t86 + t174;
-    let t187 = -t87 + t175;
-    let t188 = -t32 + t176;
-    let t189 = -x + t174;
-    let t190 = -y + t175;
-    let t191 = -z + t176;
-    position[0][0] = t156;
-    position[0][1] = t157;
-    position[0][2] = t158;
-    position[1][0] = t174;
-    position[1][1] = t175;
-    position[1][2] = t176;
-    rotation[0][0][0] = t51;
-    rotation[0][0][1] = t55;
-    rotation[0][0][2] = s_a1_q3 * t50 + c_a1_q3 * t49;
-    rotation[0][1][0] = t65;
-    rotation[0][1][1] = t69;
-    rotation[0][1][2] = s_a1_q3 * t64 + c_a1_q3 * t63;
-    rotation[0][2][0] = t29;
-    rotation[0][2][1] = t23;
-    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
-    rotation[1][0][0] = t47;
-    rotation[1][0][1] = t52;
-    rotation[1][0][2] = s_a2_q3 * t46 + c_a2_q3 * t45;
-    rotation[1][1][0] = t61;
-    rotation[1][1][1] = t66;
-    rotation[1][1][2] = s_a2_q3 * t60 + c_a2_q3 * t59;
-    rotation[1][2][0] = t42;
-    rotation[1][2][1] = t36;
-    rotation[1][2][2] = t38 * s_a2_q3 + t39 * c_a2_q3;
-    jacobian[0][0][0] = 1.0;
-    jacobian[0][0][1] = 0.0;
-    jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = -t172;
-    jacobian[0][0][4] = s_yaw * t173;
-    jacobian[0][0][5] = t173 * t3 - s_roll * t172;
-    jacobian[0][0][6] = t14 * t170 - t169 * t9;
-    jacobian[0][0][7] = t69 * t167 - t23 * t166;
-    jacobian[0][0][8] = t69 * t164 - t23 * t163;
-    jacobian[0][0][9] = 0.0;
-    jacobian[0][0][10] = 0.0;
-    jacobian[0][0][11] = 0.0;
-    jacobian[0][1][0] = 0.0;
-    jacobian[0][1][1] = 1.0;
-    jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t171;
-    jacobian[0][1][4] = -c_yaw * t173;
-    jacobian[0][1][5] = s_roll * t171 + t173 * t2;
-    jacobian[0][1][6] = t168 * t9 - t12 * t170;
-    jacobian[0][1][7] = t23 * t165 - t55 * t167;
-    jacobian[0][1][8] = t23 * t162 - t55 * t164;
-    jacobian[0][1][9] = 0.0;
-    jacobian[0][1][10] = 0.0;
-    jacobian[0][1][11] = 0.0;
-    jacobian[0][2][0] = 0.0;
-    jacobian[0][2][1] = 0.0;
-    jacobian[0][2][2] = 1.0;
-    jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = c_yaw * t172 - s_yaw * t171;
-    jacobian[0][2][5] = -t171 * t3 - t172 * t2;
-    jacobian[0][2][6] = t12 * t169 - t14 * t168;
-    jacobian[0][2][7] = t55 * t166 - t69 * t165;
-    jacobian[0][2][8] = t55 * t163 - t69 * t162;
-    jacobian[0][2][9] = 0.0;
-    jacobian[0][2][10] = 0.0;
-    jacobian[0][2][11] = 0.0;
-    jacobian[0][3][0] = 0.0;
-    jacobian[0][3][1] = 0.0;
-    jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = 0.0;
-    jacobian[0][3][4] = c_yaw;
-    jacobian[0][3][5] = t6;
-    jacobian[0][3][6] = t12;
-    jacobian[0][3][7] = t55;
-    jacobian[0][3][8] = t55;
-    jacobian[0][3][9] = 0.0;
-    jacobian[0][3][10] = 0.0;
-    jacobian[0][3][11] = 0.0;
-    jacobian[0][4][0] = 0.0;
-    jacobian[0][4][1] = 0.0;
-    jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = 0.0;
-    jacobian[0][4][4] = s_yaw;
-    jacobian[0][4][5] = t7;
-    jacobian[0][4][6] = t14;
-    jacobian[0][4][7] = t69;
-    jacobian[0][4][8] = t69;
-    jacobian[0][4][9] = 0.0;
-    jacobian[0][4][10] = 0.0;
-    jacobian[0][4][11] = 0.0;
-    jacobian[0][5][0] = 0.0;
-    jacobian[0][5][1] = 0.0;
-    jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = 1.0;
-    jacobian[0][5][4] = 0.0;
-    jacobian[0][5][5] = s_roll;
-    jacobian[0][5][6] = t15;
-    jacobian[0][5][7] = t23;
-    jacobian[0][5][8] = t23;
-    jacobian[0][5][9] = 0.0;
-    jacobian[0][5][10] = 0.0;
-    jacobian[0][5][11] = 0.0;
-    jacobian[1][0][0] = 1.0;
-    jacobian[1][0][1] = 0.0;
-    jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = -t190;
-    jacobian[1][0][4] = s_yaw * t191;
-    jacobian[1][0][5] = t191 * t3 - s_roll * t190;
-    jacobian[1][0][6] = 0.0;
-    jacobian[1][0][7] = 0.0;
-    jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = t14 * t188 - t187 * t9;
-    jacobian[1][0][10] = t66 * t185 - t36 * t184;
-    jacobian[1][0][11] = t66 * t182 - t36 * t181;
-    jacobian[1][1][0] = 0.0;
-    jacobian[1][1][1] = 1.0;
-    jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t189;
-    jacobian[1][1][4] = -c_yaw * t191;
-    jacobian[1][1][5] = s_roll * t189 + t191 * t2;
-    jacobian[1][1][6] = 0.0;
-    jacobian[1][1][7] = 0.0;
-    jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = t186 * t9 - t12 * t188;
-    jacobian[1][1][10] = t36 * t183 - t52 * t185;
-    jacobian[1][1][11] = t36 * t180 - t52 * t182;
-    jacobian[1][2][0] = 0.0;
-    jacobian[1][2][1] = 0.0;
-    jacobian[1][2][2] = 1.0;
-    jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = c_yaw * t190 - s_yaw * t189;
-    jacobian[1][2][5] = -t189 * t3 - t190 * t2;
-    jacobian[1][2][6] = 0.0;
-    jacobian[1][2][7] = 0.0;
-    jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t12 * t187 - t14 * t186;
-    jacobian[1][2][10] = t52 * t184 - t66 * t183;
-    jacobian[1][2][11] = t52 * t181 - t66 * t180;
-    jacobian[1][3][0] = 0.0;
-    jacobian[1][3][1] = 0.0;
-    jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = 0.0;
-    jacobian[1][3][4] = c_yaw;
-    jacobian[1][3][5] = t6;
-    jacobian[1][3][6] = 0.0;
-    jacobian[1][3][7] = 0.0;
-    jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t12;
-    jacobian[1][3][10] = t52;
-    jacobian[1][3][11] = t52;
-    jacobian[1][4][0] = 0.0;
-    jacobian[1][4][1] = 0.0;
-    jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = 0.0;
-    jacobian[1][4][4] = s_yaw;
-    jacobian[1][4][5] = t7;
-    jacobian[1][4][6] = 0.0;
-    jacobian[1][4][7] = 0.0;
-    jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t14;
-    jacobian[1][4][10] = t66;
-    jacobian[1][4][11] = t66;
-    jacobian[1][5][0] = 0.0;
-    jacobian[1][5][1] = 0.0;
-    jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = 1.0;
-    jacobian[1][5][4] = 0.0;
-    jacobian[1][5][5] = s_roll;
-    jacobian[1][5][6] = 0.0;
-    jacobian[1][5][7] = 0.0;
-    jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t15;
-    jacobian[1][5][10] = t36;
-    jacobian[1][5][11] = t36;
     bias[0][0] = ((((t18 * t99 - t77 * t94) + (t96 * t102 - t97 * t101))
                 + ((t108 * t9 - t14 * t109) + (t105 * t112 - t106 * t111)))
             + ((t25 * t117 - t64 * t118) + (t114 * t121 - t115 * t120)))
@@ -1113,13 +1056,48 @@ pub fn frame_kinematics(
                 + ((t12 * t109 - t107 * t9) + (t106 * t110 - t104 * t112)))
             + ((t50 * t118 - t25 * t116) + (t115 * t119 - t113 * t121)))
         + ((t51 * t127 - t29 * t125) + (t124 * t159 - t122 * t161));
-    bias[0][2] = ((((t77 * t98 - t74 * t99) + (t95 * t101 - t96 * t100))
-                + ((t14 * t107 - t12 * t108) + (t104 * t111 - t105 * t110)))
-            + ((t64 * t116 - t50 * t117) + (t113 * t120 - t114 * t119)))
-        + ((t65 * t125 - t51 * t126) + (t122 * t160 - t123 * t159));
-    bias[0][3] = t125;
-    bias[0][4] = t126;
-    bias[0][5] = t127;
+    let t162 = -t82 + t156;
+    let t163 = -t83 + t157;
+    jacobian[0][2][8] = t55 * t163 - t69 * t162;
+    let t164 = -t30 + t158;
+    jacobian[0][0][8] = t69 * t164 - t23 * t163;
+    jacobian[0][1][8] = t23 * t162 - t55 * t164;
+    let t165 = -t80 + t156;
+    let t166 = -t81 + t157;
+    jacobian[0][2][7] = t55 * t166 - t69 * t165;
+    let t167 = -t27 + t158;
+    jacobian[0][0][7] = t69 * t167 - t23 * t166;
+    jacobian[0][1][7] = t23 * t165 - t55 * t167;
+    let t168 = -t78 + t156;
+    let t169 = -t79 + t157;
+    jacobian[0][2][6] = t12 * t169 - t14 * t168;
+    let t170 = -t19 + t158;
+    jacobian[0][0][6] = t14 * t170 - t169 * t9;
+    jacobian[0][1][6] = t168 * t9 - t12 * t170;
+    let t171 = -x + t156;
+    jacobian[0][1][3] = t171;
+    let t172 = -y + t157;
+    jacobian[0][0][3] = -t172;
+    jacobian[0][2][4] = c_yaw * t172 - s_yaw * t171;
+    jacobian[0][2][5] = -t171 * t3 - t172 * t2;
+    let t173 = -z + t158;
+    jacobian[0][0][4] = s_yaw * t173;
+    jacobian[0][0][5] = t173 * t3 - s_roll * t172;
+    jacobian[0][1][4] = -c_yaw * t173;
+    jacobian[0][1][5] = s_roll * t171 + t173 * t2;
+    let t174 = t47 + t90;
+    position[1][0] = t174;
+    let t175 = t61 + t91;
+    position[1][1] = t175;
+    let t176 = t42 + t43;
+    position[1][2] = t176;
+    let t177 = t42 * t151 - t61 * t152;
+    let t178 = t47 * t152 - t42 * t150;
+    bias[1][2] = ((((t85 * t98 - t84 * t99) + (t95 * t129 - t96 * t128))
+                + ((t14 * t135 - t12 * t136) + (t132 * t139 - t133 * t138)))
+            + ((t60 * t144 - t46 * t145) + (t141 * t148 - t142 * t147)))
+        + ((t61 * t153 - t47 * t154) + (t150 * t178 - t151 * t177));
+    let t179 = t61 * t150 - t47 * t151;
     bias[1][0] = ((((t31 * t99 - t85 * t94) + (t96 * t130 - t97 * t129))
                 + ((t136 * t9 - t14 * t137) + (t133 * t140 - t134 * t139)))
             + ((t38 * t145 - t60 * t146) + (t142 * t149 - t143 * t148)))
@@ -1128,13 +1106,35 @@ pub fn frame_kinematics(
                 + ((t12 * t137 - t135 * t9) + (t134 * t138 - t132 * t140)))
             + ((t46 * t146 - t38 * t144) + (t143 * t147 - t141 * t149)))
         + ((t47 * t155 - t42 * t153) + (t152 * t177 - t150 * t179));
-    bias[1][2] = ((((t85 * t98 - t84 * t99) + (t95 * t129 - t96 * t128))
-                + ((t14 * t135 - t12 * t136) + (t132 * t139 - t133 * t138)))
-            + ((t60 * t144 - t46 * t145) + (t141 * t148 - t142 * t147)))
-        + ((t61 * t153 - t47 * t154) + (t150 * t178 - t151 * t177));
-    bias[1][3] = t153;
-    bias[1][4] = t154;
-    bias[1][5] = t155;
+    let t180 = -t90 + t174;
+    let t181 = -t91 + t175;
+    jacobian[1][2][11] = t52 * t181 - t66 * t180;
+    let t182 = -t43 + t176;
+    jacobian[1][0][11] = t66 * t182 - t36 * t181;
+    jacobian[1][1][11] = t36 * t180 - t52 * t182;
+    let t183 = -t88 + t174;
+    let t184 = -t89 + t175;
+    jacobian[1][2][10] = t52 * t184 - t66 * t183;
+    let t185 = -t40 + t176;
+    jacobian[1][0][10] = t66 * t185 - t36 * t184;
+    jacobian[1][1][10] = t36 * t183 - t52 * t185;
+    let t186 = -t86 + t174;
+    let t187 = -t87 + t175;
+    jacobian[1][2][9] = t12 * t187 - t14 * t186;
+    let t188 = -t32 + t176;
+    jacobian[1][0][9] = t14 * t188 - t187 * t9;
+    jacobian[1][1][9] = t186 * t9 - t12 * t188;
+    let t189 = -x + t174;
+    jacobian[1][1][3] = t189;
+    let t190 = -y + t175;
+    jacobian[1][0][3] = -t190;
+    jacobian[1][2][4] = c_yaw * t190 - s_yaw * t189;
+    jacobian[1][2][5] = -t189 * t3 - t190 * t2;
+    let t191 = -z + t176;
+    jacobian[1][0][4] = s_yaw * t191;
+    jacobian[1][0][5] = t191 * t3 - s_roll * t190;
+    jacobian[1][1][4] = -c_yaw * t191;
+    jacobian[1][1][5] = s_roll * t189 + t191 * t2;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1147,6 +1147,16 @@ pub fn center_of_mass(
     com_jacobian: &mut [[f64; DOF]; 3],
     com_bias: &mut [f64; 3],
 ) {
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
     let x = q[0];
     let y = q[1];
     let z = q[2];
@@ -1423,70 +1433,16 @@ pub fn center_of_mass(
     let t243 = 50.0 * (0.5 * t35 + t36) + t242;
     let t244 = 0.5 * (t38 * t204 - t54 * t205);
     let t245 = 0.5 * (t42 * t205 - t38 * t203);
+    com_bias[2] = 0.00029761904761904765 * (80.0 * ((t98
+                    + ((0.5 * (t119 - t120)) + (t100 * t215 - t101 * t214)))
+                + (t156 + ((0.5 * (t177 - t178)) + (t158 * t233 - t159 * t232))))
+            + 50.0 * ((t123 + ((0.5 * (t143 - t144)) + (t124 * t218 - t125 * t217)))
+                    + ((t123 + ((t143 - t144) + (t124 * t135 - t125 * t132)))
+                            + ((0.5 * (t57 * t148 - t45 * t149)) + (t145 * t227 - t146 * t226)))
+                    + (t181 + ((0.5 * (t201 - t202)) + (t182 * t236 - t183 * t235)))
+                    + ((t181 + ((t201 - t202) + (t182 * t193 - t183 * t190)))
+                            + ((0.5 * (t54 * t206 - t42 * t207)) + (t203 * t245 - t204 * t244)))));
     let t246 = 0.5 * (t54 * t203 - t42 * t204);
-    let t247 = 3000.0 * x + t211 + t229 + t221 + t239;
-    let t248 = 3000.0 * y + t212 + t230 + t223 + t241;
-    let t249 = 3000.0 * z + t213 + t231 + t225 + t243;
-    let t250 = -3360.0 * x + t247;
-    let t251 = -3360.0 * y + t248;
-    let t252 = -3360.0 * z + t249;
-    let t253 = -180.0 * t71 + (t211 + t221);
-    let t254 = -180.0 * t72 + (t212 + t223);
-    let t255 = -180.0 * t17 + (t213 + t225);
-    let t256 = -100.0 * t73 + (t221);
-    let t257 = -100.0 * t74 + (t223);
-    let t258 = -100.0 * t24 + (t225);
-    let t259 = -50.0 * t75 + t220;
-    let t260 = -50.0 * t76 + t222;
-    let t261 = -50.0 * t27 + t224;
-    let t262 = -180.0 * t79 + (t229 + t239);
-    let t263 = -180.0 * t80 + (t230 + t241);
-    let t264 = -180.0 * t29 + (t231 + t243);
-    let t265 = -100.0 * t81 + (t239);
-    let t266 = -100.0 * t82 + (t241);
-    let t267 = -100.0 * t36 + (t243);
-    let t268 = -50.0 * t83 + t238;
-    let t269 = -50.0 * t84 + t240;
-    let t270 = -50.0 * t39 + t242;
-    com[0] = 0.00029761904761904765 * t247;
-    com[1] = 0.00029761904761904765 * t248;
-    com[2] = 0.00029761904761904765 * t249;
-    com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = 0.0;
-    com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = -0.00029761904761904765 * t251;
-    com_jacobian[0][4] = 0.00029761904761904765 * s_yaw * t252;
-    com_jacobian[0][5] = 0.00029761904761904765 * (t252 * t2 - s_roll * t251);
-    com_jacobian[0][6] = 0.00029761904761904765 * (t12 * t255 - t254 * t7);
-    com_jacobian[0][7] = 0.00029761904761904765 * (t61 * t258 - t21 * t257);
-    com_jacobian[0][8] = 0.00029761904761904765 * (t61 * t261 - t21 * t260);
-    com_jacobian[0][9] = 0.00029761904761904765 * (t12 * t264 - t263 * t7);
-    com_jacobian[0][10] = 0.00029761904761904765 * (t58 * t267 - t33 * t266);
-    com_jacobian[0][11] = 0.00029761904761904765 * (t58 * t270 - t33 * t269);
-    com_jacobian[1][0] = 0.0;
-    com_jacobian[1][1] = 1.0;
-    com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = 0.00029761904761904765 * t250;
-    com_jacobian[1][4] = -0.00029761904761904765 * c_yaw * t252;
-    com_jacobian[1][5] = 0.00029761904761904765 * (s_roll * t250 + t252 * t3);
-    com_jacobian[1][6] = 0.00029761904761904765 * (t253 * t7 - t10 * t255);
-    com_jacobian[1][7] = 0.00029761904761904765 * (t21 * t256 - t49 * t258);
-    com_jacobian[1][8] = 0.00029761904761904765 * (t21 * t259 - t49 * t261);
-    com_jacobian[1][9] = 0.00029761904761904765 * (t262 * t7 - t10 * t264);
-    com_jacobian[1][10] = 0.00029761904761904765 * (t33 * t265 - t46 * t267);
-    com_jacobian[1][11] = 0.00029761904761904765 * (t33 * t268 - t46 * t270);
-    com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = 0.0;
-    com_jacobian[2][2] = 1.0;
-    com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = 0.00029761904761904765 * (c_yaw * t251 - s_yaw * t250);
-    com_jacobian[2][5] = 0.00029761904761904765 * (-t250 * t2 - t251 * t3);
-    com_jacobian[2][6] = 0.00029761904761904765 * (t10 * t254 - t12 * t253);
-    com_jacobian[2][7] = 0.00029761904761904765 * (t49 * t257 - t61 * t256);
-    com_jacobian[2][8] = 0.00029761904761904765 * (t49 * t260 - t61 * t259);
-    com_jacobian[2][9] = 0.00029761904761904765 * (t10 * t263 - t12 * t262);
-    com_jacobian[2][10] = 0.00029761904761904765 * (t46 * t266 - t58 * t265);
-    com_jacobian[2][11] = 0.00029761904761904765 * (t46 * t269 - t58 * t268);
     com_bias[0] = 0.00029761904761904765 * (80.0 * ((t96
                     + ((0.5 * (t115 - t116)) + (t101 * t216 - t102 * t215)))
                 + (t154 + ((0.5 * (t173 - t174)) + (t159 * t234 - t160 * t233))))
@@ -1505,15 +1461,59 @@ pub fn center_of_mass(
                     + (t180 + ((0.5 * (t199 - t200)) + (t184 * t235 - t182 * t237)))
                     + ((t180 + ((t199 - t200) + (t184 * t190 - t182 * t196)))
                             + ((0.5 * (t42 * t208 - t38 * t206)) + (t205 * t244 - t203 * t246)))));
-    com_bias[2] = 0.00029761904761904765 * (80.0 * ((t98
-                    + ((0.5 * (t119 - t120)) + (t100 * t215 - t101 * t214)))
-                + (t156 + ((0.5 * (t177 - t178)) + (t158 * t233 - t159 * t232))))
-            + 50.0 * ((t123 + ((0.5 * (t143 - t144)) + (t124 * t218 - t125 * t217)))
-                    + ((t123 + ((t143 - t144) + (t124 * t135 - t125 * t132)))
-                            + ((0.5 * (t57 * t148 - t45 * t149)) + (t145 * t227 - t146 * t226)))
-                    + (t181 + ((0.5 * (t201 - t202)) + (t182 * t236 - t183 * t235)))
-                    + ((t181 + ((t201 - t202) + (t182 * t193 - t183 * t190)))
-                            + ((0.5 * (t54 * t206 - t42 * t207)) + (t203 * t245 - t204 * t244)))));
+    let t247 = 3000.0 * x + t211 + t229 + t221 + t239;
+    com[0] = 0.00029761904761904765 * t247;
+    let t248 = 3000.0 * y + t212 + t230 + t223 + t241;
+    com[1] = 0.00029761904761904765 * t248;
+    let t249 = 3000.0 * z + t213 + t231 + t225 + t243;
+    com[2] = 0.00029761904761904765 * t249;
+    let t250 = -3360.0 * x + t247;
+    com_jacobian[1][3] = 0.00029761904761904765 * t250;
+    let t251 = -3360.0 * y + t248;
+    com_jacobian[0][3] = -0.00029761904761904765 * t251;
+    com_jacobian[2][4] = 0.00029761904761904765 * (c_yaw * t251 - s_yaw * t250);
+    com_jacobian[2][5] = 0.00029761904761904765 * (-t250 * t2 - t251 * t3);
+    let t252 = -3360.0 * z + t249;
+    com_jacobian[0][4] = 0.00029761904761904765 * s_yaw * t252;
+    com_jacobian[0][5] = 0.00029761904761904765 * (t252 * t2 - s_roll * t251);
+    com_jacobian[1][4] = -0.00029761904761904765 * c_yaw * t252;
+    com_jacobian[1][5] = 0.00029761904761904765 * (s_roll * t250 + t252 * t3);
+    let t253 = -180.0 * t71 + (t211 + t221);
+    let t254 = -180.0 * t72 + (t212 + t223);
+    com_jacobian[2][6] = 0.00029761904761904765 * (t10 * t254 - t12 * t253);
+    let t255 = -180.0 * t17 + (t213 + t225);
+    com_jacobian[0][6] = 0.00029761904761904765 * (t12 * t255 - t254 * t7);
+    com_jacobian[1][6] = 0.00029761904761904765 * (t253 * t7 - t10 * t255);
+    let t256 = -100.0 * t73 + (t221);
+    let t257 = -100.0 * t74 + (t223);
+    com_jacobian[2][7] = 0.00029761904761904765 * (t49 * t257 - t61 * t256);
+    let t258 = -100.0 * t24 + (t225);
+    com_jacobian[0][7] = 0.00029761904761904765 * (t61 * t258 - t21 * t257);
+    com_jacobian[1][7] = 0.00029761904761904765 * (t21 * t256 - t49 * t258);
+    let t259 = -50.0 * t75 + t220;
+    let t260 = -50.0 * t76 + t222;
+    com_jacobian[2][8] = 0.00029761904761904765 * (t49 * t260 - t61 * t259);
+    let t261 = -50.0 * t27 + t224;
+    com_jacobian[0][8] = 0.00029761904761904765 * (t61 * t261 - t21 * t260);
+    com_jacobian[1][8] = 0.00029761904761904765 * (t21 * t259 - t49 * t261);
+    let t262 = -180.0 * t79 + (t229 + t239);
+    let t263 = -180.0 * t80 + (t230 + t241);
+    com_jacobian[2][9] = 0.00029761904761904765 * (t10 * t263 - t12 * t262);
+    let t264 = -180.0 * t29 + (t231 + t243);
+    com_jacobian[0][9] = 0.00029761904761904765 * (t12 * t264 - t263 * t7);
+    com_jacobian[1][9] = 0.00029761904761904765 * (t262 * t7 - t10 * t264);
+    let t265 = -100.0 * t81 + (t239);
+    let t266 = -100.0 * t82 + (t241);
+    com_jacobian[2][10] = 0.00029761904761904765 * (t46 * t266 - t58 * t265);
+    let t267 = -100.0 * t36 + (t243);
+    com_jacobian[0][10] = 0.00029761904761904765 * (t58 * t267 - t33 * t266);
+    com_jacobian[1][10] = 0.00029761904761904765 * (t33 * t265 - t46 * t267);
+    let t268 = -50.0 * t83 + t238;
+    let t269 = -50.0 * t84 + t240;
+    com_jacobian[2][11] = 0.00029761904761904765 * (t46 * t269 - t58 * t268);
+    let t270 = -50.0 * t39 + t242;
+    com_jacobian[0][11] = 0.00029761904761904765 * (t58 * t270 - t33 * t269);
+    com_jacobian[1][11] = 0.00029761904761904765 * (t33 * t268 - t46 * t270);
 }
 
 /// Total mass of the platform and every link, kg.

@@ -30,7 +30,12 @@ const FAMILY: [(usize, usize); 9] = [
     (4, 6),
 ];
 
+/// Real robots' models beside the family: rows of the table, kept out of the growth fits.
+const REAL: [&str; 1] = ["models/trio_platform.toml"];
+
 struct Member {
+    /// Whether it is of the family (fitted), or a real robot's model.
+    family: bool,
     name: String,
     dof: usize,
     generator: Duration,
@@ -53,10 +58,13 @@ fn main() -> ExitCode {
 }
 
 fn run(root: &Path) -> Result<()> {
-    let members: Vec<Member> = FAMILY
+    let mut members: Vec<Member> = FAMILY
         .iter()
         .map(|&(a, l)| measure(a, l))
         .collect::<Result<_>>()?;
+    for file in REAL {
+        members.push(measure_file(root, file)?);
+    }
     let ours = evaluate_ours(root, &members)?;
     let pinocchio = evaluate_pinocchio(root, &members)?;
     let report = report(&members, &ours, pinocchio.as_deref());
@@ -68,10 +76,26 @@ fn run(root: &Path) -> Result<()> {
 
 fn measure(arms: usize, links: usize) -> Result<Member> {
     let text = model_text(arms, links);
+    measured(true, || codegen::generate(&text, "family.toml"))
+}
+
+/// A real robot's model file (its URDF files found beside it).
+fn measure_file(root: &Path, file: &str) -> Result<Member> {
+    let path = root.join(file);
+    let text = std::fs::read_to_string(&path)?;
+    let dir = path.parent().unwrap_or(root).to_path_buf();
+    measured(false, || codegen::generate_in(&text, file, &dir))
+}
+
+/// The median of five generations (timed in-process) and what the model is.
+fn measured(
+    family: bool,
+    generate: impl Fn() -> Result<codegen::Generated, codegen::Error>,
+) -> Result<Member> {
     let mut runs = Vec::new();
     for _ in 0..5 {
         let start = Instant::now();
-        let generated = codegen::generate(&text, "family.toml")?;
+        let generated = generate()?;
         runs.push((start.elapsed(), generated));
     }
     runs.sort_by_key(|r| r.0);
@@ -83,6 +107,7 @@ fn measure(arms: usize, links: usize) -> Result<Member> {
         generator.as_secs_f64() * 1e3
     );
     Ok(Member {
+        family,
         name: generated.model.name.clone(),
         dof: generated.model.dof(),
         generator,
@@ -194,13 +219,18 @@ fn report(
     pinocchio: Option<&[(String, f64)]>,
 ) -> String {
     let mut out = String::from(
-        "# Scaling study\n\nMade by `cargo xtask scaling` (after `cargo xtask bench`, which builds Pinocchio's side); do not edit by hand.\n\nThe family: the paper's platform, suspension and road inputs carrying `arms` arms of `links` revolute links each\n(waist about z, shoulder and elbow about y, then wrist joints alternating x and y); `N = 6 + arms × links`.\nGenerator time is in-process, release build, median of five runs. Operation counts are additions, multiplications and\ndivisions of the generated functions (parameters as run-time fields). Evaluation times are medians per call on one\ncore, both sides compiled for this CPU; Pinocchio's base is a chain of six joints (our coordinates).\n\n",
+        "# Scaling study\n\nMade by `cargo xtask scaling` (after `cargo xtask bench`, which builds Pinocchio's side); do not edit by hand.\n\nThe family: the paper's platform, suspension and road inputs carrying `arms` arms of `links` revolute links each\n(waist about z, shoulder and elbow about y, then wrist joints alternating x and y); `N = 6 + arms × links`. The last\nrow, in bold, is a real model beside the family (not in the fits): `models/trio_platform.toml`, a UR5, a Kinova Jaco 2\nand an xArm7 from their vendors' URDF files on the paper's kind of platform.\nGenerator time is in-process, release build, median of five runs. Operation counts are additions, multiplications and\ndivisions of the generated functions (parameters as run-time fields). Evaluation times are medians per call on one\ncore, both sides compiled for this CPU; Pinocchio's base is a chain of six joints (our coordinates).\n\n",
     );
     out.push_str("| model | N | generator (ms) | parse / kinematics / derivation / emission / formatting (ms) | ops H | ops C | ops G | ops H+C+G fused | ops forward dyn. | H+C+G (ns) | Pinocchio crba+nle (ns) | ratio | forward dyn. (ns) | Pinocchio aba (ns) | ratio |\n");
     out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     for m in members {
         let fused = lookup(ours, &format!("{}/h_c_g_fused", m.name)).unwrap_or(f64::NAN);
+        let name = if m.family {
+            m.name.clone()
+        } else {
+            format!("**{}** (URDF)", m.name)
+        };
         let fd = lookup(ours, &format!("{}/forward_dynamics", m.name)).unwrap_or(f64::NAN);
         let (pc, pa) = match pinocchio {
             Some(p) => (
@@ -212,7 +242,7 @@ fn report(
         let _ = writeln!(
             out,
             "| {} | {} | {:.1} | {:.1} / {:.1} / {:.1} / {:.1} / {:.1} | {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.0} | {:.2} |",
-            m.name,
+            name,
             m.dof,
             ms(m.generator),
             ms(m.stages.parse),
@@ -237,6 +267,7 @@ fn report(
         exponent(
             &members
                 .iter()
+                .filter(|m| m.family)
                 .map(|m| (m.dof as f64, f(m)))
                 .collect::<Vec<_>>(),
         )
@@ -270,6 +301,7 @@ fn plot(
     let points = |f: &dyn Fn(&Member) -> f64| {
         members
             .iter()
+            .filter(|m| m.family)
             .map(|m| ((m.dof as f64).log10(), f(m).log10()))
             .collect::<Vec<_>>()
     };
