@@ -194,30 +194,33 @@ int main(int argc, char** argv) {
     computeABADerivatives(model, data, q[i % states], v[i % states], tau[i % states]);
     sink += data.ddq_dq(0, 0) + data.ddq_dv(0, 0) + data.Minv(0, 0);
   }));
-  Data::Matrix6x J = Data::Matrix6x::Zero(6, model.nv);
-  report("frame_poses", median_ns([&](int i) {
-    forwardKinematics(model, data, q[i % states]);
-    updateFramePlacements(model, data);
-    sink += data.oMf[frames.back()].translation()[0];
-  }));
-  report("frame_jacobians", median_ns([&](int i) {
-    for (FrameIndex f : frames) {
-      computeFrameJacobian(model, data, q[i % states], f, LOCAL_WORLD_ALIGNED, J);
-      sink += J(0, 0);
-    }
-  }));
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv);
-  report("frame_kinematics", median_ns([&](int i) {
-    forwardKinematics(model, data, q[i % states], v[i % states], zero);
-    updateFramePlacements(model, data);
-    computeJointJacobians(model, data);
-    for (FrameIndex f : frames) {
-      J.setZero();
-      getFrameJacobian(model, data, f, LOCAL_WORLD_ALIGNED, J);
-      Motion a = getFrameClassicalAcceleration(model, data, f, LOCAL_WORLD_ALIGNED);
-      sink += J(0, 0) + a.linear()[0] + data.oMf[f].translation()[0];
-    }
-  }));
+  // The frame rows need a frame (the scaling study's family has none).
+  if (!frames.empty()) {
+    Data::Matrix6x J = Data::Matrix6x::Zero(6, model.nv);
+    report("frame_poses", median_ns([&](int i) {
+      forwardKinematics(model, data, q[i % states]);
+      updateFramePlacements(model, data);
+      sink += data.oMf[frames.back()].translation()[0];
+    }));
+    report("frame_jacobians", median_ns([&](int i) {
+      for (FrameIndex f : frames) {
+        computeFrameJacobian(model, data, q[i % states], f, LOCAL_WORLD_ALIGNED, J);
+        sink += J(0, 0);
+      }
+    }));
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv);
+    report("frame_kinematics", median_ns([&](int i) {
+      forwardKinematics(model, data, q[i % states], v[i % states], zero);
+      updateFramePlacements(model, data);
+      computeJointJacobians(model, data);
+      for (FrameIndex f : frames) {
+        J.setZero();
+        getFrameJacobian(model, data, f, LOCAL_WORLD_ALIGNED, J);
+        Motion a = getFrameClassicalAcceleration(model, data, f, LOCAL_WORLD_ALIGNED);
+        sink += J(0, 0) + a.linear()[0] + data.oMf[f].translation()[0];
+      }
+    }));
+  }
   report("regressor", median_ns([&](int i) {
     computeJointTorqueRegressor(model, data, q[i % states], v[i % states], a[i % states]);
     sink += data.jointTorqueRegressor(0, 0);

@@ -137,7 +137,7 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
     )?;
     // The family's modules call the same libm functions as the generated crate's `math`.
     let mut main = String::from(
-        "#[allow(dead_code)]\nmod trig {\n    pub fn sin(x: f64) -> f64 { libm::sin(x) }\n    pub fn cos(x: f64) -> f64 { libm::cos(x) }\n    pub fn sincos(x: f64) -> (f64, f64) { libm::sincos(x) }\n}\n",
+        "#[allow(dead_code)]\nmod trig {\n    pub fn sin(x: f64) -> f64 { libm::sin(x) }\n    pub fn cos(x: f64) -> f64 { libm::cos(x) }\n    pub fn sincos(x: f64) -> (f64, f64) { libm::sincos(x) }\n    pub fn tanh(x: f64) -> f64 { libm::tanh(x) }\n}\n",
     );
     main.push_str(TIMING);
     let mut calls = String::new();
