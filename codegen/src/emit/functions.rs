@@ -592,7 +592,7 @@ impl Context<'_> {
         let body = super::scopes::bounded(body);
         render(&mut out, &body, 1);
         out.push_str("}\n");
-        let ops = count_ops(&out[start..]);
+        let ops = count_ops(&out[start..], self.coordinates.len());
         (out, ops)
     }
 
@@ -734,41 +734,30 @@ impl Context<'_> {
             .chain(schedule.deferred.iter().cloned());
         code.extend(lines.map(Statement::Line));
         let mut arguments = vec!["qdd: &mut [f64; DOF]".to_string()];
-        let matrix_solve = |out: &str,
-                            column: &dyn Fn(usize) -> Vec<Option<String>>,
-                            negate: bool,
-                            code: &mut Vec<Statement>| {
-            let sign = if negate { "-" } else { "" };
-            for j in 0..n {
-                let b = column(j);
-                let zeros: Vec<usize> = if b.iter().all(Option::is_none) {
-                    (0..n).collect()
-                } else {
-                    let solved = factors.solve(&b, |i, x| format!("{out}[{i}][{j}] = {sign}{x};"));
-                    code.push(Statement::Block(solved.code));
-                    solved.zeros
-                };
-                for i in zeros {
-                    code.push(Statement::Line(format!("{out}[{i}][{j}] = 0.0;")));
-                }
-            }
-        };
+        // Each matrix is written with its right-hand sides, then solved in place row by row
+        // (`solve_rows`): vector instructions over the columns.
         for (name, rows) in partials {
             arguments.push(format!("{name}: &mut [[f64; DOF]; DOF]"));
-            let column = |j: usize| -> Vec<Option<String>> {
-                rows.iter()
-                    .map(|row| (!self.arena.is_zero(row[j])).then(|| schedule.expr(self, row[j])))
-                    .collect()
-            };
-            matrix_solve(name, &column, true, &mut code);
+            for (i, row) in rows.iter().enumerate() {
+                for (j, &entry) in row.iter().enumerate() {
+                    let value = if self.arena.is_zero(entry) {
+                        "0.0".to_string()
+                    } else {
+                        format!("-({})", schedule.expr(self, entry))
+                    };
+                    code.push(Statement::Line(format!("{name}[{i}][{j}] = {value};")));
+                }
+            }
+            code.extend(factors.solve_rows(name));
         }
         arguments.push(format!("{inverse}: &mut [[f64; DOF]; DOF]"));
-        let unit = |j: usize| -> Vec<Option<String>> {
-            (0..n)
-                .map(|i| (i == j).then(|| "1.0".to_string()))
-                .collect()
-        };
-        matrix_solve(inverse, &unit, false, &mut code);
+        for i in 0..n {
+            for j in 0..n {
+                let value = if i == j { "1.0" } else { "0.0" };
+                code.push(Statement::Line(format!("{inverse}[{i}][{j}] = {value};")));
+            }
+        }
+        code.extend(factors.solve_rows(inverse));
         Written {
             arguments,
             returns: false,

@@ -15,8 +15,6 @@ pub(super) const WIDTH: usize = 100;
 pub(super) enum Statement {
     /// A statement on one (logical) line, broken by [`render`] when it is too long.
     Line(String),
-    /// `{ ... }`: a scope of its own, so the names inside can be reused by the next block.
-    Block(Vec<Statement>),
     /// `let (a, mut b) = { ...; (a, b) };`: statements in a scope of their own that hand the
     /// names `outputs` (with whether each is mutable after) to the statements after it.
     Scope {
@@ -30,13 +28,6 @@ pub(super) fn render(out: &mut String, statements: &[Statement], indent: usize) 
     for statement in statements {
         match statement {
             Statement::Line(line) => write_line(out, line, indent),
-            Statement::Block(inner) => {
-                push_indent(out, indent);
-                out.push_str("{\n");
-                render(out, inner, indent + 1);
-                push_indent(out, indent);
-                out.push_str("}\n");
-            }
             Statement::Scope { outputs, body } => render_scope(out, outputs, body, indent),
         }
     }
@@ -258,10 +249,22 @@ fn split_at_operators(line: &str) -> Vec<&str> {
 /// `*` and `/` (spaced; unary minus never is), compound assignment, and sine or cosine (two
 /// for a `sincos`). Comment lines are skipped. Counting what is written keeps the counts true
 /// to the code whatever the emitter shares, folds or rewrites.
-pub(super) fn count_ops(code: &str) -> OpCount {
+/// The arithmetic of `code`; a one-line loop over the `DOF` columns (`for j in 0..DOF { ... }`)
+/// counts `dof` times.
+pub(super) fn count_ops(code: &str, dof: usize) -> OpCount {
     let mut ops = OpCount::default();
     for line in code.lines().map(str::trim) {
         if line.starts_with("//") {
+            continue;
+        }
+        if line.starts_with("for j in 0..DOF {") {
+            let body = count_ops(line.trim_start_matches("for j in 0..DOF {"), dof);
+            for _ in 0..dof {
+                ops.add += body.add;
+                ops.mul += body.mul;
+                ops.div += body.div;
+                ops.trig += body.trig;
+            }
             continue;
         }
         let bytes = line.as_bytes();

@@ -6,8 +6,8 @@
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Operation counts:
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
-//   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
-// Content sha256: d62476c4ebd6a175a728579aa90fa59155ec00660722df7566e10e1ba2355a27
+//   forward_dynamics_derivatives    26 add    53 mul   2 div   2 sin/cos
+// Content sha256: e9fc09f6f276d7cde0263451079b70ba3e7d6b2b6c3171b1e3b202b46587882f
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -105,41 +105,28 @@ pub fn forward_dynamics_derivatives(
     let t6 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
     let t7 = -t6;
     dqdd_dq[0][0] = 0.0;
+    dqdd_dq[0][1] = -((-(t5 + p.cart_theta_com_z * cart_theta_ddot) * t3 + t7 * t2)
+            + ((-p.cart_theta_com_z * t0 + t6) * t2 + t5 * t3));
     dqdd_dq[1][0] = 0.0;
-    {
-        let mut x_0 = (-(t5 + p.cart_theta_com_z * cart_theta_ddot) * t3 + t7 * t2)
-            + ((-p.cart_theta_com_z * t0 + t6) * t2 + t5 * t3);
-        let mut x_1 = t7 * t4;
-        x_0 -= l_1_0 * x_1;
-        x_0 *= inv_d_0;
-        x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
-        dqdd_dq[0][1] = -x_0;
-        dqdd_dq[1][1] = -x_1;
-    }
+    dqdd_dq[1][1] = -(t7 * t4);
+    for j in 0..DOF { dqdd_dq[0][j] -= l_1_0 * dqdd_dq[1][j]; }
+    for j in 0..DOF { dqdd_dq[0][j] *= inv_d_0; }
+    for j in 0..DOF { dqdd_dq[1][j] *= inv_d_1; }
+    for j in 0..DOF { dqdd_dq[1][j] -= l_1_0 * dqdd_dq[0][j]; }
     dqdd_dqd[0][0] = 0.0;
+    dqdd_dqd[0][1] = -(-2.0 * cart_theta_dot * s_cart_theta * t4);
     dqdd_dqd[1][0] = 0.0;
-    {
-        let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * t4;
-        x_0 *= inv_d_0;
-        let x_1 = -l_1_0 * x_0;
-        dqdd_dqd[0][1] = -x_0;
-        dqdd_dqd[1][1] = -x_1;
-    }
-    {
-        let mut x_0 = 1.0;
-        x_0 *= inv_d_0;
-        let x_1 = -l_1_0 * x_0;
-        dqdd_dtau[0][0] = x_0;
-        dqdd_dtau[1][0] = x_1;
-    }
-    {
-        let mut x_1 = 1.0;
-        let mut x_0 = -l_1_0 * x_1;
-        x_0 *= inv_d_0;
-        x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
-        dqdd_dtau[0][1] = x_0;
-        dqdd_dtau[1][1] = x_1;
-    }
+    dqdd_dqd[1][1] = 0.0;
+    for j in 0..DOF { dqdd_dqd[0][j] -= l_1_0 * dqdd_dqd[1][j]; }
+    for j in 0..DOF { dqdd_dqd[0][j] *= inv_d_0; }
+    for j in 0..DOF { dqdd_dqd[1][j] *= inv_d_1; }
+    for j in 0..DOF { dqdd_dqd[1][j] -= l_1_0 * dqdd_dqd[0][j]; }
+    dqdd_dtau[0][0] = 1.0;
+    dqdd_dtau[0][1] = 0.0;
+    dqdd_dtau[1][0] = 0.0;
+    dqdd_dtau[1][1] = 1.0;
+    for j in 0..DOF { dqdd_dtau[0][j] -= l_1_0 * dqdd_dtau[1][j]; }
+    for j in 0..DOF { dqdd_dtau[0][j] *= inv_d_0; }
+    for j in 0..DOF { dqdd_dtau[1][j] *= inv_d_1; }
+    for j in 0..DOF { dqdd_dtau[1][j] -= l_1_0 * dqdd_dtau[0][j]; }
 }

@@ -6,8 +6,8 @@
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Operation counts:
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
-//   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
-// Content sha256: 9c5490751b66158f3e3412d951756b593d72355af306e96da697793c86670232
+//   forward_dynamics_derivatives    51 add    93 mul   2 div   4 sin/cos
+// Content sha256: 770215a6c10658c56a550fee1119806cb4793f5f12a4a152ee9385e7da71c568
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -151,61 +151,32 @@ pub fn forward_dynamics_derivatives(
     let t18 = c_arm_q2 * t17 - s_arm_q2 * t16;
     let t19 = s_arm_q2 * t17 + c_arm_q2 * t16;
     let t22 = t18 * t8;
-    {
-        let mut x_0 = -t1 * t2 + (-t21 - p.arm_q2_origin_x * (t20 * t5 - t4 * t6));
-        let mut x_1 = -t21;
-        x_0 -= l_1_0 * x_1;
-        x_0 *= inv_d_0;
-        x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
-        dqdd_dq[0][0] = -x_0;
-        dqdd_dq[1][0] = -x_1;
-    }
-    {
-        let mut x_0 = -t22
+    dqdd_dq[0][0] = -(-t1 * t2 + (-t21 - p.arm_q2_origin_x * (t20 * t5 - t4 * t6)));
+    dqdd_dq[0][1] = -(-t22
             - p.arm_q2_origin_x * ((-(t19 - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot)) * t6
                         + t18 * t5)
-                    - ((-t14 + t18) * t5 + (-t19) * t6));
-        let mut x_1 = -t22;
-        x_0 -= l_1_0 * x_1;
-        x_0 *= inv_d_0;
-        x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
-        dqdd_dq[0][1] = -x_0;
-        dqdd_dq[1][1] = -x_1;
-    }
-    {
-        let mut x_0 = t23
-            - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t3 + t9)) * t6);
-        let mut x_1 = t23;
-        x_0 -= l_1_0 * x_1;
-        x_0 *= inv_d_0;
-        x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
-        dqdd_dqd[0][0] = -x_0;
-        dqdd_dqd[1][0] = -x_1;
-    }
-    {
-        let mut x_0 = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t8;
-        x_0 *= inv_d_0;
-        let x_1 = -l_1_0 * x_0;
-        dqdd_dqd[0][1] = -x_0;
-        dqdd_dqd[1][1] = -x_1;
-    }
-    {
-        let mut x_0 = 1.0;
-        x_0 *= inv_d_0;
-        let x_1 = -l_1_0 * x_0;
-        dqdd_dtau[0][0] = x_0;
-        dqdd_dtau[1][0] = x_1;
-    }
-    {
-        let mut x_1 = 1.0;
-        let mut x_0 = -l_1_0 * x_1;
-        x_0 *= inv_d_0;
-        x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
-        dqdd_dtau[0][1] = x_0;
-        dqdd_dtau[1][1] = x_1;
-    }
+                    - ((-t14 + t18) * t5 + (-t19) * t6)));
+    dqdd_dq[1][0] = -(-t21);
+    dqdd_dq[1][1] = -(-t22);
+    for j in 0..DOF { dqdd_dq[0][j] -= l_1_0 * dqdd_dq[1][j]; }
+    for j in 0..DOF { dqdd_dq[0][j] *= inv_d_0; }
+    for j in 0..DOF { dqdd_dq[1][j] *= inv_d_1; }
+    for j in 0..DOF { dqdd_dq[1][j] -= l_1_0 * dqdd_dq[0][j]; }
+    dqdd_dqd[0][0] = -(t23
+            - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t3 + t9)) * t6));
+    dqdd_dqd[0][1] = -(-2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t8);
+    dqdd_dqd[1][0] = -(t23);
+    dqdd_dqd[1][1] = 0.0;
+    for j in 0..DOF { dqdd_dqd[0][j] -= l_1_0 * dqdd_dqd[1][j]; }
+    for j in 0..DOF { dqdd_dqd[0][j] *= inv_d_0; }
+    for j in 0..DOF { dqdd_dqd[1][j] *= inv_d_1; }
+    for j in 0..DOF { dqdd_dqd[1][j] -= l_1_0 * dqdd_dqd[0][j]; }
+    dqdd_dtau[0][0] = 1.0;
+    dqdd_dtau[0][1] = 0.0;
+    dqdd_dtau[1][0] = 0.0;
+    dqdd_dtau[1][1] = 1.0;
+    for j in 0..DOF { dqdd_dtau[0][j] -= l_1_0 * dqdd_dtau[1][j]; }
+    for j in 0..DOF { dqdd_dtau[0][j] *= inv_d_0; }
+    for j in 0..DOF { dqdd_dtau[1][j] *= inv_d_1; }
+    for j in 0..DOF { dqdd_dtau[1][j] -= l_1_0 * dqdd_dtau[0][j]; }
 }

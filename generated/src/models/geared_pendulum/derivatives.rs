@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives     9 add    15 mul   0 div   3 sin/cos
 //   forward_dynamics_derivatives     7 add    16 mul   1 div   3 sin/cos
-// Content sha256: f6967f4c27f52076b88767a0cd662b387725b131c36aae38365c26f150c3e5f2
+// Content sha256: 72be00d8cb627d8e6b9e06c6d2fb260b3d37e07e891809de38c50a101e71e461
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -70,19 +70,10 @@ pub fn forward_dynamics_derivatives(
         - p.gravity_z * c_arm_q * t0 + tau_arm_q;
     x_0 *= inv_d_0;
     qdd[0] = x_0;
-    {
-        let mut x_0 = -p.gravity_z * s_arm_q * t0;
-        x_0 *= inv_d_0;
-        dqdd_dq[0][0] = -x_0;
-    }
-    {
-        let mut x_0 = p.arm_q_damping + 20.0 * p.arm_q_friction * (-t1 * t1 + 1.0);
-        x_0 *= inv_d_0;
-        dqdd_dqd[0][0] = -x_0;
-    }
-    {
-        let mut x_0 = 1.0;
-        x_0 *= inv_d_0;
-        dqdd_dtau[0][0] = x_0;
-    }
+    dqdd_dq[0][0] = -(-p.gravity_z * s_arm_q * t0);
+    for j in 0..DOF { dqdd_dq[0][j] *= inv_d_0; }
+    dqdd_dqd[0][0] = -(p.arm_q_damping + 20.0 * p.arm_q_friction * (-t1 * t1 + 1.0));
+    for j in 0..DOF { dqdd_dqd[0][j] *= inv_d_0; }
+    dqdd_dtau[0][0] = 1.0;
+    for j in 0..DOF { dqdd_dtau[0][j] *= inv_d_0; }
 }
