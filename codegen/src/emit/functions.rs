@@ -576,6 +576,11 @@ impl Context<'_> {
         if args.len() > 7 {
             out.push_str("#[allow(clippy::too_many_arguments)]\n");
         }
+        // A row operation of a solve reads one row of a matrix while it writes another: it
+        // indexes both by `j`, which an iterator over one of them could not.
+        if body_has_row_loops(&body) {
+            out.push_str("#[allow(clippy::needless_range_loop)]\n");
+        }
         let ret = if returns { " -> f64" } else { "" };
         let one_line = format!("pub fn {}({}){ret} {{", spec.name, args.join(", "));
         if one_line.len() <= WIDTH {
@@ -764,6 +769,14 @@ impl Context<'_> {
             code,
         }
     }
+}
+
+/// Whether a body has a solve's row operations (`for j in 0..DOF { ... }`).
+fn body_has_row_loops(body: &[Statement]) -> bool {
+    body.iter().any(|s| match s {
+        Statement::Line(line) => line.starts_with("for j in 0..DOF {"),
+        Statement::Scope { body, .. } => body_has_row_loops(body),
+    })
 }
 
 /// Whether `value` is a plain name (a temporary or an input), cheap to write twice.

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    26 add    53 mul   2 div   2 sin/cos
-// Content sha256: e9fc09f6f276d7cde0263451079b70ba3e7d6b2b6c3171b1e3b202b46587882f
+// Content sha256: 2ffbe63194854552f39eb4825bf5100c1fb1d8bdded4d4c706f41043e500318d
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -62,6 +62,7 @@ pub fn inverse_dynamics_derivatives(
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
 #[inline]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub fn forward_dynamics_derivatives(
     p: &Params,
     q: &[f64; DOF],

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    51 add    93 mul   2 div   4 sin/cos
-// Content sha256: 770215a6c10658c56a550fee1119806cb4793f5f12a4a152ee9385e7da71c568
+// Content sha256: 01ed6d38a965b1db0cf9b360e5206a36a8b7ff81c4c40d6f2ca6d7cb862920e8
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -86,6 +86,7 @@ pub fn inverse_dynamics_derivatives(
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
 #[inline]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub fn forward_dynamics_derivatives(
     p: &Params,
     q: &[f64; DOF],

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives     9 add    15 mul   0 div   3 sin/cos
 //   forward_dynamics_derivatives     7 add    16 mul   1 div   3 sin/cos
-// Content sha256: 72be00d8cb627d8e6b9e06c6d2fb260b3d37e07e891809de38c50a101e71e461
+// Content sha256: 60a67f6171f25dc74d7b6f72e1c70115dfb4ee7fab6eb9bdf05d9391a7c52133
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -46,6 +46,7 @@ pub fn inverse_dynamics_derivatives(
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
 #[inline]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub fn forward_dynamics_derivatives(
     p: &Params,
     q: &[f64; DOF],

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 13374 add 15373 mul  15 div  24 sin/cos
-// Content sha256: 02ff8592048d302fd397fd027af4ab27e620a353d49fdeb5bc819d5990e678bf
+// Content sha256: 22e9ee3629afce3e250b5c8b03bbc735b0fafa6494137e85ac96176db4619a6c
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -5119,6 +5119,7 @@ pub fn inverse_dynamics_derivatives(
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
 #[inline]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub fn forward_dynamics_derivatives(
     p: &Params,
     q: &[f64; DOF],

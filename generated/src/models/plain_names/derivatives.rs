@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 13374 add 15373 mul  15 div  24 sin/cos
-// Content sha256: 00aab6e75a655bae943b650a88770296246659a01b1f41f1d3ffed8e3ccd2fa1
+// Content sha256: ee124bf58a93ad3dc028f25215eefb3f2d77f62d60cb7660fdf79edfd1368222
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -5054,6 +5054,7 @@ pub fn inverse_dynamics_derivatives(
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
 #[inline]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub fn forward_dynamics_derivatives(
     p: &Params,
     q: &[f64; DOF],

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  7620 add  9222 mul  12 div  18 sin/cos
-// Content sha256: b5ac377e56103d5346ac87d3ee25fdf14eff02c339aacdf8ca4fb0df346542a2
+// Content sha256: 99efa225cc50504409b15c49b14423f751595169df44421ef67749073fbc8b2d
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -2673,6 +2673,7 @@ pub fn inverse_dynamics_derivatives(
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
 #[inline]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub fn forward_dynamics_derivatives(
     p: &Params,
     q: &[f64; DOF],

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  7071 add  8049 mul  12 div  18 sin/cos
-// Content sha256: ce1ebdf420ce9550381ce80df53680cfa6f56868ab68708afec375111e4974df
+// Content sha256: 76763e3a10a655e7054a2753c009e67b3ab9210eb317beb09c30f8a481473827
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -2512,6 +2512,7 @@ pub fn inverse_dynamics_derivatives(
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
 #[inline]
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub fn forward_dynamics_derivatives(
     _p: &Params,
     q: &[f64; DOF],
