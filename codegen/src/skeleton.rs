@@ -20,13 +20,16 @@ pub struct Pose {
     pub rotation: Mat3,
 }
 
-/// A named point.
+/// A body's centre of mass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Point {
-    /// What it is (a body's name, a corner's).
+    /// The body's name.
     pub name: String,
     /// Where, inertial frame, m.
     pub at: Vec3,
+    /// The origin of the body's frame (its joint's), which the picture joins it to: the last
+    /// link of a chain has no other point to show where it reaches.
+    pub body_origin: Vec3,
 }
 
 /// One joint of an arm.
@@ -132,6 +135,7 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
             skeleton.centers_of_mass.push(Point {
                 name: "platform".into(),
                 at: base.origin,
+                body_origin: base.origin,
             });
         }
     }
@@ -156,6 +160,7 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
             skeleton.centers_of_mass.push(Point {
                 name: format!("{}_base", arm.name),
                 at: mount.apply(body.com),
+                body_origin: mount.origin,
             });
         }
         let mut poses: Vec<Pose> = Vec::with_capacity(arm.joints.len());
@@ -190,6 +195,7 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
                 skeleton.centers_of_mass.push(Point {
                     name,
                     at: pose.apply(joint.link.com),
+                    body_origin: pose.origin,
                 });
             }
             poses.push(pose);
@@ -219,6 +225,7 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
             skeleton.centers_of_mass.push(Point {
                 name: payload.name.clone(),
                 at: pose.apply(payload.link.com),
+                body_origin: pose.origin,
             });
         }
     }
@@ -376,6 +383,9 @@ link = { mass = 1.0, com = [0.0, 0.0, 0.0], inertia = [[0.1, 0.0, 0.0], [0.0, 0.
         assert!(close(s.joints[1].parent_origin, [0.0, 0.0, 1.0]));
         assert!(close(s.centers_of_mass[0].at, [-0.5, 0.0, 1.0]));
         assert!(close(s.centers_of_mass[1].at, [-1.5, 0.0, 1.0]));
+        // Each centre of mass is joined to its own joint's origin.
+        assert!(close(s.centers_of_mass[0].body_origin, s.joints[0].origin));
+        assert!(close(s.centers_of_mass[1].body_origin, s.joints[1].origin));
         assert!(s.platform.is_none() && s.springs.is_empty() && s.platform_box.is_empty());
     }
 

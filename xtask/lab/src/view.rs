@@ -342,8 +342,11 @@ fn draw_grid<DB: DrawingBackend>(
     while v <= hi.1 {
         let (_, y) = panel.pixel_of((0.0, v));
         area.draw(&PathElement::new(vec![(0, y), (panel.size.0, y)], GRID))?;
-        let text = format!("{nv} {}", metres(sv * v));
-        area.draw(&Text::new(text, (4, y - 14), label.clone()))?;
+        // Not under the panel's title, nor beside the u labels at the bottom.
+        if (44..panel.size.1 - 20).contains(&y) {
+            let text = format!("{nv} {}", metres(sv * v));
+            area.draw(&Text::new(text, (4, y - 14), label.clone()))?;
+        }
         v += step;
     }
     area.draw(&Text::new(
@@ -494,7 +497,12 @@ fn draw_arms<DB: DrawingBackend>(
         ))?;
     }
     for c in &skeleton.centers_of_mass {
-        center_of_mass(area, panel.pixel(c.at))?;
+        let at = panel.pixel(c.at);
+        area.draw(&PathElement::new(
+            vec![panel.pixel(c.body_origin), at],
+            RGBColor(150, 150, 150),
+        ))?;
+        center_of_mass(area, at)?;
     }
     for joint in &skeleton.joints {
         let at = panel.pixel(joint.origin);
