@@ -894,11 +894,13 @@ fn frame_body(
     }
 }
 
-fn mat_vec(m: &Mat3, v: &Vec3) -> Vec3 {
+/// `m v`.
+pub(crate) fn mat_vec(m: &Mat3, v: &Vec3) -> Vec3 {
     std::array::from_fn(|i| (0..3).map(|k| m[i][k] * v[k]).sum())
 }
 
-fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
+/// `a b`.
+pub(crate) fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
 }
 

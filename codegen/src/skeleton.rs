@@ -9,7 +9,7 @@
 //! the platform's orientation is its intrinsic Euler sequence): an independent second reading of
 //! the model, which the tests compare with the generated `frame_poses`.
 
-use crate::model::{Drive, FrameBody, JointKind, Mat3, Model, Vec3};
+use crate::model::{Drive, FrameBody, JointKind, Mat3, Model, Vec3, mat_mul as mul, mat_vec};
 
 /// A pose: origin and axes (column `k` is axis `k`) in the inertial frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -241,7 +241,7 @@ impl Pose {
 
     /// A direction given in this frame's axes, in the inertial frame's.
     pub fn rotate(&self, v: Vec3) -> Vec3 {
-        [0, 1, 2].map(|i| (0..3).map(|k| self.rotation[i][k] * v[k]).sum())
+        mat_vec(&self.rotation, &v)
     }
 
     /// The pose of a frame placed at `child` in this one.
@@ -324,16 +324,6 @@ fn turn(axis: Vec3, angle: f64) -> Mat3 {
         for j in 0..3 {
             let delta = if i == j { 1.0 } else { 0.0 };
             r[i][j] = c * delta + s * skew[i][j] + (1.0 - c) * axis[i] * axis[j];
-        }
-    }
-    r
-}
-
-fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut r = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            r[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
         }
     }
     r

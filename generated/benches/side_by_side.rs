@@ -48,31 +48,14 @@ fn states_of<const N: usize>() -> Vec<([f64; N], [f64; N])> {
 }
 
 fn time_model<M: Linearization<12, 4> + Kinematics<12, 4, 2>>(label: &str) {
+    // The dynamics rows, as for any model; then what only two_puma's table has.
+    time_dynamics::<M, 12, 4>(label);
     let p = M::Params::default();
     // Called through function pointers, as a library's functions are: no call is inlined into
     // its timing loop, so the times do not depend on how the compiler lays out each loop.
     type Matrix = [[f64; 12]; 12];
     type Vector = [f64; 12];
     type Road = [f64; 4];
-    let mass_matrix: fn(&M::Params, &Vector, &mut Matrix) = black_box(M::mass_matrix);
-    let velocity_terms: fn(&M::Params, &Vector, &Vector, &Road, &mut Vector) =
-        black_box(M::velocity_terms);
-    let gravity_terms: fn(&M::Params, &Vector, &Road, &mut Vector) = black_box(M::gravity_terms);
-    #[allow(clippy::type_complexity)]
-    let dynamics_terms: fn(
-        &M::Params,
-        &Vector,
-        &Vector,
-        &Road,
-        &Road,
-        &mut Matrix,
-        &mut Vector,
-        &mut Vector,
-    ) = black_box(M::dynamics_terms);
-    let forward_dynamics: fn(&M::Params, &Vector, &Vector, &Vector, &Road, &Road, &mut Vector) =
-        black_box(M::forward_dynamics);
-    let inverse_dynamics: fn(&M::Params, &Vector, &Vector, &Vector, &Road, &Road, &mut Vector) =
-        black_box(M::inverse_dynamics);
     #[allow(clippy::type_complexity)]
     let inverse_dynamics_derivatives: fn(
         &M::Params,
@@ -127,97 +110,10 @@ fn time_model<M: Linearization<12, 4> + Kinematics<12, 4, 2>>(label: &str) {
     ) = black_box(M::center_of_mass);
     let s = states();
     let (road, rate) = ([0.01, -0.02, 0.015, 0.0], [0.1, 0.2, -0.1, 0.0]);
-    let (mut h, mut c, mut g, mut out) = ([[0.0; 12]; 12], [0.0; 12], [0.0; 12], [0.0; 12]);
+    let mut out = [0.0; 12];
     let (tau, qdd) = ([10.0; 12], [0.5; 12]);
     let (mut d1, mut d2, mut d3) = ([[0.0; 12]; 12], [[0.0; 12]; 12], [[0.0; 12]; 12]);
     let report = |name: &str, ns: f64| println!("{label}/{name} {ns:.1}");
-    report(
-        "mass_matrix",
-        median_ns(|i| {
-            mass_matrix(black_box(&p), black_box(&s[i % STATES].0), &mut h);
-            black_box(&h);
-        }),
-    );
-    report(
-        "c_plus_g",
-        median_ns(|i| {
-            let (q, qd) = &s[i % STATES];
-            velocity_terms(
-                black_box(&p),
-                black_box(q),
-                black_box(qd),
-                black_box(&rate),
-                &mut c,
-            );
-            gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
-            black_box((&c, &g));
-        }),
-    );
-    report(
-        "h_c_g_separately",
-        median_ns(|i| {
-            let (q, qd) = &s[i % STATES];
-            mass_matrix(black_box(&p), black_box(q), &mut h);
-            velocity_terms(
-                black_box(&p),
-                black_box(q),
-                black_box(qd),
-                black_box(&rate),
-                &mut c,
-            );
-            gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
-            black_box((&h, &c, &g));
-        }),
-    );
-    report(
-        "h_c_g_fused",
-        median_ns(|i| {
-            let (q, qd) = &s[i % STATES];
-            dynamics_terms(
-                black_box(&p),
-                black_box(q),
-                black_box(qd),
-                black_box(&road),
-                black_box(&rate),
-                &mut h,
-                &mut c,
-                &mut g,
-            );
-            black_box((&h, &c, &g));
-        }),
-    );
-    report(
-        "forward_dynamics",
-        median_ns(|i| {
-            let (q, qd) = &s[i % STATES];
-            forward_dynamics(
-                black_box(&p),
-                black_box(q),
-                black_box(qd),
-                black_box(&tau),
-                black_box(&road),
-                black_box(&rate),
-                &mut out,
-            );
-            black_box(&out);
-        }),
-    );
-    report(
-        "inverse_dynamics",
-        median_ns(|i| {
-            let (q, qd) = &s[i % STATES];
-            inverse_dynamics(
-                black_box(&p),
-                black_box(q),
-                black_box(qd),
-                black_box(&qdd),
-                black_box(&road),
-                black_box(&rate),
-                &mut out,
-            );
-            black_box(&out);
-        }),
-    );
     report(
         "inverse_dynamics_derivatives",
         median_ns(|i| {
@@ -363,7 +259,7 @@ fn time_constrained() {
     println!("two_puma6/forward_dynamics {free:.1}");
 }
 
-/// The dynamics rows of a model of any size (the trio's): H, C + G, H + C + G fused and in
+/// The dynamics rows of a model of any size (two_puma's, the trio's): H, C + G, H + C + G fused and in
 /// three calls, the forward and the inverse dynamics, printed as `label/function ns`.
 fn time_dynamics<M: Dynamics<N, R>, const N: usize, const R: usize>(label: &str) {
     let p = M::Params::default();

@@ -92,29 +92,13 @@ fn trio_table(
         ("forward dynamics", "forward_dynamics", "aba", "aba"),
         ("inverse dynamics", "inverse_dynamics", "rnea", "rnea"),
     ];
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "
-trio_platform (25 coordinates, UR5 + Jaco + xArm7 from URDF), nanoseconds per call (median)"
-    );
-    let _ = writeln!(
-        out,
-        "{:<20} {:>9} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
-        "ours", "runtime p", "baked", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
-    );
-    for (label, ours_name, pin_name, pin_label) in rows {
-        let runtime = find(ours, &format!("trio_runtime/{ours_name}"))?;
-        let baked = find(ours, &format!("trio_baked/{ours_name}"))?;
-        let (c, f) = (find(chain, pin_name)?, find(free, pin_name)?);
-        let _ = writeln!(
-            out,
-            "{label:<20} {runtime:>9.0} {baked:>9.0} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
-            baked / c,
-            baked / f
-        );
-    }
-    Ok(out)
+    side_by_side(
+        "\ntrio_platform (25 coordinates, UR5 + Jaco + xArm7 from URDF), nanoseconds per call (median)",
+        ("trio_runtime", "trio_baked"),
+        &rows,
+        ours,
+        (chain, free),
+    )
 }
 
 /// The timing named `name` of a benchmark's output.
@@ -439,12 +423,6 @@ fn table(
     chain: &[(String, f64)],
     free: &[(String, f64)],
 ) -> Result<String> {
-    let get = |list: &[(String, f64)], name: &str| {
-        list.iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| *v)
-            .with_context(|| format!("no timing for `{name}`"))
-    };
     // (our row, our function, Pinocchio's function, as the table names it)
     let rows = [
         ("H", "mass_matrix", "crba", "crba"),
@@ -490,17 +468,44 @@ fn table(
             "jacobianCoM",
         ),
     ];
+    let mut out = side_by_side(
+        "two_puma, nanoseconds per call (median), one core",
+        ("runtime", "baked"),
+        &rows,
+        ours,
+        (chain, free),
+    )?;
+    let _ = writeln!(
+        out,
+        "ratio = ours with parameters baked in / Pinocchio; the runtime-parameter column is the same code reading Params"
+    );
+    Ok(out)
+}
+
+/// A benchmark's output: `(name, nanoseconds)` per timing.
+type Timings = [(String, f64)];
+
+/// A table of `rows` (label, our function, Pinocchio's, as the table names it): our timings
+/// with runtime and with baked parameters (`prefixes` of their names) beside Pinocchio's on the
+/// chain and the free-flyer base, with the baked / Pinocchio ratios.
+fn side_by_side(
+    title: &str,
+    prefixes: (&str, &str),
+    rows: &[(&str, &str, &str, &str)],
+    ours: &Timings,
+    (chain, free): (&Timings, &Timings),
+) -> Result<String> {
     let mut out = String::new();
-    let _ = writeln!(out, "two_puma, nanoseconds per call (median), one core");
+    let _ = writeln!(out, "{title}");
     let _ = writeln!(
         out,
         "{:<20} {:>9} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
         "ours", "runtime p", "baked", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
     );
-    for (label, ours_name, pin_name, pin_label) in rows {
-        let runtime = get(ours, &format!("runtime/{ours_name}"))?;
-        let baked = get(ours, &format!("baked/{ours_name}"))?;
-        let (c, f) = (get(chain, pin_name)?, get(free, pin_name)?);
+    for &(label, ours_name, pin_name, pin_label) in rows {
+        let runtime = find(ours, &format!("{}/{ours_name}", prefixes.0))?;
+        let baked = find(ours, &format!("{}/{ours_name}", prefixes.1))?;
+        let (c, f) = (find(chain, pin_name)?, find(free, pin_name)?);
         let _ = writeln!(
             out,
             "{label:<20} {runtime:>9.0} {baked:>9.0} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
@@ -508,9 +513,5 @@ fn table(
             baked / f
         );
     }
-    let _ = writeln!(
-        out,
-        "ratio = ours with parameters baked in / Pinocchio; the runtime-parameter column is the same code reading Params"
-    );
     Ok(out)
 }
