@@ -8,12 +8,11 @@ use anyhow::{Result, anyhow};
 use codegen::model::Vec3;
 use codegen::skeleton::{self, Skeleton};
 use generated::runtime::Road;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plotters::prelude::*;
 
 use crate::glyphs::Glyphs;
 use crate::plot::register_font;
-use crate::run::Report;
+use crate::run::{Report, progress_bar};
 use crate::view::{Scene, View, Window, draw_panel};
 
 /// Time between two frames of the animation, s (25 frames per second of simulated time).
@@ -43,7 +42,11 @@ pub fn animation(
         .map_err(|e| anyhow!("creating {}: {e:?}", path.display()))?;
     let root = Glyphs::new(backend).into_drawing_area();
     let draw = |e: DrawingAreaErrorKind<_>| anyhow!("drawing {}: {e:?}", path.display());
-    let bar = progress_bar(progress, frames.len() as u64);
+    let bar = progress_bar(
+        progress,
+        frames.len() as u64,
+        "{spinner} animating [{bar:40}] {pos}/{len} frames ({eta} left)",
+    );
     for frame in &frames {
         let skeleton = &frame.skeleton;
         root.fill(&WHITE).map_err(draw)?;
@@ -159,22 +162,4 @@ fn windows(frames: &[Frame]) -> Vec<Follow> {
             scale,
         })
         .collect()
-}
-
-fn progress_bar(wanted: bool, len: u64) -> ProgressBar {
-    let interactive = wanted && std::env::var_os("CI").is_none();
-    let bar = ProgressBar::with_draw_target(
-        Some(len),
-        if interactive {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    if let Ok(style) = ProgressStyle::with_template(
-        "{spinner} animating [{bar:40}] {pos}/{len} frames ({eta} left)",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
 }

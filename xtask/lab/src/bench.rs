@@ -116,12 +116,6 @@ fn constrained_table(
     chain: &[(String, f64)],
     free: &[(String, f64)],
 ) -> Result<String> {
-    let get = |list: &[(String, f64)], name: &str| {
-        list.iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| *v)
-            .with_context(|| format!("no timing for `{name}`"))
-    };
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -142,8 +136,8 @@ fn constrained_table(
         ),
     ];
     for (label, name, pin_name, pin_label) in rows {
-        let ns = get(ours, name)?;
-        let (c, f) = (get(chain, pin_name)?, get(free, pin_name)?);
+        let ns = find(ours, name)?;
+        let (c, f) = (find(chain, pin_name)?, find(free, pin_name)?);
         let _ = writeln!(
             out,
             "{label:<20} {ns:>9.0} | {pin_label:<18} chain {c:>7.0} ratio {:>6.3}, free-flyer {f:>7.0} ratio {:>6.3}",

@@ -182,7 +182,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     }
     let mut written: std::io::Result<()> = Ok(());
     let mut index = 0usize;
-    let bar = progress_bar(progress, samples + 1);
+    let bar = progress_bar(progress, samples + 1, SIMULATING);
     // Without a terminal the bar is hidden; a line now and then says the run is alive.
     let quiet_progress = progress && !std::io::stderr().is_terminal();
     let mut reported = 0;
@@ -296,8 +296,9 @@ fn report_progress(wanted: bool, t: f64, duration: f64, reported: &mut u32) {
     }
 }
 
-/// A progress bar on stderr when it is a terminal and not in CI; hidden otherwise.
-fn progress_bar(wanted: bool, len: u64) -> ProgressBar {
+/// A progress bar of `len` steps on stderr when `wanted` and not in CI, hidden otherwise;
+/// `template` is indicatif's (`{bar:40}`, `{pos}`, `{eta}`, ...).
+pub(crate) fn progress_bar(wanted: bool, len: u64, template: &str) -> ProgressBar {
     let interactive = wanted && std::env::var_os("CI").is_none();
     let bar = ProgressBar::with_draw_target(
         Some(len),
@@ -307,13 +308,14 @@ fn progress_bar(wanted: bool, len: u64) -> ProgressBar {
             ProgressDrawTarget::hidden()
         },
     );
-    if let Ok(style) =
-        ProgressStyle::with_template("{spinner} simulating [{bar:40}] {percent}% ({eta} left)")
-    {
+    if let Ok(style) = ProgressStyle::with_template(template) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
 }
+
+/// The template of a simulation's progress bar.
+pub(crate) const SIMULATING: &str = "{spinner} simulating [{bar:40}] {percent}% ({eta} left)";
 
 /// A table of named columns read from a CSV file (a header line of names, then rows of
 /// numbers): a reference run to compare a report with.
