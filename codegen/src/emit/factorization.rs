@@ -159,44 +159,39 @@ impl Factorization {
 
 impl Factorization {
     /// Code that solves `H X = M` for every column of the `DOF`-column matrix `out` at once, in
-    /// place: `out` holds `M` (row `i` is row `i` of every right-hand side) and is overwritten
-    /// with `X`. Each step of the substitutions is one row operation over all columns, a loop
-    /// over `j` that the compiler turns into vector instructions, where one solve per column
-    /// would be scalar code; the columns' own structural zeros are not skipped.
-    pub(super) fn solve_rows(&self, out: &str) -> Vec<Statement> {
+    /// place: `out` holds `M` and is overwritten with `X`. One loop over the columns `j`, its
+    /// body the whole solve of column `j` in locals `x_i`: the compiler runs it on several
+    /// columns at a time in vector registers, each `x_i` loaded and stored once, where a row
+    /// operation per step would load and store two rows. The columns' own structural zeros
+    /// are not skipped.
+    pub(super) fn solve_columns(&self, out: &str) -> Vec<Statement> {
         let n = self.pattern.len();
-        let (l, inv_d) = (|k, i| self.l(k, i), |k| self.inv_d(k));
-        let mut code = Vec::new();
-        let mut row = |target: usize, source: usize, factor: String| {
-            code.push(format!(
-                "for j in 0..DOF {{ {out}[{target}][j] -= {factor} * {out}[{source}][j]; }}"
-            ));
-        };
-        // Lᵀ D L X = M: back through Lᵀ, scale by D⁻¹, forward through L (as [`solve`]).
+        let (x, l, inv_d) = (|i| self.x(i), |k, i| self.l(k, i), |k| self.inv_d(k));
+        let mut body = Vec::new();
+        // Every x_i is scaled by D⁻¹, so every one is mutable.
+        for i in 0..n {
+            body.push(format!("let mut {} = {out}[{i}][j];", x(i)));
+        }
+        // Lᵀ D L x = m: back through Lᵀ, scale by D⁻¹, forward through L (as [`solve`]).
         for k in (0..n).rev() {
             for i in (0..k).rev().filter(|&i| self.pattern[k][i]) {
-                row(i, k, l(k, i));
+                body.push(format!("{} -= {} * {};", x(i), l(k, i), x(k)));
             }
         }
-        let mut scale = Vec::new();
         for k in 0..n {
-            scale.push(format!(
-                "for j in 0..DOF {{ {out}[{k}][j] *= {}; }}",
-                inv_d(k)
-            ));
+            body.push(format!("{} *= {};", x(k), inv_d(k)));
         }
-        code.extend(scale);
-        let mut forward = Vec::new();
         for (k, pattern_row) in self.pattern.iter().enumerate() {
             for i in (0..k).filter(|&i| pattern_row[i]) {
-                forward.push(format!(
-                    "for j in 0..DOF {{ {out}[{k}][j] -= {} * {out}[{i}][j]; }}",
-                    l(k, i)
-                ));
+                body.push(format!("{} -= {} * {};", x(k), l(k, i), x(i)));
             }
         }
-        code.extend(forward);
-        code.into_iter().map(Statement::Line).collect()
+        for i in 0..n {
+            body.push(format!("{out}[{i}][j] = {};", x(i)));
+        }
+        vec![Statement::ColumnLoop(
+            body.into_iter().map(Statement::Line).collect(),
+        )]
     }
 }
 

@@ -576,8 +576,8 @@ impl Context<'_> {
         if args.len() > 7 {
             out.push_str("#[allow(clippy::too_many_arguments)]\n");
         }
-        // A row operation of a solve reads one row of a matrix while it writes another: it
-        // indexes both by `j`, which an iterator over one of them could not.
+        // A solve's loop over the columns reads and writes every row of its matrix at column
+        // `j`, which an iterator over one row could not.
         if body_has_row_loops(&body) {
             out.push_str("#[allow(clippy::needless_range_loop)]\n");
         }
@@ -739,8 +739,8 @@ impl Context<'_> {
             .chain(schedule.deferred.iter().cloned());
         code.extend(lines.map(Statement::Line));
         let mut arguments = vec!["qdd: &mut [f64; DOF]".to_string()];
-        // Each matrix is written with its right-hand sides, then solved in place row by row
-        // (`solve_rows`): vector instructions over the columns.
+        // Each matrix is written with its right-hand sides, then solved in place by a loop
+        // over its columns (`solve_columns`): vector instructions, several columns at a time.
         for (name, rows) in partials {
             arguments.push(format!("{name}: &mut [[f64; DOF]; DOF]"));
             for (i, row) in rows.iter().enumerate() {
@@ -753,7 +753,7 @@ impl Context<'_> {
                     code.push(Statement::Line(format!("{name}[{i}][{j}] = {value};")));
                 }
             }
-            code.extend(factors.solve_rows(name));
+            code.extend(factors.solve_columns(name));
         }
         arguments.push(format!("{inverse}: &mut [[f64; DOF]; DOF]"));
         for i in 0..n {
@@ -762,7 +762,7 @@ impl Context<'_> {
                 code.push(Statement::Line(format!("{inverse}[{i}][{j}] = {value};")));
             }
         }
-        code.extend(factors.solve_rows(inverse));
+        code.extend(factors.solve_columns(inverse));
         Written {
             arguments,
             returns: false,
@@ -771,10 +771,11 @@ impl Context<'_> {
     }
 }
 
-/// Whether a body has a solve's row operations (`for j in 0..DOF { ... }`).
+/// Whether a body has a solve's loop over the columns ([`Statement::ColumnLoop`]).
 fn body_has_row_loops(body: &[Statement]) -> bool {
     body.iter().any(|s| match s {
-        Statement::Line(line) => line.starts_with("for j in 0..DOF {"),
+        Statement::Line(_) => false,
+        Statement::ColumnLoop(_) => true,
         Statement::Scope { body, .. } => body_has_row_loops(body),
     })
 }

@@ -45,6 +45,9 @@ pub(super) const RESERVED: &[&str] = &[
     "sincos",
     "tanh",
     "f64",
+    // The index of a solve's loop over the columns.
+    "j",
+    "DOF",
 ];
 
 /// The names given out in one function.

@@ -133,7 +133,7 @@ pub(super) fn assigned(statement: &Statement) -> Option<String> {
 fn ends_statement(statement: &Statement) -> bool {
     match statement {
         Statement::Line(line) => line.ends_with(';'),
-        Statement::Scope { .. } => true,
+        Statement::Scope { .. } | Statement::ColumnLoop(_) => true,
     }
 }
 
@@ -163,7 +163,7 @@ pub(super) fn defined(statement: &Statement) -> Vec<(String, bool)> {
 pub(super) fn for_each_identifier(statement: &Statement, f: &mut dyn FnMut(&str)) {
     match statement {
         Statement::Line(line) => identifiers(line, f),
-        Statement::Scope { body: inner, .. } => {
+        Statement::Scope { body: inner, .. } | Statement::ColumnLoop(inner) => {
             let own: Vec<String> = inner
                 .iter()
                 .flat_map(|s| defined(s).into_iter().map(|(name, _)| name))

@@ -21,7 +21,12 @@ pub(super) enum Statement {
         outputs: Vec<(String, bool)>,
         body: Vec<Statement>,
     },
+    /// `for j in 0..DOF { ... }`: the body once per column `j`, its locals its own.
+    ColumnLoop(Vec<Statement>),
 }
+
+/// The first line of a [`Statement::ColumnLoop`], by which [`count_ops`] knows one.
+pub(super) const COLUMN_LOOP: &str = "for j in 0..DOF {";
 
 /// Appends `statements` at `indent` levels.
 pub(super) fn render(out: &mut String, statements: &[Statement], indent: usize) {
@@ -29,6 +34,11 @@ pub(super) fn render(out: &mut String, statements: &[Statement], indent: usize) 
         match statement {
             Statement::Line(line) => write_line(out, line, indent),
             Statement::Scope { outputs, body } => render_scope(out, outputs, body, indent),
+            Statement::ColumnLoop(body) => {
+                write_line(out, COLUMN_LOOP, indent);
+                render(out, body, indent + 1);
+                write_line(out, "}", indent);
+            }
         }
     }
 }
@@ -248,54 +258,62 @@ fn split_at_operators(line: &str) -> Vec<&str> {
 /// The operations of code as this module writes it, read off the text: every binary `+`, `-`,
 /// `*` and `/` (spaced; unary minus never is), compound assignment, and sine or cosine (two
 /// for a `sincos`). Comment lines are skipped. Counting what is written keeps the counts true
-/// to the code whatever the emitter shares, folds or rewrites.
-/// The arithmetic of `code`; a one-line loop over the `DOF` columns (`for j in 0..DOF { ... }`)
-/// counts `dof` times.
+/// to the code whatever the emitter shares, folds or rewrites. The body of a loop over the
+/// columns ([`Statement::ColumnLoop`]) counts `dof` times.
 pub(super) fn count_ops(code: &str, dof: usize) -> OpCount {
     let mut ops = OpCount::default();
+    let mut times = 1;
     for line in code.lines().map(str::trim) {
         if line.starts_with("//") {
             continue;
         }
-        if line.starts_with("for j in 0..DOF {") {
-            let body = count_ops(line.trim_start_matches("for j in 0..DOF {"), dof);
-            for _ in 0..dof {
-                ops.add += body.add;
-                ops.mul += body.mul;
-                ops.div += body.div;
-                ops.trig += body.trig;
+        // A column loop holds only single statements, so its first `}` is its end.
+        match line {
+            COLUMN_LOOP => times = dof,
+            "}" if times > 1 => times = 1,
+            _ => {
+                let here = line_ops(line);
+                ops.add += times * here.add;
+                ops.mul += times * here.mul;
+                ops.div += times * here.div;
+                ops.trig += times * here.trig;
             }
+        }
+    }
+    ops
+}
+
+/// The operations of one line (see [`count_ops`]).
+fn line_ops(line: &str) -> OpCount {
+    let mut ops = OpCount::default();
+    let bytes = line.as_bytes();
+    // A continuation line starts with its operator.
+    if bytes.len() > 1 && matches!(bytes[0], b'+' | b'-') && bytes[1] == b' ' {
+        ops.add += 1;
+    }
+    for i in 1..bytes.len().saturating_sub(1) {
+        if bytes[i - 1] != b' ' {
             continue;
         }
-        let bytes = line.as_bytes();
-        // A continuation line starts with its operator.
-        if bytes.len() > 1 && matches!(bytes[0], b'+' | b'-') && bytes[1] == b' ' {
-            ops.add += 1;
+        // ` + `, ` - `, ` * `, ` / ` and the compound ` += `, ` -= `, ` *= `, ` /= `.
+        let after = bytes[i + 1];
+        let next = bytes.get(i + 2).copied();
+        let binary = after == b' ' || (after == b'=' && next == Some(b' '));
+        if !binary {
+            continue;
         }
-        for i in 1..bytes.len().saturating_sub(1) {
-            if bytes[i - 1] != b' ' {
-                continue;
-            }
-            // ` + `, ` - `, ` * `, ` / ` and the compound ` += `, ` -= `, ` *= `, ` /= `.
-            let after = bytes[i + 1];
-            let next = bytes.get(i + 2).copied();
-            let binary = after == b' ' || (after == b'=' && next == Some(b' '));
-            if !binary {
-                continue;
-            }
-            match bytes[i] {
-                b'+' | b'-' => ops.add += 1,
-                b'*' => ops.mul += 1,
-                b'/' => ops.div += 1,
-                _ => {}
-            }
+        match bytes[i] {
+            b'+' | b'-' => ops.add += 1,
+            b'*' => ops.mul += 1,
+            b'/' => ops.div += 1,
+            _ => {}
         }
-        if line.contains("sin") || line.contains("cos") || line.contains("tanh") {
-            ops.trig += 2 * line.matches("sincos(").count()
-                + calls(line, "sin")
-                + calls(line, "cos")
-                + calls(line, "tanh");
-        }
+    }
+    if line.contains("sin") || line.contains("cos") || line.contains("tanh") {
+        ops.trig += 2 * line.matches("sincos(").count()
+            + calls(line, "sin")
+            + calls(line, "cos")
+            + calls(line, "tanh");
     }
     ops
 }

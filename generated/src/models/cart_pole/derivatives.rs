@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    26 add    53 mul   2 div   2 sin/cos
-// Content sha256: 2ffbe63194854552f39eb4825bf5100c1fb1d8bdded4d4c706f41043e500318d
+// Content sha256: 7599b7beeab90c9e593b70304629269bfa7d553649e8972fec1d969c3f686875
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -110,24 +110,42 @@ pub fn forward_dynamics_derivatives(
             + ((-p.cart_theta_com_z * t0 + t6) * t2 + t5 * t3));
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = -(t7 * t4);
-    for j in 0..DOF { dqdd_dq[0][j] -= l_1_0 * dqdd_dq[1][j]; }
-    for j in 0..DOF { dqdd_dq[0][j] *= inv_d_0; }
-    for j in 0..DOF { dqdd_dq[1][j] *= inv_d_1; }
-    for j in 0..DOF { dqdd_dq[1][j] -= l_1_0 * dqdd_dq[0][j]; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dq[0][j];
+        let mut x_1 = dqdd_dq[1][j];
+        x_0 -= l_1_0 * x_1;
+        x_0 *= inv_d_0;
+        x_1 *= inv_d_1;
+        x_1 -= l_1_0 * x_0;
+        dqdd_dq[0][j] = x_0;
+        dqdd_dq[1][j] = x_1;
+    }
     dqdd_dqd[0][0] = 0.0;
     dqdd_dqd[0][1] = -(-2.0 * cart_theta_dot * s_cart_theta * t4);
     dqdd_dqd[1][0] = 0.0;
     dqdd_dqd[1][1] = 0.0;
-    for j in 0..DOF { dqdd_dqd[0][j] -= l_1_0 * dqdd_dqd[1][j]; }
-    for j in 0..DOF { dqdd_dqd[0][j] *= inv_d_0; }
-    for j in 0..DOF { dqdd_dqd[1][j] *= inv_d_1; }
-    for j in 0..DOF { dqdd_dqd[1][j] -= l_1_0 * dqdd_dqd[0][j]; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dqd[0][j];
+        let mut x_1 = dqdd_dqd[1][j];
+        x_0 -= l_1_0 * x_1;
+        x_0 *= inv_d_0;
+        x_1 *= inv_d_1;
+        x_1 -= l_1_0 * x_0;
+        dqdd_dqd[0][j] = x_0;
+        dqdd_dqd[1][j] = x_1;
+    }
     dqdd_dtau[0][0] = 1.0;
     dqdd_dtau[0][1] = 0.0;
     dqdd_dtau[1][0] = 0.0;
     dqdd_dtau[1][1] = 1.0;
-    for j in 0..DOF { dqdd_dtau[0][j] -= l_1_0 * dqdd_dtau[1][j]; }
-    for j in 0..DOF { dqdd_dtau[0][j] *= inv_d_0; }
-    for j in 0..DOF { dqdd_dtau[1][j] *= inv_d_1; }
-    for j in 0..DOF { dqdd_dtau[1][j] -= l_1_0 * dqdd_dtau[0][j]; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dtau[0][j];
+        let mut x_1 = dqdd_dtau[1][j];
+        x_0 -= l_1_0 * x_1;
+        x_0 *= inv_d_0;
+        x_1 *= inv_d_1;
+        x_1 -= l_1_0 * x_0;
+        dqdd_dtau[0][j] = x_0;
+        dqdd_dtau[1][j] = x_1;
+    }
 }

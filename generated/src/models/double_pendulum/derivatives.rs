@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    51 add    93 mul   2 div   4 sin/cos
-// Content sha256: 01ed6d38a965b1db0cf9b360e5206a36a8b7ff81c4c40d6f2ca6d7cb862920e8
+// Content sha256: 5e24506daa204520fd1c9c4a38d9e20cee1365f4bc074c24afa9dd19f6f3dd38
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -159,25 +159,43 @@ pub fn forward_dynamics_derivatives(
                     - ((-t14 + t18) * t5 + (-t19) * t6)));
     dqdd_dq[1][0] = -(-t21);
     dqdd_dq[1][1] = -(-t22);
-    for j in 0..DOF { dqdd_dq[0][j] -= l_1_0 * dqdd_dq[1][j]; }
-    for j in 0..DOF { dqdd_dq[0][j] *= inv_d_0; }
-    for j in 0..DOF { dqdd_dq[1][j] *= inv_d_1; }
-    for j in 0..DOF { dqdd_dq[1][j] -= l_1_0 * dqdd_dq[0][j]; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dq[0][j];
+        let mut x_1 = dqdd_dq[1][j];
+        x_0 -= l_1_0 * x_1;
+        x_0 *= inv_d_0;
+        x_1 *= inv_d_1;
+        x_1 -= l_1_0 * x_0;
+        dqdd_dq[0][j] = x_0;
+        dqdd_dq[1][j] = x_1;
+    }
     dqdd_dqd[0][0] = -(t23
             - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t3 + t9)) * t6));
     dqdd_dqd[0][1] = -(-2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t8);
     dqdd_dqd[1][0] = -(t23);
     dqdd_dqd[1][1] = 0.0;
-    for j in 0..DOF { dqdd_dqd[0][j] -= l_1_0 * dqdd_dqd[1][j]; }
-    for j in 0..DOF { dqdd_dqd[0][j] *= inv_d_0; }
-    for j in 0..DOF { dqdd_dqd[1][j] *= inv_d_1; }
-    for j in 0..DOF { dqdd_dqd[1][j] -= l_1_0 * dqdd_dqd[0][j]; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dqd[0][j];
+        let mut x_1 = dqdd_dqd[1][j];
+        x_0 -= l_1_0 * x_1;
+        x_0 *= inv_d_0;
+        x_1 *= inv_d_1;
+        x_1 -= l_1_0 * x_0;
+        dqdd_dqd[0][j] = x_0;
+        dqdd_dqd[1][j] = x_1;
+    }
     dqdd_dtau[0][0] = 1.0;
     dqdd_dtau[0][1] = 0.0;
     dqdd_dtau[1][0] = 0.0;
     dqdd_dtau[1][1] = 1.0;
-    for j in 0..DOF { dqdd_dtau[0][j] -= l_1_0 * dqdd_dtau[1][j]; }
-    for j in 0..DOF { dqdd_dtau[0][j] *= inv_d_0; }
-    for j in 0..DOF { dqdd_dtau[1][j] *= inv_d_1; }
-    for j in 0..DOF { dqdd_dtau[1][j] -= l_1_0 * dqdd_dtau[0][j]; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dtau[0][j];
+        let mut x_1 = dqdd_dtau[1][j];
+        x_0 -= l_1_0 * x_1;
+        x_0 *= inv_d_0;
+        x_1 *= inv_d_1;
+        x_1 -= l_1_0 * x_0;
+        dqdd_dtau[0][j] = x_0;
+        dqdd_dtau[1][j] = x_1;
+    }
 }

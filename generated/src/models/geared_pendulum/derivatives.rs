@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives     9 add    15 mul   0 div   3 sin/cos
 //   forward_dynamics_derivatives     7 add    16 mul   1 div   3 sin/cos
-// Content sha256: 60a67f6171f25dc74d7b6f72e1c70115dfb4ee7fab6eb9bdf05d9391a7c52133
+// Content sha256: 664d786467ef78ec3e345d9e51bae954c393949219cf21e6d159f66176f5e87a
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -72,9 +72,21 @@ pub fn forward_dynamics_derivatives(
     x_0 *= inv_d_0;
     qdd[0] = x_0;
     dqdd_dq[0][0] = -(-p.gravity_z * s_arm_q * t0);
-    for j in 0..DOF { dqdd_dq[0][j] *= inv_d_0; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dq[0][j];
+        x_0 *= inv_d_0;
+        dqdd_dq[0][j] = x_0;
+    }
     dqdd_dqd[0][0] = -(p.arm_q_damping + 20.0 * p.arm_q_friction * (-t1 * t1 + 1.0));
-    for j in 0..DOF { dqdd_dqd[0][j] *= inv_d_0; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dqd[0][j];
+        x_0 *= inv_d_0;
+        dqdd_dqd[0][j] = x_0;
+    }
     dqdd_dtau[0][0] = 1.0;
-    for j in 0..DOF { dqdd_dtau[0][j] *= inv_d_0; }
+    for j in 0..DOF {
+        let mut x_0 = dqdd_dtau[0][j];
+        x_0 *= inv_d_0;
+        dqdd_dtau[0][j] = x_0;
+    }
 }
