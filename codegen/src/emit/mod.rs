@@ -27,7 +27,7 @@ use quote::quote;
 use crate::expr::{Arena, Symbol};
 use crate::lagrange::Derivation;
 use crate::model::Model;
-use functions::{Part, parts};
+use functions::{FunctionSpec, Part, parts};
 
 /// Operation counts of one generated function: every node is evaluated once.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -98,6 +98,45 @@ pub struct Emitted {
 #[error("cannot emit the model: {0}")]
 pub struct EmitError(String);
 
+/// The text and operation count of each function of `specs`, in their order. The functions
+/// are independent (each reads the shared arena and plans its own schedule), so they are
+/// written on every core: the largest model's emission is most of the generator's time.
+fn emit_all(context: &Context, specs: &[&FunctionSpec]) -> Vec<(String, OpCount)> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = threads.min(specs.len()).max(1);
+    if threads == 1 {
+        return specs.iter().map(|spec| context.function(spec)).collect();
+    }
+    // Each thread takes the next function not yet taken: their sizes differ by a hundredfold.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut done: Vec<(usize, (String, OpCount))> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(spec) = specs.get(i) else {
+                            return mine;
+                        };
+                        mine.push((i, context.function(spec)));
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|worker| match worker.join() {
+                Ok(mine) => mine,
+                // A panic while writing a function is a bug of the generator: pass it on.
+                Err(panic) => std::panic::resume_unwind(panic),
+            })
+            .collect()
+    });
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, text)| text).collect()
+}
+
 /// Where a module comes from, as its banner says.
 #[derive(Clone, Debug)]
 pub struct Origin {
@@ -121,11 +160,16 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
     let mut reports = Vec::new();
     let mut part_files = Vec::new();
     let mut modules = Vec::new();
-    for (part, specs) in parts(derivation) {
+    let parts = parts(derivation);
+    let specs: Vec<&FunctionSpec> = parts.iter().flat_map(|(_, specs)| specs).collect();
+    let mut texts = emit_all(&context, &specs).into_iter();
+    for (part, specs) in &parts {
         let mut functions = String::new();
         let mut part_reports = Vec::new();
-        for spec in &specs {
-            let (text, ops) = context.function(spec);
+        for spec in specs {
+            let Some((text, ops)) = texts.next() else {
+                unreachable!("emit_all returns one text per function")
+            };
             functions.push_str(&text);
             part_reports.push(FunctionReport {
                 name: spec.name,
@@ -135,8 +179,8 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
             });
         }
         let names: Vec<&'static str> = specs.iter().map(|s| s.name).collect();
-        modules.push((part, names));
-        let body = part_body(part, &functions);
+        modules.push((*part, names));
+        let body = part_body(*part, &functions);
         let banner = banner(model, derivation, origin, &part_reports);
         part_files.push(EmittedFile {
             path: format!("{folder}/{}.rs", part.module()),
