@@ -19,6 +19,11 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use codegen::workspace::{self, GENERATED_DIR, REGENERATE};
 
+// The generator builds and drops millions of small vectors and strings (expression nodes,
+// lines of code): with mimalloc it runs in four fifths of the time it takes with the system's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "cargo xtask",

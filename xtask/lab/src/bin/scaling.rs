@@ -17,6 +17,11 @@ use lab::bench::{parse, run_pinned};
 use lab::family::model_text;
 use lab::plot::{Series, line_plot};
 
+// The generator builds and drops millions of small vectors and strings (expression nodes,
+// lines of code): with mimalloc the times measured here are those `cargo xtask gen` has.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// `(arms, links)`, in increasing N.
 const FAMILY: [(usize, usize); 9] = [
     (1, 2),
