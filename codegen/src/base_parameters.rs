@@ -10,8 +10,9 @@
 //! A dropped column is the least-squares combination of the kept ones, so
 //! `Y π = Y_base β` with `β_b = π_b + Σ_d X_bd π_d`. The coefficients `X` depend on the model's
 //! geometry (lengths, axes), which is fixed at its values here: the base parameters are those of
-//! this geometry. Coefficients within 1e-9 of a simple fraction or a 10-digit decimal are written
-//! as that number.
+//! this geometry. The combination comes from the same Gram–Schmidt (a QR factorization of the
+//! kept columns). Coefficients within 1e-9 of a simple fraction or a 10-digit decimal are
+//! written as that number.
 
 use crate::expr::{Arena, Id, Symbol};
 
@@ -78,7 +79,11 @@ pub fn find(
         }
     }
     let largest = w.iter().map(|c| norm(c)).fold(0.0f64, f64::max);
+    // Gram-Schmidt, twice against the basis, keeps the coefficients too: `W_kept = Q R` with
+    // `R` upper triangular, and a dropped column's projection onto `Q`, from which its
+    // least-squares combination of the kept columns is `R⁻¹ Qᵀ w`.
     let mut basis: Vec<Vec<f64>> = Vec::new();
+    let mut r: Vec<Vec<f64>> = Vec::new();
     let (mut kept, mut zero, mut dropped) = (Vec::new(), Vec::new(), Vec::new());
     let (mut smallest_kept, mut largest_dropped) = (f64::INFINITY, 0.0f64);
     for (k, column) in w.iter().enumerate() {
@@ -88,11 +93,13 @@ pub fn find(
             continue;
         }
         let mut residual = column.clone();
+        let mut along = vec![0.0; basis.len()];
         for _ in 0..2 {
-            for b in &basis {
-                let along = dot(&residual, b);
-                for (r, x) in residual.iter_mut().zip(b) {
-                    *r -= along * x;
+            for (b, a) in basis.iter().zip(&mut along) {
+                let c = dot(&residual, b);
+                *a += c;
+                for (x, y) in residual.iter_mut().zip(b) {
+                    *x -= c * y;
                 }
             }
         }
@@ -101,13 +108,15 @@ pub fn find(
             smallest_kept = smallest_kept.min(left);
             let scale = norm(&residual);
             basis.push(residual.iter().map(|x| x / scale).collect());
+            along.push(scale);
+            r.push(along);
             kept.push(k);
         } else {
             largest_dropped = largest_dropped.max(left);
-            dropped.push(k);
+            dropped.push((k, along));
         }
     }
-    let combinations = combine(&w, &kept, &dropped);
+    let combinations = combine(&r, &kept, &dropped);
     BaseParameters {
         kept,
         combinations,
@@ -116,25 +125,28 @@ pub fn find(
     }
 }
 
-/// For each kept column, itself and the dropped columns it absorbs: the least-squares `X` of
-/// `W_dropped = W_kept X`.
-fn combine(w: &[Vec<f64>], kept: &[usize], dropped: &[usize]) -> Vec<Vec<(usize, f64)>> {
+/// For each kept column, itself and the dropped columns it absorbs: the least-squares `x` of
+/// `w_d = W_kept x` for each dropped column, `R x = Qᵀ w_d` solved backwards. `r[j]` is column
+/// `j` of `R` (its entries down to the diagonal); `dropped` holds each dropped column's
+/// `Qᵀ w_d`.
+fn combine(
+    r: &[Vec<f64>],
+    kept: &[usize],
+    dropped: &[(usize, Vec<f64>)],
+) -> Vec<Vec<(usize, f64)>> {
     let mut out: Vec<Vec<(usize, f64)>> = kept.iter().map(|&k| vec![(k, 1.0)]).collect();
-    if kept.is_empty() || dropped.is_empty() {
-        return out;
-    }
-    let rows = w[kept[0]].len();
-    let a = nalgebra::DMatrix::from_fn(rows, kept.len(), |i, j| w[kept[j]][i]);
-    let svd = a.svd(true, true);
-    for &d in dropped {
-        let b = nalgebra::DVector::from_column_slice(&w[d]);
-        let Ok(x) = svd.solve(&b, 1e-12) else {
-            continue;
-        };
+    for (d, along) in dropped {
+        let mut x = along.clone();
+        for j in (0..x.len()).rev() {
+            x[j] /= r[j][j];
+            for i in 0..j {
+                x[i] -= r[j][i] * x[j];
+            }
+        }
         for (j, &coefficient) in x.iter().enumerate() {
             let c = simple(coefficient);
             if c != 0.0 {
-                out[j].push((d, c));
+                out[j].push((*d, c));
             }
         }
     }

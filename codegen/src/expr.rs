@@ -455,7 +455,9 @@ impl Arena {
                     coefficient,
                     factors,
                 } => factors.iter().fold(value(*coefficient), |acc, &(f, e)| {
-                    acc * values[f.index()].powi(e)
+                    // Nearly every exponent is 1; `powi` is a call.
+                    let x = values[f.index()];
+                    acc * if e == 1 { x } else { x.powi(e) }
                 }),
                 Node::Sin(a) => values[a.index()].sin(),
                 Node::Cos(a) => values[a.index()].cos(),

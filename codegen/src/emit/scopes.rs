@@ -106,8 +106,12 @@ impl Uses {
             changes: HashMap::default(),
         };
         for (index, statement) in body.iter().enumerate() {
-            for_each_identifier(statement, &mut |word| {
-                uses.last.insert(word.to_string(), index);
+            // Most names are read several times: a key is allocated on the first only.
+            for_each_identifier(statement, &mut |word| match uses.last.get_mut(word) {
+                Some(last) => *last = index,
+                None => {
+                    uses.last.insert(word.to_string(), index);
+                }
             });
             if let Some(name) = assigned(statement) {
                 uses.changes.entry(name).or_default().push(index);
