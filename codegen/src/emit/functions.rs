@@ -594,7 +594,7 @@ impl Context<'_> {
             out.push_str(&format!("){ret} {{\n"));
         }
         let start = out.len();
-        let body = super::scopes::bounded(body);
+        let body = super::fused::body(super::scopes::bounded(body));
         render(&mut out, &body, 1);
         out.push_str("}\n");
         let ops = count_ops(&out[start..], self.coordinates.len());

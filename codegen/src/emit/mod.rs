@@ -10,6 +10,7 @@
 
 mod factorization;
 mod functions;
+mod fused;
 mod module;
 mod names;
 mod pairs;
@@ -191,7 +192,7 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
     let format_start = std::time::Instant::now();
     let tail = format_items(context.tail(model))?;
     // Import exactly the functions of crate::math that the module calls.
-    let imports: Vec<&str> = ["cos", "sin", "sincos", "tanh"]
+    let imports: Vec<&str> = ["cos", "mul_add", "sin", "sincos", "tanh"]
         .into_iter()
         .filter(|name| text::calls(&tail, name) > 0)
         .collect();
@@ -241,7 +242,7 @@ fn part_body(part: Part, functions: &str) -> String {
     .filter(|name| mentions(&code, name))
     .collect();
     out.push_str(&use_line("super", &from_module));
-    let math: Vec<&str> = ["cos", "sin", "sincos", "tanh"]
+    let math: Vec<&str> = ["cos", "mul_add", "sin", "sincos", "tanh"]
         .into_iter()
         .filter(|name| text::calls(&code, name) > 0)
         .collect();

@@ -44,6 +44,7 @@ pub(super) const RESERVED: &[&str] = &[
     "cos",
     "sincos",
     "tanh",
+    "mul_add",
     "f64",
     // The index of a solve's loop over the columns.
     "j",

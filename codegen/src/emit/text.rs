@@ -186,6 +186,16 @@ fn open_parenthesis(text: &str, indent: usize, lead: usize, lines: &mut Vec<(usi
         lines.push((indent, text.to_string()));
         return;
     };
+    let arguments = split_at_commas(&text[open + 1..close]);
+    if arguments.len() > 1 {
+        // A call's arguments, one to a line, as rustfmt writes them.
+        lines.push((indent, text[..=open].to_string()));
+        for argument in arguments {
+            layout(&format!("{},", argument.trim()), indent + 1, 0, lines);
+        }
+        lines.push((indent, text[close..].to_string()));
+        return;
+    }
     let mut inner = Vec::new();
     // The first inner line starts at `indent` after `head(`, not at `indent + 1`.
     let head_lead = (lead + open + 1).saturating_sub(4);
@@ -223,9 +233,30 @@ fn top_level_group(text: &str) -> Option<(usize, usize)> {
     best
 }
 
-/// Whether `text` has a top-level `+`/`-` to break at, or a group that has one.
+/// Whether `text` has a top-level `+`/`-` or `,` to break at, or a group that has one.
 fn can_break(text: &str) -> bool {
-    split_at_operators(text).len() > 1 || top_level_group(text).is_some()
+    split_at_operators(text).len() > 1
+        || split_at_commas(text).len() > 1
+        || top_level_group(text).is_some()
+}
+
+/// The items of `text` separated by commas outside parentheses and brackets.
+fn split_at_commas(text: &str) -> Vec<&str> {
+    let mut pieces = Vec::new();
+    let (mut depth, mut start) = (0i32, 0);
+    for (i, b) in text.bytes().enumerate() {
+        match b {
+            b'(' | b'[' => depth += 1,
+            b')' | b']' => depth -= 1,
+            b',' if depth == 0 => {
+                pieces.push(&text[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    pieces.push(&text[start..]);
+    pieces
 }
 
 /// `line` cut before every binary `+` or `-` outside parentheses and brackets; unary minus is
@@ -256,10 +287,11 @@ fn split_at_operators(line: &str) -> Vec<&str> {
 }
 
 /// The operations of code as this module writes it, read off the text: every binary `+`, `-`,
-/// `*` and `/` (spaced; unary minus never is), compound assignment, and sine or cosine (two
-/// for a `sincos`). Comment lines are skipped. Counting what is written keeps the counts true
-/// to the code whatever the emitter shares, folds or rewrites. The body of a loop over the
-/// columns ([`Statement::ColumnLoop`]) counts `dof` times.
+/// `*` and `/` (spaced; unary minus never is), compound assignment, a multiplication and an
+/// addition for each `mul_add`, and sine or cosine (two for a `sincos`). Comment lines are
+/// skipped. Counting what is written keeps the counts true to the code whatever the emitter
+/// shares, folds or rewrites. The body of a loop over the columns ([`Statement::ColumnLoop`])
+/// counts `dof` times.
 pub(super) fn count_ops(code: &str, dof: usize) -> OpCount {
     let mut ops = OpCount::default();
     let mut times = 1;
@@ -308,6 +340,12 @@ fn line_ops(line: &str) -> OpCount {
             b'/' => ops.div += 1,
             _ => {}
         }
+    }
+    // `mul_add(a, b, c)`: a multiplication and an addition, rounded once.
+    if line.contains("mul_add(") {
+        let fused = calls(line, "mul_add");
+        ops.add += fused;
+        ops.mul += fused;
     }
     if line.contains("sin") || line.contains("cos") || line.contains("tanh") {
         ops.trig += 2 * line.matches("sincos(").count()
@@ -397,6 +435,18 @@ mod tests {
         assert!(out.lines().count() > 1, "{out}");
         assert!(out.lines().all(|l| l.len() <= WIDTH), "{out}");
         assert_eq!(rejoined(&out), line);
+    }
+
+    #[test]
+    fn a_long_call_has_one_argument_to_a_line() {
+        let term = "alpha_beta_gamma * delta_epsilon";
+        let line = format!("let t = mul_add({term}, -mul_add({term}, zeta, eta), {term});");
+        let mut out = String::new();
+        write_line(&mut out, &line, 1);
+        let expected = format!(
+            "    let t = mul_add(\n        {term},\n        -mul_add({term}, zeta, eta),\n        {term},\n    );\n"
+        );
+        assert_eq!(out, expected);
     }
 
     #[test]

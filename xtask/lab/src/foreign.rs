@@ -1,11 +1,11 @@
 //! A generated model as a module of another crate (the scaling study's scratch crate, the
 //! large-model test's): the `crate::` paths of the generated crate become `generated::`, and
-//! sin and cos come from the other crate's `trig` module.
+//! sin, cos and the multiply-add come from the other crate's `trig` module.
 
 use std::path::Path;
 
 /// The `trig` module the other crate defines for the generated code, with std's functions.
-pub const TRIG: &str = "#[allow(dead_code)]\nmod trig {\n    pub fn sin(x: f64) -> f64 { x.sin() }\n    pub fn cos(x: f64) -> f64 { x.cos() }\n    pub fn sincos(x: f64) -> (f64, f64) { x.sin_cos() }\n}\n";
+pub const TRIG: &str = "#[allow(dead_code)]\nmod trig {\n    pub fn sin(x: f64) -> f64 { x.sin() }\n    pub fn cos(x: f64) -> f64 { x.cos() }\n    pub fn sincos(x: f64) -> (f64, f64) { x.sin_cos() }\n    #[cfg(any(target_feature = \"fma\", target_arch = \"aarch64\"))]\n    pub fn mul_add(a: f64, b: f64, c: f64) -> f64 { a.mul_add(b, c) }\n    #[cfg(not(any(target_feature = \"fma\", target_arch = \"aarch64\")))]\n    pub fn mul_add(a: f64, b: f64, c: f64) -> f64 { a * b + c }\n}\n";
 
 /// `source` with the generated crate's `crate::` paths pointing into `generated` and `trig`.
 pub fn as_foreign(source: &str) -> String {

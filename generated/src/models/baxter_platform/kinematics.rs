@@ -14,12 +14,12 @@
 //   center_of_mass            1463 add  1629 mul  62 div  34 sin/cos
 //   total_mass                  17 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 30439dbe93f4a80175b75de95d5583b12751e6fcaa42a7f7a4ab6976f1ec1716
+// Content sha256: acf70c2fb0e27bc39c382932b4b80b9c51b821d3574a25d5c53bb3eaaf0998cd
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -59,10 +59,10 @@ pub fn frame_poses(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = 0.7071080798594735 * s_roll;
     let t11 = 0.7071054825112363 * t5;
     let t12 = t10 - t11;
@@ -70,13 +70,19 @@ pub fn frame_poses(
     let t14 = 0.7071054825112363 * s_roll;
     let t15 = t14 + t13;
     let (s_left_left_s0, c_left_left_s0) = sincos(left_left_s0);
-    let t16 = t12 * c_left_left_s0 + t15 * s_left_left_s0;
-    let t17 = t15 * c_left_left_s0 - t12 * s_left_left_s0;
+    let t16 = mul_add(t15, s_left_left_s0, t12 * c_left_left_s0);
+    let t17 = mul_add(t12, -s_left_left_s0, t15 * c_left_left_s0);
     let (s_left_left_s1, c_left_left_s1) = sincos(left_left_s1);
-    let t18 = t16 * c_left_left_s1 + 0.0000000000048965888601467475 * t17 * s_left_left_s1
-        - s_left_left_s1 * t4;
-    let t19 = -t16 * s_left_left_s1 + 0.0000000000048965888601467475 * t17 * c_left_left_s1
-        - c_left_left_s1 * t4;
+    let t18 = mul_add(
+        s_left_left_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t17, s_left_left_s1, t16 * c_left_left_s1),
+    );
+    let t19 = mul_add(
+        c_left_left_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t17, c_left_left_s1, -t16 * s_left_left_s1),
+    );
     let t20 = 0.0000000000048965888601467475 * t4;
     let t21 = t20 + t17;
     let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
@@ -84,323 +90,600 @@ pub fn frame_poses(
     let t23 = 0.0000000000048965888601467475 * s_left_left_e0;
     let t24 = t22 - t23;
     let t25 = -t22 - t23;
-    let t26 = c_left_left_e0 + 0.000000000000000000000023976582465313225 * s_left_left_e0;
-    let t27 = 0.000000000000000000000023976582465313225 * c_left_left_e0 - s_left_left_e0;
-    let t28 = t18 * t24 + t19 * t26 + t21 * s_left_left_e0;
-    let t29 = t18 * t25 + t19 * t27 + t21 * c_left_left_e0;
-    let t30 = t18 - 0.0000000000048965888601467475 * (t19 - t21);
+    let t26 = mul_add(0.000000000000000000000023976582465313225, s_left_left_e0, c_left_left_e0);
+    let t27 = mul_add(0.000000000000000000000023976582465313225, c_left_left_e0, -s_left_left_e0);
+    let t28 = mul_add(t21, s_left_left_e0, mul_add(t19, t26, t18 * t24));
+    let t29 = mul_add(t21, c_left_left_e0, mul_add(t19, t27, t18 * t25));
+    let t30 = mul_add(0.0000000000048965888601467475, -(t19 - t21), t18);
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
-    let t31 = 0.0000000000048965888601467475 * c_left_left_e1 + s_left_left_e1;
-    let t32 = c_left_left_e1 - 0.0000000000048965888601467475 * s_left_left_e1;
+    let t31 = mul_add(0.0000000000048965888601467475, c_left_left_e1, s_left_left_e1);
+    let t32 = mul_add(0.0000000000048965888601467475, -s_left_left_e1, c_left_left_e1);
     let t33 = -t31;
-    let t34 = t28 * t31 + t30 * t32 + 0.0000000000048965888601467475 * t29 * s_left_left_e1;
-    let t35 = t28 * t32 + t30 * t33 + 0.0000000000048965888601467475 * t29 * c_left_left_e1;
-    let t36 = -0.0000000000048965888601467475 * t28 + t29
-        + 0.000000000000000000000023976582465313225 * t30;
+    let t34 = mul_add(
+        0.0000000000048965888601467475 * t29,
+        s_left_left_e1,
+        mul_add(t30, t32, t28 * t31),
+    );
+    let t35 = mul_add(
+        0.0000000000048965888601467475 * t29,
+        c_left_left_e1,
+        mul_add(t30, t33, t28 * t32),
+    );
+    let t36 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t30,
+        mul_add(-0.0000000000048965888601467475, t28, t29),
+    );
     let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
     let t37 = 0.0000000000048965888601467475 * c_left_left_w0;
     let t38 = 0.0000000000048965888601467475 * s_left_left_w0;
     let t39 = t37 - t38;
     let t40 = -t37 - t38;
-    let t41 = c_left_left_w0 + 0.000000000000000000000023976582465313225 * s_left_left_w0;
-    let t42 = 0.000000000000000000000023976582465313225 * c_left_left_w0 - s_left_left_w0;
-    let t43 = t34 * t39 + t35 * t41 + t36 * s_left_left_w0;
-    let t44 = t34 * t40 + t35 * t42 + t36 * c_left_left_w0;
-    let t45 = t34 - 0.0000000000048965888601467475 * (t35 - t36);
+    let t41 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w0, c_left_left_w0);
+    let t42 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w0, -s_left_left_w0);
+    let t43 = mul_add(t36, s_left_left_w0, mul_add(t35, t41, t34 * t39));
+    let t44 = mul_add(t36, c_left_left_w0, mul_add(t35, t42, t34 * t40));
+    let t45 = mul_add(0.0000000000048965888601467475, -(t35 - t36), t34);
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
-    let t46 = 0.0000000000048965888601467475 * c_left_left_w1 + s_left_left_w1;
-    let t47 = c_left_left_w1 - 0.0000000000048965888601467475 * s_left_left_w1;
+    let t46 = mul_add(0.0000000000048965888601467475, c_left_left_w1, s_left_left_w1);
+    let t47 = mul_add(0.0000000000048965888601467475, -s_left_left_w1, c_left_left_w1);
     let t48 = -t46;
-    let t49 = t43 * t46 + t45 * t47 + 0.0000000000048965888601467475 * t44 * s_left_left_w1;
-    let t50 = t43 * t47 + t45 * t48 + 0.0000000000048965888601467475 * t44 * c_left_left_w1;
-    let t51 = -0.0000000000048965888601467475 * t43 + t44
-        + 0.000000000000000000000023976582465313225 * t45;
+    let t49 = mul_add(
+        0.0000000000048965888601467475 * t44,
+        s_left_left_w1,
+        mul_add(t45, t47, t43 * t46),
+    );
+    let t50 = mul_add(
+        0.0000000000048965888601467475 * t44,
+        c_left_left_w1,
+        mul_add(t45, t48, t43 * t47),
+    );
+    let t51 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t45,
+        mul_add(-0.0000000000048965888601467475, t43, t44),
+    );
     let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
     let t52 = 0.0000000000048965888601467475 * c_left_left_w2;
     let t53 = 0.0000000000048965888601467475 * s_left_left_w2;
     let t54 = t52 - t53;
     let t55 = -t52 - t53;
-    let t56 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
-    let t57 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
-    let t58 = t49 * t54 + t50 * t56 + t51 * s_left_left_w2;
+    let t56 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w2, c_left_left_w2);
+    let t57 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w2, -s_left_left_w2);
+    let t58 = mul_add(t51, s_left_left_w2, mul_add(t50, t56, t49 * t54));
     rotation[0][2][0] = t58;
-    let t59 = t49 * t55 + t50 * t57 + t51 * c_left_left_w2;
+    let t59 = mul_add(t51, c_left_left_w2, mul_add(t50, t57, t49 * t55));
     rotation[0][2][1] = t59;
-    rotation[2][2][0] = -0.000000003205103454691839 * t58 - t59;
-    rotation[2][2][1] = t58 - 0.000000003205103454691839 * t59;
-    let t60 = t49 - 0.0000000000048965888601467475 * (t50 - t51);
+    rotation[2][2][0] = mul_add(-0.000000003205103454691839, t58, -t59);
+    rotation[2][2][1] = mul_add(0.000000003205103454691839, -t59, t58);
+    let t60 = mul_add(0.0000000000048965888601467475, -(t50 - t51), t49);
     rotation[0][2][2] = t60;
     rotation[2][2][2] = t60;
-    let t61 = (((((((z
-                                    + (s_roll * p.left_mount_y + p.left_mount_z * t4
-                                            - p.left_mount_x * t5))
-                                + (t12 * p.left_left_s0_origin_x + p.left_left_s0_origin_z * t4))
-                            + (t16 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t4))
-                        + t18 * p.left_left_e0_origin_x)
-                    + (t28 * p.left_left_e1_origin_x + t30 * p.left_left_e1_origin_z))
-                + t34 * p.left_left_w0_origin_x)
-            + (t43 * p.left_left_w1_origin_x + t45 * p.left_left_w1_origin_z))
-        + t49 * p.left_left_w2_origin_x;
-    position[0][2] = t61 + t60 * p.left_tool_position_z;
+    let t61 = mul_add(
+        t49,
+        p.left_left_w2_origin_x,
+        mul_add(
+            t34,
+            p.left_left_w0_origin_x,
+            mul_add(
+                t18,
+                p.left_left_e0_origin_x,
+                ((z
+                            + mul_add(
+                                p.left_mount_x,
+                                -t5,
+                                mul_add(p.left_mount_z, t4, s_roll * p.left_mount_y),
+                            ))
+                        + mul_add(p.left_left_s0_origin_z, t4, t12 * p.left_left_s0_origin_x))
+                    + mul_add(p.left_left_s1_origin_z, t4, t16 * p.left_left_s1_origin_x),
+            )
+                + mul_add(t30, p.left_left_e1_origin_z, t28 * p.left_left_e1_origin_x),
+        )
+            + mul_add(t45, p.left_left_w1_origin_z, t43 * p.left_left_w1_origin_x),
+    );
+    position[0][2] = mul_add(t60, p.left_tool_position_z, t61);
     position[2][2] = t61
-        + (t58 * p.left_camera_position_x + t59 * p.left_camera_position_y
-                + t60 * p.left_camera_position_z);
+        + mul_add(
+            t60,
+            p.left_camera_position_z,
+            mul_add(t59, p.left_camera_position_y, t58 * p.left_camera_position_x),
+        );
     let t62 = -t10 - t11;
     let t63 = t14 - t13;
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
-    let t64 = t62 * c_right_right_s0 + t63 * s_right_right_s0;
-    let t65 = t63 * c_right_right_s0 - t62 * s_right_right_s0;
+    let t64 = mul_add(t63, s_right_right_s0, t62 * c_right_right_s0);
+    let t65 = mul_add(t62, -s_right_right_s0, t63 * c_right_right_s0);
     let (s_right_right_s1, c_right_right_s1) = sincos(right_right_s1);
-    let t66 = t64 * c_right_right_s1 + 0.0000000000048965888601467475 * t65 * s_right_right_s1
-        - s_right_right_s1 * t4;
-    let t67 = -t64 * s_right_right_s1 + 0.0000000000048965888601467475 * t65 * c_right_right_s1
-        - c_right_right_s1 * t4;
+    let t66 = mul_add(
+        s_right_right_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t65, s_right_right_s1, t64 * c_right_right_s1),
+    );
+    let t67 = mul_add(
+        c_right_right_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t65, c_right_right_s1, -t64 * s_right_right_s1),
+    );
     let t68 = t20 + t65;
     let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
     let t69 = 0.0000000000048965888601467475 * c_right_right_e0;
     let t70 = 0.0000000000048965888601467475 * s_right_right_e0;
     let t71 = t69 - t70;
     let t72 = -t69 - t70;
-    let t73 = c_right_right_e0 + 0.000000000000000000000023976582465313225 * s_right_right_e0;
-    let t74 = 0.000000000000000000000023976582465313225 * c_right_right_e0 - s_right_right_e0;
-    let t75 = t66 * t71 + t67 * t73 + t68 * s_right_right_e0;
-    let t76 = t66 * t72 + t67 * t74 + t68 * c_right_right_e0;
-    let t77 = t66 - 0.0000000000048965888601467475 * (t67 - t68);
+    let t73 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_e0,
+        c_right_right_e0,
+    );
+    let t74 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_e0,
+        -s_right_right_e0,
+    );
+    let t75 = mul_add(t68, s_right_right_e0, mul_add(t67, t73, t66 * t71));
+    let t76 = mul_add(t68, c_right_right_e0, mul_add(t67, t74, t66 * t72));
+    let t77 = mul_add(0.0000000000048965888601467475, -(t67 - t68), t66);
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
-    let t78 = 0.0000000000048965888601467475 * c_right_right_e1 + s_right_right_e1;
-    let t79 = c_right_right_e1 - 0.0000000000048965888601467475 * s_right_right_e1;
+    let t78 = mul_add(0.0000000000048965888601467475, c_right_right_e1, s_right_right_e1);
+    let t79 = mul_add(0.0000000000048965888601467475, -s_right_right_e1, c_right_right_e1);
     let t80 = -t78;
-    let t81 = t75 * t78 + t77 * t79 + 0.0000000000048965888601467475 * t76 * s_right_right_e1;
-    let t82 = t75 * t79 + t77 * t80 + 0.0000000000048965888601467475 * t76 * c_right_right_e1;
-    let t83 = -0.0000000000048965888601467475 * t75 + t76
-        + 0.000000000000000000000023976582465313225 * t77;
+    let t81 = mul_add(
+        0.0000000000048965888601467475 * t76,
+        s_right_right_e1,
+        mul_add(t77, t79, t75 * t78),
+    );
+    let t82 = mul_add(
+        0.0000000000048965888601467475 * t76,
+        c_right_right_e1,
+        mul_add(t77, t80, t75 * t79),
+    );
+    let t83 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t77,
+        mul_add(-0.0000000000048965888601467475, t75, t76),
+    );
     let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
     let t84 = 0.0000000000048965888601467475 * c_right_right_w0;
     let t85 = 0.0000000000048965888601467475 * s_right_right_w0;
     let t86 = t84 - t85;
     let t87 = -t84 - t85;
-    let t88 = c_right_right_w0 + 0.000000000000000000000023976582465313225 * s_right_right_w0;
-    let t89 = 0.000000000000000000000023976582465313225 * c_right_right_w0 - s_right_right_w0;
-    let t90 = t81 * t86 + t82 * t88 + t83 * s_right_right_w0;
-    let t91 = t81 * t87 + t82 * t89 + t83 * c_right_right_w0;
-    let t92 = t81 - 0.0000000000048965888601467475 * (t82 - t83);
+    let t88 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w0,
+        c_right_right_w0,
+    );
+    let t89 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w0,
+        -s_right_right_w0,
+    );
+    let t90 = mul_add(t83, s_right_right_w0, mul_add(t82, t88, t81 * t86));
+    let t91 = mul_add(t83, c_right_right_w0, mul_add(t82, t89, t81 * t87));
+    let t92 = mul_add(0.0000000000048965888601467475, -(t82 - t83), t81);
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
-    let t93 = 0.0000000000048965888601467475 * c_right_right_w1 + s_right_right_w1;
-    let t94 = c_right_right_w1 - 0.0000000000048965888601467475 * s_right_right_w1;
+    let t93 = mul_add(0.0000000000048965888601467475, c_right_right_w1, s_right_right_w1);
+    let t94 = mul_add(0.0000000000048965888601467475, -s_right_right_w1, c_right_right_w1);
     let t95 = -t93;
-    let t96 = t90 * t93 + t92 * t94 + 0.0000000000048965888601467475 * t91 * s_right_right_w1;
-    let t97 = t90 * t94 + t92 * t95 + 0.0000000000048965888601467475 * t91 * c_right_right_w1;
-    let t98 = -0.0000000000048965888601467475 * t90 + t91
-        + 0.000000000000000000000023976582465313225 * t92;
+    let t96 = mul_add(
+        0.0000000000048965888601467475 * t91,
+        s_right_right_w1,
+        mul_add(t92, t94, t90 * t93),
+    );
+    let t97 = mul_add(
+        0.0000000000048965888601467475 * t91,
+        c_right_right_w1,
+        mul_add(t92, t95, t90 * t94),
+    );
+    let t98 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t92,
+        mul_add(-0.0000000000048965888601467475, t90, t91),
+    );
     let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
     let t99 = 0.0000000000048965888601467475 * c_right_right_w2;
     let t100 = 0.0000000000048965888601467475 * s_right_right_w2;
     let t101 = t99 - t100;
     let t102 = -t99 - t100;
-    let t103 = c_right_right_w2 + 0.000000000000000000000023976582465313225 * s_right_right_w2;
-    rotation[1][2][0] = t96 * t101 + t97 * t103 + t98 * s_right_right_w2;
-    let t104 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
-    let t105 = t96 * t102 + t97 * t104 + t98 * c_right_right_w2;
+    let t103 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w2,
+        c_right_right_w2,
+    );
+    rotation[1][2][0] = mul_add(t98, s_right_right_w2, mul_add(t97, t103, t96 * t101));
+    let t104 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w2,
+        -s_right_right_w2,
+    );
+    let t105 = mul_add(t98, c_right_right_w2, mul_add(t97, t104, t96 * t102));
     rotation[1][2][1] = t105;
-    let t106 = t96 - 0.0000000000048965888601467475 * (t97 - t98);
+    let t106 = mul_add(0.0000000000048965888601467475, -(t97 - t98), t96);
     rotation[1][2][2] = t106;
     let t107 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
-    position[1][2] = (((((((((z
-                                            + (s_roll * p.right_mount_y + p.right_mount_z * t4
-                                                    - p.right_mount_x * t5))
-                                        + (t62 * p.right_right_s0_origin_x
-                                                + p.right_right_s0_origin_z * t4))
-                                    + (t64 * p.right_right_s1_origin_x
-                                            + p.right_right_s1_origin_z * t4))
-                                + t66 * p.right_right_e0_origin_x)
-                            + (t75 * p.right_right_e1_origin_x + t77 * p.right_right_e1_origin_z))
-                        + t81 * p.right_right_w0_origin_x)
-                    + (t90 * p.right_right_w1_origin_x + t92 * p.right_right_w1_origin_z))
-                + t96 * p.right_right_w2_origin_x)
-            + (t105 * t107 + t106 * p.right_r_gripper_l_finger_joint_origin_z))
-        + (t105 * p.right_fingertip_position_y + t106 * p.right_fingertip_position_z);
+    position[1][2] = (mul_add(
+            t96,
+            p.right_right_w2_origin_x,
+            mul_add(
+                t81,
+                p.right_right_w0_origin_x,
+                mul_add(
+                    t66,
+                    p.right_right_e0_origin_x,
+                    ((z
+                                + mul_add(
+                                    p.right_mount_x,
+                                    -t5,
+                                    mul_add(p.right_mount_z, t4, s_roll * p.right_mount_y),
+                                ))
+                            + mul_add(
+                                p.right_right_s0_origin_z,
+                                t4,
+                                t62 * p.right_right_s0_origin_x,
+                            ))
+                        + mul_add(p.right_right_s1_origin_z, t4, t64 * p.right_right_s1_origin_x),
+                )
+                    + mul_add(t77, p.right_right_e1_origin_z, t75 * p.right_right_e1_origin_x),
+            )
+                + mul_add(t92, p.right_right_w1_origin_z, t90 * p.right_right_w1_origin_x),
+        )
+            + mul_add(t106, p.right_r_gripper_l_finger_joint_origin_z, t105 * t107))
+        + mul_add(t106, p.right_fingertip_position_z, t105 * p.right_fingertip_position_y);
     let t108 = 0.7071080798594735 * t6;
     let t109 = 0.7071054825112363 * t1;
     let t110 = -t109 + t108;
     let t111 = 0.7071054825112363 * t6;
     let t112 = 0.7071080798594735 * t1;
     let t113 = t112 + t111;
-    let t114 = c_right_right_s0 * t110 - s_right_right_s0 * t113;
+    let t114 = mul_add(s_right_right_s0, -t113, c_right_right_s0 * t110);
     let t115 = 0.0000000000048965888601467475 * t7;
     let t116 = t115 + t114;
-    let t117 = c_right_right_s0 * t113 + s_right_right_s0 * t110;
-    let t118 = c_right_right_s1 * t117 + 0.0000000000048965888601467475 * s_right_right_s1 * t114
-        - t7 * s_right_right_s1;
-    let t119 = -s_right_right_s1 * t117 + 0.0000000000048965888601467475 * c_right_right_s1 * t114
-        - t7 * c_right_right_s1;
-    let t120 = t118 + 0.0000000000048965888601467475 * (t116 - t119);
-    let t121 = t71 * t118 + t73 * t119 + s_right_right_e0 * t116;
-    let t122 = t72 * t118 + t74 * t119 + c_right_right_e0 * t116;
-    let t123 = 0.000000000000000000000023976582465313225 * t120
-        - 0.0000000000048965888601467475 * t121 + t122;
-    let t124 = t78 * t121 + t79 * t120 + 0.0000000000048965888601467475 * s_right_right_e1 * t122;
-    let t125 = t79 * t121 + t80 * t120 + 0.0000000000048965888601467475 * c_right_right_e1 * t122;
-    let t126 = t124 + 0.0000000000048965888601467475 * (t123 - t125);
-    let t127 = t86 * t124 + t88 * t125 + s_right_right_w0 * t123;
-    let t128 = t87 * t124 + t89 * t125 + c_right_right_w0 * t123;
-    let t129 = 0.000000000000000000000023976582465313225 * t126
-        - 0.0000000000048965888601467475 * t127 + t128;
-    let t130 = t93 * t127 + t94 * t126 + 0.0000000000048965888601467475 * s_right_right_w1 * t128;
-    let t131 = t94 * t127 + t95 * t126 + 0.0000000000048965888601467475 * c_right_right_w1 * t128;
-    rotation[1][0][0] = t101 * t130 + t103 * t131 + s_right_right_w2 * t129;
-    let t132 = t130 + 0.0000000000048965888601467475 * (t129 - t131);
+    let t117 = mul_add(s_right_right_s0, t110, c_right_right_s0 * t113);
+    let t118 = mul_add(
+        t7,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t114, c_right_right_s1 * t117),
+    );
+    let t119 = mul_add(
+        t7,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t114, -s_right_right_s1 * t117),
+    );
+    let t120 = mul_add(0.0000000000048965888601467475, t116 - t119, t118);
+    let t121 = mul_add(s_right_right_e0, t116, mul_add(t73, t119, t71 * t118));
+    let t122 = mul_add(c_right_right_e0, t116, mul_add(t74, t119, t72 * t118));
+    let t123 = mul_add(
+        0.0000000000048965888601467475,
+        -t121,
+        mul_add(0.000000000000000000000023976582465313225, t120, t122),
+    );
+    let t124 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t122,
+        mul_add(t79, t120, t78 * t121),
+    );
+    let t125 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t122,
+        mul_add(t80, t120, t79 * t121),
+    );
+    let t126 = mul_add(0.0000000000048965888601467475, t123 - t125, t124);
+    let t127 = mul_add(s_right_right_w0, t123, mul_add(t88, t125, t86 * t124));
+    let t128 = mul_add(c_right_right_w0, t123, mul_add(t89, t125, t87 * t124));
+    let t129 = mul_add(
+        0.0000000000048965888601467475,
+        -t127,
+        mul_add(0.000000000000000000000023976582465313225, t126, t128),
+    );
+    let t130 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t128,
+        mul_add(t94, t126, t93 * t127),
+    );
+    let t131 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t128,
+        mul_add(t95, t126, t94 * t127),
+    );
+    rotation[1][0][0] = mul_add(s_right_right_w2, t129, mul_add(t103, t131, t101 * t130));
+    let t132 = mul_add(0.0000000000048965888601467475, t129 - t131, t130);
     rotation[1][0][2] = t132;
-    let t133 = t102 * t130 + t104 * t131 + c_right_right_w2 * t129;
-    position[1][0] = (((((((((x
-                                            + (t6 * p.right_mount_x + t7 * p.right_mount_z
-                                                    - p.right_mount_y * t1))
-                                        + (p.right_right_s0_origin_x * t113
-                                                + t7 * p.right_right_s0_origin_z))
-                                    + (p.right_right_s1_origin_x * t117
-                                            + t7 * p.right_right_s1_origin_z))
-                                + p.right_right_e0_origin_x * t118)
-                            + (p.right_right_e1_origin_x * t121 + p.right_right_e1_origin_z * t120))
-                        + p.right_right_w0_origin_x * t124)
-                    + (p.right_right_w1_origin_x * t127 + p.right_right_w1_origin_z * t126))
-                + p.right_right_w2_origin_x * t130)
-            + (t107 * t133 + p.right_r_gripper_l_finger_joint_origin_z * t132))
-        + (t133 * p.right_fingertip_position_y + t132 * p.right_fingertip_position_z);
+    let t133 = mul_add(c_right_right_w2, t129, mul_add(t104, t131, t102 * t130));
+    position[1][0] = (mul_add(
+            p.right_right_w2_origin_x,
+            t130,
+            mul_add(
+                p.right_right_w0_origin_x,
+                t124,
+                mul_add(
+                    p.right_right_e0_origin_x,
+                    t118,
+                    ((x
+                                + mul_add(
+                                    p.right_mount_y,
+                                    -t1,
+                                    mul_add(t7, p.right_mount_z, t6 * p.right_mount_x),
+                                ))
+                            + mul_add(
+                                t7,
+                                p.right_right_s0_origin_z,
+                                p.right_right_s0_origin_x * t113,
+                            ))
+                        + mul_add(t7, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t117),
+                )
+                    + mul_add(p.right_right_e1_origin_z, t120, p.right_right_e1_origin_x * t121),
+            )
+                + mul_add(p.right_right_w1_origin_z, t126, p.right_right_w1_origin_x * t127),
+        )
+            + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t132, t107 * t133))
+        + mul_add(t132, p.right_fingertip_position_z, t133 * p.right_fingertip_position_y);
     rotation[1][0][1] = t133;
     let t134 = -t109 - t108;
     let t135 = -t112 + t111;
-    let t136 = c_left_left_s0 * t134 - s_left_left_s0 * t135;
+    let t136 = mul_add(s_left_left_s0, -t135, c_left_left_s0 * t134);
     let t137 = t115 + t136;
-    let t138 = c_left_left_s0 * t135 + s_left_left_s0 * t134;
-    let t139 = c_left_left_s1 * t138 + 0.0000000000048965888601467475 * s_left_left_s1 * t136
-        - t7 * s_left_left_s1;
-    let t140 = -s_left_left_s1 * t138 + 0.0000000000048965888601467475 * c_left_left_s1 * t136
-        - t7 * c_left_left_s1;
-    let t141 = t139 + 0.0000000000048965888601467475 * (t137 - t140);
-    let t142 = t24 * t139 + t26 * t140 + s_left_left_e0 * t137;
-    let t143 = t25 * t139 + t27 * t140 + c_left_left_e0 * t137;
-    let t144 = 0.000000000000000000000023976582465313225 * t141
-        - 0.0000000000048965888601467475 * t142 + t143;
-    let t145 = t31 * t142 + t32 * t141 + 0.0000000000048965888601467475 * s_left_left_e1 * t143;
-    let t146 = t32 * t142 + t33 * t141 + 0.0000000000048965888601467475 * c_left_left_e1 * t143;
-    let t147 = t145 + 0.0000000000048965888601467475 * (t144 - t146);
-    let t148 = t39 * t145 + t41 * t146 + s_left_left_w0 * t144;
-    let t149 = t40 * t145 + t42 * t146 + c_left_left_w0 * t144;
-    let t150 = 0.000000000000000000000023976582465313225 * t147
-        - 0.0000000000048965888601467475 * t148 + t149;
-    let t151 = t46 * t148 + t47 * t147 + 0.0000000000048965888601467475 * s_left_left_w1 * t149;
-    let t152 = t47 * t148 + t48 * t147 + 0.0000000000048965888601467475 * c_left_left_w1 * t149;
-    let t153 = t151 + 0.0000000000048965888601467475 * (t150 - t152);
+    let t138 = mul_add(s_left_left_s0, t134, c_left_left_s0 * t135);
+    let t139 = mul_add(
+        t7,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t136, c_left_left_s1 * t138),
+    );
+    let t140 = mul_add(
+        t7,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t136, -s_left_left_s1 * t138),
+    );
+    let t141 = mul_add(0.0000000000048965888601467475, t137 - t140, t139);
+    let t142 = mul_add(s_left_left_e0, t137, mul_add(t26, t140, t24 * t139));
+    let t143 = mul_add(c_left_left_e0, t137, mul_add(t27, t140, t25 * t139));
+    let t144 = mul_add(
+        0.0000000000048965888601467475,
+        -t142,
+        mul_add(0.000000000000000000000023976582465313225, t141, t143),
+    );
+    let t145 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t143,
+        mul_add(t32, t141, t31 * t142),
+    );
+    let t146 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t143,
+        mul_add(t33, t141, t32 * t142),
+    );
+    let t147 = mul_add(0.0000000000048965888601467475, t144 - t146, t145);
+    let t148 = mul_add(s_left_left_w0, t144, mul_add(t41, t146, t39 * t145));
+    let t149 = mul_add(c_left_left_w0, t144, mul_add(t42, t146, t40 * t145));
+    let t150 = mul_add(
+        0.0000000000048965888601467475,
+        -t148,
+        mul_add(0.000000000000000000000023976582465313225, t147, t149),
+    );
+    let t151 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t149,
+        mul_add(t47, t147, t46 * t148),
+    );
+    let t152 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t149,
+        mul_add(t48, t147, t47 * t148),
+    );
+    let t153 = mul_add(0.0000000000048965888601467475, t150 - t152, t151);
     rotation[0][0][2] = t153;
     rotation[2][0][2] = t153;
-    let t154 = t55 * t151 + t57 * t152 + c_left_left_w2 * t150;
+    let t154 = mul_add(c_left_left_w2, t150, mul_add(t57, t152, t55 * t151));
     rotation[0][0][1] = t154;
-    let t155 = t54 * t151 + t56 * t152 + s_left_left_w2 * t150;
+    let t155 = mul_add(s_left_left_w2, t150, mul_add(t56, t152, t54 * t151));
     rotation[0][0][0] = t155;
-    rotation[2][0][0] = -t154 - 0.000000003205103454691839 * t155;
-    rotation[2][0][1] = -0.000000003205103454691839 * t154 + t155;
+    rotation[2][0][0] = mul_add(0.000000003205103454691839, -t155, -t154);
+    rotation[2][0][1] = mul_add(-0.000000003205103454691839, t154, t155);
     let t156 = 0.7071080798594735 * t8;
     let t157 = 0.7071054825112363 * t0;
     let t158 = t157 + t156;
     let t159 = 0.7071054825112363 * t8;
     let t160 = 0.7071080798594735 * t0;
     let t161 = -t160 + t159;
-    let t162 = c_right_right_s0 * t158 - s_right_right_s0 * t161;
+    let t162 = mul_add(s_right_right_s0, -t161, c_right_right_s0 * t158);
     let t163 = 0.0000000000048965888601467475 * t9;
     let t164 = t163 + t162;
-    let t165 = c_right_right_s0 * t161 + s_right_right_s0 * t158;
-    let t166 = c_right_right_s1 * t165 + 0.0000000000048965888601467475 * s_right_right_s1 * t162
-        - t9 * s_right_right_s1;
-    let t167 = -s_right_right_s1 * t165 + 0.0000000000048965888601467475 * c_right_right_s1 * t162
-        - t9 * c_right_right_s1;
-    let t168 = t166 + 0.0000000000048965888601467475 * (t164 - t167);
-    let t169 = t71 * t166 + t73 * t167 + s_right_right_e0 * t164;
-    let t170 = t72 * t166 + t74 * t167 + c_right_right_e0 * t164;
-    let t171 = 0.000000000000000000000023976582465313225 * t168
-        - 0.0000000000048965888601467475 * t169 + t170;
-    let t172 = t78 * t169 + t79 * t168 + 0.0000000000048965888601467475 * s_right_right_e1 * t170;
-    let t173 = t79 * t169 + t80 * t168 + 0.0000000000048965888601467475 * c_right_right_e1 * t170;
-    let t174 = t172 + 0.0000000000048965888601467475 * (t171 - t173);
-    let t175 = t86 * t172 + t88 * t173 + s_right_right_w0 * t171;
-    let t176 = t87 * t172 + t89 * t173 + c_right_right_w0 * t171;
-    let t177 = 0.000000000000000000000023976582465313225 * t174
-        - 0.0000000000048965888601467475 * t175 + t176;
-    let t178 = t93 * t175 + t94 * t174 + 0.0000000000048965888601467475 * s_right_right_w1 * t176;
-    let t179 = t94 * t175 + t95 * t174 + 0.0000000000048965888601467475 * c_right_right_w1 * t176;
-    rotation[1][1][0] = t101 * t178 + t103 * t179 + s_right_right_w2 * t177;
-    let t180 = t178 + 0.0000000000048965888601467475 * (t177 - t179);
+    let t165 = mul_add(s_right_right_s0, t158, c_right_right_s0 * t161);
+    let t166 = mul_add(
+        t9,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t162, c_right_right_s1 * t165),
+    );
+    let t167 = mul_add(
+        t9,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t162, -s_right_right_s1 * t165),
+    );
+    let t168 = mul_add(0.0000000000048965888601467475, t164 - t167, t166);
+    let t169 = mul_add(s_right_right_e0, t164, mul_add(t73, t167, t71 * t166));
+    let t170 = mul_add(c_right_right_e0, t164, mul_add(t74, t167, t72 * t166));
+    let t171 = mul_add(
+        0.0000000000048965888601467475,
+        -t169,
+        mul_add(0.000000000000000000000023976582465313225, t168, t170),
+    );
+    let t172 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t170,
+        mul_add(t79, t168, t78 * t169),
+    );
+    let t173 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t170,
+        mul_add(t80, t168, t79 * t169),
+    );
+    let t174 = mul_add(0.0000000000048965888601467475, t171 - t173, t172);
+    let t175 = mul_add(s_right_right_w0, t171, mul_add(t88, t173, t86 * t172));
+    let t176 = mul_add(c_right_right_w0, t171, mul_add(t89, t173, t87 * t172));
+    let t177 = mul_add(
+        0.0000000000048965888601467475,
+        -t175,
+        mul_add(0.000000000000000000000023976582465313225, t174, t176),
+    );
+    let t178 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t176,
+        mul_add(t94, t174, t93 * t175),
+    );
+    let t179 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t176,
+        mul_add(t95, t174, t94 * t175),
+    );
+    rotation[1][1][0] = mul_add(s_right_right_w2, t177, mul_add(t103, t179, t101 * t178));
+    let t180 = mul_add(0.0000000000048965888601467475, t177 - t179, t178);
     rotation[1][1][2] = t180;
-    let t181 = t102 * t178 + t104 * t179 + c_right_right_w2 * t177;
-    position[1][1] = (((((((((y
-                                            + (t8 * p.right_mount_x + p.right_mount_y * t0
-                                                    + t9 * p.right_mount_z))
-                                        + (p.right_right_s0_origin_x * t161
-                                                + t9 * p.right_right_s0_origin_z))
-                                    + (p.right_right_s1_origin_x * t165
-                                            + t9 * p.right_right_s1_origin_z))
-                                + p.right_right_e0_origin_x * t166)
-                            + (p.right_right_e1_origin_x * t169 + p.right_right_e1_origin_z * t168))
-                        + p.right_right_w0_origin_x * t172)
-                    + (p.right_right_w1_origin_x * t175 + p.right_right_w1_origin_z * t174))
-                + p.right_right_w2_origin_x * t178)
-            + (t107 * t181 + p.right_r_gripper_l_finger_joint_origin_z * t180))
-        + (t181 * p.right_fingertip_position_y + t180 * p.right_fingertip_position_z);
+    let t181 = mul_add(c_right_right_w2, t177, mul_add(t104, t179, t102 * t178));
+    position[1][1] = (mul_add(
+            p.right_right_w2_origin_x,
+            t178,
+            mul_add(
+                p.right_right_w0_origin_x,
+                t172,
+                mul_add(
+                    p.right_right_e0_origin_x,
+                    t166,
+                    ((y
+                                + mul_add(
+                                    t9,
+                                    p.right_mount_z,
+                                    mul_add(p.right_mount_y, t0, t8 * p.right_mount_x),
+                                ))
+                            + mul_add(
+                                t9,
+                                p.right_right_s0_origin_z,
+                                p.right_right_s0_origin_x * t161,
+                            ))
+                        + mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t165),
+                )
+                    + mul_add(p.right_right_e1_origin_z, t168, p.right_right_e1_origin_x * t169),
+            )
+                + mul_add(p.right_right_w1_origin_z, t174, p.right_right_w1_origin_x * t175),
+        )
+            + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t180, t107 * t181))
+        + mul_add(t180, p.right_fingertip_position_z, t181 * p.right_fingertip_position_y);
     rotation[1][1][1] = t181;
     let t182 = t157 - t156;
     let t183 = t160 + t159;
-    let t184 = c_left_left_s0 * t182 - s_left_left_s0 * t183;
+    let t184 = mul_add(s_left_left_s0, -t183, c_left_left_s0 * t182);
     let t185 = t163 + t184;
-    let t186 = c_left_left_s0 * t183 + s_left_left_s0 * t182;
-    let t187 = c_left_left_s1 * t186 + 0.0000000000048965888601467475 * s_left_left_s1 * t184
-        - t9 * s_left_left_s1;
-    let t188 = -s_left_left_s1 * t186 + 0.0000000000048965888601467475 * c_left_left_s1 * t184
-        - t9 * c_left_left_s1;
-    let t189 = t187 + 0.0000000000048965888601467475 * (t185 - t188);
-    let t190 = t24 * t187 + t26 * t188 + s_left_left_e0 * t185;
-    let t191 = t25 * t187 + t27 * t188 + c_left_left_e0 * t185;
-    let t192 = 0.000000000000000000000023976582465313225 * t189
-        - 0.0000000000048965888601467475 * t190 + t191;
-    let t193 = t31 * t190 + t32 * t189 + 0.0000000000048965888601467475 * s_left_left_e1 * t191;
-    let t194 = t32 * t190 + t33 * t189 + 0.0000000000048965888601467475 * c_left_left_e1 * t191;
-    let t195 = t193 + 0.0000000000048965888601467475 * (t192 - t194);
-    let t196 = t39 * t193 + t41 * t194 + s_left_left_w0 * t192;
-    let t197 = t40 * t193 + t42 * t194 + c_left_left_w0 * t192;
-    let t198 = 0.000000000000000000000023976582465313225 * t195
-        - 0.0000000000048965888601467475 * t196 + t197;
-    let t199 = t46 * t196 + t47 * t195 + 0.0000000000048965888601467475 * s_left_left_w1 * t197;
-    let t200 = t47 * t196 + t48 * t195 + 0.0000000000048965888601467475 * c_left_left_w1 * t197;
-    let t201 = t199 + 0.0000000000048965888601467475 * (t198 - t200);
+    let t186 = mul_add(s_left_left_s0, t182, c_left_left_s0 * t183);
+    let t187 = mul_add(
+        t9,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t184, c_left_left_s1 * t186),
+    );
+    let t188 = mul_add(
+        t9,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t184, -s_left_left_s1 * t186),
+    );
+    let t189 = mul_add(0.0000000000048965888601467475, t185 - t188, t187);
+    let t190 = mul_add(s_left_left_e0, t185, mul_add(t26, t188, t24 * t187));
+    let t191 = mul_add(c_left_left_e0, t185, mul_add(t27, t188, t25 * t187));
+    let t192 = mul_add(
+        0.0000000000048965888601467475,
+        -t190,
+        mul_add(0.000000000000000000000023976582465313225, t189, t191),
+    );
+    let t193 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t191,
+        mul_add(t32, t189, t31 * t190),
+    );
+    let t194 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t191,
+        mul_add(t33, t189, t32 * t190),
+    );
+    let t195 = mul_add(0.0000000000048965888601467475, t192 - t194, t193);
+    let t196 = mul_add(s_left_left_w0, t192, mul_add(t41, t194, t39 * t193));
+    let t197 = mul_add(c_left_left_w0, t192, mul_add(t42, t194, t40 * t193));
+    let t198 = mul_add(
+        0.0000000000048965888601467475,
+        -t196,
+        mul_add(0.000000000000000000000023976582465313225, t195, t197),
+    );
+    let t199 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t197,
+        mul_add(t47, t195, t46 * t196),
+    );
+    let t200 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t197,
+        mul_add(t48, t195, t47 * t196),
+    );
+    let t201 = mul_add(0.0000000000048965888601467475, t198 - t200, t199);
     rotation[0][1][2] = t201;
     rotation[2][1][2] = t201;
-    let t202 = t55 * t199 + t57 * t200 + c_left_left_w2 * t198;
+    let t202 = mul_add(c_left_left_w2, t198, mul_add(t57, t200, t55 * t199));
     rotation[0][1][1] = t202;
-    let t203 = t54 * t199 + t56 * t200 + s_left_left_w2 * t198;
+    let t203 = mul_add(s_left_left_w2, t198, mul_add(t56, t200, t54 * t199));
     rotation[0][1][0] = t203;
-    rotation[2][1][0] = -t202 - 0.000000003205103454691839 * t203;
-    rotation[2][1][1] = -0.000000003205103454691839 * t202 + t203;
-    let t204 = (((((((x + (t6 * p.left_mount_x + t7 * p.left_mount_z - p.left_mount_y * t1))
-                                + (p.left_left_s0_origin_x * t135 + t7 * p.left_left_s0_origin_z))
-                            + (p.left_left_s1_origin_x * t138 + t7 * p.left_left_s1_origin_z))
-                        + p.left_left_e0_origin_x * t139)
-                    + (p.left_left_e1_origin_x * t142 + p.left_left_e1_origin_z * t141))
-                + p.left_left_w0_origin_x * t145)
-            + (p.left_left_w1_origin_x * t148 + p.left_left_w1_origin_z * t147))
-        + p.left_left_w2_origin_x * t151;
-    position[0][0] = t204 + t153 * p.left_tool_position_z;
+    rotation[2][1][0] = mul_add(0.000000003205103454691839, -t203, -t202);
+    rotation[2][1][1] = mul_add(-0.000000003205103454691839, t202, t203);
+    let t204 = mul_add(
+        p.left_left_w2_origin_x,
+        t151,
+        mul_add(
+            p.left_left_w0_origin_x,
+            t145,
+            mul_add(
+                p.left_left_e0_origin_x,
+                t139,
+                ((x
+                            + mul_add(
+                                p.left_mount_y,
+                                -t1,
+                                mul_add(t7, p.left_mount_z, t6 * p.left_mount_x),
+                            ))
+                        + mul_add(t7, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t135))
+                    + mul_add(t7, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t138),
+            )
+                + mul_add(p.left_left_e1_origin_z, t141, p.left_left_e1_origin_x * t142),
+        )
+            + mul_add(p.left_left_w1_origin_z, t147, p.left_left_w1_origin_x * t148),
+    );
+    position[0][0] = mul_add(t153, p.left_tool_position_z, t204);
     position[2][0] = t204
-        + (t155 * p.left_camera_position_x + t154 * p.left_camera_position_y
-                + t153 * p.left_camera_position_z);
-    let t205 = (((((((y + (t8 * p.left_mount_x + p.left_mount_y * t0 + t9 * p.left_mount_z))
-                                + (p.left_left_s0_origin_x * t183 + t9 * p.left_left_s0_origin_z))
-                            + (p.left_left_s1_origin_x * t186 + t9 * p.left_left_s1_origin_z))
-                        + p.left_left_e0_origin_x * t187)
-                    + (p.left_left_e1_origin_x * t190 + p.left_left_e1_origin_z * t189))
-                + p.left_left_w0_origin_x * t193)
-            + (p.left_left_w1_origin_x * t196 + p.left_left_w1_origin_z * t195))
-        + p.left_left_w2_origin_x * t199;
-    position[0][1] = t205 + t201 * p.left_tool_position_z;
+        + mul_add(
+            t153,
+            p.left_camera_position_z,
+            mul_add(t154, p.left_camera_position_y, t155 * p.left_camera_position_x),
+        );
+    let t205 = mul_add(
+        p.left_left_w2_origin_x,
+        t199,
+        mul_add(
+            p.left_left_w0_origin_x,
+            t193,
+            mul_add(
+                p.left_left_e0_origin_x,
+                t187,
+                ((y
+                            + mul_add(
+                                t9,
+                                p.left_mount_z,
+                                mul_add(p.left_mount_y, t0, t8 * p.left_mount_x),
+                            ))
+                        + mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t183))
+                    + mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t186),
+            )
+                + mul_add(p.left_left_e1_origin_z, t189, p.left_left_e1_origin_x * t190),
+        )
+            + mul_add(p.left_left_w1_origin_z, t195, p.left_left_w1_origin_x * t196),
+    );
+    position[0][1] = mul_add(t201, p.left_tool_position_z, t205);
     position[2][1] = t205
-        + (t203 * p.left_camera_position_x + t202 * p.left_camera_position_y
-                + t201 * p.left_camera_position_z);
+        + mul_add(
+            t201,
+            p.left_camera_position_z,
+            mul_add(t202, p.left_camera_position_y, t203 * p.left_camera_position_x),
+        );
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -663,13 +946,13 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     jacobian[0][3][6] = t9;
     jacobian[1][3][13] = t9;
     jacobian[2][3][6] = t9;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     jacobian[0][4][6] = t11;
     jacobian[1][4][13] = t11;
     jacobian[2][4][6] = t11;
@@ -684,146 +967,224 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t17 = 0.7071054825112363 * s_roll;
     let t18 = t17 + t16;
     let (s_left_left_s0, c_left_left_s0) = sincos(left_left_s0);
-    let t19 = t15 * c_left_left_s0 + t18 * s_left_left_s0;
-    let t20 = t18 * c_left_left_s0 - t15 * s_left_left_s0;
-    let t21 = (z + (s_roll * p.left_mount_y + p.left_mount_z * t6 - p.left_mount_x * t7))
-        + (t15 * p.left_left_s0_origin_x + p.left_left_s0_origin_z * t6);
+    let t19 = mul_add(t18, s_left_left_s0, t15 * c_left_left_s0);
+    let t20 = mul_add(t15, -s_left_left_s0, t18 * c_left_left_s0);
+    let t21 = (z
+            + mul_add(p.left_mount_x, -t7, mul_add(p.left_mount_z, t6, s_roll * p.left_mount_y)))
+        + mul_add(p.left_left_s0_origin_z, t6, t15 * p.left_left_s0_origin_x);
     let (s_left_left_s1, c_left_left_s1) = sincos(left_left_s1);
-    let t22 = t19 * c_left_left_s1 + 0.0000000000048965888601467475 * t20 * s_left_left_s1
-        - s_left_left_s1 * t6;
-    let t23 = -t19 * s_left_left_s1 + 0.0000000000048965888601467475 * t20 * c_left_left_s1
-        - c_left_left_s1 * t6;
+    let t22 = mul_add(
+        s_left_left_s1,
+        -t6,
+        mul_add(0.0000000000048965888601467475 * t20, s_left_left_s1, t19 * c_left_left_s1),
+    );
+    let t23 = mul_add(
+        c_left_left_s1,
+        -t6,
+        mul_add(0.0000000000048965888601467475 * t20, c_left_left_s1, -t19 * s_left_left_s1),
+    );
     let t24 = 0.0000000000048965888601467475 * t12;
     let t25 = t24 + t20;
     jacobian[0][5][7] = t25;
     jacobian[2][5][7] = t25;
-    let t26 = t21 + (t19 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t6);
+    let t26 = t21 + mul_add(p.left_left_s1_origin_z, t6, t19 * p.left_left_s1_origin_x);
     let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
     let t27 = 0.0000000000048965888601467475 * c_left_left_e0;
     let t28 = 0.0000000000048965888601467475 * s_left_left_e0;
     let t29 = t27 - t28;
     let t30 = -t27 - t28;
-    let t31 = c_left_left_e0 + 0.000000000000000000000023976582465313225 * s_left_left_e0;
-    let t32 = 0.000000000000000000000023976582465313225 * c_left_left_e0 - s_left_left_e0;
-    let t33 = t22 * t29 + t23 * t31 + t25 * s_left_left_e0;
-    let t34 = t22 * t30 + t23 * t32 + t25 * c_left_left_e0;
-    let t35 = t22 - 0.0000000000048965888601467475 * (t23 - t25);
+    let t31 = mul_add(0.000000000000000000000023976582465313225, s_left_left_e0, c_left_left_e0);
+    let t32 = mul_add(0.000000000000000000000023976582465313225, c_left_left_e0, -s_left_left_e0);
+    let t33 = mul_add(t25, s_left_left_e0, mul_add(t23, t31, t22 * t29));
+    let t34 = mul_add(t25, c_left_left_e0, mul_add(t23, t32, t22 * t30));
+    let t35 = mul_add(0.0000000000048965888601467475, -(t23 - t25), t22);
     jacobian[0][5][8] = t35;
     jacobian[2][5][8] = t35;
-    let t36 = t26 + t22 * p.left_left_e0_origin_x;
+    let t36 = mul_add(t22, p.left_left_e0_origin_x, t26);
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
-    let t37 = 0.0000000000048965888601467475 * c_left_left_e1 + s_left_left_e1;
-    let t38 = c_left_left_e1 - 0.0000000000048965888601467475 * s_left_left_e1;
+    let t37 = mul_add(0.0000000000048965888601467475, c_left_left_e1, s_left_left_e1);
+    let t38 = mul_add(0.0000000000048965888601467475, -s_left_left_e1, c_left_left_e1);
     let t39 = -t37;
-    let t40 = t33 * t37 + t35 * t38 + 0.0000000000048965888601467475 * t34 * s_left_left_e1;
-    let t41 = t33 * t38 + t35 * t39 + 0.0000000000048965888601467475 * t34 * c_left_left_e1;
-    let t42 = -0.0000000000048965888601467475 * t33 + t34
-        + 0.000000000000000000000023976582465313225 * t35;
+    let t40 = mul_add(
+        0.0000000000048965888601467475 * t34,
+        s_left_left_e1,
+        mul_add(t35, t38, t33 * t37),
+    );
+    let t41 = mul_add(
+        0.0000000000048965888601467475 * t34,
+        c_left_left_e1,
+        mul_add(t35, t39, t33 * t38),
+    );
+    let t42 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t35,
+        mul_add(-0.0000000000048965888601467475, t33, t34),
+    );
     jacobian[0][5][9] = t42;
     jacobian[2][5][9] = t42;
-    let t43 = t36 + (t33 * p.left_left_e1_origin_x + t35 * p.left_left_e1_origin_z);
+    let t43 = t36 + mul_add(t35, p.left_left_e1_origin_z, t33 * p.left_left_e1_origin_x);
     let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
     let t44 = 0.0000000000048965888601467475 * c_left_left_w0;
     let t45 = 0.0000000000048965888601467475 * s_left_left_w0;
     let t46 = t44 - t45;
     let t47 = -t44 - t45;
-    let t48 = c_left_left_w0 + 0.000000000000000000000023976582465313225 * s_left_left_w0;
-    let t49 = 0.000000000000000000000023976582465313225 * c_left_left_w0 - s_left_left_w0;
-    let t50 = t40 * t46 + t41 * t48 + t42 * s_left_left_w0;
-    let t51 = t40 * t47 + t41 * t49 + t42 * c_left_left_w0;
-    let t52 = t40 - 0.0000000000048965888601467475 * (t41 - t42);
+    let t48 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w0, c_left_left_w0);
+    let t49 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w0, -s_left_left_w0);
+    let t50 = mul_add(t42, s_left_left_w0, mul_add(t41, t48, t40 * t46));
+    let t51 = mul_add(t42, c_left_left_w0, mul_add(t41, t49, t40 * t47));
+    let t52 = mul_add(0.0000000000048965888601467475, -(t41 - t42), t40);
     jacobian[0][5][10] = t52;
     jacobian[2][5][10] = t52;
-    let t53 = t43 + t40 * p.left_left_w0_origin_x;
+    let t53 = mul_add(t40, p.left_left_w0_origin_x, t43);
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
-    let t54 = 0.0000000000048965888601467475 * c_left_left_w1 + s_left_left_w1;
-    let t55 = c_left_left_w1 - 0.0000000000048965888601467475 * s_left_left_w1;
+    let t54 = mul_add(0.0000000000048965888601467475, c_left_left_w1, s_left_left_w1);
+    let t55 = mul_add(0.0000000000048965888601467475, -s_left_left_w1, c_left_left_w1);
     let t56 = -t54;
-    let t57 = t50 * t54 + t52 * t55 + 0.0000000000048965888601467475 * t51 * s_left_left_w1;
-    let t58 = t50 * t55 + t52 * t56 + 0.0000000000048965888601467475 * t51 * c_left_left_w1;
-    let t59 = -0.0000000000048965888601467475 * t50 + t51
-        + 0.000000000000000000000023976582465313225 * t52;
+    let t57 = mul_add(
+        0.0000000000048965888601467475 * t51,
+        s_left_left_w1,
+        mul_add(t52, t55, t50 * t54),
+    );
+    let t58 = mul_add(
+        0.0000000000048965888601467475 * t51,
+        c_left_left_w1,
+        mul_add(t52, t56, t50 * t55),
+    );
+    let t59 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t52,
+        mul_add(-0.0000000000048965888601467475, t50, t51),
+    );
     jacobian[0][5][11] = t59;
     jacobian[2][5][11] = t59;
-    let t60 = t53 + (t50 * p.left_left_w1_origin_x + t52 * p.left_left_w1_origin_z);
+    let t60 = t53 + mul_add(t52, p.left_left_w1_origin_z, t50 * p.left_left_w1_origin_x);
     let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
     let t61 = 0.0000000000048965888601467475 * c_left_left_w2;
     let t62 = 0.0000000000048965888601467475 * s_left_left_w2;
     let t63 = t61 - t62;
     let t64 = -t61 - t62;
-    let t65 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
-    let t66 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
-    let t67 = t57 - 0.0000000000048965888601467475 * (t58 - t59);
+    let t65 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w2, c_left_left_w2);
+    let t66 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w2, -s_left_left_w2);
+    let t67 = mul_add(0.0000000000048965888601467475, -(t58 - t59), t57);
     jacobian[0][5][12] = t67;
     jacobian[2][5][12] = t67;
-    let t68 = t60 + t57 * p.left_left_w2_origin_x;
+    let t68 = mul_add(t57, p.left_left_w2_origin_x, t60);
     let t69 = -t13 - t14;
     let t70 = t17 - t16;
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
-    let t71 = t69 * c_right_right_s0 + t70 * s_right_right_s0;
-    let t72 = t70 * c_right_right_s0 - t69 * s_right_right_s0;
-    let t73 = (z + (s_roll * p.right_mount_y + p.right_mount_z * t6 - p.right_mount_x * t7))
-        + (t69 * p.right_right_s0_origin_x + p.right_right_s0_origin_z * t6);
+    let t71 = mul_add(t70, s_right_right_s0, t69 * c_right_right_s0);
+    let t72 = mul_add(t69, -s_right_right_s0, t70 * c_right_right_s0);
+    let t73 = (z
+            + mul_add(p.right_mount_x, -t7, mul_add(p.right_mount_z, t6, s_roll * p.right_mount_y)))
+        + mul_add(p.right_right_s0_origin_z, t6, t69 * p.right_right_s0_origin_x);
     let (s_right_right_s1, c_right_right_s1) = sincos(right_right_s1);
-    let t74 = t71 * c_right_right_s1 + 0.0000000000048965888601467475 * t72 * s_right_right_s1
-        - s_right_right_s1 * t6;
-    let t75 = -t71 * s_right_right_s1 + 0.0000000000048965888601467475 * t72 * c_right_right_s1
-        - c_right_right_s1 * t6;
+    let t74 = mul_add(
+        s_right_right_s1,
+        -t6,
+        mul_add(0.0000000000048965888601467475 * t72, s_right_right_s1, t71 * c_right_right_s1),
+    );
+    let t75 = mul_add(
+        c_right_right_s1,
+        -t6,
+        mul_add(0.0000000000048965888601467475 * t72, c_right_right_s1, -t71 * s_right_right_s1),
+    );
     let t76 = t24 + t72;
     jacobian[1][5][14] = t76;
-    let t77 = t73 + (t71 * p.right_right_s1_origin_x + p.right_right_s1_origin_z * t6);
+    let t77 = t73 + mul_add(p.right_right_s1_origin_z, t6, t71 * p.right_right_s1_origin_x);
     let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
     let t78 = 0.0000000000048965888601467475 * c_right_right_e0;
     let t79 = 0.0000000000048965888601467475 * s_right_right_e0;
     let t80 = t78 - t79;
     let t81 = -t78 - t79;
-    let t82 = c_right_right_e0 + 0.000000000000000000000023976582465313225 * s_right_right_e0;
-    let t83 = 0.000000000000000000000023976582465313225 * c_right_right_e0 - s_right_right_e0;
-    let t84 = t74 * t80 + t75 * t82 + t76 * s_right_right_e0;
-    let t85 = t74 * t81 + t75 * t83 + t76 * c_right_right_e0;
-    let t86 = t74 - 0.0000000000048965888601467475 * (t75 - t76);
+    let t82 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_e0,
+        c_right_right_e0,
+    );
+    let t83 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_e0,
+        -s_right_right_e0,
+    );
+    let t84 = mul_add(t76, s_right_right_e0, mul_add(t75, t82, t74 * t80));
+    let t85 = mul_add(t76, c_right_right_e0, mul_add(t75, t83, t74 * t81));
+    let t86 = mul_add(0.0000000000048965888601467475, -(t75 - t76), t74);
     jacobian[1][5][15] = t86;
-    let t87 = t77 + t74 * p.right_right_e0_origin_x;
+    let t87 = mul_add(t74, p.right_right_e0_origin_x, t77);
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
-    let t88 = 0.0000000000048965888601467475 * c_right_right_e1 + s_right_right_e1;
-    let t89 = c_right_right_e1 - 0.0000000000048965888601467475 * s_right_right_e1;
+    let t88 = mul_add(0.0000000000048965888601467475, c_right_right_e1, s_right_right_e1);
+    let t89 = mul_add(0.0000000000048965888601467475, -s_right_right_e1, c_right_right_e1);
     let t90 = -t88;
-    let t91 = t84 * t88 + t86 * t89 + 0.0000000000048965888601467475 * t85 * s_right_right_e1;
-    let t92 = t84 * t89 + t86 * t90 + 0.0000000000048965888601467475 * t85 * c_right_right_e1;
-    let t93 = -0.0000000000048965888601467475 * t84 + t85
-        + 0.000000000000000000000023976582465313225 * t86;
+    let t91 = mul_add(
+        0.0000000000048965888601467475 * t85,
+        s_right_right_e1,
+        mul_add(t86, t89, t84 * t88),
+    );
+    let t92 = mul_add(
+        0.0000000000048965888601467475 * t85,
+        c_right_right_e1,
+        mul_add(t86, t90, t84 * t89),
+    );
+    let t93 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t86,
+        mul_add(-0.0000000000048965888601467475, t84, t85),
+    );
     jacobian[1][5][16] = t93;
-    let t94 = t87 + (t84 * p.right_right_e1_origin_x + t86 * p.right_right_e1_origin_z);
+    let t94 = t87 + mul_add(t86, p.right_right_e1_origin_z, t84 * p.right_right_e1_origin_x);
     let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
     let t95 = 0.0000000000048965888601467475 * c_right_right_w0;
     let t96 = 0.0000000000048965888601467475 * s_right_right_w0;
     let t97 = t95 - t96;
     let t98 = -t95 - t96;
-    let t99 = c_right_right_w0 + 0.000000000000000000000023976582465313225 * s_right_right_w0;
-    let t100 = 0.000000000000000000000023976582465313225 * c_right_right_w0 - s_right_right_w0;
-    let t101 = t91 * t97 + t92 * t99 + t93 * s_right_right_w0;
-    let t102 = t91 * t98 + t92 * t100 + t93 * c_right_right_w0;
-    let t103 = t91 - 0.0000000000048965888601467475 * (t92 - t93);
+    let t99 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w0,
+        c_right_right_w0,
+    );
+    let t100 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w0,
+        -s_right_right_w0,
+    );
+    let t101 = mul_add(t93, s_right_right_w0, mul_add(t92, t99, t91 * t97));
+    let t102 = mul_add(t93, c_right_right_w0, mul_add(t92, t100, t91 * t98));
+    let t103 = mul_add(0.0000000000048965888601467475, -(t92 - t93), t91);
     jacobian[1][5][17] = t103;
-    let t104 = t94 + t91 * p.right_right_w0_origin_x;
+    let t104 = mul_add(t91, p.right_right_w0_origin_x, t94);
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
-    let t105 = 0.0000000000048965888601467475 * c_right_right_w1 + s_right_right_w1;
-    let t106 = c_right_right_w1 - 0.0000000000048965888601467475 * s_right_right_w1;
+    let t105 = mul_add(0.0000000000048965888601467475, c_right_right_w1, s_right_right_w1);
+    let t106 = mul_add(0.0000000000048965888601467475, -s_right_right_w1, c_right_right_w1);
     let t107 = -t105;
-    let t108 = t101 * t105 + t103 * t106 + 0.0000000000048965888601467475 * t102 * s_right_right_w1;
-    let t109 = t101 * t106 + t103 * t107 + 0.0000000000048965888601467475 * t102 * c_right_right_w1;
-    let t110 = -0.0000000000048965888601467475 * t101 + t102
-        + 0.000000000000000000000023976582465313225 * t103;
+    let t108 = mul_add(
+        0.0000000000048965888601467475 * t102,
+        s_right_right_w1,
+        mul_add(t103, t106, t101 * t105),
+    );
+    let t109 = mul_add(
+        0.0000000000048965888601467475 * t102,
+        c_right_right_w1,
+        mul_add(t103, t107, t101 * t106),
+    );
+    let t110 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t103,
+        mul_add(-0.0000000000048965888601467475, t101, t102),
+    );
     jacobian[1][5][18] = t110;
-    let t111 = t104 + (t101 * p.right_right_w1_origin_x + t103 * p.right_right_w1_origin_z);
+    let t111 = t104 + mul_add(t103, p.right_right_w1_origin_z, t101 * p.right_right_w1_origin_x);
     let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
     let t112 = -0.0000000000048965888601467475 * (c_right_right_w2 + s_right_right_w2);
-    let t113 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
-    let t114 = t108 * t112 + t109 * t113 + t110 * c_right_right_w2;
+    let t113 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w2,
+        -s_right_right_w2,
+    );
+    let t114 = mul_add(t110, c_right_right_w2, mul_add(t109, t113, t108 * t112));
     jacobian[1][2][20] = t114;
-    let t115 = t108 - 0.0000000000048965888601467475 * (t109 - t110);
+    let t115 = mul_add(0.0000000000048965888601467475, -(t109 - t110), t108);
     jacobian[1][5][19] = t115;
-    let t116 = t111 + t108 * p.right_right_w2_origin_x;
+    let t116 = mul_add(t108, p.right_right_w2_origin_x, t111);
     let t117 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
     let t118 = 0.7071080798594735 * t8;
     let t119 = 0.7071054825112363 * t0;
@@ -831,71 +1192,127 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t121 = 0.7071054825112363 * t8;
     let t122 = 0.7071080798594735 * t0;
     let t123 = t122 + t121;
-    let t124 = c_right_right_s0 * t120 - s_right_right_s0 * t123;
+    let t124 = mul_add(s_right_right_s0, -t123, c_right_right_s0 * t120);
     let t125 = 0.0000000000048965888601467475 * t9;
     let t126 = t125 + t124;
     jacobian[1][3][14] = t126;
-    let t127 = c_right_right_s0 * t123 + s_right_right_s0 * t120;
-    let t128 = c_right_right_s1 * t127 + 0.0000000000048965888601467475 * s_right_right_s1 * t124
-        - t9 * s_right_right_s1;
-    let t129 = -s_right_right_s1 * t127 + 0.0000000000048965888601467475 * c_right_right_s1 * t124
-        - t9 * c_right_right_s1;
-    let t130 = t128 + 0.0000000000048965888601467475 * (t126 - t129);
+    let t127 = mul_add(s_right_right_s0, t120, c_right_right_s0 * t123);
+    let t128 = mul_add(
+        t9,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t124, c_right_right_s1 * t127),
+    );
+    let t129 = mul_add(
+        t9,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t124, -s_right_right_s1 * t127),
+    );
+    let t130 = mul_add(0.0000000000048965888601467475, t126 - t129, t128);
     jacobian[1][3][15] = t130;
-    let t131 = t80 * t128 + t82 * t129 + s_right_right_e0 * t126;
-    let t132 = t81 * t128 + t83 * t129 + c_right_right_e0 * t126;
-    let t133 = 0.000000000000000000000023976582465313225 * t130
-        - 0.0000000000048965888601467475 * t131 + t132;
+    let t131 = mul_add(s_right_right_e0, t126, mul_add(t82, t129, t80 * t128));
+    let t132 = mul_add(c_right_right_e0, t126, mul_add(t83, t129, t81 * t128));
+    let t133 = mul_add(
+        0.0000000000048965888601467475,
+        -t131,
+        mul_add(0.000000000000000000000023976582465313225, t130, t132),
+    );
     jacobian[1][3][16] = t133;
-    let t134 = t88 * t131 + t89 * t130 + 0.0000000000048965888601467475 * s_right_right_e1 * t132;
-    let t135 = t89 * t131 + t90 * t130 + 0.0000000000048965888601467475 * c_right_right_e1 * t132;
-    let t136 = t134 + 0.0000000000048965888601467475 * (t133 - t135);
+    let t134 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t132,
+        mul_add(t89, t130, t88 * t131),
+    );
+    let t135 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t132,
+        mul_add(t90, t130, t89 * t131),
+    );
+    let t136 = mul_add(0.0000000000048965888601467475, t133 - t135, t134);
     jacobian[1][3][17] = t136;
-    let t137 = t97 * t134 + t99 * t135 + s_right_right_w0 * t133;
-    let t138 = t98 * t134 + t100 * t135 + c_right_right_w0 * t133;
-    let t139 = 0.000000000000000000000023976582465313225 * t136
-        - 0.0000000000048965888601467475 * t137 + t138;
+    let t137 = mul_add(s_right_right_w0, t133, mul_add(t99, t135, t97 * t134));
+    let t138 = mul_add(c_right_right_w0, t133, mul_add(t100, t135, t98 * t134));
+    let t139 = mul_add(
+        0.0000000000048965888601467475,
+        -t137,
+        mul_add(0.000000000000000000000023976582465313225, t136, t138),
+    );
     jacobian[1][3][18] = t139;
-    let t140 = t105 * t137 + t106 * t136 + 0.0000000000048965888601467475 * s_right_right_w1 * t138;
-    let t141 = t106 * t137 + t107 * t136 + 0.0000000000048965888601467475 * c_right_right_w1 * t138;
-    let t142 = t140 + 0.0000000000048965888601467475 * (t139 - t141);
+    let t140 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t138,
+        mul_add(t106, t136, t105 * t137),
+    );
+    let t141 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t138,
+        mul_add(t107, t136, t106 * t137),
+    );
+    let t142 = mul_add(0.0000000000048965888601467475, t139 - t141, t140);
     jacobian[1][3][19] = t142;
-    let t143 = t112 * t140 + t113 * t141 + c_right_right_w2 * t139;
+    let t143 = mul_add(c_right_right_w2, t139, mul_add(t113, t141, t112 * t140));
     jacobian[1][0][20] = t143;
     let t144 = -t119 - t118;
     let t145 = -t122 + t121;
-    let t146 = c_left_left_s0 * t144 - s_left_left_s0 * t145;
+    let t146 = mul_add(s_left_left_s0, -t145, c_left_left_s0 * t144);
     let t147 = t125 + t146;
     jacobian[0][3][7] = t147;
     jacobian[2][3][7] = t147;
-    let t148 = c_left_left_s0 * t145 + s_left_left_s0 * t144;
-    let t149 = c_left_left_s1 * t148 + 0.0000000000048965888601467475 * s_left_left_s1 * t146
-        - t9 * s_left_left_s1;
-    let t150 = -s_left_left_s1 * t148 + 0.0000000000048965888601467475 * c_left_left_s1 * t146
-        - t9 * c_left_left_s1;
-    let t151 = t149 + 0.0000000000048965888601467475 * (t147 - t150);
+    let t148 = mul_add(s_left_left_s0, t144, c_left_left_s0 * t145);
+    let t149 = mul_add(
+        t9,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t146, c_left_left_s1 * t148),
+    );
+    let t150 = mul_add(
+        t9,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t146, -s_left_left_s1 * t148),
+    );
+    let t151 = mul_add(0.0000000000048965888601467475, t147 - t150, t149);
     jacobian[0][3][8] = t151;
     jacobian[2][3][8] = t151;
-    let t152 = t29 * t149 + t31 * t150 + s_left_left_e0 * t147;
-    let t153 = t30 * t149 + t32 * t150 + c_left_left_e0 * t147;
-    let t154 = 0.000000000000000000000023976582465313225 * t151
-        - 0.0000000000048965888601467475 * t152 + t153;
+    let t152 = mul_add(s_left_left_e0, t147, mul_add(t31, t150, t29 * t149));
+    let t153 = mul_add(c_left_left_e0, t147, mul_add(t32, t150, t30 * t149));
+    let t154 = mul_add(
+        0.0000000000048965888601467475,
+        -t152,
+        mul_add(0.000000000000000000000023976582465313225, t151, t153),
+    );
     jacobian[0][3][9] = t154;
     jacobian[2][3][9] = t154;
-    let t155 = t37 * t152 + t38 * t151 + 0.0000000000048965888601467475 * s_left_left_e1 * t153;
-    let t156 = t38 * t152 + t39 * t151 + 0.0000000000048965888601467475 * c_left_left_e1 * t153;
-    let t157 = t155 + 0.0000000000048965888601467475 * (t154 - t156);
+    let t155 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t153,
+        mul_add(t38, t151, t37 * t152),
+    );
+    let t156 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t153,
+        mul_add(t39, t151, t38 * t152),
+    );
+    let t157 = mul_add(0.0000000000048965888601467475, t154 - t156, t155);
     jacobian[0][3][10] = t157;
     jacobian[2][3][10] = t157;
-    let t158 = t46 * t155 + t48 * t156 + s_left_left_w0 * t154;
-    let t159 = t47 * t155 + t49 * t156 + c_left_left_w0 * t154;
-    let t160 = 0.000000000000000000000023976582465313225 * t157
-        - 0.0000000000048965888601467475 * t158 + t159;
+    let t158 = mul_add(s_left_left_w0, t154, mul_add(t48, t156, t46 * t155));
+    let t159 = mul_add(c_left_left_w0, t154, mul_add(t49, t156, t47 * t155));
+    let t160 = mul_add(
+        0.0000000000048965888601467475,
+        -t158,
+        mul_add(0.000000000000000000000023976582465313225, t157, t159),
+    );
     jacobian[0][3][11] = t160;
     jacobian[2][3][11] = t160;
-    let t161 = t54 * t158 + t55 * t157 + 0.0000000000048965888601467475 * s_left_left_w1 * t159;
-    let t162 = t55 * t158 + t56 * t157 + 0.0000000000048965888601467475 * c_left_left_w1 * t159;
-    let t163 = t161 + 0.0000000000048965888601467475 * (t160 - t162);
+    let t161 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t159,
+        mul_add(t55, t157, t54 * t158),
+    );
+    let t162 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t159,
+        mul_add(t56, t157, t55 * t158),
+    );
+    let t163 = mul_add(0.0000000000048965888601467475, t160 - t162, t161);
     jacobian[0][3][12] = t163;
     jacobian[2][3][12] = t163;
     let t164 = 0.7071080798594735 * t10;
@@ -904,285 +1321,373 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t167 = 0.7071054825112363 * t10;
     let t168 = 0.7071080798594735 * t5;
     let t169 = -t168 + t167;
-    let t170 = c_right_right_s0 * t166 - s_right_right_s0 * t169;
+    let t170 = mul_add(s_right_right_s0, -t169, c_right_right_s0 * t166);
     let t171 = 0.0000000000048965888601467475 * t11;
     let t172 = t171 + t170;
     jacobian[1][4][14] = t172;
-    let t173 = c_right_right_s0 * t169 + s_right_right_s0 * t166;
-    let t174 = c_right_right_s1 * t173 + 0.0000000000048965888601467475 * s_right_right_s1 * t170
-        - t11 * s_right_right_s1;
-    let t175 = -s_right_right_s1 * t173 + 0.0000000000048965888601467475 * c_right_right_s1 * t170
-        - t11 * c_right_right_s1;
-    let t176 = t174 + 0.0000000000048965888601467475 * (t172 - t175);
+    let t173 = mul_add(s_right_right_s0, t166, c_right_right_s0 * t169);
+    let t174 = mul_add(
+        t11,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t170, c_right_right_s1 * t173),
+    );
+    let t175 = mul_add(
+        t11,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t170, -s_right_right_s1 * t173),
+    );
+    let t176 = mul_add(0.0000000000048965888601467475, t172 - t175, t174);
     jacobian[1][4][15] = t176;
-    let t177 = t80 * t174 + t82 * t175 + s_right_right_e0 * t172;
-    let t178 = t81 * t174 + t83 * t175 + c_right_right_e0 * t172;
-    let t179 = 0.000000000000000000000023976582465313225 * t176
-        - 0.0000000000048965888601467475 * t177 + t178;
+    let t177 = mul_add(s_right_right_e0, t172, mul_add(t82, t175, t80 * t174));
+    let t178 = mul_add(c_right_right_e0, t172, mul_add(t83, t175, t81 * t174));
+    let t179 = mul_add(
+        0.0000000000048965888601467475,
+        -t177,
+        mul_add(0.000000000000000000000023976582465313225, t176, t178),
+    );
     jacobian[1][4][16] = t179;
-    let t180 = t88 * t177 + t89 * t176 + 0.0000000000048965888601467475 * s_right_right_e1 * t178;
-    let t181 = t89 * t177 + t90 * t176 + 0.0000000000048965888601467475 * c_right_right_e1 * t178;
-    let t182 = t180 + 0.0000000000048965888601467475 * (t179 - t181);
+    let t180 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t178,
+        mul_add(t89, t176, t88 * t177),
+    );
+    let t181 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t178,
+        mul_add(t90, t176, t89 * t177),
+    );
+    let t182 = mul_add(0.0000000000048965888601467475, t179 - t181, t180);
     jacobian[1][4][17] = t182;
-    let t183 = t97 * t180 + t99 * t181 + s_right_right_w0 * t179;
-    let t184 = t98 * t180 + t100 * t181 + c_right_right_w0 * t179;
-    let t185 = 0.000000000000000000000023976582465313225 * t182
-        - 0.0000000000048965888601467475 * t183 + t184;
+    let t183 = mul_add(s_right_right_w0, t179, mul_add(t99, t181, t97 * t180));
+    let t184 = mul_add(c_right_right_w0, t179, mul_add(t100, t181, t98 * t180));
+    let t185 = mul_add(
+        0.0000000000048965888601467475,
+        -t183,
+        mul_add(0.000000000000000000000023976582465313225, t182, t184),
+    );
     jacobian[1][4][18] = t185;
-    let t186 = t105 * t183 + t106 * t182 + 0.0000000000048965888601467475 * s_right_right_w1 * t184;
-    let t187 = t106 * t183 + t107 * t182 + 0.0000000000048965888601467475 * c_right_right_w1 * t184;
-    let t188 = t186 + 0.0000000000048965888601467475 * (t185 - t187);
+    let t186 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t184,
+        mul_add(t106, t182, t105 * t183),
+    );
+    let t187 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t184,
+        mul_add(t107, t182, t106 * t183),
+    );
+    let t188 = mul_add(0.0000000000048965888601467475, t185 - t187, t186);
     jacobian[1][4][19] = t188;
-    let t189 = t112 * t186 + t113 * t187 + c_right_right_w2 * t185;
+    let t189 = mul_add(c_right_right_w2, t185, mul_add(t113, t187, t112 * t186));
     jacobian[1][1][20] = t189;
     let t190 = t165 - t164;
     let t191 = t168 + t167;
-    let t192 = c_left_left_s0 * t190 - s_left_left_s0 * t191;
+    let t192 = mul_add(s_left_left_s0, -t191, c_left_left_s0 * t190);
     let t193 = t171 + t192;
     jacobian[0][4][7] = t193;
     jacobian[2][4][7] = t193;
-    let t194 = c_left_left_s0 * t191 + s_left_left_s0 * t190;
-    let t195 = c_left_left_s1 * t194 + 0.0000000000048965888601467475 * s_left_left_s1 * t192
-        - t11 * s_left_left_s1;
-    let t196 = -s_left_left_s1 * t194 + 0.0000000000048965888601467475 * c_left_left_s1 * t192
-        - t11 * c_left_left_s1;
-    let t197 = t195 + 0.0000000000048965888601467475 * (t193 - t196);
+    let t194 = mul_add(s_left_left_s0, t190, c_left_left_s0 * t191);
+    let t195 = mul_add(
+        t11,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t192, c_left_left_s1 * t194),
+    );
+    let t196 = mul_add(
+        t11,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t192, -s_left_left_s1 * t194),
+    );
+    let t197 = mul_add(0.0000000000048965888601467475, t193 - t196, t195);
     jacobian[0][4][8] = t197;
     jacobian[2][4][8] = t197;
-    let t198 = t29 * t195 + t31 * t196 + s_left_left_e0 * t193;
-    let t199 = t30 * t195 + t32 * t196 + c_left_left_e0 * t193;
-    let t200 = 0.000000000000000000000023976582465313225 * t197
-        - 0.0000000000048965888601467475 * t198 + t199;
+    let t198 = mul_add(s_left_left_e0, t193, mul_add(t31, t196, t29 * t195));
+    let t199 = mul_add(c_left_left_e0, t193, mul_add(t32, t196, t30 * t195));
+    let t200 = mul_add(
+        0.0000000000048965888601467475,
+        -t198,
+        mul_add(0.000000000000000000000023976582465313225, t197, t199),
+    );
     jacobian[0][4][9] = t200;
     jacobian[2][4][9] = t200;
-    let t201 = t37 * t198 + t38 * t197 + 0.0000000000048965888601467475 * s_left_left_e1 * t199;
-    let t202 = t38 * t198 + t39 * t197 + 0.0000000000048965888601467475 * c_left_left_e1 * t199;
-    let t203 = t201 + 0.0000000000048965888601467475 * (t200 - t202);
+    let t201 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t199,
+        mul_add(t38, t197, t37 * t198),
+    );
+    let t202 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t199,
+        mul_add(t39, t197, t38 * t198),
+    );
+    let t203 = mul_add(0.0000000000048965888601467475, t200 - t202, t201);
     jacobian[0][4][10] = t203;
     jacobian[2][4][10] = t203;
-    let t204 = t46 * t201 + t48 * t202 + s_left_left_w0 * t200;
-    let t205 = t47 * t201 + t49 * t202 + c_left_left_w0 * t200;
-    let t206 = 0.000000000000000000000023976582465313225 * t203
-        - 0.0000000000048965888601467475 * t204 + t205;
+    let t204 = mul_add(s_left_left_w0, t200, mul_add(t48, t202, t46 * t201));
+    let t205 = mul_add(c_left_left_w0, t200, mul_add(t49, t202, t47 * t201));
+    let t206 = mul_add(
+        0.0000000000048965888601467475,
+        -t204,
+        mul_add(0.000000000000000000000023976582465313225, t203, t205),
+    );
     jacobian[0][4][11] = t206;
     jacobian[2][4][11] = t206;
-    let t207 = t54 * t204 + t55 * t203 + 0.0000000000048965888601467475 * s_left_left_w1 * t205;
-    let t208 = t55 * t204 + t56 * t203 + 0.0000000000048965888601467475 * c_left_left_w1 * t205;
-    let t209 = t207 + 0.0000000000048965888601467475 * (t206 - t208);
+    let t207 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t205,
+        mul_add(t55, t203, t54 * t204),
+    );
+    let t208 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t205,
+        mul_add(t56, t203, t55 * t204),
+    );
+    let t209 = mul_add(0.0000000000048965888601467475, t206 - t208, t207);
     jacobian[0][4][12] = t209;
     jacobian[2][4][12] = t209;
-    let t210 = (x + (t8 * p.left_mount_x + t9 * p.left_mount_z - p.left_mount_y * t0))
-        + (p.left_left_s0_origin_x * t145 + t9 * p.left_left_s0_origin_z);
-    let t211 = (y + (t10 * p.left_mount_x + p.left_mount_y * t1 + t11 * p.left_mount_z))
-        + (p.left_left_s0_origin_x * t191 + t11 * p.left_left_s0_origin_z);
-    let t212 = t210 + (p.left_left_s1_origin_x * t148 + t9 * p.left_left_s1_origin_z);
-    let t213 = t211 + (p.left_left_s1_origin_x * t194 + t11 * p.left_left_s1_origin_z);
-    let t214 = t212 + p.left_left_e0_origin_x * t149;
-    let t215 = t213 + p.left_left_e0_origin_x * t195;
-    let t216 = t214 + (p.left_left_e1_origin_x * t152 + p.left_left_e1_origin_z * t151);
-    let t217 = t215 + (p.left_left_e1_origin_x * t198 + p.left_left_e1_origin_z * t197);
-    let t218 = t216 + p.left_left_w0_origin_x * t155;
-    let t219 = t217 + p.left_left_w0_origin_x * t201;
-    let t220 = t218 + (p.left_left_w1_origin_x * t158 + p.left_left_w1_origin_z * t157);
-    let t221 = t219 + (p.left_left_w1_origin_x * t204 + p.left_left_w1_origin_z * t203);
-    let t222 = t220 + p.left_left_w2_origin_x * t161;
-    let t223 = t221 + p.left_left_w2_origin_x * t207;
-    let t224 = (x + (t8 * p.right_mount_x + t9 * p.right_mount_z - p.right_mount_y * t0))
-        + (p.right_right_s0_origin_x * t123 + t9 * p.right_right_s0_origin_z);
-    let t225 = (y + (t10 * p.right_mount_x + p.right_mount_y * t1 + t11 * p.right_mount_z))
-        + (p.right_right_s0_origin_x * t169 + t11 * p.right_right_s0_origin_z);
-    let t226 = t224 + (p.right_right_s1_origin_x * t127 + t9 * p.right_right_s1_origin_z);
-    let t227 = t225 + (p.right_right_s1_origin_x * t173 + t11 * p.right_right_s1_origin_z);
-    let t228 = t226 + p.right_right_e0_origin_x * t128;
-    let t229 = t227 + p.right_right_e0_origin_x * t174;
-    let t230 = t228 + (p.right_right_e1_origin_x * t131 + p.right_right_e1_origin_z * t130);
-    let t231 = t229 + (p.right_right_e1_origin_x * t177 + p.right_right_e1_origin_z * t176);
-    let t232 = t230 + p.right_right_w0_origin_x * t134;
-    let t233 = t231 + p.right_right_w0_origin_x * t180;
-    let t234 = t232 + (p.right_right_w1_origin_x * t137 + p.right_right_w1_origin_z * t136);
-    let t235 = t233 + (p.right_right_w1_origin_x * t183 + p.right_right_w1_origin_z * t182);
-    let t236 = t234 + p.right_right_w2_origin_x * t140;
-    let t237 = t235 + p.right_right_w2_origin_x * t186;
-    let t238 = t222 + t163 * p.left_tool_position_z;
-    let t239 = t223 + t209 * p.left_tool_position_z;
-    let t240 = t68 + t67 * p.left_tool_position_z;
+    let t210 = (x + mul_add(p.left_mount_y, -t0, mul_add(t9, p.left_mount_z, t8 * p.left_mount_x)))
+        + mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t145);
+    let t211 = (y + mul_add(t11, p.left_mount_z, mul_add(p.left_mount_y, t1, t10 * p.left_mount_x)))
+        + mul_add(t11, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t191);
+    let t212 = t210 + mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t148);
+    let t213 = t211 + mul_add(t11, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t194);
+    let t214 = mul_add(p.left_left_e0_origin_x, t149, t212);
+    let t215 = mul_add(p.left_left_e0_origin_x, t195, t213);
+    let t216 = t214 + mul_add(p.left_left_e1_origin_z, t151, p.left_left_e1_origin_x * t152);
+    let t217 = t215 + mul_add(p.left_left_e1_origin_z, t197, p.left_left_e1_origin_x * t198);
+    let t218 = mul_add(p.left_left_w0_origin_x, t155, t216);
+    let t219 = mul_add(p.left_left_w0_origin_x, t201, t217);
+    let t220 = t218 + mul_add(p.left_left_w1_origin_z, t157, p.left_left_w1_origin_x * t158);
+    let t221 = t219 + mul_add(p.left_left_w1_origin_z, t203, p.left_left_w1_origin_x * t204);
+    let t222 = mul_add(p.left_left_w2_origin_x, t161, t220);
+    let t223 = mul_add(p.left_left_w2_origin_x, t207, t221);
+    let t224 = (x
+            + mul_add(p.right_mount_y, -t0, mul_add(t9, p.right_mount_z, t8 * p.right_mount_x)))
+        + mul_add(t9, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t123);
+    let t225 = (y
+            + mul_add(t11, p.right_mount_z, mul_add(p.right_mount_y, t1, t10 * p.right_mount_x)))
+        + mul_add(t11, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t169);
+    let t226 = t224 + mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t127);
+    let t227 = t225 + mul_add(t11, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t173);
+    let t228 = mul_add(p.right_right_e0_origin_x, t128, t226);
+    let t229 = mul_add(p.right_right_e0_origin_x, t174, t227);
+    let t230 = t228 + mul_add(p.right_right_e1_origin_z, t130, p.right_right_e1_origin_x * t131);
+    let t231 = t229 + mul_add(p.right_right_e1_origin_z, t176, p.right_right_e1_origin_x * t177);
+    let t232 = mul_add(p.right_right_w0_origin_x, t134, t230);
+    let t233 = mul_add(p.right_right_w0_origin_x, t180, t231);
+    let t234 = t232 + mul_add(p.right_right_w1_origin_z, t136, p.right_right_w1_origin_x * t137);
+    let t235 = t233 + mul_add(p.right_right_w1_origin_z, t182, p.right_right_w1_origin_x * t183);
+    let t236 = mul_add(p.right_right_w2_origin_x, t140, t234);
+    let t237 = mul_add(p.right_right_w2_origin_x, t186, t235);
+    let t238 = mul_add(t163, p.left_tool_position_z, t222);
+    let t239 = mul_add(t209, p.left_tool_position_z, t223);
+    let t240 = mul_add(t67, p.left_tool_position_z, t68);
     let t241 = -t222 + t238;
     let t242 = -t223 + t239;
-    jacobian[0][2][12] = t163 * t242 - t209 * t241;
+    jacobian[0][2][12] = mul_add(t209, -t241, t163 * t242);
     let t243 = -t68 + t240;
-    jacobian[0][0][12] = t209 * t243 - t67 * t242;
-    jacobian[0][1][12] = t67 * t241 - t163 * t243;
+    jacobian[0][0][12] = mul_add(t67, -t242, t209 * t243);
+    jacobian[0][1][12] = mul_add(t163, -t243, t67 * t241);
     let t244 = -t220 + t238;
     let t245 = -t221 + t239;
-    jacobian[0][2][11] = t160 * t245 - t206 * t244;
+    jacobian[0][2][11] = mul_add(t206, -t244, t160 * t245);
     let t246 = -t60 + t240;
-    jacobian[0][0][11] = t206 * t246 - t59 * t245;
-    jacobian[0][1][11] = t59 * t244 - t160 * t246;
+    jacobian[0][0][11] = mul_add(t59, -t245, t206 * t246);
+    jacobian[0][1][11] = mul_add(t160, -t246, t59 * t244);
     let t247 = -t218 + t238;
     let t248 = -t219 + t239;
-    jacobian[0][2][10] = t157 * t248 - t203 * t247;
+    jacobian[0][2][10] = mul_add(t203, -t247, t157 * t248);
     let t249 = -t53 + t240;
-    jacobian[0][0][10] = t203 * t249 - t52 * t248;
-    jacobian[0][1][10] = t52 * t247 - t157 * t249;
+    jacobian[0][0][10] = mul_add(t52, -t248, t203 * t249);
+    jacobian[0][1][10] = mul_add(t157, -t249, t52 * t247);
     let t250 = -t216 + t238;
     let t251 = -t217 + t239;
-    jacobian[0][2][9] = t154 * t251 - t200 * t250;
+    jacobian[0][2][9] = mul_add(t200, -t250, t154 * t251);
     let t252 = -t43 + t240;
-    jacobian[0][0][9] = t200 * t252 - t42 * t251;
-    jacobian[0][1][9] = t42 * t250 - t154 * t252;
+    jacobian[0][0][9] = mul_add(t42, -t251, t200 * t252);
+    jacobian[0][1][9] = mul_add(t154, -t252, t42 * t250);
     let t253 = -t214 + t238;
     let t254 = -t215 + t239;
-    jacobian[0][2][8] = t151 * t254 - t197 * t253;
+    jacobian[0][2][8] = mul_add(t197, -t253, t151 * t254);
     let t255 = -t36 + t240;
-    jacobian[0][0][8] = t197 * t255 - t35 * t254;
-    jacobian[0][1][8] = t35 * t253 - t151 * t255;
+    jacobian[0][0][8] = mul_add(t35, -t254, t197 * t255);
+    jacobian[0][1][8] = mul_add(t151, -t255, t35 * t253);
     let t256 = -t212 + t238;
     let t257 = -t213 + t239;
-    jacobian[0][2][7] = t147 * t257 - t193 * t256;
+    jacobian[0][2][7] = mul_add(t193, -t256, t147 * t257);
     let t258 = -t26 + t240;
-    jacobian[0][0][7] = t193 * t258 - t25 * t257;
-    jacobian[0][1][7] = t25 * t256 - t147 * t258;
+    jacobian[0][0][7] = mul_add(t25, -t257, t193 * t258);
+    jacobian[0][1][7] = mul_add(t147, -t258, t25 * t256);
     let t259 = -t210 + t238;
     let t260 = -t211 + t239;
-    jacobian[0][2][6] = t9 * t260 - t11 * t259;
+    jacobian[0][2][6] = mul_add(t11, -t259, t9 * t260);
     let t261 = -t21 + t240;
-    jacobian[0][0][6] = t11 * t261 - t260 * t6;
-    jacobian[0][1][6] = t259 * t6 - t9 * t261;
+    jacobian[0][0][6] = mul_add(t260, -t6, t11 * t261);
+    jacobian[0][1][6] = mul_add(t9, -t261, t259 * t6);
     let t262 = -x + t238;
     jacobian[0][1][3] = t262;
     let t263 = -y + t239;
     jacobian[0][0][3] = -t263;
-    jacobian[0][2][4] = c_yaw * t263 - s_yaw * t262;
-    jacobian[0][2][5] = -t262 * t1 - t263 * t0;
+    jacobian[0][2][4] = mul_add(s_yaw, -t262, c_yaw * t263);
+    jacobian[0][2][5] = mul_add(t263, -t0, -t262 * t1);
     let t264 = -z + t240;
     jacobian[0][0][4] = s_yaw * t264;
-    jacobian[0][0][5] = t264 * t1 - s_roll * t263;
+    jacobian[0][0][5] = mul_add(s_roll, -t263, t264 * t1);
     jacobian[0][1][4] = -c_yaw * t264;
-    jacobian[0][1][5] = s_roll * t262 + t264 * t0;
-    let t265 = (t236 + (t117 * t143 + p.right_r_gripper_l_finger_joint_origin_z * t142))
-        + (t143 * p.right_fingertip_position_y + t142 * p.right_fingertip_position_z);
-    let t266 = (t237 + (t117 * t189 + p.right_r_gripper_l_finger_joint_origin_z * t188))
-        + (t189 * p.right_fingertip_position_y + t188 * p.right_fingertip_position_z);
-    let t267 = (t116 + (t114 * t117 + t115 * p.right_r_gripper_l_finger_joint_origin_z))
-        + (t114 * p.right_fingertip_position_y + t115 * p.right_fingertip_position_z);
+    jacobian[0][1][5] = mul_add(t264, t0, s_roll * t262);
+    let t265 = (t236 + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t142, t117 * t143))
+        + mul_add(t142, p.right_fingertip_position_z, t143 * p.right_fingertip_position_y);
+    let t266 = (t237 + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t188, t117 * t189))
+        + mul_add(t188, p.right_fingertip_position_z, t189 * p.right_fingertip_position_y);
+    let t267 = (t116 + mul_add(t115, p.right_r_gripper_l_finger_joint_origin_z, t114 * t117))
+        + mul_add(t115, p.right_fingertip_position_z, t114 * p.right_fingertip_position_y);
     let t268 = -t236 + t265;
     let t269 = -t237 + t266;
-    jacobian[1][2][19] = t142 * t269 - t188 * t268;
+    jacobian[1][2][19] = mul_add(t188, -t268, t142 * t269);
     let t270 = -t116 + t267;
-    jacobian[1][0][19] = t188 * t270 - t115 * t269;
-    jacobian[1][1][19] = t115 * t268 - t142 * t270;
+    jacobian[1][0][19] = mul_add(t115, -t269, t188 * t270);
+    jacobian[1][1][19] = mul_add(t142, -t270, t115 * t268);
     let t271 = -t234 + t265;
     let t272 = -t235 + t266;
-    jacobian[1][2][18] = t139 * t272 - t185 * t271;
+    jacobian[1][2][18] = mul_add(t185, -t271, t139 * t272);
     let t273 = -t111 + t267;
-    jacobian[1][0][18] = t185 * t273 - t110 * t272;
-    jacobian[1][1][18] = t110 * t271 - t139 * t273;
+    jacobian[1][0][18] = mul_add(t110, -t272, t185 * t273);
+    jacobian[1][1][18] = mul_add(t139, -t273, t110 * t271);
     let t274 = -t232 + t265;
     let t275 = -t233 + t266;
-    jacobian[1][2][17] = t136 * t275 - t182 * t274;
+    jacobian[1][2][17] = mul_add(t182, -t274, t136 * t275);
     let t276 = -t104 + t267;
-    jacobian[1][0][17] = t182 * t276 - t103 * t275;
-    jacobian[1][1][17] = t103 * t274 - t136 * t276;
+    jacobian[1][0][17] = mul_add(t103, -t275, t182 * t276);
+    jacobian[1][1][17] = mul_add(t136, -t276, t103 * t274);
     let t277 = -t230 + t265;
     let t278 = -t231 + t266;
-    jacobian[1][2][16] = t133 * t278 - t179 * t277;
+    jacobian[1][2][16] = mul_add(t179, -t277, t133 * t278);
     let t279 = -t94 + t267;
-    jacobian[1][0][16] = t179 * t279 - t93 * t278;
-    jacobian[1][1][16] = t93 * t277 - t133 * t279;
+    jacobian[1][0][16] = mul_add(t93, -t278, t179 * t279);
+    jacobian[1][1][16] = mul_add(t133, -t279, t93 * t277);
     let t280 = -t228 + t265;
     let t281 = -t229 + t266;
-    jacobian[1][2][15] = t130 * t281 - t176 * t280;
+    jacobian[1][2][15] = mul_add(t176, -t280, t130 * t281);
     let t282 = -t87 + t267;
-    jacobian[1][0][15] = t176 * t282 - t86 * t281;
-    jacobian[1][1][15] = t86 * t280 - t130 * t282;
+    jacobian[1][0][15] = mul_add(t86, -t281, t176 * t282);
+    jacobian[1][1][15] = mul_add(t130, -t282, t86 * t280);
     let t283 = -t226 + t265;
     let t284 = -t227 + t266;
-    jacobian[1][2][14] = t126 * t284 - t172 * t283;
+    jacobian[1][2][14] = mul_add(t172, -t283, t126 * t284);
     let t285 = -t77 + t267;
-    jacobian[1][0][14] = t172 * t285 - t76 * t284;
-    jacobian[1][1][14] = t76 * t283 - t126 * t285;
+    jacobian[1][0][14] = mul_add(t76, -t284, t172 * t285);
+    jacobian[1][1][14] = mul_add(t126, -t285, t76 * t283);
     let t286 = -t224 + t265;
     let t287 = -t225 + t266;
-    jacobian[1][2][13] = t9 * t287 - t11 * t286;
+    jacobian[1][2][13] = mul_add(t11, -t286, t9 * t287);
     let t288 = -t73 + t267;
-    jacobian[1][0][13] = t11 * t288 - t287 * t6;
-    jacobian[1][1][13] = t286 * t6 - t9 * t288;
+    jacobian[1][0][13] = mul_add(t287, -t6, t11 * t288);
+    jacobian[1][1][13] = mul_add(t9, -t288, t286 * t6);
     let t289 = -x + t265;
     jacobian[1][1][3] = t289;
     let t290 = -y + t266;
     jacobian[1][0][3] = -t290;
-    jacobian[1][2][4] = c_yaw * t290 - s_yaw * t289;
-    jacobian[1][2][5] = -t289 * t1 - t290 * t0;
+    jacobian[1][2][4] = mul_add(s_yaw, -t289, c_yaw * t290);
+    jacobian[1][2][5] = mul_add(t290, -t0, -t289 * t1);
     let t291 = -z + t267;
     jacobian[1][0][4] = s_yaw * t291;
-    jacobian[1][0][5] = t291 * t1 - s_roll * t290;
+    jacobian[1][0][5] = mul_add(s_roll, -t290, t291 * t1);
     jacobian[1][1][4] = -c_yaw * t291;
-    jacobian[1][1][5] = s_roll * t289 + t291 * t0;
+    jacobian[1][1][5] = mul_add(t291, t0, s_roll * t289);
     let t292 = t222
-        + ((t63 * t161 + t65 * t162 + s_left_left_w2 * t160) * p.left_camera_position_x
-                + (t64 * t161 + t66 * t162 + c_left_left_w2 * t160) * p.left_camera_position_y
-                + t163 * p.left_camera_position_z);
+        + mul_add(
+            t163,
+            p.left_camera_position_z,
+            mul_add(
+                mul_add(c_left_left_w2, t160, mul_add(t66, t162, t64 * t161)),
+                p.left_camera_position_y,
+                mul_add(
+                    s_left_left_w2,
+                    t160,
+                    mul_add(t65, t162, t63 * t161),
+                ) * p.left_camera_position_x,
+            ),
+        );
     let t293 = t223
-        + ((t63 * t207 + t65 * t208 + s_left_left_w2 * t206) * p.left_camera_position_x
-                + (t64 * t207 + t66 * t208 + c_left_left_w2 * t206) * p.left_camera_position_y
-                + t209 * p.left_camera_position_z);
+        + mul_add(
+            t209,
+            p.left_camera_position_z,
+            mul_add(
+                mul_add(c_left_left_w2, t206, mul_add(t66, t208, t64 * t207)),
+                p.left_camera_position_y,
+                mul_add(
+                    s_left_left_w2,
+                    t206,
+                    mul_add(t65, t208, t63 * t207),
+                ) * p.left_camera_position_x,
+            ),
+        );
     let t294 = t68
-        + ((t57 * t63 + t58 * t65 + t59 * s_left_left_w2) * p.left_camera_position_x
-                + (t57 * t64 + t58 * t66 + t59 * c_left_left_w2) * p.left_camera_position_y
-                + t67 * p.left_camera_position_z);
+        + mul_add(
+            t67,
+            p.left_camera_position_z,
+            mul_add(
+                mul_add(t59, c_left_left_w2, mul_add(t58, t66, t57 * t64)),
+                p.left_camera_position_y,
+                mul_add(
+                    t59,
+                    s_left_left_w2,
+                    mul_add(t58, t65, t57 * t63),
+                ) * p.left_camera_position_x,
+            ),
+        );
     let t295 = -t222 + t292;
     let t296 = -t223 + t293;
-    jacobian[2][2][12] = t163 * t296 - t209 * t295;
+    jacobian[2][2][12] = mul_add(t209, -t295, t163 * t296);
     let t297 = -t68 + t294;
-    jacobian[2][0][12] = t209 * t297 - t67 * t296;
-    jacobian[2][1][12] = t67 * t295 - t163 * t297;
+    jacobian[2][0][12] = mul_add(t67, -t296, t209 * t297);
+    jacobian[2][1][12] = mul_add(t163, -t297, t67 * t295);
     let t298 = -t220 + t292;
     let t299 = -t221 + t293;
-    jacobian[2][2][11] = t160 * t299 - t206 * t298;
+    jacobian[2][2][11] = mul_add(t206, -t298, t160 * t299);
     let t300 = -t60 + t294;
-    jacobian[2][0][11] = t206 * t300 - t59 * t299;
-    jacobian[2][1][11] = t59 * t298 - t160 * t300;
+    jacobian[2][0][11] = mul_add(t59, -t299, t206 * t300);
+    jacobian[2][1][11] = mul_add(t160, -t300, t59 * t298);
     let t301 = -t218 + t292;
     let t302 = -t219 + t293;
-    jacobian[2][2][10] = t157 * t302 - t203 * t301;
+    jacobian[2][2][10] = mul_add(t203, -t301, t157 * t302);
     let t303 = -t53 + t294;
-    jacobian[2][0][10] = t203 * t303 - t52 * t302;
-    jacobian[2][1][10] = t52 * t301 - t157 * t303;
+    jacobian[2][0][10] = mul_add(t52, -t302, t203 * t303);
+    jacobian[2][1][10] = mul_add(t157, -t303, t52 * t301);
     let t304 = -t216 + t292;
     let t305 = -t217 + t293;
-    jacobian[2][2][9] = t154 * t305 - t200 * t304;
+    jacobian[2][2][9] = mul_add(t200, -t304, t154 * t305);
     let t306 = -t43 + t294;
-    jacobian[2][0][9] = t200 * t306 - t42 * t305;
-    jacobian[2][1][9] = t42 * t304 - t154 * t306;
+    jacobian[2][0][9] = mul_add(t42, -t305, t200 * t306);
+    jacobian[2][1][9] = mul_add(t154, -t306, t42 * t304);
     let t307 = -t214 + t292;
     let t308 = -t215 + t293;
-    jacobian[2][2][8] = t151 * t308 - t197 * t307;
+    jacobian[2][2][8] = mul_add(t197, -t307, t151 * t308);
     let t309 = -t36 + t294;
-    jacobian[2][0][8] = t197 * t309 - t35 * t308;
-    jacobian[2][1][8] = t35 * t307 - t151 * t309;
+    jacobian[2][0][8] = mul_add(t35, -t308, t197 * t309);
+    jacobian[2][1][8] = mul_add(t151, -t309, t35 * t307);
     let t310 = -t212 + t292;
     let t311 = -t213 + t293;
-    jacobian[2][2][7] = t147 * t311 - t193 * t310;
+    jacobian[2][2][7] = mul_add(t193, -t310, t147 * t311);
     let t312 = -t26 + t294;
-    jacobian[2][0][7] = t193 * t312 - t25 * t311;
-    jacobian[2][1][7] = t25 * t310 - t147 * t312;
+    jacobian[2][0][7] = mul_add(t25, -t311, t193 * t312);
+    jacobian[2][1][7] = mul_add(t147, -t312, t25 * t310);
     let t313 = -t210 + t292;
     let t314 = -t211 + t293;
-    jacobian[2][2][6] = t9 * t314 - t11 * t313;
+    jacobian[2][2][6] = mul_add(t11, -t313, t9 * t314);
     let t315 = -t21 + t294;
-    jacobian[2][0][6] = t11 * t315 - t314 * t6;
-    jacobian[2][1][6] = t313 * t6 - t9 * t315;
+    jacobian[2][0][6] = mul_add(t314, -t6, t11 * t315);
+    jacobian[2][1][6] = mul_add(t9, -t315, t313 * t6);
     let t316 = -x + t292;
     jacobian[2][1][3] = t316;
     let t317 = -y + t293;
     jacobian[2][0][3] = -t317;
-    jacobian[2][2][4] = c_yaw * t317 - s_yaw * t316;
-    jacobian[2][2][5] = -t316 * t1 - t317 * t0;
+    jacobian[2][2][4] = mul_add(s_yaw, -t316, c_yaw * t317);
+    jacobian[2][2][5] = mul_add(t317, -t0, -t316 * t1);
     let t318 = -z + t294;
     jacobian[2][0][4] = s_yaw * t318;
-    jacobian[2][0][5] = t318 * t1 - s_roll * t317;
+    jacobian[2][0][5] = mul_add(s_roll, -t317, t318 * t1);
     jacobian[2][1][4] = -c_yaw * t318;
-    jacobian[2][1][5] = s_roll * t316 + t318 * t0;
+    jacobian[2][1][5] = mul_add(t318, t0, s_roll * t316);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -1241,411 +1746,637 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = 0.7071080798594735 * s_roll;
     let t11 = 0.7071054825112363 * t5;
     let t12 = t10 - t11;
     let t13 = 0.7071080798594735 * t5;
     let t14 = 0.7071054825112363 * s_roll;
     let t15 = t14 + t13;
-    let t16 = s_roll * p.left_mount_y + p.left_mount_z * t4 - p.left_mount_x * t5;
+    let t16 = mul_add(p.left_mount_x, -t5, mul_add(p.left_mount_z, t4, s_roll * p.left_mount_y));
     let (s_left_left_s0, c_left_left_s0) = sincos(left_left_s0);
-    let t17 = t12 * c_left_left_s0 + t15 * s_left_left_s0;
-    let t18 = t15 * c_left_left_s0 - t12 * s_left_left_s0;
-    let t19 = t12 * p.left_left_s0_origin_x + p.left_left_s0_origin_z * t4;
+    let t17 = mul_add(t15, s_left_left_s0, t12 * c_left_left_s0);
+    let t18 = mul_add(t12, -s_left_left_s0, t15 * c_left_left_s0);
+    let t19 = mul_add(p.left_left_s0_origin_z, t4, t12 * p.left_left_s0_origin_x);
     let (s_left_left_s1, c_left_left_s1) = sincos(left_left_s1);
-    let t20 = t17 * c_left_left_s1 + 0.0000000000048965888601467475 * t18 * s_left_left_s1
-        - s_left_left_s1 * t4;
-    let t21 = -t17 * s_left_left_s1 + 0.0000000000048965888601467475 * t18 * c_left_left_s1
-        - c_left_left_s1 * t4;
+    let t20 = mul_add(
+        s_left_left_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t18, s_left_left_s1, t17 * c_left_left_s1),
+    );
+    let t21 = mul_add(
+        c_left_left_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t18, c_left_left_s1, -t17 * s_left_left_s1),
+    );
     let t22 = 0.0000000000048965888601467475 * t4;
     let t23 = t22 + t18;
-    let t24 = t17 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t4;
+    let t24 = mul_add(p.left_left_s1_origin_z, t4, t17 * p.left_left_s1_origin_x);
     let t25 = t20 * p.left_left_e0_origin_x;
     let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
     let t26 = 0.0000000000048965888601467475 * c_left_left_e0;
     let t27 = 0.0000000000048965888601467475 * s_left_left_e0;
     let t28 = t26 - t27;
     let t29 = -t26 - t27;
-    let t30 = c_left_left_e0 + 0.000000000000000000000023976582465313225 * s_left_left_e0;
-    let t31 = 0.000000000000000000000023976582465313225 * c_left_left_e0 - s_left_left_e0;
-    let t32 = t20 * t28 + t21 * t30 + t23 * s_left_left_e0;
-    let t33 = t20 * t29 + t21 * t31 + t23 * c_left_left_e0;
-    let t34 = t20 - 0.0000000000048965888601467475 * (t21 - t23);
+    let t30 = mul_add(0.000000000000000000000023976582465313225, s_left_left_e0, c_left_left_e0);
+    let t31 = mul_add(0.000000000000000000000023976582465313225, c_left_left_e0, -s_left_left_e0);
+    let t32 = mul_add(t23, s_left_left_e0, mul_add(t21, t30, t20 * t28));
+    let t33 = mul_add(t23, c_left_left_e0, mul_add(t21, t31, t20 * t29));
+    let t34 = mul_add(0.0000000000048965888601467475, -(t21 - t23), t20);
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
-    let t35 = 0.0000000000048965888601467475 * c_left_left_e1 + s_left_left_e1;
-    let t36 = c_left_left_e1 - 0.0000000000048965888601467475 * s_left_left_e1;
+    let t35 = mul_add(0.0000000000048965888601467475, c_left_left_e1, s_left_left_e1);
+    let t36 = mul_add(0.0000000000048965888601467475, -s_left_left_e1, c_left_left_e1);
     let t37 = -t35;
-    let t38 = t32 * t35 + t34 * t36 + 0.0000000000048965888601467475 * t33 * s_left_left_e1;
-    let t39 = t32 * t36 + t34 * t37 + 0.0000000000048965888601467475 * t33 * c_left_left_e1;
-    let t40 = -0.0000000000048965888601467475 * t32 + t33
-        + 0.000000000000000000000023976582465313225 * t34;
-    let t41 = t32 * p.left_left_e1_origin_x + t34 * p.left_left_e1_origin_z;
+    let t38 = mul_add(
+        0.0000000000048965888601467475 * t33,
+        s_left_left_e1,
+        mul_add(t34, t36, t32 * t35),
+    );
+    let t39 = mul_add(
+        0.0000000000048965888601467475 * t33,
+        c_left_left_e1,
+        mul_add(t34, t37, t32 * t36),
+    );
+    let t40 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t34,
+        mul_add(-0.0000000000048965888601467475, t32, t33),
+    );
+    let t41 = mul_add(t34, p.left_left_e1_origin_z, t32 * p.left_left_e1_origin_x);
     let t42 = t38 * p.left_left_w0_origin_x;
     let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
     let t43 = 0.0000000000048965888601467475 * c_left_left_w0;
     let t44 = 0.0000000000048965888601467475 * s_left_left_w0;
     let t45 = t43 - t44;
     let t46 = -t43 - t44;
-    let t47 = c_left_left_w0 + 0.000000000000000000000023976582465313225 * s_left_left_w0;
-    let t48 = 0.000000000000000000000023976582465313225 * c_left_left_w0 - s_left_left_w0;
-    let t49 = t38 * t45 + t39 * t47 + t40 * s_left_left_w0;
-    let t50 = t38 * t46 + t39 * t48 + t40 * c_left_left_w0;
-    let t51 = t38 - 0.0000000000048965888601467475 * (t39 - t40);
+    let t47 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w0, c_left_left_w0);
+    let t48 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w0, -s_left_left_w0);
+    let t49 = mul_add(t40, s_left_left_w0, mul_add(t39, t47, t38 * t45));
+    let t50 = mul_add(t40, c_left_left_w0, mul_add(t39, t48, t38 * t46));
+    let t51 = mul_add(0.0000000000048965888601467475, -(t39 - t40), t38);
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
-    let t52 = 0.0000000000048965888601467475 * c_left_left_w1 + s_left_left_w1;
-    let t53 = c_left_left_w1 - 0.0000000000048965888601467475 * s_left_left_w1;
+    let t52 = mul_add(0.0000000000048965888601467475, c_left_left_w1, s_left_left_w1);
+    let t53 = mul_add(0.0000000000048965888601467475, -s_left_left_w1, c_left_left_w1);
     let t54 = -t52;
-    let t55 = t49 * t52 + t51 * t53 + 0.0000000000048965888601467475 * t50 * s_left_left_w1;
-    let t56 = t49 * t53 + t51 * t54 + 0.0000000000048965888601467475 * t50 * c_left_left_w1;
-    let t57 = -0.0000000000048965888601467475 * t49 + t50
-        + 0.000000000000000000000023976582465313225 * t51;
-    let t58 = t49 * p.left_left_w1_origin_x + t51 * p.left_left_w1_origin_z;
+    let t55 = mul_add(
+        0.0000000000048965888601467475 * t50,
+        s_left_left_w1,
+        mul_add(t51, t53, t49 * t52),
+    );
+    let t56 = mul_add(
+        0.0000000000048965888601467475 * t50,
+        c_left_left_w1,
+        mul_add(t51, t54, t49 * t53),
+    );
+    let t57 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t51,
+        mul_add(-0.0000000000048965888601467475, t49, t50),
+    );
+    let t58 = mul_add(t51, p.left_left_w1_origin_z, t49 * p.left_left_w1_origin_x);
     let t59 = t55 * p.left_left_w2_origin_x;
     let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
     let t60 = 0.0000000000048965888601467475 * c_left_left_w2;
     let t61 = 0.0000000000048965888601467475 * s_left_left_w2;
     let t62 = t60 - t61;
     let t63 = -t60 - t61;
-    let t64 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
-    let t65 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
-    let t66 = t55 - 0.0000000000048965888601467475 * (t56 - t57);
+    let t64 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w2, c_left_left_w2);
+    let t65 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w2, -s_left_left_w2);
+    let t66 = mul_add(0.0000000000048965888601467475, -(t56 - t57), t55);
     let t67 = -t10 - t11;
     let t68 = t14 - t13;
-    let t69 = s_roll * p.right_mount_y + p.right_mount_z * t4 - p.right_mount_x * t5;
+    let t69 = mul_add(p.right_mount_x, -t5, mul_add(p.right_mount_z, t4, s_roll * p.right_mount_y));
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
-    let t70 = t67 * c_right_right_s0 + t68 * s_right_right_s0;
-    let t71 = t68 * c_right_right_s0 - t67 * s_right_right_s0;
-    let t72 = t67 * p.right_right_s0_origin_x + p.right_right_s0_origin_z * t4;
+    let t70 = mul_add(t68, s_right_right_s0, t67 * c_right_right_s0);
+    let t71 = mul_add(t67, -s_right_right_s0, t68 * c_right_right_s0);
+    let t72 = mul_add(p.right_right_s0_origin_z, t4, t67 * p.right_right_s0_origin_x);
     let (s_right_right_s1, c_right_right_s1) = sincos(right_right_s1);
-    let t73 = t70 * c_right_right_s1 + 0.0000000000048965888601467475 * t71 * s_right_right_s1
-        - s_right_right_s1 * t4;
-    let t74 = -t70 * s_right_right_s1 + 0.0000000000048965888601467475 * t71 * c_right_right_s1
-        - c_right_right_s1 * t4;
+    let t73 = mul_add(
+        s_right_right_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t71, s_right_right_s1, t70 * c_right_right_s1),
+    );
+    let t74 = mul_add(
+        c_right_right_s1,
+        -t4,
+        mul_add(0.0000000000048965888601467475 * t71, c_right_right_s1, -t70 * s_right_right_s1),
+    );
     let t75 = t22 + t71;
-    let t76 = t70 * p.right_right_s1_origin_x + p.right_right_s1_origin_z * t4;
+    let t76 = mul_add(p.right_right_s1_origin_z, t4, t70 * p.right_right_s1_origin_x);
     let t77 = t73 * p.right_right_e0_origin_x;
     let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
     let t78 = 0.0000000000048965888601467475 * c_right_right_e0;
     let t79 = 0.0000000000048965888601467475 * s_right_right_e0;
     let t80 = t78 - t79;
     let t81 = -t78 - t79;
-    let t82 = c_right_right_e0 + 0.000000000000000000000023976582465313225 * s_right_right_e0;
-    let t83 = 0.000000000000000000000023976582465313225 * c_right_right_e0 - s_right_right_e0;
-    let t84 = t73 * t80 + t74 * t82 + t75 * s_right_right_e0;
-    let t85 = t73 * t81 + t74 * t83 + t75 * c_right_right_e0;
-    let t86 = t73 - 0.0000000000048965888601467475 * (t74 - t75);
+    let t82 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_e0,
+        c_right_right_e0,
+    );
+    let t83 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_e0,
+        -s_right_right_e0,
+    );
+    let t84 = mul_add(t75, s_right_right_e0, mul_add(t74, t82, t73 * t80));
+    let t85 = mul_add(t75, c_right_right_e0, mul_add(t74, t83, t73 * t81));
+    let t86 = mul_add(0.0000000000048965888601467475, -(t74 - t75), t73);
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
-    let t87 = 0.0000000000048965888601467475 * c_right_right_e1 + s_right_right_e1;
-    let t88 = c_right_right_e1 - 0.0000000000048965888601467475 * s_right_right_e1;
+    let t87 = mul_add(0.0000000000048965888601467475, c_right_right_e1, s_right_right_e1);
+    let t88 = mul_add(0.0000000000048965888601467475, -s_right_right_e1, c_right_right_e1);
     let t89 = -t87;
-    let t90 = t84 * t87 + t86 * t88 + 0.0000000000048965888601467475 * t85 * s_right_right_e1;
-    let t91 = t84 * t88 + t86 * t89 + 0.0000000000048965888601467475 * t85 * c_right_right_e1;
-    let t92 = -0.0000000000048965888601467475 * t84 + t85
-        + 0.000000000000000000000023976582465313225 * t86;
-    let t93 = t84 * p.right_right_e1_origin_x + t86 * p.right_right_e1_origin_z;
+    let t90 = mul_add(
+        0.0000000000048965888601467475 * t85,
+        s_right_right_e1,
+        mul_add(t86, t88, t84 * t87),
+    );
+    let t91 = mul_add(
+        0.0000000000048965888601467475 * t85,
+        c_right_right_e1,
+        mul_add(t86, t89, t84 * t88),
+    );
+    let t92 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t86,
+        mul_add(-0.0000000000048965888601467475, t84, t85),
+    );
+    let t93 = mul_add(t86, p.right_right_e1_origin_z, t84 * p.right_right_e1_origin_x);
     let t94 = t90 * p.right_right_w0_origin_x;
     let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
     let t95 = 0.0000000000048965888601467475 * c_right_right_w0;
     let t96 = 0.0000000000048965888601467475 * s_right_right_w0;
     let t97 = t95 - t96;
     let t98 = -t95 - t96;
-    let t99 = c_right_right_w0 + 0.000000000000000000000023976582465313225 * s_right_right_w0;
-    let t100 = 0.000000000000000000000023976582465313225 * c_right_right_w0 - s_right_right_w0;
-    let t101 = t90 * t97 + t91 * t99 + t92 * s_right_right_w0;
-    let t102 = t90 * t98 + t91 * t100 + t92 * c_right_right_w0;
-    let t103 = t90 - 0.0000000000048965888601467475 * (t91 - t92);
+    let t99 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w0,
+        c_right_right_w0,
+    );
+    let t100 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w0,
+        -s_right_right_w0,
+    );
+    let t101 = mul_add(t92, s_right_right_w0, mul_add(t91, t99, t90 * t97));
+    let t102 = mul_add(t92, c_right_right_w0, mul_add(t91, t100, t90 * t98));
+    let t103 = mul_add(0.0000000000048965888601467475, -(t91 - t92), t90);
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
-    let t104 = 0.0000000000048965888601467475 * c_right_right_w1 + s_right_right_w1;
-    let t105 = c_right_right_w1 - 0.0000000000048965888601467475 * s_right_right_w1;
+    let t104 = mul_add(0.0000000000048965888601467475, c_right_right_w1, s_right_right_w1);
+    let t105 = mul_add(0.0000000000048965888601467475, -s_right_right_w1, c_right_right_w1);
     let t106 = -t104;
-    let t107 = t101 * t104 + t103 * t105 + 0.0000000000048965888601467475 * t102 * s_right_right_w1;
-    let t108 = t101 * t105 + t103 * t106 + 0.0000000000048965888601467475 * t102 * c_right_right_w1;
-    let t109 = -0.0000000000048965888601467475 * t101 + t102
-        + 0.000000000000000000000023976582465313225 * t103;
-    let t110 = t101 * p.right_right_w1_origin_x + t103 * p.right_right_w1_origin_z;
+    let t107 = mul_add(
+        0.0000000000048965888601467475 * t102,
+        s_right_right_w1,
+        mul_add(t103, t105, t101 * t104),
+    );
+    let t108 = mul_add(
+        0.0000000000048965888601467475 * t102,
+        c_right_right_w1,
+        mul_add(t103, t106, t101 * t105),
+    );
+    let t109 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t103,
+        mul_add(-0.0000000000048965888601467475, t101, t102),
+    );
+    let t110 = mul_add(t103, p.right_right_w1_origin_z, t101 * p.right_right_w1_origin_x);
     let t111 = t107 * p.right_right_w2_origin_x;
     let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
     let t112 = -0.0000000000048965888601467475 * (c_right_right_w2 + s_right_right_w2);
-    let t113 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
-    let t114 = t107 * t112 + t108 * t113 + t109 * c_right_right_w2;
-    let t115 = t107 - 0.0000000000048965888601467475 * (t108 - t109);
+    let t113 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w2,
+        -s_right_right_w2,
+    );
+    let t114 = mul_add(t109, c_right_right_w2, mul_add(t108, t113, t107 * t112));
+    let t115 = mul_add(0.0000000000048965888601467475, -(t108 - t109), t107);
     let t116 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
-    let t117 = t114 * t116 + t115 * p.right_r_gripper_l_finger_joint_origin_z;
+    let t117 = mul_add(t115, p.right_r_gripper_l_finger_joint_origin_z, t114 * t116);
     let t118 = 0.7071080798594735 * t6;
     let t119 = 0.7071054825112363 * t1;
     let t120 = -t119 + t118;
     let t121 = 0.7071054825112363 * t6;
     let t122 = 0.7071080798594735 * t1;
     let t123 = t122 + t121;
-    let t124 = c_right_right_s0 * t120 - s_right_right_s0 * t123;
+    let t124 = mul_add(s_right_right_s0, -t123, c_right_right_s0 * t120);
     let t125 = 0.0000000000048965888601467475 * t7;
     let t126 = t125 + t124;
-    let t127 = c_right_right_s0 * t123 + s_right_right_s0 * t120;
-    let t128 = c_right_right_s1 * t127 + 0.0000000000048965888601467475 * s_right_right_s1 * t124
-        - t7 * s_right_right_s1;
+    let t127 = mul_add(s_right_right_s0, t120, c_right_right_s0 * t123);
+    let t128 = mul_add(
+        t7,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t124, c_right_right_s1 * t127),
+    );
     let t129 = p.right_right_e0_origin_x * t128;
-    let t130 = -s_right_right_s1 * t127 + 0.0000000000048965888601467475 * c_right_right_s1 * t124
-        - t7 * c_right_right_s1;
-    let t131 = t128 + 0.0000000000048965888601467475 * (t126 - t130);
-    let t132 = t80 * t128 + t82 * t130 + s_right_right_e0 * t126;
-    let t133 = t81 * t128 + t83 * t130 + c_right_right_e0 * t126;
-    let t134 = 0.000000000000000000000023976582465313225 * t131
-        - 0.0000000000048965888601467475 * t132 + t133;
-    let t135 = t87 * t132 + t88 * t131 + 0.0000000000048965888601467475 * s_right_right_e1 * t133;
+    let t130 = mul_add(
+        t7,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t124, -s_right_right_s1 * t127),
+    );
+    let t131 = mul_add(0.0000000000048965888601467475, t126 - t130, t128);
+    let t132 = mul_add(s_right_right_e0, t126, mul_add(t82, t130, t80 * t128));
+    let t133 = mul_add(c_right_right_e0, t126, mul_add(t83, t130, t81 * t128));
+    let t134 = mul_add(
+        0.0000000000048965888601467475,
+        -t132,
+        mul_add(0.000000000000000000000023976582465313225, t131, t133),
+    );
+    let t135 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t133,
+        mul_add(t88, t131, t87 * t132),
+    );
     let t136 = p.right_right_w0_origin_x * t135;
-    let t137 = t88 * t132 + t89 * t131 + 0.0000000000048965888601467475 * c_right_right_e1 * t133;
-    let t138 = t135 + 0.0000000000048965888601467475 * (t134 - t137);
-    let t139 = t97 * t135 + t99 * t137 + s_right_right_w0 * t134;
-    let t140 = t98 * t135 + t100 * t137 + c_right_right_w0 * t134;
-    let t141 = 0.000000000000000000000023976582465313225 * t138
-        - 0.0000000000048965888601467475 * t139 + t140;
-    let t142 = t104 * t139 + t105 * t138 + 0.0000000000048965888601467475 * s_right_right_w1 * t140;
+    let t137 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t133,
+        mul_add(t89, t131, t88 * t132),
+    );
+    let t138 = mul_add(0.0000000000048965888601467475, t134 - t137, t135);
+    let t139 = mul_add(s_right_right_w0, t134, mul_add(t99, t137, t97 * t135));
+    let t140 = mul_add(c_right_right_w0, t134, mul_add(t100, t137, t98 * t135));
+    let t141 = mul_add(
+        0.0000000000048965888601467475,
+        -t139,
+        mul_add(0.000000000000000000000023976582465313225, t138, t140),
+    );
+    let t142 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t140,
+        mul_add(t105, t138, t104 * t139),
+    );
     let t143 = p.right_right_w2_origin_x * t142;
-    let t144 = t105 * t139 + t106 * t138 + 0.0000000000048965888601467475 * c_right_right_w1 * t140;
-    let t145 = t142 + 0.0000000000048965888601467475 * (t141 - t144);
-    let t146 = t112 * t142 + t113 * t144 + c_right_right_w2 * t141;
+    let t144 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t140,
+        mul_add(t106, t138, t105 * t139),
+    );
+    let t145 = mul_add(0.0000000000048965888601467475, t141 - t144, t142);
+    let t146 = mul_add(c_right_right_w2, t141, mul_add(t113, t144, t112 * t142));
     let t147 = -t119 - t118;
     let t148 = -t122 + t121;
-    let t149 = c_left_left_s0 * t147 - s_left_left_s0 * t148;
+    let t149 = mul_add(s_left_left_s0, -t148, c_left_left_s0 * t147);
     let t150 = t125 + t149;
-    let t151 = c_left_left_s0 * t148 + s_left_left_s0 * t147;
-    let t152 = c_left_left_s1 * t151 + 0.0000000000048965888601467475 * s_left_left_s1 * t149
-        - t7 * s_left_left_s1;
+    let t151 = mul_add(s_left_left_s0, t147, c_left_left_s0 * t148);
+    let t152 = mul_add(
+        t7,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t149, c_left_left_s1 * t151),
+    );
     let t153 = p.left_left_e0_origin_x * t152;
-    let t154 = -s_left_left_s1 * t151 + 0.0000000000048965888601467475 * c_left_left_s1 * t149
-        - t7 * c_left_left_s1;
-    let t155 = t152 + 0.0000000000048965888601467475 * (t150 - t154);
-    let t156 = t28 * t152 + t30 * t154 + s_left_left_e0 * t150;
-    let t157 = t29 * t152 + t31 * t154 + c_left_left_e0 * t150;
-    let t158 = 0.000000000000000000000023976582465313225 * t155
-        - 0.0000000000048965888601467475 * t156 + t157;
-    let t159 = t35 * t156 + t36 * t155 + 0.0000000000048965888601467475 * s_left_left_e1 * t157;
+    let t154 = mul_add(
+        t7,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t149, -s_left_left_s1 * t151),
+    );
+    let t155 = mul_add(0.0000000000048965888601467475, t150 - t154, t152);
+    let t156 = mul_add(s_left_left_e0, t150, mul_add(t30, t154, t28 * t152));
+    let t157 = mul_add(c_left_left_e0, t150, mul_add(t31, t154, t29 * t152));
+    let t158 = mul_add(
+        0.0000000000048965888601467475,
+        -t156,
+        mul_add(0.000000000000000000000023976582465313225, t155, t157),
+    );
+    let t159 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t157,
+        mul_add(t36, t155, t35 * t156),
+    );
     let t160 = p.left_left_w0_origin_x * t159;
-    let t161 = t36 * t156 + t37 * t155 + 0.0000000000048965888601467475 * c_left_left_e1 * t157;
-    let t162 = t159 + 0.0000000000048965888601467475 * (t158 - t161);
-    let t163 = t45 * t159 + t47 * t161 + s_left_left_w0 * t158;
-    let t164 = t46 * t159 + t48 * t161 + c_left_left_w0 * t158;
-    let t165 = 0.000000000000000000000023976582465313225 * t162
-        - 0.0000000000048965888601467475 * t163 + t164;
-    let t166 = t52 * t163 + t53 * t162 + 0.0000000000048965888601467475 * s_left_left_w1 * t164;
+    let t161 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t157,
+        mul_add(t37, t155, t36 * t156),
+    );
+    let t162 = mul_add(0.0000000000048965888601467475, t158 - t161, t159);
+    let t163 = mul_add(s_left_left_w0, t158, mul_add(t47, t161, t45 * t159));
+    let t164 = mul_add(c_left_left_w0, t158, mul_add(t48, t161, t46 * t159));
+    let t165 = mul_add(
+        0.0000000000048965888601467475,
+        -t163,
+        mul_add(0.000000000000000000000023976582465313225, t162, t164),
+    );
+    let t166 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t164,
+        mul_add(t53, t162, t52 * t163),
+    );
     let t167 = p.left_left_w2_origin_x * t166;
-    let t168 = t53 * t163 + t54 * t162 + 0.0000000000048965888601467475 * c_left_left_w1 * t164;
-    let t169 = t166 + 0.0000000000048965888601467475 * (t165 - t168);
+    let t168 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t164,
+        mul_add(t54, t162, t53 * t163),
+    );
+    let t169 = mul_add(0.0000000000048965888601467475, t165 - t168, t166);
     let t170 = 0.7071080798594735 * t8;
     let t171 = 0.7071054825112363 * t0;
     let t172 = t171 + t170;
     let t173 = 0.7071054825112363 * t8;
     let t174 = 0.7071080798594735 * t0;
     let t175 = -t174 + t173;
-    let t176 = c_right_right_s0 * t172 - s_right_right_s0 * t175;
+    let t176 = mul_add(s_right_right_s0, -t175, c_right_right_s0 * t172);
     let t177 = 0.0000000000048965888601467475 * t9;
     let t178 = t177 + t176;
-    let t179 = c_right_right_s0 * t175 + s_right_right_s0 * t172;
-    let t180 = c_right_right_s1 * t179 + 0.0000000000048965888601467475 * s_right_right_s1 * t176
-        - t9 * s_right_right_s1;
+    let t179 = mul_add(s_right_right_s0, t172, c_right_right_s0 * t175);
+    let t180 = mul_add(
+        t9,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t176, c_right_right_s1 * t179),
+    );
     let t181 = p.right_right_e0_origin_x * t180;
-    let t182 = -s_right_right_s1 * t179 + 0.0000000000048965888601467475 * c_right_right_s1 * t176
-        - t9 * c_right_right_s1;
-    let t183 = t180 + 0.0000000000048965888601467475 * (t178 - t182);
-    let t184 = t80 * t180 + t82 * t182 + s_right_right_e0 * t178;
-    let t185 = t81 * t180 + t83 * t182 + c_right_right_e0 * t178;
-    let t186 = 0.000000000000000000000023976582465313225 * t183
-        - 0.0000000000048965888601467475 * t184 + t185;
-    let t187 = t87 * t184 + t88 * t183 + 0.0000000000048965888601467475 * s_right_right_e1 * t185;
+    let t182 = mul_add(
+        t9,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t176, -s_right_right_s1 * t179),
+    );
+    let t183 = mul_add(0.0000000000048965888601467475, t178 - t182, t180);
+    let t184 = mul_add(s_right_right_e0, t178, mul_add(t82, t182, t80 * t180));
+    let t185 = mul_add(c_right_right_e0, t178, mul_add(t83, t182, t81 * t180));
+    let t186 = mul_add(
+        0.0000000000048965888601467475,
+        -t184,
+        mul_add(0.000000000000000000000023976582465313225, t183, t185),
+    );
+    let t187 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t185,
+        mul_add(t88, t183, t87 * t184),
+    );
     let t188 = p.right_right_w0_origin_x * t187;
-    let t189 = t88 * t184 + t89 * t183 + 0.0000000000048965888601467475 * c_right_right_e1 * t185;
-    let t190 = t187 + 0.0000000000048965888601467475 * (t186 - t189);
-    let t191 = t97 * t187 + t99 * t189 + s_right_right_w0 * t186;
-    let t192 = t98 * t187 + t100 * t189 + c_right_right_w0 * t186;
-    let t193 = 0.000000000000000000000023976582465313225 * t190
-        - 0.0000000000048965888601467475 * t191 + t192;
-    let t194 = t104 * t191 + t105 * t190 + 0.0000000000048965888601467475 * s_right_right_w1 * t192;
+    let t189 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t185,
+        mul_add(t89, t183, t88 * t184),
+    );
+    let t190 = mul_add(0.0000000000048965888601467475, t186 - t189, t187);
+    let t191 = mul_add(s_right_right_w0, t186, mul_add(t99, t189, t97 * t187));
+    let t192 = mul_add(c_right_right_w0, t186, mul_add(t100, t189, t98 * t187));
+    let t193 = mul_add(
+        0.0000000000048965888601467475,
+        -t191,
+        mul_add(0.000000000000000000000023976582465313225, t190, t192),
+    );
+    let t194 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t192,
+        mul_add(t105, t190, t104 * t191),
+    );
     let t195 = p.right_right_w2_origin_x * t194;
-    let t196 = t105 * t191 + t106 * t190 + 0.0000000000048965888601467475 * c_right_right_w1 * t192;
-    let t197 = t194 + 0.0000000000048965888601467475 * (t193 - t196);
-    let t198 = t112 * t194 + t113 * t196 + c_right_right_w2 * t193;
+    let t196 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t192,
+        mul_add(t106, t190, t105 * t191),
+    );
+    let t197 = mul_add(0.0000000000048965888601467475, t193 - t196, t194);
+    let t198 = mul_add(c_right_right_w2, t193, mul_add(t113, t196, t112 * t194));
     let t199 = t171 - t170;
     let t200 = t174 + t173;
-    let t201 = c_left_left_s0 * t199 - s_left_left_s0 * t200;
+    let t201 = mul_add(s_left_left_s0, -t200, c_left_left_s0 * t199);
     let t202 = t177 + t201;
-    let t203 = c_left_left_s0 * t200 + s_left_left_s0 * t199;
-    let t204 = c_left_left_s1 * t203 + 0.0000000000048965888601467475 * s_left_left_s1 * t201
-        - t9 * s_left_left_s1;
+    let t203 = mul_add(s_left_left_s0, t199, c_left_left_s0 * t200);
+    let t204 = mul_add(
+        t9,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t201, c_left_left_s1 * t203),
+    );
     let t205 = p.left_left_e0_origin_x * t204;
-    let t206 = -s_left_left_s1 * t203 + 0.0000000000048965888601467475 * c_left_left_s1 * t201
-        - t9 * c_left_left_s1;
-    let t207 = t204 + 0.0000000000048965888601467475 * (t202 - t206);
-    let t208 = t28 * t204 + t30 * t206 + s_left_left_e0 * t202;
-    let t209 = t29 * t204 + t31 * t206 + c_left_left_e0 * t202;
-    let t210 = 0.000000000000000000000023976582465313225 * t207
-        - 0.0000000000048965888601467475 * t208 + t209;
-    let t211 = t35 * t208 + t36 * t207 + 0.0000000000048965888601467475 * s_left_left_e1 * t209;
+    let t206 = mul_add(
+        t9,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t201, -s_left_left_s1 * t203),
+    );
+    let t207 = mul_add(0.0000000000048965888601467475, t202 - t206, t204);
+    let t208 = mul_add(s_left_left_e0, t202, mul_add(t30, t206, t28 * t204));
+    let t209 = mul_add(c_left_left_e0, t202, mul_add(t31, t206, t29 * t204));
+    let t210 = mul_add(
+        0.0000000000048965888601467475,
+        -t208,
+        mul_add(0.000000000000000000000023976582465313225, t207, t209),
+    );
+    let t211 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t209,
+        mul_add(t36, t207, t35 * t208),
+    );
     let t212 = p.left_left_w0_origin_x * t211;
-    let t213 = t36 * t208 + t37 * t207 + 0.0000000000048965888601467475 * c_left_left_e1 * t209;
-    let t214 = t211 + 0.0000000000048965888601467475 * (t210 - t213);
-    let t215 = t45 * t211 + t47 * t213 + s_left_left_w0 * t210;
-    let t216 = t46 * t211 + t48 * t213 + c_left_left_w0 * t210;
-    let t217 = 0.000000000000000000000023976582465313225 * t214
-        - 0.0000000000048965888601467475 * t215 + t216;
-    let t218 = t52 * t215 + t53 * t214 + 0.0000000000048965888601467475 * s_left_left_w1 * t216;
+    let t213 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t209,
+        mul_add(t37, t207, t36 * t208),
+    );
+    let t214 = mul_add(0.0000000000048965888601467475, t210 - t213, t211);
+    let t215 = mul_add(s_left_left_w0, t210, mul_add(t47, t213, t45 * t211));
+    let t216 = mul_add(c_left_left_w0, t210, mul_add(t48, t213, t46 * t211));
+    let t217 = mul_add(
+        0.0000000000048965888601467475,
+        -t215,
+        mul_add(0.000000000000000000000023976582465313225, t214, t216),
+    );
+    let t218 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t216,
+        mul_add(t53, t214, t52 * t215),
+    );
     let t219 = p.left_left_w2_origin_x * t218;
-    let t220 = t53 * t215 + t54 * t214 + 0.0000000000048965888601467475 * c_left_left_w1 * t216;
-    let t221 = t218 + 0.0000000000048965888601467475 * (t217 - t220);
-    let t222 = t6 * p.left_mount_x + t7 * p.left_mount_z - p.left_mount_y * t1;
-    let t223 = t8 * p.left_mount_x + p.left_mount_y * t0 + t9 * p.left_mount_z;
-    let t224 = p.left_left_s0_origin_x * t148 + t7 * p.left_left_s0_origin_z;
-    let t225 = p.left_left_s0_origin_x * t200 + t9 * p.left_left_s0_origin_z;
-    let t226 = p.left_left_s1_origin_x * t151 + t7 * p.left_left_s1_origin_z;
-    let t227 = p.left_left_s1_origin_x * t203 + t9 * p.left_left_s1_origin_z;
-    let t228 = p.left_left_e1_origin_x * t156 + p.left_left_e1_origin_z * t155;
-    let t229 = p.left_left_e1_origin_x * t208 + p.left_left_e1_origin_z * t207;
-    let t230 = p.left_left_w1_origin_x * t163 + p.left_left_w1_origin_z * t162;
-    let t231 = p.left_left_w1_origin_x * t215 + p.left_left_w1_origin_z * t214;
-    let t232 = t6 * p.right_mount_x + t7 * p.right_mount_z - p.right_mount_y * t1;
-    let t233 = t8 * p.right_mount_x + p.right_mount_y * t0 + t9 * p.right_mount_z;
-    let t234 = p.right_right_s0_origin_x * t123 + t7 * p.right_right_s0_origin_z;
-    let t235 = p.right_right_s0_origin_x * t175 + t9 * p.right_right_s0_origin_z;
-    let t236 = p.right_right_s1_origin_x * t127 + t7 * p.right_right_s1_origin_z;
-    let t237 = p.right_right_s1_origin_x * t179 + t9 * p.right_right_s1_origin_z;
-    let t238 = p.right_right_e1_origin_x * t132 + p.right_right_e1_origin_z * t131;
-    let t239 = p.right_right_e1_origin_x * t184 + p.right_right_e1_origin_z * t183;
-    let t240 = p.right_right_w1_origin_x * t139 + p.right_right_w1_origin_z * t138;
-    let t241 = p.right_right_w1_origin_x * t191 + p.right_right_w1_origin_z * t190;
-    let t242 = t116 * t146 + p.right_r_gripper_l_finger_joint_origin_z * t145;
-    let t243 = t116 * t198 + p.right_r_gripper_l_finger_joint_origin_z * t197;
-    let t244 = c_yaw * roll_dot - pitch_dot * t1;
-    let t245 = s_yaw * roll_dot + pitch_dot * t0;
-    let t246 = yaw_dot + s_roll * pitch_dot;
-    let t247 = t244 + t7 * left_left_s0_dot;
-    let t248 = t245 + t9 * left_left_s0_dot;
-    let t249 = t246 + left_left_s0_dot * t4;
-    let t250 = t247 + left_left_s1_dot * t150;
-    let t251 = t248 + left_left_s1_dot * t202;
-    let t252 = t249 + left_left_s1_dot * t23;
-    let t253 = t250 + left_left_e0_dot * t155;
-    let t254 = t251 + left_left_e0_dot * t207;
-    let t255 = t252 + left_left_e0_dot * t34;
-    let t256 = t253 + left_left_e1_dot * t158;
-    let t257 = t254 + left_left_e1_dot * t210;
-    let t258 = t255 + left_left_e1_dot * t40;
-    let t259 = t256 + left_left_w0_dot * t162;
-    let t260 = t257 + left_left_w0_dot * t214;
-    let t261 = t258 + left_left_w0_dot * t51;
-    let t262 = t259 + left_left_w1_dot * t165;
-    let t263 = t260 + left_left_w1_dot * t217;
-    let t264 = t261 + left_left_w1_dot * t57;
-    let t265 = (((((((x_dot + (t16 * t245 - t223 * t246)) + (t19 * t245 - t225 * t246))
-                            + (t24 * t248 - t227 * t249))
-                        + (t251 * t25 - t252 * t205))
-                    + (t41 * t254 - t229 * t255))
-                + (t257 * t42 - t258 * t212))
-            + (t58 * t260 - t231 * t261))
-        + (t263 * t59 - t264 * t219);
-    let t266 = (((((((y_dot + (t222 * t246 - t16 * t244)) + (t224 * t246 - t19 * t244))
-                            + (t226 * t249 - t24 * t247))
-                        + (t252 * t153 - t250 * t25))
-                    + (t228 * t255 - t41 * t253))
-                + (t258 * t160 - t256 * t42))
-            + (t230 * t261 - t58 * t259))
-        + (t264 * t167 - t262 * t59);
-    let t267 = (((((((z_dot + (t223 * t244 - t222 * t245)) + (t225 * t244 - t224 * t245))
-                            + (t227 * t247 - t226 * t248))
-                        + (t250 * t205 - t251 * t153))
-                    + (t229 * t253 - t228 * t254))
-                + (t256 * t212 - t257 * t160))
-            + (t231 * t259 - t230 * t260))
-        + (t262 * t219 - t263 * t167);
-    let t268 = t262 + left_left_w2_dot * t169;
+    let t220 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t216,
+        mul_add(t54, t214, t53 * t215),
+    );
+    let t221 = mul_add(0.0000000000048965888601467475, t217 - t220, t218);
+    let t222 = mul_add(p.left_mount_y, -t1, mul_add(t7, p.left_mount_z, t6 * p.left_mount_x));
+    let t223 = mul_add(t9, p.left_mount_z, mul_add(p.left_mount_y, t0, t8 * p.left_mount_x));
+    let t224 = mul_add(t7, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t148);
+    let t225 = mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t200);
+    let t226 = mul_add(t7, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t151);
+    let t227 = mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t203);
+    let t228 = mul_add(p.left_left_e1_origin_z, t155, p.left_left_e1_origin_x * t156);
+    let t229 = mul_add(p.left_left_e1_origin_z, t207, p.left_left_e1_origin_x * t208);
+    let t230 = mul_add(p.left_left_w1_origin_z, t162, p.left_left_w1_origin_x * t163);
+    let t231 = mul_add(p.left_left_w1_origin_z, t214, p.left_left_w1_origin_x * t215);
+    let t232 = mul_add(p.right_mount_y, -t1, mul_add(t7, p.right_mount_z, t6 * p.right_mount_x));
+    let t233 = mul_add(t9, p.right_mount_z, mul_add(p.right_mount_y, t0, t8 * p.right_mount_x));
+    let t234 = mul_add(t7, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t123);
+    let t235 = mul_add(t9, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t175);
+    let t236 = mul_add(t7, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t127);
+    let t237 = mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t179);
+    let t238 = mul_add(p.right_right_e1_origin_z, t131, p.right_right_e1_origin_x * t132);
+    let t239 = mul_add(p.right_right_e1_origin_z, t183, p.right_right_e1_origin_x * t184);
+    let t240 = mul_add(p.right_right_w1_origin_z, t138, p.right_right_w1_origin_x * t139);
+    let t241 = mul_add(p.right_right_w1_origin_z, t190, p.right_right_w1_origin_x * t191);
+    let t242 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t145, t116 * t146);
+    let t243 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t116 * t198);
+    let t244 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    let t245 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    let t246 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t247 = mul_add(t7, left_left_s0_dot, t244);
+    let t248 = mul_add(t9, left_left_s0_dot, t245);
+    let t249 = mul_add(left_left_s0_dot, t4, t246);
+    let t250 = mul_add(left_left_s1_dot, t150, t247);
+    let t251 = mul_add(left_left_s1_dot, t202, t248);
+    let t252 = mul_add(left_left_s1_dot, t23, t249);
+    let t253 = mul_add(left_left_e0_dot, t155, t250);
+    let t254 = mul_add(left_left_e0_dot, t207, t251);
+    let t255 = mul_add(left_left_e0_dot, t34, t252);
+    let t256 = mul_add(left_left_e1_dot, t158, t253);
+    let t257 = mul_add(left_left_e1_dot, t210, t254);
+    let t258 = mul_add(left_left_e1_dot, t40, t255);
+    let t259 = mul_add(left_left_w0_dot, t162, t256);
+    let t260 = mul_add(left_left_w0_dot, t214, t257);
+    let t261 = mul_add(left_left_w0_dot, t51, t258);
+    let t262 = mul_add(left_left_w1_dot, t165, t259);
+    let t263 = mul_add(left_left_w1_dot, t217, t260);
+    let t264 = mul_add(left_left_w1_dot, t57, t261);
+    let t265 = (((((((x_dot + mul_add(t223, -t246, t16 * t245))
+                                + mul_add(t225, -t246, t19 * t245))
+                            + mul_add(t227, -t249, t24 * t248))
+                        + mul_add(t252, -t205, t251 * t25))
+                    + mul_add(t229, -t255, t41 * t254))
+                + mul_add(t258, -t212, t257 * t42))
+            + mul_add(t231, -t261, t58 * t260))
+        + mul_add(t264, -t219, t263 * t59);
+    let t266 = (((((((y_dot + mul_add(t16, -t244, t222 * t246))
+                                + mul_add(t19, -t244, t224 * t246))
+                            + mul_add(t24, -t247, t226 * t249))
+                        + mul_add(t250, -t25, t252 * t153))
+                    + mul_add(t41, -t253, t228 * t255))
+                + mul_add(t256, -t42, t258 * t160))
+            + mul_add(t58, -t259, t230 * t261))
+        + mul_add(t262, -t59, t264 * t167);
+    let t267 = (((((((z_dot + mul_add(t222, -t245, t223 * t244))
+                                + mul_add(t224, -t245, t225 * t244))
+                            + mul_add(t226, -t248, t227 * t247))
+                        + mul_add(t251, -t153, t250 * t205))
+                    + mul_add(t228, -t254, t229 * t253))
+                + mul_add(t257, -t160, t256 * t212))
+            + mul_add(t230, -t260, t231 * t259))
+        + mul_add(t263, -t167, t262 * t219);
+    let t268 = mul_add(left_left_w2_dot, t169, t262);
     velocity[0][3] = t268;
     velocity[2][3] = t268;
-    let t269 = t263 + left_left_w2_dot * t221;
+    let t269 = mul_add(left_left_w2_dot, t221, t263);
     velocity[0][4] = t269;
     velocity[2][4] = t269;
-    let t270 = t264 + left_left_w2_dot * t66;
+    let t270 = mul_add(left_left_w2_dot, t66, t264);
     velocity[0][5] = t270;
     velocity[2][5] = t270;
-    let t271 = t244 + t7 * right_right_s0_dot;
-    let t272 = t245 + t9 * right_right_s0_dot;
-    let t273 = t246 + right_right_s0_dot * t4;
-    let t274 = t271 + right_right_s1_dot * t126;
-    let t275 = t272 + right_right_s1_dot * t178;
-    let t276 = t273 + right_right_s1_dot * t75;
-    let t277 = t274 + right_right_e0_dot * t131;
-    let t278 = t275 + right_right_e0_dot * t183;
-    let t279 = t276 + right_right_e0_dot * t86;
-    let t280 = t277 + right_right_e1_dot * t134;
-    let t281 = t278 + right_right_e1_dot * t186;
-    let t282 = t279 + right_right_e1_dot * t92;
-    let t283 = t280 + right_right_w0_dot * t138;
-    let t284 = t281 + right_right_w0_dot * t190;
-    let t285 = t282 + right_right_w0_dot * t103;
-    let t286 = t283 + right_right_w1_dot * t141;
-    let t287 = t284 + right_right_w1_dot * t193;
-    let t288 = t285 + right_right_w1_dot * t109;
-    let t289 = t286 + right_right_w2_dot * t145;
+    let t271 = mul_add(t7, right_right_s0_dot, t244);
+    let t272 = mul_add(t9, right_right_s0_dot, t245);
+    let t273 = mul_add(right_right_s0_dot, t4, t246);
+    let t274 = mul_add(right_right_s1_dot, t126, t271);
+    let t275 = mul_add(right_right_s1_dot, t178, t272);
+    let t276 = mul_add(right_right_s1_dot, t75, t273);
+    let t277 = mul_add(right_right_e0_dot, t131, t274);
+    let t278 = mul_add(right_right_e0_dot, t183, t275);
+    let t279 = mul_add(right_right_e0_dot, t86, t276);
+    let t280 = mul_add(right_right_e1_dot, t134, t277);
+    let t281 = mul_add(right_right_e1_dot, t186, t278);
+    let t282 = mul_add(right_right_e1_dot, t92, t279);
+    let t283 = mul_add(right_right_w0_dot, t138, t280);
+    let t284 = mul_add(right_right_w0_dot, t190, t281);
+    let t285 = mul_add(right_right_w0_dot, t103, t282);
+    let t286 = mul_add(right_right_w1_dot, t141, t283);
+    let t287 = mul_add(right_right_w1_dot, t193, t284);
+    let t288 = mul_add(right_right_w1_dot, t109, t285);
+    let t289 = mul_add(right_right_w2_dot, t145, t286);
     velocity[1][3] = t289;
-    let t290 = t287 + right_right_w2_dot * t197;
+    let t290 = mul_add(right_right_w2_dot, t197, t287);
     velocity[1][4] = t290;
-    let t291 = t288 + right_right_w2_dot * t115;
+    let t291 = mul_add(right_right_w2_dot, t115, t288);
     velocity[1][5] = t291;
     let t292 = t66 * p.left_tool_position_z;
     let t293 = t169 * p.left_tool_position_z;
-    velocity[0][1] = t266 + (t270 * t293 - t268 * t292);
+    velocity[0][1] = t266 + mul_add(t268, -t292, t270 * t293);
     let t294 = t221 * p.left_tool_position_z;
-    velocity[0][0] = t265 + (t269 * t292 - t270 * t294);
-    velocity[0][2] = t267 + (t268 * t294 - t269 * t293);
-    let t295 = t146 * p.right_fingertip_position_y + t145 * p.right_fingertip_position_z;
-    let t296 = t198 * p.right_fingertip_position_y + t197 * p.right_fingertip_position_z;
-    velocity[1][2] = ((((((((((z_dot + (t233 * t244 - t232 * t245))
-                                            + (t235 * t244 - t234 * t245))
-                                        + (t237 * t271 - t236 * t272))
-                                    + (t274 * t181 - t275 * t129))
-                                + (t239 * t277 - t238 * t278))
-                            + (t280 * t188 - t281 * t136))
-                        + (t241 * t283 - t240 * t284))
-                    + (t286 * t195 - t287 * t143))
-                + (t243 * t289 - t242 * t290))
-            + t114 * right_r_gripper_l_finger_joint_dot)
-        + (t289 * t296 - t290 * t295);
-    let t297 = t114 * p.right_fingertip_position_y + t115 * p.right_fingertip_position_z;
-    velocity[1][0] = ((((((((((x_dot + (t69 * t245 - t233 * t246))
-                                            + (t72 * t245 - t235 * t246))
-                                        + (t76 * t272 - t237 * t273))
-                                    + (t275 * t77 - t276 * t181))
-                                + (t93 * t278 - t239 * t279))
-                            + (t281 * t94 - t282 * t188))
-                        + (t110 * t284 - t241 * t285))
-                    + (t287 * t111 - t288 * t195))
-                + (t117 * t290 - t243 * t291))
-            + right_r_gripper_l_finger_joint_dot * t146)
-        + (t290 * t297 - t291 * t296);
-    velocity[1][1] = ((((((((((y_dot + (t232 * t246 - t69 * t244))
-                                            + (t234 * t246 - t72 * t244))
-                                        + (t236 * t273 - t76 * t271))
-                                    + (t276 * t129 - t274 * t77))
-                                + (t238 * t279 - t93 * t277))
-                            + (t282 * t136 - t280 * t94))
-                        + (t240 * t285 - t110 * t283))
-                    + (t288 * t143 - t286 * t111))
-                + (t242 * t291 - t117 * t289))
-            + right_r_gripper_l_finger_joint_dot * t198)
-        + (t291 * t295 - t289 * t297);
-    let t298 = (t62 * t166 + t64 * t168 + s_left_left_w2 * t165) * p.left_camera_position_x
-        + (t63 * t166 + t65 * t168 + c_left_left_w2 * t165) * p.left_camera_position_y
-        + t169 * p.left_camera_position_z;
-    let t299 = (t62 * t218 + t64 * t220 + s_left_left_w2 * t217) * p.left_camera_position_x
-        + (t63 * t218 + t65 * t220 + c_left_left_w2 * t217) * p.left_camera_position_y
-        + t221 * p.left_camera_position_z;
-    velocity[2][2] = t267 + (t268 * t299 - t269 * t298);
-    let t300 = (t55 * t62 + t56 * t64 + t57 * s_left_left_w2) * p.left_camera_position_x
-        + (t55 * t63 + t56 * t65 + t57 * c_left_left_w2) * p.left_camera_position_y
-        + t66 * p.left_camera_position_z;
-    velocity[2][0] = t265 + (t269 * t300 - t270 * t299);
-    velocity[2][1] = t266 + (t270 * t298 - t268 * t300);
+    velocity[0][0] = t265 + mul_add(t270, -t294, t269 * t292);
+    velocity[0][2] = t267 + mul_add(t269, -t293, t268 * t294);
+    let t295 = mul_add(t145, p.right_fingertip_position_z, t146 * p.right_fingertip_position_y);
+    let t296 = mul_add(t197, p.right_fingertip_position_z, t198 * p.right_fingertip_position_y);
+    velocity[1][2] = mul_add(
+        t114,
+        right_r_gripper_l_finger_joint_dot,
+        ((((((((z_dot + mul_add(t232, -t245, t233 * t244))
+                                        + mul_add(t234, -t245, t235 * t244))
+                                    + mul_add(t236, -t272, t237 * t271))
+                                + mul_add(t275, -t129, t274 * t181))
+                            + mul_add(t238, -t278, t239 * t277))
+                        + mul_add(t281, -t136, t280 * t188))
+                    + mul_add(t240, -t284, t241 * t283))
+                + mul_add(t287, -t143, t286 * t195))
+            + mul_add(t242, -t290, t243 * t289),
+    )
+        + mul_add(t290, -t295, t289 * t296);
+    let t297 = mul_add(t115, p.right_fingertip_position_z, t114 * p.right_fingertip_position_y);
+    velocity[1][0] = mul_add(
+        right_r_gripper_l_finger_joint_dot,
+        t146,
+        ((((((((x_dot + mul_add(t233, -t246, t69 * t245))
+                                        + mul_add(t235, -t246, t72 * t245))
+                                    + mul_add(t237, -t273, t76 * t272))
+                                + mul_add(t276, -t181, t275 * t77))
+                            + mul_add(t239, -t279, t93 * t278))
+                        + mul_add(t282, -t188, t281 * t94))
+                    + mul_add(t241, -t285, t110 * t284))
+                + mul_add(t288, -t195, t287 * t111))
+            + mul_add(t243, -t291, t117 * t290),
+    )
+        + mul_add(t291, -t296, t290 * t297);
+    velocity[1][1] = mul_add(
+        right_r_gripper_l_finger_joint_dot,
+        t198,
+        ((((((((y_dot + mul_add(t69, -t244, t232 * t246))
+                                        + mul_add(t72, -t244, t234 * t246))
+                                    + mul_add(t76, -t271, t236 * t273))
+                                + mul_add(t274, -t77, t276 * t129))
+                            + mul_add(t93, -t277, t238 * t279))
+                        + mul_add(t280, -t94, t282 * t136))
+                    + mul_add(t110, -t283, t240 * t285))
+                + mul_add(t286, -t111, t288 * t143))
+            + mul_add(t117, -t289, t242 * t291),
+    )
+        + mul_add(t289, -t297, t291 * t295);
+    let t298 = mul_add(
+        t169,
+        p.left_camera_position_z,
+        mul_add(
+            mul_add(c_left_left_w2, t165, mul_add(t65, t168, t63 * t166)),
+            p.left_camera_position_y,
+            mul_add(
+                s_left_left_w2,
+                t165,
+                mul_add(t64, t168, t62 * t166),
+            ) * p.left_camera_position_x,
+        ),
+    );
+    let t299 = mul_add(
+        t221,
+        p.left_camera_position_z,
+        mul_add(
+            mul_add(c_left_left_w2, t217, mul_add(t65, t220, t63 * t218)),
+            p.left_camera_position_y,
+            mul_add(
+                s_left_left_w2,
+                t217,
+                mul_add(t64, t220, t62 * t218),
+            ) * p.left_camera_position_x,
+        ),
+    );
+    velocity[2][2] = t267 + mul_add(t269, -t298, t268 * t299);
+    let t300 = mul_add(
+        t66,
+        p.left_camera_position_z,
+        mul_add(
+            mul_add(t57, c_left_left_w2, mul_add(t56, t65, t55 * t63)),
+            p.left_camera_position_y,
+            mul_add(t57, s_left_left_w2, mul_add(t56, t64, t55 * t62)) * p.left_camera_position_x,
+        ),
+    );
+    velocity[2][0] = t265 + mul_add(t270, -t299, t269 * t300);
+    velocity[2][1] = t266 + mul_add(t268, -t300, t270 * t298);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -1704,229 +2435,361 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = 0.7071080798594735 * s_roll;
     let t14 = 0.7071054825112363 * t8;
     let t15 = t13 - t14;
     let t16 = 0.7071080798594735 * t8;
     let t17 = 0.7071054825112363 * s_roll;
     let t18 = t17 + t16;
-    let t19 = s_roll * p.left_mount_y + p.left_mount_z * t7 - p.left_mount_x * t8;
+    let t19 = mul_add(p.left_mount_x, -t8, mul_add(p.left_mount_z, t7, s_roll * p.left_mount_y));
     let t20 = t10 * left_left_s0_dot;
     let t21 = t12 * left_left_s0_dot;
     let (s_left_left_s0, c_left_left_s0) = sincos(left_left_s0);
-    let t22 = t15 * c_left_left_s0 + t18 * s_left_left_s0;
-    let t23 = t18 * c_left_left_s0 - t15 * s_left_left_s0;
-    let t24 = t15 * p.left_left_s0_origin_x + p.left_left_s0_origin_z * t7;
+    let t22 = mul_add(t18, s_left_left_s0, t15 * c_left_left_s0);
+    let t23 = mul_add(t15, -s_left_left_s0, t18 * c_left_left_s0);
+    let t24 = mul_add(p.left_left_s0_origin_z, t7, t15 * p.left_left_s0_origin_x);
     let (s_left_left_s1, c_left_left_s1) = sincos(left_left_s1);
-    let t25 = t22 * c_left_left_s1 + 0.0000000000048965888601467475 * t23 * s_left_left_s1
-        - s_left_left_s1 * t7;
-    let t26 = -t22 * s_left_left_s1 + 0.0000000000048965888601467475 * t23 * c_left_left_s1
-        - c_left_left_s1 * t7;
+    let t25 = mul_add(
+        s_left_left_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t23, s_left_left_s1, t22 * c_left_left_s1),
+    );
+    let t26 = mul_add(
+        c_left_left_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t23, c_left_left_s1, -t22 * s_left_left_s1),
+    );
     let t27 = 0.0000000000048965888601467475 * t7;
     let t28 = t27 + t23;
     let t29 = left_left_s1_dot * t28;
-    let t30 = t22 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t7;
+    let t30 = mul_add(p.left_left_s1_origin_z, t7, t22 * p.left_left_s1_origin_x);
     let t31 = t25 * p.left_left_e0_origin_x;
     let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
     let t32 = 0.0000000000048965888601467475 * c_left_left_e0;
     let t33 = 0.0000000000048965888601467475 * s_left_left_e0;
     let t34 = t32 - t33;
     let t35 = -t32 - t33;
-    let t36 = c_left_left_e0 + 0.000000000000000000000023976582465313225 * s_left_left_e0;
-    let t37 = 0.000000000000000000000023976582465313225 * c_left_left_e0 - s_left_left_e0;
-    let t38 = t25 * t34 + t26 * t36 + t28 * s_left_left_e0;
-    let t39 = t25 * t35 + t26 * t37 + t28 * c_left_left_e0;
-    let t40 = t25 - 0.0000000000048965888601467475 * (t26 - t28);
+    let t36 = mul_add(0.000000000000000000000023976582465313225, s_left_left_e0, c_left_left_e0);
+    let t37 = mul_add(0.000000000000000000000023976582465313225, c_left_left_e0, -s_left_left_e0);
+    let t38 = mul_add(t28, s_left_left_e0, mul_add(t26, t36, t25 * t34));
+    let t39 = mul_add(t28, c_left_left_e0, mul_add(t26, t37, t25 * t35));
+    let t40 = mul_add(0.0000000000048965888601467475, -(t26 - t28), t25);
     let t41 = left_left_e0_dot * t40;
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
-    let t42 = 0.0000000000048965888601467475 * c_left_left_e1 + s_left_left_e1;
-    let t43 = c_left_left_e1 - 0.0000000000048965888601467475 * s_left_left_e1;
+    let t42 = mul_add(0.0000000000048965888601467475, c_left_left_e1, s_left_left_e1);
+    let t43 = mul_add(0.0000000000048965888601467475, -s_left_left_e1, c_left_left_e1);
     let t44 = -t42;
-    let t45 = t38 * t42 + t40 * t43 + 0.0000000000048965888601467475 * t39 * s_left_left_e1;
-    let t46 = t38 * t43 + t40 * t44 + 0.0000000000048965888601467475 * t39 * c_left_left_e1;
-    let t47 = -0.0000000000048965888601467475 * t38 + t39
-        + 0.000000000000000000000023976582465313225 * t40;
+    let t45 = mul_add(
+        0.0000000000048965888601467475 * t39,
+        s_left_left_e1,
+        mul_add(t40, t43, t38 * t42),
+    );
+    let t46 = mul_add(
+        0.0000000000048965888601467475 * t39,
+        c_left_left_e1,
+        mul_add(t40, t44, t38 * t43),
+    );
+    let t47 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t40,
+        mul_add(-0.0000000000048965888601467475, t38, t39),
+    );
     let t48 = left_left_e1_dot * t47;
-    let t49 = t38 * p.left_left_e1_origin_x + t40 * p.left_left_e1_origin_z;
+    let t49 = mul_add(t40, p.left_left_e1_origin_z, t38 * p.left_left_e1_origin_x);
     let t50 = t45 * p.left_left_w0_origin_x;
     let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
     let t51 = 0.0000000000048965888601467475 * c_left_left_w0;
     let t52 = 0.0000000000048965888601467475 * s_left_left_w0;
     let t53 = t51 - t52;
     let t54 = -t51 - t52;
-    let t55 = c_left_left_w0 + 0.000000000000000000000023976582465313225 * s_left_left_w0;
-    let t56 = 0.000000000000000000000023976582465313225 * c_left_left_w0 - s_left_left_w0;
-    let t57 = t45 * t53 + t46 * t55 + t47 * s_left_left_w0;
-    let t58 = t45 * t54 + t46 * t56 + t47 * c_left_left_w0;
-    let t59 = t45 - 0.0000000000048965888601467475 * (t46 - t47);
+    let t55 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w0, c_left_left_w0);
+    let t56 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w0, -s_left_left_w0);
+    let t57 = mul_add(t47, s_left_left_w0, mul_add(t46, t55, t45 * t53));
+    let t58 = mul_add(t47, c_left_left_w0, mul_add(t46, t56, t45 * t54));
+    let t59 = mul_add(0.0000000000048965888601467475, -(t46 - t47), t45);
     let t60 = left_left_w0_dot * t59;
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
-    let t61 = 0.0000000000048965888601467475 * c_left_left_w1 + s_left_left_w1;
-    let t62 = c_left_left_w1 - 0.0000000000048965888601467475 * s_left_left_w1;
+    let t61 = mul_add(0.0000000000048965888601467475, c_left_left_w1, s_left_left_w1);
+    let t62 = mul_add(0.0000000000048965888601467475, -s_left_left_w1, c_left_left_w1);
     let t63 = -t61;
-    let t64 = t57 * t61 + t59 * t62 + 0.0000000000048965888601467475 * t58 * s_left_left_w1;
-    let t65 = t57 * t62 + t59 * t63 + 0.0000000000048965888601467475 * t58 * c_left_left_w1;
-    let t66 = -0.0000000000048965888601467475 * t57 + t58
-        + 0.000000000000000000000023976582465313225 * t59;
+    let t64 = mul_add(
+        0.0000000000048965888601467475 * t58,
+        s_left_left_w1,
+        mul_add(t59, t62, t57 * t61),
+    );
+    let t65 = mul_add(
+        0.0000000000048965888601467475 * t58,
+        c_left_left_w1,
+        mul_add(t59, t63, t57 * t62),
+    );
+    let t66 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t59,
+        mul_add(-0.0000000000048965888601467475, t57, t58),
+    );
     let t67 = left_left_w1_dot * t66;
-    let t68 = t57 * p.left_left_w1_origin_x + t59 * p.left_left_w1_origin_z;
+    let t68 = mul_add(t59, p.left_left_w1_origin_z, t57 * p.left_left_w1_origin_x);
     let t69 = t64 * p.left_left_w2_origin_x;
     let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
     let t70 = 0.0000000000048965888601467475 * c_left_left_w2;
     let t71 = 0.0000000000048965888601467475 * s_left_left_w2;
     let t72 = t70 - t71;
     let t73 = -t70 - t71;
-    let t74 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
-    let t75 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
-    let t76 = t64 - 0.0000000000048965888601467475 * (t65 - t66);
+    let t74 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w2, c_left_left_w2);
+    let t75 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w2, -s_left_left_w2);
+    let t76 = mul_add(0.0000000000048965888601467475, -(t65 - t66), t64);
     let t77 = left_left_w2_dot * t76;
     let t78 = -t13 - t14;
     let t79 = t17 - t16;
-    let t80 = s_roll * p.right_mount_y + p.right_mount_z * t7 - p.right_mount_x * t8;
+    let t80 = mul_add(p.right_mount_x, -t8, mul_add(p.right_mount_z, t7, s_roll * p.right_mount_y));
     let t81 = t10 * right_right_s0_dot;
     let t82 = t12 * right_right_s0_dot;
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
-    let t83 = t78 * c_right_right_s0 + t79 * s_right_right_s0;
-    let t84 = t79 * c_right_right_s0 - t78 * s_right_right_s0;
-    let t85 = t78 * p.right_right_s0_origin_x + p.right_right_s0_origin_z * t7;
+    let t83 = mul_add(t79, s_right_right_s0, t78 * c_right_right_s0);
+    let t84 = mul_add(t78, -s_right_right_s0, t79 * c_right_right_s0);
+    let t85 = mul_add(p.right_right_s0_origin_z, t7, t78 * p.right_right_s0_origin_x);
     let (s_right_right_s1, c_right_right_s1) = sincos(right_right_s1);
-    let t86 = t83 * c_right_right_s1 + 0.0000000000048965888601467475 * t84 * s_right_right_s1
-        - s_right_right_s1 * t7;
-    let t87 = -t83 * s_right_right_s1 + 0.0000000000048965888601467475 * t84 * c_right_right_s1
-        - c_right_right_s1 * t7;
+    let t86 = mul_add(
+        s_right_right_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t84, s_right_right_s1, t83 * c_right_right_s1),
+    );
+    let t87 = mul_add(
+        c_right_right_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t84, c_right_right_s1, -t83 * s_right_right_s1),
+    );
     let t88 = t27 + t84;
     let t89 = right_right_s1_dot * t88;
-    let t90 = t83 * p.right_right_s1_origin_x + p.right_right_s1_origin_z * t7;
+    let t90 = mul_add(p.right_right_s1_origin_z, t7, t83 * p.right_right_s1_origin_x);
     let t91 = t86 * p.right_right_e0_origin_x;
     let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
     let t92 = 0.0000000000048965888601467475 * c_right_right_e0;
     let t93 = 0.0000000000048965888601467475 * s_right_right_e0;
     let t94 = t92 - t93;
     let t95 = -t92 - t93;
-    let t96 = c_right_right_e0 + 0.000000000000000000000023976582465313225 * s_right_right_e0;
-    let t97 = 0.000000000000000000000023976582465313225 * c_right_right_e0 - s_right_right_e0;
-    let t98 = t86 * t94 + t87 * t96 + t88 * s_right_right_e0;
-    let t99 = t86 * t95 + t87 * t97 + t88 * c_right_right_e0;
-    let t100 = t86 - 0.0000000000048965888601467475 * (t87 - t88);
+    let t96 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_e0,
+        c_right_right_e0,
+    );
+    let t97 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_e0,
+        -s_right_right_e0,
+    );
+    let t98 = mul_add(t88, s_right_right_e0, mul_add(t87, t96, t86 * t94));
+    let t99 = mul_add(t88, c_right_right_e0, mul_add(t87, t97, t86 * t95));
+    let t100 = mul_add(0.0000000000048965888601467475, -(t87 - t88), t86);
     let t101 = right_right_e0_dot * t100;
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
-    let t102 = 0.0000000000048965888601467475 * c_right_right_e1 + s_right_right_e1;
-    let t103 = c_right_right_e1 - 0.0000000000048965888601467475 * s_right_right_e1;
+    let t102 = mul_add(0.0000000000048965888601467475, c_right_right_e1, s_right_right_e1);
+    let t103 = mul_add(0.0000000000048965888601467475, -s_right_right_e1, c_right_right_e1);
     let t104 = -t102;
-    let t105 = t98 * t102 + t100 * t103 + 0.0000000000048965888601467475 * t99 * s_right_right_e1;
-    let t106 = t98 * t103 + t100 * t104 + 0.0000000000048965888601467475 * t99 * c_right_right_e1;
-    let t107 = -0.0000000000048965888601467475 * t98 + t99
-        + 0.000000000000000000000023976582465313225 * t100;
+    let t105 = mul_add(
+        0.0000000000048965888601467475 * t99,
+        s_right_right_e1,
+        mul_add(t100, t103, t98 * t102),
+    );
+    let t106 = mul_add(
+        0.0000000000048965888601467475 * t99,
+        c_right_right_e1,
+        mul_add(t100, t104, t98 * t103),
+    );
+    let t107 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t100,
+        mul_add(-0.0000000000048965888601467475, t98, t99),
+    );
     let t108 = right_right_e1_dot * t107;
-    let t109 = t98 * p.right_right_e1_origin_x + t100 * p.right_right_e1_origin_z;
+    let t109 = mul_add(t100, p.right_right_e1_origin_z, t98 * p.right_right_e1_origin_x);
     let t110 = t105 * p.right_right_w0_origin_x;
     let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
     let t111 = 0.0000000000048965888601467475 * c_right_right_w0;
     let t112 = 0.0000000000048965888601467475 * s_right_right_w0;
     let t113 = t111 - t112;
     let t114 = -t111 - t112;
-    let t115 = c_right_right_w0 + 0.000000000000000000000023976582465313225 * s_right_right_w0;
-    let t116 = 0.000000000000000000000023976582465313225 * c_right_right_w0 - s_right_right_w0;
-    let t117 = t105 * t113 + t106 * t115 + t107 * s_right_right_w0;
-    let t118 = t105 * t114 + t106 * t116 + t107 * c_right_right_w0;
-    let t119 = t105 - 0.0000000000048965888601467475 * (t106 - t107);
+    let t115 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w0,
+        c_right_right_w0,
+    );
+    let t116 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w0,
+        -s_right_right_w0,
+    );
+    let t117 = mul_add(t107, s_right_right_w0, mul_add(t106, t115, t105 * t113));
+    let t118 = mul_add(t107, c_right_right_w0, mul_add(t106, t116, t105 * t114));
+    let t119 = mul_add(0.0000000000048965888601467475, -(t106 - t107), t105);
     let t120 = right_right_w0_dot * t119;
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
-    let t121 = 0.0000000000048965888601467475 * c_right_right_w1 + s_right_right_w1;
-    let t122 = c_right_right_w1 - 0.0000000000048965888601467475 * s_right_right_w1;
+    let t121 = mul_add(0.0000000000048965888601467475, c_right_right_w1, s_right_right_w1);
+    let t122 = mul_add(0.0000000000048965888601467475, -s_right_right_w1, c_right_right_w1);
     let t123 = -t121;
-    let t124 = t117 * t121 + t119 * t122 + 0.0000000000048965888601467475 * t118 * s_right_right_w1;
-    let t125 = t117 * t122 + t119 * t123 + 0.0000000000048965888601467475 * t118 * c_right_right_w1;
-    let t126 = -0.0000000000048965888601467475 * t117 + t118
-        + 0.000000000000000000000023976582465313225 * t119;
+    let t124 = mul_add(
+        0.0000000000048965888601467475 * t118,
+        s_right_right_w1,
+        mul_add(t119, t122, t117 * t121),
+    );
+    let t125 = mul_add(
+        0.0000000000048965888601467475 * t118,
+        c_right_right_w1,
+        mul_add(t119, t123, t117 * t122),
+    );
+    let t126 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t119,
+        mul_add(-0.0000000000048965888601467475, t117, t118),
+    );
     let t127 = right_right_w1_dot * t126;
-    let t128 = t117 * p.right_right_w1_origin_x + t119 * p.right_right_w1_origin_z;
+    let t128 = mul_add(t119, p.right_right_w1_origin_z, t117 * p.right_right_w1_origin_x);
     let t129 = t124 * p.right_right_w2_origin_x;
     let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
     let t130 = -0.0000000000048965888601467475 * (c_right_right_w2 + s_right_right_w2);
-    let t131 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
-    let t132 = t124 * t130 + t125 * t131 + t126 * c_right_right_w2;
-    let t133 = t124 - 0.0000000000048965888601467475 * (t125 - t126);
+    let t131 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w2,
+        -s_right_right_w2,
+    );
+    let t132 = mul_add(t126, c_right_right_w2, mul_add(t125, t131, t124 * t130));
+    let t133 = mul_add(0.0000000000048965888601467475, -(t125 - t126), t124);
     let t134 = right_right_w2_dot * t133;
     let t135 = t132 * right_r_gripper_l_finger_joint_dot;
     let t136 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
-    let t137 = t132 * t136 + t133 * p.right_r_gripper_l_finger_joint_origin_z;
+    let t137 = mul_add(t133, p.right_r_gripper_l_finger_joint_origin_z, t132 * t136);
     let t138 = 0.7071080798594735 * t9;
     let t139 = 0.7071054825112363 * t3;
     let t140 = -t139 + t138;
     let t141 = 0.7071054825112363 * t9;
     let t142 = 0.7071080798594735 * t3;
     let t143 = t142 + t141;
-    let t144 = c_right_right_s0 * t140 - s_right_right_s0 * t143;
+    let t144 = mul_add(s_right_right_s0, -t143, c_right_right_s0 * t140);
     let t145 = 0.0000000000048965888601467475 * t10;
     let t146 = t145 + t144;
     let t147 = right_right_s1_dot * t146;
-    let t148 = c_right_right_s0 * t143 + s_right_right_s0 * t140;
-    let t149 = c_right_right_s1 * t148 + 0.0000000000048965888601467475 * s_right_right_s1 * t144
-        - t10 * s_right_right_s1;
+    let t148 = mul_add(s_right_right_s0, t140, c_right_right_s0 * t143);
+    let t149 = mul_add(
+        t10,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t144, c_right_right_s1 * t148),
+    );
     let t150 = p.right_right_e0_origin_x * t149;
-    let t151 = -s_right_right_s1 * t148 + 0.0000000000048965888601467475 * c_right_right_s1 * t144
-        - t10 * c_right_right_s1;
-    let t152 = t149 + 0.0000000000048965888601467475 * (t146 - t151);
+    let t151 = mul_add(
+        t10,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t144, -s_right_right_s1 * t148),
+    );
+    let t152 = mul_add(0.0000000000048965888601467475, t146 - t151, t149);
     let t153 = right_right_e0_dot * t152;
-    let t154 = t94 * t149 + t96 * t151 + s_right_right_e0 * t146;
-    let t155 = t95 * t149 + t97 * t151 + c_right_right_e0 * t146;
-    let t156 = 0.000000000000000000000023976582465313225 * t152
-        - 0.0000000000048965888601467475 * t154 + t155;
+    let t154 = mul_add(s_right_right_e0, t146, mul_add(t96, t151, t94 * t149));
+    let t155 = mul_add(c_right_right_e0, t146, mul_add(t97, t151, t95 * t149));
+    let t156 = mul_add(
+        0.0000000000048965888601467475,
+        -t154,
+        mul_add(0.000000000000000000000023976582465313225, t152, t155),
+    );
     let t157 = right_right_e1_dot * t156;
-    let t158 = t102 * t154 + t103 * t152 + 0.0000000000048965888601467475 * s_right_right_e1 * t155;
+    let t158 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t155,
+        mul_add(t103, t152, t102 * t154),
+    );
     let t159 = p.right_right_w0_origin_x * t158;
-    let t160 = t103 * t154 + t104 * t152 + 0.0000000000048965888601467475 * c_right_right_e1 * t155;
-    let t161 = t158 + 0.0000000000048965888601467475 * (t156 - t160);
+    let t160 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t155,
+        mul_add(t104, t152, t103 * t154),
+    );
+    let t161 = mul_add(0.0000000000048965888601467475, t156 - t160, t158);
     let t162 = right_right_w0_dot * t161;
-    let t163 = t113 * t158 + t115 * t160 + s_right_right_w0 * t156;
-    let t164 = t114 * t158 + t116 * t160 + c_right_right_w0 * t156;
-    let t165 = 0.000000000000000000000023976582465313225 * t161
-        - 0.0000000000048965888601467475 * t163 + t164;
+    let t163 = mul_add(s_right_right_w0, t156, mul_add(t115, t160, t113 * t158));
+    let t164 = mul_add(c_right_right_w0, t156, mul_add(t116, t160, t114 * t158));
+    let t165 = mul_add(
+        0.0000000000048965888601467475,
+        -t163,
+        mul_add(0.000000000000000000000023976582465313225, t161, t164),
+    );
     let t166 = right_right_w1_dot * t165;
-    let t167 = t121 * t163 + t122 * t161 + 0.0000000000048965888601467475 * s_right_right_w1 * t164;
+    let t167 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t164,
+        mul_add(t122, t161, t121 * t163),
+    );
     let t168 = p.right_right_w2_origin_x * t167;
-    let t169 = t122 * t163 + t123 * t161 + 0.0000000000048965888601467475 * c_right_right_w1 * t164;
-    let t170 = t167 + 0.0000000000048965888601467475 * (t165 - t169);
+    let t169 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t164,
+        mul_add(t123, t161, t122 * t163),
+    );
+    let t170 = mul_add(0.0000000000048965888601467475, t165 - t169, t167);
     let t171 = right_right_w2_dot * t170;
-    let t172 = t130 * t167 + t131 * t169 + c_right_right_w2 * t165;
+    let t172 = mul_add(c_right_right_w2, t165, mul_add(t131, t169, t130 * t167));
     let t173 = right_r_gripper_l_finger_joint_dot * t172;
     let t174 = -t139 - t138;
     let t175 = -t142 + t141;
-    let t176 = c_left_left_s0 * t174 - s_left_left_s0 * t175;
+    let t176 = mul_add(s_left_left_s0, -t175, c_left_left_s0 * t174);
     let t177 = t145 + t176;
     let t178 = left_left_s1_dot * t177;
-    let t179 = c_left_left_s0 * t175 + s_left_left_s0 * t174;
-    let t180 = c_left_left_s1 * t179 + 0.0000000000048965888601467475 * s_left_left_s1 * t176
-        - t10 * s_left_left_s1;
+    let t179 = mul_add(s_left_left_s0, t174, c_left_left_s0 * t175);
+    let t180 = mul_add(
+        t10,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t176, c_left_left_s1 * t179),
+    );
     let t181 = p.left_left_e0_origin_x * t180;
-    let t182 = -s_left_left_s1 * t179 + 0.0000000000048965888601467475 * c_left_left_s1 * t176
-        - t10 * c_left_left_s1;
-    let t183 = t180 + 0.0000000000048965888601467475 * (t177 - t182);
+    let t182 = mul_add(
+        t10,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t176, -s_left_left_s1 * t179),
+    );
+    let t183 = mul_add(0.0000000000048965888601467475, t177 - t182, t180);
     let t184 = left_left_e0_dot * t183;
-    let t185 = t34 * t180 + t36 * t182 + s_left_left_e0 * t177;
-    let t186 = t35 * t180 + t37 * t182 + c_left_left_e0 * t177;
-    let t187 = 0.000000000000000000000023976582465313225 * t183
-        - 0.0000000000048965888601467475 * t185 + t186;
+    let t185 = mul_add(s_left_left_e0, t177, mul_add(t36, t182, t34 * t180));
+    let t186 = mul_add(c_left_left_e0, t177, mul_add(t37, t182, t35 * t180));
+    let t187 = mul_add(
+        0.0000000000048965888601467475,
+        -t185,
+        mul_add(0.000000000000000000000023976582465313225, t183, t186),
+    );
     let t188 = left_left_e1_dot * t187;
-    let t189 = t42 * t185 + t43 * t183 + 0.0000000000048965888601467475 * s_left_left_e1 * t186;
+    let t189 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t186,
+        mul_add(t43, t183, t42 * t185),
+    );
     let t190 = p.left_left_w0_origin_x * t189;
-    let t191 = t43 * t185 + t44 * t183 + 0.0000000000048965888601467475 * c_left_left_e1 * t186;
-    let t192 = t189 + 0.0000000000048965888601467475 * (t187 - t191);
+    let t191 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t186,
+        mul_add(t44, t183, t43 * t185),
+    );
+    let t192 = mul_add(0.0000000000048965888601467475, t187 - t191, t189);
     let t193 = left_left_w0_dot * t192;
-    let t194 = t53 * t189 + t55 * t191 + s_left_left_w0 * t187;
-    let t195 = t54 * t189 + t56 * t191 + c_left_left_w0 * t187;
-    let t196 = 0.000000000000000000000023976582465313225 * t192
-        - 0.0000000000048965888601467475 * t194 + t195;
+    let t194 = mul_add(s_left_left_w0, t187, mul_add(t55, t191, t53 * t189));
+    let t195 = mul_add(c_left_left_w0, t187, mul_add(t56, t191, t54 * t189));
+    let t196 = mul_add(
+        0.0000000000048965888601467475,
+        -t194,
+        mul_add(0.000000000000000000000023976582465313225, t192, t195),
+    );
     let t197 = left_left_w1_dot * t196;
-    let t198 = t61 * t194 + t62 * t192 + 0.0000000000048965888601467475 * s_left_left_w1 * t195;
+    let t198 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t195,
+        mul_add(t62, t192, t61 * t194),
+    );
     let t199 = p.left_left_w2_origin_x * t198;
-    let t200 = t62 * t194 + t63 * t192 + 0.0000000000048965888601467475 * c_left_left_w1 * t195;
-    let t201 = t198 + 0.0000000000048965888601467475 * (t196 - t200);
+    let t200 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t195,
+        mul_add(t63, t192, t62 * t194),
+    );
+    let t201 = mul_add(0.0000000000048965888601467475, t196 - t200, t198);
     let t202 = left_left_w2_dot * t201;
     let t203 = 0.7071080798594735 * t11;
     let t204 = 0.7071054825112363 * t2;
@@ -1934,340 +2797,446 @@ pub fn frame_bias_accelerations(
     let t206 = 0.7071054825112363 * t11;
     let t207 = 0.7071080798594735 * t2;
     let t208 = -t207 + t206;
-    let t209 = c_right_right_s0 * t205 - s_right_right_s0 * t208;
+    let t209 = mul_add(s_right_right_s0, -t208, c_right_right_s0 * t205);
     let t210 = 0.0000000000048965888601467475 * t12;
     let t211 = t210 + t209;
     let t212 = right_right_s1_dot * t211;
-    let t213 = c_right_right_s0 * t208 + s_right_right_s0 * t205;
-    let t214 = c_right_right_s1 * t213 + 0.0000000000048965888601467475 * s_right_right_s1 * t209
-        - t12 * s_right_right_s1;
+    let t213 = mul_add(s_right_right_s0, t205, c_right_right_s0 * t208);
+    let t214 = mul_add(
+        t12,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t209, c_right_right_s1 * t213),
+    );
     let t215 = p.right_right_e0_origin_x * t214;
-    let t216 = -s_right_right_s1 * t213 + 0.0000000000048965888601467475 * c_right_right_s1 * t209
-        - t12 * c_right_right_s1;
-    let t217 = t214 + 0.0000000000048965888601467475 * (t211 - t216);
+    let t216 = mul_add(
+        t12,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t209, -s_right_right_s1 * t213),
+    );
+    let t217 = mul_add(0.0000000000048965888601467475, t211 - t216, t214);
     let t218 = right_right_e0_dot * t217;
-    let t219 = t94 * t214 + t96 * t216 + s_right_right_e0 * t211;
-    let t220 = t95 * t214 + t97 * t216 + c_right_right_e0 * t211;
-    let t221 = 0.000000000000000000000023976582465313225 * t217
-        - 0.0000000000048965888601467475 * t219 + t220;
+    let t219 = mul_add(s_right_right_e0, t211, mul_add(t96, t216, t94 * t214));
+    let t220 = mul_add(c_right_right_e0, t211, mul_add(t97, t216, t95 * t214));
+    let t221 = mul_add(
+        0.0000000000048965888601467475,
+        -t219,
+        mul_add(0.000000000000000000000023976582465313225, t217, t220),
+    );
     let t222 = right_right_e1_dot * t221;
-    let t223 = t102 * t219 + t103 * t217 + 0.0000000000048965888601467475 * s_right_right_e1 * t220;
+    let t223 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t220,
+        mul_add(t103, t217, t102 * t219),
+    );
     let t224 = p.right_right_w0_origin_x * t223;
-    let t225 = t103 * t219 + t104 * t217 + 0.0000000000048965888601467475 * c_right_right_e1 * t220;
-    let t226 = t223 + 0.0000000000048965888601467475 * (t221 - t225);
+    let t225 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t220,
+        mul_add(t104, t217, t103 * t219),
+    );
+    let t226 = mul_add(0.0000000000048965888601467475, t221 - t225, t223);
     let t227 = right_right_w0_dot * t226;
-    let t228 = t113 * t223 + t115 * t225 + s_right_right_w0 * t221;
-    let t229 = t114 * t223 + t116 * t225 + c_right_right_w0 * t221;
-    let t230 = 0.000000000000000000000023976582465313225 * t226
-        - 0.0000000000048965888601467475 * t228 + t229;
+    let t228 = mul_add(s_right_right_w0, t221, mul_add(t115, t225, t113 * t223));
+    let t229 = mul_add(c_right_right_w0, t221, mul_add(t116, t225, t114 * t223));
+    let t230 = mul_add(
+        0.0000000000048965888601467475,
+        -t228,
+        mul_add(0.000000000000000000000023976582465313225, t226, t229),
+    );
     let t231 = right_right_w1_dot * t230;
-    let t232 = t121 * t228 + t122 * t226 + 0.0000000000048965888601467475 * s_right_right_w1 * t229;
+    let t232 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t229,
+        mul_add(t122, t226, t121 * t228),
+    );
     let t233 = p.right_right_w2_origin_x * t232;
-    let t234 = t122 * t228 + t123 * t226 + 0.0000000000048965888601467475 * c_right_right_w1 * t229;
-    let t235 = t232 + 0.0000000000048965888601467475 * (t230 - t234);
+    let t234 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t229,
+        mul_add(t123, t226, t122 * t228),
+    );
+    let t235 = mul_add(0.0000000000048965888601467475, t230 - t234, t232);
     let t236 = right_right_w2_dot * t235;
-    let t237 = t130 * t232 + t131 * t234 + c_right_right_w2 * t230;
+    let t237 = mul_add(c_right_right_w2, t230, mul_add(t131, t234, t130 * t232));
     let t238 = right_r_gripper_l_finger_joint_dot * t237;
     let t239 = t204 - t203;
     let t240 = t207 + t206;
-    let t241 = c_left_left_s0 * t239 - s_left_left_s0 * t240;
+    let t241 = mul_add(s_left_left_s0, -t240, c_left_left_s0 * t239);
     let t242 = t210 + t241;
     let t243 = left_left_s1_dot * t242;
-    let t244 = c_left_left_s0 * t240 + s_left_left_s0 * t239;
-    let t245 = c_left_left_s1 * t244 + 0.0000000000048965888601467475 * s_left_left_s1 * t241
-        - t12 * s_left_left_s1;
+    let t244 = mul_add(s_left_left_s0, t239, c_left_left_s0 * t240);
+    let t245 = mul_add(
+        t12,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t241, c_left_left_s1 * t244),
+    );
     let t246 = p.left_left_e0_origin_x * t245;
-    let t247 = -s_left_left_s1 * t244 + 0.0000000000048965888601467475 * c_left_left_s1 * t241
-        - t12 * c_left_left_s1;
-    let t248 = t245 + 0.0000000000048965888601467475 * (t242 - t247);
+    let t247 = mul_add(
+        t12,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t241, -s_left_left_s1 * t244),
+    );
+    let t248 = mul_add(0.0000000000048965888601467475, t242 - t247, t245);
     let t249 = left_left_e0_dot * t248;
-    let t250 = t34 * t245 + t36 * t247 + s_left_left_e0 * t242;
-    let t251 = t35 * t245 + t37 * t247 + c_left_left_e0 * t242;
-    let t252 = 0.000000000000000000000023976582465313225 * t248
-        - 0.0000000000048965888601467475 * t250 + t251;
+    let t250 = mul_add(s_left_left_e0, t242, mul_add(t36, t247, t34 * t245));
+    let t251 = mul_add(c_left_left_e0, t242, mul_add(t37, t247, t35 * t245));
+    let t252 = mul_add(
+        0.0000000000048965888601467475,
+        -t250,
+        mul_add(0.000000000000000000000023976582465313225, t248, t251),
+    );
     let t253 = left_left_e1_dot * t252;
-    let t254 = t42 * t250 + t43 * t248 + 0.0000000000048965888601467475 * s_left_left_e1 * t251;
+    let t254 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t251,
+        mul_add(t43, t248, t42 * t250),
+    );
     let t255 = p.left_left_w0_origin_x * t254;
-    let t256 = t43 * t250 + t44 * t248 + 0.0000000000048965888601467475 * c_left_left_e1 * t251;
-    let t257 = t254 + 0.0000000000048965888601467475 * (t252 - t256);
+    let t256 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t251,
+        mul_add(t44, t248, t43 * t250),
+    );
+    let t257 = mul_add(0.0000000000048965888601467475, t252 - t256, t254);
     let t258 = left_left_w0_dot * t257;
-    let t259 = t53 * t254 + t55 * t256 + s_left_left_w0 * t252;
-    let t260 = t54 * t254 + t56 * t256 + c_left_left_w0 * t252;
-    let t261 = 0.000000000000000000000023976582465313225 * t257
-        - 0.0000000000048965888601467475 * t259 + t260;
+    let t259 = mul_add(s_left_left_w0, t252, mul_add(t55, t256, t53 * t254));
+    let t260 = mul_add(c_left_left_w0, t252, mul_add(t56, t256, t54 * t254));
+    let t261 = mul_add(
+        0.0000000000048965888601467475,
+        -t259,
+        mul_add(0.000000000000000000000023976582465313225, t257, t260),
+    );
     let t262 = left_left_w1_dot * t261;
-    let t263 = t61 * t259 + t62 * t257 + 0.0000000000048965888601467475 * s_left_left_w1 * t260;
+    let t263 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t260,
+        mul_add(t62, t257, t61 * t259),
+    );
     let t264 = p.left_left_w2_origin_x * t263;
-    let t265 = t62 * t259 + t63 * t257 + 0.0000000000048965888601467475 * c_left_left_w1 * t260;
-    let t266 = t263 + 0.0000000000048965888601467475 * (t261 - t265);
+    let t265 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t260,
+        mul_add(t63, t257, t62 * t259),
+    );
+    let t266 = mul_add(0.0000000000048965888601467475, t261 - t265, t263);
     let t267 = left_left_w2_dot * t266;
-    let t268 = t9 * p.left_mount_x + t10 * p.left_mount_z - p.left_mount_y * t3;
-    let t269 = t11 * p.left_mount_x + p.left_mount_y * t2 + t12 * p.left_mount_z;
-    let t270 = p.left_left_s0_origin_x * t175 + t10 * p.left_left_s0_origin_z;
-    let t271 = p.left_left_s0_origin_x * t240 + t12 * p.left_left_s0_origin_z;
-    let t272 = p.left_left_s1_origin_x * t179 + t10 * p.left_left_s1_origin_z;
-    let t273 = p.left_left_s1_origin_x * t244 + t12 * p.left_left_s1_origin_z;
-    let t274 = p.left_left_e1_origin_x * t185 + p.left_left_e1_origin_z * t183;
-    let t275 = p.left_left_e1_origin_x * t250 + p.left_left_e1_origin_z * t248;
-    let t276 = p.left_left_w1_origin_x * t194 + p.left_left_w1_origin_z * t192;
-    let t277 = p.left_left_w1_origin_x * t259 + p.left_left_w1_origin_z * t257;
-    let t278 = t9 * p.right_mount_x + t10 * p.right_mount_z - p.right_mount_y * t3;
-    let t279 = t11 * p.right_mount_x + p.right_mount_y * t2 + t12 * p.right_mount_z;
-    let t280 = p.right_right_s0_origin_x * t143 + t10 * p.right_right_s0_origin_z;
-    let t281 = p.right_right_s0_origin_x * t208 + t12 * p.right_right_s0_origin_z;
-    let t282 = p.right_right_s1_origin_x * t148 + t10 * p.right_right_s1_origin_z;
-    let t283 = p.right_right_s1_origin_x * t213 + t12 * p.right_right_s1_origin_z;
-    let t284 = p.right_right_e1_origin_x * t154 + p.right_right_e1_origin_z * t152;
-    let t285 = p.right_right_e1_origin_x * t219 + p.right_right_e1_origin_z * t217;
-    let t286 = p.right_right_w1_origin_x * t163 + p.right_right_w1_origin_z * t161;
-    let t287 = p.right_right_w1_origin_x * t228 + p.right_right_w1_origin_z * t226;
-    let t288 = t136 * t172 + p.right_r_gripper_l_finger_joint_origin_z * t170;
-    let t289 = t136 * t237 + p.right_r_gripper_l_finger_joint_origin_z * t235;
+    let t268 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
+    let t269 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
+    let t270 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t175);
+    let t271 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t240);
+    let t272 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t179);
+    let t273 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t244);
+    let t274 = mul_add(p.left_left_e1_origin_z, t183, p.left_left_e1_origin_x * t185);
+    let t275 = mul_add(p.left_left_e1_origin_z, t248, p.left_left_e1_origin_x * t250);
+    let t276 = mul_add(p.left_left_w1_origin_z, t192, p.left_left_w1_origin_x * t194);
+    let t277 = mul_add(p.left_left_w1_origin_z, t257, p.left_left_w1_origin_x * t259);
+    let t278 = mul_add(p.right_mount_y, -t3, mul_add(t10, p.right_mount_z, t9 * p.right_mount_x));
+    let t279 = mul_add(t12, p.right_mount_z, mul_add(p.right_mount_y, t2, t11 * p.right_mount_x));
+    let t280 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t143);
+    let t281 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t208);
+    let t282 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t148);
+    let t283 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t213);
+    let t284 = mul_add(p.right_right_e1_origin_z, t152, p.right_right_e1_origin_x * t154);
+    let t285 = mul_add(p.right_right_e1_origin_z, t217, p.right_right_e1_origin_x * t219);
+    let t286 = mul_add(p.right_right_w1_origin_z, t161, p.right_right_w1_origin_x * t163);
+    let t287 = mul_add(p.right_right_w1_origin_z, t226, p.right_right_w1_origin_x * t228);
+    let t288 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t170, t136 * t172);
+    let t289 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t235, t136 * t237);
     let t290 = pitch_dot * t2;
     let t291 = pitch_dot * t3;
-    let t292 = t290 * t0 + t291 * t1;
+    let t292 = mul_add(t291, t1, t290 * t0);
     let t293 = t0 - t291;
     let t294 = t1 + t290;
     let t295 = yaw_dot + t6;
-    let t296 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t290);
-    let t297 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t291);
-    let t298 = t19 * t294 - t269 * t295;
-    let t299 = t268 * t295 - t19 * t293;
-    let t300 = t269 * t293 - t268 * t294;
-    let t301 = t24 * t294 - t271 * t295;
-    let t302 = t270 * t295 - t24 * t293;
-    let t303 = t271 * t293 - t270 * t294;
+    let t296 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t290, t1 * t6));
+    let t297 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t291, -t0 * t6));
+    let t298 = mul_add(t269, -t295, t19 * t294);
+    let t299 = mul_add(t19, -t293, t268 * t295);
+    let t300 = mul_add(t268, -t294, t269 * t293);
+    let t301 = mul_add(t271, -t295, t24 * t294);
+    let t302 = mul_add(t24, -t293, t270 * t295);
+    let t303 = mul_add(t270, -t294, t271 * t293);
     let t304 = left_left_s0_dot * t7;
     let t305 = t293 + t20;
     let t306 = t294 + t21;
     let t307 = t295 + t304;
-    let t308 = t296 + (t294 * t304 - t295 * t21);
-    let t309 = t297 + (t295 * t20 - t293 * t304);
-    let t310 = t292 + (t293 * t21 - t294 * t20);
-    let t311 = t30 * t306 - t273 * t307;
-    let t312 = t272 * t307 - t30 * t305;
-    let t313 = t273 * t305 - t272 * t306;
+    let t308 = t296 + mul_add(t295, -t21, t294 * t304);
+    let t309 = t297 + mul_add(t293, -t304, t295 * t20);
+    let t310 = t292 + mul_add(t294, -t20, t293 * t21);
+    let t311 = mul_add(t273, -t307, t30 * t306);
+    let t312 = mul_add(t30, -t305, t272 * t307);
+    let t313 = mul_add(t272, -t306, t273 * t305);
     let t314 = t305 + t178;
     let t315 = t306 + t243;
     let t316 = t307 + t29;
-    let t317 = t308 + (t306 * t29 - t307 * t243);
-    let t318 = t309 + (t307 * t178 - t305 * t29);
-    let t319 = t310 + (t305 * t243 - t306 * t178);
-    let t320 = t315 * t31 - t316 * t246;
-    let t321 = t316 * t181 - t314 * t31;
-    let t322 = t314 * t246 - t315 * t181;
+    let t317 = t308 + mul_add(t307, -t243, t306 * t29);
+    let t318 = t309 + mul_add(t305, -t29, t307 * t178);
+    let t319 = t310 + mul_add(t306, -t178, t305 * t243);
+    let t320 = mul_add(t316, -t246, t315 * t31);
+    let t321 = mul_add(t314, -t31, t316 * t181);
+    let t322 = mul_add(t315, -t181, t314 * t246);
     let t323 = t314 + t184;
     let t324 = t315 + t249;
     let t325 = t316 + t41;
-    let t326 = t317 + (t315 * t41 - t316 * t249);
-    let t327 = t318 + (t316 * t184 - t314 * t41);
-    let t328 = t319 + (t314 * t249 - t315 * t184);
-    let t329 = t49 * t324 - t275 * t325;
-    let t330 = t274 * t325 - t49 * t323;
-    let t331 = t275 * t323 - t274 * t324;
+    let t326 = t317 + mul_add(t316, -t249, t315 * t41);
+    let t327 = t318 + mul_add(t314, -t41, t316 * t184);
+    let t328 = t319 + mul_add(t315, -t184, t314 * t249);
+    let t329 = mul_add(t275, -t325, t49 * t324);
+    let t330 = mul_add(t49, -t323, t274 * t325);
+    let t331 = mul_add(t274, -t324, t275 * t323);
     let t332 = t323 + t188;
     let t333 = t324 + t253;
     let t334 = t325 + t48;
-    let t335 = t326 + (t324 * t48 - t325 * t253);
-    let t336 = t327 + (t325 * t188 - t323 * t48);
-    let t337 = t328 + (t323 * t253 - t324 * t188);
-    let t338 = t333 * t50 - t334 * t255;
-    let t339 = t334 * t190 - t332 * t50;
-    let t340 = t332 * t255 - t333 * t190;
+    let t335 = t326 + mul_add(t325, -t253, t324 * t48);
+    let t336 = t327 + mul_add(t323, -t48, t325 * t188);
+    let t337 = t328 + mul_add(t324, -t188, t323 * t253);
+    let t338 = mul_add(t334, -t255, t333 * t50);
+    let t339 = mul_add(t332, -t50, t334 * t190);
+    let t340 = mul_add(t333, -t190, t332 * t255);
     let t341 = t332 + t193;
     let t342 = t333 + t258;
     let t343 = t334 + t60;
-    let t344 = t335 + (t333 * t60 - t334 * t258);
-    let t345 = t336 + (t334 * t193 - t332 * t60);
-    let t346 = t337 + (t332 * t258 - t333 * t193);
-    let t347 = t68 * t342 - t277 * t343;
-    let t348 = t276 * t343 - t68 * t341;
-    let t349 = t277 * t341 - t276 * t342;
+    let t344 = t335 + mul_add(t334, -t258, t333 * t60);
+    let t345 = t336 + mul_add(t332, -t60, t334 * t193);
+    let t346 = t337 + mul_add(t333, -t193, t332 * t258);
+    let t347 = mul_add(t277, -t343, t68 * t342);
+    let t348 = mul_add(t68, -t341, t276 * t343);
+    let t349 = mul_add(t276, -t342, t277 * t341);
     let t350 = t341 + t197;
     let t351 = t342 + t262;
     let t352 = t343 + t67;
-    let t353 = t344 + (t342 * t67 - t343 * t262);
-    let t354 = t345 + (t343 * t197 - t341 * t67);
-    let t355 = t346 + (t341 * t262 - t342 * t197);
-    let t356 = t351 * t69 - t352 * t264;
-    let t357 = t352 * t199 - t350 * t69;
-    let t358 = t350 * t264 - t351 * t199;
-    let t359 = ((((((((t19 * t297 - t269 * t292) + (t294 * t300 - t295 * t299))
-                                + ((t24 * t297 - t271 * t292) + (t294 * t303 - t295 * t302)))
-                            + ((t30 * t309 - t273 * t310) + (t306 * t313 - t307 * t312)))
-                        + ((t318 * t31 - t319 * t246) + (t315 * t322 - t316 * t321)))
-                    + ((t49 * t327 - t275 * t328) + (t324 * t331 - t325 * t330)))
-                + ((t336 * t50 - t337 * t255) + (t333 * t340 - t334 * t339)))
-            + ((t68 * t345 - t277 * t346) + (t342 * t349 - t343 * t348)))
-        + ((t354 * t69 - t355 * t264) + (t351 * t358 - t352 * t357));
-    let t360 = ((((((((t268 * t292 - t19 * t296) + (t295 * t298 - t293 * t300))
-                                + ((t270 * t292 - t24 * t296) + (t295 * t301 - t293 * t303)))
-                            + ((t272 * t310 - t30 * t308) + (t307 * t311 - t305 * t313)))
-                        + ((t319 * t181 - t317 * t31) + (t316 * t320 - t314 * t322)))
-                    + ((t274 * t328 - t49 * t326) + (t325 * t329 - t323 * t331)))
-                + ((t337 * t190 - t335 * t50) + (t334 * t338 - t332 * t340)))
-            + ((t276 * t346 - t68 * t344) + (t343 * t347 - t341 * t349)))
-        + ((t355 * t199 - t353 * t69) + (t352 * t356 - t350 * t358));
-    let t361 = ((((((((t269 * t296 - t268 * t297) + (t293 * t299 - t294 * t298))
-                                + ((t271 * t296 - t270 * t297) + (t293 * t302 - t294 * t301)))
-                            + ((t273 * t308 - t272 * t309) + (t305 * t312 - t306 * t311)))
-                        + ((t317 * t246 - t318 * t181) + (t314 * t321 - t315 * t320)))
-                    + ((t275 * t326 - t274 * t327) + (t323 * t330 - t324 * t329)))
-                + ((t335 * t255 - t336 * t190) + (t332 * t339 - t333 * t338)))
-            + ((t277 * t344 - t276 * t345) + (t341 * t348 - t342 * t347)))
-        + ((t353 * t264 - t354 * t199) + (t350 * t357 - t351 * t356));
+    let t353 = t344 + mul_add(t343, -t262, t342 * t67);
+    let t354 = t345 + mul_add(t341, -t67, t343 * t197);
+    let t355 = t346 + mul_add(t342, -t197, t341 * t262);
+    let t356 = mul_add(t352, -t264, t351 * t69);
+    let t357 = mul_add(t350, -t69, t352 * t199);
+    let t358 = mul_add(t351, -t199, t350 * t264);
+    let t359 = (((((((mul_add(t269, -t292, t19 * t297) + mul_add(t295, -t299, t294 * t300))
+                                + (mul_add(t271, -t292, t24 * t297)
+                                        + mul_add(t295, -t302, t294 * t303)))
+                            + (mul_add(t273, -t310, t30 * t309) + mul_add(t307, -t312, t306 * t313)))
+                        + (mul_add(t319, -t246, t318 * t31) + mul_add(t316, -t321, t315 * t322)))
+                    + (mul_add(t275, -t328, t49 * t327) + mul_add(t325, -t330, t324 * t331)))
+                + (mul_add(t337, -t255, t336 * t50) + mul_add(t334, -t339, t333 * t340)))
+            + (mul_add(t277, -t346, t68 * t345) + mul_add(t343, -t348, t342 * t349)))
+        + (mul_add(t355, -t264, t354 * t69) + mul_add(t352, -t357, t351 * t358));
+    let t360 = (((((((mul_add(t19, -t296, t268 * t292) + mul_add(t293, -t300, t295 * t298))
+                                + (mul_add(t24, -t296, t270 * t292)
+                                        + mul_add(t293, -t303, t295 * t301)))
+                            + (mul_add(t30, -t308, t272 * t310) + mul_add(t305, -t313, t307 * t311)))
+                        + (mul_add(t317, -t31, t319 * t181) + mul_add(t314, -t322, t316 * t320)))
+                    + (mul_add(t49, -t326, t274 * t328) + mul_add(t323, -t331, t325 * t329)))
+                + (mul_add(t335, -t50, t337 * t190) + mul_add(t332, -t340, t334 * t338)))
+            + (mul_add(t68, -t344, t276 * t346) + mul_add(t341, -t349, t343 * t347)))
+        + (mul_add(t353, -t69, t355 * t199) + mul_add(t350, -t358, t352 * t356));
+    let t361 = (((((((mul_add(t268, -t297, t269 * t296) + mul_add(t294, -t298, t293 * t299))
+                                + (mul_add(t270, -t297, t271 * t296)
+                                        + mul_add(t294, -t301, t293 * t302)))
+                            + (mul_add(t272, -t309, t273 * t308)
+                                    + mul_add(t306, -t311, t305 * t312)))
+                        + (mul_add(t318, -t181, t317 * t246) + mul_add(t315, -t320, t314 * t321)))
+                    + (mul_add(t274, -t327, t275 * t326) + mul_add(t324, -t329, t323 * t330)))
+                + (mul_add(t336, -t190, t335 * t255) + mul_add(t333, -t338, t332 * t339)))
+            + (mul_add(t276, -t345, t277 * t344) + mul_add(t342, -t347, t341 * t348)))
+        + (mul_add(t354, -t199, t353 * t264) + mul_add(t351, -t356, t350 * t357));
     let t362 = t350 + t202;
     let t363 = t351 + t267;
     let t364 = t352 + t77;
-    let t365 = t353 + (t351 * t77 - t352 * t267);
+    let t365 = t353 + mul_add(t352, -t267, t351 * t77);
     bias[0][3] = t365;
     bias[2][3] = t365;
-    let t366 = t354 + (t352 * t202 - t350 * t77);
+    let t366 = t354 + mul_add(t350, -t77, t352 * t202);
     bias[0][4] = t366;
     bias[2][4] = t366;
-    let t367 = t355 + (t350 * t267 - t351 * t202);
+    let t367 = t355 + mul_add(t351, -t202, t350 * t267);
     bias[0][5] = t367;
     bias[2][5] = t367;
-    let t368 = t80 * t294 - t279 * t295;
-    let t369 = t278 * t295 - t80 * t293;
-    let t370 = t279 * t293 - t278 * t294;
-    let t371 = t85 * t294 - t281 * t295;
-    let t372 = t280 * t295 - t85 * t293;
-    let t373 = t281 * t293 - t280 * t294;
+    let t368 = mul_add(t279, -t295, t80 * t294);
+    let t369 = mul_add(t80, -t293, t278 * t295);
+    let t370 = mul_add(t278, -t294, t279 * t293);
+    let t371 = mul_add(t281, -t295, t85 * t294);
+    let t372 = mul_add(t85, -t293, t280 * t295);
+    let t373 = mul_add(t280, -t294, t281 * t293);
     let t374 = right_right_s0_dot * t7;
     let t375 = t293 + t81;
     let t376 = t294 + t82;
     let t377 = t295 + t374;
-    let t378 = t296 + (t294 * t374 - t295 * t82);
-    let t379 = t297 + (t295 * t81 - t293 * t374);
-    let t380 = t292 + (t293 * t82 - t294 * t81);
-    let t381 = t90 * t376 - t283 * t377;
-    let t382 = t282 * t377 - t90 * t375;
-    let t383 = t283 * t375 - t282 * t376;
+    let t378 = t296 + mul_add(t295, -t82, t294 * t374);
+    let t379 = t297 + mul_add(t293, -t374, t295 * t81);
+    let t380 = t292 + mul_add(t294, -t81, t293 * t82);
+    let t381 = mul_add(t283, -t377, t90 * t376);
+    let t382 = mul_add(t90, -t375, t282 * t377);
+    let t383 = mul_add(t282, -t376, t283 * t375);
     let t384 = t375 + t147;
     let t385 = t376 + t212;
     let t386 = t377 + t89;
-    let t387 = t378 + (t376 * t89 - t377 * t212);
-    let t388 = t379 + (t377 * t147 - t375 * t89);
-    let t389 = t380 + (t375 * t212 - t376 * t147);
-    let t390 = t385 * t91 - t386 * t215;
-    let t391 = t386 * t150 - t384 * t91;
-    let t392 = t384 * t215 - t385 * t150;
+    let t387 = t378 + mul_add(t377, -t212, t376 * t89);
+    let t388 = t379 + mul_add(t375, -t89, t377 * t147);
+    let t389 = t380 + mul_add(t376, -t147, t375 * t212);
+    let t390 = mul_add(t386, -t215, t385 * t91);
+    let t391 = mul_add(t384, -t91, t386 * t150);
+    let t392 = mul_add(t385, -t150, t384 * t215);
     let t393 = t384 + t153;
     let t394 = t385 + t218;
     let t395 = t386 + t101;
-    let t396 = t387 + (t385 * t101 - t386 * t218);
-    let t397 = t388 + (t386 * t153 - t384 * t101);
-    let t398 = t389 + (t384 * t218 - t385 * t153);
-    let t399 = t109 * t394 - t285 * t395;
-    let t400 = t284 * t395 - t109 * t393;
-    let t401 = t285 * t393 - t284 * t394;
+    let t396 = t387 + mul_add(t386, -t218, t385 * t101);
+    let t397 = t388 + mul_add(t384, -t101, t386 * t153);
+    let t398 = t389 + mul_add(t385, -t153, t384 * t218);
+    let t399 = mul_add(t285, -t395, t109 * t394);
+    let t400 = mul_add(t109, -t393, t284 * t395);
+    let t401 = mul_add(t284, -t394, t285 * t393);
     let t402 = t393 + t157;
     let t403 = t394 + t222;
     let t404 = t395 + t108;
-    let t405 = t396 + (t394 * t108 - t395 * t222);
-    let t406 = t397 + (t395 * t157 - t393 * t108);
-    let t407 = t398 + (t393 * t222 - t394 * t157);
-    let t408 = t403 * t110 - t404 * t224;
-    let t409 = t404 * t159 - t402 * t110;
-    let t410 = t402 * t224 - t403 * t159;
+    let t405 = t396 + mul_add(t395, -t222, t394 * t108);
+    let t406 = t397 + mul_add(t393, -t108, t395 * t157);
+    let t407 = t398 + mul_add(t394, -t157, t393 * t222);
+    let t408 = mul_add(t404, -t224, t403 * t110);
+    let t409 = mul_add(t402, -t110, t404 * t159);
+    let t410 = mul_add(t403, -t159, t402 * t224);
     let t411 = t402 + t162;
     let t412 = t403 + t227;
     let t413 = t404 + t120;
-    let t414 = t405 + (t403 * t120 - t404 * t227);
-    let t415 = t406 + (t404 * t162 - t402 * t120);
-    let t416 = t407 + (t402 * t227 - t403 * t162);
-    let t417 = t128 * t412 - t287 * t413;
-    let t418 = t286 * t413 - t128 * t411;
-    let t419 = t287 * t411 - t286 * t412;
+    let t414 = t405 + mul_add(t404, -t227, t403 * t120);
+    let t415 = t406 + mul_add(t402, -t120, t404 * t162);
+    let t416 = t407 + mul_add(t403, -t162, t402 * t227);
+    let t417 = mul_add(t287, -t413, t128 * t412);
+    let t418 = mul_add(t128, -t411, t286 * t413);
+    let t419 = mul_add(t286, -t412, t287 * t411);
     let t420 = t411 + t166;
     let t421 = t412 + t231;
     let t422 = t413 + t127;
-    let t423 = t414 + (t412 * t127 - t413 * t231);
-    let t424 = t415 + (t413 * t166 - t411 * t127);
-    let t425 = t416 + (t411 * t231 - t412 * t166);
-    let t426 = t421 * t129 - t422 * t233;
-    let t427 = t422 * t168 - t420 * t129;
-    let t428 = t420 * t233 - t421 * t168;
+    let t423 = t414 + mul_add(t413, -t231, t412 * t127);
+    let t424 = t415 + mul_add(t411, -t127, t413 * t166);
+    let t425 = t416 + mul_add(t412, -t166, t411 * t231);
+    let t426 = mul_add(t422, -t233, t421 * t129);
+    let t427 = mul_add(t420, -t129, t422 * t168);
+    let t428 = mul_add(t421, -t168, t420 * t233);
     let t429 = t420 + t171;
     let t430 = t421 + t236;
     let t431 = t422 + t134;
-    let t432 = t423 + (t421 * t134 - t422 * t236);
+    let t432 = t423 + mul_add(t422, -t236, t421 * t134);
     bias[1][3] = t432;
-    let t433 = t424 + (t422 * t171 - t420 * t134);
+    let t433 = t424 + mul_add(t420, -t134, t422 * t171);
     bias[1][4] = t433;
-    let t434 = t425 + (t420 * t236 - t421 * t171);
+    let t434 = t425 + mul_add(t421, -t171, t420 * t236);
     bias[1][5] = t434;
-    let t435 = t137 * t430 - t289 * t431;
-    let t436 = t288 * t431 - t137 * t429;
-    let t437 = t289 * t429 - t288 * t430;
+    let t435 = mul_add(t289, -t431, t137 * t430);
+    let t436 = mul_add(t137, -t429, t288 * t431);
+    let t437 = mul_add(t288, -t430, t289 * t429);
     let t438 = t76 * p.left_tool_position_z;
     let t439 = t201 * p.left_tool_position_z;
     let t440 = t266 * p.left_tool_position_z;
-    let t441 = t363 * t438 - t364 * t440;
-    let t442 = t364 * t439 - t362 * t438;
-    bias[0][2] = t361 + ((t365 * t440 - t366 * t439) + (t362 * t442 - t363 * t441));
-    let t443 = t362 * t440 - t363 * t439;
-    bias[0][0] = t359 + ((t366 * t438 - t367 * t440) + (t363 * t443 - t364 * t442));
-    bias[0][1] = t360 + ((t367 * t439 - t365 * t438) + (t364 * t441 - t362 * t443));
-    let t444 = t172 * p.right_fingertip_position_y + t170 * p.right_fingertip_position_z;
-    let t445 = t237 * p.right_fingertip_position_y + t235 * p.right_fingertip_position_z;
-    let t446 = t132 * p.right_fingertip_position_y + t133 * p.right_fingertip_position_z;
-    let t447 = t430 * t446 - t431 * t445;
-    let t448 = t431 * t444 - t429 * t446;
-    bias[1][2] = (((((((((((t279 * t296 - t278 * t297) + (t293 * t369 - t294 * t368))
-                                            + ((t281 * t296 - t280 * t297)
-                                                    + (t293 * t372 - t294 * t371)))
-                                        + ((t283 * t378 - t282 * t379)
-                                                + (t375 * t382 - t376 * t381)))
-                                    + ((t387 * t215 - t388 * t150) + (t384 * t391 - t385 * t390)))
-                                + ((t285 * t396 - t284 * t397) + (t393 * t400 - t394 * t399)))
-                            + ((t405 * t224 - t406 * t159) + (t402 * t409 - t403 * t408)))
-                        + ((t287 * t414 - t286 * t415) + (t411 * t418 - t412 * t417)))
-                    + ((t423 * t233 - t424 * t168) + (t420 * t427 - t421 * t426)))
-                + ((t289 * t432 - t288 * t433) + (t429 * t436 - t430 * t435)))
-            + 2.0 * (t429 * t238 - t430 * t173))
-        + ((t432 * t445 - t433 * t444) + (t429 * t448 - t430 * t447));
-    let t449 = t429 * t445 - t430 * t444;
-    bias[1][0] = (((((((((((t80 * t297 - t279 * t292) + (t294 * t370 - t295 * t369))
-                                            + ((t85 * t297 - t281 * t292)
-                                                    + (t294 * t373 - t295 * t372)))
-                                        + ((t90 * t379 - t283 * t380) + (t376 * t383 - t377 * t382)))
-                                    + ((t388 * t91 - t389 * t215) + (t385 * t392 - t386 * t391)))
-                                + ((t109 * t397 - t285 * t398) + (t394 * t401 - t395 * t400)))
-                            + ((t406 * t110 - t407 * t224) + (t403 * t410 - t404 * t409)))
-                        + ((t128 * t415 - t287 * t416) + (t412 * t419 - t413 * t418)))
-                    + ((t424 * t129 - t425 * t233) + (t421 * t428 - t422 * t427)))
-                + ((t137 * t433 - t289 * t434) + (t430 * t437 - t431 * t436)))
-            + 2.0 * (t430 * t135 - t431 * t238))
-        + ((t433 * t446 - t434 * t445) + (t430 * t449 - t431 * t448));
-    bias[1][1] = (((((((((((t278 * t292 - t80 * t296) + (t295 * t368 - t293 * t370))
-                                            + ((t280 * t292 - t85 * t296)
-                                                    + (t295 * t371 - t293 * t373)))
-                                        + ((t282 * t380 - t90 * t378) + (t377 * t381 - t375 * t383)))
-                                    + ((t389 * t150 - t387 * t91) + (t386 * t390 - t384 * t392)))
-                                + ((t284 * t398 - t109 * t396) + (t395 * t399 - t393 * t401)))
-                            + ((t407 * t159 - t405 * t110) + (t404 * t408 - t402 * t410)))
-                        + ((t286 * t416 - t128 * t414) + (t413 * t417 - t411 * t419)))
-                    + ((t425 * t168 - t423 * t129) + (t422 * t426 - t420 * t428)))
-                + ((t288 * t434 - t137 * t432) + (t431 * t435 - t429 * t437)))
-            + 2.0 * (t431 * t173 - t429 * t135))
-        + ((t434 * t444 - t432 * t446) + (t431 * t447 - t429 * t449));
-    let t450 = (t72 * t198 + t74 * t200 + s_left_left_w2 * t196) * p.left_camera_position_x
-        + (t73 * t198 + t75 * t200 + c_left_left_w2 * t196) * p.left_camera_position_y
-        + t201 * p.left_camera_position_z;
-    let t451 = (t72 * t263 + t74 * t265 + s_left_left_w2 * t261) * p.left_camera_position_x
-        + (t73 * t263 + t75 * t265 + c_left_left_w2 * t261) * p.left_camera_position_y
-        + t266 * p.left_camera_position_z;
-    let t452 = (t64 * t72 + t65 * t74 + t66 * s_left_left_w2) * p.left_camera_position_x
-        + (t64 * t73 + t65 * t75 + t66 * c_left_left_w2) * p.left_camera_position_y
-        + t76 * p.left_camera_position_z;
-    let t453 = t363 * t452 - t364 * t451;
-    let t454 = t364 * t450 - t362 * t452;
-    bias[2][2] = t361 + ((t365 * t451 - t366 * t450) + (t362 * t454 - t363 * t453));
-    let t455 = t362 * t451 - t363 * t450;
-    bias[2][0] = t359 + ((t366 * t452 - t367 * t451) + (t363 * t455 - t364 * t454));
-    bias[2][1] = t360 + ((t367 * t450 - t365 * t452) + (t364 * t453 - t362 * t455));
+    let t441 = mul_add(t364, -t440, t363 * t438);
+    let t442 = mul_add(t362, -t438, t364 * t439);
+    bias[0][2] = t361 + (mul_add(t366, -t439, t365 * t440) + mul_add(t363, -t441, t362 * t442));
+    let t443 = mul_add(t363, -t439, t362 * t440);
+    bias[0][0] = t359 + (mul_add(t367, -t440, t366 * t438) + mul_add(t364, -t442, t363 * t443));
+    bias[0][1] = t360 + (mul_add(t365, -t438, t367 * t439) + mul_add(t362, -t443, t364 * t441));
+    let t444 = mul_add(t170, p.right_fingertip_position_z, t172 * p.right_fingertip_position_y);
+    let t445 = mul_add(t235, p.right_fingertip_position_z, t237 * p.right_fingertip_position_y);
+    let t446 = mul_add(t133, p.right_fingertip_position_z, t132 * p.right_fingertip_position_y);
+    let t447 = mul_add(t431, -t445, t430 * t446);
+    let t448 = mul_add(t429, -t446, t431 * t444);
+    bias[1][2] = mul_add(
+        2.0,
+        mul_add(t430, -t173, t429 * t238),
+        ((((((((mul_add(t278, -t297, t279 * t296)
+                                            + mul_add(t294, -t368, t293 * t369))
+                                        + (mul_add(t280, -t297, t281 * t296)
+                                                + mul_add(t294, -t371, t293 * t372)))
+                                    + (mul_add(t282, -t379, t283 * t378)
+                                            + mul_add(t376, -t381, t375 * t382)))
+                                + (mul_add(t388, -t150, t387 * t215)
+                                        + mul_add(t385, -t390, t384 * t391)))
+                            + (mul_add(t284, -t397, t285 * t396)
+                                    + mul_add(t394, -t399, t393 * t400)))
+                        + (mul_add(t406, -t159, t405 * t224) + mul_add(t403, -t408, t402 * t409)))
+                    + (mul_add(t286, -t415, t287 * t414) + mul_add(t412, -t417, t411 * t418)))
+                + (mul_add(t424, -t168, t423 * t233) + mul_add(t421, -t426, t420 * t427)))
+            + (mul_add(t288, -t433, t289 * t432) + mul_add(t430, -t435, t429 * t436)),
+    )
+        + (mul_add(t433, -t444, t432 * t445) + mul_add(t430, -t447, t429 * t448));
+    let t449 = mul_add(t430, -t444, t429 * t445);
+    bias[1][0] = mul_add(
+        2.0,
+        mul_add(t431, -t238, t430 * t135),
+        ((((((((mul_add(t279, -t292, t80 * t297)
+                                            + mul_add(t295, -t369, t294 * t370))
+                                        + (mul_add(t281, -t292, t85 * t297)
+                                                + mul_add(t295, -t372, t294 * t373)))
+                                    + (mul_add(t283, -t380, t90 * t379)
+                                            + mul_add(t377, -t382, t376 * t383)))
+                                + (mul_add(t389, -t215, t388 * t91)
+                                        + mul_add(t386, -t391, t385 * t392)))
+                            + (mul_add(t285, -t398, t109 * t397)
+                                    + mul_add(t395, -t400, t394 * t401)))
+                        + (mul_add(t407, -t224, t406 * t110) + mul_add(t404, -t409, t403 * t410)))
+                    + (mul_add(t287, -t416, t128 * t415) + mul_add(t413, -t418, t412 * t419)))
+                + (mul_add(t425, -t233, t424 * t129) + mul_add(t422, -t427, t421 * t428)))
+            + (mul_add(t289, -t434, t137 * t433) + mul_add(t431, -t436, t430 * t437)),
+    )
+        + (mul_add(t434, -t445, t433 * t446) + mul_add(t431, -t448, t430 * t449));
+    bias[1][1] = mul_add(
+        2.0,
+        mul_add(t429, -t135, t431 * t173),
+        ((((((((mul_add(t80, -t296, t278 * t292)
+                                            + mul_add(t293, -t370, t295 * t368))
+                                        + (mul_add(t85, -t296, t280 * t292)
+                                                + mul_add(t293, -t373, t295 * t371)))
+                                    + (mul_add(t90, -t378, t282 * t380)
+                                            + mul_add(t375, -t383, t377 * t381)))
+                                + (mul_add(t387, -t91, t389 * t150)
+                                        + mul_add(t384, -t392, t386 * t390)))
+                            + (mul_add(t109, -t396, t284 * t398)
+                                    + mul_add(t393, -t401, t395 * t399)))
+                        + (mul_add(t405, -t110, t407 * t159) + mul_add(t402, -t410, t404 * t408)))
+                    + (mul_add(t128, -t414, t286 * t416) + mul_add(t411, -t419, t413 * t417)))
+                + (mul_add(t423, -t129, t425 * t168) + mul_add(t420, -t428, t422 * t426)))
+            + (mul_add(t137, -t432, t288 * t434) + mul_add(t429, -t437, t431 * t435)),
+    )
+        + (mul_add(t432, -t446, t434 * t444) + mul_add(t429, -t449, t431 * t447));
+    let t450 = mul_add(
+        t201,
+        p.left_camera_position_z,
+        mul_add(
+            mul_add(c_left_left_w2, t196, mul_add(t75, t200, t73 * t198)),
+            p.left_camera_position_y,
+            mul_add(
+                s_left_left_w2,
+                t196,
+                mul_add(t74, t200, t72 * t198),
+            ) * p.left_camera_position_x,
+        ),
+    );
+    let t451 = mul_add(
+        t266,
+        p.left_camera_position_z,
+        mul_add(
+            mul_add(c_left_left_w2, t261, mul_add(t75, t265, t73 * t263)),
+            p.left_camera_position_y,
+            mul_add(
+                s_left_left_w2,
+                t261,
+                mul_add(t74, t265, t72 * t263),
+            ) * p.left_camera_position_x,
+        ),
+    );
+    let t452 = mul_add(
+        t76,
+        p.left_camera_position_z,
+        mul_add(
+            mul_add(t66, c_left_left_w2, mul_add(t65, t75, t64 * t73)),
+            p.left_camera_position_y,
+            mul_add(t66, s_left_left_w2, mul_add(t65, t74, t64 * t72)) * p.left_camera_position_x,
+        ),
+    );
+    let t453 = mul_add(t364, -t451, t363 * t452);
+    let t454 = mul_add(t362, -t452, t364 * t450);
+    bias[2][2] = t361 + (mul_add(t366, -t450, t365 * t451) + mul_add(t363, -t453, t362 * t454));
+    let t455 = mul_add(t363, -t450, t362 * t451);
+    bias[2][0] = t359 + (mul_add(t367, -t451, t366 * t452) + mul_add(t364, -t454, t363 * t455));
+    bias[2][1] = t360 + (mul_add(t365, -t452, t367 * t450) + mul_add(t362, -t455, t364 * t453));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -2559,13 +3528,13 @@ pub fn frame_kinematics(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     jacobian[0][3][6] = t12;
     jacobian[1][3][13] = t12;
     jacobian[2][3][6] = t12;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     jacobian[0][4][6] = t14;
     jacobian[1][4][13] = t14;
     jacobian[2][4][6] = t14;
@@ -2579,25 +3548,31 @@ pub fn frame_kinematics(
     let t19 = 0.7071080798594735 * t10;
     let t20 = 0.7071054825112363 * s_roll;
     let t21 = t20 + t19;
-    let t22 = s_roll * p.left_mount_y + p.left_mount_z * t9 - p.left_mount_x * t10;
+    let t22 = mul_add(p.left_mount_x, -t10, mul_add(p.left_mount_z, t9, s_roll * p.left_mount_y));
     let t23 = t12 * left_left_s0_dot;
     let t24 = t14 * left_left_s0_dot;
     let (s_left_left_s0, c_left_left_s0) = sincos(left_left_s0);
-    let t25 = t18 * c_left_left_s0 + t21 * s_left_left_s0;
-    let t26 = t21 * c_left_left_s0 - t18 * s_left_left_s0;
-    let t27 = t18 * p.left_left_s0_origin_x + p.left_left_s0_origin_z * t9;
+    let t25 = mul_add(t21, s_left_left_s0, t18 * c_left_left_s0);
+    let t26 = mul_add(t18, -s_left_left_s0, t21 * c_left_left_s0);
+    let t27 = mul_add(p.left_left_s0_origin_z, t9, t18 * p.left_left_s0_origin_x);
     let t28 = (z + t22) + t27;
     let (s_left_left_s1, c_left_left_s1) = sincos(left_left_s1);
-    let t29 = t25 * c_left_left_s1 + 0.0000000000048965888601467475 * t26 * s_left_left_s1
-        - s_left_left_s1 * t9;
-    let t30 = -t25 * s_left_left_s1 + 0.0000000000048965888601467475 * t26 * c_left_left_s1
-        - c_left_left_s1 * t9;
+    let t29 = mul_add(
+        s_left_left_s1,
+        -t9,
+        mul_add(0.0000000000048965888601467475 * t26, s_left_left_s1, t25 * c_left_left_s1),
+    );
+    let t30 = mul_add(
+        c_left_left_s1,
+        -t9,
+        mul_add(0.0000000000048965888601467475 * t26, c_left_left_s1, -t25 * s_left_left_s1),
+    );
     let t31 = 0.0000000000048965888601467475 * t15;
     let t32 = t31 + t26;
     jacobian[0][5][7] = t32;
     jacobian[2][5][7] = t32;
     let t33 = left_left_s1_dot * t32;
-    let t34 = t25 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t9;
+    let t34 = mul_add(p.left_left_s1_origin_z, t9, t25 * p.left_left_s1_origin_x);
     let t35 = t28 + t34;
     let t36 = t29 * p.left_left_e0_origin_x;
     let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
@@ -2605,27 +3580,38 @@ pub fn frame_kinematics(
     let t38 = 0.0000000000048965888601467475 * s_left_left_e0;
     let t39 = t37 - t38;
     let t40 = -t37 - t38;
-    let t41 = c_left_left_e0 + 0.000000000000000000000023976582465313225 * s_left_left_e0;
-    let t42 = 0.000000000000000000000023976582465313225 * c_left_left_e0 - s_left_left_e0;
-    let t43 = t29 * t39 + t30 * t41 + t32 * s_left_left_e0;
-    let t44 = t29 * t40 + t30 * t42 + t32 * c_left_left_e0;
-    let t45 = t29 - 0.0000000000048965888601467475 * (t30 - t32);
+    let t41 = mul_add(0.000000000000000000000023976582465313225, s_left_left_e0, c_left_left_e0);
+    let t42 = mul_add(0.000000000000000000000023976582465313225, c_left_left_e0, -s_left_left_e0);
+    let t43 = mul_add(t32, s_left_left_e0, mul_add(t30, t41, t29 * t39));
+    let t44 = mul_add(t32, c_left_left_e0, mul_add(t30, t42, t29 * t40));
+    let t45 = mul_add(0.0000000000048965888601467475, -(t30 - t32), t29);
     jacobian[0][5][8] = t45;
     jacobian[2][5][8] = t45;
     let t46 = left_left_e0_dot * t45;
     let t47 = t35 + t36;
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
-    let t48 = 0.0000000000048965888601467475 * c_left_left_e1 + s_left_left_e1;
-    let t49 = c_left_left_e1 - 0.0000000000048965888601467475 * s_left_left_e1;
+    let t48 = mul_add(0.0000000000048965888601467475, c_left_left_e1, s_left_left_e1);
+    let t49 = mul_add(0.0000000000048965888601467475, -s_left_left_e1, c_left_left_e1);
     let t50 = -t48;
-    let t51 = t43 * t48 + t45 * t49 + 0.0000000000048965888601467475 * t44 * s_left_left_e1;
-    let t52 = t43 * t49 + t45 * t50 + 0.0000000000048965888601467475 * t44 * c_left_left_e1;
-    let t53 = -0.0000000000048965888601467475 * t43 + t44
-        + 0.000000000000000000000023976582465313225 * t45;
+    let t51 = mul_add(
+        0.0000000000048965888601467475 * t44,
+        s_left_left_e1,
+        mul_add(t45, t49, t43 * t48),
+    );
+    let t52 = mul_add(
+        0.0000000000048965888601467475 * t44,
+        c_left_left_e1,
+        mul_add(t45, t50, t43 * t49),
+    );
+    let t53 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t45,
+        mul_add(-0.0000000000048965888601467475, t43, t44),
+    );
     jacobian[0][5][9] = t53;
     jacobian[2][5][9] = t53;
     let t54 = left_left_e1_dot * t53;
-    let t55 = t43 * p.left_left_e1_origin_x + t45 * p.left_left_e1_origin_z;
+    let t55 = mul_add(t45, p.left_left_e1_origin_z, t43 * p.left_left_e1_origin_x);
     let t56 = t47 + t55;
     let t57 = t51 * p.left_left_w0_origin_x;
     let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
@@ -2633,27 +3619,38 @@ pub fn frame_kinematics(
     let t59 = 0.0000000000048965888601467475 * s_left_left_w0;
     let t60 = t58 - t59;
     let t61 = -t58 - t59;
-    let t62 = c_left_left_w0 + 0.000000000000000000000023976582465313225 * s_left_left_w0;
-    let t63 = 0.000000000000000000000023976582465313225 * c_left_left_w0 - s_left_left_w0;
-    let t64 = t51 * t60 + t52 * t62 + t53 * s_left_left_w0;
-    let t65 = t51 * t61 + t52 * t63 + t53 * c_left_left_w0;
-    let t66 = t51 - 0.0000000000048965888601467475 * (t52 - t53);
+    let t62 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w0, c_left_left_w0);
+    let t63 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w0, -s_left_left_w0);
+    let t64 = mul_add(t53, s_left_left_w0, mul_add(t52, t62, t51 * t60));
+    let t65 = mul_add(t53, c_left_left_w0, mul_add(t52, t63, t51 * t61));
+    let t66 = mul_add(0.0000000000048965888601467475, -(t52 - t53), t51);
     jacobian[0][5][10] = t66;
     jacobian[2][5][10] = t66;
     let t67 = left_left_w0_dot * t66;
     let t68 = t56 + t57;
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
-    let t69 = 0.0000000000048965888601467475 * c_left_left_w1 + s_left_left_w1;
-    let t70 = c_left_left_w1 - 0.0000000000048965888601467475 * s_left_left_w1;
+    let t69 = mul_add(0.0000000000048965888601467475, c_left_left_w1, s_left_left_w1);
+    let t70 = mul_add(0.0000000000048965888601467475, -s_left_left_w1, c_left_left_w1);
     let t71 = -t69;
-    let t72 = t64 * t69 + t66 * t70 + 0.0000000000048965888601467475 * t65 * s_left_left_w1;
-    let t73 = t64 * t70 + t66 * t71 + 0.0000000000048965888601467475 * t65 * c_left_left_w1;
-    let t74 = -0.0000000000048965888601467475 * t64 + t65
-        + 0.000000000000000000000023976582465313225 * t66;
+    let t72 = mul_add(
+        0.0000000000048965888601467475 * t65,
+        s_left_left_w1,
+        mul_add(t66, t70, t64 * t69),
+    );
+    let t73 = mul_add(
+        0.0000000000048965888601467475 * t65,
+        c_left_left_w1,
+        mul_add(t66, t71, t64 * t70),
+    );
+    let t74 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t66,
+        mul_add(-0.0000000000048965888601467475, t64, t65),
+    );
     jacobian[0][5][11] = t74;
     jacobian[2][5][11] = t74;
     let t75 = left_left_w1_dot * t74;
-    let t76 = t64 * p.left_left_w1_origin_x + t66 * p.left_left_w1_origin_z;
+    let t76 = mul_add(t66, p.left_left_w1_origin_z, t64 * p.left_left_w1_origin_x);
     let t77 = t68 + t76;
     let t78 = t72 * p.left_left_w2_origin_x;
     let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
@@ -2661,15 +3658,15 @@ pub fn frame_kinematics(
     let t80 = 0.0000000000048965888601467475 * s_left_left_w2;
     let t81 = t79 - t80;
     let t82 = -t79 - t80;
-    let t83 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
-    let t84 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
-    let t85 = t72 * t81 + t73 * t83 + t74 * s_left_left_w2;
+    let t83 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w2, c_left_left_w2);
+    let t84 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w2, -s_left_left_w2);
+    let t85 = mul_add(t74, s_left_left_w2, mul_add(t73, t83, t72 * t81));
     rotation[0][2][0] = t85;
-    let t86 = t72 * t82 + t73 * t84 + t74 * c_left_left_w2;
+    let t86 = mul_add(t74, c_left_left_w2, mul_add(t73, t84, t72 * t82));
     rotation[0][2][1] = t86;
-    rotation[2][2][0] = -0.000000003205103454691839 * t85 - t86;
-    rotation[2][2][1] = t85 - 0.000000003205103454691839 * t86;
-    let t87 = t72 - 0.0000000000048965888601467475 * (t73 - t74);
+    rotation[2][2][0] = mul_add(-0.000000003205103454691839, t85, -t86);
+    rotation[2][2][1] = mul_add(0.000000003205103454691839, -t86, t85);
+    let t87 = mul_add(0.0000000000048965888601467475, -(t73 - t74), t72);
     rotation[0][2][2] = t87;
     rotation[2][2][2] = t87;
     jacobian[0][5][12] = t87;
@@ -2678,23 +3675,33 @@ pub fn frame_kinematics(
     let t89 = t77 + t78;
     let t90 = -t16 - t17;
     let t91 = t20 - t19;
-    let t92 = s_roll * p.right_mount_y + p.right_mount_z * t9 - p.right_mount_x * t10;
+    let t92 = mul_add(
+        p.right_mount_x,
+        -t10,
+        mul_add(p.right_mount_z, t9, s_roll * p.right_mount_y),
+    );
     let t93 = t12 * right_right_s0_dot;
     let t94 = t14 * right_right_s0_dot;
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
-    let t95 = t90 * c_right_right_s0 + t91 * s_right_right_s0;
-    let t96 = t91 * c_right_right_s0 - t90 * s_right_right_s0;
-    let t97 = t90 * p.right_right_s0_origin_x + p.right_right_s0_origin_z * t9;
+    let t95 = mul_add(t91, s_right_right_s0, t90 * c_right_right_s0);
+    let t96 = mul_add(t90, -s_right_right_s0, t91 * c_right_right_s0);
+    let t97 = mul_add(p.right_right_s0_origin_z, t9, t90 * p.right_right_s0_origin_x);
     let t98 = (z + t92) + t97;
     let (s_right_right_s1, c_right_right_s1) = sincos(right_right_s1);
-    let t99 = t95 * c_right_right_s1 + 0.0000000000048965888601467475 * t96 * s_right_right_s1
-        - s_right_right_s1 * t9;
-    let t100 = -t95 * s_right_right_s1 + 0.0000000000048965888601467475 * t96 * c_right_right_s1
-        - c_right_right_s1 * t9;
+    let t99 = mul_add(
+        s_right_right_s1,
+        -t9,
+        mul_add(0.0000000000048965888601467475 * t96, s_right_right_s1, t95 * c_right_right_s1),
+    );
+    let t100 = mul_add(
+        c_right_right_s1,
+        -t9,
+        mul_add(0.0000000000048965888601467475 * t96, c_right_right_s1, -t95 * s_right_right_s1),
+    );
     let t101 = t31 + t96;
     jacobian[1][5][14] = t101;
     let t102 = right_right_s1_dot * t101;
-    let t103 = t95 * p.right_right_s1_origin_x + p.right_right_s1_origin_z * t9;
+    let t103 = mul_add(p.right_right_s1_origin_z, t9, t95 * p.right_right_s1_origin_x);
     let t104 = t98 + t103;
     let t105 = t99 * p.right_right_e0_origin_x;
     let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
@@ -2702,25 +3709,44 @@ pub fn frame_kinematics(
     let t107 = 0.0000000000048965888601467475 * s_right_right_e0;
     let t108 = t106 - t107;
     let t109 = -t106 - t107;
-    let t110 = c_right_right_e0 + 0.000000000000000000000023976582465313225 * s_right_right_e0;
-    let t111 = 0.000000000000000000000023976582465313225 * c_right_right_e0 - s_right_right_e0;
-    let t112 = t99 * t108 + t100 * t110 + t101 * s_right_right_e0;
-    let t113 = t99 * t109 + t100 * t111 + t101 * c_right_right_e0;
-    let t114 = t99 - 0.0000000000048965888601467475 * (t100 - t101);
+    let t110 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_e0,
+        c_right_right_e0,
+    );
+    let t111 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_e0,
+        -s_right_right_e0,
+    );
+    let t112 = mul_add(t101, s_right_right_e0, mul_add(t100, t110, t99 * t108));
+    let t113 = mul_add(t101, c_right_right_e0, mul_add(t100, t111, t99 * t109));
+    let t114 = mul_add(0.0000000000048965888601467475, -(t100 - t101), t99);
     jacobian[1][5][15] = t114;
     let t115 = right_right_e0_dot * t114;
     let t116 = t104 + t105;
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
-    let t117 = 0.0000000000048965888601467475 * c_right_right_e1 + s_right_right_e1;
-    let t118 = c_right_right_e1 - 0.0000000000048965888601467475 * s_right_right_e1;
+    let t117 = mul_add(0.0000000000048965888601467475, c_right_right_e1, s_right_right_e1);
+    let t118 = mul_add(0.0000000000048965888601467475, -s_right_right_e1, c_right_right_e1);
     let t119 = -t117;
-    let t120 = t112 * t117 + t114 * t118 + 0.0000000000048965888601467475 * t113 * s_right_right_e1;
-    let t121 = t112 * t118 + t114 * t119 + 0.0000000000048965888601467475 * t113 * c_right_right_e1;
-    let t122 = -0.0000000000048965888601467475 * t112 + t113
-        + 0.000000000000000000000023976582465313225 * t114;
+    let t120 = mul_add(
+        0.0000000000048965888601467475 * t113,
+        s_right_right_e1,
+        mul_add(t114, t118, t112 * t117),
+    );
+    let t121 = mul_add(
+        0.0000000000048965888601467475 * t113,
+        c_right_right_e1,
+        mul_add(t114, t119, t112 * t118),
+    );
+    let t122 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t114,
+        mul_add(-0.0000000000048965888601467475, t112, t113),
+    );
     jacobian[1][5][16] = t122;
     let t123 = right_right_e1_dot * t122;
-    let t124 = t112 * p.right_right_e1_origin_x + t114 * p.right_right_e1_origin_z;
+    let t124 = mul_add(t114, p.right_right_e1_origin_z, t112 * p.right_right_e1_origin_x);
     let t125 = t116 + t124;
     let t126 = t120 * p.right_right_w0_origin_x;
     let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
@@ -2728,25 +3754,44 @@ pub fn frame_kinematics(
     let t128 = 0.0000000000048965888601467475 * s_right_right_w0;
     let t129 = t127 - t128;
     let t130 = -t127 - t128;
-    let t131 = c_right_right_w0 + 0.000000000000000000000023976582465313225 * s_right_right_w0;
-    let t132 = 0.000000000000000000000023976582465313225 * c_right_right_w0 - s_right_right_w0;
-    let t133 = t120 * t129 + t121 * t131 + t122 * s_right_right_w0;
-    let t134 = t120 * t130 + t121 * t132 + t122 * c_right_right_w0;
-    let t135 = t120 - 0.0000000000048965888601467475 * (t121 - t122);
+    let t131 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w0,
+        c_right_right_w0,
+    );
+    let t132 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w0,
+        -s_right_right_w0,
+    );
+    let t133 = mul_add(t122, s_right_right_w0, mul_add(t121, t131, t120 * t129));
+    let t134 = mul_add(t122, c_right_right_w0, mul_add(t121, t132, t120 * t130));
+    let t135 = mul_add(0.0000000000048965888601467475, -(t121 - t122), t120);
     jacobian[1][5][17] = t135;
     let t136 = right_right_w0_dot * t135;
     let t137 = t125 + t126;
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
-    let t138 = 0.0000000000048965888601467475 * c_right_right_w1 + s_right_right_w1;
-    let t139 = c_right_right_w1 - 0.0000000000048965888601467475 * s_right_right_w1;
+    let t138 = mul_add(0.0000000000048965888601467475, c_right_right_w1, s_right_right_w1);
+    let t139 = mul_add(0.0000000000048965888601467475, -s_right_right_w1, c_right_right_w1);
     let t140 = -t138;
-    let t141 = t133 * t138 + t135 * t139 + 0.0000000000048965888601467475 * t134 * s_right_right_w1;
-    let t142 = t133 * t139 + t135 * t140 + 0.0000000000048965888601467475 * t134 * c_right_right_w1;
-    let t143 = -0.0000000000048965888601467475 * t133 + t134
-        + 0.000000000000000000000023976582465313225 * t135;
+    let t141 = mul_add(
+        0.0000000000048965888601467475 * t134,
+        s_right_right_w1,
+        mul_add(t135, t139, t133 * t138),
+    );
+    let t142 = mul_add(
+        0.0000000000048965888601467475 * t134,
+        c_right_right_w1,
+        mul_add(t135, t140, t133 * t139),
+    );
+    let t143 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t135,
+        mul_add(-0.0000000000048965888601467475, t133, t134),
+    );
     jacobian[1][5][18] = t143;
     let t144 = right_right_w1_dot * t143;
-    let t145 = t133 * p.right_right_w1_origin_x + t135 * p.right_right_w1_origin_z;
+    let t145 = mul_add(t135, p.right_right_w1_origin_z, t133 * p.right_right_w1_origin_x);
     let t146 = t137 + t145;
     let t147 = t141 * p.right_right_w2_origin_x;
     let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
@@ -2754,454 +3799,578 @@ pub fn frame_kinematics(
     let t149 = 0.0000000000048965888601467475 * s_right_right_w2;
     let t150 = t148 - t149;
     let t151 = -t148 - t149;
-    let t152 = c_right_right_w2 + 0.000000000000000000000023976582465313225 * s_right_right_w2;
-    rotation[1][2][0] = t141 * t150 + t142 * t152 + t143 * s_right_right_w2;
-    let t153 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
-    let t154 = t141 * t151 + t142 * t153 + t143 * c_right_right_w2;
+    let t152 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w2,
+        c_right_right_w2,
+    );
+    rotation[1][2][0] = mul_add(t143, s_right_right_w2, mul_add(t142, t152, t141 * t150));
+    let t153 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w2,
+        -s_right_right_w2,
+    );
+    let t154 = mul_add(t143, c_right_right_w2, mul_add(t142, t153, t141 * t151));
     rotation[1][2][1] = t154;
     jacobian[1][2][20] = t154;
-    let t155 = t141 - 0.0000000000048965888601467475 * (t142 - t143);
+    let t155 = mul_add(0.0000000000048965888601467475, -(t142 - t143), t141);
     rotation[1][2][2] = t155;
     jacobian[1][5][19] = t155;
     let t156 = right_right_w2_dot * t155;
     let t157 = t146 + t147;
     let t158 = t154 * right_r_gripper_l_finger_joint_dot;
     let t159 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
-    let t160 = t154 * t159 + t155 * p.right_r_gripper_l_finger_joint_origin_z;
+    let t160 = mul_add(t155, p.right_r_gripper_l_finger_joint_origin_z, t154 * t159);
     let t161 = 0.7071080798594735 * t11;
     let t162 = 0.7071054825112363 * t2;
     let t163 = -t162 + t161;
     let t164 = 0.7071054825112363 * t11;
     let t165 = 0.7071080798594735 * t2;
     let t166 = t165 + t164;
-    let t167 = c_right_right_s0 * t163 - s_right_right_s0 * t166;
+    let t167 = mul_add(s_right_right_s0, -t166, c_right_right_s0 * t163);
     let t168 = 0.0000000000048965888601467475 * t12;
     let t169 = t168 + t167;
     jacobian[1][3][14] = t169;
     let t170 = right_right_s1_dot * t169;
-    let t171 = c_right_right_s0 * t166 + s_right_right_s0 * t163;
-    let t172 = c_right_right_s1 * t171 + 0.0000000000048965888601467475 * s_right_right_s1 * t167
-        - t12 * s_right_right_s1;
+    let t171 = mul_add(s_right_right_s0, t163, c_right_right_s0 * t166);
+    let t172 = mul_add(
+        t12,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t167, c_right_right_s1 * t171),
+    );
     let t173 = p.right_right_e0_origin_x * t172;
-    let t174 = -s_right_right_s1 * t171 + 0.0000000000048965888601467475 * c_right_right_s1 * t167
-        - t12 * c_right_right_s1;
-    let t175 = t172 + 0.0000000000048965888601467475 * (t169 - t174);
+    let t174 = mul_add(
+        t12,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t167, -s_right_right_s1 * t171),
+    );
+    let t175 = mul_add(0.0000000000048965888601467475, t169 - t174, t172);
     jacobian[1][3][15] = t175;
     let t176 = right_right_e0_dot * t175;
-    let t177 = t108 * t172 + t110 * t174 + s_right_right_e0 * t169;
-    let t178 = t109 * t172 + t111 * t174 + c_right_right_e0 * t169;
-    let t179 = 0.000000000000000000000023976582465313225 * t175
-        - 0.0000000000048965888601467475 * t177 + t178;
+    let t177 = mul_add(s_right_right_e0, t169, mul_add(t110, t174, t108 * t172));
+    let t178 = mul_add(c_right_right_e0, t169, mul_add(t111, t174, t109 * t172));
+    let t179 = mul_add(
+        0.0000000000048965888601467475,
+        -t177,
+        mul_add(0.000000000000000000000023976582465313225, t175, t178),
+    );
     jacobian[1][3][16] = t179;
     let t180 = right_right_e1_dot * t179;
-    let t181 = t117 * t177 + t118 * t175 + 0.0000000000048965888601467475 * s_right_right_e1 * t178;
+    let t181 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t178,
+        mul_add(t118, t175, t117 * t177),
+    );
     let t182 = p.right_right_w0_origin_x * t181;
-    let t183 = t118 * t177 + t119 * t175 + 0.0000000000048965888601467475 * c_right_right_e1 * t178;
-    let t184 = t181 + 0.0000000000048965888601467475 * (t179 - t183);
+    let t183 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t178,
+        mul_add(t119, t175, t118 * t177),
+    );
+    let t184 = mul_add(0.0000000000048965888601467475, t179 - t183, t181);
     jacobian[1][3][17] = t184;
     let t185 = right_right_w0_dot * t184;
-    let t186 = t129 * t181 + t131 * t183 + s_right_right_w0 * t179;
-    let t187 = t130 * t181 + t132 * t183 + c_right_right_w0 * t179;
-    let t188 = 0.000000000000000000000023976582465313225 * t184
-        - 0.0000000000048965888601467475 * t186 + t187;
+    let t186 = mul_add(s_right_right_w0, t179, mul_add(t131, t183, t129 * t181));
+    let t187 = mul_add(c_right_right_w0, t179, mul_add(t132, t183, t130 * t181));
+    let t188 = mul_add(
+        0.0000000000048965888601467475,
+        -t186,
+        mul_add(0.000000000000000000000023976582465313225, t184, t187),
+    );
     jacobian[1][3][18] = t188;
     let t189 = right_right_w1_dot * t188;
-    let t190 = t138 * t186 + t139 * t184 + 0.0000000000048965888601467475 * s_right_right_w1 * t187;
+    let t190 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t187,
+        mul_add(t139, t184, t138 * t186),
+    );
     let t191 = p.right_right_w2_origin_x * t190;
-    let t192 = t139 * t186 + t140 * t184 + 0.0000000000048965888601467475 * c_right_right_w1 * t187;
-    rotation[1][0][0] = t150 * t190 + t152 * t192 + s_right_right_w2 * t188;
-    let t193 = t190 + 0.0000000000048965888601467475 * (t188 - t192);
+    let t192 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t187,
+        mul_add(t140, t184, t139 * t186),
+    );
+    rotation[1][0][0] = mul_add(s_right_right_w2, t188, mul_add(t152, t192, t150 * t190));
+    let t193 = mul_add(0.0000000000048965888601467475, t188 - t192, t190);
     rotation[1][0][2] = t193;
     jacobian[1][3][19] = t193;
     let t194 = right_right_w2_dot * t193;
-    let t195 = t151 * t190 + t153 * t192 + c_right_right_w2 * t188;
+    let t195 = mul_add(c_right_right_w2, t188, mul_add(t153, t192, t151 * t190));
     rotation[1][0][1] = t195;
     jacobian[1][0][20] = t195;
     let t196 = right_r_gripper_l_finger_joint_dot * t195;
     let t197 = -t162 - t161;
     let t198 = -t165 + t164;
-    let t199 = c_left_left_s0 * t197 - s_left_left_s0 * t198;
+    let t199 = mul_add(s_left_left_s0, -t198, c_left_left_s0 * t197);
     let t200 = t168 + t199;
     jacobian[0][3][7] = t200;
     jacobian[2][3][7] = t200;
     let t201 = left_left_s1_dot * t200;
-    let t202 = c_left_left_s0 * t198 + s_left_left_s0 * t197;
-    let t203 = c_left_left_s1 * t202 + 0.0000000000048965888601467475 * s_left_left_s1 * t199
-        - t12 * s_left_left_s1;
+    let t202 = mul_add(s_left_left_s0, t197, c_left_left_s0 * t198);
+    let t203 = mul_add(
+        t12,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t199, c_left_left_s1 * t202),
+    );
     let t204 = p.left_left_e0_origin_x * t203;
-    let t205 = -s_left_left_s1 * t202 + 0.0000000000048965888601467475 * c_left_left_s1 * t199
-        - t12 * c_left_left_s1;
-    let t206 = t203 + 0.0000000000048965888601467475 * (t200 - t205);
+    let t205 = mul_add(
+        t12,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t199, -s_left_left_s1 * t202),
+    );
+    let t206 = mul_add(0.0000000000048965888601467475, t200 - t205, t203);
     jacobian[0][3][8] = t206;
     jacobian[2][3][8] = t206;
     let t207 = left_left_e0_dot * t206;
-    let t208 = t39 * t203 + t41 * t205 + s_left_left_e0 * t200;
-    let t209 = t40 * t203 + t42 * t205 + c_left_left_e0 * t200;
-    let t210 = 0.000000000000000000000023976582465313225 * t206
-        - 0.0000000000048965888601467475 * t208 + t209;
+    let t208 = mul_add(s_left_left_e0, t200, mul_add(t41, t205, t39 * t203));
+    let t209 = mul_add(c_left_left_e0, t200, mul_add(t42, t205, t40 * t203));
+    let t210 = mul_add(
+        0.0000000000048965888601467475,
+        -t208,
+        mul_add(0.000000000000000000000023976582465313225, t206, t209),
+    );
     jacobian[0][3][9] = t210;
     jacobian[2][3][9] = t210;
     let t211 = left_left_e1_dot * t210;
-    let t212 = t48 * t208 + t49 * t206 + 0.0000000000048965888601467475 * s_left_left_e1 * t209;
+    let t212 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t209,
+        mul_add(t49, t206, t48 * t208),
+    );
     let t213 = p.left_left_w0_origin_x * t212;
-    let t214 = t49 * t208 + t50 * t206 + 0.0000000000048965888601467475 * c_left_left_e1 * t209;
-    let t215 = t212 + 0.0000000000048965888601467475 * (t210 - t214);
+    let t214 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t209,
+        mul_add(t50, t206, t49 * t208),
+    );
+    let t215 = mul_add(0.0000000000048965888601467475, t210 - t214, t212);
     jacobian[0][3][10] = t215;
     jacobian[2][3][10] = t215;
     let t216 = left_left_w0_dot * t215;
-    let t217 = t60 * t212 + t62 * t214 + s_left_left_w0 * t210;
-    let t218 = t61 * t212 + t63 * t214 + c_left_left_w0 * t210;
-    let t219 = 0.000000000000000000000023976582465313225 * t215
-        - 0.0000000000048965888601467475 * t217 + t218;
+    let t217 = mul_add(s_left_left_w0, t210, mul_add(t62, t214, t60 * t212));
+    let t218 = mul_add(c_left_left_w0, t210, mul_add(t63, t214, t61 * t212));
+    let t219 = mul_add(
+        0.0000000000048965888601467475,
+        -t217,
+        mul_add(0.000000000000000000000023976582465313225, t215, t218),
+    );
     jacobian[0][3][11] = t219;
     jacobian[2][3][11] = t219;
     let t220 = left_left_w1_dot * t219;
-    let t221 = t69 * t217 + t70 * t215 + 0.0000000000048965888601467475 * s_left_left_w1 * t218;
+    let t221 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t218,
+        mul_add(t70, t215, t69 * t217),
+    );
     let t222 = p.left_left_w2_origin_x * t221;
-    let t223 = t70 * t217 + t71 * t215 + 0.0000000000048965888601467475 * c_left_left_w1 * t218;
-    let t224 = t221 + 0.0000000000048965888601467475 * (t219 - t223);
+    let t223 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t218,
+        mul_add(t71, t215, t70 * t217),
+    );
+    let t224 = mul_add(0.0000000000048965888601467475, t219 - t223, t221);
     rotation[0][0][2] = t224;
     rotation[2][0][2] = t224;
     jacobian[0][3][12] = t224;
     jacobian[2][3][12] = t224;
     let t225 = left_left_w2_dot * t224;
-    let t226 = t82 * t221 + t84 * t223 + c_left_left_w2 * t219;
+    let t226 = mul_add(c_left_left_w2, t219, mul_add(t84, t223, t82 * t221));
     rotation[0][0][1] = t226;
-    let t227 = t81 * t221 + t83 * t223 + s_left_left_w2 * t219;
+    let t227 = mul_add(s_left_left_w2, t219, mul_add(t83, t223, t81 * t221));
     rotation[0][0][0] = t227;
-    rotation[2][0][0] = -t226 - 0.000000003205103454691839 * t227;
-    rotation[2][0][1] = -0.000000003205103454691839 * t226 + t227;
+    rotation[2][0][0] = mul_add(0.000000003205103454691839, -t227, -t226);
+    rotation[2][0][1] = mul_add(-0.000000003205103454691839, t226, t227);
     let t228 = 0.7071080798594735 * t13;
     let t229 = 0.7071054825112363 * t7;
     let t230 = t229 + t228;
     let t231 = 0.7071054825112363 * t13;
     let t232 = 0.7071080798594735 * t7;
     let t233 = -t232 + t231;
-    let t234 = c_right_right_s0 * t230 - s_right_right_s0 * t233;
+    let t234 = mul_add(s_right_right_s0, -t233, c_right_right_s0 * t230);
     let t235 = 0.0000000000048965888601467475 * t14;
     let t236 = t235 + t234;
     jacobian[1][4][14] = t236;
     let t237 = right_right_s1_dot * t236;
-    let t238 = c_right_right_s0 * t233 + s_right_right_s0 * t230;
-    let t239 = c_right_right_s1 * t238 + 0.0000000000048965888601467475 * s_right_right_s1 * t234
-        - t14 * s_right_right_s1;
+    let t238 = mul_add(s_right_right_s0, t230, c_right_right_s0 * t233);
+    let t239 = mul_add(
+        t14,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t234, c_right_right_s1 * t238),
+    );
     let t240 = p.right_right_e0_origin_x * t239;
-    let t241 = -s_right_right_s1 * t238 + 0.0000000000048965888601467475 * c_right_right_s1 * t234
-        - t14 * c_right_right_s1;
-    let t242 = t239 + 0.0000000000048965888601467475 * (t236 - t241);
+    let t241 = mul_add(
+        t14,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t234, -s_right_right_s1 * t238),
+    );
+    let t242 = mul_add(0.0000000000048965888601467475, t236 - t241, t239);
     jacobian[1][4][15] = t242;
     let t243 = right_right_e0_dot * t242;
-    let t244 = t108 * t239 + t110 * t241 + s_right_right_e0 * t236;
-    let t245 = t109 * t239 + t111 * t241 + c_right_right_e0 * t236;
-    let t246 = 0.000000000000000000000023976582465313225 * t242
-        - 0.0000000000048965888601467475 * t244 + t245;
+    let t244 = mul_add(s_right_right_e0, t236, mul_add(t110, t241, t108 * t239));
+    let t245 = mul_add(c_right_right_e0, t236, mul_add(t111, t241, t109 * t239));
+    let t246 = mul_add(
+        0.0000000000048965888601467475,
+        -t244,
+        mul_add(0.000000000000000000000023976582465313225, t242, t245),
+    );
     jacobian[1][4][16] = t246;
     let t247 = right_right_e1_dot * t246;
-    let t248 = t117 * t244 + t118 * t242 + 0.0000000000048965888601467475 * s_right_right_e1 * t245;
+    let t248 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t245,
+        mul_add(t118, t242, t117 * t244),
+    );
     let t249 = p.right_right_w0_origin_x * t248;
-    let t250 = t118 * t244 + t119 * t242 + 0.0000000000048965888601467475 * c_right_right_e1 * t245;
-    let t251 = t248 + 0.0000000000048965888601467475 * (t246 - t250);
+    let t250 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t245,
+        mul_add(t119, t242, t118 * t244),
+    );
+    let t251 = mul_add(0.0000000000048965888601467475, t246 - t250, t248);
     jacobian[1][4][17] = t251;
     let t252 = right_right_w0_dot * t251;
-    let t253 = t129 * t248 + t131 * t250 + s_right_right_w0 * t246;
-    let t254 = t130 * t248 + t132 * t250 + c_right_right_w0 * t246;
-    let t255 = 0.000000000000000000000023976582465313225 * t251
-        - 0.0000000000048965888601467475 * t253 + t254;
+    let t253 = mul_add(s_right_right_w0, t246, mul_add(t131, t250, t129 * t248));
+    let t254 = mul_add(c_right_right_w0, t246, mul_add(t132, t250, t130 * t248));
+    let t255 = mul_add(
+        0.0000000000048965888601467475,
+        -t253,
+        mul_add(0.000000000000000000000023976582465313225, t251, t254),
+    );
     jacobian[1][4][18] = t255;
     let t256 = right_right_w1_dot * t255;
-    let t257 = t138 * t253 + t139 * t251 + 0.0000000000048965888601467475 * s_right_right_w1 * t254;
+    let t257 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t254,
+        mul_add(t139, t251, t138 * t253),
+    );
     let t258 = p.right_right_w2_origin_x * t257;
-    let t259 = t139 * t253 + t140 * t251 + 0.0000000000048965888601467475 * c_right_right_w1 * t254;
-    rotation[1][1][0] = t150 * t257 + t152 * t259 + s_right_right_w2 * t255;
-    let t260 = t257 + 0.0000000000048965888601467475 * (t255 - t259);
+    let t259 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t254,
+        mul_add(t140, t251, t139 * t253),
+    );
+    rotation[1][1][0] = mul_add(s_right_right_w2, t255, mul_add(t152, t259, t150 * t257));
+    let t260 = mul_add(0.0000000000048965888601467475, t255 - t259, t257);
     rotation[1][1][2] = t260;
     jacobian[1][4][19] = t260;
     let t261 = right_right_w2_dot * t260;
-    let t262 = t151 * t257 + t153 * t259 + c_right_right_w2 * t255;
+    let t262 = mul_add(c_right_right_w2, t255, mul_add(t153, t259, t151 * t257));
     rotation[1][1][1] = t262;
     jacobian[1][1][20] = t262;
     let t263 = right_r_gripper_l_finger_joint_dot * t262;
     let t264 = t229 - t228;
     let t265 = t232 + t231;
-    let t266 = c_left_left_s0 * t264 - s_left_left_s0 * t265;
+    let t266 = mul_add(s_left_left_s0, -t265, c_left_left_s0 * t264);
     let t267 = t235 + t266;
     jacobian[0][4][7] = t267;
     jacobian[2][4][7] = t267;
     let t268 = left_left_s1_dot * t267;
-    let t269 = c_left_left_s0 * t265 + s_left_left_s0 * t264;
-    let t270 = c_left_left_s1 * t269 + 0.0000000000048965888601467475 * s_left_left_s1 * t266
-        - t14 * s_left_left_s1;
+    let t269 = mul_add(s_left_left_s0, t264, c_left_left_s0 * t265);
+    let t270 = mul_add(
+        t14,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t266, c_left_left_s1 * t269),
+    );
     let t271 = p.left_left_e0_origin_x * t270;
-    let t272 = -s_left_left_s1 * t269 + 0.0000000000048965888601467475 * c_left_left_s1 * t266
-        - t14 * c_left_left_s1;
-    let t273 = t270 + 0.0000000000048965888601467475 * (t267 - t272);
+    let t272 = mul_add(
+        t14,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t266, -s_left_left_s1 * t269),
+    );
+    let t273 = mul_add(0.0000000000048965888601467475, t267 - t272, t270);
     jacobian[0][4][8] = t273;
     jacobian[2][4][8] = t273;
     let t274 = left_left_e0_dot * t273;
-    let t275 = t39 * t270 + t41 * t272 + s_left_left_e0 * t267;
-    let t276 = t40 * t270 + t42 * t272 + c_left_left_e0 * t267;
-    let t277 = 0.000000000000000000000023976582465313225 * t273
-        - 0.0000000000048965888601467475 * t275 + t276;
+    let t275 = mul_add(s_left_left_e0, t267, mul_add(t41, t272, t39 * t270));
+    let t276 = mul_add(c_left_left_e0, t267, mul_add(t42, t272, t40 * t270));
+    let t277 = mul_add(
+        0.0000000000048965888601467475,
+        -t275,
+        mul_add(0.000000000000000000000023976582465313225, t273, t276),
+    );
     jacobian[0][4][9] = t277;
     jacobian[2][4][9] = t277;
     let t278 = left_left_e1_dot * t277;
-    let t279 = t48 * t275 + t49 * t273 + 0.0000000000048965888601467475 * s_left_left_e1 * t276;
+    let t279 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t276,
+        mul_add(t49, t273, t48 * t275),
+    );
     let t280 = p.left_left_w0_origin_x * t279;
-    let t281 = t49 * t275 + t50 * t273 + 0.0000000000048965888601467475 * c_left_left_e1 * t276;
-    let t282 = t279 + 0.0000000000048965888601467475 * (t277 - t281);
+    let t281 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t276,
+        mul_add(t50, t273, t49 * t275),
+    );
+    let t282 = mul_add(0.0000000000048965888601467475, t277 - t281, t279);
     jacobian[0][4][10] = t282;
     jacobian[2][4][10] = t282;
     let t283 = left_left_w0_dot * t282;
-    let t284 = t60 * t279 + t62 * t281 + s_left_left_w0 * t277;
-    let t285 = t61 * t279 + t63 * t281 + c_left_left_w0 * t277;
-    let t286 = 0.000000000000000000000023976582465313225 * t282
-        - 0.0000000000048965888601467475 * t284 + t285;
+    let t284 = mul_add(s_left_left_w0, t277, mul_add(t62, t281, t60 * t279));
+    let t285 = mul_add(c_left_left_w0, t277, mul_add(t63, t281, t61 * t279));
+    let t286 = mul_add(
+        0.0000000000048965888601467475,
+        -t284,
+        mul_add(0.000000000000000000000023976582465313225, t282, t285),
+    );
     jacobian[0][4][11] = t286;
     jacobian[2][4][11] = t286;
     let t287 = left_left_w1_dot * t286;
-    let t288 = t69 * t284 + t70 * t282 + 0.0000000000048965888601467475 * s_left_left_w1 * t285;
+    let t288 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t285,
+        mul_add(t70, t282, t69 * t284),
+    );
     let t289 = p.left_left_w2_origin_x * t288;
-    let t290 = t70 * t284 + t71 * t282 + 0.0000000000048965888601467475 * c_left_left_w1 * t285;
-    let t291 = t288 + 0.0000000000048965888601467475 * (t286 - t290);
+    let t290 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t285,
+        mul_add(t71, t282, t70 * t284),
+    );
+    let t291 = mul_add(0.0000000000048965888601467475, t286 - t290, t288);
     rotation[0][1][2] = t291;
     rotation[2][1][2] = t291;
     jacobian[0][4][12] = t291;
     jacobian[2][4][12] = t291;
     let t292 = left_left_w2_dot * t291;
-    let t293 = t82 * t288 + t84 * t290 + c_left_left_w2 * t286;
+    let t293 = mul_add(c_left_left_w2, t286, mul_add(t84, t290, t82 * t288));
     rotation[0][1][1] = t293;
-    let t294 = t81 * t288 + t83 * t290 + s_left_left_w2 * t286;
+    let t294 = mul_add(s_left_left_w2, t286, mul_add(t83, t290, t81 * t288));
     rotation[0][1][0] = t294;
-    rotation[2][1][0] = -t293 - 0.000000003205103454691839 * t294;
-    rotation[2][1][1] = -0.000000003205103454691839 * t293 + t294;
-    let t295 = t11 * p.left_mount_x + t12 * p.left_mount_z - p.left_mount_y * t2;
-    let t296 = t13 * p.left_mount_x + p.left_mount_y * t3 + t14 * p.left_mount_z;
-    let t297 = p.left_left_s0_origin_x * t198 + t12 * p.left_left_s0_origin_z;
-    let t298 = p.left_left_s0_origin_x * t265 + t14 * p.left_left_s0_origin_z;
+    rotation[2][1][0] = mul_add(0.000000003205103454691839, -t294, -t293);
+    rotation[2][1][1] = mul_add(-0.000000003205103454691839, t293, t294);
+    let t295 = mul_add(p.left_mount_y, -t2, mul_add(t12, p.left_mount_z, t11 * p.left_mount_x));
+    let t296 = mul_add(t14, p.left_mount_z, mul_add(p.left_mount_y, t3, t13 * p.left_mount_x));
+    let t297 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t198);
+    let t298 = mul_add(t14, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t265);
     let t299 = (x + t295) + t297;
     let t300 = (y + t296) + t298;
-    let t301 = p.left_left_s1_origin_x * t202 + t12 * p.left_left_s1_origin_z;
-    let t302 = p.left_left_s1_origin_x * t269 + t14 * p.left_left_s1_origin_z;
+    let t301 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t202);
+    let t302 = mul_add(t14, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t269);
     let t303 = t299 + t301;
     let t304 = t300 + t302;
     let t305 = t303 + t204;
     let t306 = t304 + t271;
-    let t307 = p.left_left_e1_origin_x * t208 + p.left_left_e1_origin_z * t206;
-    let t308 = p.left_left_e1_origin_x * t275 + p.left_left_e1_origin_z * t273;
+    let t307 = mul_add(p.left_left_e1_origin_z, t206, p.left_left_e1_origin_x * t208);
+    let t308 = mul_add(p.left_left_e1_origin_z, t273, p.left_left_e1_origin_x * t275);
     let t309 = t305 + t307;
     let t310 = t306 + t308;
     let t311 = t309 + t213;
     let t312 = t310 + t280;
-    let t313 = p.left_left_w1_origin_x * t217 + p.left_left_w1_origin_z * t215;
-    let t314 = p.left_left_w1_origin_x * t284 + p.left_left_w1_origin_z * t282;
+    let t313 = mul_add(p.left_left_w1_origin_z, t215, p.left_left_w1_origin_x * t217);
+    let t314 = mul_add(p.left_left_w1_origin_z, t282, p.left_left_w1_origin_x * t284);
     let t315 = t311 + t313;
     let t316 = t312 + t314;
     let t317 = t315 + t222;
     let t318 = t316 + t289;
-    let t319 = t11 * p.right_mount_x + t12 * p.right_mount_z - p.right_mount_y * t2;
-    let t320 = t13 * p.right_mount_x + p.right_mount_y * t3 + t14 * p.right_mount_z;
-    let t321 = p.right_right_s0_origin_x * t166 + t12 * p.right_right_s0_origin_z;
-    let t322 = p.right_right_s0_origin_x * t233 + t14 * p.right_right_s0_origin_z;
+    let t319 = mul_add(p.right_mount_y, -t2, mul_add(t12, p.right_mount_z, t11 * p.right_mount_x));
+    let t320 = mul_add(t14, p.right_mount_z, mul_add(p.right_mount_y, t3, t13 * p.right_mount_x));
+    let t321 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t166);
+    let t322 = mul_add(t14, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t233);
     let t323 = (x + t319) + t321;
     let t324 = (y + t320) + t322;
-    let t325 = p.right_right_s1_origin_x * t171 + t12 * p.right_right_s1_origin_z;
-    let t326 = p.right_right_s1_origin_x * t238 + t14 * p.right_right_s1_origin_z;
+    let t325 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t171);
+    let t326 = mul_add(t14, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t238);
     let t327 = t323 + t325;
     let t328 = t324 + t326;
     let t329 = t327 + t173;
     let t330 = t328 + t240;
-    let t331 = p.right_right_e1_origin_x * t177 + p.right_right_e1_origin_z * t175;
-    let t332 = p.right_right_e1_origin_x * t244 + p.right_right_e1_origin_z * t242;
+    let t331 = mul_add(p.right_right_e1_origin_z, t175, p.right_right_e1_origin_x * t177);
+    let t332 = mul_add(p.right_right_e1_origin_z, t242, p.right_right_e1_origin_x * t244);
     let t333 = t329 + t331;
     let t334 = t330 + t332;
     let t335 = t333 + t182;
     let t336 = t334 + t249;
-    let t337 = p.right_right_w1_origin_x * t186 + p.right_right_w1_origin_z * t184;
-    let t338 = p.right_right_w1_origin_x * t253 + p.right_right_w1_origin_z * t251;
+    let t337 = mul_add(p.right_right_w1_origin_z, t184, p.right_right_w1_origin_x * t186);
+    let t338 = mul_add(p.right_right_w1_origin_z, t251, p.right_right_w1_origin_x * t253);
     let t339 = t335 + t337;
     let t340 = t336 + t338;
     let t341 = t339 + t191;
     let t342 = t340 + t258;
-    let t343 = t159 * t195 + p.right_r_gripper_l_finger_joint_origin_z * t193;
-    let t344 = t159 * t262 + p.right_r_gripper_l_finger_joint_origin_z * t260;
+    let t343 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t193, t159 * t195);
+    let t344 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t260, t159 * t262);
     let t345 = pitch_dot * t3;
     let t346 = pitch_dot * t2;
-    let t347 = t345 * t0 + t346 * t1;
+    let t347 = mul_add(t346, t1, t345 * t0);
     let t348 = t0 - t346;
     let t349 = t1 + t345;
     let t350 = yaw_dot + t8;
-    let t351 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t345);
-    let t352 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t346);
-    let t353 = t22 * t349 - t296 * t350;
-    let t354 = t295 * t350 - t22 * t348;
-    let t355 = t296 * t348 - t295 * t349;
-    let t356 = t27 * t349 - t298 * t350;
-    let t357 = t297 * t350 - t27 * t348;
-    let t358 = t298 * t348 - t297 * t349;
+    let t351 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t345, t1 * t8));
+    let t352 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t346, -t0 * t8));
+    let t353 = mul_add(t296, -t350, t22 * t349);
+    let t354 = mul_add(t22, -t348, t295 * t350);
+    let t355 = mul_add(t295, -t349, t296 * t348);
+    let t356 = mul_add(t298, -t350, t27 * t349);
+    let t357 = mul_add(t27, -t348, t297 * t350);
+    let t358 = mul_add(t297, -t349, t298 * t348);
     let t359 = left_left_s0_dot * t9;
     let t360 = t348 + t23;
     let t361 = t349 + t24;
     let t362 = t350 + t359;
-    let t363 = t351 + (t349 * t359 - t350 * t24);
-    let t364 = t352 + (t350 * t23 - t348 * t359);
-    let t365 = t347 + (t348 * t24 - t349 * t23);
-    let t366 = t34 * t361 - t302 * t362;
-    let t367 = t301 * t362 - t34 * t360;
-    let t368 = t302 * t360 - t301 * t361;
+    let t363 = t351 + mul_add(t350, -t24, t349 * t359);
+    let t364 = t352 + mul_add(t348, -t359, t350 * t23);
+    let t365 = t347 + mul_add(t349, -t23, t348 * t24);
+    let t366 = mul_add(t302, -t362, t34 * t361);
+    let t367 = mul_add(t34, -t360, t301 * t362);
+    let t368 = mul_add(t301, -t361, t302 * t360);
     let t369 = t360 + t201;
     let t370 = t361 + t268;
     let t371 = t362 + t33;
-    let t372 = t363 + (t361 * t33 - t362 * t268);
-    let t373 = t364 + (t362 * t201 - t360 * t33);
-    let t374 = t365 + (t360 * t268 - t361 * t201);
-    let t375 = t370 * t36 - t371 * t271;
-    let t376 = t371 * t204 - t369 * t36;
-    let t377 = t369 * t271 - t370 * t204;
+    let t372 = t363 + mul_add(t362, -t268, t361 * t33);
+    let t373 = t364 + mul_add(t360, -t33, t362 * t201);
+    let t374 = t365 + mul_add(t361, -t201, t360 * t268);
+    let t375 = mul_add(t371, -t271, t370 * t36);
+    let t376 = mul_add(t369, -t36, t371 * t204);
+    let t377 = mul_add(t370, -t204, t369 * t271);
     let t378 = t369 + t207;
     let t379 = t370 + t274;
     let t380 = t371 + t46;
-    let t381 = t372 + (t370 * t46 - t371 * t274);
-    let t382 = t373 + (t371 * t207 - t369 * t46);
-    let t383 = t374 + (t369 * t274 - t370 * t207);
-    let t384 = t55 * t379 - t308 * t380;
-    let t385 = t307 * t380 - t55 * t378;
-    let t386 = t308 * t378 - t307 * t379;
+    let t381 = t372 + mul_add(t371, -t274, t370 * t46);
+    let t382 = t373 + mul_add(t369, -t46, t371 * t207);
+    let t383 = t374 + mul_add(t370, -t207, t369 * t274);
+    let t384 = mul_add(t308, -t380, t55 * t379);
+    let t385 = mul_add(t55, -t378, t307 * t380);
+    let t386 = mul_add(t307, -t379, t308 * t378);
     let t387 = t378 + t211;
     let t388 = t379 + t278;
     let t389 = t380 + t54;
-    let t390 = t381 + (t379 * t54 - t380 * t278);
-    let t391 = t382 + (t380 * t211 - t378 * t54);
-    let t392 = t383 + (t378 * t278 - t379 * t211);
-    let t393 = t388 * t57 - t389 * t280;
-    let t394 = t389 * t213 - t387 * t57;
-    let t395 = t387 * t280 - t388 * t213;
+    let t390 = t381 + mul_add(t380, -t278, t379 * t54);
+    let t391 = t382 + mul_add(t378, -t54, t380 * t211);
+    let t392 = t383 + mul_add(t379, -t211, t378 * t278);
+    let t393 = mul_add(t389, -t280, t388 * t57);
+    let t394 = mul_add(t387, -t57, t389 * t213);
+    let t395 = mul_add(t388, -t213, t387 * t280);
     let t396 = t387 + t216;
     let t397 = t388 + t283;
     let t398 = t389 + t67;
-    let t399 = t390 + (t388 * t67 - t389 * t283);
-    let t400 = t391 + (t389 * t216 - t387 * t67);
-    let t401 = t392 + (t387 * t283 - t388 * t216);
-    let t402 = t76 * t397 - t314 * t398;
-    let t403 = t313 * t398 - t76 * t396;
-    let t404 = t314 * t396 - t313 * t397;
+    let t399 = t390 + mul_add(t389, -t283, t388 * t67);
+    let t400 = t391 + mul_add(t387, -t67, t389 * t216);
+    let t401 = t392 + mul_add(t388, -t216, t387 * t283);
+    let t402 = mul_add(t314, -t398, t76 * t397);
+    let t403 = mul_add(t76, -t396, t313 * t398);
+    let t404 = mul_add(t313, -t397, t314 * t396);
     let t405 = t396 + t220;
     let t406 = t397 + t287;
     let t407 = t398 + t75;
-    let t408 = t399 + (t397 * t75 - t398 * t287);
-    let t409 = t400 + (t398 * t220 - t396 * t75);
-    let t410 = t401 + (t396 * t287 - t397 * t220);
-    let t411 = t406 * t78 - t407 * t289;
-    let t412 = t407 * t222 - t405 * t78;
-    let t413 = t405 * t289 - t406 * t222;
-    let t414 = ((((((((t22 * t352 - t296 * t347) + (t349 * t355 - t350 * t354))
-                                + ((t27 * t352 - t298 * t347) + (t349 * t358 - t350 * t357)))
-                            + ((t34 * t364 - t302 * t365) + (t361 * t368 - t362 * t367)))
-                        + ((t373 * t36 - t374 * t271) + (t370 * t377 - t371 * t376)))
-                    + ((t55 * t382 - t308 * t383) + (t379 * t386 - t380 * t385)))
-                + ((t391 * t57 - t392 * t280) + (t388 * t395 - t389 * t394)))
-            + ((t76 * t400 - t314 * t401) + (t397 * t404 - t398 * t403)))
-        + ((t409 * t78 - t410 * t289) + (t406 * t413 - t407 * t412));
-    let t415 = ((((((((t295 * t347 - t22 * t351) + (t350 * t353 - t348 * t355))
-                                + ((t297 * t347 - t27 * t351) + (t350 * t356 - t348 * t358)))
-                            + ((t301 * t365 - t34 * t363) + (t362 * t366 - t360 * t368)))
-                        + ((t374 * t204 - t372 * t36) + (t371 * t375 - t369 * t377)))
-                    + ((t307 * t383 - t55 * t381) + (t380 * t384 - t378 * t386)))
-                + ((t392 * t213 - t390 * t57) + (t389 * t393 - t387 * t395)))
-            + ((t313 * t401 - t76 * t399) + (t398 * t402 - t396 * t404)))
-        + ((t410 * t222 - t408 * t78) + (t407 * t411 - t405 * t413));
-    let t416 = ((((((((t296 * t351 - t295 * t352) + (t348 * t354 - t349 * t353))
-                                + ((t298 * t351 - t297 * t352) + (t348 * t357 - t349 * t356)))
-                            + ((t302 * t363 - t301 * t364) + (t360 * t367 - t361 * t366)))
-                        + ((t372 * t271 - t373 * t204) + (t369 * t376 - t370 * t375)))
-                    + ((t308 * t381 - t307 * t382) + (t378 * t385 - t379 * t384)))
-                + ((t390 * t280 - t391 * t213) + (t387 * t394 - t388 * t393)))
-            + ((t314 * t399 - t313 * t400) + (t396 * t403 - t397 * t402)))
-        + ((t408 * t289 - t409 * t222) + (t405 * t412 - t406 * t411));
+    let t408 = t399 + mul_add(t398, -t287, t397 * t75);
+    let t409 = t400 + mul_add(t396, -t75, t398 * t220);
+    let t410 = t401 + mul_add(t397, -t220, t396 * t287);
+    let t411 = mul_add(t407, -t289, t406 * t78);
+    let t412 = mul_add(t405, -t78, t407 * t222);
+    let t413 = mul_add(t406, -t222, t405 * t289);
+    let t414 = (((((((mul_add(t296, -t347, t22 * t352) + mul_add(t350, -t354, t349 * t355))
+                                + (mul_add(t298, -t347, t27 * t352)
+                                        + mul_add(t350, -t357, t349 * t358)))
+                            + (mul_add(t302, -t365, t34 * t364) + mul_add(t362, -t367, t361 * t368)))
+                        + (mul_add(t374, -t271, t373 * t36) + mul_add(t371, -t376, t370 * t377)))
+                    + (mul_add(t308, -t383, t55 * t382) + mul_add(t380, -t385, t379 * t386)))
+                + (mul_add(t392, -t280, t391 * t57) + mul_add(t389, -t394, t388 * t395)))
+            + (mul_add(t314, -t401, t76 * t400) + mul_add(t398, -t403, t397 * t404)))
+        + (mul_add(t410, -t289, t409 * t78) + mul_add(t407, -t412, t406 * t413));
+    let t415 = (((((((mul_add(t22, -t351, t295 * t347) + mul_add(t348, -t355, t350 * t353))
+                                + (mul_add(t27, -t351, t297 * t347)
+                                        + mul_add(t348, -t358, t350 * t356)))
+                            + (mul_add(t34, -t363, t301 * t365) + mul_add(t360, -t368, t362 * t366)))
+                        + (mul_add(t372, -t36, t374 * t204) + mul_add(t369, -t377, t371 * t375)))
+                    + (mul_add(t55, -t381, t307 * t383) + mul_add(t378, -t386, t380 * t384)))
+                + (mul_add(t390, -t57, t392 * t213) + mul_add(t387, -t395, t389 * t393)))
+            + (mul_add(t76, -t399, t313 * t401) + mul_add(t396, -t404, t398 * t402)))
+        + (mul_add(t408, -t78, t410 * t222) + mul_add(t405, -t413, t407 * t411));
+    let t416 = (((((((mul_add(t295, -t352, t296 * t351) + mul_add(t349, -t353, t348 * t354))
+                                + (mul_add(t297, -t352, t298 * t351)
+                                        + mul_add(t349, -t356, t348 * t357)))
+                            + (mul_add(t301, -t364, t302 * t363)
+                                    + mul_add(t361, -t366, t360 * t367)))
+                        + (mul_add(t373, -t204, t372 * t271) + mul_add(t370, -t375, t369 * t376)))
+                    + (mul_add(t307, -t382, t308 * t381) + mul_add(t379, -t384, t378 * t385)))
+                + (mul_add(t391, -t213, t390 * t280) + mul_add(t388, -t393, t387 * t394)))
+            + (mul_add(t313, -t400, t314 * t399) + mul_add(t397, -t402, t396 * t403)))
+        + (mul_add(t409, -t222, t408 * t289) + mul_add(t406, -t411, t405 * t412));
     let t417 = t405 + t225;
     let t418 = t406 + t292;
     let t419 = t407 + t88;
-    let t420 = t408 + (t406 * t88 - t407 * t292);
+    let t420 = t408 + mul_add(t407, -t292, t406 * t88);
     bias[0][3] = t420;
     bias[2][3] = t420;
-    let t421 = t409 + (t407 * t225 - t405 * t88);
+    let t421 = t409 + mul_add(t405, -t88, t407 * t225);
     bias[0][4] = t421;
     bias[2][4] = t421;
-    let t422 = t410 + (t405 * t292 - t406 * t225);
+    let t422 = t410 + mul_add(t406, -t225, t405 * t292);
     bias[0][5] = t422;
     bias[2][5] = t422;
-    let t423 = t92 * t349 - t320 * t350;
-    let t424 = t319 * t350 - t92 * t348;
-    let t425 = t320 * t348 - t319 * t349;
-    let t426 = t97 * t349 - t322 * t350;
-    let t427 = t321 * t350 - t97 * t348;
-    let t428 = t322 * t348 - t321 * t349;
+    let t423 = mul_add(t320, -t350, t92 * t349);
+    let t424 = mul_add(t92, -t348, t319 * t350);
+    let t425 = mul_add(t319, -t349, t320 * t348);
+    let t426 = mul_add(t322, -t350, t97 * t349);
+    let t427 = mul_add(t97, -t348, t321 * t350);
+    let t428 = mul_add(t321, -t349, t322 * t348);
     let t429 = right_right_s0_dot * t9;
     let t430 = t348 + t93;
     let t431 = t349 + t94;
     let t432 = t350 + t429;
-    let t433 = t351 + (t349 * t429 - t350 * t94);
-    let t434 = t352 + (t350 * t93 - t348 * t429);
-    let t435 = t347 + (t348 * t94 - t349 * t93);
-    let t436 = t103 * t431 - t326 * t432;
-    let t437 = t325 * t432 - t103 * t430;
-    let t438 = t326 * t430 - t325 * t431;
+    let t433 = t351 + mul_add(t350, -t94, t349 * t429);
+    let t434 = t352 + mul_add(t348, -t429, t350 * t93);
+    let t435 = t347 + mul_add(t349, -t93, t348 * t94);
+    let t436 = mul_add(t326, -t432, t103 * t431);
+    let t437 = mul_add(t103, -t430, t325 * t432);
+    let t438 = mul_add(t325, -t431, t326 * t430);
     let t439 = t430 + t170;
     let t440 = t431 + t237;
     let t441 = t432 + t102;
-    let t442 = t433 + (t431 * t102 - t432 * t237);
-    let t443 = t434 + (t432 * t170 - t430 * t102);
-    let t444 = t435 + (t430 * t237 - t431 * t170);
-    let t445 = t440 * t105 - t441 * t240;
-    let t446 = t441 * t173 - t439 * t105;
-    let t447 = t439 * t240 - t440 * t173;
+    let t442 = t433 + mul_add(t432, -t237, t431 * t102);
+    let t443 = t434 + mul_add(t430, -t102, t432 * t170);
+    let t444 = t435 + mul_add(t431, -t170, t430 * t237);
+    let t445 = mul_add(t441, -t240, t440 * t105);
+    let t446 = mul_add(t439, -t105, t441 * t173);
+    let t447 = mul_add(t440, -t173, t439 * t240);
     let t448 = t439 + t176;
     let t449 = t440 + t243;
     let t450 = t441 + t115;
-    let t451 = t442 + (t440 * t115 - t441 * t243);
-    let t452 = t443 + (t441 * t176 - t439 * t115);
-    let t453 = t444 + (t439 * t243 - t440 * t176);
-    let t454 = t124 * t449 - t332 * t450;
-    let t455 = t331 * t450 - t124 * t448;
-    let t456 = t332 * t448 - t331 * t449;
+    let t451 = t442 + mul_add(t441, -t243, t440 * t115);
+    let t452 = t443 + mul_add(t439, -t115, t441 * t176);
+    let t453 = t444 + mul_add(t440, -t176, t439 * t243);
+    let t454 = mul_add(t332, -t450, t124 * t449);
+    let t455 = mul_add(t124, -t448, t331 * t450);
+    let t456 = mul_add(t331, -t449, t332 * t448);
     let t457 = t448 + t180;
     let t458 = t449 + t247;
     let t459 = t450 + t123;
-    let t460 = t451 + (t449 * t123 - t450 * t247);
-    let t461 = t452 + (t450 * t180 - t448 * t123);
-    let t462 = t453 + (t448 * t247 - t449 * t180);
-    let t463 = t458 * t126 - t459 * t249;
-    let t464 = t459 * t182 - t457 * t126;
-    let t465 = t457 * t249 - t458 * t182;
+    let t460 = t451 + mul_add(t450, -t247, t449 * t123);
+    let t461 = t452 + mul_add(t448, -t123, t450 * t180);
+    let t462 = t453 + mul_add(t449, -t180, t448 * t247);
+    let t463 = mul_add(t459, -t249, t458 * t126);
+    let t464 = mul_add(t457, -t126, t459 * t182);
+    let t465 = mul_add(t458, -t182, t457 * t249);
     let t466 = t457 + t185;
     let t467 = t458 + t252;
     let t468 = t459 + t136;
-    let t469 = t460 + (t458 * t136 - t459 * t252);
-    let t470 = t461 + (t459 * t185 - t457 * t136);
-    let t471 = t462 + (t457 * t252 - t458 * t185);
-    let t472 = t145 * t467 - t338 * t468;
-    let t473 = t337 * t468 - t145 * t466;
-    let t474 = t338 * t466 - t337 * t467;
+    let t469 = t460 + mul_add(t459, -t252, t458 * t136);
+    let t470 = t461 + mul_add(t457, -t136, t459 * t185);
+    let t471 = t462 + mul_add(t458, -t185, t457 * t252);
+    let t472 = mul_add(t338, -t468, t145 * t467);
+    let t473 = mul_add(t145, -t466, t337 * t468);
+    let t474 = mul_add(t337, -t467, t338 * t466);
     let t475 = t466 + t189;
     let t476 = t467 + t256;
     let t477 = t468 + t144;
-    let t478 = t469 + (t467 * t144 - t468 * t256);
-    let t479 = t470 + (t468 * t189 - t466 * t144);
-    let t480 = t471 + (t466 * t256 - t467 * t189);
-    let t481 = t476 * t147 - t477 * t258;
-    let t482 = t477 * t191 - t475 * t147;
-    let t483 = t475 * t258 - t476 * t191;
+    let t478 = t469 + mul_add(t468, -t256, t467 * t144);
+    let t479 = t470 + mul_add(t466, -t144, t468 * t189);
+    let t480 = t471 + mul_add(t467, -t189, t466 * t256);
+    let t481 = mul_add(t477, -t258, t476 * t147);
+    let t482 = mul_add(t475, -t147, t477 * t191);
+    let t483 = mul_add(t476, -t191, t475 * t258);
     let t484 = t475 + t194;
     let t485 = t476 + t261;
     let t486 = t477 + t156;
-    let t487 = t478 + (t476 * t156 - t477 * t261);
+    let t487 = t478 + mul_add(t477, -t261, t476 * t156);
     bias[1][3] = t487;
-    let t488 = t479 + (t477 * t194 - t475 * t156);
+    let t488 = t479 + mul_add(t475, -t156, t477 * t194);
     bias[1][4] = t488;
-    let t489 = t480 + (t475 * t261 - t476 * t194);
+    let t489 = t480 + mul_add(t476, -t194, t475 * t261);
     bias[1][5] = t489;
-    let t490 = t160 * t485 - t344 * t486;
-    let t491 = t343 * t486 - t160 * t484;
-    let t492 = t344 * t484 - t343 * t485;
+    let t490 = mul_add(t344, -t486, t160 * t485);
+    let t491 = mul_add(t160, -t484, t343 * t486);
+    let t492 = mul_add(t343, -t485, t344 * t484);
     let t493 = t87 * p.left_tool_position_z;
     let t494 = t224 * p.left_tool_position_z;
     let t495 = t291 * p.left_tool_position_z;
@@ -3211,240 +4380,267 @@ pub fn frame_kinematics(
     position[0][1] = t497;
     let t498 = t89 + t493;
     position[0][2] = t498;
-    let t499 = t418 * t493 - t419 * t495;
-    let t500 = t419 * t494 - t417 * t493;
-    bias[0][2] = t416 + ((t420 * t495 - t421 * t494) + (t417 * t500 - t418 * t499));
-    let t501 = t417 * t495 - t418 * t494;
-    bias[0][0] = t414 + ((t421 * t493 - t422 * t495) + (t418 * t501 - t419 * t500));
-    bias[0][1] = t415 + ((t422 * t494 - t420 * t493) + (t419 * t499 - t417 * t501));
+    let t499 = mul_add(t419, -t495, t418 * t493);
+    let t500 = mul_add(t417, -t493, t419 * t494);
+    bias[0][2] = t416 + (mul_add(t421, -t494, t420 * t495) + mul_add(t418, -t499, t417 * t500));
+    let t501 = mul_add(t418, -t494, t417 * t495);
+    bias[0][0] = t414 + (mul_add(t422, -t495, t421 * t493) + mul_add(t419, -t500, t418 * t501));
+    bias[0][1] = t415 + (mul_add(t420, -t493, t422 * t494) + mul_add(t417, -t501, t419 * t499));
     let t502 = -t317 + t496;
     let t503 = -t318 + t497;
-    jacobian[0][2][12] = t224 * t503 - t291 * t502;
+    jacobian[0][2][12] = mul_add(t291, -t502, t224 * t503);
     let t504 = -t89 + t498;
-    jacobian[0][0][12] = t291 * t504 - t87 * t503;
-    jacobian[0][1][12] = t87 * t502 - t224 * t504;
+    jacobian[0][0][12] = mul_add(t87, -t503, t291 * t504);
+    jacobian[0][1][12] = mul_add(t224, -t504, t87 * t502);
     let t505 = -t315 + t496;
     let t506 = -t316 + t497;
-    jacobian[0][2][11] = t219 * t506 - t286 * t505;
+    jacobian[0][2][11] = mul_add(t286, -t505, t219 * t506);
     let t507 = -t77 + t498;
-    jacobian[0][0][11] = t286 * t507 - t74 * t506;
-    jacobian[0][1][11] = t74 * t505 - t219 * t507;
+    jacobian[0][0][11] = mul_add(t74, -t506, t286 * t507);
+    jacobian[0][1][11] = mul_add(t219, -t507, t74 * t505);
     let t508 = -t311 + t496;
     let t509 = -t312 + t497;
-    jacobian[0][2][10] = t215 * t509 - t282 * t508;
+    jacobian[0][2][10] = mul_add(t282, -t508, t215 * t509);
     let t510 = -t68 + t498;
-    jacobian[0][0][10] = t282 * t510 - t66 * t509;
-    jacobian[0][1][10] = t66 * t508 - t215 * t510;
+    jacobian[0][0][10] = mul_add(t66, -t509, t282 * t510);
+    jacobian[0][1][10] = mul_add(t215, -t510, t66 * t508);
     let t511 = -t309 + t496;
     let t512 = -t310 + t497;
-    jacobian[0][2][9] = t210 * t512 - t277 * t511;
+    jacobian[0][2][9] = mul_add(t277, -t511, t210 * t512);
     let t513 = -t56 + t498;
-    jacobian[0][0][9] = t277 * t513 - t53 * t512;
-    jacobian[0][1][9] = t53 * t511 - t210 * t513;
+    jacobian[0][0][9] = mul_add(t53, -t512, t277 * t513);
+    jacobian[0][1][9] = mul_add(t210, -t513, t53 * t511);
     let t514 = -t305 + t496;
     let t515 = -t306 + t497;
-    jacobian[0][2][8] = t206 * t515 - t273 * t514;
+    jacobian[0][2][8] = mul_add(t273, -t514, t206 * t515);
     let t516 = -t47 + t498;
-    jacobian[0][0][8] = t273 * t516 - t45 * t515;
-    jacobian[0][1][8] = t45 * t514 - t206 * t516;
+    jacobian[0][0][8] = mul_add(t45, -t515, t273 * t516);
+    jacobian[0][1][8] = mul_add(t206, -t516, t45 * t514);
     let t517 = -t303 + t496;
     let t518 = -t304 + t497;
-    jacobian[0][2][7] = t200 * t518 - t267 * t517;
+    jacobian[0][2][7] = mul_add(t267, -t517, t200 * t518);
     let t519 = -t35 + t498;
-    jacobian[0][0][7] = t267 * t519 - t32 * t518;
-    jacobian[0][1][7] = t32 * t517 - t200 * t519;
+    jacobian[0][0][7] = mul_add(t32, -t518, t267 * t519);
+    jacobian[0][1][7] = mul_add(t200, -t519, t32 * t517);
     let t520 = -t299 + t496;
     let t521 = -t300 + t497;
-    jacobian[0][2][6] = t12 * t521 - t14 * t520;
+    jacobian[0][2][6] = mul_add(t14, -t520, t12 * t521);
     let t522 = -t28 + t498;
-    jacobian[0][0][6] = t14 * t522 - t521 * t9;
-    jacobian[0][1][6] = t520 * t9 - t12 * t522;
+    jacobian[0][0][6] = mul_add(t521, -t9, t14 * t522);
+    jacobian[0][1][6] = mul_add(t12, -t522, t520 * t9);
     let t523 = -x + t496;
     jacobian[0][1][3] = t523;
     let t524 = -y + t497;
     jacobian[0][0][3] = -t524;
-    jacobian[0][2][4] = c_yaw * t524 - s_yaw * t523;
-    jacobian[0][2][5] = -t523 * t3 - t524 * t2;
+    jacobian[0][2][4] = mul_add(s_yaw, -t523, c_yaw * t524);
+    jacobian[0][2][5] = mul_add(t524, -t2, -t523 * t3);
     let t525 = -z + t498;
     jacobian[0][0][4] = s_yaw * t525;
-    jacobian[0][0][5] = t525 * t3 - s_roll * t524;
+    jacobian[0][0][5] = mul_add(s_roll, -t524, t525 * t3);
     jacobian[0][1][4] = -c_yaw * t525;
-    jacobian[0][1][5] = s_roll * t523 + t525 * t2;
-    let t526 = t195 * p.right_fingertip_position_y + t193 * p.right_fingertip_position_z;
-    let t527 = t262 * p.right_fingertip_position_y + t260 * p.right_fingertip_position_z;
-    let t528 = t154 * p.right_fingertip_position_y + t155 * p.right_fingertip_position_z;
+    jacobian[0][1][5] = mul_add(t525, t2, s_roll * t523);
+    let t526 = mul_add(t193, p.right_fingertip_position_z, t195 * p.right_fingertip_position_y);
+    let t527 = mul_add(t260, p.right_fingertip_position_z, t262 * p.right_fingertip_position_y);
+    let t528 = mul_add(t155, p.right_fingertip_position_z, t154 * p.right_fingertip_position_y);
     let t529 = (t341 + t343) + t526;
     position[1][0] = t529;
     let t530 = (t342 + t344) + t527;
     position[1][1] = t530;
     let t531 = (t157 + t160) + t528;
     position[1][2] = t531;
-    let t532 = t485 * t528 - t486 * t527;
-    let t533 = t486 * t526 - t484 * t528;
-    bias[1][2] = (((((((((((t320 * t351 - t319 * t352) + (t348 * t424 - t349 * t423))
-                                            + ((t322 * t351 - t321 * t352)
-                                                    + (t348 * t427 - t349 * t426)))
-                                        + ((t326 * t433 - t325 * t434)
-                                                + (t430 * t437 - t431 * t436)))
-                                    + ((t442 * t240 - t443 * t173) + (t439 * t446 - t440 * t445)))
-                                + ((t332 * t451 - t331 * t452) + (t448 * t455 - t449 * t454)))
-                            + ((t460 * t249 - t461 * t182) + (t457 * t464 - t458 * t463)))
-                        + ((t338 * t469 - t337 * t470) + (t466 * t473 - t467 * t472)))
-                    + ((t478 * t258 - t479 * t191) + (t475 * t482 - t476 * t481)))
-                + ((t344 * t487 - t343 * t488) + (t484 * t491 - t485 * t490)))
-            + 2.0 * (t484 * t263 - t485 * t196))
-        + ((t487 * t527 - t488 * t526) + (t484 * t533 - t485 * t532));
-    let t534 = t484 * t527 - t485 * t526;
-    bias[1][0] = (((((((((((t92 * t352 - t320 * t347) + (t349 * t425 - t350 * t424))
-                                            + ((t97 * t352 - t322 * t347)
-                                                    + (t349 * t428 - t350 * t427)))
-                                        + ((t103 * t434 - t326 * t435)
-                                                + (t431 * t438 - t432 * t437)))
-                                    + ((t443 * t105 - t444 * t240) + (t440 * t447 - t441 * t446)))
-                                + ((t124 * t452 - t332 * t453) + (t449 * t456 - t450 * t455)))
-                            + ((t461 * t126 - t462 * t249) + (t458 * t465 - t459 * t464)))
-                        + ((t145 * t470 - t338 * t471) + (t467 * t474 - t468 * t473)))
-                    + ((t479 * t147 - t480 * t258) + (t476 * t483 - t477 * t482)))
-                + ((t160 * t488 - t344 * t489) + (t485 * t492 - t486 * t491)))
-            + 2.0 * (t485 * t158 - t486 * t263))
-        + ((t488 * t528 - t489 * t527) + (t485 * t534 - t486 * t533));
-    bias[1][1] = (((((((((((t319 * t347 - t92 * t351) + (t350 * t423 - t348 * t425))
-                                            + ((t321 * t347 - t97 * t351)
-                                                    + (t350 * t426 - t348 * t428)))
-                                        + ((t325 * t435 - t103 * t433)
-                                                + (t432 * t436 - t430 * t438)))
-                                    + ((t444 * t173 - t442 * t105) + (t441 * t445 - t439 * t447)))
-                                + ((t331 * t453 - t124 * t451) + (t450 * t454 - t448 * t456)))
-                            + ((t462 * t182 - t460 * t126) + (t459 * t463 - t457 * t465)))
-                        + ((t337 * t471 - t145 * t469) + (t468 * t472 - t466 * t474)))
-                    + ((t480 * t191 - t478 * t147) + (t477 * t481 - t475 * t483)))
-                + ((t343 * t489 - t160 * t487) + (t486 * t490 - t484 * t492)))
-            + 2.0 * (t486 * t196 - t484 * t158))
-        + ((t489 * t526 - t487 * t528) + (t486 * t532 - t484 * t534));
+    let t532 = mul_add(t486, -t527, t485 * t528);
+    let t533 = mul_add(t484, -t528, t486 * t526);
+    bias[1][2] = mul_add(
+        2.0,
+        mul_add(t485, -t196, t484 * t263),
+        ((((((((mul_add(t319, -t352, t320 * t351)
+                                            + mul_add(t349, -t423, t348 * t424))
+                                        + (mul_add(t321, -t352, t322 * t351)
+                                                + mul_add(t349, -t426, t348 * t427)))
+                                    + (mul_add(t325, -t434, t326 * t433)
+                                            + mul_add(t431, -t436, t430 * t437)))
+                                + (mul_add(t443, -t173, t442 * t240)
+                                        + mul_add(t440, -t445, t439 * t446)))
+                            + (mul_add(t331, -t452, t332 * t451)
+                                    + mul_add(t449, -t454, t448 * t455)))
+                        + (mul_add(t461, -t182, t460 * t249) + mul_add(t458, -t463, t457 * t464)))
+                    + (mul_add(t337, -t470, t338 * t469) + mul_add(t467, -t472, t466 * t473)))
+                + (mul_add(t479, -t191, t478 * t258) + mul_add(t476, -t481, t475 * t482)))
+            + (mul_add(t343, -t488, t344 * t487) + mul_add(t485, -t490, t484 * t491)),
+    )
+        + (mul_add(t488, -t526, t487 * t527) + mul_add(t485, -t532, t484 * t533));
+    let t534 = mul_add(t485, -t526, t484 * t527);
+    bias[1][0] = mul_add(
+        2.0,
+        mul_add(t486, -t263, t485 * t158),
+        ((((((((mul_add(t320, -t347, t92 * t352)
+                                            + mul_add(t350, -t424, t349 * t425))
+                                        + (mul_add(t322, -t347, t97 * t352)
+                                                + mul_add(t350, -t427, t349 * t428)))
+                                    + (mul_add(t326, -t435, t103 * t434)
+                                            + mul_add(t432, -t437, t431 * t438)))
+                                + (mul_add(t444, -t240, t443 * t105)
+                                        + mul_add(t441, -t446, t440 * t447)))
+                            + (mul_add(t332, -t453, t124 * t452)
+                                    + mul_add(t450, -t455, t449 * t456)))
+                        + (mul_add(t462, -t249, t461 * t126) + mul_add(t459, -t464, t458 * t465)))
+                    + (mul_add(t338, -t471, t145 * t470) + mul_add(t468, -t473, t467 * t474)))
+                + (mul_add(t480, -t258, t479 * t147) + mul_add(t477, -t482, t476 * t483)))
+            + (mul_add(t344, -t489, t160 * t488) + mul_add(t486, -t491, t485 * t492)),
+    )
+        + (mul_add(t489, -t527, t488 * t528) + mul_add(t486, -t533, t485 * t534));
+    bias[1][1] = mul_add(
+        2.0,
+        mul_add(t484, -t158, t486 * t196),
+        ((((((((mul_add(t92, -t351, t319 * t347)
+                                            + mul_add(t348, -t425, t350 * t423))
+                                        + (mul_add(t97, -t351, t321 * t347)
+                                                + mul_add(t348, -t428, t350 * t426)))
+                                    + (mul_add(t103, -t433, t325 * t435)
+                                            + mul_add(t430, -t438, t432 * t436)))
+                                + (mul_add(t442, -t105, t444 * t173)
+                                        + mul_add(t439, -t447, t441 * t445)))
+                            + (mul_add(t124, -t451, t331 * t453)
+                                    + mul_add(t448, -t456, t450 * t454)))
+                        + (mul_add(t460, -t126, t462 * t182) + mul_add(t457, -t465, t459 * t463)))
+                    + (mul_add(t145, -t469, t337 * t471) + mul_add(t466, -t474, t468 * t472)))
+                + (mul_add(t478, -t147, t480 * t191) + mul_add(t475, -t483, t477 * t481)))
+            + (mul_add(t160, -t487, t343 * t489) + mul_add(t484, -t492, t486 * t490)),
+    )
+        + (mul_add(t487, -t528, t489 * t526) + mul_add(t484, -t534, t486 * t532));
     let t535 = -t341 + t529;
     let t536 = -t342 + t530;
-    jacobian[1][2][19] = t193 * t536 - t260 * t535;
+    jacobian[1][2][19] = mul_add(t260, -t535, t193 * t536);
     let t537 = -t157 + t531;
-    jacobian[1][0][19] = t260 * t537 - t155 * t536;
-    jacobian[1][1][19] = t155 * t535 - t193 * t537;
+    jacobian[1][0][19] = mul_add(t155, -t536, t260 * t537);
+    jacobian[1][1][19] = mul_add(t193, -t537, t155 * t535);
     let t538 = -t339 + t529;
     let t539 = -t340 + t530;
-    jacobian[1][2][18] = t188 * t539 - t255 * t538;
+    jacobian[1][2][18] = mul_add(t255, -t538, t188 * t539);
     let t540 = -t146 + t531;
-    jacobian[1][0][18] = t255 * t540 - t143 * t539;
-    jacobian[1][1][18] = t143 * t538 - t188 * t540;
+    jacobian[1][0][18] = mul_add(t143, -t539, t255 * t540);
+    jacobian[1][1][18] = mul_add(t188, -t540, t143 * t538);
     let t541 = -t335 + t529;
     let t542 = -t336 + t530;
-    jacobian[1][2][17] = t184 * t542 - t251 * t541;
+    jacobian[1][2][17] = mul_add(t251, -t541, t184 * t542);
     let t543 = -t137 + t531;
-    jacobian[1][0][17] = t251 * t543 - t135 * t542;
-    jacobian[1][1][17] = t135 * t541 - t184 * t543;
+    jacobian[1][0][17] = mul_add(t135, -t542, t251 * t543);
+    jacobian[1][1][17] = mul_add(t184, -t543, t135 * t541);
     let t544 = -t333 + t529;
     let t545 = -t334 + t530;
-    jacobian[1][2][16] = t179 * t545 - t246 * t544;
+    jacobian[1][2][16] = mul_add(t246, -t544, t179 * t545);
     let t546 = -t125 + t531;
-    jacobian[1][0][16] = t246 * t546 - t122 * t545;
-    jacobian[1][1][16] = t122 * t544 - t179 * t546;
+    jacobian[1][0][16] = mul_add(t122, -t545, t246 * t546);
+    jacobian[1][1][16] = mul_add(t179, -t546, t122 * t544);
     let t547 = -t329 + t529;
     let t548 = -t330 + t530;
-    jacobian[1][2][15] = t175 * t548 - t242 * t547;
+    jacobian[1][2][15] = mul_add(t242, -t547, t175 * t548);
     let t549 = -t116 + t531;
-    jacobian[1][0][15] = t242 * t549 - t114 * t548;
-    jacobian[1][1][15] = t114 * t547 - t175 * t549;
+    jacobian[1][0][15] = mul_add(t114, -t548, t242 * t549);
+    jacobian[1][1][15] = mul_add(t175, -t549, t114 * t547);
     let t550 = -t327 + t529;
     let t551 = -t328 + t530;
-    jacobian[1][2][14] = t169 * t551 - t236 * t550;
+    jacobian[1][2][14] = mul_add(t236, -t550, t169 * t551);
     let t552 = -t104 + t531;
-    jacobian[1][0][14] = t236 * t552 - t101 * t551;
-    jacobian[1][1][14] = t101 * t550 - t169 * t552;
+    jacobian[1][0][14] = mul_add(t101, -t551, t236 * t552);
+    jacobian[1][1][14] = mul_add(t169, -t552, t101 * t550);
     let t553 = -t323 + t529;
     let t554 = -t324 + t530;
-    jacobian[1][2][13] = t12 * t554 - t14 * t553;
+    jacobian[1][2][13] = mul_add(t14, -t553, t12 * t554);
     let t555 = -t98 + t531;
-    jacobian[1][0][13] = t14 * t555 - t554 * t9;
-    jacobian[1][1][13] = t553 * t9 - t12 * t555;
+    jacobian[1][0][13] = mul_add(t554, -t9, t14 * t555);
+    jacobian[1][1][13] = mul_add(t12, -t555, t553 * t9);
     let t556 = -x + t529;
     jacobian[1][1][3] = t556;
     let t557 = -y + t530;
     jacobian[1][0][3] = -t557;
-    jacobian[1][2][4] = c_yaw * t557 - s_yaw * t556;
-    jacobian[1][2][5] = -t556 * t3 - t557 * t2;
+    jacobian[1][2][4] = mul_add(s_yaw, -t556, c_yaw * t557);
+    jacobian[1][2][5] = mul_add(t557, -t2, -t556 * t3);
     let t558 = -z + t531;
     jacobian[1][0][4] = s_yaw * t558;
-    jacobian[1][0][5] = t558 * t3 - s_roll * t557;
+    jacobian[1][0][5] = mul_add(s_roll, -t557, t558 * t3);
     jacobian[1][1][4] = -c_yaw * t558;
-    jacobian[1][1][5] = s_roll * t556 + t558 * t2;
-    let t559 = t227 * p.left_camera_position_x + t226 * p.left_camera_position_y
-        + t224 * p.left_camera_position_z;
-    let t560 = t294 * p.left_camera_position_x + t293 * p.left_camera_position_y
-        + t291 * p.left_camera_position_z;
-    let t561 = t85 * p.left_camera_position_x + t86 * p.left_camera_position_y
-        + t87 * p.left_camera_position_z;
+    jacobian[1][1][5] = mul_add(t558, t2, s_roll * t556);
+    let t559 = mul_add(
+        t224,
+        p.left_camera_position_z,
+        mul_add(t226, p.left_camera_position_y, t227 * p.left_camera_position_x),
+    );
+    let t560 = mul_add(
+        t291,
+        p.left_camera_position_z,
+        mul_add(t293, p.left_camera_position_y, t294 * p.left_camera_position_x),
+    );
+    let t561 = mul_add(
+        t87,
+        p.left_camera_position_z,
+        mul_add(t86, p.left_camera_position_y, t85 * p.left_camera_position_x),
+    );
     let t562 = t317 + t559;
     position[2][0] = t562;
     let t563 = t318 + t560;
     position[2][1] = t563;
     let t564 = t89 + t561;
     position[2][2] = t564;
-    let t565 = t418 * t561 - t419 * t560;
-    let t566 = t419 * t559 - t417 * t561;
-    bias[2][2] = t416 + ((t420 * t560 - t421 * t559) + (t417 * t566 - t418 * t565));
-    let t567 = t417 * t560 - t418 * t559;
-    bias[2][0] = t414 + ((t421 * t561 - t422 * t560) + (t418 * t567 - t419 * t566));
-    bias[2][1] = t415 + ((t422 * t559 - t420 * t561) + (t419 * t565 - t417 * t567));
+    let t565 = mul_add(t419, -t560, t418 * t561);
+    let t566 = mul_add(t417, -t561, t419 * t559);
+    bias[2][2] = t416 + (mul_add(t421, -t559, t420 * t560) + mul_add(t418, -t565, t417 * t566));
+    let t567 = mul_add(t418, -t559, t417 * t560);
+    bias[2][0] = t414 + (mul_add(t422, -t560, t421 * t561) + mul_add(t419, -t566, t418 * t567));
+    bias[2][1] = t415 + (mul_add(t420, -t561, t422 * t559) + mul_add(t417, -t567, t419 * t565));
     let t568 = -t317 + t562;
     let t569 = -t318 + t563;
-    jacobian[2][2][12] = t224 * t569 - t291 * t568;
+    jacobian[2][2][12] = mul_add(t291, -t568, t224 * t569);
     let t570 = -t89 + t564;
-    jacobian[2][0][12] = t291 * t570 - t87 * t569;
-    jacobian[2][1][12] = t87 * t568 - t224 * t570;
+    jacobian[2][0][12] = mul_add(t87, -t569, t291 * t570);
+    jacobian[2][1][12] = mul_add(t224, -t570, t87 * t568);
     let t571 = -t315 + t562;
     let t572 = -t316 + t563;
-    jacobian[2][2][11] = t219 * t572 - t286 * t571;
+    jacobian[2][2][11] = mul_add(t286, -t571, t219 * t572);
     let t573 = -t77 + t564;
-    jacobian[2][0][11] = t286 * t573 - t74 * t572;
-    jacobian[2][1][11] = t74 * t571 - t219 * t573;
+    jacobian[2][0][11] = mul_add(t74, -t572, t286 * t573);
+    jacobian[2][1][11] = mul_add(t219, -t573, t74 * t571);
     let t574 = -t311 + t562;
     let t575 = -t312 + t563;
-    jacobian[2][2][10] = t215 * t575 - t282 * t574;
+    jacobian[2][2][10] = mul_add(t282, -t574, t215 * t575);
     let t576 = -t68 + t564;
-    jacobian[2][0][10] = t282 * t576 - t66 * t575;
-    jacobian[2][1][10] = t66 * t574 - t215 * t576;
+    jacobian[2][0][10] = mul_add(t66, -t575, t282 * t576);
+    jacobian[2][1][10] = mul_add(t215, -t576, t66 * t574);
     let t577 = -t309 + t562;
     let t578 = -t310 + t563;
-    jacobian[2][2][9] = t210 * t578 - t277 * t577;
+    jacobian[2][2][9] = mul_add(t277, -t577, t210 * t578);
     let t579 = -t56 + t564;
-    jacobian[2][0][9] = t277 * t579 - t53 * t578;
-    jacobian[2][1][9] = t53 * t577 - t210 * t579;
+    jacobian[2][0][9] = mul_add(t53, -t578, t277 * t579);
+    jacobian[2][1][9] = mul_add(t210, -t579, t53 * t577);
     let t580 = -t305 + t562;
     let t581 = -t306 + t563;
-    jacobian[2][2][8] = t206 * t581 - t273 * t580;
+    jacobian[2][2][8] = mul_add(t273, -t580, t206 * t581);
     let t582 = -t47 + t564;
-    jacobian[2][0][8] = t273 * t582 - t45 * t581;
-    jacobian[2][1][8] = t45 * t580 - t206 * t582;
+    jacobian[2][0][8] = mul_add(t45, -t581, t273 * t582);
+    jacobian[2][1][8] = mul_add(t206, -t582, t45 * t580);
     let t583 = -t303 + t562;
     let t584 = -t304 + t563;
-    jacobian[2][2][7] = t200 * t584 - t267 * t583;
+    jacobian[2][2][7] = mul_add(t267, -t583, t200 * t584);
     let t585 = -t35 + t564;
-    jacobian[2][0][7] = t267 * t585 - t32 * t584;
-    jacobian[2][1][7] = t32 * t583 - t200 * t585;
+    jacobian[2][0][7] = mul_add(t32, -t584, t267 * t585);
+    jacobian[2][1][7] = mul_add(t200, -t585, t32 * t583);
     let t586 = -t299 + t562;
     let t587 = -t300 + t563;
-    jacobian[2][2][6] = t12 * t587 - t14 * t586;
+    jacobian[2][2][6] = mul_add(t14, -t586, t12 * t587);
     let t588 = -t28 + t564;
-    jacobian[2][0][6] = t14 * t588 - t587 * t9;
-    jacobian[2][1][6] = t586 * t9 - t12 * t588;
+    jacobian[2][0][6] = mul_add(t587, -t9, t14 * t588);
+    jacobian[2][1][6] = mul_add(t12, -t588, t586 * t9);
     let t589 = -x + t562;
     jacobian[2][1][3] = t589;
     let t590 = -y + t563;
     jacobian[2][0][3] = -t590;
-    jacobian[2][2][4] = c_yaw * t590 - s_yaw * t589;
-    jacobian[2][2][5] = -t589 * t3 - t590 * t2;
+    jacobian[2][2][4] = mul_add(s_yaw, -t589, c_yaw * t590);
+    jacobian[2][2][5] = mul_add(t590, -t2, -t589 * t3);
     let t591 = -z + t564;
     jacobian[2][0][4] = s_yaw * t591;
-    jacobian[2][0][5] = t591 * t3 - s_roll * t590;
+    jacobian[2][0][5] = mul_add(s_roll, -t590, t591 * t3);
     jacobian[2][1][4] = -c_yaw * t591;
-    jacobian[2][1][5] = s_roll * t589 + t591 * t2;
+    jacobian[2][1][5] = mul_add(t591, t2, s_roll * t589);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -3518,34 +4714,40 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = 0.7071080798594735 * s_roll;
     let t14 = 0.7071054825112363 * t8;
     let t15 = t13 - t14;
     let t16 = 0.7071080798594735 * t8;
     let t17 = 0.7071054825112363 * s_roll;
     let t18 = t17 + t16;
-    let t19 = s_roll * p.left_mount_y + p.left_mount_z * t7 - p.left_mount_x * t8;
+    let t19 = mul_add(p.left_mount_x, -t8, mul_add(p.left_mount_z, t7, s_roll * p.left_mount_y));
     let t20 = z + t19;
     let t21 = t10 * left_left_s0_dot;
     let t22 = t12 * left_left_s0_dot;
     let (s_left_left_s0, c_left_left_s0) = sincos(left_left_s0);
-    let t23 = t15 * c_left_left_s0 + t18 * s_left_left_s0;
-    let t24 = t18 * c_left_left_s0 - t15 * s_left_left_s0;
-    let t25 = t15 * p.left_left_s0_origin_x + p.left_left_s0_origin_z * t7;
+    let t23 = mul_add(t18, s_left_left_s0, t15 * c_left_left_s0);
+    let t24 = mul_add(t15, -s_left_left_s0, t18 * c_left_left_s0);
+    let t25 = mul_add(p.left_left_s0_origin_z, t7, t15 * p.left_left_s0_origin_x);
     let t26 = t20 + t25;
     let (s_left_left_s1, c_left_left_s1) = sincos(left_left_s1);
-    let t27 = t23 * c_left_left_s1 + 0.0000000000048965888601467475 * t24 * s_left_left_s1
-        - s_left_left_s1 * t7;
-    let t28 = -t23 * s_left_left_s1 + 0.0000000000048965888601467475 * t24 * c_left_left_s1
-        - c_left_left_s1 * t7;
+    let t27 = mul_add(
+        s_left_left_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t24, s_left_left_s1, t23 * c_left_left_s1),
+    );
+    let t28 = mul_add(
+        c_left_left_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t24, c_left_left_s1, -t23 * s_left_left_s1),
+    );
     let t29 = 0.0000000000048965888601467475 * t7;
     let t30 = t29 + t24;
     let t31 = left_left_s1_dot * t30;
-    let t32 = t23 * p.left_left_s1_origin_x + p.left_left_s1_origin_z * t7;
+    let t32 = mul_add(p.left_left_s1_origin_z, t7, t23 * p.left_left_s1_origin_x);
     let t33 = t26 + t32;
     let t34 = t27 * p.left_left_e0_origin_x;
     let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
@@ -3553,24 +4755,35 @@ pub fn center_of_mass(
     let t36 = 0.0000000000048965888601467475 * s_left_left_e0;
     let t37 = t35 - t36;
     let t38 = -t35 - t36;
-    let t39 = c_left_left_e0 + 0.000000000000000000000023976582465313225 * s_left_left_e0;
-    let t40 = 0.000000000000000000000023976582465313225 * c_left_left_e0 - s_left_left_e0;
-    let t41 = t27 * t37 + t28 * t39 + t30 * s_left_left_e0;
-    let t42 = t27 * t38 + t28 * t40 + t30 * c_left_left_e0;
-    let t43 = t27 - 0.0000000000048965888601467475 * (t28 - t30);
+    let t39 = mul_add(0.000000000000000000000023976582465313225, s_left_left_e0, c_left_left_e0);
+    let t40 = mul_add(0.000000000000000000000023976582465313225, c_left_left_e0, -s_left_left_e0);
+    let t41 = mul_add(t30, s_left_left_e0, mul_add(t28, t39, t27 * t37));
+    let t42 = mul_add(t30, c_left_left_e0, mul_add(t28, t40, t27 * t38));
+    let t43 = mul_add(0.0000000000048965888601467475, -(t28 - t30), t27);
     let t44 = left_left_e0_dot * t43;
     let t45 = t33 + t34;
     let t46 = p.left_left_s1_mass + p.left_left_e0_mass;
     let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
-    let t47 = 0.0000000000048965888601467475 * c_left_left_e1 + s_left_left_e1;
-    let t48 = c_left_left_e1 - 0.0000000000048965888601467475 * s_left_left_e1;
+    let t47 = mul_add(0.0000000000048965888601467475, c_left_left_e1, s_left_left_e1);
+    let t48 = mul_add(0.0000000000048965888601467475, -s_left_left_e1, c_left_left_e1);
     let t49 = -t47;
-    let t50 = t41 * t47 + t43 * t48 + 0.0000000000048965888601467475 * t42 * s_left_left_e1;
-    let t51 = t41 * t48 + t43 * t49 + 0.0000000000048965888601467475 * t42 * c_left_left_e1;
-    let t52 = -0.0000000000048965888601467475 * t41 + t42
-        + 0.000000000000000000000023976582465313225 * t43;
+    let t50 = mul_add(
+        0.0000000000048965888601467475 * t42,
+        s_left_left_e1,
+        mul_add(t43, t48, t41 * t47),
+    );
+    let t51 = mul_add(
+        0.0000000000048965888601467475 * t42,
+        c_left_left_e1,
+        mul_add(t43, t49, t41 * t48),
+    );
+    let t52 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t43,
+        mul_add(-0.0000000000048965888601467475, t41, t42),
+    );
     let t53 = left_left_e1_dot * t52;
-    let t54 = t41 * p.left_left_e1_origin_x + t43 * p.left_left_e1_origin_z;
+    let t54 = mul_add(t43, p.left_left_e1_origin_z, t41 * p.left_left_e1_origin_x);
     let t55 = t45 + t54;
     let t56 = t50 * p.left_left_w0_origin_x;
     let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
@@ -3578,24 +4791,35 @@ pub fn center_of_mass(
     let t58 = 0.0000000000048965888601467475 * s_left_left_w0;
     let t59 = t57 - t58;
     let t60 = -t57 - t58;
-    let t61 = c_left_left_w0 + 0.000000000000000000000023976582465313225 * s_left_left_w0;
-    let t62 = 0.000000000000000000000023976582465313225 * c_left_left_w0 - s_left_left_w0;
-    let t63 = t50 * t59 + t51 * t61 + t52 * s_left_left_w0;
-    let t64 = t50 * t60 + t51 * t62 + t52 * c_left_left_w0;
-    let t65 = t50 - 0.0000000000048965888601467475 * (t51 - t52);
+    let t61 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w0, c_left_left_w0);
+    let t62 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w0, -s_left_left_w0);
+    let t63 = mul_add(t52, s_left_left_w0, mul_add(t51, t61, t50 * t59));
+    let t64 = mul_add(t52, c_left_left_w0, mul_add(t51, t62, t50 * t60));
+    let t65 = mul_add(0.0000000000048965888601467475, -(t51 - t52), t50);
     let t66 = left_left_w0_dot * t65;
     let t67 = t55 + t56;
     let t68 = p.left_left_e1_mass + p.left_left_w0_mass;
     let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
-    let t69 = 0.0000000000048965888601467475 * c_left_left_w1 + s_left_left_w1;
-    let t70 = c_left_left_w1 - 0.0000000000048965888601467475 * s_left_left_w1;
+    let t69 = mul_add(0.0000000000048965888601467475, c_left_left_w1, s_left_left_w1);
+    let t70 = mul_add(0.0000000000048965888601467475, -s_left_left_w1, c_left_left_w1);
     let t71 = -t69;
-    let t72 = t63 * t69 + t65 * t70 + 0.0000000000048965888601467475 * t64 * s_left_left_w1;
-    let t73 = t63 * t70 + t65 * t71 + 0.0000000000048965888601467475 * t64 * c_left_left_w1;
-    let t74 = -0.0000000000048965888601467475 * t63 + t64
-        + 0.000000000000000000000023976582465313225 * t65;
+    let t72 = mul_add(
+        0.0000000000048965888601467475 * t64,
+        s_left_left_w1,
+        mul_add(t65, t70, t63 * t69),
+    );
+    let t73 = mul_add(
+        0.0000000000048965888601467475 * t64,
+        c_left_left_w1,
+        mul_add(t65, t71, t63 * t70),
+    );
+    let t74 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t65,
+        mul_add(-0.0000000000048965888601467475, t63, t64),
+    );
     let t75 = left_left_w1_dot * t74;
-    let t76 = t63 * p.left_left_w1_origin_x + t65 * p.left_left_w1_origin_z;
+    let t76 = mul_add(t65, p.left_left_w1_origin_z, t63 * p.left_left_w1_origin_x);
     let t77 = t67 + t76;
     let t78 = t72 * p.left_left_w2_origin_x;
     let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
@@ -3603,30 +4827,36 @@ pub fn center_of_mass(
     let t80 = 0.0000000000048965888601467475 * s_left_left_w2;
     let t81 = t79 - t80;
     let t82 = -t79 - t80;
-    let t83 = c_left_left_w2 + 0.000000000000000000000023976582465313225 * s_left_left_w2;
-    let t84 = 0.000000000000000000000023976582465313225 * c_left_left_w2 - s_left_left_w2;
-    let t85 = t72 - 0.0000000000048965888601467475 * (t73 - t74);
+    let t83 = mul_add(0.000000000000000000000023976582465313225, s_left_left_w2, c_left_left_w2);
+    let t84 = mul_add(0.000000000000000000000023976582465313225, c_left_left_w2, -s_left_left_w2);
+    let t85 = mul_add(0.0000000000048965888601467475, -(t73 - t74), t72);
     let t86 = left_left_w2_dot * t85;
     let t87 = t77 + t78;
     let t88 = p.left_left_w1_mass + p.left_left_w2_mass;
     let t89 = -t13 - t14;
     let t90 = t17 - t16;
-    let t91 = s_roll * p.right_mount_y + p.right_mount_z * t7 - p.right_mount_x * t8;
+    let t91 = mul_add(p.right_mount_x, -t8, mul_add(p.right_mount_z, t7, s_roll * p.right_mount_y));
     let t92 = t10 * right_right_s0_dot;
     let t93 = t12 * right_right_s0_dot;
     let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
-    let t94 = t89 * c_right_right_s0 + t90 * s_right_right_s0;
-    let t95 = t90 * c_right_right_s0 - t89 * s_right_right_s0;
-    let t96 = t89 * p.right_right_s0_origin_x + p.right_right_s0_origin_z * t7;
+    let t94 = mul_add(t90, s_right_right_s0, t89 * c_right_right_s0);
+    let t95 = mul_add(t89, -s_right_right_s0, t90 * c_right_right_s0);
+    let t96 = mul_add(p.right_right_s0_origin_z, t7, t89 * p.right_right_s0_origin_x);
     let t97 = (z + t91) + t96;
     let (s_right_right_s1, c_right_right_s1) = sincos(right_right_s1);
-    let t98 = t94 * c_right_right_s1 + 0.0000000000048965888601467475 * t95 * s_right_right_s1
-        - s_right_right_s1 * t7;
-    let t99 = -t94 * s_right_right_s1 + 0.0000000000048965888601467475 * t95 * c_right_right_s1
-        - c_right_right_s1 * t7;
+    let t98 = mul_add(
+        s_right_right_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t95, s_right_right_s1, t94 * c_right_right_s1),
+    );
+    let t99 = mul_add(
+        c_right_right_s1,
+        -t7,
+        mul_add(0.0000000000048965888601467475 * t95, c_right_right_s1, -t94 * s_right_right_s1),
+    );
     let t100 = t29 + t95;
     let t101 = right_right_s1_dot * t100;
-    let t102 = t94 * p.right_right_s1_origin_x + p.right_right_s1_origin_z * t7;
+    let t102 = mul_add(p.right_right_s1_origin_z, t7, t94 * p.right_right_s1_origin_x);
     let t103 = t97 + t102;
     let t104 = t98 * p.right_right_e0_origin_x;
     let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
@@ -3634,24 +4864,43 @@ pub fn center_of_mass(
     let t106 = 0.0000000000048965888601467475 * s_right_right_e0;
     let t107 = t105 - t106;
     let t108 = -t105 - t106;
-    let t109 = c_right_right_e0 + 0.000000000000000000000023976582465313225 * s_right_right_e0;
-    let t110 = 0.000000000000000000000023976582465313225 * c_right_right_e0 - s_right_right_e0;
-    let t111 = t98 * t107 + t99 * t109 + t100 * s_right_right_e0;
-    let t112 = t98 * t108 + t99 * t110 + t100 * c_right_right_e0;
-    let t113 = t98 - 0.0000000000048965888601467475 * (t99 - t100);
+    let t109 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_e0,
+        c_right_right_e0,
+    );
+    let t110 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_e0,
+        -s_right_right_e0,
+    );
+    let t111 = mul_add(t100, s_right_right_e0, mul_add(t99, t109, t98 * t107));
+    let t112 = mul_add(t100, c_right_right_e0, mul_add(t99, t110, t98 * t108));
+    let t113 = mul_add(0.0000000000048965888601467475, -(t99 - t100), t98);
     let t114 = right_right_e0_dot * t113;
     let t115 = t103 + t104;
     let t116 = p.right_right_s1_mass + p.right_right_e0_mass;
     let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
-    let t117 = 0.0000000000048965888601467475 * c_right_right_e1 + s_right_right_e1;
-    let t118 = c_right_right_e1 - 0.0000000000048965888601467475 * s_right_right_e1;
+    let t117 = mul_add(0.0000000000048965888601467475, c_right_right_e1, s_right_right_e1);
+    let t118 = mul_add(0.0000000000048965888601467475, -s_right_right_e1, c_right_right_e1);
     let t119 = -t117;
-    let t120 = t111 * t117 + t113 * t118 + 0.0000000000048965888601467475 * t112 * s_right_right_e1;
-    let t121 = t111 * t118 + t113 * t119 + 0.0000000000048965888601467475 * t112 * c_right_right_e1;
-    let t122 = -0.0000000000048965888601467475 * t111 + t112
-        + 0.000000000000000000000023976582465313225 * t113;
+    let t120 = mul_add(
+        0.0000000000048965888601467475 * t112,
+        s_right_right_e1,
+        mul_add(t113, t118, t111 * t117),
+    );
+    let t121 = mul_add(
+        0.0000000000048965888601467475 * t112,
+        c_right_right_e1,
+        mul_add(t113, t119, t111 * t118),
+    );
+    let t122 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t113,
+        mul_add(-0.0000000000048965888601467475, t111, t112),
+    );
     let t123 = right_right_e1_dot * t122;
-    let t124 = t111 * p.right_right_e1_origin_x + t113 * p.right_right_e1_origin_z;
+    let t124 = mul_add(t113, p.right_right_e1_origin_z, t111 * p.right_right_e1_origin_x);
     let t125 = t115 + t124;
     let t126 = t120 * p.right_right_w0_origin_x;
     let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
@@ -3659,24 +4908,43 @@ pub fn center_of_mass(
     let t128 = 0.0000000000048965888601467475 * s_right_right_w0;
     let t129 = t127 - t128;
     let t130 = -t127 - t128;
-    let t131 = c_right_right_w0 + 0.000000000000000000000023976582465313225 * s_right_right_w0;
-    let t132 = 0.000000000000000000000023976582465313225 * c_right_right_w0 - s_right_right_w0;
-    let t133 = t120 * t129 + t121 * t131 + t122 * s_right_right_w0;
-    let t134 = t120 * t130 + t121 * t132 + t122 * c_right_right_w0;
-    let t135 = t120 - 0.0000000000048965888601467475 * (t121 - t122);
+    let t131 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w0,
+        c_right_right_w0,
+    );
+    let t132 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w0,
+        -s_right_right_w0,
+    );
+    let t133 = mul_add(t122, s_right_right_w0, mul_add(t121, t131, t120 * t129));
+    let t134 = mul_add(t122, c_right_right_w0, mul_add(t121, t132, t120 * t130));
+    let t135 = mul_add(0.0000000000048965888601467475, -(t121 - t122), t120);
     let t136 = right_right_w0_dot * t135;
     let t137 = t125 + t126;
     let t138 = p.right_right_e1_mass + p.right_right_w0_mass;
     let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
-    let t139 = 0.0000000000048965888601467475 * c_right_right_w1 + s_right_right_w1;
-    let t140 = c_right_right_w1 - 0.0000000000048965888601467475 * s_right_right_w1;
+    let t139 = mul_add(0.0000000000048965888601467475, c_right_right_w1, s_right_right_w1);
+    let t140 = mul_add(0.0000000000048965888601467475, -s_right_right_w1, c_right_right_w1);
     let t141 = -t139;
-    let t142 = t133 * t139 + t135 * t140 + 0.0000000000048965888601467475 * t134 * s_right_right_w1;
-    let t143 = t133 * t140 + t135 * t141 + 0.0000000000048965888601467475 * t134 * c_right_right_w1;
-    let t144 = -0.0000000000048965888601467475 * t133 + t134
-        + 0.000000000000000000000023976582465313225 * t135;
+    let t142 = mul_add(
+        0.0000000000048965888601467475 * t134,
+        s_right_right_w1,
+        mul_add(t135, t140, t133 * t139),
+    );
+    let t143 = mul_add(
+        0.0000000000048965888601467475 * t134,
+        c_right_right_w1,
+        mul_add(t135, t141, t133 * t140),
+    );
+    let t144 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t135,
+        mul_add(-0.0000000000048965888601467475, t133, t134),
+    );
     let t145 = right_right_w1_dot * t144;
-    let t146 = t133 * p.right_right_w1_origin_x + t135 * p.right_right_w1_origin_z;
+    let t146 = mul_add(t135, p.right_right_w1_origin_z, t133 * p.right_right_w1_origin_x);
     let t147 = t137 + t146;
     let t148 = t142 * p.right_right_w2_origin_x;
     let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
@@ -3684,18 +4952,26 @@ pub fn center_of_mass(
     let t150 = 0.0000000000048965888601467475 * s_right_right_w2;
     let t151 = t149 - t150;
     let t152 = -t149 - t150;
-    let t153 = c_right_right_w2 + 0.000000000000000000000023976582465313225 * s_right_right_w2;
-    let t154 = 0.000000000000000000000023976582465313225 * c_right_right_w2 - s_right_right_w2;
-    let t155 = t142 * t152 + t143 * t154 + t144 * c_right_right_w2;
-    let t156 = t142 - 0.0000000000048965888601467475 * (t143 - t144);
+    let t153 = mul_add(
+        0.000000000000000000000023976582465313225,
+        s_right_right_w2,
+        c_right_right_w2,
+    );
+    let t154 = mul_add(
+        0.000000000000000000000023976582465313225,
+        c_right_right_w2,
+        -s_right_right_w2,
+    );
+    let t155 = mul_add(t144, c_right_right_w2, mul_add(t143, t154, t142 * t152));
+    let t156 = mul_add(0.0000000000048965888601467475, -(t143 - t144), t142);
     let t157 = right_right_w2_dot * t156;
     let t158 = t147 + t148;
     let t159 = t155 * right_r_gripper_l_finger_joint_dot;
     let t160 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
-    let t161 = t155 * t160 + t156 * p.right_r_gripper_l_finger_joint_origin_z;
+    let t161 = mul_add(t156, p.right_r_gripper_l_finger_joint_origin_z, t155 * t160);
     let t162 = p.right_right_w2_mass + p.right_r_gripper_l_finger_joint_mass;
     let t163 = -right_r_gripper_l_finger_joint + p.right_r_gripper_r_finger_joint_origin_y;
-    let t164 = t155 * t163 + t156 * p.right_r_gripper_r_finger_joint_origin_z;
+    let t164 = mul_add(t156, p.right_r_gripper_r_finger_joint_origin_z, t155 * t163);
     let t165 = p.right_right_w1_mass + p.right_r_gripper_r_finger_joint_mass;
     let t166 = 0.7071080798594735 * t9;
     let t167 = 0.7071054825112363 * t3;
@@ -3703,72 +4979,128 @@ pub fn center_of_mass(
     let t169 = 0.7071054825112363 * t9;
     let t170 = 0.7071080798594735 * t3;
     let t171 = t170 + t169;
-    let t172 = c_right_right_s0 * t168 - s_right_right_s0 * t171;
+    let t172 = mul_add(s_right_right_s0, -t171, c_right_right_s0 * t168);
     let t173 = 0.0000000000048965888601467475 * t10;
     let t174 = t173 + t172;
     let t175 = right_right_s1_dot * t174;
-    let t176 = c_right_right_s0 * t171 + s_right_right_s0 * t168;
-    let t177 = c_right_right_s1 * t176 + 0.0000000000048965888601467475 * s_right_right_s1 * t172
-        - t10 * s_right_right_s1;
+    let t176 = mul_add(s_right_right_s0, t168, c_right_right_s0 * t171);
+    let t177 = mul_add(
+        t10,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t172, c_right_right_s1 * t176),
+    );
     let t178 = p.right_right_e0_origin_x * t177;
-    let t179 = -s_right_right_s1 * t176 + 0.0000000000048965888601467475 * c_right_right_s1 * t172
-        - t10 * c_right_right_s1;
-    let t180 = t177 + 0.0000000000048965888601467475 * (t174 - t179);
+    let t179 = mul_add(
+        t10,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t172, -s_right_right_s1 * t176),
+    );
+    let t180 = mul_add(0.0000000000048965888601467475, t174 - t179, t177);
     let t181 = right_right_e0_dot * t180;
-    let t182 = t107 * t177 + t109 * t179 + s_right_right_e0 * t174;
-    let t183 = t108 * t177 + t110 * t179 + c_right_right_e0 * t174;
-    let t184 = 0.000000000000000000000023976582465313225 * t180
-        - 0.0000000000048965888601467475 * t182 + t183;
+    let t182 = mul_add(s_right_right_e0, t174, mul_add(t109, t179, t107 * t177));
+    let t183 = mul_add(c_right_right_e0, t174, mul_add(t110, t179, t108 * t177));
+    let t184 = mul_add(
+        0.0000000000048965888601467475,
+        -t182,
+        mul_add(0.000000000000000000000023976582465313225, t180, t183),
+    );
     let t185 = right_right_e1_dot * t184;
-    let t186 = t117 * t182 + t118 * t180 + 0.0000000000048965888601467475 * s_right_right_e1 * t183;
+    let t186 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t183,
+        mul_add(t118, t180, t117 * t182),
+    );
     let t187 = p.right_right_w0_origin_x * t186;
-    let t188 = t118 * t182 + t119 * t180 + 0.0000000000048965888601467475 * c_right_right_e1 * t183;
-    let t189 = t186 + 0.0000000000048965888601467475 * (t184 - t188);
+    let t188 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t183,
+        mul_add(t119, t180, t118 * t182),
+    );
+    let t189 = mul_add(0.0000000000048965888601467475, t184 - t188, t186);
     let t190 = right_right_w0_dot * t189;
-    let t191 = t129 * t186 + t131 * t188 + s_right_right_w0 * t184;
-    let t192 = t130 * t186 + t132 * t188 + c_right_right_w0 * t184;
-    let t193 = 0.000000000000000000000023976582465313225 * t189
-        - 0.0000000000048965888601467475 * t191 + t192;
+    let t191 = mul_add(s_right_right_w0, t184, mul_add(t131, t188, t129 * t186));
+    let t192 = mul_add(c_right_right_w0, t184, mul_add(t132, t188, t130 * t186));
+    let t193 = mul_add(
+        0.0000000000048965888601467475,
+        -t191,
+        mul_add(0.000000000000000000000023976582465313225, t189, t192),
+    );
     let t194 = right_right_w1_dot * t193;
-    let t195 = t139 * t191 + t140 * t189 + 0.0000000000048965888601467475 * s_right_right_w1 * t192;
+    let t195 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t192,
+        mul_add(t140, t189, t139 * t191),
+    );
     let t196 = p.right_right_w2_origin_x * t195;
-    let t197 = t140 * t191 + t141 * t189 + 0.0000000000048965888601467475 * c_right_right_w1 * t192;
-    let t198 = t195 + 0.0000000000048965888601467475 * (t193 - t197);
+    let t197 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t192,
+        mul_add(t141, t189, t140 * t191),
+    );
+    let t198 = mul_add(0.0000000000048965888601467475, t193 - t197, t195);
     let t199 = right_right_w2_dot * t198;
-    let t200 = t152 * t195 + t154 * t197 + c_right_right_w2 * t193;
+    let t200 = mul_add(c_right_right_w2, t193, mul_add(t154, t197, t152 * t195));
     let t201 = right_r_gripper_l_finger_joint_dot * t200;
     let t202 = -t167 - t166;
     let t203 = -t170 + t169;
-    let t204 = c_left_left_s0 * t202 - s_left_left_s0 * t203;
+    let t204 = mul_add(s_left_left_s0, -t203, c_left_left_s0 * t202);
     let t205 = t173 + t204;
     let t206 = left_left_s1_dot * t205;
-    let t207 = c_left_left_s0 * t203 + s_left_left_s0 * t202;
-    let t208 = c_left_left_s1 * t207 + 0.0000000000048965888601467475 * s_left_left_s1 * t204
-        - t10 * s_left_left_s1;
+    let t207 = mul_add(s_left_left_s0, t202, c_left_left_s0 * t203);
+    let t208 = mul_add(
+        t10,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t204, c_left_left_s1 * t207),
+    );
     let t209 = p.left_left_e0_origin_x * t208;
-    let t210 = -s_left_left_s1 * t207 + 0.0000000000048965888601467475 * c_left_left_s1 * t204
-        - t10 * c_left_left_s1;
-    let t211 = t208 + 0.0000000000048965888601467475 * (t205 - t210);
+    let t210 = mul_add(
+        t10,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t204, -s_left_left_s1 * t207),
+    );
+    let t211 = mul_add(0.0000000000048965888601467475, t205 - t210, t208);
     let t212 = left_left_e0_dot * t211;
-    let t213 = t37 * t208 + t39 * t210 + s_left_left_e0 * t205;
-    let t214 = t38 * t208 + t40 * t210 + c_left_left_e0 * t205;
-    let t215 = 0.000000000000000000000023976582465313225 * t211
-        - 0.0000000000048965888601467475 * t213 + t214;
+    let t213 = mul_add(s_left_left_e0, t205, mul_add(t39, t210, t37 * t208));
+    let t214 = mul_add(c_left_left_e0, t205, mul_add(t40, t210, t38 * t208));
+    let t215 = mul_add(
+        0.0000000000048965888601467475,
+        -t213,
+        mul_add(0.000000000000000000000023976582465313225, t211, t214),
+    );
     let t216 = left_left_e1_dot * t215;
-    let t217 = t47 * t213 + t48 * t211 + 0.0000000000048965888601467475 * s_left_left_e1 * t214;
+    let t217 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t214,
+        mul_add(t48, t211, t47 * t213),
+    );
     let t218 = p.left_left_w0_origin_x * t217;
-    let t219 = t48 * t213 + t49 * t211 + 0.0000000000048965888601467475 * c_left_left_e1 * t214;
-    let t220 = t217 + 0.0000000000048965888601467475 * (t215 - t219);
+    let t219 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t214,
+        mul_add(t49, t211, t48 * t213),
+    );
+    let t220 = mul_add(0.0000000000048965888601467475, t215 - t219, t217);
     let t221 = left_left_w0_dot * t220;
-    let t222 = t59 * t217 + t61 * t219 + s_left_left_w0 * t215;
-    let t223 = t60 * t217 + t62 * t219 + c_left_left_w0 * t215;
-    let t224 = 0.000000000000000000000023976582465313225 * t220
-        - 0.0000000000048965888601467475 * t222 + t223;
+    let t222 = mul_add(s_left_left_w0, t215, mul_add(t61, t219, t59 * t217));
+    let t223 = mul_add(c_left_left_w0, t215, mul_add(t62, t219, t60 * t217));
+    let t224 = mul_add(
+        0.0000000000048965888601467475,
+        -t222,
+        mul_add(0.000000000000000000000023976582465313225, t220, t223),
+    );
     let t225 = left_left_w1_dot * t224;
-    let t226 = t69 * t222 + t70 * t220 + 0.0000000000048965888601467475 * s_left_left_w1 * t223;
+    let t226 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t223,
+        mul_add(t70, t220, t69 * t222),
+    );
     let t227 = p.left_left_w2_origin_x * t226;
-    let t228 = t70 * t222 + t71 * t220 + 0.0000000000048965888601467475 * c_left_left_w1 * t223;
-    let t229 = t226 + 0.0000000000048965888601467475 * (t224 - t228);
+    let t228 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t223,
+        mul_add(t71, t220, t70 * t222),
+    );
+    let t229 = mul_add(0.0000000000048965888601467475, t224 - t228, t226);
     let t230 = left_left_w2_dot * t229;
     let t231 = 0.7071080798594735 * t11;
     let t232 = 0.7071054825112363 * t2;
@@ -3776,762 +5108,1125 @@ pub fn center_of_mass(
     let t234 = 0.7071054825112363 * t11;
     let t235 = 0.7071080798594735 * t2;
     let t236 = -t235 + t234;
-    let t237 = c_right_right_s0 * t233 - s_right_right_s0 * t236;
+    let t237 = mul_add(s_right_right_s0, -t236, c_right_right_s0 * t233);
     let t238 = 0.0000000000048965888601467475 * t12;
     let t239 = t238 + t237;
     let t240 = right_right_s1_dot * t239;
-    let t241 = c_right_right_s0 * t236 + s_right_right_s0 * t233;
-    let t242 = c_right_right_s1 * t241 + 0.0000000000048965888601467475 * s_right_right_s1 * t237
-        - t12 * s_right_right_s1;
+    let t241 = mul_add(s_right_right_s0, t233, c_right_right_s0 * t236);
+    let t242 = mul_add(
+        t12,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t237, c_right_right_s1 * t241),
+    );
     let t243 = p.right_right_e0_origin_x * t242;
-    let t244 = -s_right_right_s1 * t241 + 0.0000000000048965888601467475 * c_right_right_s1 * t237
-        - t12 * c_right_right_s1;
-    let t245 = t242 + 0.0000000000048965888601467475 * (t239 - t244);
+    let t244 = mul_add(
+        t12,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t237, -s_right_right_s1 * t241),
+    );
+    let t245 = mul_add(0.0000000000048965888601467475, t239 - t244, t242);
     let t246 = right_right_e0_dot * t245;
-    let t247 = t107 * t242 + t109 * t244 + s_right_right_e0 * t239;
-    let t248 = t108 * t242 + t110 * t244 + c_right_right_e0 * t239;
-    let t249 = 0.000000000000000000000023976582465313225 * t245
-        - 0.0000000000048965888601467475 * t247 + t248;
+    let t247 = mul_add(s_right_right_e0, t239, mul_add(t109, t244, t107 * t242));
+    let t248 = mul_add(c_right_right_e0, t239, mul_add(t110, t244, t108 * t242));
+    let t249 = mul_add(
+        0.0000000000048965888601467475,
+        -t247,
+        mul_add(0.000000000000000000000023976582465313225, t245, t248),
+    );
     let t250 = right_right_e1_dot * t249;
-    let t251 = t117 * t247 + t118 * t245 + 0.0000000000048965888601467475 * s_right_right_e1 * t248;
+    let t251 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t248,
+        mul_add(t118, t245, t117 * t247),
+    );
     let t252 = p.right_right_w0_origin_x * t251;
-    let t253 = t118 * t247 + t119 * t245 + 0.0000000000048965888601467475 * c_right_right_e1 * t248;
-    let t254 = t251 + 0.0000000000048965888601467475 * (t249 - t253);
+    let t253 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t248,
+        mul_add(t119, t245, t118 * t247),
+    );
+    let t254 = mul_add(0.0000000000048965888601467475, t249 - t253, t251);
     let t255 = right_right_w0_dot * t254;
-    let t256 = t129 * t251 + t131 * t253 + s_right_right_w0 * t249;
-    let t257 = t130 * t251 + t132 * t253 + c_right_right_w0 * t249;
-    let t258 = 0.000000000000000000000023976582465313225 * t254
-        - 0.0000000000048965888601467475 * t256 + t257;
+    let t256 = mul_add(s_right_right_w0, t249, mul_add(t131, t253, t129 * t251));
+    let t257 = mul_add(c_right_right_w0, t249, mul_add(t132, t253, t130 * t251));
+    let t258 = mul_add(
+        0.0000000000048965888601467475,
+        -t256,
+        mul_add(0.000000000000000000000023976582465313225, t254, t257),
+    );
     let t259 = right_right_w1_dot * t258;
-    let t260 = t139 * t256 + t140 * t254 + 0.0000000000048965888601467475 * s_right_right_w1 * t257;
+    let t260 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t257,
+        mul_add(t140, t254, t139 * t256),
+    );
     let t261 = p.right_right_w2_origin_x * t260;
-    let t262 = t140 * t256 + t141 * t254 + 0.0000000000048965888601467475 * c_right_right_w1 * t257;
-    let t263 = t260 + 0.0000000000048965888601467475 * (t258 - t262);
+    let t262 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t257,
+        mul_add(t141, t254, t140 * t256),
+    );
+    let t263 = mul_add(0.0000000000048965888601467475, t258 - t262, t260);
     let t264 = right_right_w2_dot * t263;
-    let t265 = t152 * t260 + t154 * t262 + c_right_right_w2 * t258;
+    let t265 = mul_add(c_right_right_w2, t258, mul_add(t154, t262, t152 * t260));
     let t266 = right_r_gripper_l_finger_joint_dot * t265;
     let t267 = t232 - t231;
     let t268 = t235 + t234;
-    let t269 = c_left_left_s0 * t267 - s_left_left_s0 * t268;
+    let t269 = mul_add(s_left_left_s0, -t268, c_left_left_s0 * t267);
     let t270 = t238 + t269;
     let t271 = left_left_s1_dot * t270;
-    let t272 = c_left_left_s0 * t268 + s_left_left_s0 * t267;
-    let t273 = c_left_left_s1 * t272 + 0.0000000000048965888601467475 * s_left_left_s1 * t269
-        - t12 * s_left_left_s1;
+    let t272 = mul_add(s_left_left_s0, t267, c_left_left_s0 * t268);
+    let t273 = mul_add(
+        t12,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t269, c_left_left_s1 * t272),
+    );
     let t274 = p.left_left_e0_origin_x * t273;
-    let t275 = -s_left_left_s1 * t272 + 0.0000000000048965888601467475 * c_left_left_s1 * t269
-        - t12 * c_left_left_s1;
-    let t276 = t273 + 0.0000000000048965888601467475 * (t270 - t275);
+    let t275 = mul_add(
+        t12,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t269, -s_left_left_s1 * t272),
+    );
+    let t276 = mul_add(0.0000000000048965888601467475, t270 - t275, t273);
     let t277 = left_left_e0_dot * t276;
-    let t278 = t37 * t273 + t39 * t275 + s_left_left_e0 * t270;
-    let t279 = t38 * t273 + t40 * t275 + c_left_left_e0 * t270;
-    let t280 = 0.000000000000000000000023976582465313225 * t276
-        - 0.0000000000048965888601467475 * t278 + t279;
+    let t278 = mul_add(s_left_left_e0, t270, mul_add(t39, t275, t37 * t273));
+    let t279 = mul_add(c_left_left_e0, t270, mul_add(t40, t275, t38 * t273));
+    let t280 = mul_add(
+        0.0000000000048965888601467475,
+        -t278,
+        mul_add(0.000000000000000000000023976582465313225, t276, t279),
+    );
     let t281 = left_left_e1_dot * t280;
-    let t282 = t47 * t278 + t48 * t276 + 0.0000000000048965888601467475 * s_left_left_e1 * t279;
+    let t282 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t279,
+        mul_add(t48, t276, t47 * t278),
+    );
     let t283 = p.left_left_w0_origin_x * t282;
-    let t284 = t48 * t278 + t49 * t276 + 0.0000000000048965888601467475 * c_left_left_e1 * t279;
-    let t285 = t282 + 0.0000000000048965888601467475 * (t280 - t284);
+    let t284 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t279,
+        mul_add(t49, t276, t48 * t278),
+    );
+    let t285 = mul_add(0.0000000000048965888601467475, t280 - t284, t282);
     let t286 = left_left_w0_dot * t285;
-    let t287 = t59 * t282 + t61 * t284 + s_left_left_w0 * t280;
-    let t288 = t60 * t282 + t62 * t284 + c_left_left_w0 * t280;
-    let t289 = 0.000000000000000000000023976582465313225 * t285
-        - 0.0000000000048965888601467475 * t287 + t288;
+    let t287 = mul_add(s_left_left_w0, t280, mul_add(t61, t284, t59 * t282));
+    let t288 = mul_add(c_left_left_w0, t280, mul_add(t62, t284, t60 * t282));
+    let t289 = mul_add(
+        0.0000000000048965888601467475,
+        -t287,
+        mul_add(0.000000000000000000000023976582465313225, t285, t288),
+    );
     let t290 = left_left_w1_dot * t289;
-    let t291 = t69 * t287 + t70 * t285 + 0.0000000000048965888601467475 * s_left_left_w1 * t288;
+    let t291 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t288,
+        mul_add(t70, t285, t69 * t287),
+    );
     let t292 = p.left_left_w2_origin_x * t291;
-    let t293 = t70 * t287 + t71 * t285 + 0.0000000000048965888601467475 * c_left_left_w1 * t288;
-    let t294 = t291 + 0.0000000000048965888601467475 * (t289 - t293);
+    let t293 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t288,
+        mul_add(t71, t285, t70 * t287),
+    );
+    let t294 = mul_add(0.0000000000048965888601467475, t289 - t293, t291);
     let t295 = left_left_w2_dot * t294;
     let t296 = t88;
-    let t297 = t9 * p.left_mount_x + t10 * p.left_mount_z - p.left_mount_y * t3;
-    let t298 = t11 * p.left_mount_x + p.left_mount_y * t2 + t12 * p.left_mount_z;
+    let t297 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
+    let t298 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
     let t299 = x + t297;
     let t300 = y + t298;
-    let t301 = p.left_left_s0_origin_x * t203 + t10 * p.left_left_s0_origin_z;
-    let t302 = p.left_left_s0_origin_x * t268 + t12 * p.left_left_s0_origin_z;
+    let t301 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t203);
+    let t302 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t268);
     let t303 = t299 + t301;
     let t304 = t300 + t302;
-    let t305 = p.left_left_s1_origin_x * t207 + t10 * p.left_left_s1_origin_z;
-    let t306 = p.left_left_s1_origin_x * t272 + t12 * p.left_left_s1_origin_z;
+    let t305 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t207);
+    let t306 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t272);
     let t307 = t303 + t305;
     let t308 = t304 + t306;
     let t309 = t307 + t209;
     let t310 = t308 + t274;
-    let t311 = p.left_left_e1_origin_x * t213 + p.left_left_e1_origin_z * t211;
-    let t312 = p.left_left_e1_origin_x * t278 + p.left_left_e1_origin_z * t276;
+    let t311 = mul_add(p.left_left_e1_origin_z, t211, p.left_left_e1_origin_x * t213);
+    let t312 = mul_add(p.left_left_e1_origin_z, t276, p.left_left_e1_origin_x * t278);
     let t313 = t309 + t311;
     let t314 = t310 + t312;
     let t315 = t313 + t218;
     let t316 = t314 + t283;
-    let t317 = p.left_left_w1_origin_x * t222 + p.left_left_w1_origin_z * t220;
-    let t318 = p.left_left_w1_origin_x * t287 + p.left_left_w1_origin_z * t285;
+    let t317 = mul_add(p.left_left_w1_origin_z, t220, p.left_left_w1_origin_x * t222);
+    let t318 = mul_add(p.left_left_w1_origin_z, t285, p.left_left_w1_origin_x * t287);
     let t319 = t315 + t317;
     let t320 = t316 + t318;
     let t321 = t319 + t227;
     let t322 = t320 + t292;
-    let t323 = t9 * p.right_mount_x + t10 * p.right_mount_z - p.right_mount_y * t3;
-    let t324 = t11 * p.right_mount_x + p.right_mount_y * t2 + t12 * p.right_mount_z;
-    let t325 = p.right_right_s0_origin_x * t171 + t10 * p.right_right_s0_origin_z;
-    let t326 = p.right_right_s0_origin_x * t236 + t12 * p.right_right_s0_origin_z;
+    let t323 = mul_add(p.right_mount_y, -t3, mul_add(t10, p.right_mount_z, t9 * p.right_mount_x));
+    let t324 = mul_add(t12, p.right_mount_z, mul_add(p.right_mount_y, t2, t11 * p.right_mount_x));
+    let t325 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t171);
+    let t326 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t236);
     let t327 = (x + t323) + t325;
     let t328 = (y + t324) + t326;
-    let t329 = p.right_right_s1_origin_x * t176 + t10 * p.right_right_s1_origin_z;
-    let t330 = p.right_right_s1_origin_x * t241 + t12 * p.right_right_s1_origin_z;
+    let t329 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t176);
+    let t330 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t241);
     let t331 = t327 + t329;
     let t332 = t328 + t330;
     let t333 = t331 + t178;
     let t334 = t332 + t243;
-    let t335 = p.right_right_e1_origin_x * t182 + p.right_right_e1_origin_z * t180;
-    let t336 = p.right_right_e1_origin_x * t247 + p.right_right_e1_origin_z * t245;
+    let t335 = mul_add(p.right_right_e1_origin_z, t180, p.right_right_e1_origin_x * t182);
+    let t336 = mul_add(p.right_right_e1_origin_z, t245, p.right_right_e1_origin_x * t247);
     let t337 = t333 + t335;
     let t338 = t334 + t336;
     let t339 = t337 + t187;
     let t340 = t338 + t252;
-    let t341 = p.right_right_w1_origin_x * t191 + p.right_right_w1_origin_z * t189;
-    let t342 = p.right_right_w1_origin_x * t256 + p.right_right_w1_origin_z * t254;
+    let t341 = mul_add(p.right_right_w1_origin_z, t189, p.right_right_w1_origin_x * t191);
+    let t342 = mul_add(p.right_right_w1_origin_z, t254, p.right_right_w1_origin_x * t256);
     let t343 = t339 + t341;
     let t344 = t340 + t342;
     let t345 = t343 + t196;
     let t346 = t344 + t261;
-    let t347 = t160 * t200 + p.right_r_gripper_l_finger_joint_origin_z * t198;
-    let t348 = t160 * t265 + p.right_r_gripper_l_finger_joint_origin_z * t263;
-    let t349 = t163 * t200 + p.right_r_gripper_r_finger_joint_origin_z * t198;
-    let t350 = t163 * t265 + p.right_r_gripper_r_finger_joint_origin_z * t263;
+    let t347 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t198, t160 * t200);
+    let t348 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t263, t160 * t265);
+    let t349 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t198, t163 * t200);
+    let t350 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t263, t163 * t265);
     let t351 = pitch_dot * t2;
     let t352 = pitch_dot * t3;
-    let t353 = t351 * t0 + t352 * t1;
+    let t353 = mul_add(t352, t1, t351 * t0);
     let t354 = t0 - t352;
     let t355 = t1 + t351;
     let t356 = yaw_dot + t6;
-    let t357 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t351);
-    let t358 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t352);
-    let t359 = t19 * t355 - t298 * t356;
-    let t360 = t297 * t356 - t19 * t354;
-    let t361 = t298 * t354 - t297 * t355;
-    let t362 = (t19 * t358 - t298 * t353) + (t355 * t361 - t356 * t360);
-    let t363 = (t297 * t353 - t19 * t357) + (t356 * t359 - t354 * t361);
-    let t364 = (t298 * t357 - t297 * t358) + (t354 * t360 - t355 * t359);
-    let t365 = t25 * t355 - t302 * t356;
-    let t366 = t301 * t356 - t25 * t354;
-    let t367 = t302 * t354 - t301 * t355;
-    let t368 = t362 + ((t25 * t358 - t302 * t353) + (t355 * t367 - t356 * t366));
-    let t369 = t363 + ((t301 * t353 - t25 * t357) + (t356 * t365 - t354 * t367));
-    let t370 = t364 + ((t302 * t357 - t301 * t358) + (t354 * t366 - t355 * t365));
+    let t357 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t351, t1 * t6));
+    let t358 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t352, -t0 * t6));
+    let t359 = mul_add(t298, -t356, t19 * t355);
+    let t360 = mul_add(t19, -t354, t297 * t356);
+    let t361 = mul_add(t297, -t355, t298 * t354);
+    let t362 = mul_add(t298, -t353, t19 * t358) + mul_add(t356, -t360, t355 * t361);
+    let t363 = mul_add(t19, -t357, t297 * t353) + mul_add(t354, -t361, t356 * t359);
+    let t364 = mul_add(t297, -t358, t298 * t357) + mul_add(t355, -t359, t354 * t360);
+    let t365 = mul_add(t302, -t356, t25 * t355);
+    let t366 = mul_add(t25, -t354, t301 * t356);
+    let t367 = mul_add(t301, -t355, t302 * t354);
+    let t368 = t362 + (mul_add(t302, -t353, t25 * t358) + mul_add(t356, -t366, t355 * t367));
+    let t369 = t363 + (mul_add(t25, -t357, t301 * t353) + mul_add(t354, -t367, t356 * t365));
+    let t370 = t364 + (mul_add(t301, -t358, t302 * t357) + mul_add(t355, -t365, t354 * t366));
     let t371 = left_left_s0_dot * t7;
     let t372 = t354 + t21;
     let t373 = t355 + t22;
     let t374 = t356 + t371;
-    let t375 = t357 + (t355 * t371 - t356 * t22);
-    let t376 = t358 + (t356 * t21 - t354 * t371);
-    let t377 = t353 + (t354 * t22 - t355 * t21);
-    let t378 = t32 * t373 - t306 * t374;
-    let t379 = t305 * t374 - t32 * t372;
-    let t380 = t306 * t372 - t305 * t373;
-    let t381 = t368 + ((t32 * t376 - t306 * t377) + (t373 * t380 - t374 * t379));
-    let t382 = t369 + ((t305 * t377 - t32 * t375) + (t374 * t378 - t372 * t380));
-    let t383 = t370 + ((t306 * t375 - t305 * t376) + (t372 * t379 - t373 * t378));
+    let t375 = t357 + mul_add(t356, -t22, t355 * t371);
+    let t376 = t358 + mul_add(t354, -t371, t356 * t21);
+    let t377 = t353 + mul_add(t355, -t21, t354 * t22);
+    let t378 = mul_add(t306, -t374, t32 * t373);
+    let t379 = mul_add(t32, -t372, t305 * t374);
+    let t380 = mul_add(t305, -t373, t306 * t372);
+    let t381 = t368 + (mul_add(t306, -t377, t32 * t376) + mul_add(t374, -t379, t373 * t380));
+    let t382 = t369 + (mul_add(t32, -t375, t305 * t377) + mul_add(t372, -t380, t374 * t378));
+    let t383 = t370 + (mul_add(t305, -t376, t306 * t375) + mul_add(t373, -t378, t372 * t379));
     let t384 = t372 + t206;
     let t385 = t373 + t271;
     let t386 = t374 + t31;
-    let t387 = t375 + (t373 * t31 - t374 * t271);
-    let t388 = t376 + (t374 * t206 - t372 * t31);
-    let t389 = t377 + (t372 * t271 - t373 * t206);
-    let t390 = t385 * t34 - t386 * t274;
-    let t391 = t386 * t209 - t384 * t34;
-    let t392 = t384 * t274 - t385 * t209;
-    let t393 = t381 + ((t388 * t34 - t389 * t274) + (t385 * t392 - t386 * t391));
-    let t394 = t382 + ((t389 * t209 - t387 * t34) + (t386 * t390 - t384 * t392));
-    let t395 = t383 + ((t387 * t274 - t388 * t209) + (t384 * t391 - t385 * t390));
+    let t387 = t375 + mul_add(t374, -t271, t373 * t31);
+    let t388 = t376 + mul_add(t372, -t31, t374 * t206);
+    let t389 = t377 + mul_add(t373, -t206, t372 * t271);
+    let t390 = mul_add(t386, -t274, t385 * t34);
+    let t391 = mul_add(t384, -t34, t386 * t209);
+    let t392 = mul_add(t385, -t209, t384 * t274);
+    let t393 = t381 + (mul_add(t389, -t274, t388 * t34) + mul_add(t386, -t391, t385 * t392));
+    let t394 = t382 + (mul_add(t387, -t34, t389 * t209) + mul_add(t384, -t392, t386 * t390));
+    let t395 = t383 + (mul_add(t388, -t209, t387 * t274) + mul_add(t385, -t390, t384 * t391));
     let t396 = t384 + t212;
     let t397 = t385 + t277;
     let t398 = t386 + t44;
-    let t399 = t387 + (t385 * t44 - t386 * t277);
-    let t400 = t388 + (t386 * t212 - t384 * t44);
-    let t401 = t389 + (t384 * t277 - t385 * t212);
-    let t402 = t54 * t397 - t312 * t398;
-    let t403 = t311 * t398 - t54 * t396;
-    let t404 = t312 * t396 - t311 * t397;
-    let t405 = t393 + ((t54 * t400 - t312 * t401) + (t397 * t404 - t398 * t403));
-    let t406 = t394 + ((t311 * t401 - t54 * t399) + (t398 * t402 - t396 * t404));
-    let t407 = t395 + ((t312 * t399 - t311 * t400) + (t396 * t403 - t397 * t402));
+    let t399 = t387 + mul_add(t386, -t277, t385 * t44);
+    let t400 = t388 + mul_add(t384, -t44, t386 * t212);
+    let t401 = t389 + mul_add(t385, -t212, t384 * t277);
+    let t402 = mul_add(t312, -t398, t54 * t397);
+    let t403 = mul_add(t54, -t396, t311 * t398);
+    let t404 = mul_add(t311, -t397, t312 * t396);
+    let t405 = t393 + (mul_add(t312, -t401, t54 * t400) + mul_add(t398, -t403, t397 * t404));
+    let t406 = t394 + (mul_add(t54, -t399, t311 * t401) + mul_add(t396, -t404, t398 * t402));
+    let t407 = t395 + (mul_add(t311, -t400, t312 * t399) + mul_add(t397, -t402, t396 * t403));
     let t408 = t396 + t216;
     let t409 = t397 + t281;
     let t410 = t398 + t53;
-    let t411 = t399 + (t397 * t53 - t398 * t281);
-    let t412 = t400 + (t398 * t216 - t396 * t53);
-    let t413 = t401 + (t396 * t281 - t397 * t216);
-    let t414 = t409 * t56 - t410 * t283;
-    let t415 = t410 * t218 - t408 * t56;
-    let t416 = t408 * t283 - t409 * t218;
-    let t417 = t405 + ((t412 * t56 - t413 * t283) + (t409 * t416 - t410 * t415));
-    let t418 = t406 + ((t413 * t218 - t411 * t56) + (t410 * t414 - t408 * t416));
-    let t419 = t407 + ((t411 * t283 - t412 * t218) + (t408 * t415 - t409 * t414));
+    let t411 = t399 + mul_add(t398, -t281, t397 * t53);
+    let t412 = t400 + mul_add(t396, -t53, t398 * t216);
+    let t413 = t401 + mul_add(t397, -t216, t396 * t281);
+    let t414 = mul_add(t410, -t283, t409 * t56);
+    let t415 = mul_add(t408, -t56, t410 * t218);
+    let t416 = mul_add(t409, -t218, t408 * t283);
+    let t417 = t405 + (mul_add(t413, -t283, t412 * t56) + mul_add(t410, -t415, t409 * t416));
+    let t418 = t406 + (mul_add(t411, -t56, t413 * t218) + mul_add(t408, -t416, t410 * t414));
+    let t419 = t407 + (mul_add(t412, -t218, t411 * t283) + mul_add(t409, -t414, t408 * t415));
     let t420 = t408 + t221;
     let t421 = t409 + t286;
     let t422 = t410 + t66;
-    let t423 = t411 + (t409 * t66 - t410 * t286);
-    let t424 = t412 + (t410 * t221 - t408 * t66);
-    let t425 = t413 + (t408 * t286 - t409 * t221);
-    let t426 = t76 * t421 - t318 * t422;
-    let t427 = t317 * t422 - t76 * t420;
-    let t428 = t318 * t420 - t317 * t421;
-    let t429 = t417 + ((t76 * t424 - t318 * t425) + (t421 * t428 - t422 * t427));
-    let t430 = t418 + ((t317 * t425 - t76 * t423) + (t422 * t426 - t420 * t428));
-    let t431 = t419 + ((t318 * t423 - t317 * t424) + (t420 * t427 - t421 * t426));
+    let t423 = t411 + mul_add(t410, -t286, t409 * t66);
+    let t424 = t412 + mul_add(t408, -t66, t410 * t221);
+    let t425 = t413 + mul_add(t409, -t221, t408 * t286);
+    let t426 = mul_add(t318, -t422, t76 * t421);
+    let t427 = mul_add(t76, -t420, t317 * t422);
+    let t428 = mul_add(t317, -t421, t318 * t420);
+    let t429 = t417 + (mul_add(t318, -t425, t76 * t424) + mul_add(t422, -t427, t421 * t428));
+    let t430 = t418 + (mul_add(t76, -t423, t317 * t425) + mul_add(t420, -t428, t422 * t426));
+    let t431 = t419 + (mul_add(t317, -t424, t318 * t423) + mul_add(t421, -t426, t420 * t427));
     let t432 = t420 + t225;
     let t433 = t421 + t290;
     let t434 = t422 + t75;
-    let t435 = t423 + (t421 * t75 - t422 * t290);
-    let t436 = t424 + (t422 * t225 - t420 * t75);
-    let t437 = t425 + (t420 * t290 - t421 * t225);
-    let t438 = t433 * t78 - t434 * t292;
-    let t439 = t434 * t227 - t432 * t78;
-    let t440 = t432 * t292 - t433 * t227;
+    let t435 = t423 + mul_add(t422, -t290, t421 * t75);
+    let t436 = t424 + mul_add(t420, -t75, t422 * t225);
+    let t437 = t425 + mul_add(t421, -t225, t420 * t290);
+    let t438 = mul_add(t434, -t292, t433 * t78);
+    let t439 = mul_add(t432, -t78, t434 * t227);
+    let t440 = mul_add(t433, -t227, t432 * t292);
     let t441 = t432 + t230;
     let t442 = t433 + t295;
     let t443 = t434 + t86;
-    let t444 = t435 + (t433 * t86 - t434 * t295);
-    let t445 = t436 + (t434 * t230 - t432 * t86);
-    let t446 = t437 + (t432 * t295 - t433 * t230);
-    let t447 = t91 * t355 - t324 * t356;
-    let t448 = t323 * t356 - t91 * t354;
-    let t449 = t324 * t354 - t323 * t355;
-    let t450 = t96 * t355 - t326 * t356;
-    let t451 = t325 * t356 - t96 * t354;
-    let t452 = t326 * t354 - t325 * t355;
-    let t453 = ((t91 * t358 - t324 * t353) + (t355 * t449 - t356 * t448))
-        + ((t96 * t358 - t326 * t353) + (t355 * t452 - t356 * t451));
-    let t454 = ((t323 * t353 - t91 * t357) + (t356 * t447 - t354 * t449))
-        + ((t325 * t353 - t96 * t357) + (t356 * t450 - t354 * t452));
-    let t455 = ((t324 * t357 - t323 * t358) + (t354 * t448 - t355 * t447))
-        + ((t326 * t357 - t325 * t358) + (t354 * t451 - t355 * t450));
+    let t444 = t435 + mul_add(t434, -t295, t433 * t86);
+    let t445 = t436 + mul_add(t432, -t86, t434 * t230);
+    let t446 = t437 + mul_add(t433, -t230, t432 * t295);
+    let t447 = mul_add(t324, -t356, t91 * t355);
+    let t448 = mul_add(t91, -t354, t323 * t356);
+    let t449 = mul_add(t323, -t355, t324 * t354);
+    let t450 = mul_add(t326, -t356, t96 * t355);
+    let t451 = mul_add(t96, -t354, t325 * t356);
+    let t452 = mul_add(t325, -t355, t326 * t354);
+    let t453 = (mul_add(t324, -t353, t91 * t358) + mul_add(t356, -t448, t355 * t449))
+        + (mul_add(t326, -t353, t96 * t358) + mul_add(t356, -t451, t355 * t452));
+    let t454 = (mul_add(t91, -t357, t323 * t353) + mul_add(t354, -t449, t356 * t447))
+        + (mul_add(t96, -t357, t325 * t353) + mul_add(t354, -t452, t356 * t450));
+    let t455 = (mul_add(t323, -t358, t324 * t357) + mul_add(t355, -t447, t354 * t448))
+        + (mul_add(t325, -t358, t326 * t357) + mul_add(t355, -t450, t354 * t451));
     let t456 = right_right_s0_dot * t7;
     let t457 = t354 + t92;
     let t458 = t355 + t93;
     let t459 = t356 + t456;
-    let t460 = t357 + (t355 * t456 - t356 * t93);
-    let t461 = t358 + (t356 * t92 - t354 * t456);
-    let t462 = t353 + (t354 * t93 - t355 * t92);
-    let t463 = t102 * t458 - t330 * t459;
-    let t464 = t329 * t459 - t102 * t457;
-    let t465 = t330 * t457 - t329 * t458;
-    let t466 = t453 + ((t102 * t461 - t330 * t462) + (t458 * t465 - t459 * t464));
-    let t467 = t454 + ((t329 * t462 - t102 * t460) + (t459 * t463 - t457 * t465));
-    let t468 = t455 + ((t330 * t460 - t329 * t461) + (t457 * t464 - t458 * t463));
+    let t460 = t357 + mul_add(t356, -t93, t355 * t456);
+    let t461 = t358 + mul_add(t354, -t456, t356 * t92);
+    let t462 = t353 + mul_add(t355, -t92, t354 * t93);
+    let t463 = mul_add(t330, -t459, t102 * t458);
+    let t464 = mul_add(t102, -t457, t329 * t459);
+    let t465 = mul_add(t329, -t458, t330 * t457);
+    let t466 = t453 + (mul_add(t330, -t462, t102 * t461) + mul_add(t459, -t464, t458 * t465));
+    let t467 = t454 + (mul_add(t102, -t460, t329 * t462) + mul_add(t457, -t465, t459 * t463));
+    let t468 = t455 + (mul_add(t329, -t461, t330 * t460) + mul_add(t458, -t463, t457 * t464));
     let t469 = t457 + t175;
     let t470 = t458 + t240;
     let t471 = t459 + t101;
-    let t472 = t460 + (t458 * t101 - t459 * t240);
-    let t473 = t461 + (t459 * t175 - t457 * t101);
-    let t474 = t462 + (t457 * t240 - t458 * t175);
-    let t475 = t470 * t104 - t471 * t243;
-    let t476 = t471 * t178 - t469 * t104;
-    let t477 = t469 * t243 - t470 * t178;
-    let t478 = t466 + ((t473 * t104 - t474 * t243) + (t470 * t477 - t471 * t476));
-    let t479 = t467 + ((t474 * t178 - t472 * t104) + (t471 * t475 - t469 * t477));
-    let t480 = t468 + ((t472 * t243 - t473 * t178) + (t469 * t476 - t470 * t475));
+    let t472 = t460 + mul_add(t459, -t240, t458 * t101);
+    let t473 = t461 + mul_add(t457, -t101, t459 * t175);
+    let t474 = t462 + mul_add(t458, -t175, t457 * t240);
+    let t475 = mul_add(t471, -t243, t470 * t104);
+    let t476 = mul_add(t469, -t104, t471 * t178);
+    let t477 = mul_add(t470, -t178, t469 * t243);
+    let t478 = t466 + (mul_add(t474, -t243, t473 * t104) + mul_add(t471, -t476, t470 * t477));
+    let t479 = t467 + (mul_add(t472, -t104, t474 * t178) + mul_add(t469, -t477, t471 * t475));
+    let t480 = t468 + (mul_add(t473, -t178, t472 * t243) + mul_add(t470, -t475, t469 * t476));
     let t481 = t469 + t181;
     let t482 = t470 + t246;
     let t483 = t471 + t114;
-    let t484 = t472 + (t470 * t114 - t471 * t246);
-    let t485 = t473 + (t471 * t181 - t469 * t114);
-    let t486 = t474 + (t469 * t246 - t470 * t181);
-    let t487 = t124 * t482 - t336 * t483;
-    let t488 = t335 * t483 - t124 * t481;
-    let t489 = t336 * t481 - t335 * t482;
-    let t490 = t478 + ((t124 * t485 - t336 * t486) + (t482 * t489 - t483 * t488));
-    let t491 = t479 + ((t335 * t486 - t124 * t484) + (t483 * t487 - t481 * t489));
-    let t492 = t480 + ((t336 * t484 - t335 * t485) + (t481 * t488 - t482 * t487));
+    let t484 = t472 + mul_add(t471, -t246, t470 * t114);
+    let t485 = t473 + mul_add(t469, -t114, t471 * t181);
+    let t486 = t474 + mul_add(t470, -t181, t469 * t246);
+    let t487 = mul_add(t336, -t483, t124 * t482);
+    let t488 = mul_add(t124, -t481, t335 * t483);
+    let t489 = mul_add(t335, -t482, t336 * t481);
+    let t490 = t478 + (mul_add(t336, -t486, t124 * t485) + mul_add(t483, -t488, t482 * t489));
+    let t491 = t479 + (mul_add(t124, -t484, t335 * t486) + mul_add(t481, -t489, t483 * t487));
+    let t492 = t480 + (mul_add(t335, -t485, t336 * t484) + mul_add(t482, -t487, t481 * t488));
     let t493 = t481 + t185;
     let t494 = t482 + t250;
     let t495 = t483 + t123;
-    let t496 = t484 + (t482 * t123 - t483 * t250);
-    let t497 = t485 + (t483 * t185 - t481 * t123);
-    let t498 = t486 + (t481 * t250 - t482 * t185);
-    let t499 = t494 * t126 - t495 * t252;
-    let t500 = t495 * t187 - t493 * t126;
-    let t501 = t493 * t252 - t494 * t187;
-    let t502 = t490 + ((t497 * t126 - t498 * t252) + (t494 * t501 - t495 * t500));
-    let t503 = t491 + ((t498 * t187 - t496 * t126) + (t495 * t499 - t493 * t501));
-    let t504 = t492 + ((t496 * t252 - t497 * t187) + (t493 * t500 - t494 * t499));
+    let t496 = t484 + mul_add(t483, -t250, t482 * t123);
+    let t497 = t485 + mul_add(t481, -t123, t483 * t185);
+    let t498 = t486 + mul_add(t482, -t185, t481 * t250);
+    let t499 = mul_add(t495, -t252, t494 * t126);
+    let t500 = mul_add(t493, -t126, t495 * t187);
+    let t501 = mul_add(t494, -t187, t493 * t252);
+    let t502 = t490 + (mul_add(t498, -t252, t497 * t126) + mul_add(t495, -t500, t494 * t501));
+    let t503 = t491 + (mul_add(t496, -t126, t498 * t187) + mul_add(t493, -t501, t495 * t499));
+    let t504 = t492 + (mul_add(t497, -t187, t496 * t252) + mul_add(t494, -t499, t493 * t500));
     let t505 = t493 + t190;
     let t506 = t494 + t255;
     let t507 = t495 + t136;
-    let t508 = t496 + (t494 * t136 - t495 * t255);
-    let t509 = t497 + (t495 * t190 - t493 * t136);
-    let t510 = t498 + (t493 * t255 - t494 * t190);
-    let t511 = t146 * t506 - t342 * t507;
-    let t512 = t341 * t507 - t146 * t505;
-    let t513 = t342 * t505 - t341 * t506;
-    let t514 = t502 + ((t146 * t509 - t342 * t510) + (t506 * t513 - t507 * t512));
-    let t515 = t503 + ((t341 * t510 - t146 * t508) + (t507 * t511 - t505 * t513));
-    let t516 = t504 + ((t342 * t508 - t341 * t509) + (t505 * t512 - t506 * t511));
+    let t508 = t496 + mul_add(t495, -t255, t494 * t136);
+    let t509 = t497 + mul_add(t493, -t136, t495 * t190);
+    let t510 = t498 + mul_add(t494, -t190, t493 * t255);
+    let t511 = mul_add(t342, -t507, t146 * t506);
+    let t512 = mul_add(t146, -t505, t341 * t507);
+    let t513 = mul_add(t341, -t506, t342 * t505);
+    let t514 = t502 + (mul_add(t342, -t510, t146 * t509) + mul_add(t507, -t512, t506 * t513));
+    let t515 = t503 + (mul_add(t146, -t508, t341 * t510) + mul_add(t505, -t513, t507 * t511));
+    let t516 = t504 + (mul_add(t341, -t509, t342 * t508) + mul_add(t506, -t511, t505 * t512));
     let t517 = t505 + t194;
     let t518 = t506 + t259;
     let t519 = t507 + t145;
-    let t520 = t508 + (t506 * t145 - t507 * t259);
-    let t521 = t509 + (t507 * t194 - t505 * t145);
-    let t522 = t510 + (t505 * t259 - t506 * t194);
-    let t523 = t518 * t148 - t519 * t261;
-    let t524 = t519 * t196 - t517 * t148;
-    let t525 = t517 * t261 - t518 * t196;
-    let t526 = t514 + ((t521 * t148 - t522 * t261) + (t518 * t525 - t519 * t524));
-    let t527 = t515 + ((t522 * t196 - t520 * t148) + (t519 * t523 - t517 * t525));
-    let t528 = t516 + ((t520 * t261 - t521 * t196) + (t517 * t524 - t518 * t523));
+    let t520 = t508 + mul_add(t507, -t259, t506 * t145);
+    let t521 = t509 + mul_add(t505, -t145, t507 * t194);
+    let t522 = t510 + mul_add(t506, -t194, t505 * t259);
+    let t523 = mul_add(t519, -t261, t518 * t148);
+    let t524 = mul_add(t517, -t148, t519 * t196);
+    let t525 = mul_add(t518, -t196, t517 * t261);
+    let t526 = t514 + (mul_add(t522, -t261, t521 * t148) + mul_add(t519, -t524, t518 * t525));
+    let t527 = t515 + (mul_add(t520, -t148, t522 * t196) + mul_add(t517, -t525, t519 * t523));
+    let t528 = t516 + (mul_add(t521, -t196, t520 * t261) + mul_add(t518, -t523, t517 * t524));
     let t529 = t517 + t199;
     let t530 = t518 + t264;
     let t531 = t519 + t157;
-    let t532 = t520 + (t518 * t157 - t519 * t264);
-    let t533 = t521 + (t519 * t199 - t517 * t157);
-    let t534 = t522 + (t517 * t264 - t518 * t199);
-    let t535 = t161 * t530 - t348 * t531;
-    let t536 = t347 * t531 - t161 * t529;
-    let t537 = t348 * t529 - t347 * t530;
-    let t538 = t530 * t159 - t531 * t266;
-    let t539 = t531 * t201 - t529 * t159;
-    let t540 = t529 * t266 - t530 * t201;
-    let t541 = t164 * t530 - t350 * t531;
-    let t542 = t349 * t531 - t164 * t529;
-    let t543 = t350 * t529 - t349 * t530;
-    let t544 = p.left_left_s0_com_x * t207 + p.left_left_s0_com_y * t204
-        + t10 * p.left_left_s0_com_z;
-    let t545 = p.left_left_s0_com_x * t272 + p.left_left_s0_com_y * t269
-        + t12 * p.left_left_s0_com_z;
-    let t546 = t23 * p.left_left_s0_com_x + t24 * p.left_left_s0_com_y + p.left_left_s0_com_z * t7;
+    let t532 = t520 + mul_add(t519, -t264, t518 * t157);
+    let t533 = t521 + mul_add(t517, -t157, t519 * t199);
+    let t534 = t522 + mul_add(t518, -t199, t517 * t264);
+    let t535 = mul_add(t348, -t531, t161 * t530);
+    let t536 = mul_add(t161, -t529, t347 * t531);
+    let t537 = mul_add(t347, -t530, t348 * t529);
+    let t538 = mul_add(t531, -t266, t530 * t159);
+    let t539 = mul_add(t529, -t159, t531 * t201);
+    let t540 = mul_add(t530, -t201, t529 * t266);
+    let t541 = mul_add(t350, -t531, t164 * t530);
+    let t542 = mul_add(t164, -t529, t349 * t531);
+    let t543 = mul_add(t349, -t530, t350 * t529);
+    let t544 = mul_add(
+        t10,
+        p.left_left_s0_com_z,
+        mul_add(p.left_left_s0_com_y, t204, p.left_left_s0_com_x * t207),
+    );
+    let t545 = mul_add(
+        t12,
+        p.left_left_s0_com_z,
+        mul_add(p.left_left_s0_com_y, t269, p.left_left_s0_com_x * t272),
+    );
+    let t546 = mul_add(
+        p.left_left_s0_com_z,
+        t7,
+        mul_add(t24, p.left_left_s0_com_y, t23 * p.left_left_s0_com_x),
+    );
     let t547 = p.left_left_s0_mass * (t303 + t544);
     let t548 = p.left_left_s0_mass * (t304 + t545);
     let t549 = p.left_left_s0_mass * (t26 + t546);
-    let t550 = t373 * t546 - t374 * t545;
-    let t551 = t374 * t544 - t372 * t546;
-    let t552 = t372 * t545 - t373 * t544;
-    let t553 = p.left_left_s1_com_x * t208 + p.left_left_s1_com_y * t210
-        + p.left_left_s1_com_z * t205;
-    let t554 = p.left_left_s1_com_x * t273 + p.left_left_s1_com_y * t275
-        + p.left_left_s1_com_z * t270;
-    let t555 = t27 * p.left_left_s1_com_x + t28 * p.left_left_s1_com_y + t30 * p.left_left_s1_com_z;
-    let t556 = t385 * t555 - t386 * t554;
-    let t557 = t386 * t553 - t384 * t555;
-    let t558 = t384 * t554 - t385 * t553;
-    let t559 = p.left_left_e0_com_x * t213 + p.left_left_e0_com_y * t214
-        + p.left_left_e0_com_z * t211;
-    let t560 = p.left_left_e0_com_x * t278 + p.left_left_e0_com_y * t279
-        + p.left_left_e0_com_z * t276;
-    let t561 = t41 * p.left_left_e0_com_x + t42 * p.left_left_e0_com_y + t43 * p.left_left_e0_com_z;
+    let t550 = mul_add(t374, -t545, t373 * t546);
+    let t551 = mul_add(t372, -t546, t374 * t544);
+    let t552 = mul_add(t373, -t544, t372 * t545);
+    let t553 = mul_add(
+        p.left_left_s1_com_z,
+        t205,
+        mul_add(p.left_left_s1_com_y, t210, p.left_left_s1_com_x * t208),
+    );
+    let t554 = mul_add(
+        p.left_left_s1_com_z,
+        t270,
+        mul_add(p.left_left_s1_com_y, t275, p.left_left_s1_com_x * t273),
+    );
+    let t555 = mul_add(
+        t30,
+        p.left_left_s1_com_z,
+        mul_add(t28, p.left_left_s1_com_y, t27 * p.left_left_s1_com_x),
+    );
+    let t556 = mul_add(t386, -t554, t385 * t555);
+    let t557 = mul_add(t384, -t555, t386 * t553);
+    let t558 = mul_add(t385, -t553, t384 * t554);
+    let t559 = mul_add(
+        p.left_left_e0_com_z,
+        t211,
+        mul_add(p.left_left_e0_com_y, t214, p.left_left_e0_com_x * t213),
+    );
+    let t560 = mul_add(
+        p.left_left_e0_com_z,
+        t276,
+        mul_add(p.left_left_e0_com_y, t279, p.left_left_e0_com_x * t278),
+    );
+    let t561 = mul_add(
+        t43,
+        p.left_left_e0_com_z,
+        mul_add(t42, p.left_left_e0_com_y, t41 * p.left_left_e0_com_x),
+    );
     let t562 = p.left_left_e0_mass * (t309 + t559);
-    let t563 = p.left_left_s1_mass * (t307 + t553) + t562;
+    let t563 = mul_add(p.left_left_s1_mass, t307 + t553, t562);
     let t564 = p.left_left_e0_mass * (t310 + t560);
-    let t565 = p.left_left_s1_mass * (t308 + t554) + t564;
+    let t565 = mul_add(p.left_left_s1_mass, t308 + t554, t564);
     let t566 = p.left_left_e0_mass * (t45 + t561);
-    let t567 = p.left_left_s1_mass * (t33 + t555) + t566;
-    let t568 = t397 * t561 - t398 * t560;
-    let t569 = t398 * t559 - t396 * t561;
-    let t570 = t396 * t560 - t397 * t559;
-    let t571 = p.left_left_e1_com_x * t217 + p.left_left_e1_com_y * t219
-        + p.left_left_e1_com_z * t215;
-    let t572 = p.left_left_e1_com_x * t282 + p.left_left_e1_com_y * t284
-        + p.left_left_e1_com_z * t280;
-    let t573 = t50 * p.left_left_e1_com_x + t51 * p.left_left_e1_com_y + t52 * p.left_left_e1_com_z;
-    let t574 = t409 * t573 - t410 * t572;
-    let t575 = t410 * t571 - t408 * t573;
-    let t576 = t408 * t572 - t409 * t571;
-    let t577 = p.left_left_w0_com_x * t222 + p.left_left_w0_com_y * t223
-        + p.left_left_w0_com_z * t220;
-    let t578 = p.left_left_w0_com_x * t287 + p.left_left_w0_com_y * t288
-        + p.left_left_w0_com_z * t285;
-    let t579 = t63 * p.left_left_w0_com_x + t64 * p.left_left_w0_com_y + t65 * p.left_left_w0_com_z;
+    let t567 = mul_add(p.left_left_s1_mass, t33 + t555, t566);
+    let t568 = mul_add(t398, -t560, t397 * t561);
+    let t569 = mul_add(t396, -t561, t398 * t559);
+    let t570 = mul_add(t397, -t559, t396 * t560);
+    let t571 = mul_add(
+        p.left_left_e1_com_z,
+        t215,
+        mul_add(p.left_left_e1_com_y, t219, p.left_left_e1_com_x * t217),
+    );
+    let t572 = mul_add(
+        p.left_left_e1_com_z,
+        t280,
+        mul_add(p.left_left_e1_com_y, t284, p.left_left_e1_com_x * t282),
+    );
+    let t573 = mul_add(
+        t52,
+        p.left_left_e1_com_z,
+        mul_add(t51, p.left_left_e1_com_y, t50 * p.left_left_e1_com_x),
+    );
+    let t574 = mul_add(t410, -t572, t409 * t573);
+    let t575 = mul_add(t408, -t573, t410 * t571);
+    let t576 = mul_add(t409, -t571, t408 * t572);
+    let t577 = mul_add(
+        p.left_left_w0_com_z,
+        t220,
+        mul_add(p.left_left_w0_com_y, t223, p.left_left_w0_com_x * t222),
+    );
+    let t578 = mul_add(
+        p.left_left_w0_com_z,
+        t285,
+        mul_add(p.left_left_w0_com_y, t288, p.left_left_w0_com_x * t287),
+    );
+    let t579 = mul_add(
+        t65,
+        p.left_left_w0_com_z,
+        mul_add(t64, p.left_left_w0_com_y, t63 * p.left_left_w0_com_x),
+    );
     let t580 = p.left_left_w0_mass * (t315 + t577);
-    let t581 = p.left_left_e1_mass * (t313 + t571) + t580;
+    let t581 = mul_add(p.left_left_e1_mass, t313 + t571, t580);
     let t582 = p.left_left_w0_mass * (t316 + t578);
-    let t583 = p.left_left_e1_mass * (t314 + t572) + t582;
+    let t583 = mul_add(p.left_left_e1_mass, t314 + t572, t582);
     let t584 = p.left_left_w0_mass * (t67 + t579);
-    let t585 = p.left_left_e1_mass * (t55 + t573) + t584;
-    let t586 = t421 * t579 - t422 * t578;
-    let t587 = t422 * t577 - t420 * t579;
-    let t588 = t420 * t578 - t421 * t577;
-    let t589 = p.left_left_w1_com_x * t226 + p.left_left_w1_com_y * t228
-        + p.left_left_w1_com_z * t224;
-    let t590 = p.left_left_w1_com_x * t291 + p.left_left_w1_com_y * t293
-        + p.left_left_w1_com_z * t289;
-    let t591 = t72 * p.left_left_w1_com_x + t73 * p.left_left_w1_com_y + t74 * p.left_left_w1_com_z;
-    let t592 = t433 * t591 - t434 * t590;
-    let t593 = t434 * t589 - t432 * t591;
-    let t594 = t432 * t590 - t433 * t589;
-    let t595 = p.left_left_w2_com_x * (t81 * t226 + t83 * t228 + s_left_left_w2 * t224)
-        + p.left_left_w2_com_y * (t82 * t226 + t84 * t228 + c_left_left_w2 * t224)
-        + p.left_left_w2_com_z * t229;
-    let t596 = p.left_left_w2_com_x * (t81 * t291 + t83 * t293 + s_left_left_w2 * t289)
-        + p.left_left_w2_com_y * (t82 * t291 + t84 * t293 + c_left_left_w2 * t289)
-        + p.left_left_w2_com_z * t294;
-    let t597 = (t72 * t81 + t73 * t83 + t74 * s_left_left_w2) * p.left_left_w2_com_x
-        + (t72 * t82 + t73 * t84 + t74 * c_left_left_w2) * p.left_left_w2_com_y
-        + t85 * p.left_left_w2_com_z;
+    let t585 = mul_add(p.left_left_e1_mass, t55 + t573, t584);
+    let t586 = mul_add(t422, -t578, t421 * t579);
+    let t587 = mul_add(t420, -t579, t422 * t577);
+    let t588 = mul_add(t421, -t577, t420 * t578);
+    let t589 = mul_add(
+        p.left_left_w1_com_z,
+        t224,
+        mul_add(p.left_left_w1_com_y, t228, p.left_left_w1_com_x * t226),
+    );
+    let t590 = mul_add(
+        p.left_left_w1_com_z,
+        t289,
+        mul_add(p.left_left_w1_com_y, t293, p.left_left_w1_com_x * t291),
+    );
+    let t591 = mul_add(
+        t74,
+        p.left_left_w1_com_z,
+        mul_add(t73, p.left_left_w1_com_y, t72 * p.left_left_w1_com_x),
+    );
+    let t592 = mul_add(t434, -t590, t433 * t591);
+    let t593 = mul_add(t432, -t591, t434 * t589);
+    let t594 = mul_add(t433, -t589, t432 * t590);
+    let t595 = mul_add(
+        p.left_left_w2_com_z,
+        t229,
+        mul_add(
+            p.left_left_w2_com_y,
+            mul_add(c_left_left_w2, t224, mul_add(t84, t228, t82 * t226)),
+            p.left_left_w2_com_x * mul_add(s_left_left_w2, t224, mul_add(t83, t228, t81 * t226)),
+        ),
+    );
+    let t596 = mul_add(
+        p.left_left_w2_com_z,
+        t294,
+        mul_add(
+            p.left_left_w2_com_y,
+            mul_add(c_left_left_w2, t289, mul_add(t84, t293, t82 * t291)),
+            p.left_left_w2_com_x * mul_add(s_left_left_w2, t289, mul_add(t83, t293, t81 * t291)),
+        ),
+    );
+    let t597 = mul_add(
+        t85,
+        p.left_left_w2_com_z,
+        mul_add(
+            mul_add(t74, c_left_left_w2, mul_add(t73, t84, t72 * t82)),
+            p.left_left_w2_com_y,
+            mul_add(t74, s_left_left_w2, mul_add(t73, t83, t72 * t81)) * p.left_left_w2_com_x,
+        ),
+    );
     let t598 = p.left_left_w2_mass * (t321 + t595);
-    let t599 = p.left_left_w1_mass * (t319 + t589) + t598;
+    let t599 = mul_add(p.left_left_w1_mass, t319 + t589, t598);
     let t600 = p.left_left_w2_mass * (t322 + t596);
-    let t601 = p.left_left_w1_mass * (t320 + t590) + t600;
+    let t601 = mul_add(p.left_left_w1_mass, t320 + t590, t600);
     let t602 = p.left_left_w2_mass * (t87 + t597);
-    let t603 = p.left_left_w1_mass * (t77 + t591) + t602;
-    let t604 = t442 * t597 - t443 * t596;
-    let t605 = t443 * t595 - t441 * t597;
-    let t606 = t441 * t596 - t442 * t595;
-    let t607 = p.right_right_s0_com_x * t176 + p.right_right_s0_com_y * t172
-        + t10 * p.right_right_s0_com_z;
-    let t608 = p.right_right_s0_com_x * t241 + p.right_right_s0_com_y * t237
-        + t12 * p.right_right_s0_com_z;
-    let t609 = t94 * p.right_right_s0_com_x + t95 * p.right_right_s0_com_y
-        + p.right_right_s0_com_z * t7;
+    let t603 = mul_add(p.left_left_w1_mass, t77 + t591, t602);
+    let t604 = mul_add(t443, -t596, t442 * t597);
+    let t605 = mul_add(t441, -t597, t443 * t595);
+    let t606 = mul_add(t442, -t595, t441 * t596);
+    let t607 = mul_add(
+        t10,
+        p.right_right_s0_com_z,
+        mul_add(p.right_right_s0_com_y, t172, p.right_right_s0_com_x * t176),
+    );
+    let t608 = mul_add(
+        t12,
+        p.right_right_s0_com_z,
+        mul_add(p.right_right_s0_com_y, t237, p.right_right_s0_com_x * t241),
+    );
+    let t609 = mul_add(
+        p.right_right_s0_com_z,
+        t7,
+        mul_add(t95, p.right_right_s0_com_y, t94 * p.right_right_s0_com_x),
+    );
     let t610 = p.right_right_s0_mass * (t327 + t607);
     let t611 = p.right_right_s0_mass * (t328 + t608);
     let t612 = p.right_right_s0_mass * (t97 + t609);
-    let t613 = t458 * t609 - t459 * t608;
-    let t614 = t459 * t607 - t457 * t609;
-    let t615 = t457 * t608 - t458 * t607;
-    let t616 = p.right_right_s1_com_x * t177 + p.right_right_s1_com_y * t179
-        + p.right_right_s1_com_z * t174;
-    let t617 = p.right_right_s1_com_x * t242 + p.right_right_s1_com_y * t244
-        + p.right_right_s1_com_z * t239;
-    let t618 = t98 * p.right_right_s1_com_x + t99 * p.right_right_s1_com_y
-        + t100 * p.right_right_s1_com_z;
-    let t619 = t470 * t618 - t471 * t617;
-    let t620 = t471 * t616 - t469 * t618;
-    let t621 = t469 * t617 - t470 * t616;
-    let t622 = p.right_right_e0_com_x * t182 + p.right_right_e0_com_y * t183
-        + p.right_right_e0_com_z * t180;
-    let t623 = p.right_right_e0_com_x * t247 + p.right_right_e0_com_y * t248
-        + p.right_right_e0_com_z * t245;
-    let t624 = t111 * p.right_right_e0_com_x + t112 * p.right_right_e0_com_y
-        + t113 * p.right_right_e0_com_z;
+    let t613 = mul_add(t459, -t608, t458 * t609);
+    let t614 = mul_add(t457, -t609, t459 * t607);
+    let t615 = mul_add(t458, -t607, t457 * t608);
+    let t616 = mul_add(
+        p.right_right_s1_com_z,
+        t174,
+        mul_add(p.right_right_s1_com_y, t179, p.right_right_s1_com_x * t177),
+    );
+    let t617 = mul_add(
+        p.right_right_s1_com_z,
+        t239,
+        mul_add(p.right_right_s1_com_y, t244, p.right_right_s1_com_x * t242),
+    );
+    let t618 = mul_add(
+        t100,
+        p.right_right_s1_com_z,
+        mul_add(t99, p.right_right_s1_com_y, t98 * p.right_right_s1_com_x),
+    );
+    let t619 = mul_add(t471, -t617, t470 * t618);
+    let t620 = mul_add(t469, -t618, t471 * t616);
+    let t621 = mul_add(t470, -t616, t469 * t617);
+    let t622 = mul_add(
+        p.right_right_e0_com_z,
+        t180,
+        mul_add(p.right_right_e0_com_y, t183, p.right_right_e0_com_x * t182),
+    );
+    let t623 = mul_add(
+        p.right_right_e0_com_z,
+        t245,
+        mul_add(p.right_right_e0_com_y, t248, p.right_right_e0_com_x * t247),
+    );
+    let t624 = mul_add(
+        t113,
+        p.right_right_e0_com_z,
+        mul_add(t112, p.right_right_e0_com_y, t111 * p.right_right_e0_com_x),
+    );
     let t625 = p.right_right_e0_mass * (t333 + t622);
-    let t626 = p.right_right_s1_mass * (t331 + t616) + t625;
+    let t626 = mul_add(p.right_right_s1_mass, t331 + t616, t625);
     let t627 = p.right_right_e0_mass * (t334 + t623);
-    let t628 = p.right_right_s1_mass * (t332 + t617) + t627;
+    let t628 = mul_add(p.right_right_s1_mass, t332 + t617, t627);
     let t629 = p.right_right_e0_mass * (t115 + t624);
-    let t630 = p.right_right_s1_mass * (t103 + t618) + t629;
-    let t631 = t482 * t624 - t483 * t623;
-    let t632 = t483 * t622 - t481 * t624;
-    let t633 = t481 * t623 - t482 * t622;
-    let t634 = p.right_right_e1_com_x * t186 + p.right_right_e1_com_y * t188
-        + p.right_right_e1_com_z * t184;
-    let t635 = p.right_right_e1_com_x * t251 + p.right_right_e1_com_y * t253
-        + p.right_right_e1_com_z * t249;
-    let t636 = t120 * p.right_right_e1_com_x + t121 * p.right_right_e1_com_y
-        + t122 * p.right_right_e1_com_z;
-    let t637 = t494 * t636 - t495 * t635;
-    let t638 = t495 * t634 - t493 * t636;
-    let t639 = t493 * t635 - t494 * t634;
-    let t640 = p.right_right_w0_com_x * t191 + p.right_right_w0_com_y * t192
-        + p.right_right_w0_com_z * t189;
-    let t641 = p.right_right_w0_com_x * t256 + p.right_right_w0_com_y * t257
-        + p.right_right_w0_com_z * t254;
-    let t642 = t133 * p.right_right_w0_com_x + t134 * p.right_right_w0_com_y
-        + t135 * p.right_right_w0_com_z;
+    let t630 = mul_add(p.right_right_s1_mass, t103 + t618, t629);
+    let t631 = mul_add(t483, -t623, t482 * t624);
+    let t632 = mul_add(t481, -t624, t483 * t622);
+    let t633 = mul_add(t482, -t622, t481 * t623);
+    let t634 = mul_add(
+        p.right_right_e1_com_z,
+        t184,
+        mul_add(p.right_right_e1_com_y, t188, p.right_right_e1_com_x * t186),
+    );
+    let t635 = mul_add(
+        p.right_right_e1_com_z,
+        t249,
+        mul_add(p.right_right_e1_com_y, t253, p.right_right_e1_com_x * t251),
+    );
+    let t636 = mul_add(
+        t122,
+        p.right_right_e1_com_z,
+        mul_add(t121, p.right_right_e1_com_y, t120 * p.right_right_e1_com_x),
+    );
+    let t637 = mul_add(t495, -t635, t494 * t636);
+    let t638 = mul_add(t493, -t636, t495 * t634);
+    let t639 = mul_add(t494, -t634, t493 * t635);
+    let t640 = mul_add(
+        p.right_right_w0_com_z,
+        t189,
+        mul_add(p.right_right_w0_com_y, t192, p.right_right_w0_com_x * t191),
+    );
+    let t641 = mul_add(
+        p.right_right_w0_com_z,
+        t254,
+        mul_add(p.right_right_w0_com_y, t257, p.right_right_w0_com_x * t256),
+    );
+    let t642 = mul_add(
+        t135,
+        p.right_right_w0_com_z,
+        mul_add(t134, p.right_right_w0_com_y, t133 * p.right_right_w0_com_x),
+    );
     let t643 = p.right_right_w0_mass * (t339 + t640);
-    let t644 = p.right_right_e1_mass * (t337 + t634) + t643;
+    let t644 = mul_add(p.right_right_e1_mass, t337 + t634, t643);
     let t645 = p.right_right_w0_mass * (t340 + t641);
-    let t646 = p.right_right_e1_mass * (t338 + t635) + t645;
+    let t646 = mul_add(p.right_right_e1_mass, t338 + t635, t645);
     let t647 = p.right_right_w0_mass * (t137 + t642);
-    let t648 = p.right_right_e1_mass * (t125 + t636) + t647;
-    let t649 = t506 * t642 - t507 * t641;
-    let t650 = t507 * t640 - t505 * t642;
-    let t651 = t505 * t641 - t506 * t640;
-    let t652 = p.right_right_w1_com_x * t195 + p.right_right_w1_com_y * t197
-        + p.right_right_w1_com_z * t193;
-    let t653 = p.right_right_w1_com_x * t260 + p.right_right_w1_com_y * t262
-        + p.right_right_w1_com_z * t258;
-    let t654 = t142 * p.right_right_w1_com_x + t143 * p.right_right_w1_com_y
-        + t144 * p.right_right_w1_com_z;
-    let t655 = t518 * t654 - t519 * t653;
-    let t656 = t519 * t652 - t517 * t654;
-    let t657 = t517 * t653 - t518 * t652;
-    let t658 = p.right_right_w2_com_x * (t151 * t195 + t153 * t197 + s_right_right_w2 * t193)
-        + p.right_right_w2_com_y * t200 + p.right_right_w2_com_z * t198;
-    let t659 = p.right_right_w2_com_x * (t151 * t260 + t153 * t262 + s_right_right_w2 * t258)
-        + p.right_right_w2_com_y * t265 + p.right_right_w2_com_z * t263;
-    let t660 = (t142 * t151 + t143 * t153 + t144 * s_right_right_w2) * p.right_right_w2_com_x
-        + t155 * p.right_right_w2_com_y + t156 * p.right_right_w2_com_z;
-    let t661 = t530 * t660 - t531 * t659;
-    let t662 = t531 * t658 - t529 * t660;
-    let t663 = t529 * t659 - t530 * t658;
-    let t664 = p.right_r_gripper_l_finger_joint_com_y * t200
-        + p.right_r_gripper_l_finger_joint_com_z * t198;
-    let t665 = p.right_r_gripper_l_finger_joint_com_y * t265
-        + p.right_r_gripper_l_finger_joint_com_z * t263;
-    let t666 = t155 * p.right_r_gripper_l_finger_joint_com_y
-        + t156 * p.right_r_gripper_l_finger_joint_com_z;
-    let t667 = p.right_right_w2_mass * (t345 + t658)
-        + p.right_r_gripper_l_finger_joint_mass * ((t345 + t347) + t664);
-    let t668 = p.right_right_w2_mass * (t346 + t659)
-        + p.right_r_gripper_l_finger_joint_mass * ((t346 + t348) + t665);
-    let t669 = p.right_right_w2_mass * (t158 + t660)
-        + p.right_r_gripper_l_finger_joint_mass * ((t158 + t161) + t666);
-    let t670 = t530 * t666 - t531 * t665;
-    let t671 = t531 * t664 - t529 * t666;
-    let t672 = t529 * t665 - t530 * t664;
-    let t673 = p.right_r_gripper_r_finger_joint_com_y * t200
-        + p.right_r_gripper_r_finger_joint_com_z * t198;
-    let t674 = p.right_r_gripper_r_finger_joint_com_y * t265
-        + p.right_r_gripper_r_finger_joint_com_z * t263;
-    let t675 = t155 * p.right_r_gripper_r_finger_joint_com_y
-        + t156 * p.right_r_gripper_r_finger_joint_com_z;
+    let t648 = mul_add(p.right_right_e1_mass, t125 + t636, t647);
+    let t649 = mul_add(t507, -t641, t506 * t642);
+    let t650 = mul_add(t505, -t642, t507 * t640);
+    let t651 = mul_add(t506, -t640, t505 * t641);
+    let t652 = mul_add(
+        p.right_right_w1_com_z,
+        t193,
+        mul_add(p.right_right_w1_com_y, t197, p.right_right_w1_com_x * t195),
+    );
+    let t653 = mul_add(
+        p.right_right_w1_com_z,
+        t258,
+        mul_add(p.right_right_w1_com_y, t262, p.right_right_w1_com_x * t260),
+    );
+    let t654 = mul_add(
+        t144,
+        p.right_right_w1_com_z,
+        mul_add(t143, p.right_right_w1_com_y, t142 * p.right_right_w1_com_x),
+    );
+    let t655 = mul_add(t519, -t653, t518 * t654);
+    let t656 = mul_add(t517, -t654, t519 * t652);
+    let t657 = mul_add(t518, -t652, t517 * t653);
+    let t658 = mul_add(
+        p.right_right_w2_com_z,
+        t198,
+        mul_add(
+            p.right_right_w2_com_y,
+            t200,
+            p.right_right_w2_com_x * mul_add(
+                s_right_right_w2,
+                t193,
+                mul_add(t153, t197, t151 * t195),
+            ),
+        ),
+    );
+    let t659 = mul_add(
+        p.right_right_w2_com_z,
+        t263,
+        mul_add(
+            p.right_right_w2_com_y,
+            t265,
+            p.right_right_w2_com_x * mul_add(
+                s_right_right_w2,
+                t258,
+                mul_add(t153, t262, t151 * t260),
+            ),
+        ),
+    );
+    let t660 = mul_add(
+        t156,
+        p.right_right_w2_com_z,
+        mul_add(
+            t155,
+            p.right_right_w2_com_y,
+            mul_add(
+                t144,
+                s_right_right_w2,
+                mul_add(t143, t153, t142 * t151),
+            ) * p.right_right_w2_com_x,
+        ),
+    );
+    let t661 = mul_add(t531, -t659, t530 * t660);
+    let t662 = mul_add(t529, -t660, t531 * t658);
+    let t663 = mul_add(t530, -t658, t529 * t659);
+    let t664 = mul_add(
+        p.right_r_gripper_l_finger_joint_com_z,
+        t198,
+        p.right_r_gripper_l_finger_joint_com_y * t200,
+    );
+    let t665 = mul_add(
+        p.right_r_gripper_l_finger_joint_com_z,
+        t263,
+        p.right_r_gripper_l_finger_joint_com_y * t265,
+    );
+    let t666 = mul_add(
+        t156,
+        p.right_r_gripper_l_finger_joint_com_z,
+        t155 * p.right_r_gripper_l_finger_joint_com_y,
+    );
+    let t667 = mul_add(
+        p.right_r_gripper_l_finger_joint_mass,
+        (t345 + t347) + t664,
+        p.right_right_w2_mass * (t345 + t658),
+    );
+    let t668 = mul_add(
+        p.right_r_gripper_l_finger_joint_mass,
+        (t346 + t348) + t665,
+        p.right_right_w2_mass * (t346 + t659),
+    );
+    let t669 = mul_add(
+        p.right_r_gripper_l_finger_joint_mass,
+        (t158 + t161) + t666,
+        p.right_right_w2_mass * (t158 + t660),
+    );
+    let t670 = mul_add(t531, -t665, t530 * t666);
+    let t671 = mul_add(t529, -t666, t531 * t664);
+    let t672 = mul_add(t530, -t664, t529 * t665);
+    let t673 = mul_add(
+        p.right_r_gripper_r_finger_joint_com_z,
+        t198,
+        p.right_r_gripper_r_finger_joint_com_y * t200,
+    );
+    let t674 = mul_add(
+        p.right_r_gripper_r_finger_joint_com_z,
+        t263,
+        p.right_r_gripper_r_finger_joint_com_y * t265,
+    );
+    let t675 = mul_add(
+        t156,
+        p.right_r_gripper_r_finger_joint_com_z,
+        t155 * p.right_r_gripper_r_finger_joint_com_y,
+    );
     let t676 = p.right_r_gripper_r_finger_joint_mass * ((t345 + t349) + t673);
-    let t677 = p.right_right_w1_mass * (t343 + t652) + t676;
+    let t677 = mul_add(p.right_right_w1_mass, t343 + t652, t676);
     let t678 = p.right_r_gripper_r_finger_joint_mass * ((t346 + t350) + t674);
-    let t679 = p.right_right_w1_mass * (t344 + t653) + t678;
+    let t679 = mul_add(p.right_right_w1_mass, t344 + t653, t678);
     let t680 = p.right_r_gripper_r_finger_joint_mass * ((t158 + t164) + t675);
-    let t681 = p.right_right_w1_mass * (t147 + t654) + t680;
-    let t682 = t530 * t675 - t531 * t674;
-    let t683 = t531 * t673 - t529 * t675;
-    let t684 = t529 * t674 - t530 * t673;
+    let t681 = mul_add(p.right_right_w1_mass, t147 + t654, t680);
+    let t682 = mul_add(t531, -t674, t530 * t675);
+    let t683 = mul_add(t529, -t675, t531 * t673);
+    let t684 = mul_add(t530, -t673, t529 * t674);
     let t685 = p.platform_mass + p.left_base_mass + p.left_left_s0_mass + p.right_right_s0_mass
-        + t162 + t88 + t165 + t68 + t138 + t46 + t116;
+        + (t162 + t88 + t165 + t68) + (t138 + t46 + t116);
     com_jacobian[0][20] = p.right_r_gripper_l_finger_joint_mass * t200 / t685
         - p.right_r_gripper_r_finger_joint_mass * t200 / t685;
     com_jacobian[1][20] = p.right_r_gripper_l_finger_joint_mass * t265 / t685
         - p.right_r_gripper_r_finger_joint_mass * t265 / t685;
     com_jacobian[2][20] = t155 * p.right_r_gripper_l_finger_joint_mass / t685
         - t155 * p.right_r_gripper_r_finger_joint_mass / t685;
-    com_bias[0] = (p.left_base_mass * t362
-            + p.left_left_s0_mass * (t368
-                    + ((t376 * t546 - t377 * t545) + (t373 * t552 - t374 * t551)))
-            + p.left_left_s1_mass * (t381
-                    + ((t388 * t555 - t389 * t554) + (t385 * t558 - t386 * t557)))
-            + p.left_left_e0_mass * (t393
-                    + ((t400 * t561 - t401 * t560) + (t397 * t570 - t398 * t569)))
-            + p.left_left_e1_mass * (t405
-                    + ((t412 * t573 - t413 * t572) + (t409 * t576 - t410 * t575)))
-            + p.left_left_w0_mass * (t417
-                    + ((t424 * t579 - t425 * t578) + (t421 * t588 - t422 * t587)))
-            + p.left_left_w1_mass * (t429
-                    + ((t436 * t591 - t437 * t590) + (t433 * t594 - t434 * t593)))
-            + p.left_left_w2_mass * ((t429
-                        + ((t436 * t78 - t437 * t292) + (t433 * t440 - t434 * t439)))
-                    + ((t445 * t597 - t446 * t596) + (t442 * t606 - t443 * t605)))
-            + p.right_right_s0_mass * (t453
-                    + ((t461 * t609 - t462 * t608) + (t458 * t615 - t459 * t614)))
-            + p.right_right_s1_mass * (t466
-                    + ((t473 * t618 - t474 * t617) + (t470 * t621 - t471 * t620)))
-            + p.right_right_e0_mass * (t478
-                    + ((t485 * t624 - t486 * t623) + (t482 * t633 - t483 * t632)))
-            + p.right_right_e1_mass * (t490
-                    + ((t497 * t636 - t498 * t635) + (t494 * t639 - t495 * t638)))
-            + p.right_right_w0_mass * (t502
-                    + ((t509 * t642 - t510 * t641) + (t506 * t651 - t507 * t650)))
-            + p.right_right_w1_mass * (t514
-                    + ((t521 * t654 - t522 * t653) + (t518 * t657 - t519 * t656)))
-            + p.right_right_w2_mass * (t526
-                    + ((t533 * t660 - t534 * t659) + (t530 * t663 - t531 * t662)))
-            + p.right_r_gripper_l_finger_joint_mass * (((t526
-                            + ((t161 * t533 - t348 * t534) + (t530 * t537 - t531 * t536)))
-                        + 2.0 * t538)
-                    + ((t533 * t666 - t534 * t665) + (t530 * t672 - t531 * t671)))
-            + p.right_r_gripper_r_finger_joint_mass * (((t526
-                            + ((t164 * t533 - t350 * t534) + (t530 * t543 - t531 * t542)))
-                        + 2.0 * (-t538))
-                    + ((t533 * t675 - t534 * t674) + (t530 * t684 - t531 * t683)))) / t685;
-    com_bias[1] = (p.left_base_mass * t363
-            + p.left_left_s0_mass * (t369
-                    + ((t377 * t544 - t375 * t546) + (t374 * t550 - t372 * t552)))
-            + p.left_left_s1_mass * (t382
-                    + ((t389 * t553 - t387 * t555) + (t386 * t556 - t384 * t558)))
-            + p.left_left_e0_mass * (t394
-                    + ((t401 * t559 - t399 * t561) + (t398 * t568 - t396 * t570)))
-            + p.left_left_e1_mass * (t406
-                    + ((t413 * t571 - t411 * t573) + (t410 * t574 - t408 * t576)))
-            + p.left_left_w0_mass * (t418
-                    + ((t425 * t577 - t423 * t579) + (t422 * t586 - t420 * t588)))
-            + p.left_left_w1_mass * (t430
-                    + ((t437 * t589 - t435 * t591) + (t434 * t592 - t432 * t594)))
-            + p.left_left_w2_mass * ((t430
-                        + ((t437 * t227 - t435 * t78) + (t434 * t438 - t432 * t440)))
-                    + ((t446 * t595 - t444 * t597) + (t443 * t604 - t441 * t606)))
-            + p.right_right_s0_mass * (t454
-                    + ((t462 * t607 - t460 * t609) + (t459 * t613 - t457 * t615)))
-            + p.right_right_s1_mass * (t467
-                    + ((t474 * t616 - t472 * t618) + (t471 * t619 - t469 * t621)))
-            + p.right_right_e0_mass * (t479
-                    + ((t486 * t622 - t484 * t624) + (t483 * t631 - t481 * t633)))
-            + p.right_right_e1_mass * (t491
-                    + ((t498 * t634 - t496 * t636) + (t495 * t637 - t493 * t639)))
-            + p.right_right_w0_mass * (t503
-                    + ((t510 * t640 - t508 * t642) + (t507 * t649 - t505 * t651)))
-            + p.right_right_w1_mass * (t515
-                    + ((t522 * t652 - t520 * t654) + (t519 * t655 - t517 * t657)))
-            + p.right_right_w2_mass * (t527
-                    + ((t534 * t658 - t532 * t660) + (t531 * t661 - t529 * t663)))
-            + p.right_r_gripper_l_finger_joint_mass * (((t527
-                            + ((t347 * t534 - t161 * t532) + (t531 * t535 - t529 * t537)))
-                        + 2.0 * t539)
-                    + ((t534 * t664 - t532 * t666) + (t531 * t670 - t529 * t672)))
-            + p.right_r_gripper_r_finger_joint_mass * (((t527
-                            + ((t349 * t534 - t164 * t532) + (t531 * t541 - t529 * t543)))
-                        + 2.0 * (-t539))
-                    + ((t534 * t673 - t532 * t675) + (t531 * t682 - t529 * t684)))) / t685;
-    com_bias[2] = (p.left_base_mass * t364
-            + p.left_left_s0_mass * (t370
-                    + ((t375 * t545 - t376 * t544) + (t372 * t551 - t373 * t550)))
-            + p.left_left_s1_mass * (t383
-                    + ((t387 * t554 - t388 * t553) + (t384 * t557 - t385 * t556)))
-            + p.left_left_e0_mass * (t395
-                    + ((t399 * t560 - t400 * t559) + (t396 * t569 - t397 * t568)))
-            + p.left_left_e1_mass * (t407
-                    + ((t411 * t572 - t412 * t571) + (t408 * t575 - t409 * t574)))
-            + p.left_left_w0_mass * (t419
-                    + ((t423 * t578 - t424 * t577) + (t420 * t587 - t421 * t586)))
-            + p.left_left_w1_mass * (t431
-                    + ((t435 * t590 - t436 * t589) + (t432 * t593 - t433 * t592)))
-            + p.left_left_w2_mass * ((t431
-                        + ((t435 * t292 - t436 * t227) + (t432 * t439 - t433 * t438)))
-                    + ((t444 * t596 - t445 * t595) + (t441 * t605 - t442 * t604)))
-            + p.right_right_s0_mass * (t455
-                    + ((t460 * t608 - t461 * t607) + (t457 * t614 - t458 * t613)))
-            + p.right_right_s1_mass * (t468
-                    + ((t472 * t617 - t473 * t616) + (t469 * t620 - t470 * t619)))
-            + p.right_right_e0_mass * (t480
-                    + ((t484 * t623 - t485 * t622) + (t481 * t632 - t482 * t631)))
-            + p.right_right_e1_mass * (t492
-                    + ((t496 * t635 - t497 * t634) + (t493 * t638 - t494 * t637)))
-            + p.right_right_w0_mass * (t504
-                    + ((t508 * t641 - t509 * t640) + (t505 * t650 - t506 * t649)))
-            + p.right_right_w1_mass * (t516
-                    + ((t520 * t653 - t521 * t652) + (t517 * t656 - t518 * t655)))
-            + p.right_right_w2_mass * (t528
-                    + ((t532 * t659 - t533 * t658) + (t529 * t662 - t530 * t661)))
-            + p.right_r_gripper_l_finger_joint_mass * (((t528
-                            + ((t348 * t532 - t347 * t533) + (t529 * t536 - t530 * t535)))
-                        + 2.0 * t540)
-                    + ((t532 * t665 - t533 * t664) + (t529 * t671 - t530 * t670)))
-            + p.right_r_gripper_r_finger_joint_mass * (((t528
-                            + ((t350 * t532 - t349 * t533) + (t529 * t542 - t530 * t541)))
-                        + 2.0 * (-t540))
-                    + ((t532 * t674 - t533 * t673) + (t529 * t683 - t530 * t682)))) / t685;
-    let t686 = x * p.platform_mass + p.left_base_mass * t299 + t547 + t610 + t667 + t599 + t677
-        + t581 + t644 + t563 + t626;
+    com_bias[0] = (mul_add(
+            p.left_left_e0_mass,
+            t393 + (mul_add(t401, -t560, t400 * t561) + mul_add(t398, -t569, t397 * t570)),
+            mul_add(
+                p.left_left_s1_mass,
+                t381 + (mul_add(t389, -t554, t388 * t555) + mul_add(t386, -t557, t385 * t558)),
+                mul_add(
+                    p.left_left_s0_mass,
+                    t368 + (mul_add(t377, -t545, t376 * t546) + mul_add(t374, -t551, t373 * t552)),
+                    p.left_base_mass * t362,
+                ),
+            ),
+        )
+            + mul_add(
+                p.left_left_w2_mass,
+                (t429 + (mul_add(t437, -t292, t436 * t78) + mul_add(t434, -t439, t433 * t440)))
+                    + (mul_add(t446, -t596, t445 * t597) + mul_add(t443, -t605, t442 * t606)),
+                mul_add(
+                    p.left_left_w1_mass,
+                    t429 + (mul_add(t437, -t590, t436 * t591) + mul_add(t434, -t593, t433 * t594)),
+                    mul_add(
+                        p.left_left_w0_mass,
+                        t417
+                            + (mul_add(t425, -t578, t424 * t579)
+                                    + mul_add(t422, -t587, t421 * t588)),
+                        p.left_left_e1_mass * (t405
+                                + (mul_add(t413, -t572, t412 * t573)
+                                        + mul_add(t410, -t575, t409 * t576))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.right_right_e1_mass,
+                t490 + (mul_add(t498, -t635, t497 * t636) + mul_add(t495, -t638, t494 * t639)),
+                mul_add(
+                    p.right_right_e0_mass,
+                    t478 + (mul_add(t486, -t623, t485 * t624) + mul_add(t483, -t632, t482 * t633)),
+                    mul_add(
+                        p.right_right_s1_mass,
+                        t466
+                            + (mul_add(t474, -t617, t473 * t618)
+                                    + mul_add(t471, -t620, t470 * t621)),
+                        p.right_right_s0_mass * (t453
+                                + (mul_add(t462, -t608, t461 * t609)
+                                        + mul_add(t459, -t614, t458 * t615))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.right_r_gripper_l_finger_joint_mass,
+                mul_add(
+                    2.0,
+                    t538,
+                    t526 + (mul_add(t348, -t534, t161 * t533) + mul_add(t531, -t536, t530 * t537)),
+                )
+                    + (mul_add(t534, -t665, t533 * t666) + mul_add(t531, -t671, t530 * t672)),
+                mul_add(
+                    p.right_right_w2_mass,
+                    t526 + (mul_add(t534, -t659, t533 * t660) + mul_add(t531, -t662, t530 * t663)),
+                    mul_add(
+                        p.right_right_w1_mass,
+                        t514
+                            + (mul_add(t522, -t653, t521 * t654)
+                                    + mul_add(t519, -t656, t518 * t657)),
+                        p.right_right_w0_mass * (t502
+                                + (mul_add(t510, -t641, t509 * t642)
+                                        + mul_add(t507, -t650, t506 * t651))),
+                    ),
+                ),
+            )
+            + p.right_r_gripper_r_finger_joint_mass * (mul_add(
+                    2.0,
+                    -t538,
+                    t526 + (mul_add(t350, -t534, t164 * t533) + mul_add(t531, -t542, t530 * t543)),
+                )
+                    + (mul_add(t534, -t674, t533 * t675) + mul_add(t531, -t683, t530 * t684)))) / t685;
+    com_bias[1] = (mul_add(
+            p.left_left_e0_mass,
+            t394 + (mul_add(t399, -t561, t401 * t559) + mul_add(t396, -t570, t398 * t568)),
+            mul_add(
+                p.left_left_s1_mass,
+                t382 + (mul_add(t387, -t555, t389 * t553) + mul_add(t384, -t558, t386 * t556)),
+                mul_add(
+                    p.left_left_s0_mass,
+                    t369 + (mul_add(t375, -t546, t377 * t544) + mul_add(t372, -t552, t374 * t550)),
+                    p.left_base_mass * t363,
+                ),
+            ),
+        )
+            + mul_add(
+                p.left_left_w2_mass,
+                (t430 + (mul_add(t435, -t78, t437 * t227) + mul_add(t432, -t440, t434 * t438)))
+                    + (mul_add(t444, -t597, t446 * t595) + mul_add(t441, -t606, t443 * t604)),
+                mul_add(
+                    p.left_left_w1_mass,
+                    t430 + (mul_add(t435, -t591, t437 * t589) + mul_add(t432, -t594, t434 * t592)),
+                    mul_add(
+                        p.left_left_w0_mass,
+                        t418
+                            + (mul_add(t423, -t579, t425 * t577)
+                                    + mul_add(t420, -t588, t422 * t586)),
+                        p.left_left_e1_mass * (t406
+                                + (mul_add(t411, -t573, t413 * t571)
+                                        + mul_add(t408, -t576, t410 * t574))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.right_right_e1_mass,
+                t491 + (mul_add(t496, -t636, t498 * t634) + mul_add(t493, -t639, t495 * t637)),
+                mul_add(
+                    p.right_right_e0_mass,
+                    t479 + (mul_add(t484, -t624, t486 * t622) + mul_add(t481, -t633, t483 * t631)),
+                    mul_add(
+                        p.right_right_s1_mass,
+                        t467
+                            + (mul_add(t472, -t618, t474 * t616)
+                                    + mul_add(t469, -t621, t471 * t619)),
+                        p.right_right_s0_mass * (t454
+                                + (mul_add(t460, -t609, t462 * t607)
+                                        + mul_add(t457, -t615, t459 * t613))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.right_r_gripper_l_finger_joint_mass,
+                mul_add(
+                    2.0,
+                    t539,
+                    t527 + (mul_add(t161, -t532, t347 * t534) + mul_add(t529, -t537, t531 * t535)),
+                )
+                    + (mul_add(t532, -t666, t534 * t664) + mul_add(t529, -t672, t531 * t670)),
+                mul_add(
+                    p.right_right_w2_mass,
+                    t527 + (mul_add(t532, -t660, t534 * t658) + mul_add(t529, -t663, t531 * t661)),
+                    mul_add(
+                        p.right_right_w1_mass,
+                        t515
+                            + (mul_add(t520, -t654, t522 * t652)
+                                    + mul_add(t517, -t657, t519 * t655)),
+                        p.right_right_w0_mass * (t503
+                                + (mul_add(t508, -t642, t510 * t640)
+                                        + mul_add(t505, -t651, t507 * t649))),
+                    ),
+                ),
+            )
+            + p.right_r_gripper_r_finger_joint_mass * (mul_add(
+                    2.0,
+                    -t539,
+                    t527 + (mul_add(t164, -t532, t349 * t534) + mul_add(t529, -t543, t531 * t541)),
+                )
+                    + (mul_add(t532, -t675, t534 * t673) + mul_add(t529, -t684, t531 * t682)))) / t685;
+    com_bias[2] = (mul_add(
+            p.left_left_e0_mass,
+            t395 + (mul_add(t400, -t559, t399 * t560) + mul_add(t397, -t568, t396 * t569)),
+            mul_add(
+                p.left_left_s1_mass,
+                t383 + (mul_add(t388, -t553, t387 * t554) + mul_add(t385, -t556, t384 * t557)),
+                mul_add(
+                    p.left_left_s0_mass,
+                    t370 + (mul_add(t376, -t544, t375 * t545) + mul_add(t373, -t550, t372 * t551)),
+                    p.left_base_mass * t364,
+                ),
+            ),
+        )
+            + mul_add(
+                p.left_left_w2_mass,
+                (t431 + (mul_add(t436, -t227, t435 * t292) + mul_add(t433, -t438, t432 * t439)))
+                    + (mul_add(t445, -t595, t444 * t596) + mul_add(t442, -t604, t441 * t605)),
+                mul_add(
+                    p.left_left_w1_mass,
+                    t431 + (mul_add(t436, -t589, t435 * t590) + mul_add(t433, -t592, t432 * t593)),
+                    mul_add(
+                        p.left_left_w0_mass,
+                        t419
+                            + (mul_add(t424, -t577, t423 * t578)
+                                    + mul_add(t421, -t586, t420 * t587)),
+                        p.left_left_e1_mass * (t407
+                                + (mul_add(t412, -t571, t411 * t572)
+                                        + mul_add(t409, -t574, t408 * t575))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.right_right_e1_mass,
+                t492 + (mul_add(t497, -t634, t496 * t635) + mul_add(t494, -t637, t493 * t638)),
+                mul_add(
+                    p.right_right_e0_mass,
+                    t480 + (mul_add(t485, -t622, t484 * t623) + mul_add(t482, -t631, t481 * t632)),
+                    mul_add(
+                        p.right_right_s1_mass,
+                        t468
+                            + (mul_add(t473, -t616, t472 * t617)
+                                    + mul_add(t470, -t619, t469 * t620)),
+                        p.right_right_s0_mass * (t455
+                                + (mul_add(t461, -t607, t460 * t608)
+                                        + mul_add(t458, -t613, t457 * t614))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.right_r_gripper_l_finger_joint_mass,
+                mul_add(
+                    2.0,
+                    t540,
+                    t528 + (mul_add(t347, -t533, t348 * t532) + mul_add(t530, -t535, t529 * t536)),
+                )
+                    + (mul_add(t533, -t664, t532 * t665) + mul_add(t530, -t670, t529 * t671)),
+                mul_add(
+                    p.right_right_w2_mass,
+                    t528 + (mul_add(t533, -t658, t532 * t659) + mul_add(t530, -t661, t529 * t662)),
+                    mul_add(
+                        p.right_right_w1_mass,
+                        t516
+                            + (mul_add(t521, -t652, t520 * t653)
+                                    + mul_add(t518, -t655, t517 * t656)),
+                        p.right_right_w0_mass * (t504
+                                + (mul_add(t509, -t640, t508 * t641)
+                                        + mul_add(t506, -t649, t505 * t650))),
+                    ),
+                ),
+            )
+            + p.right_r_gripper_r_finger_joint_mass * (mul_add(
+                    2.0,
+                    -t540,
+                    t528 + (mul_add(t349, -t533, t350 * t532) + mul_add(t530, -t541, t529 * t542)),
+                )
+                    + (mul_add(t533, -t673, t532 * t674) + mul_add(t530, -t682, t529 * t683)))) / t685;
+    let t686 = mul_add(p.left_base_mass, t299, mul_add(x, p.platform_mass, t547)) + t610
+        + (t667 + t599 + t677 + t581) + (t644 + t563 + t626);
     com[0] = t686 / t685;
-    let t687 = y * p.platform_mass + p.left_base_mass * t300 + t548 + t611 + t668 + t601 + t679
-        + t583 + t646 + t565 + t628;
+    let t687 = mul_add(p.left_base_mass, t300, mul_add(y, p.platform_mass, t548)) + t611
+        + (t668 + t601 + t679 + t583) + (t646 + t565 + t628);
     com[1] = t687 / t685;
-    let t688 = z * p.platform_mass + t20 * p.left_base_mass + t549 + t612 + t669 + t603 + t681
-        + t585 + t648 + t567 + t630;
+    let t688 = mul_add(t20, p.left_base_mass, mul_add(z, p.platform_mass, t549)) + t612
+        + (t669 + t603 + t681 + t585) + (t648 + t567 + t630);
     com[2] = t688 / t685;
-    let t689 = t686 - x * t685;
+    let t689 = mul_add(x, -t685, t686);
     com_jacobian[1][3] = t689 / t685;
-    let t690 = t687 - y * t685;
+    let t690 = mul_add(y, -t685, t687);
     com_jacobian[0][3] = -t690 / t685;
-    com_jacobian[2][4] = (c_yaw * t690 - s_yaw * t689) / t685;
-    com_jacobian[2][5] = (-t689 * t2 - t690 * t3) / t685;
-    let t691 = t688 - z * t685;
+    com_jacobian[2][4] = mul_add(s_yaw, -t689, c_yaw * t690) / t685;
+    com_jacobian[2][5] = mul_add(t690, -t3, -t689 * t2) / t685;
+    let t691 = mul_add(z, -t685, t688);
     com_jacobian[0][4] = s_yaw * t691 / t685;
-    com_jacobian[0][5] = (t691 * t2 - s_roll * t690) / t685;
+    com_jacobian[0][5] = mul_add(s_roll, -t690, t691 * t2) / t685;
     com_jacobian[1][4] = -c_yaw * t691 / t685;
-    com_jacobian[1][5] = (s_roll * t689 + t691 * t3) / t685;
+    com_jacobian[1][5] = mul_add(t691, t3, s_roll * t689) / t685;
     let t692 = p.left_left_s0_mass + t88 + t68 + t46;
-    let t693 = (t547 + t599 + t581 + t563) - t303 * t692;
-    let t694 = (t548 + t601 + t583 + t565) - t304 * t692;
-    com_jacobian[2][6] = (t10 * t694 - t12 * t693) / t685;
-    let t695 = (t549 + t603 + t585 + t567) - t26 * t692;
-    com_jacobian[0][6] = (t12 * t695 - t694 * t7) / t685;
-    com_jacobian[1][6] = (t693 * t7 - t10 * t695) / t685;
+    let t693 = mul_add(t303, -t692, t547 + t599 + t581 + t563);
+    let t694 = mul_add(t304, -t692, t548 + t601 + t583 + t565);
+    com_jacobian[2][6] = mul_add(t12, -t693, t10 * t694) / t685;
+    let t695 = mul_add(t26, -t692, t549 + t603 + t585 + t567);
+    com_jacobian[0][6] = mul_add(t694, -t7, t12 * t695) / t685;
+    com_jacobian[1][6] = mul_add(t10, -t695, t693 * t7) / t685;
     let t696 = t88 + t68 + t46;
-    let t697 = (t599 + t581 + t563) - t307 * t696;
-    let t698 = (t601 + t583 + t565) - t308 * t696;
-    com_jacobian[2][7] = (t205 * t698 - t270 * t697) / t685;
-    let t699 = (t603 + t585 + t567) - t33 * t696;
-    com_jacobian[0][7] = (t270 * t699 - t30 * t698) / t685;
-    com_jacobian[1][7] = (t30 * t697 - t205 * t699) / t685;
+    let t697 = mul_add(t307, -t696, t599 + t581 + t563);
+    let t698 = mul_add(t308, -t696, t601 + t583 + t565);
+    com_jacobian[2][7] = mul_add(t270, -t697, t205 * t698) / t685;
+    let t699 = mul_add(t33, -t696, t603 + t585 + t567);
+    com_jacobian[0][7] = mul_add(t30, -t698, t270 * t699) / t685;
+    com_jacobian[1][7] = mul_add(t205, -t699, t30 * t697) / t685;
     let t700 = p.left_left_e0_mass + t88 + t68;
-    let t701 = (t562 + t599 + t581) - t309 * t700;
-    let t702 = (t564 + t601 + t583) - t310 * t700;
-    com_jacobian[2][8] = (t211 * t702 - t276 * t701) / t685;
-    let t703 = (t566 + t603 + t585) - t45 * t700;
-    com_jacobian[0][8] = (t276 * t703 - t43 * t702) / t685;
-    com_jacobian[1][8] = (t43 * t701 - t211 * t703) / t685;
+    let t701 = mul_add(t309, -t700, t562 + t599 + t581);
+    let t702 = mul_add(t310, -t700, t564 + t601 + t583);
+    com_jacobian[2][8] = mul_add(t276, -t701, t211 * t702) / t685;
+    let t703 = mul_add(t45, -t700, t566 + t603 + t585);
+    com_jacobian[0][8] = mul_add(t43, -t702, t276 * t703) / t685;
+    com_jacobian[1][8] = mul_add(t211, -t703, t43 * t701) / t685;
     let t704 = t88 + t68;
-    let t705 = (t599 + t581) - t313 * t704;
-    let t706 = (t601 + t583) - t314 * t704;
-    com_jacobian[2][9] = (t215 * t706 - t280 * t705) / t685;
-    let t707 = (t603 + t585) - t55 * t704;
-    com_jacobian[0][9] = (t280 * t707 - t52 * t706) / t685;
-    com_jacobian[1][9] = (t52 * t705 - t215 * t707) / t685;
+    let t705 = mul_add(t313, -t704, t599 + t581);
+    let t706 = mul_add(t314, -t704, t601 + t583);
+    com_jacobian[2][9] = mul_add(t280, -t705, t215 * t706) / t685;
+    let t707 = mul_add(t55, -t704, t603 + t585);
+    com_jacobian[0][9] = mul_add(t52, -t706, t280 * t707) / t685;
+    com_jacobian[1][9] = mul_add(t215, -t707, t52 * t705) / t685;
     let t708 = p.left_left_w0_mass + t88;
-    let t709 = (t580 + t599) - t315 * t708;
-    let t710 = (t582 + t601) - t316 * t708;
-    com_jacobian[2][10] = (t220 * t710 - t285 * t709) / t685;
-    let t711 = (t584 + t603) - t67 * t708;
-    com_jacobian[0][10] = (t285 * t711 - t65 * t710) / t685;
-    com_jacobian[1][10] = (t65 * t709 - t220 * t711) / t685;
-    let t712 = (t599) - t296 * t319;
-    let t713 = (t601) - t296 * t320;
-    com_jacobian[2][11] = (t224 * t713 - t289 * t712) / t685;
-    let t714 = (t603) - t77 * t296;
-    com_jacobian[0][11] = (t289 * t714 - t74 * t713) / t685;
-    com_jacobian[1][11] = (t74 * t712 - t224 * t714) / t685;
-    let t715 = t598 - p.left_left_w2_mass * t321;
-    let t716 = t600 - p.left_left_w2_mass * t322;
-    com_jacobian[2][12] = (t229 * t716 - t294 * t715) / t685;
-    let t717 = t602 - t87 * p.left_left_w2_mass;
-    com_jacobian[0][12] = (t294 * t717 - t85 * t716) / t685;
-    com_jacobian[1][12] = (t85 * t715 - t229 * t717) / t685;
+    let t709 = mul_add(t315, -t708, t580 + t599);
+    let t710 = mul_add(t316, -t708, t582 + t601);
+    com_jacobian[2][10] = mul_add(t285, -t709, t220 * t710) / t685;
+    let t711 = mul_add(t67, -t708, t584 + t603);
+    com_jacobian[0][10] = mul_add(t65, -t710, t285 * t711) / t685;
+    com_jacobian[1][10] = mul_add(t220, -t711, t65 * t709) / t685;
+    let t712 = mul_add(t296, -t319, t599);
+    let t713 = mul_add(t296, -t320, t601);
+    com_jacobian[2][11] = mul_add(t289, -t712, t224 * t713) / t685;
+    let t714 = mul_add(t77, -t296, t603);
+    com_jacobian[0][11] = mul_add(t74, -t713, t289 * t714) / t685;
+    com_jacobian[1][11] = mul_add(t224, -t714, t74 * t712) / t685;
+    let t715 = mul_add(p.left_left_w2_mass, -t321, t598);
+    let t716 = mul_add(p.left_left_w2_mass, -t322, t600);
+    com_jacobian[2][12] = mul_add(t294, -t715, t229 * t716) / t685;
+    let t717 = mul_add(t87, -p.left_left_w2_mass, t602);
+    com_jacobian[0][12] = mul_add(t85, -t716, t294 * t717) / t685;
+    com_jacobian[1][12] = mul_add(t229, -t717, t85 * t715) / t685;
     let t718 = p.right_right_s0_mass + t162 + t165 + t138 + t116;
-    let t719 = (t610 + t667 + t677 + t644 + t626) - t327 * t718;
-    let t720 = (t611 + t668 + t679 + t646 + t628) - t328 * t718;
-    com_jacobian[2][13] = (t10 * t720 - t12 * t719) / t685;
-    let t721 = (t612 + t669 + t681 + t648 + t630) - t97 * t718;
-    com_jacobian[0][13] = (t12 * t721 - t720 * t7) / t685;
-    com_jacobian[1][13] = (t719 * t7 - t10 * t721) / t685;
+    let t719 = mul_add(t327, -t718, t610 + t667 + t677 + t644 + t626);
+    let t720 = mul_add(t328, -t718, t611 + t668 + t679 + t646 + t628);
+    com_jacobian[2][13] = mul_add(t12, -t719, t10 * t720) / t685;
+    let t721 = mul_add(t97, -t718, t612 + t669 + t681 + t648 + t630);
+    com_jacobian[0][13] = mul_add(t720, -t7, t12 * t721) / t685;
+    com_jacobian[1][13] = mul_add(t10, -t721, t719 * t7) / t685;
     let t722 = t162 + t165 + t138 + t116;
-    let t723 = (t667 + t677 + t644 + t626) - t331 * t722;
-    let t724 = (t668 + t679 + t646 + t628) - t332 * t722;
-    com_jacobian[2][14] = (t174 * t724 - t239 * t723) / t685;
-    let t725 = (t669 + t681 + t648 + t630) - t103 * t722;
-    com_jacobian[0][14] = (t239 * t725 - t100 * t724) / t685;
-    com_jacobian[1][14] = (t100 * t723 - t174 * t725) / t685;
+    let t723 = mul_add(t331, -t722, t667 + t677 + t644 + t626);
+    let t724 = mul_add(t332, -t722, t668 + t679 + t646 + t628);
+    com_jacobian[2][14] = mul_add(t239, -t723, t174 * t724) / t685;
+    let t725 = mul_add(t103, -t722, t669 + t681 + t648 + t630);
+    com_jacobian[0][14] = mul_add(t100, -t724, t239 * t725) / t685;
+    com_jacobian[1][14] = mul_add(t174, -t725, t100 * t723) / t685;
     let t726 = p.right_right_e0_mass + t162 + t165 + t138;
-    let t727 = (t625 + t667 + t677 + t644) - t333 * t726;
-    let t728 = (t627 + t668 + t679 + t646) - t334 * t726;
-    com_jacobian[2][15] = (t180 * t728 - t245 * t727) / t685;
-    let t729 = (t629 + t669 + t681 + t648) - t115 * t726;
-    com_jacobian[0][15] = (t245 * t729 - t113 * t728) / t685;
-    com_jacobian[1][15] = (t113 * t727 - t180 * t729) / t685;
+    let t727 = mul_add(t333, -t726, t625 + t667 + t677 + t644);
+    let t728 = mul_add(t334, -t726, t627 + t668 + t679 + t646);
+    com_jacobian[2][15] = mul_add(t245, -t727, t180 * t728) / t685;
+    let t729 = mul_add(t115, -t726, t629 + t669 + t681 + t648);
+    com_jacobian[0][15] = mul_add(t113, -t728, t245 * t729) / t685;
+    com_jacobian[1][15] = mul_add(t180, -t729, t113 * t727) / t685;
     let t730 = t162 + t165 + t138;
-    let t731 = (t667 + t677 + t644) - t337 * t730;
-    let t732 = (t668 + t679 + t646) - t338 * t730;
-    com_jacobian[2][16] = (t184 * t732 - t249 * t731) / t685;
-    let t733 = (t669 + t681 + t648) - t125 * t730;
-    com_jacobian[0][16] = (t249 * t733 - t122 * t732) / t685;
-    com_jacobian[1][16] = (t122 * t731 - t184 * t733) / t685;
+    let t731 = mul_add(t337, -t730, t667 + t677 + t644);
+    let t732 = mul_add(t338, -t730, t668 + t679 + t646);
+    com_jacobian[2][16] = mul_add(t249, -t731, t184 * t732) / t685;
+    let t733 = mul_add(t125, -t730, t669 + t681 + t648);
+    com_jacobian[0][16] = mul_add(t122, -t732, t249 * t733) / t685;
+    com_jacobian[1][16] = mul_add(t184, -t733, t122 * t731) / t685;
     let t734 = p.right_right_w0_mass + t162 + t165;
-    let t735 = (t643 + t667 + t677) - t339 * t734;
-    let t736 = (t645 + t668 + t679) - t340 * t734;
-    com_jacobian[2][17] = (t189 * t736 - t254 * t735) / t685;
-    let t737 = (t647 + t669 + t681) - t137 * t734;
-    com_jacobian[0][17] = (t254 * t737 - t135 * t736) / t685;
-    com_jacobian[1][17] = (t135 * t735 - t189 * t737) / t685;
+    let t735 = mul_add(t339, -t734, t643 + t667 + t677);
+    let t736 = mul_add(t340, -t734, t645 + t668 + t679);
+    com_jacobian[2][17] = mul_add(t254, -t735, t189 * t736) / t685;
+    let t737 = mul_add(t137, -t734, t647 + t669 + t681);
+    com_jacobian[0][17] = mul_add(t135, -t736, t254 * t737) / t685;
+    com_jacobian[1][17] = mul_add(t189, -t737, t135 * t735) / t685;
     let t738 = t162 + t165;
-    let t739 = (t667 + t677) - t343 * t738;
-    let t740 = (t668 + t679) - t344 * t738;
-    com_jacobian[2][18] = (t193 * t740 - t258 * t739) / t685;
-    let t741 = (t669 + t681) - t147 * t738;
-    com_jacobian[0][18] = (t258 * t741 - t144 * t740) / t685;
-    com_jacobian[1][18] = (t144 * t739 - t193 * t741) / t685;
+    let t739 = mul_add(t343, -t738, t667 + t677);
+    let t740 = mul_add(t344, -t738, t668 + t679);
+    com_jacobian[2][18] = mul_add(t258, -t739, t193 * t740) / t685;
+    let t741 = mul_add(t147, -t738, t669 + t681);
+    com_jacobian[0][18] = mul_add(t144, -t740, t258 * t741) / t685;
+    com_jacobian[1][18] = mul_add(t193, -t741, t144 * t739) / t685;
     let t742 = p.right_r_gripper_r_finger_joint_mass + t162;
-    let t743 = (t676 + t667) - t345 * t742;
-    let t744 = (t678 + t668) - t346 * t742;
-    com_jacobian[2][19] = (t198 * t744 - t263 * t743) / t685;
-    let t745 = (t680 + t669) - t158 * t742;
-    com_jacobian[0][19] = (t263 * t745 - t156 * t744) / t685;
-    com_jacobian[1][19] = (t156 * t743 - t198 * t745) / t685;
+    let t743 = mul_add(t345, -t742, t676 + t667);
+    let t744 = mul_add(t346, -t742, t678 + t668);
+    com_jacobian[2][19] = mul_add(t263, -t743, t198 * t744) / t685;
+    let t745 = mul_add(t158, -t742, t680 + t669);
+    com_jacobian[0][19] = mul_add(t156, -t744, t263 * t745) / t685;
+    com_jacobian[1][19] = mul_add(t198, -t745, t156 * t743) / t685;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.left_base_mass + p.left_left_s0_mass + p.left_left_s1_mass
-        + p.left_left_e0_mass + p.left_left_e1_mass + p.left_left_w0_mass + p.left_left_w1_mass
-        + p.left_left_w2_mass + p.right_right_s0_mass + p.right_right_s1_mass
-        + p.right_right_e0_mass + p.right_right_e1_mass + p.right_right_w0_mass
-        + p.right_right_w1_mass + p.right_right_w2_mass + p.right_r_gripper_l_finger_joint_mass
-        + p.right_r_gripper_r_finger_joint_mass
+        + (p.left_left_e0_mass + p.left_left_e1_mass + p.left_left_w0_mass + p.left_left_w1_mass)
+        + (p.left_left_w2_mass + p.right_right_s0_mass + p.right_right_s1_mass
+                + p.right_right_e0_mass)
+        + (p.right_right_e1_mass + p.right_right_w0_mass + p.right_right_w1_mass
+                + p.right_right_w2_mass)
+        + (p.right_r_gripper_l_finger_joint_mass + p.right_r_gripper_r_finger_joint_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -4565,48 +6260,108 @@ pub fn wheel_loads(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t3 = c_roll * c_pitch;
     let t4 = c_roll * s_pitch;
-    loads[0] = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - s_pitch * p.front_left_point_z * t2)
-                            - (c_pitch * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))))
-        + p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t4))
-                + p.front_left_free_length + h_front_left);
-    loads[1] = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - s_pitch * p.front_right_point_z * t2)
-                            - (c_pitch * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))))
-        + p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t4))
-                + p.front_right_free_length + h_front_right);
-    loads[2] = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - s_pitch * p.rear_left_point_z * t2)
-                            - (c_pitch * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))))
-        + p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t4))
-                + p.rear_left_free_length + h_rear_left);
-    loads[3] = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - s_pitch * p.rear_right_point_z * t2)
-                            - (c_pitch * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))))
-        + p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t4))
-                + p.rear_right_free_length + h_rear_right);
+    loads[0] = mul_add(
+        p.front_left_stiffness,
+        -(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left,
+        p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_left_point_x,
+                                    -t1,
+                                    c_pitch * p.front_left_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.front_right_stiffness,
+        -(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right,
+        p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_right_point_x,
+                                    -t1,
+                                    c_pitch * p.front_right_point_x * t2,
+                                )))),
+    );
+    loads[2] = mul_add(
+        p.rear_left_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left,
+        p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_left_point_x * t2,
+                                )))),
+    );
+    loads[3] = mul_add(
+        p.rear_right_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right,
+        p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_right_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_right_point_x * t2,
+                                )))),
+    );
 }

@@ -7,12 +7,12 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    26 add    53 mul   2 div   2 sin/cos
-// Content sha256: 7599b7beeab90c9e593b70304629269bfa7d553649e8972fec1d969c3f686875
+// Content sha256: a79dcd2bd55279a5c316ab60a0202360002ed014090557241fa1af03d35a3f0e
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
 #[inline]
@@ -47,15 +47,15 @@ pub fn inverse_dynamics_derivatives(
     let dtau_dqdd_0_1 = c_cart_theta * t2;
     dtau_dqdd[0][1] = dtau_dqdd_0_1;
     dtau_dqdd[1][0] = dtau_dqdd_0_1;
-    dtau_dqdd[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t2;
-    let t3 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
-    let t4 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
-    let t5 = t3 + p.cart_theta_com_z * cart_theta_ddot;
-    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + t5 * t2;
-    let t6 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + t4;
-    tau[0] = p.cart_x_mass * cart_x_ddot + (t5 * t0 + t6 * t1);
+    dtau_dqdd[1][1] = mul_add(p.cart_theta_com_z, t2, p.cart_theta_inertia_yy);
+    let t3 = mul_add(c_cart_theta, cart_x_ddot, p.gravity_z * s_cart_theta);
+    let t4 = mul_add(s_cart_theta, cart_x_ddot, -p.gravity_z * c_cart_theta);
+    let t5 = mul_add(p.cart_theta_com_z, cart_theta_ddot, t3);
+    tau[1] = mul_add(t5, t2, p.cart_theta_inertia_yy * cart_theta_ddot);
+    let t6 = mul_add(-cart_theta_dot * cart_theta_dot, p.cart_theta_com_z, t4);
+    tau[0] = mul_add(p.cart_x_mass, cart_x_ddot, mul_add(t6, t1, t5 * t0));
     let t7 = -t4;
-    dtau_dq[0][1] = (-t5 * t1 + t7 * t0) + (t6 * t0 + t3 * t1);
+    dtau_dq[0][1] = mul_add(t7, t0, -t5 * t1) + mul_add(t3, t1, t6 * t0);
     dtau_dq[1][1] = t7 * t2;
 }
 
@@ -87,36 +87,36 @@ pub fn forward_dynamics_derivatives(
     let t4 = p.cart_theta_mass * p.cart_theta_com_z;
     let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
     let h_1_0 = c_cart_theta * t4;
-    let h_1_1 = p.cart_theta_inertia_yy + p.cart_theta_com_z * t4;
+    let h_1_1 = mul_add(p.cart_theta_com_z, t4, p.cart_theta_inertia_yy);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = s_cart_theta * t4 * t0 + tau_cart_x;
-    let mut x_1 = -t4 * t1 + tau_cart_theta;
-    x_0 -= l_1_0 * x_1;
+    let mut x_0 = mul_add(s_cart_theta * t4, t0, tau_cart_x);
+    let mut x_1 = mul_add(-t4, t1, tau_cart_theta);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
-    x_1 -= l_1_0 * x_0;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
     qdd[0] = x_0;
     qdd[1] = x_1;
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
-    let t5 = t1 + c_cart_theta * cart_x_ddot;
-    let t6 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
+    let t5 = mul_add(c_cart_theta, cart_x_ddot, t1);
+    let t6 = mul_add(s_cart_theta, cart_x_ddot, -p.gravity_z * c_cart_theta);
     let t7 = -t6;
     dqdd_dq[0][0] = 0.0;
-    dqdd_dq[0][1] = -((-(t5 + p.cart_theta_com_z * cart_theta_ddot) * t3 + t7 * t2)
-            + ((-p.cart_theta_com_z * t0 + t6) * t2 + t5 * t3));
+    dqdd_dq[0][1] = -(mul_add(t7, t2, -mul_add(p.cart_theta_com_z, cart_theta_ddot, t5) * t3)
+            + mul_add(t5, t3, mul_add(-p.cart_theta_com_z, t0, t6) * t2));
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = -(t7 * t4);
     for j in 0..DOF {
         let mut x_0 = dqdd_dq[0][j];
         let mut x_1 = dqdd_dq[1][j];
-        x_0 -= l_1_0 * x_1;
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
         dqdd_dq[0][j] = x_0;
         dqdd_dq[1][j] = x_1;
     }
@@ -127,10 +127,10 @@ pub fn forward_dynamics_derivatives(
     for j in 0..DOF {
         let mut x_0 = dqdd_dqd[0][j];
         let mut x_1 = dqdd_dqd[1][j];
-        x_0 -= l_1_0 * x_1;
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
         dqdd_dqd[0][j] = x_0;
         dqdd_dqd[1][j] = x_1;
     }
@@ -141,10 +141,10 @@ pub fn forward_dynamics_derivatives(
     for j in 0..DOF {
         let mut x_0 = dqdd_dtau[0][j];
         let mut x_1 = dqdd_dtau[1][j];
-        x_0 -= l_1_0 * x_1;
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
         dqdd_dtau[0][j] = x_0;
         dqdd_dtau[1][j] = x_1;
     }

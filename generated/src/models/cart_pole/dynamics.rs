@@ -15,12 +15,12 @@
 //   dynamics_terms        2 add     8 mul   0 div   2 sin/cos
 //   inverse_dynamics      7 add    14 mul   0 div   2 sin/cos
 //   forward_dynamics      7 add    14 mul   2 div   2 sin/cos
-// Content sha256: ba480a7389af0fc89216e7007628205409bbaf0725816ac6c14db94f6aa445d2
+// Content sha256: 5050ade728e2692e3619e7ba15e93ba86cf1c078fd3760e174619bfc6356747d
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::{cos, sin, sincos};
+use crate::math::{cos, mul_add, sin, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -32,7 +32,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let h_0_1 = c_cart_theta * t0;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
-    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
+    h[1][1] = mul_add(p.cart_theta_com_z, t0, p.cart_theta_inertia_yy);
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -85,9 +85,12 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let cart_theta_dot = qd[1];
     let t0 = cart_x_dot * cart_x_dot;
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
-    let t1 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    0.5 * (cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy + p.cart_x_mass * t0
-            + p.cart_theta_mass * (t1 * t1 + s_cart_theta * s_cart_theta * t0))
+    let t1 = mul_add(cart_theta_dot, p.cart_theta_com_z, cart_x_dot * c_cart_theta);
+    0.5 * mul_add(
+        p.cart_theta_mass,
+        mul_add(s_cart_theta * s_cart_theta, t0, t1 * t1),
+        mul_add(p.cart_x_mass, t0, cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy),
+    )
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -132,7 +135,7 @@ pub fn dynamics_terms(
     let h_0_1 = c_cart_theta * t0;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
-    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
+    h[1][1] = mul_add(p.cart_theta_com_z, t0, p.cart_theta_inertia_yy);
     c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * t0;
     g[1] = p.gravity_z * s_cart_theta * t0;
 }
@@ -153,13 +156,25 @@ pub fn inverse_dynamics(
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
-    let t0 = p.cart_theta_mass * ((p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot)
-            + p.cart_theta_com_z * cart_theta_ddot);
-    tau[0] = p.cart_x_mass * cart_x_ddot
-        + (c_cart_theta * t0
-                + s_cart_theta * p.cart_theta_mass * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z
-                        + (-p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot)));
-    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + p.cart_theta_com_z * t0;
+    let t0 = p.cart_theta_mass * mul_add(
+        p.cart_theta_com_z,
+        cart_theta_ddot,
+        mul_add(c_cart_theta, cart_x_ddot, p.gravity_z * s_cart_theta),
+    );
+    tau[0] = mul_add(
+        p.cart_x_mass,
+        cart_x_ddot,
+        mul_add(
+            s_cart_theta * p.cart_theta_mass,
+            mul_add(
+                -cart_theta_dot * cart_theta_dot,
+                p.cart_theta_com_z,
+                mul_add(s_cart_theta, cart_x_ddot, -p.gravity_z * c_cart_theta),
+            ),
+            c_cart_theta * t0,
+        ),
+    );
+    tau[1] = mul_add(p.cart_theta_com_z, t0, p.cart_theta_inertia_yy * cart_theta_ddot);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -181,17 +196,17 @@ pub fn forward_dynamics(
     let t0 = p.cart_theta_mass * p.cart_theta_com_z;
     let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
     let h_1_0 = c_cart_theta * t0;
-    let h_1_1 = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
+    let h_1_1 = mul_add(p.cart_theta_com_z, t0, p.cart_theta_inertia_yy);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * t0 + tau_cart_x;
-    let mut x_1 = -p.gravity_z * s_cart_theta * t0 + tau_cart_theta;
-    x_0 -= l_1_0 * x_1;
+    let mut x_0 = mul_add(s_cart_theta * cart_theta_dot * cart_theta_dot, t0, tau_cart_x);
+    let mut x_1 = mul_add(-p.gravity_z * s_cart_theta, t0, tau_cart_theta);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
-    x_1 -= l_1_0 * x_0;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
     qdd[0] = x_0;
     qdd[1] = x_1;
 }

@@ -13,12 +13,12 @@
 //   center_of_mass               4 add    12 mul   5 div   2 sin/cos
 //   total_mass                   1 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: 39ae53d21d2fa3004b28209f0d8e5357efc002dea1701ac57aeda637fefb6cd9
+// Content sha256: 46489e488f371bd7f649456eecb4c4e4e709b929d8819cd671ace113b85ffdb5
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -93,9 +93,9 @@ pub fn center_of_mass(
     let t2 = p.cart_x_mass + p.cart_theta_mass;
     com_bias[0] = -s_cart_theta * t1 * t0 / t2;
     com_bias[2] = -c_cart_theta * t1 * t0 / t2;
-    let t3 = p.cart_theta_mass * (cart_x + s_cart_theta * p.cart_theta_com_z);
-    com[0] = (cart_x * p.cart_x_mass + t3) / t2;
-    com_jacobian[2][1] = -(t3 - cart_x * p.cart_theta_mass) / t2;
+    let t3 = p.cart_theta_mass * mul_add(s_cart_theta, p.cart_theta_com_z, cart_x);
+    com[0] = mul_add(cart_x, p.cart_x_mass, t3) / t2;
+    com_jacobian[2][1] = -mul_add(cart_x, -p.cart_theta_mass, t3) / t2;
     let t4 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z / t2;
     com[2] = t4;
     com_jacobian[0][1] = t4;

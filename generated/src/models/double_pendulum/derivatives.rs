@@ -7,12 +7,12 @@
 // Operation counts:
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    51 add    93 mul   2 div   4 sin/cos
-// Content sha256: 5e24506daa204520fd1c9c4a38d9e20cee1365f4bc074c24afa9dd19f6f3dd38
+// Content sha256: bdf47cd558de7bcdbc731c98d8263d514251a7d80d6c3db5c24ee00d6a8de8a8
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
 #[inline]
@@ -50,36 +50,54 @@ pub fn inverse_dynamics_derivatives(
     let t7 = p.arm_q2_mass * p.arm_q2_com_x;
     dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t7;
     let t8 = w_arm_q2_y * p.arm_q2_com_x;
-    let t9 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t7;
+    let t9 = mul_add(p.arm_q2_com_x, t7, p.arm_q2_inertia_yy);
     dtau_dqdd[1][1] = t9;
     let t10 = p.arm_q2_origin_x * c_arm_q2 * t7;
-    dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
-        + (t9 + 2.0 * t10 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    dtau_dqdd[0][0] = mul_add(p.arm_q1_com_x, t3, p.arm_q1_inertia_yy)
+        + mul_add(p.arm_q2_origin_x * p.arm_q2_origin_x, p.arm_q2_mass, mul_add(2.0, t10, t9));
     let dtau_dqdd_0_1 = t9 + t10;
     dtau_dqdd[0][1] = dtau_dqdd_0_1;
     dtau_dqdd[1][0] = dtau_dqdd_0_1;
-    let t11 = -t2 - p.arm_q2_origin_x * arm_q1_ddot;
-    let t12 = t1 - arm_q1_dot * t4;
-    let t13 = c_arm_q2 * t12 - s_arm_q2 * t11;
-    let t14 = s_arm_q2 * t12 + c_arm_q2 * t11;
+    let t11 = mul_add(p.arm_q2_origin_x, -arm_q1_ddot, -t2);
+    let t12 = mul_add(arm_q1_dot, -t4, t1);
+    let t13 = mul_add(s_arm_q2, -t11, c_arm_q2 * t12);
+    let t14 = mul_add(c_arm_q2, t11, s_arm_q2 * t12);
     let t15 = arm_q1_ddot + arm_q2_ddot;
-    let t16 = t14 - p.arm_q2_com_x * t15;
-    let t17 = -w_arm_q2_y * t8 + t13;
-    let t18 = p.arm_q2_inertia_yy * t15 - t16 * t7;
-    tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot - (-t2 - p.arm_q1_com_x * arm_q1_ddot) * t3)
-        + (t18 - p.arm_q2_origin_x * (t16 * t5 - t17 * t6));
+    let t16 = mul_add(p.arm_q2_com_x, -t15, t14);
+    let t17 = mul_add(-w_arm_q2_y, t8, t13);
+    let t18 = mul_add(t16, -t7, p.arm_q2_inertia_yy * t15);
+    tau[0] = mul_add(
+        mul_add(p.arm_q1_com_x, -arm_q1_ddot, -t2),
+        -t3,
+        p.arm_q1_inertia_yy * arm_q1_ddot,
+    )
+        + mul_add(p.arm_q2_origin_x, -mul_add(t17, -t6, t16 * t5), t18);
     tau[1] = t18;
-    let t19 = c_arm_q2 * t1 + s_arm_q2 * t0;
+    let t19 = mul_add(s_arm_q2, t0, c_arm_q2 * t1);
     let t20 = t19 * t7;
-    dtau_dq[0][0] = -t1 * t3
-        + (-t20 - p.arm_q2_origin_x * (t19 * t5 - (c_arm_q2 * t0 - s_arm_q2 * t1) * t6));
+    dtau_dq[0][0] = mul_add(
+        -t1,
+        t3,
+        mul_add(
+            p.arm_q2_origin_x,
+            -mul_add(mul_add(s_arm_q2, -t1, c_arm_q2 * t0), -t6, t19 * t5),
+            -t20,
+        ),
+    );
     dtau_dq[1][0] = -t20;
     let t21 = t13 * t7;
-    dtau_dq[0][1] = -t21 - p.arm_q2_origin_x * ((-t16 * t6 + t13 * t5) - (t17 * t5 + (-t14) * t6));
+    dtau_dq[0][1] = mul_add(
+        p.arm_q2_origin_x,
+        -(mul_add(t13, t5, -t16 * t6) - mul_add(-t14, t6, t17 * t5)),
+        -t21,
+    );
     dtau_dq[1][1] = -t21;
     let t22 = 2.0 * v_arm_q2_x * t7;
-    dtau_dqd[0][0] = t22
-        - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t4 + t8)) * t6);
+    dtau_dqd[0][0] = mul_add(
+        p.arm_q2_origin_x,
+        -mul_add(-2.0 * mul_add(c_arm_q2, t4, t8), -t6, -2.0 * v_arm_q2_x * t5),
+        t22,
+    );
     dtau_dqd[1][0] = t22;
 }
 
@@ -113,74 +131,87 @@ pub fn forward_dynamics_derivatives(
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let v_arm_q2_x = s_arm_q2 * t3;
-    let t4 = c_arm_q2 * t0 - s_arm_q2 * t1;
+    let t4 = mul_add(s_arm_q2, -t1, c_arm_q2 * t0);
     let t5 = c_arm_q2 * p.arm_q2_mass;
     let t6 = s_arm_q2 * p.arm_q2_mass;
     let t7 = p.arm_q2_origin_x * p.arm_q2_mass;
     let t8 = p.arm_q2_mass * p.arm_q2_com_x;
     let t9 = w_arm_q2_y * p.arm_q2_com_x;
-    let t10 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t8;
+    let t10 = mul_add(p.arm_q2_com_x, t8, p.arm_q2_inertia_yy);
     let t11 = c_arm_q2 * t8;
     let t12 = p.arm_q2_origin_x * t11;
     let t13 = arm_q1_dot * s_arm_q2 * t3;
     let t14 = w_arm_q2_y * t9;
     let t15 = t13 * t8;
-    let t17 = t1 - arm_q1_dot * t3;
-    let t20 = c_arm_q2 * t1 + s_arm_q2 * t0;
+    let t17 = mul_add(arm_q1_dot, -t3, t1);
+    let t20 = mul_add(s_arm_q2, t0, c_arm_q2 * t1);
     let t21 = t20 * t8;
     let t23 = 2.0 * v_arm_q2_x * t8;
-    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t2)
-        + (t10 + 2.0 * t12 + p.arm_q2_origin_x * t7);
+    let mut h_0_0 = mul_add(p.arm_q1_com_x, t2, p.arm_q1_inertia_yy)
+        + mul_add(p.arm_q2_origin_x, t7, mul_add(2.0, t12, t10));
     let h_1_0 = t10 + t12;
     let h_1_1 = t10;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(t15 - p.arm_q2_origin_x * (-(-arm_q1_dot * c_arm_q2 * t3 - t14) * t6 - t13 * t5))
-        + (s_arm_q2 * t8 * t1 - (t2 + (t11 + t7)) * t0) + tau_arm_q1;
-    let mut x_1 = -t15 - t4 * t8 + tau_arm_q2;
-    x_0 -= l_1_0 * x_1;
+    let mut x_0 = -mul_add(
+        p.arm_q2_origin_x,
+        -mul_add(t13, -t5, -mul_add(-arm_q1_dot * c_arm_q2, t3, -t14) * t6),
+        t15,
+    )
+        + mul_add(t2 + (t11 + t7), -t0, s_arm_q2 * t8 * t1) + tau_arm_q1;
+    let mut x_1 = mul_add(t4, -t8, -t15) + tau_arm_q2;
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
-    x_1 -= l_1_0 * x_0;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
     qdd[0] = x_0;
     qdd[1] = x_1;
     let arm_q1_ddot = qdd[0];
     let arm_q2_ddot = qdd[1];
-    let t16 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
-    let t18 = c_arm_q2 * t17 - s_arm_q2 * t16;
-    let t19 = s_arm_q2 * t17 + c_arm_q2 * t16;
+    let t16 = mul_add(p.arm_q2_origin_x, -arm_q1_ddot, -t0);
+    let t18 = mul_add(s_arm_q2, -t16, c_arm_q2 * t17);
+    let t19 = mul_add(c_arm_q2, t16, s_arm_q2 * t17);
     let t22 = t18 * t8;
-    dqdd_dq[0][0] = -(-t1 * t2 + (-t21 - p.arm_q2_origin_x * (t20 * t5 - t4 * t6)));
-    dqdd_dq[0][1] = -(-t22
-            - p.arm_q2_origin_x * ((-(t19 - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot)) * t6
-                        + t18 * t5)
-                    - ((-t14 + t18) * t5 + (-t19) * t6)));
+    dqdd_dq[0][0] = -mul_add(
+        -t1,
+        t2,
+        mul_add(p.arm_q2_origin_x, -mul_add(t4, -t6, t20 * t5), -t21),
+    );
+    dqdd_dq[0][1] = -mul_add(
+        p.arm_q2_origin_x,
+        -(mul_add(t18, t5, -mul_add(p.arm_q2_com_x, -(arm_q1_ddot + arm_q2_ddot), t19) * t6)
+                - mul_add(-t19, t6, (-t14 + t18) * t5)),
+        -t22,
+    );
     dqdd_dq[1][0] = -(-t21);
     dqdd_dq[1][1] = -(-t22);
     for j in 0..DOF {
         let mut x_0 = dqdd_dq[0][j];
         let mut x_1 = dqdd_dq[1][j];
-        x_0 -= l_1_0 * x_1;
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
         dqdd_dq[0][j] = x_0;
         dqdd_dq[1][j] = x_1;
     }
-    dqdd_dqd[0][0] = -(t23
-            - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t3 + t9)) * t6));
+    dqdd_dqd[0][0] = -mul_add(
+        p.arm_q2_origin_x,
+        -mul_add(-2.0 * mul_add(c_arm_q2, t3, t9), -t6, -2.0 * v_arm_q2_x * t5),
+        t23,
+    );
     dqdd_dqd[0][1] = -(-2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t8);
     dqdd_dqd[1][0] = -(t23);
     dqdd_dqd[1][1] = 0.0;
     for j in 0..DOF {
         let mut x_0 = dqdd_dqd[0][j];
         let mut x_1 = dqdd_dqd[1][j];
-        x_0 -= l_1_0 * x_1;
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
         dqdd_dqd[0][j] = x_0;
         dqdd_dqd[1][j] = x_1;
     }
@@ -191,10 +222,10 @@ pub fn forward_dynamics_derivatives(
     for j in 0..DOF {
         let mut x_0 = dqdd_dtau[0][j];
         let mut x_1 = dqdd_dtau[1][j];
-        x_0 -= l_1_0 * x_1;
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
-        x_1 -= l_1_0 * x_0;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
         dqdd_dtau[0][j] = x_0;
         dqdd_dtau[1][j] = x_1;
     }

@@ -15,12 +15,12 @@
 //   dynamics_terms       14 add    30 mul   0 div   4 sin/cos
 //   inverse_dynamics     14 add    23 mul   0 div   4 sin/cos
 //   forward_dynamics     21 add    36 mul   2 div   4 sin/cos
-// Content sha256: 5b02410cce1faed22b347be2b3767e33de53f9d88e1cda72234cb22e84e096e6
+// Content sha256: 2bd937c65815876a008f6e3dcc34f69dd70f054678d2a9f4ebca5d603adc7839
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::{cos, sincos};
+use crate::math::{cos, mul_add, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -28,11 +28,11 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let arm_q2 = q[1];
     let c_arm_q2 = cos(arm_q2);
     let t0 = p.arm_q2_mass * p.arm_q2_com_x;
-    let t1 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t0;
+    let t1 = mul_add(p.arm_q2_com_x, t0, p.arm_q2_inertia_yy);
     h[1][1] = t1;
     let t2 = p.arm_q2_origin_x * c_arm_q2 * t0;
-    h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t1 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    h[0][0] = mul_add(p.arm_q1_mass * p.arm_q1_com_x, p.arm_q1_com_x, p.arm_q1_inertia_yy)
+        + mul_add(p.arm_q2_origin_x * p.arm_q2_origin_x, p.arm_q2_mass, mul_add(2.0, t2, t1));
     let h_0_1 = t1 + t2;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
@@ -55,10 +55,19 @@ pub fn velocity_terms(
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t1 = p.arm_q2_mass * p.arm_q2_origin_x * s_arm_q2 * t0;
     let t2 = p.arm_q2_com_x * t1;
-    c[0] = t2
-        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
-                    - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * t1);
+    c[0] = mul_add(
+        p.arm_q2_origin_x,
+        -mul_add(
+            c_arm_q2,
+            -t1,
+            -s_arm_q2 * p.arm_q2_mass * mul_add(
+                w_arm_q2_y * w_arm_q2_y,
+                -p.arm_q2_com_x,
+                -p.arm_q2_origin_x * c_arm_q2 * t0,
+            ),
+        ),
+        t2,
+    );
     c[1] = t2;
 }
 
@@ -72,9 +81,16 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut
     let t1 = p.gravity_z * s_arm_q1;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let t2 = p.arm_q2_mass * p.arm_q2_com_x;
-    g[0] = -(s_arm_q2 * t2 * t1
-            - (p.arm_q1_mass * p.arm_q1_com_x + (c_arm_q2 * t2 + p.arm_q2_origin_x * p.arm_q2_mass)) * t0);
-    g[1] = (c_arm_q2 * t0 - s_arm_q2 * t1) * t2;
+    g[0] = -mul_add(
+        mul_add(
+            p.arm_q1_mass,
+            p.arm_q1_com_x,
+            mul_add(p.arm_q2_origin_x, p.arm_q2_mass, c_arm_q2 * t2),
+        ),
+        -t0,
+        s_arm_q2 * t2 * t1,
+    );
+    g[1] = mul_add(s_arm_q2, -t1, c_arm_q2 * t0) * t2;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -105,10 +121,16 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let v_arm_q2_x = s_arm_q2 * t1;
-    let t2 = -c_arm_q2 * t1 - w_arm_q2_y * p.arm_q2_com_x;
-    0.5 * (p.arm_q1_inertia_yy * t0 + w_arm_q2_y * w_arm_q2_y * p.arm_q2_inertia_yy
-            + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x * t0
-            + p.arm_q2_mass * (v_arm_q2_x * v_arm_q2_x + t2 * t2))
+    let t2 = mul_add(w_arm_q2_y, -p.arm_q2_com_x, -c_arm_q2 * t1);
+    0.5 * mul_add(
+        p.arm_q2_mass,
+        mul_add(t2, t2, v_arm_q2_x * v_arm_q2_x),
+        mul_add(
+            p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x,
+            t0,
+            mul_add(w_arm_q2_y * w_arm_q2_y, p.arm_q2_inertia_yy, p.arm_q1_inertia_yy * t0),
+        ),
+    )
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -119,9 +141,15 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS]) -> f
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
     let t0 = p.gravity_z * s_arm_q1;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
-    p.arm_q1_mass * p.arm_q1_com_x * t0
-        - p.arm_q2_mass * (-p.arm_q2_origin_x * t0
-                + (-c_arm_q2 * t0 - p.gravity_z * c_arm_q1 * s_arm_q2) * p.arm_q2_com_x)
+    mul_add(
+        p.arm_q2_mass,
+        -mul_add(
+            mul_add(p.gravity_z * c_arm_q1, -s_arm_q2, -c_arm_q2 * t0),
+            p.arm_q2_com_x,
+            -p.arm_q2_origin_x * t0,
+        ),
+        p.arm_q1_mass * p.arm_q1_com_x * t0,
+    )
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -161,23 +189,32 @@ pub fn dynamics_terms(
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t4 = p.arm_q2_origin_x * p.arm_q2_mass;
     let t5 = p.arm_q2_mass * p.arm_q2_com_x;
-    g[1] = (c_arm_q2 * t1 - s_arm_q2 * t2) * t5;
-    let t6 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t5;
+    g[1] = mul_add(s_arm_q2, -t2, c_arm_q2 * t1) * t5;
+    let t6 = mul_add(p.arm_q2_com_x, t5, p.arm_q2_inertia_yy);
     h[1][1] = t6;
     let t7 = c_arm_q2 * t5;
-    g[0] = -(s_arm_q2 * t5 * t2 - (t3 + (t7 + t4)) * t1);
+    g[0] = -mul_add(t3 + (t7 + t4), -t1, s_arm_q2 * t5 * t2);
     let t8 = p.arm_q2_origin_x * t7;
-    h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
-        + (t6 + 2.0 * t8 + p.arm_q2_origin_x * t4);
+    h[0][0] = mul_add(p.arm_q1_com_x, t3, p.arm_q1_inertia_yy)
+        + mul_add(p.arm_q2_origin_x, t4, mul_add(2.0, t8, t6));
     let h_0_1 = t6 + t8;
     h[0][1] = h_0_1;
     h[1][0] = h_0_1;
     let t9 = p.arm_q2_origin_x * s_arm_q2 * t0;
     let t10 = t9 * t5;
-    c[0] = t10
-        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
-                    - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t9);
+    c[0] = mul_add(
+        p.arm_q2_origin_x,
+        -mul_add(
+            c_arm_q2 * p.arm_q2_mass,
+            -t9,
+            -s_arm_q2 * p.arm_q2_mass * mul_add(
+                w_arm_q2_y * w_arm_q2_y,
+                -p.arm_q2_com_x,
+                -p.arm_q2_origin_x * c_arm_q2 * t0,
+            ),
+        ),
+        t10,
+    );
     c[1] = t10;
 }
 
@@ -202,17 +239,29 @@ pub fn inverse_dynamics(
     let t0 = p.gravity_z * c_arm_q1;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t1 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
-    let t2 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
+    let t1 = mul_add(p.arm_q2_origin_x, -arm_q1_ddot, -t0);
+    let t2 = mul_add(arm_q1_dot * arm_q1_dot, -p.arm_q2_origin_x, p.gravity_z * s_arm_q1);
     let t3 = arm_q1_ddot + arm_q2_ddot;
-    let t4 = p.arm_q2_mass * ((s_arm_q2 * t2 + c_arm_q2 * t1) - p.arm_q2_com_x * t3);
-    let t5 = p.arm_q2_inertia_yy * t3 - p.arm_q2_com_x * t4;
-    tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot
-            - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
-        + (t5
-                - p.arm_q2_origin_x * (c_arm_q2 * t4
-                        - s_arm_q2 * p.arm_q2_mass * (-w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x
-                                + (c_arm_q2 * t2 - s_arm_q2 * t1))));
+    let t4 = p.arm_q2_mass * mul_add(p.arm_q2_com_x, -t3, mul_add(c_arm_q2, t1, s_arm_q2 * t2));
+    let t5 = mul_add(p.arm_q2_com_x, -t4, p.arm_q2_inertia_yy * t3);
+    tau[0] = mul_add(
+        p.arm_q1_mass * p.arm_q1_com_x,
+        -mul_add(p.arm_q1_com_x, -arm_q1_ddot, -t0),
+        p.arm_q1_inertia_yy * arm_q1_ddot,
+    )
+        + mul_add(
+            p.arm_q2_origin_x,
+            -mul_add(
+                s_arm_q2 * p.arm_q2_mass,
+                -mul_add(
+                    -w_arm_q2_y * w_arm_q2_y,
+                    p.arm_q2_com_x,
+                    mul_add(s_arm_q2, -t1, c_arm_q2 * t2),
+                ),
+                c_arm_q2 * t4,
+            ),
+            t5,
+        );
     tau[1] = t5;
 }
 
@@ -242,29 +291,38 @@ pub fn forward_dynamics(
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t4 = p.arm_q2_origin_x * p.arm_q2_mass;
     let t5 = p.arm_q2_mass * p.arm_q2_com_x;
-    let t6 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t5;
+    let t6 = mul_add(p.arm_q2_com_x, t5, p.arm_q2_inertia_yy);
     let t7 = c_arm_q2 * t5;
     let t8 = p.arm_q2_origin_x * t7;
     let t9 = p.arm_q2_origin_x * s_arm_q2 * t0;
     let t10 = t9 * t5;
-    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
-        + (t6 + 2.0 * t8 + p.arm_q2_origin_x * t4);
+    let mut h_0_0 = mul_add(p.arm_q1_com_x, t3, p.arm_q1_inertia_yy)
+        + mul_add(p.arm_q2_origin_x, t4, mul_add(2.0, t8, t6));
     let h_1_0 = t6 + t8;
     let h_1_1 = t6;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(t10
-            - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
-                        - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                    - c_arm_q2 * p.arm_q2_mass * t9))
-        + (s_arm_q2 * t5 * t2 - (t3 + (t7 + t4)) * t1) + tau_arm_q1;
-    let mut x_1 = -t10 - (c_arm_q2 * t1 - s_arm_q2 * t2) * t5 + tau_arm_q2;
-    x_0 -= l_1_0 * x_1;
+    let mut x_0 = -mul_add(
+        p.arm_q2_origin_x,
+        -mul_add(
+            c_arm_q2 * p.arm_q2_mass,
+            -t9,
+            -s_arm_q2 * p.arm_q2_mass * mul_add(
+                w_arm_q2_y * w_arm_q2_y,
+                -p.arm_q2_com_x,
+                -p.arm_q2_origin_x * c_arm_q2 * t0,
+            ),
+        ),
+        t10,
+    )
+        + mul_add(t3 + (t7 + t4), -t1, s_arm_q2 * t5 * t2) + tau_arm_q1;
+    let mut x_1 = mul_add(mul_add(s_arm_q2, -t2, c_arm_q2 * t1), -t5, -t10) + tau_arm_q2;
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
-    x_1 -= l_1_0 * x_0;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
     qdd[0] = x_0;
     qdd[1] = x_1;
 }

@@ -13,12 +13,12 @@
 //   center_of_mass              14 add    32 mul   7 div   4 sin/cos
 //   total_mass                   1 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: f4b247b6bd2183a8e23a46392618b2382cba09d4c43cc9fbead8fa826d64b743
+// Content sha256: c4d45195ca6ed3ca520d0b430961e10b8fb9877e5c924d390a512e9c4f64af8a
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -94,22 +94,28 @@ pub fn center_of_mass(
     let t4 = s_arm_q1 * p.arm_q2_origin_x;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t5 = -s_arm_q1 * c_arm_q2 - c_arm_q1 * s_arm_q2;
-    let t6 = c_arm_q1 * c_arm_q2 - s_arm_q1 * s_arm_q2;
+    let t5 = mul_add(c_arm_q1, -s_arm_q2, -s_arm_q1 * c_arm_q2);
+    let t6 = mul_add(s_arm_q1, -s_arm_q2, c_arm_q1 * c_arm_q2);
     let t7 = w_arm_q2_y * p.arm_q2_com_x;
     let t8 = p.arm_q1_mass + p.arm_q2_mass;
-    com_bias[0] = (p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * t3 - w_arm_q2_y * t6 * t7)
-            - c_arm_q1 * t1 * t0) / t8;
-    com_bias[2] = (s_arm_q1 * t1 * t0
-            + p.arm_q2_mass * (arm_q1_dot * arm_q1_dot * t4 - w_arm_q2_y * t5 * t7)) / t8;
-    let t9 = p.arm_q2_mass * (t3 + t6 * p.arm_q2_com_x);
-    com_jacobian[2][1] = -(t9 - p.arm_q2_mass * t3) / t8;
-    let t10 = p.arm_q2_mass * (-t4 + t5 * p.arm_q2_com_x);
-    com_jacobian[0][1] = (t10 + p.arm_q2_mass * t4) / t8;
-    let t11 = c_arm_q1 * t2 + t9;
+    com_bias[0] = mul_add(
+        c_arm_q1 * t1,
+        -t0,
+        p.arm_q2_mass * mul_add(w_arm_q2_y * t6, -t7, -arm_q1_dot * arm_q1_dot * t3),
+    ) / t8;
+    com_bias[2] = mul_add(
+        p.arm_q2_mass,
+        mul_add(w_arm_q2_y * t5, -t7, arm_q1_dot * arm_q1_dot * t4),
+        s_arm_q1 * t1 * t0,
+    ) / t8;
+    let t9 = p.arm_q2_mass * mul_add(t6, p.arm_q2_com_x, t3);
+    com_jacobian[2][1] = -mul_add(p.arm_q2_mass, -t3, t9) / t8;
+    let t10 = p.arm_q2_mass * mul_add(t5, p.arm_q2_com_x, -t4);
+    com_jacobian[0][1] = mul_add(p.arm_q2_mass, t4, t10) / t8;
+    let t11 = mul_add(c_arm_q1, t2, t9);
     com[0] = t11 / t8;
     com_jacobian[2][0] = -t11 / t8;
-    let t12 = (t10 - s_arm_q1 * t2) / t8;
+    let t12 = mul_add(s_arm_q1, -t2, t10) / t8;
     com[2] = t12;
     com_jacobian[0][0] = t12;
 }

@@ -7,12 +7,12 @@
 // Operation counts:
 //   inverse_dynamics_derivatives     9 add    15 mul   0 div   3 sin/cos
 //   forward_dynamics_derivatives     7 add    16 mul   1 div   3 sin/cos
-// Content sha256: 664d786467ef78ec3e345d9e51bae954c393949219cf21e6d159f66176f5e87a
+// Content sha256: 680dd97488a9272d308d0b1f2573829d38dfe7cf1557a734505ca535eccb803e
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
 use super::{CORNERS, DOF, Params};
-use crate::math::{sincos, tanh};
+use crate::math::{mul_add, sincos, tanh};
 
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
 #[inline]
@@ -35,12 +35,26 @@ pub fn inverse_dynamics_derivatives(
     let (s_arm_q, c_arm_q) = sincos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
     dtau_dq[0][0] = -p.gravity_z * s_arm_q * t0;
-    dtau_dqdd[0][0] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
+    dtau_dqdd[0][0] = p.arm_q_armature + mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
     let t1 = tanh(20.0 * arm_q_dot);
-    tau[0] = p.arm_q_armature * arm_q_ddot + p.arm_q_friction * t1 + arm_q_dot * p.arm_q_damping
-        + (p.arm_q_inertia_yy * arm_q_ddot
-                - (-p.gravity_z * c_arm_q - p.arm_q_com_x * arm_q_ddot) * t0);
-    dtau_dqd[0][0] = p.arm_q_damping + 20.0 * p.arm_q_friction * (-t1 * t1 + 1.0);
+    tau[0] = mul_add(
+        arm_q_dot,
+        p.arm_q_damping,
+        mul_add(
+            p.arm_q_friction,
+            t1,
+            mul_add(
+                p.arm_q_armature,
+                arm_q_ddot,
+                mul_add(
+                    mul_add(p.arm_q_com_x, -arm_q_ddot, -p.gravity_z * c_arm_q),
+                    -t0,
+                    p.arm_q_inertia_yy * arm_q_ddot,
+                ),
+            ),
+        ),
+    );
+    dtau_dqd[0][0] = mul_add(20.0 * p.arm_q_friction, mul_add(-t1, t1, 1.0), p.arm_q_damping);
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
@@ -65,10 +79,14 @@ pub fn forward_dynamics_derivatives(
     let (s_arm_q, c_arm_q) = sincos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
     let t1 = tanh(20.0 * arm_q_dot);
-    let h_0_0 = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
+    let h_0_0 = p.arm_q_armature + mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(p.arm_q_friction * t1 + arm_q_dot * p.arm_q_damping)
-        - p.gravity_z * c_arm_q * t0 + tau_arm_q;
+    let mut x_0 = mul_add(
+        p.gravity_z * c_arm_q,
+        -t0,
+        -mul_add(arm_q_dot, p.arm_q_damping, p.arm_q_friction * t1),
+    )
+        + tau_arm_q;
     x_0 *= inv_d_0;
     qdd[0] = x_0;
     dqdd_dq[0][0] = -(-p.gravity_z * s_arm_q * t0);
@@ -77,7 +95,7 @@ pub fn forward_dynamics_derivatives(
         x_0 *= inv_d_0;
         dqdd_dq[0][j] = x_0;
     }
-    dqdd_dqd[0][0] = -(p.arm_q_damping + 20.0 * p.arm_q_friction * (-t1 * t1 + 1.0));
+    dqdd_dqd[0][0] = -mul_add(20.0 * p.arm_q_friction, mul_add(-t1, t1, 1.0), p.arm_q_damping);
     for j in 0..DOF {
         let mut x_0 = dqdd_dqd[0][j];
         x_0 *= inv_d_0;

@@ -15,18 +15,18 @@
 //   dynamics_terms        3 add     7 mul   0 div   2 sin/cos
 //   inverse_dynamics      5 add     9 mul   0 div   2 sin/cos
 //   forward_dynamics      5 add     8 mul   1 div   2 sin/cos
-// Content sha256: de6e0bd1e525ec46595e490bf8748feef18429a41f2ef2efe4551b9448a73c9c
+// Content sha256: 144bb5622f9ee28716e28f20aa65f7b9badde073ef779609a9bf679085edb74f
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::{cos, sin, tanh};
+use crate::math::{cos, mul_add, sin, tanh};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, _q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[0][0] = p.arm_q_armature
-        + (p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x);
+        + mul_add(p.arm_q_mass * p.arm_q_com_x, p.arm_q_com_x, p.arm_q_inertia_yy);
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -40,7 +40,7 @@ pub fn velocity_terms(
 ) {
     let arm_q_dot = qd[0];
     let t0 = tanh(20.0 * arm_q_dot);
-    c[0] = p.arm_q_friction * t0 + arm_q_dot * p.arm_q_damping;
+    c[0] = mul_add(arm_q_dot, p.arm_q_damping, p.arm_q_friction * t0);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -67,8 +67,11 @@ pub fn platform_jacobian(_p: &Params, _q: &[f64; DOF], jb: &mut [[f64; DOF]; 6])
 pub fn kinetic_energy(p: &Params, _q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_q_dot = qd[0];
     let t0 = arm_q_dot * arm_q_dot;
-    (0.5 * (p.arm_q_inertia_yy * t0 + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x * t0))
-        + 0.5 * p.arm_q_armature * t0
+    mul_add(
+        0.5 * p.arm_q_armature,
+        t0,
+        0.5 * mul_add(p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x, t0, p.arm_q_inertia_yy * t0),
+    )
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -108,10 +111,10 @@ pub fn dynamics_terms(
     let arm_q_dot = qd[0];
     let c_arm_q = cos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
-    h[0][0] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
+    h[0][0] = p.arm_q_armature + mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
     g[0] = p.gravity_z * c_arm_q * t0;
     let t1 = tanh(20.0 * arm_q_dot);
-    c[0] = p.arm_q_friction * t1 + arm_q_dot * p.arm_q_damping;
+    c[0] = mul_add(arm_q_dot, p.arm_q_damping, p.arm_q_friction * t1);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -130,10 +133,23 @@ pub fn inverse_dynamics(
     let arm_q_ddot = qdd[0];
     let c_arm_q = cos(arm_q);
     let t0 = tanh(20.0 * arm_q_dot);
-    tau[0] = p.arm_q_armature * arm_q_ddot + p.arm_q_friction * t0 + arm_q_dot * p.arm_q_damping
-        + (p.arm_q_inertia_yy * arm_q_ddot
-                - p.arm_q_mass * p.arm_q_com_x * (-p.gravity_z * c_arm_q
-                        - p.arm_q_com_x * arm_q_ddot));
+    tau[0] = mul_add(
+        arm_q_dot,
+        p.arm_q_damping,
+        mul_add(
+            p.arm_q_friction,
+            t0,
+            mul_add(
+                p.arm_q_armature,
+                arm_q_ddot,
+                mul_add(
+                    p.arm_q_mass * p.arm_q_com_x,
+                    -mul_add(p.arm_q_com_x, -arm_q_ddot, -p.gravity_z * c_arm_q),
+                    p.arm_q_inertia_yy * arm_q_ddot,
+                ),
+            ),
+        ),
+    );
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -153,10 +169,14 @@ pub fn forward_dynamics(
     let c_arm_q = cos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
     let t1 = tanh(20.0 * arm_q_dot);
-    let h_0_0 = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
+    let h_0_0 = p.arm_q_armature + mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(p.arm_q_friction * t1 + arm_q_dot * p.arm_q_damping)
-        - p.gravity_z * c_arm_q * t0 + tau_arm_q;
+    let mut x_0 = mul_add(
+        p.gravity_z * c_arm_q,
+        -t0,
+        -mul_add(arm_q_dot, p.arm_q_damping, p.arm_q_friction * t1),
+    )
+        + tau_arm_q;
     x_0 *= inv_d_0;
     qdd[0] = x_0;
 }

@@ -9,12 +9,12 @@
 //   standard_parameters            2 add     2 mul   0 div   0 sin/cos
 //   base_regressor                 0 add     3 mul   0 div   3 sin/cos
 //   base_parameters                2 add     2 mul   0 div   0 sin/cos
-// Content sha256: e7cd16ba5c0e205f2f2e4115d308dc05f2cca878ce19c02546fb6f3c4fa9e943
+// Content sha256: 51d4a33ad8061876220a12291dac45970f7f5ca66bc7970efdc461b176e5702c
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
 use super::{BASE_PARAMETERS, CORNERS, DOF, PARAMETERS, Params};
-use crate::math::{sincos, tanh};
+use crate::math::{mul_add, sincos, tanh};
 
 /// The inverse dynamics regressor: `tau = Y π` exactly (`inverse_dynamics` at the same inputs), `y[i][k] = ∂tau_i/∂π_k` with `π` the standard parameters in the order of `PARAMETER_NAMES`: per body its mass, first moment `m c` and inertia about its frame's origin (10), per corner `K`, `K l0` and `C`, per arm joint its armature, viscous damping and Coulomb friction. `standard_parameters` gives `π` of a `Params`.
 #[inline]
@@ -98,5 +98,5 @@ pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[4] = p.arm_q_friction;
     let t0 = p.arm_q_mass * p.arm_q_com_x;
     beta[0] = t0;
-    beta[2] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
+    beta[2] = p.arm_q_armature + mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
 }

@@ -13,12 +13,12 @@
 //   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: 5a8e31aa02b16ba5ee5de8f592e26b3bc0ff034bbd592166fa31eda8bab53360
+// Content sha256: 9ae1b1fbaee0a93879a2e4b11bd4b8759a86a03767152ebb02c9f21e13befb8f
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -127,94 +127,106 @@ pub fn center_of_mass(
     let (s_sincos, c_sincos) = sincos(sincos_2);
     let t8 = c_cos * c_sincos;
     let t9 = c_cos * s_sincos;
-    let t10 = c_yaw_2 * c_sincos - s_sincos * t6;
-    let t11 = c_yaw_2 * s_sincos + c_sincos * t6;
-    let t12 = s_yaw * c_sincos + s_sincos * t5;
-    let t13 = s_yaw * s_sincos - c_sincos * t5;
-    let t14 = s_cos * p.c_mount_y + p.c_mount_z * t8 - p.c_mount_x * t9;
+    let t10 = mul_add(s_sincos, -t6, c_yaw_2 * c_sincos);
+    let t11 = mul_add(c_sincos, t6, c_yaw_2 * s_sincos);
+    let t12 = mul_add(s_sincos, t5, s_yaw * c_sincos);
+    let t13 = mul_add(c_sincos, -t5, s_yaw * s_sincos);
+    let t14 = mul_add(p.c_mount_x, -t9, mul_add(p.c_mount_z, t8, s_cos * p.c_mount_y));
     let (s_c_yaw_2, c_c_yaw) = sincos(c_yaw);
     let t15 = p.c_yaw_origin_z * t8;
     let t16 = (p_2 + t14) + t15;
-    let t17 = s_cos * p.x_0_mount_y + p.x_0_mount_z * t8 - p.x_0_mount_x * t9;
+    let t17 = mul_add(p.x_0_mount_x, -t9, mul_add(p.x_0_mount_z, t8, s_cos * p.x_0_mount_y));
     let t18 = s_cos * x_0_dot_dot;
     let (s_x_0_dot, c_x_0_dot) = sincos(x_0_dot);
     let t19 = p.x_0_dot_origin_z * t8;
     let t20 = (p_2 + t17) + t19;
-    let t21 = s_cos * p.h_mount_y + p.h_mount_z * t8 - p.h_mount_x * t9;
+    let t21 = mul_add(p.h_mount_x, -t9, mul_add(p.h_mount_z, t8, s_cos * p.h_mount_y));
     let t22 = t10 * h_front_dot;
     let t23 = t12 * h_front_dot;
     let (s_h_front, c_h_front) = sincos(h_front);
     let t24 = p.h_front_origin_z * t8;
     let t25 = (p_2 + t21) + t24;
-    let t26 = s_cos * p.tau_mount_y + p.tau_mount_z * t8 - p.tau_mount_x * t9;
+    let t26 = mul_add(p.tau_mount_x, -t9, mul_add(p.tau_mount_z, t8, s_cos * p.tau_mount_y));
     let (s_tau_t0, c_tau_t0) = sincos(tau_t0);
     let t27 = p.tau_t0_origin_z * t8;
     let t28 = (p_2 + t26) + t27;
-    let t29 = s_cos * p.w_mount_y + p.w_mount_z * t8;
+    let t29 = mul_add(p.w_mount_z, t8, s_cos * p.w_mount_y);
     let t30 = s_cos * w_platform_x_dot;
     let (s_w_platform_x, c_w_platform_x) = sincos(w_platform_x);
     let t31 = p.w_platform_x_origin_z * t8;
     let t32 = (p_2 + t29) + t31;
-    let t33 = s_cos * p.road_mount_y + p.road_mount_z * t8 - p.road_mount_x * t9;
+    let t33 = mul_add(p.road_mount_x, -t9, mul_add(p.road_mount_z, t8, s_cos * p.road_mount_y));
     let t34 = t10 * road_rate_dot;
     let t35 = t12 * road_rate_dot;
     let (s_road_rate, c_road_rate) = sincos(road_rate_2);
     let t36 = p.road_rate_origin_z * t8;
     let t37 = (p_2 + t33) + t36;
-    let t38 = s_cos * p.s_mount_y + p.s_mount_z * t8 - p.s_mount_x * t9;
+    let t38 = mul_add(p.s_mount_x, -t9, mul_add(p.s_mount_z, t8, s_cos * p.s_mount_y));
     let (s_s_c_yaw, c_s_c_yaw) = sincos(s_c_yaw);
     let t39 = p.s_c_yaw_origin_z * t8;
     let t40 = (p_2 + t38) + t39;
-    let t41 = s_cos * p.inv_mount_y + p.inv_mount_z * t8 - p.inv_mount_x * t9;
+    let t41 = mul_add(p.inv_mount_x, -t9, mul_add(p.inv_mount_z, t8, s_cos * p.inv_mount_y));
     let t42 = s_cos * inv_d_0_dot;
     let (s_inv_d_0, c_inv_d_0) = sincos(inv_d_0);
     let t43 = p.inv_d_0_origin_z * t8;
     let t44 = (p_2 + t41) + t43;
-    let t45 = s_cos * p.deflection_mount_y + p.deflection_mount_z * t8 - p.deflection_mount_x * t9;
+    let t45 = mul_add(
+        p.deflection_mount_x,
+        -t9,
+        mul_add(p.deflection_mount_z, t8, s_cos * p.deflection_mount_y),
+    );
     let t46 = t10 * deflection_front_dot;
     let t47 = t12 * deflection_front_dot;
     let (s_deflection_front, c_deflection_front) = sincos(deflection_front);
     let t48 = p.deflection_front_origin_z * t8;
     let t49 = (p_2 + t45) + t48;
-    let t50 = t10 * p.c_mount_x + t11 * p.c_mount_z - p.c_mount_y * t4;
-    let t51 = t12 * p.c_mount_x + p.c_mount_y * t3 + t13 * p.c_mount_z;
-    let t52 = (t0 + t50) + t11 * p.c_yaw_origin_z;
-    let t53 = (x_0 + t51) + t13 * p.c_yaw_origin_z;
-    let t54 = t10 * p.x_0_mount_x + t11 * p.x_0_mount_z - p.x_0_mount_y * t4;
-    let t55 = t12 * p.x_0_mount_x + p.x_0_mount_y * t3 + t13 * p.x_0_mount_z;
-    let t56 = (t0 + t54) + t11 * p.x_0_dot_origin_z;
-    let t57 = (x_0 + t55) + t13 * p.x_0_dot_origin_z;
-    let t58 = t10 * p.h_mount_x + t11 * p.h_mount_z - p.h_mount_y * t4;
-    let t59 = t12 * p.h_mount_x + p.h_mount_y * t3 + t13 * p.h_mount_z;
-    let t60 = (t0 + t58) + t11 * p.h_front_origin_z;
-    let t61 = (x_0 + t59) + t13 * p.h_front_origin_z;
-    let t62 = t10 * p.tau_mount_x + t11 * p.tau_mount_z - p.tau_mount_y * t4;
-    let t63 = t12 * p.tau_mount_x + p.tau_mount_y * t3 + t13 * p.tau_mount_z;
-    let t64 = (t0 + t62) + t11 * p.tau_t0_origin_z;
-    let t65 = (x_0 + t63) + t13 * p.tau_t0_origin_z;
-    let t66 = t11 * p.w_mount_z - p.w_mount_y * t4;
-    let t67 = p.w_mount_y * t3 + t13 * p.w_mount_z;
-    let t68 = (t0 + t66) + t11 * p.w_platform_x_origin_z;
-    let t69 = (x_0 + t67) + t13 * p.w_platform_x_origin_z;
-    let t70 = t10 * p.road_mount_x + t11 * p.road_mount_z - p.road_mount_y * t4;
-    let t71 = t12 * p.road_mount_x + p.road_mount_y * t3 + t13 * p.road_mount_z;
-    let t72 = (t0 + t70) + t11 * p.road_rate_origin_z;
-    let t73 = (x_0 + t71) + t13 * p.road_rate_origin_z;
-    let t74 = t10 * p.s_mount_x + t11 * p.s_mount_z - p.s_mount_y * t4;
-    let t75 = t12 * p.s_mount_x + p.s_mount_y * t3 + t13 * p.s_mount_z;
-    let t76 = (t0 + t74) + t11 * p.s_c_yaw_origin_z;
-    let t77 = (x_0 + t75) + t13 * p.s_c_yaw_origin_z;
-    let t78 = t10 * p.inv_mount_x + t11 * p.inv_mount_z - p.inv_mount_y * t4;
-    let t79 = t12 * p.inv_mount_x + p.inv_mount_y * t3 + t13 * p.inv_mount_z;
-    let t80 = (t0 + t78) + t11 * p.inv_d_0_origin_z;
-    let t81 = (x_0 + t79) + t13 * p.inv_d_0_origin_z;
-    let t82 = t10 * p.deflection_mount_x + t11 * p.deflection_mount_z - p.deflection_mount_y * t4;
-    let t83 = t12 * p.deflection_mount_x + p.deflection_mount_y * t3 + t13 * p.deflection_mount_z;
-    let t84 = (t0 + t82) + t11 * p.deflection_front_origin_z;
-    let t85 = (x_0 + t83) + t13 * p.deflection_front_origin_z;
+    let t50 = mul_add(p.c_mount_y, -t4, mul_add(t11, p.c_mount_z, t10 * p.c_mount_x));
+    let t51 = mul_add(t13, p.c_mount_z, mul_add(p.c_mount_y, t3, t12 * p.c_mount_x));
+    let t52 = mul_add(t11, p.c_yaw_origin_z, t0 + t50);
+    let t53 = mul_add(t13, p.c_yaw_origin_z, x_0 + t51);
+    let t54 = mul_add(p.x_0_mount_y, -t4, mul_add(t11, p.x_0_mount_z, t10 * p.x_0_mount_x));
+    let t55 = mul_add(t13, p.x_0_mount_z, mul_add(p.x_0_mount_y, t3, t12 * p.x_0_mount_x));
+    let t56 = mul_add(t11, p.x_0_dot_origin_z, t0 + t54);
+    let t57 = mul_add(t13, p.x_0_dot_origin_z, x_0 + t55);
+    let t58 = mul_add(p.h_mount_y, -t4, mul_add(t11, p.h_mount_z, t10 * p.h_mount_x));
+    let t59 = mul_add(t13, p.h_mount_z, mul_add(p.h_mount_y, t3, t12 * p.h_mount_x));
+    let t60 = mul_add(t11, p.h_front_origin_z, t0 + t58);
+    let t61 = mul_add(t13, p.h_front_origin_z, x_0 + t59);
+    let t62 = mul_add(p.tau_mount_y, -t4, mul_add(t11, p.tau_mount_z, t10 * p.tau_mount_x));
+    let t63 = mul_add(t13, p.tau_mount_z, mul_add(p.tau_mount_y, t3, t12 * p.tau_mount_x));
+    let t64 = mul_add(t11, p.tau_t0_origin_z, t0 + t62);
+    let t65 = mul_add(t13, p.tau_t0_origin_z, x_0 + t63);
+    let t66 = mul_add(p.w_mount_y, -t4, t11 * p.w_mount_z);
+    let t67 = mul_add(t13, p.w_mount_z, p.w_mount_y * t3);
+    let t68 = mul_add(t11, p.w_platform_x_origin_z, t0 + t66);
+    let t69 = mul_add(t13, p.w_platform_x_origin_z, x_0 + t67);
+    let t70 = mul_add(p.road_mount_y, -t4, mul_add(t11, p.road_mount_z, t10 * p.road_mount_x));
+    let t71 = mul_add(t13, p.road_mount_z, mul_add(p.road_mount_y, t3, t12 * p.road_mount_x));
+    let t72 = mul_add(t11, p.road_rate_origin_z, t0 + t70);
+    let t73 = mul_add(t13, p.road_rate_origin_z, x_0 + t71);
+    let t74 = mul_add(p.s_mount_y, -t4, mul_add(t11, p.s_mount_z, t10 * p.s_mount_x));
+    let t75 = mul_add(t13, p.s_mount_z, mul_add(p.s_mount_y, t3, t12 * p.s_mount_x));
+    let t76 = mul_add(t11, p.s_c_yaw_origin_z, t0 + t74);
+    let t77 = mul_add(t13, p.s_c_yaw_origin_z, x_0 + t75);
+    let t78 = mul_add(p.inv_mount_y, -t4, mul_add(t11, p.inv_mount_z, t10 * p.inv_mount_x));
+    let t79 = mul_add(t13, p.inv_mount_z, mul_add(p.inv_mount_y, t3, t12 * p.inv_mount_x));
+    let t80 = mul_add(t11, p.inv_d_0_origin_z, t0 + t78);
+    let t81 = mul_add(t13, p.inv_d_0_origin_z, x_0 + t79);
+    let t82 = mul_add(
+        p.deflection_mount_y,
+        -t4,
+        mul_add(t11, p.deflection_mount_z, t10 * p.deflection_mount_x),
+    );
+    let t83 = mul_add(
+        t13,
+        p.deflection_mount_z,
+        mul_add(p.deflection_mount_y, t3, t12 * p.deflection_mount_x),
+    );
+    let t84 = mul_add(t11, p.deflection_front_origin_z, t0 + t82);
+    let t85 = mul_add(t13, p.deflection_front_origin_z, x_0 + t83);
     let t86 = sincos_dot * t3;
     let t87 = sincos_dot * t4;
-    let t88 = t86 * t1 + t87 * t2;
+    let t88 = mul_add(t87, t2, t86 * t1);
     let t89 = t11 * t88;
     let t90 = t13 * t88;
     let t91 = t1 - t87;
@@ -224,418 +236,676 @@ pub fn center_of_mass(
     let t95 = yaw_dot + t7;
     let t96 = t11 * t95;
     let t97 = t13 * t95;
-    let t98 = -yaw_dot * t2 + (t2 * t7 - yaw_dot * t86);
+    let t98 = mul_add(-yaw_dot, t2, mul_add(yaw_dot, -t86, t2 * t7));
     let t99 = t13 * t98;
-    let t100 = yaw_dot * t1 + (-t1 * t7 - yaw_dot * t87);
+    let t100 = mul_add(yaw_dot, t1, mul_add(yaw_dot, -t87, -t1 * t7));
     let t101 = t11 * t100;
-    let t102 = t14 * t93 - t51 * t95;
-    let t103 = t50 * t95 - t14 * t91;
-    let t104 = t51 * t91 - t50 * t93;
-    let t105 = t15 * t93 - p.c_yaw_origin_z * t97;
-    let t106 = p.c_yaw_origin_z * t96 - t15 * t91;
-    let t107 = p.c_yaw_origin_z * t92 - p.c_yaw_origin_z * t94;
+    let t102 = mul_add(t51, -t95, t14 * t93);
+    let t103 = mul_add(t14, -t91, t50 * t95);
+    let t104 = mul_add(t50, -t93, t51 * t91);
+    let t105 = mul_add(p.c_yaw_origin_z, -t97, t15 * t93);
+    let t106 = mul_add(t15, -t91, p.c_yaw_origin_z * t96);
+    let t107 = mul_add(p.c_yaw_origin_z, -t94, p.c_yaw_origin_z * t92);
     let t108 = c_yaw_dot * t8;
-    let t109 = t91 + t11 * c_yaw_dot;
-    let t110 = t93 + t13 * c_yaw_dot;
+    let t109 = mul_add(t11, c_yaw_dot, t91);
+    let t110 = mul_add(t13, c_yaw_dot, t93);
     let t111 = t95 + t108;
-    let t112 = t98 + (t93 * t108 - c_yaw_dot * t97);
-    let t113 = t100 + (c_yaw_dot * t96 - t91 * t108);
-    let t114 = t88 + (c_yaw_dot * t92 - c_yaw_dot * t94);
-    let t115 = t17 * t93 - t55 * t95;
-    let t116 = t54 * t95 - t17 * t91;
-    let t117 = t55 * t91 - t54 * t93;
-    let t118 = t19 * t93 - p.x_0_dot_origin_z * t97;
-    let t119 = p.x_0_dot_origin_z * t96 - t19 * t91;
-    let t120 = p.x_0_dot_origin_z * t92 - p.x_0_dot_origin_z * t94;
+    let t112 = t98 + mul_add(c_yaw_dot, -t97, t93 * t108);
+    let t113 = t100 + mul_add(t91, -t108, c_yaw_dot * t96);
+    let t114 = t88 + mul_add(c_yaw_dot, -t94, c_yaw_dot * t92);
+    let t115 = mul_add(t55, -t95, t17 * t93);
+    let t116 = mul_add(t17, -t91, t54 * t95);
+    let t117 = mul_add(t54, -t93, t55 * t91);
+    let t118 = mul_add(p.x_0_dot_origin_z, -t97, t19 * t93);
+    let t119 = mul_add(t19, -t91, p.x_0_dot_origin_z * t96);
+    let t120 = mul_add(p.x_0_dot_origin_z, -t94, p.x_0_dot_origin_z * t92);
     let t121 = x_0_dot_dot * t3;
     let t122 = x_0_dot_dot * t4;
     let t123 = t91 - t122;
     let t124 = t93 + t121;
     let t125 = t95 + t18;
-    let t126 = t98 + (t93 * t18 - t95 * t121);
-    let t127 = t100 + (-t91 * t18 - t95 * t122);
-    let t128 = t88 + (t91 * t121 + t93 * t122);
-    let t129 = t21 * t93 - t59 * t95;
-    let t130 = t58 * t95 - t21 * t91;
-    let t131 = t59 * t91 - t58 * t93;
-    let t132 = t24 * t93 - p.h_front_origin_z * t97;
-    let t133 = p.h_front_origin_z * t96 - t24 * t91;
-    let t134 = p.h_front_origin_z * t92 - p.h_front_origin_z * t94;
+    let t126 = t98 + mul_add(t95, -t121, t93 * t18);
+    let t127 = t100 + mul_add(t95, -t122, -t91 * t18);
+    let t128 = t88 + mul_add(t93, t122, t91 * t121);
+    let t129 = mul_add(t59, -t95, t21 * t93);
+    let t130 = mul_add(t21, -t91, t58 * t95);
+    let t131 = mul_add(t58, -t93, t59 * t91);
+    let t132 = mul_add(p.h_front_origin_z, -t97, t24 * t93);
+    let t133 = mul_add(t24, -t91, p.h_front_origin_z * t96);
+    let t134 = mul_add(p.h_front_origin_z, -t94, p.h_front_origin_z * t92);
     let t135 = h_front_dot * t9;
     let t136 = t91 + t22;
     let t137 = t93 + t23;
     let t138 = t95 - t135;
-    let t139 = t98 + (-t95 * t23 - t93 * t135);
-    let t140 = t100 + (t95 * t22 + t91 * t135);
-    let t141 = t88 + (t91 * t23 - t93 * t22);
-    let t142 = t26 * t93 - t63 * t95;
-    let t143 = t62 * t95 - t26 * t91;
-    let t144 = t63 * t91 - t62 * t93;
-    let t145 = t27 * t93 - p.tau_t0_origin_z * t97;
-    let t146 = p.tau_t0_origin_z * t96 - t27 * t91;
-    let t147 = p.tau_t0_origin_z * t92 - p.tau_t0_origin_z * t94;
+    let t139 = t98 + mul_add(t93, -t135, -t95 * t23);
+    let t140 = t100 + mul_add(t91, t135, t95 * t22);
+    let t141 = t88 + mul_add(t93, -t22, t91 * t23);
+    let t142 = mul_add(t63, -t95, t26 * t93);
+    let t143 = mul_add(t26, -t91, t62 * t95);
+    let t144 = mul_add(t62, -t93, t63 * t91);
+    let t145 = mul_add(p.tau_t0_origin_z, -t97, t27 * t93);
+    let t146 = mul_add(t27, -t91, p.tau_t0_origin_z * t96);
+    let t147 = mul_add(p.tau_t0_origin_z, -t94, p.tau_t0_origin_z * t92);
     let t148 = tau_t0_dot * t8;
-    let t149 = t91 + t11 * tau_t0_dot;
-    let t150 = t93 + t13 * tau_t0_dot;
+    let t149 = mul_add(t11, tau_t0_dot, t91);
+    let t150 = mul_add(t13, tau_t0_dot, t93);
     let t151 = t95 + t148;
-    let t152 = t98 + (t93 * t148 - tau_t0_dot * t97);
-    let t153 = t100 + (tau_t0_dot * t96 - t91 * t148);
-    let t154 = t88 + (tau_t0_dot * t92 - tau_t0_dot * t94);
-    let t155 = t29 * t93 - t67 * t95;
-    let t156 = t66 * t95 - t29 * t91;
-    let t157 = t67 * t91 - t66 * t93;
-    let t158 = t31 * t93 - p.w_platform_x_origin_z * t97;
-    let t159 = p.w_platform_x_origin_z * t96 - t31 * t91;
-    let t160 = p.w_platform_x_origin_z * t92 - p.w_platform_x_origin_z * t94;
+    let t152 = t98 + mul_add(tau_t0_dot, -t97, t93 * t148);
+    let t153 = t100 + mul_add(t91, -t148, tau_t0_dot * t96);
+    let t154 = t88 + mul_add(tau_t0_dot, -t94, tau_t0_dot * t92);
+    let t155 = mul_add(t67, -t95, t29 * t93);
+    let t156 = mul_add(t29, -t91, t66 * t95);
+    let t157 = mul_add(t66, -t93, t67 * t91);
+    let t158 = mul_add(p.w_platform_x_origin_z, -t97, t31 * t93);
+    let t159 = mul_add(t31, -t91, p.w_platform_x_origin_z * t96);
+    let t160 = mul_add(p.w_platform_x_origin_z, -t94, p.w_platform_x_origin_z * t92);
     let t161 = w_platform_x_dot * t3;
     let t162 = w_platform_x_dot * t4;
     let t163 = t91 - t162;
     let t164 = t93 + t161;
     let t165 = t95 + t30;
-    let t166 = t98 + (t93 * t30 - t95 * t161);
-    let t167 = t100 + (-t91 * t30 - t95 * t162);
-    let t168 = t88 + (t91 * t161 + t93 * t162);
-    let t169 = t33 * t93 - t71 * t95;
-    let t170 = t70 * t95 - t33 * t91;
-    let t171 = t71 * t91 - t70 * t93;
-    let t172 = t36 * t93 - p.road_rate_origin_z * t97;
-    let t173 = p.road_rate_origin_z * t96 - t36 * t91;
-    let t174 = p.road_rate_origin_z * t92 - p.road_rate_origin_z * t94;
+    let t166 = t98 + mul_add(t95, -t161, t93 * t30);
+    let t167 = t100 + mul_add(t95, -t162, -t91 * t30);
+    let t168 = t88 + mul_add(t93, t162, t91 * t161);
+    let t169 = mul_add(t71, -t95, t33 * t93);
+    let t170 = mul_add(t33, -t91, t70 * t95);
+    let t171 = mul_add(t70, -t93, t71 * t91);
+    let t172 = mul_add(p.road_rate_origin_z, -t97, t36 * t93);
+    let t173 = mul_add(t36, -t91, p.road_rate_origin_z * t96);
+    let t174 = mul_add(p.road_rate_origin_z, -t94, p.road_rate_origin_z * t92);
     let t175 = road_rate_dot * t9;
     let t176 = t91 + t34;
     let t177 = t93 + t35;
     let t178 = t95 - t175;
-    let t179 = t98 + (-t95 * t35 - t93 * t175);
-    let t180 = t100 + (t95 * t34 + t91 * t175);
-    let t181 = t88 + (t91 * t35 - t93 * t34);
-    let t182 = t38 * t93 - t75 * t95;
-    let t183 = t74 * t95 - t38 * t91;
-    let t184 = t75 * t91 - t74 * t93;
-    let t185 = t39 * t93 - p.s_c_yaw_origin_z * t97;
-    let t186 = p.s_c_yaw_origin_z * t96 - t39 * t91;
-    let t187 = p.s_c_yaw_origin_z * t92 - p.s_c_yaw_origin_z * t94;
+    let t179 = t98 + mul_add(t93, -t175, -t95 * t35);
+    let t180 = t100 + mul_add(t91, t175, t95 * t34);
+    let t181 = t88 + mul_add(t93, -t34, t91 * t35);
+    let t182 = mul_add(t75, -t95, t38 * t93);
+    let t183 = mul_add(t38, -t91, t74 * t95);
+    let t184 = mul_add(t74, -t93, t75 * t91);
+    let t185 = mul_add(p.s_c_yaw_origin_z, -t97, t39 * t93);
+    let t186 = mul_add(t39, -t91, p.s_c_yaw_origin_z * t96);
+    let t187 = mul_add(p.s_c_yaw_origin_z, -t94, p.s_c_yaw_origin_z * t92);
     let t188 = s_c_yaw_dot * t8;
-    let t189 = t91 + t11 * s_c_yaw_dot;
-    let t190 = t93 + t13 * s_c_yaw_dot;
+    let t189 = mul_add(t11, s_c_yaw_dot, t91);
+    let t190 = mul_add(t13, s_c_yaw_dot, t93);
     let t191 = t95 + t188;
-    let t192 = t98 + (t93 * t188 - s_c_yaw_dot * t97);
-    let t193 = t100 + (s_c_yaw_dot * t96 - t91 * t188);
-    let t194 = t88 + (s_c_yaw_dot * t92 - s_c_yaw_dot * t94);
-    let t195 = t41 * t93 - t79 * t95;
-    let t196 = t78 * t95 - t41 * t91;
-    let t197 = t79 * t91 - t78 * t93;
-    let t198 = t43 * t93 - p.inv_d_0_origin_z * t97;
-    let t199 = p.inv_d_0_origin_z * t96 - t43 * t91;
-    let t200 = p.inv_d_0_origin_z * t92 - p.inv_d_0_origin_z * t94;
+    let t192 = t98 + mul_add(s_c_yaw_dot, -t97, t93 * t188);
+    let t193 = t100 + mul_add(t91, -t188, s_c_yaw_dot * t96);
+    let t194 = t88 + mul_add(s_c_yaw_dot, -t94, s_c_yaw_dot * t92);
+    let t195 = mul_add(t79, -t95, t41 * t93);
+    let t196 = mul_add(t41, -t91, t78 * t95);
+    let t197 = mul_add(t78, -t93, t79 * t91);
+    let t198 = mul_add(p.inv_d_0_origin_z, -t97, t43 * t93);
+    let t199 = mul_add(t43, -t91, p.inv_d_0_origin_z * t96);
+    let t200 = mul_add(p.inv_d_0_origin_z, -t94, p.inv_d_0_origin_z * t92);
     let t201 = inv_d_0_dot * t3;
     let t202 = inv_d_0_dot * t4;
     let t203 = t91 - t202;
     let t204 = t93 + t201;
     let t205 = t95 + t42;
-    let t206 = t98 + (t93 * t42 - t95 * t201);
-    let t207 = t100 + (-t91 * t42 - t95 * t202);
-    let t208 = t88 + (t91 * t201 + t93 * t202);
-    let t209 = t45 * t93 - t83 * t95;
-    let t210 = t82 * t95 - t45 * t91;
-    let t211 = t83 * t91 - t82 * t93;
-    let t212 = t48 * t93 - p.deflection_front_origin_z * t97;
-    let t213 = p.deflection_front_origin_z * t96 - t48 * t91;
-    let t214 = p.deflection_front_origin_z * t92 - p.deflection_front_origin_z * t94;
+    let t206 = t98 + mul_add(t95, -t201, t93 * t42);
+    let t207 = t100 + mul_add(t95, -t202, -t91 * t42);
+    let t208 = t88 + mul_add(t93, t202, t91 * t201);
+    let t209 = mul_add(t83, -t95, t45 * t93);
+    let t210 = mul_add(t45, -t91, t82 * t95);
+    let t211 = mul_add(t82, -t93, t83 * t91);
+    let t212 = mul_add(p.deflection_front_origin_z, -t97, t48 * t93);
+    let t213 = mul_add(t48, -t91, p.deflection_front_origin_z * t96);
+    let t214 = mul_add(p.deflection_front_origin_z, -t94, p.deflection_front_origin_z * t92);
     let t215 = deflection_front_dot * t9;
     let t216 = t91 + t46;
     let t217 = t93 + t47;
     let t218 = t95 - t215;
-    let t219 = t98 + (-t95 * t47 - t93 * t215);
-    let t220 = t100 + (t95 * t46 + t91 * t215);
-    let t221 = t88 + (t91 * t47 - t93 * t46);
-    let t222 = p.c_yaw_com_x * (t10 * c_c_yaw - s_c_yaw_2 * t4)
-        + p.c_yaw_com_y * (-c_c_yaw * t4 - t10 * s_c_yaw_2) + t11 * p.c_yaw_com_z;
-    let t223 = p.c_yaw_com_x * (t12 * c_c_yaw + s_c_yaw_2 * t3)
-        + p.c_yaw_com_y * (c_c_yaw * t3 - t12 * s_c_yaw_2) + t13 * p.c_yaw_com_z;
-    let t224 = (s_cos * s_c_yaw_2 - c_c_yaw * t9) * p.c_yaw_com_x
-        + (s_c_yaw_2 * t9 + s_cos * c_c_yaw) * p.c_yaw_com_y + p.c_yaw_com_z * t8;
+    let t219 = t98 + mul_add(t93, -t215, -t95 * t47);
+    let t220 = t100 + mul_add(t91, t215, t95 * t46);
+    let t221 = t88 + mul_add(t93, -t46, t91 * t47);
+    let t222 = mul_add(
+        t11,
+        p.c_yaw_com_z,
+        mul_add(
+            p.c_yaw_com_y,
+            mul_add(t10, -s_c_yaw_2, -c_c_yaw * t4),
+            p.c_yaw_com_x * mul_add(s_c_yaw_2, -t4, t10 * c_c_yaw),
+        ),
+    );
+    let t223 = mul_add(
+        t13,
+        p.c_yaw_com_z,
+        mul_add(
+            p.c_yaw_com_y,
+            mul_add(t12, -s_c_yaw_2, c_c_yaw * t3),
+            p.c_yaw_com_x * mul_add(s_c_yaw_2, t3, t12 * c_c_yaw),
+        ),
+    );
+    let t224 = mul_add(
+        p.c_yaw_com_z,
+        t8,
+        mul_add(
+            mul_add(s_cos, c_c_yaw, s_c_yaw_2 * t9),
+            p.c_yaw_com_y,
+            mul_add(c_c_yaw, -t9, s_cos * s_c_yaw_2) * p.c_yaw_com_x,
+        ),
+    );
     let t225 = p.c_yaw_mass * (t52 + t222);
     let t226 = p.c_yaw_mass * (t53 + t223);
     let t227 = p.c_yaw_mass * (t16 + t224);
-    let t228 = t110 * t224 - t111 * t223;
-    let t229 = t111 * t222 - t109 * t224;
-    let t230 = t109 * t223 - t110 * t222;
-    let t231 = p.x_0_dot_com_x * (t10 * c_x_0_dot - t11 * s_x_0_dot)
-        + p.x_0_dot_com_z * (t10 * s_x_0_dot + t11 * c_x_0_dot) - p.x_0_dot_com_y * t4;
-    let t232 = p.x_0_dot_com_x * (t12 * c_x_0_dot - t13 * s_x_0_dot) + p.x_0_dot_com_y * t3
-        + p.x_0_dot_com_z * (t12 * s_x_0_dot + t13 * c_x_0_dot);
-    let t233 = (-c_x_0_dot * t9 - s_x_0_dot * t8) * p.x_0_dot_com_x + s_cos * p.x_0_dot_com_y
-        + (c_x_0_dot * t8 - s_x_0_dot * t9) * p.x_0_dot_com_z;
+    let t228 = mul_add(t111, -t223, t110 * t224);
+    let t229 = mul_add(t109, -t224, t111 * t222);
+    let t230 = mul_add(t110, -t222, t109 * t223);
+    let t231 = mul_add(
+        p.x_0_dot_com_y,
+        -t4,
+        mul_add(
+            p.x_0_dot_com_z,
+            mul_add(t11, c_x_0_dot, t10 * s_x_0_dot),
+            p.x_0_dot_com_x * mul_add(t11, -s_x_0_dot, t10 * c_x_0_dot),
+        ),
+    );
+    let t232 = mul_add(
+        p.x_0_dot_com_z,
+        mul_add(t13, c_x_0_dot, t12 * s_x_0_dot),
+        mul_add(p.x_0_dot_com_y, t3, p.x_0_dot_com_x * mul_add(t13, -s_x_0_dot, t12 * c_x_0_dot)),
+    );
+    let t233 = mul_add(
+        mul_add(s_x_0_dot, -t9, c_x_0_dot * t8),
+        p.x_0_dot_com_z,
+        mul_add(s_cos, p.x_0_dot_com_y, mul_add(s_x_0_dot, -t8, -c_x_0_dot * t9) * p.x_0_dot_com_x),
+    );
     let t234 = p.x_0_dot_mass * (t56 + t231);
     let t235 = p.x_0_dot_mass * (t57 + t232);
     let t236 = p.x_0_dot_mass * (t20 + t233);
-    let t237 = t124 * t233 - t125 * t232;
-    let t238 = t125 * t231 - t123 * t233;
-    let t239 = t123 * t232 - t124 * t231;
-    let t240 = t10 * p.h_front_com_x + p.h_front_com_y * (-c_h_front * t4 + t11 * s_h_front)
-        + p.h_front_com_z * (t11 * c_h_front + s_h_front * t4);
-    let t241 = t12 * p.h_front_com_x + p.h_front_com_y * (c_h_front * t3 + t13 * s_h_front)
-        + p.h_front_com_z * (t13 * c_h_front - s_h_front * t3);
-    let t242 = (s_cos * c_h_front + s_h_front * t8) * p.h_front_com_y
-        + (c_h_front * t8 - s_cos * s_h_front) * p.h_front_com_z - p.h_front_com_x * t9;
+    let t237 = mul_add(t125, -t232, t124 * t233);
+    let t238 = mul_add(t123, -t233, t125 * t231);
+    let t239 = mul_add(t124, -t231, t123 * t232);
+    let t240 = mul_add(
+        p.h_front_com_z,
+        mul_add(s_h_front, t4, t11 * c_h_front),
+        mul_add(p.h_front_com_y, mul_add(t11, s_h_front, -c_h_front * t4), t10 * p.h_front_com_x),
+    );
+    let t241 = mul_add(
+        p.h_front_com_z,
+        mul_add(s_h_front, -t3, t13 * c_h_front),
+        mul_add(p.h_front_com_y, mul_add(t13, s_h_front, c_h_front * t3), t12 * p.h_front_com_x),
+    );
+    let t242 = mul_add(
+        p.h_front_com_x,
+        -t9,
+        mul_add(
+            mul_add(s_cos, -s_h_front, c_h_front * t8),
+            p.h_front_com_z,
+            mul_add(s_h_front, t8, s_cos * c_h_front) * p.h_front_com_y,
+        ),
+    );
     let t243 = p.h_front_mass * (t60 + t240);
     let t244 = p.h_front_mass * (t61 + t241);
     let t245 = p.h_front_mass * (t25 + t242);
-    let t246 = t137 * t242 - t138 * t241;
-    let t247 = t138 * t240 - t136 * t242;
-    let t248 = t136 * t241 - t137 * t240;
-    let t249 = p.tau_t0_com_x * (t10 * c_tau_t0 - s_tau_t0 * t4)
-        + p.tau_t0_com_y * (-c_tau_t0 * t4 - t10 * s_tau_t0) + t11 * p.tau_t0_com_z;
-    let t250 = p.tau_t0_com_x * (t12 * c_tau_t0 + s_tau_t0 * t3)
-        + p.tau_t0_com_y * (c_tau_t0 * t3 - t12 * s_tau_t0) + t13 * p.tau_t0_com_z;
-    let t251 = (s_cos * s_tau_t0 - c_tau_t0 * t9) * p.tau_t0_com_x
-        + (s_tau_t0 * t9 + s_cos * c_tau_t0) * p.tau_t0_com_y + p.tau_t0_com_z * t8;
+    let t246 = mul_add(t138, -t241, t137 * t242);
+    let t247 = mul_add(t136, -t242, t138 * t240);
+    let t248 = mul_add(t137, -t240, t136 * t241);
+    let t249 = mul_add(
+        t11,
+        p.tau_t0_com_z,
+        mul_add(
+            p.tau_t0_com_y,
+            mul_add(t10, -s_tau_t0, -c_tau_t0 * t4),
+            p.tau_t0_com_x * mul_add(s_tau_t0, -t4, t10 * c_tau_t0),
+        ),
+    );
+    let t250 = mul_add(
+        t13,
+        p.tau_t0_com_z,
+        mul_add(
+            p.tau_t0_com_y,
+            mul_add(t12, -s_tau_t0, c_tau_t0 * t3),
+            p.tau_t0_com_x * mul_add(s_tau_t0, t3, t12 * c_tau_t0),
+        ),
+    );
+    let t251 = mul_add(
+        p.tau_t0_com_z,
+        t8,
+        mul_add(
+            mul_add(s_cos, c_tau_t0, s_tau_t0 * t9),
+            p.tau_t0_com_y,
+            mul_add(c_tau_t0, -t9, s_cos * s_tau_t0) * p.tau_t0_com_x,
+        ),
+    );
     let t252 = p.tau_t0_mass * (t64 + t249);
     let t253 = p.tau_t0_mass * (t65 + t250);
     let t254 = p.tau_t0_mass * (t28 + t251);
-    let t255 = t150 * t251 - t151 * t250;
-    let t256 = t151 * t249 - t149 * t251;
-    let t257 = t149 * t250 - t150 * t249;
-    let t258 = p.w_platform_x_com_x * (t10 * c_w_platform_x - t11 * s_w_platform_x)
-        + p.w_platform_x_com_z * (t10 * s_w_platform_x + t11 * c_w_platform_x)
-        - p.w_platform_x_com_y * t4;
-    let t259 = p.w_platform_x_com_x * (t12 * c_w_platform_x - t13 * s_w_platform_x)
-        + p.w_platform_x_com_y * t3
-        + p.w_platform_x_com_z * (t12 * s_w_platform_x + t13 * c_w_platform_x);
-    let t260 = (-c_w_platform_x * t9 - s_w_platform_x * t8) * p.w_platform_x_com_x
-        + s_cos * p.w_platform_x_com_y
-        + (c_w_platform_x * t8 - s_w_platform_x * t9) * p.w_platform_x_com_z;
+    let t255 = mul_add(t151, -t250, t150 * t251);
+    let t256 = mul_add(t149, -t251, t151 * t249);
+    let t257 = mul_add(t150, -t249, t149 * t250);
+    let t258 = mul_add(
+        p.w_platform_x_com_y,
+        -t4,
+        mul_add(
+            p.w_platform_x_com_z,
+            mul_add(t11, c_w_platform_x, t10 * s_w_platform_x),
+            p.w_platform_x_com_x * mul_add(t11, -s_w_platform_x, t10 * c_w_platform_x),
+        ),
+    );
+    let t259 = mul_add(
+        p.w_platform_x_com_z,
+        mul_add(t13, c_w_platform_x, t12 * s_w_platform_x),
+        mul_add(
+            p.w_platform_x_com_y,
+            t3,
+            p.w_platform_x_com_x * mul_add(t13, -s_w_platform_x, t12 * c_w_platform_x),
+        ),
+    );
+    let t260 = mul_add(
+        mul_add(s_w_platform_x, -t9, c_w_platform_x * t8),
+        p.w_platform_x_com_z,
+        mul_add(
+            s_cos,
+            p.w_platform_x_com_y,
+            mul_add(s_w_platform_x, -t8, -c_w_platform_x * t9) * p.w_platform_x_com_x,
+        ),
+    );
     let t261 = p.w_platform_x_mass * (t68 + t258);
     let t262 = p.w_platform_x_mass * (t69 + t259);
     let t263 = p.w_platform_x_mass * (t32 + t260);
-    let t264 = t164 * t260 - t165 * t259;
-    let t265 = t165 * t258 - t163 * t260;
-    let t266 = t163 * t259 - t164 * t258;
-    let t267 = t10 * p.road_rate_com_x + p.road_rate_com_y * (-c_road_rate * t4 + t11 * s_road_rate)
-        + p.road_rate_com_z * (t11 * c_road_rate + s_road_rate * t4);
-    let t268 = t12 * p.road_rate_com_x + p.road_rate_com_y * (c_road_rate * t3 + t13 * s_road_rate)
-        + p.road_rate_com_z * (t13 * c_road_rate - s_road_rate * t3);
-    let t269 = (s_cos * c_road_rate + s_road_rate * t8) * p.road_rate_com_y
-        + (c_road_rate * t8 - s_cos * s_road_rate) * p.road_rate_com_z - p.road_rate_com_x * t9;
+    let t264 = mul_add(t165, -t259, t164 * t260);
+    let t265 = mul_add(t163, -t260, t165 * t258);
+    let t266 = mul_add(t164, -t258, t163 * t259);
+    let t267 = mul_add(
+        p.road_rate_com_z,
+        mul_add(s_road_rate, t4, t11 * c_road_rate),
+        mul_add(
+            p.road_rate_com_y,
+            mul_add(t11, s_road_rate, -c_road_rate * t4),
+            t10 * p.road_rate_com_x,
+        ),
+    );
+    let t268 = mul_add(
+        p.road_rate_com_z,
+        mul_add(s_road_rate, -t3, t13 * c_road_rate),
+        mul_add(
+            p.road_rate_com_y,
+            mul_add(t13, s_road_rate, c_road_rate * t3),
+            t12 * p.road_rate_com_x,
+        ),
+    );
+    let t269 = mul_add(
+        p.road_rate_com_x,
+        -t9,
+        mul_add(
+            mul_add(s_cos, -s_road_rate, c_road_rate * t8),
+            p.road_rate_com_z,
+            mul_add(s_road_rate, t8, s_cos * c_road_rate) * p.road_rate_com_y,
+        ),
+    );
     let t270 = p.road_rate_mass * (t72 + t267);
     let t271 = p.road_rate_mass * (t73 + t268);
     let t272 = p.road_rate_mass * (t37 + t269);
-    let t273 = t177 * t269 - t178 * t268;
-    let t274 = t178 * t267 - t176 * t269;
-    let t275 = t176 * t268 - t177 * t267;
-    let t276 = p.s_c_yaw_com_x * (t10 * c_s_c_yaw - s_s_c_yaw * t4)
-        + p.s_c_yaw_com_y * (-c_s_c_yaw * t4 - t10 * s_s_c_yaw) + t11 * p.s_c_yaw_com_z;
-    let t277 = p.s_c_yaw_com_x * (t12 * c_s_c_yaw + s_s_c_yaw * t3)
-        + p.s_c_yaw_com_y * (c_s_c_yaw * t3 - t12 * s_s_c_yaw) + t13 * p.s_c_yaw_com_z;
-    let t278 = (s_cos * s_s_c_yaw - c_s_c_yaw * t9) * p.s_c_yaw_com_x
-        + (s_s_c_yaw * t9 + s_cos * c_s_c_yaw) * p.s_c_yaw_com_y + p.s_c_yaw_com_z * t8;
+    let t273 = mul_add(t178, -t268, t177 * t269);
+    let t274 = mul_add(t176, -t269, t178 * t267);
+    let t275 = mul_add(t177, -t267, t176 * t268);
+    let t276 = mul_add(
+        t11,
+        p.s_c_yaw_com_z,
+        mul_add(
+            p.s_c_yaw_com_y,
+            mul_add(t10, -s_s_c_yaw, -c_s_c_yaw * t4),
+            p.s_c_yaw_com_x * mul_add(s_s_c_yaw, -t4, t10 * c_s_c_yaw),
+        ),
+    );
+    let t277 = mul_add(
+        t13,
+        p.s_c_yaw_com_z,
+        mul_add(
+            p.s_c_yaw_com_y,
+            mul_add(t12, -s_s_c_yaw, c_s_c_yaw * t3),
+            p.s_c_yaw_com_x * mul_add(s_s_c_yaw, t3, t12 * c_s_c_yaw),
+        ),
+    );
+    let t278 = mul_add(
+        p.s_c_yaw_com_z,
+        t8,
+        mul_add(
+            mul_add(s_cos, c_s_c_yaw, s_s_c_yaw * t9),
+            p.s_c_yaw_com_y,
+            mul_add(c_s_c_yaw, -t9, s_cos * s_s_c_yaw) * p.s_c_yaw_com_x,
+        ),
+    );
     let t279 = p.s_c_yaw_mass * (t76 + t276);
     let t280 = p.s_c_yaw_mass * (t77 + t277);
     let t281 = p.s_c_yaw_mass * (t40 + t278);
-    let t282 = t190 * t278 - t191 * t277;
-    let t283 = t191 * t276 - t189 * t278;
-    let t284 = t189 * t277 - t190 * t276;
-    let t285 = p.inv_d_0_com_x * (t10 * c_inv_d_0 - t11 * s_inv_d_0)
-        + p.inv_d_0_com_z * (t10 * s_inv_d_0 + t11 * c_inv_d_0) - p.inv_d_0_com_y * t4;
-    let t286 = p.inv_d_0_com_x * (t12 * c_inv_d_0 - t13 * s_inv_d_0) + p.inv_d_0_com_y * t3
-        + p.inv_d_0_com_z * (t12 * s_inv_d_0 + t13 * c_inv_d_0);
-    let t287 = (-c_inv_d_0 * t9 - s_inv_d_0 * t8) * p.inv_d_0_com_x + s_cos * p.inv_d_0_com_y
-        + (c_inv_d_0 * t8 - s_inv_d_0 * t9) * p.inv_d_0_com_z;
+    let t282 = mul_add(t191, -t277, t190 * t278);
+    let t283 = mul_add(t189, -t278, t191 * t276);
+    let t284 = mul_add(t190, -t276, t189 * t277);
+    let t285 = mul_add(
+        p.inv_d_0_com_y,
+        -t4,
+        mul_add(
+            p.inv_d_0_com_z,
+            mul_add(t11, c_inv_d_0, t10 * s_inv_d_0),
+            p.inv_d_0_com_x * mul_add(t11, -s_inv_d_0, t10 * c_inv_d_0),
+        ),
+    );
+    let t286 = mul_add(
+        p.inv_d_0_com_z,
+        mul_add(t13, c_inv_d_0, t12 * s_inv_d_0),
+        mul_add(p.inv_d_0_com_y, t3, p.inv_d_0_com_x * mul_add(t13, -s_inv_d_0, t12 * c_inv_d_0)),
+    );
+    let t287 = mul_add(
+        mul_add(s_inv_d_0, -t9, c_inv_d_0 * t8),
+        p.inv_d_0_com_z,
+        mul_add(s_cos, p.inv_d_0_com_y, mul_add(s_inv_d_0, -t8, -c_inv_d_0 * t9) * p.inv_d_0_com_x),
+    );
     let t288 = p.inv_d_0_mass * (t80 + t285);
     let t289 = p.inv_d_0_mass * (t81 + t286);
     let t290 = p.inv_d_0_mass * (t44 + t287);
-    let t291 = t204 * t287 - t205 * t286;
-    let t292 = t205 * t285 - t203 * t287;
-    let t293 = t203 * t286 - t204 * t285;
-    let t294 = t10 * p.deflection_front_com_x
-        + p.deflection_front_com_y * (-c_deflection_front * t4 + t11 * s_deflection_front)
-        + p.deflection_front_com_z * (t11 * c_deflection_front + s_deflection_front * t4);
-    let t295 = t12 * p.deflection_front_com_x
-        + p.deflection_front_com_y * (c_deflection_front * t3 + t13 * s_deflection_front)
-        + p.deflection_front_com_z * (t13 * c_deflection_front - s_deflection_front * t3);
-    let t296 = (s_cos * c_deflection_front + s_deflection_front * t8) * p.deflection_front_com_y
-        + (c_deflection_front * t8 - s_cos * s_deflection_front) * p.deflection_front_com_z
-        - p.deflection_front_com_x * t9;
+    let t291 = mul_add(t205, -t286, t204 * t287);
+    let t292 = mul_add(t203, -t287, t205 * t285);
+    let t293 = mul_add(t204, -t285, t203 * t286);
+    let t294 = mul_add(
+        p.deflection_front_com_z,
+        mul_add(s_deflection_front, t4, t11 * c_deflection_front),
+        mul_add(
+            p.deflection_front_com_y,
+            mul_add(t11, s_deflection_front, -c_deflection_front * t4),
+            t10 * p.deflection_front_com_x,
+        ),
+    );
+    let t295 = mul_add(
+        p.deflection_front_com_z,
+        mul_add(s_deflection_front, -t3, t13 * c_deflection_front),
+        mul_add(
+            p.deflection_front_com_y,
+            mul_add(t13, s_deflection_front, c_deflection_front * t3),
+            t12 * p.deflection_front_com_x,
+        ),
+    );
+    let t296 = mul_add(
+        p.deflection_front_com_x,
+        -t9,
+        mul_add(
+            mul_add(s_cos, -s_deflection_front, c_deflection_front * t8),
+            p.deflection_front_com_z,
+            mul_add(s_deflection_front, t8, s_cos * c_deflection_front) * p.deflection_front_com_y,
+        ),
+    );
     let t297 = p.deflection_front_mass * (t84 + t294);
     let t298 = p.deflection_front_mass * (t85 + t295);
     let t299 = p.deflection_front_mass * (t49 + t296);
-    let t300 = t217 * t296 - t218 * t295;
-    let t301 = t218 * t294 - t216 * t296;
-    let t302 = t216 * t295 - t217 * t294;
-    let t303 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
-        + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
-        + p.deflection_front_mass;
-    com_bias[0] = (p.c_yaw_mass * ((((t14 * t100 - t51 * t88) + (t93 * t104 - t95 * t103))
-                    + ((t15 * t100 - p.c_yaw_origin_z * t90) + (t93 * t107 - t95 * t106)))
-                + ((t113 * t224 - t114 * t223) + (t110 * t230 - t111 * t229)))
-            + p.x_0_dot_mass * ((((t17 * t100 - t55 * t88) + (t93 * t117 - t95 * t116))
-                        + ((t19 * t100 - p.x_0_dot_origin_z * t90) + (t93 * t120 - t95 * t119)))
-                    + ((t127 * t233 - t128 * t232) + (t124 * t239 - t125 * t238)))
-            + p.h_front_mass * ((((t21 * t100 - t59 * t88) + (t93 * t131 - t95 * t130))
-                        + ((t24 * t100 - p.h_front_origin_z * t90) + (t93 * t134 - t95 * t133)))
-                    + ((t140 * t242 - t141 * t241) + (t137 * t248 - t138 * t247)))
-            + p.tau_t0_mass * ((((t26 * t100 - t63 * t88) + (t93 * t144 - t95 * t143))
-                        + ((t27 * t100 - p.tau_t0_origin_z * t90) + (t93 * t147 - t95 * t146)))
-                    + ((t153 * t251 - t154 * t250) + (t150 * t257 - t151 * t256)))
-            + p.w_platform_x_mass * ((((t29 * t100 - t67 * t88) + (t93 * t157 - t95 * t156))
-                        + ((t31 * t100 - p.w_platform_x_origin_z * t90) + (t93 * t160 - t95 * t159)))
-                    + ((t167 * t260 - t168 * t259) + (t164 * t266 - t165 * t265)))
-            + p.road_rate_mass * ((((t33 * t100 - t71 * t88) + (t93 * t171 - t95 * t170))
-                        + ((t36 * t100 - p.road_rate_origin_z * t90) + (t93 * t174 - t95 * t173)))
-                    + ((t180 * t269 - t181 * t268) + (t177 * t275 - t178 * t274)))
-            + p.s_c_yaw_mass * ((((t38 * t100 - t75 * t88) + (t93 * t184 - t95 * t183))
-                        + ((t39 * t100 - p.s_c_yaw_origin_z * t90) + (t93 * t187 - t95 * t186)))
-                    + ((t193 * t278 - t194 * t277) + (t190 * t284 - t191 * t283)))
-            + p.inv_d_0_mass * ((((t41 * t100 - t79 * t88) + (t93 * t197 - t95 * t196))
-                        + ((t43 * t100 - p.inv_d_0_origin_z * t90) + (t93 * t200 - t95 * t199)))
-                    + ((t207 * t287 - t208 * t286) + (t204 * t293 - t205 * t292)))
-            + p.deflection_front_mass * ((((t45 * t100 - t83 * t88) + (t93 * t211 - t95 * t210))
-                        + ((t48 * t100 - p.deflection_front_origin_z * t90)
-                                + (t93 * t214 - t95 * t213)))
-                    + ((t220 * t296 - t221 * t295) + (t217 * t302 - t218 * t301)))) / t303;
-    com_bias[1] = (p.c_yaw_mass * ((((t50 * t88 - t14 * t98) + (t95 * t102 - t91 * t104))
-                    + ((p.c_yaw_origin_z * t89 - t15 * t98) + (t95 * t105 - t91 * t107)))
-                + ((t114 * t222 - t112 * t224) + (t111 * t228 - t109 * t230)))
-            + p.x_0_dot_mass * ((((t54 * t88 - t17 * t98) + (t95 * t115 - t91 * t117))
-                        + ((p.x_0_dot_origin_z * t89 - t19 * t98) + (t95 * t118 - t91 * t120)))
-                    + ((t128 * t231 - t126 * t233) + (t125 * t237 - t123 * t239)))
-            + p.h_front_mass * ((((t58 * t88 - t21 * t98) + (t95 * t129 - t91 * t131))
-                        + ((p.h_front_origin_z * t89 - t24 * t98) + (t95 * t132 - t91 * t134)))
-                    + ((t141 * t240 - t139 * t242) + (t138 * t246 - t136 * t248)))
-            + p.tau_t0_mass * ((((t62 * t88 - t26 * t98) + (t95 * t142 - t91 * t144))
-                        + ((p.tau_t0_origin_z * t89 - t27 * t98) + (t95 * t145 - t91 * t147)))
-                    + ((t154 * t249 - t152 * t251) + (t151 * t255 - t149 * t257)))
-            + p.w_platform_x_mass * ((((t66 * t88 - t29 * t98) + (t95 * t155 - t91 * t157))
-                        + ((p.w_platform_x_origin_z * t89 - t31 * t98) + (t95 * t158 - t91 * t160)))
-                    + ((t168 * t258 - t166 * t260) + (t165 * t264 - t163 * t266)))
-            + p.road_rate_mass * ((((t70 * t88 - t33 * t98) + (t95 * t169 - t91 * t171))
-                        + ((p.road_rate_origin_z * t89 - t36 * t98) + (t95 * t172 - t91 * t174)))
-                    + ((t181 * t267 - t179 * t269) + (t178 * t273 - t176 * t275)))
-            + p.s_c_yaw_mass * ((((t74 * t88 - t38 * t98) + (t95 * t182 - t91 * t184))
-                        + ((p.s_c_yaw_origin_z * t89 - t39 * t98) + (t95 * t185 - t91 * t187)))
-                    + ((t194 * t276 - t192 * t278) + (t191 * t282 - t189 * t284)))
-            + p.inv_d_0_mass * ((((t78 * t88 - t41 * t98) + (t95 * t195 - t91 * t197))
-                        + ((p.inv_d_0_origin_z * t89 - t43 * t98) + (t95 * t198 - t91 * t200)))
-                    + ((t208 * t285 - t206 * t287) + (t205 * t291 - t203 * t293)))
-            + p.deflection_front_mass * ((((t82 * t88 - t45 * t98) + (t95 * t209 - t91 * t211))
-                        + ((p.deflection_front_origin_z * t89 - t48 * t98)
-                                + (t95 * t212 - t91 * t214)))
-                    + ((t221 * t294 - t219 * t296) + (t218 * t300 - t216 * t302)))) / t303;
-    com_bias[2] = (p.c_yaw_mass * ((((t51 * t98 - t50 * t100) + (t91 * t103 - t93 * t102))
-                    + ((p.c_yaw_origin_z * t99 - p.c_yaw_origin_z * t101)
-                            + (t91 * t106 - t93 * t105)))
-                + ((t112 * t223 - t113 * t222) + (t109 * t229 - t110 * t228)))
-            + p.x_0_dot_mass * ((((t55 * t98 - t54 * t100) + (t91 * t116 - t93 * t115))
-                        + ((p.x_0_dot_origin_z * t99 - p.x_0_dot_origin_z * t101)
-                                + (t91 * t119 - t93 * t118)))
-                    + ((t126 * t232 - t127 * t231) + (t123 * t238 - t124 * t237)))
-            + p.h_front_mass * ((((t59 * t98 - t58 * t100) + (t91 * t130 - t93 * t129))
-                        + ((p.h_front_origin_z * t99 - p.h_front_origin_z * t101)
-                                + (t91 * t133 - t93 * t132)))
-                    + ((t139 * t241 - t140 * t240) + (t136 * t247 - t137 * t246)))
-            + p.tau_t0_mass * ((((t63 * t98 - t62 * t100) + (t91 * t143 - t93 * t142))
-                        + ((p.tau_t0_origin_z * t99 - p.tau_t0_origin_z * t101)
-                                + (t91 * t146 - t93 * t145)))
-                    + ((t152 * t250 - t153 * t249) + (t149 * t256 - t150 * t255)))
-            + p.w_platform_x_mass * ((((t67 * t98 - t66 * t100) + (t91 * t156 - t93 * t155))
-                        + ((p.w_platform_x_origin_z * t99 - p.w_platform_x_origin_z * t101)
-                                + (t91 * t159 - t93 * t158)))
-                    + ((t166 * t259 - t167 * t258) + (t163 * t265 - t164 * t264)))
-            + p.road_rate_mass * ((((t71 * t98 - t70 * t100) + (t91 * t170 - t93 * t169))
-                        + ((p.road_rate_origin_z * t99 - p.road_rate_origin_z * t101)
-                                + (t91 * t173 - t93 * t172)))
-                    + ((t179 * t268 - t180 * t267) + (t176 * t274 - t177 * t273)))
-            + p.s_c_yaw_mass * ((((t75 * t98 - t74 * t100) + (t91 * t183 - t93 * t182))
-                        + ((p.s_c_yaw_origin_z * t99 - p.s_c_yaw_origin_z * t101)
-                                + (t91 * t186 - t93 * t185)))
-                    + ((t192 * t277 - t193 * t276) + (t189 * t283 - t190 * t282)))
-            + p.inv_d_0_mass * ((((t79 * t98 - t78 * t100) + (t91 * t196 - t93 * t195))
-                        + ((p.inv_d_0_origin_z * t99 - p.inv_d_0_origin_z * t101)
-                                + (t91 * t199 - t93 * t198)))
-                    + ((t206 * t286 - t207 * t285) + (t203 * t292 - t204 * t291)))
-            + p.deflection_front_mass * ((((t83 * t98 - t82 * t100) + (t91 * t210 - t93 * t209))
-                        + ((p.deflection_front_origin_z * t99 - p.deflection_front_origin_z * t101)
-                                + (t91 * t213 - t93 * t212)))
-                    + ((t219 * t295 - t220 * t294) + (t216 * t301 - t217 * t300)))) / t303;
-    let t304 = t0 * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
+    let t300 = mul_add(t218, -t295, t217 * t296);
+    let t301 = mul_add(t216, -t296, t218 * t294);
+    let t302 = mul_add(t217, -t294, t216 * t295);
+    let t303 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass
+        + (p.tau_t0_mass + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass)
+        + (p.inv_d_0_mass + p.deflection_front_mass);
+    com_bias[0] = (mul_add(
+            p.tau_t0_mass,
+            ((mul_add(t63, -t88, t26 * t100) + mul_add(t95, -t143, t93 * t144))
+                    + (mul_add(p.tau_t0_origin_z, -t90, t27 * t100)
+                            + mul_add(t95, -t146, t93 * t147)))
+                + (mul_add(t154, -t250, t153 * t251) + mul_add(t151, -t256, t150 * t257)),
+            mul_add(
+                p.h_front_mass,
+                ((mul_add(t59, -t88, t21 * t100) + mul_add(t95, -t130, t93 * t131))
+                        + (mul_add(p.h_front_origin_z, -t90, t24 * t100)
+                                + mul_add(t95, -t133, t93 * t134)))
+                    + (mul_add(t141, -t241, t140 * t242) + mul_add(t138, -t247, t137 * t248)),
+                mul_add(
+                    p.x_0_dot_mass,
+                    ((mul_add(t55, -t88, t17 * t100) + mul_add(t95, -t116, t93 * t117))
+                            + (mul_add(p.x_0_dot_origin_z, -t90, t19 * t100)
+                                    + mul_add(t95, -t119, t93 * t120)))
+                        + (mul_add(t128, -t232, t127 * t233) + mul_add(t125, -t238, t124 * t239)),
+                    p.c_yaw_mass * (((mul_add(t51, -t88, t14 * t100)
+                                    + mul_add(t95, -t103, t93 * t104))
+                                + (mul_add(p.c_yaw_origin_z, -t90, t15 * t100)
+                                        + mul_add(t95, -t106, t93 * t107)))
+                            + (mul_add(t114, -t223, t113 * t224)
+                                    + mul_add(t111, -t229, t110 * t230))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.inv_d_0_mass,
+                ((mul_add(t79, -t88, t41 * t100) + mul_add(t95, -t196, t93 * t197))
+                        + (mul_add(p.inv_d_0_origin_z, -t90, t43 * t100)
+                                + mul_add(t95, -t199, t93 * t200)))
+                    + (mul_add(t208, -t286, t207 * t287) + mul_add(t205, -t292, t204 * t293)),
+                mul_add(
+                    p.s_c_yaw_mass,
+                    ((mul_add(t75, -t88, t38 * t100) + mul_add(t95, -t183, t93 * t184))
+                            + (mul_add(p.s_c_yaw_origin_z, -t90, t39 * t100)
+                                    + mul_add(t95, -t186, t93 * t187)))
+                        + (mul_add(t194, -t277, t193 * t278) + mul_add(t191, -t283, t190 * t284)),
+                    mul_add(
+                        p.road_rate_mass,
+                        ((mul_add(t71, -t88, t33 * t100) + mul_add(t95, -t170, t93 * t171))
+                                + (mul_add(p.road_rate_origin_z, -t90, t36 * t100)
+                                        + mul_add(t95, -t173, t93 * t174)))
+                            + (mul_add(t181, -t268, t180 * t269)
+                                    + mul_add(t178, -t274, t177 * t275)),
+                        p.w_platform_x_mass * (((mul_add(t67, -t88, t29 * t100)
+                                        + mul_add(t95, -t156, t93 * t157))
+                                    + (mul_add(p.w_platform_x_origin_z, -t90, t31 * t100)
+                                            + mul_add(t95, -t159, t93 * t160)))
+                                + (mul_add(t168, -t259, t167 * t260)
+                                        + mul_add(t165, -t265, t164 * t266))),
+                    ),
+                ),
+            )
+            + p.deflection_front_mass * (((mul_add(t83, -t88, t45 * t100)
+                            + mul_add(t95, -t210, t93 * t211))
+                        + (mul_add(p.deflection_front_origin_z, -t90, t48 * t100)
+                                + mul_add(t95, -t213, t93 * t214)))
+                    + (mul_add(t221, -t295, t220 * t296) + mul_add(t218, -t301, t217 * t302)))) / t303;
+    com_bias[1] = (mul_add(
+            p.tau_t0_mass,
+            ((mul_add(t26, -t98, t62 * t88) + mul_add(t91, -t144, t95 * t142))
+                    + (mul_add(t27, -t98, p.tau_t0_origin_z * t89)
+                            + mul_add(t91, -t147, t95 * t145)))
+                + (mul_add(t152, -t251, t154 * t249) + mul_add(t149, -t257, t151 * t255)),
+            mul_add(
+                p.h_front_mass,
+                ((mul_add(t21, -t98, t58 * t88) + mul_add(t91, -t131, t95 * t129))
+                        + (mul_add(t24, -t98, p.h_front_origin_z * t89)
+                                + mul_add(t91, -t134, t95 * t132)))
+                    + (mul_add(t139, -t242, t141 * t240) + mul_add(t136, -t248, t138 * t246)),
+                mul_add(
+                    p.x_0_dot_mass,
+                    ((mul_add(t17, -t98, t54 * t88) + mul_add(t91, -t117, t95 * t115))
+                            + (mul_add(t19, -t98, p.x_0_dot_origin_z * t89)
+                                    + mul_add(t91, -t120, t95 * t118)))
+                        + (mul_add(t126, -t233, t128 * t231) + mul_add(t123, -t239, t125 * t237)),
+                    p.c_yaw_mass * (((mul_add(t14, -t98, t50 * t88)
+                                    + mul_add(t91, -t104, t95 * t102))
+                                + (mul_add(t15, -t98, p.c_yaw_origin_z * t89)
+                                        + mul_add(t91, -t107, t95 * t105)))
+                            + (mul_add(t112, -t224, t114 * t222)
+                                    + mul_add(t109, -t230, t111 * t228))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.inv_d_0_mass,
+                ((mul_add(t41, -t98, t78 * t88) + mul_add(t91, -t197, t95 * t195))
+                        + (mul_add(t43, -t98, p.inv_d_0_origin_z * t89)
+                                + mul_add(t91, -t200, t95 * t198)))
+                    + (mul_add(t206, -t287, t208 * t285) + mul_add(t203, -t293, t205 * t291)),
+                mul_add(
+                    p.s_c_yaw_mass,
+                    ((mul_add(t38, -t98, t74 * t88) + mul_add(t91, -t184, t95 * t182))
+                            + (mul_add(t39, -t98, p.s_c_yaw_origin_z * t89)
+                                    + mul_add(t91, -t187, t95 * t185)))
+                        + (mul_add(t192, -t278, t194 * t276) + mul_add(t189, -t284, t191 * t282)),
+                    mul_add(
+                        p.road_rate_mass,
+                        ((mul_add(t33, -t98, t70 * t88) + mul_add(t91, -t171, t95 * t169))
+                                + (mul_add(t36, -t98, p.road_rate_origin_z * t89)
+                                        + mul_add(t91, -t174, t95 * t172)))
+                            + (mul_add(t179, -t269, t181 * t267)
+                                    + mul_add(t176, -t275, t178 * t273)),
+                        p.w_platform_x_mass * (((mul_add(t29, -t98, t66 * t88)
+                                        + mul_add(t91, -t157, t95 * t155))
+                                    + (mul_add(t31, -t98, p.w_platform_x_origin_z * t89)
+                                            + mul_add(t91, -t160, t95 * t158)))
+                                + (mul_add(t166, -t260, t168 * t258)
+                                        + mul_add(t163, -t266, t165 * t264))),
+                    ),
+                ),
+            )
+            + p.deflection_front_mass * (((mul_add(t45, -t98, t82 * t88)
+                            + mul_add(t91, -t211, t95 * t209))
+                        + (mul_add(t48, -t98, p.deflection_front_origin_z * t89)
+                                + mul_add(t91, -t214, t95 * t212)))
+                    + (mul_add(t219, -t296, t221 * t294) + mul_add(t216, -t302, t218 * t300)))) / t303;
+    com_bias[2] = (mul_add(
+            p.tau_t0_mass,
+            ((mul_add(t62, -t100, t63 * t98) + mul_add(t93, -t142, t91 * t143))
+                    + (mul_add(p.tau_t0_origin_z, -t101, p.tau_t0_origin_z * t99)
+                            + mul_add(t93, -t145, t91 * t146)))
+                + (mul_add(t153, -t249, t152 * t250) + mul_add(t150, -t255, t149 * t256)),
+            mul_add(
+                p.h_front_mass,
+                ((mul_add(t58, -t100, t59 * t98) + mul_add(t93, -t129, t91 * t130))
+                        + (mul_add(p.h_front_origin_z, -t101, p.h_front_origin_z * t99)
+                                + mul_add(t93, -t132, t91 * t133)))
+                    + (mul_add(t140, -t240, t139 * t241) + mul_add(t137, -t246, t136 * t247)),
+                mul_add(
+                    p.x_0_dot_mass,
+                    ((mul_add(t54, -t100, t55 * t98) + mul_add(t93, -t115, t91 * t116))
+                            + (mul_add(p.x_0_dot_origin_z, -t101, p.x_0_dot_origin_z * t99)
+                                    + mul_add(t93, -t118, t91 * t119)))
+                        + (mul_add(t127, -t231, t126 * t232) + mul_add(t124, -t237, t123 * t238)),
+                    p.c_yaw_mass * (((mul_add(t50, -t100, t51 * t98)
+                                    + mul_add(t93, -t102, t91 * t103))
+                                + (mul_add(p.c_yaw_origin_z, -t101, p.c_yaw_origin_z * t99)
+                                        + mul_add(t93, -t105, t91 * t106)))
+                            + (mul_add(t113, -t222, t112 * t223)
+                                    + mul_add(t110, -t228, t109 * t229))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.inv_d_0_mass,
+                ((mul_add(t78, -t100, t79 * t98) + mul_add(t93, -t195, t91 * t196))
+                        + (mul_add(p.inv_d_0_origin_z, -t101, p.inv_d_0_origin_z * t99)
+                                + mul_add(t93, -t198, t91 * t199)))
+                    + (mul_add(t207, -t285, t206 * t286) + mul_add(t204, -t291, t203 * t292)),
+                mul_add(
+                    p.s_c_yaw_mass,
+                    ((mul_add(t74, -t100, t75 * t98) + mul_add(t93, -t182, t91 * t183))
+                            + (mul_add(p.s_c_yaw_origin_z, -t101, p.s_c_yaw_origin_z * t99)
+                                    + mul_add(t93, -t185, t91 * t186)))
+                        + (mul_add(t193, -t276, t192 * t277) + mul_add(t190, -t282, t189 * t283)),
+                    mul_add(
+                        p.road_rate_mass,
+                        ((mul_add(t70, -t100, t71 * t98) + mul_add(t93, -t169, t91 * t170))
+                                + (mul_add(p.road_rate_origin_z, -t101, p.road_rate_origin_z * t99)
+                                        + mul_add(t93, -t172, t91 * t173)))
+                            + (mul_add(t180, -t267, t179 * t268)
+                                    + mul_add(t177, -t273, t176 * t274)),
+                        p.w_platform_x_mass * (((mul_add(t66, -t100, t67 * t98)
+                                        + mul_add(t93, -t155, t91 * t156))
+                                    + (mul_add(
+                                            p.w_platform_x_origin_z,
+                                            -t101,
+                                            p.w_platform_x_origin_z * t99,
+                                        )
+                                            + mul_add(t93, -t158, t91 * t159)))
+                                + (mul_add(t167, -t258, t166 * t259)
+                                        + mul_add(t164, -t264, t163 * t265))),
+                    ),
+                ),
+            )
+            + p.deflection_front_mass * (((mul_add(t82, -t100, t83 * t98)
+                            + mul_add(t93, -t209, t91 * t210))
+                        + (mul_add(
+                                p.deflection_front_origin_z,
+                                -t101,
+                                p.deflection_front_origin_z * t99,
+                            )
+                                + mul_add(t93, -t212, t91 * t213)))
+                    + (mul_add(t220, -t294, t219 * t295) + mul_add(t217, -t300, t216 * t301)))) / t303;
+    let t304 = mul_add(t0, p.platform_mass, t225) + t234 + t243 + (t252 + t261 + t270 + t279)
+        + (t288 + t297);
     com[0] = t304 / t303;
-    let t305 = x_0 * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
+    let t305 = mul_add(x_0, p.platform_mass, t226) + t235 + t244 + (t253 + t262 + t271 + t280)
+        + (t289 + t298);
     com[1] = t305 / t303;
-    let t306 = p_2 * p.platform_mass + t227 + t236 + t245 + t254 + t263 + t272 + t281 + t290 + t299;
+    let t306 = mul_add(p_2, p.platform_mass, t227) + t236 + t245 + (t254 + t263 + t272 + t281)
+        + (t290 + t299);
     com[2] = t306 / t303;
-    let t307 = t304 - t0 * t303;
+    let t307 = mul_add(t0, -t303, t304);
     com_jacobian[1][3] = t307 / t303;
-    let t308 = t305 - x_0 * t303;
+    let t308 = mul_add(x_0, -t303, t305);
     com_jacobian[0][3] = -t308 / t303;
-    com_jacobian[2][4] = (c_yaw_2 * t308 - s_yaw * t307) / t303;
-    com_jacobian[2][5] = (-t307 * t3 - t308 * t4) / t303;
-    let t309 = t306 - p_2 * t303;
+    com_jacobian[2][4] = mul_add(s_yaw, -t307, c_yaw_2 * t308) / t303;
+    com_jacobian[2][5] = mul_add(t308, -t4, -t307 * t3) / t303;
+    let t309 = mul_add(p_2, -t303, t306);
     com_jacobian[0][4] = s_yaw * t309 / t303;
-    com_jacobian[0][5] = (t309 * t3 - s_cos * t308) / t303;
+    com_jacobian[0][5] = mul_add(s_cos, -t308, t309 * t3) / t303;
     com_jacobian[1][4] = -c_yaw_2 * t309 / t303;
-    com_jacobian[1][5] = (s_cos * t307 + t309 * t4) / t303;
-    let t310 = t225 - p.c_yaw_mass * t52;
-    let t311 = t226 - p.c_yaw_mass * t53;
-    com_jacobian[2][6] = (t11 * t311 - t13 * t310) / t303;
-    let t312 = t227 - t16 * p.c_yaw_mass;
-    com_jacobian[0][6] = (t13 * t312 - t311 * t8) / t303;
-    com_jacobian[1][6] = (t310 * t8 - t11 * t312) / t303;
-    let t313 = t234 - p.x_0_dot_mass * t56;
-    let t314 = t235 - p.x_0_dot_mass * t57;
-    com_jacobian[2][7] = (-t313 * t3 - t314 * t4) / t303;
-    let t315 = t236 - t20 * p.x_0_dot_mass;
-    com_jacobian[0][7] = (t315 * t3 - s_cos * t314) / t303;
-    com_jacobian[1][7] = (s_cos * t313 + t315 * t4) / t303;
-    let t316 = t243 - p.h_front_mass * t60;
-    let t317 = t244 - p.h_front_mass * t61;
-    com_jacobian[2][8] = (t10 * t317 - t12 * t316) / t303;
-    let t318 = t245 - t25 * p.h_front_mass;
-    com_jacobian[0][8] = (t12 * t318 + t317 * t9) / t303;
-    com_jacobian[1][8] = (-t10 * t318 - t316 * t9) / t303;
-    let t319 = t252 - p.tau_t0_mass * t64;
-    let t320 = t253 - p.tau_t0_mass * t65;
-    com_jacobian[2][9] = (t11 * t320 - t13 * t319) / t303;
-    let t321 = t254 - t28 * p.tau_t0_mass;
-    com_jacobian[0][9] = (t13 * t321 - t320 * t8) / t303;
-    com_jacobian[1][9] = (t319 * t8 - t11 * t321) / t303;
-    let t322 = t261 - p.w_platform_x_mass * t68;
-    let t323 = t262 - p.w_platform_x_mass * t69;
-    com_jacobian[2][10] = (-t322 * t3 - t323 * t4) / t303;
-    let t324 = t263 - t32 * p.w_platform_x_mass;
-    com_jacobian[0][10] = (t324 * t3 - s_cos * t323) / t303;
-    com_jacobian[1][10] = (s_cos * t322 + t324 * t4) / t303;
-    let t325 = t270 - p.road_rate_mass * t72;
-    let t326 = t271 - p.road_rate_mass * t73;
-    com_jacobian[2][11] = (t10 * t326 - t12 * t325) / t303;
-    let t327 = t272 - t37 * p.road_rate_mass;
-    com_jacobian[0][11] = (t12 * t327 + t326 * t9) / t303;
-    com_jacobian[1][11] = (-t10 * t327 - t325 * t9) / t303;
-    let t328 = t279 - p.s_c_yaw_mass * t76;
-    let t329 = t280 - p.s_c_yaw_mass * t77;
-    com_jacobian[2][12] = (t11 * t329 - t13 * t328) / t303;
-    let t330 = t281 - t40 * p.s_c_yaw_mass;
-    com_jacobian[0][12] = (t13 * t330 - t329 * t8) / t303;
-    com_jacobian[1][12] = (t328 * t8 - t11 * t330) / t303;
-    let t331 = t288 - p.inv_d_0_mass * t80;
-    let t332 = t289 - p.inv_d_0_mass * t81;
-    com_jacobian[2][13] = (-t331 * t3 - t332 * t4) / t303;
-    let t333 = t290 - t44 * p.inv_d_0_mass;
-    com_jacobian[0][13] = (t333 * t3 - s_cos * t332) / t303;
-    com_jacobian[1][13] = (s_cos * t331 + t333 * t4) / t303;
-    let t334 = t297 - p.deflection_front_mass * t84;
-    let t335 = t298 - p.deflection_front_mass * t85;
-    com_jacobian[2][14] = (t10 * t335 - t12 * t334) / t303;
-    let t336 = t299 - t49 * p.deflection_front_mass;
-    com_jacobian[0][14] = (t12 * t336 + t335 * t9) / t303;
-    com_jacobian[1][14] = (-t10 * t336 - t334 * t9) / t303;
+    com_jacobian[1][5] = mul_add(t309, t4, s_cos * t307) / t303;
+    let t310 = mul_add(p.c_yaw_mass, -t52, t225);
+    let t311 = mul_add(p.c_yaw_mass, -t53, t226);
+    com_jacobian[2][6] = mul_add(t13, -t310, t11 * t311) / t303;
+    let t312 = mul_add(t16, -p.c_yaw_mass, t227);
+    com_jacobian[0][6] = mul_add(t311, -t8, t13 * t312) / t303;
+    com_jacobian[1][6] = mul_add(t11, -t312, t310 * t8) / t303;
+    let t313 = mul_add(p.x_0_dot_mass, -t56, t234);
+    let t314 = mul_add(p.x_0_dot_mass, -t57, t235);
+    com_jacobian[2][7] = mul_add(t314, -t4, -t313 * t3) / t303;
+    let t315 = mul_add(t20, -p.x_0_dot_mass, t236);
+    com_jacobian[0][7] = mul_add(s_cos, -t314, t315 * t3) / t303;
+    com_jacobian[1][7] = mul_add(t315, t4, s_cos * t313) / t303;
+    let t316 = mul_add(p.h_front_mass, -t60, t243);
+    let t317 = mul_add(p.h_front_mass, -t61, t244);
+    com_jacobian[2][8] = mul_add(t12, -t316, t10 * t317) / t303;
+    let t318 = mul_add(t25, -p.h_front_mass, t245);
+    com_jacobian[0][8] = mul_add(t317, t9, t12 * t318) / t303;
+    com_jacobian[1][8] = mul_add(t316, -t9, -t10 * t318) / t303;
+    let t319 = mul_add(p.tau_t0_mass, -t64, t252);
+    let t320 = mul_add(p.tau_t0_mass, -t65, t253);
+    com_jacobian[2][9] = mul_add(t13, -t319, t11 * t320) / t303;
+    let t321 = mul_add(t28, -p.tau_t0_mass, t254);
+    com_jacobian[0][9] = mul_add(t320, -t8, t13 * t321) / t303;
+    com_jacobian[1][9] = mul_add(t11, -t321, t319 * t8) / t303;
+    let t322 = mul_add(p.w_platform_x_mass, -t68, t261);
+    let t323 = mul_add(p.w_platform_x_mass, -t69, t262);
+    com_jacobian[2][10] = mul_add(t323, -t4, -t322 * t3) / t303;
+    let t324 = mul_add(t32, -p.w_platform_x_mass, t263);
+    com_jacobian[0][10] = mul_add(s_cos, -t323, t324 * t3) / t303;
+    com_jacobian[1][10] = mul_add(t324, t4, s_cos * t322) / t303;
+    let t325 = mul_add(p.road_rate_mass, -t72, t270);
+    let t326 = mul_add(p.road_rate_mass, -t73, t271);
+    com_jacobian[2][11] = mul_add(t12, -t325, t10 * t326) / t303;
+    let t327 = mul_add(t37, -p.road_rate_mass, t272);
+    com_jacobian[0][11] = mul_add(t326, t9, t12 * t327) / t303;
+    com_jacobian[1][11] = mul_add(t325, -t9, -t10 * t327) / t303;
+    let t328 = mul_add(p.s_c_yaw_mass, -t76, t279);
+    let t329 = mul_add(p.s_c_yaw_mass, -t77, t280);
+    com_jacobian[2][12] = mul_add(t13, -t328, t11 * t329) / t303;
+    let t330 = mul_add(t40, -p.s_c_yaw_mass, t281);
+    com_jacobian[0][12] = mul_add(t329, -t8, t13 * t330) / t303;
+    com_jacobian[1][12] = mul_add(t11, -t330, t328 * t8) / t303;
+    let t331 = mul_add(p.inv_d_0_mass, -t80, t288);
+    let t332 = mul_add(p.inv_d_0_mass, -t81, t289);
+    com_jacobian[2][13] = mul_add(t332, -t4, -t331 * t3) / t303;
+    let t333 = mul_add(t44, -p.inv_d_0_mass, t290);
+    com_jacobian[0][13] = mul_add(s_cos, -t332, t333 * t3) / t303;
+    com_jacobian[1][13] = mul_add(t333, t4, s_cos * t331) / t303;
+    let t334 = mul_add(p.deflection_front_mass, -t84, t297);
+    let t335 = mul_add(p.deflection_front_mass, -t85, t298);
+    com_jacobian[2][14] = mul_add(t12, -t334, t10 * t335) / t303;
+    let t336 = mul_add(t49, -p.deflection_front_mass, t299);
+    com_jacobian[0][14] = mul_add(t335, t9, t12 * t336) / t303;
+    com_jacobian[1][14] = mul_add(t334, -t9, -t10 * t336) / t303;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
-        + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
-        + p.deflection_front_mass
+    p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass
+        + (p.tau_t0_mass + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass)
+        + (p.inv_d_0_mass + p.deflection_front_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -665,20 +935,51 @@ pub fn wheel_loads(
     let (s_sincos, c_sincos) = sincos(sincos_2);
     let t3 = c_cos * c_sincos;
     let t4 = c_cos * s_sincos;
-    loads[0] = p.front_damping * (hd_front
-            - (p_dot
-                    + (p.front_point_y * t0
-                            + (-c_sincos * p.front_point_z * t1 - s_sincos * p.front_point_z * t2)
-                            - (c_sincos * p.front_point_x * t2 - s_sincos * p.front_point_x * t1))))
-        + p.front_stiffness * (-(p_2
-                    + (s_cos * p.front_point_y + p.front_point_z * t3 - p.front_point_x * t4))
-                + p.front_free_length + h_front);
-    loads[1] = p.rear_damping * (hd_rear
-            - (p_dot
-                    + (p.rear_point_y * t0
-                            + (-c_sincos * p.rear_point_z * t1 - s_sincos * p.rear_point_z * t2)
-                            - (c_sincos * p.rear_point_x * t2 - s_sincos * p.rear_point_x * t1))))
-        + p.rear_stiffness * (-(p_2
-                    + (s_cos * p.rear_point_y + p.rear_point_z * t3 - p.rear_point_x * t4))
-                + p.rear_free_length + h_rear);
+    loads[0] = mul_add(
+        p.front_stiffness,
+        -(p_2
+                + mul_add(
+                    p.front_point_x,
+                    -t4,
+                    mul_add(p.front_point_z, t3, s_cos * p.front_point_y),
+                ))
+            + p.front_free_length + h_front,
+        p.front_damping * (hd_front
+                - (p_dot
+                        + (mul_add(
+                                p.front_point_y,
+                                t0,
+                                mul_add(
+                                    s_sincos * p.front_point_z,
+                                    -t2,
+                                    -c_sincos * p.front_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_sincos * p.front_point_x,
+                                    -t1,
+                                    c_sincos * p.front_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.rear_stiffness,
+        -(p_2 + mul_add(p.rear_point_x, -t4, mul_add(p.rear_point_z, t3, s_cos * p.rear_point_y)))
+            + p.rear_free_length + h_rear,
+        p.rear_damping * (hd_rear
+                - (p_dot
+                        + (mul_add(
+                                p.rear_point_y,
+                                t0,
+                                mul_add(
+                                    s_sincos * p.rear_point_z,
+                                    -t2,
+                                    -c_sincos * p.rear_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_sincos * p.rear_point_x,
+                                    -t1,
+                                    c_sincos * p.rear_point_x * t2,
+                                )))),
+    );
 }

@@ -15,12 +15,12 @@
 //   dynamics_terms     1327 add  1734 mul   0 div  18 sin/cos
 //   inverse_dynamics    598 add   775 mul   0 div  18 sin/cos
 //   forward_dynamics   1766 add  2230 mul  12 div  18 sin/cos
-// Content sha256: 763c4875ddca7a810e95ece602b410597ae29c697e5ce82b39919e8148cf1d63
+// Content sha256: 0c2737ec30dd71c4e786851ee871a588838c8c2faa142921b6b19d54edee1a38
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -47,21 +47,41 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let (s_pitch, c_pitch) = sincos(pitch);
     let t0 = p.jaco_mount_z * p.jaco_mount_z;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t1 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t2 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t1 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t2 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t3 = -t1;
     let t4 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_y;
     let t5 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_z;
     let t6 = p.jaco_j2s6s200_joint_2_origin_z * p.jaco_j2s6s200_joint_2_origin_z;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t7 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t8 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t9 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t10 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
+    let t7 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t8 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t9 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t10 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
     let t11 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_y;
     let t12 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_z;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
@@ -69,394 +89,824 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t14 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_z;
     let t15 = p.jaco_j2s6s200_joint_4_origin_z * p.jaco_j2s6s200_joint_4_origin_z;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t16 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t17 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t18 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t19 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
+    let t16 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t17 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t18 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t19 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
     let t20 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_y;
     let t21 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t22 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t23 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t24 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t25 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
+    let t22 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t23 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t24 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t25 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
     let t26 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_y;
     let t27 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_z;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t28 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t29 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t30 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t31 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
+    let t28 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t29 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t30 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t31 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
     let t32 = p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass;
     let t33 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t34 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
     let t35 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
     let t36 = t35;
-    let t37 = -c_jaco_j2s6s200_joint_6 * t33 + s_jaco_j2s6s200_joint_6 * t34;
-    let t38 = t31 * t33 - t30 * t34;
-    let t39 = t29 * t33 - t28 * t34;
-    let t40 = 0.0000000000048965888601467475 * t37 + c_jaco_j2s6s200_joint_5 * t38
-        + s_jaco_j2s6s200_joint_5 * t39;
-    let t41 = t37 + t25 * t38 + t24 * t39;
-    let t42 = -0.00000000000020682310711021444 * t37 + t23 * t38 + t22 * t39;
-    let t43 = 0.0000000000048965888601467475 * t40 - c_jaco_j2s6s200_joint_4 * t41
-        - s_jaco_j2s6s200_joint_4 * t42;
-    let t44 = -t40 + t19 * t41 + t18 * t42;
+    let t37 = mul_add(s_jaco_j2s6s200_joint_6, t34, -c_jaco_j2s6s200_joint_6 * t33);
+    let t38 = mul_add(t30, -t34, t31 * t33);
+    let t39 = mul_add(t28, -t34, t29 * t33);
+    let t40 = mul_add(
+        s_jaco_j2s6s200_joint_5,
+        t39,
+        mul_add(c_jaco_j2s6s200_joint_5, t38, 0.0000000000048965888601467475 * t37),
+    );
+    let t41 = mul_add(t24, t39, mul_add(t25, t38, t37));
+    let t42 = mul_add(t22, t39, mul_add(t23, t38, -0.00000000000020682310711021444 * t37));
+    let t43 = mul_add(
+        s_jaco_j2s6s200_joint_4,
+        -t42,
+        mul_add(c_jaco_j2s6s200_joint_4, -t41, 0.0000000000048965888601467475 * t40),
+    );
+    let t44 = mul_add(t18, t42, mul_add(t19, t41, -t40));
     let t45 = s_jaco_j2s6s200_joint_3 * t44;
-    let t46 = 0.00000000000020682310711021444 * t40 + t17 * t41 + t16 * t42;
+    let t46 = mul_add(t16, t42, mul_add(t17, t41, 0.00000000000020682310711021444 * t40));
     let t47 = c_jaco_j2s6s200_joint_3 * t46;
-    let t48 = -t43 - 0.00000000000020682310711021444 * (t45 - t47);
-    let t49 = c_jaco_j2s6s200_joint_3 * t44 + s_jaco_j2s6s200_joint_3 * t46;
-    let t50 = -0.00000000000020682310711021444 * t43 + t45 - t47;
-    let t51 = 0.0000000000048965888601467475 * t48 - c_jaco_j2s6s200_joint_2 * t49
-        - s_jaco_j2s6s200_joint_2 * t50;
-    let t52 = -t48 + t10 * t49 + t9 * t50;
-    let t53 = 0.00000000000020682310711021444 * t48 + t8 * t49 + t7 * t50;
-    let t54 = -t51
-        - 0.00000000000020682310711021444 * (s_jaco_j2s6s200_joint_1 * t52
-                - c_jaco_j2s6s200_joint_1 * t53);
-    let t55 = -0.0000000000000000000000010127277222968137 * t51 + t2 * t52 + t1 * t53;
-    let t56 = s_pitch * t54 + c_pitch * t55;
-    let t57 = -0.00000000000020682310711021444 * t51 + t3 * t52 + t2 * t53;
-    let t58 = c_pitch * t54 - s_pitch * t55;
-    let h_2_11 = c_roll * t58 + s_roll * t57;
+    let t48 = mul_add(0.00000000000020682310711021444, -(t45 - t47), -t43);
+    let t49 = mul_add(s_jaco_j2s6s200_joint_3, t46, c_jaco_j2s6s200_joint_3 * t44);
+    let t50 = mul_add(-0.00000000000020682310711021444, t43, t45) - t47;
+    let t51 = mul_add(
+        s_jaco_j2s6s200_joint_2,
+        -t50,
+        mul_add(c_jaco_j2s6s200_joint_2, -t49, 0.0000000000048965888601467475 * t48),
+    );
+    let t52 = mul_add(t9, t50, mul_add(t10, t49, -t48));
+    let t53 = mul_add(t7, t50, mul_add(t8, t49, 0.00000000000020682310711021444 * t48));
+    let t54 = mul_add(
+        0.00000000000020682310711021444,
+        -mul_add(c_jaco_j2s6s200_joint_1, -t53, s_jaco_j2s6s200_joint_1 * t52),
+        -t51,
+    );
+    let t55 = mul_add(t1, t53, mul_add(t2, t52, -0.0000000000000000000000010127277222968137 * t51));
+    let t56 = mul_add(c_pitch, t55, s_pitch * t54);
+    let t57 = mul_add(t2, t53, mul_add(t3, t52, -0.00000000000020682310711021444 * t51));
+    let t58 = mul_add(s_pitch, -t55, c_pitch * t54);
+    let h_2_11 = mul_add(s_roll, t57, c_roll * t58);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t59 = c_roll * t57 - s_roll * t58;
-    let h_0_11 = c_yaw * t56 - s_yaw * t59;
+    let t59 = mul_add(s_roll, -t58, c_roll * t57);
+    let h_0_11 = mul_add(s_yaw, -t59, c_yaw * t56);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_yaw * t59 + s_yaw * t56;
+    let h_1_11 = mul_add(s_yaw, t56, c_yaw * t59);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
-    let t60 = p.jaco_j2s6s200_joint_6_inertia_yz - p.jaco_j2s6s200_joint_6_com_z * t34;
-    let t61 = p.jaco_j2s6s200_joint_6_inertia_xz - p.jaco_j2s6s200_joint_6_com_z * t33;
-    let t62 = p.jaco_j2s6s200_joint_1_mass * (p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y
-            + p.jaco_j2s6s200_joint_1_com_z * p.jaco_j2s6s200_joint_1_com_z);
-    let t63 = p.jaco_j2s6s200_joint_2_mass * (p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y
-            + p.jaco_j2s6s200_joint_2_com_z * p.jaco_j2s6s200_joint_2_com_z);
-    let t64 = p.jaco_j2s6s200_joint_3_mass * (p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y
-            + p.jaco_j2s6s200_joint_3_com_z * p.jaco_j2s6s200_joint_3_com_z);
-    let t65 = p.jaco_j2s6s200_joint_4_mass * (p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y
-            + p.jaco_j2s6s200_joint_4_com_z * p.jaco_j2s6s200_joint_4_com_z);
-    let t66 = p.jaco_j2s6s200_joint_5_mass * (p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y
-            + p.jaco_j2s6s200_joint_5_com_z * p.jaco_j2s6s200_joint_5_com_z);
-    let t67 = p.jaco_j2s6s200_joint_6_mass * (p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x
-            + p.jaco_j2s6s200_joint_6_com_y * p.jaco_j2s6s200_joint_6_com_y
-            + p.jaco_j2s6s200_joint_6_com_z * p.jaco_j2s6s200_joint_6_com_z);
-    let t68 = p.jaco_j2s6s200_joint_6_inertia_xx - p.jaco_j2s6s200_joint_6_com_x * t33 + t67;
-    let t69 = p.jaco_j2s6s200_joint_6_inertia_xy - p.jaco_j2s6s200_joint_6_com_y * t33;
-    let t70 = p.jaco_j2s6s200_joint_6_inertia_yy - p.jaco_j2s6s200_joint_6_com_y * t34 + t67;
-    let t71 = p.jaco_j2s6s200_joint_6_inertia_zz + t67 - p.jaco_j2s6s200_joint_6_com_z * t35;
+    let t60 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t34, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t61 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t33, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t62 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
+    );
+    let t63 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
+    );
+    let t64 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
+    );
+    let t65 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
+    );
+    let t66 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
+    );
+    let t67 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        p.jaco_j2s6s200_joint_6_com_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
+        ),
+    );
+    let t68 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t33, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t67;
+    let t69 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t33, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t70 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t34, p.jaco_j2s6s200_joint_6_inertia_yy)
+        + t67;
+    let t71 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        -t35,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t67,
+    );
     h[11][11] = t71;
-    let t72 = 0.00000000000020682310711021444 * t36 + t28 * t33 + t29 * t34;
-    let t73 = -t36 + t30 * t33 + t31 * t34;
-    let t74 = 0.0000000000048965888601467475 * t36 - s_jaco_j2s6s200_joint_6 * t33
-        - c_jaco_j2s6s200_joint_6 * t34;
-    let t75 = 0.00000000000020682310711021444 * t61 + t28 * t68 + t29 * t69;
-    let t76 = 0.00000000000020682310711021444 * t60 + t28 * t69 + t29 * t70;
-    let t77 = t29 * t60 + t28 * t61 + 0.00000000000020682310711021444 * t71;
-    let t78 = -t61 + t30 * t68 + t31 * t69;
-    let t79 = -t60 + t30 * t69 + t31 * t70;
-    let t80 = t31 * t60 + t30 * t61 - t71;
-    let t81 = -c_jaco_j2s6s200_joint_6 * t60 - s_jaco_j2s6s200_joint_6 * t61
-        + 0.0000000000048965888601467475 * t71;
-    let t82 = 0.0000000000048965888601467475 * t77 - s_jaco_j2s6s200_joint_6 * t75
-        - c_jaco_j2s6s200_joint_6 * t76;
-    let t83 = p.jaco_j2s6s200_joint_6_origin_y * t32 + 2.0 * p.jaco_j2s6s200_joint_6_origin_y * t73;
-    let t84 = (-t77 + t30 * t75 + t31 * t76) - p.jaco_j2s6s200_joint_6_origin_y * t72;
+    let t72 = mul_add(t29, t34, mul_add(t28, t33, 0.00000000000020682310711021444 * t36));
+    let t73 = mul_add(t31, t34, mul_add(t30, t33, -t36));
+    let t74 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t34,
+        mul_add(s_jaco_j2s6s200_joint_6, -t33, 0.0000000000048965888601467475 * t36),
+    );
+    let t75 = mul_add(t29, t69, mul_add(t28, t68, 0.00000000000020682310711021444 * t61));
+    let t76 = mul_add(t29, t70, mul_add(t28, t69, 0.00000000000020682310711021444 * t60));
+    let t77 = mul_add(0.00000000000020682310711021444, t71, mul_add(t28, t61, t29 * t60));
+    let t78 = mul_add(t31, t69, mul_add(t30, t68, -t61));
+    let t79 = mul_add(t31, t70, mul_add(t30, t69, -t60));
+    let t80 = mul_add(t30, t61, mul_add(t31, t60, -t71));
+    let t81 = mul_add(
+        0.0000000000048965888601467475,
+        t71,
+        mul_add(s_jaco_j2s6s200_joint_6, -t61, -c_jaco_j2s6s200_joint_6 * t60),
+    );
+    let t82 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t76,
+        mul_add(s_jaco_j2s6s200_joint_6, -t75, 0.0000000000048965888601467475 * t77),
+    );
+    let t83 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_6_origin_y,
+        t73,
+        p.jaco_j2s6s200_joint_6_origin_y * t32,
+    );
+    let t84 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        -t72,
+        mul_add(t31, t76, mul_add(t30, t75, -t77)),
+    );
     let t85 = (p.jaco_j2s6s200_joint_5_inertia_xx + t66)
-        + ((0.00000000000020682310711021444 * t77 + t28 * t75 + t29 * t76) + t83);
-    let t86 = (p.jaco_j2s6s200_joint_5_inertia_yy - p.jaco_j2s6s200_joint_5_com_y * t26 + t66)
-        + (-t80 + t30 * t78 + t31 * t79);
-    let t87 = -p.jaco_j2s6s200_joint_5_com_z * t26
-        + ((0.0000000000048965888601467475 * t80 - s_jaco_j2s6s200_joint_6 * t78
-                    - c_jaco_j2s6s200_joint_6 * t79)
-                - p.jaco_j2s6s200_joint_6_origin_y * t74);
-    let t88 = (p.jaco_j2s6s200_joint_5_inertia_zz + t66 - p.jaco_j2s6s200_joint_5_com_z * t27)
-        + ((0.0000000000048965888601467475 * t81
-                    - s_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t61
-                            - s_jaco_j2s6s200_joint_6 * t68 - c_jaco_j2s6s200_joint_6 * t69)
-                    - c_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t60
-                            - s_jaco_j2s6s200_joint_6 * t69 - c_jaco_j2s6s200_joint_6 * t70))
+        + (mul_add(t29, t76, mul_add(t28, t75, 0.00000000000020682310711021444 * t77)) + t83);
+    let t86 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t26, p.jaco_j2s6s200_joint_5_inertia_yy)
+            + t66)
+        + mul_add(t31, t79, mul_add(t30, t78, -t80));
+    let t87 = mul_add(
+        -p.jaco_j2s6s200_joint_5_com_z,
+        t26,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t74,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t79,
+                mul_add(s_jaco_j2s6s200_joint_6, -t78, 0.0000000000048965888601467475 * t80),
+            ),
+        ),
+    );
+    let t88 = mul_add(p.jaco_j2s6s200_joint_5_com_z, -t27, p.jaco_j2s6s200_joint_5_inertia_zz + t66)
+        + (mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -t70,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t69, 0.0000000000048965888601467475 * t60),
+                ),
+                mul_add(
+                    s_jaco_j2s6s200_joint_6,
+                    -mul_add(
+                        c_jaco_j2s6s200_joint_6,
+                        -t69,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_6,
+                            -t68,
+                            0.0000000000048965888601467475 * t61,
+                        ),
+                    ),
+                    0.0000000000048965888601467475 * t81,
+                ),
+            )
                 + t83);
     h[10][10] = t88;
     let t89 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
     let t90 = p.jaco_j2s6s200_joint_5_origin_z * t89;
     let t91 = t26 + (t73 + t32);
     let t92 = t27 + t74;
-    let t93 = -0.00000000000020682310711021444 * t92 + t22 * t72 + t23 * t91;
-    let t94 = t92 + t24 * t72 + t25 * t91;
-    let t95 = 0.0000000000048965888601467475 * t92 + s_jaco_j2s6s200_joint_5 * t72
-        + c_jaco_j2s6s200_joint_5 * t91;
-    let t96 = -0.00000000000020682310711021444 * t82 + t22 * t85 + t23 * t84;
-    let t97 = -0.00000000000020682310711021444 * t87 + t22 * t84 + t23 * t86;
-    let t98 = -0.00000000000020682310711021444 * t88 + t22 * t82 + t23 * t87;
-    let t99 = t82 + t24 * t85 + t25 * t84;
-    let t100 = t87 + t24 * t84 + t25 * t86;
-    let t101 = t88 + t24 * t82 + t25 * t87;
-    let t102 = 0.0000000000048965888601467475 * t88 + s_jaco_j2s6s200_joint_5 * t82
-        + c_jaco_j2s6s200_joint_5 * t87;
+    let t93 = mul_add(t23, t91, mul_add(t22, t72, -0.00000000000020682310711021444 * t92));
+    let t94 = mul_add(t25, t91, mul_add(t24, t72, t92));
+    let t95 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t91,
+        mul_add(s_jaco_j2s6s200_joint_5, t72, 0.0000000000048965888601467475 * t92),
+    );
+    let t96 = mul_add(t23, t84, mul_add(t22, t85, -0.00000000000020682310711021444 * t82));
+    let t97 = mul_add(t23, t86, mul_add(t22, t84, -0.00000000000020682310711021444 * t87));
+    let t98 = mul_add(t23, t87, mul_add(t22, t82, -0.00000000000020682310711021444 * t88));
+    let t99 = mul_add(t25, t84, mul_add(t24, t85, t82));
+    let t100 = mul_add(t25, t86, mul_add(t24, t84, t87));
+    let t101 = mul_add(t25, t87, mul_add(t24, t82, t88));
+    let t102 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t87,
+        mul_add(s_jaco_j2s6s200_joint_5, t82, 0.0000000000048965888601467475 * t88),
+    );
     h[9][10] = t102;
     h[10][9] = t102;
-    let t103 = t98 + t24 * t96 + t25 * t97;
+    let t103 = mul_add(t25, t97, mul_add(t24, t96, t98));
     let t104 = 0.0000000000048965888601467475 * t102;
-    let t105 = p.jaco_j2s6s200_joint_5_origin_z * t90
-        + 2.0 * p.jaco_j2s6s200_joint_5_origin_z * t95;
-    let t106 = (0.0000000000048965888601467475 * t98 + s_jaco_j2s6s200_joint_5 * t96
-            + c_jaco_j2s6s200_joint_5 * t97)
-        - p.jaco_j2s6s200_joint_5_origin_z * t93;
+    let t105 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_5_origin_z,
+        t95,
+        p.jaco_j2s6s200_joint_5_origin_z * t90,
+    );
+    let t106 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        -t93,
+        mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t97,
+            mul_add(s_jaco_j2s6s200_joint_5, t96, 0.0000000000048965888601467475 * t98),
+        ),
+    );
     let t107 = (p.jaco_j2s6s200_joint_4_inertia_xx + t65)
-        + ((-0.00000000000020682310711021444 * t98 + t22 * t96 + t23 * t97) + t105);
-    let t108 = (p.jaco_j2s6s200_joint_4_inertia_yy - p.jaco_j2s6s200_joint_4_com_y * t20 + t65)
-        + ((t101 + t24 * t99 + t25 * t100) + t105);
-    let t109 = -p.jaco_j2s6s200_joint_4_com_z * t20
-        + ((0.0000000000048965888601467475 * t101 + s_jaco_j2s6s200_joint_5 * t99
-                    + c_jaco_j2s6s200_joint_5 * t100)
-                - p.jaco_j2s6s200_joint_5_origin_z * t94);
-    let t110 = (p.jaco_j2s6s200_joint_4_inertia_zz + t65 - p.jaco_j2s6s200_joint_4_com_z * t21)
-        + (t104
-                + s_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t82
-                        + s_jaco_j2s6s200_joint_5 * t85 + c_jaco_j2s6s200_joint_5 * t84)
-                + c_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t87
-                        + s_jaco_j2s6s200_joint_5 * t84 + c_jaco_j2s6s200_joint_5 * t86));
+        + (mul_add(t23, t97, mul_add(t22, t96, -0.00000000000020682310711021444 * t98)) + t105);
+    let t108 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t20, p.jaco_j2s6s200_joint_4_inertia_yy)
+            + t65)
+        + (mul_add(t25, t100, mul_add(t24, t99, t101)) + t105);
+    let t109 = mul_add(
+        -p.jaco_j2s6s200_joint_4_com_z,
+        t20,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t94,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t100,
+                mul_add(s_jaco_j2s6s200_joint_5, t99, 0.0000000000048965888601467475 * t101),
+            ),
+        ),
+    );
+    let t110 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        -t21,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t65,
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t86,
+                mul_add(s_jaco_j2s6s200_joint_5, t84, 0.0000000000048965888601467475 * t87),
+            ),
+            mul_add(
+                s_jaco_j2s6s200_joint_5,
+                mul_add(
+                    c_jaco_j2s6s200_joint_5,
+                    t84,
+                    mul_add(s_jaco_j2s6s200_joint_5, t85, 0.0000000000048965888601467475 * t82),
+                ),
+                t104,
+            ),
+        );
     h[9][9] = t110;
     let t111 = p.jaco_j2s6s200_joint_4_mass + t89;
     let t112 = p.jaco_j2s6s200_joint_4_origin_y * t111;
     let t113 = t20 + t94;
     let t114 = t21 + (t95 + t90);
-    let t115 = 0.00000000000020682310711021444 * t114 + t16 * t93 + t17 * t113;
-    let t116 = -t114 + t18 * t93 + t19 * t113;
-    let t117 = 0.0000000000048965888601467475 * t114 - s_jaco_j2s6s200_joint_4 * t93
-        - c_jaco_j2s6s200_joint_4 * t113;
-    let t118 = 0.00000000000020682310711021444 * t106 + t16 * t107 + t17 * t103;
-    let t119 = 0.00000000000020682310711021444 * t109 + t16 * t103 + t17 * t108;
-    let t120 = 0.00000000000020682310711021444 * t110 + t16 * t106 + t17 * t109;
-    let t121 = -t106 + t18 * t107 + t19 * t103;
-    let t122 = -t109 + t18 * t103 + t19 * t108;
-    let t123 = -t110 + t18 * t106 + t19 * t109;
-    let t124 = 0.0000000000048965888601467475 * t110 - s_jaco_j2s6s200_joint_4 * t106
-        - c_jaco_j2s6s200_joint_4 * t109;
+    let t115 = mul_add(t17, t113, mul_add(t16, t93, 0.00000000000020682310711021444 * t114));
+    let t116 = mul_add(t19, t113, mul_add(t18, t93, -t114));
+    let t117 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t113,
+        mul_add(s_jaco_j2s6s200_joint_4, -t93, 0.0000000000048965888601467475 * t114),
+    );
+    let t118 = mul_add(t17, t103, mul_add(t16, t107, 0.00000000000020682310711021444 * t106));
+    let t119 = mul_add(t17, t108, mul_add(t16, t103, 0.00000000000020682310711021444 * t109));
+    let t120 = mul_add(t17, t109, mul_add(t16, t106, 0.00000000000020682310711021444 * t110));
+    let t121 = mul_add(t19, t103, mul_add(t18, t107, -t106));
+    let t122 = mul_add(t19, t108, mul_add(t18, t103, -t109));
+    let t123 = mul_add(t19, t109, mul_add(t18, t106, -t110));
+    let t124 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t109,
+        mul_add(s_jaco_j2s6s200_joint_4, -t106, 0.0000000000048965888601467475 * t110),
+    );
     let t125 = p.jaco_j2s6s200_joint_4_origin_y * t116;
     let t126 = p.jaco_j2s6s200_joint_4_origin_z * t117;
-    let t127 = t111 * (p.jaco_j2s6s200_joint_4_origin_y * p.jaco_j2s6s200_joint_4_origin_y + t15)
-        + 2.0 * (t125 + t126);
-    let t128 = (-t120 + t18 * t118 + t19 * t119) - p.jaco_j2s6s200_joint_4_origin_y * t115;
-    let t129 = (0.0000000000048965888601467475 * t120 - s_jaco_j2s6s200_joint_4 * t118
-            - c_jaco_j2s6s200_joint_4 * t119)
-        - p.jaco_j2s6s200_joint_4_origin_z * t115;
+    let t127 = mul_add(
+        2.0,
+        t125 + t126,
+        t111 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t15),
+    );
+    let t128 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t115,
+        mul_add(t19, t119, mul_add(t18, t118, -t120)),
+    );
+    let t129 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        -t115,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t119,
+            mul_add(s_jaco_j2s6s200_joint_4, -t118, 0.0000000000048965888601467475 * t120),
+        ),
+    );
     let t130 = (p.jaco_j2s6s200_joint_3_inertia_xx + t64)
-        + ((0.00000000000020682310711021444 * t120 + t16 * t118 + t17 * t119) + t127);
-    let t131 = (p.jaco_j2s6s200_joint_3_inertia_yy - p.jaco_j2s6s200_joint_3_com_y * t13 + t64)
-        + ((-t123 + t18 * t121 + t19 * t122) - p.jaco_j2s6s200_joint_4_origin_y * t112 - 2.0 * t125
+        + (mul_add(t17, t119, mul_add(t16, t118, 0.00000000000020682310711021444 * t120)) + t127);
+    let t131 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t13, p.jaco_j2s6s200_joint_3_inertia_yy)
+            + t64)
+        + (mul_add(
+                2.0,
+                -t125,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t112,
+                    mul_add(t19, t122, mul_add(t18, t121, -t123)),
+                ),
+            )
                 + t127);
-    let t132 = -p.jaco_j2s6s200_joint_3_com_z * t13
-        + ((0.0000000000048965888601467475 * t123 - s_jaco_j2s6s200_joint_4 * t121
-                    - c_jaco_j2s6s200_joint_4 * t122)
-                - p.jaco_j2s6s200_joint_4_origin_z * t112 - p.jaco_j2s6s200_joint_4_origin_y * t117
-                - p.jaco_j2s6s200_joint_4_origin_z * t116);
-    let t133 = (p.jaco_j2s6s200_joint_3_inertia_zz + t64 - p.jaco_j2s6s200_joint_3_com_z * t14)
-        + ((0.0000000000048965888601467475 * t124
-                    - s_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t106
-                            - s_jaco_j2s6s200_joint_4 * t107 - c_jaco_j2s6s200_joint_4 * t103)
-                    - c_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t109
-                            - s_jaco_j2s6s200_joint_4 * t103 - c_jaco_j2s6s200_joint_4 * t108))
-                - t111 * t15 - 2.0 * t126 + t127);
+    let t132 = mul_add(
+        -p.jaco_j2s6s200_joint_3_com_z,
+        t13,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            -t116,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_origin_y,
+                -t117,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t112,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -t122,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -t121,
+                            0.0000000000048965888601467475 * t123,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t133 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        -t14,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t64,
+    )
+        + (mul_add(
+                2.0,
+                -t126,
+                mul_add(
+                    t111,
+                    -t15,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_4,
+                            -t108,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_4,
+                                -t103,
+                                0.0000000000048965888601467475 * t109,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_4,
+                                -t103,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_4,
+                                    -t107,
+                                    0.0000000000048965888601467475 * t106,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t124,
+                        ),
+                    ),
+                ),
+            )
+                + t127);
     h[8][8] = t133;
     let t134 = p.jaco_j2s6s200_joint_3_mass + t111;
     let t135 = p.jaco_j2s6s200_joint_3_origin_y * t134;
     let t136 = t13 + (t116 + t112);
-    let t137 = t14 + (t117 + p.jaco_j2s6s200_joint_4_origin_z * t111);
+    let t137 = t14 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t111, t117);
     let t138 = s_jaco_j2s6s200_joint_3 * t136;
     let t139 = c_jaco_j2s6s200_joint_3 * t115;
     let t140 = t138 - t139;
-    let t141 = -0.00000000000020682310711021444 * t137 + t140;
+    let t141 = mul_add(-0.00000000000020682310711021444, t137, t140);
     let t142 = s_jaco_j2s6s200_joint_3 * t115;
     let t143 = c_jaco_j2s6s200_joint_3 * t136;
     let t144 = t142 + t143;
-    let t145 = -t137 - 0.00000000000020682310711021444 * (t138 - t139);
+    let t145 = mul_add(0.00000000000020682310711021444, -(t138 - t139), -t137);
     let t146 = s_jaco_j2s6s200_joint_3 * t128;
     let t147 = c_jaco_j2s6s200_joint_3 * t130;
-    let t148 = -0.00000000000020682310711021444 * t129 + t146 - t147;
+    let t148 = mul_add(-0.00000000000020682310711021444, t129, t146) - t147;
     let t149 = s_jaco_j2s6s200_joint_3 * t131;
     let t150 = c_jaco_j2s6s200_joint_3 * t128;
-    let t151 = -0.00000000000020682310711021444 * t132 + t149 - t150;
+    let t151 = mul_add(-0.00000000000020682310711021444, t132, t149) - t150;
     let t152 = s_jaco_j2s6s200_joint_3 * t132;
     let t153 = c_jaco_j2s6s200_joint_3 * t129;
-    let t154 = -0.00000000000020682310711021444 * t133 + t152 - t153;
-    let t155 = t150 + s_jaco_j2s6s200_joint_3 * t130;
-    let t156 = t146 + c_jaco_j2s6s200_joint_3 * t131;
-    let t157 = s_jaco_j2s6s200_joint_3 * t129 + c_jaco_j2s6s200_joint_3 * t132;
-    let t158 = -t133 - 0.00000000000020682310711021444 * (t152 - t153);
+    let t154 = mul_add(-0.00000000000020682310711021444, t133, t152) - t153;
+    let t155 = mul_add(s_jaco_j2s6s200_joint_3, t130, t150);
+    let t156 = mul_add(c_jaco_j2s6s200_joint_3, t131, t146);
+    let t157 = mul_add(c_jaco_j2s6s200_joint_3, t132, s_jaco_j2s6s200_joint_3 * t129);
+    let t158 = mul_add(0.00000000000020682310711021444, -(t152 - t153), -t133);
     let t159 = s_jaco_j2s6s200_joint_3 * t151;
     let t160 = c_jaco_j2s6s200_joint_3 * t148;
-    let t161 = -t154 - 0.00000000000020682310711021444 * (t159 - t160);
+    let t161 = mul_add(0.00000000000020682310711021444, -(t159 - t160), -t154);
     let t162 = p.jaco_j2s6s200_joint_3_origin_y * t144;
-    let t163 = p.jaco_j2s6s200_joint_3_origin_y * t135 + 2.0 * t162;
-    let t164 = (s_jaco_j2s6s200_joint_3 * t148 + c_jaco_j2s6s200_joint_3 * t151)
-        - p.jaco_j2s6s200_joint_3_origin_y * t141;
+    let t163 = mul_add(2.0, t162, p.jaco_j2s6s200_joint_3_origin_y * t135);
+    let t164 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t141,
+        mul_add(c_jaco_j2s6s200_joint_3, t151, s_jaco_j2s6s200_joint_3 * t148),
+    );
     let t165 = (p.jaco_j2s6s200_joint_2_inertia_xx + t63)
-        + ((-0.00000000000020682310711021444 * t154 + t159 - t160) + t163);
-    let t166 = (p.jaco_j2s6s200_joint_2_inertia_yy - p.jaco_j2s6s200_joint_2_com_y * t11 + t63)
-        + (s_jaco_j2s6s200_joint_3 * t155 + c_jaco_j2s6s200_joint_3 * t156);
-    let t167 = -p.jaco_j2s6s200_joint_2_com_z * t11
-        + ((-t157
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_3 * t155
-                            - s_jaco_j2s6s200_joint_3 * t156))
-                - p.jaco_j2s6s200_joint_3_origin_y * t145);
-    let t168 = (p.jaco_j2s6s200_joint_2_inertia_zz + t63 - p.jaco_j2s6s200_joint_2_com_z * t12)
-        + ((-t158
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_3 * (-t129
-                                - 0.00000000000020682310711021444 * (t146 - t147))
-                            - s_jaco_j2s6s200_joint_3 * (-t132
-                                    - 0.00000000000020682310711021444 * (t149 - t150))))
+        + ((mul_add(-0.00000000000020682310711021444, t154, t159) - t160) + t163);
+    let t166 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t11, p.jaco_j2s6s200_joint_2_inertia_yy)
+            + t63)
+        + mul_add(c_jaco_j2s6s200_joint_3, t156, s_jaco_j2s6s200_joint_3 * t155);
+    let t167 = mul_add(
+        -p.jaco_j2s6s200_joint_2_com_z,
+        t11,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t145,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_3, -t156, c_jaco_j2s6s200_joint_3 * t155),
+                -t157,
+            ),
+        ),
+    );
+    let t168 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        -t12,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t63,
+    )
+        + (mul_add(
+                0.00000000000020682310711021444,
+                mul_add(
+                    s_jaco_j2s6s200_joint_3,
+                    -mul_add(0.00000000000020682310711021444, -(t149 - t150), -t132),
+                    c_jaco_j2s6s200_joint_3 * mul_add(
+                        0.00000000000020682310711021444,
+                        -(t146 - t147),
+                        -t129,
+                    ),
+                ),
+                -t158,
+            )
                 + t163);
     h[7][7] = t168;
     let t169 = p.jaco_j2s6s200_joint_2_mass + t134;
     let t170 = p.jaco_j2s6s200_joint_2_origin_y * t169;
     let t171 = t11 + (t144 + t135);
     let t172 = t12 + t145;
-    let t173 = 0.00000000000020682310711021444 * t172 + t7 * t141 + t8 * t171;
-    let t174 = -t172 + t9 * t141 + t10 * t171;
-    let t175 = 0.0000000000048965888601467475 * t172 - s_jaco_j2s6s200_joint_2 * t141
-        - c_jaco_j2s6s200_joint_2 * t171;
-    let t176 = 0.00000000000020682310711021444 * t161 + t7 * t165 + t8 * t164;
-    let t177 = 0.00000000000020682310711021444 * t167 + t7 * t164 + t8 * t166;
-    let t178 = 0.00000000000020682310711021444 * t168 + t7 * t161 + t8 * t167;
-    let t179 = -t161 + t9 * t165 + t10 * t164;
-    let t180 = -t167 + t9 * t164 + t10 * t166;
-    let t181 = -t168 + t9 * t161 + t10 * t167;
-    let t182 = 0.0000000000048965888601467475 * t168 - s_jaco_j2s6s200_joint_2 * t161
-        - c_jaco_j2s6s200_joint_2 * t167;
+    let t173 = mul_add(t8, t171, mul_add(t7, t141, 0.00000000000020682310711021444 * t172));
+    let t174 = mul_add(t10, t171, mul_add(t9, t141, -t172));
+    let t175 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t171,
+        mul_add(s_jaco_j2s6s200_joint_2, -t141, 0.0000000000048965888601467475 * t172),
+    );
+    let t176 = mul_add(t8, t164, mul_add(t7, t165, 0.00000000000020682310711021444 * t161));
+    let t177 = mul_add(t8, t166, mul_add(t7, t164, 0.00000000000020682310711021444 * t167));
+    let t178 = mul_add(t8, t167, mul_add(t7, t161, 0.00000000000020682310711021444 * t168));
+    let t179 = mul_add(t10, t164, mul_add(t9, t165, -t161));
+    let t180 = mul_add(t10, t166, mul_add(t9, t164, -t167));
+    let t181 = mul_add(t10, t167, mul_add(t9, t161, -t168));
+    let t182 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t167,
+        mul_add(s_jaco_j2s6s200_joint_2, -t161, 0.0000000000048965888601467475 * t168),
+    );
     let t183 = p.jaco_j2s6s200_joint_2_origin_y * t174;
     let t184 = p.jaco_j2s6s200_joint_2_origin_z * t175;
-    let t185 = t169 * (p.jaco_j2s6s200_joint_2_origin_y * p.jaco_j2s6s200_joint_2_origin_y + t6)
-        + 2.0 * (t183 + t184);
-    let t186 = (-t178 + t9 * t176 + t10 * t177) - p.jaco_j2s6s200_joint_2_origin_y * t173;
-    let t187 = (0.0000000000048965888601467475 * t178 - s_jaco_j2s6s200_joint_2 * t176
-            - c_jaco_j2s6s200_joint_2 * t177)
-        - p.jaco_j2s6s200_joint_2_origin_z * t173;
+    let t185 = mul_add(
+        2.0,
+        t183 + t184,
+        t169 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t6),
+    );
+    let t186 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t173,
+        mul_add(t10, t177, mul_add(t9, t176, -t178)),
+    );
+    let t187 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        -t173,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t177,
+            mul_add(s_jaco_j2s6s200_joint_2, -t176, 0.0000000000048965888601467475 * t178),
+        ),
+    );
     let t188 = (p.jaco_j2s6s200_joint_1_inertia_xx + t62)
-        + ((0.00000000000020682310711021444 * t178 + t7 * t176 + t8 * t177) + t185);
-    let t189 = (p.jaco_j2s6s200_joint_1_inertia_yy - p.jaco_j2s6s200_joint_1_com_y * t4 + t62)
-        + ((-t181 + t9 * t179 + t10 * t180) - p.jaco_j2s6s200_joint_2_origin_y * t170 - 2.0 * t183
+        + (mul_add(t8, t177, mul_add(t7, t176, 0.00000000000020682310711021444 * t178)) + t185);
+    let t189 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t4, p.jaco_j2s6s200_joint_1_inertia_yy)
+            + t62)
+        + (mul_add(
+                2.0,
+                -t183,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t170,
+                    mul_add(t10, t180, mul_add(t9, t179, -t181)),
+                ),
+            )
                 + t185);
-    let t190 = -p.jaco_j2s6s200_joint_1_com_z * t4
-        + ((0.0000000000048965888601467475 * t181 - s_jaco_j2s6s200_joint_2 * t179
-                    - c_jaco_j2s6s200_joint_2 * t180)
-                - p.jaco_j2s6s200_joint_2_origin_z * t170 - p.jaco_j2s6s200_joint_2_origin_y * t175
-                - p.jaco_j2s6s200_joint_2_origin_z * t174);
-    let t191 = (p.jaco_j2s6s200_joint_1_inertia_zz + t62 - p.jaco_j2s6s200_joint_1_com_z * t5)
-        + ((0.0000000000048965888601467475 * t182
-                    - s_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t161
-                            - s_jaco_j2s6s200_joint_2 * t165 - c_jaco_j2s6s200_joint_2 * t164)
-                    - c_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t167
-                            - s_jaco_j2s6s200_joint_2 * t164 - c_jaco_j2s6s200_joint_2 * t166))
-                - t169 * t6 - 2.0 * t184 + t185);
+    let t190 = mul_add(
+        -p.jaco_j2s6s200_joint_1_com_z,
+        t4,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            -t174,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_origin_y,
+                -t175,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t170,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -t180,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -t179,
+                            0.0000000000048965888601467475 * t181,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t191 = mul_add(p.jaco_j2s6s200_joint_1_com_z, -t5, p.jaco_j2s6s200_joint_1_inertia_zz + t62)
+        + (mul_add(
+                2.0,
+                -t184,
+                mul_add(
+                    t169,
+                    -t6,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_2,
+                            -t166,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_2,
+                                -t164,
+                                0.0000000000048965888601467475 * t167,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_2,
+                                -t164,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_2,
+                                    -t165,
+                                    0.0000000000048965888601467475 * t161,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t182,
+                        ),
+                    ),
+                ),
+            )
+                + t185);
     h[6][6] = t191;
     let t192 = p.jaco_j2s6s200_joint_1_mass + t169;
     let t193 = p.jaco_mount_x * t192;
     let t194 = p.jaco_j2s6s200_joint_1_origin_z * t192;
     let t195 = t4 + (t174 + t170);
-    let t196 = t5 + (t175 + p.jaco_j2s6s200_joint_2_origin_z * t169);
+    let t196 = t5 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t169, t175);
     let t197 = t2 * t195;
-    let t198 = -0.0000000000000000000000010127277222968137 * t196 + t1 * t173 + t197;
+    let t198 = mul_add(t1, t173, mul_add(-0.0000000000000000000000010127277222968137, t196, t197));
     let t199 = t2 * t173;
-    let t200 = -0.00000000000020682310711021444 * t196 + t199 + t3 * t195;
-    let t201 = -t196
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t173
-                - s_jaco_j2s6s200_joint_1 * t195);
+    let t200 = mul_add(t3, t195, mul_add(-0.00000000000020682310711021444, t196, t199));
+    let t201 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t195, c_jaco_j2s6s200_joint_1 * t173),
+        -t196,
+    );
     let t202 = t2 * t186;
-    let t203 = -0.0000000000000000000000010127277222968137 * t187 + t1 * t188 + t202;
-    let t204 = -0.0000000000000000000000010127277222968137 * t190 + t1 * t186 + t2 * t189;
-    let t205 = -0.0000000000000000000000010127277222968137 * t191 + t1 * t187 + t2 * t190;
-    let t206 = -0.00000000000020682310711021444 * t187 + t2 * t188 + t3 * t186;
-    let t207 = -0.00000000000020682310711021444 * t190 + t202 + t3 * t189;
-    let t208 = -0.00000000000020682310711021444 * t191 + t2 * t187 + t3 * t190;
-    let t209 = -t191
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t187
-                - s_jaco_j2s6s200_joint_1 * t190);
-    let t210 = p.jaco_j2s6s200_joint_1_origin_z * t194
-        + 2.0 * p.jaco_j2s6s200_joint_1_origin_z * t201;
+    let t203 = mul_add(t1, t188, mul_add(-0.0000000000000000000000010127277222968137, t187, t202));
+    let t204 = mul_add(
+        t2,
+        t189,
+        mul_add(t1, t186, -0.0000000000000000000000010127277222968137 * t190),
+    );
+    let t205 = mul_add(
+        t2,
+        t190,
+        mul_add(t1, t187, -0.0000000000000000000000010127277222968137 * t191),
+    );
+    let t206 = mul_add(t3, t186, mul_add(t2, t188, -0.00000000000020682310711021444 * t187));
+    let t207 = mul_add(t3, t189, mul_add(-0.00000000000020682310711021444, t190, t202));
+    let t208 = mul_add(t3, t190, mul_add(t2, t187, -0.00000000000020682310711021444 * t191));
+    let t209 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t190, c_jaco_j2s6s200_joint_1 * t187),
+        -t191,
+    );
+    let t210 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_1_origin_z,
+        t201,
+        p.jaco_j2s6s200_joint_1_origin_z * t194,
+    );
     let t211 = t201 + t194;
     let t212 = p.jaco_mount_x * t198;
     let t213 = p.jaco_mount_z * t211;
-    let t214 = t192 * (p.jaco_mount_x * p.jaco_mount_x + t0) + 2.0 * (t212 + t213);
-    let t215 = (-0.00000000000020682310711021444 * t205 + t2 * t203 + t3 * t204)
-        - p.jaco_mount_x * t200;
-    let t216 = ((-t205
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t203
-                        - s_jaco_j2s6s200_joint_1 * t204))
-            - p.jaco_j2s6s200_joint_1_origin_z * t198)
-        - p.jaco_mount_z * t193 - p.jaco_mount_x * t211 - p.jaco_mount_z * t198;
-    let t217 = ((-t208
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t206
-                        - s_jaco_j2s6s200_joint_1 * t207))
-            - p.jaco_j2s6s200_joint_1_origin_z * t200)
-        - p.jaco_mount_z * t200;
+    let t214 = mul_add(2.0, t212 + t213, t192 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t0));
+    let t215 = mul_add(
+        p.jaco_mount_x,
+        -t200,
+        mul_add(t3, t204, mul_add(t2, t203, -0.00000000000020682310711021444 * t205)),
+    );
+    let t216 = mul_add(
+        p.jaco_mount_z,
+        -t198,
+        mul_add(
+            p.jaco_mount_x,
+            -t211,
+            mul_add(
+                p.jaco_mount_z,
+                -t193,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_origin_z,
+                    -t198,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t204, c_jaco_j2s6s200_joint_1 * t203),
+                        -t205,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t217 = mul_add(
+        p.jaco_mount_z,
+        -t200,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t200,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t207, c_jaco_j2s6s200_joint_1 * t206),
+                -t208,
+            ),
+        ),
+    );
     let t218 = t198 + t193;
-    let t219 = t211 + p.jaco_mount_z * t192;
+    let t219 = mul_add(p.jaco_mount_z, t192, t211);
     let t220 = p.platform_inertia_xx
-        + (((-0.0000000000000000000000010127277222968137 * t205 + t1 * t203 + t2 * t204) + t210)
-                - p.jaco_mount_x * t193 - 2.0 * t212 + t214);
+        + (mul_add(
+                2.0,
+                -t212,
+                mul_add(
+                    p.jaco_mount_x,
+                    -t193,
+                    mul_add(
+                        t2,
+                        t204,
+                        mul_add(t1, t203, -0.0000000000000000000000010127277222968137 * t205),
+                    )
+                        + t210,
+                ),
+            )
+                + t214);
     let t221 = p.platform_inertia_yy
-        + (((-0.00000000000020682310711021444 * t208 + t2 * t206 + t3 * t207) + t210) + t214);
+        + ((mul_add(t3, t207, mul_add(t2, t206, -0.00000000000020682310711021444 * t208)) + t210)
+                + t214);
     h[5][5] = t221;
     let t222 = p.platform_inertia_zz
-        + ((-t209
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * (-t187
-                                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t188
-                                        - s_jaco_j2s6s200_joint_1 * t186))
-                            - s_jaco_j2s6s200_joint_1 * (-t190
-                                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t186
-                                            - s_jaco_j2s6s200_joint_1 * t189))))
-                - t192 * t0 - 2.0 * t213 + t214);
+        + (mul_add(
+                2.0,
+                -t213,
+                mul_add(
+                    t192,
+                    -t0,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_1,
+                            -mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t189,
+                                    c_jaco_j2s6s200_joint_1 * t186,
+                                ),
+                                -t190,
+                            ),
+                            c_jaco_j2s6s200_joint_1 * mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t186,
+                                    c_jaco_j2s6s200_joint_1 * t188,
+                                ),
+                                -t187,
+                            ),
+                        ),
+                        -t209,
+                    ),
+                ),
+            )
+                + t214);
     let t223 = p.platform_mass + t192;
     h[0][0] = t223;
     h[1][1] = t223;
     h[2][2] = t223;
-    let t224 = c_pitch * t218 + s_pitch * t219;
-    let t225 = c_pitch * t219 - s_pitch * t218;
+    let t224 = mul_add(s_pitch, t219, c_pitch * t218);
+    let t225 = mul_add(s_pitch, -t218, c_pitch * t219);
     let t226 = s_pitch * t216;
-    let t227 = c_pitch * t220 + t226;
-    let t228 = c_pitch * t215 + s_pitch * t217;
+    let t227 = mul_add(c_pitch, t220, t226);
+    let t228 = mul_add(s_pitch, t217, c_pitch * t215);
     h[4][5] = t228;
     h[5][4] = t228;
     let t229 = c_pitch * t216;
-    let t230 = t229 + s_pitch * t222;
-    let h_3_4 = s_roll * t228 + c_roll * (c_pitch * t230 - s_pitch * t227);
+    let t230 = mul_add(s_pitch, t222, t229);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t227, c_pitch * t230), s_roll * t228);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t227 + s_pitch * t230;
-    let t231 = c_pitch * t217 - s_pitch * t215;
-    let t232 = c_roll * t200 - s_roll * t225;
-    let h_0_3 = -s_yaw * t224 - c_yaw * t232;
+    h[4][4] = mul_add(s_pitch, t230, c_pitch * t227);
+    let t231 = mul_add(s_pitch, -t215, c_pitch * t217);
+    let t232 = mul_add(s_roll, -t225, c_roll * t200);
+    let h_0_3 = mul_add(c_yaw, -t232, -s_yaw * t224);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t224 - s_yaw * t232;
+    let h_1_3 = mul_add(s_yaw, -t232, c_yaw * t224);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t232;
     h[4][2] = t232;
-    let t233 = c_roll * t231 + s_roll * t221;
-    h[3][3] = s_roll * t233
-        + c_roll * (s_roll * t231
-                + c_roll * (c_pitch * (-t226 + c_pitch * t222) - s_pitch * (t229 - s_pitch * t220)));
+    let t233 = mul_add(s_roll, t221, c_roll * t231);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t220, t229),
+                c_pitch * mul_add(c_pitch, t222, -t226),
+            ),
+            s_roll * t231,
+        ),
+        s_roll * t233,
+    );
     h[3][5] = t233;
     h[5][3] = t233;
-    let t234 = -s_roll * t200 - c_roll * t225;
+    let t234 = mul_add(c_roll, -t225, -s_roll * t200);
     let h_0_4 = -s_yaw * t234;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -468,336 +918,554 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t236 = s_roll * t235;
-    let h_0_5 = c_yaw * t225 + s_yaw * t236;
+    let h_0_5 = mul_add(s_yaw, t236, c_yaw * t225);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t225 - c_yaw * t236;
+    let h_1_5 = mul_add(c_yaw, -t236, s_yaw * t225);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t237 = t199 - t1 * t195;
-    let t238 = -t197 + t3 * t173;
-    let t239 = -0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t195
-            + s_jaco_j2s6s200_joint_1 * t173);
-    let t240 = (t205 - p.jaco_j2s6s200_joint_1_origin_z * t238) - p.jaco_mount_z * t238;
-    let t241 = (t208 + p.jaco_j2s6s200_joint_1_origin_z * t237)
-        + (p.jaco_mount_z * t237 - p.jaco_mount_x * t239);
+    let t237 = mul_add(t1, -t195, t199);
+    let t238 = mul_add(t3, t173, -t197);
+    let t239 = -0.00000000000020682310711021444 * mul_add(
+        s_jaco_j2s6s200_joint_1,
+        t173,
+        c_jaco_j2s6s200_joint_1 * t195,
+    );
+    let t240 = mul_add(
+        p.jaco_mount_z,
+        -t238,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t238, t205),
+    );
+    let t241 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t237, t208)
+        + mul_add(p.jaco_mount_x, -t239, p.jaco_mount_z * t237);
     h[5][6] = t241;
     h[6][5] = t241;
-    let t242 = t209 + p.jaco_mount_x * t238;
-    let h_3_6 = s_roll * t241 + c_roll * (c_pitch * t242 - s_pitch * t240);
+    let t242 = mul_add(p.jaco_mount_x, t238, t209);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t240, c_pitch * t242), s_roll * t241);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t240 + s_pitch * t242;
+    let h_4_6 = mul_add(s_pitch, t242, c_pitch * t240);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t243 = c_pitch * t237 + s_pitch * t239;
-    let t244 = c_pitch * t239 - s_pitch * t237;
-    let h_2_6 = s_roll * t238 + c_roll * t244;
+    let t243 = mul_add(s_pitch, t239, c_pitch * t237);
+    let t244 = mul_add(s_pitch, -t237, c_pitch * t239);
+    let h_2_6 = mul_add(c_roll, t244, s_roll * t238);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t245 = c_roll * t238 - s_roll * t244;
-    let h_0_6 = c_yaw * t243 - s_yaw * t245;
+    let t245 = mul_add(s_roll, -t244, c_roll * t238);
+    let h_0_6 = mul_add(s_yaw, -t245, c_yaw * t243);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = s_yaw * t243 + c_yaw * t245;
+    let h_1_6 = mul_add(c_yaw, t245, s_yaw * t243);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t246 = t8 * t141 - t7 * t171;
-    let t247 = t10 * t141 - t9 * t171;
-    let t248 = s_jaco_j2s6s200_joint_2 * t171 - c_jaco_j2s6s200_joint_2 * t141;
+    let t246 = mul_add(t7, -t171, t8 * t141);
+    let t247 = mul_add(t9, -t171, t10 * t141);
+    let t248 = mul_add(c_jaco_j2s6s200_joint_2, -t141, s_jaco_j2s6s200_joint_2 * t171);
     let t249 = t178
-        + (p.jaco_j2s6s200_joint_2_origin_y * t248 - p.jaco_j2s6s200_joint_2_origin_z * t247);
-    let t250 = t181 + p.jaco_j2s6s200_joint_2_origin_z * t246;
-    let t251 = t182 - p.jaco_j2s6s200_joint_2_origin_y * t246;
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t247, p.jaco_j2s6s200_joint_2_origin_y * t248);
+    let t250 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t246, t181);
+    let t251 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t246, t182);
     h[6][7] = t251;
     h[7][6] = t251;
-    let t252 = -0.0000000000000000000000010127277222968137 * t248 + t1 * t246 + t2 * t247;
-    let t253 = -0.00000000000020682310711021444 * t248 + t2 * t246 + t3 * t247;
-    let t254 = -t248
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t246
-                - s_jaco_j2s6s200_joint_1 * t247);
-    let t255 = ((-0.0000000000000000000000010127277222968137 * t251 + t1 * t249 + t2 * t250)
-            - p.jaco_j2s6s200_joint_1_origin_z * t253)
-        - p.jaco_mount_z * t253;
-    let t256 = ((-0.00000000000020682310711021444 * t251 + t2 * t249 + t3 * t250)
-            + p.jaco_j2s6s200_joint_1_origin_z * t252)
-        + (p.jaco_mount_z * t252 - p.jaco_mount_x * t254);
+    let t252 = mul_add(
+        t2,
+        t247,
+        mul_add(t1, t246, -0.0000000000000000000000010127277222968137 * t248),
+    );
+    let t253 = mul_add(t3, t247, mul_add(t2, t246, -0.00000000000020682310711021444 * t248));
+    let t254 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t247, c_jaco_j2s6s200_joint_1 * t246),
+        -t248,
+    );
+    let t255 = mul_add(
+        p.jaco_mount_z,
+        -t253,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t253,
+            mul_add(
+                t2,
+                t250,
+                mul_add(t1, t249, -0.0000000000000000000000010127277222968137 * t251),
+            ),
+        ),
+    );
+    let t256 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t252,
+        mul_add(t3, t250, mul_add(t2, t249, -0.00000000000020682310711021444 * t251)),
+    )
+        + mul_add(p.jaco_mount_x, -t254, p.jaco_mount_z * t252);
     h[5][7] = t256;
     h[7][5] = t256;
-    let t257 = (-t251
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t249
-                    - s_jaco_j2s6s200_joint_1 * t250))
-        + p.jaco_mount_x * t253;
-    let h_3_7 = s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255);
+    let t257 = mul_add(
+        p.jaco_mount_x,
+        t253,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t250, c_jaco_j2s6s200_joint_1 * t249),
+            -t251,
+        ),
+    );
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t255, c_pitch * t257), s_roll * t256);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = c_pitch * t255 + s_pitch * t257;
+    let h_4_7 = mul_add(s_pitch, t257, c_pitch * t255);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t258 = c_pitch * t252 + s_pitch * t254;
-    let t259 = c_pitch * t254 - s_pitch * t252;
-    let h_2_7 = s_roll * t253 + c_roll * t259;
+    let t258 = mul_add(s_pitch, t254, c_pitch * t252);
+    let t259 = mul_add(s_pitch, -t252, c_pitch * t254);
+    let h_2_7 = mul_add(c_roll, t259, s_roll * t253);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t260 = c_roll * t253 - s_roll * t259;
-    let h_0_7 = c_yaw * t258 - s_yaw * t260;
+    let t260 = mul_add(s_roll, -t259, c_roll * t253);
+    let h_0_7 = mul_add(s_yaw, -t260, c_yaw * t258);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t258 + c_yaw * t260;
+    let h_1_7 = mul_add(c_yaw, t260, s_yaw * t258);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
     let t261 = -t140;
     let t262 = -0.00000000000020682310711021444 * (t142 + t143);
-    let t263 = t154 + p.jaco_j2s6s200_joint_3_origin_y * t262;
+    let t263 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t262, t154);
     let t264 = t158 - t162;
     h[7][8] = t264;
     h[8][7] = t264;
-    let t265 = 0.00000000000020682310711021444 * t262 + t7 * t144 + t8 * t261;
-    let t266 = -t262 + t9 * t144 + t10 * t261;
-    let t267 = 0.0000000000048965888601467475 * t262 - s_jaco_j2s6s200_joint_2 * t144
-        - c_jaco_j2s6s200_joint_2 * t261;
-    let t268 = (0.00000000000020682310711021444 * t264 + t7 * t263 + t8 * t157)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t267 - p.jaco_j2s6s200_joint_2_origin_z * t266);
-    let t269 = (-t264 + t9 * t263 + t10 * t157) + p.jaco_j2s6s200_joint_2_origin_z * t265;
-    let t270 = (0.0000000000048965888601467475 * t264 - s_jaco_j2s6s200_joint_2 * t263
-            - c_jaco_j2s6s200_joint_2 * t157)
-        - p.jaco_j2s6s200_joint_2_origin_y * t265;
+    let t265 = mul_add(t8, t261, mul_add(t7, t144, 0.00000000000020682310711021444 * t262));
+    let t266 = mul_add(t10, t261, mul_add(t9, t144, -t262));
+    let t267 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t261,
+        mul_add(s_jaco_j2s6s200_joint_2, -t144, 0.0000000000048965888601467475 * t262),
+    );
+    let t268 = mul_add(t8, t157, mul_add(t7, t263, 0.00000000000020682310711021444 * t264))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t266, p.jaco_j2s6s200_joint_2_origin_y * t267);
+    let t269 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t265,
+        mul_add(t10, t157, mul_add(t9, t263, -t264)),
+    );
+    let t270 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t265,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t157,
+            mul_add(s_jaco_j2s6s200_joint_2, -t263, 0.0000000000048965888601467475 * t264),
+        ),
+    );
     h[6][8] = t270;
     h[8][6] = t270;
-    let t271 = -0.0000000000000000000000010127277222968137 * t267 + t1 * t265 + t2 * t266;
-    let t272 = -0.00000000000020682310711021444 * t267 + t2 * t265 + t3 * t266;
-    let t273 = -t267
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t265
-                - s_jaco_j2s6s200_joint_1 * t266);
-    let t274 = ((-0.0000000000000000000000010127277222968137 * t270 + t1 * t268 + t2 * t269)
-            - p.jaco_j2s6s200_joint_1_origin_z * t272)
-        - p.jaco_mount_z * t272;
-    let t275 = ((-0.00000000000020682310711021444 * t270 + t2 * t268 + t3 * t269)
-            + p.jaco_j2s6s200_joint_1_origin_z * t271)
-        + (p.jaco_mount_z * t271 - p.jaco_mount_x * t273);
+    let t271 = mul_add(
+        t2,
+        t266,
+        mul_add(t1, t265, -0.0000000000000000000000010127277222968137 * t267),
+    );
+    let t272 = mul_add(t3, t266, mul_add(t2, t265, -0.00000000000020682310711021444 * t267));
+    let t273 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t266, c_jaco_j2s6s200_joint_1 * t265),
+        -t267,
+    );
+    let t274 = mul_add(
+        p.jaco_mount_z,
+        -t272,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t272,
+            mul_add(
+                t2,
+                t269,
+                mul_add(t1, t268, -0.0000000000000000000000010127277222968137 * t270),
+            ),
+        ),
+    );
+    let t275 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t271,
+        mul_add(t3, t269, mul_add(t2, t268, -0.00000000000020682310711021444 * t270)),
+    )
+        + mul_add(p.jaco_mount_x, -t273, p.jaco_mount_z * t271);
     h[5][8] = t275;
     h[8][5] = t275;
-    let t276 = (-t270
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t268
-                    - s_jaco_j2s6s200_joint_1 * t269))
-        + p.jaco_mount_x * t272;
-    let h_3_8 = s_roll * t275 + c_roll * (c_pitch * t276 - s_pitch * t274);
+    let t276 = mul_add(
+        p.jaco_mount_x,
+        t272,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t269, c_jaco_j2s6s200_joint_1 * t268),
+            -t270,
+        ),
+    );
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t274, c_pitch * t276), s_roll * t275);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = c_pitch * t274 + s_pitch * t276;
+    let h_4_8 = mul_add(s_pitch, t276, c_pitch * t274);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t277 = c_pitch * t271 + s_pitch * t273;
-    let t278 = c_pitch * t273 - s_pitch * t271;
-    let h_2_8 = s_roll * t272 + c_roll * t278;
+    let t277 = mul_add(s_pitch, t273, c_pitch * t271);
+    let t278 = mul_add(s_pitch, -t271, c_pitch * t273);
+    let h_2_8 = mul_add(c_roll, t278, s_roll * t272);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t279 = c_roll * t272 - s_roll * t278;
-    let h_0_8 = c_yaw * t277 - s_yaw * t279;
+    let t279 = mul_add(s_roll, -t278, c_roll * t272);
+    let h_0_8 = mul_add(s_yaw, -t279, c_yaw * t277);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = s_yaw * t277 + c_yaw * t279;
+    let h_1_8 = mul_add(c_yaw, t279, s_yaw * t277);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t280 = t17 * t93 - t16 * t113;
-    let t281 = t19 * t93 - t18 * t113;
-    let t282 = s_jaco_j2s6s200_joint_4 * t113 - c_jaco_j2s6s200_joint_4 * t93;
+    let t280 = mul_add(t16, -t113, t17 * t93);
+    let t281 = mul_add(t18, -t113, t19 * t93);
+    let t282 = mul_add(c_jaco_j2s6s200_joint_4, -t93, s_jaco_j2s6s200_joint_4 * t113);
     let t283 = t120
-        + (p.jaco_j2s6s200_joint_4_origin_y * t282 - p.jaco_j2s6s200_joint_4_origin_z * t281);
-    let t284 = t123 + p.jaco_j2s6s200_joint_4_origin_z * t280;
-    let t285 = t124 - p.jaco_j2s6s200_joint_4_origin_y * t280;
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t281, p.jaco_j2s6s200_joint_4_origin_y * t282);
+    let t284 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t280, t123);
+    let t285 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t280, t124);
     h[8][9] = t285;
     h[9][8] = t285;
     let t286 = s_jaco_j2s6s200_joint_3 * t281;
     let t287 = c_jaco_j2s6s200_joint_3 * t280;
-    let t288 = -0.00000000000020682310711021444 * t282 + t286 - t287;
-    let t289 = s_jaco_j2s6s200_joint_3 * t280 + c_jaco_j2s6s200_joint_3 * t281;
-    let t290 = -t282 - 0.00000000000020682310711021444 * (t286 - t287);
+    let t288 = mul_add(-0.00000000000020682310711021444, t282, t286) - t287;
+    let t289 = mul_add(c_jaco_j2s6s200_joint_3, t281, s_jaco_j2s6s200_joint_3 * t280);
+    let t290 = mul_add(0.00000000000020682310711021444, -(t286 - t287), -t282);
     let t291 = s_jaco_j2s6s200_joint_3 * t284;
     let t292 = c_jaco_j2s6s200_joint_3 * t283;
-    let t293 = s_jaco_j2s6s200_joint_3 * t283 + c_jaco_j2s6s200_joint_3 * t284;
-    let t294 = (-0.00000000000020682310711021444 * t285 + t291 - t292)
-        + p.jaco_j2s6s200_joint_3_origin_y * t290;
-    let t295 = (-t285 - 0.00000000000020682310711021444 * (t291 - t292))
-        - p.jaco_j2s6s200_joint_3_origin_y * t288;
+    let t293 = mul_add(c_jaco_j2s6s200_joint_3, t284, s_jaco_j2s6s200_joint_3 * t283);
+    let t294 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t290,
+        mul_add(-0.00000000000020682310711021444, t285, t291) - t292,
+    );
+    let t295 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t288,
+        mul_add(0.00000000000020682310711021444, -(t291 - t292), -t285),
+    );
     h[7][9] = t295;
     h[9][7] = t295;
-    let t296 = 0.00000000000020682310711021444 * t290 + t7 * t288 + t8 * t289;
-    let t297 = -t290 + t9 * t288 + t10 * t289;
-    let t298 = 0.0000000000048965888601467475 * t290 - s_jaco_j2s6s200_joint_2 * t288
-        - c_jaco_j2s6s200_joint_2 * t289;
-    let t299 = (0.00000000000020682310711021444 * t295 + t7 * t294 + t8 * t293)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t298 - p.jaco_j2s6s200_joint_2_origin_z * t297);
-    let t300 = (-t295 + t9 * t294 + t10 * t293) + p.jaco_j2s6s200_joint_2_origin_z * t296;
-    let t301 = (0.0000000000048965888601467475 * t295 - s_jaco_j2s6s200_joint_2 * t294
-            - c_jaco_j2s6s200_joint_2 * t293)
-        - p.jaco_j2s6s200_joint_2_origin_y * t296;
+    let t296 = mul_add(t8, t289, mul_add(t7, t288, 0.00000000000020682310711021444 * t290));
+    let t297 = mul_add(t10, t289, mul_add(t9, t288, -t290));
+    let t298 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t289,
+        mul_add(s_jaco_j2s6s200_joint_2, -t288, 0.0000000000048965888601467475 * t290),
+    );
+    let t299 = mul_add(t8, t293, mul_add(t7, t294, 0.00000000000020682310711021444 * t295))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t297, p.jaco_j2s6s200_joint_2_origin_y * t298);
+    let t300 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t296,
+        mul_add(t10, t293, mul_add(t9, t294, -t295)),
+    );
+    let t301 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t296,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t293,
+            mul_add(s_jaco_j2s6s200_joint_2, -t294, 0.0000000000048965888601467475 * t295),
+        ),
+    );
     h[6][9] = t301;
     h[9][6] = t301;
-    let t302 = -0.0000000000000000000000010127277222968137 * t298 + t1 * t296 + t2 * t297;
-    let t303 = -0.00000000000020682310711021444 * t298 + t2 * t296 + t3 * t297;
-    let t304 = -t298
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t296
-                - s_jaco_j2s6s200_joint_1 * t297);
-    let t305 = ((-0.0000000000000000000000010127277222968137 * t301 + t1 * t299 + t2 * t300)
-            - p.jaco_j2s6s200_joint_1_origin_z * t303)
-        - p.jaco_mount_z * t303;
-    let t306 = ((-0.00000000000020682310711021444 * t301 + t2 * t299 + t3 * t300)
-            + p.jaco_j2s6s200_joint_1_origin_z * t302)
-        + (p.jaco_mount_z * t302 - p.jaco_mount_x * t304);
+    let t302 = mul_add(
+        t2,
+        t297,
+        mul_add(t1, t296, -0.0000000000000000000000010127277222968137 * t298),
+    );
+    let t303 = mul_add(t3, t297, mul_add(t2, t296, -0.00000000000020682310711021444 * t298));
+    let t304 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t297, c_jaco_j2s6s200_joint_1 * t296),
+        -t298,
+    );
+    let t305 = mul_add(
+        p.jaco_mount_z,
+        -t303,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t303,
+            mul_add(
+                t2,
+                t300,
+                mul_add(t1, t299, -0.0000000000000000000000010127277222968137 * t301),
+            ),
+        ),
+    );
+    let t306 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t302,
+        mul_add(t3, t300, mul_add(t2, t299, -0.00000000000020682310711021444 * t301)),
+    )
+        + mul_add(p.jaco_mount_x, -t304, p.jaco_mount_z * t302);
     h[5][9] = t306;
     h[9][5] = t306;
-    let t307 = (-t301
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t299
-                    - s_jaco_j2s6s200_joint_1 * t300))
-        + p.jaco_mount_x * t303;
-    let h_3_9 = s_roll * t306 + c_roll * (c_pitch * t307 - s_pitch * t305);
+    let t307 = mul_add(
+        p.jaco_mount_x,
+        t303,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t300, c_jaco_j2s6s200_joint_1 * t299),
+            -t301,
+        ),
+    );
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t305, c_pitch * t307), s_roll * t306);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t305 + s_pitch * t307;
+    let h_4_9 = mul_add(s_pitch, t307, c_pitch * t305);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t308 = c_pitch * t302 + s_pitch * t304;
-    let t309 = c_pitch * t304 - s_pitch * t302;
-    let h_2_9 = s_roll * t303 + c_roll * t309;
+    let t308 = mul_add(s_pitch, t304, c_pitch * t302);
+    let t309 = mul_add(s_pitch, -t302, c_pitch * t304);
+    let h_2_9 = mul_add(c_roll, t309, s_roll * t303);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t310 = c_roll * t303 - s_roll * t309;
-    let h_0_9 = c_yaw * t308 - s_yaw * t310;
+    let t310 = mul_add(s_roll, -t309, c_roll * t303);
+    let h_0_9 = mul_add(s_yaw, -t310, c_yaw * t308);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = s_yaw * t308 + c_yaw * t310;
+    let h_1_9 = mul_add(c_yaw, t310, s_yaw * t308);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t311 = t23 * t72 - t22 * t91;
-    let t312 = t25 * t72 - t24 * t91;
-    let t313 = c_jaco_j2s6s200_joint_5 * t72 - s_jaco_j2s6s200_joint_5 * t91;
-    let t314 = t98 - p.jaco_j2s6s200_joint_5_origin_z * t312;
-    let t315 = t101 + p.jaco_j2s6s200_joint_5_origin_z * t311;
-    let t316 = 0.00000000000020682310711021444 * t313 + t16 * t311 + t17 * t312;
-    let t317 = -t313 + t18 * t311 + t19 * t312;
-    let t318 = 0.0000000000048965888601467475 * t313 - s_jaco_j2s6s200_joint_4 * t311
-        - c_jaco_j2s6s200_joint_4 * t312;
-    let t319 = (0.00000000000020682310711021444 * t102 + t16 * t314 + t17 * t315)
-        + (p.jaco_j2s6s200_joint_4_origin_y * t318 - p.jaco_j2s6s200_joint_4_origin_z * t317);
-    let t320 = (-t102 + t18 * t314 + t19 * t315) + p.jaco_j2s6s200_joint_4_origin_z * t316;
-    let t321 = (t104 - s_jaco_j2s6s200_joint_4 * t314 - c_jaco_j2s6s200_joint_4 * t315)
-        - p.jaco_j2s6s200_joint_4_origin_y * t316;
+    let t311 = mul_add(t22, -t91, t23 * t72);
+    let t312 = mul_add(t24, -t91, t25 * t72);
+    let t313 = mul_add(s_jaco_j2s6s200_joint_5, -t91, c_jaco_j2s6s200_joint_5 * t72);
+    let t314 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t312, t98);
+    let t315 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t311, t101);
+    let t316 = mul_add(t17, t312, mul_add(t16, t311, 0.00000000000020682310711021444 * t313));
+    let t317 = mul_add(t19, t312, mul_add(t18, t311, -t313));
+    let t318 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t312,
+        mul_add(s_jaco_j2s6s200_joint_4, -t311, 0.0000000000048965888601467475 * t313),
+    );
+    let t319 = mul_add(t17, t315, mul_add(t16, t314, 0.00000000000020682310711021444 * t102))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t317, p.jaco_j2s6s200_joint_4_origin_y * t318);
+    let t320 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t316,
+        mul_add(t19, t315, mul_add(t18, t314, -t102)),
+    );
+    let t321 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t316,
+        mul_add(c_jaco_j2s6s200_joint_4, -t315, mul_add(s_jaco_j2s6s200_joint_4, -t314, t104)),
+    );
     h[8][10] = t321;
     h[10][8] = t321;
     let t322 = s_jaco_j2s6s200_joint_3 * t317;
     let t323 = c_jaco_j2s6s200_joint_3 * t316;
-    let t324 = -0.00000000000020682310711021444 * t318 + t322 - t323;
-    let t325 = s_jaco_j2s6s200_joint_3 * t316 + c_jaco_j2s6s200_joint_3 * t317;
-    let t326 = -t318 - 0.00000000000020682310711021444 * (t322 - t323);
+    let t324 = mul_add(-0.00000000000020682310711021444, t318, t322) - t323;
+    let t325 = mul_add(c_jaco_j2s6s200_joint_3, t317, s_jaco_j2s6s200_joint_3 * t316);
+    let t326 = mul_add(0.00000000000020682310711021444, -(t322 - t323), -t318);
     let t327 = s_jaco_j2s6s200_joint_3 * t320;
     let t328 = c_jaco_j2s6s200_joint_3 * t319;
-    let t329 = s_jaco_j2s6s200_joint_3 * t319 + c_jaco_j2s6s200_joint_3 * t320;
-    let t330 = (-0.00000000000020682310711021444 * t321 + t327 - t328)
-        + p.jaco_j2s6s200_joint_3_origin_y * t326;
-    let t331 = (-t321 - 0.00000000000020682310711021444 * (t327 - t328))
-        - p.jaco_j2s6s200_joint_3_origin_y * t324;
+    let t329 = mul_add(c_jaco_j2s6s200_joint_3, t320, s_jaco_j2s6s200_joint_3 * t319);
+    let t330 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t326,
+        mul_add(-0.00000000000020682310711021444, t321, t327) - t328,
+    );
+    let t331 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t324,
+        mul_add(0.00000000000020682310711021444, -(t327 - t328), -t321),
+    );
     h[7][10] = t331;
     h[10][7] = t331;
-    let t332 = 0.00000000000020682310711021444 * t326 + t7 * t324 + t8 * t325;
-    let t333 = -t326 + t9 * t324 + t10 * t325;
-    let t334 = 0.0000000000048965888601467475 * t326 - s_jaco_j2s6s200_joint_2 * t324
-        - c_jaco_j2s6s200_joint_2 * t325;
-    let t335 = (0.00000000000020682310711021444 * t331 + t7 * t330 + t8 * t329)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t334 - p.jaco_j2s6s200_joint_2_origin_z * t333);
-    let t336 = (-t331 + t9 * t330 + t10 * t329) + p.jaco_j2s6s200_joint_2_origin_z * t332;
-    let t337 = (0.0000000000048965888601467475 * t331 - s_jaco_j2s6s200_joint_2 * t330
-            - c_jaco_j2s6s200_joint_2 * t329)
-        - p.jaco_j2s6s200_joint_2_origin_y * t332;
+    let t332 = mul_add(t8, t325, mul_add(t7, t324, 0.00000000000020682310711021444 * t326));
+    let t333 = mul_add(t10, t325, mul_add(t9, t324, -t326));
+    let t334 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t325,
+        mul_add(s_jaco_j2s6s200_joint_2, -t324, 0.0000000000048965888601467475 * t326),
+    );
+    let t335 = mul_add(t8, t329, mul_add(t7, t330, 0.00000000000020682310711021444 * t331))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t333, p.jaco_j2s6s200_joint_2_origin_y * t334);
+    let t336 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t332,
+        mul_add(t10, t329, mul_add(t9, t330, -t331)),
+    );
+    let t337 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t332,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t329,
+            mul_add(s_jaco_j2s6s200_joint_2, -t330, 0.0000000000048965888601467475 * t331),
+        ),
+    );
     h[6][10] = t337;
     h[10][6] = t337;
-    let t338 = -0.0000000000000000000000010127277222968137 * t334 + t1 * t332 + t2 * t333;
-    let t339 = -0.00000000000020682310711021444 * t334 + t2 * t332 + t3 * t333;
-    let t340 = -t334
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t332
-                - s_jaco_j2s6s200_joint_1 * t333);
-    let t341 = ((-0.0000000000000000000000010127277222968137 * t337 + t1 * t335 + t2 * t336)
-            - p.jaco_j2s6s200_joint_1_origin_z * t339)
-        - p.jaco_mount_z * t339;
-    let t342 = ((-0.00000000000020682310711021444 * t337 + t2 * t335 + t3 * t336)
-            + p.jaco_j2s6s200_joint_1_origin_z * t338)
-        + (p.jaco_mount_z * t338 - p.jaco_mount_x * t340);
+    let t338 = mul_add(
+        t2,
+        t333,
+        mul_add(t1, t332, -0.0000000000000000000000010127277222968137 * t334),
+    );
+    let t339 = mul_add(t3, t333, mul_add(t2, t332, -0.00000000000020682310711021444 * t334));
+    let t340 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t333, c_jaco_j2s6s200_joint_1 * t332),
+        -t334,
+    );
+    let t341 = mul_add(
+        p.jaco_mount_z,
+        -t339,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t339,
+            mul_add(
+                t2,
+                t336,
+                mul_add(t1, t335, -0.0000000000000000000000010127277222968137 * t337),
+            ),
+        ),
+    );
+    let t342 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t338,
+        mul_add(t3, t336, mul_add(t2, t335, -0.00000000000020682310711021444 * t337)),
+    )
+        + mul_add(p.jaco_mount_x, -t340, p.jaco_mount_z * t338);
     h[5][10] = t342;
     h[10][5] = t342;
-    let t343 = (-t337
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t335
-                    - s_jaco_j2s6s200_joint_1 * t336))
-        + p.jaco_mount_x * t339;
-    let h_3_10 = s_roll * t342 + c_roll * (c_pitch * t343 - s_pitch * t341);
+    let t343 = mul_add(
+        p.jaco_mount_x,
+        t339,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t336, c_jaco_j2s6s200_joint_1 * t335),
+            -t337,
+        ),
+    );
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t341, c_pitch * t343), s_roll * t342);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = c_pitch * t341 + s_pitch * t343;
+    let h_4_10 = mul_add(s_pitch, t343, c_pitch * t341);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t344 = c_pitch * t338 + s_pitch * t340;
-    let t345 = c_pitch * t340 - s_pitch * t338;
-    let h_2_10 = s_roll * t339 + c_roll * t345;
+    let t344 = mul_add(s_pitch, t340, c_pitch * t338);
+    let t345 = mul_add(s_pitch, -t338, c_pitch * t340);
+    let h_2_10 = mul_add(c_roll, t345, s_roll * t339);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t346 = c_roll * t339 - s_roll * t345;
-    let h_0_10 = c_yaw * t344 - s_yaw * t346;
+    let t346 = mul_add(s_roll, -t345, c_roll * t339);
+    let h_0_10 = mul_add(s_yaw, -t346, c_yaw * t344);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t344 + c_yaw * t346;
+    let h_1_10 = mul_add(c_yaw, t346, s_yaw * t344);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t347 = p.jaco_j2s6s200_joint_6_origin_y * t37 + t77;
-    let t348 = -p.jaco_j2s6s200_joint_6_origin_y * t39 + t81;
+    let t347 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t37, t77);
+    let t348 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t39, t81);
     h[10][11] = t348;
     h[11][10] = t348;
-    let t349 = 0.0000000000048965888601467475 * t348 + s_jaco_j2s6s200_joint_5 * t347
-        + c_jaco_j2s6s200_joint_5 * t80;
+    let t349 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t80,
+        mul_add(s_jaco_j2s6s200_joint_5, t347, 0.0000000000048965888601467475 * t348),
+    );
     h[9][11] = t349;
     h[11][9] = t349;
-    let t350 = -p.jaco_j2s6s200_joint_5_origin_z * t41
-        + (-0.00000000000020682310711021444 * t348 + t22 * t347 + t23 * t80);
-    let t351 = p.jaco_j2s6s200_joint_5_origin_z * t42 + (t348 + t24 * t347 + t25 * t80);
-    let t352 = (0.00000000000020682310711021444 * t349 + t16 * t350 + t17 * t351)
-        + (p.jaco_j2s6s200_joint_4_origin_y * t43 - p.jaco_j2s6s200_joint_4_origin_z * t44);
-    let t353 = p.jaco_j2s6s200_joint_4_origin_z * t46 + (-t349 + t18 * t350 + t19 * t351);
-    let t354 = -p.jaco_j2s6s200_joint_4_origin_y * t46
-        + (0.0000000000048965888601467475 * t349 - s_jaco_j2s6s200_joint_4 * t350
-                - c_jaco_j2s6s200_joint_4 * t351);
+    let t350 = mul_add(
+        -p.jaco_j2s6s200_joint_5_origin_z,
+        t41,
+        mul_add(t23, t80, mul_add(t22, t347, -0.00000000000020682310711021444 * t348)),
+    );
+    let t351 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t42,
+        mul_add(t25, t80, mul_add(t24, t347, t348)),
+    );
+    let t352 = mul_add(t17, t351, mul_add(t16, t350, 0.00000000000020682310711021444 * t349))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t44, p.jaco_j2s6s200_joint_4_origin_y * t43);
+    let t353 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t46,
+        mul_add(t19, t351, mul_add(t18, t350, -t349)),
+    );
+    let t354 = mul_add(
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        t46,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t351,
+            mul_add(s_jaco_j2s6s200_joint_4, -t350, 0.0000000000048965888601467475 * t349),
+        ),
+    );
     h[8][11] = t354;
     h[11][8] = t354;
     let t355 = s_jaco_j2s6s200_joint_3 * t353;
     let t356 = c_jaco_j2s6s200_joint_3 * t352;
-    let t357 = s_jaco_j2s6s200_joint_3 * t352 + c_jaco_j2s6s200_joint_3 * t353;
-    let t358 = p.jaco_j2s6s200_joint_3_origin_y * t48
-        + (-0.00000000000020682310711021444 * t354 + t355 - t356);
-    let t359 = -p.jaco_j2s6s200_joint_3_origin_y * t50
-        + (-t354 - 0.00000000000020682310711021444 * (t355 - t356));
+    let t357 = mul_add(c_jaco_j2s6s200_joint_3, t353, s_jaco_j2s6s200_joint_3 * t352);
+    let t358 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t48,
+        mul_add(-0.00000000000020682310711021444, t354, t355) - t356,
+    );
+    let t359 = mul_add(
+        -p.jaco_j2s6s200_joint_3_origin_y,
+        t50,
+        mul_add(0.00000000000020682310711021444, -(t355 - t356), -t354),
+    );
     h[7][11] = t359;
     h[11][7] = t359;
-    let t360 = (0.00000000000020682310711021444 * t359 + t7 * t358 + t8 * t357)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t51 - p.jaco_j2s6s200_joint_2_origin_z * t52);
-    let t361 = p.jaco_j2s6s200_joint_2_origin_z * t53 + (-t359 + t9 * t358 + t10 * t357);
-    let t362 = -p.jaco_j2s6s200_joint_2_origin_y * t53
-        + (0.0000000000048965888601467475 * t359 - s_jaco_j2s6s200_joint_2 * t358
-                - c_jaco_j2s6s200_joint_2 * t357);
+    let t360 = mul_add(t8, t357, mul_add(t7, t358, 0.00000000000020682310711021444 * t359))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t52, p.jaco_j2s6s200_joint_2_origin_y * t51);
+    let t361 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t53,
+        mul_add(t10, t357, mul_add(t9, t358, -t359)),
+    );
+    let t362 = mul_add(
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        t53,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t357,
+            mul_add(s_jaco_j2s6s200_joint_2, -t358, 0.0000000000048965888601467475 * t359),
+        ),
+    );
     h[6][11] = t362;
     h[11][6] = t362;
-    let t363 = -p.jaco_mount_z * t57
-        + (-p.jaco_j2s6s200_joint_1_origin_z * t57
-                + (-0.0000000000000000000000010127277222968137 * t362 + t1 * t360 + t2 * t361));
-    let t364 = (p.jaco_j2s6s200_joint_1_origin_z * t55
-            + (-0.00000000000020682310711021444 * t362 + t2 * t360 + t3 * t361))
-        + (p.jaco_mount_z * t55 - p.jaco_mount_x * t54);
+    let t363 = mul_add(
+        -p.jaco_mount_z,
+        t57,
+        mul_add(
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            t57,
+            mul_add(
+                t2,
+                t361,
+                mul_add(t1, t360, -0.0000000000000000000000010127277222968137 * t362),
+            ),
+        ),
+    );
+    let t364 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t55,
+        mul_add(t3, t361, mul_add(t2, t360, -0.00000000000020682310711021444 * t362)),
+    )
+        + mul_add(p.jaco_mount_x, -t54, p.jaco_mount_z * t55);
     h[5][11] = t364;
     h[11][5] = t364;
-    let t365 = p.jaco_mount_x * t57
-        + (-t362
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t360
-                        - s_jaco_j2s6s200_joint_1 * t361));
-    let h_3_11 = s_roll * t364 + c_roll * (c_pitch * t365 - s_pitch * t363);
+    let t365 = mul_add(
+        p.jaco_mount_x,
+        t57,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t361, c_jaco_j2s6s200_joint_1 * t360),
+            -t362,
+        ),
+    );
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t363, c_pitch * t365), s_roll * t364);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = c_pitch * t363 + s_pitch * t365;
+    let h_4_11 = mul_add(s_pitch, t365, c_pitch * t363);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
 }
@@ -843,525 +1511,1249 @@ pub fn velocity_terms(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_z * w_platform_y;
     let t8 = w_platform_x * w_platform_y;
     let t9 = w_platform_y * w_platform_y;
-    let t10 = w_platform_z * p.jaco_mount_x - w_platform_x * p.jaco_mount_z;
+    let t10 = mul_add(w_platform_x, -p.jaco_mount_z, w_platform_z * p.jaco_mount_x);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t11 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t12 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t11 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t12 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t13 = -t11;
-    let w_jaco_j2s6s200_joint_1_x = w_platform_x * t11 + w_platform_y * t12
-        + 0.00000000000020682310711021444 * w_platform_z * c_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_x = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t12, w_platform_x * t11),
+    );
     let t14 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x;
-    let w_jaco_j2s6s200_joint_1_y = w_platform_x * t12 + w_platform_y * t13
-        - 0.00000000000020682310711021444 * w_platform_z * s_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_y = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t13, w_platform_x * t12),
+    );
     let t15 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_y;
     let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
-        + (-0.0000000000000000000000010127277222968137 * w_platform_x - w_platform_z
-                - 0.00000000000020682310711021444 * w_platform_y);
+        + mul_add(
+            0.00000000000020682310711021444,
+            -w_platform_y,
+            mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+        );
     let t16 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_z;
     let t17 = w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_z;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t18 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t19 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t20 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t21 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let w_jaco_j2s6s200_joint_2_x = w_jaco_j2s6s200_joint_1_x * t18
-        + w_jaco_j2s6s200_joint_1_y * t20 - w_jaco_j2s6s200_joint_1_z * s_jaco_j2s6s200_joint_2;
+    let t18 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t19 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t20 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t21 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let w_jaco_j2s6s200_joint_2_x = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -s_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t20, w_jaco_j2s6s200_joint_1_x * t18),
+    );
     let t22 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x;
-    let w_jaco_j2s6s200_joint_2_y = w_jaco_j2s6s200_joint_1_x * t19
-        + w_jaco_j2s6s200_joint_1_y * t21 - w_jaco_j2s6s200_joint_1_z * c_jaco_j2s6s200_joint_2;
+    let w_jaco_j2s6s200_joint_2_y = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -c_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t21, w_jaco_j2s6s200_joint_1_x * t19),
+    );
     let t23 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_y;
     let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_1_x - w_jaco_j2s6s200_joint_1_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_1_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_1_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_1_x,
+                -w_jaco_j2s6s200_joint_1_y,
+            ),
+        );
     let t24 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_z;
     let t25 = w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_z;
-    let t26 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_2_origin_y;
+    let t26 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z,
+    );
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let w_jaco_j2s6s200_joint_3_x = w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3
-        - w_jaco_j2s6s200_joint_2_x * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * c_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_x = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_x,
+            -c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t27 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x;
-    let w_jaco_j2s6s200_joint_3_y = w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3
-        + w_jaco_j2s6s200_joint_2_y * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * s_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_y = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_y,
+            c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t28 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_y;
     let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_x - w_jaco_j2s6s200_joint_2_z);
+        + mul_add(
+            -0.00000000000020682310711021444,
+            w_jaco_j2s6s200_joint_2_x,
+            -w_jaco_j2s6s200_joint_2_z,
+        );
     let t29 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_z;
     let t30 = w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_z;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t31 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t32 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t33 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t34 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let w_jaco_j2s6s200_joint_4_x = w_jaco_j2s6s200_joint_3_x * t31
-        + w_jaco_j2s6s200_joint_3_y * t33 - w_jaco_j2s6s200_joint_3_z * s_jaco_j2s6s200_joint_4;
+    let t31 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t32 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t33 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t34 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let w_jaco_j2s6s200_joint_4_x = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -s_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t33, w_jaco_j2s6s200_joint_3_x * t31),
+    );
     let t35 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x;
-    let w_jaco_j2s6s200_joint_4_y = w_jaco_j2s6s200_joint_3_x * t32
-        + w_jaco_j2s6s200_joint_3_y * t34 - w_jaco_j2s6s200_joint_3_z * c_jaco_j2s6s200_joint_4;
+    let w_jaco_j2s6s200_joint_4_y = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -c_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t34, w_jaco_j2s6s200_joint_3_x * t32),
+    );
     let t36 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_y;
     let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_3_x - w_jaco_j2s6s200_joint_3_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_3_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_3_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_3_x,
+                -w_jaco_j2s6s200_joint_3_y,
+            ),
+        );
     let t37 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_z;
     let t38 = w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_z;
-    let t39 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_4_origin_y;
+    let t39 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z,
+    );
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t40 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t41 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t42 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t43 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let w_jaco_j2s6s200_joint_5_x = w_jaco_j2s6s200_joint_4_x * t40
-        + w_jaco_j2s6s200_joint_4_y * t42 + w_jaco_j2s6s200_joint_4_z * s_jaco_j2s6s200_joint_5;
+    let t40 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t41 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t42 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t43 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let w_jaco_j2s6s200_joint_5_x = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t42, w_jaco_j2s6s200_joint_4_x * t40),
+    );
     let t44 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x;
-    let w_jaco_j2s6s200_joint_5_y = w_jaco_j2s6s200_joint_4_x * t41
-        + w_jaco_j2s6s200_joint_4_y * t43 + w_jaco_j2s6s200_joint_4_z * c_jaco_j2s6s200_joint_5;
+    let w_jaco_j2s6s200_joint_5_y = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t43, w_jaco_j2s6s200_joint_4_x * t41),
+    );
     let t45 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_y;
     let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_4_x + w_jaco_j2s6s200_joint_4_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_4_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_4_z,
+            mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_4_x,
+                w_jaco_j2s6s200_joint_4_y,
+            ),
+        );
     let t46 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_z;
     let t47 = w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_z;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t48 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t49 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t50 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t51 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_x = w_jaco_j2s6s200_joint_5_x * t48
-        + w_jaco_j2s6s200_joint_5_y * t50 - w_jaco_j2s6s200_joint_5_z * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_y = w_jaco_j2s6s200_joint_5_x * t49
-        + w_jaco_j2s6s200_joint_5_y * t51 - w_jaco_j2s6s200_joint_5_z * c_jaco_j2s6s200_joint_6;
+    let t48 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t50 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t51 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let w_jaco_j2s6s200_joint_6_x = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -s_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t50, w_jaco_j2s6s200_joint_5_x * t48),
+    );
+    let w_jaco_j2s6s200_joint_6_y = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -c_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t51, w_jaco_j2s6s200_joint_5_x * t49),
+    );
     let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_5_x - w_jaco_j2s6s200_joint_5_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_5_z);
-    let t52 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_1_com_y;
-    let t53 = w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z
-        - w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_2_com_y;
-    let t54 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_3_com_y;
-    let t55 = w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z
-        - w_jaco_j2s6s200_joint_4_z * p.jaco_j2s6s200_joint_4_com_y;
-    let t56 = w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z
-        - w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_5_com_y;
-    let t57 = w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z
-        - w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_y;
-    let t58 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x
-        - w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_z;
-    let t59 = w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y
-        - w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_x;
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_5_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_5_x,
+                -w_jaco_j2s6s200_joint_5_y,
+            ),
+        );
+    let t52 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_1_com_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z,
+    );
+    let t53 = mul_add(
+        w_jaco_j2s6s200_joint_2_z,
+        -p.jaco_j2s6s200_joint_2_com_y,
+        w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z,
+    );
+    let t54 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_3_com_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z,
+    );
+    let t55 = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        -p.jaco_j2s6s200_joint_4_com_y,
+        w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z,
+    );
+    let t56 = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -p.jaco_j2s6s200_joint_5_com_y,
+        w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z,
+    );
+    let t57 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        -p.jaco_j2s6s200_joint_6_com_y,
+        w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z,
+    );
+    let t58 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        -p.jaco_j2s6s200_joint_6_com_z,
+        w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x,
+    );
+    let t59 = mul_add(
+        w_jaco_j2s6s200_joint_6_y,
+        -p.jaco_j2s6s200_joint_6_com_x,
+        w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y,
+    );
     let t60 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_left_point_z,
+                                -t4,
+                                -c_pitch * p.front_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_left_point_x,
+                                -t1,
+                                pitch_dot * p.front_left_point_x * t2,
+                            ))));
     let t61 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_right_point_z,
+                                -t4,
+                                -c_pitch * p.front_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_right_point_x,
+                                -t1,
+                                pitch_dot * p.front_right_point_x * t2,
+                            ))));
     let t62 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_left_point_z,
+                                -t4,
+                                -c_pitch * p.rear_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_left_point_x,
+                                -t1,
+                                pitch_dot * p.rear_left_point_x * t2,
+                            ))));
     let t63 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_right_point_z,
+                                -t4,
+                                -c_pitch * p.rear_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_right_point_x,
+                                -t1,
+                                pitch_dot * p.rear_right_point_x * t2,
+                            ))));
     let t64 = yaw_dot * t0;
     let t65 = yaw_dot * t1;
-    let t66 = s_pitch * t65 - pitch_dot * w_platform_z;
-    let t67 = -c_pitch * t65 + pitch_dot * w_platform_x;
-    let t68 = p.jaco_j2s6s200_joint_1_origin_z * t6
-        + (p.jaco_j2s6s200_joint_1_origin_z * t64
-                + (p.jaco_mount_z * t64 + (-w_platform_z * t10 - p.jaco_mount_x * t9)));
-    let t69 = p.jaco_j2s6s200_joint_1_origin_z * t7
-        + (((p.jaco_mount_x * t67 - p.jaco_mount_z * t66)
-                    + (p.jaco_mount_z * t7 + p.jaco_mount_x * t8))
-                - p.jaco_j2s6s200_joint_1_origin_z * t66);
-    let t70 = (-p.jaco_mount_x * t64 + (w_platform_x * t10 - p.jaco_mount_z * t9))
-        + (-p.jaco_j2s6s200_joint_1_origin_z * t9
-                - w_platform_x * w_platform_x * p.jaco_j2s6s200_joint_1_origin_z);
-    let t71 = -0.00000000000020682310711021444 * t64
-        - 0.0000000000000000000000010127277222968137 * t66 - t67;
-    let t72 = (t12 * t64 + t11 * t66
-            + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t67)
-        + jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_y;
-    let t73 = (t13 * t64 + t12 * t66
-            - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t67)
-        - jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_x;
-    let t74 = t11 * t68 + t12 * t69
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t70;
-    let t75 = t12 * t68 + t13 * t69
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t70;
-    let t76 = -0.0000000000000000000000010127277222968137 * t68
-        - 0.00000000000020682310711021444 * t69 - t70;
-    let t77 = (p.jaco_j2s6s200_joint_2_origin_y * t15 + p.jaco_j2s6s200_joint_2_origin_z * t16)
-        + (t74 + (p.jaco_j2s6s200_joint_2_origin_z * t73 - p.jaco_j2s6s200_joint_2_origin_y * t71));
-    let t78 = (w_jaco_j2s6s200_joint_1_z * t26 - p.jaco_j2s6s200_joint_2_origin_y * t14)
-        + (t75 - p.jaco_j2s6s200_joint_2_origin_z * t72);
-    let t79 = (-w_jaco_j2s6s200_joint_1_y * t26 - p.jaco_j2s6s200_joint_2_origin_z * t14)
-        + (t76 + p.jaco_j2s6s200_joint_2_origin_y * t72);
-    let t80 = 0.0000000000048965888601467475 * t71 + 0.00000000000020682310711021444 * t72 - t73;
-    let t81 = (t18 * t72 + t20 * t73 - s_jaco_j2s6s200_joint_2 * t71)
-        + jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_y;
-    let t82 = (t19 * t72 + t21 * t73 - c_jaco_j2s6s200_joint_2 * t71)
-        - jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_x;
-    let t83 = t18 * t77 + t20 * t78 - s_jaco_j2s6s200_joint_2 * t79;
-    let t84 = t19 * t77 + t21 * t78 - c_jaco_j2s6s200_joint_2 * t79;
-    let t85 = 0.00000000000020682310711021444 * t77 - t78 + 0.0000000000048965888601467475 * t79;
-    let t86 = p.jaco_j2s6s200_joint_3_origin_y * t23
-        + (t83 - p.jaco_j2s6s200_joint_3_origin_y * t80);
+    let t66 = mul_add(pitch_dot, -w_platform_z, s_pitch * t65);
+    let t67 = mul_add(pitch_dot, w_platform_x, -c_pitch * t65);
+    let t68 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t6,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t64,
+            mul_add(p.jaco_mount_z, t64, mul_add(p.jaco_mount_x, -t9, -w_platform_z * t10)),
+        ),
+    );
+    let t69 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t7,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t66,
+            mul_add(p.jaco_mount_z, -t66, p.jaco_mount_x * t67)
+                + mul_add(p.jaco_mount_x, t8, p.jaco_mount_z * t7),
+        ),
+    );
+    let t70 = mul_add(-p.jaco_mount_x, t64, mul_add(p.jaco_mount_z, -t9, w_platform_x * t10))
+        + mul_add(
+            w_platform_x * w_platform_x,
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            -p.jaco_j2s6s200_joint_1_origin_z * t9,
+        );
+    let t71 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t66,
+        mul_add(-0.00000000000020682310711021444, t64, -t67),
+    );
+    let t72 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        w_jaco_j2s6s200_joint_1_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+            t67,
+            mul_add(t11, t66, t12 * t64),
+        ),
+    );
+    let t73 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        -w_jaco_j2s6s200_joint_1_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+            -t67,
+            mul_add(t12, t66, t13 * t64),
+        ),
+    );
+    let t74 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t70,
+        mul_add(t12, t69, t11 * t68),
+    );
+    let t75 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t70,
+        mul_add(t13, t69, t12 * t68),
+    );
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        -t69,
+        mul_add(-0.0000000000000000000000010127277222968137, t68, -t70),
+    );
+    let t77 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t16, p.jaco_j2s6s200_joint_2_origin_y * t15)
+        + (t74
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t71,
+                    p.jaco_j2s6s200_joint_2_origin_z * t73,
+                ));
+    let t78 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t14, w_jaco_j2s6s200_joint_1_z * t26)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t72, t75);
+    let t79 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t14, -w_jaco_j2s6s200_joint_1_y * t26)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_y, t72, t76);
+    let t80 = mul_add(
+        0.00000000000020682310711021444,
+        t72,
+        mul_add(0.0000000000048965888601467475, t71, -t73),
+    );
+    let t81 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        w_jaco_j2s6s200_joint_2_y,
+        mul_add(s_jaco_j2s6s200_joint_2, -t71, mul_add(t20, t73, t18 * t72)),
+    );
+    let t82 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        -w_jaco_j2s6s200_joint_2_x,
+        mul_add(c_jaco_j2s6s200_joint_2, -t71, mul_add(t21, t73, t19 * t72)),
+    );
+    let t83 = mul_add(s_jaco_j2s6s200_joint_2, -t79, mul_add(t20, t78, t18 * t77));
+    let t84 = mul_add(c_jaco_j2s6s200_joint_2, -t79, mul_add(t21, t78, t19 * t77));
+    let t85 = mul_add(
+        0.0000000000048965888601467475,
+        t79,
+        mul_add(0.00000000000020682310711021444, t77, -t78),
+    );
+    let t86 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t23,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, -t80, t83),
+    );
     let t87 = t84
-        + (-p.jaco_j2s6s200_joint_3_origin_y * t22
-                - w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_3_origin_y);
-    let t88 = p.jaco_j2s6s200_joint_3_origin_y * t25
-        + (t85 + p.jaco_j2s6s200_joint_3_origin_y * t81);
-    let t89 = -t80 - 0.00000000000020682310711021444 * t81;
-    let t90 = (s_jaco_j2s6s200_joint_3 * t82 - c_jaco_j2s6s200_joint_3 * t81
-            + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t80)
-        + jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_y;
-    let t91 = (s_jaco_j2s6s200_joint_3 * t81 + c_jaco_j2s6s200_joint_3 * t82
-            - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t80)
-        - jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_x;
-    let t92 = s_jaco_j2s6s200_joint_3 * t87 - c_jaco_j2s6s200_joint_3 * t86
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t88;
-    let t93 = s_jaco_j2s6s200_joint_3 * t86 + c_jaco_j2s6s200_joint_3 * t87
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t88;
-    let t94 = -0.00000000000020682310711021444 * t86 - t88;
-    let t95 = (p.jaco_j2s6s200_joint_4_origin_y * t28 + p.jaco_j2s6s200_joint_4_origin_z * t29)
-        + (t92 + (p.jaco_j2s6s200_joint_4_origin_z * t91 - p.jaco_j2s6s200_joint_4_origin_y * t89));
-    let t96 = (w_jaco_j2s6s200_joint_3_z * t39 - p.jaco_j2s6s200_joint_4_origin_y * t27)
-        + (t93 - p.jaco_j2s6s200_joint_4_origin_z * t90);
-    let t97 = (-w_jaco_j2s6s200_joint_3_y * t39 - p.jaco_j2s6s200_joint_4_origin_z * t27)
-        + (t94 + p.jaco_j2s6s200_joint_4_origin_y * t90);
-    let t98 = 0.0000000000048965888601467475 * t89 + 0.00000000000020682310711021444 * t90 - t91;
-    let t99 = (t31 * t90 + t33 * t91 - s_jaco_j2s6s200_joint_4 * t89)
-        + jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_y;
-    let t100 = (t32 * t90 + t34 * t91 - c_jaco_j2s6s200_joint_4 * t89)
-        - jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_x;
-    let t101 = t31 * t95 + t33 * t96 - s_jaco_j2s6s200_joint_4 * t97;
-    let t102 = t32 * t95 + t34 * t96 - c_jaco_j2s6s200_joint_4 * t97;
-    let t103 = 0.00000000000020682310711021444 * t95 - t96 + 0.0000000000048965888601467475 * t97;
-    let t104 = p.jaco_j2s6s200_joint_5_origin_z * t37
-        + (t101 + p.jaco_j2s6s200_joint_5_origin_z * t100);
-    let t105 = p.jaco_j2s6s200_joint_5_origin_z * t38
-        + (t102 - p.jaco_j2s6s200_joint_5_origin_z * t99);
+        + mul_add(
+            w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z,
+            -p.jaco_j2s6s200_joint_3_origin_y,
+            -p.jaco_j2s6s200_joint_3_origin_y * t22,
+        );
+    let t88 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t25,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, t81, t85),
+    );
+    let t89 = mul_add(0.00000000000020682310711021444, -t81, -t80);
+    let t90 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        w_jaco_j2s6s200_joint_3_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t80,
+            mul_add(c_jaco_j2s6s200_joint_3, -t81, s_jaco_j2s6s200_joint_3 * t82),
+        ),
+    );
+    let t91 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        -w_jaco_j2s6s200_joint_3_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t80,
+            mul_add(c_jaco_j2s6s200_joint_3, t82, s_jaco_j2s6s200_joint_3 * t81),
+        ),
+    );
+    let t92 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t88,
+        mul_add(c_jaco_j2s6s200_joint_3, -t86, s_jaco_j2s6s200_joint_3 * t87),
+    );
+    let t93 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t88,
+        mul_add(c_jaco_j2s6s200_joint_3, t87, s_jaco_j2s6s200_joint_3 * t86),
+    );
+    let t94 = mul_add(-0.00000000000020682310711021444, t86, -t88);
+    let t95 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t29, p.jaco_j2s6s200_joint_4_origin_y * t28)
+        + (t92
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t89,
+                    p.jaco_j2s6s200_joint_4_origin_z * t91,
+                ));
+    let t96 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t27, w_jaco_j2s6s200_joint_3_z * t39)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t90, t93);
+    let t97 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t27, -w_jaco_j2s6s200_joint_3_y * t39)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_y, t90, t94);
+    let t98 = mul_add(
+        0.00000000000020682310711021444,
+        t90,
+        mul_add(0.0000000000048965888601467475, t89, -t91),
+    );
+    let t99 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        w_jaco_j2s6s200_joint_4_y,
+        mul_add(s_jaco_j2s6s200_joint_4, -t89, mul_add(t33, t91, t31 * t90)),
+    );
+    let t100 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        -w_jaco_j2s6s200_joint_4_x,
+        mul_add(c_jaco_j2s6s200_joint_4, -t89, mul_add(t34, t91, t32 * t90)),
+    );
+    let t101 = mul_add(s_jaco_j2s6s200_joint_4, -t97, mul_add(t33, t96, t31 * t95));
+    let t102 = mul_add(c_jaco_j2s6s200_joint_4, -t97, mul_add(t34, t96, t32 * t95));
+    let t103 = mul_add(
+        0.0000000000048965888601467475,
+        t97,
+        mul_add(0.00000000000020682310711021444, t95, -t96),
+    );
+    let t104 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t37,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, t100, t101),
+    );
+    let t105 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t38,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t99, t102),
+    );
     let t106 = t103
-        + (-w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z
-                - p.jaco_j2s6s200_joint_5_origin_z * t35);
-    let t107 = 0.0000000000048965888601467475 * t98 - 0.00000000000020682310711021444 * t99 + t100;
-    let t108 = (t40 * t99 + t42 * t100 + s_jaco_j2s6s200_joint_5 * t98)
-        + jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_y;
-    let t109 = (t41 * t99 + t43 * t100 + c_jaco_j2s6s200_joint_5 * t98)
-        - jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_x;
-    let t110 = t40 * t104 + t42 * t105 + s_jaco_j2s6s200_joint_5 * t106;
-    let t111 = t41 * t104 + t43 * t105 + c_jaco_j2s6s200_joint_5 * t106;
-    let t112 = -0.00000000000020682310711021444 * t104 + t105
-        + 0.0000000000048965888601467475 * t106;
-    let t113 = p.jaco_j2s6s200_joint_6_origin_y * t45
-        + (t110 - p.jaco_j2s6s200_joint_6_origin_y * t107);
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t35,
+            -w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z,
+        );
+    let t107 = mul_add(
+        0.00000000000020682310711021444,
+        -t99,
+        mul_add(0.0000000000048965888601467475, t98, t100),
+    );
+    let t108 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        w_jaco_j2s6s200_joint_5_y,
+        mul_add(s_jaco_j2s6s200_joint_5, t98, mul_add(t42, t100, t40 * t99)),
+    );
+    let t109 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        -w_jaco_j2s6s200_joint_5_x,
+        mul_add(c_jaco_j2s6s200_joint_5, t98, mul_add(t43, t100, t41 * t99)),
+    );
+    let t110 = mul_add(s_jaco_j2s6s200_joint_5, t106, mul_add(t42, t105, t40 * t104));
+    let t111 = mul_add(c_jaco_j2s6s200_joint_5, t106, mul_add(t43, t105, t41 * t104));
+    let t112 = mul_add(
+        0.0000000000048965888601467475,
+        t106,
+        mul_add(-0.00000000000020682310711021444, t104, t105),
+    );
+    let t113 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t45,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t107, t110),
+    );
     let t114 = t111
-        + (-p.jaco_j2s6s200_joint_6_origin_y * t44
-                - w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_6_origin_y);
-    let t115 = p.jaco_j2s6s200_joint_6_origin_y * t47
-        + (t112 + p.jaco_j2s6s200_joint_6_origin_y * t108);
-    let t116 = 0.0000000000048965888601467475 * t107 + 0.00000000000020682310711021444 * t108
-        - t109;
-    let t117 = (t48 * t108 + t50 * t109 - s_jaco_j2s6s200_joint_6 * t107)
-        + jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_y;
-    let t118 = (t49 * t108 + t51 * t109 - c_jaco_j2s6s200_joint_6 * t107)
-        - jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_x;
-    let t119 = p.jaco_j2s6s200_joint_1_mass * ((p.jaco_j2s6s200_joint_1_com_y * t15
-                + p.jaco_j2s6s200_joint_1_com_z * t16)
-            + (t74 + (p.jaco_j2s6s200_joint_1_com_z * t73 - p.jaco_j2s6s200_joint_1_com_y * t71)));
-    let t120 = p.jaco_j2s6s200_joint_1_mass * ((w_jaco_j2s6s200_joint_1_z * t52
-                - p.jaco_j2s6s200_joint_1_com_y * t14)
-            + (t75 - p.jaco_j2s6s200_joint_1_com_z * t72));
-    let t121 = p.jaco_j2s6s200_joint_1_mass * ((-w_jaco_j2s6s200_joint_1_y * t52
-                - p.jaco_j2s6s200_joint_1_com_z * t14)
-            + (t76 + p.jaco_j2s6s200_joint_1_com_y * t72));
-    let t122 = p.jaco_j2s6s200_joint_2_mass * ((p.jaco_j2s6s200_joint_2_com_y * t23
-                + p.jaco_j2s6s200_joint_2_com_z * t24)
-            + (t83 + (p.jaco_j2s6s200_joint_2_com_z * t82 - p.jaco_j2s6s200_joint_2_com_y * t80)));
-    let t123 = p.jaco_j2s6s200_joint_2_mass * ((w_jaco_j2s6s200_joint_2_z * t53
-                - p.jaco_j2s6s200_joint_2_com_y * t22)
-            + (t84 - p.jaco_j2s6s200_joint_2_com_z * t81));
-    let t124 = p.jaco_j2s6s200_joint_2_mass * ((-w_jaco_j2s6s200_joint_2_y * t53
-                - p.jaco_j2s6s200_joint_2_com_z * t22)
-            + (t85 + p.jaco_j2s6s200_joint_2_com_y * t81));
-    let t125 = p.jaco_j2s6s200_joint_3_mass * ((p.jaco_j2s6s200_joint_3_com_y * t28
-                + p.jaco_j2s6s200_joint_3_com_z * t29)
-            + (t92 + (p.jaco_j2s6s200_joint_3_com_z * t91 - p.jaco_j2s6s200_joint_3_com_y * t89)));
-    let t126 = p.jaco_j2s6s200_joint_3_mass * ((w_jaco_j2s6s200_joint_3_z * t54
-                - p.jaco_j2s6s200_joint_3_com_y * t27)
-            + (t93 - p.jaco_j2s6s200_joint_3_com_z * t90));
-    let t127 = p.jaco_j2s6s200_joint_3_mass * ((-w_jaco_j2s6s200_joint_3_y * t54
-                - p.jaco_j2s6s200_joint_3_com_z * t27)
-            + (t94 + p.jaco_j2s6s200_joint_3_com_y * t90));
-    let t128 = p.jaco_j2s6s200_joint_4_mass * ((p.jaco_j2s6s200_joint_4_com_y * t36
-                + p.jaco_j2s6s200_joint_4_com_z * t37)
-            + (t101 + (p.jaco_j2s6s200_joint_4_com_z * t100 - p.jaco_j2s6s200_joint_4_com_y * t98)));
-    let t129 = p.jaco_j2s6s200_joint_4_mass * ((w_jaco_j2s6s200_joint_4_z * t55
-                - p.jaco_j2s6s200_joint_4_com_y * t35)
-            + (t102 - p.jaco_j2s6s200_joint_4_com_z * t99));
-    let t130 = p.jaco_j2s6s200_joint_4_mass * ((-w_jaco_j2s6s200_joint_4_y * t55
-                - p.jaco_j2s6s200_joint_4_com_z * t35)
-            + (t103 + p.jaco_j2s6s200_joint_4_com_y * t99));
-    let t131 = p.jaco_j2s6s200_joint_5_mass * ((p.jaco_j2s6s200_joint_5_com_y * t45
-                + p.jaco_j2s6s200_joint_5_com_z * t46)
-            + (t110 + (p.jaco_j2s6s200_joint_5_com_z * t109 - p.jaco_j2s6s200_joint_5_com_y * t107)));
-    let t132 = p.jaco_j2s6s200_joint_5_mass * ((w_jaco_j2s6s200_joint_5_z * t56
-                - p.jaco_j2s6s200_joint_5_com_y * t44)
-            + (t111 - p.jaco_j2s6s200_joint_5_com_z * t108));
-    let t133 = p.jaco_j2s6s200_joint_5_mass * ((-w_jaco_j2s6s200_joint_5_y * t56
-                - p.jaco_j2s6s200_joint_5_com_z * t44)
-            + (t112 + p.jaco_j2s6s200_joint_5_com_y * t108));
-    let t134 = p.jaco_j2s6s200_joint_6_mass * ((w_jaco_j2s6s200_joint_6_y * t59
-                - w_jaco_j2s6s200_joint_6_z * t58)
-            + ((t48 * t113 + t50 * t114 - s_jaco_j2s6s200_joint_6 * t115)
-                    + (p.jaco_j2s6s200_joint_6_com_z * t118 - p.jaco_j2s6s200_joint_6_com_y * t116)));
-    let t135 = p.jaco_j2s6s200_joint_6_mass * ((w_jaco_j2s6s200_joint_6_z * t57
-                - w_jaco_j2s6s200_joint_6_x * t59)
-            + ((t49 * t113 + t51 * t114 - c_jaco_j2s6s200_joint_6 * t115)
-                    + (p.jaco_j2s6s200_joint_6_com_x * t116 - p.jaco_j2s6s200_joint_6_com_z * t117)));
-    let t136 = p.jaco_j2s6s200_joint_6_mass * ((w_jaco_j2s6s200_joint_6_x * t58
-                - w_jaco_j2s6s200_joint_6_y * t57)
-            + ((0.00000000000020682310711021444 * t113 - t114
-                        + 0.0000000000048965888601467475 * t115)
-                    + (p.jaco_j2s6s200_joint_6_com_y * t117 - p.jaco_j2s6s200_joint_6_com_x * t118)));
+        + mul_add(
+            w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z,
+            -p.jaco_j2s6s200_joint_6_origin_y,
+            -p.jaco_j2s6s200_joint_6_origin_y * t44,
+        );
+    let t115 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t47,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, t108, t112),
+    );
+    let t116 = mul_add(
+        0.00000000000020682310711021444,
+        t108,
+        mul_add(0.0000000000048965888601467475, t107, -t109),
+    );
+    let t117 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        w_jaco_j2s6s200_joint_6_y,
+        mul_add(s_jaco_j2s6s200_joint_6, -t107, mul_add(t50, t109, t48 * t108)),
+    );
+    let t118 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        -w_jaco_j2s6s200_joint_6_x,
+        mul_add(c_jaco_j2s6s200_joint_6, -t107, mul_add(t51, t109, t49 * t108)),
+    );
+    let t119 = p.jaco_j2s6s200_joint_1_mass * (mul_add(
+            p.jaco_j2s6s200_joint_1_com_z,
+            t16,
+            p.jaco_j2s6s200_joint_1_com_y * t15,
+        )
+            + (t74
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_1_com_y,
+                        -t71,
+                        p.jaco_j2s6s200_joint_1_com_z * t73,
+                    )));
+    let t120 = p.jaco_j2s6s200_joint_1_mass * (mul_add(
+            p.jaco_j2s6s200_joint_1_com_y,
+            -t14,
+            w_jaco_j2s6s200_joint_1_z * t52,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_1_com_z, -t72, t75));
+    let t121 = p.jaco_j2s6s200_joint_1_mass * (mul_add(
+            p.jaco_j2s6s200_joint_1_com_z,
+            -t14,
+            -w_jaco_j2s6s200_joint_1_y * t52,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_1_com_y, t72, t76));
+    let t122 = p.jaco_j2s6s200_joint_2_mass * (mul_add(
+            p.jaco_j2s6s200_joint_2_com_z,
+            t24,
+            p.jaco_j2s6s200_joint_2_com_y * t23,
+        )
+            + (t83
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_2_com_y,
+                        -t80,
+                        p.jaco_j2s6s200_joint_2_com_z * t82,
+                    )));
+    let t123 = p.jaco_j2s6s200_joint_2_mass * (mul_add(
+            p.jaco_j2s6s200_joint_2_com_y,
+            -t22,
+            w_jaco_j2s6s200_joint_2_z * t53,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_2_com_z, -t81, t84));
+    let t124 = p.jaco_j2s6s200_joint_2_mass * (mul_add(
+            p.jaco_j2s6s200_joint_2_com_z,
+            -t22,
+            -w_jaco_j2s6s200_joint_2_y * t53,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_2_com_y, t81, t85));
+    let t125 = p.jaco_j2s6s200_joint_3_mass * (mul_add(
+            p.jaco_j2s6s200_joint_3_com_z,
+            t29,
+            p.jaco_j2s6s200_joint_3_com_y * t28,
+        )
+            + (t92
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_3_com_y,
+                        -t89,
+                        p.jaco_j2s6s200_joint_3_com_z * t91,
+                    )));
+    let t126 = p.jaco_j2s6s200_joint_3_mass * (mul_add(
+            p.jaco_j2s6s200_joint_3_com_y,
+            -t27,
+            w_jaco_j2s6s200_joint_3_z * t54,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_3_com_z, -t90, t93));
+    let t127 = p.jaco_j2s6s200_joint_3_mass * (mul_add(
+            p.jaco_j2s6s200_joint_3_com_z,
+            -t27,
+            -w_jaco_j2s6s200_joint_3_y * t54,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_3_com_y, t90, t94));
+    let t128 = p.jaco_j2s6s200_joint_4_mass * (mul_add(
+            p.jaco_j2s6s200_joint_4_com_z,
+            t37,
+            p.jaco_j2s6s200_joint_4_com_y * t36,
+        )
+            + (t101
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_com_y,
+                        -t98,
+                        p.jaco_j2s6s200_joint_4_com_z * t100,
+                    )));
+    let t129 = p.jaco_j2s6s200_joint_4_mass * (mul_add(
+            p.jaco_j2s6s200_joint_4_com_y,
+            -t35,
+            w_jaco_j2s6s200_joint_4_z * t55,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_4_com_z, -t99, t102));
+    let t130 = p.jaco_j2s6s200_joint_4_mass * (mul_add(
+            p.jaco_j2s6s200_joint_4_com_z,
+            -t35,
+            -w_jaco_j2s6s200_joint_4_y * t55,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_4_com_y, t99, t103));
+    let t131 = p.jaco_j2s6s200_joint_5_mass * (mul_add(
+            p.jaco_j2s6s200_joint_5_com_z,
+            t46,
+            p.jaco_j2s6s200_joint_5_com_y * t45,
+        )
+            + (t110
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_5_com_y,
+                        -t107,
+                        p.jaco_j2s6s200_joint_5_com_z * t109,
+                    )));
+    let t132 = p.jaco_j2s6s200_joint_5_mass * (mul_add(
+            p.jaco_j2s6s200_joint_5_com_y,
+            -t44,
+            w_jaco_j2s6s200_joint_5_z * t56,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_5_com_z, -t108, t111));
+    let t133 = p.jaco_j2s6s200_joint_5_mass * (mul_add(
+            p.jaco_j2s6s200_joint_5_com_z,
+            -t44,
+            -w_jaco_j2s6s200_joint_5_y * t56,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_5_com_y, t108, t112));
+    let t134 = p.jaco_j2s6s200_joint_6_mass * (mul_add(
+            w_jaco_j2s6s200_joint_6_z,
+            -t58,
+            w_jaco_j2s6s200_joint_6_y * t59,
+        )
+            + (mul_add(s_jaco_j2s6s200_joint_6, -t115, mul_add(t50, t114, t48 * t113))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_y,
+                        -t116,
+                        p.jaco_j2s6s200_joint_6_com_z * t118,
+                    )));
+    let t135 = p.jaco_j2s6s200_joint_6_mass * (mul_add(
+            w_jaco_j2s6s200_joint_6_x,
+            -t59,
+            w_jaco_j2s6s200_joint_6_z * t57,
+        )
+            + (mul_add(c_jaco_j2s6s200_joint_6, -t115, mul_add(t51, t114, t49 * t113))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_z,
+                        -t117,
+                        p.jaco_j2s6s200_joint_6_com_x * t116,
+                    )));
+    let t136 = p.jaco_j2s6s200_joint_6_mass * (mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            -t57,
+            w_jaco_j2s6s200_joint_6_x * t58,
+        )
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    t115,
+                    mul_add(0.00000000000020682310711021444, t113, -t114),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_x,
+                        -t118,
+                        p.jaco_j2s6s200_joint_6_com_y * t117,
+                    )));
     let t137 = t136;
-    let t138 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_xy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx;
-    let t139 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy;
-    let t140 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz;
-    let t141 = (p.jaco_j2s6s200_joint_6_com_y * t136 - p.jaco_j2s6s200_joint_6_com_z * t135)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xx * t117
-                    + p.jaco_j2s6s200_joint_6_inertia_xy * t118
-                    + p.jaco_j2s6s200_joint_6_inertia_xz * t116)
-                + (w_jaco_j2s6s200_joint_6_y * t140 - w_jaco_j2s6s200_joint_6_z * t139));
-    let t142 = (p.jaco_j2s6s200_joint_6_com_z * t134 - p.jaco_j2s6s200_joint_6_com_x * t136)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xy * t117
-                    + p.jaco_j2s6s200_joint_6_inertia_yy * t118
-                    + p.jaco_j2s6s200_joint_6_inertia_yz * t116)
-                + (w_jaco_j2s6s200_joint_6_z * t138 - w_jaco_j2s6s200_joint_6_x * t140));
-    let t143 = (p.jaco_j2s6s200_joint_6_com_x * t135 - p.jaco_j2s6s200_joint_6_com_y * t134)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xz * t117
-                    + p.jaco_j2s6s200_joint_6_inertia_yz * t118
-                    + p.jaco_j2s6s200_joint_6_inertia_zz * t116)
-                + (w_jaco_j2s6s200_joint_6_x * t139 - w_jaco_j2s6s200_joint_6_y * t138));
+    let t138 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xx,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
+        ),
+    );
+    let t139 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xy,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
+        ),
+    );
+    let t140 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+        ),
+    );
+    let t141 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t135, p.jaco_j2s6s200_joint_6_com_y * t136)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_xz,
+                t116,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_xy,
+                    t118,
+                    p.jaco_j2s6s200_joint_6_inertia_xx * t117,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_z, -t139, w_jaco_j2s6s200_joint_6_y * t140));
+    let t142 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t136, p.jaco_j2s6s200_joint_6_com_z * t134)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_yz,
+                t116,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yy,
+                    t118,
+                    p.jaco_j2s6s200_joint_6_inertia_xy * t117,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_x, -t140, w_jaco_j2s6s200_joint_6_z * t138));
+    let t143 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t134, p.jaco_j2s6s200_joint_6_com_x * t135)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_zz,
+                t116,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yz,
+                    t118,
+                    p.jaco_j2s6s200_joint_6_inertia_xz * t117,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_y, -t138, w_jaco_j2s6s200_joint_6_x * t139));
     c[11] = t143;
-    let t144 = 0.00000000000020682310711021444 * t137 + t48 * t134 + t49 * t135;
-    let t145 = 0.0000000000048965888601467475 * t137 - s_jaco_j2s6s200_joint_6 * t134
-        - c_jaco_j2s6s200_joint_6 * t135;
+    let t144 = mul_add(t49, t135, mul_add(t48, t134, 0.00000000000020682310711021444 * t137));
+    let t145 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t135,
+        mul_add(s_jaco_j2s6s200_joint_6, -t134, 0.0000000000048965888601467475 * t137),
+    );
     let t146 = t131 + t144;
-    let t147 = t132 + (-t137 + t50 * t134 + t51 * t135);
+    let t147 = t132 + mul_add(t51, t135, mul_add(t50, t134, -t137));
     let t148 = t133 + t145;
-    let t149 = ((p.jaco_j2s6s200_joint_5_com_y * t133 - p.jaco_j2s6s200_joint_5_com_z * t132)
-            + (p.jaco_j2s6s200_joint_5_inertia_xx * t108
-                    + (p.jaco_j2s6s200_joint_5_inertia_zz * t47
-                            - p.jaco_j2s6s200_joint_5_inertia_yy * t47)))
-        + ((0.00000000000020682310711021444 * t143 + t48 * t141 + t49 * t142)
-                + p.jaco_j2s6s200_joint_6_origin_y * t145);
-    let t150 = (p.jaco_j2s6s200_joint_5_com_z * t131
-            + (p.jaco_j2s6s200_joint_5_inertia_yy * t109
-                    + (p.jaco_j2s6s200_joint_5_inertia_xx * t46
-                            - p.jaco_j2s6s200_joint_5_inertia_zz * t46)))
-        + (-t143 + t50 * t141 + t51 * t142);
-    let t151 = (-p.jaco_j2s6s200_joint_5_com_y * t131
-            + (p.jaco_j2s6s200_joint_5_inertia_zz * t107
-                    + (p.jaco_j2s6s200_joint_5_inertia_yy * t45
-                            - p.jaco_j2s6s200_joint_5_inertia_xx * t45)))
-        + ((0.0000000000048965888601467475 * t143 - s_jaco_j2s6s200_joint_6 * t141
-                    - c_jaco_j2s6s200_joint_6 * t142)
-                - p.jaco_j2s6s200_joint_6_origin_y * t144);
+    let t149 = (mul_add(p.jaco_j2s6s200_joint_5_com_z, -t132, p.jaco_j2s6s200_joint_5_com_y * t133)
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                t108,
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_yy,
+                    -t47,
+                    p.jaco_j2s6s200_joint_5_inertia_zz * t47,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t145,
+            mul_add(t49, t142, mul_add(t48, t141, 0.00000000000020682310711021444 * t143)),
+        );
+    let t150 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        t131,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_yy,
+            t109,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_zz,
+                -t46,
+                p.jaco_j2s6s200_joint_5_inertia_xx * t46,
+            ),
+        ),
+    )
+        + mul_add(t51, t142, mul_add(t50, t141, -t143));
+    let t151 = mul_add(
+        -p.jaco_j2s6s200_joint_5_com_y,
+        t131,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_zz,
+            t107,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                -t45,
+                p.jaco_j2s6s200_joint_5_inertia_yy * t45,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t144,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t142,
+                mul_add(s_jaco_j2s6s200_joint_6, -t141, 0.0000000000048965888601467475 * t143),
+            ),
+        );
     c[10] = t151;
-    let t152 = -0.00000000000020682310711021444 * t148 + t40 * t146 + t41 * t147;
-    let t153 = t148 + t42 * t146 + t43 * t147;
+    let t152 = mul_add(t41, t147, mul_add(t40, t146, -0.00000000000020682310711021444 * t148));
+    let t153 = mul_add(t43, t147, mul_add(t42, t146, t148));
     let t154 = t128 + t152;
     let t155 = t129 + t153;
     let t156 = t130
-        + (0.0000000000048965888601467475 * t148 + s_jaco_j2s6s200_joint_5 * t146
-                + c_jaco_j2s6s200_joint_5 * t147);
-    let t157 = ((p.jaco_j2s6s200_joint_4_com_y * t130 - p.jaco_j2s6s200_joint_4_com_z * t129)
-            + (p.jaco_j2s6s200_joint_4_inertia_xx * t99
-                    + (p.jaco_j2s6s200_joint_4_inertia_zz * t38
-                            - p.jaco_j2s6s200_joint_4_inertia_yy * t38)))
-        + ((-0.00000000000020682310711021444 * t151 + t40 * t149 + t41 * t150)
-                - p.jaco_j2s6s200_joint_5_origin_z * t153);
-    let t158 = (p.jaco_j2s6s200_joint_4_com_z * t128
-            + (p.jaco_j2s6s200_joint_4_inertia_yy * t100
-                    + (p.jaco_j2s6s200_joint_4_inertia_xx * t37
-                            - p.jaco_j2s6s200_joint_4_inertia_zz * t37)))
-        + ((t151 + t42 * t149 + t43 * t150) + p.jaco_j2s6s200_joint_5_origin_z * t152);
-    let t159 = (-p.jaco_j2s6s200_joint_4_com_y * t128
-            + (p.jaco_j2s6s200_joint_4_inertia_zz * t98
-                    + (p.jaco_j2s6s200_joint_4_inertia_yy * t36
-                            - p.jaco_j2s6s200_joint_4_inertia_xx * t36)))
-        + (0.0000000000048965888601467475 * t151 + s_jaco_j2s6s200_joint_5 * t149
-                + c_jaco_j2s6s200_joint_5 * t150);
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t147,
+            mul_add(s_jaco_j2s6s200_joint_5, t146, 0.0000000000048965888601467475 * t148),
+        );
+    let t157 = (mul_add(p.jaco_j2s6s200_joint_4_com_z, -t129, p.jaco_j2s6s200_joint_4_com_y * t130)
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                t99,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_yy,
+                    -t38,
+                    p.jaco_j2s6s200_joint_4_inertia_zz * t38,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t153,
+            mul_add(t41, t150, mul_add(t40, t149, -0.00000000000020682310711021444 * t151)),
+        );
+    let t158 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        t128,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_yy,
+            t100,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_zz,
+                -t37,
+                p.jaco_j2s6s200_joint_4_inertia_xx * t37,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t152,
+            mul_add(t43, t150, mul_add(t42, t149, t151)),
+        );
+    let t159 = mul_add(
+        -p.jaco_j2s6s200_joint_4_com_y,
+        t128,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_zz,
+            t98,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                -t36,
+                p.jaco_j2s6s200_joint_4_inertia_yy * t36,
+            ),
+        ),
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t150,
+            mul_add(s_jaco_j2s6s200_joint_5, t149, 0.0000000000048965888601467475 * t151),
+        );
     c[9] = t159;
-    let t160 = 0.00000000000020682310711021444 * t156 + t31 * t154 + t32 * t155;
-    let t161 = -t156 + t33 * t154 + t34 * t155;
-    let t162 = 0.0000000000048965888601467475 * t156 - s_jaco_j2s6s200_joint_4 * t154
-        - c_jaco_j2s6s200_joint_4 * t155;
+    let t160 = mul_add(t32, t155, mul_add(t31, t154, 0.00000000000020682310711021444 * t156));
+    let t161 = mul_add(t34, t155, mul_add(t33, t154, -t156));
+    let t162 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t155,
+        mul_add(s_jaco_j2s6s200_joint_4, -t154, 0.0000000000048965888601467475 * t156),
+    );
     let t163 = t125 + t160;
     let t164 = t126 + t161;
     let t165 = t127 + t162;
-    let t166 = ((p.jaco_j2s6s200_joint_3_com_y * t127 - p.jaco_j2s6s200_joint_3_com_z * t126)
-            + (p.jaco_j2s6s200_joint_3_inertia_xx * t90
-                    + (p.jaco_j2s6s200_joint_3_inertia_zz * t30
-                            - p.jaco_j2s6s200_joint_3_inertia_yy * t30)))
-        + ((0.00000000000020682310711021444 * t159 + t31 * t157 + t32 * t158)
-                + (p.jaco_j2s6s200_joint_4_origin_y * t162
-                        - p.jaco_j2s6s200_joint_4_origin_z * t161));
-    let t167 = (p.jaco_j2s6s200_joint_3_com_z * t125
-            + (p.jaco_j2s6s200_joint_3_inertia_yy * t91
-                    + (p.jaco_j2s6s200_joint_3_inertia_xx * t29
-                            - p.jaco_j2s6s200_joint_3_inertia_zz * t29)))
-        + ((-t159 + t33 * t157 + t34 * t158) + p.jaco_j2s6s200_joint_4_origin_z * t160);
-    let t168 = (-p.jaco_j2s6s200_joint_3_com_y * t125
-            + (p.jaco_j2s6s200_joint_3_inertia_zz * t89
-                    + (p.jaco_j2s6s200_joint_3_inertia_yy * t28
-                            - p.jaco_j2s6s200_joint_3_inertia_xx * t28)))
-        + ((0.0000000000048965888601467475 * t159 - s_jaco_j2s6s200_joint_4 * t157
-                    - c_jaco_j2s6s200_joint_4 * t158)
-                - p.jaco_j2s6s200_joint_4_origin_y * t160);
+    let t166 = (mul_add(p.jaco_j2s6s200_joint_3_com_z, -t126, p.jaco_j2s6s200_joint_3_com_y * t127)
+            + mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                t90,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_yy,
+                    -t30,
+                    p.jaco_j2s6s200_joint_3_inertia_zz * t30,
+                ),
+            ))
+        + (mul_add(t32, t158, mul_add(t31, t157, 0.00000000000020682310711021444 * t159))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t161,
+                    p.jaco_j2s6s200_joint_4_origin_y * t162,
+                ));
+    let t167 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        t125,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_yy,
+            t91,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_zz,
+                -t29,
+                p.jaco_j2s6s200_joint_3_inertia_xx * t29,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t160,
+            mul_add(t34, t158, mul_add(t33, t157, -t159)),
+        );
+    let t168 = mul_add(
+        -p.jaco_j2s6s200_joint_3_com_y,
+        t125,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_zz,
+            t89,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                -t28,
+                p.jaco_j2s6s200_joint_3_inertia_yy * t28,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t160,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t158,
+                mul_add(s_jaco_j2s6s200_joint_4, -t157, 0.0000000000048965888601467475 * t159),
+            ),
+        );
     c[8] = t168;
     let t169 = s_jaco_j2s6s200_joint_3 * t164;
     let t170 = c_jaco_j2s6s200_joint_3 * t163;
-    let t171 = -0.00000000000020682310711021444 * t165 + t169 - t170;
-    let t172 = -t165 - 0.00000000000020682310711021444 * (t169 - t170);
+    let t171 = mul_add(-0.00000000000020682310711021444, t165, t169) - t170;
+    let t172 = mul_add(0.00000000000020682310711021444, -(t169 - t170), -t165);
     let t173 = s_jaco_j2s6s200_joint_3 * t167;
     let t174 = c_jaco_j2s6s200_joint_3 * t166;
     let t175 = t122 + t171;
-    let t176 = t123 + (s_jaco_j2s6s200_joint_3 * t163 + c_jaco_j2s6s200_joint_3 * t164);
+    let t176 = t123 + mul_add(c_jaco_j2s6s200_joint_3, t164, s_jaco_j2s6s200_joint_3 * t163);
     let t177 = t124 + t172;
-    let t178 = ((p.jaco_j2s6s200_joint_2_com_y * t124 - p.jaco_j2s6s200_joint_2_com_z * t123)
-            + (p.jaco_j2s6s200_joint_2_inertia_xx * t81
-                    + (p.jaco_j2s6s200_joint_2_inertia_zz * t25
-                            - p.jaco_j2s6s200_joint_2_inertia_yy * t25)))
-        + ((-0.00000000000020682310711021444 * t168 + t173 - t174)
-                + p.jaco_j2s6s200_joint_3_origin_y * t172);
-    let t179 = (p.jaco_j2s6s200_joint_2_com_z * t122
-            + (p.jaco_j2s6s200_joint_2_inertia_yy * t82
-                    + (p.jaco_j2s6s200_joint_2_inertia_xx * t24
-                            - p.jaco_j2s6s200_joint_2_inertia_zz * t24)))
-        + (s_jaco_j2s6s200_joint_3 * t166 + c_jaco_j2s6s200_joint_3 * t167);
-    let t180 = (-p.jaco_j2s6s200_joint_2_com_y * t122
-            + (p.jaco_j2s6s200_joint_2_inertia_zz * t80
-                    + (p.jaco_j2s6s200_joint_2_inertia_yy * t23
-                            - p.jaco_j2s6s200_joint_2_inertia_xx * t23)))
-        + ((-t168 - 0.00000000000020682310711021444 * (t173 - t174))
-                - p.jaco_j2s6s200_joint_3_origin_y * t171);
+    let t178 = (mul_add(p.jaco_j2s6s200_joint_2_com_z, -t123, p.jaco_j2s6s200_joint_2_com_y * t124)
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                t81,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_yy,
+                    -t25,
+                    p.jaco_j2s6s200_joint_2_inertia_zz * t25,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t172,
+            mul_add(-0.00000000000020682310711021444, t168, t173) - t174,
+        );
+    let t179 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        t122,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_yy,
+            t82,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_zz,
+                -t24,
+                p.jaco_j2s6s200_joint_2_inertia_xx * t24,
+            ),
+        ),
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t167, s_jaco_j2s6s200_joint_3 * t166);
+    let t180 = mul_add(
+        -p.jaco_j2s6s200_joint_2_com_y,
+        t122,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_zz,
+            t80,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                -t23,
+                p.jaco_j2s6s200_joint_2_inertia_yy * t23,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t171,
+            mul_add(0.00000000000020682310711021444, -(t173 - t174), -t168),
+        );
     c[7] = t180;
-    let t181 = 0.00000000000020682310711021444 * t177 + t18 * t175 + t19 * t176;
-    let t182 = -t177 + t20 * t175 + t21 * t176;
-    let t183 = 0.0000000000048965888601467475 * t177 - s_jaco_j2s6s200_joint_2 * t175
-        - c_jaco_j2s6s200_joint_2 * t176;
+    let t181 = mul_add(t19, t176, mul_add(t18, t175, 0.00000000000020682310711021444 * t177));
+    let t182 = mul_add(t21, t176, mul_add(t20, t175, -t177));
+    let t183 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t176,
+        mul_add(s_jaco_j2s6s200_joint_2, -t175, 0.0000000000048965888601467475 * t177),
+    );
     let t184 = t119 + t181;
     let t185 = t120 + t182;
     let t186 = t121 + t183;
-    let t187 = ((p.jaco_j2s6s200_joint_1_com_y * t121 - p.jaco_j2s6s200_joint_1_com_z * t120)
-            + (p.jaco_j2s6s200_joint_1_inertia_xx * t72
-                    + (p.jaco_j2s6s200_joint_1_inertia_zz * t17
-                            - p.jaco_j2s6s200_joint_1_inertia_yy * t17)))
-        + ((0.00000000000020682310711021444 * t180 + t18 * t178 + t19 * t179)
-                + (p.jaco_j2s6s200_joint_2_origin_y * t183
-                        - p.jaco_j2s6s200_joint_2_origin_z * t182));
-    let t188 = (p.jaco_j2s6s200_joint_1_com_z * t119
-            + (p.jaco_j2s6s200_joint_1_inertia_yy * t73
-                    + (p.jaco_j2s6s200_joint_1_inertia_xx * t16
-                            - p.jaco_j2s6s200_joint_1_inertia_zz * t16)))
-        + ((-t180 + t20 * t178 + t21 * t179) + p.jaco_j2s6s200_joint_2_origin_z * t181);
-    let t189 = (-p.jaco_j2s6s200_joint_1_com_y * t119
-            + (p.jaco_j2s6s200_joint_1_inertia_zz * t71
-                    + (p.jaco_j2s6s200_joint_1_inertia_yy * t15
-                            - p.jaco_j2s6s200_joint_1_inertia_xx * t15)))
-        + ((0.0000000000048965888601467475 * t180 - s_jaco_j2s6s200_joint_2 * t178
-                    - c_jaco_j2s6s200_joint_2 * t179)
-                - p.jaco_j2s6s200_joint_2_origin_y * t181);
+    let t187 = (mul_add(p.jaco_j2s6s200_joint_1_com_z, -t120, p.jaco_j2s6s200_joint_1_com_y * t121)
+            + mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                t72,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_yy,
+                    -t17,
+                    p.jaco_j2s6s200_joint_1_inertia_zz * t17,
+                ),
+            ))
+        + (mul_add(t19, t179, mul_add(t18, t178, 0.00000000000020682310711021444 * t180))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t182,
+                    p.jaco_j2s6s200_joint_2_origin_y * t183,
+                ));
+    let t188 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        t119,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_yy,
+            t73,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_zz,
+                -t16,
+                p.jaco_j2s6s200_joint_1_inertia_xx * t16,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t181,
+            mul_add(t21, t179, mul_add(t20, t178, -t180)),
+        );
+    let t189 = mul_add(
+        -p.jaco_j2s6s200_joint_1_com_y,
+        t119,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_zz,
+            t71,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                -t15,
+                p.jaco_j2s6s200_joint_1_inertia_yy * t15,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t181,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t179,
+                mul_add(s_jaco_j2s6s200_joint_2, -t178, 0.0000000000048965888601467475 * t180),
+            ),
+        );
     c[6] = t189;
-    let t190 = -0.0000000000000000000000010127277222968137 * t186 + t11 * t184 + t12 * t185;
-    let t191 = -0.00000000000020682310711021444 * t186 + t12 * t184 + t13 * t185;
-    let t192 = -t186
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t184
-                - s_jaco_j2s6s200_joint_1 * t185);
-    let t193 = (p.platform_inertia_xx * t66
-            + (p.platform_inertia_zz * t7 - p.platform_inertia_yy * t7))
-        + (((-0.0000000000000000000000010127277222968137 * t189 + t11 * t187 + t12 * t188)
-                    - p.jaco_j2s6s200_joint_1_origin_z * t191)
-                - p.jaco_mount_z * t191);
-    let t194 = (p.platform_inertia_yy * t64
-            + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
-        + (((-0.00000000000020682310711021444 * t189 + t12 * t187 + t13 * t188)
-                    + p.jaco_j2s6s200_joint_1_origin_z * t190)
-                + (p.jaco_mount_z * t190 - p.jaco_mount_x * t192));
-    c[5] = (p.rear_right_point_x * t2 * t63 + p.rear_right_point_z * t4 * t63
-            + p.rear_left_point_x * t2 * t62 + p.rear_left_point_z * t4 * t62
-            + p.front_right_point_x * t2 * t61 + p.front_right_point_z * t4 * t61
-            + p.front_left_point_x * t2 * t60 + p.front_left_point_z * t4 * t60)
+    let t190 = mul_add(
+        t12,
+        t185,
+        mul_add(t11, t184, -0.0000000000000000000000010127277222968137 * t186),
+    );
+    let t191 = mul_add(t13, t185, mul_add(t12, t184, -0.00000000000020682310711021444 * t186));
+    let t192 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t185, c_jaco_j2s6s200_joint_1 * t184),
+        -t186,
+    );
+    let t193 = mul_add(
+        p.platform_inertia_xx,
+        t66,
+        mul_add(p.platform_inertia_yy, -t7, p.platform_inertia_zz * t7),
+    )
+        + mul_add(
+            p.jaco_mount_z,
+            -t191,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                -t191,
+                mul_add(
+                    t12,
+                    t188,
+                    mul_add(t11, t187, -0.0000000000000000000000010127277222968137 * t189),
+                ),
+            ),
+        );
+    let t194 = mul_add(
+        p.platform_inertia_yy,
+        t64,
+        mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+    )
+        + (mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                t190,
+                mul_add(t13, t188, mul_add(t12, t187, -0.00000000000020682310711021444 * t189)),
+            )
+                + mul_add(p.jaco_mount_x, -t192, p.jaco_mount_z * t190));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t62,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t62,
+                mul_add(p.rear_right_point_z * t4, t63, p.rear_right_point_x * t2 * t63),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t60,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t60,
+                    mul_add(p.front_right_point_z * t4, t61, p.front_right_point_x * t2 * t61),
+                ),
+            ))
         + t194;
-    let t195 = (p.platform_inertia_zz * t67
-            + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-        + ((-t189
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t187
-                            - s_jaco_j2s6s200_joint_1 * t188))
-                + p.jaco_mount_x * t191);
-    c[3] = s_roll * t194 + c_roll * (c_pitch * t195 - s_pitch * t193);
-    c[4] = (p.rear_right_point_z * t3 * t63 + p.rear_left_point_z * t3 * t62
-            + p.front_right_point_z * t3 * t61 + p.front_left_point_z * t3 * t60
-            - p.rear_right_point_x * t5 * t63 - c_roll * p.rear_right_point_y * t63
-            - p.rear_left_point_x * t5 * t62 - c_roll * p.rear_left_point_y * t62
-            - p.front_right_point_x * t5 * t61 - c_roll * p.front_right_point_y * t61
-            - p.front_left_point_x * t5 * t60 - c_roll * p.front_left_point_y * t60)
-        + (c_pitch * t193 + s_pitch * t195);
-    let t196 = c_pitch * t190 + s_pitch * t192;
-    let t197 = c_pitch * t192 - s_pitch * t190;
-    c[2] = (-t63 - t62 - t61 - t60) + (s_roll * t191 + c_roll * t197);
-    let t198 = c_roll * t191 - s_roll * t197;
-    c[0] = c_yaw * t196 - s_yaw * t198;
-    c[1] = s_yaw * t196 + c_yaw * t198;
+    let t195 = mul_add(
+        p.platform_inertia_zz,
+        t67,
+        mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+    )
+        + mul_add(
+            p.jaco_mount_x,
+            t191,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t188, c_jaco_j2s6s200_joint_1 * t187),
+                -t189,
+            ),
+        );
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t193, c_pitch * t195), s_roll * t194);
+    c[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t60,
+            mul_add(
+                p.front_right_point_z * t3,
+                t61,
+                mul_add(p.rear_left_point_z * t3, t62, p.rear_right_point_z * t3 * t63),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t62,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t62,
+                    mul_add(c_roll * p.rear_right_point_y, t63, p.rear_right_point_x * t5 * t63),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t60,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t60,
+                    mul_add(c_roll * p.front_right_point_y, t61, p.front_right_point_x * t5 * t61),
+                ),
+            ))
+        + mul_add(s_pitch, t195, c_pitch * t193);
+    let t196 = mul_add(s_pitch, t192, c_pitch * t190);
+    let t197 = mul_add(s_pitch, -t190, c_pitch * t192);
+    c[2] = (-t63 - t62 - t61 - t60) + mul_add(c_roll, t197, s_roll * t191);
+    let t198 = mul_add(s_roll, -t197, c_roll * t191);
+    c[0] = mul_add(s_yaw, -t198, c_yaw * t196);
+    c[1] = mul_add(c_yaw, t198, s_yaw * t196);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1391,156 +2783,380 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t3 = p.gravity_z * t2;
     let t4 = p.gravity_z * t1;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t5 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t6 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t5 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t6 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t7 = -t5;
-    let t8 = t6 * t0 - t3 * t5 + 0.00000000000020682310711021444 * t4 * c_jaco_j2s6s200_joint_1;
-    let t9 = t7 * t0 - t3 * t6 - 0.00000000000020682310711021444 * t4 * s_jaco_j2s6s200_joint_1;
-    let t10 = -0.00000000000020682310711021444 * t0
-        + 0.0000000000000000000000010127277222968137 * t3 - t4;
+    let t8 = mul_add(
+        0.00000000000020682310711021444 * t4,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t3, -t5, t6 * t0),
+    );
+    let t9 = mul_add(
+        0.00000000000020682310711021444 * t4,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t3, -t6, t7 * t0),
+    );
+    let t10 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t3,
+        mul_add(-0.00000000000020682310711021444, t0, -t4),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t11 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t12 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t13 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t14 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t15 = t8 * t11 + t9 * t13 - t10 * s_jaco_j2s6s200_joint_2;
-    let t16 = t8 * t12 + t9 * t14 - t10 * c_jaco_j2s6s200_joint_2;
-    let t17 = 0.00000000000020682310711021444 * t8 - t9 + 0.0000000000048965888601467475 * t10;
+    let t11 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t12 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t13 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t14 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t15 = mul_add(t10, -s_jaco_j2s6s200_joint_2, mul_add(t9, t13, t8 * t11));
+    let t16 = mul_add(t10, -c_jaco_j2s6s200_joint_2, mul_add(t9, t14, t8 * t12));
+    let t17 = mul_add(
+        0.0000000000048965888601467475,
+        t10,
+        mul_add(0.00000000000020682310711021444, t8, -t9),
+    );
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t18 = t16 * s_jaco_j2s6s200_joint_3 - t15 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t17 * c_jaco_j2s6s200_joint_3;
-    let t19 = t15 * s_jaco_j2s6s200_joint_3 + t16 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t17 * s_jaco_j2s6s200_joint_3;
-    let t20 = -0.00000000000020682310711021444 * t15 - t17;
+    let t18 = mul_add(
+        0.00000000000020682310711021444 * t17,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t15, -c_jaco_j2s6s200_joint_3, t16 * s_jaco_j2s6s200_joint_3),
+    );
+    let t19 = mul_add(
+        0.00000000000020682310711021444 * t17,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t16, c_jaco_j2s6s200_joint_3, t15 * s_jaco_j2s6s200_joint_3),
+    );
+    let t20 = mul_add(-0.00000000000020682310711021444, t15, -t17);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t21 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t22 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t23 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t24 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t25 = t18 * t21 + t19 * t23 - t20 * s_jaco_j2s6s200_joint_4;
-    let t26 = t18 * t22 + t19 * t24 - t20 * c_jaco_j2s6s200_joint_4;
-    let t27 = 0.00000000000020682310711021444 * t18 - t19 + 0.0000000000048965888601467475 * t20;
+    let t21 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t22 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t23 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t24 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t25 = mul_add(t20, -s_jaco_j2s6s200_joint_4, mul_add(t19, t23, t18 * t21));
+    let t26 = mul_add(t20, -c_jaco_j2s6s200_joint_4, mul_add(t19, t24, t18 * t22));
+    let t27 = mul_add(
+        0.0000000000048965888601467475,
+        t20,
+        mul_add(0.00000000000020682310711021444, t18, -t19),
+    );
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t28 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t29 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t30 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t31 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t32 = t25 * t28 + t26 * t30 + t27 * s_jaco_j2s6s200_joint_5;
-    let t33 = t25 * t29 + t26 * t31 + t27 * c_jaco_j2s6s200_joint_5;
-    let t34 = -0.00000000000020682310711021444 * t25 + t26 + 0.0000000000048965888601467475 * t27;
+    let t28 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t29 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t30 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t31 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t32 = mul_add(t27, s_jaco_j2s6s200_joint_5, mul_add(t26, t30, t25 * t28));
+    let t33 = mul_add(t27, c_jaco_j2s6s200_joint_5, mul_add(t26, t31, t25 * t29));
+    let t34 = mul_add(
+        0.0000000000048965888601467475,
+        t27,
+        mul_add(-0.00000000000020682310711021444, t25, t26),
+    );
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t35 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t36 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t37 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t38 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
+    let t35 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t36 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t37 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t38 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
     let t39 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t40 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
-    g[11] = -((t32 * t36 + t33 * t38 - t34 * c_jaco_j2s6s200_joint_6) * t39
-            - (t32 * t35 + t33 * t37 - t34 * s_jaco_j2s6s200_joint_6) * t40);
+    g[11] = -mul_add(
+        mul_add(t34, -s_jaco_j2s6s200_joint_6, mul_add(t33, t37, t32 * t35)),
+        -t40,
+        mul_add(t34, -c_jaco_j2s6s200_joint_6, mul_add(t33, t38, t32 * t36)) * t39,
+    );
     let t41 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
-                        - p.front_left_point_x * t2))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t2,
+                    mul_add(p.front_left_point_z, t1, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t42 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t1
-                        - p.front_right_point_x * t2))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t2,
+                    mul_add(p.front_right_point_z, t1, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t43 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t1
-                        - p.rear_left_point_x * t2))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t2,
+                    mul_add(p.rear_left_point_z, t1, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t44 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t1
-                        - p.rear_right_point_x * t2))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t2,
+                    mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t45 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
-    let t46 = 0.00000000000020682310711021444 * t45 + t35 * t39 + t36 * t40;
+    let t46 = mul_add(t36, t40, mul_add(t35, t39, 0.00000000000020682310711021444 * t45));
     let t47 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t48 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_y
-        + ((-t45 + t37 * t39 + t38 * t40)
-                + p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass);
-    g[10] = -(t33 * t46 - t32 * t48);
-    let t49 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_z
-        + (0.0000000000048965888601467475 * t45 - s_jaco_j2s6s200_joint_6 * t39
-                - c_jaco_j2s6s200_joint_6 * t40);
-    let t50 = -0.00000000000020682310711021444 * t49 + t28 * t46 + t29 * t48;
+    let t48 = mul_add(
+        p.jaco_j2s6s200_joint_5_mass,
+        p.jaco_j2s6s200_joint_5_com_y,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            p.jaco_j2s6s200_joint_6_mass,
+            mul_add(t38, t40, mul_add(t37, t39, -t45)),
+        ),
+    );
+    g[10] = -mul_add(t32, -t48, t33 * t46);
+    let t49 = mul_add(
+        p.jaco_j2s6s200_joint_5_mass,
+        p.jaco_j2s6s200_joint_5_com_z,
+        mul_add(
+            c_jaco_j2s6s200_joint_6,
+            -t40,
+            mul_add(s_jaco_j2s6s200_joint_6, -t39, 0.0000000000048965888601467475 * t45),
+        ),
+    );
+    let t50 = mul_add(t29, t48, mul_add(t28, t46, -0.00000000000020682310711021444 * t49));
     let t51 = p.jaco_j2s6s200_joint_4_mass + t47;
-    let t52 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_y
-        + (t49 + t30 * t46 + t31 * t48);
-    g[9] = -(t26 * t50 - t25 * t52);
-    let t53 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_z
-        + ((0.0000000000048965888601467475 * t49 + s_jaco_j2s6s200_joint_5 * t46
-                    + c_jaco_j2s6s200_joint_5 * t48)
-                + p.jaco_j2s6s200_joint_5_origin_z * t47);
-    let t54 = 0.00000000000020682310711021444 * t53 + t21 * t50 + t22 * t52;
+    let t52 = mul_add(
+        p.jaco_j2s6s200_joint_4_mass,
+        p.jaco_j2s6s200_joint_4_com_y,
+        mul_add(t31, t48, mul_add(t30, t46, t49)),
+    );
+    g[9] = -mul_add(t25, -t52, t26 * t50);
+    let t53 = mul_add(
+        p.jaco_j2s6s200_joint_4_mass,
+        p.jaco_j2s6s200_joint_4_com_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t47,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t48,
+                mul_add(s_jaco_j2s6s200_joint_5, t46, 0.0000000000048965888601467475 * t49),
+            ),
+        ),
+    );
+    let t54 = mul_add(t22, t52, mul_add(t21, t50, 0.00000000000020682310711021444 * t53));
     let t55 = p.jaco_j2s6s200_joint_3_mass + t51;
-    let t56 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_y
-        + ((-t53 + t23 * t50 + t24 * t52) + p.jaco_j2s6s200_joint_4_origin_y * t51);
-    g[8] = -(t19 * t54 - t18 * t56);
-    let t57 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_z
-        + ((0.0000000000048965888601467475 * t53 - s_jaco_j2s6s200_joint_4 * t50
-                    - c_jaco_j2s6s200_joint_4 * t52)
-                + p.jaco_j2s6s200_joint_4_origin_z * t51);
+    let t56 = mul_add(
+        p.jaco_j2s6s200_joint_3_mass,
+        p.jaco_j2s6s200_joint_3_com_y,
+        mul_add(p.jaco_j2s6s200_joint_4_origin_y, t51, mul_add(t24, t52, mul_add(t23, t50, -t53))),
+    );
+    g[8] = -mul_add(t18, -t56, t19 * t54);
+    let t57 = mul_add(
+        p.jaco_j2s6s200_joint_3_mass,
+        p.jaco_j2s6s200_joint_3_com_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t51,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t52,
+                mul_add(s_jaco_j2s6s200_joint_4, -t50, 0.0000000000048965888601467475 * t53),
+            ),
+        ),
+    );
     let t58 = s_jaco_j2s6s200_joint_3 * t56;
     let t59 = c_jaco_j2s6s200_joint_3 * t54;
-    let t60 = -0.00000000000020682310711021444 * t57 + t58 - t59;
+    let t60 = mul_add(-0.00000000000020682310711021444, t57, t58) - t59;
     let t61 = p.jaco_j2s6s200_joint_2_mass + t55;
-    let t62 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_y
-        + ((s_jaco_j2s6s200_joint_3 * t54 + c_jaco_j2s6s200_joint_3 * t56)
-                + p.jaco_j2s6s200_joint_3_origin_y * t55);
-    g[7] = -(t16 * t60 - t15 * t62);
-    let t63 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_z
-        + (-t57 - 0.00000000000020682310711021444 * (t58 - t59));
-    let t64 = 0.00000000000020682310711021444 * t63 + t11 * t60 + t12 * t62;
+    let t62 = mul_add(
+        p.jaco_j2s6s200_joint_2_mass,
+        p.jaco_j2s6s200_joint_2_com_y,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t55,
+            mul_add(c_jaco_j2s6s200_joint_3, t56, s_jaco_j2s6s200_joint_3 * t54),
+        ),
+    );
+    g[7] = -mul_add(t15, -t62, t16 * t60);
+    let t63 = mul_add(
+        p.jaco_j2s6s200_joint_2_mass,
+        p.jaco_j2s6s200_joint_2_com_z,
+        mul_add(0.00000000000020682310711021444, -(t58 - t59), -t57),
+    );
+    let t64 = mul_add(t12, t62, mul_add(t11, t60, 0.00000000000020682310711021444 * t63));
     let t65 = p.jaco_j2s6s200_joint_1_mass + t61;
-    g[2] = -p.gravity_z * (p.platform_mass + t65) + (-t44 - t43 - t42 - t41);
-    let t66 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_y
-        + ((-t63 + t13 * t60 + t14 * t62) + p.jaco_j2s6s200_joint_2_origin_y * t61);
-    g[6] = -(t9 * t64 - t8 * t66);
-    let t67 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_z
-        + ((0.0000000000048965888601467475 * t63 - s_jaco_j2s6s200_joint_2 * t60
-                    - c_jaco_j2s6s200_joint_2 * t62)
-                + p.jaco_j2s6s200_joint_2_origin_z * t61);
-    let t68 = (-0.0000000000000000000000010127277222968137 * t67 + t5 * t64 + t6 * t66)
-        + p.jaco_mount_x * t65;
-    let t69 = ((-t67
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t64
-                        - s_jaco_j2s6s200_joint_1 * t66))
-            + p.jaco_j2s6s200_joint_1_origin_z * t65)
-        + p.jaco_mount_z * t65;
-    g[4] = -(p.gravity_z * c_roll * (-0.00000000000020682310711021444 * t67 + t6 * t64 + t7 * t66)
-            - (c_pitch * t69 - s_pitch * t68) * t0)
-        + (c_roll * (-p.rear_right_point_y * t44 - p.rear_left_point_y * t43
-                    - p.front_right_point_y * t42 - p.front_left_point_y * t41)
-                - s_roll * (s_pitch * p.rear_right_point_x * t44
-                        + s_pitch * p.rear_left_point_x * t43
-                        + s_pitch * p.front_right_point_x * t42
-                        + s_pitch * p.front_left_point_x * t41
-                        - c_pitch * p.rear_right_point_z * t44 - c_pitch * p.rear_left_point_z * t43
-                        - c_pitch * p.front_right_point_z * t42
-                        - c_pitch * p.front_left_point_z * t41));
-    g[5] = -(-t4 * t68 - t3 * t69)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t44 + c_roll * p.rear_left_point_x * t43
-                    + c_roll * p.front_right_point_x * t42 + c_roll * p.front_left_point_x * t41)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t44
-                        - c_roll * p.rear_left_point_z * t43 - c_roll * p.front_right_point_z * t42
-                        - c_roll * p.front_left_point_z * t41));
+    g[2] = mul_add(-p.gravity_z, p.platform_mass + t65, -t44 - t43 - t42 - t41);
+    let t66 = mul_add(
+        p.jaco_j2s6s200_joint_1_mass,
+        p.jaco_j2s6s200_joint_1_com_y,
+        mul_add(p.jaco_j2s6s200_joint_2_origin_y, t61, mul_add(t14, t62, mul_add(t13, t60, -t63))),
+    );
+    g[6] = -mul_add(t8, -t66, t9 * t64);
+    let t67 = mul_add(
+        p.jaco_j2s6s200_joint_1_mass,
+        p.jaco_j2s6s200_joint_1_com_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t61,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t62,
+                mul_add(s_jaco_j2s6s200_joint_2, -t60, 0.0000000000048965888601467475 * t63),
+            ),
+        ),
+    );
+    let t68 = mul_add(
+        p.jaco_mount_x,
+        t65,
+        mul_add(t6, t66, mul_add(t5, t64, -0.0000000000000000000000010127277222968137 * t67)),
+    );
+    let t69 = mul_add(
+        p.jaco_mount_z,
+        t65,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t65,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t66, c_jaco_j2s6s200_joint_1 * t64),
+                -t67,
+            ),
+        ),
+    );
+    g[4] = -mul_add(
+        mul_add(s_pitch, -t68, c_pitch * t69),
+        -t0,
+        p.gravity_z * c_roll * mul_add(
+            t7,
+            t66,
+            mul_add(t6, t64, -0.00000000000020682310711021444 * t67),
+        ),
+    )
+        + mul_add(
+            s_roll,
+            -(mul_add(
+                    s_pitch * p.front_left_point_x,
+                    t41,
+                    mul_add(
+                        s_pitch * p.front_right_point_x,
+                        t42,
+                        mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            t43,
+                            s_pitch * p.rear_right_point_x * t44,
+                        ),
+                    ),
+                )
+                    - mul_add(
+                        c_pitch * p.front_left_point_z,
+                        t41,
+                        mul_add(
+                            c_pitch * p.front_right_point_z,
+                            t42,
+                            mul_add(
+                                c_pitch * p.rear_left_point_z,
+                                t43,
+                                c_pitch * p.rear_right_point_z * t44,
+                            ),
+                        ),
+                    )),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t41,
+                mul_add(
+                    p.front_right_point_y,
+                    -t42,
+                    mul_add(p.rear_left_point_y, -t43, -p.rear_right_point_y * t44),
+                ),
+            ),
+        );
+    g[5] = -mul_add(t3, -t69, -t4 * t68)
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t41,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t42,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t43,
+                        -c_roll * p.rear_right_point_z * t44,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t41,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t42,
+                    mul_add(c_roll * p.rear_left_point_x, t43, c_roll * p.rear_right_point_x * t44),
+                ),
+            ),
+        );
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -1649,227 +3265,594 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let jaco_j2s6s200_joint_5_dot = qd[10];
     let jaco_j2s6s200_joint_6_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let t0 = mul_add(y_dot, s_yaw, x_dot * c_yaw);
+    let t1 = mul_add(x_dot, -s_yaw, y_dot * c_yaw);
     let (s_roll, c_roll) = sincos(roll);
     let t2 = yaw_dot * c_roll;
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t3 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = mul_add(z_dot, s_roll, t1 * c_roll);
+    let t3 = mul_add(t1, -s_roll, z_dot * c_roll);
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - s_pitch * t2;
-    let w_platform_z = roll_dot * s_pitch + c_pitch * t2;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t3 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t3 * c_pitch;
-    let t4 = v_platform_z - w_platform_y * p.jaco_mount_x;
+    let w_platform_x = mul_add(s_pitch, -t2, roll_dot * c_pitch);
+    let w_platform_z = mul_add(c_pitch, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let v_platform_x = mul_add(t3, -s_pitch, t0 * c_pitch);
+    let v_platform_z = mul_add(t3, c_pitch, t0 * s_pitch);
+    let t4 = mul_add(w_platform_y, -p.jaco_mount_x, v_platform_z);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t5 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t6 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t5 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t6 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t7 = -t5;
-    let w_jaco_j2s6s200_joint_1_x = w_platform_x * t5 + w_platform_y * t6
-        + 0.00000000000020682310711021444 * w_platform_z * c_jaco_j2s6s200_joint_1;
-    let w_jaco_j2s6s200_joint_1_y = w_platform_x * t6 + w_platform_y * t7
-        - 0.00000000000020682310711021444 * w_platform_z * s_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_x = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t6, w_platform_x * t5),
+    );
+    let w_jaco_j2s6s200_joint_1_y = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t7, w_platform_x * t6),
+    );
     let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
-        + (-0.0000000000000000000000010127277222968137 * w_platform_x - w_platform_z
-                - 0.00000000000020682310711021444 * w_platform_y);
-    let t8 = (v_platform_x + w_platform_y * p.jaco_mount_z)
-        + w_platform_y * p.jaco_j2s6s200_joint_1_origin_z;
-    let t9 = (v_platform_y + (w_platform_z * p.jaco_mount_x - w_platform_x * p.jaco_mount_z))
-        - w_platform_x * p.jaco_j2s6s200_joint_1_origin_z;
-    let v_jaco_j2s6s200_joint_1_x = t5 * t8 + t6 * t9
-        + 0.00000000000020682310711021444 * t4 * c_jaco_j2s6s200_joint_1;
-    let v_jaco_j2s6s200_joint_1_y = t6 * t8 + t7 * t9
-        - 0.00000000000020682310711021444 * t4 * s_jaco_j2s6s200_joint_1;
-    let v_jaco_j2s6s200_joint_1_z = -t4 - 0.0000000000000000000000010127277222968137 * t8
-        - 0.00000000000020682310711021444 * t9;
+        + mul_add(
+            0.00000000000020682310711021444,
+            -w_platform_y,
+            mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+        );
+    let t8 = mul_add(
+        w_platform_y,
+        p.jaco_j2s6s200_joint_1_origin_z,
+        mul_add(w_platform_y, p.jaco_mount_z, v_platform_x),
+    );
+    let t9 = mul_add(
+        w_platform_x,
+        -p.jaco_j2s6s200_joint_1_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.jaco_mount_z, w_platform_z * p.jaco_mount_x),
+    );
+    let v_jaco_j2s6s200_joint_1_x = mul_add(
+        0.00000000000020682310711021444 * t4,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t6, t9, t5 * t8),
+    );
+    let v_jaco_j2s6s200_joint_1_y = mul_add(
+        0.00000000000020682310711021444 * t4,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t7, t9, t6 * t8),
+    );
+    let v_jaco_j2s6s200_joint_1_z = mul_add(
+        0.00000000000020682310711021444,
+        -t9,
+        mul_add(0.0000000000000000000000010127277222968137, -t8, -t4),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t10 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t11 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t12 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t13 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let w_jaco_j2s6s200_joint_2_x = w_jaco_j2s6s200_joint_1_x * t10
-        + w_jaco_j2s6s200_joint_1_y * t12 - w_jaco_j2s6s200_joint_1_z * s_jaco_j2s6s200_joint_2;
-    let w_jaco_j2s6s200_joint_2_y = w_jaco_j2s6s200_joint_1_x * t11
-        + w_jaco_j2s6s200_joint_1_y * t13 - w_jaco_j2s6s200_joint_1_z * c_jaco_j2s6s200_joint_2;
+    let t10 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t11 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t12 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t13 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let w_jaco_j2s6s200_joint_2_x = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -s_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t12, w_jaco_j2s6s200_joint_1_x * t10),
+    );
+    let w_jaco_j2s6s200_joint_2_y = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -c_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t13, w_jaco_j2s6s200_joint_1_x * t11),
+    );
     let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_1_x - w_jaco_j2s6s200_joint_1_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_1_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_1_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_1_x,
+                -w_jaco_j2s6s200_joint_1_y,
+            ),
+        );
     let t14 = v_jaco_j2s6s200_joint_1_x
-        + (w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z
-                - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_2_origin_y);
-    let t15 = v_jaco_j2s6s200_joint_1_y
-        - w_jaco_j2s6s200_joint_1_x * p.jaco_j2s6s200_joint_2_origin_z;
-    let t16 = v_jaco_j2s6s200_joint_1_z
-        + w_jaco_j2s6s200_joint_1_x * p.jaco_j2s6s200_joint_2_origin_y;
-    let v_jaco_j2s6s200_joint_2_x = t10 * t14 + t12 * t15 - s_jaco_j2s6s200_joint_2 * t16;
-    let v_jaco_j2s6s200_joint_2_y = t11 * t14 + t13 * t15 - c_jaco_j2s6s200_joint_2 * t16;
-    let v_jaco_j2s6s200_joint_2_z = 0.00000000000020682310711021444 * t14 - t15
-        + 0.0000000000048965888601467475 * t16;
+        + mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -p.jaco_j2s6s200_joint_2_origin_y,
+            w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z,
+        );
+    let t15 = mul_add(
+        w_jaco_j2s6s200_joint_1_x,
+        -p.jaco_j2s6s200_joint_2_origin_z,
+        v_jaco_j2s6s200_joint_1_y,
+    );
+    let t16 = mul_add(
+        w_jaco_j2s6s200_joint_1_x,
+        p.jaco_j2s6s200_joint_2_origin_y,
+        v_jaco_j2s6s200_joint_1_z,
+    );
+    let v_jaco_j2s6s200_joint_2_x = mul_add(
+        s_jaco_j2s6s200_joint_2,
+        -t16,
+        mul_add(t12, t15, t10 * t14),
+    );
+    let v_jaco_j2s6s200_joint_2_y = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t16,
+        mul_add(t13, t15, t11 * t14),
+    );
+    let v_jaco_j2s6s200_joint_2_z = mul_add(
+        0.0000000000048965888601467475,
+        t16,
+        mul_add(0.00000000000020682310711021444, t14, -t15),
+    );
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let w_jaco_j2s6s200_joint_3_x = w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3
-        - w_jaco_j2s6s200_joint_2_x * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * c_jaco_j2s6s200_joint_3;
-    let w_jaco_j2s6s200_joint_3_y = w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3
-        + w_jaco_j2s6s200_joint_2_y * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * s_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_x = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_x,
+            -c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+        ),
+    );
+    let w_jaco_j2s6s200_joint_3_y = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_y,
+            c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_x - w_jaco_j2s6s200_joint_2_z);
-    let t17 = v_jaco_j2s6s200_joint_2_x
-        - w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_3_origin_y;
-    let t18 = v_jaco_j2s6s200_joint_2_z
-        + w_jaco_j2s6s200_joint_2_x * p.jaco_j2s6s200_joint_3_origin_y;
-    let v_jaco_j2s6s200_joint_3_x = v_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3
-        - c_jaco_j2s6s200_joint_3 * t17
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t18;
-    let v_jaco_j2s6s200_joint_3_y = s_jaco_j2s6s200_joint_3 * t17
-        + v_jaco_j2s6s200_joint_2_y * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t18;
-    let v_jaco_j2s6s200_joint_3_z = -0.00000000000020682310711021444 * t17 - t18;
+        + mul_add(
+            -0.00000000000020682310711021444,
+            w_jaco_j2s6s200_joint_2_x,
+            -w_jaco_j2s6s200_joint_2_z,
+        );
+    let t17 = mul_add(
+        w_jaco_j2s6s200_joint_2_z,
+        -p.jaco_j2s6s200_joint_3_origin_y,
+        v_jaco_j2s6s200_joint_2_x,
+    );
+    let t18 = mul_add(
+        w_jaco_j2s6s200_joint_2_x,
+        p.jaco_j2s6s200_joint_3_origin_y,
+        v_jaco_j2s6s200_joint_2_z,
+    );
+    let v_jaco_j2s6s200_joint_3_x = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t18,
+        mul_add(c_jaco_j2s6s200_joint_3, -t17, v_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3),
+    );
+    let v_jaco_j2s6s200_joint_3_y = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t18,
+        mul_add(v_jaco_j2s6s200_joint_2_y, c_jaco_j2s6s200_joint_3, s_jaco_j2s6s200_joint_3 * t17),
+    );
+    let v_jaco_j2s6s200_joint_3_z = mul_add(-0.00000000000020682310711021444, t17, -t18);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t19 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t20 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t21 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t22 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let w_jaco_j2s6s200_joint_4_x = w_jaco_j2s6s200_joint_3_x * t19
-        + w_jaco_j2s6s200_joint_3_y * t21 - w_jaco_j2s6s200_joint_3_z * s_jaco_j2s6s200_joint_4;
-    let w_jaco_j2s6s200_joint_4_y = w_jaco_j2s6s200_joint_3_x * t20
-        + w_jaco_j2s6s200_joint_3_y * t22 - w_jaco_j2s6s200_joint_3_z * c_jaco_j2s6s200_joint_4;
+    let t19 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t20 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t21 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t22 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let w_jaco_j2s6s200_joint_4_x = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -s_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t21, w_jaco_j2s6s200_joint_3_x * t19),
+    );
+    let w_jaco_j2s6s200_joint_4_y = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -c_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t22, w_jaco_j2s6s200_joint_3_x * t20),
+    );
     let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_3_x - w_jaco_j2s6s200_joint_3_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_3_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_3_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_3_x,
+                -w_jaco_j2s6s200_joint_3_y,
+            ),
+        );
     let t23 = v_jaco_j2s6s200_joint_3_x
-        + (w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z
-                - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_4_origin_y);
-    let t24 = v_jaco_j2s6s200_joint_3_y
-        - w_jaco_j2s6s200_joint_3_x * p.jaco_j2s6s200_joint_4_origin_z;
-    let t25 = v_jaco_j2s6s200_joint_3_z
-        + w_jaco_j2s6s200_joint_3_x * p.jaco_j2s6s200_joint_4_origin_y;
-    let v_jaco_j2s6s200_joint_4_x = t19 * t23 + t21 * t24 - s_jaco_j2s6s200_joint_4 * t25;
-    let v_jaco_j2s6s200_joint_4_y = t20 * t23 + t22 * t24 - c_jaco_j2s6s200_joint_4 * t25;
-    let v_jaco_j2s6s200_joint_4_z = 0.00000000000020682310711021444 * t23 - t24
-        + 0.0000000000048965888601467475 * t25;
+        + mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -p.jaco_j2s6s200_joint_4_origin_y,
+            w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z,
+        );
+    let t24 = mul_add(
+        w_jaco_j2s6s200_joint_3_x,
+        -p.jaco_j2s6s200_joint_4_origin_z,
+        v_jaco_j2s6s200_joint_3_y,
+    );
+    let t25 = mul_add(
+        w_jaco_j2s6s200_joint_3_x,
+        p.jaco_j2s6s200_joint_4_origin_y,
+        v_jaco_j2s6s200_joint_3_z,
+    );
+    let v_jaco_j2s6s200_joint_4_x = mul_add(
+        s_jaco_j2s6s200_joint_4,
+        -t25,
+        mul_add(t21, t24, t19 * t23),
+    );
+    let v_jaco_j2s6s200_joint_4_y = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t25,
+        mul_add(t22, t24, t20 * t23),
+    );
+    let v_jaco_j2s6s200_joint_4_z = mul_add(
+        0.0000000000048965888601467475,
+        t25,
+        mul_add(0.00000000000020682310711021444, t23, -t24),
+    );
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t26 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t27 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t28 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t29 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let w_jaco_j2s6s200_joint_5_x = w_jaco_j2s6s200_joint_4_x * t26
-        + w_jaco_j2s6s200_joint_4_y * t28 + w_jaco_j2s6s200_joint_4_z * s_jaco_j2s6s200_joint_5;
-    let w_jaco_j2s6s200_joint_5_y = w_jaco_j2s6s200_joint_4_x * t27
-        + w_jaco_j2s6s200_joint_4_y * t29 + w_jaco_j2s6s200_joint_4_z * c_jaco_j2s6s200_joint_5;
+    let t26 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t27 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t28 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t29 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let w_jaco_j2s6s200_joint_5_x = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t28, w_jaco_j2s6s200_joint_4_x * t26),
+    );
+    let w_jaco_j2s6s200_joint_5_y = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t29, w_jaco_j2s6s200_joint_4_x * t27),
+    );
     let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_4_x + w_jaco_j2s6s200_joint_4_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_4_z);
-    let t30 = v_jaco_j2s6s200_joint_4_x
-        + w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z;
-    let t31 = v_jaco_j2s6s200_joint_4_y
-        - w_jaco_j2s6s200_joint_4_x * p.jaco_j2s6s200_joint_5_origin_z;
-    let v_jaco_j2s6s200_joint_5_x = t26 * t30 + t28 * t31
-        + v_jaco_j2s6s200_joint_4_z * s_jaco_j2s6s200_joint_5;
-    let v_jaco_j2s6s200_joint_5_y = t27 * t30 + t29 * t31
-        + v_jaco_j2s6s200_joint_4_z * c_jaco_j2s6s200_joint_5;
-    let v_jaco_j2s6s200_joint_5_z = 0.0000000000048965888601467475 * v_jaco_j2s6s200_joint_4_z
-        - 0.00000000000020682310711021444 * t30 + t31;
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_4_z,
+            mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_4_x,
+                w_jaco_j2s6s200_joint_4_y,
+            ),
+        );
+    let t30 = mul_add(
+        w_jaco_j2s6s200_joint_4_y,
+        p.jaco_j2s6s200_joint_5_origin_z,
+        v_jaco_j2s6s200_joint_4_x,
+    );
+    let t31 = mul_add(
+        w_jaco_j2s6s200_joint_4_x,
+        -p.jaco_j2s6s200_joint_5_origin_z,
+        v_jaco_j2s6s200_joint_4_y,
+    );
+    let v_jaco_j2s6s200_joint_5_x = mul_add(
+        v_jaco_j2s6s200_joint_4_z,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(t28, t31, t26 * t30),
+    );
+    let v_jaco_j2s6s200_joint_5_y = mul_add(
+        v_jaco_j2s6s200_joint_4_z,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(t29, t31, t27 * t30),
+    );
+    let v_jaco_j2s6s200_joint_5_z = mul_add(
+        0.00000000000020682310711021444,
+        -t30,
+        mul_add(0.0000000000048965888601467475, v_jaco_j2s6s200_joint_4_z, t31),
+    );
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t32 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t33 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t34 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t35 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_x = w_jaco_j2s6s200_joint_5_x * t32
-        + w_jaco_j2s6s200_joint_5_y * t34 - w_jaco_j2s6s200_joint_5_z * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_y = w_jaco_j2s6s200_joint_5_x * t33
-        + w_jaco_j2s6s200_joint_5_y * t35 - w_jaco_j2s6s200_joint_5_z * c_jaco_j2s6s200_joint_6;
+    let t32 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t33 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t34 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t35 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let w_jaco_j2s6s200_joint_6_x = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -s_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t34, w_jaco_j2s6s200_joint_5_x * t32),
+    );
+    let w_jaco_j2s6s200_joint_6_y = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -c_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t35, w_jaco_j2s6s200_joint_5_x * t33),
+    );
     let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_5_x - w_jaco_j2s6s200_joint_5_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_5_z);
-    let t36 = v_jaco_j2s6s200_joint_5_x
-        - w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_6_origin_y;
-    let t37 = v_jaco_j2s6s200_joint_5_z
-        + w_jaco_j2s6s200_joint_5_x * p.jaco_j2s6s200_joint_6_origin_y;
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_5_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_5_x,
+                -w_jaco_j2s6s200_joint_5_y,
+            ),
+        );
+    let t36 = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -p.jaco_j2s6s200_joint_6_origin_y,
+        v_jaco_j2s6s200_joint_5_x,
+    );
+    let t37 = mul_add(
+        w_jaco_j2s6s200_joint_5_x,
+        p.jaco_j2s6s200_joint_6_origin_y,
+        v_jaco_j2s6s200_joint_5_z,
+    );
     let t38 = v_jaco_j2s6s200_joint_1_x
-        + (w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z
-                - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_1_com_y);
-    let t39 = v_jaco_j2s6s200_joint_1_y - w_jaco_j2s6s200_joint_1_x * p.jaco_j2s6s200_joint_1_com_z;
-    let t40 = v_jaco_j2s6s200_joint_1_z + w_jaco_j2s6s200_joint_1_x * p.jaco_j2s6s200_joint_1_com_y;
+        + mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -p.jaco_j2s6s200_joint_1_com_y,
+            w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z,
+        );
+    let t39 = mul_add(
+        w_jaco_j2s6s200_joint_1_x,
+        -p.jaco_j2s6s200_joint_1_com_z,
+        v_jaco_j2s6s200_joint_1_y,
+    );
+    let t40 = mul_add(
+        w_jaco_j2s6s200_joint_1_x,
+        p.jaco_j2s6s200_joint_1_com_y,
+        v_jaco_j2s6s200_joint_1_z,
+    );
     let t41 = v_jaco_j2s6s200_joint_2_x
-        + (w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z
-                - w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_2_com_y);
-    let t42 = v_jaco_j2s6s200_joint_2_y - w_jaco_j2s6s200_joint_2_x * p.jaco_j2s6s200_joint_2_com_z;
-    let t43 = v_jaco_j2s6s200_joint_2_z + w_jaco_j2s6s200_joint_2_x * p.jaco_j2s6s200_joint_2_com_y;
+        + mul_add(
+            w_jaco_j2s6s200_joint_2_z,
+            -p.jaco_j2s6s200_joint_2_com_y,
+            w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z,
+        );
+    let t42 = mul_add(
+        w_jaco_j2s6s200_joint_2_x,
+        -p.jaco_j2s6s200_joint_2_com_z,
+        v_jaco_j2s6s200_joint_2_y,
+    );
+    let t43 = mul_add(
+        w_jaco_j2s6s200_joint_2_x,
+        p.jaco_j2s6s200_joint_2_com_y,
+        v_jaco_j2s6s200_joint_2_z,
+    );
     let t44 = v_jaco_j2s6s200_joint_3_x
-        + (w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z
-                - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_3_com_y);
-    let t45 = v_jaco_j2s6s200_joint_3_y - w_jaco_j2s6s200_joint_3_x * p.jaco_j2s6s200_joint_3_com_z;
-    let t46 = v_jaco_j2s6s200_joint_3_z + w_jaco_j2s6s200_joint_3_x * p.jaco_j2s6s200_joint_3_com_y;
+        + mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -p.jaco_j2s6s200_joint_3_com_y,
+            w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z,
+        );
+    let t45 = mul_add(
+        w_jaco_j2s6s200_joint_3_x,
+        -p.jaco_j2s6s200_joint_3_com_z,
+        v_jaco_j2s6s200_joint_3_y,
+    );
+    let t46 = mul_add(
+        w_jaco_j2s6s200_joint_3_x,
+        p.jaco_j2s6s200_joint_3_com_y,
+        v_jaco_j2s6s200_joint_3_z,
+    );
     let t47 = v_jaco_j2s6s200_joint_4_x
-        + (w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z
-                - w_jaco_j2s6s200_joint_4_z * p.jaco_j2s6s200_joint_4_com_y);
-    let t48 = v_jaco_j2s6s200_joint_4_y - w_jaco_j2s6s200_joint_4_x * p.jaco_j2s6s200_joint_4_com_z;
-    let t49 = v_jaco_j2s6s200_joint_4_z + w_jaco_j2s6s200_joint_4_x * p.jaco_j2s6s200_joint_4_com_y;
+        + mul_add(
+            w_jaco_j2s6s200_joint_4_z,
+            -p.jaco_j2s6s200_joint_4_com_y,
+            w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z,
+        );
+    let t48 = mul_add(
+        w_jaco_j2s6s200_joint_4_x,
+        -p.jaco_j2s6s200_joint_4_com_z,
+        v_jaco_j2s6s200_joint_4_y,
+    );
+    let t49 = mul_add(
+        w_jaco_j2s6s200_joint_4_x,
+        p.jaco_j2s6s200_joint_4_com_y,
+        v_jaco_j2s6s200_joint_4_z,
+    );
     let t50 = v_jaco_j2s6s200_joint_5_x
-        + (w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z
-                - w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_5_com_y);
-    let t51 = v_jaco_j2s6s200_joint_5_y - w_jaco_j2s6s200_joint_5_x * p.jaco_j2s6s200_joint_5_com_z;
-    let t52 = v_jaco_j2s6s200_joint_5_z + w_jaco_j2s6s200_joint_5_x * p.jaco_j2s6s200_joint_5_com_y;
-    let t53 = (t32 * t36 + v_jaco_j2s6s200_joint_5_y * t34 - s_jaco_j2s6s200_joint_6 * t37)
-        + (w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z
-                - w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_y);
-    let t54 = (t33 * t36 + v_jaco_j2s6s200_joint_5_y * t35 - c_jaco_j2s6s200_joint_6 * t37)
-        + (w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x
-                - w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_z);
-    let t55 = (-v_jaco_j2s6s200_joint_5_y + 0.00000000000020682310711021444 * t36
-            + 0.0000000000048965888601467475 * t37)
-        + (w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y
-                - w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_x);
-    0.5 * ((w_platform_x * w_platform_x * p.platform_inertia_xx
-                + w_platform_y * w_platform_y * p.platform_inertia_yy
-                + w_platform_z * w_platform_z * p.platform_inertia_zz)
-            + (w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x * p.jaco_j2s6s200_joint_1_inertia_xx
-                    + w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_inertia_yy
-                    + w_jaco_j2s6s200_joint_1_z * w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_1_inertia_zz)
-            + (w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x * p.jaco_j2s6s200_joint_2_inertia_xx
-                    + w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_inertia_yy
-                    + w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_2_inertia_zz)
-            + (w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x * p.jaco_j2s6s200_joint_3_inertia_xx
-                    + w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_inertia_yy
-                    + w_jaco_j2s6s200_joint_3_z * w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_3_inertia_zz)
-            + (w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x * p.jaco_j2s6s200_joint_4_inertia_xx
-                    + w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_inertia_yy
-                    + w_jaco_j2s6s200_joint_4_z * w_jaco_j2s6s200_joint_4_z * p.jaco_j2s6s200_joint_4_inertia_zz)
-            + (w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x * p.jaco_j2s6s200_joint_5_inertia_xx
-                    + w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_inertia_yy
-                    + w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_5_inertia_zz)
-            + (w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx
-                    + w_jaco_j2s6s200_joint_6_y * w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yy
-                    + w_jaco_j2s6s200_joint_6_z * w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz
-                    + 2.0 * (w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_xy
-                            + w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz
-                            + w_jaco_j2s6s200_joint_6_y * w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz))
-            + p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
-                    + v_platform_z * v_platform_z)
-            + p.jaco_j2s6s200_joint_1_mass * (t38 * t38 + t39 * t39 + t40 * t40)
-            + p.jaco_j2s6s200_joint_2_mass * (t41 * t41 + t42 * t42 + t43 * t43)
-            + p.jaco_j2s6s200_joint_3_mass * (t44 * t44 + t45 * t45 + t46 * t46)
-            + p.jaco_j2s6s200_joint_4_mass * (t47 * t47 + t48 * t48 + t49 * t49)
-            + p.jaco_j2s6s200_joint_5_mass * (t50 * t50 + t51 * t51 + t52 * t52)
-            + p.jaco_j2s6s200_joint_6_mass * (t53 * t53 + t54 * t54 + t55 * t55))
+        + mul_add(
+            w_jaco_j2s6s200_joint_5_z,
+            -p.jaco_j2s6s200_joint_5_com_y,
+            w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z,
+        );
+    let t51 = mul_add(
+        w_jaco_j2s6s200_joint_5_x,
+        -p.jaco_j2s6s200_joint_5_com_z,
+        v_jaco_j2s6s200_joint_5_y,
+    );
+    let t52 = mul_add(
+        w_jaco_j2s6s200_joint_5_x,
+        p.jaco_j2s6s200_joint_5_com_y,
+        v_jaco_j2s6s200_joint_5_z,
+    );
+    let t53 = mul_add(
+        s_jaco_j2s6s200_joint_6,
+        -t37,
+        mul_add(v_jaco_j2s6s200_joint_5_y, t34, t32 * t36),
+    )
+        + mul_add(
+            w_jaco_j2s6s200_joint_6_z,
+            -p.jaco_j2s6s200_joint_6_com_y,
+            w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z,
+        );
+    let t54 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t37,
+        mul_add(v_jaco_j2s6s200_joint_5_y, t35, t33 * t36),
+    )
+        + mul_add(
+            w_jaco_j2s6s200_joint_6_x,
+            -p.jaco_j2s6s200_joint_6_com_z,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x,
+        );
+    let t55 = mul_add(
+        0.0000000000048965888601467475,
+        t37,
+        mul_add(0.00000000000020682310711021444, t36, -v_jaco_j2s6s200_joint_5_y),
+    )
+        + mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            -p.jaco_j2s6s200_joint_6_com_x,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y,
+        );
+    0.5 * (mul_add(
+            w_platform_z * w_platform_z,
+            p.platform_inertia_zz,
+            mul_add(
+                w_platform_y * w_platform_y,
+                p.platform_inertia_yy,
+                w_platform_x * w_platform_x * p.platform_inertia_xx,
+            ),
+        )
+            + mul_add(
+                w_jaco_j2s6s200_joint_1_z * w_jaco_j2s6s200_joint_1_z,
+                p.jaco_j2s6s200_joint_1_inertia_zz,
+                mul_add(
+                    w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_y,
+                    p.jaco_j2s6s200_joint_1_inertia_yy,
+                    w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x * p.jaco_j2s6s200_joint_1_inertia_xx,
+                ),
+            )
+            + mul_add(
+                w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z,
+                p.jaco_j2s6s200_joint_2_inertia_zz,
+                mul_add(
+                    w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_y,
+                    p.jaco_j2s6s200_joint_2_inertia_yy,
+                    w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x * p.jaco_j2s6s200_joint_2_inertia_xx,
+                ),
+            )
+            + mul_add(
+                w_jaco_j2s6s200_joint_3_z * w_jaco_j2s6s200_joint_3_z,
+                p.jaco_j2s6s200_joint_3_inertia_zz,
+                mul_add(
+                    w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_y,
+                    p.jaco_j2s6s200_joint_3_inertia_yy,
+                    w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x * p.jaco_j2s6s200_joint_3_inertia_xx,
+                ),
+            )
+            + mul_add(
+                p.platform_mass,
+                mul_add(
+                    v_platform_z,
+                    v_platform_z,
+                    mul_add(v_platform_y, v_platform_y, v_platform_x * v_platform_x),
+                ),
+                mul_add(
+                    w_jaco_j2s6s200_joint_4_z * w_jaco_j2s6s200_joint_4_z,
+                    p.jaco_j2s6s200_joint_4_inertia_zz,
+                    mul_add(
+                        w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y,
+                        p.jaco_j2s6s200_joint_4_inertia_yy,
+                        w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x * p.jaco_j2s6s200_joint_4_inertia_xx,
+                    ),
+                )
+                    + mul_add(
+                        w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z,
+                        p.jaco_j2s6s200_joint_5_inertia_zz,
+                        mul_add(
+                            w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_y,
+                            p.jaco_j2s6s200_joint_5_inertia_yy,
+                            w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x * p.jaco_j2s6s200_joint_5_inertia_xx,
+                        ),
+                    )
+                    + mul_add(
+                        2.0,
+                        mul_add(
+                            w_jaco_j2s6s200_joint_6_y * w_jaco_j2s6s200_joint_6_z,
+                            p.jaco_j2s6s200_joint_6_inertia_yz,
+                            mul_add(
+                                w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_z,
+                                p.jaco_j2s6s200_joint_6_inertia_xz,
+                                w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_xy,
+                            ),
+                        ),
+                        mul_add(
+                            w_jaco_j2s6s200_joint_6_z * w_jaco_j2s6s200_joint_6_z,
+                            p.jaco_j2s6s200_joint_6_inertia_zz,
+                            mul_add(
+                                w_jaco_j2s6s200_joint_6_y * w_jaco_j2s6s200_joint_6_y,
+                                p.jaco_j2s6s200_joint_6_inertia_yy,
+                                w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx,
+                            ),
+                        ),
+                    ),
+            )
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_mass,
+                mul_add(t49, t49, mul_add(t48, t48, t47 * t47)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_mass,
+                    mul_add(t46, t46, mul_add(t45, t45, t44 * t44)),
+                    mul_add(
+                        p.jaco_j2s6s200_joint_2_mass,
+                        mul_add(t43, t43, mul_add(t42, t42, t41 * t41)),
+                        p.jaco_j2s6s200_joint_1_mass * mul_add(
+                            t40,
+                            t40,
+                            mul_add(t39, t39, t38 * t38),
+                        ),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_mass,
+                mul_add(t55, t55, mul_add(t54, t54, t53 * t53)),
+                p.jaco_j2s6s200_joint_5_mass * mul_add(t52, t52, mul_add(t51, t51, t50 * t50)),
+            ))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -1897,110 +3880,308 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let t4 = p.gravity_z * t3;
     let t5 = p.gravity_z * t2;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t6 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t7 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
-    let t8 = t7 * t1 - t4 * t6 + 0.00000000000020682310711021444 * t5 * c_jaco_j2s6s200_joint_1;
-    let t9 = (-t6) * t1 - t4 * t7 - 0.00000000000020682310711021444 * t5 * s_jaco_j2s6s200_joint_1;
-    let t10 = -0.00000000000020682310711021444 * t1
-        + 0.0000000000000000000000010127277222968137 * t4 - t5;
-    let t11 = (t0 + (t5 * p.jaco_mount_z - t4 * p.jaco_mount_x))
-        + t5 * p.jaco_j2s6s200_joint_1_origin_z;
+    let t6 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t7 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
+    let t8 = mul_add(
+        0.00000000000020682310711021444 * t5,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t4, -t6, t7 * t1),
+    );
+    let t9 = mul_add(
+        0.00000000000020682310711021444 * t5,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t4, -t7, (-t6) * t1),
+    );
+    let t10 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t4,
+        mul_add(-0.00000000000020682310711021444, t1, -t5),
+    );
+    let t11 = mul_add(
+        t5,
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t0 + mul_add(t4, -p.jaco_mount_x, t5 * p.jaco_mount_z),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t12 = t8 * (-c_jaco_j2s6s200_joint_2
-            + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2)
-        + t9 * (-0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-                - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2)
-        - t10 * s_jaco_j2s6s200_joint_2;
-    let t13 = t8 * (0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-            + s_jaco_j2s6s200_joint_2)
-        + t9 * (-0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-                + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2)
-        - t10 * c_jaco_j2s6s200_joint_2;
-    let t14 = 0.00000000000020682310711021444 * t8 - t9 + 0.0000000000048965888601467475 * t10;
+    let t12 = mul_add(
+        t10,
+        -s_jaco_j2s6s200_joint_2,
+        mul_add(
+            t9,
+            mul_add(
+                0.0000000000048965888601467475,
+                -s_jaco_j2s6s200_joint_2,
+                -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+            ),
+            t8 * mul_add(
+                0.0000000000000000000000010127277222968137,
+                s_jaco_j2s6s200_joint_2,
+                -c_jaco_j2s6s200_joint_2,
+            ),
+        ),
+    );
+    let t13 = mul_add(
+        t10,
+        -c_jaco_j2s6s200_joint_2,
+        mul_add(
+            t9,
+            mul_add(
+                0.00000000000020682310711021444,
+                s_jaco_j2s6s200_joint_2,
+                -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+            ),
+            t8 * mul_add(
+                0.0000000000000000000000010127277222968137,
+                c_jaco_j2s6s200_joint_2,
+                s_jaco_j2s6s200_joint_2,
+            ),
+        ),
+    );
+    let t14 = mul_add(
+        0.0000000000048965888601467475,
+        t10,
+        mul_add(0.00000000000020682310711021444, t8, -t9),
+    );
     let t15 = t11
-        + (t9 * p.jaco_j2s6s200_joint_2_origin_y + t10 * p.jaco_j2s6s200_joint_2_origin_z);
+        + mul_add(t10, p.jaco_j2s6s200_joint_2_origin_z, t9 * p.jaco_j2s6s200_joint_2_origin_y);
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t16 = t13 * s_jaco_j2s6s200_joint_3 - t12 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t14 * c_jaco_j2s6s200_joint_3;
-    let t17 = t12 * s_jaco_j2s6s200_joint_3 + t13 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t14 * s_jaco_j2s6s200_joint_3;
-    let t18 = -0.00000000000020682310711021444 * t12 - t14;
-    let t19 = t15 + t13 * p.jaco_j2s6s200_joint_3_origin_y;
+    let t16 = mul_add(
+        0.00000000000020682310711021444 * t14,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t12, -c_jaco_j2s6s200_joint_3, t13 * s_jaco_j2s6s200_joint_3),
+    );
+    let t17 = mul_add(
+        0.00000000000020682310711021444 * t14,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t13, c_jaco_j2s6s200_joint_3, t12 * s_jaco_j2s6s200_joint_3),
+    );
+    let t18 = mul_add(-0.00000000000020682310711021444, t12, -t14);
+    let t19 = mul_add(t13, p.jaco_j2s6s200_joint_3_origin_y, t15);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t20 = t16 * (-c_jaco_j2s6s200_joint_4
-            + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4)
-        + t17 * (-0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-                - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4)
-        - t18 * s_jaco_j2s6s200_joint_4;
-    let t21 = t16 * (0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-            + s_jaco_j2s6s200_joint_4)
-        + t17 * (-0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-                + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4)
-        - t18 * c_jaco_j2s6s200_joint_4;
-    let t22 = 0.00000000000020682310711021444 * t16 - t17 + 0.0000000000048965888601467475 * t18;
+    let t20 = mul_add(
+        t18,
+        -s_jaco_j2s6s200_joint_4,
+        mul_add(
+            t17,
+            mul_add(
+                0.0000000000048965888601467475,
+                -s_jaco_j2s6s200_joint_4,
+                -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+            ),
+            t16 * mul_add(
+                0.0000000000000000000000010127277222968137,
+                s_jaco_j2s6s200_joint_4,
+                -c_jaco_j2s6s200_joint_4,
+            ),
+        ),
+    );
+    let t21 = mul_add(
+        t18,
+        -c_jaco_j2s6s200_joint_4,
+        mul_add(
+            t17,
+            mul_add(
+                0.00000000000020682310711021444,
+                s_jaco_j2s6s200_joint_4,
+                -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+            ),
+            t16 * mul_add(
+                0.0000000000000000000000010127277222968137,
+                c_jaco_j2s6s200_joint_4,
+                s_jaco_j2s6s200_joint_4,
+            ),
+        ),
+    );
+    let t22 = mul_add(
+        0.0000000000048965888601467475,
+        t18,
+        mul_add(0.00000000000020682310711021444, t16, -t17),
+    );
     let t23 = t19
-        + (t17 * p.jaco_j2s6s200_joint_4_origin_y + t18 * p.jaco_j2s6s200_joint_4_origin_z);
+        + mul_add(t18, p.jaco_j2s6s200_joint_4_origin_z, t17 * p.jaco_j2s6s200_joint_4_origin_y);
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t24 = t20 * (-c_jaco_j2s6s200_joint_5
-            + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5)
-        + t21 * (-0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-                - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5)
-        + t22 * s_jaco_j2s6s200_joint_5;
-    let t25 = t20 * (0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-            + s_jaco_j2s6s200_joint_5)
-        + t21 * (-0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-                + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5)
-        + t22 * c_jaco_j2s6s200_joint_5;
-    let t26 = -0.00000000000020682310711021444 * t20 + t21 + 0.0000000000048965888601467475 * t22;
-    let t27 = t23 + t22 * p.jaco_j2s6s200_joint_5_origin_z;
+    let t24 = mul_add(
+        t22,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(
+            t21,
+            mul_add(
+                0.0000000000048965888601467475,
+                -s_jaco_j2s6s200_joint_5,
+                -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+            ),
+            t20 * mul_add(
+                0.0000000000000000000000010127277222968137,
+                s_jaco_j2s6s200_joint_5,
+                -c_jaco_j2s6s200_joint_5,
+            ),
+        ),
+    );
+    let t25 = mul_add(
+        t22,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(
+            t21,
+            mul_add(
+                0.00000000000020682310711021444,
+                s_jaco_j2s6s200_joint_5,
+                -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+            ),
+            t20 * mul_add(
+                0.0000000000000000000000010127277222968137,
+                c_jaco_j2s6s200_joint_5,
+                s_jaco_j2s6s200_joint_5,
+            ),
+        ),
+    );
+    let t26 = mul_add(
+        0.0000000000048965888601467475,
+        t22,
+        mul_add(-0.00000000000020682310711021444, t20, t21),
+    );
+    let t27 = mul_add(t22, p.jaco_j2s6s200_joint_5_origin_z, t23);
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
     let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + p.front_left_point_z * t2
-                    - p.front_left_point_x * t3))
+            + mul_add(
+                p.front_left_point_x,
+                -t3,
+                mul_add(p.front_left_point_z, t2, s_roll * p.front_left_point_y),
+            ))
         + p.front_left_free_length + h_front_left;
     let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + p.front_right_point_z * t2
-                    - p.front_right_point_x * t3))
+            + mul_add(
+                p.front_right_point_x,
+                -t3,
+                mul_add(p.front_right_point_z, t2, s_roll * p.front_right_point_y),
+            ))
         + p.front_right_free_length + h_front_right;
     let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t2 - p.rear_left_point_x * t3))
+            + mul_add(
+                p.rear_left_point_x,
+                -t3,
+                mul_add(p.rear_left_point_z, t2, s_roll * p.rear_left_point_y),
+            ))
         + p.rear_left_free_length + h_rear_left;
     let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t2
-                    - p.rear_right_point_x * t3))
+            + mul_add(
+                p.rear_right_point_x,
+                -t3,
+                mul_add(p.rear_right_point_z, t2, s_roll * p.rear_right_point_y),
+            ))
         + p.rear_right_free_length + h_rear_right;
-    (0.5 * (p.front_left_stiffness * deflection_front_left * deflection_front_left
-                + p.front_right_stiffness * deflection_front_right * deflection_front_right
-                + p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
-                + p.rear_right_stiffness * deflection_rear_right * deflection_rear_right))
-        + (-p.platform_mass * t0
-                - p.jaco_j2s6s200_joint_1_mass * (t11
-                        + (t9 * p.jaco_j2s6s200_joint_1_com_y + t10 * p.jaco_j2s6s200_joint_1_com_z))
-                - p.jaco_j2s6s200_joint_2_mass * (t15
-                        + (t13 * p.jaco_j2s6s200_joint_2_com_y
-                                + t14 * p.jaco_j2s6s200_joint_2_com_z))
-                - p.jaco_j2s6s200_joint_3_mass * (t19
-                        + (t17 * p.jaco_j2s6s200_joint_3_com_y
-                                + t18 * p.jaco_j2s6s200_joint_3_com_z))
-                - p.jaco_j2s6s200_joint_4_mass * (t23
-                        + (t21 * p.jaco_j2s6s200_joint_4_com_y
-                                + t22 * p.jaco_j2s6s200_joint_4_com_z))
-                - p.jaco_j2s6s200_joint_5_mass * (t27
-                        + (t25 * p.jaco_j2s6s200_joint_5_com_y
-                                + t26 * p.jaco_j2s6s200_joint_5_com_z))
-                - p.jaco_j2s6s200_joint_6_mass * ((t27 + t25 * p.jaco_j2s6s200_joint_6_origin_y)
-                        + ((t24 * (-c_jaco_j2s6s200_joint_6
-                                        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6)
-                                    + t25 * (-0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-                                            - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6)
-                                    - t26 * s_jaco_j2s6s200_joint_6) * p.jaco_j2s6s200_joint_6_com_x
-                                + (t24 * (0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-                                            + s_jaco_j2s6s200_joint_6)
-                                        + t25 * (-0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-                                                + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6)
-                                        - t26 * c_jaco_j2s6s200_joint_6) * p.jaco_j2s6s200_joint_6_com_y
-                                + (0.00000000000020682310711021444 * t24 - t25
-                                        + 0.0000000000048965888601467475 * t26) * p.jaco_j2s6s200_joint_6_com_z)))
+    (0.5 * mul_add(
+            p.rear_right_stiffness * deflection_rear_right,
+            deflection_rear_right,
+            mul_add(
+                p.rear_left_stiffness * deflection_rear_left,
+                deflection_rear_left,
+                mul_add(
+                    p.front_right_stiffness * deflection_front_right,
+                    deflection_front_right,
+                    p.front_left_stiffness * deflection_front_left * deflection_front_left,
+                ),
+            ),
+        ))
+        + (mul_add(
+                p.jaco_j2s6s200_joint_3_mass,
+                -(t19
+                        + mul_add(
+                            t18,
+                            p.jaco_j2s6s200_joint_3_com_z,
+                            t17 * p.jaco_j2s6s200_joint_3_com_y,
+                        )),
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_mass,
+                    -(t15
+                            + mul_add(
+                                t14,
+                                p.jaco_j2s6s200_joint_2_com_z,
+                                t13 * p.jaco_j2s6s200_joint_2_com_y,
+                            )),
+                    mul_add(
+                        p.jaco_j2s6s200_joint_1_mass,
+                        -(t11
+                                + mul_add(
+                                    t10,
+                                    p.jaco_j2s6s200_joint_1_com_z,
+                                    t9 * p.jaco_j2s6s200_joint_1_com_y,
+                                )),
+                        -p.platform_mass * t0,
+                    ),
+                ),
+            )
+                - mul_add(
+                    p.jaco_j2s6s200_joint_6_mass,
+                    mul_add(t25, p.jaco_j2s6s200_joint_6_origin_y, t27)
+                        + mul_add(
+                            mul_add(
+                                0.0000000000048965888601467475,
+                                t26,
+                                mul_add(0.00000000000020682310711021444, t24, -t25),
+                            ),
+                            p.jaco_j2s6s200_joint_6_com_z,
+                            mul_add(
+                                mul_add(
+                                    t26,
+                                    -c_jaco_j2s6s200_joint_6,
+                                    mul_add(
+                                        t25,
+                                        mul_add(
+                                            0.00000000000020682310711021444,
+                                            s_jaco_j2s6s200_joint_6,
+                                            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+                                        ),
+                                        t24 * mul_add(
+                                            0.0000000000000000000000010127277222968137,
+                                            c_jaco_j2s6s200_joint_6,
+                                            s_jaco_j2s6s200_joint_6,
+                                        ),
+                                    ),
+                                ),
+                                p.jaco_j2s6s200_joint_6_com_y,
+                                mul_add(
+                                    t26,
+                                    -s_jaco_j2s6s200_joint_6,
+                                    mul_add(
+                                        t25,
+                                        mul_add(
+                                            0.0000000000048965888601467475,
+                                            -s_jaco_j2s6s200_joint_6,
+                                            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+                                        ),
+                                        t24 * mul_add(
+                                            0.0000000000000000000000010127277222968137,
+                                            s_jaco_j2s6s200_joint_6,
+                                            -c_jaco_j2s6s200_joint_6,
+                                        ),
+                                    ),
+                                ) * p.jaco_j2s6s200_joint_6_com_x,
+                            ),
+                        ),
+                    mul_add(
+                        p.jaco_j2s6s200_joint_5_mass,
+                        t27
+                            + mul_add(
+                                t26,
+                                p.jaco_j2s6s200_joint_5_com_z,
+                                t25 * p.jaco_j2s6s200_joint_5_com_y,
+                            ),
+                        p.jaco_j2s6s200_joint_4_mass * (t23
+                                + mul_add(
+                                    t22,
+                                    p.jaco_j2s6s200_joint_4_com_z,
+                                    t21 * p.jaco_j2s6s200_joint_4_com_y,
+                                )),
+                    ),
+                ))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -2022,34 +4203,81 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let (s_pitch, c_pitch) = sincos(pitch);
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-                + (p.front_left_point_y * t0
-                        + (-c_pitch * p.front_left_point_z * t1
-                                - s_pitch * p.front_left_point_z * t2)
-                        - (c_pitch * p.front_left_point_x * t2
-                                - s_pitch * p.front_left_point_x * t1)));
+                + (mul_add(
+                        p.front_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_left_point_z,
+                            -t2,
+                            -c_pitch * p.front_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_left_point_x,
+                            -t1,
+                            c_pitch * p.front_left_point_x * t2,
+                        )));
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-                + (p.front_right_point_y * t0
-                        + (-c_pitch * p.front_right_point_z * t1
-                                - s_pitch * p.front_right_point_z * t2)
-                        - (c_pitch * p.front_right_point_x * t2
-                                - s_pitch * p.front_right_point_x * t1)));
+                + (mul_add(
+                        p.front_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_right_point_z,
+                            -t2,
+                            -c_pitch * p.front_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_right_point_x,
+                            -t1,
+                            c_pitch * p.front_right_point_x * t2,
+                        )));
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-                + (p.rear_left_point_y * t0
-                        + (-c_pitch * p.rear_left_point_z * t1 - s_pitch * p.rear_left_point_z * t2)
-                        - (c_pitch * p.rear_left_point_x * t2 - s_pitch * p.rear_left_point_x * t1)));
+                + (mul_add(
+                        p.rear_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_left_point_z,
+                            -t2,
+                            -c_pitch * p.rear_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            -t1,
+                            c_pitch * p.rear_left_point_x * t2,
+                        )));
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-                + (p.rear_right_point_y * t0
-                        + (-c_pitch * p.rear_right_point_z * t1
-                                - s_pitch * p.rear_right_point_z * t2)
-                        - (c_pitch * p.rear_right_point_x * t2
-                                - s_pitch * p.rear_right_point_x * t1)));
-    0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-            + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
-            + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
-            + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right)
+                + (mul_add(
+                        p.rear_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_right_point_z,
+                            -t2,
+                            -c_pitch * p.rear_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_right_point_x,
+                            -t1,
+                            c_pitch * p.rear_right_point_x * t2,
+                        )));
+    0.5 * mul_add(
+        p.rear_right_damping * deflection_rate_rear_right,
+        deflection_rate_rear_right,
+        mul_add(
+            p.rear_left_damping * deflection_rate_rear_left,
+            deflection_rate_rear_left,
+            mul_add(
+                p.front_right_damping * deflection_rate_front_right,
+                deflection_rate_front_right,
+                p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left,
+            ),
+        ),
+    )
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -2114,10 +4342,10 @@ pub fn dynamics_terms(
     let t4 = s_roll * c_pitch;
     let t5 = c_roll * s_pitch;
     let t6 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
     let t7 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t8 = w_platform_z * w_platform_y;
     let t9 = w_platform_x * w_platform_y;
     let t10 = w_platform_y * w_platform_y;
@@ -2132,579 +4360,1234 @@ pub fn dynamics_terms(
     let t19 = s_pitch * p.rear_right_point_x;
     let t20 = c_pitch * p.rear_right_point_z;
     let t21 = p.jaco_mount_z * p.jaco_mount_z;
-    let t22 = w_platform_z * p.jaco_mount_x - w_platform_x * p.jaco_mount_z;
+    let t22 = mul_add(w_platform_x, -p.jaco_mount_z, w_platform_z * p.jaco_mount_x);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t23 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t24 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t23 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t24 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t25 = -t23;
-    let w_jaco_j2s6s200_joint_1_x = w_platform_x * t23 + w_platform_y * t24
-        + 0.00000000000020682310711021444 * w_platform_z * c_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_x = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t24, w_platform_x * t23),
+    );
     let t26 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x;
-    let w_jaco_j2s6s200_joint_1_y = w_platform_x * t24 + w_platform_y * t25
-        - 0.00000000000020682310711021444 * w_platform_z * s_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_y = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t25, w_platform_x * t24),
+    );
     let t27 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_y;
     let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
-        + (-0.0000000000000000000000010127277222968137 * w_platform_x - w_platform_z
-                - 0.00000000000020682310711021444 * w_platform_y);
+        + mul_add(
+            0.00000000000020682310711021444,
+            -w_platform_y,
+            mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+        );
     let t28 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_z;
     let t29 = w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_z;
-    let t30 = t24 * t2 - t11 * t23
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t31 = t25 * t2 - t11 * t24
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t32 = -0.00000000000020682310711021444 * t2
-        + 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t30 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t11, -t23, t24 * t2),
+    );
+    let t31 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t11, -t24, t25 * t2),
+    );
+    let t32 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t33 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_y;
     let t34 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_z;
     let t35 = p.jaco_j2s6s200_joint_2_origin_z * p.jaco_j2s6s200_joint_2_origin_z;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t36 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t37 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t38 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t39 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let w_jaco_j2s6s200_joint_2_x = w_jaco_j2s6s200_joint_1_x * t36
-        + w_jaco_j2s6s200_joint_1_y * t38 - w_jaco_j2s6s200_joint_1_z * s_jaco_j2s6s200_joint_2;
+    let t36 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t37 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t38 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t39 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let w_jaco_j2s6s200_joint_2_x = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -s_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t38, w_jaco_j2s6s200_joint_1_x * t36),
+    );
     let t40 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x;
-    let w_jaco_j2s6s200_joint_2_y = w_jaco_j2s6s200_joint_1_x * t37
-        + w_jaco_j2s6s200_joint_1_y * t39 - w_jaco_j2s6s200_joint_1_z * c_jaco_j2s6s200_joint_2;
+    let w_jaco_j2s6s200_joint_2_y = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -c_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t39, w_jaco_j2s6s200_joint_1_x * t37),
+    );
     let t41 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_y;
     let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_1_x - w_jaco_j2s6s200_joint_1_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_1_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_1_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_1_x,
+                -w_jaco_j2s6s200_joint_1_y,
+            ),
+        );
     let t42 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_z;
     let t43 = w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_z;
-    let t44 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_2_origin_y;
-    let t45 = t30 * t36 + t31 * t38 - t32 * s_jaco_j2s6s200_joint_2;
-    let t46 = t30 * t37 + t31 * t39 - t32 * c_jaco_j2s6s200_joint_2;
-    let t47 = 0.00000000000020682310711021444 * t30 - t31 + 0.0000000000048965888601467475 * t32;
+    let t44 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z,
+    );
+    let t45 = mul_add(t32, -s_jaco_j2s6s200_joint_2, mul_add(t31, t38, t30 * t36));
+    let t46 = mul_add(t32, -c_jaco_j2s6s200_joint_2, mul_add(t31, t39, t30 * t37));
+    let t47 = mul_add(
+        0.0000000000048965888601467475,
+        t32,
+        mul_add(0.00000000000020682310711021444, t30, -t31),
+    );
     let t48 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_y;
     let t49 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_z;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let w_jaco_j2s6s200_joint_3_x = w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3
-        - w_jaco_j2s6s200_joint_2_x * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * c_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_x = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_x,
+            -c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t50 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x;
-    let w_jaco_j2s6s200_joint_3_y = w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3
-        + w_jaco_j2s6s200_joint_2_y * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * s_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_y = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_y,
+            c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t51 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_y;
     let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_x - w_jaco_j2s6s200_joint_2_z);
+        + mul_add(
+            -0.00000000000020682310711021444,
+            w_jaco_j2s6s200_joint_2_x,
+            -w_jaco_j2s6s200_joint_2_z,
+        );
     let t52 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_z;
     let t53 = w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_z;
-    let t54 = t46 * s_jaco_j2s6s200_joint_3 - t45 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t47 * c_jaco_j2s6s200_joint_3;
-    let t55 = t45 * s_jaco_j2s6s200_joint_3 + t46 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t47 * s_jaco_j2s6s200_joint_3;
-    let t56 = -0.00000000000020682310711021444 * t45 - t47;
+    let t54 = mul_add(
+        0.00000000000020682310711021444 * t47,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t45, -c_jaco_j2s6s200_joint_3, t46 * s_jaco_j2s6s200_joint_3),
+    );
+    let t55 = mul_add(
+        0.00000000000020682310711021444 * t47,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t46, c_jaco_j2s6s200_joint_3, t45 * s_jaco_j2s6s200_joint_3),
+    );
+    let t56 = mul_add(-0.00000000000020682310711021444, t45, -t47);
     let t57 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_y;
     let t58 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_z;
     let t59 = p.jaco_j2s6s200_joint_4_origin_z * p.jaco_j2s6s200_joint_4_origin_z;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t60 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t61 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t62 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t63 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let w_jaco_j2s6s200_joint_4_x = w_jaco_j2s6s200_joint_3_x * t60
-        + w_jaco_j2s6s200_joint_3_y * t62 - w_jaco_j2s6s200_joint_3_z * s_jaco_j2s6s200_joint_4;
+    let t60 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t61 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t62 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t63 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let w_jaco_j2s6s200_joint_4_x = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -s_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t62, w_jaco_j2s6s200_joint_3_x * t60),
+    );
     let t64 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x;
-    let w_jaco_j2s6s200_joint_4_y = w_jaco_j2s6s200_joint_3_x * t61
-        + w_jaco_j2s6s200_joint_3_y * t63 - w_jaco_j2s6s200_joint_3_z * c_jaco_j2s6s200_joint_4;
+    let w_jaco_j2s6s200_joint_4_y = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -c_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t63, w_jaco_j2s6s200_joint_3_x * t61),
+    );
     let t65 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_y;
     let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_3_x - w_jaco_j2s6s200_joint_3_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_3_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_3_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_3_x,
+                -w_jaco_j2s6s200_joint_3_y,
+            ),
+        );
     let t66 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_z;
     let t67 = w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_z;
-    let t68 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_4_origin_y;
-    let t69 = t54 * t60 + t55 * t62 - t56 * s_jaco_j2s6s200_joint_4;
-    let t70 = t54 * t61 + t55 * t63 - t56 * c_jaco_j2s6s200_joint_4;
-    let t71 = 0.00000000000020682310711021444 * t54 - t55 + 0.0000000000048965888601467475 * t56;
+    let t68 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z,
+    );
+    let t69 = mul_add(t56, -s_jaco_j2s6s200_joint_4, mul_add(t55, t62, t54 * t60));
+    let t70 = mul_add(t56, -c_jaco_j2s6s200_joint_4, mul_add(t55, t63, t54 * t61));
+    let t71 = mul_add(
+        0.0000000000048965888601467475,
+        t56,
+        mul_add(0.00000000000020682310711021444, t54, -t55),
+    );
     let t72 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_y;
     let t73 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t74 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t75 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t76 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t77 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let w_jaco_j2s6s200_joint_5_x = w_jaco_j2s6s200_joint_4_x * t74
-        + w_jaco_j2s6s200_joint_4_y * t76 + w_jaco_j2s6s200_joint_4_z * s_jaco_j2s6s200_joint_5;
+    let t74 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t75 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t76 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t77 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let w_jaco_j2s6s200_joint_5_x = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t76, w_jaco_j2s6s200_joint_4_x * t74),
+    );
     let t78 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x;
-    let w_jaco_j2s6s200_joint_5_y = w_jaco_j2s6s200_joint_4_x * t75
-        + w_jaco_j2s6s200_joint_4_y * t77 + w_jaco_j2s6s200_joint_4_z * c_jaco_j2s6s200_joint_5;
+    let w_jaco_j2s6s200_joint_5_y = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t77, w_jaco_j2s6s200_joint_4_x * t75),
+    );
     let t79 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_y;
     let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_4_x + w_jaco_j2s6s200_joint_4_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_4_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_4_z,
+            mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_4_x,
+                w_jaco_j2s6s200_joint_4_y,
+            ),
+        );
     let t80 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_z;
     let t81 = w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_z;
-    let t82 = t69 * t74 + t70 * t76 + t71 * s_jaco_j2s6s200_joint_5;
-    let t83 = t69 * t75 + t70 * t77 + t71 * c_jaco_j2s6s200_joint_5;
-    let t84 = -0.00000000000020682310711021444 * t69 + t70 + 0.0000000000048965888601467475 * t71;
+    let t82 = mul_add(t71, s_jaco_j2s6s200_joint_5, mul_add(t70, t76, t69 * t74));
+    let t83 = mul_add(t71, c_jaco_j2s6s200_joint_5, mul_add(t70, t77, t69 * t75));
+    let t84 = mul_add(
+        0.0000000000048965888601467475,
+        t71,
+        mul_add(-0.00000000000020682310711021444, t69, t70),
+    );
     let t85 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_y;
     let t86 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_z;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t87 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t88 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t89 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t90 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_x = w_jaco_j2s6s200_joint_5_x * t87
-        + w_jaco_j2s6s200_joint_5_y * t89 - w_jaco_j2s6s200_joint_5_z * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_y = w_jaco_j2s6s200_joint_5_x * t88
-        + w_jaco_j2s6s200_joint_5_y * t90 - w_jaco_j2s6s200_joint_5_z * c_jaco_j2s6s200_joint_6;
+    let t87 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t88 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t89 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t90 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let w_jaco_j2s6s200_joint_6_x = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -s_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t89, w_jaco_j2s6s200_joint_5_x * t87),
+    );
+    let w_jaco_j2s6s200_joint_6_y = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -c_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t90, w_jaco_j2s6s200_joint_5_x * t88),
+    );
     let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_5_x - w_jaco_j2s6s200_joint_5_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_5_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_5_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_5_x,
+                -w_jaco_j2s6s200_joint_5_y,
+            ),
+        );
     let t91 = p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass;
     let t92 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t93 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
-    g[11] = -((t82 * t88 + t83 * t90 - t84 * c_jaco_j2s6s200_joint_6) * t92
-            - (t82 * t87 + t83 * t89 - t84 * s_jaco_j2s6s200_joint_6) * t93);
+    g[11] = -mul_add(
+        mul_add(t84, -s_jaco_j2s6s200_joint_6, mul_add(t83, t89, t82 * t87)),
+        -t93,
+        mul_add(t84, -c_jaco_j2s6s200_joint_6, mul_add(t83, t90, t82 * t88)) * t92,
+    );
     let t94 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
-    let t95 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_1_com_y;
-    let t96 = w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z
-        - w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_2_com_y;
-    let t97 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_3_com_y;
-    let t98 = w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z
-        - w_jaco_j2s6s200_joint_4_z * p.jaco_j2s6s200_joint_4_com_y;
-    let t99 = w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z
-        - w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_5_com_y;
-    let t100 = w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z
-        - w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_y;
-    let t101 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x
-        - w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_z;
-    let t102 = w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y
-        - w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_x;
+    let t95 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_1_com_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z,
+    );
+    let t96 = mul_add(
+        w_jaco_j2s6s200_joint_2_z,
+        -p.jaco_j2s6s200_joint_2_com_y,
+        w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z,
+    );
+    let t97 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_3_com_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z,
+    );
+    let t98 = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        -p.jaco_j2s6s200_joint_4_com_y,
+        w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z,
+    );
+    let t99 = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -p.jaco_j2s6s200_joint_5_com_y,
+        w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z,
+    );
+    let t100 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        -p.jaco_j2s6s200_joint_6_com_y,
+        w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z,
+    );
+    let t101 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        -p.jaco_j2s6s200_joint_6_com_z,
+        w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x,
+    );
+    let t102 = mul_add(
+        w_jaco_j2s6s200_joint_6_y,
+        -p.jaco_j2s6s200_joint_6_com_x,
+        w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y,
+    );
     let t103 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                        - p.front_left_point_x * t5))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t5,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t104 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t14 - pitch_dot * p.front_left_point_z * t5)
-                            - (pitch_dot * p.front_left_point_x * t3 - t1 * t13))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t14),
+                        )
+                            - mul_add(t1, -t13, pitch_dot * p.front_left_point_x * t3))));
     let t105 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                        - p.front_right_point_x * t5))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t5,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t106 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t16 - pitch_dot * p.front_right_point_z * t5)
-                            - (pitch_dot * p.front_right_point_x * t3 - t1 * t15))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t16),
+                        )
+                            - mul_add(t1, -t15, pitch_dot * p.front_right_point_x * t3))));
     let t107 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                        - p.rear_left_point_x * t5))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t5,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t108 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t18 - pitch_dot * p.rear_left_point_z * t5)
-                            - (pitch_dot * p.rear_left_point_x * t3 - t1 * t17))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t18),
+                        )
+                            - mul_add(t1, -t17, pitch_dot * p.rear_left_point_x * t3))));
     let t109 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                        - p.rear_right_point_x * t5))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t5,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t110 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t20 - pitch_dot * p.rear_right_point_z * t5)
-                            - (pitch_dot * p.rear_right_point_x * t3 - t1 * t19))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
+                        )
+                            - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
     let t111 = t94;
-    let t112 = -c_jaco_j2s6s200_joint_6 * t92 + s_jaco_j2s6s200_joint_6 * t93;
-    let t113 = t90 * t92 - t89 * t93;
-    let t114 = t88 * t92 - t87 * t93;
-    let t115 = 0.0000000000048965888601467475 * t112 + c_jaco_j2s6s200_joint_5 * t113
-        + s_jaco_j2s6s200_joint_5 * t114;
-    let t116 = t112 + t77 * t113 + t76 * t114;
-    let t117 = -0.00000000000020682310711021444 * t112 + t75 * t113 + t74 * t114;
-    let t118 = 0.0000000000048965888601467475 * t115 - c_jaco_j2s6s200_joint_4 * t116
-        - s_jaco_j2s6s200_joint_4 * t117;
-    let t119 = -t115 + t63 * t116 + t62 * t117;
+    let t112 = mul_add(s_jaco_j2s6s200_joint_6, t93, -c_jaco_j2s6s200_joint_6 * t92);
+    let t113 = mul_add(t89, -t93, t90 * t92);
+    let t114 = mul_add(t87, -t93, t88 * t92);
+    let t115 = mul_add(
+        s_jaco_j2s6s200_joint_5,
+        t114,
+        mul_add(c_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t112),
+    );
+    let t116 = mul_add(t76, t114, mul_add(t77, t113, t112));
+    let t117 = mul_add(t74, t114, mul_add(t75, t113, -0.00000000000020682310711021444 * t112));
+    let t118 = mul_add(
+        s_jaco_j2s6s200_joint_4,
+        -t117,
+        mul_add(c_jaco_j2s6s200_joint_4, -t116, 0.0000000000048965888601467475 * t115),
+    );
+    let t119 = mul_add(t62, t117, mul_add(t63, t116, -t115));
     let t120 = s_jaco_j2s6s200_joint_3 * t119;
-    let t121 = 0.00000000000020682310711021444 * t115 + t61 * t116 + t60 * t117;
+    let t121 = mul_add(t60, t117, mul_add(t61, t116, 0.00000000000020682310711021444 * t115));
     let t122 = c_jaco_j2s6s200_joint_3 * t121;
-    let t123 = -t118 - 0.00000000000020682310711021444 * (t120 - t122);
-    let t124 = c_jaco_j2s6s200_joint_3 * t119 + s_jaco_j2s6s200_joint_3 * t121;
-    let t125 = -0.00000000000020682310711021444 * t118 + t120 - t122;
-    let t126 = 0.0000000000048965888601467475 * t123 - c_jaco_j2s6s200_joint_2 * t124
-        - s_jaco_j2s6s200_joint_2 * t125;
-    let t127 = -t123 + t39 * t124 + t38 * t125;
-    let t128 = 0.00000000000020682310711021444 * t123 + t37 * t124 + t36 * t125;
-    let t129 = -t126
-        - 0.00000000000020682310711021444 * (s_jaco_j2s6s200_joint_1 * t127
-                - c_jaco_j2s6s200_joint_1 * t128);
-    let t130 = -0.0000000000000000000000010127277222968137 * t126 + t24 * t127 + t23 * t128;
-    let t131 = s_pitch * t129 + c_pitch * t130;
-    let t132 = -0.00000000000020682310711021444 * t126 + t25 * t127 + t24 * t128;
-    let t133 = c_pitch * t129 - s_pitch * t130;
-    let h_2_11 = c_roll * t133 + s_roll * t132;
+    let t123 = mul_add(0.00000000000020682310711021444, -(t120 - t122), -t118);
+    let t124 = mul_add(s_jaco_j2s6s200_joint_3, t121, c_jaco_j2s6s200_joint_3 * t119);
+    let t125 = mul_add(-0.00000000000020682310711021444, t118, t120) - t122;
+    let t126 = mul_add(
+        s_jaco_j2s6s200_joint_2,
+        -t125,
+        mul_add(c_jaco_j2s6s200_joint_2, -t124, 0.0000000000048965888601467475 * t123),
+    );
+    let t127 = mul_add(t38, t125, mul_add(t39, t124, -t123));
+    let t128 = mul_add(t36, t125, mul_add(t37, t124, 0.00000000000020682310711021444 * t123));
+    let t129 = mul_add(
+        0.00000000000020682310711021444,
+        -mul_add(c_jaco_j2s6s200_joint_1, -t128, s_jaco_j2s6s200_joint_1 * t127),
+        -t126,
+    );
+    let t130 = mul_add(
+        t23,
+        t128,
+        mul_add(t24, t127, -0.0000000000000000000000010127277222968137 * t126),
+    );
+    let t131 = mul_add(c_pitch, t130, s_pitch * t129);
+    let t132 = mul_add(t24, t128, mul_add(t25, t127, -0.00000000000020682310711021444 * t126));
+    let t133 = mul_add(s_pitch, -t130, c_pitch * t129);
+    let h_2_11 = mul_add(s_roll, t132, c_roll * t133);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t134 = c_roll * t132 - s_roll * t133;
-    let h_0_11 = c_yaw * t131 - s_yaw * t134;
+    let t134 = mul_add(s_roll, -t133, c_roll * t132);
+    let h_0_11 = mul_add(s_yaw, -t134, c_yaw * t131);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_yaw * t134 + s_yaw * t131;
+    let h_1_11 = mul_add(s_yaw, t131, c_yaw * t134);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
-    let t135 = p.jaco_j2s6s200_joint_6_inertia_yz - p.jaco_j2s6s200_joint_6_com_z * t93;
-    let t136 = p.jaco_j2s6s200_joint_6_inertia_xz - p.jaco_j2s6s200_joint_6_com_z * t92;
-    let t137 = p.jaco_j2s6s200_joint_1_mass * (p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y
-            + p.jaco_j2s6s200_joint_1_com_z * p.jaco_j2s6s200_joint_1_com_z);
-    let t138 = p.jaco_j2s6s200_joint_2_mass * (p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y
-            + p.jaco_j2s6s200_joint_2_com_z * p.jaco_j2s6s200_joint_2_com_z);
-    let t139 = p.jaco_j2s6s200_joint_3_mass * (p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y
-            + p.jaco_j2s6s200_joint_3_com_z * p.jaco_j2s6s200_joint_3_com_z);
-    let t140 = p.jaco_j2s6s200_joint_4_mass * (p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y
-            + p.jaco_j2s6s200_joint_4_com_z * p.jaco_j2s6s200_joint_4_com_z);
-    let t141 = p.jaco_j2s6s200_joint_5_mass * (p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y
-            + p.jaco_j2s6s200_joint_5_com_z * p.jaco_j2s6s200_joint_5_com_z);
-    let t142 = p.jaco_j2s6s200_joint_6_mass * (p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x
-            + p.jaco_j2s6s200_joint_6_com_y * p.jaco_j2s6s200_joint_6_com_y
-            + p.jaco_j2s6s200_joint_6_com_z * p.jaco_j2s6s200_joint_6_com_z);
-    let t143 = p.jaco_j2s6s200_joint_6_inertia_xx - p.jaco_j2s6s200_joint_6_com_x * t92 + t142;
-    let t144 = p.jaco_j2s6s200_joint_6_inertia_xy - p.jaco_j2s6s200_joint_6_com_y * t92;
-    let t145 = p.jaco_j2s6s200_joint_6_inertia_yy - p.jaco_j2s6s200_joint_6_com_y * t93 + t142;
-    let t146 = p.jaco_j2s6s200_joint_6_inertia_zz + t142 - p.jaco_j2s6s200_joint_6_com_z * t94;
+    let t135 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t136 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t137 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
+    );
+    let t138 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
+    );
+    let t139 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
+    );
+    let t140 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
+    );
+    let t141 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
+    );
+    let t142 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        p.jaco_j2s6s200_joint_6_com_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
+        ),
+    );
+    let t143 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t142;
+    let t144 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t145 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t93, p.jaco_j2s6s200_joint_6_inertia_yy)
+        + t142;
+    let t146 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        -t94,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t142,
+    );
     h[11][11] = t146;
-    let t147 = 0.00000000000020682310711021444 * t111 + t87 * t92 + t88 * t93;
-    let t148 = -t111 + t89 * t92 + t90 * t93;
-    let t149 = 0.0000000000048965888601467475 * t111 - s_jaco_j2s6s200_joint_6 * t92
-        - c_jaco_j2s6s200_joint_6 * t93;
-    let t150 = 0.00000000000020682310711021444 * t136 + t87 * t143 + t88 * t144;
-    let t151 = 0.00000000000020682310711021444 * t135 + t87 * t144 + t88 * t145;
-    let t152 = t88 * t135 + t87 * t136 + 0.00000000000020682310711021444 * t146;
-    let t153 = -t136 + t89 * t143 + t90 * t144;
-    let t154 = -t135 + t89 * t144 + t90 * t145;
-    let t155 = t90 * t135 + t89 * t136 - t146;
-    let t156 = -c_jaco_j2s6s200_joint_6 * t135 - s_jaco_j2s6s200_joint_6 * t136
-        + 0.0000000000048965888601467475 * t146;
-    let t157 = 0.0000000000048965888601467475 * t152 - s_jaco_j2s6s200_joint_6 * t150
-        - c_jaco_j2s6s200_joint_6 * t151;
-    let t158 = p.jaco_j2s6s200_joint_6_origin_y * t91
-        + 2.0 * p.jaco_j2s6s200_joint_6_origin_y * t148;
-    let t159 = (-t152 + t89 * t150 + t90 * t151) - p.jaco_j2s6s200_joint_6_origin_y * t147;
+    let t147 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t111));
+    let t148 = mul_add(t90, t93, mul_add(t89, t92, -t111));
+    let t149 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t93,
+        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t111),
+    );
+    let t150 = mul_add(t88, t144, mul_add(t87, t143, 0.00000000000020682310711021444 * t136));
+    let t151 = mul_add(t88, t145, mul_add(t87, t144, 0.00000000000020682310711021444 * t135));
+    let t152 = mul_add(0.00000000000020682310711021444, t146, mul_add(t87, t136, t88 * t135));
+    let t153 = mul_add(t90, t144, mul_add(t89, t143, -t136));
+    let t154 = mul_add(t90, t145, mul_add(t89, t144, -t135));
+    let t155 = mul_add(t89, t136, mul_add(t90, t135, -t146));
+    let t156 = mul_add(
+        0.0000000000048965888601467475,
+        t146,
+        mul_add(s_jaco_j2s6s200_joint_6, -t136, -c_jaco_j2s6s200_joint_6 * t135),
+    );
+    let t157 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t151,
+        mul_add(s_jaco_j2s6s200_joint_6, -t150, 0.0000000000048965888601467475 * t152),
+    );
+    let t158 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_6_origin_y,
+        t148,
+        p.jaco_j2s6s200_joint_6_origin_y * t91,
+    );
+    let t159 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        -t147,
+        mul_add(t90, t151, mul_add(t89, t150, -t152)),
+    );
     let t160 = (p.jaco_j2s6s200_joint_5_inertia_xx + t141)
-        + ((0.00000000000020682310711021444 * t152 + t87 * t150 + t88 * t151) + t158);
-    let t161 = (p.jaco_j2s6s200_joint_5_inertia_yy - p.jaco_j2s6s200_joint_5_com_y * t85 + t141)
-        + (-t155 + t89 * t153 + t90 * t154);
-    let t162 = -p.jaco_j2s6s200_joint_5_com_z * t85
-        + ((0.0000000000048965888601467475 * t155 - s_jaco_j2s6s200_joint_6 * t153
-                    - c_jaco_j2s6s200_joint_6 * t154)
-                - p.jaco_j2s6s200_joint_6_origin_y * t149);
-    let t163 = (p.jaco_j2s6s200_joint_5_inertia_zz + t141 - p.jaco_j2s6s200_joint_5_com_z * t86)
-        + ((0.0000000000048965888601467475 * t156
-                    - s_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t136
-                            - s_jaco_j2s6s200_joint_6 * t143 - c_jaco_j2s6s200_joint_6 * t144)
-                    - c_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t135
-                            - s_jaco_j2s6s200_joint_6 * t144 - c_jaco_j2s6s200_joint_6 * t145))
+        + (mul_add(t88, t151, mul_add(t87, t150, 0.00000000000020682310711021444 * t152)) + t158);
+    let t161 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t85, p.jaco_j2s6s200_joint_5_inertia_yy)
+            + t141)
+        + mul_add(t90, t154, mul_add(t89, t153, -t155));
+    let t162 = mul_add(
+        -p.jaco_j2s6s200_joint_5_com_z,
+        t85,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t149,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t154,
+                mul_add(s_jaco_j2s6s200_joint_6, -t153, 0.0000000000048965888601467475 * t155),
+            ),
+        ),
+    );
+    let t163 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        -t86,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t141,
+    )
+        + (mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -t145,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t144, 0.0000000000048965888601467475 * t135),
+                ),
+                mul_add(
+                    s_jaco_j2s6s200_joint_6,
+                    -mul_add(
+                        c_jaco_j2s6s200_joint_6,
+                        -t144,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_6,
+                            -t143,
+                            0.0000000000048965888601467475 * t136,
+                        ),
+                    ),
+                    0.0000000000048965888601467475 * t156,
+                ),
+            )
                 + t158);
     h[10][10] = t163;
     let t164 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
     let t165 = p.jaco_j2s6s200_joint_5_origin_z * t164;
     let t166 = t85 + (t148 + t91);
-    g[10] = -(t83 * t147 - t82 * t166);
+    g[10] = -mul_add(t82, -t166, t83 * t147);
     let t167 = t86 + t149;
-    let t168 = -0.00000000000020682310711021444 * t167 + t74 * t147 + t75 * t166;
-    let t169 = t167 + t76 * t147 + t77 * t166;
-    let t170 = 0.0000000000048965888601467475 * t167 + s_jaco_j2s6s200_joint_5 * t147
-        + c_jaco_j2s6s200_joint_5 * t166;
-    let t171 = -0.00000000000020682310711021444 * t157 + t74 * t160 + t75 * t159;
-    let t172 = -0.00000000000020682310711021444 * t162 + t74 * t159 + t75 * t161;
-    let t173 = -0.00000000000020682310711021444 * t163 + t74 * t157 + t75 * t162;
-    let t174 = t157 + t76 * t160 + t77 * t159;
-    let t175 = t162 + t76 * t159 + t77 * t161;
-    let t176 = t163 + t76 * t157 + t77 * t162;
-    let t177 = 0.0000000000048965888601467475 * t163 + s_jaco_j2s6s200_joint_5 * t157
-        + c_jaco_j2s6s200_joint_5 * t162;
+    let t168 = mul_add(t75, t166, mul_add(t74, t147, -0.00000000000020682310711021444 * t167));
+    let t169 = mul_add(t77, t166, mul_add(t76, t147, t167));
+    let t170 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t166,
+        mul_add(s_jaco_j2s6s200_joint_5, t147, 0.0000000000048965888601467475 * t167),
+    );
+    let t171 = mul_add(t75, t159, mul_add(t74, t160, -0.00000000000020682310711021444 * t157));
+    let t172 = mul_add(t75, t161, mul_add(t74, t159, -0.00000000000020682310711021444 * t162));
+    let t173 = mul_add(t75, t162, mul_add(t74, t157, -0.00000000000020682310711021444 * t163));
+    let t174 = mul_add(t77, t159, mul_add(t76, t160, t157));
+    let t175 = mul_add(t77, t161, mul_add(t76, t159, t162));
+    let t176 = mul_add(t77, t162, mul_add(t76, t157, t163));
+    let t177 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t162,
+        mul_add(s_jaco_j2s6s200_joint_5, t157, 0.0000000000048965888601467475 * t163),
+    );
     h[9][10] = t177;
     h[10][9] = t177;
-    let t178 = t173 + t76 * t171 + t77 * t172;
+    let t178 = mul_add(t77, t172, mul_add(t76, t171, t173));
     let t179 = 0.0000000000048965888601467475 * t177;
-    let t180 = p.jaco_j2s6s200_joint_5_origin_z * t165
-        + 2.0 * p.jaco_j2s6s200_joint_5_origin_z * t170;
-    let t181 = (0.0000000000048965888601467475 * t173 + s_jaco_j2s6s200_joint_5 * t171
-            + c_jaco_j2s6s200_joint_5 * t172)
-        - p.jaco_j2s6s200_joint_5_origin_z * t168;
+    let t180 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_5_origin_z,
+        t170,
+        p.jaco_j2s6s200_joint_5_origin_z * t165,
+    );
+    let t181 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        -t168,
+        mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t172,
+            mul_add(s_jaco_j2s6s200_joint_5, t171, 0.0000000000048965888601467475 * t173),
+        ),
+    );
     let t182 = (p.jaco_j2s6s200_joint_4_inertia_xx + t140)
-        + ((-0.00000000000020682310711021444 * t173 + t74 * t171 + t75 * t172) + t180);
-    let t183 = (p.jaco_j2s6s200_joint_4_inertia_yy - p.jaco_j2s6s200_joint_4_com_y * t72 + t140)
-        + ((t176 + t76 * t174 + t77 * t175) + t180);
-    let t184 = -p.jaco_j2s6s200_joint_4_com_z * t72
-        + ((0.0000000000048965888601467475 * t176 + s_jaco_j2s6s200_joint_5 * t174
-                    + c_jaco_j2s6s200_joint_5 * t175)
-                - p.jaco_j2s6s200_joint_5_origin_z * t169);
-    let t185 = (p.jaco_j2s6s200_joint_4_inertia_zz + t140 - p.jaco_j2s6s200_joint_4_com_z * t73)
-        + (t179
-                + s_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t157
-                        + s_jaco_j2s6s200_joint_5 * t160 + c_jaco_j2s6s200_joint_5 * t159)
-                + c_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t162
-                        + s_jaco_j2s6s200_joint_5 * t159 + c_jaco_j2s6s200_joint_5 * t161));
+        + (mul_add(t75, t172, mul_add(t74, t171, -0.00000000000020682310711021444 * t173)) + t180);
+    let t183 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t72, p.jaco_j2s6s200_joint_4_inertia_yy)
+            + t140)
+        + (mul_add(t77, t175, mul_add(t76, t174, t176)) + t180);
+    let t184 = mul_add(
+        -p.jaco_j2s6s200_joint_4_com_z,
+        t72,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t169,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t175,
+                mul_add(s_jaco_j2s6s200_joint_5, t174, 0.0000000000048965888601467475 * t176),
+            ),
+        ),
+    );
+    let t185 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        -t73,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t140,
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t161,
+                mul_add(s_jaco_j2s6s200_joint_5, t159, 0.0000000000048965888601467475 * t162),
+            ),
+            mul_add(
+                s_jaco_j2s6s200_joint_5,
+                mul_add(
+                    c_jaco_j2s6s200_joint_5,
+                    t159,
+                    mul_add(s_jaco_j2s6s200_joint_5, t160, 0.0000000000048965888601467475 * t157),
+                ),
+                t179,
+            ),
+        );
     h[9][9] = t185;
     let t186 = p.jaco_j2s6s200_joint_4_mass + t164;
     let t187 = p.jaco_j2s6s200_joint_4_origin_y * t186;
     let t188 = t72 + t169;
-    g[9] = -(t70 * t168 - t69 * t188);
+    g[9] = -mul_add(t69, -t188, t70 * t168);
     let t189 = t73 + (t170 + t165);
-    let t190 = 0.00000000000020682310711021444 * t189 + t60 * t168 + t61 * t188;
-    let t191 = -t189 + t62 * t168 + t63 * t188;
-    let t192 = 0.0000000000048965888601467475 * t189 - s_jaco_j2s6s200_joint_4 * t168
-        - c_jaco_j2s6s200_joint_4 * t188;
-    let t193 = 0.00000000000020682310711021444 * t181 + t60 * t182 + t61 * t178;
-    let t194 = 0.00000000000020682310711021444 * t184 + t60 * t178 + t61 * t183;
-    let t195 = 0.00000000000020682310711021444 * t185 + t60 * t181 + t61 * t184;
-    let t196 = -t181 + t62 * t182 + t63 * t178;
-    let t197 = -t184 + t62 * t178 + t63 * t183;
-    let t198 = -t185 + t62 * t181 + t63 * t184;
-    let t199 = 0.0000000000048965888601467475 * t185 - s_jaco_j2s6s200_joint_4 * t181
-        - c_jaco_j2s6s200_joint_4 * t184;
+    let t190 = mul_add(t61, t188, mul_add(t60, t168, 0.00000000000020682310711021444 * t189));
+    let t191 = mul_add(t63, t188, mul_add(t62, t168, -t189));
+    let t192 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t188,
+        mul_add(s_jaco_j2s6s200_joint_4, -t168, 0.0000000000048965888601467475 * t189),
+    );
+    let t193 = mul_add(t61, t178, mul_add(t60, t182, 0.00000000000020682310711021444 * t181));
+    let t194 = mul_add(t61, t183, mul_add(t60, t178, 0.00000000000020682310711021444 * t184));
+    let t195 = mul_add(t61, t184, mul_add(t60, t181, 0.00000000000020682310711021444 * t185));
+    let t196 = mul_add(t63, t178, mul_add(t62, t182, -t181));
+    let t197 = mul_add(t63, t183, mul_add(t62, t178, -t184));
+    let t198 = mul_add(t63, t184, mul_add(t62, t181, -t185));
+    let t199 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t184,
+        mul_add(s_jaco_j2s6s200_joint_4, -t181, 0.0000000000048965888601467475 * t185),
+    );
     let t200 = p.jaco_j2s6s200_joint_4_origin_y * t191;
     let t201 = p.jaco_j2s6s200_joint_4_origin_z * t192;
-    let t202 = t186 * (p.jaco_j2s6s200_joint_4_origin_y * p.jaco_j2s6s200_joint_4_origin_y + t59)
-        + 2.0 * (t200 + t201);
-    let t203 = (-t195 + t62 * t193 + t63 * t194) - p.jaco_j2s6s200_joint_4_origin_y * t190;
-    let t204 = (0.0000000000048965888601467475 * t195 - s_jaco_j2s6s200_joint_4 * t193
-            - c_jaco_j2s6s200_joint_4 * t194)
-        - p.jaco_j2s6s200_joint_4_origin_z * t190;
+    let t202 = mul_add(
+        2.0,
+        t200 + t201,
+        t186 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
+    );
+    let t203 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t190,
+        mul_add(t63, t194, mul_add(t62, t193, -t195)),
+    );
+    let t204 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        -t190,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t194,
+            mul_add(s_jaco_j2s6s200_joint_4, -t193, 0.0000000000048965888601467475 * t195),
+        ),
+    );
     let t205 = (p.jaco_j2s6s200_joint_3_inertia_xx + t139)
-        + ((0.00000000000020682310711021444 * t195 + t60 * t193 + t61 * t194) + t202);
-    let t206 = (p.jaco_j2s6s200_joint_3_inertia_yy - p.jaco_j2s6s200_joint_3_com_y * t57 + t139)
-        + ((-t198 + t62 * t196 + t63 * t197) - p.jaco_j2s6s200_joint_4_origin_y * t187 - 2.0 * t200
+        + (mul_add(t61, t194, mul_add(t60, t193, 0.00000000000020682310711021444 * t195)) + t202);
+    let t206 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t57, p.jaco_j2s6s200_joint_3_inertia_yy)
+            + t139)
+        + (mul_add(
+                2.0,
+                -t200,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t187,
+                    mul_add(t63, t197, mul_add(t62, t196, -t198)),
+                ),
+            )
                 + t202);
-    let t207 = -p.jaco_j2s6s200_joint_3_com_z * t57
-        + ((0.0000000000048965888601467475 * t198 - s_jaco_j2s6s200_joint_4 * t196
-                    - c_jaco_j2s6s200_joint_4 * t197)
-                - p.jaco_j2s6s200_joint_4_origin_z * t187 - p.jaco_j2s6s200_joint_4_origin_y * t192
-                - p.jaco_j2s6s200_joint_4_origin_z * t191);
-    let t208 = (p.jaco_j2s6s200_joint_3_inertia_zz + t139 - p.jaco_j2s6s200_joint_3_com_z * t58)
-        + ((0.0000000000048965888601467475 * t199
-                    - s_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t181
-                            - s_jaco_j2s6s200_joint_4 * t182 - c_jaco_j2s6s200_joint_4 * t178)
-                    - c_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t184
-                            - s_jaco_j2s6s200_joint_4 * t178 - c_jaco_j2s6s200_joint_4 * t183))
-                - t186 * t59 - 2.0 * t201 + t202);
+    let t207 = mul_add(
+        -p.jaco_j2s6s200_joint_3_com_z,
+        t57,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            -t191,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_origin_y,
+                -t192,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t187,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -t197,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -t196,
+                            0.0000000000048965888601467475 * t198,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t208 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        -t58,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t139,
+    )
+        + (mul_add(
+                2.0,
+                -t201,
+                mul_add(
+                    t186,
+                    -t59,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_4,
+                            -t183,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_4,
+                                -t178,
+                                0.0000000000048965888601467475 * t184,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_4,
+                                -t178,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_4,
+                                    -t182,
+                                    0.0000000000048965888601467475 * t181,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t199,
+                        ),
+                    ),
+                ),
+            )
+                + t202);
     h[8][8] = t208;
     let t209 = p.jaco_j2s6s200_joint_3_mass + t186;
     let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
     let t211 = t57 + (t191 + t187);
-    g[8] = -(t55 * t190 - t54 * t211);
-    let t212 = t58 + (t192 + p.jaco_j2s6s200_joint_4_origin_z * t186);
+    g[8] = -mul_add(t54, -t211, t55 * t190);
+    let t212 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t186, t192);
     let t213 = s_jaco_j2s6s200_joint_3 * t211;
     let t214 = c_jaco_j2s6s200_joint_3 * t190;
     let t215 = t213 - t214;
-    let t216 = -0.00000000000020682310711021444 * t212 + t215;
+    let t216 = mul_add(-0.00000000000020682310711021444, t212, t215);
     let t217 = s_jaco_j2s6s200_joint_3 * t190;
     let t218 = c_jaco_j2s6s200_joint_3 * t211;
     let t219 = t217 + t218;
-    let t220 = -t212 - 0.00000000000020682310711021444 * (t213 - t214);
+    let t220 = mul_add(0.00000000000020682310711021444, -(t213 - t214), -t212);
     let t221 = s_jaco_j2s6s200_joint_3 * t203;
     let t222 = c_jaco_j2s6s200_joint_3 * t205;
-    let t223 = -0.00000000000020682310711021444 * t204 + t221 - t222;
+    let t223 = mul_add(-0.00000000000020682310711021444, t204, t221) - t222;
     let t224 = s_jaco_j2s6s200_joint_3 * t206;
     let t225 = c_jaco_j2s6s200_joint_3 * t203;
-    let t226 = -0.00000000000020682310711021444 * t207 + t224 - t225;
+    let t226 = mul_add(-0.00000000000020682310711021444, t207, t224) - t225;
     let t227 = s_jaco_j2s6s200_joint_3 * t207;
     let t228 = c_jaco_j2s6s200_joint_3 * t204;
-    let t229 = -0.00000000000020682310711021444 * t208 + t227 - t228;
-    let t230 = t225 + s_jaco_j2s6s200_joint_3 * t205;
-    let t231 = t221 + c_jaco_j2s6s200_joint_3 * t206;
-    let t232 = s_jaco_j2s6s200_joint_3 * t204 + c_jaco_j2s6s200_joint_3 * t207;
-    let t233 = -t208 - 0.00000000000020682310711021444 * (t227 - t228);
+    let t229 = mul_add(-0.00000000000020682310711021444, t208, t227) - t228;
+    let t230 = mul_add(s_jaco_j2s6s200_joint_3, t205, t225);
+    let t231 = mul_add(c_jaco_j2s6s200_joint_3, t206, t221);
+    let t232 = mul_add(c_jaco_j2s6s200_joint_3, t207, s_jaco_j2s6s200_joint_3 * t204);
+    let t233 = mul_add(0.00000000000020682310711021444, -(t227 - t228), -t208);
     let t234 = s_jaco_j2s6s200_joint_3 * t226;
     let t235 = c_jaco_j2s6s200_joint_3 * t223;
-    let t236 = -t229 - 0.00000000000020682310711021444 * (t234 - t235);
+    let t236 = mul_add(0.00000000000020682310711021444, -(t234 - t235), -t229);
     let t237 = p.jaco_j2s6s200_joint_3_origin_y * t219;
-    let t238 = p.jaco_j2s6s200_joint_3_origin_y * t210 + 2.0 * t237;
-    let t239 = (s_jaco_j2s6s200_joint_3 * t223 + c_jaco_j2s6s200_joint_3 * t226)
-        - p.jaco_j2s6s200_joint_3_origin_y * t216;
+    let t238 = mul_add(2.0, t237, p.jaco_j2s6s200_joint_3_origin_y * t210);
+    let t239 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t216,
+        mul_add(c_jaco_j2s6s200_joint_3, t226, s_jaco_j2s6s200_joint_3 * t223),
+    );
     let t240 = (p.jaco_j2s6s200_joint_2_inertia_xx + t138)
-        + ((-0.00000000000020682310711021444 * t229 + t234 - t235) + t238);
-    let t241 = (p.jaco_j2s6s200_joint_2_inertia_yy - p.jaco_j2s6s200_joint_2_com_y * t48 + t138)
-        + (s_jaco_j2s6s200_joint_3 * t230 + c_jaco_j2s6s200_joint_3 * t231);
-    let t242 = -p.jaco_j2s6s200_joint_2_com_z * t48
-        + ((-t232
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_3 * t230
-                            - s_jaco_j2s6s200_joint_3 * t231))
-                - p.jaco_j2s6s200_joint_3_origin_y * t220);
-    let t243 = (p.jaco_j2s6s200_joint_2_inertia_zz + t138 - p.jaco_j2s6s200_joint_2_com_z * t49)
-        + ((-t233
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_3 * (-t204
-                                - 0.00000000000020682310711021444 * (t221 - t222))
-                            - s_jaco_j2s6s200_joint_3 * (-t207
-                                    - 0.00000000000020682310711021444 * (t224 - t225))))
+        + ((mul_add(-0.00000000000020682310711021444, t229, t234) - t235) + t238);
+    let t241 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t48, p.jaco_j2s6s200_joint_2_inertia_yy)
+            + t138)
+        + mul_add(c_jaco_j2s6s200_joint_3, t231, s_jaco_j2s6s200_joint_3 * t230);
+    let t242 = mul_add(
+        -p.jaco_j2s6s200_joint_2_com_z,
+        t48,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t220,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_3, -t231, c_jaco_j2s6s200_joint_3 * t230),
+                -t232,
+            ),
+        ),
+    );
+    let t243 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        -t49,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t138,
+    )
+        + (mul_add(
+                0.00000000000020682310711021444,
+                mul_add(
+                    s_jaco_j2s6s200_joint_3,
+                    -mul_add(0.00000000000020682310711021444, -(t224 - t225), -t207),
+                    c_jaco_j2s6s200_joint_3 * mul_add(
+                        0.00000000000020682310711021444,
+                        -(t221 - t222),
+                        -t204,
+                    ),
+                ),
+                -t233,
+            )
                 + t238);
     h[7][7] = t243;
     let t244 = p.jaco_j2s6s200_joint_2_mass + t209;
     let t245 = p.jaco_j2s6s200_joint_2_origin_y * t244;
     let t246 = t48 + (t219 + t210);
-    g[7] = -(t46 * t216 - t45 * t246);
+    g[7] = -mul_add(t45, -t246, t46 * t216);
     let t247 = t49 + t220;
-    let t248 = 0.00000000000020682310711021444 * t247 + t36 * t216 + t37 * t246;
-    let t249 = -t247 + t38 * t216 + t39 * t246;
-    let t250 = 0.0000000000048965888601467475 * t247 - s_jaco_j2s6s200_joint_2 * t216
-        - c_jaco_j2s6s200_joint_2 * t246;
-    let t251 = 0.00000000000020682310711021444 * t236 + t36 * t240 + t37 * t239;
-    let t252 = 0.00000000000020682310711021444 * t242 + t36 * t239 + t37 * t241;
-    let t253 = 0.00000000000020682310711021444 * t243 + t36 * t236 + t37 * t242;
-    let t254 = -t236 + t38 * t240 + t39 * t239;
-    let t255 = -t242 + t38 * t239 + t39 * t241;
-    let t256 = -t243 + t38 * t236 + t39 * t242;
-    let t257 = 0.0000000000048965888601467475 * t243 - s_jaco_j2s6s200_joint_2 * t236
-        - c_jaco_j2s6s200_joint_2 * t242;
+    let t248 = mul_add(t37, t246, mul_add(t36, t216, 0.00000000000020682310711021444 * t247));
+    let t249 = mul_add(t39, t246, mul_add(t38, t216, -t247));
+    let t250 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t246,
+        mul_add(s_jaco_j2s6s200_joint_2, -t216, 0.0000000000048965888601467475 * t247),
+    );
+    let t251 = mul_add(t37, t239, mul_add(t36, t240, 0.00000000000020682310711021444 * t236));
+    let t252 = mul_add(t37, t241, mul_add(t36, t239, 0.00000000000020682310711021444 * t242));
+    let t253 = mul_add(t37, t242, mul_add(t36, t236, 0.00000000000020682310711021444 * t243));
+    let t254 = mul_add(t39, t239, mul_add(t38, t240, -t236));
+    let t255 = mul_add(t39, t241, mul_add(t38, t239, -t242));
+    let t256 = mul_add(t39, t242, mul_add(t38, t236, -t243));
+    let t257 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t242,
+        mul_add(s_jaco_j2s6s200_joint_2, -t236, 0.0000000000048965888601467475 * t243),
+    );
     let t258 = p.jaco_j2s6s200_joint_2_origin_y * t249;
     let t259 = p.jaco_j2s6s200_joint_2_origin_z * t250;
-    let t260 = t244 * (p.jaco_j2s6s200_joint_2_origin_y * p.jaco_j2s6s200_joint_2_origin_y + t35)
-        + 2.0 * (t258 + t259);
-    let t261 = (-t253 + t38 * t251 + t39 * t252) - p.jaco_j2s6s200_joint_2_origin_y * t248;
-    let t262 = (0.0000000000048965888601467475 * t253 - s_jaco_j2s6s200_joint_2 * t251
-            - c_jaco_j2s6s200_joint_2 * t252)
-        - p.jaco_j2s6s200_joint_2_origin_z * t248;
+    let t260 = mul_add(
+        2.0,
+        t258 + t259,
+        t244 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
+    );
+    let t261 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t248,
+        mul_add(t39, t252, mul_add(t38, t251, -t253)),
+    );
+    let t262 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        -t248,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t252,
+            mul_add(s_jaco_j2s6s200_joint_2, -t251, 0.0000000000048965888601467475 * t253),
+        ),
+    );
     let t263 = (p.jaco_j2s6s200_joint_1_inertia_xx + t137)
-        + ((0.00000000000020682310711021444 * t253 + t36 * t251 + t37 * t252) + t260);
-    let t264 = (p.jaco_j2s6s200_joint_1_inertia_yy - p.jaco_j2s6s200_joint_1_com_y * t33 + t137)
-        + ((-t256 + t38 * t254 + t39 * t255) - p.jaco_j2s6s200_joint_2_origin_y * t245 - 2.0 * t258
+        + (mul_add(t37, t252, mul_add(t36, t251, 0.00000000000020682310711021444 * t253)) + t260);
+    let t264 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t33, p.jaco_j2s6s200_joint_1_inertia_yy)
+            + t137)
+        + (mul_add(
+                2.0,
+                -t258,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t245,
+                    mul_add(t39, t255, mul_add(t38, t254, -t256)),
+                ),
+            )
                 + t260);
-    let t265 = -p.jaco_j2s6s200_joint_1_com_z * t33
-        + ((0.0000000000048965888601467475 * t256 - s_jaco_j2s6s200_joint_2 * t254
-                    - c_jaco_j2s6s200_joint_2 * t255)
-                - p.jaco_j2s6s200_joint_2_origin_z * t245 - p.jaco_j2s6s200_joint_2_origin_y * t250
-                - p.jaco_j2s6s200_joint_2_origin_z * t249);
-    let t266 = (p.jaco_j2s6s200_joint_1_inertia_zz + t137 - p.jaco_j2s6s200_joint_1_com_z * t34)
-        + ((0.0000000000048965888601467475 * t257
-                    - s_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t236
-                            - s_jaco_j2s6s200_joint_2 * t240 - c_jaco_j2s6s200_joint_2 * t239)
-                    - c_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t242
-                            - s_jaco_j2s6s200_joint_2 * t239 - c_jaco_j2s6s200_joint_2 * t241))
-                - t244 * t35 - 2.0 * t259 + t260);
+    let t265 = mul_add(
+        -p.jaco_j2s6s200_joint_1_com_z,
+        t33,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            -t249,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_origin_y,
+                -t250,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t245,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -t255,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -t254,
+                            0.0000000000048965888601467475 * t256,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t266 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        -t34,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t137,
+    )
+        + (mul_add(
+                2.0,
+                -t259,
+                mul_add(
+                    t244,
+                    -t35,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_2,
+                            -t241,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_2,
+                                -t239,
+                                0.0000000000048965888601467475 * t242,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_2,
+                                -t239,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_2,
+                                    -t240,
+                                    0.0000000000048965888601467475 * t236,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t257,
+                        ),
+                    ),
+                ),
+            )
+                + t260);
     h[6][6] = t266;
     let t267 = p.jaco_j2s6s200_joint_1_mass + t244;
     let t268 = p.jaco_mount_x * t267;
     let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
     let t270 = t33 + (t249 + t245);
-    g[6] = -(t31 * t248 - t30 * t270);
-    let t271 = t34 + (t250 + p.jaco_j2s6s200_joint_2_origin_z * t244);
+    g[6] = -mul_add(t30, -t270, t31 * t248);
+    let t271 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t244, t250);
     let t272 = t24 * t270;
-    let t273 = -0.0000000000000000000000010127277222968137 * t271 + t23 * t248 + t272;
+    let t273 = mul_add(t23, t248, mul_add(-0.0000000000000000000000010127277222968137, t271, t272));
     let t274 = t24 * t248;
-    let t275 = -0.00000000000020682310711021444 * t271 + t274 + t25 * t270;
+    let t275 = mul_add(t25, t270, mul_add(-0.00000000000020682310711021444, t271, t274));
     let t276 = c_roll * t275;
-    let t277 = -t271
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t248
-                - s_jaco_j2s6s200_joint_1 * t270);
+    let t277 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t270, c_jaco_j2s6s200_joint_1 * t248),
+        -t271,
+    );
     let t278 = t24 * t261;
-    let t279 = -0.0000000000000000000000010127277222968137 * t262 + t23 * t263 + t278;
-    let t280 = -0.0000000000000000000000010127277222968137 * t265 + t23 * t261 + t24 * t264;
-    let t281 = -0.0000000000000000000000010127277222968137 * t266 + t23 * t262 + t24 * t265;
-    let t282 = -0.00000000000020682310711021444 * t262 + t24 * t263 + t25 * t261;
-    let t283 = -0.00000000000020682310711021444 * t265 + t278 + t25 * t264;
-    let t284 = -0.00000000000020682310711021444 * t266 + t24 * t262 + t25 * t265;
-    let t285 = -t266
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t262
-                - s_jaco_j2s6s200_joint_1 * t265);
-    let t286 = p.jaco_j2s6s200_joint_1_origin_z * t269
-        + 2.0 * p.jaco_j2s6s200_joint_1_origin_z * t277;
+    let t279 = mul_add(t23, t263, mul_add(-0.0000000000000000000000010127277222968137, t262, t278));
+    let t280 = mul_add(
+        t24,
+        t264,
+        mul_add(t23, t261, -0.0000000000000000000000010127277222968137 * t265),
+    );
+    let t281 = mul_add(
+        t24,
+        t265,
+        mul_add(t23, t262, -0.0000000000000000000000010127277222968137 * t266),
+    );
+    let t282 = mul_add(t25, t261, mul_add(t24, t263, -0.00000000000020682310711021444 * t262));
+    let t283 = mul_add(t25, t264, mul_add(-0.00000000000020682310711021444, t265, t278));
+    let t284 = mul_add(t25, t265, mul_add(t24, t262, -0.00000000000020682310711021444 * t266));
+    let t285 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t265, c_jaco_j2s6s200_joint_1 * t262),
+        -t266,
+    );
+    let t286 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_1_origin_z,
+        t277,
+        p.jaco_j2s6s200_joint_1_origin_z * t269,
+    );
     let t287 = t277 + t269;
     let t288 = p.jaco_mount_x * t273;
     let t289 = p.jaco_mount_z * t287;
-    let t290 = t267 * (p.jaco_mount_x * p.jaco_mount_x + t21) + 2.0 * (t288 + t289);
-    let t291 = (-0.00000000000020682310711021444 * t281 + t24 * t279 + t25 * t280)
-        - p.jaco_mount_x * t275;
-    let t292 = ((-t281
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t279
-                        - s_jaco_j2s6s200_joint_1 * t280))
-            - p.jaco_j2s6s200_joint_1_origin_z * t273)
-        - p.jaco_mount_z * t268 - p.jaco_mount_x * t287 - p.jaco_mount_z * t273;
-    let t293 = ((-t284
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t282
-                        - s_jaco_j2s6s200_joint_1 * t283))
-            - p.jaco_j2s6s200_joint_1_origin_z * t275)
-        - p.jaco_mount_z * t275;
+    let t290 = mul_add(2.0, t288 + t289, t267 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
+    let t291 = mul_add(
+        p.jaco_mount_x,
+        -t275,
+        mul_add(t25, t280, mul_add(t24, t279, -0.00000000000020682310711021444 * t281)),
+    );
+    let t292 = mul_add(
+        p.jaco_mount_z,
+        -t273,
+        mul_add(
+            p.jaco_mount_x,
+            -t287,
+            mul_add(
+                p.jaco_mount_z,
+                -t268,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_origin_z,
+                    -t273,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t280, c_jaco_j2s6s200_joint_1 * t279),
+                        -t281,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t293 = mul_add(
+        p.jaco_mount_z,
+        -t275,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t275,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t283, c_jaco_j2s6s200_joint_1 * t282),
+                -t284,
+            ),
+        ),
+    );
     let t294 = t273 + t268;
-    let t295 = t287 + p.jaco_mount_z * t267;
-    g[5] = -(-t12 * t294 - t11 * t295)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t109 + c_roll * p.rear_left_point_x * t107
-                    + c_roll * p.front_right_point_x * t105 + c_roll * p.front_left_point_x * t103)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t109
-                        - c_roll * p.rear_left_point_z * t107
-                        - c_roll * p.front_right_point_z * t105
-                        - c_roll * p.front_left_point_z * t103));
+    let t295 = mul_add(p.jaco_mount_z, t267, t287);
+    g[5] = -mul_add(t11, -t295, -t12 * t294)
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t103,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t105,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t107,
+                        -c_roll * p.rear_right_point_z * t109,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t103,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t105,
+                    mul_add(
+                        c_roll * p.rear_left_point_x,
+                        t107,
+                        c_roll * p.rear_right_point_x * t109,
+                    ),
+                ),
+            ),
+        );
     let t296 = p.platform_inertia_xx
-        + (((-0.0000000000000000000000010127277222968137 * t281 + t23 * t279 + t24 * t280) + t286)
-                - p.jaco_mount_x * t268 - 2.0 * t288 + t290);
+        + (mul_add(
+                2.0,
+                -t288,
+                mul_add(
+                    p.jaco_mount_x,
+                    -t268,
+                    mul_add(
+                        t24,
+                        t280,
+                        mul_add(t23, t279, -0.0000000000000000000000010127277222968137 * t281),
+                    )
+                        + t286,
+                ),
+            )
+                + t290);
     let t297 = p.platform_inertia_yy
-        + (((-0.00000000000020682310711021444 * t284 + t24 * t282 + t25 * t283) + t286) + t290);
+        + ((mul_add(t25, t283, mul_add(t24, t282, -0.00000000000020682310711021444 * t284)) + t286)
+                + t290);
     h[5][5] = t297;
     let t298 = p.platform_inertia_zz
-        + ((-t285
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * (-t262
-                                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t263
-                                        - s_jaco_j2s6s200_joint_1 * t261))
-                            - s_jaco_j2s6s200_joint_1 * (-t265
-                                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t261
-                                            - s_jaco_j2s6s200_joint_1 * t264))))
-                - t267 * t21 - 2.0 * t289 + t290);
+        + (mul_add(
+                2.0,
+                -t289,
+                mul_add(
+                    t267,
+                    -t21,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_1,
+                            -mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t264,
+                                    c_jaco_j2s6s200_joint_1 * t261,
+                                ),
+                                -t265,
+                            ),
+                            c_jaco_j2s6s200_joint_1 * mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t261,
+                                    c_jaco_j2s6s200_joint_1 * t263,
+                                ),
+                                -t262,
+                            ),
+                        ),
+                        -t285,
+                    ),
+                ),
+            )
+                + t290);
     let t299 = p.platform_mass + t267;
     h[0][0] = t299;
     h[1][1] = t299;
     h[2][2] = t299;
-    g[2] = -p.gravity_z * t299 + (-t109 - t107 - t105 - t103);
-    let t300 = c_pitch * t294 + s_pitch * t295;
-    let t301 = c_pitch * t295 - s_pitch * t294;
-    g[4] = -(p.gravity_z * t276 - t301 * t2)
-        + (c_roll * (-p.rear_right_point_y * t109 - p.rear_left_point_y * t107
-                    - p.front_right_point_y * t105 - p.front_left_point_y * t103)
-                - s_roll * (t109 * t19 + t107 * t17 + t105 * t15 + t103 * t13 - t109 * t20
-                        - t107 * t18 - t105 * t16 - t103 * t14));
+    g[2] = mul_add(-p.gravity_z, t299, -t109 - t107 - t105 - t103);
+    let t300 = mul_add(s_pitch, t295, c_pitch * t294);
+    let t301 = mul_add(s_pitch, -t294, c_pitch * t295);
+    g[4] = -mul_add(t301, -t2, p.gravity_z * t276)
+        + mul_add(
+            s_roll,
+            -(mul_add(t103, t13, mul_add(t105, t15, mul_add(t107, t17, t109 * t19)))
+                    - mul_add(t103, t14, mul_add(t105, t16, mul_add(t107, t18, t109 * t20)))),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t103,
+                mul_add(
+                    p.front_right_point_y,
+                    -t105,
+                    mul_add(p.rear_left_point_y, -t107, -p.rear_right_point_y * t109),
+                ),
+            ),
+        );
     let t302 = s_pitch * t292;
-    let t303 = c_pitch * t296 + t302;
-    let t304 = c_pitch * t291 + s_pitch * t293;
+    let t303 = mul_add(c_pitch, t296, t302);
+    let t304 = mul_add(s_pitch, t293, c_pitch * t291);
     h[4][5] = t304;
     h[5][4] = t304;
     let t305 = c_pitch * t292;
-    let t306 = t305 + s_pitch * t298;
-    let h_3_4 = s_roll * t304 + c_roll * (c_pitch * t306 - s_pitch * t303);
+    let t306 = mul_add(s_pitch, t298, t305);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t303, c_pitch * t306), s_roll * t304);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t303 + s_pitch * t306;
-    let t307 = c_pitch * t293 - s_pitch * t291;
-    let t308 = t276 - s_roll * t301;
-    let h_0_3 = -s_yaw * t300 - c_yaw * t308;
+    h[4][4] = mul_add(s_pitch, t306, c_pitch * t303);
+    let t307 = mul_add(s_pitch, -t291, c_pitch * t293);
+    let t308 = mul_add(s_roll, -t301, t276);
+    let h_0_3 = mul_add(c_yaw, -t308, -s_yaw * t300);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t300 - s_yaw * t308;
+    let h_1_3 = mul_add(s_yaw, -t308, c_yaw * t300);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t308;
     h[4][2] = t308;
-    let t309 = c_roll * t307 + s_roll * t297;
-    h[3][3] = s_roll * t309
-        + c_roll * (s_roll * t307
-                + c_roll * (c_pitch * (-t302 + c_pitch * t298) - s_pitch * (t305 - s_pitch * t296)));
+    let t309 = mul_add(s_roll, t297, c_roll * t307);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t296, t305),
+                c_pitch * mul_add(c_pitch, t298, -t302),
+            ),
+            s_roll * t307,
+        ),
+        s_roll * t309,
+    );
     h[3][5] = t309;
     h[5][3] = t309;
-    let t310 = -s_roll * t275 - c_roll * t301;
+    let t310 = mul_add(c_roll, -t301, -s_roll * t275);
     let h_0_4 = -s_yaw * t310;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -2716,690 +5599,1393 @@ pub fn dynamics_terms(
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t312 = s_roll * t311;
-    let h_0_5 = c_yaw * t301 + s_yaw * t312;
+    let h_0_5 = mul_add(s_yaw, t312, c_yaw * t301);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t301 - c_yaw * t312;
+    let h_1_5 = mul_add(c_yaw, -t312, s_yaw * t301);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t313 = t274 - t23 * t270;
-    let t314 = -t272 + t25 * t248;
-    let t315 = -0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t270
-            + s_jaco_j2s6s200_joint_1 * t248);
-    let t316 = (t281 - p.jaco_j2s6s200_joint_1_origin_z * t314) - p.jaco_mount_z * t314;
-    let t317 = (t284 + p.jaco_j2s6s200_joint_1_origin_z * t313)
-        + (p.jaco_mount_z * t313 - p.jaco_mount_x * t315);
+    let t313 = mul_add(t23, -t270, t274);
+    let t314 = mul_add(t25, t248, -t272);
+    let t315 = -0.00000000000020682310711021444 * mul_add(
+        s_jaco_j2s6s200_joint_1,
+        t248,
+        c_jaco_j2s6s200_joint_1 * t270,
+    );
+    let t316 = mul_add(
+        p.jaco_mount_z,
+        -t314,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t314, t281),
+    );
+    let t317 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t313, t284)
+        + mul_add(p.jaco_mount_x, -t315, p.jaco_mount_z * t313);
     h[5][6] = t317;
     h[6][5] = t317;
-    let t318 = t285 + p.jaco_mount_x * t314;
-    let h_3_6 = s_roll * t317 + c_roll * (c_pitch * t318 - s_pitch * t316);
+    let t318 = mul_add(p.jaco_mount_x, t314, t285);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t316, c_pitch * t318), s_roll * t317);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t316 + s_pitch * t318;
+    let h_4_6 = mul_add(s_pitch, t318, c_pitch * t316);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t319 = c_pitch * t313 + s_pitch * t315;
-    let t320 = c_pitch * t315 - s_pitch * t313;
-    let h_2_6 = s_roll * t314 + c_roll * t320;
+    let t319 = mul_add(s_pitch, t315, c_pitch * t313);
+    let t320 = mul_add(s_pitch, -t313, c_pitch * t315);
+    let h_2_6 = mul_add(c_roll, t320, s_roll * t314);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t321 = c_roll * t314 - s_roll * t320;
-    let h_0_6 = c_yaw * t319 - s_yaw * t321;
+    let t321 = mul_add(s_roll, -t320, c_roll * t314);
+    let h_0_6 = mul_add(s_yaw, -t321, c_yaw * t319);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = s_yaw * t319 + c_yaw * t321;
+    let h_1_6 = mul_add(c_yaw, t321, s_yaw * t319);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t322 = t37 * t216 - t36 * t246;
-    let t323 = t39 * t216 - t38 * t246;
-    let t324 = s_jaco_j2s6s200_joint_2 * t246 - c_jaco_j2s6s200_joint_2 * t216;
+    let t322 = mul_add(t36, -t246, t37 * t216);
+    let t323 = mul_add(t38, -t246, t39 * t216);
+    let t324 = mul_add(c_jaco_j2s6s200_joint_2, -t216, s_jaco_j2s6s200_joint_2 * t246);
     let t325 = t253
-        + (p.jaco_j2s6s200_joint_2_origin_y * t324 - p.jaco_j2s6s200_joint_2_origin_z * t323);
-    let t326 = t256 + p.jaco_j2s6s200_joint_2_origin_z * t322;
-    let t327 = t257 - p.jaco_j2s6s200_joint_2_origin_y * t322;
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t323, p.jaco_j2s6s200_joint_2_origin_y * t324);
+    let t326 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t322, t256);
+    let t327 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t322, t257);
     h[6][7] = t327;
     h[7][6] = t327;
-    let t328 = -0.0000000000000000000000010127277222968137 * t324 + t23 * t322 + t24 * t323;
-    let t329 = -0.00000000000020682310711021444 * t324 + t24 * t322 + t25 * t323;
-    let t330 = -t324
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t322
-                - s_jaco_j2s6s200_joint_1 * t323);
-    let t331 = ((-0.0000000000000000000000010127277222968137 * t327 + t23 * t325 + t24 * t326)
-            - p.jaco_j2s6s200_joint_1_origin_z * t329)
-        - p.jaco_mount_z * t329;
-    let t332 = ((-0.00000000000020682310711021444 * t327 + t24 * t325 + t25 * t326)
-            + p.jaco_j2s6s200_joint_1_origin_z * t328)
-        + (p.jaco_mount_z * t328 - p.jaco_mount_x * t330);
+    let t328 = mul_add(
+        t24,
+        t323,
+        mul_add(t23, t322, -0.0000000000000000000000010127277222968137 * t324),
+    );
+    let t329 = mul_add(t25, t323, mul_add(t24, t322, -0.00000000000020682310711021444 * t324));
+    let t330 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t323, c_jaco_j2s6s200_joint_1 * t322),
+        -t324,
+    );
+    let t331 = mul_add(
+        p.jaco_mount_z,
+        -t329,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t329,
+            mul_add(
+                t24,
+                t326,
+                mul_add(t23, t325, -0.0000000000000000000000010127277222968137 * t327),
+            ),
+        ),
+    );
+    let t332 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t328,
+        mul_add(t25, t326, mul_add(t24, t325, -0.00000000000020682310711021444 * t327)),
+    )
+        + mul_add(p.jaco_mount_x, -t330, p.jaco_mount_z * t328);
     h[5][7] = t332;
     h[7][5] = t332;
-    let t333 = (-t327
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t325
-                    - s_jaco_j2s6s200_joint_1 * t326))
-        + p.jaco_mount_x * t329;
-    let h_3_7 = s_roll * t332 + c_roll * (c_pitch * t333 - s_pitch * t331);
+    let t333 = mul_add(
+        p.jaco_mount_x,
+        t329,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t326, c_jaco_j2s6s200_joint_1 * t325),
+            -t327,
+        ),
+    );
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = c_pitch * t331 + s_pitch * t333;
+    let h_4_7 = mul_add(s_pitch, t333, c_pitch * t331);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t334 = c_pitch * t328 + s_pitch * t330;
-    let t335 = c_pitch * t330 - s_pitch * t328;
-    let h_2_7 = s_roll * t329 + c_roll * t335;
+    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
+    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
+    let h_2_7 = mul_add(c_roll, t335, s_roll * t329);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t336 = c_roll * t329 - s_roll * t335;
-    let h_0_7 = c_yaw * t334 - s_yaw * t336;
+    let t336 = mul_add(s_roll, -t335, c_roll * t329);
+    let h_0_7 = mul_add(s_yaw, -t336, c_yaw * t334);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t334 + c_yaw * t336;
+    let h_1_7 = mul_add(c_yaw, t336, s_yaw * t334);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
     let t337 = -t215;
     let t338 = -0.00000000000020682310711021444 * (t217 + t218);
-    let t339 = t229 + p.jaco_j2s6s200_joint_3_origin_y * t338;
+    let t339 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t338, t229);
     let t340 = t233 - t237;
     h[7][8] = t340;
     h[8][7] = t340;
-    let t341 = 0.00000000000020682310711021444 * t338 + t36 * t219 + t37 * t337;
-    let t342 = -t338 + t38 * t219 + t39 * t337;
-    let t343 = 0.0000000000048965888601467475 * t338 - s_jaco_j2s6s200_joint_2 * t219
-        - c_jaco_j2s6s200_joint_2 * t337;
-    let t344 = (0.00000000000020682310711021444 * t340 + t36 * t339 + t37 * t232)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t343 - p.jaco_j2s6s200_joint_2_origin_z * t342);
-    let t345 = (-t340 + t38 * t339 + t39 * t232) + p.jaco_j2s6s200_joint_2_origin_z * t341;
-    let t346 = (0.0000000000048965888601467475 * t340 - s_jaco_j2s6s200_joint_2 * t339
-            - c_jaco_j2s6s200_joint_2 * t232)
-        - p.jaco_j2s6s200_joint_2_origin_y * t341;
+    let t341 = mul_add(t37, t337, mul_add(t36, t219, 0.00000000000020682310711021444 * t338));
+    let t342 = mul_add(t39, t337, mul_add(t38, t219, -t338));
+    let t343 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t337,
+        mul_add(s_jaco_j2s6s200_joint_2, -t219, 0.0000000000048965888601467475 * t338),
+    );
+    let t344 = mul_add(t37, t232, mul_add(t36, t339, 0.00000000000020682310711021444 * t340))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t342, p.jaco_j2s6s200_joint_2_origin_y * t343);
+    let t345 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t341,
+        mul_add(t39, t232, mul_add(t38, t339, -t340)),
+    );
+    let t346 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t341,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t232,
+            mul_add(s_jaco_j2s6s200_joint_2, -t339, 0.0000000000048965888601467475 * t340),
+        ),
+    );
     h[6][8] = t346;
     h[8][6] = t346;
-    let t347 = -0.0000000000000000000000010127277222968137 * t343 + t23 * t341 + t24 * t342;
-    let t348 = -0.00000000000020682310711021444 * t343 + t24 * t341 + t25 * t342;
-    let t349 = -t343
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t341
-                - s_jaco_j2s6s200_joint_1 * t342);
-    let t350 = ((-0.0000000000000000000000010127277222968137 * t346 + t23 * t344 + t24 * t345)
-            - p.jaco_j2s6s200_joint_1_origin_z * t348)
-        - p.jaco_mount_z * t348;
-    let t351 = ((-0.00000000000020682310711021444 * t346 + t24 * t344 + t25 * t345)
-            + p.jaco_j2s6s200_joint_1_origin_z * t347)
-        + (p.jaco_mount_z * t347 - p.jaco_mount_x * t349);
+    let t347 = mul_add(
+        t24,
+        t342,
+        mul_add(t23, t341, -0.0000000000000000000000010127277222968137 * t343),
+    );
+    let t348 = mul_add(t25, t342, mul_add(t24, t341, -0.00000000000020682310711021444 * t343));
+    let t349 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t342, c_jaco_j2s6s200_joint_1 * t341),
+        -t343,
+    );
+    let t350 = mul_add(
+        p.jaco_mount_z,
+        -t348,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t348,
+            mul_add(
+                t24,
+                t345,
+                mul_add(t23, t344, -0.0000000000000000000000010127277222968137 * t346),
+            ),
+        ),
+    );
+    let t351 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t347,
+        mul_add(t25, t345, mul_add(t24, t344, -0.00000000000020682310711021444 * t346)),
+    )
+        + mul_add(p.jaco_mount_x, -t349, p.jaco_mount_z * t347);
     h[5][8] = t351;
     h[8][5] = t351;
-    let t352 = (-t346
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t344
-                    - s_jaco_j2s6s200_joint_1 * t345))
-        + p.jaco_mount_x * t348;
-    let h_3_8 = s_roll * t351 + c_roll * (c_pitch * t352 - s_pitch * t350);
+    let t352 = mul_add(
+        p.jaco_mount_x,
+        t348,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t345, c_jaco_j2s6s200_joint_1 * t344),
+            -t346,
+        ),
+    );
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t352), s_roll * t351);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = c_pitch * t350 + s_pitch * t352;
+    let h_4_8 = mul_add(s_pitch, t352, c_pitch * t350);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t353 = c_pitch * t347 + s_pitch * t349;
-    let t354 = c_pitch * t349 - s_pitch * t347;
-    let h_2_8 = s_roll * t348 + c_roll * t354;
+    let t353 = mul_add(s_pitch, t349, c_pitch * t347);
+    let t354 = mul_add(s_pitch, -t347, c_pitch * t349);
+    let h_2_8 = mul_add(c_roll, t354, s_roll * t348);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t355 = c_roll * t348 - s_roll * t354;
-    let h_0_8 = c_yaw * t353 - s_yaw * t355;
+    let t355 = mul_add(s_roll, -t354, c_roll * t348);
+    let h_0_8 = mul_add(s_yaw, -t355, c_yaw * t353);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = s_yaw * t353 + c_yaw * t355;
+    let h_1_8 = mul_add(c_yaw, t355, s_yaw * t353);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t356 = t61 * t168 - t60 * t188;
-    let t357 = t63 * t168 - t62 * t188;
-    let t358 = s_jaco_j2s6s200_joint_4 * t188 - c_jaco_j2s6s200_joint_4 * t168;
+    let t356 = mul_add(t60, -t188, t61 * t168);
+    let t357 = mul_add(t62, -t188, t63 * t168);
+    let t358 = mul_add(c_jaco_j2s6s200_joint_4, -t168, s_jaco_j2s6s200_joint_4 * t188);
     let t359 = t195
-        + (p.jaco_j2s6s200_joint_4_origin_y * t358 - p.jaco_j2s6s200_joint_4_origin_z * t357);
-    let t360 = t198 + p.jaco_j2s6s200_joint_4_origin_z * t356;
-    let t361 = t199 - p.jaco_j2s6s200_joint_4_origin_y * t356;
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t357, p.jaco_j2s6s200_joint_4_origin_y * t358);
+    let t360 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t356, t198);
+    let t361 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t356, t199);
     h[8][9] = t361;
     h[9][8] = t361;
     let t362 = s_jaco_j2s6s200_joint_3 * t357;
     let t363 = c_jaco_j2s6s200_joint_3 * t356;
-    let t364 = -0.00000000000020682310711021444 * t358 + t362 - t363;
-    let t365 = s_jaco_j2s6s200_joint_3 * t356 + c_jaco_j2s6s200_joint_3 * t357;
-    let t366 = -t358 - 0.00000000000020682310711021444 * (t362 - t363);
+    let t364 = mul_add(-0.00000000000020682310711021444, t358, t362) - t363;
+    let t365 = mul_add(c_jaco_j2s6s200_joint_3, t357, s_jaco_j2s6s200_joint_3 * t356);
+    let t366 = mul_add(0.00000000000020682310711021444, -(t362 - t363), -t358);
     let t367 = s_jaco_j2s6s200_joint_3 * t360;
     let t368 = c_jaco_j2s6s200_joint_3 * t359;
-    let t369 = s_jaco_j2s6s200_joint_3 * t359 + c_jaco_j2s6s200_joint_3 * t360;
-    let t370 = (-0.00000000000020682310711021444 * t361 + t367 - t368)
-        + p.jaco_j2s6s200_joint_3_origin_y * t366;
-    let t371 = (-t361 - 0.00000000000020682310711021444 * (t367 - t368))
-        - p.jaco_j2s6s200_joint_3_origin_y * t364;
+    let t369 = mul_add(c_jaco_j2s6s200_joint_3, t360, s_jaco_j2s6s200_joint_3 * t359);
+    let t370 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t366,
+        mul_add(-0.00000000000020682310711021444, t361, t367) - t368,
+    );
+    let t371 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t364,
+        mul_add(0.00000000000020682310711021444, -(t367 - t368), -t361),
+    );
     h[7][9] = t371;
     h[9][7] = t371;
-    let t372 = 0.00000000000020682310711021444 * t366 + t36 * t364 + t37 * t365;
-    let t373 = -t366 + t38 * t364 + t39 * t365;
-    let t374 = 0.0000000000048965888601467475 * t366 - s_jaco_j2s6s200_joint_2 * t364
-        - c_jaco_j2s6s200_joint_2 * t365;
-    let t375 = (0.00000000000020682310711021444 * t371 + t36 * t370 + t37 * t369)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t374 - p.jaco_j2s6s200_joint_2_origin_z * t373);
-    let t376 = (-t371 + t38 * t370 + t39 * t369) + p.jaco_j2s6s200_joint_2_origin_z * t372;
-    let t377 = (0.0000000000048965888601467475 * t371 - s_jaco_j2s6s200_joint_2 * t370
-            - c_jaco_j2s6s200_joint_2 * t369)
-        - p.jaco_j2s6s200_joint_2_origin_y * t372;
+    let t372 = mul_add(t37, t365, mul_add(t36, t364, 0.00000000000020682310711021444 * t366));
+    let t373 = mul_add(t39, t365, mul_add(t38, t364, -t366));
+    let t374 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t365,
+        mul_add(s_jaco_j2s6s200_joint_2, -t364, 0.0000000000048965888601467475 * t366),
+    );
+    let t375 = mul_add(t37, t369, mul_add(t36, t370, 0.00000000000020682310711021444 * t371))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t373, p.jaco_j2s6s200_joint_2_origin_y * t374);
+    let t376 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t372,
+        mul_add(t39, t369, mul_add(t38, t370, -t371)),
+    );
+    let t377 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t372,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t369,
+            mul_add(s_jaco_j2s6s200_joint_2, -t370, 0.0000000000048965888601467475 * t371),
+        ),
+    );
     h[6][9] = t377;
     h[9][6] = t377;
-    let t378 = -0.0000000000000000000000010127277222968137 * t374 + t23 * t372 + t24 * t373;
-    let t379 = -0.00000000000020682310711021444 * t374 + t24 * t372 + t25 * t373;
-    let t380 = -t374
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t372
-                - s_jaco_j2s6s200_joint_1 * t373);
-    let t381 = ((-0.0000000000000000000000010127277222968137 * t377 + t23 * t375 + t24 * t376)
-            - p.jaco_j2s6s200_joint_1_origin_z * t379)
-        - p.jaco_mount_z * t379;
-    let t382 = ((-0.00000000000020682310711021444 * t377 + t24 * t375 + t25 * t376)
-            + p.jaco_j2s6s200_joint_1_origin_z * t378)
-        + (p.jaco_mount_z * t378 - p.jaco_mount_x * t380);
+    let t378 = mul_add(
+        t24,
+        t373,
+        mul_add(t23, t372, -0.0000000000000000000000010127277222968137 * t374),
+    );
+    let t379 = mul_add(t25, t373, mul_add(t24, t372, -0.00000000000020682310711021444 * t374));
+    let t380 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t373, c_jaco_j2s6s200_joint_1 * t372),
+        -t374,
+    );
+    let t381 = mul_add(
+        p.jaco_mount_z,
+        -t379,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t379,
+            mul_add(
+                t24,
+                t376,
+                mul_add(t23, t375, -0.0000000000000000000000010127277222968137 * t377),
+            ),
+        ),
+    );
+    let t382 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t378,
+        mul_add(t25, t376, mul_add(t24, t375, -0.00000000000020682310711021444 * t377)),
+    )
+        + mul_add(p.jaco_mount_x, -t380, p.jaco_mount_z * t378);
     h[5][9] = t382;
     h[9][5] = t382;
-    let t383 = (-t377
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t375
-                    - s_jaco_j2s6s200_joint_1 * t376))
-        + p.jaco_mount_x * t379;
-    let h_3_9 = s_roll * t382 + c_roll * (c_pitch * t383 - s_pitch * t381);
+    let t383 = mul_add(
+        p.jaco_mount_x,
+        t379,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t376, c_jaco_j2s6s200_joint_1 * t375),
+            -t377,
+        ),
+    );
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t381, c_pitch * t383), s_roll * t382);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t381 + s_pitch * t383;
+    let h_4_9 = mul_add(s_pitch, t383, c_pitch * t381);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t384 = c_pitch * t378 + s_pitch * t380;
-    let t385 = c_pitch * t380 - s_pitch * t378;
-    let h_2_9 = s_roll * t379 + c_roll * t385;
+    let t384 = mul_add(s_pitch, t380, c_pitch * t378);
+    let t385 = mul_add(s_pitch, -t378, c_pitch * t380);
+    let h_2_9 = mul_add(c_roll, t385, s_roll * t379);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t386 = c_roll * t379 - s_roll * t385;
-    let h_0_9 = c_yaw * t384 - s_yaw * t386;
+    let t386 = mul_add(s_roll, -t385, c_roll * t379);
+    let h_0_9 = mul_add(s_yaw, -t386, c_yaw * t384);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = s_yaw * t384 + c_yaw * t386;
+    let h_1_9 = mul_add(c_yaw, t386, s_yaw * t384);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t387 = t75 * t147 - t74 * t166;
-    let t388 = t77 * t147 - t76 * t166;
-    let t389 = c_jaco_j2s6s200_joint_5 * t147 - s_jaco_j2s6s200_joint_5 * t166;
-    let t390 = t173 - p.jaco_j2s6s200_joint_5_origin_z * t388;
-    let t391 = t176 + p.jaco_j2s6s200_joint_5_origin_z * t387;
-    let t392 = 0.00000000000020682310711021444 * t389 + t60 * t387 + t61 * t388;
-    let t393 = -t389 + t62 * t387 + t63 * t388;
-    let t394 = 0.0000000000048965888601467475 * t389 - s_jaco_j2s6s200_joint_4 * t387
-        - c_jaco_j2s6s200_joint_4 * t388;
-    let t395 = (0.00000000000020682310711021444 * t177 + t60 * t390 + t61 * t391)
-        + (p.jaco_j2s6s200_joint_4_origin_y * t394 - p.jaco_j2s6s200_joint_4_origin_z * t393);
-    let t396 = (-t177 + t62 * t390 + t63 * t391) + p.jaco_j2s6s200_joint_4_origin_z * t392;
-    let t397 = (t179 - s_jaco_j2s6s200_joint_4 * t390 - c_jaco_j2s6s200_joint_4 * t391)
-        - p.jaco_j2s6s200_joint_4_origin_y * t392;
+    let t387 = mul_add(t74, -t166, t75 * t147);
+    let t388 = mul_add(t76, -t166, t77 * t147);
+    let t389 = mul_add(s_jaco_j2s6s200_joint_5, -t166, c_jaco_j2s6s200_joint_5 * t147);
+    let t390 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t388, t173);
+    let t391 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t387, t176);
+    let t392 = mul_add(t61, t388, mul_add(t60, t387, 0.00000000000020682310711021444 * t389));
+    let t393 = mul_add(t63, t388, mul_add(t62, t387, -t389));
+    let t394 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t388,
+        mul_add(s_jaco_j2s6s200_joint_4, -t387, 0.0000000000048965888601467475 * t389),
+    );
+    let t395 = mul_add(t61, t391, mul_add(t60, t390, 0.00000000000020682310711021444 * t177))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t393, p.jaco_j2s6s200_joint_4_origin_y * t394);
+    let t396 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t392,
+        mul_add(t63, t391, mul_add(t62, t390, -t177)),
+    );
+    let t397 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t392,
+        mul_add(c_jaco_j2s6s200_joint_4, -t391, mul_add(s_jaco_j2s6s200_joint_4, -t390, t179)),
+    );
     h[8][10] = t397;
     h[10][8] = t397;
     let t398 = s_jaco_j2s6s200_joint_3 * t393;
     let t399 = c_jaco_j2s6s200_joint_3 * t392;
-    let t400 = -0.00000000000020682310711021444 * t394 + t398 - t399;
-    let t401 = s_jaco_j2s6s200_joint_3 * t392 + c_jaco_j2s6s200_joint_3 * t393;
-    let t402 = -t394 - 0.00000000000020682310711021444 * (t398 - t399);
+    let t400 = mul_add(-0.00000000000020682310711021444, t394, t398) - t399;
+    let t401 = mul_add(c_jaco_j2s6s200_joint_3, t393, s_jaco_j2s6s200_joint_3 * t392);
+    let t402 = mul_add(0.00000000000020682310711021444, -(t398 - t399), -t394);
     let t403 = s_jaco_j2s6s200_joint_3 * t396;
     let t404 = c_jaco_j2s6s200_joint_3 * t395;
-    let t405 = s_jaco_j2s6s200_joint_3 * t395 + c_jaco_j2s6s200_joint_3 * t396;
-    let t406 = (-0.00000000000020682310711021444 * t397 + t403 - t404)
-        + p.jaco_j2s6s200_joint_3_origin_y * t402;
-    let t407 = (-t397 - 0.00000000000020682310711021444 * (t403 - t404))
-        - p.jaco_j2s6s200_joint_3_origin_y * t400;
+    let t405 = mul_add(c_jaco_j2s6s200_joint_3, t396, s_jaco_j2s6s200_joint_3 * t395);
+    let t406 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t402,
+        mul_add(-0.00000000000020682310711021444, t397, t403) - t404,
+    );
+    let t407 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t400,
+        mul_add(0.00000000000020682310711021444, -(t403 - t404), -t397),
+    );
     h[7][10] = t407;
     h[10][7] = t407;
-    let t408 = 0.00000000000020682310711021444 * t402 + t36 * t400 + t37 * t401;
-    let t409 = -t402 + t38 * t400 + t39 * t401;
-    let t410 = 0.0000000000048965888601467475 * t402 - s_jaco_j2s6s200_joint_2 * t400
-        - c_jaco_j2s6s200_joint_2 * t401;
-    let t411 = (0.00000000000020682310711021444 * t407 + t36 * t406 + t37 * t405)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t410 - p.jaco_j2s6s200_joint_2_origin_z * t409);
-    let t412 = (-t407 + t38 * t406 + t39 * t405) + p.jaco_j2s6s200_joint_2_origin_z * t408;
-    let t413 = (0.0000000000048965888601467475 * t407 - s_jaco_j2s6s200_joint_2 * t406
-            - c_jaco_j2s6s200_joint_2 * t405)
-        - p.jaco_j2s6s200_joint_2_origin_y * t408;
+    let t408 = mul_add(t37, t401, mul_add(t36, t400, 0.00000000000020682310711021444 * t402));
+    let t409 = mul_add(t39, t401, mul_add(t38, t400, -t402));
+    let t410 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t401,
+        mul_add(s_jaco_j2s6s200_joint_2, -t400, 0.0000000000048965888601467475 * t402),
+    );
+    let t411 = mul_add(t37, t405, mul_add(t36, t406, 0.00000000000020682310711021444 * t407))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t409, p.jaco_j2s6s200_joint_2_origin_y * t410);
+    let t412 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t408,
+        mul_add(t39, t405, mul_add(t38, t406, -t407)),
+    );
+    let t413 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t408,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t405,
+            mul_add(s_jaco_j2s6s200_joint_2, -t406, 0.0000000000048965888601467475 * t407),
+        ),
+    );
     h[6][10] = t413;
     h[10][6] = t413;
-    let t414 = -0.0000000000000000000000010127277222968137 * t410 + t23 * t408 + t24 * t409;
-    let t415 = -0.00000000000020682310711021444 * t410 + t24 * t408 + t25 * t409;
-    let t416 = -t410
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t408
-                - s_jaco_j2s6s200_joint_1 * t409);
-    let t417 = ((-0.0000000000000000000000010127277222968137 * t413 + t23 * t411 + t24 * t412)
-            - p.jaco_j2s6s200_joint_1_origin_z * t415)
-        - p.jaco_mount_z * t415;
-    let t418 = ((-0.00000000000020682310711021444 * t413 + t24 * t411 + t25 * t412)
-            + p.jaco_j2s6s200_joint_1_origin_z * t414)
-        + (p.jaco_mount_z * t414 - p.jaco_mount_x * t416);
+    let t414 = mul_add(
+        t24,
+        t409,
+        mul_add(t23, t408, -0.0000000000000000000000010127277222968137 * t410),
+    );
+    let t415 = mul_add(t25, t409, mul_add(t24, t408, -0.00000000000020682310711021444 * t410));
+    let t416 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t409, c_jaco_j2s6s200_joint_1 * t408),
+        -t410,
+    );
+    let t417 = mul_add(
+        p.jaco_mount_z,
+        -t415,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t415,
+            mul_add(
+                t24,
+                t412,
+                mul_add(t23, t411, -0.0000000000000000000000010127277222968137 * t413),
+            ),
+        ),
+    );
+    let t418 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t414,
+        mul_add(t25, t412, mul_add(t24, t411, -0.00000000000020682310711021444 * t413)),
+    )
+        + mul_add(p.jaco_mount_x, -t416, p.jaco_mount_z * t414);
     h[5][10] = t418;
     h[10][5] = t418;
-    let t419 = (-t413
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t411
-                    - s_jaco_j2s6s200_joint_1 * t412))
-        + p.jaco_mount_x * t415;
-    let h_3_10 = s_roll * t418 + c_roll * (c_pitch * t419 - s_pitch * t417);
+    let t419 = mul_add(
+        p.jaco_mount_x,
+        t415,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t412, c_jaco_j2s6s200_joint_1 * t411),
+            -t413,
+        ),
+    );
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t417, c_pitch * t419), s_roll * t418);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = c_pitch * t417 + s_pitch * t419;
+    let h_4_10 = mul_add(s_pitch, t419, c_pitch * t417);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t420 = c_pitch * t414 + s_pitch * t416;
-    let t421 = c_pitch * t416 - s_pitch * t414;
-    let h_2_10 = s_roll * t415 + c_roll * t421;
+    let t420 = mul_add(s_pitch, t416, c_pitch * t414);
+    let t421 = mul_add(s_pitch, -t414, c_pitch * t416);
+    let h_2_10 = mul_add(c_roll, t421, s_roll * t415);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t422 = c_roll * t415 - s_roll * t421;
-    let h_0_10 = c_yaw * t420 - s_yaw * t422;
+    let t422 = mul_add(s_roll, -t421, c_roll * t415);
+    let h_0_10 = mul_add(s_yaw, -t422, c_yaw * t420);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t420 + c_yaw * t422;
+    let h_1_10 = mul_add(c_yaw, t422, s_yaw * t420);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t423 = p.jaco_j2s6s200_joint_6_origin_y * t112 + t152;
-    let t424 = -p.jaco_j2s6s200_joint_6_origin_y * t114 + t156;
+    let t423 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t112, t152);
+    let t424 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t114, t156);
     h[10][11] = t424;
     h[11][10] = t424;
-    let t425 = 0.0000000000048965888601467475 * t424 + s_jaco_j2s6s200_joint_5 * t423
-        + c_jaco_j2s6s200_joint_5 * t155;
+    let t425 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t155,
+        mul_add(s_jaco_j2s6s200_joint_5, t423, 0.0000000000048965888601467475 * t424),
+    );
     h[9][11] = t425;
     h[11][9] = t425;
-    let t426 = -p.jaco_j2s6s200_joint_5_origin_z * t116
-        + (-0.00000000000020682310711021444 * t424 + t74 * t423 + t75 * t155);
-    let t427 = p.jaco_j2s6s200_joint_5_origin_z * t117 + (t424 + t76 * t423 + t77 * t155);
-    let t428 = (0.00000000000020682310711021444 * t425 + t60 * t426 + t61 * t427)
-        + (p.jaco_j2s6s200_joint_4_origin_y * t118 - p.jaco_j2s6s200_joint_4_origin_z * t119);
-    let t429 = p.jaco_j2s6s200_joint_4_origin_z * t121 + (-t425 + t62 * t426 + t63 * t427);
-    let t430 = -p.jaco_j2s6s200_joint_4_origin_y * t121
-        + (0.0000000000048965888601467475 * t425 - s_jaco_j2s6s200_joint_4 * t426
-                - c_jaco_j2s6s200_joint_4 * t427);
+    let t426 = mul_add(
+        -p.jaco_j2s6s200_joint_5_origin_z,
+        t116,
+        mul_add(t75, t155, mul_add(t74, t423, -0.00000000000020682310711021444 * t424)),
+    );
+    let t427 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t117,
+        mul_add(t77, t155, mul_add(t76, t423, t424)),
+    );
+    let t428 = mul_add(t61, t427, mul_add(t60, t426, 0.00000000000020682310711021444 * t425))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t119, p.jaco_j2s6s200_joint_4_origin_y * t118);
+    let t429 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t121,
+        mul_add(t63, t427, mul_add(t62, t426, -t425)),
+    );
+    let t430 = mul_add(
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        t121,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t427,
+            mul_add(s_jaco_j2s6s200_joint_4, -t426, 0.0000000000048965888601467475 * t425),
+        ),
+    );
     h[8][11] = t430;
     h[11][8] = t430;
     let t431 = s_jaco_j2s6s200_joint_3 * t429;
     let t432 = c_jaco_j2s6s200_joint_3 * t428;
-    let t433 = s_jaco_j2s6s200_joint_3 * t428 + c_jaco_j2s6s200_joint_3 * t429;
-    let t434 = p.jaco_j2s6s200_joint_3_origin_y * t123
-        + (-0.00000000000020682310711021444 * t430 + t431 - t432);
-    let t435 = -p.jaco_j2s6s200_joint_3_origin_y * t125
-        + (-t430 - 0.00000000000020682310711021444 * (t431 - t432));
+    let t433 = mul_add(c_jaco_j2s6s200_joint_3, t429, s_jaco_j2s6s200_joint_3 * t428);
+    let t434 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t123,
+        mul_add(-0.00000000000020682310711021444, t430, t431) - t432,
+    );
+    let t435 = mul_add(
+        -p.jaco_j2s6s200_joint_3_origin_y,
+        t125,
+        mul_add(0.00000000000020682310711021444, -(t431 - t432), -t430),
+    );
     h[7][11] = t435;
     h[11][7] = t435;
-    let t436 = (0.00000000000020682310711021444 * t435 + t36 * t434 + t37 * t433)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t126 - p.jaco_j2s6s200_joint_2_origin_z * t127);
-    let t437 = p.jaco_j2s6s200_joint_2_origin_z * t128 + (-t435 + t38 * t434 + t39 * t433);
-    let t438 = -p.jaco_j2s6s200_joint_2_origin_y * t128
-        + (0.0000000000048965888601467475 * t435 - s_jaco_j2s6s200_joint_2 * t434
-                - c_jaco_j2s6s200_joint_2 * t433);
+    let t436 = mul_add(t37, t433, mul_add(t36, t434, 0.00000000000020682310711021444 * t435))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t127, p.jaco_j2s6s200_joint_2_origin_y * t126);
+    let t437 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t128,
+        mul_add(t39, t433, mul_add(t38, t434, -t435)),
+    );
+    let t438 = mul_add(
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        t128,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t433,
+            mul_add(s_jaco_j2s6s200_joint_2, -t434, 0.0000000000048965888601467475 * t435),
+        ),
+    );
     h[6][11] = t438;
     h[11][6] = t438;
-    let t439 = -p.jaco_mount_z * t132
-        + (-p.jaco_j2s6s200_joint_1_origin_z * t132
-                + (-0.0000000000000000000000010127277222968137 * t438 + t23 * t436 + t24 * t437));
-    let t440 = (p.jaco_j2s6s200_joint_1_origin_z * t130
-            + (-0.00000000000020682310711021444 * t438 + t24 * t436 + t25 * t437))
-        + (p.jaco_mount_z * t130 - p.jaco_mount_x * t129);
+    let t439 = mul_add(
+        -p.jaco_mount_z,
+        t132,
+        mul_add(
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            t132,
+            mul_add(
+                t24,
+                t437,
+                mul_add(t23, t436, -0.0000000000000000000000010127277222968137 * t438),
+            ),
+        ),
+    );
+    let t440 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t130,
+        mul_add(t25, t437, mul_add(t24, t436, -0.00000000000020682310711021444 * t438)),
+    )
+        + mul_add(p.jaco_mount_x, -t129, p.jaco_mount_z * t130);
     h[5][11] = t440;
     h[11][5] = t440;
-    let t441 = p.jaco_mount_x * t132
-        + (-t438
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t436
-                        - s_jaco_j2s6s200_joint_1 * t437));
-    let h_3_11 = s_roll * t440 + c_roll * (c_pitch * t441 - s_pitch * t439);
+    let t441 = mul_add(
+        p.jaco_mount_x,
+        t132,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t437, c_jaco_j2s6s200_joint_1 * t436),
+            -t438,
+        ),
+    );
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t439, c_pitch * t441), s_roll * t440);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = c_pitch * t439 + s_pitch * t441;
+    let h_4_11 = mul_add(s_pitch, t441, c_pitch * t439);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
     let t442 = yaw_dot * t0;
     let t443 = yaw_dot * t1;
-    let t444 = s_pitch * t443 - pitch_dot * w_platform_z;
-    let t445 = -c_pitch * t443 + pitch_dot * w_platform_x;
-    let t446 = p.jaco_j2s6s200_joint_1_origin_z * t7
-        + (p.jaco_j2s6s200_joint_1_origin_z * t442
-                + (p.jaco_mount_z * t442 + (-w_platform_z * t22 - p.jaco_mount_x * t10)));
-    let t447 = p.jaco_j2s6s200_joint_1_origin_z * t8
-        + (((p.jaco_mount_x * t445 - p.jaco_mount_z * t444)
-                    + (p.jaco_mount_z * t8 + p.jaco_mount_x * t9))
-                - p.jaco_j2s6s200_joint_1_origin_z * t444);
-    let t448 = (-p.jaco_mount_x * t442 + (w_platform_x * t22 - p.jaco_mount_z * t10))
-        + (-p.jaco_j2s6s200_joint_1_origin_z * t10
-                - w_platform_x * w_platform_x * p.jaco_j2s6s200_joint_1_origin_z);
-    let t449 = -0.00000000000020682310711021444 * t442
-        - 0.0000000000000000000000010127277222968137 * t444 - t445;
-    let t450 = (t24 * t442 + t23 * t444
-            + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t445)
-        + jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_y;
-    let t451 = (t25 * t442 + t24 * t444
-            - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t445)
-        - jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_x;
-    let t452 = t23 * t446 + t24 * t447
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t448;
-    let t453 = t24 * t446 + t25 * t447
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t448;
-    let t454 = -0.0000000000000000000000010127277222968137 * t446
-        - 0.00000000000020682310711021444 * t447 - t448;
-    let t455 = (p.jaco_j2s6s200_joint_2_origin_y * t27 + p.jaco_j2s6s200_joint_2_origin_z * t28)
+    let t444 = mul_add(pitch_dot, -w_platform_z, s_pitch * t443);
+    let t445 = mul_add(pitch_dot, w_platform_x, -c_pitch * t443);
+    let t446 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t7,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t442,
+            mul_add(p.jaco_mount_z, t442, mul_add(p.jaco_mount_x, -t10, -w_platform_z * t22)),
+        ),
+    );
+    let t447 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t8,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t444,
+            mul_add(p.jaco_mount_z, -t444, p.jaco_mount_x * t445)
+                + mul_add(p.jaco_mount_x, t9, p.jaco_mount_z * t8),
+        ),
+    );
+    let t448 = mul_add(-p.jaco_mount_x, t442, mul_add(p.jaco_mount_z, -t10, w_platform_x * t22))
+        + mul_add(
+            w_platform_x * w_platform_x,
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            -p.jaco_j2s6s200_joint_1_origin_z * t10,
+        );
+    let t449 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t444,
+        mul_add(-0.00000000000020682310711021444, t442, -t445),
+    );
+    let t450 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        w_jaco_j2s6s200_joint_1_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+            t445,
+            mul_add(t23, t444, t24 * t442),
+        ),
+    );
+    let t451 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        -w_jaco_j2s6s200_joint_1_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+            -t445,
+            mul_add(t24, t444, t25 * t442),
+        ),
+    );
+    let t452 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t448,
+        mul_add(t24, t447, t23 * t446),
+    );
+    let t453 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t448,
+        mul_add(t25, t447, t24 * t446),
+    );
+    let t454 = mul_add(
+        0.00000000000020682310711021444,
+        -t447,
+        mul_add(-0.0000000000000000000000010127277222968137, t446, -t448),
+    );
+    let t455 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t28,
+        p.jaco_j2s6s200_joint_2_origin_y * t27,
+    )
         + (t452
-                + (p.jaco_j2s6s200_joint_2_origin_z * t451
-                        - p.jaco_j2s6s200_joint_2_origin_y * t449));
-    let t456 = (w_jaco_j2s6s200_joint_1_z * t44 - p.jaco_j2s6s200_joint_2_origin_y * t26)
-        + (t453 - p.jaco_j2s6s200_joint_2_origin_z * t450);
-    let t457 = (-w_jaco_j2s6s200_joint_1_y * t44 - p.jaco_j2s6s200_joint_2_origin_z * t26)
-        + (t454 + p.jaco_j2s6s200_joint_2_origin_y * t450);
-    let t458 = 0.0000000000048965888601467475 * t449 + 0.00000000000020682310711021444 * t450
-        - t451;
-    let t459 = (t36 * t450 + t38 * t451 - s_jaco_j2s6s200_joint_2 * t449)
-        + jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_y;
-    let t460 = (t37 * t450 + t39 * t451 - c_jaco_j2s6s200_joint_2 * t449)
-        - jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_x;
-    let t461 = t36 * t455 + t38 * t456 - s_jaco_j2s6s200_joint_2 * t457;
-    let t462 = t37 * t455 + t39 * t456 - c_jaco_j2s6s200_joint_2 * t457;
-    let t463 = 0.00000000000020682310711021444 * t455 - t456
-        + 0.0000000000048965888601467475 * t457;
-    let t464 = p.jaco_j2s6s200_joint_3_origin_y * t41
-        + (t461 - p.jaco_j2s6s200_joint_3_origin_y * t458);
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t449,
+                    p.jaco_j2s6s200_joint_2_origin_z * t451,
+                ));
+    let t456 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t26, w_jaco_j2s6s200_joint_1_z * t44)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t450, t453);
+    let t457 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t26, -w_jaco_j2s6s200_joint_1_y * t44)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_y, t450, t454);
+    let t458 = mul_add(
+        0.00000000000020682310711021444,
+        t450,
+        mul_add(0.0000000000048965888601467475, t449, -t451),
+    );
+    let t459 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        w_jaco_j2s6s200_joint_2_y,
+        mul_add(s_jaco_j2s6s200_joint_2, -t449, mul_add(t38, t451, t36 * t450)),
+    );
+    let t460 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        -w_jaco_j2s6s200_joint_2_x,
+        mul_add(c_jaco_j2s6s200_joint_2, -t449, mul_add(t39, t451, t37 * t450)),
+    );
+    let t461 = mul_add(s_jaco_j2s6s200_joint_2, -t457, mul_add(t38, t456, t36 * t455));
+    let t462 = mul_add(c_jaco_j2s6s200_joint_2, -t457, mul_add(t39, t456, t37 * t455));
+    let t463 = mul_add(
+        0.0000000000048965888601467475,
+        t457,
+        mul_add(0.00000000000020682310711021444, t455, -t456),
+    );
+    let t464 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t41,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, -t458, t461),
+    );
     let t465 = t462
-        + (-p.jaco_j2s6s200_joint_3_origin_y * t40
-                - w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_3_origin_y);
-    let t466 = p.jaco_j2s6s200_joint_3_origin_y * t43
-        + (t463 + p.jaco_j2s6s200_joint_3_origin_y * t459);
-    let t467 = -t458 - 0.00000000000020682310711021444 * t459;
-    let t468 = (s_jaco_j2s6s200_joint_3 * t460 - c_jaco_j2s6s200_joint_3 * t459
-            + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t458)
-        + jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_y;
-    let t469 = (s_jaco_j2s6s200_joint_3 * t459 + c_jaco_j2s6s200_joint_3 * t460
-            - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t458)
-        - jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_x;
-    let t470 = s_jaco_j2s6s200_joint_3 * t465 - c_jaco_j2s6s200_joint_3 * t464
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t466;
-    let t471 = s_jaco_j2s6s200_joint_3 * t464 + c_jaco_j2s6s200_joint_3 * t465
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t466;
-    let t472 = -0.00000000000020682310711021444 * t464 - t466;
-    let t473 = (p.jaco_j2s6s200_joint_4_origin_y * t51 + p.jaco_j2s6s200_joint_4_origin_z * t52)
+        + mul_add(
+            w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z,
+            -p.jaco_j2s6s200_joint_3_origin_y,
+            -p.jaco_j2s6s200_joint_3_origin_y * t40,
+        );
+    let t466 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t43,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, t459, t463),
+    );
+    let t467 = mul_add(0.00000000000020682310711021444, -t459, -t458);
+    let t468 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        w_jaco_j2s6s200_joint_3_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t458,
+            mul_add(c_jaco_j2s6s200_joint_3, -t459, s_jaco_j2s6s200_joint_3 * t460),
+        ),
+    );
+    let t469 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        -w_jaco_j2s6s200_joint_3_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t458,
+            mul_add(c_jaco_j2s6s200_joint_3, t460, s_jaco_j2s6s200_joint_3 * t459),
+        ),
+    );
+    let t470 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t466,
+        mul_add(c_jaco_j2s6s200_joint_3, -t464, s_jaco_j2s6s200_joint_3 * t465),
+    );
+    let t471 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t466,
+        mul_add(c_jaco_j2s6s200_joint_3, t465, s_jaco_j2s6s200_joint_3 * t464),
+    );
+    let t472 = mul_add(-0.00000000000020682310711021444, t464, -t466);
+    let t473 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t52,
+        p.jaco_j2s6s200_joint_4_origin_y * t51,
+    )
         + (t470
-                + (p.jaco_j2s6s200_joint_4_origin_z * t469
-                        - p.jaco_j2s6s200_joint_4_origin_y * t467));
-    let t474 = (w_jaco_j2s6s200_joint_3_z * t68 - p.jaco_j2s6s200_joint_4_origin_y * t50)
-        + (t471 - p.jaco_j2s6s200_joint_4_origin_z * t468);
-    let t475 = (-w_jaco_j2s6s200_joint_3_y * t68 - p.jaco_j2s6s200_joint_4_origin_z * t50)
-        + (t472 + p.jaco_j2s6s200_joint_4_origin_y * t468);
-    let t476 = 0.0000000000048965888601467475 * t467 + 0.00000000000020682310711021444 * t468
-        - t469;
-    let t477 = (t60 * t468 + t62 * t469 - s_jaco_j2s6s200_joint_4 * t467)
-        + jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_y;
-    let t478 = (t61 * t468 + t63 * t469 - c_jaco_j2s6s200_joint_4 * t467)
-        - jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_x;
-    let t479 = t60 * t473 + t62 * t474 - s_jaco_j2s6s200_joint_4 * t475;
-    let t480 = t61 * t473 + t63 * t474 - c_jaco_j2s6s200_joint_4 * t475;
-    let t481 = 0.00000000000020682310711021444 * t473 - t474
-        + 0.0000000000048965888601467475 * t475;
-    let t482 = p.jaco_j2s6s200_joint_5_origin_z * t66
-        + (t479 + p.jaco_j2s6s200_joint_5_origin_z * t478);
-    let t483 = p.jaco_j2s6s200_joint_5_origin_z * t67
-        + (t480 - p.jaco_j2s6s200_joint_5_origin_z * t477);
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t467,
+                    p.jaco_j2s6s200_joint_4_origin_z * t469,
+                ));
+    let t474 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t50, w_jaco_j2s6s200_joint_3_z * t68)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t468, t471);
+    let t475 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t50, -w_jaco_j2s6s200_joint_3_y * t68)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_y, t468, t472);
+    let t476 = mul_add(
+        0.00000000000020682310711021444,
+        t468,
+        mul_add(0.0000000000048965888601467475, t467, -t469),
+    );
+    let t477 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        w_jaco_j2s6s200_joint_4_y,
+        mul_add(s_jaco_j2s6s200_joint_4, -t467, mul_add(t62, t469, t60 * t468)),
+    );
+    let t478 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        -w_jaco_j2s6s200_joint_4_x,
+        mul_add(c_jaco_j2s6s200_joint_4, -t467, mul_add(t63, t469, t61 * t468)),
+    );
+    let t479 = mul_add(s_jaco_j2s6s200_joint_4, -t475, mul_add(t62, t474, t60 * t473));
+    let t480 = mul_add(c_jaco_j2s6s200_joint_4, -t475, mul_add(t63, t474, t61 * t473));
+    let t481 = mul_add(
+        0.0000000000048965888601467475,
+        t475,
+        mul_add(0.00000000000020682310711021444, t473, -t474),
+    );
+    let t482 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t66,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, t478, t479),
+    );
+    let t483 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t67,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t477, t480),
+    );
     let t484 = t481
-        + (-w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z
-                - p.jaco_j2s6s200_joint_5_origin_z * t64);
-    let t485 = 0.0000000000048965888601467475 * t476 - 0.00000000000020682310711021444 * t477
-        + t478;
-    let t486 = (t74 * t477 + t76 * t478 + s_jaco_j2s6s200_joint_5 * t476)
-        + jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_y;
-    let t487 = (t75 * t477 + t77 * t478 + c_jaco_j2s6s200_joint_5 * t476)
-        - jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_x;
-    let t488 = t74 * t482 + t76 * t483 + s_jaco_j2s6s200_joint_5 * t484;
-    let t489 = t75 * t482 + t77 * t483 + c_jaco_j2s6s200_joint_5 * t484;
-    let t490 = -0.00000000000020682310711021444 * t482 + t483
-        + 0.0000000000048965888601467475 * t484;
-    let t491 = p.jaco_j2s6s200_joint_6_origin_y * t79
-        + (t488 - p.jaco_j2s6s200_joint_6_origin_y * t485);
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t64,
+            -w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z,
+        );
+    let t485 = mul_add(
+        0.00000000000020682310711021444,
+        -t477,
+        mul_add(0.0000000000048965888601467475, t476, t478),
+    );
+    let t486 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        w_jaco_j2s6s200_joint_5_y,
+        mul_add(s_jaco_j2s6s200_joint_5, t476, mul_add(t76, t478, t74 * t477)),
+    );
+    let t487 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        -w_jaco_j2s6s200_joint_5_x,
+        mul_add(c_jaco_j2s6s200_joint_5, t476, mul_add(t77, t478, t75 * t477)),
+    );
+    let t488 = mul_add(s_jaco_j2s6s200_joint_5, t484, mul_add(t76, t483, t74 * t482));
+    let t489 = mul_add(c_jaco_j2s6s200_joint_5, t484, mul_add(t77, t483, t75 * t482));
+    let t490 = mul_add(
+        0.0000000000048965888601467475,
+        t484,
+        mul_add(-0.00000000000020682310711021444, t482, t483),
+    );
+    let t491 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t79,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t485, t488),
+    );
     let t492 = t489
-        + (-p.jaco_j2s6s200_joint_6_origin_y * t78
-                - w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_6_origin_y);
-    let t493 = p.jaco_j2s6s200_joint_6_origin_y * t81
-        + (t490 + p.jaco_j2s6s200_joint_6_origin_y * t486);
-    let t494 = 0.0000000000048965888601467475 * t485 + 0.00000000000020682310711021444 * t486
-        - t487;
-    let t495 = (t87 * t486 + t89 * t487 - s_jaco_j2s6s200_joint_6 * t485)
-        + jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_y;
-    let t496 = (t88 * t486 + t90 * t487 - c_jaco_j2s6s200_joint_6 * t485)
-        - jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_x;
-    let t497 = (p.jaco_j2s6s200_joint_1_com_y * t27 + p.jaco_j2s6s200_joint_1_com_z * t28)
-        + (t452 + (p.jaco_j2s6s200_joint_1_com_z * t451 - p.jaco_j2s6s200_joint_1_com_y * t449));
-    let t498 = (w_jaco_j2s6s200_joint_1_z * t95 - p.jaco_j2s6s200_joint_1_com_y * t26)
-        + (t453 - p.jaco_j2s6s200_joint_1_com_z * t450);
-    let t499 = (-w_jaco_j2s6s200_joint_1_y * t95 - p.jaco_j2s6s200_joint_1_com_z * t26)
-        + (t454 + p.jaco_j2s6s200_joint_1_com_y * t450);
-    let t500 = (p.jaco_j2s6s200_joint_2_com_y * t41 + p.jaco_j2s6s200_joint_2_com_z * t42)
-        + (t461 + (p.jaco_j2s6s200_joint_2_com_z * t460 - p.jaco_j2s6s200_joint_2_com_y * t458));
-    let t501 = (w_jaco_j2s6s200_joint_2_z * t96 - p.jaco_j2s6s200_joint_2_com_y * t40)
-        + (t462 - p.jaco_j2s6s200_joint_2_com_z * t459);
-    let t502 = (-w_jaco_j2s6s200_joint_2_y * t96 - p.jaco_j2s6s200_joint_2_com_z * t40)
-        + (t463 + p.jaco_j2s6s200_joint_2_com_y * t459);
-    let t503 = (p.jaco_j2s6s200_joint_3_com_y * t51 + p.jaco_j2s6s200_joint_3_com_z * t52)
-        + (t470 + (p.jaco_j2s6s200_joint_3_com_z * t469 - p.jaco_j2s6s200_joint_3_com_y * t467));
-    let t504 = (w_jaco_j2s6s200_joint_3_z * t97 - p.jaco_j2s6s200_joint_3_com_y * t50)
-        + (t471 - p.jaco_j2s6s200_joint_3_com_z * t468);
-    let t505 = (-w_jaco_j2s6s200_joint_3_y * t97 - p.jaco_j2s6s200_joint_3_com_z * t50)
-        + (t472 + p.jaco_j2s6s200_joint_3_com_y * t468);
-    let t506 = (p.jaco_j2s6s200_joint_4_com_y * t65 + p.jaco_j2s6s200_joint_4_com_z * t66)
-        + (t479 + (p.jaco_j2s6s200_joint_4_com_z * t478 - p.jaco_j2s6s200_joint_4_com_y * t476));
-    let t507 = (w_jaco_j2s6s200_joint_4_z * t98 - p.jaco_j2s6s200_joint_4_com_y * t64)
-        + (t480 - p.jaco_j2s6s200_joint_4_com_z * t477);
-    let t508 = (-w_jaco_j2s6s200_joint_4_y * t98 - p.jaco_j2s6s200_joint_4_com_z * t64)
-        + (t481 + p.jaco_j2s6s200_joint_4_com_y * t477);
-    let t509 = (p.jaco_j2s6s200_joint_5_com_y * t79 + p.jaco_j2s6s200_joint_5_com_z * t80)
-        + (t488 + (p.jaco_j2s6s200_joint_5_com_z * t487 - p.jaco_j2s6s200_joint_5_com_y * t485));
-    let t510 = (w_jaco_j2s6s200_joint_5_z * t99 - p.jaco_j2s6s200_joint_5_com_y * t78)
-        + (t489 - p.jaco_j2s6s200_joint_5_com_z * t486);
-    let t511 = (-w_jaco_j2s6s200_joint_5_y * t99 - p.jaco_j2s6s200_joint_5_com_z * t78)
-        + (t490 + p.jaco_j2s6s200_joint_5_com_y * t486);
-    let t512 = (w_jaco_j2s6s200_joint_6_y * t102 - w_jaco_j2s6s200_joint_6_z * t101)
-        + ((t87 * t491 + t89 * t492 - s_jaco_j2s6s200_joint_6 * t493)
-                + (p.jaco_j2s6s200_joint_6_com_z * t496 - p.jaco_j2s6s200_joint_6_com_y * t494));
+        + mul_add(
+            w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z,
+            -p.jaco_j2s6s200_joint_6_origin_y,
+            -p.jaco_j2s6s200_joint_6_origin_y * t78,
+        );
+    let t493 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t81,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, t486, t490),
+    );
+    let t494 = mul_add(
+        0.00000000000020682310711021444,
+        t486,
+        mul_add(0.0000000000048965888601467475, t485, -t487),
+    );
+    let t495 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        w_jaco_j2s6s200_joint_6_y,
+        mul_add(s_jaco_j2s6s200_joint_6, -t485, mul_add(t89, t487, t87 * t486)),
+    );
+    let t496 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        -w_jaco_j2s6s200_joint_6_x,
+        mul_add(c_jaco_j2s6s200_joint_6, -t485, mul_add(t90, t487, t88 * t486)),
+    );
+    let t497 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t28, p.jaco_j2s6s200_joint_1_com_y * t27)
+        + (t452
+                + mul_add(
+                    p.jaco_j2s6s200_joint_1_com_y,
+                    -t449,
+                    p.jaco_j2s6s200_joint_1_com_z * t451,
+                ));
+    let t498 = mul_add(p.jaco_j2s6s200_joint_1_com_y, -t26, w_jaco_j2s6s200_joint_1_z * t95)
+        + mul_add(p.jaco_j2s6s200_joint_1_com_z, -t450, t453);
+    let t499 = mul_add(p.jaco_j2s6s200_joint_1_com_z, -t26, -w_jaco_j2s6s200_joint_1_y * t95)
+        + mul_add(p.jaco_j2s6s200_joint_1_com_y, t450, t454);
+    let t500 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t42, p.jaco_j2s6s200_joint_2_com_y * t41)
+        + (t461
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_com_y,
+                    -t458,
+                    p.jaco_j2s6s200_joint_2_com_z * t460,
+                ));
+    let t501 = mul_add(p.jaco_j2s6s200_joint_2_com_y, -t40, w_jaco_j2s6s200_joint_2_z * t96)
+        + mul_add(p.jaco_j2s6s200_joint_2_com_z, -t459, t462);
+    let t502 = mul_add(p.jaco_j2s6s200_joint_2_com_z, -t40, -w_jaco_j2s6s200_joint_2_y * t96)
+        + mul_add(p.jaco_j2s6s200_joint_2_com_y, t459, t463);
+    let t503 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t52, p.jaco_j2s6s200_joint_3_com_y * t51)
+        + (t470
+                + mul_add(
+                    p.jaco_j2s6s200_joint_3_com_y,
+                    -t467,
+                    p.jaco_j2s6s200_joint_3_com_z * t469,
+                ));
+    let t504 = mul_add(p.jaco_j2s6s200_joint_3_com_y, -t50, w_jaco_j2s6s200_joint_3_z * t97)
+        + mul_add(p.jaco_j2s6s200_joint_3_com_z, -t468, t471);
+    let t505 = mul_add(p.jaco_j2s6s200_joint_3_com_z, -t50, -w_jaco_j2s6s200_joint_3_y * t97)
+        + mul_add(p.jaco_j2s6s200_joint_3_com_y, t468, t472);
+    let t506 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t66, p.jaco_j2s6s200_joint_4_com_y * t65)
+        + (t479
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_com_y,
+                    -t476,
+                    p.jaco_j2s6s200_joint_4_com_z * t478,
+                ));
+    let t507 = mul_add(p.jaco_j2s6s200_joint_4_com_y, -t64, w_jaco_j2s6s200_joint_4_z * t98)
+        + mul_add(p.jaco_j2s6s200_joint_4_com_z, -t477, t480);
+    let t508 = mul_add(p.jaco_j2s6s200_joint_4_com_z, -t64, -w_jaco_j2s6s200_joint_4_y * t98)
+        + mul_add(p.jaco_j2s6s200_joint_4_com_y, t477, t481);
+    let t509 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t80, p.jaco_j2s6s200_joint_5_com_y * t79)
+        + (t488
+                + mul_add(
+                    p.jaco_j2s6s200_joint_5_com_y,
+                    -t485,
+                    p.jaco_j2s6s200_joint_5_com_z * t487,
+                ));
+    let t510 = mul_add(p.jaco_j2s6s200_joint_5_com_y, -t78, w_jaco_j2s6s200_joint_5_z * t99)
+        + mul_add(p.jaco_j2s6s200_joint_5_com_z, -t486, t489);
+    let t511 = mul_add(p.jaco_j2s6s200_joint_5_com_z, -t78, -w_jaco_j2s6s200_joint_5_y * t99)
+        + mul_add(p.jaco_j2s6s200_joint_5_com_y, t486, t490);
+    let t512 = mul_add(w_jaco_j2s6s200_joint_6_z, -t101, w_jaco_j2s6s200_joint_6_y * t102)
+        + (mul_add(s_jaco_j2s6s200_joint_6, -t493, mul_add(t89, t492, t87 * t491))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_y,
+                    -t494,
+                    p.jaco_j2s6s200_joint_6_com_z * t496,
+                ));
     let t513 = p.jaco_j2s6s200_joint_6_mass * t512;
-    let t514 = (w_jaco_j2s6s200_joint_6_z * t100 - w_jaco_j2s6s200_joint_6_x * t102)
-        + ((t88 * t491 + t90 * t492 - c_jaco_j2s6s200_joint_6 * t493)
-                + (p.jaco_j2s6s200_joint_6_com_x * t494 - p.jaco_j2s6s200_joint_6_com_z * t495));
+    let t514 = mul_add(w_jaco_j2s6s200_joint_6_x, -t102, w_jaco_j2s6s200_joint_6_z * t100)
+        + (mul_add(c_jaco_j2s6s200_joint_6, -t493, mul_add(t90, t492, t88 * t491))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_z,
+                    -t495,
+                    p.jaco_j2s6s200_joint_6_com_x * t494,
+                ));
     let t515 = p.jaco_j2s6s200_joint_6_mass * t514;
-    let t516 = (w_jaco_j2s6s200_joint_6_x * t101 - w_jaco_j2s6s200_joint_6_y * t100)
-        + ((0.00000000000020682310711021444 * t491 - t492 + 0.0000000000048965888601467475 * t493)
-                + (p.jaco_j2s6s200_joint_6_com_y * t495 - p.jaco_j2s6s200_joint_6_com_x * t496));
+    let t516 = mul_add(w_jaco_j2s6s200_joint_6_y, -t100, w_jaco_j2s6s200_joint_6_x * t101)
+        + (mul_add(
+                0.0000000000048965888601467475,
+                t493,
+                mul_add(0.00000000000020682310711021444, t491, -t492),
+            )
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_x,
+                    -t496,
+                    p.jaco_j2s6s200_joint_6_com_y * t495,
+                ));
     let t517 = p.jaco_j2s6s200_joint_6_mass * t516;
-    let t518 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_xy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx;
-    let t519 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy;
-    let t520 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz;
-    let t521 = (t516 * t93 - t514 * t94)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xx * t495
-                    + p.jaco_j2s6s200_joint_6_inertia_xy * t496
-                    + p.jaco_j2s6s200_joint_6_inertia_xz * t494)
-                + (w_jaco_j2s6s200_joint_6_y * t520 - w_jaco_j2s6s200_joint_6_z * t519));
-    let t522 = (t512 * t94 - t516 * t92)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xy * t495
-                    + p.jaco_j2s6s200_joint_6_inertia_yy * t496
-                    + p.jaco_j2s6s200_joint_6_inertia_yz * t494)
-                + (w_jaco_j2s6s200_joint_6_z * t518 - w_jaco_j2s6s200_joint_6_x * t520));
-    let t523 = (t514 * t92 - t512 * t93)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xz * t495
-                    + p.jaco_j2s6s200_joint_6_inertia_yz * t496
-                    + p.jaco_j2s6s200_joint_6_inertia_zz * t494)
-                + (w_jaco_j2s6s200_joint_6_x * t519 - w_jaco_j2s6s200_joint_6_y * t518));
+    let t518 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xx,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
+        ),
+    );
+    let t519 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xy,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
+        ),
+    );
+    let t520 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+        ),
+    );
+    let t521 = mul_add(t514, -t94, t516 * t93)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_xz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_xy,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xx * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_z, -t519, w_jaco_j2s6s200_joint_6_y * t520));
+    let t522 = mul_add(t516, -t92, t512 * t94)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_yz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yy,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xy * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_x, -t520, w_jaco_j2s6s200_joint_6_z * t518));
+    let t523 = mul_add(t512, -t93, t514 * t92)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_zz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yz,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xz * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_y, -t518, w_jaco_j2s6s200_joint_6_x * t519));
     c[11] = t523;
-    let t524 = 0.00000000000020682310711021444 * t517 + t87 * t513 + t88 * t515;
-    let t525 = 0.0000000000048965888601467475 * t517 - s_jaco_j2s6s200_joint_6 * t513
-        - c_jaco_j2s6s200_joint_6 * t515;
-    let t526 = p.jaco_j2s6s200_joint_5_mass * t509 + t524;
-    let t527 = p.jaco_j2s6s200_joint_5_mass * t510 + (-t517 + t89 * t513 + t90 * t515);
-    let t528 = p.jaco_j2s6s200_joint_5_mass * t511 + t525;
-    let t529 = ((t511 * t85 - t510 * t86)
-            + (p.jaco_j2s6s200_joint_5_inertia_xx * t486
-                    + (p.jaco_j2s6s200_joint_5_inertia_zz * t81
-                            - p.jaco_j2s6s200_joint_5_inertia_yy * t81)))
-        + ((0.00000000000020682310711021444 * t523 + t87 * t521 + t88 * t522)
-                + p.jaco_j2s6s200_joint_6_origin_y * t525);
-    let t530 = (t509 * t86
-            + (p.jaco_j2s6s200_joint_5_inertia_yy * t487
-                    + (p.jaco_j2s6s200_joint_5_inertia_xx * t80
-                            - p.jaco_j2s6s200_joint_5_inertia_zz * t80)))
-        + (-t523 + t89 * t521 + t90 * t522);
-    let t531 = (-t509 * t85
-            + (p.jaco_j2s6s200_joint_5_inertia_zz * t485
-                    + (p.jaco_j2s6s200_joint_5_inertia_yy * t79
-                            - p.jaco_j2s6s200_joint_5_inertia_xx * t79)))
-        + ((0.0000000000048965888601467475 * t523 - s_jaco_j2s6s200_joint_6 * t521
-                    - c_jaco_j2s6s200_joint_6 * t522)
-                - p.jaco_j2s6s200_joint_6_origin_y * t524);
+    let t524 = mul_add(t88, t515, mul_add(t87, t513, 0.00000000000020682310711021444 * t517));
+    let t525 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t515,
+        mul_add(s_jaco_j2s6s200_joint_6, -t513, 0.0000000000048965888601467475 * t517),
+    );
+    let t526 = mul_add(p.jaco_j2s6s200_joint_5_mass, t509, t524);
+    let t527 = mul_add(
+        p.jaco_j2s6s200_joint_5_mass,
+        t510,
+        mul_add(t90, t515, mul_add(t89, t513, -t517)),
+    );
+    let t528 = mul_add(p.jaco_j2s6s200_joint_5_mass, t511, t525);
+    let t529 = (mul_add(t510, -t86, t511 * t85)
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                t486,
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_yy,
+                    -t81,
+                    p.jaco_j2s6s200_joint_5_inertia_zz * t81,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t525,
+            mul_add(t88, t522, mul_add(t87, t521, 0.00000000000020682310711021444 * t523)),
+        );
+    let t530 = mul_add(
+        t509,
+        t86,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_yy,
+            t487,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_zz,
+                -t80,
+                p.jaco_j2s6s200_joint_5_inertia_xx * t80,
+            ),
+        ),
+    )
+        + mul_add(t90, t522, mul_add(t89, t521, -t523));
+    let t531 = mul_add(
+        -t509,
+        t85,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_zz,
+            t485,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                -t79,
+                p.jaco_j2s6s200_joint_5_inertia_yy * t79,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t524,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t522,
+                mul_add(s_jaco_j2s6s200_joint_6, -t521, 0.0000000000048965888601467475 * t523),
+            ),
+        );
     c[10] = t531;
-    let t532 = -0.00000000000020682310711021444 * t528 + t74 * t526 + t75 * t527;
-    let t533 = t528 + t76 * t526 + t77 * t527;
-    let t534 = p.jaco_j2s6s200_joint_4_mass * t506 + t532;
-    let t535 = p.jaco_j2s6s200_joint_4_mass * t507 + t533;
-    let t536 = p.jaco_j2s6s200_joint_4_mass * t508
-        + (0.0000000000048965888601467475 * t528 + s_jaco_j2s6s200_joint_5 * t526
-                + c_jaco_j2s6s200_joint_5 * t527);
-    let t537 = ((t508 * t72 - t507 * t73)
-            + (p.jaco_j2s6s200_joint_4_inertia_xx * t477
-                    + (p.jaco_j2s6s200_joint_4_inertia_zz * t67
-                            - p.jaco_j2s6s200_joint_4_inertia_yy * t67)))
-        + ((-0.00000000000020682310711021444 * t531 + t74 * t529 + t75 * t530)
-                - p.jaco_j2s6s200_joint_5_origin_z * t533);
-    let t538 = (t506 * t73
-            + (p.jaco_j2s6s200_joint_4_inertia_yy * t478
-                    + (p.jaco_j2s6s200_joint_4_inertia_xx * t66
-                            - p.jaco_j2s6s200_joint_4_inertia_zz * t66)))
-        + ((t531 + t76 * t529 + t77 * t530) + p.jaco_j2s6s200_joint_5_origin_z * t532);
-    let t539 = (-t506 * t72
-            + (p.jaco_j2s6s200_joint_4_inertia_zz * t476
-                    + (p.jaco_j2s6s200_joint_4_inertia_yy * t65
-                            - p.jaco_j2s6s200_joint_4_inertia_xx * t65)))
-        + (0.0000000000048965888601467475 * t531 + s_jaco_j2s6s200_joint_5 * t529
-                + c_jaco_j2s6s200_joint_5 * t530);
+    let t532 = mul_add(t75, t527, mul_add(t74, t526, -0.00000000000020682310711021444 * t528));
+    let t533 = mul_add(t77, t527, mul_add(t76, t526, t528));
+    let t534 = mul_add(p.jaco_j2s6s200_joint_4_mass, t506, t532);
+    let t535 = mul_add(p.jaco_j2s6s200_joint_4_mass, t507, t533);
+    let t536 = mul_add(
+        p.jaco_j2s6s200_joint_4_mass,
+        t508,
+        mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t527,
+            mul_add(s_jaco_j2s6s200_joint_5, t526, 0.0000000000048965888601467475 * t528),
+        ),
+    );
+    let t537 = (mul_add(t507, -t73, t508 * t72)
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                t477,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_yy,
+                    -t67,
+                    p.jaco_j2s6s200_joint_4_inertia_zz * t67,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t533,
+            mul_add(t75, t530, mul_add(t74, t529, -0.00000000000020682310711021444 * t531)),
+        );
+    let t538 = mul_add(
+        t506,
+        t73,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_yy,
+            t478,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_zz,
+                -t66,
+                p.jaco_j2s6s200_joint_4_inertia_xx * t66,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t532,
+            mul_add(t77, t530, mul_add(t76, t529, t531)),
+        );
+    let t539 = mul_add(
+        -t506,
+        t72,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_zz,
+            t476,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                -t65,
+                p.jaco_j2s6s200_joint_4_inertia_yy * t65,
+            ),
+        ),
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t530,
+            mul_add(s_jaco_j2s6s200_joint_5, t529, 0.0000000000048965888601467475 * t531),
+        );
     c[9] = t539;
-    let t540 = 0.00000000000020682310711021444 * t536 + t60 * t534 + t61 * t535;
-    let t541 = -t536 + t62 * t534 + t63 * t535;
-    let t542 = 0.0000000000048965888601467475 * t536 - s_jaco_j2s6s200_joint_4 * t534
-        - c_jaco_j2s6s200_joint_4 * t535;
-    let t543 = p.jaco_j2s6s200_joint_3_mass * t503 + t540;
-    let t544 = p.jaco_j2s6s200_joint_3_mass * t504 + t541;
-    let t545 = p.jaco_j2s6s200_joint_3_mass * t505 + t542;
-    let t546 = ((t505 * t57 - t504 * t58)
-            + (p.jaco_j2s6s200_joint_3_inertia_xx * t468
-                    + (p.jaco_j2s6s200_joint_3_inertia_zz * t53
-                            - p.jaco_j2s6s200_joint_3_inertia_yy * t53)))
-        + ((0.00000000000020682310711021444 * t539 + t60 * t537 + t61 * t538)
-                + (p.jaco_j2s6s200_joint_4_origin_y * t542
-                        - p.jaco_j2s6s200_joint_4_origin_z * t541));
-    let t547 = (t503 * t58
-            + (p.jaco_j2s6s200_joint_3_inertia_yy * t469
-                    + (p.jaco_j2s6s200_joint_3_inertia_xx * t52
-                            - p.jaco_j2s6s200_joint_3_inertia_zz * t52)))
-        + ((-t539 + t62 * t537 + t63 * t538) + p.jaco_j2s6s200_joint_4_origin_z * t540);
-    let t548 = (-t503 * t57
-            + (p.jaco_j2s6s200_joint_3_inertia_zz * t467
-                    + (p.jaco_j2s6s200_joint_3_inertia_yy * t51
-                            - p.jaco_j2s6s200_joint_3_inertia_xx * t51)))
-        + ((0.0000000000048965888601467475 * t539 - s_jaco_j2s6s200_joint_4 * t537
-                    - c_jaco_j2s6s200_joint_4 * t538)
-                - p.jaco_j2s6s200_joint_4_origin_y * t540);
+    let t540 = mul_add(t61, t535, mul_add(t60, t534, 0.00000000000020682310711021444 * t536));
+    let t541 = mul_add(t63, t535, mul_add(t62, t534, -t536));
+    let t542 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t535,
+        mul_add(s_jaco_j2s6s200_joint_4, -t534, 0.0000000000048965888601467475 * t536),
+    );
+    let t543 = mul_add(p.jaco_j2s6s200_joint_3_mass, t503, t540);
+    let t544 = mul_add(p.jaco_j2s6s200_joint_3_mass, t504, t541);
+    let t545 = mul_add(p.jaco_j2s6s200_joint_3_mass, t505, t542);
+    let t546 = (mul_add(t504, -t58, t505 * t57)
+            + mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                t468,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_yy,
+                    -t53,
+                    p.jaco_j2s6s200_joint_3_inertia_zz * t53,
+                ),
+            ))
+        + (mul_add(t61, t538, mul_add(t60, t537, 0.00000000000020682310711021444 * t539))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t541,
+                    p.jaco_j2s6s200_joint_4_origin_y * t542,
+                ));
+    let t547 = mul_add(
+        t503,
+        t58,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_yy,
+            t469,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_zz,
+                -t52,
+                p.jaco_j2s6s200_joint_3_inertia_xx * t52,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t540,
+            mul_add(t63, t538, mul_add(t62, t537, -t539)),
+        );
+    let t548 = mul_add(
+        -t503,
+        t57,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_zz,
+            t467,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                -t51,
+                p.jaco_j2s6s200_joint_3_inertia_yy * t51,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t540,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t538,
+                mul_add(s_jaco_j2s6s200_joint_4, -t537, 0.0000000000048965888601467475 * t539),
+            ),
+        );
     c[8] = t548;
     let t549 = s_jaco_j2s6s200_joint_3 * t544;
     let t550 = c_jaco_j2s6s200_joint_3 * t543;
-    let t551 = -0.00000000000020682310711021444 * t545 + t549 - t550;
-    let t552 = -t545 - 0.00000000000020682310711021444 * (t549 - t550);
+    let t551 = mul_add(-0.00000000000020682310711021444, t545, t549) - t550;
+    let t552 = mul_add(0.00000000000020682310711021444, -(t549 - t550), -t545);
     let t553 = s_jaco_j2s6s200_joint_3 * t547;
     let t554 = c_jaco_j2s6s200_joint_3 * t546;
-    let t555 = p.jaco_j2s6s200_joint_2_mass * t500 + t551;
-    let t556 = p.jaco_j2s6s200_joint_2_mass * t501
-        + (s_jaco_j2s6s200_joint_3 * t543 + c_jaco_j2s6s200_joint_3 * t544);
-    let t557 = p.jaco_j2s6s200_joint_2_mass * t502 + t552;
-    let t558 = ((t502 * t48 - t501 * t49)
-            + (p.jaco_j2s6s200_joint_2_inertia_xx * t459
-                    + (p.jaco_j2s6s200_joint_2_inertia_zz * t43
-                            - p.jaco_j2s6s200_joint_2_inertia_yy * t43)))
-        + ((-0.00000000000020682310711021444 * t548 + t553 - t554)
-                + p.jaco_j2s6s200_joint_3_origin_y * t552);
-    let t559 = (t500 * t49
-            + (p.jaco_j2s6s200_joint_2_inertia_yy * t460
-                    + (p.jaco_j2s6s200_joint_2_inertia_xx * t42
-                            - p.jaco_j2s6s200_joint_2_inertia_zz * t42)))
-        + (s_jaco_j2s6s200_joint_3 * t546 + c_jaco_j2s6s200_joint_3 * t547);
-    let t560 = (-t500 * t48
-            + (p.jaco_j2s6s200_joint_2_inertia_zz * t458
-                    + (p.jaco_j2s6s200_joint_2_inertia_yy * t41
-                            - p.jaco_j2s6s200_joint_2_inertia_xx * t41)))
-        + ((-t548 - 0.00000000000020682310711021444 * (t553 - t554))
-                - p.jaco_j2s6s200_joint_3_origin_y * t551);
+    let t555 = mul_add(p.jaco_j2s6s200_joint_2_mass, t500, t551);
+    let t556 = mul_add(
+        p.jaco_j2s6s200_joint_2_mass,
+        t501,
+        mul_add(c_jaco_j2s6s200_joint_3, t544, s_jaco_j2s6s200_joint_3 * t543),
+    );
+    let t557 = mul_add(p.jaco_j2s6s200_joint_2_mass, t502, t552);
+    let t558 = (mul_add(t501, -t49, t502 * t48)
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                t459,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_yy,
+                    -t43,
+                    p.jaco_j2s6s200_joint_2_inertia_zz * t43,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t552,
+            mul_add(-0.00000000000020682310711021444, t548, t553) - t554,
+        );
+    let t559 = mul_add(
+        t500,
+        t49,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_yy,
+            t460,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_zz,
+                -t42,
+                p.jaco_j2s6s200_joint_2_inertia_xx * t42,
+            ),
+        ),
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t547, s_jaco_j2s6s200_joint_3 * t546);
+    let t560 = mul_add(
+        -t500,
+        t48,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_zz,
+            t458,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                -t41,
+                p.jaco_j2s6s200_joint_2_inertia_yy * t41,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t551,
+            mul_add(0.00000000000020682310711021444, -(t553 - t554), -t548),
+        );
     c[7] = t560;
-    let t561 = 0.00000000000020682310711021444 * t557 + t36 * t555 + t37 * t556;
-    let t562 = -t557 + t38 * t555 + t39 * t556;
-    let t563 = 0.0000000000048965888601467475 * t557 - s_jaco_j2s6s200_joint_2 * t555
-        - c_jaco_j2s6s200_joint_2 * t556;
-    let t564 = p.jaco_j2s6s200_joint_1_mass * t497 + t561;
-    let t565 = p.jaco_j2s6s200_joint_1_mass * t498 + t562;
-    let t566 = p.jaco_j2s6s200_joint_1_mass * t499 + t563;
-    let t567 = ((t499 * t33 - t498 * t34)
-            + (p.jaco_j2s6s200_joint_1_inertia_xx * t450
-                    + (p.jaco_j2s6s200_joint_1_inertia_zz * t29
-                            - p.jaco_j2s6s200_joint_1_inertia_yy * t29)))
-        + ((0.00000000000020682310711021444 * t560 + t36 * t558 + t37 * t559)
-                + (p.jaco_j2s6s200_joint_2_origin_y * t563
-                        - p.jaco_j2s6s200_joint_2_origin_z * t562));
-    let t568 = (t497 * t34
-            + (p.jaco_j2s6s200_joint_1_inertia_yy * t451
-                    + (p.jaco_j2s6s200_joint_1_inertia_xx * t28
-                            - p.jaco_j2s6s200_joint_1_inertia_zz * t28)))
-        + ((-t560 + t38 * t558 + t39 * t559) + p.jaco_j2s6s200_joint_2_origin_z * t561);
-    let t569 = (-t497 * t33
-            + (p.jaco_j2s6s200_joint_1_inertia_zz * t449
-                    + (p.jaco_j2s6s200_joint_1_inertia_yy * t27
-                            - p.jaco_j2s6s200_joint_1_inertia_xx * t27)))
-        + ((0.0000000000048965888601467475 * t560 - s_jaco_j2s6s200_joint_2 * t558
-                    - c_jaco_j2s6s200_joint_2 * t559)
-                - p.jaco_j2s6s200_joint_2_origin_y * t561);
+    let t561 = mul_add(t37, t556, mul_add(t36, t555, 0.00000000000020682310711021444 * t557));
+    let t562 = mul_add(t39, t556, mul_add(t38, t555, -t557));
+    let t563 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t556,
+        mul_add(s_jaco_j2s6s200_joint_2, -t555, 0.0000000000048965888601467475 * t557),
+    );
+    let t564 = mul_add(p.jaco_j2s6s200_joint_1_mass, t497, t561);
+    let t565 = mul_add(p.jaco_j2s6s200_joint_1_mass, t498, t562);
+    let t566 = mul_add(p.jaco_j2s6s200_joint_1_mass, t499, t563);
+    let t567 = (mul_add(t498, -t34, t499 * t33)
+            + mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                t450,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_yy,
+                    -t29,
+                    p.jaco_j2s6s200_joint_1_inertia_zz * t29,
+                ),
+            ))
+        + (mul_add(t37, t559, mul_add(t36, t558, 0.00000000000020682310711021444 * t560))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t562,
+                    p.jaco_j2s6s200_joint_2_origin_y * t563,
+                ));
+    let t568 = mul_add(
+        t497,
+        t34,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_yy,
+            t451,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_zz,
+                -t28,
+                p.jaco_j2s6s200_joint_1_inertia_xx * t28,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t561,
+            mul_add(t39, t559, mul_add(t38, t558, -t560)),
+        );
+    let t569 = mul_add(
+        -t497,
+        t33,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_zz,
+            t449,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                -t27,
+                p.jaco_j2s6s200_joint_1_inertia_yy * t27,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t561,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t559,
+                mul_add(s_jaco_j2s6s200_joint_2, -t558, 0.0000000000048965888601467475 * t560),
+            ),
+        );
     c[6] = t569;
-    let t570 = -0.0000000000000000000000010127277222968137 * t566 + t23 * t564 + t24 * t565;
-    let t571 = -0.00000000000020682310711021444 * t566 + t24 * t564 + t25 * t565;
-    let t572 = -t566
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t564
-                - s_jaco_j2s6s200_joint_1 * t565);
-    let t573 = (p.platform_inertia_xx * t444
-            + (p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8))
-        + (((-0.0000000000000000000000010127277222968137 * t569 + t23 * t567 + t24 * t568)
-                    - p.jaco_j2s6s200_joint_1_origin_z * t571)
-                - p.jaco_mount_z * t571);
-    let t574 = (p.platform_inertia_yy * t442
-            + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-        + (((-0.00000000000020682310711021444 * t569 + t24 * t567 + t25 * t568)
-                    + p.jaco_j2s6s200_joint_1_origin_z * t570)
-                + (p.jaco_mount_z * t570 - p.jaco_mount_x * t572));
-    c[5] = (p.rear_right_point_x * t3 * t110 + p.rear_right_point_z * t5 * t110
-            + p.rear_left_point_x * t3 * t108 + p.rear_left_point_z * t5 * t108
-            + p.front_right_point_x * t3 * t106 + p.front_right_point_z * t5 * t106
-            + p.front_left_point_x * t3 * t104 + p.front_left_point_z * t5 * t104)
+    let t570 = mul_add(
+        t24,
+        t565,
+        mul_add(t23, t564, -0.0000000000000000000000010127277222968137 * t566),
+    );
+    let t571 = mul_add(t25, t565, mul_add(t24, t564, -0.00000000000020682310711021444 * t566));
+    let t572 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t565, c_jaco_j2s6s200_joint_1 * t564),
+        -t566,
+    );
+    let t573 = mul_add(
+        p.platform_inertia_xx,
+        t444,
+        mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+    )
+        + mul_add(
+            p.jaco_mount_z,
+            -t571,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                -t571,
+                mul_add(
+                    t24,
+                    t568,
+                    mul_add(t23, t567, -0.0000000000000000000000010127277222968137 * t569),
+                ),
+            ),
+        );
+    let t574 = mul_add(
+        p.platform_inertia_yy,
+        t442,
+        mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+    )
+        + (mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                t570,
+                mul_add(t25, t568, mul_add(t24, t567, -0.00000000000020682310711021444 * t569)),
+            )
+                + mul_add(p.jaco_mount_x, -t572, p.jaco_mount_z * t570));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t5,
+            t108,
+            mul_add(
+                p.rear_left_point_x * t3,
+                t108,
+                mul_add(p.rear_right_point_z * t5, t110, p.rear_right_point_x * t3 * t110),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t5,
+                t104,
+                mul_add(
+                    p.front_left_point_x * t3,
+                    t104,
+                    mul_add(p.front_right_point_z * t5, t106, p.front_right_point_x * t3 * t106),
+                ),
+            ))
         + t574;
-    let t575 = (p.platform_inertia_zz * t445
-            + (p.platform_inertia_yy * t9 - p.platform_inertia_xx * t9))
-        + ((-t569
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t567
-                            - s_jaco_j2s6s200_joint_1 * t568))
-                + p.jaco_mount_x * t571);
-    c[3] = s_roll * t574 + c_roll * (c_pitch * t575 - s_pitch * t573);
-    c[4] = (p.rear_right_point_z * t4 * t110 + p.rear_left_point_z * t4 * t108
-            + p.front_right_point_z * t4 * t106 + p.front_left_point_z * t4 * t104
-            - p.rear_right_point_x * t6 * t110 - c_roll * p.rear_right_point_y * t110
-            - p.rear_left_point_x * t6 * t108 - c_roll * p.rear_left_point_y * t108
-            - p.front_right_point_x * t6 * t106 - c_roll * p.front_right_point_y * t106
-            - p.front_left_point_x * t6 * t104 - c_roll * p.front_left_point_y * t104)
-        + (c_pitch * t573 + s_pitch * t575);
-    let t576 = c_pitch * t570 + s_pitch * t572;
-    let t577 = c_pitch * t572 - s_pitch * t570;
-    c[2] = (-t110 - t108 - t106 - t104) + (s_roll * t571 + c_roll * t577);
-    let t578 = c_roll * t571 - s_roll * t577;
-    c[0] = c_yaw * t576 - s_yaw * t578;
-    c[1] = s_yaw * t576 + c_yaw * t578;
+    let t575 = mul_add(
+        p.platform_inertia_zz,
+        t445,
+        mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
+    )
+        + mul_add(
+            p.jaco_mount_x,
+            t571,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t568, c_jaco_j2s6s200_joint_1 * t567),
+                -t569,
+            ),
+        );
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t573, c_pitch * t575), s_roll * t574);
+    c[4] = (mul_add(
+            p.front_left_point_z * t4,
+            t104,
+            mul_add(
+                p.front_right_point_z * t4,
+                t106,
+                mul_add(p.rear_left_point_z * t4, t108, p.rear_right_point_z * t4 * t110),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t108,
+                mul_add(
+                    p.rear_left_point_x * t6,
+                    t108,
+                    mul_add(c_roll * p.rear_right_point_y, t110, p.rear_right_point_x * t6 * t110),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t104,
+                mul_add(
+                    p.front_left_point_x * t6,
+                    t104,
+                    mul_add(
+                        c_roll * p.front_right_point_y,
+                        t106,
+                        p.front_right_point_x * t6 * t106,
+                    ),
+                ),
+            ))
+        + mul_add(s_pitch, t575, c_pitch * t573);
+    let t576 = mul_add(s_pitch, t572, c_pitch * t570);
+    let t577 = mul_add(s_pitch, -t570, c_pitch * t572);
+    c[2] = (-t110 - t108 - t106 - t104) + mul_add(c_roll, t577, s_roll * t571);
+    let t578 = mul_add(s_roll, -t577, c_roll * t571);
+    c[0] = mul_add(s_yaw, -t578, c_yaw * t576);
+    c[1] = mul_add(c_yaw, t578, s_yaw * t576);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3462,10 +7048,10 @@ pub fn inverse_dynamics(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_z * w_platform_y;
     let t8 = w_platform_x * w_platform_y;
     let t9 = w_platform_y * w_platform_y;
@@ -3477,553 +7063,1297 @@ pub fn inverse_dynamics(
     let t15 = c_pitch * p.rear_left_point_z;
     let t16 = s_pitch * p.rear_right_point_x;
     let t17 = c_pitch * p.rear_right_point_z;
-    let t18 = w_platform_z * p.jaco_mount_x - w_platform_x * p.jaco_mount_z;
+    let t18 = mul_add(w_platform_x, -p.jaco_mount_z, w_platform_z * p.jaco_mount_x);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t19 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t20 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t19 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t20 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t21 = -t19;
-    let w_jaco_j2s6s200_joint_1_x = w_platform_x * t19 + w_platform_y * t20
-        + 0.00000000000020682310711021444 * w_platform_z * c_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_x = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t20, w_platform_x * t19),
+    );
     let t22 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x;
-    let w_jaco_j2s6s200_joint_1_y = w_platform_x * t20 + w_platform_y * t21
-        - 0.00000000000020682310711021444 * w_platform_z * s_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_y = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t21, w_platform_x * t20),
+    );
     let t23 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_y;
     let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
-        + (-0.0000000000000000000000010127277222968137 * w_platform_x - w_platform_z
-                - 0.00000000000020682310711021444 * w_platform_y);
+        + mul_add(
+            0.00000000000020682310711021444,
+            -w_platform_y,
+            mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+        );
     let t24 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_z;
     let t25 = w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_z;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t26 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t27 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t28 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t29 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let w_jaco_j2s6s200_joint_2_x = w_jaco_j2s6s200_joint_1_x * t26
-        + w_jaco_j2s6s200_joint_1_y * t28 - w_jaco_j2s6s200_joint_1_z * s_jaco_j2s6s200_joint_2;
+    let t26 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t27 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t28 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t29 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let w_jaco_j2s6s200_joint_2_x = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -s_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t28, w_jaco_j2s6s200_joint_1_x * t26),
+    );
     let t30 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x;
-    let w_jaco_j2s6s200_joint_2_y = w_jaco_j2s6s200_joint_1_x * t27
-        + w_jaco_j2s6s200_joint_1_y * t29 - w_jaco_j2s6s200_joint_1_z * c_jaco_j2s6s200_joint_2;
+    let w_jaco_j2s6s200_joint_2_y = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -c_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t29, w_jaco_j2s6s200_joint_1_x * t27),
+    );
     let t31 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_y;
     let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_1_x - w_jaco_j2s6s200_joint_1_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_1_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_1_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_1_x,
+                -w_jaco_j2s6s200_joint_1_y,
+            ),
+        );
     let t32 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_z;
     let t33 = w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_z;
-    let t34 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_2_origin_y;
+    let t34 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z,
+    );
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let w_jaco_j2s6s200_joint_3_x = w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3
-        - w_jaco_j2s6s200_joint_2_x * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * c_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_x = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_x,
+            -c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t35 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x;
-    let w_jaco_j2s6s200_joint_3_y = w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3
-        + w_jaco_j2s6s200_joint_2_y * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * s_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_y = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_y,
+            c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t36 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_y;
     let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_x - w_jaco_j2s6s200_joint_2_z);
+        + mul_add(
+            -0.00000000000020682310711021444,
+            w_jaco_j2s6s200_joint_2_x,
+            -w_jaco_j2s6s200_joint_2_z,
+        );
     let t37 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_z;
     let t38 = w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_z;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t39 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t40 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t41 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t42 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let w_jaco_j2s6s200_joint_4_x = w_jaco_j2s6s200_joint_3_x * t39
-        + w_jaco_j2s6s200_joint_3_y * t41 - w_jaco_j2s6s200_joint_3_z * s_jaco_j2s6s200_joint_4;
+    let t39 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t40 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t41 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t42 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let w_jaco_j2s6s200_joint_4_x = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -s_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t41, w_jaco_j2s6s200_joint_3_x * t39),
+    );
     let t43 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x;
-    let w_jaco_j2s6s200_joint_4_y = w_jaco_j2s6s200_joint_3_x * t40
-        + w_jaco_j2s6s200_joint_3_y * t42 - w_jaco_j2s6s200_joint_3_z * c_jaco_j2s6s200_joint_4;
+    let w_jaco_j2s6s200_joint_4_y = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -c_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t42, w_jaco_j2s6s200_joint_3_x * t40),
+    );
     let t44 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_y;
     let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_3_x - w_jaco_j2s6s200_joint_3_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_3_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_3_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_3_x,
+                -w_jaco_j2s6s200_joint_3_y,
+            ),
+        );
     let t45 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_z;
     let t46 = w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_z;
-    let t47 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_4_origin_y;
+    let t47 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z,
+    );
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t48 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t49 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t50 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t51 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let w_jaco_j2s6s200_joint_5_x = w_jaco_j2s6s200_joint_4_x * t48
-        + w_jaco_j2s6s200_joint_4_y * t50 + w_jaco_j2s6s200_joint_4_z * s_jaco_j2s6s200_joint_5;
+    let t48 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t50 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t51 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let w_jaco_j2s6s200_joint_5_x = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t50, w_jaco_j2s6s200_joint_4_x * t48),
+    );
     let t52 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x;
-    let w_jaco_j2s6s200_joint_5_y = w_jaco_j2s6s200_joint_4_x * t49
-        + w_jaco_j2s6s200_joint_4_y * t51 + w_jaco_j2s6s200_joint_4_z * c_jaco_j2s6s200_joint_5;
+    let w_jaco_j2s6s200_joint_5_y = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t51, w_jaco_j2s6s200_joint_4_x * t49),
+    );
     let t53 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_y;
     let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_4_x + w_jaco_j2s6s200_joint_4_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_4_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_4_z,
+            mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_4_x,
+                w_jaco_j2s6s200_joint_4_y,
+            ),
+        );
     let t54 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_z;
     let t55 = w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_z;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t56 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t57 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t58 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t59 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_x = w_jaco_j2s6s200_joint_5_x * t56
-        + w_jaco_j2s6s200_joint_5_y * t58 - w_jaco_j2s6s200_joint_5_z * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_y = w_jaco_j2s6s200_joint_5_x * t57
-        + w_jaco_j2s6s200_joint_5_y * t59 - w_jaco_j2s6s200_joint_5_z * c_jaco_j2s6s200_joint_6;
+    let t56 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t57 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t58 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t59 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let w_jaco_j2s6s200_joint_6_x = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -s_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t58, w_jaco_j2s6s200_joint_5_x * t56),
+    );
+    let w_jaco_j2s6s200_joint_6_y = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -c_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t59, w_jaco_j2s6s200_joint_5_x * t57),
+    );
     let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_5_x - w_jaco_j2s6s200_joint_5_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_5_z);
-    let t60 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_1_com_y;
-    let t61 = w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z
-        - w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_2_com_y;
-    let t62 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_3_com_y;
-    let t63 = w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z
-        - w_jaco_j2s6s200_joint_4_z * p.jaco_j2s6s200_joint_4_com_y;
-    let t64 = w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z
-        - w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_5_com_y;
-    let t65 = w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z
-        - w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_y;
-    let t66 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x
-        - w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_z;
-    let t67 = w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y
-        - w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_x;
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_5_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_5_x,
+                -w_jaco_j2s6s200_joint_5_y,
+            ),
+        );
+    let t60 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_1_com_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z,
+    );
+    let t61 = mul_add(
+        w_jaco_j2s6s200_joint_2_z,
+        -p.jaco_j2s6s200_joint_2_com_y,
+        w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z,
+    );
+    let t62 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_3_com_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z,
+    );
+    let t63 = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        -p.jaco_j2s6s200_joint_4_com_y,
+        w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z,
+    );
+    let t64 = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -p.jaco_j2s6s200_joint_5_com_y,
+        w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z,
+    );
+    let t65 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        -p.jaco_j2s6s200_joint_6_com_y,
+        w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z,
+    );
+    let t66 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        -p.jaco_j2s6s200_joint_6_com_z,
+        w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x,
+    );
+    let t67 = mul_add(
+        w_jaco_j2s6s200_joint_6_y,
+        -p.jaco_j2s6s200_joint_6_com_x,
+        w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y,
+    );
     let t68 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t2
-                        - p.front_left_point_x * t4))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t2, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t69 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t11 - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2 - t1 * t10))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t4, -t1 * t11),
+                        )
+                            - mul_add(t1, -t10, pitch_dot * p.front_left_point_x * t2))));
     let t70 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t2
-                        - p.front_right_point_x * t4))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t2, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t71 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t13 - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2 - t1 * t12))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t4, -t1 * t13),
+                        )
+                            - mul_add(t1, -t12, pitch_dot * p.front_right_point_x * t2))));
     let t72 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t2
-                        - p.rear_left_point_x * t4))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t2, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t73 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t15 - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2 - t1 * t14))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t4, -t1 * t15),
+                        )
+                            - mul_add(t1, -t14, pitch_dot * p.rear_left_point_x * t2))));
     let t74 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t2
-                        - p.rear_right_point_x * t4))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t2, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t75 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t17 - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2 - t1 * t16))));
-    let t76 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_xy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx;
-    let t77 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy;
-    let t78 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz;
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t4, -t1 * t17),
+                        )
+                            - mul_add(t1, -t16, pitch_dot * p.rear_right_point_x * t2))));
+    let t76 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xx,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
+        ),
+    );
+    let t77 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xy,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
+        ),
+    );
+    let t78 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+        ),
+    );
     let t79 = -p.gravity_z + z_ddot;
-    let t80 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t81 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t82 = -yaw_dot * t1 + c_roll * yaw_ddot;
-    let t83 = c_roll * t81 + s_roll * t79;
-    let t84 = c_roll * t79 - s_roll * t81;
-    let t85 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t82);
-    let t86 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t82);
-    let t87 = c_pitch * t80 - s_pitch * t84;
-    let t88 = s_pitch * t80 + c_pitch * t84;
-    let t89 = (yaw_dot * t0 + s_roll * yaw_ddot) + pitch_ddot;
-    let t90 = p.jaco_j2s6s200_joint_1_origin_z * t6
-        + (((-w_platform_z * t18 - p.jaco_mount_x * t9) + (t87 + p.jaco_mount_z * t89))
-                + p.jaco_j2s6s200_joint_1_origin_z * t89);
-    let t91 = p.jaco_j2s6s200_joint_1_origin_z * t7
-        + (((p.jaco_mount_z * t7 + p.jaco_mount_x * t8)
-                    + (t83 + (p.jaco_mount_x * t86 - p.jaco_mount_z * t85)))
-                - p.jaco_j2s6s200_joint_1_origin_z * t85);
-    let t92 = (-p.jaco_j2s6s200_joint_1_origin_z * t9
-            - w_platform_x * w_platform_x * p.jaco_j2s6s200_joint_1_origin_z)
-        + ((w_platform_x * t18 - p.jaco_mount_z * t9) + (t88 - p.jaco_mount_x * t89));
-    let t93 = jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_y
-        + (t19 * t85 + t20 * t89 + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t86);
-    let t94 = -jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_x
-        + (t20 * t85 + t21 * t89 - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t86);
-    let t95 = t19 * t90 + t20 * t91
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t92;
-    let t96 = t20 * t90 + t21 * t91
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t92;
-    let t97 = -0.0000000000000000000000010127277222968137 * t90
-        - 0.00000000000020682310711021444 * t91 - t92;
-    let t98 = (-0.0000000000000000000000010127277222968137 * t85 - t86
-            - 0.00000000000020682310711021444 * t89)
+    let t80 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t81 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t82 = mul_add(c_roll, yaw_ddot, -yaw_dot * t1);
+    let t83 = mul_add(s_roll, t79, c_roll * t81);
+    let t84 = mul_add(s_roll, -t81, c_roll * t79);
+    let t85 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t82, c_pitch * roll_ddot));
+    let t86 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t82, s_pitch * roll_ddot));
+    let t87 = mul_add(s_pitch, -t84, c_pitch * t80);
+    let t88 = mul_add(c_pitch, t84, s_pitch * t80);
+    let t89 = mul_add(s_roll, yaw_ddot, yaw_dot * t0) + pitch_ddot;
+    let t90 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t6,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t89,
+            mul_add(p.jaco_mount_x, -t9, -w_platform_z * t18) + mul_add(p.jaco_mount_z, t89, t87),
+        ),
+    );
+    let t91 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t7,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t85,
+            mul_add(p.jaco_mount_x, t8, p.jaco_mount_z * t7)
+                + (t83 + mul_add(p.jaco_mount_z, -t85, p.jaco_mount_x * t86)),
+        ),
+    );
+    let t92 = mul_add(
+        w_platform_x * w_platform_x,
+        -p.jaco_j2s6s200_joint_1_origin_z,
+        -p.jaco_j2s6s200_joint_1_origin_z * t9,
+    )
+        + (mul_add(p.jaco_mount_z, -t9, w_platform_x * t18) + mul_add(p.jaco_mount_x, -t89, t88));
+    let t93 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        w_jaco_j2s6s200_joint_1_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+            t86,
+            mul_add(t20, t89, t19 * t85),
+        ),
+    );
+    let t94 = mul_add(
+        -jaco_j2s6s200_joint_1_dot,
+        w_jaco_j2s6s200_joint_1_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+            -t86,
+            mul_add(t21, t89, t20 * t85),
+        ),
+    );
+    let t95 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t92,
+        mul_add(t20, t91, t19 * t90),
+    );
+    let t96 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t92,
+        mul_add(t21, t91, t20 * t90),
+    );
+    let t97 = mul_add(
+        0.00000000000020682310711021444,
+        -t91,
+        mul_add(-0.0000000000000000000000010127277222968137, t90, -t92),
+    );
+    let t98 = mul_add(
+        0.00000000000020682310711021444,
+        -t89,
+        mul_add(-0.0000000000000000000000010127277222968137, t85, -t86),
+    )
         + jaco_j2s6s200_joint_1_ddot;
-    let t99 = (p.jaco_j2s6s200_joint_2_origin_y * t23 + p.jaco_j2s6s200_joint_2_origin_z * t24)
-        + (t95 + (p.jaco_j2s6s200_joint_2_origin_z * t94 - p.jaco_j2s6s200_joint_2_origin_y * t98));
-    let t100 = (w_jaco_j2s6s200_joint_1_z * t34 - p.jaco_j2s6s200_joint_2_origin_y * t22)
-        + (t96 - p.jaco_j2s6s200_joint_2_origin_z * t93);
-    let t101 = (-w_jaco_j2s6s200_joint_1_y * t34 - p.jaco_j2s6s200_joint_2_origin_z * t22)
-        + (t97 + p.jaco_j2s6s200_joint_2_origin_y * t93);
-    let t102 = jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_y
-        + (t26 * t93 + t28 * t94 - s_jaco_j2s6s200_joint_2 * t98);
-    let t103 = -jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_x
-        + (t27 * t93 + t29 * t94 - c_jaco_j2s6s200_joint_2 * t98);
-    let t104 = t26 * t99 + t28 * t100 - s_jaco_j2s6s200_joint_2 * t101;
-    let t105 = t27 * t99 + t29 * t100 - c_jaco_j2s6s200_joint_2 * t101;
-    let t106 = 0.00000000000020682310711021444 * t99 - t100 + 0.0000000000048965888601467475 * t101;
-    let t107 = (0.00000000000020682310711021444 * t93 - t94 + 0.0000000000048965888601467475 * t98)
+    let t99 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t24, p.jaco_j2s6s200_joint_2_origin_y * t23)
+        + (t95
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t98,
+                    p.jaco_j2s6s200_joint_2_origin_z * t94,
+                ));
+    let t100 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t22, w_jaco_j2s6s200_joint_1_z * t34)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t93, t96);
+    let t101 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t22, -w_jaco_j2s6s200_joint_1_y * t34)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_y, t93, t97);
+    let t102 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        w_jaco_j2s6s200_joint_2_y,
+        mul_add(s_jaco_j2s6s200_joint_2, -t98, mul_add(t28, t94, t26 * t93)),
+    );
+    let t103 = mul_add(
+        -jaco_j2s6s200_joint_2_dot,
+        w_jaco_j2s6s200_joint_2_x,
+        mul_add(c_jaco_j2s6s200_joint_2, -t98, mul_add(t29, t94, t27 * t93)),
+    );
+    let t104 = mul_add(s_jaco_j2s6s200_joint_2, -t101, mul_add(t28, t100, t26 * t99));
+    let t105 = mul_add(c_jaco_j2s6s200_joint_2, -t101, mul_add(t29, t100, t27 * t99));
+    let t106 = mul_add(
+        0.0000000000048965888601467475,
+        t101,
+        mul_add(0.00000000000020682310711021444, t99, -t100),
+    );
+    let t107 = mul_add(
+        0.0000000000048965888601467475,
+        t98,
+        mul_add(0.00000000000020682310711021444, t93, -t94),
+    )
         + jaco_j2s6s200_joint_2_ddot;
-    let t108 = p.jaco_j2s6s200_joint_3_origin_y * t31
-        + (t104 - p.jaco_j2s6s200_joint_3_origin_y * t107);
-    let t109 = (-p.jaco_j2s6s200_joint_3_origin_y * t30
-            - w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_3_origin_y)
+    let t108 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t31,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, -t107, t104),
+    );
+    let t109 = mul_add(
+        w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z,
+        -p.jaco_j2s6s200_joint_3_origin_y,
+        -p.jaco_j2s6s200_joint_3_origin_y * t30,
+    )
         + t105;
-    let t110 = p.jaco_j2s6s200_joint_3_origin_y * t33
-        + (t106 + p.jaco_j2s6s200_joint_3_origin_y * t102);
-    let t111 = jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_y
-        + (s_jaco_j2s6s200_joint_3 * t103 - c_jaco_j2s6s200_joint_3 * t102
-                + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t107);
-    let t112 = -jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_x
-        + (s_jaco_j2s6s200_joint_3 * t102 + c_jaco_j2s6s200_joint_3 * t103
-                - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t107);
-    let t113 = s_jaco_j2s6s200_joint_3 * t109 - c_jaco_j2s6s200_joint_3 * t108
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t110;
-    let t114 = s_jaco_j2s6s200_joint_3 * t108 + c_jaco_j2s6s200_joint_3 * t109
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t110;
-    let t115 = -0.00000000000020682310711021444 * t108 - t110;
-    let t116 = (-0.00000000000020682310711021444 * t102 - t107) + jaco_j2s6s200_joint_3_ddot;
-    let t117 = (p.jaco_j2s6s200_joint_4_origin_y * t36 + p.jaco_j2s6s200_joint_4_origin_z * t37)
+    let t110 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t33,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, t102, t106),
+    );
+    let t111 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        w_jaco_j2s6s200_joint_3_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t107,
+            mul_add(c_jaco_j2s6s200_joint_3, -t102, s_jaco_j2s6s200_joint_3 * t103),
+        ),
+    );
+    let t112 = mul_add(
+        -jaco_j2s6s200_joint_3_dot,
+        w_jaco_j2s6s200_joint_3_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t107,
+            mul_add(c_jaco_j2s6s200_joint_3, t103, s_jaco_j2s6s200_joint_3 * t102),
+        ),
+    );
+    let t113 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t110,
+        mul_add(c_jaco_j2s6s200_joint_3, -t108, s_jaco_j2s6s200_joint_3 * t109),
+    );
+    let t114 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t110,
+        mul_add(c_jaco_j2s6s200_joint_3, t109, s_jaco_j2s6s200_joint_3 * t108),
+    );
+    let t115 = mul_add(-0.00000000000020682310711021444, t108, -t110);
+    let t116 = mul_add(-0.00000000000020682310711021444, t102, -t107) + jaco_j2s6s200_joint_3_ddot;
+    let t117 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t37,
+        p.jaco_j2s6s200_joint_4_origin_y * t36,
+    )
         + (t113
-                + (p.jaco_j2s6s200_joint_4_origin_z * t112
-                        - p.jaco_j2s6s200_joint_4_origin_y * t116));
-    let t118 = (w_jaco_j2s6s200_joint_3_z * t47 - p.jaco_j2s6s200_joint_4_origin_y * t35)
-        + (t114 - p.jaco_j2s6s200_joint_4_origin_z * t111);
-    let t119 = (-w_jaco_j2s6s200_joint_3_y * t47 - p.jaco_j2s6s200_joint_4_origin_z * t35)
-        + (t115 + p.jaco_j2s6s200_joint_4_origin_y * t111);
-    let t120 = jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_y
-        + (t39 * t111 + t41 * t112 - s_jaco_j2s6s200_joint_4 * t116);
-    let t121 = -jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_x
-        + (t40 * t111 + t42 * t112 - c_jaco_j2s6s200_joint_4 * t116);
-    let t122 = t39 * t117 + t41 * t118 - s_jaco_j2s6s200_joint_4 * t119;
-    let t123 = t40 * t117 + t42 * t118 - c_jaco_j2s6s200_joint_4 * t119;
-    let t124 = 0.00000000000020682310711021444 * t117 - t118
-        + 0.0000000000048965888601467475 * t119;
-    let t125 = (0.00000000000020682310711021444 * t111 - t112
-            + 0.0000000000048965888601467475 * t116)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t116,
+                    p.jaco_j2s6s200_joint_4_origin_z * t112,
+                ));
+    let t118 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t35, w_jaco_j2s6s200_joint_3_z * t47)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t111, t114);
+    let t119 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t35, -w_jaco_j2s6s200_joint_3_y * t47)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_y, t111, t115);
+    let t120 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        w_jaco_j2s6s200_joint_4_y,
+        mul_add(s_jaco_j2s6s200_joint_4, -t116, mul_add(t41, t112, t39 * t111)),
+    );
+    let t121 = mul_add(
+        -jaco_j2s6s200_joint_4_dot,
+        w_jaco_j2s6s200_joint_4_x,
+        mul_add(c_jaco_j2s6s200_joint_4, -t116, mul_add(t42, t112, t40 * t111)),
+    );
+    let t122 = mul_add(s_jaco_j2s6s200_joint_4, -t119, mul_add(t41, t118, t39 * t117));
+    let t123 = mul_add(c_jaco_j2s6s200_joint_4, -t119, mul_add(t42, t118, t40 * t117));
+    let t124 = mul_add(
+        0.0000000000048965888601467475,
+        t119,
+        mul_add(0.00000000000020682310711021444, t117, -t118),
+    );
+    let t125 = mul_add(
+        0.0000000000048965888601467475,
+        t116,
+        mul_add(0.00000000000020682310711021444, t111, -t112),
+    )
         + jaco_j2s6s200_joint_4_ddot;
-    let t126 = p.jaco_j2s6s200_joint_5_origin_z * t45
-        + (t122 + p.jaco_j2s6s200_joint_5_origin_z * t121);
-    let t127 = p.jaco_j2s6s200_joint_5_origin_z * t46
-        + (t123 - p.jaco_j2s6s200_joint_5_origin_z * t120);
-    let t128 = (-w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z
-            - p.jaco_j2s6s200_joint_5_origin_z * t43)
+    let t126 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t45,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, t121, t122),
+    );
+    let t127 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t46,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t120, t123),
+    );
+    let t128 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        -t43,
+        -w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z,
+    )
         + t124;
-    let t129 = jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_y
-        + (t48 * t120 + t50 * t121 + s_jaco_j2s6s200_joint_5 * t125);
-    let t130 = -jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_x
-        + (t49 * t120 + t51 * t121 + c_jaco_j2s6s200_joint_5 * t125);
-    let t131 = t48 * t126 + t50 * t127 + s_jaco_j2s6s200_joint_5 * t128;
-    let t132 = t49 * t126 + t51 * t127 + c_jaco_j2s6s200_joint_5 * t128;
-    let t133 = -0.00000000000020682310711021444 * t126 + t127
-        + 0.0000000000048965888601467475 * t128;
-    let t134 = (-0.00000000000020682310711021444 * t120 + t121
-            + 0.0000000000048965888601467475 * t125)
+    let t129 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        w_jaco_j2s6s200_joint_5_y,
+        mul_add(s_jaco_j2s6s200_joint_5, t125, mul_add(t50, t121, t48 * t120)),
+    );
+    let t130 = mul_add(
+        -jaco_j2s6s200_joint_5_dot,
+        w_jaco_j2s6s200_joint_5_x,
+        mul_add(c_jaco_j2s6s200_joint_5, t125, mul_add(t51, t121, t49 * t120)),
+    );
+    let t131 = mul_add(s_jaco_j2s6s200_joint_5, t128, mul_add(t50, t127, t48 * t126));
+    let t132 = mul_add(c_jaco_j2s6s200_joint_5, t128, mul_add(t51, t127, t49 * t126));
+    let t133 = mul_add(
+        0.0000000000048965888601467475,
+        t128,
+        mul_add(-0.00000000000020682310711021444, t126, t127),
+    );
+    let t134 = mul_add(
+        0.0000000000048965888601467475,
+        t125,
+        mul_add(-0.00000000000020682310711021444, t120, t121),
+    )
         + jaco_j2s6s200_joint_5_ddot;
-    let t135 = p.jaco_j2s6s200_joint_6_origin_y * t53
-        + (t131 - p.jaco_j2s6s200_joint_6_origin_y * t134);
-    let t136 = (-p.jaco_j2s6s200_joint_6_origin_y * t52
-            - w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_6_origin_y)
+    let t135 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t53,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t134, t131),
+    );
+    let t136 = mul_add(
+        w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z,
+        -p.jaco_j2s6s200_joint_6_origin_y,
+        -p.jaco_j2s6s200_joint_6_origin_y * t52,
+    )
         + t132;
-    let t137 = p.jaco_j2s6s200_joint_6_origin_y * t55
-        + (t133 + p.jaco_j2s6s200_joint_6_origin_y * t129);
-    let t138 = jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_y
-        + (t56 * t129 + t58 * t130 - s_jaco_j2s6s200_joint_6 * t134);
-    let t139 = -jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_x
-        + (t57 * t129 + t59 * t130 - c_jaco_j2s6s200_joint_6 * t134);
-    let t140 = (0.00000000000020682310711021444 * t129 - t130
-            + 0.0000000000048965888601467475 * t134)
+    let t137 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t55,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, t129, t133),
+    );
+    let t138 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        w_jaco_j2s6s200_joint_6_y,
+        mul_add(s_jaco_j2s6s200_joint_6, -t134, mul_add(t58, t130, t56 * t129)),
+    );
+    let t139 = mul_add(
+        -jaco_j2s6s200_joint_6_dot,
+        w_jaco_j2s6s200_joint_6_x,
+        mul_add(c_jaco_j2s6s200_joint_6, -t134, mul_add(t59, t130, t57 * t129)),
+    );
+    let t140 = mul_add(
+        0.0000000000048965888601467475,
+        t134,
+        mul_add(0.00000000000020682310711021444, t129, -t130),
+    )
         + jaco_j2s6s200_joint_6_ddot;
-    let t141 = p.jaco_j2s6s200_joint_1_mass * ((p.jaco_j2s6s200_joint_1_com_y * t23
-                + p.jaco_j2s6s200_joint_1_com_z * t24)
-            + (t95 + (p.jaco_j2s6s200_joint_1_com_z * t94 - p.jaco_j2s6s200_joint_1_com_y * t98)));
-    let t142 = p.jaco_j2s6s200_joint_1_mass * ((w_jaco_j2s6s200_joint_1_z * t60
-                - p.jaco_j2s6s200_joint_1_com_y * t22)
-            + (t96 - p.jaco_j2s6s200_joint_1_com_z * t93));
-    let t143 = p.jaco_j2s6s200_joint_1_mass * ((-w_jaco_j2s6s200_joint_1_y * t60
-                - p.jaco_j2s6s200_joint_1_com_z * t22)
-            + (t97 + p.jaco_j2s6s200_joint_1_com_y * t93));
-    let t144 = p.jaco_j2s6s200_joint_2_mass * ((p.jaco_j2s6s200_joint_2_com_y * t31
-                + p.jaco_j2s6s200_joint_2_com_z * t32)
-            + (t104 + (p.jaco_j2s6s200_joint_2_com_z * t103 - p.jaco_j2s6s200_joint_2_com_y * t107)));
-    let t145 = p.jaco_j2s6s200_joint_2_mass * ((w_jaco_j2s6s200_joint_2_z * t61
-                - p.jaco_j2s6s200_joint_2_com_y * t30)
-            + (t105 - p.jaco_j2s6s200_joint_2_com_z * t102));
-    let t146 = p.jaco_j2s6s200_joint_2_mass * ((-w_jaco_j2s6s200_joint_2_y * t61
-                - p.jaco_j2s6s200_joint_2_com_z * t30)
-            + (t106 + p.jaco_j2s6s200_joint_2_com_y * t102));
-    let t147 = p.jaco_j2s6s200_joint_3_mass * ((p.jaco_j2s6s200_joint_3_com_y * t36
-                + p.jaco_j2s6s200_joint_3_com_z * t37)
-            + (t113 + (p.jaco_j2s6s200_joint_3_com_z * t112 - p.jaco_j2s6s200_joint_3_com_y * t116)));
-    let t148 = p.jaco_j2s6s200_joint_3_mass * ((w_jaco_j2s6s200_joint_3_z * t62
-                - p.jaco_j2s6s200_joint_3_com_y * t35)
-            + (t114 - p.jaco_j2s6s200_joint_3_com_z * t111));
-    let t149 = p.jaco_j2s6s200_joint_3_mass * ((-w_jaco_j2s6s200_joint_3_y * t62
-                - p.jaco_j2s6s200_joint_3_com_z * t35)
-            + (t115 + p.jaco_j2s6s200_joint_3_com_y * t111));
-    let t150 = p.jaco_j2s6s200_joint_4_mass * ((p.jaco_j2s6s200_joint_4_com_y * t44
-                + p.jaco_j2s6s200_joint_4_com_z * t45)
-            + (t122 + (p.jaco_j2s6s200_joint_4_com_z * t121 - p.jaco_j2s6s200_joint_4_com_y * t125)));
-    let t151 = p.jaco_j2s6s200_joint_4_mass * ((w_jaco_j2s6s200_joint_4_z * t63
-                - p.jaco_j2s6s200_joint_4_com_y * t43)
-            + (t123 - p.jaco_j2s6s200_joint_4_com_z * t120));
-    let t152 = p.jaco_j2s6s200_joint_4_mass * ((-w_jaco_j2s6s200_joint_4_y * t63
-                - p.jaco_j2s6s200_joint_4_com_z * t43)
-            + (t124 + p.jaco_j2s6s200_joint_4_com_y * t120));
-    let t153 = p.jaco_j2s6s200_joint_5_mass * ((p.jaco_j2s6s200_joint_5_com_y * t53
-                + p.jaco_j2s6s200_joint_5_com_z * t54)
-            + (t131 + (p.jaco_j2s6s200_joint_5_com_z * t130 - p.jaco_j2s6s200_joint_5_com_y * t134)));
-    let t154 = p.jaco_j2s6s200_joint_5_mass * ((w_jaco_j2s6s200_joint_5_z * t64
-                - p.jaco_j2s6s200_joint_5_com_y * t52)
-            + (t132 - p.jaco_j2s6s200_joint_5_com_z * t129));
-    let t155 = p.jaco_j2s6s200_joint_5_mass * ((-w_jaco_j2s6s200_joint_5_y * t64
-                - p.jaco_j2s6s200_joint_5_com_z * t52)
-            + (t133 + p.jaco_j2s6s200_joint_5_com_y * t129));
-    let t156 = p.jaco_j2s6s200_joint_6_mass * ((w_jaco_j2s6s200_joint_6_y * t67
-                - w_jaco_j2s6s200_joint_6_z * t66)
-            + ((t56 * t135 + t58 * t136 - s_jaco_j2s6s200_joint_6 * t137)
-                    + (p.jaco_j2s6s200_joint_6_com_z * t139 - p.jaco_j2s6s200_joint_6_com_y * t140)));
-    let t157 = p.jaco_j2s6s200_joint_6_mass * ((w_jaco_j2s6s200_joint_6_z * t65
-                - w_jaco_j2s6s200_joint_6_x * t67)
-            + ((t57 * t135 + t59 * t136 - c_jaco_j2s6s200_joint_6 * t137)
-                    + (p.jaco_j2s6s200_joint_6_com_x * t140 - p.jaco_j2s6s200_joint_6_com_z * t138)));
-    let t158 = p.jaco_j2s6s200_joint_6_mass * ((w_jaco_j2s6s200_joint_6_x * t66
-                - w_jaco_j2s6s200_joint_6_y * t65)
-            + ((0.00000000000020682310711021444 * t135 - t136
-                        + 0.0000000000048965888601467475 * t137)
-                    + (p.jaco_j2s6s200_joint_6_com_y * t138 - p.jaco_j2s6s200_joint_6_com_x * t139)));
+    let t141 = p.jaco_j2s6s200_joint_1_mass * (mul_add(
+            p.jaco_j2s6s200_joint_1_com_z,
+            t24,
+            p.jaco_j2s6s200_joint_1_com_y * t23,
+        )
+            + (t95
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_1_com_y,
+                        -t98,
+                        p.jaco_j2s6s200_joint_1_com_z * t94,
+                    )));
+    let t142 = p.jaco_j2s6s200_joint_1_mass * (mul_add(
+            p.jaco_j2s6s200_joint_1_com_y,
+            -t22,
+            w_jaco_j2s6s200_joint_1_z * t60,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_1_com_z, -t93, t96));
+    let t143 = p.jaco_j2s6s200_joint_1_mass * (mul_add(
+            p.jaco_j2s6s200_joint_1_com_z,
+            -t22,
+            -w_jaco_j2s6s200_joint_1_y * t60,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_1_com_y, t93, t97));
+    let t144 = p.jaco_j2s6s200_joint_2_mass * (mul_add(
+            p.jaco_j2s6s200_joint_2_com_z,
+            t32,
+            p.jaco_j2s6s200_joint_2_com_y * t31,
+        )
+            + (t104
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_2_com_y,
+                        -t107,
+                        p.jaco_j2s6s200_joint_2_com_z * t103,
+                    )));
+    let t145 = p.jaco_j2s6s200_joint_2_mass * (mul_add(
+            p.jaco_j2s6s200_joint_2_com_y,
+            -t30,
+            w_jaco_j2s6s200_joint_2_z * t61,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_2_com_z, -t102, t105));
+    let t146 = p.jaco_j2s6s200_joint_2_mass * (mul_add(
+            p.jaco_j2s6s200_joint_2_com_z,
+            -t30,
+            -w_jaco_j2s6s200_joint_2_y * t61,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_2_com_y, t102, t106));
+    let t147 = p.jaco_j2s6s200_joint_3_mass * (mul_add(
+            p.jaco_j2s6s200_joint_3_com_z,
+            t37,
+            p.jaco_j2s6s200_joint_3_com_y * t36,
+        )
+            + (t113
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_3_com_y,
+                        -t116,
+                        p.jaco_j2s6s200_joint_3_com_z * t112,
+                    )));
+    let t148 = p.jaco_j2s6s200_joint_3_mass * (mul_add(
+            p.jaco_j2s6s200_joint_3_com_y,
+            -t35,
+            w_jaco_j2s6s200_joint_3_z * t62,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_3_com_z, -t111, t114));
+    let t149 = p.jaco_j2s6s200_joint_3_mass * (mul_add(
+            p.jaco_j2s6s200_joint_3_com_z,
+            -t35,
+            -w_jaco_j2s6s200_joint_3_y * t62,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_3_com_y, t111, t115));
+    let t150 = p.jaco_j2s6s200_joint_4_mass * (mul_add(
+            p.jaco_j2s6s200_joint_4_com_z,
+            t45,
+            p.jaco_j2s6s200_joint_4_com_y * t44,
+        )
+            + (t122
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_com_y,
+                        -t125,
+                        p.jaco_j2s6s200_joint_4_com_z * t121,
+                    )));
+    let t151 = p.jaco_j2s6s200_joint_4_mass * (mul_add(
+            p.jaco_j2s6s200_joint_4_com_y,
+            -t43,
+            w_jaco_j2s6s200_joint_4_z * t63,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_4_com_z, -t120, t123));
+    let t152 = p.jaco_j2s6s200_joint_4_mass * (mul_add(
+            p.jaco_j2s6s200_joint_4_com_z,
+            -t43,
+            -w_jaco_j2s6s200_joint_4_y * t63,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_4_com_y, t120, t124));
+    let t153 = p.jaco_j2s6s200_joint_5_mass * (mul_add(
+            p.jaco_j2s6s200_joint_5_com_z,
+            t54,
+            p.jaco_j2s6s200_joint_5_com_y * t53,
+        )
+            + (t131
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_5_com_y,
+                        -t134,
+                        p.jaco_j2s6s200_joint_5_com_z * t130,
+                    )));
+    let t154 = p.jaco_j2s6s200_joint_5_mass * (mul_add(
+            p.jaco_j2s6s200_joint_5_com_y,
+            -t52,
+            w_jaco_j2s6s200_joint_5_z * t64,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_5_com_z, -t129, t132));
+    let t155 = p.jaco_j2s6s200_joint_5_mass * (mul_add(
+            p.jaco_j2s6s200_joint_5_com_z,
+            -t52,
+            -w_jaco_j2s6s200_joint_5_y * t64,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_5_com_y, t129, t133));
+    let t156 = p.jaco_j2s6s200_joint_6_mass * (mul_add(
+            w_jaco_j2s6s200_joint_6_z,
+            -t66,
+            w_jaco_j2s6s200_joint_6_y * t67,
+        )
+            + (mul_add(s_jaco_j2s6s200_joint_6, -t137, mul_add(t58, t136, t56 * t135))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_y,
+                        -t140,
+                        p.jaco_j2s6s200_joint_6_com_z * t139,
+                    )));
+    let t157 = p.jaco_j2s6s200_joint_6_mass * (mul_add(
+            w_jaco_j2s6s200_joint_6_x,
+            -t67,
+            w_jaco_j2s6s200_joint_6_z * t65,
+        )
+            + (mul_add(c_jaco_j2s6s200_joint_6, -t137, mul_add(t59, t136, t57 * t135))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_z,
+                        -t138,
+                        p.jaco_j2s6s200_joint_6_com_x * t140,
+                    )));
+    let t158 = p.jaco_j2s6s200_joint_6_mass * (mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            -t65,
+            w_jaco_j2s6s200_joint_6_x * t66,
+        )
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    t137,
+                    mul_add(0.00000000000020682310711021444, t135, -t136),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_x,
+                        -t139,
+                        p.jaco_j2s6s200_joint_6_com_y * t138,
+                    )));
     let t159 = t158;
-    let t160 = (p.jaco_j2s6s200_joint_6_com_y * t158 - p.jaco_j2s6s200_joint_6_com_z * t157)
-        + ((w_jaco_j2s6s200_joint_6_y * t78 - w_jaco_j2s6s200_joint_6_z * t77)
-                + (p.jaco_j2s6s200_joint_6_inertia_xx * t138
-                        + p.jaco_j2s6s200_joint_6_inertia_xy * t139
-                        + p.jaco_j2s6s200_joint_6_inertia_xz * t140));
-    let t161 = (p.jaco_j2s6s200_joint_6_com_z * t156 - p.jaco_j2s6s200_joint_6_com_x * t158)
-        + ((w_jaco_j2s6s200_joint_6_z * t76 - w_jaco_j2s6s200_joint_6_x * t78)
-                + (p.jaco_j2s6s200_joint_6_inertia_xy * t138
-                        + p.jaco_j2s6s200_joint_6_inertia_yy * t139
-                        + p.jaco_j2s6s200_joint_6_inertia_yz * t140));
-    let t162 = (p.jaco_j2s6s200_joint_6_com_x * t157 - p.jaco_j2s6s200_joint_6_com_y * t156)
-        + ((w_jaco_j2s6s200_joint_6_x * t77 - w_jaco_j2s6s200_joint_6_y * t76)
-                + (p.jaco_j2s6s200_joint_6_inertia_xz * t138
-                        + p.jaco_j2s6s200_joint_6_inertia_yz * t139
-                        + p.jaco_j2s6s200_joint_6_inertia_zz * t140));
+    let t160 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t157, p.jaco_j2s6s200_joint_6_com_y * t158)
+        + (mul_add(w_jaco_j2s6s200_joint_6_z, -t77, w_jaco_j2s6s200_joint_6_y * t78)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_xz,
+                    t140,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_6_inertia_xy,
+                        t139,
+                        p.jaco_j2s6s200_joint_6_inertia_xx * t138,
+                    ),
+                ));
+    let t161 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t158, p.jaco_j2s6s200_joint_6_com_z * t156)
+        + (mul_add(w_jaco_j2s6s200_joint_6_x, -t78, w_jaco_j2s6s200_joint_6_z * t76)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yz,
+                    t140,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_6_inertia_yy,
+                        t139,
+                        p.jaco_j2s6s200_joint_6_inertia_xy * t138,
+                    ),
+                ));
+    let t162 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t156, p.jaco_j2s6s200_joint_6_com_x * t157)
+        + (mul_add(w_jaco_j2s6s200_joint_6_y, -t76, w_jaco_j2s6s200_joint_6_x * t77)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_zz,
+                    t140,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_6_inertia_yz,
+                        t139,
+                        p.jaco_j2s6s200_joint_6_inertia_xz * t138,
+                    ),
+                ));
     tau[11] = t162;
-    let t163 = 0.00000000000020682310711021444 * t159 + t56 * t156 + t57 * t157;
-    let t164 = 0.0000000000048965888601467475 * t159 - s_jaco_j2s6s200_joint_6 * t156
-        - c_jaco_j2s6s200_joint_6 * t157;
+    let t163 = mul_add(t57, t157, mul_add(t56, t156, 0.00000000000020682310711021444 * t159));
+    let t164 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t157,
+        mul_add(s_jaco_j2s6s200_joint_6, -t156, 0.0000000000048965888601467475 * t159),
+    );
     let t165 = t153 + t163;
-    let t166 = t154 + (-t159 + t58 * t156 + t59 * t157);
+    let t166 = t154 + mul_add(t59, t157, mul_add(t58, t156, -t159));
     let t167 = t155 + t164;
-    let t168 = ((p.jaco_j2s6s200_joint_5_com_y * t155 - p.jaco_j2s6s200_joint_5_com_z * t154)
-            + ((p.jaco_j2s6s200_joint_5_inertia_zz * t55
-                        - p.jaco_j2s6s200_joint_5_inertia_yy * t55)
-                    + p.jaco_j2s6s200_joint_5_inertia_xx * t129))
-        + ((0.00000000000020682310711021444 * t162 + t56 * t160 + t57 * t161)
-                + p.jaco_j2s6s200_joint_6_origin_y * t164);
-    let t169 = (p.jaco_j2s6s200_joint_5_com_z * t153
-            + ((p.jaco_j2s6s200_joint_5_inertia_xx * t54
-                        - p.jaco_j2s6s200_joint_5_inertia_zz * t54)
-                    + p.jaco_j2s6s200_joint_5_inertia_yy * t130))
-        + (-t162 + t58 * t160 + t59 * t161);
-    let t170 = (-p.jaco_j2s6s200_joint_5_com_y * t153
-            + ((p.jaco_j2s6s200_joint_5_inertia_yy * t53
-                        - p.jaco_j2s6s200_joint_5_inertia_xx * t53)
-                    + p.jaco_j2s6s200_joint_5_inertia_zz * t134))
-        + ((0.0000000000048965888601467475 * t162 - s_jaco_j2s6s200_joint_6 * t160
-                    - c_jaco_j2s6s200_joint_6 * t161)
-                - p.jaco_j2s6s200_joint_6_origin_y * t163);
+    let t168 = (mul_add(p.jaco_j2s6s200_joint_5_com_z, -t154, p.jaco_j2s6s200_joint_5_com_y * t155)
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                t129,
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_yy,
+                    -t55,
+                    p.jaco_j2s6s200_joint_5_inertia_zz * t55,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t164,
+            mul_add(t57, t161, mul_add(t56, t160, 0.00000000000020682310711021444 * t162)),
+        );
+    let t169 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        t153,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_yy,
+            t130,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_zz,
+                -t54,
+                p.jaco_j2s6s200_joint_5_inertia_xx * t54,
+            ),
+        ),
+    )
+        + mul_add(t59, t161, mul_add(t58, t160, -t162));
+    let t170 = mul_add(
+        -p.jaco_j2s6s200_joint_5_com_y,
+        t153,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_zz,
+            t134,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                -t53,
+                p.jaco_j2s6s200_joint_5_inertia_yy * t53,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t163,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t161,
+                mul_add(s_jaco_j2s6s200_joint_6, -t160, 0.0000000000048965888601467475 * t162),
+            ),
+        );
     tau[10] = t170;
-    let t171 = -0.00000000000020682310711021444 * t167 + t48 * t165 + t49 * t166;
-    let t172 = t167 + t50 * t165 + t51 * t166;
+    let t171 = mul_add(t49, t166, mul_add(t48, t165, -0.00000000000020682310711021444 * t167));
+    let t172 = mul_add(t51, t166, mul_add(t50, t165, t167));
     let t173 = t150 + t171;
     let t174 = t151 + t172;
     let t175 = t152
-        + (0.0000000000048965888601467475 * t167 + s_jaco_j2s6s200_joint_5 * t165
-                + c_jaco_j2s6s200_joint_5 * t166);
-    let t176 = ((p.jaco_j2s6s200_joint_4_com_y * t152 - p.jaco_j2s6s200_joint_4_com_z * t151)
-            + ((p.jaco_j2s6s200_joint_4_inertia_zz * t46
-                        - p.jaco_j2s6s200_joint_4_inertia_yy * t46)
-                    + p.jaco_j2s6s200_joint_4_inertia_xx * t120))
-        + ((-0.00000000000020682310711021444 * t170 + t48 * t168 + t49 * t169)
-                - p.jaco_j2s6s200_joint_5_origin_z * t172);
-    let t177 = (p.jaco_j2s6s200_joint_4_com_z * t150
-            + ((p.jaco_j2s6s200_joint_4_inertia_xx * t45
-                        - p.jaco_j2s6s200_joint_4_inertia_zz * t45)
-                    + p.jaco_j2s6s200_joint_4_inertia_yy * t121))
-        + ((t170 + t50 * t168 + t51 * t169) + p.jaco_j2s6s200_joint_5_origin_z * t171);
-    let t178 = (-p.jaco_j2s6s200_joint_4_com_y * t150
-            + ((p.jaco_j2s6s200_joint_4_inertia_yy * t44
-                        - p.jaco_j2s6s200_joint_4_inertia_xx * t44)
-                    + p.jaco_j2s6s200_joint_4_inertia_zz * t125))
-        + (0.0000000000048965888601467475 * t170 + s_jaco_j2s6s200_joint_5 * t168
-                + c_jaco_j2s6s200_joint_5 * t169);
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t166,
+            mul_add(s_jaco_j2s6s200_joint_5, t165, 0.0000000000048965888601467475 * t167),
+        );
+    let t176 = (mul_add(p.jaco_j2s6s200_joint_4_com_z, -t151, p.jaco_j2s6s200_joint_4_com_y * t152)
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                t120,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_yy,
+                    -t46,
+                    p.jaco_j2s6s200_joint_4_inertia_zz * t46,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t172,
+            mul_add(t49, t169, mul_add(t48, t168, -0.00000000000020682310711021444 * t170)),
+        );
+    let t177 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        t150,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_yy,
+            t121,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_zz,
+                -t45,
+                p.jaco_j2s6s200_joint_4_inertia_xx * t45,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t171,
+            mul_add(t51, t169, mul_add(t50, t168, t170)),
+        );
+    let t178 = mul_add(
+        -p.jaco_j2s6s200_joint_4_com_y,
+        t150,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_zz,
+            t125,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                -t44,
+                p.jaco_j2s6s200_joint_4_inertia_yy * t44,
+            ),
+        ),
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t169,
+            mul_add(s_jaco_j2s6s200_joint_5, t168, 0.0000000000048965888601467475 * t170),
+        );
     tau[9] = t178;
-    let t179 = 0.00000000000020682310711021444 * t175 + t39 * t173 + t40 * t174;
-    let t180 = -t175 + t41 * t173 + t42 * t174;
-    let t181 = 0.0000000000048965888601467475 * t175 - s_jaco_j2s6s200_joint_4 * t173
-        - c_jaco_j2s6s200_joint_4 * t174;
+    let t179 = mul_add(t40, t174, mul_add(t39, t173, 0.00000000000020682310711021444 * t175));
+    let t180 = mul_add(t42, t174, mul_add(t41, t173, -t175));
+    let t181 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t174,
+        mul_add(s_jaco_j2s6s200_joint_4, -t173, 0.0000000000048965888601467475 * t175),
+    );
     let t182 = t147 + t179;
     let t183 = t148 + t180;
     let t184 = t149 + t181;
-    let t185 = ((p.jaco_j2s6s200_joint_3_com_y * t149 - p.jaco_j2s6s200_joint_3_com_z * t148)
-            + ((p.jaco_j2s6s200_joint_3_inertia_zz * t38
-                        - p.jaco_j2s6s200_joint_3_inertia_yy * t38)
-                    + p.jaco_j2s6s200_joint_3_inertia_xx * t111))
-        + ((0.00000000000020682310711021444 * t178 + t39 * t176 + t40 * t177)
-                + (p.jaco_j2s6s200_joint_4_origin_y * t181
-                        - p.jaco_j2s6s200_joint_4_origin_z * t180));
-    let t186 = (p.jaco_j2s6s200_joint_3_com_z * t147
-            + ((p.jaco_j2s6s200_joint_3_inertia_xx * t37
-                        - p.jaco_j2s6s200_joint_3_inertia_zz * t37)
-                    + p.jaco_j2s6s200_joint_3_inertia_yy * t112))
-        + ((-t178 + t41 * t176 + t42 * t177) + p.jaco_j2s6s200_joint_4_origin_z * t179);
-    let t187 = (-p.jaco_j2s6s200_joint_3_com_y * t147
-            + ((p.jaco_j2s6s200_joint_3_inertia_yy * t36
-                        - p.jaco_j2s6s200_joint_3_inertia_xx * t36)
-                    + p.jaco_j2s6s200_joint_3_inertia_zz * t116))
-        + ((0.0000000000048965888601467475 * t178 - s_jaco_j2s6s200_joint_4 * t176
-                    - c_jaco_j2s6s200_joint_4 * t177)
-                - p.jaco_j2s6s200_joint_4_origin_y * t179);
+    let t185 = (mul_add(p.jaco_j2s6s200_joint_3_com_z, -t148, p.jaco_j2s6s200_joint_3_com_y * t149)
+            + mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                t111,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_yy,
+                    -t38,
+                    p.jaco_j2s6s200_joint_3_inertia_zz * t38,
+                ),
+            ))
+        + (mul_add(t40, t177, mul_add(t39, t176, 0.00000000000020682310711021444 * t178))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t180,
+                    p.jaco_j2s6s200_joint_4_origin_y * t181,
+                ));
+    let t186 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        t147,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_yy,
+            t112,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_zz,
+                -t37,
+                p.jaco_j2s6s200_joint_3_inertia_xx * t37,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t179,
+            mul_add(t42, t177, mul_add(t41, t176, -t178)),
+        );
+    let t187 = mul_add(
+        -p.jaco_j2s6s200_joint_3_com_y,
+        t147,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_zz,
+            t116,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                -t36,
+                p.jaco_j2s6s200_joint_3_inertia_yy * t36,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t179,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t177,
+                mul_add(s_jaco_j2s6s200_joint_4, -t176, 0.0000000000048965888601467475 * t178),
+            ),
+        );
     tau[8] = t187;
     let t188 = s_jaco_j2s6s200_joint_3 * t183;
     let t189 = c_jaco_j2s6s200_joint_3 * t182;
-    let t190 = -0.00000000000020682310711021444 * t184 + t188 - t189;
-    let t191 = -t184 - 0.00000000000020682310711021444 * (t188 - t189);
+    let t190 = mul_add(-0.00000000000020682310711021444, t184, t188) - t189;
+    let t191 = mul_add(0.00000000000020682310711021444, -(t188 - t189), -t184);
     let t192 = s_jaco_j2s6s200_joint_3 * t186;
     let t193 = c_jaco_j2s6s200_joint_3 * t185;
     let t194 = t144 + t190;
-    let t195 = t145 + (s_jaco_j2s6s200_joint_3 * t182 + c_jaco_j2s6s200_joint_3 * t183);
+    let t195 = t145 + mul_add(c_jaco_j2s6s200_joint_3, t183, s_jaco_j2s6s200_joint_3 * t182);
     let t196 = t146 + t191;
-    let t197 = ((p.jaco_j2s6s200_joint_2_com_y * t146 - p.jaco_j2s6s200_joint_2_com_z * t145)
-            + ((p.jaco_j2s6s200_joint_2_inertia_zz * t33
-                        - p.jaco_j2s6s200_joint_2_inertia_yy * t33)
-                    + p.jaco_j2s6s200_joint_2_inertia_xx * t102))
-        + ((-0.00000000000020682310711021444 * t187 + t192 - t193)
-                + p.jaco_j2s6s200_joint_3_origin_y * t191);
-    let t198 = (p.jaco_j2s6s200_joint_2_com_z * t144
-            + ((p.jaco_j2s6s200_joint_2_inertia_xx * t32
-                        - p.jaco_j2s6s200_joint_2_inertia_zz * t32)
-                    + p.jaco_j2s6s200_joint_2_inertia_yy * t103))
-        + (s_jaco_j2s6s200_joint_3 * t185 + c_jaco_j2s6s200_joint_3 * t186);
-    let t199 = (-p.jaco_j2s6s200_joint_2_com_y * t144
-            + ((p.jaco_j2s6s200_joint_2_inertia_yy * t31
-                        - p.jaco_j2s6s200_joint_2_inertia_xx * t31)
-                    + p.jaco_j2s6s200_joint_2_inertia_zz * t107))
-        + ((-t187 - 0.00000000000020682310711021444 * (t192 - t193))
-                - p.jaco_j2s6s200_joint_3_origin_y * t190);
+    let t197 = (mul_add(p.jaco_j2s6s200_joint_2_com_z, -t145, p.jaco_j2s6s200_joint_2_com_y * t146)
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                t102,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_yy,
+                    -t33,
+                    p.jaco_j2s6s200_joint_2_inertia_zz * t33,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t191,
+            mul_add(-0.00000000000020682310711021444, t187, t192) - t193,
+        );
+    let t198 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        t144,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_yy,
+            t103,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_zz,
+                -t32,
+                p.jaco_j2s6s200_joint_2_inertia_xx * t32,
+            ),
+        ),
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t186, s_jaco_j2s6s200_joint_3 * t185);
+    let t199 = mul_add(
+        -p.jaco_j2s6s200_joint_2_com_y,
+        t144,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_zz,
+            t107,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                -t31,
+                p.jaco_j2s6s200_joint_2_inertia_yy * t31,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t190,
+            mul_add(0.00000000000020682310711021444, -(t192 - t193), -t187),
+        );
     tau[7] = t199;
-    let t200 = 0.00000000000020682310711021444 * t196 + t26 * t194 + t27 * t195;
-    let t201 = -t196 + t28 * t194 + t29 * t195;
-    let t202 = 0.0000000000048965888601467475 * t196 - s_jaco_j2s6s200_joint_2 * t194
-        - c_jaco_j2s6s200_joint_2 * t195;
+    let t200 = mul_add(t27, t195, mul_add(t26, t194, 0.00000000000020682310711021444 * t196));
+    let t201 = mul_add(t29, t195, mul_add(t28, t194, -t196));
+    let t202 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t195,
+        mul_add(s_jaco_j2s6s200_joint_2, -t194, 0.0000000000048965888601467475 * t196),
+    );
     let t203 = t141 + t200;
     let t204 = t142 + t201;
     let t205 = t143 + t202;
-    let t206 = ((p.jaco_j2s6s200_joint_1_com_y * t143 - p.jaco_j2s6s200_joint_1_com_z * t142)
-            + ((p.jaco_j2s6s200_joint_1_inertia_zz * t25
-                        - p.jaco_j2s6s200_joint_1_inertia_yy * t25)
-                    + p.jaco_j2s6s200_joint_1_inertia_xx * t93))
-        + ((0.00000000000020682310711021444 * t199 + t26 * t197 + t27 * t198)
-                + (p.jaco_j2s6s200_joint_2_origin_y * t202
-                        - p.jaco_j2s6s200_joint_2_origin_z * t201));
-    let t207 = (p.jaco_j2s6s200_joint_1_com_z * t141
-            + ((p.jaco_j2s6s200_joint_1_inertia_xx * t24
-                        - p.jaco_j2s6s200_joint_1_inertia_zz * t24)
-                    + p.jaco_j2s6s200_joint_1_inertia_yy * t94))
-        + ((-t199 + t28 * t197 + t29 * t198) + p.jaco_j2s6s200_joint_2_origin_z * t200);
-    let t208 = (-p.jaco_j2s6s200_joint_1_com_y * t141
-            + ((p.jaco_j2s6s200_joint_1_inertia_yy * t23
-                        - p.jaco_j2s6s200_joint_1_inertia_xx * t23)
-                    + p.jaco_j2s6s200_joint_1_inertia_zz * t98))
-        + ((0.0000000000048965888601467475 * t199 - s_jaco_j2s6s200_joint_2 * t197
-                    - c_jaco_j2s6s200_joint_2 * t198)
-                - p.jaco_j2s6s200_joint_2_origin_y * t200);
+    let t206 = (mul_add(p.jaco_j2s6s200_joint_1_com_z, -t142, p.jaco_j2s6s200_joint_1_com_y * t143)
+            + mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                t93,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_yy,
+                    -t25,
+                    p.jaco_j2s6s200_joint_1_inertia_zz * t25,
+                ),
+            ))
+        + (mul_add(t27, t198, mul_add(t26, t197, 0.00000000000020682310711021444 * t199))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t201,
+                    p.jaco_j2s6s200_joint_2_origin_y * t202,
+                ));
+    let t207 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        t141,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_yy,
+            t94,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_zz,
+                -t24,
+                p.jaco_j2s6s200_joint_1_inertia_xx * t24,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t200,
+            mul_add(t29, t198, mul_add(t28, t197, -t199)),
+        );
+    let t208 = mul_add(
+        -p.jaco_j2s6s200_joint_1_com_y,
+        t141,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_zz,
+            t98,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                -t23,
+                p.jaco_j2s6s200_joint_1_inertia_yy * t23,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t200,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t198,
+                mul_add(s_jaco_j2s6s200_joint_2, -t197, 0.0000000000048965888601467475 * t199),
+            ),
+        );
     tau[6] = t208;
-    let t209 = -0.0000000000000000000000010127277222968137 * t205 + t19 * t203 + t20 * t204;
-    let t210 = -0.00000000000020682310711021444 * t205 + t20 * t203 + t21 * t204;
-    let t211 = -t205
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t203
-                - s_jaco_j2s6s200_joint_1 * t204);
-    let t212 = p.platform_mass * t87 + t209;
-    let t213 = p.platform_mass * t83 + t210;
-    let t214 = p.platform_mass * t88 + t211;
-    let t215 = ((p.platform_inertia_zz * t7 - p.platform_inertia_yy * t7)
-            + p.platform_inertia_xx * t85)
-        + (((-0.0000000000000000000000010127277222968137 * t208 + t19 * t206 + t20 * t207)
-                    - p.jaco_j2s6s200_joint_1_origin_z * t210)
-                - p.jaco_mount_z * t210);
-    let t216 = ((p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6)
-            + p.platform_inertia_yy * t89)
-        + (((-0.00000000000020682310711021444 * t208 + t20 * t206 + t21 * t207)
-                    + p.jaco_j2s6s200_joint_1_origin_z * t209)
-                + (p.jaco_mount_z * t209 - p.jaco_mount_x * t211));
-    tau[5] = (p.rear_right_point_x * t2 * t75 + p.rear_right_point_z * t4 * t75
-            + p.rear_left_point_x * t2 * t73 + p.rear_left_point_z * t4 * t73
-            + p.front_right_point_x * t2 * t71 + p.front_right_point_z * t4 * t71
-            + p.front_left_point_x * t2 * t69 + p.front_left_point_z * t4 * t69)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t74 + c_roll * p.rear_left_point_x * t72
-                    + c_roll * p.front_right_point_x * t70 + c_roll * p.front_left_point_x * t68)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t74
-                        - c_roll * p.rear_left_point_z * t72 - c_roll * p.front_right_point_z * t70
-                        - c_roll * p.front_left_point_z * t68))
+    let t209 = mul_add(
+        t20,
+        t204,
+        mul_add(t19, t203, -0.0000000000000000000000010127277222968137 * t205),
+    );
+    let t210 = mul_add(t21, t204, mul_add(t20, t203, -0.00000000000020682310711021444 * t205));
+    let t211 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t204, c_jaco_j2s6s200_joint_1 * t203),
+        -t205,
+    );
+    let t212 = mul_add(p.platform_mass, t87, t209);
+    let t213 = mul_add(p.platform_mass, t83, t210);
+    let t214 = mul_add(p.platform_mass, t88, t211);
+    let t215 = mul_add(
+        p.platform_inertia_xx,
+        t85,
+        mul_add(p.platform_inertia_yy, -t7, p.platform_inertia_zz * t7),
+    )
+        + mul_add(
+            p.jaco_mount_z,
+            -t210,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                -t210,
+                mul_add(
+                    t20,
+                    t207,
+                    mul_add(t19, t206, -0.0000000000000000000000010127277222968137 * t208),
+                ),
+            ),
+        );
+    let t216 = mul_add(
+        p.platform_inertia_yy,
+        t89,
+        mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+    )
+        + (mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                t209,
+                mul_add(t21, t207, mul_add(t20, t206, -0.00000000000020682310711021444 * t208)),
+            )
+                + mul_add(p.jaco_mount_x, -t211, p.jaco_mount_z * t209));
+    tau[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t73,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t73,
+                mul_add(p.rear_right_point_z * t4, t75, p.rear_right_point_x * t2 * t75),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t69,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t69,
+                    mul_add(p.front_right_point_z * t4, t71, p.front_right_point_x * t2 * t71),
+                ),
+            ))
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t68,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t70,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t72,
+                        -c_roll * p.rear_right_point_z * t74,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t68,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t70,
+                    mul_add(c_roll * p.rear_left_point_x, t72, c_roll * p.rear_right_point_x * t74),
+                ),
+            ),
+        )
         + t216;
-    let t217 = ((p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8)
-            + p.platform_inertia_zz * t86)
-        + ((-t208
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t206
-                            - s_jaco_j2s6s200_joint_1 * t207))
-                + p.jaco_mount_x * t210);
-    tau[3] = s_roll * t216 + c_roll * (c_pitch * t217 - s_pitch * t215);
-    tau[4] = (p.rear_right_point_z * t3 * t75 + p.rear_left_point_z * t3 * t73
-            + p.front_right_point_z * t3 * t71 + p.front_left_point_z * t3 * t69
-            - p.rear_right_point_x * t5 * t75 - c_roll * p.rear_right_point_y * t75
-            - p.rear_left_point_x * t5 * t73 - c_roll * p.rear_left_point_y * t73
-            - p.front_right_point_x * t5 * t71 - c_roll * p.front_right_point_y * t71
-            - p.front_left_point_x * t5 * t69 - c_roll * p.front_left_point_y * t69)
-        + (c_roll * (-p.rear_right_point_y * t74 - p.rear_left_point_y * t72
-                    - p.front_right_point_y * t70 - p.front_left_point_y * t68)
-                - s_roll * (t74 * t16 + t72 * t14 + t70 * t12 + t68 * t10 - t74 * t17 - t72 * t15
-                        - t70 * t13 - t68 * t11))
-        + (c_pitch * t215 + s_pitch * t217);
-    let t218 = c_pitch * t212 + s_pitch * t214;
-    let t219 = c_pitch * t214 - s_pitch * t212;
-    tau[2] = (-t75 - t73 - t71 - t69) + (-t74 - t72 - t70 - t68) + (s_roll * t213 + c_roll * t219);
-    let t220 = c_roll * t213 - s_roll * t219;
-    tau[0] = c_yaw * t218 - s_yaw * t220;
-    tau[1] = s_yaw * t218 + c_yaw * t220;
+    let t217 = mul_add(
+        p.platform_inertia_zz,
+        t86,
+        mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+    )
+        + mul_add(
+            p.jaco_mount_x,
+            t210,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t207, c_jaco_j2s6s200_joint_1 * t206),
+                -t208,
+            ),
+        );
+    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t215, c_pitch * t217), s_roll * t216);
+    tau[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t69,
+            mul_add(
+                p.front_right_point_z * t3,
+                t71,
+                mul_add(p.rear_left_point_z * t3, t73, p.rear_right_point_z * t3 * t75),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t73,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t73,
+                    mul_add(c_roll * p.rear_right_point_y, t75, p.rear_right_point_x * t5 * t75),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t69,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t69,
+                    mul_add(c_roll * p.front_right_point_y, t71, p.front_right_point_x * t5 * t71),
+                ),
+            ))
+        + mul_add(
+            s_roll,
+            -(mul_add(t68, t10, mul_add(t70, t12, mul_add(t72, t14, t74 * t16)))
+                    - mul_add(t68, t11, mul_add(t70, t13, mul_add(t72, t15, t74 * t17)))),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t68,
+                mul_add(
+                    p.front_right_point_y,
+                    -t70,
+                    mul_add(p.rear_left_point_y, -t72, -p.rear_right_point_y * t74),
+                ),
+            ),
+        )
+        + mul_add(s_pitch, t217, c_pitch * t215);
+    let t218 = mul_add(s_pitch, t214, c_pitch * t212);
+    let t219 = mul_add(s_pitch, -t212, c_pitch * t214);
+    tau[2] = (-t75 - t73 - t71 - t69) + (-t74 - t72 - t70 - t68)
+        + mul_add(c_roll, t219, s_roll * t213);
+    let t220 = mul_add(s_roll, -t219, c_roll * t213);
+    tau[0] = mul_add(s_yaw, -t220, c_yaw * t218);
+    tau[1] = mul_add(c_yaw, t220, s_yaw * t218);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -4087,10 +8417,10 @@ pub fn forward_dynamics(
     let t4 = s_roll * c_pitch;
     let t5 = c_roll * s_pitch;
     let t6 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
     let t7 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t8 = w_platform_z * w_platform_y;
     let t9 = w_platform_x * w_platform_y;
     let t10 = w_platform_y * w_platform_y;
@@ -4105,1129 +8435,2412 @@ pub fn forward_dynamics(
     let t19 = s_pitch * p.rear_right_point_x;
     let t20 = c_pitch * p.rear_right_point_z;
     let t21 = p.jaco_mount_z * p.jaco_mount_z;
-    let t22 = w_platform_z * p.jaco_mount_x - w_platform_x * p.jaco_mount_z;
+    let t22 = mul_add(w_platform_x, -p.jaco_mount_z, w_platform_z * p.jaco_mount_x);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t23 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t24 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t23 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t24 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t25 = -t23;
-    let w_jaco_j2s6s200_joint_1_x = w_platform_x * t23 + w_platform_y * t24
-        + 0.00000000000020682310711021444 * w_platform_z * c_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_x = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t24, w_platform_x * t23),
+    );
     let t26 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x;
-    let w_jaco_j2s6s200_joint_1_y = w_platform_x * t24 + w_platform_y * t25
-        - 0.00000000000020682310711021444 * w_platform_z * s_jaco_j2s6s200_joint_1;
+    let w_jaco_j2s6s200_joint_1_y = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t25, w_platform_x * t24),
+    );
     let t27 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_y;
     let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
-        + (-0.0000000000000000000000010127277222968137 * w_platform_x - w_platform_z
-                - 0.00000000000020682310711021444 * w_platform_y);
+        + mul_add(
+            0.00000000000020682310711021444,
+            -w_platform_y,
+            mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+        );
     let t28 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_z;
     let t29 = w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_z;
-    let t30 = t24 * t2 - t11 * t23
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t31 = t25 * t2 - t11 * t24
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t32 = -0.00000000000020682310711021444 * t2
-        + 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t30 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t11, -t23, t24 * t2),
+    );
+    let t31 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t11, -t24, t25 * t2),
+    );
+    let t32 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t33 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_y;
     let t34 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_z;
     let t35 = p.jaco_j2s6s200_joint_2_origin_z * p.jaco_j2s6s200_joint_2_origin_z;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t36 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t37 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t38 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t39 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let w_jaco_j2s6s200_joint_2_x = w_jaco_j2s6s200_joint_1_x * t36
-        + w_jaco_j2s6s200_joint_1_y * t38 - w_jaco_j2s6s200_joint_1_z * s_jaco_j2s6s200_joint_2;
+    let t36 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t37 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t38 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t39 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let w_jaco_j2s6s200_joint_2_x = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -s_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t38, w_jaco_j2s6s200_joint_1_x * t36),
+    );
     let t40 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x;
-    let w_jaco_j2s6s200_joint_2_y = w_jaco_j2s6s200_joint_1_x * t37
-        + w_jaco_j2s6s200_joint_1_y * t39 - w_jaco_j2s6s200_joint_1_z * c_jaco_j2s6s200_joint_2;
+    let w_jaco_j2s6s200_joint_2_y = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -c_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t39, w_jaco_j2s6s200_joint_1_x * t37),
+    );
     let t41 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_y;
     let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_1_x - w_jaco_j2s6s200_joint_1_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_1_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_1_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_1_x,
+                -w_jaco_j2s6s200_joint_1_y,
+            ),
+        );
     let t42 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_z;
     let t43 = w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_z;
-    let t44 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_2_origin_y;
-    let t45 = t30 * t36 + t31 * t38 - t32 * s_jaco_j2s6s200_joint_2;
-    let t46 = t30 * t37 + t31 * t39 - t32 * c_jaco_j2s6s200_joint_2;
-    let t47 = 0.00000000000020682310711021444 * t30 - t31 + 0.0000000000048965888601467475 * t32;
+    let t44 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z,
+    );
+    let t45 = mul_add(t32, -s_jaco_j2s6s200_joint_2, mul_add(t31, t38, t30 * t36));
+    let t46 = mul_add(t32, -c_jaco_j2s6s200_joint_2, mul_add(t31, t39, t30 * t37));
+    let t47 = mul_add(
+        0.0000000000048965888601467475,
+        t32,
+        mul_add(0.00000000000020682310711021444, t30, -t31),
+    );
     let t48 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_y;
     let t49 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_z;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let w_jaco_j2s6s200_joint_3_x = w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3
-        - w_jaco_j2s6s200_joint_2_x * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * c_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_x = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_x,
+            -c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t50 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x;
-    let w_jaco_j2s6s200_joint_3_y = w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3
-        + w_jaco_j2s6s200_joint_2_y * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z * s_jaco_j2s6s200_joint_3;
+    let w_jaco_j2s6s200_joint_3_y = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_y,
+            c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+        ),
+    );
     let t51 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_y;
     let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_x - w_jaco_j2s6s200_joint_2_z);
+        + mul_add(
+            -0.00000000000020682310711021444,
+            w_jaco_j2s6s200_joint_2_x,
+            -w_jaco_j2s6s200_joint_2_z,
+        );
     let t52 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_z;
     let t53 = w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_z;
-    let t54 = t46 * s_jaco_j2s6s200_joint_3 - t45 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t47 * c_jaco_j2s6s200_joint_3;
-    let t55 = t45 * s_jaco_j2s6s200_joint_3 + t46 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t47 * s_jaco_j2s6s200_joint_3;
-    let t56 = -0.00000000000020682310711021444 * t45 - t47;
+    let t54 = mul_add(
+        0.00000000000020682310711021444 * t47,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t45, -c_jaco_j2s6s200_joint_3, t46 * s_jaco_j2s6s200_joint_3),
+    );
+    let t55 = mul_add(
+        0.00000000000020682310711021444 * t47,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t46, c_jaco_j2s6s200_joint_3, t45 * s_jaco_j2s6s200_joint_3),
+    );
+    let t56 = mul_add(-0.00000000000020682310711021444, t45, -t47);
     let t57 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_y;
     let t58 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_z;
     let t59 = p.jaco_j2s6s200_joint_4_origin_z * p.jaco_j2s6s200_joint_4_origin_z;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t60 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t61 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t62 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t63 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let w_jaco_j2s6s200_joint_4_x = w_jaco_j2s6s200_joint_3_x * t60
-        + w_jaco_j2s6s200_joint_3_y * t62 - w_jaco_j2s6s200_joint_3_z * s_jaco_j2s6s200_joint_4;
+    let t60 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t61 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t62 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t63 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let w_jaco_j2s6s200_joint_4_x = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -s_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t62, w_jaco_j2s6s200_joint_3_x * t60),
+    );
     let t64 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x;
-    let w_jaco_j2s6s200_joint_4_y = w_jaco_j2s6s200_joint_3_x * t61
-        + w_jaco_j2s6s200_joint_3_y * t63 - w_jaco_j2s6s200_joint_3_z * c_jaco_j2s6s200_joint_4;
+    let w_jaco_j2s6s200_joint_4_y = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -c_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t63, w_jaco_j2s6s200_joint_3_x * t61),
+    );
     let t65 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_y;
     let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_3_x - w_jaco_j2s6s200_joint_3_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_3_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_3_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_3_x,
+                -w_jaco_j2s6s200_joint_3_y,
+            ),
+        );
     let t66 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_z;
     let t67 = w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_z;
-    let t68 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_4_origin_y;
-    let t69 = t54 * t60 + t55 * t62 - t56 * s_jaco_j2s6s200_joint_4;
-    let t70 = t54 * t61 + t55 * t63 - t56 * c_jaco_j2s6s200_joint_4;
-    let t71 = 0.00000000000020682310711021444 * t54 - t55 + 0.0000000000048965888601467475 * t56;
+    let t68 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z,
+    );
+    let t69 = mul_add(t56, -s_jaco_j2s6s200_joint_4, mul_add(t55, t62, t54 * t60));
+    let t70 = mul_add(t56, -c_jaco_j2s6s200_joint_4, mul_add(t55, t63, t54 * t61));
+    let t71 = mul_add(
+        0.0000000000048965888601467475,
+        t56,
+        mul_add(0.00000000000020682310711021444, t54, -t55),
+    );
     let t72 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_y;
     let t73 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t74 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t75 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t76 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t77 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let w_jaco_j2s6s200_joint_5_x = w_jaco_j2s6s200_joint_4_x * t74
-        + w_jaco_j2s6s200_joint_4_y * t76 + w_jaco_j2s6s200_joint_4_z * s_jaco_j2s6s200_joint_5;
+    let t74 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t75 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t76 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t77 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let w_jaco_j2s6s200_joint_5_x = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t76, w_jaco_j2s6s200_joint_4_x * t74),
+    );
     let t78 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x;
-    let w_jaco_j2s6s200_joint_5_y = w_jaco_j2s6s200_joint_4_x * t75
-        + w_jaco_j2s6s200_joint_4_y * t77 + w_jaco_j2s6s200_joint_4_z * c_jaco_j2s6s200_joint_5;
+    let w_jaco_j2s6s200_joint_5_y = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t77, w_jaco_j2s6s200_joint_4_x * t75),
+    );
     let t79 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_y;
     let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
-        + (-0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_4_x + w_jaco_j2s6s200_joint_4_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_4_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_4_z,
+            mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_4_x,
+                w_jaco_j2s6s200_joint_4_y,
+            ),
+        );
     let t80 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_z;
     let t81 = w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_z;
-    let t82 = t69 * t74 + t70 * t76 + t71 * s_jaco_j2s6s200_joint_5;
-    let t83 = t69 * t75 + t70 * t77 + t71 * c_jaco_j2s6s200_joint_5;
-    let t84 = -0.00000000000020682310711021444 * t69 + t70 + 0.0000000000048965888601467475 * t71;
+    let t82 = mul_add(t71, s_jaco_j2s6s200_joint_5, mul_add(t70, t76, t69 * t74));
+    let t83 = mul_add(t71, c_jaco_j2s6s200_joint_5, mul_add(t70, t77, t69 * t75));
+    let t84 = mul_add(
+        0.0000000000048965888601467475,
+        t71,
+        mul_add(-0.00000000000020682310711021444, t69, t70),
+    );
     let t85 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_y;
     let t86 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_z;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t87 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t88 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t89 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t90 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_x = w_jaco_j2s6s200_joint_5_x * t87
-        + w_jaco_j2s6s200_joint_5_y * t89 - w_jaco_j2s6s200_joint_5_z * s_jaco_j2s6s200_joint_6;
-    let w_jaco_j2s6s200_joint_6_y = w_jaco_j2s6s200_joint_5_x * t88
-        + w_jaco_j2s6s200_joint_5_y * t90 - w_jaco_j2s6s200_joint_5_z * c_jaco_j2s6s200_joint_6;
+    let t87 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t88 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t89 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t90 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let w_jaco_j2s6s200_joint_6_x = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -s_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t89, w_jaco_j2s6s200_joint_5_x * t87),
+    );
+    let w_jaco_j2s6s200_joint_6_y = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -c_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t90, w_jaco_j2s6s200_joint_5_x * t88),
+    );
     let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
-        + (0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_5_x - w_jaco_j2s6s200_joint_5_y
-                + 0.0000000000048965888601467475 * w_jaco_j2s6s200_joint_5_z);
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_5_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_5_x,
+                -w_jaco_j2s6s200_joint_5_y,
+            ),
+        );
     let t91 = p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass;
     let t92 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t93 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
     let t94 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
-    let t95 = w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z
-        - w_jaco_j2s6s200_joint_1_z * p.jaco_j2s6s200_joint_1_com_y;
-    let t96 = w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z
-        - w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_2_com_y;
-    let t97 = w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z
-        - w_jaco_j2s6s200_joint_3_z * p.jaco_j2s6s200_joint_3_com_y;
-    let t98 = w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z
-        - w_jaco_j2s6s200_joint_4_z * p.jaco_j2s6s200_joint_4_com_y;
-    let t99 = w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z
-        - w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_5_com_y;
-    let t100 = w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z
-        - w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_y;
-    let t101 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x
-        - w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_z;
-    let t102 = w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y
-        - w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_x;
+    let t95 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_1_com_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z,
+    );
+    let t96 = mul_add(
+        w_jaco_j2s6s200_joint_2_z,
+        -p.jaco_j2s6s200_joint_2_com_y,
+        w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z,
+    );
+    let t97 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_3_com_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z,
+    );
+    let t98 = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        -p.jaco_j2s6s200_joint_4_com_y,
+        w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z,
+    );
+    let t99 = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -p.jaco_j2s6s200_joint_5_com_y,
+        w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z,
+    );
+    let t100 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        -p.jaco_j2s6s200_joint_6_com_y,
+        w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z,
+    );
+    let t101 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        -p.jaco_j2s6s200_joint_6_com_z,
+        w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x,
+    );
+    let t102 = mul_add(
+        w_jaco_j2s6s200_joint_6_y,
+        -p.jaco_j2s6s200_joint_6_com_x,
+        w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y,
+    );
     let t103 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                        - p.front_left_point_x * t5))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t5,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t104 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t14 - pitch_dot * p.front_left_point_z * t5)
-                            - (pitch_dot * p.front_left_point_x * t3 - t1 * t13))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t14),
+                        )
+                            - mul_add(t1, -t13, pitch_dot * p.front_left_point_x * t3))));
     let t105 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                        - p.front_right_point_x * t5))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t5,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t106 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t16 - pitch_dot * p.front_right_point_z * t5)
-                            - (pitch_dot * p.front_right_point_x * t3 - t1 * t15))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t16),
+                        )
+                            - mul_add(t1, -t15, pitch_dot * p.front_right_point_x * t3))));
     let t107 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                        - p.rear_left_point_x * t5))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t5,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t108 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t18 - pitch_dot * p.rear_left_point_z * t5)
-                            - (pitch_dot * p.rear_left_point_x * t3 - t1 * t17))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t18),
+                        )
+                            - mul_add(t1, -t17, pitch_dot * p.rear_left_point_x * t3))));
     let t109 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                        - p.rear_right_point_x * t5))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t5,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t110 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t20 - pitch_dot * p.rear_right_point_z * t5)
-                            - (pitch_dot * p.rear_right_point_x * t3 - t1 * t19))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
+                        )
+                            - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
     let t111 = t94;
-    let t112 = -c_jaco_j2s6s200_joint_6 * t92 + s_jaco_j2s6s200_joint_6 * t93;
-    let t113 = t90 * t92 - t89 * t93;
-    let t114 = t88 * t92 - t87 * t93;
-    let t115 = 0.0000000000048965888601467475 * t112 + c_jaco_j2s6s200_joint_5 * t113
-        + s_jaco_j2s6s200_joint_5 * t114;
-    let t116 = t112 + t77 * t113 + t76 * t114;
-    let t117 = -0.00000000000020682310711021444 * t112 + t75 * t113 + t74 * t114;
-    let t118 = 0.0000000000048965888601467475 * t115 - c_jaco_j2s6s200_joint_4 * t116
-        - s_jaco_j2s6s200_joint_4 * t117;
-    let t119 = -t115 + t63 * t116 + t62 * t117;
+    let t112 = mul_add(s_jaco_j2s6s200_joint_6, t93, -c_jaco_j2s6s200_joint_6 * t92);
+    let t113 = mul_add(t89, -t93, t90 * t92);
+    let t114 = mul_add(t87, -t93, t88 * t92);
+    let t115 = mul_add(
+        s_jaco_j2s6s200_joint_5,
+        t114,
+        mul_add(c_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t112),
+    );
+    let t116 = mul_add(t76, t114, mul_add(t77, t113, t112));
+    let t117 = mul_add(t74, t114, mul_add(t75, t113, -0.00000000000020682310711021444 * t112));
+    let t118 = mul_add(
+        s_jaco_j2s6s200_joint_4,
+        -t117,
+        mul_add(c_jaco_j2s6s200_joint_4, -t116, 0.0000000000048965888601467475 * t115),
+    );
+    let t119 = mul_add(t62, t117, mul_add(t63, t116, -t115));
     let t120 = s_jaco_j2s6s200_joint_3 * t119;
-    let t121 = 0.00000000000020682310711021444 * t115 + t61 * t116 + t60 * t117;
+    let t121 = mul_add(t60, t117, mul_add(t61, t116, 0.00000000000020682310711021444 * t115));
     let t122 = c_jaco_j2s6s200_joint_3 * t121;
-    let t123 = -t118 - 0.00000000000020682310711021444 * (t120 - t122);
-    let t124 = c_jaco_j2s6s200_joint_3 * t119 + s_jaco_j2s6s200_joint_3 * t121;
-    let t125 = -0.00000000000020682310711021444 * t118 + t120 - t122;
-    let t126 = 0.0000000000048965888601467475 * t123 - c_jaco_j2s6s200_joint_2 * t124
-        - s_jaco_j2s6s200_joint_2 * t125;
-    let t127 = -t123 + t39 * t124 + t38 * t125;
-    let t128 = 0.00000000000020682310711021444 * t123 + t37 * t124 + t36 * t125;
-    let t129 = -t126
-        - 0.00000000000020682310711021444 * (s_jaco_j2s6s200_joint_1 * t127
-                - c_jaco_j2s6s200_joint_1 * t128);
-    let t130 = -0.0000000000000000000000010127277222968137 * t126 + t24 * t127 + t23 * t128;
-    let t131 = s_pitch * t129 + c_pitch * t130;
-    let t132 = -0.00000000000020682310711021444 * t126 + t25 * t127 + t24 * t128;
-    let t133 = c_pitch * t129 - s_pitch * t130;
-    let t134 = c_roll * t132 - s_roll * t133;
-    let t135 = p.jaco_j2s6s200_joint_6_inertia_yz - p.jaco_j2s6s200_joint_6_com_z * t93;
-    let t136 = p.jaco_j2s6s200_joint_6_inertia_xz - p.jaco_j2s6s200_joint_6_com_z * t92;
-    let t137 = p.jaco_j2s6s200_joint_1_mass * (p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y
-            + p.jaco_j2s6s200_joint_1_com_z * p.jaco_j2s6s200_joint_1_com_z);
-    let t138 = p.jaco_j2s6s200_joint_2_mass * (p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y
-            + p.jaco_j2s6s200_joint_2_com_z * p.jaco_j2s6s200_joint_2_com_z);
-    let t139 = p.jaco_j2s6s200_joint_3_mass * (p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y
-            + p.jaco_j2s6s200_joint_3_com_z * p.jaco_j2s6s200_joint_3_com_z);
-    let t140 = p.jaco_j2s6s200_joint_4_mass * (p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y
-            + p.jaco_j2s6s200_joint_4_com_z * p.jaco_j2s6s200_joint_4_com_z);
-    let t141 = p.jaco_j2s6s200_joint_5_mass * (p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y
-            + p.jaco_j2s6s200_joint_5_com_z * p.jaco_j2s6s200_joint_5_com_z);
-    let t142 = p.jaco_j2s6s200_joint_6_mass * (p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x
-            + p.jaco_j2s6s200_joint_6_com_y * p.jaco_j2s6s200_joint_6_com_y
-            + p.jaco_j2s6s200_joint_6_com_z * p.jaco_j2s6s200_joint_6_com_z);
-    let t143 = p.jaco_j2s6s200_joint_6_inertia_xx - p.jaco_j2s6s200_joint_6_com_x * t92 + t142;
-    let t144 = p.jaco_j2s6s200_joint_6_inertia_xy - p.jaco_j2s6s200_joint_6_com_y * t92;
-    let t145 = p.jaco_j2s6s200_joint_6_inertia_yy - p.jaco_j2s6s200_joint_6_com_y * t93 + t142;
-    let t146 = p.jaco_j2s6s200_joint_6_inertia_zz + t142 - p.jaco_j2s6s200_joint_6_com_z * t94;
-    let t147 = 0.00000000000020682310711021444 * t111 + t87 * t92 + t88 * t93;
-    let t148 = -t111 + t89 * t92 + t90 * t93;
-    let t149 = 0.0000000000048965888601467475 * t111 - s_jaco_j2s6s200_joint_6 * t92
-        - c_jaco_j2s6s200_joint_6 * t93;
-    let t150 = 0.00000000000020682310711021444 * t136 + t87 * t143 + t88 * t144;
-    let t151 = 0.00000000000020682310711021444 * t135 + t87 * t144 + t88 * t145;
-    let t152 = t88 * t135 + t87 * t136 + 0.00000000000020682310711021444 * t146;
-    let t153 = -t136 + t89 * t143 + t90 * t144;
-    let t154 = -t135 + t89 * t144 + t90 * t145;
-    let t155 = t90 * t135 + t89 * t136 - t146;
-    let t156 = -c_jaco_j2s6s200_joint_6 * t135 - s_jaco_j2s6s200_joint_6 * t136
-        + 0.0000000000048965888601467475 * t146;
-    let t157 = 0.0000000000048965888601467475 * t152 - s_jaco_j2s6s200_joint_6 * t150
-        - c_jaco_j2s6s200_joint_6 * t151;
-    let t158 = p.jaco_j2s6s200_joint_6_origin_y * t91
-        + 2.0 * p.jaco_j2s6s200_joint_6_origin_y * t148;
-    let t159 = (-t152 + t89 * t150 + t90 * t151) - p.jaco_j2s6s200_joint_6_origin_y * t147;
+    let t123 = mul_add(0.00000000000020682310711021444, -(t120 - t122), -t118);
+    let t124 = mul_add(s_jaco_j2s6s200_joint_3, t121, c_jaco_j2s6s200_joint_3 * t119);
+    let t125 = mul_add(-0.00000000000020682310711021444, t118, t120) - t122;
+    let t126 = mul_add(
+        s_jaco_j2s6s200_joint_2,
+        -t125,
+        mul_add(c_jaco_j2s6s200_joint_2, -t124, 0.0000000000048965888601467475 * t123),
+    );
+    let t127 = mul_add(t38, t125, mul_add(t39, t124, -t123));
+    let t128 = mul_add(t36, t125, mul_add(t37, t124, 0.00000000000020682310711021444 * t123));
+    let t129 = mul_add(
+        0.00000000000020682310711021444,
+        -mul_add(c_jaco_j2s6s200_joint_1, -t128, s_jaco_j2s6s200_joint_1 * t127),
+        -t126,
+    );
+    let t130 = mul_add(
+        t23,
+        t128,
+        mul_add(t24, t127, -0.0000000000000000000000010127277222968137 * t126),
+    );
+    let t131 = mul_add(c_pitch, t130, s_pitch * t129);
+    let t132 = mul_add(t24, t128, mul_add(t25, t127, -0.00000000000020682310711021444 * t126));
+    let t133 = mul_add(s_pitch, -t130, c_pitch * t129);
+    let t134 = mul_add(s_roll, -t133, c_roll * t132);
+    let t135 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t136 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t137 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
+    );
+    let t138 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
+    );
+    let t139 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
+    );
+    let t140 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
+    );
+    let t141 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
+    );
+    let t142 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        p.jaco_j2s6s200_joint_6_com_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
+        ),
+    );
+    let t143 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t142;
+    let t144 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t145 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t93, p.jaco_j2s6s200_joint_6_inertia_yy)
+        + t142;
+    let t146 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        -t94,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t142,
+    );
+    let t147 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t111));
+    let t148 = mul_add(t90, t93, mul_add(t89, t92, -t111));
+    let t149 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t93,
+        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t111),
+    );
+    let t150 = mul_add(t88, t144, mul_add(t87, t143, 0.00000000000020682310711021444 * t136));
+    let t151 = mul_add(t88, t145, mul_add(t87, t144, 0.00000000000020682310711021444 * t135));
+    let t152 = mul_add(0.00000000000020682310711021444, t146, mul_add(t87, t136, t88 * t135));
+    let t153 = mul_add(t90, t144, mul_add(t89, t143, -t136));
+    let t154 = mul_add(t90, t145, mul_add(t89, t144, -t135));
+    let t155 = mul_add(t89, t136, mul_add(t90, t135, -t146));
+    let t156 = mul_add(
+        0.0000000000048965888601467475,
+        t146,
+        mul_add(s_jaco_j2s6s200_joint_6, -t136, -c_jaco_j2s6s200_joint_6 * t135),
+    );
+    let t157 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t151,
+        mul_add(s_jaco_j2s6s200_joint_6, -t150, 0.0000000000048965888601467475 * t152),
+    );
+    let t158 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_6_origin_y,
+        t148,
+        p.jaco_j2s6s200_joint_6_origin_y * t91,
+    );
+    let t159 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        -t147,
+        mul_add(t90, t151, mul_add(t89, t150, -t152)),
+    );
     let t160 = (p.jaco_j2s6s200_joint_5_inertia_xx + t141)
-        + ((0.00000000000020682310711021444 * t152 + t87 * t150 + t88 * t151) + t158);
-    let t161 = (p.jaco_j2s6s200_joint_5_inertia_yy - p.jaco_j2s6s200_joint_5_com_y * t85 + t141)
-        + (-t155 + t89 * t153 + t90 * t154);
-    let t162 = -p.jaco_j2s6s200_joint_5_com_z * t85
-        + ((0.0000000000048965888601467475 * t155 - s_jaco_j2s6s200_joint_6 * t153
-                    - c_jaco_j2s6s200_joint_6 * t154)
-                - p.jaco_j2s6s200_joint_6_origin_y * t149);
-    let t163 = (p.jaco_j2s6s200_joint_5_inertia_zz + t141 - p.jaco_j2s6s200_joint_5_com_z * t86)
-        + ((0.0000000000048965888601467475 * t156
-                    - s_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t136
-                            - s_jaco_j2s6s200_joint_6 * t143 - c_jaco_j2s6s200_joint_6 * t144)
-                    - c_jaco_j2s6s200_joint_6 * (0.0000000000048965888601467475 * t135
-                            - s_jaco_j2s6s200_joint_6 * t144 - c_jaco_j2s6s200_joint_6 * t145))
+        + (mul_add(t88, t151, mul_add(t87, t150, 0.00000000000020682310711021444 * t152)) + t158);
+    let t161 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t85, p.jaco_j2s6s200_joint_5_inertia_yy)
+            + t141)
+        + mul_add(t90, t154, mul_add(t89, t153, -t155));
+    let t162 = mul_add(
+        -p.jaco_j2s6s200_joint_5_com_z,
+        t85,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t149,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t154,
+                mul_add(s_jaco_j2s6s200_joint_6, -t153, 0.0000000000048965888601467475 * t155),
+            ),
+        ),
+    );
+    let t163 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        -t86,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t141,
+    )
+        + (mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -t145,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t144, 0.0000000000048965888601467475 * t135),
+                ),
+                mul_add(
+                    s_jaco_j2s6s200_joint_6,
+                    -mul_add(
+                        c_jaco_j2s6s200_joint_6,
+                        -t144,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_6,
+                            -t143,
+                            0.0000000000048965888601467475 * t136,
+                        ),
+                    ),
+                    0.0000000000048965888601467475 * t156,
+                ),
+            )
                 + t158);
     let t164 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
     let t165 = p.jaco_j2s6s200_joint_5_origin_z * t164;
     let t166 = t85 + (t148 + t91);
     let t167 = t86 + t149;
-    let t168 = -0.00000000000020682310711021444 * t167 + t74 * t147 + t75 * t166;
-    let t169 = t167 + t76 * t147 + t77 * t166;
-    let t170 = 0.0000000000048965888601467475 * t167 + s_jaco_j2s6s200_joint_5 * t147
-        + c_jaco_j2s6s200_joint_5 * t166;
-    let t171 = -0.00000000000020682310711021444 * t157 + t74 * t160 + t75 * t159;
-    let t172 = -0.00000000000020682310711021444 * t162 + t74 * t159 + t75 * t161;
-    let t173 = -0.00000000000020682310711021444 * t163 + t74 * t157 + t75 * t162;
-    let t174 = t157 + t76 * t160 + t77 * t159;
-    let t175 = t162 + t76 * t159 + t77 * t161;
-    let t176 = t163 + t76 * t157 + t77 * t162;
-    let t177 = 0.0000000000048965888601467475 * t163 + s_jaco_j2s6s200_joint_5 * t157
-        + c_jaco_j2s6s200_joint_5 * t162;
-    let t178 = t173 + t76 * t171 + t77 * t172;
+    let t168 = mul_add(t75, t166, mul_add(t74, t147, -0.00000000000020682310711021444 * t167));
+    let t169 = mul_add(t77, t166, mul_add(t76, t147, t167));
+    let t170 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t166,
+        mul_add(s_jaco_j2s6s200_joint_5, t147, 0.0000000000048965888601467475 * t167),
+    );
+    let t171 = mul_add(t75, t159, mul_add(t74, t160, -0.00000000000020682310711021444 * t157));
+    let t172 = mul_add(t75, t161, mul_add(t74, t159, -0.00000000000020682310711021444 * t162));
+    let t173 = mul_add(t75, t162, mul_add(t74, t157, -0.00000000000020682310711021444 * t163));
+    let t174 = mul_add(t77, t159, mul_add(t76, t160, t157));
+    let t175 = mul_add(t77, t161, mul_add(t76, t159, t162));
+    let t176 = mul_add(t77, t162, mul_add(t76, t157, t163));
+    let t177 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t162,
+        mul_add(s_jaco_j2s6s200_joint_5, t157, 0.0000000000048965888601467475 * t163),
+    );
+    let t178 = mul_add(t77, t172, mul_add(t76, t171, t173));
     let t179 = 0.0000000000048965888601467475 * t177;
-    let t180 = p.jaco_j2s6s200_joint_5_origin_z * t165
-        + 2.0 * p.jaco_j2s6s200_joint_5_origin_z * t170;
-    let t181 = (0.0000000000048965888601467475 * t173 + s_jaco_j2s6s200_joint_5 * t171
-            + c_jaco_j2s6s200_joint_5 * t172)
-        - p.jaco_j2s6s200_joint_5_origin_z * t168;
+    let t180 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_5_origin_z,
+        t170,
+        p.jaco_j2s6s200_joint_5_origin_z * t165,
+    );
+    let t181 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        -t168,
+        mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t172,
+            mul_add(s_jaco_j2s6s200_joint_5, t171, 0.0000000000048965888601467475 * t173),
+        ),
+    );
     let t182 = (p.jaco_j2s6s200_joint_4_inertia_xx + t140)
-        + ((-0.00000000000020682310711021444 * t173 + t74 * t171 + t75 * t172) + t180);
-    let t183 = (p.jaco_j2s6s200_joint_4_inertia_yy - p.jaco_j2s6s200_joint_4_com_y * t72 + t140)
-        + ((t176 + t76 * t174 + t77 * t175) + t180);
-    let t184 = -p.jaco_j2s6s200_joint_4_com_z * t72
-        + ((0.0000000000048965888601467475 * t176 + s_jaco_j2s6s200_joint_5 * t174
-                    + c_jaco_j2s6s200_joint_5 * t175)
-                - p.jaco_j2s6s200_joint_5_origin_z * t169);
-    let t185 = (p.jaco_j2s6s200_joint_4_inertia_zz + t140 - p.jaco_j2s6s200_joint_4_com_z * t73)
-        + (t179
-                + s_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t157
-                        + s_jaco_j2s6s200_joint_5 * t160 + c_jaco_j2s6s200_joint_5 * t159)
-                + c_jaco_j2s6s200_joint_5 * (0.0000000000048965888601467475 * t162
-                        + s_jaco_j2s6s200_joint_5 * t159 + c_jaco_j2s6s200_joint_5 * t161));
+        + (mul_add(t75, t172, mul_add(t74, t171, -0.00000000000020682310711021444 * t173)) + t180);
+    let t183 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t72, p.jaco_j2s6s200_joint_4_inertia_yy)
+            + t140)
+        + (mul_add(t77, t175, mul_add(t76, t174, t176)) + t180);
+    let t184 = mul_add(
+        -p.jaco_j2s6s200_joint_4_com_z,
+        t72,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t169,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t175,
+                mul_add(s_jaco_j2s6s200_joint_5, t174, 0.0000000000048965888601467475 * t176),
+            ),
+        ),
+    );
+    let t185 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        -t73,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t140,
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t161,
+                mul_add(s_jaco_j2s6s200_joint_5, t159, 0.0000000000048965888601467475 * t162),
+            ),
+            mul_add(
+                s_jaco_j2s6s200_joint_5,
+                mul_add(
+                    c_jaco_j2s6s200_joint_5,
+                    t159,
+                    mul_add(s_jaco_j2s6s200_joint_5, t160, 0.0000000000048965888601467475 * t157),
+                ),
+                t179,
+            ),
+        );
     let t186 = p.jaco_j2s6s200_joint_4_mass + t164;
     let t187 = p.jaco_j2s6s200_joint_4_origin_y * t186;
     let t188 = t72 + t169;
     let t189 = t73 + (t170 + t165);
-    let t190 = 0.00000000000020682310711021444 * t189 + t60 * t168 + t61 * t188;
-    let t191 = -t189 + t62 * t168 + t63 * t188;
-    let t192 = 0.0000000000048965888601467475 * t189 - s_jaco_j2s6s200_joint_4 * t168
-        - c_jaco_j2s6s200_joint_4 * t188;
-    let t193 = 0.00000000000020682310711021444 * t181 + t60 * t182 + t61 * t178;
-    let t194 = 0.00000000000020682310711021444 * t184 + t60 * t178 + t61 * t183;
-    let t195 = 0.00000000000020682310711021444 * t185 + t60 * t181 + t61 * t184;
-    let t196 = -t181 + t62 * t182 + t63 * t178;
-    let t197 = -t184 + t62 * t178 + t63 * t183;
-    let t198 = -t185 + t62 * t181 + t63 * t184;
-    let t199 = 0.0000000000048965888601467475 * t185 - s_jaco_j2s6s200_joint_4 * t181
-        - c_jaco_j2s6s200_joint_4 * t184;
+    let t190 = mul_add(t61, t188, mul_add(t60, t168, 0.00000000000020682310711021444 * t189));
+    let t191 = mul_add(t63, t188, mul_add(t62, t168, -t189));
+    let t192 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t188,
+        mul_add(s_jaco_j2s6s200_joint_4, -t168, 0.0000000000048965888601467475 * t189),
+    );
+    let t193 = mul_add(t61, t178, mul_add(t60, t182, 0.00000000000020682310711021444 * t181));
+    let t194 = mul_add(t61, t183, mul_add(t60, t178, 0.00000000000020682310711021444 * t184));
+    let t195 = mul_add(t61, t184, mul_add(t60, t181, 0.00000000000020682310711021444 * t185));
+    let t196 = mul_add(t63, t178, mul_add(t62, t182, -t181));
+    let t197 = mul_add(t63, t183, mul_add(t62, t178, -t184));
+    let t198 = mul_add(t63, t184, mul_add(t62, t181, -t185));
+    let t199 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t184,
+        mul_add(s_jaco_j2s6s200_joint_4, -t181, 0.0000000000048965888601467475 * t185),
+    );
     let t200 = p.jaco_j2s6s200_joint_4_origin_y * t191;
     let t201 = p.jaco_j2s6s200_joint_4_origin_z * t192;
-    let t202 = t186 * (p.jaco_j2s6s200_joint_4_origin_y * p.jaco_j2s6s200_joint_4_origin_y + t59)
-        + 2.0 * (t200 + t201);
-    let t203 = (-t195 + t62 * t193 + t63 * t194) - p.jaco_j2s6s200_joint_4_origin_y * t190;
-    let t204 = (0.0000000000048965888601467475 * t195 - s_jaco_j2s6s200_joint_4 * t193
-            - c_jaco_j2s6s200_joint_4 * t194)
-        - p.jaco_j2s6s200_joint_4_origin_z * t190;
+    let t202 = mul_add(
+        2.0,
+        t200 + t201,
+        t186 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
+    );
+    let t203 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t190,
+        mul_add(t63, t194, mul_add(t62, t193, -t195)),
+    );
+    let t204 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        -t190,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t194,
+            mul_add(s_jaco_j2s6s200_joint_4, -t193, 0.0000000000048965888601467475 * t195),
+        ),
+    );
     let t205 = (p.jaco_j2s6s200_joint_3_inertia_xx + t139)
-        + ((0.00000000000020682310711021444 * t195 + t60 * t193 + t61 * t194) + t202);
-    let t206 = (p.jaco_j2s6s200_joint_3_inertia_yy - p.jaco_j2s6s200_joint_3_com_y * t57 + t139)
-        + ((-t198 + t62 * t196 + t63 * t197) - p.jaco_j2s6s200_joint_4_origin_y * t187 - 2.0 * t200
+        + (mul_add(t61, t194, mul_add(t60, t193, 0.00000000000020682310711021444 * t195)) + t202);
+    let t206 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t57, p.jaco_j2s6s200_joint_3_inertia_yy)
+            + t139)
+        + (mul_add(
+                2.0,
+                -t200,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t187,
+                    mul_add(t63, t197, mul_add(t62, t196, -t198)),
+                ),
+            )
                 + t202);
-    let t207 = -p.jaco_j2s6s200_joint_3_com_z * t57
-        + ((0.0000000000048965888601467475 * t198 - s_jaco_j2s6s200_joint_4 * t196
-                    - c_jaco_j2s6s200_joint_4 * t197)
-                - p.jaco_j2s6s200_joint_4_origin_z * t187 - p.jaco_j2s6s200_joint_4_origin_y * t192
-                - p.jaco_j2s6s200_joint_4_origin_z * t191);
-    let t208 = (p.jaco_j2s6s200_joint_3_inertia_zz + t139 - p.jaco_j2s6s200_joint_3_com_z * t58)
-        + ((0.0000000000048965888601467475 * t199
-                    - s_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t181
-                            - s_jaco_j2s6s200_joint_4 * t182 - c_jaco_j2s6s200_joint_4 * t178)
-                    - c_jaco_j2s6s200_joint_4 * (0.0000000000048965888601467475 * t184
-                            - s_jaco_j2s6s200_joint_4 * t178 - c_jaco_j2s6s200_joint_4 * t183))
-                - t186 * t59 - 2.0 * t201 + t202);
+    let t207 = mul_add(
+        -p.jaco_j2s6s200_joint_3_com_z,
+        t57,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            -t191,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_origin_y,
+                -t192,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t187,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -t197,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -t196,
+                            0.0000000000048965888601467475 * t198,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t208 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        -t58,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t139,
+    )
+        + (mul_add(
+                2.0,
+                -t201,
+                mul_add(
+                    t186,
+                    -t59,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_4,
+                            -t183,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_4,
+                                -t178,
+                                0.0000000000048965888601467475 * t184,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_4,
+                                -t178,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_4,
+                                    -t182,
+                                    0.0000000000048965888601467475 * t181,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t199,
+                        ),
+                    ),
+                ),
+            )
+                + t202);
     let t209 = p.jaco_j2s6s200_joint_3_mass + t186;
     let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
     let t211 = t57 + (t191 + t187);
-    let t212 = t58 + (t192 + p.jaco_j2s6s200_joint_4_origin_z * t186);
+    let t212 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t186, t192);
     let t213 = s_jaco_j2s6s200_joint_3 * t211;
     let t214 = c_jaco_j2s6s200_joint_3 * t190;
     let t215 = t213 - t214;
-    let t216 = -0.00000000000020682310711021444 * t212 + t215;
+    let t216 = mul_add(-0.00000000000020682310711021444, t212, t215);
     let t217 = s_jaco_j2s6s200_joint_3 * t190;
     let t218 = c_jaco_j2s6s200_joint_3 * t211;
     let t219 = t217 + t218;
-    let t220 = -t212 - 0.00000000000020682310711021444 * (t213 - t214);
+    let t220 = mul_add(0.00000000000020682310711021444, -(t213 - t214), -t212);
     let t221 = s_jaco_j2s6s200_joint_3 * t203;
     let t222 = c_jaco_j2s6s200_joint_3 * t205;
-    let t223 = -0.00000000000020682310711021444 * t204 + t221 - t222;
+    let t223 = mul_add(-0.00000000000020682310711021444, t204, t221) - t222;
     let t224 = s_jaco_j2s6s200_joint_3 * t206;
     let t225 = c_jaco_j2s6s200_joint_3 * t203;
-    let t226 = -0.00000000000020682310711021444 * t207 + t224 - t225;
+    let t226 = mul_add(-0.00000000000020682310711021444, t207, t224) - t225;
     let t227 = s_jaco_j2s6s200_joint_3 * t207;
     let t228 = c_jaco_j2s6s200_joint_3 * t204;
-    let t229 = -0.00000000000020682310711021444 * t208 + t227 - t228;
-    let t230 = t225 + s_jaco_j2s6s200_joint_3 * t205;
-    let t231 = t221 + c_jaco_j2s6s200_joint_3 * t206;
-    let t232 = s_jaco_j2s6s200_joint_3 * t204 + c_jaco_j2s6s200_joint_3 * t207;
-    let t233 = -t208 - 0.00000000000020682310711021444 * (t227 - t228);
+    let t229 = mul_add(-0.00000000000020682310711021444, t208, t227) - t228;
+    let t230 = mul_add(s_jaco_j2s6s200_joint_3, t205, t225);
+    let t231 = mul_add(c_jaco_j2s6s200_joint_3, t206, t221);
+    let t232 = mul_add(c_jaco_j2s6s200_joint_3, t207, s_jaco_j2s6s200_joint_3 * t204);
+    let t233 = mul_add(0.00000000000020682310711021444, -(t227 - t228), -t208);
     let t234 = s_jaco_j2s6s200_joint_3 * t226;
     let t235 = c_jaco_j2s6s200_joint_3 * t223;
-    let t236 = -t229 - 0.00000000000020682310711021444 * (t234 - t235);
+    let t236 = mul_add(0.00000000000020682310711021444, -(t234 - t235), -t229);
     let t237 = p.jaco_j2s6s200_joint_3_origin_y * t219;
-    let t238 = p.jaco_j2s6s200_joint_3_origin_y * t210 + 2.0 * t237;
-    let t239 = (s_jaco_j2s6s200_joint_3 * t223 + c_jaco_j2s6s200_joint_3 * t226)
-        - p.jaco_j2s6s200_joint_3_origin_y * t216;
+    let t238 = mul_add(2.0, t237, p.jaco_j2s6s200_joint_3_origin_y * t210);
+    let t239 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t216,
+        mul_add(c_jaco_j2s6s200_joint_3, t226, s_jaco_j2s6s200_joint_3 * t223),
+    );
     let t240 = (p.jaco_j2s6s200_joint_2_inertia_xx + t138)
-        + ((-0.00000000000020682310711021444 * t229 + t234 - t235) + t238);
-    let t241 = (p.jaco_j2s6s200_joint_2_inertia_yy - p.jaco_j2s6s200_joint_2_com_y * t48 + t138)
-        + (s_jaco_j2s6s200_joint_3 * t230 + c_jaco_j2s6s200_joint_3 * t231);
-    let t242 = -p.jaco_j2s6s200_joint_2_com_z * t48
-        + ((-t232
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_3 * t230
-                            - s_jaco_j2s6s200_joint_3 * t231))
-                - p.jaco_j2s6s200_joint_3_origin_y * t220);
-    let t243 = (p.jaco_j2s6s200_joint_2_inertia_zz + t138 - p.jaco_j2s6s200_joint_2_com_z * t49)
-        + ((-t233
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_3 * (-t204
-                                - 0.00000000000020682310711021444 * (t221 - t222))
-                            - s_jaco_j2s6s200_joint_3 * (-t207
-                                    - 0.00000000000020682310711021444 * (t224 - t225))))
+        + ((mul_add(-0.00000000000020682310711021444, t229, t234) - t235) + t238);
+    let t241 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t48, p.jaco_j2s6s200_joint_2_inertia_yy)
+            + t138)
+        + mul_add(c_jaco_j2s6s200_joint_3, t231, s_jaco_j2s6s200_joint_3 * t230);
+    let t242 = mul_add(
+        -p.jaco_j2s6s200_joint_2_com_z,
+        t48,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t220,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_3, -t231, c_jaco_j2s6s200_joint_3 * t230),
+                -t232,
+            ),
+        ),
+    );
+    let t243 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        -t49,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t138,
+    )
+        + (mul_add(
+                0.00000000000020682310711021444,
+                mul_add(
+                    s_jaco_j2s6s200_joint_3,
+                    -mul_add(0.00000000000020682310711021444, -(t224 - t225), -t207),
+                    c_jaco_j2s6s200_joint_3 * mul_add(
+                        0.00000000000020682310711021444,
+                        -(t221 - t222),
+                        -t204,
+                    ),
+                ),
+                -t233,
+            )
                 + t238);
     let t244 = p.jaco_j2s6s200_joint_2_mass + t209;
     let t245 = p.jaco_j2s6s200_joint_2_origin_y * t244;
     let t246 = t48 + (t219 + t210);
     let t247 = t49 + t220;
-    let t248 = 0.00000000000020682310711021444 * t247 + t36 * t216 + t37 * t246;
-    let t249 = -t247 + t38 * t216 + t39 * t246;
-    let t250 = 0.0000000000048965888601467475 * t247 - s_jaco_j2s6s200_joint_2 * t216
-        - c_jaco_j2s6s200_joint_2 * t246;
-    let t251 = 0.00000000000020682310711021444 * t236 + t36 * t240 + t37 * t239;
-    let t252 = 0.00000000000020682310711021444 * t242 + t36 * t239 + t37 * t241;
-    let t253 = 0.00000000000020682310711021444 * t243 + t36 * t236 + t37 * t242;
-    let t254 = -t236 + t38 * t240 + t39 * t239;
-    let t255 = -t242 + t38 * t239 + t39 * t241;
-    let t256 = -t243 + t38 * t236 + t39 * t242;
-    let t257 = 0.0000000000048965888601467475 * t243 - s_jaco_j2s6s200_joint_2 * t236
-        - c_jaco_j2s6s200_joint_2 * t242;
+    let t248 = mul_add(t37, t246, mul_add(t36, t216, 0.00000000000020682310711021444 * t247));
+    let t249 = mul_add(t39, t246, mul_add(t38, t216, -t247));
+    let t250 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t246,
+        mul_add(s_jaco_j2s6s200_joint_2, -t216, 0.0000000000048965888601467475 * t247),
+    );
+    let t251 = mul_add(t37, t239, mul_add(t36, t240, 0.00000000000020682310711021444 * t236));
+    let t252 = mul_add(t37, t241, mul_add(t36, t239, 0.00000000000020682310711021444 * t242));
+    let t253 = mul_add(t37, t242, mul_add(t36, t236, 0.00000000000020682310711021444 * t243));
+    let t254 = mul_add(t39, t239, mul_add(t38, t240, -t236));
+    let t255 = mul_add(t39, t241, mul_add(t38, t239, -t242));
+    let t256 = mul_add(t39, t242, mul_add(t38, t236, -t243));
+    let t257 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t242,
+        mul_add(s_jaco_j2s6s200_joint_2, -t236, 0.0000000000048965888601467475 * t243),
+    );
     let t258 = p.jaco_j2s6s200_joint_2_origin_y * t249;
     let t259 = p.jaco_j2s6s200_joint_2_origin_z * t250;
-    let t260 = t244 * (p.jaco_j2s6s200_joint_2_origin_y * p.jaco_j2s6s200_joint_2_origin_y + t35)
-        + 2.0 * (t258 + t259);
-    let t261 = (-t253 + t38 * t251 + t39 * t252) - p.jaco_j2s6s200_joint_2_origin_y * t248;
-    let t262 = (0.0000000000048965888601467475 * t253 - s_jaco_j2s6s200_joint_2 * t251
-            - c_jaco_j2s6s200_joint_2 * t252)
-        - p.jaco_j2s6s200_joint_2_origin_z * t248;
+    let t260 = mul_add(
+        2.0,
+        t258 + t259,
+        t244 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
+    );
+    let t261 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t248,
+        mul_add(t39, t252, mul_add(t38, t251, -t253)),
+    );
+    let t262 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        -t248,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t252,
+            mul_add(s_jaco_j2s6s200_joint_2, -t251, 0.0000000000048965888601467475 * t253),
+        ),
+    );
     let t263 = (p.jaco_j2s6s200_joint_1_inertia_xx + t137)
-        + ((0.00000000000020682310711021444 * t253 + t36 * t251 + t37 * t252) + t260);
-    let t264 = (p.jaco_j2s6s200_joint_1_inertia_yy - p.jaco_j2s6s200_joint_1_com_y * t33 + t137)
-        + ((-t256 + t38 * t254 + t39 * t255) - p.jaco_j2s6s200_joint_2_origin_y * t245 - 2.0 * t258
+        + (mul_add(t37, t252, mul_add(t36, t251, 0.00000000000020682310711021444 * t253)) + t260);
+    let t264 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t33, p.jaco_j2s6s200_joint_1_inertia_yy)
+            + t137)
+        + (mul_add(
+                2.0,
+                -t258,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t245,
+                    mul_add(t39, t255, mul_add(t38, t254, -t256)),
+                ),
+            )
                 + t260);
-    let t265 = -p.jaco_j2s6s200_joint_1_com_z * t33
-        + ((0.0000000000048965888601467475 * t256 - s_jaco_j2s6s200_joint_2 * t254
-                    - c_jaco_j2s6s200_joint_2 * t255)
-                - p.jaco_j2s6s200_joint_2_origin_z * t245 - p.jaco_j2s6s200_joint_2_origin_y * t250
-                - p.jaco_j2s6s200_joint_2_origin_z * t249);
-    let t266 = (p.jaco_j2s6s200_joint_1_inertia_zz + t137 - p.jaco_j2s6s200_joint_1_com_z * t34)
-        + ((0.0000000000048965888601467475 * t257
-                    - s_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t236
-                            - s_jaco_j2s6s200_joint_2 * t240 - c_jaco_j2s6s200_joint_2 * t239)
-                    - c_jaco_j2s6s200_joint_2 * (0.0000000000048965888601467475 * t242
-                            - s_jaco_j2s6s200_joint_2 * t239 - c_jaco_j2s6s200_joint_2 * t241))
-                - t244 * t35 - 2.0 * t259 + t260);
+    let t265 = mul_add(
+        -p.jaco_j2s6s200_joint_1_com_z,
+        t33,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            -t249,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_origin_y,
+                -t250,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t245,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -t255,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -t254,
+                            0.0000000000048965888601467475 * t256,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t266 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        -t34,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t137,
+    )
+        + (mul_add(
+                2.0,
+                -t259,
+                mul_add(
+                    t244,
+                    -t35,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_2,
+                            -t241,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_2,
+                                -t239,
+                                0.0000000000048965888601467475 * t242,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_2,
+                                -t239,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_2,
+                                    -t240,
+                                    0.0000000000048965888601467475 * t236,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t257,
+                        ),
+                    ),
+                ),
+            )
+                + t260);
     let t267 = p.jaco_j2s6s200_joint_1_mass + t244;
     let t268 = p.jaco_mount_x * t267;
     let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
     let t270 = t33 + (t249 + t245);
-    let t271 = t34 + (t250 + p.jaco_j2s6s200_joint_2_origin_z * t244);
+    let t271 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t244, t250);
     let t272 = t24 * t270;
-    let t273 = -0.0000000000000000000000010127277222968137 * t271 + t23 * t248 + t272;
+    let t273 = mul_add(t23, t248, mul_add(-0.0000000000000000000000010127277222968137, t271, t272));
     let t274 = t24 * t248;
-    let t275 = -0.00000000000020682310711021444 * t271 + t274 + t25 * t270;
+    let t275 = mul_add(t25, t270, mul_add(-0.00000000000020682310711021444, t271, t274));
     let t276 = c_roll * t275;
-    let t277 = -t271
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t248
-                - s_jaco_j2s6s200_joint_1 * t270);
+    let t277 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t270, c_jaco_j2s6s200_joint_1 * t248),
+        -t271,
+    );
     let t278 = t24 * t261;
-    let t279 = -0.0000000000000000000000010127277222968137 * t262 + t23 * t263 + t278;
-    let t280 = -0.0000000000000000000000010127277222968137 * t265 + t23 * t261 + t24 * t264;
-    let t281 = -0.0000000000000000000000010127277222968137 * t266 + t23 * t262 + t24 * t265;
-    let t282 = -0.00000000000020682310711021444 * t262 + t24 * t263 + t25 * t261;
-    let t283 = -0.00000000000020682310711021444 * t265 + t278 + t25 * t264;
-    let t284 = -0.00000000000020682310711021444 * t266 + t24 * t262 + t25 * t265;
-    let t285 = -t266
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t262
-                - s_jaco_j2s6s200_joint_1 * t265);
-    let t286 = p.jaco_j2s6s200_joint_1_origin_z * t269
-        + 2.0 * p.jaco_j2s6s200_joint_1_origin_z * t277;
+    let t279 = mul_add(t23, t263, mul_add(-0.0000000000000000000000010127277222968137, t262, t278));
+    let t280 = mul_add(
+        t24,
+        t264,
+        mul_add(t23, t261, -0.0000000000000000000000010127277222968137 * t265),
+    );
+    let t281 = mul_add(
+        t24,
+        t265,
+        mul_add(t23, t262, -0.0000000000000000000000010127277222968137 * t266),
+    );
+    let t282 = mul_add(t25, t261, mul_add(t24, t263, -0.00000000000020682310711021444 * t262));
+    let t283 = mul_add(t25, t264, mul_add(-0.00000000000020682310711021444, t265, t278));
+    let t284 = mul_add(t25, t265, mul_add(t24, t262, -0.00000000000020682310711021444 * t266));
+    let t285 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t265, c_jaco_j2s6s200_joint_1 * t262),
+        -t266,
+    );
+    let t286 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_1_origin_z,
+        t277,
+        p.jaco_j2s6s200_joint_1_origin_z * t269,
+    );
     let t287 = t277 + t269;
     let t288 = p.jaco_mount_x * t273;
     let t289 = p.jaco_mount_z * t287;
-    let t290 = t267 * (p.jaco_mount_x * p.jaco_mount_x + t21) + 2.0 * (t288 + t289);
-    let t291 = (-0.00000000000020682310711021444 * t281 + t24 * t279 + t25 * t280)
-        - p.jaco_mount_x * t275;
-    let t292 = ((-t281
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t279
-                        - s_jaco_j2s6s200_joint_1 * t280))
-            - p.jaco_j2s6s200_joint_1_origin_z * t273)
-        - p.jaco_mount_z * t268 - p.jaco_mount_x * t287 - p.jaco_mount_z * t273;
-    let t293 = ((-t284
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t282
-                        - s_jaco_j2s6s200_joint_1 * t283))
-            - p.jaco_j2s6s200_joint_1_origin_z * t275)
-        - p.jaco_mount_z * t275;
+    let t290 = mul_add(2.0, t288 + t289, t267 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
+    let t291 = mul_add(
+        p.jaco_mount_x,
+        -t275,
+        mul_add(t25, t280, mul_add(t24, t279, -0.00000000000020682310711021444 * t281)),
+    );
+    let t292 = mul_add(
+        p.jaco_mount_z,
+        -t273,
+        mul_add(
+            p.jaco_mount_x,
+            -t287,
+            mul_add(
+                p.jaco_mount_z,
+                -t268,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_origin_z,
+                    -t273,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t280, c_jaco_j2s6s200_joint_1 * t279),
+                        -t281,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t293 = mul_add(
+        p.jaco_mount_z,
+        -t275,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t275,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t283, c_jaco_j2s6s200_joint_1 * t282),
+                -t284,
+            ),
+        ),
+    );
     let t294 = t273 + t268;
-    let t295 = t287 + p.jaco_mount_z * t267;
+    let t295 = mul_add(p.jaco_mount_z, t267, t287);
     let t296 = p.platform_inertia_xx
-        + (((-0.0000000000000000000000010127277222968137 * t281 + t23 * t279 + t24 * t280) + t286)
-                - p.jaco_mount_x * t268 - 2.0 * t288 + t290);
+        + (mul_add(
+                2.0,
+                -t288,
+                mul_add(
+                    p.jaco_mount_x,
+                    -t268,
+                    mul_add(
+                        t24,
+                        t280,
+                        mul_add(t23, t279, -0.0000000000000000000000010127277222968137 * t281),
+                    )
+                        + t286,
+                ),
+            )
+                + t290);
     let t297 = p.platform_inertia_yy
-        + (((-0.00000000000020682310711021444 * t284 + t24 * t282 + t25 * t283) + t286) + t290);
+        + ((mul_add(t25, t283, mul_add(t24, t282, -0.00000000000020682310711021444 * t284)) + t286)
+                + t290);
     let t298 = p.platform_inertia_zz
-        + ((-t285
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * (-t262
-                                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t263
-                                        - s_jaco_j2s6s200_joint_1 * t261))
-                            - s_jaco_j2s6s200_joint_1 * (-t265
-                                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t261
-                                            - s_jaco_j2s6s200_joint_1 * t264))))
-                - t267 * t21 - 2.0 * t289 + t290);
+        + (mul_add(
+                2.0,
+                -t289,
+                mul_add(
+                    t267,
+                    -t21,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_1,
+                            -mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t264,
+                                    c_jaco_j2s6s200_joint_1 * t261,
+                                ),
+                                -t265,
+                            ),
+                            c_jaco_j2s6s200_joint_1 * mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t261,
+                                    c_jaco_j2s6s200_joint_1 * t263,
+                                ),
+                                -t262,
+                            ),
+                        ),
+                        -t285,
+                    ),
+                ),
+            )
+                + t290);
     let t299 = p.platform_mass + t267;
-    let t300 = c_pitch * t294 + s_pitch * t295;
-    let t301 = c_pitch * t295 - s_pitch * t294;
+    let t300 = mul_add(s_pitch, t295, c_pitch * t294);
+    let t301 = mul_add(s_pitch, -t294, c_pitch * t295);
     let t302 = s_pitch * t292;
-    let t303 = c_pitch * t296 + t302;
-    let t304 = c_pitch * t291 + s_pitch * t293;
+    let t303 = mul_add(c_pitch, t296, t302);
+    let t304 = mul_add(s_pitch, t293, c_pitch * t291);
     let t305 = c_pitch * t292;
-    let t306 = t305 + s_pitch * t298;
-    let t307 = c_pitch * t293 - s_pitch * t291;
-    let t308 = t276 - s_roll * t301;
-    let t309 = c_roll * t307 + s_roll * t297;
-    let t310 = -s_roll * t275 - c_roll * t301;
+    let t306 = mul_add(s_pitch, t298, t305);
+    let t307 = mul_add(s_pitch, -t291, c_pitch * t293);
+    let t308 = mul_add(s_roll, -t301, t276);
+    let t309 = mul_add(s_roll, t297, c_roll * t307);
+    let t310 = mul_add(c_roll, -t301, -s_roll * t275);
     let t311 = -t300;
     let t312 = s_roll * t311;
-    let t313 = t274 - t23 * t270;
-    let t314 = -t272 + t25 * t248;
-    let t315 = -0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t270
-            + s_jaco_j2s6s200_joint_1 * t248);
-    let t316 = (t281 - p.jaco_j2s6s200_joint_1_origin_z * t314) - p.jaco_mount_z * t314;
-    let t317 = (t284 + p.jaco_j2s6s200_joint_1_origin_z * t313)
-        + (p.jaco_mount_z * t313 - p.jaco_mount_x * t315);
-    let t318 = t285 + p.jaco_mount_x * t314;
-    let t319 = c_pitch * t313 + s_pitch * t315;
-    let t320 = c_pitch * t315 - s_pitch * t313;
-    let t321 = c_roll * t314 - s_roll * t320;
-    let t322 = t37 * t216 - t36 * t246;
-    let t323 = t39 * t216 - t38 * t246;
-    let t324 = s_jaco_j2s6s200_joint_2 * t246 - c_jaco_j2s6s200_joint_2 * t216;
+    let t313 = mul_add(t23, -t270, t274);
+    let t314 = mul_add(t25, t248, -t272);
+    let t315 = -0.00000000000020682310711021444 * mul_add(
+        s_jaco_j2s6s200_joint_1,
+        t248,
+        c_jaco_j2s6s200_joint_1 * t270,
+    );
+    let t316 = mul_add(
+        p.jaco_mount_z,
+        -t314,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t314, t281),
+    );
+    let t317 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t313, t284)
+        + mul_add(p.jaco_mount_x, -t315, p.jaco_mount_z * t313);
+    let t318 = mul_add(p.jaco_mount_x, t314, t285);
+    let t319 = mul_add(s_pitch, t315, c_pitch * t313);
+    let t320 = mul_add(s_pitch, -t313, c_pitch * t315);
+    let t321 = mul_add(s_roll, -t320, c_roll * t314);
+    let t322 = mul_add(t36, -t246, t37 * t216);
+    let t323 = mul_add(t38, -t246, t39 * t216);
+    let t324 = mul_add(c_jaco_j2s6s200_joint_2, -t216, s_jaco_j2s6s200_joint_2 * t246);
     let t325 = t253
-        + (p.jaco_j2s6s200_joint_2_origin_y * t324 - p.jaco_j2s6s200_joint_2_origin_z * t323);
-    let t326 = t256 + p.jaco_j2s6s200_joint_2_origin_z * t322;
-    let t327 = t257 - p.jaco_j2s6s200_joint_2_origin_y * t322;
-    let t328 = -0.0000000000000000000000010127277222968137 * t324 + t23 * t322 + t24 * t323;
-    let t329 = -0.00000000000020682310711021444 * t324 + t24 * t322 + t25 * t323;
-    let t330 = -t324
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t322
-                - s_jaco_j2s6s200_joint_1 * t323);
-    let t331 = ((-0.0000000000000000000000010127277222968137 * t327 + t23 * t325 + t24 * t326)
-            - p.jaco_j2s6s200_joint_1_origin_z * t329)
-        - p.jaco_mount_z * t329;
-    let t332 = ((-0.00000000000020682310711021444 * t327 + t24 * t325 + t25 * t326)
-            + p.jaco_j2s6s200_joint_1_origin_z * t328)
-        + (p.jaco_mount_z * t328 - p.jaco_mount_x * t330);
-    let t333 = (-t327
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t325
-                    - s_jaco_j2s6s200_joint_1 * t326))
-        + p.jaco_mount_x * t329;
-    let t334 = c_pitch * t328 + s_pitch * t330;
-    let t335 = c_pitch * t330 - s_pitch * t328;
-    let t336 = c_roll * t329 - s_roll * t335;
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t323, p.jaco_j2s6s200_joint_2_origin_y * t324);
+    let t326 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t322, t256);
+    let t327 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t322, t257);
+    let t328 = mul_add(
+        t24,
+        t323,
+        mul_add(t23, t322, -0.0000000000000000000000010127277222968137 * t324),
+    );
+    let t329 = mul_add(t25, t323, mul_add(t24, t322, -0.00000000000020682310711021444 * t324));
+    let t330 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t323, c_jaco_j2s6s200_joint_1 * t322),
+        -t324,
+    );
+    let t331 = mul_add(
+        p.jaco_mount_z,
+        -t329,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t329,
+            mul_add(
+                t24,
+                t326,
+                mul_add(t23, t325, -0.0000000000000000000000010127277222968137 * t327),
+            ),
+        ),
+    );
+    let t332 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t328,
+        mul_add(t25, t326, mul_add(t24, t325, -0.00000000000020682310711021444 * t327)),
+    )
+        + mul_add(p.jaco_mount_x, -t330, p.jaco_mount_z * t328);
+    let t333 = mul_add(
+        p.jaco_mount_x,
+        t329,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t326, c_jaco_j2s6s200_joint_1 * t325),
+            -t327,
+        ),
+    );
+    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
+    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
+    let t336 = mul_add(s_roll, -t335, c_roll * t329);
     let t337 = -t215;
     let t338 = -0.00000000000020682310711021444 * (t217 + t218);
-    let t339 = t229 + p.jaco_j2s6s200_joint_3_origin_y * t338;
+    let t339 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t338, t229);
     let t340 = t233 - t237;
-    let t341 = 0.00000000000020682310711021444 * t338 + t36 * t219 + t37 * t337;
-    let t342 = -t338 + t38 * t219 + t39 * t337;
-    let t343 = 0.0000000000048965888601467475 * t338 - s_jaco_j2s6s200_joint_2 * t219
-        - c_jaco_j2s6s200_joint_2 * t337;
-    let t344 = (0.00000000000020682310711021444 * t340 + t36 * t339 + t37 * t232)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t343 - p.jaco_j2s6s200_joint_2_origin_z * t342);
-    let t345 = (-t340 + t38 * t339 + t39 * t232) + p.jaco_j2s6s200_joint_2_origin_z * t341;
-    let t346 = (0.0000000000048965888601467475 * t340 - s_jaco_j2s6s200_joint_2 * t339
-            - c_jaco_j2s6s200_joint_2 * t232)
-        - p.jaco_j2s6s200_joint_2_origin_y * t341;
-    let t347 = -0.0000000000000000000000010127277222968137 * t343 + t23 * t341 + t24 * t342;
-    let t348 = -0.00000000000020682310711021444 * t343 + t24 * t341 + t25 * t342;
-    let t349 = -t343
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t341
-                - s_jaco_j2s6s200_joint_1 * t342);
-    let t350 = ((-0.0000000000000000000000010127277222968137 * t346 + t23 * t344 + t24 * t345)
-            - p.jaco_j2s6s200_joint_1_origin_z * t348)
-        - p.jaco_mount_z * t348;
-    let t351 = ((-0.00000000000020682310711021444 * t346 + t24 * t344 + t25 * t345)
-            + p.jaco_j2s6s200_joint_1_origin_z * t347)
-        + (p.jaco_mount_z * t347 - p.jaco_mount_x * t349);
-    let t352 = (-t346
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t344
-                    - s_jaco_j2s6s200_joint_1 * t345))
-        + p.jaco_mount_x * t348;
-    let t353 = c_pitch * t347 + s_pitch * t349;
-    let t354 = c_pitch * t349 - s_pitch * t347;
-    let t355 = c_roll * t348 - s_roll * t354;
-    let t356 = t61 * t168 - t60 * t188;
-    let t357 = t63 * t168 - t62 * t188;
-    let t358 = s_jaco_j2s6s200_joint_4 * t188 - c_jaco_j2s6s200_joint_4 * t168;
+    let t341 = mul_add(t37, t337, mul_add(t36, t219, 0.00000000000020682310711021444 * t338));
+    let t342 = mul_add(t39, t337, mul_add(t38, t219, -t338));
+    let t343 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t337,
+        mul_add(s_jaco_j2s6s200_joint_2, -t219, 0.0000000000048965888601467475 * t338),
+    );
+    let t344 = mul_add(t37, t232, mul_add(t36, t339, 0.00000000000020682310711021444 * t340))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t342, p.jaco_j2s6s200_joint_2_origin_y * t343);
+    let t345 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t341,
+        mul_add(t39, t232, mul_add(t38, t339, -t340)),
+    );
+    let t346 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t341,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t232,
+            mul_add(s_jaco_j2s6s200_joint_2, -t339, 0.0000000000048965888601467475 * t340),
+        ),
+    );
+    let t347 = mul_add(
+        t24,
+        t342,
+        mul_add(t23, t341, -0.0000000000000000000000010127277222968137 * t343),
+    );
+    let t348 = mul_add(t25, t342, mul_add(t24, t341, -0.00000000000020682310711021444 * t343));
+    let t349 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t342, c_jaco_j2s6s200_joint_1 * t341),
+        -t343,
+    );
+    let t350 = mul_add(
+        p.jaco_mount_z,
+        -t348,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t348,
+            mul_add(
+                t24,
+                t345,
+                mul_add(t23, t344, -0.0000000000000000000000010127277222968137 * t346),
+            ),
+        ),
+    );
+    let t351 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t347,
+        mul_add(t25, t345, mul_add(t24, t344, -0.00000000000020682310711021444 * t346)),
+    )
+        + mul_add(p.jaco_mount_x, -t349, p.jaco_mount_z * t347);
+    let t352 = mul_add(
+        p.jaco_mount_x,
+        t348,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t345, c_jaco_j2s6s200_joint_1 * t344),
+            -t346,
+        ),
+    );
+    let t353 = mul_add(s_pitch, t349, c_pitch * t347);
+    let t354 = mul_add(s_pitch, -t347, c_pitch * t349);
+    let t355 = mul_add(s_roll, -t354, c_roll * t348);
+    let t356 = mul_add(t60, -t188, t61 * t168);
+    let t357 = mul_add(t62, -t188, t63 * t168);
+    let t358 = mul_add(c_jaco_j2s6s200_joint_4, -t168, s_jaco_j2s6s200_joint_4 * t188);
     let t359 = t195
-        + (p.jaco_j2s6s200_joint_4_origin_y * t358 - p.jaco_j2s6s200_joint_4_origin_z * t357);
-    let t360 = t198 + p.jaco_j2s6s200_joint_4_origin_z * t356;
-    let t361 = t199 - p.jaco_j2s6s200_joint_4_origin_y * t356;
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t357, p.jaco_j2s6s200_joint_4_origin_y * t358);
+    let t360 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t356, t198);
+    let t361 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t356, t199);
     let t362 = s_jaco_j2s6s200_joint_3 * t357;
     let t363 = c_jaco_j2s6s200_joint_3 * t356;
-    let t364 = -0.00000000000020682310711021444 * t358 + t362 - t363;
-    let t365 = s_jaco_j2s6s200_joint_3 * t356 + c_jaco_j2s6s200_joint_3 * t357;
-    let t366 = -t358 - 0.00000000000020682310711021444 * (t362 - t363);
+    let t364 = mul_add(-0.00000000000020682310711021444, t358, t362) - t363;
+    let t365 = mul_add(c_jaco_j2s6s200_joint_3, t357, s_jaco_j2s6s200_joint_3 * t356);
+    let t366 = mul_add(0.00000000000020682310711021444, -(t362 - t363), -t358);
     let t367 = s_jaco_j2s6s200_joint_3 * t360;
     let t368 = c_jaco_j2s6s200_joint_3 * t359;
-    let t369 = s_jaco_j2s6s200_joint_3 * t359 + c_jaco_j2s6s200_joint_3 * t360;
-    let t370 = (-0.00000000000020682310711021444 * t361 + t367 - t368)
-        + p.jaco_j2s6s200_joint_3_origin_y * t366;
-    let t371 = (-t361 - 0.00000000000020682310711021444 * (t367 - t368))
-        - p.jaco_j2s6s200_joint_3_origin_y * t364;
-    let t372 = 0.00000000000020682310711021444 * t366 + t36 * t364 + t37 * t365;
-    let t373 = -t366 + t38 * t364 + t39 * t365;
-    let t374 = 0.0000000000048965888601467475 * t366 - s_jaco_j2s6s200_joint_2 * t364
-        - c_jaco_j2s6s200_joint_2 * t365;
-    let t375 = (0.00000000000020682310711021444 * t371 + t36 * t370 + t37 * t369)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t374 - p.jaco_j2s6s200_joint_2_origin_z * t373);
-    let t376 = (-t371 + t38 * t370 + t39 * t369) + p.jaco_j2s6s200_joint_2_origin_z * t372;
-    let t377 = (0.0000000000048965888601467475 * t371 - s_jaco_j2s6s200_joint_2 * t370
-            - c_jaco_j2s6s200_joint_2 * t369)
-        - p.jaco_j2s6s200_joint_2_origin_y * t372;
-    let t378 = -0.0000000000000000000000010127277222968137 * t374 + t23 * t372 + t24 * t373;
-    let t379 = -0.00000000000020682310711021444 * t374 + t24 * t372 + t25 * t373;
-    let t380 = -t374
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t372
-                - s_jaco_j2s6s200_joint_1 * t373);
-    let t381 = ((-0.0000000000000000000000010127277222968137 * t377 + t23 * t375 + t24 * t376)
-            - p.jaco_j2s6s200_joint_1_origin_z * t379)
-        - p.jaco_mount_z * t379;
-    let t382 = ((-0.00000000000020682310711021444 * t377 + t24 * t375 + t25 * t376)
-            + p.jaco_j2s6s200_joint_1_origin_z * t378)
-        + (p.jaco_mount_z * t378 - p.jaco_mount_x * t380);
-    let t383 = (-t377
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t375
-                    - s_jaco_j2s6s200_joint_1 * t376))
-        + p.jaco_mount_x * t379;
-    let t384 = c_pitch * t378 + s_pitch * t380;
-    let t385 = c_pitch * t380 - s_pitch * t378;
-    let t386 = c_roll * t379 - s_roll * t385;
-    let t387 = t75 * t147 - t74 * t166;
-    let t388 = t77 * t147 - t76 * t166;
-    let t389 = c_jaco_j2s6s200_joint_5 * t147 - s_jaco_j2s6s200_joint_5 * t166;
-    let t390 = t173 - p.jaco_j2s6s200_joint_5_origin_z * t388;
-    let t391 = t176 + p.jaco_j2s6s200_joint_5_origin_z * t387;
-    let t392 = 0.00000000000020682310711021444 * t389 + t60 * t387 + t61 * t388;
-    let t393 = -t389 + t62 * t387 + t63 * t388;
-    let t394 = 0.0000000000048965888601467475 * t389 - s_jaco_j2s6s200_joint_4 * t387
-        - c_jaco_j2s6s200_joint_4 * t388;
-    let t395 = (0.00000000000020682310711021444 * t177 + t60 * t390 + t61 * t391)
-        + (p.jaco_j2s6s200_joint_4_origin_y * t394 - p.jaco_j2s6s200_joint_4_origin_z * t393);
-    let t396 = (-t177 + t62 * t390 + t63 * t391) + p.jaco_j2s6s200_joint_4_origin_z * t392;
-    let t397 = (t179 - s_jaco_j2s6s200_joint_4 * t390 - c_jaco_j2s6s200_joint_4 * t391)
-        - p.jaco_j2s6s200_joint_4_origin_y * t392;
+    let t369 = mul_add(c_jaco_j2s6s200_joint_3, t360, s_jaco_j2s6s200_joint_3 * t359);
+    let t370 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t366,
+        mul_add(-0.00000000000020682310711021444, t361, t367) - t368,
+    );
+    let t371 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t364,
+        mul_add(0.00000000000020682310711021444, -(t367 - t368), -t361),
+    );
+    let t372 = mul_add(t37, t365, mul_add(t36, t364, 0.00000000000020682310711021444 * t366));
+    let t373 = mul_add(t39, t365, mul_add(t38, t364, -t366));
+    let t374 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t365,
+        mul_add(s_jaco_j2s6s200_joint_2, -t364, 0.0000000000048965888601467475 * t366),
+    );
+    let t375 = mul_add(t37, t369, mul_add(t36, t370, 0.00000000000020682310711021444 * t371))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t373, p.jaco_j2s6s200_joint_2_origin_y * t374);
+    let t376 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t372,
+        mul_add(t39, t369, mul_add(t38, t370, -t371)),
+    );
+    let t377 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t372,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t369,
+            mul_add(s_jaco_j2s6s200_joint_2, -t370, 0.0000000000048965888601467475 * t371),
+        ),
+    );
+    let t378 = mul_add(
+        t24,
+        t373,
+        mul_add(t23, t372, -0.0000000000000000000000010127277222968137 * t374),
+    );
+    let t379 = mul_add(t25, t373, mul_add(t24, t372, -0.00000000000020682310711021444 * t374));
+    let t380 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t373, c_jaco_j2s6s200_joint_1 * t372),
+        -t374,
+    );
+    let t381 = mul_add(
+        p.jaco_mount_z,
+        -t379,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t379,
+            mul_add(
+                t24,
+                t376,
+                mul_add(t23, t375, -0.0000000000000000000000010127277222968137 * t377),
+            ),
+        ),
+    );
+    let t382 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t378,
+        mul_add(t25, t376, mul_add(t24, t375, -0.00000000000020682310711021444 * t377)),
+    )
+        + mul_add(p.jaco_mount_x, -t380, p.jaco_mount_z * t378);
+    let t383 = mul_add(
+        p.jaco_mount_x,
+        t379,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t376, c_jaco_j2s6s200_joint_1 * t375),
+            -t377,
+        ),
+    );
+    let t384 = mul_add(s_pitch, t380, c_pitch * t378);
+    let t385 = mul_add(s_pitch, -t378, c_pitch * t380);
+    let t386 = mul_add(s_roll, -t385, c_roll * t379);
+    let t387 = mul_add(t74, -t166, t75 * t147);
+    let t388 = mul_add(t76, -t166, t77 * t147);
+    let t389 = mul_add(s_jaco_j2s6s200_joint_5, -t166, c_jaco_j2s6s200_joint_5 * t147);
+    let t390 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t388, t173);
+    let t391 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t387, t176);
+    let t392 = mul_add(t61, t388, mul_add(t60, t387, 0.00000000000020682310711021444 * t389));
+    let t393 = mul_add(t63, t388, mul_add(t62, t387, -t389));
+    let t394 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t388,
+        mul_add(s_jaco_j2s6s200_joint_4, -t387, 0.0000000000048965888601467475 * t389),
+    );
+    let t395 = mul_add(t61, t391, mul_add(t60, t390, 0.00000000000020682310711021444 * t177))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t393, p.jaco_j2s6s200_joint_4_origin_y * t394);
+    let t396 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t392,
+        mul_add(t63, t391, mul_add(t62, t390, -t177)),
+    );
+    let t397 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t392,
+        mul_add(c_jaco_j2s6s200_joint_4, -t391, mul_add(s_jaco_j2s6s200_joint_4, -t390, t179)),
+    );
     let t398 = s_jaco_j2s6s200_joint_3 * t393;
     let t399 = c_jaco_j2s6s200_joint_3 * t392;
-    let t400 = -0.00000000000020682310711021444 * t394 + t398 - t399;
-    let t401 = s_jaco_j2s6s200_joint_3 * t392 + c_jaco_j2s6s200_joint_3 * t393;
-    let t402 = -t394 - 0.00000000000020682310711021444 * (t398 - t399);
+    let t400 = mul_add(-0.00000000000020682310711021444, t394, t398) - t399;
+    let t401 = mul_add(c_jaco_j2s6s200_joint_3, t393, s_jaco_j2s6s200_joint_3 * t392);
+    let t402 = mul_add(0.00000000000020682310711021444, -(t398 - t399), -t394);
     let t403 = s_jaco_j2s6s200_joint_3 * t396;
     let t404 = c_jaco_j2s6s200_joint_3 * t395;
-    let t405 = s_jaco_j2s6s200_joint_3 * t395 + c_jaco_j2s6s200_joint_3 * t396;
-    let t406 = (-0.00000000000020682310711021444 * t397 + t403 - t404)
-        + p.jaco_j2s6s200_joint_3_origin_y * t402;
-    let t407 = (-t397 - 0.00000000000020682310711021444 * (t403 - t404))
-        - p.jaco_j2s6s200_joint_3_origin_y * t400;
-    let t408 = 0.00000000000020682310711021444 * t402 + t36 * t400 + t37 * t401;
-    let t409 = -t402 + t38 * t400 + t39 * t401;
-    let t410 = 0.0000000000048965888601467475 * t402 - s_jaco_j2s6s200_joint_2 * t400
-        - c_jaco_j2s6s200_joint_2 * t401;
-    let t411 = (0.00000000000020682310711021444 * t407 + t36 * t406 + t37 * t405)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t410 - p.jaco_j2s6s200_joint_2_origin_z * t409);
-    let t412 = (-t407 + t38 * t406 + t39 * t405) + p.jaco_j2s6s200_joint_2_origin_z * t408;
-    let t413 = (0.0000000000048965888601467475 * t407 - s_jaco_j2s6s200_joint_2 * t406
-            - c_jaco_j2s6s200_joint_2 * t405)
-        - p.jaco_j2s6s200_joint_2_origin_y * t408;
-    let t414 = -0.0000000000000000000000010127277222968137 * t410 + t23 * t408 + t24 * t409;
-    let t415 = -0.00000000000020682310711021444 * t410 + t24 * t408 + t25 * t409;
-    let t416 = -t410
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t408
-                - s_jaco_j2s6s200_joint_1 * t409);
-    let t417 = ((-0.0000000000000000000000010127277222968137 * t413 + t23 * t411 + t24 * t412)
-            - p.jaco_j2s6s200_joint_1_origin_z * t415)
-        - p.jaco_mount_z * t415;
-    let t418 = ((-0.00000000000020682310711021444 * t413 + t24 * t411 + t25 * t412)
-            + p.jaco_j2s6s200_joint_1_origin_z * t414)
-        + (p.jaco_mount_z * t414 - p.jaco_mount_x * t416);
-    let t419 = (-t413
-            + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t411
-                    - s_jaco_j2s6s200_joint_1 * t412))
-        + p.jaco_mount_x * t415;
-    let t420 = c_pitch * t414 + s_pitch * t416;
-    let t421 = c_pitch * t416 - s_pitch * t414;
-    let t422 = c_roll * t415 - s_roll * t421;
-    let t423 = p.jaco_j2s6s200_joint_6_origin_y * t112 + t152;
-    let t424 = -p.jaco_j2s6s200_joint_6_origin_y * t114 + t156;
-    let t425 = 0.0000000000048965888601467475 * t424 + s_jaco_j2s6s200_joint_5 * t423
-        + c_jaco_j2s6s200_joint_5 * t155;
-    let t426 = -p.jaco_j2s6s200_joint_5_origin_z * t116
-        + (-0.00000000000020682310711021444 * t424 + t74 * t423 + t75 * t155);
-    let t427 = p.jaco_j2s6s200_joint_5_origin_z * t117 + (t424 + t76 * t423 + t77 * t155);
-    let t428 = (0.00000000000020682310711021444 * t425 + t60 * t426 + t61 * t427)
-        + (p.jaco_j2s6s200_joint_4_origin_y * t118 - p.jaco_j2s6s200_joint_4_origin_z * t119);
-    let t429 = p.jaco_j2s6s200_joint_4_origin_z * t121 + (-t425 + t62 * t426 + t63 * t427);
-    let t430 = -p.jaco_j2s6s200_joint_4_origin_y * t121
-        + (0.0000000000048965888601467475 * t425 - s_jaco_j2s6s200_joint_4 * t426
-                - c_jaco_j2s6s200_joint_4 * t427);
+    let t405 = mul_add(c_jaco_j2s6s200_joint_3, t396, s_jaco_j2s6s200_joint_3 * t395);
+    let t406 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t402,
+        mul_add(-0.00000000000020682310711021444, t397, t403) - t404,
+    );
+    let t407 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t400,
+        mul_add(0.00000000000020682310711021444, -(t403 - t404), -t397),
+    );
+    let t408 = mul_add(t37, t401, mul_add(t36, t400, 0.00000000000020682310711021444 * t402));
+    let t409 = mul_add(t39, t401, mul_add(t38, t400, -t402));
+    let t410 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t401,
+        mul_add(s_jaco_j2s6s200_joint_2, -t400, 0.0000000000048965888601467475 * t402),
+    );
+    let t411 = mul_add(t37, t405, mul_add(t36, t406, 0.00000000000020682310711021444 * t407))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t409, p.jaco_j2s6s200_joint_2_origin_y * t410);
+    let t412 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t408,
+        mul_add(t39, t405, mul_add(t38, t406, -t407)),
+    );
+    let t413 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t408,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t405,
+            mul_add(s_jaco_j2s6s200_joint_2, -t406, 0.0000000000048965888601467475 * t407),
+        ),
+    );
+    let t414 = mul_add(
+        t24,
+        t409,
+        mul_add(t23, t408, -0.0000000000000000000000010127277222968137 * t410),
+    );
+    let t415 = mul_add(t25, t409, mul_add(t24, t408, -0.00000000000020682310711021444 * t410));
+    let t416 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t409, c_jaco_j2s6s200_joint_1 * t408),
+        -t410,
+    );
+    let t417 = mul_add(
+        p.jaco_mount_z,
+        -t415,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t415,
+            mul_add(
+                t24,
+                t412,
+                mul_add(t23, t411, -0.0000000000000000000000010127277222968137 * t413),
+            ),
+        ),
+    );
+    let t418 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t414,
+        mul_add(t25, t412, mul_add(t24, t411, -0.00000000000020682310711021444 * t413)),
+    )
+        + mul_add(p.jaco_mount_x, -t416, p.jaco_mount_z * t414);
+    let t419 = mul_add(
+        p.jaco_mount_x,
+        t415,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t412, c_jaco_j2s6s200_joint_1 * t411),
+            -t413,
+        ),
+    );
+    let t420 = mul_add(s_pitch, t416, c_pitch * t414);
+    let t421 = mul_add(s_pitch, -t414, c_pitch * t416);
+    let t422 = mul_add(s_roll, -t421, c_roll * t415);
+    let t423 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t112, t152);
+    let t424 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t114, t156);
+    let t425 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t155,
+        mul_add(s_jaco_j2s6s200_joint_5, t423, 0.0000000000048965888601467475 * t424),
+    );
+    let t426 = mul_add(
+        -p.jaco_j2s6s200_joint_5_origin_z,
+        t116,
+        mul_add(t75, t155, mul_add(t74, t423, -0.00000000000020682310711021444 * t424)),
+    );
+    let t427 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t117,
+        mul_add(t77, t155, mul_add(t76, t423, t424)),
+    );
+    let t428 = mul_add(t61, t427, mul_add(t60, t426, 0.00000000000020682310711021444 * t425))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t119, p.jaco_j2s6s200_joint_4_origin_y * t118);
+    let t429 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t121,
+        mul_add(t63, t427, mul_add(t62, t426, -t425)),
+    );
+    let t430 = mul_add(
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        t121,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t427,
+            mul_add(s_jaco_j2s6s200_joint_4, -t426, 0.0000000000048965888601467475 * t425),
+        ),
+    );
     let t431 = s_jaco_j2s6s200_joint_3 * t429;
     let t432 = c_jaco_j2s6s200_joint_3 * t428;
-    let t433 = s_jaco_j2s6s200_joint_3 * t428 + c_jaco_j2s6s200_joint_3 * t429;
-    let t434 = p.jaco_j2s6s200_joint_3_origin_y * t123
-        + (-0.00000000000020682310711021444 * t430 + t431 - t432);
-    let t435 = -p.jaco_j2s6s200_joint_3_origin_y * t125
-        + (-t430 - 0.00000000000020682310711021444 * (t431 - t432));
-    let t436 = (0.00000000000020682310711021444 * t435 + t36 * t434 + t37 * t433)
-        + (p.jaco_j2s6s200_joint_2_origin_y * t126 - p.jaco_j2s6s200_joint_2_origin_z * t127);
-    let t437 = p.jaco_j2s6s200_joint_2_origin_z * t128 + (-t435 + t38 * t434 + t39 * t433);
-    let t438 = -p.jaco_j2s6s200_joint_2_origin_y * t128
-        + (0.0000000000048965888601467475 * t435 - s_jaco_j2s6s200_joint_2 * t434
-                - c_jaco_j2s6s200_joint_2 * t433);
-    let t439 = -p.jaco_mount_z * t132
-        + (-p.jaco_j2s6s200_joint_1_origin_z * t132
-                + (-0.0000000000000000000000010127277222968137 * t438 + t23 * t436 + t24 * t437));
-    let t440 = (p.jaco_j2s6s200_joint_1_origin_z * t130
-            + (-0.00000000000020682310711021444 * t438 + t24 * t436 + t25 * t437))
-        + (p.jaco_mount_z * t130 - p.jaco_mount_x * t129);
-    let t441 = p.jaco_mount_x * t132
-        + (-t438
-                + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t436
-                        - s_jaco_j2s6s200_joint_1 * t437));
+    let t433 = mul_add(c_jaco_j2s6s200_joint_3, t429, s_jaco_j2s6s200_joint_3 * t428);
+    let t434 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t123,
+        mul_add(-0.00000000000020682310711021444, t430, t431) - t432,
+    );
+    let t435 = mul_add(
+        -p.jaco_j2s6s200_joint_3_origin_y,
+        t125,
+        mul_add(0.00000000000020682310711021444, -(t431 - t432), -t430),
+    );
+    let t436 = mul_add(t37, t433, mul_add(t36, t434, 0.00000000000020682310711021444 * t435))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t127, p.jaco_j2s6s200_joint_2_origin_y * t126);
+    let t437 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t128,
+        mul_add(t39, t433, mul_add(t38, t434, -t435)),
+    );
+    let t438 = mul_add(
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        t128,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t433,
+            mul_add(s_jaco_j2s6s200_joint_2, -t434, 0.0000000000048965888601467475 * t435),
+        ),
+    );
+    let t439 = mul_add(
+        -p.jaco_mount_z,
+        t132,
+        mul_add(
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            t132,
+            mul_add(
+                t24,
+                t437,
+                mul_add(t23, t436, -0.0000000000000000000000010127277222968137 * t438),
+            ),
+        ),
+    );
+    let t440 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t130,
+        mul_add(t25, t437, mul_add(t24, t436, -0.00000000000020682310711021444 * t438)),
+    )
+        + mul_add(p.jaco_mount_x, -t129, p.jaco_mount_z * t130);
+    let t441 = mul_add(
+        p.jaco_mount_x,
+        t132,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t437, c_jaco_j2s6s200_joint_1 * t436),
+            -t438,
+        ),
+    );
     let t442 = yaw_dot * t0;
     let t443 = yaw_dot * t1;
-    let t444 = s_pitch * t443 - pitch_dot * w_platform_z;
-    let t445 = -c_pitch * t443 + pitch_dot * w_platform_x;
-    let t446 = p.jaco_j2s6s200_joint_1_origin_z * t7
-        + (p.jaco_j2s6s200_joint_1_origin_z * t442
-                + (p.jaco_mount_z * t442 + (-w_platform_z * t22 - p.jaco_mount_x * t10)));
-    let t447 = p.jaco_j2s6s200_joint_1_origin_z * t8
-        + (((p.jaco_mount_x * t445 - p.jaco_mount_z * t444)
-                    + (p.jaco_mount_z * t8 + p.jaco_mount_x * t9))
-                - p.jaco_j2s6s200_joint_1_origin_z * t444);
-    let t448 = (-p.jaco_mount_x * t442 + (w_platform_x * t22 - p.jaco_mount_z * t10))
-        + (-p.jaco_j2s6s200_joint_1_origin_z * t10
-                - w_platform_x * w_platform_x * p.jaco_j2s6s200_joint_1_origin_z);
-    let t449 = -0.00000000000020682310711021444 * t442
-        - 0.0000000000000000000000010127277222968137 * t444 - t445;
-    let t450 = (t24 * t442 + t23 * t444
-            + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t445)
-        + jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_y;
-    let t451 = (t25 * t442 + t24 * t444
-            - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t445)
-        - jaco_j2s6s200_joint_1_dot * w_jaco_j2s6s200_joint_1_x;
-    let t452 = t23 * t446 + t24 * t447
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t448;
-    let t453 = t24 * t446 + t25 * t447
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t448;
-    let t454 = -0.0000000000000000000000010127277222968137 * t446
-        - 0.00000000000020682310711021444 * t447 - t448;
-    let t455 = (p.jaco_j2s6s200_joint_2_origin_y * t27 + p.jaco_j2s6s200_joint_2_origin_z * t28)
+    let t444 = mul_add(pitch_dot, -w_platform_z, s_pitch * t443);
+    let t445 = mul_add(pitch_dot, w_platform_x, -c_pitch * t443);
+    let t446 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t7,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t442,
+            mul_add(p.jaco_mount_z, t442, mul_add(p.jaco_mount_x, -t10, -w_platform_z * t22)),
+        ),
+    );
+    let t447 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t8,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t444,
+            mul_add(p.jaco_mount_z, -t444, p.jaco_mount_x * t445)
+                + mul_add(p.jaco_mount_x, t9, p.jaco_mount_z * t8),
+        ),
+    );
+    let t448 = mul_add(-p.jaco_mount_x, t442, mul_add(p.jaco_mount_z, -t10, w_platform_x * t22))
+        + mul_add(
+            w_platform_x * w_platform_x,
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            -p.jaco_j2s6s200_joint_1_origin_z * t10,
+        );
+    let t449 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t444,
+        mul_add(-0.00000000000020682310711021444, t442, -t445),
+    );
+    let t450 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        w_jaco_j2s6s200_joint_1_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+            t445,
+            mul_add(t23, t444, t24 * t442),
+        ),
+    );
+    let t451 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        -w_jaco_j2s6s200_joint_1_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+            -t445,
+            mul_add(t24, t444, t25 * t442),
+        ),
+    );
+    let t452 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t448,
+        mul_add(t24, t447, t23 * t446),
+    );
+    let t453 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t448,
+        mul_add(t25, t447, t24 * t446),
+    );
+    let t454 = mul_add(
+        0.00000000000020682310711021444,
+        -t447,
+        mul_add(-0.0000000000000000000000010127277222968137, t446, -t448),
+    );
+    let t455 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t28,
+        p.jaco_j2s6s200_joint_2_origin_y * t27,
+    )
         + (t452
-                + (p.jaco_j2s6s200_joint_2_origin_z * t451
-                        - p.jaco_j2s6s200_joint_2_origin_y * t449));
-    let t456 = (w_jaco_j2s6s200_joint_1_z * t44 - p.jaco_j2s6s200_joint_2_origin_y * t26)
-        + (t453 - p.jaco_j2s6s200_joint_2_origin_z * t450);
-    let t457 = (-w_jaco_j2s6s200_joint_1_y * t44 - p.jaco_j2s6s200_joint_2_origin_z * t26)
-        + (t454 + p.jaco_j2s6s200_joint_2_origin_y * t450);
-    let t458 = 0.0000000000048965888601467475 * t449 + 0.00000000000020682310711021444 * t450
-        - t451;
-    let t459 = (t36 * t450 + t38 * t451 - s_jaco_j2s6s200_joint_2 * t449)
-        + jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_y;
-    let t460 = (t37 * t450 + t39 * t451 - c_jaco_j2s6s200_joint_2 * t449)
-        - jaco_j2s6s200_joint_2_dot * w_jaco_j2s6s200_joint_2_x;
-    let t461 = t36 * t455 + t38 * t456 - s_jaco_j2s6s200_joint_2 * t457;
-    let t462 = t37 * t455 + t39 * t456 - c_jaco_j2s6s200_joint_2 * t457;
-    let t463 = 0.00000000000020682310711021444 * t455 - t456
-        + 0.0000000000048965888601467475 * t457;
-    let t464 = p.jaco_j2s6s200_joint_3_origin_y * t41
-        + (t461 - p.jaco_j2s6s200_joint_3_origin_y * t458);
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t449,
+                    p.jaco_j2s6s200_joint_2_origin_z * t451,
+                ));
+    let t456 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t26, w_jaco_j2s6s200_joint_1_z * t44)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t450, t453);
+    let t457 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t26, -w_jaco_j2s6s200_joint_1_y * t44)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_y, t450, t454);
+    let t458 = mul_add(
+        0.00000000000020682310711021444,
+        t450,
+        mul_add(0.0000000000048965888601467475, t449, -t451),
+    );
+    let t459 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        w_jaco_j2s6s200_joint_2_y,
+        mul_add(s_jaco_j2s6s200_joint_2, -t449, mul_add(t38, t451, t36 * t450)),
+    );
+    let t460 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        -w_jaco_j2s6s200_joint_2_x,
+        mul_add(c_jaco_j2s6s200_joint_2, -t449, mul_add(t39, t451, t37 * t450)),
+    );
+    let t461 = mul_add(s_jaco_j2s6s200_joint_2, -t457, mul_add(t38, t456, t36 * t455));
+    let t462 = mul_add(c_jaco_j2s6s200_joint_2, -t457, mul_add(t39, t456, t37 * t455));
+    let t463 = mul_add(
+        0.0000000000048965888601467475,
+        t457,
+        mul_add(0.00000000000020682310711021444, t455, -t456),
+    );
+    let t464 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t41,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, -t458, t461),
+    );
     let t465 = t462
-        + (-p.jaco_j2s6s200_joint_3_origin_y * t40
-                - w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z * p.jaco_j2s6s200_joint_3_origin_y);
-    let t466 = p.jaco_j2s6s200_joint_3_origin_y * t43
-        + (t463 + p.jaco_j2s6s200_joint_3_origin_y * t459);
-    let t467 = -t458 - 0.00000000000020682310711021444 * t459;
-    let t468 = (s_jaco_j2s6s200_joint_3 * t460 - c_jaco_j2s6s200_joint_3 * t459
-            + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t458)
-        + jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_y;
-    let t469 = (s_jaco_j2s6s200_joint_3 * t459 + c_jaco_j2s6s200_joint_3 * t460
-            - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t458)
-        - jaco_j2s6s200_joint_3_dot * w_jaco_j2s6s200_joint_3_x;
-    let t470 = s_jaco_j2s6s200_joint_3 * t465 - c_jaco_j2s6s200_joint_3 * t464
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t466;
-    let t471 = s_jaco_j2s6s200_joint_3 * t464 + c_jaco_j2s6s200_joint_3 * t465
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t466;
-    let t472 = -0.00000000000020682310711021444 * t464 - t466;
-    let t473 = (p.jaco_j2s6s200_joint_4_origin_y * t51 + p.jaco_j2s6s200_joint_4_origin_z * t52)
+        + mul_add(
+            w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z,
+            -p.jaco_j2s6s200_joint_3_origin_y,
+            -p.jaco_j2s6s200_joint_3_origin_y * t40,
+        );
+    let t466 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t43,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, t459, t463),
+    );
+    let t467 = mul_add(0.00000000000020682310711021444, -t459, -t458);
+    let t468 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        w_jaco_j2s6s200_joint_3_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t458,
+            mul_add(c_jaco_j2s6s200_joint_3, -t459, s_jaco_j2s6s200_joint_3 * t460),
+        ),
+    );
+    let t469 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        -w_jaco_j2s6s200_joint_3_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t458,
+            mul_add(c_jaco_j2s6s200_joint_3, t460, s_jaco_j2s6s200_joint_3 * t459),
+        ),
+    );
+    let t470 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t466,
+        mul_add(c_jaco_j2s6s200_joint_3, -t464, s_jaco_j2s6s200_joint_3 * t465),
+    );
+    let t471 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t466,
+        mul_add(c_jaco_j2s6s200_joint_3, t465, s_jaco_j2s6s200_joint_3 * t464),
+    );
+    let t472 = mul_add(-0.00000000000020682310711021444, t464, -t466);
+    let t473 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t52,
+        p.jaco_j2s6s200_joint_4_origin_y * t51,
+    )
         + (t470
-                + (p.jaco_j2s6s200_joint_4_origin_z * t469
-                        - p.jaco_j2s6s200_joint_4_origin_y * t467));
-    let t474 = (w_jaco_j2s6s200_joint_3_z * t68 - p.jaco_j2s6s200_joint_4_origin_y * t50)
-        + (t471 - p.jaco_j2s6s200_joint_4_origin_z * t468);
-    let t475 = (-w_jaco_j2s6s200_joint_3_y * t68 - p.jaco_j2s6s200_joint_4_origin_z * t50)
-        + (t472 + p.jaco_j2s6s200_joint_4_origin_y * t468);
-    let t476 = 0.0000000000048965888601467475 * t467 + 0.00000000000020682310711021444 * t468
-        - t469;
-    let t477 = (t60 * t468 + t62 * t469 - s_jaco_j2s6s200_joint_4 * t467)
-        + jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_y;
-    let t478 = (t61 * t468 + t63 * t469 - c_jaco_j2s6s200_joint_4 * t467)
-        - jaco_j2s6s200_joint_4_dot * w_jaco_j2s6s200_joint_4_x;
-    let t479 = t60 * t473 + t62 * t474 - s_jaco_j2s6s200_joint_4 * t475;
-    let t480 = t61 * t473 + t63 * t474 - c_jaco_j2s6s200_joint_4 * t475;
-    let t481 = 0.00000000000020682310711021444 * t473 - t474
-        + 0.0000000000048965888601467475 * t475;
-    let t482 = p.jaco_j2s6s200_joint_5_origin_z * t66
-        + (t479 + p.jaco_j2s6s200_joint_5_origin_z * t478);
-    let t483 = p.jaco_j2s6s200_joint_5_origin_z * t67
-        + (t480 - p.jaco_j2s6s200_joint_5_origin_z * t477);
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t467,
+                    p.jaco_j2s6s200_joint_4_origin_z * t469,
+                ));
+    let t474 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t50, w_jaco_j2s6s200_joint_3_z * t68)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t468, t471);
+    let t475 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t50, -w_jaco_j2s6s200_joint_3_y * t68)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_y, t468, t472);
+    let t476 = mul_add(
+        0.00000000000020682310711021444,
+        t468,
+        mul_add(0.0000000000048965888601467475, t467, -t469),
+    );
+    let t477 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        w_jaco_j2s6s200_joint_4_y,
+        mul_add(s_jaco_j2s6s200_joint_4, -t467, mul_add(t62, t469, t60 * t468)),
+    );
+    let t478 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        -w_jaco_j2s6s200_joint_4_x,
+        mul_add(c_jaco_j2s6s200_joint_4, -t467, mul_add(t63, t469, t61 * t468)),
+    );
+    let t479 = mul_add(s_jaco_j2s6s200_joint_4, -t475, mul_add(t62, t474, t60 * t473));
+    let t480 = mul_add(c_jaco_j2s6s200_joint_4, -t475, mul_add(t63, t474, t61 * t473));
+    let t481 = mul_add(
+        0.0000000000048965888601467475,
+        t475,
+        mul_add(0.00000000000020682310711021444, t473, -t474),
+    );
+    let t482 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t66,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, t478, t479),
+    );
+    let t483 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t67,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t477, t480),
+    );
     let t484 = t481
-        + (-w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z
-                - p.jaco_j2s6s200_joint_5_origin_z * t64);
-    let t485 = 0.0000000000048965888601467475 * t476 - 0.00000000000020682310711021444 * t477
-        + t478;
-    let t486 = (t74 * t477 + t76 * t478 + s_jaco_j2s6s200_joint_5 * t476)
-        + jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_y;
-    let t487 = (t75 * t477 + t77 * t478 + c_jaco_j2s6s200_joint_5 * t476)
-        - jaco_j2s6s200_joint_5_dot * w_jaco_j2s6s200_joint_5_x;
-    let t488 = t74 * t482 + t76 * t483 + s_jaco_j2s6s200_joint_5 * t484;
-    let t489 = t75 * t482 + t77 * t483 + c_jaco_j2s6s200_joint_5 * t484;
-    let t490 = -0.00000000000020682310711021444 * t482 + t483
-        + 0.0000000000048965888601467475 * t484;
-    let t491 = p.jaco_j2s6s200_joint_6_origin_y * t79
-        + (t488 - p.jaco_j2s6s200_joint_6_origin_y * t485);
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t64,
+            -w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z,
+        );
+    let t485 = mul_add(
+        0.00000000000020682310711021444,
+        -t477,
+        mul_add(0.0000000000048965888601467475, t476, t478),
+    );
+    let t486 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        w_jaco_j2s6s200_joint_5_y,
+        mul_add(s_jaco_j2s6s200_joint_5, t476, mul_add(t76, t478, t74 * t477)),
+    );
+    let t487 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        -w_jaco_j2s6s200_joint_5_x,
+        mul_add(c_jaco_j2s6s200_joint_5, t476, mul_add(t77, t478, t75 * t477)),
+    );
+    let t488 = mul_add(s_jaco_j2s6s200_joint_5, t484, mul_add(t76, t483, t74 * t482));
+    let t489 = mul_add(c_jaco_j2s6s200_joint_5, t484, mul_add(t77, t483, t75 * t482));
+    let t490 = mul_add(
+        0.0000000000048965888601467475,
+        t484,
+        mul_add(-0.00000000000020682310711021444, t482, t483),
+    );
+    let t491 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t79,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t485, t488),
+    );
     let t492 = t489
-        + (-p.jaco_j2s6s200_joint_6_origin_y * t78
-                - w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z * p.jaco_j2s6s200_joint_6_origin_y);
-    let t493 = p.jaco_j2s6s200_joint_6_origin_y * t81
-        + (t490 + p.jaco_j2s6s200_joint_6_origin_y * t486);
-    let t494 = 0.0000000000048965888601467475 * t485 + 0.00000000000020682310711021444 * t486
-        - t487;
-    let t495 = (t87 * t486 + t89 * t487 - s_jaco_j2s6s200_joint_6 * t485)
-        + jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_y;
-    let t496 = (t88 * t486 + t90 * t487 - c_jaco_j2s6s200_joint_6 * t485)
-        - jaco_j2s6s200_joint_6_dot * w_jaco_j2s6s200_joint_6_x;
-    let t497 = (p.jaco_j2s6s200_joint_1_com_y * t27 + p.jaco_j2s6s200_joint_1_com_z * t28)
-        + (t452 + (p.jaco_j2s6s200_joint_1_com_z * t451 - p.jaco_j2s6s200_joint_1_com_y * t449));
-    let t498 = (w_jaco_j2s6s200_joint_1_z * t95 - p.jaco_j2s6s200_joint_1_com_y * t26)
-        + (t453 - p.jaco_j2s6s200_joint_1_com_z * t450);
-    let t499 = (-w_jaco_j2s6s200_joint_1_y * t95 - p.jaco_j2s6s200_joint_1_com_z * t26)
-        + (t454 + p.jaco_j2s6s200_joint_1_com_y * t450);
-    let t500 = (p.jaco_j2s6s200_joint_2_com_y * t41 + p.jaco_j2s6s200_joint_2_com_z * t42)
-        + (t461 + (p.jaco_j2s6s200_joint_2_com_z * t460 - p.jaco_j2s6s200_joint_2_com_y * t458));
-    let t501 = (w_jaco_j2s6s200_joint_2_z * t96 - p.jaco_j2s6s200_joint_2_com_y * t40)
-        + (t462 - p.jaco_j2s6s200_joint_2_com_z * t459);
-    let t502 = (-w_jaco_j2s6s200_joint_2_y * t96 - p.jaco_j2s6s200_joint_2_com_z * t40)
-        + (t463 + p.jaco_j2s6s200_joint_2_com_y * t459);
-    let t503 = (p.jaco_j2s6s200_joint_3_com_y * t51 + p.jaco_j2s6s200_joint_3_com_z * t52)
-        + (t470 + (p.jaco_j2s6s200_joint_3_com_z * t469 - p.jaco_j2s6s200_joint_3_com_y * t467));
-    let t504 = (w_jaco_j2s6s200_joint_3_z * t97 - p.jaco_j2s6s200_joint_3_com_y * t50)
-        + (t471 - p.jaco_j2s6s200_joint_3_com_z * t468);
-    let t505 = (-w_jaco_j2s6s200_joint_3_y * t97 - p.jaco_j2s6s200_joint_3_com_z * t50)
-        + (t472 + p.jaco_j2s6s200_joint_3_com_y * t468);
-    let t506 = (p.jaco_j2s6s200_joint_4_com_y * t65 + p.jaco_j2s6s200_joint_4_com_z * t66)
-        + (t479 + (p.jaco_j2s6s200_joint_4_com_z * t478 - p.jaco_j2s6s200_joint_4_com_y * t476));
-    let t507 = (w_jaco_j2s6s200_joint_4_z * t98 - p.jaco_j2s6s200_joint_4_com_y * t64)
-        + (t480 - p.jaco_j2s6s200_joint_4_com_z * t477);
-    let t508 = (-w_jaco_j2s6s200_joint_4_y * t98 - p.jaco_j2s6s200_joint_4_com_z * t64)
-        + (t481 + p.jaco_j2s6s200_joint_4_com_y * t477);
-    let t509 = (p.jaco_j2s6s200_joint_5_com_y * t79 + p.jaco_j2s6s200_joint_5_com_z * t80)
-        + (t488 + (p.jaco_j2s6s200_joint_5_com_z * t487 - p.jaco_j2s6s200_joint_5_com_y * t485));
-    let t510 = (w_jaco_j2s6s200_joint_5_z * t99 - p.jaco_j2s6s200_joint_5_com_y * t78)
-        + (t489 - p.jaco_j2s6s200_joint_5_com_z * t486);
-    let t511 = (-w_jaco_j2s6s200_joint_5_y * t99 - p.jaco_j2s6s200_joint_5_com_z * t78)
-        + (t490 + p.jaco_j2s6s200_joint_5_com_y * t486);
-    let t512 = (w_jaco_j2s6s200_joint_6_y * t102 - w_jaco_j2s6s200_joint_6_z * t101)
-        + ((t87 * t491 + t89 * t492 - s_jaco_j2s6s200_joint_6 * t493)
-                + (p.jaco_j2s6s200_joint_6_com_z * t496 - p.jaco_j2s6s200_joint_6_com_y * t494));
+        + mul_add(
+            w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z,
+            -p.jaco_j2s6s200_joint_6_origin_y,
+            -p.jaco_j2s6s200_joint_6_origin_y * t78,
+        );
+    let t493 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t81,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, t486, t490),
+    );
+    let t494 = mul_add(
+        0.00000000000020682310711021444,
+        t486,
+        mul_add(0.0000000000048965888601467475, t485, -t487),
+    );
+    let t495 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        w_jaco_j2s6s200_joint_6_y,
+        mul_add(s_jaco_j2s6s200_joint_6, -t485, mul_add(t89, t487, t87 * t486)),
+    );
+    let t496 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        -w_jaco_j2s6s200_joint_6_x,
+        mul_add(c_jaco_j2s6s200_joint_6, -t485, mul_add(t90, t487, t88 * t486)),
+    );
+    let t497 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t28, p.jaco_j2s6s200_joint_1_com_y * t27)
+        + (t452
+                + mul_add(
+                    p.jaco_j2s6s200_joint_1_com_y,
+                    -t449,
+                    p.jaco_j2s6s200_joint_1_com_z * t451,
+                ));
+    let t498 = mul_add(p.jaco_j2s6s200_joint_1_com_y, -t26, w_jaco_j2s6s200_joint_1_z * t95)
+        + mul_add(p.jaco_j2s6s200_joint_1_com_z, -t450, t453);
+    let t499 = mul_add(p.jaco_j2s6s200_joint_1_com_z, -t26, -w_jaco_j2s6s200_joint_1_y * t95)
+        + mul_add(p.jaco_j2s6s200_joint_1_com_y, t450, t454);
+    let t500 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t42, p.jaco_j2s6s200_joint_2_com_y * t41)
+        + (t461
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_com_y,
+                    -t458,
+                    p.jaco_j2s6s200_joint_2_com_z * t460,
+                ));
+    let t501 = mul_add(p.jaco_j2s6s200_joint_2_com_y, -t40, w_jaco_j2s6s200_joint_2_z * t96)
+        + mul_add(p.jaco_j2s6s200_joint_2_com_z, -t459, t462);
+    let t502 = mul_add(p.jaco_j2s6s200_joint_2_com_z, -t40, -w_jaco_j2s6s200_joint_2_y * t96)
+        + mul_add(p.jaco_j2s6s200_joint_2_com_y, t459, t463);
+    let t503 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t52, p.jaco_j2s6s200_joint_3_com_y * t51)
+        + (t470
+                + mul_add(
+                    p.jaco_j2s6s200_joint_3_com_y,
+                    -t467,
+                    p.jaco_j2s6s200_joint_3_com_z * t469,
+                ));
+    let t504 = mul_add(p.jaco_j2s6s200_joint_3_com_y, -t50, w_jaco_j2s6s200_joint_3_z * t97)
+        + mul_add(p.jaco_j2s6s200_joint_3_com_z, -t468, t471);
+    let t505 = mul_add(p.jaco_j2s6s200_joint_3_com_z, -t50, -w_jaco_j2s6s200_joint_3_y * t97)
+        + mul_add(p.jaco_j2s6s200_joint_3_com_y, t468, t472);
+    let t506 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t66, p.jaco_j2s6s200_joint_4_com_y * t65)
+        + (t479
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_com_y,
+                    -t476,
+                    p.jaco_j2s6s200_joint_4_com_z * t478,
+                ));
+    let t507 = mul_add(p.jaco_j2s6s200_joint_4_com_y, -t64, w_jaco_j2s6s200_joint_4_z * t98)
+        + mul_add(p.jaco_j2s6s200_joint_4_com_z, -t477, t480);
+    let t508 = mul_add(p.jaco_j2s6s200_joint_4_com_z, -t64, -w_jaco_j2s6s200_joint_4_y * t98)
+        + mul_add(p.jaco_j2s6s200_joint_4_com_y, t477, t481);
+    let t509 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t80, p.jaco_j2s6s200_joint_5_com_y * t79)
+        + (t488
+                + mul_add(
+                    p.jaco_j2s6s200_joint_5_com_y,
+                    -t485,
+                    p.jaco_j2s6s200_joint_5_com_z * t487,
+                ));
+    let t510 = mul_add(p.jaco_j2s6s200_joint_5_com_y, -t78, w_jaco_j2s6s200_joint_5_z * t99)
+        + mul_add(p.jaco_j2s6s200_joint_5_com_z, -t486, t489);
+    let t511 = mul_add(p.jaco_j2s6s200_joint_5_com_z, -t78, -w_jaco_j2s6s200_joint_5_y * t99)
+        + mul_add(p.jaco_j2s6s200_joint_5_com_y, t486, t490);
+    let t512 = mul_add(w_jaco_j2s6s200_joint_6_z, -t101, w_jaco_j2s6s200_joint_6_y * t102)
+        + (mul_add(s_jaco_j2s6s200_joint_6, -t493, mul_add(t89, t492, t87 * t491))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_y,
+                    -t494,
+                    p.jaco_j2s6s200_joint_6_com_z * t496,
+                ));
     let t513 = p.jaco_j2s6s200_joint_6_mass * t512;
-    let t514 = (w_jaco_j2s6s200_joint_6_z * t100 - w_jaco_j2s6s200_joint_6_x * t102)
-        + ((t88 * t491 + t90 * t492 - c_jaco_j2s6s200_joint_6 * t493)
-                + (p.jaco_j2s6s200_joint_6_com_x * t494 - p.jaco_j2s6s200_joint_6_com_z * t495));
+    let t514 = mul_add(w_jaco_j2s6s200_joint_6_x, -t102, w_jaco_j2s6s200_joint_6_z * t100)
+        + (mul_add(c_jaco_j2s6s200_joint_6, -t493, mul_add(t90, t492, t88 * t491))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_z,
+                    -t495,
+                    p.jaco_j2s6s200_joint_6_com_x * t494,
+                ));
     let t515 = p.jaco_j2s6s200_joint_6_mass * t514;
-    let t516 = (w_jaco_j2s6s200_joint_6_x * t101 - w_jaco_j2s6s200_joint_6_y * t100)
-        + ((0.00000000000020682310711021444 * t491 - t492 + 0.0000000000048965888601467475 * t493)
-                + (p.jaco_j2s6s200_joint_6_com_y * t495 - p.jaco_j2s6s200_joint_6_com_x * t496));
+    let t516 = mul_add(w_jaco_j2s6s200_joint_6_y, -t100, w_jaco_j2s6s200_joint_6_x * t101)
+        + (mul_add(
+                0.0000000000048965888601467475,
+                t493,
+                mul_add(0.00000000000020682310711021444, t491, -t492),
+            )
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_x,
+                    -t496,
+                    p.jaco_j2s6s200_joint_6_com_y * t495,
+                ));
     let t517 = p.jaco_j2s6s200_joint_6_mass * t516;
-    let t518 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_xy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx;
-    let t519 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yy
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy;
-    let t520 = w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz
-        + w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_inertia_yz
-        + w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz;
-    let t521 = (t516 * t93 - t514 * t94)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xx * t495
-                    + p.jaco_j2s6s200_joint_6_inertia_xy * t496
-                    + p.jaco_j2s6s200_joint_6_inertia_xz * t494)
-                + (w_jaco_j2s6s200_joint_6_y * t520 - w_jaco_j2s6s200_joint_6_z * t519));
-    let t522 = (t512 * t94 - t516 * t92)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xy * t495
-                    + p.jaco_j2s6s200_joint_6_inertia_yy * t496
-                    + p.jaco_j2s6s200_joint_6_inertia_yz * t494)
-                + (w_jaco_j2s6s200_joint_6_z * t518 - w_jaco_j2s6s200_joint_6_x * t520));
-    let t523 = (t514 * t92 - t512 * t93)
-        + ((p.jaco_j2s6s200_joint_6_inertia_xz * t495
-                    + p.jaco_j2s6s200_joint_6_inertia_yz * t496
-                    + p.jaco_j2s6s200_joint_6_inertia_zz * t494)
-                + (w_jaco_j2s6s200_joint_6_x * t519 - w_jaco_j2s6s200_joint_6_y * t518));
-    let t524 = 0.00000000000020682310711021444 * t517 + t87 * t513 + t88 * t515;
-    let t525 = 0.0000000000048965888601467475 * t517 - s_jaco_j2s6s200_joint_6 * t513
-        - c_jaco_j2s6s200_joint_6 * t515;
-    let t526 = p.jaco_j2s6s200_joint_5_mass * t509 + t524;
-    let t527 = p.jaco_j2s6s200_joint_5_mass * t510 + (-t517 + t89 * t513 + t90 * t515);
-    let t528 = p.jaco_j2s6s200_joint_5_mass * t511 + t525;
-    let t529 = ((t511 * t85 - t510 * t86)
-            + (p.jaco_j2s6s200_joint_5_inertia_xx * t486
-                    + (p.jaco_j2s6s200_joint_5_inertia_zz * t81
-                            - p.jaco_j2s6s200_joint_5_inertia_yy * t81)))
-        + ((0.00000000000020682310711021444 * t523 + t87 * t521 + t88 * t522)
-                + p.jaco_j2s6s200_joint_6_origin_y * t525);
-    let t530 = (t509 * t86
-            + (p.jaco_j2s6s200_joint_5_inertia_yy * t487
-                    + (p.jaco_j2s6s200_joint_5_inertia_xx * t80
-                            - p.jaco_j2s6s200_joint_5_inertia_zz * t80)))
-        + (-t523 + t89 * t521 + t90 * t522);
-    let t531 = (-t509 * t85
-            + (p.jaco_j2s6s200_joint_5_inertia_zz * t485
-                    + (p.jaco_j2s6s200_joint_5_inertia_yy * t79
-                            - p.jaco_j2s6s200_joint_5_inertia_xx * t79)))
-        + ((0.0000000000048965888601467475 * t523 - s_jaco_j2s6s200_joint_6 * t521
-                    - c_jaco_j2s6s200_joint_6 * t522)
-                - p.jaco_j2s6s200_joint_6_origin_y * t524);
-    let t532 = -0.00000000000020682310711021444 * t528 + t74 * t526 + t75 * t527;
-    let t533 = t528 + t76 * t526 + t77 * t527;
-    let t534 = p.jaco_j2s6s200_joint_4_mass * t506 + t532;
-    let t535 = p.jaco_j2s6s200_joint_4_mass * t507 + t533;
-    let t536 = p.jaco_j2s6s200_joint_4_mass * t508
-        + (0.0000000000048965888601467475 * t528 + s_jaco_j2s6s200_joint_5 * t526
-                + c_jaco_j2s6s200_joint_5 * t527);
-    let t537 = ((t508 * t72 - t507 * t73)
-            + (p.jaco_j2s6s200_joint_4_inertia_xx * t477
-                    + (p.jaco_j2s6s200_joint_4_inertia_zz * t67
-                            - p.jaco_j2s6s200_joint_4_inertia_yy * t67)))
-        + ((-0.00000000000020682310711021444 * t531 + t74 * t529 + t75 * t530)
-                - p.jaco_j2s6s200_joint_5_origin_z * t533);
-    let t538 = (t506 * t73
-            + (p.jaco_j2s6s200_joint_4_inertia_yy * t478
-                    + (p.jaco_j2s6s200_joint_4_inertia_xx * t66
-                            - p.jaco_j2s6s200_joint_4_inertia_zz * t66)))
-        + ((t531 + t76 * t529 + t77 * t530) + p.jaco_j2s6s200_joint_5_origin_z * t532);
-    let t539 = (-t506 * t72
-            + (p.jaco_j2s6s200_joint_4_inertia_zz * t476
-                    + (p.jaco_j2s6s200_joint_4_inertia_yy * t65
-                            - p.jaco_j2s6s200_joint_4_inertia_xx * t65)))
-        + (0.0000000000048965888601467475 * t531 + s_jaco_j2s6s200_joint_5 * t529
-                + c_jaco_j2s6s200_joint_5 * t530);
-    let t540 = 0.00000000000020682310711021444 * t536 + t60 * t534 + t61 * t535;
-    let t541 = -t536 + t62 * t534 + t63 * t535;
-    let t542 = 0.0000000000048965888601467475 * t536 - s_jaco_j2s6s200_joint_4 * t534
-        - c_jaco_j2s6s200_joint_4 * t535;
-    let t543 = p.jaco_j2s6s200_joint_3_mass * t503 + t540;
-    let t544 = p.jaco_j2s6s200_joint_3_mass * t504 + t541;
-    let t545 = p.jaco_j2s6s200_joint_3_mass * t505 + t542;
-    let t546 = ((t505 * t57 - t504 * t58)
-            + (p.jaco_j2s6s200_joint_3_inertia_xx * t468
-                    + (p.jaco_j2s6s200_joint_3_inertia_zz * t53
-                            - p.jaco_j2s6s200_joint_3_inertia_yy * t53)))
-        + ((0.00000000000020682310711021444 * t539 + t60 * t537 + t61 * t538)
-                + (p.jaco_j2s6s200_joint_4_origin_y * t542
-                        - p.jaco_j2s6s200_joint_4_origin_z * t541));
-    let t547 = (t503 * t58
-            + (p.jaco_j2s6s200_joint_3_inertia_yy * t469
-                    + (p.jaco_j2s6s200_joint_3_inertia_xx * t52
-                            - p.jaco_j2s6s200_joint_3_inertia_zz * t52)))
-        + ((-t539 + t62 * t537 + t63 * t538) + p.jaco_j2s6s200_joint_4_origin_z * t540);
-    let t548 = (-t503 * t57
-            + (p.jaco_j2s6s200_joint_3_inertia_zz * t467
-                    + (p.jaco_j2s6s200_joint_3_inertia_yy * t51
-                            - p.jaco_j2s6s200_joint_3_inertia_xx * t51)))
-        + ((0.0000000000048965888601467475 * t539 - s_jaco_j2s6s200_joint_4 * t537
-                    - c_jaco_j2s6s200_joint_4 * t538)
-                - p.jaco_j2s6s200_joint_4_origin_y * t540);
+    let t518 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xx,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
+        ),
+    );
+    let t519 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xy,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
+        ),
+    );
+    let t520 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+        ),
+    );
+    let t521 = mul_add(t514, -t94, t516 * t93)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_xz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_xy,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xx * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_z, -t519, w_jaco_j2s6s200_joint_6_y * t520));
+    let t522 = mul_add(t516, -t92, t512 * t94)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_yz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yy,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xy * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_x, -t520, w_jaco_j2s6s200_joint_6_z * t518));
+    let t523 = mul_add(t512, -t93, t514 * t92)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_zz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yz,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xz * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_y, -t518, w_jaco_j2s6s200_joint_6_x * t519));
+    let t524 = mul_add(t88, t515, mul_add(t87, t513, 0.00000000000020682310711021444 * t517));
+    let t525 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t515,
+        mul_add(s_jaco_j2s6s200_joint_6, -t513, 0.0000000000048965888601467475 * t517),
+    );
+    let t526 = mul_add(p.jaco_j2s6s200_joint_5_mass, t509, t524);
+    let t527 = mul_add(
+        p.jaco_j2s6s200_joint_5_mass,
+        t510,
+        mul_add(t90, t515, mul_add(t89, t513, -t517)),
+    );
+    let t528 = mul_add(p.jaco_j2s6s200_joint_5_mass, t511, t525);
+    let t529 = (mul_add(t510, -t86, t511 * t85)
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                t486,
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_yy,
+                    -t81,
+                    p.jaco_j2s6s200_joint_5_inertia_zz * t81,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t525,
+            mul_add(t88, t522, mul_add(t87, t521, 0.00000000000020682310711021444 * t523)),
+        );
+    let t530 = mul_add(
+        t509,
+        t86,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_yy,
+            t487,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_zz,
+                -t80,
+                p.jaco_j2s6s200_joint_5_inertia_xx * t80,
+            ),
+        ),
+    )
+        + mul_add(t90, t522, mul_add(t89, t521, -t523));
+    let t531 = mul_add(
+        -t509,
+        t85,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_zz,
+            t485,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                -t79,
+                p.jaco_j2s6s200_joint_5_inertia_yy * t79,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t524,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t522,
+                mul_add(s_jaco_j2s6s200_joint_6, -t521, 0.0000000000048965888601467475 * t523),
+            ),
+        );
+    let t532 = mul_add(t75, t527, mul_add(t74, t526, -0.00000000000020682310711021444 * t528));
+    let t533 = mul_add(t77, t527, mul_add(t76, t526, t528));
+    let t534 = mul_add(p.jaco_j2s6s200_joint_4_mass, t506, t532);
+    let t535 = mul_add(p.jaco_j2s6s200_joint_4_mass, t507, t533);
+    let t536 = mul_add(
+        p.jaco_j2s6s200_joint_4_mass,
+        t508,
+        mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t527,
+            mul_add(s_jaco_j2s6s200_joint_5, t526, 0.0000000000048965888601467475 * t528),
+        ),
+    );
+    let t537 = (mul_add(t507, -t73, t508 * t72)
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                t477,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_yy,
+                    -t67,
+                    p.jaco_j2s6s200_joint_4_inertia_zz * t67,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t533,
+            mul_add(t75, t530, mul_add(t74, t529, -0.00000000000020682310711021444 * t531)),
+        );
+    let t538 = mul_add(
+        t506,
+        t73,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_yy,
+            t478,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_zz,
+                -t66,
+                p.jaco_j2s6s200_joint_4_inertia_xx * t66,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t532,
+            mul_add(t77, t530, mul_add(t76, t529, t531)),
+        );
+    let t539 = mul_add(
+        -t506,
+        t72,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_zz,
+            t476,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                -t65,
+                p.jaco_j2s6s200_joint_4_inertia_yy * t65,
+            ),
+        ),
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t530,
+            mul_add(s_jaco_j2s6s200_joint_5, t529, 0.0000000000048965888601467475 * t531),
+        );
+    let t540 = mul_add(t61, t535, mul_add(t60, t534, 0.00000000000020682310711021444 * t536));
+    let t541 = mul_add(t63, t535, mul_add(t62, t534, -t536));
+    let t542 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t535,
+        mul_add(s_jaco_j2s6s200_joint_4, -t534, 0.0000000000048965888601467475 * t536),
+    );
+    let t543 = mul_add(p.jaco_j2s6s200_joint_3_mass, t503, t540);
+    let t544 = mul_add(p.jaco_j2s6s200_joint_3_mass, t504, t541);
+    let t545 = mul_add(p.jaco_j2s6s200_joint_3_mass, t505, t542);
+    let t546 = (mul_add(t504, -t58, t505 * t57)
+            + mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                t468,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_yy,
+                    -t53,
+                    p.jaco_j2s6s200_joint_3_inertia_zz * t53,
+                ),
+            ))
+        + (mul_add(t61, t538, mul_add(t60, t537, 0.00000000000020682310711021444 * t539))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t541,
+                    p.jaco_j2s6s200_joint_4_origin_y * t542,
+                ));
+    let t547 = mul_add(
+        t503,
+        t58,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_yy,
+            t469,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_zz,
+                -t52,
+                p.jaco_j2s6s200_joint_3_inertia_xx * t52,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t540,
+            mul_add(t63, t538, mul_add(t62, t537, -t539)),
+        );
+    let t548 = mul_add(
+        -t503,
+        t57,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_zz,
+            t467,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                -t51,
+                p.jaco_j2s6s200_joint_3_inertia_yy * t51,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t540,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t538,
+                mul_add(s_jaco_j2s6s200_joint_4, -t537, 0.0000000000048965888601467475 * t539),
+            ),
+        );
     let t549 = s_jaco_j2s6s200_joint_3 * t544;
     let t550 = c_jaco_j2s6s200_joint_3 * t543;
-    let t551 = -0.00000000000020682310711021444 * t545 + t549 - t550;
-    let t552 = -t545 - 0.00000000000020682310711021444 * (t549 - t550);
+    let t551 = mul_add(-0.00000000000020682310711021444, t545, t549) - t550;
+    let t552 = mul_add(0.00000000000020682310711021444, -(t549 - t550), -t545);
     let t553 = s_jaco_j2s6s200_joint_3 * t547;
     let t554 = c_jaco_j2s6s200_joint_3 * t546;
-    let t555 = p.jaco_j2s6s200_joint_2_mass * t500 + t551;
-    let t556 = p.jaco_j2s6s200_joint_2_mass * t501
-        + (s_jaco_j2s6s200_joint_3 * t543 + c_jaco_j2s6s200_joint_3 * t544);
-    let t557 = p.jaco_j2s6s200_joint_2_mass * t502 + t552;
-    let t558 = ((t502 * t48 - t501 * t49)
-            + (p.jaco_j2s6s200_joint_2_inertia_xx * t459
-                    + (p.jaco_j2s6s200_joint_2_inertia_zz * t43
-                            - p.jaco_j2s6s200_joint_2_inertia_yy * t43)))
-        + ((-0.00000000000020682310711021444 * t548 + t553 - t554)
-                + p.jaco_j2s6s200_joint_3_origin_y * t552);
-    let t559 = (t500 * t49
-            + (p.jaco_j2s6s200_joint_2_inertia_yy * t460
-                    + (p.jaco_j2s6s200_joint_2_inertia_xx * t42
-                            - p.jaco_j2s6s200_joint_2_inertia_zz * t42)))
-        + (s_jaco_j2s6s200_joint_3 * t546 + c_jaco_j2s6s200_joint_3 * t547);
-    let t560 = (-t500 * t48
-            + (p.jaco_j2s6s200_joint_2_inertia_zz * t458
-                    + (p.jaco_j2s6s200_joint_2_inertia_yy * t41
-                            - p.jaco_j2s6s200_joint_2_inertia_xx * t41)))
-        + ((-t548 - 0.00000000000020682310711021444 * (t553 - t554))
-                - p.jaco_j2s6s200_joint_3_origin_y * t551);
-    let t561 = 0.00000000000020682310711021444 * t557 + t36 * t555 + t37 * t556;
-    let t562 = -t557 + t38 * t555 + t39 * t556;
-    let t563 = 0.0000000000048965888601467475 * t557 - s_jaco_j2s6s200_joint_2 * t555
-        - c_jaco_j2s6s200_joint_2 * t556;
-    let t564 = p.jaco_j2s6s200_joint_1_mass * t497 + t561;
-    let t565 = p.jaco_j2s6s200_joint_1_mass * t498 + t562;
-    let t566 = p.jaco_j2s6s200_joint_1_mass * t499 + t563;
-    let t567 = ((t499 * t33 - t498 * t34)
-            + (p.jaco_j2s6s200_joint_1_inertia_xx * t450
-                    + (p.jaco_j2s6s200_joint_1_inertia_zz * t29
-                            - p.jaco_j2s6s200_joint_1_inertia_yy * t29)))
-        + ((0.00000000000020682310711021444 * t560 + t36 * t558 + t37 * t559)
-                + (p.jaco_j2s6s200_joint_2_origin_y * t563
-                        - p.jaco_j2s6s200_joint_2_origin_z * t562));
-    let t568 = (t497 * t34
-            + (p.jaco_j2s6s200_joint_1_inertia_yy * t451
-                    + (p.jaco_j2s6s200_joint_1_inertia_xx * t28
-                            - p.jaco_j2s6s200_joint_1_inertia_zz * t28)))
-        + ((-t560 + t38 * t558 + t39 * t559) + p.jaco_j2s6s200_joint_2_origin_z * t561);
-    let t569 = (-t497 * t33
-            + (p.jaco_j2s6s200_joint_1_inertia_zz * t449
-                    + (p.jaco_j2s6s200_joint_1_inertia_yy * t27
-                            - p.jaco_j2s6s200_joint_1_inertia_xx * t27)))
-        + ((0.0000000000048965888601467475 * t560 - s_jaco_j2s6s200_joint_2 * t558
-                    - c_jaco_j2s6s200_joint_2 * t559)
-                - p.jaco_j2s6s200_joint_2_origin_y * t561);
-    let t570 = -0.0000000000000000000000010127277222968137 * t566 + t23 * t564 + t24 * t565;
-    let t571 = -0.00000000000020682310711021444 * t566 + t24 * t564 + t25 * t565;
-    let t572 = -t566
-        + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t564
-                - s_jaco_j2s6s200_joint_1 * t565);
-    let t573 = (p.platform_inertia_xx * t444
-            + (p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8))
-        + (((-0.0000000000000000000000010127277222968137 * t569 + t23 * t567 + t24 * t568)
-                    - p.jaco_j2s6s200_joint_1_origin_z * t571)
-                - p.jaco_mount_z * t571);
-    let t574 = (p.platform_inertia_yy * t442
-            + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-        + (((-0.00000000000020682310711021444 * t569 + t24 * t567 + t25 * t568)
-                    + p.jaco_j2s6s200_joint_1_origin_z * t570)
-                + (p.jaco_mount_z * t570 - p.jaco_mount_x * t572));
-    let t575 = (p.platform_inertia_zz * t445
-            + (p.platform_inertia_yy * t9 - p.platform_inertia_xx * t9))
-        + ((-t569
-                    + 0.00000000000020682310711021444 * (c_jaco_j2s6s200_joint_1 * t567
-                            - s_jaco_j2s6s200_joint_1 * t568))
-                + p.jaco_mount_x * t571);
-    let t576 = c_pitch * t570 + s_pitch * t572;
-    let t577 = c_pitch * t572 - s_pitch * t570;
-    let t578 = c_roll * t571 - s_roll * t577;
+    let t555 = mul_add(p.jaco_j2s6s200_joint_2_mass, t500, t551);
+    let t556 = mul_add(
+        p.jaco_j2s6s200_joint_2_mass,
+        t501,
+        mul_add(c_jaco_j2s6s200_joint_3, t544, s_jaco_j2s6s200_joint_3 * t543),
+    );
+    let t557 = mul_add(p.jaco_j2s6s200_joint_2_mass, t502, t552);
+    let t558 = (mul_add(t501, -t49, t502 * t48)
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                t459,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_yy,
+                    -t43,
+                    p.jaco_j2s6s200_joint_2_inertia_zz * t43,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t552,
+            mul_add(-0.00000000000020682310711021444, t548, t553) - t554,
+        );
+    let t559 = mul_add(
+        t500,
+        t49,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_yy,
+            t460,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_zz,
+                -t42,
+                p.jaco_j2s6s200_joint_2_inertia_xx * t42,
+            ),
+        ),
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t547, s_jaco_j2s6s200_joint_3 * t546);
+    let t560 = mul_add(
+        -t500,
+        t48,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_zz,
+            t458,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                -t41,
+                p.jaco_j2s6s200_joint_2_inertia_yy * t41,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t551,
+            mul_add(0.00000000000020682310711021444, -(t553 - t554), -t548),
+        );
+    let t561 = mul_add(t37, t556, mul_add(t36, t555, 0.00000000000020682310711021444 * t557));
+    let t562 = mul_add(t39, t556, mul_add(t38, t555, -t557));
+    let t563 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t556,
+        mul_add(s_jaco_j2s6s200_joint_2, -t555, 0.0000000000048965888601467475 * t557),
+    );
+    let t564 = mul_add(p.jaco_j2s6s200_joint_1_mass, t497, t561);
+    let t565 = mul_add(p.jaco_j2s6s200_joint_1_mass, t498, t562);
+    let t566 = mul_add(p.jaco_j2s6s200_joint_1_mass, t499, t563);
+    let t567 = (mul_add(t498, -t34, t499 * t33)
+            + mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                t450,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_yy,
+                    -t29,
+                    p.jaco_j2s6s200_joint_1_inertia_zz * t29,
+                ),
+            ))
+        + (mul_add(t37, t559, mul_add(t36, t558, 0.00000000000020682310711021444 * t560))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t562,
+                    p.jaco_j2s6s200_joint_2_origin_y * t563,
+                ));
+    let t568 = mul_add(
+        t497,
+        t34,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_yy,
+            t451,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_zz,
+                -t28,
+                p.jaco_j2s6s200_joint_1_inertia_xx * t28,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t561,
+            mul_add(t39, t559, mul_add(t38, t558, -t560)),
+        );
+    let t569 = mul_add(
+        -t497,
+        t33,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_zz,
+            t449,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                -t27,
+                p.jaco_j2s6s200_joint_1_inertia_yy * t27,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t561,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t559,
+                mul_add(s_jaco_j2s6s200_joint_2, -t558, 0.0000000000048965888601467475 * t560),
+            ),
+        );
+    let t570 = mul_add(
+        t24,
+        t565,
+        mul_add(t23, t564, -0.0000000000000000000000010127277222968137 * t566),
+    );
+    let t571 = mul_add(t25, t565, mul_add(t24, t564, -0.00000000000020682310711021444 * t566));
+    let t572 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t565, c_jaco_j2s6s200_joint_1 * t564),
+        -t566,
+    );
+    let t573 = mul_add(
+        p.platform_inertia_xx,
+        t444,
+        mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+    )
+        + mul_add(
+            p.jaco_mount_z,
+            -t571,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                -t571,
+                mul_add(
+                    t24,
+                    t568,
+                    mul_add(t23, t567, -0.0000000000000000000000010127277222968137 * t569),
+                ),
+            ),
+        );
+    let t574 = mul_add(
+        p.platform_inertia_yy,
+        t442,
+        mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+    )
+        + (mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                t570,
+                mul_add(t25, t568, mul_add(t24, t567, -0.00000000000020682310711021444 * t569)),
+            )
+                + mul_add(p.jaco_mount_x, -t572, p.jaco_mount_z * t570));
+    let t575 = mul_add(
+        p.platform_inertia_zz,
+        t445,
+        mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
+    )
+        + mul_add(
+            p.jaco_mount_x,
+            t571,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t568, c_jaco_j2s6s200_joint_1 * t567),
+                -t569,
+            ),
+        );
+    let t576 = mul_add(s_pitch, t572, c_pitch * t570);
+    let t577 = mul_add(s_pitch, -t570, c_pitch * t572);
+    let t578 = mul_add(s_roll, -t577, c_roll * t571);
     let mut h_0_0 = t299;
     let mut h_1_0 = 0.0;
     let mut h_1_1 = t299;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = t299;
-    let mut h_3_0 = -s_yaw * t300 - c_yaw * t308;
-    let mut h_3_1 = c_yaw * t300 - s_yaw * t308;
+    let mut h_3_0 = mul_add(c_yaw, -t308, -s_yaw * t300);
+    let mut h_3_1 = mul_add(s_yaw, -t308, c_yaw * t300);
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t309
-        + c_roll * (s_roll * t307
-                + c_roll * (c_pitch * (-t302 + c_pitch * t298) - s_pitch * (t305 - s_pitch * t296)));
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t296, t305),
+                c_pitch * mul_add(c_pitch, t298, -t302),
+            ),
+            s_roll * t307,
+        ),
+        s_roll * t309,
+    );
     let mut h_4_0 = -s_yaw * t310;
     let mut h_4_1 = c_yaw * t310;
     let mut h_4_2 = t308;
-    let mut h_4_3 = s_roll * t304 + c_roll * (c_pitch * t306 - s_pitch * t303);
-    let mut h_4_4 = c_pitch * t303 + s_pitch * t306;
-    let mut h_5_0 = c_yaw * t301 + s_yaw * t312;
-    let mut h_5_1 = s_yaw * t301 - c_yaw * t312;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t303, c_pitch * t306), s_roll * t304);
+    let mut h_4_4 = mul_add(s_pitch, t306, c_pitch * t303);
+    let mut h_5_0 = mul_add(s_yaw, t312, c_yaw * t301);
+    let mut h_5_1 = mul_add(c_yaw, -t312, s_yaw * t301);
     let mut h_5_2 = c_roll * t311;
     let mut h_5_3 = t309;
     let mut h_5_4 = t304;
     let mut h_5_5 = t297;
-    let mut h_6_0 = c_yaw * t319 - s_yaw * t321;
-    let mut h_6_1 = s_yaw * t319 + c_yaw * t321;
-    let mut h_6_2 = s_roll * t314 + c_roll * t320;
-    let mut h_6_3 = s_roll * t317 + c_roll * (c_pitch * t318 - s_pitch * t316);
-    let mut h_6_4 = c_pitch * t316 + s_pitch * t318;
+    let mut h_6_0 = mul_add(s_yaw, -t321, c_yaw * t319);
+    let mut h_6_1 = mul_add(c_yaw, t321, s_yaw * t319);
+    let mut h_6_2 = mul_add(c_roll, t320, s_roll * t314);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t316, c_pitch * t318), s_roll * t317);
+    let mut h_6_4 = mul_add(s_pitch, t318, c_pitch * t316);
     let mut h_6_5 = t317;
     let mut h_6_6 = t266;
-    let mut h_7_0 = c_yaw * t334 - s_yaw * t336;
-    let mut h_7_1 = s_yaw * t334 + c_yaw * t336;
-    let mut h_7_2 = s_roll * t329 + c_roll * t335;
-    let mut h_7_3 = s_roll * t332 + c_roll * (c_pitch * t333 - s_pitch * t331);
-    let mut h_7_4 = c_pitch * t331 + s_pitch * t333;
+    let mut h_7_0 = mul_add(s_yaw, -t336, c_yaw * t334);
+    let mut h_7_1 = mul_add(c_yaw, t336, s_yaw * t334);
+    let mut h_7_2 = mul_add(c_roll, t335, s_roll * t329);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
+    let mut h_7_4 = mul_add(s_pitch, t333, c_pitch * t331);
     let mut h_7_5 = t332;
     let mut h_7_6 = t327;
     let mut h_7_7 = t243;
-    let mut h_8_0 = c_yaw * t353 - s_yaw * t355;
-    let mut h_8_1 = s_yaw * t353 + c_yaw * t355;
-    let mut h_8_2 = s_roll * t348 + c_roll * t354;
-    let mut h_8_3 = s_roll * t351 + c_roll * (c_pitch * t352 - s_pitch * t350);
-    let mut h_8_4 = c_pitch * t350 + s_pitch * t352;
+    let mut h_8_0 = mul_add(s_yaw, -t355, c_yaw * t353);
+    let mut h_8_1 = mul_add(c_yaw, t355, s_yaw * t353);
+    let mut h_8_2 = mul_add(c_roll, t354, s_roll * t348);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t352), s_roll * t351);
+    let mut h_8_4 = mul_add(s_pitch, t352, c_pitch * t350);
     let mut h_8_5 = t351;
     let mut h_8_6 = t346;
     let mut h_8_7 = t340;
     let mut h_8_8 = t208;
-    let mut h_9_0 = c_yaw * t384 - s_yaw * t386;
-    let mut h_9_1 = s_yaw * t384 + c_yaw * t386;
-    let mut h_9_2 = s_roll * t379 + c_roll * t385;
-    let mut h_9_3 = s_roll * t382 + c_roll * (c_pitch * t383 - s_pitch * t381);
-    let mut h_9_4 = c_pitch * t381 + s_pitch * t383;
+    let mut h_9_0 = mul_add(s_yaw, -t386, c_yaw * t384);
+    let mut h_9_1 = mul_add(c_yaw, t386, s_yaw * t384);
+    let mut h_9_2 = mul_add(c_roll, t385, s_roll * t379);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t381, c_pitch * t383), s_roll * t382);
+    let mut h_9_4 = mul_add(s_pitch, t383, c_pitch * t381);
     let mut h_9_5 = t382;
     let mut h_9_6 = t377;
     let mut h_9_7 = t371;
     let mut h_9_8 = t361;
     let mut h_9_9 = t185;
-    let mut h_10_0 = c_yaw * t420 - s_yaw * t422;
-    let mut h_10_1 = s_yaw * t420 + c_yaw * t422;
-    let mut h_10_2 = s_roll * t415 + c_roll * t421;
-    let mut h_10_3 = s_roll * t418 + c_roll * (c_pitch * t419 - s_pitch * t417);
-    let mut h_10_4 = c_pitch * t417 + s_pitch * t419;
+    let mut h_10_0 = mul_add(s_yaw, -t422, c_yaw * t420);
+    let mut h_10_1 = mul_add(c_yaw, t422, s_yaw * t420);
+    let mut h_10_2 = mul_add(c_roll, t421, s_roll * t415);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t417, c_pitch * t419), s_roll * t418);
+    let mut h_10_4 = mul_add(s_pitch, t419, c_pitch * t417);
     let mut h_10_5 = t418;
     let mut h_10_6 = t413;
     let mut h_10_7 = t407;
     let mut h_10_8 = t397;
     let mut h_10_9 = t177;
     let mut h_10_10 = t163;
-    let h_11_0 = c_yaw * t131 - s_yaw * t134;
-    let h_11_1 = c_yaw * t134 + s_yaw * t131;
-    let h_11_2 = c_roll * t133 + s_roll * t132;
-    let h_11_3 = s_roll * t440 + c_roll * (c_pitch * t441 - s_pitch * t439);
-    let h_11_4 = c_pitch * t439 + s_pitch * t441;
+    let h_11_0 = mul_add(s_yaw, -t134, c_yaw * t131);
+    let h_11_1 = mul_add(s_yaw, t131, c_yaw * t134);
+    let h_11_2 = mul_add(s_roll, t132, c_roll * t133);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t439, c_pitch * t441), s_roll * t440);
+    let h_11_4 = mul_add(s_pitch, t441, c_pitch * t439);
     let h_11_5 = t440;
     let h_11_6 = t438;
     let h_11_7 = t435;
@@ -5237,476 +10850,558 @@ pub fn forward_dynamics(
     let h_11_11 = t146;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 -= l_11_10 * h_11_10;
-    h_10_9 -= l_11_10 * h_11_9;
-    h_10_8 -= l_11_10 * h_11_8;
-    h_10_7 -= l_11_10 * h_11_7;
-    h_10_6 -= l_11_10 * h_11_6;
-    h_10_5 -= l_11_10 * h_11_5;
-    h_10_4 -= l_11_10 * h_11_4;
-    h_10_3 -= l_11_10 * h_11_3;
-    h_10_2 -= l_11_10 * h_11_2;
-    h_10_1 -= l_11_10 * h_11_1;
-    h_10_0 -= l_11_10 * h_11_0;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
+    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
     let l_11_9 = h_11_9 * inv_d_11;
-    h_9_9 -= l_11_9 * h_11_9;
-    h_9_8 -= l_11_9 * h_11_8;
-    h_9_7 -= l_11_9 * h_11_7;
-    h_9_6 -= l_11_9 * h_11_6;
-    h_9_5 -= l_11_9 * h_11_5;
-    h_9_4 -= l_11_9 * h_11_4;
-    h_9_3 -= l_11_9 * h_11_3;
-    h_9_2 -= l_11_9 * h_11_2;
-    h_9_1 -= l_11_9 * h_11_1;
-    h_9_0 -= l_11_9 * h_11_0;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    h_9_2 = mul_add(l_11_9, -h_11_2, h_9_2);
+    h_9_1 = mul_add(l_11_9, -h_11_1, h_9_1);
+    h_9_0 = mul_add(l_11_9, -h_11_0, h_9_0);
     let l_11_8 = h_11_8 * inv_d_11;
-    h_8_8 -= l_11_8 * h_11_8;
-    h_8_7 -= l_11_8 * h_11_7;
-    h_8_6 -= l_11_8 * h_11_6;
-    h_8_5 -= l_11_8 * h_11_5;
-    h_8_4 -= l_11_8 * h_11_4;
-    h_8_3 -= l_11_8 * h_11_3;
-    h_8_2 -= l_11_8 * h_11_2;
-    h_8_1 -= l_11_8 * h_11_1;
-    h_8_0 -= l_11_8 * h_11_0;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+    h_8_2 = mul_add(l_11_8, -h_11_2, h_8_2);
+    h_8_1 = mul_add(l_11_8, -h_11_1, h_8_1);
+    h_8_0 = mul_add(l_11_8, -h_11_0, h_8_0);
     let l_11_7 = h_11_7 * inv_d_11;
-    h_7_7 -= l_11_7 * h_11_7;
-    h_7_6 -= l_11_7 * h_11_6;
-    h_7_5 -= l_11_7 * h_11_5;
-    h_7_4 -= l_11_7 * h_11_4;
-    h_7_3 -= l_11_7 * h_11_3;
-    h_7_2 -= l_11_7 * h_11_2;
-    h_7_1 -= l_11_7 * h_11_1;
-    h_7_0 -= l_11_7 * h_11_0;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+    h_7_2 = mul_add(l_11_7, -h_11_2, h_7_2);
+    h_7_1 = mul_add(l_11_7, -h_11_1, h_7_1);
+    h_7_0 = mul_add(l_11_7, -h_11_0, h_7_0);
     let l_11_6 = h_11_6 * inv_d_11;
-    h_6_6 -= l_11_6 * h_11_6;
-    h_6_5 -= l_11_6 * h_11_5;
-    h_6_4 -= l_11_6 * h_11_4;
-    h_6_3 -= l_11_6 * h_11_3;
-    h_6_2 -= l_11_6 * h_11_2;
-    h_6_1 -= l_11_6 * h_11_1;
-    h_6_0 -= l_11_6 * h_11_0;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    h_6_2 = mul_add(l_11_6, -h_11_2, h_6_2);
+    h_6_1 = mul_add(l_11_6, -h_11_1, h_6_1);
+    h_6_0 = mul_add(l_11_6, -h_11_0, h_6_0);
     let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 -= l_11_5 * h_11_5;
-    h_5_4 -= l_11_5 * h_11_4;
-    h_5_3 -= l_11_5 * h_11_3;
-    h_5_2 -= l_11_5 * h_11_2;
-    h_5_1 -= l_11_5 * h_11_1;
-    h_5_0 -= l_11_5 * h_11_0;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
     let l_11_4 = h_11_4 * inv_d_11;
-    h_4_4 -= l_11_4 * h_11_4;
-    h_4_3 -= l_11_4 * h_11_3;
-    h_4_2 -= l_11_4 * h_11_2;
-    h_4_1 -= l_11_4 * h_11_1;
-    h_4_0 -= l_11_4 * h_11_0;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
     let l_11_3 = h_11_3 * inv_d_11;
-    h_3_3 -= l_11_3 * h_11_3;
-    h_3_2 -= l_11_3 * h_11_2;
-    h_3_1 -= l_11_3 * h_11_1;
-    h_3_0 -= l_11_3 * h_11_0;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
     let l_11_2 = h_11_2 * inv_d_11;
-    h_2_2 -= l_11_2 * h_11_2;
-    h_2_1 -= l_11_2 * h_11_1;
-    h_2_0 -= l_11_2 * h_11_0;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
     let l_11_1 = h_11_1 * inv_d_11;
-    h_1_1 -= l_11_1 * h_11_1;
-    h_1_0 -= l_11_1 * h_11_0;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
     let l_11_0 = h_11_0 * inv_d_11;
-    h_0_0 -= l_11_0 * h_11_0;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
-    h_9_9 -= l_10_9 * h_10_9;
-    h_9_8 -= l_10_9 * h_10_8;
-    h_9_7 -= l_10_9 * h_10_7;
-    h_9_6 -= l_10_9 * h_10_6;
-    h_9_5 -= l_10_9 * h_10_5;
-    h_9_4 -= l_10_9 * h_10_4;
-    h_9_3 -= l_10_9 * h_10_3;
-    h_9_2 -= l_10_9 * h_10_2;
-    h_9_1 -= l_10_9 * h_10_1;
-    h_9_0 -= l_10_9 * h_10_0;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
     let l_10_8 = h_10_8 * inv_d_10;
-    h_8_8 -= l_10_8 * h_10_8;
-    h_8_7 -= l_10_8 * h_10_7;
-    h_8_6 -= l_10_8 * h_10_6;
-    h_8_5 -= l_10_8 * h_10_5;
-    h_8_4 -= l_10_8 * h_10_4;
-    h_8_3 -= l_10_8 * h_10_3;
-    h_8_2 -= l_10_8 * h_10_2;
-    h_8_1 -= l_10_8 * h_10_1;
-    h_8_0 -= l_10_8 * h_10_0;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    h_8_2 = mul_add(l_10_8, -h_10_2, h_8_2);
+    h_8_1 = mul_add(l_10_8, -h_10_1, h_8_1);
+    h_8_0 = mul_add(l_10_8, -h_10_0, h_8_0);
     let l_10_7 = h_10_7 * inv_d_10;
-    h_7_7 -= l_10_7 * h_10_7;
-    h_7_6 -= l_10_7 * h_10_6;
-    h_7_5 -= l_10_7 * h_10_5;
-    h_7_4 -= l_10_7 * h_10_4;
-    h_7_3 -= l_10_7 * h_10_3;
-    h_7_2 -= l_10_7 * h_10_2;
-    h_7_1 -= l_10_7 * h_10_1;
-    h_7_0 -= l_10_7 * h_10_0;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    h_7_2 = mul_add(l_10_7, -h_10_2, h_7_2);
+    h_7_1 = mul_add(l_10_7, -h_10_1, h_7_1);
+    h_7_0 = mul_add(l_10_7, -h_10_0, h_7_0);
     let l_10_6 = h_10_6 * inv_d_10;
-    h_6_6 -= l_10_6 * h_10_6;
-    h_6_5 -= l_10_6 * h_10_5;
-    h_6_4 -= l_10_6 * h_10_4;
-    h_6_3 -= l_10_6 * h_10_3;
-    h_6_2 -= l_10_6 * h_10_2;
-    h_6_1 -= l_10_6 * h_10_1;
-    h_6_0 -= l_10_6 * h_10_0;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
     let l_10_5 = h_10_5 * inv_d_10;
-    h_5_5 -= l_10_5 * h_10_5;
-    h_5_4 -= l_10_5 * h_10_4;
-    h_5_3 -= l_10_5 * h_10_3;
-    h_5_2 -= l_10_5 * h_10_2;
-    h_5_1 -= l_10_5 * h_10_1;
-    h_5_0 -= l_10_5 * h_10_0;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
     let l_10_4 = h_10_4 * inv_d_10;
-    h_4_4 -= l_10_4 * h_10_4;
-    h_4_3 -= l_10_4 * h_10_3;
-    h_4_2 -= l_10_4 * h_10_2;
-    h_4_1 -= l_10_4 * h_10_1;
-    h_4_0 -= l_10_4 * h_10_0;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
     let l_10_3 = h_10_3 * inv_d_10;
-    h_3_3 -= l_10_3 * h_10_3;
-    h_3_2 -= l_10_3 * h_10_2;
-    h_3_1 -= l_10_3 * h_10_1;
-    h_3_0 -= l_10_3 * h_10_0;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
     let l_10_2 = h_10_2 * inv_d_10;
-    h_2_2 -= l_10_2 * h_10_2;
-    h_2_1 -= l_10_2 * h_10_1;
-    h_2_0 -= l_10_2 * h_10_0;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
     let l_10_1 = h_10_1 * inv_d_10;
-    h_1_1 -= l_10_1 * h_10_1;
-    h_1_0 -= l_10_1 * h_10_0;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
     let l_10_0 = h_10_0 * inv_d_10;
-    h_0_0 -= l_10_0 * h_10_0;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
     let inv_d_9 = 1.0 / h_9_9;
     let l_9_8 = h_9_8 * inv_d_9;
-    h_8_8 -= l_9_8 * h_9_8;
-    h_8_7 -= l_9_8 * h_9_7;
-    h_8_6 -= l_9_8 * h_9_6;
-    h_8_5 -= l_9_8 * h_9_5;
-    h_8_4 -= l_9_8 * h_9_4;
-    h_8_3 -= l_9_8 * h_9_3;
-    h_8_2 -= l_9_8 * h_9_2;
-    h_8_1 -= l_9_8 * h_9_1;
-    h_8_0 -= l_9_8 * h_9_0;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
     let l_9_7 = h_9_7 * inv_d_9;
-    h_7_7 -= l_9_7 * h_9_7;
-    h_7_6 -= l_9_7 * h_9_6;
-    h_7_5 -= l_9_7 * h_9_5;
-    h_7_4 -= l_9_7 * h_9_4;
-    h_7_3 -= l_9_7 * h_9_3;
-    h_7_2 -= l_9_7 * h_9_2;
-    h_7_1 -= l_9_7 * h_9_1;
-    h_7_0 -= l_9_7 * h_9_0;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
     let l_9_6 = h_9_6 * inv_d_9;
-    h_6_6 -= l_9_6 * h_9_6;
-    h_6_5 -= l_9_6 * h_9_5;
-    h_6_4 -= l_9_6 * h_9_4;
-    h_6_3 -= l_9_6 * h_9_3;
-    h_6_2 -= l_9_6 * h_9_2;
-    h_6_1 -= l_9_6 * h_9_1;
-    h_6_0 -= l_9_6 * h_9_0;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
     let l_9_5 = h_9_5 * inv_d_9;
-    h_5_5 -= l_9_5 * h_9_5;
-    h_5_4 -= l_9_5 * h_9_4;
-    h_5_3 -= l_9_5 * h_9_3;
-    h_5_2 -= l_9_5 * h_9_2;
-    h_5_1 -= l_9_5 * h_9_1;
-    h_5_0 -= l_9_5 * h_9_0;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
     let l_9_4 = h_9_4 * inv_d_9;
-    h_4_4 -= l_9_4 * h_9_4;
-    h_4_3 -= l_9_4 * h_9_3;
-    h_4_2 -= l_9_4 * h_9_2;
-    h_4_1 -= l_9_4 * h_9_1;
-    h_4_0 -= l_9_4 * h_9_0;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
     let l_9_3 = h_9_3 * inv_d_9;
-    h_3_3 -= l_9_3 * h_9_3;
-    h_3_2 -= l_9_3 * h_9_2;
-    h_3_1 -= l_9_3 * h_9_1;
-    h_3_0 -= l_9_3 * h_9_0;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
     let l_9_2 = h_9_2 * inv_d_9;
-    h_2_2 -= l_9_2 * h_9_2;
-    h_2_1 -= l_9_2 * h_9_1;
-    h_2_0 -= l_9_2 * h_9_0;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
     let l_9_1 = h_9_1 * inv_d_9;
-    h_1_1 -= l_9_1 * h_9_1;
-    h_1_0 -= l_9_1 * h_9_0;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
     let l_9_0 = h_9_0 * inv_d_9;
-    h_0_0 -= l_9_0 * h_9_0;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
     let inv_d_8 = 1.0 / h_8_8;
     let l_8_7 = h_8_7 * inv_d_8;
-    h_7_7 -= l_8_7 * h_8_7;
-    h_7_6 -= l_8_7 * h_8_6;
-    h_7_5 -= l_8_7 * h_8_5;
-    h_7_4 -= l_8_7 * h_8_4;
-    h_7_3 -= l_8_7 * h_8_3;
-    h_7_2 -= l_8_7 * h_8_2;
-    h_7_1 -= l_8_7 * h_8_1;
-    h_7_0 -= l_8_7 * h_8_0;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
     let l_8_6 = h_8_6 * inv_d_8;
-    h_6_6 -= l_8_6 * h_8_6;
-    h_6_5 -= l_8_6 * h_8_5;
-    h_6_4 -= l_8_6 * h_8_4;
-    h_6_3 -= l_8_6 * h_8_3;
-    h_6_2 -= l_8_6 * h_8_2;
-    h_6_1 -= l_8_6 * h_8_1;
-    h_6_0 -= l_8_6 * h_8_0;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
     let l_8_5 = h_8_5 * inv_d_8;
-    h_5_5 -= l_8_5 * h_8_5;
-    h_5_4 -= l_8_5 * h_8_4;
-    h_5_3 -= l_8_5 * h_8_3;
-    h_5_2 -= l_8_5 * h_8_2;
-    h_5_1 -= l_8_5 * h_8_1;
-    h_5_0 -= l_8_5 * h_8_0;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
     let l_8_4 = h_8_4 * inv_d_8;
-    h_4_4 -= l_8_4 * h_8_4;
-    h_4_3 -= l_8_4 * h_8_3;
-    h_4_2 -= l_8_4 * h_8_2;
-    h_4_1 -= l_8_4 * h_8_1;
-    h_4_0 -= l_8_4 * h_8_0;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
     let l_8_3 = h_8_3 * inv_d_8;
-    h_3_3 -= l_8_3 * h_8_3;
-    h_3_2 -= l_8_3 * h_8_2;
-    h_3_1 -= l_8_3 * h_8_1;
-    h_3_0 -= l_8_3 * h_8_0;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
     let l_8_2 = h_8_2 * inv_d_8;
-    h_2_2 -= l_8_2 * h_8_2;
-    h_2_1 -= l_8_2 * h_8_1;
-    h_2_0 -= l_8_2 * h_8_0;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
     let l_8_1 = h_8_1 * inv_d_8;
-    h_1_1 -= l_8_1 * h_8_1;
-    h_1_0 -= l_8_1 * h_8_0;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
     let l_8_0 = h_8_0 * inv_d_8;
-    h_0_0 -= l_8_0 * h_8_0;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
     let inv_d_7 = 1.0 / h_7_7;
     let l_7_6 = h_7_6 * inv_d_7;
-    h_6_6 -= l_7_6 * h_7_6;
-    h_6_5 -= l_7_6 * h_7_5;
-    h_6_4 -= l_7_6 * h_7_4;
-    h_6_3 -= l_7_6 * h_7_3;
-    h_6_2 -= l_7_6 * h_7_2;
-    h_6_1 -= l_7_6 * h_7_1;
-    h_6_0 -= l_7_6 * h_7_0;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
     let l_7_5 = h_7_5 * inv_d_7;
-    h_5_5 -= l_7_5 * h_7_5;
-    h_5_4 -= l_7_5 * h_7_4;
-    h_5_3 -= l_7_5 * h_7_3;
-    h_5_2 -= l_7_5 * h_7_2;
-    h_5_1 -= l_7_5 * h_7_1;
-    h_5_0 -= l_7_5 * h_7_0;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
     let l_7_4 = h_7_4 * inv_d_7;
-    h_4_4 -= l_7_4 * h_7_4;
-    h_4_3 -= l_7_4 * h_7_3;
-    h_4_2 -= l_7_4 * h_7_2;
-    h_4_1 -= l_7_4 * h_7_1;
-    h_4_0 -= l_7_4 * h_7_0;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
     let l_7_3 = h_7_3 * inv_d_7;
-    h_3_3 -= l_7_3 * h_7_3;
-    h_3_2 -= l_7_3 * h_7_2;
-    h_3_1 -= l_7_3 * h_7_1;
-    h_3_0 -= l_7_3 * h_7_0;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
     let l_7_2 = h_7_2 * inv_d_7;
-    h_2_2 -= l_7_2 * h_7_2;
-    h_2_1 -= l_7_2 * h_7_1;
-    h_2_0 -= l_7_2 * h_7_0;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
     let l_7_1 = h_7_1 * inv_d_7;
-    h_1_1 -= l_7_1 * h_7_1;
-    h_1_0 -= l_7_1 * h_7_0;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
     let l_7_0 = h_7_0 * inv_d_7;
-    h_0_0 -= l_7_0 * h_7_0;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
     let inv_d_6 = 1.0 / h_6_6;
     let l_6_5 = h_6_5 * inv_d_6;
-    h_5_5 -= l_6_5 * h_6_5;
-    h_5_4 -= l_6_5 * h_6_4;
-    h_5_3 -= l_6_5 * h_6_3;
-    h_5_2 -= l_6_5 * h_6_2;
-    h_5_1 -= l_6_5 * h_6_1;
-    h_5_0 -= l_6_5 * h_6_0;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
     let l_6_4 = h_6_4 * inv_d_6;
-    h_4_4 -= l_6_4 * h_6_4;
-    h_4_3 -= l_6_4 * h_6_3;
-    h_4_2 -= l_6_4 * h_6_2;
-    h_4_1 -= l_6_4 * h_6_1;
-    h_4_0 -= l_6_4 * h_6_0;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
     let l_6_3 = h_6_3 * inv_d_6;
-    h_3_3 -= l_6_3 * h_6_3;
-    h_3_2 -= l_6_3 * h_6_2;
-    h_3_1 -= l_6_3 * h_6_1;
-    h_3_0 -= l_6_3 * h_6_0;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
     let l_6_2 = h_6_2 * inv_d_6;
-    h_2_2 -= l_6_2 * h_6_2;
-    h_2_1 -= l_6_2 * h_6_1;
-    h_2_0 -= l_6_2 * h_6_0;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
     let l_6_1 = h_6_1 * inv_d_6;
-    h_1_1 -= l_6_1 * h_6_1;
-    h_1_0 -= l_6_1 * h_6_0;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
     let l_6_0 = h_6_0 * inv_d_6;
-    h_0_0 -= l_6_0 * h_6_0;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
     let inv_d_5 = 1.0 / h_5_5;
     let l_5_4 = h_5_4 * inv_d_5;
-    h_4_4 -= l_5_4 * h_5_4;
-    h_4_3 -= l_5_4 * h_5_3;
-    h_4_2 -= l_5_4 * h_5_2;
-    h_4_1 -= l_5_4 * h_5_1;
-    h_4_0 -= l_5_4 * h_5_0;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
     let l_5_3 = h_5_3 * inv_d_5;
-    h_3_3 -= l_5_3 * h_5_3;
-    h_3_2 -= l_5_3 * h_5_2;
-    h_3_1 -= l_5_3 * h_5_1;
-    h_3_0 -= l_5_3 * h_5_0;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
     let l_5_2 = h_5_2 * inv_d_5;
-    h_2_2 -= l_5_2 * h_5_2;
-    h_2_1 -= l_5_2 * h_5_1;
-    h_2_0 -= l_5_2 * h_5_0;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
     let l_5_1 = h_5_1 * inv_d_5;
-    h_1_1 -= l_5_1 * h_5_1;
-    h_1_0 -= l_5_1 * h_5_0;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
     let l_5_0 = h_5_0 * inv_d_5;
-    h_0_0 -= l_5_0 * h_5_0;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
     let inv_d_4 = 1.0 / h_4_4;
     let l_4_3 = h_4_3 * inv_d_4;
-    h_3_3 -= l_4_3 * h_4_3;
-    h_3_2 -= l_4_3 * h_4_2;
-    h_3_1 -= l_4_3 * h_4_1;
-    h_3_0 -= l_4_3 * h_4_0;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
     let l_4_2 = h_4_2 * inv_d_4;
-    h_2_2 -= l_4_2 * h_4_2;
-    h_2_1 -= l_4_2 * h_4_1;
-    h_2_0 -= l_4_2 * h_4_0;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
     let l_4_1 = h_4_1 * inv_d_4;
-    h_1_1 -= l_4_1 * h_4_1;
-    h_1_0 -= l_4_1 * h_4_0;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
     let l_4_0 = h_4_0 * inv_d_4;
-    h_0_0 -= l_4_0 * h_4_0;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
     let inv_d_3 = 1.0 / h_3_3;
     let l_3_2 = h_3_2 * inv_d_3;
-    h_2_2 -= l_3_2 * h_3_2;
-    h_2_1 -= l_3_2 * h_3_1;
-    h_2_0 -= l_3_2 * h_3_0;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
     let l_3_1 = h_3_1 * inv_d_3;
-    h_1_1 -= l_3_1 * h_3_1;
-    h_1_0 -= l_3_1 * h_3_0;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
     let l_3_0 = h_3_0 * inv_d_3;
-    h_0_0 -= l_3_0 * h_3_0;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
     let inv_d_2 = 1.0 / h_2_2;
     let l_2_1 = h_2_1 * inv_d_2;
-    h_1_1 -= l_2_1 * h_2_1;
-    h_1_0 -= l_2_1 * h_2_0;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
     let l_2_0 = h_2_0 * inv_d_2;
-    h_0_0 -= l_2_0 * h_2_0;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t576 - s_yaw * t578) + tau_x;
-    let mut x_1 = -(s_yaw * t576 + c_yaw * t578) + tau_y;
-    let mut x_2 = -((-t110 - t108 - t106 - t104) + (s_roll * t571 + c_roll * t577))
-        - (-p.gravity_z * t299 + (-t109 - t107 - t105 - t103)) + tau_z;
-    let mut x_3 = -(s_roll * t574 + c_roll * (c_pitch * t575 - s_pitch * t573)) + tau_yaw;
-    let mut x_4 = -((p.rear_right_point_z * t4 * t110 + p.rear_left_point_z * t4 * t108
-                + p.front_right_point_z * t4 * t106 + p.front_left_point_z * t4 * t104
-                - p.rear_right_point_x * t6 * t110 - c_roll * p.rear_right_point_y * t110
-                - p.rear_left_point_x * t6 * t108 - c_roll * p.rear_left_point_y * t108
-                - p.front_right_point_x * t6 * t106 - c_roll * p.front_right_point_y * t106
-                - p.front_left_point_x * t6 * t104 - c_roll * p.front_left_point_y * t104)
-            + (c_pitch * t573 + s_pitch * t575))
-        - (-(p.gravity_z * t276 - t301 * t2)
-                + (c_roll * (-p.rear_right_point_y * t109 - p.rear_left_point_y * t107
-                            - p.front_right_point_y * t105 - p.front_left_point_y * t103)
-                        - s_roll * (t109 * t19 + t107 * t17 + t105 * t15 + t103 * t13 - t109 * t20
-                                - t107 * t18 - t105 * t16 - t103 * t14)))
+    let mut x_0 = -mul_add(s_yaw, -t578, c_yaw * t576) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t578, s_yaw * t576) + tau_y;
+    let mut x_2 = -((-t110 - t108 - t106 - t104) + mul_add(c_roll, t577, s_roll * t571))
+        - mul_add(-p.gravity_z, t299, -t109 - t107 - t105 - t103) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t573, c_pitch * t575), s_roll * t574)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t104,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t106,
+                    mul_add(p.rear_left_point_z * t4, t108, p.rear_right_point_z * t4 * t110),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t108,
+                    mul_add(
+                        p.rear_left_point_x * t6,
+                        t108,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t110,
+                            p.rear_right_point_x * t6 * t110,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t104,
+                    mul_add(
+                        p.front_left_point_x * t6,
+                        t104,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t106,
+                            p.front_right_point_x * t6 * t106,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t575, c_pitch * t573))
+        - (-mul_add(t301, -t2, p.gravity_z * t276)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(t103, t13, mul_add(t105, t15, mul_add(t107, t17, t109 * t19)))
+                            - mul_add(t103, t14, mul_add(t105, t16, mul_add(t107, t18, t109 * t20)))),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t103,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t105,
+                            mul_add(p.rear_left_point_y, -t107, -p.rear_right_point_y * t109),
+                        ),
+                    ),
+                ))
         + tau_roll;
-    let mut x_5 = -((p.rear_right_point_x * t3 * t110 + p.rear_right_point_z * t5 * t110
-                + p.rear_left_point_x * t3 * t108 + p.rear_left_point_z * t5 * t108
-                + p.front_right_point_x * t3 * t106 + p.front_right_point_z * t5 * t106
-                + p.front_left_point_x * t3 * t104 + p.front_left_point_z * t5 * t104)
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t5,
+                t108,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t108,
+                    mul_add(p.rear_right_point_z * t5, t110, p.rear_right_point_x * t3 * t110),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t5,
+                    t104,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t104,
+                        mul_add(
+                            p.front_right_point_z * t5,
+                            t106,
+                            p.front_right_point_x * t3 * t106,
+                        ),
+                    ),
+                ))
             + t574)
-        - (-(-t12 * t294 - t11 * t295)
-                + (c_pitch * (c_roll * p.rear_right_point_x * t109
-                            + c_roll * p.rear_left_point_x * t107
-                            + c_roll * p.front_right_point_x * t105
-                            + c_roll * p.front_left_point_x * t103)
-                        - s_pitch * (-c_roll * p.rear_right_point_z * t109
-                                - c_roll * p.rear_left_point_z * t107
-                                - c_roll * p.front_right_point_z * t105
-                                - c_roll * p.front_left_point_z * t103)))
+        - (-mul_add(t11, -t295, -t12 * t294)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t103,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t105,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t107,
+                                -c_roll * p.rear_right_point_z * t109,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t103,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t105,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t107,
+                                c_roll * p.rear_right_point_x * t109,
+                            ),
+                        ),
+                    ),
+                ))
         + tau_pitch;
-    let mut x_6 = -t569 + (t31 * t248 - t30 * t270) + tau_jaco_j2s6s200_joint_1;
-    let mut x_7 = -t560 + (t46 * t216 - t45 * t246) + tau_jaco_j2s6s200_joint_2;
-    let mut x_8 = -t548 + (t55 * t190 - t54 * t211) + tau_jaco_j2s6s200_joint_3;
-    let mut x_9 = -t539 + (t70 * t168 - t69 * t188) + tau_jaco_j2s6s200_joint_4;
-    let mut x_10 = -t531 + (t83 * t147 - t82 * t166) + tau_jaco_j2s6s200_joint_5;
+    let mut x_6 = -t569 + mul_add(t30, -t270, t31 * t248) + tau_jaco_j2s6s200_joint_1;
+    let mut x_7 = -t560 + mul_add(t45, -t246, t46 * t216) + tau_jaco_j2s6s200_joint_2;
+    let mut x_8 = -t548 + mul_add(t54, -t211, t55 * t190) + tau_jaco_j2s6s200_joint_3;
+    let mut x_9 = -t539 + mul_add(t69, -t188, t70 * t168) + tau_jaco_j2s6s200_joint_4;
+    let mut x_10 = -t531 + mul_add(t82, -t166, t83 * t147) + tau_jaco_j2s6s200_joint_5;
     let mut x_11 = -t523
-        + ((t82 * t88 + t83 * t90 - t84 * c_jaco_j2s6s200_joint_6) * t92
-                - (t82 * t87 + t83 * t89 - t84 * s_jaco_j2s6s200_joint_6) * t93)
+        + mul_add(
+            mul_add(t84, -s_jaco_j2s6s200_joint_6, mul_add(t83, t89, t82 * t87)),
+            -t93,
+            mul_add(t84, -c_jaco_j2s6s200_joint_6, mul_add(t83, t90, t82 * t88)) * t92,
+        )
         + tau_jaco_j2s6s200_joint_6;
-    x_10 -= l_11_10 * x_11;
-    x_9 -= l_11_9 * x_11;
-    x_8 -= l_11_8 * x_11;
-    x_7 -= l_11_7 * x_11;
-    x_6 -= l_11_6 * x_11;
-    x_5 -= l_11_5 * x_11;
-    x_4 -= l_11_4 * x_11;
-    x_3 -= l_11_3 * x_11;
-    x_2 -= l_11_2 * x_11;
-    x_1 -= l_11_1 * x_11;
-    x_0 -= l_11_0 * x_11;
-    x_9 -= l_10_9 * x_10;
-    x_8 -= l_10_8 * x_10;
-    x_7 -= l_10_7 * x_10;
-    x_6 -= l_10_6 * x_10;
-    x_5 -= l_10_5 * x_10;
-    x_4 -= l_10_4 * x_10;
-    x_3 -= l_10_3 * x_10;
-    x_2 -= l_10_2 * x_10;
-    x_1 -= l_10_1 * x_10;
-    x_0 -= l_10_0 * x_10;
-    x_8 -= l_9_8 * x_9;
-    x_7 -= l_9_7 * x_9;
-    x_6 -= l_9_6 * x_9;
-    x_5 -= l_9_5 * x_9;
-    x_4 -= l_9_4 * x_9;
-    x_3 -= l_9_3 * x_9;
-    x_2 -= l_9_2 * x_9;
-    x_1 -= l_9_1 * x_9;
-    x_0 -= l_9_0 * x_9;
-    x_7 -= l_8_7 * x_8;
-    x_6 -= l_8_6 * x_8;
-    x_5 -= l_8_5 * x_8;
-    x_4 -= l_8_4 * x_8;
-    x_3 -= l_8_3 * x_8;
-    x_2 -= l_8_2 * x_8;
-    x_1 -= l_8_1 * x_8;
-    x_0 -= l_8_0 * x_8;
-    x_6 -= l_7_6 * x_7;
-    x_5 -= l_7_5 * x_7;
-    x_4 -= l_7_4 * x_7;
-    x_3 -= l_7_3 * x_7;
-    x_2 -= l_7_2 * x_7;
-    x_1 -= l_7_1 * x_7;
-    x_0 -= l_7_0 * x_7;
-    x_5 -= l_6_5 * x_6;
-    x_4 -= l_6_4 * x_6;
-    x_3 -= l_6_3 * x_6;
-    x_2 -= l_6_2 * x_6;
-    x_1 -= l_6_1 * x_6;
-    x_0 -= l_6_0 * x_6;
-    x_4 -= l_5_4 * x_5;
-    x_3 -= l_5_3 * x_5;
-    x_2 -= l_5_2 * x_5;
-    x_1 -= l_5_1 * x_5;
-    x_0 -= l_5_0 * x_5;
-    x_3 -= l_4_3 * x_4;
-    x_2 -= l_4_2 * x_4;
-    x_1 -= l_4_1 * x_4;
-    x_0 -= l_4_0 * x_4;
-    x_2 -= l_3_2 * x_3;
-    x_1 -= l_3_1 * x_3;
-    x_0 -= l_3_0 * x_3;
-    x_1 -= l_2_1 * x_2;
-    x_0 -= l_2_0 * x_2;
-    x_0 -= l_1_0 * x_1;
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
     x_2 *= inv_d_2;
@@ -5719,72 +11414,72 @@ pub fn forward_dynamics(
     x_9 *= inv_d_9;
     x_10 *= inv_d_10;
     x_11 *= inv_d_11;
-    x_1 -= l_1_0 * x_0;
-    x_2 -= l_2_0 * x_0;
-    x_2 -= l_2_1 * x_1;
-    x_3 -= l_3_0 * x_0;
-    x_3 -= l_3_1 * x_1;
-    x_3 -= l_3_2 * x_2;
-    x_4 -= l_4_0 * x_0;
-    x_4 -= l_4_1 * x_1;
-    x_4 -= l_4_2 * x_2;
-    x_4 -= l_4_3 * x_3;
-    x_5 -= l_5_0 * x_0;
-    x_5 -= l_5_1 * x_1;
-    x_5 -= l_5_2 * x_2;
-    x_5 -= l_5_3 * x_3;
-    x_5 -= l_5_4 * x_4;
-    x_6 -= l_6_0 * x_0;
-    x_6 -= l_6_1 * x_1;
-    x_6 -= l_6_2 * x_2;
-    x_6 -= l_6_3 * x_3;
-    x_6 -= l_6_4 * x_4;
-    x_6 -= l_6_5 * x_5;
-    x_7 -= l_7_0 * x_0;
-    x_7 -= l_7_1 * x_1;
-    x_7 -= l_7_2 * x_2;
-    x_7 -= l_7_3 * x_3;
-    x_7 -= l_7_4 * x_4;
-    x_7 -= l_7_5 * x_5;
-    x_7 -= l_7_6 * x_6;
-    x_8 -= l_8_0 * x_0;
-    x_8 -= l_8_1 * x_1;
-    x_8 -= l_8_2 * x_2;
-    x_8 -= l_8_3 * x_3;
-    x_8 -= l_8_4 * x_4;
-    x_8 -= l_8_5 * x_5;
-    x_8 -= l_8_6 * x_6;
-    x_8 -= l_8_7 * x_7;
-    x_9 -= l_9_0 * x_0;
-    x_9 -= l_9_1 * x_1;
-    x_9 -= l_9_2 * x_2;
-    x_9 -= l_9_3 * x_3;
-    x_9 -= l_9_4 * x_4;
-    x_9 -= l_9_5 * x_5;
-    x_9 -= l_9_6 * x_6;
-    x_9 -= l_9_7 * x_7;
-    x_9 -= l_9_8 * x_8;
-    x_10 -= l_10_0 * x_0;
-    x_10 -= l_10_1 * x_1;
-    x_10 -= l_10_2 * x_2;
-    x_10 -= l_10_3 * x_3;
-    x_10 -= l_10_4 * x_4;
-    x_10 -= l_10_5 * x_5;
-    x_10 -= l_10_6 * x_6;
-    x_10 -= l_10_7 * x_7;
-    x_10 -= l_10_8 * x_8;
-    x_10 -= l_10_9 * x_9;
-    x_11 -= l_11_0 * x_0;
-    x_11 -= l_11_1 * x_1;
-    x_11 -= l_11_2 * x_2;
-    x_11 -= l_11_3 * x_3;
-    x_11 -= l_11_4 * x_4;
-    x_11 -= l_11_5 * x_5;
-    x_11 -= l_11_6 * x_6;
-    x_11 -= l_11_7 * x_7;
-    x_11 -= l_11_8 * x_8;
-    x_11 -= l_11_9 * x_9;
-    x_11 -= l_11_10 * x_10;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;

@@ -13,12 +13,12 @@
 //   center_of_mass             556 add   669 mul  32 div  18 sin/cos
 //   total_mass                   6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: a0f5e4b6f639f225b98653abf027b4174454192a53b58f4de7d51fcbeffcb5cd
+// Content sha256: 3f0d9a8d3b148a902edb09a11eaf155e8dc68894998e489e1bdcb93777e92528
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -49,161 +49,395 @@ pub fn frame_poses(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t10 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t11 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t10 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t11 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t12 = -t10;
-    let t13 = s_roll * t11 - t10 * t5
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t4;
-    let t14 = s_roll * t12 - t11 * t5
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t4;
-    let t15 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t5 - t4;
+    let t13 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t4,
+        mul_add(t10, -t5, s_roll * t11),
+    );
+    let t14 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t4,
+        mul_add(t11, -t5, s_roll * t12),
+    );
+    let t15 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t5,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t4),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t16 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t17 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t18 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t19 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t20 = t13 * t16 + t14 * t18 - t15 * s_jaco_j2s6s200_joint_2;
-    let t21 = t13 * t17 + t14 * t19 - t15 * c_jaco_j2s6s200_joint_2;
-    let t22 = 0.00000000000020682310711021444 * t13 - t14 + 0.0000000000048965888601467475 * t15;
+    let t16 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t17 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t18 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t19 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t20 = mul_add(t15, -s_jaco_j2s6s200_joint_2, mul_add(t14, t18, t13 * t16));
+    let t21 = mul_add(t15, -c_jaco_j2s6s200_joint_2, mul_add(t14, t19, t13 * t17));
+    let t22 = mul_add(
+        0.0000000000048965888601467475,
+        t15,
+        mul_add(0.00000000000020682310711021444, t13, -t14),
+    );
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t23 = t21 * s_jaco_j2s6s200_joint_3 - t20 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t22 * c_jaco_j2s6s200_joint_3;
-    let t24 = t20 * s_jaco_j2s6s200_joint_3 + t21 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t22 * s_jaco_j2s6s200_joint_3;
-    let t25 = -0.00000000000020682310711021444 * t20 - t22;
+    let t23 = mul_add(
+        0.00000000000020682310711021444 * t22,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t20, -c_jaco_j2s6s200_joint_3, t21 * s_jaco_j2s6s200_joint_3),
+    );
+    let t24 = mul_add(
+        0.00000000000020682310711021444 * t22,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t21, c_jaco_j2s6s200_joint_3, t20 * s_jaco_j2s6s200_joint_3),
+    );
+    let t25 = mul_add(-0.00000000000020682310711021444, t20, -t22);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t26 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t27 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t28 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t29 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t30 = t23 * t26 + t24 * t28 - t25 * s_jaco_j2s6s200_joint_4;
-    let t31 = t23 * t27 + t24 * t29 - t25 * c_jaco_j2s6s200_joint_4;
-    let t32 = 0.00000000000020682310711021444 * t23 - t24 + 0.0000000000048965888601467475 * t25;
+    let t26 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t27 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t28 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t29 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t30 = mul_add(t25, -s_jaco_j2s6s200_joint_4, mul_add(t24, t28, t23 * t26));
+    let t31 = mul_add(t25, -c_jaco_j2s6s200_joint_4, mul_add(t24, t29, t23 * t27));
+    let t32 = mul_add(
+        0.0000000000048965888601467475,
+        t25,
+        mul_add(0.00000000000020682310711021444, t23, -t24),
+    );
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t33 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t34 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t35 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t36 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t37 = t30 * t33 + t31 * t35 + t32 * s_jaco_j2s6s200_joint_5;
-    let t38 = t30 * t34 + t31 * t36 + t32 * c_jaco_j2s6s200_joint_5;
-    let t39 = -0.00000000000020682310711021444 * t30 + t31 + 0.0000000000048965888601467475 * t32;
+    let t33 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t34 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t35 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t36 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t37 = mul_add(t32, s_jaco_j2s6s200_joint_5, mul_add(t31, t35, t30 * t33));
+    let t38 = mul_add(t32, c_jaco_j2s6s200_joint_5, mul_add(t31, t36, t30 * t34));
+    let t39 = mul_add(
+        0.0000000000048965888601467475,
+        t32,
+        mul_add(-0.00000000000020682310711021444, t30, t31),
+    );
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t40 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t41 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t42 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t43 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t44 = t37 * t40 + t38 * t42 - t39 * s_jaco_j2s6s200_joint_6;
-    let t45 = t37 * t41 + t38 * t43 - t39 * c_jaco_j2s6s200_joint_6;
-    let t46 = 0.00000000000020682310711021444 * t37 - t38 + 0.0000000000048965888601467475 * t39;
-    position[0][2] = (((((((z + (p.jaco_mount_z * t4 - p.jaco_mount_x * t5))
-                                + p.jaco_j2s6s200_joint_1_origin_z * t4)
-                            + (t14 * p.jaco_j2s6s200_joint_2_origin_y
-                                    + t15 * p.jaco_j2s6s200_joint_2_origin_z))
-                        + t21 * p.jaco_j2s6s200_joint_3_origin_y)
-                    + (t24 * p.jaco_j2s6s200_joint_4_origin_y
-                            + t25 * p.jaco_j2s6s200_joint_4_origin_z))
-                + t32 * p.jaco_j2s6s200_joint_5_origin_z)
-            + t38 * p.jaco_j2s6s200_joint_6_origin_y)
-        + t46 * p.tool_position_z;
-    rotation[0][2][0] = 0.0000000000048965888601467475 * t44 - t46;
-    rotation[0][2][1] = -0.00000000000020682310711021444 * t44 - t45
-        - 0.0000000000000000000000010127277222968137 * t46;
-    rotation[0][2][2] = -t44 + 0.00000000000020682310711021444 * t45
-        - 0.0000000000048965888601467475 * t46;
-    let t47 = 0.00000000000020682310711021444 * t1 - 0.0000000000000000000000010127277222968137 * t6
-        - t7;
-    let t48 = t6 * t10 - t11 * t1 + 0.00000000000020682310711021444 * t7 * c_jaco_j2s6s200_joint_1;
-    let t49 = t6 * t11 - t12 * t1 - 0.00000000000020682310711021444 * t7 * s_jaco_j2s6s200_joint_1;
-    let t50 = 0.0000000000048965888601467475 * t47 + 0.00000000000020682310711021444 * t48 - t49;
-    let t51 = t16 * t48 + t18 * t49 - s_jaco_j2s6s200_joint_2 * t47;
-    let t52 = -t50 - 0.00000000000020682310711021444 * t51;
-    let t53 = t17 * t48 + t19 * t49 - c_jaco_j2s6s200_joint_2 * t47;
-    let t54 = s_jaco_j2s6s200_joint_3 * t53 - c_jaco_j2s6s200_joint_3 * t51
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t50;
-    let t55 = s_jaco_j2s6s200_joint_3 * t51 + c_jaco_j2s6s200_joint_3 * t53
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t50;
-    let t56 = 0.0000000000048965888601467475 * t52 + 0.00000000000020682310711021444 * t54 - t55;
-    let t57 = t26 * t54 + t28 * t55 - s_jaco_j2s6s200_joint_4 * t52;
-    let t58 = t27 * t54 + t29 * t55 - c_jaco_j2s6s200_joint_4 * t52;
-    let t59 = 0.0000000000048965888601467475 * t56 - 0.00000000000020682310711021444 * t57 + t58;
-    let t60 = t34 * t57 + t36 * t58 + c_jaco_j2s6s200_joint_5 * t56;
-    let t61 = t33 * t57 + t35 * t58 + s_jaco_j2s6s200_joint_5 * t56;
-    let t62 = 0.0000000000048965888601467475 * t59 - t60 + 0.00000000000020682310711021444 * t61;
-    position[0][0] = (((((((x + (t6 * p.jaco_mount_x + t7 * p.jaco_mount_z))
-                                + t7 * p.jaco_j2s6s200_joint_1_origin_z)
-                            + (p.jaco_j2s6s200_joint_2_origin_y * t49
-                                    + p.jaco_j2s6s200_joint_2_origin_z * t47))
-                        + p.jaco_j2s6s200_joint_3_origin_y * t53)
-                    + (p.jaco_j2s6s200_joint_4_origin_y * t55
-                            + p.jaco_j2s6s200_joint_4_origin_z * t52))
-                + p.jaco_j2s6s200_joint_5_origin_z * t56)
-            + p.jaco_j2s6s200_joint_6_origin_y * t60)
-        + t62 * p.tool_position_z;
-    let t63 = t41 * t61 + t43 * t60 - c_jaco_j2s6s200_joint_6 * t59;
-    let t64 = t40 * t61 + t42 * t60 - s_jaco_j2s6s200_joint_6 * t59;
-    rotation[0][0][0] = -t62 + 0.0000000000048965888601467475 * t64;
-    rotation[0][0][1] = -0.0000000000000000000000010127277222968137 * t62 - t63
-        - 0.00000000000020682310711021444 * t64;
-    rotation[0][0][2] = -0.0000000000048965888601467475 * t62
-        + 0.00000000000020682310711021444 * t63 - t64;
-    let t65 = -0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
-    let t66 = t8 * t10 + t11 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t67 = t8 * t11 + t12 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t68 = 0.0000000000048965888601467475 * t65 + 0.00000000000020682310711021444 * t66 - t67;
-    let t69 = t16 * t66 + t18 * t67 - s_jaco_j2s6s200_joint_2 * t65;
-    let t70 = -t68 - 0.00000000000020682310711021444 * t69;
-    let t71 = t17 * t66 + t19 * t67 - c_jaco_j2s6s200_joint_2 * t65;
-    let t72 = s_jaco_j2s6s200_joint_3 * t71 - c_jaco_j2s6s200_joint_3 * t69
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t68;
-    let t73 = s_jaco_j2s6s200_joint_3 * t69 + c_jaco_j2s6s200_joint_3 * t71
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t68;
-    let t74 = 0.0000000000048965888601467475 * t70 + 0.00000000000020682310711021444 * t72 - t73;
-    let t75 = t26 * t72 + t28 * t73 - s_jaco_j2s6s200_joint_4 * t70;
-    let t76 = t27 * t72 + t29 * t73 - c_jaco_j2s6s200_joint_4 * t70;
-    let t77 = 0.0000000000048965888601467475 * t74 - 0.00000000000020682310711021444 * t75 + t76;
-    let t78 = t34 * t75 + t36 * t76 + c_jaco_j2s6s200_joint_5 * t74;
-    let t79 = t33 * t75 + t35 * t76 + s_jaco_j2s6s200_joint_5 * t74;
-    let t80 = 0.0000000000048965888601467475 * t77 - t78 + 0.00000000000020682310711021444 * t79;
-    position[0][1] = (((((((y + (t8 * p.jaco_mount_x + t9 * p.jaco_mount_z))
-                                + t9 * p.jaco_j2s6s200_joint_1_origin_z)
-                            + (p.jaco_j2s6s200_joint_2_origin_y * t67
-                                    + p.jaco_j2s6s200_joint_2_origin_z * t65))
-                        + p.jaco_j2s6s200_joint_3_origin_y * t71)
-                    + (p.jaco_j2s6s200_joint_4_origin_y * t73
-                            + p.jaco_j2s6s200_joint_4_origin_z * t70))
-                + p.jaco_j2s6s200_joint_5_origin_z * t74)
-            + p.jaco_j2s6s200_joint_6_origin_y * t78)
-        + t80 * p.tool_position_z;
-    let t81 = t41 * t79 + t43 * t78 - c_jaco_j2s6s200_joint_6 * t77;
-    let t82 = t40 * t79 + t42 * t78 - s_jaco_j2s6s200_joint_6 * t77;
-    rotation[0][1][0] = -t80 + 0.0000000000048965888601467475 * t82;
-    rotation[0][1][1] = -0.0000000000000000000000010127277222968137 * t80 - t81
-        - 0.00000000000020682310711021444 * t82;
-    rotation[0][1][2] = -0.0000000000048965888601467475 * t80
-        + 0.00000000000020682310711021444 * t81 - t82;
+    let t40 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t41 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t42 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t43 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t44 = mul_add(t39, -s_jaco_j2s6s200_joint_6, mul_add(t38, t42, t37 * t40));
+    let t45 = mul_add(t39, -c_jaco_j2s6s200_joint_6, mul_add(t38, t43, t37 * t41));
+    let t46 = mul_add(
+        0.0000000000048965888601467475,
+        t39,
+        mul_add(0.00000000000020682310711021444, t37, -t38),
+    );
+    position[0][2] = mul_add(
+        t46,
+        p.tool_position_z,
+        mul_add(
+            t38,
+            p.jaco_j2s6s200_joint_6_origin_y,
+            mul_add(
+                t32,
+                p.jaco_j2s6s200_joint_5_origin_z,
+                mul_add(
+                    t21,
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        t4,
+                        z + mul_add(p.jaco_mount_x, -t5, p.jaco_mount_z * t4),
+                    )
+                        + mul_add(
+                            t15,
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t14 * p.jaco_j2s6s200_joint_2_origin_y,
+                        ),
+                )
+                    + mul_add(
+                        t25,
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t24 * p.jaco_j2s6s200_joint_4_origin_y,
+                    ),
+            ),
+        ),
+    );
+    rotation[0][2][0] = mul_add(0.0000000000048965888601467475, t44, -t46);
+    rotation[0][2][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t46,
+        mul_add(-0.00000000000020682310711021444, t44, -t45),
+    );
+    rotation[0][2][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t46,
+        mul_add(0.00000000000020682310711021444, t45, -t44),
+    );
+    let t47 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
+    let t48 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t11, -t1, t6 * t10),
+    );
+    let t49 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t12, -t1, t6 * t11),
+    );
+    let t50 = mul_add(
+        0.00000000000020682310711021444,
+        t48,
+        mul_add(0.0000000000048965888601467475, t47, -t49),
+    );
+    let t51 = mul_add(s_jaco_j2s6s200_joint_2, -t47, mul_add(t18, t49, t16 * t48));
+    let t52 = mul_add(0.00000000000020682310711021444, -t51, -t50);
+    let t53 = mul_add(c_jaco_j2s6s200_joint_2, -t47, mul_add(t19, t49, t17 * t48));
+    let t54 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t50,
+        mul_add(c_jaco_j2s6s200_joint_3, -t51, s_jaco_j2s6s200_joint_3 * t53),
+    );
+    let t55 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t50,
+        mul_add(c_jaco_j2s6s200_joint_3, t53, s_jaco_j2s6s200_joint_3 * t51),
+    );
+    let t56 = mul_add(
+        0.00000000000020682310711021444,
+        t54,
+        mul_add(0.0000000000048965888601467475, t52, -t55),
+    );
+    let t57 = mul_add(s_jaco_j2s6s200_joint_4, -t52, mul_add(t28, t55, t26 * t54));
+    let t58 = mul_add(c_jaco_j2s6s200_joint_4, -t52, mul_add(t29, t55, t27 * t54));
+    let t59 = mul_add(
+        0.00000000000020682310711021444,
+        -t57,
+        mul_add(0.0000000000048965888601467475, t56, t58),
+    );
+    let t60 = mul_add(c_jaco_j2s6s200_joint_5, t56, mul_add(t36, t58, t34 * t57));
+    let t61 = mul_add(s_jaco_j2s6s200_joint_5, t56, mul_add(t35, t58, t33 * t57));
+    let t62 = mul_add(
+        0.00000000000020682310711021444,
+        t61,
+        mul_add(0.0000000000048965888601467475, t59, -t60),
+    );
+    position[0][0] = mul_add(
+        t62,
+        p.tool_position_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t60,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                t56,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    t53,
+                    mul_add(
+                        t7,
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        x + mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x),
+                    )
+                        + mul_add(
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t47,
+                            p.jaco_j2s6s200_joint_2_origin_y * t49,
+                        ),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t52,
+                        p.jaco_j2s6s200_joint_4_origin_y * t55,
+                    ),
+            ),
+        ),
+    );
+    let t63 = mul_add(c_jaco_j2s6s200_joint_6, -t59, mul_add(t43, t60, t41 * t61));
+    let t64 = mul_add(s_jaco_j2s6s200_joint_6, -t59, mul_add(t42, t60, t40 * t61));
+    rotation[0][0][0] = mul_add(0.0000000000048965888601467475, t64, -t62);
+    rotation[0][0][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t64,
+        mul_add(-0.0000000000000000000000010127277222968137, t62, -t63),
+    );
+    rotation[0][0][2] = mul_add(
+        0.00000000000020682310711021444,
+        t63,
+        mul_add(-0.0000000000048965888601467475, t62, -t64),
+    );
+    let t65 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t66 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t11, t0, t8 * t10),
+    );
+    let t67 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t12, t0, t8 * t11),
+    );
+    let t68 = mul_add(
+        0.00000000000020682310711021444,
+        t66,
+        mul_add(0.0000000000048965888601467475, t65, -t67),
+    );
+    let t69 = mul_add(s_jaco_j2s6s200_joint_2, -t65, mul_add(t18, t67, t16 * t66));
+    let t70 = mul_add(0.00000000000020682310711021444, -t69, -t68);
+    let t71 = mul_add(c_jaco_j2s6s200_joint_2, -t65, mul_add(t19, t67, t17 * t66));
+    let t72 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t68,
+        mul_add(c_jaco_j2s6s200_joint_3, -t69, s_jaco_j2s6s200_joint_3 * t71),
+    );
+    let t73 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t68,
+        mul_add(c_jaco_j2s6s200_joint_3, t71, s_jaco_j2s6s200_joint_3 * t69),
+    );
+    let t74 = mul_add(
+        0.00000000000020682310711021444,
+        t72,
+        mul_add(0.0000000000048965888601467475, t70, -t73),
+    );
+    let t75 = mul_add(s_jaco_j2s6s200_joint_4, -t70, mul_add(t28, t73, t26 * t72));
+    let t76 = mul_add(c_jaco_j2s6s200_joint_4, -t70, mul_add(t29, t73, t27 * t72));
+    let t77 = mul_add(
+        0.00000000000020682310711021444,
+        -t75,
+        mul_add(0.0000000000048965888601467475, t74, t76),
+    );
+    let t78 = mul_add(c_jaco_j2s6s200_joint_5, t74, mul_add(t36, t76, t34 * t75));
+    let t79 = mul_add(s_jaco_j2s6s200_joint_5, t74, mul_add(t35, t76, t33 * t75));
+    let t80 = mul_add(
+        0.00000000000020682310711021444,
+        t79,
+        mul_add(0.0000000000048965888601467475, t77, -t78),
+    );
+    position[0][1] = mul_add(
+        t80,
+        p.tool_position_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t78,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                t74,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    t71,
+                    mul_add(
+                        t9,
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        y + mul_add(t9, p.jaco_mount_z, t8 * p.jaco_mount_x),
+                    )
+                        + mul_add(
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t65,
+                            p.jaco_j2s6s200_joint_2_origin_y * t67,
+                        ),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t70,
+                        p.jaco_j2s6s200_joint_4_origin_y * t73,
+                    ),
+            ),
+        ),
+    );
+    let t81 = mul_add(c_jaco_j2s6s200_joint_6, -t77, mul_add(t43, t78, t41 * t79));
+    let t82 = mul_add(s_jaco_j2s6s200_joint_6, -t77, mul_add(t42, t78, t40 * t79));
+    rotation[0][1][0] = mul_add(0.0000000000048965888601467475, t82, -t80);
+    rotation[0][1][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t82,
+        mul_add(-0.0000000000000000000000010127277222968137, t80, -t81),
+    );
+    rotation[0][1][2] = mul_add(
+        0.00000000000020682310711021444,
+        t81,
+        mul_add(-0.0000000000048965888601467475, t80, -t82),
+    );
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -258,197 +492,347 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_pitch, c_pitch) = sincos(pitch);
     let t5 = c_roll * c_pitch;
     let t6 = c_roll * s_pitch;
-    let t7 = c_yaw * c_pitch - s_pitch * t3;
-    let t8 = c_yaw * s_pitch + c_pitch * t3;
-    let t9 = s_yaw * c_pitch + s_pitch * t2;
-    let t10 = s_yaw * s_pitch - c_pitch * t2;
+    let t7 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t8 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t9 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t11 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t12 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t11 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t12 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t13 = -t11;
-    let t14 = s_roll * t12 - t11 * t6
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t5;
-    let t15 = s_roll * t13 - t12 * t6
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t5;
-    let t16 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t6 - t5;
+    let t14 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t5,
+        mul_add(t11, -t6, s_roll * t12),
+    );
+    let t15 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t5,
+        mul_add(t12, -t6, s_roll * t13),
+    );
+    let t16 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t6,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t5),
+    );
     jacobian[0][5][6] = t16;
-    let t17 = (z + (p.jaco_mount_z * t5 - p.jaco_mount_x * t6))
-        + p.jaco_j2s6s200_joint_1_origin_z * t5;
+    let t17 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t5,
+        z + mul_add(p.jaco_mount_x, -t6, p.jaco_mount_z * t5),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t18 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t19 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t20 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t21 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t22 = t14 * t18 + t15 * t20 - t16 * s_jaco_j2s6s200_joint_2;
-    let t23 = t14 * t19 + t15 * t21 - t16 * c_jaco_j2s6s200_joint_2;
-    let t24 = 0.00000000000020682310711021444 * t14 - t15 + 0.0000000000048965888601467475 * t16;
+    let t18 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t19 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t20 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t21 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t22 = mul_add(t16, -s_jaco_j2s6s200_joint_2, mul_add(t15, t20, t14 * t18));
+    let t23 = mul_add(t16, -c_jaco_j2s6s200_joint_2, mul_add(t15, t21, t14 * t19));
+    let t24 = mul_add(
+        0.0000000000048965888601467475,
+        t16,
+        mul_add(0.00000000000020682310711021444, t14, -t15),
+    );
     jacobian[0][5][7] = t24;
     let t25 = t17
-        + (t15 * p.jaco_j2s6s200_joint_2_origin_y + t16 * p.jaco_j2s6s200_joint_2_origin_z);
+        + mul_add(t16, p.jaco_j2s6s200_joint_2_origin_z, t15 * p.jaco_j2s6s200_joint_2_origin_y);
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t26 = t23 * s_jaco_j2s6s200_joint_3 - t22 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t24 * c_jaco_j2s6s200_joint_3;
-    let t27 = t22 * s_jaco_j2s6s200_joint_3 + t23 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t24 * s_jaco_j2s6s200_joint_3;
-    let t28 = -0.00000000000020682310711021444 * t22 - t24;
+    let t26 = mul_add(
+        0.00000000000020682310711021444 * t24,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t22, -c_jaco_j2s6s200_joint_3, t23 * s_jaco_j2s6s200_joint_3),
+    );
+    let t27 = mul_add(
+        0.00000000000020682310711021444 * t24,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t23, c_jaco_j2s6s200_joint_3, t22 * s_jaco_j2s6s200_joint_3),
+    );
+    let t28 = mul_add(-0.00000000000020682310711021444, t22, -t24);
     jacobian[0][5][8] = t28;
-    let t29 = t25 + t23 * p.jaco_j2s6s200_joint_3_origin_y;
+    let t29 = mul_add(t23, p.jaco_j2s6s200_joint_3_origin_y, t25);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t30 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t31 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t32 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t33 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t34 = t26 * t30 + t27 * t32 - t28 * s_jaco_j2s6s200_joint_4;
-    let t35 = t26 * t31 + t27 * t33 - t28 * c_jaco_j2s6s200_joint_4;
-    let t36 = 0.00000000000020682310711021444 * t26 - t27 + 0.0000000000048965888601467475 * t28;
+    let t30 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t31 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t32 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t33 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t34 = mul_add(t28, -s_jaco_j2s6s200_joint_4, mul_add(t27, t32, t26 * t30));
+    let t35 = mul_add(t28, -c_jaco_j2s6s200_joint_4, mul_add(t27, t33, t26 * t31));
+    let t36 = mul_add(
+        0.0000000000048965888601467475,
+        t28,
+        mul_add(0.00000000000020682310711021444, t26, -t27),
+    );
     jacobian[0][5][9] = t36;
     let t37 = t29
-        + (t27 * p.jaco_j2s6s200_joint_4_origin_y + t28 * p.jaco_j2s6s200_joint_4_origin_z);
+        + mul_add(t28, p.jaco_j2s6s200_joint_4_origin_z, t27 * p.jaco_j2s6s200_joint_4_origin_y);
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t38 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t39 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t40 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t41 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t42 = t34 * t39 + t35 * t41 + t36 * c_jaco_j2s6s200_joint_5;
-    let t43 = -0.00000000000020682310711021444 * t34 + t35 + 0.0000000000048965888601467475 * t36;
+    let t38 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t39 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t40 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t41 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t42 = mul_add(t36, c_jaco_j2s6s200_joint_5, mul_add(t35, t41, t34 * t39));
+    let t43 = mul_add(
+        0.0000000000048965888601467475,
+        t36,
+        mul_add(-0.00000000000020682310711021444, t34, t35),
+    );
     jacobian[0][5][10] = t43;
-    let t44 = t37 + t36 * p.jaco_j2s6s200_joint_5_origin_z;
-    let t45 = 0.00000000000020682310711021444 * (t34 * t38 + t35 * t40
-            + t36 * s_jaco_j2s6s200_joint_5)
-        - t42 + 0.0000000000048965888601467475 * t43;
+    let t44 = mul_add(t36, p.jaco_j2s6s200_joint_5_origin_z, t37);
+    let t45 = mul_add(
+        0.0000000000048965888601467475,
+        t43,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t36, s_jaco_j2s6s200_joint_5, mul_add(t35, t40, t34 * t38)),
+            -t42,
+        ),
+    );
     jacobian[0][5][11] = t45;
-    let t46 = t44 + t42 * p.jaco_j2s6s200_joint_6_origin_y;
-    let t47 = 0.00000000000020682310711021444 * t0 - 0.0000000000000000000000010127277222968137 * t7
-        - t8;
+    let t46 = mul_add(t42, p.jaco_j2s6s200_joint_6_origin_y, t44);
+    let t47 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t7,
+        mul_add(0.00000000000020682310711021444, t0, -t8),
+    );
     jacobian[0][3][6] = t47;
-    let t48 = t7 * t11 - t12 * t0 + 0.00000000000020682310711021444 * t8 * c_jaco_j2s6s200_joint_1;
-    let t49 = t7 * t12 - t13 * t0 - 0.00000000000020682310711021444 * t8 * s_jaco_j2s6s200_joint_1;
-    let t50 = 0.0000000000048965888601467475 * t47 + 0.00000000000020682310711021444 * t48 - t49;
+    let t48 = mul_add(
+        0.00000000000020682310711021444 * t8,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t12, -t0, t7 * t11),
+    );
+    let t49 = mul_add(
+        0.00000000000020682310711021444 * t8,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t13, -t0, t7 * t12),
+    );
+    let t50 = mul_add(
+        0.00000000000020682310711021444,
+        t48,
+        mul_add(0.0000000000048965888601467475, t47, -t49),
+    );
     jacobian[0][3][7] = t50;
-    let t51 = t18 * t48 + t20 * t49 - s_jaco_j2s6s200_joint_2 * t47;
-    let t52 = -t50 - 0.00000000000020682310711021444 * t51;
+    let t51 = mul_add(s_jaco_j2s6s200_joint_2, -t47, mul_add(t20, t49, t18 * t48));
+    let t52 = mul_add(0.00000000000020682310711021444, -t51, -t50);
     jacobian[0][3][8] = t52;
-    let t53 = t19 * t48 + t21 * t49 - c_jaco_j2s6s200_joint_2 * t47;
-    let t54 = s_jaco_j2s6s200_joint_3 * t53 - c_jaco_j2s6s200_joint_3 * t51
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t50;
-    let t55 = s_jaco_j2s6s200_joint_3 * t51 + c_jaco_j2s6s200_joint_3 * t53
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t50;
-    let t56 = 0.0000000000048965888601467475 * t52 + 0.00000000000020682310711021444 * t54 - t55;
+    let t53 = mul_add(c_jaco_j2s6s200_joint_2, -t47, mul_add(t21, t49, t19 * t48));
+    let t54 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t50,
+        mul_add(c_jaco_j2s6s200_joint_3, -t51, s_jaco_j2s6s200_joint_3 * t53),
+    );
+    let t55 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t50,
+        mul_add(c_jaco_j2s6s200_joint_3, t53, s_jaco_j2s6s200_joint_3 * t51),
+    );
+    let t56 = mul_add(
+        0.00000000000020682310711021444,
+        t54,
+        mul_add(0.0000000000048965888601467475, t52, -t55),
+    );
     jacobian[0][3][9] = t56;
-    let t57 = t30 * t54 + t32 * t55 - s_jaco_j2s6s200_joint_4 * t52;
-    let t58 = t31 * t54 + t33 * t55 - c_jaco_j2s6s200_joint_4 * t52;
-    let t59 = 0.0000000000048965888601467475 * t56 - 0.00000000000020682310711021444 * t57 + t58;
+    let t57 = mul_add(s_jaco_j2s6s200_joint_4, -t52, mul_add(t32, t55, t30 * t54));
+    let t58 = mul_add(c_jaco_j2s6s200_joint_4, -t52, mul_add(t33, t55, t31 * t54));
+    let t59 = mul_add(
+        0.00000000000020682310711021444,
+        -t57,
+        mul_add(0.0000000000048965888601467475, t56, t58),
+    );
     jacobian[0][3][10] = t59;
-    let t60 = t39 * t57 + t41 * t58 + c_jaco_j2s6s200_joint_5 * t56;
-    let t61 = 0.0000000000048965888601467475 * t59 - t60
-        + 0.00000000000020682310711021444 * (t38 * t57 + t40 * t58 + s_jaco_j2s6s200_joint_5 * t56);
+    let t60 = mul_add(c_jaco_j2s6s200_joint_5, t56, mul_add(t41, t58, t39 * t57));
+    let t61 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t56, mul_add(t40, t58, t38 * t57)),
+        mul_add(0.0000000000048965888601467475, t59, -t60),
+    );
     jacobian[0][3][11] = t61;
-    let t62 = -0.00000000000020682310711021444 * t4
-        - 0.0000000000000000000000010127277222968137 * t9 - t10;
+    let t62 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(-0.00000000000020682310711021444, t4, -t10),
+    );
     jacobian[0][4][6] = t62;
-    let t63 = t9 * t11 + t12 * t1 + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
-    let t64 = t9 * t12 + t13 * t1 - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
-    let t65 = 0.0000000000048965888601467475 * t62 + 0.00000000000020682310711021444 * t63 - t64;
+    let t63 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t12, t1, t9 * t11),
+    );
+    let t64 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t13, t1, t9 * t12),
+    );
+    let t65 = mul_add(
+        0.00000000000020682310711021444,
+        t63,
+        mul_add(0.0000000000048965888601467475, t62, -t64),
+    );
     jacobian[0][4][7] = t65;
-    let t66 = t18 * t63 + t20 * t64 - s_jaco_j2s6s200_joint_2 * t62;
-    let t67 = -t65 - 0.00000000000020682310711021444 * t66;
+    let t66 = mul_add(s_jaco_j2s6s200_joint_2, -t62, mul_add(t20, t64, t18 * t63));
+    let t67 = mul_add(0.00000000000020682310711021444, -t66, -t65);
     jacobian[0][4][8] = t67;
-    let t68 = t19 * t63 + t21 * t64 - c_jaco_j2s6s200_joint_2 * t62;
-    let t69 = s_jaco_j2s6s200_joint_3 * t68 - c_jaco_j2s6s200_joint_3 * t66
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t65;
-    let t70 = s_jaco_j2s6s200_joint_3 * t66 + c_jaco_j2s6s200_joint_3 * t68
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t65;
-    let t71 = 0.0000000000048965888601467475 * t67 + 0.00000000000020682310711021444 * t69 - t70;
+    let t68 = mul_add(c_jaco_j2s6s200_joint_2, -t62, mul_add(t21, t64, t19 * t63));
+    let t69 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t65,
+        mul_add(c_jaco_j2s6s200_joint_3, -t66, s_jaco_j2s6s200_joint_3 * t68),
+    );
+    let t70 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t65,
+        mul_add(c_jaco_j2s6s200_joint_3, t68, s_jaco_j2s6s200_joint_3 * t66),
+    );
+    let t71 = mul_add(
+        0.00000000000020682310711021444,
+        t69,
+        mul_add(0.0000000000048965888601467475, t67, -t70),
+    );
     jacobian[0][4][9] = t71;
-    let t72 = t30 * t69 + t32 * t70 - s_jaco_j2s6s200_joint_4 * t67;
-    let t73 = t31 * t69 + t33 * t70 - c_jaco_j2s6s200_joint_4 * t67;
-    let t74 = 0.0000000000048965888601467475 * t71 - 0.00000000000020682310711021444 * t72 + t73;
+    let t72 = mul_add(s_jaco_j2s6s200_joint_4, -t67, mul_add(t32, t70, t30 * t69));
+    let t73 = mul_add(c_jaco_j2s6s200_joint_4, -t67, mul_add(t33, t70, t31 * t69));
+    let t74 = mul_add(
+        0.00000000000020682310711021444,
+        -t72,
+        mul_add(0.0000000000048965888601467475, t71, t73),
+    );
     jacobian[0][4][10] = t74;
-    let t75 = t39 * t72 + t41 * t73 + c_jaco_j2s6s200_joint_5 * t71;
-    let t76 = 0.0000000000048965888601467475 * t74 - t75
-        + 0.00000000000020682310711021444 * (t38 * t72 + t40 * t73 + s_jaco_j2s6s200_joint_5 * t71);
+    let t75 = mul_add(c_jaco_j2s6s200_joint_5, t71, mul_add(t41, t73, t39 * t72));
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t71, mul_add(t40, t73, t38 * t72)),
+        mul_add(0.0000000000048965888601467475, t74, -t75),
+    );
     jacobian[0][4][11] = t76;
-    let t77 = (x + (t7 * p.jaco_mount_x + t8 * p.jaco_mount_z))
-        + t8 * p.jaco_j2s6s200_joint_1_origin_z;
-    let t78 = (y + (t9 * p.jaco_mount_x + t10 * p.jaco_mount_z))
-        + t10 * p.jaco_j2s6s200_joint_1_origin_z;
+    let t77 = mul_add(
+        t8,
+        p.jaco_j2s6s200_joint_1_origin_z,
+        x + mul_add(t8, p.jaco_mount_z, t7 * p.jaco_mount_x),
+    );
+    let t78 = mul_add(
+        t10,
+        p.jaco_j2s6s200_joint_1_origin_z,
+        y + mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x),
+    );
     let t79 = t77
-        + (p.jaco_j2s6s200_joint_2_origin_y * t49 + p.jaco_j2s6s200_joint_2_origin_z * t47);
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t47, p.jaco_j2s6s200_joint_2_origin_y * t49);
     let t80 = t78
-        + (p.jaco_j2s6s200_joint_2_origin_y * t64 + p.jaco_j2s6s200_joint_2_origin_z * t62);
-    let t81 = t79 + p.jaco_j2s6s200_joint_3_origin_y * t53;
-    let t82 = t80 + p.jaco_j2s6s200_joint_3_origin_y * t68;
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t62, p.jaco_j2s6s200_joint_2_origin_y * t64);
+    let t81 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t53, t79);
+    let t82 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t68, t80);
     let t83 = t81
-        + (p.jaco_j2s6s200_joint_4_origin_y * t55 + p.jaco_j2s6s200_joint_4_origin_z * t52);
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t52, p.jaco_j2s6s200_joint_4_origin_y * t55);
     let t84 = t82
-        + (p.jaco_j2s6s200_joint_4_origin_y * t70 + p.jaco_j2s6s200_joint_4_origin_z * t67);
-    let t85 = t83 + p.jaco_j2s6s200_joint_5_origin_z * t56;
-    let t86 = t84 + p.jaco_j2s6s200_joint_5_origin_z * t71;
-    let t87 = t85 + p.jaco_j2s6s200_joint_6_origin_y * t60;
-    let t88 = t86 + p.jaco_j2s6s200_joint_6_origin_y * t75;
-    let t89 = t87 + t61 * p.tool_position_z;
-    let t90 = t88 + t76 * p.tool_position_z;
-    let t91 = t46 + t45 * p.tool_position_z;
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t67, p.jaco_j2s6s200_joint_4_origin_y * t70);
+    let t85 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t56, t83);
+    let t86 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t71, t84);
+    let t87 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t60, t85);
+    let t88 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t75, t86);
+    let t89 = mul_add(t61, p.tool_position_z, t87);
+    let t90 = mul_add(t76, p.tool_position_z, t88);
+    let t91 = mul_add(t45, p.tool_position_z, t46);
     let t92 = -t87 + t89;
     let t93 = -t88 + t90;
-    jacobian[0][2][11] = t61 * t93 - t76 * t92;
+    jacobian[0][2][11] = mul_add(t76, -t92, t61 * t93);
     let t94 = -t46 + t91;
-    jacobian[0][0][11] = t76 * t94 - t45 * t93;
-    jacobian[0][1][11] = t45 * t92 - t61 * t94;
+    jacobian[0][0][11] = mul_add(t45, -t93, t76 * t94);
+    jacobian[0][1][11] = mul_add(t61, -t94, t45 * t92);
     let t95 = -t85 + t89;
     let t96 = -t86 + t90;
-    jacobian[0][2][10] = t59 * t96 - t74 * t95;
+    jacobian[0][2][10] = mul_add(t74, -t95, t59 * t96);
     let t97 = -t44 + t91;
-    jacobian[0][0][10] = t74 * t97 - t43 * t96;
-    jacobian[0][1][10] = t43 * t95 - t59 * t97;
+    jacobian[0][0][10] = mul_add(t43, -t96, t74 * t97);
+    jacobian[0][1][10] = mul_add(t59, -t97, t43 * t95);
     let t98 = -t83 + t89;
     let t99 = -t84 + t90;
-    jacobian[0][2][9] = t56 * t99 - t71 * t98;
+    jacobian[0][2][9] = mul_add(t71, -t98, t56 * t99);
     let t100 = -t37 + t91;
-    jacobian[0][0][9] = t71 * t100 - t36 * t99;
-    jacobian[0][1][9] = t36 * t98 - t56 * t100;
+    jacobian[0][0][9] = mul_add(t36, -t99, t71 * t100);
+    jacobian[0][1][9] = mul_add(t56, -t100, t36 * t98);
     let t101 = -t81 + t89;
     let t102 = -t82 + t90;
-    jacobian[0][2][8] = t52 * t102 - t67 * t101;
+    jacobian[0][2][8] = mul_add(t67, -t101, t52 * t102);
     let t103 = -t29 + t91;
-    jacobian[0][0][8] = t67 * t103 - t28 * t102;
-    jacobian[0][1][8] = t28 * t101 - t52 * t103;
+    jacobian[0][0][8] = mul_add(t28, -t102, t67 * t103);
+    jacobian[0][1][8] = mul_add(t52, -t103, t28 * t101);
     let t104 = -t79 + t89;
     let t105 = -t80 + t90;
-    jacobian[0][2][7] = t50 * t105 - t65 * t104;
+    jacobian[0][2][7] = mul_add(t65, -t104, t50 * t105);
     let t106 = -t25 + t91;
-    jacobian[0][0][7] = t65 * t106 - t24 * t105;
-    jacobian[0][1][7] = t24 * t104 - t50 * t106;
+    jacobian[0][0][7] = mul_add(t24, -t105, t65 * t106);
+    jacobian[0][1][7] = mul_add(t50, -t106, t24 * t104);
     let t107 = -t77 + t89;
     let t108 = -t78 + t90;
-    jacobian[0][2][6] = t47 * t108 - t62 * t107;
+    jacobian[0][2][6] = mul_add(t62, -t107, t47 * t108);
     let t109 = -t17 + t91;
-    jacobian[0][0][6] = t62 * t109 - t16 * t108;
-    jacobian[0][1][6] = t16 * t107 - t47 * t109;
+    jacobian[0][0][6] = mul_add(t16, -t108, t62 * t109);
+    jacobian[0][1][6] = mul_add(t47, -t109, t16 * t107);
     let t110 = -x + t89;
     jacobian[0][1][3] = t110;
     let t111 = -y + t90;
     jacobian[0][0][3] = -t111;
-    jacobian[0][2][4] = c_yaw * t111 - s_yaw * t110;
-    jacobian[0][2][5] = -t110 * t1 - t111 * t0;
+    jacobian[0][2][4] = mul_add(s_yaw, -t110, c_yaw * t111);
+    jacobian[0][2][5] = mul_add(t111, -t0, -t110 * t1);
     let t112 = -z + t91;
     jacobian[0][0][4] = s_yaw * t112;
-    jacobian[0][0][5] = t112 * t1 - s_roll * t111;
+    jacobian[0][0][5] = mul_add(s_roll, -t111, t112 * t1);
     jacobian[0][1][4] = -c_yaw * t112;
-    jacobian[0][1][5] = s_roll * t110 + t112 * t0;
+    jacobian[0][1][5] = mul_add(t112, t0, s_roll * t110);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -488,171 +872,336 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
-    let t10 = p.jaco_mount_z * t4 - p.jaco_mount_x * t5;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    let t10 = mul_add(p.jaco_mount_x, -t5, p.jaco_mount_z * t4);
     let t11 = t7 * p.jaco_j2s6s200_joint_1_origin_z;
     let t12 = t9 * p.jaco_j2s6s200_joint_1_origin_z;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t13 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t14 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t13 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t14 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t15 = -t13;
-    let t16 = s_roll * t14 - t13 * t5
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t4;
-    let t17 = s_roll * t15 - t14 * t5
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t4;
-    let t18 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t5 - t4;
+    let t16 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t4,
+        mul_add(t13, -t5, s_roll * t14),
+    );
+    let t17 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t4,
+        mul_add(t14, -t5, s_roll * t15),
+    );
+    let t18 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t5,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t4),
+    );
     let t19 = p.jaco_j2s6s200_joint_1_origin_z * t4;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t20 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t21 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t22 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t23 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t24 = t16 * t20 + t17 * t22 - t18 * s_jaco_j2s6s200_joint_2;
-    let t25 = t16 * t21 + t17 * t23 - t18 * c_jaco_j2s6s200_joint_2;
-    let t26 = 0.00000000000020682310711021444 * t16 - t17 + 0.0000000000048965888601467475 * t18;
-    let t27 = t17 * p.jaco_j2s6s200_joint_2_origin_y + t18 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t20 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t21 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t22 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t23 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t24 = mul_add(t18, -s_jaco_j2s6s200_joint_2, mul_add(t17, t22, t16 * t20));
+    let t25 = mul_add(t18, -c_jaco_j2s6s200_joint_2, mul_add(t17, t23, t16 * t21));
+    let t26 = mul_add(
+        0.0000000000048965888601467475,
+        t18,
+        mul_add(0.00000000000020682310711021444, t16, -t17),
+    );
+    let t27 = mul_add(
+        t18,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t17 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t28 = t25 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t29 = t25 * s_jaco_j2s6s200_joint_3 - t24 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t26 * c_jaco_j2s6s200_joint_3;
-    let t30 = t24 * s_jaco_j2s6s200_joint_3 + t25 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t26 * s_jaco_j2s6s200_joint_3;
-    let t31 = -0.00000000000020682310711021444 * t24 - t26;
+    let t29 = mul_add(
+        0.00000000000020682310711021444 * t26,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t24, -c_jaco_j2s6s200_joint_3, t25 * s_jaco_j2s6s200_joint_3),
+    );
+    let t30 = mul_add(
+        0.00000000000020682310711021444 * t26,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t25, c_jaco_j2s6s200_joint_3, t24 * s_jaco_j2s6s200_joint_3),
+    );
+    let t31 = mul_add(-0.00000000000020682310711021444, t24, -t26);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t32 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t33 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t34 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t35 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t36 = t29 * t32 + t30 * t34 - t31 * s_jaco_j2s6s200_joint_4;
-    let t37 = t29 * t33 + t30 * t35 - t31 * c_jaco_j2s6s200_joint_4;
-    let t38 = 0.00000000000020682310711021444 * t29 - t30 + 0.0000000000048965888601467475 * t31;
-    let t39 = t30 * p.jaco_j2s6s200_joint_4_origin_y + t31 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t32 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t33 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t34 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t35 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t36 = mul_add(t31, -s_jaco_j2s6s200_joint_4, mul_add(t30, t34, t29 * t32));
+    let t37 = mul_add(t31, -c_jaco_j2s6s200_joint_4, mul_add(t30, t35, t29 * t33));
+    let t38 = mul_add(
+        0.0000000000048965888601467475,
+        t31,
+        mul_add(0.00000000000020682310711021444, t29, -t30),
+    );
+    let t39 = mul_add(
+        t31,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t30 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t40 = t38 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t41 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t42 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t43 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t44 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t45 = t36 * t42 + t37 * t44 + t38 * c_jaco_j2s6s200_joint_5;
-    let t46 = -0.00000000000020682310711021444 * t36 + t37 + 0.0000000000048965888601467475 * t38;
+    let t41 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t42 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t43 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t44 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t45 = mul_add(t38, c_jaco_j2s6s200_joint_5, mul_add(t37, t44, t36 * t42));
+    let t46 = mul_add(
+        0.0000000000048965888601467475,
+        t38,
+        mul_add(-0.00000000000020682310711021444, t36, t37),
+    );
     let t47 = t45 * p.jaco_j2s6s200_joint_6_origin_y;
-    let t48 = 0.00000000000020682310711021444 * (t36 * t41 + t37 * t43
-            + t38 * s_jaco_j2s6s200_joint_5)
-        - t45 + 0.0000000000048965888601467475 * t46;
-    let t49 = 0.00000000000020682310711021444 * t1 - 0.0000000000000000000000010127277222968137 * t6
-        - t7;
-    let t50 = t6 * t13 - t14 * t1 + 0.00000000000020682310711021444 * t7 * c_jaco_j2s6s200_joint_1;
-    let t51 = t6 * t14 - t15 * t1 - 0.00000000000020682310711021444 * t7 * s_jaco_j2s6s200_joint_1;
-    let t52 = 0.0000000000048965888601467475 * t49 + 0.00000000000020682310711021444 * t50 - t51;
-    let t53 = t20 * t50 + t22 * t51 - s_jaco_j2s6s200_joint_2 * t49;
-    let t54 = -t52 - 0.00000000000020682310711021444 * t53;
-    let t55 = t21 * t50 + t23 * t51 - c_jaco_j2s6s200_joint_2 * t49;
+    let t48 = mul_add(
+        0.0000000000048965888601467475,
+        t46,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t38, s_jaco_j2s6s200_joint_5, mul_add(t37, t43, t36 * t41)),
+            -t45,
+        ),
+    );
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
+    let t50 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t14, -t1, t6 * t13),
+    );
+    let t51 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t15, -t1, t6 * t14),
+    );
+    let t52 = mul_add(
+        0.00000000000020682310711021444,
+        t50,
+        mul_add(0.0000000000048965888601467475, t49, -t51),
+    );
+    let t53 = mul_add(s_jaco_j2s6s200_joint_2, -t49, mul_add(t22, t51, t20 * t50));
+    let t54 = mul_add(0.00000000000020682310711021444, -t53, -t52);
+    let t55 = mul_add(c_jaco_j2s6s200_joint_2, -t49, mul_add(t23, t51, t21 * t50));
     let t56 = p.jaco_j2s6s200_joint_3_origin_y * t55;
-    let t57 = s_jaco_j2s6s200_joint_3 * t55 - c_jaco_j2s6s200_joint_3 * t53
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t52;
-    let t58 = s_jaco_j2s6s200_joint_3 * t53 + c_jaco_j2s6s200_joint_3 * t55
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t52;
-    let t59 = 0.0000000000048965888601467475 * t54 + 0.00000000000020682310711021444 * t57 - t58;
+    let t57 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t52,
+        mul_add(c_jaco_j2s6s200_joint_3, -t53, s_jaco_j2s6s200_joint_3 * t55),
+    );
+    let t58 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t52,
+        mul_add(c_jaco_j2s6s200_joint_3, t55, s_jaco_j2s6s200_joint_3 * t53),
+    );
+    let t59 = mul_add(
+        0.00000000000020682310711021444,
+        t57,
+        mul_add(0.0000000000048965888601467475, t54, -t58),
+    );
     let t60 = p.jaco_j2s6s200_joint_5_origin_z * t59;
-    let t61 = t32 * t57 + t34 * t58 - s_jaco_j2s6s200_joint_4 * t54;
-    let t62 = t33 * t57 + t35 * t58 - c_jaco_j2s6s200_joint_4 * t54;
-    let t63 = 0.0000000000048965888601467475 * t59 - 0.00000000000020682310711021444 * t61 + t62;
-    let t64 = t42 * t61 + t44 * t62 + c_jaco_j2s6s200_joint_5 * t59;
+    let t61 = mul_add(s_jaco_j2s6s200_joint_4, -t54, mul_add(t34, t58, t32 * t57));
+    let t62 = mul_add(c_jaco_j2s6s200_joint_4, -t54, mul_add(t35, t58, t33 * t57));
+    let t63 = mul_add(
+        0.00000000000020682310711021444,
+        -t61,
+        mul_add(0.0000000000048965888601467475, t59, t62),
+    );
+    let t64 = mul_add(c_jaco_j2s6s200_joint_5, t59, mul_add(t44, t62, t42 * t61));
     let t65 = p.jaco_j2s6s200_joint_6_origin_y * t64;
-    let t66 = 0.0000000000048965888601467475 * t63 - t64
-        + 0.00000000000020682310711021444 * (t41 * t61 + t43 * t62 + s_jaco_j2s6s200_joint_5 * t59);
-    let t67 = -0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
-    let t68 = t8 * t13 + t14 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t69 = t8 * t14 + t15 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t70 = 0.0000000000048965888601467475 * t67 + 0.00000000000020682310711021444 * t68 - t69;
-    let t71 = t20 * t68 + t22 * t69 - s_jaco_j2s6s200_joint_2 * t67;
-    let t72 = -t70 - 0.00000000000020682310711021444 * t71;
-    let t73 = t21 * t68 + t23 * t69 - c_jaco_j2s6s200_joint_2 * t67;
+    let t66 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t59, mul_add(t43, t62, t41 * t61)),
+        mul_add(0.0000000000048965888601467475, t63, -t64),
+    );
+    let t67 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t68 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t14, t0, t8 * t13),
+    );
+    let t69 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t15, t0, t8 * t14),
+    );
+    let t70 = mul_add(
+        0.00000000000020682310711021444,
+        t68,
+        mul_add(0.0000000000048965888601467475, t67, -t69),
+    );
+    let t71 = mul_add(s_jaco_j2s6s200_joint_2, -t67, mul_add(t22, t69, t20 * t68));
+    let t72 = mul_add(0.00000000000020682310711021444, -t71, -t70);
+    let t73 = mul_add(c_jaco_j2s6s200_joint_2, -t67, mul_add(t23, t69, t21 * t68));
     let t74 = p.jaco_j2s6s200_joint_3_origin_y * t73;
-    let t75 = s_jaco_j2s6s200_joint_3 * t73 - c_jaco_j2s6s200_joint_3 * t71
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t70;
-    let t76 = s_jaco_j2s6s200_joint_3 * t71 + c_jaco_j2s6s200_joint_3 * t73
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t70;
-    let t77 = 0.0000000000048965888601467475 * t72 + 0.00000000000020682310711021444 * t75 - t76;
+    let t75 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t70,
+        mul_add(c_jaco_j2s6s200_joint_3, -t71, s_jaco_j2s6s200_joint_3 * t73),
+    );
+    let t76 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t70,
+        mul_add(c_jaco_j2s6s200_joint_3, t73, s_jaco_j2s6s200_joint_3 * t71),
+    );
+    let t77 = mul_add(
+        0.00000000000020682310711021444,
+        t75,
+        mul_add(0.0000000000048965888601467475, t72, -t76),
+    );
     let t78 = p.jaco_j2s6s200_joint_5_origin_z * t77;
-    let t79 = t32 * t75 + t34 * t76 - s_jaco_j2s6s200_joint_4 * t72;
-    let t80 = t33 * t75 + t35 * t76 - c_jaco_j2s6s200_joint_4 * t72;
-    let t81 = 0.0000000000048965888601467475 * t77 - 0.00000000000020682310711021444 * t79 + t80;
-    let t82 = t42 * t79 + t44 * t80 + c_jaco_j2s6s200_joint_5 * t77;
+    let t79 = mul_add(s_jaco_j2s6s200_joint_4, -t72, mul_add(t34, t76, t32 * t75));
+    let t80 = mul_add(c_jaco_j2s6s200_joint_4, -t72, mul_add(t35, t76, t33 * t75));
+    let t81 = mul_add(
+        0.00000000000020682310711021444,
+        -t79,
+        mul_add(0.0000000000048965888601467475, t77, t80),
+    );
+    let t82 = mul_add(c_jaco_j2s6s200_joint_5, t77, mul_add(t44, t80, t42 * t79));
     let t83 = p.jaco_j2s6s200_joint_6_origin_y * t82;
-    let t84 = 0.0000000000048965888601467475 * t81 - t82
-        + 0.00000000000020682310711021444 * (t41 * t79 + t43 * t80 + s_jaco_j2s6s200_joint_5 * t77);
-    let t85 = t6 * p.jaco_mount_x + t7 * p.jaco_mount_z;
-    let t86 = t8 * p.jaco_mount_x + t9 * p.jaco_mount_z;
-    let t87 = p.jaco_j2s6s200_joint_2_origin_y * t51 + p.jaco_j2s6s200_joint_2_origin_z * t49;
-    let t88 = p.jaco_j2s6s200_joint_2_origin_y * t69 + p.jaco_j2s6s200_joint_2_origin_z * t67;
-    let t89 = p.jaco_j2s6s200_joint_4_origin_y * t58 + p.jaco_j2s6s200_joint_4_origin_z * t54;
-    let t90 = p.jaco_j2s6s200_joint_4_origin_y * t76 + p.jaco_j2s6s200_joint_4_origin_z * t72;
-    let t91 = c_yaw * roll_dot - pitch_dot * t1;
-    let t92 = s_yaw * roll_dot + pitch_dot * t0;
-    let t93 = yaw_dot + s_roll * pitch_dot;
-    let t94 = t91 + jaco_j2s6s200_joint_1_dot * t49;
-    let t95 = t92 + jaco_j2s6s200_joint_1_dot * t67;
-    let t96 = t93 + jaco_j2s6s200_joint_1_dot * t18;
-    let t97 = t94 + jaco_j2s6s200_joint_2_dot * t52;
-    let t98 = t95 + jaco_j2s6s200_joint_2_dot * t70;
-    let t99 = t96 + jaco_j2s6s200_joint_2_dot * t26;
-    let t100 = t97 + jaco_j2s6s200_joint_3_dot * t54;
-    let t101 = t98 + jaco_j2s6s200_joint_3_dot * t72;
-    let t102 = t99 + jaco_j2s6s200_joint_3_dot * t31;
-    let t103 = t100 + jaco_j2s6s200_joint_4_dot * t59;
-    let t104 = t101 + jaco_j2s6s200_joint_4_dot * t77;
-    let t105 = t102 + jaco_j2s6s200_joint_4_dot * t38;
-    let t106 = t103 + jaco_j2s6s200_joint_5_dot * t63;
-    let t107 = t104 + jaco_j2s6s200_joint_5_dot * t81;
-    let t108 = t105 + jaco_j2s6s200_joint_5_dot * t46;
-    let t109 = t106 + jaco_j2s6s200_joint_6_dot * t66;
+    let t84 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t77, mul_add(t43, t80, t41 * t79)),
+        mul_add(0.0000000000048965888601467475, t81, -t82),
+    );
+    let t85 = mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x);
+    let t86 = mul_add(t9, p.jaco_mount_z, t8 * p.jaco_mount_x);
+    let t87 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t49,
+        p.jaco_j2s6s200_joint_2_origin_y * t51,
+    );
+    let t88 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t67,
+        p.jaco_j2s6s200_joint_2_origin_y * t69,
+    );
+    let t89 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t54,
+        p.jaco_j2s6s200_joint_4_origin_y * t58,
+    );
+    let t90 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t72,
+        p.jaco_j2s6s200_joint_4_origin_y * t76,
+    );
+    let t91 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    let t92 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    let t93 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t94 = mul_add(jaco_j2s6s200_joint_1_dot, t49, t91);
+    let t95 = mul_add(jaco_j2s6s200_joint_1_dot, t67, t92);
+    let t96 = mul_add(jaco_j2s6s200_joint_1_dot, t18, t93);
+    let t97 = mul_add(jaco_j2s6s200_joint_2_dot, t52, t94);
+    let t98 = mul_add(jaco_j2s6s200_joint_2_dot, t70, t95);
+    let t99 = mul_add(jaco_j2s6s200_joint_2_dot, t26, t96);
+    let t100 = mul_add(jaco_j2s6s200_joint_3_dot, t54, t97);
+    let t101 = mul_add(jaco_j2s6s200_joint_3_dot, t72, t98);
+    let t102 = mul_add(jaco_j2s6s200_joint_3_dot, t31, t99);
+    let t103 = mul_add(jaco_j2s6s200_joint_4_dot, t59, t100);
+    let t104 = mul_add(jaco_j2s6s200_joint_4_dot, t77, t101);
+    let t105 = mul_add(jaco_j2s6s200_joint_4_dot, t38, t102);
+    let t106 = mul_add(jaco_j2s6s200_joint_5_dot, t63, t103);
+    let t107 = mul_add(jaco_j2s6s200_joint_5_dot, t81, t104);
+    let t108 = mul_add(jaco_j2s6s200_joint_5_dot, t46, t105);
+    let t109 = mul_add(jaco_j2s6s200_joint_6_dot, t66, t106);
     velocity[0][3] = t109;
-    let t110 = t107 + jaco_j2s6s200_joint_6_dot * t84;
+    let t110 = mul_add(jaco_j2s6s200_joint_6_dot, t84, t107);
     velocity[0][4] = t110;
-    let t111 = t108 + jaco_j2s6s200_joint_6_dot * t48;
+    let t111 = mul_add(jaco_j2s6s200_joint_6_dot, t48, t108);
     velocity[0][5] = t111;
     let t112 = t48 * p.tool_position_z;
     let t113 = t66 * p.tool_position_z;
-    velocity[0][1] = (((((((y_dot + (t85 * t93 - t10 * t91)) + (t93 * t11 - t19 * t91))
-                            + (t87 * t96 - t27 * t94))
-                        + (t99 * t56 - t97 * t28))
-                    + (t89 * t102 - t39 * t100))
-                + (t105 * t60 - t103 * t40))
-            + (t108 * t65 - t106 * t47))
-        + (t111 * t113 - t109 * t112);
+    velocity[0][1] = (((((((y_dot + mul_add(t10, -t91, t85 * t93)) + mul_add(t19, -t91, t93 * t11))
+                            + mul_add(t27, -t94, t87 * t96))
+                        + mul_add(t97, -t28, t99 * t56))
+                    + mul_add(t39, -t100, t89 * t102))
+                + mul_add(t103, -t40, t105 * t60))
+            + mul_add(t106, -t47, t108 * t65))
+        + mul_add(t109, -t112, t111 * t113);
     let t114 = t84 * p.tool_position_z;
-    velocity[0][0] = (((((((x_dot + (t10 * t92 - t86 * t93)) + (t19 * t92 - t93 * t12))
-                            + (t27 * t95 - t88 * t96))
-                        + (t98 * t28 - t99 * t74))
-                    + (t39 * t101 - t90 * t102))
-                + (t104 * t40 - t105 * t78))
-            + (t107 * t47 - t108 * t83))
-        + (t110 * t112 - t111 * t114);
-    velocity[0][2] = (((((((z_dot + (t86 * t91 - t85 * t92)) + (t91 * t12 - t92 * t11))
-                            + (t88 * t94 - t87 * t95))
-                        + (t97 * t74 - t98 * t56))
-                    + (t90 * t100 - t89 * t101))
-                + (t103 * t78 - t104 * t60))
-            + (t106 * t83 - t107 * t65))
-        + (t109 * t114 - t110 * t113);
+    velocity[0][0] = (((((((x_dot + mul_add(t86, -t93, t10 * t92)) + mul_add(t93, -t12, t19 * t92))
+                            + mul_add(t88, -t96, t27 * t95))
+                        + mul_add(t99, -t74, t98 * t28))
+                    + mul_add(t90, -t102, t39 * t101))
+                + mul_add(t105, -t78, t104 * t40))
+            + mul_add(t108, -t83, t107 * t47))
+        + mul_add(t111, -t114, t110 * t112);
+    velocity[0][2] = (((((((z_dot + mul_add(t85, -t92, t86 * t91)) + mul_add(t92, -t11, t91 * t12))
+                            + mul_add(t87, -t95, t88 * t94))
+                        + mul_add(t98, -t56, t97 * t74))
+                    + mul_add(t89, -t101, t90 * t100))
+                + mul_add(t104, -t60, t103 * t78))
+            + mul_add(t107, -t65, t106 * t83))
+        + mul_add(t110, -t113, t109 * t114);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -692,241 +1241,408 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = p.jaco_mount_z * t7 - p.jaco_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.jaco_mount_x, -t8, p.jaco_mount_z * t7);
     let t14 = t10 * p.jaco_j2s6s200_joint_1_origin_z;
     let t15 = t12 * p.jaco_j2s6s200_joint_1_origin_z;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t16 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t17 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t16 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t17 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t18 = -t16;
-    let t19 = s_roll * t17 - t16 * t8
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t7;
-    let t20 = s_roll * t18 - t17 * t8
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t7;
-    let t21 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t8 - t7;
+    let t19 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t7,
+        mul_add(t16, -t8, s_roll * t17),
+    );
+    let t20 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t7,
+        mul_add(t17, -t8, s_roll * t18),
+    );
+    let t21 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t8,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t7),
+    );
     let t22 = jaco_j2s6s200_joint_1_dot * t21;
     let t23 = p.jaco_j2s6s200_joint_1_origin_z * t7;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t24 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t25 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t26 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t27 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t28 = t19 * t24 + t20 * t26 - t21 * s_jaco_j2s6s200_joint_2;
-    let t29 = t19 * t25 + t20 * t27 - t21 * c_jaco_j2s6s200_joint_2;
-    let t30 = 0.00000000000020682310711021444 * t19 - t20 + 0.0000000000048965888601467475 * t21;
+    let t24 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t25 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t26 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t27 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t28 = mul_add(t21, -s_jaco_j2s6s200_joint_2, mul_add(t20, t26, t19 * t24));
+    let t29 = mul_add(t21, -c_jaco_j2s6s200_joint_2, mul_add(t20, t27, t19 * t25));
+    let t30 = mul_add(
+        0.0000000000048965888601467475,
+        t21,
+        mul_add(0.00000000000020682310711021444, t19, -t20),
+    );
     let t31 = jaco_j2s6s200_joint_2_dot * t30;
-    let t32 = t20 * p.jaco_j2s6s200_joint_2_origin_y + t21 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t32 = mul_add(
+        t21,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t20 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t33 = t29 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t34 = t29 * s_jaco_j2s6s200_joint_3 - t28 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t30 * c_jaco_j2s6s200_joint_3;
-    let t35 = t28 * s_jaco_j2s6s200_joint_3 + t29 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t30 * s_jaco_j2s6s200_joint_3;
-    let t36 = -0.00000000000020682310711021444 * t28 - t30;
+    let t34 = mul_add(
+        0.00000000000020682310711021444 * t30,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t28, -c_jaco_j2s6s200_joint_3, t29 * s_jaco_j2s6s200_joint_3),
+    );
+    let t35 = mul_add(
+        0.00000000000020682310711021444 * t30,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t29, c_jaco_j2s6s200_joint_3, t28 * s_jaco_j2s6s200_joint_3),
+    );
+    let t36 = mul_add(-0.00000000000020682310711021444, t28, -t30);
     let t37 = jaco_j2s6s200_joint_3_dot * t36;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t38 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t39 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t40 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t41 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t42 = t34 * t38 + t35 * t40 - t36 * s_jaco_j2s6s200_joint_4;
-    let t43 = t34 * t39 + t35 * t41 - t36 * c_jaco_j2s6s200_joint_4;
-    let t44 = 0.00000000000020682310711021444 * t34 - t35 + 0.0000000000048965888601467475 * t36;
+    let t38 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t39 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t40 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t41 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t42 = mul_add(t36, -s_jaco_j2s6s200_joint_4, mul_add(t35, t40, t34 * t38));
+    let t43 = mul_add(t36, -c_jaco_j2s6s200_joint_4, mul_add(t35, t41, t34 * t39));
+    let t44 = mul_add(
+        0.0000000000048965888601467475,
+        t36,
+        mul_add(0.00000000000020682310711021444, t34, -t35),
+    );
     let t45 = jaco_j2s6s200_joint_4_dot * t44;
-    let t46 = t35 * p.jaco_j2s6s200_joint_4_origin_y + t36 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t46 = mul_add(
+        t36,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t35 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t47 = t44 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t48 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t49 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t50 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t51 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t52 = t42 * t49 + t43 * t51 + t44 * c_jaco_j2s6s200_joint_5;
-    let t53 = -0.00000000000020682310711021444 * t42 + t43 + 0.0000000000048965888601467475 * t44;
+    let t48 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t50 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t51 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t52 = mul_add(t44, c_jaco_j2s6s200_joint_5, mul_add(t43, t51, t42 * t49));
+    let t53 = mul_add(
+        0.0000000000048965888601467475,
+        t44,
+        mul_add(-0.00000000000020682310711021444, t42, t43),
+    );
     let t54 = jaco_j2s6s200_joint_5_dot * t53;
     let t55 = t52 * p.jaco_j2s6s200_joint_6_origin_y;
-    let t56 = 0.00000000000020682310711021444 * (t42 * t48 + t43 * t50
-            + t44 * s_jaco_j2s6s200_joint_5)
-        - t52 + 0.0000000000048965888601467475 * t53;
+    let t56 = mul_add(
+        0.0000000000048965888601467475,
+        t53,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t44, s_jaco_j2s6s200_joint_5, mul_add(t43, t50, t42 * t48)),
+            -t52,
+        ),
+    );
     let t57 = jaco_j2s6s200_joint_6_dot * t56;
-    let t58 = 0.00000000000020682310711021444 * t3 - 0.0000000000000000000000010127277222968137 * t9
-        - t10;
+    let t58 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
     let t59 = jaco_j2s6s200_joint_1_dot * t58;
-    let t60 = t9 * t16 - t17 * t3 + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
-    let t61 = t9 * t17 - t18 * t3 - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
-    let t62 = 0.0000000000048965888601467475 * t58 + 0.00000000000020682310711021444 * t60 - t61;
+    let t60 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t17, -t3, t9 * t16),
+    );
+    let t61 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t18, -t3, t9 * t17),
+    );
+    let t62 = mul_add(
+        0.00000000000020682310711021444,
+        t60,
+        mul_add(0.0000000000048965888601467475, t58, -t61),
+    );
     let t63 = jaco_j2s6s200_joint_2_dot * t62;
-    let t64 = t24 * t60 + t26 * t61 - s_jaco_j2s6s200_joint_2 * t58;
-    let t65 = -t62 - 0.00000000000020682310711021444 * t64;
+    let t64 = mul_add(s_jaco_j2s6s200_joint_2, -t58, mul_add(t26, t61, t24 * t60));
+    let t65 = mul_add(0.00000000000020682310711021444, -t64, -t62);
     let t66 = jaco_j2s6s200_joint_3_dot * t65;
-    let t67 = t25 * t60 + t27 * t61 - c_jaco_j2s6s200_joint_2 * t58;
+    let t67 = mul_add(c_jaco_j2s6s200_joint_2, -t58, mul_add(t27, t61, t25 * t60));
     let t68 = p.jaco_j2s6s200_joint_3_origin_y * t67;
-    let t69 = s_jaco_j2s6s200_joint_3 * t67 - c_jaco_j2s6s200_joint_3 * t64
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t62;
-    let t70 = s_jaco_j2s6s200_joint_3 * t64 + c_jaco_j2s6s200_joint_3 * t67
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t62;
-    let t71 = 0.0000000000048965888601467475 * t65 + 0.00000000000020682310711021444 * t69 - t70;
+    let t69 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t62,
+        mul_add(c_jaco_j2s6s200_joint_3, -t64, s_jaco_j2s6s200_joint_3 * t67),
+    );
+    let t70 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t62,
+        mul_add(c_jaco_j2s6s200_joint_3, t67, s_jaco_j2s6s200_joint_3 * t64),
+    );
+    let t71 = mul_add(
+        0.00000000000020682310711021444,
+        t69,
+        mul_add(0.0000000000048965888601467475, t65, -t70),
+    );
     let t72 = p.jaco_j2s6s200_joint_5_origin_z * t71;
     let t73 = jaco_j2s6s200_joint_4_dot * t71;
-    let t74 = t38 * t69 + t40 * t70 - s_jaco_j2s6s200_joint_4 * t65;
-    let t75 = t39 * t69 + t41 * t70 - c_jaco_j2s6s200_joint_4 * t65;
-    let t76 = 0.0000000000048965888601467475 * t71 - 0.00000000000020682310711021444 * t74 + t75;
+    let t74 = mul_add(s_jaco_j2s6s200_joint_4, -t65, mul_add(t40, t70, t38 * t69));
+    let t75 = mul_add(c_jaco_j2s6s200_joint_4, -t65, mul_add(t41, t70, t39 * t69));
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        -t74,
+        mul_add(0.0000000000048965888601467475, t71, t75),
+    );
     let t77 = jaco_j2s6s200_joint_5_dot * t76;
-    let t78 = t49 * t74 + t51 * t75 + c_jaco_j2s6s200_joint_5 * t71;
+    let t78 = mul_add(c_jaco_j2s6s200_joint_5, t71, mul_add(t51, t75, t49 * t74));
     let t79 = p.jaco_j2s6s200_joint_6_origin_y * t78;
-    let t80 = 0.0000000000048965888601467475 * t76 - t78
-        + 0.00000000000020682310711021444 * (t48 * t74 + t50 * t75 + s_jaco_j2s6s200_joint_5 * t71);
+    let t80 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t71, mul_add(t50, t75, t48 * t74)),
+        mul_add(0.0000000000048965888601467475, t76, -t78),
+    );
     let t81 = jaco_j2s6s200_joint_6_dot * t80;
-    let t82 = -0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t82 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t83 = jaco_j2s6s200_joint_1_dot * t82;
-    let t84 = t11 * t16 + t17 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t85 = t11 * t17 + t18 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t86 = 0.0000000000048965888601467475 * t82 + 0.00000000000020682310711021444 * t84 - t85;
+    let t84 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t17, t2, t11 * t16),
+    );
+    let t85 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t18, t2, t11 * t17),
+    );
+    let t86 = mul_add(
+        0.00000000000020682310711021444,
+        t84,
+        mul_add(0.0000000000048965888601467475, t82, -t85),
+    );
     let t87 = jaco_j2s6s200_joint_2_dot * t86;
-    let t88 = t24 * t84 + t26 * t85 - s_jaco_j2s6s200_joint_2 * t82;
-    let t89 = -t86 - 0.00000000000020682310711021444 * t88;
+    let t88 = mul_add(s_jaco_j2s6s200_joint_2, -t82, mul_add(t26, t85, t24 * t84));
+    let t89 = mul_add(0.00000000000020682310711021444, -t88, -t86);
     let t90 = jaco_j2s6s200_joint_3_dot * t89;
-    let t91 = t25 * t84 + t27 * t85 - c_jaco_j2s6s200_joint_2 * t82;
+    let t91 = mul_add(c_jaco_j2s6s200_joint_2, -t82, mul_add(t27, t85, t25 * t84));
     let t92 = p.jaco_j2s6s200_joint_3_origin_y * t91;
-    let t93 = s_jaco_j2s6s200_joint_3 * t91 - c_jaco_j2s6s200_joint_3 * t88
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t86;
-    let t94 = s_jaco_j2s6s200_joint_3 * t88 + c_jaco_j2s6s200_joint_3 * t91
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t86;
-    let t95 = 0.0000000000048965888601467475 * t89 + 0.00000000000020682310711021444 * t93 - t94;
+    let t93 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t86,
+        mul_add(c_jaco_j2s6s200_joint_3, -t88, s_jaco_j2s6s200_joint_3 * t91),
+    );
+    let t94 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t86,
+        mul_add(c_jaco_j2s6s200_joint_3, t91, s_jaco_j2s6s200_joint_3 * t88),
+    );
+    let t95 = mul_add(
+        0.00000000000020682310711021444,
+        t93,
+        mul_add(0.0000000000048965888601467475, t89, -t94),
+    );
     let t96 = p.jaco_j2s6s200_joint_5_origin_z * t95;
     let t97 = jaco_j2s6s200_joint_4_dot * t95;
-    let t98 = t38 * t93 + t40 * t94 - s_jaco_j2s6s200_joint_4 * t89;
-    let t99 = t39 * t93 + t41 * t94 - c_jaco_j2s6s200_joint_4 * t89;
-    let t100 = 0.0000000000048965888601467475 * t95 - 0.00000000000020682310711021444 * t98 + t99;
+    let t98 = mul_add(s_jaco_j2s6s200_joint_4, -t89, mul_add(t40, t94, t38 * t93));
+    let t99 = mul_add(c_jaco_j2s6s200_joint_4, -t89, mul_add(t41, t94, t39 * t93));
+    let t100 = mul_add(
+        0.00000000000020682310711021444,
+        -t98,
+        mul_add(0.0000000000048965888601467475, t95, t99),
+    );
     let t101 = jaco_j2s6s200_joint_5_dot * t100;
-    let t102 = t49 * t98 + t51 * t99 + c_jaco_j2s6s200_joint_5 * t95;
+    let t102 = mul_add(c_jaco_j2s6s200_joint_5, t95, mul_add(t51, t99, t49 * t98));
     let t103 = p.jaco_j2s6s200_joint_6_origin_y * t102;
-    let t104 = 0.0000000000048965888601467475 * t100 - t102
-        + 0.00000000000020682310711021444 * (t48 * t98 + t50 * t99 + s_jaco_j2s6s200_joint_5 * t95);
+    let t104 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t95, mul_add(t50, t99, t48 * t98)),
+        mul_add(0.0000000000048965888601467475, t100, -t102),
+    );
     let t105 = jaco_j2s6s200_joint_6_dot * t104;
-    let t106 = t9 * p.jaco_mount_x + t10 * p.jaco_mount_z;
-    let t107 = t11 * p.jaco_mount_x + t12 * p.jaco_mount_z;
-    let t108 = p.jaco_j2s6s200_joint_2_origin_y * t61 + p.jaco_j2s6s200_joint_2_origin_z * t58;
-    let t109 = p.jaco_j2s6s200_joint_2_origin_y * t85 + p.jaco_j2s6s200_joint_2_origin_z * t82;
-    let t110 = p.jaco_j2s6s200_joint_4_origin_y * t70 + p.jaco_j2s6s200_joint_4_origin_z * t65;
-    let t111 = p.jaco_j2s6s200_joint_4_origin_y * t94 + p.jaco_j2s6s200_joint_4_origin_z * t89;
+    let t106 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
+    let t107 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
+    let t108 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t58,
+        p.jaco_j2s6s200_joint_2_origin_y * t61,
+    );
+    let t109 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t82,
+        p.jaco_j2s6s200_joint_2_origin_y * t85,
+    );
+    let t110 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t65,
+        p.jaco_j2s6s200_joint_4_origin_y * t70,
+    );
+    let t111 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t89,
+        p.jaco_j2s6s200_joint_4_origin_y * t94,
+    );
     let t112 = pitch_dot * t2;
     let t113 = pitch_dot * t3;
-    let t114 = t112 * t0 + t113 * t1;
+    let t114 = mul_add(t113, t1, t112 * t0);
     let t115 = t0 - t113;
     let t116 = t1 + t112;
     let t117 = yaw_dot + t6;
-    let t118 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t112);
-    let t119 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t113);
-    let t120 = t13 * t116 - t107 * t117;
-    let t121 = t106 * t117 - t13 * t115;
-    let t122 = t107 * t115 - t106 * t116;
-    let t123 = t23 * t116 - t117 * t15;
-    let t124 = t117 * t14 - t23 * t115;
-    let t125 = t115 * t15 - t116 * t14;
+    let t118 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t112, t1 * t6));
+    let t119 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t113, -t0 * t6));
+    let t120 = mul_add(t107, -t117, t13 * t116);
+    let t121 = mul_add(t13, -t115, t106 * t117);
+    let t122 = mul_add(t106, -t116, t107 * t115);
+    let t123 = mul_add(t117, -t15, t23 * t116);
+    let t124 = mul_add(t23, -t115, t117 * t14);
+    let t125 = mul_add(t116, -t14, t115 * t15);
     let t126 = t115 + t59;
     let t127 = t116 + t83;
     let t128 = t117 + t22;
-    let t129 = t118 + (t116 * t22 - t117 * t83);
-    let t130 = t119 + (t117 * t59 - t115 * t22);
-    let t131 = t114 + (t115 * t83 - t116 * t59);
-    let t132 = t32 * t127 - t109 * t128;
-    let t133 = t108 * t128 - t32 * t126;
-    let t134 = t109 * t126 - t108 * t127;
+    let t129 = t118 + mul_add(t117, -t83, t116 * t22);
+    let t130 = t119 + mul_add(t115, -t22, t117 * t59);
+    let t131 = t114 + mul_add(t116, -t59, t115 * t83);
+    let t132 = mul_add(t109, -t128, t32 * t127);
+    let t133 = mul_add(t32, -t126, t108 * t128);
+    let t134 = mul_add(t108, -t127, t109 * t126);
     let t135 = t126 + t63;
     let t136 = t127 + t87;
     let t137 = t128 + t31;
-    let t138 = t129 + (t127 * t31 - t128 * t87);
-    let t139 = t130 + (t128 * t63 - t126 * t31);
-    let t140 = t131 + (t126 * t87 - t127 * t63);
-    let t141 = t136 * t33 - t137 * t92;
-    let t142 = t137 * t68 - t135 * t33;
-    let t143 = t135 * t92 - t136 * t68;
+    let t138 = t129 + mul_add(t128, -t87, t127 * t31);
+    let t139 = t130 + mul_add(t126, -t31, t128 * t63);
+    let t140 = t131 + mul_add(t127, -t63, t126 * t87);
+    let t141 = mul_add(t137, -t92, t136 * t33);
+    let t142 = mul_add(t135, -t33, t137 * t68);
+    let t143 = mul_add(t136, -t68, t135 * t92);
     let t144 = t135 + t66;
     let t145 = t136 + t90;
     let t146 = t137 + t37;
-    let t147 = t138 + (t136 * t37 - t137 * t90);
-    let t148 = t139 + (t137 * t66 - t135 * t37);
-    let t149 = t140 + (t135 * t90 - t136 * t66);
-    let t150 = t46 * t145 - t111 * t146;
-    let t151 = t110 * t146 - t46 * t144;
-    let t152 = t111 * t144 - t110 * t145;
+    let t147 = t138 + mul_add(t137, -t90, t136 * t37);
+    let t148 = t139 + mul_add(t135, -t37, t137 * t66);
+    let t149 = t140 + mul_add(t136, -t66, t135 * t90);
+    let t150 = mul_add(t111, -t146, t46 * t145);
+    let t151 = mul_add(t46, -t144, t110 * t146);
+    let t152 = mul_add(t110, -t145, t111 * t144);
     let t153 = t144 + t73;
     let t154 = t145 + t97;
     let t155 = t146 + t45;
-    let t156 = t147 + (t145 * t45 - t146 * t97);
-    let t157 = t148 + (t146 * t73 - t144 * t45);
-    let t158 = t149 + (t144 * t97 - t145 * t73);
-    let t159 = t154 * t47 - t155 * t96;
-    let t160 = t155 * t72 - t153 * t47;
-    let t161 = t153 * t96 - t154 * t72;
+    let t156 = t147 + mul_add(t146, -t97, t145 * t45);
+    let t157 = t148 + mul_add(t144, -t45, t146 * t73);
+    let t158 = t149 + mul_add(t145, -t73, t144 * t97);
+    let t159 = mul_add(t155, -t96, t154 * t47);
+    let t160 = mul_add(t153, -t47, t155 * t72);
+    let t161 = mul_add(t154, -t72, t153 * t96);
     let t162 = t153 + t77;
     let t163 = t154 + t101;
     let t164 = t155 + t54;
-    let t165 = t156 + (t154 * t54 - t155 * t101);
-    let t166 = t157 + (t155 * t77 - t153 * t54);
-    let t167 = t158 + (t153 * t101 - t154 * t77);
-    let t168 = t163 * t55 - t164 * t103;
-    let t169 = t164 * t79 - t162 * t55;
-    let t170 = t162 * t103 - t163 * t79;
+    let t165 = t156 + mul_add(t155, -t101, t154 * t54);
+    let t166 = t157 + mul_add(t153, -t54, t155 * t77);
+    let t167 = t158 + mul_add(t154, -t77, t153 * t101);
+    let t168 = mul_add(t164, -t103, t163 * t55);
+    let t169 = mul_add(t162, -t55, t164 * t79);
+    let t170 = mul_add(t163, -t79, t162 * t103);
     let t171 = t162 + t81;
     let t172 = t163 + t105;
     let t173 = t164 + t57;
-    let t174 = t165 + (t163 * t57 - t164 * t105);
+    let t174 = t165 + mul_add(t164, -t105, t163 * t57);
     bias[0][3] = t174;
-    let t175 = t166 + (t164 * t81 - t162 * t57);
+    let t175 = t166 + mul_add(t162, -t57, t164 * t81);
     bias[0][4] = t175;
-    let t176 = t167 + (t162 * t105 - t163 * t81);
+    let t176 = t167 + mul_add(t163, -t81, t162 * t105);
     bias[0][5] = t176;
     let t177 = t56 * p.tool_position_z;
     let t178 = t80 * p.tool_position_z;
     let t179 = t104 * p.tool_position_z;
-    let t180 = t172 * t177 - t173 * t179;
-    let t181 = t173 * t178 - t171 * t177;
-    bias[0][2] = ((((((((t107 * t118 - t106 * t119) + (t115 * t121 - t116 * t120))
-                                + ((t118 * t15 - t119 * t14) + (t115 * t124 - t116 * t123)))
-                            + ((t109 * t129 - t108 * t130) + (t126 * t133 - t127 * t132)))
-                        + ((t138 * t92 - t139 * t68) + (t135 * t142 - t136 * t141)))
-                    + ((t111 * t147 - t110 * t148) + (t144 * t151 - t145 * t150)))
-                + ((t156 * t96 - t157 * t72) + (t153 * t160 - t154 * t159)))
-            + ((t165 * t103 - t166 * t79) + (t162 * t169 - t163 * t168)))
-        + ((t174 * t179 - t175 * t178) + (t171 * t181 - t172 * t180));
-    let t182 = t171 * t179 - t172 * t178;
-    bias[0][0] = ((((((((t13 * t119 - t107 * t114) + (t116 * t122 - t117 * t121))
-                                + ((t23 * t119 - t114 * t15) + (t116 * t125 - t117 * t124)))
-                            + ((t32 * t130 - t109 * t131) + (t127 * t134 - t128 * t133)))
-                        + ((t139 * t33 - t140 * t92) + (t136 * t143 - t137 * t142)))
-                    + ((t46 * t148 - t111 * t149) + (t145 * t152 - t146 * t151)))
-                + ((t157 * t47 - t158 * t96) + (t154 * t161 - t155 * t160)))
-            + ((t166 * t55 - t167 * t103) + (t163 * t170 - t164 * t169)))
-        + ((t175 * t177 - t176 * t179) + (t172 * t182 - t173 * t181));
-    bias[0][1] = ((((((((t106 * t114 - t13 * t118) + (t117 * t120 - t115 * t122))
-                                + ((t114 * t14 - t23 * t118) + (t117 * t123 - t115 * t125)))
-                            + ((t108 * t131 - t32 * t129) + (t128 * t132 - t126 * t134)))
-                        + ((t140 * t68 - t138 * t33) + (t137 * t141 - t135 * t143)))
-                    + ((t110 * t149 - t46 * t147) + (t146 * t150 - t144 * t152)))
-                + ((t158 * t72 - t156 * t47) + (t155 * t159 - t153 * t161)))
-            + ((t167 * t79 - t165 * t55) + (t164 * t168 - t162 * t170)))
-        + ((t176 * t178 - t174 * t177) + (t173 * t180 - t171 * t182));
+    let t180 = mul_add(t173, -t179, t172 * t177);
+    let t181 = mul_add(t171, -t177, t173 * t178);
+    bias[0][2] = (((((((mul_add(t106, -t119, t107 * t118) + mul_add(t116, -t120, t115 * t121))
+                                + (mul_add(t119, -t14, t118 * t15)
+                                        + mul_add(t116, -t123, t115 * t124)))
+                            + (mul_add(t108, -t130, t109 * t129)
+                                    + mul_add(t127, -t132, t126 * t133)))
+                        + (mul_add(t139, -t68, t138 * t92) + mul_add(t136, -t141, t135 * t142)))
+                    + (mul_add(t110, -t148, t111 * t147) + mul_add(t145, -t150, t144 * t151)))
+                + (mul_add(t157, -t72, t156 * t96) + mul_add(t154, -t159, t153 * t160)))
+            + (mul_add(t166, -t79, t165 * t103) + mul_add(t163, -t168, t162 * t169)))
+        + (mul_add(t175, -t178, t174 * t179) + mul_add(t172, -t180, t171 * t181));
+    let t182 = mul_add(t172, -t178, t171 * t179);
+    bias[0][0] = (((((((mul_add(t107, -t114, t13 * t119) + mul_add(t117, -t121, t116 * t122))
+                                + (mul_add(t114, -t15, t23 * t119)
+                                        + mul_add(t117, -t124, t116 * t125)))
+                            + (mul_add(t109, -t131, t32 * t130) + mul_add(t128, -t133, t127 * t134)))
+                        + (mul_add(t140, -t92, t139 * t33) + mul_add(t137, -t142, t136 * t143)))
+                    + (mul_add(t111, -t149, t46 * t148) + mul_add(t146, -t151, t145 * t152)))
+                + (mul_add(t158, -t96, t157 * t47) + mul_add(t155, -t160, t154 * t161)))
+            + (mul_add(t167, -t103, t166 * t55) + mul_add(t164, -t169, t163 * t170)))
+        + (mul_add(t176, -t179, t175 * t177) + mul_add(t173, -t181, t172 * t182));
+    bias[0][1] = (((((((mul_add(t13, -t118, t106 * t114) + mul_add(t115, -t122, t117 * t120))
+                                + (mul_add(t23, -t118, t114 * t14)
+                                        + mul_add(t115, -t125, t117 * t123)))
+                            + (mul_add(t32, -t129, t108 * t131) + mul_add(t126, -t134, t128 * t132)))
+                        + (mul_add(t138, -t33, t140 * t68) + mul_add(t135, -t143, t137 * t141)))
+                    + (mul_add(t46, -t147, t110 * t149) + mul_add(t144, -t152, t146 * t150)))
+                + (mul_add(t156, -t47, t158 * t72) + mul_add(t153, -t161, t155 * t159)))
+            + (mul_add(t165, -t55, t167 * t79) + mul_add(t162, -t170, t164 * t168)))
+        + (mul_add(t174, -t177, t176 * t178) + mul_add(t171, -t182, t173 * t180));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -1002,207 +1718,395 @@ pub fn frame_kinematics(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t8 = c_roll * c_pitch;
     let t9 = c_roll * s_pitch;
-    let t10 = c_yaw * c_pitch - s_pitch * t5;
-    let t11 = c_yaw * s_pitch + c_pitch * t5;
-    let t12 = s_yaw * c_pitch + s_pitch * t4;
-    let t13 = s_yaw * s_pitch - c_pitch * t4;
-    let t14 = p.jaco_mount_z * t8 - p.jaco_mount_x * t9;
+    let t10 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t12 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t13 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t14 = mul_add(p.jaco_mount_x, -t9, p.jaco_mount_z * t8);
     let t15 = t11 * p.jaco_j2s6s200_joint_1_origin_z;
     let t16 = t13 * p.jaco_j2s6s200_joint_1_origin_z;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t17 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t18 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t17 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t18 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t19 = -t17;
-    let t20 = s_roll * t18 - t17 * t9
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t8;
-    let t21 = s_roll * t19 - t18 * t9
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t8;
-    let t22 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t9 - t8;
+    let t20 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t8,
+        mul_add(t17, -t9, s_roll * t18),
+    );
+    let t21 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t8,
+        mul_add(t18, -t9, s_roll * t19),
+    );
+    let t22 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t9,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t8),
+    );
     jacobian[0][5][6] = t22;
     let t23 = jaco_j2s6s200_joint_1_dot * t22;
     let t24 = p.jaco_j2s6s200_joint_1_origin_z * t8;
     let t25 = (z + t14) + t24;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t26 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t27 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t28 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t29 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t30 = t20 * t26 + t21 * t28 - t22 * s_jaco_j2s6s200_joint_2;
-    let t31 = t20 * t27 + t21 * t29 - t22 * c_jaco_j2s6s200_joint_2;
-    let t32 = 0.00000000000020682310711021444 * t20 - t21 + 0.0000000000048965888601467475 * t22;
+    let t26 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t27 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t28 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t29 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t30 = mul_add(t22, -s_jaco_j2s6s200_joint_2, mul_add(t21, t28, t20 * t26));
+    let t31 = mul_add(t22, -c_jaco_j2s6s200_joint_2, mul_add(t21, t29, t20 * t27));
+    let t32 = mul_add(
+        0.0000000000048965888601467475,
+        t22,
+        mul_add(0.00000000000020682310711021444, t20, -t21),
+    );
     jacobian[0][5][7] = t32;
     let t33 = jaco_j2s6s200_joint_2_dot * t32;
-    let t34 = t21 * p.jaco_j2s6s200_joint_2_origin_y + t22 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t34 = mul_add(
+        t22,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t21 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t35 = t25 + t34;
     let t36 = t31 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t37 = t31 * s_jaco_j2s6s200_joint_3 - t30 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t32 * c_jaco_j2s6s200_joint_3;
-    let t38 = t30 * s_jaco_j2s6s200_joint_3 + t31 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t32 * s_jaco_j2s6s200_joint_3;
-    let t39 = -0.00000000000020682310711021444 * t30 - t32;
+    let t37 = mul_add(
+        0.00000000000020682310711021444 * t32,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t30, -c_jaco_j2s6s200_joint_3, t31 * s_jaco_j2s6s200_joint_3),
+    );
+    let t38 = mul_add(
+        0.00000000000020682310711021444 * t32,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t31, c_jaco_j2s6s200_joint_3, t30 * s_jaco_j2s6s200_joint_3),
+    );
+    let t39 = mul_add(-0.00000000000020682310711021444, t30, -t32);
     jacobian[0][5][8] = t39;
     let t40 = jaco_j2s6s200_joint_3_dot * t39;
     let t41 = t35 + t36;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t42 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t43 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t44 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t45 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t46 = t37 * t42 + t38 * t44 - t39 * s_jaco_j2s6s200_joint_4;
-    let t47 = t37 * t43 + t38 * t45 - t39 * c_jaco_j2s6s200_joint_4;
-    let t48 = 0.00000000000020682310711021444 * t37 - t38 + 0.0000000000048965888601467475 * t39;
+    let t42 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t43 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t44 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t45 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t46 = mul_add(t39, -s_jaco_j2s6s200_joint_4, mul_add(t38, t44, t37 * t42));
+    let t47 = mul_add(t39, -c_jaco_j2s6s200_joint_4, mul_add(t38, t45, t37 * t43));
+    let t48 = mul_add(
+        0.0000000000048965888601467475,
+        t39,
+        mul_add(0.00000000000020682310711021444, t37, -t38),
+    );
     jacobian[0][5][9] = t48;
     let t49 = jaco_j2s6s200_joint_4_dot * t48;
-    let t50 = t38 * p.jaco_j2s6s200_joint_4_origin_y + t39 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t50 = mul_add(
+        t39,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t38 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t51 = t41 + t50;
     let t52 = t48 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t53 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t54 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t55 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t56 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t57 = t46 * t53 + t47 * t55 + t48 * s_jaco_j2s6s200_joint_5;
-    let t58 = t46 * t54 + t47 * t56 + t48 * c_jaco_j2s6s200_joint_5;
-    let t59 = -0.00000000000020682310711021444 * t46 + t47 + 0.0000000000048965888601467475 * t48;
+    let t53 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t54 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t55 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t56 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t57 = mul_add(t48, s_jaco_j2s6s200_joint_5, mul_add(t47, t55, t46 * t53));
+    let t58 = mul_add(t48, c_jaco_j2s6s200_joint_5, mul_add(t47, t56, t46 * t54));
+    let t59 = mul_add(
+        0.0000000000048965888601467475,
+        t48,
+        mul_add(-0.00000000000020682310711021444, t46, t47),
+    );
     jacobian[0][5][10] = t59;
     let t60 = jaco_j2s6s200_joint_5_dot * t59;
     let t61 = t51 + t52;
     let t62 = t58 * p.jaco_j2s6s200_joint_6_origin_y;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t63 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t64 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t65 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t66 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t67 = t57 * t63 + t58 * t65 - t59 * s_jaco_j2s6s200_joint_6;
-    let t68 = t57 * t64 + t58 * t66 - t59 * c_jaco_j2s6s200_joint_6;
-    let t69 = 0.00000000000020682310711021444 * t57 - t58 + 0.0000000000048965888601467475 * t59;
-    rotation[0][2][0] = 0.0000000000048965888601467475 * t67 - t69;
-    rotation[0][2][1] = -0.00000000000020682310711021444 * t67 - t68
-        - 0.0000000000000000000000010127277222968137 * t69;
-    rotation[0][2][2] = -t67 + 0.00000000000020682310711021444 * t68
-        - 0.0000000000048965888601467475 * t69;
+    let t63 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t64 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t65 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t66 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t67 = mul_add(t59, -s_jaco_j2s6s200_joint_6, mul_add(t58, t65, t57 * t63));
+    let t68 = mul_add(t59, -c_jaco_j2s6s200_joint_6, mul_add(t58, t66, t57 * t64));
+    let t69 = mul_add(
+        0.0000000000048965888601467475,
+        t59,
+        mul_add(0.00000000000020682310711021444, t57, -t58),
+    );
+    rotation[0][2][0] = mul_add(0.0000000000048965888601467475, t67, -t69);
+    rotation[0][2][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t69,
+        mul_add(-0.00000000000020682310711021444, t67, -t68),
+    );
+    rotation[0][2][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t69,
+        mul_add(0.00000000000020682310711021444, t68, -t67),
+    );
     jacobian[0][5][11] = t69;
     let t70 = jaco_j2s6s200_joint_6_dot * t69;
     let t71 = t61 + t62;
-    let t72 = 0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t10 - t11;
+    let t72 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t10,
+        mul_add(0.00000000000020682310711021444, t2, -t11),
+    );
     jacobian[0][3][6] = t72;
     let t73 = jaco_j2s6s200_joint_1_dot * t72;
-    let t74 = t10 * t17 - t18 * t2
-        + 0.00000000000020682310711021444 * t11 * c_jaco_j2s6s200_joint_1;
-    let t75 = t10 * t18 - t19 * t2
-        - 0.00000000000020682310711021444 * t11 * s_jaco_j2s6s200_joint_1;
-    let t76 = 0.0000000000048965888601467475 * t72 + 0.00000000000020682310711021444 * t74 - t75;
+    let t74 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t18, -t2, t10 * t17),
+    );
+    let t75 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t19, -t2, t10 * t18),
+    );
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        t74,
+        mul_add(0.0000000000048965888601467475, t72, -t75),
+    );
     jacobian[0][3][7] = t76;
     let t77 = jaco_j2s6s200_joint_2_dot * t76;
-    let t78 = t26 * t74 + t28 * t75 - s_jaco_j2s6s200_joint_2 * t72;
-    let t79 = -t76 - 0.00000000000020682310711021444 * t78;
+    let t78 = mul_add(s_jaco_j2s6s200_joint_2, -t72, mul_add(t28, t75, t26 * t74));
+    let t79 = mul_add(0.00000000000020682310711021444, -t78, -t76);
     jacobian[0][3][8] = t79;
     let t80 = jaco_j2s6s200_joint_3_dot * t79;
-    let t81 = t27 * t74 + t29 * t75 - c_jaco_j2s6s200_joint_2 * t72;
+    let t81 = mul_add(c_jaco_j2s6s200_joint_2, -t72, mul_add(t29, t75, t27 * t74));
     let t82 = p.jaco_j2s6s200_joint_3_origin_y * t81;
-    let t83 = s_jaco_j2s6s200_joint_3 * t81 - c_jaco_j2s6s200_joint_3 * t78
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t76;
-    let t84 = s_jaco_j2s6s200_joint_3 * t78 + c_jaco_j2s6s200_joint_3 * t81
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t76;
-    let t85 = 0.0000000000048965888601467475 * t79 + 0.00000000000020682310711021444 * t83 - t84;
+    let t83 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t76,
+        mul_add(c_jaco_j2s6s200_joint_3, -t78, s_jaco_j2s6s200_joint_3 * t81),
+    );
+    let t84 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t76,
+        mul_add(c_jaco_j2s6s200_joint_3, t81, s_jaco_j2s6s200_joint_3 * t78),
+    );
+    let t85 = mul_add(
+        0.00000000000020682310711021444,
+        t83,
+        mul_add(0.0000000000048965888601467475, t79, -t84),
+    );
     jacobian[0][3][9] = t85;
     let t86 = p.jaco_j2s6s200_joint_5_origin_z * t85;
     let t87 = jaco_j2s6s200_joint_4_dot * t85;
-    let t88 = t42 * t83 + t44 * t84 - s_jaco_j2s6s200_joint_4 * t79;
-    let t89 = t43 * t83 + t45 * t84 - c_jaco_j2s6s200_joint_4 * t79;
-    let t90 = 0.0000000000048965888601467475 * t85 - 0.00000000000020682310711021444 * t88 + t89;
+    let t88 = mul_add(s_jaco_j2s6s200_joint_4, -t79, mul_add(t44, t84, t42 * t83));
+    let t89 = mul_add(c_jaco_j2s6s200_joint_4, -t79, mul_add(t45, t84, t43 * t83));
+    let t90 = mul_add(
+        0.00000000000020682310711021444,
+        -t88,
+        mul_add(0.0000000000048965888601467475, t85, t89),
+    );
     jacobian[0][3][10] = t90;
     let t91 = jaco_j2s6s200_joint_5_dot * t90;
-    let t92 = t54 * t88 + t56 * t89 + c_jaco_j2s6s200_joint_5 * t85;
+    let t92 = mul_add(c_jaco_j2s6s200_joint_5, t85, mul_add(t56, t89, t54 * t88));
     let t93 = p.jaco_j2s6s200_joint_6_origin_y * t92;
-    let t94 = t53 * t88 + t55 * t89 + s_jaco_j2s6s200_joint_5 * t85;
-    let t95 = 0.0000000000048965888601467475 * t90 - t92 + 0.00000000000020682310711021444 * t94;
+    let t94 = mul_add(s_jaco_j2s6s200_joint_5, t85, mul_add(t55, t89, t53 * t88));
+    let t95 = mul_add(
+        0.00000000000020682310711021444,
+        t94,
+        mul_add(0.0000000000048965888601467475, t90, -t92),
+    );
     jacobian[0][3][11] = t95;
     let t96 = jaco_j2s6s200_joint_6_dot * t95;
-    let t97 = t64 * t94 + t66 * t92 - c_jaco_j2s6s200_joint_6 * t90;
-    let t98 = t63 * t94 + t65 * t92 - s_jaco_j2s6s200_joint_6 * t90;
-    rotation[0][0][0] = -t95 + 0.0000000000048965888601467475 * t98;
-    rotation[0][0][1] = -0.0000000000000000000000010127277222968137 * t95 - t97
-        - 0.00000000000020682310711021444 * t98;
-    rotation[0][0][2] = -0.0000000000048965888601467475 * t95
-        + 0.00000000000020682310711021444 * t97 - t98;
-    let t99 = -0.00000000000020682310711021444 * t6
-        - 0.0000000000000000000000010127277222968137 * t12 - t13;
+    let t97 = mul_add(c_jaco_j2s6s200_joint_6, -t90, mul_add(t66, t92, t64 * t94));
+    let t98 = mul_add(s_jaco_j2s6s200_joint_6, -t90, mul_add(t65, t92, t63 * t94));
+    rotation[0][0][0] = mul_add(0.0000000000048965888601467475, t98, -t95);
+    rotation[0][0][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t98,
+        mul_add(-0.0000000000000000000000010127277222968137, t95, -t97),
+    );
+    rotation[0][0][2] = mul_add(
+        0.00000000000020682310711021444,
+        t97,
+        mul_add(-0.0000000000048965888601467475, t95, -t98),
+    );
+    let t99 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t12,
+        mul_add(-0.00000000000020682310711021444, t6, -t13),
+    );
     jacobian[0][4][6] = t99;
     let t100 = jaco_j2s6s200_joint_1_dot * t99;
-    let t101 = t12 * t17 + t18 * t3
-        + 0.00000000000020682310711021444 * t13 * c_jaco_j2s6s200_joint_1;
-    let t102 = t12 * t18 + t19 * t3
-        - 0.00000000000020682310711021444 * t13 * s_jaco_j2s6s200_joint_1;
-    let t103 = 0.0000000000048965888601467475 * t99 + 0.00000000000020682310711021444 * t101 - t102;
+    let t101 = mul_add(
+        0.00000000000020682310711021444 * t13,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t18, t3, t12 * t17),
+    );
+    let t102 = mul_add(
+        0.00000000000020682310711021444 * t13,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t19, t3, t12 * t18),
+    );
+    let t103 = mul_add(
+        0.00000000000020682310711021444,
+        t101,
+        mul_add(0.0000000000048965888601467475, t99, -t102),
+    );
     jacobian[0][4][7] = t103;
     let t104 = jaco_j2s6s200_joint_2_dot * t103;
-    let t105 = t26 * t101 + t28 * t102 - s_jaco_j2s6s200_joint_2 * t99;
-    let t106 = -t103 - 0.00000000000020682310711021444 * t105;
+    let t105 = mul_add(s_jaco_j2s6s200_joint_2, -t99, mul_add(t28, t102, t26 * t101));
+    let t106 = mul_add(0.00000000000020682310711021444, -t105, -t103);
     jacobian[0][4][8] = t106;
     let t107 = jaco_j2s6s200_joint_3_dot * t106;
-    let t108 = t27 * t101 + t29 * t102 - c_jaco_j2s6s200_joint_2 * t99;
+    let t108 = mul_add(c_jaco_j2s6s200_joint_2, -t99, mul_add(t29, t102, t27 * t101));
     let t109 = p.jaco_j2s6s200_joint_3_origin_y * t108;
-    let t110 = s_jaco_j2s6s200_joint_3 * t108 - c_jaco_j2s6s200_joint_3 * t105
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t103;
-    let t111 = s_jaco_j2s6s200_joint_3 * t105 + c_jaco_j2s6s200_joint_3 * t108
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t103;
-    let t112 = 0.0000000000048965888601467475 * t106 + 0.00000000000020682310711021444 * t110
-        - t111;
+    let t110 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t103,
+        mul_add(c_jaco_j2s6s200_joint_3, -t105, s_jaco_j2s6s200_joint_3 * t108),
+    );
+    let t111 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t103,
+        mul_add(c_jaco_j2s6s200_joint_3, t108, s_jaco_j2s6s200_joint_3 * t105),
+    );
+    let t112 = mul_add(
+        0.00000000000020682310711021444,
+        t110,
+        mul_add(0.0000000000048965888601467475, t106, -t111),
+    );
     jacobian[0][4][9] = t112;
     let t113 = p.jaco_j2s6s200_joint_5_origin_z * t112;
     let t114 = jaco_j2s6s200_joint_4_dot * t112;
-    let t115 = t42 * t110 + t44 * t111 - s_jaco_j2s6s200_joint_4 * t106;
-    let t116 = t43 * t110 + t45 * t111 - c_jaco_j2s6s200_joint_4 * t106;
-    let t117 = 0.0000000000048965888601467475 * t112 - 0.00000000000020682310711021444 * t115
-        + t116;
+    let t115 = mul_add(s_jaco_j2s6s200_joint_4, -t106, mul_add(t44, t111, t42 * t110));
+    let t116 = mul_add(c_jaco_j2s6s200_joint_4, -t106, mul_add(t45, t111, t43 * t110));
+    let t117 = mul_add(
+        0.00000000000020682310711021444,
+        -t115,
+        mul_add(0.0000000000048965888601467475, t112, t116),
+    );
     jacobian[0][4][10] = t117;
     let t118 = jaco_j2s6s200_joint_5_dot * t117;
-    let t119 = t54 * t115 + t56 * t116 + c_jaco_j2s6s200_joint_5 * t112;
+    let t119 = mul_add(c_jaco_j2s6s200_joint_5, t112, mul_add(t56, t116, t54 * t115));
     let t120 = p.jaco_j2s6s200_joint_6_origin_y * t119;
-    let t121 = t53 * t115 + t55 * t116 + s_jaco_j2s6s200_joint_5 * t112;
-    let t122 = 0.0000000000048965888601467475 * t117 - t119
-        + 0.00000000000020682310711021444 * t121;
+    let t121 = mul_add(s_jaco_j2s6s200_joint_5, t112, mul_add(t55, t116, t53 * t115));
+    let t122 = mul_add(
+        0.00000000000020682310711021444,
+        t121,
+        mul_add(0.0000000000048965888601467475, t117, -t119),
+    );
     jacobian[0][4][11] = t122;
     let t123 = jaco_j2s6s200_joint_6_dot * t122;
-    let t124 = t64 * t121 + t66 * t119 - c_jaco_j2s6s200_joint_6 * t117;
-    let t125 = t63 * t121 + t65 * t119 - s_jaco_j2s6s200_joint_6 * t117;
-    rotation[0][1][0] = -t122 + 0.0000000000048965888601467475 * t125;
-    rotation[0][1][1] = -0.0000000000000000000000010127277222968137 * t122 - t124
-        - 0.00000000000020682310711021444 * t125;
-    rotation[0][1][2] = -0.0000000000048965888601467475 * t122
-        + 0.00000000000020682310711021444 * t124 - t125;
-    let t126 = t10 * p.jaco_mount_x + t11 * p.jaco_mount_z;
-    let t127 = t12 * p.jaco_mount_x + t13 * p.jaco_mount_z;
+    let t124 = mul_add(c_jaco_j2s6s200_joint_6, -t117, mul_add(t66, t119, t64 * t121));
+    let t125 = mul_add(s_jaco_j2s6s200_joint_6, -t117, mul_add(t65, t119, t63 * t121));
+    rotation[0][1][0] = mul_add(0.0000000000048965888601467475, t125, -t122);
+    rotation[0][1][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t125,
+        mul_add(-0.0000000000000000000000010127277222968137, t122, -t124),
+    );
+    rotation[0][1][2] = mul_add(
+        0.00000000000020682310711021444,
+        t124,
+        mul_add(-0.0000000000048965888601467475, t122, -t125),
+    );
+    let t126 = mul_add(t11, p.jaco_mount_z, t10 * p.jaco_mount_x);
+    let t127 = mul_add(t13, p.jaco_mount_z, t12 * p.jaco_mount_x);
     let t128 = (x + t126) + t15;
     let t129 = (y + t127) + t16;
-    let t130 = p.jaco_j2s6s200_joint_2_origin_y * t75 + p.jaco_j2s6s200_joint_2_origin_z * t72;
-    let t131 = p.jaco_j2s6s200_joint_2_origin_y * t102 + p.jaco_j2s6s200_joint_2_origin_z * t99;
+    let t130 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t72,
+        p.jaco_j2s6s200_joint_2_origin_y * t75,
+    );
+    let t131 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t99,
+        p.jaco_j2s6s200_joint_2_origin_y * t102,
+    );
     let t132 = t128 + t130;
     let t133 = t129 + t131;
     let t134 = t132 + t82;
     let t135 = t133 + t109;
-    let t136 = p.jaco_j2s6s200_joint_4_origin_y * t84 + p.jaco_j2s6s200_joint_4_origin_z * t79;
-    let t137 = p.jaco_j2s6s200_joint_4_origin_y * t111 + p.jaco_j2s6s200_joint_4_origin_z * t106;
+    let t136 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t79,
+        p.jaco_j2s6s200_joint_4_origin_y * t84,
+    );
+    let t137 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t106,
+        p.jaco_j2s6s200_joint_4_origin_y * t111,
+    );
     let t138 = t134 + t136;
     let t139 = t135 + t137;
     let t140 = t138 + t86;
@@ -1211,71 +2115,71 @@ pub fn frame_kinematics(
     let t143 = t141 + t120;
     let t144 = pitch_dot * t3;
     let t145 = pitch_dot * t2;
-    let t146 = t144 * t0 + t145 * t1;
+    let t146 = mul_add(t145, t1, t144 * t0);
     let t147 = t0 - t145;
     let t148 = t1 + t144;
     let t149 = yaw_dot + t7;
-    let t150 = -yaw_dot * t1 + (t1 * t7 - yaw_dot * t144);
-    let t151 = yaw_dot * t0 + (-t0 * t7 - yaw_dot * t145);
-    let t152 = t14 * t148 - t127 * t149;
-    let t153 = t126 * t149 - t14 * t147;
-    let t154 = t127 * t147 - t126 * t148;
-    let t155 = t24 * t148 - t149 * t16;
-    let t156 = t149 * t15 - t24 * t147;
-    let t157 = t147 * t16 - t148 * t15;
+    let t150 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t144, t1 * t7));
+    let t151 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t145, -t0 * t7));
+    let t152 = mul_add(t127, -t149, t14 * t148);
+    let t153 = mul_add(t14, -t147, t126 * t149);
+    let t154 = mul_add(t126, -t148, t127 * t147);
+    let t155 = mul_add(t149, -t16, t24 * t148);
+    let t156 = mul_add(t24, -t147, t149 * t15);
+    let t157 = mul_add(t148, -t15, t147 * t16);
     let t158 = t147 + t73;
     let t159 = t148 + t100;
     let t160 = t149 + t23;
-    let t161 = t150 + (t148 * t23 - t149 * t100);
-    let t162 = t151 + (t149 * t73 - t147 * t23);
-    let t163 = t146 + (t147 * t100 - t148 * t73);
-    let t164 = t34 * t159 - t131 * t160;
-    let t165 = t130 * t160 - t34 * t158;
-    let t166 = t131 * t158 - t130 * t159;
+    let t161 = t150 + mul_add(t149, -t100, t148 * t23);
+    let t162 = t151 + mul_add(t147, -t23, t149 * t73);
+    let t163 = t146 + mul_add(t148, -t73, t147 * t100);
+    let t164 = mul_add(t131, -t160, t34 * t159);
+    let t165 = mul_add(t34, -t158, t130 * t160);
+    let t166 = mul_add(t130, -t159, t131 * t158);
     let t167 = t158 + t77;
     let t168 = t159 + t104;
     let t169 = t160 + t33;
-    let t170 = t161 + (t159 * t33 - t160 * t104);
-    let t171 = t162 + (t160 * t77 - t158 * t33);
-    let t172 = t163 + (t158 * t104 - t159 * t77);
-    let t173 = t168 * t36 - t169 * t109;
-    let t174 = t169 * t82 - t167 * t36;
-    let t175 = t167 * t109 - t168 * t82;
+    let t170 = t161 + mul_add(t160, -t104, t159 * t33);
+    let t171 = t162 + mul_add(t158, -t33, t160 * t77);
+    let t172 = t163 + mul_add(t159, -t77, t158 * t104);
+    let t173 = mul_add(t169, -t109, t168 * t36);
+    let t174 = mul_add(t167, -t36, t169 * t82);
+    let t175 = mul_add(t168, -t82, t167 * t109);
     let t176 = t167 + t80;
     let t177 = t168 + t107;
     let t178 = t169 + t40;
-    let t179 = t170 + (t168 * t40 - t169 * t107);
-    let t180 = t171 + (t169 * t80 - t167 * t40);
-    let t181 = t172 + (t167 * t107 - t168 * t80);
-    let t182 = t50 * t177 - t137 * t178;
-    let t183 = t136 * t178 - t50 * t176;
-    let t184 = t137 * t176 - t136 * t177;
+    let t179 = t170 + mul_add(t169, -t107, t168 * t40);
+    let t180 = t171 + mul_add(t167, -t40, t169 * t80);
+    let t181 = t172 + mul_add(t168, -t80, t167 * t107);
+    let t182 = mul_add(t137, -t178, t50 * t177);
+    let t183 = mul_add(t50, -t176, t136 * t178);
+    let t184 = mul_add(t136, -t177, t137 * t176);
     let t185 = t176 + t87;
     let t186 = t177 + t114;
     let t187 = t178 + t49;
-    let t188 = t179 + (t177 * t49 - t178 * t114);
-    let t189 = t180 + (t178 * t87 - t176 * t49);
-    let t190 = t181 + (t176 * t114 - t177 * t87);
-    let t191 = t186 * t52 - t187 * t113;
-    let t192 = t187 * t86 - t185 * t52;
-    let t193 = t185 * t113 - t186 * t86;
+    let t188 = t179 + mul_add(t178, -t114, t177 * t49);
+    let t189 = t180 + mul_add(t176, -t49, t178 * t87);
+    let t190 = t181 + mul_add(t177, -t87, t176 * t114);
+    let t191 = mul_add(t187, -t113, t186 * t52);
+    let t192 = mul_add(t185, -t52, t187 * t86);
+    let t193 = mul_add(t186, -t86, t185 * t113);
     let t194 = t185 + t91;
     let t195 = t186 + t118;
     let t196 = t187 + t60;
-    let t197 = t188 + (t186 * t60 - t187 * t118);
-    let t198 = t189 + (t187 * t91 - t185 * t60);
-    let t199 = t190 + (t185 * t118 - t186 * t91);
-    let t200 = t195 * t62 - t196 * t120;
-    let t201 = t196 * t93 - t194 * t62;
-    let t202 = t194 * t120 - t195 * t93;
+    let t197 = t188 + mul_add(t187, -t118, t186 * t60);
+    let t198 = t189 + mul_add(t185, -t60, t187 * t91);
+    let t199 = t190 + mul_add(t186, -t91, t185 * t118);
+    let t200 = mul_add(t196, -t120, t195 * t62);
+    let t201 = mul_add(t194, -t62, t196 * t93);
+    let t202 = mul_add(t195, -t93, t194 * t120);
     let t203 = t194 + t96;
     let t204 = t195 + t123;
     let t205 = t196 + t70;
-    let t206 = t197 + (t195 * t70 - t196 * t123);
+    let t206 = t197 + mul_add(t196, -t123, t195 * t70);
     bias[0][3] = t206;
-    let t207 = t198 + (t196 * t96 - t194 * t70);
+    let t207 = t198 + mul_add(t194, -t70, t196 * t96);
     bias[0][4] = t207;
-    let t208 = t199 + (t194 * t123 - t195 * t96);
+    let t208 = t199 + mul_add(t195, -t96, t194 * t123);
     bias[0][5] = t208;
     let t209 = t69 * p.tool_position_z;
     let t210 = t95 * p.tool_position_z;
@@ -1286,80 +2190,84 @@ pub fn frame_kinematics(
     position[0][1] = t213;
     let t214 = t71 + t209;
     position[0][2] = t214;
-    let t215 = t204 * t209 - t205 * t211;
-    let t216 = t205 * t210 - t203 * t209;
-    bias[0][2] = ((((((((t127 * t150 - t126 * t151) + (t147 * t153 - t148 * t152))
-                                + ((t150 * t16 - t151 * t15) + (t147 * t156 - t148 * t155)))
-                            + ((t131 * t161 - t130 * t162) + (t158 * t165 - t159 * t164)))
-                        + ((t170 * t109 - t171 * t82) + (t167 * t174 - t168 * t173)))
-                    + ((t137 * t179 - t136 * t180) + (t176 * t183 - t177 * t182)))
-                + ((t188 * t113 - t189 * t86) + (t185 * t192 - t186 * t191)))
-            + ((t197 * t120 - t198 * t93) + (t194 * t201 - t195 * t200)))
-        + ((t206 * t211 - t207 * t210) + (t203 * t216 - t204 * t215));
-    let t217 = t203 * t211 - t204 * t210;
-    bias[0][0] = ((((((((t14 * t151 - t127 * t146) + (t148 * t154 - t149 * t153))
-                                + ((t24 * t151 - t146 * t16) + (t148 * t157 - t149 * t156)))
-                            + ((t34 * t162 - t131 * t163) + (t159 * t166 - t160 * t165)))
-                        + ((t171 * t36 - t172 * t109) + (t168 * t175 - t169 * t174)))
-                    + ((t50 * t180 - t137 * t181) + (t177 * t184 - t178 * t183)))
-                + ((t189 * t52 - t190 * t113) + (t186 * t193 - t187 * t192)))
-            + ((t198 * t62 - t199 * t120) + (t195 * t202 - t196 * t201)))
-        + ((t207 * t209 - t208 * t211) + (t204 * t217 - t205 * t216));
-    bias[0][1] = ((((((((t126 * t146 - t14 * t150) + (t149 * t152 - t147 * t154))
-                                + ((t146 * t15 - t24 * t150) + (t149 * t155 - t147 * t157)))
-                            + ((t130 * t163 - t34 * t161) + (t160 * t164 - t158 * t166)))
-                        + ((t172 * t82 - t170 * t36) + (t169 * t173 - t167 * t175)))
-                    + ((t136 * t181 - t50 * t179) + (t178 * t182 - t176 * t184)))
-                + ((t190 * t86 - t188 * t52) + (t187 * t191 - t185 * t193)))
-            + ((t199 * t93 - t197 * t62) + (t196 * t200 - t194 * t202)))
-        + ((t208 * t210 - t206 * t209) + (t205 * t215 - t203 * t217));
+    let t215 = mul_add(t205, -t211, t204 * t209);
+    let t216 = mul_add(t203, -t209, t205 * t210);
+    bias[0][2] = (((((((mul_add(t126, -t151, t127 * t150) + mul_add(t148, -t152, t147 * t153))
+                                + (mul_add(t151, -t15, t150 * t16)
+                                        + mul_add(t148, -t155, t147 * t156)))
+                            + (mul_add(t130, -t162, t131 * t161)
+                                    + mul_add(t159, -t164, t158 * t165)))
+                        + (mul_add(t171, -t82, t170 * t109) + mul_add(t168, -t173, t167 * t174)))
+                    + (mul_add(t136, -t180, t137 * t179) + mul_add(t177, -t182, t176 * t183)))
+                + (mul_add(t189, -t86, t188 * t113) + mul_add(t186, -t191, t185 * t192)))
+            + (mul_add(t198, -t93, t197 * t120) + mul_add(t195, -t200, t194 * t201)))
+        + (mul_add(t207, -t210, t206 * t211) + mul_add(t204, -t215, t203 * t216));
+    let t217 = mul_add(t204, -t210, t203 * t211);
+    bias[0][0] = (((((((mul_add(t127, -t146, t14 * t151) + mul_add(t149, -t153, t148 * t154))
+                                + (mul_add(t146, -t16, t24 * t151)
+                                        + mul_add(t149, -t156, t148 * t157)))
+                            + (mul_add(t131, -t163, t34 * t162) + mul_add(t160, -t165, t159 * t166)))
+                        + (mul_add(t172, -t109, t171 * t36) + mul_add(t169, -t174, t168 * t175)))
+                    + (mul_add(t137, -t181, t50 * t180) + mul_add(t178, -t183, t177 * t184)))
+                + (mul_add(t190, -t113, t189 * t52) + mul_add(t187, -t192, t186 * t193)))
+            + (mul_add(t199, -t120, t198 * t62) + mul_add(t196, -t201, t195 * t202)))
+        + (mul_add(t208, -t211, t207 * t209) + mul_add(t205, -t216, t204 * t217));
+    bias[0][1] = (((((((mul_add(t14, -t150, t126 * t146) + mul_add(t147, -t154, t149 * t152))
+                                + (mul_add(t24, -t150, t146 * t15)
+                                        + mul_add(t147, -t157, t149 * t155)))
+                            + (mul_add(t34, -t161, t130 * t163) + mul_add(t158, -t166, t160 * t164)))
+                        + (mul_add(t170, -t36, t172 * t82) + mul_add(t167, -t175, t169 * t173)))
+                    + (mul_add(t50, -t179, t136 * t181) + mul_add(t176, -t184, t178 * t182)))
+                + (mul_add(t188, -t52, t190 * t86) + mul_add(t185, -t193, t187 * t191)))
+            + (mul_add(t197, -t62, t199 * t93) + mul_add(t194, -t202, t196 * t200)))
+        + (mul_add(t206, -t209, t208 * t210) + mul_add(t203, -t217, t205 * t215));
     let t218 = -t142 + t212;
     let t219 = -t143 + t213;
-    jacobian[0][2][11] = t95 * t219 - t122 * t218;
+    jacobian[0][2][11] = mul_add(t122, -t218, t95 * t219);
     let t220 = -t71 + t214;
-    jacobian[0][0][11] = t122 * t220 - t69 * t219;
-    jacobian[0][1][11] = t69 * t218 - t95 * t220;
+    jacobian[0][0][11] = mul_add(t69, -t219, t122 * t220);
+    jacobian[0][1][11] = mul_add(t95, -t220, t69 * t218);
     let t221 = -t140 + t212;
     let t222 = -t141 + t213;
-    jacobian[0][2][10] = t90 * t222 - t117 * t221;
+    jacobian[0][2][10] = mul_add(t117, -t221, t90 * t222);
     let t223 = -t61 + t214;
-    jacobian[0][0][10] = t117 * t223 - t59 * t222;
-    jacobian[0][1][10] = t59 * t221 - t90 * t223;
+    jacobian[0][0][10] = mul_add(t59, -t222, t117 * t223);
+    jacobian[0][1][10] = mul_add(t90, -t223, t59 * t221);
     let t224 = -t138 + t212;
     let t225 = -t139 + t213;
-    jacobian[0][2][9] = t85 * t225 - t112 * t224;
+    jacobian[0][2][9] = mul_add(t112, -t224, t85 * t225);
     let t226 = -t51 + t214;
-    jacobian[0][0][9] = t112 * t226 - t48 * t225;
-    jacobian[0][1][9] = t48 * t224 - t85 * t226;
+    jacobian[0][0][9] = mul_add(t48, -t225, t112 * t226);
+    jacobian[0][1][9] = mul_add(t85, -t226, t48 * t224);
     let t227 = -t134 + t212;
     let t228 = -t135 + t213;
-    jacobian[0][2][8] = t79 * t228 - t106 * t227;
+    jacobian[0][2][8] = mul_add(t106, -t227, t79 * t228);
     let t229 = -t41 + t214;
-    jacobian[0][0][8] = t106 * t229 - t39 * t228;
-    jacobian[0][1][8] = t39 * t227 - t79 * t229;
+    jacobian[0][0][8] = mul_add(t39, -t228, t106 * t229);
+    jacobian[0][1][8] = mul_add(t79, -t229, t39 * t227);
     let t230 = -t132 + t212;
     let t231 = -t133 + t213;
-    jacobian[0][2][7] = t76 * t231 - t103 * t230;
+    jacobian[0][2][7] = mul_add(t103, -t230, t76 * t231);
     let t232 = -t35 + t214;
-    jacobian[0][0][7] = t103 * t232 - t32 * t231;
-    jacobian[0][1][7] = t32 * t230 - t76 * t232;
+    jacobian[0][0][7] = mul_add(t32, -t231, t103 * t232);
+    jacobian[0][1][7] = mul_add(t76, -t232, t32 * t230);
     let t233 = -t128 + t212;
     let t234 = -t129 + t213;
-    jacobian[0][2][6] = t72 * t234 - t99 * t233;
+    jacobian[0][2][6] = mul_add(t99, -t233, t72 * t234);
     let t235 = -t25 + t214;
-    jacobian[0][0][6] = t99 * t235 - t22 * t234;
-    jacobian[0][1][6] = t22 * t233 - t72 * t235;
+    jacobian[0][0][6] = mul_add(t22, -t234, t99 * t235);
+    jacobian[0][1][6] = mul_add(t72, -t235, t22 * t233);
     let t236 = -x + t212;
     jacobian[0][1][3] = t236;
     let t237 = -y + t213;
     jacobian[0][0][3] = -t237;
-    jacobian[0][2][4] = c_yaw * t237 - s_yaw * t236;
-    jacobian[0][2][5] = -t236 * t3 - t237 * t2;
+    jacobian[0][2][4] = mul_add(s_yaw, -t236, c_yaw * t237);
+    jacobian[0][2][5] = mul_add(t237, -t2, -t236 * t3);
     let t238 = -z + t214;
     jacobian[0][0][4] = s_yaw * t238;
-    jacobian[0][0][5] = t238 * t3 - s_roll * t237;
+    jacobian[0][0][5] = mul_add(s_roll, -t237, t238 * t3);
     jacobian[0][1][4] = -c_yaw * t238;
-    jacobian[0][1][5] = s_roll * t236 + t238 * t2;
+    jacobian[0][1][5] = mul_add(t238, t2, s_roll * t236);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1415,170 +2323,342 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = p.jaco_mount_z * t7 - p.jaco_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.jaco_mount_x, -t8, p.jaco_mount_z * t7);
     let t14 = t10 * p.jaco_j2s6s200_joint_1_origin_z;
     let t15 = t12 * p.jaco_j2s6s200_joint_1_origin_z;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t16 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t17 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t16 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t17 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t18 = -t16;
-    let t19 = s_roll * t17 - t16 * t8
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t7;
-    let t20 = s_roll * t18 - t17 * t8
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t7;
-    let t21 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t8 - t7;
+    let t19 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t7,
+        mul_add(t16, -t8, s_roll * t17),
+    );
+    let t20 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t7,
+        mul_add(t17, -t8, s_roll * t18),
+    );
+    let t21 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t8,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t7),
+    );
     let t22 = jaco_j2s6s200_joint_1_dot * t21;
     let t23 = p.jaco_j2s6s200_joint_1_origin_z * t7;
     let t24 = (z + t13) + t23;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t25 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t26 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t27 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t28 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t29 = t19 * t25 + t20 * t27 - t21 * s_jaco_j2s6s200_joint_2;
-    let t30 = t19 * t26 + t20 * t28 - t21 * c_jaco_j2s6s200_joint_2;
-    let t31 = 0.00000000000020682310711021444 * t19 - t20 + 0.0000000000048965888601467475 * t21;
+    let t25 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t26 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t27 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t28 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t29 = mul_add(t21, -s_jaco_j2s6s200_joint_2, mul_add(t20, t27, t19 * t25));
+    let t30 = mul_add(t21, -c_jaco_j2s6s200_joint_2, mul_add(t20, t28, t19 * t26));
+    let t31 = mul_add(
+        0.0000000000048965888601467475,
+        t21,
+        mul_add(0.00000000000020682310711021444, t19, -t20),
+    );
     let t32 = jaco_j2s6s200_joint_2_dot * t31;
-    let t33 = t20 * p.jaco_j2s6s200_joint_2_origin_y + t21 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t33 = mul_add(
+        t21,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t20 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t34 = t24 + t33;
     let t35 = p.jaco_j2s6s200_joint_1_mass + p.jaco_j2s6s200_joint_2_mass;
     let t36 = t30 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t37 = t30 * s_jaco_j2s6s200_joint_3 - t29 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t31 * c_jaco_j2s6s200_joint_3;
-    let t38 = t29 * s_jaco_j2s6s200_joint_3 + t30 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t31 * s_jaco_j2s6s200_joint_3;
-    let t39 = -0.00000000000020682310711021444 * t29 - t31;
+    let t37 = mul_add(
+        0.00000000000020682310711021444 * t31,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t29, -c_jaco_j2s6s200_joint_3, t30 * s_jaco_j2s6s200_joint_3),
+    );
+    let t38 = mul_add(
+        0.00000000000020682310711021444 * t31,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t30, c_jaco_j2s6s200_joint_3, t29 * s_jaco_j2s6s200_joint_3),
+    );
+    let t39 = mul_add(-0.00000000000020682310711021444, t29, -t31);
     let t40 = jaco_j2s6s200_joint_3_dot * t39;
     let t41 = t34 + t36;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t42 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t43 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t44 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t45 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t46 = t37 * t42 + t38 * t44 - t39 * s_jaco_j2s6s200_joint_4;
-    let t47 = t37 * t43 + t38 * t45 - t39 * c_jaco_j2s6s200_joint_4;
-    let t48 = 0.00000000000020682310711021444 * t37 - t38 + 0.0000000000048965888601467475 * t39;
+    let t42 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t43 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t44 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t45 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t46 = mul_add(t39, -s_jaco_j2s6s200_joint_4, mul_add(t38, t44, t37 * t42));
+    let t47 = mul_add(t39, -c_jaco_j2s6s200_joint_4, mul_add(t38, t45, t37 * t43));
+    let t48 = mul_add(
+        0.0000000000048965888601467475,
+        t39,
+        mul_add(0.00000000000020682310711021444, t37, -t38),
+    );
     let t49 = jaco_j2s6s200_joint_4_dot * t48;
-    let t50 = t38 * p.jaco_j2s6s200_joint_4_origin_y + t39 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t50 = mul_add(
+        t39,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t38 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t51 = t41 + t50;
     let t52 = p.jaco_j2s6s200_joint_3_mass + p.jaco_j2s6s200_joint_4_mass;
     let t53 = t48 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t54 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t55 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t56 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t57 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t58 = t46 * t54 + t47 * t56 + t48 * s_jaco_j2s6s200_joint_5;
-    let t59 = t46 * t55 + t47 * t57 + t48 * c_jaco_j2s6s200_joint_5;
-    let t60 = -0.00000000000020682310711021444 * t46 + t47 + 0.0000000000048965888601467475 * t48;
+    let t54 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t55 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t56 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t57 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t58 = mul_add(t48, s_jaco_j2s6s200_joint_5, mul_add(t47, t56, t46 * t54));
+    let t59 = mul_add(t48, c_jaco_j2s6s200_joint_5, mul_add(t47, t57, t46 * t55));
+    let t60 = mul_add(
+        0.0000000000048965888601467475,
+        t48,
+        mul_add(-0.00000000000020682310711021444, t46, t47),
+    );
     let t61 = jaco_j2s6s200_joint_5_dot * t60;
     let t62 = t51 + t53;
     let t63 = t59 * p.jaco_j2s6s200_joint_6_origin_y;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t64 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t65 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t66 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t67 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t68 = 0.00000000000020682310711021444 * t58 - t59 + 0.0000000000048965888601467475 * t60;
+    let t64 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t65 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t66 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t67 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t68 = mul_add(
+        0.0000000000048965888601467475,
+        t60,
+        mul_add(0.00000000000020682310711021444, t58, -t59),
+    );
     let t69 = jaco_j2s6s200_joint_6_dot * t68;
     let t70 = t62 + t63;
     let t71 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t72 = 0.00000000000020682310711021444 * t3 - 0.0000000000000000000000010127277222968137 * t9
-        - t10;
+    let t72 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
     let t73 = jaco_j2s6s200_joint_1_dot * t72;
-    let t74 = t9 * t16 - t17 * t3 + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
-    let t75 = t9 * t17 - t18 * t3 - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
-    let t76 = 0.0000000000048965888601467475 * t72 + 0.00000000000020682310711021444 * t74 - t75;
+    let t74 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t17, -t3, t9 * t16),
+    );
+    let t75 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t18, -t3, t9 * t17),
+    );
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        t74,
+        mul_add(0.0000000000048965888601467475, t72, -t75),
+    );
     let t77 = jaco_j2s6s200_joint_2_dot * t76;
-    let t78 = t25 * t74 + t27 * t75 - s_jaco_j2s6s200_joint_2 * t72;
-    let t79 = -t76 - 0.00000000000020682310711021444 * t78;
+    let t78 = mul_add(s_jaco_j2s6s200_joint_2, -t72, mul_add(t27, t75, t25 * t74));
+    let t79 = mul_add(0.00000000000020682310711021444, -t78, -t76);
     let t80 = jaco_j2s6s200_joint_3_dot * t79;
-    let t81 = t26 * t74 + t28 * t75 - c_jaco_j2s6s200_joint_2 * t72;
+    let t81 = mul_add(c_jaco_j2s6s200_joint_2, -t72, mul_add(t28, t75, t26 * t74));
     let t82 = p.jaco_j2s6s200_joint_3_origin_y * t81;
-    let t83 = s_jaco_j2s6s200_joint_3 * t81 - c_jaco_j2s6s200_joint_3 * t78
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t76;
-    let t84 = s_jaco_j2s6s200_joint_3 * t78 + c_jaco_j2s6s200_joint_3 * t81
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t76;
-    let t85 = 0.0000000000048965888601467475 * t79 + 0.00000000000020682310711021444 * t83 - t84;
+    let t83 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t76,
+        mul_add(c_jaco_j2s6s200_joint_3, -t78, s_jaco_j2s6s200_joint_3 * t81),
+    );
+    let t84 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t76,
+        mul_add(c_jaco_j2s6s200_joint_3, t81, s_jaco_j2s6s200_joint_3 * t78),
+    );
+    let t85 = mul_add(
+        0.00000000000020682310711021444,
+        t83,
+        mul_add(0.0000000000048965888601467475, t79, -t84),
+    );
     let t86 = p.jaco_j2s6s200_joint_5_origin_z * t85;
     let t87 = jaco_j2s6s200_joint_4_dot * t85;
-    let t88 = t42 * t83 + t44 * t84 - s_jaco_j2s6s200_joint_4 * t79;
-    let t89 = t43 * t83 + t45 * t84 - c_jaco_j2s6s200_joint_4 * t79;
-    let t90 = 0.0000000000048965888601467475 * t85 - 0.00000000000020682310711021444 * t88 + t89;
+    let t88 = mul_add(s_jaco_j2s6s200_joint_4, -t79, mul_add(t44, t84, t42 * t83));
+    let t89 = mul_add(c_jaco_j2s6s200_joint_4, -t79, mul_add(t45, t84, t43 * t83));
+    let t90 = mul_add(
+        0.00000000000020682310711021444,
+        -t88,
+        mul_add(0.0000000000048965888601467475, t85, t89),
+    );
     let t91 = jaco_j2s6s200_joint_5_dot * t90;
-    let t92 = t55 * t88 + t57 * t89 + c_jaco_j2s6s200_joint_5 * t85;
+    let t92 = mul_add(c_jaco_j2s6s200_joint_5, t85, mul_add(t57, t89, t55 * t88));
     let t93 = p.jaco_j2s6s200_joint_6_origin_y * t92;
-    let t94 = t54 * t88 + t56 * t89 + s_jaco_j2s6s200_joint_5 * t85;
-    let t95 = 0.0000000000048965888601467475 * t90 - t92 + 0.00000000000020682310711021444 * t94;
+    let t94 = mul_add(s_jaco_j2s6s200_joint_5, t85, mul_add(t56, t89, t54 * t88));
+    let t95 = mul_add(
+        0.00000000000020682310711021444,
+        t94,
+        mul_add(0.0000000000048965888601467475, t90, -t92),
+    );
     let t96 = jaco_j2s6s200_joint_6_dot * t95;
-    let t97 = -0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t97 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t98 = jaco_j2s6s200_joint_1_dot * t97;
-    let t99 = t11 * t16 + t17 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t100 = t11 * t17 + t18 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t101 = 0.0000000000048965888601467475 * t97 + 0.00000000000020682310711021444 * t99 - t100;
+    let t99 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t17, t2, t11 * t16),
+    );
+    let t100 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t18, t2, t11 * t17),
+    );
+    let t101 = mul_add(
+        0.00000000000020682310711021444,
+        t99,
+        mul_add(0.0000000000048965888601467475, t97, -t100),
+    );
     let t102 = jaco_j2s6s200_joint_2_dot * t101;
-    let t103 = t25 * t99 + t27 * t100 - s_jaco_j2s6s200_joint_2 * t97;
-    let t104 = -t101 - 0.00000000000020682310711021444 * t103;
+    let t103 = mul_add(s_jaco_j2s6s200_joint_2, -t97, mul_add(t27, t100, t25 * t99));
+    let t104 = mul_add(0.00000000000020682310711021444, -t103, -t101);
     let t105 = jaco_j2s6s200_joint_3_dot * t104;
-    let t106 = t26 * t99 + t28 * t100 - c_jaco_j2s6s200_joint_2 * t97;
+    let t106 = mul_add(c_jaco_j2s6s200_joint_2, -t97, mul_add(t28, t100, t26 * t99));
     let t107 = p.jaco_j2s6s200_joint_3_origin_y * t106;
-    let t108 = s_jaco_j2s6s200_joint_3 * t106 - c_jaco_j2s6s200_joint_3 * t103
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t101;
-    let t109 = s_jaco_j2s6s200_joint_3 * t103 + c_jaco_j2s6s200_joint_3 * t106
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t101;
-    let t110 = 0.0000000000048965888601467475 * t104 + 0.00000000000020682310711021444 * t108
-        - t109;
+    let t108 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t101,
+        mul_add(c_jaco_j2s6s200_joint_3, -t103, s_jaco_j2s6s200_joint_3 * t106),
+    );
+    let t109 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t101,
+        mul_add(c_jaco_j2s6s200_joint_3, t106, s_jaco_j2s6s200_joint_3 * t103),
+    );
+    let t110 = mul_add(
+        0.00000000000020682310711021444,
+        t108,
+        mul_add(0.0000000000048965888601467475, t104, -t109),
+    );
     let t111 = p.jaco_j2s6s200_joint_5_origin_z * t110;
     let t112 = jaco_j2s6s200_joint_4_dot * t110;
-    let t113 = t42 * t108 + t44 * t109 - s_jaco_j2s6s200_joint_4 * t104;
-    let t114 = t43 * t108 + t45 * t109 - c_jaco_j2s6s200_joint_4 * t104;
-    let t115 = 0.0000000000048965888601467475 * t110 - 0.00000000000020682310711021444 * t113
-        + t114;
+    let t113 = mul_add(s_jaco_j2s6s200_joint_4, -t104, mul_add(t44, t109, t42 * t108));
+    let t114 = mul_add(c_jaco_j2s6s200_joint_4, -t104, mul_add(t45, t109, t43 * t108));
+    let t115 = mul_add(
+        0.00000000000020682310711021444,
+        -t113,
+        mul_add(0.0000000000048965888601467475, t110, t114),
+    );
     let t116 = jaco_j2s6s200_joint_5_dot * t115;
-    let t117 = t55 * t113 + t57 * t114 + c_jaco_j2s6s200_joint_5 * t110;
+    let t117 = mul_add(c_jaco_j2s6s200_joint_5, t110, mul_add(t57, t114, t55 * t113));
     let t118 = p.jaco_j2s6s200_joint_6_origin_y * t117;
-    let t119 = t54 * t113 + t56 * t114 + s_jaco_j2s6s200_joint_5 * t110;
-    let t120 = 0.0000000000048965888601467475 * t115 - t117
-        + 0.00000000000020682310711021444 * t119;
+    let t119 = mul_add(s_jaco_j2s6s200_joint_5, t110, mul_add(t56, t114, t54 * t113));
+    let t120 = mul_add(
+        0.00000000000020682310711021444,
+        t119,
+        mul_add(0.0000000000048965888601467475, t115, -t117),
+    );
     let t121 = jaco_j2s6s200_joint_6_dot * t120;
     let t122 = t71;
-    let t123 = t9 * p.jaco_mount_x + t10 * p.jaco_mount_z;
-    let t124 = t11 * p.jaco_mount_x + t12 * p.jaco_mount_z;
+    let t123 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
+    let t124 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
     let t125 = (x + t123) + t14;
     let t126 = (y + t124) + t15;
-    let t127 = p.jaco_j2s6s200_joint_2_origin_y * t75 + p.jaco_j2s6s200_joint_2_origin_z * t72;
-    let t128 = p.jaco_j2s6s200_joint_2_origin_y * t100 + p.jaco_j2s6s200_joint_2_origin_z * t97;
+    let t127 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t72,
+        p.jaco_j2s6s200_joint_2_origin_y * t75,
+    );
+    let t128 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t97,
+        p.jaco_j2s6s200_joint_2_origin_y * t100,
+    );
     let t129 = t125 + t127;
     let t130 = t126 + t128;
     let t131 = t129 + t82;
     let t132 = t130 + t107;
-    let t133 = p.jaco_j2s6s200_joint_4_origin_y * t84 + p.jaco_j2s6s200_joint_4_origin_z * t79;
-    let t134 = p.jaco_j2s6s200_joint_4_origin_y * t109 + p.jaco_j2s6s200_joint_4_origin_z * t104;
+    let t133 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t79,
+        p.jaco_j2s6s200_joint_4_origin_y * t84,
+    );
+    let t134 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t104,
+        p.jaco_j2s6s200_joint_4_origin_y * t109,
+    );
     let t135 = t131 + t133;
     let t136 = t132 + t134;
     let t137 = t135 + t86;
@@ -1587,254 +2667,310 @@ pub fn center_of_mass(
     let t140 = t138 + t118;
     let t141 = pitch_dot * t2;
     let t142 = pitch_dot * t3;
-    let t143 = t141 * t0 + t142 * t1;
+    let t143 = mul_add(t142, t1, t141 * t0);
     let t144 = t0 - t142;
     let t145 = t1 + t141;
     let t146 = yaw_dot + t6;
-    let t147 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t141);
-    let t148 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t142);
-    let t149 = t13 * t145 - t124 * t146;
-    let t150 = t123 * t146 - t13 * t144;
-    let t151 = t124 * t144 - t123 * t145;
-    let t152 = t23 * t145 - t146 * t15;
-    let t153 = t146 * t14 - t23 * t144;
-    let t154 = t144 * t15 - t145 * t14;
-    let t155 = ((t13 * t148 - t124 * t143) + (t145 * t151 - t146 * t150))
-        + ((t23 * t148 - t143 * t15) + (t145 * t154 - t146 * t153));
-    let t156 = ((t123 * t143 - t13 * t147) + (t146 * t149 - t144 * t151))
-        + ((t143 * t14 - t23 * t147) + (t146 * t152 - t144 * t154));
-    let t157 = ((t124 * t147 - t123 * t148) + (t144 * t150 - t145 * t149))
-        + ((t147 * t15 - t148 * t14) + (t144 * t153 - t145 * t152));
+    let t147 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t141, t1 * t6));
+    let t148 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t142, -t0 * t6));
+    let t149 = mul_add(t124, -t146, t13 * t145);
+    let t150 = mul_add(t13, -t144, t123 * t146);
+    let t151 = mul_add(t123, -t145, t124 * t144);
+    let t152 = mul_add(t146, -t15, t23 * t145);
+    let t153 = mul_add(t23, -t144, t146 * t14);
+    let t154 = mul_add(t145, -t14, t144 * t15);
+    let t155 = (mul_add(t124, -t143, t13 * t148) + mul_add(t146, -t150, t145 * t151))
+        + (mul_add(t143, -t15, t23 * t148) + mul_add(t146, -t153, t145 * t154));
+    let t156 = (mul_add(t13, -t147, t123 * t143) + mul_add(t144, -t151, t146 * t149))
+        + (mul_add(t23, -t147, t143 * t14) + mul_add(t144, -t154, t146 * t152));
+    let t157 = (mul_add(t123, -t148, t124 * t147) + mul_add(t145, -t149, t144 * t150))
+        + (mul_add(t148, -t14, t147 * t15) + mul_add(t145, -t152, t144 * t153));
     let t158 = t144 + t73;
     let t159 = t145 + t98;
     let t160 = t146 + t22;
-    let t161 = t147 + (t145 * t22 - t146 * t98);
-    let t162 = t148 + (t146 * t73 - t144 * t22);
-    let t163 = t143 + (t144 * t98 - t145 * t73);
-    let t164 = t33 * t159 - t128 * t160;
-    let t165 = t127 * t160 - t33 * t158;
-    let t166 = t128 * t158 - t127 * t159;
-    let t167 = t155 + ((t33 * t162 - t128 * t163) + (t159 * t166 - t160 * t165));
-    let t168 = t156 + ((t127 * t163 - t33 * t161) + (t160 * t164 - t158 * t166));
-    let t169 = t157 + ((t128 * t161 - t127 * t162) + (t158 * t165 - t159 * t164));
+    let t161 = t147 + mul_add(t146, -t98, t145 * t22);
+    let t162 = t148 + mul_add(t144, -t22, t146 * t73);
+    let t163 = t143 + mul_add(t145, -t73, t144 * t98);
+    let t164 = mul_add(t128, -t160, t33 * t159);
+    let t165 = mul_add(t33, -t158, t127 * t160);
+    let t166 = mul_add(t127, -t159, t128 * t158);
+    let t167 = t155 + (mul_add(t128, -t163, t33 * t162) + mul_add(t160, -t165, t159 * t166));
+    let t168 = t156 + (mul_add(t33, -t161, t127 * t163) + mul_add(t158, -t166, t160 * t164));
+    let t169 = t157 + (mul_add(t127, -t162, t128 * t161) + mul_add(t159, -t164, t158 * t165));
     let t170 = t158 + t77;
     let t171 = t159 + t102;
     let t172 = t160 + t32;
-    let t173 = t161 + (t159 * t32 - t160 * t102);
-    let t174 = t162 + (t160 * t77 - t158 * t32);
-    let t175 = t163 + (t158 * t102 - t159 * t77);
-    let t176 = t171 * t36 - t172 * t107;
-    let t177 = t172 * t82 - t170 * t36;
-    let t178 = t170 * t107 - t171 * t82;
-    let t179 = t167 + ((t174 * t36 - t175 * t107) + (t171 * t178 - t172 * t177));
-    let t180 = t168 + ((t175 * t82 - t173 * t36) + (t172 * t176 - t170 * t178));
-    let t181 = t169 + ((t173 * t107 - t174 * t82) + (t170 * t177 - t171 * t176));
+    let t173 = t161 + mul_add(t160, -t102, t159 * t32);
+    let t174 = t162 + mul_add(t158, -t32, t160 * t77);
+    let t175 = t163 + mul_add(t159, -t77, t158 * t102);
+    let t176 = mul_add(t172, -t107, t171 * t36);
+    let t177 = mul_add(t170, -t36, t172 * t82);
+    let t178 = mul_add(t171, -t82, t170 * t107);
+    let t179 = t167 + (mul_add(t175, -t107, t174 * t36) + mul_add(t172, -t177, t171 * t178));
+    let t180 = t168 + (mul_add(t173, -t36, t175 * t82) + mul_add(t170, -t178, t172 * t176));
+    let t181 = t169 + (mul_add(t174, -t82, t173 * t107) + mul_add(t171, -t176, t170 * t177));
     let t182 = t170 + t80;
     let t183 = t171 + t105;
     let t184 = t172 + t40;
-    let t185 = t173 + (t171 * t40 - t172 * t105);
-    let t186 = t174 + (t172 * t80 - t170 * t40);
-    let t187 = t175 + (t170 * t105 - t171 * t80);
-    let t188 = t50 * t183 - t134 * t184;
-    let t189 = t133 * t184 - t50 * t182;
-    let t190 = t134 * t182 - t133 * t183;
-    let t191 = t179 + ((t50 * t186 - t134 * t187) + (t183 * t190 - t184 * t189));
-    let t192 = t180 + ((t133 * t187 - t50 * t185) + (t184 * t188 - t182 * t190));
-    let t193 = t181 + ((t134 * t185 - t133 * t186) + (t182 * t189 - t183 * t188));
+    let t185 = t173 + mul_add(t172, -t105, t171 * t40);
+    let t186 = t174 + mul_add(t170, -t40, t172 * t80);
+    let t187 = t175 + mul_add(t171, -t80, t170 * t105);
+    let t188 = mul_add(t134, -t184, t50 * t183);
+    let t189 = mul_add(t50, -t182, t133 * t184);
+    let t190 = mul_add(t133, -t183, t134 * t182);
+    let t191 = t179 + (mul_add(t134, -t187, t50 * t186) + mul_add(t184, -t189, t183 * t190));
+    let t192 = t180 + (mul_add(t50, -t185, t133 * t187) + mul_add(t182, -t190, t184 * t188));
+    let t193 = t181 + (mul_add(t133, -t186, t134 * t185) + mul_add(t183, -t188, t182 * t189));
     let t194 = t182 + t87;
     let t195 = t183 + t112;
     let t196 = t184 + t49;
-    let t197 = t185 + (t183 * t49 - t184 * t112);
-    let t198 = t186 + (t184 * t87 - t182 * t49);
-    let t199 = t187 + (t182 * t112 - t183 * t87);
-    let t200 = t195 * t53 - t196 * t111;
-    let t201 = t196 * t86 - t194 * t53;
-    let t202 = t194 * t111 - t195 * t86;
-    let t203 = t191 + ((t198 * t53 - t199 * t111) + (t195 * t202 - t196 * t201));
-    let t204 = t192 + ((t199 * t86 - t197 * t53) + (t196 * t200 - t194 * t202));
-    let t205 = t193 + ((t197 * t111 - t198 * t86) + (t194 * t201 - t195 * t200));
+    let t197 = t185 + mul_add(t184, -t112, t183 * t49);
+    let t198 = t186 + mul_add(t182, -t49, t184 * t87);
+    let t199 = t187 + mul_add(t183, -t87, t182 * t112);
+    let t200 = mul_add(t196, -t111, t195 * t53);
+    let t201 = mul_add(t194, -t53, t196 * t86);
+    let t202 = mul_add(t195, -t86, t194 * t111);
+    let t203 = t191 + (mul_add(t199, -t111, t198 * t53) + mul_add(t196, -t201, t195 * t202));
+    let t204 = t192 + (mul_add(t197, -t53, t199 * t86) + mul_add(t194, -t202, t196 * t200));
+    let t205 = t193 + (mul_add(t198, -t86, t197 * t111) + mul_add(t195, -t200, t194 * t201));
     let t206 = t194 + t91;
     let t207 = t195 + t116;
     let t208 = t196 + t61;
-    let t209 = t197 + (t195 * t61 - t196 * t116);
-    let t210 = t198 + (t196 * t91 - t194 * t61);
-    let t211 = t199 + (t194 * t116 - t195 * t91);
-    let t212 = t207 * t63 - t208 * t118;
-    let t213 = t208 * t93 - t206 * t63;
-    let t214 = t206 * t118 - t207 * t93;
+    let t209 = t197 + mul_add(t196, -t116, t195 * t61);
+    let t210 = t198 + mul_add(t194, -t61, t196 * t91);
+    let t211 = t199 + mul_add(t195, -t91, t194 * t116);
+    let t212 = mul_add(t208, -t118, t207 * t63);
+    let t213 = mul_add(t206, -t63, t208 * t93);
+    let t214 = mul_add(t207, -t93, t206 * t118);
     let t215 = t206 + t96;
     let t216 = t207 + t121;
     let t217 = t208 + t69;
-    let t218 = t209 + (t207 * t69 - t208 * t121);
-    let t219 = t210 + (t208 * t96 - t206 * t69);
-    let t220 = t211 + (t206 * t121 - t207 * t96);
-    let t221 = p.jaco_j2s6s200_joint_1_com_y * t75 + p.jaco_j2s6s200_joint_1_com_z * t72;
-    let t222 = p.jaco_j2s6s200_joint_1_com_y * t100 + p.jaco_j2s6s200_joint_1_com_z * t97;
-    let t223 = t20 * p.jaco_j2s6s200_joint_1_com_y + t21 * p.jaco_j2s6s200_joint_1_com_z;
-    let t224 = t159 * t223 - t160 * t222;
-    let t225 = t160 * t221 - t158 * t223;
-    let t226 = t158 * t222 - t159 * t221;
-    let t227 = p.jaco_j2s6s200_joint_2_com_y * t81 + p.jaco_j2s6s200_joint_2_com_z * t76;
-    let t228 = p.jaco_j2s6s200_joint_2_com_y * t106 + p.jaco_j2s6s200_joint_2_com_z * t101;
-    let t229 = t30 * p.jaco_j2s6s200_joint_2_com_y + t31 * p.jaco_j2s6s200_joint_2_com_z;
+    let t218 = t209 + mul_add(t208, -t121, t207 * t69);
+    let t219 = t210 + mul_add(t206, -t69, t208 * t96);
+    let t220 = t211 + mul_add(t207, -t96, t206 * t121);
+    let t221 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t72, p.jaco_j2s6s200_joint_1_com_y * t75);
+    let t222 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t97, p.jaco_j2s6s200_joint_1_com_y * t100);
+    let t223 = mul_add(t21, p.jaco_j2s6s200_joint_1_com_z, t20 * p.jaco_j2s6s200_joint_1_com_y);
+    let t224 = mul_add(t160, -t222, t159 * t223);
+    let t225 = mul_add(t158, -t223, t160 * t221);
+    let t226 = mul_add(t159, -t221, t158 * t222);
+    let t227 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t76, p.jaco_j2s6s200_joint_2_com_y * t81);
+    let t228 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t101, p.jaco_j2s6s200_joint_2_com_y * t106);
+    let t229 = mul_add(t31, p.jaco_j2s6s200_joint_2_com_z, t30 * p.jaco_j2s6s200_joint_2_com_y);
     let t230 = p.jaco_j2s6s200_joint_2_mass * (t129 + t227);
-    let t231 = p.jaco_j2s6s200_joint_1_mass * (t125 + t221) + t230;
+    let t231 = mul_add(p.jaco_j2s6s200_joint_1_mass, t125 + t221, t230);
     let t232 = p.jaco_j2s6s200_joint_2_mass * (t130 + t228);
-    let t233 = p.jaco_j2s6s200_joint_1_mass * (t126 + t222) + t232;
+    let t233 = mul_add(p.jaco_j2s6s200_joint_1_mass, t126 + t222, t232);
     let t234 = p.jaco_j2s6s200_joint_2_mass * (t34 + t229);
-    let t235 = p.jaco_j2s6s200_joint_1_mass * (t24 + t223) + t234;
-    let t236 = t171 * t229 - t172 * t228;
-    let t237 = t172 * t227 - t170 * t229;
-    let t238 = t170 * t228 - t171 * t227;
-    let t239 = p.jaco_j2s6s200_joint_3_com_y * t84 + p.jaco_j2s6s200_joint_3_com_z * t79;
-    let t240 = p.jaco_j2s6s200_joint_3_com_y * t109 + p.jaco_j2s6s200_joint_3_com_z * t104;
-    let t241 = t38 * p.jaco_j2s6s200_joint_3_com_y + t39 * p.jaco_j2s6s200_joint_3_com_z;
-    let t242 = t183 * t241 - t184 * t240;
-    let t243 = t184 * t239 - t182 * t241;
-    let t244 = t182 * t240 - t183 * t239;
-    let t245 = p.jaco_j2s6s200_joint_4_com_y * t89 + p.jaco_j2s6s200_joint_4_com_z * t85;
-    let t246 = p.jaco_j2s6s200_joint_4_com_y * t114 + p.jaco_j2s6s200_joint_4_com_z * t110;
-    let t247 = t47 * p.jaco_j2s6s200_joint_4_com_y + t48 * p.jaco_j2s6s200_joint_4_com_z;
+    let t235 = mul_add(p.jaco_j2s6s200_joint_1_mass, t24 + t223, t234);
+    let t236 = mul_add(t172, -t228, t171 * t229);
+    let t237 = mul_add(t170, -t229, t172 * t227);
+    let t238 = mul_add(t171, -t227, t170 * t228);
+    let t239 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t79, p.jaco_j2s6s200_joint_3_com_y * t84);
+    let t240 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t104, p.jaco_j2s6s200_joint_3_com_y * t109);
+    let t241 = mul_add(t39, p.jaco_j2s6s200_joint_3_com_z, t38 * p.jaco_j2s6s200_joint_3_com_y);
+    let t242 = mul_add(t184, -t240, t183 * t241);
+    let t243 = mul_add(t182, -t241, t184 * t239);
+    let t244 = mul_add(t183, -t239, t182 * t240);
+    let t245 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t85, p.jaco_j2s6s200_joint_4_com_y * t89);
+    let t246 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t110, p.jaco_j2s6s200_joint_4_com_y * t114);
+    let t247 = mul_add(t48, p.jaco_j2s6s200_joint_4_com_z, t47 * p.jaco_j2s6s200_joint_4_com_y);
     let t248 = p.jaco_j2s6s200_joint_4_mass * (t135 + t245);
-    let t249 = p.jaco_j2s6s200_joint_3_mass * (t131 + t239) + t248;
+    let t249 = mul_add(p.jaco_j2s6s200_joint_3_mass, t131 + t239, t248);
     let t250 = p.jaco_j2s6s200_joint_4_mass * (t136 + t246);
-    let t251 = p.jaco_j2s6s200_joint_3_mass * (t132 + t240) + t250;
+    let t251 = mul_add(p.jaco_j2s6s200_joint_3_mass, t132 + t240, t250);
     let t252 = p.jaco_j2s6s200_joint_4_mass * (t51 + t247);
-    let t253 = p.jaco_j2s6s200_joint_3_mass * (t41 + t241) + t252;
-    let t254 = t195 * t247 - t196 * t246;
-    let t255 = t196 * t245 - t194 * t247;
-    let t256 = t194 * t246 - t195 * t245;
-    let t257 = p.jaco_j2s6s200_joint_5_com_y * t92 + p.jaco_j2s6s200_joint_5_com_z * t90;
-    let t258 = p.jaco_j2s6s200_joint_5_com_y * t117 + p.jaco_j2s6s200_joint_5_com_z * t115;
-    let t259 = t59 * p.jaco_j2s6s200_joint_5_com_y + t60 * p.jaco_j2s6s200_joint_5_com_z;
-    let t260 = t207 * t259 - t208 * t258;
-    let t261 = t208 * t257 - t206 * t259;
-    let t262 = t206 * t258 - t207 * t257;
-    let t263 = p.jaco_j2s6s200_joint_6_com_x * (t64 * t94 + t66 * t92
-            - s_jaco_j2s6s200_joint_6 * t90)
-        + p.jaco_j2s6s200_joint_6_com_y * (t65 * t94 + t67 * t92 - c_jaco_j2s6s200_joint_6 * t90)
-        + p.jaco_j2s6s200_joint_6_com_z * t95;
-    let t264 = p.jaco_j2s6s200_joint_6_com_x * (t64 * t119 + t66 * t117
-            - s_jaco_j2s6s200_joint_6 * t115)
-        + p.jaco_j2s6s200_joint_6_com_y * (t65 * t119 + t67 * t117 - c_jaco_j2s6s200_joint_6 * t115)
-        + p.jaco_j2s6s200_joint_6_com_z * t120;
-    let t265 = (t58 * t64 + t59 * t66 - t60 * s_jaco_j2s6s200_joint_6) * p.jaco_j2s6s200_joint_6_com_x
-        + (t58 * t65 + t59 * t67 - t60 * c_jaco_j2s6s200_joint_6) * p.jaco_j2s6s200_joint_6_com_y
-        + t68 * p.jaco_j2s6s200_joint_6_com_z;
+    let t253 = mul_add(p.jaco_j2s6s200_joint_3_mass, t41 + t241, t252);
+    let t254 = mul_add(t196, -t246, t195 * t247);
+    let t255 = mul_add(t194, -t247, t196 * t245);
+    let t256 = mul_add(t195, -t245, t194 * t246);
+    let t257 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t90, p.jaco_j2s6s200_joint_5_com_y * t92);
+    let t258 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t115, p.jaco_j2s6s200_joint_5_com_y * t117);
+    let t259 = mul_add(t60, p.jaco_j2s6s200_joint_5_com_z, t59 * p.jaco_j2s6s200_joint_5_com_y);
+    let t260 = mul_add(t208, -t258, t207 * t259);
+    let t261 = mul_add(t206, -t259, t208 * t257);
+    let t262 = mul_add(t207, -t257, t206 * t258);
+    let t263 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        t95,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            mul_add(c_jaco_j2s6s200_joint_6, -t90, mul_add(t67, t92, t65 * t94)),
+            p.jaco_j2s6s200_joint_6_com_x * mul_add(
+                s_jaco_j2s6s200_joint_6,
+                -t90,
+                mul_add(t66, t92, t64 * t94),
+            ),
+        ),
+    );
+    let t264 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        t120,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            mul_add(c_jaco_j2s6s200_joint_6, -t115, mul_add(t67, t117, t65 * t119)),
+            p.jaco_j2s6s200_joint_6_com_x * mul_add(
+                s_jaco_j2s6s200_joint_6,
+                -t115,
+                mul_add(t66, t117, t64 * t119),
+            ),
+        ),
+    );
+    let t265 = mul_add(
+        t68,
+        p.jaco_j2s6s200_joint_6_com_z,
+        mul_add(
+            mul_add(t60, -c_jaco_j2s6s200_joint_6, mul_add(t59, t67, t58 * t65)),
+            p.jaco_j2s6s200_joint_6_com_y,
+            mul_add(
+                t60,
+                -s_jaco_j2s6s200_joint_6,
+                mul_add(t59, t66, t58 * t64),
+            ) * p.jaco_j2s6s200_joint_6_com_x,
+        ),
+    );
     let t266 = p.jaco_j2s6s200_joint_6_mass * (t139 + t263);
-    let t267 = p.jaco_j2s6s200_joint_5_mass * (t137 + t257) + t266;
+    let t267 = mul_add(p.jaco_j2s6s200_joint_5_mass, t137 + t257, t266);
     let t268 = p.jaco_j2s6s200_joint_6_mass * (t140 + t264);
-    let t269 = p.jaco_j2s6s200_joint_5_mass * (t138 + t258) + t268;
+    let t269 = mul_add(p.jaco_j2s6s200_joint_5_mass, t138 + t258, t268);
     let t270 = p.jaco_j2s6s200_joint_6_mass * (t70 + t265);
-    let t271 = p.jaco_j2s6s200_joint_5_mass * (t62 + t259) + t270;
-    let t272 = t216 * t265 - t217 * t264;
-    let t273 = t217 * t263 - t215 * t265;
-    let t274 = t215 * t264 - t216 * t263;
+    let t271 = mul_add(p.jaco_j2s6s200_joint_5_mass, t62 + t259, t270);
+    let t272 = mul_add(t217, -t264, t216 * t265);
+    let t273 = mul_add(t215, -t265, t217 * t263);
+    let t274 = mul_add(t216, -t263, t215 * t264);
     let t275 = p.platform_mass + t71 + t52 + t35;
-    com_bias[0] = (p.jaco_j2s6s200_joint_1_mass * (t155
-                + ((t162 * t223 - t163 * t222) + (t159 * t226 - t160 * t225)))
-            + p.jaco_j2s6s200_joint_2_mass * (t167
-                    + ((t174 * t229 - t175 * t228) + (t171 * t238 - t172 * t237)))
-            + p.jaco_j2s6s200_joint_3_mass * (t179
-                    + ((t186 * t241 - t187 * t240) + (t183 * t244 - t184 * t243)))
-            + p.jaco_j2s6s200_joint_4_mass * (t191
-                    + ((t198 * t247 - t199 * t246) + (t195 * t256 - t196 * t255)))
-            + p.jaco_j2s6s200_joint_5_mass * (t203
-                    + ((t210 * t259 - t211 * t258) + (t207 * t262 - t208 * t261)))
-            + p.jaco_j2s6s200_joint_6_mass * ((t203
-                        + ((t210 * t63 - t211 * t118) + (t207 * t214 - t208 * t213)))
-                    + ((t219 * t265 - t220 * t264) + (t216 * t274 - t217 * t273)))) / t275;
-    com_bias[1] = (p.jaco_j2s6s200_joint_1_mass * (t156
-                + ((t163 * t221 - t161 * t223) + (t160 * t224 - t158 * t226)))
-            + p.jaco_j2s6s200_joint_2_mass * (t168
-                    + ((t175 * t227 - t173 * t229) + (t172 * t236 - t170 * t238)))
-            + p.jaco_j2s6s200_joint_3_mass * (t180
-                    + ((t187 * t239 - t185 * t241) + (t184 * t242 - t182 * t244)))
-            + p.jaco_j2s6s200_joint_4_mass * (t192
-                    + ((t199 * t245 - t197 * t247) + (t196 * t254 - t194 * t256)))
-            + p.jaco_j2s6s200_joint_5_mass * (t204
-                    + ((t211 * t257 - t209 * t259) + (t208 * t260 - t206 * t262)))
-            + p.jaco_j2s6s200_joint_6_mass * ((t204
-                        + ((t211 * t93 - t209 * t63) + (t208 * t212 - t206 * t214)))
-                    + ((t220 * t263 - t218 * t265) + (t217 * t272 - t215 * t274)))) / t275;
-    com_bias[2] = (p.jaco_j2s6s200_joint_1_mass * (t157
-                + ((t161 * t222 - t162 * t221) + (t158 * t225 - t159 * t224)))
-            + p.jaco_j2s6s200_joint_2_mass * (t169
-                    + ((t173 * t228 - t174 * t227) + (t170 * t237 - t171 * t236)))
-            + p.jaco_j2s6s200_joint_3_mass * (t181
-                    + ((t185 * t240 - t186 * t239) + (t182 * t243 - t183 * t242)))
-            + p.jaco_j2s6s200_joint_4_mass * (t193
-                    + ((t197 * t246 - t198 * t245) + (t194 * t255 - t195 * t254)))
-            + p.jaco_j2s6s200_joint_5_mass * (t205
-                    + ((t209 * t258 - t210 * t257) + (t206 * t261 - t207 * t260)))
-            + p.jaco_j2s6s200_joint_6_mass * ((t205
-                        + ((t209 * t118 - t210 * t93) + (t206 * t213 - t207 * t212)))
-                    + ((t218 * t264 - t219 * t263) + (t215 * t273 - t216 * t272)))) / t275;
-    let t276 = x * p.platform_mass + t267 + t249 + t231;
+    com_bias[0] = (mul_add(
+            p.jaco_j2s6s200_joint_4_mass,
+            t191 + (mul_add(t199, -t246, t198 * t247) + mul_add(t196, -t255, t195 * t256)),
+            mul_add(
+                p.jaco_j2s6s200_joint_3_mass,
+                t179 + (mul_add(t187, -t240, t186 * t241) + mul_add(t184, -t243, t183 * t244)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_mass,
+                    t167 + (mul_add(t175, -t228, t174 * t229) + mul_add(t172, -t237, t171 * t238)),
+                    p.jaco_j2s6s200_joint_1_mass * (t155
+                            + (mul_add(t163, -t222, t162 * t223)
+                                    + mul_add(t160, -t225, t159 * t226))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_mass,
+                (t203 + (mul_add(t211, -t118, t210 * t63) + mul_add(t208, -t213, t207 * t214)))
+                    + (mul_add(t220, -t264, t219 * t265) + mul_add(t217, -t273, t216 * t274)),
+                p.jaco_j2s6s200_joint_5_mass * (t203
+                        + (mul_add(t211, -t258, t210 * t259) + mul_add(t208, -t261, t207 * t262))),
+            )) / t275;
+    com_bias[1] = (mul_add(
+            p.jaco_j2s6s200_joint_4_mass,
+            t192 + (mul_add(t197, -t247, t199 * t245) + mul_add(t194, -t256, t196 * t254)),
+            mul_add(
+                p.jaco_j2s6s200_joint_3_mass,
+                t180 + (mul_add(t185, -t241, t187 * t239) + mul_add(t182, -t244, t184 * t242)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_mass,
+                    t168 + (mul_add(t173, -t229, t175 * t227) + mul_add(t170, -t238, t172 * t236)),
+                    p.jaco_j2s6s200_joint_1_mass * (t156
+                            + (mul_add(t161, -t223, t163 * t221)
+                                    + mul_add(t158, -t226, t160 * t224))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_mass,
+                (t204 + (mul_add(t209, -t63, t211 * t93) + mul_add(t206, -t214, t208 * t212)))
+                    + (mul_add(t218, -t265, t220 * t263) + mul_add(t215, -t274, t217 * t272)),
+                p.jaco_j2s6s200_joint_5_mass * (t204
+                        + (mul_add(t209, -t259, t211 * t257) + mul_add(t206, -t262, t208 * t260))),
+            )) / t275;
+    com_bias[2] = (mul_add(
+            p.jaco_j2s6s200_joint_4_mass,
+            t193 + (mul_add(t198, -t245, t197 * t246) + mul_add(t195, -t254, t194 * t255)),
+            mul_add(
+                p.jaco_j2s6s200_joint_3_mass,
+                t181 + (mul_add(t186, -t239, t185 * t240) + mul_add(t183, -t242, t182 * t243)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_mass,
+                    t169 + (mul_add(t174, -t227, t173 * t228) + mul_add(t171, -t236, t170 * t237)),
+                    p.jaco_j2s6s200_joint_1_mass * (t157
+                            + (mul_add(t162, -t221, t161 * t222)
+                                    + mul_add(t159, -t224, t158 * t225))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_mass,
+                (t205 + (mul_add(t210, -t93, t209 * t118) + mul_add(t207, -t212, t206 * t213)))
+                    + (mul_add(t219, -t263, t218 * t264) + mul_add(t216, -t272, t215 * t273)),
+                p.jaco_j2s6s200_joint_5_mass * (t205
+                        + (mul_add(t210, -t257, t209 * t258) + mul_add(t207, -t260, t206 * t261))),
+            )) / t275;
+    let t276 = mul_add(x, p.platform_mass, t267) + t249 + t231;
     com[0] = t276 / t275;
-    let t277 = y * p.platform_mass + t269 + t251 + t233;
+    let t277 = mul_add(y, p.platform_mass, t269) + t251 + t233;
     com[1] = t277 / t275;
-    let t278 = z * p.platform_mass + t271 + t253 + t235;
+    let t278 = mul_add(z, p.platform_mass, t271) + t253 + t235;
     com[2] = t278 / t275;
-    let t279 = t276 - x * t275;
+    let t279 = mul_add(x, -t275, t276);
     com_jacobian[1][3] = t279 / t275;
-    let t280 = t277 - y * t275;
+    let t280 = mul_add(y, -t275, t277);
     com_jacobian[0][3] = -t280 / t275;
-    com_jacobian[2][4] = (c_yaw * t280 - s_yaw * t279) / t275;
-    com_jacobian[2][5] = (-t279 * t2 - t280 * t3) / t275;
-    let t281 = t278 - z * t275;
+    com_jacobian[2][4] = mul_add(s_yaw, -t279, c_yaw * t280) / t275;
+    com_jacobian[2][5] = mul_add(t280, -t3, -t279 * t2) / t275;
+    let t281 = mul_add(z, -t275, t278);
     com_jacobian[0][4] = s_yaw * t281 / t275;
-    com_jacobian[0][5] = (t281 * t2 - s_roll * t280) / t275;
+    com_jacobian[0][5] = mul_add(s_roll, -t280, t281 * t2) / t275;
     com_jacobian[1][4] = -c_yaw * t281 / t275;
-    com_jacobian[1][5] = (s_roll * t279 + t281 * t3) / t275;
+    com_jacobian[1][5] = mul_add(t281, t3, s_roll * t279) / t275;
     let t282 = t71 + t52 + t35;
-    let t283 = (t267 + t249 + t231) - t125 * t282;
-    let t284 = (t269 + t251 + t233) - t126 * t282;
-    com_jacobian[2][6] = (t72 * t284 - t97 * t283) / t275;
-    let t285 = (t271 + t253 + t235) - t24 * t282;
-    com_jacobian[0][6] = (t97 * t285 - t21 * t284) / t275;
-    com_jacobian[1][6] = (t21 * t283 - t72 * t285) / t275;
+    let t283 = mul_add(t125, -t282, t267 + t249 + t231);
+    let t284 = mul_add(t126, -t282, t269 + t251 + t233);
+    com_jacobian[2][6] = mul_add(t97, -t283, t72 * t284) / t275;
+    let t285 = mul_add(t24, -t282, t271 + t253 + t235);
+    com_jacobian[0][6] = mul_add(t21, -t284, t97 * t285) / t275;
+    com_jacobian[1][6] = mul_add(t72, -t285, t21 * t283) / t275;
     let t286 = p.jaco_j2s6s200_joint_2_mass + t71 + t52;
-    let t287 = (t230 + t267 + t249) - t129 * t286;
-    let t288 = (t232 + t269 + t251) - t130 * t286;
-    com_jacobian[2][7] = (t76 * t288 - t101 * t287) / t275;
-    let t289 = (t234 + t271 + t253) - t34 * t286;
-    com_jacobian[0][7] = (t101 * t289 - t31 * t288) / t275;
-    com_jacobian[1][7] = (t31 * t287 - t76 * t289) / t275;
+    let t287 = mul_add(t129, -t286, t230 + t267 + t249);
+    let t288 = mul_add(t130, -t286, t232 + t269 + t251);
+    com_jacobian[2][7] = mul_add(t101, -t287, t76 * t288) / t275;
+    let t289 = mul_add(t34, -t286, t234 + t271 + t253);
+    com_jacobian[0][7] = mul_add(t31, -t288, t101 * t289) / t275;
+    com_jacobian[1][7] = mul_add(t76, -t289, t31 * t287) / t275;
     let t290 = t71 + t52;
-    let t291 = (t267 + t249) - t131 * t290;
-    let t292 = (t269 + t251) - t132 * t290;
-    com_jacobian[2][8] = (t79 * t292 - t104 * t291) / t275;
-    let t293 = (t271 + t253) - t41 * t290;
-    com_jacobian[0][8] = (t104 * t293 - t39 * t292) / t275;
-    com_jacobian[1][8] = (t39 * t291 - t79 * t293) / t275;
+    let t291 = mul_add(t131, -t290, t267 + t249);
+    let t292 = mul_add(t132, -t290, t269 + t251);
+    com_jacobian[2][8] = mul_add(t104, -t291, t79 * t292) / t275;
+    let t293 = mul_add(t41, -t290, t271 + t253);
+    com_jacobian[0][8] = mul_add(t39, -t292, t104 * t293) / t275;
+    com_jacobian[1][8] = mul_add(t79, -t293, t39 * t291) / t275;
     let t294 = p.jaco_j2s6s200_joint_4_mass + t71;
-    let t295 = (t248 + t267) - t135 * t294;
-    let t296 = (t250 + t269) - t136 * t294;
-    com_jacobian[2][9] = (t85 * t296 - t110 * t295) / t275;
-    let t297 = (t252 + t271) - t51 * t294;
-    com_jacobian[0][9] = (t110 * t297 - t48 * t296) / t275;
-    com_jacobian[1][9] = (t48 * t295 - t85 * t297) / t275;
-    let t298 = (t267) - t122 * t137;
-    let t299 = (t269) - t122 * t138;
-    com_jacobian[2][10] = (t90 * t299 - t115 * t298) / t275;
-    let t300 = (t271) - t62 * t122;
-    com_jacobian[0][10] = (t115 * t300 - t60 * t299) / t275;
-    com_jacobian[1][10] = (t60 * t298 - t90 * t300) / t275;
-    let t301 = t266 - p.jaco_j2s6s200_joint_6_mass * t139;
-    let t302 = t268 - p.jaco_j2s6s200_joint_6_mass * t140;
-    com_jacobian[2][11] = (t95 * t302 - t120 * t301) / t275;
-    let t303 = t270 - t70 * p.jaco_j2s6s200_joint_6_mass;
-    com_jacobian[0][11] = (t120 * t303 - t68 * t302) / t275;
-    com_jacobian[1][11] = (t68 * t301 - t95 * t303) / t275;
+    let t295 = mul_add(t135, -t294, t248 + t267);
+    let t296 = mul_add(t136, -t294, t250 + t269);
+    com_jacobian[2][9] = mul_add(t110, -t295, t85 * t296) / t275;
+    let t297 = mul_add(t51, -t294, t252 + t271);
+    com_jacobian[0][9] = mul_add(t48, -t296, t110 * t297) / t275;
+    com_jacobian[1][9] = mul_add(t85, -t297, t48 * t295) / t275;
+    let t298 = mul_add(t122, -t137, t267);
+    let t299 = mul_add(t122, -t138, t269);
+    com_jacobian[2][10] = mul_add(t115, -t298, t90 * t299) / t275;
+    let t300 = mul_add(t62, -t122, t271);
+    com_jacobian[0][10] = mul_add(t60, -t299, t115 * t300) / t275;
+    com_jacobian[1][10] = mul_add(t90, -t300, t60 * t298) / t275;
+    let t301 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t139, t266);
+    let t302 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t140, t268);
+    com_jacobian[2][11] = mul_add(t120, -t301, t95 * t302) / t275;
+    let t303 = mul_add(t70, -p.jaco_j2s6s200_joint_6_mass, t270);
+    com_jacobian[0][11] = mul_add(t68, -t302, t120 * t303) / t275;
+    com_jacobian[1][11] = mul_add(t95, -t303, t68 * t301) / t275;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.jaco_j2s6s200_joint_1_mass + p.jaco_j2s6s200_joint_2_mass
-        + p.jaco_j2s6s200_joint_3_mass + p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass
-        + p.jaco_j2s6s200_joint_6_mass
+        + p.jaco_j2s6s200_joint_3_mass
+        + (p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass
+                + p.jaco_j2s6s200_joint_6_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -1868,48 +3004,108 @@ pub fn wheel_loads(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t3 = c_roll * c_pitch;
     let t4 = c_roll * s_pitch;
-    loads[0] = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - s_pitch * p.front_left_point_z * t2)
-                            - (c_pitch * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))))
-        + p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t4))
-                + p.front_left_free_length + h_front_left);
-    loads[1] = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - s_pitch * p.front_right_point_z * t2)
-                            - (c_pitch * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))))
-        + p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t4))
-                + p.front_right_free_length + h_front_right);
-    loads[2] = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - s_pitch * p.rear_left_point_z * t2)
-                            - (c_pitch * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))))
-        + p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t4))
-                + p.rear_left_free_length + h_rear_left);
-    loads[3] = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - s_pitch * p.rear_right_point_z * t2)
-                            - (c_pitch * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))))
-        + p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t4))
-                + p.rear_right_free_length + h_rear_right);
+    loads[0] = mul_add(
+        p.front_left_stiffness,
+        -(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left,
+        p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_left_point_x,
+                                    -t1,
+                                    c_pitch * p.front_left_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.front_right_stiffness,
+        -(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right,
+        p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_right_point_x,
+                                    -t1,
+                                    c_pitch * p.front_right_point_x * t2,
+                                )))),
+    );
+    loads[2] = mul_add(
+        p.rear_left_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left,
+        p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_left_point_x * t2,
+                                )))),
+    );
+    loads[3] = mul_add(
+        p.rear_right_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right,
+        p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_right_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_right_point_x * t2,
+                                )))),
+    );
 }

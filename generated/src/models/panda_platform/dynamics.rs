@@ -16,12 +16,12 @@
 //   dynamics_terms     1883 add  2398 mul   0 div  20 sin/cos
 //   inverse_dynamics    843 add  1098 mul   0 div  20 sin/cos
 //   forward_dynamics   2530 add  3124 mul  14 div  20 sin/cos
-// Content sha256: 0cc8dcad740b2f2c3b103be8ee5861e351115030d4d8e768618fe1ebc16b3b87
+// Content sha256: e84805d4f4039c7e6d01fe7997d076067c51e2138dba11b49224e6407e73ed49
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -95,117 +95,232 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t34 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
     let t35 = arm_panda_finger_joint1 * t31;
     let t36 = arm_panda_finger_joint1 * t27;
-    let t37 = p.arm_base_mass * (p.arm_base_com_x * p.arm_base_com_x
-            + p.arm_base_com_y * p.arm_base_com_y + p.arm_base_com_z * p.arm_base_com_z);
-    let t38 = p.arm_panda_joint1_mass * (p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x
-            + p.arm_panda_joint1_com_y * p.arm_panda_joint1_com_y
-            + p.arm_panda_joint1_com_z * p.arm_panda_joint1_com_z);
-    let t39 = p.arm_panda_joint2_mass * (p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x
-            + p.arm_panda_joint2_com_y * p.arm_panda_joint2_com_y
-            + p.arm_panda_joint2_com_z * p.arm_panda_joint2_com_z);
-    let t40 = p.arm_panda_joint3_mass * (p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x
-            + p.arm_panda_joint3_com_y * p.arm_panda_joint3_com_y
-            + p.arm_panda_joint3_com_z * p.arm_panda_joint3_com_z);
-    let t41 = p.arm_panda_joint4_mass * (p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x
-            + p.arm_panda_joint4_com_y * p.arm_panda_joint4_com_y
-            + p.arm_panda_joint4_com_z * p.arm_panda_joint4_com_z);
-    let t42 = p.arm_panda_joint5_mass * (p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x
-            + p.arm_panda_joint5_com_y * p.arm_panda_joint5_com_y
-            + p.arm_panda_joint5_com_z * p.arm_panda_joint5_com_z);
-    let t43 = p.arm_panda_joint6_mass * (p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x
-            + p.arm_panda_joint6_com_y * p.arm_panda_joint6_com_y
-            + p.arm_panda_joint6_com_z * p.arm_panda_joint6_com_z);
-    let t44 = p.arm_panda_joint7_mass * (p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x
-            + p.arm_panda_joint7_com_y * p.arm_panda_joint7_com_y
-            + p.arm_panda_joint7_com_z * p.arm_panda_joint7_com_z);
+    let t37 = p.arm_base_mass * mul_add(
+        p.arm_base_com_z,
+        p.arm_base_com_z,
+        mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
+    );
+    let t38 = p.arm_panda_joint1_mass * mul_add(
+        p.arm_panda_joint1_com_z,
+        p.arm_panda_joint1_com_z,
+        mul_add(
+            p.arm_panda_joint1_com_y,
+            p.arm_panda_joint1_com_y,
+            p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
+        ),
+    );
+    let t39 = p.arm_panda_joint2_mass * mul_add(
+        p.arm_panda_joint2_com_z,
+        p.arm_panda_joint2_com_z,
+        mul_add(
+            p.arm_panda_joint2_com_y,
+            p.arm_panda_joint2_com_y,
+            p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
+        ),
+    );
+    let t40 = p.arm_panda_joint3_mass * mul_add(
+        p.arm_panda_joint3_com_z,
+        p.arm_panda_joint3_com_z,
+        mul_add(
+            p.arm_panda_joint3_com_y,
+            p.arm_panda_joint3_com_y,
+            p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
+        ),
+    );
+    let t41 = p.arm_panda_joint4_mass * mul_add(
+        p.arm_panda_joint4_com_z,
+        p.arm_panda_joint4_com_z,
+        mul_add(
+            p.arm_panda_joint4_com_y,
+            p.arm_panda_joint4_com_y,
+            p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
+        ),
+    );
+    let t42 = p.arm_panda_joint5_mass * mul_add(
+        p.arm_panda_joint5_com_z,
+        p.arm_panda_joint5_com_z,
+        mul_add(
+            p.arm_panda_joint5_com_y,
+            p.arm_panda_joint5_com_y,
+            p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
+        ),
+    );
+    let t43 = p.arm_panda_joint6_mass * mul_add(
+        p.arm_panda_joint6_com_z,
+        p.arm_panda_joint6_com_z,
+        mul_add(
+            p.arm_panda_joint6_com_y,
+            p.arm_panda_joint6_com_y,
+            p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
+        ),
+    );
+    let t44 = p.arm_panda_joint7_mass * mul_add(
+        p.arm_panda_joint7_com_z,
+        p.arm_panda_joint7_com_z,
+        mul_add(
+            p.arm_panda_joint7_com_y,
+            p.arm_panda_joint7_com_y,
+            p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
+        ),
+    );
     let t45 = t26;
-    let t46 = p.arm_panda_finger_joint2_mass * (p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_origin_z
-            + t45);
-    let t47 = p.arm_panda_finger_joint1_mass * (t45
-            + p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_origin_z);
-    let t48 = ((p.arm_panda_joint7_inertia_xx - p.arm_panda_joint7_com_x * t23 + t44)
-            + ((0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx
-                        + 0.4999999999999999 * p.arm_panda_finger_joint2_inertia_yy)
-                    + t46 - 0.4999999999999999 * p.arm_panda_finger_joint2_mass * t26))
-        + ((0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx
-                    + 0.4999999999999999 * p.arm_panda_finger_joint1_inertia_yy)
-                + t47 - 0.4999999999999999 * p.arm_panda_finger_joint1_mass * t26);
+    let t46 = p.arm_panda_finger_joint2_mass * mul_add(
+        p.arm_panda_finger_joint2_origin_z,
+        p.arm_panda_finger_joint2_origin_z,
+        t45,
+    );
+    let t47 = p.arm_panda_finger_joint1_mass * mul_add(
+        p.arm_panda_finger_joint1_origin_z,
+        p.arm_panda_finger_joint1_origin_z,
+        t45,
+    );
+    let t48 = ((mul_add(p.arm_panda_joint7_com_x, -t23, p.arm_panda_joint7_inertia_xx) + t44)
+            + mul_add(
+                0.4999999999999999 * p.arm_panda_finger_joint2_mass,
+                -t26,
+                mul_add(
+                    0.4999999999999999,
+                    p.arm_panda_finger_joint2_inertia_yy,
+                    0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
+                )
+                    + t46,
+            ))
+        + mul_add(
+            0.4999999999999999 * p.arm_panda_finger_joint1_mass,
+            -t26,
+            mul_add(
+                0.4999999999999999,
+                p.arm_panda_finger_joint1_inertia_yy,
+                0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
+            )
+                + t47,
+        );
     let t49 = s_arm_panda_joint7 * t48;
-    let t50 = ((p.arm_panda_joint7_inertia_xy - p.arm_panda_joint7_com_y * t23)
-            + ((-0.5 * (p.arm_panda_finger_joint2_inertia_xx
-                            - p.arm_panda_finger_joint2_inertia_yy))
-                    - 0.5 * p.arm_panda_finger_joint2_mass * t26))
-        + ((-0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy))
-                - 0.5 * p.arm_panda_finger_joint1_mass * t26);
-    let t51 = -0.7071067811865475 * t36
-        + (0.7071067811865475 * t35
-                + (p.arm_panda_joint7_inertia_xz - p.arm_panda_joint7_com_z * t23));
+    let t50 = (mul_add(p.arm_panda_joint7_com_y, -t23, p.arm_panda_joint7_inertia_xy)
+            + mul_add(
+                0.5 * p.arm_panda_finger_joint2_mass,
+                -t26,
+                -0.5 * (p.arm_panda_finger_joint2_inertia_xx - p.arm_panda_finger_joint2_inertia_yy),
+            ))
+        + mul_add(
+            0.5 * p.arm_panda_finger_joint1_mass,
+            -t26,
+            -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
+        );
+    let t51 = mul_add(
+        -0.7071067811865475,
+        t36,
+        mul_add(
+            0.7071067811865475,
+            t35,
+            mul_add(p.arm_panda_joint7_com_z, -t23, p.arm_panda_joint7_inertia_xz),
+        ),
+    );
     let t52 = s_arm_panda_joint7 * t51;
-    let t53 = ((p.arm_panda_joint7_inertia_yy - p.arm_panda_joint7_com_y * t24 + t44)
-            + ((0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx
-                        + 0.5000000000000001 * p.arm_panda_finger_joint2_inertia_yy)
-                    + t46 - 0.5000000000000001 * p.arm_panda_finger_joint2_mass * t26))
-        + ((0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx
-                    + 0.5000000000000001 * p.arm_panda_finger_joint1_inertia_yy)
-                + t47 - 0.5000000000000001 * p.arm_panda_finger_joint1_mass * t26);
+    let t53 = ((mul_add(p.arm_panda_joint7_com_y, -t24, p.arm_panda_joint7_inertia_yy) + t44)
+            + mul_add(
+                0.5000000000000001 * p.arm_panda_finger_joint2_mass,
+                -t26,
+                mul_add(
+                    0.5000000000000001,
+                    p.arm_panda_finger_joint2_inertia_yy,
+                    0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
+                )
+                    + t46,
+            ))
+        + mul_add(
+            0.5000000000000001 * p.arm_panda_finger_joint1_mass,
+            -t26,
+            mul_add(
+                0.5000000000000001,
+                p.arm_panda_finger_joint1_inertia_yy,
+                0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
+            )
+                + t47,
+        );
     let t54 = c_arm_panda_joint7 * t53;
-    let t55 = -0.7071067811865476 * t36
-        + (0.7071067811865476 * t35
-                + (p.arm_panda_joint7_inertia_yz - p.arm_panda_joint7_com_z * t24));
+    let t55 = mul_add(
+        -0.7071067811865476,
+        t36,
+        mul_add(
+            0.7071067811865476,
+            t35,
+            mul_add(p.arm_panda_joint7_com_z, -t24, p.arm_panda_joint7_inertia_yz),
+        ),
+    );
     let t56 = c_arm_panda_joint7 * t55;
-    let t57 = ((p.arm_panda_joint7_inertia_zz + t44 - p.arm_panda_joint7_com_z * t25)
-            + (p.arm_panda_finger_joint2_inertia_zz + t46
-                    - p.arm_panda_finger_joint2_origin_z * t31))
-        + (p.arm_panda_finger_joint1_inertia_zz + t47 - p.arm_panda_finger_joint1_origin_z * t27);
+    let t57 = (mul_add(p.arm_panda_joint7_com_z, -t25, p.arm_panda_joint7_inertia_zz + t44)
+            + mul_add(
+                p.arm_panda_finger_joint2_origin_z,
+                -t31,
+                p.arm_panda_finger_joint2_inertia_zz + t46,
+            ))
+        + mul_add(
+            p.arm_panda_finger_joint1_origin_z,
+            -t27,
+            p.arm_panda_finger_joint1_inertia_zz + t47,
+        );
     h[12][12] = t57;
     let t58 = p.arm_panda_finger_joint1_mass
         + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
     let t59 = p.arm_panda_joint7_origin_x * t58;
-    let t60 = 0.7071067811865475 * t30 + (t23 - 0.7071067811865475 * t34);
+    let t60 = mul_add(0.7071067811865475, t30, mul_add(0.7071067811865475, -t34, t23));
     let t61 = s_arm_panda_joint7 * t60;
-    let t62 = 0.7071067811865476 * t30 + (t24 - 0.7071067811865476 * t34);
+    let t62 = mul_add(0.7071067811865476, t30, mul_add(0.7071067811865476, -t34, t24));
     let t63 = c_arm_panda_joint7 * t62;
     let t64 = t27 + (t25 + t31);
     let t65 = c_arm_panda_joint7 * t60;
     let t66 = s_arm_panda_joint7 * t62;
     let t67 = t65 - t66;
     let t68 = t61 + t63;
-    let t69 = -t64 + 0.00000000000000006123233995736766 * (t61 + t63);
-    let t70 = 0.00000000000000006123233995736766 * t64 + t68;
+    let t69 = mul_add(0.00000000000000006123233995736766, t61 + t63, -t64);
+    let t70 = mul_add(0.00000000000000006123233995736766, t64, t68);
     let t71 = s_arm_panda_joint7 * t50;
-    let t72 = c_arm_panda_joint7 * t48 - t71;
+    let t72 = mul_add(c_arm_panda_joint7, t48, -t71);
     let t73 = s_arm_panda_joint7 * t72;
     let t74 = c_arm_panda_joint7 * t50;
-    let t75 = t74 - s_arm_panda_joint7 * t53;
+    let t75 = mul_add(s_arm_panda_joint7, -t53, t74);
     let t76 = c_arm_panda_joint7 * t75;
-    let t77 = c_arm_panda_joint7 * t51 - s_arm_panda_joint7 * t55;
+    let t77 = mul_add(s_arm_panda_joint7, -t55, c_arm_panda_joint7 * t51);
     let t78 = s_arm_panda_joint6 * t77;
-    let t79 = s_arm_panda_joint7 * (-t51 + 0.00000000000000006123233995736766 * (t74 + t49));
-    let t80 = c_arm_panda_joint7 * (-t55 + 0.00000000000000006123233995736766 * (t71 + t54));
-    let t81 = -t57 + 0.00000000000000006123233995736766 * (t52 + t56);
-    let t82 = 0.00000000000000006123233995736766 * t57 + t52 + t56;
+    let t79 = s_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t74 + t49, -t51);
+    let t80 = c_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t71 + t54, -t55);
+    let t81 = mul_add(0.00000000000000006123233995736766, t52 + t56, -t57);
+    let t82 = mul_add(0.00000000000000006123233995736766, t57, t52) + t56;
     let t83 = p.arm_panda_joint7_origin_x * t67;
-    let t84 = p.arm_panda_joint7_origin_x * t59 + 2.0 * t83;
-    let t85 = (p.arm_panda_joint6_inertia_xx - p.arm_panda_joint6_com_x * t20 + t43)
-        + (c_arm_panda_joint7 * t72 - s_arm_panda_joint7 * t75);
+    let t84 = mul_add(2.0, t83, p.arm_panda_joint7_origin_x * t59);
+    let t85 = (mul_add(p.arm_panda_joint6_com_x, -t20, p.arm_panda_joint6_inertia_xx) + t43)
+        + mul_add(s_arm_panda_joint7, -t75, c_arm_panda_joint7 * t72);
     let t86 = s_arm_panda_joint6 * t85;
-    let t87 = (p.arm_panda_joint6_inertia_xy - p.arm_panda_joint6_com_y * t20)
-        + ((-t77 + 0.00000000000000006123233995736766 * (t73 + t76))
-                - p.arm_panda_joint7_origin_x * t69);
-    let t88 = (p.arm_panda_joint6_inertia_xz - p.arm_panda_joint6_com_z * t20)
-        + ((0.00000000000000006123233995736766 * t77 + t73 + t76)
-                - p.arm_panda_joint7_origin_x * t70);
+    let t87 = mul_add(p.arm_panda_joint6_com_y, -t20, p.arm_panda_joint6_inertia_xy)
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t69,
+            mul_add(0.00000000000000006123233995736766, t73 + t76, -t77),
+        );
+    let t88 = mul_add(p.arm_panda_joint6_com_z, -t20, p.arm_panda_joint6_inertia_xz)
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t70,
+            mul_add(0.00000000000000006123233995736766, t77, t73) + t76,
+        );
     let t89 = s_arm_panda_joint6 * t88;
-    let t90 = (p.arm_panda_joint6_inertia_yy - p.arm_panda_joint6_com_y * t21 + t43)
-        + ((-t81 + 0.00000000000000006123233995736766 * (t79 + t80)) + t84);
+    let t90 = (mul_add(p.arm_panda_joint6_com_y, -t21, p.arm_panda_joint6_inertia_yy) + t43)
+        + (mul_add(0.00000000000000006123233995736766, t79 + t80, -t81) + t84);
     let t91 = c_arm_panda_joint6 * t90;
-    let t92 = (p.arm_panda_joint6_inertia_yz - p.arm_panda_joint6_com_z * t21)
-        + (0.00000000000000006123233995736766 * t81 + t79 + t80);
+    let t92 = mul_add(p.arm_panda_joint6_com_z, -t21, p.arm_panda_joint6_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t81, t79) + t80);
     let t93 = c_arm_panda_joint6 * t92;
-    let t94 = (p.arm_panda_joint6_inertia_zz + t43 - p.arm_panda_joint6_com_z * t22)
-        + ((0.00000000000000006123233995736766 * t82
-                    + s_arm_panda_joint7 * (0.00000000000000006123233995736766 * t51 + t74 + t49)
-                    + c_arm_panda_joint7 * (0.00000000000000006123233995736766 * t55 + t71 + t54))
+    let t94 = mul_add(p.arm_panda_joint6_com_z, -t22, p.arm_panda_joint6_inertia_zz + t43)
+        + (mul_add(
+                c_arm_panda_joint7,
+                mul_add(0.00000000000000006123233995736766, t55, t71) + t54,
+                mul_add(
+                    s_arm_panda_joint7,
+                    mul_add(0.00000000000000006123233995736766, t51, t74) + t49,
+                    0.00000000000000006123233995736766 * t82,
+                ),
+            )
                 + t84);
     h[11][11] = t94;
     let t95 = t20 + (t67 + t59);
@@ -218,140 +333,196 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t102 = t100 - t101;
     let t103 = t96 + t98;
     let t104 = s_arm_panda_joint6 * t87;
-    let t105 = c_arm_panda_joint6 * t85 - t104;
+    let t105 = mul_add(c_arm_panda_joint6, t85, -t104);
     let t106 = s_arm_panda_joint6 * t105;
     let t107 = c_arm_panda_joint6 * t87;
-    let t108 = t107 - s_arm_panda_joint6 * t90;
+    let t108 = mul_add(s_arm_panda_joint6, -t90, t107);
     let t109 = c_arm_panda_joint6 * t108;
-    let t110 = c_arm_panda_joint6 * t88 - s_arm_panda_joint6 * t92;
+    let t110 = mul_add(s_arm_panda_joint6, -t92, c_arm_panda_joint6 * t88);
     let t111 = s_arm_panda_joint5 * t110;
-    let t112 = s_arm_panda_joint6 * (-t88 + 0.00000000000000006123233995736766 * (t107 + t86));
-    let t113 = c_arm_panda_joint6 * (-t92 + 0.00000000000000006123233995736766 * (t104 + t91));
-    let t114 = -t94 + 0.00000000000000006123233995736766 * (t89 + t93);
+    let t112 = s_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t107 + t86, -t88);
+    let t113 = c_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t104 + t91, -t92);
+    let t114 = mul_add(0.00000000000000006123233995736766, t89 + t93, -t94);
     let t115 = c_arm_panda_joint5 * t114;
-    let t116 = 0.00000000000000006123233995736766 * t94 + t89 + t93;
+    let t116 = mul_add(0.00000000000000006123233995736766, t94, t89) + t93;
     h[10][11] = t116;
     h[11][10] = t116;
     let t117 = 0.00000000000000006123233995736766 * t116;
-    let t118 = (p.arm_panda_joint5_inertia_xx - p.arm_panda_joint5_com_x * t17 + t42)
-        + (c_arm_panda_joint6 * t105 - s_arm_panda_joint6 * t108);
+    let t118 = (mul_add(p.arm_panda_joint5_com_x, -t17, p.arm_panda_joint5_inertia_xx) + t42)
+        + mul_add(s_arm_panda_joint6, -t108, c_arm_panda_joint6 * t105);
     let t119 = s_arm_panda_joint5 * t118;
-    let t120 = (p.arm_panda_joint5_inertia_xy - p.arm_panda_joint5_com_y * t17)
-        + (-t110 + 0.00000000000000006123233995736766 * (t106 + t109));
-    let t121 = (p.arm_panda_joint5_inertia_xz - p.arm_panda_joint5_com_z * t17)
-        + (0.00000000000000006123233995736766 * t110 + t106 + t109);
+    let t120 = mul_add(p.arm_panda_joint5_com_y, -t17, p.arm_panda_joint5_inertia_xy)
+        + mul_add(0.00000000000000006123233995736766, t106 + t109, -t110);
+    let t121 = mul_add(p.arm_panda_joint5_com_z, -t17, p.arm_panda_joint5_inertia_xz)
+        + (mul_add(0.00000000000000006123233995736766, t110, t106) + t109);
     let t122 = s_arm_panda_joint5 * t121;
-    let t123 = (p.arm_panda_joint5_inertia_yy - p.arm_panda_joint5_com_y * t18 + t42)
-        + (-t114 + 0.00000000000000006123233995736766 * (t112 + t113));
+    let t123 = (mul_add(p.arm_panda_joint5_com_y, -t18, p.arm_panda_joint5_inertia_yy) + t42)
+        + mul_add(0.00000000000000006123233995736766, t112 + t113, -t114);
     let t124 = c_arm_panda_joint5 * t123;
-    let t125 = (p.arm_panda_joint5_inertia_yz - p.arm_panda_joint5_com_z * t18)
-        + (0.00000000000000006123233995736766 * t114 + t112 + t113);
+    let t125 = mul_add(p.arm_panda_joint5_com_z, -t18, p.arm_panda_joint5_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t114, t112) + t113);
     let t126 = c_arm_panda_joint5 * t125;
-    let t127 = (p.arm_panda_joint5_inertia_zz + t42 - p.arm_panda_joint5_com_z * t19)
-        + (t117 + s_arm_panda_joint6 * (0.00000000000000006123233995736766 * t88 + t107 + t86)
-                + c_arm_panda_joint6 * (0.00000000000000006123233995736766 * t92 + t104 + t91));
+    let t127 = mul_add(p.arm_panda_joint5_com_z, -t19, p.arm_panda_joint5_inertia_zz + t42)
+        + mul_add(
+            c_arm_panda_joint6,
+            mul_add(0.00000000000000006123233995736766, t92, t104) + t91,
+            mul_add(
+                s_arm_panda_joint6,
+                mul_add(0.00000000000000006123233995736766, t88, t107) + t86,
+                t117,
+            ),
+        );
     h[10][10] = t127;
     let t128 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t58);
     let t129 = p.arm_panda_joint5_origin_x * t128;
     let t130 = t17 + t102;
     let t131 = s_arm_panda_joint5 * t130;
-    let t132 = t18 + (-t99 + 0.00000000000000006123233995736766 * (t96 + t98));
+    let t132 = t18 + mul_add(0.00000000000000006123233995736766, t96 + t98, -t99);
     let t133 = c_arm_panda_joint5 * t132;
-    let t134 = t19 + (0.00000000000000006123233995736766 * t99 + t103);
+    let t134 = t19 + mul_add(0.00000000000000006123233995736766, t99, t103);
     let t135 = c_arm_panda_joint5 * t130;
     let t136 = s_arm_panda_joint5 * t132;
     let t137 = t135 - t136;
     let t138 = t131 + t133;
-    let t139 = t134 + 0.00000000000000006123233995736766 * (t131 + t133);
-    let t140 = 0.00000000000000006123233995736766 * t134 - t138;
+    let t139 = mul_add(0.00000000000000006123233995736766, t131 + t133, t134);
+    let t140 = mul_add(0.00000000000000006123233995736766, t134, -t138);
     let t141 = s_arm_panda_joint5 * t120;
-    let t142 = c_arm_panda_joint5 * t118 - t141;
+    let t142 = mul_add(c_arm_panda_joint5, t118, -t141);
     let t143 = s_arm_panda_joint5 * t142;
     let t144 = c_arm_panda_joint5 * t120;
-    let t145 = t144 - s_arm_panda_joint5 * t123;
+    let t145 = mul_add(s_arm_panda_joint5, -t123, t144);
     let t146 = c_arm_panda_joint5 * t145;
-    let t147 = c_arm_panda_joint5 * t121 - s_arm_panda_joint5 * t125;
-    let t148 = s_arm_panda_joint5 * (t121 + 0.00000000000000006123233995736766 * (t144 + t119));
-    let t149 = c_arm_panda_joint5 * (t125 + 0.00000000000000006123233995736766 * (t141 + t124));
-    let t150 = t127 + 0.00000000000000006123233995736766 * (t122 + t126);
-    let t151 = 0.00000000000000006123233995736766 * t127 - t122 - t126;
+    let t147 = mul_add(s_arm_panda_joint5, -t125, c_arm_panda_joint5 * t121);
+    let t148 = s_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t144 + t119, t121);
+    let t149 = c_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t141 + t124, t125);
+    let t150 = mul_add(0.00000000000000006123233995736766, t122 + t126, t127);
+    let t151 = mul_add(0.00000000000000006123233995736766, t127, -t122) - t126;
     let t152 = p.arm_panda_joint5_origin_x * t137;
     let t153 = p.arm_panda_joint5_origin_y * t139;
-    let t154 = t128 * (p.arm_panda_joint5_origin_x * p.arm_panda_joint5_origin_x + t16)
-        + 2.0 * (t152 + t153);
-    let t155 = (p.arm_panda_joint4_inertia_xx - p.arm_panda_joint4_com_x * t13 + t41)
-        + ((c_arm_panda_joint5 * t142 - s_arm_panda_joint5 * t145)
-                - p.arm_panda_joint5_origin_x * t129 - 2.0 * t152 + t154);
+    let t154 = mul_add(
+        2.0,
+        t152 + t153,
+        t128 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t16),
+    );
+    let t155 = (mul_add(p.arm_panda_joint4_com_x, -t13, p.arm_panda_joint4_inertia_xx) + t41)
+        + (mul_add(
+                2.0,
+                -t152,
+                mul_add(
+                    p.arm_panda_joint5_origin_x,
+                    -t129,
+                    mul_add(s_arm_panda_joint5, -t145, c_arm_panda_joint5 * t142),
+                ),
+            )
+                + t154);
     let t156 = s_arm_panda_joint4 * t155;
-    let t157 = (p.arm_panda_joint4_inertia_xy - p.arm_panda_joint4_com_y * t13)
-        + ((t147 + 0.00000000000000006123233995736766 * (t143 + t146))
-                - p.arm_panda_joint5_origin_y * t129 - p.arm_panda_joint5_origin_x * t139
-                - p.arm_panda_joint5_origin_y * t137);
-    let t158 = (p.arm_panda_joint4_inertia_xz - p.arm_panda_joint4_com_z * t13)
-        + ((0.00000000000000006123233995736766 * t147 - t143 - t146)
-                - p.arm_panda_joint5_origin_x * t140);
+    let t157 = mul_add(p.arm_panda_joint4_com_y, -t13, p.arm_panda_joint4_inertia_xy)
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            -t137,
+            mul_add(
+                p.arm_panda_joint5_origin_x,
+                -t139,
+                mul_add(
+                    p.arm_panda_joint5_origin_y,
+                    -t129,
+                    mul_add(0.00000000000000006123233995736766, t143 + t146, t147),
+                ),
+            ),
+        );
+    let t158 = mul_add(p.arm_panda_joint4_com_z, -t13, p.arm_panda_joint4_inertia_xz)
+        + mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t140,
+            mul_add(0.00000000000000006123233995736766, t147, -t143) - t146,
+        );
     let t159 = s_arm_panda_joint4 * t158;
-    let t160 = (p.arm_panda_joint4_inertia_yy - p.arm_panda_joint4_com_y * t14 + t41)
-        + ((t150 + 0.00000000000000006123233995736766 * (t148 + t149)) - t128 * t16 - 2.0 * t153
+    let t160 = (mul_add(p.arm_panda_joint4_com_y, -t14, p.arm_panda_joint4_inertia_yy) + t41)
+        + (mul_add(
+                2.0,
+                -t153,
+                mul_add(t128, -t16, mul_add(0.00000000000000006123233995736766, t148 + t149, t150)),
+            )
                 + t154);
     let t161 = c_arm_panda_joint4 * t160;
-    let t162 = (p.arm_panda_joint4_inertia_yz - p.arm_panda_joint4_com_z * t14)
-        + ((0.00000000000000006123233995736766 * t150 - t148 - t149)
-                - p.arm_panda_joint5_origin_y * t140);
+    let t162 = mul_add(p.arm_panda_joint4_com_z, -t14, p.arm_panda_joint4_inertia_yz)
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            -t140,
+            mul_add(0.00000000000000006123233995736766, t150, -t148) - t149,
+        );
     let t163 = c_arm_panda_joint4 * t162;
-    let t164 = (p.arm_panda_joint4_inertia_zz + t41 - p.arm_panda_joint4_com_z * t15)
-        + ((0.00000000000000006123233995736766 * t151
-                    - s_arm_panda_joint5 * (0.00000000000000006123233995736766 * t121 - t144 - t119)
-                    - c_arm_panda_joint5 * (0.00000000000000006123233995736766 * t125 - t141 - t124))
+    let t164 = mul_add(p.arm_panda_joint4_com_z, -t15, p.arm_panda_joint4_inertia_zz + t41)
+        + (mul_add(
+                c_arm_panda_joint5,
+                -(mul_add(0.00000000000000006123233995736766, t125, -t141) - t124),
+                mul_add(
+                    s_arm_panda_joint5,
+                    -(mul_add(0.00000000000000006123233995736766, t121, -t144) - t119),
+                    0.00000000000000006123233995736766 * t151,
+                ),
+            )
                 + t154);
     h[9][9] = t164;
     let t165 = p.arm_panda_joint4_mass + t128;
     let t166 = p.arm_panda_joint4_origin_x * t165;
     let t167 = t13 + (t137 + t129);
     let t168 = s_arm_panda_joint4 * t167;
-    let t169 = t14 + (t139 + p.arm_panda_joint5_origin_y * t128);
+    let t169 = t14 + mul_add(p.arm_panda_joint5_origin_y, t128, t139);
     let t170 = c_arm_panda_joint4 * t169;
     let t171 = t15 + t140;
     let t172 = c_arm_panda_joint4 * t167;
     let t173 = s_arm_panda_joint4 * t169;
     let t174 = t172 - t173;
     let t175 = t168 + t170;
-    let t176 = -t171 + 0.00000000000000006123233995736766 * (t168 + t170);
-    let t177 = 0.00000000000000006123233995736766 * t171 + t175;
+    let t176 = mul_add(0.00000000000000006123233995736766, t168 + t170, -t171);
+    let t177 = mul_add(0.00000000000000006123233995736766, t171, t175);
     let t178 = s_arm_panda_joint4 * t157;
-    let t179 = c_arm_panda_joint4 * t155 - t178;
+    let t179 = mul_add(c_arm_panda_joint4, t155, -t178);
     let t180 = s_arm_panda_joint4 * t179;
     let t181 = c_arm_panda_joint4 * t157;
-    let t182 = t181 - s_arm_panda_joint4 * t160;
+    let t182 = mul_add(s_arm_panda_joint4, -t160, t181);
     let t183 = c_arm_panda_joint4 * t182;
-    let t184 = c_arm_panda_joint4 * t158 - s_arm_panda_joint4 * t162;
+    let t184 = mul_add(s_arm_panda_joint4, -t162, c_arm_panda_joint4 * t158);
     let t185 = s_arm_panda_joint3 * t184;
-    let t186 = s_arm_panda_joint4 * (-t158 + 0.00000000000000006123233995736766 * (t181 + t156));
-    let t187 = c_arm_panda_joint4 * (-t162 + 0.00000000000000006123233995736766 * (t178 + t161));
-    let t188 = -t164 + 0.00000000000000006123233995736766 * (t159 + t163);
-    let t189 = 0.00000000000000006123233995736766 * t164 + t159 + t163;
+    let t186 = s_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t181 + t156, -t158);
+    let t187 = c_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t178 + t161, -t162);
+    let t188 = mul_add(0.00000000000000006123233995736766, t159 + t163, -t164);
+    let t189 = mul_add(0.00000000000000006123233995736766, t164, t159) + t163;
     let t190 = p.arm_panda_joint4_origin_x * t174;
-    let t191 = p.arm_panda_joint4_origin_x * t166 + 2.0 * t190;
-    let t192 = (p.arm_panda_joint3_inertia_xx - p.arm_panda_joint3_com_x * t10 + t40)
-        + (c_arm_panda_joint4 * t179 - s_arm_panda_joint4 * t182);
+    let t191 = mul_add(2.0, t190, p.arm_panda_joint4_origin_x * t166);
+    let t192 = (mul_add(p.arm_panda_joint3_com_x, -t10, p.arm_panda_joint3_inertia_xx) + t40)
+        + mul_add(s_arm_panda_joint4, -t182, c_arm_panda_joint4 * t179);
     let t193 = s_arm_panda_joint3 * t192;
-    let t194 = (p.arm_panda_joint3_inertia_xy - p.arm_panda_joint3_com_y * t10)
-        + ((-t184 + 0.00000000000000006123233995736766 * (t180 + t183))
-                - p.arm_panda_joint4_origin_x * t176);
-    let t195 = (p.arm_panda_joint3_inertia_xz - p.arm_panda_joint3_com_z * t10)
-        + ((0.00000000000000006123233995736766 * t184 + t180 + t183)
-                - p.arm_panda_joint4_origin_x * t177);
+    let t194 = mul_add(p.arm_panda_joint3_com_y, -t10, p.arm_panda_joint3_inertia_xy)
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t176,
+            mul_add(0.00000000000000006123233995736766, t180 + t183, -t184),
+        );
+    let t195 = mul_add(p.arm_panda_joint3_com_z, -t10, p.arm_panda_joint3_inertia_xz)
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t177,
+            mul_add(0.00000000000000006123233995736766, t184, t180) + t183,
+        );
     let t196 = s_arm_panda_joint3 * t195;
-    let t197 = (p.arm_panda_joint3_inertia_yy - p.arm_panda_joint3_com_y * t11 + t40)
-        + ((-t188 + 0.00000000000000006123233995736766 * (t186 + t187)) + t191);
+    let t197 = (mul_add(p.arm_panda_joint3_com_y, -t11, p.arm_panda_joint3_inertia_yy) + t40)
+        + (mul_add(0.00000000000000006123233995736766, t186 + t187, -t188) + t191);
     let t198 = c_arm_panda_joint3 * t197;
-    let t199 = (p.arm_panda_joint3_inertia_yz - p.arm_panda_joint3_com_z * t11)
-        + (0.00000000000000006123233995736766 * t188 + t186 + t187);
+    let t199 = mul_add(p.arm_panda_joint3_com_z, -t11, p.arm_panda_joint3_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t188, t186) + t187);
     let t200 = c_arm_panda_joint3 * t199;
-    let t201 = (p.arm_panda_joint3_inertia_zz + t40 - p.arm_panda_joint3_com_z * t12)
-        + ((0.00000000000000006123233995736766 * t189
-                    + s_arm_panda_joint4 * (0.00000000000000006123233995736766 * t158 + t181 + t156)
-                    + c_arm_panda_joint4 * (0.00000000000000006123233995736766 * t162 + t178 + t161))
+    let t201 = mul_add(p.arm_panda_joint3_com_z, -t12, p.arm_panda_joint3_inertia_zz + t40)
+        + (mul_add(
+                c_arm_panda_joint4,
+                mul_add(0.00000000000000006123233995736766, t162, t178) + t161,
+                mul_add(
+                    s_arm_panda_joint4,
+                    mul_add(0.00000000000000006123233995736766, t158, t181) + t156,
+                    0.00000000000000006123233995736766 * t189,
+                ),
+            )
                 + t191);
     h[8][8] = t201;
     let t202 = p.arm_panda_joint3_mass + t165;
@@ -365,41 +536,50 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t210 = s_arm_panda_joint3 * t206;
     let t211 = t209 - t210;
     let t212 = t205 + t207;
-    let t213 = -t208 + 0.00000000000000006123233995736766 * (t205 + t207);
-    let t214 = 0.00000000000000006123233995736766 * t208 + t212;
+    let t213 = mul_add(0.00000000000000006123233995736766, t205 + t207, -t208);
+    let t214 = mul_add(0.00000000000000006123233995736766, t208, t212);
     let t215 = s_arm_panda_joint3 * t194;
-    let t216 = c_arm_panda_joint3 * t192 - t215;
+    let t216 = mul_add(c_arm_panda_joint3, t192, -t215);
     let t217 = s_arm_panda_joint3 * t216;
     let t218 = c_arm_panda_joint3 * t194;
-    let t219 = t218 - s_arm_panda_joint3 * t197;
+    let t219 = mul_add(s_arm_panda_joint3, -t197, t218);
     let t220 = c_arm_panda_joint3 * t219;
-    let t221 = c_arm_panda_joint3 * t195 - s_arm_panda_joint3 * t199;
-    let t222 = s_arm_panda_joint3 * (-t195 + 0.00000000000000006123233995736766 * (t218 + t193));
-    let t223 = c_arm_panda_joint3 * (-t199 + 0.00000000000000006123233995736766 * (t215 + t198));
-    let t224 = -t201 + 0.00000000000000006123233995736766 * (t196 + t200);
+    let t221 = mul_add(s_arm_panda_joint3, -t199, c_arm_panda_joint3 * t195);
+    let t222 = s_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t218 + t193, -t195);
+    let t223 = c_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t215 + t198, -t199);
+    let t224 = mul_add(0.00000000000000006123233995736766, t196 + t200, -t201);
     let t225 = c_arm_panda_joint2 * t224;
-    let t226 = 0.00000000000000006123233995736766 * t201 + t196 + t200;
-    let t227 = p.arm_panda_joint3_origin_y * t203 + 2.0 * p.arm_panda_joint3_origin_y * t213;
+    let t226 = mul_add(0.00000000000000006123233995736766, t201, t196) + t200;
+    let t227 = mul_add(2.0 * p.arm_panda_joint3_origin_y, t213, p.arm_panda_joint3_origin_y * t203);
     let t228 = p.arm_panda_joint3_origin_y * t211;
-    let t229 = (p.arm_panda_joint2_inertia_xx - p.arm_panda_joint2_com_x * t7 + t39)
-        + ((c_arm_panda_joint3 * t216 - s_arm_panda_joint3 * t219) + t227);
+    let t229 = (mul_add(p.arm_panda_joint2_com_x, -t7, p.arm_panda_joint2_inertia_xx) + t39)
+        + (mul_add(s_arm_panda_joint3, -t219, c_arm_panda_joint3 * t216) + t227);
     let t230 = s_arm_panda_joint2 * t229;
-    let t231 = (p.arm_panda_joint2_inertia_xy - p.arm_panda_joint2_com_y * t7)
-        + ((-t221 + 0.00000000000000006123233995736766 * (t217 + t220)) - t228);
-    let t232 = (p.arm_panda_joint2_inertia_xz - p.arm_panda_joint2_com_z * t7)
-        + (0.00000000000000006123233995736766 * t221 + t217 + t220);
+    let t231 = mul_add(p.arm_panda_joint2_com_y, -t7, p.arm_panda_joint2_inertia_xy)
+        + (mul_add(0.00000000000000006123233995736766, t217 + t220, -t221) - t228);
+    let t232 = mul_add(p.arm_panda_joint2_com_z, -t7, p.arm_panda_joint2_inertia_xz)
+        + (mul_add(0.00000000000000006123233995736766, t221, t217) + t220);
     let t233 = s_arm_panda_joint2 * t232;
-    let t234 = (p.arm_panda_joint2_inertia_yy - p.arm_panda_joint2_com_y * t8 + t39)
-        + (-t224 + 0.00000000000000006123233995736766 * (t222 + t223));
+    let t234 = (mul_add(p.arm_panda_joint2_com_y, -t8, p.arm_panda_joint2_inertia_yy) + t39)
+        + mul_add(0.00000000000000006123233995736766, t222 + t223, -t224);
     let t235 = c_arm_panda_joint2 * t234;
-    let t236 = (p.arm_panda_joint2_inertia_yz - p.arm_panda_joint2_com_z * t8)
-        + ((0.00000000000000006123233995736766 * t224 + t222 + t223)
-                - p.arm_panda_joint3_origin_y * t214);
+    let t236 = mul_add(p.arm_panda_joint2_com_z, -t8, p.arm_panda_joint2_inertia_yz)
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t214,
+            mul_add(0.00000000000000006123233995736766, t224, t222) + t223,
+        );
     let t237 = c_arm_panda_joint2 * t236;
-    let t238 = (p.arm_panda_joint2_inertia_zz + t39 - p.arm_panda_joint2_com_z * t9)
-        + ((0.00000000000000006123233995736766 * t226
-                    + s_arm_panda_joint3 * (0.00000000000000006123233995736766 * t195 + t218 + t193)
-                    + c_arm_panda_joint3 * (0.00000000000000006123233995736766 * t199 + t215 + t198))
+    let t238 = mul_add(p.arm_panda_joint2_com_z, -t9, p.arm_panda_joint2_inertia_zz + t39)
+        + (mul_add(
+                c_arm_panda_joint3,
+                mul_add(0.00000000000000006123233995736766, t199, t215) + t198,
+                mul_add(
+                    s_arm_panda_joint3,
+                    mul_add(0.00000000000000006123233995736766, t195, t218) + t193,
+                    0.00000000000000006123233995736766 * t226,
+                ),
+            )
                 + t227);
     h[7][7] = t238;
     let t239 = t7 + t211;
@@ -412,124 +592,184 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t246 = t244 - t245;
     let t247 = t240 + t242;
     let t248 = s_arm_panda_joint2 * t231;
-    let t249 = c_arm_panda_joint2 * t229 - t248;
+    let t249 = mul_add(c_arm_panda_joint2, t229, -t248);
     let t250 = s_arm_panda_joint2 * t249;
     let t251 = c_arm_panda_joint2 * t231;
-    let t252 = t251 - s_arm_panda_joint2 * t234;
+    let t252 = mul_add(s_arm_panda_joint2, -t234, t251);
     let t253 = c_arm_panda_joint2 * t252;
-    let t254 = c_arm_panda_joint2 * t232 - s_arm_panda_joint2 * t236;
-    let t255 = s_arm_panda_joint2 * (t232 + 0.00000000000000006123233995736766 * (t251 + t230));
-    let t256 = c_arm_panda_joint2 * (t236 + 0.00000000000000006123233995736766 * (t248 + t235));
-    let t257 = t238 + 0.00000000000000006123233995736766 * (t233 + t237);
-    let t258 = 0.00000000000000006123233995736766 * t238 - t233 - t237;
+    let t254 = mul_add(s_arm_panda_joint2, -t236, c_arm_panda_joint2 * t232);
+    let t255 = s_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t251 + t230, t232);
+    let t256 = c_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t248 + t235, t236);
+    let t257 = mul_add(0.00000000000000006123233995736766, t233 + t237, t238);
+    let t258 = mul_add(0.00000000000000006123233995736766, t238, -t233) - t237;
     h[6][7] = t258;
     h[7][6] = t258;
-    let t259 = (p.arm_panda_joint1_inertia_xx - p.arm_panda_joint1_com_x * t4 + t38)
-        + (c_arm_panda_joint2 * t249 - s_arm_panda_joint2 * t252);
-    let t260 = (p.arm_panda_joint1_inertia_xy - p.arm_panda_joint1_com_y * t4)
-        + (t254 + 0.00000000000000006123233995736766 * (t250 + t253));
-    let t261 = (p.arm_panda_joint1_inertia_xz - p.arm_panda_joint1_com_z * t4)
-        + (0.00000000000000006123233995736766 * t254 - t250 - t253);
-    let t262 = (p.arm_panda_joint1_inertia_yy - p.arm_panda_joint1_com_y * t5 + t38)
-        + (t257 + 0.00000000000000006123233995736766 * (t255 + t256));
-    let t263 = (p.arm_panda_joint1_inertia_yz - p.arm_panda_joint1_com_z * t5)
-        + (0.00000000000000006123233995736766 * t257 - t255 - t256);
-    let t264 = (p.arm_panda_joint1_inertia_zz + t38 - p.arm_panda_joint1_com_z * t6)
-        + (0.00000000000000006123233995736766 * t258
-                - s_arm_panda_joint2 * (0.00000000000000006123233995736766 * t232 - t251 - t230)
-                - c_arm_panda_joint2 * (0.00000000000000006123233995736766 * t236 - t248 - t235));
+    let t259 = (mul_add(p.arm_panda_joint1_com_x, -t4, p.arm_panda_joint1_inertia_xx) + t38)
+        + mul_add(s_arm_panda_joint2, -t252, c_arm_panda_joint2 * t249);
+    let t260 = mul_add(p.arm_panda_joint1_com_y, -t4, p.arm_panda_joint1_inertia_xy)
+        + mul_add(0.00000000000000006123233995736766, t250 + t253, t254);
+    let t261 = mul_add(p.arm_panda_joint1_com_z, -t4, p.arm_panda_joint1_inertia_xz)
+        + (mul_add(0.00000000000000006123233995736766, t254, -t250) - t253);
+    let t262 = (mul_add(p.arm_panda_joint1_com_y, -t5, p.arm_panda_joint1_inertia_yy) + t38)
+        + mul_add(0.00000000000000006123233995736766, t255 + t256, t257);
+    let t263 = mul_add(p.arm_panda_joint1_com_z, -t5, p.arm_panda_joint1_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t257, -t255) - t256);
+    let t264 = mul_add(p.arm_panda_joint1_com_z, -t6, p.arm_panda_joint1_inertia_zz + t38)
+        + mul_add(
+            c_arm_panda_joint2,
+            -(mul_add(0.00000000000000006123233995736766, t236, -t248) - t235),
+            mul_add(
+                s_arm_panda_joint2,
+                -(mul_add(0.00000000000000006123233995736766, t232, -t251) - t230),
+                0.00000000000000006123233995736766 * t258,
+            ),
+        );
     h[6][6] = t264;
     let t265 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t202);
     let t266 = p.arm_panda_joint1_origin_z * t265;
     let t267 = t4 + t246;
-    let t268 = t5 + (t243 + 0.00000000000000006123233995736766 * (t240 + t242));
-    let t269 = t6 + (0.00000000000000006123233995736766 * t243 - t247);
-    let t270 = c_arm_panda_joint1 * t267 - s_arm_panda_joint1 * t268;
-    let t271 = s_arm_panda_joint1 * t267 + c_arm_panda_joint1 * t268;
+    let t268 = t5 + mul_add(0.00000000000000006123233995736766, t240 + t242, t243);
+    let t269 = t6 + mul_add(0.00000000000000006123233995736766, t243, -t247);
+    let t270 = mul_add(s_arm_panda_joint1, -t268, c_arm_panda_joint1 * t267);
+    let t271 = mul_add(c_arm_panda_joint1, t268, s_arm_panda_joint1 * t267);
     let t272 = s_arm_panda_joint1 * t260;
-    let t273 = c_arm_panda_joint1 * t259 - t272;
+    let t273 = mul_add(c_arm_panda_joint1, t259, -t272);
     let t274 = c_arm_panda_joint1 * t260;
-    let t275 = t274 - s_arm_panda_joint1 * t262;
-    let t276 = s_arm_panda_joint1 * t261 + c_arm_panda_joint1 * t263;
-    let t277 = p.arm_panda_joint1_origin_z * t266 + 2.0 * p.arm_panda_joint1_origin_z * t269;
-    let t278 = (c_arm_panda_joint1 * t261 - s_arm_panda_joint1 * t263)
-        - p.arm_panda_joint1_origin_z * t270;
-    let t279 = (p.arm_base_inertia_xx - p.arm_base_com_x * t1 + t37)
-        + ((c_arm_panda_joint1 * t273 - s_arm_panda_joint1 * t275) + t277);
-    let t280 = (p.arm_base_inertia_xy - p.arm_base_com_y * t1)
-        + (s_arm_panda_joint1 * t273 + c_arm_panda_joint1 * t275);
-    let t281 = (p.arm_base_inertia_xz - p.arm_base_com_z * t1) + t278;
-    let t282 = (p.arm_base_inertia_yy + t37 - p.arm_base_com_y * t2)
-        + ((s_arm_panda_joint1 * (t274 + s_arm_panda_joint1 * t259)
-                    + c_arm_panda_joint1 * (t272 + c_arm_panda_joint1 * t262))
+    let t275 = mul_add(s_arm_panda_joint1, -t262, t274);
+    let t276 = mul_add(c_arm_panda_joint1, t263, s_arm_panda_joint1 * t261);
+    let t277 = mul_add(2.0 * p.arm_panda_joint1_origin_z, t269, p.arm_panda_joint1_origin_z * t266);
+    let t278 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t270,
+        mul_add(s_arm_panda_joint1, -t263, c_arm_panda_joint1 * t261),
+    );
+    let t279 = (mul_add(p.arm_base_com_x, -t1, p.arm_base_inertia_xx) + t37)
+        + (mul_add(s_arm_panda_joint1, -t275, c_arm_panda_joint1 * t273) + t277);
+    let t280 = mul_add(p.arm_base_com_y, -t1, p.arm_base_inertia_xy)
+        + mul_add(c_arm_panda_joint1, t275, s_arm_panda_joint1 * t273);
+    let t281 = mul_add(p.arm_base_com_z, -t1, p.arm_base_inertia_xz) + t278;
+    let t282 = mul_add(p.arm_base_com_y, -t2, p.arm_base_inertia_yy + t37)
+        + (mul_add(
+                c_arm_panda_joint1,
+                mul_add(c_arm_panda_joint1, t262, t272),
+                s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t259, t274),
+            )
                 + t277);
-    let t283 = (p.arm_base_inertia_yz - p.arm_base_com_z * t2)
-        + (t276 - p.arm_panda_joint1_origin_z * t271);
+    let t283 = mul_add(p.arm_base_com_z, -t2, p.arm_base_inertia_yz)
+        + mul_add(p.arm_panda_joint1_origin_z, -t271, t276);
     let t284 = p.arm_base_mass + t265;
     let t285 = p.arm_mount_x * t284;
     let t286 = t1 + t270;
     let t287 = t2 + t271;
     let t288 = t3 + (t269 + t266);
-    let t289 = 0.955336489125606 * t286 - 0.29552020666133955 * t287;
-    let t290 = 0.29552020666133955 * t286 + 0.955336489125606 * t287;
+    let t289 = mul_add(0.29552020666133955, -t287, 0.955336489125606 * t286);
+    let t290 = mul_add(0.955336489125606, t287, 0.29552020666133955 * t286);
     let t291 = 0.29552020666133955 * t280;
-    let t292 = 0.955336489125606 * t279 - t291;
+    let t292 = mul_add(0.955336489125606, t279, -t291);
     let t293 = 0.955336489125606 * t280;
-    let t294 = t293 - 0.29552020666133955 * t282;
+    let t294 = mul_add(0.29552020666133955, -t282, t293);
     let t295 = p.arm_mount_x * t289;
     let t296 = p.arm_mount_z * t288;
-    let t297 = t284 * (p.arm_mount_x * p.arm_mount_x + t0) + 2.0 * (t295 + t296);
-    let t298 = (0.29552020666133955 * t292 + 0.955336489125606 * t294) - p.arm_mount_x * t290;
-    let t299 = (0.955336489125606 * t281 - 0.29552020666133955 * t283) - p.arm_mount_z * t285
-        - p.arm_mount_x * t288 - p.arm_mount_z * t289;
-    let t300 = (0.29552020666133955 * t281 + 0.955336489125606 * t283) - p.arm_mount_z * t290;
+    let t297 = mul_add(2.0, t295 + t296, t284 * mul_add(p.arm_mount_x, p.arm_mount_x, t0));
+    let t298 = mul_add(
+        p.arm_mount_x,
+        -t290,
+        mul_add(0.955336489125606, t294, 0.29552020666133955 * t292),
+    );
+    let t299 = mul_add(
+        p.arm_mount_z,
+        -t289,
+        mul_add(
+            p.arm_mount_x,
+            -t288,
+            mul_add(
+                p.arm_mount_z,
+                -t285,
+                mul_add(0.29552020666133955, -t283, 0.955336489125606 * t281),
+            ),
+        ),
+    );
+    let t300 = mul_add(
+        p.arm_mount_z,
+        -t290,
+        mul_add(0.955336489125606, t283, 0.29552020666133955 * t281),
+    );
     let t301 = t289 + t285;
-    let t302 = t288 + p.arm_mount_z * t284;
+    let t302 = mul_add(p.arm_mount_z, t284, t288);
     let t303 = p.platform_inertia_xx
-        + ((0.955336489125606 * t292 - 0.29552020666133955 * t294) - p.arm_mount_x * t285
-                - 2.0 * t295 + t297);
+        + (mul_add(
+                2.0,
+                -t295,
+                mul_add(
+                    p.arm_mount_x,
+                    -t285,
+                    mul_add(0.29552020666133955, -t294, 0.955336489125606 * t292),
+                ),
+            )
+                + t297);
     let t304 = p.platform_inertia_yy
-        + ((0.29552020666133955 * (0.29552020666133955 * t279 + t293)
-                    + 0.955336489125606 * (t291 + 0.955336489125606 * t282))
+        + (mul_add(
+                0.955336489125606,
+                mul_add(0.955336489125606, t282, t291),
+                0.29552020666133955 * mul_add(0.29552020666133955, t279, t293),
+            )
                 + t297);
     h[5][5] = t304;
     let t305 = p.platform_inertia_zz
-        + (((p.arm_base_inertia_zz + t37 - p.arm_base_com_z * t3) + t264) - t284 * t0 - 2.0 * t296
+        + (mul_add(
+                2.0,
+                -t296,
+                mul_add(
+                    t284,
+                    -t0,
+                    mul_add(p.arm_base_com_z, -t3, p.arm_base_inertia_zz + t37) + t264,
+                ),
+            )
                 + t297);
     let t306 = p.platform_mass + t284;
     h[0][0] = t306;
     h[1][1] = t306;
     h[2][2] = t306;
-    let t307 = c_pitch * t301 + s_pitch * t302;
-    let t308 = c_pitch * t302 - s_pitch * t301;
+    let t307 = mul_add(s_pitch, t302, c_pitch * t301);
+    let t308 = mul_add(s_pitch, -t301, c_pitch * t302);
     let t309 = s_pitch * t299;
-    let t310 = c_pitch * t303 + t309;
-    let t311 = c_pitch * t298 + s_pitch * t300;
+    let t310 = mul_add(c_pitch, t303, t309);
+    let t311 = mul_add(s_pitch, t300, c_pitch * t298);
     h[4][5] = t311;
     h[5][4] = t311;
     let t312 = c_pitch * t299;
-    let t313 = t312 + s_pitch * t305;
-    let h_3_4 = s_roll * t311 + c_roll * (c_pitch * t313 - s_pitch * t310);
+    let t313 = mul_add(s_pitch, t305, t312);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t310, c_pitch * t313), s_roll * t311);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t310 + s_pitch * t313;
-    let t314 = c_pitch * t300 - s_pitch * t298;
-    let t315 = c_roll * t290 - s_roll * t308;
-    let h_0_3 = -s_yaw * t307 - c_yaw * t315;
+    h[4][4] = mul_add(s_pitch, t313, c_pitch * t310);
+    let t314 = mul_add(s_pitch, -t298, c_pitch * t300);
+    let t315 = mul_add(s_roll, -t308, c_roll * t290);
+    let h_0_3 = mul_add(c_yaw, -t315, -s_yaw * t307);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t307 - s_yaw * t315;
+    let h_1_3 = mul_add(s_yaw, -t315, c_yaw * t307);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t315;
     h[4][2] = t315;
-    let t316 = c_roll * t314 + s_roll * t304;
-    h[3][3] = s_roll * t316
-        + c_roll * (s_roll * t314
-                + c_roll * (c_pitch * (-t309 + c_pitch * t305) - s_pitch * (t312 - s_pitch * t303)));
+    let t316 = mul_add(s_roll, t304, c_roll * t314);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t303, t312),
+                c_pitch * mul_add(c_pitch, t305, -t309),
+            ),
+            s_roll * t314,
+        ),
+        s_roll * t316,
+    );
     h[3][5] = t316;
     h[5][3] = t316;
-    let t317 = -s_roll * t290 - c_roll * t308;
+    let t317 = mul_add(c_roll, -t308, -s_roll * t290);
     let h_0_4 = -s_yaw * t317;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -541,72 +781,90 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t319 = s_roll * t318;
-    let h_0_5 = c_yaw * t308 + s_yaw * t319;
+    let h_0_5 = mul_add(s_yaw, t319, c_yaw * t308);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t308 - c_yaw * t319;
+    let h_1_5 = mul_add(c_yaw, -t319, s_yaw * t308);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let t320 = -t271;
-    let t321 = t276 + p.arm_panda_joint1_origin_z * t320;
-    let t322 = -0.29552020666133955 * t270 + 0.955336489125606 * t320;
+    let t321 = mul_add(p.arm_panda_joint1_origin_z, t320, t276);
+    let t322 = mul_add(0.955336489125606, t320, -0.29552020666133955 * t270);
     let t323 = c_pitch * t322;
     let t324 = s_pitch * t322;
-    let t325 = 0.955336489125606 * t270 + 0.29552020666133955 * t320;
-    let h_2_6 = s_roll * t325 - c_roll * t324;
+    let t325 = mul_add(0.29552020666133955, t320, 0.955336489125606 * t270);
+    let h_2_6 = mul_add(c_roll, -t324, s_roll * t325);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t326 = (0.955336489125606 * t278 - 0.29552020666133955 * t321) - p.arm_mount_z * t325;
-    let t327 = (0.29552020666133955 * t278 + 0.955336489125606 * t321) + p.arm_mount_z * t322;
+    let t326 = mul_add(
+        p.arm_mount_z,
+        -t325,
+        mul_add(0.29552020666133955, -t321, 0.955336489125606 * t278),
+    );
+    let t327 = mul_add(
+        p.arm_mount_z,
+        t322,
+        mul_add(0.955336489125606, t321, 0.29552020666133955 * t278),
+    );
     h[5][6] = t327;
     h[6][5] = t327;
-    let t328 = t264 + p.arm_mount_x * t325;
-    let h_3_6 = s_roll * t327 + c_roll * (c_pitch * t328 - s_pitch * t326);
+    let t328 = mul_add(p.arm_mount_x, t325, t264);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t326, c_pitch * t328), s_roll * t327);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t326 + s_pitch * t328;
+    let h_4_6 = mul_add(s_pitch, t328, c_pitch * t326);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t329 = c_roll * t325 + s_roll * t324;
-    let h_0_6 = c_yaw * t323 - s_yaw * t329;
+    let t329 = mul_add(s_roll, t324, c_roll * t325);
+    let h_0_6 = mul_add(s_yaw, -t329, c_yaw * t323);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = s_yaw * t323 + c_yaw * t329;
+    let h_1_6 = mul_add(c_yaw, t329, s_yaw * t323);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t330 = -t247;
     let t331 = 0.00000000000000006123233995736766 * (t244 - t245);
     let t332 = -t246;
-    let t333 = c_arm_panda_joint1 * t330 - s_arm_panda_joint1 * t331;
-    let t334 = s_arm_panda_joint1 * t330 + c_arm_panda_joint1 * t331;
-    let t335 = (c_arm_panda_joint1 * t254 - s_arm_panda_joint1 * t257)
-        - p.arm_panda_joint1_origin_z * t334;
-    let t336 = (s_arm_panda_joint1 * t254 + c_arm_panda_joint1 * t257)
-        + p.arm_panda_joint1_origin_z * t333;
-    let t337 = 0.955336489125606 * t333 - 0.29552020666133955 * t334;
-    let t338 = 0.29552020666133955 * t333 + 0.955336489125606 * t334;
-    let t339 = (0.955336489125606 * t335 - 0.29552020666133955 * t336) - p.arm_mount_z * t338;
-    let t340 = (0.29552020666133955 * t335 + 0.955336489125606 * t336)
-        + (p.arm_mount_z * t337 - p.arm_mount_x * t332);
+    let t333 = mul_add(s_arm_panda_joint1, -t331, c_arm_panda_joint1 * t330);
+    let t334 = mul_add(c_arm_panda_joint1, t331, s_arm_panda_joint1 * t330);
+    let t335 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t334,
+        mul_add(s_arm_panda_joint1, -t257, c_arm_panda_joint1 * t254),
+    );
+    let t336 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t333,
+        mul_add(c_arm_panda_joint1, t257, s_arm_panda_joint1 * t254),
+    );
+    let t337 = mul_add(0.29552020666133955, -t334, 0.955336489125606 * t333);
+    let t338 = mul_add(0.955336489125606, t334, 0.29552020666133955 * t333);
+    let t339 = mul_add(
+        p.arm_mount_z,
+        -t338,
+        mul_add(0.29552020666133955, -t336, 0.955336489125606 * t335),
+    );
+    let t340 = mul_add(0.955336489125606, t336, 0.29552020666133955 * t335)
+        + mul_add(p.arm_mount_x, -t332, p.arm_mount_z * t337);
     h[5][7] = t340;
     h[7][5] = t340;
-    let t341 = t258 + p.arm_mount_x * t338;
-    let h_3_7 = s_roll * t340 + c_roll * (c_pitch * t341 - s_pitch * t339);
+    let t341 = mul_add(p.arm_mount_x, t338, t258);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t339, c_pitch * t341), s_roll * t340);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = c_pitch * t339 + s_pitch * t341;
+    let h_4_7 = mul_add(s_pitch, t341, c_pitch * t339);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t342 = c_pitch * t337 + s_pitch * t332;
-    let t343 = c_pitch * t332 - s_pitch * t337;
-    let h_2_7 = s_roll * t338 + c_roll * t343;
+    let t342 = mul_add(s_pitch, t332, c_pitch * t337);
+    let t343 = mul_add(s_pitch, -t337, c_pitch * t332);
+    let h_2_7 = mul_add(c_roll, t343, s_roll * t338);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t344 = c_roll * t338 - s_roll * t343;
-    let h_0_7 = c_yaw * t342 - s_yaw * t344;
+    let t344 = mul_add(s_roll, -t343, c_roll * t338);
+    let h_0_7 = mul_add(s_yaw, -t344, c_yaw * t342);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t342 + c_yaw * t344;
+    let h_1_7 = mul_add(c_yaw, t344, s_yaw * t342);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
     let t345 = -t212;
@@ -615,47 +873,57 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t348 = c_arm_panda_joint2 * t347;
     let t349 = t221 + t228;
     let t350 = s_arm_panda_joint2 * t349;
-    let t351 = t226 - p.arm_panda_joint3_origin_y * t345;
+    let t351 = mul_add(p.arm_panda_joint3_origin_y, -t345, t226);
     h[7][8] = t351;
     h[8][7] = t351;
-    let t352 = c_arm_panda_joint2 * t345 - s_arm_panda_joint2 * t347;
-    let t353 = t211 + 0.00000000000000006123233995736766 * (t346 + t348);
-    let t354 = 0.00000000000000006123233995736766 * t211 - t346 - t348;
-    let t355 = c_arm_panda_joint2 * t349 - s_arm_panda_joint2 * t224;
-    let t356 = t351 + 0.00000000000000006123233995736766 * (t350 + t225);
-    let t357 = 0.00000000000000006123233995736766 * t351 - t350 - t225;
+    let t352 = mul_add(s_arm_panda_joint2, -t347, c_arm_panda_joint2 * t345);
+    let t353 = mul_add(0.00000000000000006123233995736766, t346 + t348, t211);
+    let t354 = mul_add(0.00000000000000006123233995736766, t211, -t346) - t348;
+    let t355 = mul_add(s_arm_panda_joint2, -t224, c_arm_panda_joint2 * t349);
+    let t356 = mul_add(0.00000000000000006123233995736766, t350 + t225, t351);
+    let t357 = mul_add(0.00000000000000006123233995736766, t351, -t350) - t225;
     h[6][8] = t357;
     h[8][6] = t357;
-    let t358 = c_arm_panda_joint1 * t352 - s_arm_panda_joint1 * t353;
-    let t359 = s_arm_panda_joint1 * t352 + c_arm_panda_joint1 * t353;
-    let t360 = (c_arm_panda_joint1 * t355 - s_arm_panda_joint1 * t356)
-        - p.arm_panda_joint1_origin_z * t359;
-    let t361 = (s_arm_panda_joint1 * t355 + c_arm_panda_joint1 * t356)
-        + p.arm_panda_joint1_origin_z * t358;
-    let t362 = 0.955336489125606 * t358 - 0.29552020666133955 * t359;
-    let t363 = 0.29552020666133955 * t358 + 0.955336489125606 * t359;
-    let t364 = (0.955336489125606 * t360 - 0.29552020666133955 * t361) - p.arm_mount_z * t363;
-    let t365 = (0.29552020666133955 * t360 + 0.955336489125606 * t361)
-        + (p.arm_mount_z * t362 - p.arm_mount_x * t354);
+    let t358 = mul_add(s_arm_panda_joint1, -t353, c_arm_panda_joint1 * t352);
+    let t359 = mul_add(c_arm_panda_joint1, t353, s_arm_panda_joint1 * t352);
+    let t360 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t359,
+        mul_add(s_arm_panda_joint1, -t356, c_arm_panda_joint1 * t355),
+    );
+    let t361 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t358,
+        mul_add(c_arm_panda_joint1, t356, s_arm_panda_joint1 * t355),
+    );
+    let t362 = mul_add(0.29552020666133955, -t359, 0.955336489125606 * t358);
+    let t363 = mul_add(0.955336489125606, t359, 0.29552020666133955 * t358);
+    let t364 = mul_add(
+        p.arm_mount_z,
+        -t363,
+        mul_add(0.29552020666133955, -t361, 0.955336489125606 * t360),
+    );
+    let t365 = mul_add(0.955336489125606, t361, 0.29552020666133955 * t360)
+        + mul_add(p.arm_mount_x, -t354, p.arm_mount_z * t362);
     h[5][8] = t365;
     h[8][5] = t365;
-    let t366 = t357 + p.arm_mount_x * t363;
-    let h_3_8 = s_roll * t365 + c_roll * (c_pitch * t366 - s_pitch * t364);
+    let t366 = mul_add(p.arm_mount_x, t363, t357);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t364, c_pitch * t366), s_roll * t365);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = c_pitch * t364 + s_pitch * t366;
+    let h_4_8 = mul_add(s_pitch, t366, c_pitch * t364);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t367 = c_pitch * t362 + s_pitch * t354;
-    let t368 = c_pitch * t354 - s_pitch * t362;
-    let h_2_8 = s_roll * t363 + c_roll * t368;
+    let t367 = mul_add(s_pitch, t354, c_pitch * t362);
+    let t368 = mul_add(s_pitch, -t362, c_pitch * t354);
+    let h_2_8 = mul_add(c_roll, t368, s_roll * t363);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t369 = c_roll * t363 - s_roll * t368;
-    let h_0_8 = c_yaw * t367 - s_yaw * t369;
+    let t369 = mul_add(s_roll, -t368, c_roll * t363);
+    let h_0_8 = mul_add(s_yaw, -t369, c_yaw * t367);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = s_yaw * t367 + c_yaw * t369;
+    let h_1_8 = mul_add(c_yaw, t369, s_yaw * t367);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
     let t370 = -t175;
@@ -664,61 +932,77 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t373 = c_arm_panda_joint3 * t372;
     let t374 = t188 - t190;
     let t375 = c_arm_panda_joint3 * t374;
-    let t376 = t189 + p.arm_panda_joint4_origin_x * t372;
+    let t376 = mul_add(p.arm_panda_joint4_origin_x, t372, t189);
     h[8][9] = t376;
     h[9][8] = t376;
-    let t377 = c_arm_panda_joint3 * t370 - s_arm_panda_joint3 * t372;
+    let t377 = mul_add(s_arm_panda_joint3, -t372, c_arm_panda_joint3 * t370);
     let t378 = s_arm_panda_joint2 * t377;
-    let t379 = -t174 + 0.00000000000000006123233995736766 * (t371 + t373);
+    let t379 = mul_add(0.00000000000000006123233995736766, t371 + t373, -t174);
     let t380 = c_arm_panda_joint2 * t379;
-    let t381 = 0.00000000000000006123233995736766 * t174 + t371 + t373;
-    let t382 = -t376 + 0.00000000000000006123233995736766 * (t185 + t375);
+    let t381 = mul_add(0.00000000000000006123233995736766, t174, t371) + t373;
+    let t382 = mul_add(0.00000000000000006123233995736766, t185 + t375, -t376);
     let t383 = c_arm_panda_joint2 * t382;
-    let t384 = (c_arm_panda_joint3 * t184 - s_arm_panda_joint3 * t374)
-        + p.arm_panda_joint3_origin_y * t381;
+    let t384 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        t381,
+        mul_add(s_arm_panda_joint3, -t374, c_arm_panda_joint3 * t184),
+    );
     let t385 = s_arm_panda_joint2 * t384;
-    let t386 = (0.00000000000000006123233995736766 * t376 + t185 + t375)
-        - p.arm_panda_joint3_origin_y * t377;
+    let t386 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        -t377,
+        mul_add(0.00000000000000006123233995736766, t376, t185) + t375,
+    );
     h[7][9] = t386;
     h[9][7] = t386;
-    let t387 = c_arm_panda_joint2 * t377 - s_arm_panda_joint2 * t379;
-    let t388 = t381 + 0.00000000000000006123233995736766 * (t378 + t380);
-    let t389 = 0.00000000000000006123233995736766 * t381 - t378 - t380;
-    let t390 = c_arm_panda_joint2 * t384 - s_arm_panda_joint2 * t382;
-    let t391 = t386 + 0.00000000000000006123233995736766 * (t385 + t383);
-    let t392 = 0.00000000000000006123233995736766 * t386 - t385 - t383;
+    let t387 = mul_add(s_arm_panda_joint2, -t379, c_arm_panda_joint2 * t377);
+    let t388 = mul_add(0.00000000000000006123233995736766, t378 + t380, t381);
+    let t389 = mul_add(0.00000000000000006123233995736766, t381, -t378) - t380;
+    let t390 = mul_add(s_arm_panda_joint2, -t382, c_arm_panda_joint2 * t384);
+    let t391 = mul_add(0.00000000000000006123233995736766, t385 + t383, t386);
+    let t392 = mul_add(0.00000000000000006123233995736766, t386, -t385) - t383;
     h[6][9] = t392;
     h[9][6] = t392;
-    let t393 = c_arm_panda_joint1 * t387 - s_arm_panda_joint1 * t388;
-    let t394 = s_arm_panda_joint1 * t387 + c_arm_panda_joint1 * t388;
-    let t395 = (c_arm_panda_joint1 * t390 - s_arm_panda_joint1 * t391)
-        - p.arm_panda_joint1_origin_z * t394;
-    let t396 = (s_arm_panda_joint1 * t390 + c_arm_panda_joint1 * t391)
-        + p.arm_panda_joint1_origin_z * t393;
-    let t397 = 0.955336489125606 * t393 - 0.29552020666133955 * t394;
-    let t398 = 0.29552020666133955 * t393 + 0.955336489125606 * t394;
-    let t399 = (0.955336489125606 * t395 - 0.29552020666133955 * t396) - p.arm_mount_z * t398;
-    let t400 = (0.29552020666133955 * t395 + 0.955336489125606 * t396)
-        + (p.arm_mount_z * t397 - p.arm_mount_x * t389);
+    let t393 = mul_add(s_arm_panda_joint1, -t388, c_arm_panda_joint1 * t387);
+    let t394 = mul_add(c_arm_panda_joint1, t388, s_arm_panda_joint1 * t387);
+    let t395 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t394,
+        mul_add(s_arm_panda_joint1, -t391, c_arm_panda_joint1 * t390),
+    );
+    let t396 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t393,
+        mul_add(c_arm_panda_joint1, t391, s_arm_panda_joint1 * t390),
+    );
+    let t397 = mul_add(0.29552020666133955, -t394, 0.955336489125606 * t393);
+    let t398 = mul_add(0.955336489125606, t394, 0.29552020666133955 * t393);
+    let t399 = mul_add(
+        p.arm_mount_z,
+        -t398,
+        mul_add(0.29552020666133955, -t396, 0.955336489125606 * t395),
+    );
+    let t400 = mul_add(0.955336489125606, t396, 0.29552020666133955 * t395)
+        + mul_add(p.arm_mount_x, -t389, p.arm_mount_z * t397);
     h[5][9] = t400;
     h[9][5] = t400;
-    let t401 = t392 + p.arm_mount_x * t398;
-    let h_3_9 = s_roll * t400 + c_roll * (c_pitch * t401 - s_pitch * t399);
+    let t401 = mul_add(p.arm_mount_x, t398, t392);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t399, c_pitch * t401), s_roll * t400);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t399 + s_pitch * t401;
+    let h_4_9 = mul_add(s_pitch, t401, c_pitch * t399);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t402 = c_pitch * t397 + s_pitch * t389;
-    let t403 = c_pitch * t389 - s_pitch * t397;
-    let h_2_9 = s_roll * t398 + c_roll * t403;
+    let t402 = mul_add(s_pitch, t389, c_pitch * t397);
+    let t403 = mul_add(s_pitch, -t397, c_pitch * t389);
+    let h_2_9 = mul_add(c_roll, t403, s_roll * t398);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t404 = c_roll * t398 - s_roll * t403;
-    let h_0_9 = c_yaw * t402 - s_yaw * t404;
+    let t404 = mul_add(s_roll, -t403, c_roll * t398);
+    let h_0_9 = mul_add(s_yaw, -t404, c_yaw * t402);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = s_yaw * t402 + c_yaw * t404;
+    let h_1_9 = mul_add(c_yaw, t404, s_yaw * t402);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
     let t405 = -t138;
@@ -726,166 +1010,217 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t407 = 0.00000000000000006123233995736766 * (t135 - t136);
     let t408 = c_arm_panda_joint4 * t407;
     let t409 = -t137;
-    let t410 = t147 + p.arm_panda_joint5_origin_y * t409;
+    let t410 = mul_add(p.arm_panda_joint5_origin_y, t409, t147);
     let t411 = s_arm_panda_joint4 * t410;
-    let t412 = t150 - p.arm_panda_joint5_origin_x * t409;
+    let t412 = mul_add(p.arm_panda_joint5_origin_x, -t409, t150);
     let t413 = c_arm_panda_joint4 * t412;
-    let t414 = t151 + (p.arm_panda_joint5_origin_x * t407 - p.arm_panda_joint5_origin_y * t405);
+    let t414 = t151
+        + mul_add(p.arm_panda_joint5_origin_y, -t405, p.arm_panda_joint5_origin_x * t407);
     h[9][10] = t414;
     h[10][9] = t414;
-    let t415 = c_arm_panda_joint4 * t405 - s_arm_panda_joint4 * t407;
+    let t415 = mul_add(s_arm_panda_joint4, -t407, c_arm_panda_joint4 * t405);
     let t416 = s_arm_panda_joint3 * t415;
-    let t417 = -t409 + 0.00000000000000006123233995736766 * (t406 + t408);
+    let t417 = mul_add(0.00000000000000006123233995736766, t406 + t408, -t409);
     let t418 = c_arm_panda_joint3 * t417;
-    let t419 = 0.00000000000000006123233995736766 * t409 + t406 + t408;
-    let t420 = c_arm_panda_joint4 * t410 - s_arm_panda_joint4 * t412;
+    let t419 = mul_add(0.00000000000000006123233995736766, t409, t406) + t408;
+    let t420 = mul_add(s_arm_panda_joint4, -t412, c_arm_panda_joint4 * t410);
     let t421 = s_arm_panda_joint3 * t420;
-    let t422 = (-t414 + 0.00000000000000006123233995736766 * (t411 + t413))
-        - p.arm_panda_joint4_origin_x * t419;
+    let t422 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        -t419,
+        mul_add(0.00000000000000006123233995736766, t411 + t413, -t414),
+    );
     let t423 = c_arm_panda_joint3 * t422;
-    let t424 = (0.00000000000000006123233995736766 * t414 + t411 + t413)
-        + p.arm_panda_joint4_origin_x * t417;
+    let t424 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        t417,
+        mul_add(0.00000000000000006123233995736766, t414, t411) + t413,
+    );
     h[8][10] = t424;
     h[10][8] = t424;
-    let t425 = c_arm_panda_joint3 * t415 - s_arm_panda_joint3 * t417;
+    let t425 = mul_add(s_arm_panda_joint3, -t417, c_arm_panda_joint3 * t415);
     let t426 = s_arm_panda_joint2 * t425;
-    let t427 = -t419 + 0.00000000000000006123233995736766 * (t416 + t418);
+    let t427 = mul_add(0.00000000000000006123233995736766, t416 + t418, -t419);
     let t428 = c_arm_panda_joint2 * t427;
-    let t429 = 0.00000000000000006123233995736766 * t419 + t416 + t418;
-    let t430 = -t424 + 0.00000000000000006123233995736766 * (t421 + t423);
+    let t429 = mul_add(0.00000000000000006123233995736766, t419, t416) + t418;
+    let t430 = mul_add(0.00000000000000006123233995736766, t421 + t423, -t424);
     let t431 = c_arm_panda_joint2 * t430;
-    let t432 = (c_arm_panda_joint3 * t420 - s_arm_panda_joint3 * t422)
-        + p.arm_panda_joint3_origin_y * t429;
+    let t432 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        t429,
+        mul_add(s_arm_panda_joint3, -t422, c_arm_panda_joint3 * t420),
+    );
     let t433 = s_arm_panda_joint2 * t432;
-    let t434 = (0.00000000000000006123233995736766 * t424 + t421 + t423)
-        - p.arm_panda_joint3_origin_y * t425;
+    let t434 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        -t425,
+        mul_add(0.00000000000000006123233995736766, t424, t421) + t423,
+    );
     h[7][10] = t434;
     h[10][7] = t434;
-    let t435 = c_arm_panda_joint2 * t425 - s_arm_panda_joint2 * t427;
-    let t436 = t429 + 0.00000000000000006123233995736766 * (t426 + t428);
-    let t437 = 0.00000000000000006123233995736766 * t429 - t426 - t428;
-    let t438 = c_arm_panda_joint2 * t432 - s_arm_panda_joint2 * t430;
-    let t439 = t434 + 0.00000000000000006123233995736766 * (t433 + t431);
-    let t440 = 0.00000000000000006123233995736766 * t434 - t433 - t431;
+    let t435 = mul_add(s_arm_panda_joint2, -t427, c_arm_panda_joint2 * t425);
+    let t436 = mul_add(0.00000000000000006123233995736766, t426 + t428, t429);
+    let t437 = mul_add(0.00000000000000006123233995736766, t429, -t426) - t428;
+    let t438 = mul_add(s_arm_panda_joint2, -t430, c_arm_panda_joint2 * t432);
+    let t439 = mul_add(0.00000000000000006123233995736766, t433 + t431, t434);
+    let t440 = mul_add(0.00000000000000006123233995736766, t434, -t433) - t431;
     h[6][10] = t440;
     h[10][6] = t440;
-    let t441 = c_arm_panda_joint1 * t435 - s_arm_panda_joint1 * t436;
-    let t442 = s_arm_panda_joint1 * t435 + c_arm_panda_joint1 * t436;
-    let t443 = (c_arm_panda_joint1 * t438 - s_arm_panda_joint1 * t439)
-        - p.arm_panda_joint1_origin_z * t442;
-    let t444 = (s_arm_panda_joint1 * t438 + c_arm_panda_joint1 * t439)
-        + p.arm_panda_joint1_origin_z * t441;
-    let t445 = 0.955336489125606 * t441 - 0.29552020666133955 * t442;
-    let t446 = 0.29552020666133955 * t441 + 0.955336489125606 * t442;
-    let t447 = (0.955336489125606 * t443 - 0.29552020666133955 * t444) - p.arm_mount_z * t446;
-    let t448 = (0.29552020666133955 * t443 + 0.955336489125606 * t444)
-        + (p.arm_mount_z * t445 - p.arm_mount_x * t437);
+    let t441 = mul_add(s_arm_panda_joint1, -t436, c_arm_panda_joint1 * t435);
+    let t442 = mul_add(c_arm_panda_joint1, t436, s_arm_panda_joint1 * t435);
+    let t443 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t442,
+        mul_add(s_arm_panda_joint1, -t439, c_arm_panda_joint1 * t438),
+    );
+    let t444 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t441,
+        mul_add(c_arm_panda_joint1, t439, s_arm_panda_joint1 * t438),
+    );
+    let t445 = mul_add(0.29552020666133955, -t442, 0.955336489125606 * t441);
+    let t446 = mul_add(0.955336489125606, t442, 0.29552020666133955 * t441);
+    let t447 = mul_add(
+        p.arm_mount_z,
+        -t446,
+        mul_add(0.29552020666133955, -t444, 0.955336489125606 * t443),
+    );
+    let t448 = mul_add(0.955336489125606, t444, 0.29552020666133955 * t443)
+        + mul_add(p.arm_mount_x, -t437, p.arm_mount_z * t445);
     h[5][10] = t448;
     h[10][5] = t448;
-    let t449 = t440 + p.arm_mount_x * t446;
-    let h_3_10 = s_roll * t448 + c_roll * (c_pitch * t449 - s_pitch * t447);
+    let t449 = mul_add(p.arm_mount_x, t446, t440);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t447, c_pitch * t449), s_roll * t448);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = c_pitch * t447 + s_pitch * t449;
+    let h_4_10 = mul_add(s_pitch, t449, c_pitch * t447);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t450 = c_pitch * t445 + s_pitch * t437;
-    let t451 = c_pitch * t437 - s_pitch * t445;
-    let h_2_10 = s_roll * t446 + c_roll * t451;
+    let t450 = mul_add(s_pitch, t437, c_pitch * t445);
+    let t451 = mul_add(s_pitch, -t445, c_pitch * t437);
+    let h_2_10 = mul_add(c_roll, t451, s_roll * t446);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t452 = c_roll * t446 - s_roll * t451;
-    let h_0_10 = c_yaw * t450 - s_yaw * t452;
+    let t452 = mul_add(s_roll, -t451, c_roll * t446);
+    let h_0_10 = mul_add(s_yaw, -t452, c_yaw * t450);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t450 + c_yaw * t452;
+    let h_1_10 = mul_add(c_yaw, t452, s_yaw * t450);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
     let t453 = -t103;
     let t454 = s_arm_panda_joint5 * t453;
     let t455 = 0.00000000000000006123233995736766 * (t100 - t101);
     let t456 = c_arm_panda_joint5 * t455;
-    let t457 = c_arm_panda_joint5 * t453 - s_arm_panda_joint5 * t455;
+    let t457 = mul_add(s_arm_panda_joint5, -t455, c_arm_panda_joint5 * t453);
     let t458 = s_arm_panda_joint4 * t457;
-    let t459 = t102 + 0.00000000000000006123233995736766 * (t454 + t456);
+    let t459 = mul_add(0.00000000000000006123233995736766, t454 + t456, t102);
     let t460 = c_arm_panda_joint4 * t459;
-    let t461 = 0.00000000000000006123233995736766 * t102 - t454 - t456;
-    let t462 = (c_arm_panda_joint5 * t110 - s_arm_panda_joint5 * t114)
-        + p.arm_panda_joint5_origin_y * t461;
+    let t461 = mul_add(0.00000000000000006123233995736766, t102, -t454) - t456;
+    let t462 = mul_add(
+        p.arm_panda_joint5_origin_y,
+        t461,
+        mul_add(s_arm_panda_joint5, -t114, c_arm_panda_joint5 * t110),
+    );
     let t463 = s_arm_panda_joint4 * t462;
-    let t464 = (t116 + 0.00000000000000006123233995736766 * (t111 + t115))
-        - p.arm_panda_joint5_origin_x * t461;
+    let t464 = mul_add(
+        p.arm_panda_joint5_origin_x,
+        -t461,
+        mul_add(0.00000000000000006123233995736766, t111 + t115, t116),
+    );
     let t465 = c_arm_panda_joint4 * t464;
     let t466 = (t117 - t111 - t115)
-        + (p.arm_panda_joint5_origin_x * t459 - p.arm_panda_joint5_origin_y * t457);
+        + mul_add(p.arm_panda_joint5_origin_y, -t457, p.arm_panda_joint5_origin_x * t459);
     h[9][11] = t466;
     h[11][9] = t466;
-    let t467 = c_arm_panda_joint4 * t457 - s_arm_panda_joint4 * t459;
+    let t467 = mul_add(s_arm_panda_joint4, -t459, c_arm_panda_joint4 * t457);
     let t468 = s_arm_panda_joint3 * t467;
-    let t469 = -t461 + 0.00000000000000006123233995736766 * (t458 + t460);
+    let t469 = mul_add(0.00000000000000006123233995736766, t458 + t460, -t461);
     let t470 = c_arm_panda_joint3 * t469;
-    let t471 = 0.00000000000000006123233995736766 * t461 + t458 + t460;
-    let t472 = c_arm_panda_joint4 * t462 - s_arm_panda_joint4 * t464;
+    let t471 = mul_add(0.00000000000000006123233995736766, t461, t458) + t460;
+    let t472 = mul_add(s_arm_panda_joint4, -t464, c_arm_panda_joint4 * t462);
     let t473 = s_arm_panda_joint3 * t472;
-    let t474 = (-t466 + 0.00000000000000006123233995736766 * (t463 + t465))
-        - p.arm_panda_joint4_origin_x * t471;
+    let t474 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        -t471,
+        mul_add(0.00000000000000006123233995736766, t463 + t465, -t466),
+    );
     let t475 = c_arm_panda_joint3 * t474;
-    let t476 = (0.00000000000000006123233995736766 * t466 + t463 + t465)
-        + p.arm_panda_joint4_origin_x * t469;
+    let t476 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        t469,
+        mul_add(0.00000000000000006123233995736766, t466, t463) + t465,
+    );
     h[8][11] = t476;
     h[11][8] = t476;
-    let t477 = c_arm_panda_joint3 * t467 - s_arm_panda_joint3 * t469;
+    let t477 = mul_add(s_arm_panda_joint3, -t469, c_arm_panda_joint3 * t467);
     let t478 = s_arm_panda_joint2 * t477;
-    let t479 = -t471 + 0.00000000000000006123233995736766 * (t468 + t470);
+    let t479 = mul_add(0.00000000000000006123233995736766, t468 + t470, -t471);
     let t480 = c_arm_panda_joint2 * t479;
-    let t481 = 0.00000000000000006123233995736766 * t471 + t468 + t470;
-    let t482 = -t476 + 0.00000000000000006123233995736766 * (t473 + t475);
+    let t481 = mul_add(0.00000000000000006123233995736766, t471, t468) + t470;
+    let t482 = mul_add(0.00000000000000006123233995736766, t473 + t475, -t476);
     let t483 = c_arm_panda_joint2 * t482;
-    let t484 = (c_arm_panda_joint3 * t472 - s_arm_panda_joint3 * t474)
-        + p.arm_panda_joint3_origin_y * t481;
+    let t484 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        t481,
+        mul_add(s_arm_panda_joint3, -t474, c_arm_panda_joint3 * t472),
+    );
     let t485 = s_arm_panda_joint2 * t484;
-    let t486 = (0.00000000000000006123233995736766 * t476 + t473 + t475)
-        - p.arm_panda_joint3_origin_y * t477;
+    let t486 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        -t477,
+        mul_add(0.00000000000000006123233995736766, t476, t473) + t475,
+    );
     h[7][11] = t486;
     h[11][7] = t486;
-    let t487 = c_arm_panda_joint2 * t477 - s_arm_panda_joint2 * t479;
-    let t488 = t481 + 0.00000000000000006123233995736766 * (t478 + t480);
-    let t489 = 0.00000000000000006123233995736766 * t481 - t478 - t480;
-    let t490 = c_arm_panda_joint2 * t484 - s_arm_panda_joint2 * t482;
-    let t491 = t486 + 0.00000000000000006123233995736766 * (t485 + t483);
-    let t492 = 0.00000000000000006123233995736766 * t486 - t485 - t483;
+    let t487 = mul_add(s_arm_panda_joint2, -t479, c_arm_panda_joint2 * t477);
+    let t488 = mul_add(0.00000000000000006123233995736766, t478 + t480, t481);
+    let t489 = mul_add(0.00000000000000006123233995736766, t481, -t478) - t480;
+    let t490 = mul_add(s_arm_panda_joint2, -t482, c_arm_panda_joint2 * t484);
+    let t491 = mul_add(0.00000000000000006123233995736766, t485 + t483, t486);
+    let t492 = mul_add(0.00000000000000006123233995736766, t486, -t485) - t483;
     h[6][11] = t492;
     h[11][6] = t492;
-    let t493 = c_arm_panda_joint1 * t487 - s_arm_panda_joint1 * t488;
-    let t494 = s_arm_panda_joint1 * t487 + c_arm_panda_joint1 * t488;
-    let t495 = (c_arm_panda_joint1 * t490 - s_arm_panda_joint1 * t491)
-        - p.arm_panda_joint1_origin_z * t494;
-    let t496 = (s_arm_panda_joint1 * t490 + c_arm_panda_joint1 * t491)
-        + p.arm_panda_joint1_origin_z * t493;
-    let t497 = 0.955336489125606 * t493 - 0.29552020666133955 * t494;
-    let t498 = 0.29552020666133955 * t493 + 0.955336489125606 * t494;
-    let t499 = (0.955336489125606 * t495 - 0.29552020666133955 * t496) - p.arm_mount_z * t498;
-    let t500 = (0.29552020666133955 * t495 + 0.955336489125606 * t496)
-        + (p.arm_mount_z * t497 - p.arm_mount_x * t489);
+    let t493 = mul_add(s_arm_panda_joint1, -t488, c_arm_panda_joint1 * t487);
+    let t494 = mul_add(c_arm_panda_joint1, t488, s_arm_panda_joint1 * t487);
+    let t495 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t494,
+        mul_add(s_arm_panda_joint1, -t491, c_arm_panda_joint1 * t490),
+    );
+    let t496 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t493,
+        mul_add(c_arm_panda_joint1, t491, s_arm_panda_joint1 * t490),
+    );
+    let t497 = mul_add(0.29552020666133955, -t494, 0.955336489125606 * t493);
+    let t498 = mul_add(0.955336489125606, t494, 0.29552020666133955 * t493);
+    let t499 = mul_add(
+        p.arm_mount_z,
+        -t498,
+        mul_add(0.29552020666133955, -t496, 0.955336489125606 * t495),
+    );
+    let t500 = mul_add(0.955336489125606, t496, 0.29552020666133955 * t495)
+        + mul_add(p.arm_mount_x, -t489, p.arm_mount_z * t497);
     h[5][11] = t500;
     h[11][5] = t500;
-    let t501 = t492 + p.arm_mount_x * t498;
-    let h_3_11 = s_roll * t500 + c_roll * (c_pitch * t501 - s_pitch * t499);
+    let t501 = mul_add(p.arm_mount_x, t498, t492);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t499, c_pitch * t501), s_roll * t500);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = c_pitch * t499 + s_pitch * t501;
+    let h_4_11 = mul_add(s_pitch, t501, c_pitch * t499);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t502 = c_pitch * t497 + s_pitch * t489;
-    let t503 = c_pitch * t489 - s_pitch * t497;
-    let h_2_11 = s_roll * t498 + c_roll * t503;
+    let t502 = mul_add(s_pitch, t489, c_pitch * t497);
+    let t503 = mul_add(s_pitch, -t497, c_pitch * t489);
+    let h_2_11 = mul_add(c_roll, t503, s_roll * t498);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t504 = c_roll * t498 - s_roll * t503;
-    let h_0_11 = c_yaw * t502 - s_yaw * t504;
+    let t504 = mul_add(s_roll, -t503, c_roll * t498);
+    let h_0_11 = mul_add(s_yaw, -t504, c_yaw * t502);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = s_yaw * t502 + c_yaw * t504;
+    let h_1_11 = mul_add(c_yaw, t504, s_yaw * t502);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
     let t505 = -t68;
@@ -894,305 +1229,415 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t508 = c_arm_panda_joint6 * t507;
     let t509 = t81 - t83;
     let t510 = c_arm_panda_joint6 * t509;
-    let t511 = t82 + p.arm_panda_joint7_origin_x * t507;
+    let t511 = mul_add(p.arm_panda_joint7_origin_x, t507, t82);
     h[11][12] = t511;
     h[12][11] = t511;
-    let t512 = c_arm_panda_joint6 * t505 - s_arm_panda_joint6 * t507;
+    let t512 = mul_add(s_arm_panda_joint6, -t507, c_arm_panda_joint6 * t505);
     let t513 = s_arm_panda_joint5 * t512;
-    let t514 = -t67 + 0.00000000000000006123233995736766 * (t506 + t508);
+    let t514 = mul_add(0.00000000000000006123233995736766, t506 + t508, -t67);
     let t515 = c_arm_panda_joint5 * t514;
-    let t516 = 0.00000000000000006123233995736766 * t67 + t506 + t508;
-    let t517 = c_arm_panda_joint6 * t77 - s_arm_panda_joint6 * t509;
+    let t516 = mul_add(0.00000000000000006123233995736766, t67, t506) + t508;
+    let t517 = mul_add(s_arm_panda_joint6, -t509, c_arm_panda_joint6 * t77);
     let t518 = s_arm_panda_joint5 * t517;
-    let t519 = -t511 + 0.00000000000000006123233995736766 * (t78 + t510);
+    let t519 = mul_add(0.00000000000000006123233995736766, t78 + t510, -t511);
     let t520 = c_arm_panda_joint5 * t519;
-    let t521 = 0.00000000000000006123233995736766 * t511 + t78 + t510;
+    let t521 = mul_add(0.00000000000000006123233995736766, t511, t78) + t510;
     h[10][12] = t521;
     h[12][10] = t521;
-    let t522 = c_arm_panda_joint5 * t512 - s_arm_panda_joint5 * t514;
+    let t522 = mul_add(s_arm_panda_joint5, -t514, c_arm_panda_joint5 * t512);
     let t523 = s_arm_panda_joint4 * t522;
-    let t524 = t516 + 0.00000000000000006123233995736766 * (t513 + t515);
+    let t524 = mul_add(0.00000000000000006123233995736766, t513 + t515, t516);
     let t525 = c_arm_panda_joint4 * t524;
-    let t526 = 0.00000000000000006123233995736766 * t516 - t513 - t515;
-    let t527 = (c_arm_panda_joint5 * t517 - s_arm_panda_joint5 * t519)
-        + p.arm_panda_joint5_origin_y * t526;
+    let t526 = mul_add(0.00000000000000006123233995736766, t516, -t513) - t515;
+    let t527 = mul_add(
+        p.arm_panda_joint5_origin_y,
+        t526,
+        mul_add(s_arm_panda_joint5, -t519, c_arm_panda_joint5 * t517),
+    );
     let t528 = s_arm_panda_joint4 * t527;
-    let t529 = (t521 + 0.00000000000000006123233995736766 * (t518 + t520))
-        - p.arm_panda_joint5_origin_x * t526;
+    let t529 = mul_add(
+        p.arm_panda_joint5_origin_x,
+        -t526,
+        mul_add(0.00000000000000006123233995736766, t518 + t520, t521),
+    );
     let t530 = c_arm_panda_joint4 * t529;
-    let t531 = (0.00000000000000006123233995736766 * t521 - t518 - t520)
-        + (p.arm_panda_joint5_origin_x * t524 - p.arm_panda_joint5_origin_y * t522);
+    let t531 = (mul_add(0.00000000000000006123233995736766, t521, -t518) - t520)
+        + mul_add(p.arm_panda_joint5_origin_y, -t522, p.arm_panda_joint5_origin_x * t524);
     h[9][12] = t531;
     h[12][9] = t531;
-    let t532 = c_arm_panda_joint4 * t522 - s_arm_panda_joint4 * t524;
+    let t532 = mul_add(s_arm_panda_joint4, -t524, c_arm_panda_joint4 * t522);
     let t533 = s_arm_panda_joint3 * t532;
-    let t534 = -t526 + 0.00000000000000006123233995736766 * (t523 + t525);
+    let t534 = mul_add(0.00000000000000006123233995736766, t523 + t525, -t526);
     let t535 = c_arm_panda_joint3 * t534;
-    let t536 = 0.00000000000000006123233995736766 * t526 + t523 + t525;
-    let t537 = c_arm_panda_joint4 * t527 - s_arm_panda_joint4 * t529;
+    let t536 = mul_add(0.00000000000000006123233995736766, t526, t523) + t525;
+    let t537 = mul_add(s_arm_panda_joint4, -t529, c_arm_panda_joint4 * t527);
     let t538 = s_arm_panda_joint3 * t537;
-    let t539 = (-t531 + 0.00000000000000006123233995736766 * (t528 + t530))
-        - p.arm_panda_joint4_origin_x * t536;
+    let t539 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        -t536,
+        mul_add(0.00000000000000006123233995736766, t528 + t530, -t531),
+    );
     let t540 = c_arm_panda_joint3 * t539;
-    let t541 = (0.00000000000000006123233995736766 * t531 + t528 + t530)
-        + p.arm_panda_joint4_origin_x * t534;
+    let t541 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        t534,
+        mul_add(0.00000000000000006123233995736766, t531, t528) + t530,
+    );
     h[8][12] = t541;
     h[12][8] = t541;
-    let t542 = c_arm_panda_joint3 * t532 - s_arm_panda_joint3 * t534;
+    let t542 = mul_add(s_arm_panda_joint3, -t534, c_arm_panda_joint3 * t532);
     let t543 = s_arm_panda_joint2 * t542;
-    let t544 = -t536 + 0.00000000000000006123233995736766 * (t533 + t535);
+    let t544 = mul_add(0.00000000000000006123233995736766, t533 + t535, -t536);
     let t545 = c_arm_panda_joint2 * t544;
-    let t546 = 0.00000000000000006123233995736766 * t536 + t533 + t535;
-    let t547 = -t541 + 0.00000000000000006123233995736766 * (t538 + t540);
+    let t546 = mul_add(0.00000000000000006123233995736766, t536, t533) + t535;
+    let t547 = mul_add(0.00000000000000006123233995736766, t538 + t540, -t541);
     let t548 = c_arm_panda_joint2 * t547;
-    let t549 = (c_arm_panda_joint3 * t537 - s_arm_panda_joint3 * t539)
-        + p.arm_panda_joint3_origin_y * t546;
+    let t549 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        t546,
+        mul_add(s_arm_panda_joint3, -t539, c_arm_panda_joint3 * t537),
+    );
     let t550 = s_arm_panda_joint2 * t549;
-    let t551 = (0.00000000000000006123233995736766 * t541 + t538 + t540)
-        - p.arm_panda_joint3_origin_y * t542;
+    let t551 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        -t542,
+        mul_add(0.00000000000000006123233995736766, t541, t538) + t540,
+    );
     h[7][12] = t551;
     h[12][7] = t551;
-    let t552 = c_arm_panda_joint2 * t542 - s_arm_panda_joint2 * t544;
-    let t553 = t546 + 0.00000000000000006123233995736766 * (t543 + t545);
-    let t554 = 0.00000000000000006123233995736766 * t546 - t543 - t545;
-    let t555 = c_arm_panda_joint2 * t549 - s_arm_panda_joint2 * t547;
-    let t556 = t551 + 0.00000000000000006123233995736766 * (t550 + t548);
-    let t557 = 0.00000000000000006123233995736766 * t551 - t550 - t548;
+    let t552 = mul_add(s_arm_panda_joint2, -t544, c_arm_panda_joint2 * t542);
+    let t553 = mul_add(0.00000000000000006123233995736766, t543 + t545, t546);
+    let t554 = mul_add(0.00000000000000006123233995736766, t546, -t543) - t545;
+    let t555 = mul_add(s_arm_panda_joint2, -t547, c_arm_panda_joint2 * t549);
+    let t556 = mul_add(0.00000000000000006123233995736766, t550 + t548, t551);
+    let t557 = mul_add(0.00000000000000006123233995736766, t551, -t550) - t548;
     h[6][12] = t557;
     h[12][6] = t557;
-    let t558 = c_arm_panda_joint1 * t552 - s_arm_panda_joint1 * t553;
-    let t559 = s_arm_panda_joint1 * t552 + c_arm_panda_joint1 * t553;
-    let t560 = (c_arm_panda_joint1 * t555 - s_arm_panda_joint1 * t556)
-        - p.arm_panda_joint1_origin_z * t559;
-    let t561 = (s_arm_panda_joint1 * t555 + c_arm_panda_joint1 * t556)
-        + p.arm_panda_joint1_origin_z * t558;
-    let t562 = 0.955336489125606 * t558 - 0.29552020666133955 * t559;
-    let t563 = 0.29552020666133955 * t558 + 0.955336489125606 * t559;
-    let t564 = (0.955336489125606 * t560 - 0.29552020666133955 * t561) - p.arm_mount_z * t563;
-    let t565 = (0.29552020666133955 * t560 + 0.955336489125606 * t561)
-        + (p.arm_mount_z * t562 - p.arm_mount_x * t554);
+    let t558 = mul_add(s_arm_panda_joint1, -t553, c_arm_panda_joint1 * t552);
+    let t559 = mul_add(c_arm_panda_joint1, t553, s_arm_panda_joint1 * t552);
+    let t560 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t559,
+        mul_add(s_arm_panda_joint1, -t556, c_arm_panda_joint1 * t555),
+    );
+    let t561 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t558,
+        mul_add(c_arm_panda_joint1, t556, s_arm_panda_joint1 * t555),
+    );
+    let t562 = mul_add(0.29552020666133955, -t559, 0.955336489125606 * t558);
+    let t563 = mul_add(0.955336489125606, t559, 0.29552020666133955 * t558);
+    let t564 = mul_add(
+        p.arm_mount_z,
+        -t563,
+        mul_add(0.29552020666133955, -t561, 0.955336489125606 * t560),
+    );
+    let t565 = mul_add(0.955336489125606, t561, 0.29552020666133955 * t560)
+        + mul_add(p.arm_mount_x, -t554, p.arm_mount_z * t562);
     h[5][12] = t565;
     h[12][5] = t565;
-    let t566 = t557 + p.arm_mount_x * t563;
-    let h_3_12 = s_roll * t565 + c_roll * (c_pitch * t566 - s_pitch * t564);
+    let t566 = mul_add(p.arm_mount_x, t563, t557);
+    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t564, c_pitch * t566), s_roll * t565);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = c_pitch * t564 + s_pitch * t566;
+    let h_4_12 = mul_add(s_pitch, t566, c_pitch * t564);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t567 = c_pitch * t562 + s_pitch * t554;
-    let t568 = c_pitch * t554 - s_pitch * t562;
-    let h_2_12 = s_roll * t563 + c_roll * t568;
+    let t567 = mul_add(s_pitch, t554, c_pitch * t562);
+    let t568 = mul_add(s_pitch, -t562, c_pitch * t554);
+    let h_2_12 = mul_add(c_roll, t568, s_roll * t563);
     h[2][12] = h_2_12;
     h[12][2] = h_2_12;
-    let t569 = c_roll * t563 - s_roll * t568;
-    let h_0_12 = c_yaw * t567 - s_yaw * t569;
+    let t569 = mul_add(s_roll, -t568, c_roll * t563);
+    let h_0_12 = mul_add(s_yaw, -t569, c_yaw * t567);
     h[0][12] = h_0_12;
     h[12][0] = h_0_12;
-    let h_1_12 = s_yaw * t567 + c_yaw * t569;
+    let h_1_12 = mul_add(c_yaw, t569, s_yaw * t567);
     h[1][12] = h_1_12;
     h[12][1] = h_1_12;
-    let t570 = 0.7071067811865475 * t28 - 0.7071067811865476 * t29;
+    let t570 = mul_add(0.7071067811865476, -t29, 0.7071067811865475 * t28);
     let t571 = s_arm_panda_joint6 * t570;
-    let t572 = 0.00000000000000004329780281177467 * t28 + 0.00000000000000004329780281177466 * t29;
+    let t572 = mul_add(
+        0.00000000000000004329780281177466,
+        t29,
+        0.00000000000000004329780281177467 * t28,
+    );
     let t573 = c_arm_panda_joint6 * t572;
-    let t574 = 0.7071067811865476 * t28 + 0.7071067811865475 * t29;
+    let t574 = mul_add(0.7071067811865475, t29, 0.7071067811865476 * t28);
     let t575 = c_arm_panda_joint7 * t27;
     let t576 = s_arm_panda_joint7 * t27;
-    let t577 = -0.7071067811865476 * t575 - 0.7071067811865475 * t576;
+    let t577 = mul_add(0.7071067811865475, -t576, -0.7071067811865476 * t575);
     let t578 = s_arm_panda_joint6 * t577;
-    let t579 = (0.00000000000000004329780281177466 * t575
-            - 0.00000000000000004329780281177467 * t576)
-        - p.arm_panda_joint7_origin_x * t574;
+    let t579 = mul_add(
+        p.arm_panda_joint7_origin_x,
+        -t574,
+        mul_add(
+            0.00000000000000004329780281177467,
+            -t576,
+            0.00000000000000004329780281177466 * t575,
+        ),
+    );
     let t580 = c_arm_panda_joint6 * t579;
-    let t581 = (0.7071067811865475 * t575 - 0.7071067811865476 * t576)
-        + p.arm_panda_joint7_origin_x * t572;
-    let t582 = c_arm_panda_joint6 * t570 - s_arm_panda_joint6 * t572;
+    let t581 = mul_add(
+        p.arm_panda_joint7_origin_x,
+        t572,
+        mul_add(0.7071067811865476, -t576, 0.7071067811865475 * t575),
+    );
+    let t582 = mul_add(s_arm_panda_joint6, -t572, c_arm_panda_joint6 * t570);
     let t583 = s_arm_panda_joint5 * t582;
-    let t584 = -t574 + 0.00000000000000006123233995736766 * (t571 + t573);
+    let t584 = mul_add(0.00000000000000006123233995736766, t571 + t573, -t574);
     let t585 = c_arm_panda_joint5 * t584;
-    let t586 = 0.00000000000000006123233995736766 * t574 + t571 + t573;
-    let t587 = c_arm_panda_joint6 * t577 - s_arm_panda_joint6 * t579;
+    let t586 = mul_add(0.00000000000000006123233995736766, t574, t571) + t573;
+    let t587 = mul_add(s_arm_panda_joint6, -t579, c_arm_panda_joint6 * t577);
     let t588 = s_arm_panda_joint5 * t587;
-    let t589 = -t581 + 0.00000000000000006123233995736766 * (t578 + t580);
+    let t589 = mul_add(0.00000000000000006123233995736766, t578 + t580, -t581);
     let t590 = c_arm_panda_joint5 * t589;
-    let t591 = 0.00000000000000006123233995736766 * t581 + t578 + t580;
-    let t592 = c_arm_panda_joint5 * t582 - s_arm_panda_joint5 * t584;
+    let t591 = mul_add(0.00000000000000006123233995736766, t581, t578) + t580;
+    let t592 = mul_add(s_arm_panda_joint5, -t584, c_arm_panda_joint5 * t582);
     let t593 = s_arm_panda_joint4 * t592;
-    let t594 = t586 + 0.00000000000000006123233995736766 * (t583 + t585);
+    let t594 = mul_add(0.00000000000000006123233995736766, t583 + t585, t586);
     let t595 = c_arm_panda_joint4 * t594;
-    let t596 = 0.00000000000000006123233995736766 * t586 - t583 - t585;
-    let t597 = (c_arm_panda_joint5 * t587 - s_arm_panda_joint5 * t589)
-        + p.arm_panda_joint5_origin_y * t596;
+    let t596 = mul_add(0.00000000000000006123233995736766, t586, -t583) - t585;
+    let t597 = mul_add(
+        p.arm_panda_joint5_origin_y,
+        t596,
+        mul_add(s_arm_panda_joint5, -t589, c_arm_panda_joint5 * t587),
+    );
     let t598 = s_arm_panda_joint4 * t597;
-    let t599 = (t591 + 0.00000000000000006123233995736766 * (t588 + t590))
-        - p.arm_panda_joint5_origin_x * t596;
+    let t599 = mul_add(
+        p.arm_panda_joint5_origin_x,
+        -t596,
+        mul_add(0.00000000000000006123233995736766, t588 + t590, t591),
+    );
     let t600 = c_arm_panda_joint4 * t599;
-    let t601 = (0.00000000000000006123233995736766 * t591 - t588 - t590)
-        + (p.arm_panda_joint5_origin_x * t594 - p.arm_panda_joint5_origin_y * t592);
-    let t602 = c_arm_panda_joint4 * t592 - s_arm_panda_joint4 * t594;
+    let t601 = (mul_add(0.00000000000000006123233995736766, t591, -t588) - t590)
+        + mul_add(p.arm_panda_joint5_origin_y, -t592, p.arm_panda_joint5_origin_x * t594);
+    let t602 = mul_add(s_arm_panda_joint4, -t594, c_arm_panda_joint4 * t592);
     let t603 = s_arm_panda_joint3 * t602;
-    let t604 = -t596 + 0.00000000000000006123233995736766 * (t593 + t595);
+    let t604 = mul_add(0.00000000000000006123233995736766, t593 + t595, -t596);
     let t605 = c_arm_panda_joint3 * t604;
-    let t606 = 0.00000000000000006123233995736766 * t596 + t593 + t595;
-    let t607 = c_arm_panda_joint4 * t597 - s_arm_panda_joint4 * t599;
+    let t606 = mul_add(0.00000000000000006123233995736766, t596, t593) + t595;
+    let t607 = mul_add(s_arm_panda_joint4, -t599, c_arm_panda_joint4 * t597);
     let t608 = s_arm_panda_joint3 * t607;
-    let t609 = (-t601 + 0.00000000000000006123233995736766 * (t598 + t600))
-        - p.arm_panda_joint4_origin_x * t606;
+    let t609 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        -t606,
+        mul_add(0.00000000000000006123233995736766, t598 + t600, -t601),
+    );
     let t610 = c_arm_panda_joint3 * t609;
-    let t611 = (0.00000000000000006123233995736766 * t601 + t598 + t600)
-        + p.arm_panda_joint4_origin_x * t604;
-    let t612 = c_arm_panda_joint3 * t602 - s_arm_panda_joint3 * t604;
+    let t611 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        t604,
+        mul_add(0.00000000000000006123233995736766, t601, t598) + t600,
+    );
+    let t612 = mul_add(s_arm_panda_joint3, -t604, c_arm_panda_joint3 * t602);
     let t613 = s_arm_panda_joint2 * t612;
-    let t614 = -t606 + 0.00000000000000006123233995736766 * (t603 + t605);
+    let t614 = mul_add(0.00000000000000006123233995736766, t603 + t605, -t606);
     let t615 = c_arm_panda_joint2 * t614;
-    let t616 = 0.00000000000000006123233995736766 * t606 + t603 + t605;
-    let t617 = -t611 + 0.00000000000000006123233995736766 * (t608 + t610);
+    let t616 = mul_add(0.00000000000000006123233995736766, t606, t603) + t605;
+    let t617 = mul_add(0.00000000000000006123233995736766, t608 + t610, -t611);
     let t618 = c_arm_panda_joint2 * t617;
-    let t619 = (c_arm_panda_joint3 * t607 - s_arm_panda_joint3 * t609)
-        + p.arm_panda_joint3_origin_y * t616;
+    let t619 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        t616,
+        mul_add(s_arm_panda_joint3, -t609, c_arm_panda_joint3 * t607),
+    );
     let t620 = s_arm_panda_joint2 * t619;
-    let t621 = (0.00000000000000006123233995736766 * t611 + t608 + t610)
-        - p.arm_panda_joint3_origin_y * t612;
-    let t622 = c_arm_panda_joint2 * t612 - s_arm_panda_joint2 * t614;
-    let t623 = t616 + 0.00000000000000006123233995736766 * (t613 + t615);
-    let t624 = 0.00000000000000006123233995736766 * t616 - t613 - t615;
-    let t625 = c_arm_panda_joint2 * t619 - s_arm_panda_joint2 * t617;
-    let t626 = t621 + 0.00000000000000006123233995736766 * (t620 + t618);
-    let t627 = 0.00000000000000006123233995736766 * t621 - t620 - t618;
-    let t628 = c_arm_panda_joint1 * t622 - s_arm_panda_joint1 * t623;
-    let t629 = s_arm_panda_joint1 * t622 + c_arm_panda_joint1 * t623;
-    let t630 = (c_arm_panda_joint1 * t625 - s_arm_panda_joint1 * t626)
-        - p.arm_panda_joint1_origin_z * t629;
-    let t631 = (s_arm_panda_joint1 * t625 + c_arm_panda_joint1 * t626)
-        + p.arm_panda_joint1_origin_z * t628;
-    let t632 = 0.955336489125606 * t628 - 0.29552020666133955 * t629;
-    let t633 = 0.29552020666133955 * t628 + 0.955336489125606 * t629;
-    let t634 = (0.955336489125606 * t630 - 0.29552020666133955 * t631) - p.arm_mount_z * t633;
-    let t635 = (0.29552020666133955 * t630 + 0.955336489125606 * t631)
-        + (p.arm_mount_z * t632 - p.arm_mount_x * t624);
-    let t636 = t627 + p.arm_mount_x * t633;
-    let t637 = c_pitch * t632 + s_pitch * t624;
-    let t638 = c_pitch * t624 - s_pitch * t632;
-    let t639 = c_roll * t633 - s_roll * t638;
-    let t640 = -0.7071067811865475 * t32 + 0.7071067811865476 * t33;
+    let t621 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        -t612,
+        mul_add(0.00000000000000006123233995736766, t611, t608) + t610,
+    );
+    let t622 = mul_add(s_arm_panda_joint2, -t614, c_arm_panda_joint2 * t612);
+    let t623 = mul_add(0.00000000000000006123233995736766, t613 + t615, t616);
+    let t624 = mul_add(0.00000000000000006123233995736766, t616, -t613) - t615;
+    let t625 = mul_add(s_arm_panda_joint2, -t617, c_arm_panda_joint2 * t619);
+    let t626 = mul_add(0.00000000000000006123233995736766, t620 + t618, t621);
+    let t627 = mul_add(0.00000000000000006123233995736766, t621, -t620) - t618;
+    let t628 = mul_add(s_arm_panda_joint1, -t623, c_arm_panda_joint1 * t622);
+    let t629 = mul_add(c_arm_panda_joint1, t623, s_arm_panda_joint1 * t622);
+    let t630 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t629,
+        mul_add(s_arm_panda_joint1, -t626, c_arm_panda_joint1 * t625),
+    );
+    let t631 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t628,
+        mul_add(c_arm_panda_joint1, t626, s_arm_panda_joint1 * t625),
+    );
+    let t632 = mul_add(0.29552020666133955, -t629, 0.955336489125606 * t628);
+    let t633 = mul_add(0.955336489125606, t629, 0.29552020666133955 * t628);
+    let t634 = mul_add(
+        p.arm_mount_z,
+        -t633,
+        mul_add(0.29552020666133955, -t631, 0.955336489125606 * t630),
+    );
+    let t635 = mul_add(0.955336489125606, t631, 0.29552020666133955 * t630)
+        + mul_add(p.arm_mount_x, -t624, p.arm_mount_z * t632);
+    let t636 = mul_add(p.arm_mount_x, t633, t627);
+    let t637 = mul_add(s_pitch, t624, c_pitch * t632);
+    let t638 = mul_add(s_pitch, -t632, c_pitch * t624);
+    let t639 = mul_add(s_roll, -t638, c_roll * t633);
+    let t640 = mul_add(0.7071067811865476, t33, -0.7071067811865475 * t32);
     let t641 = s_arm_panda_joint6 * t640;
-    let t642 = -0.00000000000000004329780281177467 * t32 - 0.00000000000000004329780281177466 * t33;
+    let t642 = mul_add(
+        0.00000000000000004329780281177466,
+        -t33,
+        -0.00000000000000004329780281177467 * t32,
+    );
     let t643 = c_arm_panda_joint6 * t642;
-    let t644 = -0.7071067811865476 * t32 - 0.7071067811865475 * t33;
+    let t644 = mul_add(0.7071067811865475, -t33, -0.7071067811865476 * t32);
     let t645 = c_arm_panda_joint7 * t31;
     let t646 = s_arm_panda_joint7 * t31;
-    let t647 = 0.7071067811865476 * t645 + 0.7071067811865475 * t646;
+    let t647 = mul_add(0.7071067811865475, t646, 0.7071067811865476 * t645);
     let t648 = s_arm_panda_joint6 * t647;
-    let t649 = (-0.00000000000000004329780281177466 * t645
-            + 0.00000000000000004329780281177467 * t646)
-        - p.arm_panda_joint7_origin_x * t644;
+    let t649 = mul_add(
+        p.arm_panda_joint7_origin_x,
+        -t644,
+        mul_add(
+            0.00000000000000004329780281177467,
+            t646,
+            -0.00000000000000004329780281177466 * t645,
+        ),
+    );
     let t650 = c_arm_panda_joint6 * t649;
-    let t651 = (-0.7071067811865475 * t645 + 0.7071067811865476 * t646)
-        + p.arm_panda_joint7_origin_x * t642;
+    let t651 = mul_add(
+        p.arm_panda_joint7_origin_x,
+        t642,
+        mul_add(0.7071067811865476, t646, -0.7071067811865475 * t645),
+    );
     let h_11_13 = t581 + t651;
     h[11][13] = h_11_13;
     h[13][11] = h_11_13;
-    let t652 = c_arm_panda_joint6 * t640 - s_arm_panda_joint6 * t642;
+    let t652 = mul_add(s_arm_panda_joint6, -t642, c_arm_panda_joint6 * t640);
     let t653 = s_arm_panda_joint5 * t652;
-    let t654 = -t644 + 0.00000000000000006123233995736766 * (t641 + t643);
+    let t654 = mul_add(0.00000000000000006123233995736766, t641 + t643, -t644);
     let t655 = c_arm_panda_joint5 * t654;
-    let t656 = 0.00000000000000006123233995736766 * t644 + t641 + t643;
-    let t657 = c_arm_panda_joint6 * t647 - s_arm_panda_joint6 * t649;
+    let t656 = mul_add(0.00000000000000006123233995736766, t644, t641) + t643;
+    let t657 = mul_add(s_arm_panda_joint6, -t649, c_arm_panda_joint6 * t647);
     let t658 = s_arm_panda_joint5 * t657;
-    let t659 = -t651 + 0.00000000000000006123233995736766 * (t648 + t650);
+    let t659 = mul_add(0.00000000000000006123233995736766, t648 + t650, -t651);
     let t660 = c_arm_panda_joint5 * t659;
-    let t661 = 0.00000000000000006123233995736766 * t651 + t648 + t650;
+    let t661 = mul_add(0.00000000000000006123233995736766, t651, t648) + t650;
     let h_10_13 = t591 + t661;
     h[10][13] = h_10_13;
     h[13][10] = h_10_13;
-    let t662 = c_arm_panda_joint5 * t652 - s_arm_panda_joint5 * t654;
+    let t662 = mul_add(s_arm_panda_joint5, -t654, c_arm_panda_joint5 * t652);
     let t663 = s_arm_panda_joint4 * t662;
-    let t664 = t656 + 0.00000000000000006123233995736766 * (t653 + t655);
+    let t664 = mul_add(0.00000000000000006123233995736766, t653 + t655, t656);
     let t665 = c_arm_panda_joint4 * t664;
-    let t666 = 0.00000000000000006123233995736766 * t656 - t653 - t655;
-    let t667 = (c_arm_panda_joint5 * t657 - s_arm_panda_joint5 * t659)
-        + p.arm_panda_joint5_origin_y * t666;
+    let t666 = mul_add(0.00000000000000006123233995736766, t656, -t653) - t655;
+    let t667 = mul_add(
+        p.arm_panda_joint5_origin_y,
+        t666,
+        mul_add(s_arm_panda_joint5, -t659, c_arm_panda_joint5 * t657),
+    );
     let t668 = s_arm_panda_joint4 * t667;
-    let t669 = (t661 + 0.00000000000000006123233995736766 * (t658 + t660))
-        - p.arm_panda_joint5_origin_x * t666;
+    let t669 = mul_add(
+        p.arm_panda_joint5_origin_x,
+        -t666,
+        mul_add(0.00000000000000006123233995736766, t658 + t660, t661),
+    );
     let t670 = c_arm_panda_joint4 * t669;
-    let t671 = (0.00000000000000006123233995736766 * t661 - t658 - t660)
-        + (p.arm_panda_joint5_origin_x * t664 - p.arm_panda_joint5_origin_y * t662);
+    let t671 = (mul_add(0.00000000000000006123233995736766, t661, -t658) - t660)
+        + mul_add(p.arm_panda_joint5_origin_y, -t662, p.arm_panda_joint5_origin_x * t664);
     let h_9_13 = t601 + t671;
     h[9][13] = h_9_13;
     h[13][9] = h_9_13;
-    let t672 = c_arm_panda_joint4 * t662 - s_arm_panda_joint4 * t664;
+    let t672 = mul_add(s_arm_panda_joint4, -t664, c_arm_panda_joint4 * t662);
     let t673 = s_arm_panda_joint3 * t672;
-    let t674 = -t666 + 0.00000000000000006123233995736766 * (t663 + t665);
+    let t674 = mul_add(0.00000000000000006123233995736766, t663 + t665, -t666);
     let t675 = c_arm_panda_joint3 * t674;
-    let t676 = 0.00000000000000006123233995736766 * t666 + t663 + t665;
-    let t677 = c_arm_panda_joint4 * t667 - s_arm_panda_joint4 * t669;
+    let t676 = mul_add(0.00000000000000006123233995736766, t666, t663) + t665;
+    let t677 = mul_add(s_arm_panda_joint4, -t669, c_arm_panda_joint4 * t667);
     let t678 = s_arm_panda_joint3 * t677;
-    let t679 = (-t671 + 0.00000000000000006123233995736766 * (t668 + t670))
-        - p.arm_panda_joint4_origin_x * t676;
+    let t679 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        -t676,
+        mul_add(0.00000000000000006123233995736766, t668 + t670, -t671),
+    );
     let t680 = c_arm_panda_joint3 * t679;
-    let t681 = (0.00000000000000006123233995736766 * t671 + t668 + t670)
-        + p.arm_panda_joint4_origin_x * t674;
+    let t681 = mul_add(
+        p.arm_panda_joint4_origin_x,
+        t674,
+        mul_add(0.00000000000000006123233995736766, t671, t668) + t670,
+    );
     let h_8_13 = t611 + t681;
     h[8][13] = h_8_13;
     h[13][8] = h_8_13;
-    let t682 = c_arm_panda_joint3 * t672 - s_arm_panda_joint3 * t674;
+    let t682 = mul_add(s_arm_panda_joint3, -t674, c_arm_panda_joint3 * t672);
     let t683 = s_arm_panda_joint2 * t682;
-    let t684 = -t676 + 0.00000000000000006123233995736766 * (t673 + t675);
+    let t684 = mul_add(0.00000000000000006123233995736766, t673 + t675, -t676);
     let t685 = c_arm_panda_joint2 * t684;
-    let t686 = 0.00000000000000006123233995736766 * t676 + t673 + t675;
-    let t687 = -t681 + 0.00000000000000006123233995736766 * (t678 + t680);
+    let t686 = mul_add(0.00000000000000006123233995736766, t676, t673) + t675;
+    let t687 = mul_add(0.00000000000000006123233995736766, t678 + t680, -t681);
     let t688 = c_arm_panda_joint2 * t687;
-    let t689 = (c_arm_panda_joint3 * t677 - s_arm_panda_joint3 * t679)
-        + p.arm_panda_joint3_origin_y * t686;
+    let t689 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        t686,
+        mul_add(s_arm_panda_joint3, -t679, c_arm_panda_joint3 * t677),
+    );
     let t690 = s_arm_panda_joint2 * t689;
-    let t691 = (0.00000000000000006123233995736766 * t681 + t678 + t680)
-        - p.arm_panda_joint3_origin_y * t682;
+    let t691 = mul_add(
+        p.arm_panda_joint3_origin_y,
+        -t682,
+        mul_add(0.00000000000000006123233995736766, t681, t678) + t680,
+    );
     let h_7_13 = t621 + t691;
     h[7][13] = h_7_13;
     h[13][7] = h_7_13;
-    let t692 = c_arm_panda_joint2 * t682 - s_arm_panda_joint2 * t684;
-    let t693 = t686 + 0.00000000000000006123233995736766 * (t683 + t685);
-    let t694 = 0.00000000000000006123233995736766 * t686 - t683 - t685;
-    let t695 = c_arm_panda_joint2 * t689 - s_arm_panda_joint2 * t687;
-    let t696 = t691 + 0.00000000000000006123233995736766 * (t690 + t688);
-    let t697 = 0.00000000000000006123233995736766 * t691 - t690 - t688;
+    let t692 = mul_add(s_arm_panda_joint2, -t684, c_arm_panda_joint2 * t682);
+    let t693 = mul_add(0.00000000000000006123233995736766, t683 + t685, t686);
+    let t694 = mul_add(0.00000000000000006123233995736766, t686, -t683) - t685;
+    let t695 = mul_add(s_arm_panda_joint2, -t687, c_arm_panda_joint2 * t689);
+    let t696 = mul_add(0.00000000000000006123233995736766, t690 + t688, t691);
+    let t697 = mul_add(0.00000000000000006123233995736766, t691, -t690) - t688;
     let h_6_13 = t627 + t697;
     h[6][13] = h_6_13;
     h[13][6] = h_6_13;
-    let t698 = c_arm_panda_joint1 * t692 - s_arm_panda_joint1 * t693;
-    let t699 = s_arm_panda_joint1 * t692 + c_arm_panda_joint1 * t693;
-    let t700 = (c_arm_panda_joint1 * t695 - s_arm_panda_joint1 * t696)
-        - p.arm_panda_joint1_origin_z * t699;
-    let t701 = (s_arm_panda_joint1 * t695 + c_arm_panda_joint1 * t696)
-        + p.arm_panda_joint1_origin_z * t698;
-    let t702 = 0.955336489125606 * t698 - 0.29552020666133955 * t699;
-    let t703 = 0.29552020666133955 * t698 + 0.955336489125606 * t699;
-    let t704 = (0.955336489125606 * t700 - 0.29552020666133955 * t701) - p.arm_mount_z * t703;
-    let t705 = (0.29552020666133955 * t700 + 0.955336489125606 * t701)
-        + (p.arm_mount_z * t702 - p.arm_mount_x * t694);
+    let t698 = mul_add(s_arm_panda_joint1, -t693, c_arm_panda_joint1 * t692);
+    let t699 = mul_add(c_arm_panda_joint1, t693, s_arm_panda_joint1 * t692);
+    let t700 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        -t699,
+        mul_add(s_arm_panda_joint1, -t696, c_arm_panda_joint1 * t695),
+    );
+    let t701 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t698,
+        mul_add(c_arm_panda_joint1, t696, s_arm_panda_joint1 * t695),
+    );
+    let t702 = mul_add(0.29552020666133955, -t699, 0.955336489125606 * t698);
+    let t703 = mul_add(0.955336489125606, t699, 0.29552020666133955 * t698);
+    let t704 = mul_add(
+        p.arm_mount_z,
+        -t703,
+        mul_add(0.29552020666133955, -t701, 0.955336489125606 * t700),
+    );
+    let t705 = mul_add(0.955336489125606, t701, 0.29552020666133955 * t700)
+        + mul_add(p.arm_mount_x, -t694, p.arm_mount_z * t702);
     let h_5_13 = t635 + t705;
     h[5][13] = h_5_13;
     h[13][5] = h_5_13;
-    let t706 = t697 + p.arm_mount_x * t703;
-    let h_3_13 = (s_roll * t635 + c_roll * (c_pitch * t636 - s_pitch * t634))
-        + (s_roll * t705 + c_roll * (c_pitch * t706 - s_pitch * t704));
+    let t706 = mul_add(p.arm_mount_x, t703, t697);
+    let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t634, c_pitch * t636), s_roll * t635)
+        + mul_add(c_roll, mul_add(s_pitch, -t704, c_pitch * t706), s_roll * t705);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = (c_pitch * t634 + s_pitch * t636) + (c_pitch * t704 + s_pitch * t706);
+    let h_4_13 = mul_add(s_pitch, t636, c_pitch * t634) + mul_add(s_pitch, t706, c_pitch * t704);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t707 = c_pitch * t702 + s_pitch * t694;
-    let t708 = c_pitch * t694 - s_pitch * t702;
-    let h_2_13 = (s_roll * t633 + c_roll * t638) + (s_roll * t703 + c_roll * t708);
+    let t707 = mul_add(s_pitch, t694, c_pitch * t702);
+    let t708 = mul_add(s_pitch, -t702, c_pitch * t694);
+    let h_2_13 = mul_add(c_roll, t638, s_roll * t633) + mul_add(c_roll, t708, s_roll * t703);
     h[2][13] = h_2_13;
     h[13][2] = h_2_13;
-    let t709 = c_roll * t703 - s_roll * t708;
-    let h_0_13 = (c_yaw * t637 - s_yaw * t639) + (c_yaw * t707 - s_yaw * t709);
+    let t709 = mul_add(s_roll, -t708, c_roll * t703);
+    let h_0_13 = mul_add(s_yaw, -t639, c_yaw * t637) + mul_add(s_yaw, -t709, c_yaw * t707);
     h[0][13] = h_0_13;
     h[13][0] = h_0_13;
-    let h_1_13 = (s_yaw * t637 + c_yaw * t639) + (s_yaw * t707 + c_yaw * t709);
+    let h_1_13 = mul_add(c_yaw, t639, s_yaw * t637) + mul_add(c_yaw, t709, s_yaw * t707);
     h[1][13] = h_1_13;
     h[13][1] = h_1_13;
 }
@@ -1242,708 +1687,1573 @@ pub fn velocity_terms(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_x * w_platform_y;
     let t8 = w_platform_z * w_platform_y;
     let t9 = w_platform_y * w_platform_y;
-    let t10 = 0.955336489125606 * w_platform_x + 0.29552020666133955 * w_platform_y;
-    let t11 = -0.29552020666133955 * w_platform_x + 0.955336489125606 * w_platform_y;
-    let t12 = w_platform_z * p.arm_mount_x - w_platform_x * p.arm_mount_z;
+    let t10 = mul_add(0.29552020666133955, w_platform_y, 0.955336489125606 * w_platform_x);
+    let t11 = mul_add(0.955336489125606, w_platform_y, -0.29552020666133955 * w_platform_x);
+    let t12 = mul_add(w_platform_x, -p.arm_mount_z, w_platform_z * p.arm_mount_x);
     let t13 = w_platform_z * p.arm_panda_joint1_origin_z;
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let w_arm_panda_joint1_x = t10 * c_arm_panda_joint1 + t11 * s_arm_panda_joint1;
-    let w_arm_panda_joint1_y = t11 * c_arm_panda_joint1 - t10 * s_arm_panda_joint1;
+    let w_arm_panda_joint1_x = mul_add(t11, s_arm_panda_joint1, t10 * c_arm_panda_joint1);
+    let w_arm_panda_joint1_y = mul_add(t10, -s_arm_panda_joint1, t11 * c_arm_panda_joint1);
     let w_arm_panda_joint1_z = w_platform_z + arm_panda_joint1_dot;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let w_arm_panda_joint2_x = w_arm_panda_joint1_x * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * s_arm_panda_joint2
-        - w_arm_panda_joint1_z * s_arm_panda_joint2;
-    let w_arm_panda_joint2_y = -w_arm_panda_joint1_x * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * c_arm_panda_joint2
-        - w_arm_panda_joint1_z * c_arm_panda_joint2;
+    let w_arm_panda_joint2_x = mul_add(
+        w_arm_panda_joint1_z,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+            s_arm_panda_joint2,
+            w_arm_panda_joint1_x * c_arm_panda_joint2,
+        ),
+    );
+    let w_arm_panda_joint2_y = mul_add(
+        w_arm_panda_joint1_z,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+            c_arm_panda_joint2,
+            -w_arm_panda_joint1_x * s_arm_panda_joint2,
+        ),
+    );
     let w_arm_panda_joint2_z = arm_panda_joint2_dot
-        + (w_arm_panda_joint1_y + 0.00000000000000006123233995736766 * w_arm_panda_joint1_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint1_z, w_arm_panda_joint1_y);
     let t14 = w_arm_panda_joint2_x * p.arm_panda_joint3_origin_y;
     let t15 = w_arm_panda_joint2_z * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let w_arm_panda_joint3_x = w_arm_panda_joint2_x * c_arm_panda_joint3
-        + w_arm_panda_joint2_z * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * s_arm_panda_joint3;
-    let w_arm_panda_joint3_y = w_arm_panda_joint2_z * c_arm_panda_joint3
-        - w_arm_panda_joint2_x * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * c_arm_panda_joint3;
+    let w_arm_panda_joint3_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+        s_arm_panda_joint3,
+        mul_add(
+            w_arm_panda_joint2_z,
+            s_arm_panda_joint3,
+            w_arm_panda_joint2_x * c_arm_panda_joint3,
+        ),
+    );
+    let w_arm_panda_joint3_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+        c_arm_panda_joint3,
+        mul_add(
+            w_arm_panda_joint2_x,
+            -s_arm_panda_joint3,
+            w_arm_panda_joint2_z * c_arm_panda_joint3,
+        ),
+    );
     let w_arm_panda_joint3_z = arm_panda_joint3_dot
-        + (-w_arm_panda_joint2_y + 0.00000000000000006123233995736766 * w_arm_panda_joint2_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint2_z, -w_arm_panda_joint2_y);
     let t16 = w_arm_panda_joint3_x * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let w_arm_panda_joint4_x = w_arm_panda_joint3_x * c_arm_panda_joint4
-        + w_arm_panda_joint3_z * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * s_arm_panda_joint4;
-    let w_arm_panda_joint4_y = w_arm_panda_joint3_z * c_arm_panda_joint4
-        - w_arm_panda_joint3_x * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * c_arm_panda_joint4;
+    let w_arm_panda_joint4_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+        s_arm_panda_joint4,
+        mul_add(
+            w_arm_panda_joint3_z,
+            s_arm_panda_joint4,
+            w_arm_panda_joint3_x * c_arm_panda_joint4,
+        ),
+    );
+    let w_arm_panda_joint4_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+        c_arm_panda_joint4,
+        mul_add(
+            w_arm_panda_joint3_x,
+            -s_arm_panda_joint4,
+            w_arm_panda_joint3_z * c_arm_panda_joint4,
+        ),
+    );
     let w_arm_panda_joint4_z = arm_panda_joint4_dot
-        + (-w_arm_panda_joint3_y + 0.00000000000000006123233995736766 * w_arm_panda_joint3_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint3_z, -w_arm_panda_joint3_y);
     let t17 = w_arm_panda_joint4_z * w_arm_panda_joint4_z;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let w_arm_panda_joint5_x = w_arm_panda_joint4_x * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * s_arm_panda_joint5
-        - w_arm_panda_joint4_z * s_arm_panda_joint5;
-    let w_arm_panda_joint5_y = -w_arm_panda_joint4_x * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * c_arm_panda_joint5
-        - w_arm_panda_joint4_z * c_arm_panda_joint5;
+    let w_arm_panda_joint5_x = mul_add(
+        w_arm_panda_joint4_z,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+            s_arm_panda_joint5,
+            w_arm_panda_joint4_x * c_arm_panda_joint5,
+        ),
+    );
+    let w_arm_panda_joint5_y = mul_add(
+        w_arm_panda_joint4_z,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+            c_arm_panda_joint5,
+            -w_arm_panda_joint4_x * s_arm_panda_joint5,
+        ),
+    );
     let w_arm_panda_joint5_z = arm_panda_joint5_dot
-        + (w_arm_panda_joint4_y + 0.00000000000000006123233995736766 * w_arm_panda_joint4_z);
-    let t18 = w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y
-        - w_arm_panda_joint4_y * p.arm_panda_joint5_origin_x;
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint4_z, w_arm_panda_joint4_y);
+    let t18 = mul_add(
+        w_arm_panda_joint4_y,
+        -p.arm_panda_joint5_origin_x,
+        w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y,
+    );
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let w_arm_panda_joint6_x = w_arm_panda_joint5_x * c_arm_panda_joint6
-        + w_arm_panda_joint5_z * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * s_arm_panda_joint6;
-    let w_arm_panda_joint6_y = w_arm_panda_joint5_z * c_arm_panda_joint6
-        - w_arm_panda_joint5_x * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * c_arm_panda_joint6;
+    let w_arm_panda_joint6_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+        s_arm_panda_joint6,
+        mul_add(
+            w_arm_panda_joint5_z,
+            s_arm_panda_joint6,
+            w_arm_panda_joint5_x * c_arm_panda_joint6,
+        ),
+    );
+    let w_arm_panda_joint6_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+        c_arm_panda_joint6,
+        mul_add(
+            w_arm_panda_joint5_x,
+            -s_arm_panda_joint6,
+            w_arm_panda_joint5_z * c_arm_panda_joint6,
+        ),
+    );
     let w_arm_panda_joint6_z = arm_panda_joint6_dot
-        + (-w_arm_panda_joint5_y + 0.00000000000000006123233995736766 * w_arm_panda_joint5_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint5_z, -w_arm_panda_joint5_y);
     let t19 = w_arm_panda_joint6_x * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let w_arm_panda_joint7_x = w_arm_panda_joint6_x * c_arm_panda_joint7
-        + w_arm_panda_joint6_z * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * s_arm_panda_joint7;
-    let w_arm_panda_joint7_y = w_arm_panda_joint6_z * c_arm_panda_joint7
-        - w_arm_panda_joint6_x * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * c_arm_panda_joint7;
+    let w_arm_panda_joint7_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+        s_arm_panda_joint7,
+        mul_add(
+            w_arm_panda_joint6_z,
+            s_arm_panda_joint7,
+            w_arm_panda_joint6_x * c_arm_panda_joint7,
+        ),
+    );
+    let w_arm_panda_joint7_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+        c_arm_panda_joint7,
+        mul_add(
+            w_arm_panda_joint6_x,
+            -s_arm_panda_joint7,
+            w_arm_panda_joint6_z * c_arm_panda_joint7,
+        ),
+    );
     let w_arm_panda_joint7_z = arm_panda_joint7_dot
-        + (-w_arm_panda_joint6_y + 0.00000000000000006123233995736766 * w_arm_panda_joint6_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint6_z, -w_arm_panda_joint6_y);
     let t20 = w_arm_panda_joint7_z * arm_panda_finger_joint1;
     let t21 = w_arm_panda_joint7_z * arm_panda_finger_joint1_dot;
-    let w_arm_panda_finger_joint1_x = 0.7071067811865476 * w_arm_panda_joint7_x
-        - 0.7071067811865475 * w_arm_panda_joint7_y;
+    let w_arm_panda_finger_joint1_x = mul_add(
+        0.7071067811865475,
+        -w_arm_panda_joint7_y,
+        0.7071067811865476 * w_arm_panda_joint7_x,
+    );
     let t22 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_x;
-    let w_arm_panda_finger_joint1_y = 0.7071067811865475 * w_arm_panda_joint7_x
-        + 0.7071067811865476 * w_arm_panda_joint7_y;
+    let w_arm_panda_finger_joint1_y = mul_add(
+        0.7071067811865476,
+        w_arm_panda_joint7_y,
+        0.7071067811865475 * w_arm_panda_joint7_x,
+    );
     let t23 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_y;
     let t24 = w_arm_panda_finger_joint1_x * w_arm_panda_finger_joint1_y;
     let t25 = 0.7071067811865476 * t20;
-    let t26 = w_arm_panda_joint7_y * p.arm_panda_finger_joint1_origin_z - t25;
+    let t26 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint1_origin_z, -t25);
     let t27 = 0.7071067811865475 * t20;
-    let t28 = t27 - w_arm_panda_joint7_x * p.arm_panda_finger_joint1_origin_z;
-    let t29 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1
-        - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1;
-    let t30 = t25 + w_arm_panda_joint7_y * p.arm_panda_finger_joint2_origin_z;
-    let t31 = -t27 - w_arm_panda_joint7_x * p.arm_panda_finger_joint2_origin_z;
+    let t28 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint1_origin_z, t27);
+    let t29 = mul_add(
+        0.7071067811865475 * w_arm_panda_joint7_y,
+        -arm_panda_finger_joint1,
+        0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1,
+    );
+    let t30 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint2_origin_z, t25);
+    let t31 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint2_origin_z, -t27);
     let t32 = -t29;
-    let t33 = t11 * p.arm_base_com_z - w_platform_z * p.arm_base_com_y;
-    let t34 = w_platform_z * p.arm_base_com_x - t10 * p.arm_base_com_z;
-    let t35 = t10 * p.arm_base_com_y - t11 * p.arm_base_com_x;
-    let t36 = w_arm_panda_joint1_y * p.arm_panda_joint1_com_z
-        - w_arm_panda_joint1_z * p.arm_panda_joint1_com_y;
-    let t37 = w_arm_panda_joint1_z * p.arm_panda_joint1_com_x
-        - w_arm_panda_joint1_x * p.arm_panda_joint1_com_z;
-    let t38 = w_arm_panda_joint1_x * p.arm_panda_joint1_com_y
-        - w_arm_panda_joint1_y * p.arm_panda_joint1_com_x;
-    let t39 = w_arm_panda_joint2_y * p.arm_panda_joint2_com_z
-        - w_arm_panda_joint2_z * p.arm_panda_joint2_com_y;
-    let t40 = w_arm_panda_joint2_z * p.arm_panda_joint2_com_x
-        - w_arm_panda_joint2_x * p.arm_panda_joint2_com_z;
-    let t41 = w_arm_panda_joint2_x * p.arm_panda_joint2_com_y
-        - w_arm_panda_joint2_y * p.arm_panda_joint2_com_x;
-    let t42 = w_arm_panda_joint3_y * p.arm_panda_joint3_com_z
-        - w_arm_panda_joint3_z * p.arm_panda_joint3_com_y;
-    let t43 = w_arm_panda_joint3_z * p.arm_panda_joint3_com_x
-        - w_arm_panda_joint3_x * p.arm_panda_joint3_com_z;
-    let t44 = w_arm_panda_joint3_x * p.arm_panda_joint3_com_y
-        - w_arm_panda_joint3_y * p.arm_panda_joint3_com_x;
-    let t45 = w_arm_panda_joint4_y * p.arm_panda_joint4_com_z
-        - w_arm_panda_joint4_z * p.arm_panda_joint4_com_y;
-    let t46 = w_arm_panda_joint4_z * p.arm_panda_joint4_com_x
-        - w_arm_panda_joint4_x * p.arm_panda_joint4_com_z;
-    let t47 = w_arm_panda_joint4_x * p.arm_panda_joint4_com_y
-        - w_arm_panda_joint4_y * p.arm_panda_joint4_com_x;
-    let t48 = w_arm_panda_joint5_y * p.arm_panda_joint5_com_z
-        - w_arm_panda_joint5_z * p.arm_panda_joint5_com_y;
-    let t49 = w_arm_panda_joint5_z * p.arm_panda_joint5_com_x
-        - w_arm_panda_joint5_x * p.arm_panda_joint5_com_z;
-    let t50 = w_arm_panda_joint5_x * p.arm_panda_joint5_com_y
-        - w_arm_panda_joint5_y * p.arm_panda_joint5_com_x;
-    let t51 = w_arm_panda_joint6_y * p.arm_panda_joint6_com_z
-        - w_arm_panda_joint6_z * p.arm_panda_joint6_com_y;
-    let t52 = w_arm_panda_joint6_z * p.arm_panda_joint6_com_x
-        - w_arm_panda_joint6_x * p.arm_panda_joint6_com_z;
-    let t53 = w_arm_panda_joint6_x * p.arm_panda_joint6_com_y
-        - w_arm_panda_joint6_y * p.arm_panda_joint6_com_x;
-    let t54 = w_arm_panda_joint7_y * p.arm_panda_joint7_com_z
-        - w_arm_panda_joint7_z * p.arm_panda_joint7_com_y;
-    let t55 = w_arm_panda_joint7_z * p.arm_panda_joint7_com_x
-        - w_arm_panda_joint7_x * p.arm_panda_joint7_com_z;
-    let t56 = w_arm_panda_joint7_x * p.arm_panda_joint7_com_y
-        - w_arm_panda_joint7_y * p.arm_panda_joint7_com_x;
+    let t33 = mul_add(w_platform_z, -p.arm_base_com_y, t11 * p.arm_base_com_z);
+    let t34 = mul_add(t10, -p.arm_base_com_z, w_platform_z * p.arm_base_com_x);
+    let t35 = mul_add(t11, -p.arm_base_com_x, t10 * p.arm_base_com_y);
+    let t36 = mul_add(
+        w_arm_panda_joint1_z,
+        -p.arm_panda_joint1_com_y,
+        w_arm_panda_joint1_y * p.arm_panda_joint1_com_z,
+    );
+    let t37 = mul_add(
+        w_arm_panda_joint1_x,
+        -p.arm_panda_joint1_com_z,
+        w_arm_panda_joint1_z * p.arm_panda_joint1_com_x,
+    );
+    let t38 = mul_add(
+        w_arm_panda_joint1_y,
+        -p.arm_panda_joint1_com_x,
+        w_arm_panda_joint1_x * p.arm_panda_joint1_com_y,
+    );
+    let t39 = mul_add(
+        w_arm_panda_joint2_z,
+        -p.arm_panda_joint2_com_y,
+        w_arm_panda_joint2_y * p.arm_panda_joint2_com_z,
+    );
+    let t40 = mul_add(
+        w_arm_panda_joint2_x,
+        -p.arm_panda_joint2_com_z,
+        w_arm_panda_joint2_z * p.arm_panda_joint2_com_x,
+    );
+    let t41 = mul_add(
+        w_arm_panda_joint2_y,
+        -p.arm_panda_joint2_com_x,
+        w_arm_panda_joint2_x * p.arm_panda_joint2_com_y,
+    );
+    let t42 = mul_add(
+        w_arm_panda_joint3_z,
+        -p.arm_panda_joint3_com_y,
+        w_arm_panda_joint3_y * p.arm_panda_joint3_com_z,
+    );
+    let t43 = mul_add(
+        w_arm_panda_joint3_x,
+        -p.arm_panda_joint3_com_z,
+        w_arm_panda_joint3_z * p.arm_panda_joint3_com_x,
+    );
+    let t44 = mul_add(
+        w_arm_panda_joint3_y,
+        -p.arm_panda_joint3_com_x,
+        w_arm_panda_joint3_x * p.arm_panda_joint3_com_y,
+    );
+    let t45 = mul_add(
+        w_arm_panda_joint4_z,
+        -p.arm_panda_joint4_com_y,
+        w_arm_panda_joint4_y * p.arm_panda_joint4_com_z,
+    );
+    let t46 = mul_add(
+        w_arm_panda_joint4_x,
+        -p.arm_panda_joint4_com_z,
+        w_arm_panda_joint4_z * p.arm_panda_joint4_com_x,
+    );
+    let t47 = mul_add(
+        w_arm_panda_joint4_y,
+        -p.arm_panda_joint4_com_x,
+        w_arm_panda_joint4_x * p.arm_panda_joint4_com_y,
+    );
+    let t48 = mul_add(
+        w_arm_panda_joint5_z,
+        -p.arm_panda_joint5_com_y,
+        w_arm_panda_joint5_y * p.arm_panda_joint5_com_z,
+    );
+    let t49 = mul_add(
+        w_arm_panda_joint5_x,
+        -p.arm_panda_joint5_com_z,
+        w_arm_panda_joint5_z * p.arm_panda_joint5_com_x,
+    );
+    let t50 = mul_add(
+        w_arm_panda_joint5_y,
+        -p.arm_panda_joint5_com_x,
+        w_arm_panda_joint5_x * p.arm_panda_joint5_com_y,
+    );
+    let t51 = mul_add(
+        w_arm_panda_joint6_z,
+        -p.arm_panda_joint6_com_y,
+        w_arm_panda_joint6_y * p.arm_panda_joint6_com_z,
+    );
+    let t52 = mul_add(
+        w_arm_panda_joint6_x,
+        -p.arm_panda_joint6_com_z,
+        w_arm_panda_joint6_z * p.arm_panda_joint6_com_x,
+    );
+    let t53 = mul_add(
+        w_arm_panda_joint6_y,
+        -p.arm_panda_joint6_com_x,
+        w_arm_panda_joint6_x * p.arm_panda_joint6_com_y,
+    );
+    let t54 = mul_add(
+        w_arm_panda_joint7_z,
+        -p.arm_panda_joint7_com_y,
+        w_arm_panda_joint7_y * p.arm_panda_joint7_com_z,
+    );
+    let t55 = mul_add(
+        w_arm_panda_joint7_x,
+        -p.arm_panda_joint7_com_z,
+        w_arm_panda_joint7_z * p.arm_panda_joint7_com_x,
+    );
+    let t56 = mul_add(
+        w_arm_panda_joint7_y,
+        -p.arm_panda_joint7_com_x,
+        w_arm_panda_joint7_x * p.arm_panda_joint7_com_y,
+    );
     let t57 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_left_point_z,
+                                -t4,
+                                -c_pitch * p.front_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_left_point_x,
+                                -t1,
+                                pitch_dot * p.front_left_point_x * t2,
+                            ))));
     let t58 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_right_point_z,
+                                -t4,
+                                -c_pitch * p.front_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_right_point_x,
+                                -t1,
+                                pitch_dot * p.front_right_point_x * t2,
+                            ))));
     let t59 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_left_point_z,
+                                -t4,
+                                -c_pitch * p.rear_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_left_point_x,
+                                -t1,
+                                pitch_dot * p.rear_left_point_x * t2,
+                            ))));
     let t60 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_right_point_z,
+                                -t4,
+                                -c_pitch * p.rear_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_right_point_x,
+                                -t1,
+                                pitch_dot * p.rear_right_point_x * t2,
+                            ))));
     let t61 = yaw_dot * t0;
     let t62 = yaw_dot * t1;
-    let t63 = s_pitch * t62 - pitch_dot * w_platform_z;
-    let t64 = -c_pitch * t62 + pitch_dot * w_platform_x;
-    let t65 = p.arm_mount_z * t61 + (-w_platform_z * t12 - p.arm_mount_x * t9);
-    let t66 = (p.arm_mount_x * t64 - p.arm_mount_z * t63)
-        + (p.arm_mount_z * t8 + p.arm_mount_x * t7);
-    let t67 = -p.arm_mount_x * t61 + (w_platform_x * t12 - p.arm_mount_z * t9);
-    let t68 = 0.29552020666133955 * t61 + 0.955336489125606 * t63;
-    let t69 = 0.955336489125606 * t61 - 0.29552020666133955 * t63;
-    let t70 = 0.955336489125606 * t65 + 0.29552020666133955 * t66;
-    let t71 = -0.29552020666133955 * t65 + 0.955336489125606 * t66;
-    let t72 = t10 * t13 + (t70 + p.arm_panda_joint1_origin_z * t69);
-    let t73 = t11 * t13 + (t71 - p.arm_panda_joint1_origin_z * t68);
+    let t63 = mul_add(pitch_dot, -w_platform_z, s_pitch * t62);
+    let t64 = mul_add(pitch_dot, w_platform_x, -c_pitch * t62);
+    let t65 = mul_add(p.arm_mount_z, t61, mul_add(p.arm_mount_x, -t9, -w_platform_z * t12));
+    let t66 = mul_add(p.arm_mount_z, -t63, p.arm_mount_x * t64)
+        + mul_add(p.arm_mount_x, t7, p.arm_mount_z * t8);
+    let t67 = mul_add(-p.arm_mount_x, t61, mul_add(p.arm_mount_z, -t9, w_platform_x * t12));
+    let t68 = mul_add(0.955336489125606, t63, 0.29552020666133955 * t61);
+    let t69 = mul_add(0.29552020666133955, -t63, 0.955336489125606 * t61);
+    let t70 = mul_add(0.29552020666133955, t66, 0.955336489125606 * t65);
+    let t71 = mul_add(0.955336489125606, t66, -0.29552020666133955 * t65);
+    let t72 = mul_add(t10, t13, mul_add(p.arm_panda_joint1_origin_z, t69, t70));
+    let t73 = mul_add(t11, t13, mul_add(p.arm_panda_joint1_origin_z, -t68, t71));
     let t74 = t67
-        + (-t11 * t11 * p.arm_panda_joint1_origin_z - t10 * t10 * p.arm_panda_joint1_origin_z);
-    let t75 = (c_arm_panda_joint1 * t68 + s_arm_panda_joint1 * t69)
-        + arm_panda_joint1_dot * w_arm_panda_joint1_y;
-    let t76 = (c_arm_panda_joint1 * t69 - s_arm_panda_joint1 * t68)
-        - arm_panda_joint1_dot * w_arm_panda_joint1_x;
-    let t77 = c_arm_panda_joint1 * t72 + s_arm_panda_joint1 * t73;
-    let t78 = c_arm_panda_joint1 * t73 - s_arm_panda_joint1 * t72;
-    let t79 = 0.00000000000000006123233995736766 * t64 + t76;
-    let t80 = (c_arm_panda_joint2 * t75
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t76
-            - s_arm_panda_joint2 * t64)
-        + arm_panda_joint2_dot * w_arm_panda_joint2_y;
-    let t81 = (-s_arm_panda_joint2 * t75
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t76
-            - c_arm_panda_joint2 * t64)
-        - arm_panda_joint2_dot * w_arm_panda_joint2_x;
-    let t82 = c_arm_panda_joint2 * t77
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t78 - s_arm_panda_joint2 * t74;
-    let t83 = -s_arm_panda_joint2 * t77
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t78 - c_arm_panda_joint2 * t74;
-    let t84 = 0.00000000000000006123233995736766 * t74 + t78;
-    let t85 = w_arm_panda_joint2_y * t14 + (t82 - p.arm_panda_joint3_origin_y * t79);
-    let t86 = t83 + (-w_arm_panda_joint2_x * t14 - w_arm_panda_joint2_z * t15);
-    let t87 = w_arm_panda_joint2_y * t15 + (t84 + p.arm_panda_joint3_origin_y * t80);
-    let t88 = 0.00000000000000006123233995736766 * t79 - t81;
-    let t89 = (c_arm_panda_joint3 * t80 + s_arm_panda_joint3 * t79
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t81)
-        + arm_panda_joint3_dot * w_arm_panda_joint3_y;
-    let t90 = (c_arm_panda_joint3 * t79 - s_arm_panda_joint3 * t80
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t81)
-        - arm_panda_joint3_dot * w_arm_panda_joint3_x;
-    let t91 = c_arm_panda_joint3 * t85 + s_arm_panda_joint3 * t87
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t86;
-    let t92 = c_arm_panda_joint3 * t87 - s_arm_panda_joint3 * t85
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t86;
-    let t93 = -t86 + 0.00000000000000006123233995736766 * t87;
+        + mul_add(
+            t10 * t10,
+            -p.arm_panda_joint1_origin_z,
+            -t11 * t11 * p.arm_panda_joint1_origin_z,
+        );
+    let t75 = mul_add(
+        arm_panda_joint1_dot,
+        w_arm_panda_joint1_y,
+        mul_add(s_arm_panda_joint1, t69, c_arm_panda_joint1 * t68),
+    );
+    let t76 = mul_add(
+        arm_panda_joint1_dot,
+        -w_arm_panda_joint1_x,
+        mul_add(s_arm_panda_joint1, -t68, c_arm_panda_joint1 * t69),
+    );
+    let t77 = mul_add(s_arm_panda_joint1, t73, c_arm_panda_joint1 * t72);
+    let t78 = mul_add(s_arm_panda_joint1, -t72, c_arm_panda_joint1 * t73);
+    let t79 = mul_add(0.00000000000000006123233995736766, t64, t76);
+    let t80 = mul_add(
+        arm_panda_joint2_dot,
+        w_arm_panda_joint2_y,
+        mul_add(
+            s_arm_panda_joint2,
+            -t64,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                t76,
+                c_arm_panda_joint2 * t75,
+            ),
+        ),
+    );
+    let t81 = mul_add(
+        arm_panda_joint2_dot,
+        -w_arm_panda_joint2_x,
+        mul_add(
+            c_arm_panda_joint2,
+            -t64,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                t76,
+                -s_arm_panda_joint2 * t75,
+            ),
+        ),
+    );
+    let t82 = mul_add(
+        s_arm_panda_joint2,
+        -t74,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t78,
+            c_arm_panda_joint2 * t77,
+        ),
+    );
+    let t83 = mul_add(
+        c_arm_panda_joint2,
+        -t74,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t78,
+            -s_arm_panda_joint2 * t77,
+        ),
+    );
+    let t84 = mul_add(0.00000000000000006123233995736766, t74, t78);
+    let t85 = mul_add(w_arm_panda_joint2_y, t14, mul_add(p.arm_panda_joint3_origin_y, -t79, t82));
+    let t86 = t83 + mul_add(w_arm_panda_joint2_z, -t15, -w_arm_panda_joint2_x * t14);
+    let t87 = mul_add(w_arm_panda_joint2_y, t15, mul_add(p.arm_panda_joint3_origin_y, t80, t84));
+    let t88 = mul_add(0.00000000000000006123233995736766, t79, -t81);
+    let t89 = mul_add(
+        arm_panda_joint3_dot,
+        w_arm_panda_joint3_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint3,
+            t81,
+            mul_add(s_arm_panda_joint3, t79, c_arm_panda_joint3 * t80),
+        ),
+    );
+    let t90 = mul_add(
+        arm_panda_joint3_dot,
+        -w_arm_panda_joint3_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint3,
+            t81,
+            mul_add(s_arm_panda_joint3, -t80, c_arm_panda_joint3 * t79),
+        ),
+    );
+    let t91 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t86,
+        mul_add(s_arm_panda_joint3, t87, c_arm_panda_joint3 * t85),
+    );
+    let t92 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t86,
+        mul_add(s_arm_panda_joint3, -t85, c_arm_panda_joint3 * t87),
+    );
+    let t93 = mul_add(0.00000000000000006123233995736766, t87, -t86);
     let t94 = t91
-        + (-w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x
-                - w_arm_panda_joint3_y * w_arm_panda_joint3_y * p.arm_panda_joint4_origin_x);
-    let t95 = w_arm_panda_joint3_y * t16 + (t92 + p.arm_panda_joint4_origin_x * t88);
-    let t96 = w_arm_panda_joint3_z * t16 + (t93 - p.arm_panda_joint4_origin_x * t90);
-    let t97 = 0.00000000000000006123233995736766 * t88 - t90;
-    let t98 = (c_arm_panda_joint4 * t89 + s_arm_panda_joint4 * t88
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t90)
-        + arm_panda_joint4_dot * w_arm_panda_joint4_y;
-    let t99 = (c_arm_panda_joint4 * t88 - s_arm_panda_joint4 * t89
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t90)
-        - arm_panda_joint4_dot * w_arm_panda_joint4_x;
-    let t100 = c_arm_panda_joint4 * t94 + s_arm_panda_joint4 * t96
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t95;
-    let t101 = c_arm_panda_joint4 * t96 - s_arm_panda_joint4 * t94
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t95;
-    let t102 = -t95 + 0.00000000000000006123233995736766 * t96;
-    let t103 = (w_arm_panda_joint4_y * t18 - p.arm_panda_joint5_origin_x * t17)
-        + (t100 - p.arm_panda_joint5_origin_y * t97);
-    let t104 = (-w_arm_panda_joint4_x * t18 - p.arm_panda_joint5_origin_y * t17)
-        + (t101 + p.arm_panda_joint5_origin_x * t97);
-    let t105 = (w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x
-            + w_arm_panda_joint4_y * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_y)
-        + (t102 + (p.arm_panda_joint5_origin_y * t98 - p.arm_panda_joint5_origin_x * t99));
-    let t106 = 0.00000000000000006123233995736766 * t97 + t99;
-    let t107 = (c_arm_panda_joint5 * t98
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t99
-            - s_arm_panda_joint5 * t97)
-        + arm_panda_joint5_dot * w_arm_panda_joint5_y;
-    let t108 = (-s_arm_panda_joint5 * t98
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t99
-            - c_arm_panda_joint5 * t97)
-        - arm_panda_joint5_dot * w_arm_panda_joint5_x;
-    let t109 = c_arm_panda_joint5 * t103
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t104
-        - s_arm_panda_joint5 * t105;
-    let t110 = -s_arm_panda_joint5 * t103
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t104
-        - c_arm_panda_joint5 * t105;
-    let t111 = t104 + 0.00000000000000006123233995736766 * t105;
-    let t112 = 0.00000000000000006123233995736766 * t106 - t108;
-    let t113 = (c_arm_panda_joint6 * t107 + s_arm_panda_joint6 * t106
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t108)
-        + arm_panda_joint6_dot * w_arm_panda_joint6_y;
-    let t114 = (c_arm_panda_joint6 * t106 - s_arm_panda_joint6 * t107
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t108)
-        - arm_panda_joint6_dot * w_arm_panda_joint6_x;
-    let t115 = c_arm_panda_joint6 * t109 + s_arm_panda_joint6 * t111
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t110;
-    let t116 = c_arm_panda_joint6 * t111 - s_arm_panda_joint6 * t109
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t110;
-    let t117 = -t110 + 0.00000000000000006123233995736766 * t111;
+        + mul_add(
+            w_arm_panda_joint3_y * w_arm_panda_joint3_y,
+            -p.arm_panda_joint4_origin_x,
+            -w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x,
+        );
+    let t95 = mul_add(w_arm_panda_joint3_y, t16, mul_add(p.arm_panda_joint4_origin_x, t88, t92));
+    let t96 = mul_add(w_arm_panda_joint3_z, t16, mul_add(p.arm_panda_joint4_origin_x, -t90, t93));
+    let t97 = mul_add(0.00000000000000006123233995736766, t88, -t90);
+    let t98 = mul_add(
+        arm_panda_joint4_dot,
+        w_arm_panda_joint4_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint4,
+            t90,
+            mul_add(s_arm_panda_joint4, t88, c_arm_panda_joint4 * t89),
+        ),
+    );
+    let t99 = mul_add(
+        arm_panda_joint4_dot,
+        -w_arm_panda_joint4_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint4,
+            t90,
+            mul_add(s_arm_panda_joint4, -t89, c_arm_panda_joint4 * t88),
+        ),
+    );
+    let t100 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t95,
+        mul_add(s_arm_panda_joint4, t96, c_arm_panda_joint4 * t94),
+    );
+    let t101 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t95,
+        mul_add(s_arm_panda_joint4, -t94, c_arm_panda_joint4 * t96),
+    );
+    let t102 = mul_add(0.00000000000000006123233995736766, t96, -t95);
+    let t103 = mul_add(p.arm_panda_joint5_origin_x, -t17, w_arm_panda_joint4_y * t18)
+        + mul_add(p.arm_panda_joint5_origin_y, -t97, t100);
+    let t104 = mul_add(p.arm_panda_joint5_origin_y, -t17, -w_arm_panda_joint4_x * t18)
+        + mul_add(p.arm_panda_joint5_origin_x, t97, t101);
+    let t105 = mul_add(
+        w_arm_panda_joint4_y * w_arm_panda_joint4_z,
+        p.arm_panda_joint5_origin_y,
+        w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x,
+    )
+        + (t102 + mul_add(p.arm_panda_joint5_origin_x, -t99, p.arm_panda_joint5_origin_y * t98));
+    let t106 = mul_add(0.00000000000000006123233995736766, t97, t99);
+    let t107 = mul_add(
+        arm_panda_joint5_dot,
+        w_arm_panda_joint5_y,
+        mul_add(
+            s_arm_panda_joint5,
+            -t97,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                t99,
+                c_arm_panda_joint5 * t98,
+            ),
+        ),
+    );
+    let t108 = mul_add(
+        arm_panda_joint5_dot,
+        -w_arm_panda_joint5_x,
+        mul_add(
+            c_arm_panda_joint5,
+            -t97,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                t99,
+                -s_arm_panda_joint5 * t98,
+            ),
+        ),
+    );
+    let t109 = mul_add(
+        s_arm_panda_joint5,
+        -t105,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t104,
+            c_arm_panda_joint5 * t103,
+        ),
+    );
+    let t110 = mul_add(
+        c_arm_panda_joint5,
+        -t105,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t104,
+            -s_arm_panda_joint5 * t103,
+        ),
+    );
+    let t111 = mul_add(0.00000000000000006123233995736766, t105, t104);
+    let t112 = mul_add(0.00000000000000006123233995736766, t106, -t108);
+    let t113 = mul_add(
+        arm_panda_joint6_dot,
+        w_arm_panda_joint6_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint6,
+            t108,
+            mul_add(s_arm_panda_joint6, t106, c_arm_panda_joint6 * t107),
+        ),
+    );
+    let t114 = mul_add(
+        arm_panda_joint6_dot,
+        -w_arm_panda_joint6_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint6,
+            t108,
+            mul_add(s_arm_panda_joint6, -t107, c_arm_panda_joint6 * t106),
+        ),
+    );
+    let t115 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t110,
+        mul_add(s_arm_panda_joint6, t111, c_arm_panda_joint6 * t109),
+    );
+    let t116 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t110,
+        mul_add(s_arm_panda_joint6, -t109, c_arm_panda_joint6 * t111),
+    );
+    let t117 = mul_add(0.00000000000000006123233995736766, t111, -t110);
     let t118 = t115
-        + (-w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x
-                - w_arm_panda_joint6_y * w_arm_panda_joint6_y * p.arm_panda_joint7_origin_x);
-    let t119 = w_arm_panda_joint6_y * t19 + (t116 + p.arm_panda_joint7_origin_x * t112);
-    let t120 = w_arm_panda_joint6_z * t19 + (t117 - p.arm_panda_joint7_origin_x * t114);
-    let t121 = 0.00000000000000006123233995736766 * t112 - t114;
+        + mul_add(
+            w_arm_panda_joint6_y * w_arm_panda_joint6_y,
+            -p.arm_panda_joint7_origin_x,
+            -w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x,
+        );
+    let t119 = mul_add(w_arm_panda_joint6_y, t19, mul_add(p.arm_panda_joint7_origin_x, t112, t116));
+    let t120 = mul_add(
+        w_arm_panda_joint6_z,
+        t19,
+        mul_add(p.arm_panda_joint7_origin_x, -t114, t117),
+    );
+    let t121 = mul_add(0.00000000000000006123233995736766, t112, -t114);
     let t122 = arm_panda_finger_joint1 * t121;
-    let t123 = (c_arm_panda_joint7 * t113 + s_arm_panda_joint7 * t112
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t114)
-        + arm_panda_joint7_dot * w_arm_panda_joint7_y;
-    let t124 = (c_arm_panda_joint7 * t112 - s_arm_panda_joint7 * t113
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t114)
-        - arm_panda_joint7_dot * w_arm_panda_joint7_x;
-    let t125 = c_arm_panda_joint7 * t118 + s_arm_panda_joint7 * t120
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t119;
-    let t126 = c_arm_panda_joint7 * t120 - s_arm_panda_joint7 * t118
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t119;
-    let t127 = -t119 + 0.00000000000000006123233995736766 * t120;
+    let t123 = mul_add(
+        arm_panda_joint7_dot,
+        w_arm_panda_joint7_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint7,
+            t114,
+            mul_add(s_arm_panda_joint7, t112, c_arm_panda_joint7 * t113),
+        ),
+    );
+    let t124 = mul_add(
+        arm_panda_joint7_dot,
+        -w_arm_panda_joint7_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint7,
+            t114,
+            mul_add(s_arm_panda_joint7, -t113, c_arm_panda_joint7 * t112),
+        ),
+    );
+    let t125 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t119,
+        mul_add(s_arm_panda_joint7, t120, c_arm_panda_joint7 * t118),
+    );
+    let t126 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t119,
+        mul_add(s_arm_panda_joint7, -t118, c_arm_panda_joint7 * t120),
+    );
+    let t127 = mul_add(0.00000000000000006123233995736766, t120, -t119);
     let t128 = 0.7071067811865476 * t122;
     let t129 = 0.7071067811865475 * t122;
-    let t130 = 0.7071067811865476 * arm_panda_finger_joint1 * t123
-        - 0.7071067811865475 * arm_panda_finger_joint1 * t124;
-    let t131 = 0.7071067811865476 * t123 - 0.7071067811865475 * t124;
-    let t132 = 0.7071067811865475 * t123 + 0.7071067811865476 * t124;
-    let t133 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot
-        - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1_dot;
+    let t130 = mul_add(
+        0.7071067811865475 * arm_panda_finger_joint1,
+        -t124,
+        0.7071067811865476 * arm_panda_finger_joint1 * t123,
+    );
+    let t131 = mul_add(0.7071067811865475, -t124, 0.7071067811865476 * t123);
+    let t132 = mul_add(0.7071067811865476, t124, 0.7071067811865475 * t123);
+    let t133 = mul_add(
+        0.7071067811865475 * w_arm_panda_joint7_y,
+        -arm_panda_finger_joint1_dot,
+        0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot,
+    );
     let t134 = 1.414213562373095 * t21;
     let t135 = 1.4142135623730951 * t21;
     let t136 = -t135
-        + ((w_arm_panda_joint7_y * t29 - w_arm_panda_joint7_z * t28)
-                + (t125 + (p.arm_panda_finger_joint1_origin_z * t124 - t128)));
+        + (mul_add(w_arm_panda_joint7_z, -t28, w_arm_panda_joint7_y * t29)
+                + (t125 + mul_add(p.arm_panda_finger_joint1_origin_z, t124, -t128)));
     let t137 = t134
-        + ((w_arm_panda_joint7_z * t26 - w_arm_panda_joint7_x * t29)
-                + (t126 + (t129 - p.arm_panda_finger_joint1_origin_z * t123)));
-    let t138 = p.arm_panda_finger_joint1_mass * (((w_arm_panda_joint7_x * t28
-                    - w_arm_panda_joint7_y * t26)
-                + (t127 + t130))
-            + 2.0 * t133);
-    let t139 = p.arm_panda_finger_joint1_mass * (0.7071067811865476 * t136
-            - 0.7071067811865475 * t137);
+        + (mul_add(w_arm_panda_joint7_x, -t29, w_arm_panda_joint7_z * t26)
+                + (t126 + mul_add(p.arm_panda_finger_joint1_origin_z, -t123, t129)));
+    let t138 = p.arm_panda_finger_joint1_mass * mul_add(
+        2.0,
+        t133,
+        mul_add(w_arm_panda_joint7_y, -t26, w_arm_panda_joint7_x * t28) + (t127 + t130),
+    );
+    let t139 = p.arm_panda_finger_joint1_mass * mul_add(
+        0.7071067811865475,
+        -t137,
+        0.7071067811865476 * t136,
+    );
     let t140 = t135
-        + ((w_arm_panda_joint7_y * t32 - w_arm_panda_joint7_z * t31)
-                + (t125 + (t128 + p.arm_panda_finger_joint2_origin_z * t124)));
+        + (mul_add(w_arm_panda_joint7_z, -t31, w_arm_panda_joint7_y * t32)
+                + (t125 + mul_add(p.arm_panda_finger_joint2_origin_z, t124, t128)));
     let t141 = -t134
-        + ((w_arm_panda_joint7_z * t30 - w_arm_panda_joint7_x * t32)
-                + (t126 + (-t129 - p.arm_panda_finger_joint2_origin_z * t123)));
-    let t142 = p.arm_panda_finger_joint2_mass * (((w_arm_panda_joint7_x * t31
-                    - w_arm_panda_joint7_y * t30)
-                + (t127 - t130))
-            + 2.0 * (-t133));
-    let t143 = p.arm_panda_finger_joint2_mass * (0.7071067811865476 * t140
-            - 0.7071067811865475 * t141);
-    let t144 = p.arm_base_mass * ((t11 * t35 - w_platform_z * t34)
-            + (t70 + (p.arm_base_com_z * t69 - p.arm_base_com_y * t64)));
-    let t145 = p.arm_base_mass * ((w_platform_z * t33 - t10 * t35)
-            + (t71 + (p.arm_base_com_x * t64 - p.arm_base_com_z * t68)));
-    let t146 = p.arm_base_mass * ((t10 * t34 - t11 * t33)
-            + (t67 + (p.arm_base_com_y * t68 - p.arm_base_com_x * t69)));
-    let t147 = w_platform_z * p.arm_base_inertia_xz + t11 * p.arm_base_inertia_xy
-        + t10 * p.arm_base_inertia_xx;
-    let t148 = w_platform_z * p.arm_base_inertia_yz + t11 * p.arm_base_inertia_yy
-        + t10 * p.arm_base_inertia_xy;
-    let t149 = w_platform_z * p.arm_base_inertia_zz + t11 * p.arm_base_inertia_yz
-        + t10 * p.arm_base_inertia_xz;
-    let t150 = p.arm_panda_joint1_mass * ((w_arm_panda_joint1_y * t38 - w_arm_panda_joint1_z * t37)
-            + (t77 + (p.arm_panda_joint1_com_z * t76 - p.arm_panda_joint1_com_y * t64)));
-    let t151 = p.arm_panda_joint1_mass * ((w_arm_panda_joint1_z * t36 - w_arm_panda_joint1_x * t38)
-            + (t78 + (p.arm_panda_joint1_com_x * t64 - p.arm_panda_joint1_com_z * t75)));
-    let t152 = p.arm_panda_joint1_mass * ((w_arm_panda_joint1_x * t37 - w_arm_panda_joint1_y * t36)
-            + (t74 + (p.arm_panda_joint1_com_y * t75 - p.arm_panda_joint1_com_x * t76)));
-    let t153 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx;
-    let t154 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yy
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy;
-    let t155 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yz
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz;
-    let t156 = p.arm_panda_joint2_mass * ((w_arm_panda_joint2_y * t41 - w_arm_panda_joint2_z * t40)
-            + (t82 + (p.arm_panda_joint2_com_z * t81 - p.arm_panda_joint2_com_y * t79)));
-    let t157 = p.arm_panda_joint2_mass * ((w_arm_panda_joint2_z * t39 - w_arm_panda_joint2_x * t41)
-            + (t83 + (p.arm_panda_joint2_com_x * t79 - p.arm_panda_joint2_com_z * t80)));
-    let t158 = p.arm_panda_joint2_mass * ((w_arm_panda_joint2_x * t40 - w_arm_panda_joint2_y * t39)
-            + (t84 + (p.arm_panda_joint2_com_y * t80 - p.arm_panda_joint2_com_x * t81)));
-    let t159 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx;
-    let t160 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yy
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy;
-    let t161 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yz
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz;
-    let t162 = p.arm_panda_joint3_mass * ((w_arm_panda_joint3_y * t44 - w_arm_panda_joint3_z * t43)
-            + (t91 + (p.arm_panda_joint3_com_z * t90 - p.arm_panda_joint3_com_y * t88)));
-    let t163 = p.arm_panda_joint3_mass * ((w_arm_panda_joint3_z * t42 - w_arm_panda_joint3_x * t44)
-            + (t92 + (p.arm_panda_joint3_com_x * t88 - p.arm_panda_joint3_com_z * t89)));
-    let t164 = p.arm_panda_joint3_mass * ((w_arm_panda_joint3_x * t43 - w_arm_panda_joint3_y * t42)
-            + (t93 + (p.arm_panda_joint3_com_y * t89 - p.arm_panda_joint3_com_x * t90)));
-    let t165 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx;
-    let t166 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yy
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy;
-    let t167 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yz
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz;
-    let t168 = p.arm_panda_joint4_mass * ((w_arm_panda_joint4_y * t47 - w_arm_panda_joint4_z * t46)
-            + (t100 + (p.arm_panda_joint4_com_z * t99 - p.arm_panda_joint4_com_y * t97)));
-    let t169 = p.arm_panda_joint4_mass * ((w_arm_panda_joint4_z * t45 - w_arm_panda_joint4_x * t47)
-            + (t101 + (p.arm_panda_joint4_com_x * t97 - p.arm_panda_joint4_com_z * t98)));
-    let t170 = p.arm_panda_joint4_mass * ((w_arm_panda_joint4_x * t46 - w_arm_panda_joint4_y * t45)
-            + (t102 + (p.arm_panda_joint4_com_y * t98 - p.arm_panda_joint4_com_x * t99)));
-    let t171 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx;
-    let t172 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy;
-    let t173 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz;
-    let t174 = p.arm_panda_joint5_mass * ((w_arm_panda_joint5_y * t50 - w_arm_panda_joint5_z * t49)
-            + (t109 + (p.arm_panda_joint5_com_z * t108 - p.arm_panda_joint5_com_y * t106)));
-    let t175 = p.arm_panda_joint5_mass * ((w_arm_panda_joint5_z * t48 - w_arm_panda_joint5_x * t50)
-            + (t110 + (p.arm_panda_joint5_com_x * t106 - p.arm_panda_joint5_com_z * t107)));
-    let t176 = p.arm_panda_joint5_mass * ((w_arm_panda_joint5_x * t49 - w_arm_panda_joint5_y * t48)
-            + (t111 + (p.arm_panda_joint5_com_y * t107 - p.arm_panda_joint5_com_x * t108)));
-    let t177 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx;
-    let t178 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy;
-    let t179 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz;
-    let t180 = p.arm_panda_joint6_mass * ((w_arm_panda_joint6_y * t53 - w_arm_panda_joint6_z * t52)
-            + (t115 + (p.arm_panda_joint6_com_z * t114 - p.arm_panda_joint6_com_y * t112)));
-    let t181 = p.arm_panda_joint6_mass * ((w_arm_panda_joint6_z * t51 - w_arm_panda_joint6_x * t53)
-            + (t116 + (p.arm_panda_joint6_com_x * t112 - p.arm_panda_joint6_com_z * t113)));
-    let t182 = p.arm_panda_joint6_mass * ((w_arm_panda_joint6_x * t52 - w_arm_panda_joint6_y * t51)
-            + (t117 + (p.arm_panda_joint6_com_y * t113 - p.arm_panda_joint6_com_x * t114)));
-    let t183 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx;
-    let t184 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy;
-    let t185 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz;
-    let t186 = p.arm_panda_joint7_mass * ((w_arm_panda_joint7_y * t56 - w_arm_panda_joint7_z * t55)
-            + (t125 + (p.arm_panda_joint7_com_z * t124 - p.arm_panda_joint7_com_y * t121)));
-    let t187 = p.arm_panda_joint7_mass * ((w_arm_panda_joint7_z * t54 - w_arm_panda_joint7_x * t56)
-            + (t126 + (p.arm_panda_joint7_com_x * t121 - p.arm_panda_joint7_com_z * t123)));
-    let t188 = p.arm_panda_joint7_mass * ((w_arm_panda_joint7_x * t55 - w_arm_panda_joint7_y * t54)
-            + (t127 + (p.arm_panda_joint7_com_y * t123 - p.arm_panda_joint7_com_x * t124)));
-    let t189 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_xy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx;
-    let t190 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy;
-    let t191 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz;
-    let t192 = p.arm_panda_finger_joint1_mass * (0.7071067811865475 * t136
-            + 0.7071067811865476 * t137);
-    let t193 = p.arm_panda_finger_joint1_inertia_xx * t131
-        + (p.arm_panda_finger_joint1_inertia_zz * t23 - p.arm_panda_finger_joint1_inertia_yy * t23);
-    let t194 = p.arm_panda_finger_joint1_inertia_yy * t132
-        + (p.arm_panda_finger_joint1_inertia_xx * t22 - p.arm_panda_finger_joint1_inertia_zz * t22);
-    let t195 = p.arm_panda_finger_joint2_mass * (0.7071067811865475 * t140
-            + 0.7071067811865476 * t141);
-    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
-            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (mul_add(w_arm_panda_joint7_x, -t32, w_arm_panda_joint7_z * t30)
+                + (t126 + mul_add(p.arm_panda_finger_joint2_origin_z, -t123, -t129)));
+    let t142 = p.arm_panda_finger_joint2_mass * mul_add(
+        2.0,
+        -t133,
+        mul_add(w_arm_panda_joint7_y, -t30, w_arm_panda_joint7_x * t31) + (t127 - t130),
+    );
+    let t143 = p.arm_panda_finger_joint2_mass * mul_add(
+        0.7071067811865475,
+        -t141,
+        0.7071067811865476 * t140,
+    );
+    let t144 = p.arm_base_mass * (mul_add(w_platform_z, -t34, t11 * t35)
+            + (t70 + mul_add(p.arm_base_com_y, -t64, p.arm_base_com_z * t69)));
+    let t145 = p.arm_base_mass * (mul_add(t10, -t35, w_platform_z * t33)
+            + (t71 + mul_add(p.arm_base_com_z, -t68, p.arm_base_com_x * t64)));
+    let t146 = p.arm_base_mass * (mul_add(t11, -t33, t10 * t34)
+            + (t67 + mul_add(p.arm_base_com_x, -t69, p.arm_base_com_y * t68)));
+    let t147 = mul_add(
+        t10,
+        p.arm_base_inertia_xx,
+        mul_add(t11, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+    );
+    let t148 = mul_add(
+        t10,
+        p.arm_base_inertia_xy,
+        mul_add(t11, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+    );
+    let t149 = mul_add(
+        t10,
+        p.arm_base_inertia_xz,
+        mul_add(t11, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+    );
+    let t150 = p.arm_panda_joint1_mass * (mul_add(
+            w_arm_panda_joint1_z,
+            -t37,
+            w_arm_panda_joint1_y * t38,
+        )
+            + (t77 + mul_add(p.arm_panda_joint1_com_y, -t64, p.arm_panda_joint1_com_z * t76)));
+    let t151 = p.arm_panda_joint1_mass * (mul_add(
+            w_arm_panda_joint1_x,
+            -t38,
+            w_arm_panda_joint1_z * t36,
+        )
+            + (t78 + mul_add(p.arm_panda_joint1_com_z, -t75, p.arm_panda_joint1_com_x * t64)));
+    let t152 = p.arm_panda_joint1_mass * (mul_add(
+            w_arm_panda_joint1_y,
+            -t36,
+            w_arm_panda_joint1_x * t37,
+        )
+            + (t74 + mul_add(p.arm_panda_joint1_com_x, -t76, p.arm_panda_joint1_com_y * t75)));
+    let t153 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xx,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_xy,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
+        ),
+    );
+    let t154 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xy,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yy,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
+        ),
+    );
+    let t155 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xz,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yz,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+        ),
+    );
+    let t156 = p.arm_panda_joint2_mass * (mul_add(
+            w_arm_panda_joint2_z,
+            -t40,
+            w_arm_panda_joint2_y * t41,
+        )
+            + (t82 + mul_add(p.arm_panda_joint2_com_y, -t79, p.arm_panda_joint2_com_z * t81)));
+    let t157 = p.arm_panda_joint2_mass * (mul_add(
+            w_arm_panda_joint2_x,
+            -t41,
+            w_arm_panda_joint2_z * t39,
+        )
+            + (t83 + mul_add(p.arm_panda_joint2_com_z, -t80, p.arm_panda_joint2_com_x * t79)));
+    let t158 = p.arm_panda_joint2_mass * (mul_add(
+            w_arm_panda_joint2_y,
+            -t39,
+            w_arm_panda_joint2_x * t40,
+        )
+            + (t84 + mul_add(p.arm_panda_joint2_com_x, -t81, p.arm_panda_joint2_com_y * t80)));
+    let t159 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xx,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_xy,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
+        ),
+    );
+    let t160 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xy,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yy,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
+        ),
+    );
+    let t161 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xz,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yz,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+        ),
+    );
+    let t162 = p.arm_panda_joint3_mass * (mul_add(
+            w_arm_panda_joint3_z,
+            -t43,
+            w_arm_panda_joint3_y * t44,
+        )
+            + (t91 + mul_add(p.arm_panda_joint3_com_y, -t88, p.arm_panda_joint3_com_z * t90)));
+    let t163 = p.arm_panda_joint3_mass * (mul_add(
+            w_arm_panda_joint3_x,
+            -t44,
+            w_arm_panda_joint3_z * t42,
+        )
+            + (t92 + mul_add(p.arm_panda_joint3_com_z, -t89, p.arm_panda_joint3_com_x * t88)));
+    let t164 = p.arm_panda_joint3_mass * (mul_add(
+            w_arm_panda_joint3_y,
+            -t42,
+            w_arm_panda_joint3_x * t43,
+        )
+            + (t93 + mul_add(p.arm_panda_joint3_com_x, -t90, p.arm_panda_joint3_com_y * t89)));
+    let t165 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xx,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_xy,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
+        ),
+    );
+    let t166 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xy,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yy,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
+        ),
+    );
+    let t167 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xz,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yz,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+        ),
+    );
+    let t168 = p.arm_panda_joint4_mass * (mul_add(
+            w_arm_panda_joint4_z,
+            -t46,
+            w_arm_panda_joint4_y * t47,
+        )
+            + (t100 + mul_add(p.arm_panda_joint4_com_y, -t97, p.arm_panda_joint4_com_z * t99)));
+    let t169 = p.arm_panda_joint4_mass * (mul_add(
+            w_arm_panda_joint4_x,
+            -t47,
+            w_arm_panda_joint4_z * t45,
+        )
+            + (t101 + mul_add(p.arm_panda_joint4_com_z, -t98, p.arm_panda_joint4_com_x * t97)));
+    let t170 = p.arm_panda_joint4_mass * (mul_add(
+            w_arm_panda_joint4_y,
+            -t45,
+            w_arm_panda_joint4_x * t46,
+        )
+            + (t102 + mul_add(p.arm_panda_joint4_com_x, -t99, p.arm_panda_joint4_com_y * t98)));
+    let t171 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xx,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
+        ),
+    );
+    let t172 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xy,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
+        ),
+    );
+    let t173 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yz,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+        ),
+    );
+    let t174 = p.arm_panda_joint5_mass * (mul_add(
+            w_arm_panda_joint5_z,
+            -t49,
+            w_arm_panda_joint5_y * t50,
+        )
+            + (t109 + mul_add(p.arm_panda_joint5_com_y, -t106, p.arm_panda_joint5_com_z * t108)));
+    let t175 = p.arm_panda_joint5_mass * (mul_add(
+            w_arm_panda_joint5_x,
+            -t50,
+            w_arm_panda_joint5_z * t48,
+        )
+            + (t110 + mul_add(p.arm_panda_joint5_com_z, -t107, p.arm_panda_joint5_com_x * t106)));
+    let t176 = p.arm_panda_joint5_mass * (mul_add(
+            w_arm_panda_joint5_y,
+            -t48,
+            w_arm_panda_joint5_x * t49,
+        )
+            + (t111 + mul_add(p.arm_panda_joint5_com_x, -t108, p.arm_panda_joint5_com_y * t107)));
+    let t177 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xx,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
+        ),
+    );
+    let t178 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xy,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
+        ),
+    );
+    let t179 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yz,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+        ),
+    );
+    let t180 = p.arm_panda_joint6_mass * (mul_add(
+            w_arm_panda_joint6_z,
+            -t52,
+            w_arm_panda_joint6_y * t53,
+        )
+            + (t115 + mul_add(p.arm_panda_joint6_com_y, -t112, p.arm_panda_joint6_com_z * t114)));
+    let t181 = p.arm_panda_joint6_mass * (mul_add(
+            w_arm_panda_joint6_x,
+            -t53,
+            w_arm_panda_joint6_z * t51,
+        )
+            + (t116 + mul_add(p.arm_panda_joint6_com_z, -t113, p.arm_panda_joint6_com_x * t112)));
+    let t182 = p.arm_panda_joint6_mass * (mul_add(
+            w_arm_panda_joint6_y,
+            -t51,
+            w_arm_panda_joint6_x * t52,
+        )
+            + (t117 + mul_add(p.arm_panda_joint6_com_x, -t114, p.arm_panda_joint6_com_y * t113)));
+    let t183 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xx,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
+        ),
+    );
+    let t184 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xy,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
+        ),
+    );
+    let t185 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yz,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+        ),
+    );
+    let t186 = p.arm_panda_joint7_mass * (mul_add(
+            w_arm_panda_joint7_z,
+            -t55,
+            w_arm_panda_joint7_y * t56,
+        )
+            + (t125 + mul_add(p.arm_panda_joint7_com_y, -t121, p.arm_panda_joint7_com_z * t124)));
+    let t187 = p.arm_panda_joint7_mass * (mul_add(
+            w_arm_panda_joint7_x,
+            -t56,
+            w_arm_panda_joint7_z * t54,
+        )
+            + (t126 + mul_add(p.arm_panda_joint7_com_z, -t123, p.arm_panda_joint7_com_x * t121)));
+    let t188 = p.arm_panda_joint7_mass * (mul_add(
+            w_arm_panda_joint7_y,
+            -t54,
+            w_arm_panda_joint7_x * t55,
+        )
+            + (t127 + mul_add(p.arm_panda_joint7_com_x, -t124, p.arm_panda_joint7_com_y * t123)));
+    let t189 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xx,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
+        ),
+    );
+    let t190 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xy,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
+        ),
+    );
+    let t191 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yz,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+        ),
+    );
+    let t192 = p.arm_panda_finger_joint1_mass * mul_add(
+        0.7071067811865476,
+        t137,
+        0.7071067811865475 * t136,
+    );
+    let t193 = mul_add(
+        p.arm_panda_finger_joint1_inertia_xx,
+        t131,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_yy,
+            -t23,
+            p.arm_panda_finger_joint1_inertia_zz * t23,
+        ),
+    );
+    let t194 = mul_add(
+        p.arm_panda_finger_joint1_inertia_yy,
+        t132,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_zz,
+            -t22,
+            p.arm_panda_finger_joint1_inertia_xx * t22,
+        ),
+    );
+    let t195 = p.arm_panda_finger_joint2_mass * mul_add(
+        0.7071067811865476,
+        t141,
+        0.7071067811865475 * t140,
+    );
+    c[13] = mul_add(
+        arm_panda_finger_joint1_dot,
+        p.arm_panda_finger_joint1_damping,
+        arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping,
+    )
         + (t192 - t195);
-    let t196 = p.arm_panda_finger_joint2_inertia_xx * t131
-        + (p.arm_panda_finger_joint2_inertia_zz * t23 - p.arm_panda_finger_joint2_inertia_yy * t23);
-    let t197 = p.arm_panda_finger_joint2_inertia_yy * t132
-        + (p.arm_panda_finger_joint2_inertia_xx * t22 - p.arm_panda_finger_joint2_inertia_zz * t22);
-    let t198 = 0.7071067811865476 * t143 + 0.7071067811865475 * t195;
-    let t199 = -0.7071067811865475 * t143 + 0.7071067811865476 * t195;
+    let t196 = mul_add(
+        p.arm_panda_finger_joint2_inertia_xx,
+        t131,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_yy,
+            -t23,
+            p.arm_panda_finger_joint2_inertia_zz * t23,
+        ),
+    );
+    let t197 = mul_add(
+        p.arm_panda_finger_joint2_inertia_yy,
+        t132,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_zz,
+            -t22,
+            p.arm_panda_finger_joint2_inertia_xx * t22,
+        ),
+    );
+    let t198 = mul_add(0.7071067811865475, t195, 0.7071067811865476 * t143);
+    let t199 = mul_add(0.7071067811865476, t195, -0.7071067811865475 * t143);
     let t200 = arm_panda_finger_joint1 * t142;
-    let t201 = 0.7071067811865476 * t139 + 0.7071067811865475 * t192;
-    let t202 = -0.7071067811865475 * t139 + 0.7071067811865476 * t192;
+    let t201 = mul_add(0.7071067811865475, t192, 0.7071067811865476 * t139);
+    let t202 = mul_add(0.7071067811865476, t192, -0.7071067811865475 * t139);
     let t203 = arm_panda_finger_joint1 * t138;
     let t204 = (t186 + t198) + t201;
     let t205 = s_arm_panda_joint7 * t204;
     let t206 = (t187 + t199) + t202;
     let t207 = c_arm_panda_joint7 * t206;
     let t208 = t138 + (t188 + t142);
-    let t209 = (((p.arm_panda_joint7_com_y * t188 - p.arm_panda_joint7_com_z * t187)
-                + ((p.arm_panda_joint7_inertia_xx * t123 + p.arm_panda_joint7_inertia_xy * t124
-                            + p.arm_panda_joint7_inertia_xz * t121)
-                        + (w_arm_panda_joint7_y * t191 - w_arm_panda_joint7_z * t190)))
-            + ((0.7071067811865476 * t196 + 0.7071067811865475 * t197)
-                    + (-p.arm_panda_finger_joint2_origin_z * t199 - 0.7071067811865476 * t200)))
-        + ((0.7071067811865476 * t193 + 0.7071067811865475 * t194)
-                + (-p.arm_panda_finger_joint1_origin_z * t202 + 0.7071067811865476 * t203));
+    let t209 = ((mul_add(p.arm_panda_joint7_com_z, -t187, p.arm_panda_joint7_com_y * t188)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_xz,
+                        t121,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_xy,
+                            t124,
+                            p.arm_panda_joint7_inertia_xx * t123,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_z, -t190, w_arm_panda_joint7_y * t191)))
+            + (mul_add(0.7071067811865475, t197, 0.7071067811865476 * t196)
+                    + mul_add(0.7071067811865476, -t200, -p.arm_panda_finger_joint2_origin_z * t199)))
+        + (mul_add(0.7071067811865475, t194, 0.7071067811865476 * t193)
+                + mul_add(0.7071067811865476, t203, -p.arm_panda_finger_joint1_origin_z * t202));
     let t210 = s_arm_panda_joint7 * t209;
-    let t211 = (((p.arm_panda_joint7_com_z * t186 - p.arm_panda_joint7_com_x * t188)
-                + ((p.arm_panda_joint7_inertia_xy * t123 + p.arm_panda_joint7_inertia_yy * t124
-                            + p.arm_panda_joint7_inertia_yz * t121)
-                        + (w_arm_panda_joint7_z * t189 - w_arm_panda_joint7_x * t191)))
-            + ((-0.7071067811865475 * t196 + 0.7071067811865476 * t197)
-                    + (0.7071067811865475 * t200 + p.arm_panda_finger_joint2_origin_z * t198)))
-        + ((-0.7071067811865475 * t193 + 0.7071067811865476 * t194)
-                + (-0.7071067811865475 * t203 + p.arm_panda_finger_joint1_origin_z * t201));
+    let t211 = ((mul_add(p.arm_panda_joint7_com_x, -t188, p.arm_panda_joint7_com_z * t186)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_yz,
+                        t121,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yy,
+                            t124,
+                            p.arm_panda_joint7_inertia_xy * t123,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_x, -t191, w_arm_panda_joint7_z * t189)))
+            + (mul_add(0.7071067811865476, t197, -0.7071067811865475 * t196)
+                    + mul_add(p.arm_panda_finger_joint2_origin_z, t198, 0.7071067811865475 * t200)))
+        + (mul_add(0.7071067811865476, t194, -0.7071067811865475 * t193)
+                + mul_add(p.arm_panda_finger_joint1_origin_z, t201, -0.7071067811865475 * t203));
     let t212 = c_arm_panda_joint7 * t211;
-    let t213 = (((p.arm_panda_joint7_com_x * t187 - p.arm_panda_joint7_com_y * t186)
-                + ((p.arm_panda_joint7_inertia_xz * t123 + p.arm_panda_joint7_inertia_yz * t124
-                            + p.arm_panda_joint7_inertia_zz * t121)
-                        + (w_arm_panda_joint7_x * t190 - w_arm_panda_joint7_y * t189)))
-            + ((p.arm_panda_finger_joint2_inertia_zz * t121
-                        + (p.arm_panda_finger_joint2_inertia_yy * t24
-                                - p.arm_panda_finger_joint2_inertia_xx * t24))
-                    + (-0.7071067811865475 * arm_panda_finger_joint1 * t199
-                            + 0.7071067811865476 * arm_panda_finger_joint1 * t198)))
-        + ((p.arm_panda_finger_joint1_inertia_zz * t121
-                    + (p.arm_panda_finger_joint1_inertia_yy * t24
-                            - p.arm_panda_finger_joint1_inertia_xx * t24))
-                + (0.7071067811865475 * arm_panda_finger_joint1 * t202
-                        - 0.7071067811865476 * arm_panda_finger_joint1 * t201));
-    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t213;
-    let t214 = -t208 + 0.00000000000000006123233995736766 * (t205 + t207);
-    let t215 = 0.00000000000000006123233995736766 * t208 + t205 + t207;
-    let t216 = t180 + (c_arm_panda_joint7 * t204 - s_arm_panda_joint7 * t206);
+    let t213 = ((mul_add(p.arm_panda_joint7_com_y, -t186, p.arm_panda_joint7_com_x * t187)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_zz,
+                        t121,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yz,
+                            t124,
+                            p.arm_panda_joint7_inertia_xz * t123,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_y, -t189, w_arm_panda_joint7_x * t190)))
+            + (mul_add(
+                    p.arm_panda_finger_joint2_inertia_zz,
+                    t121,
+                    mul_add(
+                        p.arm_panda_finger_joint2_inertia_xx,
+                        -t24,
+                        p.arm_panda_finger_joint2_inertia_yy * t24,
+                    ),
+                )
+                    + mul_add(
+                        0.7071067811865476 * arm_panda_finger_joint1,
+                        t198,
+                        -0.7071067811865475 * arm_panda_finger_joint1 * t199,
+                    )))
+        + (mul_add(
+                p.arm_panda_finger_joint1_inertia_zz,
+                t121,
+                mul_add(
+                    p.arm_panda_finger_joint1_inertia_xx,
+                    -t24,
+                    p.arm_panda_finger_joint1_inertia_yy * t24,
+                ),
+            )
+                + mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t201,
+                    0.7071067811865475 * arm_panda_finger_joint1 * t202,
+                ));
+    c[12] = mul_add(arm_panda_joint7_dot, p.arm_panda_joint7_damping, t213);
+    let t214 = mul_add(0.00000000000000006123233995736766, t205 + t207, -t208);
+    let t215 = mul_add(0.00000000000000006123233995736766, t208, t205) + t207;
+    let t216 = t180 + mul_add(s_arm_panda_joint7, -t206, c_arm_panda_joint7 * t204);
     let t217 = s_arm_panda_joint6 * t216;
     let t218 = t181 + t214;
     let t219 = c_arm_panda_joint6 * t218;
     let t220 = t182 + t215;
-    let t221 = ((p.arm_panda_joint6_com_y * t182 - p.arm_panda_joint6_com_z * t181)
-            + ((p.arm_panda_joint6_inertia_xx * t113 + p.arm_panda_joint6_inertia_xy * t114
-                        + p.arm_panda_joint6_inertia_xz * t112)
-                    + (w_arm_panda_joint6_y * t185 - w_arm_panda_joint6_z * t184)))
-        + (c_arm_panda_joint7 * t209 - s_arm_panda_joint7 * t211);
+    let t221 = (mul_add(p.arm_panda_joint6_com_z, -t181, p.arm_panda_joint6_com_y * t182)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_xz,
+                    t112,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_xy,
+                        t114,
+                        p.arm_panda_joint6_inertia_xx * t113,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_z, -t184, w_arm_panda_joint6_y * t185)))
+        + mul_add(s_arm_panda_joint7, -t211, c_arm_panda_joint7 * t209);
     let t222 = s_arm_panda_joint6 * t221;
-    let t223 = ((p.arm_panda_joint6_com_z * t180 - p.arm_panda_joint6_com_x * t182)
-            + ((p.arm_panda_joint6_inertia_xy * t113 + p.arm_panda_joint6_inertia_yy * t114
-                        + p.arm_panda_joint6_inertia_yz * t112)
-                    + (w_arm_panda_joint6_z * t183 - w_arm_panda_joint6_x * t185)))
-        + ((-t213 + 0.00000000000000006123233995736766 * (t210 + t212))
-                - p.arm_panda_joint7_origin_x * t215);
+    let t223 = (mul_add(p.arm_panda_joint6_com_x, -t182, p.arm_panda_joint6_com_z * t180)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_yz,
+                    t112,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yy,
+                        t114,
+                        p.arm_panda_joint6_inertia_xy * t113,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_x, -t185, w_arm_panda_joint6_z * t183)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t215,
+            mul_add(0.00000000000000006123233995736766, t210 + t212, -t213),
+        );
     let t224 = c_arm_panda_joint6 * t223;
-    let t225 = ((p.arm_panda_joint6_com_x * t181 - p.arm_panda_joint6_com_y * t180)
-            + ((p.arm_panda_joint6_inertia_xz * t113 + p.arm_panda_joint6_inertia_yz * t114
-                        + p.arm_panda_joint6_inertia_zz * t112)
-                    + (w_arm_panda_joint6_x * t184 - w_arm_panda_joint6_y * t183)))
-        + ((0.00000000000000006123233995736766 * t213 + t210 + t212)
-                + p.arm_panda_joint7_origin_x * t214);
-    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t225;
-    let t226 = t174 + (c_arm_panda_joint6 * t216 - s_arm_panda_joint6 * t218);
+    let t225 = (mul_add(p.arm_panda_joint6_com_y, -t180, p.arm_panda_joint6_com_x * t181)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_zz,
+                    t112,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yz,
+                        t114,
+                        p.arm_panda_joint6_inertia_xz * t113,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_y, -t183, w_arm_panda_joint6_x * t184)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            t214,
+            mul_add(0.00000000000000006123233995736766, t213, t210) + t212,
+        );
+    c[11] = mul_add(arm_panda_joint6_dot, p.arm_panda_joint6_damping, t225);
+    let t226 = t174 + mul_add(s_arm_panda_joint6, -t218, c_arm_panda_joint6 * t216);
     let t227 = s_arm_panda_joint5 * t226;
-    let t228 = t175 + (-t220 + 0.00000000000000006123233995736766 * (t217 + t219));
+    let t228 = t175 + mul_add(0.00000000000000006123233995736766, t217 + t219, -t220);
     let t229 = c_arm_panda_joint5 * t228;
-    let t230 = t176 + (0.00000000000000006123233995736766 * t220 + t217 + t219);
-    let t231 = ((p.arm_panda_joint5_com_y * t176 - p.arm_panda_joint5_com_z * t175)
-            + ((p.arm_panda_joint5_inertia_xx * t107 + p.arm_panda_joint5_inertia_xy * t108
-                        + p.arm_panda_joint5_inertia_xz * t106)
-                    + (w_arm_panda_joint5_y * t179 - w_arm_panda_joint5_z * t178)))
-        + (c_arm_panda_joint6 * t221 - s_arm_panda_joint6 * t223);
+    let t230 = t176 + (mul_add(0.00000000000000006123233995736766, t220, t217) + t219);
+    let t231 = (mul_add(p.arm_panda_joint5_com_z, -t175, p.arm_panda_joint5_com_y * t176)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_xz,
+                    t106,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_xy,
+                        t108,
+                        p.arm_panda_joint5_inertia_xx * t107,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_z, -t178, w_arm_panda_joint5_y * t179)))
+        + mul_add(s_arm_panda_joint6, -t223, c_arm_panda_joint6 * t221);
     let t232 = s_arm_panda_joint5 * t231;
-    let t233 = ((p.arm_panda_joint5_com_z * t174 - p.arm_panda_joint5_com_x * t176)
-            + ((p.arm_panda_joint5_inertia_xy * t107 + p.arm_panda_joint5_inertia_yy * t108
-                        + p.arm_panda_joint5_inertia_yz * t106)
-                    + (w_arm_panda_joint5_z * t177 - w_arm_panda_joint5_x * t179)))
-        + (-t225 + 0.00000000000000006123233995736766 * (t222 + t224));
+    let t233 = (mul_add(p.arm_panda_joint5_com_x, -t176, p.arm_panda_joint5_com_z * t174)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_yz,
+                    t106,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yy,
+                        t108,
+                        p.arm_panda_joint5_inertia_xy * t107,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_x, -t179, w_arm_panda_joint5_z * t177)))
+        + mul_add(0.00000000000000006123233995736766, t222 + t224, -t225);
     let t234 = c_arm_panda_joint5 * t233;
-    let t235 = ((p.arm_panda_joint5_com_x * t175 - p.arm_panda_joint5_com_y * t174)
-            + ((p.arm_panda_joint5_inertia_xz * t107 + p.arm_panda_joint5_inertia_yz * t108
-                        + p.arm_panda_joint5_inertia_zz * t106)
-                    + (w_arm_panda_joint5_x * t178 - w_arm_panda_joint5_y * t177)))
-        + (0.00000000000000006123233995736766 * t225 + t222 + t224);
-    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t235;
-    let t236 = c_arm_panda_joint5 * t226 - s_arm_panda_joint5 * t228;
-    let t237 = t230 + 0.00000000000000006123233995736766 * (t227 + t229);
-    let t238 = 0.00000000000000006123233995736766 * t230 - t227 - t229;
+    let t235 = (mul_add(p.arm_panda_joint5_com_y, -t174, p.arm_panda_joint5_com_x * t175)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_zz,
+                    t106,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yz,
+                        t108,
+                        p.arm_panda_joint5_inertia_xz * t107,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_y, -t177, w_arm_panda_joint5_x * t178)))
+        + (mul_add(0.00000000000000006123233995736766, t225, t222) + t224);
+    c[10] = mul_add(arm_panda_joint5_dot, p.arm_panda_joint5_damping, t235);
+    let t236 = mul_add(s_arm_panda_joint5, -t228, c_arm_panda_joint5 * t226);
+    let t237 = mul_add(0.00000000000000006123233995736766, t227 + t229, t230);
+    let t238 = mul_add(0.00000000000000006123233995736766, t230, -t227) - t229;
     let t239 = t168 + t236;
     let t240 = s_arm_panda_joint4 * t239;
     let t241 = t169 + t237;
     let t242 = c_arm_panda_joint4 * t241;
     let t243 = t170 + t238;
-    let t244 = ((p.arm_panda_joint4_com_y * t170 - p.arm_panda_joint4_com_z * t169)
-            + ((p.arm_panda_joint4_inertia_xx * t98 + p.arm_panda_joint4_inertia_xy * t99
-                        + p.arm_panda_joint4_inertia_xz * t97)
-                    + (w_arm_panda_joint4_y * t173 - w_arm_panda_joint4_z * t172)))
-        + ((c_arm_panda_joint5 * t231 - s_arm_panda_joint5 * t233)
-                + p.arm_panda_joint5_origin_y * t238);
+    let t244 = (mul_add(p.arm_panda_joint4_com_z, -t169, p.arm_panda_joint4_com_y * t170)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_xz,
+                    t97,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_xy,
+                        t99,
+                        p.arm_panda_joint4_inertia_xx * t98,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_z, -t172, w_arm_panda_joint4_y * t173)))
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            t238,
+            mul_add(s_arm_panda_joint5, -t233, c_arm_panda_joint5 * t231),
+        );
     let t245 = s_arm_panda_joint4 * t244;
-    let t246 = ((p.arm_panda_joint4_com_z * t168 - p.arm_panda_joint4_com_x * t170)
-            + ((p.arm_panda_joint4_inertia_xy * t98 + p.arm_panda_joint4_inertia_yy * t99
-                        + p.arm_panda_joint4_inertia_yz * t97)
-                    + (w_arm_panda_joint4_z * t171 - w_arm_panda_joint4_x * t173)))
-        + ((t235 + 0.00000000000000006123233995736766 * (t232 + t234))
-                - p.arm_panda_joint5_origin_x * t238);
+    let t246 = (mul_add(p.arm_panda_joint4_com_x, -t170, p.arm_panda_joint4_com_z * t168)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_yz,
+                    t97,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yy,
+                        t99,
+                        p.arm_panda_joint4_inertia_xy * t98,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_x, -t173, w_arm_panda_joint4_z * t171)))
+        + mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t238,
+            mul_add(0.00000000000000006123233995736766, t232 + t234, t235),
+        );
     let t247 = c_arm_panda_joint4 * t246;
-    let t248 = ((p.arm_panda_joint4_com_x * t169 - p.arm_panda_joint4_com_y * t168)
-            + ((p.arm_panda_joint4_inertia_xz * t98 + p.arm_panda_joint4_inertia_yz * t99
-                        + p.arm_panda_joint4_inertia_zz * t97)
-                    + (w_arm_panda_joint4_x * t172 - w_arm_panda_joint4_y * t171)))
-        + ((0.00000000000000006123233995736766 * t235 - t232 - t234)
-                + (p.arm_panda_joint5_origin_x * t237 - p.arm_panda_joint5_origin_y * t236));
-    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t248;
-    let t249 = -t243 + 0.00000000000000006123233995736766 * (t240 + t242);
-    let t250 = 0.00000000000000006123233995736766 * t243 + t240 + t242;
-    let t251 = t162 + (c_arm_panda_joint4 * t239 - s_arm_panda_joint4 * t241);
+    let t248 = (mul_add(p.arm_panda_joint4_com_y, -t168, p.arm_panda_joint4_com_x * t169)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_zz,
+                    t97,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yz,
+                        t99,
+                        p.arm_panda_joint4_inertia_xz * t98,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_y, -t171, w_arm_panda_joint4_x * t172)))
+        + ((mul_add(0.00000000000000006123233995736766, t235, -t232) - t234)
+                + mul_add(p.arm_panda_joint5_origin_y, -t236, p.arm_panda_joint5_origin_x * t237));
+    c[9] = mul_add(arm_panda_joint4_dot, p.arm_panda_joint4_damping, t248);
+    let t249 = mul_add(0.00000000000000006123233995736766, t240 + t242, -t243);
+    let t250 = mul_add(0.00000000000000006123233995736766, t243, t240) + t242;
+    let t251 = t162 + mul_add(s_arm_panda_joint4, -t241, c_arm_panda_joint4 * t239);
     let t252 = s_arm_panda_joint3 * t251;
     let t253 = t163 + t249;
     let t254 = c_arm_panda_joint3 * t253;
     let t255 = t164 + t250;
-    let t256 = ((p.arm_panda_joint3_com_y * t164 - p.arm_panda_joint3_com_z * t163)
-            + ((p.arm_panda_joint3_inertia_xx * t89 + p.arm_panda_joint3_inertia_xy * t90
-                        + p.arm_panda_joint3_inertia_xz * t88)
-                    + (w_arm_panda_joint3_y * t167 - w_arm_panda_joint3_z * t166)))
-        + (c_arm_panda_joint4 * t244 - s_arm_panda_joint4 * t246);
+    let t256 = (mul_add(p.arm_panda_joint3_com_z, -t163, p.arm_panda_joint3_com_y * t164)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_xz,
+                    t88,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_xy,
+                        t90,
+                        p.arm_panda_joint3_inertia_xx * t89,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_z, -t166, w_arm_panda_joint3_y * t167)))
+        + mul_add(s_arm_panda_joint4, -t246, c_arm_panda_joint4 * t244);
     let t257 = s_arm_panda_joint3 * t256;
-    let t258 = ((p.arm_panda_joint3_com_z * t162 - p.arm_panda_joint3_com_x * t164)
-            + ((p.arm_panda_joint3_inertia_xy * t89 + p.arm_panda_joint3_inertia_yy * t90
-                        + p.arm_panda_joint3_inertia_yz * t88)
-                    + (w_arm_panda_joint3_z * t165 - w_arm_panda_joint3_x * t167)))
-        + ((-t248 + 0.00000000000000006123233995736766 * (t245 + t247))
-                - p.arm_panda_joint4_origin_x * t250);
+    let t258 = (mul_add(p.arm_panda_joint3_com_x, -t164, p.arm_panda_joint3_com_z * t162)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_yz,
+                    t88,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yy,
+                        t90,
+                        p.arm_panda_joint3_inertia_xy * t89,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_x, -t167, w_arm_panda_joint3_z * t165)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t250,
+            mul_add(0.00000000000000006123233995736766, t245 + t247, -t248),
+        );
     let t259 = c_arm_panda_joint3 * t258;
-    let t260 = ((p.arm_panda_joint3_com_x * t163 - p.arm_panda_joint3_com_y * t162)
-            + ((p.arm_panda_joint3_inertia_xz * t89 + p.arm_panda_joint3_inertia_yz * t90
-                        + p.arm_panda_joint3_inertia_zz * t88)
-                    + (w_arm_panda_joint3_x * t166 - w_arm_panda_joint3_y * t165)))
-        + ((0.00000000000000006123233995736766 * t248 + t245 + t247)
-                + p.arm_panda_joint4_origin_x * t249);
-    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t260;
-    let t261 = c_arm_panda_joint3 * t251 - s_arm_panda_joint3 * t253;
-    let t262 = 0.00000000000000006123233995736766 * t255 + t252 + t254;
+    let t260 = (mul_add(p.arm_panda_joint3_com_y, -t162, p.arm_panda_joint3_com_x * t163)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_zz,
+                    t88,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yz,
+                        t90,
+                        p.arm_panda_joint3_inertia_xz * t89,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_y, -t165, w_arm_panda_joint3_x * t166)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            t249,
+            mul_add(0.00000000000000006123233995736766, t248, t245) + t247,
+        );
+    c[8] = mul_add(arm_panda_joint3_dot, p.arm_panda_joint3_damping, t260);
+    let t261 = mul_add(s_arm_panda_joint3, -t253, c_arm_panda_joint3 * t251);
+    let t262 = mul_add(0.00000000000000006123233995736766, t255, t252) + t254;
     let t263 = t156 + t261;
     let t264 = s_arm_panda_joint2 * t263;
-    let t265 = t157 + (-t255 + 0.00000000000000006123233995736766 * (t252 + t254));
+    let t265 = t157 + mul_add(0.00000000000000006123233995736766, t252 + t254, -t255);
     let t266 = c_arm_panda_joint2 * t265;
     let t267 = t158 + t262;
-    let t268 = ((p.arm_panda_joint2_com_y * t158 - p.arm_panda_joint2_com_z * t157)
-            + ((p.arm_panda_joint2_inertia_xx * t80 + p.arm_panda_joint2_inertia_xy * t81
-                        + p.arm_panda_joint2_inertia_xz * t79)
-                    + (w_arm_panda_joint2_y * t161 - w_arm_panda_joint2_z * t160)))
-        + ((c_arm_panda_joint3 * t256 - s_arm_panda_joint3 * t258)
-                + p.arm_panda_joint3_origin_y * t262);
+    let t268 = (mul_add(p.arm_panda_joint2_com_z, -t157, p.arm_panda_joint2_com_y * t158)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_xz,
+                    t79,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_xy,
+                        t81,
+                        p.arm_panda_joint2_inertia_xx * t80,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_z, -t160, w_arm_panda_joint2_y * t161)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            t262,
+            mul_add(s_arm_panda_joint3, -t258, c_arm_panda_joint3 * t256),
+        );
     let t269 = s_arm_panda_joint2 * t268;
-    let t270 = ((p.arm_panda_joint2_com_z * t156 - p.arm_panda_joint2_com_x * t158)
-            + ((p.arm_panda_joint2_inertia_xy * t80 + p.arm_panda_joint2_inertia_yy * t81
-                        + p.arm_panda_joint2_inertia_yz * t79)
-                    + (w_arm_panda_joint2_z * t159 - w_arm_panda_joint2_x * t161)))
-        + (-t260 + 0.00000000000000006123233995736766 * (t257 + t259));
+    let t270 = (mul_add(p.arm_panda_joint2_com_x, -t158, p.arm_panda_joint2_com_z * t156)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_yz,
+                    t79,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yy,
+                        t81,
+                        p.arm_panda_joint2_inertia_xy * t80,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_x, -t161, w_arm_panda_joint2_z * t159)))
+        + mul_add(0.00000000000000006123233995736766, t257 + t259, -t260);
     let t271 = c_arm_panda_joint2 * t270;
-    let t272 = ((p.arm_panda_joint2_com_x * t157 - p.arm_panda_joint2_com_y * t156)
-            + ((p.arm_panda_joint2_inertia_xz * t80 + p.arm_panda_joint2_inertia_yz * t81
-                        + p.arm_panda_joint2_inertia_zz * t79)
-                    + (w_arm_panda_joint2_x * t160 - w_arm_panda_joint2_y * t159)))
-        + ((0.00000000000000006123233995736766 * t260 + t257 + t259)
-                - p.arm_panda_joint3_origin_y * t261);
-    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t272;
-    let t273 = t150 + (c_arm_panda_joint2 * t263 - s_arm_panda_joint2 * t265);
-    let t274 = t151 + (t267 + 0.00000000000000006123233995736766 * (t264 + t266));
-    let t275 = ((p.arm_panda_joint1_com_y * t152 - p.arm_panda_joint1_com_z * t151)
-            + ((p.arm_panda_joint1_inertia_xx * t75 + p.arm_panda_joint1_inertia_xy * t76
-                        + p.arm_panda_joint1_inertia_xz * t64)
-                    + (w_arm_panda_joint1_y * t155 - w_arm_panda_joint1_z * t154)))
-        + (c_arm_panda_joint2 * t268 - s_arm_panda_joint2 * t270);
-    let t276 = ((p.arm_panda_joint1_com_z * t150 - p.arm_panda_joint1_com_x * t152)
-            + ((p.arm_panda_joint1_inertia_xy * t75 + p.arm_panda_joint1_inertia_yy * t76
-                        + p.arm_panda_joint1_inertia_yz * t64)
-                    + (w_arm_panda_joint1_z * t153 - w_arm_panda_joint1_x * t155)))
-        + (t272 + 0.00000000000000006123233995736766 * (t269 + t271));
-    let t277 = ((p.arm_panda_joint1_com_x * t151 - p.arm_panda_joint1_com_y * t150)
-            + ((p.arm_panda_joint1_inertia_xz * t75 + p.arm_panda_joint1_inertia_yz * t76
-                        + p.arm_panda_joint1_inertia_zz * t64)
-                    + (w_arm_panda_joint1_x * t154 - w_arm_panda_joint1_y * t153)))
-        + (0.00000000000000006123233995736766 * t272 - t269 - t271);
-    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t277;
-    let t278 = c_arm_panda_joint1 * t273 - s_arm_panda_joint1 * t274;
-    let t279 = s_arm_panda_joint1 * t273 + c_arm_panda_joint1 * t274;
+    let t272 = (mul_add(p.arm_panda_joint2_com_y, -t156, p.arm_panda_joint2_com_x * t157)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_zz,
+                    t79,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yz,
+                        t81,
+                        p.arm_panda_joint2_inertia_xz * t80,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_y, -t159, w_arm_panda_joint2_x * t160)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t261,
+            mul_add(0.00000000000000006123233995736766, t260, t257) + t259,
+        );
+    c[7] = mul_add(arm_panda_joint2_dot, p.arm_panda_joint2_damping, t272);
+    let t273 = t150 + mul_add(s_arm_panda_joint2, -t265, c_arm_panda_joint2 * t263);
+    let t274 = t151 + mul_add(0.00000000000000006123233995736766, t264 + t266, t267);
+    let t275 = (mul_add(p.arm_panda_joint1_com_z, -t151, p.arm_panda_joint1_com_y * t152)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_xz,
+                    t64,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_xy,
+                        t76,
+                        p.arm_panda_joint1_inertia_xx * t75,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_z, -t154, w_arm_panda_joint1_y * t155)))
+        + mul_add(s_arm_panda_joint2, -t270, c_arm_panda_joint2 * t268);
+    let t276 = (mul_add(p.arm_panda_joint1_com_x, -t152, p.arm_panda_joint1_com_z * t150)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_yz,
+                    t64,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yy,
+                        t76,
+                        p.arm_panda_joint1_inertia_xy * t75,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_x, -t155, w_arm_panda_joint1_z * t153)))
+        + mul_add(0.00000000000000006123233995736766, t269 + t271, t272);
+    let t277 = (mul_add(p.arm_panda_joint1_com_y, -t150, p.arm_panda_joint1_com_x * t151)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_zz,
+                    t64,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yz,
+                        t76,
+                        p.arm_panda_joint1_inertia_xz * t75,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_y, -t153, w_arm_panda_joint1_x * t154)))
+        + (mul_add(0.00000000000000006123233995736766, t272, -t269) - t271);
+    c[6] = mul_add(arm_panda_joint1_dot, p.arm_panda_joint1_damping, t277);
+    let t278 = mul_add(s_arm_panda_joint1, -t274, c_arm_panda_joint1 * t273);
+    let t279 = mul_add(c_arm_panda_joint1, t274, s_arm_panda_joint1 * t273);
     let t280 = t144 + t278;
     let t281 = t145 + t279;
-    let t282 = t146 + (t152 + (0.00000000000000006123233995736766 * t267 - t264 - t266));
-    let t283 = ((p.arm_base_com_y * t146 - p.arm_base_com_z * t145)
-            + ((p.arm_base_inertia_xx * t68 + p.arm_base_inertia_xy * t69
-                        + p.arm_base_inertia_xz * t64)
-                    + (t11 * t149 - w_platform_z * t148)))
-        + ((c_arm_panda_joint1 * t275 - s_arm_panda_joint1 * t276)
-                - p.arm_panda_joint1_origin_z * t279);
-    let t284 = ((p.arm_base_com_z * t144 - p.arm_base_com_x * t146)
-            + ((p.arm_base_inertia_xy * t68 + p.arm_base_inertia_yy * t69
-                        + p.arm_base_inertia_yz * t64)
-                    + (w_platform_z * t147 - t10 * t149)))
-        + ((s_arm_panda_joint1 * t275 + c_arm_panda_joint1 * t276)
-                + p.arm_panda_joint1_origin_z * t278);
-    let t285 = 0.955336489125606 * t280 - 0.29552020666133955 * t281;
-    let t286 = 0.29552020666133955 * t280 + 0.955336489125606 * t281;
-    let t287 = (p.platform_inertia_xx * t63
-            + (p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8))
-        + ((0.955336489125606 * t283 - 0.29552020666133955 * t284) - p.arm_mount_z * t286);
-    let t288 = (p.platform_inertia_yy * t61
-            + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
-        + ((0.29552020666133955 * t283 + 0.955336489125606 * t284)
-                + (p.arm_mount_z * t285 - p.arm_mount_x * t282));
-    c[5] = (p.rear_right_point_x * t2 * t60 + p.rear_right_point_z * t4 * t60
-            + p.rear_left_point_x * t2 * t59 + p.rear_left_point_z * t4 * t59
-            + p.front_right_point_x * t2 * t58 + p.front_right_point_z * t4 * t58
-            + p.front_left_point_x * t2 * t57 + p.front_left_point_z * t4 * t57)
+    let t282 = t146 + (t152 + (mul_add(0.00000000000000006123233995736766, t267, -t264) - t266));
+    let t283 = (mul_add(p.arm_base_com_z, -t145, p.arm_base_com_y * t146)
+            + (mul_add(
+                    p.arm_base_inertia_xz,
+                    t64,
+                    mul_add(p.arm_base_inertia_xy, t69, p.arm_base_inertia_xx * t68),
+                )
+                    + mul_add(w_platform_z, -t148, t11 * t149)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t279,
+            mul_add(s_arm_panda_joint1, -t276, c_arm_panda_joint1 * t275),
+        );
+    let t284 = (mul_add(p.arm_base_com_x, -t146, p.arm_base_com_z * t144)
+            + (mul_add(
+                    p.arm_base_inertia_yz,
+                    t64,
+                    mul_add(p.arm_base_inertia_yy, t69, p.arm_base_inertia_xy * t68),
+                )
+                    + mul_add(t10, -t149, w_platform_z * t147)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            t278,
+            mul_add(c_arm_panda_joint1, t276, s_arm_panda_joint1 * t275),
+        );
+    let t285 = mul_add(0.29552020666133955, -t281, 0.955336489125606 * t280);
+    let t286 = mul_add(0.955336489125606, t281, 0.29552020666133955 * t280);
+    let t287 = mul_add(
+        p.platform_inertia_xx,
+        t63,
+        mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+    )
+        + mul_add(
+            p.arm_mount_z,
+            -t286,
+            mul_add(0.29552020666133955, -t284, 0.955336489125606 * t283),
+        );
+    let t288 = mul_add(
+        p.platform_inertia_yy,
+        t61,
+        mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+    )
+        + (mul_add(0.955336489125606, t284, 0.29552020666133955 * t283)
+                + mul_add(p.arm_mount_x, -t282, p.arm_mount_z * t285));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t59,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t59,
+                mul_add(p.rear_right_point_z * t4, t60, p.rear_right_point_x * t2 * t60),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t57,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t57,
+                    mul_add(p.front_right_point_z * t4, t58, p.front_right_point_x * t2 * t58),
+                ),
+            ))
         + t288;
-    let t289 = (p.platform_inertia_zz * t64
-            + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
-        + ((((p.arm_base_com_x * t145 - p.arm_base_com_y * t144)
-                        + ((p.arm_base_inertia_xz * t68 + p.arm_base_inertia_yz * t69
-                                    + p.arm_base_inertia_zz * t64)
-                                + (t10 * t148 - t11 * t147)))
-                    + t277)
-                + p.arm_mount_x * t286);
-    c[3] = s_roll * t288 + c_roll * (c_pitch * t289 - s_pitch * t287);
-    c[4] = (p.rear_right_point_z * t3 * t60 + p.rear_left_point_z * t3 * t59
-            + p.front_right_point_z * t3 * t58 + p.front_left_point_z * t3 * t57
-            - p.rear_right_point_x * t5 * t60 - c_roll * p.rear_right_point_y * t60
-            - p.rear_left_point_x * t5 * t59 - c_roll * p.rear_left_point_y * t59
-            - p.front_right_point_x * t5 * t58 - c_roll * p.front_right_point_y * t58
-            - p.front_left_point_x * t5 * t57 - c_roll * p.front_left_point_y * t57)
-        + (c_pitch * t287 + s_pitch * t289);
-    let t290 = c_pitch * t285 + s_pitch * t282;
-    let t291 = c_pitch * t282 - s_pitch * t285;
-    c[2] = (-t60 - t59 - t58 - t57) + (s_roll * t286 + c_roll * t291);
-    let t292 = c_roll * t286 - s_roll * t291;
-    c[0] = c_yaw * t290 - s_yaw * t292;
-    c[1] = s_yaw * t290 + c_yaw * t292;
+    let t289 = mul_add(
+        p.platform_inertia_zz,
+        t64,
+        mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
+    )
+        + mul_add(
+            p.arm_mount_x,
+            t286,
+            (mul_add(p.arm_base_com_y, -t144, p.arm_base_com_x * t145)
+                    + (mul_add(
+                            p.arm_base_inertia_zz,
+                            t64,
+                            mul_add(p.arm_base_inertia_yz, t69, p.arm_base_inertia_xz * t68),
+                        )
+                            + mul_add(t11, -t147, t10 * t148)))
+                + t277,
+        );
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t287, c_pitch * t289), s_roll * t288);
+    c[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t57,
+            mul_add(
+                p.front_right_point_z * t3,
+                t58,
+                mul_add(p.rear_left_point_z * t3, t59, p.rear_right_point_z * t3 * t60),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t59,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t59,
+                    mul_add(c_roll * p.rear_right_point_y, t60, p.rear_right_point_x * t5 * t60),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t57,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t57,
+                    mul_add(c_roll * p.front_right_point_y, t58, p.front_right_point_x * t5 * t58),
+                ),
+            ))
+        + mul_add(s_pitch, t289, c_pitch * t287);
+    let t290 = mul_add(s_pitch, t282, c_pitch * t285);
+    let t291 = mul_add(s_pitch, -t285, c_pitch * t282);
+    c[2] = (-t60 - t59 - t58 - t57) + mul_add(c_roll, t291, s_roll * t286);
+    let t292 = mul_add(s_roll, -t291, c_roll * t286);
+    c[0] = mul_add(s_yaw, -t292, c_yaw * t290);
+    c[1] = mul_add(c_yaw, t292, s_yaw * t290);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1974,166 +3284,382 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t2 = c_roll * s_pitch;
     let t3 = p.gravity_z * t2;
     let t4 = p.gravity_z * t1;
-    let t5 = 0.29552020666133955 * t0 - 0.955336489125606 * t3;
-    let t6 = 0.955336489125606 * t0 + 0.29552020666133955 * t3;
+    let t5 = mul_add(0.955336489125606, -t3, 0.29552020666133955 * t0);
+    let t6 = mul_add(0.29552020666133955, t3, 0.955336489125606 * t0);
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t7 = t5 * c_arm_panda_joint1 + t6 * s_arm_panda_joint1;
-    let t8 = t6 * c_arm_panda_joint1 - t5 * s_arm_panda_joint1;
+    let t7 = mul_add(t6, s_arm_panda_joint1, t5 * c_arm_panda_joint1);
+    let t8 = mul_add(t5, -s_arm_panda_joint1, t6 * c_arm_panda_joint1);
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t9 = t7 * c_arm_panda_joint2 + 0.00000000000000006123233995736766 * t8 * s_arm_panda_joint2
-        - t4 * s_arm_panda_joint2;
-    let t10 = -t7 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t8 * c_arm_panda_joint2 - t4 * c_arm_panda_joint2;
-    let t11 = 0.00000000000000006123233995736766 * t4 + t8;
+    let t9 = mul_add(
+        t4,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * t8,
+            s_arm_panda_joint2,
+            t7 * c_arm_panda_joint2,
+        ),
+    );
+    let t10 = mul_add(
+        t4,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * t8,
+            c_arm_panda_joint2,
+            -t7 * s_arm_panda_joint2,
+        ),
+    );
+    let t11 = mul_add(0.00000000000000006123233995736766, t4, t8);
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t12 = t9 * c_arm_panda_joint3 + t11 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t10 * s_arm_panda_joint3;
-    let t13 = t11 * c_arm_panda_joint3 - t9 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t10 * c_arm_panda_joint3;
-    let t14 = -t10 + 0.00000000000000006123233995736766 * t11;
+    let t12 = mul_add(
+        0.00000000000000006123233995736766 * t10,
+        s_arm_panda_joint3,
+        mul_add(t11, s_arm_panda_joint3, t9 * c_arm_panda_joint3),
+    );
+    let t13 = mul_add(
+        0.00000000000000006123233995736766 * t10,
+        c_arm_panda_joint3,
+        mul_add(t9, -s_arm_panda_joint3, t11 * c_arm_panda_joint3),
+    );
+    let t14 = mul_add(0.00000000000000006123233995736766, t11, -t10);
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t15 = t12 * c_arm_panda_joint4 + t14 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t13 * s_arm_panda_joint4;
-    let t16 = t14 * c_arm_panda_joint4 - t12 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t13 * c_arm_panda_joint4;
-    let t17 = -t13 + 0.00000000000000006123233995736766 * t14;
+    let t15 = mul_add(
+        0.00000000000000006123233995736766 * t13,
+        s_arm_panda_joint4,
+        mul_add(t14, s_arm_panda_joint4, t12 * c_arm_panda_joint4),
+    );
+    let t16 = mul_add(
+        0.00000000000000006123233995736766 * t13,
+        c_arm_panda_joint4,
+        mul_add(t12, -s_arm_panda_joint4, t14 * c_arm_panda_joint4),
+    );
+    let t17 = mul_add(0.00000000000000006123233995736766, t14, -t13);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t18 = t15 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t16 * s_arm_panda_joint5 - t17 * s_arm_panda_joint5;
-    let t19 = -t15 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t16 * c_arm_panda_joint5 - t17 * c_arm_panda_joint5;
-    let t20 = t16 + 0.00000000000000006123233995736766 * t17;
+    let t18 = mul_add(
+        t17,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t16,
+            s_arm_panda_joint5,
+            t15 * c_arm_panda_joint5,
+        ),
+    );
+    let t19 = mul_add(
+        t17,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t16,
+            c_arm_panda_joint5,
+            -t15 * s_arm_panda_joint5,
+        ),
+    );
+    let t20 = mul_add(0.00000000000000006123233995736766, t17, t16);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t21 = t18 * c_arm_panda_joint6 + t20 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t19 * s_arm_panda_joint6;
-    let t22 = t20 * c_arm_panda_joint6 - t18 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t19 * c_arm_panda_joint6;
-    let t23 = -t19 + 0.00000000000000006123233995736766 * t20;
+    let t21 = mul_add(
+        0.00000000000000006123233995736766 * t19,
+        s_arm_panda_joint6,
+        mul_add(t20, s_arm_panda_joint6, t18 * c_arm_panda_joint6),
+    );
+    let t22 = mul_add(
+        0.00000000000000006123233995736766 * t19,
+        c_arm_panda_joint6,
+        mul_add(t18, -s_arm_panda_joint6, t20 * c_arm_panda_joint6),
+    );
+    let t23 = mul_add(0.00000000000000006123233995736766, t20, -t19);
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t24 = t21 * c_arm_panda_joint7 + t23 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t22 * s_arm_panda_joint7;
-    let t25 = t23 * c_arm_panda_joint7 - t21 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t22 * c_arm_panda_joint7;
-    let t26 = 0.7071067811865475 * t24 + 0.7071067811865476 * t25;
-    g[13] = -t26 * p.arm_panda_finger_joint1_mass + t26 * p.arm_panda_finger_joint2_mass;
+    let t24 = mul_add(
+        0.00000000000000006123233995736766 * t22,
+        s_arm_panda_joint7,
+        mul_add(t23, s_arm_panda_joint7, t21 * c_arm_panda_joint7),
+    );
+    let t25 = mul_add(
+        0.00000000000000006123233995736766 * t22,
+        c_arm_panda_joint7,
+        mul_add(t21, -s_arm_panda_joint7, t23 * c_arm_panda_joint7),
+    );
+    let t26 = mul_add(0.7071067811865476, t25, 0.7071067811865475 * t24);
+    g[13] = mul_add(t26, p.arm_panda_finger_joint2_mass, -t26 * p.arm_panda_finger_joint1_mass);
     let t27 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
     let t28 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
     let t29 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
-                        - p.front_left_point_x * t2))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t2,
+                    mul_add(p.front_left_point_z, t1, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t30 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t1
-                        - p.front_right_point_x * t2))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t2,
+                    mul_add(p.front_right_point_z, t1, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t31 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t1
-                        - p.rear_left_point_x * t2))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t2,
+                    mul_add(p.rear_left_point_z, t1, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t32 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t1
-                        - p.rear_right_point_x * t2))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t2,
+                    mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t33 = p.arm_panda_finger_joint1_mass
         + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
-    let t34 = 0.7071067811865475 * t27
-        + (p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x - 0.7071067811865475 * t28);
+    let t34 = mul_add(
+        0.7071067811865475,
+        t27,
+        mul_add(0.7071067811865475, -t28, p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x),
+    );
     let t35 = s_arm_panda_joint7 * t34;
-    let t36 = 0.7071067811865476 * t27
-        + (p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y - 0.7071067811865476 * t28);
-    g[12] = -(t25 * t34 - t24 * t36);
+    let t36 = mul_add(
+        0.7071067811865476,
+        t27,
+        mul_add(0.7071067811865476, -t28, p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y),
+    );
+    g[12] = -mul_add(t24, -t36, t25 * t34);
     let t37 = c_arm_panda_joint7 * t36;
-    let t38 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_mass
-        + (p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z
-                + p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_mass);
-    let t39 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x
-        + ((c_arm_panda_joint7 * t34 - s_arm_panda_joint7 * t36)
-                + p.arm_panda_joint7_origin_x * t33);
+    let t38 = mul_add(
+        p.arm_panda_finger_joint1_origin_z,
+        p.arm_panda_finger_joint1_mass,
+        mul_add(
+            p.arm_panda_finger_joint2_origin_z,
+            p.arm_panda_finger_joint2_mass,
+            p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z,
+        ),
+    );
+    let t39 = mul_add(
+        p.arm_panda_joint6_mass,
+        p.arm_panda_joint6_com_x,
+        mul_add(
+            p.arm_panda_joint7_origin_x,
+            t33,
+            mul_add(s_arm_panda_joint7, -t36, c_arm_panda_joint7 * t34),
+        ),
+    );
     let t40 = s_arm_panda_joint6 * t39;
-    let t41 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y
-        + (-t38 + 0.00000000000000006123233995736766 * (t35 + t37));
-    g[11] = -(t22 * t39 - t21 * t41);
+    let t41 = mul_add(
+        p.arm_panda_joint6_mass,
+        p.arm_panda_joint6_com_y,
+        mul_add(0.00000000000000006123233995736766, t35 + t37, -t38),
+    );
+    g[11] = -mul_add(t21, -t41, t22 * t39);
     let t42 = c_arm_panda_joint6 * t41;
-    let t43 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z
-        + (0.00000000000000006123233995736766 * t38 + t35 + t37);
+    let t43 = mul_add(
+        p.arm_panda_joint6_mass,
+        p.arm_panda_joint6_com_z,
+        mul_add(0.00000000000000006123233995736766, t38, t35) + t37,
+    );
     let t44 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t33);
-    let t45 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x
-        + (c_arm_panda_joint6 * t39 - s_arm_panda_joint6 * t41);
+    let t45 = mul_add(
+        p.arm_panda_joint5_mass,
+        p.arm_panda_joint5_com_x,
+        mul_add(s_arm_panda_joint6, -t41, c_arm_panda_joint6 * t39),
+    );
     let t46 = s_arm_panda_joint5 * t45;
-    let t47 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y
-        + (-t43 + 0.00000000000000006123233995736766 * (t40 + t42));
-    g[10] = -(t19 * t45 - t18 * t47);
+    let t47 = mul_add(
+        p.arm_panda_joint5_mass,
+        p.arm_panda_joint5_com_y,
+        mul_add(0.00000000000000006123233995736766, t40 + t42, -t43),
+    );
+    g[10] = -mul_add(t18, -t47, t19 * t45);
     let t48 = c_arm_panda_joint5 * t47;
-    let t49 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z
-        + (0.00000000000000006123233995736766 * t43 + t40 + t42);
+    let t49 = mul_add(
+        p.arm_panda_joint5_mass,
+        p.arm_panda_joint5_com_z,
+        mul_add(0.00000000000000006123233995736766, t43, t40) + t42,
+    );
     let t50 = p.arm_panda_joint4_mass + t44;
-    let t51 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x
-        + ((c_arm_panda_joint5 * t45 - s_arm_panda_joint5 * t47)
-                + p.arm_panda_joint5_origin_x * t44);
+    let t51 = mul_add(
+        p.arm_panda_joint4_mass,
+        p.arm_panda_joint4_com_x,
+        mul_add(
+            p.arm_panda_joint5_origin_x,
+            t44,
+            mul_add(s_arm_panda_joint5, -t47, c_arm_panda_joint5 * t45),
+        ),
+    );
     let t52 = s_arm_panda_joint4 * t51;
-    let t53 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y
-        + ((t49 + 0.00000000000000006123233995736766 * (t46 + t48))
-                + p.arm_panda_joint5_origin_y * t44);
-    g[9] = -(t16 * t51 - t15 * t53);
+    let t53 = mul_add(
+        p.arm_panda_joint4_mass,
+        p.arm_panda_joint4_com_y,
+        mul_add(
+            p.arm_panda_joint5_origin_y,
+            t44,
+            mul_add(0.00000000000000006123233995736766, t46 + t48, t49),
+        ),
+    );
+    g[9] = -mul_add(t15, -t53, t16 * t51);
     let t54 = c_arm_panda_joint4 * t53;
-    let t55 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z
-        + (0.00000000000000006123233995736766 * t49 - t46 - t48);
+    let t55 = mul_add(
+        p.arm_panda_joint4_mass,
+        p.arm_panda_joint4_com_z,
+        mul_add(0.00000000000000006123233995736766, t49, -t46) - t48,
+    );
     let t56 = p.arm_panda_joint3_mass + t50;
-    let t57 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x
-        + ((c_arm_panda_joint4 * t51 - s_arm_panda_joint4 * t53)
-                + p.arm_panda_joint4_origin_x * t50);
+    let t57 = mul_add(
+        p.arm_panda_joint3_mass,
+        p.arm_panda_joint3_com_x,
+        mul_add(
+            p.arm_panda_joint4_origin_x,
+            t50,
+            mul_add(s_arm_panda_joint4, -t53, c_arm_panda_joint4 * t51),
+        ),
+    );
     let t58 = s_arm_panda_joint3 * t57;
-    let t59 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y
-        + (-t55 + 0.00000000000000006123233995736766 * (t52 + t54));
-    g[8] = -(t13 * t57 - t12 * t59);
+    let t59 = mul_add(
+        p.arm_panda_joint3_mass,
+        p.arm_panda_joint3_com_y,
+        mul_add(0.00000000000000006123233995736766, t52 + t54, -t55),
+    );
+    g[8] = -mul_add(t12, -t59, t13 * t57);
     let t60 = c_arm_panda_joint3 * t59;
-    let t61 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z
-        + (0.00000000000000006123233995736766 * t55 + t52 + t54);
-    let t62 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x
-        + (c_arm_panda_joint3 * t57 - s_arm_panda_joint3 * t59);
+    let t61 = mul_add(
+        p.arm_panda_joint3_mass,
+        p.arm_panda_joint3_com_z,
+        mul_add(0.00000000000000006123233995736766, t55, t52) + t54,
+    );
+    let t62 = mul_add(
+        p.arm_panda_joint2_mass,
+        p.arm_panda_joint2_com_x,
+        mul_add(s_arm_panda_joint3, -t59, c_arm_panda_joint3 * t57),
+    );
     let t63 = s_arm_panda_joint2 * t62;
-    let t64 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y
-        + ((-t61 + 0.00000000000000006123233995736766 * (t58 + t60))
-                + p.arm_panda_joint3_origin_y * t56);
-    g[7] = -(t10 * t62 - t9 * t64);
+    let t64 = mul_add(
+        p.arm_panda_joint2_mass,
+        p.arm_panda_joint2_com_y,
+        mul_add(
+            p.arm_panda_joint3_origin_y,
+            t56,
+            mul_add(0.00000000000000006123233995736766, t58 + t60, -t61),
+        ),
+    );
+    g[7] = -mul_add(t9, -t64, t10 * t62);
     let t65 = c_arm_panda_joint2 * t64;
-    let t66 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z
-        + (0.00000000000000006123233995736766 * t61 + t58 + t60);
+    let t66 = mul_add(
+        p.arm_panda_joint2_mass,
+        p.arm_panda_joint2_com_z,
+        mul_add(0.00000000000000006123233995736766, t61, t58) + t60,
+    );
     let t67 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t56);
-    let t68 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_x
-        + (c_arm_panda_joint2 * t62 - s_arm_panda_joint2 * t64);
-    let t69 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y
-        + (t66 + 0.00000000000000006123233995736766 * (t63 + t65));
-    g[6] = -(t8 * t68 - t7 * t69);
+    let t68 = mul_add(
+        p.arm_panda_joint1_mass,
+        p.arm_panda_joint1_com_x,
+        mul_add(s_arm_panda_joint2, -t64, c_arm_panda_joint2 * t62),
+    );
+    let t69 = mul_add(
+        p.arm_panda_joint1_mass,
+        p.arm_panda_joint1_com_y,
+        mul_add(0.00000000000000006123233995736766, t63 + t65, t66),
+    );
+    g[6] = -mul_add(t7, -t69, t8 * t68);
     let t70 = p.arm_base_mass + t67;
-    g[2] = -p.gravity_z * (p.platform_mass + t70) + (-t32 - t31 - t30 - t29);
-    let t71 = p.arm_base_mass * p.arm_base_com_x
-        + (c_arm_panda_joint1 * t68 - s_arm_panda_joint1 * t69);
-    let t72 = p.arm_base_mass * p.arm_base_com_y
-        + (s_arm_panda_joint1 * t68 + c_arm_panda_joint1 * t69);
-    let t73 = (0.955336489125606 * t71 - 0.29552020666133955 * t72) + p.arm_mount_x * t70;
-    let t74 = (p.arm_base_mass * p.arm_base_com_z
-            + ((p.arm_panda_joint1_mass * p.arm_panda_joint1_com_z
-                        + (0.00000000000000006123233995736766 * t66 - t63 - t65))
-                    + p.arm_panda_joint1_origin_z * t67))
-        + p.arm_mount_z * t70;
-    g[4] = -(p.gravity_z * c_roll * (0.29552020666133955 * t71 + 0.955336489125606 * t72)
-            - (c_pitch * t74 - s_pitch * t73) * t0)
-        + (c_roll * (-p.rear_right_point_y * t32 - p.rear_left_point_y * t31
-                    - p.front_right_point_y * t30 - p.front_left_point_y * t29)
-                - s_roll * (s_pitch * p.rear_right_point_x * t32
-                        + s_pitch * p.rear_left_point_x * t31
-                        + s_pitch * p.front_right_point_x * t30
-                        + s_pitch * p.front_left_point_x * t29
-                        - c_pitch * p.rear_right_point_z * t32 - c_pitch * p.rear_left_point_z * t31
-                        - c_pitch * p.front_right_point_z * t30
-                        - c_pitch * p.front_left_point_z * t29));
-    g[5] = -(-t4 * t73 - t3 * t74)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t32 + c_roll * p.rear_left_point_x * t31
-                    + c_roll * p.front_right_point_x * t30 + c_roll * p.front_left_point_x * t29)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t32
-                        - c_roll * p.rear_left_point_z * t31 - c_roll * p.front_right_point_z * t30
-                        - c_roll * p.front_left_point_z * t29));
+    g[2] = mul_add(-p.gravity_z, p.platform_mass + t70, -t32 - t31 - t30 - t29);
+    let t71 = mul_add(
+        p.arm_base_mass,
+        p.arm_base_com_x,
+        mul_add(s_arm_panda_joint1, -t69, c_arm_panda_joint1 * t68),
+    );
+    let t72 = mul_add(
+        p.arm_base_mass,
+        p.arm_base_com_y,
+        mul_add(c_arm_panda_joint1, t69, s_arm_panda_joint1 * t68),
+    );
+    let t73 = mul_add(
+        p.arm_mount_x,
+        t70,
+        mul_add(0.29552020666133955, -t72, 0.955336489125606 * t71),
+    );
+    let t74 = mul_add(
+        p.arm_mount_z,
+        t70,
+        mul_add(
+            p.arm_base_mass,
+            p.arm_base_com_z,
+            mul_add(
+                p.arm_panda_joint1_origin_z,
+                t67,
+                mul_add(
+                    p.arm_panda_joint1_mass,
+                    p.arm_panda_joint1_com_z,
+                    mul_add(0.00000000000000006123233995736766, t66, -t63) - t65,
+                ),
+            ),
+        ),
+    );
+    g[4] = -mul_add(
+        mul_add(s_pitch, -t73, c_pitch * t74),
+        -t0,
+        p.gravity_z * c_roll * mul_add(0.955336489125606, t72, 0.29552020666133955 * t71),
+    )
+        + mul_add(
+            s_roll,
+            -(mul_add(
+                    s_pitch * p.front_left_point_x,
+                    t29,
+                    mul_add(
+                        s_pitch * p.front_right_point_x,
+                        t30,
+                        mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            t31,
+                            s_pitch * p.rear_right_point_x * t32,
+                        ),
+                    ),
+                )
+                    - mul_add(
+                        c_pitch * p.front_left_point_z,
+                        t29,
+                        mul_add(
+                            c_pitch * p.front_right_point_z,
+                            t30,
+                            mul_add(
+                                c_pitch * p.rear_left_point_z,
+                                t31,
+                                c_pitch * p.rear_right_point_z * t32,
+                            ),
+                        ),
+                    )),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t29,
+                mul_add(
+                    p.front_right_point_y,
+                    -t30,
+                    mul_add(p.rear_left_point_y, -t31, -p.rear_right_point_y * t32),
+                ),
+            ),
+        );
+    g[5] = -mul_add(t3, -t74, -t4 * t73)
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t29,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t30,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t31,
+                        -c_roll * p.rear_right_point_z * t32,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t29,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t30,
+                    mul_add(c_roll * p.rear_left_point_x, t31, c_roll * p.rear_right_point_x * t32),
+                ),
+            ),
+        );
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -2258,300 +3784,688 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_panda_joint7_dot = qd[12];
     let arm_panda_finger_joint1_dot = qd[13];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let t0 = mul_add(y_dot, s_yaw, x_dot * c_yaw);
+    let t1 = mul_add(x_dot, -s_yaw, y_dot * c_yaw);
     let (s_roll, c_roll) = sincos(roll);
     let t2 = yaw_dot * c_roll;
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t3 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = mul_add(z_dot, s_roll, t1 * c_roll);
+    let t3 = mul_add(t1, -s_roll, z_dot * c_roll);
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - s_pitch * t2;
-    let w_platform_z = roll_dot * s_pitch + c_pitch * t2;
+    let w_platform_x = mul_add(s_pitch, -t2, roll_dot * c_pitch);
+    let w_platform_z = mul_add(c_pitch, t2, roll_dot * s_pitch);
     let t4 = w_platform_z * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t3 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t3 * c_pitch;
-    let t5 = 0.955336489125606 * w_platform_x + 0.29552020666133955 * w_platform_y;
-    let t6 = -0.29552020666133955 * w_platform_x + 0.955336489125606 * w_platform_y;
-    let t7 = v_platform_x + w_platform_y * p.arm_mount_z;
-    let t8 = v_platform_y + (w_platform_z * p.arm_mount_x - w_platform_x * p.arm_mount_z);
-    let v_arm_panda_joint1_z = v_platform_z - w_platform_y * p.arm_mount_x;
-    let t9 = 0.955336489125606 * t7 + 0.29552020666133955 * t8;
-    let t10 = -0.29552020666133955 * t7 + 0.955336489125606 * t8;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let v_platform_x = mul_add(t3, -s_pitch, t0 * c_pitch);
+    let v_platform_z = mul_add(t3, c_pitch, t0 * s_pitch);
+    let t5 = mul_add(0.29552020666133955, w_platform_y, 0.955336489125606 * w_platform_x);
+    let t6 = mul_add(0.955336489125606, w_platform_y, -0.29552020666133955 * w_platform_x);
+    let t7 = mul_add(w_platform_y, p.arm_mount_z, v_platform_x);
+    let t8 = v_platform_y + mul_add(w_platform_x, -p.arm_mount_z, w_platform_z * p.arm_mount_x);
+    let v_arm_panda_joint1_z = mul_add(w_platform_y, -p.arm_mount_x, v_platform_z);
+    let t9 = mul_add(0.29552020666133955, t8, 0.955336489125606 * t7);
+    let t10 = mul_add(0.955336489125606, t8, -0.29552020666133955 * t7);
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let w_arm_panda_joint1_x = t5 * c_arm_panda_joint1 + t6 * s_arm_panda_joint1;
-    let w_arm_panda_joint1_y = t6 * c_arm_panda_joint1 - t5 * s_arm_panda_joint1;
+    let w_arm_panda_joint1_x = mul_add(t6, s_arm_panda_joint1, t5 * c_arm_panda_joint1);
+    let w_arm_panda_joint1_y = mul_add(t5, -s_arm_panda_joint1, t6 * c_arm_panda_joint1);
     let w_arm_panda_joint1_z = w_platform_z + arm_panda_joint1_dot;
-    let t11 = t9 + t6 * p.arm_panda_joint1_origin_z;
-    let t12 = t10 - t5 * p.arm_panda_joint1_origin_z;
-    let v_arm_panda_joint1_x = c_arm_panda_joint1 * t11 + s_arm_panda_joint1 * t12;
-    let v_arm_panda_joint1_y = c_arm_panda_joint1 * t12 - s_arm_panda_joint1 * t11;
+    let t11 = mul_add(t6, p.arm_panda_joint1_origin_z, t9);
+    let t12 = mul_add(t5, -p.arm_panda_joint1_origin_z, t10);
+    let v_arm_panda_joint1_x = mul_add(s_arm_panda_joint1, t12, c_arm_panda_joint1 * t11);
+    let v_arm_panda_joint1_y = mul_add(s_arm_panda_joint1, -t11, c_arm_panda_joint1 * t12);
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let w_arm_panda_joint2_x = w_arm_panda_joint1_x * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * s_arm_panda_joint2
-        - w_arm_panda_joint1_z * s_arm_panda_joint2;
-    let w_arm_panda_joint2_y = -w_arm_panda_joint1_x * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * c_arm_panda_joint2
-        - w_arm_panda_joint1_z * c_arm_panda_joint2;
+    let w_arm_panda_joint2_x = mul_add(
+        w_arm_panda_joint1_z,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+            s_arm_panda_joint2,
+            w_arm_panda_joint1_x * c_arm_panda_joint2,
+        ),
+    );
+    let w_arm_panda_joint2_y = mul_add(
+        w_arm_panda_joint1_z,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+            c_arm_panda_joint2,
+            -w_arm_panda_joint1_x * s_arm_panda_joint2,
+        ),
+    );
     let w_arm_panda_joint2_z = arm_panda_joint2_dot
-        + (w_arm_panda_joint1_y + 0.00000000000000006123233995736766 * w_arm_panda_joint1_z);
-    let v_arm_panda_joint2_x = v_arm_panda_joint1_x * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * v_arm_panda_joint1_y * s_arm_panda_joint2
-        - v_arm_panda_joint1_z * s_arm_panda_joint2;
-    let v_arm_panda_joint2_y = -v_arm_panda_joint1_x * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * v_arm_panda_joint1_y * c_arm_panda_joint2
-        - v_arm_panda_joint1_z * c_arm_panda_joint2;
-    let v_arm_panda_joint2_z = 0.00000000000000006123233995736766 * v_arm_panda_joint1_z
-        + v_arm_panda_joint1_y;
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint1_z, w_arm_panda_joint1_y);
+    let v_arm_panda_joint2_x = mul_add(
+        v_arm_panda_joint1_z,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * v_arm_panda_joint1_y,
+            s_arm_panda_joint2,
+            v_arm_panda_joint1_x * c_arm_panda_joint2,
+        ),
+    );
+    let v_arm_panda_joint2_y = mul_add(
+        v_arm_panda_joint1_z,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * v_arm_panda_joint1_y,
+            c_arm_panda_joint2,
+            -v_arm_panda_joint1_x * s_arm_panda_joint2,
+        ),
+    );
+    let v_arm_panda_joint2_z = mul_add(
+        0.00000000000000006123233995736766,
+        v_arm_panda_joint1_z,
+        v_arm_panda_joint1_y,
+    );
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let w_arm_panda_joint3_x = w_arm_panda_joint2_x * c_arm_panda_joint3
-        + w_arm_panda_joint2_z * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * s_arm_panda_joint3;
-    let w_arm_panda_joint3_y = w_arm_panda_joint2_z * c_arm_panda_joint3
-        - w_arm_panda_joint2_x * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * c_arm_panda_joint3;
+    let w_arm_panda_joint3_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+        s_arm_panda_joint3,
+        mul_add(
+            w_arm_panda_joint2_z,
+            s_arm_panda_joint3,
+            w_arm_panda_joint2_x * c_arm_panda_joint3,
+        ),
+    );
+    let w_arm_panda_joint3_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+        c_arm_panda_joint3,
+        mul_add(
+            w_arm_panda_joint2_x,
+            -s_arm_panda_joint3,
+            w_arm_panda_joint2_z * c_arm_panda_joint3,
+        ),
+    );
     let w_arm_panda_joint3_z = arm_panda_joint3_dot
-        + (-w_arm_panda_joint2_y + 0.00000000000000006123233995736766 * w_arm_panda_joint2_z);
-    let t13 = v_arm_panda_joint2_x - w_arm_panda_joint2_z * p.arm_panda_joint3_origin_y;
-    let t14 = v_arm_panda_joint2_z + w_arm_panda_joint2_x * p.arm_panda_joint3_origin_y;
-    let v_arm_panda_joint3_x = c_arm_panda_joint3 * t13 + s_arm_panda_joint3 * t14
-        + 0.00000000000000006123233995736766 * v_arm_panda_joint2_y * s_arm_panda_joint3;
-    let v_arm_panda_joint3_y = c_arm_panda_joint3 * t14 - s_arm_panda_joint3 * t13
-        + 0.00000000000000006123233995736766 * v_arm_panda_joint2_y * c_arm_panda_joint3;
-    let v_arm_panda_joint3_z = -v_arm_panda_joint2_y + 0.00000000000000006123233995736766 * t14;
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint2_z, -w_arm_panda_joint2_y);
+    let t13 = mul_add(w_arm_panda_joint2_z, -p.arm_panda_joint3_origin_y, v_arm_panda_joint2_x);
+    let t14 = mul_add(w_arm_panda_joint2_x, p.arm_panda_joint3_origin_y, v_arm_panda_joint2_z);
+    let v_arm_panda_joint3_x = mul_add(
+        0.00000000000000006123233995736766 * v_arm_panda_joint2_y,
+        s_arm_panda_joint3,
+        mul_add(s_arm_panda_joint3, t14, c_arm_panda_joint3 * t13),
+    );
+    let v_arm_panda_joint3_y = mul_add(
+        0.00000000000000006123233995736766 * v_arm_panda_joint2_y,
+        c_arm_panda_joint3,
+        mul_add(s_arm_panda_joint3, -t13, c_arm_panda_joint3 * t14),
+    );
+    let v_arm_panda_joint3_z = mul_add(
+        0.00000000000000006123233995736766,
+        t14,
+        -v_arm_panda_joint2_y,
+    );
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let w_arm_panda_joint4_x = w_arm_panda_joint3_x * c_arm_panda_joint4
-        + w_arm_panda_joint3_z * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * s_arm_panda_joint4;
-    let w_arm_panda_joint4_y = w_arm_panda_joint3_z * c_arm_panda_joint4
-        - w_arm_panda_joint3_x * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * c_arm_panda_joint4;
+    let w_arm_panda_joint4_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+        s_arm_panda_joint4,
+        mul_add(
+            w_arm_panda_joint3_z,
+            s_arm_panda_joint4,
+            w_arm_panda_joint3_x * c_arm_panda_joint4,
+        ),
+    );
+    let w_arm_panda_joint4_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+        c_arm_panda_joint4,
+        mul_add(
+            w_arm_panda_joint3_x,
+            -s_arm_panda_joint4,
+            w_arm_panda_joint3_z * c_arm_panda_joint4,
+        ),
+    );
     let w_arm_panda_joint4_z = arm_panda_joint4_dot
-        + (-w_arm_panda_joint3_y + 0.00000000000000006123233995736766 * w_arm_panda_joint3_z);
-    let t15 = v_arm_panda_joint3_y + w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x;
-    let t16 = v_arm_panda_joint3_z - w_arm_panda_joint3_y * p.arm_panda_joint4_origin_x;
-    let v_arm_panda_joint4_x = v_arm_panda_joint3_x * c_arm_panda_joint4 + s_arm_panda_joint4 * t16
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t15;
-    let v_arm_panda_joint4_y = c_arm_panda_joint4 * t16 - v_arm_panda_joint3_x * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t15;
-    let v_arm_panda_joint4_z = -t15 + 0.00000000000000006123233995736766 * t16;
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint3_z, -w_arm_panda_joint3_y);
+    let t15 = mul_add(w_arm_panda_joint3_z, p.arm_panda_joint4_origin_x, v_arm_panda_joint3_y);
+    let t16 = mul_add(w_arm_panda_joint3_y, -p.arm_panda_joint4_origin_x, v_arm_panda_joint3_z);
+    let v_arm_panda_joint4_x = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t15,
+        mul_add(s_arm_panda_joint4, t16, v_arm_panda_joint3_x * c_arm_panda_joint4),
+    );
+    let v_arm_panda_joint4_y = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t15,
+        mul_add(v_arm_panda_joint3_x, -s_arm_panda_joint4, c_arm_panda_joint4 * t16),
+    );
+    let v_arm_panda_joint4_z = mul_add(0.00000000000000006123233995736766, t16, -t15);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let w_arm_panda_joint5_x = w_arm_panda_joint4_x * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * s_arm_panda_joint5
-        - w_arm_panda_joint4_z * s_arm_panda_joint5;
-    let w_arm_panda_joint5_y = -w_arm_panda_joint4_x * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * c_arm_panda_joint5
-        - w_arm_panda_joint4_z * c_arm_panda_joint5;
+    let w_arm_panda_joint5_x = mul_add(
+        w_arm_panda_joint4_z,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+            s_arm_panda_joint5,
+            w_arm_panda_joint4_x * c_arm_panda_joint5,
+        ),
+    );
+    let w_arm_panda_joint5_y = mul_add(
+        w_arm_panda_joint4_z,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+            c_arm_panda_joint5,
+            -w_arm_panda_joint4_x * s_arm_panda_joint5,
+        ),
+    );
     let w_arm_panda_joint5_z = arm_panda_joint5_dot
-        + (w_arm_panda_joint4_y + 0.00000000000000006123233995736766 * w_arm_panda_joint4_z);
-    let t17 = v_arm_panda_joint4_x - w_arm_panda_joint4_z * p.arm_panda_joint5_origin_y;
-    let t18 = v_arm_panda_joint4_y + w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x;
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint4_z, w_arm_panda_joint4_y);
+    let t17 = mul_add(w_arm_panda_joint4_z, -p.arm_panda_joint5_origin_y, v_arm_panda_joint4_x);
+    let t18 = mul_add(w_arm_panda_joint4_z, p.arm_panda_joint5_origin_x, v_arm_panda_joint4_y);
     let t19 = v_arm_panda_joint4_z
-        + (w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y
-                - w_arm_panda_joint4_y * p.arm_panda_joint5_origin_x);
-    let v_arm_panda_joint5_x = c_arm_panda_joint5 * t17
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t18 - s_arm_panda_joint5 * t19;
-    let v_arm_panda_joint5_y = -s_arm_panda_joint5 * t17
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t18 - c_arm_panda_joint5 * t19;
-    let v_arm_panda_joint5_z = t18 + 0.00000000000000006123233995736766 * t19;
+        + mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint5_origin_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y,
+        );
+    let v_arm_panda_joint5_x = mul_add(
+        s_arm_panda_joint5,
+        -t19,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t18,
+            c_arm_panda_joint5 * t17,
+        ),
+    );
+    let v_arm_panda_joint5_y = mul_add(
+        c_arm_panda_joint5,
+        -t19,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t18,
+            -s_arm_panda_joint5 * t17,
+        ),
+    );
+    let v_arm_panda_joint5_z = mul_add(0.00000000000000006123233995736766, t19, t18);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let w_arm_panda_joint6_x = w_arm_panda_joint5_x * c_arm_panda_joint6
-        + w_arm_panda_joint5_z * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * s_arm_panda_joint6;
-    let w_arm_panda_joint6_y = w_arm_panda_joint5_z * c_arm_panda_joint6
-        - w_arm_panda_joint5_x * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * c_arm_panda_joint6;
+    let w_arm_panda_joint6_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+        s_arm_panda_joint6,
+        mul_add(
+            w_arm_panda_joint5_z,
+            s_arm_panda_joint6,
+            w_arm_panda_joint5_x * c_arm_panda_joint6,
+        ),
+    );
+    let w_arm_panda_joint6_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+        c_arm_panda_joint6,
+        mul_add(
+            w_arm_panda_joint5_x,
+            -s_arm_panda_joint6,
+            w_arm_panda_joint5_z * c_arm_panda_joint6,
+        ),
+    );
     let w_arm_panda_joint6_z = arm_panda_joint6_dot
-        + (-w_arm_panda_joint5_y + 0.00000000000000006123233995736766 * w_arm_panda_joint5_z);
-    let v_arm_panda_joint6_x = v_arm_panda_joint5_x * c_arm_panda_joint6
-        + v_arm_panda_joint5_z * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * v_arm_panda_joint5_y * s_arm_panda_joint6;
-    let v_arm_panda_joint6_y = v_arm_panda_joint5_z * c_arm_panda_joint6
-        - v_arm_panda_joint5_x * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * v_arm_panda_joint5_y * c_arm_panda_joint6;
-    let v_arm_panda_joint6_z = -v_arm_panda_joint5_y
-        + 0.00000000000000006123233995736766 * v_arm_panda_joint5_z;
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint5_z, -w_arm_panda_joint5_y);
+    let v_arm_panda_joint6_x = mul_add(
+        0.00000000000000006123233995736766 * v_arm_panda_joint5_y,
+        s_arm_panda_joint6,
+        mul_add(
+            v_arm_panda_joint5_z,
+            s_arm_panda_joint6,
+            v_arm_panda_joint5_x * c_arm_panda_joint6,
+        ),
+    );
+    let v_arm_panda_joint6_y = mul_add(
+        0.00000000000000006123233995736766 * v_arm_panda_joint5_y,
+        c_arm_panda_joint6,
+        mul_add(
+            v_arm_panda_joint5_x,
+            -s_arm_panda_joint6,
+            v_arm_panda_joint5_z * c_arm_panda_joint6,
+        ),
+    );
+    let v_arm_panda_joint6_z = mul_add(
+        0.00000000000000006123233995736766,
+        v_arm_panda_joint5_z,
+        -v_arm_panda_joint5_y,
+    );
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let w_arm_panda_joint7_x = w_arm_panda_joint6_x * c_arm_panda_joint7
-        + w_arm_panda_joint6_z * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * s_arm_panda_joint7;
-    let w_arm_panda_joint7_y = w_arm_panda_joint6_z * c_arm_panda_joint7
-        - w_arm_panda_joint6_x * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * c_arm_panda_joint7;
+    let w_arm_panda_joint7_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+        s_arm_panda_joint7,
+        mul_add(
+            w_arm_panda_joint6_z,
+            s_arm_panda_joint7,
+            w_arm_panda_joint6_x * c_arm_panda_joint7,
+        ),
+    );
+    let w_arm_panda_joint7_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+        c_arm_panda_joint7,
+        mul_add(
+            w_arm_panda_joint6_x,
+            -s_arm_panda_joint7,
+            w_arm_panda_joint6_z * c_arm_panda_joint7,
+        ),
+    );
     let w_arm_panda_joint7_z = arm_panda_joint7_dot
-        + (-w_arm_panda_joint6_y + 0.00000000000000006123233995736766 * w_arm_panda_joint6_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint6_z, -w_arm_panda_joint6_y);
     let t20 = w_arm_panda_joint7_z * w_arm_panda_joint7_z;
-    let t21 = v_arm_panda_joint6_y + w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x;
-    let t22 = v_arm_panda_joint6_z - w_arm_panda_joint6_y * p.arm_panda_joint7_origin_x;
-    let v_arm_panda_joint7_x = v_arm_panda_joint6_x * c_arm_panda_joint7 + s_arm_panda_joint7 * t22
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t21;
-    let v_arm_panda_joint7_y = c_arm_panda_joint7 * t22 - v_arm_panda_joint6_x * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t21;
-    let v_arm_panda_joint7_z = -t21 + 0.00000000000000006123233995736766 * t22;
+    let t21 = mul_add(w_arm_panda_joint6_z, p.arm_panda_joint7_origin_x, v_arm_panda_joint6_y);
+    let t22 = mul_add(w_arm_panda_joint6_y, -p.arm_panda_joint7_origin_x, v_arm_panda_joint6_z);
+    let v_arm_panda_joint7_x = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t21,
+        mul_add(s_arm_panda_joint7, t22, v_arm_panda_joint6_x * c_arm_panda_joint7),
+    );
+    let v_arm_panda_joint7_y = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t21,
+        mul_add(v_arm_panda_joint6_x, -s_arm_panda_joint7, c_arm_panda_joint7 * t22),
+    );
+    let v_arm_panda_joint7_z = mul_add(0.00000000000000006123233995736766, t22, -t21);
     let t23 = w_arm_panda_joint7_z * arm_panda_finger_joint1;
-    let w_arm_panda_finger_joint1_x = 0.7071067811865476 * w_arm_panda_joint7_x
-        - 0.7071067811865475 * w_arm_panda_joint7_y;
+    let w_arm_panda_finger_joint1_x = mul_add(
+        0.7071067811865475,
+        -w_arm_panda_joint7_y,
+        0.7071067811865476 * w_arm_panda_joint7_x,
+    );
     let t24 = w_arm_panda_finger_joint1_x * w_arm_panda_finger_joint1_x;
-    let w_arm_panda_finger_joint1_y = 0.7071067811865475 * w_arm_panda_joint7_x
-        + 0.7071067811865476 * w_arm_panda_joint7_y;
+    let w_arm_panda_finger_joint1_y = mul_add(
+        0.7071067811865476,
+        w_arm_panda_joint7_y,
+        0.7071067811865475 * w_arm_panda_joint7_x,
+    );
     let t25 = w_arm_panda_finger_joint1_y * w_arm_panda_finger_joint1_y;
     let t26 = 0.7071067811865476 * t23;
     let t27 = 0.7071067811865475 * t23;
-    let t28 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1
-        - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1;
+    let t28 = mul_add(
+        0.7071067811865475 * w_arm_panda_joint7_y,
+        -arm_panda_finger_joint1,
+        0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1,
+    );
     let t29 = v_arm_panda_joint7_x
-        + (w_arm_panda_joint7_y * p.arm_panda_finger_joint1_origin_z - t26);
+        + mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint1_origin_z, -t26);
     let t30 = v_arm_panda_joint7_y
-        + (t27 - w_arm_panda_joint7_x * p.arm_panda_finger_joint1_origin_z);
+        + mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint1_origin_z, t27);
     let v_arm_panda_finger_joint1_z = v_arm_panda_joint7_z + t28;
-    let v_arm_panda_finger_joint1_x = 0.7071067811865476 * t29 - 0.7071067811865475 * t30;
+    let v_arm_panda_finger_joint1_x = mul_add(0.7071067811865475, -t30, 0.7071067811865476 * t29);
     let v_arm_panda_finger_joint1_y = arm_panda_finger_joint1_dot
-        + (0.7071067811865475 * t29 + 0.7071067811865476 * t30);
+        + mul_add(0.7071067811865476, t30, 0.7071067811865475 * t29);
     let t31 = v_arm_panda_joint7_x
-        + (t26 + w_arm_panda_joint7_y * p.arm_panda_finger_joint2_origin_z);
+        + mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint2_origin_z, t26);
     let t32 = v_arm_panda_joint7_y
-        + (-t27 - w_arm_panda_joint7_x * p.arm_panda_finger_joint2_origin_z);
+        + mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint2_origin_z, -t27);
     let v_arm_panda_finger_joint2_z = v_arm_panda_joint7_z - t28;
-    let v_arm_panda_finger_joint2_x = 0.7071067811865476 * t31 - 0.7071067811865475 * t32;
+    let v_arm_panda_finger_joint2_x = mul_add(0.7071067811865475, -t32, 0.7071067811865476 * t31);
     let v_arm_panda_finger_joint2_y = -arm_panda_finger_joint1_dot
-        + (0.7071067811865475 * t31 + 0.7071067811865476 * t32);
-    let t33 = t9 + (t6 * p.arm_base_com_z - w_platform_z * p.arm_base_com_y);
-    let t34 = t10 + (w_platform_z * p.arm_base_com_x - t5 * p.arm_base_com_z);
-    let t35 = v_arm_panda_joint1_z + (t5 * p.arm_base_com_y - t6 * p.arm_base_com_x);
+        + mul_add(0.7071067811865476, t32, 0.7071067811865475 * t31);
+    let t33 = t9 + mul_add(w_platform_z, -p.arm_base_com_y, t6 * p.arm_base_com_z);
+    let t34 = t10 + mul_add(t5, -p.arm_base_com_z, w_platform_z * p.arm_base_com_x);
+    let t35 = v_arm_panda_joint1_z + mul_add(t6, -p.arm_base_com_x, t5 * p.arm_base_com_y);
     let t36 = v_arm_panda_joint1_x
-        + (w_arm_panda_joint1_y * p.arm_panda_joint1_com_z
-                - w_arm_panda_joint1_z * p.arm_panda_joint1_com_y);
+        + mul_add(
+            w_arm_panda_joint1_z,
+            -p.arm_panda_joint1_com_y,
+            w_arm_panda_joint1_y * p.arm_panda_joint1_com_z,
+        );
     let t37 = v_arm_panda_joint1_y
-        + (w_arm_panda_joint1_z * p.arm_panda_joint1_com_x
-                - w_arm_panda_joint1_x * p.arm_panda_joint1_com_z);
+        + mul_add(
+            w_arm_panda_joint1_x,
+            -p.arm_panda_joint1_com_z,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_com_x,
+        );
     let t38 = v_arm_panda_joint1_z
-        + (w_arm_panda_joint1_x * p.arm_panda_joint1_com_y
-                - w_arm_panda_joint1_y * p.arm_panda_joint1_com_x);
+        + mul_add(
+            w_arm_panda_joint1_y,
+            -p.arm_panda_joint1_com_x,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_com_y,
+        );
     let t39 = v_arm_panda_joint2_x
-        + (w_arm_panda_joint2_y * p.arm_panda_joint2_com_z
-                - w_arm_panda_joint2_z * p.arm_panda_joint2_com_y);
+        + mul_add(
+            w_arm_panda_joint2_z,
+            -p.arm_panda_joint2_com_y,
+            w_arm_panda_joint2_y * p.arm_panda_joint2_com_z,
+        );
     let t40 = v_arm_panda_joint2_y
-        + (w_arm_panda_joint2_z * p.arm_panda_joint2_com_x
-                - w_arm_panda_joint2_x * p.arm_panda_joint2_com_z);
+        + mul_add(
+            w_arm_panda_joint2_x,
+            -p.arm_panda_joint2_com_z,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_com_x,
+        );
     let t41 = v_arm_panda_joint2_z
-        + (w_arm_panda_joint2_x * p.arm_panda_joint2_com_y
-                - w_arm_panda_joint2_y * p.arm_panda_joint2_com_x);
+        + mul_add(
+            w_arm_panda_joint2_y,
+            -p.arm_panda_joint2_com_x,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_com_y,
+        );
     let t42 = v_arm_panda_joint3_x
-        + (w_arm_panda_joint3_y * p.arm_panda_joint3_com_z
-                - w_arm_panda_joint3_z * p.arm_panda_joint3_com_y);
+        + mul_add(
+            w_arm_panda_joint3_z,
+            -p.arm_panda_joint3_com_y,
+            w_arm_panda_joint3_y * p.arm_panda_joint3_com_z,
+        );
     let t43 = v_arm_panda_joint3_y
-        + (w_arm_panda_joint3_z * p.arm_panda_joint3_com_x
-                - w_arm_panda_joint3_x * p.arm_panda_joint3_com_z);
+        + mul_add(
+            w_arm_panda_joint3_x,
+            -p.arm_panda_joint3_com_z,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_com_x,
+        );
     let t44 = v_arm_panda_joint3_z
-        + (w_arm_panda_joint3_x * p.arm_panda_joint3_com_y
-                - w_arm_panda_joint3_y * p.arm_panda_joint3_com_x);
+        + mul_add(
+            w_arm_panda_joint3_y,
+            -p.arm_panda_joint3_com_x,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_com_y,
+        );
     let t45 = v_arm_panda_joint4_x
-        + (w_arm_panda_joint4_y * p.arm_panda_joint4_com_z
-                - w_arm_panda_joint4_z * p.arm_panda_joint4_com_y);
+        + mul_add(
+            w_arm_panda_joint4_z,
+            -p.arm_panda_joint4_com_y,
+            w_arm_panda_joint4_y * p.arm_panda_joint4_com_z,
+        );
     let t46 = v_arm_panda_joint4_y
-        + (w_arm_panda_joint4_z * p.arm_panda_joint4_com_x
-                - w_arm_panda_joint4_x * p.arm_panda_joint4_com_z);
+        + mul_add(
+            w_arm_panda_joint4_x,
+            -p.arm_panda_joint4_com_z,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_com_x,
+        );
     let t47 = v_arm_panda_joint4_z
-        + (w_arm_panda_joint4_x * p.arm_panda_joint4_com_y
-                - w_arm_panda_joint4_y * p.arm_panda_joint4_com_x);
+        + mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint4_com_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_com_y,
+        );
     let t48 = v_arm_panda_joint5_x
-        + (w_arm_panda_joint5_y * p.arm_panda_joint5_com_z
-                - w_arm_panda_joint5_z * p.arm_panda_joint5_com_y);
+        + mul_add(
+            w_arm_panda_joint5_z,
+            -p.arm_panda_joint5_com_y,
+            w_arm_panda_joint5_y * p.arm_panda_joint5_com_z,
+        );
     let t49 = v_arm_panda_joint5_y
-        + (w_arm_panda_joint5_z * p.arm_panda_joint5_com_x
-                - w_arm_panda_joint5_x * p.arm_panda_joint5_com_z);
+        + mul_add(
+            w_arm_panda_joint5_x,
+            -p.arm_panda_joint5_com_z,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_com_x,
+        );
     let t50 = v_arm_panda_joint5_z
-        + (w_arm_panda_joint5_x * p.arm_panda_joint5_com_y
-                - w_arm_panda_joint5_y * p.arm_panda_joint5_com_x);
+        + mul_add(
+            w_arm_panda_joint5_y,
+            -p.arm_panda_joint5_com_x,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_com_y,
+        );
     let t51 = v_arm_panda_joint6_x
-        + (w_arm_panda_joint6_y * p.arm_panda_joint6_com_z
-                - w_arm_panda_joint6_z * p.arm_panda_joint6_com_y);
+        + mul_add(
+            w_arm_panda_joint6_z,
+            -p.arm_panda_joint6_com_y,
+            w_arm_panda_joint6_y * p.arm_panda_joint6_com_z,
+        );
     let t52 = v_arm_panda_joint6_y
-        + (w_arm_panda_joint6_z * p.arm_panda_joint6_com_x
-                - w_arm_panda_joint6_x * p.arm_panda_joint6_com_z);
+        + mul_add(
+            w_arm_panda_joint6_x,
+            -p.arm_panda_joint6_com_z,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_com_x,
+        );
     let t53 = v_arm_panda_joint6_z
-        + (w_arm_panda_joint6_x * p.arm_panda_joint6_com_y
-                - w_arm_panda_joint6_y * p.arm_panda_joint6_com_x);
+        + mul_add(
+            w_arm_panda_joint6_y,
+            -p.arm_panda_joint6_com_x,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_com_y,
+        );
     let t54 = v_arm_panda_joint7_x
-        + (w_arm_panda_joint7_y * p.arm_panda_joint7_com_z
-                - w_arm_panda_joint7_z * p.arm_panda_joint7_com_y);
+        + mul_add(
+            w_arm_panda_joint7_z,
+            -p.arm_panda_joint7_com_y,
+            w_arm_panda_joint7_y * p.arm_panda_joint7_com_z,
+        );
     let t55 = v_arm_panda_joint7_y
-        + (w_arm_panda_joint7_z * p.arm_panda_joint7_com_x
-                - w_arm_panda_joint7_x * p.arm_panda_joint7_com_z);
+        + mul_add(
+            w_arm_panda_joint7_x,
+            -p.arm_panda_joint7_com_z,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_com_x,
+        );
     let t56 = v_arm_panda_joint7_z
-        + (w_arm_panda_joint7_x * p.arm_panda_joint7_com_y
-                - w_arm_panda_joint7_y * p.arm_panda_joint7_com_x);
-    0.5 * ((w_platform_x * w_platform_x * p.platform_inertia_xx
-                + w_platform_y * w_platform_y * p.platform_inertia_yy + p.platform_inertia_zz * t4)
-            + (t5 * t5 * p.arm_base_inertia_xx + t6 * t6 * p.arm_base_inertia_yy
-                    + p.arm_base_inertia_zz * t4
-                    + 2.0 * (t5 * t6 * p.arm_base_inertia_xy
-                            + w_platform_z * t5 * p.arm_base_inertia_xz
-                            + w_platform_z * t6 * p.arm_base_inertia_yz))
-            + (w_arm_panda_joint1_x * w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx
-                    + w_arm_panda_joint1_y * w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yy
-                    + w_arm_panda_joint1_z * w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz
-                    + 2.0 * (w_arm_panda_joint1_x * w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy
-                            + w_arm_panda_joint1_x * w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz
-                            + w_arm_panda_joint1_y * w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz))
-            + (w_arm_panda_joint2_x * w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx
-                    + w_arm_panda_joint2_y * w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yy
-                    + w_arm_panda_joint2_z * w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz
-                    + 2.0 * (w_arm_panda_joint2_x * w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy
-                            + w_arm_panda_joint2_x * w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz
-                            + w_arm_panda_joint2_y * w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz))
-            + (w_arm_panda_joint3_x * w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx
-                    + w_arm_panda_joint3_y * w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yy
-                    + w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz
-                    + 2.0 * (w_arm_panda_joint3_x * w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy
-                            + w_arm_panda_joint3_x * w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz
-                            + w_arm_panda_joint3_y * w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz))
-            + (w_arm_panda_joint4_x * w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx
-                    + w_arm_panda_joint4_y * w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yy
-                    + w_arm_panda_joint4_z * w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz
-                    + 2.0 * (w_arm_panda_joint4_x * w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy
-                            + w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz
-                            + w_arm_panda_joint4_y * w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz))
-            + (w_arm_panda_joint5_x * w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx
-                    + w_arm_panda_joint5_y * w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yy
-                    + w_arm_panda_joint5_z * w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz
-                    + 2.0 * (w_arm_panda_joint5_x * w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy
-                            + w_arm_panda_joint5_x * w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz
-                            + w_arm_panda_joint5_y * w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz))
-            + (w_arm_panda_joint6_x * w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx
-                    + w_arm_panda_joint6_y * w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
-                    + w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz
-                    + 2.0 * (w_arm_panda_joint6_x * w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy
-                            + w_arm_panda_joint6_x * w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz
-                            + w_arm_panda_joint6_y * w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz))
-            + (w_arm_panda_joint7_x * w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx
-                    + w_arm_panda_joint7_y * w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yy
-                    + p.arm_panda_joint7_inertia_zz * t20
-                    + 2.0 * (w_arm_panda_joint7_x * w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_xy
-                            + w_arm_panda_joint7_x * w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz
-                            + w_arm_panda_joint7_y * w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz))
-            + (p.arm_panda_finger_joint1_inertia_xx * t24
-                    + p.arm_panda_finger_joint1_inertia_yy * t25
-                    + p.arm_panda_finger_joint1_inertia_zz * t20)
-            + (p.arm_panda_finger_joint2_inertia_xx * t24
-                    + p.arm_panda_finger_joint2_inertia_yy * t25
-                    + p.arm_panda_finger_joint2_inertia_zz * t20)
-            + p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
-                    + v_platform_z * v_platform_z)
-            + p.arm_base_mass * (t33 * t33 + t34 * t34 + t35 * t35)
-            + p.arm_panda_joint1_mass * (t36 * t36 + t37 * t37 + t38 * t38)
-            + p.arm_panda_joint2_mass * (t39 * t39 + t40 * t40 + t41 * t41)
-            + p.arm_panda_joint3_mass * (t42 * t42 + t43 * t43 + t44 * t44)
-            + p.arm_panda_joint4_mass * (t45 * t45 + t46 * t46 + t47 * t47)
-            + p.arm_panda_joint5_mass * (t48 * t48 + t49 * t49 + t50 * t50)
-            + p.arm_panda_joint6_mass * (t51 * t51 + t52 * t52 + t53 * t53)
-            + p.arm_panda_joint7_mass * (t54 * t54 + t55 * t55 + t56 * t56)
-            + p.arm_panda_finger_joint1_mass * (v_arm_panda_finger_joint1_x * v_arm_panda_finger_joint1_x
-                    + v_arm_panda_finger_joint1_y * v_arm_panda_finger_joint1_y
-                    + v_arm_panda_finger_joint1_z * v_arm_panda_finger_joint1_z)
-            + p.arm_panda_finger_joint2_mass * (v_arm_panda_finger_joint2_x * v_arm_panda_finger_joint2_x
-                    + v_arm_panda_finger_joint2_y * v_arm_panda_finger_joint2_y
-                    + v_arm_panda_finger_joint2_z * v_arm_panda_finger_joint2_z))
+        + mul_add(
+            w_arm_panda_joint7_y,
+            -p.arm_panda_joint7_com_x,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_com_y,
+        );
+    0.5 * (mul_add(
+            p.platform_inertia_zz,
+            t4,
+            mul_add(
+                w_platform_y * w_platform_y,
+                p.platform_inertia_yy,
+                w_platform_x * w_platform_x * p.platform_inertia_xx,
+            ),
+        )
+            + mul_add(
+                2.0,
+                mul_add(
+                    w_platform_z * t6,
+                    p.arm_base_inertia_yz,
+                    mul_add(
+                        w_platform_z * t5,
+                        p.arm_base_inertia_xz,
+                        t5 * t6 * p.arm_base_inertia_xy,
+                    ),
+                ),
+                mul_add(
+                    p.arm_base_inertia_zz,
+                    t4,
+                    mul_add(t6 * t6, p.arm_base_inertia_yy, t5 * t5 * p.arm_base_inertia_xx),
+                ),
+            )
+            + mul_add(
+                2.0,
+                mul_add(
+                    w_arm_panda_joint1_y * w_arm_panda_joint1_z,
+                    p.arm_panda_joint1_inertia_yz,
+                    mul_add(
+                        w_arm_panda_joint1_x * w_arm_panda_joint1_z,
+                        p.arm_panda_joint1_inertia_xz,
+                        w_arm_panda_joint1_x * w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy,
+                    ),
+                ),
+                mul_add(
+                    w_arm_panda_joint1_z * w_arm_panda_joint1_z,
+                    p.arm_panda_joint1_inertia_zz,
+                    mul_add(
+                        w_arm_panda_joint1_y * w_arm_panda_joint1_y,
+                        p.arm_panda_joint1_inertia_yy,
+                        w_arm_panda_joint1_x * w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx,
+                    ),
+                ),
+            )
+            + mul_add(
+                2.0,
+                mul_add(
+                    w_arm_panda_joint2_y * w_arm_panda_joint2_z,
+                    p.arm_panda_joint2_inertia_yz,
+                    mul_add(
+                        w_arm_panda_joint2_x * w_arm_panda_joint2_z,
+                        p.arm_panda_joint2_inertia_xz,
+                        w_arm_panda_joint2_x * w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy,
+                    ),
+                ),
+                mul_add(
+                    w_arm_panda_joint2_z * w_arm_panda_joint2_z,
+                    p.arm_panda_joint2_inertia_zz,
+                    mul_add(
+                        w_arm_panda_joint2_y * w_arm_panda_joint2_y,
+                        p.arm_panda_joint2_inertia_yy,
+                        w_arm_panda_joint2_x * w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx,
+                    ),
+                ),
+            )
+            + (mul_add(
+                    2.0,
+                    mul_add(
+                        w_arm_panda_joint3_y * w_arm_panda_joint3_z,
+                        p.arm_panda_joint3_inertia_yz,
+                        mul_add(
+                            w_arm_panda_joint3_x * w_arm_panda_joint3_z,
+                            p.arm_panda_joint3_inertia_xz,
+                            w_arm_panda_joint3_x * w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy,
+                        ),
+                    ),
+                    mul_add(
+                        w_arm_panda_joint3_z * w_arm_panda_joint3_z,
+                        p.arm_panda_joint3_inertia_zz,
+                        mul_add(
+                            w_arm_panda_joint3_y * w_arm_panda_joint3_y,
+                            p.arm_panda_joint3_inertia_yy,
+                            w_arm_panda_joint3_x * w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx,
+                        ),
+                    ),
+                )
+                    + mul_add(
+                        2.0,
+                        mul_add(
+                            w_arm_panda_joint4_y * w_arm_panda_joint4_z,
+                            p.arm_panda_joint4_inertia_yz,
+                            mul_add(
+                                w_arm_panda_joint4_x * w_arm_panda_joint4_z,
+                                p.arm_panda_joint4_inertia_xz,
+                                w_arm_panda_joint4_x * w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy,
+                            ),
+                        ),
+                        mul_add(
+                            w_arm_panda_joint4_z * w_arm_panda_joint4_z,
+                            p.arm_panda_joint4_inertia_zz,
+                            mul_add(
+                                w_arm_panda_joint4_y * w_arm_panda_joint4_y,
+                                p.arm_panda_joint4_inertia_yy,
+                                w_arm_panda_joint4_x * w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx,
+                            ),
+                        ),
+                    )
+                    + mul_add(
+                        2.0,
+                        mul_add(
+                            w_arm_panda_joint5_y * w_arm_panda_joint5_z,
+                            p.arm_panda_joint5_inertia_yz,
+                            mul_add(
+                                w_arm_panda_joint5_x * w_arm_panda_joint5_z,
+                                p.arm_panda_joint5_inertia_xz,
+                                w_arm_panda_joint5_x * w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy,
+                            ),
+                        ),
+                        mul_add(
+                            w_arm_panda_joint5_z * w_arm_panda_joint5_z,
+                            p.arm_panda_joint5_inertia_zz,
+                            mul_add(
+                                w_arm_panda_joint5_y * w_arm_panda_joint5_y,
+                                p.arm_panda_joint5_inertia_yy,
+                                w_arm_panda_joint5_x * w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx,
+                            ),
+                        ),
+                    )
+                    + mul_add(
+                        2.0,
+                        mul_add(
+                            w_arm_panda_joint6_y * w_arm_panda_joint6_z,
+                            p.arm_panda_joint6_inertia_yz,
+                            mul_add(
+                                w_arm_panda_joint6_x * w_arm_panda_joint6_z,
+                                p.arm_panda_joint6_inertia_xz,
+                                w_arm_panda_joint6_x * w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy,
+                            ),
+                        ),
+                        mul_add(
+                            w_arm_panda_joint6_z * w_arm_panda_joint6_z,
+                            p.arm_panda_joint6_inertia_zz,
+                            mul_add(
+                                w_arm_panda_joint6_y * w_arm_panda_joint6_y,
+                                p.arm_panda_joint6_inertia_yy,
+                                w_arm_panda_joint6_x * w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx,
+                            ),
+                        ),
+                    ))
+            + mul_add(
+                p.platform_mass,
+                mul_add(
+                    v_platform_z,
+                    v_platform_z,
+                    mul_add(v_platform_y, v_platform_y, v_platform_x * v_platform_x),
+                ),
+                mul_add(
+                    2.0,
+                    mul_add(
+                        w_arm_panda_joint7_y * w_arm_panda_joint7_z,
+                        p.arm_panda_joint7_inertia_yz,
+                        mul_add(
+                            w_arm_panda_joint7_x * w_arm_panda_joint7_z,
+                            p.arm_panda_joint7_inertia_xz,
+                            w_arm_panda_joint7_x * w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_xy,
+                        ),
+                    ),
+                    mul_add(
+                        p.arm_panda_joint7_inertia_zz,
+                        t20,
+                        mul_add(
+                            w_arm_panda_joint7_y * w_arm_panda_joint7_y,
+                            p.arm_panda_joint7_inertia_yy,
+                            w_arm_panda_joint7_x * w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx,
+                        ),
+                    ),
+                )
+                    + mul_add(
+                        p.arm_panda_finger_joint1_inertia_zz,
+                        t20,
+                        mul_add(
+                            p.arm_panda_finger_joint1_inertia_yy,
+                            t25,
+                            p.arm_panda_finger_joint1_inertia_xx * t24,
+                        ),
+                    )
+                    + mul_add(
+                        p.arm_panda_finger_joint2_inertia_zz,
+                        t20,
+                        mul_add(
+                            p.arm_panda_finger_joint2_inertia_yy,
+                            t25,
+                            p.arm_panda_finger_joint2_inertia_xx * t24,
+                        ),
+                    ),
+            )
+            + mul_add(
+                p.arm_panda_joint3_mass,
+                mul_add(t44, t44, mul_add(t43, t43, t42 * t42)),
+                mul_add(
+                    p.arm_panda_joint2_mass,
+                    mul_add(t41, t41, mul_add(t40, t40, t39 * t39)),
+                    mul_add(
+                        p.arm_panda_joint1_mass,
+                        mul_add(t38, t38, mul_add(t37, t37, t36 * t36)),
+                        p.arm_base_mass * mul_add(t35, t35, mul_add(t34, t34, t33 * t33)),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.arm_panda_joint7_mass,
+                mul_add(t56, t56, mul_add(t55, t55, t54 * t54)),
+                mul_add(
+                    p.arm_panda_joint6_mass,
+                    mul_add(t53, t53, mul_add(t52, t52, t51 * t51)),
+                    mul_add(
+                        p.arm_panda_joint5_mass,
+                        mul_add(t50, t50, mul_add(t49, t49, t48 * t48)),
+                        p.arm_panda_joint4_mass * mul_add(t47, t47, mul_add(t46, t46, t45 * t45)),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.arm_panda_finger_joint2_mass,
+                mul_add(
+                    v_arm_panda_finger_joint2_z,
+                    v_arm_panda_finger_joint2_z,
+                    mul_add(
+                        v_arm_panda_finger_joint2_y,
+                        v_arm_panda_finger_joint2_y,
+                        v_arm_panda_finger_joint2_x * v_arm_panda_finger_joint2_x,
+                    ),
+                ),
+                p.arm_panda_finger_joint1_mass * mul_add(
+                    v_arm_panda_finger_joint1_z,
+                    v_arm_panda_finger_joint1_z,
+                    mul_add(
+                        v_arm_panda_finger_joint1_y,
+                        v_arm_panda_finger_joint1_y,
+                        v_arm_panda_finger_joint1_x * v_arm_panda_finger_joint1_x,
+                    ),
+                ),
+            ))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -2580,100 +4494,246 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let t3 = c_roll * s_pitch;
     let t4 = p.gravity_z * t3;
     let t5 = p.gravity_z * t2;
-    let t6 = 0.29552020666133955 * t1 - 0.955336489125606 * t4;
-    let t7 = 0.955336489125606 * t1 + 0.29552020666133955 * t4;
-    let t8 = t0 + (t5 * p.arm_mount_z - t4 * p.arm_mount_x);
+    let t6 = mul_add(0.955336489125606, -t4, 0.29552020666133955 * t1);
+    let t7 = mul_add(0.29552020666133955, t4, 0.955336489125606 * t1);
+    let t8 = t0 + mul_add(t4, -p.arm_mount_x, t5 * p.arm_mount_z);
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t9 = t6 * c_arm_panda_joint1 + t7 * s_arm_panda_joint1;
-    let t10 = t7 * c_arm_panda_joint1 - t6 * s_arm_panda_joint1;
-    let t11 = t8 + t5 * p.arm_panda_joint1_origin_z;
+    let t9 = mul_add(t7, s_arm_panda_joint1, t6 * c_arm_panda_joint1);
+    let t10 = mul_add(t6, -s_arm_panda_joint1, t7 * c_arm_panda_joint1);
+    let t11 = mul_add(t5, p.arm_panda_joint1_origin_z, t8);
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t12 = t9 * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t10 * s_arm_panda_joint2 - t5 * s_arm_panda_joint2;
-    let t13 = -t9 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t10 * c_arm_panda_joint2 - t5 * c_arm_panda_joint2;
-    let t14 = 0.00000000000000006123233995736766 * t5 + t10;
+    let t12 = mul_add(
+        t5,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * t10,
+            s_arm_panda_joint2,
+            t9 * c_arm_panda_joint2,
+        ),
+    );
+    let t13 = mul_add(
+        t5,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * t10,
+            c_arm_panda_joint2,
+            -t9 * s_arm_panda_joint2,
+        ),
+    );
+    let t14 = mul_add(0.00000000000000006123233995736766, t5, t10);
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t15 = t12 * c_arm_panda_joint3 + t14 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t13 * s_arm_panda_joint3;
-    let t16 = t14 * c_arm_panda_joint3 - t12 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t13 * c_arm_panda_joint3;
-    let t17 = -t13 + 0.00000000000000006123233995736766 * t14;
-    let t18 = t11 + t13 * p.arm_panda_joint3_origin_y;
+    let t15 = mul_add(
+        0.00000000000000006123233995736766 * t13,
+        s_arm_panda_joint3,
+        mul_add(t14, s_arm_panda_joint3, t12 * c_arm_panda_joint3),
+    );
+    let t16 = mul_add(
+        0.00000000000000006123233995736766 * t13,
+        c_arm_panda_joint3,
+        mul_add(t12, -s_arm_panda_joint3, t14 * c_arm_panda_joint3),
+    );
+    let t17 = mul_add(0.00000000000000006123233995736766, t14, -t13);
+    let t18 = mul_add(t13, p.arm_panda_joint3_origin_y, t11);
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t19 = t15 * c_arm_panda_joint4 + t17 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t16 * s_arm_panda_joint4;
-    let t20 = t17 * c_arm_panda_joint4 - t15 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t16 * c_arm_panda_joint4;
-    let t21 = -t16 + 0.00000000000000006123233995736766 * t17;
-    let t22 = t18 + t15 * p.arm_panda_joint4_origin_x;
+    let t19 = mul_add(
+        0.00000000000000006123233995736766 * t16,
+        s_arm_panda_joint4,
+        mul_add(t17, s_arm_panda_joint4, t15 * c_arm_panda_joint4),
+    );
+    let t20 = mul_add(
+        0.00000000000000006123233995736766 * t16,
+        c_arm_panda_joint4,
+        mul_add(t15, -s_arm_panda_joint4, t17 * c_arm_panda_joint4),
+    );
+    let t21 = mul_add(0.00000000000000006123233995736766, t17, -t16);
+    let t22 = mul_add(t15, p.arm_panda_joint4_origin_x, t18);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t23 = t19 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t20 * s_arm_panda_joint5 - t21 * s_arm_panda_joint5;
-    let t24 = -t19 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t20 * c_arm_panda_joint5 - t21 * c_arm_panda_joint5;
-    let t25 = t20 + 0.00000000000000006123233995736766 * t21;
-    let t26 = t22 + (t19 * p.arm_panda_joint5_origin_x + t20 * p.arm_panda_joint5_origin_y);
+    let t23 = mul_add(
+        t21,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t20,
+            s_arm_panda_joint5,
+            t19 * c_arm_panda_joint5,
+        ),
+    );
+    let t24 = mul_add(
+        t21,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t20,
+            c_arm_panda_joint5,
+            -t19 * s_arm_panda_joint5,
+        ),
+    );
+    let t25 = mul_add(0.00000000000000006123233995736766, t21, t20);
+    let t26 = t22 + mul_add(t20, p.arm_panda_joint5_origin_y, t19 * p.arm_panda_joint5_origin_x);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t27 = t23 * c_arm_panda_joint6 + t25 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t24 * s_arm_panda_joint6;
-    let t28 = t25 * c_arm_panda_joint6 - t23 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t24 * c_arm_panda_joint6;
-    let t29 = -t24 + 0.00000000000000006123233995736766 * t25;
+    let t27 = mul_add(
+        0.00000000000000006123233995736766 * t24,
+        s_arm_panda_joint6,
+        mul_add(t25, s_arm_panda_joint6, t23 * c_arm_panda_joint6),
+    );
+    let t28 = mul_add(
+        0.00000000000000006123233995736766 * t24,
+        c_arm_panda_joint6,
+        mul_add(t23, -s_arm_panda_joint6, t25 * c_arm_panda_joint6),
+    );
+    let t29 = mul_add(0.00000000000000006123233995736766, t25, -t24);
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t30 = t27 * c_arm_panda_joint7 + t29 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t28 * s_arm_panda_joint7;
-    let t31 = t29 * c_arm_panda_joint7 - t27 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t28 * c_arm_panda_joint7;
-    let t32 = -t28 + 0.00000000000000006123233995736766 * t29;
-    let t33 = t26 + t27 * p.arm_panda_joint7_origin_x;
-    let t34 = 0.7071067811865475 * t30 * arm_panda_finger_joint1
-        + 0.7071067811865476 * t31 * arm_panda_finger_joint1;
+    let t30 = mul_add(
+        0.00000000000000006123233995736766 * t28,
+        s_arm_panda_joint7,
+        mul_add(t29, s_arm_panda_joint7, t27 * c_arm_panda_joint7),
+    );
+    let t31 = mul_add(
+        0.00000000000000006123233995736766 * t28,
+        c_arm_panda_joint7,
+        mul_add(t27, -s_arm_panda_joint7, t29 * c_arm_panda_joint7),
+    );
+    let t32 = mul_add(0.00000000000000006123233995736766, t29, -t28);
+    let t33 = mul_add(t27, p.arm_panda_joint7_origin_x, t26);
+    let t34 = mul_add(
+        0.7071067811865476 * t31,
+        arm_panda_finger_joint1,
+        0.7071067811865475 * t30 * arm_panda_finger_joint1,
+    );
     let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + p.front_left_point_z * t2
-                    - p.front_left_point_x * t3))
+            + mul_add(
+                p.front_left_point_x,
+                -t3,
+                mul_add(p.front_left_point_z, t2, s_roll * p.front_left_point_y),
+            ))
         + p.front_left_free_length + h_front_left;
     let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + p.front_right_point_z * t2
-                    - p.front_right_point_x * t3))
+            + mul_add(
+                p.front_right_point_x,
+                -t3,
+                mul_add(p.front_right_point_z, t2, s_roll * p.front_right_point_y),
+            ))
         + p.front_right_free_length + h_front_right;
     let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t2 - p.rear_left_point_x * t3))
+            + mul_add(
+                p.rear_left_point_x,
+                -t3,
+                mul_add(p.rear_left_point_z, t2, s_roll * p.rear_left_point_y),
+            ))
         + p.rear_left_free_length + h_rear_left;
     let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t2
-                    - p.rear_right_point_x * t3))
+            + mul_add(
+                p.rear_right_point_x,
+                -t3,
+                mul_add(p.rear_right_point_z, t2, s_roll * p.rear_right_point_y),
+            ))
         + p.rear_right_free_length + h_rear_right;
-    (0.5 * (p.front_left_stiffness * deflection_front_left * deflection_front_left
-                + p.front_right_stiffness * deflection_front_right * deflection_front_right
-                + p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
-                + p.rear_right_stiffness * deflection_rear_right * deflection_rear_right))
-        + (-p.platform_mass * t0
-                - p.arm_base_mass * (t8
-                        + (t6 * p.arm_base_com_x + t7 * p.arm_base_com_y + t5 * p.arm_base_com_z))
-                - p.arm_panda_joint1_mass * (t11
-                        + (t9 * p.arm_panda_joint1_com_x + t10 * p.arm_panda_joint1_com_y
-                                + t5 * p.arm_panda_joint1_com_z))
-                - p.arm_panda_joint2_mass * (t11
-                        + (t12 * p.arm_panda_joint2_com_x + t13 * p.arm_panda_joint2_com_y
-                                + t14 * p.arm_panda_joint2_com_z))
-                - p.arm_panda_joint3_mass * (t18
-                        + (t15 * p.arm_panda_joint3_com_x + t16 * p.arm_panda_joint3_com_y
-                                + t17 * p.arm_panda_joint3_com_z))
-                - p.arm_panda_joint4_mass * (t22
-                        + (t19 * p.arm_panda_joint4_com_x + t20 * p.arm_panda_joint4_com_y
-                                + t21 * p.arm_panda_joint4_com_z))
-                - p.arm_panda_joint5_mass * (t26
-                        + (t23 * p.arm_panda_joint5_com_x + t24 * p.arm_panda_joint5_com_y
-                                + t25 * p.arm_panda_joint5_com_z))
-                - p.arm_panda_joint6_mass * (t26
-                        + (t27 * p.arm_panda_joint6_com_x + t28 * p.arm_panda_joint6_com_y
-                                + t29 * p.arm_panda_joint6_com_z))
-                - p.arm_panda_joint7_mass * (t33
-                        + (t30 * p.arm_panda_joint7_com_x + t31 * p.arm_panda_joint7_com_y
-                                + t32 * p.arm_panda_joint7_com_z))
-                - (t33 + (t32 * p.arm_panda_finger_joint1_origin_z + t34)) * p.arm_panda_finger_joint1_mass
-                - (t33 + (t32 * p.arm_panda_finger_joint2_origin_z - t34)) * p.arm_panda_finger_joint2_mass)
+    (0.5 * mul_add(
+            p.rear_right_stiffness * deflection_rear_right,
+            deflection_rear_right,
+            mul_add(
+                p.rear_left_stiffness * deflection_rear_left,
+                deflection_rear_left,
+                mul_add(
+                    p.front_right_stiffness * deflection_front_right,
+                    deflection_front_right,
+                    p.front_left_stiffness * deflection_front_left * deflection_front_left,
+                ),
+            ),
+        ))
+        + (mul_add(
+                p.arm_panda_joint2_mass,
+                -(t11
+                        + mul_add(
+                            t14,
+                            p.arm_panda_joint2_com_z,
+                            mul_add(t13, p.arm_panda_joint2_com_y, t12 * p.arm_panda_joint2_com_x),
+                        )),
+                mul_add(
+                    p.arm_panda_joint1_mass,
+                    -(t11
+                            + mul_add(
+                                t5,
+                                p.arm_panda_joint1_com_z,
+                                mul_add(
+                                    t10,
+                                    p.arm_panda_joint1_com_y,
+                                    t9 * p.arm_panda_joint1_com_x,
+                                ),
+                            )),
+                    mul_add(
+                        p.arm_base_mass,
+                        -(t8
+                                + mul_add(
+                                    t5,
+                                    p.arm_base_com_z,
+                                    mul_add(t7, p.arm_base_com_y, t6 * p.arm_base_com_x),
+                                )),
+                        -p.platform_mass * t0,
+                    ),
+                ),
+            )
+                - mul_add(
+                    p.arm_panda_joint6_mass,
+                    t26
+                        + mul_add(
+                            t29,
+                            p.arm_panda_joint6_com_z,
+                            mul_add(t28, p.arm_panda_joint6_com_y, t27 * p.arm_panda_joint6_com_x),
+                        ),
+                    mul_add(
+                        p.arm_panda_joint5_mass,
+                        t26
+                            + mul_add(
+                                t25,
+                                p.arm_panda_joint5_com_z,
+                                mul_add(
+                                    t24,
+                                    p.arm_panda_joint5_com_y,
+                                    t23 * p.arm_panda_joint5_com_x,
+                                ),
+                            ),
+                        mul_add(
+                            p.arm_panda_joint4_mass,
+                            t22
+                                + mul_add(
+                                    t21,
+                                    p.arm_panda_joint4_com_z,
+                                    mul_add(
+                                        t20,
+                                        p.arm_panda_joint4_com_y,
+                                        t19 * p.arm_panda_joint4_com_x,
+                                    ),
+                                ),
+                            p.arm_panda_joint3_mass * (t18
+                                    + mul_add(
+                                        t17,
+                                        p.arm_panda_joint3_com_z,
+                                        mul_add(
+                                            t16,
+                                            p.arm_panda_joint3_com_y,
+                                            t15 * p.arm_panda_joint3_com_x,
+                                        ),
+                                    )),
+                        ),
+                    ),
+                )
+                - mul_add(
+                    t33 + mul_add(t32, p.arm_panda_finger_joint2_origin_z, -t34),
+                    p.arm_panda_finger_joint2_mass,
+                    mul_add(
+                        t33 + mul_add(t32, p.arm_panda_finger_joint1_origin_z, t34),
+                        p.arm_panda_finger_joint1_mass,
+                        p.arm_panda_joint7_mass * (t33
+                                + mul_add(
+                                    t32,
+                                    p.arm_panda_joint7_com_z,
+                                    mul_add(
+                                        t31,
+                                        p.arm_panda_joint7_com_y,
+                                        t30 * p.arm_panda_joint7_com_x,
+                                    ),
+                                )),
+                    ),
+                ))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -2704,42 +4764,107 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let t3 = arm_panda_finger_joint1_dot * arm_panda_finger_joint1_dot;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-                + (p.front_left_point_y * t0
-                        + (-c_pitch * p.front_left_point_z * t1
-                                - s_pitch * p.front_left_point_z * t2)
-                        - (c_pitch * p.front_left_point_x * t2
-                                - s_pitch * p.front_left_point_x * t1)));
+                + (mul_add(
+                        p.front_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_left_point_z,
+                            -t2,
+                            -c_pitch * p.front_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_left_point_x,
+                            -t1,
+                            c_pitch * p.front_left_point_x * t2,
+                        )));
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-                + (p.front_right_point_y * t0
-                        + (-c_pitch * p.front_right_point_z * t1
-                                - s_pitch * p.front_right_point_z * t2)
-                        - (c_pitch * p.front_right_point_x * t2
-                                - s_pitch * p.front_right_point_x * t1)));
+                + (mul_add(
+                        p.front_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_right_point_z,
+                            -t2,
+                            -c_pitch * p.front_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_right_point_x,
+                            -t1,
+                            c_pitch * p.front_right_point_x * t2,
+                        )));
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-                + (p.rear_left_point_y * t0
-                        + (-c_pitch * p.rear_left_point_z * t1 - s_pitch * p.rear_left_point_z * t2)
-                        - (c_pitch * p.rear_left_point_x * t2 - s_pitch * p.rear_left_point_x * t1)));
+                + (mul_add(
+                        p.rear_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_left_point_z,
+                            -t2,
+                            -c_pitch * p.rear_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            -t1,
+                            c_pitch * p.rear_left_point_x * t2,
+                        )));
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-                + (p.rear_right_point_y * t0
-                        + (-c_pitch * p.rear_right_point_z * t1
-                                - s_pitch * p.rear_right_point_z * t2)
-                        - (c_pitch * p.rear_right_point_x * t2
-                                - s_pitch * p.rear_right_point_x * t1)));
-    (0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-                + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
-                + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
-                + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right))
-        + (0.5 * (arm_panda_joint1_dot * arm_panda_joint1_dot * p.arm_panda_joint1_damping
-                    + arm_panda_joint2_dot * arm_panda_joint2_dot * p.arm_panda_joint2_damping
-                    + arm_panda_joint3_dot * arm_panda_joint3_dot * p.arm_panda_joint3_damping
-                    + arm_panda_joint4_dot * arm_panda_joint4_dot * p.arm_panda_joint4_damping
-                    + arm_panda_joint5_dot * arm_panda_joint5_dot * p.arm_panda_joint5_damping
-                    + arm_panda_joint6_dot * arm_panda_joint6_dot * p.arm_panda_joint6_damping
-                    + arm_panda_joint7_dot * arm_panda_joint7_dot * p.arm_panda_joint7_damping
-                    + p.arm_panda_finger_joint1_damping * t3
+                + (mul_add(
+                        p.rear_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_right_point_z,
+                            -t2,
+                            -c_pitch * p.rear_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_right_point_x,
+                            -t1,
+                            c_pitch * p.rear_right_point_x * t2,
+                        )));
+    (0.5 * mul_add(
+            p.rear_right_damping * deflection_rate_rear_right,
+            deflection_rate_rear_right,
+            mul_add(
+                p.rear_left_damping * deflection_rate_rear_left,
+                deflection_rate_rear_left,
+                mul_add(
+                    p.front_right_damping * deflection_rate_front_right,
+                    deflection_rate_front_right,
+                    p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left,
+                ),
+            ),
+        ))
+        + (0.5 * (mul_add(
+                    arm_panda_joint4_dot * arm_panda_joint4_dot,
+                    p.arm_panda_joint4_damping,
+                    mul_add(
+                        arm_panda_joint3_dot * arm_panda_joint3_dot,
+                        p.arm_panda_joint3_damping,
+                        mul_add(
+                            arm_panda_joint2_dot * arm_panda_joint2_dot,
+                            p.arm_panda_joint2_damping,
+                            arm_panda_joint1_dot * arm_panda_joint1_dot * p.arm_panda_joint1_damping,
+                        ),
+                    ),
+                )
+                    + mul_add(
+                        p.arm_panda_finger_joint1_damping,
+                        t3,
+                        mul_add(
+                            arm_panda_joint7_dot * arm_panda_joint7_dot,
+                            p.arm_panda_joint7_damping,
+                            mul_add(
+                                arm_panda_joint6_dot * arm_panda_joint6_dot,
+                                p.arm_panda_joint6_damping,
+                                arm_panda_joint5_dot * arm_panda_joint5_dot * p.arm_panda_joint5_damping,
+                            ),
+                        ),
+                    )
                     + p.arm_panda_finger_joint2_damping * t3))
 }
 
@@ -2835,10 +4960,10 @@ pub fn dynamics_terms(
         let t4 = s_roll * c_pitch;
         let t5 = c_roll * s_pitch;
         let t6 = s_roll * s_pitch;
-        let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-        let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+        let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
         let t7 = w_platform_x * w_platform_z;
-        let w_platform_y = yaw_dot * s_roll + pitch_dot;
+        let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
         let t8 = w_platform_x * w_platform_y;
         let t9 = w_platform_z * w_platform_y;
         let t10 = w_platform_y * w_platform_y;
@@ -2853,371 +4978,734 @@ pub fn dynamics_terms(
         let t19 = s_pitch * p.rear_right_point_x;
         let t20 = c_pitch * p.rear_right_point_z;
         let t21 = p.arm_mount_z * p.arm_mount_z;
-        let t22 = 0.955336489125606 * w_platform_x + 0.29552020666133955 * w_platform_y;
-        let t23 = -0.29552020666133955 * w_platform_x + 0.955336489125606 * w_platform_y;
-        let t24 = w_platform_z * p.arm_mount_x - w_platform_x * p.arm_mount_z;
-        let t25 = 0.29552020666133955 * t2 - 0.955336489125606 * t11;
-        let t26 = 0.955336489125606 * t2 + 0.29552020666133955 * t11;
+        let t22 = mul_add(0.29552020666133955, w_platform_y, 0.955336489125606 * w_platform_x);
+        let t23 = mul_add(0.955336489125606, w_platform_y, -0.29552020666133955 * w_platform_x);
+        let t24 = mul_add(w_platform_x, -p.arm_mount_z, w_platform_z * p.arm_mount_x);
+        let t25 = mul_add(0.955336489125606, -t11, 0.29552020666133955 * t2);
+        let t26 = mul_add(0.29552020666133955, t11, 0.955336489125606 * t2);
         let t27 = p.arm_base_mass * p.arm_base_com_x;
         let t28 = p.arm_base_mass * p.arm_base_com_y;
         let t29 = p.arm_base_mass * p.arm_base_com_z;
         let t30 = w_platform_z * p.arm_panda_joint1_origin_z;
         let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-        let w_arm_panda_joint1_x = t22 * c_arm_panda_joint1 + t23 * s_arm_panda_joint1;
-        let w_arm_panda_joint1_y = t23 * c_arm_panda_joint1 - t22 * s_arm_panda_joint1;
+        let w_arm_panda_joint1_x = mul_add(t23, s_arm_panda_joint1, t22 * c_arm_panda_joint1);
+        let w_arm_panda_joint1_y = mul_add(t22, -s_arm_panda_joint1, t23 * c_arm_panda_joint1);
         let w_arm_panda_joint1_z = w_platform_z + arm_panda_joint1_dot;
-        let t31 = t25 * c_arm_panda_joint1 + t26 * s_arm_panda_joint1;
-        let t32 = t26 * c_arm_panda_joint1 - t25 * s_arm_panda_joint1;
+        let t31 = mul_add(t26, s_arm_panda_joint1, t25 * c_arm_panda_joint1);
+        let t32 = mul_add(t25, -s_arm_panda_joint1, t26 * c_arm_panda_joint1);
         let t33 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_x;
         let t34 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y;
         let t35 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_z;
         let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-        let w_arm_panda_joint2_x = w_arm_panda_joint1_x * c_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * s_arm_panda_joint2
-            - w_arm_panda_joint1_z * s_arm_panda_joint2;
-        let w_arm_panda_joint2_y = -w_arm_panda_joint1_x * s_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * c_arm_panda_joint2
-            - w_arm_panda_joint1_z * c_arm_panda_joint2;
+        let w_arm_panda_joint2_x = mul_add(
+            w_arm_panda_joint1_z,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+                s_arm_panda_joint2,
+                w_arm_panda_joint1_x * c_arm_panda_joint2,
+            ),
+        );
+        let w_arm_panda_joint2_y = mul_add(
+            w_arm_panda_joint1_z,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+                c_arm_panda_joint2,
+                -w_arm_panda_joint1_x * s_arm_panda_joint2,
+            ),
+        );
         let w_arm_panda_joint2_z = arm_panda_joint2_dot
-            + (w_arm_panda_joint1_y + 0.00000000000000006123233995736766 * w_arm_panda_joint1_z);
-        let t36 = t31 * c_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * t32 * s_arm_panda_joint2
-            - t12 * s_arm_panda_joint2;
-        let t37 = -t31 * s_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * t32 * c_arm_panda_joint2
-            - t12 * c_arm_panda_joint2;
-        let t38 = 0.00000000000000006123233995736766 * t12 + t32;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint1_z,
+                w_arm_panda_joint1_y,
+            );
+        let t36 = mul_add(
+            t12,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * t32,
+                s_arm_panda_joint2,
+                t31 * c_arm_panda_joint2,
+            ),
+        );
+        let t37 = mul_add(
+            t12,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * t32,
+                c_arm_panda_joint2,
+                -t31 * s_arm_panda_joint2,
+            ),
+        );
+        let t38 = mul_add(0.00000000000000006123233995736766, t12, t32);
         let t39 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x;
         let t40 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y;
         let t41 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z;
         let t42 = w_arm_panda_joint2_x * p.arm_panda_joint3_origin_y;
         let t43 = w_arm_panda_joint2_z * p.arm_panda_joint3_origin_y;
         let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-        let w_arm_panda_joint3_x = w_arm_panda_joint2_x * c_arm_panda_joint3
-            + w_arm_panda_joint2_z * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * s_arm_panda_joint3;
-        let w_arm_panda_joint3_y = w_arm_panda_joint2_z * c_arm_panda_joint3
-            - w_arm_panda_joint2_x * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * c_arm_panda_joint3;
+        let w_arm_panda_joint3_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+            s_arm_panda_joint3,
+            mul_add(
+                w_arm_panda_joint2_z,
+                s_arm_panda_joint3,
+                w_arm_panda_joint2_x * c_arm_panda_joint3,
+            ),
+        );
+        let w_arm_panda_joint3_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+            c_arm_panda_joint3,
+            mul_add(
+                w_arm_panda_joint2_x,
+                -s_arm_panda_joint3,
+                w_arm_panda_joint2_z * c_arm_panda_joint3,
+            ),
+        );
         let w_arm_panda_joint3_z = arm_panda_joint3_dot
-            + (-w_arm_panda_joint2_y + 0.00000000000000006123233995736766 * w_arm_panda_joint2_z);
-        let t44 = t36 * c_arm_panda_joint3 + t38 * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * t37 * s_arm_panda_joint3;
-        let t45 = t38 * c_arm_panda_joint3 - t36 * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * t37 * c_arm_panda_joint3;
-        let t46 = -t37 + 0.00000000000000006123233995736766 * t38;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint2_z,
+                -w_arm_panda_joint2_y,
+            );
+        let t44 = mul_add(
+            0.00000000000000006123233995736766 * t37,
+            s_arm_panda_joint3,
+            mul_add(t38, s_arm_panda_joint3, t36 * c_arm_panda_joint3),
+        );
+        let t45 = mul_add(
+            0.00000000000000006123233995736766 * t37,
+            c_arm_panda_joint3,
+            mul_add(t36, -s_arm_panda_joint3, t38 * c_arm_panda_joint3),
+        );
+        let t46 = mul_add(0.00000000000000006123233995736766, t38, -t37);
         let t47 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x;
         let t48 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y;
         let t49 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z;
         let t50 = w_arm_panda_joint3_x * p.arm_panda_joint4_origin_x;
         let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-        let w_arm_panda_joint4_x = w_arm_panda_joint3_x * c_arm_panda_joint4
-            + w_arm_panda_joint3_z * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * s_arm_panda_joint4;
-        let w_arm_panda_joint4_y = w_arm_panda_joint3_z * c_arm_panda_joint4
-            - w_arm_panda_joint3_x * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * c_arm_panda_joint4;
+        let w_arm_panda_joint4_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+            s_arm_panda_joint4,
+            mul_add(
+                w_arm_panda_joint3_z,
+                s_arm_panda_joint4,
+                w_arm_panda_joint3_x * c_arm_panda_joint4,
+            ),
+        );
+        let w_arm_panda_joint4_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+            c_arm_panda_joint4,
+            mul_add(
+                w_arm_panda_joint3_x,
+                -s_arm_panda_joint4,
+                w_arm_panda_joint3_z * c_arm_panda_joint4,
+            ),
+        );
         let w_arm_panda_joint4_z = arm_panda_joint4_dot
-            + (-w_arm_panda_joint3_y + 0.00000000000000006123233995736766 * w_arm_panda_joint3_z);
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint3_z,
+                -w_arm_panda_joint3_y,
+            );
         let t51 = w_arm_panda_joint4_z * w_arm_panda_joint4_z;
-        let t52 = t44 * c_arm_panda_joint4 + t46 * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * t45 * s_arm_panda_joint4;
-        let t53 = t46 * c_arm_panda_joint4 - t44 * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * t45 * c_arm_panda_joint4;
-        let t54 = -t45 + 0.00000000000000006123233995736766 * t46;
+        let t52 = mul_add(
+            0.00000000000000006123233995736766 * t45,
+            s_arm_panda_joint4,
+            mul_add(t46, s_arm_panda_joint4, t44 * c_arm_panda_joint4),
+        );
+        let t53 = mul_add(
+            0.00000000000000006123233995736766 * t45,
+            c_arm_panda_joint4,
+            mul_add(t44, -s_arm_panda_joint4, t46 * c_arm_panda_joint4),
+        );
+        let t54 = mul_add(0.00000000000000006123233995736766, t46, -t45);
         let t55 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x;
         let t56 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y;
         let t57 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z;
         let t58 = p.arm_panda_joint5_origin_y * p.arm_panda_joint5_origin_y;
         let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-        let w_arm_panda_joint5_x = w_arm_panda_joint4_x * c_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * s_arm_panda_joint5
-            - w_arm_panda_joint4_z * s_arm_panda_joint5;
-        let w_arm_panda_joint5_y = -w_arm_panda_joint4_x * s_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * c_arm_panda_joint5
-            - w_arm_panda_joint4_z * c_arm_panda_joint5;
+        let w_arm_panda_joint5_x = mul_add(
+            w_arm_panda_joint4_z,
+            -s_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+                s_arm_panda_joint5,
+                w_arm_panda_joint4_x * c_arm_panda_joint5,
+            ),
+        );
+        let w_arm_panda_joint5_y = mul_add(
+            w_arm_panda_joint4_z,
+            -c_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+                c_arm_panda_joint5,
+                -w_arm_panda_joint4_x * s_arm_panda_joint5,
+            ),
+        );
         let w_arm_panda_joint5_z = arm_panda_joint5_dot
-            + (w_arm_panda_joint4_y + 0.00000000000000006123233995736766 * w_arm_panda_joint4_z);
-        let t59 = w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y
-            - w_arm_panda_joint4_y * p.arm_panda_joint5_origin_x;
-        let t60 = t52 * c_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * t53 * s_arm_panda_joint5
-            - t54 * s_arm_panda_joint5;
-        let t61 = -t52 * s_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * t53 * c_arm_panda_joint5
-            - t54 * c_arm_panda_joint5;
-        let t62 = t53 + 0.00000000000000006123233995736766 * t54;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint4_z,
+                w_arm_panda_joint4_y,
+            );
+        let t59 = mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint5_origin_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y,
+        );
+        let t60 = mul_add(
+            t54,
+            -s_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * t53,
+                s_arm_panda_joint5,
+                t52 * c_arm_panda_joint5,
+            ),
+        );
+        let t61 = mul_add(
+            t54,
+            -c_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * t53,
+                c_arm_panda_joint5,
+                -t52 * s_arm_panda_joint5,
+            ),
+        );
+        let t62 = mul_add(0.00000000000000006123233995736766, t54, t53);
         let t63 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x;
         let t64 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y;
         let t65 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z;
         let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-        let w_arm_panda_joint6_x = w_arm_panda_joint5_x * c_arm_panda_joint6
-            + w_arm_panda_joint5_z * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * s_arm_panda_joint6;
-        let w_arm_panda_joint6_y = w_arm_panda_joint5_z * c_arm_panda_joint6
-            - w_arm_panda_joint5_x * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * c_arm_panda_joint6;
+        let w_arm_panda_joint6_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+            s_arm_panda_joint6,
+            mul_add(
+                w_arm_panda_joint5_z,
+                s_arm_panda_joint6,
+                w_arm_panda_joint5_x * c_arm_panda_joint6,
+            ),
+        );
+        let w_arm_panda_joint6_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+            c_arm_panda_joint6,
+            mul_add(
+                w_arm_panda_joint5_x,
+                -s_arm_panda_joint6,
+                w_arm_panda_joint5_z * c_arm_panda_joint6,
+            ),
+        );
         let w_arm_panda_joint6_z = arm_panda_joint6_dot
-            + (-w_arm_panda_joint5_y + 0.00000000000000006123233995736766 * w_arm_panda_joint5_z);
-        let t66 = t60 * c_arm_panda_joint6 + t62 * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * t61 * s_arm_panda_joint6;
-        let t67 = t62 * c_arm_panda_joint6 - t60 * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * t61 * c_arm_panda_joint6;
-        let t68 = -t61 + 0.00000000000000006123233995736766 * t62;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint5_z,
+                -w_arm_panda_joint5_y,
+            );
+        let t66 = mul_add(
+            0.00000000000000006123233995736766 * t61,
+            s_arm_panda_joint6,
+            mul_add(t62, s_arm_panda_joint6, t60 * c_arm_panda_joint6),
+        );
+        let t67 = mul_add(
+            0.00000000000000006123233995736766 * t61,
+            c_arm_panda_joint6,
+            mul_add(t60, -s_arm_panda_joint6, t62 * c_arm_panda_joint6),
+        );
+        let t68 = mul_add(0.00000000000000006123233995736766, t62, -t61);
         let t69 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x;
         let t70 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y;
         let t71 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z;
         let t72 = w_arm_panda_joint6_x * p.arm_panda_joint7_origin_x;
         let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-        let w_arm_panda_joint7_x = w_arm_panda_joint6_x * c_arm_panda_joint7
-            + w_arm_panda_joint6_z * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * s_arm_panda_joint7;
-        let w_arm_panda_joint7_y = w_arm_panda_joint6_z * c_arm_panda_joint7
-            - w_arm_panda_joint6_x * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * c_arm_panda_joint7;
+        let w_arm_panda_joint7_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+            s_arm_panda_joint7,
+            mul_add(
+                w_arm_panda_joint6_z,
+                s_arm_panda_joint7,
+                w_arm_panda_joint6_x * c_arm_panda_joint7,
+            ),
+        );
+        let w_arm_panda_joint7_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+            c_arm_panda_joint7,
+            mul_add(
+                w_arm_panda_joint6_x,
+                -s_arm_panda_joint7,
+                w_arm_panda_joint6_z * c_arm_panda_joint7,
+            ),
+        );
         let w_arm_panda_joint7_z = arm_panda_joint7_dot
-            + (-w_arm_panda_joint6_y + 0.00000000000000006123233995736766 * w_arm_panda_joint6_z);
-        let t73 = t66 * c_arm_panda_joint7 + t68 * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * t67 * s_arm_panda_joint7;
-        let t74 = t68 * c_arm_panda_joint7 - t66 * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * t67 * c_arm_panda_joint7;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint6_z,
+                -w_arm_panda_joint6_y,
+            );
+        let t73 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            s_arm_panda_joint7,
+            mul_add(t68, s_arm_panda_joint7, t66 * c_arm_panda_joint7),
+        );
+        let t74 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            c_arm_panda_joint7,
+            mul_add(t66, -s_arm_panda_joint7, t68 * c_arm_panda_joint7),
+        );
         let t75 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x;
         let t76 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y;
         let t77 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z;
         let t78 = arm_panda_finger_joint1 * arm_panda_finger_joint1;
         let t79 = w_arm_panda_joint7_z * arm_panda_finger_joint1;
         let t80 = w_arm_panda_joint7_z * arm_panda_finger_joint1_dot;
-        let w_arm_panda_finger_joint1_x = 0.7071067811865476 * w_arm_panda_joint7_x
-            - 0.7071067811865475 * w_arm_panda_joint7_y;
+        let w_arm_panda_finger_joint1_x = mul_add(
+            0.7071067811865475,
+            -w_arm_panda_joint7_y,
+            0.7071067811865476 * w_arm_panda_joint7_x,
+        );
         let t81 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_x;
-        let w_arm_panda_finger_joint1_y = 0.7071067811865475 * w_arm_panda_joint7_x
-            + 0.7071067811865476 * w_arm_panda_joint7_y;
+        let w_arm_panda_finger_joint1_y = mul_add(
+            0.7071067811865476,
+            w_arm_panda_joint7_y,
+            0.7071067811865475 * w_arm_panda_joint7_x,
+        );
         let t82 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_y;
         let t83 = w_arm_panda_finger_joint1_x * w_arm_panda_finger_joint1_y;
         let t84 = 0.7071067811865476 * t79;
-        let t85 = w_arm_panda_joint7_y * p.arm_panda_finger_joint1_origin_z - t84;
+        let t85 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint1_origin_z, -t84);
         let t86 = 0.7071067811865475 * t79;
-        let t87 = t86 - w_arm_panda_joint7_x * p.arm_panda_finger_joint1_origin_z;
-        let t88 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1
-            - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1;
-        let t89 = 0.7071067811865475 * t73 + 0.7071067811865476 * t74;
-        g[13] = -t89 * p.arm_panda_finger_joint1_mass + t89 * p.arm_panda_finger_joint2_mass;
+        let t87 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint1_origin_z, t86);
+        let t88 = mul_add(
+            0.7071067811865475 * w_arm_panda_joint7_y,
+            -arm_panda_finger_joint1,
+            0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1,
+        );
+        let t89 = mul_add(0.7071067811865476, t74, 0.7071067811865475 * t73);
+        g[13] = mul_add(t89, p.arm_panda_finger_joint2_mass, -t89 * p.arm_panda_finger_joint1_mass);
         let t90 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_mass;
         let t91 = c_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
         let t92 = s_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
         let t93 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
-        let t94 = t84 + w_arm_panda_joint7_y * p.arm_panda_finger_joint2_origin_z;
-        let t95 = -t86 - w_arm_panda_joint7_x * p.arm_panda_finger_joint2_origin_z;
+        let t94 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint2_origin_z, t84);
+        let t95 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint2_origin_z, -t86);
         let t96 = -t88;
         let t97 = p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_mass;
         let t98 = c_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
         let t99 = s_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
         let t100 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
-        let t101 = t23 * p.arm_base_com_z - w_platform_z * p.arm_base_com_y;
-        let t102 = w_platform_z * p.arm_base_com_x - t22 * p.arm_base_com_z;
-        let t103 = t22 * p.arm_base_com_y - t23 * p.arm_base_com_x;
-        let t104 = w_arm_panda_joint1_y * p.arm_panda_joint1_com_z
-            - w_arm_panda_joint1_z * p.arm_panda_joint1_com_y;
-        let t105 = w_arm_panda_joint1_z * p.arm_panda_joint1_com_x
-            - w_arm_panda_joint1_x * p.arm_panda_joint1_com_z;
-        let t106 = w_arm_panda_joint1_x * p.arm_panda_joint1_com_y
-            - w_arm_panda_joint1_y * p.arm_panda_joint1_com_x;
-        let t107 = w_arm_panda_joint2_y * p.arm_panda_joint2_com_z
-            - w_arm_panda_joint2_z * p.arm_panda_joint2_com_y;
-        let t108 = w_arm_panda_joint2_z * p.arm_panda_joint2_com_x
-            - w_arm_panda_joint2_x * p.arm_panda_joint2_com_z;
-        let t109 = w_arm_panda_joint2_x * p.arm_panda_joint2_com_y
-            - w_arm_panda_joint2_y * p.arm_panda_joint2_com_x;
-        let t110 = w_arm_panda_joint3_y * p.arm_panda_joint3_com_z
-            - w_arm_panda_joint3_z * p.arm_panda_joint3_com_y;
-        let t111 = w_arm_panda_joint3_z * p.arm_panda_joint3_com_x
-            - w_arm_panda_joint3_x * p.arm_panda_joint3_com_z;
-        let t112 = w_arm_panda_joint3_x * p.arm_panda_joint3_com_y
-            - w_arm_panda_joint3_y * p.arm_panda_joint3_com_x;
-        let t113 = w_arm_panda_joint4_y * p.arm_panda_joint4_com_z
-            - w_arm_panda_joint4_z * p.arm_panda_joint4_com_y;
-        let t114 = w_arm_panda_joint4_z * p.arm_panda_joint4_com_x
-            - w_arm_panda_joint4_x * p.arm_panda_joint4_com_z;
-        let t115 = w_arm_panda_joint4_x * p.arm_panda_joint4_com_y
-            - w_arm_panda_joint4_y * p.arm_panda_joint4_com_x;
-        let t116 = w_arm_panda_joint5_y * p.arm_panda_joint5_com_z
-            - w_arm_panda_joint5_z * p.arm_panda_joint5_com_y;
-        let t117 = w_arm_panda_joint5_z * p.arm_panda_joint5_com_x
-            - w_arm_panda_joint5_x * p.arm_panda_joint5_com_z;
-        let t118 = w_arm_panda_joint5_x * p.arm_panda_joint5_com_y
-            - w_arm_panda_joint5_y * p.arm_panda_joint5_com_x;
-        let t119 = w_arm_panda_joint6_y * p.arm_panda_joint6_com_z
-            - w_arm_panda_joint6_z * p.arm_panda_joint6_com_y;
-        let t120 = w_arm_panda_joint6_z * p.arm_panda_joint6_com_x
-            - w_arm_panda_joint6_x * p.arm_panda_joint6_com_z;
-        let t121 = w_arm_panda_joint6_x * p.arm_panda_joint6_com_y
-            - w_arm_panda_joint6_y * p.arm_panda_joint6_com_x;
-        let t122 = w_arm_panda_joint7_y * p.arm_panda_joint7_com_z
-            - w_arm_panda_joint7_z * p.arm_panda_joint7_com_y;
-        let t123 = w_arm_panda_joint7_z * p.arm_panda_joint7_com_x
-            - w_arm_panda_joint7_x * p.arm_panda_joint7_com_z;
-        let t124 = w_arm_panda_joint7_x * p.arm_panda_joint7_com_y
-            - w_arm_panda_joint7_y * p.arm_panda_joint7_com_x;
+        let t101 = mul_add(w_platform_z, -p.arm_base_com_y, t23 * p.arm_base_com_z);
+        let t102 = mul_add(t22, -p.arm_base_com_z, w_platform_z * p.arm_base_com_x);
+        let t103 = mul_add(t23, -p.arm_base_com_x, t22 * p.arm_base_com_y);
+        let t104 = mul_add(
+            w_arm_panda_joint1_z,
+            -p.arm_panda_joint1_com_y,
+            w_arm_panda_joint1_y * p.arm_panda_joint1_com_z,
+        );
+        let t105 = mul_add(
+            w_arm_panda_joint1_x,
+            -p.arm_panda_joint1_com_z,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_com_x,
+        );
+        let t106 = mul_add(
+            w_arm_panda_joint1_y,
+            -p.arm_panda_joint1_com_x,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_com_y,
+        );
+        let t107 = mul_add(
+            w_arm_panda_joint2_z,
+            -p.arm_panda_joint2_com_y,
+            w_arm_panda_joint2_y * p.arm_panda_joint2_com_z,
+        );
+        let t108 = mul_add(
+            w_arm_panda_joint2_x,
+            -p.arm_panda_joint2_com_z,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_com_x,
+        );
+        let t109 = mul_add(
+            w_arm_panda_joint2_y,
+            -p.arm_panda_joint2_com_x,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_com_y,
+        );
+        let t110 = mul_add(
+            w_arm_panda_joint3_z,
+            -p.arm_panda_joint3_com_y,
+            w_arm_panda_joint3_y * p.arm_panda_joint3_com_z,
+        );
+        let t111 = mul_add(
+            w_arm_panda_joint3_x,
+            -p.arm_panda_joint3_com_z,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_com_x,
+        );
+        let t112 = mul_add(
+            w_arm_panda_joint3_y,
+            -p.arm_panda_joint3_com_x,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_com_y,
+        );
+        let t113 = mul_add(
+            w_arm_panda_joint4_z,
+            -p.arm_panda_joint4_com_y,
+            w_arm_panda_joint4_y * p.arm_panda_joint4_com_z,
+        );
+        let t114 = mul_add(
+            w_arm_panda_joint4_x,
+            -p.arm_panda_joint4_com_z,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_com_x,
+        );
+        let t115 = mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint4_com_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_com_y,
+        );
+        let t116 = mul_add(
+            w_arm_panda_joint5_z,
+            -p.arm_panda_joint5_com_y,
+            w_arm_panda_joint5_y * p.arm_panda_joint5_com_z,
+        );
+        let t117 = mul_add(
+            w_arm_panda_joint5_x,
+            -p.arm_panda_joint5_com_z,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_com_x,
+        );
+        let t118 = mul_add(
+            w_arm_panda_joint5_y,
+            -p.arm_panda_joint5_com_x,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_com_y,
+        );
+        let t119 = mul_add(
+            w_arm_panda_joint6_z,
+            -p.arm_panda_joint6_com_y,
+            w_arm_panda_joint6_y * p.arm_panda_joint6_com_z,
+        );
+        let t120 = mul_add(
+            w_arm_panda_joint6_x,
+            -p.arm_panda_joint6_com_z,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_com_x,
+        );
+        let t121 = mul_add(
+            w_arm_panda_joint6_y,
+            -p.arm_panda_joint6_com_x,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_com_y,
+        );
+        let t122 = mul_add(
+            w_arm_panda_joint7_z,
+            -p.arm_panda_joint7_com_y,
+            w_arm_panda_joint7_y * p.arm_panda_joint7_com_z,
+        );
+        let t123 = mul_add(
+            w_arm_panda_joint7_x,
+            -p.arm_panda_joint7_com_z,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_com_x,
+        );
+        let t124 = mul_add(
+            w_arm_panda_joint7_y,
+            -p.arm_panda_joint7_com_x,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_com_y,
+        );
         let t125 = p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t5))
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t5,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
                 + p.front_left_free_length + h_front_left);
         let t126 = p.front_left_damping * (hd_front_left
                 - (z_dot
-                        + (p.front_left_point_y * t0
-                                + (-t1 * t14 - pitch_dot * p.front_left_point_z * t5)
-                                - (pitch_dot * p.front_left_point_x * t3 - t1 * t13))));
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t14),
+                            )
+                                - mul_add(t1, -t13, pitch_dot * p.front_left_point_x * t3))));
         let t127 = p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t5))
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t5,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
                 + p.front_right_free_length + h_front_right);
         let t128 = p.front_right_damping * (hd_front_right
                 - (z_dot
-                        + (p.front_right_point_y * t0
-                                + (-t1 * t16 - pitch_dot * p.front_right_point_z * t5)
-                                - (pitch_dot * p.front_right_point_x * t3 - t1 * t15))));
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t16),
+                            )
+                                - mul_add(t1, -t15, pitch_dot * p.front_right_point_x * t3))));
         let t129 = p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t5))
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t5,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
                 + p.rear_left_free_length + h_rear_left);
         let t130 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
-                        + (p.rear_left_point_y * t0
-                                + (-t1 * t18 - pitch_dot * p.rear_left_point_z * t5)
-                                - (pitch_dot * p.rear_left_point_x * t3 - t1 * t17))));
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t18),
+                            )
+                                - mul_add(t1, -t17, pitch_dot * p.rear_left_point_x * t3))));
         let t131 = p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t5))
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t5,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
                 + p.rear_right_free_length + h_rear_right);
         let t132 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
-                        + (p.rear_right_point_y * t0
-                                + (-t1 * t20 - pitch_dot * p.rear_right_point_z * t5)
-                                - (pitch_dot * p.rear_right_point_x * t3 - t1 * t19))));
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
+                            )
+                                - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
         let t133 = arm_panda_finger_joint1 * t97;
         let t134 = arm_panda_finger_joint1 * t90;
-        let t135 = p.arm_base_mass * (p.arm_base_com_x * p.arm_base_com_x
-                + p.arm_base_com_y * p.arm_base_com_y + p.arm_base_com_z * p.arm_base_com_z);
-        let t136 = p.arm_panda_joint1_mass * (p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x
-                + p.arm_panda_joint1_com_y * p.arm_panda_joint1_com_y
-                + p.arm_panda_joint1_com_z * p.arm_panda_joint1_com_z);
-        let t137 = p.arm_panda_joint2_mass * (p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x
-                + p.arm_panda_joint2_com_y * p.arm_panda_joint2_com_y
-                + p.arm_panda_joint2_com_z * p.arm_panda_joint2_com_z);
-        let t138 = p.arm_panda_joint3_mass * (p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x
-                + p.arm_panda_joint3_com_y * p.arm_panda_joint3_com_y
-                + p.arm_panda_joint3_com_z * p.arm_panda_joint3_com_z);
-        let t139 = p.arm_panda_joint4_mass * (p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x
-                + p.arm_panda_joint4_com_y * p.arm_panda_joint4_com_y
-                + p.arm_panda_joint4_com_z * p.arm_panda_joint4_com_z);
-        let t140 = p.arm_panda_joint5_mass * (p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x
-                + p.arm_panda_joint5_com_y * p.arm_panda_joint5_com_y
-                + p.arm_panda_joint5_com_z * p.arm_panda_joint5_com_z);
-        let t141 = p.arm_panda_joint6_mass * (p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x
-                + p.arm_panda_joint6_com_y * p.arm_panda_joint6_com_y
-                + p.arm_panda_joint6_com_z * p.arm_panda_joint6_com_z);
-        let t142 = p.arm_panda_joint7_mass * (p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x
-                + p.arm_panda_joint7_com_y * p.arm_panda_joint7_com_y
-                + p.arm_panda_joint7_com_z * p.arm_panda_joint7_com_z);
+        let t135 = p.arm_base_mass * mul_add(
+            p.arm_base_com_z,
+            p.arm_base_com_z,
+            mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
+        );
+        let t136 = p.arm_panda_joint1_mass * mul_add(
+            p.arm_panda_joint1_com_z,
+            p.arm_panda_joint1_com_z,
+            mul_add(
+                p.arm_panda_joint1_com_y,
+                p.arm_panda_joint1_com_y,
+                p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
+            ),
+        );
+        let t137 = p.arm_panda_joint2_mass * mul_add(
+            p.arm_panda_joint2_com_z,
+            p.arm_panda_joint2_com_z,
+            mul_add(
+                p.arm_panda_joint2_com_y,
+                p.arm_panda_joint2_com_y,
+                p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
+            ),
+        );
+        let t138 = p.arm_panda_joint3_mass * mul_add(
+            p.arm_panda_joint3_com_z,
+            p.arm_panda_joint3_com_z,
+            mul_add(
+                p.arm_panda_joint3_com_y,
+                p.arm_panda_joint3_com_y,
+                p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
+            ),
+        );
+        let t139 = p.arm_panda_joint4_mass * mul_add(
+            p.arm_panda_joint4_com_z,
+            p.arm_panda_joint4_com_z,
+            mul_add(
+                p.arm_panda_joint4_com_y,
+                p.arm_panda_joint4_com_y,
+                p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
+            ),
+        );
+        let t140 = p.arm_panda_joint5_mass * mul_add(
+            p.arm_panda_joint5_com_z,
+            p.arm_panda_joint5_com_z,
+            mul_add(
+                p.arm_panda_joint5_com_y,
+                p.arm_panda_joint5_com_y,
+                p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
+            ),
+        );
+        let t141 = p.arm_panda_joint6_mass * mul_add(
+            p.arm_panda_joint6_com_z,
+            p.arm_panda_joint6_com_z,
+            mul_add(
+                p.arm_panda_joint6_com_y,
+                p.arm_panda_joint6_com_y,
+                p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
+            ),
+        );
+        let t142 = p.arm_panda_joint7_mass * mul_add(
+            p.arm_panda_joint7_com_z,
+            p.arm_panda_joint7_com_z,
+            mul_add(
+                p.arm_panda_joint7_com_y,
+                p.arm_panda_joint7_com_y,
+                p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
+            ),
+        );
         let t143 = t78;
-        let t144 = p.arm_panda_finger_joint2_mass * (p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_origin_z
-                + t143);
-        let t145 = p.arm_panda_finger_joint1_mass * (t143
-                + p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_origin_z);
-        let t146 = ((p.arm_panda_joint7_inertia_xx - p.arm_panda_joint7_com_x * t75 + t142)
-                + ((0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx
-                            + 0.4999999999999999 * p.arm_panda_finger_joint2_inertia_yy)
-                        + t144 - 0.4999999999999999 * p.arm_panda_finger_joint2_mass * t78))
-            + ((0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx
-                        + 0.4999999999999999 * p.arm_panda_finger_joint1_inertia_yy)
-                    + t145 - 0.4999999999999999 * p.arm_panda_finger_joint1_mass * t78);
+        let t144 = p.arm_panda_finger_joint2_mass * mul_add(
+            p.arm_panda_finger_joint2_origin_z,
+            p.arm_panda_finger_joint2_origin_z,
+            t143,
+        );
+        let t145 = p.arm_panda_finger_joint1_mass * mul_add(
+            p.arm_panda_finger_joint1_origin_z,
+            p.arm_panda_finger_joint1_origin_z,
+            t143,
+        );
+        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t142)
+                + mul_add(
+                    0.4999999999999999 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    mul_add(
+                        0.4999999999999999,
+                        p.arm_panda_finger_joint2_inertia_yy,
+                        0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
+                    )
+                        + t144,
+                ))
+            + mul_add(
+                0.4999999999999999 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                mul_add(
+                    0.4999999999999999,
+                    p.arm_panda_finger_joint1_inertia_yy,
+                    0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
+                )
+                    + t145,
+            );
         let t147 = s_arm_panda_joint7 * t146;
-        let t148 = ((p.arm_panda_joint7_inertia_xy - p.arm_panda_joint7_com_y * t75)
-                + ((-0.5 * (p.arm_panda_finger_joint2_inertia_xx
-                                - p.arm_panda_finger_joint2_inertia_yy))
-                        - 0.5 * p.arm_panda_finger_joint2_mass * t78))
-            + ((-0.5 * (p.arm_panda_finger_joint1_inertia_xx
-                            - p.arm_panda_finger_joint1_inertia_yy))
-                    - 0.5 * p.arm_panda_finger_joint1_mass * t78);
-        let t149 = -0.7071067811865475 * t134
-            + (0.7071067811865475 * t133
-                    + (p.arm_panda_joint7_inertia_xz - p.arm_panda_joint7_com_z * t75));
+        let t148 = (mul_add(p.arm_panda_joint7_com_y, -t75, p.arm_panda_joint7_inertia_xy)
+                + mul_add(
+                    0.5 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    -0.5 * (p.arm_panda_finger_joint2_inertia_xx
+                            - p.arm_panda_finger_joint2_inertia_yy),
+                ))
+            + mul_add(
+                0.5 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
+            );
+        let t149 = mul_add(
+            -0.7071067811865475,
+            t134,
+            mul_add(
+                0.7071067811865475,
+                t133,
+                mul_add(p.arm_panda_joint7_com_z, -t75, p.arm_panda_joint7_inertia_xz),
+            ),
+        );
         let t150 = s_arm_panda_joint7 * t149;
-        let t151 = ((p.arm_panda_joint7_inertia_yy - p.arm_panda_joint7_com_y * t76 + t142)
-                + ((0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx
-                            + 0.5000000000000001 * p.arm_panda_finger_joint2_inertia_yy)
-                        + t144 - 0.5000000000000001 * p.arm_panda_finger_joint2_mass * t78))
-            + ((0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx
-                        + 0.5000000000000001 * p.arm_panda_finger_joint1_inertia_yy)
-                    + t145 - 0.5000000000000001 * p.arm_panda_finger_joint1_mass * t78);
+        let t151 = ((mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy) + t142)
+                + mul_add(
+                    0.5000000000000001 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    mul_add(
+                        0.5000000000000001,
+                        p.arm_panda_finger_joint2_inertia_yy,
+                        0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
+                    )
+                        + t144,
+                ))
+            + mul_add(
+                0.5000000000000001 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                mul_add(
+                    0.5000000000000001,
+                    p.arm_panda_finger_joint1_inertia_yy,
+                    0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
+                )
+                    + t145,
+            );
         let t152 = c_arm_panda_joint7 * t151;
-        let t153 = -0.7071067811865476 * t134
-            + (0.7071067811865476 * t133
-                    + (p.arm_panda_joint7_inertia_yz - p.arm_panda_joint7_com_z * t76));
+        let t153 = mul_add(
+            -0.7071067811865476,
+            t134,
+            mul_add(
+                0.7071067811865476,
+                t133,
+                mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_yz),
+            ),
+        );
         let t154 = c_arm_panda_joint7 * t153;
-        let t155 = ((p.arm_panda_joint7_inertia_zz + t142 - p.arm_panda_joint7_com_z * t77)
-                + (p.arm_panda_finger_joint2_inertia_zz + t144
-                        - p.arm_panda_finger_joint2_origin_z * t97))
-            + (p.arm_panda_finger_joint1_inertia_zz + t145
-                    - p.arm_panda_finger_joint1_origin_z * t90);
+        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t142)
+                + mul_add(
+                    p.arm_panda_finger_joint2_origin_z,
+                    -t97,
+                    p.arm_panda_finger_joint2_inertia_zz + t144,
+                ))
+            + mul_add(
+                p.arm_panda_finger_joint1_origin_z,
+                -t90,
+                p.arm_panda_finger_joint1_inertia_zz + t145,
+            );
         h[12][12] = t155;
         let t156 = p.arm_panda_finger_joint1_mass
             + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
         let t157 = p.arm_panda_joint7_origin_x * t156;
-        let t158 = 0.7071067811865475 * t93 + (t75 - 0.7071067811865475 * t100);
+        let t158 = mul_add(0.7071067811865475, t93, mul_add(0.7071067811865475, -t100, t75));
         let t159 = s_arm_panda_joint7 * t158;
-        let t160 = 0.7071067811865476 * t93 + (t76 - 0.7071067811865476 * t100);
-        g[12] = -(t74 * t158 - t73 * t160);
+        let t160 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t100, t76));
+        g[12] = -mul_add(t73, -t160, t74 * t158);
         let t161 = c_arm_panda_joint7 * t160;
         let t162 = t90 + (t77 + t97);
         let t163 = c_arm_panda_joint7 * t158;
         let t164 = s_arm_panda_joint7 * t160;
         let t165 = t163 - t164;
         let t166 = t159 + t161;
-        let t167 = -t162 + 0.00000000000000006123233995736766 * (t159 + t161);
-        let t168 = 0.00000000000000006123233995736766 * t162 + t166;
+        let t167 = mul_add(0.00000000000000006123233995736766, t159 + t161, -t162);
+        let t168 = mul_add(0.00000000000000006123233995736766, t162, t166);
         let t169 = s_arm_panda_joint7 * t148;
-        let t170 = c_arm_panda_joint7 * t146 - t169;
+        let t170 = mul_add(c_arm_panda_joint7, t146, -t169);
         let t171 = s_arm_panda_joint7 * t170;
         let t172 = c_arm_panda_joint7 * t148;
-        let t173 = t172 - s_arm_panda_joint7 * t151;
+        let t173 = mul_add(s_arm_panda_joint7, -t151, t172);
         let t174 = c_arm_panda_joint7 * t173;
-        let t175 = c_arm_panda_joint7 * t149 - s_arm_panda_joint7 * t153;
+        let t175 = mul_add(s_arm_panda_joint7, -t153, c_arm_panda_joint7 * t149);
         let t176 = s_arm_panda_joint6 * t175;
-        let t177 = s_arm_panda_joint7 * (-t149 + 0.00000000000000006123233995736766 * (t172 + t147));
-        let t178 = c_arm_panda_joint7 * (-t153 + 0.00000000000000006123233995736766 * (t169 + t152));
-        let t179 = -t155 + 0.00000000000000006123233995736766 * (t150 + t154);
-        let t180 = 0.00000000000000006123233995736766 * t155 + t150 + t154;
+        let t177 = s_arm_panda_joint7 * mul_add(
+            0.00000000000000006123233995736766,
+            t172 + t147,
+            -t149,
+        );
+        let t178 = c_arm_panda_joint7 * mul_add(
+            0.00000000000000006123233995736766,
+            t169 + t152,
+            -t153,
+        );
+        let t179 = mul_add(0.00000000000000006123233995736766, t150 + t154, -t155);
+        let t180 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
         let t181 = p.arm_panda_joint7_origin_x * t165;
-        let t182 = p.arm_panda_joint7_origin_x * t157 + 2.0 * t181;
-        let t183 = (p.arm_panda_joint6_inertia_xx - p.arm_panda_joint6_com_x * t69 + t141)
-            + (c_arm_panda_joint7 * t170 - s_arm_panda_joint7 * t173);
+        let t182 = mul_add(2.0, t181, p.arm_panda_joint7_origin_x * t157);
+        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t141)
+            + mul_add(s_arm_panda_joint7, -t173, c_arm_panda_joint7 * t170);
         let t184 = s_arm_panda_joint6 * t183;
-        let t185 = (p.arm_panda_joint6_inertia_xy - p.arm_panda_joint6_com_y * t69)
-            + ((-t175 + 0.00000000000000006123233995736766 * (t171 + t174))
-                    - p.arm_panda_joint7_origin_x * t167);
-        let t186 = (p.arm_panda_joint6_inertia_xz - p.arm_panda_joint6_com_z * t69)
-            + ((0.00000000000000006123233995736766 * t175 + t171 + t174)
-                    - p.arm_panda_joint7_origin_x * t168);
+        let t185 = mul_add(p.arm_panda_joint6_com_y, -t69, p.arm_panda_joint6_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint7_origin_x,
+                -t167,
+                mul_add(0.00000000000000006123233995736766, t171 + t174, -t175),
+            );
+        let t186 = mul_add(p.arm_panda_joint6_com_z, -t69, p.arm_panda_joint6_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint7_origin_x,
+                -t168,
+                mul_add(0.00000000000000006123233995736766, t175, t171) + t174,
+            );
         let t187 = s_arm_panda_joint6 * t186;
-        let t188 = (p.arm_panda_joint6_inertia_yy - p.arm_panda_joint6_com_y * t70 + t141)
-            + ((-t179 + 0.00000000000000006123233995736766 * (t177 + t178)) + t182);
+        let t188 = (mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy) + t141)
+            + (mul_add(0.00000000000000006123233995736766, t177 + t178, -t179) + t182);
         let t189 = c_arm_panda_joint6 * t188;
-        let t190 = (p.arm_panda_joint6_inertia_yz - p.arm_panda_joint6_com_z * t70)
-            + (0.00000000000000006123233995736766 * t179 + t177 + t178);
+        let t190 = mul_add(p.arm_panda_joint6_com_z, -t70, p.arm_panda_joint6_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t179, t177) + t178);
         let t191 = c_arm_panda_joint6 * t190;
-        let t192 = (p.arm_panda_joint6_inertia_zz + t141 - p.arm_panda_joint6_com_z * t71)
-            + ((0.00000000000000006123233995736766 * t180
-                        + s_arm_panda_joint7 * (0.00000000000000006123233995736766 * t149 + t172
-                                + t147)
-                        + c_arm_panda_joint7 * (0.00000000000000006123233995736766 * t153 + t169
-                                + t152))
+        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t141)
+            + (mul_add(
+                    c_arm_panda_joint7,
+                    mul_add(0.00000000000000006123233995736766, t153, t169) + t152,
+                    mul_add(
+                        s_arm_panda_joint7,
+                        mul_add(0.00000000000000006123233995736766, t149, t172) + t147,
+                        0.00000000000000006123233995736766 * t180,
+                    ),
+                )
                     + t182);
         h[11][11] = t192;
         let t193 = t69 + (t165 + t157);
         let t194 = s_arm_panda_joint6 * t193;
         let t195 = t70 + t167;
-        g[11] = -(t67 * t193 - t66 * t195);
+        g[11] = -mul_add(t66, -t195, t67 * t193);
         let t196 = c_arm_panda_joint6 * t195;
         let t197 = t71 + t168;
         let t198 = c_arm_panda_joint6 * t193;
@@ -3225,147 +5713,226 @@ pub fn dynamics_terms(
         let t200 = t198 - t199;
         let t201 = t194 + t196;
         let t202 = s_arm_panda_joint6 * t185;
-        let t203 = c_arm_panda_joint6 * t183 - t202;
+        let t203 = mul_add(c_arm_panda_joint6, t183, -t202);
         let t204 = s_arm_panda_joint6 * t203;
         let t205 = c_arm_panda_joint6 * t185;
-        let t206 = t205 - s_arm_panda_joint6 * t188;
+        let t206 = mul_add(s_arm_panda_joint6, -t188, t205);
         let t207 = c_arm_panda_joint6 * t206;
-        let t208 = c_arm_panda_joint6 * t186 - s_arm_panda_joint6 * t190;
+        let t208 = mul_add(s_arm_panda_joint6, -t190, c_arm_panda_joint6 * t186);
         let t209 = s_arm_panda_joint5 * t208;
-        let t210 = s_arm_panda_joint6 * (-t186 + 0.00000000000000006123233995736766 * (t205 + t184));
-        let t211 = c_arm_panda_joint6 * (-t190 + 0.00000000000000006123233995736766 * (t202 + t189));
-        let t212 = -t192 + 0.00000000000000006123233995736766 * (t187 + t191);
+        let t210 = s_arm_panda_joint6 * mul_add(
+            0.00000000000000006123233995736766,
+            t205 + t184,
+            -t186,
+        );
+        let t211 = c_arm_panda_joint6 * mul_add(
+            0.00000000000000006123233995736766,
+            t202 + t189,
+            -t190,
+        );
+        let t212 = mul_add(0.00000000000000006123233995736766, t187 + t191, -t192);
         let t213 = c_arm_panda_joint5 * t212;
-        let t214 = 0.00000000000000006123233995736766 * t192 + t187 + t191;
+        let t214 = mul_add(0.00000000000000006123233995736766, t192, t187) + t191;
         h[10][11] = t214;
         h[11][10] = t214;
         let t215 = 0.00000000000000006123233995736766 * t214;
-        let t216 = (p.arm_panda_joint5_inertia_xx - p.arm_panda_joint5_com_x * t63 + t140)
-            + (c_arm_panda_joint6 * t203 - s_arm_panda_joint6 * t206);
+        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t140)
+            + mul_add(s_arm_panda_joint6, -t206, c_arm_panda_joint6 * t203);
         let t217 = s_arm_panda_joint5 * t216;
-        let t218 = (p.arm_panda_joint5_inertia_xy - p.arm_panda_joint5_com_y * t63)
-            + (-t208 + 0.00000000000000006123233995736766 * (t204 + t207));
-        let t219 = (p.arm_panda_joint5_inertia_xz - p.arm_panda_joint5_com_z * t63)
-            + (0.00000000000000006123233995736766 * t208 + t204 + t207);
+        let t218 = mul_add(p.arm_panda_joint5_com_y, -t63, p.arm_panda_joint5_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t204 + t207, -t208);
+        let t219 = mul_add(p.arm_panda_joint5_com_z, -t63, p.arm_panda_joint5_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t208, t204) + t207);
         let t220 = s_arm_panda_joint5 * t219;
-        let t221 = (p.arm_panda_joint5_inertia_yy - p.arm_panda_joint5_com_y * t64 + t140)
-            + (-t212 + 0.00000000000000006123233995736766 * (t210 + t211));
+        let t221 = (mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy) + t140)
+            + mul_add(0.00000000000000006123233995736766, t210 + t211, -t212);
         let t222 = c_arm_panda_joint5 * t221;
-        let t223 = (p.arm_panda_joint5_inertia_yz - p.arm_panda_joint5_com_z * t64)
-            + (0.00000000000000006123233995736766 * t212 + t210 + t211);
+        let t223 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t212, t210) + t211);
         let t224 = c_arm_panda_joint5 * t223;
-        let t225 = (p.arm_panda_joint5_inertia_zz + t140 - p.arm_panda_joint5_com_z * t65)
-            + (t215
-                    + s_arm_panda_joint6 * (0.00000000000000006123233995736766 * t186 + t205 + t184)
-                    + c_arm_panda_joint6 * (0.00000000000000006123233995736766 * t190 + t202 + t189));
+        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t140)
+            + mul_add(
+                c_arm_panda_joint6,
+                mul_add(0.00000000000000006123233995736766, t190, t202) + t189,
+                mul_add(
+                    s_arm_panda_joint6,
+                    mul_add(0.00000000000000006123233995736766, t186, t205) + t184,
+                    t215,
+                ),
+            );
         h[10][10] = t225;
         let t226 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t156);
         let t227 = p.arm_panda_joint5_origin_x * t226;
         let t228 = t63 + t200;
         let t229 = s_arm_panda_joint5 * t228;
-        let t230 = t64 + (-t197 + 0.00000000000000006123233995736766 * (t194 + t196));
-        g[10] = -(t61 * t228 - t60 * t230);
+        let t230 = t64 + mul_add(0.00000000000000006123233995736766, t194 + t196, -t197);
+        g[10] = -mul_add(t60, -t230, t61 * t228);
         let t231 = c_arm_panda_joint5 * t230;
-        let t232 = t65 + (0.00000000000000006123233995736766 * t197 + t201);
+        let t232 = t65 + mul_add(0.00000000000000006123233995736766, t197, t201);
         let t233 = c_arm_panda_joint5 * t228;
         let t234 = s_arm_panda_joint5 * t230;
         let t235 = t233 - t234;
         let t236 = t229 + t231;
-        let t237 = t232 + 0.00000000000000006123233995736766 * (t229 + t231);
-        let t238 = 0.00000000000000006123233995736766 * t232 - t236;
+        let t237 = mul_add(0.00000000000000006123233995736766, t229 + t231, t232);
+        let t238 = mul_add(0.00000000000000006123233995736766, t232, -t236);
         let t239 = s_arm_panda_joint5 * t218;
-        let t240 = c_arm_panda_joint5 * t216 - t239;
+        let t240 = mul_add(c_arm_panda_joint5, t216, -t239);
         let t241 = s_arm_panda_joint5 * t240;
         let t242 = c_arm_panda_joint5 * t218;
-        let t243 = t242 - s_arm_panda_joint5 * t221;
+        let t243 = mul_add(s_arm_panda_joint5, -t221, t242);
         let t244 = c_arm_panda_joint5 * t243;
-        let t245 = c_arm_panda_joint5 * t219 - s_arm_panda_joint5 * t223;
-        let t246 = s_arm_panda_joint5 * (t219 + 0.00000000000000006123233995736766 * (t242 + t217));
-        let t247 = c_arm_panda_joint5 * (t223 + 0.00000000000000006123233995736766 * (t239 + t222));
-        let t248 = t225 + 0.00000000000000006123233995736766 * (t220 + t224);
-        let t249 = 0.00000000000000006123233995736766 * t225 - t220 - t224;
+        let t245 = mul_add(s_arm_panda_joint5, -t223, c_arm_panda_joint5 * t219);
+        let t246 = s_arm_panda_joint5 * mul_add(
+            0.00000000000000006123233995736766,
+            t242 + t217,
+            t219,
+        );
+        let t247 = c_arm_panda_joint5 * mul_add(
+            0.00000000000000006123233995736766,
+            t239 + t222,
+            t223,
+        );
+        let t248 = mul_add(0.00000000000000006123233995736766, t220 + t224, t225);
+        let t249 = mul_add(0.00000000000000006123233995736766, t225, -t220) - t224;
         let t250 = p.arm_panda_joint5_origin_x * t235;
         let t251 = p.arm_panda_joint5_origin_y * t237;
-        let t252 = t226 * (p.arm_panda_joint5_origin_x * p.arm_panda_joint5_origin_x + t58)
-            + 2.0 * (t250 + t251);
-        let t253 = (p.arm_panda_joint4_inertia_xx - p.arm_panda_joint4_com_x * t55 + t139)
-            + ((c_arm_panda_joint5 * t240 - s_arm_panda_joint5 * t243)
-                    - p.arm_panda_joint5_origin_x * t227 - 2.0 * t250 + t252);
+        let t252 = mul_add(
+            2.0,
+            t250 + t251,
+            t226 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
+        );
+        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t139)
+            + (mul_add(
+                    2.0,
+                    -t250,
+                    mul_add(
+                        p.arm_panda_joint5_origin_x,
+                        -t227,
+                        mul_add(s_arm_panda_joint5, -t243, c_arm_panda_joint5 * t240),
+                    ),
+                )
+                    + t252);
         let t254 = s_arm_panda_joint4 * t253;
-        let t255 = (p.arm_panda_joint4_inertia_xy - p.arm_panda_joint4_com_y * t55)
-            + ((t245 + 0.00000000000000006123233995736766 * (t241 + t244))
-                    - p.arm_panda_joint5_origin_y * t227 - p.arm_panda_joint5_origin_x * t237
-                    - p.arm_panda_joint5_origin_y * t235);
-        let t256 = (p.arm_panda_joint4_inertia_xz - p.arm_panda_joint4_com_z * t55)
-            + ((0.00000000000000006123233995736766 * t245 - t241 - t244)
-                    - p.arm_panda_joint5_origin_x * t238);
+        let t255 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint5_origin_y,
+                -t235,
+                mul_add(
+                    p.arm_panda_joint5_origin_x,
+                    -t237,
+                    mul_add(
+                        p.arm_panda_joint5_origin_y,
+                        -t227,
+                        mul_add(0.00000000000000006123233995736766, t241 + t244, t245),
+                    ),
+                ),
+            );
+        let t256 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint5_origin_x,
+                -t238,
+                mul_add(0.00000000000000006123233995736766, t245, -t241) - t244,
+            );
         let t257 = s_arm_panda_joint4 * t256;
-        let t258 = (p.arm_panda_joint4_inertia_yy - p.arm_panda_joint4_com_y * t56 + t139)
-            + ((t248 + 0.00000000000000006123233995736766 * (t246 + t247)) - t226 * t58
-                    - 2.0 * t251 + t252);
+        let t258 = (mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy) + t139)
+            + (mul_add(
+                    2.0,
+                    -t251,
+                    mul_add(
+                        t226,
+                        -t58,
+                        mul_add(0.00000000000000006123233995736766, t246 + t247, t248),
+                    ),
+                )
+                    + t252);
         let t259 = c_arm_panda_joint4 * t258;
-        let t260 = (p.arm_panda_joint4_inertia_yz - p.arm_panda_joint4_com_z * t56)
-            + ((0.00000000000000006123233995736766 * t248 - t246 - t247)
-                    - p.arm_panda_joint5_origin_y * t238);
+        let t260 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_yz)
+            + mul_add(
+                p.arm_panda_joint5_origin_y,
+                -t238,
+                mul_add(0.00000000000000006123233995736766, t248, -t246) - t247,
+            );
         let t261 = c_arm_panda_joint4 * t260;
-        let t262 = (p.arm_panda_joint4_inertia_zz + t139 - p.arm_panda_joint4_com_z * t57)
-            + ((0.00000000000000006123233995736766 * t249
-                        - s_arm_panda_joint5 * (0.00000000000000006123233995736766 * t219 - t242
-                                - t217)
-                        - c_arm_panda_joint5 * (0.00000000000000006123233995736766 * t223 - t239
-                                - t222))
+        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t139)
+            + (mul_add(
+                    c_arm_panda_joint5,
+                    -(mul_add(0.00000000000000006123233995736766, t223, -t239) - t222),
+                    mul_add(
+                        s_arm_panda_joint5,
+                        -(mul_add(0.00000000000000006123233995736766, t219, -t242) - t217),
+                        0.00000000000000006123233995736766 * t249,
+                    ),
+                )
                     + t252);
         h[9][9] = t262;
         let t263 = p.arm_panda_joint4_mass + t226;
         let t264 = p.arm_panda_joint4_origin_x * t263;
         let t265 = t55 + (t235 + t227);
         let t266 = s_arm_panda_joint4 * t265;
-        let t267 = t56 + (t237 + p.arm_panda_joint5_origin_y * t226);
-        g[9] = -(t53 * t265 - t52 * t267);
+        let t267 = t56 + mul_add(p.arm_panda_joint5_origin_y, t226, t237);
+        g[9] = -mul_add(t52, -t267, t53 * t265);
         let t268 = c_arm_panda_joint4 * t267;
         let t269 = t57 + t238;
         let t270 = c_arm_panda_joint4 * t265;
         let t271 = s_arm_panda_joint4 * t267;
         let t272 = t270 - t271;
         let t273 = t266 + t268;
-        let t274 = -t269 + 0.00000000000000006123233995736766 * (t266 + t268);
-        let t275 = 0.00000000000000006123233995736766 * t269 + t273;
+        let t274 = mul_add(0.00000000000000006123233995736766, t266 + t268, -t269);
+        let t275 = mul_add(0.00000000000000006123233995736766, t269, t273);
         let t276 = s_arm_panda_joint4 * t255;
-        let t277 = c_arm_panda_joint4 * t253 - t276;
+        let t277 = mul_add(c_arm_panda_joint4, t253, -t276);
         let t278 = s_arm_panda_joint4 * t277;
         let t279 = c_arm_panda_joint4 * t255;
-        let t280 = t279 - s_arm_panda_joint4 * t258;
+        let t280 = mul_add(s_arm_panda_joint4, -t258, t279);
         let t281 = c_arm_panda_joint4 * t280;
-        let t282 = c_arm_panda_joint4 * t256 - s_arm_panda_joint4 * t260;
+        let t282 = mul_add(s_arm_panda_joint4, -t260, c_arm_panda_joint4 * t256);
         let t283 = s_arm_panda_joint3 * t282;
-        let t284 = s_arm_panda_joint4 * (-t256 + 0.00000000000000006123233995736766 * (t279 + t254));
-        let t285 = c_arm_panda_joint4 * (-t260 + 0.00000000000000006123233995736766 * (t276 + t259));
-        let t286 = -t262 + 0.00000000000000006123233995736766 * (t257 + t261);
-        let t287 = 0.00000000000000006123233995736766 * t262 + t257 + t261;
+        let t284 = s_arm_panda_joint4 * mul_add(
+            0.00000000000000006123233995736766,
+            t279 + t254,
+            -t256,
+        );
+        let t285 = c_arm_panda_joint4 * mul_add(
+            0.00000000000000006123233995736766,
+            t276 + t259,
+            -t260,
+        );
+        let t286 = mul_add(0.00000000000000006123233995736766, t257 + t261, -t262);
+        let t287 = mul_add(0.00000000000000006123233995736766, t262, t257) + t261;
         let t288 = p.arm_panda_joint4_origin_x * t272;
-        let t289 = p.arm_panda_joint4_origin_x * t264 + 2.0 * t288;
-        let t290 = (p.arm_panda_joint3_inertia_xx - p.arm_panda_joint3_com_x * t47 + t138)
-            + (c_arm_panda_joint4 * t277 - s_arm_panda_joint4 * t280);
+        let t289 = mul_add(2.0, t288, p.arm_panda_joint4_origin_x * t264);
+        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t138)
+            + mul_add(s_arm_panda_joint4, -t280, c_arm_panda_joint4 * t277);
         let t291 = s_arm_panda_joint3 * t290;
-        let t292 = (p.arm_panda_joint3_inertia_xy - p.arm_panda_joint3_com_y * t47)
-            + ((-t282 + 0.00000000000000006123233995736766 * (t278 + t281))
-                    - p.arm_panda_joint4_origin_x * t274);
-        let t293 = (p.arm_panda_joint3_inertia_xz - p.arm_panda_joint3_com_z * t47)
-            + ((0.00000000000000006123233995736766 * t282 + t278 + t281)
-                    - p.arm_panda_joint4_origin_x * t275);
+        let t292 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint4_origin_x,
+                -t274,
+                mul_add(0.00000000000000006123233995736766, t278 + t281, -t282),
+            );
+        let t293 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint4_origin_x,
+                -t275,
+                mul_add(0.00000000000000006123233995736766, t282, t278) + t281,
+            );
         let t294 = s_arm_panda_joint3 * t293;
-        let t295 = (p.arm_panda_joint3_inertia_yy - p.arm_panda_joint3_com_y * t48 + t138)
-            + ((-t286 + 0.00000000000000006123233995736766 * (t284 + t285)) + t289);
+        let t295 = (mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy) + t138)
+            + (mul_add(0.00000000000000006123233995736766, t284 + t285, -t286) + t289);
         let t296 = c_arm_panda_joint3 * t295;
-        let t297 = (p.arm_panda_joint3_inertia_yz - p.arm_panda_joint3_com_z * t48)
-            + (0.00000000000000006123233995736766 * t286 + t284 + t285);
+        let t297 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t286, t284) + t285);
         let t298 = c_arm_panda_joint3 * t297;
-        let t299 = (p.arm_panda_joint3_inertia_zz + t138 - p.arm_panda_joint3_com_z * t49)
-            + ((0.00000000000000006123233995736766 * t287
-                        + s_arm_panda_joint4 * (0.00000000000000006123233995736766 * t256 + t279
-                                + t254)
-                        + c_arm_panda_joint4 * (0.00000000000000006123233995736766 * t260 + t276
-                                + t259))
+        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t138)
+            + (mul_add(
+                    c_arm_panda_joint4,
+                    mul_add(0.00000000000000006123233995736766, t260, t276) + t259,
+                    mul_add(
+                        s_arm_panda_joint4,
+                        mul_add(0.00000000000000006123233995736766, t256, t279) + t254,
+                        0.00000000000000006123233995736766 * t287,
+                    ),
+                )
                     + t289);
         h[8][8] = t299;
         let t300 = p.arm_panda_joint3_mass + t263;
@@ -3373,56 +5940,75 @@ pub fn dynamics_terms(
         let t302 = t47 + (t272 + t264);
         let t303 = s_arm_panda_joint3 * t302;
         let t304 = t48 + t274;
-        g[8] = -(t45 * t302 - t44 * t304);
+        g[8] = -mul_add(t44, -t304, t45 * t302);
         let t305 = c_arm_panda_joint3 * t304;
         let t306 = t49 + t275;
         let t307 = c_arm_panda_joint3 * t302;
         let t308 = s_arm_panda_joint3 * t304;
         let t309 = t307 - t308;
         let t310 = t303 + t305;
-        let t311 = -t306 + 0.00000000000000006123233995736766 * (t303 + t305);
-        let t312 = 0.00000000000000006123233995736766 * t306 + t310;
+        let t311 = mul_add(0.00000000000000006123233995736766, t303 + t305, -t306);
+        let t312 = mul_add(0.00000000000000006123233995736766, t306, t310);
         let t313 = s_arm_panda_joint3 * t292;
-        let t314 = c_arm_panda_joint3 * t290 - t313;
+        let t314 = mul_add(c_arm_panda_joint3, t290, -t313);
         let t315 = s_arm_panda_joint3 * t314;
         let t316 = c_arm_panda_joint3 * t292;
-        let t317 = t316 - s_arm_panda_joint3 * t295;
+        let t317 = mul_add(s_arm_panda_joint3, -t295, t316);
         let t318 = c_arm_panda_joint3 * t317;
-        let t319 = c_arm_panda_joint3 * t293 - s_arm_panda_joint3 * t297;
-        let t320 = s_arm_panda_joint3 * (-t293 + 0.00000000000000006123233995736766 * (t316 + t291));
-        let t321 = c_arm_panda_joint3 * (-t297 + 0.00000000000000006123233995736766 * (t313 + t296));
-        let t322 = -t299 + 0.00000000000000006123233995736766 * (t294 + t298);
+        let t319 = mul_add(s_arm_panda_joint3, -t297, c_arm_panda_joint3 * t293);
+        let t320 = s_arm_panda_joint3 * mul_add(
+            0.00000000000000006123233995736766,
+            t316 + t291,
+            -t293,
+        );
+        let t321 = c_arm_panda_joint3 * mul_add(
+            0.00000000000000006123233995736766,
+            t313 + t296,
+            -t297,
+        );
+        let t322 = mul_add(0.00000000000000006123233995736766, t294 + t298, -t299);
         let t323 = c_arm_panda_joint2 * t322;
-        let t324 = 0.00000000000000006123233995736766 * t299 + t294 + t298;
-        let t325 = p.arm_panda_joint3_origin_y * t301 + 2.0 * p.arm_panda_joint3_origin_y * t311;
+        let t324 = mul_add(0.00000000000000006123233995736766, t299, t294) + t298;
+        let t325 = mul_add(
+            2.0 * p.arm_panda_joint3_origin_y,
+            t311,
+            p.arm_panda_joint3_origin_y * t301,
+        );
         let t326 = p.arm_panda_joint3_origin_y * t309;
-        let t327 = (p.arm_panda_joint2_inertia_xx - p.arm_panda_joint2_com_x * t39 + t137)
-            + ((c_arm_panda_joint3 * t314 - s_arm_panda_joint3 * t317) + t325);
+        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t137)
+            + (mul_add(s_arm_panda_joint3, -t317, c_arm_panda_joint3 * t314) + t325);
         let t328 = s_arm_panda_joint2 * t327;
-        let t329 = (p.arm_panda_joint2_inertia_xy - p.arm_panda_joint2_com_y * t39)
-            + ((-t319 + 0.00000000000000006123233995736766 * (t315 + t318)) - t326);
-        let t330 = (p.arm_panda_joint2_inertia_xz - p.arm_panda_joint2_com_z * t39)
-            + (0.00000000000000006123233995736766 * t319 + t315 + t318);
+        let t329 = mul_add(p.arm_panda_joint2_com_y, -t39, p.arm_panda_joint2_inertia_xy)
+            + (mul_add(0.00000000000000006123233995736766, t315 + t318, -t319) - t326);
+        let t330 = mul_add(p.arm_panda_joint2_com_z, -t39, p.arm_panda_joint2_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t319, t315) + t318);
         let t331 = s_arm_panda_joint2 * t330;
-        let t332 = (p.arm_panda_joint2_inertia_yy - p.arm_panda_joint2_com_y * t40 + t137)
-            + (-t322 + 0.00000000000000006123233995736766 * (t320 + t321));
+        let t332 = (mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy) + t137)
+            + mul_add(0.00000000000000006123233995736766, t320 + t321, -t322);
         let t333 = c_arm_panda_joint2 * t332;
-        let t334 = (p.arm_panda_joint2_inertia_yz - p.arm_panda_joint2_com_z * t40)
-            + ((0.00000000000000006123233995736766 * t322 + t320 + t321)
-                    - p.arm_panda_joint3_origin_y * t312);
+        let t334 = mul_add(p.arm_panda_joint2_com_z, -t40, p.arm_panda_joint2_inertia_yz)
+            + mul_add(
+                p.arm_panda_joint3_origin_y,
+                -t312,
+                mul_add(0.00000000000000006123233995736766, t322, t320) + t321,
+            );
         let t335 = c_arm_panda_joint2 * t334;
-        let t336 = (p.arm_panda_joint2_inertia_zz + t137 - p.arm_panda_joint2_com_z * t41)
-            + ((0.00000000000000006123233995736766 * t324
-                        + s_arm_panda_joint3 * (0.00000000000000006123233995736766 * t293 + t316
-                                + t291)
-                        + c_arm_panda_joint3 * (0.00000000000000006123233995736766 * t297 + t313
-                                + t296))
+        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t137)
+            + (mul_add(
+                    c_arm_panda_joint3,
+                    mul_add(0.00000000000000006123233995736766, t297, t313) + t296,
+                    mul_add(
+                        s_arm_panda_joint3,
+                        mul_add(0.00000000000000006123233995736766, t293, t316) + t291,
+                        0.00000000000000006123233995736766 * t324,
+                    ),
+                )
                     + t325);
         h[7][7] = t336;
         let t337 = t39 + t309;
         let t338 = s_arm_panda_joint2 * t337;
         let t339 = t40 + (t311 + t301);
-        g[7] = -(t37 * t337 - t36 * t339);
+        g[7] = -mul_add(t36, -t339, t37 * t337);
         let t340 = c_arm_panda_joint2 * t339;
         let t341 = t41 + t312;
         let t342 = c_arm_panda_joint2 * t337;
@@ -3430,142 +6016,244 @@ pub fn dynamics_terms(
         let t344 = t342 - t343;
         let t345 = t338 + t340;
         let t346 = s_arm_panda_joint2 * t329;
-        let t347 = c_arm_panda_joint2 * t327 - t346;
+        let t347 = mul_add(c_arm_panda_joint2, t327, -t346);
         let t348 = s_arm_panda_joint2 * t347;
         let t349 = c_arm_panda_joint2 * t329;
-        let t350 = t349 - s_arm_panda_joint2 * t332;
+        let t350 = mul_add(s_arm_panda_joint2, -t332, t349);
         let t351 = c_arm_panda_joint2 * t350;
-        let t352 = c_arm_panda_joint2 * t330 - s_arm_panda_joint2 * t334;
-        let t353 = s_arm_panda_joint2 * (t330 + 0.00000000000000006123233995736766 * (t349 + t328));
-        let t354 = c_arm_panda_joint2 * (t334 + 0.00000000000000006123233995736766 * (t346 + t333));
-        let t355 = t336 + 0.00000000000000006123233995736766 * (t331 + t335);
-        let t356 = 0.00000000000000006123233995736766 * t336 - t331 - t335;
+        let t352 = mul_add(s_arm_panda_joint2, -t334, c_arm_panda_joint2 * t330);
+        let t353 = s_arm_panda_joint2 * mul_add(
+            0.00000000000000006123233995736766,
+            t349 + t328,
+            t330,
+        );
+        let t354 = c_arm_panda_joint2 * mul_add(
+            0.00000000000000006123233995736766,
+            t346 + t333,
+            t334,
+        );
+        let t355 = mul_add(0.00000000000000006123233995736766, t331 + t335, t336);
+        let t356 = mul_add(0.00000000000000006123233995736766, t336, -t331) - t335;
         h[6][7] = t356;
         h[7][6] = t356;
-        let t357 = (p.arm_panda_joint1_inertia_xx - p.arm_panda_joint1_com_x * t33 + t136)
-            + (c_arm_panda_joint2 * t347 - s_arm_panda_joint2 * t350);
-        let t358 = (p.arm_panda_joint1_inertia_xy - p.arm_panda_joint1_com_y * t33)
-            + (t352 + 0.00000000000000006123233995736766 * (t348 + t351));
-        let t359 = (p.arm_panda_joint1_inertia_xz - p.arm_panda_joint1_com_z * t33)
-            + (0.00000000000000006123233995736766 * t352 - t348 - t351);
-        let t360 = (p.arm_panda_joint1_inertia_yy - p.arm_panda_joint1_com_y * t34 + t136)
-            + (t355 + 0.00000000000000006123233995736766 * (t353 + t354));
-        let t361 = (p.arm_panda_joint1_inertia_yz - p.arm_panda_joint1_com_z * t34)
-            + (0.00000000000000006123233995736766 * t355 - t353 - t354);
-        let t362 = (p.arm_panda_joint1_inertia_zz + t136 - p.arm_panda_joint1_com_z * t35)
-            + (0.00000000000000006123233995736766 * t356
-                    - s_arm_panda_joint2 * (0.00000000000000006123233995736766 * t330 - t349 - t328)
-                    - c_arm_panda_joint2 * (0.00000000000000006123233995736766 * t334 - t346 - t333));
+        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t136)
+            + mul_add(s_arm_panda_joint2, -t350, c_arm_panda_joint2 * t347);
+        let t358 = mul_add(p.arm_panda_joint1_com_y, -t33, p.arm_panda_joint1_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t348 + t351, t352);
+        let t359 = mul_add(p.arm_panda_joint1_com_z, -t33, p.arm_panda_joint1_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t352, -t348) - t351);
+        let t360 = (mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy) + t136)
+            + mul_add(0.00000000000000006123233995736766, t353 + t354, t355);
+        let t361 = mul_add(p.arm_panda_joint1_com_z, -t34, p.arm_panda_joint1_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t355, -t353) - t354);
+        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t136)
+            + mul_add(
+                c_arm_panda_joint2,
+                -(mul_add(0.00000000000000006123233995736766, t334, -t346) - t333),
+                mul_add(
+                    s_arm_panda_joint2,
+                    -(mul_add(0.00000000000000006123233995736766, t330, -t349) - t328),
+                    0.00000000000000006123233995736766 * t356,
+                ),
+            );
         h[6][6] = t362;
         let t363 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t300);
         let t364 = p.arm_panda_joint1_origin_z * t363;
         let t365 = t33 + t344;
-        let t366 = t34 + (t341 + 0.00000000000000006123233995736766 * (t338 + t340));
-        g[6] = -(t32 * t365 - t31 * t366);
-        let t367 = t35 + (0.00000000000000006123233995736766 * t341 - t345);
-        let t368 = c_arm_panda_joint1 * t365 - s_arm_panda_joint1 * t366;
-        let t369 = s_arm_panda_joint1 * t365 + c_arm_panda_joint1 * t366;
+        let t366 = t34 + mul_add(0.00000000000000006123233995736766, t338 + t340, t341);
+        g[6] = -mul_add(t31, -t366, t32 * t365);
+        let t367 = t35 + mul_add(0.00000000000000006123233995736766, t341, -t345);
+        let t368 = mul_add(s_arm_panda_joint1, -t366, c_arm_panda_joint1 * t365);
+        let t369 = mul_add(c_arm_panda_joint1, t366, s_arm_panda_joint1 * t365);
         let t370 = s_arm_panda_joint1 * t358;
-        let t371 = c_arm_panda_joint1 * t357 - t370;
+        let t371 = mul_add(c_arm_panda_joint1, t357, -t370);
         let t372 = c_arm_panda_joint1 * t358;
-        let t373 = t372 - s_arm_panda_joint1 * t360;
-        let t374 = s_arm_panda_joint1 * t359 + c_arm_panda_joint1 * t361;
-        let t375 = p.arm_panda_joint1_origin_z * t364 + 2.0 * p.arm_panda_joint1_origin_z * t367;
-        let t376 = (c_arm_panda_joint1 * t359 - s_arm_panda_joint1 * t361)
-            - p.arm_panda_joint1_origin_z * t368;
-        let t377 = (p.arm_base_inertia_xx - p.arm_base_com_x * t27 + t135)
-            + ((c_arm_panda_joint1 * t371 - s_arm_panda_joint1 * t373) + t375);
-        let t378 = (p.arm_base_inertia_xy - p.arm_base_com_y * t27)
-            + (s_arm_panda_joint1 * t371 + c_arm_panda_joint1 * t373);
-        let t379 = (p.arm_base_inertia_xz - p.arm_base_com_z * t27) + t376;
-        let t380 = (p.arm_base_inertia_yy + t135 - p.arm_base_com_y * t28)
-            + ((s_arm_panda_joint1 * (t372 + s_arm_panda_joint1 * t357)
-                        + c_arm_panda_joint1 * (t370 + c_arm_panda_joint1 * t360))
+        let t373 = mul_add(s_arm_panda_joint1, -t360, t372);
+        let t374 = mul_add(c_arm_panda_joint1, t361, s_arm_panda_joint1 * t359);
+        let t375 = mul_add(
+            2.0 * p.arm_panda_joint1_origin_z,
+            t367,
+            p.arm_panda_joint1_origin_z * t364,
+        );
+        let t376 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t368,
+            mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t359),
+        );
+        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t135)
+            + (mul_add(s_arm_panda_joint1, -t373, c_arm_panda_joint1 * t371) + t375);
+        let t378 = mul_add(p.arm_base_com_y, -t27, p.arm_base_inertia_xy)
+            + mul_add(c_arm_panda_joint1, t373, s_arm_panda_joint1 * t371);
+        let t379 = mul_add(p.arm_base_com_z, -t27, p.arm_base_inertia_xz) + t376;
+        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t135)
+            + (mul_add(
+                    c_arm_panda_joint1,
+                    mul_add(c_arm_panda_joint1, t360, t370),
+                    s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t357, t372),
+                )
                     + t375);
-        let t381 = (p.arm_base_inertia_yz - p.arm_base_com_z * t28)
-            + (t374 - p.arm_panda_joint1_origin_z * t369);
+        let t381 = mul_add(p.arm_base_com_z, -t28, p.arm_base_inertia_yz)
+            + mul_add(p.arm_panda_joint1_origin_z, -t369, t374);
         let t382 = p.arm_base_mass + t363;
         let t383 = p.arm_mount_x * t382;
         let t384 = t27 + t368;
         let t385 = t28 + t369;
         let t386 = t29 + (t367 + t364);
-        let t387 = 0.955336489125606 * t384 - 0.29552020666133955 * t385;
-        let t388 = 0.29552020666133955 * t384 + 0.955336489125606 * t385;
+        let t387 = mul_add(0.29552020666133955, -t385, 0.955336489125606 * t384);
+        let t388 = mul_add(0.955336489125606, t385, 0.29552020666133955 * t384);
         let t389 = c_roll * t388;
         let t390 = 0.29552020666133955 * t378;
-        let t391 = 0.955336489125606 * t377 - t390;
+        let t391 = mul_add(0.955336489125606, t377, -t390);
         let t392 = 0.955336489125606 * t378;
-        let t393 = t392 - 0.29552020666133955 * t380;
+        let t393 = mul_add(0.29552020666133955, -t380, t392);
         let t394 = p.arm_mount_x * t387;
         let t395 = p.arm_mount_z * t386;
-        let t396 = t382 * (p.arm_mount_x * p.arm_mount_x + t21) + 2.0 * (t394 + t395);
-        let t397 = (0.29552020666133955 * t391 + 0.955336489125606 * t393) - p.arm_mount_x * t388;
-        let t398 = (0.955336489125606 * t379 - 0.29552020666133955 * t381) - p.arm_mount_z * t383
-            - p.arm_mount_x * t386 - p.arm_mount_z * t387;
-        let t399 = (0.29552020666133955 * t379 + 0.955336489125606 * t381) - p.arm_mount_z * t388;
+        let t396 = mul_add(2.0, t394 + t395, t382 * mul_add(p.arm_mount_x, p.arm_mount_x, t21));
+        let t397 = mul_add(
+            p.arm_mount_x,
+            -t388,
+            mul_add(0.955336489125606, t393, 0.29552020666133955 * t391),
+        );
+        let t398 = mul_add(
+            p.arm_mount_z,
+            -t387,
+            mul_add(
+                p.arm_mount_x,
+                -t386,
+                mul_add(
+                    p.arm_mount_z,
+                    -t383,
+                    mul_add(0.29552020666133955, -t381, 0.955336489125606 * t379),
+                ),
+            ),
+        );
+        let t399 = mul_add(
+            p.arm_mount_z,
+            -t388,
+            mul_add(0.955336489125606, t381, 0.29552020666133955 * t379),
+        );
         let t400 = t387 + t383;
-        let t401 = t386 + p.arm_mount_z * t382;
-        g[5] = -(-t12 * t400 - t11 * t401)
-            + (c_pitch * (c_roll * p.rear_right_point_x * t131
-                        + c_roll * p.rear_left_point_x * t129
-                        + c_roll * p.front_right_point_x * t127
-                        + c_roll * p.front_left_point_x * t125)
-                    - s_pitch * (-c_roll * p.rear_right_point_z * t131
-                            - c_roll * p.rear_left_point_z * t129
-                            - c_roll * p.front_right_point_z * t127
-                            - c_roll * p.front_left_point_z * t125));
+        let t401 = mul_add(p.arm_mount_z, t382, t386);
+        g[5] = -mul_add(t11, -t401, -t12 * t400)
+            + mul_add(
+                s_pitch,
+                -mul_add(
+                    c_roll * p.front_left_point_z,
+                    -t125,
+                    mul_add(
+                        c_roll * p.front_right_point_z,
+                        -t127,
+                        mul_add(
+                            c_roll * p.rear_left_point_z,
+                            -t129,
+                            -c_roll * p.rear_right_point_z * t131,
+                        ),
+                    ),
+                ),
+                c_pitch * mul_add(
+                    c_roll * p.front_left_point_x,
+                    t125,
+                    mul_add(
+                        c_roll * p.front_right_point_x,
+                        t127,
+                        mul_add(
+                            c_roll * p.rear_left_point_x,
+                            t129,
+                            c_roll * p.rear_right_point_x * t131,
+                        ),
+                    ),
+                ),
+            );
         let t402 = p.platform_inertia_xx
-            + ((0.955336489125606 * t391 - 0.29552020666133955 * t393) - p.arm_mount_x * t383
-                    - 2.0 * t394 + t396);
+            + (mul_add(
+                    2.0,
+                    -t394,
+                    mul_add(
+                        p.arm_mount_x,
+                        -t383,
+                        mul_add(0.29552020666133955, -t393, 0.955336489125606 * t391),
+                    ),
+                )
+                    + t396);
         let t403 = p.platform_inertia_yy
-            + ((0.29552020666133955 * (0.29552020666133955 * t377 + t392)
-                        + 0.955336489125606 * (t390 + 0.955336489125606 * t380))
+            + (mul_add(
+                    0.955336489125606,
+                    mul_add(0.955336489125606, t380, t390),
+                    0.29552020666133955 * mul_add(0.29552020666133955, t377, t392),
+                )
                     + t396);
         h[5][5] = t403;
         let t404 = p.platform_inertia_zz
-            + (((p.arm_base_inertia_zz + t135 - p.arm_base_com_z * t29) + t362) - t382 * t21
-                    - 2.0 * t395 + t396);
+            + (mul_add(
+                    2.0,
+                    -t395,
+                    mul_add(
+                        t382,
+                        -t21,
+                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t135) + t362,
+                    ),
+                )
+                    + t396);
         let t405 = p.platform_mass + t382;
         h[0][0] = t405;
         h[1][1] = t405;
         h[2][2] = t405;
-        g[2] = -p.gravity_z * t405 + (-t131 - t129 - t127 - t125);
-        let t406 = c_pitch * t400 + s_pitch * t401;
-        let t407 = c_pitch * t401 - s_pitch * t400;
-        g[4] = -(p.gravity_z * t389 - t407 * t2)
-            + (c_roll * (-p.rear_right_point_y * t131 - p.rear_left_point_y * t129
-                        - p.front_right_point_y * t127 - p.front_left_point_y * t125)
-                    - s_roll * (t131 * t19 + t129 * t17 + t127 * t15 + t125 * t13 - t131 * t20
-                            - t129 * t18 - t127 * t16 - t125 * t14));
+        g[2] = mul_add(-p.gravity_z, t405, -t131 - t129 - t127 - t125);
+        let t406 = mul_add(s_pitch, t401, c_pitch * t400);
+        let t407 = mul_add(s_pitch, -t400, c_pitch * t401);
+        g[4] = -mul_add(t407, -t2, p.gravity_z * t389)
+            + mul_add(
+                s_roll,
+                -(mul_add(t125, t13, mul_add(t127, t15, mul_add(t129, t17, t131 * t19)))
+                        - mul_add(t125, t14, mul_add(t127, t16, mul_add(t129, t18, t131 * t20)))),
+                c_roll * mul_add(
+                    p.front_left_point_y,
+                    -t125,
+                    mul_add(
+                        p.front_right_point_y,
+                        -t127,
+                        mul_add(p.rear_left_point_y, -t129, -p.rear_right_point_y * t131),
+                    ),
+                ),
+            );
         let t408 = s_pitch * t398;
-        let t409 = c_pitch * t402 + t408;
-        let t410 = c_pitch * t397 + s_pitch * t399;
+        let t409 = mul_add(c_pitch, t402, t408);
+        let t410 = mul_add(s_pitch, t399, c_pitch * t397);
         h[4][5] = t410;
         h[5][4] = t410;
         let t411 = c_pitch * t398;
-        let t412 = t411 + s_pitch * t404;
-        let h_3_4 = s_roll * t410 + c_roll * (c_pitch * t412 - s_pitch * t409);
+        let t412 = mul_add(s_pitch, t404, t411);
+        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t409, c_pitch * t412), s_roll * t410);
         h[3][4] = h_3_4;
         h[4][3] = h_3_4;
-        h[4][4] = c_pitch * t409 + s_pitch * t412;
-        let t413 = c_pitch * t399 - s_pitch * t397;
-        let t414 = t389 - s_roll * t407;
-        let h_0_3 = -s_yaw * t406 - c_yaw * t414;
+        h[4][4] = mul_add(s_pitch, t412, c_pitch * t409);
+        let t413 = mul_add(s_pitch, -t397, c_pitch * t399);
+        let t414 = mul_add(s_roll, -t407, t389);
+        let h_0_3 = mul_add(c_yaw, -t414, -s_yaw * t406);
         h[0][3] = h_0_3;
         h[3][0] = h_0_3;
-        let h_1_3 = c_yaw * t406 - s_yaw * t414;
+        let h_1_3 = mul_add(s_yaw, -t414, c_yaw * t406);
         h[1][3] = h_1_3;
         h[3][1] = h_1_3;
         h[2][4] = t414;
         h[4][2] = t414;
-        let t415 = c_roll * t413 + s_roll * t403;
-        h[3][3] = s_roll * t415
-            + c_roll * (s_roll * t413
-                    + c_roll * (c_pitch * (-t408 + c_pitch * t404)
-                            - s_pitch * (t411 - s_pitch * t402)));
+        let t415 = mul_add(s_roll, t403, c_roll * t413);
+        h[3][3] = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t402, t411),
+                    c_pitch * mul_add(c_pitch, t404, -t408),
+                ),
+                s_roll * t413,
+            ),
+            s_roll * t415,
+        );
         h[3][5] = t415;
         h[5][3] = t415;
-        let t416 = -s_roll * t388 - c_roll * t407;
+        let t416 = mul_add(c_roll, -t407, -s_roll * t388);
         let h_0_4 = -s_yaw * t416;
         h[0][4] = h_0_4;
         h[4][0] = h_0_4;
@@ -3577,71 +6265,89 @@ pub fn dynamics_terms(
         h[2][5] = h_2_5;
         h[5][2] = h_2_5;
         let t418 = s_roll * t417;
-        let h_0_5 = c_yaw * t407 + s_yaw * t418;
+        let h_0_5 = mul_add(s_yaw, t418, c_yaw * t407);
         h[0][5] = h_0_5;
         h[5][0] = h_0_5;
-        let h_1_5 = s_yaw * t407 - c_yaw * t418;
+        let h_1_5 = mul_add(c_yaw, -t418, s_yaw * t407);
         h[1][5] = h_1_5;
         h[5][1] = h_1_5;
         let t419 = -t369;
-        let t420 = t374 + p.arm_panda_joint1_origin_z * t419;
-        let t421 = -0.29552020666133955 * t368 + 0.955336489125606 * t419;
+        let t420 = mul_add(p.arm_panda_joint1_origin_z, t419, t374);
+        let t421 = mul_add(0.955336489125606, t419, -0.29552020666133955 * t368);
         let t422 = c_pitch * t421;
-        let t423 = 0.955336489125606 * t368 + 0.29552020666133955 * t419;
-        let h_2_6 = s_roll * t423 - t421 * t5;
+        let t423 = mul_add(0.29552020666133955, t419, 0.955336489125606 * t368);
+        let h_2_6 = mul_add(t421, -t5, s_roll * t423);
         h[2][6] = h_2_6;
         h[6][2] = h_2_6;
-        let t424 = (0.955336489125606 * t376 - 0.29552020666133955 * t420) - p.arm_mount_z * t423;
-        let t425 = (0.29552020666133955 * t376 + 0.955336489125606 * t420) + p.arm_mount_z * t421;
+        let t424 = mul_add(
+            p.arm_mount_z,
+            -t423,
+            mul_add(0.29552020666133955, -t420, 0.955336489125606 * t376),
+        );
+        let t425 = mul_add(
+            p.arm_mount_z,
+            t421,
+            mul_add(0.955336489125606, t420, 0.29552020666133955 * t376),
+        );
         h[5][6] = t425;
         h[6][5] = t425;
-        let t426 = t362 + p.arm_mount_x * t423;
-        let h_3_6 = s_roll * t425 + c_roll * (c_pitch * t426 - s_pitch * t424);
+        let t426 = mul_add(p.arm_mount_x, t423, t362);
+        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t424, c_pitch * t426), s_roll * t425);
         h[3][6] = h_3_6;
         h[6][3] = h_3_6;
-        let h_4_6 = c_pitch * t424 + s_pitch * t426;
+        let h_4_6 = mul_add(s_pitch, t426, c_pitch * t424);
         h[4][6] = h_4_6;
         h[6][4] = h_4_6;
-        let t427 = c_roll * t423 + t421 * t6;
-        let h_0_6 = c_yaw * t422 - s_yaw * t427;
+        let t427 = mul_add(t421, t6, c_roll * t423);
+        let h_0_6 = mul_add(s_yaw, -t427, c_yaw * t422);
         h[0][6] = h_0_6;
         h[6][0] = h_0_6;
-        let h_1_6 = s_yaw * t422 + c_yaw * t427;
+        let h_1_6 = mul_add(c_yaw, t427, s_yaw * t422);
         h[1][6] = h_1_6;
         h[6][1] = h_1_6;
         let t428 = -t345;
         let t429 = 0.00000000000000006123233995736766 * (t342 - t343);
         let t430 = -t344;
-        let t431 = c_arm_panda_joint1 * t428 - s_arm_panda_joint1 * t429;
-        let t432 = s_arm_panda_joint1 * t428 + c_arm_panda_joint1 * t429;
-        let t433 = (c_arm_panda_joint1 * t352 - s_arm_panda_joint1 * t355)
-            - p.arm_panda_joint1_origin_z * t432;
-        let t434 = (s_arm_panda_joint1 * t352 + c_arm_panda_joint1 * t355)
-            + p.arm_panda_joint1_origin_z * t431;
-        let t435 = 0.955336489125606 * t431 - 0.29552020666133955 * t432;
-        let t436 = 0.29552020666133955 * t431 + 0.955336489125606 * t432;
-        let t437 = (0.955336489125606 * t433 - 0.29552020666133955 * t434) - p.arm_mount_z * t436;
-        let t438 = (0.29552020666133955 * t433 + 0.955336489125606 * t434)
-            + (p.arm_mount_z * t435 - p.arm_mount_x * t430);
+        let t431 = mul_add(s_arm_panda_joint1, -t429, c_arm_panda_joint1 * t428);
+        let t432 = mul_add(c_arm_panda_joint1, t429, s_arm_panda_joint1 * t428);
+        let t433 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t432,
+            mul_add(s_arm_panda_joint1, -t355, c_arm_panda_joint1 * t352),
+        );
+        let t434 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t431,
+            mul_add(c_arm_panda_joint1, t355, s_arm_panda_joint1 * t352),
+        );
+        let t435 = mul_add(0.29552020666133955, -t432, 0.955336489125606 * t431);
+        let t436 = mul_add(0.955336489125606, t432, 0.29552020666133955 * t431);
+        let t437 = mul_add(
+            p.arm_mount_z,
+            -t436,
+            mul_add(0.29552020666133955, -t434, 0.955336489125606 * t433),
+        );
+        let t438 = mul_add(0.955336489125606, t434, 0.29552020666133955 * t433)
+            + mul_add(p.arm_mount_x, -t430, p.arm_mount_z * t435);
         h[5][7] = t438;
         h[7][5] = t438;
-        let t439 = t356 + p.arm_mount_x * t436;
-        let h_3_7 = s_roll * t438 + c_roll * (c_pitch * t439 - s_pitch * t437);
+        let t439 = mul_add(p.arm_mount_x, t436, t356);
+        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t437, c_pitch * t439), s_roll * t438);
         h[3][7] = h_3_7;
         h[7][3] = h_3_7;
-        let h_4_7 = c_pitch * t437 + s_pitch * t439;
+        let h_4_7 = mul_add(s_pitch, t439, c_pitch * t437);
         h[4][7] = h_4_7;
         h[7][4] = h_4_7;
-        let t440 = c_pitch * t435 + s_pitch * t430;
-        let t441 = c_pitch * t430 - s_pitch * t435;
-        let h_2_7 = s_roll * t436 + c_roll * t441;
+        let t440 = mul_add(s_pitch, t430, c_pitch * t435);
+        let t441 = mul_add(s_pitch, -t435, c_pitch * t430);
+        let h_2_7 = mul_add(c_roll, t441, s_roll * t436);
         h[2][7] = h_2_7;
         h[7][2] = h_2_7;
-        let t442 = c_roll * t436 - s_roll * t441;
-        let h_0_7 = c_yaw * t440 - s_yaw * t442;
+        let t442 = mul_add(s_roll, -t441, c_roll * t436);
+        let h_0_7 = mul_add(s_yaw, -t442, c_yaw * t440);
         h[0][7] = h_0_7;
         h[7][0] = h_0_7;
-        let h_1_7 = s_yaw * t440 + c_yaw * t442;
+        let h_1_7 = mul_add(c_yaw, t442, s_yaw * t440);
         h[1][7] = h_1_7;
         h[7][1] = h_1_7;
         let t443 = -t310;
@@ -3650,47 +6356,57 @@ pub fn dynamics_terms(
         let t446 = c_arm_panda_joint2 * t445;
         let t447 = t319 + t326;
         let t448 = s_arm_panda_joint2 * t447;
-        let t449 = t324 - p.arm_panda_joint3_origin_y * t443;
+        let t449 = mul_add(p.arm_panda_joint3_origin_y, -t443, t324);
         h[7][8] = t449;
         h[8][7] = t449;
-        let t450 = c_arm_panda_joint2 * t443 - s_arm_panda_joint2 * t445;
-        let t451 = t309 + 0.00000000000000006123233995736766 * (t444 + t446);
-        let t452 = 0.00000000000000006123233995736766 * t309 - t444 - t446;
-        let t453 = c_arm_panda_joint2 * t447 - s_arm_panda_joint2 * t322;
-        let t454 = t449 + 0.00000000000000006123233995736766 * (t448 + t323);
-        let t455 = 0.00000000000000006123233995736766 * t449 - t448 - t323;
+        let t450 = mul_add(s_arm_panda_joint2, -t445, c_arm_panda_joint2 * t443);
+        let t451 = mul_add(0.00000000000000006123233995736766, t444 + t446, t309);
+        let t452 = mul_add(0.00000000000000006123233995736766, t309, -t444) - t446;
+        let t453 = mul_add(s_arm_panda_joint2, -t322, c_arm_panda_joint2 * t447);
+        let t454 = mul_add(0.00000000000000006123233995736766, t448 + t323, t449);
+        let t455 = mul_add(0.00000000000000006123233995736766, t449, -t448) - t323;
         h[6][8] = t455;
         h[8][6] = t455;
-        let t456 = c_arm_panda_joint1 * t450 - s_arm_panda_joint1 * t451;
-        let t457 = s_arm_panda_joint1 * t450 + c_arm_panda_joint1 * t451;
-        let t458 = (c_arm_panda_joint1 * t453 - s_arm_panda_joint1 * t454)
-            - p.arm_panda_joint1_origin_z * t457;
-        let t459 = (s_arm_panda_joint1 * t453 + c_arm_panda_joint1 * t454)
-            + p.arm_panda_joint1_origin_z * t456;
-        let t460 = 0.955336489125606 * t456 - 0.29552020666133955 * t457;
-        let t461 = 0.29552020666133955 * t456 + 0.955336489125606 * t457;
-        let t462 = (0.955336489125606 * t458 - 0.29552020666133955 * t459) - p.arm_mount_z * t461;
-        let t463 = (0.29552020666133955 * t458 + 0.955336489125606 * t459)
-            + (p.arm_mount_z * t460 - p.arm_mount_x * t452);
+        let t456 = mul_add(s_arm_panda_joint1, -t451, c_arm_panda_joint1 * t450);
+        let t457 = mul_add(c_arm_panda_joint1, t451, s_arm_panda_joint1 * t450);
+        let t458 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t457,
+            mul_add(s_arm_panda_joint1, -t454, c_arm_panda_joint1 * t453),
+        );
+        let t459 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t456,
+            mul_add(c_arm_panda_joint1, t454, s_arm_panda_joint1 * t453),
+        );
+        let t460 = mul_add(0.29552020666133955, -t457, 0.955336489125606 * t456);
+        let t461 = mul_add(0.955336489125606, t457, 0.29552020666133955 * t456);
+        let t462 = mul_add(
+            p.arm_mount_z,
+            -t461,
+            mul_add(0.29552020666133955, -t459, 0.955336489125606 * t458),
+        );
+        let t463 = mul_add(0.955336489125606, t459, 0.29552020666133955 * t458)
+            + mul_add(p.arm_mount_x, -t452, p.arm_mount_z * t460);
         h[5][8] = t463;
         h[8][5] = t463;
-        let t464 = t455 + p.arm_mount_x * t461;
-        let h_3_8 = s_roll * t463 + c_roll * (c_pitch * t464 - s_pitch * t462);
+        let t464 = mul_add(p.arm_mount_x, t461, t455);
+        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t462, c_pitch * t464), s_roll * t463);
         h[3][8] = h_3_8;
         h[8][3] = h_3_8;
-        let h_4_8 = c_pitch * t462 + s_pitch * t464;
+        let h_4_8 = mul_add(s_pitch, t464, c_pitch * t462);
         h[4][8] = h_4_8;
         h[8][4] = h_4_8;
-        let t465 = c_pitch * t460 + s_pitch * t452;
-        let t466 = c_pitch * t452 - s_pitch * t460;
-        let h_2_8 = s_roll * t461 + c_roll * t466;
+        let t465 = mul_add(s_pitch, t452, c_pitch * t460);
+        let t466 = mul_add(s_pitch, -t460, c_pitch * t452);
+        let h_2_8 = mul_add(c_roll, t466, s_roll * t461);
         h[2][8] = h_2_8;
         h[8][2] = h_2_8;
-        let t467 = c_roll * t461 - s_roll * t466;
-        let h_0_8 = c_yaw * t465 - s_yaw * t467;
+        let t467 = mul_add(s_roll, -t466, c_roll * t461);
+        let h_0_8 = mul_add(s_yaw, -t467, c_yaw * t465);
         h[0][8] = h_0_8;
         h[8][0] = h_0_8;
-        let h_1_8 = s_yaw * t465 + c_yaw * t467;
+        let h_1_8 = mul_add(c_yaw, t467, s_yaw * t465);
         h[1][8] = h_1_8;
         h[8][1] = h_1_8;
         let t468 = -t273;
@@ -3699,61 +6415,77 @@ pub fn dynamics_terms(
         let t471 = c_arm_panda_joint3 * t470;
         let t472 = t286 - t288;
         let t473 = c_arm_panda_joint3 * t472;
-        let t474 = t287 + p.arm_panda_joint4_origin_x * t470;
+        let t474 = mul_add(p.arm_panda_joint4_origin_x, t470, t287);
         h[8][9] = t474;
         h[9][8] = t474;
-        let t475 = c_arm_panda_joint3 * t468 - s_arm_panda_joint3 * t470;
+        let t475 = mul_add(s_arm_panda_joint3, -t470, c_arm_panda_joint3 * t468);
         let t476 = s_arm_panda_joint2 * t475;
-        let t477 = -t272 + 0.00000000000000006123233995736766 * (t469 + t471);
+        let t477 = mul_add(0.00000000000000006123233995736766, t469 + t471, -t272);
         let t478 = c_arm_panda_joint2 * t477;
-        let t479 = 0.00000000000000006123233995736766 * t272 + t469 + t471;
-        let t480 = -t474 + 0.00000000000000006123233995736766 * (t283 + t473);
+        let t479 = mul_add(0.00000000000000006123233995736766, t272, t469) + t471;
+        let t480 = mul_add(0.00000000000000006123233995736766, t283 + t473, -t474);
         let t481 = c_arm_panda_joint2 * t480;
-        let t482 = (c_arm_panda_joint3 * t282 - s_arm_panda_joint3 * t472)
-            + p.arm_panda_joint3_origin_y * t479;
+        let t482 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t479,
+            mul_add(s_arm_panda_joint3, -t472, c_arm_panda_joint3 * t282),
+        );
         let t483 = s_arm_panda_joint2 * t482;
-        let t484 = (0.00000000000000006123233995736766 * t474 + t283 + t473)
-            - p.arm_panda_joint3_origin_y * t475;
+        let t484 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t475,
+            mul_add(0.00000000000000006123233995736766, t474, t283) + t473,
+        );
         h[7][9] = t484;
         h[9][7] = t484;
-        let t485 = c_arm_panda_joint2 * t475 - s_arm_panda_joint2 * t477;
-        let t486 = t479 + 0.00000000000000006123233995736766 * (t476 + t478);
-        let t487 = 0.00000000000000006123233995736766 * t479 - t476 - t478;
-        let t488 = c_arm_panda_joint2 * t482 - s_arm_panda_joint2 * t480;
-        let t489 = t484 + 0.00000000000000006123233995736766 * (t483 + t481);
-        let t490 = 0.00000000000000006123233995736766 * t484 - t483 - t481;
+        let t485 = mul_add(s_arm_panda_joint2, -t477, c_arm_panda_joint2 * t475);
+        let t486 = mul_add(0.00000000000000006123233995736766, t476 + t478, t479);
+        let t487 = mul_add(0.00000000000000006123233995736766, t479, -t476) - t478;
+        let t488 = mul_add(s_arm_panda_joint2, -t480, c_arm_panda_joint2 * t482);
+        let t489 = mul_add(0.00000000000000006123233995736766, t483 + t481, t484);
+        let t490 = mul_add(0.00000000000000006123233995736766, t484, -t483) - t481;
         h[6][9] = t490;
         h[9][6] = t490;
-        let t491 = c_arm_panda_joint1 * t485 - s_arm_panda_joint1 * t486;
-        let t492 = s_arm_panda_joint1 * t485 + c_arm_panda_joint1 * t486;
-        let t493 = (c_arm_panda_joint1 * t488 - s_arm_panda_joint1 * t489)
-            - p.arm_panda_joint1_origin_z * t492;
-        let t494 = (s_arm_panda_joint1 * t488 + c_arm_panda_joint1 * t489)
-            + p.arm_panda_joint1_origin_z * t491;
-        let t495 = 0.955336489125606 * t491 - 0.29552020666133955 * t492;
-        let t496 = 0.29552020666133955 * t491 + 0.955336489125606 * t492;
-        let t497 = (0.955336489125606 * t493 - 0.29552020666133955 * t494) - p.arm_mount_z * t496;
-        let t498 = (0.29552020666133955 * t493 + 0.955336489125606 * t494)
-            + (p.arm_mount_z * t495 - p.arm_mount_x * t487);
+        let t491 = mul_add(s_arm_panda_joint1, -t486, c_arm_panda_joint1 * t485);
+        let t492 = mul_add(c_arm_panda_joint1, t486, s_arm_panda_joint1 * t485);
+        let t493 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t492,
+            mul_add(s_arm_panda_joint1, -t489, c_arm_panda_joint1 * t488),
+        );
+        let t494 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t491,
+            mul_add(c_arm_panda_joint1, t489, s_arm_panda_joint1 * t488),
+        );
+        let t495 = mul_add(0.29552020666133955, -t492, 0.955336489125606 * t491);
+        let t496 = mul_add(0.955336489125606, t492, 0.29552020666133955 * t491);
+        let t497 = mul_add(
+            p.arm_mount_z,
+            -t496,
+            mul_add(0.29552020666133955, -t494, 0.955336489125606 * t493),
+        );
+        let t498 = mul_add(0.955336489125606, t494, 0.29552020666133955 * t493)
+            + mul_add(p.arm_mount_x, -t487, p.arm_mount_z * t495);
         h[5][9] = t498;
         h[9][5] = t498;
-        let t499 = t490 + p.arm_mount_x * t496;
-        let h_3_9 = s_roll * t498 + c_roll * (c_pitch * t499 - s_pitch * t497);
+        let t499 = mul_add(p.arm_mount_x, t496, t490);
+        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t497, c_pitch * t499), s_roll * t498);
         h[3][9] = h_3_9;
         h[9][3] = h_3_9;
-        let h_4_9 = c_pitch * t497 + s_pitch * t499;
+        let h_4_9 = mul_add(s_pitch, t499, c_pitch * t497);
         h[4][9] = h_4_9;
         h[9][4] = h_4_9;
-        let t500 = c_pitch * t495 + s_pitch * t487;
-        let t501 = c_pitch * t487 - s_pitch * t495;
-        let h_2_9 = s_roll * t496 + c_roll * t501;
+        let t500 = mul_add(s_pitch, t487, c_pitch * t495);
+        let t501 = mul_add(s_pitch, -t495, c_pitch * t487);
+        let h_2_9 = mul_add(c_roll, t501, s_roll * t496);
         h[2][9] = h_2_9;
         h[9][2] = h_2_9;
-        let t502 = c_roll * t496 - s_roll * t501;
-        let h_0_9 = c_yaw * t500 - s_yaw * t502;
+        let t502 = mul_add(s_roll, -t501, c_roll * t496);
+        let h_0_9 = mul_add(s_yaw, -t502, c_yaw * t500);
         h[0][9] = h_0_9;
         h[9][0] = h_0_9;
-        let h_1_9 = s_yaw * t500 + c_yaw * t502;
+        let h_1_9 = mul_add(c_yaw, t502, s_yaw * t500);
         h[1][9] = h_1_9;
         h[9][1] = h_1_9;
         let t503 = -t236;
@@ -3761,166 +6493,217 @@ pub fn dynamics_terms(
         let t505 = 0.00000000000000006123233995736766 * (t233 - t234);
         let t506 = c_arm_panda_joint4 * t505;
         let t507 = -t235;
-        let t508 = t245 + p.arm_panda_joint5_origin_y * t507;
+        let t508 = mul_add(p.arm_panda_joint5_origin_y, t507, t245);
         let t509 = s_arm_panda_joint4 * t508;
-        let t510 = t248 - p.arm_panda_joint5_origin_x * t507;
+        let t510 = mul_add(p.arm_panda_joint5_origin_x, -t507, t248);
         let t511 = c_arm_panda_joint4 * t510;
-        let t512 = t249 + (p.arm_panda_joint5_origin_x * t505 - p.arm_panda_joint5_origin_y * t503);
+        let t512 = t249
+            + mul_add(p.arm_panda_joint5_origin_y, -t503, p.arm_panda_joint5_origin_x * t505);
         h[9][10] = t512;
         h[10][9] = t512;
-        let t513 = c_arm_panda_joint4 * t503 - s_arm_panda_joint4 * t505;
+        let t513 = mul_add(s_arm_panda_joint4, -t505, c_arm_panda_joint4 * t503);
         let t514 = s_arm_panda_joint3 * t513;
-        let t515 = -t507 + 0.00000000000000006123233995736766 * (t504 + t506);
+        let t515 = mul_add(0.00000000000000006123233995736766, t504 + t506, -t507);
         let t516 = c_arm_panda_joint3 * t515;
-        let t517 = 0.00000000000000006123233995736766 * t507 + t504 + t506;
-        let t518 = c_arm_panda_joint4 * t508 - s_arm_panda_joint4 * t510;
+        let t517 = mul_add(0.00000000000000006123233995736766, t507, t504) + t506;
+        let t518 = mul_add(s_arm_panda_joint4, -t510, c_arm_panda_joint4 * t508);
         let t519 = s_arm_panda_joint3 * t518;
-        let t520 = (-t512 + 0.00000000000000006123233995736766 * (t509 + t511))
-            - p.arm_panda_joint4_origin_x * t517;
+        let t520 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t517,
+            mul_add(0.00000000000000006123233995736766, t509 + t511, -t512),
+        );
         let t521 = c_arm_panda_joint3 * t520;
-        let t522 = (0.00000000000000006123233995736766 * t512 + t509 + t511)
-            + p.arm_panda_joint4_origin_x * t515;
+        let t522 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t515,
+            mul_add(0.00000000000000006123233995736766, t512, t509) + t511,
+        );
         h[8][10] = t522;
         h[10][8] = t522;
-        let t523 = c_arm_panda_joint3 * t513 - s_arm_panda_joint3 * t515;
+        let t523 = mul_add(s_arm_panda_joint3, -t515, c_arm_panda_joint3 * t513);
         let t524 = s_arm_panda_joint2 * t523;
-        let t525 = -t517 + 0.00000000000000006123233995736766 * (t514 + t516);
+        let t525 = mul_add(0.00000000000000006123233995736766, t514 + t516, -t517);
         let t526 = c_arm_panda_joint2 * t525;
-        let t527 = 0.00000000000000006123233995736766 * t517 + t514 + t516;
-        let t528 = -t522 + 0.00000000000000006123233995736766 * (t519 + t521);
+        let t527 = mul_add(0.00000000000000006123233995736766, t517, t514) + t516;
+        let t528 = mul_add(0.00000000000000006123233995736766, t519 + t521, -t522);
         let t529 = c_arm_panda_joint2 * t528;
-        let t530 = (c_arm_panda_joint3 * t518 - s_arm_panda_joint3 * t520)
-            + p.arm_panda_joint3_origin_y * t527;
+        let t530 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t527,
+            mul_add(s_arm_panda_joint3, -t520, c_arm_panda_joint3 * t518),
+        );
         let t531 = s_arm_panda_joint2 * t530;
-        let t532 = (0.00000000000000006123233995736766 * t522 + t519 + t521)
-            - p.arm_panda_joint3_origin_y * t523;
+        let t532 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t523,
+            mul_add(0.00000000000000006123233995736766, t522, t519) + t521,
+        );
         h[7][10] = t532;
         h[10][7] = t532;
-        let t533 = c_arm_panda_joint2 * t523 - s_arm_panda_joint2 * t525;
-        let t534 = t527 + 0.00000000000000006123233995736766 * (t524 + t526);
-        let t535 = 0.00000000000000006123233995736766 * t527 - t524 - t526;
-        let t536 = c_arm_panda_joint2 * t530 - s_arm_panda_joint2 * t528;
-        let t537 = t532 + 0.00000000000000006123233995736766 * (t531 + t529);
-        let t538 = 0.00000000000000006123233995736766 * t532 - t531 - t529;
+        let t533 = mul_add(s_arm_panda_joint2, -t525, c_arm_panda_joint2 * t523);
+        let t534 = mul_add(0.00000000000000006123233995736766, t524 + t526, t527);
+        let t535 = mul_add(0.00000000000000006123233995736766, t527, -t524) - t526;
+        let t536 = mul_add(s_arm_panda_joint2, -t528, c_arm_panda_joint2 * t530);
+        let t537 = mul_add(0.00000000000000006123233995736766, t531 + t529, t532);
+        let t538 = mul_add(0.00000000000000006123233995736766, t532, -t531) - t529;
         h[6][10] = t538;
         h[10][6] = t538;
-        let t539 = c_arm_panda_joint1 * t533 - s_arm_panda_joint1 * t534;
-        let t540 = s_arm_panda_joint1 * t533 + c_arm_panda_joint1 * t534;
-        let t541 = (c_arm_panda_joint1 * t536 - s_arm_panda_joint1 * t537)
-            - p.arm_panda_joint1_origin_z * t540;
-        let t542 = (s_arm_panda_joint1 * t536 + c_arm_panda_joint1 * t537)
-            + p.arm_panda_joint1_origin_z * t539;
-        let t543 = 0.955336489125606 * t539 - 0.29552020666133955 * t540;
-        let t544 = 0.29552020666133955 * t539 + 0.955336489125606 * t540;
-        let t545 = (0.955336489125606 * t541 - 0.29552020666133955 * t542) - p.arm_mount_z * t544;
-        let t546 = (0.29552020666133955 * t541 + 0.955336489125606 * t542)
-            + (p.arm_mount_z * t543 - p.arm_mount_x * t535);
+        let t539 = mul_add(s_arm_panda_joint1, -t534, c_arm_panda_joint1 * t533);
+        let t540 = mul_add(c_arm_panda_joint1, t534, s_arm_panda_joint1 * t533);
+        let t541 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t540,
+            mul_add(s_arm_panda_joint1, -t537, c_arm_panda_joint1 * t536),
+        );
+        let t542 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t539,
+            mul_add(c_arm_panda_joint1, t537, s_arm_panda_joint1 * t536),
+        );
+        let t543 = mul_add(0.29552020666133955, -t540, 0.955336489125606 * t539);
+        let t544 = mul_add(0.955336489125606, t540, 0.29552020666133955 * t539);
+        let t545 = mul_add(
+            p.arm_mount_z,
+            -t544,
+            mul_add(0.29552020666133955, -t542, 0.955336489125606 * t541),
+        );
+        let t546 = mul_add(0.955336489125606, t542, 0.29552020666133955 * t541)
+            + mul_add(p.arm_mount_x, -t535, p.arm_mount_z * t543);
         h[5][10] = t546;
         h[10][5] = t546;
-        let t547 = t538 + p.arm_mount_x * t544;
-        let h_3_10 = s_roll * t546 + c_roll * (c_pitch * t547 - s_pitch * t545);
+        let t547 = mul_add(p.arm_mount_x, t544, t538);
+        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t545, c_pitch * t547), s_roll * t546);
         h[3][10] = h_3_10;
         h[10][3] = h_3_10;
-        let h_4_10 = c_pitch * t545 + s_pitch * t547;
+        let h_4_10 = mul_add(s_pitch, t547, c_pitch * t545);
         h[4][10] = h_4_10;
         h[10][4] = h_4_10;
-        let t548 = c_pitch * t543 + s_pitch * t535;
-        let t549 = c_pitch * t535 - s_pitch * t543;
-        let h_2_10 = s_roll * t544 + c_roll * t549;
+        let t548 = mul_add(s_pitch, t535, c_pitch * t543);
+        let t549 = mul_add(s_pitch, -t543, c_pitch * t535);
+        let h_2_10 = mul_add(c_roll, t549, s_roll * t544);
         h[2][10] = h_2_10;
         h[10][2] = h_2_10;
-        let t550 = c_roll * t544 - s_roll * t549;
-        let h_0_10 = c_yaw * t548 - s_yaw * t550;
+        let t550 = mul_add(s_roll, -t549, c_roll * t544);
+        let h_0_10 = mul_add(s_yaw, -t550, c_yaw * t548);
         h[0][10] = h_0_10;
         h[10][0] = h_0_10;
-        let h_1_10 = s_yaw * t548 + c_yaw * t550;
+        let h_1_10 = mul_add(c_yaw, t550, s_yaw * t548);
         h[1][10] = h_1_10;
         h[10][1] = h_1_10;
         let t551 = -t201;
         let t552 = s_arm_panda_joint5 * t551;
         let t553 = 0.00000000000000006123233995736766 * (t198 - t199);
         let t554 = c_arm_panda_joint5 * t553;
-        let t555 = c_arm_panda_joint5 * t551 - s_arm_panda_joint5 * t553;
+        let t555 = mul_add(s_arm_panda_joint5, -t553, c_arm_panda_joint5 * t551);
         let t556 = s_arm_panda_joint4 * t555;
-        let t557 = t200 + 0.00000000000000006123233995736766 * (t552 + t554);
+        let t557 = mul_add(0.00000000000000006123233995736766, t552 + t554, t200);
         let t558 = c_arm_panda_joint4 * t557;
-        let t559 = 0.00000000000000006123233995736766 * t200 - t552 - t554;
-        let t560 = (c_arm_panda_joint5 * t208 - s_arm_panda_joint5 * t212)
-            + p.arm_panda_joint5_origin_y * t559;
+        let t559 = mul_add(0.00000000000000006123233995736766, t200, -t552) - t554;
+        let t560 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t559,
+            mul_add(s_arm_panda_joint5, -t212, c_arm_panda_joint5 * t208),
+        );
         let t561 = s_arm_panda_joint4 * t560;
-        let t562 = (t214 + 0.00000000000000006123233995736766 * (t209 + t213))
-            - p.arm_panda_joint5_origin_x * t559;
+        let t562 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t559,
+            mul_add(0.00000000000000006123233995736766, t209 + t213, t214),
+        );
         let t563 = c_arm_panda_joint4 * t562;
         let t564 = (t215 - t209 - t213)
-            + (p.arm_panda_joint5_origin_x * t557 - p.arm_panda_joint5_origin_y * t555);
+            + mul_add(p.arm_panda_joint5_origin_y, -t555, p.arm_panda_joint5_origin_x * t557);
         h[9][11] = t564;
         h[11][9] = t564;
-        let t565 = c_arm_panda_joint4 * t555 - s_arm_panda_joint4 * t557;
+        let t565 = mul_add(s_arm_panda_joint4, -t557, c_arm_panda_joint4 * t555);
         let t566 = s_arm_panda_joint3 * t565;
-        let t567 = -t559 + 0.00000000000000006123233995736766 * (t556 + t558);
+        let t567 = mul_add(0.00000000000000006123233995736766, t556 + t558, -t559);
         let t568 = c_arm_panda_joint3 * t567;
-        let t569 = 0.00000000000000006123233995736766 * t559 + t556 + t558;
-        let t570 = c_arm_panda_joint4 * t560 - s_arm_panda_joint4 * t562;
+        let t569 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
+        let t570 = mul_add(s_arm_panda_joint4, -t562, c_arm_panda_joint4 * t560);
         let t571 = s_arm_panda_joint3 * t570;
-        let t572 = (-t564 + 0.00000000000000006123233995736766 * (t561 + t563))
-            - p.arm_panda_joint4_origin_x * t569;
+        let t572 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t569,
+            mul_add(0.00000000000000006123233995736766, t561 + t563, -t564),
+        );
         let t573 = c_arm_panda_joint3 * t572;
-        let t574 = (0.00000000000000006123233995736766 * t564 + t561 + t563)
-            + p.arm_panda_joint4_origin_x * t567;
+        let t574 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t567,
+            mul_add(0.00000000000000006123233995736766, t564, t561) + t563,
+        );
         h[8][11] = t574;
         h[11][8] = t574;
-        let t575 = c_arm_panda_joint3 * t565 - s_arm_panda_joint3 * t567;
+        let t575 = mul_add(s_arm_panda_joint3, -t567, c_arm_panda_joint3 * t565);
         let t576 = s_arm_panda_joint2 * t575;
-        let t577 = -t569 + 0.00000000000000006123233995736766 * (t566 + t568);
+        let t577 = mul_add(0.00000000000000006123233995736766, t566 + t568, -t569);
         let t578 = c_arm_panda_joint2 * t577;
-        let t579 = 0.00000000000000006123233995736766 * t569 + t566 + t568;
-        let t580 = -t574 + 0.00000000000000006123233995736766 * (t571 + t573);
+        let t579 = mul_add(0.00000000000000006123233995736766, t569, t566) + t568;
+        let t580 = mul_add(0.00000000000000006123233995736766, t571 + t573, -t574);
         let t581 = c_arm_panda_joint2 * t580;
-        let t582 = (c_arm_panda_joint3 * t570 - s_arm_panda_joint3 * t572)
-            + p.arm_panda_joint3_origin_y * t579;
+        let t582 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t579,
+            mul_add(s_arm_panda_joint3, -t572, c_arm_panda_joint3 * t570),
+        );
         let t583 = s_arm_panda_joint2 * t582;
-        let t584 = (0.00000000000000006123233995736766 * t574 + t571 + t573)
-            - p.arm_panda_joint3_origin_y * t575;
+        let t584 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t575,
+            mul_add(0.00000000000000006123233995736766, t574, t571) + t573,
+        );
         h[7][11] = t584;
         h[11][7] = t584;
-        let t585 = c_arm_panda_joint2 * t575 - s_arm_panda_joint2 * t577;
-        let t586 = t579 + 0.00000000000000006123233995736766 * (t576 + t578);
-        let t587 = 0.00000000000000006123233995736766 * t579 - t576 - t578;
-        let t588 = c_arm_panda_joint2 * t582 - s_arm_panda_joint2 * t580;
-        let t589 = t584 + 0.00000000000000006123233995736766 * (t583 + t581);
-        let t590 = 0.00000000000000006123233995736766 * t584 - t583 - t581;
+        let t585 = mul_add(s_arm_panda_joint2, -t577, c_arm_panda_joint2 * t575);
+        let t586 = mul_add(0.00000000000000006123233995736766, t576 + t578, t579);
+        let t587 = mul_add(0.00000000000000006123233995736766, t579, -t576) - t578;
+        let t588 = mul_add(s_arm_panda_joint2, -t580, c_arm_panda_joint2 * t582);
+        let t589 = mul_add(0.00000000000000006123233995736766, t583 + t581, t584);
+        let t590 = mul_add(0.00000000000000006123233995736766, t584, -t583) - t581;
         h[6][11] = t590;
         h[11][6] = t590;
-        let t591 = c_arm_panda_joint1 * t585 - s_arm_panda_joint1 * t586;
-        let t592 = s_arm_panda_joint1 * t585 + c_arm_panda_joint1 * t586;
-        let t593 = (c_arm_panda_joint1 * t588 - s_arm_panda_joint1 * t589)
-            - p.arm_panda_joint1_origin_z * t592;
-        let t594 = (s_arm_panda_joint1 * t588 + c_arm_panda_joint1 * t589)
-            + p.arm_panda_joint1_origin_z * t591;
-        let t595 = 0.955336489125606 * t591 - 0.29552020666133955 * t592;
-        let t596 = 0.29552020666133955 * t591 + 0.955336489125606 * t592;
-        let t597 = (0.955336489125606 * t593 - 0.29552020666133955 * t594) - p.arm_mount_z * t596;
-        let t598 = (0.29552020666133955 * t593 + 0.955336489125606 * t594)
-            + (p.arm_mount_z * t595 - p.arm_mount_x * t587);
+        let t591 = mul_add(s_arm_panda_joint1, -t586, c_arm_panda_joint1 * t585);
+        let t592 = mul_add(c_arm_panda_joint1, t586, s_arm_panda_joint1 * t585);
+        let t593 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t592,
+            mul_add(s_arm_panda_joint1, -t589, c_arm_panda_joint1 * t588),
+        );
+        let t594 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t591,
+            mul_add(c_arm_panda_joint1, t589, s_arm_panda_joint1 * t588),
+        );
+        let t595 = mul_add(0.29552020666133955, -t592, 0.955336489125606 * t591);
+        let t596 = mul_add(0.955336489125606, t592, 0.29552020666133955 * t591);
+        let t597 = mul_add(
+            p.arm_mount_z,
+            -t596,
+            mul_add(0.29552020666133955, -t594, 0.955336489125606 * t593),
+        );
+        let t598 = mul_add(0.955336489125606, t594, 0.29552020666133955 * t593)
+            + mul_add(p.arm_mount_x, -t587, p.arm_mount_z * t595);
         h[5][11] = t598;
         h[11][5] = t598;
-        let t599 = t590 + p.arm_mount_x * t596;
-        let h_3_11 = s_roll * t598 + c_roll * (c_pitch * t599 - s_pitch * t597);
+        let t599 = mul_add(p.arm_mount_x, t596, t590);
+        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t597, c_pitch * t599), s_roll * t598);
         h[3][11] = h_3_11;
         h[11][3] = h_3_11;
-        let h_4_11 = c_pitch * t597 + s_pitch * t599;
+        let h_4_11 = mul_add(s_pitch, t599, c_pitch * t597);
         h[4][11] = h_4_11;
         h[11][4] = h_4_11;
-        let t600 = c_pitch * t595 + s_pitch * t587;
-        let t601 = c_pitch * t587 - s_pitch * t595;
-        let h_2_11 = s_roll * t596 + c_roll * t601;
+        let t600 = mul_add(s_pitch, t587, c_pitch * t595);
+        let t601 = mul_add(s_pitch, -t595, c_pitch * t587);
+        let h_2_11 = mul_add(c_roll, t601, s_roll * t596);
         h[2][11] = h_2_11;
         h[11][2] = h_2_11;
-        let t602 = c_roll * t596 - s_roll * t601;
-        let h_0_11 = c_yaw * t600 - s_yaw * t602;
+        let t602 = mul_add(s_roll, -t601, c_roll * t596);
+        let h_0_11 = mul_add(s_yaw, -t602, c_yaw * t600);
         h[0][11] = h_0_11;
         h[11][0] = h_0_11;
-        let h_1_11 = s_yaw * t600 + c_yaw * t602;
+        let h_1_11 = mul_add(c_yaw, t602, s_yaw * t600);
         h[1][11] = h_1_11;
         h[11][1] = h_1_11;
         let t603 = -t166;
@@ -3929,432 +6712,721 @@ pub fn dynamics_terms(
         let t606 = c_arm_panda_joint6 * t605;
         let t607 = t179 - t181;
         let t608 = c_arm_panda_joint6 * t607;
-        let t609 = t180 + p.arm_panda_joint7_origin_x * t605;
+        let t609 = mul_add(p.arm_panda_joint7_origin_x, t605, t180);
         h[11][12] = t609;
         h[12][11] = t609;
-        let t610 = c_arm_panda_joint6 * t603 - s_arm_panda_joint6 * t605;
+        let t610 = mul_add(s_arm_panda_joint6, -t605, c_arm_panda_joint6 * t603);
         let t611 = s_arm_panda_joint5 * t610;
-        let t612 = -t165 + 0.00000000000000006123233995736766 * (t604 + t606);
+        let t612 = mul_add(0.00000000000000006123233995736766, t604 + t606, -t165);
         let t613 = c_arm_panda_joint5 * t612;
-        let t614 = 0.00000000000000006123233995736766 * t165 + t604 + t606;
-        let t615 = c_arm_panda_joint6 * t175 - s_arm_panda_joint6 * t607;
+        let t614 = mul_add(0.00000000000000006123233995736766, t165, t604) + t606;
+        let t615 = mul_add(s_arm_panda_joint6, -t607, c_arm_panda_joint6 * t175);
         let t616 = s_arm_panda_joint5 * t615;
-        let t617 = -t609 + 0.00000000000000006123233995736766 * (t176 + t608);
+        let t617 = mul_add(0.00000000000000006123233995736766, t176 + t608, -t609);
         let t618 = c_arm_panda_joint5 * t617;
-        let t619 = 0.00000000000000006123233995736766 * t609 + t176 + t608;
+        let t619 = mul_add(0.00000000000000006123233995736766, t609, t176) + t608;
         h[10][12] = t619;
         h[12][10] = t619;
-        let t620 = c_arm_panda_joint5 * t610 - s_arm_panda_joint5 * t612;
+        let t620 = mul_add(s_arm_panda_joint5, -t612, c_arm_panda_joint5 * t610);
         let t621 = s_arm_panda_joint4 * t620;
-        let t622 = t614 + 0.00000000000000006123233995736766 * (t611 + t613);
+        let t622 = mul_add(0.00000000000000006123233995736766, t611 + t613, t614);
         let t623 = c_arm_panda_joint4 * t622;
-        let t624 = 0.00000000000000006123233995736766 * t614 - t611 - t613;
-        let t625 = (c_arm_panda_joint5 * t615 - s_arm_panda_joint5 * t617)
-            + p.arm_panda_joint5_origin_y * t624;
+        let t624 = mul_add(0.00000000000000006123233995736766, t614, -t611) - t613;
+        let t625 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t624,
+            mul_add(s_arm_panda_joint5, -t617, c_arm_panda_joint5 * t615),
+        );
         let t626 = s_arm_panda_joint4 * t625;
-        let t627 = (t619 + 0.00000000000000006123233995736766 * (t616 + t618))
-            - p.arm_panda_joint5_origin_x * t624;
+        let t627 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t624,
+            mul_add(0.00000000000000006123233995736766, t616 + t618, t619),
+        );
         let t628 = c_arm_panda_joint4 * t627;
-        let t629 = (0.00000000000000006123233995736766 * t619 - t616 - t618)
-            + (p.arm_panda_joint5_origin_x * t622 - p.arm_panda_joint5_origin_y * t620);
+        let t629 = (mul_add(0.00000000000000006123233995736766, t619, -t616) - t618)
+            + mul_add(p.arm_panda_joint5_origin_y, -t620, p.arm_panda_joint5_origin_x * t622);
         h[9][12] = t629;
         h[12][9] = t629;
-        let t630 = c_arm_panda_joint4 * t620 - s_arm_panda_joint4 * t622;
+        let t630 = mul_add(s_arm_panda_joint4, -t622, c_arm_panda_joint4 * t620);
         let t631 = s_arm_panda_joint3 * t630;
-        let t632 = -t624 + 0.00000000000000006123233995736766 * (t621 + t623);
+        let t632 = mul_add(0.00000000000000006123233995736766, t621 + t623, -t624);
         let t633 = c_arm_panda_joint3 * t632;
-        let t634 = 0.00000000000000006123233995736766 * t624 + t621 + t623;
-        let t635 = c_arm_panda_joint4 * t625 - s_arm_panda_joint4 * t627;
+        let t634 = mul_add(0.00000000000000006123233995736766, t624, t621) + t623;
+        let t635 = mul_add(s_arm_panda_joint4, -t627, c_arm_panda_joint4 * t625);
         let t636 = s_arm_panda_joint3 * t635;
-        let t637 = (-t629 + 0.00000000000000006123233995736766 * (t626 + t628))
-            - p.arm_panda_joint4_origin_x * t634;
+        let t637 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t634,
+            mul_add(0.00000000000000006123233995736766, t626 + t628, -t629),
+        );
         let t638 = c_arm_panda_joint3 * t637;
-        let t639 = (0.00000000000000006123233995736766 * t629 + t626 + t628)
-            + p.arm_panda_joint4_origin_x * t632;
+        let t639 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t632,
+            mul_add(0.00000000000000006123233995736766, t629, t626) + t628,
+        );
         h[8][12] = t639;
         h[12][8] = t639;
-        let t640 = c_arm_panda_joint3 * t630 - s_arm_panda_joint3 * t632;
+        let t640 = mul_add(s_arm_panda_joint3, -t632, c_arm_panda_joint3 * t630);
         let t641 = s_arm_panda_joint2 * t640;
-        let t642 = -t634 + 0.00000000000000006123233995736766 * (t631 + t633);
+        let t642 = mul_add(0.00000000000000006123233995736766, t631 + t633, -t634);
         let t643 = c_arm_panda_joint2 * t642;
-        let t644 = 0.00000000000000006123233995736766 * t634 + t631 + t633;
-        let t645 = -t639 + 0.00000000000000006123233995736766 * (t636 + t638);
+        let t644 = mul_add(0.00000000000000006123233995736766, t634, t631) + t633;
+        let t645 = mul_add(0.00000000000000006123233995736766, t636 + t638, -t639);
         let t646 = c_arm_panda_joint2 * t645;
-        let t647 = (c_arm_panda_joint3 * t635 - s_arm_panda_joint3 * t637)
-            + p.arm_panda_joint3_origin_y * t644;
+        let t647 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t644,
+            mul_add(s_arm_panda_joint3, -t637, c_arm_panda_joint3 * t635),
+        );
         let t648 = s_arm_panda_joint2 * t647;
-        let t649 = (0.00000000000000006123233995736766 * t639 + t636 + t638)
-            - p.arm_panda_joint3_origin_y * t640;
+        let t649 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t640,
+            mul_add(0.00000000000000006123233995736766, t639, t636) + t638,
+        );
         h[7][12] = t649;
         h[12][7] = t649;
-        let t650 = c_arm_panda_joint2 * t640 - s_arm_panda_joint2 * t642;
-        let t651 = t644 + 0.00000000000000006123233995736766 * (t641 + t643);
-        let t652 = 0.00000000000000006123233995736766 * t644 - t641 - t643;
-        let t653 = c_arm_panda_joint2 * t647 - s_arm_panda_joint2 * t645;
-        let t654 = t649 + 0.00000000000000006123233995736766 * (t648 + t646);
-        let t655 = 0.00000000000000006123233995736766 * t649 - t648 - t646;
+        let t650 = mul_add(s_arm_panda_joint2, -t642, c_arm_panda_joint2 * t640);
+        let t651 = mul_add(0.00000000000000006123233995736766, t641 + t643, t644);
+        let t652 = mul_add(0.00000000000000006123233995736766, t644, -t641) - t643;
+        let t653 = mul_add(s_arm_panda_joint2, -t645, c_arm_panda_joint2 * t647);
+        let t654 = mul_add(0.00000000000000006123233995736766, t648 + t646, t649);
+        let t655 = mul_add(0.00000000000000006123233995736766, t649, -t648) - t646;
         h[6][12] = t655;
         h[12][6] = t655;
-        let t656 = c_arm_panda_joint1 * t650 - s_arm_panda_joint1 * t651;
-        let t657 = s_arm_panda_joint1 * t650 + c_arm_panda_joint1 * t651;
-        let t658 = (c_arm_panda_joint1 * t653 - s_arm_panda_joint1 * t654)
-            - p.arm_panda_joint1_origin_z * t657;
-        let t659 = (s_arm_panda_joint1 * t653 + c_arm_panda_joint1 * t654)
-            + p.arm_panda_joint1_origin_z * t656;
-        let t660 = 0.955336489125606 * t656 - 0.29552020666133955 * t657;
-        let t661 = 0.29552020666133955 * t656 + 0.955336489125606 * t657;
-        let t662 = (0.955336489125606 * t658 - 0.29552020666133955 * t659) - p.arm_mount_z * t661;
-        let t663 = (0.29552020666133955 * t658 + 0.955336489125606 * t659)
-            + (p.arm_mount_z * t660 - p.arm_mount_x * t652);
+        let t656 = mul_add(s_arm_panda_joint1, -t651, c_arm_panda_joint1 * t650);
+        let t657 = mul_add(c_arm_panda_joint1, t651, s_arm_panda_joint1 * t650);
+        let t658 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t657,
+            mul_add(s_arm_panda_joint1, -t654, c_arm_panda_joint1 * t653),
+        );
+        let t659 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t656,
+            mul_add(c_arm_panda_joint1, t654, s_arm_panda_joint1 * t653),
+        );
+        let t660 = mul_add(0.29552020666133955, -t657, 0.955336489125606 * t656);
+        let t661 = mul_add(0.955336489125606, t657, 0.29552020666133955 * t656);
+        let t662 = mul_add(
+            p.arm_mount_z,
+            -t661,
+            mul_add(0.29552020666133955, -t659, 0.955336489125606 * t658),
+        );
+        let t663 = mul_add(0.955336489125606, t659, 0.29552020666133955 * t658)
+            + mul_add(p.arm_mount_x, -t652, p.arm_mount_z * t660);
         h[5][12] = t663;
         h[12][5] = t663;
-        let t664 = t655 + p.arm_mount_x * t661;
-        let h_3_12 = s_roll * t663 + c_roll * (c_pitch * t664 - s_pitch * t662);
+        let t664 = mul_add(p.arm_mount_x, t661, t655);
+        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t662, c_pitch * t664), s_roll * t663);
         h[3][12] = h_3_12;
         h[12][3] = h_3_12;
-        let h_4_12 = c_pitch * t662 + s_pitch * t664;
+        let h_4_12 = mul_add(s_pitch, t664, c_pitch * t662);
         h[4][12] = h_4_12;
         h[12][4] = h_4_12;
-        let t665 = c_pitch * t660 + s_pitch * t652;
-        let t666 = c_pitch * t652 - s_pitch * t660;
-        let h_2_12 = s_roll * t661 + c_roll * t666;
+        let t665 = mul_add(s_pitch, t652, c_pitch * t660);
+        let t666 = mul_add(s_pitch, -t660, c_pitch * t652);
+        let h_2_12 = mul_add(c_roll, t666, s_roll * t661);
         h[2][12] = h_2_12;
         h[12][2] = h_2_12;
-        let t667 = c_roll * t661 - s_roll * t666;
-        let h_0_12 = c_yaw * t665 - s_yaw * t667;
+        let t667 = mul_add(s_roll, -t666, c_roll * t661);
+        let h_0_12 = mul_add(s_yaw, -t667, c_yaw * t665);
         h[0][12] = h_0_12;
         h[12][0] = h_0_12;
-        let h_1_12 = s_yaw * t665 + c_yaw * t667;
+        let h_1_12 = mul_add(c_yaw, t667, s_yaw * t665);
         h[1][12] = h_1_12;
         h[12][1] = h_1_12;
-        let t668 = 0.7071067811865475 * t91 - 0.7071067811865476 * t92;
+        let t668 = mul_add(0.7071067811865476, -t92, 0.7071067811865475 * t91);
         let t669 = s_arm_panda_joint6 * t668;
-        let t670 = 0.00000000000000004329780281177467 * t91
-            + 0.00000000000000004329780281177466 * t92;
+        let t670 = mul_add(
+            0.00000000000000004329780281177466,
+            t92,
+            0.00000000000000004329780281177467 * t91,
+        );
         let t671 = c_arm_panda_joint6 * t670;
-        let t672 = 0.7071067811865476 * t91 + 0.7071067811865475 * t92;
+        let t672 = mul_add(0.7071067811865475, t92, 0.7071067811865476 * t91);
         let t673 = c_arm_panda_joint7 * t90;
         let t674 = s_arm_panda_joint7 * t90;
-        let t675 = -0.7071067811865476 * t673 - 0.7071067811865475 * t674;
+        let t675 = mul_add(0.7071067811865475, -t674, -0.7071067811865476 * t673);
         let t676 = s_arm_panda_joint6 * t675;
-        let t677 = (0.00000000000000004329780281177466 * t673
-                - 0.00000000000000004329780281177467 * t674)
-            - p.arm_panda_joint7_origin_x * t672;
+        let t677 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t672,
+            mul_add(
+                0.00000000000000004329780281177467,
+                -t674,
+                0.00000000000000004329780281177466 * t673,
+            ),
+        );
         let t678 = c_arm_panda_joint6 * t677;
-        let t679 = (0.7071067811865475 * t673 - 0.7071067811865476 * t674)
-            + p.arm_panda_joint7_origin_x * t670;
-        let t680 = c_arm_panda_joint6 * t668 - s_arm_panda_joint6 * t670;
+        let t679 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            t670,
+            mul_add(0.7071067811865476, -t674, 0.7071067811865475 * t673),
+        );
+        let t680 = mul_add(s_arm_panda_joint6, -t670, c_arm_panda_joint6 * t668);
         let t681 = s_arm_panda_joint5 * t680;
-        let t682 = -t672 + 0.00000000000000006123233995736766 * (t669 + t671);
+        let t682 = mul_add(0.00000000000000006123233995736766, t669 + t671, -t672);
         let t683 = c_arm_panda_joint5 * t682;
-        let t684 = 0.00000000000000006123233995736766 * t672 + t669 + t671;
-        let t685 = c_arm_panda_joint6 * t675 - s_arm_panda_joint6 * t677;
+        let t684 = mul_add(0.00000000000000006123233995736766, t672, t669) + t671;
+        let t685 = mul_add(s_arm_panda_joint6, -t677, c_arm_panda_joint6 * t675);
         let t686 = s_arm_panda_joint5 * t685;
-        let t687 = -t679 + 0.00000000000000006123233995736766 * (t676 + t678);
+        let t687 = mul_add(0.00000000000000006123233995736766, t676 + t678, -t679);
         let t688 = c_arm_panda_joint5 * t687;
-        let t689 = 0.00000000000000006123233995736766 * t679 + t676 + t678;
-        let t690 = c_arm_panda_joint5 * t680 - s_arm_panda_joint5 * t682;
+        let t689 = mul_add(0.00000000000000006123233995736766, t679, t676) + t678;
+        let t690 = mul_add(s_arm_panda_joint5, -t682, c_arm_panda_joint5 * t680);
         let t691 = s_arm_panda_joint4 * t690;
-        let t692 = t684 + 0.00000000000000006123233995736766 * (t681 + t683);
+        let t692 = mul_add(0.00000000000000006123233995736766, t681 + t683, t684);
         let t693 = c_arm_panda_joint4 * t692;
-        let t694 = 0.00000000000000006123233995736766 * t684 - t681 - t683;
-        let t695 = (c_arm_panda_joint5 * t685 - s_arm_panda_joint5 * t687)
-            + p.arm_panda_joint5_origin_y * t694;
+        let t694 = mul_add(0.00000000000000006123233995736766, t684, -t681) - t683;
+        let t695 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t694,
+            mul_add(s_arm_panda_joint5, -t687, c_arm_panda_joint5 * t685),
+        );
         let t696 = s_arm_panda_joint4 * t695;
-        let t697 = (t689 + 0.00000000000000006123233995736766 * (t686 + t688))
-            - p.arm_panda_joint5_origin_x * t694;
+        let t697 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t694,
+            mul_add(0.00000000000000006123233995736766, t686 + t688, t689),
+        );
         let t698 = c_arm_panda_joint4 * t697;
-        let t699 = (0.00000000000000006123233995736766 * t689 - t686 - t688)
-            + (p.arm_panda_joint5_origin_x * t692 - p.arm_panda_joint5_origin_y * t690);
-        let t700 = c_arm_panda_joint4 * t690 - s_arm_panda_joint4 * t692;
+        let t699 = (mul_add(0.00000000000000006123233995736766, t689, -t686) - t688)
+            + mul_add(p.arm_panda_joint5_origin_y, -t690, p.arm_panda_joint5_origin_x * t692);
+        let t700 = mul_add(s_arm_panda_joint4, -t692, c_arm_panda_joint4 * t690);
         let t701 = s_arm_panda_joint3 * t700;
-        let t702 = -t694 + 0.00000000000000006123233995736766 * (t691 + t693);
+        let t702 = mul_add(0.00000000000000006123233995736766, t691 + t693, -t694);
         let t703 = c_arm_panda_joint3 * t702;
-        let t704 = 0.00000000000000006123233995736766 * t694 + t691 + t693;
-        let t705 = c_arm_panda_joint4 * t695 - s_arm_panda_joint4 * t697;
+        let t704 = mul_add(0.00000000000000006123233995736766, t694, t691) + t693;
+        let t705 = mul_add(s_arm_panda_joint4, -t697, c_arm_panda_joint4 * t695);
         let t706 = s_arm_panda_joint3 * t705;
-        let t707 = (-t699 + 0.00000000000000006123233995736766 * (t696 + t698))
-            - p.arm_panda_joint4_origin_x * t704;
+        let t707 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t704,
+            mul_add(0.00000000000000006123233995736766, t696 + t698, -t699),
+        );
         let t708 = c_arm_panda_joint3 * t707;
-        let t709 = (0.00000000000000006123233995736766 * t699 + t696 + t698)
-            + p.arm_panda_joint4_origin_x * t702;
-        let t710 = c_arm_panda_joint3 * t700 - s_arm_panda_joint3 * t702;
+        let t709 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t702,
+            mul_add(0.00000000000000006123233995736766, t699, t696) + t698,
+        );
+        let t710 = mul_add(s_arm_panda_joint3, -t702, c_arm_panda_joint3 * t700);
         let t711 = s_arm_panda_joint2 * t710;
-        let t712 = -t704 + 0.00000000000000006123233995736766 * (t701 + t703);
+        let t712 = mul_add(0.00000000000000006123233995736766, t701 + t703, -t704);
         let t713 = c_arm_panda_joint2 * t712;
-        let t714 = 0.00000000000000006123233995736766 * t704 + t701 + t703;
-        let t715 = -t709 + 0.00000000000000006123233995736766 * (t706 + t708);
+        let t714 = mul_add(0.00000000000000006123233995736766, t704, t701) + t703;
+        let t715 = mul_add(0.00000000000000006123233995736766, t706 + t708, -t709);
         let t716 = c_arm_panda_joint2 * t715;
-        let t717 = (c_arm_panda_joint3 * t705 - s_arm_panda_joint3 * t707)
-            + p.arm_panda_joint3_origin_y * t714;
+        let t717 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t714,
+            mul_add(s_arm_panda_joint3, -t707, c_arm_panda_joint3 * t705),
+        );
         let t718 = s_arm_panda_joint2 * t717;
-        let t719 = (0.00000000000000006123233995736766 * t709 + t706 + t708)
-            - p.arm_panda_joint3_origin_y * t710;
-        let t720 = c_arm_panda_joint2 * t710 - s_arm_panda_joint2 * t712;
-        let t721 = t714 + 0.00000000000000006123233995736766 * (t711 + t713);
-        let t722 = 0.00000000000000006123233995736766 * t714 - t711 - t713;
-        let t723 = c_arm_panda_joint2 * t717 - s_arm_panda_joint2 * t715;
-        let t724 = t719 + 0.00000000000000006123233995736766 * (t718 + t716);
-        let t725 = 0.00000000000000006123233995736766 * t719 - t718 - t716;
-        let t726 = c_arm_panda_joint1 * t720 - s_arm_panda_joint1 * t721;
-        let t727 = s_arm_panda_joint1 * t720 + c_arm_panda_joint1 * t721;
-        let t728 = (c_arm_panda_joint1 * t723 - s_arm_panda_joint1 * t724)
-            - p.arm_panda_joint1_origin_z * t727;
-        let t729 = (s_arm_panda_joint1 * t723 + c_arm_panda_joint1 * t724)
-            + p.arm_panda_joint1_origin_z * t726;
-        let t730 = 0.955336489125606 * t726 - 0.29552020666133955 * t727;
-        let t731 = 0.29552020666133955 * t726 + 0.955336489125606 * t727;
-        let t732 = (0.955336489125606 * t728 - 0.29552020666133955 * t729) - p.arm_mount_z * t731;
-        let t733 = (0.29552020666133955 * t728 + 0.955336489125606 * t729)
-            + (p.arm_mount_z * t730 - p.arm_mount_x * t722);
-        let t734 = t725 + p.arm_mount_x * t731;
-        let t735 = c_pitch * t730 + s_pitch * t722;
-        let t736 = c_pitch * t722 - s_pitch * t730;
-        let t737 = c_roll * t731 - s_roll * t736;
-        let t738 = -0.7071067811865475 * t98 + 0.7071067811865476 * t99;
+        let t719 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t710,
+            mul_add(0.00000000000000006123233995736766, t709, t706) + t708,
+        );
+        let t720 = mul_add(s_arm_panda_joint2, -t712, c_arm_panda_joint2 * t710);
+        let t721 = mul_add(0.00000000000000006123233995736766, t711 + t713, t714);
+        let t722 = mul_add(0.00000000000000006123233995736766, t714, -t711) - t713;
+        let t723 = mul_add(s_arm_panda_joint2, -t715, c_arm_panda_joint2 * t717);
+        let t724 = mul_add(0.00000000000000006123233995736766, t718 + t716, t719);
+        let t725 = mul_add(0.00000000000000006123233995736766, t719, -t718) - t716;
+        let t726 = mul_add(s_arm_panda_joint1, -t721, c_arm_panda_joint1 * t720);
+        let t727 = mul_add(c_arm_panda_joint1, t721, s_arm_panda_joint1 * t720);
+        let t728 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t727,
+            mul_add(s_arm_panda_joint1, -t724, c_arm_panda_joint1 * t723),
+        );
+        let t729 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t726,
+            mul_add(c_arm_panda_joint1, t724, s_arm_panda_joint1 * t723),
+        );
+        let t730 = mul_add(0.29552020666133955, -t727, 0.955336489125606 * t726);
+        let t731 = mul_add(0.955336489125606, t727, 0.29552020666133955 * t726);
+        let t732 = mul_add(
+            p.arm_mount_z,
+            -t731,
+            mul_add(0.29552020666133955, -t729, 0.955336489125606 * t728),
+        );
+        let t733 = mul_add(0.955336489125606, t729, 0.29552020666133955 * t728)
+            + mul_add(p.arm_mount_x, -t722, p.arm_mount_z * t730);
+        let t734 = mul_add(p.arm_mount_x, t731, t725);
+        let t735 = mul_add(s_pitch, t722, c_pitch * t730);
+        let t736 = mul_add(s_pitch, -t730, c_pitch * t722);
+        let t737 = mul_add(s_roll, -t736, c_roll * t731);
+        let t738 = mul_add(0.7071067811865476, t99, -0.7071067811865475 * t98);
         let t739 = s_arm_panda_joint6 * t738;
-        let t740 = -0.00000000000000004329780281177467 * t98
-            - 0.00000000000000004329780281177466 * t99;
+        let t740 = mul_add(
+            0.00000000000000004329780281177466,
+            -t99,
+            -0.00000000000000004329780281177467 * t98,
+        );
         let t741 = c_arm_panda_joint6 * t740;
-        let t742 = -0.7071067811865476 * t98 - 0.7071067811865475 * t99;
+        let t742 = mul_add(0.7071067811865475, -t99, -0.7071067811865476 * t98);
         let t743 = c_arm_panda_joint7 * t97;
         let t744 = s_arm_panda_joint7 * t97;
-        let t745 = 0.7071067811865476 * t743 + 0.7071067811865475 * t744;
+        let t745 = mul_add(0.7071067811865475, t744, 0.7071067811865476 * t743);
         let t746 = s_arm_panda_joint6 * t745;
-        let t747 = (-0.00000000000000004329780281177466 * t743
-                + 0.00000000000000004329780281177467 * t744)
-            - p.arm_panda_joint7_origin_x * t742;
+        let t747 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t742,
+            mul_add(
+                0.00000000000000004329780281177467,
+                t744,
+                -0.00000000000000004329780281177466 * t743,
+            ),
+        );
         let t748 = c_arm_panda_joint6 * t747;
-        let t749 = (-0.7071067811865475 * t743 + 0.7071067811865476 * t744)
-            + p.arm_panda_joint7_origin_x * t740;
+        let t749 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            t740,
+            mul_add(0.7071067811865476, t744, -0.7071067811865475 * t743),
+        );
         let h_11_13 = t679 + t749;
         h[11][13] = h_11_13;
         h[13][11] = h_11_13;
-        let t750 = c_arm_panda_joint6 * t738 - s_arm_panda_joint6 * t740;
+        let t750 = mul_add(s_arm_panda_joint6, -t740, c_arm_panda_joint6 * t738);
         let t751 = s_arm_panda_joint5 * t750;
-        let t752 = -t742 + 0.00000000000000006123233995736766 * (t739 + t741);
+        let t752 = mul_add(0.00000000000000006123233995736766, t739 + t741, -t742);
         let t753 = c_arm_panda_joint5 * t752;
-        let t754 = 0.00000000000000006123233995736766 * t742 + t739 + t741;
-        let t755 = c_arm_panda_joint6 * t745 - s_arm_panda_joint6 * t747;
+        let t754 = mul_add(0.00000000000000006123233995736766, t742, t739) + t741;
+        let t755 = mul_add(s_arm_panda_joint6, -t747, c_arm_panda_joint6 * t745);
         let t756 = s_arm_panda_joint5 * t755;
-        let t757 = -t749 + 0.00000000000000006123233995736766 * (t746 + t748);
+        let t757 = mul_add(0.00000000000000006123233995736766, t746 + t748, -t749);
         let t758 = c_arm_panda_joint5 * t757;
-        let t759 = 0.00000000000000006123233995736766 * t749 + t746 + t748;
+        let t759 = mul_add(0.00000000000000006123233995736766, t749, t746) + t748;
         let h_10_13 = t689 + t759;
         h[10][13] = h_10_13;
         h[13][10] = h_10_13;
-        let t760 = c_arm_panda_joint5 * t750 - s_arm_panda_joint5 * t752;
+        let t760 = mul_add(s_arm_panda_joint5, -t752, c_arm_panda_joint5 * t750);
         let t761 = s_arm_panda_joint4 * t760;
-        let t762 = t754 + 0.00000000000000006123233995736766 * (t751 + t753);
+        let t762 = mul_add(0.00000000000000006123233995736766, t751 + t753, t754);
         let t763 = c_arm_panda_joint4 * t762;
-        let t764 = 0.00000000000000006123233995736766 * t754 - t751 - t753;
-        let t765 = (c_arm_panda_joint5 * t755 - s_arm_panda_joint5 * t757)
-            + p.arm_panda_joint5_origin_y * t764;
+        let t764 = mul_add(0.00000000000000006123233995736766, t754, -t751) - t753;
+        let t765 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t764,
+            mul_add(s_arm_panda_joint5, -t757, c_arm_panda_joint5 * t755),
+        );
         let t766 = s_arm_panda_joint4 * t765;
-        let t767 = (t759 + 0.00000000000000006123233995736766 * (t756 + t758))
-            - p.arm_panda_joint5_origin_x * t764;
+        let t767 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t764,
+            mul_add(0.00000000000000006123233995736766, t756 + t758, t759),
+        );
         let t768 = c_arm_panda_joint4 * t767;
-        let t769 = (0.00000000000000006123233995736766 * t759 - t756 - t758)
-            + (p.arm_panda_joint5_origin_x * t762 - p.arm_panda_joint5_origin_y * t760);
+        let t769 = (mul_add(0.00000000000000006123233995736766, t759, -t756) - t758)
+            + mul_add(p.arm_panda_joint5_origin_y, -t760, p.arm_panda_joint5_origin_x * t762);
         let h_9_13 = t699 + t769;
         h[9][13] = h_9_13;
         h[13][9] = h_9_13;
-        let t770 = c_arm_panda_joint4 * t760 - s_arm_panda_joint4 * t762;
+        let t770 = mul_add(s_arm_panda_joint4, -t762, c_arm_panda_joint4 * t760);
         let t771 = s_arm_panda_joint3 * t770;
-        let t772 = -t764 + 0.00000000000000006123233995736766 * (t761 + t763);
+        let t772 = mul_add(0.00000000000000006123233995736766, t761 + t763, -t764);
         let t773 = c_arm_panda_joint3 * t772;
-        let t774 = 0.00000000000000006123233995736766 * t764 + t761 + t763;
-        let t775 = c_arm_panda_joint4 * t765 - s_arm_panda_joint4 * t767;
+        let t774 = mul_add(0.00000000000000006123233995736766, t764, t761) + t763;
+        let t775 = mul_add(s_arm_panda_joint4, -t767, c_arm_panda_joint4 * t765);
         let t776 = s_arm_panda_joint3 * t775;
-        let t777 = (-t769 + 0.00000000000000006123233995736766 * (t766 + t768))
-            - p.arm_panda_joint4_origin_x * t774;
+        let t777 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t774,
+            mul_add(0.00000000000000006123233995736766, t766 + t768, -t769),
+        );
         let t778 = c_arm_panda_joint3 * t777;
-        let t779 = (0.00000000000000006123233995736766 * t769 + t766 + t768)
-            + p.arm_panda_joint4_origin_x * t772;
+        let t779 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t772,
+            mul_add(0.00000000000000006123233995736766, t769, t766) + t768,
+        );
         let h_8_13 = t709 + t779;
         h[8][13] = h_8_13;
         h[13][8] = h_8_13;
-        let t780 = c_arm_panda_joint3 * t770 - s_arm_panda_joint3 * t772;
+        let t780 = mul_add(s_arm_panda_joint3, -t772, c_arm_panda_joint3 * t770);
         let t781 = s_arm_panda_joint2 * t780;
-        let t782 = -t774 + 0.00000000000000006123233995736766 * (t771 + t773);
+        let t782 = mul_add(0.00000000000000006123233995736766, t771 + t773, -t774);
         let t783 = c_arm_panda_joint2 * t782;
-        let t784 = 0.00000000000000006123233995736766 * t774 + t771 + t773;
-        let t785 = -t779 + 0.00000000000000006123233995736766 * (t776 + t778);
+        let t784 = mul_add(0.00000000000000006123233995736766, t774, t771) + t773;
+        let t785 = mul_add(0.00000000000000006123233995736766, t776 + t778, -t779);
         let t786 = c_arm_panda_joint2 * t785;
-        let t787 = (c_arm_panda_joint3 * t775 - s_arm_panda_joint3 * t777)
-            + p.arm_panda_joint3_origin_y * t784;
+        let t787 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t784,
+            mul_add(s_arm_panda_joint3, -t777, c_arm_panda_joint3 * t775),
+        );
         let t788 = s_arm_panda_joint2 * t787;
-        let t789 = (0.00000000000000006123233995736766 * t779 + t776 + t778)
-            - p.arm_panda_joint3_origin_y * t780;
+        let t789 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t780,
+            mul_add(0.00000000000000006123233995736766, t779, t776) + t778,
+        );
         let h_7_13 = t719 + t789;
         h[7][13] = h_7_13;
         h[13][7] = h_7_13;
-        let t790 = c_arm_panda_joint2 * t780 - s_arm_panda_joint2 * t782;
-        let t791 = t784 + 0.00000000000000006123233995736766 * (t781 + t783);
-        let t792 = 0.00000000000000006123233995736766 * t784 - t781 - t783;
-        let t793 = c_arm_panda_joint2 * t787 - s_arm_panda_joint2 * t785;
-        let t794 = t789 + 0.00000000000000006123233995736766 * (t788 + t786);
-        let t795 = 0.00000000000000006123233995736766 * t789 - t788 - t786;
+        let t790 = mul_add(s_arm_panda_joint2, -t782, c_arm_panda_joint2 * t780);
+        let t791 = mul_add(0.00000000000000006123233995736766, t781 + t783, t784);
+        let t792 = mul_add(0.00000000000000006123233995736766, t784, -t781) - t783;
+        let t793 = mul_add(s_arm_panda_joint2, -t785, c_arm_panda_joint2 * t787);
+        let t794 = mul_add(0.00000000000000006123233995736766, t788 + t786, t789);
+        let t795 = mul_add(0.00000000000000006123233995736766, t789, -t788) - t786;
         let h_6_13 = t725 + t795;
         h[6][13] = h_6_13;
         h[13][6] = h_6_13;
-        let t796 = c_arm_panda_joint1 * t790 - s_arm_panda_joint1 * t791;
-        let t797 = s_arm_panda_joint1 * t790 + c_arm_panda_joint1 * t791;
-        let t798 = (c_arm_panda_joint1 * t793 - s_arm_panda_joint1 * t794)
-            - p.arm_panda_joint1_origin_z * t797;
-        let t799 = (s_arm_panda_joint1 * t793 + c_arm_panda_joint1 * t794)
-            + p.arm_panda_joint1_origin_z * t796;
-        let t800 = 0.955336489125606 * t796 - 0.29552020666133955 * t797;
-        let t801 = 0.29552020666133955 * t796 + 0.955336489125606 * t797;
-        let t802 = (0.955336489125606 * t798 - 0.29552020666133955 * t799) - p.arm_mount_z * t801;
-        let t803 = (0.29552020666133955 * t798 + 0.955336489125606 * t799)
-            + (p.arm_mount_z * t800 - p.arm_mount_x * t792);
+        let t796 = mul_add(s_arm_panda_joint1, -t791, c_arm_panda_joint1 * t790);
+        let t797 = mul_add(c_arm_panda_joint1, t791, s_arm_panda_joint1 * t790);
+        let t798 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t797,
+            mul_add(s_arm_panda_joint1, -t794, c_arm_panda_joint1 * t793),
+        );
+        let t799 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t796,
+            mul_add(c_arm_panda_joint1, t794, s_arm_panda_joint1 * t793),
+        );
+        let t800 = mul_add(0.29552020666133955, -t797, 0.955336489125606 * t796);
+        let t801 = mul_add(0.955336489125606, t797, 0.29552020666133955 * t796);
+        let t802 = mul_add(
+            p.arm_mount_z,
+            -t801,
+            mul_add(0.29552020666133955, -t799, 0.955336489125606 * t798),
+        );
+        let t803 = mul_add(0.955336489125606, t799, 0.29552020666133955 * t798)
+            + mul_add(p.arm_mount_x, -t792, p.arm_mount_z * t800);
         let h_5_13 = t733 + t803;
         h[5][13] = h_5_13;
         h[13][5] = h_5_13;
-        let t804 = t795 + p.arm_mount_x * t801;
-        let h_3_13 = (s_roll * t733 + c_roll * (c_pitch * t734 - s_pitch * t732))
-            + (s_roll * t803 + c_roll * (c_pitch * t804 - s_pitch * t802));
+        let t804 = mul_add(p.arm_mount_x, t801, t795);
+        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t732, c_pitch * t734), s_roll * t733)
+            + mul_add(c_roll, mul_add(s_pitch, -t802, c_pitch * t804), s_roll * t803);
         h[3][13] = h_3_13;
         h[13][3] = h_3_13;
-        let h_4_13 = (c_pitch * t732 + s_pitch * t734) + (c_pitch * t802 + s_pitch * t804);
+        let h_4_13 = mul_add(s_pitch, t734, c_pitch * t732)
+            + mul_add(s_pitch, t804, c_pitch * t802);
         h[4][13] = h_4_13;
         h[13][4] = h_4_13;
-        let t805 = c_pitch * t800 + s_pitch * t792;
-        let t806 = c_pitch * t792 - s_pitch * t800;
-        let h_2_13 = (s_roll * t731 + c_roll * t736) + (s_roll * t801 + c_roll * t806);
+        let t805 = mul_add(s_pitch, t792, c_pitch * t800);
+        let t806 = mul_add(s_pitch, -t800, c_pitch * t792);
+        let h_2_13 = mul_add(c_roll, t736, s_roll * t731) + mul_add(c_roll, t806, s_roll * t801);
         h[2][13] = h_2_13;
         h[13][2] = h_2_13;
-        let t807 = c_roll * t801 - s_roll * t806;
-        let h_0_13 = (c_yaw * t735 - s_yaw * t737) + (c_yaw * t805 - s_yaw * t807);
+        let t807 = mul_add(s_roll, -t806, c_roll * t801);
+        let h_0_13 = mul_add(s_yaw, -t737, c_yaw * t735) + mul_add(s_yaw, -t807, c_yaw * t805);
         h[0][13] = h_0_13;
         h[13][0] = h_0_13;
-        let h_1_13 = (s_yaw * t735 + c_yaw * t737) + (s_yaw * t805 + c_yaw * t807);
+        let h_1_13 = mul_add(c_yaw, t737, s_yaw * t735) + mul_add(c_yaw, t807, s_yaw * t805);
         h[1][13] = h_1_13;
         h[13][1] = h_1_13;
         let t808 = yaw_dot * t0;
         let t809 = yaw_dot * t1;
-        let t810 = s_pitch * t809 - pitch_dot * w_platform_z;
-        let t811 = -c_pitch * t809 + pitch_dot * w_platform_x;
-        let t812 = p.arm_mount_z * t808 + (-w_platform_z * t24 - p.arm_mount_x * t10);
-        let t813 = (p.arm_mount_x * t811 - p.arm_mount_z * t810)
-            + (p.arm_mount_z * t9 + p.arm_mount_x * t8);
-        let t814 = -p.arm_mount_x * t808 + (w_platform_x * t24 - p.arm_mount_z * t10);
-        let t815 = 0.29552020666133955 * t808 + 0.955336489125606 * t810;
-        let t816 = 0.955336489125606 * t808 - 0.29552020666133955 * t810;
-        let t817 = 0.955336489125606 * t812 + 0.29552020666133955 * t813;
-        let t818 = -0.29552020666133955 * t812 + 0.955336489125606 * t813;
-        let t819 = t22 * t30 + (t817 + p.arm_panda_joint1_origin_z * t816);
-        let t820 = t23 * t30 + (t818 - p.arm_panda_joint1_origin_z * t815);
+        let t810 = mul_add(pitch_dot, -w_platform_z, s_pitch * t809);
+        let t811 = mul_add(pitch_dot, w_platform_x, -c_pitch * t809);
+        let t812 = mul_add(p.arm_mount_z, t808, mul_add(p.arm_mount_x, -t10, -w_platform_z * t24));
+        let t813 = mul_add(p.arm_mount_z, -t810, p.arm_mount_x * t811)
+            + mul_add(p.arm_mount_x, t8, p.arm_mount_z * t9);
+        let t814 = mul_add(-p.arm_mount_x, t808, mul_add(p.arm_mount_z, -t10, w_platform_x * t24));
+        let t815 = mul_add(0.955336489125606, t810, 0.29552020666133955 * t808);
+        let t816 = mul_add(0.29552020666133955, -t810, 0.955336489125606 * t808);
+        let t817 = mul_add(0.29552020666133955, t813, 0.955336489125606 * t812);
+        let t818 = mul_add(0.955336489125606, t813, -0.29552020666133955 * t812);
+        let t819 = mul_add(t22, t30, mul_add(p.arm_panda_joint1_origin_z, t816, t817));
+        let t820 = mul_add(t23, t30, mul_add(p.arm_panda_joint1_origin_z, -t815, t818));
         let t821 = t814
-            + (-t23 * t23 * p.arm_panda_joint1_origin_z - t22 * t22 * p.arm_panda_joint1_origin_z);
-        let t822 = (c_arm_panda_joint1 * t815 + s_arm_panda_joint1 * t816)
-            + arm_panda_joint1_dot * w_arm_panda_joint1_y;
-        let t823 = (c_arm_panda_joint1 * t816 - s_arm_panda_joint1 * t815)
-            - arm_panda_joint1_dot * w_arm_panda_joint1_x;
-        let t824 = c_arm_panda_joint1 * t819 + s_arm_panda_joint1 * t820;
-        let t825 = c_arm_panda_joint1 * t820 - s_arm_panda_joint1 * t819;
-        let t826 = 0.00000000000000006123233995736766 * t811 + t823;
-        let t827 = (c_arm_panda_joint2 * t822
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t823
-                - s_arm_panda_joint2 * t811)
-            + arm_panda_joint2_dot * w_arm_panda_joint2_y;
-        let t828 = (-s_arm_panda_joint2 * t822
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t823
-                - c_arm_panda_joint2 * t811)
-            - arm_panda_joint2_dot * w_arm_panda_joint2_x;
-        let t829 = c_arm_panda_joint2 * t824
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t825
-            - s_arm_panda_joint2 * t821;
-        let t830 = -s_arm_panda_joint2 * t824
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t825
-            - c_arm_panda_joint2 * t821;
-        let t831 = 0.00000000000000006123233995736766 * t821 + t825;
-        let t832 = w_arm_panda_joint2_y * t42 + (t829 - p.arm_panda_joint3_origin_y * t826);
-        let t833 = t830 + (-w_arm_panda_joint2_x * t42 - w_arm_panda_joint2_z * t43);
-        let t834 = w_arm_panda_joint2_y * t43 + (t831 + p.arm_panda_joint3_origin_y * t827);
-        let t835 = 0.00000000000000006123233995736766 * t826 - t828;
-        let t836 = (c_arm_panda_joint3 * t827 + s_arm_panda_joint3 * t826
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t828)
-            + arm_panda_joint3_dot * w_arm_panda_joint3_y;
-        let t837 = (c_arm_panda_joint3 * t826 - s_arm_panda_joint3 * t827
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t828)
-            - arm_panda_joint3_dot * w_arm_panda_joint3_x;
-        let t838 = c_arm_panda_joint3 * t832 + s_arm_panda_joint3 * t834
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t833;
-        let t839 = c_arm_panda_joint3 * t834 - s_arm_panda_joint3 * t832
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t833;
-        let t840 = -t833 + 0.00000000000000006123233995736766 * t834;
+            + mul_add(
+                t22 * t22,
+                -p.arm_panda_joint1_origin_z,
+                -t23 * t23 * p.arm_panda_joint1_origin_z,
+            );
+        let t822 = mul_add(
+            arm_panda_joint1_dot,
+            w_arm_panda_joint1_y,
+            mul_add(s_arm_panda_joint1, t816, c_arm_panda_joint1 * t815),
+        );
+        let t823 = mul_add(
+            arm_panda_joint1_dot,
+            -w_arm_panda_joint1_x,
+            mul_add(s_arm_panda_joint1, -t815, c_arm_panda_joint1 * t816),
+        );
+        let t824 = mul_add(s_arm_panda_joint1, t820, c_arm_panda_joint1 * t819);
+        let t825 = mul_add(s_arm_panda_joint1, -t819, c_arm_panda_joint1 * t820);
+        let t826 = mul_add(0.00000000000000006123233995736766, t811, t823);
+        let t827 = mul_add(
+            arm_panda_joint2_dot,
+            w_arm_panda_joint2_y,
+            mul_add(
+                s_arm_panda_joint2,
+                -t811,
+                mul_add(
+                    0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                    t823,
+                    c_arm_panda_joint2 * t822,
+                ),
+            ),
+        );
+        let t828 = mul_add(
+            arm_panda_joint2_dot,
+            -w_arm_panda_joint2_x,
+            mul_add(
+                c_arm_panda_joint2,
+                -t811,
+                mul_add(
+                    0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                    t823,
+                    -s_arm_panda_joint2 * t822,
+                ),
+            ),
+        );
+        let t829 = mul_add(
+            s_arm_panda_joint2,
+            -t821,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                t825,
+                c_arm_panda_joint2 * t824,
+            ),
+        );
+        let t830 = mul_add(
+            c_arm_panda_joint2,
+            -t821,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                t825,
+                -s_arm_panda_joint2 * t824,
+            ),
+        );
+        let t831 = mul_add(0.00000000000000006123233995736766, t821, t825);
+        let t832 = mul_add(
+            w_arm_panda_joint2_y,
+            t42,
+            mul_add(p.arm_panda_joint3_origin_y, -t826, t829),
+        );
+        let t833 = t830 + mul_add(w_arm_panda_joint2_z, -t43, -w_arm_panda_joint2_x * t42);
+        let t834 = mul_add(
+            w_arm_panda_joint2_y,
+            t43,
+            mul_add(p.arm_panda_joint3_origin_y, t827, t831),
+        );
+        let t835 = mul_add(0.00000000000000006123233995736766, t826, -t828);
+        let t836 = mul_add(
+            arm_panda_joint3_dot,
+            w_arm_panda_joint3_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint3,
+                t828,
+                mul_add(s_arm_panda_joint3, t826, c_arm_panda_joint3 * t827),
+            ),
+        );
+        let t837 = mul_add(
+            arm_panda_joint3_dot,
+            -w_arm_panda_joint3_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint3,
+                t828,
+                mul_add(s_arm_panda_joint3, -t827, c_arm_panda_joint3 * t826),
+            ),
+        );
+        let t838 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint3,
+            t833,
+            mul_add(s_arm_panda_joint3, t834, c_arm_panda_joint3 * t832),
+        );
+        let t839 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint3,
+            t833,
+            mul_add(s_arm_panda_joint3, -t832, c_arm_panda_joint3 * t834),
+        );
+        let t840 = mul_add(0.00000000000000006123233995736766, t834, -t833);
         let t841 = t838
-            + (-w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x
-                    - w_arm_panda_joint3_y * w_arm_panda_joint3_y * p.arm_panda_joint4_origin_x);
-        let t842 = w_arm_panda_joint3_y * t50 + (t839 + p.arm_panda_joint4_origin_x * t835);
-        let t843 = w_arm_panda_joint3_z * t50 + (t840 - p.arm_panda_joint4_origin_x * t837);
-        let t844 = 0.00000000000000006123233995736766 * t835 - t837;
-        let t845 = (c_arm_panda_joint4 * t836 + s_arm_panda_joint4 * t835
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t837)
-            + arm_panda_joint4_dot * w_arm_panda_joint4_y;
-        let t846 = (c_arm_panda_joint4 * t835 - s_arm_panda_joint4 * t836
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t837)
-            - arm_panda_joint4_dot * w_arm_panda_joint4_x;
-        let t847 = c_arm_panda_joint4 * t841 + s_arm_panda_joint4 * t843
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t842;
-        let t848 = c_arm_panda_joint4 * t843 - s_arm_panda_joint4 * t841
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t842;
-        let t849 = -t842 + 0.00000000000000006123233995736766 * t843;
-        let t850 = (w_arm_panda_joint4_y * t59 - p.arm_panda_joint5_origin_x * t51)
-            + (t847 - p.arm_panda_joint5_origin_y * t844);
-        let t851 = (-w_arm_panda_joint4_x * t59 - p.arm_panda_joint5_origin_y * t51)
-            + (t848 + p.arm_panda_joint5_origin_x * t844);
-        let t852 = (w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x
-                + w_arm_panda_joint4_y * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_y)
-            + (t849 + (p.arm_panda_joint5_origin_y * t845 - p.arm_panda_joint5_origin_x * t846));
-        let t853 = 0.00000000000000006123233995736766 * t844 + t846;
-        let t854 = (c_arm_panda_joint5 * t845
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t846
-                - s_arm_panda_joint5 * t844)
-            + arm_panda_joint5_dot * w_arm_panda_joint5_y;
-        let t855 = (-s_arm_panda_joint5 * t845
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t846
-                - c_arm_panda_joint5 * t844)
-            - arm_panda_joint5_dot * w_arm_panda_joint5_x;
-        let t856 = c_arm_panda_joint5 * t850
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t851
-            - s_arm_panda_joint5 * t852;
-        let t857 = -s_arm_panda_joint5 * t850
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t851
-            - c_arm_panda_joint5 * t852;
-        let t858 = t851 + 0.00000000000000006123233995736766 * t852;
-        let t859 = 0.00000000000000006123233995736766 * t853 - t855;
-        let t860 = (c_arm_panda_joint6 * t854 + s_arm_panda_joint6 * t853
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t855)
-            + arm_panda_joint6_dot * w_arm_panda_joint6_y;
-        let t861 = (c_arm_panda_joint6 * t853 - s_arm_panda_joint6 * t854
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t855)
-            - arm_panda_joint6_dot * w_arm_panda_joint6_x;
-        let t862 = c_arm_panda_joint6 * t856 + s_arm_panda_joint6 * t858
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t857;
-        let t863 = c_arm_panda_joint6 * t858 - s_arm_panda_joint6 * t856
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t857;
-        let t864 = -t857 + 0.00000000000000006123233995736766 * t858;
+            + mul_add(
+                w_arm_panda_joint3_y * w_arm_panda_joint3_y,
+                -p.arm_panda_joint4_origin_x,
+                -w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x,
+            );
+        let t842 = mul_add(
+            w_arm_panda_joint3_y,
+            t50,
+            mul_add(p.arm_panda_joint4_origin_x, t835, t839),
+        );
+        let t843 = mul_add(
+            w_arm_panda_joint3_z,
+            t50,
+            mul_add(p.arm_panda_joint4_origin_x, -t837, t840),
+        );
+        let t844 = mul_add(0.00000000000000006123233995736766, t835, -t837);
+        let t845 = mul_add(
+            arm_panda_joint4_dot,
+            w_arm_panda_joint4_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint4,
+                t837,
+                mul_add(s_arm_panda_joint4, t835, c_arm_panda_joint4 * t836),
+            ),
+        );
+        let t846 = mul_add(
+            arm_panda_joint4_dot,
+            -w_arm_panda_joint4_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint4,
+                t837,
+                mul_add(s_arm_panda_joint4, -t836, c_arm_panda_joint4 * t835),
+            ),
+        );
+        let t847 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint4,
+            t842,
+            mul_add(s_arm_panda_joint4, t843, c_arm_panda_joint4 * t841),
+        );
+        let t848 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint4,
+            t842,
+            mul_add(s_arm_panda_joint4, -t841, c_arm_panda_joint4 * t843),
+        );
+        let t849 = mul_add(0.00000000000000006123233995736766, t843, -t842);
+        let t850 = mul_add(p.arm_panda_joint5_origin_x, -t51, w_arm_panda_joint4_y * t59)
+            + mul_add(p.arm_panda_joint5_origin_y, -t844, t847);
+        let t851 = mul_add(p.arm_panda_joint5_origin_y, -t51, -w_arm_panda_joint4_x * t59)
+            + mul_add(p.arm_panda_joint5_origin_x, t844, t848);
+        let t852 = mul_add(
+            w_arm_panda_joint4_y * w_arm_panda_joint4_z,
+            p.arm_panda_joint5_origin_y,
+            w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x,
+        )
+            + (t849
+                    + mul_add(
+                        p.arm_panda_joint5_origin_x,
+                        -t846,
+                        p.arm_panda_joint5_origin_y * t845,
+                    ));
+        let t853 = mul_add(0.00000000000000006123233995736766, t844, t846);
+        let t854 = mul_add(
+            arm_panda_joint5_dot,
+            w_arm_panda_joint5_y,
+            mul_add(
+                s_arm_panda_joint5,
+                -t844,
+                mul_add(
+                    0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                    t846,
+                    c_arm_panda_joint5 * t845,
+                ),
+            ),
+        );
+        let t855 = mul_add(
+            arm_panda_joint5_dot,
+            -w_arm_panda_joint5_x,
+            mul_add(
+                c_arm_panda_joint5,
+                -t844,
+                mul_add(
+                    0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                    t846,
+                    -s_arm_panda_joint5 * t845,
+                ),
+            ),
+        );
+        let t856 = mul_add(
+            s_arm_panda_joint5,
+            -t852,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                t851,
+                c_arm_panda_joint5 * t850,
+            ),
+        );
+        let t857 = mul_add(
+            c_arm_panda_joint5,
+            -t852,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                t851,
+                -s_arm_panda_joint5 * t850,
+            ),
+        );
+        let t858 = mul_add(0.00000000000000006123233995736766, t852, t851);
+        let t859 = mul_add(0.00000000000000006123233995736766, t853, -t855);
+        let t860 = mul_add(
+            arm_panda_joint6_dot,
+            w_arm_panda_joint6_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint6,
+                t855,
+                mul_add(s_arm_panda_joint6, t853, c_arm_panda_joint6 * t854),
+            ),
+        );
+        let t861 = mul_add(
+            arm_panda_joint6_dot,
+            -w_arm_panda_joint6_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint6,
+                t855,
+                mul_add(s_arm_panda_joint6, -t854, c_arm_panda_joint6 * t853),
+            ),
+        );
+        let t862 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint6,
+            t857,
+            mul_add(s_arm_panda_joint6, t858, c_arm_panda_joint6 * t856),
+        );
+        let t863 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint6,
+            t857,
+            mul_add(s_arm_panda_joint6, -t856, c_arm_panda_joint6 * t858),
+        );
+        let t864 = mul_add(0.00000000000000006123233995736766, t858, -t857);
         let t865 = t862
-            + (-w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x
-                    - w_arm_panda_joint6_y * w_arm_panda_joint6_y * p.arm_panda_joint7_origin_x);
-        let t866 = w_arm_panda_joint6_y * t72 + (t863 + p.arm_panda_joint7_origin_x * t859);
-        let t867 = w_arm_panda_joint6_z * t72 + (t864 - p.arm_panda_joint7_origin_x * t861);
-        let t868 = 0.00000000000000006123233995736766 * t859 - t861;
+            + mul_add(
+                w_arm_panda_joint6_y * w_arm_panda_joint6_y,
+                -p.arm_panda_joint7_origin_x,
+                -w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x,
+            );
+        let t866 = mul_add(
+            w_arm_panda_joint6_y,
+            t72,
+            mul_add(p.arm_panda_joint7_origin_x, t859, t863),
+        );
+        let t867 = mul_add(
+            w_arm_panda_joint6_z,
+            t72,
+            mul_add(p.arm_panda_joint7_origin_x, -t861, t864),
+        );
+        let t868 = mul_add(0.00000000000000006123233995736766, t859, -t861);
         let t869 = arm_panda_finger_joint1 * t868;
-        let t870 = (c_arm_panda_joint7 * t860 + s_arm_panda_joint7 * t859
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t861)
-            + arm_panda_joint7_dot * w_arm_panda_joint7_y;
-        let t871 = (c_arm_panda_joint7 * t859 - s_arm_panda_joint7 * t860
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t861)
-            - arm_panda_joint7_dot * w_arm_panda_joint7_x;
-        let t872 = c_arm_panda_joint7 * t865 + s_arm_panda_joint7 * t867
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t866;
-        let t873 = c_arm_panda_joint7 * t867 - s_arm_panda_joint7 * t865
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t866;
-        let t874 = -t866 + 0.00000000000000006123233995736766 * t867;
+        let t870 = mul_add(
+            arm_panda_joint7_dot,
+            w_arm_panda_joint7_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint7,
+                t861,
+                mul_add(s_arm_panda_joint7, t859, c_arm_panda_joint7 * t860),
+            ),
+        );
+        let t871 = mul_add(
+            arm_panda_joint7_dot,
+            -w_arm_panda_joint7_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint7,
+                t861,
+                mul_add(s_arm_panda_joint7, -t860, c_arm_panda_joint7 * t859),
+            ),
+        );
+        let t872 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint7,
+            t866,
+            mul_add(s_arm_panda_joint7, t867, c_arm_panda_joint7 * t865),
+        );
+        let t873 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint7,
+            t866,
+            mul_add(s_arm_panda_joint7, -t865, c_arm_panda_joint7 * t867),
+        );
+        let t874 = mul_add(0.00000000000000006123233995736766, t867, -t866);
         let t875 = 0.7071067811865476 * t869;
         let t876 = 0.7071067811865475 * t869;
         (
@@ -4381,425 +7453,907 @@ pub fn dynamics_terms(
             t863, t864, t868, t870, t871, t872, t873, t874, t875, t876,
         )
     };
-    let t877 = 0.7071067811865476 * arm_panda_finger_joint1 * t870
-        - 0.7071067811865475 * arm_panda_finger_joint1 * t871;
-    let t878 = 0.7071067811865476 * t870 - 0.7071067811865475 * t871;
-    let t879 = 0.7071067811865475 * t870 + 0.7071067811865476 * t871;
-    let t880 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot
-        - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1_dot;
+    let t877 = mul_add(
+        0.7071067811865475 * arm_panda_finger_joint1,
+        -t871,
+        0.7071067811865476 * arm_panda_finger_joint1 * t870,
+    );
+    let t878 = mul_add(0.7071067811865475, -t871, 0.7071067811865476 * t870);
+    let t879 = mul_add(0.7071067811865476, t871, 0.7071067811865475 * t870);
+    let t880 = mul_add(
+        0.7071067811865475 * w_arm_panda_joint7_y,
+        -arm_panda_finger_joint1_dot,
+        0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot,
+    );
     let t881 = 1.414213562373095 * t80;
     let t882 = 1.4142135623730951 * t80;
     let t883 = -t882
-        + ((w_arm_panda_joint7_y * t88 - w_arm_panda_joint7_z * t87)
-                + (t872 + (p.arm_panda_finger_joint1_origin_z * t871 - t875)));
+        + (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
+                + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)));
     let t884 = t881
-        + ((w_arm_panda_joint7_z * t85 - w_arm_panda_joint7_x * t88)
-                + (t873 + (t876 - p.arm_panda_finger_joint1_origin_z * t870)));
-    let t885 = ((w_arm_panda_joint7_x * t87 - w_arm_panda_joint7_y * t85) + (t874 + t877))
-        + 2.0 * t880;
-    let t886 = p.arm_panda_finger_joint1_mass * (0.7071067811865476 * t883
-            - 0.7071067811865475 * t884);
+        + (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
+                + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)));
+    let t885 = mul_add(
+        2.0,
+        t880,
+        mul_add(w_arm_panda_joint7_y, -t85, w_arm_panda_joint7_x * t87) + (t874 + t877),
+    );
+    let t886 = p.arm_panda_finger_joint1_mass * mul_add(
+        0.7071067811865475,
+        -t884,
+        0.7071067811865476 * t883,
+    );
     let t887 = t882
-        + ((w_arm_panda_joint7_y * t96 - w_arm_panda_joint7_z * t95)
-                + (t872 + (t875 + p.arm_panda_finger_joint2_origin_z * t871)));
+        + (mul_add(w_arm_panda_joint7_z, -t95, w_arm_panda_joint7_y * t96)
+                + (t872 + mul_add(p.arm_panda_finger_joint2_origin_z, t871, t875)));
     let t888 = -t881
-        + ((w_arm_panda_joint7_z * t94 - w_arm_panda_joint7_x * t96)
-                + (t873 + (-t876 - p.arm_panda_finger_joint2_origin_z * t870)));
-    let t889 = ((w_arm_panda_joint7_x * t95 - w_arm_panda_joint7_y * t94) + (t874 - t877))
-        + 2.0 * (-t880);
-    let t890 = p.arm_panda_finger_joint2_mass * (0.7071067811865476 * t887
-            - 0.7071067811865475 * t888);
-    let t891 = (t23 * t103 - w_platform_z * t102)
-        + (t817 + (p.arm_base_com_z * t816 - p.arm_base_com_y * t811));
-    let t892 = (w_platform_z * t101 - t22 * t103)
-        + (t818 + (p.arm_base_com_x * t811 - p.arm_base_com_z * t815));
-    let t893 = (t22 * t102 - t23 * t101)
-        + (t814 + (p.arm_base_com_y * t815 - p.arm_base_com_x * t816));
-    let t894 = w_platform_z * p.arm_base_inertia_xz + t23 * p.arm_base_inertia_xy
-        + t22 * p.arm_base_inertia_xx;
-    let t895 = w_platform_z * p.arm_base_inertia_yz + t23 * p.arm_base_inertia_yy
-        + t22 * p.arm_base_inertia_xy;
-    let t896 = w_platform_z * p.arm_base_inertia_zz + t23 * p.arm_base_inertia_yz
-        + t22 * p.arm_base_inertia_xz;
-    let t897 = (w_arm_panda_joint1_y * t106 - w_arm_panda_joint1_z * t105)
-        + (t824 + (p.arm_panda_joint1_com_z * t823 - p.arm_panda_joint1_com_y * t811));
-    let t898 = (w_arm_panda_joint1_z * t104 - w_arm_panda_joint1_x * t106)
-        + (t825 + (p.arm_panda_joint1_com_x * t811 - p.arm_panda_joint1_com_z * t822));
-    let t899 = (w_arm_panda_joint1_x * t105 - w_arm_panda_joint1_y * t104)
-        + (t821 + (p.arm_panda_joint1_com_y * t822 - p.arm_panda_joint1_com_x * t823));
-    let t900 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx;
-    let t901 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yy
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy;
-    let t902 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yz
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz;
-    let t903 = (w_arm_panda_joint2_y * t109 - w_arm_panda_joint2_z * t108)
-        + (t829 + (p.arm_panda_joint2_com_z * t828 - p.arm_panda_joint2_com_y * t826));
-    let t904 = (w_arm_panda_joint2_z * t107 - w_arm_panda_joint2_x * t109)
-        + (t830 + (p.arm_panda_joint2_com_x * t826 - p.arm_panda_joint2_com_z * t827));
-    let t905 = (w_arm_panda_joint2_x * t108 - w_arm_panda_joint2_y * t107)
-        + (t831 + (p.arm_panda_joint2_com_y * t827 - p.arm_panda_joint2_com_x * t828));
-    let t906 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx;
-    let t907 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yy
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy;
-    let t908 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yz
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz;
-    let t909 = (w_arm_panda_joint3_y * t112 - w_arm_panda_joint3_z * t111)
-        + (t838 + (p.arm_panda_joint3_com_z * t837 - p.arm_panda_joint3_com_y * t835));
-    let t910 = (w_arm_panda_joint3_z * t110 - w_arm_panda_joint3_x * t112)
-        + (t839 + (p.arm_panda_joint3_com_x * t835 - p.arm_panda_joint3_com_z * t836));
-    let t911 = (w_arm_panda_joint3_x * t111 - w_arm_panda_joint3_y * t110)
-        + (t840 + (p.arm_panda_joint3_com_y * t836 - p.arm_panda_joint3_com_x * t837));
-    let t912 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx;
-    let t913 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yy
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy;
-    let t914 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yz
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz;
-    let t915 = (w_arm_panda_joint4_y * t115 - w_arm_panda_joint4_z * t114)
-        + (t847 + (p.arm_panda_joint4_com_z * t846 - p.arm_panda_joint4_com_y * t844));
-    let t916 = (w_arm_panda_joint4_z * t113 - w_arm_panda_joint4_x * t115)
-        + (t848 + (p.arm_panda_joint4_com_x * t844 - p.arm_panda_joint4_com_z * t845));
-    let t917 = (w_arm_panda_joint4_x * t114 - w_arm_panda_joint4_y * t113)
-        + (t849 + (p.arm_panda_joint4_com_y * t845 - p.arm_panda_joint4_com_x * t846));
-    let t918 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx;
-    let t919 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy;
-    let t920 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz;
-    let t921 = (w_arm_panda_joint5_y * t118 - w_arm_panda_joint5_z * t117)
-        + (t856 + (p.arm_panda_joint5_com_z * t855 - p.arm_panda_joint5_com_y * t853));
-    let t922 = (w_arm_panda_joint5_z * t116 - w_arm_panda_joint5_x * t118)
-        + (t857 + (p.arm_panda_joint5_com_x * t853 - p.arm_panda_joint5_com_z * t854));
-    let t923 = (w_arm_panda_joint5_x * t117 - w_arm_panda_joint5_y * t116)
-        + (t858 + (p.arm_panda_joint5_com_y * t854 - p.arm_panda_joint5_com_x * t855));
-    let t924 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx;
-    let t925 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy;
-    let t926 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz;
-    let t927 = (w_arm_panda_joint6_y * t121 - w_arm_panda_joint6_z * t120)
-        + (t862 + (p.arm_panda_joint6_com_z * t861 - p.arm_panda_joint6_com_y * t859));
-    let t928 = (w_arm_panda_joint6_z * t119 - w_arm_panda_joint6_x * t121)
-        + (t863 + (p.arm_panda_joint6_com_x * t859 - p.arm_panda_joint6_com_z * t860));
-    let t929 = (w_arm_panda_joint6_x * t120 - w_arm_panda_joint6_y * t119)
-        + (t864 + (p.arm_panda_joint6_com_y * t860 - p.arm_panda_joint6_com_x * t861));
-    let t930 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx;
-    let t931 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy;
-    let t932 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz;
-    let t933 = (w_arm_panda_joint7_y * t124 - w_arm_panda_joint7_z * t123)
-        + (t872 + (p.arm_panda_joint7_com_z * t871 - p.arm_panda_joint7_com_y * t868));
-    let t934 = (w_arm_panda_joint7_z * t122 - w_arm_panda_joint7_x * t124)
-        + (t873 + (p.arm_panda_joint7_com_x * t868 - p.arm_panda_joint7_com_z * t870));
-    let t935 = (w_arm_panda_joint7_x * t123 - w_arm_panda_joint7_y * t122)
-        + (t874 + (p.arm_panda_joint7_com_y * t870 - p.arm_panda_joint7_com_x * t871));
-    let t936 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_xy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx;
-    let t937 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy;
-    let t938 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz;
-    let t939 = p.arm_panda_finger_joint1_mass * (0.7071067811865475 * t883
-            + 0.7071067811865476 * t884);
-    let t940 = p.arm_panda_finger_joint1_inertia_xx * t878
-        + (p.arm_panda_finger_joint1_inertia_zz * t82 - p.arm_panda_finger_joint1_inertia_yy * t82);
-    let t941 = p.arm_panda_finger_joint1_inertia_yy * t879
-        + (p.arm_panda_finger_joint1_inertia_xx * t81 - p.arm_panda_finger_joint1_inertia_zz * t81);
-    let t942 = p.arm_panda_finger_joint2_mass * (0.7071067811865475 * t887
-            + 0.7071067811865476 * t888);
-    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
-            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (mul_add(w_arm_panda_joint7_x, -t96, w_arm_panda_joint7_z * t94)
+                + (t873 + mul_add(p.arm_panda_finger_joint2_origin_z, -t870, -t876)));
+    let t889 = mul_add(
+        2.0,
+        -t880,
+        mul_add(w_arm_panda_joint7_y, -t94, w_arm_panda_joint7_x * t95) + (t874 - t877),
+    );
+    let t890 = p.arm_panda_finger_joint2_mass * mul_add(
+        0.7071067811865475,
+        -t888,
+        0.7071067811865476 * t887,
+    );
+    let t891 = mul_add(w_platform_z, -t102, t23 * t103)
+        + (t817 + mul_add(p.arm_base_com_y, -t811, p.arm_base_com_z * t816));
+    let t892 = mul_add(t22, -t103, w_platform_z * t101)
+        + (t818 + mul_add(p.arm_base_com_z, -t815, p.arm_base_com_x * t811));
+    let t893 = mul_add(t23, -t101, t22 * t102)
+        + (t814 + mul_add(p.arm_base_com_x, -t816, p.arm_base_com_y * t815));
+    let t894 = mul_add(
+        t22,
+        p.arm_base_inertia_xx,
+        mul_add(t23, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+    );
+    let t895 = mul_add(
+        t22,
+        p.arm_base_inertia_xy,
+        mul_add(t23, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+    );
+    let t896 = mul_add(
+        t22,
+        p.arm_base_inertia_xz,
+        mul_add(t23, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+    );
+    let t897 = mul_add(w_arm_panda_joint1_z, -t105, w_arm_panda_joint1_y * t106)
+        + (t824 + mul_add(p.arm_panda_joint1_com_y, -t811, p.arm_panda_joint1_com_z * t823));
+    let t898 = mul_add(w_arm_panda_joint1_x, -t106, w_arm_panda_joint1_z * t104)
+        + (t825 + mul_add(p.arm_panda_joint1_com_z, -t822, p.arm_panda_joint1_com_x * t811));
+    let t899 = mul_add(w_arm_panda_joint1_y, -t104, w_arm_panda_joint1_x * t105)
+        + (t821 + mul_add(p.arm_panda_joint1_com_x, -t823, p.arm_panda_joint1_com_y * t822));
+    let t900 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xx,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_xy,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
+        ),
+    );
+    let t901 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xy,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yy,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
+        ),
+    );
+    let t902 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xz,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yz,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+        ),
+    );
+    let t903 = mul_add(w_arm_panda_joint2_z, -t108, w_arm_panda_joint2_y * t109)
+        + (t829 + mul_add(p.arm_panda_joint2_com_y, -t826, p.arm_panda_joint2_com_z * t828));
+    let t904 = mul_add(w_arm_panda_joint2_x, -t109, w_arm_panda_joint2_z * t107)
+        + (t830 + mul_add(p.arm_panda_joint2_com_z, -t827, p.arm_panda_joint2_com_x * t826));
+    let t905 = mul_add(w_arm_panda_joint2_y, -t107, w_arm_panda_joint2_x * t108)
+        + (t831 + mul_add(p.arm_panda_joint2_com_x, -t828, p.arm_panda_joint2_com_y * t827));
+    let t906 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xx,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_xy,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
+        ),
+    );
+    let t907 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xy,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yy,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
+        ),
+    );
+    let t908 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xz,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yz,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+        ),
+    );
+    let t909 = mul_add(w_arm_panda_joint3_z, -t111, w_arm_panda_joint3_y * t112)
+        + (t838 + mul_add(p.arm_panda_joint3_com_y, -t835, p.arm_panda_joint3_com_z * t837));
+    let t910 = mul_add(w_arm_panda_joint3_x, -t112, w_arm_panda_joint3_z * t110)
+        + (t839 + mul_add(p.arm_panda_joint3_com_z, -t836, p.arm_panda_joint3_com_x * t835));
+    let t911 = mul_add(w_arm_panda_joint3_y, -t110, w_arm_panda_joint3_x * t111)
+        + (t840 + mul_add(p.arm_panda_joint3_com_x, -t837, p.arm_panda_joint3_com_y * t836));
+    let t912 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xx,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_xy,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
+        ),
+    );
+    let t913 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xy,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yy,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
+        ),
+    );
+    let t914 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xz,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yz,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+        ),
+    );
+    let t915 = mul_add(w_arm_panda_joint4_z, -t114, w_arm_panda_joint4_y * t115)
+        + (t847 + mul_add(p.arm_panda_joint4_com_y, -t844, p.arm_panda_joint4_com_z * t846));
+    let t916 = mul_add(w_arm_panda_joint4_x, -t115, w_arm_panda_joint4_z * t113)
+        + (t848 + mul_add(p.arm_panda_joint4_com_z, -t845, p.arm_panda_joint4_com_x * t844));
+    let t917 = mul_add(w_arm_panda_joint4_y, -t113, w_arm_panda_joint4_x * t114)
+        + (t849 + mul_add(p.arm_panda_joint4_com_x, -t846, p.arm_panda_joint4_com_y * t845));
+    let t918 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xx,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
+        ),
+    );
+    let t919 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xy,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
+        ),
+    );
+    let t920 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yz,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+        ),
+    );
+    let t921 = mul_add(w_arm_panda_joint5_z, -t117, w_arm_panda_joint5_y * t118)
+        + (t856 + mul_add(p.arm_panda_joint5_com_y, -t853, p.arm_panda_joint5_com_z * t855));
+    let t922 = mul_add(w_arm_panda_joint5_x, -t118, w_arm_panda_joint5_z * t116)
+        + (t857 + mul_add(p.arm_panda_joint5_com_z, -t854, p.arm_panda_joint5_com_x * t853));
+    let t923 = mul_add(w_arm_panda_joint5_y, -t116, w_arm_panda_joint5_x * t117)
+        + (t858 + mul_add(p.arm_panda_joint5_com_x, -t855, p.arm_panda_joint5_com_y * t854));
+    let t924 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xx,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
+        ),
+    );
+    let t925 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xy,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
+        ),
+    );
+    let t926 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yz,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+        ),
+    );
+    let t927 = mul_add(w_arm_panda_joint6_z, -t120, w_arm_panda_joint6_y * t121)
+        + (t862 + mul_add(p.arm_panda_joint6_com_y, -t859, p.arm_panda_joint6_com_z * t861));
+    let t928 = mul_add(w_arm_panda_joint6_x, -t121, w_arm_panda_joint6_z * t119)
+        + (t863 + mul_add(p.arm_panda_joint6_com_z, -t860, p.arm_panda_joint6_com_x * t859));
+    let t929 = mul_add(w_arm_panda_joint6_y, -t119, w_arm_panda_joint6_x * t120)
+        + (t864 + mul_add(p.arm_panda_joint6_com_x, -t861, p.arm_panda_joint6_com_y * t860));
+    let t930 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xx,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
+        ),
+    );
+    let t931 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xy,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
+        ),
+    );
+    let t932 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yz,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+        ),
+    );
+    let t933 = mul_add(w_arm_panda_joint7_z, -t123, w_arm_panda_joint7_y * t124)
+        + (t872 + mul_add(p.arm_panda_joint7_com_y, -t868, p.arm_panda_joint7_com_z * t871));
+    let t934 = mul_add(w_arm_panda_joint7_x, -t124, w_arm_panda_joint7_z * t122)
+        + (t873 + mul_add(p.arm_panda_joint7_com_z, -t870, p.arm_panda_joint7_com_x * t868));
+    let t935 = mul_add(w_arm_panda_joint7_y, -t122, w_arm_panda_joint7_x * t123)
+        + (t874 + mul_add(p.arm_panda_joint7_com_x, -t871, p.arm_panda_joint7_com_y * t870));
+    let t936 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xx,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
+        ),
+    );
+    let t937 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xy,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
+        ),
+    );
+    let t938 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yz,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+        ),
+    );
+    let t939 = p.arm_panda_finger_joint1_mass * mul_add(
+        0.7071067811865476,
+        t884,
+        0.7071067811865475 * t883,
+    );
+    let t940 = mul_add(
+        p.arm_panda_finger_joint1_inertia_xx,
+        t878,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_yy,
+            -t82,
+            p.arm_panda_finger_joint1_inertia_zz * t82,
+        ),
+    );
+    let t941 = mul_add(
+        p.arm_panda_finger_joint1_inertia_yy,
+        t879,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_zz,
+            -t81,
+            p.arm_panda_finger_joint1_inertia_xx * t81,
+        ),
+    );
+    let t942 = p.arm_panda_finger_joint2_mass * mul_add(
+        0.7071067811865476,
+        t888,
+        0.7071067811865475 * t887,
+    );
+    c[13] = mul_add(
+        arm_panda_finger_joint1_dot,
+        p.arm_panda_finger_joint1_damping,
+        arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping,
+    )
         + (t939 - t942);
-    let t943 = p.arm_panda_finger_joint2_inertia_xx * t878
-        + (p.arm_panda_finger_joint2_inertia_zz * t82 - p.arm_panda_finger_joint2_inertia_yy * t82);
-    let t944 = p.arm_panda_finger_joint2_inertia_yy * t879
-        + (p.arm_panda_finger_joint2_inertia_xx * t81 - p.arm_panda_finger_joint2_inertia_zz * t81);
-    let t945 = 0.7071067811865476 * t890 + 0.7071067811865475 * t942;
-    let t946 = -0.7071067811865475 * t890 + 0.7071067811865476 * t942;
+    let t943 = mul_add(
+        p.arm_panda_finger_joint2_inertia_xx,
+        t878,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_yy,
+            -t82,
+            p.arm_panda_finger_joint2_inertia_zz * t82,
+        ),
+    );
+    let t944 = mul_add(
+        p.arm_panda_finger_joint2_inertia_yy,
+        t879,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_zz,
+            -t81,
+            p.arm_panda_finger_joint2_inertia_xx * t81,
+        ),
+    );
+    let t945 = mul_add(0.7071067811865475, t942, 0.7071067811865476 * t890);
+    let t946 = mul_add(0.7071067811865476, t942, -0.7071067811865475 * t890);
     let t947 = t889 * t100;
-    let t948 = 0.7071067811865476 * t886 + 0.7071067811865475 * t939;
-    let t949 = -0.7071067811865475 * t886 + 0.7071067811865476 * t939;
+    let t948 = mul_add(0.7071067811865475, t939, 0.7071067811865476 * t886);
+    let t949 = mul_add(0.7071067811865476, t939, -0.7071067811865475 * t886);
     let t950 = t885 * t93;
-    let t951 = (p.arm_panda_joint7_mass * t933 + t945) + t948;
+    let t951 = mul_add(p.arm_panda_joint7_mass, t933, t945) + t948;
     let t952 = s_arm_panda_joint7 * t951;
-    let t953 = (p.arm_panda_joint7_mass * t934 + t946) + t949;
+    let t953 = mul_add(p.arm_panda_joint7_mass, t934, t946) + t949;
     let t954 = c_arm_panda_joint7 * t953;
-    let t955 = p.arm_panda_finger_joint1_mass * t885
-        + (p.arm_panda_joint7_mass * t935 + p.arm_panda_finger_joint2_mass * t889);
-    let t956 = (((t935 * t76 - t934 * t77)
-                + ((p.arm_panda_joint7_inertia_xx * t870 + p.arm_panda_joint7_inertia_xy * t871
-                            + p.arm_panda_joint7_inertia_xz * t868)
-                        + (w_arm_panda_joint7_y * t938 - w_arm_panda_joint7_z * t937)))
-            + ((0.7071067811865476 * t943 + 0.7071067811865475 * t944)
-                    + (-p.arm_panda_finger_joint2_origin_z * t946 - 0.7071067811865476 * t947)))
-        + ((0.7071067811865476 * t940 + 0.7071067811865475 * t941)
-                + (-p.arm_panda_finger_joint1_origin_z * t949 + 0.7071067811865476 * t950));
+    let t955 = mul_add(
+        p.arm_panda_finger_joint1_mass,
+        t885,
+        mul_add(p.arm_panda_finger_joint2_mass, t889, p.arm_panda_joint7_mass * t935),
+    );
+    let t956 = ((mul_add(t934, -t77, t935 * t76)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_xz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_xy,
+                            t871,
+                            p.arm_panda_joint7_inertia_xx * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_z, -t937, w_arm_panda_joint7_y * t938)))
+            + (mul_add(0.7071067811865475, t944, 0.7071067811865476 * t943)
+                    + mul_add(0.7071067811865476, -t947, -p.arm_panda_finger_joint2_origin_z * t946)))
+        + (mul_add(0.7071067811865475, t941, 0.7071067811865476 * t940)
+                + mul_add(0.7071067811865476, t950, -p.arm_panda_finger_joint1_origin_z * t949));
     let t957 = s_arm_panda_joint7 * t956;
-    let t958 = (((t933 * t77 - t935 * t75)
-                + ((p.arm_panda_joint7_inertia_xy * t870 + p.arm_panda_joint7_inertia_yy * t871
-                            + p.arm_panda_joint7_inertia_yz * t868)
-                        + (w_arm_panda_joint7_z * t936 - w_arm_panda_joint7_x * t938)))
-            + ((-0.7071067811865475 * t943 + 0.7071067811865476 * t944)
-                    + (0.7071067811865475 * t947 + p.arm_panda_finger_joint2_origin_z * t945)))
-        + ((-0.7071067811865475 * t940 + 0.7071067811865476 * t941)
-                + (-0.7071067811865475 * t950 + p.arm_panda_finger_joint1_origin_z * t948));
+    let t958 = ((mul_add(t935, -t75, t933 * t77)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_yz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yy,
+                            t871,
+                            p.arm_panda_joint7_inertia_xy * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_x, -t938, w_arm_panda_joint7_z * t936)))
+            + (mul_add(0.7071067811865476, t944, -0.7071067811865475 * t943)
+                    + mul_add(p.arm_panda_finger_joint2_origin_z, t945, 0.7071067811865475 * t947)))
+        + (mul_add(0.7071067811865476, t941, -0.7071067811865475 * t940)
+                + mul_add(p.arm_panda_finger_joint1_origin_z, t948, -0.7071067811865475 * t950));
     let t959 = c_arm_panda_joint7 * t958;
-    let t960 = (((t934 * t75 - t933 * t76)
-                + ((p.arm_panda_joint7_inertia_xz * t870 + p.arm_panda_joint7_inertia_yz * t871
-                            + p.arm_panda_joint7_inertia_zz * t868)
-                        + (w_arm_panda_joint7_x * t937 - w_arm_panda_joint7_y * t936)))
-            + ((p.arm_panda_finger_joint2_inertia_zz * t868
-                        + (p.arm_panda_finger_joint2_inertia_yy * t83
-                                - p.arm_panda_finger_joint2_inertia_xx * t83))
-                    + (-0.7071067811865475 * arm_panda_finger_joint1 * t946
-                            + 0.7071067811865476 * arm_panda_finger_joint1 * t945)))
-        + ((p.arm_panda_finger_joint1_inertia_zz * t868
-                    + (p.arm_panda_finger_joint1_inertia_yy * t83
-                            - p.arm_panda_finger_joint1_inertia_xx * t83))
-                + (0.7071067811865475 * arm_panda_finger_joint1 * t949
-                        - 0.7071067811865476 * arm_panda_finger_joint1 * t948));
-    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t960;
-    let t961 = -t955 + 0.00000000000000006123233995736766 * (t952 + t954);
-    let t962 = 0.00000000000000006123233995736766 * t955 + t952 + t954;
-    let t963 = p.arm_panda_joint6_mass * t927
-        + (c_arm_panda_joint7 * t951 - s_arm_panda_joint7 * t953);
+    let t960 = ((mul_add(t933, -t76, t934 * t75)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_zz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yz,
+                            t871,
+                            p.arm_panda_joint7_inertia_xz * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_y, -t936, w_arm_panda_joint7_x * t937)))
+            + (mul_add(
+                    p.arm_panda_finger_joint2_inertia_zz,
+                    t868,
+                    mul_add(
+                        p.arm_panda_finger_joint2_inertia_xx,
+                        -t83,
+                        p.arm_panda_finger_joint2_inertia_yy * t83,
+                    ),
+                )
+                    + mul_add(
+                        0.7071067811865476 * arm_panda_finger_joint1,
+                        t945,
+                        -0.7071067811865475 * arm_panda_finger_joint1 * t946,
+                    )))
+        + (mul_add(
+                p.arm_panda_finger_joint1_inertia_zz,
+                t868,
+                mul_add(
+                    p.arm_panda_finger_joint1_inertia_xx,
+                    -t83,
+                    p.arm_panda_finger_joint1_inertia_yy * t83,
+                ),
+            )
+                + mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t948,
+                    0.7071067811865475 * arm_panda_finger_joint1 * t949,
+                ));
+    c[12] = mul_add(arm_panda_joint7_dot, p.arm_panda_joint7_damping, t960);
+    let t961 = mul_add(0.00000000000000006123233995736766, t952 + t954, -t955);
+    let t962 = mul_add(0.00000000000000006123233995736766, t955, t952) + t954;
+    let t963 = mul_add(
+        p.arm_panda_joint6_mass,
+        t927,
+        mul_add(s_arm_panda_joint7, -t953, c_arm_panda_joint7 * t951),
+    );
     let t964 = s_arm_panda_joint6 * t963;
-    let t965 = p.arm_panda_joint6_mass * t928 + t961;
+    let t965 = mul_add(p.arm_panda_joint6_mass, t928, t961);
     let t966 = c_arm_panda_joint6 * t965;
-    let t967 = p.arm_panda_joint6_mass * t929 + t962;
-    let t968 = ((t929 * t70 - t928 * t71)
-            + ((p.arm_panda_joint6_inertia_xx * t860 + p.arm_panda_joint6_inertia_xy * t861
-                        + p.arm_panda_joint6_inertia_xz * t859)
-                    + (w_arm_panda_joint6_y * t932 - w_arm_panda_joint6_z * t931)))
-        + (c_arm_panda_joint7 * t956 - s_arm_panda_joint7 * t958);
+    let t967 = mul_add(p.arm_panda_joint6_mass, t929, t962);
+    let t968 = (mul_add(t928, -t71, t929 * t70)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_xz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_xy,
+                        t861,
+                        p.arm_panda_joint6_inertia_xx * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_z, -t931, w_arm_panda_joint6_y * t932)))
+        + mul_add(s_arm_panda_joint7, -t958, c_arm_panda_joint7 * t956);
     let t969 = s_arm_panda_joint6 * t968;
-    let t970 = ((t927 * t71 - t929 * t69)
-            + ((p.arm_panda_joint6_inertia_xy * t860 + p.arm_panda_joint6_inertia_yy * t861
-                        + p.arm_panda_joint6_inertia_yz * t859)
-                    + (w_arm_panda_joint6_z * t930 - w_arm_panda_joint6_x * t932)))
-        + ((-t960 + 0.00000000000000006123233995736766 * (t957 + t959))
-                - p.arm_panda_joint7_origin_x * t962);
+    let t970 = (mul_add(t929, -t69, t927 * t71)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_yz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yy,
+                        t861,
+                        p.arm_panda_joint6_inertia_xy * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_x, -t932, w_arm_panda_joint6_z * t930)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t962,
+            mul_add(0.00000000000000006123233995736766, t957 + t959, -t960),
+        );
     let t971 = c_arm_panda_joint6 * t970;
-    let t972 = ((t928 * t69 - t927 * t70)
-            + ((p.arm_panda_joint6_inertia_xz * t860 + p.arm_panda_joint6_inertia_yz * t861
-                        + p.arm_panda_joint6_inertia_zz * t859)
-                    + (w_arm_panda_joint6_x * t931 - w_arm_panda_joint6_y * t930)))
-        + ((0.00000000000000006123233995736766 * t960 + t957 + t959)
-                + p.arm_panda_joint7_origin_x * t961);
-    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t972;
-    let t973 = p.arm_panda_joint5_mass * t921
-        + (c_arm_panda_joint6 * t963 - s_arm_panda_joint6 * t965);
+    let t972 = (mul_add(t927, -t70, t928 * t69)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_zz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yz,
+                        t861,
+                        p.arm_panda_joint6_inertia_xz * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_y, -t930, w_arm_panda_joint6_x * t931)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            t961,
+            mul_add(0.00000000000000006123233995736766, t960, t957) + t959,
+        );
+    c[11] = mul_add(arm_panda_joint6_dot, p.arm_panda_joint6_damping, t972);
+    let t973 = mul_add(
+        p.arm_panda_joint5_mass,
+        t921,
+        mul_add(s_arm_panda_joint6, -t965, c_arm_panda_joint6 * t963),
+    );
     let t974 = s_arm_panda_joint5 * t973;
-    let t975 = p.arm_panda_joint5_mass * t922
-        + (-t967 + 0.00000000000000006123233995736766 * (t964 + t966));
+    let t975 = mul_add(
+        p.arm_panda_joint5_mass,
+        t922,
+        mul_add(0.00000000000000006123233995736766, t964 + t966, -t967),
+    );
     let t976 = c_arm_panda_joint5 * t975;
-    let t977 = p.arm_panda_joint5_mass * t923
-        + (0.00000000000000006123233995736766 * t967 + t964 + t966);
-    let t978 = ((t923 * t64 - t922 * t65)
-            + ((p.arm_panda_joint5_inertia_xx * t854 + p.arm_panda_joint5_inertia_xy * t855
-                        + p.arm_panda_joint5_inertia_xz * t853)
-                    + (w_arm_panda_joint5_y * t926 - w_arm_panda_joint5_z * t925)))
-        + (c_arm_panda_joint6 * t968 - s_arm_panda_joint6 * t970);
+    let t977 = mul_add(
+        p.arm_panda_joint5_mass,
+        t923,
+        mul_add(0.00000000000000006123233995736766, t967, t964) + t966,
+    );
+    let t978 = (mul_add(t922, -t65, t923 * t64)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_xz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_xy,
+                        t855,
+                        p.arm_panda_joint5_inertia_xx * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_z, -t925, w_arm_panda_joint5_y * t926)))
+        + mul_add(s_arm_panda_joint6, -t970, c_arm_panda_joint6 * t968);
     let t979 = s_arm_panda_joint5 * t978;
-    let t980 = ((t921 * t65 - t923 * t63)
-            + ((p.arm_panda_joint5_inertia_xy * t854 + p.arm_panda_joint5_inertia_yy * t855
-                        + p.arm_panda_joint5_inertia_yz * t853)
-                    + (w_arm_panda_joint5_z * t924 - w_arm_panda_joint5_x * t926)))
-        + (-t972 + 0.00000000000000006123233995736766 * (t969 + t971));
+    let t980 = (mul_add(t923, -t63, t921 * t65)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_yz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yy,
+                        t855,
+                        p.arm_panda_joint5_inertia_xy * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_x, -t926, w_arm_panda_joint5_z * t924)))
+        + mul_add(0.00000000000000006123233995736766, t969 + t971, -t972);
     let t981 = c_arm_panda_joint5 * t980;
-    let t982 = ((t922 * t63 - t921 * t64)
-            + ((p.arm_panda_joint5_inertia_xz * t854 + p.arm_panda_joint5_inertia_yz * t855
-                        + p.arm_panda_joint5_inertia_zz * t853)
-                    + (w_arm_panda_joint5_x * t925 - w_arm_panda_joint5_y * t924)))
-        + (0.00000000000000006123233995736766 * t972 + t969 + t971);
-    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t982;
-    let t983 = c_arm_panda_joint5 * t973 - s_arm_panda_joint5 * t975;
-    let t984 = t977 + 0.00000000000000006123233995736766 * (t974 + t976);
-    let t985 = 0.00000000000000006123233995736766 * t977 - t974 - t976;
-    let t986 = p.arm_panda_joint4_mass * t915 + t983;
+    let t982 = (mul_add(t921, -t64, t922 * t63)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_zz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yz,
+                        t855,
+                        p.arm_panda_joint5_inertia_xz * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_y, -t924, w_arm_panda_joint5_x * t925)))
+        + (mul_add(0.00000000000000006123233995736766, t972, t969) + t971);
+    c[10] = mul_add(arm_panda_joint5_dot, p.arm_panda_joint5_damping, t982);
+    let t983 = mul_add(s_arm_panda_joint5, -t975, c_arm_panda_joint5 * t973);
+    let t984 = mul_add(0.00000000000000006123233995736766, t974 + t976, t977);
+    let t985 = mul_add(0.00000000000000006123233995736766, t977, -t974) - t976;
+    let t986 = mul_add(p.arm_panda_joint4_mass, t915, t983);
     let t987 = s_arm_panda_joint4 * t986;
-    let t988 = p.arm_panda_joint4_mass * t916 + t984;
+    let t988 = mul_add(p.arm_panda_joint4_mass, t916, t984);
     let t989 = c_arm_panda_joint4 * t988;
-    let t990 = p.arm_panda_joint4_mass * t917 + t985;
-    let t991 = ((t917 * t56 - t916 * t57)
-            + ((p.arm_panda_joint4_inertia_xx * t845 + p.arm_panda_joint4_inertia_xy * t846
-                        + p.arm_panda_joint4_inertia_xz * t844)
-                    + (w_arm_panda_joint4_y * t920 - w_arm_panda_joint4_z * t919)))
-        + ((c_arm_panda_joint5 * t978 - s_arm_panda_joint5 * t980)
-                + p.arm_panda_joint5_origin_y * t985);
+    let t990 = mul_add(p.arm_panda_joint4_mass, t917, t985);
+    let t991 = (mul_add(t916, -t57, t917 * t56)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_xz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_xy,
+                        t846,
+                        p.arm_panda_joint4_inertia_xx * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_z, -t919, w_arm_panda_joint4_y * t920)))
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            t985,
+            mul_add(s_arm_panda_joint5, -t980, c_arm_panda_joint5 * t978),
+        );
     let t992 = s_arm_panda_joint4 * t991;
-    let t993 = ((t915 * t57 - t917 * t55)
-            + ((p.arm_panda_joint4_inertia_xy * t845 + p.arm_panda_joint4_inertia_yy * t846
-                        + p.arm_panda_joint4_inertia_yz * t844)
-                    + (w_arm_panda_joint4_z * t918 - w_arm_panda_joint4_x * t920)))
-        + ((t982 + 0.00000000000000006123233995736766 * (t979 + t981))
-                - p.arm_panda_joint5_origin_x * t985);
+    let t993 = (mul_add(t917, -t55, t915 * t57)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_yz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yy,
+                        t846,
+                        p.arm_panda_joint4_inertia_xy * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_x, -t920, w_arm_panda_joint4_z * t918)))
+        + mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t985,
+            mul_add(0.00000000000000006123233995736766, t979 + t981, t982),
+        );
     let t994 = c_arm_panda_joint4 * t993;
-    let t995 = ((t916 * t55 - t915 * t56)
-            + ((p.arm_panda_joint4_inertia_xz * t845 + p.arm_panda_joint4_inertia_yz * t846
-                        + p.arm_panda_joint4_inertia_zz * t844)
-                    + (w_arm_panda_joint4_x * t919 - w_arm_panda_joint4_y * t918)))
-        + ((0.00000000000000006123233995736766 * t982 - t979 - t981)
-                + (p.arm_panda_joint5_origin_x * t984 - p.arm_panda_joint5_origin_y * t983));
-    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t995;
-    let t996 = -t990 + 0.00000000000000006123233995736766 * (t987 + t989);
-    let t997 = 0.00000000000000006123233995736766 * t990 + t987 + t989;
-    let t998 = p.arm_panda_joint3_mass * t909
-        + (c_arm_panda_joint4 * t986 - s_arm_panda_joint4 * t988);
+    let t995 = (mul_add(t915, -t56, t916 * t55)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_zz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yz,
+                        t846,
+                        p.arm_panda_joint4_inertia_xz * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_y, -t918, w_arm_panda_joint4_x * t919)))
+        + ((mul_add(0.00000000000000006123233995736766, t982, -t979) - t981)
+                + mul_add(p.arm_panda_joint5_origin_y, -t983, p.arm_panda_joint5_origin_x * t984));
+    c[9] = mul_add(arm_panda_joint4_dot, p.arm_panda_joint4_damping, t995);
+    let t996 = mul_add(0.00000000000000006123233995736766, t987 + t989, -t990);
+    let t997 = mul_add(0.00000000000000006123233995736766, t990, t987) + t989;
+    let t998 = mul_add(
+        p.arm_panda_joint3_mass,
+        t909,
+        mul_add(s_arm_panda_joint4, -t988, c_arm_panda_joint4 * t986),
+    );
     let t999 = s_arm_panda_joint3 * t998;
-    let t1000 = p.arm_panda_joint3_mass * t910 + t996;
+    let t1000 = mul_add(p.arm_panda_joint3_mass, t910, t996);
     let t1001 = c_arm_panda_joint3 * t1000;
-    let t1002 = p.arm_panda_joint3_mass * t911 + t997;
-    let t1003 = ((t911 * t48 - t910 * t49)
-            + ((p.arm_panda_joint3_inertia_xx * t836 + p.arm_panda_joint3_inertia_xy * t837
-                        + p.arm_panda_joint3_inertia_xz * t835)
-                    + (w_arm_panda_joint3_y * t914 - w_arm_panda_joint3_z * t913)))
-        + (c_arm_panda_joint4 * t991 - s_arm_panda_joint4 * t993);
+    let t1002 = mul_add(p.arm_panda_joint3_mass, t911, t997);
+    let t1003 = (mul_add(t910, -t49, t911 * t48)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_xz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_xy,
+                        t837,
+                        p.arm_panda_joint3_inertia_xx * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_z, -t913, w_arm_panda_joint3_y * t914)))
+        + mul_add(s_arm_panda_joint4, -t993, c_arm_panda_joint4 * t991);
     let t1004 = s_arm_panda_joint3 * t1003;
-    let t1005 = ((t909 * t49 - t911 * t47)
-            + ((p.arm_panda_joint3_inertia_xy * t836 + p.arm_panda_joint3_inertia_yy * t837
-                        + p.arm_panda_joint3_inertia_yz * t835)
-                    + (w_arm_panda_joint3_z * t912 - w_arm_panda_joint3_x * t914)))
-        + ((-t995 + 0.00000000000000006123233995736766 * (t992 + t994))
-                - p.arm_panda_joint4_origin_x * t997);
+    let t1005 = (mul_add(t911, -t47, t909 * t49)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_yz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yy,
+                        t837,
+                        p.arm_panda_joint3_inertia_xy * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_x, -t914, w_arm_panda_joint3_z * t912)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t997,
+            mul_add(0.00000000000000006123233995736766, t992 + t994, -t995),
+        );
     let t1006 = c_arm_panda_joint3 * t1005;
-    let t1007 = ((t910 * t47 - t909 * t48)
-            + ((p.arm_panda_joint3_inertia_xz * t836 + p.arm_panda_joint3_inertia_yz * t837
-                        + p.arm_panda_joint3_inertia_zz * t835)
-                    + (w_arm_panda_joint3_x * t913 - w_arm_panda_joint3_y * t912)))
-        + ((0.00000000000000006123233995736766 * t995 + t992 + t994)
-                + p.arm_panda_joint4_origin_x * t996);
-    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t1007;
-    let t1008 = c_arm_panda_joint3 * t998 - s_arm_panda_joint3 * t1000;
-    let t1009 = 0.00000000000000006123233995736766 * t1002 + t999 + t1001;
-    let t1010 = p.arm_panda_joint2_mass * t903 + t1008;
+    let t1007 = (mul_add(t909, -t48, t910 * t47)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_zz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yz,
+                        t837,
+                        p.arm_panda_joint3_inertia_xz * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_y, -t912, w_arm_panda_joint3_x * t913)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            t996,
+            mul_add(0.00000000000000006123233995736766, t995, t992) + t994,
+        );
+    c[8] = mul_add(arm_panda_joint3_dot, p.arm_panda_joint3_damping, t1007);
+    let t1008 = mul_add(s_arm_panda_joint3, -t1000, c_arm_panda_joint3 * t998);
+    let t1009 = mul_add(0.00000000000000006123233995736766, t1002, t999) + t1001;
+    let t1010 = mul_add(p.arm_panda_joint2_mass, t903, t1008);
     let t1011 = s_arm_panda_joint2 * t1010;
-    let t1012 = p.arm_panda_joint2_mass * t904
-        + (-t1002 + 0.00000000000000006123233995736766 * (t999 + t1001));
+    let t1012 = mul_add(
+        p.arm_panda_joint2_mass,
+        t904,
+        mul_add(0.00000000000000006123233995736766, t999 + t1001, -t1002),
+    );
     let t1013 = c_arm_panda_joint2 * t1012;
-    let t1014 = p.arm_panda_joint2_mass * t905 + t1009;
-    let t1015 = ((t905 * t40 - t904 * t41)
-            + ((p.arm_panda_joint2_inertia_xx * t827 + p.arm_panda_joint2_inertia_xy * t828
-                        + p.arm_panda_joint2_inertia_xz * t826)
-                    + (w_arm_panda_joint2_y * t908 - w_arm_panda_joint2_z * t907)))
-        + ((c_arm_panda_joint3 * t1003 - s_arm_panda_joint3 * t1005)
-                + p.arm_panda_joint3_origin_y * t1009);
+    let t1014 = mul_add(p.arm_panda_joint2_mass, t905, t1009);
+    let t1015 = (mul_add(t904, -t41, t905 * t40)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_xz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_xy,
+                        t828,
+                        p.arm_panda_joint2_inertia_xx * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_z, -t907, w_arm_panda_joint2_y * t908)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            t1009,
+            mul_add(s_arm_panda_joint3, -t1005, c_arm_panda_joint3 * t1003),
+        );
     let t1016 = s_arm_panda_joint2 * t1015;
-    let t1017 = ((t903 * t41 - t905 * t39)
-            + ((p.arm_panda_joint2_inertia_xy * t827 + p.arm_panda_joint2_inertia_yy * t828
-                        + p.arm_panda_joint2_inertia_yz * t826)
-                    + (w_arm_panda_joint2_z * t906 - w_arm_panda_joint2_x * t908)))
-        + (-t1007 + 0.00000000000000006123233995736766 * (t1004 + t1006));
+    let t1017 = (mul_add(t905, -t39, t903 * t41)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_yz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yy,
+                        t828,
+                        p.arm_panda_joint2_inertia_xy * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_x, -t908, w_arm_panda_joint2_z * t906)))
+        + mul_add(0.00000000000000006123233995736766, t1004 + t1006, -t1007);
     let t1018 = c_arm_panda_joint2 * t1017;
-    let t1019 = ((t904 * t39 - t903 * t40)
-            + ((p.arm_panda_joint2_inertia_xz * t827 + p.arm_panda_joint2_inertia_yz * t828
-                        + p.arm_panda_joint2_inertia_zz * t826)
-                    + (w_arm_panda_joint2_x * t907 - w_arm_panda_joint2_y * t906)))
-        + ((0.00000000000000006123233995736766 * t1007 + t1004 + t1006)
-                - p.arm_panda_joint3_origin_y * t1008);
-    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t1019;
-    let t1020 = p.arm_panda_joint1_mass * t897
-        + (c_arm_panda_joint2 * t1010 - s_arm_panda_joint2 * t1012);
-    let t1021 = p.arm_panda_joint1_mass * t898
-        + (t1014 + 0.00000000000000006123233995736766 * (t1011 + t1013));
-    let t1022 = ((t899 * t34 - t898 * t35)
-            + ((p.arm_panda_joint1_inertia_xx * t822 + p.arm_panda_joint1_inertia_xy * t823
-                        + p.arm_panda_joint1_inertia_xz * t811)
-                    + (w_arm_panda_joint1_y * t902 - w_arm_panda_joint1_z * t901)))
-        + (c_arm_panda_joint2 * t1015 - s_arm_panda_joint2 * t1017);
-    let t1023 = ((t897 * t35 - t899 * t33)
-            + ((p.arm_panda_joint1_inertia_xy * t822 + p.arm_panda_joint1_inertia_yy * t823
-                        + p.arm_panda_joint1_inertia_yz * t811)
-                    + (w_arm_panda_joint1_z * t900 - w_arm_panda_joint1_x * t902)))
-        + (t1019 + 0.00000000000000006123233995736766 * (t1016 + t1018));
-    let t1024 = ((t898 * t33 - t897 * t34)
-            + ((p.arm_panda_joint1_inertia_xz * t822 + p.arm_panda_joint1_inertia_yz * t823
-                        + p.arm_panda_joint1_inertia_zz * t811)
-                    + (w_arm_panda_joint1_x * t901 - w_arm_panda_joint1_y * t900)))
-        + (0.00000000000000006123233995736766 * t1019 - t1016 - t1018);
-    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t1024;
-    let t1025 = c_arm_panda_joint1 * t1020 - s_arm_panda_joint1 * t1021;
-    let t1026 = s_arm_panda_joint1 * t1020 + c_arm_panda_joint1 * t1021;
-    let t1027 = p.arm_base_mass * t891 + t1025;
-    let t1028 = p.arm_base_mass * t892 + t1026;
-    let t1029 = p.arm_base_mass * t893
-        + (p.arm_panda_joint1_mass * t899
-                + (0.00000000000000006123233995736766 * t1014 - t1011 - t1013));
-    let t1030 = ((t893 * t28 - t892 * t29)
-            + ((p.arm_base_inertia_xx * t815 + p.arm_base_inertia_xy * t816
-                        + p.arm_base_inertia_xz * t811)
-                    + (t23 * t896 - w_platform_z * t895)))
-        + ((c_arm_panda_joint1 * t1022 - s_arm_panda_joint1 * t1023)
-                - p.arm_panda_joint1_origin_z * t1026);
-    let t1031 = ((t891 * t29 - t893 * t27)
-            + ((p.arm_base_inertia_xy * t815 + p.arm_base_inertia_yy * t816
-                        + p.arm_base_inertia_yz * t811)
-                    + (w_platform_z * t894 - t22 * t896)))
-        + ((s_arm_panda_joint1 * t1022 + c_arm_panda_joint1 * t1023)
-                + p.arm_panda_joint1_origin_z * t1025);
-    let t1032 = 0.955336489125606 * t1027 - 0.29552020666133955 * t1028;
-    let t1033 = 0.29552020666133955 * t1027 + 0.955336489125606 * t1028;
-    let t1034 = (p.platform_inertia_xx * t810
-            + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-        + ((0.955336489125606 * t1030 - 0.29552020666133955 * t1031) - p.arm_mount_z * t1033);
-    let t1035 = (p.platform_inertia_yy * t808
-            + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-        + ((0.29552020666133955 * t1030 + 0.955336489125606 * t1031)
-                + (p.arm_mount_z * t1032 - p.arm_mount_x * t1029));
-    c[5] = (p.rear_right_point_x * t3 * t132 + p.rear_right_point_z * t5 * t132
-            + p.rear_left_point_x * t3 * t130 + p.rear_left_point_z * t5 * t130
-            + p.front_right_point_x * t3 * t128 + p.front_right_point_z * t5 * t128
-            + p.front_left_point_x * t3 * t126 + p.front_left_point_z * t5 * t126)
+    let t1019 = (mul_add(t903, -t40, t904 * t39)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_zz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yz,
+                        t828,
+                        p.arm_panda_joint2_inertia_xz * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_y, -t906, w_arm_panda_joint2_x * t907)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t1008,
+            mul_add(0.00000000000000006123233995736766, t1007, t1004) + t1006,
+        );
+    c[7] = mul_add(arm_panda_joint2_dot, p.arm_panda_joint2_damping, t1019);
+    let t1020 = mul_add(
+        p.arm_panda_joint1_mass,
+        t897,
+        mul_add(s_arm_panda_joint2, -t1012, c_arm_panda_joint2 * t1010),
+    );
+    let t1021 = mul_add(
+        p.arm_panda_joint1_mass,
+        t898,
+        mul_add(0.00000000000000006123233995736766, t1011 + t1013, t1014),
+    );
+    let t1022 = (mul_add(t898, -t35, t899 * t34)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_xz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_xy,
+                        t823,
+                        p.arm_panda_joint1_inertia_xx * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_z, -t901, w_arm_panda_joint1_y * t902)))
+        + mul_add(s_arm_panda_joint2, -t1017, c_arm_panda_joint2 * t1015);
+    let t1023 = (mul_add(t899, -t33, t897 * t35)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_yz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yy,
+                        t823,
+                        p.arm_panda_joint1_inertia_xy * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_x, -t902, w_arm_panda_joint1_z * t900)))
+        + mul_add(0.00000000000000006123233995736766, t1016 + t1018, t1019);
+    let t1024 = (mul_add(t897, -t34, t898 * t33)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_zz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yz,
+                        t823,
+                        p.arm_panda_joint1_inertia_xz * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_y, -t900, w_arm_panda_joint1_x * t901)))
+        + (mul_add(0.00000000000000006123233995736766, t1019, -t1016) - t1018);
+    c[6] = mul_add(arm_panda_joint1_dot, p.arm_panda_joint1_damping, t1024);
+    let t1025 = mul_add(s_arm_panda_joint1, -t1021, c_arm_panda_joint1 * t1020);
+    let t1026 = mul_add(c_arm_panda_joint1, t1021, s_arm_panda_joint1 * t1020);
+    let t1027 = mul_add(p.arm_base_mass, t891, t1025);
+    let t1028 = mul_add(p.arm_base_mass, t892, t1026);
+    let t1029 = mul_add(
+        p.arm_base_mass,
+        t893,
+        mul_add(
+            p.arm_panda_joint1_mass,
+            t899,
+            mul_add(0.00000000000000006123233995736766, t1014, -t1011) - t1013,
+        ),
+    );
+    let t1030 = (mul_add(t892, -t29, t893 * t28)
+            + (mul_add(
+                    p.arm_base_inertia_xz,
+                    t811,
+                    mul_add(p.arm_base_inertia_xy, t816, p.arm_base_inertia_xx * t815),
+                )
+                    + mul_add(w_platform_z, -t895, t23 * t896)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t1026,
+            mul_add(s_arm_panda_joint1, -t1023, c_arm_panda_joint1 * t1022),
+        );
+    let t1031 = (mul_add(t893, -t27, t891 * t29)
+            + (mul_add(
+                    p.arm_base_inertia_yz,
+                    t811,
+                    mul_add(p.arm_base_inertia_yy, t816, p.arm_base_inertia_xy * t815),
+                )
+                    + mul_add(t22, -t896, w_platform_z * t894)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            t1025,
+            mul_add(c_arm_panda_joint1, t1023, s_arm_panda_joint1 * t1022),
+        );
+    let t1032 = mul_add(0.29552020666133955, -t1028, 0.955336489125606 * t1027);
+    let t1033 = mul_add(0.955336489125606, t1028, 0.29552020666133955 * t1027);
+    let t1034 = mul_add(
+        p.platform_inertia_xx,
+        t810,
+        mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
+    )
+        + mul_add(
+            p.arm_mount_z,
+            -t1033,
+            mul_add(0.29552020666133955, -t1031, 0.955336489125606 * t1030),
+        );
+    let t1035 = mul_add(
+        p.platform_inertia_yy,
+        t808,
+        mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+    )
+        + (mul_add(0.955336489125606, t1031, 0.29552020666133955 * t1030)
+                + mul_add(p.arm_mount_x, -t1029, p.arm_mount_z * t1032));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t5,
+            t130,
+            mul_add(
+                p.rear_left_point_x * t3,
+                t130,
+                mul_add(p.rear_right_point_z * t5, t132, p.rear_right_point_x * t3 * t132),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t5,
+                t126,
+                mul_add(
+                    p.front_left_point_x * t3,
+                    t126,
+                    mul_add(p.front_right_point_z * t5, t128, p.front_right_point_x * t3 * t128),
+                ),
+            ))
         + t1035;
-    let t1036 = (p.platform_inertia_zz * t811
-            + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-        + ((((t892 * t27 - t891 * t28)
-                        + ((p.arm_base_inertia_xz * t815 + p.arm_base_inertia_yz * t816
-                                    + p.arm_base_inertia_zz * t811)
-                                + (t22 * t895 - t23 * t894)))
-                    + t1024)
-                + p.arm_mount_x * t1033);
-    c[3] = s_roll * t1035 + c_roll * (c_pitch * t1036 - s_pitch * t1034);
-    c[4] = (p.rear_right_point_z * t4 * t132 + p.rear_left_point_z * t4 * t130
-            + p.front_right_point_z * t4 * t128 + p.front_left_point_z * t4 * t126
-            - p.rear_right_point_x * t6 * t132 - c_roll * p.rear_right_point_y * t132
-            - p.rear_left_point_x * t6 * t130 - c_roll * p.rear_left_point_y * t130
-            - p.front_right_point_x * t6 * t128 - c_roll * p.front_right_point_y * t128
-            - p.front_left_point_x * t6 * t126 - c_roll * p.front_left_point_y * t126)
-        + (c_pitch * t1034 + s_pitch * t1036);
-    let t1037 = c_pitch * t1032 + s_pitch * t1029;
-    let t1038 = c_pitch * t1029 - s_pitch * t1032;
-    c[2] = (-t132 - t130 - t128 - t126) + (s_roll * t1033 + c_roll * t1038);
-    let t1039 = c_roll * t1033 - s_roll * t1038;
-    c[0] = c_yaw * t1037 - s_yaw * t1039;
-    c[1] = s_yaw * t1037 + c_yaw * t1039;
+    let t1036 = mul_add(
+        p.platform_inertia_zz,
+        t811,
+        mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+    )
+        + mul_add(
+            p.arm_mount_x,
+            t1033,
+            (mul_add(t891, -t28, t892 * t27)
+                    + (mul_add(
+                            p.arm_base_inertia_zz,
+                            t811,
+                            mul_add(p.arm_base_inertia_yz, t816, p.arm_base_inertia_xz * t815),
+                        )
+                            + mul_add(t23, -t894, t22 * t895)))
+                + t1024,
+        );
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t1034, c_pitch * t1036), s_roll * t1035);
+    c[4] = (mul_add(
+            p.front_left_point_z * t4,
+            t126,
+            mul_add(
+                p.front_right_point_z * t4,
+                t128,
+                mul_add(p.rear_left_point_z * t4, t130, p.rear_right_point_z * t4 * t132),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t130,
+                mul_add(
+                    p.rear_left_point_x * t6,
+                    t130,
+                    mul_add(c_roll * p.rear_right_point_y, t132, p.rear_right_point_x * t6 * t132),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t126,
+                mul_add(
+                    p.front_left_point_x * t6,
+                    t126,
+                    mul_add(
+                        c_roll * p.front_right_point_y,
+                        t128,
+                        p.front_right_point_x * t6 * t128,
+                    ),
+                ),
+            ))
+        + mul_add(s_pitch, t1036, c_pitch * t1034);
+    let t1037 = mul_add(s_pitch, t1029, c_pitch * t1032);
+    let t1038 = mul_add(s_pitch, -t1032, c_pitch * t1029);
+    c[2] = (-t132 - t130 - t128 - t126) + mul_add(c_roll, t1038, s_roll * t1033);
+    let t1039 = mul_add(s_roll, -t1038, c_roll * t1033);
+    c[0] = mul_add(s_yaw, -t1039, c_yaw * t1037);
+    c[1] = mul_add(c_yaw, t1039, s_yaw * t1037);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -4868,10 +8422,10 @@ pub fn inverse_dynamics(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_x * w_platform_y;
     let t8 = w_platform_z * w_platform_y;
     let t9 = w_platform_y * w_platform_y;
@@ -4883,735 +8437,1621 @@ pub fn inverse_dynamics(
     let t15 = c_pitch * p.rear_left_point_z;
     let t16 = s_pitch * p.rear_right_point_x;
     let t17 = c_pitch * p.rear_right_point_z;
-    let t18 = 0.955336489125606 * w_platform_x + 0.29552020666133955 * w_platform_y;
-    let t19 = -0.29552020666133955 * w_platform_x + 0.955336489125606 * w_platform_y;
-    let t20 = w_platform_z * p.arm_mount_x - w_platform_x * p.arm_mount_z;
+    let t18 = mul_add(0.29552020666133955, w_platform_y, 0.955336489125606 * w_platform_x);
+    let t19 = mul_add(0.955336489125606, w_platform_y, -0.29552020666133955 * w_platform_x);
+    let t20 = mul_add(w_platform_x, -p.arm_mount_z, w_platform_z * p.arm_mount_x);
     let t21 = w_platform_z * p.arm_panda_joint1_origin_z;
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let w_arm_panda_joint1_x = t18 * c_arm_panda_joint1 + t19 * s_arm_panda_joint1;
-    let w_arm_panda_joint1_y = t19 * c_arm_panda_joint1 - t18 * s_arm_panda_joint1;
+    let w_arm_panda_joint1_x = mul_add(t19, s_arm_panda_joint1, t18 * c_arm_panda_joint1);
+    let w_arm_panda_joint1_y = mul_add(t18, -s_arm_panda_joint1, t19 * c_arm_panda_joint1);
     let w_arm_panda_joint1_z = w_platform_z + arm_panda_joint1_dot;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let w_arm_panda_joint2_x = w_arm_panda_joint1_x * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * s_arm_panda_joint2
-        - w_arm_panda_joint1_z * s_arm_panda_joint2;
-    let w_arm_panda_joint2_y = -w_arm_panda_joint1_x * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * c_arm_panda_joint2
-        - w_arm_panda_joint1_z * c_arm_panda_joint2;
+    let w_arm_panda_joint2_x = mul_add(
+        w_arm_panda_joint1_z,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+            s_arm_panda_joint2,
+            w_arm_panda_joint1_x * c_arm_panda_joint2,
+        ),
+    );
+    let w_arm_panda_joint2_y = mul_add(
+        w_arm_panda_joint1_z,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+            c_arm_panda_joint2,
+            -w_arm_panda_joint1_x * s_arm_panda_joint2,
+        ),
+    );
     let w_arm_panda_joint2_z = arm_panda_joint2_dot
-        + (w_arm_panda_joint1_y + 0.00000000000000006123233995736766 * w_arm_panda_joint1_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint1_z, w_arm_panda_joint1_y);
     let t22 = w_arm_panda_joint2_x * p.arm_panda_joint3_origin_y;
     let t23 = w_arm_panda_joint2_z * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let w_arm_panda_joint3_x = w_arm_panda_joint2_x * c_arm_panda_joint3
-        + w_arm_panda_joint2_z * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * s_arm_panda_joint3;
-    let w_arm_panda_joint3_y = w_arm_panda_joint2_z * c_arm_panda_joint3
-        - w_arm_panda_joint2_x * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * c_arm_panda_joint3;
+    let w_arm_panda_joint3_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+        s_arm_panda_joint3,
+        mul_add(
+            w_arm_panda_joint2_z,
+            s_arm_panda_joint3,
+            w_arm_panda_joint2_x * c_arm_panda_joint3,
+        ),
+    );
+    let w_arm_panda_joint3_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+        c_arm_panda_joint3,
+        mul_add(
+            w_arm_panda_joint2_x,
+            -s_arm_panda_joint3,
+            w_arm_panda_joint2_z * c_arm_panda_joint3,
+        ),
+    );
     let w_arm_panda_joint3_z = arm_panda_joint3_dot
-        + (-w_arm_panda_joint2_y + 0.00000000000000006123233995736766 * w_arm_panda_joint2_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint2_z, -w_arm_panda_joint2_y);
     let t24 = w_arm_panda_joint3_x * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let w_arm_panda_joint4_x = w_arm_panda_joint3_x * c_arm_panda_joint4
-        + w_arm_panda_joint3_z * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * s_arm_panda_joint4;
-    let w_arm_panda_joint4_y = w_arm_panda_joint3_z * c_arm_panda_joint4
-        - w_arm_panda_joint3_x * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * c_arm_panda_joint4;
+    let w_arm_panda_joint4_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+        s_arm_panda_joint4,
+        mul_add(
+            w_arm_panda_joint3_z,
+            s_arm_panda_joint4,
+            w_arm_panda_joint3_x * c_arm_panda_joint4,
+        ),
+    );
+    let w_arm_panda_joint4_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+        c_arm_panda_joint4,
+        mul_add(
+            w_arm_panda_joint3_x,
+            -s_arm_panda_joint4,
+            w_arm_panda_joint3_z * c_arm_panda_joint4,
+        ),
+    );
     let w_arm_panda_joint4_z = arm_panda_joint4_dot
-        + (-w_arm_panda_joint3_y + 0.00000000000000006123233995736766 * w_arm_panda_joint3_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint3_z, -w_arm_panda_joint3_y);
     let t25 = w_arm_panda_joint4_z * w_arm_panda_joint4_z;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let w_arm_panda_joint5_x = w_arm_panda_joint4_x * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * s_arm_panda_joint5
-        - w_arm_panda_joint4_z * s_arm_panda_joint5;
-    let w_arm_panda_joint5_y = -w_arm_panda_joint4_x * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * c_arm_panda_joint5
-        - w_arm_panda_joint4_z * c_arm_panda_joint5;
+    let w_arm_panda_joint5_x = mul_add(
+        w_arm_panda_joint4_z,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+            s_arm_panda_joint5,
+            w_arm_panda_joint4_x * c_arm_panda_joint5,
+        ),
+    );
+    let w_arm_panda_joint5_y = mul_add(
+        w_arm_panda_joint4_z,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+            c_arm_panda_joint5,
+            -w_arm_panda_joint4_x * s_arm_panda_joint5,
+        ),
+    );
     let w_arm_panda_joint5_z = arm_panda_joint5_dot
-        + (w_arm_panda_joint4_y + 0.00000000000000006123233995736766 * w_arm_panda_joint4_z);
-    let t26 = w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y
-        - w_arm_panda_joint4_y * p.arm_panda_joint5_origin_x;
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint4_z, w_arm_panda_joint4_y);
+    let t26 = mul_add(
+        w_arm_panda_joint4_y,
+        -p.arm_panda_joint5_origin_x,
+        w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y,
+    );
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let w_arm_panda_joint6_x = w_arm_panda_joint5_x * c_arm_panda_joint6
-        + w_arm_panda_joint5_z * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * s_arm_panda_joint6;
-    let w_arm_panda_joint6_y = w_arm_panda_joint5_z * c_arm_panda_joint6
-        - w_arm_panda_joint5_x * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * c_arm_panda_joint6;
+    let w_arm_panda_joint6_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+        s_arm_panda_joint6,
+        mul_add(
+            w_arm_panda_joint5_z,
+            s_arm_panda_joint6,
+            w_arm_panda_joint5_x * c_arm_panda_joint6,
+        ),
+    );
+    let w_arm_panda_joint6_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+        c_arm_panda_joint6,
+        mul_add(
+            w_arm_panda_joint5_x,
+            -s_arm_panda_joint6,
+            w_arm_panda_joint5_z * c_arm_panda_joint6,
+        ),
+    );
     let w_arm_panda_joint6_z = arm_panda_joint6_dot
-        + (-w_arm_panda_joint5_y + 0.00000000000000006123233995736766 * w_arm_panda_joint5_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint5_z, -w_arm_panda_joint5_y);
     let t27 = w_arm_panda_joint6_x * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let w_arm_panda_joint7_x = w_arm_panda_joint6_x * c_arm_panda_joint7
-        + w_arm_panda_joint6_z * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * s_arm_panda_joint7;
-    let w_arm_panda_joint7_y = w_arm_panda_joint6_z * c_arm_panda_joint7
-        - w_arm_panda_joint6_x * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * c_arm_panda_joint7;
+    let w_arm_panda_joint7_x = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+        s_arm_panda_joint7,
+        mul_add(
+            w_arm_panda_joint6_z,
+            s_arm_panda_joint7,
+            w_arm_panda_joint6_x * c_arm_panda_joint7,
+        ),
+    );
+    let w_arm_panda_joint7_y = mul_add(
+        0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+        c_arm_panda_joint7,
+        mul_add(
+            w_arm_panda_joint6_x,
+            -s_arm_panda_joint7,
+            w_arm_panda_joint6_z * c_arm_panda_joint7,
+        ),
+    );
     let w_arm_panda_joint7_z = arm_panda_joint7_dot
-        + (-w_arm_panda_joint6_y + 0.00000000000000006123233995736766 * w_arm_panda_joint6_z);
+        + mul_add(0.00000000000000006123233995736766, w_arm_panda_joint6_z, -w_arm_panda_joint6_y);
     let t28 = w_arm_panda_joint7_z * arm_panda_finger_joint1;
     let t29 = w_arm_panda_joint7_z * arm_panda_finger_joint1_dot;
-    let w_arm_panda_finger_joint1_x = 0.7071067811865476 * w_arm_panda_joint7_x
-        - 0.7071067811865475 * w_arm_panda_joint7_y;
+    let w_arm_panda_finger_joint1_x = mul_add(
+        0.7071067811865475,
+        -w_arm_panda_joint7_y,
+        0.7071067811865476 * w_arm_panda_joint7_x,
+    );
     let t30 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_x;
-    let w_arm_panda_finger_joint1_y = 0.7071067811865475 * w_arm_panda_joint7_x
-        + 0.7071067811865476 * w_arm_panda_joint7_y;
+    let w_arm_panda_finger_joint1_y = mul_add(
+        0.7071067811865476,
+        w_arm_panda_joint7_y,
+        0.7071067811865475 * w_arm_panda_joint7_x,
+    );
     let t31 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_y;
     let t32 = w_arm_panda_finger_joint1_x * w_arm_panda_finger_joint1_y;
     let t33 = 0.7071067811865476 * t28;
-    let t34 = w_arm_panda_joint7_y * p.arm_panda_finger_joint1_origin_z - t33;
+    let t34 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint1_origin_z, -t33);
     let t35 = 0.7071067811865475 * t28;
-    let t36 = t35 - w_arm_panda_joint7_x * p.arm_panda_finger_joint1_origin_z;
-    let t37 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1
-        - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1;
-    let t38 = t33 + w_arm_panda_joint7_y * p.arm_panda_finger_joint2_origin_z;
-    let t39 = -t35 - w_arm_panda_joint7_x * p.arm_panda_finger_joint2_origin_z;
+    let t36 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint1_origin_z, t35);
+    let t37 = mul_add(
+        0.7071067811865475 * w_arm_panda_joint7_y,
+        -arm_panda_finger_joint1,
+        0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1,
+    );
+    let t38 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint2_origin_z, t33);
+    let t39 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint2_origin_z, -t35);
     let t40 = -t37;
-    let t41 = t19 * p.arm_base_com_z - w_platform_z * p.arm_base_com_y;
-    let t42 = w_platform_z * p.arm_base_com_x - t18 * p.arm_base_com_z;
-    let t43 = t18 * p.arm_base_com_y - t19 * p.arm_base_com_x;
-    let t44 = w_arm_panda_joint1_y * p.arm_panda_joint1_com_z
-        - w_arm_panda_joint1_z * p.arm_panda_joint1_com_y;
-    let t45 = w_arm_panda_joint1_z * p.arm_panda_joint1_com_x
-        - w_arm_panda_joint1_x * p.arm_panda_joint1_com_z;
-    let t46 = w_arm_panda_joint1_x * p.arm_panda_joint1_com_y
-        - w_arm_panda_joint1_y * p.arm_panda_joint1_com_x;
-    let t47 = w_arm_panda_joint2_y * p.arm_panda_joint2_com_z
-        - w_arm_panda_joint2_z * p.arm_panda_joint2_com_y;
-    let t48 = w_arm_panda_joint2_z * p.arm_panda_joint2_com_x
-        - w_arm_panda_joint2_x * p.arm_panda_joint2_com_z;
-    let t49 = w_arm_panda_joint2_x * p.arm_panda_joint2_com_y
-        - w_arm_panda_joint2_y * p.arm_panda_joint2_com_x;
-    let t50 = w_arm_panda_joint3_y * p.arm_panda_joint3_com_z
-        - w_arm_panda_joint3_z * p.arm_panda_joint3_com_y;
-    let t51 = w_arm_panda_joint3_z * p.arm_panda_joint3_com_x
-        - w_arm_panda_joint3_x * p.arm_panda_joint3_com_z;
-    let t52 = w_arm_panda_joint3_x * p.arm_panda_joint3_com_y
-        - w_arm_panda_joint3_y * p.arm_panda_joint3_com_x;
-    let t53 = w_arm_panda_joint4_y * p.arm_panda_joint4_com_z
-        - w_arm_panda_joint4_z * p.arm_panda_joint4_com_y;
-    let t54 = w_arm_panda_joint4_z * p.arm_panda_joint4_com_x
-        - w_arm_panda_joint4_x * p.arm_panda_joint4_com_z;
-    let t55 = w_arm_panda_joint4_x * p.arm_panda_joint4_com_y
-        - w_arm_panda_joint4_y * p.arm_panda_joint4_com_x;
-    let t56 = w_arm_panda_joint5_y * p.arm_panda_joint5_com_z
-        - w_arm_panda_joint5_z * p.arm_panda_joint5_com_y;
-    let t57 = w_arm_panda_joint5_z * p.arm_panda_joint5_com_x
-        - w_arm_panda_joint5_x * p.arm_panda_joint5_com_z;
-    let t58 = w_arm_panda_joint5_x * p.arm_panda_joint5_com_y
-        - w_arm_panda_joint5_y * p.arm_panda_joint5_com_x;
-    let t59 = w_arm_panda_joint6_y * p.arm_panda_joint6_com_z
-        - w_arm_panda_joint6_z * p.arm_panda_joint6_com_y;
-    let t60 = w_arm_panda_joint6_z * p.arm_panda_joint6_com_x
-        - w_arm_panda_joint6_x * p.arm_panda_joint6_com_z;
-    let t61 = w_arm_panda_joint6_x * p.arm_panda_joint6_com_y
-        - w_arm_panda_joint6_y * p.arm_panda_joint6_com_x;
-    let t62 = w_arm_panda_joint7_y * p.arm_panda_joint7_com_z
-        - w_arm_panda_joint7_z * p.arm_panda_joint7_com_y;
-    let t63 = w_arm_panda_joint7_z * p.arm_panda_joint7_com_x
-        - w_arm_panda_joint7_x * p.arm_panda_joint7_com_z;
-    let t64 = w_arm_panda_joint7_x * p.arm_panda_joint7_com_y
-        - w_arm_panda_joint7_y * p.arm_panda_joint7_com_x;
+    let t41 = mul_add(w_platform_z, -p.arm_base_com_y, t19 * p.arm_base_com_z);
+    let t42 = mul_add(t18, -p.arm_base_com_z, w_platform_z * p.arm_base_com_x);
+    let t43 = mul_add(t19, -p.arm_base_com_x, t18 * p.arm_base_com_y);
+    let t44 = mul_add(
+        w_arm_panda_joint1_z,
+        -p.arm_panda_joint1_com_y,
+        w_arm_panda_joint1_y * p.arm_panda_joint1_com_z,
+    );
+    let t45 = mul_add(
+        w_arm_panda_joint1_x,
+        -p.arm_panda_joint1_com_z,
+        w_arm_panda_joint1_z * p.arm_panda_joint1_com_x,
+    );
+    let t46 = mul_add(
+        w_arm_panda_joint1_y,
+        -p.arm_panda_joint1_com_x,
+        w_arm_panda_joint1_x * p.arm_panda_joint1_com_y,
+    );
+    let t47 = mul_add(
+        w_arm_panda_joint2_z,
+        -p.arm_panda_joint2_com_y,
+        w_arm_panda_joint2_y * p.arm_panda_joint2_com_z,
+    );
+    let t48 = mul_add(
+        w_arm_panda_joint2_x,
+        -p.arm_panda_joint2_com_z,
+        w_arm_panda_joint2_z * p.arm_panda_joint2_com_x,
+    );
+    let t49 = mul_add(
+        w_arm_panda_joint2_y,
+        -p.arm_panda_joint2_com_x,
+        w_arm_panda_joint2_x * p.arm_panda_joint2_com_y,
+    );
+    let t50 = mul_add(
+        w_arm_panda_joint3_z,
+        -p.arm_panda_joint3_com_y,
+        w_arm_panda_joint3_y * p.arm_panda_joint3_com_z,
+    );
+    let t51 = mul_add(
+        w_arm_panda_joint3_x,
+        -p.arm_panda_joint3_com_z,
+        w_arm_panda_joint3_z * p.arm_panda_joint3_com_x,
+    );
+    let t52 = mul_add(
+        w_arm_panda_joint3_y,
+        -p.arm_panda_joint3_com_x,
+        w_arm_panda_joint3_x * p.arm_panda_joint3_com_y,
+    );
+    let t53 = mul_add(
+        w_arm_panda_joint4_z,
+        -p.arm_panda_joint4_com_y,
+        w_arm_panda_joint4_y * p.arm_panda_joint4_com_z,
+    );
+    let t54 = mul_add(
+        w_arm_panda_joint4_x,
+        -p.arm_panda_joint4_com_z,
+        w_arm_panda_joint4_z * p.arm_panda_joint4_com_x,
+    );
+    let t55 = mul_add(
+        w_arm_panda_joint4_y,
+        -p.arm_panda_joint4_com_x,
+        w_arm_panda_joint4_x * p.arm_panda_joint4_com_y,
+    );
+    let t56 = mul_add(
+        w_arm_panda_joint5_z,
+        -p.arm_panda_joint5_com_y,
+        w_arm_panda_joint5_y * p.arm_panda_joint5_com_z,
+    );
+    let t57 = mul_add(
+        w_arm_panda_joint5_x,
+        -p.arm_panda_joint5_com_z,
+        w_arm_panda_joint5_z * p.arm_panda_joint5_com_x,
+    );
+    let t58 = mul_add(
+        w_arm_panda_joint5_y,
+        -p.arm_panda_joint5_com_x,
+        w_arm_panda_joint5_x * p.arm_panda_joint5_com_y,
+    );
+    let t59 = mul_add(
+        w_arm_panda_joint6_z,
+        -p.arm_panda_joint6_com_y,
+        w_arm_panda_joint6_y * p.arm_panda_joint6_com_z,
+    );
+    let t60 = mul_add(
+        w_arm_panda_joint6_x,
+        -p.arm_panda_joint6_com_z,
+        w_arm_panda_joint6_z * p.arm_panda_joint6_com_x,
+    );
+    let t61 = mul_add(
+        w_arm_panda_joint6_y,
+        -p.arm_panda_joint6_com_x,
+        w_arm_panda_joint6_x * p.arm_panda_joint6_com_y,
+    );
+    let t62 = mul_add(
+        w_arm_panda_joint7_z,
+        -p.arm_panda_joint7_com_y,
+        w_arm_panda_joint7_y * p.arm_panda_joint7_com_z,
+    );
+    let t63 = mul_add(
+        w_arm_panda_joint7_x,
+        -p.arm_panda_joint7_com_z,
+        w_arm_panda_joint7_z * p.arm_panda_joint7_com_x,
+    );
+    let t64 = mul_add(
+        w_arm_panda_joint7_y,
+        -p.arm_panda_joint7_com_x,
+        w_arm_panda_joint7_x * p.arm_panda_joint7_com_y,
+    );
     let t65 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t2
-                        - p.front_left_point_x * t4))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t2, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t66 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t11 - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2 - t1 * t10))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t4, -t1 * t11),
+                        )
+                            - mul_add(t1, -t10, pitch_dot * p.front_left_point_x * t2))));
     let t67 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t2
-                        - p.front_right_point_x * t4))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t2, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t68 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t13 - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2 - t1 * t12))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t4, -t1 * t13),
+                        )
+                            - mul_add(t1, -t12, pitch_dot * p.front_right_point_x * t2))));
     let t69 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t2
-                        - p.rear_left_point_x * t4))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t2, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t70 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t15 - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2 - t1 * t14))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t4, -t1 * t15),
+                        )
+                            - mul_add(t1, -t14, pitch_dot * p.rear_left_point_x * t2))));
     let t71 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t2
-                        - p.rear_right_point_x * t4))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t2, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t72 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t17 - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2 - t1 * t16))));
-    let t73 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot
-        - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1_dot;
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t4, -t1 * t17),
+                        )
+                            - mul_add(t1, -t16, pitch_dot * p.rear_right_point_x * t2))));
+    let t73 = mul_add(
+        0.7071067811865475 * w_arm_panda_joint7_y,
+        -arm_panda_finger_joint1_dot,
+        0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot,
+    );
     let t74 = 1.414213562373095 * t29;
     let t75 = 1.4142135623730951 * t29;
-    let t76 = w_platform_z * p.arm_base_inertia_xz + t19 * p.arm_base_inertia_xy
-        + t18 * p.arm_base_inertia_xx;
-    let t77 = w_platform_z * p.arm_base_inertia_yz + t19 * p.arm_base_inertia_yy
-        + t18 * p.arm_base_inertia_xy;
-    let t78 = w_platform_z * p.arm_base_inertia_zz + t19 * p.arm_base_inertia_yz
-        + t18 * p.arm_base_inertia_xz;
-    let t79 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx;
-    let t80 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yy
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy;
-    let t81 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz
-        + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yz
-        + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz;
-    let t82 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx;
-    let t83 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yy
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy;
-    let t84 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz
-        + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yz
-        + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz;
-    let t85 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx;
-    let t86 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yy
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy;
-    let t87 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz
-        + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yz
-        + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz;
-    let t88 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx;
-    let t89 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy;
-    let t90 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz;
-    let t91 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx;
-    let t92 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy;
-    let t93 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz;
-    let t94 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx;
-    let t95 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy;
-    let t96 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz;
-    let t97 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_xy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx;
-    let t98 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy;
-    let t99 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz;
+    let t76 = mul_add(
+        t18,
+        p.arm_base_inertia_xx,
+        mul_add(t19, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+    );
+    let t77 = mul_add(
+        t18,
+        p.arm_base_inertia_xy,
+        mul_add(t19, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+    );
+    let t78 = mul_add(
+        t18,
+        p.arm_base_inertia_xz,
+        mul_add(t19, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+    );
+    let t79 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xx,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_xy,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
+        ),
+    );
+    let t80 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xy,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yy,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
+        ),
+    );
+    let t81 = mul_add(
+        w_arm_panda_joint1_x,
+        p.arm_panda_joint1_inertia_xz,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yz,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+        ),
+    );
+    let t82 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xx,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_xy,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
+        ),
+    );
+    let t83 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xy,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yy,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
+        ),
+    );
+    let t84 = mul_add(
+        w_arm_panda_joint2_x,
+        p.arm_panda_joint2_inertia_xz,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yz,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+        ),
+    );
+    let t85 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xx,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_xy,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
+        ),
+    );
+    let t86 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xy,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yy,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
+        ),
+    );
+    let t87 = mul_add(
+        w_arm_panda_joint3_x,
+        p.arm_panda_joint3_inertia_xz,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yz,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+        ),
+    );
+    let t88 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xx,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
+        ),
+    );
+    let t89 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xy,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
+        ),
+    );
+    let t90 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yz,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+        ),
+    );
+    let t91 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xx,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
+        ),
+    );
+    let t92 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xy,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
+        ),
+    );
+    let t93 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yz,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+        ),
+    );
+    let t94 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xx,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
+        ),
+    );
+    let t95 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xy,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
+        ),
+    );
+    let t96 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yz,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+        ),
+    );
+    let t97 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xx,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
+        ),
+    );
+    let t98 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xy,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
+        ),
+    );
+    let t99 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yz,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+        ),
+    );
     let t100 = -p.gravity_z + z_ddot;
-    let t101 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t102 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t103 = -yaw_dot * t1 + c_roll * yaw_ddot;
-    let t104 = c_roll * t102 + s_roll * t100;
-    let t105 = c_roll * t100 - s_roll * t102;
-    let t106 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t103);
-    let t107 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t103);
-    let t108 = c_pitch * t101 - s_pitch * t105;
-    let t109 = s_pitch * t101 + c_pitch * t105;
-    let t110 = (yaw_dot * t0 + s_roll * yaw_ddot) + pitch_ddot;
-    let t111 = (-w_platform_z * t20 - p.arm_mount_x * t9) + (t108 + p.arm_mount_z * t110);
-    let t112 = (p.arm_mount_z * t8 + p.arm_mount_x * t7)
-        + (t104 + (p.arm_mount_x * t107 - p.arm_mount_z * t106));
-    let t113 = (w_platform_x * t20 - p.arm_mount_z * t9) + (t109 - p.arm_mount_x * t110);
-    let t114 = 0.955336489125606 * t106 + 0.29552020666133955 * t110;
-    let t115 = -0.29552020666133955 * t106 + 0.955336489125606 * t110;
-    let t116 = 0.955336489125606 * t111 + 0.29552020666133955 * t112;
-    let t117 = -0.29552020666133955 * t111 + 0.955336489125606 * t112;
-    let t118 = t18 * t21 + (t116 + p.arm_panda_joint1_origin_z * t115);
-    let t119 = t19 * t21 + (t117 - p.arm_panda_joint1_origin_z * t114);
-    let t120 = (-t19 * t19 * p.arm_panda_joint1_origin_z - t18 * t18 * p.arm_panda_joint1_origin_z)
+    let t101 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t102 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t103 = mul_add(c_roll, yaw_ddot, -yaw_dot * t1);
+    let t104 = mul_add(s_roll, t100, c_roll * t102);
+    let t105 = mul_add(s_roll, -t102, c_roll * t100);
+    let t106 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t103, c_pitch * roll_ddot));
+    let t107 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t103, s_pitch * roll_ddot));
+    let t108 = mul_add(s_pitch, -t105, c_pitch * t101);
+    let t109 = mul_add(c_pitch, t105, s_pitch * t101);
+    let t110 = mul_add(s_roll, yaw_ddot, yaw_dot * t0) + pitch_ddot;
+    let t111 = mul_add(p.arm_mount_x, -t9, -w_platform_z * t20)
+        + mul_add(p.arm_mount_z, t110, t108);
+    let t112 = mul_add(p.arm_mount_x, t7, p.arm_mount_z * t8)
+        + (t104 + mul_add(p.arm_mount_z, -t106, p.arm_mount_x * t107));
+    let t113 = mul_add(p.arm_mount_z, -t9, w_platform_x * t20)
+        + mul_add(p.arm_mount_x, -t110, t109);
+    let t114 = mul_add(0.29552020666133955, t110, 0.955336489125606 * t106);
+    let t115 = mul_add(0.955336489125606, t110, -0.29552020666133955 * t106);
+    let t116 = mul_add(0.29552020666133955, t112, 0.955336489125606 * t111);
+    let t117 = mul_add(0.955336489125606, t112, -0.29552020666133955 * t111);
+    let t118 = mul_add(t18, t21, mul_add(p.arm_panda_joint1_origin_z, t115, t116));
+    let t119 = mul_add(t19, t21, mul_add(p.arm_panda_joint1_origin_z, -t114, t117));
+    let t120 = mul_add(
+        t18 * t18,
+        -p.arm_panda_joint1_origin_z,
+        -t19 * t19 * p.arm_panda_joint1_origin_z,
+    )
         + t113;
-    let t121 = arm_panda_joint1_dot * w_arm_panda_joint1_y
-        + (c_arm_panda_joint1 * t114 + s_arm_panda_joint1 * t115);
-    let t122 = -arm_panda_joint1_dot * w_arm_panda_joint1_x
-        + (c_arm_panda_joint1 * t115 - s_arm_panda_joint1 * t114);
-    let t123 = c_arm_panda_joint1 * t118 + s_arm_panda_joint1 * t119;
-    let t124 = c_arm_panda_joint1 * t119 - s_arm_panda_joint1 * t118;
+    let t121 = mul_add(
+        arm_panda_joint1_dot,
+        w_arm_panda_joint1_y,
+        mul_add(s_arm_panda_joint1, t115, c_arm_panda_joint1 * t114),
+    );
+    let t122 = mul_add(
+        -arm_panda_joint1_dot,
+        w_arm_panda_joint1_x,
+        mul_add(s_arm_panda_joint1, -t114, c_arm_panda_joint1 * t115),
+    );
+    let t123 = mul_add(s_arm_panda_joint1, t119, c_arm_panda_joint1 * t118);
+    let t124 = mul_add(s_arm_panda_joint1, -t118, c_arm_panda_joint1 * t119);
     let t125 = t107 + arm_panda_joint1_ddot;
-    let t126 = arm_panda_joint2_dot * w_arm_panda_joint2_y
-        + (c_arm_panda_joint2 * t121
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t122
-                - s_arm_panda_joint2 * t125);
-    let t127 = -arm_panda_joint2_dot * w_arm_panda_joint2_x
-        + (-s_arm_panda_joint2 * t121
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t122
-                - c_arm_panda_joint2 * t125);
-    let t128 = c_arm_panda_joint2 * t123
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t124
-        - s_arm_panda_joint2 * t120;
-    let t129 = -s_arm_panda_joint2 * t123
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t124
-        - c_arm_panda_joint2 * t120;
-    let t130 = 0.00000000000000006123233995736766 * t120 + t124;
-    let t131 = (t122 + 0.00000000000000006123233995736766 * t125) + arm_panda_joint2_ddot;
-    let t132 = w_arm_panda_joint2_y * t22 + (t128 - p.arm_panda_joint3_origin_y * t131);
-    let t133 = (-w_arm_panda_joint2_x * t22 - w_arm_panda_joint2_z * t23) + t129;
-    let t134 = w_arm_panda_joint2_y * t23 + (t130 + p.arm_panda_joint3_origin_y * t126);
-    let t135 = arm_panda_joint3_dot * w_arm_panda_joint3_y
-        + (c_arm_panda_joint3 * t126 + s_arm_panda_joint3 * t131
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t127);
-    let t136 = -arm_panda_joint3_dot * w_arm_panda_joint3_x
-        + (c_arm_panda_joint3 * t131 - s_arm_panda_joint3 * t126
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t127);
-    let t137 = c_arm_panda_joint3 * t132 + s_arm_panda_joint3 * t134
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t133;
-    let t138 = c_arm_panda_joint3 * t134 - s_arm_panda_joint3 * t132
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t133;
-    let t139 = -t133 + 0.00000000000000006123233995736766 * t134;
-    let t140 = (-t127 + 0.00000000000000006123233995736766 * t131) + arm_panda_joint3_ddot;
-    let t141 = (-w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x
-            - w_arm_panda_joint3_y * w_arm_panda_joint3_y * p.arm_panda_joint4_origin_x)
+    let t126 = mul_add(
+        arm_panda_joint2_dot,
+        w_arm_panda_joint2_y,
+        mul_add(
+            s_arm_panda_joint2,
+            -t125,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                t122,
+                c_arm_panda_joint2 * t121,
+            ),
+        ),
+    );
+    let t127 = mul_add(
+        -arm_panda_joint2_dot,
+        w_arm_panda_joint2_x,
+        mul_add(
+            c_arm_panda_joint2,
+            -t125,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                t122,
+                -s_arm_panda_joint2 * t121,
+            ),
+        ),
+    );
+    let t128 = mul_add(
+        s_arm_panda_joint2,
+        -t120,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t124,
+            c_arm_panda_joint2 * t123,
+        ),
+    );
+    let t129 = mul_add(
+        c_arm_panda_joint2,
+        -t120,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t124,
+            -s_arm_panda_joint2 * t123,
+        ),
+    );
+    let t130 = mul_add(0.00000000000000006123233995736766, t120, t124);
+    let t131 = mul_add(0.00000000000000006123233995736766, t125, t122) + arm_panda_joint2_ddot;
+    let t132 = mul_add(
+        w_arm_panda_joint2_y,
+        t22,
+        mul_add(p.arm_panda_joint3_origin_y, -t131, t128),
+    );
+    let t133 = mul_add(w_arm_panda_joint2_z, -t23, -w_arm_panda_joint2_x * t22) + t129;
+    let t134 = mul_add(w_arm_panda_joint2_y, t23, mul_add(p.arm_panda_joint3_origin_y, t126, t130));
+    let t135 = mul_add(
+        arm_panda_joint3_dot,
+        w_arm_panda_joint3_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint3,
+            t127,
+            mul_add(s_arm_panda_joint3, t131, c_arm_panda_joint3 * t126),
+        ),
+    );
+    let t136 = mul_add(
+        -arm_panda_joint3_dot,
+        w_arm_panda_joint3_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint3,
+            t127,
+            mul_add(s_arm_panda_joint3, -t126, c_arm_panda_joint3 * t131),
+        ),
+    );
+    let t137 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t133,
+        mul_add(s_arm_panda_joint3, t134, c_arm_panda_joint3 * t132),
+    );
+    let t138 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t133,
+        mul_add(s_arm_panda_joint3, -t132, c_arm_panda_joint3 * t134),
+    );
+    let t139 = mul_add(0.00000000000000006123233995736766, t134, -t133);
+    let t140 = mul_add(0.00000000000000006123233995736766, t131, -t127) + arm_panda_joint3_ddot;
+    let t141 = mul_add(
+        w_arm_panda_joint3_y * w_arm_panda_joint3_y,
+        -p.arm_panda_joint4_origin_x,
+        -w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x,
+    )
         + t137;
-    let t142 = w_arm_panda_joint3_y * t24 + (t138 + p.arm_panda_joint4_origin_x * t140);
-    let t143 = w_arm_panda_joint3_z * t24 + (t139 - p.arm_panda_joint4_origin_x * t136);
-    let t144 = arm_panda_joint4_dot * w_arm_panda_joint4_y
-        + (c_arm_panda_joint4 * t135 + s_arm_panda_joint4 * t140
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t136);
-    let t145 = -arm_panda_joint4_dot * w_arm_panda_joint4_x
-        + (c_arm_panda_joint4 * t140 - s_arm_panda_joint4 * t135
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t136);
-    let t146 = c_arm_panda_joint4 * t141 + s_arm_panda_joint4 * t143
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t142;
-    let t147 = c_arm_panda_joint4 * t143 - s_arm_panda_joint4 * t141
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t142;
-    let t148 = -t142 + 0.00000000000000006123233995736766 * t143;
-    let t149 = (-t136 + 0.00000000000000006123233995736766 * t140) + arm_panda_joint4_ddot;
-    let t150 = (w_arm_panda_joint4_y * t26 - p.arm_panda_joint5_origin_x * t25)
-        + (t146 - p.arm_panda_joint5_origin_y * t149);
-    let t151 = (-w_arm_panda_joint4_x * t26 - p.arm_panda_joint5_origin_y * t25)
-        + (t147 + p.arm_panda_joint5_origin_x * t149);
-    let t152 = (w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x
-            + w_arm_panda_joint4_y * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_y)
-        + (t148 + (p.arm_panda_joint5_origin_y * t144 - p.arm_panda_joint5_origin_x * t145));
-    let t153 = arm_panda_joint5_dot * w_arm_panda_joint5_y
-        + (c_arm_panda_joint5 * t144
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t145
-                - s_arm_panda_joint5 * t149);
-    let t154 = -arm_panda_joint5_dot * w_arm_panda_joint5_x
-        + (-s_arm_panda_joint5 * t144
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t145
-                - c_arm_panda_joint5 * t149);
-    let t155 = c_arm_panda_joint5 * t150
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t151
-        - s_arm_panda_joint5 * t152;
-    let t156 = -s_arm_panda_joint5 * t150
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t151
-        - c_arm_panda_joint5 * t152;
-    let t157 = t151 + 0.00000000000000006123233995736766 * t152;
-    let t158 = (t145 + 0.00000000000000006123233995736766 * t149) + arm_panda_joint5_ddot;
-    let t159 = arm_panda_joint6_dot * w_arm_panda_joint6_y
-        + (c_arm_panda_joint6 * t153 + s_arm_panda_joint6 * t158
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t154);
-    let t160 = -arm_panda_joint6_dot * w_arm_panda_joint6_x
-        + (c_arm_panda_joint6 * t158 - s_arm_panda_joint6 * t153
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t154);
-    let t161 = c_arm_panda_joint6 * t155 + s_arm_panda_joint6 * t157
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t156;
-    let t162 = c_arm_panda_joint6 * t157 - s_arm_panda_joint6 * t155
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t156;
-    let t163 = -t156 + 0.00000000000000006123233995736766 * t157;
-    let t164 = (-t154 + 0.00000000000000006123233995736766 * t158) + arm_panda_joint6_ddot;
-    let t165 = (-w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x
-            - w_arm_panda_joint6_y * w_arm_panda_joint6_y * p.arm_panda_joint7_origin_x)
+    let t142 = mul_add(w_arm_panda_joint3_y, t24, mul_add(p.arm_panda_joint4_origin_x, t140, t138));
+    let t143 = mul_add(
+        w_arm_panda_joint3_z,
+        t24,
+        mul_add(p.arm_panda_joint4_origin_x, -t136, t139),
+    );
+    let t144 = mul_add(
+        arm_panda_joint4_dot,
+        w_arm_panda_joint4_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint4,
+            t136,
+            mul_add(s_arm_panda_joint4, t140, c_arm_panda_joint4 * t135),
+        ),
+    );
+    let t145 = mul_add(
+        -arm_panda_joint4_dot,
+        w_arm_panda_joint4_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint4,
+            t136,
+            mul_add(s_arm_panda_joint4, -t135, c_arm_panda_joint4 * t140),
+        ),
+    );
+    let t146 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t142,
+        mul_add(s_arm_panda_joint4, t143, c_arm_panda_joint4 * t141),
+    );
+    let t147 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t142,
+        mul_add(s_arm_panda_joint4, -t141, c_arm_panda_joint4 * t143),
+    );
+    let t148 = mul_add(0.00000000000000006123233995736766, t143, -t142);
+    let t149 = mul_add(0.00000000000000006123233995736766, t140, -t136) + arm_panda_joint4_ddot;
+    let t150 = mul_add(p.arm_panda_joint5_origin_x, -t25, w_arm_panda_joint4_y * t26)
+        + mul_add(p.arm_panda_joint5_origin_y, -t149, t146);
+    let t151 = mul_add(p.arm_panda_joint5_origin_y, -t25, -w_arm_panda_joint4_x * t26)
+        + mul_add(p.arm_panda_joint5_origin_x, t149, t147);
+    let t152 = mul_add(
+        w_arm_panda_joint4_y * w_arm_panda_joint4_z,
+        p.arm_panda_joint5_origin_y,
+        w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x,
+    )
+        + (t148 + mul_add(p.arm_panda_joint5_origin_x, -t145, p.arm_panda_joint5_origin_y * t144));
+    let t153 = mul_add(
+        arm_panda_joint5_dot,
+        w_arm_panda_joint5_y,
+        mul_add(
+            s_arm_panda_joint5,
+            -t149,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                t145,
+                c_arm_panda_joint5 * t144,
+            ),
+        ),
+    );
+    let t154 = mul_add(
+        -arm_panda_joint5_dot,
+        w_arm_panda_joint5_x,
+        mul_add(
+            c_arm_panda_joint5,
+            -t149,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                t145,
+                -s_arm_panda_joint5 * t144,
+            ),
+        ),
+    );
+    let t155 = mul_add(
+        s_arm_panda_joint5,
+        -t152,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t151,
+            c_arm_panda_joint5 * t150,
+        ),
+    );
+    let t156 = mul_add(
+        c_arm_panda_joint5,
+        -t152,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t151,
+            -s_arm_panda_joint5 * t150,
+        ),
+    );
+    let t157 = mul_add(0.00000000000000006123233995736766, t152, t151);
+    let t158 = mul_add(0.00000000000000006123233995736766, t149, t145) + arm_panda_joint5_ddot;
+    let t159 = mul_add(
+        arm_panda_joint6_dot,
+        w_arm_panda_joint6_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint6,
+            t154,
+            mul_add(s_arm_panda_joint6, t158, c_arm_panda_joint6 * t153),
+        ),
+    );
+    let t160 = mul_add(
+        -arm_panda_joint6_dot,
+        w_arm_panda_joint6_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint6,
+            t154,
+            mul_add(s_arm_panda_joint6, -t153, c_arm_panda_joint6 * t158),
+        ),
+    );
+    let t161 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t156,
+        mul_add(s_arm_panda_joint6, t157, c_arm_panda_joint6 * t155),
+    );
+    let t162 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t156,
+        mul_add(s_arm_panda_joint6, -t155, c_arm_panda_joint6 * t157),
+    );
+    let t163 = mul_add(0.00000000000000006123233995736766, t157, -t156);
+    let t164 = mul_add(0.00000000000000006123233995736766, t158, -t154) + arm_panda_joint6_ddot;
+    let t165 = mul_add(
+        w_arm_panda_joint6_y * w_arm_panda_joint6_y,
+        -p.arm_panda_joint7_origin_x,
+        -w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x,
+    )
         + t161;
-    let t166 = w_arm_panda_joint6_y * t27 + (t162 + p.arm_panda_joint7_origin_x * t164);
-    let t167 = w_arm_panda_joint6_z * t27 + (t163 - p.arm_panda_joint7_origin_x * t160);
-    let t168 = arm_panda_joint7_dot * w_arm_panda_joint7_y
-        + (c_arm_panda_joint7 * t159 + s_arm_panda_joint7 * t164
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t160);
-    let t169 = -arm_panda_joint7_dot * w_arm_panda_joint7_x
-        + (c_arm_panda_joint7 * t164 - s_arm_panda_joint7 * t159
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t160);
-    let t170 = c_arm_panda_joint7 * t165 + s_arm_panda_joint7 * t167
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t166;
-    let t171 = c_arm_panda_joint7 * t167 - s_arm_panda_joint7 * t165
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t166;
-    let t172 = -t166 + 0.00000000000000006123233995736766 * t167;
-    let t173 = (-t160 + 0.00000000000000006123233995736766 * t164) + arm_panda_joint7_ddot;
+    let t166 = mul_add(w_arm_panda_joint6_y, t27, mul_add(p.arm_panda_joint7_origin_x, t164, t162));
+    let t167 = mul_add(
+        w_arm_panda_joint6_z,
+        t27,
+        mul_add(p.arm_panda_joint7_origin_x, -t160, t163),
+    );
+    let t168 = mul_add(
+        arm_panda_joint7_dot,
+        w_arm_panda_joint7_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint7,
+            t160,
+            mul_add(s_arm_panda_joint7, t164, c_arm_panda_joint7 * t159),
+        ),
+    );
+    let t169 = mul_add(
+        -arm_panda_joint7_dot,
+        w_arm_panda_joint7_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint7,
+            t160,
+            mul_add(s_arm_panda_joint7, -t159, c_arm_panda_joint7 * t164),
+        ),
+    );
+    let t170 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t166,
+        mul_add(s_arm_panda_joint7, t167, c_arm_panda_joint7 * t165),
+    );
+    let t171 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t166,
+        mul_add(s_arm_panda_joint7, -t165, c_arm_panda_joint7 * t167),
+    );
+    let t172 = mul_add(0.00000000000000006123233995736766, t167, -t166);
+    let t173 = mul_add(0.00000000000000006123233995736766, t164, -t160) + arm_panda_joint7_ddot;
     let t174 = arm_panda_finger_joint1 * t173;
     let t175 = 0.7071067811865476 * t174;
     let t176 = 0.7071067811865475 * t174;
-    let t177 = 0.7071067811865476 * arm_panda_finger_joint1 * t168
-        - 0.7071067811865475 * arm_panda_finger_joint1 * t169;
-    let t178 = 0.7071067811865476 * t168 - 0.7071067811865475 * t169;
-    let t179 = 0.7071067811865475 * t168 + 0.7071067811865476 * t169;
+    let t177 = mul_add(
+        0.7071067811865475 * arm_panda_finger_joint1,
+        -t169,
+        0.7071067811865476 * arm_panda_finger_joint1 * t168,
+    );
+    let t178 = mul_add(0.7071067811865475, -t169, 0.7071067811865476 * t168);
+    let t179 = mul_add(0.7071067811865476, t169, 0.7071067811865475 * t168);
     let t180 = -t75
-        + ((w_arm_panda_joint7_y * t37 - w_arm_panda_joint7_z * t36)
-                + (t170 + (p.arm_panda_finger_joint1_origin_z * t169 - t175)));
+        + (mul_add(w_arm_panda_joint7_z, -t36, w_arm_panda_joint7_y * t37)
+                + (t170 + mul_add(p.arm_panda_finger_joint1_origin_z, t169, -t175)));
     let t181 = t74
-        + ((w_arm_panda_joint7_z * t34 - w_arm_panda_joint7_x * t37)
-                + (t171 + (t176 - p.arm_panda_finger_joint1_origin_z * t168)));
-    let t182 = p.arm_panda_finger_joint1_mass * (2.0 * t73
-            + ((w_arm_panda_joint7_x * t36 - w_arm_panda_joint7_y * t34) + (t172 + t177)));
-    let t183 = p.arm_panda_finger_joint1_mass * (0.7071067811865476 * t180
-            - 0.7071067811865475 * t181);
+        + (mul_add(w_arm_panda_joint7_x, -t37, w_arm_panda_joint7_z * t34)
+                + (t171 + mul_add(p.arm_panda_finger_joint1_origin_z, -t168, t176)));
+    let t182 = p.arm_panda_finger_joint1_mass * mul_add(
+        2.0,
+        t73,
+        mul_add(w_arm_panda_joint7_y, -t34, w_arm_panda_joint7_x * t36) + (t172 + t177),
+    );
+    let t183 = p.arm_panda_finger_joint1_mass * mul_add(
+        0.7071067811865475,
+        -t181,
+        0.7071067811865476 * t180,
+    );
     let t184 = t75
-        + ((w_arm_panda_joint7_y * t40 - w_arm_panda_joint7_z * t39)
-                + (t170 + (t175 + p.arm_panda_finger_joint2_origin_z * t169)));
+        + (mul_add(w_arm_panda_joint7_z, -t39, w_arm_panda_joint7_y * t40)
+                + (t170 + mul_add(p.arm_panda_finger_joint2_origin_z, t169, t175)));
     let t185 = -t74
-        + ((w_arm_panda_joint7_z * t38 - w_arm_panda_joint7_x * t40)
-                + (t171 + (-t176 - p.arm_panda_finger_joint2_origin_z * t168)));
-    let t186 = p.arm_panda_finger_joint2_mass * (2.0 * (-t73)
-            + ((w_arm_panda_joint7_x * t39 - w_arm_panda_joint7_y * t38) + (t172 - t177)));
-    let t187 = p.arm_panda_finger_joint2_mass * (0.7071067811865476 * t184
-            - 0.7071067811865475 * t185);
-    let t188 = p.arm_base_mass * ((t19 * t43 - w_platform_z * t42)
-            + (t116 + (p.arm_base_com_z * t115 - p.arm_base_com_y * t107)));
-    let t189 = p.arm_base_mass * ((w_platform_z * t41 - t18 * t43)
-            + (t117 + (p.arm_base_com_x * t107 - p.arm_base_com_z * t114)));
-    let t190 = p.arm_base_mass * ((t18 * t42 - t19 * t41)
-            + (t113 + (p.arm_base_com_y * t114 - p.arm_base_com_x * t115)));
-    let t191 = p.arm_panda_joint1_mass * ((w_arm_panda_joint1_y * t46 - w_arm_panda_joint1_z * t45)
-            + (t123 + (p.arm_panda_joint1_com_z * t122 - p.arm_panda_joint1_com_y * t125)));
-    let t192 = p.arm_panda_joint1_mass * ((w_arm_panda_joint1_z * t44 - w_arm_panda_joint1_x * t46)
-            + (t124 + (p.arm_panda_joint1_com_x * t125 - p.arm_panda_joint1_com_z * t121)));
-    let t193 = p.arm_panda_joint1_mass * ((w_arm_panda_joint1_x * t45 - w_arm_panda_joint1_y * t44)
-            + (t120 + (p.arm_panda_joint1_com_y * t121 - p.arm_panda_joint1_com_x * t122)));
-    let t194 = p.arm_panda_joint2_mass * ((w_arm_panda_joint2_y * t49 - w_arm_panda_joint2_z * t48)
-            + (t128 + (p.arm_panda_joint2_com_z * t127 - p.arm_panda_joint2_com_y * t131)));
-    let t195 = p.arm_panda_joint2_mass * ((w_arm_panda_joint2_z * t47 - w_arm_panda_joint2_x * t49)
-            + (t129 + (p.arm_panda_joint2_com_x * t131 - p.arm_panda_joint2_com_z * t126)));
-    let t196 = p.arm_panda_joint2_mass * ((w_arm_panda_joint2_x * t48 - w_arm_panda_joint2_y * t47)
-            + (t130 + (p.arm_panda_joint2_com_y * t126 - p.arm_panda_joint2_com_x * t127)));
-    let t197 = p.arm_panda_joint3_mass * ((w_arm_panda_joint3_y * t52 - w_arm_panda_joint3_z * t51)
-            + (t137 + (p.arm_panda_joint3_com_z * t136 - p.arm_panda_joint3_com_y * t140)));
-    let t198 = p.arm_panda_joint3_mass * ((w_arm_panda_joint3_z * t50 - w_arm_panda_joint3_x * t52)
-            + (t138 + (p.arm_panda_joint3_com_x * t140 - p.arm_panda_joint3_com_z * t135)));
-    let t199 = p.arm_panda_joint3_mass * ((w_arm_panda_joint3_x * t51 - w_arm_panda_joint3_y * t50)
-            + (t139 + (p.arm_panda_joint3_com_y * t135 - p.arm_panda_joint3_com_x * t136)));
-    let t200 = p.arm_panda_joint4_mass * ((w_arm_panda_joint4_y * t55 - w_arm_panda_joint4_z * t54)
-            + (t146 + (p.arm_panda_joint4_com_z * t145 - p.arm_panda_joint4_com_y * t149)));
-    let t201 = p.arm_panda_joint4_mass * ((w_arm_panda_joint4_z * t53 - w_arm_panda_joint4_x * t55)
-            + (t147 + (p.arm_panda_joint4_com_x * t149 - p.arm_panda_joint4_com_z * t144)));
-    let t202 = p.arm_panda_joint4_mass * ((w_arm_panda_joint4_x * t54 - w_arm_panda_joint4_y * t53)
-            + (t148 + (p.arm_panda_joint4_com_y * t144 - p.arm_panda_joint4_com_x * t145)));
-    let t203 = p.arm_panda_joint5_mass * ((w_arm_panda_joint5_y * t58 - w_arm_panda_joint5_z * t57)
-            + (t155 + (p.arm_panda_joint5_com_z * t154 - p.arm_panda_joint5_com_y * t158)));
-    let t204 = p.arm_panda_joint5_mass * ((w_arm_panda_joint5_z * t56 - w_arm_panda_joint5_x * t58)
-            + (t156 + (p.arm_panda_joint5_com_x * t158 - p.arm_panda_joint5_com_z * t153)));
-    let t205 = p.arm_panda_joint5_mass * ((w_arm_panda_joint5_x * t57 - w_arm_panda_joint5_y * t56)
-            + (t157 + (p.arm_panda_joint5_com_y * t153 - p.arm_panda_joint5_com_x * t154)));
-    let t206 = p.arm_panda_joint6_mass * ((w_arm_panda_joint6_y * t61 - w_arm_panda_joint6_z * t60)
-            + (t161 + (p.arm_panda_joint6_com_z * t160 - p.arm_panda_joint6_com_y * t164)));
-    let t207 = p.arm_panda_joint6_mass * ((w_arm_panda_joint6_z * t59 - w_arm_panda_joint6_x * t61)
-            + (t162 + (p.arm_panda_joint6_com_x * t164 - p.arm_panda_joint6_com_z * t159)));
-    let t208 = p.arm_panda_joint6_mass * ((w_arm_panda_joint6_x * t60 - w_arm_panda_joint6_y * t59)
-            + (t163 + (p.arm_panda_joint6_com_y * t159 - p.arm_panda_joint6_com_x * t160)));
-    let t209 = p.arm_panda_joint7_mass * ((w_arm_panda_joint7_y * t64 - w_arm_panda_joint7_z * t63)
-            + (t170 + (p.arm_panda_joint7_com_z * t169 - p.arm_panda_joint7_com_y * t173)));
-    let t210 = p.arm_panda_joint7_mass * ((w_arm_panda_joint7_z * t62 - w_arm_panda_joint7_x * t64)
-            + (t171 + (p.arm_panda_joint7_com_x * t173 - p.arm_panda_joint7_com_z * t168)));
-    let t211 = p.arm_panda_joint7_mass * ((w_arm_panda_joint7_x * t63 - w_arm_panda_joint7_y * t62)
-            + (t172 + (p.arm_panda_joint7_com_y * t168 - p.arm_panda_joint7_com_x * t169)));
-    let t212 = p.arm_panda_finger_joint1_mass * ((0.7071067811865475 * t180
-                + 0.7071067811865476 * t181)
+        + (mul_add(w_arm_panda_joint7_x, -t40, w_arm_panda_joint7_z * t38)
+                + (t171 + mul_add(p.arm_panda_finger_joint2_origin_z, -t168, -t176)));
+    let t186 = p.arm_panda_finger_joint2_mass * mul_add(
+        2.0,
+        -t73,
+        mul_add(w_arm_panda_joint7_y, -t38, w_arm_panda_joint7_x * t39) + (t172 - t177),
+    );
+    let t187 = p.arm_panda_finger_joint2_mass * mul_add(
+        0.7071067811865475,
+        -t185,
+        0.7071067811865476 * t184,
+    );
+    let t188 = p.arm_base_mass * (mul_add(w_platform_z, -t42, t19 * t43)
+            + (t116 + mul_add(p.arm_base_com_y, -t107, p.arm_base_com_z * t115)));
+    let t189 = p.arm_base_mass * (mul_add(t18, -t43, w_platform_z * t41)
+            + (t117 + mul_add(p.arm_base_com_z, -t114, p.arm_base_com_x * t107)));
+    let t190 = p.arm_base_mass * (mul_add(t19, -t41, t18 * t42)
+            + (t113 + mul_add(p.arm_base_com_x, -t115, p.arm_base_com_y * t114)));
+    let t191 = p.arm_panda_joint1_mass * (mul_add(
+            w_arm_panda_joint1_z,
+            -t45,
+            w_arm_panda_joint1_y * t46,
+        )
+            + (t123 + mul_add(p.arm_panda_joint1_com_y, -t125, p.arm_panda_joint1_com_z * t122)));
+    let t192 = p.arm_panda_joint1_mass * (mul_add(
+            w_arm_panda_joint1_x,
+            -t46,
+            w_arm_panda_joint1_z * t44,
+        )
+            + (t124 + mul_add(p.arm_panda_joint1_com_z, -t121, p.arm_panda_joint1_com_x * t125)));
+    let t193 = p.arm_panda_joint1_mass * (mul_add(
+            w_arm_panda_joint1_y,
+            -t44,
+            w_arm_panda_joint1_x * t45,
+        )
+            + (t120 + mul_add(p.arm_panda_joint1_com_x, -t122, p.arm_panda_joint1_com_y * t121)));
+    let t194 = p.arm_panda_joint2_mass * (mul_add(
+            w_arm_panda_joint2_z,
+            -t48,
+            w_arm_panda_joint2_y * t49,
+        )
+            + (t128 + mul_add(p.arm_panda_joint2_com_y, -t131, p.arm_panda_joint2_com_z * t127)));
+    let t195 = p.arm_panda_joint2_mass * (mul_add(
+            w_arm_panda_joint2_x,
+            -t49,
+            w_arm_panda_joint2_z * t47,
+        )
+            + (t129 + mul_add(p.arm_panda_joint2_com_z, -t126, p.arm_panda_joint2_com_x * t131)));
+    let t196 = p.arm_panda_joint2_mass * (mul_add(
+            w_arm_panda_joint2_y,
+            -t47,
+            w_arm_panda_joint2_x * t48,
+        )
+            + (t130 + mul_add(p.arm_panda_joint2_com_x, -t127, p.arm_panda_joint2_com_y * t126)));
+    let t197 = p.arm_panda_joint3_mass * (mul_add(
+            w_arm_panda_joint3_z,
+            -t51,
+            w_arm_panda_joint3_y * t52,
+        )
+            + (t137 + mul_add(p.arm_panda_joint3_com_y, -t140, p.arm_panda_joint3_com_z * t136)));
+    let t198 = p.arm_panda_joint3_mass * (mul_add(
+            w_arm_panda_joint3_x,
+            -t52,
+            w_arm_panda_joint3_z * t50,
+        )
+            + (t138 + mul_add(p.arm_panda_joint3_com_z, -t135, p.arm_panda_joint3_com_x * t140)));
+    let t199 = p.arm_panda_joint3_mass * (mul_add(
+            w_arm_panda_joint3_y,
+            -t50,
+            w_arm_panda_joint3_x * t51,
+        )
+            + (t139 + mul_add(p.arm_panda_joint3_com_x, -t136, p.arm_panda_joint3_com_y * t135)));
+    let t200 = p.arm_panda_joint4_mass * (mul_add(
+            w_arm_panda_joint4_z,
+            -t54,
+            w_arm_panda_joint4_y * t55,
+        )
+            + (t146 + mul_add(p.arm_panda_joint4_com_y, -t149, p.arm_panda_joint4_com_z * t145)));
+    let t201 = p.arm_panda_joint4_mass * (mul_add(
+            w_arm_panda_joint4_x,
+            -t55,
+            w_arm_panda_joint4_z * t53,
+        )
+            + (t147 + mul_add(p.arm_panda_joint4_com_z, -t144, p.arm_panda_joint4_com_x * t149)));
+    let t202 = p.arm_panda_joint4_mass * (mul_add(
+            w_arm_panda_joint4_y,
+            -t53,
+            w_arm_panda_joint4_x * t54,
+        )
+            + (t148 + mul_add(p.arm_panda_joint4_com_x, -t145, p.arm_panda_joint4_com_y * t144)));
+    let t203 = p.arm_panda_joint5_mass * (mul_add(
+            w_arm_panda_joint5_z,
+            -t57,
+            w_arm_panda_joint5_y * t58,
+        )
+            + (t155 + mul_add(p.arm_panda_joint5_com_y, -t158, p.arm_panda_joint5_com_z * t154)));
+    let t204 = p.arm_panda_joint5_mass * (mul_add(
+            w_arm_panda_joint5_x,
+            -t58,
+            w_arm_panda_joint5_z * t56,
+        )
+            + (t156 + mul_add(p.arm_panda_joint5_com_z, -t153, p.arm_panda_joint5_com_x * t158)));
+    let t205 = p.arm_panda_joint5_mass * (mul_add(
+            w_arm_panda_joint5_y,
+            -t56,
+            w_arm_panda_joint5_x * t57,
+        )
+            + (t157 + mul_add(p.arm_panda_joint5_com_x, -t154, p.arm_panda_joint5_com_y * t153)));
+    let t206 = p.arm_panda_joint6_mass * (mul_add(
+            w_arm_panda_joint6_z,
+            -t60,
+            w_arm_panda_joint6_y * t61,
+        )
+            + (t161 + mul_add(p.arm_panda_joint6_com_y, -t164, p.arm_panda_joint6_com_z * t160)));
+    let t207 = p.arm_panda_joint6_mass * (mul_add(
+            w_arm_panda_joint6_x,
+            -t61,
+            w_arm_panda_joint6_z * t59,
+        )
+            + (t162 + mul_add(p.arm_panda_joint6_com_z, -t159, p.arm_panda_joint6_com_x * t164)));
+    let t208 = p.arm_panda_joint6_mass * (mul_add(
+            w_arm_panda_joint6_y,
+            -t59,
+            w_arm_panda_joint6_x * t60,
+        )
+            + (t163 + mul_add(p.arm_panda_joint6_com_x, -t160, p.arm_panda_joint6_com_y * t159)));
+    let t209 = p.arm_panda_joint7_mass * (mul_add(
+            w_arm_panda_joint7_z,
+            -t63,
+            w_arm_panda_joint7_y * t64,
+        )
+            + (t170 + mul_add(p.arm_panda_joint7_com_y, -t173, p.arm_panda_joint7_com_z * t169)));
+    let t210 = p.arm_panda_joint7_mass * (mul_add(
+            w_arm_panda_joint7_x,
+            -t64,
+            w_arm_panda_joint7_z * t62,
+        )
+            + (t171 + mul_add(p.arm_panda_joint7_com_z, -t168, p.arm_panda_joint7_com_x * t173)));
+    let t211 = p.arm_panda_joint7_mass * (mul_add(
+            w_arm_panda_joint7_y,
+            -t62,
+            w_arm_panda_joint7_x * t63,
+        )
+            + (t172 + mul_add(p.arm_panda_joint7_com_x, -t169, p.arm_panda_joint7_com_y * t168)));
+    let t212 = p.arm_panda_finger_joint1_mass * (mul_add(
+            0.7071067811865476,
+            t181,
+            0.7071067811865475 * t180,
+        )
             + arm_panda_finger_joint1_ddot);
-    let t213 = (p.arm_panda_finger_joint1_inertia_zz * t31
-            - p.arm_panda_finger_joint1_inertia_yy * t31)
-        + p.arm_panda_finger_joint1_inertia_xx * t178;
-    let t214 = (p.arm_panda_finger_joint1_inertia_xx * t30
-            - p.arm_panda_finger_joint1_inertia_zz * t30)
-        + p.arm_panda_finger_joint1_inertia_yy * t179;
+    let t213 = mul_add(
+        p.arm_panda_finger_joint1_inertia_xx,
+        t178,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_yy,
+            -t31,
+            p.arm_panda_finger_joint1_inertia_zz * t31,
+        ),
+    );
+    let t214 = mul_add(
+        p.arm_panda_finger_joint1_inertia_yy,
+        t179,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_zz,
+            -t30,
+            p.arm_panda_finger_joint1_inertia_xx * t30,
+        ),
+    );
     let t215 = p.arm_panda_finger_joint2_mass * (-arm_panda_finger_joint1_ddot
-            + (0.7071067811865475 * t184 + 0.7071067811865476 * t185));
-    tau[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
-            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+            + mul_add(0.7071067811865476, t185, 0.7071067811865475 * t184));
+    tau[13] = mul_add(
+        arm_panda_finger_joint1_dot,
+        p.arm_panda_finger_joint1_damping,
+        arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping,
+    )
         + (t212 - t215);
-    let t216 = (p.arm_panda_finger_joint2_inertia_zz * t31
-            - p.arm_panda_finger_joint2_inertia_yy * t31)
-        + p.arm_panda_finger_joint2_inertia_xx * t178;
-    let t217 = (p.arm_panda_finger_joint2_inertia_xx * t30
-            - p.arm_panda_finger_joint2_inertia_zz * t30)
-        + p.arm_panda_finger_joint2_inertia_yy * t179;
-    let t218 = 0.7071067811865476 * t187 + 0.7071067811865475 * t215;
-    let t219 = -0.7071067811865475 * t187 + 0.7071067811865476 * t215;
+    let t216 = mul_add(
+        p.arm_panda_finger_joint2_inertia_xx,
+        t178,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_yy,
+            -t31,
+            p.arm_panda_finger_joint2_inertia_zz * t31,
+        ),
+    );
+    let t217 = mul_add(
+        p.arm_panda_finger_joint2_inertia_yy,
+        t179,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_zz,
+            -t30,
+            p.arm_panda_finger_joint2_inertia_xx * t30,
+        ),
+    );
+    let t218 = mul_add(0.7071067811865475, t215, 0.7071067811865476 * t187);
+    let t219 = mul_add(0.7071067811865476, t215, -0.7071067811865475 * t187);
     let t220 = arm_panda_finger_joint1 * t186;
-    let t221 = 0.7071067811865476 * t183 + 0.7071067811865475 * t212;
-    let t222 = -0.7071067811865475 * t183 + 0.7071067811865476 * t212;
+    let t221 = mul_add(0.7071067811865475, t212, 0.7071067811865476 * t183);
+    let t222 = mul_add(0.7071067811865476, t212, -0.7071067811865475 * t183);
     let t223 = arm_panda_finger_joint1 * t182;
     let t224 = (t209 + t218) + t221;
     let t225 = s_arm_panda_joint7 * t224;
     let t226 = (t210 + t219) + t222;
     let t227 = c_arm_panda_joint7 * t226;
     let t228 = t182 + (t211 + t186);
-    let t229 = (((p.arm_panda_joint7_com_y * t211 - p.arm_panda_joint7_com_z * t210)
-                + ((w_arm_panda_joint7_y * t99 - w_arm_panda_joint7_z * t98)
-                        + (p.arm_panda_joint7_inertia_xx * t168
-                                + p.arm_panda_joint7_inertia_xy * t169
-                                + p.arm_panda_joint7_inertia_xz * t173)))
-            + ((0.7071067811865476 * t216 + 0.7071067811865475 * t217)
-                    + (-p.arm_panda_finger_joint2_origin_z * t219 - 0.7071067811865476 * t220)))
-        + ((0.7071067811865476 * t213 + 0.7071067811865475 * t214)
-                + (-p.arm_panda_finger_joint1_origin_z * t222 + 0.7071067811865476 * t223));
+    let t229 = ((mul_add(p.arm_panda_joint7_com_z, -t210, p.arm_panda_joint7_com_y * t211)
+                + (mul_add(w_arm_panda_joint7_z, -t98, w_arm_panda_joint7_y * t99)
+                        + mul_add(
+                            p.arm_panda_joint7_inertia_xz,
+                            t173,
+                            mul_add(
+                                p.arm_panda_joint7_inertia_xy,
+                                t169,
+                                p.arm_panda_joint7_inertia_xx * t168,
+                            ),
+                        )))
+            + (mul_add(0.7071067811865475, t217, 0.7071067811865476 * t216)
+                    + mul_add(0.7071067811865476, -t220, -p.arm_panda_finger_joint2_origin_z * t219)))
+        + (mul_add(0.7071067811865475, t214, 0.7071067811865476 * t213)
+                + mul_add(0.7071067811865476, t223, -p.arm_panda_finger_joint1_origin_z * t222));
     let t230 = s_arm_panda_joint7 * t229;
-    let t231 = (((p.arm_panda_joint7_com_z * t209 - p.arm_panda_joint7_com_x * t211)
-                + ((w_arm_panda_joint7_z * t97 - w_arm_panda_joint7_x * t99)
-                        + (p.arm_panda_joint7_inertia_xy * t168
-                                + p.arm_panda_joint7_inertia_yy * t169
-                                + p.arm_panda_joint7_inertia_yz * t173)))
-            + ((-0.7071067811865475 * t216 + 0.7071067811865476 * t217)
-                    + (0.7071067811865475 * t220 + p.arm_panda_finger_joint2_origin_z * t218)))
-        + ((-0.7071067811865475 * t213 + 0.7071067811865476 * t214)
-                + (-0.7071067811865475 * t223 + p.arm_panda_finger_joint1_origin_z * t221));
+    let t231 = ((mul_add(p.arm_panda_joint7_com_x, -t211, p.arm_panda_joint7_com_z * t209)
+                + (mul_add(w_arm_panda_joint7_x, -t99, w_arm_panda_joint7_z * t97)
+                        + mul_add(
+                            p.arm_panda_joint7_inertia_yz,
+                            t173,
+                            mul_add(
+                                p.arm_panda_joint7_inertia_yy,
+                                t169,
+                                p.arm_panda_joint7_inertia_xy * t168,
+                            ),
+                        )))
+            + (mul_add(0.7071067811865476, t217, -0.7071067811865475 * t216)
+                    + mul_add(p.arm_panda_finger_joint2_origin_z, t218, 0.7071067811865475 * t220)))
+        + (mul_add(0.7071067811865476, t214, -0.7071067811865475 * t213)
+                + mul_add(p.arm_panda_finger_joint1_origin_z, t221, -0.7071067811865475 * t223));
     let t232 = c_arm_panda_joint7 * t231;
-    let t233 = (((p.arm_panda_joint7_com_x * t210 - p.arm_panda_joint7_com_y * t209)
-                + ((w_arm_panda_joint7_x * t98 - w_arm_panda_joint7_y * t97)
-                        + (p.arm_panda_joint7_inertia_xz * t168
-                                + p.arm_panda_joint7_inertia_yz * t169
-                                + p.arm_panda_joint7_inertia_zz * t173)))
-            + (((p.arm_panda_finger_joint2_inertia_yy * t32
-                            - p.arm_panda_finger_joint2_inertia_xx * t32)
-                        + p.arm_panda_finger_joint2_inertia_zz * t173)
-                    + (-0.7071067811865475 * arm_panda_finger_joint1 * t219
-                            + 0.7071067811865476 * arm_panda_finger_joint1 * t218)))
-        + (((p.arm_panda_finger_joint1_inertia_yy * t32
-                        - p.arm_panda_finger_joint1_inertia_xx * t32)
-                    + p.arm_panda_finger_joint1_inertia_zz * t173)
-                + (0.7071067811865475 * arm_panda_finger_joint1 * t222
-                        - 0.7071067811865476 * arm_panda_finger_joint1 * t221));
-    tau[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t233;
-    let t234 = -t228 + 0.00000000000000006123233995736766 * (t225 + t227);
-    let t235 = 0.00000000000000006123233995736766 * t228 + t225 + t227;
-    let t236 = t206 + (c_arm_panda_joint7 * t224 - s_arm_panda_joint7 * t226);
+    let t233 = ((mul_add(p.arm_panda_joint7_com_y, -t209, p.arm_panda_joint7_com_x * t210)
+                + (mul_add(w_arm_panda_joint7_y, -t97, w_arm_panda_joint7_x * t98)
+                        + mul_add(
+                            p.arm_panda_joint7_inertia_zz,
+                            t173,
+                            mul_add(
+                                p.arm_panda_joint7_inertia_yz,
+                                t169,
+                                p.arm_panda_joint7_inertia_xz * t168,
+                            ),
+                        )))
+            + (mul_add(
+                    p.arm_panda_finger_joint2_inertia_zz,
+                    t173,
+                    mul_add(
+                        p.arm_panda_finger_joint2_inertia_xx,
+                        -t32,
+                        p.arm_panda_finger_joint2_inertia_yy * t32,
+                    ),
+                )
+                    + mul_add(
+                        0.7071067811865476 * arm_panda_finger_joint1,
+                        t218,
+                        -0.7071067811865475 * arm_panda_finger_joint1 * t219,
+                    )))
+        + (mul_add(
+                p.arm_panda_finger_joint1_inertia_zz,
+                t173,
+                mul_add(
+                    p.arm_panda_finger_joint1_inertia_xx,
+                    -t32,
+                    p.arm_panda_finger_joint1_inertia_yy * t32,
+                ),
+            )
+                + mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t221,
+                    0.7071067811865475 * arm_panda_finger_joint1 * t222,
+                ));
+    tau[12] = mul_add(arm_panda_joint7_dot, p.arm_panda_joint7_damping, t233);
+    let t234 = mul_add(0.00000000000000006123233995736766, t225 + t227, -t228);
+    let t235 = mul_add(0.00000000000000006123233995736766, t228, t225) + t227;
+    let t236 = t206 + mul_add(s_arm_panda_joint7, -t226, c_arm_panda_joint7 * t224);
     let t237 = s_arm_panda_joint6 * t236;
     let t238 = t207 + t234;
     let t239 = c_arm_panda_joint6 * t238;
     let t240 = t208 + t235;
-    let t241 = ((p.arm_panda_joint6_com_y * t208 - p.arm_panda_joint6_com_z * t207)
-            + ((w_arm_panda_joint6_y * t96 - w_arm_panda_joint6_z * t95)
-                    + (p.arm_panda_joint6_inertia_xx * t159 + p.arm_panda_joint6_inertia_xy * t160
-                            + p.arm_panda_joint6_inertia_xz * t164)))
-        + (c_arm_panda_joint7 * t229 - s_arm_panda_joint7 * t231);
+    let t241 = (mul_add(p.arm_panda_joint6_com_z, -t207, p.arm_panda_joint6_com_y * t208)
+            + (mul_add(w_arm_panda_joint6_z, -t95, w_arm_panda_joint6_y * t96)
+                    + mul_add(
+                        p.arm_panda_joint6_inertia_xz,
+                        t164,
+                        mul_add(
+                            p.arm_panda_joint6_inertia_xy,
+                            t160,
+                            p.arm_panda_joint6_inertia_xx * t159,
+                        ),
+                    )))
+        + mul_add(s_arm_panda_joint7, -t231, c_arm_panda_joint7 * t229);
     let t242 = s_arm_panda_joint6 * t241;
-    let t243 = ((p.arm_panda_joint6_com_z * t206 - p.arm_panda_joint6_com_x * t208)
-            + ((w_arm_panda_joint6_z * t94 - w_arm_panda_joint6_x * t96)
-                    + (p.arm_panda_joint6_inertia_xy * t159 + p.arm_panda_joint6_inertia_yy * t160
-                            + p.arm_panda_joint6_inertia_yz * t164)))
-        + ((-t233 + 0.00000000000000006123233995736766 * (t230 + t232))
-                - p.arm_panda_joint7_origin_x * t235);
+    let t243 = (mul_add(p.arm_panda_joint6_com_x, -t208, p.arm_panda_joint6_com_z * t206)
+            + (mul_add(w_arm_panda_joint6_x, -t96, w_arm_panda_joint6_z * t94)
+                    + mul_add(
+                        p.arm_panda_joint6_inertia_yz,
+                        t164,
+                        mul_add(
+                            p.arm_panda_joint6_inertia_yy,
+                            t160,
+                            p.arm_panda_joint6_inertia_xy * t159,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t235,
+            mul_add(0.00000000000000006123233995736766, t230 + t232, -t233),
+        );
     let t244 = c_arm_panda_joint6 * t243;
-    let t245 = ((p.arm_panda_joint6_com_x * t207 - p.arm_panda_joint6_com_y * t206)
-            + ((w_arm_panda_joint6_x * t95 - w_arm_panda_joint6_y * t94)
-                    + (p.arm_panda_joint6_inertia_xz * t159 + p.arm_panda_joint6_inertia_yz * t160
-                            + p.arm_panda_joint6_inertia_zz * t164)))
-        + ((0.00000000000000006123233995736766 * t233 + t230 + t232)
-                + p.arm_panda_joint7_origin_x * t234);
-    tau[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t245;
-    let t246 = t203 + (c_arm_panda_joint6 * t236 - s_arm_panda_joint6 * t238);
+    let t245 = (mul_add(p.arm_panda_joint6_com_y, -t206, p.arm_panda_joint6_com_x * t207)
+            + (mul_add(w_arm_panda_joint6_y, -t94, w_arm_panda_joint6_x * t95)
+                    + mul_add(
+                        p.arm_panda_joint6_inertia_zz,
+                        t164,
+                        mul_add(
+                            p.arm_panda_joint6_inertia_yz,
+                            t160,
+                            p.arm_panda_joint6_inertia_xz * t159,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            t234,
+            mul_add(0.00000000000000006123233995736766, t233, t230) + t232,
+        );
+    tau[11] = mul_add(arm_panda_joint6_dot, p.arm_panda_joint6_damping, t245);
+    let t246 = t203 + mul_add(s_arm_panda_joint6, -t238, c_arm_panda_joint6 * t236);
     let t247 = s_arm_panda_joint5 * t246;
-    let t248 = t204 + (-t240 + 0.00000000000000006123233995736766 * (t237 + t239));
+    let t248 = t204 + mul_add(0.00000000000000006123233995736766, t237 + t239, -t240);
     let t249 = c_arm_panda_joint5 * t248;
-    let t250 = t205 + (0.00000000000000006123233995736766 * t240 + t237 + t239);
-    let t251 = ((p.arm_panda_joint5_com_y * t205 - p.arm_panda_joint5_com_z * t204)
-            + ((w_arm_panda_joint5_y * t93 - w_arm_panda_joint5_z * t92)
-                    + (p.arm_panda_joint5_inertia_xx * t153 + p.arm_panda_joint5_inertia_xy * t154
-                            + p.arm_panda_joint5_inertia_xz * t158)))
-        + (c_arm_panda_joint6 * t241 - s_arm_panda_joint6 * t243);
+    let t250 = t205 + (mul_add(0.00000000000000006123233995736766, t240, t237) + t239);
+    let t251 = (mul_add(p.arm_panda_joint5_com_z, -t204, p.arm_panda_joint5_com_y * t205)
+            + (mul_add(w_arm_panda_joint5_z, -t92, w_arm_panda_joint5_y * t93)
+                    + mul_add(
+                        p.arm_panda_joint5_inertia_xz,
+                        t158,
+                        mul_add(
+                            p.arm_panda_joint5_inertia_xy,
+                            t154,
+                            p.arm_panda_joint5_inertia_xx * t153,
+                        ),
+                    )))
+        + mul_add(s_arm_panda_joint6, -t243, c_arm_panda_joint6 * t241);
     let t252 = s_arm_panda_joint5 * t251;
-    let t253 = ((p.arm_panda_joint5_com_z * t203 - p.arm_panda_joint5_com_x * t205)
-            + ((w_arm_panda_joint5_z * t91 - w_arm_panda_joint5_x * t93)
-                    + (p.arm_panda_joint5_inertia_xy * t153 + p.arm_panda_joint5_inertia_yy * t154
-                            + p.arm_panda_joint5_inertia_yz * t158)))
-        + (-t245 + 0.00000000000000006123233995736766 * (t242 + t244));
+    let t253 = (mul_add(p.arm_panda_joint5_com_x, -t205, p.arm_panda_joint5_com_z * t203)
+            + (mul_add(w_arm_panda_joint5_x, -t93, w_arm_panda_joint5_z * t91)
+                    + mul_add(
+                        p.arm_panda_joint5_inertia_yz,
+                        t158,
+                        mul_add(
+                            p.arm_panda_joint5_inertia_yy,
+                            t154,
+                            p.arm_panda_joint5_inertia_xy * t153,
+                        ),
+                    )))
+        + mul_add(0.00000000000000006123233995736766, t242 + t244, -t245);
     let t254 = c_arm_panda_joint5 * t253;
-    let t255 = ((p.arm_panda_joint5_com_x * t204 - p.arm_panda_joint5_com_y * t203)
-            + ((w_arm_panda_joint5_x * t92 - w_arm_panda_joint5_y * t91)
-                    + (p.arm_panda_joint5_inertia_xz * t153 + p.arm_panda_joint5_inertia_yz * t154
-                            + p.arm_panda_joint5_inertia_zz * t158)))
-        + (0.00000000000000006123233995736766 * t245 + t242 + t244);
-    tau[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t255;
-    let t256 = c_arm_panda_joint5 * t246 - s_arm_panda_joint5 * t248;
-    let t257 = t250 + 0.00000000000000006123233995736766 * (t247 + t249);
-    let t258 = 0.00000000000000006123233995736766 * t250 - t247 - t249;
+    let t255 = (mul_add(p.arm_panda_joint5_com_y, -t203, p.arm_panda_joint5_com_x * t204)
+            + (mul_add(w_arm_panda_joint5_y, -t91, w_arm_panda_joint5_x * t92)
+                    + mul_add(
+                        p.arm_panda_joint5_inertia_zz,
+                        t158,
+                        mul_add(
+                            p.arm_panda_joint5_inertia_yz,
+                            t154,
+                            p.arm_panda_joint5_inertia_xz * t153,
+                        ),
+                    )))
+        + (mul_add(0.00000000000000006123233995736766, t245, t242) + t244);
+    tau[10] = mul_add(arm_panda_joint5_dot, p.arm_panda_joint5_damping, t255);
+    let t256 = mul_add(s_arm_panda_joint5, -t248, c_arm_panda_joint5 * t246);
+    let t257 = mul_add(0.00000000000000006123233995736766, t247 + t249, t250);
+    let t258 = mul_add(0.00000000000000006123233995736766, t250, -t247) - t249;
     let t259 = t200 + t256;
     let t260 = s_arm_panda_joint4 * t259;
     let t261 = t201 + t257;
     let t262 = c_arm_panda_joint4 * t261;
     let t263 = t202 + t258;
-    let t264 = ((p.arm_panda_joint4_com_y * t202 - p.arm_panda_joint4_com_z * t201)
-            + ((w_arm_panda_joint4_y * t90 - w_arm_panda_joint4_z * t89)
-                    + (p.arm_panda_joint4_inertia_xx * t144 + p.arm_panda_joint4_inertia_xy * t145
-                            + p.arm_panda_joint4_inertia_xz * t149)))
-        + ((c_arm_panda_joint5 * t251 - s_arm_panda_joint5 * t253)
-                + p.arm_panda_joint5_origin_y * t258);
+    let t264 = (mul_add(p.arm_panda_joint4_com_z, -t201, p.arm_panda_joint4_com_y * t202)
+            + (mul_add(w_arm_panda_joint4_z, -t89, w_arm_panda_joint4_y * t90)
+                    + mul_add(
+                        p.arm_panda_joint4_inertia_xz,
+                        t149,
+                        mul_add(
+                            p.arm_panda_joint4_inertia_xy,
+                            t145,
+                            p.arm_panda_joint4_inertia_xx * t144,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            t258,
+            mul_add(s_arm_panda_joint5, -t253, c_arm_panda_joint5 * t251),
+        );
     let t265 = s_arm_panda_joint4 * t264;
-    let t266 = ((p.arm_panda_joint4_com_z * t200 - p.arm_panda_joint4_com_x * t202)
-            + ((w_arm_panda_joint4_z * t88 - w_arm_panda_joint4_x * t90)
-                    + (p.arm_panda_joint4_inertia_xy * t144 + p.arm_panda_joint4_inertia_yy * t145
-                            + p.arm_panda_joint4_inertia_yz * t149)))
-        + ((t255 + 0.00000000000000006123233995736766 * (t252 + t254))
-                - p.arm_panda_joint5_origin_x * t258);
+    let t266 = (mul_add(p.arm_panda_joint4_com_x, -t202, p.arm_panda_joint4_com_z * t200)
+            + (mul_add(w_arm_panda_joint4_x, -t90, w_arm_panda_joint4_z * t88)
+                    + mul_add(
+                        p.arm_panda_joint4_inertia_yz,
+                        t149,
+                        mul_add(
+                            p.arm_panda_joint4_inertia_yy,
+                            t145,
+                            p.arm_panda_joint4_inertia_xy * t144,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t258,
+            mul_add(0.00000000000000006123233995736766, t252 + t254, t255),
+        );
     let t267 = c_arm_panda_joint4 * t266;
-    let t268 = ((p.arm_panda_joint4_com_x * t201 - p.arm_panda_joint4_com_y * t200)
-            + ((w_arm_panda_joint4_x * t89 - w_arm_panda_joint4_y * t88)
-                    + (p.arm_panda_joint4_inertia_xz * t144 + p.arm_panda_joint4_inertia_yz * t145
-                            + p.arm_panda_joint4_inertia_zz * t149)))
-        + ((0.00000000000000006123233995736766 * t255 - t252 - t254)
-                + (p.arm_panda_joint5_origin_x * t257 - p.arm_panda_joint5_origin_y * t256));
-    tau[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t268;
-    let t269 = -t263 + 0.00000000000000006123233995736766 * (t260 + t262);
-    let t270 = 0.00000000000000006123233995736766 * t263 + t260 + t262;
-    let t271 = t197 + (c_arm_panda_joint4 * t259 - s_arm_panda_joint4 * t261);
+    let t268 = (mul_add(p.arm_panda_joint4_com_y, -t200, p.arm_panda_joint4_com_x * t201)
+            + (mul_add(w_arm_panda_joint4_y, -t88, w_arm_panda_joint4_x * t89)
+                    + mul_add(
+                        p.arm_panda_joint4_inertia_zz,
+                        t149,
+                        mul_add(
+                            p.arm_panda_joint4_inertia_yz,
+                            t145,
+                            p.arm_panda_joint4_inertia_xz * t144,
+                        ),
+                    )))
+        + ((mul_add(0.00000000000000006123233995736766, t255, -t252) - t254)
+                + mul_add(p.arm_panda_joint5_origin_y, -t256, p.arm_panda_joint5_origin_x * t257));
+    tau[9] = mul_add(arm_panda_joint4_dot, p.arm_panda_joint4_damping, t268);
+    let t269 = mul_add(0.00000000000000006123233995736766, t260 + t262, -t263);
+    let t270 = mul_add(0.00000000000000006123233995736766, t263, t260) + t262;
+    let t271 = t197 + mul_add(s_arm_panda_joint4, -t261, c_arm_panda_joint4 * t259);
     let t272 = s_arm_panda_joint3 * t271;
     let t273 = t198 + t269;
     let t274 = c_arm_panda_joint3 * t273;
     let t275 = t199 + t270;
-    let t276 = ((p.arm_panda_joint3_com_y * t199 - p.arm_panda_joint3_com_z * t198)
-            + ((w_arm_panda_joint3_y * t87 - w_arm_panda_joint3_z * t86)
-                    + (p.arm_panda_joint3_inertia_xx * t135 + p.arm_panda_joint3_inertia_xy * t136
-                            + p.arm_panda_joint3_inertia_xz * t140)))
-        + (c_arm_panda_joint4 * t264 - s_arm_panda_joint4 * t266);
+    let t276 = (mul_add(p.arm_panda_joint3_com_z, -t198, p.arm_panda_joint3_com_y * t199)
+            + (mul_add(w_arm_panda_joint3_z, -t86, w_arm_panda_joint3_y * t87)
+                    + mul_add(
+                        p.arm_panda_joint3_inertia_xz,
+                        t140,
+                        mul_add(
+                            p.arm_panda_joint3_inertia_xy,
+                            t136,
+                            p.arm_panda_joint3_inertia_xx * t135,
+                        ),
+                    )))
+        + mul_add(s_arm_panda_joint4, -t266, c_arm_panda_joint4 * t264);
     let t277 = s_arm_panda_joint3 * t276;
-    let t278 = ((p.arm_panda_joint3_com_z * t197 - p.arm_panda_joint3_com_x * t199)
-            + ((w_arm_panda_joint3_z * t85 - w_arm_panda_joint3_x * t87)
-                    + (p.arm_panda_joint3_inertia_xy * t135 + p.arm_panda_joint3_inertia_yy * t136
-                            + p.arm_panda_joint3_inertia_yz * t140)))
-        + ((-t268 + 0.00000000000000006123233995736766 * (t265 + t267))
-                - p.arm_panda_joint4_origin_x * t270);
+    let t278 = (mul_add(p.arm_panda_joint3_com_x, -t199, p.arm_panda_joint3_com_z * t197)
+            + (mul_add(w_arm_panda_joint3_x, -t87, w_arm_panda_joint3_z * t85)
+                    + mul_add(
+                        p.arm_panda_joint3_inertia_yz,
+                        t140,
+                        mul_add(
+                            p.arm_panda_joint3_inertia_yy,
+                            t136,
+                            p.arm_panda_joint3_inertia_xy * t135,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t270,
+            mul_add(0.00000000000000006123233995736766, t265 + t267, -t268),
+        );
     let t279 = c_arm_panda_joint3 * t278;
-    let t280 = ((p.arm_panda_joint3_com_x * t198 - p.arm_panda_joint3_com_y * t197)
-            + ((w_arm_panda_joint3_x * t86 - w_arm_panda_joint3_y * t85)
-                    + (p.arm_panda_joint3_inertia_xz * t135 + p.arm_panda_joint3_inertia_yz * t136
-                            + p.arm_panda_joint3_inertia_zz * t140)))
-        + ((0.00000000000000006123233995736766 * t268 + t265 + t267)
-                + p.arm_panda_joint4_origin_x * t269);
-    tau[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t280;
-    let t281 = c_arm_panda_joint3 * t271 - s_arm_panda_joint3 * t273;
-    let t282 = 0.00000000000000006123233995736766 * t275 + t272 + t274;
+    let t280 = (mul_add(p.arm_panda_joint3_com_y, -t197, p.arm_panda_joint3_com_x * t198)
+            + (mul_add(w_arm_panda_joint3_y, -t85, w_arm_panda_joint3_x * t86)
+                    + mul_add(
+                        p.arm_panda_joint3_inertia_zz,
+                        t140,
+                        mul_add(
+                            p.arm_panda_joint3_inertia_yz,
+                            t136,
+                            p.arm_panda_joint3_inertia_xz * t135,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            t269,
+            mul_add(0.00000000000000006123233995736766, t268, t265) + t267,
+        );
+    tau[8] = mul_add(arm_panda_joint3_dot, p.arm_panda_joint3_damping, t280);
+    let t281 = mul_add(s_arm_panda_joint3, -t273, c_arm_panda_joint3 * t271);
+    let t282 = mul_add(0.00000000000000006123233995736766, t275, t272) + t274;
     let t283 = t194 + t281;
     let t284 = s_arm_panda_joint2 * t283;
-    let t285 = t195 + (-t275 + 0.00000000000000006123233995736766 * (t272 + t274));
+    let t285 = t195 + mul_add(0.00000000000000006123233995736766, t272 + t274, -t275);
     let t286 = c_arm_panda_joint2 * t285;
     let t287 = t196 + t282;
-    let t288 = ((p.arm_panda_joint2_com_y * t196 - p.arm_panda_joint2_com_z * t195)
-            + ((w_arm_panda_joint2_y * t84 - w_arm_panda_joint2_z * t83)
-                    + (p.arm_panda_joint2_inertia_xx * t126 + p.arm_panda_joint2_inertia_xy * t127
-                            + p.arm_panda_joint2_inertia_xz * t131)))
-        + ((c_arm_panda_joint3 * t276 - s_arm_panda_joint3 * t278)
-                + p.arm_panda_joint3_origin_y * t282);
+    let t288 = (mul_add(p.arm_panda_joint2_com_z, -t195, p.arm_panda_joint2_com_y * t196)
+            + (mul_add(w_arm_panda_joint2_z, -t83, w_arm_panda_joint2_y * t84)
+                    + mul_add(
+                        p.arm_panda_joint2_inertia_xz,
+                        t131,
+                        mul_add(
+                            p.arm_panda_joint2_inertia_xy,
+                            t127,
+                            p.arm_panda_joint2_inertia_xx * t126,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            t282,
+            mul_add(s_arm_panda_joint3, -t278, c_arm_panda_joint3 * t276),
+        );
     let t289 = s_arm_panda_joint2 * t288;
-    let t290 = ((p.arm_panda_joint2_com_z * t194 - p.arm_panda_joint2_com_x * t196)
-            + ((w_arm_panda_joint2_z * t82 - w_arm_panda_joint2_x * t84)
-                    + (p.arm_panda_joint2_inertia_xy * t126 + p.arm_panda_joint2_inertia_yy * t127
-                            + p.arm_panda_joint2_inertia_yz * t131)))
-        + (-t280 + 0.00000000000000006123233995736766 * (t277 + t279));
+    let t290 = (mul_add(p.arm_panda_joint2_com_x, -t196, p.arm_panda_joint2_com_z * t194)
+            + (mul_add(w_arm_panda_joint2_x, -t84, w_arm_panda_joint2_z * t82)
+                    + mul_add(
+                        p.arm_panda_joint2_inertia_yz,
+                        t131,
+                        mul_add(
+                            p.arm_panda_joint2_inertia_yy,
+                            t127,
+                            p.arm_panda_joint2_inertia_xy * t126,
+                        ),
+                    )))
+        + mul_add(0.00000000000000006123233995736766, t277 + t279, -t280);
     let t291 = c_arm_panda_joint2 * t290;
-    let t292 = ((p.arm_panda_joint2_com_x * t195 - p.arm_panda_joint2_com_y * t194)
-            + ((w_arm_panda_joint2_x * t83 - w_arm_panda_joint2_y * t82)
-                    + (p.arm_panda_joint2_inertia_xz * t126 + p.arm_panda_joint2_inertia_yz * t127
-                            + p.arm_panda_joint2_inertia_zz * t131)))
-        + ((0.00000000000000006123233995736766 * t280 + t277 + t279)
-                - p.arm_panda_joint3_origin_y * t281);
-    tau[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t292;
-    let t293 = t191 + (c_arm_panda_joint2 * t283 - s_arm_panda_joint2 * t285);
-    let t294 = t192 + (t287 + 0.00000000000000006123233995736766 * (t284 + t286));
-    let t295 = ((p.arm_panda_joint1_com_y * t193 - p.arm_panda_joint1_com_z * t192)
-            + ((w_arm_panda_joint1_y * t81 - w_arm_panda_joint1_z * t80)
-                    + (p.arm_panda_joint1_inertia_xx * t121 + p.arm_panda_joint1_inertia_xy * t122
-                            + p.arm_panda_joint1_inertia_xz * t125)))
-        + (c_arm_panda_joint2 * t288 - s_arm_panda_joint2 * t290);
-    let t296 = ((p.arm_panda_joint1_com_z * t191 - p.arm_panda_joint1_com_x * t193)
-            + ((w_arm_panda_joint1_z * t79 - w_arm_panda_joint1_x * t81)
-                    + (p.arm_panda_joint1_inertia_xy * t121 + p.arm_panda_joint1_inertia_yy * t122
-                            + p.arm_panda_joint1_inertia_yz * t125)))
-        + (t292 + 0.00000000000000006123233995736766 * (t289 + t291));
-    let t297 = ((p.arm_panda_joint1_com_x * t192 - p.arm_panda_joint1_com_y * t191)
-            + ((w_arm_panda_joint1_x * t80 - w_arm_panda_joint1_y * t79)
-                    + (p.arm_panda_joint1_inertia_xz * t121 + p.arm_panda_joint1_inertia_yz * t122
-                            + p.arm_panda_joint1_inertia_zz * t125)))
-        + (0.00000000000000006123233995736766 * t292 - t289 - t291);
-    tau[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t297;
-    let t298 = c_arm_panda_joint1 * t293 - s_arm_panda_joint1 * t294;
-    let t299 = s_arm_panda_joint1 * t293 + c_arm_panda_joint1 * t294;
+    let t292 = (mul_add(p.arm_panda_joint2_com_y, -t194, p.arm_panda_joint2_com_x * t195)
+            + (mul_add(w_arm_panda_joint2_y, -t82, w_arm_panda_joint2_x * t83)
+                    + mul_add(
+                        p.arm_panda_joint2_inertia_zz,
+                        t131,
+                        mul_add(
+                            p.arm_panda_joint2_inertia_yz,
+                            t127,
+                            p.arm_panda_joint2_inertia_xz * t126,
+                        ),
+                    )))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t281,
+            mul_add(0.00000000000000006123233995736766, t280, t277) + t279,
+        );
+    tau[7] = mul_add(arm_panda_joint2_dot, p.arm_panda_joint2_damping, t292);
+    let t293 = t191 + mul_add(s_arm_panda_joint2, -t285, c_arm_panda_joint2 * t283);
+    let t294 = t192 + mul_add(0.00000000000000006123233995736766, t284 + t286, t287);
+    let t295 = (mul_add(p.arm_panda_joint1_com_z, -t192, p.arm_panda_joint1_com_y * t193)
+            + (mul_add(w_arm_panda_joint1_z, -t80, w_arm_panda_joint1_y * t81)
+                    + mul_add(
+                        p.arm_panda_joint1_inertia_xz,
+                        t125,
+                        mul_add(
+                            p.arm_panda_joint1_inertia_xy,
+                            t122,
+                            p.arm_panda_joint1_inertia_xx * t121,
+                        ),
+                    )))
+        + mul_add(s_arm_panda_joint2, -t290, c_arm_panda_joint2 * t288);
+    let t296 = (mul_add(p.arm_panda_joint1_com_x, -t193, p.arm_panda_joint1_com_z * t191)
+            + (mul_add(w_arm_panda_joint1_x, -t81, w_arm_panda_joint1_z * t79)
+                    + mul_add(
+                        p.arm_panda_joint1_inertia_yz,
+                        t125,
+                        mul_add(
+                            p.arm_panda_joint1_inertia_yy,
+                            t122,
+                            p.arm_panda_joint1_inertia_xy * t121,
+                        ),
+                    )))
+        + mul_add(0.00000000000000006123233995736766, t289 + t291, t292);
+    let t297 = (mul_add(p.arm_panda_joint1_com_y, -t191, p.arm_panda_joint1_com_x * t192)
+            + (mul_add(w_arm_panda_joint1_y, -t79, w_arm_panda_joint1_x * t80)
+                    + mul_add(
+                        p.arm_panda_joint1_inertia_zz,
+                        t125,
+                        mul_add(
+                            p.arm_panda_joint1_inertia_yz,
+                            t122,
+                            p.arm_panda_joint1_inertia_xz * t121,
+                        ),
+                    )))
+        + (mul_add(0.00000000000000006123233995736766, t292, -t289) - t291);
+    tau[6] = mul_add(arm_panda_joint1_dot, p.arm_panda_joint1_damping, t297);
+    let t298 = mul_add(s_arm_panda_joint1, -t294, c_arm_panda_joint1 * t293);
+    let t299 = mul_add(c_arm_panda_joint1, t294, s_arm_panda_joint1 * t293);
     let t300 = t188 + t298;
     let t301 = t189 + t299;
-    let t302 = t190 + (t193 + (0.00000000000000006123233995736766 * t287 - t284 - t286));
-    let t303 = ((p.arm_base_com_y * t190 - p.arm_base_com_z * t189)
-            + ((t19 * t78 - w_platform_z * t77)
-                    + (p.arm_base_inertia_xx * t114 + p.arm_base_inertia_xy * t115
-                            + p.arm_base_inertia_xz * t107)))
-        + ((c_arm_panda_joint1 * t295 - s_arm_panda_joint1 * t296)
-                - p.arm_panda_joint1_origin_z * t299);
-    let t304 = ((p.arm_base_com_z * t188 - p.arm_base_com_x * t190)
-            + ((w_platform_z * t76 - t18 * t78)
-                    + (p.arm_base_inertia_xy * t114 + p.arm_base_inertia_yy * t115
-                            + p.arm_base_inertia_yz * t107)))
-        + ((s_arm_panda_joint1 * t295 + c_arm_panda_joint1 * t296)
-                + p.arm_panda_joint1_origin_z * t298);
-    let t305 = 0.955336489125606 * t300 - 0.29552020666133955 * t301;
-    let t306 = 0.29552020666133955 * t300 + 0.955336489125606 * t301;
-    let t307 = p.platform_mass * t108 + t305;
-    let t308 = p.platform_mass * t104 + t306;
-    let t309 = p.platform_mass * t109 + t302;
-    let t310 = ((p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8)
-            + p.platform_inertia_xx * t106)
-        + ((0.955336489125606 * t303 - 0.29552020666133955 * t304) - p.arm_mount_z * t306);
-    let t311 = ((p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6)
-            + p.platform_inertia_yy * t110)
-        + ((0.29552020666133955 * t303 + 0.955336489125606 * t304)
-                + (p.arm_mount_z * t305 - p.arm_mount_x * t302));
-    tau[5] = (p.rear_right_point_x * t2 * t72 + p.rear_right_point_z * t4 * t72
-            + p.rear_left_point_x * t2 * t70 + p.rear_left_point_z * t4 * t70
-            + p.front_right_point_x * t2 * t68 + p.front_right_point_z * t4 * t68
-            + p.front_left_point_x * t2 * t66 + p.front_left_point_z * t4 * t66)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t71 + c_roll * p.rear_left_point_x * t69
-                    + c_roll * p.front_right_point_x * t67 + c_roll * p.front_left_point_x * t65)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t71
-                        - c_roll * p.rear_left_point_z * t69 - c_roll * p.front_right_point_z * t67
-                        - c_roll * p.front_left_point_z * t65))
+    let t302 = t190 + (t193 + (mul_add(0.00000000000000006123233995736766, t287, -t284) - t286));
+    let t303 = (mul_add(p.arm_base_com_z, -t189, p.arm_base_com_y * t190)
+            + (mul_add(w_platform_z, -t77, t19 * t78)
+                    + mul_add(
+                        p.arm_base_inertia_xz,
+                        t107,
+                        mul_add(p.arm_base_inertia_xy, t115, p.arm_base_inertia_xx * t114),
+                    )))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t299,
+            mul_add(s_arm_panda_joint1, -t296, c_arm_panda_joint1 * t295),
+        );
+    let t304 = (mul_add(p.arm_base_com_x, -t190, p.arm_base_com_z * t188)
+            + (mul_add(t18, -t78, w_platform_z * t76)
+                    + mul_add(
+                        p.arm_base_inertia_yz,
+                        t107,
+                        mul_add(p.arm_base_inertia_yy, t115, p.arm_base_inertia_xy * t114),
+                    )))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            t298,
+            mul_add(c_arm_panda_joint1, t296, s_arm_panda_joint1 * t295),
+        );
+    let t305 = mul_add(0.29552020666133955, -t301, 0.955336489125606 * t300);
+    let t306 = mul_add(0.955336489125606, t301, 0.29552020666133955 * t300);
+    let t307 = mul_add(p.platform_mass, t108, t305);
+    let t308 = mul_add(p.platform_mass, t104, t306);
+    let t309 = mul_add(p.platform_mass, t109, t302);
+    let t310 = mul_add(
+        p.platform_inertia_xx,
+        t106,
+        mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+    )
+        + mul_add(
+            p.arm_mount_z,
+            -t306,
+            mul_add(0.29552020666133955, -t304, 0.955336489125606 * t303),
+        );
+    let t311 = mul_add(
+        p.platform_inertia_yy,
+        t110,
+        mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+    )
+        + (mul_add(0.955336489125606, t304, 0.29552020666133955 * t303)
+                + mul_add(p.arm_mount_x, -t302, p.arm_mount_z * t305));
+    tau[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t70,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t70,
+                mul_add(p.rear_right_point_z * t4, t72, p.rear_right_point_x * t2 * t72),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t66,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t66,
+                    mul_add(p.front_right_point_z * t4, t68, p.front_right_point_x * t2 * t68),
+                ),
+            ))
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t65,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t67,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t69,
+                        -c_roll * p.rear_right_point_z * t71,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t65,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t67,
+                    mul_add(c_roll * p.rear_left_point_x, t69, c_roll * p.rear_right_point_x * t71),
+                ),
+            ),
+        )
         + t311;
-    let t312 = ((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
-            + p.platform_inertia_zz * t107)
-        + ((((p.arm_base_com_x * t189 - p.arm_base_com_y * t188)
-                        + ((t18 * t77 - t19 * t76)
-                                + (p.arm_base_inertia_xz * t114 + p.arm_base_inertia_yz * t115
-                                        + p.arm_base_inertia_zz * t107)))
-                    + t297)
-                + p.arm_mount_x * t306);
-    tau[3] = s_roll * t311 + c_roll * (c_pitch * t312 - s_pitch * t310);
-    tau[4] = (p.rear_right_point_z * t3 * t72 + p.rear_left_point_z * t3 * t70
-            + p.front_right_point_z * t3 * t68 + p.front_left_point_z * t3 * t66
-            - p.rear_right_point_x * t5 * t72 - c_roll * p.rear_right_point_y * t72
-            - p.rear_left_point_x * t5 * t70 - c_roll * p.rear_left_point_y * t70
-            - p.front_right_point_x * t5 * t68 - c_roll * p.front_right_point_y * t68
-            - p.front_left_point_x * t5 * t66 - c_roll * p.front_left_point_y * t66)
-        + (c_roll * (-p.rear_right_point_y * t71 - p.rear_left_point_y * t69
-                    - p.front_right_point_y * t67 - p.front_left_point_y * t65)
-                - s_roll * (t71 * t16 + t69 * t14 + t67 * t12 + t65 * t10 - t71 * t17 - t69 * t15
-                        - t67 * t13 - t65 * t11))
-        + (c_pitch * t310 + s_pitch * t312);
-    let t313 = c_pitch * t307 + s_pitch * t309;
-    let t314 = c_pitch * t309 - s_pitch * t307;
-    tau[2] = (-t72 - t70 - t68 - t66) + (-t71 - t69 - t67 - t65) + (s_roll * t308 + c_roll * t314);
-    let t315 = c_roll * t308 - s_roll * t314;
-    tau[0] = c_yaw * t313 - s_yaw * t315;
-    tau[1] = s_yaw * t313 + c_yaw * t315;
+    let t312 = mul_add(
+        p.platform_inertia_zz,
+        t107,
+        mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
+    )
+        + mul_add(
+            p.arm_mount_x,
+            t306,
+            (mul_add(p.arm_base_com_y, -t188, p.arm_base_com_x * t189)
+                    + (mul_add(t19, -t76, t18 * t77)
+                            + mul_add(
+                                p.arm_base_inertia_zz,
+                                t107,
+                                mul_add(p.arm_base_inertia_yz, t115, p.arm_base_inertia_xz * t114),
+                            )))
+                + t297,
+        );
+    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t310, c_pitch * t312), s_roll * t311);
+    tau[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t66,
+            mul_add(
+                p.front_right_point_z * t3,
+                t68,
+                mul_add(p.rear_left_point_z * t3, t70, p.rear_right_point_z * t3 * t72),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t70,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t70,
+                    mul_add(c_roll * p.rear_right_point_y, t72, p.rear_right_point_x * t5 * t72),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t66,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t66,
+                    mul_add(c_roll * p.front_right_point_y, t68, p.front_right_point_x * t5 * t68),
+                ),
+            ))
+        + mul_add(
+            s_roll,
+            -(mul_add(t65, t10, mul_add(t67, t12, mul_add(t69, t14, t71 * t16)))
+                    - mul_add(t65, t11, mul_add(t67, t13, mul_add(t69, t15, t71 * t17)))),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t65,
+                mul_add(
+                    p.front_right_point_y,
+                    -t67,
+                    mul_add(p.rear_left_point_y, -t69, -p.rear_right_point_y * t71),
+                ),
+            ),
+        )
+        + mul_add(s_pitch, t312, c_pitch * t310);
+    let t313 = mul_add(s_pitch, t309, c_pitch * t307);
+    let t314 = mul_add(s_pitch, -t307, c_pitch * t309);
+    tau[2] = (-t72 - t70 - t68 - t66) + (-t71 - t69 - t67 - t65)
+        + mul_add(c_roll, t314, s_roll * t308);
+    let t315 = mul_add(s_roll, -t314, c_roll * t308);
+    tau[0] = mul_add(s_yaw, -t315, c_yaw * t313);
+    tau[1] = mul_add(c_yaw, t315, s_yaw * t313);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -5718,10 +10158,10 @@ pub fn forward_dynamics(
         let t4 = s_roll * c_pitch;
         let t5 = c_roll * s_pitch;
         let t6 = s_roll * s_pitch;
-        let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-        let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+        let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
         let t7 = w_platform_x * w_platform_z;
-        let w_platform_y = yaw_dot * s_roll + pitch_dot;
+        let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
         let t8 = w_platform_x * w_platform_y;
         let t9 = w_platform_z * w_platform_y;
         let t10 = w_platform_y * w_platform_y;
@@ -5736,362 +10176,725 @@ pub fn forward_dynamics(
         let t19 = s_pitch * p.rear_right_point_x;
         let t20 = c_pitch * p.rear_right_point_z;
         let t21 = p.arm_mount_z * p.arm_mount_z;
-        let t22 = 0.955336489125606 * w_platform_x + 0.29552020666133955 * w_platform_y;
-        let t23 = -0.29552020666133955 * w_platform_x + 0.955336489125606 * w_platform_y;
-        let t24 = w_platform_z * p.arm_mount_x - w_platform_x * p.arm_mount_z;
-        let t25 = 0.29552020666133955 * t2 - 0.955336489125606 * t11;
-        let t26 = 0.955336489125606 * t2 + 0.29552020666133955 * t11;
+        let t22 = mul_add(0.29552020666133955, w_platform_y, 0.955336489125606 * w_platform_x);
+        let t23 = mul_add(0.955336489125606, w_platform_y, -0.29552020666133955 * w_platform_x);
+        let t24 = mul_add(w_platform_x, -p.arm_mount_z, w_platform_z * p.arm_mount_x);
+        let t25 = mul_add(0.955336489125606, -t11, 0.29552020666133955 * t2);
+        let t26 = mul_add(0.29552020666133955, t11, 0.955336489125606 * t2);
         let t27 = p.arm_base_mass * p.arm_base_com_x;
         let t28 = p.arm_base_mass * p.arm_base_com_y;
         let t29 = p.arm_base_mass * p.arm_base_com_z;
         let t30 = w_platform_z * p.arm_panda_joint1_origin_z;
         let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-        let w_arm_panda_joint1_x = t22 * c_arm_panda_joint1 + t23 * s_arm_panda_joint1;
-        let w_arm_panda_joint1_y = t23 * c_arm_panda_joint1 - t22 * s_arm_panda_joint1;
+        let w_arm_panda_joint1_x = mul_add(t23, s_arm_panda_joint1, t22 * c_arm_panda_joint1);
+        let w_arm_panda_joint1_y = mul_add(t22, -s_arm_panda_joint1, t23 * c_arm_panda_joint1);
         let w_arm_panda_joint1_z = w_platform_z + arm_panda_joint1_dot;
-        let t31 = t25 * c_arm_panda_joint1 + t26 * s_arm_panda_joint1;
-        let t32 = t26 * c_arm_panda_joint1 - t25 * s_arm_panda_joint1;
+        let t31 = mul_add(t26, s_arm_panda_joint1, t25 * c_arm_panda_joint1);
+        let t32 = mul_add(t25, -s_arm_panda_joint1, t26 * c_arm_panda_joint1);
         let t33 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_x;
         let t34 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y;
         let t35 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_z;
         let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-        let w_arm_panda_joint2_x = w_arm_panda_joint1_x * c_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * s_arm_panda_joint2
-            - w_arm_panda_joint1_z * s_arm_panda_joint2;
-        let w_arm_panda_joint2_y = -w_arm_panda_joint1_x * s_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint1_y * c_arm_panda_joint2
-            - w_arm_panda_joint1_z * c_arm_panda_joint2;
+        let w_arm_panda_joint2_x = mul_add(
+            w_arm_panda_joint1_z,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+                s_arm_panda_joint2,
+                w_arm_panda_joint1_x * c_arm_panda_joint2,
+            ),
+        );
+        let w_arm_panda_joint2_y = mul_add(
+            w_arm_panda_joint1_z,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+                c_arm_panda_joint2,
+                -w_arm_panda_joint1_x * s_arm_panda_joint2,
+            ),
+        );
         let w_arm_panda_joint2_z = arm_panda_joint2_dot
-            + (w_arm_panda_joint1_y + 0.00000000000000006123233995736766 * w_arm_panda_joint1_z);
-        let t36 = t31 * c_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * t32 * s_arm_panda_joint2
-            - t12 * s_arm_panda_joint2;
-        let t37 = -t31 * s_arm_panda_joint2
-            + 0.00000000000000006123233995736766 * t32 * c_arm_panda_joint2
-            - t12 * c_arm_panda_joint2;
-        let t38 = 0.00000000000000006123233995736766 * t12 + t32;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint1_z,
+                w_arm_panda_joint1_y,
+            );
+        let t36 = mul_add(
+            t12,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * t32,
+                s_arm_panda_joint2,
+                t31 * c_arm_panda_joint2,
+            ),
+        );
+        let t37 = mul_add(
+            t12,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * t32,
+                c_arm_panda_joint2,
+                -t31 * s_arm_panda_joint2,
+            ),
+        );
+        let t38 = mul_add(0.00000000000000006123233995736766, t12, t32);
         let t39 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x;
         let t40 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y;
         let t41 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z;
         let t42 = w_arm_panda_joint2_x * p.arm_panda_joint3_origin_y;
         let t43 = w_arm_panda_joint2_z * p.arm_panda_joint3_origin_y;
         let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-        let w_arm_panda_joint3_x = w_arm_panda_joint2_x * c_arm_panda_joint3
-            + w_arm_panda_joint2_z * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * s_arm_panda_joint3;
-        let w_arm_panda_joint3_y = w_arm_panda_joint2_z * c_arm_panda_joint3
-            - w_arm_panda_joint2_x * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint2_y * c_arm_panda_joint3;
+        let w_arm_panda_joint3_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+            s_arm_panda_joint3,
+            mul_add(
+                w_arm_panda_joint2_z,
+                s_arm_panda_joint3,
+                w_arm_panda_joint2_x * c_arm_panda_joint3,
+            ),
+        );
+        let w_arm_panda_joint3_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+            c_arm_panda_joint3,
+            mul_add(
+                w_arm_panda_joint2_x,
+                -s_arm_panda_joint3,
+                w_arm_panda_joint2_z * c_arm_panda_joint3,
+            ),
+        );
         let w_arm_panda_joint3_z = arm_panda_joint3_dot
-            + (-w_arm_panda_joint2_y + 0.00000000000000006123233995736766 * w_arm_panda_joint2_z);
-        let t44 = t36 * c_arm_panda_joint3 + t38 * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * t37 * s_arm_panda_joint3;
-        let t45 = t38 * c_arm_panda_joint3 - t36 * s_arm_panda_joint3
-            + 0.00000000000000006123233995736766 * t37 * c_arm_panda_joint3;
-        let t46 = -t37 + 0.00000000000000006123233995736766 * t38;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint2_z,
+                -w_arm_panda_joint2_y,
+            );
+        let t44 = mul_add(
+            0.00000000000000006123233995736766 * t37,
+            s_arm_panda_joint3,
+            mul_add(t38, s_arm_panda_joint3, t36 * c_arm_panda_joint3),
+        );
+        let t45 = mul_add(
+            0.00000000000000006123233995736766 * t37,
+            c_arm_panda_joint3,
+            mul_add(t36, -s_arm_panda_joint3, t38 * c_arm_panda_joint3),
+        );
+        let t46 = mul_add(0.00000000000000006123233995736766, t38, -t37);
         let t47 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x;
         let t48 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y;
         let t49 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z;
         let t50 = w_arm_panda_joint3_x * p.arm_panda_joint4_origin_x;
         let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-        let w_arm_panda_joint4_x = w_arm_panda_joint3_x * c_arm_panda_joint4
-            + w_arm_panda_joint3_z * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * s_arm_panda_joint4;
-        let w_arm_panda_joint4_y = w_arm_panda_joint3_z * c_arm_panda_joint4
-            - w_arm_panda_joint3_x * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint3_y * c_arm_panda_joint4;
+        let w_arm_panda_joint4_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+            s_arm_panda_joint4,
+            mul_add(
+                w_arm_panda_joint3_z,
+                s_arm_panda_joint4,
+                w_arm_panda_joint3_x * c_arm_panda_joint4,
+            ),
+        );
+        let w_arm_panda_joint4_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+            c_arm_panda_joint4,
+            mul_add(
+                w_arm_panda_joint3_x,
+                -s_arm_panda_joint4,
+                w_arm_panda_joint3_z * c_arm_panda_joint4,
+            ),
+        );
         let w_arm_panda_joint4_z = arm_panda_joint4_dot
-            + (-w_arm_panda_joint3_y + 0.00000000000000006123233995736766 * w_arm_panda_joint3_z);
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint3_z,
+                -w_arm_panda_joint3_y,
+            );
         let t51 = w_arm_panda_joint4_z * w_arm_panda_joint4_z;
-        let t52 = t44 * c_arm_panda_joint4 + t46 * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * t45 * s_arm_panda_joint4;
-        let t53 = t46 * c_arm_panda_joint4 - t44 * s_arm_panda_joint4
-            + 0.00000000000000006123233995736766 * t45 * c_arm_panda_joint4;
-        let t54 = -t45 + 0.00000000000000006123233995736766 * t46;
+        let t52 = mul_add(
+            0.00000000000000006123233995736766 * t45,
+            s_arm_panda_joint4,
+            mul_add(t46, s_arm_panda_joint4, t44 * c_arm_panda_joint4),
+        );
+        let t53 = mul_add(
+            0.00000000000000006123233995736766 * t45,
+            c_arm_panda_joint4,
+            mul_add(t44, -s_arm_panda_joint4, t46 * c_arm_panda_joint4),
+        );
+        let t54 = mul_add(0.00000000000000006123233995736766, t46, -t45);
         let t55 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x;
         let t56 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y;
         let t57 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z;
         let t58 = p.arm_panda_joint5_origin_y * p.arm_panda_joint5_origin_y;
         let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-        let w_arm_panda_joint5_x = w_arm_panda_joint4_x * c_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * s_arm_panda_joint5
-            - w_arm_panda_joint4_z * s_arm_panda_joint5;
-        let w_arm_panda_joint5_y = -w_arm_panda_joint4_x * s_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint4_y * c_arm_panda_joint5
-            - w_arm_panda_joint4_z * c_arm_panda_joint5;
+        let w_arm_panda_joint5_x = mul_add(
+            w_arm_panda_joint4_z,
+            -s_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+                s_arm_panda_joint5,
+                w_arm_panda_joint4_x * c_arm_panda_joint5,
+            ),
+        );
+        let w_arm_panda_joint5_y = mul_add(
+            w_arm_panda_joint4_z,
+            -c_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+                c_arm_panda_joint5,
+                -w_arm_panda_joint4_x * s_arm_panda_joint5,
+            ),
+        );
         let w_arm_panda_joint5_z = arm_panda_joint5_dot
-            + (w_arm_panda_joint4_y + 0.00000000000000006123233995736766 * w_arm_panda_joint4_z);
-        let t59 = w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y
-            - w_arm_panda_joint4_y * p.arm_panda_joint5_origin_x;
-        let t60 = t52 * c_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * t53 * s_arm_panda_joint5
-            - t54 * s_arm_panda_joint5;
-        let t61 = -t52 * s_arm_panda_joint5
-            + 0.00000000000000006123233995736766 * t53 * c_arm_panda_joint5
-            - t54 * c_arm_panda_joint5;
-        let t62 = t53 + 0.00000000000000006123233995736766 * t54;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint4_z,
+                w_arm_panda_joint4_y,
+            );
+        let t59 = mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint5_origin_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y,
+        );
+        let t60 = mul_add(
+            t54,
+            -s_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * t53,
+                s_arm_panda_joint5,
+                t52 * c_arm_panda_joint5,
+            ),
+        );
+        let t61 = mul_add(
+            t54,
+            -c_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * t53,
+                c_arm_panda_joint5,
+                -t52 * s_arm_panda_joint5,
+            ),
+        );
+        let t62 = mul_add(0.00000000000000006123233995736766, t54, t53);
         let t63 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x;
         let t64 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y;
         let t65 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z;
         let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-        let w_arm_panda_joint6_x = w_arm_panda_joint5_x * c_arm_panda_joint6
-            + w_arm_panda_joint5_z * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * s_arm_panda_joint6;
-        let w_arm_panda_joint6_y = w_arm_panda_joint5_z * c_arm_panda_joint6
-            - w_arm_panda_joint5_x * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint5_y * c_arm_panda_joint6;
+        let w_arm_panda_joint6_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+            s_arm_panda_joint6,
+            mul_add(
+                w_arm_panda_joint5_z,
+                s_arm_panda_joint6,
+                w_arm_panda_joint5_x * c_arm_panda_joint6,
+            ),
+        );
+        let w_arm_panda_joint6_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+            c_arm_panda_joint6,
+            mul_add(
+                w_arm_panda_joint5_x,
+                -s_arm_panda_joint6,
+                w_arm_panda_joint5_z * c_arm_panda_joint6,
+            ),
+        );
         let w_arm_panda_joint6_z = arm_panda_joint6_dot
-            + (-w_arm_panda_joint5_y + 0.00000000000000006123233995736766 * w_arm_panda_joint5_z);
-        let t66 = t60 * c_arm_panda_joint6 + t62 * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * t61 * s_arm_panda_joint6;
-        let t67 = t62 * c_arm_panda_joint6 - t60 * s_arm_panda_joint6
-            + 0.00000000000000006123233995736766 * t61 * c_arm_panda_joint6;
-        let t68 = -t61 + 0.00000000000000006123233995736766 * t62;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint5_z,
+                -w_arm_panda_joint5_y,
+            );
+        let t66 = mul_add(
+            0.00000000000000006123233995736766 * t61,
+            s_arm_panda_joint6,
+            mul_add(t62, s_arm_panda_joint6, t60 * c_arm_panda_joint6),
+        );
+        let t67 = mul_add(
+            0.00000000000000006123233995736766 * t61,
+            c_arm_panda_joint6,
+            mul_add(t60, -s_arm_panda_joint6, t62 * c_arm_panda_joint6),
+        );
+        let t68 = mul_add(0.00000000000000006123233995736766, t62, -t61);
         let t69 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x;
         let t70 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y;
         let t71 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z;
         let t72 = w_arm_panda_joint6_x * p.arm_panda_joint7_origin_x;
         let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-        let w_arm_panda_joint7_x = w_arm_panda_joint6_x * c_arm_panda_joint7
-            + w_arm_panda_joint6_z * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * s_arm_panda_joint7;
-        let w_arm_panda_joint7_y = w_arm_panda_joint6_z * c_arm_panda_joint7
-            - w_arm_panda_joint6_x * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * w_arm_panda_joint6_y * c_arm_panda_joint7;
+        let w_arm_panda_joint7_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+            s_arm_panda_joint7,
+            mul_add(
+                w_arm_panda_joint6_z,
+                s_arm_panda_joint7,
+                w_arm_panda_joint6_x * c_arm_panda_joint7,
+            ),
+        );
+        let w_arm_panda_joint7_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+            c_arm_panda_joint7,
+            mul_add(
+                w_arm_panda_joint6_x,
+                -s_arm_panda_joint7,
+                w_arm_panda_joint6_z * c_arm_panda_joint7,
+            ),
+        );
         let w_arm_panda_joint7_z = arm_panda_joint7_dot
-            + (-w_arm_panda_joint6_y + 0.00000000000000006123233995736766 * w_arm_panda_joint6_z);
-        let t73 = t66 * c_arm_panda_joint7 + t68 * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * t67 * s_arm_panda_joint7;
-        let t74 = t68 * c_arm_panda_joint7 - t66 * s_arm_panda_joint7
-            + 0.00000000000000006123233995736766 * t67 * c_arm_panda_joint7;
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint6_z,
+                -w_arm_panda_joint6_y,
+            );
+        let t73 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            s_arm_panda_joint7,
+            mul_add(t68, s_arm_panda_joint7, t66 * c_arm_panda_joint7),
+        );
+        let t74 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            c_arm_panda_joint7,
+            mul_add(t66, -s_arm_panda_joint7, t68 * c_arm_panda_joint7),
+        );
         let t75 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x;
         let t76 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y;
         let t77 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z;
         let t78 = arm_panda_finger_joint1 * arm_panda_finger_joint1;
         let t79 = w_arm_panda_joint7_z * arm_panda_finger_joint1;
         let t80 = w_arm_panda_joint7_z * arm_panda_finger_joint1_dot;
-        let w_arm_panda_finger_joint1_x = 0.7071067811865476 * w_arm_panda_joint7_x
-            - 0.7071067811865475 * w_arm_panda_joint7_y;
+        let w_arm_panda_finger_joint1_x = mul_add(
+            0.7071067811865475,
+            -w_arm_panda_joint7_y,
+            0.7071067811865476 * w_arm_panda_joint7_x,
+        );
         let t81 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_x;
-        let w_arm_panda_finger_joint1_y = 0.7071067811865475 * w_arm_panda_joint7_x
-            + 0.7071067811865476 * w_arm_panda_joint7_y;
+        let w_arm_panda_finger_joint1_y = mul_add(
+            0.7071067811865476,
+            w_arm_panda_joint7_y,
+            0.7071067811865475 * w_arm_panda_joint7_x,
+        );
         let t82 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_y;
         let t83 = w_arm_panda_finger_joint1_x * w_arm_panda_finger_joint1_y;
         let t84 = 0.7071067811865476 * t79;
-        let t85 = w_arm_panda_joint7_y * p.arm_panda_finger_joint1_origin_z - t84;
+        let t85 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint1_origin_z, -t84);
         let t86 = 0.7071067811865475 * t79;
-        let t87 = t86 - w_arm_panda_joint7_x * p.arm_panda_finger_joint1_origin_z;
-        let t88 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1
-            - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1;
-        let t89 = 0.7071067811865475 * t73 + 0.7071067811865476 * t74;
+        let t87 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint1_origin_z, t86);
+        let t88 = mul_add(
+            0.7071067811865475 * w_arm_panda_joint7_y,
+            -arm_panda_finger_joint1,
+            0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1,
+        );
+        let t89 = mul_add(0.7071067811865476, t74, 0.7071067811865475 * t73);
         let t90 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_mass;
         let t91 = c_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
         let t92 = s_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
         let t93 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
-        let t94 = t84 + w_arm_panda_joint7_y * p.arm_panda_finger_joint2_origin_z;
-        let t95 = -t86 - w_arm_panda_joint7_x * p.arm_panda_finger_joint2_origin_z;
+        let t94 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint2_origin_z, t84);
+        let t95 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint2_origin_z, -t86);
         let t96 = -t88;
         let t97 = p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_mass;
         let t98 = c_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
         let t99 = s_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
         let t100 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
-        let t101 = t23 * p.arm_base_com_z - w_platform_z * p.arm_base_com_y;
-        let t102 = w_platform_z * p.arm_base_com_x - t22 * p.arm_base_com_z;
-        let t103 = t22 * p.arm_base_com_y - t23 * p.arm_base_com_x;
-        let t104 = w_arm_panda_joint1_y * p.arm_panda_joint1_com_z
-            - w_arm_panda_joint1_z * p.arm_panda_joint1_com_y;
-        let t105 = w_arm_panda_joint1_z * p.arm_panda_joint1_com_x
-            - w_arm_panda_joint1_x * p.arm_panda_joint1_com_z;
-        let t106 = w_arm_panda_joint1_x * p.arm_panda_joint1_com_y
-            - w_arm_panda_joint1_y * p.arm_panda_joint1_com_x;
-        let t107 = w_arm_panda_joint2_y * p.arm_panda_joint2_com_z
-            - w_arm_panda_joint2_z * p.arm_panda_joint2_com_y;
-        let t108 = w_arm_panda_joint2_z * p.arm_panda_joint2_com_x
-            - w_arm_panda_joint2_x * p.arm_panda_joint2_com_z;
-        let t109 = w_arm_panda_joint2_x * p.arm_panda_joint2_com_y
-            - w_arm_panda_joint2_y * p.arm_panda_joint2_com_x;
-        let t110 = w_arm_panda_joint3_y * p.arm_panda_joint3_com_z
-            - w_arm_panda_joint3_z * p.arm_panda_joint3_com_y;
-        let t111 = w_arm_panda_joint3_z * p.arm_panda_joint3_com_x
-            - w_arm_panda_joint3_x * p.arm_panda_joint3_com_z;
-        let t112 = w_arm_panda_joint3_x * p.arm_panda_joint3_com_y
-            - w_arm_panda_joint3_y * p.arm_panda_joint3_com_x;
-        let t113 = w_arm_panda_joint4_y * p.arm_panda_joint4_com_z
-            - w_arm_panda_joint4_z * p.arm_panda_joint4_com_y;
-        let t114 = w_arm_panda_joint4_z * p.arm_panda_joint4_com_x
-            - w_arm_panda_joint4_x * p.arm_panda_joint4_com_z;
-        let t115 = w_arm_panda_joint4_x * p.arm_panda_joint4_com_y
-            - w_arm_panda_joint4_y * p.arm_panda_joint4_com_x;
-        let t116 = w_arm_panda_joint5_y * p.arm_panda_joint5_com_z
-            - w_arm_panda_joint5_z * p.arm_panda_joint5_com_y;
-        let t117 = w_arm_panda_joint5_z * p.arm_panda_joint5_com_x
-            - w_arm_panda_joint5_x * p.arm_panda_joint5_com_z;
-        let t118 = w_arm_panda_joint5_x * p.arm_panda_joint5_com_y
-            - w_arm_panda_joint5_y * p.arm_panda_joint5_com_x;
-        let t119 = w_arm_panda_joint6_y * p.arm_panda_joint6_com_z
-            - w_arm_panda_joint6_z * p.arm_panda_joint6_com_y;
-        let t120 = w_arm_panda_joint6_z * p.arm_panda_joint6_com_x
-            - w_arm_panda_joint6_x * p.arm_panda_joint6_com_z;
-        let t121 = w_arm_panda_joint6_x * p.arm_panda_joint6_com_y
-            - w_arm_panda_joint6_y * p.arm_panda_joint6_com_x;
-        let t122 = w_arm_panda_joint7_y * p.arm_panda_joint7_com_z
-            - w_arm_panda_joint7_z * p.arm_panda_joint7_com_y;
-        let t123 = w_arm_panda_joint7_z * p.arm_panda_joint7_com_x
-            - w_arm_panda_joint7_x * p.arm_panda_joint7_com_z;
-        let t124 = w_arm_panda_joint7_x * p.arm_panda_joint7_com_y
-            - w_arm_panda_joint7_y * p.arm_panda_joint7_com_x;
+        let t101 = mul_add(w_platform_z, -p.arm_base_com_y, t23 * p.arm_base_com_z);
+        let t102 = mul_add(t22, -p.arm_base_com_z, w_platform_z * p.arm_base_com_x);
+        let t103 = mul_add(t23, -p.arm_base_com_x, t22 * p.arm_base_com_y);
+        let t104 = mul_add(
+            w_arm_panda_joint1_z,
+            -p.arm_panda_joint1_com_y,
+            w_arm_panda_joint1_y * p.arm_panda_joint1_com_z,
+        );
+        let t105 = mul_add(
+            w_arm_panda_joint1_x,
+            -p.arm_panda_joint1_com_z,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_com_x,
+        );
+        let t106 = mul_add(
+            w_arm_panda_joint1_y,
+            -p.arm_panda_joint1_com_x,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_com_y,
+        );
+        let t107 = mul_add(
+            w_arm_panda_joint2_z,
+            -p.arm_panda_joint2_com_y,
+            w_arm_panda_joint2_y * p.arm_panda_joint2_com_z,
+        );
+        let t108 = mul_add(
+            w_arm_panda_joint2_x,
+            -p.arm_panda_joint2_com_z,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_com_x,
+        );
+        let t109 = mul_add(
+            w_arm_panda_joint2_y,
+            -p.arm_panda_joint2_com_x,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_com_y,
+        );
+        let t110 = mul_add(
+            w_arm_panda_joint3_z,
+            -p.arm_panda_joint3_com_y,
+            w_arm_panda_joint3_y * p.arm_panda_joint3_com_z,
+        );
+        let t111 = mul_add(
+            w_arm_panda_joint3_x,
+            -p.arm_panda_joint3_com_z,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_com_x,
+        );
+        let t112 = mul_add(
+            w_arm_panda_joint3_y,
+            -p.arm_panda_joint3_com_x,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_com_y,
+        );
+        let t113 = mul_add(
+            w_arm_panda_joint4_z,
+            -p.arm_panda_joint4_com_y,
+            w_arm_panda_joint4_y * p.arm_panda_joint4_com_z,
+        );
+        let t114 = mul_add(
+            w_arm_panda_joint4_x,
+            -p.arm_panda_joint4_com_z,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_com_x,
+        );
+        let t115 = mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint4_com_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_com_y,
+        );
+        let t116 = mul_add(
+            w_arm_panda_joint5_z,
+            -p.arm_panda_joint5_com_y,
+            w_arm_panda_joint5_y * p.arm_panda_joint5_com_z,
+        );
+        let t117 = mul_add(
+            w_arm_panda_joint5_x,
+            -p.arm_panda_joint5_com_z,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_com_x,
+        );
+        let t118 = mul_add(
+            w_arm_panda_joint5_y,
+            -p.arm_panda_joint5_com_x,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_com_y,
+        );
+        let t119 = mul_add(
+            w_arm_panda_joint6_z,
+            -p.arm_panda_joint6_com_y,
+            w_arm_panda_joint6_y * p.arm_panda_joint6_com_z,
+        );
+        let t120 = mul_add(
+            w_arm_panda_joint6_x,
+            -p.arm_panda_joint6_com_z,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_com_x,
+        );
+        let t121 = mul_add(
+            w_arm_panda_joint6_y,
+            -p.arm_panda_joint6_com_x,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_com_y,
+        );
+        let t122 = mul_add(
+            w_arm_panda_joint7_z,
+            -p.arm_panda_joint7_com_y,
+            w_arm_panda_joint7_y * p.arm_panda_joint7_com_z,
+        );
+        let t123 = mul_add(
+            w_arm_panda_joint7_x,
+            -p.arm_panda_joint7_com_z,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_com_x,
+        );
+        let t124 = mul_add(
+            w_arm_panda_joint7_y,
+            -p.arm_panda_joint7_com_x,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_com_y,
+        );
         let t125 = p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t5))
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t5,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
                 + p.front_left_free_length + h_front_left);
         let t126 = p.front_left_damping * (hd_front_left
                 - (z_dot
-                        + (p.front_left_point_y * t0
-                                + (-t1 * t14 - pitch_dot * p.front_left_point_z * t5)
-                                - (pitch_dot * p.front_left_point_x * t3 - t1 * t13))));
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t14),
+                            )
+                                - mul_add(t1, -t13, pitch_dot * p.front_left_point_x * t3))));
         let t127 = p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t5))
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t5,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
                 + p.front_right_free_length + h_front_right);
         let t128 = p.front_right_damping * (hd_front_right
                 - (z_dot
-                        + (p.front_right_point_y * t0
-                                + (-t1 * t16 - pitch_dot * p.front_right_point_z * t5)
-                                - (pitch_dot * p.front_right_point_x * t3 - t1 * t15))));
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t16),
+                            )
+                                - mul_add(t1, -t15, pitch_dot * p.front_right_point_x * t3))));
         let t129 = p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t5))
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t5,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
                 + p.rear_left_free_length + h_rear_left);
         let t130 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
-                        + (p.rear_left_point_y * t0
-                                + (-t1 * t18 - pitch_dot * p.rear_left_point_z * t5)
-                                - (pitch_dot * p.rear_left_point_x * t3 - t1 * t17))));
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t18),
+                            )
+                                - mul_add(t1, -t17, pitch_dot * p.rear_left_point_x * t3))));
         let t131 = p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t5))
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t5,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
                 + p.rear_right_free_length + h_rear_right);
         let t132 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
-                        + (p.rear_right_point_y * t0
-                                + (-t1 * t20 - pitch_dot * p.rear_right_point_z * t5)
-                                - (pitch_dot * p.rear_right_point_x * t3 - t1 * t19))));
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
+                            )
+                                - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
         let t133 = arm_panda_finger_joint1 * t97;
         let t134 = arm_panda_finger_joint1 * t90;
-        let t135 = p.arm_base_mass * (p.arm_base_com_x * p.arm_base_com_x
-                + p.arm_base_com_y * p.arm_base_com_y + p.arm_base_com_z * p.arm_base_com_z);
-        let t136 = p.arm_panda_joint1_mass * (p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x
-                + p.arm_panda_joint1_com_y * p.arm_panda_joint1_com_y
-                + p.arm_panda_joint1_com_z * p.arm_panda_joint1_com_z);
-        let t137 = p.arm_panda_joint2_mass * (p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x
-                + p.arm_panda_joint2_com_y * p.arm_panda_joint2_com_y
-                + p.arm_panda_joint2_com_z * p.arm_panda_joint2_com_z);
-        let t138 = p.arm_panda_joint3_mass * (p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x
-                + p.arm_panda_joint3_com_y * p.arm_panda_joint3_com_y
-                + p.arm_panda_joint3_com_z * p.arm_panda_joint3_com_z);
-        let t139 = p.arm_panda_joint4_mass * (p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x
-                + p.arm_panda_joint4_com_y * p.arm_panda_joint4_com_y
-                + p.arm_panda_joint4_com_z * p.arm_panda_joint4_com_z);
-        let t140 = p.arm_panda_joint5_mass * (p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x
-                + p.arm_panda_joint5_com_y * p.arm_panda_joint5_com_y
-                + p.arm_panda_joint5_com_z * p.arm_panda_joint5_com_z);
-        let t141 = p.arm_panda_joint6_mass * (p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x
-                + p.arm_panda_joint6_com_y * p.arm_panda_joint6_com_y
-                + p.arm_panda_joint6_com_z * p.arm_panda_joint6_com_z);
-        let t142 = p.arm_panda_joint7_mass * (p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x
-                + p.arm_panda_joint7_com_y * p.arm_panda_joint7_com_y
-                + p.arm_panda_joint7_com_z * p.arm_panda_joint7_com_z);
+        let t135 = p.arm_base_mass * mul_add(
+            p.arm_base_com_z,
+            p.arm_base_com_z,
+            mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
+        );
+        let t136 = p.arm_panda_joint1_mass * mul_add(
+            p.arm_panda_joint1_com_z,
+            p.arm_panda_joint1_com_z,
+            mul_add(
+                p.arm_panda_joint1_com_y,
+                p.arm_panda_joint1_com_y,
+                p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
+            ),
+        );
+        let t137 = p.arm_panda_joint2_mass * mul_add(
+            p.arm_panda_joint2_com_z,
+            p.arm_panda_joint2_com_z,
+            mul_add(
+                p.arm_panda_joint2_com_y,
+                p.arm_panda_joint2_com_y,
+                p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
+            ),
+        );
+        let t138 = p.arm_panda_joint3_mass * mul_add(
+            p.arm_panda_joint3_com_z,
+            p.arm_panda_joint3_com_z,
+            mul_add(
+                p.arm_panda_joint3_com_y,
+                p.arm_panda_joint3_com_y,
+                p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
+            ),
+        );
+        let t139 = p.arm_panda_joint4_mass * mul_add(
+            p.arm_panda_joint4_com_z,
+            p.arm_panda_joint4_com_z,
+            mul_add(
+                p.arm_panda_joint4_com_y,
+                p.arm_panda_joint4_com_y,
+                p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
+            ),
+        );
+        let t140 = p.arm_panda_joint5_mass * mul_add(
+            p.arm_panda_joint5_com_z,
+            p.arm_panda_joint5_com_z,
+            mul_add(
+                p.arm_panda_joint5_com_y,
+                p.arm_panda_joint5_com_y,
+                p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
+            ),
+        );
+        let t141 = p.arm_panda_joint6_mass * mul_add(
+            p.arm_panda_joint6_com_z,
+            p.arm_panda_joint6_com_z,
+            mul_add(
+                p.arm_panda_joint6_com_y,
+                p.arm_panda_joint6_com_y,
+                p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
+            ),
+        );
+        let t142 = p.arm_panda_joint7_mass * mul_add(
+            p.arm_panda_joint7_com_z,
+            p.arm_panda_joint7_com_z,
+            mul_add(
+                p.arm_panda_joint7_com_y,
+                p.arm_panda_joint7_com_y,
+                p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
+            ),
+        );
         let t143 = t78;
-        let t144 = p.arm_panda_finger_joint2_mass * (p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_origin_z
-                + t143);
-        let t145 = p.arm_panda_finger_joint1_mass * (t143
-                + p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_origin_z);
-        let t146 = ((p.arm_panda_joint7_inertia_xx - p.arm_panda_joint7_com_x * t75 + t142)
-                + ((0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx
-                            + 0.4999999999999999 * p.arm_panda_finger_joint2_inertia_yy)
-                        + t144 - 0.4999999999999999 * p.arm_panda_finger_joint2_mass * t78))
-            + ((0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx
-                        + 0.4999999999999999 * p.arm_panda_finger_joint1_inertia_yy)
-                    + t145 - 0.4999999999999999 * p.arm_panda_finger_joint1_mass * t78);
+        let t144 = p.arm_panda_finger_joint2_mass * mul_add(
+            p.arm_panda_finger_joint2_origin_z,
+            p.arm_panda_finger_joint2_origin_z,
+            t143,
+        );
+        let t145 = p.arm_panda_finger_joint1_mass * mul_add(
+            p.arm_panda_finger_joint1_origin_z,
+            p.arm_panda_finger_joint1_origin_z,
+            t143,
+        );
+        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t142)
+                + mul_add(
+                    0.4999999999999999 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    mul_add(
+                        0.4999999999999999,
+                        p.arm_panda_finger_joint2_inertia_yy,
+                        0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
+                    )
+                        + t144,
+                ))
+            + mul_add(
+                0.4999999999999999 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                mul_add(
+                    0.4999999999999999,
+                    p.arm_panda_finger_joint1_inertia_yy,
+                    0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
+                )
+                    + t145,
+            );
         let t147 = s_arm_panda_joint7 * t146;
-        let t148 = ((p.arm_panda_joint7_inertia_xy - p.arm_panda_joint7_com_y * t75)
-                + ((-0.5 * (p.arm_panda_finger_joint2_inertia_xx
-                                - p.arm_panda_finger_joint2_inertia_yy))
-                        - 0.5 * p.arm_panda_finger_joint2_mass * t78))
-            + ((-0.5 * (p.arm_panda_finger_joint1_inertia_xx
-                            - p.arm_panda_finger_joint1_inertia_yy))
-                    - 0.5 * p.arm_panda_finger_joint1_mass * t78);
-        let t149 = -0.7071067811865475 * t134
-            + (0.7071067811865475 * t133
-                    + (p.arm_panda_joint7_inertia_xz - p.arm_panda_joint7_com_z * t75));
+        let t148 = (mul_add(p.arm_panda_joint7_com_y, -t75, p.arm_panda_joint7_inertia_xy)
+                + mul_add(
+                    0.5 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    -0.5 * (p.arm_panda_finger_joint2_inertia_xx
+                            - p.arm_panda_finger_joint2_inertia_yy),
+                ))
+            + mul_add(
+                0.5 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
+            );
+        let t149 = mul_add(
+            -0.7071067811865475,
+            t134,
+            mul_add(
+                0.7071067811865475,
+                t133,
+                mul_add(p.arm_panda_joint7_com_z, -t75, p.arm_panda_joint7_inertia_xz),
+            ),
+        );
         let t150 = s_arm_panda_joint7 * t149;
-        let t151 = ((p.arm_panda_joint7_inertia_yy - p.arm_panda_joint7_com_y * t76 + t142)
-                + ((0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx
-                            + 0.5000000000000001 * p.arm_panda_finger_joint2_inertia_yy)
-                        + t144 - 0.5000000000000001 * p.arm_panda_finger_joint2_mass * t78))
-            + ((0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx
-                        + 0.5000000000000001 * p.arm_panda_finger_joint1_inertia_yy)
-                    + t145 - 0.5000000000000001 * p.arm_panda_finger_joint1_mass * t78);
+        let t151 = ((mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy) + t142)
+                + mul_add(
+                    0.5000000000000001 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    mul_add(
+                        0.5000000000000001,
+                        p.arm_panda_finger_joint2_inertia_yy,
+                        0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
+                    )
+                        + t144,
+                ))
+            + mul_add(
+                0.5000000000000001 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                mul_add(
+                    0.5000000000000001,
+                    p.arm_panda_finger_joint1_inertia_yy,
+                    0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
+                )
+                    + t145,
+            );
         let t152 = c_arm_panda_joint7 * t151;
-        let t153 = -0.7071067811865476 * t134
-            + (0.7071067811865476 * t133
-                    + (p.arm_panda_joint7_inertia_yz - p.arm_panda_joint7_com_z * t76));
+        let t153 = mul_add(
+            -0.7071067811865476,
+            t134,
+            mul_add(
+                0.7071067811865476,
+                t133,
+                mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_yz),
+            ),
+        );
         let t154 = c_arm_panda_joint7 * t153;
-        let t155 = ((p.arm_panda_joint7_inertia_zz + t142 - p.arm_panda_joint7_com_z * t77)
-                + (p.arm_panda_finger_joint2_inertia_zz + t144
-                        - p.arm_panda_finger_joint2_origin_z * t97))
-            + (p.arm_panda_finger_joint1_inertia_zz + t145
-                    - p.arm_panda_finger_joint1_origin_z * t90);
+        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t142)
+                + mul_add(
+                    p.arm_panda_finger_joint2_origin_z,
+                    -t97,
+                    p.arm_panda_finger_joint2_inertia_zz + t144,
+                ))
+            + mul_add(
+                p.arm_panda_finger_joint1_origin_z,
+                -t90,
+                p.arm_panda_finger_joint1_inertia_zz + t145,
+            );
         let t156 = p.arm_panda_finger_joint1_mass
             + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
         let t157 = p.arm_panda_joint7_origin_x * t156;
-        let t158 = 0.7071067811865475 * t93 + (t75 - 0.7071067811865475 * t100);
+        let t158 = mul_add(0.7071067811865475, t93, mul_add(0.7071067811865475, -t100, t75));
         let t159 = s_arm_panda_joint7 * t158;
-        let t160 = 0.7071067811865476 * t93 + (t76 - 0.7071067811865476 * t100);
+        let t160 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t100, t76));
         let t161 = c_arm_panda_joint7 * t160;
         let t162 = t90 + (t77 + t97);
         let t163 = c_arm_panda_joint7 * t158;
         let t164 = s_arm_panda_joint7 * t160;
         let t165 = t163 - t164;
         let t166 = t159 + t161;
-        let t167 = -t162 + 0.00000000000000006123233995736766 * (t159 + t161);
-        let t168 = 0.00000000000000006123233995736766 * t162 + t166;
+        let t167 = mul_add(0.00000000000000006123233995736766, t159 + t161, -t162);
+        let t168 = mul_add(0.00000000000000006123233995736766, t162, t166);
         let t169 = s_arm_panda_joint7 * t148;
-        let t170 = c_arm_panda_joint7 * t146 - t169;
+        let t170 = mul_add(c_arm_panda_joint7, t146, -t169);
         let t171 = s_arm_panda_joint7 * t170;
         let t172 = c_arm_panda_joint7 * t148;
-        let t173 = t172 - s_arm_panda_joint7 * t151;
+        let t173 = mul_add(s_arm_panda_joint7, -t151, t172);
         let t174 = c_arm_panda_joint7 * t173;
-        let t175 = c_arm_panda_joint7 * t149 - s_arm_panda_joint7 * t153;
+        let t175 = mul_add(s_arm_panda_joint7, -t153, c_arm_panda_joint7 * t149);
         let t176 = s_arm_panda_joint6 * t175;
-        let t177 = s_arm_panda_joint7 * (-t149 + 0.00000000000000006123233995736766 * (t172 + t147));
-        let t178 = c_arm_panda_joint7 * (-t153 + 0.00000000000000006123233995736766 * (t169 + t152));
-        let t179 = -t155 + 0.00000000000000006123233995736766 * (t150 + t154);
-        let t180 = 0.00000000000000006123233995736766 * t155 + t150 + t154;
+        let t177 = s_arm_panda_joint7 * mul_add(
+            0.00000000000000006123233995736766,
+            t172 + t147,
+            -t149,
+        );
+        let t178 = c_arm_panda_joint7 * mul_add(
+            0.00000000000000006123233995736766,
+            t169 + t152,
+            -t153,
+        );
+        let t179 = mul_add(0.00000000000000006123233995736766, t150 + t154, -t155);
+        let t180 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
         let t181 = p.arm_panda_joint7_origin_x * t165;
-        let t182 = p.arm_panda_joint7_origin_x * t157 + 2.0 * t181;
-        let t183 = (p.arm_panda_joint6_inertia_xx - p.arm_panda_joint6_com_x * t69 + t141)
-            + (c_arm_panda_joint7 * t170 - s_arm_panda_joint7 * t173);
+        let t182 = mul_add(2.0, t181, p.arm_panda_joint7_origin_x * t157);
+        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t141)
+            + mul_add(s_arm_panda_joint7, -t173, c_arm_panda_joint7 * t170);
         let t184 = s_arm_panda_joint6 * t183;
-        let t185 = (p.arm_panda_joint6_inertia_xy - p.arm_panda_joint6_com_y * t69)
-            + ((-t175 + 0.00000000000000006123233995736766 * (t171 + t174))
-                    - p.arm_panda_joint7_origin_x * t167);
-        let t186 = (p.arm_panda_joint6_inertia_xz - p.arm_panda_joint6_com_z * t69)
-            + ((0.00000000000000006123233995736766 * t175 + t171 + t174)
-                    - p.arm_panda_joint7_origin_x * t168);
+        let t185 = mul_add(p.arm_panda_joint6_com_y, -t69, p.arm_panda_joint6_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint7_origin_x,
+                -t167,
+                mul_add(0.00000000000000006123233995736766, t171 + t174, -t175),
+            );
+        let t186 = mul_add(p.arm_panda_joint6_com_z, -t69, p.arm_panda_joint6_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint7_origin_x,
+                -t168,
+                mul_add(0.00000000000000006123233995736766, t175, t171) + t174,
+            );
         let t187 = s_arm_panda_joint6 * t186;
-        let t188 = (p.arm_panda_joint6_inertia_yy - p.arm_panda_joint6_com_y * t70 + t141)
-            + ((-t179 + 0.00000000000000006123233995736766 * (t177 + t178)) + t182);
+        let t188 = (mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy) + t141)
+            + (mul_add(0.00000000000000006123233995736766, t177 + t178, -t179) + t182);
         let t189 = c_arm_panda_joint6 * t188;
-        let t190 = (p.arm_panda_joint6_inertia_yz - p.arm_panda_joint6_com_z * t70)
-            + (0.00000000000000006123233995736766 * t179 + t177 + t178);
+        let t190 = mul_add(p.arm_panda_joint6_com_z, -t70, p.arm_panda_joint6_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t179, t177) + t178);
         let t191 = c_arm_panda_joint6 * t190;
-        let t192 = (p.arm_panda_joint6_inertia_zz + t141 - p.arm_panda_joint6_com_z * t71)
-            + ((0.00000000000000006123233995736766 * t180
-                        + s_arm_panda_joint7 * (0.00000000000000006123233995736766 * t149 + t172
-                                + t147)
-                        + c_arm_panda_joint7 * (0.00000000000000006123233995736766 * t153 + t169
-                                + t152))
+        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t141)
+            + (mul_add(
+                    c_arm_panda_joint7,
+                    mul_add(0.00000000000000006123233995736766, t153, t169) + t152,
+                    mul_add(
+                        s_arm_panda_joint7,
+                        mul_add(0.00000000000000006123233995736766, t149, t172) + t147,
+                        0.00000000000000006123233995736766 * t180,
+                    ),
+                )
                     + t182);
         let t193 = t69 + (t165 + t157);
         let t194 = s_arm_panda_joint6 * t193;
@@ -6103,141 +10906,220 @@ pub fn forward_dynamics(
         let t200 = t198 - t199;
         let t201 = t194 + t196;
         let t202 = s_arm_panda_joint6 * t185;
-        let t203 = c_arm_panda_joint6 * t183 - t202;
+        let t203 = mul_add(c_arm_panda_joint6, t183, -t202);
         let t204 = s_arm_panda_joint6 * t203;
         let t205 = c_arm_panda_joint6 * t185;
-        let t206 = t205 - s_arm_panda_joint6 * t188;
+        let t206 = mul_add(s_arm_panda_joint6, -t188, t205);
         let t207 = c_arm_panda_joint6 * t206;
-        let t208 = c_arm_panda_joint6 * t186 - s_arm_panda_joint6 * t190;
+        let t208 = mul_add(s_arm_panda_joint6, -t190, c_arm_panda_joint6 * t186);
         let t209 = s_arm_panda_joint5 * t208;
-        let t210 = s_arm_panda_joint6 * (-t186 + 0.00000000000000006123233995736766 * (t205 + t184));
-        let t211 = c_arm_panda_joint6 * (-t190 + 0.00000000000000006123233995736766 * (t202 + t189));
-        let t212 = -t192 + 0.00000000000000006123233995736766 * (t187 + t191);
+        let t210 = s_arm_panda_joint6 * mul_add(
+            0.00000000000000006123233995736766,
+            t205 + t184,
+            -t186,
+        );
+        let t211 = c_arm_panda_joint6 * mul_add(
+            0.00000000000000006123233995736766,
+            t202 + t189,
+            -t190,
+        );
+        let t212 = mul_add(0.00000000000000006123233995736766, t187 + t191, -t192);
         let t213 = c_arm_panda_joint5 * t212;
-        let t214 = 0.00000000000000006123233995736766 * t192 + t187 + t191;
+        let t214 = mul_add(0.00000000000000006123233995736766, t192, t187) + t191;
         let t215 = 0.00000000000000006123233995736766 * t214;
-        let t216 = (p.arm_panda_joint5_inertia_xx - p.arm_panda_joint5_com_x * t63 + t140)
-            + (c_arm_panda_joint6 * t203 - s_arm_panda_joint6 * t206);
+        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t140)
+            + mul_add(s_arm_panda_joint6, -t206, c_arm_panda_joint6 * t203);
         let t217 = s_arm_panda_joint5 * t216;
-        let t218 = (p.arm_panda_joint5_inertia_xy - p.arm_panda_joint5_com_y * t63)
-            + (-t208 + 0.00000000000000006123233995736766 * (t204 + t207));
-        let t219 = (p.arm_panda_joint5_inertia_xz - p.arm_panda_joint5_com_z * t63)
-            + (0.00000000000000006123233995736766 * t208 + t204 + t207);
+        let t218 = mul_add(p.arm_panda_joint5_com_y, -t63, p.arm_panda_joint5_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t204 + t207, -t208);
+        let t219 = mul_add(p.arm_panda_joint5_com_z, -t63, p.arm_panda_joint5_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t208, t204) + t207);
         let t220 = s_arm_panda_joint5 * t219;
-        let t221 = (p.arm_panda_joint5_inertia_yy - p.arm_panda_joint5_com_y * t64 + t140)
-            + (-t212 + 0.00000000000000006123233995736766 * (t210 + t211));
+        let t221 = (mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy) + t140)
+            + mul_add(0.00000000000000006123233995736766, t210 + t211, -t212);
         let t222 = c_arm_panda_joint5 * t221;
-        let t223 = (p.arm_panda_joint5_inertia_yz - p.arm_panda_joint5_com_z * t64)
-            + (0.00000000000000006123233995736766 * t212 + t210 + t211);
+        let t223 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t212, t210) + t211);
         let t224 = c_arm_panda_joint5 * t223;
-        let t225 = (p.arm_panda_joint5_inertia_zz + t140 - p.arm_panda_joint5_com_z * t65)
-            + (t215
-                    + s_arm_panda_joint6 * (0.00000000000000006123233995736766 * t186 + t205 + t184)
-                    + c_arm_panda_joint6 * (0.00000000000000006123233995736766 * t190 + t202 + t189));
+        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t140)
+            + mul_add(
+                c_arm_panda_joint6,
+                mul_add(0.00000000000000006123233995736766, t190, t202) + t189,
+                mul_add(
+                    s_arm_panda_joint6,
+                    mul_add(0.00000000000000006123233995736766, t186, t205) + t184,
+                    t215,
+                ),
+            );
         let t226 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t156);
         let t227 = p.arm_panda_joint5_origin_x * t226;
         let t228 = t63 + t200;
         let t229 = s_arm_panda_joint5 * t228;
-        let t230 = t64 + (-t197 + 0.00000000000000006123233995736766 * (t194 + t196));
+        let t230 = t64 + mul_add(0.00000000000000006123233995736766, t194 + t196, -t197);
         let t231 = c_arm_panda_joint5 * t230;
-        let t232 = t65 + (0.00000000000000006123233995736766 * t197 + t201);
+        let t232 = t65 + mul_add(0.00000000000000006123233995736766, t197, t201);
         let t233 = c_arm_panda_joint5 * t228;
         let t234 = s_arm_panda_joint5 * t230;
         let t235 = t233 - t234;
         let t236 = t229 + t231;
-        let t237 = t232 + 0.00000000000000006123233995736766 * (t229 + t231);
-        let t238 = 0.00000000000000006123233995736766 * t232 - t236;
+        let t237 = mul_add(0.00000000000000006123233995736766, t229 + t231, t232);
+        let t238 = mul_add(0.00000000000000006123233995736766, t232, -t236);
         let t239 = s_arm_panda_joint5 * t218;
-        let t240 = c_arm_panda_joint5 * t216 - t239;
+        let t240 = mul_add(c_arm_panda_joint5, t216, -t239);
         let t241 = s_arm_panda_joint5 * t240;
         let t242 = c_arm_panda_joint5 * t218;
-        let t243 = t242 - s_arm_panda_joint5 * t221;
+        let t243 = mul_add(s_arm_panda_joint5, -t221, t242);
         let t244 = c_arm_panda_joint5 * t243;
-        let t245 = c_arm_panda_joint5 * t219 - s_arm_panda_joint5 * t223;
-        let t246 = s_arm_panda_joint5 * (t219 + 0.00000000000000006123233995736766 * (t242 + t217));
-        let t247 = c_arm_panda_joint5 * (t223 + 0.00000000000000006123233995736766 * (t239 + t222));
-        let t248 = t225 + 0.00000000000000006123233995736766 * (t220 + t224);
-        let t249 = 0.00000000000000006123233995736766 * t225 - t220 - t224;
+        let t245 = mul_add(s_arm_panda_joint5, -t223, c_arm_panda_joint5 * t219);
+        let t246 = s_arm_panda_joint5 * mul_add(
+            0.00000000000000006123233995736766,
+            t242 + t217,
+            t219,
+        );
+        let t247 = c_arm_panda_joint5 * mul_add(
+            0.00000000000000006123233995736766,
+            t239 + t222,
+            t223,
+        );
+        let t248 = mul_add(0.00000000000000006123233995736766, t220 + t224, t225);
+        let t249 = mul_add(0.00000000000000006123233995736766, t225, -t220) - t224;
         let t250 = p.arm_panda_joint5_origin_x * t235;
         let t251 = p.arm_panda_joint5_origin_y * t237;
-        let t252 = t226 * (p.arm_panda_joint5_origin_x * p.arm_panda_joint5_origin_x + t58)
-            + 2.0 * (t250 + t251);
-        let t253 = (p.arm_panda_joint4_inertia_xx - p.arm_panda_joint4_com_x * t55 + t139)
-            + ((c_arm_panda_joint5 * t240 - s_arm_panda_joint5 * t243)
-                    - p.arm_panda_joint5_origin_x * t227 - 2.0 * t250 + t252);
+        let t252 = mul_add(
+            2.0,
+            t250 + t251,
+            t226 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
+        );
+        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t139)
+            + (mul_add(
+                    2.0,
+                    -t250,
+                    mul_add(
+                        p.arm_panda_joint5_origin_x,
+                        -t227,
+                        mul_add(s_arm_panda_joint5, -t243, c_arm_panda_joint5 * t240),
+                    ),
+                )
+                    + t252);
         let t254 = s_arm_panda_joint4 * t253;
-        let t255 = (p.arm_panda_joint4_inertia_xy - p.arm_panda_joint4_com_y * t55)
-            + ((t245 + 0.00000000000000006123233995736766 * (t241 + t244))
-                    - p.arm_panda_joint5_origin_y * t227 - p.arm_panda_joint5_origin_x * t237
-                    - p.arm_panda_joint5_origin_y * t235);
-        let t256 = (p.arm_panda_joint4_inertia_xz - p.arm_panda_joint4_com_z * t55)
-            + ((0.00000000000000006123233995736766 * t245 - t241 - t244)
-                    - p.arm_panda_joint5_origin_x * t238);
+        let t255 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint5_origin_y,
+                -t235,
+                mul_add(
+                    p.arm_panda_joint5_origin_x,
+                    -t237,
+                    mul_add(
+                        p.arm_panda_joint5_origin_y,
+                        -t227,
+                        mul_add(0.00000000000000006123233995736766, t241 + t244, t245),
+                    ),
+                ),
+            );
+        let t256 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint5_origin_x,
+                -t238,
+                mul_add(0.00000000000000006123233995736766, t245, -t241) - t244,
+            );
         let t257 = s_arm_panda_joint4 * t256;
-        let t258 = (p.arm_panda_joint4_inertia_yy - p.arm_panda_joint4_com_y * t56 + t139)
-            + ((t248 + 0.00000000000000006123233995736766 * (t246 + t247)) - t226 * t58
-                    - 2.0 * t251 + t252);
+        let t258 = (mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy) + t139)
+            + (mul_add(
+                    2.0,
+                    -t251,
+                    mul_add(
+                        t226,
+                        -t58,
+                        mul_add(0.00000000000000006123233995736766, t246 + t247, t248),
+                    ),
+                )
+                    + t252);
         let t259 = c_arm_panda_joint4 * t258;
-        let t260 = (p.arm_panda_joint4_inertia_yz - p.arm_panda_joint4_com_z * t56)
-            + ((0.00000000000000006123233995736766 * t248 - t246 - t247)
-                    - p.arm_panda_joint5_origin_y * t238);
+        let t260 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_yz)
+            + mul_add(
+                p.arm_panda_joint5_origin_y,
+                -t238,
+                mul_add(0.00000000000000006123233995736766, t248, -t246) - t247,
+            );
         let t261 = c_arm_panda_joint4 * t260;
-        let t262 = (p.arm_panda_joint4_inertia_zz + t139 - p.arm_panda_joint4_com_z * t57)
-            + ((0.00000000000000006123233995736766 * t249
-                        - s_arm_panda_joint5 * (0.00000000000000006123233995736766 * t219 - t242
-                                - t217)
-                        - c_arm_panda_joint5 * (0.00000000000000006123233995736766 * t223 - t239
-                                - t222))
+        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t139)
+            + (mul_add(
+                    c_arm_panda_joint5,
+                    -(mul_add(0.00000000000000006123233995736766, t223, -t239) - t222),
+                    mul_add(
+                        s_arm_panda_joint5,
+                        -(mul_add(0.00000000000000006123233995736766, t219, -t242) - t217),
+                        0.00000000000000006123233995736766 * t249,
+                    ),
+                )
                     + t252);
         let t263 = p.arm_panda_joint4_mass + t226;
         let t264 = p.arm_panda_joint4_origin_x * t263;
         let t265 = t55 + (t235 + t227);
         let t266 = s_arm_panda_joint4 * t265;
-        let t267 = t56 + (t237 + p.arm_panda_joint5_origin_y * t226);
+        let t267 = t56 + mul_add(p.arm_panda_joint5_origin_y, t226, t237);
         let t268 = c_arm_panda_joint4 * t267;
         let t269 = t57 + t238;
         let t270 = c_arm_panda_joint4 * t265;
         let t271 = s_arm_panda_joint4 * t267;
         let t272 = t270 - t271;
         let t273 = t266 + t268;
-        let t274 = -t269 + 0.00000000000000006123233995736766 * (t266 + t268);
-        let t275 = 0.00000000000000006123233995736766 * t269 + t273;
+        let t274 = mul_add(0.00000000000000006123233995736766, t266 + t268, -t269);
+        let t275 = mul_add(0.00000000000000006123233995736766, t269, t273);
         let t276 = s_arm_panda_joint4 * t255;
-        let t277 = c_arm_panda_joint4 * t253 - t276;
+        let t277 = mul_add(c_arm_panda_joint4, t253, -t276);
         let t278 = s_arm_panda_joint4 * t277;
         let t279 = c_arm_panda_joint4 * t255;
-        let t280 = t279 - s_arm_panda_joint4 * t258;
+        let t280 = mul_add(s_arm_panda_joint4, -t258, t279);
         let t281 = c_arm_panda_joint4 * t280;
-        let t282 = c_arm_panda_joint4 * t256 - s_arm_panda_joint4 * t260;
+        let t282 = mul_add(s_arm_panda_joint4, -t260, c_arm_panda_joint4 * t256);
         let t283 = s_arm_panda_joint3 * t282;
-        let t284 = s_arm_panda_joint4 * (-t256 + 0.00000000000000006123233995736766 * (t279 + t254));
-        let t285 = c_arm_panda_joint4 * (-t260 + 0.00000000000000006123233995736766 * (t276 + t259));
-        let t286 = -t262 + 0.00000000000000006123233995736766 * (t257 + t261);
-        let t287 = 0.00000000000000006123233995736766 * t262 + t257 + t261;
+        let t284 = s_arm_panda_joint4 * mul_add(
+            0.00000000000000006123233995736766,
+            t279 + t254,
+            -t256,
+        );
+        let t285 = c_arm_panda_joint4 * mul_add(
+            0.00000000000000006123233995736766,
+            t276 + t259,
+            -t260,
+        );
+        let t286 = mul_add(0.00000000000000006123233995736766, t257 + t261, -t262);
+        let t287 = mul_add(0.00000000000000006123233995736766, t262, t257) + t261;
         let t288 = p.arm_panda_joint4_origin_x * t272;
-        let t289 = p.arm_panda_joint4_origin_x * t264 + 2.0 * t288;
-        let t290 = (p.arm_panda_joint3_inertia_xx - p.arm_panda_joint3_com_x * t47 + t138)
-            + (c_arm_panda_joint4 * t277 - s_arm_panda_joint4 * t280);
+        let t289 = mul_add(2.0, t288, p.arm_panda_joint4_origin_x * t264);
+        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t138)
+            + mul_add(s_arm_panda_joint4, -t280, c_arm_panda_joint4 * t277);
         let t291 = s_arm_panda_joint3 * t290;
-        let t292 = (p.arm_panda_joint3_inertia_xy - p.arm_panda_joint3_com_y * t47)
-            + ((-t282 + 0.00000000000000006123233995736766 * (t278 + t281))
-                    - p.arm_panda_joint4_origin_x * t274);
-        let t293 = (p.arm_panda_joint3_inertia_xz - p.arm_panda_joint3_com_z * t47)
-            + ((0.00000000000000006123233995736766 * t282 + t278 + t281)
-                    - p.arm_panda_joint4_origin_x * t275);
+        let t292 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint4_origin_x,
+                -t274,
+                mul_add(0.00000000000000006123233995736766, t278 + t281, -t282),
+            );
+        let t293 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint4_origin_x,
+                -t275,
+                mul_add(0.00000000000000006123233995736766, t282, t278) + t281,
+            );
         let t294 = s_arm_panda_joint3 * t293;
-        let t295 = (p.arm_panda_joint3_inertia_yy - p.arm_panda_joint3_com_y * t48 + t138)
-            + ((-t286 + 0.00000000000000006123233995736766 * (t284 + t285)) + t289);
+        let t295 = (mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy) + t138)
+            + (mul_add(0.00000000000000006123233995736766, t284 + t285, -t286) + t289);
         let t296 = c_arm_panda_joint3 * t295;
-        let t297 = (p.arm_panda_joint3_inertia_yz - p.arm_panda_joint3_com_z * t48)
-            + (0.00000000000000006123233995736766 * t286 + t284 + t285);
+        let t297 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t286, t284) + t285);
         let t298 = c_arm_panda_joint3 * t297;
-        let t299 = (p.arm_panda_joint3_inertia_zz + t138 - p.arm_panda_joint3_com_z * t49)
-            + ((0.00000000000000006123233995736766 * t287
-                        + s_arm_panda_joint4 * (0.00000000000000006123233995736766 * t256 + t279
-                                + t254)
-                        + c_arm_panda_joint4 * (0.00000000000000006123233995736766 * t260 + t276
-                                + t259))
+        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t138)
+            + (mul_add(
+                    c_arm_panda_joint4,
+                    mul_add(0.00000000000000006123233995736766, t260, t276) + t259,
+                    mul_add(
+                        s_arm_panda_joint4,
+                        mul_add(0.00000000000000006123233995736766, t256, t279) + t254,
+                        0.00000000000000006123233995736766 * t287,
+                    ),
+                )
                     + t289);
         let t300 = p.arm_panda_joint3_mass + t263;
         let t301 = p.arm_panda_joint3_origin_y * t300;
@@ -6250,43 +11132,62 @@ pub fn forward_dynamics(
         let t308 = s_arm_panda_joint3 * t304;
         let t309 = t307 - t308;
         let t310 = t303 + t305;
-        let t311 = -t306 + 0.00000000000000006123233995736766 * (t303 + t305);
-        let t312 = 0.00000000000000006123233995736766 * t306 + t310;
+        let t311 = mul_add(0.00000000000000006123233995736766, t303 + t305, -t306);
+        let t312 = mul_add(0.00000000000000006123233995736766, t306, t310);
         let t313 = s_arm_panda_joint3 * t292;
-        let t314 = c_arm_panda_joint3 * t290 - t313;
+        let t314 = mul_add(c_arm_panda_joint3, t290, -t313);
         let t315 = s_arm_panda_joint3 * t314;
         let t316 = c_arm_panda_joint3 * t292;
-        let t317 = t316 - s_arm_panda_joint3 * t295;
+        let t317 = mul_add(s_arm_panda_joint3, -t295, t316);
         let t318 = c_arm_panda_joint3 * t317;
-        let t319 = c_arm_panda_joint3 * t293 - s_arm_panda_joint3 * t297;
-        let t320 = s_arm_panda_joint3 * (-t293 + 0.00000000000000006123233995736766 * (t316 + t291));
-        let t321 = c_arm_panda_joint3 * (-t297 + 0.00000000000000006123233995736766 * (t313 + t296));
-        let t322 = -t299 + 0.00000000000000006123233995736766 * (t294 + t298);
+        let t319 = mul_add(s_arm_panda_joint3, -t297, c_arm_panda_joint3 * t293);
+        let t320 = s_arm_panda_joint3 * mul_add(
+            0.00000000000000006123233995736766,
+            t316 + t291,
+            -t293,
+        );
+        let t321 = c_arm_panda_joint3 * mul_add(
+            0.00000000000000006123233995736766,
+            t313 + t296,
+            -t297,
+        );
+        let t322 = mul_add(0.00000000000000006123233995736766, t294 + t298, -t299);
         let t323 = c_arm_panda_joint2 * t322;
-        let t324 = 0.00000000000000006123233995736766 * t299 + t294 + t298;
-        let t325 = p.arm_panda_joint3_origin_y * t301 + 2.0 * p.arm_panda_joint3_origin_y * t311;
+        let t324 = mul_add(0.00000000000000006123233995736766, t299, t294) + t298;
+        let t325 = mul_add(
+            2.0 * p.arm_panda_joint3_origin_y,
+            t311,
+            p.arm_panda_joint3_origin_y * t301,
+        );
         let t326 = p.arm_panda_joint3_origin_y * t309;
-        let t327 = (p.arm_panda_joint2_inertia_xx - p.arm_panda_joint2_com_x * t39 + t137)
-            + ((c_arm_panda_joint3 * t314 - s_arm_panda_joint3 * t317) + t325);
+        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t137)
+            + (mul_add(s_arm_panda_joint3, -t317, c_arm_panda_joint3 * t314) + t325);
         let t328 = s_arm_panda_joint2 * t327;
-        let t329 = (p.arm_panda_joint2_inertia_xy - p.arm_panda_joint2_com_y * t39)
-            + ((-t319 + 0.00000000000000006123233995736766 * (t315 + t318)) - t326);
-        let t330 = (p.arm_panda_joint2_inertia_xz - p.arm_panda_joint2_com_z * t39)
-            + (0.00000000000000006123233995736766 * t319 + t315 + t318);
+        let t329 = mul_add(p.arm_panda_joint2_com_y, -t39, p.arm_panda_joint2_inertia_xy)
+            + (mul_add(0.00000000000000006123233995736766, t315 + t318, -t319) - t326);
+        let t330 = mul_add(p.arm_panda_joint2_com_z, -t39, p.arm_panda_joint2_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t319, t315) + t318);
         let t331 = s_arm_panda_joint2 * t330;
-        let t332 = (p.arm_panda_joint2_inertia_yy - p.arm_panda_joint2_com_y * t40 + t137)
-            + (-t322 + 0.00000000000000006123233995736766 * (t320 + t321));
+        let t332 = (mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy) + t137)
+            + mul_add(0.00000000000000006123233995736766, t320 + t321, -t322);
         let t333 = c_arm_panda_joint2 * t332;
-        let t334 = (p.arm_panda_joint2_inertia_yz - p.arm_panda_joint2_com_z * t40)
-            + ((0.00000000000000006123233995736766 * t322 + t320 + t321)
-                    - p.arm_panda_joint3_origin_y * t312);
+        let t334 = mul_add(p.arm_panda_joint2_com_z, -t40, p.arm_panda_joint2_inertia_yz)
+            + mul_add(
+                p.arm_panda_joint3_origin_y,
+                -t312,
+                mul_add(0.00000000000000006123233995736766, t322, t320) + t321,
+            );
         let t335 = c_arm_panda_joint2 * t334;
-        let t336 = (p.arm_panda_joint2_inertia_zz + t137 - p.arm_panda_joint2_com_z * t41)
-            + ((0.00000000000000006123233995736766 * t324
-                        + s_arm_panda_joint3 * (0.00000000000000006123233995736766 * t293 + t316
-                                + t291)
-                        + c_arm_panda_joint3 * (0.00000000000000006123233995736766 * t297 + t313
-                                + t296))
+        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t137)
+            + (mul_add(
+                    c_arm_panda_joint3,
+                    mul_add(0.00000000000000006123233995736766, t297, t313) + t296,
+                    mul_add(
+                        s_arm_panda_joint3,
+                        mul_add(0.00000000000000006123233995736766, t293, t316) + t291,
+                        0.00000000000000006123233995736766 * t324,
+                    ),
+                )
                     + t325);
         let t337 = t39 + t309;
         let t338 = s_arm_panda_joint2 * t337;
@@ -6298,772 +11199,1298 @@ pub fn forward_dynamics(
         let t344 = t342 - t343;
         let t345 = t338 + t340;
         let t346 = s_arm_panda_joint2 * t329;
-        let t347 = c_arm_panda_joint2 * t327 - t346;
+        let t347 = mul_add(c_arm_panda_joint2, t327, -t346);
         let t348 = s_arm_panda_joint2 * t347;
         let t349 = c_arm_panda_joint2 * t329;
-        let t350 = t349 - s_arm_panda_joint2 * t332;
+        let t350 = mul_add(s_arm_panda_joint2, -t332, t349);
         let t351 = c_arm_panda_joint2 * t350;
-        let t352 = c_arm_panda_joint2 * t330 - s_arm_panda_joint2 * t334;
-        let t353 = s_arm_panda_joint2 * (t330 + 0.00000000000000006123233995736766 * (t349 + t328));
-        let t354 = c_arm_panda_joint2 * (t334 + 0.00000000000000006123233995736766 * (t346 + t333));
-        let t355 = t336 + 0.00000000000000006123233995736766 * (t331 + t335);
-        let t356 = 0.00000000000000006123233995736766 * t336 - t331 - t335;
-        let t357 = (p.arm_panda_joint1_inertia_xx - p.arm_panda_joint1_com_x * t33 + t136)
-            + (c_arm_panda_joint2 * t347 - s_arm_panda_joint2 * t350);
-        let t358 = (p.arm_panda_joint1_inertia_xy - p.arm_panda_joint1_com_y * t33)
-            + (t352 + 0.00000000000000006123233995736766 * (t348 + t351));
-        let t359 = (p.arm_panda_joint1_inertia_xz - p.arm_panda_joint1_com_z * t33)
-            + (0.00000000000000006123233995736766 * t352 - t348 - t351);
-        let t360 = (p.arm_panda_joint1_inertia_yy - p.arm_panda_joint1_com_y * t34 + t136)
-            + (t355 + 0.00000000000000006123233995736766 * (t353 + t354));
-        let t361 = (p.arm_panda_joint1_inertia_yz - p.arm_panda_joint1_com_z * t34)
-            + (0.00000000000000006123233995736766 * t355 - t353 - t354);
-        let t362 = (p.arm_panda_joint1_inertia_zz + t136 - p.arm_panda_joint1_com_z * t35)
-            + (0.00000000000000006123233995736766 * t356
-                    - s_arm_panda_joint2 * (0.00000000000000006123233995736766 * t330 - t349 - t328)
-                    - c_arm_panda_joint2 * (0.00000000000000006123233995736766 * t334 - t346 - t333));
+        let t352 = mul_add(s_arm_panda_joint2, -t334, c_arm_panda_joint2 * t330);
+        let t353 = s_arm_panda_joint2 * mul_add(
+            0.00000000000000006123233995736766,
+            t349 + t328,
+            t330,
+        );
+        let t354 = c_arm_panda_joint2 * mul_add(
+            0.00000000000000006123233995736766,
+            t346 + t333,
+            t334,
+        );
+        let t355 = mul_add(0.00000000000000006123233995736766, t331 + t335, t336);
+        let t356 = mul_add(0.00000000000000006123233995736766, t336, -t331) - t335;
+        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t136)
+            + mul_add(s_arm_panda_joint2, -t350, c_arm_panda_joint2 * t347);
+        let t358 = mul_add(p.arm_panda_joint1_com_y, -t33, p.arm_panda_joint1_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t348 + t351, t352);
+        let t359 = mul_add(p.arm_panda_joint1_com_z, -t33, p.arm_panda_joint1_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t352, -t348) - t351);
+        let t360 = (mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy) + t136)
+            + mul_add(0.00000000000000006123233995736766, t353 + t354, t355);
+        let t361 = mul_add(p.arm_panda_joint1_com_z, -t34, p.arm_panda_joint1_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t355, -t353) - t354);
+        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t136)
+            + mul_add(
+                c_arm_panda_joint2,
+                -(mul_add(0.00000000000000006123233995736766, t334, -t346) - t333),
+                mul_add(
+                    s_arm_panda_joint2,
+                    -(mul_add(0.00000000000000006123233995736766, t330, -t349) - t328),
+                    0.00000000000000006123233995736766 * t356,
+                ),
+            );
         let t363 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t300);
         let t364 = p.arm_panda_joint1_origin_z * t363;
         let t365 = t33 + t344;
-        let t366 = t34 + (t341 + 0.00000000000000006123233995736766 * (t338 + t340));
-        let t367 = t35 + (0.00000000000000006123233995736766 * t341 - t345);
-        let t368 = c_arm_panda_joint1 * t365 - s_arm_panda_joint1 * t366;
-        let t369 = s_arm_panda_joint1 * t365 + c_arm_panda_joint1 * t366;
+        let t366 = t34 + mul_add(0.00000000000000006123233995736766, t338 + t340, t341);
+        let t367 = t35 + mul_add(0.00000000000000006123233995736766, t341, -t345);
+        let t368 = mul_add(s_arm_panda_joint1, -t366, c_arm_panda_joint1 * t365);
+        let t369 = mul_add(c_arm_panda_joint1, t366, s_arm_panda_joint1 * t365);
         let t370 = s_arm_panda_joint1 * t358;
-        let t371 = c_arm_panda_joint1 * t357 - t370;
+        let t371 = mul_add(c_arm_panda_joint1, t357, -t370);
         let t372 = c_arm_panda_joint1 * t358;
-        let t373 = t372 - s_arm_panda_joint1 * t360;
-        let t374 = s_arm_panda_joint1 * t359 + c_arm_panda_joint1 * t361;
-        let t375 = p.arm_panda_joint1_origin_z * t364 + 2.0 * p.arm_panda_joint1_origin_z * t367;
-        let t376 = (c_arm_panda_joint1 * t359 - s_arm_panda_joint1 * t361)
-            - p.arm_panda_joint1_origin_z * t368;
-        let t377 = (p.arm_base_inertia_xx - p.arm_base_com_x * t27 + t135)
-            + ((c_arm_panda_joint1 * t371 - s_arm_panda_joint1 * t373) + t375);
-        let t378 = (p.arm_base_inertia_xy - p.arm_base_com_y * t27)
-            + (s_arm_panda_joint1 * t371 + c_arm_panda_joint1 * t373);
-        let t379 = (p.arm_base_inertia_xz - p.arm_base_com_z * t27) + t376;
-        let t380 = (p.arm_base_inertia_yy + t135 - p.arm_base_com_y * t28)
-            + ((s_arm_panda_joint1 * (t372 + s_arm_panda_joint1 * t357)
-                        + c_arm_panda_joint1 * (t370 + c_arm_panda_joint1 * t360))
+        let t373 = mul_add(s_arm_panda_joint1, -t360, t372);
+        let t374 = mul_add(c_arm_panda_joint1, t361, s_arm_panda_joint1 * t359);
+        let t375 = mul_add(
+            2.0 * p.arm_panda_joint1_origin_z,
+            t367,
+            p.arm_panda_joint1_origin_z * t364,
+        );
+        let t376 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t368,
+            mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t359),
+        );
+        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t135)
+            + (mul_add(s_arm_panda_joint1, -t373, c_arm_panda_joint1 * t371) + t375);
+        let t378 = mul_add(p.arm_base_com_y, -t27, p.arm_base_inertia_xy)
+            + mul_add(c_arm_panda_joint1, t373, s_arm_panda_joint1 * t371);
+        let t379 = mul_add(p.arm_base_com_z, -t27, p.arm_base_inertia_xz) + t376;
+        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t135)
+            + (mul_add(
+                    c_arm_panda_joint1,
+                    mul_add(c_arm_panda_joint1, t360, t370),
+                    s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t357, t372),
+                )
                     + t375);
-        let t381 = (p.arm_base_inertia_yz - p.arm_base_com_z * t28)
-            + (t374 - p.arm_panda_joint1_origin_z * t369);
+        let t381 = mul_add(p.arm_base_com_z, -t28, p.arm_base_inertia_yz)
+            + mul_add(p.arm_panda_joint1_origin_z, -t369, t374);
         let t382 = p.arm_base_mass + t363;
         let t383 = p.arm_mount_x * t382;
         let t384 = t27 + t368;
         let t385 = t28 + t369;
         let t386 = t29 + (t367 + t364);
-        let t387 = 0.955336489125606 * t384 - 0.29552020666133955 * t385;
-        let t388 = 0.29552020666133955 * t384 + 0.955336489125606 * t385;
+        let t387 = mul_add(0.29552020666133955, -t385, 0.955336489125606 * t384);
+        let t388 = mul_add(0.955336489125606, t385, 0.29552020666133955 * t384);
         let t389 = c_roll * t388;
         let t390 = 0.29552020666133955 * t378;
-        let t391 = 0.955336489125606 * t377 - t390;
+        let t391 = mul_add(0.955336489125606, t377, -t390);
         let t392 = 0.955336489125606 * t378;
-        let t393 = t392 - 0.29552020666133955 * t380;
+        let t393 = mul_add(0.29552020666133955, -t380, t392);
         let t394 = p.arm_mount_x * t387;
         let t395 = p.arm_mount_z * t386;
-        let t396 = t382 * (p.arm_mount_x * p.arm_mount_x + t21) + 2.0 * (t394 + t395);
-        let t397 = (0.29552020666133955 * t391 + 0.955336489125606 * t393) - p.arm_mount_x * t388;
-        let t398 = (0.955336489125606 * t379 - 0.29552020666133955 * t381) - p.arm_mount_z * t383
-            - p.arm_mount_x * t386 - p.arm_mount_z * t387;
-        let t399 = (0.29552020666133955 * t379 + 0.955336489125606 * t381) - p.arm_mount_z * t388;
+        let t396 = mul_add(2.0, t394 + t395, t382 * mul_add(p.arm_mount_x, p.arm_mount_x, t21));
+        let t397 = mul_add(
+            p.arm_mount_x,
+            -t388,
+            mul_add(0.955336489125606, t393, 0.29552020666133955 * t391),
+        );
+        let t398 = mul_add(
+            p.arm_mount_z,
+            -t387,
+            mul_add(
+                p.arm_mount_x,
+                -t386,
+                mul_add(
+                    p.arm_mount_z,
+                    -t383,
+                    mul_add(0.29552020666133955, -t381, 0.955336489125606 * t379),
+                ),
+            ),
+        );
+        let t399 = mul_add(
+            p.arm_mount_z,
+            -t388,
+            mul_add(0.955336489125606, t381, 0.29552020666133955 * t379),
+        );
         let t400 = t387 + t383;
-        let t401 = t386 + p.arm_mount_z * t382;
+        let t401 = mul_add(p.arm_mount_z, t382, t386);
         let t402 = p.platform_inertia_xx
-            + ((0.955336489125606 * t391 - 0.29552020666133955 * t393) - p.arm_mount_x * t383
-                    - 2.0 * t394 + t396);
+            + (mul_add(
+                    2.0,
+                    -t394,
+                    mul_add(
+                        p.arm_mount_x,
+                        -t383,
+                        mul_add(0.29552020666133955, -t393, 0.955336489125606 * t391),
+                    ),
+                )
+                    + t396);
         let t403 = p.platform_inertia_yy
-            + ((0.29552020666133955 * (0.29552020666133955 * t377 + t392)
-                        + 0.955336489125606 * (t390 + 0.955336489125606 * t380))
+            + (mul_add(
+                    0.955336489125606,
+                    mul_add(0.955336489125606, t380, t390),
+                    0.29552020666133955 * mul_add(0.29552020666133955, t377, t392),
+                )
                     + t396);
         let t404 = p.platform_inertia_zz
-            + (((p.arm_base_inertia_zz + t135 - p.arm_base_com_z * t29) + t362) - t382 * t21
-                    - 2.0 * t395 + t396);
+            + (mul_add(
+                    2.0,
+                    -t395,
+                    mul_add(
+                        t382,
+                        -t21,
+                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t135) + t362,
+                    ),
+                )
+                    + t396);
         let t405 = p.platform_mass + t382;
-        let t406 = c_pitch * t400 + s_pitch * t401;
-        let t407 = c_pitch * t401 - s_pitch * t400;
+        let t406 = mul_add(s_pitch, t401, c_pitch * t400);
+        let t407 = mul_add(s_pitch, -t400, c_pitch * t401);
         let t408 = s_pitch * t398;
-        let t409 = c_pitch * t402 + t408;
-        let t410 = c_pitch * t397 + s_pitch * t399;
+        let t409 = mul_add(c_pitch, t402, t408);
+        let t410 = mul_add(s_pitch, t399, c_pitch * t397);
         let t411 = c_pitch * t398;
-        let t412 = t411 + s_pitch * t404;
-        let t413 = c_pitch * t399 - s_pitch * t397;
-        let t414 = t389 - s_roll * t407;
-        let t415 = c_roll * t413 + s_roll * t403;
-        let t416 = -s_roll * t388 - c_roll * t407;
+        let t412 = mul_add(s_pitch, t404, t411);
+        let t413 = mul_add(s_pitch, -t397, c_pitch * t399);
+        let t414 = mul_add(s_roll, -t407, t389);
+        let t415 = mul_add(s_roll, t403, c_roll * t413);
+        let t416 = mul_add(c_roll, -t407, -s_roll * t388);
         let t417 = -t406;
         let t418 = s_roll * t417;
         let t419 = -t369;
-        let t420 = t374 + p.arm_panda_joint1_origin_z * t419;
-        let t421 = -0.29552020666133955 * t368 + 0.955336489125606 * t419;
+        let t420 = mul_add(p.arm_panda_joint1_origin_z, t419, t374);
+        let t421 = mul_add(0.955336489125606, t419, -0.29552020666133955 * t368);
         let t422 = c_pitch * t421;
-        let t423 = 0.955336489125606 * t368 + 0.29552020666133955 * t419;
-        let t424 = (0.955336489125606 * t376 - 0.29552020666133955 * t420) - p.arm_mount_z * t423;
-        let t425 = (0.29552020666133955 * t376 + 0.955336489125606 * t420) + p.arm_mount_z * t421;
-        let t426 = t362 + p.arm_mount_x * t423;
-        let t427 = c_roll * t423 + t421 * t6;
+        let t423 = mul_add(0.29552020666133955, t419, 0.955336489125606 * t368);
+        let t424 = mul_add(
+            p.arm_mount_z,
+            -t423,
+            mul_add(0.29552020666133955, -t420, 0.955336489125606 * t376),
+        );
+        let t425 = mul_add(
+            p.arm_mount_z,
+            t421,
+            mul_add(0.955336489125606, t420, 0.29552020666133955 * t376),
+        );
+        let t426 = mul_add(p.arm_mount_x, t423, t362);
+        let t427 = mul_add(t421, t6, c_roll * t423);
         let t428 = -t345;
         let t429 = 0.00000000000000006123233995736766 * (t342 - t343);
         let t430 = -t344;
-        let t431 = c_arm_panda_joint1 * t428 - s_arm_panda_joint1 * t429;
-        let t432 = s_arm_panda_joint1 * t428 + c_arm_panda_joint1 * t429;
-        let t433 = (c_arm_panda_joint1 * t352 - s_arm_panda_joint1 * t355)
-            - p.arm_panda_joint1_origin_z * t432;
-        let t434 = (s_arm_panda_joint1 * t352 + c_arm_panda_joint1 * t355)
-            + p.arm_panda_joint1_origin_z * t431;
-        let t435 = 0.955336489125606 * t431 - 0.29552020666133955 * t432;
-        let t436 = 0.29552020666133955 * t431 + 0.955336489125606 * t432;
-        let t437 = (0.955336489125606 * t433 - 0.29552020666133955 * t434) - p.arm_mount_z * t436;
-        let t438 = (0.29552020666133955 * t433 + 0.955336489125606 * t434)
-            + (p.arm_mount_z * t435 - p.arm_mount_x * t430);
-        let t439 = t356 + p.arm_mount_x * t436;
-        let t440 = c_pitch * t435 + s_pitch * t430;
-        let t441 = c_pitch * t430 - s_pitch * t435;
-        let t442 = c_roll * t436 - s_roll * t441;
+        let t431 = mul_add(s_arm_panda_joint1, -t429, c_arm_panda_joint1 * t428);
+        let t432 = mul_add(c_arm_panda_joint1, t429, s_arm_panda_joint1 * t428);
+        let t433 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t432,
+            mul_add(s_arm_panda_joint1, -t355, c_arm_panda_joint1 * t352),
+        );
+        let t434 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t431,
+            mul_add(c_arm_panda_joint1, t355, s_arm_panda_joint1 * t352),
+        );
+        let t435 = mul_add(0.29552020666133955, -t432, 0.955336489125606 * t431);
+        let t436 = mul_add(0.955336489125606, t432, 0.29552020666133955 * t431);
+        let t437 = mul_add(
+            p.arm_mount_z,
+            -t436,
+            mul_add(0.29552020666133955, -t434, 0.955336489125606 * t433),
+        );
+        let t438 = mul_add(0.955336489125606, t434, 0.29552020666133955 * t433)
+            + mul_add(p.arm_mount_x, -t430, p.arm_mount_z * t435);
+        let t439 = mul_add(p.arm_mount_x, t436, t356);
+        let t440 = mul_add(s_pitch, t430, c_pitch * t435);
+        let t441 = mul_add(s_pitch, -t435, c_pitch * t430);
+        let t442 = mul_add(s_roll, -t441, c_roll * t436);
         let t443 = -t310;
         let t444 = s_arm_panda_joint2 * t443;
         let t445 = 0.00000000000000006123233995736766 * (t307 - t308);
         let t446 = c_arm_panda_joint2 * t445;
         let t447 = t319 + t326;
         let t448 = s_arm_panda_joint2 * t447;
-        let t449 = t324 - p.arm_panda_joint3_origin_y * t443;
-        let t450 = c_arm_panda_joint2 * t443 - s_arm_panda_joint2 * t445;
-        let t451 = t309 + 0.00000000000000006123233995736766 * (t444 + t446);
-        let t452 = 0.00000000000000006123233995736766 * t309 - t444 - t446;
-        let t453 = c_arm_panda_joint2 * t447 - s_arm_panda_joint2 * t322;
-        let t454 = t449 + 0.00000000000000006123233995736766 * (t448 + t323);
-        let t455 = 0.00000000000000006123233995736766 * t449 - t448 - t323;
-        let t456 = c_arm_panda_joint1 * t450 - s_arm_panda_joint1 * t451;
-        let t457 = s_arm_panda_joint1 * t450 + c_arm_panda_joint1 * t451;
-        let t458 = (c_arm_panda_joint1 * t453 - s_arm_panda_joint1 * t454)
-            - p.arm_panda_joint1_origin_z * t457;
-        let t459 = (s_arm_panda_joint1 * t453 + c_arm_panda_joint1 * t454)
-            + p.arm_panda_joint1_origin_z * t456;
-        let t460 = 0.955336489125606 * t456 - 0.29552020666133955 * t457;
-        let t461 = 0.29552020666133955 * t456 + 0.955336489125606 * t457;
-        let t462 = (0.955336489125606 * t458 - 0.29552020666133955 * t459) - p.arm_mount_z * t461;
-        let t463 = (0.29552020666133955 * t458 + 0.955336489125606 * t459)
-            + (p.arm_mount_z * t460 - p.arm_mount_x * t452);
-        let t464 = t455 + p.arm_mount_x * t461;
-        let t465 = c_pitch * t460 + s_pitch * t452;
-        let t466 = c_pitch * t452 - s_pitch * t460;
-        let t467 = c_roll * t461 - s_roll * t466;
+        let t449 = mul_add(p.arm_panda_joint3_origin_y, -t443, t324);
+        let t450 = mul_add(s_arm_panda_joint2, -t445, c_arm_panda_joint2 * t443);
+        let t451 = mul_add(0.00000000000000006123233995736766, t444 + t446, t309);
+        let t452 = mul_add(0.00000000000000006123233995736766, t309, -t444) - t446;
+        let t453 = mul_add(s_arm_panda_joint2, -t322, c_arm_panda_joint2 * t447);
+        let t454 = mul_add(0.00000000000000006123233995736766, t448 + t323, t449);
+        let t455 = mul_add(0.00000000000000006123233995736766, t449, -t448) - t323;
+        let t456 = mul_add(s_arm_panda_joint1, -t451, c_arm_panda_joint1 * t450);
+        let t457 = mul_add(c_arm_panda_joint1, t451, s_arm_panda_joint1 * t450);
+        let t458 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t457,
+            mul_add(s_arm_panda_joint1, -t454, c_arm_panda_joint1 * t453),
+        );
+        let t459 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t456,
+            mul_add(c_arm_panda_joint1, t454, s_arm_panda_joint1 * t453),
+        );
+        let t460 = mul_add(0.29552020666133955, -t457, 0.955336489125606 * t456);
+        let t461 = mul_add(0.955336489125606, t457, 0.29552020666133955 * t456);
+        let t462 = mul_add(
+            p.arm_mount_z,
+            -t461,
+            mul_add(0.29552020666133955, -t459, 0.955336489125606 * t458),
+        );
+        let t463 = mul_add(0.955336489125606, t459, 0.29552020666133955 * t458)
+            + mul_add(p.arm_mount_x, -t452, p.arm_mount_z * t460);
+        let t464 = mul_add(p.arm_mount_x, t461, t455);
+        let t465 = mul_add(s_pitch, t452, c_pitch * t460);
+        let t466 = mul_add(s_pitch, -t460, c_pitch * t452);
+        let t467 = mul_add(s_roll, -t466, c_roll * t461);
         let t468 = -t273;
         let t469 = s_arm_panda_joint3 * t468;
         let t470 = 0.00000000000000006123233995736766 * (t270 - t271);
         let t471 = c_arm_panda_joint3 * t470;
         let t472 = t286 - t288;
         let t473 = c_arm_panda_joint3 * t472;
-        let t474 = t287 + p.arm_panda_joint4_origin_x * t470;
-        let t475 = c_arm_panda_joint3 * t468 - s_arm_panda_joint3 * t470;
+        let t474 = mul_add(p.arm_panda_joint4_origin_x, t470, t287);
+        let t475 = mul_add(s_arm_panda_joint3, -t470, c_arm_panda_joint3 * t468);
         let t476 = s_arm_panda_joint2 * t475;
-        let t477 = -t272 + 0.00000000000000006123233995736766 * (t469 + t471);
+        let t477 = mul_add(0.00000000000000006123233995736766, t469 + t471, -t272);
         let t478 = c_arm_panda_joint2 * t477;
-        let t479 = 0.00000000000000006123233995736766 * t272 + t469 + t471;
-        let t480 = -t474 + 0.00000000000000006123233995736766 * (t283 + t473);
+        let t479 = mul_add(0.00000000000000006123233995736766, t272, t469) + t471;
+        let t480 = mul_add(0.00000000000000006123233995736766, t283 + t473, -t474);
         let t481 = c_arm_panda_joint2 * t480;
-        let t482 = (c_arm_panda_joint3 * t282 - s_arm_panda_joint3 * t472)
-            + p.arm_panda_joint3_origin_y * t479;
+        let t482 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t479,
+            mul_add(s_arm_panda_joint3, -t472, c_arm_panda_joint3 * t282),
+        );
         let t483 = s_arm_panda_joint2 * t482;
-        let t484 = (0.00000000000000006123233995736766 * t474 + t283 + t473)
-            - p.arm_panda_joint3_origin_y * t475;
-        let t485 = c_arm_panda_joint2 * t475 - s_arm_panda_joint2 * t477;
-        let t486 = t479 + 0.00000000000000006123233995736766 * (t476 + t478);
-        let t487 = 0.00000000000000006123233995736766 * t479 - t476 - t478;
-        let t488 = c_arm_panda_joint2 * t482 - s_arm_panda_joint2 * t480;
-        let t489 = t484 + 0.00000000000000006123233995736766 * (t483 + t481);
-        let t490 = 0.00000000000000006123233995736766 * t484 - t483 - t481;
-        let t491 = c_arm_panda_joint1 * t485 - s_arm_panda_joint1 * t486;
-        let t492 = s_arm_panda_joint1 * t485 + c_arm_panda_joint1 * t486;
-        let t493 = (c_arm_panda_joint1 * t488 - s_arm_panda_joint1 * t489)
-            - p.arm_panda_joint1_origin_z * t492;
-        let t494 = (s_arm_panda_joint1 * t488 + c_arm_panda_joint1 * t489)
-            + p.arm_panda_joint1_origin_z * t491;
-        let t495 = 0.955336489125606 * t491 - 0.29552020666133955 * t492;
-        let t496 = 0.29552020666133955 * t491 + 0.955336489125606 * t492;
-        let t497 = (0.955336489125606 * t493 - 0.29552020666133955 * t494) - p.arm_mount_z * t496;
-        let t498 = (0.29552020666133955 * t493 + 0.955336489125606 * t494)
-            + (p.arm_mount_z * t495 - p.arm_mount_x * t487);
-        let t499 = t490 + p.arm_mount_x * t496;
-        let t500 = c_pitch * t495 + s_pitch * t487;
-        let t501 = c_pitch * t487 - s_pitch * t495;
-        let t502 = c_roll * t496 - s_roll * t501;
+        let t484 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t475,
+            mul_add(0.00000000000000006123233995736766, t474, t283) + t473,
+        );
+        let t485 = mul_add(s_arm_panda_joint2, -t477, c_arm_panda_joint2 * t475);
+        let t486 = mul_add(0.00000000000000006123233995736766, t476 + t478, t479);
+        let t487 = mul_add(0.00000000000000006123233995736766, t479, -t476) - t478;
+        let t488 = mul_add(s_arm_panda_joint2, -t480, c_arm_panda_joint2 * t482);
+        let t489 = mul_add(0.00000000000000006123233995736766, t483 + t481, t484);
+        let t490 = mul_add(0.00000000000000006123233995736766, t484, -t483) - t481;
+        let t491 = mul_add(s_arm_panda_joint1, -t486, c_arm_panda_joint1 * t485);
+        let t492 = mul_add(c_arm_panda_joint1, t486, s_arm_panda_joint1 * t485);
+        let t493 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t492,
+            mul_add(s_arm_panda_joint1, -t489, c_arm_panda_joint1 * t488),
+        );
+        let t494 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t491,
+            mul_add(c_arm_panda_joint1, t489, s_arm_panda_joint1 * t488),
+        );
+        let t495 = mul_add(0.29552020666133955, -t492, 0.955336489125606 * t491);
+        let t496 = mul_add(0.955336489125606, t492, 0.29552020666133955 * t491);
+        let t497 = mul_add(
+            p.arm_mount_z,
+            -t496,
+            mul_add(0.29552020666133955, -t494, 0.955336489125606 * t493),
+        );
+        let t498 = mul_add(0.955336489125606, t494, 0.29552020666133955 * t493)
+            + mul_add(p.arm_mount_x, -t487, p.arm_mount_z * t495);
+        let t499 = mul_add(p.arm_mount_x, t496, t490);
+        let t500 = mul_add(s_pitch, t487, c_pitch * t495);
+        let t501 = mul_add(s_pitch, -t495, c_pitch * t487);
+        let t502 = mul_add(s_roll, -t501, c_roll * t496);
         let t503 = -t236;
         let t504 = s_arm_panda_joint4 * t503;
         let t505 = 0.00000000000000006123233995736766 * (t233 - t234);
         let t506 = c_arm_panda_joint4 * t505;
         let t507 = -t235;
-        let t508 = t245 + p.arm_panda_joint5_origin_y * t507;
+        let t508 = mul_add(p.arm_panda_joint5_origin_y, t507, t245);
         let t509 = s_arm_panda_joint4 * t508;
-        let t510 = t248 - p.arm_panda_joint5_origin_x * t507;
+        let t510 = mul_add(p.arm_panda_joint5_origin_x, -t507, t248);
         let t511 = c_arm_panda_joint4 * t510;
-        let t512 = t249 + (p.arm_panda_joint5_origin_x * t505 - p.arm_panda_joint5_origin_y * t503);
-        let t513 = c_arm_panda_joint4 * t503 - s_arm_panda_joint4 * t505;
+        let t512 = t249
+            + mul_add(p.arm_panda_joint5_origin_y, -t503, p.arm_panda_joint5_origin_x * t505);
+        let t513 = mul_add(s_arm_panda_joint4, -t505, c_arm_panda_joint4 * t503);
         let t514 = s_arm_panda_joint3 * t513;
-        let t515 = -t507 + 0.00000000000000006123233995736766 * (t504 + t506);
+        let t515 = mul_add(0.00000000000000006123233995736766, t504 + t506, -t507);
         let t516 = c_arm_panda_joint3 * t515;
-        let t517 = 0.00000000000000006123233995736766 * t507 + t504 + t506;
-        let t518 = c_arm_panda_joint4 * t508 - s_arm_panda_joint4 * t510;
+        let t517 = mul_add(0.00000000000000006123233995736766, t507, t504) + t506;
+        let t518 = mul_add(s_arm_panda_joint4, -t510, c_arm_panda_joint4 * t508);
         let t519 = s_arm_panda_joint3 * t518;
-        let t520 = (-t512 + 0.00000000000000006123233995736766 * (t509 + t511))
-            - p.arm_panda_joint4_origin_x * t517;
+        let t520 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t517,
+            mul_add(0.00000000000000006123233995736766, t509 + t511, -t512),
+        );
         let t521 = c_arm_panda_joint3 * t520;
-        let t522 = (0.00000000000000006123233995736766 * t512 + t509 + t511)
-            + p.arm_panda_joint4_origin_x * t515;
-        let t523 = c_arm_panda_joint3 * t513 - s_arm_panda_joint3 * t515;
+        let t522 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t515,
+            mul_add(0.00000000000000006123233995736766, t512, t509) + t511,
+        );
+        let t523 = mul_add(s_arm_panda_joint3, -t515, c_arm_panda_joint3 * t513);
         let t524 = s_arm_panda_joint2 * t523;
-        let t525 = -t517 + 0.00000000000000006123233995736766 * (t514 + t516);
+        let t525 = mul_add(0.00000000000000006123233995736766, t514 + t516, -t517);
         let t526 = c_arm_panda_joint2 * t525;
-        let t527 = 0.00000000000000006123233995736766 * t517 + t514 + t516;
-        let t528 = -t522 + 0.00000000000000006123233995736766 * (t519 + t521);
+        let t527 = mul_add(0.00000000000000006123233995736766, t517, t514) + t516;
+        let t528 = mul_add(0.00000000000000006123233995736766, t519 + t521, -t522);
         let t529 = c_arm_panda_joint2 * t528;
-        let t530 = (c_arm_panda_joint3 * t518 - s_arm_panda_joint3 * t520)
-            + p.arm_panda_joint3_origin_y * t527;
+        let t530 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t527,
+            mul_add(s_arm_panda_joint3, -t520, c_arm_panda_joint3 * t518),
+        );
         let t531 = s_arm_panda_joint2 * t530;
-        let t532 = (0.00000000000000006123233995736766 * t522 + t519 + t521)
-            - p.arm_panda_joint3_origin_y * t523;
-        let t533 = c_arm_panda_joint2 * t523 - s_arm_panda_joint2 * t525;
-        let t534 = t527 + 0.00000000000000006123233995736766 * (t524 + t526);
-        let t535 = 0.00000000000000006123233995736766 * t527 - t524 - t526;
-        let t536 = c_arm_panda_joint2 * t530 - s_arm_panda_joint2 * t528;
-        let t537 = t532 + 0.00000000000000006123233995736766 * (t531 + t529);
-        let t538 = 0.00000000000000006123233995736766 * t532 - t531 - t529;
-        let t539 = c_arm_panda_joint1 * t533 - s_arm_panda_joint1 * t534;
-        let t540 = s_arm_panda_joint1 * t533 + c_arm_panda_joint1 * t534;
-        let t541 = (c_arm_panda_joint1 * t536 - s_arm_panda_joint1 * t537)
-            - p.arm_panda_joint1_origin_z * t540;
-        let t542 = (s_arm_panda_joint1 * t536 + c_arm_panda_joint1 * t537)
-            + p.arm_panda_joint1_origin_z * t539;
-        let t543 = 0.955336489125606 * t539 - 0.29552020666133955 * t540;
-        let t544 = 0.29552020666133955 * t539 + 0.955336489125606 * t540;
-        let t545 = (0.955336489125606 * t541 - 0.29552020666133955 * t542) - p.arm_mount_z * t544;
-        let t546 = (0.29552020666133955 * t541 + 0.955336489125606 * t542)
-            + (p.arm_mount_z * t543 - p.arm_mount_x * t535);
-        let t547 = t538 + p.arm_mount_x * t544;
-        let t548 = c_pitch * t543 + s_pitch * t535;
-        let t549 = c_pitch * t535 - s_pitch * t543;
-        let t550 = c_roll * t544 - s_roll * t549;
+        let t532 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t523,
+            mul_add(0.00000000000000006123233995736766, t522, t519) + t521,
+        );
+        let t533 = mul_add(s_arm_panda_joint2, -t525, c_arm_panda_joint2 * t523);
+        let t534 = mul_add(0.00000000000000006123233995736766, t524 + t526, t527);
+        let t535 = mul_add(0.00000000000000006123233995736766, t527, -t524) - t526;
+        let t536 = mul_add(s_arm_panda_joint2, -t528, c_arm_panda_joint2 * t530);
+        let t537 = mul_add(0.00000000000000006123233995736766, t531 + t529, t532);
+        let t538 = mul_add(0.00000000000000006123233995736766, t532, -t531) - t529;
+        let t539 = mul_add(s_arm_panda_joint1, -t534, c_arm_panda_joint1 * t533);
+        let t540 = mul_add(c_arm_panda_joint1, t534, s_arm_panda_joint1 * t533);
+        let t541 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t540,
+            mul_add(s_arm_panda_joint1, -t537, c_arm_panda_joint1 * t536),
+        );
+        let t542 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t539,
+            mul_add(c_arm_panda_joint1, t537, s_arm_panda_joint1 * t536),
+        );
+        let t543 = mul_add(0.29552020666133955, -t540, 0.955336489125606 * t539);
+        let t544 = mul_add(0.955336489125606, t540, 0.29552020666133955 * t539);
+        let t545 = mul_add(
+            p.arm_mount_z,
+            -t544,
+            mul_add(0.29552020666133955, -t542, 0.955336489125606 * t541),
+        );
+        let t546 = mul_add(0.955336489125606, t542, 0.29552020666133955 * t541)
+            + mul_add(p.arm_mount_x, -t535, p.arm_mount_z * t543);
+        let t547 = mul_add(p.arm_mount_x, t544, t538);
+        let t548 = mul_add(s_pitch, t535, c_pitch * t543);
+        let t549 = mul_add(s_pitch, -t543, c_pitch * t535);
+        let t550 = mul_add(s_roll, -t549, c_roll * t544);
         let t551 = -t201;
         let t552 = s_arm_panda_joint5 * t551;
         let t553 = 0.00000000000000006123233995736766 * (t198 - t199);
         let t554 = c_arm_panda_joint5 * t553;
-        let t555 = c_arm_panda_joint5 * t551 - s_arm_panda_joint5 * t553;
+        let t555 = mul_add(s_arm_panda_joint5, -t553, c_arm_panda_joint5 * t551);
         let t556 = s_arm_panda_joint4 * t555;
-        let t557 = t200 + 0.00000000000000006123233995736766 * (t552 + t554);
+        let t557 = mul_add(0.00000000000000006123233995736766, t552 + t554, t200);
         let t558 = c_arm_panda_joint4 * t557;
-        let t559 = 0.00000000000000006123233995736766 * t200 - t552 - t554;
-        let t560 = (c_arm_panda_joint5 * t208 - s_arm_panda_joint5 * t212)
-            + p.arm_panda_joint5_origin_y * t559;
+        let t559 = mul_add(0.00000000000000006123233995736766, t200, -t552) - t554;
+        let t560 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t559,
+            mul_add(s_arm_panda_joint5, -t212, c_arm_panda_joint5 * t208),
+        );
         let t561 = s_arm_panda_joint4 * t560;
-        let t562 = (t214 + 0.00000000000000006123233995736766 * (t209 + t213))
-            - p.arm_panda_joint5_origin_x * t559;
+        let t562 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t559,
+            mul_add(0.00000000000000006123233995736766, t209 + t213, t214),
+        );
         let t563 = c_arm_panda_joint4 * t562;
         let t564 = (t215 - t209 - t213)
-            + (p.arm_panda_joint5_origin_x * t557 - p.arm_panda_joint5_origin_y * t555);
-        let t565 = c_arm_panda_joint4 * t555 - s_arm_panda_joint4 * t557;
+            + mul_add(p.arm_panda_joint5_origin_y, -t555, p.arm_panda_joint5_origin_x * t557);
+        let t565 = mul_add(s_arm_panda_joint4, -t557, c_arm_panda_joint4 * t555);
         let t566 = s_arm_panda_joint3 * t565;
-        let t567 = -t559 + 0.00000000000000006123233995736766 * (t556 + t558);
+        let t567 = mul_add(0.00000000000000006123233995736766, t556 + t558, -t559);
         let t568 = c_arm_panda_joint3 * t567;
-        let t569 = 0.00000000000000006123233995736766 * t559 + t556 + t558;
-        let t570 = c_arm_panda_joint4 * t560 - s_arm_panda_joint4 * t562;
+        let t569 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
+        let t570 = mul_add(s_arm_panda_joint4, -t562, c_arm_panda_joint4 * t560);
         let t571 = s_arm_panda_joint3 * t570;
-        let t572 = (-t564 + 0.00000000000000006123233995736766 * (t561 + t563))
-            - p.arm_panda_joint4_origin_x * t569;
+        let t572 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t569,
+            mul_add(0.00000000000000006123233995736766, t561 + t563, -t564),
+        );
         let t573 = c_arm_panda_joint3 * t572;
-        let t574 = (0.00000000000000006123233995736766 * t564 + t561 + t563)
-            + p.arm_panda_joint4_origin_x * t567;
-        let t575 = c_arm_panda_joint3 * t565 - s_arm_panda_joint3 * t567;
+        let t574 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t567,
+            mul_add(0.00000000000000006123233995736766, t564, t561) + t563,
+        );
+        let t575 = mul_add(s_arm_panda_joint3, -t567, c_arm_panda_joint3 * t565);
         let t576 = s_arm_panda_joint2 * t575;
-        let t577 = -t569 + 0.00000000000000006123233995736766 * (t566 + t568);
+        let t577 = mul_add(0.00000000000000006123233995736766, t566 + t568, -t569);
         let t578 = c_arm_panda_joint2 * t577;
-        let t579 = 0.00000000000000006123233995736766 * t569 + t566 + t568;
-        let t580 = -t574 + 0.00000000000000006123233995736766 * (t571 + t573);
+        let t579 = mul_add(0.00000000000000006123233995736766, t569, t566) + t568;
+        let t580 = mul_add(0.00000000000000006123233995736766, t571 + t573, -t574);
         let t581 = c_arm_panda_joint2 * t580;
-        let t582 = (c_arm_panda_joint3 * t570 - s_arm_panda_joint3 * t572)
-            + p.arm_panda_joint3_origin_y * t579;
+        let t582 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t579,
+            mul_add(s_arm_panda_joint3, -t572, c_arm_panda_joint3 * t570),
+        );
         let t583 = s_arm_panda_joint2 * t582;
-        let t584 = (0.00000000000000006123233995736766 * t574 + t571 + t573)
-            - p.arm_panda_joint3_origin_y * t575;
-        let t585 = c_arm_panda_joint2 * t575 - s_arm_panda_joint2 * t577;
-        let t586 = t579 + 0.00000000000000006123233995736766 * (t576 + t578);
-        let t587 = 0.00000000000000006123233995736766 * t579 - t576 - t578;
-        let t588 = c_arm_panda_joint2 * t582 - s_arm_panda_joint2 * t580;
-        let t589 = t584 + 0.00000000000000006123233995736766 * (t583 + t581);
-        let t590 = 0.00000000000000006123233995736766 * t584 - t583 - t581;
-        let t591 = c_arm_panda_joint1 * t585 - s_arm_panda_joint1 * t586;
-        let t592 = s_arm_panda_joint1 * t585 + c_arm_panda_joint1 * t586;
-        let t593 = (c_arm_panda_joint1 * t588 - s_arm_panda_joint1 * t589)
-            - p.arm_panda_joint1_origin_z * t592;
-        let t594 = (s_arm_panda_joint1 * t588 + c_arm_panda_joint1 * t589)
-            + p.arm_panda_joint1_origin_z * t591;
-        let t595 = 0.955336489125606 * t591 - 0.29552020666133955 * t592;
-        let t596 = 0.29552020666133955 * t591 + 0.955336489125606 * t592;
-        let t597 = (0.955336489125606 * t593 - 0.29552020666133955 * t594) - p.arm_mount_z * t596;
-        let t598 = (0.29552020666133955 * t593 + 0.955336489125606 * t594)
-            + (p.arm_mount_z * t595 - p.arm_mount_x * t587);
-        let t599 = t590 + p.arm_mount_x * t596;
-        let t600 = c_pitch * t595 + s_pitch * t587;
-        let t601 = c_pitch * t587 - s_pitch * t595;
-        let t602 = c_roll * t596 - s_roll * t601;
+        let t584 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t575,
+            mul_add(0.00000000000000006123233995736766, t574, t571) + t573,
+        );
+        let t585 = mul_add(s_arm_panda_joint2, -t577, c_arm_panda_joint2 * t575);
+        let t586 = mul_add(0.00000000000000006123233995736766, t576 + t578, t579);
+        let t587 = mul_add(0.00000000000000006123233995736766, t579, -t576) - t578;
+        let t588 = mul_add(s_arm_panda_joint2, -t580, c_arm_panda_joint2 * t582);
+        let t589 = mul_add(0.00000000000000006123233995736766, t583 + t581, t584);
+        let t590 = mul_add(0.00000000000000006123233995736766, t584, -t583) - t581;
+        let t591 = mul_add(s_arm_panda_joint1, -t586, c_arm_panda_joint1 * t585);
+        let t592 = mul_add(c_arm_panda_joint1, t586, s_arm_panda_joint1 * t585);
+        let t593 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t592,
+            mul_add(s_arm_panda_joint1, -t589, c_arm_panda_joint1 * t588),
+        );
+        let t594 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t591,
+            mul_add(c_arm_panda_joint1, t589, s_arm_panda_joint1 * t588),
+        );
+        let t595 = mul_add(0.29552020666133955, -t592, 0.955336489125606 * t591);
+        let t596 = mul_add(0.955336489125606, t592, 0.29552020666133955 * t591);
+        let t597 = mul_add(
+            p.arm_mount_z,
+            -t596,
+            mul_add(0.29552020666133955, -t594, 0.955336489125606 * t593),
+        );
+        let t598 = mul_add(0.955336489125606, t594, 0.29552020666133955 * t593)
+            + mul_add(p.arm_mount_x, -t587, p.arm_mount_z * t595);
+        let t599 = mul_add(p.arm_mount_x, t596, t590);
+        let t600 = mul_add(s_pitch, t587, c_pitch * t595);
+        let t601 = mul_add(s_pitch, -t595, c_pitch * t587);
+        let t602 = mul_add(s_roll, -t601, c_roll * t596);
         let t603 = -t166;
         let t604 = s_arm_panda_joint6 * t603;
         let t605 = 0.00000000000000006123233995736766 * (t163 - t164);
         let t606 = c_arm_panda_joint6 * t605;
         let t607 = t179 - t181;
         let t608 = c_arm_panda_joint6 * t607;
-        let t609 = t180 + p.arm_panda_joint7_origin_x * t605;
-        let t610 = c_arm_panda_joint6 * t603 - s_arm_panda_joint6 * t605;
+        let t609 = mul_add(p.arm_panda_joint7_origin_x, t605, t180);
+        let t610 = mul_add(s_arm_panda_joint6, -t605, c_arm_panda_joint6 * t603);
         let t611 = s_arm_panda_joint5 * t610;
-        let t612 = -t165 + 0.00000000000000006123233995736766 * (t604 + t606);
+        let t612 = mul_add(0.00000000000000006123233995736766, t604 + t606, -t165);
         let t613 = c_arm_panda_joint5 * t612;
-        let t614 = 0.00000000000000006123233995736766 * t165 + t604 + t606;
-        let t615 = c_arm_panda_joint6 * t175 - s_arm_panda_joint6 * t607;
+        let t614 = mul_add(0.00000000000000006123233995736766, t165, t604) + t606;
+        let t615 = mul_add(s_arm_panda_joint6, -t607, c_arm_panda_joint6 * t175);
         let t616 = s_arm_panda_joint5 * t615;
-        let t617 = -t609 + 0.00000000000000006123233995736766 * (t176 + t608);
+        let t617 = mul_add(0.00000000000000006123233995736766, t176 + t608, -t609);
         let t618 = c_arm_panda_joint5 * t617;
-        let t619 = 0.00000000000000006123233995736766 * t609 + t176 + t608;
-        let t620 = c_arm_panda_joint5 * t610 - s_arm_panda_joint5 * t612;
+        let t619 = mul_add(0.00000000000000006123233995736766, t609, t176) + t608;
+        let t620 = mul_add(s_arm_panda_joint5, -t612, c_arm_panda_joint5 * t610);
         let t621 = s_arm_panda_joint4 * t620;
-        let t622 = t614 + 0.00000000000000006123233995736766 * (t611 + t613);
+        let t622 = mul_add(0.00000000000000006123233995736766, t611 + t613, t614);
         let t623 = c_arm_panda_joint4 * t622;
-        let t624 = 0.00000000000000006123233995736766 * t614 - t611 - t613;
-        let t625 = (c_arm_panda_joint5 * t615 - s_arm_panda_joint5 * t617)
-            + p.arm_panda_joint5_origin_y * t624;
+        let t624 = mul_add(0.00000000000000006123233995736766, t614, -t611) - t613;
+        let t625 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t624,
+            mul_add(s_arm_panda_joint5, -t617, c_arm_panda_joint5 * t615),
+        );
         let t626 = s_arm_panda_joint4 * t625;
-        let t627 = (t619 + 0.00000000000000006123233995736766 * (t616 + t618))
-            - p.arm_panda_joint5_origin_x * t624;
+        let t627 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t624,
+            mul_add(0.00000000000000006123233995736766, t616 + t618, t619),
+        );
         let t628 = c_arm_panda_joint4 * t627;
-        let t629 = (0.00000000000000006123233995736766 * t619 - t616 - t618)
-            + (p.arm_panda_joint5_origin_x * t622 - p.arm_panda_joint5_origin_y * t620);
-        let t630 = c_arm_panda_joint4 * t620 - s_arm_panda_joint4 * t622;
+        let t629 = (mul_add(0.00000000000000006123233995736766, t619, -t616) - t618)
+            + mul_add(p.arm_panda_joint5_origin_y, -t620, p.arm_panda_joint5_origin_x * t622);
+        let t630 = mul_add(s_arm_panda_joint4, -t622, c_arm_panda_joint4 * t620);
         let t631 = s_arm_panda_joint3 * t630;
-        let t632 = -t624 + 0.00000000000000006123233995736766 * (t621 + t623);
+        let t632 = mul_add(0.00000000000000006123233995736766, t621 + t623, -t624);
         let t633 = c_arm_panda_joint3 * t632;
-        let t634 = 0.00000000000000006123233995736766 * t624 + t621 + t623;
-        let t635 = c_arm_panda_joint4 * t625 - s_arm_panda_joint4 * t627;
+        let t634 = mul_add(0.00000000000000006123233995736766, t624, t621) + t623;
+        let t635 = mul_add(s_arm_panda_joint4, -t627, c_arm_panda_joint4 * t625);
         let t636 = s_arm_panda_joint3 * t635;
-        let t637 = (-t629 + 0.00000000000000006123233995736766 * (t626 + t628))
-            - p.arm_panda_joint4_origin_x * t634;
+        let t637 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t634,
+            mul_add(0.00000000000000006123233995736766, t626 + t628, -t629),
+        );
         let t638 = c_arm_panda_joint3 * t637;
-        let t639 = (0.00000000000000006123233995736766 * t629 + t626 + t628)
-            + p.arm_panda_joint4_origin_x * t632;
-        let t640 = c_arm_panda_joint3 * t630 - s_arm_panda_joint3 * t632;
+        let t639 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t632,
+            mul_add(0.00000000000000006123233995736766, t629, t626) + t628,
+        );
+        let t640 = mul_add(s_arm_panda_joint3, -t632, c_arm_panda_joint3 * t630);
         let t641 = s_arm_panda_joint2 * t640;
-        let t642 = -t634 + 0.00000000000000006123233995736766 * (t631 + t633);
+        let t642 = mul_add(0.00000000000000006123233995736766, t631 + t633, -t634);
         let t643 = c_arm_panda_joint2 * t642;
-        let t644 = 0.00000000000000006123233995736766 * t634 + t631 + t633;
-        let t645 = -t639 + 0.00000000000000006123233995736766 * (t636 + t638);
+        let t644 = mul_add(0.00000000000000006123233995736766, t634, t631) + t633;
+        let t645 = mul_add(0.00000000000000006123233995736766, t636 + t638, -t639);
         let t646 = c_arm_panda_joint2 * t645;
-        let t647 = (c_arm_panda_joint3 * t635 - s_arm_panda_joint3 * t637)
-            + p.arm_panda_joint3_origin_y * t644;
+        let t647 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t644,
+            mul_add(s_arm_panda_joint3, -t637, c_arm_panda_joint3 * t635),
+        );
         let t648 = s_arm_panda_joint2 * t647;
-        let t649 = (0.00000000000000006123233995736766 * t639 + t636 + t638)
-            - p.arm_panda_joint3_origin_y * t640;
-        let t650 = c_arm_panda_joint2 * t640 - s_arm_panda_joint2 * t642;
-        let t651 = t644 + 0.00000000000000006123233995736766 * (t641 + t643);
-        let t652 = 0.00000000000000006123233995736766 * t644 - t641 - t643;
-        let t653 = c_arm_panda_joint2 * t647 - s_arm_panda_joint2 * t645;
-        let t654 = t649 + 0.00000000000000006123233995736766 * (t648 + t646);
-        let t655 = 0.00000000000000006123233995736766 * t649 - t648 - t646;
-        let t656 = c_arm_panda_joint1 * t650 - s_arm_panda_joint1 * t651;
-        let t657 = s_arm_panda_joint1 * t650 + c_arm_panda_joint1 * t651;
-        let t658 = (c_arm_panda_joint1 * t653 - s_arm_panda_joint1 * t654)
-            - p.arm_panda_joint1_origin_z * t657;
-        let t659 = (s_arm_panda_joint1 * t653 + c_arm_panda_joint1 * t654)
-            + p.arm_panda_joint1_origin_z * t656;
-        let t660 = 0.955336489125606 * t656 - 0.29552020666133955 * t657;
-        let t661 = 0.29552020666133955 * t656 + 0.955336489125606 * t657;
-        let t662 = (0.955336489125606 * t658 - 0.29552020666133955 * t659) - p.arm_mount_z * t661;
-        let t663 = (0.29552020666133955 * t658 + 0.955336489125606 * t659)
-            + (p.arm_mount_z * t660 - p.arm_mount_x * t652);
-        let t664 = t655 + p.arm_mount_x * t661;
-        let t665 = c_pitch * t660 + s_pitch * t652;
-        let t666 = c_pitch * t652 - s_pitch * t660;
-        let t667 = c_roll * t661 - s_roll * t666;
-        let t668 = 0.7071067811865475 * t91 - 0.7071067811865476 * t92;
+        let t649 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t640,
+            mul_add(0.00000000000000006123233995736766, t639, t636) + t638,
+        );
+        let t650 = mul_add(s_arm_panda_joint2, -t642, c_arm_panda_joint2 * t640);
+        let t651 = mul_add(0.00000000000000006123233995736766, t641 + t643, t644);
+        let t652 = mul_add(0.00000000000000006123233995736766, t644, -t641) - t643;
+        let t653 = mul_add(s_arm_panda_joint2, -t645, c_arm_panda_joint2 * t647);
+        let t654 = mul_add(0.00000000000000006123233995736766, t648 + t646, t649);
+        let t655 = mul_add(0.00000000000000006123233995736766, t649, -t648) - t646;
+        let t656 = mul_add(s_arm_panda_joint1, -t651, c_arm_panda_joint1 * t650);
+        let t657 = mul_add(c_arm_panda_joint1, t651, s_arm_panda_joint1 * t650);
+        let t658 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t657,
+            mul_add(s_arm_panda_joint1, -t654, c_arm_panda_joint1 * t653),
+        );
+        let t659 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t656,
+            mul_add(c_arm_panda_joint1, t654, s_arm_panda_joint1 * t653),
+        );
+        let t660 = mul_add(0.29552020666133955, -t657, 0.955336489125606 * t656);
+        let t661 = mul_add(0.955336489125606, t657, 0.29552020666133955 * t656);
+        let t662 = mul_add(
+            p.arm_mount_z,
+            -t661,
+            mul_add(0.29552020666133955, -t659, 0.955336489125606 * t658),
+        );
+        let t663 = mul_add(0.955336489125606, t659, 0.29552020666133955 * t658)
+            + mul_add(p.arm_mount_x, -t652, p.arm_mount_z * t660);
+        let t664 = mul_add(p.arm_mount_x, t661, t655);
+        let t665 = mul_add(s_pitch, t652, c_pitch * t660);
+        let t666 = mul_add(s_pitch, -t660, c_pitch * t652);
+        let t667 = mul_add(s_roll, -t666, c_roll * t661);
+        let t668 = mul_add(0.7071067811865476, -t92, 0.7071067811865475 * t91);
         let t669 = s_arm_panda_joint6 * t668;
-        let t670 = 0.00000000000000004329780281177467 * t91
-            + 0.00000000000000004329780281177466 * t92;
+        let t670 = mul_add(
+            0.00000000000000004329780281177466,
+            t92,
+            0.00000000000000004329780281177467 * t91,
+        );
         let t671 = c_arm_panda_joint6 * t670;
-        let t672 = 0.7071067811865476 * t91 + 0.7071067811865475 * t92;
+        let t672 = mul_add(0.7071067811865475, t92, 0.7071067811865476 * t91);
         let t673 = c_arm_panda_joint7 * t90;
         let t674 = s_arm_panda_joint7 * t90;
-        let t675 = -0.7071067811865476 * t673 - 0.7071067811865475 * t674;
+        let t675 = mul_add(0.7071067811865475, -t674, -0.7071067811865476 * t673);
         let t676 = s_arm_panda_joint6 * t675;
-        let t677 = (0.00000000000000004329780281177466 * t673
-                - 0.00000000000000004329780281177467 * t674)
-            - p.arm_panda_joint7_origin_x * t672;
+        let t677 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t672,
+            mul_add(
+                0.00000000000000004329780281177467,
+                -t674,
+                0.00000000000000004329780281177466 * t673,
+            ),
+        );
         let t678 = c_arm_panda_joint6 * t677;
-        let t679 = (0.7071067811865475 * t673 - 0.7071067811865476 * t674)
-            + p.arm_panda_joint7_origin_x * t670;
-        let t680 = c_arm_panda_joint6 * t668 - s_arm_panda_joint6 * t670;
+        let t679 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            t670,
+            mul_add(0.7071067811865476, -t674, 0.7071067811865475 * t673),
+        );
+        let t680 = mul_add(s_arm_panda_joint6, -t670, c_arm_panda_joint6 * t668);
         let t681 = s_arm_panda_joint5 * t680;
-        let t682 = -t672 + 0.00000000000000006123233995736766 * (t669 + t671);
+        let t682 = mul_add(0.00000000000000006123233995736766, t669 + t671, -t672);
         let t683 = c_arm_panda_joint5 * t682;
-        let t684 = 0.00000000000000006123233995736766 * t672 + t669 + t671;
-        let t685 = c_arm_panda_joint6 * t675 - s_arm_panda_joint6 * t677;
+        let t684 = mul_add(0.00000000000000006123233995736766, t672, t669) + t671;
+        let t685 = mul_add(s_arm_panda_joint6, -t677, c_arm_panda_joint6 * t675);
         let t686 = s_arm_panda_joint5 * t685;
-        let t687 = -t679 + 0.00000000000000006123233995736766 * (t676 + t678);
+        let t687 = mul_add(0.00000000000000006123233995736766, t676 + t678, -t679);
         let t688 = c_arm_panda_joint5 * t687;
-        let t689 = 0.00000000000000006123233995736766 * t679 + t676 + t678;
-        let t690 = c_arm_panda_joint5 * t680 - s_arm_panda_joint5 * t682;
+        let t689 = mul_add(0.00000000000000006123233995736766, t679, t676) + t678;
+        let t690 = mul_add(s_arm_panda_joint5, -t682, c_arm_panda_joint5 * t680);
         let t691 = s_arm_panda_joint4 * t690;
-        let t692 = t684 + 0.00000000000000006123233995736766 * (t681 + t683);
+        let t692 = mul_add(0.00000000000000006123233995736766, t681 + t683, t684);
         let t693 = c_arm_panda_joint4 * t692;
-        let t694 = 0.00000000000000006123233995736766 * t684 - t681 - t683;
-        let t695 = (c_arm_panda_joint5 * t685 - s_arm_panda_joint5 * t687)
-            + p.arm_panda_joint5_origin_y * t694;
+        let t694 = mul_add(0.00000000000000006123233995736766, t684, -t681) - t683;
+        let t695 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t694,
+            mul_add(s_arm_panda_joint5, -t687, c_arm_panda_joint5 * t685),
+        );
         let t696 = s_arm_panda_joint4 * t695;
-        let t697 = (t689 + 0.00000000000000006123233995736766 * (t686 + t688))
-            - p.arm_panda_joint5_origin_x * t694;
+        let t697 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t694,
+            mul_add(0.00000000000000006123233995736766, t686 + t688, t689),
+        );
         let t698 = c_arm_panda_joint4 * t697;
-        let t699 = (0.00000000000000006123233995736766 * t689 - t686 - t688)
-            + (p.arm_panda_joint5_origin_x * t692 - p.arm_panda_joint5_origin_y * t690);
-        let t700 = c_arm_panda_joint4 * t690 - s_arm_panda_joint4 * t692;
+        let t699 = (mul_add(0.00000000000000006123233995736766, t689, -t686) - t688)
+            + mul_add(p.arm_panda_joint5_origin_y, -t690, p.arm_panda_joint5_origin_x * t692);
+        let t700 = mul_add(s_arm_panda_joint4, -t692, c_arm_panda_joint4 * t690);
         let t701 = s_arm_panda_joint3 * t700;
-        let t702 = -t694 + 0.00000000000000006123233995736766 * (t691 + t693);
+        let t702 = mul_add(0.00000000000000006123233995736766, t691 + t693, -t694);
         let t703 = c_arm_panda_joint3 * t702;
-        let t704 = 0.00000000000000006123233995736766 * t694 + t691 + t693;
-        let t705 = c_arm_panda_joint4 * t695 - s_arm_panda_joint4 * t697;
+        let t704 = mul_add(0.00000000000000006123233995736766, t694, t691) + t693;
+        let t705 = mul_add(s_arm_panda_joint4, -t697, c_arm_panda_joint4 * t695);
         let t706 = s_arm_panda_joint3 * t705;
-        let t707 = (-t699 + 0.00000000000000006123233995736766 * (t696 + t698))
-            - p.arm_panda_joint4_origin_x * t704;
+        let t707 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t704,
+            mul_add(0.00000000000000006123233995736766, t696 + t698, -t699),
+        );
         let t708 = c_arm_panda_joint3 * t707;
-        let t709 = (0.00000000000000006123233995736766 * t699 + t696 + t698)
-            + p.arm_panda_joint4_origin_x * t702;
-        let t710 = c_arm_panda_joint3 * t700 - s_arm_panda_joint3 * t702;
+        let t709 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t702,
+            mul_add(0.00000000000000006123233995736766, t699, t696) + t698,
+        );
+        let t710 = mul_add(s_arm_panda_joint3, -t702, c_arm_panda_joint3 * t700);
         let t711 = s_arm_panda_joint2 * t710;
-        let t712 = -t704 + 0.00000000000000006123233995736766 * (t701 + t703);
+        let t712 = mul_add(0.00000000000000006123233995736766, t701 + t703, -t704);
         let t713 = c_arm_panda_joint2 * t712;
-        let t714 = 0.00000000000000006123233995736766 * t704 + t701 + t703;
-        let t715 = -t709 + 0.00000000000000006123233995736766 * (t706 + t708);
+        let t714 = mul_add(0.00000000000000006123233995736766, t704, t701) + t703;
+        let t715 = mul_add(0.00000000000000006123233995736766, t706 + t708, -t709);
         let t716 = c_arm_panda_joint2 * t715;
-        let t717 = (c_arm_panda_joint3 * t705 - s_arm_panda_joint3 * t707)
-            + p.arm_panda_joint3_origin_y * t714;
+        let t717 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t714,
+            mul_add(s_arm_panda_joint3, -t707, c_arm_panda_joint3 * t705),
+        );
         let t718 = s_arm_panda_joint2 * t717;
-        let t719 = (0.00000000000000006123233995736766 * t709 + t706 + t708)
-            - p.arm_panda_joint3_origin_y * t710;
-        let t720 = c_arm_panda_joint2 * t710 - s_arm_panda_joint2 * t712;
-        let t721 = t714 + 0.00000000000000006123233995736766 * (t711 + t713);
-        let t722 = 0.00000000000000006123233995736766 * t714 - t711 - t713;
-        let t723 = c_arm_panda_joint2 * t717 - s_arm_panda_joint2 * t715;
-        let t724 = t719 + 0.00000000000000006123233995736766 * (t718 + t716);
-        let t725 = 0.00000000000000006123233995736766 * t719 - t718 - t716;
-        let t726 = c_arm_panda_joint1 * t720 - s_arm_panda_joint1 * t721;
-        let t727 = s_arm_panda_joint1 * t720 + c_arm_panda_joint1 * t721;
-        let t728 = (c_arm_panda_joint1 * t723 - s_arm_panda_joint1 * t724)
-            - p.arm_panda_joint1_origin_z * t727;
-        let t729 = (s_arm_panda_joint1 * t723 + c_arm_panda_joint1 * t724)
-            + p.arm_panda_joint1_origin_z * t726;
-        let t730 = 0.955336489125606 * t726 - 0.29552020666133955 * t727;
-        let t731 = 0.29552020666133955 * t726 + 0.955336489125606 * t727;
-        let t732 = (0.955336489125606 * t728 - 0.29552020666133955 * t729) - p.arm_mount_z * t731;
-        let t733 = (0.29552020666133955 * t728 + 0.955336489125606 * t729)
-            + (p.arm_mount_z * t730 - p.arm_mount_x * t722);
-        let t734 = t725 + p.arm_mount_x * t731;
-        let t735 = c_pitch * t730 + s_pitch * t722;
-        let t736 = c_pitch * t722 - s_pitch * t730;
-        let t737 = c_roll * t731 - s_roll * t736;
-        let t738 = -0.7071067811865475 * t98 + 0.7071067811865476 * t99;
+        let t719 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t710,
+            mul_add(0.00000000000000006123233995736766, t709, t706) + t708,
+        );
+        let t720 = mul_add(s_arm_panda_joint2, -t712, c_arm_panda_joint2 * t710);
+        let t721 = mul_add(0.00000000000000006123233995736766, t711 + t713, t714);
+        let t722 = mul_add(0.00000000000000006123233995736766, t714, -t711) - t713;
+        let t723 = mul_add(s_arm_panda_joint2, -t715, c_arm_panda_joint2 * t717);
+        let t724 = mul_add(0.00000000000000006123233995736766, t718 + t716, t719);
+        let t725 = mul_add(0.00000000000000006123233995736766, t719, -t718) - t716;
+        let t726 = mul_add(s_arm_panda_joint1, -t721, c_arm_panda_joint1 * t720);
+        let t727 = mul_add(c_arm_panda_joint1, t721, s_arm_panda_joint1 * t720);
+        let t728 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t727,
+            mul_add(s_arm_panda_joint1, -t724, c_arm_panda_joint1 * t723),
+        );
+        let t729 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t726,
+            mul_add(c_arm_panda_joint1, t724, s_arm_panda_joint1 * t723),
+        );
+        let t730 = mul_add(0.29552020666133955, -t727, 0.955336489125606 * t726);
+        let t731 = mul_add(0.955336489125606, t727, 0.29552020666133955 * t726);
+        let t732 = mul_add(
+            p.arm_mount_z,
+            -t731,
+            mul_add(0.29552020666133955, -t729, 0.955336489125606 * t728),
+        );
+        let t733 = mul_add(0.955336489125606, t729, 0.29552020666133955 * t728)
+            + mul_add(p.arm_mount_x, -t722, p.arm_mount_z * t730);
+        let t734 = mul_add(p.arm_mount_x, t731, t725);
+        let t735 = mul_add(s_pitch, t722, c_pitch * t730);
+        let t736 = mul_add(s_pitch, -t730, c_pitch * t722);
+        let t737 = mul_add(s_roll, -t736, c_roll * t731);
+        let t738 = mul_add(0.7071067811865476, t99, -0.7071067811865475 * t98);
         let t739 = s_arm_panda_joint6 * t738;
-        let t740 = -0.00000000000000004329780281177467 * t98
-            - 0.00000000000000004329780281177466 * t99;
+        let t740 = mul_add(
+            0.00000000000000004329780281177466,
+            -t99,
+            -0.00000000000000004329780281177467 * t98,
+        );
         let t741 = c_arm_panda_joint6 * t740;
-        let t742 = -0.7071067811865476 * t98 - 0.7071067811865475 * t99;
+        let t742 = mul_add(0.7071067811865475, -t99, -0.7071067811865476 * t98);
         let t743 = c_arm_panda_joint7 * t97;
         let t744 = s_arm_panda_joint7 * t97;
-        let t745 = 0.7071067811865476 * t743 + 0.7071067811865475 * t744;
+        let t745 = mul_add(0.7071067811865475, t744, 0.7071067811865476 * t743);
         let t746 = s_arm_panda_joint6 * t745;
-        let t747 = (-0.00000000000000004329780281177466 * t743
-                + 0.00000000000000004329780281177467 * t744)
-            - p.arm_panda_joint7_origin_x * t742;
+        let t747 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t742,
+            mul_add(
+                0.00000000000000004329780281177467,
+                t744,
+                -0.00000000000000004329780281177466 * t743,
+            ),
+        );
         let t748 = c_arm_panda_joint6 * t747;
-        let t749 = (-0.7071067811865475 * t743 + 0.7071067811865476 * t744)
-            + p.arm_panda_joint7_origin_x * t740;
-        let t750 = c_arm_panda_joint6 * t738 - s_arm_panda_joint6 * t740;
+        let t749 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            t740,
+            mul_add(0.7071067811865476, t744, -0.7071067811865475 * t743),
+        );
+        let t750 = mul_add(s_arm_panda_joint6, -t740, c_arm_panda_joint6 * t738);
         let t751 = s_arm_panda_joint5 * t750;
-        let t752 = -t742 + 0.00000000000000006123233995736766 * (t739 + t741);
+        let t752 = mul_add(0.00000000000000006123233995736766, t739 + t741, -t742);
         let t753 = c_arm_panda_joint5 * t752;
-        let t754 = 0.00000000000000006123233995736766 * t742 + t739 + t741;
-        let t755 = c_arm_panda_joint6 * t745 - s_arm_panda_joint6 * t747;
+        let t754 = mul_add(0.00000000000000006123233995736766, t742, t739) + t741;
+        let t755 = mul_add(s_arm_panda_joint6, -t747, c_arm_panda_joint6 * t745);
         let t756 = s_arm_panda_joint5 * t755;
-        let t757 = -t749 + 0.00000000000000006123233995736766 * (t746 + t748);
+        let t757 = mul_add(0.00000000000000006123233995736766, t746 + t748, -t749);
         let t758 = c_arm_panda_joint5 * t757;
-        let t759 = 0.00000000000000006123233995736766 * t749 + t746 + t748;
-        let t760 = c_arm_panda_joint5 * t750 - s_arm_panda_joint5 * t752;
+        let t759 = mul_add(0.00000000000000006123233995736766, t749, t746) + t748;
+        let t760 = mul_add(s_arm_panda_joint5, -t752, c_arm_panda_joint5 * t750);
         let t761 = s_arm_panda_joint4 * t760;
-        let t762 = t754 + 0.00000000000000006123233995736766 * (t751 + t753);
+        let t762 = mul_add(0.00000000000000006123233995736766, t751 + t753, t754);
         let t763 = c_arm_panda_joint4 * t762;
-        let t764 = 0.00000000000000006123233995736766 * t754 - t751 - t753;
-        let t765 = (c_arm_panda_joint5 * t755 - s_arm_panda_joint5 * t757)
-            + p.arm_panda_joint5_origin_y * t764;
+        let t764 = mul_add(0.00000000000000006123233995736766, t754, -t751) - t753;
+        let t765 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t764,
+            mul_add(s_arm_panda_joint5, -t757, c_arm_panda_joint5 * t755),
+        );
         let t766 = s_arm_panda_joint4 * t765;
-        let t767 = (t759 + 0.00000000000000006123233995736766 * (t756 + t758))
-            - p.arm_panda_joint5_origin_x * t764;
+        let t767 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t764,
+            mul_add(0.00000000000000006123233995736766, t756 + t758, t759),
+        );
         let t768 = c_arm_panda_joint4 * t767;
-        let t769 = (0.00000000000000006123233995736766 * t759 - t756 - t758)
-            + (p.arm_panda_joint5_origin_x * t762 - p.arm_panda_joint5_origin_y * t760);
-        let t770 = c_arm_panda_joint4 * t760 - s_arm_panda_joint4 * t762;
+        let t769 = (mul_add(0.00000000000000006123233995736766, t759, -t756) - t758)
+            + mul_add(p.arm_panda_joint5_origin_y, -t760, p.arm_panda_joint5_origin_x * t762);
+        let t770 = mul_add(s_arm_panda_joint4, -t762, c_arm_panda_joint4 * t760);
         let t771 = s_arm_panda_joint3 * t770;
-        let t772 = -t764 + 0.00000000000000006123233995736766 * (t761 + t763);
+        let t772 = mul_add(0.00000000000000006123233995736766, t761 + t763, -t764);
         let t773 = c_arm_panda_joint3 * t772;
-        let t774 = 0.00000000000000006123233995736766 * t764 + t761 + t763;
-        let t775 = c_arm_panda_joint4 * t765 - s_arm_panda_joint4 * t767;
+        let t774 = mul_add(0.00000000000000006123233995736766, t764, t761) + t763;
+        let t775 = mul_add(s_arm_panda_joint4, -t767, c_arm_panda_joint4 * t765);
         let t776 = s_arm_panda_joint3 * t775;
-        let t777 = (-t769 + 0.00000000000000006123233995736766 * (t766 + t768))
-            - p.arm_panda_joint4_origin_x * t774;
+        let t777 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t774,
+            mul_add(0.00000000000000006123233995736766, t766 + t768, -t769),
+        );
         let t778 = c_arm_panda_joint3 * t777;
-        let t779 = (0.00000000000000006123233995736766 * t769 + t766 + t768)
-            + p.arm_panda_joint4_origin_x * t772;
-        let t780 = c_arm_panda_joint3 * t770 - s_arm_panda_joint3 * t772;
+        let t779 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t772,
+            mul_add(0.00000000000000006123233995736766, t769, t766) + t768,
+        );
+        let t780 = mul_add(s_arm_panda_joint3, -t772, c_arm_panda_joint3 * t770);
         let t781 = s_arm_panda_joint2 * t780;
-        let t782 = -t774 + 0.00000000000000006123233995736766 * (t771 + t773);
+        let t782 = mul_add(0.00000000000000006123233995736766, t771 + t773, -t774);
         let t783 = c_arm_panda_joint2 * t782;
-        let t784 = 0.00000000000000006123233995736766 * t774 + t771 + t773;
-        let t785 = -t779 + 0.00000000000000006123233995736766 * (t776 + t778);
+        let t784 = mul_add(0.00000000000000006123233995736766, t774, t771) + t773;
+        let t785 = mul_add(0.00000000000000006123233995736766, t776 + t778, -t779);
         let t786 = c_arm_panda_joint2 * t785;
-        let t787 = (c_arm_panda_joint3 * t775 - s_arm_panda_joint3 * t777)
-            + p.arm_panda_joint3_origin_y * t784;
+        let t787 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t784,
+            mul_add(s_arm_panda_joint3, -t777, c_arm_panda_joint3 * t775),
+        );
         let t788 = s_arm_panda_joint2 * t787;
-        let t789 = (0.00000000000000006123233995736766 * t779 + t776 + t778)
-            - p.arm_panda_joint3_origin_y * t780;
-        let t790 = c_arm_panda_joint2 * t780 - s_arm_panda_joint2 * t782;
-        let t791 = t784 + 0.00000000000000006123233995736766 * (t781 + t783);
-        let t792 = 0.00000000000000006123233995736766 * t784 - t781 - t783;
-        let t793 = c_arm_panda_joint2 * t787 - s_arm_panda_joint2 * t785;
-        let t794 = t789 + 0.00000000000000006123233995736766 * (t788 + t786);
-        let t795 = 0.00000000000000006123233995736766 * t789 - t788 - t786;
-        let t796 = c_arm_panda_joint1 * t790 - s_arm_panda_joint1 * t791;
-        let t797 = s_arm_panda_joint1 * t790 + c_arm_panda_joint1 * t791;
-        let t798 = (c_arm_panda_joint1 * t793 - s_arm_panda_joint1 * t794)
-            - p.arm_panda_joint1_origin_z * t797;
-        let t799 = (s_arm_panda_joint1 * t793 + c_arm_panda_joint1 * t794)
-            + p.arm_panda_joint1_origin_z * t796;
-        let t800 = 0.955336489125606 * t796 - 0.29552020666133955 * t797;
-        let t801 = 0.29552020666133955 * t796 + 0.955336489125606 * t797;
-        let t802 = (0.955336489125606 * t798 - 0.29552020666133955 * t799) - p.arm_mount_z * t801;
-        let t803 = (0.29552020666133955 * t798 + 0.955336489125606 * t799)
-            + (p.arm_mount_z * t800 - p.arm_mount_x * t792);
-        let t804 = t795 + p.arm_mount_x * t801;
-        let t805 = c_pitch * t800 + s_pitch * t792;
-        let t806 = c_pitch * t792 - s_pitch * t800;
-        let t807 = c_roll * t801 - s_roll * t806;
+        let t789 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t780,
+            mul_add(0.00000000000000006123233995736766, t779, t776) + t778,
+        );
+        let t790 = mul_add(s_arm_panda_joint2, -t782, c_arm_panda_joint2 * t780);
+        let t791 = mul_add(0.00000000000000006123233995736766, t781 + t783, t784);
+        let t792 = mul_add(0.00000000000000006123233995736766, t784, -t781) - t783;
+        let t793 = mul_add(s_arm_panda_joint2, -t785, c_arm_panda_joint2 * t787);
+        let t794 = mul_add(0.00000000000000006123233995736766, t788 + t786, t789);
+        let t795 = mul_add(0.00000000000000006123233995736766, t789, -t788) - t786;
+        let t796 = mul_add(s_arm_panda_joint1, -t791, c_arm_panda_joint1 * t790);
+        let t797 = mul_add(c_arm_panda_joint1, t791, s_arm_panda_joint1 * t790);
+        let t798 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t797,
+            mul_add(s_arm_panda_joint1, -t794, c_arm_panda_joint1 * t793),
+        );
+        let t799 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t796,
+            mul_add(c_arm_panda_joint1, t794, s_arm_panda_joint1 * t793),
+        );
+        let t800 = mul_add(0.29552020666133955, -t797, 0.955336489125606 * t796);
+        let t801 = mul_add(0.955336489125606, t797, 0.29552020666133955 * t796);
+        let t802 = mul_add(
+            p.arm_mount_z,
+            -t801,
+            mul_add(0.29552020666133955, -t799, 0.955336489125606 * t798),
+        );
+        let t803 = mul_add(0.955336489125606, t799, 0.29552020666133955 * t798)
+            + mul_add(p.arm_mount_x, -t792, p.arm_mount_z * t800);
+        let t804 = mul_add(p.arm_mount_x, t801, t795);
+        let t805 = mul_add(s_pitch, t792, c_pitch * t800);
+        let t806 = mul_add(s_pitch, -t800, c_pitch * t792);
+        let t807 = mul_add(s_roll, -t806, c_roll * t801);
         let t808 = yaw_dot * t0;
         let t809 = yaw_dot * t1;
-        let t810 = s_pitch * t809 - pitch_dot * w_platform_z;
-        let t811 = -c_pitch * t809 + pitch_dot * w_platform_x;
-        let t812 = p.arm_mount_z * t808 + (-w_platform_z * t24 - p.arm_mount_x * t10);
-        let t813 = (p.arm_mount_x * t811 - p.arm_mount_z * t810)
-            + (p.arm_mount_z * t9 + p.arm_mount_x * t8);
-        let t814 = -p.arm_mount_x * t808 + (w_platform_x * t24 - p.arm_mount_z * t10);
-        let t815 = 0.29552020666133955 * t808 + 0.955336489125606 * t810;
-        let t816 = 0.955336489125606 * t808 - 0.29552020666133955 * t810;
-        let t817 = 0.955336489125606 * t812 + 0.29552020666133955 * t813;
-        let t818 = -0.29552020666133955 * t812 + 0.955336489125606 * t813;
-        let t819 = t22 * t30 + (t817 + p.arm_panda_joint1_origin_z * t816);
-        let t820 = t23 * t30 + (t818 - p.arm_panda_joint1_origin_z * t815);
+        let t810 = mul_add(pitch_dot, -w_platform_z, s_pitch * t809);
+        let t811 = mul_add(pitch_dot, w_platform_x, -c_pitch * t809);
+        let t812 = mul_add(p.arm_mount_z, t808, mul_add(p.arm_mount_x, -t10, -w_platform_z * t24));
+        let t813 = mul_add(p.arm_mount_z, -t810, p.arm_mount_x * t811)
+            + mul_add(p.arm_mount_x, t8, p.arm_mount_z * t9);
+        let t814 = mul_add(-p.arm_mount_x, t808, mul_add(p.arm_mount_z, -t10, w_platform_x * t24));
+        let t815 = mul_add(0.955336489125606, t810, 0.29552020666133955 * t808);
+        let t816 = mul_add(0.29552020666133955, -t810, 0.955336489125606 * t808);
+        let t817 = mul_add(0.29552020666133955, t813, 0.955336489125606 * t812);
+        let t818 = mul_add(0.955336489125606, t813, -0.29552020666133955 * t812);
+        let t819 = mul_add(t22, t30, mul_add(p.arm_panda_joint1_origin_z, t816, t817));
+        let t820 = mul_add(t23, t30, mul_add(p.arm_panda_joint1_origin_z, -t815, t818));
         let t821 = t814
-            + (-t23 * t23 * p.arm_panda_joint1_origin_z - t22 * t22 * p.arm_panda_joint1_origin_z);
-        let t822 = (c_arm_panda_joint1 * t815 + s_arm_panda_joint1 * t816)
-            + arm_panda_joint1_dot * w_arm_panda_joint1_y;
-        let t823 = (c_arm_panda_joint1 * t816 - s_arm_panda_joint1 * t815)
-            - arm_panda_joint1_dot * w_arm_panda_joint1_x;
-        let t824 = c_arm_panda_joint1 * t819 + s_arm_panda_joint1 * t820;
-        let t825 = c_arm_panda_joint1 * t820 - s_arm_panda_joint1 * t819;
-        let t826 = 0.00000000000000006123233995736766 * t811 + t823;
-        let t827 = (c_arm_panda_joint2 * t822
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t823
-                - s_arm_panda_joint2 * t811)
-            + arm_panda_joint2_dot * w_arm_panda_joint2_y;
-        let t828 = (-s_arm_panda_joint2 * t822
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t823
-                - c_arm_panda_joint2 * t811)
-            - arm_panda_joint2_dot * w_arm_panda_joint2_x;
-        let t829 = c_arm_panda_joint2 * t824
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t825
-            - s_arm_panda_joint2 * t821;
-        let t830 = -s_arm_panda_joint2 * t824
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t825
-            - c_arm_panda_joint2 * t821;
-        let t831 = 0.00000000000000006123233995736766 * t821 + t825;
-        let t832 = w_arm_panda_joint2_y * t42 + (t829 - p.arm_panda_joint3_origin_y * t826);
-        let t833 = t830 + (-w_arm_panda_joint2_x * t42 - w_arm_panda_joint2_z * t43);
-        let t834 = w_arm_panda_joint2_y * t43 + (t831 + p.arm_panda_joint3_origin_y * t827);
-        let t835 = 0.00000000000000006123233995736766 * t826 - t828;
-        let t836 = (c_arm_panda_joint3 * t827 + s_arm_panda_joint3 * t826
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t828)
-            + arm_panda_joint3_dot * w_arm_panda_joint3_y;
-        let t837 = (c_arm_panda_joint3 * t826 - s_arm_panda_joint3 * t827
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t828)
-            - arm_panda_joint3_dot * w_arm_panda_joint3_x;
-        let t838 = c_arm_panda_joint3 * t832 + s_arm_panda_joint3 * t834
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t833;
-        let t839 = c_arm_panda_joint3 * t834 - s_arm_panda_joint3 * t832
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t833;
-        let t840 = -t833 + 0.00000000000000006123233995736766 * t834;
+            + mul_add(
+                t22 * t22,
+                -p.arm_panda_joint1_origin_z,
+                -t23 * t23 * p.arm_panda_joint1_origin_z,
+            );
+        let t822 = mul_add(
+            arm_panda_joint1_dot,
+            w_arm_panda_joint1_y,
+            mul_add(s_arm_panda_joint1, t816, c_arm_panda_joint1 * t815),
+        );
+        let t823 = mul_add(
+            arm_panda_joint1_dot,
+            -w_arm_panda_joint1_x,
+            mul_add(s_arm_panda_joint1, -t815, c_arm_panda_joint1 * t816),
+        );
+        let t824 = mul_add(s_arm_panda_joint1, t820, c_arm_panda_joint1 * t819);
+        let t825 = mul_add(s_arm_panda_joint1, -t819, c_arm_panda_joint1 * t820);
+        let t826 = mul_add(0.00000000000000006123233995736766, t811, t823);
+        let t827 = mul_add(
+            arm_panda_joint2_dot,
+            w_arm_panda_joint2_y,
+            mul_add(
+                s_arm_panda_joint2,
+                -t811,
+                mul_add(
+                    0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                    t823,
+                    c_arm_panda_joint2 * t822,
+                ),
+            ),
+        );
+        let t828 = mul_add(
+            arm_panda_joint2_dot,
+            -w_arm_panda_joint2_x,
+            mul_add(
+                c_arm_panda_joint2,
+                -t811,
+                mul_add(
+                    0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                    t823,
+                    -s_arm_panda_joint2 * t822,
+                ),
+            ),
+        );
+        let t829 = mul_add(
+            s_arm_panda_joint2,
+            -t821,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                t825,
+                c_arm_panda_joint2 * t824,
+            ),
+        );
+        let t830 = mul_add(
+            c_arm_panda_joint2,
+            -t821,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                t825,
+                -s_arm_panda_joint2 * t824,
+            ),
+        );
+        let t831 = mul_add(0.00000000000000006123233995736766, t821, t825);
+        let t832 = mul_add(
+            w_arm_panda_joint2_y,
+            t42,
+            mul_add(p.arm_panda_joint3_origin_y, -t826, t829),
+        );
+        let t833 = t830 + mul_add(w_arm_panda_joint2_z, -t43, -w_arm_panda_joint2_x * t42);
+        let t834 = mul_add(
+            w_arm_panda_joint2_y,
+            t43,
+            mul_add(p.arm_panda_joint3_origin_y, t827, t831),
+        );
+        let t835 = mul_add(0.00000000000000006123233995736766, t826, -t828);
+        let t836 = mul_add(
+            arm_panda_joint3_dot,
+            w_arm_panda_joint3_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint3,
+                t828,
+                mul_add(s_arm_panda_joint3, t826, c_arm_panda_joint3 * t827),
+            ),
+        );
+        let t837 = mul_add(
+            arm_panda_joint3_dot,
+            -w_arm_panda_joint3_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint3,
+                t828,
+                mul_add(s_arm_panda_joint3, -t827, c_arm_panda_joint3 * t826),
+            ),
+        );
+        let t838 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint3,
+            t833,
+            mul_add(s_arm_panda_joint3, t834, c_arm_panda_joint3 * t832),
+        );
+        let t839 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint3,
+            t833,
+            mul_add(s_arm_panda_joint3, -t832, c_arm_panda_joint3 * t834),
+        );
+        let t840 = mul_add(0.00000000000000006123233995736766, t834, -t833);
         let t841 = t838
-            + (-w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x
-                    - w_arm_panda_joint3_y * w_arm_panda_joint3_y * p.arm_panda_joint4_origin_x);
-        let t842 = w_arm_panda_joint3_y * t50 + (t839 + p.arm_panda_joint4_origin_x * t835);
-        let t843 = w_arm_panda_joint3_z * t50 + (t840 - p.arm_panda_joint4_origin_x * t837);
-        let t844 = 0.00000000000000006123233995736766 * t835 - t837;
-        let t845 = (c_arm_panda_joint4 * t836 + s_arm_panda_joint4 * t835
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t837)
-            + arm_panda_joint4_dot * w_arm_panda_joint4_y;
-        let t846 = (c_arm_panda_joint4 * t835 - s_arm_panda_joint4 * t836
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t837)
-            - arm_panda_joint4_dot * w_arm_panda_joint4_x;
-        let t847 = c_arm_panda_joint4 * t841 + s_arm_panda_joint4 * t843
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t842;
-        let t848 = c_arm_panda_joint4 * t843 - s_arm_panda_joint4 * t841
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t842;
-        let t849 = -t842 + 0.00000000000000006123233995736766 * t843;
-        let t850 = (w_arm_panda_joint4_y * t59 - p.arm_panda_joint5_origin_x * t51)
-            + (t847 - p.arm_panda_joint5_origin_y * t844);
-        let t851 = (-w_arm_panda_joint4_x * t59 - p.arm_panda_joint5_origin_y * t51)
-            + (t848 + p.arm_panda_joint5_origin_x * t844);
-        let t852 = (w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x
-                + w_arm_panda_joint4_y * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_y)
-            + (t849 + (p.arm_panda_joint5_origin_y * t845 - p.arm_panda_joint5_origin_x * t846));
-        let t853 = 0.00000000000000006123233995736766 * t844 + t846;
-        let t854 = (c_arm_panda_joint5 * t845
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t846
-                - s_arm_panda_joint5 * t844)
-            + arm_panda_joint5_dot * w_arm_panda_joint5_y;
-        let t855 = (-s_arm_panda_joint5 * t845
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t846
-                - c_arm_panda_joint5 * t844)
-            - arm_panda_joint5_dot * w_arm_panda_joint5_x;
-        let t856 = c_arm_panda_joint5 * t850
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t851
-            - s_arm_panda_joint5 * t852;
-        let t857 = -s_arm_panda_joint5 * t850
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t851
-            - c_arm_panda_joint5 * t852;
-        let t858 = t851 + 0.00000000000000006123233995736766 * t852;
-        let t859 = 0.00000000000000006123233995736766 * t853 - t855;
-        let t860 = (c_arm_panda_joint6 * t854 + s_arm_panda_joint6 * t853
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t855)
-            + arm_panda_joint6_dot * w_arm_panda_joint6_y;
-        let t861 = (c_arm_panda_joint6 * t853 - s_arm_panda_joint6 * t854
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t855)
-            - arm_panda_joint6_dot * w_arm_panda_joint6_x;
-        let t862 = c_arm_panda_joint6 * t856 + s_arm_panda_joint6 * t858
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t857;
-        let t863 = c_arm_panda_joint6 * t858 - s_arm_panda_joint6 * t856
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t857;
-        let t864 = -t857 + 0.00000000000000006123233995736766 * t858;
+            + mul_add(
+                w_arm_panda_joint3_y * w_arm_panda_joint3_y,
+                -p.arm_panda_joint4_origin_x,
+                -w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x,
+            );
+        let t842 = mul_add(
+            w_arm_panda_joint3_y,
+            t50,
+            mul_add(p.arm_panda_joint4_origin_x, t835, t839),
+        );
+        let t843 = mul_add(
+            w_arm_panda_joint3_z,
+            t50,
+            mul_add(p.arm_panda_joint4_origin_x, -t837, t840),
+        );
+        let t844 = mul_add(0.00000000000000006123233995736766, t835, -t837);
+        let t845 = mul_add(
+            arm_panda_joint4_dot,
+            w_arm_panda_joint4_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint4,
+                t837,
+                mul_add(s_arm_panda_joint4, t835, c_arm_panda_joint4 * t836),
+            ),
+        );
+        let t846 = mul_add(
+            arm_panda_joint4_dot,
+            -w_arm_panda_joint4_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint4,
+                t837,
+                mul_add(s_arm_panda_joint4, -t836, c_arm_panda_joint4 * t835),
+            ),
+        );
+        let t847 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint4,
+            t842,
+            mul_add(s_arm_panda_joint4, t843, c_arm_panda_joint4 * t841),
+        );
+        let t848 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint4,
+            t842,
+            mul_add(s_arm_panda_joint4, -t841, c_arm_panda_joint4 * t843),
+        );
+        let t849 = mul_add(0.00000000000000006123233995736766, t843, -t842);
+        let t850 = mul_add(p.arm_panda_joint5_origin_x, -t51, w_arm_panda_joint4_y * t59)
+            + mul_add(p.arm_panda_joint5_origin_y, -t844, t847);
+        let t851 = mul_add(p.arm_panda_joint5_origin_y, -t51, -w_arm_panda_joint4_x * t59)
+            + mul_add(p.arm_panda_joint5_origin_x, t844, t848);
+        let t852 = mul_add(
+            w_arm_panda_joint4_y * w_arm_panda_joint4_z,
+            p.arm_panda_joint5_origin_y,
+            w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x,
+        )
+            + (t849
+                    + mul_add(
+                        p.arm_panda_joint5_origin_x,
+                        -t846,
+                        p.arm_panda_joint5_origin_y * t845,
+                    ));
+        let t853 = mul_add(0.00000000000000006123233995736766, t844, t846);
+        let t854 = mul_add(
+            arm_panda_joint5_dot,
+            w_arm_panda_joint5_y,
+            mul_add(
+                s_arm_panda_joint5,
+                -t844,
+                mul_add(
+                    0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                    t846,
+                    c_arm_panda_joint5 * t845,
+                ),
+            ),
+        );
+        let t855 = mul_add(
+            arm_panda_joint5_dot,
+            -w_arm_panda_joint5_x,
+            mul_add(
+                c_arm_panda_joint5,
+                -t844,
+                mul_add(
+                    0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                    t846,
+                    -s_arm_panda_joint5 * t845,
+                ),
+            ),
+        );
+        let t856 = mul_add(
+            s_arm_panda_joint5,
+            -t852,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                t851,
+                c_arm_panda_joint5 * t850,
+            ),
+        );
+        let t857 = mul_add(
+            c_arm_panda_joint5,
+            -t852,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                t851,
+                -s_arm_panda_joint5 * t850,
+            ),
+        );
+        let t858 = mul_add(0.00000000000000006123233995736766, t852, t851);
+        let t859 = mul_add(0.00000000000000006123233995736766, t853, -t855);
+        let t860 = mul_add(
+            arm_panda_joint6_dot,
+            w_arm_panda_joint6_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint6,
+                t855,
+                mul_add(s_arm_panda_joint6, t853, c_arm_panda_joint6 * t854),
+            ),
+        );
+        let t861 = mul_add(
+            arm_panda_joint6_dot,
+            -w_arm_panda_joint6_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint6,
+                t855,
+                mul_add(s_arm_panda_joint6, -t854, c_arm_panda_joint6 * t853),
+            ),
+        );
+        let t862 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint6,
+            t857,
+            mul_add(s_arm_panda_joint6, t858, c_arm_panda_joint6 * t856),
+        );
+        let t863 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint6,
+            t857,
+            mul_add(s_arm_panda_joint6, -t856, c_arm_panda_joint6 * t858),
+        );
+        let t864 = mul_add(0.00000000000000006123233995736766, t858, -t857);
         let t865 = t862
-            + (-w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x
-                    - w_arm_panda_joint6_y * w_arm_panda_joint6_y * p.arm_panda_joint7_origin_x);
-        let t866 = w_arm_panda_joint6_y * t72 + (t863 + p.arm_panda_joint7_origin_x * t859);
-        let t867 = w_arm_panda_joint6_z * t72 + (t864 - p.arm_panda_joint7_origin_x * t861);
-        let t868 = 0.00000000000000006123233995736766 * t859 - t861;
+            + mul_add(
+                w_arm_panda_joint6_y * w_arm_panda_joint6_y,
+                -p.arm_panda_joint7_origin_x,
+                -w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x,
+            );
+        let t866 = mul_add(
+            w_arm_panda_joint6_y,
+            t72,
+            mul_add(p.arm_panda_joint7_origin_x, t859, t863),
+        );
+        let t867 = mul_add(
+            w_arm_panda_joint6_z,
+            t72,
+            mul_add(p.arm_panda_joint7_origin_x, -t861, t864),
+        );
+        let t868 = mul_add(0.00000000000000006123233995736766, t859, -t861);
         let t869 = arm_panda_finger_joint1 * t868;
-        let t870 = (c_arm_panda_joint7 * t860 + s_arm_panda_joint7 * t859
-                + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t861)
-            + arm_panda_joint7_dot * w_arm_panda_joint7_y;
-        let t871 = (c_arm_panda_joint7 * t859 - s_arm_panda_joint7 * t860
-                + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t861)
-            - arm_panda_joint7_dot * w_arm_panda_joint7_x;
-        let t872 = c_arm_panda_joint7 * t865 + s_arm_panda_joint7 * t867
-            + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t866;
-        let t873 = c_arm_panda_joint7 * t867 - s_arm_panda_joint7 * t865
-            + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t866;
-        let t874 = -t866 + 0.00000000000000006123233995736766 * t867;
+        let t870 = mul_add(
+            arm_panda_joint7_dot,
+            w_arm_panda_joint7_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint7,
+                t861,
+                mul_add(s_arm_panda_joint7, t859, c_arm_panda_joint7 * t860),
+            ),
+        );
+        let t871 = mul_add(
+            arm_panda_joint7_dot,
+            -w_arm_panda_joint7_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint7,
+                t861,
+                mul_add(s_arm_panda_joint7, -t860, c_arm_panda_joint7 * t859),
+            ),
+        );
+        let t872 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint7,
+            t866,
+            mul_add(s_arm_panda_joint7, t867, c_arm_panda_joint7 * t865),
+        );
+        let t873 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint7,
+            t866,
+            mul_add(s_arm_panda_joint7, -t865, c_arm_panda_joint7 * t867),
+        );
+        let t874 = mul_add(0.00000000000000006123233995736766, t867, -t866);
         let t875 = 0.7071067811865476 * t869;
         let t876 = 0.7071067811865475 * t869;
-        let t877 = 0.7071067811865476 * arm_panda_finger_joint1 * t870
-            - 0.7071067811865475 * arm_panda_finger_joint1 * t871;
-        let t878 = 0.7071067811865476 * t870 - 0.7071067811865475 * t871;
-        let t879 = 0.7071067811865475 * t870 + 0.7071067811865476 * t871;
-        let t880 = 0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot
-            - 0.7071067811865475 * w_arm_panda_joint7_y * arm_panda_finger_joint1_dot;
+        let t877 = mul_add(
+            0.7071067811865475 * arm_panda_finger_joint1,
+            -t871,
+            0.7071067811865476 * arm_panda_finger_joint1 * t870,
+        );
+        let t878 = mul_add(0.7071067811865475, -t871, 0.7071067811865476 * t870);
+        let t879 = mul_add(0.7071067811865476, t871, 0.7071067811865475 * t870);
+        let t880 = mul_add(
+            0.7071067811865475 * w_arm_panda_joint7_y,
+            -arm_panda_finger_joint1_dot,
+            0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot,
+        );
         let t881 = 1.414213562373095 * t80;
         let t882 = 1.4142135623730951 * t80;
         let t883 = -t882
-            + ((w_arm_panda_joint7_y * t88 - w_arm_panda_joint7_z * t87)
-                    + (t872 + (p.arm_panda_finger_joint1_origin_z * t871 - t875)));
+            + (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
+                    + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)));
         let t884 = t881
-            + ((w_arm_panda_joint7_z * t85 - w_arm_panda_joint7_x * t88)
-                    + (t873 + (t876 - p.arm_panda_finger_joint1_origin_z * t870)));
-        let t885 = ((w_arm_panda_joint7_x * t87 - w_arm_panda_joint7_y * t85) + (t874 + t877))
-            + 2.0 * t880;
-        let t886 = p.arm_panda_finger_joint1_mass * (0.7071067811865476 * t883
-                - 0.7071067811865475 * t884);
+            + (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
+                    + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)));
+        let t885 = mul_add(
+            2.0,
+            t880,
+            mul_add(w_arm_panda_joint7_y, -t85, w_arm_panda_joint7_x * t87) + (t874 + t877),
+        );
+        let t886 = p.arm_panda_finger_joint1_mass * mul_add(
+            0.7071067811865475,
+            -t884,
+            0.7071067811865476 * t883,
+        );
         let t887 = t882
-            + ((w_arm_panda_joint7_y * t96 - w_arm_panda_joint7_z * t95)
-                    + (t872 + (t875 + p.arm_panda_finger_joint2_origin_z * t871)));
+            + (mul_add(w_arm_panda_joint7_z, -t95, w_arm_panda_joint7_y * t96)
+                    + (t872 + mul_add(p.arm_panda_finger_joint2_origin_z, t871, t875)));
         let t888 = -t881
-            + ((w_arm_panda_joint7_z * t94 - w_arm_panda_joint7_x * t96)
-                    + (t873 + (-t876 - p.arm_panda_finger_joint2_origin_z * t870)));
-        let t889 = ((w_arm_panda_joint7_x * t95 - w_arm_panda_joint7_y * t94) + (t874 - t877))
-            + 2.0 * (-t880);
-        let t890 = p.arm_panda_finger_joint2_mass * (0.7071067811865476 * t887
-                - 0.7071067811865475 * t888);
-        let t891 = (t23 * t103 - w_platform_z * t102)
-            + (t817 + (p.arm_base_com_z * t816 - p.arm_base_com_y * t811));
-        let t892 = (w_platform_z * t101 - t22 * t103)
-            + (t818 + (p.arm_base_com_x * t811 - p.arm_base_com_z * t815));
-        let t893 = (t22 * t102 - t23 * t101)
-            + (t814 + (p.arm_base_com_y * t815 - p.arm_base_com_x * t816));
-        let t894 = w_platform_z * p.arm_base_inertia_xz + t23 * p.arm_base_inertia_xy
-            + t22 * p.arm_base_inertia_xx;
-        let t895 = w_platform_z * p.arm_base_inertia_yz + t23 * p.arm_base_inertia_yy
-            + t22 * p.arm_base_inertia_xy;
-        let t896 = w_platform_z * p.arm_base_inertia_zz + t23 * p.arm_base_inertia_yz
-            + t22 * p.arm_base_inertia_xz;
-        let t897 = (w_arm_panda_joint1_y * t106 - w_arm_panda_joint1_z * t105)
-            + (t824 + (p.arm_panda_joint1_com_z * t823 - p.arm_panda_joint1_com_y * t811));
-        let t898 = (w_arm_panda_joint1_z * t104 - w_arm_panda_joint1_x * t106)
-            + (t825 + (p.arm_panda_joint1_com_x * t811 - p.arm_panda_joint1_com_z * t822));
-        let t899 = (w_arm_panda_joint1_x * t105 - w_arm_panda_joint1_y * t104)
-            + (t821 + (p.arm_panda_joint1_com_y * t822 - p.arm_panda_joint1_com_x * t823));
-        let t900 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz
-            + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_xy
-            + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx;
-        let t901 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz
-            + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yy
-            + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy;
-        let t902 = w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz
-            + w_arm_panda_joint1_y * p.arm_panda_joint1_inertia_yz
-            + w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz;
-        let t903 = (w_arm_panda_joint2_y * t109 - w_arm_panda_joint2_z * t108)
-            + (t829 + (p.arm_panda_joint2_com_z * t828 - p.arm_panda_joint2_com_y * t826));
-        let t904 = (w_arm_panda_joint2_z * t107 - w_arm_panda_joint2_x * t109)
-            + (t830 + (p.arm_panda_joint2_com_x * t826 - p.arm_panda_joint2_com_z * t827));
-        let t905 = (w_arm_panda_joint2_x * t108 - w_arm_panda_joint2_y * t107)
-            + (t831 + (p.arm_panda_joint2_com_y * t827 - p.arm_panda_joint2_com_x * t828));
-        let t906 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz
-            + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_xy
-            + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx;
-        let t907 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz
-            + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yy
-            + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy;
-        let t908 = w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz
-            + w_arm_panda_joint2_y * p.arm_panda_joint2_inertia_yz
-            + w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz;
-        let t909 = (w_arm_panda_joint3_y * t112 - w_arm_panda_joint3_z * t111)
-            + (t838 + (p.arm_panda_joint3_com_z * t837 - p.arm_panda_joint3_com_y * t835));
-        let t910 = (w_arm_panda_joint3_z * t110 - w_arm_panda_joint3_x * t112)
-            + (t839 + (p.arm_panda_joint3_com_x * t835 - p.arm_panda_joint3_com_z * t836));
-        let t911 = (w_arm_panda_joint3_x * t111 - w_arm_panda_joint3_y * t110)
-            + (t840 + (p.arm_panda_joint3_com_y * t836 - p.arm_panda_joint3_com_x * t837));
-        let t912 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz
-            + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_xy
-            + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx;
-        let t913 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz
-            + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yy
-            + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy;
-        let t914 = w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz
-            + w_arm_panda_joint3_y * p.arm_panda_joint3_inertia_yz
-            + w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz;
-        let t915 = (w_arm_panda_joint4_y * t115 - w_arm_panda_joint4_z * t114)
-            + (t847 + (p.arm_panda_joint4_com_z * t846 - p.arm_panda_joint4_com_y * t844));
-        let t916 = (w_arm_panda_joint4_z * t113 - w_arm_panda_joint4_x * t115)
-            + (t848 + (p.arm_panda_joint4_com_x * t844 - p.arm_panda_joint4_com_z * t845));
-        let t917 = (w_arm_panda_joint4_x * t114 - w_arm_panda_joint4_y * t113)
-            + (t849 + (p.arm_panda_joint4_com_y * t845 - p.arm_panda_joint4_com_x * t846));
+            + (mul_add(w_arm_panda_joint7_x, -t96, w_arm_panda_joint7_z * t94)
+                    + (t873 + mul_add(p.arm_panda_finger_joint2_origin_z, -t870, -t876)));
+        let t889 = mul_add(
+            2.0,
+            -t880,
+            mul_add(w_arm_panda_joint7_y, -t94, w_arm_panda_joint7_x * t95) + (t874 - t877),
+        );
+        let t890 = p.arm_panda_finger_joint2_mass * mul_add(
+            0.7071067811865475,
+            -t888,
+            0.7071067811865476 * t887,
+        );
+        let t891 = mul_add(w_platform_z, -t102, t23 * t103)
+            + (t817 + mul_add(p.arm_base_com_y, -t811, p.arm_base_com_z * t816));
+        let t892 = mul_add(t22, -t103, w_platform_z * t101)
+            + (t818 + mul_add(p.arm_base_com_z, -t815, p.arm_base_com_x * t811));
+        let t893 = mul_add(t23, -t101, t22 * t102)
+            + (t814 + mul_add(p.arm_base_com_x, -t816, p.arm_base_com_y * t815));
+        let t894 = mul_add(
+            t22,
+            p.arm_base_inertia_xx,
+            mul_add(t23, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+        );
+        let t895 = mul_add(
+            t22,
+            p.arm_base_inertia_xy,
+            mul_add(t23, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+        );
+        let t896 = mul_add(
+            t22,
+            p.arm_base_inertia_xz,
+            mul_add(t23, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+        );
+        let t897 = mul_add(w_arm_panda_joint1_z, -t105, w_arm_panda_joint1_y * t106)
+            + (t824 + mul_add(p.arm_panda_joint1_com_y, -t811, p.arm_panda_joint1_com_z * t823));
+        let t898 = mul_add(w_arm_panda_joint1_x, -t106, w_arm_panda_joint1_z * t104)
+            + (t825 + mul_add(p.arm_panda_joint1_com_z, -t822, p.arm_panda_joint1_com_x * t811));
+        let t899 = mul_add(w_arm_panda_joint1_y, -t104, w_arm_panda_joint1_x * t105)
+            + (t821 + mul_add(p.arm_panda_joint1_com_x, -t823, p.arm_panda_joint1_com_y * t822));
+        let t900 = mul_add(
+            w_arm_panda_joint1_x,
+            p.arm_panda_joint1_inertia_xx,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_xy,
+                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
+            ),
+        );
+        let t901 = mul_add(
+            w_arm_panda_joint1_x,
+            p.arm_panda_joint1_inertia_xy,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_yy,
+                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
+            ),
+        );
+        let t902 = mul_add(
+            w_arm_panda_joint1_x,
+            p.arm_panda_joint1_inertia_xz,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_yz,
+                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+            ),
+        );
+        let t903 = mul_add(w_arm_panda_joint2_z, -t108, w_arm_panda_joint2_y * t109)
+            + (t829 + mul_add(p.arm_panda_joint2_com_y, -t826, p.arm_panda_joint2_com_z * t828));
+        let t904 = mul_add(w_arm_panda_joint2_x, -t109, w_arm_panda_joint2_z * t107)
+            + (t830 + mul_add(p.arm_panda_joint2_com_z, -t827, p.arm_panda_joint2_com_x * t826));
+        let t905 = mul_add(w_arm_panda_joint2_y, -t107, w_arm_panda_joint2_x * t108)
+            + (t831 + mul_add(p.arm_panda_joint2_com_x, -t828, p.arm_panda_joint2_com_y * t827));
+        let t906 = mul_add(
+            w_arm_panda_joint2_x,
+            p.arm_panda_joint2_inertia_xx,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_xy,
+                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
+            ),
+        );
+        let t907 = mul_add(
+            w_arm_panda_joint2_x,
+            p.arm_panda_joint2_inertia_xy,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_yy,
+                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
+            ),
+        );
+        let t908 = mul_add(
+            w_arm_panda_joint2_x,
+            p.arm_panda_joint2_inertia_xz,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_yz,
+                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+            ),
+        );
+        let t909 = mul_add(w_arm_panda_joint3_z, -t111, w_arm_panda_joint3_y * t112)
+            + (t838 + mul_add(p.arm_panda_joint3_com_y, -t835, p.arm_panda_joint3_com_z * t837));
+        let t910 = mul_add(w_arm_panda_joint3_x, -t112, w_arm_panda_joint3_z * t110)
+            + (t839 + mul_add(p.arm_panda_joint3_com_z, -t836, p.arm_panda_joint3_com_x * t835));
+        let t911 = mul_add(w_arm_panda_joint3_y, -t110, w_arm_panda_joint3_x * t111)
+            + (t840 + mul_add(p.arm_panda_joint3_com_x, -t837, p.arm_panda_joint3_com_y * t836));
+        let t912 = mul_add(
+            w_arm_panda_joint3_x,
+            p.arm_panda_joint3_inertia_xx,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_xy,
+                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
+            ),
+        );
+        let t913 = mul_add(
+            w_arm_panda_joint3_x,
+            p.arm_panda_joint3_inertia_xy,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_yy,
+                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
+            ),
+        );
+        let t914 = mul_add(
+            w_arm_panda_joint3_x,
+            p.arm_panda_joint3_inertia_xz,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_yz,
+                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+            ),
+        );
+        let t915 = mul_add(w_arm_panda_joint4_z, -t114, w_arm_panda_joint4_y * t115)
+            + (t847 + mul_add(p.arm_panda_joint4_com_y, -t844, p.arm_panda_joint4_com_z * t846));
+        let t916 = mul_add(w_arm_panda_joint4_x, -t115, w_arm_panda_joint4_z * t113)
+            + (t848 + mul_add(p.arm_panda_joint4_com_z, -t845, p.arm_panda_joint4_com_x * t844));
+        let t917 = mul_add(w_arm_panda_joint4_y, -t113, w_arm_panda_joint4_x * t114)
+            + (t849 + mul_add(p.arm_panda_joint4_com_x, -t846, p.arm_panda_joint4_com_y * t845));
         (
             arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot,
             arm_panda_joint3_dot, arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot,
@@ -7102,381 +12529,750 @@ pub fn forward_dynamics(
             t916, t917,
         )
     };
-    let t918 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_xy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx;
-    let t919 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yy
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy;
-    let t920 = w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz
-        + w_arm_panda_joint4_y * p.arm_panda_joint4_inertia_yz
-        + w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz;
-    let t921 = (w_arm_panda_joint5_y * t118 - w_arm_panda_joint5_z * t117)
-        + (t856 + (p.arm_panda_joint5_com_z * t855 - p.arm_panda_joint5_com_y * t853));
-    let t922 = (w_arm_panda_joint5_z * t116 - w_arm_panda_joint5_x * t118)
-        + (t857 + (p.arm_panda_joint5_com_x * t853 - p.arm_panda_joint5_com_z * t854));
-    let t923 = (w_arm_panda_joint5_x * t117 - w_arm_panda_joint5_y * t116)
-        + (t858 + (p.arm_panda_joint5_com_y * t854 - p.arm_panda_joint5_com_x * t855));
-    let t924 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_xy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx;
-    let t925 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yy
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy;
-    let t926 = w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz
-        + w_arm_panda_joint5_y * p.arm_panda_joint5_inertia_yz
-        + w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz;
-    let t927 = (w_arm_panda_joint6_y * t121 - w_arm_panda_joint6_z * t120)
-        + (t862 + (p.arm_panda_joint6_com_z * t861 - p.arm_panda_joint6_com_y * t859));
-    let t928 = (w_arm_panda_joint6_z * t119 - w_arm_panda_joint6_x * t121)
-        + (t863 + (p.arm_panda_joint6_com_x * t859 - p.arm_panda_joint6_com_z * t860));
-    let t929 = (w_arm_panda_joint6_x * t120 - w_arm_panda_joint6_y * t119)
-        + (t864 + (p.arm_panda_joint6_com_y * t860 - p.arm_panda_joint6_com_x * t861));
-    let t930 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_xy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx;
-    let t931 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy;
-    let t932 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz
-        + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yz
-        + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz;
-    let t933 = (w_arm_panda_joint7_y * t124 - w_arm_panda_joint7_z * t123)
-        + (t872 + (p.arm_panda_joint7_com_z * t871 - p.arm_panda_joint7_com_y * t868));
-    let t934 = (w_arm_panda_joint7_z * t122 - w_arm_panda_joint7_x * t124)
-        + (t873 + (p.arm_panda_joint7_com_x * t868 - p.arm_panda_joint7_com_z * t870));
-    let t935 = (w_arm_panda_joint7_x * t123 - w_arm_panda_joint7_y * t122)
-        + (t874 + (p.arm_panda_joint7_com_y * t870 - p.arm_panda_joint7_com_x * t871));
-    let t936 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_xy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx;
-    let t937 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yy
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy;
-    let t938 = w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz
-        + w_arm_panda_joint7_y * p.arm_panda_joint7_inertia_yz
-        + w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz;
-    let t939 = p.arm_panda_finger_joint1_mass * (0.7071067811865475 * t883
-            + 0.7071067811865476 * t884);
-    let t940 = p.arm_panda_finger_joint1_inertia_xx * t878
-        + (p.arm_panda_finger_joint1_inertia_zz * t82 - p.arm_panda_finger_joint1_inertia_yy * t82);
-    let t941 = p.arm_panda_finger_joint1_inertia_yy * t879
-        + (p.arm_panda_finger_joint1_inertia_xx * t81 - p.arm_panda_finger_joint1_inertia_zz * t81);
-    let t942 = p.arm_panda_finger_joint2_mass * (0.7071067811865475 * t887
-            + 0.7071067811865476 * t888);
-    let t943 = p.arm_panda_finger_joint2_inertia_xx * t878
-        + (p.arm_panda_finger_joint2_inertia_zz * t82 - p.arm_panda_finger_joint2_inertia_yy * t82);
-    let t944 = p.arm_panda_finger_joint2_inertia_yy * t879
-        + (p.arm_panda_finger_joint2_inertia_xx * t81 - p.arm_panda_finger_joint2_inertia_zz * t81);
-    let t945 = 0.7071067811865476 * t890 + 0.7071067811865475 * t942;
-    let t946 = -0.7071067811865475 * t890 + 0.7071067811865476 * t942;
+    let t918 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xx,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
+        ),
+    );
+    let t919 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xy,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
+        ),
+    );
+    let t920 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yz,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+        ),
+    );
+    let t921 = mul_add(w_arm_panda_joint5_z, -t117, w_arm_panda_joint5_y * t118)
+        + (t856 + mul_add(p.arm_panda_joint5_com_y, -t853, p.arm_panda_joint5_com_z * t855));
+    let t922 = mul_add(w_arm_panda_joint5_x, -t118, w_arm_panda_joint5_z * t116)
+        + (t857 + mul_add(p.arm_panda_joint5_com_z, -t854, p.arm_panda_joint5_com_x * t853));
+    let t923 = mul_add(w_arm_panda_joint5_y, -t116, w_arm_panda_joint5_x * t117)
+        + (t858 + mul_add(p.arm_panda_joint5_com_x, -t855, p.arm_panda_joint5_com_y * t854));
+    let t924 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xx,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
+        ),
+    );
+    let t925 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xy,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
+        ),
+    );
+    let t926 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yz,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+        ),
+    );
+    let t927 = mul_add(w_arm_panda_joint6_z, -t120, w_arm_panda_joint6_y * t121)
+        + (t862 + mul_add(p.arm_panda_joint6_com_y, -t859, p.arm_panda_joint6_com_z * t861));
+    let t928 = mul_add(w_arm_panda_joint6_x, -t121, w_arm_panda_joint6_z * t119)
+        + (t863 + mul_add(p.arm_panda_joint6_com_z, -t860, p.arm_panda_joint6_com_x * t859));
+    let t929 = mul_add(w_arm_panda_joint6_y, -t119, w_arm_panda_joint6_x * t120)
+        + (t864 + mul_add(p.arm_panda_joint6_com_x, -t861, p.arm_panda_joint6_com_y * t860));
+    let t930 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xx,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
+        ),
+    );
+    let t931 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xy,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
+        ),
+    );
+    let t932 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yz,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+        ),
+    );
+    let t933 = mul_add(w_arm_panda_joint7_z, -t123, w_arm_panda_joint7_y * t124)
+        + (t872 + mul_add(p.arm_panda_joint7_com_y, -t868, p.arm_panda_joint7_com_z * t871));
+    let t934 = mul_add(w_arm_panda_joint7_x, -t124, w_arm_panda_joint7_z * t122)
+        + (t873 + mul_add(p.arm_panda_joint7_com_z, -t870, p.arm_panda_joint7_com_x * t868));
+    let t935 = mul_add(w_arm_panda_joint7_y, -t122, w_arm_panda_joint7_x * t123)
+        + (t874 + mul_add(p.arm_panda_joint7_com_x, -t871, p.arm_panda_joint7_com_y * t870));
+    let t936 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xx,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
+        ),
+    );
+    let t937 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xy,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
+        ),
+    );
+    let t938 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yz,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+        ),
+    );
+    let t939 = p.arm_panda_finger_joint1_mass * mul_add(
+        0.7071067811865476,
+        t884,
+        0.7071067811865475 * t883,
+    );
+    let t940 = mul_add(
+        p.arm_panda_finger_joint1_inertia_xx,
+        t878,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_yy,
+            -t82,
+            p.arm_panda_finger_joint1_inertia_zz * t82,
+        ),
+    );
+    let t941 = mul_add(
+        p.arm_panda_finger_joint1_inertia_yy,
+        t879,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_zz,
+            -t81,
+            p.arm_panda_finger_joint1_inertia_xx * t81,
+        ),
+    );
+    let t942 = p.arm_panda_finger_joint2_mass * mul_add(
+        0.7071067811865476,
+        t888,
+        0.7071067811865475 * t887,
+    );
+    let t943 = mul_add(
+        p.arm_panda_finger_joint2_inertia_xx,
+        t878,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_yy,
+            -t82,
+            p.arm_panda_finger_joint2_inertia_zz * t82,
+        ),
+    );
+    let t944 = mul_add(
+        p.arm_panda_finger_joint2_inertia_yy,
+        t879,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_zz,
+            -t81,
+            p.arm_panda_finger_joint2_inertia_xx * t81,
+        ),
+    );
+    let t945 = mul_add(0.7071067811865475, t942, 0.7071067811865476 * t890);
+    let t946 = mul_add(0.7071067811865476, t942, -0.7071067811865475 * t890);
     let t947 = t889 * t100;
-    let t948 = 0.7071067811865476 * t886 + 0.7071067811865475 * t939;
-    let t949 = -0.7071067811865475 * t886 + 0.7071067811865476 * t939;
+    let t948 = mul_add(0.7071067811865475, t939, 0.7071067811865476 * t886);
+    let t949 = mul_add(0.7071067811865476, t939, -0.7071067811865475 * t886);
     let t950 = t885 * t93;
-    let t951 = (p.arm_panda_joint7_mass * t933 + t945) + t948;
+    let t951 = mul_add(p.arm_panda_joint7_mass, t933, t945) + t948;
     let t952 = s_arm_panda_joint7 * t951;
-    let t953 = (p.arm_panda_joint7_mass * t934 + t946) + t949;
+    let t953 = mul_add(p.arm_panda_joint7_mass, t934, t946) + t949;
     let t954 = c_arm_panda_joint7 * t953;
-    let t955 = p.arm_panda_finger_joint1_mass * t885
-        + (p.arm_panda_joint7_mass * t935 + p.arm_panda_finger_joint2_mass * t889);
-    let t956 = (((t935 * t76 - t934 * t77)
-                + ((p.arm_panda_joint7_inertia_xx * t870 + p.arm_panda_joint7_inertia_xy * t871
-                            + p.arm_panda_joint7_inertia_xz * t868)
-                        + (w_arm_panda_joint7_y * t938 - w_arm_panda_joint7_z * t937)))
-            + ((0.7071067811865476 * t943 + 0.7071067811865475 * t944)
-                    + (-p.arm_panda_finger_joint2_origin_z * t946 - 0.7071067811865476 * t947)))
-        + ((0.7071067811865476 * t940 + 0.7071067811865475 * t941)
-                + (-p.arm_panda_finger_joint1_origin_z * t949 + 0.7071067811865476 * t950));
+    let t955 = mul_add(
+        p.arm_panda_finger_joint1_mass,
+        t885,
+        mul_add(p.arm_panda_finger_joint2_mass, t889, p.arm_panda_joint7_mass * t935),
+    );
+    let t956 = ((mul_add(t934, -t77, t935 * t76)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_xz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_xy,
+                            t871,
+                            p.arm_panda_joint7_inertia_xx * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_z, -t937, w_arm_panda_joint7_y * t938)))
+            + (mul_add(0.7071067811865475, t944, 0.7071067811865476 * t943)
+                    + mul_add(0.7071067811865476, -t947, -p.arm_panda_finger_joint2_origin_z * t946)))
+        + (mul_add(0.7071067811865475, t941, 0.7071067811865476 * t940)
+                + mul_add(0.7071067811865476, t950, -p.arm_panda_finger_joint1_origin_z * t949));
     let t957 = s_arm_panda_joint7 * t956;
-    let t958 = (((t933 * t77 - t935 * t75)
-                + ((p.arm_panda_joint7_inertia_xy * t870 + p.arm_panda_joint7_inertia_yy * t871
-                            + p.arm_panda_joint7_inertia_yz * t868)
-                        + (w_arm_panda_joint7_z * t936 - w_arm_panda_joint7_x * t938)))
-            + ((-0.7071067811865475 * t943 + 0.7071067811865476 * t944)
-                    + (0.7071067811865475 * t947 + p.arm_panda_finger_joint2_origin_z * t945)))
-        + ((-0.7071067811865475 * t940 + 0.7071067811865476 * t941)
-                + (-0.7071067811865475 * t950 + p.arm_panda_finger_joint1_origin_z * t948));
+    let t958 = ((mul_add(t935, -t75, t933 * t77)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_yz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yy,
+                            t871,
+                            p.arm_panda_joint7_inertia_xy * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_x, -t938, w_arm_panda_joint7_z * t936)))
+            + (mul_add(0.7071067811865476, t944, -0.7071067811865475 * t943)
+                    + mul_add(p.arm_panda_finger_joint2_origin_z, t945, 0.7071067811865475 * t947)))
+        + (mul_add(0.7071067811865476, t941, -0.7071067811865475 * t940)
+                + mul_add(p.arm_panda_finger_joint1_origin_z, t948, -0.7071067811865475 * t950));
     let t959 = c_arm_panda_joint7 * t958;
-    let t960 = (((t934 * t75 - t933 * t76)
-                + ((p.arm_panda_joint7_inertia_xz * t870 + p.arm_panda_joint7_inertia_yz * t871
-                            + p.arm_panda_joint7_inertia_zz * t868)
-                        + (w_arm_panda_joint7_x * t937 - w_arm_panda_joint7_y * t936)))
-            + ((p.arm_panda_finger_joint2_inertia_zz * t868
-                        + (p.arm_panda_finger_joint2_inertia_yy * t83
-                                - p.arm_panda_finger_joint2_inertia_xx * t83))
-                    + (-0.7071067811865475 * arm_panda_finger_joint1 * t946
-                            + 0.7071067811865476 * arm_panda_finger_joint1 * t945)))
-        + ((p.arm_panda_finger_joint1_inertia_zz * t868
-                    + (p.arm_panda_finger_joint1_inertia_yy * t83
-                            - p.arm_panda_finger_joint1_inertia_xx * t83))
-                + (0.7071067811865475 * arm_panda_finger_joint1 * t949
-                        - 0.7071067811865476 * arm_panda_finger_joint1 * t948));
-    let t961 = -t955 + 0.00000000000000006123233995736766 * (t952 + t954);
-    let t962 = 0.00000000000000006123233995736766 * t955 + t952 + t954;
-    let t963 = p.arm_panda_joint6_mass * t927
-        + (c_arm_panda_joint7 * t951 - s_arm_panda_joint7 * t953);
+    let t960 = ((mul_add(t933, -t76, t934 * t75)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_zz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yz,
+                            t871,
+                            p.arm_panda_joint7_inertia_xz * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_y, -t936, w_arm_panda_joint7_x * t937)))
+            + (mul_add(
+                    p.arm_panda_finger_joint2_inertia_zz,
+                    t868,
+                    mul_add(
+                        p.arm_panda_finger_joint2_inertia_xx,
+                        -t83,
+                        p.arm_panda_finger_joint2_inertia_yy * t83,
+                    ),
+                )
+                    + mul_add(
+                        0.7071067811865476 * arm_panda_finger_joint1,
+                        t945,
+                        -0.7071067811865475 * arm_panda_finger_joint1 * t946,
+                    )))
+        + (mul_add(
+                p.arm_panda_finger_joint1_inertia_zz,
+                t868,
+                mul_add(
+                    p.arm_panda_finger_joint1_inertia_xx,
+                    -t83,
+                    p.arm_panda_finger_joint1_inertia_yy * t83,
+                ),
+            )
+                + mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t948,
+                    0.7071067811865475 * arm_panda_finger_joint1 * t949,
+                ));
+    let t961 = mul_add(0.00000000000000006123233995736766, t952 + t954, -t955);
+    let t962 = mul_add(0.00000000000000006123233995736766, t955, t952) + t954;
+    let t963 = mul_add(
+        p.arm_panda_joint6_mass,
+        t927,
+        mul_add(s_arm_panda_joint7, -t953, c_arm_panda_joint7 * t951),
+    );
     let t964 = s_arm_panda_joint6 * t963;
-    let t965 = p.arm_panda_joint6_mass * t928 + t961;
+    let t965 = mul_add(p.arm_panda_joint6_mass, t928, t961);
     let t966 = c_arm_panda_joint6 * t965;
-    let t967 = p.arm_panda_joint6_mass * t929 + t962;
-    let t968 = ((t929 * t70 - t928 * t71)
-            + ((p.arm_panda_joint6_inertia_xx * t860 + p.arm_panda_joint6_inertia_xy * t861
-                        + p.arm_panda_joint6_inertia_xz * t859)
-                    + (w_arm_panda_joint6_y * t932 - w_arm_panda_joint6_z * t931)))
-        + (c_arm_panda_joint7 * t956 - s_arm_panda_joint7 * t958);
+    let t967 = mul_add(p.arm_panda_joint6_mass, t929, t962);
+    let t968 = (mul_add(t928, -t71, t929 * t70)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_xz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_xy,
+                        t861,
+                        p.arm_panda_joint6_inertia_xx * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_z, -t931, w_arm_panda_joint6_y * t932)))
+        + mul_add(s_arm_panda_joint7, -t958, c_arm_panda_joint7 * t956);
     let t969 = s_arm_panda_joint6 * t968;
-    let t970 = ((t927 * t71 - t929 * t69)
-            + ((p.arm_panda_joint6_inertia_xy * t860 + p.arm_panda_joint6_inertia_yy * t861
-                        + p.arm_panda_joint6_inertia_yz * t859)
-                    + (w_arm_panda_joint6_z * t930 - w_arm_panda_joint6_x * t932)))
-        + ((-t960 + 0.00000000000000006123233995736766 * (t957 + t959))
-                - p.arm_panda_joint7_origin_x * t962);
+    let t970 = (mul_add(t929, -t69, t927 * t71)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_yz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yy,
+                        t861,
+                        p.arm_panda_joint6_inertia_xy * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_x, -t932, w_arm_panda_joint6_z * t930)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t962,
+            mul_add(0.00000000000000006123233995736766, t957 + t959, -t960),
+        );
     let t971 = c_arm_panda_joint6 * t970;
-    let t972 = ((t928 * t69 - t927 * t70)
-            + ((p.arm_panda_joint6_inertia_xz * t860 + p.arm_panda_joint6_inertia_yz * t861
-                        + p.arm_panda_joint6_inertia_zz * t859)
-                    + (w_arm_panda_joint6_x * t931 - w_arm_panda_joint6_y * t930)))
-        + ((0.00000000000000006123233995736766 * t960 + t957 + t959)
-                + p.arm_panda_joint7_origin_x * t961);
-    let t973 = p.arm_panda_joint5_mass * t921
-        + (c_arm_panda_joint6 * t963 - s_arm_panda_joint6 * t965);
+    let t972 = (mul_add(t927, -t70, t928 * t69)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_zz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yz,
+                        t861,
+                        p.arm_panda_joint6_inertia_xz * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_y, -t930, w_arm_panda_joint6_x * t931)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            t961,
+            mul_add(0.00000000000000006123233995736766, t960, t957) + t959,
+        );
+    let t973 = mul_add(
+        p.arm_panda_joint5_mass,
+        t921,
+        mul_add(s_arm_panda_joint6, -t965, c_arm_panda_joint6 * t963),
+    );
     let t974 = s_arm_panda_joint5 * t973;
-    let t975 = p.arm_panda_joint5_mass * t922
-        + (-t967 + 0.00000000000000006123233995736766 * (t964 + t966));
+    let t975 = mul_add(
+        p.arm_panda_joint5_mass,
+        t922,
+        mul_add(0.00000000000000006123233995736766, t964 + t966, -t967),
+    );
     let t976 = c_arm_panda_joint5 * t975;
-    let t977 = p.arm_panda_joint5_mass * t923
-        + (0.00000000000000006123233995736766 * t967 + t964 + t966);
-    let t978 = ((t923 * t64 - t922 * t65)
-            + ((p.arm_panda_joint5_inertia_xx * t854 + p.arm_panda_joint5_inertia_xy * t855
-                        + p.arm_panda_joint5_inertia_xz * t853)
-                    + (w_arm_panda_joint5_y * t926 - w_arm_panda_joint5_z * t925)))
-        + (c_arm_panda_joint6 * t968 - s_arm_panda_joint6 * t970);
+    let t977 = mul_add(
+        p.arm_panda_joint5_mass,
+        t923,
+        mul_add(0.00000000000000006123233995736766, t967, t964) + t966,
+    );
+    let t978 = (mul_add(t922, -t65, t923 * t64)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_xz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_xy,
+                        t855,
+                        p.arm_panda_joint5_inertia_xx * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_z, -t925, w_arm_panda_joint5_y * t926)))
+        + mul_add(s_arm_panda_joint6, -t970, c_arm_panda_joint6 * t968);
     let t979 = s_arm_panda_joint5 * t978;
-    let t980 = ((t921 * t65 - t923 * t63)
-            + ((p.arm_panda_joint5_inertia_xy * t854 + p.arm_panda_joint5_inertia_yy * t855
-                        + p.arm_panda_joint5_inertia_yz * t853)
-                    + (w_arm_panda_joint5_z * t924 - w_arm_panda_joint5_x * t926)))
-        + (-t972 + 0.00000000000000006123233995736766 * (t969 + t971));
+    let t980 = (mul_add(t923, -t63, t921 * t65)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_yz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yy,
+                        t855,
+                        p.arm_panda_joint5_inertia_xy * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_x, -t926, w_arm_panda_joint5_z * t924)))
+        + mul_add(0.00000000000000006123233995736766, t969 + t971, -t972);
     let t981 = c_arm_panda_joint5 * t980;
-    let t982 = ((t922 * t63 - t921 * t64)
-            + ((p.arm_panda_joint5_inertia_xz * t854 + p.arm_panda_joint5_inertia_yz * t855
-                        + p.arm_panda_joint5_inertia_zz * t853)
-                    + (w_arm_panda_joint5_x * t925 - w_arm_panda_joint5_y * t924)))
-        + (0.00000000000000006123233995736766 * t972 + t969 + t971);
-    let t983 = c_arm_panda_joint5 * t973 - s_arm_panda_joint5 * t975;
-    let t984 = t977 + 0.00000000000000006123233995736766 * (t974 + t976);
-    let t985 = 0.00000000000000006123233995736766 * t977 - t974 - t976;
-    let t986 = p.arm_panda_joint4_mass * t915 + t983;
+    let t982 = (mul_add(t921, -t64, t922 * t63)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_zz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yz,
+                        t855,
+                        p.arm_panda_joint5_inertia_xz * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_y, -t924, w_arm_panda_joint5_x * t925)))
+        + (mul_add(0.00000000000000006123233995736766, t972, t969) + t971);
+    let t983 = mul_add(s_arm_panda_joint5, -t975, c_arm_panda_joint5 * t973);
+    let t984 = mul_add(0.00000000000000006123233995736766, t974 + t976, t977);
+    let t985 = mul_add(0.00000000000000006123233995736766, t977, -t974) - t976;
+    let t986 = mul_add(p.arm_panda_joint4_mass, t915, t983);
     let t987 = s_arm_panda_joint4 * t986;
-    let t988 = p.arm_panda_joint4_mass * t916 + t984;
+    let t988 = mul_add(p.arm_panda_joint4_mass, t916, t984);
     let t989 = c_arm_panda_joint4 * t988;
-    let t990 = p.arm_panda_joint4_mass * t917 + t985;
-    let t991 = ((t917 * t56 - t916 * t57)
-            + ((p.arm_panda_joint4_inertia_xx * t845 + p.arm_panda_joint4_inertia_xy * t846
-                        + p.arm_panda_joint4_inertia_xz * t844)
-                    + (w_arm_panda_joint4_y * t920 - w_arm_panda_joint4_z * t919)))
-        + ((c_arm_panda_joint5 * t978 - s_arm_panda_joint5 * t980)
-                + p.arm_panda_joint5_origin_y * t985);
+    let t990 = mul_add(p.arm_panda_joint4_mass, t917, t985);
+    let t991 = (mul_add(t916, -t57, t917 * t56)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_xz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_xy,
+                        t846,
+                        p.arm_panda_joint4_inertia_xx * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_z, -t919, w_arm_panda_joint4_y * t920)))
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            t985,
+            mul_add(s_arm_panda_joint5, -t980, c_arm_panda_joint5 * t978),
+        );
     let t992 = s_arm_panda_joint4 * t991;
-    let t993 = ((t915 * t57 - t917 * t55)
-            + ((p.arm_panda_joint4_inertia_xy * t845 + p.arm_panda_joint4_inertia_yy * t846
-                        + p.arm_panda_joint4_inertia_yz * t844)
-                    + (w_arm_panda_joint4_z * t918 - w_arm_panda_joint4_x * t920)))
-        + ((t982 + 0.00000000000000006123233995736766 * (t979 + t981))
-                - p.arm_panda_joint5_origin_x * t985);
+    let t993 = (mul_add(t917, -t55, t915 * t57)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_yz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yy,
+                        t846,
+                        p.arm_panda_joint4_inertia_xy * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_x, -t920, w_arm_panda_joint4_z * t918)))
+        + mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t985,
+            mul_add(0.00000000000000006123233995736766, t979 + t981, t982),
+        );
     let t994 = c_arm_panda_joint4 * t993;
-    let t995 = ((t916 * t55 - t915 * t56)
-            + ((p.arm_panda_joint4_inertia_xz * t845 + p.arm_panda_joint4_inertia_yz * t846
-                        + p.arm_panda_joint4_inertia_zz * t844)
-                    + (w_arm_panda_joint4_x * t919 - w_arm_panda_joint4_y * t918)))
-        + ((0.00000000000000006123233995736766 * t982 - t979 - t981)
-                + (p.arm_panda_joint5_origin_x * t984 - p.arm_panda_joint5_origin_y * t983));
-    let t996 = -t990 + 0.00000000000000006123233995736766 * (t987 + t989);
-    let t997 = 0.00000000000000006123233995736766 * t990 + t987 + t989;
-    let t998 = p.arm_panda_joint3_mass * t909
-        + (c_arm_panda_joint4 * t986 - s_arm_panda_joint4 * t988);
+    let t995 = (mul_add(t915, -t56, t916 * t55)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_zz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yz,
+                        t846,
+                        p.arm_panda_joint4_inertia_xz * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_y, -t918, w_arm_panda_joint4_x * t919)))
+        + ((mul_add(0.00000000000000006123233995736766, t982, -t979) - t981)
+                + mul_add(p.arm_panda_joint5_origin_y, -t983, p.arm_panda_joint5_origin_x * t984));
+    let t996 = mul_add(0.00000000000000006123233995736766, t987 + t989, -t990);
+    let t997 = mul_add(0.00000000000000006123233995736766, t990, t987) + t989;
+    let t998 = mul_add(
+        p.arm_panda_joint3_mass,
+        t909,
+        mul_add(s_arm_panda_joint4, -t988, c_arm_panda_joint4 * t986),
+    );
     let t999 = s_arm_panda_joint3 * t998;
-    let t1000 = p.arm_panda_joint3_mass * t910 + t996;
+    let t1000 = mul_add(p.arm_panda_joint3_mass, t910, t996);
     let t1001 = c_arm_panda_joint3 * t1000;
-    let t1002 = p.arm_panda_joint3_mass * t911 + t997;
-    let t1003 = ((t911 * t48 - t910 * t49)
-            + ((p.arm_panda_joint3_inertia_xx * t836 + p.arm_panda_joint3_inertia_xy * t837
-                        + p.arm_panda_joint3_inertia_xz * t835)
-                    + (w_arm_panda_joint3_y * t914 - w_arm_panda_joint3_z * t913)))
-        + (c_arm_panda_joint4 * t991 - s_arm_panda_joint4 * t993);
+    let t1002 = mul_add(p.arm_panda_joint3_mass, t911, t997);
+    let t1003 = (mul_add(t910, -t49, t911 * t48)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_xz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_xy,
+                        t837,
+                        p.arm_panda_joint3_inertia_xx * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_z, -t913, w_arm_panda_joint3_y * t914)))
+        + mul_add(s_arm_panda_joint4, -t993, c_arm_panda_joint4 * t991);
     let t1004 = s_arm_panda_joint3 * t1003;
-    let t1005 = ((t909 * t49 - t911 * t47)
-            + ((p.arm_panda_joint3_inertia_xy * t836 + p.arm_panda_joint3_inertia_yy * t837
-                        + p.arm_panda_joint3_inertia_yz * t835)
-                    + (w_arm_panda_joint3_z * t912 - w_arm_panda_joint3_x * t914)))
-        + ((-t995 + 0.00000000000000006123233995736766 * (t992 + t994))
-                - p.arm_panda_joint4_origin_x * t997);
+    let t1005 = (mul_add(t911, -t47, t909 * t49)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_yz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yy,
+                        t837,
+                        p.arm_panda_joint3_inertia_xy * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_x, -t914, w_arm_panda_joint3_z * t912)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t997,
+            mul_add(0.00000000000000006123233995736766, t992 + t994, -t995),
+        );
     let t1006 = c_arm_panda_joint3 * t1005;
-    let t1007 = ((t910 * t47 - t909 * t48)
-            + ((p.arm_panda_joint3_inertia_xz * t836 + p.arm_panda_joint3_inertia_yz * t837
-                        + p.arm_panda_joint3_inertia_zz * t835)
-                    + (w_arm_panda_joint3_x * t913 - w_arm_panda_joint3_y * t912)))
-        + ((0.00000000000000006123233995736766 * t995 + t992 + t994)
-                + p.arm_panda_joint4_origin_x * t996);
-    let t1008 = c_arm_panda_joint3 * t998 - s_arm_panda_joint3 * t1000;
-    let t1009 = 0.00000000000000006123233995736766 * t1002 + t999 + t1001;
-    let t1010 = p.arm_panda_joint2_mass * t903 + t1008;
+    let t1007 = (mul_add(t909, -t48, t910 * t47)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_zz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yz,
+                        t837,
+                        p.arm_panda_joint3_inertia_xz * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_y, -t912, w_arm_panda_joint3_x * t913)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            t996,
+            mul_add(0.00000000000000006123233995736766, t995, t992) + t994,
+        );
+    let t1008 = mul_add(s_arm_panda_joint3, -t1000, c_arm_panda_joint3 * t998);
+    let t1009 = mul_add(0.00000000000000006123233995736766, t1002, t999) + t1001;
+    let t1010 = mul_add(p.arm_panda_joint2_mass, t903, t1008);
     let t1011 = s_arm_panda_joint2 * t1010;
-    let t1012 = p.arm_panda_joint2_mass * t904
-        + (-t1002 + 0.00000000000000006123233995736766 * (t999 + t1001));
+    let t1012 = mul_add(
+        p.arm_panda_joint2_mass,
+        t904,
+        mul_add(0.00000000000000006123233995736766, t999 + t1001, -t1002),
+    );
     let t1013 = c_arm_panda_joint2 * t1012;
-    let t1014 = p.arm_panda_joint2_mass * t905 + t1009;
-    let t1015 = ((t905 * t40 - t904 * t41)
-            + ((p.arm_panda_joint2_inertia_xx * t827 + p.arm_panda_joint2_inertia_xy * t828
-                        + p.arm_panda_joint2_inertia_xz * t826)
-                    + (w_arm_panda_joint2_y * t908 - w_arm_panda_joint2_z * t907)))
-        + ((c_arm_panda_joint3 * t1003 - s_arm_panda_joint3 * t1005)
-                + p.arm_panda_joint3_origin_y * t1009);
+    let t1014 = mul_add(p.arm_panda_joint2_mass, t905, t1009);
+    let t1015 = (mul_add(t904, -t41, t905 * t40)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_xz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_xy,
+                        t828,
+                        p.arm_panda_joint2_inertia_xx * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_z, -t907, w_arm_panda_joint2_y * t908)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            t1009,
+            mul_add(s_arm_panda_joint3, -t1005, c_arm_panda_joint3 * t1003),
+        );
     let t1016 = s_arm_panda_joint2 * t1015;
-    let t1017 = ((t903 * t41 - t905 * t39)
-            + ((p.arm_panda_joint2_inertia_xy * t827 + p.arm_panda_joint2_inertia_yy * t828
-                        + p.arm_panda_joint2_inertia_yz * t826)
-                    + (w_arm_panda_joint2_z * t906 - w_arm_panda_joint2_x * t908)))
-        + (-t1007 + 0.00000000000000006123233995736766 * (t1004 + t1006));
+    let t1017 = (mul_add(t905, -t39, t903 * t41)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_yz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yy,
+                        t828,
+                        p.arm_panda_joint2_inertia_xy * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_x, -t908, w_arm_panda_joint2_z * t906)))
+        + mul_add(0.00000000000000006123233995736766, t1004 + t1006, -t1007);
     let t1018 = c_arm_panda_joint2 * t1017;
-    let t1019 = ((t904 * t39 - t903 * t40)
-            + ((p.arm_panda_joint2_inertia_xz * t827 + p.arm_panda_joint2_inertia_yz * t828
-                        + p.arm_panda_joint2_inertia_zz * t826)
-                    + (w_arm_panda_joint2_x * t907 - w_arm_panda_joint2_y * t906)))
-        + ((0.00000000000000006123233995736766 * t1007 + t1004 + t1006)
-                - p.arm_panda_joint3_origin_y * t1008);
-    let t1020 = p.arm_panda_joint1_mass * t897
-        + (c_arm_panda_joint2 * t1010 - s_arm_panda_joint2 * t1012);
-    let t1021 = p.arm_panda_joint1_mass * t898
-        + (t1014 + 0.00000000000000006123233995736766 * (t1011 + t1013));
-    let t1022 = ((t899 * t34 - t898 * t35)
-            + ((p.arm_panda_joint1_inertia_xx * t822 + p.arm_panda_joint1_inertia_xy * t823
-                        + p.arm_panda_joint1_inertia_xz * t811)
-                    + (w_arm_panda_joint1_y * t902 - w_arm_panda_joint1_z * t901)))
-        + (c_arm_panda_joint2 * t1015 - s_arm_panda_joint2 * t1017);
-    let t1023 = ((t897 * t35 - t899 * t33)
-            + ((p.arm_panda_joint1_inertia_xy * t822 + p.arm_panda_joint1_inertia_yy * t823
-                        + p.arm_panda_joint1_inertia_yz * t811)
-                    + (w_arm_panda_joint1_z * t900 - w_arm_panda_joint1_x * t902)))
-        + (t1019 + 0.00000000000000006123233995736766 * (t1016 + t1018));
-    let t1024 = ((t898 * t33 - t897 * t34)
-            + ((p.arm_panda_joint1_inertia_xz * t822 + p.arm_panda_joint1_inertia_yz * t823
-                        + p.arm_panda_joint1_inertia_zz * t811)
-                    + (w_arm_panda_joint1_x * t901 - w_arm_panda_joint1_y * t900)))
-        + (0.00000000000000006123233995736766 * t1019 - t1016 - t1018);
-    let t1025 = c_arm_panda_joint1 * t1020 - s_arm_panda_joint1 * t1021;
-    let t1026 = s_arm_panda_joint1 * t1020 + c_arm_panda_joint1 * t1021;
-    let t1027 = p.arm_base_mass * t891 + t1025;
-    let t1028 = p.arm_base_mass * t892 + t1026;
-    let t1029 = p.arm_base_mass * t893
-        + (p.arm_panda_joint1_mass * t899
-                + (0.00000000000000006123233995736766 * t1014 - t1011 - t1013));
-    let t1030 = ((t893 * t28 - t892 * t29)
-            + ((p.arm_base_inertia_xx * t815 + p.arm_base_inertia_xy * t816
-                        + p.arm_base_inertia_xz * t811)
-                    + (t23 * t896 - w_platform_z * t895)))
-        + ((c_arm_panda_joint1 * t1022 - s_arm_panda_joint1 * t1023)
-                - p.arm_panda_joint1_origin_z * t1026);
-    let t1031 = ((t891 * t29 - t893 * t27)
-            + ((p.arm_base_inertia_xy * t815 + p.arm_base_inertia_yy * t816
-                        + p.arm_base_inertia_yz * t811)
-                    + (w_platform_z * t894 - t22 * t896)))
-        + ((s_arm_panda_joint1 * t1022 + c_arm_panda_joint1 * t1023)
-                + p.arm_panda_joint1_origin_z * t1025);
-    let t1032 = 0.955336489125606 * t1027 - 0.29552020666133955 * t1028;
-    let t1033 = 0.29552020666133955 * t1027 + 0.955336489125606 * t1028;
-    let t1034 = (p.platform_inertia_xx * t810
-            + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-        + ((0.955336489125606 * t1030 - 0.29552020666133955 * t1031) - p.arm_mount_z * t1033);
-    let t1035 = (p.platform_inertia_yy * t808
-            + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-        + ((0.29552020666133955 * t1030 + 0.955336489125606 * t1031)
-                + (p.arm_mount_z * t1032 - p.arm_mount_x * t1029));
-    let t1036 = (p.platform_inertia_zz * t811
-            + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-        + ((((t892 * t27 - t891 * t28)
-                        + ((p.arm_base_inertia_xz * t815 + p.arm_base_inertia_yz * t816
-                                    + p.arm_base_inertia_zz * t811)
-                                + (t22 * t895 - t23 * t894)))
-                    + t1024)
-                + p.arm_mount_x * t1033);
-    let t1037 = c_pitch * t1032 + s_pitch * t1029;
-    let t1038 = c_pitch * t1029 - s_pitch * t1032;
-    let t1039 = c_roll * t1033 - s_roll * t1038;
+    let t1019 = (mul_add(t903, -t40, t904 * t39)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_zz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yz,
+                        t828,
+                        p.arm_panda_joint2_inertia_xz * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_y, -t906, w_arm_panda_joint2_x * t907)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t1008,
+            mul_add(0.00000000000000006123233995736766, t1007, t1004) + t1006,
+        );
+    let t1020 = mul_add(
+        p.arm_panda_joint1_mass,
+        t897,
+        mul_add(s_arm_panda_joint2, -t1012, c_arm_panda_joint2 * t1010),
+    );
+    let t1021 = mul_add(
+        p.arm_panda_joint1_mass,
+        t898,
+        mul_add(0.00000000000000006123233995736766, t1011 + t1013, t1014),
+    );
+    let t1022 = (mul_add(t898, -t35, t899 * t34)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_xz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_xy,
+                        t823,
+                        p.arm_panda_joint1_inertia_xx * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_z, -t901, w_arm_panda_joint1_y * t902)))
+        + mul_add(s_arm_panda_joint2, -t1017, c_arm_panda_joint2 * t1015);
+    let t1023 = (mul_add(t899, -t33, t897 * t35)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_yz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yy,
+                        t823,
+                        p.arm_panda_joint1_inertia_xy * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_x, -t902, w_arm_panda_joint1_z * t900)))
+        + mul_add(0.00000000000000006123233995736766, t1016 + t1018, t1019);
+    let t1024 = (mul_add(t897, -t34, t898 * t33)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_zz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yz,
+                        t823,
+                        p.arm_panda_joint1_inertia_xz * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_y, -t900, w_arm_panda_joint1_x * t901)))
+        + (mul_add(0.00000000000000006123233995736766, t1019, -t1016) - t1018);
+    let t1025 = mul_add(s_arm_panda_joint1, -t1021, c_arm_panda_joint1 * t1020);
+    let t1026 = mul_add(c_arm_panda_joint1, t1021, s_arm_panda_joint1 * t1020);
+    let t1027 = mul_add(p.arm_base_mass, t891, t1025);
+    let t1028 = mul_add(p.arm_base_mass, t892, t1026);
+    let t1029 = mul_add(
+        p.arm_base_mass,
+        t893,
+        mul_add(
+            p.arm_panda_joint1_mass,
+            t899,
+            mul_add(0.00000000000000006123233995736766, t1014, -t1011) - t1013,
+        ),
+    );
+    let t1030 = (mul_add(t892, -t29, t893 * t28)
+            + (mul_add(
+                    p.arm_base_inertia_xz,
+                    t811,
+                    mul_add(p.arm_base_inertia_xy, t816, p.arm_base_inertia_xx * t815),
+                )
+                    + mul_add(w_platform_z, -t895, t23 * t896)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t1026,
+            mul_add(s_arm_panda_joint1, -t1023, c_arm_panda_joint1 * t1022),
+        );
+    let t1031 = (mul_add(t893, -t27, t891 * t29)
+            + (mul_add(
+                    p.arm_base_inertia_yz,
+                    t811,
+                    mul_add(p.arm_base_inertia_yy, t816, p.arm_base_inertia_xy * t815),
+                )
+                    + mul_add(t22, -t896, w_platform_z * t894)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            t1025,
+            mul_add(c_arm_panda_joint1, t1023, s_arm_panda_joint1 * t1022),
+        );
+    let t1032 = mul_add(0.29552020666133955, -t1028, 0.955336489125606 * t1027);
+    let t1033 = mul_add(0.955336489125606, t1028, 0.29552020666133955 * t1027);
+    let t1034 = mul_add(
+        p.platform_inertia_xx,
+        t810,
+        mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
+    )
+        + mul_add(
+            p.arm_mount_z,
+            -t1033,
+            mul_add(0.29552020666133955, -t1031, 0.955336489125606 * t1030),
+        );
+    let t1035 = mul_add(
+        p.platform_inertia_yy,
+        t808,
+        mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+    )
+        + (mul_add(0.955336489125606, t1031, 0.29552020666133955 * t1030)
+                + mul_add(p.arm_mount_x, -t1029, p.arm_mount_z * t1032));
+    let t1036 = mul_add(
+        p.platform_inertia_zz,
+        t811,
+        mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+    )
+        + mul_add(
+            p.arm_mount_x,
+            t1033,
+            (mul_add(t891, -t28, t892 * t27)
+                    + (mul_add(
+                            p.arm_base_inertia_zz,
+                            t811,
+                            mul_add(p.arm_base_inertia_yz, t816, p.arm_base_inertia_xz * t815),
+                        )
+                            + mul_add(t23, -t894, t22 * t895)))
+                + t1024,
+        );
+    let t1037 = mul_add(s_pitch, t1029, c_pitch * t1032);
+    let t1038 = mul_add(s_pitch, -t1032, c_pitch * t1029);
+    let t1039 = mul_add(s_roll, -t1038, c_roll * t1033);
     let mut h_0_0 = t405;
     let mut h_1_0 = 0.0;
     let mut h_1_1 = t405;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = t405;
-    let mut h_3_0 = -s_yaw * t406 - c_yaw * t414;
-    let mut h_3_1 = c_yaw * t406 - s_yaw * t414;
+    let mut h_3_0 = mul_add(c_yaw, -t414, -s_yaw * t406);
+    let mut h_3_1 = mul_add(s_yaw, -t414, c_yaw * t406);
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t415
-        + c_roll * (s_roll * t413
-                + c_roll * (c_pitch * (-t408 + c_pitch * t404) - s_pitch * (t411 - s_pitch * t402)));
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t402, t411),
+                c_pitch * mul_add(c_pitch, t404, -t408),
+            ),
+            s_roll * t413,
+        ),
+        s_roll * t415,
+    );
     let mut h_4_0 = -s_yaw * t416;
     let mut h_4_1 = c_yaw * t416;
     let mut h_4_2 = t414;
-    let mut h_4_3 = s_roll * t410 + c_roll * (c_pitch * t412 - s_pitch * t409);
-    let mut h_4_4 = c_pitch * t409 + s_pitch * t412;
-    let mut h_5_0 = c_yaw * t407 + s_yaw * t418;
-    let mut h_5_1 = s_yaw * t407 - c_yaw * t418;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t409, c_pitch * t412), s_roll * t410);
+    let mut h_4_4 = mul_add(s_pitch, t412, c_pitch * t409);
+    let mut h_5_0 = mul_add(s_yaw, t418, c_yaw * t407);
+    let mut h_5_1 = mul_add(c_yaw, -t418, s_yaw * t407);
     let mut h_5_2 = c_roll * t417;
     let mut h_5_3 = t415;
     let mut h_5_4 = t410;
     let mut h_5_5 = t403;
-    let mut h_6_0 = c_yaw * t422 - s_yaw * t427;
-    let mut h_6_1 = s_yaw * t422 + c_yaw * t427;
-    let mut h_6_2 = s_roll * t423 - t421 * t5;
-    let mut h_6_3 = s_roll * t425 + c_roll * (c_pitch * t426 - s_pitch * t424);
-    let mut h_6_4 = c_pitch * t424 + s_pitch * t426;
+    let mut h_6_0 = mul_add(s_yaw, -t427, c_yaw * t422);
+    let mut h_6_1 = mul_add(c_yaw, t427, s_yaw * t422);
+    let mut h_6_2 = mul_add(t421, -t5, s_roll * t423);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t424, c_pitch * t426), s_roll * t425);
+    let mut h_6_4 = mul_add(s_pitch, t426, c_pitch * t424);
     let mut h_6_5 = t425;
     let mut h_6_6 = t362;
-    let mut h_7_0 = c_yaw * t440 - s_yaw * t442;
-    let mut h_7_1 = s_yaw * t440 + c_yaw * t442;
-    let mut h_7_2 = s_roll * t436 + c_roll * t441;
-    let mut h_7_3 = s_roll * t438 + c_roll * (c_pitch * t439 - s_pitch * t437);
-    let mut h_7_4 = c_pitch * t437 + s_pitch * t439;
+    let mut h_7_0 = mul_add(s_yaw, -t442, c_yaw * t440);
+    let mut h_7_1 = mul_add(c_yaw, t442, s_yaw * t440);
+    let mut h_7_2 = mul_add(c_roll, t441, s_roll * t436);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t437, c_pitch * t439), s_roll * t438);
+    let mut h_7_4 = mul_add(s_pitch, t439, c_pitch * t437);
     let mut h_7_5 = t438;
     let mut h_7_6 = t356;
     let mut h_7_7 = t336;
-    let mut h_8_0 = c_yaw * t465 - s_yaw * t467;
-    let mut h_8_1 = s_yaw * t465 + c_yaw * t467;
-    let mut h_8_2 = s_roll * t461 + c_roll * t466;
-    let mut h_8_3 = s_roll * t463 + c_roll * (c_pitch * t464 - s_pitch * t462);
-    let mut h_8_4 = c_pitch * t462 + s_pitch * t464;
+    let mut h_8_0 = mul_add(s_yaw, -t467, c_yaw * t465);
+    let mut h_8_1 = mul_add(c_yaw, t467, s_yaw * t465);
+    let mut h_8_2 = mul_add(c_roll, t466, s_roll * t461);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t462, c_pitch * t464), s_roll * t463);
+    let mut h_8_4 = mul_add(s_pitch, t464, c_pitch * t462);
     let mut h_8_5 = t463;
     let mut h_8_6 = t455;
     let mut h_8_7 = t449;
     let mut h_8_8 = t299;
-    let mut h_9_0 = c_yaw * t500 - s_yaw * t502;
-    let mut h_9_1 = s_yaw * t500 + c_yaw * t502;
-    let mut h_9_2 = s_roll * t496 + c_roll * t501;
-    let mut h_9_3 = s_roll * t498 + c_roll * (c_pitch * t499 - s_pitch * t497);
-    let mut h_9_4 = c_pitch * t497 + s_pitch * t499;
+    let mut h_9_0 = mul_add(s_yaw, -t502, c_yaw * t500);
+    let mut h_9_1 = mul_add(c_yaw, t502, s_yaw * t500);
+    let mut h_9_2 = mul_add(c_roll, t501, s_roll * t496);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t497, c_pitch * t499), s_roll * t498);
+    let mut h_9_4 = mul_add(s_pitch, t499, c_pitch * t497);
     let mut h_9_5 = t498;
     let mut h_9_6 = t490;
     let mut h_9_7 = t484;
     let mut h_9_8 = t474;
     let mut h_9_9 = t262;
-    let mut h_10_0 = c_yaw * t548 - s_yaw * t550;
-    let mut h_10_1 = s_yaw * t548 + c_yaw * t550;
-    let mut h_10_2 = s_roll * t544 + c_roll * t549;
-    let mut h_10_3 = s_roll * t546 + c_roll * (c_pitch * t547 - s_pitch * t545);
-    let mut h_10_4 = c_pitch * t545 + s_pitch * t547;
+    let mut h_10_0 = mul_add(s_yaw, -t550, c_yaw * t548);
+    let mut h_10_1 = mul_add(c_yaw, t550, s_yaw * t548);
+    let mut h_10_2 = mul_add(c_roll, t549, s_roll * t544);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t545, c_pitch * t547), s_roll * t546);
+    let mut h_10_4 = mul_add(s_pitch, t547, c_pitch * t545);
     let mut h_10_5 = t546;
     let mut h_10_6 = t538;
     let mut h_10_7 = t532;
     let mut h_10_8 = t522;
     let mut h_10_9 = t512;
     let mut h_10_10 = t225;
-    let mut h_11_0 = c_yaw * t600 - s_yaw * t602;
-    let mut h_11_1 = s_yaw * t600 + c_yaw * t602;
-    let mut h_11_2 = s_roll * t596 + c_roll * t601;
-    let mut h_11_3 = s_roll * t598 + c_roll * (c_pitch * t599 - s_pitch * t597);
-    let mut h_11_4 = c_pitch * t597 + s_pitch * t599;
+    let mut h_11_0 = mul_add(s_yaw, -t602, c_yaw * t600);
+    let mut h_11_1 = mul_add(c_yaw, t602, s_yaw * t600);
+    let mut h_11_2 = mul_add(c_roll, t601, s_roll * t596);
+    let mut h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t597, c_pitch * t599), s_roll * t598);
+    let mut h_11_4 = mul_add(s_pitch, t599, c_pitch * t597);
     let mut h_11_5 = t598;
     let mut h_11_6 = t590;
     let mut h_11_7 = t584;
@@ -7484,11 +13280,11 @@ pub fn forward_dynamics(
     let mut h_11_9 = t564;
     let mut h_11_10 = t214;
     let mut h_11_11 = t192;
-    let h_12_0 = c_yaw * t665 - s_yaw * t667;
-    let h_12_1 = s_yaw * t665 + c_yaw * t667;
-    let h_12_2 = s_roll * t661 + c_roll * t666;
-    let h_12_3 = s_roll * t663 + c_roll * (c_pitch * t664 - s_pitch * t662);
-    let h_12_4 = c_pitch * t662 + s_pitch * t664;
+    let h_12_0 = mul_add(s_yaw, -t667, c_yaw * t665);
+    let h_12_1 = mul_add(c_yaw, t667, s_yaw * t665);
+    let h_12_2 = mul_add(c_roll, t666, s_roll * t661);
+    let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t662, c_pitch * t664), s_roll * t663);
+    let h_12_4 = mul_add(s_pitch, t664, c_pitch * t662);
     let h_12_5 = t663;
     let h_12_6 = t655;
     let h_12_7 = t649;
@@ -7497,12 +13293,12 @@ pub fn forward_dynamics(
     let h_12_10 = t619;
     let h_12_11 = t609;
     let h_12_12 = t155;
-    let h_13_0 = (c_yaw * t735 - s_yaw * t737) + (c_yaw * t805 - s_yaw * t807);
-    let h_13_1 = (s_yaw * t735 + c_yaw * t737) + (s_yaw * t805 + c_yaw * t807);
-    let h_13_2 = (s_roll * t731 + c_roll * t736) + (s_roll * t801 + c_roll * t806);
-    let h_13_3 = (s_roll * t733 + c_roll * (c_pitch * t734 - s_pitch * t732))
-        + (s_roll * t803 + c_roll * (c_pitch * t804 - s_pitch * t802));
-    let h_13_4 = (c_pitch * t732 + s_pitch * t734) + (c_pitch * t802 + s_pitch * t804);
+    let h_13_0 = mul_add(s_yaw, -t737, c_yaw * t735) + mul_add(s_yaw, -t807, c_yaw * t805);
+    let h_13_1 = mul_add(c_yaw, t737, s_yaw * t735) + mul_add(c_yaw, t807, s_yaw * t805);
+    let h_13_2 = mul_add(c_roll, t736, s_roll * t731) + mul_add(c_roll, t806, s_roll * t801);
+    let h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t732, c_pitch * t734), s_roll * t733)
+        + mul_add(c_roll, mul_add(s_pitch, -t802, c_pitch * t804), s_roll * t803);
+    let h_13_4 = mul_add(s_pitch, t734, c_pitch * t732) + mul_add(s_pitch, t804, c_pitch * t802);
     let h_13_5 = t733 + t803;
     let h_13_6 = t725 + t795;
     let h_13_7 = t719 + t789;
@@ -7513,692 +13309,774 @@ pub fn forward_dynamics(
     let h_13_13 = p.arm_panda_finger_joint1_mass + p.arm_panda_finger_joint2_mass;
     let inv_d_13 = 1.0 / h_13_13;
     let l_13_11 = h_13_11 * inv_d_13;
-    h_11_11 -= l_13_11 * h_13_11;
-    h_11_10 -= l_13_11 * h_13_10;
-    h_11_9 -= l_13_11 * h_13_9;
-    h_11_8 -= l_13_11 * h_13_8;
-    h_11_7 -= l_13_11 * h_13_7;
-    h_11_6 -= l_13_11 * h_13_6;
-    h_11_5 -= l_13_11 * h_13_5;
-    h_11_4 -= l_13_11 * h_13_4;
-    h_11_3 -= l_13_11 * h_13_3;
-    h_11_2 -= l_13_11 * h_13_2;
-    h_11_1 -= l_13_11 * h_13_1;
-    h_11_0 -= l_13_11 * h_13_0;
+    h_11_11 = mul_add(l_13_11, -h_13_11, h_11_11);
+    h_11_10 = mul_add(l_13_11, -h_13_10, h_11_10);
+    h_11_9 = mul_add(l_13_11, -h_13_9, h_11_9);
+    h_11_8 = mul_add(l_13_11, -h_13_8, h_11_8);
+    h_11_7 = mul_add(l_13_11, -h_13_7, h_11_7);
+    h_11_6 = mul_add(l_13_11, -h_13_6, h_11_6);
+    h_11_5 = mul_add(l_13_11, -h_13_5, h_11_5);
+    h_11_4 = mul_add(l_13_11, -h_13_4, h_11_4);
+    h_11_3 = mul_add(l_13_11, -h_13_3, h_11_3);
+    h_11_2 = mul_add(l_13_11, -h_13_2, h_11_2);
+    h_11_1 = mul_add(l_13_11, -h_13_1, h_11_1);
+    h_11_0 = mul_add(l_13_11, -h_13_0, h_11_0);
     let l_13_10 = h_13_10 * inv_d_13;
-    h_10_10 -= l_13_10 * h_13_10;
-    h_10_9 -= l_13_10 * h_13_9;
-    h_10_8 -= l_13_10 * h_13_8;
-    h_10_7 -= l_13_10 * h_13_7;
-    h_10_6 -= l_13_10 * h_13_6;
-    h_10_5 -= l_13_10 * h_13_5;
-    h_10_4 -= l_13_10 * h_13_4;
-    h_10_3 -= l_13_10 * h_13_3;
-    h_10_2 -= l_13_10 * h_13_2;
-    h_10_1 -= l_13_10 * h_13_1;
-    h_10_0 -= l_13_10 * h_13_0;
+    h_10_10 = mul_add(l_13_10, -h_13_10, h_10_10);
+    h_10_9 = mul_add(l_13_10, -h_13_9, h_10_9);
+    h_10_8 = mul_add(l_13_10, -h_13_8, h_10_8);
+    h_10_7 = mul_add(l_13_10, -h_13_7, h_10_7);
+    h_10_6 = mul_add(l_13_10, -h_13_6, h_10_6);
+    h_10_5 = mul_add(l_13_10, -h_13_5, h_10_5);
+    h_10_4 = mul_add(l_13_10, -h_13_4, h_10_4);
+    h_10_3 = mul_add(l_13_10, -h_13_3, h_10_3);
+    h_10_2 = mul_add(l_13_10, -h_13_2, h_10_2);
+    h_10_1 = mul_add(l_13_10, -h_13_1, h_10_1);
+    h_10_0 = mul_add(l_13_10, -h_13_0, h_10_0);
     let l_13_9 = h_13_9 * inv_d_13;
-    h_9_9 -= l_13_9 * h_13_9;
-    h_9_8 -= l_13_9 * h_13_8;
-    h_9_7 -= l_13_9 * h_13_7;
-    h_9_6 -= l_13_9 * h_13_6;
-    h_9_5 -= l_13_9 * h_13_5;
-    h_9_4 -= l_13_9 * h_13_4;
-    h_9_3 -= l_13_9 * h_13_3;
-    h_9_2 -= l_13_9 * h_13_2;
-    h_9_1 -= l_13_9 * h_13_1;
-    h_9_0 -= l_13_9 * h_13_0;
+    h_9_9 = mul_add(l_13_9, -h_13_9, h_9_9);
+    h_9_8 = mul_add(l_13_9, -h_13_8, h_9_8);
+    h_9_7 = mul_add(l_13_9, -h_13_7, h_9_7);
+    h_9_6 = mul_add(l_13_9, -h_13_6, h_9_6);
+    h_9_5 = mul_add(l_13_9, -h_13_5, h_9_5);
+    h_9_4 = mul_add(l_13_9, -h_13_4, h_9_4);
+    h_9_3 = mul_add(l_13_9, -h_13_3, h_9_3);
+    h_9_2 = mul_add(l_13_9, -h_13_2, h_9_2);
+    h_9_1 = mul_add(l_13_9, -h_13_1, h_9_1);
+    h_9_0 = mul_add(l_13_9, -h_13_0, h_9_0);
     let l_13_8 = h_13_8 * inv_d_13;
-    h_8_8 -= l_13_8 * h_13_8;
-    h_8_7 -= l_13_8 * h_13_7;
-    h_8_6 -= l_13_8 * h_13_6;
-    h_8_5 -= l_13_8 * h_13_5;
-    h_8_4 -= l_13_8 * h_13_4;
-    h_8_3 -= l_13_8 * h_13_3;
-    h_8_2 -= l_13_8 * h_13_2;
-    h_8_1 -= l_13_8 * h_13_1;
-    h_8_0 -= l_13_8 * h_13_0;
+    h_8_8 = mul_add(l_13_8, -h_13_8, h_8_8);
+    h_8_7 = mul_add(l_13_8, -h_13_7, h_8_7);
+    h_8_6 = mul_add(l_13_8, -h_13_6, h_8_6);
+    h_8_5 = mul_add(l_13_8, -h_13_5, h_8_5);
+    h_8_4 = mul_add(l_13_8, -h_13_4, h_8_4);
+    h_8_3 = mul_add(l_13_8, -h_13_3, h_8_3);
+    h_8_2 = mul_add(l_13_8, -h_13_2, h_8_2);
+    h_8_1 = mul_add(l_13_8, -h_13_1, h_8_1);
+    h_8_0 = mul_add(l_13_8, -h_13_0, h_8_0);
     let l_13_7 = h_13_7 * inv_d_13;
-    h_7_7 -= l_13_7 * h_13_7;
-    h_7_6 -= l_13_7 * h_13_6;
-    h_7_5 -= l_13_7 * h_13_5;
-    h_7_4 -= l_13_7 * h_13_4;
-    h_7_3 -= l_13_7 * h_13_3;
-    h_7_2 -= l_13_7 * h_13_2;
-    h_7_1 -= l_13_7 * h_13_1;
-    h_7_0 -= l_13_7 * h_13_0;
+    h_7_7 = mul_add(l_13_7, -h_13_7, h_7_7);
+    h_7_6 = mul_add(l_13_7, -h_13_6, h_7_6);
+    h_7_5 = mul_add(l_13_7, -h_13_5, h_7_5);
+    h_7_4 = mul_add(l_13_7, -h_13_4, h_7_4);
+    h_7_3 = mul_add(l_13_7, -h_13_3, h_7_3);
+    h_7_2 = mul_add(l_13_7, -h_13_2, h_7_2);
+    h_7_1 = mul_add(l_13_7, -h_13_1, h_7_1);
+    h_7_0 = mul_add(l_13_7, -h_13_0, h_7_0);
     let l_13_6 = h_13_6 * inv_d_13;
-    h_6_6 -= l_13_6 * h_13_6;
-    h_6_5 -= l_13_6 * h_13_5;
-    h_6_4 -= l_13_6 * h_13_4;
-    h_6_3 -= l_13_6 * h_13_3;
-    h_6_2 -= l_13_6 * h_13_2;
-    h_6_1 -= l_13_6 * h_13_1;
-    h_6_0 -= l_13_6 * h_13_0;
+    h_6_6 = mul_add(l_13_6, -h_13_6, h_6_6);
+    h_6_5 = mul_add(l_13_6, -h_13_5, h_6_5);
+    h_6_4 = mul_add(l_13_6, -h_13_4, h_6_4);
+    h_6_3 = mul_add(l_13_6, -h_13_3, h_6_3);
+    h_6_2 = mul_add(l_13_6, -h_13_2, h_6_2);
+    h_6_1 = mul_add(l_13_6, -h_13_1, h_6_1);
+    h_6_0 = mul_add(l_13_6, -h_13_0, h_6_0);
     let l_13_5 = h_13_5 * inv_d_13;
-    h_5_5 -= l_13_5 * h_13_5;
-    h_5_4 -= l_13_5 * h_13_4;
-    h_5_3 -= l_13_5 * h_13_3;
-    h_5_2 -= l_13_5 * h_13_2;
-    h_5_1 -= l_13_5 * h_13_1;
-    h_5_0 -= l_13_5 * h_13_0;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
     let l_13_4 = h_13_4 * inv_d_13;
-    h_4_4 -= l_13_4 * h_13_4;
-    h_4_3 -= l_13_4 * h_13_3;
-    h_4_2 -= l_13_4 * h_13_2;
-    h_4_1 -= l_13_4 * h_13_1;
-    h_4_0 -= l_13_4 * h_13_0;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
     let l_13_3 = h_13_3 * inv_d_13;
-    h_3_3 -= l_13_3 * h_13_3;
-    h_3_2 -= l_13_3 * h_13_2;
-    h_3_1 -= l_13_3 * h_13_1;
-    h_3_0 -= l_13_3 * h_13_0;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
     let l_13_2 = h_13_2 * inv_d_13;
-    h_2_2 -= l_13_2 * h_13_2;
-    h_2_1 -= l_13_2 * h_13_1;
-    h_2_0 -= l_13_2 * h_13_0;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
     let l_13_1 = h_13_1 * inv_d_13;
-    h_1_1 -= l_13_1 * h_13_1;
-    h_1_0 -= l_13_1 * h_13_0;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
     let l_13_0 = h_13_0 * inv_d_13;
-    h_0_0 -= l_13_0 * h_13_0;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
     let inv_d_12 = 1.0 / h_12_12;
     let l_12_11 = h_12_11 * inv_d_12;
-    h_11_11 -= l_12_11 * h_12_11;
-    h_11_10 -= l_12_11 * h_12_10;
-    h_11_9 -= l_12_11 * h_12_9;
-    h_11_8 -= l_12_11 * h_12_8;
-    h_11_7 -= l_12_11 * h_12_7;
-    h_11_6 -= l_12_11 * h_12_6;
-    h_11_5 -= l_12_11 * h_12_5;
-    h_11_4 -= l_12_11 * h_12_4;
-    h_11_3 -= l_12_11 * h_12_3;
-    h_11_2 -= l_12_11 * h_12_2;
-    h_11_1 -= l_12_11 * h_12_1;
-    h_11_0 -= l_12_11 * h_12_0;
+    h_11_11 = mul_add(l_12_11, -h_12_11, h_11_11);
+    h_11_10 = mul_add(l_12_11, -h_12_10, h_11_10);
+    h_11_9 = mul_add(l_12_11, -h_12_9, h_11_9);
+    h_11_8 = mul_add(l_12_11, -h_12_8, h_11_8);
+    h_11_7 = mul_add(l_12_11, -h_12_7, h_11_7);
+    h_11_6 = mul_add(l_12_11, -h_12_6, h_11_6);
+    h_11_5 = mul_add(l_12_11, -h_12_5, h_11_5);
+    h_11_4 = mul_add(l_12_11, -h_12_4, h_11_4);
+    h_11_3 = mul_add(l_12_11, -h_12_3, h_11_3);
+    h_11_2 = mul_add(l_12_11, -h_12_2, h_11_2);
+    h_11_1 = mul_add(l_12_11, -h_12_1, h_11_1);
+    h_11_0 = mul_add(l_12_11, -h_12_0, h_11_0);
     let l_12_10 = h_12_10 * inv_d_12;
-    h_10_10 -= l_12_10 * h_12_10;
-    h_10_9 -= l_12_10 * h_12_9;
-    h_10_8 -= l_12_10 * h_12_8;
-    h_10_7 -= l_12_10 * h_12_7;
-    h_10_6 -= l_12_10 * h_12_6;
-    h_10_5 -= l_12_10 * h_12_5;
-    h_10_4 -= l_12_10 * h_12_4;
-    h_10_3 -= l_12_10 * h_12_3;
-    h_10_2 -= l_12_10 * h_12_2;
-    h_10_1 -= l_12_10 * h_12_1;
-    h_10_0 -= l_12_10 * h_12_0;
+    h_10_10 = mul_add(l_12_10, -h_12_10, h_10_10);
+    h_10_9 = mul_add(l_12_10, -h_12_9, h_10_9);
+    h_10_8 = mul_add(l_12_10, -h_12_8, h_10_8);
+    h_10_7 = mul_add(l_12_10, -h_12_7, h_10_7);
+    h_10_6 = mul_add(l_12_10, -h_12_6, h_10_6);
+    h_10_5 = mul_add(l_12_10, -h_12_5, h_10_5);
+    h_10_4 = mul_add(l_12_10, -h_12_4, h_10_4);
+    h_10_3 = mul_add(l_12_10, -h_12_3, h_10_3);
+    h_10_2 = mul_add(l_12_10, -h_12_2, h_10_2);
+    h_10_1 = mul_add(l_12_10, -h_12_1, h_10_1);
+    h_10_0 = mul_add(l_12_10, -h_12_0, h_10_0);
     let l_12_9 = h_12_9 * inv_d_12;
-    h_9_9 -= l_12_9 * h_12_9;
-    h_9_8 -= l_12_9 * h_12_8;
-    h_9_7 -= l_12_9 * h_12_7;
-    h_9_6 -= l_12_9 * h_12_6;
-    h_9_5 -= l_12_9 * h_12_5;
-    h_9_4 -= l_12_9 * h_12_4;
-    h_9_3 -= l_12_9 * h_12_3;
-    h_9_2 -= l_12_9 * h_12_2;
-    h_9_1 -= l_12_9 * h_12_1;
-    h_9_0 -= l_12_9 * h_12_0;
+    h_9_9 = mul_add(l_12_9, -h_12_9, h_9_9);
+    h_9_8 = mul_add(l_12_9, -h_12_8, h_9_8);
+    h_9_7 = mul_add(l_12_9, -h_12_7, h_9_7);
+    h_9_6 = mul_add(l_12_9, -h_12_6, h_9_6);
+    h_9_5 = mul_add(l_12_9, -h_12_5, h_9_5);
+    h_9_4 = mul_add(l_12_9, -h_12_4, h_9_4);
+    h_9_3 = mul_add(l_12_9, -h_12_3, h_9_3);
+    h_9_2 = mul_add(l_12_9, -h_12_2, h_9_2);
+    h_9_1 = mul_add(l_12_9, -h_12_1, h_9_1);
+    h_9_0 = mul_add(l_12_9, -h_12_0, h_9_0);
     let l_12_8 = h_12_8 * inv_d_12;
-    h_8_8 -= l_12_8 * h_12_8;
-    h_8_7 -= l_12_8 * h_12_7;
-    h_8_6 -= l_12_8 * h_12_6;
-    h_8_5 -= l_12_8 * h_12_5;
-    h_8_4 -= l_12_8 * h_12_4;
-    h_8_3 -= l_12_8 * h_12_3;
-    h_8_2 -= l_12_8 * h_12_2;
-    h_8_1 -= l_12_8 * h_12_1;
-    h_8_0 -= l_12_8 * h_12_0;
+    h_8_8 = mul_add(l_12_8, -h_12_8, h_8_8);
+    h_8_7 = mul_add(l_12_8, -h_12_7, h_8_7);
+    h_8_6 = mul_add(l_12_8, -h_12_6, h_8_6);
+    h_8_5 = mul_add(l_12_8, -h_12_5, h_8_5);
+    h_8_4 = mul_add(l_12_8, -h_12_4, h_8_4);
+    h_8_3 = mul_add(l_12_8, -h_12_3, h_8_3);
+    h_8_2 = mul_add(l_12_8, -h_12_2, h_8_2);
+    h_8_1 = mul_add(l_12_8, -h_12_1, h_8_1);
+    h_8_0 = mul_add(l_12_8, -h_12_0, h_8_0);
     let l_12_7 = h_12_7 * inv_d_12;
-    h_7_7 -= l_12_7 * h_12_7;
-    h_7_6 -= l_12_7 * h_12_6;
-    h_7_5 -= l_12_7 * h_12_5;
-    h_7_4 -= l_12_7 * h_12_4;
-    h_7_3 -= l_12_7 * h_12_3;
-    h_7_2 -= l_12_7 * h_12_2;
-    h_7_1 -= l_12_7 * h_12_1;
-    h_7_0 -= l_12_7 * h_12_0;
+    h_7_7 = mul_add(l_12_7, -h_12_7, h_7_7);
+    h_7_6 = mul_add(l_12_7, -h_12_6, h_7_6);
+    h_7_5 = mul_add(l_12_7, -h_12_5, h_7_5);
+    h_7_4 = mul_add(l_12_7, -h_12_4, h_7_4);
+    h_7_3 = mul_add(l_12_7, -h_12_3, h_7_3);
+    h_7_2 = mul_add(l_12_7, -h_12_2, h_7_2);
+    h_7_1 = mul_add(l_12_7, -h_12_1, h_7_1);
+    h_7_0 = mul_add(l_12_7, -h_12_0, h_7_0);
     let l_12_6 = h_12_6 * inv_d_12;
-    h_6_6 -= l_12_6 * h_12_6;
-    h_6_5 -= l_12_6 * h_12_5;
-    h_6_4 -= l_12_6 * h_12_4;
-    h_6_3 -= l_12_6 * h_12_3;
-    h_6_2 -= l_12_6 * h_12_2;
-    h_6_1 -= l_12_6 * h_12_1;
-    h_6_0 -= l_12_6 * h_12_0;
+    h_6_6 = mul_add(l_12_6, -h_12_6, h_6_6);
+    h_6_5 = mul_add(l_12_6, -h_12_5, h_6_5);
+    h_6_4 = mul_add(l_12_6, -h_12_4, h_6_4);
+    h_6_3 = mul_add(l_12_6, -h_12_3, h_6_3);
+    h_6_2 = mul_add(l_12_6, -h_12_2, h_6_2);
+    h_6_1 = mul_add(l_12_6, -h_12_1, h_6_1);
+    h_6_0 = mul_add(l_12_6, -h_12_0, h_6_0);
     let l_12_5 = h_12_5 * inv_d_12;
-    h_5_5 -= l_12_5 * h_12_5;
-    h_5_4 -= l_12_5 * h_12_4;
-    h_5_3 -= l_12_5 * h_12_3;
-    h_5_2 -= l_12_5 * h_12_2;
-    h_5_1 -= l_12_5 * h_12_1;
-    h_5_0 -= l_12_5 * h_12_0;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
     let l_12_4 = h_12_4 * inv_d_12;
-    h_4_4 -= l_12_4 * h_12_4;
-    h_4_3 -= l_12_4 * h_12_3;
-    h_4_2 -= l_12_4 * h_12_2;
-    h_4_1 -= l_12_4 * h_12_1;
-    h_4_0 -= l_12_4 * h_12_0;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
     let l_12_3 = h_12_3 * inv_d_12;
-    h_3_3 -= l_12_3 * h_12_3;
-    h_3_2 -= l_12_3 * h_12_2;
-    h_3_1 -= l_12_3 * h_12_1;
-    h_3_0 -= l_12_3 * h_12_0;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
     let l_12_2 = h_12_2 * inv_d_12;
-    h_2_2 -= l_12_2 * h_12_2;
-    h_2_1 -= l_12_2 * h_12_1;
-    h_2_0 -= l_12_2 * h_12_0;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
     let l_12_1 = h_12_1 * inv_d_12;
-    h_1_1 -= l_12_1 * h_12_1;
-    h_1_0 -= l_12_1 * h_12_0;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
     let l_12_0 = h_12_0 * inv_d_12;
-    h_0_0 -= l_12_0 * h_12_0;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 -= l_11_10 * h_11_10;
-    h_10_9 -= l_11_10 * h_11_9;
-    h_10_8 -= l_11_10 * h_11_8;
-    h_10_7 -= l_11_10 * h_11_7;
-    h_10_6 -= l_11_10 * h_11_6;
-    h_10_5 -= l_11_10 * h_11_5;
-    h_10_4 -= l_11_10 * h_11_4;
-    h_10_3 -= l_11_10 * h_11_3;
-    h_10_2 -= l_11_10 * h_11_2;
-    h_10_1 -= l_11_10 * h_11_1;
-    h_10_0 -= l_11_10 * h_11_0;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
+    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
     let l_11_9 = h_11_9 * inv_d_11;
-    h_9_9 -= l_11_9 * h_11_9;
-    h_9_8 -= l_11_9 * h_11_8;
-    h_9_7 -= l_11_9 * h_11_7;
-    h_9_6 -= l_11_9 * h_11_6;
-    h_9_5 -= l_11_9 * h_11_5;
-    h_9_4 -= l_11_9 * h_11_4;
-    h_9_3 -= l_11_9 * h_11_3;
-    h_9_2 -= l_11_9 * h_11_2;
-    h_9_1 -= l_11_9 * h_11_1;
-    h_9_0 -= l_11_9 * h_11_0;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    h_9_2 = mul_add(l_11_9, -h_11_2, h_9_2);
+    h_9_1 = mul_add(l_11_9, -h_11_1, h_9_1);
+    h_9_0 = mul_add(l_11_9, -h_11_0, h_9_0);
     let l_11_8 = h_11_8 * inv_d_11;
-    h_8_8 -= l_11_8 * h_11_8;
-    h_8_7 -= l_11_8 * h_11_7;
-    h_8_6 -= l_11_8 * h_11_6;
-    h_8_5 -= l_11_8 * h_11_5;
-    h_8_4 -= l_11_8 * h_11_4;
-    h_8_3 -= l_11_8 * h_11_3;
-    h_8_2 -= l_11_8 * h_11_2;
-    h_8_1 -= l_11_8 * h_11_1;
-    h_8_0 -= l_11_8 * h_11_0;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+    h_8_2 = mul_add(l_11_8, -h_11_2, h_8_2);
+    h_8_1 = mul_add(l_11_8, -h_11_1, h_8_1);
+    h_8_0 = mul_add(l_11_8, -h_11_0, h_8_0);
     let l_11_7 = h_11_7 * inv_d_11;
-    h_7_7 -= l_11_7 * h_11_7;
-    h_7_6 -= l_11_7 * h_11_6;
-    h_7_5 -= l_11_7 * h_11_5;
-    h_7_4 -= l_11_7 * h_11_4;
-    h_7_3 -= l_11_7 * h_11_3;
-    h_7_2 -= l_11_7 * h_11_2;
-    h_7_1 -= l_11_7 * h_11_1;
-    h_7_0 -= l_11_7 * h_11_0;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+    h_7_2 = mul_add(l_11_7, -h_11_2, h_7_2);
+    h_7_1 = mul_add(l_11_7, -h_11_1, h_7_1);
+    h_7_0 = mul_add(l_11_7, -h_11_0, h_7_0);
     let l_11_6 = h_11_6 * inv_d_11;
-    h_6_6 -= l_11_6 * h_11_6;
-    h_6_5 -= l_11_6 * h_11_5;
-    h_6_4 -= l_11_6 * h_11_4;
-    h_6_3 -= l_11_6 * h_11_3;
-    h_6_2 -= l_11_6 * h_11_2;
-    h_6_1 -= l_11_6 * h_11_1;
-    h_6_0 -= l_11_6 * h_11_0;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    h_6_2 = mul_add(l_11_6, -h_11_2, h_6_2);
+    h_6_1 = mul_add(l_11_6, -h_11_1, h_6_1);
+    h_6_0 = mul_add(l_11_6, -h_11_0, h_6_0);
     let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 -= l_11_5 * h_11_5;
-    h_5_4 -= l_11_5 * h_11_4;
-    h_5_3 -= l_11_5 * h_11_3;
-    h_5_2 -= l_11_5 * h_11_2;
-    h_5_1 -= l_11_5 * h_11_1;
-    h_5_0 -= l_11_5 * h_11_0;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
     let l_11_4 = h_11_4 * inv_d_11;
-    h_4_4 -= l_11_4 * h_11_4;
-    h_4_3 -= l_11_4 * h_11_3;
-    h_4_2 -= l_11_4 * h_11_2;
-    h_4_1 -= l_11_4 * h_11_1;
-    h_4_0 -= l_11_4 * h_11_0;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
     let l_11_3 = h_11_3 * inv_d_11;
-    h_3_3 -= l_11_3 * h_11_3;
-    h_3_2 -= l_11_3 * h_11_2;
-    h_3_1 -= l_11_3 * h_11_1;
-    h_3_0 -= l_11_3 * h_11_0;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
     let l_11_2 = h_11_2 * inv_d_11;
-    h_2_2 -= l_11_2 * h_11_2;
-    h_2_1 -= l_11_2 * h_11_1;
-    h_2_0 -= l_11_2 * h_11_0;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
     let l_11_1 = h_11_1 * inv_d_11;
-    h_1_1 -= l_11_1 * h_11_1;
-    h_1_0 -= l_11_1 * h_11_0;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
     let l_11_0 = h_11_0 * inv_d_11;
-    h_0_0 -= l_11_0 * h_11_0;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
-    h_9_9 -= l_10_9 * h_10_9;
-    h_9_8 -= l_10_9 * h_10_8;
-    h_9_7 -= l_10_9 * h_10_7;
-    h_9_6 -= l_10_9 * h_10_6;
-    h_9_5 -= l_10_9 * h_10_5;
-    h_9_4 -= l_10_9 * h_10_4;
-    h_9_3 -= l_10_9 * h_10_3;
-    h_9_2 -= l_10_9 * h_10_2;
-    h_9_1 -= l_10_9 * h_10_1;
-    h_9_0 -= l_10_9 * h_10_0;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
     let l_10_8 = h_10_8 * inv_d_10;
-    h_8_8 -= l_10_8 * h_10_8;
-    h_8_7 -= l_10_8 * h_10_7;
-    h_8_6 -= l_10_8 * h_10_6;
-    h_8_5 -= l_10_8 * h_10_5;
-    h_8_4 -= l_10_8 * h_10_4;
-    h_8_3 -= l_10_8 * h_10_3;
-    h_8_2 -= l_10_8 * h_10_2;
-    h_8_1 -= l_10_8 * h_10_1;
-    h_8_0 -= l_10_8 * h_10_0;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    h_8_2 = mul_add(l_10_8, -h_10_2, h_8_2);
+    h_8_1 = mul_add(l_10_8, -h_10_1, h_8_1);
+    h_8_0 = mul_add(l_10_8, -h_10_0, h_8_0);
     let l_10_7 = h_10_7 * inv_d_10;
-    h_7_7 -= l_10_7 * h_10_7;
-    h_7_6 -= l_10_7 * h_10_6;
-    h_7_5 -= l_10_7 * h_10_5;
-    h_7_4 -= l_10_7 * h_10_4;
-    h_7_3 -= l_10_7 * h_10_3;
-    h_7_2 -= l_10_7 * h_10_2;
-    h_7_1 -= l_10_7 * h_10_1;
-    h_7_0 -= l_10_7 * h_10_0;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    h_7_2 = mul_add(l_10_7, -h_10_2, h_7_2);
+    h_7_1 = mul_add(l_10_7, -h_10_1, h_7_1);
+    h_7_0 = mul_add(l_10_7, -h_10_0, h_7_0);
     let l_10_6 = h_10_6 * inv_d_10;
-    h_6_6 -= l_10_6 * h_10_6;
-    h_6_5 -= l_10_6 * h_10_5;
-    h_6_4 -= l_10_6 * h_10_4;
-    h_6_3 -= l_10_6 * h_10_3;
-    h_6_2 -= l_10_6 * h_10_2;
-    h_6_1 -= l_10_6 * h_10_1;
-    h_6_0 -= l_10_6 * h_10_0;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
     let l_10_5 = h_10_5 * inv_d_10;
-    h_5_5 -= l_10_5 * h_10_5;
-    h_5_4 -= l_10_5 * h_10_4;
-    h_5_3 -= l_10_5 * h_10_3;
-    h_5_2 -= l_10_5 * h_10_2;
-    h_5_1 -= l_10_5 * h_10_1;
-    h_5_0 -= l_10_5 * h_10_0;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
     let l_10_4 = h_10_4 * inv_d_10;
-    h_4_4 -= l_10_4 * h_10_4;
-    h_4_3 -= l_10_4 * h_10_3;
-    h_4_2 -= l_10_4 * h_10_2;
-    h_4_1 -= l_10_4 * h_10_1;
-    h_4_0 -= l_10_4 * h_10_0;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
     let l_10_3 = h_10_3 * inv_d_10;
-    h_3_3 -= l_10_3 * h_10_3;
-    h_3_2 -= l_10_3 * h_10_2;
-    h_3_1 -= l_10_3 * h_10_1;
-    h_3_0 -= l_10_3 * h_10_0;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
     let l_10_2 = h_10_2 * inv_d_10;
-    h_2_2 -= l_10_2 * h_10_2;
-    h_2_1 -= l_10_2 * h_10_1;
-    h_2_0 -= l_10_2 * h_10_0;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
     let l_10_1 = h_10_1 * inv_d_10;
-    h_1_1 -= l_10_1 * h_10_1;
-    h_1_0 -= l_10_1 * h_10_0;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
     let l_10_0 = h_10_0 * inv_d_10;
-    h_0_0 -= l_10_0 * h_10_0;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
     let inv_d_9 = 1.0 / h_9_9;
     let l_9_8 = h_9_8 * inv_d_9;
-    h_8_8 -= l_9_8 * h_9_8;
-    h_8_7 -= l_9_8 * h_9_7;
-    h_8_6 -= l_9_8 * h_9_6;
-    h_8_5 -= l_9_8 * h_9_5;
-    h_8_4 -= l_9_8 * h_9_4;
-    h_8_3 -= l_9_8 * h_9_3;
-    h_8_2 -= l_9_8 * h_9_2;
-    h_8_1 -= l_9_8 * h_9_1;
-    h_8_0 -= l_9_8 * h_9_0;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
     let l_9_7 = h_9_7 * inv_d_9;
-    h_7_7 -= l_9_7 * h_9_7;
-    h_7_6 -= l_9_7 * h_9_6;
-    h_7_5 -= l_9_7 * h_9_5;
-    h_7_4 -= l_9_7 * h_9_4;
-    h_7_3 -= l_9_7 * h_9_3;
-    h_7_2 -= l_9_7 * h_9_2;
-    h_7_1 -= l_9_7 * h_9_1;
-    h_7_0 -= l_9_7 * h_9_0;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
     let l_9_6 = h_9_6 * inv_d_9;
-    h_6_6 -= l_9_6 * h_9_6;
-    h_6_5 -= l_9_6 * h_9_5;
-    h_6_4 -= l_9_6 * h_9_4;
-    h_6_3 -= l_9_6 * h_9_3;
-    h_6_2 -= l_9_6 * h_9_2;
-    h_6_1 -= l_9_6 * h_9_1;
-    h_6_0 -= l_9_6 * h_9_0;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
     let l_9_5 = h_9_5 * inv_d_9;
-    h_5_5 -= l_9_5 * h_9_5;
-    h_5_4 -= l_9_5 * h_9_4;
-    h_5_3 -= l_9_5 * h_9_3;
-    h_5_2 -= l_9_5 * h_9_2;
-    h_5_1 -= l_9_5 * h_9_1;
-    h_5_0 -= l_9_5 * h_9_0;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
     let l_9_4 = h_9_4 * inv_d_9;
-    h_4_4 -= l_9_4 * h_9_4;
-    h_4_3 -= l_9_4 * h_9_3;
-    h_4_2 -= l_9_4 * h_9_2;
-    h_4_1 -= l_9_4 * h_9_1;
-    h_4_0 -= l_9_4 * h_9_0;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
     let l_9_3 = h_9_3 * inv_d_9;
-    h_3_3 -= l_9_3 * h_9_3;
-    h_3_2 -= l_9_3 * h_9_2;
-    h_3_1 -= l_9_3 * h_9_1;
-    h_3_0 -= l_9_3 * h_9_0;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
     let l_9_2 = h_9_2 * inv_d_9;
-    h_2_2 -= l_9_2 * h_9_2;
-    h_2_1 -= l_9_2 * h_9_1;
-    h_2_0 -= l_9_2 * h_9_0;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
     let l_9_1 = h_9_1 * inv_d_9;
-    h_1_1 -= l_9_1 * h_9_1;
-    h_1_0 -= l_9_1 * h_9_0;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
     let l_9_0 = h_9_0 * inv_d_9;
-    h_0_0 -= l_9_0 * h_9_0;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
     let inv_d_8 = 1.0 / h_8_8;
     let l_8_7 = h_8_7 * inv_d_8;
-    h_7_7 -= l_8_7 * h_8_7;
-    h_7_6 -= l_8_7 * h_8_6;
-    h_7_5 -= l_8_7 * h_8_5;
-    h_7_4 -= l_8_7 * h_8_4;
-    h_7_3 -= l_8_7 * h_8_3;
-    h_7_2 -= l_8_7 * h_8_2;
-    h_7_1 -= l_8_7 * h_8_1;
-    h_7_0 -= l_8_7 * h_8_0;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
     let l_8_6 = h_8_6 * inv_d_8;
-    h_6_6 -= l_8_6 * h_8_6;
-    h_6_5 -= l_8_6 * h_8_5;
-    h_6_4 -= l_8_6 * h_8_4;
-    h_6_3 -= l_8_6 * h_8_3;
-    h_6_2 -= l_8_6 * h_8_2;
-    h_6_1 -= l_8_6 * h_8_1;
-    h_6_0 -= l_8_6 * h_8_0;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
     let l_8_5 = h_8_5 * inv_d_8;
-    h_5_5 -= l_8_5 * h_8_5;
-    h_5_4 -= l_8_5 * h_8_4;
-    h_5_3 -= l_8_5 * h_8_3;
-    h_5_2 -= l_8_5 * h_8_2;
-    h_5_1 -= l_8_5 * h_8_1;
-    h_5_0 -= l_8_5 * h_8_0;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
     let l_8_4 = h_8_4 * inv_d_8;
-    h_4_4 -= l_8_4 * h_8_4;
-    h_4_3 -= l_8_4 * h_8_3;
-    h_4_2 -= l_8_4 * h_8_2;
-    h_4_1 -= l_8_4 * h_8_1;
-    h_4_0 -= l_8_4 * h_8_0;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
     let l_8_3 = h_8_3 * inv_d_8;
-    h_3_3 -= l_8_3 * h_8_3;
-    h_3_2 -= l_8_3 * h_8_2;
-    h_3_1 -= l_8_3 * h_8_1;
-    h_3_0 -= l_8_3 * h_8_0;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
     let l_8_2 = h_8_2 * inv_d_8;
-    h_2_2 -= l_8_2 * h_8_2;
-    h_2_1 -= l_8_2 * h_8_1;
-    h_2_0 -= l_8_2 * h_8_0;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
     let l_8_1 = h_8_1 * inv_d_8;
-    h_1_1 -= l_8_1 * h_8_1;
-    h_1_0 -= l_8_1 * h_8_0;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
     let l_8_0 = h_8_0 * inv_d_8;
-    h_0_0 -= l_8_0 * h_8_0;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
     let inv_d_7 = 1.0 / h_7_7;
     let l_7_6 = h_7_6 * inv_d_7;
-    h_6_6 -= l_7_6 * h_7_6;
-    h_6_5 -= l_7_6 * h_7_5;
-    h_6_4 -= l_7_6 * h_7_4;
-    h_6_3 -= l_7_6 * h_7_3;
-    h_6_2 -= l_7_6 * h_7_2;
-    h_6_1 -= l_7_6 * h_7_1;
-    h_6_0 -= l_7_6 * h_7_0;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
     let l_7_5 = h_7_5 * inv_d_7;
-    h_5_5 -= l_7_5 * h_7_5;
-    h_5_4 -= l_7_5 * h_7_4;
-    h_5_3 -= l_7_5 * h_7_3;
-    h_5_2 -= l_7_5 * h_7_2;
-    h_5_1 -= l_7_5 * h_7_1;
-    h_5_0 -= l_7_5 * h_7_0;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
     let l_7_4 = h_7_4 * inv_d_7;
-    h_4_4 -= l_7_4 * h_7_4;
-    h_4_3 -= l_7_4 * h_7_3;
-    h_4_2 -= l_7_4 * h_7_2;
-    h_4_1 -= l_7_4 * h_7_1;
-    h_4_0 -= l_7_4 * h_7_0;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
     let l_7_3 = h_7_3 * inv_d_7;
-    h_3_3 -= l_7_3 * h_7_3;
-    h_3_2 -= l_7_3 * h_7_2;
-    h_3_1 -= l_7_3 * h_7_1;
-    h_3_0 -= l_7_3 * h_7_0;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
     let l_7_2 = h_7_2 * inv_d_7;
-    h_2_2 -= l_7_2 * h_7_2;
-    h_2_1 -= l_7_2 * h_7_1;
-    h_2_0 -= l_7_2 * h_7_0;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
     let l_7_1 = h_7_1 * inv_d_7;
-    h_1_1 -= l_7_1 * h_7_1;
-    h_1_0 -= l_7_1 * h_7_0;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
     let l_7_0 = h_7_0 * inv_d_7;
-    h_0_0 -= l_7_0 * h_7_0;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
     let inv_d_6 = 1.0 / h_6_6;
     let l_6_5 = h_6_5 * inv_d_6;
-    h_5_5 -= l_6_5 * h_6_5;
-    h_5_4 -= l_6_5 * h_6_4;
-    h_5_3 -= l_6_5 * h_6_3;
-    h_5_2 -= l_6_5 * h_6_2;
-    h_5_1 -= l_6_5 * h_6_1;
-    h_5_0 -= l_6_5 * h_6_0;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
     let l_6_4 = h_6_4 * inv_d_6;
-    h_4_4 -= l_6_4 * h_6_4;
-    h_4_3 -= l_6_4 * h_6_3;
-    h_4_2 -= l_6_4 * h_6_2;
-    h_4_1 -= l_6_4 * h_6_1;
-    h_4_0 -= l_6_4 * h_6_0;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
     let l_6_3 = h_6_3 * inv_d_6;
-    h_3_3 -= l_6_3 * h_6_3;
-    h_3_2 -= l_6_3 * h_6_2;
-    h_3_1 -= l_6_3 * h_6_1;
-    h_3_0 -= l_6_3 * h_6_0;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
     let l_6_2 = h_6_2 * inv_d_6;
-    h_2_2 -= l_6_2 * h_6_2;
-    h_2_1 -= l_6_2 * h_6_1;
-    h_2_0 -= l_6_2 * h_6_0;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
     let l_6_1 = h_6_1 * inv_d_6;
-    h_1_1 -= l_6_1 * h_6_1;
-    h_1_0 -= l_6_1 * h_6_0;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
     let l_6_0 = h_6_0 * inv_d_6;
-    h_0_0 -= l_6_0 * h_6_0;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
     let inv_d_5 = 1.0 / h_5_5;
     let l_5_4 = h_5_4 * inv_d_5;
-    h_4_4 -= l_5_4 * h_5_4;
-    h_4_3 -= l_5_4 * h_5_3;
-    h_4_2 -= l_5_4 * h_5_2;
-    h_4_1 -= l_5_4 * h_5_1;
-    h_4_0 -= l_5_4 * h_5_0;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
     let l_5_3 = h_5_3 * inv_d_5;
-    h_3_3 -= l_5_3 * h_5_3;
-    h_3_2 -= l_5_3 * h_5_2;
-    h_3_1 -= l_5_3 * h_5_1;
-    h_3_0 -= l_5_3 * h_5_0;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
     let l_5_2 = h_5_2 * inv_d_5;
-    h_2_2 -= l_5_2 * h_5_2;
-    h_2_1 -= l_5_2 * h_5_1;
-    h_2_0 -= l_5_2 * h_5_0;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
     let l_5_1 = h_5_1 * inv_d_5;
-    h_1_1 -= l_5_1 * h_5_1;
-    h_1_0 -= l_5_1 * h_5_0;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
     let l_5_0 = h_5_0 * inv_d_5;
-    h_0_0 -= l_5_0 * h_5_0;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
     let inv_d_4 = 1.0 / h_4_4;
     let l_4_3 = h_4_3 * inv_d_4;
-    h_3_3 -= l_4_3 * h_4_3;
-    h_3_2 -= l_4_3 * h_4_2;
-    h_3_1 -= l_4_3 * h_4_1;
-    h_3_0 -= l_4_3 * h_4_0;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
     let l_4_2 = h_4_2 * inv_d_4;
-    h_2_2 -= l_4_2 * h_4_2;
-    h_2_1 -= l_4_2 * h_4_1;
-    h_2_0 -= l_4_2 * h_4_0;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
     let l_4_1 = h_4_1 * inv_d_4;
-    h_1_1 -= l_4_1 * h_4_1;
-    h_1_0 -= l_4_1 * h_4_0;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
     let l_4_0 = h_4_0 * inv_d_4;
-    h_0_0 -= l_4_0 * h_4_0;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
     let inv_d_3 = 1.0 / h_3_3;
     let l_3_2 = h_3_2 * inv_d_3;
-    h_2_2 -= l_3_2 * h_3_2;
-    h_2_1 -= l_3_2 * h_3_1;
-    h_2_0 -= l_3_2 * h_3_0;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
     let l_3_1 = h_3_1 * inv_d_3;
-    h_1_1 -= l_3_1 * h_3_1;
-    h_1_0 -= l_3_1 * h_3_0;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
     let l_3_0 = h_3_0 * inv_d_3;
-    h_0_0 -= l_3_0 * h_3_0;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
     let inv_d_2 = 1.0 / h_2_2;
     let l_2_1 = h_2_1 * inv_d_2;
-    h_1_1 -= l_2_1 * h_2_1;
-    h_1_0 -= l_2_1 * h_2_0;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
     let l_2_0 = h_2_0 * inv_d_2;
-    h_0_0 -= l_2_0 * h_2_0;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t1037 - s_yaw * t1039) + tau_x;
-    let mut x_1 = -(s_yaw * t1037 + c_yaw * t1039) + tau_y;
-    let mut x_2 = -((-t132 - t130 - t128 - t126) + (s_roll * t1033 + c_roll * t1038))
-        - (-p.gravity_z * t405 + (-t131 - t129 - t127 - t125)) + tau_z;
-    let mut x_3 = -(s_roll * t1035 + c_roll * (c_pitch * t1036 - s_pitch * t1034)) + tau_yaw;
-    let mut x_4 = -((p.rear_right_point_z * t4 * t132 + p.rear_left_point_z * t4 * t130
-                + p.front_right_point_z * t4 * t128 + p.front_left_point_z * t4 * t126
-                - p.rear_right_point_x * t6 * t132 - c_roll * p.rear_right_point_y * t132
-                - p.rear_left_point_x * t6 * t130 - c_roll * p.rear_left_point_y * t130
-                - p.front_right_point_x * t6 * t128 - c_roll * p.front_right_point_y * t128
-                - p.front_left_point_x * t6 * t126 - c_roll * p.front_left_point_y * t126)
-            + (c_pitch * t1034 + s_pitch * t1036))
-        - (-(p.gravity_z * t389 - t407 * t2)
-                + (c_roll * (-p.rear_right_point_y * t131 - p.rear_left_point_y * t129
-                            - p.front_right_point_y * t127 - p.front_left_point_y * t125)
-                        - s_roll * (t131 * t19 + t129 * t17 + t127 * t15 + t125 * t13 - t131 * t20
-                                - t129 * t18 - t127 * t16 - t125 * t14)))
+    let mut x_0 = -mul_add(s_yaw, -t1039, c_yaw * t1037) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t1039, s_yaw * t1037) + tau_y;
+    let mut x_2 = -((-t132 - t130 - t128 - t126) + mul_add(c_roll, t1038, s_roll * t1033))
+        - mul_add(-p.gravity_z, t405, -t131 - t129 - t127 - t125) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1034, c_pitch * t1036), s_roll * t1035)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t126,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t128,
+                    mul_add(p.rear_left_point_z * t4, t130, p.rear_right_point_z * t4 * t132),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t130,
+                    mul_add(
+                        p.rear_left_point_x * t6,
+                        t130,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t132,
+                            p.rear_right_point_x * t6 * t132,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t126,
+                    mul_add(
+                        p.front_left_point_x * t6,
+                        t126,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t128,
+                            p.front_right_point_x * t6 * t128,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t1036, c_pitch * t1034))
+        - (-mul_add(t407, -t2, p.gravity_z * t389)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(t125, t13, mul_add(t127, t15, mul_add(t129, t17, t131 * t19)))
+                            - mul_add(t125, t14, mul_add(t127, t16, mul_add(t129, t18, t131 * t20)))),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t125,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t127,
+                            mul_add(p.rear_left_point_y, -t129, -p.rear_right_point_y * t131),
+                        ),
+                    ),
+                ))
         + tau_roll;
-    let mut x_5 = -((p.rear_right_point_x * t3 * t132 + p.rear_right_point_z * t5 * t132
-                + p.rear_left_point_x * t3 * t130 + p.rear_left_point_z * t5 * t130
-                + p.front_right_point_x * t3 * t128 + p.front_right_point_z * t5 * t128
-                + p.front_left_point_x * t3 * t126 + p.front_left_point_z * t5 * t126)
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t5,
+                t130,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t130,
+                    mul_add(p.rear_right_point_z * t5, t132, p.rear_right_point_x * t3 * t132),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t5,
+                    t126,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t126,
+                        mul_add(
+                            p.front_right_point_z * t5,
+                            t128,
+                            p.front_right_point_x * t3 * t128,
+                        ),
+                    ),
+                ))
             + t1035)
-        - (-(-t12 * t400 - t11 * t401)
-                + (c_pitch * (c_roll * p.rear_right_point_x * t131
-                            + c_roll * p.rear_left_point_x * t129
-                            + c_roll * p.front_right_point_x * t127
-                            + c_roll * p.front_left_point_x * t125)
-                        - s_pitch * (-c_roll * p.rear_right_point_z * t131
-                                - c_roll * p.rear_left_point_z * t129
-                                - c_roll * p.front_right_point_z * t127
-                                - c_roll * p.front_left_point_z * t125)))
+        - (-mul_add(t11, -t401, -t12 * t400)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t125,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t127,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t129,
+                                -c_roll * p.rear_right_point_z * t131,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t125,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t127,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t129,
+                                c_roll * p.rear_right_point_x * t131,
+                            ),
+                        ),
+                    ),
+                ))
         + tau_pitch;
-    let mut x_6 = -(arm_panda_joint1_dot * p.arm_panda_joint1_damping + t1024)
-        + (t32 * t365 - t31 * t366) + tau_arm_panda_joint1;
-    let mut x_7 = -(arm_panda_joint2_dot * p.arm_panda_joint2_damping + t1019)
-        + (t37 * t337 - t36 * t339) + tau_arm_panda_joint2;
-    let mut x_8 = -(arm_panda_joint3_dot * p.arm_panda_joint3_damping + t1007)
-        + (t45 * t302 - t44 * t304) + tau_arm_panda_joint3;
-    let mut x_9 = -(arm_panda_joint4_dot * p.arm_panda_joint4_damping + t995)
-        + (t53 * t265 - t52 * t267) + tau_arm_panda_joint4;
-    let mut x_10 = -(arm_panda_joint5_dot * p.arm_panda_joint5_damping + t982)
-        + (t61 * t228 - t60 * t230) + tau_arm_panda_joint5;
-    let mut x_11 = -(arm_panda_joint6_dot * p.arm_panda_joint6_damping + t972)
-        + (t67 * t193 - t66 * t195) + tau_arm_panda_joint6;
-    let mut x_12 = -(arm_panda_joint7_dot * p.arm_panda_joint7_damping + t960)
-        + (t74 * t158 - t73 * t160) + tau_arm_panda_joint7;
-    let mut x_13 = -((arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
-                + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+    let mut x_6 = -mul_add(arm_panda_joint1_dot, p.arm_panda_joint1_damping, t1024)
+        + mul_add(t31, -t366, t32 * t365) + tau_arm_panda_joint1;
+    let mut x_7 = -mul_add(arm_panda_joint2_dot, p.arm_panda_joint2_damping, t1019)
+        + mul_add(t36, -t339, t37 * t337) + tau_arm_panda_joint2;
+    let mut x_8 = -mul_add(arm_panda_joint3_dot, p.arm_panda_joint3_damping, t1007)
+        + mul_add(t44, -t304, t45 * t302) + tau_arm_panda_joint3;
+    let mut x_9 = -mul_add(arm_panda_joint4_dot, p.arm_panda_joint4_damping, t995)
+        + mul_add(t52, -t267, t53 * t265) + tau_arm_panda_joint4;
+    let mut x_10 = -mul_add(arm_panda_joint5_dot, p.arm_panda_joint5_damping, t982)
+        + mul_add(t60, -t230, t61 * t228) + tau_arm_panda_joint5;
+    let mut x_11 = -mul_add(arm_panda_joint6_dot, p.arm_panda_joint6_damping, t972)
+        + mul_add(t66, -t195, t67 * t193) + tau_arm_panda_joint6;
+    let mut x_12 = -mul_add(arm_panda_joint7_dot, p.arm_panda_joint7_damping, t960)
+        + mul_add(t73, -t160, t74 * t158) + tau_arm_panda_joint7;
+    let mut x_13 = -(mul_add(
+            arm_panda_finger_joint1_dot,
+            p.arm_panda_finger_joint1_damping,
+            arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping,
+        )
             + (t939 - t942))
-        - (-t89 * p.arm_panda_finger_joint1_mass + t89 * p.arm_panda_finger_joint2_mass)
+        - mul_add(t89, p.arm_panda_finger_joint2_mass, -t89 * p.arm_panda_finger_joint1_mass)
         + tau_arm_panda_finger_joint1;
-    x_11 -= l_13_11 * x_13;
-    x_10 -= l_13_10 * x_13;
-    x_9 -= l_13_9 * x_13;
-    x_8 -= l_13_8 * x_13;
-    x_7 -= l_13_7 * x_13;
-    x_6 -= l_13_6 * x_13;
-    x_5 -= l_13_5 * x_13;
-    x_4 -= l_13_4 * x_13;
-    x_3 -= l_13_3 * x_13;
-    x_2 -= l_13_2 * x_13;
-    x_1 -= l_13_1 * x_13;
-    x_0 -= l_13_0 * x_13;
-    x_11 -= l_12_11 * x_12;
-    x_10 -= l_12_10 * x_12;
-    x_9 -= l_12_9 * x_12;
-    x_8 -= l_12_8 * x_12;
-    x_7 -= l_12_7 * x_12;
-    x_6 -= l_12_6 * x_12;
-    x_5 -= l_12_5 * x_12;
-    x_4 -= l_12_4 * x_12;
-    x_3 -= l_12_3 * x_12;
-    x_2 -= l_12_2 * x_12;
-    x_1 -= l_12_1 * x_12;
-    x_0 -= l_12_0 * x_12;
-    x_10 -= l_11_10 * x_11;
-    x_9 -= l_11_9 * x_11;
-    x_8 -= l_11_8 * x_11;
-    x_7 -= l_11_7 * x_11;
-    x_6 -= l_11_6 * x_11;
-    x_5 -= l_11_5 * x_11;
-    x_4 -= l_11_4 * x_11;
-    x_3 -= l_11_3 * x_11;
-    x_2 -= l_11_2 * x_11;
-    x_1 -= l_11_1 * x_11;
-    x_0 -= l_11_0 * x_11;
-    x_9 -= l_10_9 * x_10;
-    x_8 -= l_10_8 * x_10;
-    x_7 -= l_10_7 * x_10;
-    x_6 -= l_10_6 * x_10;
-    x_5 -= l_10_5 * x_10;
-    x_4 -= l_10_4 * x_10;
-    x_3 -= l_10_3 * x_10;
-    x_2 -= l_10_2 * x_10;
-    x_1 -= l_10_1 * x_10;
-    x_0 -= l_10_0 * x_10;
-    x_8 -= l_9_8 * x_9;
-    x_7 -= l_9_7 * x_9;
-    x_6 -= l_9_6 * x_9;
-    x_5 -= l_9_5 * x_9;
-    x_4 -= l_9_4 * x_9;
-    x_3 -= l_9_3 * x_9;
-    x_2 -= l_9_2 * x_9;
-    x_1 -= l_9_1 * x_9;
-    x_0 -= l_9_0 * x_9;
-    x_7 -= l_8_7 * x_8;
-    x_6 -= l_8_6 * x_8;
-    x_5 -= l_8_5 * x_8;
-    x_4 -= l_8_4 * x_8;
-    x_3 -= l_8_3 * x_8;
-    x_2 -= l_8_2 * x_8;
-    x_1 -= l_8_1 * x_8;
-    x_0 -= l_8_0 * x_8;
-    x_6 -= l_7_6 * x_7;
-    x_5 -= l_7_5 * x_7;
-    x_4 -= l_7_4 * x_7;
-    x_3 -= l_7_3 * x_7;
-    x_2 -= l_7_2 * x_7;
-    x_1 -= l_7_1 * x_7;
-    x_0 -= l_7_0 * x_7;
-    x_5 -= l_6_5 * x_6;
-    x_4 -= l_6_4 * x_6;
-    x_3 -= l_6_3 * x_6;
-    x_2 -= l_6_2 * x_6;
-    x_1 -= l_6_1 * x_6;
-    x_0 -= l_6_0 * x_6;
-    x_4 -= l_5_4 * x_5;
-    x_3 -= l_5_3 * x_5;
-    x_2 -= l_5_2 * x_5;
-    x_1 -= l_5_1 * x_5;
-    x_0 -= l_5_0 * x_5;
-    x_3 -= l_4_3 * x_4;
-    x_2 -= l_4_2 * x_4;
-    x_1 -= l_4_1 * x_4;
-    x_0 -= l_4_0 * x_4;
-    x_2 -= l_3_2 * x_3;
-    x_1 -= l_3_1 * x_3;
-    x_0 -= l_3_0 * x_3;
-    x_1 -= l_2_1 * x_2;
-    x_0 -= l_2_0 * x_2;
-    x_0 -= l_1_0 * x_1;
+    x_11 = mul_add(l_13_11, -x_13, x_11);
+    x_10 = mul_add(l_13_10, -x_13, x_10);
+    x_9 = mul_add(l_13_9, -x_13, x_9);
+    x_8 = mul_add(l_13_8, -x_13, x_8);
+    x_7 = mul_add(l_13_7, -x_13, x_7);
+    x_6 = mul_add(l_13_6, -x_13, x_6);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_11 = mul_add(l_12_11, -x_12, x_11);
+    x_10 = mul_add(l_12_10, -x_12, x_10);
+    x_9 = mul_add(l_12_9, -x_12, x_9);
+    x_8 = mul_add(l_12_8, -x_12, x_8);
+    x_7 = mul_add(l_12_7, -x_12, x_7);
+    x_6 = mul_add(l_12_6, -x_12, x_6);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
     x_2 *= inv_d_2;
@@ -8213,96 +14091,96 @@ pub fn forward_dynamics(
     x_11 *= inv_d_11;
     x_12 *= inv_d_12;
     x_13 *= inv_d_13;
-    x_1 -= l_1_0 * x_0;
-    x_2 -= l_2_0 * x_0;
-    x_2 -= l_2_1 * x_1;
-    x_3 -= l_3_0 * x_0;
-    x_3 -= l_3_1 * x_1;
-    x_3 -= l_3_2 * x_2;
-    x_4 -= l_4_0 * x_0;
-    x_4 -= l_4_1 * x_1;
-    x_4 -= l_4_2 * x_2;
-    x_4 -= l_4_3 * x_3;
-    x_5 -= l_5_0 * x_0;
-    x_5 -= l_5_1 * x_1;
-    x_5 -= l_5_2 * x_2;
-    x_5 -= l_5_3 * x_3;
-    x_5 -= l_5_4 * x_4;
-    x_6 -= l_6_0 * x_0;
-    x_6 -= l_6_1 * x_1;
-    x_6 -= l_6_2 * x_2;
-    x_6 -= l_6_3 * x_3;
-    x_6 -= l_6_4 * x_4;
-    x_6 -= l_6_5 * x_5;
-    x_7 -= l_7_0 * x_0;
-    x_7 -= l_7_1 * x_1;
-    x_7 -= l_7_2 * x_2;
-    x_7 -= l_7_3 * x_3;
-    x_7 -= l_7_4 * x_4;
-    x_7 -= l_7_5 * x_5;
-    x_7 -= l_7_6 * x_6;
-    x_8 -= l_8_0 * x_0;
-    x_8 -= l_8_1 * x_1;
-    x_8 -= l_8_2 * x_2;
-    x_8 -= l_8_3 * x_3;
-    x_8 -= l_8_4 * x_4;
-    x_8 -= l_8_5 * x_5;
-    x_8 -= l_8_6 * x_6;
-    x_8 -= l_8_7 * x_7;
-    x_9 -= l_9_0 * x_0;
-    x_9 -= l_9_1 * x_1;
-    x_9 -= l_9_2 * x_2;
-    x_9 -= l_9_3 * x_3;
-    x_9 -= l_9_4 * x_4;
-    x_9 -= l_9_5 * x_5;
-    x_9 -= l_9_6 * x_6;
-    x_9 -= l_9_7 * x_7;
-    x_9 -= l_9_8 * x_8;
-    x_10 -= l_10_0 * x_0;
-    x_10 -= l_10_1 * x_1;
-    x_10 -= l_10_2 * x_2;
-    x_10 -= l_10_3 * x_3;
-    x_10 -= l_10_4 * x_4;
-    x_10 -= l_10_5 * x_5;
-    x_10 -= l_10_6 * x_6;
-    x_10 -= l_10_7 * x_7;
-    x_10 -= l_10_8 * x_8;
-    x_10 -= l_10_9 * x_9;
-    x_11 -= l_11_0 * x_0;
-    x_11 -= l_11_1 * x_1;
-    x_11 -= l_11_2 * x_2;
-    x_11 -= l_11_3 * x_3;
-    x_11 -= l_11_4 * x_4;
-    x_11 -= l_11_5 * x_5;
-    x_11 -= l_11_6 * x_6;
-    x_11 -= l_11_7 * x_7;
-    x_11 -= l_11_8 * x_8;
-    x_11 -= l_11_9 * x_9;
-    x_11 -= l_11_10 * x_10;
-    x_12 -= l_12_0 * x_0;
-    x_12 -= l_12_1 * x_1;
-    x_12 -= l_12_2 * x_2;
-    x_12 -= l_12_3 * x_3;
-    x_12 -= l_12_4 * x_4;
-    x_12 -= l_12_5 * x_5;
-    x_12 -= l_12_6 * x_6;
-    x_12 -= l_12_7 * x_7;
-    x_12 -= l_12_8 * x_8;
-    x_12 -= l_12_9 * x_9;
-    x_12 -= l_12_10 * x_10;
-    x_12 -= l_12_11 * x_11;
-    x_13 -= l_13_0 * x_0;
-    x_13 -= l_13_1 * x_1;
-    x_13 -= l_13_2 * x_2;
-    x_13 -= l_13_3 * x_3;
-    x_13 -= l_13_4 * x_4;
-    x_13 -= l_13_5 * x_5;
-    x_13 -= l_13_6 * x_6;
-    x_13 -= l_13_7 * x_7;
-    x_13 -= l_13_8 * x_8;
-    x_13 -= l_13_9 * x_9;
-    x_13 -= l_13_10 * x_10;
-    x_13 -= l_13_11 * x_11;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_12 = mul_add(l_12_6, -x_6, x_12);
+    x_12 = mul_add(l_12_7, -x_7, x_12);
+    x_12 = mul_add(l_12_8, -x_8, x_12);
+    x_12 = mul_add(l_12_9, -x_9, x_12);
+    x_12 = mul_add(l_12_10, -x_10, x_12);
+    x_12 = mul_add(l_12_11, -x_11, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_6, -x_6, x_13);
+    x_13 = mul_add(l_13_7, -x_7, x_13);
+    x_13 = mul_add(l_13_8, -x_8, x_13);
+    x_13 = mul_add(l_13_9, -x_9, x_13);
+    x_13 = mul_add(l_13_10, -x_10, x_13);
+    x_13 = mul_add(l_13_11, -x_11, x_13);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;

@@ -14,12 +14,12 @@
 //   center_of_mass             720 add   844 mul  41 div  20 sin/cos
 //   total_mass                  10 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 482d2e30074f25ccb4185d7185619fc0662ba9ee36d03704e8b88fce07158dd8
+// Content sha256: 00885fca73871797e7ea059d27e66fd32a64c5d4d4dfc4be56d6da0553fbf3c3
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -52,179 +52,398 @@ pub fn frame_poses(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
-    let t10 = 0.29552020666133955 * s_roll - 0.955336489125606 * t5;
-    let t11 = 0.955336489125606 * s_roll + 0.29552020666133955 * t5;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    let t10 = mul_add(0.955336489125606, -t5, 0.29552020666133955 * s_roll);
+    let t11 = mul_add(0.29552020666133955, t5, 0.955336489125606 * s_roll);
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t12 = t10 * c_arm_panda_joint1 + t11 * s_arm_panda_joint1;
-    let t13 = t11 * c_arm_panda_joint1 - t10 * s_arm_panda_joint1;
+    let t12 = mul_add(t11, s_arm_panda_joint1, t10 * c_arm_panda_joint1);
+    let t13 = mul_add(t10, -s_arm_panda_joint1, t11 * c_arm_panda_joint1);
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t14 = t12 * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t13 * s_arm_panda_joint2 - s_arm_panda_joint2 * t4;
-    let t15 = -t12 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t13 * c_arm_panda_joint2 - c_arm_panda_joint2 * t4;
-    let t16 = 0.00000000000000006123233995736766 * t4 + t13;
+    let t14 = mul_add(
+        s_arm_panda_joint2,
+        -t4,
+        mul_add(
+            0.00000000000000006123233995736766 * t13,
+            s_arm_panda_joint2,
+            t12 * c_arm_panda_joint2,
+        ),
+    );
+    let t15 = mul_add(
+        c_arm_panda_joint2,
+        -t4,
+        mul_add(
+            0.00000000000000006123233995736766 * t13,
+            c_arm_panda_joint2,
+            -t12 * s_arm_panda_joint2,
+        ),
+    );
+    let t16 = mul_add(0.00000000000000006123233995736766, t4, t13);
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t17 = t14 * c_arm_panda_joint3 + t16 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t15 * s_arm_panda_joint3;
-    let t18 = t16 * c_arm_panda_joint3 - t14 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t15 * c_arm_panda_joint3;
-    let t19 = -t15 + 0.00000000000000006123233995736766 * t16;
+    let t17 = mul_add(
+        0.00000000000000006123233995736766 * t15,
+        s_arm_panda_joint3,
+        mul_add(t16, s_arm_panda_joint3, t14 * c_arm_panda_joint3),
+    );
+    let t18 = mul_add(
+        0.00000000000000006123233995736766 * t15,
+        c_arm_panda_joint3,
+        mul_add(t14, -s_arm_panda_joint3, t16 * c_arm_panda_joint3),
+    );
+    let t19 = mul_add(0.00000000000000006123233995736766, t16, -t15);
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t20 = t17 * c_arm_panda_joint4 + t19 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t18 * s_arm_panda_joint4;
-    let t21 = t19 * c_arm_panda_joint4 - t17 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t18 * c_arm_panda_joint4;
-    let t22 = -t18 + 0.00000000000000006123233995736766 * t19;
+    let t20 = mul_add(
+        0.00000000000000006123233995736766 * t18,
+        s_arm_panda_joint4,
+        mul_add(t19, s_arm_panda_joint4, t17 * c_arm_panda_joint4),
+    );
+    let t21 = mul_add(
+        0.00000000000000006123233995736766 * t18,
+        c_arm_panda_joint4,
+        mul_add(t17, -s_arm_panda_joint4, t19 * c_arm_panda_joint4),
+    );
+    let t22 = mul_add(0.00000000000000006123233995736766, t19, -t18);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t23 = t20 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t21 * s_arm_panda_joint5 - t22 * s_arm_panda_joint5;
-    let t24 = -t20 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t21 * c_arm_panda_joint5 - t22 * c_arm_panda_joint5;
-    let t25 = t21 + 0.00000000000000006123233995736766 * t22;
+    let t23 = mul_add(
+        t22,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t21,
+            s_arm_panda_joint5,
+            t20 * c_arm_panda_joint5,
+        ),
+    );
+    let t24 = mul_add(
+        t22,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t21,
+            c_arm_panda_joint5,
+            -t20 * s_arm_panda_joint5,
+        ),
+    );
+    let t25 = mul_add(0.00000000000000006123233995736766, t22, t21);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t26 = t23 * c_arm_panda_joint6 + t25 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t24 * s_arm_panda_joint6;
-    let t27 = t25 * c_arm_panda_joint6 - t23 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t24 * c_arm_panda_joint6;
-    let t28 = -t24 + 0.00000000000000006123233995736766 * t25;
+    let t26 = mul_add(
+        0.00000000000000006123233995736766 * t24,
+        s_arm_panda_joint6,
+        mul_add(t25, s_arm_panda_joint6, t23 * c_arm_panda_joint6),
+    );
+    let t27 = mul_add(
+        0.00000000000000006123233995736766 * t24,
+        c_arm_panda_joint6,
+        mul_add(t23, -s_arm_panda_joint6, t25 * c_arm_panda_joint6),
+    );
+    let t28 = mul_add(0.00000000000000006123233995736766, t25, -t24);
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t29 = t26 * c_arm_panda_joint7 + t28 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t27 * s_arm_panda_joint7;
-    let t30 = t28 * c_arm_panda_joint7 - t26 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t27 * c_arm_panda_joint7;
-    let t31 = -t27 + 0.00000000000000006123233995736766 * t28;
+    let t29 = mul_add(
+        0.00000000000000006123233995736766 * t27,
+        s_arm_panda_joint7,
+        mul_add(t28, s_arm_panda_joint7, t26 * c_arm_panda_joint7),
+    );
+    let t30 = mul_add(
+        0.00000000000000006123233995736766 * t27,
+        c_arm_panda_joint7,
+        mul_add(t26, -s_arm_panda_joint7, t28 * c_arm_panda_joint7),
+    );
+    let t31 = mul_add(0.00000000000000006123233995736766, t28, -t27);
     rotation[0][2][2] = t31;
     rotation[1][2][2] = t31;
-    let t32 = (((((z + (p.arm_mount_z * t4 - p.arm_mount_x * t5))
-                        + p.arm_panda_joint1_origin_z * t4)
-                    + t15 * p.arm_panda_joint3_origin_y)
-                + t17 * p.arm_panda_joint4_origin_x)
-            + (t20 * p.arm_panda_joint5_origin_x + t21 * p.arm_panda_joint5_origin_y))
-        + t26 * p.arm_panda_joint7_origin_x;
-    position[0][2] = t32 + t31 * p.tcp_position_z;
-    position[1][2] = (t32
-            + (-0.7071067811865475 * t29 * arm_panda_finger_joint1
-                    - 0.7071067811865476 * t30 * arm_panda_finger_joint1
-                    + t31 * p.arm_panda_finger_joint2_origin_z))
-        + t31 * p.right_finger_position_z;
-    let t33 = 0.7071067811865476 * t29 - 0.7071067811865475 * t30;
+    let t32 = mul_add(
+        t26,
+        p.arm_panda_joint7_origin_x,
+        mul_add(
+            t17,
+            p.arm_panda_joint4_origin_x,
+            mul_add(
+                t15,
+                p.arm_panda_joint3_origin_y,
+                mul_add(
+                    p.arm_panda_joint1_origin_z,
+                    t4,
+                    z + mul_add(p.arm_mount_x, -t5, p.arm_mount_z * t4),
+                ),
+            ),
+        )
+            + mul_add(t21, p.arm_panda_joint5_origin_y, t20 * p.arm_panda_joint5_origin_x),
+    );
+    position[0][2] = mul_add(t31, p.tcp_position_z, t32);
+    position[1][2] = mul_add(
+        t31,
+        p.right_finger_position_z,
+        t32
+            + mul_add(
+                t31,
+                p.arm_panda_finger_joint2_origin_z,
+                mul_add(
+                    0.7071067811865476 * t30,
+                    -arm_panda_finger_joint1,
+                    -0.7071067811865475 * t29 * arm_panda_finger_joint1,
+                ),
+            ),
+    );
+    let t33 = mul_add(0.7071067811865475, -t30, 0.7071067811865476 * t29);
     rotation[0][2][0] = t33;
     rotation[1][2][0] = t33;
-    let t34 = 0.7071067811865475 * t29 + 0.7071067811865476 * t30;
+    let t34 = mul_add(0.7071067811865476, t30, 0.7071067811865475 * t29);
     rotation[0][2][1] = t34;
     rotation[1][2][1] = t34;
-    let t35 = -0.955336489125606 * t1 - 0.29552020666133955 * t6;
-    let t36 = -0.29552020666133955 * t1 + 0.955336489125606 * t6;
-    let t37 = c_arm_panda_joint1 * t35 - s_arm_panda_joint1 * t36;
-    let t38 = 0.00000000000000006123233995736766 * t7 + t37;
-    let t39 = c_arm_panda_joint1 * t36 + s_arm_panda_joint1 * t35;
-    let t40 = -s_arm_panda_joint2 * t39
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t37 - t7 * c_arm_panda_joint2;
-    let t41 = 0.00000000000000006123233995736766 * t38 - t40;
-    let t42 = c_arm_panda_joint2 * t39
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t37 - t7 * s_arm_panda_joint2;
-    let t43 = c_arm_panda_joint3 * t38 - s_arm_panda_joint3 * t42
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t40;
-    let t44 = 0.00000000000000006123233995736766 * t41 - t43;
-    let t45 = c_arm_panda_joint3 * t42 + s_arm_panda_joint3 * t38
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t40;
-    let t46 = c_arm_panda_joint4 * t41 - s_arm_panda_joint4 * t45
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t43;
-    let t47 = 0.00000000000000006123233995736766 * t44 + t46;
-    let t48 = c_arm_panda_joint4 * t45 + s_arm_panda_joint4 * t41
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t43;
-    let t49 = -s_arm_panda_joint5 * t48
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t46 - c_arm_panda_joint5 * t44;
-    let t50 = 0.00000000000000006123233995736766 * t47 - t49;
-    let t51 = c_arm_panda_joint5 * t48
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t46 - s_arm_panda_joint5 * t44;
-    let t52 = c_arm_panda_joint6 * t47 - s_arm_panda_joint6 * t51
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t49;
-    let t53 = 0.00000000000000006123233995736766 * t50 - t52;
+    let t35 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
+    let t36 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
+    let t37 = mul_add(s_arm_panda_joint1, -t36, c_arm_panda_joint1 * t35);
+    let t38 = mul_add(0.00000000000000006123233995736766, t7, t37);
+    let t39 = mul_add(s_arm_panda_joint1, t35, c_arm_panda_joint1 * t36);
+    let t40 = mul_add(
+        t7,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t37,
+            -s_arm_panda_joint2 * t39,
+        ),
+    );
+    let t41 = mul_add(0.00000000000000006123233995736766, t38, -t40);
+    let t42 = mul_add(
+        t7,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t37,
+            c_arm_panda_joint2 * t39,
+        ),
+    );
+    let t43 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t40,
+        mul_add(s_arm_panda_joint3, -t42, c_arm_panda_joint3 * t38),
+    );
+    let t44 = mul_add(0.00000000000000006123233995736766, t41, -t43);
+    let t45 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t40,
+        mul_add(s_arm_panda_joint3, t38, c_arm_panda_joint3 * t42),
+    );
+    let t46 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t43,
+        mul_add(s_arm_panda_joint4, -t45, c_arm_panda_joint4 * t41),
+    );
+    let t47 = mul_add(0.00000000000000006123233995736766, t44, t46);
+    let t48 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t43,
+        mul_add(s_arm_panda_joint4, t41, c_arm_panda_joint4 * t45),
+    );
+    let t49 = mul_add(
+        c_arm_panda_joint5,
+        -t44,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t46,
+            -s_arm_panda_joint5 * t48,
+        ),
+    );
+    let t50 = mul_add(0.00000000000000006123233995736766, t47, -t49);
+    let t51 = mul_add(
+        s_arm_panda_joint5,
+        -t44,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t46,
+            c_arm_panda_joint5 * t48,
+        ),
+    );
+    let t52 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t49,
+        mul_add(s_arm_panda_joint6, -t51, c_arm_panda_joint6 * t47),
+    );
+    let t53 = mul_add(0.00000000000000006123233995736766, t50, -t52);
     rotation[0][0][2] = t53;
     rotation[1][0][2] = t53;
-    let t54 = c_arm_panda_joint6 * t51 + s_arm_panda_joint6 * t47
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t49;
-    let t55 = c_arm_panda_joint7 * t50 - s_arm_panda_joint7 * t54
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t52;
-    let t56 = c_arm_panda_joint7 * t54 + s_arm_panda_joint7 * t50
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t52;
-    let t57 = 0.7071067811865476 * t55 + 0.7071067811865475 * t56;
+    let t54 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t49,
+        mul_add(s_arm_panda_joint6, t47, c_arm_panda_joint6 * t51),
+    );
+    let t55 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t52,
+        mul_add(s_arm_panda_joint7, -t54, c_arm_panda_joint7 * t50),
+    );
+    let t56 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t52,
+        mul_add(s_arm_panda_joint7, t50, c_arm_panda_joint7 * t54),
+    );
+    let t57 = mul_add(0.7071067811865475, t56, 0.7071067811865476 * t55);
     rotation[0][0][1] = t57;
     rotation[1][0][1] = t57;
-    let t58 = -0.7071067811865475 * t55 + 0.7071067811865476 * t56;
+    let t58 = mul_add(0.7071067811865476, t56, -0.7071067811865475 * t55);
     rotation[0][0][0] = t58;
     rotation[1][0][0] = t58;
-    let t59 = 0.955336489125606 * t0 - 0.29552020666133955 * t8;
-    let t60 = 0.29552020666133955 * t0 + 0.955336489125606 * t8;
-    let t61 = c_arm_panda_joint1 * t59 - s_arm_panda_joint1 * t60;
-    let t62 = 0.00000000000000006123233995736766 * t9 + t61;
-    let t63 = c_arm_panda_joint1 * t60 + s_arm_panda_joint1 * t59;
-    let t64 = -s_arm_panda_joint2 * t63
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t61 - t9 * c_arm_panda_joint2;
-    let t65 = 0.00000000000000006123233995736766 * t62 - t64;
-    let t66 = c_arm_panda_joint2 * t63
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t61 - t9 * s_arm_panda_joint2;
-    let t67 = c_arm_panda_joint3 * t62 - s_arm_panda_joint3 * t66
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t64;
-    let t68 = 0.00000000000000006123233995736766 * t65 - t67;
-    let t69 = c_arm_panda_joint3 * t66 + s_arm_panda_joint3 * t62
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t64;
-    let t70 = c_arm_panda_joint4 * t65 - s_arm_panda_joint4 * t69
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t67;
-    let t71 = 0.00000000000000006123233995736766 * t68 + t70;
-    let t72 = c_arm_panda_joint4 * t69 + s_arm_panda_joint4 * t65
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t67;
-    let t73 = -s_arm_panda_joint5 * t72
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t70 - c_arm_panda_joint5 * t68;
-    let t74 = 0.00000000000000006123233995736766 * t71 - t73;
-    let t75 = c_arm_panda_joint5 * t72
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t70 - s_arm_panda_joint5 * t68;
-    let t76 = c_arm_panda_joint6 * t71 - s_arm_panda_joint6 * t75
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t73;
-    let t77 = 0.00000000000000006123233995736766 * t74 - t76;
+    let t59 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
+    let t60 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
+    let t61 = mul_add(s_arm_panda_joint1, -t60, c_arm_panda_joint1 * t59);
+    let t62 = mul_add(0.00000000000000006123233995736766, t9, t61);
+    let t63 = mul_add(s_arm_panda_joint1, t59, c_arm_panda_joint1 * t60);
+    let t64 = mul_add(
+        t9,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t61,
+            -s_arm_panda_joint2 * t63,
+        ),
+    );
+    let t65 = mul_add(0.00000000000000006123233995736766, t62, -t64);
+    let t66 = mul_add(
+        t9,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t61,
+            c_arm_panda_joint2 * t63,
+        ),
+    );
+    let t67 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t64,
+        mul_add(s_arm_panda_joint3, -t66, c_arm_panda_joint3 * t62),
+    );
+    let t68 = mul_add(0.00000000000000006123233995736766, t65, -t67);
+    let t69 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t64,
+        mul_add(s_arm_panda_joint3, t62, c_arm_panda_joint3 * t66),
+    );
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t67,
+        mul_add(s_arm_panda_joint4, -t69, c_arm_panda_joint4 * t65),
+    );
+    let t71 = mul_add(0.00000000000000006123233995736766, t68, t70);
+    let t72 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t67,
+        mul_add(s_arm_panda_joint4, t65, c_arm_panda_joint4 * t69),
+    );
+    let t73 = mul_add(
+        c_arm_panda_joint5,
+        -t68,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t70,
+            -s_arm_panda_joint5 * t72,
+        ),
+    );
+    let t74 = mul_add(0.00000000000000006123233995736766, t71, -t73);
+    let t75 = mul_add(
+        s_arm_panda_joint5,
+        -t68,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t70,
+            c_arm_panda_joint5 * t72,
+        ),
+    );
+    let t76 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t73,
+        mul_add(s_arm_panda_joint6, -t75, c_arm_panda_joint6 * t71),
+    );
+    let t77 = mul_add(0.00000000000000006123233995736766, t74, -t76);
     rotation[0][1][2] = t77;
     rotation[1][1][2] = t77;
-    let t78 = c_arm_panda_joint6 * t75 + s_arm_panda_joint6 * t71
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t73;
-    let t79 = c_arm_panda_joint7 * t74 - s_arm_panda_joint7 * t78
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t76;
-    let t80 = c_arm_panda_joint7 * t78 + s_arm_panda_joint7 * t74
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t76;
-    let t81 = 0.7071067811865476 * t79 + 0.7071067811865475 * t80;
+    let t78 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t73,
+        mul_add(s_arm_panda_joint6, t71, c_arm_panda_joint6 * t75),
+    );
+    let t79 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t76,
+        mul_add(s_arm_panda_joint7, -t78, c_arm_panda_joint7 * t74),
+    );
+    let t80 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t76,
+        mul_add(s_arm_panda_joint7, t74, c_arm_panda_joint7 * t78),
+    );
+    let t81 = mul_add(0.7071067811865475, t80, 0.7071067811865476 * t79);
     rotation[0][1][1] = t81;
     rotation[1][1][1] = t81;
-    let t82 = -0.7071067811865475 * t79 + 0.7071067811865476 * t80;
+    let t82 = mul_add(0.7071067811865476, t80, -0.7071067811865475 * t79);
     rotation[0][1][0] = t82;
     rotation[1][1][0] = t82;
-    let t83 = (((((x + (t6 * p.arm_mount_x + t7 * p.arm_mount_z))
-                        + t7 * p.arm_panda_joint1_origin_z)
-                    + p.arm_panda_joint3_origin_y * t40)
-                + p.arm_panda_joint4_origin_x * t45)
-            + (p.arm_panda_joint5_origin_x * t48 + p.arm_panda_joint5_origin_y * t46))
-        + p.arm_panda_joint7_origin_x * t54;
-    position[0][0] = t83 + t53 * p.tcp_position_z;
-    position[1][0] = (t83
-            + (-0.7071067811865475 * arm_panda_finger_joint1 * t56
-                    - 0.7071067811865476 * arm_panda_finger_joint1 * t55
-                    + p.arm_panda_finger_joint2_origin_z * t53))
-        + t53 * p.right_finger_position_z;
-    let t84 = (((((y + (t8 * p.arm_mount_x + t9 * p.arm_mount_z))
-                        + t9 * p.arm_panda_joint1_origin_z)
-                    + p.arm_panda_joint3_origin_y * t64)
-                + p.arm_panda_joint4_origin_x * t69)
-            + (p.arm_panda_joint5_origin_x * t72 + p.arm_panda_joint5_origin_y * t70))
-        + p.arm_panda_joint7_origin_x * t78;
-    position[0][1] = t84 + t77 * p.tcp_position_z;
-    position[1][1] = (t84
-            + (-0.7071067811865475 * arm_panda_finger_joint1 * t80
-                    - 0.7071067811865476 * arm_panda_finger_joint1 * t79
-                    + p.arm_panda_finger_joint2_origin_z * t77))
-        + t77 * p.right_finger_position_z;
+    let t83 = mul_add(
+        p.arm_panda_joint7_origin_x,
+        t54,
+        mul_add(
+            p.arm_panda_joint4_origin_x,
+            t45,
+            mul_add(
+                p.arm_panda_joint3_origin_y,
+                t40,
+                mul_add(
+                    t7,
+                    p.arm_panda_joint1_origin_z,
+                    x + mul_add(t7, p.arm_mount_z, t6 * p.arm_mount_x),
+                ),
+            ),
+        )
+            + mul_add(p.arm_panda_joint5_origin_y, t46, p.arm_panda_joint5_origin_x * t48),
+    );
+    position[0][0] = mul_add(t53, p.tcp_position_z, t83);
+    position[1][0] = mul_add(
+        t53,
+        p.right_finger_position_z,
+        t83
+            + mul_add(
+                p.arm_panda_finger_joint2_origin_z,
+                t53,
+                mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t55,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t56,
+                ),
+            ),
+    );
+    let t84 = mul_add(
+        p.arm_panda_joint7_origin_x,
+        t78,
+        mul_add(
+            p.arm_panda_joint4_origin_x,
+            t69,
+            mul_add(
+                p.arm_panda_joint3_origin_y,
+                t64,
+                mul_add(
+                    t9,
+                    p.arm_panda_joint1_origin_z,
+                    y + mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x),
+                ),
+            ),
+        )
+            + mul_add(p.arm_panda_joint5_origin_y, t70, p.arm_panda_joint5_origin_x * t72),
+    );
+    position[0][1] = mul_add(t77, p.tcp_position_z, t84);
+    position[1][1] = mul_add(
+        t77,
+        p.right_finger_position_z,
+        t84
+            + mul_add(
+                p.arm_panda_finger_joint2_origin_z,
+                t77,
+                mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t79,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t80,
+                ),
+            ),
+    );
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -320,292 +539,487 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     jacobian[0][3][6] = t9;
     jacobian[1][3][6] = t9;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     jacobian[0][4][6] = t11;
     jacobian[1][4][6] = t11;
     let t12 = t6;
     jacobian[0][5][6] = t12;
     jacobian[1][5][6] = t12;
-    let t13 = 0.29552020666133955 * s_roll - 0.955336489125606 * t7;
-    let t14 = 0.955336489125606 * s_roll + 0.29552020666133955 * t7;
+    let t13 = mul_add(0.955336489125606, -t7, 0.29552020666133955 * s_roll);
+    let t14 = mul_add(0.29552020666133955, t7, 0.955336489125606 * s_roll);
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t15 = t13 * c_arm_panda_joint1 + t14 * s_arm_panda_joint1;
-    let t16 = t14 * c_arm_panda_joint1 - t13 * s_arm_panda_joint1;
-    let t17 = (z + (p.arm_mount_z * t6 - p.arm_mount_x * t7)) + p.arm_panda_joint1_origin_z * t6;
+    let t15 = mul_add(t14, s_arm_panda_joint1, t13 * c_arm_panda_joint1);
+    let t16 = mul_add(t13, -s_arm_panda_joint1, t14 * c_arm_panda_joint1);
+    let t17 = mul_add(
+        p.arm_panda_joint1_origin_z,
+        t6,
+        z + mul_add(p.arm_mount_x, -t7, p.arm_mount_z * t6),
+    );
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t18 = t15 * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t16 * s_arm_panda_joint2 - s_arm_panda_joint2 * t6;
-    let t19 = -t15 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t16 * c_arm_panda_joint2 - c_arm_panda_joint2 * t6;
-    let t20 = 0.00000000000000006123233995736766 * t12 + t16;
+    let t18 = mul_add(
+        s_arm_panda_joint2,
+        -t6,
+        mul_add(
+            0.00000000000000006123233995736766 * t16,
+            s_arm_panda_joint2,
+            t15 * c_arm_panda_joint2,
+        ),
+    );
+    let t19 = mul_add(
+        c_arm_panda_joint2,
+        -t6,
+        mul_add(
+            0.00000000000000006123233995736766 * t16,
+            c_arm_panda_joint2,
+            -t15 * s_arm_panda_joint2,
+        ),
+    );
+    let t20 = mul_add(0.00000000000000006123233995736766, t12, t16);
     jacobian[0][5][7] = t20;
     jacobian[1][5][7] = t20;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t21 = t18 * c_arm_panda_joint3 + t20 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t19 * s_arm_panda_joint3;
-    let t22 = t20 * c_arm_panda_joint3 - t18 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t19 * c_arm_panda_joint3;
-    let t23 = -t19 + 0.00000000000000006123233995736766 * t20;
+    let t21 = mul_add(
+        0.00000000000000006123233995736766 * t19,
+        s_arm_panda_joint3,
+        mul_add(t20, s_arm_panda_joint3, t18 * c_arm_panda_joint3),
+    );
+    let t22 = mul_add(
+        0.00000000000000006123233995736766 * t19,
+        c_arm_panda_joint3,
+        mul_add(t18, -s_arm_panda_joint3, t20 * c_arm_panda_joint3),
+    );
+    let t23 = mul_add(0.00000000000000006123233995736766, t20, -t19);
     jacobian[0][5][8] = t23;
     jacobian[1][5][8] = t23;
-    let t24 = t17 + t19 * p.arm_panda_joint3_origin_y;
+    let t24 = mul_add(t19, p.arm_panda_joint3_origin_y, t17);
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t25 = t21 * c_arm_panda_joint4 + t23 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t22 * s_arm_panda_joint4;
-    let t26 = t23 * c_arm_panda_joint4 - t21 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t22 * c_arm_panda_joint4;
-    let t27 = -t22 + 0.00000000000000006123233995736766 * t23;
+    let t25 = mul_add(
+        0.00000000000000006123233995736766 * t22,
+        s_arm_panda_joint4,
+        mul_add(t23, s_arm_panda_joint4, t21 * c_arm_panda_joint4),
+    );
+    let t26 = mul_add(
+        0.00000000000000006123233995736766 * t22,
+        c_arm_panda_joint4,
+        mul_add(t21, -s_arm_panda_joint4, t23 * c_arm_panda_joint4),
+    );
+    let t27 = mul_add(0.00000000000000006123233995736766, t23, -t22);
     jacobian[0][5][9] = t27;
     jacobian[1][5][9] = t27;
-    let t28 = t24 + t21 * p.arm_panda_joint4_origin_x;
+    let t28 = mul_add(t21, p.arm_panda_joint4_origin_x, t24);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t29 = t25 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t26 * s_arm_panda_joint5 - t27 * s_arm_panda_joint5;
-    let t30 = -t25 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t26 * c_arm_panda_joint5 - t27 * c_arm_panda_joint5;
-    let t31 = t26 + 0.00000000000000006123233995736766 * t27;
+    let t29 = mul_add(
+        t27,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t26,
+            s_arm_panda_joint5,
+            t25 * c_arm_panda_joint5,
+        ),
+    );
+    let t30 = mul_add(
+        t27,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t26,
+            c_arm_panda_joint5,
+            -t25 * s_arm_panda_joint5,
+        ),
+    );
+    let t31 = mul_add(0.00000000000000006123233995736766, t27, t26);
     jacobian[0][5][10] = t31;
     jacobian[1][5][10] = t31;
-    let t32 = t28 + (t25 * p.arm_panda_joint5_origin_x + t26 * p.arm_panda_joint5_origin_y);
+    let t32 = t28 + mul_add(t26, p.arm_panda_joint5_origin_y, t25 * p.arm_panda_joint5_origin_x);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t33 = t29 * c_arm_panda_joint6 + t31 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t30 * s_arm_panda_joint6;
-    let t34 = t31 * c_arm_panda_joint6 - t29 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t30 * c_arm_panda_joint6;
-    let t35 = -t30 + 0.00000000000000006123233995736766 * t31;
+    let t33 = mul_add(
+        0.00000000000000006123233995736766 * t30,
+        s_arm_panda_joint6,
+        mul_add(t31, s_arm_panda_joint6, t29 * c_arm_panda_joint6),
+    );
+    let t34 = mul_add(
+        0.00000000000000006123233995736766 * t30,
+        c_arm_panda_joint6,
+        mul_add(t29, -s_arm_panda_joint6, t31 * c_arm_panda_joint6),
+    );
+    let t35 = mul_add(0.00000000000000006123233995736766, t31, -t30);
     jacobian[0][5][11] = t35;
     jacobian[1][5][11] = t35;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t36 = t33 * c_arm_panda_joint7 + t35 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t34 * s_arm_panda_joint7;
-    let t37 = t35 * c_arm_panda_joint7 - t33 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t34 * c_arm_panda_joint7;
-    jacobian[1][2][13] = -(0.7071067811865475 * t36 + 0.7071067811865476 * t37);
-    let t38 = -t34 + 0.00000000000000006123233995736766 * t35;
+    let t36 = mul_add(
+        0.00000000000000006123233995736766 * t34,
+        s_arm_panda_joint7,
+        mul_add(t35, s_arm_panda_joint7, t33 * c_arm_panda_joint7),
+    );
+    let t37 = mul_add(
+        0.00000000000000006123233995736766 * t34,
+        c_arm_panda_joint7,
+        mul_add(t33, -s_arm_panda_joint7, t35 * c_arm_panda_joint7),
+    );
+    jacobian[1][2][13] = -mul_add(0.7071067811865476, t37, 0.7071067811865475 * t36);
+    let t38 = mul_add(0.00000000000000006123233995736766, t35, -t34);
     jacobian[0][5][12] = t38;
     jacobian[1][5][12] = t38;
-    let t39 = t32 + t33 * p.arm_panda_joint7_origin_x;
-    let t40 = -0.955336489125606 * t0 - 0.29552020666133955 * t8;
-    let t41 = -0.29552020666133955 * t0 + 0.955336489125606 * t8;
-    let t42 = c_arm_panda_joint1 * t40 - s_arm_panda_joint1 * t41;
-    let t43 = 0.00000000000000006123233995736766 * t9 + t42;
+    let t39 = mul_add(t33, p.arm_panda_joint7_origin_x, t32);
+    let t40 = mul_add(0.29552020666133955, -t8, -0.955336489125606 * t0);
+    let t41 = mul_add(0.955336489125606, t8, -0.29552020666133955 * t0);
+    let t42 = mul_add(s_arm_panda_joint1, -t41, c_arm_panda_joint1 * t40);
+    let t43 = mul_add(0.00000000000000006123233995736766, t9, t42);
     jacobian[0][3][7] = t43;
     jacobian[1][3][7] = t43;
-    let t44 = c_arm_panda_joint1 * t41 + s_arm_panda_joint1 * t40;
-    let t45 = -s_arm_panda_joint2 * t44
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t42 - t9 * c_arm_panda_joint2;
-    let t46 = 0.00000000000000006123233995736766 * t43 - t45;
+    let t44 = mul_add(s_arm_panda_joint1, t40, c_arm_panda_joint1 * t41);
+    let t45 = mul_add(
+        t9,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t42,
+            -s_arm_panda_joint2 * t44,
+        ),
+    );
+    let t46 = mul_add(0.00000000000000006123233995736766, t43, -t45);
     jacobian[0][3][8] = t46;
     jacobian[1][3][8] = t46;
-    let t47 = c_arm_panda_joint2 * t44
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t42 - t9 * s_arm_panda_joint2;
-    let t48 = c_arm_panda_joint3 * t43 - s_arm_panda_joint3 * t47
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t45;
-    let t49 = 0.00000000000000006123233995736766 * t46 - t48;
+    let t47 = mul_add(
+        t9,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t42,
+            c_arm_panda_joint2 * t44,
+        ),
+    );
+    let t48 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t45,
+        mul_add(s_arm_panda_joint3, -t47, c_arm_panda_joint3 * t43),
+    );
+    let t49 = mul_add(0.00000000000000006123233995736766, t46, -t48);
     jacobian[0][3][9] = t49;
     jacobian[1][3][9] = t49;
-    let t50 = c_arm_panda_joint3 * t47 + s_arm_panda_joint3 * t43
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t45;
-    let t51 = c_arm_panda_joint4 * t46 - s_arm_panda_joint4 * t50
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t48;
-    let t52 = 0.00000000000000006123233995736766 * t49 + t51;
+    let t50 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t45,
+        mul_add(s_arm_panda_joint3, t43, c_arm_panda_joint3 * t47),
+    );
+    let t51 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t48,
+        mul_add(s_arm_panda_joint4, -t50, c_arm_panda_joint4 * t46),
+    );
+    let t52 = mul_add(0.00000000000000006123233995736766, t49, t51);
     jacobian[0][3][10] = t52;
     jacobian[1][3][10] = t52;
-    let t53 = c_arm_panda_joint4 * t50 + s_arm_panda_joint4 * t46
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t48;
-    let t54 = -s_arm_panda_joint5 * t53
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t51 - c_arm_panda_joint5 * t49;
-    let t55 = 0.00000000000000006123233995736766 * t52 - t54;
+    let t53 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t48,
+        mul_add(s_arm_panda_joint4, t46, c_arm_panda_joint4 * t50),
+    );
+    let t54 = mul_add(
+        c_arm_panda_joint5,
+        -t49,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t51,
+            -s_arm_panda_joint5 * t53,
+        ),
+    );
+    let t55 = mul_add(0.00000000000000006123233995736766, t52, -t54);
     jacobian[0][3][11] = t55;
     jacobian[1][3][11] = t55;
-    let t56 = c_arm_panda_joint5 * t53
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t51 - s_arm_panda_joint5 * t49;
-    let t57 = c_arm_panda_joint6 * t52 - s_arm_panda_joint6 * t56
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t54;
-    let t58 = 0.00000000000000006123233995736766 * t55 - t57;
+    let t56 = mul_add(
+        s_arm_panda_joint5,
+        -t49,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t51,
+            c_arm_panda_joint5 * t53,
+        ),
+    );
+    let t57 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t54,
+        mul_add(s_arm_panda_joint6, -t56, c_arm_panda_joint6 * t52),
+    );
+    let t58 = mul_add(0.00000000000000006123233995736766, t55, -t57);
     jacobian[0][3][12] = t58;
     jacobian[1][3][12] = t58;
-    let t59 = c_arm_panda_joint6 * t56 + s_arm_panda_joint6 * t52
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t54;
-    let t60 = c_arm_panda_joint7 * t55 - s_arm_panda_joint7 * t59
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t57;
-    let t61 = c_arm_panda_joint7 * t59 + s_arm_panda_joint7 * t55
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t57;
-    jacobian[1][0][13] = -(0.7071067811865476 * t60 + 0.7071067811865475 * t61);
-    let t62 = 0.955336489125606 * t5 - 0.29552020666133955 * t10;
-    let t63 = 0.29552020666133955 * t5 + 0.955336489125606 * t10;
-    let t64 = c_arm_panda_joint1 * t62 - s_arm_panda_joint1 * t63;
-    let t65 = 0.00000000000000006123233995736766 * t11 + t64;
+    let t59 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t54,
+        mul_add(s_arm_panda_joint6, t52, c_arm_panda_joint6 * t56),
+    );
+    let t60 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t57,
+        mul_add(s_arm_panda_joint7, -t59, c_arm_panda_joint7 * t55),
+    );
+    let t61 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t57,
+        mul_add(s_arm_panda_joint7, t55, c_arm_panda_joint7 * t59),
+    );
+    jacobian[1][0][13] = -mul_add(0.7071067811865475, t61, 0.7071067811865476 * t60);
+    let t62 = mul_add(0.29552020666133955, -t10, 0.955336489125606 * t5);
+    let t63 = mul_add(0.955336489125606, t10, 0.29552020666133955 * t5);
+    let t64 = mul_add(s_arm_panda_joint1, -t63, c_arm_panda_joint1 * t62);
+    let t65 = mul_add(0.00000000000000006123233995736766, t11, t64);
     jacobian[0][4][7] = t65;
     jacobian[1][4][7] = t65;
-    let t66 = c_arm_panda_joint1 * t63 + s_arm_panda_joint1 * t62;
-    let t67 = -s_arm_panda_joint2 * t66
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t64 - t11 * c_arm_panda_joint2;
-    let t68 = 0.00000000000000006123233995736766 * t65 - t67;
+    let t66 = mul_add(s_arm_panda_joint1, t62, c_arm_panda_joint1 * t63);
+    let t67 = mul_add(
+        t11,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t64,
+            -s_arm_panda_joint2 * t66,
+        ),
+    );
+    let t68 = mul_add(0.00000000000000006123233995736766, t65, -t67);
     jacobian[0][4][8] = t68;
     jacobian[1][4][8] = t68;
-    let t69 = c_arm_panda_joint2 * t66
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t64 - t11 * s_arm_panda_joint2;
-    let t70 = c_arm_panda_joint3 * t65 - s_arm_panda_joint3 * t69
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t67;
-    let t71 = 0.00000000000000006123233995736766 * t68 - t70;
+    let t69 = mul_add(
+        t11,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t64,
+            c_arm_panda_joint2 * t66,
+        ),
+    );
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t67,
+        mul_add(s_arm_panda_joint3, -t69, c_arm_panda_joint3 * t65),
+    );
+    let t71 = mul_add(0.00000000000000006123233995736766, t68, -t70);
     jacobian[0][4][9] = t71;
     jacobian[1][4][9] = t71;
-    let t72 = c_arm_panda_joint3 * t69 + s_arm_panda_joint3 * t65
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t67;
-    let t73 = c_arm_panda_joint4 * t68 - s_arm_panda_joint4 * t72
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t70;
-    let t74 = 0.00000000000000006123233995736766 * t71 + t73;
+    let t72 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t67,
+        mul_add(s_arm_panda_joint3, t65, c_arm_panda_joint3 * t69),
+    );
+    let t73 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t70,
+        mul_add(s_arm_panda_joint4, -t72, c_arm_panda_joint4 * t68),
+    );
+    let t74 = mul_add(0.00000000000000006123233995736766, t71, t73);
     jacobian[0][4][10] = t74;
     jacobian[1][4][10] = t74;
-    let t75 = c_arm_panda_joint4 * t72 + s_arm_panda_joint4 * t68
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t70;
-    let t76 = -s_arm_panda_joint5 * t75
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t73 - c_arm_panda_joint5 * t71;
-    let t77 = 0.00000000000000006123233995736766 * t74 - t76;
+    let t75 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t70,
+        mul_add(s_arm_panda_joint4, t68, c_arm_panda_joint4 * t72),
+    );
+    let t76 = mul_add(
+        c_arm_panda_joint5,
+        -t71,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t73,
+            -s_arm_panda_joint5 * t75,
+        ),
+    );
+    let t77 = mul_add(0.00000000000000006123233995736766, t74, -t76);
     jacobian[0][4][11] = t77;
     jacobian[1][4][11] = t77;
-    let t78 = c_arm_panda_joint5 * t75
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t73 - s_arm_panda_joint5 * t71;
-    let t79 = c_arm_panda_joint6 * t74 - s_arm_panda_joint6 * t78
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t76;
-    let t80 = 0.00000000000000006123233995736766 * t77 - t79;
+    let t78 = mul_add(
+        s_arm_panda_joint5,
+        -t71,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t73,
+            c_arm_panda_joint5 * t75,
+        ),
+    );
+    let t79 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t76,
+        mul_add(s_arm_panda_joint6, -t78, c_arm_panda_joint6 * t74),
+    );
+    let t80 = mul_add(0.00000000000000006123233995736766, t77, -t79);
     jacobian[0][4][12] = t80;
     jacobian[1][4][12] = t80;
-    let t81 = c_arm_panda_joint6 * t78 + s_arm_panda_joint6 * t74
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t76;
-    let t82 = c_arm_panda_joint7 * t77 - s_arm_panda_joint7 * t81
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t79;
-    let t83 = c_arm_panda_joint7 * t81 + s_arm_panda_joint7 * t77
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t79;
-    jacobian[1][1][13] = -(0.7071067811865476 * t82 + 0.7071067811865475 * t83);
-    let t84 = (x + (t8 * p.arm_mount_x + t9 * p.arm_mount_z)) + t9 * p.arm_panda_joint1_origin_z;
-    let t85 = (y + (t10 * p.arm_mount_x + t11 * p.arm_mount_z)) + t11 * p.arm_panda_joint1_origin_z;
-    let t86 = t84 + p.arm_panda_joint3_origin_y * t45;
-    let t87 = t85 + p.arm_panda_joint3_origin_y * t67;
-    let t88 = t86 + p.arm_panda_joint4_origin_x * t50;
-    let t89 = t87 + p.arm_panda_joint4_origin_x * t72;
-    let t90 = t88 + (p.arm_panda_joint5_origin_x * t53 + p.arm_panda_joint5_origin_y * t51);
-    let t91 = t89 + (p.arm_panda_joint5_origin_x * t75 + p.arm_panda_joint5_origin_y * t73);
-    let t92 = t90 + p.arm_panda_joint7_origin_x * t59;
-    let t93 = t91 + p.arm_panda_joint7_origin_x * t81;
-    let t94 = t92 + t58 * p.tcp_position_z;
-    let t95 = t93 + t80 * p.tcp_position_z;
-    let t96 = t39 + t38 * p.tcp_position_z;
+    let t81 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t76,
+        mul_add(s_arm_panda_joint6, t74, c_arm_panda_joint6 * t78),
+    );
+    let t82 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t79,
+        mul_add(s_arm_panda_joint7, -t81, c_arm_panda_joint7 * t77),
+    );
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t79,
+        mul_add(s_arm_panda_joint7, t77, c_arm_panda_joint7 * t81),
+    );
+    jacobian[1][1][13] = -mul_add(0.7071067811865475, t83, 0.7071067811865476 * t82);
+    let t84 = mul_add(
+        t9,
+        p.arm_panda_joint1_origin_z,
+        x + mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x),
+    );
+    let t85 = mul_add(
+        t11,
+        p.arm_panda_joint1_origin_z,
+        y + mul_add(t11, p.arm_mount_z, t10 * p.arm_mount_x),
+    );
+    let t86 = mul_add(p.arm_panda_joint3_origin_y, t45, t84);
+    let t87 = mul_add(p.arm_panda_joint3_origin_y, t67, t85);
+    let t88 = mul_add(p.arm_panda_joint4_origin_x, t50, t86);
+    let t89 = mul_add(p.arm_panda_joint4_origin_x, t72, t87);
+    let t90 = t88 + mul_add(p.arm_panda_joint5_origin_y, t51, p.arm_panda_joint5_origin_x * t53);
+    let t91 = t89 + mul_add(p.arm_panda_joint5_origin_y, t73, p.arm_panda_joint5_origin_x * t75);
+    let t92 = mul_add(p.arm_panda_joint7_origin_x, t59, t90);
+    let t93 = mul_add(p.arm_panda_joint7_origin_x, t81, t91);
+    let t94 = mul_add(t58, p.tcp_position_z, t92);
+    let t95 = mul_add(t80, p.tcp_position_z, t93);
+    let t96 = mul_add(t38, p.tcp_position_z, t39);
     let t97 = -t92 + t94;
     let t98 = -t93 + t95;
-    jacobian[0][2][12] = t58 * t98 - t80 * t97;
+    jacobian[0][2][12] = mul_add(t80, -t97, t58 * t98);
     let t99 = -t39 + t96;
-    jacobian[0][0][12] = t80 * t99 - t38 * t98;
-    jacobian[0][1][12] = t38 * t97 - t58 * t99;
+    jacobian[0][0][12] = mul_add(t38, -t98, t80 * t99);
+    jacobian[0][1][12] = mul_add(t58, -t99, t38 * t97);
     let t100 = -t90 + t94;
     let t101 = -t91 + t95;
-    jacobian[0][2][10] = t52 * t101 - t74 * t100;
-    jacobian[0][2][11] = t55 * t101 - t77 * t100;
+    jacobian[0][2][10] = mul_add(t74, -t100, t52 * t101);
+    jacobian[0][2][11] = mul_add(t77, -t100, t55 * t101);
     let t102 = -t32 + t96;
-    jacobian[0][0][10] = t74 * t102 - t31 * t101;
-    jacobian[0][0][11] = t77 * t102 - t35 * t101;
-    jacobian[0][1][10] = t31 * t100 - t52 * t102;
-    jacobian[0][1][11] = t35 * t100 - t55 * t102;
+    jacobian[0][0][10] = mul_add(t31, -t101, t74 * t102);
+    jacobian[0][0][11] = mul_add(t35, -t101, t77 * t102);
+    jacobian[0][1][10] = mul_add(t52, -t102, t31 * t100);
+    jacobian[0][1][11] = mul_add(t55, -t102, t35 * t100);
     let t103 = -t88 + t94;
     let t104 = -t89 + t95;
-    jacobian[0][2][9] = t49 * t104 - t71 * t103;
+    jacobian[0][2][9] = mul_add(t71, -t103, t49 * t104);
     let t105 = -t28 + t96;
-    jacobian[0][0][9] = t71 * t105 - t27 * t104;
-    jacobian[0][1][9] = t27 * t103 - t49 * t105;
+    jacobian[0][0][9] = mul_add(t27, -t104, t71 * t105);
+    jacobian[0][1][9] = mul_add(t49, -t105, t27 * t103);
     let t106 = -t86 + t94;
     let t107 = -t87 + t95;
-    jacobian[0][2][8] = t46 * t107 - t68 * t106;
+    jacobian[0][2][8] = mul_add(t68, -t106, t46 * t107);
     let t108 = -t24 + t96;
-    jacobian[0][0][8] = t68 * t108 - t23 * t107;
-    jacobian[0][1][8] = t23 * t106 - t46 * t108;
+    jacobian[0][0][8] = mul_add(t23, -t107, t68 * t108);
+    jacobian[0][1][8] = mul_add(t46, -t108, t23 * t106);
     let t109 = -t84 + t94;
     let t110 = -t85 + t95;
-    jacobian[0][2][6] = t9 * t110 - t11 * t109;
-    jacobian[0][2][7] = t43 * t110 - t65 * t109;
+    jacobian[0][2][6] = mul_add(t11, -t109, t9 * t110);
+    jacobian[0][2][7] = mul_add(t65, -t109, t43 * t110);
     let t111 = -t17 + t96;
-    jacobian[0][0][6] = t11 * t111 - t110 * t6;
-    jacobian[0][0][7] = t65 * t111 - t20 * t110;
-    jacobian[0][1][6] = t109 * t6 - t9 * t111;
-    jacobian[0][1][7] = t20 * t109 - t43 * t111;
+    jacobian[0][0][6] = mul_add(t110, -t6, t11 * t111);
+    jacobian[0][0][7] = mul_add(t20, -t110, t65 * t111);
+    jacobian[0][1][6] = mul_add(t9, -t111, t109 * t6);
+    jacobian[0][1][7] = mul_add(t43, -t111, t20 * t109);
     let t112 = -x + t94;
     jacobian[0][1][3] = t112;
     let t113 = -y + t95;
     jacobian[0][0][3] = -t113;
-    jacobian[0][2][4] = c_yaw * t113 - s_yaw * t112;
-    jacobian[0][2][5] = -t112 * t1 - t113 * t0;
+    jacobian[0][2][4] = mul_add(s_yaw, -t112, c_yaw * t113);
+    jacobian[0][2][5] = mul_add(t113, -t0, -t112 * t1);
     let t114 = -z + t96;
     jacobian[0][0][4] = s_yaw * t114;
-    jacobian[0][0][5] = t114 * t1 - s_roll * t113;
+    jacobian[0][0][5] = mul_add(s_roll, -t113, t114 * t1);
     jacobian[0][1][4] = -c_yaw * t114;
-    jacobian[0][1][5] = s_roll * t112 + t114 * t0;
-    let t115 = (t92
-            + (-0.7071067811865475 * arm_panda_finger_joint1 * t61
-                    - 0.7071067811865476 * arm_panda_finger_joint1 * t60
-                    + p.arm_panda_finger_joint2_origin_z * t58))
-        + t58 * p.right_finger_position_z;
-    let t116 = (t93
-            + (-0.7071067811865475 * arm_panda_finger_joint1 * t83
-                    - 0.7071067811865476 * arm_panda_finger_joint1 * t82
-                    + p.arm_panda_finger_joint2_origin_z * t80))
-        + t80 * p.right_finger_position_z;
-    let t117 = (t39
-            + (-0.7071067811865475 * t36 * arm_panda_finger_joint1
-                    - 0.7071067811865476 * t37 * arm_panda_finger_joint1
-                    + t38 * p.arm_panda_finger_joint2_origin_z))
-        + t38 * p.right_finger_position_z;
+    jacobian[0][1][5] = mul_add(t114, t0, s_roll * t112);
+    let t115 = mul_add(
+        t58,
+        p.right_finger_position_z,
+        t92
+            + mul_add(
+                p.arm_panda_finger_joint2_origin_z,
+                t58,
+                mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t60,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t61,
+                ),
+            ),
+    );
+    let t116 = mul_add(
+        t80,
+        p.right_finger_position_z,
+        t93
+            + mul_add(
+                p.arm_panda_finger_joint2_origin_z,
+                t80,
+                mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t82,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t83,
+                ),
+            ),
+    );
+    let t117 = mul_add(
+        t38,
+        p.right_finger_position_z,
+        t39
+            + mul_add(
+                t38,
+                p.arm_panda_finger_joint2_origin_z,
+                mul_add(
+                    0.7071067811865476 * t37,
+                    -arm_panda_finger_joint1,
+                    -0.7071067811865475 * t36 * arm_panda_finger_joint1,
+                ),
+            ),
+    );
     let t118 = -t92 + t115;
     let t119 = -t93 + t116;
-    jacobian[1][2][12] = t58 * t119 - t80 * t118;
+    jacobian[1][2][12] = mul_add(t80, -t118, t58 * t119);
     let t120 = -t39 + t117;
-    jacobian[1][0][12] = t80 * t120 - t38 * t119;
-    jacobian[1][1][12] = t38 * t118 - t58 * t120;
+    jacobian[1][0][12] = mul_add(t38, -t119, t80 * t120);
+    jacobian[1][1][12] = mul_add(t58, -t120, t38 * t118);
     let t121 = -t90 + t115;
     let t122 = -t91 + t116;
-    jacobian[1][2][10] = t52 * t122 - t74 * t121;
-    jacobian[1][2][11] = t55 * t122 - t77 * t121;
+    jacobian[1][2][10] = mul_add(t74, -t121, t52 * t122);
+    jacobian[1][2][11] = mul_add(t77, -t121, t55 * t122);
     let t123 = -t32 + t117;
-    jacobian[1][0][10] = t74 * t123 - t31 * t122;
-    jacobian[1][0][11] = t77 * t123 - t35 * t122;
-    jacobian[1][1][10] = t31 * t121 - t52 * t123;
-    jacobian[1][1][11] = t35 * t121 - t55 * t123;
+    jacobian[1][0][10] = mul_add(t31, -t122, t74 * t123);
+    jacobian[1][0][11] = mul_add(t35, -t122, t77 * t123);
+    jacobian[1][1][10] = mul_add(t52, -t123, t31 * t121);
+    jacobian[1][1][11] = mul_add(t55, -t123, t35 * t121);
     let t124 = -t88 + t115;
     let t125 = -t89 + t116;
-    jacobian[1][2][9] = t49 * t125 - t71 * t124;
+    jacobian[1][2][9] = mul_add(t71, -t124, t49 * t125);
     let t126 = -t28 + t117;
-    jacobian[1][0][9] = t71 * t126 - t27 * t125;
-    jacobian[1][1][9] = t27 * t124 - t49 * t126;
+    jacobian[1][0][9] = mul_add(t27, -t125, t71 * t126);
+    jacobian[1][1][9] = mul_add(t49, -t126, t27 * t124);
     let t127 = -t86 + t115;
     let t128 = -t87 + t116;
-    jacobian[1][2][8] = t46 * t128 - t68 * t127;
+    jacobian[1][2][8] = mul_add(t68, -t127, t46 * t128);
     let t129 = -t24 + t117;
-    jacobian[1][0][8] = t68 * t129 - t23 * t128;
-    jacobian[1][1][8] = t23 * t127 - t46 * t129;
+    jacobian[1][0][8] = mul_add(t23, -t128, t68 * t129);
+    jacobian[1][1][8] = mul_add(t46, -t129, t23 * t127);
     let t130 = -t84 + t115;
     let t131 = -t85 + t116;
-    jacobian[1][2][6] = t9 * t131 - t11 * t130;
-    jacobian[1][2][7] = t43 * t131 - t65 * t130;
+    jacobian[1][2][6] = mul_add(t11, -t130, t9 * t131);
+    jacobian[1][2][7] = mul_add(t65, -t130, t43 * t131);
     let t132 = -t17 + t117;
-    jacobian[1][0][6] = t11 * t132 - t131 * t6;
-    jacobian[1][0][7] = t65 * t132 - t20 * t131;
-    jacobian[1][1][6] = t130 * t6 - t9 * t132;
-    jacobian[1][1][7] = t20 * t130 - t43 * t132;
+    jacobian[1][0][6] = mul_add(t131, -t6, t11 * t132);
+    jacobian[1][0][7] = mul_add(t20, -t131, t65 * t132);
+    jacobian[1][1][6] = mul_add(t9, -t132, t130 * t6);
+    jacobian[1][1][7] = mul_add(t43, -t132, t20 * t130);
     let t133 = -x + t115;
     jacobian[1][1][3] = t133;
     let t134 = -y + t116;
     jacobian[1][0][3] = -t134;
-    jacobian[1][2][4] = c_yaw * t134 - s_yaw * t133;
-    jacobian[1][2][5] = -t133 * t1 - t134 * t0;
+    jacobian[1][2][4] = mul_add(s_yaw, -t133, c_yaw * t134);
+    jacobian[1][2][5] = mul_add(t134, -t0, -t133 * t1);
     let t135 = -z + t117;
     jacobian[1][0][4] = s_yaw * t135;
-    jacobian[1][0][5] = t135 * t1 - s_roll * t134;
+    jacobian[1][0][5] = mul_add(s_roll, -t134, t135 * t1);
     jacobian[1][1][4] = -c_yaw * t135;
-    jacobian[1][1][5] = s_roll * t133 + t135 * t0;
+    jacobian[1][1][5] = mul_add(t135, t0, s_roll * t133);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -650,206 +1064,386 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
-    let t10 = 0.29552020666133955 * s_roll - 0.955336489125606 * t5;
-    let t11 = 0.955336489125606 * s_roll + 0.29552020666133955 * t5;
-    let t12 = p.arm_mount_z * t4 - p.arm_mount_x * t5;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    let t10 = mul_add(0.955336489125606, -t5, 0.29552020666133955 * s_roll);
+    let t11 = mul_add(0.29552020666133955, t5, 0.955336489125606 * s_roll);
+    let t12 = mul_add(p.arm_mount_x, -t5, p.arm_mount_z * t4);
     let t13 = t7 * p.arm_panda_joint1_origin_z;
     let t14 = t9 * p.arm_panda_joint1_origin_z;
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t15 = t10 * c_arm_panda_joint1 + t11 * s_arm_panda_joint1;
-    let t16 = t11 * c_arm_panda_joint1 - t10 * s_arm_panda_joint1;
+    let t15 = mul_add(t11, s_arm_panda_joint1, t10 * c_arm_panda_joint1);
+    let t16 = mul_add(t10, -s_arm_panda_joint1, t11 * c_arm_panda_joint1);
     let t17 = p.arm_panda_joint1_origin_z * t4;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t18 = t15 * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t16 * s_arm_panda_joint2 - s_arm_panda_joint2 * t4;
-    let t19 = -t15 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t16 * c_arm_panda_joint2 - c_arm_panda_joint2 * t4;
-    let t20 = 0.00000000000000006123233995736766 * t4 + t16;
+    let t18 = mul_add(
+        s_arm_panda_joint2,
+        -t4,
+        mul_add(
+            0.00000000000000006123233995736766 * t16,
+            s_arm_panda_joint2,
+            t15 * c_arm_panda_joint2,
+        ),
+    );
+    let t19 = mul_add(
+        c_arm_panda_joint2,
+        -t4,
+        mul_add(
+            0.00000000000000006123233995736766 * t16,
+            c_arm_panda_joint2,
+            -t15 * s_arm_panda_joint2,
+        ),
+    );
+    let t20 = mul_add(0.00000000000000006123233995736766, t4, t16);
     let t21 = t19 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t22 = t18 * c_arm_panda_joint3 + t20 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t19 * s_arm_panda_joint3;
-    let t23 = t20 * c_arm_panda_joint3 - t18 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t19 * c_arm_panda_joint3;
-    let t24 = -t19 + 0.00000000000000006123233995736766 * t20;
+    let t22 = mul_add(
+        0.00000000000000006123233995736766 * t19,
+        s_arm_panda_joint3,
+        mul_add(t20, s_arm_panda_joint3, t18 * c_arm_panda_joint3),
+    );
+    let t23 = mul_add(
+        0.00000000000000006123233995736766 * t19,
+        c_arm_panda_joint3,
+        mul_add(t18, -s_arm_panda_joint3, t20 * c_arm_panda_joint3),
+    );
+    let t24 = mul_add(0.00000000000000006123233995736766, t20, -t19);
     let t25 = t22 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t26 = t22 * c_arm_panda_joint4 + t24 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t23 * s_arm_panda_joint4;
-    let t27 = t24 * c_arm_panda_joint4 - t22 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t23 * c_arm_panda_joint4;
-    let t28 = -t23 + 0.00000000000000006123233995736766 * t24;
+    let t26 = mul_add(
+        0.00000000000000006123233995736766 * t23,
+        s_arm_panda_joint4,
+        mul_add(t24, s_arm_panda_joint4, t22 * c_arm_panda_joint4),
+    );
+    let t27 = mul_add(
+        0.00000000000000006123233995736766 * t23,
+        c_arm_panda_joint4,
+        mul_add(t22, -s_arm_panda_joint4, t24 * c_arm_panda_joint4),
+    );
+    let t28 = mul_add(0.00000000000000006123233995736766, t24, -t23);
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t29 = t26 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t27 * s_arm_panda_joint5 - t28 * s_arm_panda_joint5;
-    let t30 = -t26 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t27 * c_arm_panda_joint5 - t28 * c_arm_panda_joint5;
-    let t31 = t27 + 0.00000000000000006123233995736766 * t28;
-    let t32 = t26 * p.arm_panda_joint5_origin_x + t27 * p.arm_panda_joint5_origin_y;
+    let t29 = mul_add(
+        t28,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t27,
+            s_arm_panda_joint5,
+            t26 * c_arm_panda_joint5,
+        ),
+    );
+    let t30 = mul_add(
+        t28,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t27,
+            c_arm_panda_joint5,
+            -t26 * s_arm_panda_joint5,
+        ),
+    );
+    let t31 = mul_add(0.00000000000000006123233995736766, t28, t27);
+    let t32 = mul_add(t27, p.arm_panda_joint5_origin_y, t26 * p.arm_panda_joint5_origin_x);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t33 = t29 * c_arm_panda_joint6 + t31 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t30 * s_arm_panda_joint6;
-    let t34 = t31 * c_arm_panda_joint6 - t29 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t30 * c_arm_panda_joint6;
-    let t35 = -t30 + 0.00000000000000006123233995736766 * t31;
+    let t33 = mul_add(
+        0.00000000000000006123233995736766 * t30,
+        s_arm_panda_joint6,
+        mul_add(t31, s_arm_panda_joint6, t29 * c_arm_panda_joint6),
+    );
+    let t34 = mul_add(
+        0.00000000000000006123233995736766 * t30,
+        c_arm_panda_joint6,
+        mul_add(t29, -s_arm_panda_joint6, t31 * c_arm_panda_joint6),
+    );
+    let t35 = mul_add(0.00000000000000006123233995736766, t31, -t30);
     let t36 = t33 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t37 = t33 * c_arm_panda_joint7 + t35 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t34 * s_arm_panda_joint7;
-    let t38 = t35 * c_arm_panda_joint7 - t33 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t34 * c_arm_panda_joint7;
-    let t39 = -t34 + 0.00000000000000006123233995736766 * t35;
-    let t40 = -0.7071067811865475 * t37 * arm_panda_finger_joint1
-        - 0.7071067811865476 * t38 * arm_panda_finger_joint1
-        + t39 * p.arm_panda_finger_joint2_origin_z;
-    let t41 = -0.955336489125606 * t1 - 0.29552020666133955 * t6;
-    let t42 = -0.29552020666133955 * t1 + 0.955336489125606 * t6;
-    let t43 = c_arm_panda_joint1 * t41 - s_arm_panda_joint1 * t42;
-    let t44 = 0.00000000000000006123233995736766 * t7 + t43;
-    let t45 = c_arm_panda_joint1 * t42 + s_arm_panda_joint1 * t41;
-    let t46 = -s_arm_panda_joint2 * t45
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t43 - t7 * c_arm_panda_joint2;
+    let t37 = mul_add(
+        0.00000000000000006123233995736766 * t34,
+        s_arm_panda_joint7,
+        mul_add(t35, s_arm_panda_joint7, t33 * c_arm_panda_joint7),
+    );
+    let t38 = mul_add(
+        0.00000000000000006123233995736766 * t34,
+        c_arm_panda_joint7,
+        mul_add(t33, -s_arm_panda_joint7, t35 * c_arm_panda_joint7),
+    );
+    let t39 = mul_add(0.00000000000000006123233995736766, t35, -t34);
+    let t40 = mul_add(
+        t39,
+        p.arm_panda_finger_joint2_origin_z,
+        mul_add(
+            0.7071067811865476 * t38,
+            -arm_panda_finger_joint1,
+            -0.7071067811865475 * t37 * arm_panda_finger_joint1,
+        ),
+    );
+    let t41 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
+    let t42 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
+    let t43 = mul_add(s_arm_panda_joint1, -t42, c_arm_panda_joint1 * t41);
+    let t44 = mul_add(0.00000000000000006123233995736766, t7, t43);
+    let t45 = mul_add(s_arm_panda_joint1, t41, c_arm_panda_joint1 * t42);
+    let t46 = mul_add(
+        t7,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t43,
+            -s_arm_panda_joint2 * t45,
+        ),
+    );
     let t47 = p.arm_panda_joint3_origin_y * t46;
-    let t48 = 0.00000000000000006123233995736766 * t44 - t46;
-    let t49 = c_arm_panda_joint2 * t45
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t43 - t7 * s_arm_panda_joint2;
-    let t50 = c_arm_panda_joint3 * t44 - s_arm_panda_joint3 * t49
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t46;
-    let t51 = 0.00000000000000006123233995736766 * t48 - t50;
-    let t52 = c_arm_panda_joint3 * t49 + s_arm_panda_joint3 * t44
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t46;
+    let t48 = mul_add(0.00000000000000006123233995736766, t44, -t46);
+    let t49 = mul_add(
+        t7,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t43,
+            c_arm_panda_joint2 * t45,
+        ),
+    );
+    let t50 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t46,
+        mul_add(s_arm_panda_joint3, -t49, c_arm_panda_joint3 * t44),
+    );
+    let t51 = mul_add(0.00000000000000006123233995736766, t48, -t50);
+    let t52 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t46,
+        mul_add(s_arm_panda_joint3, t44, c_arm_panda_joint3 * t49),
+    );
     let t53 = p.arm_panda_joint4_origin_x * t52;
-    let t54 = c_arm_panda_joint4 * t48 - s_arm_panda_joint4 * t52
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t50;
-    let t55 = 0.00000000000000006123233995736766 * t51 + t54;
-    let t56 = c_arm_panda_joint4 * t52 + s_arm_panda_joint4 * t48
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t50;
-    let t57 = -s_arm_panda_joint5 * t56
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t54 - c_arm_panda_joint5 * t51;
-    let t58 = 0.00000000000000006123233995736766 * t55 - t57;
-    let t59 = c_arm_panda_joint5 * t56
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t54 - s_arm_panda_joint5 * t51;
-    let t60 = c_arm_panda_joint6 * t55 - s_arm_panda_joint6 * t59
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t57;
-    let t61 = 0.00000000000000006123233995736766 * t58 - t60;
-    let t62 = c_arm_panda_joint6 * t59 + s_arm_panda_joint6 * t55
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t57;
+    let t54 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t50,
+        mul_add(s_arm_panda_joint4, -t52, c_arm_panda_joint4 * t48),
+    );
+    let t55 = mul_add(0.00000000000000006123233995736766, t51, t54);
+    let t56 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t50,
+        mul_add(s_arm_panda_joint4, t48, c_arm_panda_joint4 * t52),
+    );
+    let t57 = mul_add(
+        c_arm_panda_joint5,
+        -t51,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t54,
+            -s_arm_panda_joint5 * t56,
+        ),
+    );
+    let t58 = mul_add(0.00000000000000006123233995736766, t55, -t57);
+    let t59 = mul_add(
+        s_arm_panda_joint5,
+        -t51,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t54,
+            c_arm_panda_joint5 * t56,
+        ),
+    );
+    let t60 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t57,
+        mul_add(s_arm_panda_joint6, -t59, c_arm_panda_joint6 * t55),
+    );
+    let t61 = mul_add(0.00000000000000006123233995736766, t58, -t60);
+    let t62 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t57,
+        mul_add(s_arm_panda_joint6, t55, c_arm_panda_joint6 * t59),
+    );
     let t63 = p.arm_panda_joint7_origin_x * t62;
-    let t64 = c_arm_panda_joint7 * t58 - s_arm_panda_joint7 * t62
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t60;
-    let t65 = c_arm_panda_joint7 * t62 + s_arm_panda_joint7 * t58
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t60;
-    let t66 = 0.955336489125606 * t0 - 0.29552020666133955 * t8;
-    let t67 = 0.29552020666133955 * t0 + 0.955336489125606 * t8;
-    let t68 = c_arm_panda_joint1 * t66 - s_arm_panda_joint1 * t67;
-    let t69 = 0.00000000000000006123233995736766 * t9 + t68;
-    let t70 = c_arm_panda_joint1 * t67 + s_arm_panda_joint1 * t66;
-    let t71 = -s_arm_panda_joint2 * t70
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t68 - t9 * c_arm_panda_joint2;
+    let t64 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t60,
+        mul_add(s_arm_panda_joint7, -t62, c_arm_panda_joint7 * t58),
+    );
+    let t65 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t60,
+        mul_add(s_arm_panda_joint7, t58, c_arm_panda_joint7 * t62),
+    );
+    let t66 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
+    let t67 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
+    let t68 = mul_add(s_arm_panda_joint1, -t67, c_arm_panda_joint1 * t66);
+    let t69 = mul_add(0.00000000000000006123233995736766, t9, t68);
+    let t70 = mul_add(s_arm_panda_joint1, t66, c_arm_panda_joint1 * t67);
+    let t71 = mul_add(
+        t9,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t68,
+            -s_arm_panda_joint2 * t70,
+        ),
+    );
     let t72 = p.arm_panda_joint3_origin_y * t71;
-    let t73 = 0.00000000000000006123233995736766 * t69 - t71;
-    let t74 = c_arm_panda_joint2 * t70
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t68 - t9 * s_arm_panda_joint2;
-    let t75 = c_arm_panda_joint3 * t69 - s_arm_panda_joint3 * t74
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t71;
-    let t76 = 0.00000000000000006123233995736766 * t73 - t75;
-    let t77 = c_arm_panda_joint3 * t74 + s_arm_panda_joint3 * t69
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t71;
+    let t73 = mul_add(0.00000000000000006123233995736766, t69, -t71);
+    let t74 = mul_add(
+        t9,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t68,
+            c_arm_panda_joint2 * t70,
+        ),
+    );
+    let t75 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t71,
+        mul_add(s_arm_panda_joint3, -t74, c_arm_panda_joint3 * t69),
+    );
+    let t76 = mul_add(0.00000000000000006123233995736766, t73, -t75);
+    let t77 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t71,
+        mul_add(s_arm_panda_joint3, t69, c_arm_panda_joint3 * t74),
+    );
     let t78 = p.arm_panda_joint4_origin_x * t77;
-    let t79 = c_arm_panda_joint4 * t73 - s_arm_panda_joint4 * t77
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t75;
-    let t80 = 0.00000000000000006123233995736766 * t76 + t79;
-    let t81 = c_arm_panda_joint4 * t77 + s_arm_panda_joint4 * t73
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t75;
-    let t82 = -s_arm_panda_joint5 * t81
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t79 - c_arm_panda_joint5 * t76;
-    let t83 = 0.00000000000000006123233995736766 * t80 - t82;
-    let t84 = c_arm_panda_joint5 * t81
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t79 - s_arm_panda_joint5 * t76;
-    let t85 = c_arm_panda_joint6 * t80 - s_arm_panda_joint6 * t84
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t82;
-    let t86 = 0.00000000000000006123233995736766 * t83 - t85;
-    let t87 = c_arm_panda_joint6 * t84 + s_arm_panda_joint6 * t80
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t82;
+    let t79 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t75,
+        mul_add(s_arm_panda_joint4, -t77, c_arm_panda_joint4 * t73),
+    );
+    let t80 = mul_add(0.00000000000000006123233995736766, t76, t79);
+    let t81 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t75,
+        mul_add(s_arm_panda_joint4, t73, c_arm_panda_joint4 * t77),
+    );
+    let t82 = mul_add(
+        c_arm_panda_joint5,
+        -t76,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t79,
+            -s_arm_panda_joint5 * t81,
+        ),
+    );
+    let t83 = mul_add(0.00000000000000006123233995736766, t80, -t82);
+    let t84 = mul_add(
+        s_arm_panda_joint5,
+        -t76,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t79,
+            c_arm_panda_joint5 * t81,
+        ),
+    );
+    let t85 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t82,
+        mul_add(s_arm_panda_joint6, -t84, c_arm_panda_joint6 * t80),
+    );
+    let t86 = mul_add(0.00000000000000006123233995736766, t83, -t85);
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t82,
+        mul_add(s_arm_panda_joint6, t80, c_arm_panda_joint6 * t84),
+    );
     let t88 = p.arm_panda_joint7_origin_x * t87;
-    let t89 = c_arm_panda_joint7 * t83 - s_arm_panda_joint7 * t87
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t85;
-    let t90 = c_arm_panda_joint7 * t87 + s_arm_panda_joint7 * t83
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t85;
-    let t91 = t6 * p.arm_mount_x + t7 * p.arm_mount_z;
-    let t92 = t8 * p.arm_mount_x + t9 * p.arm_mount_z;
-    let t93 = p.arm_panda_joint5_origin_x * t56 + p.arm_panda_joint5_origin_y * t54;
-    let t94 = p.arm_panda_joint5_origin_x * t81 + p.arm_panda_joint5_origin_y * t79;
-    let t95 = -0.7071067811865475 * arm_panda_finger_joint1 * t65
-        - 0.7071067811865476 * arm_panda_finger_joint1 * t64
-        + p.arm_panda_finger_joint2_origin_z * t61;
-    let t96 = -0.7071067811865475 * arm_panda_finger_joint1 * t90
-        - 0.7071067811865476 * arm_panda_finger_joint1 * t89
-        + p.arm_panda_finger_joint2_origin_z * t86;
-    let t97 = c_yaw * roll_dot - pitch_dot * t1;
-    let t98 = s_yaw * roll_dot + pitch_dot * t0;
-    let t99 = yaw_dot + s_roll * pitch_dot;
-    let t100 = (t97 + t7 * arm_panda_joint1_dot) + arm_panda_joint2_dot * t44;
-    let t101 = (t98 + t9 * arm_panda_joint1_dot) + arm_panda_joint2_dot * t69;
-    let t102 = (t99 + arm_panda_joint1_dot * t4) + arm_panda_joint2_dot * t20;
-    let t103 = t100 + arm_panda_joint3_dot * t48;
-    let t104 = t101 + arm_panda_joint3_dot * t73;
-    let t105 = t102 + arm_panda_joint3_dot * t24;
-    let t106 = t103 + arm_panda_joint4_dot * t51;
-    let t107 = t104 + arm_panda_joint4_dot * t76;
-    let t108 = t105 + arm_panda_joint4_dot * t28;
-    let t109 = (t106 + arm_panda_joint5_dot * t55) + arm_panda_joint6_dot * t58;
-    let t110 = (t107 + arm_panda_joint5_dot * t80) + arm_panda_joint6_dot * t83;
-    let t111 = (t108 + arm_panda_joint5_dot * t31) + arm_panda_joint6_dot * t35;
-    let t112 = (((((x_dot + (t12 * t98 - t92 * t99)) + (t17 * t98 - t99 * t14))
-                    + (t101 * t21 - t102 * t72))
-                + (t104 * t25 - t105 * t78))
-            + (t32 * t107 - t94 * t108))
-        + (t110 * t36 - t111 * t88);
-    let t113 = (((((y_dot + (t91 * t99 - t12 * t97)) + (t99 * t13 - t17 * t97))
-                    + (t102 * t47 - t100 * t21))
-                + (t105 * t53 - t103 * t25))
-            + (t93 * t108 - t32 * t106))
-        + (t111 * t63 - t109 * t36);
-    let t114 = (((((z_dot + (t92 * t97 - t91 * t98)) + (t97 * t14 - t98 * t13))
-                    + (t100 * t72 - t101 * t47))
-                + (t103 * t78 - t104 * t53))
-            + (t94 * t106 - t93 * t107))
-        + (t109 * t88 - t110 * t63);
-    let t115 = t109 + arm_panda_joint7_dot * t61;
+    let t89 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t85,
+        mul_add(s_arm_panda_joint7, -t87, c_arm_panda_joint7 * t83),
+    );
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t85,
+        mul_add(s_arm_panda_joint7, t83, c_arm_panda_joint7 * t87),
+    );
+    let t91 = mul_add(t7, p.arm_mount_z, t6 * p.arm_mount_x);
+    let t92 = mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x);
+    let t93 = mul_add(p.arm_panda_joint5_origin_y, t54, p.arm_panda_joint5_origin_x * t56);
+    let t94 = mul_add(p.arm_panda_joint5_origin_y, t79, p.arm_panda_joint5_origin_x * t81);
+    let t95 = mul_add(
+        p.arm_panda_finger_joint2_origin_z,
+        t61,
+        mul_add(
+            0.7071067811865476 * arm_panda_finger_joint1,
+            -t64,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t65,
+        ),
+    );
+    let t96 = mul_add(
+        p.arm_panda_finger_joint2_origin_z,
+        t86,
+        mul_add(
+            0.7071067811865476 * arm_panda_finger_joint1,
+            -t89,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t90,
+        ),
+    );
+    let t97 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    let t98 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    let t99 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t100 = mul_add(arm_panda_joint2_dot, t44, mul_add(t7, arm_panda_joint1_dot, t97));
+    let t101 = mul_add(arm_panda_joint2_dot, t69, mul_add(t9, arm_panda_joint1_dot, t98));
+    let t102 = mul_add(arm_panda_joint2_dot, t20, mul_add(arm_panda_joint1_dot, t4, t99));
+    let t103 = mul_add(arm_panda_joint3_dot, t48, t100);
+    let t104 = mul_add(arm_panda_joint3_dot, t73, t101);
+    let t105 = mul_add(arm_panda_joint3_dot, t24, t102);
+    let t106 = mul_add(arm_panda_joint4_dot, t51, t103);
+    let t107 = mul_add(arm_panda_joint4_dot, t76, t104);
+    let t108 = mul_add(arm_panda_joint4_dot, t28, t105);
+    let t109 = mul_add(arm_panda_joint6_dot, t58, mul_add(arm_panda_joint5_dot, t55, t106));
+    let t110 = mul_add(arm_panda_joint6_dot, t83, mul_add(arm_panda_joint5_dot, t80, t107));
+    let t111 = mul_add(arm_panda_joint6_dot, t35, mul_add(arm_panda_joint5_dot, t31, t108));
+    let t112 = (((((x_dot + mul_add(t92, -t99, t12 * t98)) + mul_add(t99, -t14, t17 * t98))
+                    + mul_add(t102, -t72, t101 * t21))
+                + mul_add(t105, -t78, t104 * t25))
+            + mul_add(t94, -t108, t32 * t107))
+        + mul_add(t111, -t88, t110 * t36);
+    let t113 = (((((y_dot + mul_add(t12, -t97, t91 * t99)) + mul_add(t17, -t97, t99 * t13))
+                    + mul_add(t100, -t21, t102 * t47))
+                + mul_add(t103, -t25, t105 * t53))
+            + mul_add(t32, -t106, t93 * t108))
+        + mul_add(t109, -t36, t111 * t63);
+    let t114 = (((((z_dot + mul_add(t91, -t98, t92 * t97)) + mul_add(t98, -t13, t97 * t14))
+                    + mul_add(t101, -t47, t100 * t72))
+                + mul_add(t104, -t53, t103 * t78))
+            + mul_add(t93, -t107, t94 * t106))
+        + mul_add(t110, -t63, t109 * t88);
+    let t115 = mul_add(arm_panda_joint7_dot, t61, t109);
     velocity[0][3] = t115;
     velocity[1][3] = t115;
     let t116 = t39 * t115;
     let t117 = t86 * t115;
-    let t118 = t110 + arm_panda_joint7_dot * t86;
+    let t118 = mul_add(arm_panda_joint7_dot, t86, t110);
     velocity[0][4] = t118;
     velocity[1][4] = t118;
     let t119 = t39 * t118;
     let t120 = t61 * t118;
-    velocity[0][2] = t114 + (p.tcp_position_z * t117 - p.tcp_position_z * t120);
-    velocity[1][2] = (-arm_panda_finger_joint1_dot * (0.7071067811865475 * t37
-                + 0.7071067811865476 * t38)
-            + (t114 + (t96 * t115 - t95 * t118)))
-        + (p.right_finger_position_z * t117 - p.right_finger_position_z * t120);
-    let t121 = t111 + arm_panda_joint7_dot * t39;
+    velocity[0][2] = t114 + mul_add(p.tcp_position_z, -t120, p.tcp_position_z * t117);
+    velocity[1][2] = mul_add(
+        -arm_panda_finger_joint1_dot,
+        mul_add(0.7071067811865476, t38, 0.7071067811865475 * t37),
+        t114 + mul_add(t95, -t118, t96 * t115),
+    )
+        + mul_add(p.right_finger_position_z, -t120, p.right_finger_position_z * t117);
+    let t121 = mul_add(arm_panda_joint7_dot, t39, t111);
     velocity[0][5] = t121;
     velocity[1][5] = t121;
     let t122 = t61 * t121;
-    velocity[0][1] = t113 + (p.tcp_position_z * t122 - p.tcp_position_z * t116);
-    velocity[1][1] = (-arm_panda_finger_joint1_dot * (0.7071067811865476 * t89
-                + 0.7071067811865475 * t90)
-            + (t113 + (t95 * t121 - t40 * t115)))
-        + (p.right_finger_position_z * t122 - p.right_finger_position_z * t116);
+    velocity[0][1] = t113 + mul_add(p.tcp_position_z, -t116, p.tcp_position_z * t122);
+    velocity[1][1] = mul_add(
+        -arm_panda_finger_joint1_dot,
+        mul_add(0.7071067811865475, t90, 0.7071067811865476 * t89),
+        t113 + mul_add(t40, -t115, t95 * t121),
+    )
+        + mul_add(p.right_finger_position_z, -t116, p.right_finger_position_z * t122);
     let t123 = t86 * t121;
-    velocity[0][0] = t112 + (p.tcp_position_z * t119 - p.tcp_position_z * t123);
-    velocity[1][0] = (-arm_panda_finger_joint1_dot * (0.7071067811865476 * t64
-                + 0.7071067811865475 * t65)
-            + (t112 + (t40 * t118 - t96 * t121)))
-        + (p.right_finger_position_z * t119 - p.right_finger_position_z * t123);
+    velocity[0][0] = t112 + mul_add(p.tcp_position_z, -t123, p.tcp_position_z * t119);
+    velocity[1][0] = mul_add(
+        -arm_panda_finger_joint1_dot,
+        mul_add(0.7071067811865475, t65, 0.7071067811865476 * t64),
+        t112 + mul_add(t96, -t121, t40 * t118),
+    )
+        + mul_add(p.right_finger_position_z, -t123, p.right_finger_position_z * t119);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -894,183 +1488,369 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = 0.29552020666133955 * s_roll - 0.955336489125606 * t8;
-    let t14 = 0.955336489125606 * s_roll + 0.29552020666133955 * t8;
-    let t15 = p.arm_mount_z * t7 - p.arm_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(0.955336489125606, -t8, 0.29552020666133955 * s_roll);
+    let t14 = mul_add(0.29552020666133955, t8, 0.955336489125606 * s_roll);
+    let t15 = mul_add(p.arm_mount_x, -t8, p.arm_mount_z * t7);
     let t16 = t10 * arm_panda_joint1_dot;
     let t17 = t12 * arm_panda_joint1_dot;
     let t18 = t10 * p.arm_panda_joint1_origin_z;
     let t19 = t12 * p.arm_panda_joint1_origin_z;
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t20 = t13 * c_arm_panda_joint1 + t14 * s_arm_panda_joint1;
-    let t21 = t14 * c_arm_panda_joint1 - t13 * s_arm_panda_joint1;
+    let t20 = mul_add(t14, s_arm_panda_joint1, t13 * c_arm_panda_joint1);
+    let t21 = mul_add(t13, -s_arm_panda_joint1, t14 * c_arm_panda_joint1);
     let t22 = p.arm_panda_joint1_origin_z * t7;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t23 = t20 * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t21 * s_arm_panda_joint2 - s_arm_panda_joint2 * t7;
-    let t24 = -t20 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t21 * c_arm_panda_joint2 - c_arm_panda_joint2 * t7;
-    let t25 = 0.00000000000000006123233995736766 * t7 + t21;
+    let t23 = mul_add(
+        s_arm_panda_joint2,
+        -t7,
+        mul_add(
+            0.00000000000000006123233995736766 * t21,
+            s_arm_panda_joint2,
+            t20 * c_arm_panda_joint2,
+        ),
+    );
+    let t24 = mul_add(
+        c_arm_panda_joint2,
+        -t7,
+        mul_add(
+            0.00000000000000006123233995736766 * t21,
+            c_arm_panda_joint2,
+            -t20 * s_arm_panda_joint2,
+        ),
+    );
+    let t25 = mul_add(0.00000000000000006123233995736766, t7, t21);
     let t26 = arm_panda_joint2_dot * t25;
     let t27 = t24 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t28 = t23 * c_arm_panda_joint3 + t25 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t24 * s_arm_panda_joint3;
-    let t29 = t25 * c_arm_panda_joint3 - t23 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t24 * c_arm_panda_joint3;
-    let t30 = -t24 + 0.00000000000000006123233995736766 * t25;
+    let t28 = mul_add(
+        0.00000000000000006123233995736766 * t24,
+        s_arm_panda_joint3,
+        mul_add(t25, s_arm_panda_joint3, t23 * c_arm_panda_joint3),
+    );
+    let t29 = mul_add(
+        0.00000000000000006123233995736766 * t24,
+        c_arm_panda_joint3,
+        mul_add(t23, -s_arm_panda_joint3, t25 * c_arm_panda_joint3),
+    );
+    let t30 = mul_add(0.00000000000000006123233995736766, t25, -t24);
     let t31 = arm_panda_joint3_dot * t30;
     let t32 = t28 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t33 = t28 * c_arm_panda_joint4 + t30 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t29 * s_arm_panda_joint4;
-    let t34 = t30 * c_arm_panda_joint4 - t28 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t29 * c_arm_panda_joint4;
-    let t35 = -t29 + 0.00000000000000006123233995736766 * t30;
+    let t33 = mul_add(
+        0.00000000000000006123233995736766 * t29,
+        s_arm_panda_joint4,
+        mul_add(t30, s_arm_panda_joint4, t28 * c_arm_panda_joint4),
+    );
+    let t34 = mul_add(
+        0.00000000000000006123233995736766 * t29,
+        c_arm_panda_joint4,
+        mul_add(t28, -s_arm_panda_joint4, t30 * c_arm_panda_joint4),
+    );
+    let t35 = mul_add(0.00000000000000006123233995736766, t30, -t29);
     let t36 = arm_panda_joint4_dot * t35;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t37 = t33 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t34 * s_arm_panda_joint5 - t35 * s_arm_panda_joint5;
-    let t38 = -t33 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t34 * c_arm_panda_joint5 - t35 * c_arm_panda_joint5;
-    let t39 = t34 + 0.00000000000000006123233995736766 * t35;
+    let t37 = mul_add(
+        t35,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t34,
+            s_arm_panda_joint5,
+            t33 * c_arm_panda_joint5,
+        ),
+    );
+    let t38 = mul_add(
+        t35,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t34,
+            c_arm_panda_joint5,
+            -t33 * s_arm_panda_joint5,
+        ),
+    );
+    let t39 = mul_add(0.00000000000000006123233995736766, t35, t34);
     let t40 = arm_panda_joint5_dot * t39;
-    let t41 = t33 * p.arm_panda_joint5_origin_x + t34 * p.arm_panda_joint5_origin_y;
+    let t41 = mul_add(t34, p.arm_panda_joint5_origin_y, t33 * p.arm_panda_joint5_origin_x);
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t42 = t37 * c_arm_panda_joint6 + t39 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t38 * s_arm_panda_joint6;
-    let t43 = t39 * c_arm_panda_joint6 - t37 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t38 * c_arm_panda_joint6;
-    let t44 = -t38 + 0.00000000000000006123233995736766 * t39;
+    let t42 = mul_add(
+        0.00000000000000006123233995736766 * t38,
+        s_arm_panda_joint6,
+        mul_add(t39, s_arm_panda_joint6, t37 * c_arm_panda_joint6),
+    );
+    let t43 = mul_add(
+        0.00000000000000006123233995736766 * t38,
+        c_arm_panda_joint6,
+        mul_add(t37, -s_arm_panda_joint6, t39 * c_arm_panda_joint6),
+    );
+    let t44 = mul_add(0.00000000000000006123233995736766, t39, -t38);
     let t45 = arm_panda_joint6_dot * t44;
     let t46 = t42 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t47 = t42 * c_arm_panda_joint7 + t44 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t43 * s_arm_panda_joint7;
-    let t48 = t44 * c_arm_panda_joint7 - t42 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t43 * c_arm_panda_joint7;
-    let t49 = -t43 + 0.00000000000000006123233995736766 * t44;
+    let t47 = mul_add(
+        0.00000000000000006123233995736766 * t43,
+        s_arm_panda_joint7,
+        mul_add(t44, s_arm_panda_joint7, t42 * c_arm_panda_joint7),
+    );
+    let t48 = mul_add(
+        0.00000000000000006123233995736766 * t43,
+        c_arm_panda_joint7,
+        mul_add(t42, -s_arm_panda_joint7, t44 * c_arm_panda_joint7),
+    );
+    let t49 = mul_add(0.00000000000000006123233995736766, t44, -t43);
     let t50 = arm_panda_joint7_dot * t49;
-    let t51 = arm_panda_finger_joint1_dot * (0.7071067811865475 * t47 + 0.7071067811865476 * t48);
-    let t52 = -0.7071067811865475 * t47 * arm_panda_finger_joint1
-        - 0.7071067811865476 * t48 * arm_panda_finger_joint1
-        + t49 * p.arm_panda_finger_joint2_origin_z;
-    let t53 = -0.955336489125606 * t3 - 0.29552020666133955 * t9;
-    let t54 = -0.29552020666133955 * t3 + 0.955336489125606 * t9;
-    let t55 = c_arm_panda_joint1 * t53 - s_arm_panda_joint1 * t54;
-    let t56 = 0.00000000000000006123233995736766 * t10 + t55;
+    let t51 = arm_panda_finger_joint1_dot * mul_add(
+        0.7071067811865476,
+        t48,
+        0.7071067811865475 * t47,
+    );
+    let t52 = mul_add(
+        t49,
+        p.arm_panda_finger_joint2_origin_z,
+        mul_add(
+            0.7071067811865476 * t48,
+            -arm_panda_finger_joint1,
+            -0.7071067811865475 * t47 * arm_panda_finger_joint1,
+        ),
+    );
+    let t53 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t54 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t55 = mul_add(s_arm_panda_joint1, -t54, c_arm_panda_joint1 * t53);
+    let t56 = mul_add(0.00000000000000006123233995736766, t10, t55);
     let t57 = arm_panda_joint2_dot * t56;
-    let t58 = c_arm_panda_joint1 * t54 + s_arm_panda_joint1 * t53;
-    let t59 = -s_arm_panda_joint2 * t58
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t55 - t10 * c_arm_panda_joint2;
+    let t58 = mul_add(s_arm_panda_joint1, t53, c_arm_panda_joint1 * t54);
+    let t59 = mul_add(
+        t10,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t55,
+            -s_arm_panda_joint2 * t58,
+        ),
+    );
     let t60 = p.arm_panda_joint3_origin_y * t59;
-    let t61 = 0.00000000000000006123233995736766 * t56 - t59;
+    let t61 = mul_add(0.00000000000000006123233995736766, t56, -t59);
     let t62 = arm_panda_joint3_dot * t61;
-    let t63 = c_arm_panda_joint2 * t58
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t55 - t10 * s_arm_panda_joint2;
-    let t64 = c_arm_panda_joint3 * t56 - s_arm_panda_joint3 * t63
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t59;
-    let t65 = 0.00000000000000006123233995736766 * t61 - t64;
+    let t63 = mul_add(
+        t10,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t55,
+            c_arm_panda_joint2 * t58,
+        ),
+    );
+    let t64 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t59,
+        mul_add(s_arm_panda_joint3, -t63, c_arm_panda_joint3 * t56),
+    );
+    let t65 = mul_add(0.00000000000000006123233995736766, t61, -t64);
     let t66 = arm_panda_joint4_dot * t65;
-    let t67 = c_arm_panda_joint3 * t63 + s_arm_panda_joint3 * t56
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t59;
+    let t67 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t59,
+        mul_add(s_arm_panda_joint3, t56, c_arm_panda_joint3 * t63),
+    );
     let t68 = p.arm_panda_joint4_origin_x * t67;
-    let t69 = c_arm_panda_joint4 * t61 - s_arm_panda_joint4 * t67
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t64;
-    let t70 = 0.00000000000000006123233995736766 * t65 + t69;
+    let t69 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t64,
+        mul_add(s_arm_panda_joint4, -t67, c_arm_panda_joint4 * t61),
+    );
+    let t70 = mul_add(0.00000000000000006123233995736766, t65, t69);
     let t71 = arm_panda_joint5_dot * t70;
-    let t72 = c_arm_panda_joint4 * t67 + s_arm_panda_joint4 * t61
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t64;
-    let t73 = -s_arm_panda_joint5 * t72
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t69 - c_arm_panda_joint5 * t65;
-    let t74 = 0.00000000000000006123233995736766 * t70 - t73;
+    let t72 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t64,
+        mul_add(s_arm_panda_joint4, t61, c_arm_panda_joint4 * t67),
+    );
+    let t73 = mul_add(
+        c_arm_panda_joint5,
+        -t65,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t69,
+            -s_arm_panda_joint5 * t72,
+        ),
+    );
+    let t74 = mul_add(0.00000000000000006123233995736766, t70, -t73);
     let t75 = arm_panda_joint6_dot * t74;
-    let t76 = c_arm_panda_joint5 * t72
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t69 - s_arm_panda_joint5 * t65;
-    let t77 = c_arm_panda_joint6 * t70 - s_arm_panda_joint6 * t76
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t73;
-    let t78 = 0.00000000000000006123233995736766 * t74 - t77;
+    let t76 = mul_add(
+        s_arm_panda_joint5,
+        -t65,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t69,
+            c_arm_panda_joint5 * t72,
+        ),
+    );
+    let t77 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t73,
+        mul_add(s_arm_panda_joint6, -t76, c_arm_panda_joint6 * t70),
+    );
+    let t78 = mul_add(0.00000000000000006123233995736766, t74, -t77);
     let t79 = arm_panda_joint7_dot * t78;
-    let t80 = c_arm_panda_joint6 * t76 + s_arm_panda_joint6 * t70
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t73;
+    let t80 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t73,
+        mul_add(s_arm_panda_joint6, t70, c_arm_panda_joint6 * t76),
+    );
     let t81 = p.arm_panda_joint7_origin_x * t80;
-    let t82 = c_arm_panda_joint7 * t74 - s_arm_panda_joint7 * t80
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t77;
-    let t83 = c_arm_panda_joint7 * t80 + s_arm_panda_joint7 * t74
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t77;
-    let t84 = arm_panda_finger_joint1_dot * (0.7071067811865476 * t82 + 0.7071067811865475 * t83);
-    let t85 = 0.955336489125606 * t2 - 0.29552020666133955 * t11;
-    let t86 = 0.29552020666133955 * t2 + 0.955336489125606 * t11;
-    let t87 = c_arm_panda_joint1 * t85 - s_arm_panda_joint1 * t86;
-    let t88 = 0.00000000000000006123233995736766 * t12 + t87;
+    let t82 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t77,
+        mul_add(s_arm_panda_joint7, -t80, c_arm_panda_joint7 * t74),
+    );
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t77,
+        mul_add(s_arm_panda_joint7, t74, c_arm_panda_joint7 * t80),
+    );
+    let t84 = arm_panda_finger_joint1_dot * mul_add(
+        0.7071067811865475,
+        t83,
+        0.7071067811865476 * t82,
+    );
+    let t85 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t86 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t87 = mul_add(s_arm_panda_joint1, -t86, c_arm_panda_joint1 * t85);
+    let t88 = mul_add(0.00000000000000006123233995736766, t12, t87);
     let t89 = arm_panda_joint2_dot * t88;
-    let t90 = c_arm_panda_joint1 * t86 + s_arm_panda_joint1 * t85;
-    let t91 = -s_arm_panda_joint2 * t90
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t87 - t12 * c_arm_panda_joint2;
+    let t90 = mul_add(s_arm_panda_joint1, t85, c_arm_panda_joint1 * t86);
+    let t91 = mul_add(
+        t12,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t87,
+            -s_arm_panda_joint2 * t90,
+        ),
+    );
     let t92 = p.arm_panda_joint3_origin_y * t91;
-    let t93 = 0.00000000000000006123233995736766 * t88 - t91;
+    let t93 = mul_add(0.00000000000000006123233995736766, t88, -t91);
     let t94 = arm_panda_joint3_dot * t93;
-    let t95 = c_arm_panda_joint2 * t90
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t87 - t12 * s_arm_panda_joint2;
-    let t96 = c_arm_panda_joint3 * t88 - s_arm_panda_joint3 * t95
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t91;
-    let t97 = 0.00000000000000006123233995736766 * t93 - t96;
+    let t95 = mul_add(
+        t12,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t87,
+            c_arm_panda_joint2 * t90,
+        ),
+    );
+    let t96 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t91,
+        mul_add(s_arm_panda_joint3, -t95, c_arm_panda_joint3 * t88),
+    );
+    let t97 = mul_add(0.00000000000000006123233995736766, t93, -t96);
     let t98 = arm_panda_joint4_dot * t97;
-    let t99 = c_arm_panda_joint3 * t95 + s_arm_panda_joint3 * t88
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t91;
+    let t99 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t91,
+        mul_add(s_arm_panda_joint3, t88, c_arm_panda_joint3 * t95),
+    );
     let t100 = p.arm_panda_joint4_origin_x * t99;
-    let t101 = c_arm_panda_joint4 * t93 - s_arm_panda_joint4 * t99
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t96;
-    let t102 = 0.00000000000000006123233995736766 * t97 + t101;
+    let t101 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t96,
+        mul_add(s_arm_panda_joint4, -t99, c_arm_panda_joint4 * t93),
+    );
+    let t102 = mul_add(0.00000000000000006123233995736766, t97, t101);
     let t103 = arm_panda_joint5_dot * t102;
-    let t104 = c_arm_panda_joint4 * t99 + s_arm_panda_joint4 * t93
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t96;
-    let t105 = -s_arm_panda_joint5 * t104
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t101 - c_arm_panda_joint5 * t97;
-    let t106 = 0.00000000000000006123233995736766 * t102 - t105;
+    let t104 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t96,
+        mul_add(s_arm_panda_joint4, t93, c_arm_panda_joint4 * t99),
+    );
+    let t105 = mul_add(
+        c_arm_panda_joint5,
+        -t97,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t101,
+            -s_arm_panda_joint5 * t104,
+        ),
+    );
+    let t106 = mul_add(0.00000000000000006123233995736766, t102, -t105);
     let t107 = arm_panda_joint6_dot * t106;
-    let t108 = c_arm_panda_joint5 * t104
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t101 - s_arm_panda_joint5 * t97;
-    let t109 = c_arm_panda_joint6 * t102 - s_arm_panda_joint6 * t108
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t105;
-    let t110 = 0.00000000000000006123233995736766 * t106 - t109;
+    let t108 = mul_add(
+        s_arm_panda_joint5,
+        -t97,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t101,
+            c_arm_panda_joint5 * t104,
+        ),
+    );
+    let t109 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t105,
+        mul_add(s_arm_panda_joint6, -t108, c_arm_panda_joint6 * t102),
+    );
+    let t110 = mul_add(0.00000000000000006123233995736766, t106, -t109);
     let t111 = arm_panda_joint7_dot * t110;
-    let t112 = c_arm_panda_joint6 * t108 + s_arm_panda_joint6 * t102
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t105;
+    let t112 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t105,
+        mul_add(s_arm_panda_joint6, t102, c_arm_panda_joint6 * t108),
+    );
     let t113 = p.arm_panda_joint7_origin_x * t112;
-    let t114 = c_arm_panda_joint7 * t106 - s_arm_panda_joint7 * t112
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t109;
-    let t115 = c_arm_panda_joint7 * t112 + s_arm_panda_joint7 * t106
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t109;
-    let t116 = arm_panda_finger_joint1_dot * (0.7071067811865476 * t114 + 0.7071067811865475 * t115);
-    let t117 = t9 * p.arm_mount_x + t10 * p.arm_mount_z;
-    let t118 = t11 * p.arm_mount_x + t12 * p.arm_mount_z;
-    let t119 = p.arm_panda_joint5_origin_x * t72 + p.arm_panda_joint5_origin_y * t69;
-    let t120 = p.arm_panda_joint5_origin_x * t104 + p.arm_panda_joint5_origin_y * t101;
-    let t121 = -0.7071067811865475 * arm_panda_finger_joint1 * t83
-        - 0.7071067811865476 * arm_panda_finger_joint1 * t82
-        + p.arm_panda_finger_joint2_origin_z * t78;
-    let t122 = -0.7071067811865475 * arm_panda_finger_joint1 * t115
-        - 0.7071067811865476 * arm_panda_finger_joint1 * t114
-        + p.arm_panda_finger_joint2_origin_z * t110;
+    let t114 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t109,
+        mul_add(s_arm_panda_joint7, -t112, c_arm_panda_joint7 * t106),
+    );
+    let t115 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t109,
+        mul_add(s_arm_panda_joint7, t106, c_arm_panda_joint7 * t112),
+    );
+    let t116 = arm_panda_finger_joint1_dot * mul_add(
+        0.7071067811865475,
+        t115,
+        0.7071067811865476 * t114,
+    );
+    let t117 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t118 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t119 = mul_add(p.arm_panda_joint5_origin_y, t69, p.arm_panda_joint5_origin_x * t72);
+    let t120 = mul_add(p.arm_panda_joint5_origin_y, t101, p.arm_panda_joint5_origin_x * t104);
+    let t121 = mul_add(
+        p.arm_panda_finger_joint2_origin_z,
+        t78,
+        mul_add(
+            0.7071067811865476 * arm_panda_finger_joint1,
+            -t82,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t83,
+        ),
+    );
+    let t122 = mul_add(
+        p.arm_panda_finger_joint2_origin_z,
+        t110,
+        mul_add(
+            0.7071067811865476 * arm_panda_finger_joint1,
+            -t114,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t115,
+        ),
+    );
     let t123 = pitch_dot * t2;
     let t124 = pitch_dot * t3;
-    let t125 = t123 * t0 + t124 * t1;
+    let t125 = mul_add(t124, t1, t123 * t0);
     let t126 = t0 - t124;
     let t127 = t1 + t123;
     let t128 = yaw_dot + t6;
-    let t129 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t123);
-    let t130 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t124);
-    let t131 = t15 * t127 - t118 * t128;
-    let t132 = t117 * t128 - t15 * t126;
-    let t133 = t118 * t126 - t117 * t127;
-    let t134 = t22 * t127 - t128 * t19;
-    let t135 = t128 * t18 - t22 * t126;
-    let t136 = t126 * t19 - t127 * t18;
+    let t129 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t123, t1 * t6));
+    let t130 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t124, -t0 * t6));
+    let t131 = mul_add(t118, -t128, t15 * t127);
+    let t132 = mul_add(t15, -t126, t117 * t128);
+    let t133 = mul_add(t117, -t127, t118 * t126);
+    let t134 = mul_add(t128, -t19, t22 * t127);
+    let t135 = mul_add(t22, -t126, t128 * t18);
+    let t136 = mul_add(t127, -t18, t126 * t19);
     let t137 = arm_panda_joint1_dot * t7;
     let t138 = t126 + t16;
     let t139 = t127 + t17;
@@ -1078,99 +1858,108 @@ pub fn frame_bias_accelerations(
     let t141 = t138 + t57;
     let t142 = t139 + t89;
     let t143 = t140 + t26;
-    let t144 = (t129 + (t127 * t137 - t128 * t17)) + (t139 * t26 - t140 * t89);
-    let t145 = (t130 + (t128 * t16 - t126 * t137)) + (t140 * t57 - t138 * t26);
-    let t146 = (t125 + (t126 * t17 - t127 * t16)) + (t138 * t89 - t139 * t57);
-    let t147 = t142 * t27 - t143 * t92;
-    let t148 = t143 * t60 - t141 * t27;
-    let t149 = t141 * t92 - t142 * t60;
+    let t144 = (t129 + mul_add(t128, -t17, t127 * t137)) + mul_add(t140, -t89, t139 * t26);
+    let t145 = (t130 + mul_add(t126, -t137, t128 * t16)) + mul_add(t138, -t26, t140 * t57);
+    let t146 = (t125 + mul_add(t127, -t16, t126 * t17)) + mul_add(t139, -t57, t138 * t89);
+    let t147 = mul_add(t143, -t92, t142 * t27);
+    let t148 = mul_add(t141, -t27, t143 * t60);
+    let t149 = mul_add(t142, -t60, t141 * t92);
     let t150 = t141 + t62;
     let t151 = t142 + t94;
     let t152 = t143 + t31;
-    let t153 = t144 + (t142 * t31 - t143 * t94);
-    let t154 = t145 + (t143 * t62 - t141 * t31);
-    let t155 = t146 + (t141 * t94 - t142 * t62);
-    let t156 = t151 * t32 - t152 * t100;
-    let t157 = t152 * t68 - t150 * t32;
-    let t158 = t150 * t100 - t151 * t68;
+    let t153 = t144 + mul_add(t143, -t94, t142 * t31);
+    let t154 = t145 + mul_add(t141, -t31, t143 * t62);
+    let t155 = t146 + mul_add(t142, -t62, t141 * t94);
+    let t156 = mul_add(t152, -t100, t151 * t32);
+    let t157 = mul_add(t150, -t32, t152 * t68);
+    let t158 = mul_add(t151, -t68, t150 * t100);
     let t159 = t150 + t66;
     let t160 = t151 + t98;
     let t161 = t152 + t36;
-    let t162 = t153 + (t151 * t36 - t152 * t98);
-    let t163 = t154 + (t152 * t66 - t150 * t36);
-    let t164 = t155 + (t150 * t98 - t151 * t66);
-    let t165 = t41 * t160 - t120 * t161;
-    let t166 = t119 * t161 - t41 * t159;
-    let t167 = t120 * t159 - t119 * t160;
+    let t162 = t153 + mul_add(t152, -t98, t151 * t36);
+    let t163 = t154 + mul_add(t150, -t36, t152 * t66);
+    let t164 = t155 + mul_add(t151, -t66, t150 * t98);
+    let t165 = mul_add(t120, -t161, t41 * t160);
+    let t166 = mul_add(t41, -t159, t119 * t161);
+    let t167 = mul_add(t119, -t160, t120 * t159);
     let t168 = t159 + t71;
     let t169 = t160 + t103;
     let t170 = t161 + t40;
     let t171 = t168 + t75;
     let t172 = t169 + t107;
     let t173 = t170 + t45;
-    let t174 = (t162 + (t160 * t40 - t161 * t103)) + (t169 * t45 - t170 * t107);
-    let t175 = (t163 + (t161 * t71 - t159 * t40)) + (t170 * t75 - t168 * t45);
-    let t176 = (t164 + (t159 * t103 - t160 * t71)) + (t168 * t107 - t169 * t75);
-    let t177 = t172 * t46 - t173 * t113;
-    let t178 = t173 * t81 - t171 * t46;
-    let t179 = t171 * t113 - t172 * t81;
-    let t180 = ((((((t15 * t130 - t118 * t125) + (t127 * t133 - t128 * t132))
-                        + ((t22 * t130 - t125 * t19) + (t127 * t136 - t128 * t135)))
-                    + ((t145 * t27 - t146 * t92) + (t142 * t149 - t143 * t148)))
-                + ((t154 * t32 - t155 * t100) + (t151 * t158 - t152 * t157)))
-            + ((t41 * t163 - t120 * t164) + (t160 * t167 - t161 * t166)))
-        + ((t175 * t46 - t176 * t113) + (t172 * t179 - t173 * t178));
-    let t181 = ((((((t117 * t125 - t15 * t129) + (t128 * t131 - t126 * t133))
-                        + ((t125 * t18 - t22 * t129) + (t128 * t134 - t126 * t136)))
-                    + ((t146 * t60 - t144 * t27) + (t143 * t147 - t141 * t149)))
-                + ((t155 * t68 - t153 * t32) + (t152 * t156 - t150 * t158)))
-            + ((t119 * t164 - t41 * t162) + (t161 * t165 - t159 * t167)))
-        + ((t176 * t81 - t174 * t46) + (t173 * t177 - t171 * t179));
-    let t182 = ((((((t118 * t129 - t117 * t130) + (t126 * t132 - t127 * t131))
-                        + ((t129 * t19 - t130 * t18) + (t126 * t135 - t127 * t134)))
-                    + ((t144 * t92 - t145 * t60) + (t141 * t148 - t142 * t147)))
-                + ((t153 * t100 - t154 * t68) + (t150 * t157 - t151 * t156)))
-            + ((t120 * t162 - t119 * t163) + (t159 * t166 - t160 * t165)))
-        + ((t174 * t113 - t175 * t81) + (t171 * t178 - t172 * t177));
+    let t174 = (t162 + mul_add(t161, -t103, t160 * t40)) + mul_add(t170, -t107, t169 * t45);
+    let t175 = (t163 + mul_add(t159, -t40, t161 * t71)) + mul_add(t168, -t45, t170 * t75);
+    let t176 = (t164 + mul_add(t160, -t71, t159 * t103)) + mul_add(t169, -t75, t168 * t107);
+    let t177 = mul_add(t173, -t113, t172 * t46);
+    let t178 = mul_add(t171, -t46, t173 * t81);
+    let t179 = mul_add(t172, -t81, t171 * t113);
+    let t180 = (((((mul_add(t118, -t125, t15 * t130) + mul_add(t128, -t132, t127 * t133))
+                        + (mul_add(t125, -t19, t22 * t130) + mul_add(t128, -t135, t127 * t136)))
+                    + (mul_add(t146, -t92, t145 * t27) + mul_add(t143, -t148, t142 * t149)))
+                + (mul_add(t155, -t100, t154 * t32) + mul_add(t152, -t157, t151 * t158)))
+            + (mul_add(t120, -t164, t41 * t163) + mul_add(t161, -t166, t160 * t167)))
+        + (mul_add(t176, -t113, t175 * t46) + mul_add(t173, -t178, t172 * t179));
+    let t181 = (((((mul_add(t15, -t129, t117 * t125) + mul_add(t126, -t133, t128 * t131))
+                        + (mul_add(t22, -t129, t125 * t18) + mul_add(t126, -t136, t128 * t134)))
+                    + (mul_add(t144, -t27, t146 * t60) + mul_add(t141, -t149, t143 * t147)))
+                + (mul_add(t153, -t32, t155 * t68) + mul_add(t150, -t158, t152 * t156)))
+            + (mul_add(t41, -t162, t119 * t164) + mul_add(t159, -t167, t161 * t165)))
+        + (mul_add(t174, -t46, t176 * t81) + mul_add(t171, -t179, t173 * t177));
+    let t182 = (((((mul_add(t117, -t130, t118 * t129) + mul_add(t127, -t131, t126 * t132))
+                        + (mul_add(t130, -t18, t129 * t19) + mul_add(t127, -t134, t126 * t135)))
+                    + (mul_add(t145, -t60, t144 * t92) + mul_add(t142, -t147, t141 * t148)))
+                + (mul_add(t154, -t68, t153 * t100) + mul_add(t151, -t156, t150 * t157)))
+            + (mul_add(t119, -t163, t120 * t162) + mul_add(t160, -t165, t159 * t166)))
+        + (mul_add(t175, -t81, t174 * t113) + mul_add(t172, -t177, t171 * t178));
     let t183 = t171 + t79;
     let t184 = t172 + t111;
     let t185 = t173 + t50;
-    let t186 = t174 + (t172 * t50 - t173 * t111);
+    let t186 = t174 + mul_add(t173, -t111, t172 * t50);
     bias[0][3] = t186;
     bias[1][3] = t186;
-    let t187 = t175 + (t173 * t79 - t171 * t50);
+    let t187 = t175 + mul_add(t171, -t50, t173 * t79);
     bias[0][4] = t187;
     bias[1][4] = t187;
-    let t188 = t176 + (t171 * t111 - t172 * t79);
+    let t188 = t176 + mul_add(t172, -t79, t171 * t111);
     bias[0][5] = t188;
     bias[1][5] = t188;
-    let t189 = t52 * t184 - t122 * t185;
-    let t190 = t121 * t185 - t52 * t183;
-    let t191 = t122 * t183 - t121 * t184;
+    let t189 = mul_add(t122, -t185, t52 * t184);
+    let t190 = mul_add(t52, -t183, t121 * t185);
+    let t191 = mul_add(t121, -t184, t122 * t183);
     let t192 = t49 * p.tcp_position_z;
     let t193 = t78 * p.tcp_position_z;
     let t194 = t110 * p.tcp_position_z;
-    let t195 = t184 * t192 - t185 * t194;
-    let t196 = t185 * t193 - t183 * t192;
-    bias[0][2] = t182 + ((t186 * t194 - t187 * t193) + (t183 * t196 - t184 * t195));
-    let t197 = t183 * t194 - t184 * t193;
-    bias[0][0] = t180 + ((t187 * t192 - t188 * t194) + (t184 * t197 - t185 * t196));
-    bias[0][1] = t181 + ((t188 * t193 - t186 * t192) + (t185 * t195 - t183 * t197));
+    let t195 = mul_add(t185, -t194, t184 * t192);
+    let t196 = mul_add(t183, -t192, t185 * t193);
+    bias[0][2] = t182 + (mul_add(t187, -t193, t186 * t194) + mul_add(t184, -t195, t183 * t196));
+    let t197 = mul_add(t184, -t193, t183 * t194);
+    bias[0][0] = t180 + (mul_add(t188, -t194, t187 * t192) + mul_add(t185, -t196, t184 * t197));
+    bias[0][1] = t181 + (mul_add(t186, -t192, t188 * t193) + mul_add(t183, -t197, t185 * t195));
     let t198 = t49 * p.right_finger_position_z;
     let t199 = t78 * p.right_finger_position_z;
     let t200 = t110 * p.right_finger_position_z;
-    let t201 = t184 * t198 - t185 * t200;
-    let t202 = t185 * t199 - t183 * t198;
-    bias[1][2] = ((t182 + ((t122 * t186 - t121 * t187) + (t183 * t190 - t184 * t189)))
-            + 2.0 * (-t183 * t116 + t184 * t84))
-        + ((t186 * t200 - t187 * t199) + (t183 * t202 - t184 * t201));
-    let t203 = t183 * t200 - t184 * t199;
-    bias[1][0] = ((t180 + ((t52 * t187 - t122 * t188) + (t184 * t191 - t185 * t190)))
-            + 2.0 * (-t184 * t51 + t185 * t116))
-        + ((t187 * t198 - t188 * t200) + (t184 * t203 - t185 * t202));
-    bias[1][1] = ((t181 + ((t121 * t188 - t52 * t186) + (t185 * t189 - t183 * t191)))
-            + 2.0 * (-t185 * t84 + t183 * t51))
-        + ((t188 * t199 - t186 * t198) + (t185 * t201 - t183 * t203));
+    let t201 = mul_add(t185, -t200, t184 * t198);
+    let t202 = mul_add(t183, -t198, t185 * t199);
+    bias[1][2] = mul_add(
+        2.0,
+        mul_add(t184, t84, -t183 * t116),
+        t182 + (mul_add(t121, -t187, t122 * t186) + mul_add(t184, -t189, t183 * t190)),
+    )
+        + (mul_add(t187, -t199, t186 * t200) + mul_add(t184, -t201, t183 * t202));
+    let t203 = mul_add(t184, -t199, t183 * t200);
+    bias[1][0] = mul_add(
+        2.0,
+        mul_add(t185, t116, -t184 * t51),
+        t180 + (mul_add(t122, -t188, t52 * t187) + mul_add(t185, -t190, t184 * t191)),
+    )
+        + (mul_add(t188, -t200, t187 * t198) + mul_add(t185, -t202, t184 * t203));
+    bias[1][1] = mul_add(
+        2.0,
+        mul_add(t183, t51, -t185 * t84),
+        t181 + (mul_add(t52, -t186, t121 * t188) + mul_add(t183, -t191, t185 * t189)),
+    )
+        + (mul_add(t186, -t198, t188 * t199) + mul_add(t183, -t203, t185 * t201));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -1288,270 +2077,442 @@ pub fn frame_kinematics(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     jacobian[0][3][6] = t12;
     jacobian[1][3][6] = t12;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     jacobian[0][4][6] = t14;
     jacobian[1][4][6] = t14;
     let t15 = t9;
     jacobian[0][5][6] = t15;
     jacobian[1][5][6] = t15;
-    let t16 = 0.29552020666133955 * s_roll - 0.955336489125606 * t10;
-    let t17 = 0.955336489125606 * s_roll + 0.29552020666133955 * t10;
-    let t18 = p.arm_mount_z * t9 - p.arm_mount_x * t10;
+    let t16 = mul_add(0.955336489125606, -t10, 0.29552020666133955 * s_roll);
+    let t17 = mul_add(0.29552020666133955, t10, 0.955336489125606 * s_roll);
+    let t18 = mul_add(p.arm_mount_x, -t10, p.arm_mount_z * t9);
     let t19 = t12 * arm_panda_joint1_dot;
     let t20 = t14 * arm_panda_joint1_dot;
     let t21 = t12 * p.arm_panda_joint1_origin_z;
     let t22 = t14 * p.arm_panda_joint1_origin_z;
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t23 = t16 * c_arm_panda_joint1 + t17 * s_arm_panda_joint1;
-    let t24 = t17 * c_arm_panda_joint1 - t16 * s_arm_panda_joint1;
+    let t23 = mul_add(t17, s_arm_panda_joint1, t16 * c_arm_panda_joint1);
+    let t24 = mul_add(t16, -s_arm_panda_joint1, t17 * c_arm_panda_joint1);
     let t25 = p.arm_panda_joint1_origin_z * t9;
     let t26 = (z + t18) + t25;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t27 = t23 * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t24 * s_arm_panda_joint2 - s_arm_panda_joint2 * t9;
-    let t28 = -t23 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t24 * c_arm_panda_joint2 - c_arm_panda_joint2 * t9;
-    let t29 = 0.00000000000000006123233995736766 * t15 + t24;
+    let t27 = mul_add(
+        s_arm_panda_joint2,
+        -t9,
+        mul_add(
+            0.00000000000000006123233995736766 * t24,
+            s_arm_panda_joint2,
+            t23 * c_arm_panda_joint2,
+        ),
+    );
+    let t28 = mul_add(
+        c_arm_panda_joint2,
+        -t9,
+        mul_add(
+            0.00000000000000006123233995736766 * t24,
+            c_arm_panda_joint2,
+            -t23 * s_arm_panda_joint2,
+        ),
+    );
+    let t29 = mul_add(0.00000000000000006123233995736766, t15, t24);
     jacobian[0][5][7] = t29;
     jacobian[1][5][7] = t29;
     let t30 = arm_panda_joint2_dot * t29;
     let t31 = t28 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t32 = t27 * c_arm_panda_joint3 + t29 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t28 * s_arm_panda_joint3;
-    let t33 = t29 * c_arm_panda_joint3 - t27 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t28 * c_arm_panda_joint3;
-    let t34 = -t28 + 0.00000000000000006123233995736766 * t29;
+    let t32 = mul_add(
+        0.00000000000000006123233995736766 * t28,
+        s_arm_panda_joint3,
+        mul_add(t29, s_arm_panda_joint3, t27 * c_arm_panda_joint3),
+    );
+    let t33 = mul_add(
+        0.00000000000000006123233995736766 * t28,
+        c_arm_panda_joint3,
+        mul_add(t27, -s_arm_panda_joint3, t29 * c_arm_panda_joint3),
+    );
+    let t34 = mul_add(0.00000000000000006123233995736766, t29, -t28);
     jacobian[0][5][8] = t34;
     jacobian[1][5][8] = t34;
     let t35 = arm_panda_joint3_dot * t34;
     let t36 = t26 + t31;
     let t37 = t32 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t38 = t32 * c_arm_panda_joint4 + t34 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t33 * s_arm_panda_joint4;
-    let t39 = t34 * c_arm_panda_joint4 - t32 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t33 * c_arm_panda_joint4;
-    let t40 = -t33 + 0.00000000000000006123233995736766 * t34;
+    let t38 = mul_add(
+        0.00000000000000006123233995736766 * t33,
+        s_arm_panda_joint4,
+        mul_add(t34, s_arm_panda_joint4, t32 * c_arm_panda_joint4),
+    );
+    let t39 = mul_add(
+        0.00000000000000006123233995736766 * t33,
+        c_arm_panda_joint4,
+        mul_add(t32, -s_arm_panda_joint4, t34 * c_arm_panda_joint4),
+    );
+    let t40 = mul_add(0.00000000000000006123233995736766, t34, -t33);
     jacobian[0][5][9] = t40;
     jacobian[1][5][9] = t40;
     let t41 = arm_panda_joint4_dot * t40;
     let t42 = t36 + t37;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t43 = t38 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t39 * s_arm_panda_joint5 - t40 * s_arm_panda_joint5;
-    let t44 = -t38 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t39 * c_arm_panda_joint5 - t40 * c_arm_panda_joint5;
-    let t45 = t39 + 0.00000000000000006123233995736766 * t40;
+    let t43 = mul_add(
+        t40,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t39,
+            s_arm_panda_joint5,
+            t38 * c_arm_panda_joint5,
+        ),
+    );
+    let t44 = mul_add(
+        t40,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t39,
+            c_arm_panda_joint5,
+            -t38 * s_arm_panda_joint5,
+        ),
+    );
+    let t45 = mul_add(0.00000000000000006123233995736766, t40, t39);
     jacobian[0][5][10] = t45;
     jacobian[1][5][10] = t45;
     let t46 = arm_panda_joint5_dot * t45;
-    let t47 = t38 * p.arm_panda_joint5_origin_x + t39 * p.arm_panda_joint5_origin_y;
+    let t47 = mul_add(t39, p.arm_panda_joint5_origin_y, t38 * p.arm_panda_joint5_origin_x);
     let t48 = t42 + t47;
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t49 = t43 * c_arm_panda_joint6 + t45 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t44 * s_arm_panda_joint6;
-    let t50 = t45 * c_arm_panda_joint6 - t43 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t44 * c_arm_panda_joint6;
-    let t51 = -t44 + 0.00000000000000006123233995736766 * t45;
+    let t49 = mul_add(
+        0.00000000000000006123233995736766 * t44,
+        s_arm_panda_joint6,
+        mul_add(t45, s_arm_panda_joint6, t43 * c_arm_panda_joint6),
+    );
+    let t50 = mul_add(
+        0.00000000000000006123233995736766 * t44,
+        c_arm_panda_joint6,
+        mul_add(t43, -s_arm_panda_joint6, t45 * c_arm_panda_joint6),
+    );
+    let t51 = mul_add(0.00000000000000006123233995736766, t45, -t44);
     jacobian[0][5][11] = t51;
     jacobian[1][5][11] = t51;
     let t52 = arm_panda_joint6_dot * t51;
     let t53 = t49 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t54 = t49 * c_arm_panda_joint7 + t51 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t50 * s_arm_panda_joint7;
-    let t55 = t51 * c_arm_panda_joint7 - t49 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t50 * c_arm_panda_joint7;
-    let t56 = -t50 + 0.00000000000000006123233995736766 * t51;
+    let t54 = mul_add(
+        0.00000000000000006123233995736766 * t50,
+        s_arm_panda_joint7,
+        mul_add(t51, s_arm_panda_joint7, t49 * c_arm_panda_joint7),
+    );
+    let t55 = mul_add(
+        0.00000000000000006123233995736766 * t50,
+        c_arm_panda_joint7,
+        mul_add(t49, -s_arm_panda_joint7, t51 * c_arm_panda_joint7),
+    );
+    let t56 = mul_add(0.00000000000000006123233995736766, t51, -t50);
     rotation[0][2][2] = t56;
     rotation[1][2][2] = t56;
     jacobian[0][5][12] = t56;
     jacobian[1][5][12] = t56;
     let t57 = arm_panda_joint7_dot * t56;
     let t58 = t48 + t53;
-    let t59 = 0.7071067811865476 * t54 - 0.7071067811865475 * t55;
+    let t59 = mul_add(0.7071067811865475, -t55, 0.7071067811865476 * t54);
     rotation[0][2][0] = t59;
     rotation[1][2][0] = t59;
-    let t60 = 0.7071067811865475 * t54 + 0.7071067811865476 * t55;
+    let t60 = mul_add(0.7071067811865476, t55, 0.7071067811865475 * t54);
     rotation[0][2][1] = t60;
     rotation[1][2][1] = t60;
     jacobian[1][2][13] = -t60;
     let t61 = arm_panda_finger_joint1_dot * t60;
-    let t62 = -0.7071067811865475 * t54 * arm_panda_finger_joint1
-        - 0.7071067811865476 * t55 * arm_panda_finger_joint1
-        + t56 * p.arm_panda_finger_joint2_origin_z;
-    let t63 = -0.955336489125606 * t2 - 0.29552020666133955 * t11;
-    let t64 = -0.29552020666133955 * t2 + 0.955336489125606 * t11;
-    let t65 = c_arm_panda_joint1 * t63 - s_arm_panda_joint1 * t64;
-    let t66 = 0.00000000000000006123233995736766 * t12 + t65;
+    let t62 = mul_add(
+        t56,
+        p.arm_panda_finger_joint2_origin_z,
+        mul_add(
+            0.7071067811865476 * t55,
+            -arm_panda_finger_joint1,
+            -0.7071067811865475 * t54 * arm_panda_finger_joint1,
+        ),
+    );
+    let t63 = mul_add(0.29552020666133955, -t11, -0.955336489125606 * t2);
+    let t64 = mul_add(0.955336489125606, t11, -0.29552020666133955 * t2);
+    let t65 = mul_add(s_arm_panda_joint1, -t64, c_arm_panda_joint1 * t63);
+    let t66 = mul_add(0.00000000000000006123233995736766, t12, t65);
     jacobian[0][3][7] = t66;
     jacobian[1][3][7] = t66;
     let t67 = arm_panda_joint2_dot * t66;
-    let t68 = c_arm_panda_joint1 * t64 + s_arm_panda_joint1 * t63;
-    let t69 = -s_arm_panda_joint2 * t68
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t65 - t12 * c_arm_panda_joint2;
+    let t68 = mul_add(s_arm_panda_joint1, t63, c_arm_panda_joint1 * t64);
+    let t69 = mul_add(
+        t12,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t65,
+            -s_arm_panda_joint2 * t68,
+        ),
+    );
     let t70 = p.arm_panda_joint3_origin_y * t69;
-    let t71 = 0.00000000000000006123233995736766 * t66 - t69;
+    let t71 = mul_add(0.00000000000000006123233995736766, t66, -t69);
     jacobian[0][3][8] = t71;
     jacobian[1][3][8] = t71;
     let t72 = arm_panda_joint3_dot * t71;
-    let t73 = c_arm_panda_joint2 * t68
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t65 - t12 * s_arm_panda_joint2;
-    let t74 = c_arm_panda_joint3 * t66 - s_arm_panda_joint3 * t73
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t69;
-    let t75 = 0.00000000000000006123233995736766 * t71 - t74;
+    let t73 = mul_add(
+        t12,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t65,
+            c_arm_panda_joint2 * t68,
+        ),
+    );
+    let t74 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t69,
+        mul_add(s_arm_panda_joint3, -t73, c_arm_panda_joint3 * t66),
+    );
+    let t75 = mul_add(0.00000000000000006123233995736766, t71, -t74);
     jacobian[0][3][9] = t75;
     jacobian[1][3][9] = t75;
     let t76 = arm_panda_joint4_dot * t75;
-    let t77 = c_arm_panda_joint3 * t73 + s_arm_panda_joint3 * t66
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t69;
+    let t77 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t69,
+        mul_add(s_arm_panda_joint3, t66, c_arm_panda_joint3 * t73),
+    );
     let t78 = p.arm_panda_joint4_origin_x * t77;
-    let t79 = c_arm_panda_joint4 * t71 - s_arm_panda_joint4 * t77
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t74;
-    let t80 = 0.00000000000000006123233995736766 * t75 + t79;
+    let t79 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t74,
+        mul_add(s_arm_panda_joint4, -t77, c_arm_panda_joint4 * t71),
+    );
+    let t80 = mul_add(0.00000000000000006123233995736766, t75, t79);
     jacobian[0][3][10] = t80;
     jacobian[1][3][10] = t80;
     let t81 = arm_panda_joint5_dot * t80;
-    let t82 = c_arm_panda_joint4 * t77 + s_arm_panda_joint4 * t71
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t74;
-    let t83 = -s_arm_panda_joint5 * t82
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t79 - c_arm_panda_joint5 * t75;
-    let t84 = 0.00000000000000006123233995736766 * t80 - t83;
+    let t82 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t74,
+        mul_add(s_arm_panda_joint4, t71, c_arm_panda_joint4 * t77),
+    );
+    let t83 = mul_add(
+        c_arm_panda_joint5,
+        -t75,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t79,
+            -s_arm_panda_joint5 * t82,
+        ),
+    );
+    let t84 = mul_add(0.00000000000000006123233995736766, t80, -t83);
     jacobian[0][3][11] = t84;
     jacobian[1][3][11] = t84;
     let t85 = arm_panda_joint6_dot * t84;
-    let t86 = c_arm_panda_joint5 * t82
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t79 - s_arm_panda_joint5 * t75;
-    let t87 = c_arm_panda_joint6 * t80 - s_arm_panda_joint6 * t86
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t83;
-    let t88 = 0.00000000000000006123233995736766 * t84 - t87;
+    let t86 = mul_add(
+        s_arm_panda_joint5,
+        -t75,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t79,
+            c_arm_panda_joint5 * t82,
+        ),
+    );
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t83,
+        mul_add(s_arm_panda_joint6, -t86, c_arm_panda_joint6 * t80),
+    );
+    let t88 = mul_add(0.00000000000000006123233995736766, t84, -t87);
     rotation[0][0][2] = t88;
     rotation[1][0][2] = t88;
     jacobian[0][3][12] = t88;
     jacobian[1][3][12] = t88;
     let t89 = arm_panda_joint7_dot * t88;
-    let t90 = c_arm_panda_joint6 * t86 + s_arm_panda_joint6 * t80
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t83;
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t83,
+        mul_add(s_arm_panda_joint6, t80, c_arm_panda_joint6 * t86),
+    );
     let t91 = p.arm_panda_joint7_origin_x * t90;
-    let t92 = c_arm_panda_joint7 * t84 - s_arm_panda_joint7 * t90
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t87;
-    let t93 = c_arm_panda_joint7 * t90 + s_arm_panda_joint7 * t84
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t87;
-    let t94 = 0.7071067811865476 * t92 + 0.7071067811865475 * t93;
+    let t92 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t87,
+        mul_add(s_arm_panda_joint7, -t90, c_arm_panda_joint7 * t84),
+    );
+    let t93 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t87,
+        mul_add(s_arm_panda_joint7, t84, c_arm_panda_joint7 * t90),
+    );
+    let t94 = mul_add(0.7071067811865475, t93, 0.7071067811865476 * t92);
     rotation[0][0][1] = t94;
     rotation[1][0][1] = t94;
     jacobian[1][0][13] = -t94;
     let t95 = arm_panda_finger_joint1_dot * t94;
-    let t96 = -0.7071067811865475 * t92 + 0.7071067811865476 * t93;
+    let t96 = mul_add(0.7071067811865476, t93, -0.7071067811865475 * t92);
     rotation[0][0][0] = t96;
     rotation[1][0][0] = t96;
-    let t97 = 0.955336489125606 * t7 - 0.29552020666133955 * t13;
-    let t98 = 0.29552020666133955 * t7 + 0.955336489125606 * t13;
-    let t99 = c_arm_panda_joint1 * t97 - s_arm_panda_joint1 * t98;
-    let t100 = 0.00000000000000006123233995736766 * t14 + t99;
+    let t97 = mul_add(0.29552020666133955, -t13, 0.955336489125606 * t7);
+    let t98 = mul_add(0.955336489125606, t13, 0.29552020666133955 * t7);
+    let t99 = mul_add(s_arm_panda_joint1, -t98, c_arm_panda_joint1 * t97);
+    let t100 = mul_add(0.00000000000000006123233995736766, t14, t99);
     jacobian[0][4][7] = t100;
     jacobian[1][4][7] = t100;
     let t101 = arm_panda_joint2_dot * t100;
-    let t102 = c_arm_panda_joint1 * t98 + s_arm_panda_joint1 * t97;
-    let t103 = -s_arm_panda_joint2 * t102
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t99 - t14 * c_arm_panda_joint2;
+    let t102 = mul_add(s_arm_panda_joint1, t97, c_arm_panda_joint1 * t98);
+    let t103 = mul_add(
+        t14,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t99,
+            -s_arm_panda_joint2 * t102,
+        ),
+    );
     let t104 = p.arm_panda_joint3_origin_y * t103;
-    let t105 = 0.00000000000000006123233995736766 * t100 - t103;
+    let t105 = mul_add(0.00000000000000006123233995736766, t100, -t103);
     jacobian[0][4][8] = t105;
     jacobian[1][4][8] = t105;
     let t106 = arm_panda_joint3_dot * t105;
-    let t107 = c_arm_panda_joint2 * t102
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t99 - t14 * s_arm_panda_joint2;
-    let t108 = c_arm_panda_joint3 * t100 - s_arm_panda_joint3 * t107
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t103;
-    let t109 = 0.00000000000000006123233995736766 * t105 - t108;
+    let t107 = mul_add(
+        t14,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t99,
+            c_arm_panda_joint2 * t102,
+        ),
+    );
+    let t108 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t103,
+        mul_add(s_arm_panda_joint3, -t107, c_arm_panda_joint3 * t100),
+    );
+    let t109 = mul_add(0.00000000000000006123233995736766, t105, -t108);
     jacobian[0][4][9] = t109;
     jacobian[1][4][9] = t109;
     let t110 = arm_panda_joint4_dot * t109;
-    let t111 = c_arm_panda_joint3 * t107 + s_arm_panda_joint3 * t100
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t103;
+    let t111 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t103,
+        mul_add(s_arm_panda_joint3, t100, c_arm_panda_joint3 * t107),
+    );
     let t112 = p.arm_panda_joint4_origin_x * t111;
-    let t113 = c_arm_panda_joint4 * t105 - s_arm_panda_joint4 * t111
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t108;
-    let t114 = 0.00000000000000006123233995736766 * t109 + t113;
+    let t113 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t108,
+        mul_add(s_arm_panda_joint4, -t111, c_arm_panda_joint4 * t105),
+    );
+    let t114 = mul_add(0.00000000000000006123233995736766, t109, t113);
     jacobian[0][4][10] = t114;
     jacobian[1][4][10] = t114;
     let t115 = arm_panda_joint5_dot * t114;
-    let t116 = c_arm_panda_joint4 * t111 + s_arm_panda_joint4 * t105
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t108;
-    let t117 = -s_arm_panda_joint5 * t116
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t113
-        - c_arm_panda_joint5 * t109;
-    let t118 = 0.00000000000000006123233995736766 * t114 - t117;
+    let t116 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t108,
+        mul_add(s_arm_panda_joint4, t105, c_arm_panda_joint4 * t111),
+    );
+    let t117 = mul_add(
+        c_arm_panda_joint5,
+        -t109,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t113,
+            -s_arm_panda_joint5 * t116,
+        ),
+    );
+    let t118 = mul_add(0.00000000000000006123233995736766, t114, -t117);
     jacobian[0][4][11] = t118;
     jacobian[1][4][11] = t118;
     let t119 = arm_panda_joint6_dot * t118;
-    let t120 = c_arm_panda_joint5 * t116
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t113
-        - s_arm_panda_joint5 * t109;
-    let t121 = c_arm_panda_joint6 * t114 - s_arm_panda_joint6 * t120
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t117;
-    let t122 = 0.00000000000000006123233995736766 * t118 - t121;
+    let t120 = mul_add(
+        s_arm_panda_joint5,
+        -t109,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t113,
+            c_arm_panda_joint5 * t116,
+        ),
+    );
+    let t121 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t117,
+        mul_add(s_arm_panda_joint6, -t120, c_arm_panda_joint6 * t114),
+    );
+    let t122 = mul_add(0.00000000000000006123233995736766, t118, -t121);
     rotation[0][1][2] = t122;
     rotation[1][1][2] = t122;
     jacobian[0][4][12] = t122;
     jacobian[1][4][12] = t122;
     let t123 = arm_panda_joint7_dot * t122;
-    let t124 = c_arm_panda_joint6 * t120 + s_arm_panda_joint6 * t114
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t117;
+    let t124 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t117,
+        mul_add(s_arm_panda_joint6, t114, c_arm_panda_joint6 * t120),
+    );
     let t125 = p.arm_panda_joint7_origin_x * t124;
-    let t126 = c_arm_panda_joint7 * t118 - s_arm_panda_joint7 * t124
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t121;
-    let t127 = c_arm_panda_joint7 * t124 + s_arm_panda_joint7 * t118
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t121;
-    let t128 = 0.7071067811865476 * t126 + 0.7071067811865475 * t127;
+    let t126 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t121,
+        mul_add(s_arm_panda_joint7, -t124, c_arm_panda_joint7 * t118),
+    );
+    let t127 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t121,
+        mul_add(s_arm_panda_joint7, t118, c_arm_panda_joint7 * t124),
+    );
+    let t128 = mul_add(0.7071067811865475, t127, 0.7071067811865476 * t126);
     rotation[0][1][1] = t128;
     rotation[1][1][1] = t128;
     jacobian[1][1][13] = -t128;
     let t129 = arm_panda_finger_joint1_dot * t128;
-    let t130 = -0.7071067811865475 * t126 + 0.7071067811865476 * t127;
+    let t130 = mul_add(0.7071067811865476, t127, -0.7071067811865475 * t126);
     rotation[0][1][0] = t130;
     rotation[1][1][0] = t130;
-    let t131 = t11 * p.arm_mount_x + t12 * p.arm_mount_z;
-    let t132 = t13 * p.arm_mount_x + t14 * p.arm_mount_z;
+    let t131 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t132 = mul_add(t14, p.arm_mount_z, t13 * p.arm_mount_x);
     let t133 = (x + t131) + t21;
     let t134 = (y + t132) + t22;
     let t135 = t133 + t70;
     let t136 = t134 + t104;
     let t137 = t135 + t78;
     let t138 = t136 + t112;
-    let t139 = p.arm_panda_joint5_origin_x * t82 + p.arm_panda_joint5_origin_y * t79;
-    let t140 = p.arm_panda_joint5_origin_x * t116 + p.arm_panda_joint5_origin_y * t113;
+    let t139 = mul_add(p.arm_panda_joint5_origin_y, t79, p.arm_panda_joint5_origin_x * t82);
+    let t140 = mul_add(p.arm_panda_joint5_origin_y, t113, p.arm_panda_joint5_origin_x * t116);
     let t141 = t137 + t139;
     let t142 = t138 + t140;
     let t143 = t141 + t91;
     let t144 = t142 + t125;
-    let t145 = -0.7071067811865475 * arm_panda_finger_joint1 * t93
-        - 0.7071067811865476 * arm_panda_finger_joint1 * t92
-        + p.arm_panda_finger_joint2_origin_z * t88;
-    let t146 = -0.7071067811865475 * arm_panda_finger_joint1 * t127
-        - 0.7071067811865476 * arm_panda_finger_joint1 * t126
-        + p.arm_panda_finger_joint2_origin_z * t122;
+    let t145 = mul_add(
+        p.arm_panda_finger_joint2_origin_z,
+        t88,
+        mul_add(
+            0.7071067811865476 * arm_panda_finger_joint1,
+            -t92,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t93,
+        ),
+    );
+    let t146 = mul_add(
+        p.arm_panda_finger_joint2_origin_z,
+        t122,
+        mul_add(
+            0.7071067811865476 * arm_panda_finger_joint1,
+            -t126,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t127,
+        ),
+    );
     let t147 = pitch_dot * t3;
     let t148 = pitch_dot * t2;
-    let t149 = t147 * t0 + t148 * t1;
+    let t149 = mul_add(t148, t1, t147 * t0);
     let t150 = t0 - t148;
     let t151 = t1 + t147;
     let t152 = yaw_dot + t8;
-    let t153 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t147);
-    let t154 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t148);
-    let t155 = t18 * t151 - t132 * t152;
-    let t156 = t131 * t152 - t18 * t150;
-    let t157 = t132 * t150 - t131 * t151;
-    let t158 = t25 * t151 - t152 * t22;
-    let t159 = t152 * t21 - t25 * t150;
-    let t160 = t150 * t22 - t151 * t21;
+    let t153 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t147, t1 * t8));
+    let t154 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t148, -t0 * t8));
+    let t155 = mul_add(t132, -t152, t18 * t151);
+    let t156 = mul_add(t18, -t150, t131 * t152);
+    let t157 = mul_add(t131, -t151, t132 * t150);
+    let t158 = mul_add(t152, -t22, t25 * t151);
+    let t159 = mul_add(t25, -t150, t152 * t21);
+    let t160 = mul_add(t151, -t21, t150 * t22);
     let t161 = arm_panda_joint1_dot * t9;
     let t162 = t150 + t19;
     let t163 = t151 + t20;
@@ -1559,75 +2520,75 @@ pub fn frame_kinematics(
     let t165 = t162 + t67;
     let t166 = t163 + t101;
     let t167 = t164 + t30;
-    let t168 = (t153 + (t151 * t161 - t152 * t20)) + (t163 * t30 - t164 * t101);
-    let t169 = (t154 + (t152 * t19 - t150 * t161)) + (t164 * t67 - t162 * t30);
-    let t170 = (t149 + (t150 * t20 - t151 * t19)) + (t162 * t101 - t163 * t67);
-    let t171 = t166 * t31 - t167 * t104;
-    let t172 = t167 * t70 - t165 * t31;
-    let t173 = t165 * t104 - t166 * t70;
+    let t168 = (t153 + mul_add(t152, -t20, t151 * t161)) + mul_add(t164, -t101, t163 * t30);
+    let t169 = (t154 + mul_add(t150, -t161, t152 * t19)) + mul_add(t162, -t30, t164 * t67);
+    let t170 = (t149 + mul_add(t151, -t19, t150 * t20)) + mul_add(t163, -t67, t162 * t101);
+    let t171 = mul_add(t167, -t104, t166 * t31);
+    let t172 = mul_add(t165, -t31, t167 * t70);
+    let t173 = mul_add(t166, -t70, t165 * t104);
     let t174 = t165 + t72;
     let t175 = t166 + t106;
     let t176 = t167 + t35;
-    let t177 = t168 + (t166 * t35 - t167 * t106);
-    let t178 = t169 + (t167 * t72 - t165 * t35);
-    let t179 = t170 + (t165 * t106 - t166 * t72);
-    let t180 = t175 * t37 - t176 * t112;
-    let t181 = t176 * t78 - t174 * t37;
-    let t182 = t174 * t112 - t175 * t78;
+    let t177 = t168 + mul_add(t167, -t106, t166 * t35);
+    let t178 = t169 + mul_add(t165, -t35, t167 * t72);
+    let t179 = t170 + mul_add(t166, -t72, t165 * t106);
+    let t180 = mul_add(t176, -t112, t175 * t37);
+    let t181 = mul_add(t174, -t37, t176 * t78);
+    let t182 = mul_add(t175, -t78, t174 * t112);
     let t183 = t174 + t76;
     let t184 = t175 + t110;
     let t185 = t176 + t41;
-    let t186 = t177 + (t175 * t41 - t176 * t110);
-    let t187 = t178 + (t176 * t76 - t174 * t41);
-    let t188 = t179 + (t174 * t110 - t175 * t76);
-    let t189 = t47 * t184 - t140 * t185;
-    let t190 = t139 * t185 - t47 * t183;
-    let t191 = t140 * t183 - t139 * t184;
+    let t186 = t177 + mul_add(t176, -t110, t175 * t41);
+    let t187 = t178 + mul_add(t174, -t41, t176 * t76);
+    let t188 = t179 + mul_add(t175, -t76, t174 * t110);
+    let t189 = mul_add(t140, -t185, t47 * t184);
+    let t190 = mul_add(t47, -t183, t139 * t185);
+    let t191 = mul_add(t139, -t184, t140 * t183);
     let t192 = t183 + t81;
     let t193 = t184 + t115;
     let t194 = t185 + t46;
     let t195 = t192 + t85;
     let t196 = t193 + t119;
     let t197 = t194 + t52;
-    let t198 = (t186 + (t184 * t46 - t185 * t115)) + (t193 * t52 - t194 * t119);
-    let t199 = (t187 + (t185 * t81 - t183 * t46)) + (t194 * t85 - t192 * t52);
-    let t200 = (t188 + (t183 * t115 - t184 * t81)) + (t192 * t119 - t193 * t85);
-    let t201 = t196 * t53 - t197 * t125;
-    let t202 = t197 * t91 - t195 * t53;
-    let t203 = t195 * t125 - t196 * t91;
-    let t204 = ((((((t18 * t154 - t132 * t149) + (t151 * t157 - t152 * t156))
-                        + ((t25 * t154 - t149 * t22) + (t151 * t160 - t152 * t159)))
-                    + ((t169 * t31 - t170 * t104) + (t166 * t173 - t167 * t172)))
-                + ((t178 * t37 - t179 * t112) + (t175 * t182 - t176 * t181)))
-            + ((t47 * t187 - t140 * t188) + (t184 * t191 - t185 * t190)))
-        + ((t199 * t53 - t200 * t125) + (t196 * t203 - t197 * t202));
-    let t205 = ((((((t131 * t149 - t18 * t153) + (t152 * t155 - t150 * t157))
-                        + ((t149 * t21 - t25 * t153) + (t152 * t158 - t150 * t160)))
-                    + ((t170 * t70 - t168 * t31) + (t167 * t171 - t165 * t173)))
-                + ((t179 * t78 - t177 * t37) + (t176 * t180 - t174 * t182)))
-            + ((t139 * t188 - t47 * t186) + (t185 * t189 - t183 * t191)))
-        + ((t200 * t91 - t198 * t53) + (t197 * t201 - t195 * t203));
-    let t206 = ((((((t132 * t153 - t131 * t154) + (t150 * t156 - t151 * t155))
-                        + ((t153 * t22 - t154 * t21) + (t150 * t159 - t151 * t158)))
-                    + ((t168 * t104 - t169 * t70) + (t165 * t172 - t166 * t171)))
-                + ((t177 * t112 - t178 * t78) + (t174 * t181 - t175 * t180)))
-            + ((t140 * t186 - t139 * t187) + (t183 * t190 - t184 * t189)))
-        + ((t198 * t125 - t199 * t91) + (t195 * t202 - t196 * t201));
+    let t198 = (t186 + mul_add(t185, -t115, t184 * t46)) + mul_add(t194, -t119, t193 * t52);
+    let t199 = (t187 + mul_add(t183, -t46, t185 * t81)) + mul_add(t192, -t52, t194 * t85);
+    let t200 = (t188 + mul_add(t184, -t81, t183 * t115)) + mul_add(t193, -t85, t192 * t119);
+    let t201 = mul_add(t197, -t125, t196 * t53);
+    let t202 = mul_add(t195, -t53, t197 * t91);
+    let t203 = mul_add(t196, -t91, t195 * t125);
+    let t204 = (((((mul_add(t132, -t149, t18 * t154) + mul_add(t152, -t156, t151 * t157))
+                        + (mul_add(t149, -t22, t25 * t154) + mul_add(t152, -t159, t151 * t160)))
+                    + (mul_add(t170, -t104, t169 * t31) + mul_add(t167, -t172, t166 * t173)))
+                + (mul_add(t179, -t112, t178 * t37) + mul_add(t176, -t181, t175 * t182)))
+            + (mul_add(t140, -t188, t47 * t187) + mul_add(t185, -t190, t184 * t191)))
+        + (mul_add(t200, -t125, t199 * t53) + mul_add(t197, -t202, t196 * t203));
+    let t205 = (((((mul_add(t18, -t153, t131 * t149) + mul_add(t150, -t157, t152 * t155))
+                        + (mul_add(t25, -t153, t149 * t21) + mul_add(t150, -t160, t152 * t158)))
+                    + (mul_add(t168, -t31, t170 * t70) + mul_add(t165, -t173, t167 * t171)))
+                + (mul_add(t177, -t37, t179 * t78) + mul_add(t174, -t182, t176 * t180)))
+            + (mul_add(t47, -t186, t139 * t188) + mul_add(t183, -t191, t185 * t189)))
+        + (mul_add(t198, -t53, t200 * t91) + mul_add(t195, -t203, t197 * t201));
+    let t206 = (((((mul_add(t131, -t154, t132 * t153) + mul_add(t151, -t155, t150 * t156))
+                        + (mul_add(t154, -t21, t153 * t22) + mul_add(t151, -t158, t150 * t159)))
+                    + (mul_add(t169, -t70, t168 * t104) + mul_add(t166, -t171, t165 * t172)))
+                + (mul_add(t178, -t78, t177 * t112) + mul_add(t175, -t180, t174 * t181)))
+            + (mul_add(t139, -t187, t140 * t186) + mul_add(t184, -t189, t183 * t190)))
+        + (mul_add(t199, -t91, t198 * t125) + mul_add(t196, -t201, t195 * t202));
     let t207 = t195 + t89;
     let t208 = t196 + t123;
     let t209 = t197 + t57;
-    let t210 = t198 + (t196 * t57 - t197 * t123);
+    let t210 = t198 + mul_add(t197, -t123, t196 * t57);
     bias[0][3] = t210;
     bias[1][3] = t210;
-    let t211 = t199 + (t197 * t89 - t195 * t57);
+    let t211 = t199 + mul_add(t195, -t57, t197 * t89);
     bias[0][4] = t211;
     bias[1][4] = t211;
-    let t212 = t200 + (t195 * t123 - t196 * t89);
+    let t212 = t200 + mul_add(t196, -t89, t195 * t123);
     bias[0][5] = t212;
     bias[1][5] = t212;
-    let t213 = t62 * t208 - t146 * t209;
-    let t214 = t145 * t209 - t62 * t207;
-    let t215 = t146 * t207 - t145 * t208;
+    let t213 = mul_add(t146, -t209, t62 * t208);
+    let t214 = mul_add(t62, -t207, t145 * t209);
+    let t215 = mul_add(t145, -t208, t146 * t207);
     let t216 = t56 * p.tcp_position_z;
     let t217 = t88 * p.tcp_position_z;
     let t218 = t122 * p.tcp_position_z;
@@ -1637,59 +2598,59 @@ pub fn frame_kinematics(
     position[0][1] = t220;
     let t221 = t58 + t216;
     position[0][2] = t221;
-    let t222 = t208 * t216 - t209 * t218;
-    let t223 = t209 * t217 - t207 * t216;
-    bias[0][2] = t206 + ((t210 * t218 - t211 * t217) + (t207 * t223 - t208 * t222));
-    let t224 = t207 * t218 - t208 * t217;
-    bias[0][0] = t204 + ((t211 * t216 - t212 * t218) + (t208 * t224 - t209 * t223));
-    bias[0][1] = t205 + ((t212 * t217 - t210 * t216) + (t209 * t222 - t207 * t224));
+    let t222 = mul_add(t209, -t218, t208 * t216);
+    let t223 = mul_add(t207, -t216, t209 * t217);
+    bias[0][2] = t206 + (mul_add(t211, -t217, t210 * t218) + mul_add(t208, -t222, t207 * t223));
+    let t224 = mul_add(t208, -t217, t207 * t218);
+    bias[0][0] = t204 + (mul_add(t212, -t218, t211 * t216) + mul_add(t209, -t223, t208 * t224));
+    bias[0][1] = t205 + (mul_add(t210, -t216, t212 * t217) + mul_add(t207, -t224, t209 * t222));
     let t225 = -t143 + t219;
     let t226 = -t144 + t220;
-    jacobian[0][2][12] = t88 * t226 - t122 * t225;
+    jacobian[0][2][12] = mul_add(t122, -t225, t88 * t226);
     let t227 = -t58 + t221;
-    jacobian[0][0][12] = t122 * t227 - t56 * t226;
-    jacobian[0][1][12] = t56 * t225 - t88 * t227;
+    jacobian[0][0][12] = mul_add(t56, -t226, t122 * t227);
+    jacobian[0][1][12] = mul_add(t88, -t227, t56 * t225);
     let t228 = -t141 + t219;
     let t229 = -t142 + t220;
-    jacobian[0][2][10] = t80 * t229 - t114 * t228;
-    jacobian[0][2][11] = t84 * t229 - t118 * t228;
+    jacobian[0][2][10] = mul_add(t114, -t228, t80 * t229);
+    jacobian[0][2][11] = mul_add(t118, -t228, t84 * t229);
     let t230 = -t48 + t221;
-    jacobian[0][0][10] = t114 * t230 - t45 * t229;
-    jacobian[0][0][11] = t118 * t230 - t51 * t229;
-    jacobian[0][1][10] = t45 * t228 - t80 * t230;
-    jacobian[0][1][11] = t51 * t228 - t84 * t230;
+    jacobian[0][0][10] = mul_add(t45, -t229, t114 * t230);
+    jacobian[0][0][11] = mul_add(t51, -t229, t118 * t230);
+    jacobian[0][1][10] = mul_add(t80, -t230, t45 * t228);
+    jacobian[0][1][11] = mul_add(t84, -t230, t51 * t228);
     let t231 = -t137 + t219;
     let t232 = -t138 + t220;
-    jacobian[0][2][9] = t75 * t232 - t109 * t231;
+    jacobian[0][2][9] = mul_add(t109, -t231, t75 * t232);
     let t233 = -t42 + t221;
-    jacobian[0][0][9] = t109 * t233 - t40 * t232;
-    jacobian[0][1][9] = t40 * t231 - t75 * t233;
+    jacobian[0][0][9] = mul_add(t40, -t232, t109 * t233);
+    jacobian[0][1][9] = mul_add(t75, -t233, t40 * t231);
     let t234 = -t135 + t219;
     let t235 = -t136 + t220;
-    jacobian[0][2][8] = t71 * t235 - t105 * t234;
+    jacobian[0][2][8] = mul_add(t105, -t234, t71 * t235);
     let t236 = -t36 + t221;
-    jacobian[0][0][8] = t105 * t236 - t34 * t235;
-    jacobian[0][1][8] = t34 * t234 - t71 * t236;
+    jacobian[0][0][8] = mul_add(t34, -t235, t105 * t236);
+    jacobian[0][1][8] = mul_add(t71, -t236, t34 * t234);
     let t237 = -t133 + t219;
     let t238 = -t134 + t220;
-    jacobian[0][2][6] = t12 * t238 - t14 * t237;
-    jacobian[0][2][7] = t66 * t238 - t100 * t237;
+    jacobian[0][2][6] = mul_add(t14, -t237, t12 * t238);
+    jacobian[0][2][7] = mul_add(t100, -t237, t66 * t238);
     let t239 = -t26 + t221;
-    jacobian[0][0][6] = t14 * t239 - t238 * t9;
-    jacobian[0][0][7] = t100 * t239 - t29 * t238;
-    jacobian[0][1][6] = t237 * t9 - t12 * t239;
-    jacobian[0][1][7] = t29 * t237 - t66 * t239;
+    jacobian[0][0][6] = mul_add(t238, -t9, t14 * t239);
+    jacobian[0][0][7] = mul_add(t29, -t238, t100 * t239);
+    jacobian[0][1][6] = mul_add(t12, -t239, t237 * t9);
+    jacobian[0][1][7] = mul_add(t66, -t239, t29 * t237);
     let t240 = -x + t219;
     jacobian[0][1][3] = t240;
     let t241 = -y + t220;
     jacobian[0][0][3] = -t241;
-    jacobian[0][2][4] = c_yaw * t241 - s_yaw * t240;
-    jacobian[0][2][5] = -t240 * t3 - t241 * t2;
+    jacobian[0][2][4] = mul_add(s_yaw, -t240, c_yaw * t241);
+    jacobian[0][2][5] = mul_add(t241, -t2, -t240 * t3);
     let t242 = -z + t221;
     jacobian[0][0][4] = s_yaw * t242;
-    jacobian[0][0][5] = t242 * t3 - s_roll * t241;
+    jacobian[0][0][5] = mul_add(s_roll, -t241, t242 * t3);
     jacobian[0][1][4] = -c_yaw * t242;
-    jacobian[0][1][5] = s_roll * t240 + t242 * t2;
+    jacobian[0][1][5] = mul_add(t242, t2, s_roll * t240);
     let t243 = t56 * p.right_finger_position_z;
     let t244 = t88 * p.right_finger_position_z;
     let t245 = t122 * p.right_finger_position_z;
@@ -1699,65 +2660,74 @@ pub fn frame_kinematics(
     position[1][1] = t247;
     let t248 = (t58 + t62) + t243;
     position[1][2] = t248;
-    let t249 = t208 * t243 - t209 * t245;
-    let t250 = t209 * t244 - t207 * t243;
-    bias[1][2] = ((t206 + ((t146 * t210 - t145 * t211) + (t207 * t214 - t208 * t213)))
-            + 2.0 * (-t207 * t129 + t208 * t95))
-        + ((t210 * t245 - t211 * t244) + (t207 * t250 - t208 * t249));
-    let t251 = t207 * t245 - t208 * t244;
-    bias[1][0] = ((t204 + ((t62 * t211 - t146 * t212) + (t208 * t215 - t209 * t214)))
-            + 2.0 * (-t208 * t61 + t209 * t129))
-        + ((t211 * t243 - t212 * t245) + (t208 * t251 - t209 * t250));
-    bias[1][1] = ((t205 + ((t145 * t212 - t62 * t210) + (t209 * t213 - t207 * t215)))
-            + 2.0 * (-t209 * t95 + t207 * t61))
-        + ((t212 * t244 - t210 * t243) + (t209 * t249 - t207 * t251));
+    let t249 = mul_add(t209, -t245, t208 * t243);
+    let t250 = mul_add(t207, -t243, t209 * t244);
+    bias[1][2] = mul_add(
+        2.0,
+        mul_add(t208, t95, -t207 * t129),
+        t206 + (mul_add(t145, -t211, t146 * t210) + mul_add(t208, -t213, t207 * t214)),
+    )
+        + (mul_add(t211, -t244, t210 * t245) + mul_add(t208, -t249, t207 * t250));
+    let t251 = mul_add(t208, -t244, t207 * t245);
+    bias[1][0] = mul_add(
+        2.0,
+        mul_add(t209, t129, -t208 * t61),
+        t204 + (mul_add(t146, -t212, t62 * t211) + mul_add(t209, -t214, t208 * t215)),
+    )
+        + (mul_add(t212, -t245, t211 * t243) + mul_add(t209, -t250, t208 * t251));
+    bias[1][1] = mul_add(
+        2.0,
+        mul_add(t207, t61, -t209 * t95),
+        t205 + (mul_add(t62, -t210, t145 * t212) + mul_add(t207, -t215, t209 * t213)),
+    )
+        + (mul_add(t210, -t243, t212 * t244) + mul_add(t207, -t251, t209 * t249));
     let t252 = -t143 + t246;
     let t253 = -t144 + t247;
-    jacobian[1][2][12] = t88 * t253 - t122 * t252;
+    jacobian[1][2][12] = mul_add(t122, -t252, t88 * t253);
     let t254 = -t58 + t248;
-    jacobian[1][0][12] = t122 * t254 - t56 * t253;
-    jacobian[1][1][12] = t56 * t252 - t88 * t254;
+    jacobian[1][0][12] = mul_add(t56, -t253, t122 * t254);
+    jacobian[1][1][12] = mul_add(t88, -t254, t56 * t252);
     let t255 = -t141 + t246;
     let t256 = -t142 + t247;
-    jacobian[1][2][10] = t80 * t256 - t114 * t255;
-    jacobian[1][2][11] = t84 * t256 - t118 * t255;
+    jacobian[1][2][10] = mul_add(t114, -t255, t80 * t256);
+    jacobian[1][2][11] = mul_add(t118, -t255, t84 * t256);
     let t257 = -t48 + t248;
-    jacobian[1][0][10] = t114 * t257 - t45 * t256;
-    jacobian[1][0][11] = t118 * t257 - t51 * t256;
-    jacobian[1][1][10] = t45 * t255 - t80 * t257;
-    jacobian[1][1][11] = t51 * t255 - t84 * t257;
+    jacobian[1][0][10] = mul_add(t45, -t256, t114 * t257);
+    jacobian[1][0][11] = mul_add(t51, -t256, t118 * t257);
+    jacobian[1][1][10] = mul_add(t80, -t257, t45 * t255);
+    jacobian[1][1][11] = mul_add(t84, -t257, t51 * t255);
     let t258 = -t137 + t246;
     let t259 = -t138 + t247;
-    jacobian[1][2][9] = t75 * t259 - t109 * t258;
+    jacobian[1][2][9] = mul_add(t109, -t258, t75 * t259);
     let t260 = -t42 + t248;
-    jacobian[1][0][9] = t109 * t260 - t40 * t259;
-    jacobian[1][1][9] = t40 * t258 - t75 * t260;
+    jacobian[1][0][9] = mul_add(t40, -t259, t109 * t260);
+    jacobian[1][1][9] = mul_add(t75, -t260, t40 * t258);
     let t261 = -t135 + t246;
     let t262 = -t136 + t247;
-    jacobian[1][2][8] = t71 * t262 - t105 * t261;
+    jacobian[1][2][8] = mul_add(t105, -t261, t71 * t262);
     let t263 = -t36 + t248;
-    jacobian[1][0][8] = t105 * t263 - t34 * t262;
-    jacobian[1][1][8] = t34 * t261 - t71 * t263;
+    jacobian[1][0][8] = mul_add(t34, -t262, t105 * t263);
+    jacobian[1][1][8] = mul_add(t71, -t263, t34 * t261);
     let t264 = -t133 + t246;
     let t265 = -t134 + t247;
-    jacobian[1][2][6] = t12 * t265 - t14 * t264;
-    jacobian[1][2][7] = t66 * t265 - t100 * t264;
+    jacobian[1][2][6] = mul_add(t14, -t264, t12 * t265);
+    jacobian[1][2][7] = mul_add(t100, -t264, t66 * t265);
     let t266 = -t26 + t248;
-    jacobian[1][0][6] = t14 * t266 - t265 * t9;
-    jacobian[1][0][7] = t100 * t266 - t29 * t265;
-    jacobian[1][1][6] = t264 * t9 - t12 * t266;
-    jacobian[1][1][7] = t29 * t264 - t66 * t266;
+    jacobian[1][0][6] = mul_add(t265, -t9, t14 * t266);
+    jacobian[1][0][7] = mul_add(t29, -t265, t100 * t266);
+    jacobian[1][1][6] = mul_add(t12, -t266, t264 * t9);
+    jacobian[1][1][7] = mul_add(t66, -t266, t29 * t264);
     let t267 = -x + t246;
     jacobian[1][1][3] = t267;
     let t268 = -y + t247;
     jacobian[1][0][3] = -t268;
-    jacobian[1][2][4] = c_yaw * t268 - s_yaw * t267;
-    jacobian[1][2][5] = -t267 * t3 - t268 * t2;
+    jacobian[1][2][4] = mul_add(s_yaw, -t267, c_yaw * t268);
+    jacobian[1][2][5] = mul_add(t268, -t2, -t267 * t3);
     let t269 = -z + t248;
     jacobian[1][0][4] = s_yaw * t269;
-    jacobian[1][0][5] = t269 * t3 - s_roll * t268;
+    jacobian[1][0][5] = mul_add(s_roll, -t268, t269 * t3);
     jacobian[1][1][4] = -c_yaw * t269;
-    jacobian[1][1][5] = s_roll * t267 + t269 * t2;
+    jacobian[1][1][5] = mul_add(t269, t2, s_roll * t267);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1817,177 +2787,334 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = 0.29552020666133955 * s_roll - 0.955336489125606 * t8;
-    let t14 = 0.955336489125606 * s_roll + 0.29552020666133955 * t8;
-    let t15 = p.arm_mount_z * t7 - p.arm_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(0.955336489125606, -t8, 0.29552020666133955 * s_roll);
+    let t14 = mul_add(0.29552020666133955, t8, 0.955336489125606 * s_roll);
+    let t15 = mul_add(p.arm_mount_x, -t8, p.arm_mount_z * t7);
     let t16 = z + t15;
     let t17 = t10 * arm_panda_joint1_dot;
     let t18 = t12 * arm_panda_joint1_dot;
     let t19 = t10 * p.arm_panda_joint1_origin_z;
     let t20 = t12 * p.arm_panda_joint1_origin_z;
     let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
-    let t21 = t13 * c_arm_panda_joint1 + t14 * s_arm_panda_joint1;
-    let t22 = t14 * c_arm_panda_joint1 - t13 * s_arm_panda_joint1;
+    let t21 = mul_add(t14, s_arm_panda_joint1, t13 * c_arm_panda_joint1);
+    let t22 = mul_add(t13, -s_arm_panda_joint1, t14 * c_arm_panda_joint1);
     let t23 = p.arm_panda_joint1_origin_z * t7;
     let t24 = t16 + t23;
     let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
-    let t25 = t21 * c_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t22 * s_arm_panda_joint2 - s_arm_panda_joint2 * t7;
-    let t26 = -t21 * s_arm_panda_joint2
-        + 0.00000000000000006123233995736766 * t22 * c_arm_panda_joint2 - c_arm_panda_joint2 * t7;
-    let t27 = 0.00000000000000006123233995736766 * t7 + t22;
+    let t25 = mul_add(
+        s_arm_panda_joint2,
+        -t7,
+        mul_add(
+            0.00000000000000006123233995736766 * t22,
+            s_arm_panda_joint2,
+            t21 * c_arm_panda_joint2,
+        ),
+    );
+    let t26 = mul_add(
+        c_arm_panda_joint2,
+        -t7,
+        mul_add(
+            0.00000000000000006123233995736766 * t22,
+            c_arm_panda_joint2,
+            -t21 * s_arm_panda_joint2,
+        ),
+    );
+    let t27 = mul_add(0.00000000000000006123233995736766, t7, t22);
     let t28 = arm_panda_joint2_dot * t27;
     let t29 = t26 * p.arm_panda_joint3_origin_y;
     let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
-    let t30 = t25 * c_arm_panda_joint3 + t27 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t26 * s_arm_panda_joint3;
-    let t31 = t27 * c_arm_panda_joint3 - t25 * s_arm_panda_joint3
-        + 0.00000000000000006123233995736766 * t26 * c_arm_panda_joint3;
-    let t32 = -t26 + 0.00000000000000006123233995736766 * t27;
+    let t30 = mul_add(
+        0.00000000000000006123233995736766 * t26,
+        s_arm_panda_joint3,
+        mul_add(t27, s_arm_panda_joint3, t25 * c_arm_panda_joint3),
+    );
+    let t31 = mul_add(
+        0.00000000000000006123233995736766 * t26,
+        c_arm_panda_joint3,
+        mul_add(t25, -s_arm_panda_joint3, t27 * c_arm_panda_joint3),
+    );
+    let t32 = mul_add(0.00000000000000006123233995736766, t27, -t26);
     let t33 = arm_panda_joint3_dot * t32;
     let t34 = t24 + t29;
     let t35 = p.arm_panda_joint2_mass + p.arm_panda_joint3_mass;
     let t36 = t30 * p.arm_panda_joint4_origin_x;
     let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
-    let t37 = t30 * c_arm_panda_joint4 + t32 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t31 * s_arm_panda_joint4;
-    let t38 = t32 * c_arm_panda_joint4 - t30 * s_arm_panda_joint4
-        + 0.00000000000000006123233995736766 * t31 * c_arm_panda_joint4;
-    let t39 = -t31 + 0.00000000000000006123233995736766 * t32;
+    let t37 = mul_add(
+        0.00000000000000006123233995736766 * t31,
+        s_arm_panda_joint4,
+        mul_add(t32, s_arm_panda_joint4, t30 * c_arm_panda_joint4),
+    );
+    let t38 = mul_add(
+        0.00000000000000006123233995736766 * t31,
+        c_arm_panda_joint4,
+        mul_add(t30, -s_arm_panda_joint4, t32 * c_arm_panda_joint4),
+    );
+    let t39 = mul_add(0.00000000000000006123233995736766, t32, -t31);
     let t40 = arm_panda_joint4_dot * t39;
     let t41 = t34 + t36;
     let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
-    let t42 = t37 * c_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t38 * s_arm_panda_joint5 - t39 * s_arm_panda_joint5;
-    let t43 = -t37 * s_arm_panda_joint5
-        + 0.00000000000000006123233995736766 * t38 * c_arm_panda_joint5 - t39 * c_arm_panda_joint5;
-    let t44 = t38 + 0.00000000000000006123233995736766 * t39;
+    let t42 = mul_add(
+        t39,
+        -s_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t38,
+            s_arm_panda_joint5,
+            t37 * c_arm_panda_joint5,
+        ),
+    );
+    let t43 = mul_add(
+        t39,
+        -c_arm_panda_joint5,
+        mul_add(
+            0.00000000000000006123233995736766 * t38,
+            c_arm_panda_joint5,
+            -t37 * s_arm_panda_joint5,
+        ),
+    );
+    let t44 = mul_add(0.00000000000000006123233995736766, t39, t38);
     let t45 = arm_panda_joint5_dot * t44;
-    let t46 = t37 * p.arm_panda_joint5_origin_x + t38 * p.arm_panda_joint5_origin_y;
+    let t46 = mul_add(t38, p.arm_panda_joint5_origin_y, t37 * p.arm_panda_joint5_origin_x);
     let t47 = t41 + t46;
     let t48 = p.arm_panda_joint4_mass + p.arm_panda_joint5_mass;
     let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
-    let t49 = t42 * c_arm_panda_joint6 + t44 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t43 * s_arm_panda_joint6;
-    let t50 = t44 * c_arm_panda_joint6 - t42 * s_arm_panda_joint6
-        + 0.00000000000000006123233995736766 * t43 * c_arm_panda_joint6;
-    let t51 = -t43 + 0.00000000000000006123233995736766 * t44;
+    let t49 = mul_add(
+        0.00000000000000006123233995736766 * t43,
+        s_arm_panda_joint6,
+        mul_add(t44, s_arm_panda_joint6, t42 * c_arm_panda_joint6),
+    );
+    let t50 = mul_add(
+        0.00000000000000006123233995736766 * t43,
+        c_arm_panda_joint6,
+        mul_add(t42, -s_arm_panda_joint6, t44 * c_arm_panda_joint6),
+    );
+    let t51 = mul_add(0.00000000000000006123233995736766, t44, -t43);
     let t52 = arm_panda_joint6_dot * t51;
     let t53 = t49 * p.arm_panda_joint7_origin_x;
     let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
-    let t54 = t49 * c_arm_panda_joint7 + t51 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t50 * s_arm_panda_joint7;
-    let t55 = t51 * c_arm_panda_joint7 - t49 * s_arm_panda_joint7
-        + 0.00000000000000006123233995736766 * t50 * c_arm_panda_joint7;
-    let t56 = -t50 + 0.00000000000000006123233995736766 * t51;
+    let t54 = mul_add(
+        0.00000000000000006123233995736766 * t50,
+        s_arm_panda_joint7,
+        mul_add(t51, s_arm_panda_joint7, t49 * c_arm_panda_joint7),
+    );
+    let t55 = mul_add(
+        0.00000000000000006123233995736766 * t50,
+        c_arm_panda_joint7,
+        mul_add(t49, -s_arm_panda_joint7, t51 * c_arm_panda_joint7),
+    );
+    let t56 = mul_add(0.00000000000000006123233995736766, t51, -t50);
     let t57 = arm_panda_joint7_dot * t56;
     let t58 = t47 + t53;
-    let t59 = 0.7071067811865475 * t54 + 0.7071067811865476 * t55;
+    let t59 = mul_add(0.7071067811865476, t55, 0.7071067811865475 * t54);
     let t60 = arm_panda_finger_joint1_dot * t59;
-    let t61 = 0.7071067811865475 * t54 * arm_panda_finger_joint1
-        + 0.7071067811865476 * t55 * arm_panda_finger_joint1;
-    let t62 = t56 * p.arm_panda_finger_joint1_origin_z + t61;
+    let t61 = mul_add(
+        0.7071067811865476 * t55,
+        arm_panda_finger_joint1,
+        0.7071067811865475 * t54 * arm_panda_finger_joint1,
+    );
+    let t62 = mul_add(t56, p.arm_panda_finger_joint1_origin_z, t61);
     let t63 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass;
-    let t64 = t56 * p.arm_panda_finger_joint2_origin_z - t61;
+    let t64 = mul_add(t56, p.arm_panda_finger_joint2_origin_z, -t61);
     let t65 = p.arm_panda_joint6_mass + p.arm_panda_finger_joint2_mass;
-    let t66 = -0.955336489125606 * t3 - 0.29552020666133955 * t9;
-    let t67 = -0.29552020666133955 * t3 + 0.955336489125606 * t9;
-    let t68 = c_arm_panda_joint1 * t66 - s_arm_panda_joint1 * t67;
-    let t69 = 0.00000000000000006123233995736766 * t10 + t68;
+    let t66 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t67 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t68 = mul_add(s_arm_panda_joint1, -t67, c_arm_panda_joint1 * t66);
+    let t69 = mul_add(0.00000000000000006123233995736766, t10, t68);
     let t70 = arm_panda_joint2_dot * t69;
-    let t71 = c_arm_panda_joint1 * t67 + s_arm_panda_joint1 * t66;
-    let t72 = -s_arm_panda_joint2 * t71
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t68 - t10 * c_arm_panda_joint2;
+    let t71 = mul_add(s_arm_panda_joint1, t66, c_arm_panda_joint1 * t67);
+    let t72 = mul_add(
+        t10,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t68,
+            -s_arm_panda_joint2 * t71,
+        ),
+    );
     let t73 = p.arm_panda_joint3_origin_y * t72;
-    let t74 = 0.00000000000000006123233995736766 * t69 - t72;
+    let t74 = mul_add(0.00000000000000006123233995736766, t69, -t72);
     let t75 = arm_panda_joint3_dot * t74;
-    let t76 = c_arm_panda_joint2 * t71
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t68 - t10 * s_arm_panda_joint2;
-    let t77 = c_arm_panda_joint3 * t69 - s_arm_panda_joint3 * t76
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t72;
-    let t78 = 0.00000000000000006123233995736766 * t74 - t77;
+    let t76 = mul_add(
+        t10,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t68,
+            c_arm_panda_joint2 * t71,
+        ),
+    );
+    let t77 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t72,
+        mul_add(s_arm_panda_joint3, -t76, c_arm_panda_joint3 * t69),
+    );
+    let t78 = mul_add(0.00000000000000006123233995736766, t74, -t77);
     let t79 = arm_panda_joint4_dot * t78;
-    let t80 = c_arm_panda_joint3 * t76 + s_arm_panda_joint3 * t69
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t72;
+    let t80 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t72,
+        mul_add(s_arm_panda_joint3, t69, c_arm_panda_joint3 * t76),
+    );
     let t81 = p.arm_panda_joint4_origin_x * t80;
-    let t82 = c_arm_panda_joint4 * t74 - s_arm_panda_joint4 * t80
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t77;
-    let t83 = 0.00000000000000006123233995736766 * t78 + t82;
+    let t82 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t77,
+        mul_add(s_arm_panda_joint4, -t80, c_arm_panda_joint4 * t74),
+    );
+    let t83 = mul_add(0.00000000000000006123233995736766, t78, t82);
     let t84 = arm_panda_joint5_dot * t83;
-    let t85 = c_arm_panda_joint4 * t80 + s_arm_panda_joint4 * t74
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t77;
-    let t86 = -s_arm_panda_joint5 * t85
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t82 - c_arm_panda_joint5 * t78;
-    let t87 = 0.00000000000000006123233995736766 * t83 - t86;
+    let t85 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t77,
+        mul_add(s_arm_panda_joint4, t74, c_arm_panda_joint4 * t80),
+    );
+    let t86 = mul_add(
+        c_arm_panda_joint5,
+        -t78,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t82,
+            -s_arm_panda_joint5 * t85,
+        ),
+    );
+    let t87 = mul_add(0.00000000000000006123233995736766, t83, -t86);
     let t88 = arm_panda_joint6_dot * t87;
-    let t89 = c_arm_panda_joint5 * t85
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t82 - s_arm_panda_joint5 * t78;
-    let t90 = c_arm_panda_joint6 * t83 - s_arm_panda_joint6 * t89
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t86;
-    let t91 = 0.00000000000000006123233995736766 * t87 - t90;
+    let t89 = mul_add(
+        s_arm_panda_joint5,
+        -t78,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t82,
+            c_arm_panda_joint5 * t85,
+        ),
+    );
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t86,
+        mul_add(s_arm_panda_joint6, -t89, c_arm_panda_joint6 * t83),
+    );
+    let t91 = mul_add(0.00000000000000006123233995736766, t87, -t90);
     let t92 = arm_panda_joint7_dot * t91;
-    let t93 = c_arm_panda_joint6 * t89 + s_arm_panda_joint6 * t83
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t86;
+    let t93 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t86,
+        mul_add(s_arm_panda_joint6, t83, c_arm_panda_joint6 * t89),
+    );
     let t94 = p.arm_panda_joint7_origin_x * t93;
-    let t95 = c_arm_panda_joint7 * t87 - s_arm_panda_joint7 * t93
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t90;
-    let t96 = c_arm_panda_joint7 * t93 + s_arm_panda_joint7 * t87
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t90;
-    let t97 = 0.7071067811865476 * t95 + 0.7071067811865475 * t96;
+    let t95 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t90,
+        mul_add(s_arm_panda_joint7, -t93, c_arm_panda_joint7 * t87),
+    );
+    let t96 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t90,
+        mul_add(s_arm_panda_joint7, t87, c_arm_panda_joint7 * t93),
+    );
+    let t97 = mul_add(0.7071067811865475, t96, 0.7071067811865476 * t95);
     let t98 = arm_panda_finger_joint1_dot * t97;
-    let t99 = 0.955336489125606 * t2 - 0.29552020666133955 * t11;
-    let t100 = 0.29552020666133955 * t2 + 0.955336489125606 * t11;
-    let t101 = c_arm_panda_joint1 * t99 - s_arm_panda_joint1 * t100;
-    let t102 = 0.00000000000000006123233995736766 * t12 + t101;
+    let t99 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t100 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t101 = mul_add(s_arm_panda_joint1, -t100, c_arm_panda_joint1 * t99);
+    let t102 = mul_add(0.00000000000000006123233995736766, t12, t101);
     let t103 = arm_panda_joint2_dot * t102;
-    let t104 = c_arm_panda_joint1 * t100 + s_arm_panda_joint1 * t99;
-    let t105 = -s_arm_panda_joint2 * t104
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint2 * t101 - t12 * c_arm_panda_joint2;
+    let t104 = mul_add(s_arm_panda_joint1, t99, c_arm_panda_joint1 * t100);
+    let t105 = mul_add(
+        t12,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t101,
+            -s_arm_panda_joint2 * t104,
+        ),
+    );
     let t106 = p.arm_panda_joint3_origin_y * t105;
-    let t107 = 0.00000000000000006123233995736766 * t102 - t105;
+    let t107 = mul_add(0.00000000000000006123233995736766, t102, -t105);
     let t108 = arm_panda_joint3_dot * t107;
-    let t109 = c_arm_panda_joint2 * t104
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint2 * t101 - t12 * s_arm_panda_joint2;
-    let t110 = c_arm_panda_joint3 * t102 - s_arm_panda_joint3 * t109
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint3 * t105;
-    let t111 = 0.00000000000000006123233995736766 * t107 - t110;
+    let t109 = mul_add(
+        t12,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t101,
+            c_arm_panda_joint2 * t104,
+        ),
+    );
+    let t110 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t105,
+        mul_add(s_arm_panda_joint3, -t109, c_arm_panda_joint3 * t102),
+    );
+    let t111 = mul_add(0.00000000000000006123233995736766, t107, -t110);
     let t112 = arm_panda_joint4_dot * t111;
-    let t113 = c_arm_panda_joint3 * t109 + s_arm_panda_joint3 * t102
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint3 * t105;
+    let t113 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t105,
+        mul_add(s_arm_panda_joint3, t102, c_arm_panda_joint3 * t109),
+    );
     let t114 = p.arm_panda_joint4_origin_x * t113;
-    let t115 = c_arm_panda_joint4 * t107 - s_arm_panda_joint4 * t113
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint4 * t110;
-    let t116 = 0.00000000000000006123233995736766 * t111 + t115;
+    let t115 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t110,
+        mul_add(s_arm_panda_joint4, -t113, c_arm_panda_joint4 * t107),
+    );
+    let t116 = mul_add(0.00000000000000006123233995736766, t111, t115);
     let t117 = arm_panda_joint5_dot * t116;
-    let t118 = c_arm_panda_joint4 * t113 + s_arm_panda_joint4 * t107
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint4 * t110;
-    let t119 = -s_arm_panda_joint5 * t118
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint5 * t115
-        - c_arm_panda_joint5 * t111;
-    let t120 = 0.00000000000000006123233995736766 * t116 - t119;
+    let t118 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t110,
+        mul_add(s_arm_panda_joint4, t107, c_arm_panda_joint4 * t113),
+    );
+    let t119 = mul_add(
+        c_arm_panda_joint5,
+        -t111,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t115,
+            -s_arm_panda_joint5 * t118,
+        ),
+    );
+    let t120 = mul_add(0.00000000000000006123233995736766, t116, -t119);
     let t121 = arm_panda_joint6_dot * t120;
-    let t122 = c_arm_panda_joint5 * t118
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint5 * t115
-        - s_arm_panda_joint5 * t111;
-    let t123 = c_arm_panda_joint6 * t116 - s_arm_panda_joint6 * t122
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint6 * t119;
-    let t124 = 0.00000000000000006123233995736766 * t120 - t123;
+    let t122 = mul_add(
+        s_arm_panda_joint5,
+        -t111,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t115,
+            c_arm_panda_joint5 * t118,
+        ),
+    );
+    let t123 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t119,
+        mul_add(s_arm_panda_joint6, -t122, c_arm_panda_joint6 * t116),
+    );
+    let t124 = mul_add(0.00000000000000006123233995736766, t120, -t123);
     let t125 = arm_panda_joint7_dot * t124;
-    let t126 = c_arm_panda_joint6 * t122 + s_arm_panda_joint6 * t116
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint6 * t119;
+    let t126 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t119,
+        mul_add(s_arm_panda_joint6, t116, c_arm_panda_joint6 * t122),
+    );
     let t127 = p.arm_panda_joint7_origin_x * t126;
-    let t128 = c_arm_panda_joint7 * t120 - s_arm_panda_joint7 * t126
-        + 0.00000000000000006123233995736766 * c_arm_panda_joint7 * t123;
-    let t129 = c_arm_panda_joint7 * t126 + s_arm_panda_joint7 * t120
-        + 0.00000000000000006123233995736766 * s_arm_panda_joint7 * t123;
-    let t130 = 0.7071067811865476 * t128 + 0.7071067811865475 * t129;
+    let t128 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t123,
+        mul_add(s_arm_panda_joint7, -t126, c_arm_panda_joint7 * t120),
+    );
+    let t129 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t123,
+        mul_add(s_arm_panda_joint7, t120, c_arm_panda_joint7 * t126),
+    );
+    let t130 = mul_add(0.7071067811865475, t129, 0.7071067811865476 * t128);
     let t131 = arm_panda_finger_joint1_dot * t130;
-    let t132 = t9 * p.arm_mount_x + t10 * p.arm_mount_z;
-    let t133 = t11 * p.arm_mount_x + t12 * p.arm_mount_z;
+    let t132 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t133 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
     let t134 = x + t132;
     let t135 = y + t133;
     let t136 = t134 + t19;
@@ -1996,363 +3123,524 @@ pub fn center_of_mass(
     let t139 = t137 + t106;
     let t140 = t138 + t81;
     let t141 = t139 + t114;
-    let t142 = p.arm_panda_joint5_origin_x * t85 + p.arm_panda_joint5_origin_y * t82;
-    let t143 = p.arm_panda_joint5_origin_x * t118 + p.arm_panda_joint5_origin_y * t115;
+    let t142 = mul_add(p.arm_panda_joint5_origin_y, t82, p.arm_panda_joint5_origin_x * t85);
+    let t143 = mul_add(p.arm_panda_joint5_origin_y, t115, p.arm_panda_joint5_origin_x * t118);
     let t144 = t140 + t142;
     let t145 = t141 + t143;
     let t146 = t144 + t94;
     let t147 = t145 + t127;
-    let t148 = 0.7071067811865475 * arm_panda_finger_joint1 * t96
-        + 0.7071067811865476 * arm_panda_finger_joint1 * t95;
-    let t149 = p.arm_panda_finger_joint1_origin_z * t91 + t148;
-    let t150 = 0.7071067811865475 * arm_panda_finger_joint1 * t129
-        + 0.7071067811865476 * arm_panda_finger_joint1 * t128;
-    let t151 = p.arm_panda_finger_joint1_origin_z * t124 + t150;
-    let t152 = p.arm_panda_finger_joint2_origin_z * t91 - t148;
-    let t153 = p.arm_panda_finger_joint2_origin_z * t124 - t150;
+    let t148 = mul_add(
+        0.7071067811865476 * arm_panda_finger_joint1,
+        t95,
+        0.7071067811865475 * arm_panda_finger_joint1 * t96,
+    );
+    let t149 = mul_add(p.arm_panda_finger_joint1_origin_z, t91, t148);
+    let t150 = mul_add(
+        0.7071067811865476 * arm_panda_finger_joint1,
+        t128,
+        0.7071067811865475 * arm_panda_finger_joint1 * t129,
+    );
+    let t151 = mul_add(p.arm_panda_finger_joint1_origin_z, t124, t150);
+    let t152 = mul_add(p.arm_panda_finger_joint2_origin_z, t91, -t148);
+    let t153 = mul_add(p.arm_panda_finger_joint2_origin_z, t124, -t150);
     let t154 = pitch_dot * t2;
     let t155 = pitch_dot * t3;
-    let t156 = t154 * t0 + t155 * t1;
+    let t156 = mul_add(t155, t1, t154 * t0);
     let t157 = t0 - t155;
     let t158 = t1 + t154;
     let t159 = yaw_dot + t6;
-    let t160 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t154);
-    let t161 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t155);
-    let t162 = t15 * t158 - t133 * t159;
-    let t163 = t132 * t159 - t15 * t157;
-    let t164 = t133 * t157 - t132 * t158;
-    let t165 = (t15 * t161 - t133 * t156) + (t158 * t164 - t159 * t163);
-    let t166 = (t132 * t156 - t15 * t160) + (t159 * t162 - t157 * t164);
-    let t167 = (t133 * t160 - t132 * t161) + (t157 * t163 - t158 * t162);
-    let t168 = t23 * t158 - t159 * t20;
-    let t169 = t159 * t19 - t23 * t157;
-    let t170 = t157 * t20 - t158 * t19;
-    let t171 = t165 + ((t23 * t161 - t156 * t20) + (t158 * t170 - t159 * t169));
-    let t172 = t166 + ((t156 * t19 - t23 * t160) + (t159 * t168 - t157 * t170));
-    let t173 = t167 + ((t160 * t20 - t161 * t19) + (t157 * t169 - t158 * t168));
+    let t160 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t154, t1 * t6));
+    let t161 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t155, -t0 * t6));
+    let t162 = mul_add(t133, -t159, t15 * t158);
+    let t163 = mul_add(t15, -t157, t132 * t159);
+    let t164 = mul_add(t132, -t158, t133 * t157);
+    let t165 = mul_add(t133, -t156, t15 * t161) + mul_add(t159, -t163, t158 * t164);
+    let t166 = mul_add(t15, -t160, t132 * t156) + mul_add(t157, -t164, t159 * t162);
+    let t167 = mul_add(t132, -t161, t133 * t160) + mul_add(t158, -t162, t157 * t163);
+    let t168 = mul_add(t159, -t20, t23 * t158);
+    let t169 = mul_add(t23, -t157, t159 * t19);
+    let t170 = mul_add(t158, -t19, t157 * t20);
+    let t171 = t165 + (mul_add(t156, -t20, t23 * t161) + mul_add(t159, -t169, t158 * t170));
+    let t172 = t166 + (mul_add(t23, -t160, t156 * t19) + mul_add(t157, -t170, t159 * t168));
+    let t173 = t167 + (mul_add(t161, -t19, t160 * t20) + mul_add(t158, -t168, t157 * t169));
     let t174 = arm_panda_joint1_dot * t7;
     let t175 = t157 + t17;
     let t176 = t158 + t18;
     let t177 = t159 + t174;
-    let t178 = t160 + (t158 * t174 - t159 * t18);
-    let t179 = t161 + (t159 * t17 - t157 * t174);
-    let t180 = t156 + (t157 * t18 - t158 * t17);
+    let t178 = t160 + mul_add(t159, -t18, t158 * t174);
+    let t179 = t161 + mul_add(t157, -t174, t159 * t17);
+    let t180 = t156 + mul_add(t158, -t17, t157 * t18);
     let t181 = t175 + t70;
     let t182 = t176 + t103;
     let t183 = t177 + t28;
-    let t184 = t178 + (t176 * t28 - t177 * t103);
-    let t185 = t179 + (t177 * t70 - t175 * t28);
-    let t186 = t180 + (t175 * t103 - t176 * t70);
-    let t187 = t182 * t29 - t183 * t106;
-    let t188 = t183 * t73 - t181 * t29;
-    let t189 = t181 * t106 - t182 * t73;
-    let t190 = t171 + ((t185 * t29 - t186 * t106) + (t182 * t189 - t183 * t188));
-    let t191 = t172 + ((t186 * t73 - t184 * t29) + (t183 * t187 - t181 * t189));
-    let t192 = t173 + ((t184 * t106 - t185 * t73) + (t181 * t188 - t182 * t187));
+    let t184 = t178 + mul_add(t177, -t103, t176 * t28);
+    let t185 = t179 + mul_add(t175, -t28, t177 * t70);
+    let t186 = t180 + mul_add(t176, -t70, t175 * t103);
+    let t187 = mul_add(t183, -t106, t182 * t29);
+    let t188 = mul_add(t181, -t29, t183 * t73);
+    let t189 = mul_add(t182, -t73, t181 * t106);
+    let t190 = t171 + (mul_add(t186, -t106, t185 * t29) + mul_add(t183, -t188, t182 * t189));
+    let t191 = t172 + (mul_add(t184, -t29, t186 * t73) + mul_add(t181, -t189, t183 * t187));
+    let t192 = t173 + (mul_add(t185, -t73, t184 * t106) + mul_add(t182, -t187, t181 * t188));
     let t193 = t181 + t75;
     let t194 = t182 + t108;
     let t195 = t183 + t33;
-    let t196 = t184 + (t182 * t33 - t183 * t108);
-    let t197 = t185 + (t183 * t75 - t181 * t33);
-    let t198 = t186 + (t181 * t108 - t182 * t75);
-    let t199 = t194 * t36 - t195 * t114;
-    let t200 = t195 * t81 - t193 * t36;
-    let t201 = t193 * t114 - t194 * t81;
-    let t202 = t190 + ((t197 * t36 - t198 * t114) + (t194 * t201 - t195 * t200));
-    let t203 = t191 + ((t198 * t81 - t196 * t36) + (t195 * t199 - t193 * t201));
-    let t204 = t192 + ((t196 * t114 - t197 * t81) + (t193 * t200 - t194 * t199));
+    let t196 = t184 + mul_add(t183, -t108, t182 * t33);
+    let t197 = t185 + mul_add(t181, -t33, t183 * t75);
+    let t198 = t186 + mul_add(t182, -t75, t181 * t108);
+    let t199 = mul_add(t195, -t114, t194 * t36);
+    let t200 = mul_add(t193, -t36, t195 * t81);
+    let t201 = mul_add(t194, -t81, t193 * t114);
+    let t202 = t190 + (mul_add(t198, -t114, t197 * t36) + mul_add(t195, -t200, t194 * t201));
+    let t203 = t191 + (mul_add(t196, -t36, t198 * t81) + mul_add(t193, -t201, t195 * t199));
+    let t204 = t192 + (mul_add(t197, -t81, t196 * t114) + mul_add(t194, -t199, t193 * t200));
     let t205 = t193 + t79;
     let t206 = t194 + t112;
     let t207 = t195 + t40;
-    let t208 = t196 + (t194 * t40 - t195 * t112);
-    let t209 = t197 + (t195 * t79 - t193 * t40);
-    let t210 = t198 + (t193 * t112 - t194 * t79);
-    let t211 = t46 * t206 - t143 * t207;
-    let t212 = t142 * t207 - t46 * t205;
-    let t213 = t143 * t205 - t142 * t206;
-    let t214 = t202 + ((t46 * t209 - t143 * t210) + (t206 * t213 - t207 * t212));
-    let t215 = t203 + ((t142 * t210 - t46 * t208) + (t207 * t211 - t205 * t213));
-    let t216 = t204 + ((t143 * t208 - t142 * t209) + (t205 * t212 - t206 * t211));
+    let t208 = t196 + mul_add(t195, -t112, t194 * t40);
+    let t209 = t197 + mul_add(t193, -t40, t195 * t79);
+    let t210 = t198 + mul_add(t194, -t79, t193 * t112);
+    let t211 = mul_add(t143, -t207, t46 * t206);
+    let t212 = mul_add(t46, -t205, t142 * t207);
+    let t213 = mul_add(t142, -t206, t143 * t205);
+    let t214 = t202 + (mul_add(t143, -t210, t46 * t209) + mul_add(t207, -t212, t206 * t213));
+    let t215 = t203 + (mul_add(t46, -t208, t142 * t210) + mul_add(t205, -t213, t207 * t211));
+    let t216 = t204 + (mul_add(t142, -t209, t143 * t208) + mul_add(t206, -t211, t205 * t212));
     let t217 = t205 + t84;
     let t218 = t206 + t117;
     let t219 = t207 + t45;
-    let t220 = t208 + (t206 * t45 - t207 * t117);
-    let t221 = t209 + (t207 * t84 - t205 * t45);
-    let t222 = t210 + (t205 * t117 - t206 * t84);
+    let t220 = t208 + mul_add(t207, -t117, t206 * t45);
+    let t221 = t209 + mul_add(t205, -t45, t207 * t84);
+    let t222 = t210 + mul_add(t206, -t84, t205 * t117);
     let t223 = t217 + t88;
     let t224 = t218 + t121;
     let t225 = t219 + t52;
-    let t226 = t220 + (t218 * t52 - t219 * t121);
-    let t227 = t221 + (t219 * t88 - t217 * t52);
-    let t228 = t222 + (t217 * t121 - t218 * t88);
-    let t229 = t224 * t53 - t225 * t127;
-    let t230 = t225 * t94 - t223 * t53;
-    let t231 = t223 * t127 - t224 * t94;
-    let t232 = t214 + ((t227 * t53 - t228 * t127) + (t224 * t231 - t225 * t230));
-    let t233 = t215 + ((t228 * t94 - t226 * t53) + (t225 * t229 - t223 * t231));
-    let t234 = t216 + ((t226 * t127 - t227 * t94) + (t223 * t230 - t224 * t229));
+    let t226 = t220 + mul_add(t219, -t121, t218 * t52);
+    let t227 = t221 + mul_add(t217, -t52, t219 * t88);
+    let t228 = t222 + mul_add(t218, -t88, t217 * t121);
+    let t229 = mul_add(t225, -t127, t224 * t53);
+    let t230 = mul_add(t223, -t53, t225 * t94);
+    let t231 = mul_add(t224, -t94, t223 * t127);
+    let t232 = t214 + (mul_add(t228, -t127, t227 * t53) + mul_add(t225, -t230, t224 * t231));
+    let t233 = t215 + (mul_add(t226, -t53, t228 * t94) + mul_add(t223, -t231, t225 * t229));
+    let t234 = t216 + (mul_add(t227, -t94, t226 * t127) + mul_add(t224, -t229, t223 * t230));
     let t235 = t223 + t92;
     let t236 = t224 + t125;
     let t237 = t225 + t57;
-    let t238 = t226 + (t224 * t57 - t225 * t125);
-    let t239 = t227 + (t225 * t92 - t223 * t57);
-    let t240 = t228 + (t223 * t125 - t224 * t92);
-    let t241 = t62 * t236 - t151 * t237;
-    let t242 = t149 * t237 - t62 * t235;
-    let t243 = t151 * t235 - t149 * t236;
-    let t244 = t236 * t60 - t237 * t131;
-    let t245 = t237 * t98 - t235 * t60;
-    let t246 = t235 * t131 - t236 * t98;
-    let t247 = t64 * t236 - t153 * t237;
-    let t248 = t152 * t237 - t64 * t235;
-    let t249 = t153 * t235 - t152 * t236;
-    let t250 = p.arm_base_com_x * t67 + p.arm_base_com_y * t66 + t10 * p.arm_base_com_z;
-    let t251 = p.arm_base_com_x * t100 + p.arm_base_com_y * t99 + t12 * p.arm_base_com_z;
-    let t252 = t13 * p.arm_base_com_x + t14 * p.arm_base_com_y + p.arm_base_com_z * t7;
-    let t253 = t158 * t252 - t159 * t251;
-    let t254 = t159 * t250 - t157 * t252;
-    let t255 = t157 * t251 - t158 * t250;
-    let t256 = p.arm_panda_joint1_com_x * t71 + p.arm_panda_joint1_com_y * t68
-        + t10 * p.arm_panda_joint1_com_z;
-    let t257 = p.arm_panda_joint1_com_x * t104 + p.arm_panda_joint1_com_y * t101
-        + t12 * p.arm_panda_joint1_com_z;
-    let t258 = t21 * p.arm_panda_joint1_com_x + t22 * p.arm_panda_joint1_com_y
-        + p.arm_panda_joint1_com_z * t7;
+    let t238 = t226 + mul_add(t225, -t125, t224 * t57);
+    let t239 = t227 + mul_add(t223, -t57, t225 * t92);
+    let t240 = t228 + mul_add(t224, -t92, t223 * t125);
+    let t241 = mul_add(t151, -t237, t62 * t236);
+    let t242 = mul_add(t62, -t235, t149 * t237);
+    let t243 = mul_add(t149, -t236, t151 * t235);
+    let t244 = mul_add(t237, -t131, t236 * t60);
+    let t245 = mul_add(t235, -t60, t237 * t98);
+    let t246 = mul_add(t236, -t98, t235 * t131);
+    let t247 = mul_add(t153, -t237, t64 * t236);
+    let t248 = mul_add(t64, -t235, t152 * t237);
+    let t249 = mul_add(t152, -t236, t153 * t235);
+    let t250 = mul_add(
+        t10,
+        p.arm_base_com_z,
+        mul_add(p.arm_base_com_y, t66, p.arm_base_com_x * t67),
+    );
+    let t251 = mul_add(
+        t12,
+        p.arm_base_com_z,
+        mul_add(p.arm_base_com_y, t99, p.arm_base_com_x * t100),
+    );
+    let t252 = mul_add(
+        p.arm_base_com_z,
+        t7,
+        mul_add(t14, p.arm_base_com_y, t13 * p.arm_base_com_x),
+    );
+    let t253 = mul_add(t159, -t251, t158 * t252);
+    let t254 = mul_add(t157, -t252, t159 * t250);
+    let t255 = mul_add(t158, -t250, t157 * t251);
+    let t256 = mul_add(
+        t10,
+        p.arm_panda_joint1_com_z,
+        mul_add(p.arm_panda_joint1_com_y, t68, p.arm_panda_joint1_com_x * t71),
+    );
+    let t257 = mul_add(
+        t12,
+        p.arm_panda_joint1_com_z,
+        mul_add(p.arm_panda_joint1_com_y, t101, p.arm_panda_joint1_com_x * t104),
+    );
+    let t258 = mul_add(
+        p.arm_panda_joint1_com_z,
+        t7,
+        mul_add(t22, p.arm_panda_joint1_com_y, t21 * p.arm_panda_joint1_com_x),
+    );
     let t259 = p.arm_panda_joint1_mass * (t136 + t256);
     let t260 = p.arm_panda_joint1_mass * (t137 + t257);
     let t261 = p.arm_panda_joint1_mass * (t24 + t258);
-    let t262 = t176 * t258 - t177 * t257;
-    let t263 = t177 * t256 - t175 * t258;
-    let t264 = t175 * t257 - t176 * t256;
-    let t265 = p.arm_panda_joint2_com_x * t76 + p.arm_panda_joint2_com_y * t72
-        + p.arm_panda_joint2_com_z * t69;
-    let t266 = p.arm_panda_joint2_com_x * t109 + p.arm_panda_joint2_com_y * t105
-        + p.arm_panda_joint2_com_z * t102;
-    let t267 = t25 * p.arm_panda_joint2_com_x + t26 * p.arm_panda_joint2_com_y
-        + t27 * p.arm_panda_joint2_com_z;
-    let t268 = t182 * t267 - t183 * t266;
-    let t269 = t183 * t265 - t181 * t267;
-    let t270 = t181 * t266 - t182 * t265;
-    let t271 = p.arm_panda_joint3_com_x * t80 + p.arm_panda_joint3_com_y * t77
-        + p.arm_panda_joint3_com_z * t74;
-    let t272 = p.arm_panda_joint3_com_x * t113 + p.arm_panda_joint3_com_y * t110
-        + p.arm_panda_joint3_com_z * t107;
-    let t273 = t30 * p.arm_panda_joint3_com_x + t31 * p.arm_panda_joint3_com_y
-        + t32 * p.arm_panda_joint3_com_z;
+    let t262 = mul_add(t177, -t257, t176 * t258);
+    let t263 = mul_add(t175, -t258, t177 * t256);
+    let t264 = mul_add(t176, -t256, t175 * t257);
+    let t265 = mul_add(
+        p.arm_panda_joint2_com_z,
+        t69,
+        mul_add(p.arm_panda_joint2_com_y, t72, p.arm_panda_joint2_com_x * t76),
+    );
+    let t266 = mul_add(
+        p.arm_panda_joint2_com_z,
+        t102,
+        mul_add(p.arm_panda_joint2_com_y, t105, p.arm_panda_joint2_com_x * t109),
+    );
+    let t267 = mul_add(
+        t27,
+        p.arm_panda_joint2_com_z,
+        mul_add(t26, p.arm_panda_joint2_com_y, t25 * p.arm_panda_joint2_com_x),
+    );
+    let t268 = mul_add(t183, -t266, t182 * t267);
+    let t269 = mul_add(t181, -t267, t183 * t265);
+    let t270 = mul_add(t182, -t265, t181 * t266);
+    let t271 = mul_add(
+        p.arm_panda_joint3_com_z,
+        t74,
+        mul_add(p.arm_panda_joint3_com_y, t77, p.arm_panda_joint3_com_x * t80),
+    );
+    let t272 = mul_add(
+        p.arm_panda_joint3_com_z,
+        t107,
+        mul_add(p.arm_panda_joint3_com_y, t110, p.arm_panda_joint3_com_x * t113),
+    );
+    let t273 = mul_add(
+        t32,
+        p.arm_panda_joint3_com_z,
+        mul_add(t31, p.arm_panda_joint3_com_y, t30 * p.arm_panda_joint3_com_x),
+    );
     let t274 = p.arm_panda_joint3_mass * (t138 + t271);
-    let t275 = p.arm_panda_joint2_mass * (t136 + t265) + t274;
+    let t275 = mul_add(p.arm_panda_joint2_mass, t136 + t265, t274);
     let t276 = p.arm_panda_joint3_mass * (t139 + t272);
-    let t277 = p.arm_panda_joint2_mass * (t137 + t266) + t276;
+    let t277 = mul_add(p.arm_panda_joint2_mass, t137 + t266, t276);
     let t278 = p.arm_panda_joint3_mass * (t34 + t273);
-    let t279 = p.arm_panda_joint2_mass * (t24 + t267) + t278;
-    let t280 = t194 * t273 - t195 * t272;
-    let t281 = t195 * t271 - t193 * t273;
-    let t282 = t193 * t272 - t194 * t271;
-    let t283 = p.arm_panda_joint4_com_x * t85 + p.arm_panda_joint4_com_y * t82
-        + p.arm_panda_joint4_com_z * t78;
-    let t284 = p.arm_panda_joint4_com_x * t118 + p.arm_panda_joint4_com_y * t115
-        + p.arm_panda_joint4_com_z * t111;
-    let t285 = t37 * p.arm_panda_joint4_com_x + t38 * p.arm_panda_joint4_com_y
-        + t39 * p.arm_panda_joint4_com_z;
-    let t286 = t206 * t285 - t207 * t284;
-    let t287 = t207 * t283 - t205 * t285;
-    let t288 = t205 * t284 - t206 * t283;
-    let t289 = p.arm_panda_joint5_com_x * t89 + p.arm_panda_joint5_com_y * t86
-        + p.arm_panda_joint5_com_z * t83;
-    let t290 = p.arm_panda_joint5_com_x * t122 + p.arm_panda_joint5_com_y * t119
-        + p.arm_panda_joint5_com_z * t116;
-    let t291 = t42 * p.arm_panda_joint5_com_x + t43 * p.arm_panda_joint5_com_y
-        + t44 * p.arm_panda_joint5_com_z;
+    let t279 = mul_add(p.arm_panda_joint2_mass, t24 + t267, t278);
+    let t280 = mul_add(t195, -t272, t194 * t273);
+    let t281 = mul_add(t193, -t273, t195 * t271);
+    let t282 = mul_add(t194, -t271, t193 * t272);
+    let t283 = mul_add(
+        p.arm_panda_joint4_com_z,
+        t78,
+        mul_add(p.arm_panda_joint4_com_y, t82, p.arm_panda_joint4_com_x * t85),
+    );
+    let t284 = mul_add(
+        p.arm_panda_joint4_com_z,
+        t111,
+        mul_add(p.arm_panda_joint4_com_y, t115, p.arm_panda_joint4_com_x * t118),
+    );
+    let t285 = mul_add(
+        t39,
+        p.arm_panda_joint4_com_z,
+        mul_add(t38, p.arm_panda_joint4_com_y, t37 * p.arm_panda_joint4_com_x),
+    );
+    let t286 = mul_add(t207, -t284, t206 * t285);
+    let t287 = mul_add(t205, -t285, t207 * t283);
+    let t288 = mul_add(t206, -t283, t205 * t284);
+    let t289 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t83,
+        mul_add(p.arm_panda_joint5_com_y, t86, p.arm_panda_joint5_com_x * t89),
+    );
+    let t290 = mul_add(
+        p.arm_panda_joint5_com_z,
+        t116,
+        mul_add(p.arm_panda_joint5_com_y, t119, p.arm_panda_joint5_com_x * t122),
+    );
+    let t291 = mul_add(
+        t44,
+        p.arm_panda_joint5_com_z,
+        mul_add(t43, p.arm_panda_joint5_com_y, t42 * p.arm_panda_joint5_com_x),
+    );
     let t292 = p.arm_panda_joint5_mass * (t144 + t289);
-    let t293 = p.arm_panda_joint4_mass * (t140 + t283) + t292;
+    let t293 = mul_add(p.arm_panda_joint4_mass, t140 + t283, t292);
     let t294 = p.arm_panda_joint5_mass * (t145 + t290);
-    let t295 = p.arm_panda_joint4_mass * (t141 + t284) + t294;
+    let t295 = mul_add(p.arm_panda_joint4_mass, t141 + t284, t294);
     let t296 = p.arm_panda_joint5_mass * (t47 + t291);
-    let t297 = p.arm_panda_joint4_mass * (t41 + t285) + t296;
-    let t298 = t218 * t291 - t219 * t290;
-    let t299 = t219 * t289 - t217 * t291;
-    let t300 = t217 * t290 - t218 * t289;
-    let t301 = p.arm_panda_joint6_com_x * t93 + p.arm_panda_joint6_com_y * t90
-        + p.arm_panda_joint6_com_z * t87;
-    let t302 = p.arm_panda_joint6_com_x * t126 + p.arm_panda_joint6_com_y * t123
-        + p.arm_panda_joint6_com_z * t120;
-    let t303 = t49 * p.arm_panda_joint6_com_x + t50 * p.arm_panda_joint6_com_y
-        + t51 * p.arm_panda_joint6_com_z;
-    let t304 = t224 * t303 - t225 * t302;
-    let t305 = t225 * t301 - t223 * t303;
-    let t306 = t223 * t302 - t224 * t301;
-    let t307 = p.arm_panda_joint7_com_x * t96 + p.arm_panda_joint7_com_y * t95
-        + p.arm_panda_joint7_com_z * t91;
-    let t308 = p.arm_panda_joint7_com_x * t129 + p.arm_panda_joint7_com_y * t128
-        + p.arm_panda_joint7_com_z * t124;
-    let t309 = t54 * p.arm_panda_joint7_com_x + t55 * p.arm_panda_joint7_com_y
-        + t56 * p.arm_panda_joint7_com_z;
-    let t310 = t236 * t309 - t237 * t308;
-    let t311 = t237 * t307 - t235 * t309;
-    let t312 = t235 * t308 - t236 * t307;
-    let t313 = p.arm_panda_joint7_mass * (t146 + t307)
-        + p.arm_panda_finger_joint1_mass * (t146 + t149);
-    let t314 = p.arm_panda_joint7_mass * (t147 + t308)
-        + p.arm_panda_finger_joint1_mass * (t147 + t151);
-    let t315 = p.arm_panda_joint7_mass * (t58 + t309)
-        + (t58 + t62) * p.arm_panda_finger_joint1_mass;
+    let t297 = mul_add(p.arm_panda_joint4_mass, t41 + t285, t296);
+    let t298 = mul_add(t219, -t290, t218 * t291);
+    let t299 = mul_add(t217, -t291, t219 * t289);
+    let t300 = mul_add(t218, -t289, t217 * t290);
+    let t301 = mul_add(
+        p.arm_panda_joint6_com_z,
+        t87,
+        mul_add(p.arm_panda_joint6_com_y, t90, p.arm_panda_joint6_com_x * t93),
+    );
+    let t302 = mul_add(
+        p.arm_panda_joint6_com_z,
+        t120,
+        mul_add(p.arm_panda_joint6_com_y, t123, p.arm_panda_joint6_com_x * t126),
+    );
+    let t303 = mul_add(
+        t51,
+        p.arm_panda_joint6_com_z,
+        mul_add(t50, p.arm_panda_joint6_com_y, t49 * p.arm_panda_joint6_com_x),
+    );
+    let t304 = mul_add(t225, -t302, t224 * t303);
+    let t305 = mul_add(t223, -t303, t225 * t301);
+    let t306 = mul_add(t224, -t301, t223 * t302);
+    let t307 = mul_add(
+        p.arm_panda_joint7_com_z,
+        t91,
+        mul_add(p.arm_panda_joint7_com_y, t95, p.arm_panda_joint7_com_x * t96),
+    );
+    let t308 = mul_add(
+        p.arm_panda_joint7_com_z,
+        t124,
+        mul_add(p.arm_panda_joint7_com_y, t128, p.arm_panda_joint7_com_x * t129),
+    );
+    let t309 = mul_add(
+        t56,
+        p.arm_panda_joint7_com_z,
+        mul_add(t55, p.arm_panda_joint7_com_y, t54 * p.arm_panda_joint7_com_x),
+    );
+    let t310 = mul_add(t237, -t308, t236 * t309);
+    let t311 = mul_add(t235, -t309, t237 * t307);
+    let t312 = mul_add(t236, -t307, t235 * t308);
+    let t313 = mul_add(
+        p.arm_panda_finger_joint1_mass,
+        t146 + t149,
+        p.arm_panda_joint7_mass * (t146 + t307),
+    );
+    let t314 = mul_add(
+        p.arm_panda_finger_joint1_mass,
+        t147 + t151,
+        p.arm_panda_joint7_mass * (t147 + t308),
+    );
+    let t315 = mul_add(
+        t58 + t62,
+        p.arm_panda_finger_joint1_mass,
+        p.arm_panda_joint7_mass * (t58 + t309),
+    );
     let t316 = p.arm_panda_finger_joint2_mass * (t146 + t152);
-    let t317 = p.arm_panda_joint6_mass * (t144 + t301) + t316;
+    let t317 = mul_add(p.arm_panda_joint6_mass, t144 + t301, t316);
     let t318 = p.arm_panda_finger_joint2_mass * (t147 + t153);
-    let t319 = p.arm_panda_joint6_mass * (t145 + t302) + t318;
+    let t319 = mul_add(p.arm_panda_joint6_mass, t145 + t302, t318);
     let t320 = (t58 + t64) * p.arm_panda_finger_joint2_mass;
-    let t321 = p.arm_panda_joint6_mass * (t47 + t303) + t320;
-    let t322 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
+    let t321 = mul_add(p.arm_panda_joint6_mass, t47 + t303, t320);
+    let t322 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t63
+        + (t65 + t48 + t35);
     com_jacobian[0][13] = p.arm_panda_finger_joint1_mass * t97 / t322
         - p.arm_panda_finger_joint2_mass * t97 / t322;
     com_jacobian[1][13] = p.arm_panda_finger_joint1_mass * t130 / t322
         - p.arm_panda_finger_joint2_mass * t130 / t322;
     com_jacobian[2][13] = t59 * p.arm_panda_finger_joint1_mass / t322
         - t59 * p.arm_panda_finger_joint2_mass / t322;
-    com_bias[0] = (p.arm_base_mass * (t165
-                + ((t161 * t252 - t156 * t251) + (t158 * t255 - t159 * t254)))
-            + p.arm_panda_joint1_mass * (t171
-                    + ((t179 * t258 - t180 * t257) + (t176 * t264 - t177 * t263)))
-            + p.arm_panda_joint2_mass * (t171
-                    + ((t185 * t267 - t186 * t266) + (t182 * t270 - t183 * t269)))
-            + p.arm_panda_joint3_mass * (t190
-                    + ((t197 * t273 - t198 * t272) + (t194 * t282 - t195 * t281)))
-            + p.arm_panda_joint4_mass * (t202
-                    + ((t209 * t285 - t210 * t284) + (t206 * t288 - t207 * t287)))
-            + p.arm_panda_joint5_mass * (t214
-                    + ((t221 * t291 - t222 * t290) + (t218 * t300 - t219 * t299)))
-            + p.arm_panda_joint6_mass * (t214
-                    + ((t227 * t303 - t228 * t302) + (t224 * t306 - t225 * t305)))
-            + p.arm_panda_joint7_mass * (t232
-                    + ((t239 * t309 - t240 * t308) + (t236 * t312 - t237 * t311)))
-            + p.arm_panda_finger_joint1_mass * ((t232
-                        + ((t62 * t239 - t151 * t240) + (t236 * t243 - t237 * t242)))
-                    + 2.0 * t244)
-            + p.arm_panda_finger_joint2_mass * ((t232
-                        + ((t64 * t239 - t153 * t240) + (t236 * t249 - t237 * t248)))
-                    + 2.0 * (-t244))) / t322;
-    com_bias[1] = (p.arm_base_mass * (t166
-                + ((t156 * t250 - t160 * t252) + (t159 * t253 - t157 * t255)))
-            + p.arm_panda_joint1_mass * (t172
-                    + ((t180 * t256 - t178 * t258) + (t177 * t262 - t175 * t264)))
-            + p.arm_panda_joint2_mass * (t172
-                    + ((t186 * t265 - t184 * t267) + (t183 * t268 - t181 * t270)))
-            + p.arm_panda_joint3_mass * (t191
-                    + ((t198 * t271 - t196 * t273) + (t195 * t280 - t193 * t282)))
-            + p.arm_panda_joint4_mass * (t203
-                    + ((t210 * t283 - t208 * t285) + (t207 * t286 - t205 * t288)))
-            + p.arm_panda_joint5_mass * (t215
-                    + ((t222 * t289 - t220 * t291) + (t219 * t298 - t217 * t300)))
-            + p.arm_panda_joint6_mass * (t215
-                    + ((t228 * t301 - t226 * t303) + (t225 * t304 - t223 * t306)))
-            + p.arm_panda_joint7_mass * (t233
-                    + ((t240 * t307 - t238 * t309) + (t237 * t310 - t235 * t312)))
-            + p.arm_panda_finger_joint1_mass * ((t233
-                        + ((t149 * t240 - t62 * t238) + (t237 * t241 - t235 * t243)))
-                    + 2.0 * t245)
-            + p.arm_panda_finger_joint2_mass * ((t233
-                        + ((t152 * t240 - t64 * t238) + (t237 * t247 - t235 * t249)))
-                    + 2.0 * (-t245))) / t322;
-    com_bias[2] = (p.arm_base_mass * (t167
-                + ((t160 * t251 - t161 * t250) + (t157 * t254 - t158 * t253)))
-            + p.arm_panda_joint1_mass * (t173
-                    + ((t178 * t257 - t179 * t256) + (t175 * t263 - t176 * t262)))
-            + p.arm_panda_joint2_mass * (t173
-                    + ((t184 * t266 - t185 * t265) + (t181 * t269 - t182 * t268)))
-            + p.arm_panda_joint3_mass * (t192
-                    + ((t196 * t272 - t197 * t271) + (t193 * t281 - t194 * t280)))
-            + p.arm_panda_joint4_mass * (t204
-                    + ((t208 * t284 - t209 * t283) + (t205 * t287 - t206 * t286)))
-            + p.arm_panda_joint5_mass * (t216
-                    + ((t220 * t290 - t221 * t289) + (t217 * t299 - t218 * t298)))
-            + p.arm_panda_joint6_mass * (t216
-                    + ((t226 * t302 - t227 * t301) + (t223 * t305 - t224 * t304)))
-            + p.arm_panda_joint7_mass * (t234
-                    + ((t238 * t308 - t239 * t307) + (t235 * t311 - t236 * t310)))
-            + p.arm_panda_finger_joint1_mass * ((t234
-                        + ((t151 * t238 - t149 * t239) + (t235 * t242 - t236 * t241)))
-                    + 2.0 * t246)
-            + p.arm_panda_finger_joint2_mass * ((t234
-                        + ((t153 * t238 - t152 * t239) + (t235 * t248 - t236 * t247)))
-                    + 2.0 * (-t246))) / t322;
-    let t323 = x * p.platform_mass + p.arm_base_mass * (t134 + t250) + t259 + t313 + t317 + t293
-        + t275;
+    com_bias[0] = (mul_add(
+            p.arm_panda_joint3_mass,
+            t190 + (mul_add(t198, -t272, t197 * t273) + mul_add(t195, -t281, t194 * t282)),
+            mul_add(
+                p.arm_panda_joint2_mass,
+                t171 + (mul_add(t186, -t266, t185 * t267) + mul_add(t183, -t269, t182 * t270)),
+                mul_add(
+                    p.arm_panda_joint1_mass,
+                    t171 + (mul_add(t180, -t257, t179 * t258) + mul_add(t177, -t263, t176 * t264)),
+                    p.arm_base_mass * (t165
+                            + (mul_add(t156, -t251, t161 * t252)
+                                    + mul_add(t159, -t254, t158 * t255))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.arm_panda_joint7_mass,
+                t232 + (mul_add(t240, -t308, t239 * t309) + mul_add(t237, -t311, t236 * t312)),
+                mul_add(
+                    p.arm_panda_joint6_mass,
+                    t214 + (mul_add(t228, -t302, t227 * t303) + mul_add(t225, -t305, t224 * t306)),
+                    mul_add(
+                        p.arm_panda_joint5_mass,
+                        t214
+                            + (mul_add(t222, -t290, t221 * t291)
+                                    + mul_add(t219, -t299, t218 * t300)),
+                        p.arm_panda_joint4_mass * (t202
+                                + (mul_add(t210, -t284, t209 * t285)
+                                        + mul_add(t207, -t287, t206 * t288))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.arm_panda_finger_joint2_mass,
+                mul_add(
+                    2.0,
+                    -t244,
+                    t232 + (mul_add(t153, -t240, t64 * t239) + mul_add(t237, -t248, t236 * t249)),
+                ),
+                p.arm_panda_finger_joint1_mass * mul_add(
+                    2.0,
+                    t244,
+                    t232 + (mul_add(t151, -t240, t62 * t239) + mul_add(t237, -t242, t236 * t243)),
+                ),
+            )) / t322;
+    com_bias[1] = (mul_add(
+            p.arm_panda_joint3_mass,
+            t191 + (mul_add(t196, -t273, t198 * t271) + mul_add(t193, -t282, t195 * t280)),
+            mul_add(
+                p.arm_panda_joint2_mass,
+                t172 + (mul_add(t184, -t267, t186 * t265) + mul_add(t181, -t270, t183 * t268)),
+                mul_add(
+                    p.arm_panda_joint1_mass,
+                    t172 + (mul_add(t178, -t258, t180 * t256) + mul_add(t175, -t264, t177 * t262)),
+                    p.arm_base_mass * (t166
+                            + (mul_add(t160, -t252, t156 * t250)
+                                    + mul_add(t157, -t255, t159 * t253))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.arm_panda_joint7_mass,
+                t233 + (mul_add(t238, -t309, t240 * t307) + mul_add(t235, -t312, t237 * t310)),
+                mul_add(
+                    p.arm_panda_joint6_mass,
+                    t215 + (mul_add(t226, -t303, t228 * t301) + mul_add(t223, -t306, t225 * t304)),
+                    mul_add(
+                        p.arm_panda_joint5_mass,
+                        t215
+                            + (mul_add(t220, -t291, t222 * t289)
+                                    + mul_add(t217, -t300, t219 * t298)),
+                        p.arm_panda_joint4_mass * (t203
+                                + (mul_add(t208, -t285, t210 * t283)
+                                        + mul_add(t205, -t288, t207 * t286))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.arm_panda_finger_joint2_mass,
+                mul_add(
+                    2.0,
+                    -t245,
+                    t233 + (mul_add(t64, -t238, t152 * t240) + mul_add(t235, -t249, t237 * t247)),
+                ),
+                p.arm_panda_finger_joint1_mass * mul_add(
+                    2.0,
+                    t245,
+                    t233 + (mul_add(t62, -t238, t149 * t240) + mul_add(t235, -t243, t237 * t241)),
+                ),
+            )) / t322;
+    com_bias[2] = (mul_add(
+            p.arm_panda_joint3_mass,
+            t192 + (mul_add(t197, -t271, t196 * t272) + mul_add(t194, -t280, t193 * t281)),
+            mul_add(
+                p.arm_panda_joint2_mass,
+                t173 + (mul_add(t185, -t265, t184 * t266) + mul_add(t182, -t268, t181 * t269)),
+                mul_add(
+                    p.arm_panda_joint1_mass,
+                    t173 + (mul_add(t179, -t256, t178 * t257) + mul_add(t176, -t262, t175 * t263)),
+                    p.arm_base_mass * (t167
+                            + (mul_add(t161, -t250, t160 * t251)
+                                    + mul_add(t158, -t253, t157 * t254))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.arm_panda_joint7_mass,
+                t234 + (mul_add(t239, -t307, t238 * t308) + mul_add(t236, -t310, t235 * t311)),
+                mul_add(
+                    p.arm_panda_joint6_mass,
+                    t216 + (mul_add(t227, -t301, t226 * t302) + mul_add(t224, -t304, t223 * t305)),
+                    mul_add(
+                        p.arm_panda_joint5_mass,
+                        t216
+                            + (mul_add(t221, -t289, t220 * t290)
+                                    + mul_add(t218, -t298, t217 * t299)),
+                        p.arm_panda_joint4_mass * (t204
+                                + (mul_add(t209, -t283, t208 * t284)
+                                        + mul_add(t206, -t286, t205 * t287))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.arm_panda_finger_joint2_mass,
+                mul_add(
+                    2.0,
+                    -t246,
+                    t234 + (mul_add(t152, -t239, t153 * t238) + mul_add(t236, -t247, t235 * t248)),
+                ),
+                p.arm_panda_finger_joint1_mass * mul_add(
+                    2.0,
+                    t246,
+                    t234 + (mul_add(t149, -t239, t151 * t238) + mul_add(t236, -t241, t235 * t242)),
+                ),
+            )) / t322;
+    let t323 = mul_add(p.arm_base_mass, t134 + t250, mul_add(x, p.platform_mass, t259)) + t313
+        + (t317 + t293 + t275);
     com[0] = t323 / t322;
-    let t324 = y * p.platform_mass + p.arm_base_mass * (t135 + t251) + t260 + t314 + t319 + t295
-        + t277;
+    let t324 = mul_add(p.arm_base_mass, t135 + t251, mul_add(y, p.platform_mass, t260)) + t314
+        + (t319 + t295 + t277);
     com[1] = t324 / t322;
-    let t325 = z * p.platform_mass + p.arm_base_mass * (t16 + t252) + t261 + t315 + t321 + t297
-        + t279;
+    let t325 = mul_add(p.arm_base_mass, t16 + t252, mul_add(z, p.platform_mass, t261)) + t315
+        + (t321 + t297 + t279);
     com[2] = t325 / t322;
-    let t326 = t323 - x * t322;
+    let t326 = mul_add(x, -t322, t323);
     com_jacobian[1][3] = t326 / t322;
-    let t327 = t324 - y * t322;
+    let t327 = mul_add(y, -t322, t324);
     com_jacobian[0][3] = -t327 / t322;
-    com_jacobian[2][4] = (c_yaw * t327 - s_yaw * t326) / t322;
-    com_jacobian[2][5] = (-t326 * t2 - t327 * t3) / t322;
-    let t328 = t325 - z * t322;
+    com_jacobian[2][4] = mul_add(s_yaw, -t326, c_yaw * t327) / t322;
+    com_jacobian[2][5] = mul_add(t327, -t3, -t326 * t2) / t322;
+    let t328 = mul_add(z, -t322, t325);
     com_jacobian[0][4] = s_yaw * t328 / t322;
-    com_jacobian[0][5] = (t328 * t2 - s_roll * t327) / t322;
+    com_jacobian[0][5] = mul_add(s_roll, -t327, t328 * t2) / t322;
     com_jacobian[1][4] = -c_yaw * t328 / t322;
-    com_jacobian[1][5] = (s_roll * t326 + t328 * t3) / t322;
+    com_jacobian[1][5] = mul_add(t328, t3, s_roll * t326) / t322;
     let t329 = p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
-    let t330 = (t259 + t313 + t317 + t293 + t275) - t136 * t329;
-    let t331 = (t260 + t314 + t319 + t295 + t277) - t137 * t329;
-    com_jacobian[2][6] = (t10 * t331 - t12 * t330) / t322;
-    let t332 = (t261 + t315 + t321 + t297 + t279) - t24 * t329;
-    com_jacobian[0][6] = (t12 * t332 - t331 * t7) / t322;
-    com_jacobian[1][6] = (t330 * t7 - t10 * t332) / t322;
+    let t330 = mul_add(t136, -t329, t259 + t313 + t317 + t293 + t275);
+    let t331 = mul_add(t137, -t329, t260 + t314 + t319 + t295 + t277);
+    com_jacobian[2][6] = mul_add(t12, -t330, t10 * t331) / t322;
+    let t332 = mul_add(t24, -t329, t261 + t315 + t321 + t297 + t279);
+    com_jacobian[0][6] = mul_add(t331, -t7, t12 * t332) / t322;
+    com_jacobian[1][6] = mul_add(t10, -t332, t330 * t7) / t322;
     let t333 = t63 + t65 + t48 + t35;
-    let t334 = (t313 + t317 + t293 + t275) - t136 * t333;
-    let t335 = (t314 + t319 + t295 + t277) - t137 * t333;
-    com_jacobian[2][7] = (t69 * t335 - t102 * t334) / t322;
-    let t336 = (t315 + t321 + t297 + t279) - t24 * t333;
-    com_jacobian[0][7] = (t102 * t336 - t27 * t335) / t322;
-    com_jacobian[1][7] = (t27 * t334 - t69 * t336) / t322;
+    let t334 = mul_add(t136, -t333, t313 + t317 + t293 + t275);
+    let t335 = mul_add(t137, -t333, t314 + t319 + t295 + t277);
+    com_jacobian[2][7] = mul_add(t102, -t334, t69 * t335) / t322;
+    let t336 = mul_add(t24, -t333, t315 + t321 + t297 + t279);
+    com_jacobian[0][7] = mul_add(t27, -t335, t102 * t336) / t322;
+    com_jacobian[1][7] = mul_add(t69, -t336, t27 * t334) / t322;
     let t337 = p.arm_panda_joint3_mass + t63 + t65 + t48;
-    let t338 = (t274 + t313 + t317 + t293) - t138 * t337;
-    let t339 = (t276 + t314 + t319 + t295) - t139 * t337;
-    com_jacobian[2][8] = (t74 * t339 - t107 * t338) / t322;
-    let t340 = (t278 + t315 + t321 + t297) - t34 * t337;
-    com_jacobian[0][8] = (t107 * t340 - t32 * t339) / t322;
-    com_jacobian[1][8] = (t32 * t338 - t74 * t340) / t322;
+    let t338 = mul_add(t138, -t337, t274 + t313 + t317 + t293);
+    let t339 = mul_add(t139, -t337, t276 + t314 + t319 + t295);
+    com_jacobian[2][8] = mul_add(t107, -t338, t74 * t339) / t322;
+    let t340 = mul_add(t34, -t337, t278 + t315 + t321 + t297);
+    com_jacobian[0][8] = mul_add(t32, -t339, t107 * t340) / t322;
+    com_jacobian[1][8] = mul_add(t74, -t340, t32 * t338) / t322;
     let t341 = t63 + t65 + t48;
-    let t342 = (t313 + t317 + t293) - t140 * t341;
-    let t343 = (t314 + t319 + t295) - t141 * t341;
-    com_jacobian[2][9] = (t78 * t343 - t111 * t342) / t322;
-    let t344 = (t315 + t321 + t297) - t41 * t341;
-    com_jacobian[0][9] = (t111 * t344 - t39 * t343) / t322;
-    com_jacobian[1][9] = (t39 * t342 - t78 * t344) / t322;
+    let t342 = mul_add(t140, -t341, t313 + t317 + t293);
+    let t343 = mul_add(t141, -t341, t314 + t319 + t295);
+    com_jacobian[2][9] = mul_add(t111, -t342, t78 * t343) / t322;
+    let t344 = mul_add(t41, -t341, t315 + t321 + t297);
+    com_jacobian[0][9] = mul_add(t39, -t343, t111 * t344) / t322;
+    com_jacobian[1][9] = mul_add(t78, -t344, t39 * t342) / t322;
     let t345 = p.arm_panda_joint5_mass + t63 + t65;
-    let t346 = (t292 + t313 + t317) - t144 * t345;
-    let t347 = (t294 + t314 + t319) - t145 * t345;
-    com_jacobian[2][10] = (t83 * t347 - t116 * t346) / t322;
-    let t348 = (t296 + t315 + t321) - t47 * t345;
-    com_jacobian[0][10] = (t116 * t348 - t44 * t347) / t322;
-    com_jacobian[1][10] = (t44 * t346 - t83 * t348) / t322;
+    let t346 = mul_add(t144, -t345, t292 + t313 + t317);
+    let t347 = mul_add(t145, -t345, t294 + t314 + t319);
+    com_jacobian[2][10] = mul_add(t116, -t346, t83 * t347) / t322;
+    let t348 = mul_add(t47, -t345, t296 + t315 + t321);
+    com_jacobian[0][10] = mul_add(t44, -t347, t116 * t348) / t322;
+    com_jacobian[1][10] = mul_add(t83, -t348, t44 * t346) / t322;
     let t349 = t63 + t65;
-    let t350 = (t313 + t317) - t144 * t349;
-    let t351 = (t314 + t319) - t145 * t349;
-    com_jacobian[2][11] = (t87 * t351 - t120 * t350) / t322;
-    let t352 = (t315 + t321) - t47 * t349;
-    com_jacobian[0][11] = (t120 * t352 - t51 * t351) / t322;
-    com_jacobian[1][11] = (t51 * t350 - t87 * t352) / t322;
+    let t350 = mul_add(t144, -t349, t313 + t317);
+    let t351 = mul_add(t145, -t349, t314 + t319);
+    com_jacobian[2][11] = mul_add(t120, -t350, t87 * t351) / t322;
+    let t352 = mul_add(t47, -t349, t315 + t321);
+    com_jacobian[0][11] = mul_add(t51, -t351, t120 * t352) / t322;
+    com_jacobian[1][11] = mul_add(t87, -t352, t51 * t350) / t322;
     let t353 = p.arm_panda_finger_joint2_mass + t63;
-    let t354 = (t316 + t313) - t146 * t353;
-    let t355 = (t318 + t314) - t147 * t353;
-    com_jacobian[2][12] = (t91 * t355 - t124 * t354) / t322;
-    let t356 = (t320 + t315) - t58 * t353;
-    com_jacobian[0][12] = (t124 * t356 - t56 * t355) / t322;
-    com_jacobian[1][12] = (t56 * t354 - t91 * t356) / t322;
+    let t354 = mul_add(t146, -t353, t316 + t313);
+    let t355 = mul_add(t147, -t353, t318 + t314);
+    com_jacobian[2][12] = mul_add(t124, -t354, t91 * t355) / t322;
+    let t356 = mul_add(t58, -t353, t320 + t315);
+    com_jacobian[0][12] = mul_add(t56, -t355, t124 * t356) / t322;
+    com_jacobian[1][12] = mul_add(t91, -t356, t56 * t354) / t322;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + p.arm_panda_joint2_mass
-        + p.arm_panda_joint3_mass + p.arm_panda_joint4_mass + p.arm_panda_joint5_mass
-        + p.arm_panda_joint6_mass + p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass
-        + p.arm_panda_finger_joint2_mass
+        + (p.arm_panda_joint3_mass + p.arm_panda_joint4_mass + p.arm_panda_joint5_mass
+                + p.arm_panda_joint6_mass)
+        + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass
+                + p.arm_panda_finger_joint2_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -2386,48 +3674,108 @@ pub fn wheel_loads(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t3 = c_roll * c_pitch;
     let t4 = c_roll * s_pitch;
-    loads[0] = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - s_pitch * p.front_left_point_z * t2)
-                            - (c_pitch * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))))
-        + p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t4))
-                + p.front_left_free_length + h_front_left);
-    loads[1] = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - s_pitch * p.front_right_point_z * t2)
-                            - (c_pitch * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))))
-        + p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t4))
-                + p.front_right_free_length + h_front_right);
-    loads[2] = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - s_pitch * p.rear_left_point_z * t2)
-                            - (c_pitch * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))))
-        + p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t4))
-                + p.rear_left_free_length + h_rear_left);
-    loads[3] = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - s_pitch * p.rear_right_point_z * t2)
-                            - (c_pitch * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))))
-        + p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t4))
-                + p.rear_right_free_length + h_rear_right);
+    loads[0] = mul_add(
+        p.front_left_stiffness,
+        -(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left,
+        p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_left_point_x,
+                                    -t1,
+                                    c_pitch * p.front_left_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.front_right_stiffness,
+        -(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right,
+        p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_right_point_x,
+                                    -t1,
+                                    c_pitch * p.front_right_point_x * t2,
+                                )))),
+    );
+    loads[2] = mul_add(
+        p.rear_left_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left,
+        p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_left_point_x * t2,
+                                )))),
+    );
+    loads[3] = mul_add(
+        p.rear_right_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right,
+        p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_right_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_right_point_x * t2,
+                                )))),
+    );
 }

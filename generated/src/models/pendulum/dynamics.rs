@@ -15,17 +15,17 @@
 //   dynamics_terms        1 add     4 mul   0 div   1 sin/cos
 //   inverse_dynamics      2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics      2 add     5 mul   1 div   1 sin/cos
-// Content sha256: 5831daf8286a6b6d8fa11eb3952692e4b51de62fde16c6ecf5d3c3afc678872f
+// Content sha256: f8a72ee59b3d1988659057c39e94fd16dcee425bae56bb1e52c2a19842d73596
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::{cos, sin};
+use crate::math::{cos, mul_add, sin};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
 pub fn mass_matrix(p: &Params, _q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
-    h[0][0] = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
+    h[0][0] = mul_add(p.arm_q_mass * p.arm_q_com_x, p.arm_q_com_x, p.arm_q_inertia_yy);
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -64,7 +64,7 @@ pub fn platform_jacobian(_p: &Params, _q: &[f64; DOF], jb: &mut [[f64; DOF]; 6])
 pub fn kinetic_energy(p: &Params, _q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_q_dot = qd[0];
     let t0 = arm_q_dot * arm_q_dot;
-    0.5 * (p.arm_q_inertia_yy * t0 + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x * t0)
+    0.5 * mul_add(p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x, t0, p.arm_q_inertia_yy * t0)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -103,7 +103,7 @@ pub fn dynamics_terms(
     let arm_q = q[0];
     let c_arm_q = cos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
-    h[0][0] = p.arm_q_inertia_yy + p.arm_q_com_x * t0;
+    h[0][0] = mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
     g[0] = p.gravity_z * c_arm_q * t0;
 }
 
@@ -121,8 +121,11 @@ pub fn inverse_dynamics(
     let arm_q = q[0];
     let arm_q_ddot = qdd[0];
     let c_arm_q = cos(arm_q);
-    tau[0] = p.arm_q_inertia_yy * arm_q_ddot
-        - p.arm_q_mass * p.arm_q_com_x * (-p.gravity_z * c_arm_q - p.arm_q_com_x * arm_q_ddot);
+    tau[0] = mul_add(
+        p.arm_q_mass * p.arm_q_com_x,
+        -mul_add(p.arm_q_com_x, -arm_q_ddot, -p.gravity_z * c_arm_q),
+        p.arm_q_inertia_yy * arm_q_ddot,
+    );
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -140,9 +143,9 @@ pub fn forward_dynamics(
     let tau_arm_q = tau[0];
     let c_arm_q = cos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
-    let h_0_0 = p.arm_q_inertia_yy + p.arm_q_com_x * t0;
+    let h_0_0 = mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -p.gravity_z * c_arm_q * t0 + tau_arm_q;
+    let mut x_0 = mul_add(-p.gravity_z * c_arm_q, t0, tau_arm_q);
     x_0 *= inv_d_0;
     qdd[0] = x_0;
 }

@@ -15,12 +15,12 @@
 //   dynamics_terms     1395 add  1798 mul   0 div  24 sin/cos
 //   inverse_dynamics    760 add   967 mul   0 div  24 sin/cos
 //   forward_dynamics   1784 add  2244 mul  15 div  24 sin/cos
-// Content sha256: 7e7d20ba26414ab7b601546f2a2b65cf38443d1b91826571b9c84dfc08ece958
+// Content sha256: 4259136f552acf36dd08dd0d91f6118f2e1b549aeadffa734ec0e30b39094f7a
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -201,29 +201,29 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t69 = p.arm_i_j_mass * p.arm_i_j_com_x;
     let t70 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t71 = p.arm_i_j_mass * p.arm_i_j_com_z;
-    let t72 = -c_arm_a_j * t15 - s_arm_a_j * t14;
-    let t73 = c_arm_a_j * t14 - s_arm_a_j * t15;
-    let h_2_6 = -t72 * t8 + s_ang_b * t73;
+    let t72 = mul_add(s_arm_a_j, -t14, -c_arm_a_j * t15);
+    let t73 = mul_add(s_arm_a_j, -t15, c_arm_a_j * t14);
+    let h_2_6 = mul_add(s_ang_b, t73, -t72 * t8);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t74 = c_ang_b * t73 + t72 * t9;
-    let h_0_6 = t72 * t2 - s_ang_a * t74;
+    let t74 = mul_add(t72, t9, c_ang_b * t73);
+    let h_0_6 = mul_add(s_ang_a, -t74, t72 * t2);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = c_ang_a * t74 + t72 * t3;
+    let h_1_6 = mul_add(t72, t3, c_ang_a * t74);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t75 = p.arm_a_mount_x * t73;
     let t76 = p.arm_a_j_com_z * t15;
     let t77 = p.arm_a_j_com_z * t14;
-    let t78 = -c_arm_b_j * t21 - s_arm_b_j * t23;
-    let t79 = -s_arm_b_j * t21 + c_arm_b_j * t23;
-    let t80 = s_ang_c * t78 + c_ang_c * t79;
-    let t81 = c_ang_c * t78 - s_ang_c * t79;
-    let h_0_7 = c_ang_a * t80 + t81 * t1;
+    let t78 = mul_add(s_arm_b_j, -t23, -c_arm_b_j * t21);
+    let t79 = mul_add(c_arm_b_j, t23, -s_arm_b_j * t21);
+    let t80 = mul_add(c_ang_c, t79, s_ang_c * t78);
+    let t81 = mul_add(s_ang_c, -t79, c_ang_c * t78);
+    let h_0_7 = mul_add(t81, t1, c_ang_a * t80);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = -t81 * t0 + s_ang_a * t80;
+    let h_1_7 = mul_add(s_ang_a, t80, -t81 * t0);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
     let h_2_7 = c_ang_b * t81;
@@ -232,44 +232,44 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t82 = p.arm_b_j_com_z * t22;
     let t83 = p.arm_b_j_com_x * t22;
     let t84 = p.arm_b_j_origin_z * t79;
-    let t85 = c_arm_c_j * t29 - s_arm_c_j * t30;
-    let t86 = -c_arm_c_j * t30 - s_arm_c_j * t29;
-    let h_2_8 = t85 * t4 + s_ang_b * t86;
+    let t85 = mul_add(s_arm_c_j, -t30, c_arm_c_j * t29);
+    let t86 = mul_add(s_arm_c_j, -t29, -c_arm_c_j * t30);
+    let h_2_8 = mul_add(s_ang_b, t86, t85 * t4);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t87 = c_ang_b * t86 - t85 * t5;
-    let h_0_8 = t85 * t6 - s_ang_a * t87;
+    let t87 = mul_add(t85, -t5, c_ang_b * t86);
+    let h_0_8 = mul_add(s_ang_a, -t87, t85 * t6);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = c_ang_a * t87 + t85 * t7;
+    let h_1_8 = mul_add(t85, t7, c_ang_a * t87);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
     let t88 = p.arm_c_j_com_z * t28;
     let t89 = p.arm_c_j_com_y * t28;
     let t90 = p.arm_c_mount_y * t85;
-    let t91 = -c_arm_d_j * t36 - s_arm_d_j * t35;
-    let t92 = c_arm_d_j * t35 - s_arm_d_j * t36;
-    let h_2_9 = -t91 * t8 + s_ang_b * t92;
+    let t91 = mul_add(s_arm_d_j, -t35, -c_arm_d_j * t36);
+    let t92 = mul_add(s_arm_d_j, -t36, c_arm_d_j * t35);
+    let h_2_9 = mul_add(s_ang_b, t92, -t91 * t8);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t93 = c_ang_b * t92 + t91 * t9;
-    let h_0_9 = t91 * t2 - s_ang_a * t93;
+    let t93 = mul_add(t91, t9, c_ang_b * t92);
+    let h_0_9 = mul_add(s_ang_a, -t93, t91 * t2);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = c_ang_a * t93 + t91 * t3;
+    let h_1_9 = mul_add(t91, t3, c_ang_a * t93);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
     let t94 = p.arm_d_mount_x * t92;
     let t95 = p.arm_d_j_com_z * t36;
     let t96 = p.arm_d_j_com_z * t35;
-    let t97 = -c_arm_e_j * t41 - s_arm_e_j * t43;
-    let t98 = -s_arm_e_j * t41 + c_arm_e_j * t43;
-    let t99 = s_ang_c * t97 + c_ang_c * t98;
-    let t100 = c_ang_c * t97 - s_ang_c * t98;
-    let h_0_10 = c_ang_a * t99 + t100 * t1;
+    let t97 = mul_add(s_arm_e_j, -t43, -c_arm_e_j * t41);
+    let t98 = mul_add(c_arm_e_j, t43, -s_arm_e_j * t41);
+    let t99 = mul_add(c_ang_c, t98, s_ang_c * t97);
+    let t100 = mul_add(s_ang_c, -t98, c_ang_c * t97);
+    let h_0_10 = mul_add(t100, t1, c_ang_a * t99);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = -t100 * t0 + s_ang_a * t99;
+    let h_1_10 = mul_add(s_ang_a, t99, -t100 * t0);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
     let h_2_10 = c_ang_b * t100;
@@ -278,44 +278,44 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t101 = p.arm_e_j_com_z * t42;
     let t102 = p.arm_e_j_com_x * t42;
     let t103 = p.arm_e_j_origin_z * t98;
-    let t104 = c_arm_f_j * t49 - s_arm_f_j * t50;
-    let t105 = -c_arm_f_j * t50 - s_arm_f_j * t49;
-    let h_2_11 = t104 * t4 + s_ang_b * t105;
+    let t104 = mul_add(s_arm_f_j, -t50, c_arm_f_j * t49);
+    let t105 = mul_add(s_arm_f_j, -t49, -c_arm_f_j * t50);
+    let h_2_11 = mul_add(s_ang_b, t105, t104 * t4);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t106 = c_ang_b * t105 - t104 * t5;
-    let h_0_11 = t104 * t6 - s_ang_a * t106;
+    let t106 = mul_add(t104, -t5, c_ang_b * t105);
+    let h_0_11 = mul_add(s_ang_a, -t106, t104 * t6);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_ang_a * t106 + t104 * t7;
+    let h_1_11 = mul_add(t104, t7, c_ang_a * t106);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
     let t107 = p.arm_f_j_com_z * t48;
     let t108 = p.arm_f_j_com_y * t48;
     let t109 = p.arm_f_mount_y * t104;
-    let t110 = -c_arm_g_j * t56 - s_arm_g_j * t55;
-    let t111 = c_arm_g_j * t55 - s_arm_g_j * t56;
-    let h_2_12 = -t110 * t8 + s_ang_b * t111;
+    let t110 = mul_add(s_arm_g_j, -t55, -c_arm_g_j * t56);
+    let t111 = mul_add(s_arm_g_j, -t56, c_arm_g_j * t55);
+    let h_2_12 = mul_add(s_ang_b, t111, -t110 * t8);
     h[2][12] = h_2_12;
     h[12][2] = h_2_12;
-    let t112 = c_ang_b * t111 + t110 * t9;
-    let h_0_12 = t110 * t2 - s_ang_a * t112;
+    let t112 = mul_add(t110, t9, c_ang_b * t111);
+    let h_0_12 = mul_add(s_ang_a, -t112, t110 * t2);
     h[0][12] = h_0_12;
     h[12][0] = h_0_12;
-    let h_1_12 = c_ang_a * t112 + t110 * t3;
+    let h_1_12 = mul_add(t110, t3, c_ang_a * t112);
     h[1][12] = h_1_12;
     h[12][1] = h_1_12;
     let t113 = p.arm_g_mount_x * t111;
     let t114 = p.arm_g_j_com_z * t56;
     let t115 = p.arm_g_j_com_z * t55;
-    let t116 = -c_arm_h_j * t62 - s_arm_h_j * t64;
-    let t117 = -s_arm_h_j * t62 + c_arm_h_j * t64;
-    let t118 = s_ang_c * t116 + c_ang_c * t117;
-    let t119 = c_ang_c * t116 - s_ang_c * t117;
-    let h_0_13 = c_ang_a * t118 + t119 * t1;
+    let t116 = mul_add(s_arm_h_j, -t64, -c_arm_h_j * t62);
+    let t117 = mul_add(c_arm_h_j, t64, -s_arm_h_j * t62);
+    let t118 = mul_add(c_ang_c, t117, s_ang_c * t116);
+    let t119 = mul_add(s_ang_c, -t117, c_ang_c * t116);
+    let h_0_13 = mul_add(t119, t1, c_ang_a * t118);
     h[0][13] = h_0_13;
     h[13][0] = h_0_13;
-    let h_1_13 = -t119 * t0 + s_ang_a * t118;
+    let h_1_13 = mul_add(s_ang_a, t118, -t119 * t0);
     h[1][13] = h_1_13;
     h[13][1] = h_1_13;
     let h_2_13 = c_ang_b * t119;
@@ -324,324 +324,796 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t120 = p.arm_h_j_com_z * t63;
     let t121 = p.arm_h_j_com_x * t63;
     let t122 = p.arm_h_j_origin_z * t117;
-    let t123 = c_arm_i_j * t70 - s_arm_i_j * t71;
-    let t124 = -c_arm_i_j * t71 - s_arm_i_j * t70;
-    let h_2_14 = t123 * t4 + s_ang_b * t124;
+    let t123 = mul_add(s_arm_i_j, -t71, c_arm_i_j * t70);
+    let t124 = mul_add(s_arm_i_j, -t70, -c_arm_i_j * t71);
+    let h_2_14 = mul_add(s_ang_b, t124, t123 * t4);
     h[2][14] = h_2_14;
     h[14][2] = h_2_14;
-    let t125 = c_ang_b * t124 - t123 * t5;
-    let h_0_14 = t123 * t6 - s_ang_a * t125;
+    let t125 = mul_add(t123, -t5, c_ang_b * t124);
+    let h_0_14 = mul_add(s_ang_a, -t125, t123 * t6);
     h[0][14] = h_0_14;
     h[14][0] = h_0_14;
-    let h_1_14 = c_ang_a * t125 + t123 * t7;
+    let h_1_14 = mul_add(t123, t7, c_ang_a * t125);
     h[1][14] = h_1_14;
     h[14][1] = h_1_14;
     let t126 = p.arm_i_j_com_z * t69;
     let t127 = p.arm_i_j_com_y * t69;
     let t128 = p.arm_i_mount_y * t123;
-    let t129 = p.arm_a_j_mass * (p.arm_a_j_com_x * p.arm_a_j_com_x
-            + p.arm_a_j_com_y * p.arm_a_j_com_y + p.arm_a_j_com_z * p.arm_a_j_com_z);
-    let t130 = p.arm_a_j_inertia_xx - p.arm_a_j_com_x * t14 + t129;
+    let t129 = p.arm_a_j_mass * mul_add(
+        p.arm_a_j_com_z,
+        p.arm_a_j_com_z,
+        mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
+    );
+    let t130 = mul_add(p.arm_a_j_com_x, -t14, p.arm_a_j_inertia_xx) + t129;
     let t131 = p.arm_a_j_com_y * t14;
-    let t132 = p.arm_a_j_inertia_yy - p.arm_a_j_com_y * t15 + t129;
-    let t133 = p.arm_a_j_inertia_zz + t129 - p.arm_a_j_com_z * t16;
+    let t132 = mul_add(p.arm_a_j_com_y, -t15, p.arm_a_j_inertia_yy) + t129;
+    let t133 = mul_add(p.arm_a_j_com_z, -t16, p.arm_a_j_inertia_zz + t129);
     h[6][6] = t133;
-    let t134 = p.arm_b_j_mass * (p.arm_b_j_com_x * p.arm_b_j_com_x
-            + p.arm_b_j_com_y * p.arm_b_j_com_y + p.arm_b_j_com_z * p.arm_b_j_com_z);
-    let t135 = p.arm_b_j_inertia_xx - p.arm_b_j_com_x * t21 + t134;
+    let t134 = p.arm_b_j_mass * mul_add(
+        p.arm_b_j_com_z,
+        p.arm_b_j_com_z,
+        mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
+    );
+    let t135 = mul_add(p.arm_b_j_com_x, -t21, p.arm_b_j_inertia_xx) + t134;
     let t136 = p.arm_b_j_com_z * t21;
-    let t137 = p.arm_b_j_inertia_yy + t134 - p.arm_b_j_com_y * t22;
+    let t137 = mul_add(p.arm_b_j_com_y, -t22, p.arm_b_j_inertia_yy + t134);
     h[7][7] = t137;
-    let t138 = p.arm_b_j_inertia_zz - p.arm_b_j_com_z * t23 + t134;
-    let t139 = p.arm_c_j_mass * (p.arm_c_j_com_x * p.arm_c_j_com_x
-            + p.arm_c_j_com_y * p.arm_c_j_com_y + p.arm_c_j_com_z * p.arm_c_j_com_z);
-    let t140 = p.arm_c_j_inertia_xx - p.arm_c_j_com_x * t28 + t139;
+    let t138 = mul_add(p.arm_b_j_com_z, -t23, p.arm_b_j_inertia_zz) + t134;
+    let t139 = p.arm_c_j_mass * mul_add(
+        p.arm_c_j_com_z,
+        p.arm_c_j_com_z,
+        mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
+    );
+    let t140 = mul_add(p.arm_c_j_com_x, -t28, p.arm_c_j_inertia_xx) + t139;
     h[8][8] = t140;
-    let t141 = p.arm_c_j_inertia_yy - p.arm_c_j_com_y * t29 + t139;
+    let t141 = mul_add(p.arm_c_j_com_y, -t29, p.arm_c_j_inertia_yy) + t139;
     let t142 = p.arm_c_j_com_z * t29;
-    let t143 = p.arm_c_j_inertia_zz - p.arm_c_j_com_z * t30 + t139;
-    let t144 = p.arm_d_j_mass * (p.arm_d_j_com_x * p.arm_d_j_com_x
-            + p.arm_d_j_com_y * p.arm_d_j_com_y + p.arm_d_j_com_z * p.arm_d_j_com_z);
-    let t145 = p.arm_d_j_inertia_xx - p.arm_d_j_com_x * t35 + t144;
+    let t143 = mul_add(p.arm_c_j_com_z, -t30, p.arm_c_j_inertia_zz) + t139;
+    let t144 = p.arm_d_j_mass * mul_add(
+        p.arm_d_j_com_z,
+        p.arm_d_j_com_z,
+        mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
+    );
+    let t145 = mul_add(p.arm_d_j_com_x, -t35, p.arm_d_j_inertia_xx) + t144;
     let t146 = p.arm_d_j_com_y * t35;
-    let t147 = p.arm_d_j_inertia_yy - p.arm_d_j_com_y * t36 + t144;
-    let t148 = p.arm_d_j_inertia_zz + t144 - p.arm_d_j_com_z * t37;
+    let t147 = mul_add(p.arm_d_j_com_y, -t36, p.arm_d_j_inertia_yy) + t144;
+    let t148 = mul_add(p.arm_d_j_com_z, -t37, p.arm_d_j_inertia_zz + t144);
     h[9][9] = t148;
-    let t149 = p.arm_e_j_mass * (p.arm_e_j_com_x * p.arm_e_j_com_x
-            + p.arm_e_j_com_y * p.arm_e_j_com_y + p.arm_e_j_com_z * p.arm_e_j_com_z);
-    let t150 = p.arm_e_j_inertia_xx - p.arm_e_j_com_x * t41 + t149;
+    let t149 = p.arm_e_j_mass * mul_add(
+        p.arm_e_j_com_z,
+        p.arm_e_j_com_z,
+        mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
+    );
+    let t150 = mul_add(p.arm_e_j_com_x, -t41, p.arm_e_j_inertia_xx) + t149;
     let t151 = p.arm_e_j_com_z * t41;
-    let t152 = p.arm_e_j_inertia_yy + t149 - p.arm_e_j_com_y * t42;
+    let t152 = mul_add(p.arm_e_j_com_y, -t42, p.arm_e_j_inertia_yy + t149);
     h[10][10] = t152;
-    let t153 = p.arm_e_j_inertia_zz - p.arm_e_j_com_z * t43 + t149;
-    let t154 = p.arm_f_j_mass * (p.arm_f_j_com_x * p.arm_f_j_com_x
-            + p.arm_f_j_com_y * p.arm_f_j_com_y + p.arm_f_j_com_z * p.arm_f_j_com_z);
-    let t155 = p.arm_f_j_inertia_xx - p.arm_f_j_com_x * t48 + t154;
+    let t153 = mul_add(p.arm_e_j_com_z, -t43, p.arm_e_j_inertia_zz) + t149;
+    let t154 = p.arm_f_j_mass * mul_add(
+        p.arm_f_j_com_z,
+        p.arm_f_j_com_z,
+        mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
+    );
+    let t155 = mul_add(p.arm_f_j_com_x, -t48, p.arm_f_j_inertia_xx) + t154;
     h[11][11] = t155;
-    let t156 = p.arm_f_j_inertia_yy - p.arm_f_j_com_y * t49 + t154;
+    let t156 = mul_add(p.arm_f_j_com_y, -t49, p.arm_f_j_inertia_yy) + t154;
     let t157 = p.arm_f_j_com_z * t49;
-    let t158 = p.arm_f_j_inertia_zz - p.arm_f_j_com_z * t50 + t154;
-    let t159 = p.arm_g_j_mass * (p.arm_g_j_com_x * p.arm_g_j_com_x
-            + p.arm_g_j_com_y * p.arm_g_j_com_y + p.arm_g_j_com_z * p.arm_g_j_com_z);
-    let t160 = p.arm_g_j_inertia_xx - p.arm_g_j_com_x * t55 + t159;
+    let t158 = mul_add(p.arm_f_j_com_z, -t50, p.arm_f_j_inertia_zz) + t154;
+    let t159 = p.arm_g_j_mass * mul_add(
+        p.arm_g_j_com_z,
+        p.arm_g_j_com_z,
+        mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
+    );
+    let t160 = mul_add(p.arm_g_j_com_x, -t55, p.arm_g_j_inertia_xx) + t159;
     let t161 = p.arm_g_j_com_y * t55;
-    let t162 = p.arm_g_j_inertia_yy - p.arm_g_j_com_y * t56 + t159;
-    let t163 = p.arm_g_j_inertia_zz + t159 - p.arm_g_j_com_z * t57;
+    let t162 = mul_add(p.arm_g_j_com_y, -t56, p.arm_g_j_inertia_yy) + t159;
+    let t163 = mul_add(p.arm_g_j_com_z, -t57, p.arm_g_j_inertia_zz + t159);
     h[12][12] = t163;
-    let t164 = p.arm_h_j_mass * (p.arm_h_j_com_x * p.arm_h_j_com_x
-            + p.arm_h_j_com_y * p.arm_h_j_com_y + p.arm_h_j_com_z * p.arm_h_j_com_z);
-    let t165 = p.arm_h_j_inertia_xx - p.arm_h_j_com_x * t62 + t164;
+    let t164 = p.arm_h_j_mass * mul_add(
+        p.arm_h_j_com_z,
+        p.arm_h_j_com_z,
+        mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
+    );
+    let t165 = mul_add(p.arm_h_j_com_x, -t62, p.arm_h_j_inertia_xx) + t164;
     let t166 = p.arm_h_j_com_z * t62;
-    let t167 = p.arm_h_j_inertia_yy + t164 - p.arm_h_j_com_y * t63;
+    let t167 = mul_add(p.arm_h_j_com_y, -t63, p.arm_h_j_inertia_yy + t164);
     h[13][13] = t167;
-    let t168 = p.arm_h_j_inertia_zz - p.arm_h_j_com_z * t64 + t164;
-    let t169 = p.arm_i_j_mass * (p.arm_i_j_com_x * p.arm_i_j_com_x
-            + p.arm_i_j_com_y * p.arm_i_j_com_y + p.arm_i_j_com_z * p.arm_i_j_com_z);
-    let t170 = p.arm_i_j_inertia_xx - p.arm_i_j_com_x * t69 + t169;
+    let t168 = mul_add(p.arm_h_j_com_z, -t64, p.arm_h_j_inertia_zz) + t164;
+    let t169 = p.arm_i_j_mass * mul_add(
+        p.arm_i_j_com_z,
+        p.arm_i_j_com_z,
+        mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
+    );
+    let t170 = mul_add(p.arm_i_j_com_x, -t69, p.arm_i_j_inertia_xx) + t169;
     h[14][14] = t170;
-    let t171 = p.arm_i_j_inertia_yy - p.arm_i_j_com_y * t70 + t169;
+    let t171 = mul_add(p.arm_i_j_com_y, -t70, p.arm_i_j_inertia_yy) + t169;
     let t172 = p.arm_i_j_com_z * t70;
-    let t173 = p.arm_i_j_inertia_zz - p.arm_i_j_com_z * t71 + t169;
+    let t173 = mul_add(p.arm_i_j_com_z, -t71, p.arm_i_j_inertia_zz) + t169;
     let t174 = -t124;
-    let t175 = p.arm_i_mount_x * t123 - (-c_arm_i_j * t127 + s_arm_i_j * t126);
+    let t175 = mul_add(p.arm_i_mount_x, t123, -mul_add(s_arm_i_j, t126, -c_arm_i_j * t127));
     let t176 = s_arm_i_j * t172;
-    let t177 = c_arm_i_j * t171 + t176;
+    let t177 = mul_add(c_arm_i_j, t171, t176);
     let t178 = c_arm_i_j * t172;
-    let t179 = -t178 - s_arm_i_j * t173;
-    let t180 = -c_arm_i_j * t126 - s_arm_i_j * t127;
-    let t181 = p.arm_i_j_origin_z * t68 + 2.0 * p.arm_i_j_origin_z * t174;
+    let t179 = mul_add(s_arm_i_j, -t173, -t178);
+    let t180 = mul_add(s_arm_i_j, -t127, -c_arm_i_j * t126);
+    let t181 = mul_add(2.0 * p.arm_i_j_origin_z, t174, p.arm_i_j_origin_z * t68);
     let t182 = t68 + t174;
     let t183 = p.arm_i_mount_x * t69;
     let t184 = p.arm_i_mount_z * t182;
-    let t185 = p.arm_i_j_mass * (p.arm_i_mount_x * p.arm_i_mount_x
-            + p.arm_i_mount_y * p.arm_i_mount_y + t65)
-        + 2.0 * (t128 + t183 + t184);
+    let t185 = mul_add(
+        2.0,
+        t128 + t183 + t184,
+        p.arm_i_j_mass * mul_add(
+            p.arm_i_mount_y,
+            p.arm_i_mount_y,
+            mul_add(p.arm_i_mount_x, p.arm_i_mount_x, t65),
+        ),
+    );
     let t186 = -t116;
     let t187 = s_arm_h_j * t166;
-    let t188 = c_arm_h_j * t165 - t187;
-    let t189 = -s_arm_h_j * t120 - c_arm_h_j * t121;
+    let t188 = mul_add(c_arm_h_j, t165, -t187);
+    let t189 = mul_add(c_arm_h_j, -t121, -s_arm_h_j * t120);
     let t190 = c_arm_h_j * t166;
-    let t191 = s_arm_h_j * t168 - t190;
-    let t192 = -c_arm_h_j * t120 + s_arm_h_j * t121;
-    let t193 = p.arm_h_j_origin_z * t61 + 2.0 * t122;
+    let t191 = mul_add(s_arm_h_j, t168, -t190);
+    let t192 = mul_add(s_arm_h_j, t121, -c_arm_h_j * t120);
+    let t193 = mul_add(2.0, t122, p.arm_h_j_origin_z * t61);
     let t194 = t61 + t117;
     let t195 = p.arm_h_mount_x * t186;
     let t196 = p.arm_h_mount_y * t63;
     let t197 = p.arm_h_mount_z * t194;
-    let t198 = p.arm_h_j_mass * (p.arm_h_mount_x * p.arm_h_mount_x
-            + p.arm_h_mount_y * p.arm_h_mount_y + t58)
-        + 2.0 * (t195 + t196 + t197);
+    let t198 = mul_add(
+        2.0,
+        t195 + t196 + t197,
+        p.arm_h_j_mass * mul_add(
+            p.arm_h_mount_y,
+            p.arm_h_mount_y,
+            mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t58),
+        ),
+    );
     let t199 = -t110;
     let t200 = s_arm_g_j * t161;
-    let t201 = c_arm_g_j * t160 + t200;
+    let t201 = mul_add(c_arm_g_j, t160, t200);
     let t202 = c_arm_g_j * t161;
-    let t203 = -t202 - s_arm_g_j * t162;
-    let t204 = -c_arm_g_j * t114 - s_arm_g_j * t115;
-    let t205 = p.arm_g_j_origin_z * t54 + 2.0 * p.arm_g_j_com_z * t54;
-    let t206 = p.arm_g_mount_z * t111
-        - (-p.arm_g_j_origin_z * t111 + (-c_arm_g_j * t115 + s_arm_g_j * t114));
+    let t203 = mul_add(s_arm_g_j, -t162, -t202);
+    let t204 = mul_add(s_arm_g_j, -t115, -c_arm_g_j * t114);
+    let t205 = mul_add(2.0 * p.arm_g_j_com_z, t54, p.arm_g_j_origin_z * t54);
+    let t206 = mul_add(
+        p.arm_g_mount_z,
+        t111,
+        -mul_add(-p.arm_g_j_origin_z, t111, mul_add(s_arm_g_j, t114, -c_arm_g_j * t115)),
+    );
     let t207 = t57 + t54;
     let t208 = p.arm_g_mount_y * t199;
     let t209 = p.arm_g_mount_z * t207;
-    let t210 = p.arm_g_j_mass * (p.arm_g_mount_x * p.arm_g_mount_x
-            + p.arm_g_mount_y * p.arm_g_mount_y + t51)
-        + 2.0 * (t113 + t208 + t209);
+    let t210 = mul_add(
+        2.0,
+        t113 + t208 + t209,
+        p.arm_g_j_mass * mul_add(
+            p.arm_g_mount_y,
+            p.arm_g_mount_y,
+            mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t51),
+        ),
+    );
     let t211 = -t105;
-    let t212 = p.arm_f_mount_x * t104 - (-c_arm_f_j * t108 + s_arm_f_j * t107);
+    let t212 = mul_add(p.arm_f_mount_x, t104, -mul_add(s_arm_f_j, t107, -c_arm_f_j * t108));
     let t213 = s_arm_f_j * t157;
-    let t214 = c_arm_f_j * t156 + t213;
+    let t214 = mul_add(c_arm_f_j, t156, t213);
     let t215 = c_arm_f_j * t157;
-    let t216 = -t215 - s_arm_f_j * t158;
-    let t217 = -c_arm_f_j * t107 - s_arm_f_j * t108;
-    let t218 = p.arm_f_j_origin_z * t47 + 2.0 * p.arm_f_j_origin_z * t211;
+    let t216 = mul_add(s_arm_f_j, -t158, -t215);
+    let t217 = mul_add(s_arm_f_j, -t108, -c_arm_f_j * t107);
+    let t218 = mul_add(2.0 * p.arm_f_j_origin_z, t211, p.arm_f_j_origin_z * t47);
     let t219 = t47 + t211;
     let t220 = p.arm_f_mount_x * t48;
     let t221 = p.arm_f_mount_z * t219;
-    let t222 = p.arm_f_j_mass * (p.arm_f_mount_x * p.arm_f_mount_x
-            + p.arm_f_mount_y * p.arm_f_mount_y + t44)
-        + 2.0 * (t109 + t220 + t221);
+    let t222 = mul_add(
+        2.0,
+        t109 + t220 + t221,
+        p.arm_f_j_mass * mul_add(
+            p.arm_f_mount_y,
+            p.arm_f_mount_y,
+            mul_add(p.arm_f_mount_x, p.arm_f_mount_x, t44),
+        ),
+    );
     let t223 = -t97;
     let t224 = s_arm_e_j * t151;
-    let t225 = c_arm_e_j * t150 - t224;
-    let t226 = -s_arm_e_j * t101 - c_arm_e_j * t102;
+    let t225 = mul_add(c_arm_e_j, t150, -t224);
+    let t226 = mul_add(c_arm_e_j, -t102, -s_arm_e_j * t101);
     let t227 = c_arm_e_j * t151;
-    let t228 = s_arm_e_j * t153 - t227;
-    let t229 = -c_arm_e_j * t101 + s_arm_e_j * t102;
-    let t230 = p.arm_e_j_origin_z * t40 + 2.0 * t103;
+    let t228 = mul_add(s_arm_e_j, t153, -t227);
+    let t229 = mul_add(s_arm_e_j, t102, -c_arm_e_j * t101);
+    let t230 = mul_add(2.0, t103, p.arm_e_j_origin_z * t40);
     let t231 = t40 + t98;
     let t232 = p.arm_e_mount_y * t42;
     let t233 = p.arm_e_mount_z * t231;
-    let t234 = p.arm_e_j_mass * (p.arm_e_mount_y * p.arm_e_mount_y + t38) + 2.0 * (t232 + t233);
+    let t234 = mul_add(
+        2.0,
+        t232 + t233,
+        p.arm_e_j_mass * mul_add(p.arm_e_mount_y, p.arm_e_mount_y, t38),
+    );
     let t235 = -t91;
     let t236 = s_arm_d_j * t146;
-    let t237 = c_arm_d_j * t145 + t236;
+    let t237 = mul_add(c_arm_d_j, t145, t236);
     let t238 = c_arm_d_j * t146;
-    let t239 = -t238 - s_arm_d_j * t147;
-    let t240 = -c_arm_d_j * t95 - s_arm_d_j * t96;
-    let t241 = p.arm_d_j_origin_z * t34 + 2.0 * p.arm_d_j_com_z * t34;
-    let t242 = p.arm_d_mount_z * t92
-        - (-p.arm_d_j_origin_z * t92 + (-c_arm_d_j * t96 + s_arm_d_j * t95));
+    let t239 = mul_add(s_arm_d_j, -t147, -t238);
+    let t240 = mul_add(s_arm_d_j, -t96, -c_arm_d_j * t95);
+    let t241 = mul_add(2.0 * p.arm_d_j_com_z, t34, p.arm_d_j_origin_z * t34);
+    let t242 = mul_add(
+        p.arm_d_mount_z,
+        t92,
+        -mul_add(-p.arm_d_j_origin_z, t92, mul_add(s_arm_d_j, t95, -c_arm_d_j * t96)),
+    );
     let t243 = t37 + t34;
     let t244 = p.arm_d_mount_y * t235;
     let t245 = p.arm_d_mount_z * t243;
-    let t246 = p.arm_d_j_mass * (p.arm_d_mount_x * p.arm_d_mount_x
-            + p.arm_d_mount_y * p.arm_d_mount_y + t31)
-        + 2.0 * (t94 + t244 + t245);
+    let t246 = mul_add(
+        2.0,
+        t94 + t244 + t245,
+        p.arm_d_j_mass * mul_add(
+            p.arm_d_mount_y,
+            p.arm_d_mount_y,
+            mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t31),
+        ),
+    );
     let t247 = -t86;
-    let t248 = p.arm_c_mount_x * t85 - (-c_arm_c_j * t89 + s_arm_c_j * t88);
+    let t248 = mul_add(p.arm_c_mount_x, t85, -mul_add(s_arm_c_j, t88, -c_arm_c_j * t89));
     let t249 = s_arm_c_j * t142;
-    let t250 = c_arm_c_j * t141 + t249;
+    let t250 = mul_add(c_arm_c_j, t141, t249);
     let t251 = c_arm_c_j * t142;
-    let t252 = -t251 - s_arm_c_j * t143;
-    let t253 = -c_arm_c_j * t88 - s_arm_c_j * t89;
-    let t254 = p.arm_c_j_origin_z * t27 + 2.0 * p.arm_c_j_origin_z * t247;
+    let t252 = mul_add(s_arm_c_j, -t143, -t251);
+    let t253 = mul_add(s_arm_c_j, -t89, -c_arm_c_j * t88);
+    let t254 = mul_add(2.0 * p.arm_c_j_origin_z, t247, p.arm_c_j_origin_z * t27);
     let t255 = t27 + t247;
     let t256 = p.arm_c_mount_x * t28;
     let t257 = p.arm_c_mount_z * t255;
-    let t258 = p.arm_c_j_mass * (p.arm_c_mount_x * p.arm_c_mount_x
-            + p.arm_c_mount_y * p.arm_c_mount_y + t24)
-        + 2.0 * (t90 + t256 + t257);
+    let t258 = mul_add(
+        2.0,
+        t90 + t256 + t257,
+        p.arm_c_j_mass * mul_add(
+            p.arm_c_mount_y,
+            p.arm_c_mount_y,
+            mul_add(p.arm_c_mount_x, p.arm_c_mount_x, t24),
+        ),
+    );
     let t259 = -t78;
     let t260 = s_arm_b_j * t136;
-    let t261 = c_arm_b_j * t135 - t260;
-    let t262 = -s_arm_b_j * t82 - c_arm_b_j * t83;
+    let t261 = mul_add(c_arm_b_j, t135, -t260);
+    let t262 = mul_add(c_arm_b_j, -t83, -s_arm_b_j * t82);
     let t263 = c_arm_b_j * t136;
-    let t264 = s_arm_b_j * t138 - t263;
-    let t265 = -c_arm_b_j * t82 + s_arm_b_j * t83;
-    let t266 = p.arm_b_j_origin_z * t20 + 2.0 * t84;
+    let t264 = mul_add(s_arm_b_j, t138, -t263);
+    let t265 = mul_add(s_arm_b_j, t83, -c_arm_b_j * t82);
+    let t266 = mul_add(2.0, t84, p.arm_b_j_origin_z * t20);
     let t267 = t20 + t79;
     let t268 = p.arm_b_mount_x * t259;
     let t269 = p.arm_b_mount_y * t22;
     let t270 = p.arm_b_mount_z * t267;
-    let t271 = p.arm_b_j_mass * (p.arm_b_mount_x * p.arm_b_mount_x
-            + p.arm_b_mount_y * p.arm_b_mount_y + t17)
-        + 2.0 * (t268 + t269 + t270);
+    let t271 = mul_add(
+        2.0,
+        t268 + t269 + t270,
+        p.arm_b_j_mass * mul_add(
+            p.arm_b_mount_y,
+            p.arm_b_mount_y,
+            mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t17),
+        ),
+    );
     let t272 = -t72;
     let t273 = s_arm_a_j * t131;
-    let t274 = c_arm_a_j * t130 + t273;
+    let t274 = mul_add(c_arm_a_j, t130, t273);
     let t275 = c_arm_a_j * t131;
-    let t276 = -t275 - s_arm_a_j * t132;
-    let t277 = -c_arm_a_j * t76 - s_arm_a_j * t77;
-    let t278 = p.arm_a_j_origin_z * t13 + 2.0 * p.arm_a_j_com_z * t13;
-    let t279 = p.arm_a_mount_z * t73
-        - (-p.arm_a_j_origin_z * t73 + (-c_arm_a_j * t77 + s_arm_a_j * t76));
+    let t276 = mul_add(s_arm_a_j, -t132, -t275);
+    let t277 = mul_add(s_arm_a_j, -t77, -c_arm_a_j * t76);
+    let t278 = mul_add(2.0 * p.arm_a_j_com_z, t13, p.arm_a_j_origin_z * t13);
+    let t279 = mul_add(
+        p.arm_a_mount_z,
+        t73,
+        -mul_add(-p.arm_a_j_origin_z, t73, mul_add(s_arm_a_j, t76, -c_arm_a_j * t77)),
+    );
     let t280 = t16 + t13;
     let t281 = p.arm_a_mount_y * t272;
     let t282 = p.arm_a_mount_z * t280;
-    let t283 = p.arm_a_j_mass * (p.arm_a_mount_x * p.arm_a_mount_x
-            + p.arm_a_mount_y * p.arm_a_mount_y + t10)
-        + 2.0 * (t75 + t281 + t282);
+    let t283 = mul_add(
+        2.0,
+        t75 + t281 + t282,
+        p.arm_a_j_mass * mul_add(
+            p.arm_a_mount_y,
+            p.arm_a_mount_y,
+            mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t10),
+        ),
+    );
     let t284 = ((((((((p.platform_inertia_xx
-                                        + ((t170 + t181) - p.arm_i_mount_x * t66 - 2.0 * t183
+                                        + (mul_add(
+                                                2.0,
+                                                -t183,
+                                                mul_add(p.arm_i_mount_x, -t66, t170 + t181),
+                                            )
                                                 + t185))
-                                    + (((c_arm_h_j * t188 + s_arm_h_j * t191) + t193)
-                                            - p.arm_h_mount_x * t59 - 2.0 * t195 + t198))
-                                + (((c_arm_g_j * t201 - s_arm_g_j * t203) + t205)
-                                        - p.arm_g_mount_x * t52 - 2.0 * t113 + t210))
-                            + ((t155 + t218) - p.arm_f_mount_x * t45 - 2.0 * t220 + t222))
-                        + (((c_arm_e_j * t225 + s_arm_e_j * t228) + t230) + t234))
-                    + (((c_arm_d_j * t237 - s_arm_d_j * t239) + t241) - p.arm_d_mount_x * t32
-                            - 2.0 * t94 + t246))
-                + ((t140 + t254) - p.arm_c_mount_x * t25 - 2.0 * t256 + t258))
-            + (((c_arm_b_j * t261 + s_arm_b_j * t264) + t266) - p.arm_b_mount_x * t18 - 2.0 * t268
+                                    + (mul_add(
+                                            2.0,
+                                            -t195,
+                                            mul_add(
+                                                p.arm_h_mount_x,
+                                                -t59,
+                                                mul_add(s_arm_h_j, t191, c_arm_h_j * t188) + t193,
+                                            ),
+                                        )
+                                            + t198))
+                                + (mul_add(
+                                        2.0,
+                                        -t113,
+                                        mul_add(
+                                            p.arm_g_mount_x,
+                                            -t52,
+                                            mul_add(s_arm_g_j, -t203, c_arm_g_j * t201) + t205,
+                                        ),
+                                    )
+                                        + t210))
+                            + (mul_add(2.0, -t220, mul_add(p.arm_f_mount_x, -t45, t155 + t218))
+                                    + t222))
+                        + ((mul_add(s_arm_e_j, t228, c_arm_e_j * t225) + t230) + t234))
+                    + (mul_add(
+                            2.0,
+                            -t94,
+                            mul_add(
+                                p.arm_d_mount_x,
+                                -t32,
+                                mul_add(s_arm_d_j, -t239, c_arm_d_j * t237) + t241,
+                            ),
+                        )
+                            + t246))
+                + (mul_add(2.0, -t256, mul_add(p.arm_c_mount_x, -t25, t140 + t254)) + t258))
+            + (mul_add(
+                    2.0,
+                    -t268,
+                    mul_add(
+                        p.arm_b_mount_x,
+                        -t18,
+                        mul_add(s_arm_b_j, t264, c_arm_b_j * t261) + t266,
+                    ),
+                )
                     + t271))
-        + (((c_arm_a_j * t274 - s_arm_a_j * t276) + t278) - p.arm_a_mount_x * t11 - 2.0 * t75
+        + (mul_add(
+                2.0,
+                -t75,
+                mul_add(p.arm_a_mount_x, -t11, mul_add(s_arm_a_j, -t276, c_arm_a_j * t274) + t278),
+            )
                 + t283);
     let t285 = ((((((((p.platform_inertia_xy
-                                        + (-p.arm_i_mount_y * t66 - p.arm_i_mount_y * t69 - t175))
-                                    + (t189 - p.arm_h_mount_y * t59 - p.arm_h_mount_x * t63
-                                            - p.arm_h_mount_y * t186))
-                                + ((s_arm_g_j * t201 + c_arm_g_j * t203) - p.arm_g_mount_y * t52
-                                        - p.arm_g_mount_x * t199 - p.arm_g_mount_y * t111))
-                            + (-p.arm_f_mount_y * t45 - p.arm_f_mount_y * t48 - t212))
-                        + (t226 - p.arm_e_mount_y * t223))
-                    + ((s_arm_d_j * t237 + c_arm_d_j * t239) - p.arm_d_mount_y * t32
-                            - p.arm_d_mount_x * t235 - p.arm_d_mount_y * t92))
-                + (-p.arm_c_mount_y * t25 - p.arm_c_mount_y * t28 - t248))
-            + (t262 - p.arm_b_mount_y * t18 - p.arm_b_mount_x * t22 - p.arm_b_mount_y * t259))
-        + ((s_arm_a_j * t274 + c_arm_a_j * t276) - p.arm_a_mount_y * t11 - p.arm_a_mount_x * t272
-                - p.arm_a_mount_y * t73);
-    let t286 = (((((((((t180 - p.arm_i_j_origin_z * t69) - p.arm_i_mount_z * t66
-                                        - p.arm_i_mount_x * t182 - p.arm_i_mount_z * t69)
-                                    + (((c_arm_h_j * t191 - s_arm_h_j * t188)
-                                                - p.arm_h_j_origin_z * t186)
-                                            - p.arm_h_mount_z * t59 - p.arm_h_mount_x * t194
-                                            - p.arm_h_mount_z * t186))
-                                + (-p.arm_g_mount_z * t52 - p.arm_g_mount_x * t207 - t206))
-                            + ((t217 - p.arm_f_j_origin_z * t48) - p.arm_f_mount_z * t45
-                                    - p.arm_f_mount_x * t219 - p.arm_f_mount_z * t48))
-                        + (((c_arm_e_j * t228 - s_arm_e_j * t225) - p.arm_e_j_origin_z * t223)
-                                - p.arm_e_mount_z * t223))
-                    + (-p.arm_d_mount_z * t32 - p.arm_d_mount_x * t243 - t242))
-                + ((t253 - p.arm_c_j_origin_z * t28) - p.arm_c_mount_z * t25
-                        - p.arm_c_mount_x * t255 - p.arm_c_mount_z * t28))
-            + (((c_arm_b_j * t264 - s_arm_b_j * t261) - p.arm_b_j_origin_z * t259)
-                    - p.arm_b_mount_z * t18 - p.arm_b_mount_x * t267 - p.arm_b_mount_z * t259))
-        + (-p.arm_a_mount_z * t11 - p.arm_a_mount_x * t280 - t279);
+                                        + mul_add(
+                                            p.arm_i_mount_y,
+                                            -t69,
+                                            mul_add(-p.arm_i_mount_y, t66, -t175),
+                                        ))
+                                    + mul_add(
+                                        p.arm_h_mount_y,
+                                        -t186,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t63,
+                                            mul_add(p.arm_h_mount_y, -t59, t189),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_y,
+                                    -t111,
+                                    mul_add(
+                                        p.arm_g_mount_x,
+                                        -t199,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t52,
+                                            mul_add(c_arm_g_j, t203, s_arm_g_j * t201),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(p.arm_f_mount_y, -t48, mul_add(-p.arm_f_mount_y, t45, -t212)))
+                        + mul_add(p.arm_e_mount_y, -t223, t226))
+                    + mul_add(
+                        p.arm_d_mount_y,
+                        -t92,
+                        mul_add(
+                            p.arm_d_mount_x,
+                            -t235,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t32,
+                                mul_add(c_arm_d_j, t239, s_arm_d_j * t237),
+                            ),
+                        ),
+                    ))
+                + mul_add(p.arm_c_mount_y, -t28, mul_add(-p.arm_c_mount_y, t25, -t248)))
+            + mul_add(
+                p.arm_b_mount_y,
+                -t259,
+                mul_add(p.arm_b_mount_x, -t22, mul_add(p.arm_b_mount_y, -t18, t262)),
+            ))
+        + mul_add(
+            p.arm_a_mount_y,
+            -t73,
+            mul_add(
+                p.arm_a_mount_x,
+                -t272,
+                mul_add(p.arm_a_mount_y, -t11, mul_add(c_arm_a_j, t276, s_arm_a_j * t274)),
+            ),
+        );
+    let t286 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t69,
+                                    mul_add(
+                                        p.arm_i_mount_x,
+                                        -t182,
+                                        mul_add(
+                                            p.arm_i_mount_z,
+                                            -t66,
+                                            mul_add(p.arm_i_j_origin_z, -t69, t180),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t186,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t194,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t59,
+                                                mul_add(
+                                                    p.arm_h_j_origin_z,
+                                                    -t186,
+                                                    mul_add(s_arm_h_j, -t188, c_arm_h_j * t191),
+                                                ),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_x,
+                                    -t207,
+                                    mul_add(-p.arm_g_mount_z, t52, -t206),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t48,
+                                mul_add(
+                                    p.arm_f_mount_x,
+                                    -t219,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t45,
+                                        mul_add(p.arm_f_j_origin_z, -t48, t217),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t223,
+                            mul_add(
+                                p.arm_e_j_origin_z,
+                                -t223,
+                                mul_add(s_arm_e_j, -t225, c_arm_e_j * t228),
+                            ),
+                        ))
+                    + mul_add(p.arm_d_mount_x, -t243, mul_add(-p.arm_d_mount_z, t32, -t242)))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t28,
+                    mul_add(
+                        p.arm_c_mount_x,
+                        -t255,
+                        mul_add(p.arm_c_mount_z, -t25, mul_add(p.arm_c_j_origin_z, -t28, t253)),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t259,
+                mul_add(
+                    p.arm_b_mount_x,
+                    -t267,
+                    mul_add(
+                        p.arm_b_mount_z,
+                        -t18,
+                        mul_add(
+                            p.arm_b_j_origin_z,
+                            -t259,
+                            mul_add(s_arm_b_j, -t261, c_arm_b_j * t264),
+                        ),
+                    ),
+                ),
+            ))
+        + mul_add(p.arm_a_mount_x, -t280, mul_add(-p.arm_a_mount_z, t11, -t279));
     let t287 = ((((((((p.platform_inertia_yy
-                                        + (((c_arm_i_j * t177 - s_arm_i_j * t179) + t181)
-                                                - p.arm_i_mount_y * t67 - 2.0 * t128 + t185))
-                                    + ((t167 + t193) - p.arm_h_mount_y * t60 - 2.0 * t196 + t198))
-                                + (((s_arm_g_j * (-t202 + s_arm_g_j * t160)
-                                                + c_arm_g_j * (-t200 + c_arm_g_j * t162))
-                                            + t205)
-                                        - p.arm_g_mount_y * t53 - 2.0 * t208 + t210))
-                            + (((c_arm_f_j * t214 - s_arm_f_j * t216) + t218)
-                                    - p.arm_f_mount_y * t46 - 2.0 * t109 + t222))
-                        + ((t152 + t230) - p.arm_e_mount_y * t39 - 2.0 * t232 + t234))
-                    + (((s_arm_d_j * (-t238 + s_arm_d_j * t145)
-                                    + c_arm_d_j * (-t236 + c_arm_d_j * t147))
-                                + t241)
-                            - p.arm_d_mount_y * t33 - 2.0 * t244 + t246))
-                + (((c_arm_c_j * t250 - s_arm_c_j * t252) + t254) - p.arm_c_mount_y * t26
-                        - 2.0 * t90 + t258))
-            + ((t137 + t266) - p.arm_b_mount_y * t19 - 2.0 * t269 + t271))
-        + (((s_arm_a_j * (-t275 + s_arm_a_j * t130) + c_arm_a_j * (-t273 + c_arm_a_j * t132))
-                    + t278)
-                - p.arm_a_mount_y * t12 - 2.0 * t281 + t283);
+                                        + (mul_add(
+                                                2.0,
+                                                -t128,
+                                                mul_add(
+                                                    p.arm_i_mount_y,
+                                                    -t67,
+                                                    mul_add(s_arm_i_j, -t179, c_arm_i_j * t177)
+                                                        + t181,
+                                                ),
+                                            )
+                                                + t185))
+                                    + (mul_add(
+                                            2.0,
+                                            -t196,
+                                            mul_add(p.arm_h_mount_y, -t60, t167 + t193),
+                                        )
+                                            + t198))
+                                + (mul_add(
+                                        2.0,
+                                        -t208,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t53,
+                                            mul_add(
+                                                c_arm_g_j,
+                                                mul_add(c_arm_g_j, t162, -t200),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t160, -t202),
+                                            )
+                                                + t205,
+                                        ),
+                                    )
+                                        + t210))
+                            + (mul_add(
+                                    2.0,
+                                    -t109,
+                                    mul_add(
+                                        p.arm_f_mount_y,
+                                        -t46,
+                                        mul_add(s_arm_f_j, -t216, c_arm_f_j * t214) + t218,
+                                    ),
+                                )
+                                    + t222))
+                        + (mul_add(2.0, -t232, mul_add(p.arm_e_mount_y, -t39, t152 + t230)) + t234))
+                    + (mul_add(
+                            2.0,
+                            -t244,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t33,
+                                mul_add(
+                                    c_arm_d_j,
+                                    mul_add(c_arm_d_j, t147, -t236),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t145, -t238),
+                                )
+                                    + t241,
+                            ),
+                        )
+                            + t246))
+                + (mul_add(
+                        2.0,
+                        -t90,
+                        mul_add(
+                            p.arm_c_mount_y,
+                            -t26,
+                            mul_add(s_arm_c_j, -t252, c_arm_c_j * t250) + t254,
+                        ),
+                    )
+                        + t258))
+            + (mul_add(2.0, -t269, mul_add(p.arm_b_mount_y, -t19, t137 + t266)) + t271))
+        + (mul_add(
+                2.0,
+                -t281,
+                mul_add(
+                    p.arm_a_mount_y,
+                    -t12,
+                    mul_add(
+                        c_arm_a_j,
+                        mul_add(c_arm_a_j, t132, -t273),
+                        s_arm_a_j * mul_add(s_arm_a_j, t130, -t275),
+                    )
+                        + t278,
+                ),
+            )
+                + t283);
     h[5][5] = t287;
-    let t288 = ((((((((((s_arm_i_j * t177 + c_arm_i_j * t179)
-                                            - p.arm_i_j_origin_z * t123)
-                                        - p.arm_i_mount_z * t67 - p.arm_i_mount_y * t182
-                                        - p.arm_i_mount_z * t123)
-                                    + ((t192 - p.arm_h_j_origin_z * t63) - p.arm_h_mount_z * t60
-                                            - p.arm_h_mount_y * t194 - p.arm_h_mount_z * t63))
-                                + ((t204 - p.arm_g_j_origin_z * t199) - p.arm_g_mount_z * t53
-                                        - p.arm_g_mount_y * t207 - p.arm_g_mount_z * t199))
-                            + (((s_arm_f_j * t214 + c_arm_f_j * t216) - p.arm_f_j_origin_z * t104)
-                                    - p.arm_f_mount_z * t46 - p.arm_f_mount_y * t219
-                                    - p.arm_f_mount_z * t104))
-                        + ((t229 - p.arm_e_j_origin_z * t42) - p.arm_e_mount_z * t39
-                                - p.arm_e_mount_y * t231 - p.arm_e_mount_z * t42))
-                    + ((t240 - p.arm_d_j_origin_z * t235) - p.arm_d_mount_z * t33
-                            - p.arm_d_mount_y * t243 - p.arm_d_mount_z * t235))
-                + (((s_arm_c_j * t250 + c_arm_c_j * t252) - p.arm_c_j_origin_z * t85)
-                        - p.arm_c_mount_z * t26 - p.arm_c_mount_y * t255 - p.arm_c_mount_z * t85))
-            + ((t265 - p.arm_b_j_origin_z * t22) - p.arm_b_mount_z * t19 - p.arm_b_mount_y * t267
-                    - p.arm_b_mount_z * t22))
-        + ((t277 - p.arm_a_j_origin_z * t272) - p.arm_a_mount_z * t12 - p.arm_a_mount_y * t280
-                - p.arm_a_mount_z * t272);
+    let t288 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t123,
+                                    mul_add(
+                                        p.arm_i_mount_y,
+                                        -t182,
+                                        mul_add(
+                                            p.arm_i_mount_z,
+                                            -t67,
+                                            mul_add(
+                                                p.arm_i_j_origin_z,
+                                                -t123,
+                                                mul_add(c_arm_i_j, t179, s_arm_i_j * t177),
+                                            ),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t63,
+                                        mul_add(
+                                            p.arm_h_mount_y,
+                                            -t194,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t60,
+                                                mul_add(p.arm_h_j_origin_z, -t63, t192),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_z,
+                                    -t199,
+                                    mul_add(
+                                        p.arm_g_mount_y,
+                                        -t207,
+                                        mul_add(
+                                            p.arm_g_mount_z,
+                                            -t53,
+                                            mul_add(p.arm_g_j_origin_z, -t199, t204),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t104,
+                                mul_add(
+                                    p.arm_f_mount_y,
+                                    -t219,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t46,
+                                        mul_add(
+                                            p.arm_f_j_origin_z,
+                                            -t104,
+                                            mul_add(c_arm_f_j, t216, s_arm_f_j * t214),
+                                        ),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t42,
+                            mul_add(
+                                p.arm_e_mount_y,
+                                -t231,
+                                mul_add(
+                                    p.arm_e_mount_z,
+                                    -t39,
+                                    mul_add(p.arm_e_j_origin_z, -t42, t229),
+                                ),
+                            ),
+                        ))
+                    + mul_add(
+                        p.arm_d_mount_z,
+                        -t235,
+                        mul_add(
+                            p.arm_d_mount_y,
+                            -t243,
+                            mul_add(
+                                p.arm_d_mount_z,
+                                -t33,
+                                mul_add(p.arm_d_j_origin_z, -t235, t240),
+                            ),
+                        ),
+                    ))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t85,
+                    mul_add(
+                        p.arm_c_mount_y,
+                        -t255,
+                        mul_add(
+                            p.arm_c_mount_z,
+                            -t26,
+                            mul_add(
+                                p.arm_c_j_origin_z,
+                                -t85,
+                                mul_add(c_arm_c_j, t252, s_arm_c_j * t250),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t22,
+                mul_add(
+                    p.arm_b_mount_y,
+                    -t267,
+                    mul_add(p.arm_b_mount_z, -t19, mul_add(p.arm_b_j_origin_z, -t22, t265)),
+                ),
+            ))
+        + mul_add(
+            p.arm_a_mount_z,
+            -t272,
+            mul_add(
+                p.arm_a_mount_y,
+                -t280,
+                mul_add(p.arm_a_mount_z, -t12, mul_add(p.arm_a_j_origin_z, -t272, t277)),
+            ),
+        );
     let t289 = ((((((((p.platform_inertia_zz
-                                        + ((s_arm_i_j * (-t178 + s_arm_i_j * t171)
-                                                    + c_arm_i_j * (-t176 + c_arm_i_j * t173))
-                                                - p.arm_i_j_mass * t65 - 2.0 * t184 + t185))
-                                    + ((c_arm_h_j * (t187 + c_arm_h_j * t168)
-                                                - s_arm_h_j * (-t190 - s_arm_h_j * t165))
-                                            - p.arm_h_j_mass * t58 - 2.0 * t197 + t198))
-                                + (t163 - p.arm_g_j_mass * t51 - 2.0 * t209 + t210))
-                            + ((s_arm_f_j * (-t215 + s_arm_f_j * t156)
-                                        + c_arm_f_j * (-t213 + c_arm_f_j * t158))
-                                    - p.arm_f_j_mass * t44 - 2.0 * t221 + t222))
-                        + ((c_arm_e_j * (t224 + c_arm_e_j * t153)
-                                    - s_arm_e_j * (-t227 - s_arm_e_j * t150))
-                                - p.arm_e_j_mass * t38 - 2.0 * t233 + t234))
-                    + (t148 - p.arm_d_j_mass * t31 - 2.0 * t245 + t246))
-                + ((s_arm_c_j * (-t251 + s_arm_c_j * t141)
-                            + c_arm_c_j * (-t249 + c_arm_c_j * t143))
-                        - p.arm_c_j_mass * t24 - 2.0 * t257 + t258))
-            + ((c_arm_b_j * (t260 + c_arm_b_j * t138) - s_arm_b_j * (-t263 - s_arm_b_j * t135))
-                    - p.arm_b_j_mass * t17 - 2.0 * t270 + t271))
-        + (t133 - p.arm_a_j_mass * t10 - 2.0 * t282 + t283);
+                                        + (mul_add(
+                                                2.0,
+                                                -t184,
+                                                mul_add(
+                                                    p.arm_i_j_mass,
+                                                    -t65,
+                                                    mul_add(
+                                                        c_arm_i_j,
+                                                        mul_add(c_arm_i_j, t173, -t176),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t171, -t178),
+                                                    ),
+                                                ),
+                                            )
+                                                + t185))
+                                    + (mul_add(
+                                            2.0,
+                                            -t197,
+                                            mul_add(
+                                                p.arm_h_j_mass,
+                                                -t58,
+                                                mul_add(
+                                                    s_arm_h_j,
+                                                    -mul_add(s_arm_h_j, -t165, -t190),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t168, t187),
+                                                ),
+                                            ),
+                                        )
+                                            + t198))
+                                + (mul_add(2.0, -t209, mul_add(p.arm_g_j_mass, -t51, t163)) + t210))
+                            + (mul_add(
+                                    2.0,
+                                    -t221,
+                                    mul_add(
+                                        p.arm_f_j_mass,
+                                        -t44,
+                                        mul_add(
+                                            c_arm_f_j,
+                                            mul_add(c_arm_f_j, t158, -t213),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t156, -t215),
+                                        ),
+                                    ),
+                                )
+                                    + t222))
+                        + (mul_add(
+                                2.0,
+                                -t233,
+                                mul_add(
+                                    p.arm_e_j_mass,
+                                    -t38,
+                                    mul_add(
+                                        s_arm_e_j,
+                                        -mul_add(s_arm_e_j, -t150, -t227),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t153, t224),
+                                    ),
+                                ),
+                            )
+                                + t234))
+                    + (mul_add(2.0, -t245, mul_add(p.arm_d_j_mass, -t31, t148)) + t246))
+                + (mul_add(
+                        2.0,
+                        -t257,
+                        mul_add(
+                            p.arm_c_j_mass,
+                            -t24,
+                            mul_add(
+                                c_arm_c_j,
+                                mul_add(c_arm_c_j, t143, -t249),
+                                s_arm_c_j * mul_add(s_arm_c_j, t141, -t251),
+                            ),
+                        ),
+                    )
+                        + t258))
+            + (mul_add(
+                    2.0,
+                    -t270,
+                    mul_add(
+                        p.arm_b_j_mass,
+                        -t17,
+                        mul_add(
+                            s_arm_b_j,
+                            -mul_add(s_arm_b_j, -t135, -t263),
+                            c_arm_b_j * mul_add(c_arm_b_j, t138, t260),
+                        ),
+                    ),
+                )
+                    + t271))
+        + (mul_add(2.0, -t282, mul_add(p.arm_a_j_mass, -t10, t133)) + t283);
     let t290 = p.arm_a_j_mass
         + (p.arm_b_j_mass
                 + (p.arm_c_j_mass
@@ -664,45 +1136,55 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 + (t26 + t85))
             + (t22 + t19))
         + (t12 + t272);
-    let t293 = ((((((((p.arm_i_mount_z * p.arm_i_j_mass + t182)
-                                    + (p.arm_h_mount_z * p.arm_h_j_mass + t194))
-                                + (t207 + p.arm_g_mount_z * p.arm_g_j_mass))
-                            + (p.arm_f_mount_z * p.arm_f_j_mass + t219))
-                        + (p.arm_e_mount_z * p.arm_e_j_mass + t231))
-                    + (t243 + p.arm_d_mount_z * p.arm_d_j_mass))
-                + (p.arm_c_mount_z * p.arm_c_j_mass + t255))
-            + (p.arm_b_mount_z * p.arm_b_j_mass + t267))
-        + (t280 + p.arm_a_mount_z * p.arm_a_j_mass);
-    let t294 = c_ang_c * t291 + s_ang_c * t293;
-    let t295 = c_ang_c * t293 - s_ang_c * t291;
+    let t293 = (((((((mul_add(p.arm_i_mount_z, p.arm_i_j_mass, t182)
+                                    + mul_add(p.arm_h_mount_z, p.arm_h_j_mass, t194))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t207))
+                            + mul_add(p.arm_f_mount_z, p.arm_f_j_mass, t219))
+                        + mul_add(p.arm_e_mount_z, p.arm_e_j_mass, t231))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t243))
+                + mul_add(p.arm_c_mount_z, p.arm_c_j_mass, t255))
+            + mul_add(p.arm_b_mount_z, p.arm_b_j_mass, t267))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t280);
+    let t294 = mul_add(s_ang_c, t293, c_ang_c * t291);
+    let t295 = mul_add(s_ang_c, -t291, c_ang_c * t293);
     let t296 = s_ang_c * t286;
-    let t297 = c_ang_c * t284 + t296;
-    let t298 = c_ang_c * t285 + s_ang_c * t288;
+    let t297 = mul_add(c_ang_c, t284, t296);
+    let t298 = mul_add(s_ang_c, t288, c_ang_c * t285);
     h[4][5] = t298;
     h[5][4] = t298;
     let t299 = c_ang_c * t286;
-    let t300 = t299 + s_ang_c * t289;
-    let h_3_4 = s_ang_b * t298 + c_ang_b * (c_ang_c * t300 - s_ang_c * t297);
+    let t300 = mul_add(s_ang_c, t289, t299);
+    let h_3_4 = mul_add(c_ang_b, mul_add(s_ang_c, -t297, c_ang_c * t300), s_ang_b * t298);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_ang_c * t297 + s_ang_c * t300;
-    let t301 = c_ang_c * t288 - s_ang_c * t285;
-    let t302 = c_ang_b * t292 - s_ang_b * t295;
-    let h_0_3 = -s_ang_a * t294 - c_ang_a * t302;
+    h[4][4] = mul_add(s_ang_c, t300, c_ang_c * t297);
+    let t301 = mul_add(s_ang_c, -t285, c_ang_c * t288);
+    let t302 = mul_add(s_ang_b, -t295, c_ang_b * t292);
+    let h_0_3 = mul_add(c_ang_a, -t302, -s_ang_a * t294);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_ang_a * t294 - s_ang_a * t302;
+    let h_1_3 = mul_add(s_ang_a, -t302, c_ang_a * t294);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t302;
     h[4][2] = t302;
-    let t303 = c_ang_b * t301 + s_ang_b * t287;
-    h[3][3] = s_ang_b * t303
-        + c_ang_b * (s_ang_b * t301
-                + c_ang_b * (c_ang_c * (-t296 + c_ang_c * t289) - s_ang_c * (t299 - s_ang_c * t284)));
+    let t303 = mul_add(s_ang_b, t287, c_ang_b * t301);
+    h[3][3] = mul_add(
+        c_ang_b,
+        mul_add(
+            c_ang_b,
+            mul_add(
+                s_ang_c,
+                -mul_add(s_ang_c, -t284, t299),
+                c_ang_c * mul_add(c_ang_c, t289, -t296),
+            ),
+            s_ang_b * t301,
+        ),
+        s_ang_b * t303,
+    );
     h[3][5] = t303;
     h[5][3] = t303;
-    let t304 = -s_ang_b * t292 - c_ang_b * t295;
+    let t304 = mul_add(c_ang_b, -t295, -s_ang_b * t292);
     let h_0_4 = -s_ang_a * t304;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -710,112 +1192,112 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
     let t305 = -t294;
-    let h_0_5 = c_ang_a * t295 + t305 * t1;
+    let h_0_5 = mul_add(t305, t1, c_ang_a * t295);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_ang_a * t295 - t305 * t0;
+    let h_1_5 = mul_add(t305, -t0, s_ang_a * t295);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let h_2_5 = c_ang_b * t305;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t306 = -t279;
-    let t307 = p.arm_a_mount_z * t72 + (p.arm_a_j_origin_z * t72 + t277);
+    let t307 = mul_add(p.arm_a_mount_z, t72, mul_add(p.arm_a_j_origin_z, t72, t277));
     h[5][6] = t307;
     h[6][5] = t307;
-    let t308 = t133 + (t75 - p.arm_a_mount_y * t72);
-    let h_3_6 = s_ang_b * t307 + c_ang_b * (c_ang_c * t308 - s_ang_c * t306);
+    let t308 = t133 + mul_add(p.arm_a_mount_y, -t72, t75);
+    let h_3_6 = mul_add(c_ang_b, mul_add(s_ang_c, -t306, c_ang_c * t308), s_ang_b * t307);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_ang_c * t306 + s_ang_c * t308;
+    let h_4_6 = mul_add(s_ang_c, t308, c_ang_c * t306);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t309 = p.arm_b_mount_y * t78 + t262;
-    let t310 = (t84 + t137) + (p.arm_b_mount_z * t79 - p.arm_b_mount_x * t78);
+    let t309 = mul_add(p.arm_b_mount_y, t78, t262);
+    let t310 = (t84 + t137) + mul_add(p.arm_b_mount_x, -t78, p.arm_b_mount_z * t79);
     h[5][7] = t310;
     h[7][5] = t310;
-    let t311 = -p.arm_b_mount_y * t79 + t265;
-    let h_3_7 = s_ang_b * t310 + c_ang_b * (c_ang_c * t311 - s_ang_c * t309);
+    let t311 = mul_add(-p.arm_b_mount_y, t79, t265);
+    let h_3_7 = mul_add(c_ang_b, mul_add(s_ang_c, -t309, c_ang_c * t311), s_ang_b * t310);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = c_ang_c * t309 + s_ang_c * t311;
+    let h_4_7 = mul_add(s_ang_c, t311, c_ang_c * t309);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t312 = (-p.arm_c_j_origin_z * t86 + t140) + (t90 - p.arm_c_mount_z * t86);
+    let t312 = mul_add(-p.arm_c_j_origin_z, t86, t140) + mul_add(p.arm_c_mount_z, -t86, t90);
     let t313 = -t248;
     h[5][8] = t313;
     h[8][5] = t313;
-    let t314 = p.arm_c_mount_x * t86 + t253;
-    let h_3_8 = s_ang_b * t313 + c_ang_b * (c_ang_c * t314 - s_ang_c * t312);
+    let t314 = mul_add(p.arm_c_mount_x, t86, t253);
+    let h_3_8 = mul_add(c_ang_b, mul_add(s_ang_c, -t312, c_ang_c * t314), s_ang_b * t313);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = c_ang_c * t312 + s_ang_c * t314;
+    let h_4_8 = mul_add(s_ang_c, t314, c_ang_c * t312);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
     let t315 = -t242;
-    let t316 = p.arm_d_mount_z * t91 + (p.arm_d_j_origin_z * t91 + t240);
+    let t316 = mul_add(p.arm_d_mount_z, t91, mul_add(p.arm_d_j_origin_z, t91, t240));
     h[5][9] = t316;
     h[9][5] = t316;
-    let t317 = t148 + (t94 - p.arm_d_mount_y * t91);
-    let h_3_9 = s_ang_b * t316 + c_ang_b * (c_ang_c * t317 - s_ang_c * t315);
+    let t317 = t148 + mul_add(p.arm_d_mount_y, -t91, t94);
+    let h_3_9 = mul_add(c_ang_b, mul_add(s_ang_c, -t315, c_ang_c * t317), s_ang_b * t316);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_ang_c * t315 + s_ang_c * t317;
+    let h_4_9 = mul_add(s_ang_c, t317, c_ang_c * t315);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t318 = p.arm_e_mount_y * t97 + t226;
-    let t319 = p.arm_e_mount_z * t98 + (t103 + t152);
+    let t318 = mul_add(p.arm_e_mount_y, t97, t226);
+    let t319 = mul_add(p.arm_e_mount_z, t98, t103 + t152);
     h[5][10] = t319;
     h[10][5] = t319;
-    let t320 = -p.arm_e_mount_y * t98 + t229;
-    let h_3_10 = s_ang_b * t319 + c_ang_b * (c_ang_c * t320 - s_ang_c * t318);
+    let t320 = mul_add(-p.arm_e_mount_y, t98, t229);
+    let h_3_10 = mul_add(c_ang_b, mul_add(s_ang_c, -t318, c_ang_c * t320), s_ang_b * t319);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = c_ang_c * t318 + s_ang_c * t320;
+    let h_4_10 = mul_add(s_ang_c, t320, c_ang_c * t318);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t321 = (-p.arm_f_j_origin_z * t105 + t155) + (t109 - p.arm_f_mount_z * t105);
+    let t321 = mul_add(-p.arm_f_j_origin_z, t105, t155) + mul_add(p.arm_f_mount_z, -t105, t109);
     let t322 = -t212;
     h[5][11] = t322;
     h[11][5] = t322;
-    let t323 = p.arm_f_mount_x * t105 + t217;
-    let h_3_11 = s_ang_b * t322 + c_ang_b * (c_ang_c * t323 - s_ang_c * t321);
+    let t323 = mul_add(p.arm_f_mount_x, t105, t217);
+    let h_3_11 = mul_add(c_ang_b, mul_add(s_ang_c, -t321, c_ang_c * t323), s_ang_b * t322);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = c_ang_c * t321 + s_ang_c * t323;
+    let h_4_11 = mul_add(s_ang_c, t323, c_ang_c * t321);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
     let t324 = -t206;
-    let t325 = p.arm_g_mount_z * t110 + (p.arm_g_j_origin_z * t110 + t204);
+    let t325 = mul_add(p.arm_g_mount_z, t110, mul_add(p.arm_g_j_origin_z, t110, t204));
     h[5][12] = t325;
     h[12][5] = t325;
-    let t326 = t163 + (t113 - p.arm_g_mount_y * t110);
-    let h_3_12 = s_ang_b * t325 + c_ang_b * (c_ang_c * t326 - s_ang_c * t324);
+    let t326 = t163 + mul_add(p.arm_g_mount_y, -t110, t113);
+    let h_3_12 = mul_add(c_ang_b, mul_add(s_ang_c, -t324, c_ang_c * t326), s_ang_b * t325);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = c_ang_c * t324 + s_ang_c * t326;
+    let h_4_12 = mul_add(s_ang_c, t326, c_ang_c * t324);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t327 = p.arm_h_mount_y * t116 + t189;
-    let t328 = (t122 + t167) + (p.arm_h_mount_z * t117 - p.arm_h_mount_x * t116);
+    let t327 = mul_add(p.arm_h_mount_y, t116, t189);
+    let t328 = (t122 + t167) + mul_add(p.arm_h_mount_x, -t116, p.arm_h_mount_z * t117);
     h[5][13] = t328;
     h[13][5] = t328;
-    let t329 = -p.arm_h_mount_y * t117 + t192;
-    let h_3_13 = s_ang_b * t328 + c_ang_b * (c_ang_c * t329 - s_ang_c * t327);
+    let t329 = mul_add(-p.arm_h_mount_y, t117, t192);
+    let h_3_13 = mul_add(c_ang_b, mul_add(s_ang_c, -t327, c_ang_c * t329), s_ang_b * t328);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = c_ang_c * t327 + s_ang_c * t329;
+    let h_4_13 = mul_add(s_ang_c, t329, c_ang_c * t327);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t330 = (-p.arm_i_j_origin_z * t124 + t170) + (t128 - p.arm_i_mount_z * t124);
+    let t330 = mul_add(-p.arm_i_j_origin_z, t124, t170) + mul_add(p.arm_i_mount_z, -t124, t128);
     let t331 = -t175;
     h[5][14] = t331;
     h[14][5] = t331;
-    let t332 = p.arm_i_mount_x * t124 + t180;
-    let h_3_14 = s_ang_b * t331 + c_ang_b * (c_ang_c * t332 - s_ang_c * t330);
+    let t332 = mul_add(p.arm_i_mount_x, t124, t180);
+    let h_3_14 = mul_add(c_ang_b, mul_add(s_ang_c, -t330, c_ang_c * t332), s_ang_b * t331);
     h[3][14] = h_3_14;
     h[14][3] = h_3_14;
-    let h_4_14 = c_ang_c * t330 + s_ang_c * t332;
+    let h_4_14 = mul_add(s_ang_c, t332, c_ang_c * t330);
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
 }
@@ -865,492 +1347,819 @@ pub fn velocity_terms(
     let t3 = s_ang_b * c_ang_c;
     let t4 = c_ang_b * s_ang_c;
     let t5 = s_ang_b * s_ang_c;
-    let w_platform_x = ang_b_dot * c_ang_c - ang_a_dot * t4;
+    let w_platform_x = mul_add(ang_a_dot, -t4, ang_b_dot * c_ang_c);
     let t6 = w_platform_x * w_platform_x;
-    let w_platform_z = ang_b_dot * s_ang_c + ang_a_dot * t2;
+    let w_platform_z = mul_add(ang_a_dot, t2, ang_b_dot * s_ang_c);
     let t7 = w_platform_x * w_platform_z;
-    let w_platform_y = ang_a_dot * s_ang_b + ang_c_dot;
+    let w_platform_y = mul_add(ang_a_dot, s_ang_b, ang_c_dot);
     let t8 = w_platform_z * w_platform_y;
     let t9 = w_platform_y * w_platform_y;
-    let t10 = w_platform_y * p.arm_a_mount_z - w_platform_z * p.arm_a_mount_y;
-    let t11 = w_platform_z * p.arm_a_mount_x - w_platform_x * p.arm_a_mount_z;
-    let t12 = w_platform_x * p.arm_a_mount_y - w_platform_y * p.arm_a_mount_x;
+    let t10 = mul_add(w_platform_z, -p.arm_a_mount_y, w_platform_y * p.arm_a_mount_z);
+    let t11 = mul_add(w_platform_x, -p.arm_a_mount_z, w_platform_z * p.arm_a_mount_x);
+    let t12 = mul_add(w_platform_y, -p.arm_a_mount_x, w_platform_x * p.arm_a_mount_y);
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
-    let w_arm_a_j_x = w_platform_x * c_arm_a_j + w_platform_y * s_arm_a_j;
-    let w_arm_a_j_y = w_platform_y * c_arm_a_j - w_platform_x * s_arm_a_j;
+    let w_arm_a_j_x = mul_add(w_platform_y, s_arm_a_j, w_platform_x * c_arm_a_j);
+    let w_arm_a_j_y = mul_add(w_platform_x, -s_arm_a_j, w_platform_y * c_arm_a_j);
     let t13 = w_arm_a_j_x * w_arm_a_j_y;
     let w_arm_a_j_z = w_platform_z + arm_a_j_dot;
     let t14 = w_arm_a_j_x * w_arm_a_j_z;
     let t15 = w_arm_a_j_y * w_arm_a_j_z;
-    let t16 = w_platform_y * p.arm_b_mount_z - w_platform_z * p.arm_b_mount_y;
-    let t17 = w_platform_z * p.arm_b_mount_x - w_platform_x * p.arm_b_mount_z;
-    let t18 = w_platform_x * p.arm_b_mount_y - w_platform_y * p.arm_b_mount_x;
+    let t16 = mul_add(w_platform_z, -p.arm_b_mount_y, w_platform_y * p.arm_b_mount_z);
+    let t17 = mul_add(w_platform_x, -p.arm_b_mount_z, w_platform_z * p.arm_b_mount_x);
+    let t18 = mul_add(w_platform_y, -p.arm_b_mount_x, w_platform_x * p.arm_b_mount_y);
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
-    let w_arm_b_j_x = w_platform_x * c_arm_b_j - w_platform_z * s_arm_b_j;
-    let w_arm_b_j_z = w_platform_x * s_arm_b_j + w_platform_z * c_arm_b_j;
+    let w_arm_b_j_x = mul_add(w_platform_z, -s_arm_b_j, w_platform_x * c_arm_b_j);
+    let w_arm_b_j_z = mul_add(w_platform_z, c_arm_b_j, w_platform_x * s_arm_b_j);
     let t19 = w_arm_b_j_x * w_arm_b_j_z;
     let w_arm_b_j_y = w_platform_y + arm_b_j_dot;
     let t20 = w_arm_b_j_x * w_arm_b_j_y;
     let t21 = w_arm_b_j_z * w_arm_b_j_y;
-    let t22 = w_platform_y * p.arm_c_mount_z - w_platform_z * p.arm_c_mount_y;
-    let t23 = w_platform_z * p.arm_c_mount_x - w_platform_x * p.arm_c_mount_z;
-    let t24 = w_platform_x * p.arm_c_mount_y - w_platform_y * p.arm_c_mount_x;
+    let t22 = mul_add(w_platform_z, -p.arm_c_mount_y, w_platform_y * p.arm_c_mount_z);
+    let t23 = mul_add(w_platform_x, -p.arm_c_mount_z, w_platform_z * p.arm_c_mount_x);
+    let t24 = mul_add(w_platform_y, -p.arm_c_mount_x, w_platform_x * p.arm_c_mount_y);
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
-    let w_arm_c_j_y = w_platform_y * c_arm_c_j + w_platform_z * s_arm_c_j;
-    let w_arm_c_j_z = w_platform_z * c_arm_c_j - w_platform_y * s_arm_c_j;
+    let w_arm_c_j_y = mul_add(w_platform_z, s_arm_c_j, w_platform_y * c_arm_c_j);
+    let w_arm_c_j_z = mul_add(w_platform_y, -s_arm_c_j, w_platform_z * c_arm_c_j);
     let t25 = w_arm_c_j_y * w_arm_c_j_z;
     let w_arm_c_j_x = w_platform_x + arm_c_j_dot;
     let t26 = w_arm_c_j_y * w_arm_c_j_x;
     let t27 = w_arm_c_j_z * w_arm_c_j_x;
-    let t28 = w_platform_y * p.arm_d_mount_z - w_platform_z * p.arm_d_mount_y;
-    let t29 = w_platform_z * p.arm_d_mount_x - w_platform_x * p.arm_d_mount_z;
-    let t30 = w_platform_x * p.arm_d_mount_y - w_platform_y * p.arm_d_mount_x;
+    let t28 = mul_add(w_platform_z, -p.arm_d_mount_y, w_platform_y * p.arm_d_mount_z);
+    let t29 = mul_add(w_platform_x, -p.arm_d_mount_z, w_platform_z * p.arm_d_mount_x);
+    let t30 = mul_add(w_platform_y, -p.arm_d_mount_x, w_platform_x * p.arm_d_mount_y);
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
-    let w_arm_d_j_x = w_platform_x * c_arm_d_j + w_platform_y * s_arm_d_j;
-    let w_arm_d_j_y = w_platform_y * c_arm_d_j - w_platform_x * s_arm_d_j;
+    let w_arm_d_j_x = mul_add(w_platform_y, s_arm_d_j, w_platform_x * c_arm_d_j);
+    let w_arm_d_j_y = mul_add(w_platform_x, -s_arm_d_j, w_platform_y * c_arm_d_j);
     let t31 = w_arm_d_j_x * w_arm_d_j_y;
     let w_arm_d_j_z = w_platform_z + arm_d_j_dot;
     let t32 = w_arm_d_j_x * w_arm_d_j_z;
     let t33 = w_arm_d_j_y * w_arm_d_j_z;
-    let t34 = w_platform_y * p.arm_e_mount_z - w_platform_z * p.arm_e_mount_y;
+    let t34 = mul_add(w_platform_z, -p.arm_e_mount_y, w_platform_y * p.arm_e_mount_z);
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
-    let w_arm_e_j_x = w_platform_x * c_arm_e_j - w_platform_z * s_arm_e_j;
-    let w_arm_e_j_z = w_platform_x * s_arm_e_j + w_platform_z * c_arm_e_j;
+    let w_arm_e_j_x = mul_add(w_platform_z, -s_arm_e_j, w_platform_x * c_arm_e_j);
+    let w_arm_e_j_z = mul_add(w_platform_z, c_arm_e_j, w_platform_x * s_arm_e_j);
     let t35 = w_arm_e_j_x * w_arm_e_j_z;
     let w_arm_e_j_y = w_platform_y + arm_e_j_dot;
     let t36 = w_arm_e_j_x * w_arm_e_j_y;
     let t37 = w_arm_e_j_z * w_arm_e_j_y;
-    let t38 = w_platform_y * p.arm_f_mount_z - w_platform_z * p.arm_f_mount_y;
-    let t39 = w_platform_z * p.arm_f_mount_x - w_platform_x * p.arm_f_mount_z;
-    let t40 = w_platform_x * p.arm_f_mount_y - w_platform_y * p.arm_f_mount_x;
+    let t38 = mul_add(w_platform_z, -p.arm_f_mount_y, w_platform_y * p.arm_f_mount_z);
+    let t39 = mul_add(w_platform_x, -p.arm_f_mount_z, w_platform_z * p.arm_f_mount_x);
+    let t40 = mul_add(w_platform_y, -p.arm_f_mount_x, w_platform_x * p.arm_f_mount_y);
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
-    let w_arm_f_j_y = w_platform_y * c_arm_f_j + w_platform_z * s_arm_f_j;
-    let w_arm_f_j_z = w_platform_z * c_arm_f_j - w_platform_y * s_arm_f_j;
+    let w_arm_f_j_y = mul_add(w_platform_z, s_arm_f_j, w_platform_y * c_arm_f_j);
+    let w_arm_f_j_z = mul_add(w_platform_y, -s_arm_f_j, w_platform_z * c_arm_f_j);
     let t41 = w_arm_f_j_y * w_arm_f_j_z;
     let w_arm_f_j_x = w_platform_x + arm_f_j_dot;
     let t42 = w_arm_f_j_y * w_arm_f_j_x;
     let t43 = w_arm_f_j_z * w_arm_f_j_x;
-    let t44 = w_platform_y * p.arm_g_mount_z - w_platform_z * p.arm_g_mount_y;
-    let t45 = w_platform_z * p.arm_g_mount_x - w_platform_x * p.arm_g_mount_z;
-    let t46 = w_platform_x * p.arm_g_mount_y - w_platform_y * p.arm_g_mount_x;
+    let t44 = mul_add(w_platform_z, -p.arm_g_mount_y, w_platform_y * p.arm_g_mount_z);
+    let t45 = mul_add(w_platform_x, -p.arm_g_mount_z, w_platform_z * p.arm_g_mount_x);
+    let t46 = mul_add(w_platform_y, -p.arm_g_mount_x, w_platform_x * p.arm_g_mount_y);
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
-    let w_arm_g_j_x = w_platform_x * c_arm_g_j + w_platform_y * s_arm_g_j;
-    let w_arm_g_j_y = w_platform_y * c_arm_g_j - w_platform_x * s_arm_g_j;
+    let w_arm_g_j_x = mul_add(w_platform_y, s_arm_g_j, w_platform_x * c_arm_g_j);
+    let w_arm_g_j_y = mul_add(w_platform_x, -s_arm_g_j, w_platform_y * c_arm_g_j);
     let t47 = w_arm_g_j_x * w_arm_g_j_y;
     let w_arm_g_j_z = w_platform_z + arm_g_j_dot;
     let t48 = w_arm_g_j_x * w_arm_g_j_z;
     let t49 = w_arm_g_j_y * w_arm_g_j_z;
-    let t50 = w_platform_y * p.arm_h_mount_z - w_platform_z * p.arm_h_mount_y;
-    let t51 = w_platform_z * p.arm_h_mount_x - w_platform_x * p.arm_h_mount_z;
-    let t52 = w_platform_x * p.arm_h_mount_y - w_platform_y * p.arm_h_mount_x;
+    let t50 = mul_add(w_platform_z, -p.arm_h_mount_y, w_platform_y * p.arm_h_mount_z);
+    let t51 = mul_add(w_platform_x, -p.arm_h_mount_z, w_platform_z * p.arm_h_mount_x);
+    let t52 = mul_add(w_platform_y, -p.arm_h_mount_x, w_platform_x * p.arm_h_mount_y);
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
-    let w_arm_h_j_x = w_platform_x * c_arm_h_j - w_platform_z * s_arm_h_j;
-    let w_arm_h_j_z = w_platform_x * s_arm_h_j + w_platform_z * c_arm_h_j;
+    let w_arm_h_j_x = mul_add(w_platform_z, -s_arm_h_j, w_platform_x * c_arm_h_j);
+    let w_arm_h_j_z = mul_add(w_platform_z, c_arm_h_j, w_platform_x * s_arm_h_j);
     let t53 = w_arm_h_j_x * w_arm_h_j_z;
     let w_arm_h_j_y = w_platform_y + arm_h_j_dot;
     let t54 = w_arm_h_j_x * w_arm_h_j_y;
     let t55 = w_arm_h_j_z * w_arm_h_j_y;
-    let t56 = w_platform_y * p.arm_i_mount_z - w_platform_z * p.arm_i_mount_y;
-    let t57 = w_platform_z * p.arm_i_mount_x - w_platform_x * p.arm_i_mount_z;
-    let t58 = w_platform_x * p.arm_i_mount_y - w_platform_y * p.arm_i_mount_x;
+    let t56 = mul_add(w_platform_z, -p.arm_i_mount_y, w_platform_y * p.arm_i_mount_z);
+    let t57 = mul_add(w_platform_x, -p.arm_i_mount_z, w_platform_z * p.arm_i_mount_x);
+    let t58 = mul_add(w_platform_y, -p.arm_i_mount_x, w_platform_x * p.arm_i_mount_y);
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
-    let w_arm_i_j_y = w_platform_y * c_arm_i_j + w_platform_z * s_arm_i_j;
-    let w_arm_i_j_z = w_platform_z * c_arm_i_j - w_platform_y * s_arm_i_j;
+    let w_arm_i_j_y = mul_add(w_platform_z, s_arm_i_j, w_platform_y * c_arm_i_j);
+    let w_arm_i_j_z = mul_add(w_platform_y, -s_arm_i_j, w_platform_z * c_arm_i_j);
     let t59 = w_arm_i_j_y * w_arm_i_j_z;
     let w_arm_i_j_x = w_platform_x + arm_i_j_dot;
     let t60 = w_arm_i_j_y * w_arm_i_j_x;
     let t61 = w_arm_i_j_z * w_arm_i_j_x;
-    let t62 = w_arm_a_j_y * p.arm_a_j_com_z - w_arm_a_j_z * p.arm_a_j_com_y;
-    let t63 = w_arm_a_j_z * p.arm_a_j_com_x - w_arm_a_j_x * p.arm_a_j_com_z;
-    let t64 = w_arm_a_j_x * p.arm_a_j_com_y - w_arm_a_j_y * p.arm_a_j_com_x;
-    let t65 = w_arm_b_j_y * p.arm_b_j_com_z - w_arm_b_j_z * p.arm_b_j_com_y;
-    let t66 = w_arm_b_j_z * p.arm_b_j_com_x - w_arm_b_j_x * p.arm_b_j_com_z;
-    let t67 = w_arm_b_j_x * p.arm_b_j_com_y - w_arm_b_j_y * p.arm_b_j_com_x;
-    let t68 = w_arm_c_j_y * p.arm_c_j_com_z - w_arm_c_j_z * p.arm_c_j_com_y;
-    let t69 = w_arm_c_j_z * p.arm_c_j_com_x - w_arm_c_j_x * p.arm_c_j_com_z;
-    let t70 = w_arm_c_j_x * p.arm_c_j_com_y - w_arm_c_j_y * p.arm_c_j_com_x;
-    let t71 = w_arm_d_j_y * p.arm_d_j_com_z - w_arm_d_j_z * p.arm_d_j_com_y;
-    let t72 = w_arm_d_j_z * p.arm_d_j_com_x - w_arm_d_j_x * p.arm_d_j_com_z;
-    let t73 = w_arm_d_j_x * p.arm_d_j_com_y - w_arm_d_j_y * p.arm_d_j_com_x;
-    let t74 = w_arm_e_j_y * p.arm_e_j_com_z - w_arm_e_j_z * p.arm_e_j_com_y;
-    let t75 = w_arm_e_j_z * p.arm_e_j_com_x - w_arm_e_j_x * p.arm_e_j_com_z;
-    let t76 = w_arm_e_j_x * p.arm_e_j_com_y - w_arm_e_j_y * p.arm_e_j_com_x;
-    let t77 = w_arm_f_j_y * p.arm_f_j_com_z - w_arm_f_j_z * p.arm_f_j_com_y;
-    let t78 = w_arm_f_j_z * p.arm_f_j_com_x - w_arm_f_j_x * p.arm_f_j_com_z;
-    let t79 = w_arm_f_j_x * p.arm_f_j_com_y - w_arm_f_j_y * p.arm_f_j_com_x;
-    let t80 = w_arm_g_j_y * p.arm_g_j_com_z - w_arm_g_j_z * p.arm_g_j_com_y;
-    let t81 = w_arm_g_j_z * p.arm_g_j_com_x - w_arm_g_j_x * p.arm_g_j_com_z;
-    let t82 = w_arm_g_j_x * p.arm_g_j_com_y - w_arm_g_j_y * p.arm_g_j_com_x;
-    let t83 = w_arm_h_j_y * p.arm_h_j_com_z - w_arm_h_j_z * p.arm_h_j_com_y;
-    let t84 = w_arm_h_j_z * p.arm_h_j_com_x - w_arm_h_j_x * p.arm_h_j_com_z;
-    let t85 = w_arm_h_j_x * p.arm_h_j_com_y - w_arm_h_j_y * p.arm_h_j_com_x;
-    let t86 = w_arm_i_j_y * p.arm_i_j_com_z - w_arm_i_j_z * p.arm_i_j_com_y;
-    let t87 = w_arm_i_j_z * p.arm_i_j_com_x - w_arm_i_j_x * p.arm_i_j_com_z;
-    let t88 = w_arm_i_j_x * p.arm_i_j_com_y - w_arm_i_j_y * p.arm_i_j_com_x;
+    let t62 = mul_add(w_arm_a_j_z, -p.arm_a_j_com_y, w_arm_a_j_y * p.arm_a_j_com_z);
+    let t63 = mul_add(w_arm_a_j_x, -p.arm_a_j_com_z, w_arm_a_j_z * p.arm_a_j_com_x);
+    let t64 = mul_add(w_arm_a_j_y, -p.arm_a_j_com_x, w_arm_a_j_x * p.arm_a_j_com_y);
+    let t65 = mul_add(w_arm_b_j_z, -p.arm_b_j_com_y, w_arm_b_j_y * p.arm_b_j_com_z);
+    let t66 = mul_add(w_arm_b_j_x, -p.arm_b_j_com_z, w_arm_b_j_z * p.arm_b_j_com_x);
+    let t67 = mul_add(w_arm_b_j_y, -p.arm_b_j_com_x, w_arm_b_j_x * p.arm_b_j_com_y);
+    let t68 = mul_add(w_arm_c_j_z, -p.arm_c_j_com_y, w_arm_c_j_y * p.arm_c_j_com_z);
+    let t69 = mul_add(w_arm_c_j_x, -p.arm_c_j_com_z, w_arm_c_j_z * p.arm_c_j_com_x);
+    let t70 = mul_add(w_arm_c_j_y, -p.arm_c_j_com_x, w_arm_c_j_x * p.arm_c_j_com_y);
+    let t71 = mul_add(w_arm_d_j_z, -p.arm_d_j_com_y, w_arm_d_j_y * p.arm_d_j_com_z);
+    let t72 = mul_add(w_arm_d_j_x, -p.arm_d_j_com_z, w_arm_d_j_z * p.arm_d_j_com_x);
+    let t73 = mul_add(w_arm_d_j_y, -p.arm_d_j_com_x, w_arm_d_j_x * p.arm_d_j_com_y);
+    let t74 = mul_add(w_arm_e_j_z, -p.arm_e_j_com_y, w_arm_e_j_y * p.arm_e_j_com_z);
+    let t75 = mul_add(w_arm_e_j_x, -p.arm_e_j_com_z, w_arm_e_j_z * p.arm_e_j_com_x);
+    let t76 = mul_add(w_arm_e_j_y, -p.arm_e_j_com_x, w_arm_e_j_x * p.arm_e_j_com_y);
+    let t77 = mul_add(w_arm_f_j_z, -p.arm_f_j_com_y, w_arm_f_j_y * p.arm_f_j_com_z);
+    let t78 = mul_add(w_arm_f_j_x, -p.arm_f_j_com_z, w_arm_f_j_z * p.arm_f_j_com_x);
+    let t79 = mul_add(w_arm_f_j_y, -p.arm_f_j_com_x, w_arm_f_j_x * p.arm_f_j_com_y);
+    let t80 = mul_add(w_arm_g_j_z, -p.arm_g_j_com_y, w_arm_g_j_y * p.arm_g_j_com_z);
+    let t81 = mul_add(w_arm_g_j_x, -p.arm_g_j_com_z, w_arm_g_j_z * p.arm_g_j_com_x);
+    let t82 = mul_add(w_arm_g_j_y, -p.arm_g_j_com_x, w_arm_g_j_x * p.arm_g_j_com_y);
+    let t83 = mul_add(w_arm_h_j_z, -p.arm_h_j_com_y, w_arm_h_j_y * p.arm_h_j_com_z);
+    let t84 = mul_add(w_arm_h_j_x, -p.arm_h_j_com_z, w_arm_h_j_z * p.arm_h_j_com_x);
+    let t85 = mul_add(w_arm_h_j_y, -p.arm_h_j_com_x, w_arm_h_j_x * p.arm_h_j_com_y);
+    let t86 = mul_add(w_arm_i_j_z, -p.arm_i_j_com_y, w_arm_i_j_y * p.arm_i_j_com_z);
+    let t87 = mul_add(w_arm_i_j_x, -p.arm_i_j_com_z, w_arm_i_j_z * p.arm_i_j_com_x);
+    let t88 = mul_add(w_arm_i_j_y, -p.arm_i_j_com_x, w_arm_i_j_x * p.arm_i_j_com_y);
     let t89 = p.corner_one_damping * (hd_corner_one
             - (pz_dot
-                    + (p.corner_one_point_y * t0
-                            + (-c_ang_c * p.corner_one_point_z * t1
-                                    - ang_c_dot * p.corner_one_point_z * t4)
-                            - (ang_c_dot * p.corner_one_point_x * t2
-                                    - s_ang_c * p.corner_one_point_x * t1))));
+                    + (mul_add(
+                            p.corner_one_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_one_point_z,
+                                -t4,
+                                -c_ang_c * p.corner_one_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_ang_c * p.corner_one_point_x,
+                                -t1,
+                                ang_c_dot * p.corner_one_point_x * t2,
+                            ))));
     let t90 = p.corner_two_damping * (hd_corner_two
             - (pz_dot
-                    + (p.corner_two_point_y * t0
-                            + (-c_ang_c * p.corner_two_point_z * t1
-                                    - ang_c_dot * p.corner_two_point_z * t4)
-                            - (ang_c_dot * p.corner_two_point_x * t2
-                                    - s_ang_c * p.corner_two_point_x * t1))));
+                    + (mul_add(
+                            p.corner_two_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_two_point_z,
+                                -t4,
+                                -c_ang_c * p.corner_two_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_ang_c * p.corner_two_point_x,
+                                -t1,
+                                ang_c_dot * p.corner_two_point_x * t2,
+                            ))));
     let t91 = ang_a_dot * t0;
     let t92 = ang_a_dot * t1;
-    let t93 = s_ang_c * t92 - ang_c_dot * w_platform_z;
-    let t94 = -c_ang_c * t92 + ang_c_dot * w_platform_x;
-    let t95 = p.arm_a_j_origin_z * t7
-        + (p.arm_a_j_origin_z * t91
-                + ((p.arm_a_mount_z * t91 - p.arm_a_mount_y * t94)
-                        + (w_platform_y * t12 - w_platform_z * t11)));
-    let t96 = p.arm_a_j_origin_z * t8
-        + (((p.arm_a_mount_x * t94 - p.arm_a_mount_z * t93)
-                    + (w_platform_z * t10 - w_platform_x * t12))
-                - p.arm_a_j_origin_z * t93);
-    let t97 = (s_arm_a_j * t91 + c_arm_a_j * t93) + arm_a_j_dot * w_arm_a_j_y;
-    let t98 = (c_arm_a_j * t91 - s_arm_a_j * t93) - arm_a_j_dot * w_arm_a_j_x;
-    let t99 = p.arm_b_j_origin_z * t7
-        + (p.arm_b_j_origin_z * t91
-                + ((p.arm_b_mount_z * t91 - p.arm_b_mount_y * t94)
-                        + (w_platform_y * t18 - w_platform_z * t17)));
-    let t100 = ((-p.arm_b_mount_x * t91 + p.arm_b_mount_y * t93)
-            + (w_platform_x * t17 - w_platform_y * t16))
-        + (-p.arm_b_j_origin_z * t9 - p.arm_b_j_origin_z * t6);
-    let t101 = (c_arm_b_j * t93 - s_arm_b_j * t94) - arm_b_j_dot * w_arm_b_j_z;
-    let t102 = (s_arm_b_j * t93 + c_arm_b_j * t94) + arm_b_j_dot * w_arm_b_j_x;
-    let t103 = p.arm_c_j_origin_z * t8
-        + (((p.arm_c_mount_x * t94 - p.arm_c_mount_z * t93)
-                    + (w_platform_z * t22 - w_platform_x * t24))
-                - p.arm_c_j_origin_z * t93);
-    let t104 = ((-p.arm_c_mount_x * t91 + p.arm_c_mount_y * t93)
-            + (w_platform_x * t23 - w_platform_y * t22))
-        + (-p.arm_c_j_origin_z * t9 - p.arm_c_j_origin_z * t6);
-    let t105 = (c_arm_c_j * t91 + s_arm_c_j * t94) + arm_c_j_dot * w_arm_c_j_z;
-    let t106 = (-s_arm_c_j * t91 + c_arm_c_j * t94) - arm_c_j_dot * w_arm_c_j_y;
-    let t107 = p.arm_d_j_origin_z * t7
-        + (p.arm_d_j_origin_z * t91
-                + ((p.arm_d_mount_z * t91 - p.arm_d_mount_y * t94)
-                        + (w_platform_y * t30 - w_platform_z * t29)));
-    let t108 = p.arm_d_j_origin_z * t8
-        + (((p.arm_d_mount_x * t94 - p.arm_d_mount_z * t93)
-                    + (w_platform_z * t28 - w_platform_x * t30))
-                - p.arm_d_j_origin_z * t93);
-    let t109 = (s_arm_d_j * t91 + c_arm_d_j * t93) + arm_d_j_dot * w_arm_d_j_y;
-    let t110 = (c_arm_d_j * t91 - s_arm_d_j * t93) - arm_d_j_dot * w_arm_d_j_x;
-    let t111 = p.arm_e_j_origin_z * t7
-        + (p.arm_e_j_origin_z * t91
-                + ((p.arm_e_mount_z * t91 - p.arm_e_mount_y * t94)
-                        + (w_platform_x * w_platform_y * p.arm_e_mount_y + p.arm_e_mount_z * t7)));
-    let t112 = (p.arm_e_mount_y * t93 + (-w_platform_y * t34 - p.arm_e_mount_z * t6))
-        + (-p.arm_e_j_origin_z * t9 - p.arm_e_j_origin_z * t6);
-    let t113 = (c_arm_e_j * t93 - s_arm_e_j * t94) - arm_e_j_dot * w_arm_e_j_z;
-    let t114 = (s_arm_e_j * t93 + c_arm_e_j * t94) + arm_e_j_dot * w_arm_e_j_x;
-    let t115 = p.arm_f_j_origin_z * t8
-        + (((p.arm_f_mount_x * t94 - p.arm_f_mount_z * t93)
-                    + (w_platform_z * t38 - w_platform_x * t40))
-                - p.arm_f_j_origin_z * t93);
-    let t116 = ((-p.arm_f_mount_x * t91 + p.arm_f_mount_y * t93)
-            + (w_platform_x * t39 - w_platform_y * t38))
-        + (-p.arm_f_j_origin_z * t9 - p.arm_f_j_origin_z * t6);
-    let t117 = (c_arm_f_j * t91 + s_arm_f_j * t94) + arm_f_j_dot * w_arm_f_j_z;
-    let t118 = (-s_arm_f_j * t91 + c_arm_f_j * t94) - arm_f_j_dot * w_arm_f_j_y;
-    let t119 = p.arm_g_j_origin_z * t7
-        + (p.arm_g_j_origin_z * t91
-                + ((p.arm_g_mount_z * t91 - p.arm_g_mount_y * t94)
-                        + (w_platform_y * t46 - w_platform_z * t45)));
-    let t120 = p.arm_g_j_origin_z * t8
-        + (((p.arm_g_mount_x * t94 - p.arm_g_mount_z * t93)
-                    + (w_platform_z * t44 - w_platform_x * t46))
-                - p.arm_g_j_origin_z * t93);
-    let t121 = (s_arm_g_j * t91 + c_arm_g_j * t93) + arm_g_j_dot * w_arm_g_j_y;
-    let t122 = (c_arm_g_j * t91 - s_arm_g_j * t93) - arm_g_j_dot * w_arm_g_j_x;
-    let t123 = p.arm_h_j_origin_z * t7
-        + (p.arm_h_j_origin_z * t91
-                + ((p.arm_h_mount_z * t91 - p.arm_h_mount_y * t94)
-                        + (w_platform_y * t52 - w_platform_z * t51)));
-    let t124 = ((-p.arm_h_mount_x * t91 + p.arm_h_mount_y * t93)
-            + (w_platform_x * t51 - w_platform_y * t50))
-        + (-p.arm_h_j_origin_z * t9 - p.arm_h_j_origin_z * t6);
-    let t125 = (c_arm_h_j * t93 - s_arm_h_j * t94) - arm_h_j_dot * w_arm_h_j_z;
-    let t126 = (s_arm_h_j * t93 + c_arm_h_j * t94) + arm_h_j_dot * w_arm_h_j_x;
-    let t127 = p.arm_i_j_origin_z * t8
-        + (((p.arm_i_mount_x * t94 - p.arm_i_mount_z * t93)
-                    + (w_platform_z * t56 - w_platform_x * t58))
-                - p.arm_i_j_origin_z * t93);
-    let t128 = ((-p.arm_i_mount_x * t91 + p.arm_i_mount_y * t93)
-            + (w_platform_x * t57 - w_platform_y * t56))
-        + (-p.arm_i_j_origin_z * t9 - p.arm_i_j_origin_z * t6);
-    let t129 = (c_arm_i_j * t91 + s_arm_i_j * t94) + arm_i_j_dot * w_arm_i_j_z;
-    let t130 = (-s_arm_i_j * t91 + c_arm_i_j * t94) - arm_i_j_dot * w_arm_i_j_y;
-    let t131 = w_platform_y * p.platform_inertia_xy + w_platform_x * p.platform_inertia_xx;
-    let t132 = w_platform_y * p.platform_inertia_yy + w_platform_x * p.platform_inertia_xy;
-    let t133 = p.arm_a_j_mass * ((w_arm_a_j_y * t64 - w_arm_a_j_z * t63)
-            + ((c_arm_a_j * t95 + s_arm_a_j * t96)
-                    + (p.arm_a_j_com_z * t98 - p.arm_a_j_com_y * t94)));
-    let t134 = p.arm_a_j_mass * ((w_arm_a_j_z * t62 - w_arm_a_j_x * t64)
-            + ((c_arm_a_j * t96 - s_arm_a_j * t95)
-                    + (p.arm_a_j_com_x * t94 - p.arm_a_j_com_z * t97)));
-    let t135 = p.arm_a_j_mass * ((w_arm_a_j_x * t63 - w_arm_a_j_y * t62)
-            + ((((-p.arm_a_mount_x * t91 + p.arm_a_mount_y * t93)
-                            + (w_platform_x * t11 - w_platform_y * t10))
-                        + (-p.arm_a_j_origin_z * t9 - p.arm_a_j_origin_z * t6))
-                    + (p.arm_a_j_com_y * t97 - p.arm_a_j_com_x * t98)));
-    let t136 = (p.arm_a_j_com_y * t135 - p.arm_a_j_com_z * t134)
-        + (p.arm_a_j_inertia_xx * t97 + (p.arm_a_j_inertia_zz * t15 - p.arm_a_j_inertia_yy * t15));
-    let t137 = (p.arm_a_j_com_z * t133 - p.arm_a_j_com_x * t135)
-        + (p.arm_a_j_inertia_yy * t98 + (p.arm_a_j_inertia_xx * t14 - p.arm_a_j_inertia_zz * t14));
-    let t138 = (p.arm_a_j_com_x * t134 - p.arm_a_j_com_y * t133)
-        + (p.arm_a_j_inertia_zz * t94 + (p.arm_a_j_inertia_yy * t13 - p.arm_a_j_inertia_xx * t13));
+    let t93 = mul_add(ang_c_dot, -w_platform_z, s_ang_c * t92);
+    let t94 = mul_add(ang_c_dot, w_platform_x, -c_ang_c * t92);
+    let t95 = mul_add(
+        p.arm_a_j_origin_z,
+        t7,
+        mul_add(
+            p.arm_a_j_origin_z,
+            t91,
+            mul_add(p.arm_a_mount_y, -t94, p.arm_a_mount_z * t91)
+                + mul_add(w_platform_z, -t11, w_platform_y * t12),
+        ),
+    );
+    let t96 = mul_add(
+        p.arm_a_j_origin_z,
+        t8,
+        mul_add(
+            p.arm_a_j_origin_z,
+            -t93,
+            mul_add(p.arm_a_mount_z, -t93, p.arm_a_mount_x * t94)
+                + mul_add(w_platform_x, -t12, w_platform_z * t10),
+        ),
+    );
+    let t97 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t93, s_arm_a_j * t91));
+    let t98 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t93, c_arm_a_j * t91));
+    let t99 = mul_add(
+        p.arm_b_j_origin_z,
+        t7,
+        mul_add(
+            p.arm_b_j_origin_z,
+            t91,
+            mul_add(p.arm_b_mount_y, -t94, p.arm_b_mount_z * t91)
+                + mul_add(w_platform_z, -t17, w_platform_y * t18),
+        ),
+    );
+    let t100 = (mul_add(p.arm_b_mount_y, t93, -p.arm_b_mount_x * t91)
+            + mul_add(w_platform_y, -t16, w_platform_x * t17))
+        + mul_add(p.arm_b_j_origin_z, -t6, -p.arm_b_j_origin_z * t9);
+    let t101 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t94, c_arm_b_j * t93));
+    let t102 = mul_add(arm_b_j_dot, w_arm_b_j_x, mul_add(c_arm_b_j, t94, s_arm_b_j * t93));
+    let t103 = mul_add(
+        p.arm_c_j_origin_z,
+        t8,
+        mul_add(
+            p.arm_c_j_origin_z,
+            -t93,
+            mul_add(p.arm_c_mount_z, -t93, p.arm_c_mount_x * t94)
+                + mul_add(w_platform_x, -t24, w_platform_z * t22),
+        ),
+    );
+    let t104 = (mul_add(p.arm_c_mount_y, t93, -p.arm_c_mount_x * t91)
+            + mul_add(w_platform_y, -t22, w_platform_x * t23))
+        + mul_add(p.arm_c_j_origin_z, -t6, -p.arm_c_j_origin_z * t9);
+    let t105 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t94, c_arm_c_j * t91));
+    let t106 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t94, -s_arm_c_j * t91));
+    let t107 = mul_add(
+        p.arm_d_j_origin_z,
+        t7,
+        mul_add(
+            p.arm_d_j_origin_z,
+            t91,
+            mul_add(p.arm_d_mount_y, -t94, p.arm_d_mount_z * t91)
+                + mul_add(w_platform_z, -t29, w_platform_y * t30),
+        ),
+    );
+    let t108 = mul_add(
+        p.arm_d_j_origin_z,
+        t8,
+        mul_add(
+            p.arm_d_j_origin_z,
+            -t93,
+            mul_add(p.arm_d_mount_z, -t93, p.arm_d_mount_x * t94)
+                + mul_add(w_platform_x, -t30, w_platform_z * t28),
+        ),
+    );
+    let t109 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t93, s_arm_d_j * t91));
+    let t110 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t93, c_arm_d_j * t91));
+    let t111 = mul_add(
+        p.arm_e_j_origin_z,
+        t7,
+        mul_add(
+            p.arm_e_j_origin_z,
+            t91,
+            mul_add(p.arm_e_mount_y, -t94, p.arm_e_mount_z * t91)
+                + mul_add(p.arm_e_mount_z, t7, w_platform_x * w_platform_y * p.arm_e_mount_y),
+        ),
+    );
+    let t112 = mul_add(p.arm_e_mount_y, t93, mul_add(p.arm_e_mount_z, -t6, -w_platform_y * t34))
+        + mul_add(p.arm_e_j_origin_z, -t6, -p.arm_e_j_origin_z * t9);
+    let t113 = mul_add(arm_e_j_dot, -w_arm_e_j_z, mul_add(s_arm_e_j, -t94, c_arm_e_j * t93));
+    let t114 = mul_add(arm_e_j_dot, w_arm_e_j_x, mul_add(c_arm_e_j, t94, s_arm_e_j * t93));
+    let t115 = mul_add(
+        p.arm_f_j_origin_z,
+        t8,
+        mul_add(
+            p.arm_f_j_origin_z,
+            -t93,
+            mul_add(p.arm_f_mount_z, -t93, p.arm_f_mount_x * t94)
+                + mul_add(w_platform_x, -t40, w_platform_z * t38),
+        ),
+    );
+    let t116 = (mul_add(p.arm_f_mount_y, t93, -p.arm_f_mount_x * t91)
+            + mul_add(w_platform_y, -t38, w_platform_x * t39))
+        + mul_add(p.arm_f_j_origin_z, -t6, -p.arm_f_j_origin_z * t9);
+    let t117 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t94, c_arm_f_j * t91));
+    let t118 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t94, -s_arm_f_j * t91));
+    let t119 = mul_add(
+        p.arm_g_j_origin_z,
+        t7,
+        mul_add(
+            p.arm_g_j_origin_z,
+            t91,
+            mul_add(p.arm_g_mount_y, -t94, p.arm_g_mount_z * t91)
+                + mul_add(w_platform_z, -t45, w_platform_y * t46),
+        ),
+    );
+    let t120 = mul_add(
+        p.arm_g_j_origin_z,
+        t8,
+        mul_add(
+            p.arm_g_j_origin_z,
+            -t93,
+            mul_add(p.arm_g_mount_z, -t93, p.arm_g_mount_x * t94)
+                + mul_add(w_platform_x, -t46, w_platform_z * t44),
+        ),
+    );
+    let t121 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t93, s_arm_g_j * t91));
+    let t122 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t93, c_arm_g_j * t91));
+    let t123 = mul_add(
+        p.arm_h_j_origin_z,
+        t7,
+        mul_add(
+            p.arm_h_j_origin_z,
+            t91,
+            mul_add(p.arm_h_mount_y, -t94, p.arm_h_mount_z * t91)
+                + mul_add(w_platform_z, -t51, w_platform_y * t52),
+        ),
+    );
+    let t124 = (mul_add(p.arm_h_mount_y, t93, -p.arm_h_mount_x * t91)
+            + mul_add(w_platform_y, -t50, w_platform_x * t51))
+        + mul_add(p.arm_h_j_origin_z, -t6, -p.arm_h_j_origin_z * t9);
+    let t125 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t94, c_arm_h_j * t93));
+    let t126 = mul_add(arm_h_j_dot, w_arm_h_j_x, mul_add(c_arm_h_j, t94, s_arm_h_j * t93));
+    let t127 = mul_add(
+        p.arm_i_j_origin_z,
+        t8,
+        mul_add(
+            p.arm_i_j_origin_z,
+            -t93,
+            mul_add(p.arm_i_mount_z, -t93, p.arm_i_mount_x * t94)
+                + mul_add(w_platform_x, -t58, w_platform_z * t56),
+        ),
+    );
+    let t128 = (mul_add(p.arm_i_mount_y, t93, -p.arm_i_mount_x * t91)
+            + mul_add(w_platform_y, -t56, w_platform_x * t57))
+        + mul_add(p.arm_i_j_origin_z, -t6, -p.arm_i_j_origin_z * t9);
+    let t129 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t94, c_arm_i_j * t91));
+    let t130 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t94, -s_arm_i_j * t91));
+    let t131 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
+    let t132 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t133 = p.arm_a_j_mass * (mul_add(w_arm_a_j_z, -t63, w_arm_a_j_y * t64)
+            + (mul_add(s_arm_a_j, t96, c_arm_a_j * t95)
+                    + mul_add(p.arm_a_j_com_y, -t94, p.arm_a_j_com_z * t98)));
+    let t134 = p.arm_a_j_mass * (mul_add(w_arm_a_j_x, -t64, w_arm_a_j_z * t62)
+            + (mul_add(s_arm_a_j, -t95, c_arm_a_j * t96)
+                    + mul_add(p.arm_a_j_com_z, -t97, p.arm_a_j_com_x * t94)));
+    let t135 = p.arm_a_j_mass * (mul_add(w_arm_a_j_y, -t62, w_arm_a_j_x * t63)
+            + (((mul_add(p.arm_a_mount_y, t93, -p.arm_a_mount_x * t91)
+                            + mul_add(w_platform_y, -t10, w_platform_x * t11))
+                        + mul_add(p.arm_a_j_origin_z, -t6, -p.arm_a_j_origin_z * t9))
+                    + mul_add(p.arm_a_j_com_x, -t98, p.arm_a_j_com_y * t97)));
+    let t136 = mul_add(p.arm_a_j_com_z, -t134, p.arm_a_j_com_y * t135)
+        + mul_add(
+            p.arm_a_j_inertia_xx,
+            t97,
+            mul_add(p.arm_a_j_inertia_yy, -t15, p.arm_a_j_inertia_zz * t15),
+        );
+    let t137 = mul_add(p.arm_a_j_com_x, -t135, p.arm_a_j_com_z * t133)
+        + mul_add(
+            p.arm_a_j_inertia_yy,
+            t98,
+            mul_add(p.arm_a_j_inertia_zz, -t14, p.arm_a_j_inertia_xx * t14),
+        );
+    let t138 = mul_add(p.arm_a_j_com_y, -t133, p.arm_a_j_com_x * t134)
+        + mul_add(
+            p.arm_a_j_inertia_zz,
+            t94,
+            mul_add(p.arm_a_j_inertia_xx, -t13, p.arm_a_j_inertia_yy * t13),
+        );
     c[6] = t138;
-    let t139 = p.arm_b_j_mass * ((w_arm_b_j_y * t67 - w_arm_b_j_z * t66)
-            + ((c_arm_b_j * t99 - s_arm_b_j * t100)
-                    + (p.arm_b_j_com_z * t91 - p.arm_b_j_com_y * t102)));
-    let t140 = p.arm_b_j_mass * ((w_arm_b_j_z * t65 - w_arm_b_j_x * t67)
-            + ((p.arm_b_j_origin_z * t8
-                        + (((p.arm_b_mount_x * t94 - p.arm_b_mount_z * t93)
-                                    + (w_platform_z * t16 - w_platform_x * t18))
-                                - p.arm_b_j_origin_z * t93))
-                    + (p.arm_b_j_com_x * t102 - p.arm_b_j_com_z * t101)));
-    let t141 = p.arm_b_j_mass * ((w_arm_b_j_x * t66 - w_arm_b_j_y * t65)
-            + ((s_arm_b_j * t99 + c_arm_b_j * t100)
-                    + (-p.arm_b_j_com_x * t91 + p.arm_b_j_com_y * t101)));
-    let t142 = (p.arm_b_j_com_y * t141 - p.arm_b_j_com_z * t140)
-        + (p.arm_b_j_inertia_xx * t101 + (p.arm_b_j_inertia_zz * t21 - p.arm_b_j_inertia_yy * t21));
-    let t143 = (p.arm_b_j_com_z * t139 - p.arm_b_j_com_x * t141)
-        + (p.arm_b_j_inertia_yy * t91 + (p.arm_b_j_inertia_xx * t19 - p.arm_b_j_inertia_zz * t19));
+    let t139 = p.arm_b_j_mass * (mul_add(w_arm_b_j_z, -t66, w_arm_b_j_y * t67)
+            + (mul_add(s_arm_b_j, -t100, c_arm_b_j * t99)
+                    + mul_add(p.arm_b_j_com_y, -t102, p.arm_b_j_com_z * t91)));
+    let t140 = p.arm_b_j_mass * (mul_add(w_arm_b_j_x, -t67, w_arm_b_j_z * t65)
+            + (mul_add(
+                    p.arm_b_j_origin_z,
+                    t8,
+                    mul_add(
+                        p.arm_b_j_origin_z,
+                        -t93,
+                        mul_add(p.arm_b_mount_z, -t93, p.arm_b_mount_x * t94)
+                            + mul_add(w_platform_x, -t18, w_platform_z * t16),
+                    ),
+                )
+                    + mul_add(p.arm_b_j_com_z, -t101, p.arm_b_j_com_x * t102)));
+    let t141 = p.arm_b_j_mass * (mul_add(w_arm_b_j_y, -t65, w_arm_b_j_x * t66)
+            + (mul_add(c_arm_b_j, t100, s_arm_b_j * t99)
+                    + mul_add(p.arm_b_j_com_y, t101, -p.arm_b_j_com_x * t91)));
+    let t142 = mul_add(p.arm_b_j_com_z, -t140, p.arm_b_j_com_y * t141)
+        + mul_add(
+            p.arm_b_j_inertia_xx,
+            t101,
+            mul_add(p.arm_b_j_inertia_yy, -t21, p.arm_b_j_inertia_zz * t21),
+        );
+    let t143 = mul_add(p.arm_b_j_com_x, -t141, p.arm_b_j_com_z * t139)
+        + mul_add(
+            p.arm_b_j_inertia_yy,
+            t91,
+            mul_add(p.arm_b_j_inertia_zz, -t19, p.arm_b_j_inertia_xx * t19),
+        );
     c[7] = t143;
-    let t144 = (p.arm_b_j_com_x * t140 - p.arm_b_j_com_y * t139)
-        + (p.arm_b_j_inertia_zz * t102 + (p.arm_b_j_inertia_yy * t20 - p.arm_b_j_inertia_xx * t20));
-    let t145 = p.arm_c_j_mass * ((w_arm_c_j_y * t70 - w_arm_c_j_z * t69)
-            + ((p.arm_c_j_origin_z * t7
-                        + (p.arm_c_j_origin_z * t91
-                                + ((p.arm_c_mount_z * t91 - p.arm_c_mount_y * t94)
-                                        + (w_platform_y * t24 - w_platform_z * t23))))
-                    + (p.arm_c_j_com_z * t105 - p.arm_c_j_com_y * t106)));
-    let t146 = p.arm_c_j_mass * ((w_arm_c_j_z * t68 - w_arm_c_j_x * t70)
-            + ((c_arm_c_j * t103 + s_arm_c_j * t104)
-                    + (p.arm_c_j_com_x * t106 - p.arm_c_j_com_z * t93)));
-    let t147 = p.arm_c_j_mass * ((w_arm_c_j_x * t69 - w_arm_c_j_y * t68)
-            + ((c_arm_c_j * t104 - s_arm_c_j * t103)
-                    + (p.arm_c_j_com_y * t93 - p.arm_c_j_com_x * t105)));
-    let t148 = (p.arm_c_j_com_y * t147 - p.arm_c_j_com_z * t146)
-        + (p.arm_c_j_inertia_xx * t93 + (p.arm_c_j_inertia_zz * t25 - p.arm_c_j_inertia_yy * t25));
+    let t144 = mul_add(p.arm_b_j_com_y, -t139, p.arm_b_j_com_x * t140)
+        + mul_add(
+            p.arm_b_j_inertia_zz,
+            t102,
+            mul_add(p.arm_b_j_inertia_xx, -t20, p.arm_b_j_inertia_yy * t20),
+        );
+    let t145 = p.arm_c_j_mass * (mul_add(w_arm_c_j_z, -t69, w_arm_c_j_y * t70)
+            + (mul_add(
+                    p.arm_c_j_origin_z,
+                    t7,
+                    mul_add(
+                        p.arm_c_j_origin_z,
+                        t91,
+                        mul_add(p.arm_c_mount_y, -t94, p.arm_c_mount_z * t91)
+                            + mul_add(w_platform_z, -t23, w_platform_y * t24),
+                    ),
+                )
+                    + mul_add(p.arm_c_j_com_y, -t106, p.arm_c_j_com_z * t105)));
+    let t146 = p.arm_c_j_mass * (mul_add(w_arm_c_j_x, -t70, w_arm_c_j_z * t68)
+            + (mul_add(s_arm_c_j, t104, c_arm_c_j * t103)
+                    + mul_add(p.arm_c_j_com_z, -t93, p.arm_c_j_com_x * t106)));
+    let t147 = p.arm_c_j_mass * (mul_add(w_arm_c_j_y, -t68, w_arm_c_j_x * t69)
+            + (mul_add(s_arm_c_j, -t103, c_arm_c_j * t104)
+                    + mul_add(p.arm_c_j_com_x, -t105, p.arm_c_j_com_y * t93)));
+    let t148 = mul_add(p.arm_c_j_com_z, -t146, p.arm_c_j_com_y * t147)
+        + mul_add(
+            p.arm_c_j_inertia_xx,
+            t93,
+            mul_add(p.arm_c_j_inertia_yy, -t25, p.arm_c_j_inertia_zz * t25),
+        );
     c[8] = t148;
-    let t149 = (p.arm_c_j_com_z * t145 - p.arm_c_j_com_x * t147)
-        + (p.arm_c_j_inertia_yy * t105 + (p.arm_c_j_inertia_xx * t27 - p.arm_c_j_inertia_zz * t27));
-    let t150 = (p.arm_c_j_com_x * t146 - p.arm_c_j_com_y * t145)
-        + (p.arm_c_j_inertia_zz * t106 + (p.arm_c_j_inertia_yy * t26 - p.arm_c_j_inertia_xx * t26));
-    let t151 = p.arm_d_j_mass * ((w_arm_d_j_y * t73 - w_arm_d_j_z * t72)
-            + ((c_arm_d_j * t107 + s_arm_d_j * t108)
-                    + (p.arm_d_j_com_z * t110 - p.arm_d_j_com_y * t94)));
-    let t152 = p.arm_d_j_mass * ((w_arm_d_j_z * t71 - w_arm_d_j_x * t73)
-            + ((c_arm_d_j * t108 - s_arm_d_j * t107)
-                    + (p.arm_d_j_com_x * t94 - p.arm_d_j_com_z * t109)));
-    let t153 = p.arm_d_j_mass * ((w_arm_d_j_x * t72 - w_arm_d_j_y * t71)
-            + ((((-p.arm_d_mount_x * t91 + p.arm_d_mount_y * t93)
-                            + (w_platform_x * t29 - w_platform_y * t28))
-                        + (-p.arm_d_j_origin_z * t9 - p.arm_d_j_origin_z * t6))
-                    + (p.arm_d_j_com_y * t109 - p.arm_d_j_com_x * t110)));
-    let t154 = (p.arm_d_j_com_y * t153 - p.arm_d_j_com_z * t152)
-        + (p.arm_d_j_inertia_xx * t109 + (p.arm_d_j_inertia_zz * t33 - p.arm_d_j_inertia_yy * t33));
-    let t155 = (p.arm_d_j_com_z * t151 - p.arm_d_j_com_x * t153)
-        + (p.arm_d_j_inertia_yy * t110 + (p.arm_d_j_inertia_xx * t32 - p.arm_d_j_inertia_zz * t32));
-    let t156 = (p.arm_d_j_com_x * t152 - p.arm_d_j_com_y * t151)
-        + (p.arm_d_j_inertia_zz * t94 + (p.arm_d_j_inertia_yy * t31 - p.arm_d_j_inertia_xx * t31));
+    let t149 = mul_add(p.arm_c_j_com_x, -t147, p.arm_c_j_com_z * t145)
+        + mul_add(
+            p.arm_c_j_inertia_yy,
+            t105,
+            mul_add(p.arm_c_j_inertia_zz, -t27, p.arm_c_j_inertia_xx * t27),
+        );
+    let t150 = mul_add(p.arm_c_j_com_y, -t145, p.arm_c_j_com_x * t146)
+        + mul_add(
+            p.arm_c_j_inertia_zz,
+            t106,
+            mul_add(p.arm_c_j_inertia_xx, -t26, p.arm_c_j_inertia_yy * t26),
+        );
+    let t151 = p.arm_d_j_mass * (mul_add(w_arm_d_j_z, -t72, w_arm_d_j_y * t73)
+            + (mul_add(s_arm_d_j, t108, c_arm_d_j * t107)
+                    + mul_add(p.arm_d_j_com_y, -t94, p.arm_d_j_com_z * t110)));
+    let t152 = p.arm_d_j_mass * (mul_add(w_arm_d_j_x, -t73, w_arm_d_j_z * t71)
+            + (mul_add(s_arm_d_j, -t107, c_arm_d_j * t108)
+                    + mul_add(p.arm_d_j_com_z, -t109, p.arm_d_j_com_x * t94)));
+    let t153 = p.arm_d_j_mass * (mul_add(w_arm_d_j_y, -t71, w_arm_d_j_x * t72)
+            + (((mul_add(p.arm_d_mount_y, t93, -p.arm_d_mount_x * t91)
+                            + mul_add(w_platform_y, -t28, w_platform_x * t29))
+                        + mul_add(p.arm_d_j_origin_z, -t6, -p.arm_d_j_origin_z * t9))
+                    + mul_add(p.arm_d_j_com_x, -t110, p.arm_d_j_com_y * t109)));
+    let t154 = mul_add(p.arm_d_j_com_z, -t152, p.arm_d_j_com_y * t153)
+        + mul_add(
+            p.arm_d_j_inertia_xx,
+            t109,
+            mul_add(p.arm_d_j_inertia_yy, -t33, p.arm_d_j_inertia_zz * t33),
+        );
+    let t155 = mul_add(p.arm_d_j_com_x, -t153, p.arm_d_j_com_z * t151)
+        + mul_add(
+            p.arm_d_j_inertia_yy,
+            t110,
+            mul_add(p.arm_d_j_inertia_zz, -t32, p.arm_d_j_inertia_xx * t32),
+        );
+    let t156 = mul_add(p.arm_d_j_com_y, -t151, p.arm_d_j_com_x * t152)
+        + mul_add(
+            p.arm_d_j_inertia_zz,
+            t94,
+            mul_add(p.arm_d_j_inertia_xx, -t31, p.arm_d_j_inertia_yy * t31),
+        );
     c[9] = t156;
-    let t157 = p.arm_e_j_mass * ((w_arm_e_j_y * t76 - w_arm_e_j_z * t75)
-            + ((c_arm_e_j * t111 - s_arm_e_j * t112)
-                    + (p.arm_e_j_com_z * t91 - p.arm_e_j_com_y * t114)));
-    let t158 = p.arm_e_j_mass * ((w_arm_e_j_z * t74 - w_arm_e_j_x * t76)
-            + ((p.arm_e_j_origin_z * t8
-                        + ((-p.arm_e_mount_z * t93 + (w_platform_z * t34 - p.arm_e_mount_y * t6))
-                                - p.arm_e_j_origin_z * t93))
-                    + (p.arm_e_j_com_x * t114 - p.arm_e_j_com_z * t113)));
-    let t159 = p.arm_e_j_mass * ((w_arm_e_j_x * t75 - w_arm_e_j_y * t74)
-            + ((s_arm_e_j * t111 + c_arm_e_j * t112)
-                    + (-p.arm_e_j_com_x * t91 + p.arm_e_j_com_y * t113)));
-    let t160 = (p.arm_e_j_com_y * t159 - p.arm_e_j_com_z * t158)
-        + (p.arm_e_j_inertia_xx * t113 + (p.arm_e_j_inertia_zz * t37 - p.arm_e_j_inertia_yy * t37));
-    let t161 = (p.arm_e_j_com_z * t157 - p.arm_e_j_com_x * t159)
-        + (p.arm_e_j_inertia_yy * t91 + (p.arm_e_j_inertia_xx * t35 - p.arm_e_j_inertia_zz * t35));
+    let t157 = p.arm_e_j_mass * (mul_add(w_arm_e_j_z, -t75, w_arm_e_j_y * t76)
+            + (mul_add(s_arm_e_j, -t112, c_arm_e_j * t111)
+                    + mul_add(p.arm_e_j_com_y, -t114, p.arm_e_j_com_z * t91)));
+    let t158 = p.arm_e_j_mass * (mul_add(w_arm_e_j_x, -t76, w_arm_e_j_z * t74)
+            + (mul_add(
+                    p.arm_e_j_origin_z,
+                    t8,
+                    mul_add(
+                        p.arm_e_j_origin_z,
+                        -t93,
+                        mul_add(
+                            -p.arm_e_mount_z,
+                            t93,
+                            mul_add(p.arm_e_mount_y, -t6, w_platform_z * t34),
+                        ),
+                    ),
+                )
+                    + mul_add(p.arm_e_j_com_z, -t113, p.arm_e_j_com_x * t114)));
+    let t159 = p.arm_e_j_mass * (mul_add(w_arm_e_j_y, -t74, w_arm_e_j_x * t75)
+            + (mul_add(c_arm_e_j, t112, s_arm_e_j * t111)
+                    + mul_add(p.arm_e_j_com_y, t113, -p.arm_e_j_com_x * t91)));
+    let t160 = mul_add(p.arm_e_j_com_z, -t158, p.arm_e_j_com_y * t159)
+        + mul_add(
+            p.arm_e_j_inertia_xx,
+            t113,
+            mul_add(p.arm_e_j_inertia_yy, -t37, p.arm_e_j_inertia_zz * t37),
+        );
+    let t161 = mul_add(p.arm_e_j_com_x, -t159, p.arm_e_j_com_z * t157)
+        + mul_add(
+            p.arm_e_j_inertia_yy,
+            t91,
+            mul_add(p.arm_e_j_inertia_zz, -t35, p.arm_e_j_inertia_xx * t35),
+        );
     c[10] = t161;
-    let t162 = (p.arm_e_j_com_x * t158 - p.arm_e_j_com_y * t157)
-        + (p.arm_e_j_inertia_zz * t114 + (p.arm_e_j_inertia_yy * t36 - p.arm_e_j_inertia_xx * t36));
-    let t163 = p.arm_f_j_mass * ((w_arm_f_j_y * t79 - w_arm_f_j_z * t78)
-            + ((p.arm_f_j_origin_z * t7
-                        + (p.arm_f_j_origin_z * t91
-                                + ((p.arm_f_mount_z * t91 - p.arm_f_mount_y * t94)
-                                        + (w_platform_y * t40 - w_platform_z * t39))))
-                    + (p.arm_f_j_com_z * t117 - p.arm_f_j_com_y * t118)));
-    let t164 = p.arm_f_j_mass * ((w_arm_f_j_z * t77 - w_arm_f_j_x * t79)
-            + ((c_arm_f_j * t115 + s_arm_f_j * t116)
-                    + (p.arm_f_j_com_x * t118 - p.arm_f_j_com_z * t93)));
-    let t165 = p.arm_f_j_mass * ((w_arm_f_j_x * t78 - w_arm_f_j_y * t77)
-            + ((c_arm_f_j * t116 - s_arm_f_j * t115)
-                    + (p.arm_f_j_com_y * t93 - p.arm_f_j_com_x * t117)));
-    let t166 = (p.arm_f_j_com_y * t165 - p.arm_f_j_com_z * t164)
-        + (p.arm_f_j_inertia_xx * t93 + (p.arm_f_j_inertia_zz * t41 - p.arm_f_j_inertia_yy * t41));
+    let t162 = mul_add(p.arm_e_j_com_y, -t157, p.arm_e_j_com_x * t158)
+        + mul_add(
+            p.arm_e_j_inertia_zz,
+            t114,
+            mul_add(p.arm_e_j_inertia_xx, -t36, p.arm_e_j_inertia_yy * t36),
+        );
+    let t163 = p.arm_f_j_mass * (mul_add(w_arm_f_j_z, -t78, w_arm_f_j_y * t79)
+            + (mul_add(
+                    p.arm_f_j_origin_z,
+                    t7,
+                    mul_add(
+                        p.arm_f_j_origin_z,
+                        t91,
+                        mul_add(p.arm_f_mount_y, -t94, p.arm_f_mount_z * t91)
+                            + mul_add(w_platform_z, -t39, w_platform_y * t40),
+                    ),
+                )
+                    + mul_add(p.arm_f_j_com_y, -t118, p.arm_f_j_com_z * t117)));
+    let t164 = p.arm_f_j_mass * (mul_add(w_arm_f_j_x, -t79, w_arm_f_j_z * t77)
+            + (mul_add(s_arm_f_j, t116, c_arm_f_j * t115)
+                    + mul_add(p.arm_f_j_com_z, -t93, p.arm_f_j_com_x * t118)));
+    let t165 = p.arm_f_j_mass * (mul_add(w_arm_f_j_y, -t77, w_arm_f_j_x * t78)
+            + (mul_add(s_arm_f_j, -t115, c_arm_f_j * t116)
+                    + mul_add(p.arm_f_j_com_x, -t117, p.arm_f_j_com_y * t93)));
+    let t166 = mul_add(p.arm_f_j_com_z, -t164, p.arm_f_j_com_y * t165)
+        + mul_add(
+            p.arm_f_j_inertia_xx,
+            t93,
+            mul_add(p.arm_f_j_inertia_yy, -t41, p.arm_f_j_inertia_zz * t41),
+        );
     c[11] = t166;
-    let t167 = (p.arm_f_j_com_z * t163 - p.arm_f_j_com_x * t165)
-        + (p.arm_f_j_inertia_yy * t117 + (p.arm_f_j_inertia_xx * t43 - p.arm_f_j_inertia_zz * t43));
-    let t168 = (p.arm_f_j_com_x * t164 - p.arm_f_j_com_y * t163)
-        + (p.arm_f_j_inertia_zz * t118 + (p.arm_f_j_inertia_yy * t42 - p.arm_f_j_inertia_xx * t42));
-    let t169 = p.arm_g_j_mass * ((w_arm_g_j_y * t82 - w_arm_g_j_z * t81)
-            + ((c_arm_g_j * t119 + s_arm_g_j * t120)
-                    + (p.arm_g_j_com_z * t122 - p.arm_g_j_com_y * t94)));
-    let t170 = p.arm_g_j_mass * ((w_arm_g_j_z * t80 - w_arm_g_j_x * t82)
-            + ((c_arm_g_j * t120 - s_arm_g_j * t119)
-                    + (p.arm_g_j_com_x * t94 - p.arm_g_j_com_z * t121)));
-    let t171 = p.arm_g_j_mass * ((w_arm_g_j_x * t81 - w_arm_g_j_y * t80)
-            + ((((-p.arm_g_mount_x * t91 + p.arm_g_mount_y * t93)
-                            + (w_platform_x * t45 - w_platform_y * t44))
-                        + (-p.arm_g_j_origin_z * t9 - p.arm_g_j_origin_z * t6))
-                    + (p.arm_g_j_com_y * t121 - p.arm_g_j_com_x * t122)));
-    let t172 = (p.arm_g_j_com_y * t171 - p.arm_g_j_com_z * t170)
-        + (p.arm_g_j_inertia_xx * t121 + (p.arm_g_j_inertia_zz * t49 - p.arm_g_j_inertia_yy * t49));
-    let t173 = (p.arm_g_j_com_z * t169 - p.arm_g_j_com_x * t171)
-        + (p.arm_g_j_inertia_yy * t122 + (p.arm_g_j_inertia_xx * t48 - p.arm_g_j_inertia_zz * t48));
-    let t174 = (p.arm_g_j_com_x * t170 - p.arm_g_j_com_y * t169)
-        + (p.arm_g_j_inertia_zz * t94 + (p.arm_g_j_inertia_yy * t47 - p.arm_g_j_inertia_xx * t47));
+    let t167 = mul_add(p.arm_f_j_com_x, -t165, p.arm_f_j_com_z * t163)
+        + mul_add(
+            p.arm_f_j_inertia_yy,
+            t117,
+            mul_add(p.arm_f_j_inertia_zz, -t43, p.arm_f_j_inertia_xx * t43),
+        );
+    let t168 = mul_add(p.arm_f_j_com_y, -t163, p.arm_f_j_com_x * t164)
+        + mul_add(
+            p.arm_f_j_inertia_zz,
+            t118,
+            mul_add(p.arm_f_j_inertia_xx, -t42, p.arm_f_j_inertia_yy * t42),
+        );
+    let t169 = p.arm_g_j_mass * (mul_add(w_arm_g_j_z, -t81, w_arm_g_j_y * t82)
+            + (mul_add(s_arm_g_j, t120, c_arm_g_j * t119)
+                    + mul_add(p.arm_g_j_com_y, -t94, p.arm_g_j_com_z * t122)));
+    let t170 = p.arm_g_j_mass * (mul_add(w_arm_g_j_x, -t82, w_arm_g_j_z * t80)
+            + (mul_add(s_arm_g_j, -t119, c_arm_g_j * t120)
+                    + mul_add(p.arm_g_j_com_z, -t121, p.arm_g_j_com_x * t94)));
+    let t171 = p.arm_g_j_mass * (mul_add(w_arm_g_j_y, -t80, w_arm_g_j_x * t81)
+            + (((mul_add(p.arm_g_mount_y, t93, -p.arm_g_mount_x * t91)
+                            + mul_add(w_platform_y, -t44, w_platform_x * t45))
+                        + mul_add(p.arm_g_j_origin_z, -t6, -p.arm_g_j_origin_z * t9))
+                    + mul_add(p.arm_g_j_com_x, -t122, p.arm_g_j_com_y * t121)));
+    let t172 = mul_add(p.arm_g_j_com_z, -t170, p.arm_g_j_com_y * t171)
+        + mul_add(
+            p.arm_g_j_inertia_xx,
+            t121,
+            mul_add(p.arm_g_j_inertia_yy, -t49, p.arm_g_j_inertia_zz * t49),
+        );
+    let t173 = mul_add(p.arm_g_j_com_x, -t171, p.arm_g_j_com_z * t169)
+        + mul_add(
+            p.arm_g_j_inertia_yy,
+            t122,
+            mul_add(p.arm_g_j_inertia_zz, -t48, p.arm_g_j_inertia_xx * t48),
+        );
+    let t174 = mul_add(p.arm_g_j_com_y, -t169, p.arm_g_j_com_x * t170)
+        + mul_add(
+            p.arm_g_j_inertia_zz,
+            t94,
+            mul_add(p.arm_g_j_inertia_xx, -t47, p.arm_g_j_inertia_yy * t47),
+        );
     c[12] = t174;
-    let t175 = p.arm_h_j_mass * ((w_arm_h_j_y * t85 - w_arm_h_j_z * t84)
-            + ((c_arm_h_j * t123 - s_arm_h_j * t124)
-                    + (p.arm_h_j_com_z * t91 - p.arm_h_j_com_y * t126)));
-    let t176 = p.arm_h_j_mass * ((w_arm_h_j_z * t83 - w_arm_h_j_x * t85)
-            + ((p.arm_h_j_origin_z * t8
-                        + (((p.arm_h_mount_x * t94 - p.arm_h_mount_z * t93)
-                                    + (w_platform_z * t50 - w_platform_x * t52))
-                                - p.arm_h_j_origin_z * t93))
-                    + (p.arm_h_j_com_x * t126 - p.arm_h_j_com_z * t125)));
-    let t177 = p.arm_h_j_mass * ((w_arm_h_j_x * t84 - w_arm_h_j_y * t83)
-            + ((s_arm_h_j * t123 + c_arm_h_j * t124)
-                    + (-p.arm_h_j_com_x * t91 + p.arm_h_j_com_y * t125)));
-    let t178 = (p.arm_h_j_com_y * t177 - p.arm_h_j_com_z * t176)
-        + (p.arm_h_j_inertia_xx * t125 + (p.arm_h_j_inertia_zz * t55 - p.arm_h_j_inertia_yy * t55));
-    let t179 = (p.arm_h_j_com_z * t175 - p.arm_h_j_com_x * t177)
-        + (p.arm_h_j_inertia_yy * t91 + (p.arm_h_j_inertia_xx * t53 - p.arm_h_j_inertia_zz * t53));
+    let t175 = p.arm_h_j_mass * (mul_add(w_arm_h_j_z, -t84, w_arm_h_j_y * t85)
+            + (mul_add(s_arm_h_j, -t124, c_arm_h_j * t123)
+                    + mul_add(p.arm_h_j_com_y, -t126, p.arm_h_j_com_z * t91)));
+    let t176 = p.arm_h_j_mass * (mul_add(w_arm_h_j_x, -t85, w_arm_h_j_z * t83)
+            + (mul_add(
+                    p.arm_h_j_origin_z,
+                    t8,
+                    mul_add(
+                        p.arm_h_j_origin_z,
+                        -t93,
+                        mul_add(p.arm_h_mount_z, -t93, p.arm_h_mount_x * t94)
+                            + mul_add(w_platform_x, -t52, w_platform_z * t50),
+                    ),
+                )
+                    + mul_add(p.arm_h_j_com_z, -t125, p.arm_h_j_com_x * t126)));
+    let t177 = p.arm_h_j_mass * (mul_add(w_arm_h_j_y, -t83, w_arm_h_j_x * t84)
+            + (mul_add(c_arm_h_j, t124, s_arm_h_j * t123)
+                    + mul_add(p.arm_h_j_com_y, t125, -p.arm_h_j_com_x * t91)));
+    let t178 = mul_add(p.arm_h_j_com_z, -t176, p.arm_h_j_com_y * t177)
+        + mul_add(
+            p.arm_h_j_inertia_xx,
+            t125,
+            mul_add(p.arm_h_j_inertia_yy, -t55, p.arm_h_j_inertia_zz * t55),
+        );
+    let t179 = mul_add(p.arm_h_j_com_x, -t177, p.arm_h_j_com_z * t175)
+        + mul_add(
+            p.arm_h_j_inertia_yy,
+            t91,
+            mul_add(p.arm_h_j_inertia_zz, -t53, p.arm_h_j_inertia_xx * t53),
+        );
     c[13] = t179;
-    let t180 = (p.arm_h_j_com_x * t176 - p.arm_h_j_com_y * t175)
-        + (p.arm_h_j_inertia_zz * t126 + (p.arm_h_j_inertia_yy * t54 - p.arm_h_j_inertia_xx * t54));
-    let t181 = p.arm_i_j_mass * ((w_arm_i_j_y * t88 - w_arm_i_j_z * t87)
-            + ((p.arm_i_j_origin_z * t7
-                        + (p.arm_i_j_origin_z * t91
-                                + ((p.arm_i_mount_z * t91 - p.arm_i_mount_y * t94)
-                                        + (w_platform_y * t58 - w_platform_z * t57))))
-                    + (p.arm_i_j_com_z * t129 - p.arm_i_j_com_y * t130)));
-    let t182 = p.arm_i_j_mass * ((w_arm_i_j_z * t86 - w_arm_i_j_x * t88)
-            + ((c_arm_i_j * t127 + s_arm_i_j * t128)
-                    + (p.arm_i_j_com_x * t130 - p.arm_i_j_com_z * t93)));
-    let t183 = p.arm_i_j_mass * ((w_arm_i_j_x * t87 - w_arm_i_j_y * t86)
-            + ((c_arm_i_j * t128 - s_arm_i_j * t127)
-                    + (p.arm_i_j_com_y * t93 - p.arm_i_j_com_x * t129)));
-    let t184 = (p.arm_i_j_com_y * t183 - p.arm_i_j_com_z * t182)
-        + (p.arm_i_j_inertia_xx * t93 + (p.arm_i_j_inertia_zz * t59 - p.arm_i_j_inertia_yy * t59));
+    let t180 = mul_add(p.arm_h_j_com_y, -t175, p.arm_h_j_com_x * t176)
+        + mul_add(
+            p.arm_h_j_inertia_zz,
+            t126,
+            mul_add(p.arm_h_j_inertia_xx, -t54, p.arm_h_j_inertia_yy * t54),
+        );
+    let t181 = p.arm_i_j_mass * (mul_add(w_arm_i_j_z, -t87, w_arm_i_j_y * t88)
+            + (mul_add(
+                    p.arm_i_j_origin_z,
+                    t7,
+                    mul_add(
+                        p.arm_i_j_origin_z,
+                        t91,
+                        mul_add(p.arm_i_mount_y, -t94, p.arm_i_mount_z * t91)
+                            + mul_add(w_platform_z, -t57, w_platform_y * t58),
+                    ),
+                )
+                    + mul_add(p.arm_i_j_com_y, -t130, p.arm_i_j_com_z * t129)));
+    let t182 = p.arm_i_j_mass * (mul_add(w_arm_i_j_x, -t88, w_arm_i_j_z * t86)
+            + (mul_add(s_arm_i_j, t128, c_arm_i_j * t127)
+                    + mul_add(p.arm_i_j_com_z, -t93, p.arm_i_j_com_x * t130)));
+    let t183 = p.arm_i_j_mass * (mul_add(w_arm_i_j_y, -t86, w_arm_i_j_x * t87)
+            + (mul_add(s_arm_i_j, -t127, c_arm_i_j * t128)
+                    + mul_add(p.arm_i_j_com_x, -t129, p.arm_i_j_com_y * t93)));
+    let t184 = mul_add(p.arm_i_j_com_z, -t182, p.arm_i_j_com_y * t183)
+        + mul_add(
+            p.arm_i_j_inertia_xx,
+            t93,
+            mul_add(p.arm_i_j_inertia_yy, -t59, p.arm_i_j_inertia_zz * t59),
+        );
     c[14] = t184;
-    let t185 = (p.arm_i_j_com_z * t181 - p.arm_i_j_com_x * t183)
-        + (p.arm_i_j_inertia_yy * t129 + (p.arm_i_j_inertia_xx * t61 - p.arm_i_j_inertia_zz * t61));
-    let t186 = (p.arm_i_j_com_x * t182 - p.arm_i_j_com_y * t181)
-        + (p.arm_i_j_inertia_zz * t130 + (p.arm_i_j_inertia_yy * t60 - p.arm_i_j_inertia_xx * t60));
-    let t187 = c_arm_i_j * t182 - s_arm_i_j * t183;
-    let t188 = s_arm_i_j * t182 + c_arm_i_j * t183;
-    let t189 = c_arm_h_j * t175 + s_arm_h_j * t177;
-    let t190 = c_arm_h_j * t177 - s_arm_h_j * t175;
-    let t191 = c_arm_g_j * t169 - s_arm_g_j * t170;
-    let t192 = s_arm_g_j * t169 + c_arm_g_j * t170;
-    let t193 = c_arm_f_j * t164 - s_arm_f_j * t165;
-    let t194 = s_arm_f_j * t164 + c_arm_f_j * t165;
-    let t195 = c_arm_e_j * t157 + s_arm_e_j * t159;
-    let t196 = c_arm_e_j * t159 - s_arm_e_j * t157;
-    let t197 = c_arm_d_j * t151 - s_arm_d_j * t152;
-    let t198 = s_arm_d_j * t151 + c_arm_d_j * t152;
-    let t199 = c_arm_c_j * t146 - s_arm_c_j * t147;
-    let t200 = s_arm_c_j * t146 + c_arm_c_j * t147;
-    let t201 = c_arm_b_j * t139 + s_arm_b_j * t141;
-    let t202 = c_arm_b_j * t141 - s_arm_b_j * t139;
-    let t203 = c_arm_a_j * t133 - s_arm_a_j * t134;
-    let t204 = s_arm_a_j * t133 + c_arm_a_j * t134;
+    let t185 = mul_add(p.arm_i_j_com_x, -t183, p.arm_i_j_com_z * t181)
+        + mul_add(
+            p.arm_i_j_inertia_yy,
+            t129,
+            mul_add(p.arm_i_j_inertia_zz, -t61, p.arm_i_j_inertia_xx * t61),
+        );
+    let t186 = mul_add(p.arm_i_j_com_y, -t181, p.arm_i_j_com_x * t182)
+        + mul_add(
+            p.arm_i_j_inertia_zz,
+            t130,
+            mul_add(p.arm_i_j_inertia_xx, -t60, p.arm_i_j_inertia_yy * t60),
+        );
+    let t187 = mul_add(s_arm_i_j, -t183, c_arm_i_j * t182);
+    let t188 = mul_add(c_arm_i_j, t183, s_arm_i_j * t182);
+    let t189 = mul_add(s_arm_h_j, t177, c_arm_h_j * t175);
+    let t190 = mul_add(s_arm_h_j, -t175, c_arm_h_j * t177);
+    let t191 = mul_add(s_arm_g_j, -t170, c_arm_g_j * t169);
+    let t192 = mul_add(c_arm_g_j, t170, s_arm_g_j * t169);
+    let t193 = mul_add(s_arm_f_j, -t165, c_arm_f_j * t164);
+    let t194 = mul_add(c_arm_f_j, t165, s_arm_f_j * t164);
+    let t195 = mul_add(s_arm_e_j, t159, c_arm_e_j * t157);
+    let t196 = mul_add(s_arm_e_j, -t157, c_arm_e_j * t159);
+    let t197 = mul_add(s_arm_d_j, -t152, c_arm_d_j * t151);
+    let t198 = mul_add(c_arm_d_j, t152, s_arm_d_j * t151);
+    let t199 = mul_add(s_arm_c_j, -t147, c_arm_c_j * t146);
+    let t200 = mul_add(c_arm_c_j, t147, s_arm_c_j * t146);
+    let t201 = mul_add(s_arm_b_j, t141, c_arm_b_j * t139);
+    let t202 = mul_add(s_arm_b_j, -t139, c_arm_b_j * t141);
+    let t203 = mul_add(s_arm_a_j, -t134, c_arm_a_j * t133);
+    let t204 = mul_add(c_arm_a_j, t134, s_arm_a_j * t133);
     let t205 = ((t145 + (((t163 + ((t181 + t189) + t191)) + t195) + t197)) + t201) + t203;
     let t206 = (t140 + (((t158 + (((t176 + t187) + t192) + t193)) + t198) + t199)) + t204;
     let t207 = t135 + (((t153 + (((t171 + (t188 + t190)) + t194) + t196)) + t200) + t202);
-    let t208 = ((((((((((p.platform_inertia_xy * t91 + p.platform_inertia_xx * t93)
-                                            + (p.platform_inertia_zz * t8 - w_platform_z * t132))
-                                        + ((t184 - p.arm_i_j_origin_z * t187)
-                                                + (p.arm_i_mount_y * t188 - p.arm_i_mount_z * t187)))
-                                    + (((c_arm_h_j * t178 + s_arm_h_j * t180)
-                                                - p.arm_h_j_origin_z * t176)
-                                            + (p.arm_h_mount_y * t190 - p.arm_h_mount_z * t176)))
-                                + (((c_arm_g_j * t172 - s_arm_g_j * t173)
-                                            - p.arm_g_j_origin_z * t192)
-                                        + (p.arm_g_mount_y * t171 - p.arm_g_mount_z * t192)))
-                            + ((t166 - p.arm_f_j_origin_z * t193)
-                                    + (p.arm_f_mount_y * t194 - p.arm_f_mount_z * t193)))
-                        + (((c_arm_e_j * t160 + s_arm_e_j * t162) - p.arm_e_j_origin_z * t158)
-                                + (p.arm_e_mount_y * t196 - p.arm_e_mount_z * t158)))
-                    + (((c_arm_d_j * t154 - s_arm_d_j * t155) - p.arm_d_j_origin_z * t198)
-                            + (p.arm_d_mount_y * t153 - p.arm_d_mount_z * t198)))
-                + ((t148 - p.arm_c_j_origin_z * t199)
-                        + (p.arm_c_mount_y * t200 - p.arm_c_mount_z * t199)))
-            + (((c_arm_b_j * t142 + s_arm_b_j * t144) - p.arm_b_j_origin_z * t140)
-                    + (p.arm_b_mount_y * t202 - p.arm_b_mount_z * t140)))
-        + (((c_arm_a_j * t136 - s_arm_a_j * t137) - p.arm_a_j_origin_z * t204)
-                + (p.arm_a_mount_y * t135 - p.arm_a_mount_z * t204));
-    let t209 = ((((((((((p.platform_inertia_yy * t91 + p.platform_inertia_xy * t93)
-                                            + (w_platform_z * t131 - p.platform_inertia_zz * t7))
-                                        + (((c_arm_i_j * t185 - s_arm_i_j * t186)
-                                                    + p.arm_i_j_origin_z * t181)
-                                                + (p.arm_i_mount_z * t181 - p.arm_i_mount_x * t188)))
-                                    + ((t179 + p.arm_h_j_origin_z * t189)
-                                            + (p.arm_h_mount_z * t189 - p.arm_h_mount_x * t190)))
-                                + (((s_arm_g_j * t172 + c_arm_g_j * t173)
-                                            + p.arm_g_j_origin_z * t191)
-                                        + (p.arm_g_mount_z * t191 - p.arm_g_mount_x * t171)))
-                            + (((c_arm_f_j * t167 - s_arm_f_j * t168) + p.arm_f_j_origin_z * t163)
-                                    + (p.arm_f_mount_z * t163 - p.arm_f_mount_x * t194)))
-                        + ((t161 + p.arm_e_j_origin_z * t195) + p.arm_e_mount_z * t195))
-                    + (((s_arm_d_j * t154 + c_arm_d_j * t155) + p.arm_d_j_origin_z * t197)
-                            + (p.arm_d_mount_z * t197 - p.arm_d_mount_x * t153)))
-                + (((c_arm_c_j * t149 - s_arm_c_j * t150) + p.arm_c_j_origin_z * t145)
-                        + (p.arm_c_mount_z * t145 - p.arm_c_mount_x * t200)))
-            + ((t143 + p.arm_b_j_origin_z * t201)
-                    + (p.arm_b_mount_z * t201 - p.arm_b_mount_x * t202)))
-        + (((s_arm_a_j * t136 + c_arm_a_j * t137) + p.arm_a_j_origin_z * t203)
-                + (p.arm_a_mount_z * t203 - p.arm_a_mount_x * t135));
-    c[5] = (p.corner_two_point_x * t2 * t90 + p.corner_two_point_z * t4 * t90
-            + p.corner_one_point_x * t2 * t89 + p.corner_one_point_z * t4 * t89)
+    let t208 = (((((((((mul_add(
+                                            p.platform_inertia_xx,
+                                            t93,
+                                            p.platform_inertia_xy * t91,
+                                        )
+                                            + mul_add(
+                                                w_platform_z,
+                                                -t132,
+                                                p.platform_inertia_zz * t8,
+                                            ))
+                                        + (mul_add(p.arm_i_j_origin_z, -t187, t184)
+                                                + mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t187,
+                                                    p.arm_i_mount_y * t188,
+                                                )))
+                                    + (mul_add(
+                                            p.arm_h_j_origin_z,
+                                            -t176,
+                                            mul_add(s_arm_h_j, t180, c_arm_h_j * t178),
+                                        )
+                                            + mul_add(
+                                                p.arm_h_mount_z,
+                                                -t176,
+                                                p.arm_h_mount_y * t190,
+                                            )))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        -t192,
+                                        mul_add(s_arm_g_j, -t173, c_arm_g_j * t172),
+                                    )
+                                        + mul_add(p.arm_g_mount_z, -t192, p.arm_g_mount_y * t171)))
+                            + (mul_add(p.arm_f_j_origin_z, -t193, t166)
+                                    + mul_add(p.arm_f_mount_z, -t193, p.arm_f_mount_y * t194)))
+                        + (mul_add(
+                                p.arm_e_j_origin_z,
+                                -t158,
+                                mul_add(s_arm_e_j, t162, c_arm_e_j * t160),
+                            )
+                                + mul_add(p.arm_e_mount_z, -t158, p.arm_e_mount_y * t196)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            -t198,
+                            mul_add(s_arm_d_j, -t155, c_arm_d_j * t154),
+                        )
+                            + mul_add(p.arm_d_mount_z, -t198, p.arm_d_mount_y * t153)))
+                + (mul_add(p.arm_c_j_origin_z, -t199, t148)
+                        + mul_add(p.arm_c_mount_z, -t199, p.arm_c_mount_y * t200)))
+            + (mul_add(p.arm_b_j_origin_z, -t140, mul_add(s_arm_b_j, t144, c_arm_b_j * t142))
+                    + mul_add(p.arm_b_mount_z, -t140, p.arm_b_mount_y * t202)))
+        + (mul_add(p.arm_a_j_origin_z, -t204, mul_add(s_arm_a_j, -t137, c_arm_a_j * t136))
+                + mul_add(p.arm_a_mount_z, -t204, p.arm_a_mount_y * t135));
+    let t209 = (((((((((mul_add(
+                                            p.platform_inertia_xy,
+                                            t93,
+                                            p.platform_inertia_yy * t91,
+                                        )
+                                            + mul_add(
+                                                p.platform_inertia_zz,
+                                                -t7,
+                                                w_platform_z * t131,
+                                            ))
+                                        + (mul_add(
+                                                p.arm_i_j_origin_z,
+                                                t181,
+                                                mul_add(s_arm_i_j, -t186, c_arm_i_j * t185),
+                                            )
+                                                + mul_add(
+                                                    p.arm_i_mount_x,
+                                                    -t188,
+                                                    p.arm_i_mount_z * t181,
+                                                )))
+                                    + (mul_add(p.arm_h_j_origin_z, t189, t179)
+                                            + mul_add(
+                                                p.arm_h_mount_x,
+                                                -t190,
+                                                p.arm_h_mount_z * t189,
+                                            )))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        t191,
+                                        mul_add(c_arm_g_j, t173, s_arm_g_j * t172),
+                                    )
+                                        + mul_add(p.arm_g_mount_x, -t171, p.arm_g_mount_z * t191)))
+                            + (mul_add(
+                                    p.arm_f_j_origin_z,
+                                    t163,
+                                    mul_add(s_arm_f_j, -t168, c_arm_f_j * t167),
+                                )
+                                    + mul_add(p.arm_f_mount_x, -t194, p.arm_f_mount_z * t163)))
+                        + mul_add(p.arm_e_mount_z, t195, mul_add(p.arm_e_j_origin_z, t195, t161)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            t197,
+                            mul_add(c_arm_d_j, t155, s_arm_d_j * t154),
+                        )
+                            + mul_add(p.arm_d_mount_x, -t153, p.arm_d_mount_z * t197)))
+                + (mul_add(p.arm_c_j_origin_z, t145, mul_add(s_arm_c_j, -t150, c_arm_c_j * t149))
+                        + mul_add(p.arm_c_mount_x, -t200, p.arm_c_mount_z * t145)))
+            + (mul_add(p.arm_b_j_origin_z, t201, t143)
+                    + mul_add(p.arm_b_mount_x, -t202, p.arm_b_mount_z * t201)))
+        + (mul_add(p.arm_a_j_origin_z, t203, mul_add(c_arm_a_j, t137, s_arm_a_j * t136))
+                + mul_add(p.arm_a_mount_x, -t135, p.arm_a_mount_z * t203));
+    c[5] = mul_add(
+        p.corner_one_point_z * t4,
+        t89,
+        mul_add(
+            p.corner_one_point_x * t2,
+            t89,
+            mul_add(p.corner_two_point_z * t4, t90, p.corner_two_point_x * t2 * t90),
+        ),
+    )
         + t209;
-    let t210 = (((((((((p.platform_inertia_zz * t94
-                                            + (w_platform_x * t132 - w_platform_y * t131))
-                                        + ((s_arm_i_j * t185 + c_arm_i_j * t186)
-                                                + (p.arm_i_mount_x * t187 - p.arm_i_mount_y * t181)))
-                                    + ((c_arm_h_j * t180 - s_arm_h_j * t178)
-                                            + (p.arm_h_mount_x * t176 - p.arm_h_mount_y * t189)))
-                                + (t174 + (p.arm_g_mount_x * t192 - p.arm_g_mount_y * t191)))
-                            + ((s_arm_f_j * t167 + c_arm_f_j * t168)
-                                    + (p.arm_f_mount_x * t193 - p.arm_f_mount_y * t163)))
-                        + ((c_arm_e_j * t162 - s_arm_e_j * t160) - p.arm_e_mount_y * t195))
-                    + (t156 + (p.arm_d_mount_x * t198 - p.arm_d_mount_y * t197)))
-                + ((s_arm_c_j * t149 + c_arm_c_j * t150)
-                        + (p.arm_c_mount_x * t199 - p.arm_c_mount_y * t145)))
-            + ((c_arm_b_j * t144 - s_arm_b_j * t142)
-                    + (p.arm_b_mount_x * t140 - p.arm_b_mount_y * t201)))
-        + (t138 + (p.arm_a_mount_x * t204 - p.arm_a_mount_y * t203));
-    c[3] = s_ang_b * t209 + c_ang_b * (c_ang_c * t210 - s_ang_c * t208);
-    c[4] = (p.corner_two_point_z * t3 * t90 + p.corner_one_point_z * t3 * t89
-            - p.corner_two_point_x * t5 * t90 - c_ang_b * p.corner_two_point_y * t90
-            - p.corner_one_point_x * t5 * t89 - c_ang_b * p.corner_one_point_y * t89)
-        + (c_ang_c * t208 + s_ang_c * t210);
-    let t211 = c_ang_c * t205 + s_ang_c * t207;
-    let t212 = c_ang_c * t207 - s_ang_c * t205;
-    c[2] = (-t90 - t89) + (s_ang_b * t206 + c_ang_b * t212);
-    let t213 = c_ang_b * t206 - s_ang_b * t212;
-    c[0] = c_ang_a * t211 - s_ang_a * t213;
-    c[1] = s_ang_a * t211 + c_ang_a * t213;
+    let t210 = ((((((((mul_add(
+                                        p.platform_inertia_zz,
+                                        t94,
+                                        mul_add(w_platform_y, -t131, w_platform_x * t132),
+                                    )
+                                        + (mul_add(c_arm_i_j, t186, s_arm_i_j * t185)
+                                                + mul_add(
+                                                    p.arm_i_mount_y,
+                                                    -t181,
+                                                    p.arm_i_mount_x * t187,
+                                                )))
+                                    + (mul_add(s_arm_h_j, -t178, c_arm_h_j * t180)
+                                            + mul_add(
+                                                p.arm_h_mount_y,
+                                                -t189,
+                                                p.arm_h_mount_x * t176,
+                                            )))
+                                + (t174 + mul_add(p.arm_g_mount_y, -t191, p.arm_g_mount_x * t192)))
+                            + (mul_add(c_arm_f_j, t168, s_arm_f_j * t167)
+                                    + mul_add(p.arm_f_mount_y, -t163, p.arm_f_mount_x * t193)))
+                        + mul_add(
+                            p.arm_e_mount_y,
+                            -t195,
+                            mul_add(s_arm_e_j, -t160, c_arm_e_j * t162),
+                        ))
+                    + (t156 + mul_add(p.arm_d_mount_y, -t197, p.arm_d_mount_x * t198)))
+                + (mul_add(c_arm_c_j, t150, s_arm_c_j * t149)
+                        + mul_add(p.arm_c_mount_y, -t145, p.arm_c_mount_x * t199)))
+            + (mul_add(s_arm_b_j, -t142, c_arm_b_j * t144)
+                    + mul_add(p.arm_b_mount_y, -t201, p.arm_b_mount_x * t140)))
+        + (t138 + mul_add(p.arm_a_mount_y, -t203, p.arm_a_mount_x * t204));
+    c[3] = mul_add(c_ang_b, mul_add(s_ang_c, -t208, c_ang_c * t210), s_ang_b * t209);
+    c[4] = (mul_add(
+            c_ang_b * p.corner_two_point_y,
+            -t90,
+            mul_add(
+                p.corner_two_point_x * t5,
+                -t90,
+                mul_add(p.corner_one_point_z * t3, t89, p.corner_two_point_z * t3 * t90),
+            ),
+        )
+            - mul_add(c_ang_b * p.corner_one_point_y, t89, p.corner_one_point_x * t5 * t89))
+        + mul_add(s_ang_c, t210, c_ang_c * t208);
+    let t211 = mul_add(s_ang_c, t207, c_ang_c * t205);
+    let t212 = mul_add(s_ang_c, -t205, c_ang_c * t207);
+    c[2] = (-t90 - t89) + mul_add(c_ang_b, t212, s_ang_b * t206);
+    let t213 = mul_add(s_ang_b, -t212, c_ang_b * t206);
+    c[0] = mul_add(s_ang_a, -t213, c_ang_a * t211);
+    c[1] = mul_add(c_ang_a, t213, s_ang_a * t211);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1384,48 +2193,92 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
     let t6 = p.arm_a_j_mass * p.arm_a_j_com_x;
     let t7 = p.arm_a_j_mass * p.arm_a_j_com_y;
-    g[6] = -((t4 * s_arm_a_j + c_arm_a_j * t1) * t6 - (s_arm_a_j * t1 - t4 * c_arm_a_j) * t7);
+    g[6] = -mul_add(
+        mul_add(t4, -c_arm_a_j, s_arm_a_j * t1),
+        -t7,
+        mul_add(c_arm_a_j, t1, t4 * s_arm_a_j) * t6,
+    );
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
     let t8 = p.arm_b_j_mass * p.arm_b_j_com_x;
     let t9 = p.arm_b_j_mass * p.arm_b_j_com_z;
-    g[7] = -((-t4 * c_arm_b_j - t5 * s_arm_b_j) * t9 - (t5 * c_arm_b_j - t4 * s_arm_b_j) * t8);
+    g[7] = -mul_add(
+        mul_add(t4, -s_arm_b_j, t5 * c_arm_b_j),
+        -t8,
+        mul_add(t5, -s_arm_b_j, -t4 * c_arm_b_j) * t9,
+    );
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
     let t10 = p.arm_c_j_mass * p.arm_c_j_com_y;
     let t11 = p.arm_c_j_mass * p.arm_c_j_com_z;
-    g[8] = -((t5 * c_arm_c_j - s_arm_c_j * t1) * t10 - (c_arm_c_j * t1 + t5 * s_arm_c_j) * t11);
+    g[8] = -mul_add(
+        mul_add(t5, s_arm_c_j, c_arm_c_j * t1),
+        -t11,
+        mul_add(s_arm_c_j, -t1, t5 * c_arm_c_j) * t10,
+    );
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
     let t12 = p.arm_d_j_mass * p.arm_d_j_com_x;
     let t13 = p.arm_d_j_mass * p.arm_d_j_com_y;
-    g[9] = -((t4 * s_arm_d_j + c_arm_d_j * t1) * t12 - (s_arm_d_j * t1 - t4 * c_arm_d_j) * t13);
+    g[9] = -mul_add(
+        mul_add(t4, -c_arm_d_j, s_arm_d_j * t1),
+        -t13,
+        mul_add(c_arm_d_j, t1, t4 * s_arm_d_j) * t12,
+    );
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
     let t14 = p.arm_e_j_mass * p.arm_e_j_com_x;
     let t15 = p.arm_e_j_mass * p.arm_e_j_com_z;
-    g[10] = -((-t4 * c_arm_e_j - t5 * s_arm_e_j) * t15 - (t5 * c_arm_e_j - t4 * s_arm_e_j) * t14);
+    g[10] = -mul_add(
+        mul_add(t4, -s_arm_e_j, t5 * c_arm_e_j),
+        -t14,
+        mul_add(t5, -s_arm_e_j, -t4 * c_arm_e_j) * t15,
+    );
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
     let t16 = p.arm_f_j_mass * p.arm_f_j_com_y;
     let t17 = p.arm_f_j_mass * p.arm_f_j_com_z;
-    g[11] = -((t5 * c_arm_f_j - s_arm_f_j * t1) * t16 - (c_arm_f_j * t1 + t5 * s_arm_f_j) * t17);
+    g[11] = -mul_add(
+        mul_add(t5, s_arm_f_j, c_arm_f_j * t1),
+        -t17,
+        mul_add(s_arm_f_j, -t1, t5 * c_arm_f_j) * t16,
+    );
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
     let t18 = p.arm_g_j_mass * p.arm_g_j_com_x;
     let t19 = p.arm_g_j_mass * p.arm_g_j_com_y;
-    g[12] = -((t4 * s_arm_g_j + c_arm_g_j * t1) * t18 - (s_arm_g_j * t1 - t4 * c_arm_g_j) * t19);
+    g[12] = -mul_add(
+        mul_add(t4, -c_arm_g_j, s_arm_g_j * t1),
+        -t19,
+        mul_add(c_arm_g_j, t1, t4 * s_arm_g_j) * t18,
+    );
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
     let t20 = p.arm_h_j_mass * p.arm_h_j_com_x;
     let t21 = p.arm_h_j_mass * p.arm_h_j_com_z;
-    g[13] = -((-t4 * c_arm_h_j - t5 * s_arm_h_j) * t21 - (t5 * c_arm_h_j - t4 * s_arm_h_j) * t20);
+    g[13] = -mul_add(
+        mul_add(t4, -s_arm_h_j, t5 * c_arm_h_j),
+        -t20,
+        mul_add(t5, -s_arm_h_j, -t4 * c_arm_h_j) * t21,
+    );
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
     let t22 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t23 = p.arm_i_j_mass * p.arm_i_j_com_z;
-    g[14] = -((t5 * c_arm_i_j - s_arm_i_j * t1) * t22 - (c_arm_i_j * t1 + t5 * s_arm_i_j) * t23);
+    g[14] = -mul_add(
+        mul_add(t5, s_arm_i_j, c_arm_i_j * t1),
+        -t23,
+        mul_add(s_arm_i_j, -t1, t5 * c_arm_i_j) * t22,
+    );
     let t24 = p.corner_one_stiffness * (-(pz
-                + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t2
-                        - p.corner_one_point_x * t3))
+                + mul_add(
+                    p.corner_one_point_x,
+                    -t3,
+                    mul_add(p.corner_one_point_z, t2, s_ang_b * p.corner_one_point_y),
+                ))
             + p.corner_one_free_length + h_corner_one);
     let t25 = p.corner_two_stiffness * (-(pz
-                + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t2
-                        - p.corner_two_point_x * t3))
+                + mul_add(
+                    p.corner_two_point_x,
+                    -t3,
+                    mul_add(p.corner_two_point_z, t2, s_ang_b * p.corner_two_point_y),
+                ))
             + p.corner_two_free_length + h_corner_two);
-    g[2] = -p.gravity_z * (p.arm_a_j_mass
+    g[2] = mul_add(
+        -p.gravity_z,
+        p.arm_a_j_mass
             + (p.arm_b_j_mass
                     + (p.arm_c_j_mass
                             + (p.arm_d_j_mass
@@ -1434,69 +2287,183 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                                                     + (p.arm_g_j_mass
                                                             + (p.arm_h_j_mass
                                                                     + (p.platform_mass
-                                                                            + p.arm_i_j_mass)))))))))
-        + (-t25 - t24);
-    let t26 = ((((((((p.arm_i_j_mass * p.arm_i_j_com_x
-                                        + p.arm_i_mount_x * p.arm_i_j_mass)
-                                    + (p.arm_h_mount_x * p.arm_h_j_mass
-                                            + (c_arm_h_j * t20 + s_arm_h_j * t21)))
-                                + (p.arm_g_mount_x * p.arm_g_j_mass
-                                        + (c_arm_g_j * t18 - s_arm_g_j * t19)))
-                            + (p.arm_f_j_mass * p.arm_f_j_com_x + p.arm_f_mount_x * p.arm_f_j_mass))
-                        + (c_arm_e_j * t14 + s_arm_e_j * t15))
-                    + (p.arm_d_mount_x * p.arm_d_j_mass + (c_arm_d_j * t12 - s_arm_d_j * t13)))
-                + (p.arm_c_j_mass * p.arm_c_j_com_x + p.arm_c_mount_x * p.arm_c_j_mass))
-            + (p.arm_b_mount_x * p.arm_b_j_mass + (c_arm_b_j * t8 + s_arm_b_j * t9)))
-        + (p.arm_a_mount_x * p.arm_a_j_mass + (c_arm_a_j * t6 - s_arm_a_j * t7));
-    let t27 = ((((((((p.arm_i_mount_z * p.arm_i_j_mass
-                                        + (p.arm_i_j_origin_z * p.arm_i_j_mass
-                                                + (c_arm_i_j * t23 + s_arm_i_j * t22)))
-                                    + (p.arm_h_mount_z * p.arm_h_j_mass
-                                            + (p.arm_h_j_origin_z * p.arm_h_j_mass
-                                                    + (-s_arm_h_j * t20 + c_arm_h_j * t21))))
-                                + ((p.arm_g_j_mass * p.arm_g_j_com_z
-                                            + p.arm_g_j_origin_z * p.arm_g_j_mass)
-                                        + p.arm_g_mount_z * p.arm_g_j_mass))
-                            + (p.arm_f_mount_z * p.arm_f_j_mass
-                                    + (p.arm_f_j_origin_z * p.arm_f_j_mass
-                                            + (c_arm_f_j * t17 + s_arm_f_j * t16))))
-                        + (p.arm_e_mount_z * p.arm_e_j_mass
-                                + (p.arm_e_j_origin_z * p.arm_e_j_mass
-                                        + (-s_arm_e_j * t14 + c_arm_e_j * t15))))
-                    + ((p.arm_d_j_mass * p.arm_d_j_com_z + p.arm_d_j_origin_z * p.arm_d_j_mass)
-                            + p.arm_d_mount_z * p.arm_d_j_mass))
-                + (p.arm_c_mount_z * p.arm_c_j_mass
-                        + (p.arm_c_j_origin_z * p.arm_c_j_mass
-                                + (c_arm_c_j * t11 + s_arm_c_j * t10))))
-            + (p.arm_b_mount_z * p.arm_b_j_mass
-                    + (p.arm_b_j_origin_z * p.arm_b_j_mass + (-s_arm_b_j * t8 + c_arm_b_j * t9))))
-        + ((p.arm_a_j_mass * p.arm_a_j_com_z + p.arm_a_j_origin_z * p.arm_a_j_mass)
-                + p.arm_a_mount_z * p.arm_a_j_mass);
-    g[4] = -((((((((((p.arm_i_mount_y * p.arm_i_j_mass
-                                                + (c_arm_i_j * t22 - s_arm_i_j * t23))
-                                            + (p.arm_h_j_mass * p.arm_h_j_com_y
-                                                    + p.arm_h_mount_y * p.arm_h_j_mass))
-                                        + (p.arm_g_mount_y * p.arm_g_j_mass
-                                                + (c_arm_g_j * t19 + s_arm_g_j * t18)))
-                                    + (p.arm_f_mount_y * p.arm_f_j_mass
-                                            + (c_arm_f_j * t16 - s_arm_f_j * t17)))
-                                + (p.arm_e_j_mass * p.arm_e_j_com_y
-                                        + p.arm_e_mount_y * p.arm_e_j_mass))
-                            + (p.arm_d_mount_y * p.arm_d_j_mass
-                                    + (c_arm_d_j * t13 + s_arm_d_j * t12)))
-                        + (p.arm_c_mount_y * p.arm_c_j_mass + (c_arm_c_j * t10 - s_arm_c_j * t11)))
-                    + (p.arm_b_j_mass * p.arm_b_j_com_y + p.arm_b_mount_y * p.arm_b_j_mass))
-                + (p.arm_a_mount_y * p.arm_a_j_mass + (c_arm_a_j * t7 + s_arm_a_j * t6))) * t0
-            - (c_ang_c * t27 - s_ang_c * t26) * t1)
-        + (c_ang_b * (-p.corner_two_point_y * t25 - p.corner_one_point_y * t24)
-                - s_ang_b * (s_ang_c * p.corner_two_point_x * t25
-                        + s_ang_c * p.corner_one_point_x * t24
-                        - c_ang_c * p.corner_two_point_z * t25
-                        - c_ang_c * p.corner_one_point_z * t24));
-    g[5] = -(-t5 * t26 - t4 * t27)
-        + (c_ang_c * (c_ang_b * p.corner_two_point_x * t25 + c_ang_b * p.corner_one_point_x * t24)
-                - s_ang_c * (-c_ang_b * p.corner_two_point_z * t25
-                        - c_ang_b * p.corner_one_point_z * t24));
+                                                                            + p.arm_i_j_mass)))))))),
+        -t25 - t24,
+    );
+    let t26 = (((((((mul_add(
+                                    p.arm_i_mount_x,
+                                    p.arm_i_j_mass,
+                                    p.arm_i_j_mass * p.arm_i_j_com_x,
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_x,
+                                        p.arm_h_j_mass,
+                                        mul_add(s_arm_h_j, t21, c_arm_h_j * t20),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_x,
+                                    p.arm_g_j_mass,
+                                    mul_add(s_arm_g_j, -t19, c_arm_g_j * t18),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_x,
+                                p.arm_f_j_mass,
+                                p.arm_f_j_mass * p.arm_f_j_com_x,
+                            ))
+                        + mul_add(s_arm_e_j, t15, c_arm_e_j * t14))
+                    + mul_add(
+                        p.arm_d_mount_x,
+                        p.arm_d_j_mass,
+                        mul_add(s_arm_d_j, -t13, c_arm_d_j * t12),
+                    ))
+                + mul_add(p.arm_c_mount_x, p.arm_c_j_mass, p.arm_c_j_mass * p.arm_c_j_com_x))
+            + mul_add(p.arm_b_mount_x, p.arm_b_j_mass, mul_add(s_arm_b_j, t9, c_arm_b_j * t8)))
+        + mul_add(p.arm_a_mount_x, p.arm_a_j_mass, mul_add(s_arm_a_j, -t7, c_arm_a_j * t6));
+    let t27 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    p.arm_i_j_mass,
+                                    mul_add(
+                                        p.arm_i_j_origin_z,
+                                        p.arm_i_j_mass,
+                                        mul_add(s_arm_i_j, t22, c_arm_i_j * t23),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        p.arm_h_j_mass,
+                                        mul_add(
+                                            p.arm_h_j_origin_z,
+                                            p.arm_h_j_mass,
+                                            mul_add(c_arm_h_j, t21, -s_arm_h_j * t20),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_z,
+                                    p.arm_g_j_mass,
+                                    mul_add(
+                                        p.arm_g_j_origin_z,
+                                        p.arm_g_j_mass,
+                                        p.arm_g_j_mass * p.arm_g_j_com_z,
+                                    ),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                p.arm_f_j_mass,
+                                mul_add(
+                                    p.arm_f_j_origin_z,
+                                    p.arm_f_j_mass,
+                                    mul_add(s_arm_f_j, t16, c_arm_f_j * t17),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            p.arm_e_j_mass,
+                            mul_add(
+                                p.arm_e_j_origin_z,
+                                p.arm_e_j_mass,
+                                mul_add(c_arm_e_j, t15, -s_arm_e_j * t14),
+                            ),
+                        ))
+                    + mul_add(
+                        p.arm_d_mount_z,
+                        p.arm_d_j_mass,
+                        mul_add(
+                            p.arm_d_j_origin_z,
+                            p.arm_d_j_mass,
+                            p.arm_d_j_mass * p.arm_d_j_com_z,
+                        ),
+                    ))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    p.arm_c_j_mass,
+                    mul_add(
+                        p.arm_c_j_origin_z,
+                        p.arm_c_j_mass,
+                        mul_add(s_arm_c_j, t10, c_arm_c_j * t11),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                p.arm_b_j_mass,
+                mul_add(
+                    p.arm_b_j_origin_z,
+                    p.arm_b_j_mass,
+                    mul_add(c_arm_b_j, t9, -s_arm_b_j * t8),
+                ),
+            ))
+        + mul_add(
+            p.arm_a_mount_z,
+            p.arm_a_j_mass,
+            mul_add(p.arm_a_j_origin_z, p.arm_a_j_mass, p.arm_a_j_mass * p.arm_a_j_com_z),
+        );
+    g[4] = -mul_add(
+        mul_add(s_ang_c, -t26, c_ang_c * t27),
+        -t1,
+        ((((((((mul_add(
+                                            p.arm_i_mount_y,
+                                            p.arm_i_j_mass,
+                                            mul_add(s_arm_i_j, -t23, c_arm_i_j * t22),
+                                        )
+                                            + mul_add(
+                                                p.arm_h_mount_y,
+                                                p.arm_h_j_mass,
+                                                p.arm_h_j_mass * p.arm_h_j_com_y,
+                                            ))
+                                        + mul_add(
+                                            p.arm_g_mount_y,
+                                            p.arm_g_j_mass,
+                                            mul_add(s_arm_g_j, t18, c_arm_g_j * t19),
+                                        ))
+                                    + mul_add(
+                                        p.arm_f_mount_y,
+                                        p.arm_f_j_mass,
+                                        mul_add(s_arm_f_j, -t17, c_arm_f_j * t16),
+                                    ))
+                                + mul_add(
+                                    p.arm_e_mount_y,
+                                    p.arm_e_j_mass,
+                                    p.arm_e_j_mass * p.arm_e_j_com_y,
+                                ))
+                            + mul_add(
+                                p.arm_d_mount_y,
+                                p.arm_d_j_mass,
+                                mul_add(s_arm_d_j, t12, c_arm_d_j * t13),
+                            ))
+                        + mul_add(
+                            p.arm_c_mount_y,
+                            p.arm_c_j_mass,
+                            mul_add(s_arm_c_j, -t11, c_arm_c_j * t10),
+                        ))
+                    + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, p.arm_b_j_mass * p.arm_b_j_com_y))
+                + mul_add(p.arm_a_mount_y, p.arm_a_j_mass, mul_add(s_arm_a_j, t6, c_arm_a_j * t7))) * t0,
+    )
+        + mul_add(
+            s_ang_b,
+            -mul_add(
+                c_ang_c * p.corner_one_point_z,
+                -t24,
+                mul_add(
+                    c_ang_c * p.corner_two_point_z,
+                    -t25,
+                    mul_add(
+                        s_ang_c * p.corner_one_point_x,
+                        t24,
+                        s_ang_c * p.corner_two_point_x * t25,
+                    ),
+                ),
+            ),
+            c_ang_b * mul_add(p.corner_one_point_y, -t24, -p.corner_two_point_y * t25),
+        );
+    g[5] = -mul_add(t4, -t27, -t5 * t26)
+        + mul_add(
+            s_ang_c,
+            -mul_add(c_ang_b * p.corner_one_point_z, -t24, -c_ang_b * p.corner_two_point_z * t25),
+            c_ang_c * mul_add(
+                c_ang_b * p.corner_one_point_x,
+                t24,
+                c_ang_b * p.corner_two_point_x * t25,
+            ),
+        );
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -1629,185 +2596,336 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_h_j_dot = qd[13];
     let arm_i_j_dot = qd[14];
     let (s_ang_a, c_ang_a) = sincos(ang_a);
-    let t0 = px_dot * c_ang_a + py_dot * s_ang_a;
-    let t1 = py_dot * c_ang_a - px_dot * s_ang_a;
+    let t0 = mul_add(py_dot, s_ang_a, px_dot * c_ang_a);
+    let t1 = mul_add(px_dot, -s_ang_a, py_dot * c_ang_a);
     let (s_ang_b, c_ang_b) = sincos(ang_b);
     let t2 = ang_a_dot * c_ang_b;
-    let v_platform_y = t1 * c_ang_b + pz_dot * s_ang_b;
-    let t3 = pz_dot * c_ang_b - t1 * s_ang_b;
+    let v_platform_y = mul_add(pz_dot, s_ang_b, t1 * c_ang_b);
+    let t3 = mul_add(t1, -s_ang_b, pz_dot * c_ang_b);
     let (s_ang_c, c_ang_c) = sincos(ang_c);
-    let w_platform_x = ang_b_dot * c_ang_c - s_ang_c * t2;
-    let w_platform_z = ang_b_dot * s_ang_c + c_ang_c * t2;
-    let w_platform_y = ang_a_dot * s_ang_b + ang_c_dot;
-    let v_platform_x = t0 * c_ang_c - t3 * s_ang_c;
-    let v_platform_z = t0 * s_ang_c + t3 * c_ang_c;
+    let w_platform_x = mul_add(s_ang_c, -t2, ang_b_dot * c_ang_c);
+    let w_platform_z = mul_add(c_ang_c, t2, ang_b_dot * s_ang_c);
+    let w_platform_y = mul_add(ang_a_dot, s_ang_b, ang_c_dot);
+    let v_platform_x = mul_add(t3, -s_ang_c, t0 * c_ang_c);
+    let v_platform_z = mul_add(t3, c_ang_c, t0 * s_ang_c);
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
-    let w_arm_a_j_x = w_platform_x * c_arm_a_j + w_platform_y * s_arm_a_j;
-    let w_arm_a_j_y = w_platform_y * c_arm_a_j - w_platform_x * s_arm_a_j;
+    let w_arm_a_j_x = mul_add(w_platform_y, s_arm_a_j, w_platform_x * c_arm_a_j);
+    let w_arm_a_j_y = mul_add(w_platform_x, -s_arm_a_j, w_platform_y * c_arm_a_j);
     let w_arm_a_j_z = w_platform_z + arm_a_j_dot;
-    let t4 = (v_platform_x + (w_platform_y * p.arm_a_mount_z - w_platform_z * p.arm_a_mount_y))
-        + w_platform_y * p.arm_a_j_origin_z;
-    let t5 = (v_platform_y + (w_platform_z * p.arm_a_mount_x - w_platform_x * p.arm_a_mount_z))
-        - w_platform_x * p.arm_a_j_origin_z;
-    let t6 = v_platform_z + (w_platform_x * p.arm_b_mount_y - w_platform_y * p.arm_b_mount_x);
+    let t4 = mul_add(
+        w_platform_y,
+        p.arm_a_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_a_mount_y, w_platform_y * p.arm_a_mount_z),
+    );
+    let t5 = mul_add(
+        w_platform_x,
+        -p.arm_a_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_a_mount_z, w_platform_z * p.arm_a_mount_x),
+    );
+    let t6 = v_platform_z + mul_add(w_platform_y, -p.arm_b_mount_x, w_platform_x * p.arm_b_mount_y);
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
-    let w_arm_b_j_x = w_platform_x * c_arm_b_j - w_platform_z * s_arm_b_j;
-    let w_arm_b_j_z = w_platform_x * s_arm_b_j + w_platform_z * c_arm_b_j;
+    let w_arm_b_j_x = mul_add(w_platform_z, -s_arm_b_j, w_platform_x * c_arm_b_j);
+    let w_arm_b_j_z = mul_add(w_platform_z, c_arm_b_j, w_platform_x * s_arm_b_j);
     let w_arm_b_j_y = w_platform_y + arm_b_j_dot;
-    let t7 = (v_platform_x + (w_platform_y * p.arm_b_mount_z - w_platform_z * p.arm_b_mount_y))
-        + w_platform_y * p.arm_b_j_origin_z;
-    let t8 = v_platform_z + (w_platform_x * p.arm_c_mount_y - w_platform_y * p.arm_c_mount_x);
+    let t7 = mul_add(
+        w_platform_y,
+        p.arm_b_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_b_mount_y, w_platform_y * p.arm_b_mount_z),
+    );
+    let t8 = v_platform_z + mul_add(w_platform_y, -p.arm_c_mount_x, w_platform_x * p.arm_c_mount_y);
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
-    let w_arm_c_j_y = w_platform_y * c_arm_c_j + w_platform_z * s_arm_c_j;
-    let w_arm_c_j_z = w_platform_z * c_arm_c_j - w_platform_y * s_arm_c_j;
+    let w_arm_c_j_y = mul_add(w_platform_z, s_arm_c_j, w_platform_y * c_arm_c_j);
+    let w_arm_c_j_z = mul_add(w_platform_y, -s_arm_c_j, w_platform_z * c_arm_c_j);
     let w_arm_c_j_x = w_platform_x + arm_c_j_dot;
-    let t9 = (v_platform_y + (w_platform_z * p.arm_c_mount_x - w_platform_x * p.arm_c_mount_z))
-        - w_platform_x * p.arm_c_j_origin_z;
+    let t9 = mul_add(
+        w_platform_x,
+        -p.arm_c_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_c_mount_z, w_platform_z * p.arm_c_mount_x),
+    );
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
-    let w_arm_d_j_x = w_platform_x * c_arm_d_j + w_platform_y * s_arm_d_j;
-    let w_arm_d_j_y = w_platform_y * c_arm_d_j - w_platform_x * s_arm_d_j;
+    let w_arm_d_j_x = mul_add(w_platform_y, s_arm_d_j, w_platform_x * c_arm_d_j);
+    let w_arm_d_j_y = mul_add(w_platform_x, -s_arm_d_j, w_platform_y * c_arm_d_j);
     let w_arm_d_j_z = w_platform_z + arm_d_j_dot;
-    let t10 = (v_platform_x + (w_platform_y * p.arm_d_mount_z - w_platform_z * p.arm_d_mount_y))
-        + w_platform_y * p.arm_d_j_origin_z;
-    let t11 = (v_platform_y + (w_platform_z * p.arm_d_mount_x - w_platform_x * p.arm_d_mount_z))
-        - w_platform_x * p.arm_d_j_origin_z;
-    let t12 = v_platform_z + w_platform_x * p.arm_e_mount_y;
+    let t10 = mul_add(
+        w_platform_y,
+        p.arm_d_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_d_mount_y, w_platform_y * p.arm_d_mount_z),
+    );
+    let t11 = mul_add(
+        w_platform_x,
+        -p.arm_d_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_d_mount_z, w_platform_z * p.arm_d_mount_x),
+    );
+    let t12 = mul_add(w_platform_x, p.arm_e_mount_y, v_platform_z);
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
-    let w_arm_e_j_x = w_platform_x * c_arm_e_j - w_platform_z * s_arm_e_j;
-    let w_arm_e_j_z = w_platform_x * s_arm_e_j + w_platform_z * c_arm_e_j;
+    let w_arm_e_j_x = mul_add(w_platform_z, -s_arm_e_j, w_platform_x * c_arm_e_j);
+    let w_arm_e_j_z = mul_add(w_platform_z, c_arm_e_j, w_platform_x * s_arm_e_j);
     let w_arm_e_j_y = w_platform_y + arm_e_j_dot;
-    let t13 = (v_platform_x + (w_platform_y * p.arm_e_mount_z - w_platform_z * p.arm_e_mount_y))
-        + w_platform_y * p.arm_e_j_origin_z;
-    let t14 = v_platform_z + (w_platform_x * p.arm_f_mount_y - w_platform_y * p.arm_f_mount_x);
+    let t13 = mul_add(
+        w_platform_y,
+        p.arm_e_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_e_mount_y, w_platform_y * p.arm_e_mount_z),
+    );
+    let t14 = v_platform_z
+        + mul_add(w_platform_y, -p.arm_f_mount_x, w_platform_x * p.arm_f_mount_y);
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
-    let w_arm_f_j_y = w_platform_y * c_arm_f_j + w_platform_z * s_arm_f_j;
-    let w_arm_f_j_z = w_platform_z * c_arm_f_j - w_platform_y * s_arm_f_j;
+    let w_arm_f_j_y = mul_add(w_platform_z, s_arm_f_j, w_platform_y * c_arm_f_j);
+    let w_arm_f_j_z = mul_add(w_platform_y, -s_arm_f_j, w_platform_z * c_arm_f_j);
     let w_arm_f_j_x = w_platform_x + arm_f_j_dot;
-    let t15 = (v_platform_y + (w_platform_z * p.arm_f_mount_x - w_platform_x * p.arm_f_mount_z))
-        - w_platform_x * p.arm_f_j_origin_z;
+    let t15 = mul_add(
+        w_platform_x,
+        -p.arm_f_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_f_mount_z, w_platform_z * p.arm_f_mount_x),
+    );
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
-    let w_arm_g_j_x = w_platform_x * c_arm_g_j + w_platform_y * s_arm_g_j;
-    let w_arm_g_j_y = w_platform_y * c_arm_g_j - w_platform_x * s_arm_g_j;
+    let w_arm_g_j_x = mul_add(w_platform_y, s_arm_g_j, w_platform_x * c_arm_g_j);
+    let w_arm_g_j_y = mul_add(w_platform_x, -s_arm_g_j, w_platform_y * c_arm_g_j);
     let w_arm_g_j_z = w_platform_z + arm_g_j_dot;
-    let t16 = (v_platform_x + (w_platform_y * p.arm_g_mount_z - w_platform_z * p.arm_g_mount_y))
-        + w_platform_y * p.arm_g_j_origin_z;
-    let t17 = (v_platform_y + (w_platform_z * p.arm_g_mount_x - w_platform_x * p.arm_g_mount_z))
-        - w_platform_x * p.arm_g_j_origin_z;
-    let t18 = v_platform_z + (w_platform_x * p.arm_h_mount_y - w_platform_y * p.arm_h_mount_x);
+    let t16 = mul_add(
+        w_platform_y,
+        p.arm_g_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_g_mount_y, w_platform_y * p.arm_g_mount_z),
+    );
+    let t17 = mul_add(
+        w_platform_x,
+        -p.arm_g_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_g_mount_z, w_platform_z * p.arm_g_mount_x),
+    );
+    let t18 = v_platform_z
+        + mul_add(w_platform_y, -p.arm_h_mount_x, w_platform_x * p.arm_h_mount_y);
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
-    let w_arm_h_j_x = w_platform_x * c_arm_h_j - w_platform_z * s_arm_h_j;
-    let w_arm_h_j_z = w_platform_x * s_arm_h_j + w_platform_z * c_arm_h_j;
+    let w_arm_h_j_x = mul_add(w_platform_z, -s_arm_h_j, w_platform_x * c_arm_h_j);
+    let w_arm_h_j_z = mul_add(w_platform_z, c_arm_h_j, w_platform_x * s_arm_h_j);
     let w_arm_h_j_y = w_platform_y + arm_h_j_dot;
-    let t19 = (v_platform_x + (w_platform_y * p.arm_h_mount_z - w_platform_z * p.arm_h_mount_y))
-        + w_platform_y * p.arm_h_j_origin_z;
-    let t20 = v_platform_z + (w_platform_x * p.arm_i_mount_y - w_platform_y * p.arm_i_mount_x);
+    let t19 = mul_add(
+        w_platform_y,
+        p.arm_h_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_h_mount_y, w_platform_y * p.arm_h_mount_z),
+    );
+    let t20 = v_platform_z
+        + mul_add(w_platform_y, -p.arm_i_mount_x, w_platform_x * p.arm_i_mount_y);
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
-    let w_arm_i_j_y = w_platform_y * c_arm_i_j + w_platform_z * s_arm_i_j;
-    let w_arm_i_j_z = w_platform_z * c_arm_i_j - w_platform_y * s_arm_i_j;
+    let w_arm_i_j_y = mul_add(w_platform_z, s_arm_i_j, w_platform_y * c_arm_i_j);
+    let w_arm_i_j_z = mul_add(w_platform_y, -s_arm_i_j, w_platform_z * c_arm_i_j);
     let w_arm_i_j_x = w_platform_x + arm_i_j_dot;
-    let t21 = (v_platform_y + (w_platform_z * p.arm_i_mount_x - w_platform_x * p.arm_i_mount_z))
-        - w_platform_x * p.arm_i_j_origin_z;
-    let t22 = (c_arm_a_j * t4 + s_arm_a_j * t5)
-        + (w_arm_a_j_y * p.arm_a_j_com_z - w_arm_a_j_z * p.arm_a_j_com_y);
-    let t23 = (c_arm_a_j * t5 - s_arm_a_j * t4)
-        + (w_arm_a_j_z * p.arm_a_j_com_x - w_arm_a_j_x * p.arm_a_j_com_z);
-    let t24 = (v_platform_z + (w_platform_x * p.arm_a_mount_y - w_platform_y * p.arm_a_mount_x))
-        + (w_arm_a_j_x * p.arm_a_j_com_y - w_arm_a_j_y * p.arm_a_j_com_x);
-    let t25 = (c_arm_b_j * t7 - t6 * s_arm_b_j)
-        + (w_arm_b_j_y * p.arm_b_j_com_z - w_arm_b_j_z * p.arm_b_j_com_y);
-    let t26 = ((v_platform_y + (w_platform_z * p.arm_b_mount_x - w_platform_x * p.arm_b_mount_z))
-            - w_platform_x * p.arm_b_j_origin_z)
-        + (w_arm_b_j_z * p.arm_b_j_com_x - w_arm_b_j_x * p.arm_b_j_com_z);
-    let t27 = (s_arm_b_j * t7 + t6 * c_arm_b_j)
-        + (w_arm_b_j_x * p.arm_b_j_com_y - w_arm_b_j_y * p.arm_b_j_com_x);
-    let t28 = ((v_platform_x + (w_platform_y * p.arm_c_mount_z - w_platform_z * p.arm_c_mount_y))
-            + w_platform_y * p.arm_c_j_origin_z)
-        + (w_arm_c_j_y * p.arm_c_j_com_z - w_arm_c_j_z * p.arm_c_j_com_y);
-    let t29 = (c_arm_c_j * t9 + t8 * s_arm_c_j)
-        + (w_arm_c_j_z * p.arm_c_j_com_x - w_arm_c_j_x * p.arm_c_j_com_z);
-    let t30 = (t8 * c_arm_c_j - s_arm_c_j * t9)
-        + (w_arm_c_j_x * p.arm_c_j_com_y - w_arm_c_j_y * p.arm_c_j_com_x);
-    let t31 = (c_arm_d_j * t10 + s_arm_d_j * t11)
-        + (w_arm_d_j_y * p.arm_d_j_com_z - w_arm_d_j_z * p.arm_d_j_com_y);
-    let t32 = (c_arm_d_j * t11 - s_arm_d_j * t10)
-        + (w_arm_d_j_z * p.arm_d_j_com_x - w_arm_d_j_x * p.arm_d_j_com_z);
-    let t33 = (v_platform_z + (w_platform_x * p.arm_d_mount_y - w_platform_y * p.arm_d_mount_x))
-        + (w_arm_d_j_x * p.arm_d_j_com_y - w_arm_d_j_y * p.arm_d_j_com_x);
-    let t34 = (c_arm_e_j * t13 - t12 * s_arm_e_j)
-        + (w_arm_e_j_y * p.arm_e_j_com_z - w_arm_e_j_z * p.arm_e_j_com_y);
-    let t35 = ((v_platform_y - w_platform_x * p.arm_e_mount_z) - w_platform_x * p.arm_e_j_origin_z)
-        + (w_arm_e_j_z * p.arm_e_j_com_x - w_arm_e_j_x * p.arm_e_j_com_z);
-    let t36 = (s_arm_e_j * t13 + t12 * c_arm_e_j)
-        + (w_arm_e_j_x * p.arm_e_j_com_y - w_arm_e_j_y * p.arm_e_j_com_x);
-    let t37 = ((v_platform_x + (w_platform_y * p.arm_f_mount_z - w_platform_z * p.arm_f_mount_y))
-            + w_platform_y * p.arm_f_j_origin_z)
-        + (w_arm_f_j_y * p.arm_f_j_com_z - w_arm_f_j_z * p.arm_f_j_com_y);
-    let t38 = (c_arm_f_j * t15 + t14 * s_arm_f_j)
-        + (w_arm_f_j_z * p.arm_f_j_com_x - w_arm_f_j_x * p.arm_f_j_com_z);
-    let t39 = (t14 * c_arm_f_j - s_arm_f_j * t15)
-        + (w_arm_f_j_x * p.arm_f_j_com_y - w_arm_f_j_y * p.arm_f_j_com_x);
-    let t40 = (c_arm_g_j * t16 + s_arm_g_j * t17)
-        + (w_arm_g_j_y * p.arm_g_j_com_z - w_arm_g_j_z * p.arm_g_j_com_y);
-    let t41 = (c_arm_g_j * t17 - s_arm_g_j * t16)
-        + (w_arm_g_j_z * p.arm_g_j_com_x - w_arm_g_j_x * p.arm_g_j_com_z);
-    let t42 = (v_platform_z + (w_platform_x * p.arm_g_mount_y - w_platform_y * p.arm_g_mount_x))
-        + (w_arm_g_j_x * p.arm_g_j_com_y - w_arm_g_j_y * p.arm_g_j_com_x);
-    let t43 = (c_arm_h_j * t19 - t18 * s_arm_h_j)
-        + (w_arm_h_j_y * p.arm_h_j_com_z - w_arm_h_j_z * p.arm_h_j_com_y);
-    let t44 = ((v_platform_y + (w_platform_z * p.arm_h_mount_x - w_platform_x * p.arm_h_mount_z))
-            - w_platform_x * p.arm_h_j_origin_z)
-        + (w_arm_h_j_z * p.arm_h_j_com_x - w_arm_h_j_x * p.arm_h_j_com_z);
-    let t45 = (s_arm_h_j * t19 + t18 * c_arm_h_j)
-        + (w_arm_h_j_x * p.arm_h_j_com_y - w_arm_h_j_y * p.arm_h_j_com_x);
-    let t46 = ((v_platform_x + (w_platform_y * p.arm_i_mount_z - w_platform_z * p.arm_i_mount_y))
-            + w_platform_y * p.arm_i_j_origin_z)
-        + (w_arm_i_j_y * p.arm_i_j_com_z - w_arm_i_j_z * p.arm_i_j_com_y);
-    let t47 = (c_arm_i_j * t21 + t20 * s_arm_i_j)
-        + (w_arm_i_j_z * p.arm_i_j_com_x - w_arm_i_j_x * p.arm_i_j_com_z);
-    let t48 = (t20 * c_arm_i_j - s_arm_i_j * t21)
-        + (w_arm_i_j_x * p.arm_i_j_com_y - w_arm_i_j_y * p.arm_i_j_com_x);
-    0.5 * ((w_platform_x * w_platform_x * p.platform_inertia_xx
-                + 2.0 * w_platform_x * w_platform_y * p.platform_inertia_xy
-                + w_platform_y * w_platform_y * p.platform_inertia_yy
-                + w_platform_z * w_platform_z * p.platform_inertia_zz)
-            + (w_arm_a_j_x * w_arm_a_j_x * p.arm_a_j_inertia_xx
-                    + w_arm_a_j_y * w_arm_a_j_y * p.arm_a_j_inertia_yy
-                    + w_arm_a_j_z * w_arm_a_j_z * p.arm_a_j_inertia_zz)
-            + (w_arm_b_j_x * w_arm_b_j_x * p.arm_b_j_inertia_xx
-                    + w_arm_b_j_y * w_arm_b_j_y * p.arm_b_j_inertia_yy
-                    + w_arm_b_j_z * w_arm_b_j_z * p.arm_b_j_inertia_zz)
-            + (w_arm_c_j_x * w_arm_c_j_x * p.arm_c_j_inertia_xx
-                    + w_arm_c_j_y * w_arm_c_j_y * p.arm_c_j_inertia_yy
-                    + w_arm_c_j_z * w_arm_c_j_z * p.arm_c_j_inertia_zz)
-            + (w_arm_d_j_x * w_arm_d_j_x * p.arm_d_j_inertia_xx
-                    + w_arm_d_j_y * w_arm_d_j_y * p.arm_d_j_inertia_yy
-                    + w_arm_d_j_z * w_arm_d_j_z * p.arm_d_j_inertia_zz)
-            + (w_arm_e_j_x * w_arm_e_j_x * p.arm_e_j_inertia_xx
-                    + w_arm_e_j_y * w_arm_e_j_y * p.arm_e_j_inertia_yy
-                    + w_arm_e_j_z * w_arm_e_j_z * p.arm_e_j_inertia_zz)
-            + (w_arm_f_j_x * w_arm_f_j_x * p.arm_f_j_inertia_xx
-                    + w_arm_f_j_y * w_arm_f_j_y * p.arm_f_j_inertia_yy
-                    + w_arm_f_j_z * w_arm_f_j_z * p.arm_f_j_inertia_zz)
-            + (w_arm_g_j_x * w_arm_g_j_x * p.arm_g_j_inertia_xx
-                    + w_arm_g_j_y * w_arm_g_j_y * p.arm_g_j_inertia_yy
-                    + w_arm_g_j_z * w_arm_g_j_z * p.arm_g_j_inertia_zz)
-            + (w_arm_h_j_x * w_arm_h_j_x * p.arm_h_j_inertia_xx
-                    + w_arm_h_j_y * w_arm_h_j_y * p.arm_h_j_inertia_yy
-                    + w_arm_h_j_z * w_arm_h_j_z * p.arm_h_j_inertia_zz)
-            + (w_arm_i_j_x * w_arm_i_j_x * p.arm_i_j_inertia_xx
-                    + w_arm_i_j_y * w_arm_i_j_y * p.arm_i_j_inertia_yy
-                    + w_arm_i_j_z * w_arm_i_j_z * p.arm_i_j_inertia_zz)
-            + p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
-                    + v_platform_z * v_platform_z)
-            + p.arm_a_j_mass * (t22 * t22 + t23 * t23 + t24 * t24)
-            + p.arm_b_j_mass * (t25 * t25 + t26 * t26 + t27 * t27)
-            + p.arm_c_j_mass * (t28 * t28 + t29 * t29 + t30 * t30)
-            + p.arm_d_j_mass * (t31 * t31 + t32 * t32 + t33 * t33)
-            + p.arm_e_j_mass * (t34 * t34 + t35 * t35 + t36 * t36)
-            + p.arm_f_j_mass * (t37 * t37 + t38 * t38 + t39 * t39)
-            + p.arm_g_j_mass * (t40 * t40 + t41 * t41 + t42 * t42)
-            + p.arm_h_j_mass * (t43 * t43 + t44 * t44 + t45 * t45)
-            + p.arm_i_j_mass * (t46 * t46 + t47 * t47 + t48 * t48))
+    let t21 = mul_add(
+        w_platform_x,
+        -p.arm_i_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_i_mount_z, w_platform_z * p.arm_i_mount_x),
+    );
+    let t22 = mul_add(s_arm_a_j, t5, c_arm_a_j * t4)
+        + mul_add(w_arm_a_j_z, -p.arm_a_j_com_y, w_arm_a_j_y * p.arm_a_j_com_z);
+    let t23 = mul_add(s_arm_a_j, -t4, c_arm_a_j * t5)
+        + mul_add(w_arm_a_j_x, -p.arm_a_j_com_z, w_arm_a_j_z * p.arm_a_j_com_x);
+    let t24 = (v_platform_z
+            + mul_add(w_platform_y, -p.arm_a_mount_x, w_platform_x * p.arm_a_mount_y))
+        + mul_add(w_arm_a_j_y, -p.arm_a_j_com_x, w_arm_a_j_x * p.arm_a_j_com_y);
+    let t25 = mul_add(t6, -s_arm_b_j, c_arm_b_j * t7)
+        + mul_add(w_arm_b_j_z, -p.arm_b_j_com_y, w_arm_b_j_y * p.arm_b_j_com_z);
+    let t26 = mul_add(
+        w_platform_x,
+        -p.arm_b_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_b_mount_z, w_platform_z * p.arm_b_mount_x),
+    )
+        + mul_add(w_arm_b_j_x, -p.arm_b_j_com_z, w_arm_b_j_z * p.arm_b_j_com_x);
+    let t27 = mul_add(t6, c_arm_b_j, s_arm_b_j * t7)
+        + mul_add(w_arm_b_j_y, -p.arm_b_j_com_x, w_arm_b_j_x * p.arm_b_j_com_y);
+    let t28 = mul_add(
+        w_platform_y,
+        p.arm_c_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_c_mount_y, w_platform_y * p.arm_c_mount_z),
+    )
+        + mul_add(w_arm_c_j_z, -p.arm_c_j_com_y, w_arm_c_j_y * p.arm_c_j_com_z);
+    let t29 = mul_add(t8, s_arm_c_j, c_arm_c_j * t9)
+        + mul_add(w_arm_c_j_x, -p.arm_c_j_com_z, w_arm_c_j_z * p.arm_c_j_com_x);
+    let t30 = mul_add(s_arm_c_j, -t9, t8 * c_arm_c_j)
+        + mul_add(w_arm_c_j_y, -p.arm_c_j_com_x, w_arm_c_j_x * p.arm_c_j_com_y);
+    let t31 = mul_add(s_arm_d_j, t11, c_arm_d_j * t10)
+        + mul_add(w_arm_d_j_z, -p.arm_d_j_com_y, w_arm_d_j_y * p.arm_d_j_com_z);
+    let t32 = mul_add(s_arm_d_j, -t10, c_arm_d_j * t11)
+        + mul_add(w_arm_d_j_x, -p.arm_d_j_com_z, w_arm_d_j_z * p.arm_d_j_com_x);
+    let t33 = (v_platform_z
+            + mul_add(w_platform_y, -p.arm_d_mount_x, w_platform_x * p.arm_d_mount_y))
+        + mul_add(w_arm_d_j_y, -p.arm_d_j_com_x, w_arm_d_j_x * p.arm_d_j_com_y);
+    let t34 = mul_add(t12, -s_arm_e_j, c_arm_e_j * t13)
+        + mul_add(w_arm_e_j_z, -p.arm_e_j_com_y, w_arm_e_j_y * p.arm_e_j_com_z);
+    let t35 = mul_add(
+        w_platform_x,
+        -p.arm_e_j_origin_z,
+        mul_add(w_platform_x, -p.arm_e_mount_z, v_platform_y),
+    )
+        + mul_add(w_arm_e_j_x, -p.arm_e_j_com_z, w_arm_e_j_z * p.arm_e_j_com_x);
+    let t36 = mul_add(t12, c_arm_e_j, s_arm_e_j * t13)
+        + mul_add(w_arm_e_j_y, -p.arm_e_j_com_x, w_arm_e_j_x * p.arm_e_j_com_y);
+    let t37 = mul_add(
+        w_platform_y,
+        p.arm_f_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_f_mount_y, w_platform_y * p.arm_f_mount_z),
+    )
+        + mul_add(w_arm_f_j_z, -p.arm_f_j_com_y, w_arm_f_j_y * p.arm_f_j_com_z);
+    let t38 = mul_add(t14, s_arm_f_j, c_arm_f_j * t15)
+        + mul_add(w_arm_f_j_x, -p.arm_f_j_com_z, w_arm_f_j_z * p.arm_f_j_com_x);
+    let t39 = mul_add(s_arm_f_j, -t15, t14 * c_arm_f_j)
+        + mul_add(w_arm_f_j_y, -p.arm_f_j_com_x, w_arm_f_j_x * p.arm_f_j_com_y);
+    let t40 = mul_add(s_arm_g_j, t17, c_arm_g_j * t16)
+        + mul_add(w_arm_g_j_z, -p.arm_g_j_com_y, w_arm_g_j_y * p.arm_g_j_com_z);
+    let t41 = mul_add(s_arm_g_j, -t16, c_arm_g_j * t17)
+        + mul_add(w_arm_g_j_x, -p.arm_g_j_com_z, w_arm_g_j_z * p.arm_g_j_com_x);
+    let t42 = (v_platform_z
+            + mul_add(w_platform_y, -p.arm_g_mount_x, w_platform_x * p.arm_g_mount_y))
+        + mul_add(w_arm_g_j_y, -p.arm_g_j_com_x, w_arm_g_j_x * p.arm_g_j_com_y);
+    let t43 = mul_add(t18, -s_arm_h_j, c_arm_h_j * t19)
+        + mul_add(w_arm_h_j_z, -p.arm_h_j_com_y, w_arm_h_j_y * p.arm_h_j_com_z);
+    let t44 = mul_add(
+        w_platform_x,
+        -p.arm_h_j_origin_z,
+        v_platform_y + mul_add(w_platform_x, -p.arm_h_mount_z, w_platform_z * p.arm_h_mount_x),
+    )
+        + mul_add(w_arm_h_j_x, -p.arm_h_j_com_z, w_arm_h_j_z * p.arm_h_j_com_x);
+    let t45 = mul_add(t18, c_arm_h_j, s_arm_h_j * t19)
+        + mul_add(w_arm_h_j_y, -p.arm_h_j_com_x, w_arm_h_j_x * p.arm_h_j_com_y);
+    let t46 = mul_add(
+        w_platform_y,
+        p.arm_i_j_origin_z,
+        v_platform_x + mul_add(w_platform_z, -p.arm_i_mount_y, w_platform_y * p.arm_i_mount_z),
+    )
+        + mul_add(w_arm_i_j_z, -p.arm_i_j_com_y, w_arm_i_j_y * p.arm_i_j_com_z);
+    let t47 = mul_add(t20, s_arm_i_j, c_arm_i_j * t21)
+        + mul_add(w_arm_i_j_x, -p.arm_i_j_com_z, w_arm_i_j_z * p.arm_i_j_com_x);
+    let t48 = mul_add(s_arm_i_j, -t21, t20 * c_arm_i_j)
+        + mul_add(w_arm_i_j_y, -p.arm_i_j_com_x, w_arm_i_j_x * p.arm_i_j_com_y);
+    0.5 * (mul_add(
+            w_platform_z * w_platform_z,
+            p.platform_inertia_zz,
+            mul_add(
+                w_platform_y * w_platform_y,
+                p.platform_inertia_yy,
+                mul_add(
+                    2.0 * w_platform_x * w_platform_y,
+                    p.platform_inertia_xy,
+                    w_platform_x * w_platform_x * p.platform_inertia_xx,
+                ),
+            ),
+        )
+            + mul_add(
+                w_arm_a_j_z * w_arm_a_j_z,
+                p.arm_a_j_inertia_zz,
+                mul_add(
+                    w_arm_a_j_y * w_arm_a_j_y,
+                    p.arm_a_j_inertia_yy,
+                    w_arm_a_j_x * w_arm_a_j_x * p.arm_a_j_inertia_xx,
+                ),
+            )
+            + mul_add(
+                w_arm_b_j_z * w_arm_b_j_z,
+                p.arm_b_j_inertia_zz,
+                mul_add(
+                    w_arm_b_j_y * w_arm_b_j_y,
+                    p.arm_b_j_inertia_yy,
+                    w_arm_b_j_x * w_arm_b_j_x * p.arm_b_j_inertia_xx,
+                ),
+            )
+            + mul_add(
+                w_arm_c_j_z * w_arm_c_j_z,
+                p.arm_c_j_inertia_zz,
+                mul_add(
+                    w_arm_c_j_y * w_arm_c_j_y,
+                    p.arm_c_j_inertia_yy,
+                    w_arm_c_j_x * w_arm_c_j_x * p.arm_c_j_inertia_xx,
+                ),
+            )
+            + (mul_add(
+                    w_arm_d_j_z * w_arm_d_j_z,
+                    p.arm_d_j_inertia_zz,
+                    mul_add(
+                        w_arm_d_j_y * w_arm_d_j_y,
+                        p.arm_d_j_inertia_yy,
+                        w_arm_d_j_x * w_arm_d_j_x * p.arm_d_j_inertia_xx,
+                    ),
+                )
+                    + mul_add(
+                        w_arm_e_j_z * w_arm_e_j_z,
+                        p.arm_e_j_inertia_zz,
+                        mul_add(
+                            w_arm_e_j_y * w_arm_e_j_y,
+                            p.arm_e_j_inertia_yy,
+                            w_arm_e_j_x * w_arm_e_j_x * p.arm_e_j_inertia_xx,
+                        ),
+                    )
+                    + mul_add(
+                        w_arm_f_j_z * w_arm_f_j_z,
+                        p.arm_f_j_inertia_zz,
+                        mul_add(
+                            w_arm_f_j_y * w_arm_f_j_y,
+                            p.arm_f_j_inertia_yy,
+                            w_arm_f_j_x * w_arm_f_j_x * p.arm_f_j_inertia_xx,
+                        ),
+                    )
+                    + mul_add(
+                        w_arm_g_j_z * w_arm_g_j_z,
+                        p.arm_g_j_inertia_zz,
+                        mul_add(
+                            w_arm_g_j_y * w_arm_g_j_y,
+                            p.arm_g_j_inertia_yy,
+                            w_arm_g_j_x * w_arm_g_j_x * p.arm_g_j_inertia_xx,
+                        ),
+                    ))
+            + mul_add(
+                p.arm_a_j_mass,
+                mul_add(t24, t24, mul_add(t23, t23, t22 * t22)),
+                mul_add(
+                    p.platform_mass,
+                    mul_add(
+                        v_platform_z,
+                        v_platform_z,
+                        mul_add(v_platform_y, v_platform_y, v_platform_x * v_platform_x),
+                    ),
+                    mul_add(
+                        w_arm_h_j_z * w_arm_h_j_z,
+                        p.arm_h_j_inertia_zz,
+                        mul_add(
+                            w_arm_h_j_y * w_arm_h_j_y,
+                            p.arm_h_j_inertia_yy,
+                            w_arm_h_j_x * w_arm_h_j_x * p.arm_h_j_inertia_xx,
+                        ),
+                    )
+                        + mul_add(
+                            w_arm_i_j_z * w_arm_i_j_z,
+                            p.arm_i_j_inertia_zz,
+                            mul_add(
+                                w_arm_i_j_y * w_arm_i_j_y,
+                                p.arm_i_j_inertia_yy,
+                                w_arm_i_j_x * w_arm_i_j_x * p.arm_i_j_inertia_xx,
+                            ),
+                        ),
+                ),
+            )
+            + mul_add(
+                p.arm_e_j_mass,
+                mul_add(t36, t36, mul_add(t35, t35, t34 * t34)),
+                mul_add(
+                    p.arm_d_j_mass,
+                    mul_add(t33, t33, mul_add(t32, t32, t31 * t31)),
+                    mul_add(
+                        p.arm_c_j_mass,
+                        mul_add(t30, t30, mul_add(t29, t29, t28 * t28)),
+                        p.arm_b_j_mass * mul_add(t27, t27, mul_add(t26, t26, t25 * t25)),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.arm_i_j_mass,
+                mul_add(t48, t48, mul_add(t47, t47, t46 * t46)),
+                mul_add(
+                    p.arm_h_j_mass,
+                    mul_add(t45, t45, mul_add(t44, t44, t43 * t43)),
+                    mul_add(
+                        p.arm_g_j_mass,
+                        mul_add(t42, t42, mul_add(t41, t41, t40 * t40)),
+                        p.arm_f_j_mass * mul_add(t39, t39, mul_add(t38, t38, t37 * t37)),
+                    ),
+                ),
+            ))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -1846,77 +2964,216 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
     let deflection_corner_one = -(pz
-            + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t3
-                    - p.corner_one_point_x * t4))
+            + mul_add(
+                p.corner_one_point_x,
+                -t4,
+                mul_add(p.corner_one_point_z, t3, s_ang_b * p.corner_one_point_y),
+            ))
         + p.corner_one_free_length + h_corner_one;
     let deflection_corner_two = -(pz
-            + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t3
-                    - p.corner_two_point_x * t4))
+            + mul_add(
+                p.corner_two_point_x,
+                -t4,
+                mul_add(p.corner_two_point_z, t3, s_ang_b * p.corner_two_point_y),
+            ))
         + p.corner_two_free_length + h_corner_two;
-    (0.5 * (p.corner_one_stiffness * deflection_corner_one * deflection_corner_one
-                + p.corner_two_stiffness * deflection_corner_two * deflection_corner_two))
-        + (-p.platform_mass * t0
-                - p.arm_a_j_mass * (((t1
-                                + (p.arm_a_mount_y * t2 + t6 * p.arm_a_mount_z
-                                        - t5 * p.arm_a_mount_x))
-                            + t6 * p.arm_a_j_origin_z)
-                        + ((s_arm_a_j * t2 - t5 * c_arm_a_j) * p.arm_a_j_com_x
-                                + (t5 * s_arm_a_j + c_arm_a_j * t2) * p.arm_a_j_com_y
-                                + t6 * p.arm_a_j_com_z))
-                - p.arm_b_j_mass * (((t1
-                                + (p.arm_b_mount_y * t2 + t6 * p.arm_b_mount_z
-                                        - t5 * p.arm_b_mount_x))
-                            + t6 * p.arm_b_j_origin_z)
-                        + ((-t5 * c_arm_b_j - t6 * s_arm_b_j) * p.arm_b_j_com_x
-                                + p.arm_b_j_com_y * t2
-                                + (t6 * c_arm_b_j - t5 * s_arm_b_j) * p.arm_b_j_com_z))
-                - p.arm_c_j_mass * (((t1
-                                + (p.arm_c_mount_y * t2 + t6 * p.arm_c_mount_z
-                                        - t5 * p.arm_c_mount_x))
-                            + t6 * p.arm_c_j_origin_z)
-                        + ((c_arm_c_j * t2 + t6 * s_arm_c_j) * p.arm_c_j_com_y
-                                + (t6 * c_arm_c_j - s_arm_c_j * t2) * p.arm_c_j_com_z
-                                - t5 * p.arm_c_j_com_x))
-                - p.arm_d_j_mass * (((t1
-                                + (p.arm_d_mount_y * t2 + t6 * p.arm_d_mount_z
-                                        - t5 * p.arm_d_mount_x))
-                            + t6 * p.arm_d_j_origin_z)
-                        + ((s_arm_d_j * t2 - t5 * c_arm_d_j) * p.arm_d_j_com_x
-                                + (t5 * s_arm_d_j + c_arm_d_j * t2) * p.arm_d_j_com_y
-                                + t6 * p.arm_d_j_com_z))
-                - p.arm_e_j_mass * (((t1 + (p.arm_e_mount_y * t2 + t6 * p.arm_e_mount_z))
-                            + t6 * p.arm_e_j_origin_z)
-                        + ((-t5 * c_arm_e_j - t6 * s_arm_e_j) * p.arm_e_j_com_x
-                                + p.arm_e_j_com_y * t2
-                                + (t6 * c_arm_e_j - t5 * s_arm_e_j) * p.arm_e_j_com_z))
-                - p.arm_f_j_mass * (((t1
-                                + (p.arm_f_mount_y * t2 + t6 * p.arm_f_mount_z
-                                        - t5 * p.arm_f_mount_x))
-                            + t6 * p.arm_f_j_origin_z)
-                        + ((c_arm_f_j * t2 + t6 * s_arm_f_j) * p.arm_f_j_com_y
-                                + (t6 * c_arm_f_j - s_arm_f_j * t2) * p.arm_f_j_com_z
-                                - t5 * p.arm_f_j_com_x))
-                - p.arm_g_j_mass * (((t1
-                                + (p.arm_g_mount_y * t2 + t6 * p.arm_g_mount_z
-                                        - t5 * p.arm_g_mount_x))
-                            + t6 * p.arm_g_j_origin_z)
-                        + ((s_arm_g_j * t2 - t5 * c_arm_g_j) * p.arm_g_j_com_x
-                                + (t5 * s_arm_g_j + c_arm_g_j * t2) * p.arm_g_j_com_y
-                                + t6 * p.arm_g_j_com_z))
-                - p.arm_h_j_mass * (((t1
-                                + (p.arm_h_mount_y * t2 + t6 * p.arm_h_mount_z
-                                        - t5 * p.arm_h_mount_x))
-                            + t6 * p.arm_h_j_origin_z)
-                        + ((-t5 * c_arm_h_j - t6 * s_arm_h_j) * p.arm_h_j_com_x
-                                + p.arm_h_j_com_y * t2
-                                + (t6 * c_arm_h_j - t5 * s_arm_h_j) * p.arm_h_j_com_z))
-                - p.arm_i_j_mass * (((t1
-                                + (p.arm_i_mount_y * t2 + t6 * p.arm_i_mount_z
-                                        - t5 * p.arm_i_mount_x))
-                            + t6 * p.arm_i_j_origin_z)
-                        + ((c_arm_i_j * t2 + t6 * s_arm_i_j) * p.arm_i_j_com_y
-                                + (t6 * c_arm_i_j - s_arm_i_j * t2) * p.arm_i_j_com_z
-                                - t5 * p.arm_i_j_com_x)))
+    (0.5 * mul_add(
+            p.corner_two_stiffness * deflection_corner_two,
+            deflection_corner_two,
+            p.corner_one_stiffness * deflection_corner_one * deflection_corner_one,
+        ))
+        + (mul_add(
+                p.arm_c_j_mass,
+                -(mul_add(
+                        t6,
+                        p.arm_c_j_origin_z,
+                        t1
+                            + mul_add(
+                                t5,
+                                -p.arm_c_mount_x,
+                                mul_add(t6, p.arm_c_mount_z, p.arm_c_mount_y * t2),
+                            ),
+                    )
+                        + mul_add(
+                            t5,
+                            -p.arm_c_j_com_x,
+                            mul_add(
+                                mul_add(s_arm_c_j, -t2, t6 * c_arm_c_j),
+                                p.arm_c_j_com_z,
+                                mul_add(t6, s_arm_c_j, c_arm_c_j * t2) * p.arm_c_j_com_y,
+                            ),
+                        )),
+                mul_add(
+                    p.arm_b_j_mass,
+                    -(mul_add(
+                            t6,
+                            p.arm_b_j_origin_z,
+                            t1
+                                + mul_add(
+                                    t5,
+                                    -p.arm_b_mount_x,
+                                    mul_add(t6, p.arm_b_mount_z, p.arm_b_mount_y * t2),
+                                ),
+                        )
+                            + mul_add(
+                                mul_add(t5, -s_arm_b_j, t6 * c_arm_b_j),
+                                p.arm_b_j_com_z,
+                                mul_add(
+                                    p.arm_b_j_com_y,
+                                    t2,
+                                    mul_add(t6, -s_arm_b_j, -t5 * c_arm_b_j) * p.arm_b_j_com_x,
+                                ),
+                            )),
+                    mul_add(
+                        p.arm_a_j_mass,
+                        -(mul_add(
+                                t6,
+                                p.arm_a_j_origin_z,
+                                t1
+                                    + mul_add(
+                                        t5,
+                                        -p.arm_a_mount_x,
+                                        mul_add(t6, p.arm_a_mount_z, p.arm_a_mount_y * t2),
+                                    ),
+                            )
+                                + mul_add(
+                                    t6,
+                                    p.arm_a_j_com_z,
+                                    mul_add(
+                                        mul_add(c_arm_a_j, t2, t5 * s_arm_a_j),
+                                        p.arm_a_j_com_y,
+                                        mul_add(t5, -c_arm_a_j, s_arm_a_j * t2) * p.arm_a_j_com_x,
+                                    ),
+                                )),
+                        -p.platform_mass * t0,
+                    ),
+                ),
+            )
+                - mul_add(
+                    p.arm_g_j_mass,
+                    mul_add(
+                        t6,
+                        p.arm_g_j_origin_z,
+                        t1
+                            + mul_add(
+                                t5,
+                                -p.arm_g_mount_x,
+                                mul_add(t6, p.arm_g_mount_z, p.arm_g_mount_y * t2),
+                            ),
+                    )
+                        + mul_add(
+                            t6,
+                            p.arm_g_j_com_z,
+                            mul_add(
+                                mul_add(c_arm_g_j, t2, t5 * s_arm_g_j),
+                                p.arm_g_j_com_y,
+                                mul_add(t5, -c_arm_g_j, s_arm_g_j * t2) * p.arm_g_j_com_x,
+                            ),
+                        ),
+                    mul_add(
+                        p.arm_f_j_mass,
+                        mul_add(
+                            t6,
+                            p.arm_f_j_origin_z,
+                            t1
+                                + mul_add(
+                                    t5,
+                                    -p.arm_f_mount_x,
+                                    mul_add(t6, p.arm_f_mount_z, p.arm_f_mount_y * t2),
+                                ),
+                        )
+                            + mul_add(
+                                t5,
+                                -p.arm_f_j_com_x,
+                                mul_add(
+                                    mul_add(s_arm_f_j, -t2, t6 * c_arm_f_j),
+                                    p.arm_f_j_com_z,
+                                    mul_add(t6, s_arm_f_j, c_arm_f_j * t2) * p.arm_f_j_com_y,
+                                ),
+                            ),
+                        mul_add(
+                            p.arm_e_j_mass,
+                            mul_add(
+                                t6,
+                                p.arm_e_j_origin_z,
+                                t1 + mul_add(t6, p.arm_e_mount_z, p.arm_e_mount_y * t2),
+                            )
+                                + mul_add(
+                                    mul_add(t5, -s_arm_e_j, t6 * c_arm_e_j),
+                                    p.arm_e_j_com_z,
+                                    mul_add(
+                                        p.arm_e_j_com_y,
+                                        t2,
+                                        mul_add(t6, -s_arm_e_j, -t5 * c_arm_e_j) * p.arm_e_j_com_x,
+                                    ),
+                                ),
+                            p.arm_d_j_mass * (mul_add(
+                                    t6,
+                                    p.arm_d_j_origin_z,
+                                    t1
+                                        + mul_add(
+                                            t5,
+                                            -p.arm_d_mount_x,
+                                            mul_add(t6, p.arm_d_mount_z, p.arm_d_mount_y * t2),
+                                        ),
+                                )
+                                    + mul_add(
+                                        t6,
+                                        p.arm_d_j_com_z,
+                                        mul_add(
+                                            mul_add(c_arm_d_j, t2, t5 * s_arm_d_j),
+                                            p.arm_d_j_com_y,
+                                            mul_add(
+                                                t5,
+                                                -c_arm_d_j,
+                                                s_arm_d_j * t2,
+                                            ) * p.arm_d_j_com_x,
+                                        ),
+                                    )),
+                        ),
+                    ),
+                )
+                - mul_add(
+                    p.arm_i_j_mass,
+                    mul_add(
+                        t6,
+                        p.arm_i_j_origin_z,
+                        t1
+                            + mul_add(
+                                t5,
+                                -p.arm_i_mount_x,
+                                mul_add(t6, p.arm_i_mount_z, p.arm_i_mount_y * t2),
+                            ),
+                    )
+                        + mul_add(
+                            t5,
+                            -p.arm_i_j_com_x,
+                            mul_add(
+                                mul_add(s_arm_i_j, -t2, t6 * c_arm_i_j),
+                                p.arm_i_j_com_z,
+                                mul_add(t6, s_arm_i_j, c_arm_i_j * t2) * p.arm_i_j_com_y,
+                            ),
+                        ),
+                    p.arm_h_j_mass * (mul_add(
+                            t6,
+                            p.arm_h_j_origin_z,
+                            t1
+                                + mul_add(
+                                    t5,
+                                    -p.arm_h_mount_x,
+                                    mul_add(t6, p.arm_h_mount_z, p.arm_h_mount_y * t2),
+                                ),
+                        )
+                            + mul_add(
+                                mul_add(t5, -s_arm_h_j, t6 * c_arm_h_j),
+                                p.arm_h_j_com_z,
+                                mul_add(
+                                    p.arm_h_j_com_y,
+                                    t2,
+                                    mul_add(t6, -s_arm_h_j, -t5 * c_arm_h_j) * p.arm_h_j_com_x,
+                                ),
+                            )),
+                ))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -1936,20 +3193,41 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let (s_ang_c, c_ang_c) = sincos(ang_c);
     let deflection_rate_corner_one = hd_corner_one
         - (pz_dot
-                + (p.corner_one_point_y * t0
-                        + (-c_ang_c * p.corner_one_point_z * t1
-                                - s_ang_c * p.corner_one_point_z * t2)
-                        - (c_ang_c * p.corner_one_point_x * t2
-                                - s_ang_c * p.corner_one_point_x * t1)));
+                + (mul_add(
+                        p.corner_one_point_y,
+                        t0,
+                        mul_add(
+                            s_ang_c * p.corner_one_point_z,
+                            -t2,
+                            -c_ang_c * p.corner_one_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_ang_c * p.corner_one_point_x,
+                            -t1,
+                            c_ang_c * p.corner_one_point_x * t2,
+                        )));
     let deflection_rate_corner_two = hd_corner_two
         - (pz_dot
-                + (p.corner_two_point_y * t0
-                        + (-c_ang_c * p.corner_two_point_z * t1
-                                - s_ang_c * p.corner_two_point_z * t2)
-                        - (c_ang_c * p.corner_two_point_x * t2
-                                - s_ang_c * p.corner_two_point_x * t1)));
-    0.5 * (p.corner_one_damping * deflection_rate_corner_one * deflection_rate_corner_one
-            + p.corner_two_damping * deflection_rate_corner_two * deflection_rate_corner_two)
+                + (mul_add(
+                        p.corner_two_point_y,
+                        t0,
+                        mul_add(
+                            s_ang_c * p.corner_two_point_z,
+                            -t2,
+                            -c_ang_c * p.corner_two_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_ang_c * p.corner_two_point_x,
+                            -t1,
+                            c_ang_c * p.corner_two_point_x * t2,
+                        )));
+    0.5 * mul_add(
+        p.corner_two_damping * deflection_rate_corner_two,
+        deflection_rate_corner_two,
+        p.corner_one_damping * deflection_rate_corner_one * deflection_rate_corner_one,
+    )
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -2094,9 +3372,9 @@ pub fn dynamics_terms(
     let t10 = s_ang_b * s_ang_c;
     let t11 = c_ang_a * s_ang_c;
     let t12 = s_ang_a * s_ang_c;
-    let w_platform_x = ang_b_dot * c_ang_c - ang_a_dot * t9;
+    let w_platform_x = mul_add(ang_a_dot, -t9, ang_b_dot * c_ang_c);
     let t13 = w_platform_x * w_platform_x;
-    let w_platform_z = ang_b_dot * s_ang_c + ang_a_dot * t5;
+    let w_platform_z = mul_add(ang_a_dot, t5, ang_b_dot * s_ang_c);
     let t14 = w_platform_x * w_platform_z;
     let w_platform_y = t4 + ang_c_dot;
     let t15 = w_platform_z * w_platform_y;
@@ -2104,12 +3382,12 @@ pub fn dynamics_terms(
     let t17 = p.gravity_z * t9;
     let t18 = p.gravity_z * t5;
     let t19 = p.arm_a_mount_z * p.arm_a_mount_z;
-    let t20 = w_platform_y * p.arm_a_mount_z - w_platform_z * p.arm_a_mount_y;
-    let t21 = w_platform_z * p.arm_a_mount_x - w_platform_x * p.arm_a_mount_z;
-    let t22 = w_platform_x * p.arm_a_mount_y - w_platform_y * p.arm_a_mount_x;
+    let t20 = mul_add(w_platform_z, -p.arm_a_mount_y, w_platform_y * p.arm_a_mount_z);
+    let t21 = mul_add(w_platform_x, -p.arm_a_mount_z, w_platform_z * p.arm_a_mount_x);
+    let t22 = mul_add(w_platform_y, -p.arm_a_mount_x, w_platform_x * p.arm_a_mount_y);
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
-    let w_arm_a_j_x = w_platform_x * c_arm_a_j + w_platform_y * s_arm_a_j;
-    let w_arm_a_j_y = w_platform_y * c_arm_a_j - w_platform_x * s_arm_a_j;
+    let w_arm_a_j_x = mul_add(w_platform_y, s_arm_a_j, w_platform_x * c_arm_a_j);
+    let w_arm_a_j_y = mul_add(w_platform_x, -s_arm_a_j, w_platform_y * c_arm_a_j);
     let t23 = w_arm_a_j_x * w_arm_a_j_y;
     let w_arm_a_j_z = w_platform_z + arm_a_j_dot;
     let t24 = w_arm_a_j_x * w_arm_a_j_z;
@@ -2121,15 +3399,19 @@ pub fn dynamics_terms(
     let t30 = s_arm_a_j * p.arm_a_j_mass;
     let t31 = p.arm_a_j_mass * p.arm_a_j_com_x;
     let t32 = p.arm_a_j_mass * p.arm_a_j_com_y;
-    g[6] = -((t17 * s_arm_a_j + c_arm_a_j * t1) * t31 - (s_arm_a_j * t1 - t17 * c_arm_a_j) * t32);
+    g[6] = -mul_add(
+        mul_add(t17, -c_arm_a_j, s_arm_a_j * t1),
+        -t32,
+        mul_add(c_arm_a_j, t1, t17 * s_arm_a_j) * t31,
+    );
     let t33 = p.arm_a_j_mass * p.arm_a_j_com_z;
     let t34 = p.arm_b_mount_y * p.arm_b_mount_y;
-    let t35 = w_platform_y * p.arm_b_mount_z - w_platform_z * p.arm_b_mount_y;
-    let t36 = w_platform_z * p.arm_b_mount_x - w_platform_x * p.arm_b_mount_z;
-    let t37 = w_platform_x * p.arm_b_mount_y - w_platform_y * p.arm_b_mount_x;
+    let t35 = mul_add(w_platform_z, -p.arm_b_mount_y, w_platform_y * p.arm_b_mount_z);
+    let t36 = mul_add(w_platform_x, -p.arm_b_mount_z, w_platform_z * p.arm_b_mount_x);
+    let t37 = mul_add(w_platform_y, -p.arm_b_mount_x, w_platform_x * p.arm_b_mount_y);
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
-    let w_arm_b_j_x = w_platform_x * c_arm_b_j - w_platform_z * s_arm_b_j;
-    let w_arm_b_j_z = w_platform_x * s_arm_b_j + w_platform_z * c_arm_b_j;
+    let w_arm_b_j_x = mul_add(w_platform_z, -s_arm_b_j, w_platform_x * c_arm_b_j);
+    let w_arm_b_j_z = mul_add(w_platform_z, c_arm_b_j, w_platform_x * s_arm_b_j);
     let t38 = w_arm_b_j_x * w_arm_b_j_z;
     let w_arm_b_j_y = w_platform_y + arm_b_j_dot;
     let t39 = w_arm_b_j_x * w_arm_b_j_y;
@@ -2142,14 +3424,18 @@ pub fn dynamics_terms(
     let t46 = p.arm_b_j_mass * p.arm_b_j_com_x;
     let t47 = p.arm_b_j_mass * p.arm_b_j_com_y;
     let t48 = p.arm_b_j_mass * p.arm_b_j_com_z;
-    g[7] = -((-t17 * c_arm_b_j - t18 * s_arm_b_j) * t48 - (t18 * c_arm_b_j - t17 * s_arm_b_j) * t46);
+    g[7] = -mul_add(
+        mul_add(t17, -s_arm_b_j, t18 * c_arm_b_j),
+        -t46,
+        mul_add(t18, -s_arm_b_j, -t17 * c_arm_b_j) * t48,
+    );
     let t49 = p.arm_c_mount_x * p.arm_c_mount_x;
-    let t50 = w_platform_y * p.arm_c_mount_z - w_platform_z * p.arm_c_mount_y;
-    let t51 = w_platform_z * p.arm_c_mount_x - w_platform_x * p.arm_c_mount_z;
-    let t52 = w_platform_x * p.arm_c_mount_y - w_platform_y * p.arm_c_mount_x;
+    let t50 = mul_add(w_platform_z, -p.arm_c_mount_y, w_platform_y * p.arm_c_mount_z);
+    let t51 = mul_add(w_platform_x, -p.arm_c_mount_z, w_platform_z * p.arm_c_mount_x);
+    let t52 = mul_add(w_platform_y, -p.arm_c_mount_x, w_platform_x * p.arm_c_mount_y);
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
-    let w_arm_c_j_y = w_platform_y * c_arm_c_j + w_platform_z * s_arm_c_j;
-    let w_arm_c_j_z = w_platform_z * c_arm_c_j - w_platform_y * s_arm_c_j;
+    let w_arm_c_j_y = mul_add(w_platform_z, s_arm_c_j, w_platform_y * c_arm_c_j);
+    let w_arm_c_j_z = mul_add(w_platform_y, -s_arm_c_j, w_platform_z * c_arm_c_j);
     let t53 = w_arm_c_j_y * w_arm_c_j_z;
     let w_arm_c_j_x = w_platform_x + arm_c_j_dot;
     let t54 = w_arm_c_j_y * w_arm_c_j_x;
@@ -2162,14 +3448,18 @@ pub fn dynamics_terms(
     let t61 = p.arm_c_j_mass * p.arm_c_j_com_x;
     let t62 = p.arm_c_j_mass * p.arm_c_j_com_y;
     let t63 = p.arm_c_j_mass * p.arm_c_j_com_z;
-    g[8] = -((t18 * c_arm_c_j - s_arm_c_j * t1) * t62 - (c_arm_c_j * t1 + t18 * s_arm_c_j) * t63);
+    g[8] = -mul_add(
+        mul_add(t18, s_arm_c_j, c_arm_c_j * t1),
+        -t63,
+        mul_add(s_arm_c_j, -t1, t18 * c_arm_c_j) * t62,
+    );
     let t64 = p.arm_d_mount_z * p.arm_d_mount_z;
-    let t65 = w_platform_y * p.arm_d_mount_z - w_platform_z * p.arm_d_mount_y;
-    let t66 = w_platform_z * p.arm_d_mount_x - w_platform_x * p.arm_d_mount_z;
-    let t67 = w_platform_x * p.arm_d_mount_y - w_platform_y * p.arm_d_mount_x;
+    let t65 = mul_add(w_platform_z, -p.arm_d_mount_y, w_platform_y * p.arm_d_mount_z);
+    let t66 = mul_add(w_platform_x, -p.arm_d_mount_z, w_platform_z * p.arm_d_mount_x);
+    let t67 = mul_add(w_platform_y, -p.arm_d_mount_x, w_platform_x * p.arm_d_mount_y);
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
-    let w_arm_d_j_x = w_platform_x * c_arm_d_j + w_platform_y * s_arm_d_j;
-    let w_arm_d_j_y = w_platform_y * c_arm_d_j - w_platform_x * s_arm_d_j;
+    let w_arm_d_j_x = mul_add(w_platform_y, s_arm_d_j, w_platform_x * c_arm_d_j);
+    let w_arm_d_j_y = mul_add(w_platform_x, -s_arm_d_j, w_platform_y * c_arm_d_j);
     let t68 = w_arm_d_j_x * w_arm_d_j_y;
     let w_arm_d_j_z = w_platform_z + arm_d_j_dot;
     let t69 = w_arm_d_j_x * w_arm_d_j_z;
@@ -2181,13 +3471,17 @@ pub fn dynamics_terms(
     let t75 = s_arm_d_j * p.arm_d_j_mass;
     let t76 = p.arm_d_j_mass * p.arm_d_j_com_x;
     let t77 = p.arm_d_j_mass * p.arm_d_j_com_y;
-    g[9] = -((t17 * s_arm_d_j + c_arm_d_j * t1) * t76 - (s_arm_d_j * t1 - t17 * c_arm_d_j) * t77);
+    g[9] = -mul_add(
+        mul_add(t17, -c_arm_d_j, s_arm_d_j * t1),
+        -t77,
+        mul_add(c_arm_d_j, t1, t17 * s_arm_d_j) * t76,
+    );
     let t78 = p.arm_d_j_mass * p.arm_d_j_com_z;
     let t79 = p.arm_e_mount_y * p.arm_e_mount_y;
-    let t80 = w_platform_y * p.arm_e_mount_z - w_platform_z * p.arm_e_mount_y;
+    let t80 = mul_add(w_platform_z, -p.arm_e_mount_y, w_platform_y * p.arm_e_mount_z);
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
-    let w_arm_e_j_x = w_platform_x * c_arm_e_j - w_platform_z * s_arm_e_j;
-    let w_arm_e_j_z = w_platform_x * s_arm_e_j + w_platform_z * c_arm_e_j;
+    let w_arm_e_j_x = mul_add(w_platform_z, -s_arm_e_j, w_platform_x * c_arm_e_j);
+    let w_arm_e_j_z = mul_add(w_platform_z, c_arm_e_j, w_platform_x * s_arm_e_j);
     let t81 = w_arm_e_j_x * w_arm_e_j_z;
     let w_arm_e_j_y = w_platform_y + arm_e_j_dot;
     let t82 = w_arm_e_j_x * w_arm_e_j_y;
@@ -2199,14 +3493,18 @@ pub fn dynamics_terms(
     let t88 = p.arm_e_j_mass * p.arm_e_j_com_x;
     let t89 = p.arm_e_j_mass * p.arm_e_j_com_y;
     let t90 = p.arm_e_j_mass * p.arm_e_j_com_z;
-    g[10] = -((-t17 * c_arm_e_j - t18 * s_arm_e_j) * t90 - (t18 * c_arm_e_j - t17 * s_arm_e_j) * t88);
+    g[10] = -mul_add(
+        mul_add(t17, -s_arm_e_j, t18 * c_arm_e_j),
+        -t88,
+        mul_add(t18, -s_arm_e_j, -t17 * c_arm_e_j) * t90,
+    );
     let t91 = p.arm_f_mount_x * p.arm_f_mount_x;
-    let t92 = w_platform_y * p.arm_f_mount_z - w_platform_z * p.arm_f_mount_y;
-    let t93 = w_platform_z * p.arm_f_mount_x - w_platform_x * p.arm_f_mount_z;
-    let t94 = w_platform_x * p.arm_f_mount_y - w_platform_y * p.arm_f_mount_x;
+    let t92 = mul_add(w_platform_z, -p.arm_f_mount_y, w_platform_y * p.arm_f_mount_z);
+    let t93 = mul_add(w_platform_x, -p.arm_f_mount_z, w_platform_z * p.arm_f_mount_x);
+    let t94 = mul_add(w_platform_y, -p.arm_f_mount_x, w_platform_x * p.arm_f_mount_y);
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
-    let w_arm_f_j_y = w_platform_y * c_arm_f_j + w_platform_z * s_arm_f_j;
-    let w_arm_f_j_z = w_platform_z * c_arm_f_j - w_platform_y * s_arm_f_j;
+    let w_arm_f_j_y = mul_add(w_platform_z, s_arm_f_j, w_platform_y * c_arm_f_j);
+    let w_arm_f_j_z = mul_add(w_platform_y, -s_arm_f_j, w_platform_z * c_arm_f_j);
     let t95 = w_arm_f_j_y * w_arm_f_j_z;
     let w_arm_f_j_x = w_platform_x + arm_f_j_dot;
     let t96 = w_arm_f_j_y * w_arm_f_j_x;
@@ -2219,14 +3517,18 @@ pub fn dynamics_terms(
     let t103 = p.arm_f_j_mass * p.arm_f_j_com_x;
     let t104 = p.arm_f_j_mass * p.arm_f_j_com_y;
     let t105 = p.arm_f_j_mass * p.arm_f_j_com_z;
-    g[11] = -((t18 * c_arm_f_j - s_arm_f_j * t1) * t104 - (c_arm_f_j * t1 + t18 * s_arm_f_j) * t105);
+    g[11] = -mul_add(
+        mul_add(t18, s_arm_f_j, c_arm_f_j * t1),
+        -t105,
+        mul_add(s_arm_f_j, -t1, t18 * c_arm_f_j) * t104,
+    );
     let t106 = p.arm_g_mount_z * p.arm_g_mount_z;
-    let t107 = w_platform_y * p.arm_g_mount_z - w_platform_z * p.arm_g_mount_y;
-    let t108 = w_platform_z * p.arm_g_mount_x - w_platform_x * p.arm_g_mount_z;
-    let t109 = w_platform_x * p.arm_g_mount_y - w_platform_y * p.arm_g_mount_x;
+    let t107 = mul_add(w_platform_z, -p.arm_g_mount_y, w_platform_y * p.arm_g_mount_z);
+    let t108 = mul_add(w_platform_x, -p.arm_g_mount_z, w_platform_z * p.arm_g_mount_x);
+    let t109 = mul_add(w_platform_y, -p.arm_g_mount_x, w_platform_x * p.arm_g_mount_y);
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
-    let w_arm_g_j_x = w_platform_x * c_arm_g_j + w_platform_y * s_arm_g_j;
-    let w_arm_g_j_y = w_platform_y * c_arm_g_j - w_platform_x * s_arm_g_j;
+    let w_arm_g_j_x = mul_add(w_platform_y, s_arm_g_j, w_platform_x * c_arm_g_j);
+    let w_arm_g_j_y = mul_add(w_platform_x, -s_arm_g_j, w_platform_y * c_arm_g_j);
     let t110 = w_arm_g_j_x * w_arm_g_j_y;
     let w_arm_g_j_z = w_platform_z + arm_g_j_dot;
     let t111 = w_arm_g_j_x * w_arm_g_j_z;
@@ -2238,15 +3540,19 @@ pub fn dynamics_terms(
     let t117 = s_arm_g_j * p.arm_g_j_mass;
     let t118 = p.arm_g_j_mass * p.arm_g_j_com_x;
     let t119 = p.arm_g_j_mass * p.arm_g_j_com_y;
-    g[12] = -((t17 * s_arm_g_j + c_arm_g_j * t1) * t118 - (s_arm_g_j * t1 - t17 * c_arm_g_j) * t119);
+    g[12] = -mul_add(
+        mul_add(t17, -c_arm_g_j, s_arm_g_j * t1),
+        -t119,
+        mul_add(c_arm_g_j, t1, t17 * s_arm_g_j) * t118,
+    );
     let t120 = p.arm_g_j_mass * p.arm_g_j_com_z;
     let t121 = p.arm_h_mount_y * p.arm_h_mount_y;
-    let t122 = w_platform_y * p.arm_h_mount_z - w_platform_z * p.arm_h_mount_y;
-    let t123 = w_platform_z * p.arm_h_mount_x - w_platform_x * p.arm_h_mount_z;
-    let t124 = w_platform_x * p.arm_h_mount_y - w_platform_y * p.arm_h_mount_x;
+    let t122 = mul_add(w_platform_z, -p.arm_h_mount_y, w_platform_y * p.arm_h_mount_z);
+    let t123 = mul_add(w_platform_x, -p.arm_h_mount_z, w_platform_z * p.arm_h_mount_x);
+    let t124 = mul_add(w_platform_y, -p.arm_h_mount_x, w_platform_x * p.arm_h_mount_y);
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
-    let w_arm_h_j_x = w_platform_x * c_arm_h_j - w_platform_z * s_arm_h_j;
-    let w_arm_h_j_z = w_platform_x * s_arm_h_j + w_platform_z * c_arm_h_j;
+    let w_arm_h_j_x = mul_add(w_platform_z, -s_arm_h_j, w_platform_x * c_arm_h_j);
+    let w_arm_h_j_z = mul_add(w_platform_z, c_arm_h_j, w_platform_x * s_arm_h_j);
     let t125 = w_arm_h_j_x * w_arm_h_j_z;
     let w_arm_h_j_y = w_platform_y + arm_h_j_dot;
     let t126 = w_arm_h_j_x * w_arm_h_j_y;
@@ -2259,15 +3565,18 @@ pub fn dynamics_terms(
     let t133 = p.arm_h_j_mass * p.arm_h_j_com_x;
     let t134 = p.arm_h_j_mass * p.arm_h_j_com_y;
     let t135 = p.arm_h_j_mass * p.arm_h_j_com_z;
-    g[13] = -((-t17 * c_arm_h_j - t18 * s_arm_h_j) * t135
-            - (t18 * c_arm_h_j - t17 * s_arm_h_j) * t133);
+    g[13] = -mul_add(
+        mul_add(t17, -s_arm_h_j, t18 * c_arm_h_j),
+        -t133,
+        mul_add(t18, -s_arm_h_j, -t17 * c_arm_h_j) * t135,
+    );
     let t136 = p.arm_i_mount_x * p.arm_i_mount_x;
-    let t137 = w_platform_y * p.arm_i_mount_z - w_platform_z * p.arm_i_mount_y;
-    let t138 = w_platform_z * p.arm_i_mount_x - w_platform_x * p.arm_i_mount_z;
-    let t139 = w_platform_x * p.arm_i_mount_y - w_platform_y * p.arm_i_mount_x;
+    let t137 = mul_add(w_platform_z, -p.arm_i_mount_y, w_platform_y * p.arm_i_mount_z);
+    let t138 = mul_add(w_platform_x, -p.arm_i_mount_z, w_platform_z * p.arm_i_mount_x);
+    let t139 = mul_add(w_platform_y, -p.arm_i_mount_x, w_platform_x * p.arm_i_mount_y);
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
-    let w_arm_i_j_y = w_platform_y * c_arm_i_j + w_platform_z * s_arm_i_j;
-    let w_arm_i_j_z = w_platform_z * c_arm_i_j - w_platform_y * s_arm_i_j;
+    let w_arm_i_j_y = mul_add(w_platform_z, s_arm_i_j, w_platform_y * c_arm_i_j);
+    let w_arm_i_j_z = mul_add(w_platform_y, -s_arm_i_j, w_platform_z * c_arm_i_j);
     let t140 = w_arm_i_j_y * w_arm_i_j_z;
     let w_arm_i_j_x = w_platform_x + arm_i_j_dot;
     let t141 = w_arm_i_j_y * w_arm_i_j_x;
@@ -2280,79 +3589,107 @@ pub fn dynamics_terms(
     let t148 = p.arm_i_j_mass * p.arm_i_j_com_x;
     let t149 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t150 = p.arm_i_j_mass * p.arm_i_j_com_z;
-    g[14] = -((t18 * c_arm_i_j - s_arm_i_j * t1) * t149 - (c_arm_i_j * t1 + t18 * s_arm_i_j) * t150);
-    let t151 = w_arm_a_j_y * p.arm_a_j_com_z - w_arm_a_j_z * p.arm_a_j_com_y;
-    let t152 = w_arm_a_j_z * p.arm_a_j_com_x - w_arm_a_j_x * p.arm_a_j_com_z;
-    let t153 = w_arm_a_j_x * p.arm_a_j_com_y - w_arm_a_j_y * p.arm_a_j_com_x;
-    let t154 = w_arm_b_j_y * p.arm_b_j_com_z - w_arm_b_j_z * p.arm_b_j_com_y;
-    let t155 = w_arm_b_j_z * p.arm_b_j_com_x - w_arm_b_j_x * p.arm_b_j_com_z;
-    let t156 = w_arm_b_j_x * p.arm_b_j_com_y - w_arm_b_j_y * p.arm_b_j_com_x;
-    let t157 = w_arm_c_j_y * p.arm_c_j_com_z - w_arm_c_j_z * p.arm_c_j_com_y;
-    let t158 = w_arm_c_j_z * p.arm_c_j_com_x - w_arm_c_j_x * p.arm_c_j_com_z;
-    let t159 = w_arm_c_j_x * p.arm_c_j_com_y - w_arm_c_j_y * p.arm_c_j_com_x;
-    let t160 = w_arm_d_j_y * p.arm_d_j_com_z - w_arm_d_j_z * p.arm_d_j_com_y;
-    let t161 = w_arm_d_j_z * p.arm_d_j_com_x - w_arm_d_j_x * p.arm_d_j_com_z;
-    let t162 = w_arm_d_j_x * p.arm_d_j_com_y - w_arm_d_j_y * p.arm_d_j_com_x;
-    let t163 = w_arm_e_j_y * p.arm_e_j_com_z - w_arm_e_j_z * p.arm_e_j_com_y;
-    let t164 = w_arm_e_j_z * p.arm_e_j_com_x - w_arm_e_j_x * p.arm_e_j_com_z;
-    let t165 = w_arm_e_j_x * p.arm_e_j_com_y - w_arm_e_j_y * p.arm_e_j_com_x;
-    let t166 = w_arm_f_j_y * p.arm_f_j_com_z - w_arm_f_j_z * p.arm_f_j_com_y;
-    let t167 = w_arm_f_j_z * p.arm_f_j_com_x - w_arm_f_j_x * p.arm_f_j_com_z;
-    let t168 = w_arm_f_j_x * p.arm_f_j_com_y - w_arm_f_j_y * p.arm_f_j_com_x;
-    let t169 = w_arm_g_j_y * p.arm_g_j_com_z - w_arm_g_j_z * p.arm_g_j_com_y;
-    let t170 = w_arm_g_j_z * p.arm_g_j_com_x - w_arm_g_j_x * p.arm_g_j_com_z;
-    let t171 = w_arm_g_j_x * p.arm_g_j_com_y - w_arm_g_j_y * p.arm_g_j_com_x;
-    let t172 = w_arm_h_j_y * p.arm_h_j_com_z - w_arm_h_j_z * p.arm_h_j_com_y;
-    let t173 = w_arm_h_j_z * p.arm_h_j_com_x - w_arm_h_j_x * p.arm_h_j_com_z;
-    let t174 = w_arm_h_j_x * p.arm_h_j_com_y - w_arm_h_j_y * p.arm_h_j_com_x;
-    let t175 = w_arm_i_j_y * p.arm_i_j_com_z - w_arm_i_j_z * p.arm_i_j_com_y;
-    let t176 = w_arm_i_j_z * p.arm_i_j_com_x - w_arm_i_j_x * p.arm_i_j_com_z;
-    let t177 = w_arm_i_j_x * p.arm_i_j_com_y - w_arm_i_j_y * p.arm_i_j_com_x;
+    g[14] = -mul_add(
+        mul_add(t18, s_arm_i_j, c_arm_i_j * t1),
+        -t150,
+        mul_add(s_arm_i_j, -t1, t18 * c_arm_i_j) * t149,
+    );
+    let t151 = mul_add(w_arm_a_j_z, -p.arm_a_j_com_y, w_arm_a_j_y * p.arm_a_j_com_z);
+    let t152 = mul_add(w_arm_a_j_x, -p.arm_a_j_com_z, w_arm_a_j_z * p.arm_a_j_com_x);
+    let t153 = mul_add(w_arm_a_j_y, -p.arm_a_j_com_x, w_arm_a_j_x * p.arm_a_j_com_y);
+    let t154 = mul_add(w_arm_b_j_z, -p.arm_b_j_com_y, w_arm_b_j_y * p.arm_b_j_com_z);
+    let t155 = mul_add(w_arm_b_j_x, -p.arm_b_j_com_z, w_arm_b_j_z * p.arm_b_j_com_x);
+    let t156 = mul_add(w_arm_b_j_y, -p.arm_b_j_com_x, w_arm_b_j_x * p.arm_b_j_com_y);
+    let t157 = mul_add(w_arm_c_j_z, -p.arm_c_j_com_y, w_arm_c_j_y * p.arm_c_j_com_z);
+    let t158 = mul_add(w_arm_c_j_x, -p.arm_c_j_com_z, w_arm_c_j_z * p.arm_c_j_com_x);
+    let t159 = mul_add(w_arm_c_j_y, -p.arm_c_j_com_x, w_arm_c_j_x * p.arm_c_j_com_y);
+    let t160 = mul_add(w_arm_d_j_z, -p.arm_d_j_com_y, w_arm_d_j_y * p.arm_d_j_com_z);
+    let t161 = mul_add(w_arm_d_j_x, -p.arm_d_j_com_z, w_arm_d_j_z * p.arm_d_j_com_x);
+    let t162 = mul_add(w_arm_d_j_y, -p.arm_d_j_com_x, w_arm_d_j_x * p.arm_d_j_com_y);
+    let t163 = mul_add(w_arm_e_j_z, -p.arm_e_j_com_y, w_arm_e_j_y * p.arm_e_j_com_z);
+    let t164 = mul_add(w_arm_e_j_x, -p.arm_e_j_com_z, w_arm_e_j_z * p.arm_e_j_com_x);
+    let t165 = mul_add(w_arm_e_j_y, -p.arm_e_j_com_x, w_arm_e_j_x * p.arm_e_j_com_y);
+    let t166 = mul_add(w_arm_f_j_z, -p.arm_f_j_com_y, w_arm_f_j_y * p.arm_f_j_com_z);
+    let t167 = mul_add(w_arm_f_j_x, -p.arm_f_j_com_z, w_arm_f_j_z * p.arm_f_j_com_x);
+    let t168 = mul_add(w_arm_f_j_y, -p.arm_f_j_com_x, w_arm_f_j_x * p.arm_f_j_com_y);
+    let t169 = mul_add(w_arm_g_j_z, -p.arm_g_j_com_y, w_arm_g_j_y * p.arm_g_j_com_z);
+    let t170 = mul_add(w_arm_g_j_x, -p.arm_g_j_com_z, w_arm_g_j_z * p.arm_g_j_com_x);
+    let t171 = mul_add(w_arm_g_j_y, -p.arm_g_j_com_x, w_arm_g_j_x * p.arm_g_j_com_y);
+    let t172 = mul_add(w_arm_h_j_z, -p.arm_h_j_com_y, w_arm_h_j_y * p.arm_h_j_com_z);
+    let t173 = mul_add(w_arm_h_j_x, -p.arm_h_j_com_z, w_arm_h_j_z * p.arm_h_j_com_x);
+    let t174 = mul_add(w_arm_h_j_y, -p.arm_h_j_com_x, w_arm_h_j_x * p.arm_h_j_com_y);
+    let t175 = mul_add(w_arm_i_j_z, -p.arm_i_j_com_y, w_arm_i_j_y * p.arm_i_j_com_z);
+    let t176 = mul_add(w_arm_i_j_x, -p.arm_i_j_com_z, w_arm_i_j_z * p.arm_i_j_com_x);
+    let t177 = mul_add(w_arm_i_j_y, -p.arm_i_j_com_x, w_arm_i_j_x * p.arm_i_j_com_y);
     let t178 = p.corner_one_stiffness * (-(pz
-                + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t5
-                        - p.corner_one_point_x * t9))
+                + mul_add(
+                    p.corner_one_point_x,
+                    -t9,
+                    mul_add(p.corner_one_point_z, t5, s_ang_b * p.corner_one_point_y),
+                ))
             + p.corner_one_free_length + h_corner_one);
     let t179 = p.corner_one_damping * (hd_corner_one
             - (pz_dot
-                    + (p.corner_one_point_y * t0
-                            + (-ang_b_dot * p.corner_one_point_z * t6
-                                    - ang_c_dot * p.corner_one_point_z * t9)
-                            - (ang_c_dot * p.corner_one_point_x * t5
-                                    - ang_b_dot * p.corner_one_point_x * t10))));
+                    + (mul_add(
+                            p.corner_one_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_one_point_z,
+                                -t9,
+                                -ang_b_dot * p.corner_one_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                ang_b_dot * p.corner_one_point_x,
+                                -t10,
+                                ang_c_dot * p.corner_one_point_x * t5,
+                            ))));
     let t180 = p.corner_two_stiffness * (-(pz
-                + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t5
-                        - p.corner_two_point_x * t9))
+                + mul_add(
+                    p.corner_two_point_x,
+                    -t9,
+                    mul_add(p.corner_two_point_z, t5, s_ang_b * p.corner_two_point_y),
+                ))
             + p.corner_two_free_length + h_corner_two);
     let t181 = p.corner_two_damping * (hd_corner_two
             - (pz_dot
-                    + (p.corner_two_point_y * t0
-                            + (-ang_b_dot * p.corner_two_point_z * t6
-                                    - ang_c_dot * p.corner_two_point_z * t9)
-                            - (ang_c_dot * p.corner_two_point_x * t5
-                                    - ang_b_dot * p.corner_two_point_x * t10))));
-    let t182 = -c_arm_a_j * t32 - s_arm_a_j * t31;
-    let t183 = c_arm_a_j * t31 - s_arm_a_j * t32;
-    let h_2_6 = -t182 * t9 + s_ang_b * t183;
+                    + (mul_add(
+                            p.corner_two_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_two_point_z,
+                                -t9,
+                                -ang_b_dot * p.corner_two_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                ang_b_dot * p.corner_two_point_x,
+                                -t10,
+                                ang_c_dot * p.corner_two_point_x * t5,
+                            ))));
+    let t182 = mul_add(s_arm_a_j, -t31, -c_arm_a_j * t32);
+    let t183 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
+    let h_2_6 = mul_add(s_ang_b, t183, -t182 * t9);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t184 = c_ang_b * t183 + t182 * t10;
-    let h_0_6 = t182 * t7 - s_ang_a * t184;
+    let t184 = mul_add(t182, t10, c_ang_b * t183);
+    let h_0_6 = mul_add(s_ang_a, -t184, t182 * t7);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = c_ang_a * t184 + t182 * t8;
+    let h_1_6 = mul_add(t182, t8, c_ang_a * t184);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t185 = p.arm_a_mount_x * t183;
     let t186 = p.arm_a_j_com_z * t32;
     let t187 = p.arm_a_j_com_z * t31;
-    let t188 = -c_arm_b_j * t46 - s_arm_b_j * t48;
-    let t189 = -s_arm_b_j * t46 + c_arm_b_j * t48;
-    let t190 = s_ang_c * t188 + c_ang_c * t189;
-    let t191 = c_ang_c * t188 - s_ang_c * t189;
-    let h_0_7 = c_ang_a * t190 + t191 * t3;
+    let t188 = mul_add(s_arm_b_j, -t48, -c_arm_b_j * t46);
+    let t189 = mul_add(c_arm_b_j, t48, -s_arm_b_j * t46);
+    let t190 = mul_add(c_ang_c, t189, s_ang_c * t188);
+    let t191 = mul_add(s_ang_c, -t189, c_ang_c * t188);
+    let h_0_7 = mul_add(t191, t3, c_ang_a * t190);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = -t191 * t2 + s_ang_a * t190;
+    let h_1_7 = mul_add(s_ang_a, t190, -t191 * t2);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
     let h_2_7 = c_ang_b * t191;
@@ -2361,44 +3698,44 @@ pub fn dynamics_terms(
     let t192 = p.arm_b_j_com_z * t47;
     let t193 = p.arm_b_j_com_x * t47;
     let t194 = p.arm_b_j_origin_z * t189;
-    let t195 = c_arm_c_j * t62 - s_arm_c_j * t63;
-    let t196 = -c_arm_c_j * t63 - s_arm_c_j * t62;
-    let h_2_8 = t195 * t5 + s_ang_b * t196;
+    let t195 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
+    let t196 = mul_add(s_arm_c_j, -t62, -c_arm_c_j * t63);
+    let h_2_8 = mul_add(s_ang_b, t196, t195 * t5);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t197 = c_ang_b * t196 - t195 * t6;
-    let h_0_8 = t195 * t11 - s_ang_a * t197;
+    let t197 = mul_add(t195, -t6, c_ang_b * t196);
+    let h_0_8 = mul_add(s_ang_a, -t197, t195 * t11);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = c_ang_a * t197 + t195 * t12;
+    let h_1_8 = mul_add(t195, t12, c_ang_a * t197);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
     let t198 = p.arm_c_j_com_z * t61;
     let t199 = p.arm_c_j_com_y * t61;
     let t200 = p.arm_c_mount_y * t195;
-    let t201 = -c_arm_d_j * t77 - s_arm_d_j * t76;
-    let t202 = c_arm_d_j * t76 - s_arm_d_j * t77;
-    let h_2_9 = -t201 * t9 + s_ang_b * t202;
+    let t201 = mul_add(s_arm_d_j, -t76, -c_arm_d_j * t77);
+    let t202 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
+    let h_2_9 = mul_add(s_ang_b, t202, -t201 * t9);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t203 = c_ang_b * t202 + t201 * t10;
-    let h_0_9 = t201 * t7 - s_ang_a * t203;
+    let t203 = mul_add(t201, t10, c_ang_b * t202);
+    let h_0_9 = mul_add(s_ang_a, -t203, t201 * t7);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = c_ang_a * t203 + t201 * t8;
+    let h_1_9 = mul_add(t201, t8, c_ang_a * t203);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
     let t204 = p.arm_d_mount_x * t202;
     let t205 = p.arm_d_j_com_z * t77;
     let t206 = p.arm_d_j_com_z * t76;
-    let t207 = -c_arm_e_j * t88 - s_arm_e_j * t90;
-    let t208 = -s_arm_e_j * t88 + c_arm_e_j * t90;
-    let t209 = s_ang_c * t207 + c_ang_c * t208;
-    let t210 = c_ang_c * t207 - s_ang_c * t208;
-    let h_0_10 = c_ang_a * t209 + t210 * t3;
+    let t207 = mul_add(s_arm_e_j, -t90, -c_arm_e_j * t88);
+    let t208 = mul_add(c_arm_e_j, t90, -s_arm_e_j * t88);
+    let t209 = mul_add(c_ang_c, t208, s_ang_c * t207);
+    let t210 = mul_add(s_ang_c, -t208, c_ang_c * t207);
+    let h_0_10 = mul_add(t210, t3, c_ang_a * t209);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = -t210 * t2 + s_ang_a * t209;
+    let h_1_10 = mul_add(s_ang_a, t209, -t210 * t2);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
     let h_2_10 = c_ang_b * t210;
@@ -2407,44 +3744,44 @@ pub fn dynamics_terms(
     let t211 = p.arm_e_j_com_z * t89;
     let t212 = p.arm_e_j_com_x * t89;
     let t213 = p.arm_e_j_origin_z * t208;
-    let t214 = c_arm_f_j * t104 - s_arm_f_j * t105;
-    let t215 = -c_arm_f_j * t105 - s_arm_f_j * t104;
-    let h_2_11 = t214 * t5 + s_ang_b * t215;
+    let t214 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
+    let t215 = mul_add(s_arm_f_j, -t104, -c_arm_f_j * t105);
+    let h_2_11 = mul_add(s_ang_b, t215, t214 * t5);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t216 = c_ang_b * t215 - t214 * t6;
-    let h_0_11 = t214 * t11 - s_ang_a * t216;
+    let t216 = mul_add(t214, -t6, c_ang_b * t215);
+    let h_0_11 = mul_add(s_ang_a, -t216, t214 * t11);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_ang_a * t216 + t214 * t12;
+    let h_1_11 = mul_add(t214, t12, c_ang_a * t216);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
     let t217 = p.arm_f_j_com_z * t103;
     let t218 = p.arm_f_j_com_y * t103;
     let t219 = p.arm_f_mount_y * t214;
-    let t220 = -c_arm_g_j * t119 - s_arm_g_j * t118;
-    let t221 = c_arm_g_j * t118 - s_arm_g_j * t119;
-    let h_2_12 = -t220 * t9 + s_ang_b * t221;
+    let t220 = mul_add(s_arm_g_j, -t118, -c_arm_g_j * t119);
+    let t221 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
+    let h_2_12 = mul_add(s_ang_b, t221, -t220 * t9);
     h[2][12] = h_2_12;
     h[12][2] = h_2_12;
-    let t222 = c_ang_b * t221 + t220 * t10;
-    let h_0_12 = t220 * t7 - s_ang_a * t222;
+    let t222 = mul_add(t220, t10, c_ang_b * t221);
+    let h_0_12 = mul_add(s_ang_a, -t222, t220 * t7);
     h[0][12] = h_0_12;
     h[12][0] = h_0_12;
-    let h_1_12 = c_ang_a * t222 + t220 * t8;
+    let h_1_12 = mul_add(t220, t8, c_ang_a * t222);
     h[1][12] = h_1_12;
     h[12][1] = h_1_12;
     let t223 = p.arm_g_mount_x * t221;
     let t224 = p.arm_g_j_com_z * t119;
     let t225 = p.arm_g_j_com_z * t118;
-    let t226 = -c_arm_h_j * t133 - s_arm_h_j * t135;
-    let t227 = -s_arm_h_j * t133 + c_arm_h_j * t135;
-    let t228 = s_ang_c * t226 + c_ang_c * t227;
-    let t229 = c_ang_c * t226 - s_ang_c * t227;
-    let h_0_13 = c_ang_a * t228 + t229 * t3;
+    let t226 = mul_add(s_arm_h_j, -t135, -c_arm_h_j * t133);
+    let t227 = mul_add(c_arm_h_j, t135, -s_arm_h_j * t133);
+    let t228 = mul_add(c_ang_c, t227, s_ang_c * t226);
+    let t229 = mul_add(s_ang_c, -t227, c_ang_c * t226);
+    let h_0_13 = mul_add(t229, t3, c_ang_a * t228);
     h[0][13] = h_0_13;
     h[13][0] = h_0_13;
-    let h_1_13 = -t229 * t2 + s_ang_a * t228;
+    let h_1_13 = mul_add(s_ang_a, t228, -t229 * t2);
     h[1][13] = h_1_13;
     h[13][1] = h_1_13;
     let h_2_13 = c_ang_b * t229;
@@ -2453,324 +3790,796 @@ pub fn dynamics_terms(
     let t230 = p.arm_h_j_com_z * t134;
     let t231 = p.arm_h_j_com_x * t134;
     let t232 = p.arm_h_j_origin_z * t227;
-    let t233 = c_arm_i_j * t149 - s_arm_i_j * t150;
-    let t234 = -c_arm_i_j * t150 - s_arm_i_j * t149;
-    let h_2_14 = t233 * t5 + s_ang_b * t234;
+    let t233 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
+    let t234 = mul_add(s_arm_i_j, -t149, -c_arm_i_j * t150);
+    let h_2_14 = mul_add(s_ang_b, t234, t233 * t5);
     h[2][14] = h_2_14;
     h[14][2] = h_2_14;
-    let t235 = c_ang_b * t234 - t233 * t6;
-    let h_0_14 = t233 * t11 - s_ang_a * t235;
+    let t235 = mul_add(t233, -t6, c_ang_b * t234);
+    let h_0_14 = mul_add(s_ang_a, -t235, t233 * t11);
     h[0][14] = h_0_14;
     h[14][0] = h_0_14;
-    let h_1_14 = c_ang_a * t235 + t233 * t12;
+    let h_1_14 = mul_add(t233, t12, c_ang_a * t235);
     h[1][14] = h_1_14;
     h[14][1] = h_1_14;
     let t236 = p.arm_i_j_com_z * t148;
     let t237 = p.arm_i_j_com_y * t148;
     let t238 = p.arm_i_mount_y * t233;
-    let t239 = p.arm_a_j_mass * (p.arm_a_j_com_x * p.arm_a_j_com_x
-            + p.arm_a_j_com_y * p.arm_a_j_com_y + p.arm_a_j_com_z * p.arm_a_j_com_z);
-    let t240 = p.arm_a_j_inertia_xx - p.arm_a_j_com_x * t31 + t239;
+    let t239 = p.arm_a_j_mass * mul_add(
+        p.arm_a_j_com_z,
+        p.arm_a_j_com_z,
+        mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
+    );
+    let t240 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t239;
     let t241 = p.arm_a_j_com_y * t31;
-    let t242 = p.arm_a_j_inertia_yy - p.arm_a_j_com_y * t32 + t239;
-    let t243 = p.arm_a_j_inertia_zz + t239 - p.arm_a_j_com_z * t33;
+    let t242 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy) + t239;
+    let t243 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t239);
     h[6][6] = t243;
-    let t244 = p.arm_b_j_mass * (p.arm_b_j_com_x * p.arm_b_j_com_x
-            + p.arm_b_j_com_y * p.arm_b_j_com_y + p.arm_b_j_com_z * p.arm_b_j_com_z);
-    let t245 = p.arm_b_j_inertia_xx - p.arm_b_j_com_x * t46 + t244;
+    let t244 = p.arm_b_j_mass * mul_add(
+        p.arm_b_j_com_z,
+        p.arm_b_j_com_z,
+        mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
+    );
+    let t245 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t244;
     let t246 = p.arm_b_j_com_z * t46;
-    let t247 = p.arm_b_j_inertia_yy + t244 - p.arm_b_j_com_y * t47;
+    let t247 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t244);
     h[7][7] = t247;
-    let t248 = p.arm_b_j_inertia_zz - p.arm_b_j_com_z * t48 + t244;
-    let t249 = p.arm_c_j_mass * (p.arm_c_j_com_x * p.arm_c_j_com_x
-            + p.arm_c_j_com_y * p.arm_c_j_com_y + p.arm_c_j_com_z * p.arm_c_j_com_z);
-    let t250 = p.arm_c_j_inertia_xx - p.arm_c_j_com_x * t61 + t249;
+    let t248 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz) + t244;
+    let t249 = p.arm_c_j_mass * mul_add(
+        p.arm_c_j_com_z,
+        p.arm_c_j_com_z,
+        mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
+    );
+    let t250 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t249;
     h[8][8] = t250;
-    let t251 = p.arm_c_j_inertia_yy - p.arm_c_j_com_y * t62 + t249;
+    let t251 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy) + t249;
     let t252 = p.arm_c_j_com_z * t62;
-    let t253 = p.arm_c_j_inertia_zz - p.arm_c_j_com_z * t63 + t249;
-    let t254 = p.arm_d_j_mass * (p.arm_d_j_com_x * p.arm_d_j_com_x
-            + p.arm_d_j_com_y * p.arm_d_j_com_y + p.arm_d_j_com_z * p.arm_d_j_com_z);
-    let t255 = p.arm_d_j_inertia_xx - p.arm_d_j_com_x * t76 + t254;
+    let t253 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz) + t249;
+    let t254 = p.arm_d_j_mass * mul_add(
+        p.arm_d_j_com_z,
+        p.arm_d_j_com_z,
+        mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
+    );
+    let t255 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t254;
     let t256 = p.arm_d_j_com_y * t76;
-    let t257 = p.arm_d_j_inertia_yy - p.arm_d_j_com_y * t77 + t254;
-    let t258 = p.arm_d_j_inertia_zz + t254 - p.arm_d_j_com_z * t78;
+    let t257 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy) + t254;
+    let t258 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t254);
     h[9][9] = t258;
-    let t259 = p.arm_e_j_mass * (p.arm_e_j_com_x * p.arm_e_j_com_x
-            + p.arm_e_j_com_y * p.arm_e_j_com_y + p.arm_e_j_com_z * p.arm_e_j_com_z);
-    let t260 = p.arm_e_j_inertia_xx - p.arm_e_j_com_x * t88 + t259;
+    let t259 = p.arm_e_j_mass * mul_add(
+        p.arm_e_j_com_z,
+        p.arm_e_j_com_z,
+        mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
+    );
+    let t260 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t259;
     let t261 = p.arm_e_j_com_z * t88;
-    let t262 = p.arm_e_j_inertia_yy + t259 - p.arm_e_j_com_y * t89;
+    let t262 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t259);
     h[10][10] = t262;
-    let t263 = p.arm_e_j_inertia_zz - p.arm_e_j_com_z * t90 + t259;
-    let t264 = p.arm_f_j_mass * (p.arm_f_j_com_x * p.arm_f_j_com_x
-            + p.arm_f_j_com_y * p.arm_f_j_com_y + p.arm_f_j_com_z * p.arm_f_j_com_z);
-    let t265 = p.arm_f_j_inertia_xx - p.arm_f_j_com_x * t103 + t264;
+    let t263 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz) + t259;
+    let t264 = p.arm_f_j_mass * mul_add(
+        p.arm_f_j_com_z,
+        p.arm_f_j_com_z,
+        mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
+    );
+    let t265 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t264;
     h[11][11] = t265;
-    let t266 = p.arm_f_j_inertia_yy - p.arm_f_j_com_y * t104 + t264;
+    let t266 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy) + t264;
     let t267 = p.arm_f_j_com_z * t104;
-    let t268 = p.arm_f_j_inertia_zz - p.arm_f_j_com_z * t105 + t264;
-    let t269 = p.arm_g_j_mass * (p.arm_g_j_com_x * p.arm_g_j_com_x
-            + p.arm_g_j_com_y * p.arm_g_j_com_y + p.arm_g_j_com_z * p.arm_g_j_com_z);
-    let t270 = p.arm_g_j_inertia_xx - p.arm_g_j_com_x * t118 + t269;
+    let t268 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz) + t264;
+    let t269 = p.arm_g_j_mass * mul_add(
+        p.arm_g_j_com_z,
+        p.arm_g_j_com_z,
+        mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
+    );
+    let t270 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t269;
     let t271 = p.arm_g_j_com_y * t118;
-    let t272 = p.arm_g_j_inertia_yy - p.arm_g_j_com_y * t119 + t269;
-    let t273 = p.arm_g_j_inertia_zz + t269 - p.arm_g_j_com_z * t120;
+    let t272 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy) + t269;
+    let t273 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t269);
     h[12][12] = t273;
-    let t274 = p.arm_h_j_mass * (p.arm_h_j_com_x * p.arm_h_j_com_x
-            + p.arm_h_j_com_y * p.arm_h_j_com_y + p.arm_h_j_com_z * p.arm_h_j_com_z);
-    let t275 = p.arm_h_j_inertia_xx - p.arm_h_j_com_x * t133 + t274;
+    let t274 = p.arm_h_j_mass * mul_add(
+        p.arm_h_j_com_z,
+        p.arm_h_j_com_z,
+        mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
+    );
+    let t275 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t274;
     let t276 = p.arm_h_j_com_z * t133;
-    let t277 = p.arm_h_j_inertia_yy + t274 - p.arm_h_j_com_y * t134;
+    let t277 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t274);
     h[13][13] = t277;
-    let t278 = p.arm_h_j_inertia_zz - p.arm_h_j_com_z * t135 + t274;
-    let t279 = p.arm_i_j_mass * (p.arm_i_j_com_x * p.arm_i_j_com_x
-            + p.arm_i_j_com_y * p.arm_i_j_com_y + p.arm_i_j_com_z * p.arm_i_j_com_z);
-    let t280 = p.arm_i_j_inertia_xx - p.arm_i_j_com_x * t148 + t279;
+    let t278 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz) + t274;
+    let t279 = p.arm_i_j_mass * mul_add(
+        p.arm_i_j_com_z,
+        p.arm_i_j_com_z,
+        mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
+    );
+    let t280 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t279;
     h[14][14] = t280;
-    let t281 = p.arm_i_j_inertia_yy - p.arm_i_j_com_y * t149 + t279;
+    let t281 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy) + t279;
     let t282 = p.arm_i_j_com_z * t149;
-    let t283 = p.arm_i_j_inertia_zz - p.arm_i_j_com_z * t150 + t279;
+    let t283 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz) + t279;
     let t284 = -t234;
-    let t285 = p.arm_i_mount_x * t233 - (-c_arm_i_j * t237 + s_arm_i_j * t236);
+    let t285 = mul_add(p.arm_i_mount_x, t233, -mul_add(s_arm_i_j, t236, -c_arm_i_j * t237));
     let t286 = s_arm_i_j * t282;
-    let t287 = c_arm_i_j * t281 + t286;
+    let t287 = mul_add(c_arm_i_j, t281, t286);
     let t288 = c_arm_i_j * t282;
-    let t289 = -t288 - s_arm_i_j * t283;
-    let t290 = -c_arm_i_j * t236 - s_arm_i_j * t237;
-    let t291 = p.arm_i_j_origin_z * t145 + 2.0 * p.arm_i_j_origin_z * t284;
+    let t289 = mul_add(s_arm_i_j, -t283, -t288);
+    let t290 = mul_add(s_arm_i_j, -t237, -c_arm_i_j * t236);
+    let t291 = mul_add(2.0 * p.arm_i_j_origin_z, t284, p.arm_i_j_origin_z * t145);
     let t292 = t145 + t284;
     let t293 = p.arm_i_mount_x * t148;
     let t294 = p.arm_i_mount_z * t292;
-    let t295 = p.arm_i_j_mass * (t136 + p.arm_i_mount_y * p.arm_i_mount_y
-            + p.arm_i_mount_z * p.arm_i_mount_z)
-        + 2.0 * (t238 + t293 + t294);
+    let t295 = mul_add(
+        2.0,
+        t238 + t293 + t294,
+        p.arm_i_j_mass * mul_add(
+            p.arm_i_mount_z,
+            p.arm_i_mount_z,
+            mul_add(p.arm_i_mount_y, p.arm_i_mount_y, t136),
+        ),
+    );
     let t296 = -t226;
     let t297 = s_arm_h_j * t276;
-    let t298 = c_arm_h_j * t275 - t297;
-    let t299 = -s_arm_h_j * t230 - c_arm_h_j * t231;
+    let t298 = mul_add(c_arm_h_j, t275, -t297);
+    let t299 = mul_add(c_arm_h_j, -t231, -s_arm_h_j * t230);
     let t300 = c_arm_h_j * t276;
-    let t301 = s_arm_h_j * t278 - t300;
-    let t302 = -c_arm_h_j * t230 + s_arm_h_j * t231;
-    let t303 = p.arm_h_j_origin_z * t130 + 2.0 * t232;
+    let t301 = mul_add(s_arm_h_j, t278, -t300);
+    let t302 = mul_add(s_arm_h_j, t231, -c_arm_h_j * t230);
+    let t303 = mul_add(2.0, t232, p.arm_h_j_origin_z * t130);
     let t304 = t130 + t227;
     let t305 = p.arm_h_mount_x * t296;
     let t306 = p.arm_h_mount_y * t134;
     let t307 = p.arm_h_mount_z * t304;
-    let t308 = p.arm_h_j_mass * (p.arm_h_mount_x * p.arm_h_mount_x + t121
-            + p.arm_h_mount_z * p.arm_h_mount_z)
-        + 2.0 * (t305 + t306 + t307);
+    let t308 = mul_add(
+        2.0,
+        t305 + t306 + t307,
+        p.arm_h_j_mass * mul_add(
+            p.arm_h_mount_z,
+            p.arm_h_mount_z,
+            mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t121),
+        ),
+    );
     let t309 = -t220;
     let t310 = s_arm_g_j * t271;
-    let t311 = c_arm_g_j * t270 + t310;
+    let t311 = mul_add(c_arm_g_j, t270, t310);
     let t312 = c_arm_g_j * t271;
-    let t313 = -t312 - s_arm_g_j * t272;
-    let t314 = -c_arm_g_j * t224 - s_arm_g_j * t225;
-    let t315 = p.arm_g_j_origin_z * t115 + 2.0 * p.arm_g_j_origin_z * t120;
-    let t316 = p.arm_g_mount_z * t221
-        - (-p.arm_g_j_origin_z * t221 + (-c_arm_g_j * t225 + s_arm_g_j * t224));
+    let t313 = mul_add(s_arm_g_j, -t272, -t312);
+    let t314 = mul_add(s_arm_g_j, -t225, -c_arm_g_j * t224);
+    let t315 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
+    let t316 = mul_add(
+        p.arm_g_mount_z,
+        t221,
+        -mul_add(-p.arm_g_j_origin_z, t221, mul_add(s_arm_g_j, t224, -c_arm_g_j * t225)),
+    );
     let t317 = t120 + t115;
     let t318 = p.arm_g_mount_y * t309;
     let t319 = p.arm_g_mount_z * t317;
-    let t320 = p.arm_g_j_mass * (p.arm_g_mount_x * p.arm_g_mount_x
-            + p.arm_g_mount_y * p.arm_g_mount_y + t106)
-        + 2.0 * (t223 + t318 + t319);
+    let t320 = mul_add(
+        2.0,
+        t223 + t318 + t319,
+        p.arm_g_j_mass * mul_add(
+            p.arm_g_mount_y,
+            p.arm_g_mount_y,
+            mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t106),
+        ),
+    );
     let t321 = -t215;
-    let t322 = p.arm_f_mount_x * t214 - (-c_arm_f_j * t218 + s_arm_f_j * t217);
+    let t322 = mul_add(p.arm_f_mount_x, t214, -mul_add(s_arm_f_j, t217, -c_arm_f_j * t218));
     let t323 = s_arm_f_j * t267;
-    let t324 = c_arm_f_j * t266 + t323;
+    let t324 = mul_add(c_arm_f_j, t266, t323);
     let t325 = c_arm_f_j * t267;
-    let t326 = -t325 - s_arm_f_j * t268;
-    let t327 = -c_arm_f_j * t217 - s_arm_f_j * t218;
-    let t328 = p.arm_f_j_origin_z * t100 + 2.0 * p.arm_f_j_origin_z * t321;
+    let t326 = mul_add(s_arm_f_j, -t268, -t325);
+    let t327 = mul_add(s_arm_f_j, -t218, -c_arm_f_j * t217);
+    let t328 = mul_add(2.0 * p.arm_f_j_origin_z, t321, p.arm_f_j_origin_z * t100);
     let t329 = t100 + t321;
     let t330 = p.arm_f_mount_x * t103;
     let t331 = p.arm_f_mount_z * t329;
-    let t332 = p.arm_f_j_mass * (t91 + p.arm_f_mount_y * p.arm_f_mount_y
-            + p.arm_f_mount_z * p.arm_f_mount_z)
-        + 2.0 * (t219 + t330 + t331);
+    let t332 = mul_add(
+        2.0,
+        t219 + t330 + t331,
+        p.arm_f_j_mass * mul_add(
+            p.arm_f_mount_z,
+            p.arm_f_mount_z,
+            mul_add(p.arm_f_mount_y, p.arm_f_mount_y, t91),
+        ),
+    );
     let t333 = -t207;
     let t334 = s_arm_e_j * t261;
-    let t335 = c_arm_e_j * t260 - t334;
-    let t336 = -s_arm_e_j * t211 - c_arm_e_j * t212;
+    let t335 = mul_add(c_arm_e_j, t260, -t334);
+    let t336 = mul_add(c_arm_e_j, -t212, -s_arm_e_j * t211);
     let t337 = c_arm_e_j * t261;
-    let t338 = s_arm_e_j * t263 - t337;
-    let t339 = -c_arm_e_j * t211 + s_arm_e_j * t212;
-    let t340 = p.arm_e_j_origin_z * t85 + 2.0 * t213;
+    let t338 = mul_add(s_arm_e_j, t263, -t337);
+    let t339 = mul_add(s_arm_e_j, t212, -c_arm_e_j * t211);
+    let t340 = mul_add(2.0, t213, p.arm_e_j_origin_z * t85);
     let t341 = t85 + t208;
     let t342 = p.arm_e_mount_y * t89;
     let t343 = p.arm_e_mount_z * t341;
-    let t344 = p.arm_e_j_mass * (t79 + p.arm_e_mount_z * p.arm_e_mount_z) + 2.0 * (t342 + t343);
+    let t344 = mul_add(
+        2.0,
+        t342 + t343,
+        p.arm_e_j_mass * mul_add(p.arm_e_mount_z, p.arm_e_mount_z, t79),
+    );
     let t345 = -t201;
     let t346 = s_arm_d_j * t256;
-    let t347 = c_arm_d_j * t255 + t346;
+    let t347 = mul_add(c_arm_d_j, t255, t346);
     let t348 = c_arm_d_j * t256;
-    let t349 = -t348 - s_arm_d_j * t257;
-    let t350 = -c_arm_d_j * t205 - s_arm_d_j * t206;
-    let t351 = p.arm_d_j_origin_z * t73 + 2.0 * p.arm_d_j_origin_z * t78;
-    let t352 = p.arm_d_mount_z * t202
-        - (-p.arm_d_j_origin_z * t202 + (-c_arm_d_j * t206 + s_arm_d_j * t205));
+    let t349 = mul_add(s_arm_d_j, -t257, -t348);
+    let t350 = mul_add(s_arm_d_j, -t206, -c_arm_d_j * t205);
+    let t351 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
+    let t352 = mul_add(
+        p.arm_d_mount_z,
+        t202,
+        -mul_add(-p.arm_d_j_origin_z, t202, mul_add(s_arm_d_j, t205, -c_arm_d_j * t206)),
+    );
     let t353 = t78 + t73;
     let t354 = p.arm_d_mount_y * t345;
     let t355 = p.arm_d_mount_z * t353;
-    let t356 = p.arm_d_j_mass * (p.arm_d_mount_x * p.arm_d_mount_x
-            + p.arm_d_mount_y * p.arm_d_mount_y + t64)
-        + 2.0 * (t204 + t354 + t355);
+    let t356 = mul_add(
+        2.0,
+        t204 + t354 + t355,
+        p.arm_d_j_mass * mul_add(
+            p.arm_d_mount_y,
+            p.arm_d_mount_y,
+            mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t64),
+        ),
+    );
     let t357 = -t196;
-    let t358 = p.arm_c_mount_x * t195 - (-c_arm_c_j * t199 + s_arm_c_j * t198);
+    let t358 = mul_add(p.arm_c_mount_x, t195, -mul_add(s_arm_c_j, t198, -c_arm_c_j * t199));
     let t359 = s_arm_c_j * t252;
-    let t360 = c_arm_c_j * t251 + t359;
+    let t360 = mul_add(c_arm_c_j, t251, t359);
     let t361 = c_arm_c_j * t252;
-    let t362 = -t361 - s_arm_c_j * t253;
-    let t363 = -c_arm_c_j * t198 - s_arm_c_j * t199;
-    let t364 = p.arm_c_j_origin_z * t58 + 2.0 * p.arm_c_j_origin_z * t357;
+    let t362 = mul_add(s_arm_c_j, -t253, -t361);
+    let t363 = mul_add(s_arm_c_j, -t199, -c_arm_c_j * t198);
+    let t364 = mul_add(2.0 * p.arm_c_j_origin_z, t357, p.arm_c_j_origin_z * t58);
     let t365 = t58 + t357;
     let t366 = p.arm_c_mount_x * t61;
     let t367 = p.arm_c_mount_z * t365;
-    let t368 = p.arm_c_j_mass * (t49 + p.arm_c_mount_y * p.arm_c_mount_y
-            + p.arm_c_mount_z * p.arm_c_mount_z)
-        + 2.0 * (t200 + t366 + t367);
+    let t368 = mul_add(
+        2.0,
+        t200 + t366 + t367,
+        p.arm_c_j_mass * mul_add(
+            p.arm_c_mount_z,
+            p.arm_c_mount_z,
+            mul_add(p.arm_c_mount_y, p.arm_c_mount_y, t49),
+        ),
+    );
     let t369 = -t188;
     let t370 = s_arm_b_j * t246;
-    let t371 = c_arm_b_j * t245 - t370;
-    let t372 = -s_arm_b_j * t192 - c_arm_b_j * t193;
+    let t371 = mul_add(c_arm_b_j, t245, -t370);
+    let t372 = mul_add(c_arm_b_j, -t193, -s_arm_b_j * t192);
     let t373 = c_arm_b_j * t246;
-    let t374 = s_arm_b_j * t248 - t373;
-    let t375 = -c_arm_b_j * t192 + s_arm_b_j * t193;
-    let t376 = p.arm_b_j_origin_z * t43 + 2.0 * t194;
+    let t374 = mul_add(s_arm_b_j, t248, -t373);
+    let t375 = mul_add(s_arm_b_j, t193, -c_arm_b_j * t192);
+    let t376 = mul_add(2.0, t194, p.arm_b_j_origin_z * t43);
     let t377 = t43 + t189;
     let t378 = p.arm_b_mount_x * t369;
     let t379 = p.arm_b_mount_y * t47;
     let t380 = p.arm_b_mount_z * t377;
-    let t381 = p.arm_b_j_mass * (p.arm_b_mount_x * p.arm_b_mount_x + t34
-            + p.arm_b_mount_z * p.arm_b_mount_z)
-        + 2.0 * (t378 + t379 + t380);
+    let t381 = mul_add(
+        2.0,
+        t378 + t379 + t380,
+        p.arm_b_j_mass * mul_add(
+            p.arm_b_mount_z,
+            p.arm_b_mount_z,
+            mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t34),
+        ),
+    );
     let t382 = -t182;
     let t383 = s_arm_a_j * t241;
-    let t384 = c_arm_a_j * t240 + t383;
+    let t384 = mul_add(c_arm_a_j, t240, t383);
     let t385 = c_arm_a_j * t241;
-    let t386 = -t385 - s_arm_a_j * t242;
-    let t387 = -c_arm_a_j * t186 - s_arm_a_j * t187;
-    let t388 = p.arm_a_j_origin_z * t28 + 2.0 * p.arm_a_j_origin_z * t33;
-    let t389 = p.arm_a_mount_z * t183
-        - (-p.arm_a_j_origin_z * t183 + (-c_arm_a_j * t187 + s_arm_a_j * t186));
+    let t386 = mul_add(s_arm_a_j, -t242, -t385);
+    let t387 = mul_add(s_arm_a_j, -t187, -c_arm_a_j * t186);
+    let t388 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
+    let t389 = mul_add(
+        p.arm_a_mount_z,
+        t183,
+        -mul_add(-p.arm_a_j_origin_z, t183, mul_add(s_arm_a_j, t186, -c_arm_a_j * t187)),
+    );
     let t390 = t33 + t28;
     let t391 = p.arm_a_mount_y * t382;
     let t392 = p.arm_a_mount_z * t390;
-    let t393 = p.arm_a_j_mass * (p.arm_a_mount_x * p.arm_a_mount_x
-            + p.arm_a_mount_y * p.arm_a_mount_y + t19)
-        + 2.0 * (t185 + t391 + t392);
+    let t393 = mul_add(
+        2.0,
+        t185 + t391 + t392,
+        p.arm_a_j_mass * mul_add(
+            p.arm_a_mount_y,
+            p.arm_a_mount_y,
+            mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t19),
+        ),
+    );
     let t394 = ((((((((p.platform_inertia_xx
-                                        + ((t280 + t291) - p.arm_i_j_mass * t136 - 2.0 * t293
+                                        + (mul_add(
+                                                2.0,
+                                                -t293,
+                                                mul_add(p.arm_i_j_mass, -t136, t280 + t291),
+                                            )
                                                 + t295))
-                                    + (((c_arm_h_j * t298 + s_arm_h_j * t301) + t303)
-                                            - p.arm_h_mount_x * t128 - 2.0 * t305 + t308))
-                                + (((c_arm_g_j * t311 - s_arm_g_j * t313) + t315)
-                                        - p.arm_g_mount_x * t113 - 2.0 * t223 + t320))
-                            + ((t265 + t328) - p.arm_f_j_mass * t91 - 2.0 * t330 + t332))
-                        + (((c_arm_e_j * t335 + s_arm_e_j * t338) + t340) + t344))
-                    + (((c_arm_d_j * t347 - s_arm_d_j * t349) + t351) - p.arm_d_mount_x * t71
-                            - 2.0 * t204 + t356))
-                + ((t250 + t364) - p.arm_c_j_mass * t49 - 2.0 * t366 + t368))
-            + (((c_arm_b_j * t371 + s_arm_b_j * t374) + t376) - p.arm_b_mount_x * t41 - 2.0 * t378
+                                    + (mul_add(
+                                            2.0,
+                                            -t305,
+                                            mul_add(
+                                                p.arm_h_mount_x,
+                                                -t128,
+                                                mul_add(s_arm_h_j, t301, c_arm_h_j * t298) + t303,
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t223,
+                                        mul_add(
+                                            p.arm_g_mount_x,
+                                            -t113,
+                                            mul_add(s_arm_g_j, -t313, c_arm_g_j * t311) + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(2.0, -t330, mul_add(p.arm_f_j_mass, -t91, t265 + t328))
+                                    + t332))
+                        + ((mul_add(s_arm_e_j, t338, c_arm_e_j * t335) + t340) + t344))
+                    + (mul_add(
+                            2.0,
+                            -t204,
+                            mul_add(
+                                p.arm_d_mount_x,
+                                -t71,
+                                mul_add(s_arm_d_j, -t349, c_arm_d_j * t347) + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(2.0, -t366, mul_add(p.arm_c_j_mass, -t49, t250 + t364)) + t368))
+            + (mul_add(
+                    2.0,
+                    -t378,
+                    mul_add(
+                        p.arm_b_mount_x,
+                        -t41,
+                        mul_add(s_arm_b_j, t374, c_arm_b_j * t371) + t376,
+                    ),
+                )
                     + t381))
-        + (((c_arm_a_j * t384 - s_arm_a_j * t386) + t388) - p.arm_a_mount_x * t26 - 2.0 * t185
+        + (mul_add(
+                2.0,
+                -t185,
+                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t386, c_arm_a_j * t384) + t388),
+            )
                 + t393);
     let t395 = ((((((((p.platform_inertia_xy
-                                        + (-p.arm_i_mount_x * t143 - p.arm_i_mount_y * t148 - t285))
-                                    + (t299 - p.arm_h_mount_y * t128 - p.arm_h_mount_x * t134
-                                            - p.arm_h_mount_y * t296))
-                                + ((s_arm_g_j * t311 + c_arm_g_j * t313) - p.arm_g_mount_y * t113
-                                        - p.arm_g_mount_x * t309 - p.arm_g_mount_y * t221))
-                            + (-p.arm_f_mount_x * t98 - p.arm_f_mount_y * t103 - t322))
-                        + (t336 - p.arm_e_mount_y * t333))
-                    + ((s_arm_d_j * t347 + c_arm_d_j * t349) - p.arm_d_mount_y * t71
-                            - p.arm_d_mount_x * t345 - p.arm_d_mount_y * t202))
-                + (-p.arm_c_mount_x * t56 - p.arm_c_mount_y * t61 - t358))
-            + (t372 - p.arm_b_mount_y * t41 - p.arm_b_mount_x * t47 - p.arm_b_mount_y * t369))
-        + ((s_arm_a_j * t384 + c_arm_a_j * t386) - p.arm_a_mount_y * t26 - p.arm_a_mount_x * t382
-                - p.arm_a_mount_y * t183);
-    let t396 = (((((((((t290 - p.arm_i_j_origin_z * t148) - p.arm_i_mount_x * t144
-                                        - p.arm_i_mount_x * t292 - p.arm_i_mount_z * t148)
-                                    + (((c_arm_h_j * t301 - s_arm_h_j * t298)
-                                                - p.arm_h_j_origin_z * t296)
-                                            - p.arm_h_mount_z * t128 - p.arm_h_mount_x * t304
-                                            - p.arm_h_mount_z * t296))
-                                + (-p.arm_g_mount_z * t113 - p.arm_g_mount_x * t317 - t316))
-                            + ((t327 - p.arm_f_j_origin_z * t103) - p.arm_f_mount_x * t99
-                                    - p.arm_f_mount_x * t329 - p.arm_f_mount_z * t103))
-                        + (((c_arm_e_j * t338 - s_arm_e_j * t335) - p.arm_e_j_origin_z * t333)
-                                - p.arm_e_mount_z * t333))
-                    + (-p.arm_d_mount_z * t71 - p.arm_d_mount_x * t353 - t352))
-                + ((t363 - p.arm_c_j_origin_z * t61) - p.arm_c_mount_x * t57
-                        - p.arm_c_mount_x * t365 - p.arm_c_mount_z * t61))
-            + (((c_arm_b_j * t374 - s_arm_b_j * t371) - p.arm_b_j_origin_z * t369)
-                    - p.arm_b_mount_z * t41 - p.arm_b_mount_x * t377 - p.arm_b_mount_z * t369))
-        + (-p.arm_a_mount_z * t26 - p.arm_a_mount_x * t390 - t389);
+                                        + mul_add(
+                                            p.arm_i_mount_y,
+                                            -t148,
+                                            mul_add(-p.arm_i_mount_x, t143, -t285),
+                                        ))
+                                    + mul_add(
+                                        p.arm_h_mount_y,
+                                        -t296,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t134,
+                                            mul_add(p.arm_h_mount_y, -t128, t299),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_y,
+                                    -t221,
+                                    mul_add(
+                                        p.arm_g_mount_x,
+                                        -t309,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t113,
+                                            mul_add(c_arm_g_j, t313, s_arm_g_j * t311),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, -t322)))
+                        + mul_add(p.arm_e_mount_y, -t333, t336))
+                    + mul_add(
+                        p.arm_d_mount_y,
+                        -t202,
+                        mul_add(
+                            p.arm_d_mount_x,
+                            -t345,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t71,
+                                mul_add(c_arm_d_j, t349, s_arm_d_j * t347),
+                            ),
+                        ),
+                    ))
+                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, -t358)))
+            + mul_add(
+                p.arm_b_mount_y,
+                -t369,
+                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t372)),
+            ))
+        + mul_add(
+            p.arm_a_mount_y,
+            -t183,
+            mul_add(
+                p.arm_a_mount_x,
+                -t382,
+                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t386, s_arm_a_j * t384)),
+            ),
+        );
+    let t396 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t148,
+                                    mul_add(
+                                        p.arm_i_mount_x,
+                                        -t292,
+                                        mul_add(
+                                            p.arm_i_mount_x,
+                                            -t144,
+                                            mul_add(p.arm_i_j_origin_z, -t148, t290),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t296,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t304,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t128,
+                                                mul_add(
+                                                    p.arm_h_j_origin_z,
+                                                    -t296,
+                                                    mul_add(s_arm_h_j, -t298, c_arm_h_j * t301),
+                                                ),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_x,
+                                    -t317,
+                                    mul_add(-p.arm_g_mount_z, t113, -t316),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t103,
+                                mul_add(
+                                    p.arm_f_mount_x,
+                                    -t329,
+                                    mul_add(
+                                        p.arm_f_mount_x,
+                                        -t99,
+                                        mul_add(p.arm_f_j_origin_z, -t103, t327),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t333,
+                            mul_add(
+                                p.arm_e_j_origin_z,
+                                -t333,
+                                mul_add(s_arm_e_j, -t335, c_arm_e_j * t338),
+                            ),
+                        ))
+                    + mul_add(p.arm_d_mount_x, -t353, mul_add(-p.arm_d_mount_z, t71, -t352)))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t61,
+                    mul_add(
+                        p.arm_c_mount_x,
+                        -t365,
+                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t363)),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t369,
+                mul_add(
+                    p.arm_b_mount_x,
+                    -t377,
+                    mul_add(
+                        p.arm_b_mount_z,
+                        -t41,
+                        mul_add(
+                            p.arm_b_j_origin_z,
+                            -t369,
+                            mul_add(s_arm_b_j, -t371, c_arm_b_j * t374),
+                        ),
+                    ),
+                ),
+            ))
+        + mul_add(p.arm_a_mount_x, -t390, mul_add(-p.arm_a_mount_z, t26, -t389));
     let t397 = ((((((((p.platform_inertia_yy
-                                        + (((c_arm_i_j * t287 - s_arm_i_j * t289) + t291)
-                                                - p.arm_i_mount_y * t143 - 2.0 * t238 + t295))
-                                    + ((t277 + t303) - p.arm_h_j_mass * t121 - 2.0 * t306 + t308))
-                                + (((s_arm_g_j * (-t312 + s_arm_g_j * t270)
-                                                + c_arm_g_j * (-t310 + c_arm_g_j * t272))
-                                            + t315)
-                                        - p.arm_g_mount_y * t114 - 2.0 * t318 + t320))
-                            + (((c_arm_f_j * t324 - s_arm_f_j * t326) + t328)
-                                    - p.arm_f_mount_y * t98 - 2.0 * t219 + t332))
-                        + ((t262 + t340) - p.arm_e_j_mass * t79 - 2.0 * t342 + t344))
-                    + (((s_arm_d_j * (-t348 + s_arm_d_j * t255)
-                                    + c_arm_d_j * (-t346 + c_arm_d_j * t257))
-                                + t351)
-                            - p.arm_d_mount_y * t72 - 2.0 * t354 + t356))
-                + (((c_arm_c_j * t360 - s_arm_c_j * t362) + t364) - p.arm_c_mount_y * t56
-                        - 2.0 * t200 + t368))
-            + ((t247 + t376) - p.arm_b_j_mass * t34 - 2.0 * t379 + t381))
-        + (((s_arm_a_j * (-t385 + s_arm_a_j * t240) + c_arm_a_j * (-t383 + c_arm_a_j * t242))
-                    + t388)
-                - p.arm_a_mount_y * t27 - 2.0 * t391 + t393);
+                                        + (mul_add(
+                                                2.0,
+                                                -t238,
+                                                mul_add(
+                                                    p.arm_i_mount_y,
+                                                    -t143,
+                                                    mul_add(s_arm_i_j, -t289, c_arm_i_j * t287)
+                                                        + t291,
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t306,
+                                            mul_add(p.arm_h_j_mass, -t121, t277 + t303),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t318,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t114,
+                                            mul_add(
+                                                c_arm_g_j,
+                                                mul_add(c_arm_g_j, t272, -t310),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t270, -t312),
+                                            )
+                                                + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t219,
+                                    mul_add(
+                                        p.arm_f_mount_y,
+                                        -t98,
+                                        mul_add(s_arm_f_j, -t326, c_arm_f_j * t324) + t328,
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(2.0, -t342, mul_add(p.arm_e_j_mass, -t79, t262 + t340)) + t344))
+                    + (mul_add(
+                            2.0,
+                            -t354,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t72,
+                                mul_add(
+                                    c_arm_d_j,
+                                    mul_add(c_arm_d_j, t257, -t346),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t255, -t348),
+                                )
+                                    + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(
+                        2.0,
+                        -t200,
+                        mul_add(
+                            p.arm_c_mount_y,
+                            -t56,
+                            mul_add(s_arm_c_j, -t362, c_arm_c_j * t360) + t364,
+                        ),
+                    )
+                        + t368))
+            + (mul_add(2.0, -t379, mul_add(p.arm_b_j_mass, -t34, t247 + t376)) + t381))
+        + (mul_add(
+                2.0,
+                -t391,
+                mul_add(
+                    p.arm_a_mount_y,
+                    -t27,
+                    mul_add(
+                        c_arm_a_j,
+                        mul_add(c_arm_a_j, t242, -t383),
+                        s_arm_a_j * mul_add(s_arm_a_j, t240, -t385),
+                    )
+                        + t388,
+                ),
+            )
+                + t393);
     h[5][5] = t397;
-    let t398 = ((((((((((s_arm_i_j * t287 + c_arm_i_j * t289)
-                                            - p.arm_i_j_origin_z * t233)
-                                        - p.arm_i_mount_z * t143 - p.arm_i_mount_y * t292
-                                        - p.arm_i_mount_z * t233)
-                                    + ((t302 - p.arm_h_j_origin_z * t134) - p.arm_h_mount_y * t129
-                                            - p.arm_h_mount_y * t304 - p.arm_h_mount_z * t134))
-                                + ((t314 - p.arm_g_j_origin_z * t309) - p.arm_g_mount_z * t114
-                                        - p.arm_g_mount_y * t317 - p.arm_g_mount_z * t309))
-                            + (((s_arm_f_j * t324 + c_arm_f_j * t326) - p.arm_f_j_origin_z * t214)
-                                    - p.arm_f_mount_z * t98 - p.arm_f_mount_y * t329
-                                    - p.arm_f_mount_z * t214))
-                        + ((t339 - p.arm_e_j_origin_z * t89) - p.arm_e_mount_y * t84
-                                - p.arm_e_mount_y * t341 - p.arm_e_mount_z * t89))
-                    + ((t350 - p.arm_d_j_origin_z * t345) - p.arm_d_mount_z * t72
-                            - p.arm_d_mount_y * t353 - p.arm_d_mount_z * t345))
-                + (((s_arm_c_j * t360 + c_arm_c_j * t362) - p.arm_c_j_origin_z * t195)
-                        - p.arm_c_mount_z * t56 - p.arm_c_mount_y * t365 - p.arm_c_mount_z * t195))
-            + ((t375 - p.arm_b_j_origin_z * t47) - p.arm_b_mount_y * t42 - p.arm_b_mount_y * t377
-                    - p.arm_b_mount_z * t47))
-        + ((t387 - p.arm_a_j_origin_z * t382) - p.arm_a_mount_z * t27 - p.arm_a_mount_y * t390
-                - p.arm_a_mount_z * t382);
+    let t398 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t233,
+                                    mul_add(
+                                        p.arm_i_mount_y,
+                                        -t292,
+                                        mul_add(
+                                            p.arm_i_mount_z,
+                                            -t143,
+                                            mul_add(
+                                                p.arm_i_j_origin_z,
+                                                -t233,
+                                                mul_add(c_arm_i_j, t289, s_arm_i_j * t287),
+                                            ),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t134,
+                                        mul_add(
+                                            p.arm_h_mount_y,
+                                            -t304,
+                                            mul_add(
+                                                p.arm_h_mount_y,
+                                                -t129,
+                                                mul_add(p.arm_h_j_origin_z, -t134, t302),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_z,
+                                    -t309,
+                                    mul_add(
+                                        p.arm_g_mount_y,
+                                        -t317,
+                                        mul_add(
+                                            p.arm_g_mount_z,
+                                            -t114,
+                                            mul_add(p.arm_g_j_origin_z, -t309, t314),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t214,
+                                mul_add(
+                                    p.arm_f_mount_y,
+                                    -t329,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t98,
+                                        mul_add(
+                                            p.arm_f_j_origin_z,
+                                            -t214,
+                                            mul_add(c_arm_f_j, t326, s_arm_f_j * t324),
+                                        ),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t89,
+                            mul_add(
+                                p.arm_e_mount_y,
+                                -t341,
+                                mul_add(
+                                    p.arm_e_mount_y,
+                                    -t84,
+                                    mul_add(p.arm_e_j_origin_z, -t89, t339),
+                                ),
+                            ),
+                        ))
+                    + mul_add(
+                        p.arm_d_mount_z,
+                        -t345,
+                        mul_add(
+                            p.arm_d_mount_y,
+                            -t353,
+                            mul_add(
+                                p.arm_d_mount_z,
+                                -t72,
+                                mul_add(p.arm_d_j_origin_z, -t345, t350),
+                            ),
+                        ),
+                    ))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t195,
+                    mul_add(
+                        p.arm_c_mount_y,
+                        -t365,
+                        mul_add(
+                            p.arm_c_mount_z,
+                            -t56,
+                            mul_add(
+                                p.arm_c_j_origin_z,
+                                -t195,
+                                mul_add(c_arm_c_j, t362, s_arm_c_j * t360),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t47,
+                mul_add(
+                    p.arm_b_mount_y,
+                    -t377,
+                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t375)),
+                ),
+            ))
+        + mul_add(
+            p.arm_a_mount_z,
+            -t382,
+            mul_add(
+                p.arm_a_mount_y,
+                -t390,
+                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t382, t387)),
+            ),
+        );
     let t399 = ((((((((p.platform_inertia_zz
-                                        + ((s_arm_i_j * (-t288 + s_arm_i_j * t281)
-                                                    + c_arm_i_j * (-t286 + c_arm_i_j * t283))
-                                                - p.arm_i_mount_z * t144 - 2.0 * t294 + t295))
-                                    + ((c_arm_h_j * (t297 + c_arm_h_j * t278)
-                                                - s_arm_h_j * (-t300 - s_arm_h_j * t275))
-                                            - p.arm_h_mount_z * t129 - 2.0 * t307 + t308))
-                                + (t273 - p.arm_g_j_mass * t106 - 2.0 * t319 + t320))
-                            + ((s_arm_f_j * (-t325 + s_arm_f_j * t266)
-                                        + c_arm_f_j * (-t323 + c_arm_f_j * t268))
-                                    - p.arm_f_mount_z * t99 - 2.0 * t331 + t332))
-                        + ((c_arm_e_j * (t334 + c_arm_e_j * t263)
-                                    - s_arm_e_j * (-t337 - s_arm_e_j * t260))
-                                - p.arm_e_mount_z * t84 - 2.0 * t343 + t344))
-                    + (t258 - p.arm_d_j_mass * t64 - 2.0 * t355 + t356))
-                + ((s_arm_c_j * (-t361 + s_arm_c_j * t251)
-                            + c_arm_c_j * (-t359 + c_arm_c_j * t253))
-                        - p.arm_c_mount_z * t57 - 2.0 * t367 + t368))
-            + ((c_arm_b_j * (t370 + c_arm_b_j * t248) - s_arm_b_j * (-t373 - s_arm_b_j * t245))
-                    - p.arm_b_mount_z * t42 - 2.0 * t380 + t381))
-        + (t243 - p.arm_a_j_mass * t19 - 2.0 * t392 + t393);
+                                        + (mul_add(
+                                                2.0,
+                                                -t294,
+                                                mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t144,
+                                                    mul_add(
+                                                        c_arm_i_j,
+                                                        mul_add(c_arm_i_j, t283, -t286),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t281, -t288),
+                                                    ),
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t307,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t129,
+                                                mul_add(
+                                                    s_arm_h_j,
+                                                    -mul_add(s_arm_h_j, -t275, -t300),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t278, t297),
+                                                ),
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(2.0, -t319, mul_add(p.arm_g_j_mass, -t106, t273)) + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t331,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t99,
+                                        mul_add(
+                                            c_arm_f_j,
+                                            mul_add(c_arm_f_j, t268, -t323),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t266, -t325),
+                                        ),
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(
+                                2.0,
+                                -t343,
+                                mul_add(
+                                    p.arm_e_mount_z,
+                                    -t84,
+                                    mul_add(
+                                        s_arm_e_j,
+                                        -mul_add(s_arm_e_j, -t260, -t337),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t263, t334),
+                                    ),
+                                ),
+                            )
+                                + t344))
+                    + (mul_add(2.0, -t355, mul_add(p.arm_d_j_mass, -t64, t258)) + t356))
+                + (mul_add(
+                        2.0,
+                        -t367,
+                        mul_add(
+                            p.arm_c_mount_z,
+                            -t57,
+                            mul_add(
+                                c_arm_c_j,
+                                mul_add(c_arm_c_j, t253, -t359),
+                                s_arm_c_j * mul_add(s_arm_c_j, t251, -t361),
+                            ),
+                        ),
+                    )
+                        + t368))
+            + (mul_add(
+                    2.0,
+                    -t380,
+                    mul_add(
+                        p.arm_b_mount_z,
+                        -t42,
+                        mul_add(
+                            s_arm_b_j,
+                            -mul_add(s_arm_b_j, -t245, -t373),
+                            c_arm_b_j * mul_add(c_arm_b_j, t248, t370),
+                        ),
+                    ),
+                )
+                    + t381))
+        + (mul_add(2.0, -t392, mul_add(p.arm_a_j_mass, -t19, t243)) + t393);
     let t400 = p.arm_a_j_mass
         + (p.arm_b_j_mass
                 + (p.arm_c_j_mass
@@ -2783,72 +4592,100 @@ pub fn dynamics_terms(
     h[0][0] = t400;
     h[1][1] = t400;
     h[2][2] = t400;
-    g[2] = -p.gravity_z * t400 + (-t180 - t178);
-    let t401 = ((((((((t148 + p.arm_i_mount_x * p.arm_i_j_mass) + (t128 + t296))
+    g[2] = mul_add(-p.gravity_z, t400, -t180 - t178);
+    let t401 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t128 + t296))
                                 + (t113 + t221))
-                            + (t103 + p.arm_f_mount_x * p.arm_f_j_mass))
+                            + mul_add(p.arm_f_mount_x, p.arm_f_j_mass, t103))
                         + t333)
                     + (t71 + t202))
-                + (t61 + p.arm_c_mount_x * p.arm_c_j_mass))
+                + mul_add(p.arm_c_mount_x, p.arm_c_j_mass, t61))
             + (t41 + t369))
         + (t26 + t183);
-    let t402 = ((((((((t143 + t233) + (t134 + p.arm_h_mount_y * p.arm_h_j_mass))
+    let t402 = ((((((((t143 + t233) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
                                 + (t114 + t309))
                             + (t98 + t214))
-                        + (t89 + p.arm_e_mount_y * p.arm_e_j_mass))
+                        + mul_add(p.arm_e_mount_y, p.arm_e_j_mass, t89))
                     + (t72 + t345))
                 + (t56 + t195))
-            + (t47 + p.arm_b_mount_y * p.arm_b_j_mass))
+            + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, t47))
         + (t27 + t382);
     let t403 = c_ang_b * t402;
     let t404 = ((((((((t144 + t292) + (t129 + t304))
-                                + (t317 + p.arm_g_mount_z * p.arm_g_j_mass))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t317))
                             + (t99 + t329))
                         + (t84 + t341))
-                    + (t353 + p.arm_d_mount_z * p.arm_d_j_mass))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t353))
                 + (t57 + t365))
             + (t42 + t377))
-        + (t390 + p.arm_a_mount_z * p.arm_a_j_mass);
-    g[5] = -(-t18 * t401 - t17 * t404)
-        + (c_ang_c * (c_ang_b * p.corner_two_point_x * t180 + c_ang_b * p.corner_one_point_x * t178)
-                - s_ang_c * (-c_ang_b * p.corner_two_point_z * t180
-                        - c_ang_b * p.corner_one_point_z * t178));
-    let t405 = c_ang_c * t401 + s_ang_c * t404;
-    let t406 = c_ang_c * t404 - s_ang_c * t401;
-    g[4] = -(p.gravity_z * t403 - t406 * t1)
-        + (c_ang_b * (-p.corner_two_point_y * t180 - p.corner_one_point_y * t178)
-                - s_ang_b * (s_ang_c * p.corner_two_point_x * t180
-                        + s_ang_c * p.corner_one_point_x * t178
-                        - c_ang_c * p.corner_two_point_z * t180
-                        - c_ang_c * p.corner_one_point_z * t178));
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t390);
+    g[5] = -mul_add(t17, -t404, -t18 * t401)
+        + mul_add(
+            s_ang_c,
+            -mul_add(c_ang_b * p.corner_one_point_z, -t178, -c_ang_b * p.corner_two_point_z * t180),
+            c_ang_c * mul_add(
+                c_ang_b * p.corner_one_point_x,
+                t178,
+                c_ang_b * p.corner_two_point_x * t180,
+            ),
+        );
+    let t405 = mul_add(s_ang_c, t404, c_ang_c * t401);
+    let t406 = mul_add(s_ang_c, -t401, c_ang_c * t404);
+    g[4] = -mul_add(t406, -t1, p.gravity_z * t403)
+        + mul_add(
+            s_ang_b,
+            -mul_add(
+                c_ang_c * p.corner_one_point_z,
+                -t178,
+                mul_add(
+                    c_ang_c * p.corner_two_point_z,
+                    -t180,
+                    mul_add(
+                        s_ang_c * p.corner_one_point_x,
+                        t178,
+                        s_ang_c * p.corner_two_point_x * t180,
+                    ),
+                ),
+            ),
+            c_ang_b * mul_add(p.corner_one_point_y, -t178, -p.corner_two_point_y * t180),
+        );
     let t407 = s_ang_c * t396;
-    let t408 = c_ang_c * t394 + t407;
-    let t409 = c_ang_c * t395 + s_ang_c * t398;
+    let t408 = mul_add(c_ang_c, t394, t407);
+    let t409 = mul_add(s_ang_c, t398, c_ang_c * t395);
     h[4][5] = t409;
     h[5][4] = t409;
     let t410 = c_ang_c * t396;
-    let t411 = t410 + s_ang_c * t399;
-    let h_3_4 = s_ang_b * t409 + c_ang_b * (c_ang_c * t411 - s_ang_c * t408);
+    let t411 = mul_add(s_ang_c, t399, t410);
+    let h_3_4 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t411), s_ang_b * t409);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_ang_c * t408 + s_ang_c * t411;
-    let t412 = c_ang_c * t398 - s_ang_c * t395;
-    let t413 = t403 - s_ang_b * t406;
-    let h_0_3 = -s_ang_a * t405 - c_ang_a * t413;
+    h[4][4] = mul_add(s_ang_c, t411, c_ang_c * t408);
+    let t412 = mul_add(s_ang_c, -t395, c_ang_c * t398);
+    let t413 = mul_add(s_ang_b, -t406, t403);
+    let h_0_3 = mul_add(c_ang_a, -t413, -s_ang_a * t405);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_ang_a * t405 - s_ang_a * t413;
+    let h_1_3 = mul_add(s_ang_a, -t413, c_ang_a * t405);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t413;
     h[4][2] = t413;
-    let t414 = c_ang_b * t412 + s_ang_b * t397;
-    h[3][3] = s_ang_b * t414
-        + c_ang_b * (s_ang_b * t412
-                + c_ang_b * (c_ang_c * (-t407 + c_ang_c * t399) - s_ang_c * (t410 - s_ang_c * t394)));
+    let t414 = mul_add(s_ang_b, t397, c_ang_b * t412);
+    h[3][3] = mul_add(
+        c_ang_b,
+        mul_add(
+            c_ang_b,
+            mul_add(
+                s_ang_c,
+                -mul_add(s_ang_c, -t394, t410),
+                c_ang_c * mul_add(c_ang_c, t399, -t407),
+            ),
+            s_ang_b * t412,
+        ),
+        s_ang_b * t414,
+    );
     h[3][5] = t414;
     h[5][3] = t414;
-    let t415 = -s_ang_b * t402 - c_ang_b * t406;
+    let t415 = mul_add(c_ang_b, -t406, -s_ang_b * t402);
     let h_0_4 = -s_ang_a * t415;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -2856,481 +4693,772 @@ pub fn dynamics_terms(
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
     let t416 = -t405;
-    let h_0_5 = c_ang_a * t406 + t416 * t3;
+    let h_0_5 = mul_add(t416, t3, c_ang_a * t406);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_ang_a * t406 - t416 * t2;
+    let h_1_5 = mul_add(t416, -t2, s_ang_a * t406);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let h_2_5 = c_ang_b * t416;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t417 = -t389;
-    let t418 = p.arm_a_mount_z * t182 + (p.arm_a_j_origin_z * t182 + t387);
+    let t418 = mul_add(p.arm_a_mount_z, t182, mul_add(p.arm_a_j_origin_z, t182, t387));
     h[5][6] = t418;
     h[6][5] = t418;
-    let t419 = t243 + (t185 - p.arm_a_mount_y * t182);
-    let h_3_6 = s_ang_b * t418 + c_ang_b * (c_ang_c * t419 - s_ang_c * t417);
+    let t419 = t243 + mul_add(p.arm_a_mount_y, -t182, t185);
+    let h_3_6 = mul_add(c_ang_b, mul_add(s_ang_c, -t417, c_ang_c * t419), s_ang_b * t418);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_ang_c * t417 + s_ang_c * t419;
+    let h_4_6 = mul_add(s_ang_c, t419, c_ang_c * t417);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t420 = p.arm_b_mount_y * t188 + t372;
-    let t421 = (t194 + t247) + (p.arm_b_mount_z * t189 - p.arm_b_mount_x * t188);
+    let t420 = mul_add(p.arm_b_mount_y, t188, t372);
+    let t421 = (t194 + t247) + mul_add(p.arm_b_mount_x, -t188, p.arm_b_mount_z * t189);
     h[5][7] = t421;
     h[7][5] = t421;
-    let t422 = -p.arm_b_mount_y * t189 + t375;
-    let h_3_7 = s_ang_b * t421 + c_ang_b * (c_ang_c * t422 - s_ang_c * t420);
+    let t422 = mul_add(-p.arm_b_mount_y, t189, t375);
+    let h_3_7 = mul_add(c_ang_b, mul_add(s_ang_c, -t420, c_ang_c * t422), s_ang_b * t421);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = c_ang_c * t420 + s_ang_c * t422;
+    let h_4_7 = mul_add(s_ang_c, t422, c_ang_c * t420);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t423 = (-p.arm_c_j_origin_z * t196 + t250) + (t200 - p.arm_c_mount_z * t196);
+    let t423 = mul_add(-p.arm_c_j_origin_z, t196, t250) + mul_add(p.arm_c_mount_z, -t196, t200);
     let t424 = -t358;
     h[5][8] = t424;
     h[8][5] = t424;
-    let t425 = p.arm_c_mount_x * t196 + t363;
-    let h_3_8 = s_ang_b * t424 + c_ang_b * (c_ang_c * t425 - s_ang_c * t423);
+    let t425 = mul_add(p.arm_c_mount_x, t196, t363);
+    let h_3_8 = mul_add(c_ang_b, mul_add(s_ang_c, -t423, c_ang_c * t425), s_ang_b * t424);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = c_ang_c * t423 + s_ang_c * t425;
+    let h_4_8 = mul_add(s_ang_c, t425, c_ang_c * t423);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
     let t426 = -t352;
-    let t427 = p.arm_d_mount_z * t201 + (p.arm_d_j_origin_z * t201 + t350);
+    let t427 = mul_add(p.arm_d_mount_z, t201, mul_add(p.arm_d_j_origin_z, t201, t350));
     h[5][9] = t427;
     h[9][5] = t427;
-    let t428 = t258 + (t204 - p.arm_d_mount_y * t201);
-    let h_3_9 = s_ang_b * t427 + c_ang_b * (c_ang_c * t428 - s_ang_c * t426);
+    let t428 = t258 + mul_add(p.arm_d_mount_y, -t201, t204);
+    let h_3_9 = mul_add(c_ang_b, mul_add(s_ang_c, -t426, c_ang_c * t428), s_ang_b * t427);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_ang_c * t426 + s_ang_c * t428;
+    let h_4_9 = mul_add(s_ang_c, t428, c_ang_c * t426);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t429 = p.arm_e_mount_y * t207 + t336;
-    let t430 = p.arm_e_mount_z * t208 + (t213 + t262);
+    let t429 = mul_add(p.arm_e_mount_y, t207, t336);
+    let t430 = mul_add(p.arm_e_mount_z, t208, t213 + t262);
     h[5][10] = t430;
     h[10][5] = t430;
-    let t431 = -p.arm_e_mount_y * t208 + t339;
-    let h_3_10 = s_ang_b * t430 + c_ang_b * (c_ang_c * t431 - s_ang_c * t429);
+    let t431 = mul_add(-p.arm_e_mount_y, t208, t339);
+    let h_3_10 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = c_ang_c * t429 + s_ang_c * t431;
+    let h_4_10 = mul_add(s_ang_c, t431, c_ang_c * t429);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t432 = (-p.arm_f_j_origin_z * t215 + t265) + (t219 - p.arm_f_mount_z * t215);
+    let t432 = mul_add(-p.arm_f_j_origin_z, t215, t265) + mul_add(p.arm_f_mount_z, -t215, t219);
     let t433 = -t322;
     h[5][11] = t433;
     h[11][5] = t433;
-    let t434 = p.arm_f_mount_x * t215 + t327;
-    let h_3_11 = s_ang_b * t433 + c_ang_b * (c_ang_c * t434 - s_ang_c * t432);
+    let t434 = mul_add(p.arm_f_mount_x, t215, t327);
+    let h_3_11 = mul_add(c_ang_b, mul_add(s_ang_c, -t432, c_ang_c * t434), s_ang_b * t433);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = c_ang_c * t432 + s_ang_c * t434;
+    let h_4_11 = mul_add(s_ang_c, t434, c_ang_c * t432);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
     let t435 = -t316;
-    let t436 = p.arm_g_mount_z * t220 + (p.arm_g_j_origin_z * t220 + t314);
+    let t436 = mul_add(p.arm_g_mount_z, t220, mul_add(p.arm_g_j_origin_z, t220, t314));
     h[5][12] = t436;
     h[12][5] = t436;
-    let t437 = t273 + (t223 - p.arm_g_mount_y * t220);
-    let h_3_12 = s_ang_b * t436 + c_ang_b * (c_ang_c * t437 - s_ang_c * t435);
+    let t437 = t273 + mul_add(p.arm_g_mount_y, -t220, t223);
+    let h_3_12 = mul_add(c_ang_b, mul_add(s_ang_c, -t435, c_ang_c * t437), s_ang_b * t436);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = c_ang_c * t435 + s_ang_c * t437;
+    let h_4_12 = mul_add(s_ang_c, t437, c_ang_c * t435);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t438 = p.arm_h_mount_y * t226 + t299;
-    let t439 = (t232 + t277) + (p.arm_h_mount_z * t227 - p.arm_h_mount_x * t226);
+    let t438 = mul_add(p.arm_h_mount_y, t226, t299);
+    let t439 = (t232 + t277) + mul_add(p.arm_h_mount_x, -t226, p.arm_h_mount_z * t227);
     h[5][13] = t439;
     h[13][5] = t439;
-    let t440 = -p.arm_h_mount_y * t227 + t302;
-    let h_3_13 = s_ang_b * t439 + c_ang_b * (c_ang_c * t440 - s_ang_c * t438);
+    let t440 = mul_add(-p.arm_h_mount_y, t227, t302);
+    let h_3_13 = mul_add(c_ang_b, mul_add(s_ang_c, -t438, c_ang_c * t440), s_ang_b * t439);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = c_ang_c * t438 + s_ang_c * t440;
+    let h_4_13 = mul_add(s_ang_c, t440, c_ang_c * t438);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t441 = (-p.arm_i_j_origin_z * t234 + t280) + (t238 - p.arm_i_mount_z * t234);
+    let t441 = mul_add(-p.arm_i_j_origin_z, t234, t280) + mul_add(p.arm_i_mount_z, -t234, t238);
     let t442 = -t285;
     h[5][14] = t442;
     h[14][5] = t442;
-    let t443 = p.arm_i_mount_x * t234 + t290;
-    let h_3_14 = s_ang_b * t442 + c_ang_b * (c_ang_c * t443 - s_ang_c * t441);
+    let t443 = mul_add(p.arm_i_mount_x, t234, t290);
+    let h_3_14 = mul_add(c_ang_b, mul_add(s_ang_c, -t441, c_ang_c * t443), s_ang_b * t442);
     h[3][14] = h_3_14;
     h[14][3] = h_3_14;
-    let h_4_14 = c_ang_c * t441 + s_ang_c * t443;
+    let h_4_14 = mul_add(s_ang_c, t443, c_ang_c * t441);
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
     let t444 = ang_a_dot * t0;
     let t445 = ang_b_dot * t4;
-    let t446 = s_ang_c * t445 - ang_c_dot * w_platform_z;
-    let t447 = -c_ang_c * t445 + ang_c_dot * w_platform_x;
-    let t448 = p.arm_a_j_origin_z * t14
-        + (p.arm_a_j_origin_z * t444
-                + ((p.arm_a_mount_z * t444 - p.arm_a_mount_y * t447)
-                        + (w_platform_y * t22 - w_platform_z * t21)));
-    let t449 = p.arm_a_j_origin_z * t15
-        + (((p.arm_a_mount_x * t447 - p.arm_a_mount_z * t446)
-                    + (w_platform_z * t20 - w_platform_x * t22))
-                - p.arm_a_j_origin_z * t446);
-    let t450 = (s_arm_a_j * t444 + c_arm_a_j * t446) + arm_a_j_dot * w_arm_a_j_y;
-    let t451 = (c_arm_a_j * t444 - s_arm_a_j * t446) - arm_a_j_dot * w_arm_a_j_x;
-    let t452 = p.arm_b_j_origin_z * t14
-        + (p.arm_b_j_origin_z * t444
-                + ((p.arm_b_mount_z * t444 - p.arm_b_mount_y * t447)
-                        + (w_platform_y * t37 - w_platform_z * t36)));
-    let t453 = ((-p.arm_b_mount_x * t444 + p.arm_b_mount_y * t446)
-            + (w_platform_x * t36 - w_platform_y * t35))
-        + (-p.arm_b_j_origin_z * t16 - p.arm_b_j_origin_z * t13);
-    let t454 = (c_arm_b_j * t446 - s_arm_b_j * t447) - arm_b_j_dot * w_arm_b_j_z;
-    let t455 = (s_arm_b_j * t446 + c_arm_b_j * t447) + arm_b_j_dot * w_arm_b_j_x;
-    let t456 = p.arm_c_j_origin_z * t15
-        + (((p.arm_c_mount_x * t447 - p.arm_c_mount_z * t446)
-                    + (w_platform_z * t50 - w_platform_x * t52))
-                - p.arm_c_j_origin_z * t446);
-    let t457 = ((-p.arm_c_mount_x * t444 + p.arm_c_mount_y * t446)
-            + (w_platform_x * t51 - w_platform_y * t50))
-        + (-p.arm_c_j_origin_z * t16 - p.arm_c_j_origin_z * t13);
-    let t458 = (c_arm_c_j * t444 + s_arm_c_j * t447) + arm_c_j_dot * w_arm_c_j_z;
-    let t459 = (-s_arm_c_j * t444 + c_arm_c_j * t447) - arm_c_j_dot * w_arm_c_j_y;
-    let t460 = p.arm_d_j_origin_z * t14
-        + (p.arm_d_j_origin_z * t444
-                + ((p.arm_d_mount_z * t444 - p.arm_d_mount_y * t447)
-                        + (w_platform_y * t67 - w_platform_z * t66)));
-    let t461 = p.arm_d_j_origin_z * t15
-        + (((p.arm_d_mount_x * t447 - p.arm_d_mount_z * t446)
-                    + (w_platform_z * t65 - w_platform_x * t67))
-                - p.arm_d_j_origin_z * t446);
-    let t462 = (s_arm_d_j * t444 + c_arm_d_j * t446) + arm_d_j_dot * w_arm_d_j_y;
-    let t463 = (c_arm_d_j * t444 - s_arm_d_j * t446) - arm_d_j_dot * w_arm_d_j_x;
-    let t464 = p.arm_e_j_origin_z * t14
-        + (p.arm_e_j_origin_z * t444
-                + ((p.arm_e_mount_z * t444 - p.arm_e_mount_y * t447)
-                        + (w_platform_x * w_platform_y * p.arm_e_mount_y + p.arm_e_mount_z * t14)));
-    let t465 = (p.arm_e_mount_y * t446 + (-w_platform_y * t80 - p.arm_e_mount_z * t13))
-        + (-p.arm_e_j_origin_z * t16 - p.arm_e_j_origin_z * t13);
-    let t466 = (c_arm_e_j * t446 - s_arm_e_j * t447) - arm_e_j_dot * w_arm_e_j_z;
-    let t467 = (s_arm_e_j * t446 + c_arm_e_j * t447) + arm_e_j_dot * w_arm_e_j_x;
-    let t468 = p.arm_f_j_origin_z * t15
-        + (((p.arm_f_mount_x * t447 - p.arm_f_mount_z * t446)
-                    + (w_platform_z * t92 - w_platform_x * t94))
-                - p.arm_f_j_origin_z * t446);
-    let t469 = ((-p.arm_f_mount_x * t444 + p.arm_f_mount_y * t446)
-            + (w_platform_x * t93 - w_platform_y * t92))
-        + (-p.arm_f_j_origin_z * t16 - p.arm_f_j_origin_z * t13);
-    let t470 = (c_arm_f_j * t444 + s_arm_f_j * t447) + arm_f_j_dot * w_arm_f_j_z;
-    let t471 = (-s_arm_f_j * t444 + c_arm_f_j * t447) - arm_f_j_dot * w_arm_f_j_y;
-    let t472 = p.arm_g_j_origin_z * t14
-        + (p.arm_g_j_origin_z * t444
-                + ((p.arm_g_mount_z * t444 - p.arm_g_mount_y * t447)
-                        + (w_platform_y * t109 - w_platform_z * t108)));
-    let t473 = p.arm_g_j_origin_z * t15
-        + (((p.arm_g_mount_x * t447 - p.arm_g_mount_z * t446)
-                    + (w_platform_z * t107 - w_platform_x * t109))
-                - p.arm_g_j_origin_z * t446);
-    let t474 = (s_arm_g_j * t444 + c_arm_g_j * t446) + arm_g_j_dot * w_arm_g_j_y;
-    let t475 = (c_arm_g_j * t444 - s_arm_g_j * t446) - arm_g_j_dot * w_arm_g_j_x;
-    let t476 = p.arm_h_j_origin_z * t14
-        + (p.arm_h_j_origin_z * t444
-                + ((p.arm_h_mount_z * t444 - p.arm_h_mount_y * t447)
-                        + (w_platform_y * t124 - w_platform_z * t123)));
-    let t477 = ((-p.arm_h_mount_x * t444 + p.arm_h_mount_y * t446)
-            + (w_platform_x * t123 - w_platform_y * t122))
-        + (-p.arm_h_j_origin_z * t16 - p.arm_h_j_origin_z * t13);
-    let t478 = (c_arm_h_j * t446 - s_arm_h_j * t447) - arm_h_j_dot * w_arm_h_j_z;
-    let t479 = (s_arm_h_j * t446 + c_arm_h_j * t447) + arm_h_j_dot * w_arm_h_j_x;
-    let t480 = p.arm_i_j_origin_z * t15
-        + (((p.arm_i_mount_x * t447 - p.arm_i_mount_z * t446)
-                    + (w_platform_z * t137 - w_platform_x * t139))
-                - p.arm_i_j_origin_z * t446);
-    let t481 = ((-p.arm_i_mount_x * t444 + p.arm_i_mount_y * t446)
-            + (w_platform_x * t138 - w_platform_y * t137))
-        + (-p.arm_i_j_origin_z * t16 - p.arm_i_j_origin_z * t13);
-    let t482 = (c_arm_i_j * t444 + s_arm_i_j * t447) + arm_i_j_dot * w_arm_i_j_z;
-    let t483 = (-s_arm_i_j * t444 + c_arm_i_j * t447) - arm_i_j_dot * w_arm_i_j_y;
-    let t484 = w_platform_y * p.platform_inertia_xy + w_platform_x * p.platform_inertia_xx;
-    let t485 = w_platform_y * p.platform_inertia_yy + w_platform_x * p.platform_inertia_xy;
-    let t486 = (w_arm_a_j_y * t153 - w_arm_a_j_z * t152)
-        + ((c_arm_a_j * t448 + s_arm_a_j * t449)
-                + (p.arm_a_j_com_z * t451 - p.arm_a_j_com_y * t447));
-    let t487 = (w_arm_a_j_z * t151 - w_arm_a_j_x * t153)
-        + ((c_arm_a_j * t449 - s_arm_a_j * t448)
-                + (p.arm_a_j_com_x * t447 - p.arm_a_j_com_z * t450));
-    let t488 = (w_arm_a_j_x * t152 - w_arm_a_j_y * t151)
-        + ((((-p.arm_a_mount_x * t444 + p.arm_a_mount_y * t446)
-                        + (w_platform_x * t21 - w_platform_y * t20))
-                    + (-p.arm_a_j_origin_z * t16 - p.arm_a_j_origin_z * t13))
-                + (p.arm_a_j_com_y * t450 - p.arm_a_j_com_x * t451));
-    let t489 = (t488 * t32 - t487 * t33)
-        + (p.arm_a_j_inertia_xx * t450 + (p.arm_a_j_inertia_zz * t25 - p.arm_a_j_inertia_yy * t25));
-    let t490 = (t486 * t33 - t488 * t31)
-        + (p.arm_a_j_inertia_yy * t451 + (p.arm_a_j_inertia_xx * t24 - p.arm_a_j_inertia_zz * t24));
-    let t491 = (t487 * t31 - t486 * t32)
-        + (p.arm_a_j_inertia_zz * t447 + (p.arm_a_j_inertia_yy * t23 - p.arm_a_j_inertia_xx * t23));
+    let t446 = mul_add(ang_c_dot, -w_platform_z, s_ang_c * t445);
+    let t447 = mul_add(ang_c_dot, w_platform_x, -c_ang_c * t445);
+    let t448 = mul_add(
+        p.arm_a_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_a_j_origin_z,
+            t444,
+            mul_add(p.arm_a_mount_y, -t447, p.arm_a_mount_z * t444)
+                + mul_add(w_platform_z, -t21, w_platform_y * t22),
+        ),
+    );
+    let t449 = mul_add(
+        p.arm_a_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_a_j_origin_z,
+            -t446,
+            mul_add(p.arm_a_mount_z, -t446, p.arm_a_mount_x * t447)
+                + mul_add(w_platform_x, -t22, w_platform_z * t20),
+        ),
+    );
+    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t446, s_arm_a_j * t444));
+    let t451 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t446, c_arm_a_j * t444));
+    let t452 = mul_add(
+        p.arm_b_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_b_j_origin_z,
+            t444,
+            mul_add(p.arm_b_mount_y, -t447, p.arm_b_mount_z * t444)
+                + mul_add(w_platform_z, -t36, w_platform_y * t37),
+        ),
+    );
+    let t453 = (mul_add(p.arm_b_mount_y, t446, -p.arm_b_mount_x * t444)
+            + mul_add(w_platform_y, -t35, w_platform_x * t36))
+        + mul_add(p.arm_b_j_origin_z, -t13, -p.arm_b_j_origin_z * t16);
+    let t454 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t447, c_arm_b_j * t446));
+    let t455 = mul_add(arm_b_j_dot, w_arm_b_j_x, mul_add(c_arm_b_j, t447, s_arm_b_j * t446));
+    let t456 = mul_add(
+        p.arm_c_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_c_j_origin_z,
+            -t446,
+            mul_add(p.arm_c_mount_z, -t446, p.arm_c_mount_x * t447)
+                + mul_add(w_platform_x, -t52, w_platform_z * t50),
+        ),
+    );
+    let t457 = (mul_add(p.arm_c_mount_y, t446, -p.arm_c_mount_x * t444)
+            + mul_add(w_platform_y, -t50, w_platform_x * t51))
+        + mul_add(p.arm_c_j_origin_z, -t13, -p.arm_c_j_origin_z * t16);
+    let t458 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t447, c_arm_c_j * t444));
+    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t447, -s_arm_c_j * t444));
+    let t460 = mul_add(
+        p.arm_d_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_d_j_origin_z,
+            t444,
+            mul_add(p.arm_d_mount_y, -t447, p.arm_d_mount_z * t444)
+                + mul_add(w_platform_z, -t66, w_platform_y * t67),
+        ),
+    );
+    let t461 = mul_add(
+        p.arm_d_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_d_j_origin_z,
+            -t446,
+            mul_add(p.arm_d_mount_z, -t446, p.arm_d_mount_x * t447)
+                + mul_add(w_platform_x, -t67, w_platform_z * t65),
+        ),
+    );
+    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t446, s_arm_d_j * t444));
+    let t463 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t446, c_arm_d_j * t444));
+    let t464 = mul_add(
+        p.arm_e_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_e_j_origin_z,
+            t444,
+            mul_add(p.arm_e_mount_y, -t447, p.arm_e_mount_z * t444)
+                + mul_add(p.arm_e_mount_z, t14, w_platform_x * w_platform_y * p.arm_e_mount_y),
+        ),
+    );
+    let t465 = mul_add(p.arm_e_mount_y, t446, mul_add(p.arm_e_mount_z, -t13, -w_platform_y * t80))
+        + mul_add(p.arm_e_j_origin_z, -t13, -p.arm_e_j_origin_z * t16);
+    let t466 = mul_add(arm_e_j_dot, -w_arm_e_j_z, mul_add(s_arm_e_j, -t447, c_arm_e_j * t446));
+    let t467 = mul_add(arm_e_j_dot, w_arm_e_j_x, mul_add(c_arm_e_j, t447, s_arm_e_j * t446));
+    let t468 = mul_add(
+        p.arm_f_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_f_j_origin_z,
+            -t446,
+            mul_add(p.arm_f_mount_z, -t446, p.arm_f_mount_x * t447)
+                + mul_add(w_platform_x, -t94, w_platform_z * t92),
+        ),
+    );
+    let t469 = (mul_add(p.arm_f_mount_y, t446, -p.arm_f_mount_x * t444)
+            + mul_add(w_platform_y, -t92, w_platform_x * t93))
+        + mul_add(p.arm_f_j_origin_z, -t13, -p.arm_f_j_origin_z * t16);
+    let t470 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t447, c_arm_f_j * t444));
+    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t447, -s_arm_f_j * t444));
+    let t472 = mul_add(
+        p.arm_g_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_g_j_origin_z,
+            t444,
+            mul_add(p.arm_g_mount_y, -t447, p.arm_g_mount_z * t444)
+                + mul_add(w_platform_z, -t108, w_platform_y * t109),
+        ),
+    );
+    let t473 = mul_add(
+        p.arm_g_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_g_j_origin_z,
+            -t446,
+            mul_add(p.arm_g_mount_z, -t446, p.arm_g_mount_x * t447)
+                + mul_add(w_platform_x, -t109, w_platform_z * t107),
+        ),
+    );
+    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t446, s_arm_g_j * t444));
+    let t475 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t446, c_arm_g_j * t444));
+    let t476 = mul_add(
+        p.arm_h_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_h_j_origin_z,
+            t444,
+            mul_add(p.arm_h_mount_y, -t447, p.arm_h_mount_z * t444)
+                + mul_add(w_platform_z, -t123, w_platform_y * t124),
+        ),
+    );
+    let t477 = (mul_add(p.arm_h_mount_y, t446, -p.arm_h_mount_x * t444)
+            + mul_add(w_platform_y, -t122, w_platform_x * t123))
+        + mul_add(p.arm_h_j_origin_z, -t13, -p.arm_h_j_origin_z * t16);
+    let t478 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t447, c_arm_h_j * t446));
+    let t479 = mul_add(arm_h_j_dot, w_arm_h_j_x, mul_add(c_arm_h_j, t447, s_arm_h_j * t446));
+    let t480 = mul_add(
+        p.arm_i_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_i_j_origin_z,
+            -t446,
+            mul_add(p.arm_i_mount_z, -t446, p.arm_i_mount_x * t447)
+                + mul_add(w_platform_x, -t139, w_platform_z * t137),
+        ),
+    );
+    let t481 = (mul_add(p.arm_i_mount_y, t446, -p.arm_i_mount_x * t444)
+            + mul_add(w_platform_y, -t137, w_platform_x * t138))
+        + mul_add(p.arm_i_j_origin_z, -t13, -p.arm_i_j_origin_z * t16);
+    let t482 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t447, c_arm_i_j * t444));
+    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t447, -s_arm_i_j * t444));
+    let t484 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
+    let t485 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t486 = mul_add(w_arm_a_j_z, -t152, w_arm_a_j_y * t153)
+        + (mul_add(s_arm_a_j, t449, c_arm_a_j * t448)
+                + mul_add(p.arm_a_j_com_y, -t447, p.arm_a_j_com_z * t451));
+    let t487 = mul_add(w_arm_a_j_x, -t153, w_arm_a_j_z * t151)
+        + (mul_add(s_arm_a_j, -t448, c_arm_a_j * t449)
+                + mul_add(p.arm_a_j_com_z, -t450, p.arm_a_j_com_x * t447));
+    let t488 = mul_add(w_arm_a_j_y, -t151, w_arm_a_j_x * t152)
+        + (((mul_add(p.arm_a_mount_y, t446, -p.arm_a_mount_x * t444)
+                        + mul_add(w_platform_y, -t20, w_platform_x * t21))
+                    + mul_add(p.arm_a_j_origin_z, -t13, -p.arm_a_j_origin_z * t16))
+                + mul_add(p.arm_a_j_com_x, -t451, p.arm_a_j_com_y * t450));
+    let t489 = mul_add(t487, -t33, t488 * t32)
+        + mul_add(
+            p.arm_a_j_inertia_xx,
+            t450,
+            mul_add(p.arm_a_j_inertia_yy, -t25, p.arm_a_j_inertia_zz * t25),
+        );
+    let t490 = mul_add(t488, -t31, t486 * t33)
+        + mul_add(
+            p.arm_a_j_inertia_yy,
+            t451,
+            mul_add(p.arm_a_j_inertia_zz, -t24, p.arm_a_j_inertia_xx * t24),
+        );
+    let t491 = mul_add(t486, -t32, t487 * t31)
+        + mul_add(
+            p.arm_a_j_inertia_zz,
+            t447,
+            mul_add(p.arm_a_j_inertia_xx, -t23, p.arm_a_j_inertia_yy * t23),
+        );
     c[6] = t491;
-    let t492 = (w_arm_b_j_y * t156 - w_arm_b_j_z * t155)
-        + ((c_arm_b_j * t452 - s_arm_b_j * t453)
-                + (p.arm_b_j_com_z * t444 - p.arm_b_j_com_y * t455));
-    let t493 = (w_arm_b_j_z * t154 - w_arm_b_j_x * t156)
-        + ((p.arm_b_j_origin_z * t15
-                    + (((p.arm_b_mount_x * t447 - p.arm_b_mount_z * t446)
-                                + (w_platform_z * t35 - w_platform_x * t37))
-                            - p.arm_b_j_origin_z * t446))
-                + (p.arm_b_j_com_x * t455 - p.arm_b_j_com_z * t454));
-    let t494 = (w_arm_b_j_x * t155 - w_arm_b_j_y * t154)
-        + ((s_arm_b_j * t452 + c_arm_b_j * t453)
-                + (-p.arm_b_j_com_x * t444 + p.arm_b_j_com_y * t454));
-    let t495 = (t494 * t47 - t493 * t48)
-        + (p.arm_b_j_inertia_xx * t454 + (p.arm_b_j_inertia_zz * t40 - p.arm_b_j_inertia_yy * t40));
-    let t496 = (t492 * t48 - t494 * t46)
-        + (p.arm_b_j_inertia_yy * t444 + (p.arm_b_j_inertia_xx * t38 - p.arm_b_j_inertia_zz * t38));
+    let t492 = mul_add(w_arm_b_j_z, -t155, w_arm_b_j_y * t156)
+        + (mul_add(s_arm_b_j, -t453, c_arm_b_j * t452)
+                + mul_add(p.arm_b_j_com_y, -t455, p.arm_b_j_com_z * t444));
+    let t493 = mul_add(w_arm_b_j_x, -t156, w_arm_b_j_z * t154)
+        + (mul_add(
+                p.arm_b_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_b_j_origin_z,
+                    -t446,
+                    mul_add(p.arm_b_mount_z, -t446, p.arm_b_mount_x * t447)
+                        + mul_add(w_platform_x, -t37, w_platform_z * t35),
+                ),
+            )
+                + mul_add(p.arm_b_j_com_z, -t454, p.arm_b_j_com_x * t455));
+    let t494 = mul_add(w_arm_b_j_y, -t154, w_arm_b_j_x * t155)
+        + (mul_add(c_arm_b_j, t453, s_arm_b_j * t452)
+                + mul_add(p.arm_b_j_com_y, t454, -p.arm_b_j_com_x * t444));
+    let t495 = mul_add(t493, -t48, t494 * t47)
+        + mul_add(
+            p.arm_b_j_inertia_xx,
+            t454,
+            mul_add(p.arm_b_j_inertia_yy, -t40, p.arm_b_j_inertia_zz * t40),
+        );
+    let t496 = mul_add(t494, -t46, t492 * t48)
+        + mul_add(
+            p.arm_b_j_inertia_yy,
+            t444,
+            mul_add(p.arm_b_j_inertia_zz, -t38, p.arm_b_j_inertia_xx * t38),
+        );
     c[7] = t496;
-    let t497 = (t493 * t46 - t492 * t47)
-        + (p.arm_b_j_inertia_zz * t455 + (p.arm_b_j_inertia_yy * t39 - p.arm_b_j_inertia_xx * t39));
-    let t498 = (w_arm_c_j_y * t159 - w_arm_c_j_z * t158)
-        + ((p.arm_c_j_origin_z * t14
-                    + (p.arm_c_j_origin_z * t444
-                            + ((p.arm_c_mount_z * t444 - p.arm_c_mount_y * t447)
-                                    + (w_platform_y * t52 - w_platform_z * t51))))
-                + (p.arm_c_j_com_z * t458 - p.arm_c_j_com_y * t459));
-    let t499 = (w_arm_c_j_z * t157 - w_arm_c_j_x * t159)
-        + ((c_arm_c_j * t456 + s_arm_c_j * t457)
-                + (p.arm_c_j_com_x * t459 - p.arm_c_j_com_z * t446));
-    let t500 = (w_arm_c_j_x * t158 - w_arm_c_j_y * t157)
-        + ((c_arm_c_j * t457 - s_arm_c_j * t456)
-                + (p.arm_c_j_com_y * t446 - p.arm_c_j_com_x * t458));
-    let t501 = (t500 * t62 - t499 * t63)
-        + (p.arm_c_j_inertia_xx * t446 + (p.arm_c_j_inertia_zz * t53 - p.arm_c_j_inertia_yy * t53));
+    let t497 = mul_add(t492, -t47, t493 * t46)
+        + mul_add(
+            p.arm_b_j_inertia_zz,
+            t455,
+            mul_add(p.arm_b_j_inertia_xx, -t39, p.arm_b_j_inertia_yy * t39),
+        );
+    let t498 = mul_add(w_arm_c_j_z, -t158, w_arm_c_j_y * t159)
+        + (mul_add(
+                p.arm_c_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_c_j_origin_z,
+                    t444,
+                    mul_add(p.arm_c_mount_y, -t447, p.arm_c_mount_z * t444)
+                        + mul_add(w_platform_z, -t51, w_platform_y * t52),
+                ),
+            )
+                + mul_add(p.arm_c_j_com_y, -t459, p.arm_c_j_com_z * t458));
+    let t499 = mul_add(w_arm_c_j_x, -t159, w_arm_c_j_z * t157)
+        + (mul_add(s_arm_c_j, t457, c_arm_c_j * t456)
+                + mul_add(p.arm_c_j_com_z, -t446, p.arm_c_j_com_x * t459));
+    let t500 = mul_add(w_arm_c_j_y, -t157, w_arm_c_j_x * t158)
+        + (mul_add(s_arm_c_j, -t456, c_arm_c_j * t457)
+                + mul_add(p.arm_c_j_com_x, -t458, p.arm_c_j_com_y * t446));
+    let t501 = mul_add(t499, -t63, t500 * t62)
+        + mul_add(
+            p.arm_c_j_inertia_xx,
+            t446,
+            mul_add(p.arm_c_j_inertia_yy, -t53, p.arm_c_j_inertia_zz * t53),
+        );
     c[8] = t501;
-    let t502 = (t498 * t63 - t500 * t61)
-        + (p.arm_c_j_inertia_yy * t458 + (p.arm_c_j_inertia_xx * t55 - p.arm_c_j_inertia_zz * t55));
-    let t503 = (t499 * t61 - t498 * t62)
-        + (p.arm_c_j_inertia_zz * t459 + (p.arm_c_j_inertia_yy * t54 - p.arm_c_j_inertia_xx * t54));
-    let t504 = (w_arm_d_j_y * t162 - w_arm_d_j_z * t161)
-        + ((c_arm_d_j * t460 + s_arm_d_j * t461)
-                + (p.arm_d_j_com_z * t463 - p.arm_d_j_com_y * t447));
-    let t505 = (w_arm_d_j_z * t160 - w_arm_d_j_x * t162)
-        + ((c_arm_d_j * t461 - s_arm_d_j * t460)
-                + (p.arm_d_j_com_x * t447 - p.arm_d_j_com_z * t462));
-    let t506 = (w_arm_d_j_x * t161 - w_arm_d_j_y * t160)
-        + ((((-p.arm_d_mount_x * t444 + p.arm_d_mount_y * t446)
-                        + (w_platform_x * t66 - w_platform_y * t65))
-                    + (-p.arm_d_j_origin_z * t16 - p.arm_d_j_origin_z * t13))
-                + (p.arm_d_j_com_y * t462 - p.arm_d_j_com_x * t463));
-    let t507 = (t506 * t77 - t505 * t78)
-        + (p.arm_d_j_inertia_xx * t462 + (p.arm_d_j_inertia_zz * t70 - p.arm_d_j_inertia_yy * t70));
-    let t508 = (t504 * t78 - t506 * t76)
-        + (p.arm_d_j_inertia_yy * t463 + (p.arm_d_j_inertia_xx * t69 - p.arm_d_j_inertia_zz * t69));
-    let t509 = (t505 * t76 - t504 * t77)
-        + (p.arm_d_j_inertia_zz * t447 + (p.arm_d_j_inertia_yy * t68 - p.arm_d_j_inertia_xx * t68));
+    let t502 = mul_add(t500, -t61, t498 * t63)
+        + mul_add(
+            p.arm_c_j_inertia_yy,
+            t458,
+            mul_add(p.arm_c_j_inertia_zz, -t55, p.arm_c_j_inertia_xx * t55),
+        );
+    let t503 = mul_add(t498, -t62, t499 * t61)
+        + mul_add(
+            p.arm_c_j_inertia_zz,
+            t459,
+            mul_add(p.arm_c_j_inertia_xx, -t54, p.arm_c_j_inertia_yy * t54),
+        );
+    let t504 = mul_add(w_arm_d_j_z, -t161, w_arm_d_j_y * t162)
+        + (mul_add(s_arm_d_j, t461, c_arm_d_j * t460)
+                + mul_add(p.arm_d_j_com_y, -t447, p.arm_d_j_com_z * t463));
+    let t505 = mul_add(w_arm_d_j_x, -t162, w_arm_d_j_z * t160)
+        + (mul_add(s_arm_d_j, -t460, c_arm_d_j * t461)
+                + mul_add(p.arm_d_j_com_z, -t462, p.arm_d_j_com_x * t447));
+    let t506 = mul_add(w_arm_d_j_y, -t160, w_arm_d_j_x * t161)
+        + (((mul_add(p.arm_d_mount_y, t446, -p.arm_d_mount_x * t444)
+                        + mul_add(w_platform_y, -t65, w_platform_x * t66))
+                    + mul_add(p.arm_d_j_origin_z, -t13, -p.arm_d_j_origin_z * t16))
+                + mul_add(p.arm_d_j_com_x, -t463, p.arm_d_j_com_y * t462));
+    let t507 = mul_add(t505, -t78, t506 * t77)
+        + mul_add(
+            p.arm_d_j_inertia_xx,
+            t462,
+            mul_add(p.arm_d_j_inertia_yy, -t70, p.arm_d_j_inertia_zz * t70),
+        );
+    let t508 = mul_add(t506, -t76, t504 * t78)
+        + mul_add(
+            p.arm_d_j_inertia_yy,
+            t463,
+            mul_add(p.arm_d_j_inertia_zz, -t69, p.arm_d_j_inertia_xx * t69),
+        );
+    let t509 = mul_add(t504, -t77, t505 * t76)
+        + mul_add(
+            p.arm_d_j_inertia_zz,
+            t447,
+            mul_add(p.arm_d_j_inertia_xx, -t68, p.arm_d_j_inertia_yy * t68),
+        );
     c[9] = t509;
-    let t510 = (w_arm_e_j_y * t165 - w_arm_e_j_z * t164)
-        + ((c_arm_e_j * t464 - s_arm_e_j * t465)
-                + (p.arm_e_j_com_z * t444 - p.arm_e_j_com_y * t467));
-    let t511 = (w_arm_e_j_z * t163 - w_arm_e_j_x * t165)
-        + ((p.arm_e_j_origin_z * t15
-                    + ((-p.arm_e_mount_z * t446 + (w_platform_z * t80 - p.arm_e_mount_y * t13))
-                            - p.arm_e_j_origin_z * t446))
-                + (p.arm_e_j_com_x * t467 - p.arm_e_j_com_z * t466));
-    let t512 = (w_arm_e_j_x * t164 - w_arm_e_j_y * t163)
-        + ((s_arm_e_j * t464 + c_arm_e_j * t465)
-                + (-p.arm_e_j_com_x * t444 + p.arm_e_j_com_y * t466));
-    let t513 = (t512 * t89 - t511 * t90)
-        + (p.arm_e_j_inertia_xx * t466 + (p.arm_e_j_inertia_zz * t83 - p.arm_e_j_inertia_yy * t83));
-    let t514 = (t510 * t90 - t512 * t88)
-        + (p.arm_e_j_inertia_yy * t444 + (p.arm_e_j_inertia_xx * t81 - p.arm_e_j_inertia_zz * t81));
+    let t510 = mul_add(w_arm_e_j_z, -t164, w_arm_e_j_y * t165)
+        + (mul_add(s_arm_e_j, -t465, c_arm_e_j * t464)
+                + mul_add(p.arm_e_j_com_y, -t467, p.arm_e_j_com_z * t444));
+    let t511 = mul_add(w_arm_e_j_x, -t165, w_arm_e_j_z * t163)
+        + (mul_add(
+                p.arm_e_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_e_j_origin_z,
+                    -t446,
+                    mul_add(
+                        -p.arm_e_mount_z,
+                        t446,
+                        mul_add(p.arm_e_mount_y, -t13, w_platform_z * t80),
+                    ),
+                ),
+            )
+                + mul_add(p.arm_e_j_com_z, -t466, p.arm_e_j_com_x * t467));
+    let t512 = mul_add(w_arm_e_j_y, -t163, w_arm_e_j_x * t164)
+        + (mul_add(c_arm_e_j, t465, s_arm_e_j * t464)
+                + mul_add(p.arm_e_j_com_y, t466, -p.arm_e_j_com_x * t444));
+    let t513 = mul_add(t511, -t90, t512 * t89)
+        + mul_add(
+            p.arm_e_j_inertia_xx,
+            t466,
+            mul_add(p.arm_e_j_inertia_yy, -t83, p.arm_e_j_inertia_zz * t83),
+        );
+    let t514 = mul_add(t512, -t88, t510 * t90)
+        + mul_add(
+            p.arm_e_j_inertia_yy,
+            t444,
+            mul_add(p.arm_e_j_inertia_zz, -t81, p.arm_e_j_inertia_xx * t81),
+        );
     c[10] = t514;
-    let t515 = (t511 * t88 - t510 * t89)
-        + (p.arm_e_j_inertia_zz * t467 + (p.arm_e_j_inertia_yy * t82 - p.arm_e_j_inertia_xx * t82));
-    let t516 = (w_arm_f_j_y * t168 - w_arm_f_j_z * t167)
-        + ((p.arm_f_j_origin_z * t14
-                    + (p.arm_f_j_origin_z * t444
-                            + ((p.arm_f_mount_z * t444 - p.arm_f_mount_y * t447)
-                                    + (w_platform_y * t94 - w_platform_z * t93))))
-                + (p.arm_f_j_com_z * t470 - p.arm_f_j_com_y * t471));
-    let t517 = (w_arm_f_j_z * t166 - w_arm_f_j_x * t168)
-        + ((c_arm_f_j * t468 + s_arm_f_j * t469)
-                + (p.arm_f_j_com_x * t471 - p.arm_f_j_com_z * t446));
-    let t518 = (w_arm_f_j_x * t167 - w_arm_f_j_y * t166)
-        + ((c_arm_f_j * t469 - s_arm_f_j * t468)
-                + (p.arm_f_j_com_y * t446 - p.arm_f_j_com_x * t470));
-    let t519 = (t518 * t104 - t517 * t105)
-        + (p.arm_f_j_inertia_xx * t446 + (p.arm_f_j_inertia_zz * t95 - p.arm_f_j_inertia_yy * t95));
+    let t515 = mul_add(t510, -t89, t511 * t88)
+        + mul_add(
+            p.arm_e_j_inertia_zz,
+            t467,
+            mul_add(p.arm_e_j_inertia_xx, -t82, p.arm_e_j_inertia_yy * t82),
+        );
+    let t516 = mul_add(w_arm_f_j_z, -t167, w_arm_f_j_y * t168)
+        + (mul_add(
+                p.arm_f_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_f_j_origin_z,
+                    t444,
+                    mul_add(p.arm_f_mount_y, -t447, p.arm_f_mount_z * t444)
+                        + mul_add(w_platform_z, -t93, w_platform_y * t94),
+                ),
+            )
+                + mul_add(p.arm_f_j_com_y, -t471, p.arm_f_j_com_z * t470));
+    let t517 = mul_add(w_arm_f_j_x, -t168, w_arm_f_j_z * t166)
+        + (mul_add(s_arm_f_j, t469, c_arm_f_j * t468)
+                + mul_add(p.arm_f_j_com_z, -t446, p.arm_f_j_com_x * t471));
+    let t518 = mul_add(w_arm_f_j_y, -t166, w_arm_f_j_x * t167)
+        + (mul_add(s_arm_f_j, -t468, c_arm_f_j * t469)
+                + mul_add(p.arm_f_j_com_x, -t470, p.arm_f_j_com_y * t446));
+    let t519 = mul_add(t517, -t105, t518 * t104)
+        + mul_add(
+            p.arm_f_j_inertia_xx,
+            t446,
+            mul_add(p.arm_f_j_inertia_yy, -t95, p.arm_f_j_inertia_zz * t95),
+        );
     c[11] = t519;
-    let t520 = (t516 * t105 - t518 * t103)
-        + (p.arm_f_j_inertia_yy * t470 + (p.arm_f_j_inertia_xx * t97 - p.arm_f_j_inertia_zz * t97));
-    let t521 = (t517 * t103 - t516 * t104)
-        + (p.arm_f_j_inertia_zz * t471 + (p.arm_f_j_inertia_yy * t96 - p.arm_f_j_inertia_xx * t96));
-    let t522 = (w_arm_g_j_y * t171 - w_arm_g_j_z * t170)
-        + ((c_arm_g_j * t472 + s_arm_g_j * t473)
-                + (p.arm_g_j_com_z * t475 - p.arm_g_j_com_y * t447));
-    let t523 = (w_arm_g_j_z * t169 - w_arm_g_j_x * t171)
-        + ((c_arm_g_j * t473 - s_arm_g_j * t472)
-                + (p.arm_g_j_com_x * t447 - p.arm_g_j_com_z * t474));
-    let t524 = (w_arm_g_j_x * t170 - w_arm_g_j_y * t169)
-        + ((((-p.arm_g_mount_x * t444 + p.arm_g_mount_y * t446)
-                        + (w_platform_x * t108 - w_platform_y * t107))
-                    + (-p.arm_g_j_origin_z * t16 - p.arm_g_j_origin_z * t13))
-                + (p.arm_g_j_com_y * t474 - p.arm_g_j_com_x * t475));
-    let t525 = (t524 * t119 - t523 * t120)
-        + (p.arm_g_j_inertia_xx * t474
-                + (p.arm_g_j_inertia_zz * t112 - p.arm_g_j_inertia_yy * t112));
-    let t526 = (t522 * t120 - t524 * t118)
-        + (p.arm_g_j_inertia_yy * t475
-                + (p.arm_g_j_inertia_xx * t111 - p.arm_g_j_inertia_zz * t111));
-    let t527 = (t523 * t118 - t522 * t119)
-        + (p.arm_g_j_inertia_zz * t447
-                + (p.arm_g_j_inertia_yy * t110 - p.arm_g_j_inertia_xx * t110));
+    let t520 = mul_add(t518, -t103, t516 * t105)
+        + mul_add(
+            p.arm_f_j_inertia_yy,
+            t470,
+            mul_add(p.arm_f_j_inertia_zz, -t97, p.arm_f_j_inertia_xx * t97),
+        );
+    let t521 = mul_add(t516, -t104, t517 * t103)
+        + mul_add(
+            p.arm_f_j_inertia_zz,
+            t471,
+            mul_add(p.arm_f_j_inertia_xx, -t96, p.arm_f_j_inertia_yy * t96),
+        );
+    let t522 = mul_add(w_arm_g_j_z, -t170, w_arm_g_j_y * t171)
+        + (mul_add(s_arm_g_j, t473, c_arm_g_j * t472)
+                + mul_add(p.arm_g_j_com_y, -t447, p.arm_g_j_com_z * t475));
+    let t523 = mul_add(w_arm_g_j_x, -t171, w_arm_g_j_z * t169)
+        + (mul_add(s_arm_g_j, -t472, c_arm_g_j * t473)
+                + mul_add(p.arm_g_j_com_z, -t474, p.arm_g_j_com_x * t447));
+    let t524 = mul_add(w_arm_g_j_y, -t169, w_arm_g_j_x * t170)
+        + (((mul_add(p.arm_g_mount_y, t446, -p.arm_g_mount_x * t444)
+                        + mul_add(w_platform_y, -t107, w_platform_x * t108))
+                    + mul_add(p.arm_g_j_origin_z, -t13, -p.arm_g_j_origin_z * t16))
+                + mul_add(p.arm_g_j_com_x, -t475, p.arm_g_j_com_y * t474));
+    let t525 = mul_add(t523, -t120, t524 * t119)
+        + mul_add(
+            p.arm_g_j_inertia_xx,
+            t474,
+            mul_add(p.arm_g_j_inertia_yy, -t112, p.arm_g_j_inertia_zz * t112),
+        );
+    let t526 = mul_add(t524, -t118, t522 * t120)
+        + mul_add(
+            p.arm_g_j_inertia_yy,
+            t475,
+            mul_add(p.arm_g_j_inertia_zz, -t111, p.arm_g_j_inertia_xx * t111),
+        );
+    let t527 = mul_add(t522, -t119, t523 * t118)
+        + mul_add(
+            p.arm_g_j_inertia_zz,
+            t447,
+            mul_add(p.arm_g_j_inertia_xx, -t110, p.arm_g_j_inertia_yy * t110),
+        );
     c[12] = t527;
-    let t528 = (w_arm_h_j_y * t174 - w_arm_h_j_z * t173)
-        + ((c_arm_h_j * t476 - s_arm_h_j * t477)
-                + (p.arm_h_j_com_z * t444 - p.arm_h_j_com_y * t479));
-    let t529 = (w_arm_h_j_z * t172 - w_arm_h_j_x * t174)
-        + ((p.arm_h_j_origin_z * t15
-                    + (((p.arm_h_mount_x * t447 - p.arm_h_mount_z * t446)
-                                + (w_platform_z * t122 - w_platform_x * t124))
-                            - p.arm_h_j_origin_z * t446))
-                + (p.arm_h_j_com_x * t479 - p.arm_h_j_com_z * t478));
-    let t530 = (w_arm_h_j_x * t173 - w_arm_h_j_y * t172)
-        + ((s_arm_h_j * t476 + c_arm_h_j * t477)
-                + (-p.arm_h_j_com_x * t444 + p.arm_h_j_com_y * t478));
-    let t531 = (t530 * t134 - t529 * t135)
-        + (p.arm_h_j_inertia_xx * t478
-                + (p.arm_h_j_inertia_zz * t127 - p.arm_h_j_inertia_yy * t127));
-    let t532 = (t528 * t135 - t530 * t133)
-        + (p.arm_h_j_inertia_yy * t444
-                + (p.arm_h_j_inertia_xx * t125 - p.arm_h_j_inertia_zz * t125));
+    let t528 = mul_add(w_arm_h_j_z, -t173, w_arm_h_j_y * t174)
+        + (mul_add(s_arm_h_j, -t477, c_arm_h_j * t476)
+                + mul_add(p.arm_h_j_com_y, -t479, p.arm_h_j_com_z * t444));
+    let t529 = mul_add(w_arm_h_j_x, -t174, w_arm_h_j_z * t172)
+        + (mul_add(
+                p.arm_h_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_h_j_origin_z,
+                    -t446,
+                    mul_add(p.arm_h_mount_z, -t446, p.arm_h_mount_x * t447)
+                        + mul_add(w_platform_x, -t124, w_platform_z * t122),
+                ),
+            )
+                + mul_add(p.arm_h_j_com_z, -t478, p.arm_h_j_com_x * t479));
+    let t530 = mul_add(w_arm_h_j_y, -t172, w_arm_h_j_x * t173)
+        + (mul_add(c_arm_h_j, t477, s_arm_h_j * t476)
+                + mul_add(p.arm_h_j_com_y, t478, -p.arm_h_j_com_x * t444));
+    let t531 = mul_add(t529, -t135, t530 * t134)
+        + mul_add(
+            p.arm_h_j_inertia_xx,
+            t478,
+            mul_add(p.arm_h_j_inertia_yy, -t127, p.arm_h_j_inertia_zz * t127),
+        );
+    let t532 = mul_add(t530, -t133, t528 * t135)
+        + mul_add(
+            p.arm_h_j_inertia_yy,
+            t444,
+            mul_add(p.arm_h_j_inertia_zz, -t125, p.arm_h_j_inertia_xx * t125),
+        );
     c[13] = t532;
-    let t533 = (t529 * t133 - t528 * t134)
-        + (p.arm_h_j_inertia_zz * t479
-                + (p.arm_h_j_inertia_yy * t126 - p.arm_h_j_inertia_xx * t126));
-    let t534 = (w_arm_i_j_y * t177 - w_arm_i_j_z * t176)
-        + ((p.arm_i_j_origin_z * t14
-                    + (p.arm_i_j_origin_z * t444
-                            + ((p.arm_i_mount_z * t444 - p.arm_i_mount_y * t447)
-                                    + (w_platform_y * t139 - w_platform_z * t138))))
-                + (p.arm_i_j_com_z * t482 - p.arm_i_j_com_y * t483));
-    let t535 = (w_arm_i_j_z * t175 - w_arm_i_j_x * t177)
-        + ((c_arm_i_j * t480 + s_arm_i_j * t481)
-                + (p.arm_i_j_com_x * t483 - p.arm_i_j_com_z * t446));
-    let t536 = (w_arm_i_j_x * t176 - w_arm_i_j_y * t175)
-        + ((c_arm_i_j * t481 - s_arm_i_j * t480)
-                + (p.arm_i_j_com_y * t446 - p.arm_i_j_com_x * t482));
-    let t537 = (t536 * t149 - t535 * t150)
-        + (p.arm_i_j_inertia_xx * t446
-                + (p.arm_i_j_inertia_zz * t140 - p.arm_i_j_inertia_yy * t140));
+    let t533 = mul_add(t528, -t134, t529 * t133)
+        + mul_add(
+            p.arm_h_j_inertia_zz,
+            t479,
+            mul_add(p.arm_h_j_inertia_xx, -t126, p.arm_h_j_inertia_yy * t126),
+        );
+    let t534 = mul_add(w_arm_i_j_z, -t176, w_arm_i_j_y * t177)
+        + (mul_add(
+                p.arm_i_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_i_j_origin_z,
+                    t444,
+                    mul_add(p.arm_i_mount_y, -t447, p.arm_i_mount_z * t444)
+                        + mul_add(w_platform_z, -t138, w_platform_y * t139),
+                ),
+            )
+                + mul_add(p.arm_i_j_com_y, -t483, p.arm_i_j_com_z * t482));
+    let t535 = mul_add(w_arm_i_j_x, -t177, w_arm_i_j_z * t175)
+        + (mul_add(s_arm_i_j, t481, c_arm_i_j * t480)
+                + mul_add(p.arm_i_j_com_z, -t446, p.arm_i_j_com_x * t483));
+    let t536 = mul_add(w_arm_i_j_y, -t175, w_arm_i_j_x * t176)
+        + (mul_add(s_arm_i_j, -t480, c_arm_i_j * t481)
+                + mul_add(p.arm_i_j_com_x, -t482, p.arm_i_j_com_y * t446));
+    let t537 = mul_add(t535, -t150, t536 * t149)
+        + mul_add(
+            p.arm_i_j_inertia_xx,
+            t446,
+            mul_add(p.arm_i_j_inertia_yy, -t140, p.arm_i_j_inertia_zz * t140),
+        );
     c[14] = t537;
-    let t538 = (t534 * t150 - t536 * t148)
-        + (p.arm_i_j_inertia_yy * t482
-                + (p.arm_i_j_inertia_xx * t142 - p.arm_i_j_inertia_zz * t142));
-    let t539 = (t535 * t148 - t534 * t149)
-        + (p.arm_i_j_inertia_zz * t483
-                + (p.arm_i_j_inertia_yy * t141 - p.arm_i_j_inertia_xx * t141));
-    let t540 = t535 * t146 - t536 * t147;
-    let t541 = t535 * t147 + t536 * t146;
-    let t542 = t528 * t131 + t530 * t132;
-    let t543 = t530 * t131 - t528 * t132;
-    let t544 = t522 * t116 - t523 * t117;
-    let t545 = t522 * t117 + t523 * t116;
-    let t546 = t517 * t101 - t518 * t102;
-    let t547 = t517 * t102 + t518 * t101;
-    let t548 = t510 * t86 + t512 * t87;
-    let t549 = t512 * t86 - t510 * t87;
-    let t550 = t504 * t74 - t505 * t75;
-    let t551 = t504 * t75 + t505 * t74;
-    let t552 = t499 * t59 - t500 * t60;
-    let t553 = t499 * t60 + t500 * t59;
-    let t554 = t492 * t44 + t494 * t45;
-    let t555 = t494 * t44 - t492 * t45;
-    let t556 = t486 * t29 - t487 * t30;
-    let t557 = t486 * t30 + t487 * t29;
-    let t558 = ((p.arm_c_j_mass * t498
-                + (((p.arm_f_j_mass * t516 + ((p.arm_i_j_mass * t534 + t542) + t544)) + t548)
-                        + t550))
+    let t538 = mul_add(t536, -t148, t534 * t150)
+        + mul_add(
+            p.arm_i_j_inertia_yy,
+            t482,
+            mul_add(p.arm_i_j_inertia_zz, -t142, p.arm_i_j_inertia_xx * t142),
+        );
+    let t539 = mul_add(t534, -t149, t535 * t148)
+        + mul_add(
+            p.arm_i_j_inertia_zz,
+            t483,
+            mul_add(p.arm_i_j_inertia_xx, -t141, p.arm_i_j_inertia_yy * t141),
+        );
+    let t540 = mul_add(t536, -t147, t535 * t146);
+    let t541 = mul_add(t536, t146, t535 * t147);
+    let t542 = mul_add(t530, t132, t528 * t131);
+    let t543 = mul_add(t528, -t132, t530 * t131);
+    let t544 = mul_add(t523, -t117, t522 * t116);
+    let t545 = mul_add(t523, t116, t522 * t117);
+    let t546 = mul_add(t518, -t102, t517 * t101);
+    let t547 = mul_add(t518, t101, t517 * t102);
+    let t548 = mul_add(t512, t87, t510 * t86);
+    let t549 = mul_add(t510, -t87, t512 * t86);
+    let t550 = mul_add(t505, -t75, t504 * t74);
+    let t551 = mul_add(t505, t74, t504 * t75);
+    let t552 = mul_add(t500, -t60, t499 * t59);
+    let t553 = mul_add(t500, t59, t499 * t60);
+    let t554 = mul_add(t494, t45, t492 * t44);
+    let t555 = mul_add(t492, -t45, t494 * t44);
+    let t556 = mul_add(t487, -t30, t486 * t29);
+    let t557 = mul_add(t487, t29, t486 * t30);
+    let t558 = (mul_add(
+            p.arm_c_j_mass,
+            t498,
+            (mul_add(p.arm_f_j_mass, t516, mul_add(p.arm_i_j_mass, t534, t542) + t544) + t548)
+                + t550,
+        )
             + t554)
         + t556;
-    let t559 = (p.arm_b_j_mass * t493
-            + (((p.arm_e_j_mass * t511 + (((p.arm_h_j_mass * t529 + t540) + t545) + t546)) + t551)
-                    + t552))
+    let t559 = mul_add(
+        p.arm_b_j_mass,
+        t493,
+        (mul_add(p.arm_e_j_mass, t511, (mul_add(p.arm_h_j_mass, t529, t540) + t545) + t546) + t551)
+            + t552,
+    )
         + t557;
-    let t560 = p.arm_a_j_mass * t488
-        + (((p.arm_d_j_mass * t506 + (((p.arm_g_j_mass * t524 + (t541 + t543)) + t547) + t549))
-                    + t553)
-                + t555);
-    let t561 = ((((((((((p.platform_inertia_xy * t444
-                                                + p.platform_inertia_xx * t446)
-                                            + (p.platform_inertia_zz * t15 - w_platform_z * t485))
-                                        + ((t537 - p.arm_i_j_origin_z * t540)
-                                                + (p.arm_i_mount_y * t541 - p.arm_i_mount_z * t540)))
-                                    + (((c_arm_h_j * t531 + s_arm_h_j * t533) - t529 * t130)
-                                            + (p.arm_h_mount_y * t543 - t529 * t129)))
-                                + (((c_arm_g_j * t525 - s_arm_g_j * t526)
-                                            - p.arm_g_j_origin_z * t545)
-                                        + (t524 * t114 - p.arm_g_mount_z * t545)))
-                            + ((t519 - p.arm_f_j_origin_z * t546)
-                                    + (p.arm_f_mount_y * t547 - p.arm_f_mount_z * t546)))
-                        + (((c_arm_e_j * t513 + s_arm_e_j * t515) - t511 * t85)
-                                + (p.arm_e_mount_y * t549 - t511 * t84)))
-                    + (((c_arm_d_j * t507 - s_arm_d_j * t508) - p.arm_d_j_origin_z * t551)
-                            + (t506 * t72 - p.arm_d_mount_z * t551)))
-                + ((t501 - p.arm_c_j_origin_z * t552)
-                        + (p.arm_c_mount_y * t553 - p.arm_c_mount_z * t552)))
-            + (((c_arm_b_j * t495 + s_arm_b_j * t497) - t493 * t43)
-                    + (p.arm_b_mount_y * t555 - t493 * t42)))
-        + (((c_arm_a_j * t489 - s_arm_a_j * t490) - p.arm_a_j_origin_z * t557)
-                + (t488 * t27 - p.arm_a_mount_z * t557));
-    let t562 = ((((((((((p.platform_inertia_yy * t444
-                                                + p.platform_inertia_xy * t446)
-                                            + (w_platform_z * t484 - p.platform_inertia_zz * t14))
-                                        + (((c_arm_i_j * t538 - s_arm_i_j * t539) + t534 * t145)
-                                                + (t534 * t144 - p.arm_i_mount_x * t541)))
-                                    + ((t532 + p.arm_h_j_origin_z * t542)
-                                            + (p.arm_h_mount_z * t542 - p.arm_h_mount_x * t543)))
-                                + (((s_arm_g_j * t525 + c_arm_g_j * t526)
-                                            + p.arm_g_j_origin_z * t544)
-                                        + (p.arm_g_mount_z * t544 - t524 * t113)))
-                            + (((c_arm_f_j * t520 - s_arm_f_j * t521) + t516 * t100)
-                                    + (t516 * t99 - p.arm_f_mount_x * t547)))
-                        + ((t514 + p.arm_e_j_origin_z * t548) + p.arm_e_mount_z * t548))
-                    + (((s_arm_d_j * t507 + c_arm_d_j * t508) + p.arm_d_j_origin_z * t550)
-                            + (p.arm_d_mount_z * t550 - t506 * t71)))
-                + (((c_arm_c_j * t502 - s_arm_c_j * t503) + t498 * t58)
-                        + (t498 * t57 - p.arm_c_mount_x * t553)))
-            + ((t496 + p.arm_b_j_origin_z * t554)
-                    + (p.arm_b_mount_z * t554 - p.arm_b_mount_x * t555)))
-        + (((s_arm_a_j * t489 + c_arm_a_j * t490) + p.arm_a_j_origin_z * t556)
-                + (p.arm_a_mount_z * t556 - t488 * t26));
-    c[5] = (p.corner_two_point_x * t5 * t181 + p.corner_two_point_z * t9 * t181
-            + p.corner_one_point_x * t5 * t179 + p.corner_one_point_z * t9 * t179)
+    let t560 = mul_add(
+        p.arm_a_j_mass,
+        t488,
+        (mul_add(
+                p.arm_d_j_mass,
+                t506,
+                (mul_add(p.arm_g_j_mass, t524, t541 + t543) + t547) + t549,
+            )
+                + t553)
+            + t555,
+    );
+    let t561 = (((((((((mul_add(
+                                            p.platform_inertia_xx,
+                                            t446,
+                                            p.platform_inertia_xy * t444,
+                                        )
+                                            + mul_add(
+                                                w_platform_z,
+                                                -t485,
+                                                p.platform_inertia_zz * t15,
+                                            ))
+                                        + (mul_add(p.arm_i_j_origin_z, -t540, t537)
+                                                + mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t540,
+                                                    p.arm_i_mount_y * t541,
+                                                )))
+                                    + (mul_add(
+                                            t529,
+                                            -t130,
+                                            mul_add(s_arm_h_j, t533, c_arm_h_j * t531),
+                                        )
+                                            + mul_add(t529, -t129, p.arm_h_mount_y * t543)))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        -t545,
+                                        mul_add(s_arm_g_j, -t526, c_arm_g_j * t525),
+                                    )
+                                        + mul_add(p.arm_g_mount_z, -t545, t524 * t114)))
+                            + (mul_add(p.arm_f_j_origin_z, -t546, t519)
+                                    + mul_add(p.arm_f_mount_z, -t546, p.arm_f_mount_y * t547)))
+                        + (mul_add(t511, -t85, mul_add(s_arm_e_j, t515, c_arm_e_j * t513))
+                                + mul_add(t511, -t84, p.arm_e_mount_y * t549)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            -t551,
+                            mul_add(s_arm_d_j, -t508, c_arm_d_j * t507),
+                        )
+                            + mul_add(p.arm_d_mount_z, -t551, t506 * t72)))
+                + (mul_add(p.arm_c_j_origin_z, -t552, t501)
+                        + mul_add(p.arm_c_mount_z, -t552, p.arm_c_mount_y * t553)))
+            + (mul_add(t493, -t43, mul_add(s_arm_b_j, t497, c_arm_b_j * t495))
+                    + mul_add(t493, -t42, p.arm_b_mount_y * t555)))
+        + (mul_add(p.arm_a_j_origin_z, -t557, mul_add(s_arm_a_j, -t490, c_arm_a_j * t489))
+                + mul_add(p.arm_a_mount_z, -t557, t488 * t27));
+    let t562 = (((((((((mul_add(
+                                            p.platform_inertia_xy,
+                                            t446,
+                                            p.platform_inertia_yy * t444,
+                                        )
+                                            + mul_add(
+                                                p.platform_inertia_zz,
+                                                -t14,
+                                                w_platform_z * t484,
+                                            ))
+                                        + (mul_add(
+                                                t534,
+                                                t145,
+                                                mul_add(s_arm_i_j, -t539, c_arm_i_j * t538),
+                                            )
+                                                + mul_add(p.arm_i_mount_x, -t541, t534 * t144)))
+                                    + (mul_add(p.arm_h_j_origin_z, t542, t532)
+                                            + mul_add(
+                                                p.arm_h_mount_x,
+                                                -t543,
+                                                p.arm_h_mount_z * t542,
+                                            )))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        t544,
+                                        mul_add(c_arm_g_j, t526, s_arm_g_j * t525),
+                                    )
+                                        + mul_add(t524, -t113, p.arm_g_mount_z * t544)))
+                            + (mul_add(t516, t100, mul_add(s_arm_f_j, -t521, c_arm_f_j * t520))
+                                    + mul_add(p.arm_f_mount_x, -t547, t516 * t99)))
+                        + mul_add(p.arm_e_mount_z, t548, mul_add(p.arm_e_j_origin_z, t548, t514)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            t550,
+                            mul_add(c_arm_d_j, t508, s_arm_d_j * t507),
+                        )
+                            + mul_add(t506, -t71, p.arm_d_mount_z * t550)))
+                + (mul_add(t498, t58, mul_add(s_arm_c_j, -t503, c_arm_c_j * t502))
+                        + mul_add(p.arm_c_mount_x, -t553, t498 * t57)))
+            + (mul_add(p.arm_b_j_origin_z, t554, t496)
+                    + mul_add(p.arm_b_mount_x, -t555, p.arm_b_mount_z * t554)))
+        + (mul_add(p.arm_a_j_origin_z, t556, mul_add(c_arm_a_j, t490, s_arm_a_j * t489))
+                + mul_add(t488, -t26, p.arm_a_mount_z * t556));
+    c[5] = mul_add(
+        p.corner_one_point_z * t9,
+        t179,
+        mul_add(
+            p.corner_one_point_x * t5,
+            t179,
+            mul_add(p.corner_two_point_z * t9, t181, p.corner_two_point_x * t5 * t181),
+        ),
+    )
         + t562;
-    let t563 = (((((((((p.platform_inertia_zz * t447
-                                            + (w_platform_x * t485 - w_platform_y * t484))
-                                        + ((s_arm_i_j * t538 + c_arm_i_j * t539)
-                                                + (p.arm_i_mount_x * t540 - t534 * t143)))
-                                    + ((c_arm_h_j * t533 - s_arm_h_j * t531)
-                                            + (t529 * t128 - p.arm_h_mount_y * t542)))
-                                + (t527 + (p.arm_g_mount_x * t545 - p.arm_g_mount_y * t544)))
-                            + ((s_arm_f_j * t520 + c_arm_f_j * t521)
-                                    + (p.arm_f_mount_x * t546 - t516 * t98)))
-                        + ((c_arm_e_j * t515 - s_arm_e_j * t513) - p.arm_e_mount_y * t548))
-                    + (t509 + (p.arm_d_mount_x * t551 - p.arm_d_mount_y * t550)))
-                + ((s_arm_c_j * t502 + c_arm_c_j * t503) + (p.arm_c_mount_x * t552 - t498 * t56)))
-            + ((c_arm_b_j * t497 - s_arm_b_j * t495) + (t493 * t41 - p.arm_b_mount_y * t554)))
-        + (t491 + (p.arm_a_mount_x * t557 - p.arm_a_mount_y * t556));
-    c[3] = s_ang_b * t562 + c_ang_b * (c_ang_c * t563 - s_ang_c * t561);
-    c[4] = (p.corner_two_point_z * t6 * t181 + p.corner_one_point_z * t6 * t179
-            - p.corner_two_point_x * t10 * t181 - c_ang_b * p.corner_two_point_y * t181
-            - p.corner_one_point_x * t10 * t179 - c_ang_b * p.corner_one_point_y * t179)
-        + (c_ang_c * t561 + s_ang_c * t563);
-    let t564 = c_ang_c * t558 + s_ang_c * t560;
-    let t565 = c_ang_c * t560 - s_ang_c * t558;
-    c[2] = (-t181 - t179) + (s_ang_b * t559 + c_ang_b * t565);
-    let t566 = c_ang_b * t559 - s_ang_b * t565;
-    c[0] = c_ang_a * t564 - s_ang_a * t566;
-    c[1] = s_ang_a * t564 + c_ang_a * t566;
+    let t563 = ((((((((mul_add(
+                                        p.platform_inertia_zz,
+                                        t447,
+                                        mul_add(w_platform_y, -t484, w_platform_x * t485),
+                                    )
+                                        + (mul_add(c_arm_i_j, t539, s_arm_i_j * t538)
+                                                + mul_add(t534, -t143, p.arm_i_mount_x * t540)))
+                                    + (mul_add(s_arm_h_j, -t531, c_arm_h_j * t533)
+                                            + mul_add(p.arm_h_mount_y, -t542, t529 * t128)))
+                                + (t527 + mul_add(p.arm_g_mount_y, -t544, p.arm_g_mount_x * t545)))
+                            + (mul_add(c_arm_f_j, t521, s_arm_f_j * t520)
+                                    + mul_add(t516, -t98, p.arm_f_mount_x * t546)))
+                        + mul_add(
+                            p.arm_e_mount_y,
+                            -t548,
+                            mul_add(s_arm_e_j, -t513, c_arm_e_j * t515),
+                        ))
+                    + (t509 + mul_add(p.arm_d_mount_y, -t550, p.arm_d_mount_x * t551)))
+                + (mul_add(c_arm_c_j, t503, s_arm_c_j * t502)
+                        + mul_add(t498, -t56, p.arm_c_mount_x * t552)))
+            + (mul_add(s_arm_b_j, -t495, c_arm_b_j * t497)
+                    + mul_add(p.arm_b_mount_y, -t554, t493 * t41)))
+        + (t491 + mul_add(p.arm_a_mount_y, -t556, p.arm_a_mount_x * t557));
+    c[3] = mul_add(c_ang_b, mul_add(s_ang_c, -t561, c_ang_c * t563), s_ang_b * t562);
+    c[4] = (mul_add(
+            c_ang_b * p.corner_two_point_y,
+            -t181,
+            mul_add(
+                p.corner_two_point_x * t10,
+                -t181,
+                mul_add(p.corner_one_point_z * t6, t179, p.corner_two_point_z * t6 * t181),
+            ),
+        )
+            - mul_add(c_ang_b * p.corner_one_point_y, t179, p.corner_one_point_x * t10 * t179))
+        + mul_add(s_ang_c, t563, c_ang_c * t561);
+    let t564 = mul_add(s_ang_c, t560, c_ang_c * t558);
+    let t565 = mul_add(s_ang_c, -t558, c_ang_c * t560);
+    c[2] = (-t181 - t179) + mul_add(c_ang_b, t565, s_ang_b * t559);
+    let t566 = mul_add(s_ang_b, -t565, c_ang_b * t559);
+    c[0] = mul_add(s_ang_a, -t566, c_ang_a * t564);
+    c[1] = mul_add(c_ang_a, t566, s_ang_a * t564);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3396,530 +5524,846 @@ pub fn inverse_dynamics(
     let (s_ang_c, c_ang_c) = sincos(ang_c);
     let t2 = c_ang_b * c_ang_c;
     let t3 = c_ang_b * s_ang_c;
-    let w_platform_x = ang_b_dot * c_ang_c - ang_a_dot * t3;
+    let w_platform_x = mul_add(ang_a_dot, -t3, ang_b_dot * c_ang_c);
     let t4 = w_platform_x * w_platform_x;
-    let w_platform_z = ang_b_dot * s_ang_c + ang_a_dot * t2;
+    let w_platform_z = mul_add(ang_a_dot, t2, ang_b_dot * s_ang_c);
     let t5 = w_platform_x * w_platform_z;
-    let w_platform_y = ang_a_dot * s_ang_b + ang_c_dot;
+    let w_platform_y = mul_add(ang_a_dot, s_ang_b, ang_c_dot);
     let t6 = w_platform_z * w_platform_y;
     let t7 = w_platform_y * w_platform_y;
     let t8 = s_ang_c * p.corner_one_point_x;
     let t9 = c_ang_c * p.corner_one_point_z;
     let t10 = s_ang_c * p.corner_two_point_x;
     let t11 = c_ang_c * p.corner_two_point_z;
-    let t12 = w_platform_y * p.arm_a_mount_z - w_platform_z * p.arm_a_mount_y;
-    let t13 = w_platform_z * p.arm_a_mount_x - w_platform_x * p.arm_a_mount_z;
-    let t14 = w_platform_x * p.arm_a_mount_y - w_platform_y * p.arm_a_mount_x;
+    let t12 = mul_add(w_platform_z, -p.arm_a_mount_y, w_platform_y * p.arm_a_mount_z);
+    let t13 = mul_add(w_platform_x, -p.arm_a_mount_z, w_platform_z * p.arm_a_mount_x);
+    let t14 = mul_add(w_platform_y, -p.arm_a_mount_x, w_platform_x * p.arm_a_mount_y);
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
-    let w_arm_a_j_x = w_platform_x * c_arm_a_j + w_platform_y * s_arm_a_j;
-    let w_arm_a_j_y = w_platform_y * c_arm_a_j - w_platform_x * s_arm_a_j;
+    let w_arm_a_j_x = mul_add(w_platform_y, s_arm_a_j, w_platform_x * c_arm_a_j);
+    let w_arm_a_j_y = mul_add(w_platform_x, -s_arm_a_j, w_platform_y * c_arm_a_j);
     let t15 = w_arm_a_j_x * w_arm_a_j_y;
     let w_arm_a_j_z = w_platform_z + arm_a_j_dot;
     let t16 = w_arm_a_j_x * w_arm_a_j_z;
     let t17 = w_arm_a_j_y * w_arm_a_j_z;
-    let t18 = w_platform_y * p.arm_b_mount_z - w_platform_z * p.arm_b_mount_y;
-    let t19 = w_platform_z * p.arm_b_mount_x - w_platform_x * p.arm_b_mount_z;
-    let t20 = w_platform_x * p.arm_b_mount_y - w_platform_y * p.arm_b_mount_x;
+    let t18 = mul_add(w_platform_z, -p.arm_b_mount_y, w_platform_y * p.arm_b_mount_z);
+    let t19 = mul_add(w_platform_x, -p.arm_b_mount_z, w_platform_z * p.arm_b_mount_x);
+    let t20 = mul_add(w_platform_y, -p.arm_b_mount_x, w_platform_x * p.arm_b_mount_y);
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
-    let w_arm_b_j_x = w_platform_x * c_arm_b_j - w_platform_z * s_arm_b_j;
-    let w_arm_b_j_z = w_platform_x * s_arm_b_j + w_platform_z * c_arm_b_j;
+    let w_arm_b_j_x = mul_add(w_platform_z, -s_arm_b_j, w_platform_x * c_arm_b_j);
+    let w_arm_b_j_z = mul_add(w_platform_z, c_arm_b_j, w_platform_x * s_arm_b_j);
     let t21 = w_arm_b_j_x * w_arm_b_j_z;
     let w_arm_b_j_y = w_platform_y + arm_b_j_dot;
     let t22 = w_arm_b_j_x * w_arm_b_j_y;
     let t23 = w_arm_b_j_z * w_arm_b_j_y;
-    let t24 = w_platform_y * p.arm_c_mount_z - w_platform_z * p.arm_c_mount_y;
-    let t25 = w_platform_z * p.arm_c_mount_x - w_platform_x * p.arm_c_mount_z;
-    let t26 = w_platform_x * p.arm_c_mount_y - w_platform_y * p.arm_c_mount_x;
+    let t24 = mul_add(w_platform_z, -p.arm_c_mount_y, w_platform_y * p.arm_c_mount_z);
+    let t25 = mul_add(w_platform_x, -p.arm_c_mount_z, w_platform_z * p.arm_c_mount_x);
+    let t26 = mul_add(w_platform_y, -p.arm_c_mount_x, w_platform_x * p.arm_c_mount_y);
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
-    let w_arm_c_j_y = w_platform_y * c_arm_c_j + w_platform_z * s_arm_c_j;
-    let w_arm_c_j_z = w_platform_z * c_arm_c_j - w_platform_y * s_arm_c_j;
+    let w_arm_c_j_y = mul_add(w_platform_z, s_arm_c_j, w_platform_y * c_arm_c_j);
+    let w_arm_c_j_z = mul_add(w_platform_y, -s_arm_c_j, w_platform_z * c_arm_c_j);
     let t27 = w_arm_c_j_y * w_arm_c_j_z;
     let w_arm_c_j_x = w_platform_x + arm_c_j_dot;
     let t28 = w_arm_c_j_y * w_arm_c_j_x;
     let t29 = w_arm_c_j_z * w_arm_c_j_x;
-    let t30 = w_platform_y * p.arm_d_mount_z - w_platform_z * p.arm_d_mount_y;
-    let t31 = w_platform_z * p.arm_d_mount_x - w_platform_x * p.arm_d_mount_z;
-    let t32 = w_platform_x * p.arm_d_mount_y - w_platform_y * p.arm_d_mount_x;
+    let t30 = mul_add(w_platform_z, -p.arm_d_mount_y, w_platform_y * p.arm_d_mount_z);
+    let t31 = mul_add(w_platform_x, -p.arm_d_mount_z, w_platform_z * p.arm_d_mount_x);
+    let t32 = mul_add(w_platform_y, -p.arm_d_mount_x, w_platform_x * p.arm_d_mount_y);
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
-    let w_arm_d_j_x = w_platform_x * c_arm_d_j + w_platform_y * s_arm_d_j;
-    let w_arm_d_j_y = w_platform_y * c_arm_d_j - w_platform_x * s_arm_d_j;
+    let w_arm_d_j_x = mul_add(w_platform_y, s_arm_d_j, w_platform_x * c_arm_d_j);
+    let w_arm_d_j_y = mul_add(w_platform_x, -s_arm_d_j, w_platform_y * c_arm_d_j);
     let t33 = w_arm_d_j_x * w_arm_d_j_y;
     let w_arm_d_j_z = w_platform_z + arm_d_j_dot;
     let t34 = w_arm_d_j_x * w_arm_d_j_z;
     let t35 = w_arm_d_j_y * w_arm_d_j_z;
-    let t36 = w_platform_y * p.arm_e_mount_z - w_platform_z * p.arm_e_mount_y;
+    let t36 = mul_add(w_platform_z, -p.arm_e_mount_y, w_platform_y * p.arm_e_mount_z);
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
-    let w_arm_e_j_x = w_platform_x * c_arm_e_j - w_platform_z * s_arm_e_j;
-    let w_arm_e_j_z = w_platform_x * s_arm_e_j + w_platform_z * c_arm_e_j;
+    let w_arm_e_j_x = mul_add(w_platform_z, -s_arm_e_j, w_platform_x * c_arm_e_j);
+    let w_arm_e_j_z = mul_add(w_platform_z, c_arm_e_j, w_platform_x * s_arm_e_j);
     let t37 = w_arm_e_j_x * w_arm_e_j_z;
     let w_arm_e_j_y = w_platform_y + arm_e_j_dot;
     let t38 = w_arm_e_j_x * w_arm_e_j_y;
     let t39 = w_arm_e_j_z * w_arm_e_j_y;
-    let t40 = w_platform_y * p.arm_f_mount_z - w_platform_z * p.arm_f_mount_y;
-    let t41 = w_platform_z * p.arm_f_mount_x - w_platform_x * p.arm_f_mount_z;
-    let t42 = w_platform_x * p.arm_f_mount_y - w_platform_y * p.arm_f_mount_x;
+    let t40 = mul_add(w_platform_z, -p.arm_f_mount_y, w_platform_y * p.arm_f_mount_z);
+    let t41 = mul_add(w_platform_x, -p.arm_f_mount_z, w_platform_z * p.arm_f_mount_x);
+    let t42 = mul_add(w_platform_y, -p.arm_f_mount_x, w_platform_x * p.arm_f_mount_y);
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
-    let w_arm_f_j_y = w_platform_y * c_arm_f_j + w_platform_z * s_arm_f_j;
-    let w_arm_f_j_z = w_platform_z * c_arm_f_j - w_platform_y * s_arm_f_j;
+    let w_arm_f_j_y = mul_add(w_platform_z, s_arm_f_j, w_platform_y * c_arm_f_j);
+    let w_arm_f_j_z = mul_add(w_platform_y, -s_arm_f_j, w_platform_z * c_arm_f_j);
     let t43 = w_arm_f_j_y * w_arm_f_j_z;
     let w_arm_f_j_x = w_platform_x + arm_f_j_dot;
     let t44 = w_arm_f_j_y * w_arm_f_j_x;
     let t45 = w_arm_f_j_z * w_arm_f_j_x;
-    let t46 = w_platform_y * p.arm_g_mount_z - w_platform_z * p.arm_g_mount_y;
-    let t47 = w_platform_z * p.arm_g_mount_x - w_platform_x * p.arm_g_mount_z;
-    let t48 = w_platform_x * p.arm_g_mount_y - w_platform_y * p.arm_g_mount_x;
+    let t46 = mul_add(w_platform_z, -p.arm_g_mount_y, w_platform_y * p.arm_g_mount_z);
+    let t47 = mul_add(w_platform_x, -p.arm_g_mount_z, w_platform_z * p.arm_g_mount_x);
+    let t48 = mul_add(w_platform_y, -p.arm_g_mount_x, w_platform_x * p.arm_g_mount_y);
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
-    let w_arm_g_j_x = w_platform_x * c_arm_g_j + w_platform_y * s_arm_g_j;
-    let w_arm_g_j_y = w_platform_y * c_arm_g_j - w_platform_x * s_arm_g_j;
+    let w_arm_g_j_x = mul_add(w_platform_y, s_arm_g_j, w_platform_x * c_arm_g_j);
+    let w_arm_g_j_y = mul_add(w_platform_x, -s_arm_g_j, w_platform_y * c_arm_g_j);
     let t49 = w_arm_g_j_x * w_arm_g_j_y;
     let w_arm_g_j_z = w_platform_z + arm_g_j_dot;
     let t50 = w_arm_g_j_x * w_arm_g_j_z;
     let t51 = w_arm_g_j_y * w_arm_g_j_z;
-    let t52 = w_platform_y * p.arm_h_mount_z - w_platform_z * p.arm_h_mount_y;
-    let t53 = w_platform_z * p.arm_h_mount_x - w_platform_x * p.arm_h_mount_z;
-    let t54 = w_platform_x * p.arm_h_mount_y - w_platform_y * p.arm_h_mount_x;
+    let t52 = mul_add(w_platform_z, -p.arm_h_mount_y, w_platform_y * p.arm_h_mount_z);
+    let t53 = mul_add(w_platform_x, -p.arm_h_mount_z, w_platform_z * p.arm_h_mount_x);
+    let t54 = mul_add(w_platform_y, -p.arm_h_mount_x, w_platform_x * p.arm_h_mount_y);
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
-    let w_arm_h_j_x = w_platform_x * c_arm_h_j - w_platform_z * s_arm_h_j;
-    let w_arm_h_j_z = w_platform_x * s_arm_h_j + w_platform_z * c_arm_h_j;
+    let w_arm_h_j_x = mul_add(w_platform_z, -s_arm_h_j, w_platform_x * c_arm_h_j);
+    let w_arm_h_j_z = mul_add(w_platform_z, c_arm_h_j, w_platform_x * s_arm_h_j);
     let t55 = w_arm_h_j_x * w_arm_h_j_z;
     let w_arm_h_j_y = w_platform_y + arm_h_j_dot;
     let t56 = w_arm_h_j_x * w_arm_h_j_y;
     let t57 = w_arm_h_j_z * w_arm_h_j_y;
-    let t58 = w_platform_y * p.arm_i_mount_z - w_platform_z * p.arm_i_mount_y;
-    let t59 = w_platform_z * p.arm_i_mount_x - w_platform_x * p.arm_i_mount_z;
-    let t60 = w_platform_x * p.arm_i_mount_y - w_platform_y * p.arm_i_mount_x;
+    let t58 = mul_add(w_platform_z, -p.arm_i_mount_y, w_platform_y * p.arm_i_mount_z);
+    let t59 = mul_add(w_platform_x, -p.arm_i_mount_z, w_platform_z * p.arm_i_mount_x);
+    let t60 = mul_add(w_platform_y, -p.arm_i_mount_x, w_platform_x * p.arm_i_mount_y);
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
-    let w_arm_i_j_y = w_platform_y * c_arm_i_j + w_platform_z * s_arm_i_j;
-    let w_arm_i_j_z = w_platform_z * c_arm_i_j - w_platform_y * s_arm_i_j;
+    let w_arm_i_j_y = mul_add(w_platform_z, s_arm_i_j, w_platform_y * c_arm_i_j);
+    let w_arm_i_j_z = mul_add(w_platform_y, -s_arm_i_j, w_platform_z * c_arm_i_j);
     let t61 = w_arm_i_j_y * w_arm_i_j_z;
     let w_arm_i_j_x = w_platform_x + arm_i_j_dot;
     let t62 = w_arm_i_j_y * w_arm_i_j_x;
     let t63 = w_arm_i_j_z * w_arm_i_j_x;
-    let t64 = w_arm_a_j_y * p.arm_a_j_com_z - w_arm_a_j_z * p.arm_a_j_com_y;
-    let t65 = w_arm_a_j_z * p.arm_a_j_com_x - w_arm_a_j_x * p.arm_a_j_com_z;
-    let t66 = w_arm_a_j_x * p.arm_a_j_com_y - w_arm_a_j_y * p.arm_a_j_com_x;
-    let t67 = w_arm_b_j_y * p.arm_b_j_com_z - w_arm_b_j_z * p.arm_b_j_com_y;
-    let t68 = w_arm_b_j_z * p.arm_b_j_com_x - w_arm_b_j_x * p.arm_b_j_com_z;
-    let t69 = w_arm_b_j_x * p.arm_b_j_com_y - w_arm_b_j_y * p.arm_b_j_com_x;
-    let t70 = w_arm_c_j_y * p.arm_c_j_com_z - w_arm_c_j_z * p.arm_c_j_com_y;
-    let t71 = w_arm_c_j_z * p.arm_c_j_com_x - w_arm_c_j_x * p.arm_c_j_com_z;
-    let t72 = w_arm_c_j_x * p.arm_c_j_com_y - w_arm_c_j_y * p.arm_c_j_com_x;
-    let t73 = w_arm_d_j_y * p.arm_d_j_com_z - w_arm_d_j_z * p.arm_d_j_com_y;
-    let t74 = w_arm_d_j_z * p.arm_d_j_com_x - w_arm_d_j_x * p.arm_d_j_com_z;
-    let t75 = w_arm_d_j_x * p.arm_d_j_com_y - w_arm_d_j_y * p.arm_d_j_com_x;
-    let t76 = w_arm_e_j_y * p.arm_e_j_com_z - w_arm_e_j_z * p.arm_e_j_com_y;
-    let t77 = w_arm_e_j_z * p.arm_e_j_com_x - w_arm_e_j_x * p.arm_e_j_com_z;
-    let t78 = w_arm_e_j_x * p.arm_e_j_com_y - w_arm_e_j_y * p.arm_e_j_com_x;
-    let t79 = w_arm_f_j_y * p.arm_f_j_com_z - w_arm_f_j_z * p.arm_f_j_com_y;
-    let t80 = w_arm_f_j_z * p.arm_f_j_com_x - w_arm_f_j_x * p.arm_f_j_com_z;
-    let t81 = w_arm_f_j_x * p.arm_f_j_com_y - w_arm_f_j_y * p.arm_f_j_com_x;
-    let t82 = w_arm_g_j_y * p.arm_g_j_com_z - w_arm_g_j_z * p.arm_g_j_com_y;
-    let t83 = w_arm_g_j_z * p.arm_g_j_com_x - w_arm_g_j_x * p.arm_g_j_com_z;
-    let t84 = w_arm_g_j_x * p.arm_g_j_com_y - w_arm_g_j_y * p.arm_g_j_com_x;
-    let t85 = w_arm_h_j_y * p.arm_h_j_com_z - w_arm_h_j_z * p.arm_h_j_com_y;
-    let t86 = w_arm_h_j_z * p.arm_h_j_com_x - w_arm_h_j_x * p.arm_h_j_com_z;
-    let t87 = w_arm_h_j_x * p.arm_h_j_com_y - w_arm_h_j_y * p.arm_h_j_com_x;
-    let t88 = w_arm_i_j_y * p.arm_i_j_com_z - w_arm_i_j_z * p.arm_i_j_com_y;
-    let t89 = w_arm_i_j_z * p.arm_i_j_com_x - w_arm_i_j_x * p.arm_i_j_com_z;
-    let t90 = w_arm_i_j_x * p.arm_i_j_com_y - w_arm_i_j_y * p.arm_i_j_com_x;
+    let t64 = mul_add(w_arm_a_j_z, -p.arm_a_j_com_y, w_arm_a_j_y * p.arm_a_j_com_z);
+    let t65 = mul_add(w_arm_a_j_x, -p.arm_a_j_com_z, w_arm_a_j_z * p.arm_a_j_com_x);
+    let t66 = mul_add(w_arm_a_j_y, -p.arm_a_j_com_x, w_arm_a_j_x * p.arm_a_j_com_y);
+    let t67 = mul_add(w_arm_b_j_z, -p.arm_b_j_com_y, w_arm_b_j_y * p.arm_b_j_com_z);
+    let t68 = mul_add(w_arm_b_j_x, -p.arm_b_j_com_z, w_arm_b_j_z * p.arm_b_j_com_x);
+    let t69 = mul_add(w_arm_b_j_y, -p.arm_b_j_com_x, w_arm_b_j_x * p.arm_b_j_com_y);
+    let t70 = mul_add(w_arm_c_j_z, -p.arm_c_j_com_y, w_arm_c_j_y * p.arm_c_j_com_z);
+    let t71 = mul_add(w_arm_c_j_x, -p.arm_c_j_com_z, w_arm_c_j_z * p.arm_c_j_com_x);
+    let t72 = mul_add(w_arm_c_j_y, -p.arm_c_j_com_x, w_arm_c_j_x * p.arm_c_j_com_y);
+    let t73 = mul_add(w_arm_d_j_z, -p.arm_d_j_com_y, w_arm_d_j_y * p.arm_d_j_com_z);
+    let t74 = mul_add(w_arm_d_j_x, -p.arm_d_j_com_z, w_arm_d_j_z * p.arm_d_j_com_x);
+    let t75 = mul_add(w_arm_d_j_y, -p.arm_d_j_com_x, w_arm_d_j_x * p.arm_d_j_com_y);
+    let t76 = mul_add(w_arm_e_j_z, -p.arm_e_j_com_y, w_arm_e_j_y * p.arm_e_j_com_z);
+    let t77 = mul_add(w_arm_e_j_x, -p.arm_e_j_com_z, w_arm_e_j_z * p.arm_e_j_com_x);
+    let t78 = mul_add(w_arm_e_j_y, -p.arm_e_j_com_x, w_arm_e_j_x * p.arm_e_j_com_y);
+    let t79 = mul_add(w_arm_f_j_z, -p.arm_f_j_com_y, w_arm_f_j_y * p.arm_f_j_com_z);
+    let t80 = mul_add(w_arm_f_j_x, -p.arm_f_j_com_z, w_arm_f_j_z * p.arm_f_j_com_x);
+    let t81 = mul_add(w_arm_f_j_y, -p.arm_f_j_com_x, w_arm_f_j_x * p.arm_f_j_com_y);
+    let t82 = mul_add(w_arm_g_j_z, -p.arm_g_j_com_y, w_arm_g_j_y * p.arm_g_j_com_z);
+    let t83 = mul_add(w_arm_g_j_x, -p.arm_g_j_com_z, w_arm_g_j_z * p.arm_g_j_com_x);
+    let t84 = mul_add(w_arm_g_j_y, -p.arm_g_j_com_x, w_arm_g_j_x * p.arm_g_j_com_y);
+    let t85 = mul_add(w_arm_h_j_z, -p.arm_h_j_com_y, w_arm_h_j_y * p.arm_h_j_com_z);
+    let t86 = mul_add(w_arm_h_j_x, -p.arm_h_j_com_z, w_arm_h_j_z * p.arm_h_j_com_x);
+    let t87 = mul_add(w_arm_h_j_y, -p.arm_h_j_com_x, w_arm_h_j_x * p.arm_h_j_com_y);
+    let t88 = mul_add(w_arm_i_j_z, -p.arm_i_j_com_y, w_arm_i_j_y * p.arm_i_j_com_z);
+    let t89 = mul_add(w_arm_i_j_x, -p.arm_i_j_com_z, w_arm_i_j_z * p.arm_i_j_com_x);
+    let t90 = mul_add(w_arm_i_j_y, -p.arm_i_j_com_x, w_arm_i_j_x * p.arm_i_j_com_y);
     let t91 = p.corner_one_stiffness * (-(pz
-                + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t2
-                        - p.corner_one_point_x * t3))
+                + mul_add(
+                    p.corner_one_point_x,
+                    -t3,
+                    mul_add(p.corner_one_point_z, t2, s_ang_b * p.corner_one_point_y),
+                ))
             + p.corner_one_free_length + h_corner_one);
     let t92 = p.corner_one_damping * (hd_corner_one
             - (pz_dot
-                    + (p.corner_one_point_y * t0
-                            + (-t1 * t9 - ang_c_dot * p.corner_one_point_z * t3)
-                            - (ang_c_dot * p.corner_one_point_x * t2 - t1 * t8))));
+                    + (mul_add(
+                            p.corner_one_point_y,
+                            t0,
+                            mul_add(ang_c_dot * p.corner_one_point_z, -t3, -t1 * t9),
+                        )
+                            - mul_add(t1, -t8, ang_c_dot * p.corner_one_point_x * t2))));
     let t93 = p.corner_two_stiffness * (-(pz
-                + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t2
-                        - p.corner_two_point_x * t3))
+                + mul_add(
+                    p.corner_two_point_x,
+                    -t3,
+                    mul_add(p.corner_two_point_z, t2, s_ang_b * p.corner_two_point_y),
+                ))
             + p.corner_two_free_length + h_corner_two);
     let t94 = p.corner_two_damping * (hd_corner_two
             - (pz_dot
-                    + (p.corner_two_point_y * t0
-                            + (-t1 * t11 - ang_c_dot * p.corner_two_point_z * t3)
-                            - (ang_c_dot * p.corner_two_point_x * t2 - t1 * t10))));
-    let t95 = w_platform_y * p.platform_inertia_xy + w_platform_x * p.platform_inertia_xx;
-    let t96 = w_platform_y * p.platform_inertia_yy + w_platform_x * p.platform_inertia_xy;
+                    + (mul_add(
+                            p.corner_two_point_y,
+                            t0,
+                            mul_add(ang_c_dot * p.corner_two_point_z, -t3, -t1 * t11),
+                        )
+                            - mul_add(t1, -t10, ang_c_dot * p.corner_two_point_x * t2))));
+    let t95 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
+    let t96 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
     let t97 = -p.gravity_z + pz_ddot;
-    let t98 = c_ang_a * px_ddot + s_ang_a * py_ddot;
-    let t99 = c_ang_a * py_ddot - s_ang_a * px_ddot;
-    let t100 = -ang_a_dot * t1 + c_ang_b * ang_a_ddot;
-    let t101 = c_ang_b * t99 + s_ang_b * t97;
-    let t102 = c_ang_b * t97 - s_ang_b * t99;
-    let t103 = -ang_c_dot * w_platform_z + (c_ang_c * ang_b_ddot - s_ang_c * t100);
-    let t104 = ang_c_dot * w_platform_x + (s_ang_c * ang_b_ddot + c_ang_c * t100);
-    let t105 = c_ang_c * t98 - s_ang_c * t102;
-    let t106 = s_ang_c * t98 + c_ang_c * t102;
-    let t107 = (ang_a_dot * t0 + s_ang_b * ang_a_ddot) + ang_c_ddot;
-    let t108 = p.arm_a_j_origin_z * t5
-        + (((w_platform_y * t14 - w_platform_z * t13)
-                    + (t105 + (p.arm_a_mount_z * t107 - p.arm_a_mount_y * t104)))
-                + p.arm_a_j_origin_z * t107);
-    let t109 = p.arm_a_j_origin_z * t6
-        + (((w_platform_z * t12 - w_platform_x * t14)
-                    + (t101 + (p.arm_a_mount_x * t104 - p.arm_a_mount_z * t103)))
-                - p.arm_a_j_origin_z * t103);
-    let t110 = arm_a_j_dot * w_arm_a_j_y + (c_arm_a_j * t103 + s_arm_a_j * t107);
-    let t111 = -arm_a_j_dot * w_arm_a_j_x + (c_arm_a_j * t107 - s_arm_a_j * t103);
+    let t98 = mul_add(s_ang_a, py_ddot, c_ang_a * px_ddot);
+    let t99 = mul_add(s_ang_a, -px_ddot, c_ang_a * py_ddot);
+    let t100 = mul_add(c_ang_b, ang_a_ddot, -ang_a_dot * t1);
+    let t101 = mul_add(s_ang_b, t97, c_ang_b * t99);
+    let t102 = mul_add(s_ang_b, -t99, c_ang_b * t97);
+    let t103 = mul_add(-ang_c_dot, w_platform_z, mul_add(s_ang_c, -t100, c_ang_c * ang_b_ddot));
+    let t104 = mul_add(ang_c_dot, w_platform_x, mul_add(c_ang_c, t100, s_ang_c * ang_b_ddot));
+    let t105 = mul_add(s_ang_c, -t102, c_ang_c * t98);
+    let t106 = mul_add(c_ang_c, t102, s_ang_c * t98);
+    let t107 = mul_add(s_ang_b, ang_a_ddot, ang_a_dot * t0) + ang_c_ddot;
+    let t108 = mul_add(
+        p.arm_a_j_origin_z,
+        t5,
+        mul_add(
+            p.arm_a_j_origin_z,
+            t107,
+            mul_add(w_platform_z, -t13, w_platform_y * t14)
+                + (t105 + mul_add(p.arm_a_mount_y, -t104, p.arm_a_mount_z * t107)),
+        ),
+    );
+    let t109 = mul_add(
+        p.arm_a_j_origin_z,
+        t6,
+        mul_add(
+            p.arm_a_j_origin_z,
+            -t103,
+            mul_add(w_platform_x, -t14, w_platform_z * t12)
+                + (t101 + mul_add(p.arm_a_mount_z, -t103, p.arm_a_mount_x * t104)),
+        ),
+    );
+    let t110 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(s_arm_a_j, t107, c_arm_a_j * t103));
+    let t111 = mul_add(-arm_a_j_dot, w_arm_a_j_x, mul_add(s_arm_a_j, -t103, c_arm_a_j * t107));
     let t112 = t104 + arm_a_j_ddot;
-    let t113 = p.arm_b_j_origin_z * t5
-        + (((w_platform_y * t20 - w_platform_z * t19)
-                    + (t105 + (p.arm_b_mount_z * t107 - p.arm_b_mount_y * t104)))
-                + p.arm_b_j_origin_z * t107);
-    let t114 = (-p.arm_b_j_origin_z * t7 - p.arm_b_j_origin_z * t4)
-        + ((w_platform_x * t19 - w_platform_y * t18)
-                + (t106 + (p.arm_b_mount_y * t103 - p.arm_b_mount_x * t107)));
-    let t115 = -arm_b_j_dot * w_arm_b_j_z + (c_arm_b_j * t103 - s_arm_b_j * t104);
-    let t116 = arm_b_j_dot * w_arm_b_j_x + (s_arm_b_j * t103 + c_arm_b_j * t104);
+    let t113 = mul_add(
+        p.arm_b_j_origin_z,
+        t5,
+        mul_add(
+            p.arm_b_j_origin_z,
+            t107,
+            mul_add(w_platform_z, -t19, w_platform_y * t20)
+                + (t105 + mul_add(p.arm_b_mount_y, -t104, p.arm_b_mount_z * t107)),
+        ),
+    );
+    let t114 = mul_add(p.arm_b_j_origin_z, -t4, -p.arm_b_j_origin_z * t7)
+        + (mul_add(w_platform_y, -t18, w_platform_x * t19)
+                + (t106 + mul_add(p.arm_b_mount_x, -t107, p.arm_b_mount_y * t103)));
+    let t115 = mul_add(-arm_b_j_dot, w_arm_b_j_z, mul_add(s_arm_b_j, -t104, c_arm_b_j * t103));
+    let t116 = mul_add(arm_b_j_dot, w_arm_b_j_x, mul_add(c_arm_b_j, t104, s_arm_b_j * t103));
     let t117 = t107 + arm_b_j_ddot;
-    let t118 = p.arm_c_j_origin_z * t6
-        + (((w_platform_z * t24 - w_platform_x * t26)
-                    + (t101 + (p.arm_c_mount_x * t104 - p.arm_c_mount_z * t103)))
-                - p.arm_c_j_origin_z * t103);
-    let t119 = (-p.arm_c_j_origin_z * t7 - p.arm_c_j_origin_z * t4)
-        + ((w_platform_x * t25 - w_platform_y * t24)
-                + (t106 + (p.arm_c_mount_y * t103 - p.arm_c_mount_x * t107)));
-    let t120 = arm_c_j_dot * w_arm_c_j_z + (c_arm_c_j * t107 + s_arm_c_j * t104);
-    let t121 = -arm_c_j_dot * w_arm_c_j_y + (c_arm_c_j * t104 - s_arm_c_j * t107);
+    let t118 = mul_add(
+        p.arm_c_j_origin_z,
+        t6,
+        mul_add(
+            p.arm_c_j_origin_z,
+            -t103,
+            mul_add(w_platform_x, -t26, w_platform_z * t24)
+                + (t101 + mul_add(p.arm_c_mount_z, -t103, p.arm_c_mount_x * t104)),
+        ),
+    );
+    let t119 = mul_add(p.arm_c_j_origin_z, -t4, -p.arm_c_j_origin_z * t7)
+        + (mul_add(w_platform_y, -t24, w_platform_x * t25)
+                + (t106 + mul_add(p.arm_c_mount_x, -t107, p.arm_c_mount_y * t103)));
+    let t120 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t104, c_arm_c_j * t107));
+    let t121 = mul_add(-arm_c_j_dot, w_arm_c_j_y, mul_add(s_arm_c_j, -t107, c_arm_c_j * t104));
     let t122 = t103 + arm_c_j_ddot;
-    let t123 = p.arm_d_j_origin_z * t5
-        + (((w_platform_y * t32 - w_platform_z * t31)
-                    + (t105 + (p.arm_d_mount_z * t107 - p.arm_d_mount_y * t104)))
-                + p.arm_d_j_origin_z * t107);
-    let t124 = p.arm_d_j_origin_z * t6
-        + (((w_platform_z * t30 - w_platform_x * t32)
-                    + (t101 + (p.arm_d_mount_x * t104 - p.arm_d_mount_z * t103)))
-                - p.arm_d_j_origin_z * t103);
-    let t125 = arm_d_j_dot * w_arm_d_j_y + (c_arm_d_j * t103 + s_arm_d_j * t107);
-    let t126 = -arm_d_j_dot * w_arm_d_j_x + (c_arm_d_j * t107 - s_arm_d_j * t103);
+    let t123 = mul_add(
+        p.arm_d_j_origin_z,
+        t5,
+        mul_add(
+            p.arm_d_j_origin_z,
+            t107,
+            mul_add(w_platform_z, -t31, w_platform_y * t32)
+                + (t105 + mul_add(p.arm_d_mount_y, -t104, p.arm_d_mount_z * t107)),
+        ),
+    );
+    let t124 = mul_add(
+        p.arm_d_j_origin_z,
+        t6,
+        mul_add(
+            p.arm_d_j_origin_z,
+            -t103,
+            mul_add(w_platform_x, -t32, w_platform_z * t30)
+                + (t101 + mul_add(p.arm_d_mount_z, -t103, p.arm_d_mount_x * t104)),
+        ),
+    );
+    let t125 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(s_arm_d_j, t107, c_arm_d_j * t103));
+    let t126 = mul_add(-arm_d_j_dot, w_arm_d_j_x, mul_add(s_arm_d_j, -t103, c_arm_d_j * t107));
     let t127 = t104 + arm_d_j_ddot;
-    let t128 = p.arm_e_j_origin_z * t5
-        + (((w_platform_x * w_platform_y * p.arm_e_mount_y + p.arm_e_mount_z * t5)
-                    + (t105 + (p.arm_e_mount_z * t107 - p.arm_e_mount_y * t104)))
-                + p.arm_e_j_origin_z * t107);
-    let t129 = (-p.arm_e_j_origin_z * t7 - p.arm_e_j_origin_z * t4)
-        + ((-w_platform_y * t36 - p.arm_e_mount_z * t4) + (t106 + p.arm_e_mount_y * t103));
-    let t130 = -arm_e_j_dot * w_arm_e_j_z + (c_arm_e_j * t103 - s_arm_e_j * t104);
-    let t131 = arm_e_j_dot * w_arm_e_j_x + (s_arm_e_j * t103 + c_arm_e_j * t104);
+    let t128 = mul_add(
+        p.arm_e_j_origin_z,
+        t5,
+        mul_add(
+            p.arm_e_j_origin_z,
+            t107,
+            mul_add(p.arm_e_mount_z, t5, w_platform_x * w_platform_y * p.arm_e_mount_y)
+                + (t105 + mul_add(p.arm_e_mount_y, -t104, p.arm_e_mount_z * t107)),
+        ),
+    );
+    let t129 = mul_add(p.arm_e_j_origin_z, -t4, -p.arm_e_j_origin_z * t7)
+        + (mul_add(p.arm_e_mount_z, -t4, -w_platform_y * t36)
+                + mul_add(p.arm_e_mount_y, t103, t106));
+    let t130 = mul_add(-arm_e_j_dot, w_arm_e_j_z, mul_add(s_arm_e_j, -t104, c_arm_e_j * t103));
+    let t131 = mul_add(arm_e_j_dot, w_arm_e_j_x, mul_add(c_arm_e_j, t104, s_arm_e_j * t103));
     let t132 = t107 + arm_e_j_ddot;
-    let t133 = p.arm_f_j_origin_z * t6
-        + (((w_platform_z * t40 - w_platform_x * t42)
-                    + (t101 + (p.arm_f_mount_x * t104 - p.arm_f_mount_z * t103)))
-                - p.arm_f_j_origin_z * t103);
-    let t134 = (-p.arm_f_j_origin_z * t7 - p.arm_f_j_origin_z * t4)
-        + ((w_platform_x * t41 - w_platform_y * t40)
-                + (t106 + (p.arm_f_mount_y * t103 - p.arm_f_mount_x * t107)));
-    let t135 = arm_f_j_dot * w_arm_f_j_z + (c_arm_f_j * t107 + s_arm_f_j * t104);
-    let t136 = -arm_f_j_dot * w_arm_f_j_y + (c_arm_f_j * t104 - s_arm_f_j * t107);
+    let t133 = mul_add(
+        p.arm_f_j_origin_z,
+        t6,
+        mul_add(
+            p.arm_f_j_origin_z,
+            -t103,
+            mul_add(w_platform_x, -t42, w_platform_z * t40)
+                + (t101 + mul_add(p.arm_f_mount_z, -t103, p.arm_f_mount_x * t104)),
+        ),
+    );
+    let t134 = mul_add(p.arm_f_j_origin_z, -t4, -p.arm_f_j_origin_z * t7)
+        + (mul_add(w_platform_y, -t40, w_platform_x * t41)
+                + (t106 + mul_add(p.arm_f_mount_x, -t107, p.arm_f_mount_y * t103)));
+    let t135 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t104, c_arm_f_j * t107));
+    let t136 = mul_add(-arm_f_j_dot, w_arm_f_j_y, mul_add(s_arm_f_j, -t107, c_arm_f_j * t104));
     let t137 = t103 + arm_f_j_ddot;
-    let t138 = p.arm_g_j_origin_z * t5
-        + (((w_platform_y * t48 - w_platform_z * t47)
-                    + (t105 + (p.arm_g_mount_z * t107 - p.arm_g_mount_y * t104)))
-                + p.arm_g_j_origin_z * t107);
-    let t139 = p.arm_g_j_origin_z * t6
-        + (((w_platform_z * t46 - w_platform_x * t48)
-                    + (t101 + (p.arm_g_mount_x * t104 - p.arm_g_mount_z * t103)))
-                - p.arm_g_j_origin_z * t103);
-    let t140 = arm_g_j_dot * w_arm_g_j_y + (c_arm_g_j * t103 + s_arm_g_j * t107);
-    let t141 = -arm_g_j_dot * w_arm_g_j_x + (c_arm_g_j * t107 - s_arm_g_j * t103);
+    let t138 = mul_add(
+        p.arm_g_j_origin_z,
+        t5,
+        mul_add(
+            p.arm_g_j_origin_z,
+            t107,
+            mul_add(w_platform_z, -t47, w_platform_y * t48)
+                + (t105 + mul_add(p.arm_g_mount_y, -t104, p.arm_g_mount_z * t107)),
+        ),
+    );
+    let t139 = mul_add(
+        p.arm_g_j_origin_z,
+        t6,
+        mul_add(
+            p.arm_g_j_origin_z,
+            -t103,
+            mul_add(w_platform_x, -t48, w_platform_z * t46)
+                + (t101 + mul_add(p.arm_g_mount_z, -t103, p.arm_g_mount_x * t104)),
+        ),
+    );
+    let t140 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(s_arm_g_j, t107, c_arm_g_j * t103));
+    let t141 = mul_add(-arm_g_j_dot, w_arm_g_j_x, mul_add(s_arm_g_j, -t103, c_arm_g_j * t107));
     let t142 = t104 + arm_g_j_ddot;
-    let t143 = p.arm_h_j_origin_z * t5
-        + (((w_platform_y * t54 - w_platform_z * t53)
-                    + (t105 + (p.arm_h_mount_z * t107 - p.arm_h_mount_y * t104)))
-                + p.arm_h_j_origin_z * t107);
-    let t144 = (-p.arm_h_j_origin_z * t7 - p.arm_h_j_origin_z * t4)
-        + ((w_platform_x * t53 - w_platform_y * t52)
-                + (t106 + (p.arm_h_mount_y * t103 - p.arm_h_mount_x * t107)));
-    let t145 = -arm_h_j_dot * w_arm_h_j_z + (c_arm_h_j * t103 - s_arm_h_j * t104);
-    let t146 = arm_h_j_dot * w_arm_h_j_x + (s_arm_h_j * t103 + c_arm_h_j * t104);
+    let t143 = mul_add(
+        p.arm_h_j_origin_z,
+        t5,
+        mul_add(
+            p.arm_h_j_origin_z,
+            t107,
+            mul_add(w_platform_z, -t53, w_platform_y * t54)
+                + (t105 + mul_add(p.arm_h_mount_y, -t104, p.arm_h_mount_z * t107)),
+        ),
+    );
+    let t144 = mul_add(p.arm_h_j_origin_z, -t4, -p.arm_h_j_origin_z * t7)
+        + (mul_add(w_platform_y, -t52, w_platform_x * t53)
+                + (t106 + mul_add(p.arm_h_mount_x, -t107, p.arm_h_mount_y * t103)));
+    let t145 = mul_add(-arm_h_j_dot, w_arm_h_j_z, mul_add(s_arm_h_j, -t104, c_arm_h_j * t103));
+    let t146 = mul_add(arm_h_j_dot, w_arm_h_j_x, mul_add(c_arm_h_j, t104, s_arm_h_j * t103));
     let t147 = t107 + arm_h_j_ddot;
-    let t148 = p.arm_i_j_origin_z * t6
-        + (((w_platform_z * t58 - w_platform_x * t60)
-                    + (t101 + (p.arm_i_mount_x * t104 - p.arm_i_mount_z * t103)))
-                - p.arm_i_j_origin_z * t103);
-    let t149 = (-p.arm_i_j_origin_z * t7 - p.arm_i_j_origin_z * t4)
-        + ((w_platform_x * t59 - w_platform_y * t58)
-                + (t106 + (p.arm_i_mount_y * t103 - p.arm_i_mount_x * t107)));
-    let t150 = arm_i_j_dot * w_arm_i_j_z + (c_arm_i_j * t107 + s_arm_i_j * t104);
-    let t151 = -arm_i_j_dot * w_arm_i_j_y + (c_arm_i_j * t104 - s_arm_i_j * t107);
+    let t148 = mul_add(
+        p.arm_i_j_origin_z,
+        t6,
+        mul_add(
+            p.arm_i_j_origin_z,
+            -t103,
+            mul_add(w_platform_x, -t60, w_platform_z * t58)
+                + (t101 + mul_add(p.arm_i_mount_z, -t103, p.arm_i_mount_x * t104)),
+        ),
+    );
+    let t149 = mul_add(p.arm_i_j_origin_z, -t4, -p.arm_i_j_origin_z * t7)
+        + (mul_add(w_platform_y, -t58, w_platform_x * t59)
+                + (t106 + mul_add(p.arm_i_mount_x, -t107, p.arm_i_mount_y * t103)));
+    let t150 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t104, c_arm_i_j * t107));
+    let t151 = mul_add(-arm_i_j_dot, w_arm_i_j_y, mul_add(s_arm_i_j, -t107, c_arm_i_j * t104));
     let t152 = t103 + arm_i_j_ddot;
-    let t153 = p.arm_a_j_mass * ((w_arm_a_j_y * t66 - w_arm_a_j_z * t65)
-            + ((c_arm_a_j * t108 + s_arm_a_j * t109)
-                    + (p.arm_a_j_com_z * t111 - p.arm_a_j_com_y * t112)));
-    let t154 = p.arm_a_j_mass * ((w_arm_a_j_z * t64 - w_arm_a_j_x * t66)
-            + ((c_arm_a_j * t109 - s_arm_a_j * t108)
-                    + (p.arm_a_j_com_x * t112 - p.arm_a_j_com_z * t110)));
-    let t155 = p.arm_a_j_mass * ((w_arm_a_j_x * t65 - w_arm_a_j_y * t64)
-            + (((-p.arm_a_j_origin_z * t7 - p.arm_a_j_origin_z * t4)
-                        + ((w_platform_x * t13 - w_platform_y * t12)
-                                + (t106 + (p.arm_a_mount_y * t103 - p.arm_a_mount_x * t107))))
-                    + (p.arm_a_j_com_y * t110 - p.arm_a_j_com_x * t111)));
-    let t156 = (p.arm_a_j_com_y * t155 - p.arm_a_j_com_z * t154)
-        + ((p.arm_a_j_inertia_zz * t17 - p.arm_a_j_inertia_yy * t17) + p.arm_a_j_inertia_xx * t110);
-    let t157 = (p.arm_a_j_com_z * t153 - p.arm_a_j_com_x * t155)
-        + ((p.arm_a_j_inertia_xx * t16 - p.arm_a_j_inertia_zz * t16) + p.arm_a_j_inertia_yy * t111);
-    let t158 = (p.arm_a_j_com_x * t154 - p.arm_a_j_com_y * t153)
-        + ((p.arm_a_j_inertia_yy * t15 - p.arm_a_j_inertia_xx * t15) + p.arm_a_j_inertia_zz * t112);
+    let t153 = p.arm_a_j_mass * (mul_add(w_arm_a_j_z, -t65, w_arm_a_j_y * t66)
+            + (mul_add(s_arm_a_j, t109, c_arm_a_j * t108)
+                    + mul_add(p.arm_a_j_com_y, -t112, p.arm_a_j_com_z * t111)));
+    let t154 = p.arm_a_j_mass * (mul_add(w_arm_a_j_x, -t66, w_arm_a_j_z * t64)
+            + (mul_add(s_arm_a_j, -t108, c_arm_a_j * t109)
+                    + mul_add(p.arm_a_j_com_z, -t110, p.arm_a_j_com_x * t112)));
+    let t155 = p.arm_a_j_mass * (mul_add(w_arm_a_j_y, -t64, w_arm_a_j_x * t65)
+            + ((mul_add(p.arm_a_j_origin_z, -t4, -p.arm_a_j_origin_z * t7)
+                        + (mul_add(w_platform_y, -t12, w_platform_x * t13)
+                                + (t106 + mul_add(p.arm_a_mount_x, -t107, p.arm_a_mount_y * t103))))
+                    + mul_add(p.arm_a_j_com_x, -t111, p.arm_a_j_com_y * t110)));
+    let t156 = mul_add(p.arm_a_j_com_z, -t154, p.arm_a_j_com_y * t155)
+        + mul_add(
+            p.arm_a_j_inertia_xx,
+            t110,
+            mul_add(p.arm_a_j_inertia_yy, -t17, p.arm_a_j_inertia_zz * t17),
+        );
+    let t157 = mul_add(p.arm_a_j_com_x, -t155, p.arm_a_j_com_z * t153)
+        + mul_add(
+            p.arm_a_j_inertia_yy,
+            t111,
+            mul_add(p.arm_a_j_inertia_zz, -t16, p.arm_a_j_inertia_xx * t16),
+        );
+    let t158 = mul_add(p.arm_a_j_com_y, -t153, p.arm_a_j_com_x * t154)
+        + mul_add(
+            p.arm_a_j_inertia_zz,
+            t112,
+            mul_add(p.arm_a_j_inertia_xx, -t15, p.arm_a_j_inertia_yy * t15),
+        );
     tau[6] = t158;
-    let t159 = p.arm_b_j_mass * ((w_arm_b_j_y * t69 - w_arm_b_j_z * t68)
-            + ((c_arm_b_j * t113 - s_arm_b_j * t114)
-                    + (p.arm_b_j_com_z * t117 - p.arm_b_j_com_y * t116)));
-    let t160 = p.arm_b_j_mass * ((w_arm_b_j_z * t67 - w_arm_b_j_x * t69)
-            + ((p.arm_b_j_origin_z * t6
-                        + (((w_platform_z * t18 - w_platform_x * t20)
-                                    + (t101 + (p.arm_b_mount_x * t104 - p.arm_b_mount_z * t103)))
-                                - p.arm_b_j_origin_z * t103))
-                    + (p.arm_b_j_com_x * t116 - p.arm_b_j_com_z * t115)));
-    let t161 = p.arm_b_j_mass * ((w_arm_b_j_x * t68 - w_arm_b_j_y * t67)
-            + ((s_arm_b_j * t113 + c_arm_b_j * t114)
-                    + (p.arm_b_j_com_y * t115 - p.arm_b_j_com_x * t117)));
-    let t162 = (p.arm_b_j_com_y * t161 - p.arm_b_j_com_z * t160)
-        + ((p.arm_b_j_inertia_zz * t23 - p.arm_b_j_inertia_yy * t23) + p.arm_b_j_inertia_xx * t115);
-    let t163 = (p.arm_b_j_com_z * t159 - p.arm_b_j_com_x * t161)
-        + ((p.arm_b_j_inertia_xx * t21 - p.arm_b_j_inertia_zz * t21) + p.arm_b_j_inertia_yy * t117);
+    let t159 = p.arm_b_j_mass * (mul_add(w_arm_b_j_z, -t68, w_arm_b_j_y * t69)
+            + (mul_add(s_arm_b_j, -t114, c_arm_b_j * t113)
+                    + mul_add(p.arm_b_j_com_y, -t116, p.arm_b_j_com_z * t117)));
+    let t160 = p.arm_b_j_mass * (mul_add(w_arm_b_j_x, -t69, w_arm_b_j_z * t67)
+            + (mul_add(
+                    p.arm_b_j_origin_z,
+                    t6,
+                    mul_add(
+                        p.arm_b_j_origin_z,
+                        -t103,
+                        mul_add(w_platform_x, -t20, w_platform_z * t18)
+                            + (t101 + mul_add(p.arm_b_mount_z, -t103, p.arm_b_mount_x * t104)),
+                    ),
+                )
+                    + mul_add(p.arm_b_j_com_z, -t115, p.arm_b_j_com_x * t116)));
+    let t161 = p.arm_b_j_mass * (mul_add(w_arm_b_j_y, -t67, w_arm_b_j_x * t68)
+            + (mul_add(c_arm_b_j, t114, s_arm_b_j * t113)
+                    + mul_add(p.arm_b_j_com_x, -t117, p.arm_b_j_com_y * t115)));
+    let t162 = mul_add(p.arm_b_j_com_z, -t160, p.arm_b_j_com_y * t161)
+        + mul_add(
+            p.arm_b_j_inertia_xx,
+            t115,
+            mul_add(p.arm_b_j_inertia_yy, -t23, p.arm_b_j_inertia_zz * t23),
+        );
+    let t163 = mul_add(p.arm_b_j_com_x, -t161, p.arm_b_j_com_z * t159)
+        + mul_add(
+            p.arm_b_j_inertia_yy,
+            t117,
+            mul_add(p.arm_b_j_inertia_zz, -t21, p.arm_b_j_inertia_xx * t21),
+        );
     tau[7] = t163;
-    let t164 = (p.arm_b_j_com_x * t160 - p.arm_b_j_com_y * t159)
-        + ((p.arm_b_j_inertia_yy * t22 - p.arm_b_j_inertia_xx * t22) + p.arm_b_j_inertia_zz * t116);
-    let t165 = p.arm_c_j_mass * ((w_arm_c_j_y * t72 - w_arm_c_j_z * t71)
-            + ((p.arm_c_j_origin_z * t5
-                        + (((w_platform_y * t26 - w_platform_z * t25)
-                                    + (t105 + (p.arm_c_mount_z * t107 - p.arm_c_mount_y * t104)))
-                                + p.arm_c_j_origin_z * t107))
-                    + (p.arm_c_j_com_z * t120 - p.arm_c_j_com_y * t121)));
-    let t166 = p.arm_c_j_mass * ((w_arm_c_j_z * t70 - w_arm_c_j_x * t72)
-            + ((c_arm_c_j * t118 + s_arm_c_j * t119)
-                    + (p.arm_c_j_com_x * t121 - p.arm_c_j_com_z * t122)));
-    let t167 = p.arm_c_j_mass * ((w_arm_c_j_x * t71 - w_arm_c_j_y * t70)
-            + ((c_arm_c_j * t119 - s_arm_c_j * t118)
-                    + (p.arm_c_j_com_y * t122 - p.arm_c_j_com_x * t120)));
-    let t168 = (p.arm_c_j_com_y * t167 - p.arm_c_j_com_z * t166)
-        + ((p.arm_c_j_inertia_zz * t27 - p.arm_c_j_inertia_yy * t27) + p.arm_c_j_inertia_xx * t122);
+    let t164 = mul_add(p.arm_b_j_com_y, -t159, p.arm_b_j_com_x * t160)
+        + mul_add(
+            p.arm_b_j_inertia_zz,
+            t116,
+            mul_add(p.arm_b_j_inertia_xx, -t22, p.arm_b_j_inertia_yy * t22),
+        );
+    let t165 = p.arm_c_j_mass * (mul_add(w_arm_c_j_z, -t71, w_arm_c_j_y * t72)
+            + (mul_add(
+                    p.arm_c_j_origin_z,
+                    t5,
+                    mul_add(
+                        p.arm_c_j_origin_z,
+                        t107,
+                        mul_add(w_platform_z, -t25, w_platform_y * t26)
+                            + (t105 + mul_add(p.arm_c_mount_y, -t104, p.arm_c_mount_z * t107)),
+                    ),
+                )
+                    + mul_add(p.arm_c_j_com_y, -t121, p.arm_c_j_com_z * t120)));
+    let t166 = p.arm_c_j_mass * (mul_add(w_arm_c_j_x, -t72, w_arm_c_j_z * t70)
+            + (mul_add(s_arm_c_j, t119, c_arm_c_j * t118)
+                    + mul_add(p.arm_c_j_com_z, -t122, p.arm_c_j_com_x * t121)));
+    let t167 = p.arm_c_j_mass * (mul_add(w_arm_c_j_y, -t70, w_arm_c_j_x * t71)
+            + (mul_add(s_arm_c_j, -t118, c_arm_c_j * t119)
+                    + mul_add(p.arm_c_j_com_x, -t120, p.arm_c_j_com_y * t122)));
+    let t168 = mul_add(p.arm_c_j_com_z, -t166, p.arm_c_j_com_y * t167)
+        + mul_add(
+            p.arm_c_j_inertia_xx,
+            t122,
+            mul_add(p.arm_c_j_inertia_yy, -t27, p.arm_c_j_inertia_zz * t27),
+        );
     tau[8] = t168;
-    let t169 = (p.arm_c_j_com_z * t165 - p.arm_c_j_com_x * t167)
-        + ((p.arm_c_j_inertia_xx * t29 - p.arm_c_j_inertia_zz * t29) + p.arm_c_j_inertia_yy * t120);
-    let t170 = (p.arm_c_j_com_x * t166 - p.arm_c_j_com_y * t165)
-        + ((p.arm_c_j_inertia_yy * t28 - p.arm_c_j_inertia_xx * t28) + p.arm_c_j_inertia_zz * t121);
-    let t171 = p.arm_d_j_mass * ((w_arm_d_j_y * t75 - w_arm_d_j_z * t74)
-            + ((c_arm_d_j * t123 + s_arm_d_j * t124)
-                    + (p.arm_d_j_com_z * t126 - p.arm_d_j_com_y * t127)));
-    let t172 = p.arm_d_j_mass * ((w_arm_d_j_z * t73 - w_arm_d_j_x * t75)
-            + ((c_arm_d_j * t124 - s_arm_d_j * t123)
-                    + (p.arm_d_j_com_x * t127 - p.arm_d_j_com_z * t125)));
-    let t173 = p.arm_d_j_mass * ((w_arm_d_j_x * t74 - w_arm_d_j_y * t73)
-            + (((-p.arm_d_j_origin_z * t7 - p.arm_d_j_origin_z * t4)
-                        + ((w_platform_x * t31 - w_platform_y * t30)
-                                + (t106 + (p.arm_d_mount_y * t103 - p.arm_d_mount_x * t107))))
-                    + (p.arm_d_j_com_y * t125 - p.arm_d_j_com_x * t126)));
-    let t174 = (p.arm_d_j_com_y * t173 - p.arm_d_j_com_z * t172)
-        + ((p.arm_d_j_inertia_zz * t35 - p.arm_d_j_inertia_yy * t35) + p.arm_d_j_inertia_xx * t125);
-    let t175 = (p.arm_d_j_com_z * t171 - p.arm_d_j_com_x * t173)
-        + ((p.arm_d_j_inertia_xx * t34 - p.arm_d_j_inertia_zz * t34) + p.arm_d_j_inertia_yy * t126);
-    let t176 = (p.arm_d_j_com_x * t172 - p.arm_d_j_com_y * t171)
-        + ((p.arm_d_j_inertia_yy * t33 - p.arm_d_j_inertia_xx * t33) + p.arm_d_j_inertia_zz * t127);
+    let t169 = mul_add(p.arm_c_j_com_x, -t167, p.arm_c_j_com_z * t165)
+        + mul_add(
+            p.arm_c_j_inertia_yy,
+            t120,
+            mul_add(p.arm_c_j_inertia_zz, -t29, p.arm_c_j_inertia_xx * t29),
+        );
+    let t170 = mul_add(p.arm_c_j_com_y, -t165, p.arm_c_j_com_x * t166)
+        + mul_add(
+            p.arm_c_j_inertia_zz,
+            t121,
+            mul_add(p.arm_c_j_inertia_xx, -t28, p.arm_c_j_inertia_yy * t28),
+        );
+    let t171 = p.arm_d_j_mass * (mul_add(w_arm_d_j_z, -t74, w_arm_d_j_y * t75)
+            + (mul_add(s_arm_d_j, t124, c_arm_d_j * t123)
+                    + mul_add(p.arm_d_j_com_y, -t127, p.arm_d_j_com_z * t126)));
+    let t172 = p.arm_d_j_mass * (mul_add(w_arm_d_j_x, -t75, w_arm_d_j_z * t73)
+            + (mul_add(s_arm_d_j, -t123, c_arm_d_j * t124)
+                    + mul_add(p.arm_d_j_com_z, -t125, p.arm_d_j_com_x * t127)));
+    let t173 = p.arm_d_j_mass * (mul_add(w_arm_d_j_y, -t73, w_arm_d_j_x * t74)
+            + ((mul_add(p.arm_d_j_origin_z, -t4, -p.arm_d_j_origin_z * t7)
+                        + (mul_add(w_platform_y, -t30, w_platform_x * t31)
+                                + (t106 + mul_add(p.arm_d_mount_x, -t107, p.arm_d_mount_y * t103))))
+                    + mul_add(p.arm_d_j_com_x, -t126, p.arm_d_j_com_y * t125)));
+    let t174 = mul_add(p.arm_d_j_com_z, -t172, p.arm_d_j_com_y * t173)
+        + mul_add(
+            p.arm_d_j_inertia_xx,
+            t125,
+            mul_add(p.arm_d_j_inertia_yy, -t35, p.arm_d_j_inertia_zz * t35),
+        );
+    let t175 = mul_add(p.arm_d_j_com_x, -t173, p.arm_d_j_com_z * t171)
+        + mul_add(
+            p.arm_d_j_inertia_yy,
+            t126,
+            mul_add(p.arm_d_j_inertia_zz, -t34, p.arm_d_j_inertia_xx * t34),
+        );
+    let t176 = mul_add(p.arm_d_j_com_y, -t171, p.arm_d_j_com_x * t172)
+        + mul_add(
+            p.arm_d_j_inertia_zz,
+            t127,
+            mul_add(p.arm_d_j_inertia_xx, -t33, p.arm_d_j_inertia_yy * t33),
+        );
     tau[9] = t176;
-    let t177 = p.arm_e_j_mass * ((w_arm_e_j_y * t78 - w_arm_e_j_z * t77)
-            + ((c_arm_e_j * t128 - s_arm_e_j * t129)
-                    + (p.arm_e_j_com_z * t132 - p.arm_e_j_com_y * t131)));
-    let t178 = p.arm_e_j_mass * ((w_arm_e_j_z * t76 - w_arm_e_j_x * t78)
-            + ((p.arm_e_j_origin_z * t6
-                        + (((w_platform_z * t36 - p.arm_e_mount_y * t4)
-                                    + (t101 - p.arm_e_mount_z * t103))
-                                - p.arm_e_j_origin_z * t103))
-                    + (p.arm_e_j_com_x * t131 - p.arm_e_j_com_z * t130)));
-    let t179 = p.arm_e_j_mass * ((w_arm_e_j_x * t77 - w_arm_e_j_y * t76)
-            + ((s_arm_e_j * t128 + c_arm_e_j * t129)
-                    + (p.arm_e_j_com_y * t130 - p.arm_e_j_com_x * t132)));
-    let t180 = (p.arm_e_j_com_y * t179 - p.arm_e_j_com_z * t178)
-        + ((p.arm_e_j_inertia_zz * t39 - p.arm_e_j_inertia_yy * t39) + p.arm_e_j_inertia_xx * t130);
-    let t181 = (p.arm_e_j_com_z * t177 - p.arm_e_j_com_x * t179)
-        + ((p.arm_e_j_inertia_xx * t37 - p.arm_e_j_inertia_zz * t37) + p.arm_e_j_inertia_yy * t132);
+    let t177 = p.arm_e_j_mass * (mul_add(w_arm_e_j_z, -t77, w_arm_e_j_y * t78)
+            + (mul_add(s_arm_e_j, -t129, c_arm_e_j * t128)
+                    + mul_add(p.arm_e_j_com_y, -t131, p.arm_e_j_com_z * t132)));
+    let t178 = p.arm_e_j_mass * (mul_add(w_arm_e_j_x, -t78, w_arm_e_j_z * t76)
+            + (mul_add(
+                    p.arm_e_j_origin_z,
+                    t6,
+                    mul_add(
+                        p.arm_e_j_origin_z,
+                        -t103,
+                        mul_add(p.arm_e_mount_y, -t4, w_platform_z * t36)
+                            + mul_add(p.arm_e_mount_z, -t103, t101),
+                    ),
+                )
+                    + mul_add(p.arm_e_j_com_z, -t130, p.arm_e_j_com_x * t131)));
+    let t179 = p.arm_e_j_mass * (mul_add(w_arm_e_j_y, -t76, w_arm_e_j_x * t77)
+            + (mul_add(c_arm_e_j, t129, s_arm_e_j * t128)
+                    + mul_add(p.arm_e_j_com_x, -t132, p.arm_e_j_com_y * t130)));
+    let t180 = mul_add(p.arm_e_j_com_z, -t178, p.arm_e_j_com_y * t179)
+        + mul_add(
+            p.arm_e_j_inertia_xx,
+            t130,
+            mul_add(p.arm_e_j_inertia_yy, -t39, p.arm_e_j_inertia_zz * t39),
+        );
+    let t181 = mul_add(p.arm_e_j_com_x, -t179, p.arm_e_j_com_z * t177)
+        + mul_add(
+            p.arm_e_j_inertia_yy,
+            t132,
+            mul_add(p.arm_e_j_inertia_zz, -t37, p.arm_e_j_inertia_xx * t37),
+        );
     tau[10] = t181;
-    let t182 = (p.arm_e_j_com_x * t178 - p.arm_e_j_com_y * t177)
-        + ((p.arm_e_j_inertia_yy * t38 - p.arm_e_j_inertia_xx * t38) + p.arm_e_j_inertia_zz * t131);
-    let t183 = p.arm_f_j_mass * ((w_arm_f_j_y * t81 - w_arm_f_j_z * t80)
-            + ((p.arm_f_j_origin_z * t5
-                        + (((w_platform_y * t42 - w_platform_z * t41)
-                                    + (t105 + (p.arm_f_mount_z * t107 - p.arm_f_mount_y * t104)))
-                                + p.arm_f_j_origin_z * t107))
-                    + (p.arm_f_j_com_z * t135 - p.arm_f_j_com_y * t136)));
-    let t184 = p.arm_f_j_mass * ((w_arm_f_j_z * t79 - w_arm_f_j_x * t81)
-            + ((c_arm_f_j * t133 + s_arm_f_j * t134)
-                    + (p.arm_f_j_com_x * t136 - p.arm_f_j_com_z * t137)));
-    let t185 = p.arm_f_j_mass * ((w_arm_f_j_x * t80 - w_arm_f_j_y * t79)
-            + ((c_arm_f_j * t134 - s_arm_f_j * t133)
-                    + (p.arm_f_j_com_y * t137 - p.arm_f_j_com_x * t135)));
-    let t186 = (p.arm_f_j_com_y * t185 - p.arm_f_j_com_z * t184)
-        + ((p.arm_f_j_inertia_zz * t43 - p.arm_f_j_inertia_yy * t43) + p.arm_f_j_inertia_xx * t137);
+    let t182 = mul_add(p.arm_e_j_com_y, -t177, p.arm_e_j_com_x * t178)
+        + mul_add(
+            p.arm_e_j_inertia_zz,
+            t131,
+            mul_add(p.arm_e_j_inertia_xx, -t38, p.arm_e_j_inertia_yy * t38),
+        );
+    let t183 = p.arm_f_j_mass * (mul_add(w_arm_f_j_z, -t80, w_arm_f_j_y * t81)
+            + (mul_add(
+                    p.arm_f_j_origin_z,
+                    t5,
+                    mul_add(
+                        p.arm_f_j_origin_z,
+                        t107,
+                        mul_add(w_platform_z, -t41, w_platform_y * t42)
+                            + (t105 + mul_add(p.arm_f_mount_y, -t104, p.arm_f_mount_z * t107)),
+                    ),
+                )
+                    + mul_add(p.arm_f_j_com_y, -t136, p.arm_f_j_com_z * t135)));
+    let t184 = p.arm_f_j_mass * (mul_add(w_arm_f_j_x, -t81, w_arm_f_j_z * t79)
+            + (mul_add(s_arm_f_j, t134, c_arm_f_j * t133)
+                    + mul_add(p.arm_f_j_com_z, -t137, p.arm_f_j_com_x * t136)));
+    let t185 = p.arm_f_j_mass * (mul_add(w_arm_f_j_y, -t79, w_arm_f_j_x * t80)
+            + (mul_add(s_arm_f_j, -t133, c_arm_f_j * t134)
+                    + mul_add(p.arm_f_j_com_x, -t135, p.arm_f_j_com_y * t137)));
+    let t186 = mul_add(p.arm_f_j_com_z, -t184, p.arm_f_j_com_y * t185)
+        + mul_add(
+            p.arm_f_j_inertia_xx,
+            t137,
+            mul_add(p.arm_f_j_inertia_yy, -t43, p.arm_f_j_inertia_zz * t43),
+        );
     tau[11] = t186;
-    let t187 = (p.arm_f_j_com_z * t183 - p.arm_f_j_com_x * t185)
-        + ((p.arm_f_j_inertia_xx * t45 - p.arm_f_j_inertia_zz * t45) + p.arm_f_j_inertia_yy * t135);
-    let t188 = (p.arm_f_j_com_x * t184 - p.arm_f_j_com_y * t183)
-        + ((p.arm_f_j_inertia_yy * t44 - p.arm_f_j_inertia_xx * t44) + p.arm_f_j_inertia_zz * t136);
-    let t189 = p.arm_g_j_mass * ((w_arm_g_j_y * t84 - w_arm_g_j_z * t83)
-            + ((c_arm_g_j * t138 + s_arm_g_j * t139)
-                    + (p.arm_g_j_com_z * t141 - p.arm_g_j_com_y * t142)));
-    let t190 = p.arm_g_j_mass * ((w_arm_g_j_z * t82 - w_arm_g_j_x * t84)
-            + ((c_arm_g_j * t139 - s_arm_g_j * t138)
-                    + (p.arm_g_j_com_x * t142 - p.arm_g_j_com_z * t140)));
-    let t191 = p.arm_g_j_mass * ((w_arm_g_j_x * t83 - w_arm_g_j_y * t82)
-            + (((-p.arm_g_j_origin_z * t7 - p.arm_g_j_origin_z * t4)
-                        + ((w_platform_x * t47 - w_platform_y * t46)
-                                + (t106 + (p.arm_g_mount_y * t103 - p.arm_g_mount_x * t107))))
-                    + (p.arm_g_j_com_y * t140 - p.arm_g_j_com_x * t141)));
-    let t192 = (p.arm_g_j_com_y * t191 - p.arm_g_j_com_z * t190)
-        + ((p.arm_g_j_inertia_zz * t51 - p.arm_g_j_inertia_yy * t51) + p.arm_g_j_inertia_xx * t140);
-    let t193 = (p.arm_g_j_com_z * t189 - p.arm_g_j_com_x * t191)
-        + ((p.arm_g_j_inertia_xx * t50 - p.arm_g_j_inertia_zz * t50) + p.arm_g_j_inertia_yy * t141);
-    let t194 = (p.arm_g_j_com_x * t190 - p.arm_g_j_com_y * t189)
-        + ((p.arm_g_j_inertia_yy * t49 - p.arm_g_j_inertia_xx * t49) + p.arm_g_j_inertia_zz * t142);
+    let t187 = mul_add(p.arm_f_j_com_x, -t185, p.arm_f_j_com_z * t183)
+        + mul_add(
+            p.arm_f_j_inertia_yy,
+            t135,
+            mul_add(p.arm_f_j_inertia_zz, -t45, p.arm_f_j_inertia_xx * t45),
+        );
+    let t188 = mul_add(p.arm_f_j_com_y, -t183, p.arm_f_j_com_x * t184)
+        + mul_add(
+            p.arm_f_j_inertia_zz,
+            t136,
+            mul_add(p.arm_f_j_inertia_xx, -t44, p.arm_f_j_inertia_yy * t44),
+        );
+    let t189 = p.arm_g_j_mass * (mul_add(w_arm_g_j_z, -t83, w_arm_g_j_y * t84)
+            + (mul_add(s_arm_g_j, t139, c_arm_g_j * t138)
+                    + mul_add(p.arm_g_j_com_y, -t142, p.arm_g_j_com_z * t141)));
+    let t190 = p.arm_g_j_mass * (mul_add(w_arm_g_j_x, -t84, w_arm_g_j_z * t82)
+            + (mul_add(s_arm_g_j, -t138, c_arm_g_j * t139)
+                    + mul_add(p.arm_g_j_com_z, -t140, p.arm_g_j_com_x * t142)));
+    let t191 = p.arm_g_j_mass * (mul_add(w_arm_g_j_y, -t82, w_arm_g_j_x * t83)
+            + ((mul_add(p.arm_g_j_origin_z, -t4, -p.arm_g_j_origin_z * t7)
+                        + (mul_add(w_platform_y, -t46, w_platform_x * t47)
+                                + (t106 + mul_add(p.arm_g_mount_x, -t107, p.arm_g_mount_y * t103))))
+                    + mul_add(p.arm_g_j_com_x, -t141, p.arm_g_j_com_y * t140)));
+    let t192 = mul_add(p.arm_g_j_com_z, -t190, p.arm_g_j_com_y * t191)
+        + mul_add(
+            p.arm_g_j_inertia_xx,
+            t140,
+            mul_add(p.arm_g_j_inertia_yy, -t51, p.arm_g_j_inertia_zz * t51),
+        );
+    let t193 = mul_add(p.arm_g_j_com_x, -t191, p.arm_g_j_com_z * t189)
+        + mul_add(
+            p.arm_g_j_inertia_yy,
+            t141,
+            mul_add(p.arm_g_j_inertia_zz, -t50, p.arm_g_j_inertia_xx * t50),
+        );
+    let t194 = mul_add(p.arm_g_j_com_y, -t189, p.arm_g_j_com_x * t190)
+        + mul_add(
+            p.arm_g_j_inertia_zz,
+            t142,
+            mul_add(p.arm_g_j_inertia_xx, -t49, p.arm_g_j_inertia_yy * t49),
+        );
     tau[12] = t194;
-    let t195 = p.arm_h_j_mass * ((w_arm_h_j_y * t87 - w_arm_h_j_z * t86)
-            + ((c_arm_h_j * t143 - s_arm_h_j * t144)
-                    + (p.arm_h_j_com_z * t147 - p.arm_h_j_com_y * t146)));
-    let t196 = p.arm_h_j_mass * ((w_arm_h_j_z * t85 - w_arm_h_j_x * t87)
-            + ((p.arm_h_j_origin_z * t6
-                        + (((w_platform_z * t52 - w_platform_x * t54)
-                                    + (t101 + (p.arm_h_mount_x * t104 - p.arm_h_mount_z * t103)))
-                                - p.arm_h_j_origin_z * t103))
-                    + (p.arm_h_j_com_x * t146 - p.arm_h_j_com_z * t145)));
-    let t197 = p.arm_h_j_mass * ((w_arm_h_j_x * t86 - w_arm_h_j_y * t85)
-            + ((s_arm_h_j * t143 + c_arm_h_j * t144)
-                    + (p.arm_h_j_com_y * t145 - p.arm_h_j_com_x * t147)));
-    let t198 = (p.arm_h_j_com_y * t197 - p.arm_h_j_com_z * t196)
-        + ((p.arm_h_j_inertia_zz * t57 - p.arm_h_j_inertia_yy * t57) + p.arm_h_j_inertia_xx * t145);
-    let t199 = (p.arm_h_j_com_z * t195 - p.arm_h_j_com_x * t197)
-        + ((p.arm_h_j_inertia_xx * t55 - p.arm_h_j_inertia_zz * t55) + p.arm_h_j_inertia_yy * t147);
+    let t195 = p.arm_h_j_mass * (mul_add(w_arm_h_j_z, -t86, w_arm_h_j_y * t87)
+            + (mul_add(s_arm_h_j, -t144, c_arm_h_j * t143)
+                    + mul_add(p.arm_h_j_com_y, -t146, p.arm_h_j_com_z * t147)));
+    let t196 = p.arm_h_j_mass * (mul_add(w_arm_h_j_x, -t87, w_arm_h_j_z * t85)
+            + (mul_add(
+                    p.arm_h_j_origin_z,
+                    t6,
+                    mul_add(
+                        p.arm_h_j_origin_z,
+                        -t103,
+                        mul_add(w_platform_x, -t54, w_platform_z * t52)
+                            + (t101 + mul_add(p.arm_h_mount_z, -t103, p.arm_h_mount_x * t104)),
+                    ),
+                )
+                    + mul_add(p.arm_h_j_com_z, -t145, p.arm_h_j_com_x * t146)));
+    let t197 = p.arm_h_j_mass * (mul_add(w_arm_h_j_y, -t85, w_arm_h_j_x * t86)
+            + (mul_add(c_arm_h_j, t144, s_arm_h_j * t143)
+                    + mul_add(p.arm_h_j_com_x, -t147, p.arm_h_j_com_y * t145)));
+    let t198 = mul_add(p.arm_h_j_com_z, -t196, p.arm_h_j_com_y * t197)
+        + mul_add(
+            p.arm_h_j_inertia_xx,
+            t145,
+            mul_add(p.arm_h_j_inertia_yy, -t57, p.arm_h_j_inertia_zz * t57),
+        );
+    let t199 = mul_add(p.arm_h_j_com_x, -t197, p.arm_h_j_com_z * t195)
+        + mul_add(
+            p.arm_h_j_inertia_yy,
+            t147,
+            mul_add(p.arm_h_j_inertia_zz, -t55, p.arm_h_j_inertia_xx * t55),
+        );
     tau[13] = t199;
-    let t200 = (p.arm_h_j_com_x * t196 - p.arm_h_j_com_y * t195)
-        + ((p.arm_h_j_inertia_yy * t56 - p.arm_h_j_inertia_xx * t56) + p.arm_h_j_inertia_zz * t146);
-    let t201 = p.arm_i_j_mass * ((w_arm_i_j_y * t90 - w_arm_i_j_z * t89)
-            + ((p.arm_i_j_origin_z * t5
-                        + (((w_platform_y * t60 - w_platform_z * t59)
-                                    + (t105 + (p.arm_i_mount_z * t107 - p.arm_i_mount_y * t104)))
-                                + p.arm_i_j_origin_z * t107))
-                    + (p.arm_i_j_com_z * t150 - p.arm_i_j_com_y * t151)));
-    let t202 = p.arm_i_j_mass * ((w_arm_i_j_z * t88 - w_arm_i_j_x * t90)
-            + ((c_arm_i_j * t148 + s_arm_i_j * t149)
-                    + (p.arm_i_j_com_x * t151 - p.arm_i_j_com_z * t152)));
-    let t203 = p.arm_i_j_mass * ((w_arm_i_j_x * t89 - w_arm_i_j_y * t88)
-            + ((c_arm_i_j * t149 - s_arm_i_j * t148)
-                    + (p.arm_i_j_com_y * t152 - p.arm_i_j_com_x * t150)));
-    let t204 = (p.arm_i_j_com_y * t203 - p.arm_i_j_com_z * t202)
-        + ((p.arm_i_j_inertia_zz * t61 - p.arm_i_j_inertia_yy * t61) + p.arm_i_j_inertia_xx * t152);
+    let t200 = mul_add(p.arm_h_j_com_y, -t195, p.arm_h_j_com_x * t196)
+        + mul_add(
+            p.arm_h_j_inertia_zz,
+            t146,
+            mul_add(p.arm_h_j_inertia_xx, -t56, p.arm_h_j_inertia_yy * t56),
+        );
+    let t201 = p.arm_i_j_mass * (mul_add(w_arm_i_j_z, -t89, w_arm_i_j_y * t90)
+            + (mul_add(
+                    p.arm_i_j_origin_z,
+                    t5,
+                    mul_add(
+                        p.arm_i_j_origin_z,
+                        t107,
+                        mul_add(w_platform_z, -t59, w_platform_y * t60)
+                            + (t105 + mul_add(p.arm_i_mount_y, -t104, p.arm_i_mount_z * t107)),
+                    ),
+                )
+                    + mul_add(p.arm_i_j_com_y, -t151, p.arm_i_j_com_z * t150)));
+    let t202 = p.arm_i_j_mass * (mul_add(w_arm_i_j_x, -t90, w_arm_i_j_z * t88)
+            + (mul_add(s_arm_i_j, t149, c_arm_i_j * t148)
+                    + mul_add(p.arm_i_j_com_z, -t152, p.arm_i_j_com_x * t151)));
+    let t203 = p.arm_i_j_mass * (mul_add(w_arm_i_j_y, -t88, w_arm_i_j_x * t89)
+            + (mul_add(s_arm_i_j, -t148, c_arm_i_j * t149)
+                    + mul_add(p.arm_i_j_com_x, -t150, p.arm_i_j_com_y * t152)));
+    let t204 = mul_add(p.arm_i_j_com_z, -t202, p.arm_i_j_com_y * t203)
+        + mul_add(
+            p.arm_i_j_inertia_xx,
+            t152,
+            mul_add(p.arm_i_j_inertia_yy, -t61, p.arm_i_j_inertia_zz * t61),
+        );
     tau[14] = t204;
-    let t205 = (p.arm_i_j_com_z * t201 - p.arm_i_j_com_x * t203)
-        + ((p.arm_i_j_inertia_xx * t63 - p.arm_i_j_inertia_zz * t63) + p.arm_i_j_inertia_yy * t150);
-    let t206 = (p.arm_i_j_com_x * t202 - p.arm_i_j_com_y * t201)
-        + ((p.arm_i_j_inertia_yy * t62 - p.arm_i_j_inertia_xx * t62) + p.arm_i_j_inertia_zz * t151);
-    let t207 = c_arm_i_j * t202 - s_arm_i_j * t203;
-    let t208 = s_arm_i_j * t202 + c_arm_i_j * t203;
-    let t209 = c_arm_h_j * t195 + s_arm_h_j * t197;
-    let t210 = c_arm_h_j * t197 - s_arm_h_j * t195;
-    let t211 = c_arm_g_j * t189 - s_arm_g_j * t190;
-    let t212 = s_arm_g_j * t189 + c_arm_g_j * t190;
-    let t213 = c_arm_f_j * t184 - s_arm_f_j * t185;
-    let t214 = s_arm_f_j * t184 + c_arm_f_j * t185;
-    let t215 = c_arm_e_j * t177 + s_arm_e_j * t179;
-    let t216 = c_arm_e_j * t179 - s_arm_e_j * t177;
-    let t217 = c_arm_d_j * t171 - s_arm_d_j * t172;
-    let t218 = s_arm_d_j * t171 + c_arm_d_j * t172;
-    let t219 = c_arm_c_j * t166 - s_arm_c_j * t167;
-    let t220 = s_arm_c_j * t166 + c_arm_c_j * t167;
-    let t221 = c_arm_b_j * t159 + s_arm_b_j * t161;
-    let t222 = c_arm_b_j * t161 - s_arm_b_j * t159;
-    let t223 = c_arm_a_j * t153 - s_arm_a_j * t154;
-    let t224 = s_arm_a_j * t153 + c_arm_a_j * t154;
-    let t225 = ((t165 + (((t183 + (((p.platform_mass * t105 + t201) + t209) + t211)) + t215) + t217))
+    let t205 = mul_add(p.arm_i_j_com_x, -t203, p.arm_i_j_com_z * t201)
+        + mul_add(
+            p.arm_i_j_inertia_yy,
+            t150,
+            mul_add(p.arm_i_j_inertia_zz, -t63, p.arm_i_j_inertia_xx * t63),
+        );
+    let t206 = mul_add(p.arm_i_j_com_y, -t201, p.arm_i_j_com_x * t202)
+        + mul_add(
+            p.arm_i_j_inertia_zz,
+            t151,
+            mul_add(p.arm_i_j_inertia_xx, -t62, p.arm_i_j_inertia_yy * t62),
+        );
+    let t207 = mul_add(s_arm_i_j, -t203, c_arm_i_j * t202);
+    let t208 = mul_add(c_arm_i_j, t203, s_arm_i_j * t202);
+    let t209 = mul_add(s_arm_h_j, t197, c_arm_h_j * t195);
+    let t210 = mul_add(s_arm_h_j, -t195, c_arm_h_j * t197);
+    let t211 = mul_add(s_arm_g_j, -t190, c_arm_g_j * t189);
+    let t212 = mul_add(c_arm_g_j, t190, s_arm_g_j * t189);
+    let t213 = mul_add(s_arm_f_j, -t185, c_arm_f_j * t184);
+    let t214 = mul_add(c_arm_f_j, t185, s_arm_f_j * t184);
+    let t215 = mul_add(s_arm_e_j, t179, c_arm_e_j * t177);
+    let t216 = mul_add(s_arm_e_j, -t177, c_arm_e_j * t179);
+    let t217 = mul_add(s_arm_d_j, -t172, c_arm_d_j * t171);
+    let t218 = mul_add(c_arm_d_j, t172, s_arm_d_j * t171);
+    let t219 = mul_add(s_arm_c_j, -t167, c_arm_c_j * t166);
+    let t220 = mul_add(c_arm_c_j, t167, s_arm_c_j * t166);
+    let t221 = mul_add(s_arm_b_j, t161, c_arm_b_j * t159);
+    let t222 = mul_add(s_arm_b_j, -t159, c_arm_b_j * t161);
+    let t223 = mul_add(s_arm_a_j, -t154, c_arm_a_j * t153);
+    let t224 = mul_add(c_arm_a_j, t154, s_arm_a_j * t153);
+    let t225 = ((t165
+                + (((t183 + ((mul_add(p.platform_mass, t105, t201) + t209) + t211)) + t215) + t217))
             + t221)
         + t223;
     let t226 = (t160
-            + (((t178 + (((t196 + (p.platform_mass * t101 + t207)) + t212) + t213)) + t218) + t219))
+            + (((t178 + (((t196 + mul_add(p.platform_mass, t101, t207)) + t212) + t213)) + t218)
+                    + t219))
         + t224;
     let t227 = t155
-        + (((t173 + (((t191 + ((p.platform_mass * t106 + t208) + t210)) + t214) + t216)) + t220)
+        + (((t173 + (((t191 + (mul_add(p.platform_mass, t106, t208) + t210)) + t214) + t216))
+                    + t220)
                 + t222);
-    let t228 = ((((((((((p.platform_inertia_zz * t6 - w_platform_z * t96)
-                                            + (p.platform_inertia_xx * t103
-                                                    + p.platform_inertia_xy * t107))
-                                        + ((t204 - p.arm_i_j_origin_z * t207)
-                                                + (p.arm_i_mount_y * t208 - p.arm_i_mount_z * t207)))
-                                    + (((c_arm_h_j * t198 + s_arm_h_j * t200)
-                                                - p.arm_h_j_origin_z * t196)
-                                            + (p.arm_h_mount_y * t210 - p.arm_h_mount_z * t196)))
-                                + (((c_arm_g_j * t192 - s_arm_g_j * t193)
-                                            - p.arm_g_j_origin_z * t212)
-                                        + (p.arm_g_mount_y * t191 - p.arm_g_mount_z * t212)))
-                            + ((t186 - p.arm_f_j_origin_z * t213)
-                                    + (p.arm_f_mount_y * t214 - p.arm_f_mount_z * t213)))
-                        + (((c_arm_e_j * t180 + s_arm_e_j * t182) - p.arm_e_j_origin_z * t178)
-                                + (p.arm_e_mount_y * t216 - p.arm_e_mount_z * t178)))
-                    + (((c_arm_d_j * t174 - s_arm_d_j * t175) - p.arm_d_j_origin_z * t218)
-                            + (p.arm_d_mount_y * t173 - p.arm_d_mount_z * t218)))
-                + ((t168 - p.arm_c_j_origin_z * t219)
-                        + (p.arm_c_mount_y * t220 - p.arm_c_mount_z * t219)))
-            + (((c_arm_b_j * t162 + s_arm_b_j * t164) - p.arm_b_j_origin_z * t160)
-                    + (p.arm_b_mount_y * t222 - p.arm_b_mount_z * t160)))
-        + (((c_arm_a_j * t156 - s_arm_a_j * t157) - p.arm_a_j_origin_z * t224)
-                + (p.arm_a_mount_y * t155 - p.arm_a_mount_z * t224));
-    let t229 = ((((((((((w_platform_z * t95 - p.platform_inertia_zz * t5)
-                                            + (p.platform_inertia_xy * t103
-                                                    + p.platform_inertia_yy * t107))
-                                        + (((c_arm_i_j * t205 - s_arm_i_j * t206)
-                                                    + p.arm_i_j_origin_z * t201)
-                                                + (p.arm_i_mount_z * t201 - p.arm_i_mount_x * t208)))
-                                    + ((t199 + p.arm_h_j_origin_z * t209)
-                                            + (p.arm_h_mount_z * t209 - p.arm_h_mount_x * t210)))
-                                + (((s_arm_g_j * t192 + c_arm_g_j * t193)
-                                            + p.arm_g_j_origin_z * t211)
-                                        + (p.arm_g_mount_z * t211 - p.arm_g_mount_x * t191)))
-                            + (((c_arm_f_j * t187 - s_arm_f_j * t188) + p.arm_f_j_origin_z * t183)
-                                    + (p.arm_f_mount_z * t183 - p.arm_f_mount_x * t214)))
-                        + ((t181 + p.arm_e_j_origin_z * t215) + p.arm_e_mount_z * t215))
-                    + (((s_arm_d_j * t174 + c_arm_d_j * t175) + p.arm_d_j_origin_z * t217)
-                            + (p.arm_d_mount_z * t217 - p.arm_d_mount_x * t173)))
-                + (((c_arm_c_j * t169 - s_arm_c_j * t170) + p.arm_c_j_origin_z * t165)
-                        + (p.arm_c_mount_z * t165 - p.arm_c_mount_x * t220)))
-            + ((t163 + p.arm_b_j_origin_z * t221)
-                    + (p.arm_b_mount_z * t221 - p.arm_b_mount_x * t222)))
-        + (((s_arm_a_j * t156 + c_arm_a_j * t157) + p.arm_a_j_origin_z * t223)
-                + (p.arm_a_mount_z * t223 - p.arm_a_mount_x * t155));
-    tau[5] = (p.corner_two_point_x * t2 * t94 + p.corner_two_point_z * t3 * t94
-            + p.corner_one_point_x * t2 * t92 + p.corner_one_point_z * t3 * t92)
-        + (c_ang_c * (c_ang_b * p.corner_two_point_x * t93 + c_ang_b * p.corner_one_point_x * t91)
-                - s_ang_c * (-c_ang_b * p.corner_two_point_z * t93
-                        - c_ang_b * p.corner_one_point_z * t91))
+    let t228 = (((((((((mul_add(w_platform_z, -t96, p.platform_inertia_zz * t6)
+                                            + mul_add(
+                                                p.platform_inertia_xy,
+                                                t107,
+                                                p.platform_inertia_xx * t103,
+                                            ))
+                                        + (mul_add(p.arm_i_j_origin_z, -t207, t204)
+                                                + mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t207,
+                                                    p.arm_i_mount_y * t208,
+                                                )))
+                                    + (mul_add(
+                                            p.arm_h_j_origin_z,
+                                            -t196,
+                                            mul_add(s_arm_h_j, t200, c_arm_h_j * t198),
+                                        )
+                                            + mul_add(
+                                                p.arm_h_mount_z,
+                                                -t196,
+                                                p.arm_h_mount_y * t210,
+                                            )))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        -t212,
+                                        mul_add(s_arm_g_j, -t193, c_arm_g_j * t192),
+                                    )
+                                        + mul_add(p.arm_g_mount_z, -t212, p.arm_g_mount_y * t191)))
+                            + (mul_add(p.arm_f_j_origin_z, -t213, t186)
+                                    + mul_add(p.arm_f_mount_z, -t213, p.arm_f_mount_y * t214)))
+                        + (mul_add(
+                                p.arm_e_j_origin_z,
+                                -t178,
+                                mul_add(s_arm_e_j, t182, c_arm_e_j * t180),
+                            )
+                                + mul_add(p.arm_e_mount_z, -t178, p.arm_e_mount_y * t216)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            -t218,
+                            mul_add(s_arm_d_j, -t175, c_arm_d_j * t174),
+                        )
+                            + mul_add(p.arm_d_mount_z, -t218, p.arm_d_mount_y * t173)))
+                + (mul_add(p.arm_c_j_origin_z, -t219, t168)
+                        + mul_add(p.arm_c_mount_z, -t219, p.arm_c_mount_y * t220)))
+            + (mul_add(p.arm_b_j_origin_z, -t160, mul_add(s_arm_b_j, t164, c_arm_b_j * t162))
+                    + mul_add(p.arm_b_mount_z, -t160, p.arm_b_mount_y * t222)))
+        + (mul_add(p.arm_a_j_origin_z, -t224, mul_add(s_arm_a_j, -t157, c_arm_a_j * t156))
+                + mul_add(p.arm_a_mount_z, -t224, p.arm_a_mount_y * t155));
+    let t229 = (((((((((mul_add(p.platform_inertia_zz, -t5, w_platform_z * t95)
+                                            + mul_add(
+                                                p.platform_inertia_yy,
+                                                t107,
+                                                p.platform_inertia_xy * t103,
+                                            ))
+                                        + (mul_add(
+                                                p.arm_i_j_origin_z,
+                                                t201,
+                                                mul_add(s_arm_i_j, -t206, c_arm_i_j * t205),
+                                            )
+                                                + mul_add(
+                                                    p.arm_i_mount_x,
+                                                    -t208,
+                                                    p.arm_i_mount_z * t201,
+                                                )))
+                                    + (mul_add(p.arm_h_j_origin_z, t209, t199)
+                                            + mul_add(
+                                                p.arm_h_mount_x,
+                                                -t210,
+                                                p.arm_h_mount_z * t209,
+                                            )))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        t211,
+                                        mul_add(c_arm_g_j, t193, s_arm_g_j * t192),
+                                    )
+                                        + mul_add(p.arm_g_mount_x, -t191, p.arm_g_mount_z * t211)))
+                            + (mul_add(
+                                    p.arm_f_j_origin_z,
+                                    t183,
+                                    mul_add(s_arm_f_j, -t188, c_arm_f_j * t187),
+                                )
+                                    + mul_add(p.arm_f_mount_x, -t214, p.arm_f_mount_z * t183)))
+                        + mul_add(p.arm_e_mount_z, t215, mul_add(p.arm_e_j_origin_z, t215, t181)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            t217,
+                            mul_add(c_arm_d_j, t175, s_arm_d_j * t174),
+                        )
+                            + mul_add(p.arm_d_mount_x, -t173, p.arm_d_mount_z * t217)))
+                + (mul_add(p.arm_c_j_origin_z, t165, mul_add(s_arm_c_j, -t170, c_arm_c_j * t169))
+                        + mul_add(p.arm_c_mount_x, -t220, p.arm_c_mount_z * t165)))
+            + (mul_add(p.arm_b_j_origin_z, t221, t163)
+                    + mul_add(p.arm_b_mount_x, -t222, p.arm_b_mount_z * t221)))
+        + (mul_add(p.arm_a_j_origin_z, t223, mul_add(c_arm_a_j, t157, s_arm_a_j * t156))
+                + mul_add(p.arm_a_mount_x, -t155, p.arm_a_mount_z * t223));
+    tau[5] = mul_add(
+        p.corner_one_point_z * t3,
+        t92,
+        mul_add(
+            p.corner_one_point_x * t2,
+            t92,
+            mul_add(p.corner_two_point_z * t3, t94, p.corner_two_point_x * t2 * t94),
+        ),
+    )
+        + mul_add(
+            s_ang_c,
+            -mul_add(c_ang_b * p.corner_one_point_z, -t91, -c_ang_b * p.corner_two_point_z * t93),
+            c_ang_c * mul_add(
+                c_ang_b * p.corner_one_point_x,
+                t91,
+                c_ang_b * p.corner_two_point_x * t93,
+            ),
+        )
         + t229;
-    let t230 = ((((((((((w_platform_x * t96 - w_platform_y * t95)
-                                            + p.platform_inertia_zz * t104)
-                                        + ((s_arm_i_j * t205 + c_arm_i_j * t206)
-                                                + (p.arm_i_mount_x * t207 - p.arm_i_mount_y * t201)))
-                                    + ((c_arm_h_j * t200 - s_arm_h_j * t198)
-                                            + (p.arm_h_mount_x * t196 - p.arm_h_mount_y * t209)))
-                                + (t194 + (p.arm_g_mount_x * t212 - p.arm_g_mount_y * t211)))
-                            + ((s_arm_f_j * t187 + c_arm_f_j * t188)
-                                    + (p.arm_f_mount_x * t213 - p.arm_f_mount_y * t183)))
-                        + ((c_arm_e_j * t182 - s_arm_e_j * t180) - p.arm_e_mount_y * t215))
-                    + (t176 + (p.arm_d_mount_x * t218 - p.arm_d_mount_y * t217)))
-                + ((s_arm_c_j * t169 + c_arm_c_j * t170)
-                        + (p.arm_c_mount_x * t219 - p.arm_c_mount_y * t165)))
-            + ((c_arm_b_j * t164 - s_arm_b_j * t162)
-                    + (p.arm_b_mount_x * t160 - p.arm_b_mount_y * t221)))
-        + (t158 + (p.arm_a_mount_x * t224 - p.arm_a_mount_y * t223));
-    tau[3] = s_ang_b * t229 + c_ang_b * (c_ang_c * t230 - s_ang_c * t228);
-    tau[4] = (s_ang_b * t11 * t94 + s_ang_b * t9 * t92 - s_ang_b * t10 * t94
-            - c_ang_b * p.corner_two_point_y * t94 - s_ang_b * t8 * t92
-            - c_ang_b * p.corner_one_point_y * t92)
-        + (c_ang_b * (-p.corner_two_point_y * t93 - p.corner_one_point_y * t91)
-                - s_ang_b * (t93 * t10 + t91 * t8 - t93 * t11 - t91 * t9))
-        + (c_ang_c * t228 + s_ang_c * t230);
-    let t231 = c_ang_c * t225 + s_ang_c * t227;
-    let t232 = c_ang_c * t227 - s_ang_c * t225;
-    tau[2] = (-t94 - t92) + (-t93 - t91) + (s_ang_b * t226 + c_ang_b * t232);
-    let t233 = c_ang_b * t226 - s_ang_b * t232;
-    tau[0] = c_ang_a * t231 - s_ang_a * t233;
-    tau[1] = s_ang_a * t231 + c_ang_a * t233;
+    let t230 = ((((((((mul_add(
+                                        p.platform_inertia_zz,
+                                        t104,
+                                        mul_add(w_platform_y, -t95, w_platform_x * t96),
+                                    )
+                                        + (mul_add(c_arm_i_j, t206, s_arm_i_j * t205)
+                                                + mul_add(
+                                                    p.arm_i_mount_y,
+                                                    -t201,
+                                                    p.arm_i_mount_x * t207,
+                                                )))
+                                    + (mul_add(s_arm_h_j, -t198, c_arm_h_j * t200)
+                                            + mul_add(
+                                                p.arm_h_mount_y,
+                                                -t209,
+                                                p.arm_h_mount_x * t196,
+                                            )))
+                                + (t194 + mul_add(p.arm_g_mount_y, -t211, p.arm_g_mount_x * t212)))
+                            + (mul_add(c_arm_f_j, t188, s_arm_f_j * t187)
+                                    + mul_add(p.arm_f_mount_y, -t183, p.arm_f_mount_x * t213)))
+                        + mul_add(
+                            p.arm_e_mount_y,
+                            -t215,
+                            mul_add(s_arm_e_j, -t180, c_arm_e_j * t182),
+                        ))
+                    + (t176 + mul_add(p.arm_d_mount_y, -t217, p.arm_d_mount_x * t218)))
+                + (mul_add(c_arm_c_j, t170, s_arm_c_j * t169)
+                        + mul_add(p.arm_c_mount_y, -t165, p.arm_c_mount_x * t219)))
+            + (mul_add(s_arm_b_j, -t162, c_arm_b_j * t164)
+                    + mul_add(p.arm_b_mount_y, -t221, p.arm_b_mount_x * t160)))
+        + (t158 + mul_add(p.arm_a_mount_y, -t223, p.arm_a_mount_x * t224));
+    tau[3] = mul_add(c_ang_b, mul_add(s_ang_c, -t228, c_ang_c * t230), s_ang_b * t229);
+    tau[4] = (mul_add(
+            c_ang_b * p.corner_two_point_y,
+            -t94,
+            mul_add(s_ang_b * t10, -t94, mul_add(s_ang_b * t9, t92, s_ang_b * t11 * t94)),
+        )
+            - mul_add(c_ang_b * p.corner_one_point_y, t92, s_ang_b * t8 * t92))
+        + mul_add(
+            s_ang_b,
+            -mul_add(t91, -t9, mul_add(t93, -t11, mul_add(t91, t8, t93 * t10))),
+            c_ang_b * mul_add(p.corner_one_point_y, -t91, -p.corner_two_point_y * t93),
+        )
+        + mul_add(s_ang_c, t230, c_ang_c * t228);
+    let t231 = mul_add(s_ang_c, t227, c_ang_c * t225);
+    let t232 = mul_add(s_ang_c, -t225, c_ang_c * t227);
+    tau[2] = (-t94 - t92) + (-t93 - t91) + mul_add(c_ang_b, t232, s_ang_b * t226);
+    let t233 = mul_add(s_ang_b, -t232, c_ang_b * t226);
+    tau[0] = mul_add(s_ang_a, -t233, c_ang_a * t231);
+    tau[1] = mul_add(c_ang_a, t233, s_ang_a * t231);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -3994,9 +6438,9 @@ pub fn forward_dynamics(
     let t10 = s_ang_b * s_ang_c;
     let t11 = c_ang_a * s_ang_c;
     let t12 = s_ang_a * s_ang_c;
-    let w_platform_x = ang_b_dot * c_ang_c - ang_a_dot * t9;
+    let w_platform_x = mul_add(ang_a_dot, -t9, ang_b_dot * c_ang_c);
     let t13 = w_platform_x * w_platform_x;
-    let w_platform_z = ang_b_dot * s_ang_c + ang_a_dot * t5;
+    let w_platform_z = mul_add(ang_a_dot, t5, ang_b_dot * s_ang_c);
     let t14 = w_platform_x * w_platform_z;
     let w_platform_y = t4 + ang_c_dot;
     let t15 = w_platform_z * w_platform_y;
@@ -4004,12 +6448,12 @@ pub fn forward_dynamics(
     let t17 = p.gravity_z * t9;
     let t18 = p.gravity_z * t5;
     let t19 = p.arm_a_mount_z * p.arm_a_mount_z;
-    let t20 = w_platform_y * p.arm_a_mount_z - w_platform_z * p.arm_a_mount_y;
-    let t21 = w_platform_z * p.arm_a_mount_x - w_platform_x * p.arm_a_mount_z;
-    let t22 = w_platform_x * p.arm_a_mount_y - w_platform_y * p.arm_a_mount_x;
+    let t20 = mul_add(w_platform_z, -p.arm_a_mount_y, w_platform_y * p.arm_a_mount_z);
+    let t21 = mul_add(w_platform_x, -p.arm_a_mount_z, w_platform_z * p.arm_a_mount_x);
+    let t22 = mul_add(w_platform_y, -p.arm_a_mount_x, w_platform_x * p.arm_a_mount_y);
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
-    let w_arm_a_j_x = w_platform_x * c_arm_a_j + w_platform_y * s_arm_a_j;
-    let w_arm_a_j_y = w_platform_y * c_arm_a_j - w_platform_x * s_arm_a_j;
+    let w_arm_a_j_x = mul_add(w_platform_y, s_arm_a_j, w_platform_x * c_arm_a_j);
+    let w_arm_a_j_y = mul_add(w_platform_x, -s_arm_a_j, w_platform_y * c_arm_a_j);
     let t23 = w_arm_a_j_x * w_arm_a_j_y;
     let w_arm_a_j_z = w_platform_z + arm_a_j_dot;
     let t24 = w_arm_a_j_x * w_arm_a_j_z;
@@ -4023,12 +6467,12 @@ pub fn forward_dynamics(
     let t32 = p.arm_a_j_mass * p.arm_a_j_com_y;
     let t33 = p.arm_a_j_mass * p.arm_a_j_com_z;
     let t34 = p.arm_b_mount_y * p.arm_b_mount_y;
-    let t35 = w_platform_y * p.arm_b_mount_z - w_platform_z * p.arm_b_mount_y;
-    let t36 = w_platform_z * p.arm_b_mount_x - w_platform_x * p.arm_b_mount_z;
-    let t37 = w_platform_x * p.arm_b_mount_y - w_platform_y * p.arm_b_mount_x;
+    let t35 = mul_add(w_platform_z, -p.arm_b_mount_y, w_platform_y * p.arm_b_mount_z);
+    let t36 = mul_add(w_platform_x, -p.arm_b_mount_z, w_platform_z * p.arm_b_mount_x);
+    let t37 = mul_add(w_platform_y, -p.arm_b_mount_x, w_platform_x * p.arm_b_mount_y);
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
-    let w_arm_b_j_x = w_platform_x * c_arm_b_j - w_platform_z * s_arm_b_j;
-    let w_arm_b_j_z = w_platform_x * s_arm_b_j + w_platform_z * c_arm_b_j;
+    let w_arm_b_j_x = mul_add(w_platform_z, -s_arm_b_j, w_platform_x * c_arm_b_j);
+    let w_arm_b_j_z = mul_add(w_platform_z, c_arm_b_j, w_platform_x * s_arm_b_j);
     let t38 = w_arm_b_j_x * w_arm_b_j_z;
     let w_arm_b_j_y = w_platform_y + arm_b_j_dot;
     let t39 = w_arm_b_j_x * w_arm_b_j_y;
@@ -4042,12 +6486,12 @@ pub fn forward_dynamics(
     let t47 = p.arm_b_j_mass * p.arm_b_j_com_y;
     let t48 = p.arm_b_j_mass * p.arm_b_j_com_z;
     let t49 = p.arm_c_mount_x * p.arm_c_mount_x;
-    let t50 = w_platform_y * p.arm_c_mount_z - w_platform_z * p.arm_c_mount_y;
-    let t51 = w_platform_z * p.arm_c_mount_x - w_platform_x * p.arm_c_mount_z;
-    let t52 = w_platform_x * p.arm_c_mount_y - w_platform_y * p.arm_c_mount_x;
+    let t50 = mul_add(w_platform_z, -p.arm_c_mount_y, w_platform_y * p.arm_c_mount_z);
+    let t51 = mul_add(w_platform_x, -p.arm_c_mount_z, w_platform_z * p.arm_c_mount_x);
+    let t52 = mul_add(w_platform_y, -p.arm_c_mount_x, w_platform_x * p.arm_c_mount_y);
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
-    let w_arm_c_j_y = w_platform_y * c_arm_c_j + w_platform_z * s_arm_c_j;
-    let w_arm_c_j_z = w_platform_z * c_arm_c_j - w_platform_y * s_arm_c_j;
+    let w_arm_c_j_y = mul_add(w_platform_z, s_arm_c_j, w_platform_y * c_arm_c_j);
+    let w_arm_c_j_z = mul_add(w_platform_y, -s_arm_c_j, w_platform_z * c_arm_c_j);
     let t53 = w_arm_c_j_y * w_arm_c_j_z;
     let w_arm_c_j_x = w_platform_x + arm_c_j_dot;
     let t54 = w_arm_c_j_y * w_arm_c_j_x;
@@ -4061,12 +6505,12 @@ pub fn forward_dynamics(
     let t62 = p.arm_c_j_mass * p.arm_c_j_com_y;
     let t63 = p.arm_c_j_mass * p.arm_c_j_com_z;
     let t64 = p.arm_d_mount_z * p.arm_d_mount_z;
-    let t65 = w_platform_y * p.arm_d_mount_z - w_platform_z * p.arm_d_mount_y;
-    let t66 = w_platform_z * p.arm_d_mount_x - w_platform_x * p.arm_d_mount_z;
-    let t67 = w_platform_x * p.arm_d_mount_y - w_platform_y * p.arm_d_mount_x;
+    let t65 = mul_add(w_platform_z, -p.arm_d_mount_y, w_platform_y * p.arm_d_mount_z);
+    let t66 = mul_add(w_platform_x, -p.arm_d_mount_z, w_platform_z * p.arm_d_mount_x);
+    let t67 = mul_add(w_platform_y, -p.arm_d_mount_x, w_platform_x * p.arm_d_mount_y);
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
-    let w_arm_d_j_x = w_platform_x * c_arm_d_j + w_platform_y * s_arm_d_j;
-    let w_arm_d_j_y = w_platform_y * c_arm_d_j - w_platform_x * s_arm_d_j;
+    let w_arm_d_j_x = mul_add(w_platform_y, s_arm_d_j, w_platform_x * c_arm_d_j);
+    let w_arm_d_j_y = mul_add(w_platform_x, -s_arm_d_j, w_platform_y * c_arm_d_j);
     let t68 = w_arm_d_j_x * w_arm_d_j_y;
     let w_arm_d_j_z = w_platform_z + arm_d_j_dot;
     let t69 = w_arm_d_j_x * w_arm_d_j_z;
@@ -4080,10 +6524,10 @@ pub fn forward_dynamics(
     let t77 = p.arm_d_j_mass * p.arm_d_j_com_y;
     let t78 = p.arm_d_j_mass * p.arm_d_j_com_z;
     let t79 = p.arm_e_mount_y * p.arm_e_mount_y;
-    let t80 = w_platform_y * p.arm_e_mount_z - w_platform_z * p.arm_e_mount_y;
+    let t80 = mul_add(w_platform_z, -p.arm_e_mount_y, w_platform_y * p.arm_e_mount_z);
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
-    let w_arm_e_j_x = w_platform_x * c_arm_e_j - w_platform_z * s_arm_e_j;
-    let w_arm_e_j_z = w_platform_x * s_arm_e_j + w_platform_z * c_arm_e_j;
+    let w_arm_e_j_x = mul_add(w_platform_z, -s_arm_e_j, w_platform_x * c_arm_e_j);
+    let w_arm_e_j_z = mul_add(w_platform_z, c_arm_e_j, w_platform_x * s_arm_e_j);
     let t81 = w_arm_e_j_x * w_arm_e_j_z;
     let w_arm_e_j_y = w_platform_y + arm_e_j_dot;
     let t82 = w_arm_e_j_x * w_arm_e_j_y;
@@ -4096,12 +6540,12 @@ pub fn forward_dynamics(
     let t89 = p.arm_e_j_mass * p.arm_e_j_com_y;
     let t90 = p.arm_e_j_mass * p.arm_e_j_com_z;
     let t91 = p.arm_f_mount_x * p.arm_f_mount_x;
-    let t92 = w_platform_y * p.arm_f_mount_z - w_platform_z * p.arm_f_mount_y;
-    let t93 = w_platform_z * p.arm_f_mount_x - w_platform_x * p.arm_f_mount_z;
-    let t94 = w_platform_x * p.arm_f_mount_y - w_platform_y * p.arm_f_mount_x;
+    let t92 = mul_add(w_platform_z, -p.arm_f_mount_y, w_platform_y * p.arm_f_mount_z);
+    let t93 = mul_add(w_platform_x, -p.arm_f_mount_z, w_platform_z * p.arm_f_mount_x);
+    let t94 = mul_add(w_platform_y, -p.arm_f_mount_x, w_platform_x * p.arm_f_mount_y);
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
-    let w_arm_f_j_y = w_platform_y * c_arm_f_j + w_platform_z * s_arm_f_j;
-    let w_arm_f_j_z = w_platform_z * c_arm_f_j - w_platform_y * s_arm_f_j;
+    let w_arm_f_j_y = mul_add(w_platform_z, s_arm_f_j, w_platform_y * c_arm_f_j);
+    let w_arm_f_j_z = mul_add(w_platform_y, -s_arm_f_j, w_platform_z * c_arm_f_j);
     let t95 = w_arm_f_j_y * w_arm_f_j_z;
     let w_arm_f_j_x = w_platform_x + arm_f_j_dot;
     let t96 = w_arm_f_j_y * w_arm_f_j_x;
@@ -4115,12 +6559,12 @@ pub fn forward_dynamics(
     let t104 = p.arm_f_j_mass * p.arm_f_j_com_y;
     let t105 = p.arm_f_j_mass * p.arm_f_j_com_z;
     let t106 = p.arm_g_mount_z * p.arm_g_mount_z;
-    let t107 = w_platform_y * p.arm_g_mount_z - w_platform_z * p.arm_g_mount_y;
-    let t108 = w_platform_z * p.arm_g_mount_x - w_platform_x * p.arm_g_mount_z;
-    let t109 = w_platform_x * p.arm_g_mount_y - w_platform_y * p.arm_g_mount_x;
+    let t107 = mul_add(w_platform_z, -p.arm_g_mount_y, w_platform_y * p.arm_g_mount_z);
+    let t108 = mul_add(w_platform_x, -p.arm_g_mount_z, w_platform_z * p.arm_g_mount_x);
+    let t109 = mul_add(w_platform_y, -p.arm_g_mount_x, w_platform_x * p.arm_g_mount_y);
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
-    let w_arm_g_j_x = w_platform_x * c_arm_g_j + w_platform_y * s_arm_g_j;
-    let w_arm_g_j_y = w_platform_y * c_arm_g_j - w_platform_x * s_arm_g_j;
+    let w_arm_g_j_x = mul_add(w_platform_y, s_arm_g_j, w_platform_x * c_arm_g_j);
+    let w_arm_g_j_y = mul_add(w_platform_x, -s_arm_g_j, w_platform_y * c_arm_g_j);
     let t110 = w_arm_g_j_x * w_arm_g_j_y;
     let w_arm_g_j_z = w_platform_z + arm_g_j_dot;
     let t111 = w_arm_g_j_x * w_arm_g_j_z;
@@ -4134,12 +6578,12 @@ pub fn forward_dynamics(
     let t119 = p.arm_g_j_mass * p.arm_g_j_com_y;
     let t120 = p.arm_g_j_mass * p.arm_g_j_com_z;
     let t121 = p.arm_h_mount_y * p.arm_h_mount_y;
-    let t122 = w_platform_y * p.arm_h_mount_z - w_platform_z * p.arm_h_mount_y;
-    let t123 = w_platform_z * p.arm_h_mount_x - w_platform_x * p.arm_h_mount_z;
-    let t124 = w_platform_x * p.arm_h_mount_y - w_platform_y * p.arm_h_mount_x;
+    let t122 = mul_add(w_platform_z, -p.arm_h_mount_y, w_platform_y * p.arm_h_mount_z);
+    let t123 = mul_add(w_platform_x, -p.arm_h_mount_z, w_platform_z * p.arm_h_mount_x);
+    let t124 = mul_add(w_platform_y, -p.arm_h_mount_x, w_platform_x * p.arm_h_mount_y);
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
-    let w_arm_h_j_x = w_platform_x * c_arm_h_j - w_platform_z * s_arm_h_j;
-    let w_arm_h_j_z = w_platform_x * s_arm_h_j + w_platform_z * c_arm_h_j;
+    let w_arm_h_j_x = mul_add(w_platform_z, -s_arm_h_j, w_platform_x * c_arm_h_j);
+    let w_arm_h_j_z = mul_add(w_platform_z, c_arm_h_j, w_platform_x * s_arm_h_j);
     let t125 = w_arm_h_j_x * w_arm_h_j_z;
     let w_arm_h_j_y = w_platform_y + arm_h_j_dot;
     let t126 = w_arm_h_j_x * w_arm_h_j_y;
@@ -4153,12 +6597,12 @@ pub fn forward_dynamics(
     let t134 = p.arm_h_j_mass * p.arm_h_j_com_y;
     let t135 = p.arm_h_j_mass * p.arm_h_j_com_z;
     let t136 = p.arm_i_mount_x * p.arm_i_mount_x;
-    let t137 = w_platform_y * p.arm_i_mount_z - w_platform_z * p.arm_i_mount_y;
-    let t138 = w_platform_z * p.arm_i_mount_x - w_platform_x * p.arm_i_mount_z;
-    let t139 = w_platform_x * p.arm_i_mount_y - w_platform_y * p.arm_i_mount_x;
+    let t137 = mul_add(w_platform_z, -p.arm_i_mount_y, w_platform_y * p.arm_i_mount_z);
+    let t138 = mul_add(w_platform_x, -p.arm_i_mount_z, w_platform_z * p.arm_i_mount_x);
+    let t139 = mul_add(w_platform_y, -p.arm_i_mount_x, w_platform_x * p.arm_i_mount_y);
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
-    let w_arm_i_j_y = w_platform_y * c_arm_i_j + w_platform_z * s_arm_i_j;
-    let w_arm_i_j_z = w_platform_z * c_arm_i_j - w_platform_y * s_arm_i_j;
+    let w_arm_i_j_y = mul_add(w_platform_z, s_arm_i_j, w_platform_y * c_arm_i_j);
+    let w_arm_i_j_z = mul_add(w_platform_y, -s_arm_i_j, w_platform_z * c_arm_i_j);
     let t140 = w_arm_i_j_y * w_arm_i_j_z;
     let w_arm_i_j_x = w_platform_x + arm_i_j_dot;
     let t141 = w_arm_i_j_y * w_arm_i_j_x;
@@ -4171,405 +6615,901 @@ pub fn forward_dynamics(
     let t148 = p.arm_i_j_mass * p.arm_i_j_com_x;
     let t149 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t150 = p.arm_i_j_mass * p.arm_i_j_com_z;
-    let t151 = w_arm_a_j_y * p.arm_a_j_com_z - w_arm_a_j_z * p.arm_a_j_com_y;
-    let t152 = w_arm_a_j_z * p.arm_a_j_com_x - w_arm_a_j_x * p.arm_a_j_com_z;
-    let t153 = w_arm_a_j_x * p.arm_a_j_com_y - w_arm_a_j_y * p.arm_a_j_com_x;
-    let t154 = w_arm_b_j_y * p.arm_b_j_com_z - w_arm_b_j_z * p.arm_b_j_com_y;
-    let t155 = w_arm_b_j_z * p.arm_b_j_com_x - w_arm_b_j_x * p.arm_b_j_com_z;
-    let t156 = w_arm_b_j_x * p.arm_b_j_com_y - w_arm_b_j_y * p.arm_b_j_com_x;
-    let t157 = w_arm_c_j_y * p.arm_c_j_com_z - w_arm_c_j_z * p.arm_c_j_com_y;
-    let t158 = w_arm_c_j_z * p.arm_c_j_com_x - w_arm_c_j_x * p.arm_c_j_com_z;
-    let t159 = w_arm_c_j_x * p.arm_c_j_com_y - w_arm_c_j_y * p.arm_c_j_com_x;
-    let t160 = w_arm_d_j_y * p.arm_d_j_com_z - w_arm_d_j_z * p.arm_d_j_com_y;
-    let t161 = w_arm_d_j_z * p.arm_d_j_com_x - w_arm_d_j_x * p.arm_d_j_com_z;
-    let t162 = w_arm_d_j_x * p.arm_d_j_com_y - w_arm_d_j_y * p.arm_d_j_com_x;
-    let t163 = w_arm_e_j_y * p.arm_e_j_com_z - w_arm_e_j_z * p.arm_e_j_com_y;
-    let t164 = w_arm_e_j_z * p.arm_e_j_com_x - w_arm_e_j_x * p.arm_e_j_com_z;
-    let t165 = w_arm_e_j_x * p.arm_e_j_com_y - w_arm_e_j_y * p.arm_e_j_com_x;
-    let t166 = w_arm_f_j_y * p.arm_f_j_com_z - w_arm_f_j_z * p.arm_f_j_com_y;
-    let t167 = w_arm_f_j_z * p.arm_f_j_com_x - w_arm_f_j_x * p.arm_f_j_com_z;
-    let t168 = w_arm_f_j_x * p.arm_f_j_com_y - w_arm_f_j_y * p.arm_f_j_com_x;
-    let t169 = w_arm_g_j_y * p.arm_g_j_com_z - w_arm_g_j_z * p.arm_g_j_com_y;
-    let t170 = w_arm_g_j_z * p.arm_g_j_com_x - w_arm_g_j_x * p.arm_g_j_com_z;
-    let t171 = w_arm_g_j_x * p.arm_g_j_com_y - w_arm_g_j_y * p.arm_g_j_com_x;
-    let t172 = w_arm_h_j_y * p.arm_h_j_com_z - w_arm_h_j_z * p.arm_h_j_com_y;
-    let t173 = w_arm_h_j_z * p.arm_h_j_com_x - w_arm_h_j_x * p.arm_h_j_com_z;
-    let t174 = w_arm_h_j_x * p.arm_h_j_com_y - w_arm_h_j_y * p.arm_h_j_com_x;
-    let t175 = w_arm_i_j_y * p.arm_i_j_com_z - w_arm_i_j_z * p.arm_i_j_com_y;
-    let t176 = w_arm_i_j_z * p.arm_i_j_com_x - w_arm_i_j_x * p.arm_i_j_com_z;
-    let t177 = w_arm_i_j_x * p.arm_i_j_com_y - w_arm_i_j_y * p.arm_i_j_com_x;
+    let t151 = mul_add(w_arm_a_j_z, -p.arm_a_j_com_y, w_arm_a_j_y * p.arm_a_j_com_z);
+    let t152 = mul_add(w_arm_a_j_x, -p.arm_a_j_com_z, w_arm_a_j_z * p.arm_a_j_com_x);
+    let t153 = mul_add(w_arm_a_j_y, -p.arm_a_j_com_x, w_arm_a_j_x * p.arm_a_j_com_y);
+    let t154 = mul_add(w_arm_b_j_z, -p.arm_b_j_com_y, w_arm_b_j_y * p.arm_b_j_com_z);
+    let t155 = mul_add(w_arm_b_j_x, -p.arm_b_j_com_z, w_arm_b_j_z * p.arm_b_j_com_x);
+    let t156 = mul_add(w_arm_b_j_y, -p.arm_b_j_com_x, w_arm_b_j_x * p.arm_b_j_com_y);
+    let t157 = mul_add(w_arm_c_j_z, -p.arm_c_j_com_y, w_arm_c_j_y * p.arm_c_j_com_z);
+    let t158 = mul_add(w_arm_c_j_x, -p.arm_c_j_com_z, w_arm_c_j_z * p.arm_c_j_com_x);
+    let t159 = mul_add(w_arm_c_j_y, -p.arm_c_j_com_x, w_arm_c_j_x * p.arm_c_j_com_y);
+    let t160 = mul_add(w_arm_d_j_z, -p.arm_d_j_com_y, w_arm_d_j_y * p.arm_d_j_com_z);
+    let t161 = mul_add(w_arm_d_j_x, -p.arm_d_j_com_z, w_arm_d_j_z * p.arm_d_j_com_x);
+    let t162 = mul_add(w_arm_d_j_y, -p.arm_d_j_com_x, w_arm_d_j_x * p.arm_d_j_com_y);
+    let t163 = mul_add(w_arm_e_j_z, -p.arm_e_j_com_y, w_arm_e_j_y * p.arm_e_j_com_z);
+    let t164 = mul_add(w_arm_e_j_x, -p.arm_e_j_com_z, w_arm_e_j_z * p.arm_e_j_com_x);
+    let t165 = mul_add(w_arm_e_j_y, -p.arm_e_j_com_x, w_arm_e_j_x * p.arm_e_j_com_y);
+    let t166 = mul_add(w_arm_f_j_z, -p.arm_f_j_com_y, w_arm_f_j_y * p.arm_f_j_com_z);
+    let t167 = mul_add(w_arm_f_j_x, -p.arm_f_j_com_z, w_arm_f_j_z * p.arm_f_j_com_x);
+    let t168 = mul_add(w_arm_f_j_y, -p.arm_f_j_com_x, w_arm_f_j_x * p.arm_f_j_com_y);
+    let t169 = mul_add(w_arm_g_j_z, -p.arm_g_j_com_y, w_arm_g_j_y * p.arm_g_j_com_z);
+    let t170 = mul_add(w_arm_g_j_x, -p.arm_g_j_com_z, w_arm_g_j_z * p.arm_g_j_com_x);
+    let t171 = mul_add(w_arm_g_j_y, -p.arm_g_j_com_x, w_arm_g_j_x * p.arm_g_j_com_y);
+    let t172 = mul_add(w_arm_h_j_z, -p.arm_h_j_com_y, w_arm_h_j_y * p.arm_h_j_com_z);
+    let t173 = mul_add(w_arm_h_j_x, -p.arm_h_j_com_z, w_arm_h_j_z * p.arm_h_j_com_x);
+    let t174 = mul_add(w_arm_h_j_y, -p.arm_h_j_com_x, w_arm_h_j_x * p.arm_h_j_com_y);
+    let t175 = mul_add(w_arm_i_j_z, -p.arm_i_j_com_y, w_arm_i_j_y * p.arm_i_j_com_z);
+    let t176 = mul_add(w_arm_i_j_x, -p.arm_i_j_com_z, w_arm_i_j_z * p.arm_i_j_com_x);
+    let t177 = mul_add(w_arm_i_j_y, -p.arm_i_j_com_x, w_arm_i_j_x * p.arm_i_j_com_y);
     let t178 = p.corner_one_stiffness * (-(pz
-                + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t5
-                        - p.corner_one_point_x * t9))
+                + mul_add(
+                    p.corner_one_point_x,
+                    -t9,
+                    mul_add(p.corner_one_point_z, t5, s_ang_b * p.corner_one_point_y),
+                ))
             + p.corner_one_free_length + h_corner_one);
     let t179 = p.corner_one_damping * (hd_corner_one
             - (pz_dot
-                    + (p.corner_one_point_y * t0
-                            + (-ang_b_dot * p.corner_one_point_z * t6
-                                    - ang_c_dot * p.corner_one_point_z * t9)
-                            - (ang_c_dot * p.corner_one_point_x * t5
-                                    - ang_b_dot * p.corner_one_point_x * t10))));
+                    + (mul_add(
+                            p.corner_one_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_one_point_z,
+                                -t9,
+                                -ang_b_dot * p.corner_one_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                ang_b_dot * p.corner_one_point_x,
+                                -t10,
+                                ang_c_dot * p.corner_one_point_x * t5,
+                            ))));
     let t180 = p.corner_two_stiffness * (-(pz
-                + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t5
-                        - p.corner_two_point_x * t9))
+                + mul_add(
+                    p.corner_two_point_x,
+                    -t9,
+                    mul_add(p.corner_two_point_z, t5, s_ang_b * p.corner_two_point_y),
+                ))
             + p.corner_two_free_length + h_corner_two);
     let t181 = p.corner_two_damping * (hd_corner_two
             - (pz_dot
-                    + (p.corner_two_point_y * t0
-                            + (-ang_b_dot * p.corner_two_point_z * t6
-                                    - ang_c_dot * p.corner_two_point_z * t9)
-                            - (ang_c_dot * p.corner_two_point_x * t5
-                                    - ang_b_dot * p.corner_two_point_x * t10))));
-    let t182 = -c_arm_a_j * t32 - s_arm_a_j * t31;
-    let t183 = c_arm_a_j * t31 - s_arm_a_j * t32;
-    let t184 = c_ang_b * t183 + t182 * t10;
+                    + (mul_add(
+                            p.corner_two_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_two_point_z,
+                                -t9,
+                                -ang_b_dot * p.corner_two_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                ang_b_dot * p.corner_two_point_x,
+                                -t10,
+                                ang_c_dot * p.corner_two_point_x * t5,
+                            ))));
+    let t182 = mul_add(s_arm_a_j, -t31, -c_arm_a_j * t32);
+    let t183 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
+    let t184 = mul_add(t182, t10, c_ang_b * t183);
     let t185 = p.arm_a_mount_x * t183;
     let t186 = p.arm_a_j_com_z * t32;
     let t187 = p.arm_a_j_com_z * t31;
-    let t188 = -c_arm_b_j * t46 - s_arm_b_j * t48;
-    let t189 = -s_arm_b_j * t46 + c_arm_b_j * t48;
-    let t190 = s_ang_c * t188 + c_ang_c * t189;
-    let t191 = c_ang_c * t188 - s_ang_c * t189;
+    let t188 = mul_add(s_arm_b_j, -t48, -c_arm_b_j * t46);
+    let t189 = mul_add(c_arm_b_j, t48, -s_arm_b_j * t46);
+    let t190 = mul_add(c_ang_c, t189, s_ang_c * t188);
+    let t191 = mul_add(s_ang_c, -t189, c_ang_c * t188);
     let t192 = p.arm_b_j_com_z * t47;
     let t193 = p.arm_b_j_com_x * t47;
     let t194 = p.arm_b_j_origin_z * t189;
-    let t195 = c_arm_c_j * t62 - s_arm_c_j * t63;
-    let t196 = -c_arm_c_j * t63 - s_arm_c_j * t62;
-    let t197 = c_ang_b * t196 - t195 * t6;
+    let t195 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
+    let t196 = mul_add(s_arm_c_j, -t62, -c_arm_c_j * t63);
+    let t197 = mul_add(t195, -t6, c_ang_b * t196);
     let t198 = p.arm_c_j_com_z * t61;
     let t199 = p.arm_c_j_com_y * t61;
     let t200 = p.arm_c_mount_y * t195;
-    let t201 = -c_arm_d_j * t77 - s_arm_d_j * t76;
-    let t202 = c_arm_d_j * t76 - s_arm_d_j * t77;
-    let t203 = c_ang_b * t202 + t201 * t10;
+    let t201 = mul_add(s_arm_d_j, -t76, -c_arm_d_j * t77);
+    let t202 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
+    let t203 = mul_add(t201, t10, c_ang_b * t202);
     let t204 = p.arm_d_mount_x * t202;
     let t205 = p.arm_d_j_com_z * t77;
     let t206 = p.arm_d_j_com_z * t76;
-    let t207 = -c_arm_e_j * t88 - s_arm_e_j * t90;
-    let t208 = -s_arm_e_j * t88 + c_arm_e_j * t90;
-    let t209 = s_ang_c * t207 + c_ang_c * t208;
-    let t210 = c_ang_c * t207 - s_ang_c * t208;
+    let t207 = mul_add(s_arm_e_j, -t90, -c_arm_e_j * t88);
+    let t208 = mul_add(c_arm_e_j, t90, -s_arm_e_j * t88);
+    let t209 = mul_add(c_ang_c, t208, s_ang_c * t207);
+    let t210 = mul_add(s_ang_c, -t208, c_ang_c * t207);
     let t211 = p.arm_e_j_com_z * t89;
     let t212 = p.arm_e_j_com_x * t89;
     let t213 = p.arm_e_j_origin_z * t208;
-    let t214 = c_arm_f_j * t104 - s_arm_f_j * t105;
-    let t215 = -c_arm_f_j * t105 - s_arm_f_j * t104;
-    let t216 = c_ang_b * t215 - t214 * t6;
+    let t214 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
+    let t215 = mul_add(s_arm_f_j, -t104, -c_arm_f_j * t105);
+    let t216 = mul_add(t214, -t6, c_ang_b * t215);
     let t217 = p.arm_f_j_com_z * t103;
     let t218 = p.arm_f_j_com_y * t103;
     let t219 = p.arm_f_mount_y * t214;
-    let t220 = -c_arm_g_j * t119 - s_arm_g_j * t118;
-    let t221 = c_arm_g_j * t118 - s_arm_g_j * t119;
-    let t222 = c_ang_b * t221 + t220 * t10;
+    let t220 = mul_add(s_arm_g_j, -t118, -c_arm_g_j * t119);
+    let t221 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
+    let t222 = mul_add(t220, t10, c_ang_b * t221);
     let t223 = p.arm_g_mount_x * t221;
     let t224 = p.arm_g_j_com_z * t119;
     let t225 = p.arm_g_j_com_z * t118;
-    let t226 = -c_arm_h_j * t133 - s_arm_h_j * t135;
-    let t227 = -s_arm_h_j * t133 + c_arm_h_j * t135;
-    let t228 = s_ang_c * t226 + c_ang_c * t227;
-    let t229 = c_ang_c * t226 - s_ang_c * t227;
+    let t226 = mul_add(s_arm_h_j, -t135, -c_arm_h_j * t133);
+    let t227 = mul_add(c_arm_h_j, t135, -s_arm_h_j * t133);
+    let t228 = mul_add(c_ang_c, t227, s_ang_c * t226);
+    let t229 = mul_add(s_ang_c, -t227, c_ang_c * t226);
     let t230 = p.arm_h_j_com_z * t134;
     let t231 = p.arm_h_j_com_x * t134;
     let t232 = p.arm_h_j_origin_z * t227;
-    let t233 = c_arm_i_j * t149 - s_arm_i_j * t150;
-    let t234 = -c_arm_i_j * t150 - s_arm_i_j * t149;
-    let t235 = c_ang_b * t234 - t233 * t6;
+    let t233 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
+    let t234 = mul_add(s_arm_i_j, -t149, -c_arm_i_j * t150);
+    let t235 = mul_add(t233, -t6, c_ang_b * t234);
     let t236 = p.arm_i_j_com_z * t148;
     let t237 = p.arm_i_j_com_y * t148;
     let t238 = p.arm_i_mount_y * t233;
-    let t239 = p.arm_a_j_mass * (p.arm_a_j_com_x * p.arm_a_j_com_x
-            + p.arm_a_j_com_y * p.arm_a_j_com_y + p.arm_a_j_com_z * p.arm_a_j_com_z);
-    let t240 = p.arm_a_j_inertia_xx - p.arm_a_j_com_x * t31 + t239;
+    let t239 = p.arm_a_j_mass * mul_add(
+        p.arm_a_j_com_z,
+        p.arm_a_j_com_z,
+        mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
+    );
+    let t240 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t239;
     let t241 = p.arm_a_j_com_y * t31;
-    let t242 = p.arm_a_j_inertia_yy - p.arm_a_j_com_y * t32 + t239;
-    let t243 = p.arm_a_j_inertia_zz + t239 - p.arm_a_j_com_z * t33;
-    let t244 = p.arm_b_j_mass * (p.arm_b_j_com_x * p.arm_b_j_com_x
-            + p.arm_b_j_com_y * p.arm_b_j_com_y + p.arm_b_j_com_z * p.arm_b_j_com_z);
-    let t245 = p.arm_b_j_inertia_xx - p.arm_b_j_com_x * t46 + t244;
+    let t242 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy) + t239;
+    let t243 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t239);
+    let t244 = p.arm_b_j_mass * mul_add(
+        p.arm_b_j_com_z,
+        p.arm_b_j_com_z,
+        mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
+    );
+    let t245 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t244;
     let t246 = p.arm_b_j_com_z * t46;
-    let t247 = p.arm_b_j_inertia_yy + t244 - p.arm_b_j_com_y * t47;
-    let t248 = p.arm_b_j_inertia_zz - p.arm_b_j_com_z * t48 + t244;
-    let t249 = p.arm_c_j_mass * (p.arm_c_j_com_x * p.arm_c_j_com_x
-            + p.arm_c_j_com_y * p.arm_c_j_com_y + p.arm_c_j_com_z * p.arm_c_j_com_z);
-    let t250 = p.arm_c_j_inertia_xx - p.arm_c_j_com_x * t61 + t249;
-    let t251 = p.arm_c_j_inertia_yy - p.arm_c_j_com_y * t62 + t249;
+    let t247 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t244);
+    let t248 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz) + t244;
+    let t249 = p.arm_c_j_mass * mul_add(
+        p.arm_c_j_com_z,
+        p.arm_c_j_com_z,
+        mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
+    );
+    let t250 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t249;
+    let t251 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy) + t249;
     let t252 = p.arm_c_j_com_z * t62;
-    let t253 = p.arm_c_j_inertia_zz - p.arm_c_j_com_z * t63 + t249;
-    let t254 = p.arm_d_j_mass * (p.arm_d_j_com_x * p.arm_d_j_com_x
-            + p.arm_d_j_com_y * p.arm_d_j_com_y + p.arm_d_j_com_z * p.arm_d_j_com_z);
-    let t255 = p.arm_d_j_inertia_xx - p.arm_d_j_com_x * t76 + t254;
+    let t253 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz) + t249;
+    let t254 = p.arm_d_j_mass * mul_add(
+        p.arm_d_j_com_z,
+        p.arm_d_j_com_z,
+        mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
+    );
+    let t255 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t254;
     let t256 = p.arm_d_j_com_y * t76;
-    let t257 = p.arm_d_j_inertia_yy - p.arm_d_j_com_y * t77 + t254;
-    let t258 = p.arm_d_j_inertia_zz + t254 - p.arm_d_j_com_z * t78;
-    let t259 = p.arm_e_j_mass * (p.arm_e_j_com_x * p.arm_e_j_com_x
-            + p.arm_e_j_com_y * p.arm_e_j_com_y + p.arm_e_j_com_z * p.arm_e_j_com_z);
-    let t260 = p.arm_e_j_inertia_xx - p.arm_e_j_com_x * t88 + t259;
+    let t257 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy) + t254;
+    let t258 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t254);
+    let t259 = p.arm_e_j_mass * mul_add(
+        p.arm_e_j_com_z,
+        p.arm_e_j_com_z,
+        mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
+    );
+    let t260 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t259;
     let t261 = p.arm_e_j_com_z * t88;
-    let t262 = p.arm_e_j_inertia_yy + t259 - p.arm_e_j_com_y * t89;
-    let t263 = p.arm_e_j_inertia_zz - p.arm_e_j_com_z * t90 + t259;
-    let t264 = p.arm_f_j_mass * (p.arm_f_j_com_x * p.arm_f_j_com_x
-            + p.arm_f_j_com_y * p.arm_f_j_com_y + p.arm_f_j_com_z * p.arm_f_j_com_z);
-    let t265 = p.arm_f_j_inertia_xx - p.arm_f_j_com_x * t103 + t264;
-    let t266 = p.arm_f_j_inertia_yy - p.arm_f_j_com_y * t104 + t264;
+    let t262 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t259);
+    let t263 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz) + t259;
+    let t264 = p.arm_f_j_mass * mul_add(
+        p.arm_f_j_com_z,
+        p.arm_f_j_com_z,
+        mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
+    );
+    let t265 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t264;
+    let t266 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy) + t264;
     let t267 = p.arm_f_j_com_z * t104;
-    let t268 = p.arm_f_j_inertia_zz - p.arm_f_j_com_z * t105 + t264;
-    let t269 = p.arm_g_j_mass * (p.arm_g_j_com_x * p.arm_g_j_com_x
-            + p.arm_g_j_com_y * p.arm_g_j_com_y + p.arm_g_j_com_z * p.arm_g_j_com_z);
-    let t270 = p.arm_g_j_inertia_xx - p.arm_g_j_com_x * t118 + t269;
+    let t268 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz) + t264;
+    let t269 = p.arm_g_j_mass * mul_add(
+        p.arm_g_j_com_z,
+        p.arm_g_j_com_z,
+        mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
+    );
+    let t270 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t269;
     let t271 = p.arm_g_j_com_y * t118;
-    let t272 = p.arm_g_j_inertia_yy - p.arm_g_j_com_y * t119 + t269;
-    let t273 = p.arm_g_j_inertia_zz + t269 - p.arm_g_j_com_z * t120;
-    let t274 = p.arm_h_j_mass * (p.arm_h_j_com_x * p.arm_h_j_com_x
-            + p.arm_h_j_com_y * p.arm_h_j_com_y + p.arm_h_j_com_z * p.arm_h_j_com_z);
-    let t275 = p.arm_h_j_inertia_xx - p.arm_h_j_com_x * t133 + t274;
+    let t272 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy) + t269;
+    let t273 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t269);
+    let t274 = p.arm_h_j_mass * mul_add(
+        p.arm_h_j_com_z,
+        p.arm_h_j_com_z,
+        mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
+    );
+    let t275 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t274;
     let t276 = p.arm_h_j_com_z * t133;
-    let t277 = p.arm_h_j_inertia_yy + t274 - p.arm_h_j_com_y * t134;
-    let t278 = p.arm_h_j_inertia_zz - p.arm_h_j_com_z * t135 + t274;
-    let t279 = p.arm_i_j_mass * (p.arm_i_j_com_x * p.arm_i_j_com_x
-            + p.arm_i_j_com_y * p.arm_i_j_com_y + p.arm_i_j_com_z * p.arm_i_j_com_z);
-    let t280 = p.arm_i_j_inertia_xx - p.arm_i_j_com_x * t148 + t279;
-    let t281 = p.arm_i_j_inertia_yy - p.arm_i_j_com_y * t149 + t279;
+    let t277 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t274);
+    let t278 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz) + t274;
+    let t279 = p.arm_i_j_mass * mul_add(
+        p.arm_i_j_com_z,
+        p.arm_i_j_com_z,
+        mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
+    );
+    let t280 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t279;
+    let t281 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy) + t279;
     let t282 = p.arm_i_j_com_z * t149;
-    let t283 = p.arm_i_j_inertia_zz - p.arm_i_j_com_z * t150 + t279;
+    let t283 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz) + t279;
     let t284 = -t234;
-    let t285 = p.arm_i_mount_x * t233 - (-c_arm_i_j * t237 + s_arm_i_j * t236);
+    let t285 = mul_add(p.arm_i_mount_x, t233, -mul_add(s_arm_i_j, t236, -c_arm_i_j * t237));
     let t286 = s_arm_i_j * t282;
-    let t287 = c_arm_i_j * t281 + t286;
+    let t287 = mul_add(c_arm_i_j, t281, t286);
     let t288 = c_arm_i_j * t282;
-    let t289 = -t288 - s_arm_i_j * t283;
-    let t290 = -c_arm_i_j * t236 - s_arm_i_j * t237;
-    let t291 = p.arm_i_j_origin_z * t145 + 2.0 * p.arm_i_j_origin_z * t284;
+    let t289 = mul_add(s_arm_i_j, -t283, -t288);
+    let t290 = mul_add(s_arm_i_j, -t237, -c_arm_i_j * t236);
+    let t291 = mul_add(2.0 * p.arm_i_j_origin_z, t284, p.arm_i_j_origin_z * t145);
     let t292 = t145 + t284;
     let t293 = p.arm_i_mount_x * t148;
     let t294 = p.arm_i_mount_z * t292;
-    let t295 = p.arm_i_j_mass * (t136 + p.arm_i_mount_y * p.arm_i_mount_y
-            + p.arm_i_mount_z * p.arm_i_mount_z)
-        + 2.0 * (t238 + t293 + t294);
+    let t295 = mul_add(
+        2.0,
+        t238 + t293 + t294,
+        p.arm_i_j_mass * mul_add(
+            p.arm_i_mount_z,
+            p.arm_i_mount_z,
+            mul_add(p.arm_i_mount_y, p.arm_i_mount_y, t136),
+        ),
+    );
     let t296 = -t226;
     let t297 = s_arm_h_j * t276;
-    let t298 = c_arm_h_j * t275 - t297;
-    let t299 = -s_arm_h_j * t230 - c_arm_h_j * t231;
+    let t298 = mul_add(c_arm_h_j, t275, -t297);
+    let t299 = mul_add(c_arm_h_j, -t231, -s_arm_h_j * t230);
     let t300 = c_arm_h_j * t276;
-    let t301 = s_arm_h_j * t278 - t300;
-    let t302 = -c_arm_h_j * t230 + s_arm_h_j * t231;
-    let t303 = p.arm_h_j_origin_z * t130 + 2.0 * t232;
+    let t301 = mul_add(s_arm_h_j, t278, -t300);
+    let t302 = mul_add(s_arm_h_j, t231, -c_arm_h_j * t230);
+    let t303 = mul_add(2.0, t232, p.arm_h_j_origin_z * t130);
     let t304 = t130 + t227;
     let t305 = p.arm_h_mount_x * t296;
     let t306 = p.arm_h_mount_y * t134;
     let t307 = p.arm_h_mount_z * t304;
-    let t308 = p.arm_h_j_mass * (p.arm_h_mount_x * p.arm_h_mount_x + t121
-            + p.arm_h_mount_z * p.arm_h_mount_z)
-        + 2.0 * (t305 + t306 + t307);
+    let t308 = mul_add(
+        2.0,
+        t305 + t306 + t307,
+        p.arm_h_j_mass * mul_add(
+            p.arm_h_mount_z,
+            p.arm_h_mount_z,
+            mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t121),
+        ),
+    );
     let t309 = -t220;
     let t310 = s_arm_g_j * t271;
-    let t311 = c_arm_g_j * t270 + t310;
+    let t311 = mul_add(c_arm_g_j, t270, t310);
     let t312 = c_arm_g_j * t271;
-    let t313 = -t312 - s_arm_g_j * t272;
-    let t314 = -c_arm_g_j * t224 - s_arm_g_j * t225;
-    let t315 = p.arm_g_j_origin_z * t115 + 2.0 * p.arm_g_j_origin_z * t120;
-    let t316 = p.arm_g_mount_z * t221
-        - (-p.arm_g_j_origin_z * t221 + (-c_arm_g_j * t225 + s_arm_g_j * t224));
+    let t313 = mul_add(s_arm_g_j, -t272, -t312);
+    let t314 = mul_add(s_arm_g_j, -t225, -c_arm_g_j * t224);
+    let t315 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
+    let t316 = mul_add(
+        p.arm_g_mount_z,
+        t221,
+        -mul_add(-p.arm_g_j_origin_z, t221, mul_add(s_arm_g_j, t224, -c_arm_g_j * t225)),
+    );
     let t317 = t120 + t115;
     let t318 = p.arm_g_mount_y * t309;
     let t319 = p.arm_g_mount_z * t317;
-    let t320 = p.arm_g_j_mass * (p.arm_g_mount_x * p.arm_g_mount_x
-            + p.arm_g_mount_y * p.arm_g_mount_y + t106)
-        + 2.0 * (t223 + t318 + t319);
+    let t320 = mul_add(
+        2.0,
+        t223 + t318 + t319,
+        p.arm_g_j_mass * mul_add(
+            p.arm_g_mount_y,
+            p.arm_g_mount_y,
+            mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t106),
+        ),
+    );
     let t321 = -t215;
-    let t322 = p.arm_f_mount_x * t214 - (-c_arm_f_j * t218 + s_arm_f_j * t217);
+    let t322 = mul_add(p.arm_f_mount_x, t214, -mul_add(s_arm_f_j, t217, -c_arm_f_j * t218));
     let t323 = s_arm_f_j * t267;
-    let t324 = c_arm_f_j * t266 + t323;
+    let t324 = mul_add(c_arm_f_j, t266, t323);
     let t325 = c_arm_f_j * t267;
-    let t326 = -t325 - s_arm_f_j * t268;
-    let t327 = -c_arm_f_j * t217 - s_arm_f_j * t218;
-    let t328 = p.arm_f_j_origin_z * t100 + 2.0 * p.arm_f_j_origin_z * t321;
+    let t326 = mul_add(s_arm_f_j, -t268, -t325);
+    let t327 = mul_add(s_arm_f_j, -t218, -c_arm_f_j * t217);
+    let t328 = mul_add(2.0 * p.arm_f_j_origin_z, t321, p.arm_f_j_origin_z * t100);
     let t329 = t100 + t321;
     let t330 = p.arm_f_mount_x * t103;
     let t331 = p.arm_f_mount_z * t329;
-    let t332 = p.arm_f_j_mass * (t91 + p.arm_f_mount_y * p.arm_f_mount_y
-            + p.arm_f_mount_z * p.arm_f_mount_z)
-        + 2.0 * (t219 + t330 + t331);
+    let t332 = mul_add(
+        2.0,
+        t219 + t330 + t331,
+        p.arm_f_j_mass * mul_add(
+            p.arm_f_mount_z,
+            p.arm_f_mount_z,
+            mul_add(p.arm_f_mount_y, p.arm_f_mount_y, t91),
+        ),
+    );
     let t333 = -t207;
     let t334 = s_arm_e_j * t261;
-    let t335 = c_arm_e_j * t260 - t334;
-    let t336 = -s_arm_e_j * t211 - c_arm_e_j * t212;
+    let t335 = mul_add(c_arm_e_j, t260, -t334);
+    let t336 = mul_add(c_arm_e_j, -t212, -s_arm_e_j * t211);
     let t337 = c_arm_e_j * t261;
-    let t338 = s_arm_e_j * t263 - t337;
-    let t339 = -c_arm_e_j * t211 + s_arm_e_j * t212;
-    let t340 = p.arm_e_j_origin_z * t85 + 2.0 * t213;
+    let t338 = mul_add(s_arm_e_j, t263, -t337);
+    let t339 = mul_add(s_arm_e_j, t212, -c_arm_e_j * t211);
+    let t340 = mul_add(2.0, t213, p.arm_e_j_origin_z * t85);
     let t341 = t85 + t208;
     let t342 = p.arm_e_mount_y * t89;
     let t343 = p.arm_e_mount_z * t341;
-    let t344 = p.arm_e_j_mass * (t79 + p.arm_e_mount_z * p.arm_e_mount_z) + 2.0 * (t342 + t343);
+    let t344 = mul_add(
+        2.0,
+        t342 + t343,
+        p.arm_e_j_mass * mul_add(p.arm_e_mount_z, p.arm_e_mount_z, t79),
+    );
     let t345 = -t201;
     let t346 = s_arm_d_j * t256;
-    let t347 = c_arm_d_j * t255 + t346;
+    let t347 = mul_add(c_arm_d_j, t255, t346);
     let t348 = c_arm_d_j * t256;
-    let t349 = -t348 - s_arm_d_j * t257;
-    let t350 = -c_arm_d_j * t205 - s_arm_d_j * t206;
-    let t351 = p.arm_d_j_origin_z * t73 + 2.0 * p.arm_d_j_origin_z * t78;
-    let t352 = p.arm_d_mount_z * t202
-        - (-p.arm_d_j_origin_z * t202 + (-c_arm_d_j * t206 + s_arm_d_j * t205));
+    let t349 = mul_add(s_arm_d_j, -t257, -t348);
+    let t350 = mul_add(s_arm_d_j, -t206, -c_arm_d_j * t205);
+    let t351 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
+    let t352 = mul_add(
+        p.arm_d_mount_z,
+        t202,
+        -mul_add(-p.arm_d_j_origin_z, t202, mul_add(s_arm_d_j, t205, -c_arm_d_j * t206)),
+    );
     let t353 = t78 + t73;
     let t354 = p.arm_d_mount_y * t345;
     let t355 = p.arm_d_mount_z * t353;
-    let t356 = p.arm_d_j_mass * (p.arm_d_mount_x * p.arm_d_mount_x
-            + p.arm_d_mount_y * p.arm_d_mount_y + t64)
-        + 2.0 * (t204 + t354 + t355);
+    let t356 = mul_add(
+        2.0,
+        t204 + t354 + t355,
+        p.arm_d_j_mass * mul_add(
+            p.arm_d_mount_y,
+            p.arm_d_mount_y,
+            mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t64),
+        ),
+    );
     let t357 = -t196;
-    let t358 = p.arm_c_mount_x * t195 - (-c_arm_c_j * t199 + s_arm_c_j * t198);
+    let t358 = mul_add(p.arm_c_mount_x, t195, -mul_add(s_arm_c_j, t198, -c_arm_c_j * t199));
     let t359 = s_arm_c_j * t252;
-    let t360 = c_arm_c_j * t251 + t359;
+    let t360 = mul_add(c_arm_c_j, t251, t359);
     let t361 = c_arm_c_j * t252;
-    let t362 = -t361 - s_arm_c_j * t253;
-    let t363 = -c_arm_c_j * t198 - s_arm_c_j * t199;
-    let t364 = p.arm_c_j_origin_z * t58 + 2.0 * p.arm_c_j_origin_z * t357;
+    let t362 = mul_add(s_arm_c_j, -t253, -t361);
+    let t363 = mul_add(s_arm_c_j, -t199, -c_arm_c_j * t198);
+    let t364 = mul_add(2.0 * p.arm_c_j_origin_z, t357, p.arm_c_j_origin_z * t58);
     let t365 = t58 + t357;
     let t366 = p.arm_c_mount_x * t61;
     let t367 = p.arm_c_mount_z * t365;
-    let t368 = p.arm_c_j_mass * (t49 + p.arm_c_mount_y * p.arm_c_mount_y
-            + p.arm_c_mount_z * p.arm_c_mount_z)
-        + 2.0 * (t200 + t366 + t367);
+    let t368 = mul_add(
+        2.0,
+        t200 + t366 + t367,
+        p.arm_c_j_mass * mul_add(
+            p.arm_c_mount_z,
+            p.arm_c_mount_z,
+            mul_add(p.arm_c_mount_y, p.arm_c_mount_y, t49),
+        ),
+    );
     let t369 = -t188;
     let t370 = s_arm_b_j * t246;
-    let t371 = c_arm_b_j * t245 - t370;
-    let t372 = -s_arm_b_j * t192 - c_arm_b_j * t193;
+    let t371 = mul_add(c_arm_b_j, t245, -t370);
+    let t372 = mul_add(c_arm_b_j, -t193, -s_arm_b_j * t192);
     let t373 = c_arm_b_j * t246;
-    let t374 = s_arm_b_j * t248 - t373;
-    let t375 = -c_arm_b_j * t192 + s_arm_b_j * t193;
-    let t376 = p.arm_b_j_origin_z * t43 + 2.0 * t194;
+    let t374 = mul_add(s_arm_b_j, t248, -t373);
+    let t375 = mul_add(s_arm_b_j, t193, -c_arm_b_j * t192);
+    let t376 = mul_add(2.0, t194, p.arm_b_j_origin_z * t43);
     let t377 = t43 + t189;
     let t378 = p.arm_b_mount_x * t369;
     let t379 = p.arm_b_mount_y * t47;
     let t380 = p.arm_b_mount_z * t377;
-    let t381 = p.arm_b_j_mass * (p.arm_b_mount_x * p.arm_b_mount_x + t34
-            + p.arm_b_mount_z * p.arm_b_mount_z)
-        + 2.0 * (t378 + t379 + t380);
+    let t381 = mul_add(
+        2.0,
+        t378 + t379 + t380,
+        p.arm_b_j_mass * mul_add(
+            p.arm_b_mount_z,
+            p.arm_b_mount_z,
+            mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t34),
+        ),
+    );
     let t382 = -t182;
     let t383 = s_arm_a_j * t241;
-    let t384 = c_arm_a_j * t240 + t383;
+    let t384 = mul_add(c_arm_a_j, t240, t383);
     let t385 = c_arm_a_j * t241;
-    let t386 = -t385 - s_arm_a_j * t242;
-    let t387 = -c_arm_a_j * t186 - s_arm_a_j * t187;
-    let t388 = p.arm_a_j_origin_z * t28 + 2.0 * p.arm_a_j_origin_z * t33;
-    let t389 = p.arm_a_mount_z * t183
-        - (-p.arm_a_j_origin_z * t183 + (-c_arm_a_j * t187 + s_arm_a_j * t186));
+    let t386 = mul_add(s_arm_a_j, -t242, -t385);
+    let t387 = mul_add(s_arm_a_j, -t187, -c_arm_a_j * t186);
+    let t388 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
+    let t389 = mul_add(
+        p.arm_a_mount_z,
+        t183,
+        -mul_add(-p.arm_a_j_origin_z, t183, mul_add(s_arm_a_j, t186, -c_arm_a_j * t187)),
+    );
     let t390 = t33 + t28;
     let t391 = p.arm_a_mount_y * t382;
     let t392 = p.arm_a_mount_z * t390;
-    let t393 = p.arm_a_j_mass * (p.arm_a_mount_x * p.arm_a_mount_x
-            + p.arm_a_mount_y * p.arm_a_mount_y + t19)
-        + 2.0 * (t185 + t391 + t392);
+    let t393 = mul_add(
+        2.0,
+        t185 + t391 + t392,
+        p.arm_a_j_mass * mul_add(
+            p.arm_a_mount_y,
+            p.arm_a_mount_y,
+            mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t19),
+        ),
+    );
     let t394 = ((((((((p.platform_inertia_xx
-                                        + ((t280 + t291) - p.arm_i_j_mass * t136 - 2.0 * t293
+                                        + (mul_add(
+                                                2.0,
+                                                -t293,
+                                                mul_add(p.arm_i_j_mass, -t136, t280 + t291),
+                                            )
                                                 + t295))
-                                    + (((c_arm_h_j * t298 + s_arm_h_j * t301) + t303)
-                                            - p.arm_h_mount_x * t128 - 2.0 * t305 + t308))
-                                + (((c_arm_g_j * t311 - s_arm_g_j * t313) + t315)
-                                        - p.arm_g_mount_x * t113 - 2.0 * t223 + t320))
-                            + ((t265 + t328) - p.arm_f_j_mass * t91 - 2.0 * t330 + t332))
-                        + (((c_arm_e_j * t335 + s_arm_e_j * t338) + t340) + t344))
-                    + (((c_arm_d_j * t347 - s_arm_d_j * t349) + t351) - p.arm_d_mount_x * t71
-                            - 2.0 * t204 + t356))
-                + ((t250 + t364) - p.arm_c_j_mass * t49 - 2.0 * t366 + t368))
-            + (((c_arm_b_j * t371 + s_arm_b_j * t374) + t376) - p.arm_b_mount_x * t41 - 2.0 * t378
+                                    + (mul_add(
+                                            2.0,
+                                            -t305,
+                                            mul_add(
+                                                p.arm_h_mount_x,
+                                                -t128,
+                                                mul_add(s_arm_h_j, t301, c_arm_h_j * t298) + t303,
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t223,
+                                        mul_add(
+                                            p.arm_g_mount_x,
+                                            -t113,
+                                            mul_add(s_arm_g_j, -t313, c_arm_g_j * t311) + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(2.0, -t330, mul_add(p.arm_f_j_mass, -t91, t265 + t328))
+                                    + t332))
+                        + ((mul_add(s_arm_e_j, t338, c_arm_e_j * t335) + t340) + t344))
+                    + (mul_add(
+                            2.0,
+                            -t204,
+                            mul_add(
+                                p.arm_d_mount_x,
+                                -t71,
+                                mul_add(s_arm_d_j, -t349, c_arm_d_j * t347) + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(2.0, -t366, mul_add(p.arm_c_j_mass, -t49, t250 + t364)) + t368))
+            + (mul_add(
+                    2.0,
+                    -t378,
+                    mul_add(
+                        p.arm_b_mount_x,
+                        -t41,
+                        mul_add(s_arm_b_j, t374, c_arm_b_j * t371) + t376,
+                    ),
+                )
                     + t381))
-        + (((c_arm_a_j * t384 - s_arm_a_j * t386) + t388) - p.arm_a_mount_x * t26 - 2.0 * t185
+        + (mul_add(
+                2.0,
+                -t185,
+                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t386, c_arm_a_j * t384) + t388),
+            )
                 + t393);
     let t395 = ((((((((p.platform_inertia_xy
-                                        + (-p.arm_i_mount_x * t143 - p.arm_i_mount_y * t148 - t285))
-                                    + (t299 - p.arm_h_mount_y * t128 - p.arm_h_mount_x * t134
-                                            - p.arm_h_mount_y * t296))
-                                + ((s_arm_g_j * t311 + c_arm_g_j * t313) - p.arm_g_mount_y * t113
-                                        - p.arm_g_mount_x * t309 - p.arm_g_mount_y * t221))
-                            + (-p.arm_f_mount_x * t98 - p.arm_f_mount_y * t103 - t322))
-                        + (t336 - p.arm_e_mount_y * t333))
-                    + ((s_arm_d_j * t347 + c_arm_d_j * t349) - p.arm_d_mount_y * t71
-                            - p.arm_d_mount_x * t345 - p.arm_d_mount_y * t202))
-                + (-p.arm_c_mount_x * t56 - p.arm_c_mount_y * t61 - t358))
-            + (t372 - p.arm_b_mount_y * t41 - p.arm_b_mount_x * t47 - p.arm_b_mount_y * t369))
-        + ((s_arm_a_j * t384 + c_arm_a_j * t386) - p.arm_a_mount_y * t26 - p.arm_a_mount_x * t382
-                - p.arm_a_mount_y * t183);
-    let t396 = (((((((((t290 - p.arm_i_j_origin_z * t148) - p.arm_i_mount_x * t144
-                                        - p.arm_i_mount_x * t292 - p.arm_i_mount_z * t148)
-                                    + (((c_arm_h_j * t301 - s_arm_h_j * t298)
-                                                - p.arm_h_j_origin_z * t296)
-                                            - p.arm_h_mount_z * t128 - p.arm_h_mount_x * t304
-                                            - p.arm_h_mount_z * t296))
-                                + (-p.arm_g_mount_z * t113 - p.arm_g_mount_x * t317 - t316))
-                            + ((t327 - p.arm_f_j_origin_z * t103) - p.arm_f_mount_x * t99
-                                    - p.arm_f_mount_x * t329 - p.arm_f_mount_z * t103))
-                        + (((c_arm_e_j * t338 - s_arm_e_j * t335) - p.arm_e_j_origin_z * t333)
-                                - p.arm_e_mount_z * t333))
-                    + (-p.arm_d_mount_z * t71 - p.arm_d_mount_x * t353 - t352))
-                + ((t363 - p.arm_c_j_origin_z * t61) - p.arm_c_mount_x * t57
-                        - p.arm_c_mount_x * t365 - p.arm_c_mount_z * t61))
-            + (((c_arm_b_j * t374 - s_arm_b_j * t371) - p.arm_b_j_origin_z * t369)
-                    - p.arm_b_mount_z * t41 - p.arm_b_mount_x * t377 - p.arm_b_mount_z * t369))
-        + (-p.arm_a_mount_z * t26 - p.arm_a_mount_x * t390 - t389);
+                                        + mul_add(
+                                            p.arm_i_mount_y,
+                                            -t148,
+                                            mul_add(-p.arm_i_mount_x, t143, -t285),
+                                        ))
+                                    + mul_add(
+                                        p.arm_h_mount_y,
+                                        -t296,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t134,
+                                            mul_add(p.arm_h_mount_y, -t128, t299),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_y,
+                                    -t221,
+                                    mul_add(
+                                        p.arm_g_mount_x,
+                                        -t309,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t113,
+                                            mul_add(c_arm_g_j, t313, s_arm_g_j * t311),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, -t322)))
+                        + mul_add(p.arm_e_mount_y, -t333, t336))
+                    + mul_add(
+                        p.arm_d_mount_y,
+                        -t202,
+                        mul_add(
+                            p.arm_d_mount_x,
+                            -t345,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t71,
+                                mul_add(c_arm_d_j, t349, s_arm_d_j * t347),
+                            ),
+                        ),
+                    ))
+                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, -t358)))
+            + mul_add(
+                p.arm_b_mount_y,
+                -t369,
+                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t372)),
+            ))
+        + mul_add(
+            p.arm_a_mount_y,
+            -t183,
+            mul_add(
+                p.arm_a_mount_x,
+                -t382,
+                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t386, s_arm_a_j * t384)),
+            ),
+        );
+    let t396 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t148,
+                                    mul_add(
+                                        p.arm_i_mount_x,
+                                        -t292,
+                                        mul_add(
+                                            p.arm_i_mount_x,
+                                            -t144,
+                                            mul_add(p.arm_i_j_origin_z, -t148, t290),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t296,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t304,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t128,
+                                                mul_add(
+                                                    p.arm_h_j_origin_z,
+                                                    -t296,
+                                                    mul_add(s_arm_h_j, -t298, c_arm_h_j * t301),
+                                                ),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_x,
+                                    -t317,
+                                    mul_add(-p.arm_g_mount_z, t113, -t316),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t103,
+                                mul_add(
+                                    p.arm_f_mount_x,
+                                    -t329,
+                                    mul_add(
+                                        p.arm_f_mount_x,
+                                        -t99,
+                                        mul_add(p.arm_f_j_origin_z, -t103, t327),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t333,
+                            mul_add(
+                                p.arm_e_j_origin_z,
+                                -t333,
+                                mul_add(s_arm_e_j, -t335, c_arm_e_j * t338),
+                            ),
+                        ))
+                    + mul_add(p.arm_d_mount_x, -t353, mul_add(-p.arm_d_mount_z, t71, -t352)))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t61,
+                    mul_add(
+                        p.arm_c_mount_x,
+                        -t365,
+                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t363)),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t369,
+                mul_add(
+                    p.arm_b_mount_x,
+                    -t377,
+                    mul_add(
+                        p.arm_b_mount_z,
+                        -t41,
+                        mul_add(
+                            p.arm_b_j_origin_z,
+                            -t369,
+                            mul_add(s_arm_b_j, -t371, c_arm_b_j * t374),
+                        ),
+                    ),
+                ),
+            ))
+        + mul_add(p.arm_a_mount_x, -t390, mul_add(-p.arm_a_mount_z, t26, -t389));
     let t397 = ((((((((p.platform_inertia_yy
-                                        + (((c_arm_i_j * t287 - s_arm_i_j * t289) + t291)
-                                                - p.arm_i_mount_y * t143 - 2.0 * t238 + t295))
-                                    + ((t277 + t303) - p.arm_h_j_mass * t121 - 2.0 * t306 + t308))
-                                + (((s_arm_g_j * (-t312 + s_arm_g_j * t270)
-                                                + c_arm_g_j * (-t310 + c_arm_g_j * t272))
-                                            + t315)
-                                        - p.arm_g_mount_y * t114 - 2.0 * t318 + t320))
-                            + (((c_arm_f_j * t324 - s_arm_f_j * t326) + t328)
-                                    - p.arm_f_mount_y * t98 - 2.0 * t219 + t332))
-                        + ((t262 + t340) - p.arm_e_j_mass * t79 - 2.0 * t342 + t344))
-                    + (((s_arm_d_j * (-t348 + s_arm_d_j * t255)
-                                    + c_arm_d_j * (-t346 + c_arm_d_j * t257))
-                                + t351)
-                            - p.arm_d_mount_y * t72 - 2.0 * t354 + t356))
-                + (((c_arm_c_j * t360 - s_arm_c_j * t362) + t364) - p.arm_c_mount_y * t56
-                        - 2.0 * t200 + t368))
-            + ((t247 + t376) - p.arm_b_j_mass * t34 - 2.0 * t379 + t381))
-        + (((s_arm_a_j * (-t385 + s_arm_a_j * t240) + c_arm_a_j * (-t383 + c_arm_a_j * t242))
-                    + t388)
-                - p.arm_a_mount_y * t27 - 2.0 * t391 + t393);
-    let t398 = ((((((((((s_arm_i_j * t287 + c_arm_i_j * t289)
-                                            - p.arm_i_j_origin_z * t233)
-                                        - p.arm_i_mount_z * t143 - p.arm_i_mount_y * t292
-                                        - p.arm_i_mount_z * t233)
-                                    + ((t302 - p.arm_h_j_origin_z * t134) - p.arm_h_mount_y * t129
-                                            - p.arm_h_mount_y * t304 - p.arm_h_mount_z * t134))
-                                + ((t314 - p.arm_g_j_origin_z * t309) - p.arm_g_mount_z * t114
-                                        - p.arm_g_mount_y * t317 - p.arm_g_mount_z * t309))
-                            + (((s_arm_f_j * t324 + c_arm_f_j * t326) - p.arm_f_j_origin_z * t214)
-                                    - p.arm_f_mount_z * t98 - p.arm_f_mount_y * t329
-                                    - p.arm_f_mount_z * t214))
-                        + ((t339 - p.arm_e_j_origin_z * t89) - p.arm_e_mount_y * t84
-                                - p.arm_e_mount_y * t341 - p.arm_e_mount_z * t89))
-                    + ((t350 - p.arm_d_j_origin_z * t345) - p.arm_d_mount_z * t72
-                            - p.arm_d_mount_y * t353 - p.arm_d_mount_z * t345))
-                + (((s_arm_c_j * t360 + c_arm_c_j * t362) - p.arm_c_j_origin_z * t195)
-                        - p.arm_c_mount_z * t56 - p.arm_c_mount_y * t365 - p.arm_c_mount_z * t195))
-            + ((t375 - p.arm_b_j_origin_z * t47) - p.arm_b_mount_y * t42 - p.arm_b_mount_y * t377
-                    - p.arm_b_mount_z * t47))
-        + ((t387 - p.arm_a_j_origin_z * t382) - p.arm_a_mount_z * t27 - p.arm_a_mount_y * t390
-                - p.arm_a_mount_z * t382);
+                                        + (mul_add(
+                                                2.0,
+                                                -t238,
+                                                mul_add(
+                                                    p.arm_i_mount_y,
+                                                    -t143,
+                                                    mul_add(s_arm_i_j, -t289, c_arm_i_j * t287)
+                                                        + t291,
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t306,
+                                            mul_add(p.arm_h_j_mass, -t121, t277 + t303),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t318,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t114,
+                                            mul_add(
+                                                c_arm_g_j,
+                                                mul_add(c_arm_g_j, t272, -t310),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t270, -t312),
+                                            )
+                                                + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t219,
+                                    mul_add(
+                                        p.arm_f_mount_y,
+                                        -t98,
+                                        mul_add(s_arm_f_j, -t326, c_arm_f_j * t324) + t328,
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(2.0, -t342, mul_add(p.arm_e_j_mass, -t79, t262 + t340)) + t344))
+                    + (mul_add(
+                            2.0,
+                            -t354,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t72,
+                                mul_add(
+                                    c_arm_d_j,
+                                    mul_add(c_arm_d_j, t257, -t346),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t255, -t348),
+                                )
+                                    + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(
+                        2.0,
+                        -t200,
+                        mul_add(
+                            p.arm_c_mount_y,
+                            -t56,
+                            mul_add(s_arm_c_j, -t362, c_arm_c_j * t360) + t364,
+                        ),
+                    )
+                        + t368))
+            + (mul_add(2.0, -t379, mul_add(p.arm_b_j_mass, -t34, t247 + t376)) + t381))
+        + (mul_add(
+                2.0,
+                -t391,
+                mul_add(
+                    p.arm_a_mount_y,
+                    -t27,
+                    mul_add(
+                        c_arm_a_j,
+                        mul_add(c_arm_a_j, t242, -t383),
+                        s_arm_a_j * mul_add(s_arm_a_j, t240, -t385),
+                    )
+                        + t388,
+                ),
+            )
+                + t393);
+    let t398 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t233,
+                                    mul_add(
+                                        p.arm_i_mount_y,
+                                        -t292,
+                                        mul_add(
+                                            p.arm_i_mount_z,
+                                            -t143,
+                                            mul_add(
+                                                p.arm_i_j_origin_z,
+                                                -t233,
+                                                mul_add(c_arm_i_j, t289, s_arm_i_j * t287),
+                                            ),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t134,
+                                        mul_add(
+                                            p.arm_h_mount_y,
+                                            -t304,
+                                            mul_add(
+                                                p.arm_h_mount_y,
+                                                -t129,
+                                                mul_add(p.arm_h_j_origin_z, -t134, t302),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_z,
+                                    -t309,
+                                    mul_add(
+                                        p.arm_g_mount_y,
+                                        -t317,
+                                        mul_add(
+                                            p.arm_g_mount_z,
+                                            -t114,
+                                            mul_add(p.arm_g_j_origin_z, -t309, t314),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t214,
+                                mul_add(
+                                    p.arm_f_mount_y,
+                                    -t329,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t98,
+                                        mul_add(
+                                            p.arm_f_j_origin_z,
+                                            -t214,
+                                            mul_add(c_arm_f_j, t326, s_arm_f_j * t324),
+                                        ),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t89,
+                            mul_add(
+                                p.arm_e_mount_y,
+                                -t341,
+                                mul_add(
+                                    p.arm_e_mount_y,
+                                    -t84,
+                                    mul_add(p.arm_e_j_origin_z, -t89, t339),
+                                ),
+                            ),
+                        ))
+                    + mul_add(
+                        p.arm_d_mount_z,
+                        -t345,
+                        mul_add(
+                            p.arm_d_mount_y,
+                            -t353,
+                            mul_add(
+                                p.arm_d_mount_z,
+                                -t72,
+                                mul_add(p.arm_d_j_origin_z, -t345, t350),
+                            ),
+                        ),
+                    ))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t195,
+                    mul_add(
+                        p.arm_c_mount_y,
+                        -t365,
+                        mul_add(
+                            p.arm_c_mount_z,
+                            -t56,
+                            mul_add(
+                                p.arm_c_j_origin_z,
+                                -t195,
+                                mul_add(c_arm_c_j, t362, s_arm_c_j * t360),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t47,
+                mul_add(
+                    p.arm_b_mount_y,
+                    -t377,
+                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t375)),
+                ),
+            ))
+        + mul_add(
+            p.arm_a_mount_z,
+            -t382,
+            mul_add(
+                p.arm_a_mount_y,
+                -t390,
+                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t382, t387)),
+            ),
+        );
     let t399 = ((((((((p.platform_inertia_zz
-                                        + ((s_arm_i_j * (-t288 + s_arm_i_j * t281)
-                                                    + c_arm_i_j * (-t286 + c_arm_i_j * t283))
-                                                - p.arm_i_mount_z * t144 - 2.0 * t294 + t295))
-                                    + ((c_arm_h_j * (t297 + c_arm_h_j * t278)
-                                                - s_arm_h_j * (-t300 - s_arm_h_j * t275))
-                                            - p.arm_h_mount_z * t129 - 2.0 * t307 + t308))
-                                + (t273 - p.arm_g_j_mass * t106 - 2.0 * t319 + t320))
-                            + ((s_arm_f_j * (-t325 + s_arm_f_j * t266)
-                                        + c_arm_f_j * (-t323 + c_arm_f_j * t268))
-                                    - p.arm_f_mount_z * t99 - 2.0 * t331 + t332))
-                        + ((c_arm_e_j * (t334 + c_arm_e_j * t263)
-                                    - s_arm_e_j * (-t337 - s_arm_e_j * t260))
-                                - p.arm_e_mount_z * t84 - 2.0 * t343 + t344))
-                    + (t258 - p.arm_d_j_mass * t64 - 2.0 * t355 + t356))
-                + ((s_arm_c_j * (-t361 + s_arm_c_j * t251)
-                            + c_arm_c_j * (-t359 + c_arm_c_j * t253))
-                        - p.arm_c_mount_z * t57 - 2.0 * t367 + t368))
-            + ((c_arm_b_j * (t370 + c_arm_b_j * t248) - s_arm_b_j * (-t373 - s_arm_b_j * t245))
-                    - p.arm_b_mount_z * t42 - 2.0 * t380 + t381))
-        + (t243 - p.arm_a_j_mass * t19 - 2.0 * t392 + t393);
+                                        + (mul_add(
+                                                2.0,
+                                                -t294,
+                                                mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t144,
+                                                    mul_add(
+                                                        c_arm_i_j,
+                                                        mul_add(c_arm_i_j, t283, -t286),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t281, -t288),
+                                                    ),
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t307,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t129,
+                                                mul_add(
+                                                    s_arm_h_j,
+                                                    -mul_add(s_arm_h_j, -t275, -t300),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t278, t297),
+                                                ),
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(2.0, -t319, mul_add(p.arm_g_j_mass, -t106, t273)) + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t331,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t99,
+                                        mul_add(
+                                            c_arm_f_j,
+                                            mul_add(c_arm_f_j, t268, -t323),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t266, -t325),
+                                        ),
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(
+                                2.0,
+                                -t343,
+                                mul_add(
+                                    p.arm_e_mount_z,
+                                    -t84,
+                                    mul_add(
+                                        s_arm_e_j,
+                                        -mul_add(s_arm_e_j, -t260, -t337),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t263, t334),
+                                    ),
+                                ),
+                            )
+                                + t344))
+                    + (mul_add(2.0, -t355, mul_add(p.arm_d_j_mass, -t64, t258)) + t356))
+                + (mul_add(
+                        2.0,
+                        -t367,
+                        mul_add(
+                            p.arm_c_mount_z,
+                            -t57,
+                            mul_add(
+                                c_arm_c_j,
+                                mul_add(c_arm_c_j, t253, -t359),
+                                s_arm_c_j * mul_add(s_arm_c_j, t251, -t361),
+                            ),
+                        ),
+                    )
+                        + t368))
+            + (mul_add(
+                    2.0,
+                    -t380,
+                    mul_add(
+                        p.arm_b_mount_z,
+                        -t42,
+                        mul_add(
+                            s_arm_b_j,
+                            -mul_add(s_arm_b_j, -t245, -t373),
+                            c_arm_b_j * mul_add(c_arm_b_j, t248, t370),
+                        ),
+                    ),
+                )
+                    + t381))
+        + (mul_add(2.0, -t392, mul_add(p.arm_a_j_mass, -t19, t243)) + t393);
     let t400 = p.arm_a_j_mass
         + (p.arm_b_j_mass
                 + (p.arm_c_j_mass
@@ -4579,932 +7519,1291 @@ pub fn forward_dynamics(
                                                 + (p.arm_g_j_mass
                                                         + (p.arm_h_j_mass
                                                                 + (p.platform_mass + p.arm_i_j_mass))))))));
-    let t401 = ((((((((t148 + p.arm_i_mount_x * p.arm_i_j_mass) + (t128 + t296))
+    let t401 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t128 + t296))
                                 + (t113 + t221))
-                            + (t103 + p.arm_f_mount_x * p.arm_f_j_mass))
+                            + mul_add(p.arm_f_mount_x, p.arm_f_j_mass, t103))
                         + t333)
                     + (t71 + t202))
-                + (t61 + p.arm_c_mount_x * p.arm_c_j_mass))
+                + mul_add(p.arm_c_mount_x, p.arm_c_j_mass, t61))
             + (t41 + t369))
         + (t26 + t183);
-    let t402 = ((((((((t143 + t233) + (t134 + p.arm_h_mount_y * p.arm_h_j_mass))
+    let t402 = ((((((((t143 + t233) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
                                 + (t114 + t309))
                             + (t98 + t214))
-                        + (t89 + p.arm_e_mount_y * p.arm_e_j_mass))
+                        + mul_add(p.arm_e_mount_y, p.arm_e_j_mass, t89))
                     + (t72 + t345))
                 + (t56 + t195))
-            + (t47 + p.arm_b_mount_y * p.arm_b_j_mass))
+            + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, t47))
         + (t27 + t382);
     let t403 = c_ang_b * t402;
     let t404 = ((((((((t144 + t292) + (t129 + t304))
-                                + (t317 + p.arm_g_mount_z * p.arm_g_j_mass))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t317))
                             + (t99 + t329))
                         + (t84 + t341))
-                    + (t353 + p.arm_d_mount_z * p.arm_d_j_mass))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t353))
                 + (t57 + t365))
             + (t42 + t377))
-        + (t390 + p.arm_a_mount_z * p.arm_a_j_mass);
-    let t405 = c_ang_c * t401 + s_ang_c * t404;
-    let t406 = c_ang_c * t404 - s_ang_c * t401;
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t390);
+    let t405 = mul_add(s_ang_c, t404, c_ang_c * t401);
+    let t406 = mul_add(s_ang_c, -t401, c_ang_c * t404);
     let t407 = s_ang_c * t396;
-    let t408 = c_ang_c * t394 + t407;
-    let t409 = c_ang_c * t395 + s_ang_c * t398;
+    let t408 = mul_add(c_ang_c, t394, t407);
+    let t409 = mul_add(s_ang_c, t398, c_ang_c * t395);
     let t410 = c_ang_c * t396;
-    let t411 = t410 + s_ang_c * t399;
-    let t412 = c_ang_c * t398 - s_ang_c * t395;
-    let t413 = t403 - s_ang_b * t406;
-    let t414 = c_ang_b * t412 + s_ang_b * t397;
-    let t415 = -s_ang_b * t402 - c_ang_b * t406;
+    let t411 = mul_add(s_ang_c, t399, t410);
+    let t412 = mul_add(s_ang_c, -t395, c_ang_c * t398);
+    let t413 = mul_add(s_ang_b, -t406, t403);
+    let t414 = mul_add(s_ang_b, t397, c_ang_b * t412);
+    let t415 = mul_add(c_ang_b, -t406, -s_ang_b * t402);
     let t416 = -t405;
     let t417 = -t389;
-    let t418 = p.arm_a_mount_z * t182 + (p.arm_a_j_origin_z * t182 + t387);
-    let t419 = t243 + (t185 - p.arm_a_mount_y * t182);
-    let t420 = p.arm_b_mount_y * t188 + t372;
-    let t421 = (t194 + t247) + (p.arm_b_mount_z * t189 - p.arm_b_mount_x * t188);
-    let t422 = -p.arm_b_mount_y * t189 + t375;
-    let t423 = (-p.arm_c_j_origin_z * t196 + t250) + (t200 - p.arm_c_mount_z * t196);
+    let t418 = mul_add(p.arm_a_mount_z, t182, mul_add(p.arm_a_j_origin_z, t182, t387));
+    let t419 = t243 + mul_add(p.arm_a_mount_y, -t182, t185);
+    let t420 = mul_add(p.arm_b_mount_y, t188, t372);
+    let t421 = (t194 + t247) + mul_add(p.arm_b_mount_x, -t188, p.arm_b_mount_z * t189);
+    let t422 = mul_add(-p.arm_b_mount_y, t189, t375);
+    let t423 = mul_add(-p.arm_c_j_origin_z, t196, t250) + mul_add(p.arm_c_mount_z, -t196, t200);
     let t424 = -t358;
-    let t425 = p.arm_c_mount_x * t196 + t363;
+    let t425 = mul_add(p.arm_c_mount_x, t196, t363);
     let t426 = -t352;
-    let t427 = p.arm_d_mount_z * t201 + (p.arm_d_j_origin_z * t201 + t350);
-    let t428 = t258 + (t204 - p.arm_d_mount_y * t201);
-    let t429 = p.arm_e_mount_y * t207 + t336;
-    let t430 = p.arm_e_mount_z * t208 + (t213 + t262);
-    let t431 = -p.arm_e_mount_y * t208 + t339;
-    let t432 = (-p.arm_f_j_origin_z * t215 + t265) + (t219 - p.arm_f_mount_z * t215);
+    let t427 = mul_add(p.arm_d_mount_z, t201, mul_add(p.arm_d_j_origin_z, t201, t350));
+    let t428 = t258 + mul_add(p.arm_d_mount_y, -t201, t204);
+    let t429 = mul_add(p.arm_e_mount_y, t207, t336);
+    let t430 = mul_add(p.arm_e_mount_z, t208, t213 + t262);
+    let t431 = mul_add(-p.arm_e_mount_y, t208, t339);
+    let t432 = mul_add(-p.arm_f_j_origin_z, t215, t265) + mul_add(p.arm_f_mount_z, -t215, t219);
     let t433 = -t322;
-    let t434 = p.arm_f_mount_x * t215 + t327;
+    let t434 = mul_add(p.arm_f_mount_x, t215, t327);
     let t435 = -t316;
-    let t436 = p.arm_g_mount_z * t220 + (p.arm_g_j_origin_z * t220 + t314);
-    let t437 = t273 + (t223 - p.arm_g_mount_y * t220);
-    let t438 = p.arm_h_mount_y * t226 + t299;
-    let t439 = (t232 + t277) + (p.arm_h_mount_z * t227 - p.arm_h_mount_x * t226);
-    let t440 = -p.arm_h_mount_y * t227 + t302;
-    let t441 = (-p.arm_i_j_origin_z * t234 + t280) + (t238 - p.arm_i_mount_z * t234);
+    let t436 = mul_add(p.arm_g_mount_z, t220, mul_add(p.arm_g_j_origin_z, t220, t314));
+    let t437 = t273 + mul_add(p.arm_g_mount_y, -t220, t223);
+    let t438 = mul_add(p.arm_h_mount_y, t226, t299);
+    let t439 = (t232 + t277) + mul_add(p.arm_h_mount_x, -t226, p.arm_h_mount_z * t227);
+    let t440 = mul_add(-p.arm_h_mount_y, t227, t302);
+    let t441 = mul_add(-p.arm_i_j_origin_z, t234, t280) + mul_add(p.arm_i_mount_z, -t234, t238);
     let t442 = -t285;
-    let t443 = p.arm_i_mount_x * t234 + t290;
+    let t443 = mul_add(p.arm_i_mount_x, t234, t290);
     let t444 = ang_a_dot * t0;
     let t445 = ang_b_dot * t4;
-    let t446 = s_ang_c * t445 - ang_c_dot * w_platform_z;
-    let t447 = -c_ang_c * t445 + ang_c_dot * w_platform_x;
-    let t448 = p.arm_a_j_origin_z * t14
-        + (p.arm_a_j_origin_z * t444
-                + ((p.arm_a_mount_z * t444 - p.arm_a_mount_y * t447)
-                        + (w_platform_y * t22 - w_platform_z * t21)));
-    let t449 = p.arm_a_j_origin_z * t15
-        + (((p.arm_a_mount_x * t447 - p.arm_a_mount_z * t446)
-                    + (w_platform_z * t20 - w_platform_x * t22))
-                - p.arm_a_j_origin_z * t446);
-    let t450 = (s_arm_a_j * t444 + c_arm_a_j * t446) + arm_a_j_dot * w_arm_a_j_y;
-    let t451 = (c_arm_a_j * t444 - s_arm_a_j * t446) - arm_a_j_dot * w_arm_a_j_x;
-    let t452 = p.arm_b_j_origin_z * t14
-        + (p.arm_b_j_origin_z * t444
-                + ((p.arm_b_mount_z * t444 - p.arm_b_mount_y * t447)
-                        + (w_platform_y * t37 - w_platform_z * t36)));
-    let t453 = ((-p.arm_b_mount_x * t444 + p.arm_b_mount_y * t446)
-            + (w_platform_x * t36 - w_platform_y * t35))
-        + (-p.arm_b_j_origin_z * t16 - p.arm_b_j_origin_z * t13);
-    let t454 = (c_arm_b_j * t446 - s_arm_b_j * t447) - arm_b_j_dot * w_arm_b_j_z;
-    let t455 = (s_arm_b_j * t446 + c_arm_b_j * t447) + arm_b_j_dot * w_arm_b_j_x;
-    let t456 = p.arm_c_j_origin_z * t15
-        + (((p.arm_c_mount_x * t447 - p.arm_c_mount_z * t446)
-                    + (w_platform_z * t50 - w_platform_x * t52))
-                - p.arm_c_j_origin_z * t446);
-    let t457 = ((-p.arm_c_mount_x * t444 + p.arm_c_mount_y * t446)
-            + (w_platform_x * t51 - w_platform_y * t50))
-        + (-p.arm_c_j_origin_z * t16 - p.arm_c_j_origin_z * t13);
-    let t458 = (c_arm_c_j * t444 + s_arm_c_j * t447) + arm_c_j_dot * w_arm_c_j_z;
-    let t459 = (-s_arm_c_j * t444 + c_arm_c_j * t447) - arm_c_j_dot * w_arm_c_j_y;
-    let t460 = p.arm_d_j_origin_z * t14
-        + (p.arm_d_j_origin_z * t444
-                + ((p.arm_d_mount_z * t444 - p.arm_d_mount_y * t447)
-                        + (w_platform_y * t67 - w_platform_z * t66)));
-    let t461 = p.arm_d_j_origin_z * t15
-        + (((p.arm_d_mount_x * t447 - p.arm_d_mount_z * t446)
-                    + (w_platform_z * t65 - w_platform_x * t67))
-                - p.arm_d_j_origin_z * t446);
-    let t462 = (s_arm_d_j * t444 + c_arm_d_j * t446) + arm_d_j_dot * w_arm_d_j_y;
-    let t463 = (c_arm_d_j * t444 - s_arm_d_j * t446) - arm_d_j_dot * w_arm_d_j_x;
-    let t464 = p.arm_e_j_origin_z * t14
-        + (p.arm_e_j_origin_z * t444
-                + ((p.arm_e_mount_z * t444 - p.arm_e_mount_y * t447)
-                        + (w_platform_x * w_platform_y * p.arm_e_mount_y + p.arm_e_mount_z * t14)));
-    let t465 = (p.arm_e_mount_y * t446 + (-w_platform_y * t80 - p.arm_e_mount_z * t13))
-        + (-p.arm_e_j_origin_z * t16 - p.arm_e_j_origin_z * t13);
-    let t466 = (c_arm_e_j * t446 - s_arm_e_j * t447) - arm_e_j_dot * w_arm_e_j_z;
-    let t467 = (s_arm_e_j * t446 + c_arm_e_j * t447) + arm_e_j_dot * w_arm_e_j_x;
-    let t468 = p.arm_f_j_origin_z * t15
-        + (((p.arm_f_mount_x * t447 - p.arm_f_mount_z * t446)
-                    + (w_platform_z * t92 - w_platform_x * t94))
-                - p.arm_f_j_origin_z * t446);
-    let t469 = ((-p.arm_f_mount_x * t444 + p.arm_f_mount_y * t446)
-            + (w_platform_x * t93 - w_platform_y * t92))
-        + (-p.arm_f_j_origin_z * t16 - p.arm_f_j_origin_z * t13);
-    let t470 = (c_arm_f_j * t444 + s_arm_f_j * t447) + arm_f_j_dot * w_arm_f_j_z;
-    let t471 = (-s_arm_f_j * t444 + c_arm_f_j * t447) - arm_f_j_dot * w_arm_f_j_y;
-    let t472 = p.arm_g_j_origin_z * t14
-        + (p.arm_g_j_origin_z * t444
-                + ((p.arm_g_mount_z * t444 - p.arm_g_mount_y * t447)
-                        + (w_platform_y * t109 - w_platform_z * t108)));
-    let t473 = p.arm_g_j_origin_z * t15
-        + (((p.arm_g_mount_x * t447 - p.arm_g_mount_z * t446)
-                    + (w_platform_z * t107 - w_platform_x * t109))
-                - p.arm_g_j_origin_z * t446);
-    let t474 = (s_arm_g_j * t444 + c_arm_g_j * t446) + arm_g_j_dot * w_arm_g_j_y;
-    let t475 = (c_arm_g_j * t444 - s_arm_g_j * t446) - arm_g_j_dot * w_arm_g_j_x;
-    let t476 = p.arm_h_j_origin_z * t14
-        + (p.arm_h_j_origin_z * t444
-                + ((p.arm_h_mount_z * t444 - p.arm_h_mount_y * t447)
-                        + (w_platform_y * t124 - w_platform_z * t123)));
-    let t477 = ((-p.arm_h_mount_x * t444 + p.arm_h_mount_y * t446)
-            + (w_platform_x * t123 - w_platform_y * t122))
-        + (-p.arm_h_j_origin_z * t16 - p.arm_h_j_origin_z * t13);
-    let t478 = (c_arm_h_j * t446 - s_arm_h_j * t447) - arm_h_j_dot * w_arm_h_j_z;
-    let t479 = (s_arm_h_j * t446 + c_arm_h_j * t447) + arm_h_j_dot * w_arm_h_j_x;
-    let t480 = p.arm_i_j_origin_z * t15
-        + (((p.arm_i_mount_x * t447 - p.arm_i_mount_z * t446)
-                    + (w_platform_z * t137 - w_platform_x * t139))
-                - p.arm_i_j_origin_z * t446);
-    let t481 = ((-p.arm_i_mount_x * t444 + p.arm_i_mount_y * t446)
-            + (w_platform_x * t138 - w_platform_y * t137))
-        + (-p.arm_i_j_origin_z * t16 - p.arm_i_j_origin_z * t13);
-    let t482 = (c_arm_i_j * t444 + s_arm_i_j * t447) + arm_i_j_dot * w_arm_i_j_z;
-    let t483 = (-s_arm_i_j * t444 + c_arm_i_j * t447) - arm_i_j_dot * w_arm_i_j_y;
-    let t484 = w_platform_y * p.platform_inertia_xy + w_platform_x * p.platform_inertia_xx;
-    let t485 = w_platform_y * p.platform_inertia_yy + w_platform_x * p.platform_inertia_xy;
-    let t486 = (w_arm_a_j_y * t153 - w_arm_a_j_z * t152)
-        + ((c_arm_a_j * t448 + s_arm_a_j * t449)
-                + (p.arm_a_j_com_z * t451 - p.arm_a_j_com_y * t447));
-    let t487 = (w_arm_a_j_z * t151 - w_arm_a_j_x * t153)
-        + ((c_arm_a_j * t449 - s_arm_a_j * t448)
-                + (p.arm_a_j_com_x * t447 - p.arm_a_j_com_z * t450));
-    let t488 = (w_arm_a_j_x * t152 - w_arm_a_j_y * t151)
-        + ((((-p.arm_a_mount_x * t444 + p.arm_a_mount_y * t446)
-                        + (w_platform_x * t21 - w_platform_y * t20))
-                    + (-p.arm_a_j_origin_z * t16 - p.arm_a_j_origin_z * t13))
-                + (p.arm_a_j_com_y * t450 - p.arm_a_j_com_x * t451));
-    let t489 = (t488 * t32 - t487 * t33)
-        + (p.arm_a_j_inertia_xx * t450 + (p.arm_a_j_inertia_zz * t25 - p.arm_a_j_inertia_yy * t25));
-    let t490 = (t486 * t33 - t488 * t31)
-        + (p.arm_a_j_inertia_yy * t451 + (p.arm_a_j_inertia_xx * t24 - p.arm_a_j_inertia_zz * t24));
-    let t491 = (t487 * t31 - t486 * t32)
-        + (p.arm_a_j_inertia_zz * t447 + (p.arm_a_j_inertia_yy * t23 - p.arm_a_j_inertia_xx * t23));
-    let t492 = (w_arm_b_j_y * t156 - w_arm_b_j_z * t155)
-        + ((c_arm_b_j * t452 - s_arm_b_j * t453)
-                + (p.arm_b_j_com_z * t444 - p.arm_b_j_com_y * t455));
-    let t493 = (w_arm_b_j_z * t154 - w_arm_b_j_x * t156)
-        + ((p.arm_b_j_origin_z * t15
-                    + (((p.arm_b_mount_x * t447 - p.arm_b_mount_z * t446)
-                                + (w_platform_z * t35 - w_platform_x * t37))
-                            - p.arm_b_j_origin_z * t446))
-                + (p.arm_b_j_com_x * t455 - p.arm_b_j_com_z * t454));
-    let t494 = (w_arm_b_j_x * t155 - w_arm_b_j_y * t154)
-        + ((s_arm_b_j * t452 + c_arm_b_j * t453)
-                + (-p.arm_b_j_com_x * t444 + p.arm_b_j_com_y * t454));
-    let t495 = (t494 * t47 - t493 * t48)
-        + (p.arm_b_j_inertia_xx * t454 + (p.arm_b_j_inertia_zz * t40 - p.arm_b_j_inertia_yy * t40));
-    let t496 = (t492 * t48 - t494 * t46)
-        + (p.arm_b_j_inertia_yy * t444 + (p.arm_b_j_inertia_xx * t38 - p.arm_b_j_inertia_zz * t38));
-    let t497 = (t493 * t46 - t492 * t47)
-        + (p.arm_b_j_inertia_zz * t455 + (p.arm_b_j_inertia_yy * t39 - p.arm_b_j_inertia_xx * t39));
-    let t498 = (w_arm_c_j_y * t159 - w_arm_c_j_z * t158)
-        + ((p.arm_c_j_origin_z * t14
-                    + (p.arm_c_j_origin_z * t444
-                            + ((p.arm_c_mount_z * t444 - p.arm_c_mount_y * t447)
-                                    + (w_platform_y * t52 - w_platform_z * t51))))
-                + (p.arm_c_j_com_z * t458 - p.arm_c_j_com_y * t459));
-    let t499 = (w_arm_c_j_z * t157 - w_arm_c_j_x * t159)
-        + ((c_arm_c_j * t456 + s_arm_c_j * t457)
-                + (p.arm_c_j_com_x * t459 - p.arm_c_j_com_z * t446));
-    let t500 = (w_arm_c_j_x * t158 - w_arm_c_j_y * t157)
-        + ((c_arm_c_j * t457 - s_arm_c_j * t456)
-                + (p.arm_c_j_com_y * t446 - p.arm_c_j_com_x * t458));
-    let t501 = (t500 * t62 - t499 * t63)
-        + (p.arm_c_j_inertia_xx * t446 + (p.arm_c_j_inertia_zz * t53 - p.arm_c_j_inertia_yy * t53));
-    let t502 = (t498 * t63 - t500 * t61)
-        + (p.arm_c_j_inertia_yy * t458 + (p.arm_c_j_inertia_xx * t55 - p.arm_c_j_inertia_zz * t55));
-    let t503 = (t499 * t61 - t498 * t62)
-        + (p.arm_c_j_inertia_zz * t459 + (p.arm_c_j_inertia_yy * t54 - p.arm_c_j_inertia_xx * t54));
-    let t504 = (w_arm_d_j_y * t162 - w_arm_d_j_z * t161)
-        + ((c_arm_d_j * t460 + s_arm_d_j * t461)
-                + (p.arm_d_j_com_z * t463 - p.arm_d_j_com_y * t447));
-    let t505 = (w_arm_d_j_z * t160 - w_arm_d_j_x * t162)
-        + ((c_arm_d_j * t461 - s_arm_d_j * t460)
-                + (p.arm_d_j_com_x * t447 - p.arm_d_j_com_z * t462));
-    let t506 = (w_arm_d_j_x * t161 - w_arm_d_j_y * t160)
-        + ((((-p.arm_d_mount_x * t444 + p.arm_d_mount_y * t446)
-                        + (w_platform_x * t66 - w_platform_y * t65))
-                    + (-p.arm_d_j_origin_z * t16 - p.arm_d_j_origin_z * t13))
-                + (p.arm_d_j_com_y * t462 - p.arm_d_j_com_x * t463));
-    let t507 = (t506 * t77 - t505 * t78)
-        + (p.arm_d_j_inertia_xx * t462 + (p.arm_d_j_inertia_zz * t70 - p.arm_d_j_inertia_yy * t70));
-    let t508 = (t504 * t78 - t506 * t76)
-        + (p.arm_d_j_inertia_yy * t463 + (p.arm_d_j_inertia_xx * t69 - p.arm_d_j_inertia_zz * t69));
-    let t509 = (t505 * t76 - t504 * t77)
-        + (p.arm_d_j_inertia_zz * t447 + (p.arm_d_j_inertia_yy * t68 - p.arm_d_j_inertia_xx * t68));
-    let t510 = (w_arm_e_j_y * t165 - w_arm_e_j_z * t164)
-        + ((c_arm_e_j * t464 - s_arm_e_j * t465)
-                + (p.arm_e_j_com_z * t444 - p.arm_e_j_com_y * t467));
-    let t511 = (w_arm_e_j_z * t163 - w_arm_e_j_x * t165)
-        + ((p.arm_e_j_origin_z * t15
-                    + ((-p.arm_e_mount_z * t446 + (w_platform_z * t80 - p.arm_e_mount_y * t13))
-                            - p.arm_e_j_origin_z * t446))
-                + (p.arm_e_j_com_x * t467 - p.arm_e_j_com_z * t466));
-    let t512 = (w_arm_e_j_x * t164 - w_arm_e_j_y * t163)
-        + ((s_arm_e_j * t464 + c_arm_e_j * t465)
-                + (-p.arm_e_j_com_x * t444 + p.arm_e_j_com_y * t466));
-    let t513 = (t512 * t89 - t511 * t90)
-        + (p.arm_e_j_inertia_xx * t466 + (p.arm_e_j_inertia_zz * t83 - p.arm_e_j_inertia_yy * t83));
-    let t514 = (t510 * t90 - t512 * t88)
-        + (p.arm_e_j_inertia_yy * t444 + (p.arm_e_j_inertia_xx * t81 - p.arm_e_j_inertia_zz * t81));
-    let t515 = (t511 * t88 - t510 * t89)
-        + (p.arm_e_j_inertia_zz * t467 + (p.arm_e_j_inertia_yy * t82 - p.arm_e_j_inertia_xx * t82));
-    let t516 = (w_arm_f_j_y * t168 - w_arm_f_j_z * t167)
-        + ((p.arm_f_j_origin_z * t14
-                    + (p.arm_f_j_origin_z * t444
-                            + ((p.arm_f_mount_z * t444 - p.arm_f_mount_y * t447)
-                                    + (w_platform_y * t94 - w_platform_z * t93))))
-                + (p.arm_f_j_com_z * t470 - p.arm_f_j_com_y * t471));
-    let t517 = (w_arm_f_j_z * t166 - w_arm_f_j_x * t168)
-        + ((c_arm_f_j * t468 + s_arm_f_j * t469)
-                + (p.arm_f_j_com_x * t471 - p.arm_f_j_com_z * t446));
-    let t518 = (w_arm_f_j_x * t167 - w_arm_f_j_y * t166)
-        + ((c_arm_f_j * t469 - s_arm_f_j * t468)
-                + (p.arm_f_j_com_y * t446 - p.arm_f_j_com_x * t470));
-    let t519 = (t518 * t104 - t517 * t105)
-        + (p.arm_f_j_inertia_xx * t446 + (p.arm_f_j_inertia_zz * t95 - p.arm_f_j_inertia_yy * t95));
-    let t520 = (t516 * t105 - t518 * t103)
-        + (p.arm_f_j_inertia_yy * t470 + (p.arm_f_j_inertia_xx * t97 - p.arm_f_j_inertia_zz * t97));
-    let t521 = (t517 * t103 - t516 * t104)
-        + (p.arm_f_j_inertia_zz * t471 + (p.arm_f_j_inertia_yy * t96 - p.arm_f_j_inertia_xx * t96));
-    let t522 = (w_arm_g_j_y * t171 - w_arm_g_j_z * t170)
-        + ((c_arm_g_j * t472 + s_arm_g_j * t473)
-                + (p.arm_g_j_com_z * t475 - p.arm_g_j_com_y * t447));
-    let t523 = (w_arm_g_j_z * t169 - w_arm_g_j_x * t171)
-        + ((c_arm_g_j * t473 - s_arm_g_j * t472)
-                + (p.arm_g_j_com_x * t447 - p.arm_g_j_com_z * t474));
-    let t524 = (w_arm_g_j_x * t170 - w_arm_g_j_y * t169)
-        + ((((-p.arm_g_mount_x * t444 + p.arm_g_mount_y * t446)
-                        + (w_platform_x * t108 - w_platform_y * t107))
-                    + (-p.arm_g_j_origin_z * t16 - p.arm_g_j_origin_z * t13))
-                + (p.arm_g_j_com_y * t474 - p.arm_g_j_com_x * t475));
-    let t525 = (t524 * t119 - t523 * t120)
-        + (p.arm_g_j_inertia_xx * t474
-                + (p.arm_g_j_inertia_zz * t112 - p.arm_g_j_inertia_yy * t112));
-    let t526 = (t522 * t120 - t524 * t118)
-        + (p.arm_g_j_inertia_yy * t475
-                + (p.arm_g_j_inertia_xx * t111 - p.arm_g_j_inertia_zz * t111));
-    let t527 = (t523 * t118 - t522 * t119)
-        + (p.arm_g_j_inertia_zz * t447
-                + (p.arm_g_j_inertia_yy * t110 - p.arm_g_j_inertia_xx * t110));
-    let t528 = (w_arm_h_j_y * t174 - w_arm_h_j_z * t173)
-        + ((c_arm_h_j * t476 - s_arm_h_j * t477)
-                + (p.arm_h_j_com_z * t444 - p.arm_h_j_com_y * t479));
-    let t529 = (w_arm_h_j_z * t172 - w_arm_h_j_x * t174)
-        + ((p.arm_h_j_origin_z * t15
-                    + (((p.arm_h_mount_x * t447 - p.arm_h_mount_z * t446)
-                                + (w_platform_z * t122 - w_platform_x * t124))
-                            - p.arm_h_j_origin_z * t446))
-                + (p.arm_h_j_com_x * t479 - p.arm_h_j_com_z * t478));
-    let t530 = (w_arm_h_j_x * t173 - w_arm_h_j_y * t172)
-        + ((s_arm_h_j * t476 + c_arm_h_j * t477)
-                + (-p.arm_h_j_com_x * t444 + p.arm_h_j_com_y * t478));
-    let t531 = (t530 * t134 - t529 * t135)
-        + (p.arm_h_j_inertia_xx * t478
-                + (p.arm_h_j_inertia_zz * t127 - p.arm_h_j_inertia_yy * t127));
-    let t532 = (t528 * t135 - t530 * t133)
-        + (p.arm_h_j_inertia_yy * t444
-                + (p.arm_h_j_inertia_xx * t125 - p.arm_h_j_inertia_zz * t125));
-    let t533 = (t529 * t133 - t528 * t134)
-        + (p.arm_h_j_inertia_zz * t479
-                + (p.arm_h_j_inertia_yy * t126 - p.arm_h_j_inertia_xx * t126));
-    let t534 = (w_arm_i_j_y * t177 - w_arm_i_j_z * t176)
-        + ((p.arm_i_j_origin_z * t14
-                    + (p.arm_i_j_origin_z * t444
-                            + ((p.arm_i_mount_z * t444 - p.arm_i_mount_y * t447)
-                                    + (w_platform_y * t139 - w_platform_z * t138))))
-                + (p.arm_i_j_com_z * t482 - p.arm_i_j_com_y * t483));
-    let t535 = (w_arm_i_j_z * t175 - w_arm_i_j_x * t177)
-        + ((c_arm_i_j * t480 + s_arm_i_j * t481)
-                + (p.arm_i_j_com_x * t483 - p.arm_i_j_com_z * t446));
-    let t536 = (w_arm_i_j_x * t176 - w_arm_i_j_y * t175)
-        + ((c_arm_i_j * t481 - s_arm_i_j * t480)
-                + (p.arm_i_j_com_y * t446 - p.arm_i_j_com_x * t482));
-    let t537 = (t536 * t149 - t535 * t150)
-        + (p.arm_i_j_inertia_xx * t446
-                + (p.arm_i_j_inertia_zz * t140 - p.arm_i_j_inertia_yy * t140));
-    let t538 = (t534 * t150 - t536 * t148)
-        + (p.arm_i_j_inertia_yy * t482
-                + (p.arm_i_j_inertia_xx * t142 - p.arm_i_j_inertia_zz * t142));
-    let t539 = (t535 * t148 - t534 * t149)
-        + (p.arm_i_j_inertia_zz * t483
-                + (p.arm_i_j_inertia_yy * t141 - p.arm_i_j_inertia_xx * t141));
-    let t540 = t535 * t146 - t536 * t147;
-    let t541 = t535 * t147 + t536 * t146;
-    let t542 = t528 * t131 + t530 * t132;
-    let t543 = t530 * t131 - t528 * t132;
-    let t544 = t522 * t116 - t523 * t117;
-    let t545 = t522 * t117 + t523 * t116;
-    let t546 = t517 * t101 - t518 * t102;
-    let t547 = t517 * t102 + t518 * t101;
-    let t548 = t510 * t86 + t512 * t87;
-    let t549 = t512 * t86 - t510 * t87;
-    let t550 = t504 * t74 - t505 * t75;
-    let t551 = t504 * t75 + t505 * t74;
-    let t552 = t499 * t59 - t500 * t60;
-    let t553 = t499 * t60 + t500 * t59;
-    let t554 = t492 * t44 + t494 * t45;
-    let t555 = t494 * t44 - t492 * t45;
-    let t556 = t486 * t29 - t487 * t30;
-    let t557 = t486 * t30 + t487 * t29;
-    let t558 = ((p.arm_c_j_mass * t498
-                + (((p.arm_f_j_mass * t516 + ((p.arm_i_j_mass * t534 + t542) + t544)) + t548)
-                        + t550))
+    let t446 = mul_add(ang_c_dot, -w_platform_z, s_ang_c * t445);
+    let t447 = mul_add(ang_c_dot, w_platform_x, -c_ang_c * t445);
+    let t448 = mul_add(
+        p.arm_a_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_a_j_origin_z,
+            t444,
+            mul_add(p.arm_a_mount_y, -t447, p.arm_a_mount_z * t444)
+                + mul_add(w_platform_z, -t21, w_platform_y * t22),
+        ),
+    );
+    let t449 = mul_add(
+        p.arm_a_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_a_j_origin_z,
+            -t446,
+            mul_add(p.arm_a_mount_z, -t446, p.arm_a_mount_x * t447)
+                + mul_add(w_platform_x, -t22, w_platform_z * t20),
+        ),
+    );
+    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t446, s_arm_a_j * t444));
+    let t451 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t446, c_arm_a_j * t444));
+    let t452 = mul_add(
+        p.arm_b_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_b_j_origin_z,
+            t444,
+            mul_add(p.arm_b_mount_y, -t447, p.arm_b_mount_z * t444)
+                + mul_add(w_platform_z, -t36, w_platform_y * t37),
+        ),
+    );
+    let t453 = (mul_add(p.arm_b_mount_y, t446, -p.arm_b_mount_x * t444)
+            + mul_add(w_platform_y, -t35, w_platform_x * t36))
+        + mul_add(p.arm_b_j_origin_z, -t13, -p.arm_b_j_origin_z * t16);
+    let t454 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t447, c_arm_b_j * t446));
+    let t455 = mul_add(arm_b_j_dot, w_arm_b_j_x, mul_add(c_arm_b_j, t447, s_arm_b_j * t446));
+    let t456 = mul_add(
+        p.arm_c_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_c_j_origin_z,
+            -t446,
+            mul_add(p.arm_c_mount_z, -t446, p.arm_c_mount_x * t447)
+                + mul_add(w_platform_x, -t52, w_platform_z * t50),
+        ),
+    );
+    let t457 = (mul_add(p.arm_c_mount_y, t446, -p.arm_c_mount_x * t444)
+            + mul_add(w_platform_y, -t50, w_platform_x * t51))
+        + mul_add(p.arm_c_j_origin_z, -t13, -p.arm_c_j_origin_z * t16);
+    let t458 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t447, c_arm_c_j * t444));
+    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t447, -s_arm_c_j * t444));
+    let t460 = mul_add(
+        p.arm_d_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_d_j_origin_z,
+            t444,
+            mul_add(p.arm_d_mount_y, -t447, p.arm_d_mount_z * t444)
+                + mul_add(w_platform_z, -t66, w_platform_y * t67),
+        ),
+    );
+    let t461 = mul_add(
+        p.arm_d_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_d_j_origin_z,
+            -t446,
+            mul_add(p.arm_d_mount_z, -t446, p.arm_d_mount_x * t447)
+                + mul_add(w_platform_x, -t67, w_platform_z * t65),
+        ),
+    );
+    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t446, s_arm_d_j * t444));
+    let t463 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t446, c_arm_d_j * t444));
+    let t464 = mul_add(
+        p.arm_e_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_e_j_origin_z,
+            t444,
+            mul_add(p.arm_e_mount_y, -t447, p.arm_e_mount_z * t444)
+                + mul_add(p.arm_e_mount_z, t14, w_platform_x * w_platform_y * p.arm_e_mount_y),
+        ),
+    );
+    let t465 = mul_add(p.arm_e_mount_y, t446, mul_add(p.arm_e_mount_z, -t13, -w_platform_y * t80))
+        + mul_add(p.arm_e_j_origin_z, -t13, -p.arm_e_j_origin_z * t16);
+    let t466 = mul_add(arm_e_j_dot, -w_arm_e_j_z, mul_add(s_arm_e_j, -t447, c_arm_e_j * t446));
+    let t467 = mul_add(arm_e_j_dot, w_arm_e_j_x, mul_add(c_arm_e_j, t447, s_arm_e_j * t446));
+    let t468 = mul_add(
+        p.arm_f_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_f_j_origin_z,
+            -t446,
+            mul_add(p.arm_f_mount_z, -t446, p.arm_f_mount_x * t447)
+                + mul_add(w_platform_x, -t94, w_platform_z * t92),
+        ),
+    );
+    let t469 = (mul_add(p.arm_f_mount_y, t446, -p.arm_f_mount_x * t444)
+            + mul_add(w_platform_y, -t92, w_platform_x * t93))
+        + mul_add(p.arm_f_j_origin_z, -t13, -p.arm_f_j_origin_z * t16);
+    let t470 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t447, c_arm_f_j * t444));
+    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t447, -s_arm_f_j * t444));
+    let t472 = mul_add(
+        p.arm_g_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_g_j_origin_z,
+            t444,
+            mul_add(p.arm_g_mount_y, -t447, p.arm_g_mount_z * t444)
+                + mul_add(w_platform_z, -t108, w_platform_y * t109),
+        ),
+    );
+    let t473 = mul_add(
+        p.arm_g_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_g_j_origin_z,
+            -t446,
+            mul_add(p.arm_g_mount_z, -t446, p.arm_g_mount_x * t447)
+                + mul_add(w_platform_x, -t109, w_platform_z * t107),
+        ),
+    );
+    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t446, s_arm_g_j * t444));
+    let t475 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t446, c_arm_g_j * t444));
+    let t476 = mul_add(
+        p.arm_h_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_h_j_origin_z,
+            t444,
+            mul_add(p.arm_h_mount_y, -t447, p.arm_h_mount_z * t444)
+                + mul_add(w_platform_z, -t123, w_platform_y * t124),
+        ),
+    );
+    let t477 = (mul_add(p.arm_h_mount_y, t446, -p.arm_h_mount_x * t444)
+            + mul_add(w_platform_y, -t122, w_platform_x * t123))
+        + mul_add(p.arm_h_j_origin_z, -t13, -p.arm_h_j_origin_z * t16);
+    let t478 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t447, c_arm_h_j * t446));
+    let t479 = mul_add(arm_h_j_dot, w_arm_h_j_x, mul_add(c_arm_h_j, t447, s_arm_h_j * t446));
+    let t480 = mul_add(
+        p.arm_i_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_i_j_origin_z,
+            -t446,
+            mul_add(p.arm_i_mount_z, -t446, p.arm_i_mount_x * t447)
+                + mul_add(w_platform_x, -t139, w_platform_z * t137),
+        ),
+    );
+    let t481 = (mul_add(p.arm_i_mount_y, t446, -p.arm_i_mount_x * t444)
+            + mul_add(w_platform_y, -t137, w_platform_x * t138))
+        + mul_add(p.arm_i_j_origin_z, -t13, -p.arm_i_j_origin_z * t16);
+    let t482 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t447, c_arm_i_j * t444));
+    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t447, -s_arm_i_j * t444));
+    let t484 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
+    let t485 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t486 = mul_add(w_arm_a_j_z, -t152, w_arm_a_j_y * t153)
+        + (mul_add(s_arm_a_j, t449, c_arm_a_j * t448)
+                + mul_add(p.arm_a_j_com_y, -t447, p.arm_a_j_com_z * t451));
+    let t487 = mul_add(w_arm_a_j_x, -t153, w_arm_a_j_z * t151)
+        + (mul_add(s_arm_a_j, -t448, c_arm_a_j * t449)
+                + mul_add(p.arm_a_j_com_z, -t450, p.arm_a_j_com_x * t447));
+    let t488 = mul_add(w_arm_a_j_y, -t151, w_arm_a_j_x * t152)
+        + (((mul_add(p.arm_a_mount_y, t446, -p.arm_a_mount_x * t444)
+                        + mul_add(w_platform_y, -t20, w_platform_x * t21))
+                    + mul_add(p.arm_a_j_origin_z, -t13, -p.arm_a_j_origin_z * t16))
+                + mul_add(p.arm_a_j_com_x, -t451, p.arm_a_j_com_y * t450));
+    let t489 = mul_add(t487, -t33, t488 * t32)
+        + mul_add(
+            p.arm_a_j_inertia_xx,
+            t450,
+            mul_add(p.arm_a_j_inertia_yy, -t25, p.arm_a_j_inertia_zz * t25),
+        );
+    let t490 = mul_add(t488, -t31, t486 * t33)
+        + mul_add(
+            p.arm_a_j_inertia_yy,
+            t451,
+            mul_add(p.arm_a_j_inertia_zz, -t24, p.arm_a_j_inertia_xx * t24),
+        );
+    let t491 = mul_add(t486, -t32, t487 * t31)
+        + mul_add(
+            p.arm_a_j_inertia_zz,
+            t447,
+            mul_add(p.arm_a_j_inertia_xx, -t23, p.arm_a_j_inertia_yy * t23),
+        );
+    let t492 = mul_add(w_arm_b_j_z, -t155, w_arm_b_j_y * t156)
+        + (mul_add(s_arm_b_j, -t453, c_arm_b_j * t452)
+                + mul_add(p.arm_b_j_com_y, -t455, p.arm_b_j_com_z * t444));
+    let t493 = mul_add(w_arm_b_j_x, -t156, w_arm_b_j_z * t154)
+        + (mul_add(
+                p.arm_b_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_b_j_origin_z,
+                    -t446,
+                    mul_add(p.arm_b_mount_z, -t446, p.arm_b_mount_x * t447)
+                        + mul_add(w_platform_x, -t37, w_platform_z * t35),
+                ),
+            )
+                + mul_add(p.arm_b_j_com_z, -t454, p.arm_b_j_com_x * t455));
+    let t494 = mul_add(w_arm_b_j_y, -t154, w_arm_b_j_x * t155)
+        + (mul_add(c_arm_b_j, t453, s_arm_b_j * t452)
+                + mul_add(p.arm_b_j_com_y, t454, -p.arm_b_j_com_x * t444));
+    let t495 = mul_add(t493, -t48, t494 * t47)
+        + mul_add(
+            p.arm_b_j_inertia_xx,
+            t454,
+            mul_add(p.arm_b_j_inertia_yy, -t40, p.arm_b_j_inertia_zz * t40),
+        );
+    let t496 = mul_add(t494, -t46, t492 * t48)
+        + mul_add(
+            p.arm_b_j_inertia_yy,
+            t444,
+            mul_add(p.arm_b_j_inertia_zz, -t38, p.arm_b_j_inertia_xx * t38),
+        );
+    let t497 = mul_add(t492, -t47, t493 * t46)
+        + mul_add(
+            p.arm_b_j_inertia_zz,
+            t455,
+            mul_add(p.arm_b_j_inertia_xx, -t39, p.arm_b_j_inertia_yy * t39),
+        );
+    let t498 = mul_add(w_arm_c_j_z, -t158, w_arm_c_j_y * t159)
+        + (mul_add(
+                p.arm_c_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_c_j_origin_z,
+                    t444,
+                    mul_add(p.arm_c_mount_y, -t447, p.arm_c_mount_z * t444)
+                        + mul_add(w_platform_z, -t51, w_platform_y * t52),
+                ),
+            )
+                + mul_add(p.arm_c_j_com_y, -t459, p.arm_c_j_com_z * t458));
+    let t499 = mul_add(w_arm_c_j_x, -t159, w_arm_c_j_z * t157)
+        + (mul_add(s_arm_c_j, t457, c_arm_c_j * t456)
+                + mul_add(p.arm_c_j_com_z, -t446, p.arm_c_j_com_x * t459));
+    let t500 = mul_add(w_arm_c_j_y, -t157, w_arm_c_j_x * t158)
+        + (mul_add(s_arm_c_j, -t456, c_arm_c_j * t457)
+                + mul_add(p.arm_c_j_com_x, -t458, p.arm_c_j_com_y * t446));
+    let t501 = mul_add(t499, -t63, t500 * t62)
+        + mul_add(
+            p.arm_c_j_inertia_xx,
+            t446,
+            mul_add(p.arm_c_j_inertia_yy, -t53, p.arm_c_j_inertia_zz * t53),
+        );
+    let t502 = mul_add(t500, -t61, t498 * t63)
+        + mul_add(
+            p.arm_c_j_inertia_yy,
+            t458,
+            mul_add(p.arm_c_j_inertia_zz, -t55, p.arm_c_j_inertia_xx * t55),
+        );
+    let t503 = mul_add(t498, -t62, t499 * t61)
+        + mul_add(
+            p.arm_c_j_inertia_zz,
+            t459,
+            mul_add(p.arm_c_j_inertia_xx, -t54, p.arm_c_j_inertia_yy * t54),
+        );
+    let t504 = mul_add(w_arm_d_j_z, -t161, w_arm_d_j_y * t162)
+        + (mul_add(s_arm_d_j, t461, c_arm_d_j * t460)
+                + mul_add(p.arm_d_j_com_y, -t447, p.arm_d_j_com_z * t463));
+    let t505 = mul_add(w_arm_d_j_x, -t162, w_arm_d_j_z * t160)
+        + (mul_add(s_arm_d_j, -t460, c_arm_d_j * t461)
+                + mul_add(p.arm_d_j_com_z, -t462, p.arm_d_j_com_x * t447));
+    let t506 = mul_add(w_arm_d_j_y, -t160, w_arm_d_j_x * t161)
+        + (((mul_add(p.arm_d_mount_y, t446, -p.arm_d_mount_x * t444)
+                        + mul_add(w_platform_y, -t65, w_platform_x * t66))
+                    + mul_add(p.arm_d_j_origin_z, -t13, -p.arm_d_j_origin_z * t16))
+                + mul_add(p.arm_d_j_com_x, -t463, p.arm_d_j_com_y * t462));
+    let t507 = mul_add(t505, -t78, t506 * t77)
+        + mul_add(
+            p.arm_d_j_inertia_xx,
+            t462,
+            mul_add(p.arm_d_j_inertia_yy, -t70, p.arm_d_j_inertia_zz * t70),
+        );
+    let t508 = mul_add(t506, -t76, t504 * t78)
+        + mul_add(
+            p.arm_d_j_inertia_yy,
+            t463,
+            mul_add(p.arm_d_j_inertia_zz, -t69, p.arm_d_j_inertia_xx * t69),
+        );
+    let t509 = mul_add(t504, -t77, t505 * t76)
+        + mul_add(
+            p.arm_d_j_inertia_zz,
+            t447,
+            mul_add(p.arm_d_j_inertia_xx, -t68, p.arm_d_j_inertia_yy * t68),
+        );
+    let t510 = mul_add(w_arm_e_j_z, -t164, w_arm_e_j_y * t165)
+        + (mul_add(s_arm_e_j, -t465, c_arm_e_j * t464)
+                + mul_add(p.arm_e_j_com_y, -t467, p.arm_e_j_com_z * t444));
+    let t511 = mul_add(w_arm_e_j_x, -t165, w_arm_e_j_z * t163)
+        + (mul_add(
+                p.arm_e_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_e_j_origin_z,
+                    -t446,
+                    mul_add(
+                        -p.arm_e_mount_z,
+                        t446,
+                        mul_add(p.arm_e_mount_y, -t13, w_platform_z * t80),
+                    ),
+                ),
+            )
+                + mul_add(p.arm_e_j_com_z, -t466, p.arm_e_j_com_x * t467));
+    let t512 = mul_add(w_arm_e_j_y, -t163, w_arm_e_j_x * t164)
+        + (mul_add(c_arm_e_j, t465, s_arm_e_j * t464)
+                + mul_add(p.arm_e_j_com_y, t466, -p.arm_e_j_com_x * t444));
+    let t513 = mul_add(t511, -t90, t512 * t89)
+        + mul_add(
+            p.arm_e_j_inertia_xx,
+            t466,
+            mul_add(p.arm_e_j_inertia_yy, -t83, p.arm_e_j_inertia_zz * t83),
+        );
+    let t514 = mul_add(t512, -t88, t510 * t90)
+        + mul_add(
+            p.arm_e_j_inertia_yy,
+            t444,
+            mul_add(p.arm_e_j_inertia_zz, -t81, p.arm_e_j_inertia_xx * t81),
+        );
+    let t515 = mul_add(t510, -t89, t511 * t88)
+        + mul_add(
+            p.arm_e_j_inertia_zz,
+            t467,
+            mul_add(p.arm_e_j_inertia_xx, -t82, p.arm_e_j_inertia_yy * t82),
+        );
+    let t516 = mul_add(w_arm_f_j_z, -t167, w_arm_f_j_y * t168)
+        + (mul_add(
+                p.arm_f_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_f_j_origin_z,
+                    t444,
+                    mul_add(p.arm_f_mount_y, -t447, p.arm_f_mount_z * t444)
+                        + mul_add(w_platform_z, -t93, w_platform_y * t94),
+                ),
+            )
+                + mul_add(p.arm_f_j_com_y, -t471, p.arm_f_j_com_z * t470));
+    let t517 = mul_add(w_arm_f_j_x, -t168, w_arm_f_j_z * t166)
+        + (mul_add(s_arm_f_j, t469, c_arm_f_j * t468)
+                + mul_add(p.arm_f_j_com_z, -t446, p.arm_f_j_com_x * t471));
+    let t518 = mul_add(w_arm_f_j_y, -t166, w_arm_f_j_x * t167)
+        + (mul_add(s_arm_f_j, -t468, c_arm_f_j * t469)
+                + mul_add(p.arm_f_j_com_x, -t470, p.arm_f_j_com_y * t446));
+    let t519 = mul_add(t517, -t105, t518 * t104)
+        + mul_add(
+            p.arm_f_j_inertia_xx,
+            t446,
+            mul_add(p.arm_f_j_inertia_yy, -t95, p.arm_f_j_inertia_zz * t95),
+        );
+    let t520 = mul_add(t518, -t103, t516 * t105)
+        + mul_add(
+            p.arm_f_j_inertia_yy,
+            t470,
+            mul_add(p.arm_f_j_inertia_zz, -t97, p.arm_f_j_inertia_xx * t97),
+        );
+    let t521 = mul_add(t516, -t104, t517 * t103)
+        + mul_add(
+            p.arm_f_j_inertia_zz,
+            t471,
+            mul_add(p.arm_f_j_inertia_xx, -t96, p.arm_f_j_inertia_yy * t96),
+        );
+    let t522 = mul_add(w_arm_g_j_z, -t170, w_arm_g_j_y * t171)
+        + (mul_add(s_arm_g_j, t473, c_arm_g_j * t472)
+                + mul_add(p.arm_g_j_com_y, -t447, p.arm_g_j_com_z * t475));
+    let t523 = mul_add(w_arm_g_j_x, -t171, w_arm_g_j_z * t169)
+        + (mul_add(s_arm_g_j, -t472, c_arm_g_j * t473)
+                + mul_add(p.arm_g_j_com_z, -t474, p.arm_g_j_com_x * t447));
+    let t524 = mul_add(w_arm_g_j_y, -t169, w_arm_g_j_x * t170)
+        + (((mul_add(p.arm_g_mount_y, t446, -p.arm_g_mount_x * t444)
+                        + mul_add(w_platform_y, -t107, w_platform_x * t108))
+                    + mul_add(p.arm_g_j_origin_z, -t13, -p.arm_g_j_origin_z * t16))
+                + mul_add(p.arm_g_j_com_x, -t475, p.arm_g_j_com_y * t474));
+    let t525 = mul_add(t523, -t120, t524 * t119)
+        + mul_add(
+            p.arm_g_j_inertia_xx,
+            t474,
+            mul_add(p.arm_g_j_inertia_yy, -t112, p.arm_g_j_inertia_zz * t112),
+        );
+    let t526 = mul_add(t524, -t118, t522 * t120)
+        + mul_add(
+            p.arm_g_j_inertia_yy,
+            t475,
+            mul_add(p.arm_g_j_inertia_zz, -t111, p.arm_g_j_inertia_xx * t111),
+        );
+    let t527 = mul_add(t522, -t119, t523 * t118)
+        + mul_add(
+            p.arm_g_j_inertia_zz,
+            t447,
+            mul_add(p.arm_g_j_inertia_xx, -t110, p.arm_g_j_inertia_yy * t110),
+        );
+    let t528 = mul_add(w_arm_h_j_z, -t173, w_arm_h_j_y * t174)
+        + (mul_add(s_arm_h_j, -t477, c_arm_h_j * t476)
+                + mul_add(p.arm_h_j_com_y, -t479, p.arm_h_j_com_z * t444));
+    let t529 = mul_add(w_arm_h_j_x, -t174, w_arm_h_j_z * t172)
+        + (mul_add(
+                p.arm_h_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_h_j_origin_z,
+                    -t446,
+                    mul_add(p.arm_h_mount_z, -t446, p.arm_h_mount_x * t447)
+                        + mul_add(w_platform_x, -t124, w_platform_z * t122),
+                ),
+            )
+                + mul_add(p.arm_h_j_com_z, -t478, p.arm_h_j_com_x * t479));
+    let t530 = mul_add(w_arm_h_j_y, -t172, w_arm_h_j_x * t173)
+        + (mul_add(c_arm_h_j, t477, s_arm_h_j * t476)
+                + mul_add(p.arm_h_j_com_y, t478, -p.arm_h_j_com_x * t444));
+    let t531 = mul_add(t529, -t135, t530 * t134)
+        + mul_add(
+            p.arm_h_j_inertia_xx,
+            t478,
+            mul_add(p.arm_h_j_inertia_yy, -t127, p.arm_h_j_inertia_zz * t127),
+        );
+    let t532 = mul_add(t530, -t133, t528 * t135)
+        + mul_add(
+            p.arm_h_j_inertia_yy,
+            t444,
+            mul_add(p.arm_h_j_inertia_zz, -t125, p.arm_h_j_inertia_xx * t125),
+        );
+    let t533 = mul_add(t528, -t134, t529 * t133)
+        + mul_add(
+            p.arm_h_j_inertia_zz,
+            t479,
+            mul_add(p.arm_h_j_inertia_xx, -t126, p.arm_h_j_inertia_yy * t126),
+        );
+    let t534 = mul_add(w_arm_i_j_z, -t176, w_arm_i_j_y * t177)
+        + (mul_add(
+                p.arm_i_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_i_j_origin_z,
+                    t444,
+                    mul_add(p.arm_i_mount_y, -t447, p.arm_i_mount_z * t444)
+                        + mul_add(w_platform_z, -t138, w_platform_y * t139),
+                ),
+            )
+                + mul_add(p.arm_i_j_com_y, -t483, p.arm_i_j_com_z * t482));
+    let t535 = mul_add(w_arm_i_j_x, -t177, w_arm_i_j_z * t175)
+        + (mul_add(s_arm_i_j, t481, c_arm_i_j * t480)
+                + mul_add(p.arm_i_j_com_z, -t446, p.arm_i_j_com_x * t483));
+    let t536 = mul_add(w_arm_i_j_y, -t175, w_arm_i_j_x * t176)
+        + (mul_add(s_arm_i_j, -t480, c_arm_i_j * t481)
+                + mul_add(p.arm_i_j_com_x, -t482, p.arm_i_j_com_y * t446));
+    let t537 = mul_add(t535, -t150, t536 * t149)
+        + mul_add(
+            p.arm_i_j_inertia_xx,
+            t446,
+            mul_add(p.arm_i_j_inertia_yy, -t140, p.arm_i_j_inertia_zz * t140),
+        );
+    let t538 = mul_add(t536, -t148, t534 * t150)
+        + mul_add(
+            p.arm_i_j_inertia_yy,
+            t482,
+            mul_add(p.arm_i_j_inertia_zz, -t142, p.arm_i_j_inertia_xx * t142),
+        );
+    let t539 = mul_add(t534, -t149, t535 * t148)
+        + mul_add(
+            p.arm_i_j_inertia_zz,
+            t483,
+            mul_add(p.arm_i_j_inertia_xx, -t141, p.arm_i_j_inertia_yy * t141),
+        );
+    let t540 = mul_add(t536, -t147, t535 * t146);
+    let t541 = mul_add(t536, t146, t535 * t147);
+    let t542 = mul_add(t530, t132, t528 * t131);
+    let t543 = mul_add(t528, -t132, t530 * t131);
+    let t544 = mul_add(t523, -t117, t522 * t116);
+    let t545 = mul_add(t523, t116, t522 * t117);
+    let t546 = mul_add(t518, -t102, t517 * t101);
+    let t547 = mul_add(t518, t101, t517 * t102);
+    let t548 = mul_add(t512, t87, t510 * t86);
+    let t549 = mul_add(t510, -t87, t512 * t86);
+    let t550 = mul_add(t505, -t75, t504 * t74);
+    let t551 = mul_add(t505, t74, t504 * t75);
+    let t552 = mul_add(t500, -t60, t499 * t59);
+    let t553 = mul_add(t500, t59, t499 * t60);
+    let t554 = mul_add(t494, t45, t492 * t44);
+    let t555 = mul_add(t492, -t45, t494 * t44);
+    let t556 = mul_add(t487, -t30, t486 * t29);
+    let t557 = mul_add(t487, t29, t486 * t30);
+    let t558 = (mul_add(
+            p.arm_c_j_mass,
+            t498,
+            (mul_add(p.arm_f_j_mass, t516, mul_add(p.arm_i_j_mass, t534, t542) + t544) + t548)
+                + t550,
+        )
             + t554)
         + t556;
-    let t559 = (p.arm_b_j_mass * t493
-            + (((p.arm_e_j_mass * t511 + (((p.arm_h_j_mass * t529 + t540) + t545) + t546)) + t551)
-                    + t552))
+    let t559 = mul_add(
+        p.arm_b_j_mass,
+        t493,
+        (mul_add(p.arm_e_j_mass, t511, (mul_add(p.arm_h_j_mass, t529, t540) + t545) + t546) + t551)
+            + t552,
+    )
         + t557;
-    let t560 = p.arm_a_j_mass * t488
-        + (((p.arm_d_j_mass * t506 + (((p.arm_g_j_mass * t524 + (t541 + t543)) + t547) + t549))
-                    + t553)
-                + t555);
-    let t561 = ((((((((((p.platform_inertia_xy * t444
-                                                + p.platform_inertia_xx * t446)
-                                            + (p.platform_inertia_zz * t15 - w_platform_z * t485))
-                                        + ((t537 - p.arm_i_j_origin_z * t540)
-                                                + (p.arm_i_mount_y * t541 - p.arm_i_mount_z * t540)))
-                                    + (((c_arm_h_j * t531 + s_arm_h_j * t533) - t529 * t130)
-                                            + (p.arm_h_mount_y * t543 - t529 * t129)))
-                                + (((c_arm_g_j * t525 - s_arm_g_j * t526)
-                                            - p.arm_g_j_origin_z * t545)
-                                        + (t524 * t114 - p.arm_g_mount_z * t545)))
-                            + ((t519 - p.arm_f_j_origin_z * t546)
-                                    + (p.arm_f_mount_y * t547 - p.arm_f_mount_z * t546)))
-                        + (((c_arm_e_j * t513 + s_arm_e_j * t515) - t511 * t85)
-                                + (p.arm_e_mount_y * t549 - t511 * t84)))
-                    + (((c_arm_d_j * t507 - s_arm_d_j * t508) - p.arm_d_j_origin_z * t551)
-                            + (t506 * t72 - p.arm_d_mount_z * t551)))
-                + ((t501 - p.arm_c_j_origin_z * t552)
-                        + (p.arm_c_mount_y * t553 - p.arm_c_mount_z * t552)))
-            + (((c_arm_b_j * t495 + s_arm_b_j * t497) - t493 * t43)
-                    + (p.arm_b_mount_y * t555 - t493 * t42)))
-        + (((c_arm_a_j * t489 - s_arm_a_j * t490) - p.arm_a_j_origin_z * t557)
-                + (t488 * t27 - p.arm_a_mount_z * t557));
-    let t562 = ((((((((((p.platform_inertia_yy * t444
-                                                + p.platform_inertia_xy * t446)
-                                            + (w_platform_z * t484 - p.platform_inertia_zz * t14))
-                                        + (((c_arm_i_j * t538 - s_arm_i_j * t539) + t534 * t145)
-                                                + (t534 * t144 - p.arm_i_mount_x * t541)))
-                                    + ((t532 + p.arm_h_j_origin_z * t542)
-                                            + (p.arm_h_mount_z * t542 - p.arm_h_mount_x * t543)))
-                                + (((s_arm_g_j * t525 + c_arm_g_j * t526)
-                                            + p.arm_g_j_origin_z * t544)
-                                        + (p.arm_g_mount_z * t544 - t524 * t113)))
-                            + (((c_arm_f_j * t520 - s_arm_f_j * t521) + t516 * t100)
-                                    + (t516 * t99 - p.arm_f_mount_x * t547)))
-                        + ((t514 + p.arm_e_j_origin_z * t548) + p.arm_e_mount_z * t548))
-                    + (((s_arm_d_j * t507 + c_arm_d_j * t508) + p.arm_d_j_origin_z * t550)
-                            + (p.arm_d_mount_z * t550 - t506 * t71)))
-                + (((c_arm_c_j * t502 - s_arm_c_j * t503) + t498 * t58)
-                        + (t498 * t57 - p.arm_c_mount_x * t553)))
-            + ((t496 + p.arm_b_j_origin_z * t554)
-                    + (p.arm_b_mount_z * t554 - p.arm_b_mount_x * t555)))
-        + (((s_arm_a_j * t489 + c_arm_a_j * t490) + p.arm_a_j_origin_z * t556)
-                + (p.arm_a_mount_z * t556 - t488 * t26));
-    let t563 = (((((((((p.platform_inertia_zz * t447
-                                            + (w_platform_x * t485 - w_platform_y * t484))
-                                        + ((s_arm_i_j * t538 + c_arm_i_j * t539)
-                                                + (p.arm_i_mount_x * t540 - t534 * t143)))
-                                    + ((c_arm_h_j * t533 - s_arm_h_j * t531)
-                                            + (t529 * t128 - p.arm_h_mount_y * t542)))
-                                + (t527 + (p.arm_g_mount_x * t545 - p.arm_g_mount_y * t544)))
-                            + ((s_arm_f_j * t520 + c_arm_f_j * t521)
-                                    + (p.arm_f_mount_x * t546 - t516 * t98)))
-                        + ((c_arm_e_j * t515 - s_arm_e_j * t513) - p.arm_e_mount_y * t548))
-                    + (t509 + (p.arm_d_mount_x * t551 - p.arm_d_mount_y * t550)))
-                + ((s_arm_c_j * t502 + c_arm_c_j * t503) + (p.arm_c_mount_x * t552 - t498 * t56)))
-            + ((c_arm_b_j * t497 - s_arm_b_j * t495) + (t493 * t41 - p.arm_b_mount_y * t554)))
-        + (t491 + (p.arm_a_mount_x * t557 - p.arm_a_mount_y * t556));
-    let t564 = c_ang_c * t558 + s_ang_c * t560;
-    let t565 = c_ang_c * t560 - s_ang_c * t558;
-    let t566 = c_ang_b * t559 - s_ang_b * t565;
+    let t560 = mul_add(
+        p.arm_a_j_mass,
+        t488,
+        (mul_add(
+                p.arm_d_j_mass,
+                t506,
+                (mul_add(p.arm_g_j_mass, t524, t541 + t543) + t547) + t549,
+            )
+                + t553)
+            + t555,
+    );
+    let t561 = (((((((((mul_add(
+                                            p.platform_inertia_xx,
+                                            t446,
+                                            p.platform_inertia_xy * t444,
+                                        )
+                                            + mul_add(
+                                                w_platform_z,
+                                                -t485,
+                                                p.platform_inertia_zz * t15,
+                                            ))
+                                        + (mul_add(p.arm_i_j_origin_z, -t540, t537)
+                                                + mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t540,
+                                                    p.arm_i_mount_y * t541,
+                                                )))
+                                    + (mul_add(
+                                            t529,
+                                            -t130,
+                                            mul_add(s_arm_h_j, t533, c_arm_h_j * t531),
+                                        )
+                                            + mul_add(t529, -t129, p.arm_h_mount_y * t543)))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        -t545,
+                                        mul_add(s_arm_g_j, -t526, c_arm_g_j * t525),
+                                    )
+                                        + mul_add(p.arm_g_mount_z, -t545, t524 * t114)))
+                            + (mul_add(p.arm_f_j_origin_z, -t546, t519)
+                                    + mul_add(p.arm_f_mount_z, -t546, p.arm_f_mount_y * t547)))
+                        + (mul_add(t511, -t85, mul_add(s_arm_e_j, t515, c_arm_e_j * t513))
+                                + mul_add(t511, -t84, p.arm_e_mount_y * t549)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            -t551,
+                            mul_add(s_arm_d_j, -t508, c_arm_d_j * t507),
+                        )
+                            + mul_add(p.arm_d_mount_z, -t551, t506 * t72)))
+                + (mul_add(p.arm_c_j_origin_z, -t552, t501)
+                        + mul_add(p.arm_c_mount_z, -t552, p.arm_c_mount_y * t553)))
+            + (mul_add(t493, -t43, mul_add(s_arm_b_j, t497, c_arm_b_j * t495))
+                    + mul_add(t493, -t42, p.arm_b_mount_y * t555)))
+        + (mul_add(p.arm_a_j_origin_z, -t557, mul_add(s_arm_a_j, -t490, c_arm_a_j * t489))
+                + mul_add(p.arm_a_mount_z, -t557, t488 * t27));
+    let t562 = (((((((((mul_add(
+                                            p.platform_inertia_xy,
+                                            t446,
+                                            p.platform_inertia_yy * t444,
+                                        )
+                                            + mul_add(
+                                                p.platform_inertia_zz,
+                                                -t14,
+                                                w_platform_z * t484,
+                                            ))
+                                        + (mul_add(
+                                                t534,
+                                                t145,
+                                                mul_add(s_arm_i_j, -t539, c_arm_i_j * t538),
+                                            )
+                                                + mul_add(p.arm_i_mount_x, -t541, t534 * t144)))
+                                    + (mul_add(p.arm_h_j_origin_z, t542, t532)
+                                            + mul_add(
+                                                p.arm_h_mount_x,
+                                                -t543,
+                                                p.arm_h_mount_z * t542,
+                                            )))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        t544,
+                                        mul_add(c_arm_g_j, t526, s_arm_g_j * t525),
+                                    )
+                                        + mul_add(t524, -t113, p.arm_g_mount_z * t544)))
+                            + (mul_add(t516, t100, mul_add(s_arm_f_j, -t521, c_arm_f_j * t520))
+                                    + mul_add(p.arm_f_mount_x, -t547, t516 * t99)))
+                        + mul_add(p.arm_e_mount_z, t548, mul_add(p.arm_e_j_origin_z, t548, t514)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            t550,
+                            mul_add(c_arm_d_j, t508, s_arm_d_j * t507),
+                        )
+                            + mul_add(t506, -t71, p.arm_d_mount_z * t550)))
+                + (mul_add(t498, t58, mul_add(s_arm_c_j, -t503, c_arm_c_j * t502))
+                        + mul_add(p.arm_c_mount_x, -t553, t498 * t57)))
+            + (mul_add(p.arm_b_j_origin_z, t554, t496)
+                    + mul_add(p.arm_b_mount_x, -t555, p.arm_b_mount_z * t554)))
+        + (mul_add(p.arm_a_j_origin_z, t556, mul_add(c_arm_a_j, t490, s_arm_a_j * t489))
+                + mul_add(t488, -t26, p.arm_a_mount_z * t556));
+    let t563 = ((((((((mul_add(
+                                        p.platform_inertia_zz,
+                                        t447,
+                                        mul_add(w_platform_y, -t484, w_platform_x * t485),
+                                    )
+                                        + (mul_add(c_arm_i_j, t539, s_arm_i_j * t538)
+                                                + mul_add(t534, -t143, p.arm_i_mount_x * t540)))
+                                    + (mul_add(s_arm_h_j, -t531, c_arm_h_j * t533)
+                                            + mul_add(p.arm_h_mount_y, -t542, t529 * t128)))
+                                + (t527 + mul_add(p.arm_g_mount_y, -t544, p.arm_g_mount_x * t545)))
+                            + (mul_add(c_arm_f_j, t521, s_arm_f_j * t520)
+                                    + mul_add(t516, -t98, p.arm_f_mount_x * t546)))
+                        + mul_add(
+                            p.arm_e_mount_y,
+                            -t548,
+                            mul_add(s_arm_e_j, -t513, c_arm_e_j * t515),
+                        ))
+                    + (t509 + mul_add(p.arm_d_mount_y, -t550, p.arm_d_mount_x * t551)))
+                + (mul_add(c_arm_c_j, t503, s_arm_c_j * t502)
+                        + mul_add(t498, -t56, p.arm_c_mount_x * t552)))
+            + (mul_add(s_arm_b_j, -t495, c_arm_b_j * t497)
+                    + mul_add(p.arm_b_mount_y, -t554, t493 * t41)))
+        + (t491 + mul_add(p.arm_a_mount_y, -t556, p.arm_a_mount_x * t557));
+    let t564 = mul_add(s_ang_c, t560, c_ang_c * t558);
+    let t565 = mul_add(s_ang_c, -t558, c_ang_c * t560);
+    let t566 = mul_add(s_ang_b, -t565, c_ang_b * t559);
     let mut h_0_0 = t400;
     let mut h_1_0 = 0.0;
     let mut h_1_1 = t400;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = t400;
-    let mut h_3_0 = -s_ang_a * t405 - c_ang_a * t413;
-    let mut h_3_1 = c_ang_a * t405 - s_ang_a * t413;
+    let mut h_3_0 = mul_add(c_ang_a, -t413, -s_ang_a * t405);
+    let mut h_3_1 = mul_add(s_ang_a, -t413, c_ang_a * t405);
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_ang_b * t414
-        + c_ang_b * (s_ang_b * t412
-                + c_ang_b * (c_ang_c * (-t407 + c_ang_c * t399) - s_ang_c * (t410 - s_ang_c * t394)));
+    let mut h_3_3 = mul_add(
+        c_ang_b,
+        mul_add(
+            c_ang_b,
+            mul_add(
+                s_ang_c,
+                -mul_add(s_ang_c, -t394, t410),
+                c_ang_c * mul_add(c_ang_c, t399, -t407),
+            ),
+            s_ang_b * t412,
+        ),
+        s_ang_b * t414,
+    );
     let mut h_4_0 = -s_ang_a * t415;
     let mut h_4_1 = c_ang_a * t415;
     let mut h_4_2 = t413;
-    let mut h_4_3 = s_ang_b * t409 + c_ang_b * (c_ang_c * t411 - s_ang_c * t408);
-    let mut h_4_4 = c_ang_c * t408 + s_ang_c * t411;
-    let mut h_5_0 = c_ang_a * t406 + t416 * t3;
-    let mut h_5_1 = s_ang_a * t406 - t416 * t2;
+    let mut h_4_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t411), s_ang_b * t409);
+    let mut h_4_4 = mul_add(s_ang_c, t411, c_ang_c * t408);
+    let mut h_5_0 = mul_add(t416, t3, c_ang_a * t406);
+    let mut h_5_1 = mul_add(t416, -t2, s_ang_a * t406);
     let mut h_5_2 = c_ang_b * t416;
     let mut h_5_3 = t414;
     let mut h_5_4 = t409;
     let mut h_5_5 = t397;
-    let h_6_0 = t182 * t7 - s_ang_a * t184;
-    let h_6_1 = c_ang_a * t184 + t182 * t8;
-    let h_6_2 = -t182 * t9 + s_ang_b * t183;
-    let h_6_3 = s_ang_b * t418 + c_ang_b * (c_ang_c * t419 - s_ang_c * t417);
-    let h_6_4 = c_ang_c * t417 + s_ang_c * t419;
+    let h_6_0 = mul_add(s_ang_a, -t184, t182 * t7);
+    let h_6_1 = mul_add(t182, t8, c_ang_a * t184);
+    let h_6_2 = mul_add(s_ang_b, t183, -t182 * t9);
+    let h_6_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t417, c_ang_c * t419), s_ang_b * t418);
+    let h_6_4 = mul_add(s_ang_c, t419, c_ang_c * t417);
     let h_6_5 = t418;
     let h_6_6 = t243;
-    let h_7_0 = c_ang_a * t190 + t191 * t3;
-    let h_7_1 = -t191 * t2 + s_ang_a * t190;
+    let h_7_0 = mul_add(t191, t3, c_ang_a * t190);
+    let h_7_1 = mul_add(s_ang_a, t190, -t191 * t2);
     let h_7_2 = c_ang_b * t191;
-    let h_7_3 = s_ang_b * t421 + c_ang_b * (c_ang_c * t422 - s_ang_c * t420);
-    let h_7_4 = c_ang_c * t420 + s_ang_c * t422;
+    let h_7_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t420, c_ang_c * t422), s_ang_b * t421);
+    let h_7_4 = mul_add(s_ang_c, t422, c_ang_c * t420);
     let h_7_5 = t421;
     let h_7_7 = t247;
-    let h_8_0 = t195 * t11 - s_ang_a * t197;
-    let h_8_1 = c_ang_a * t197 + t195 * t12;
-    let h_8_2 = t195 * t5 + s_ang_b * t196;
-    let h_8_3 = s_ang_b * t424 + c_ang_b * (c_ang_c * t425 - s_ang_c * t423);
-    let h_8_4 = c_ang_c * t423 + s_ang_c * t425;
+    let h_8_0 = mul_add(s_ang_a, -t197, t195 * t11);
+    let h_8_1 = mul_add(t195, t12, c_ang_a * t197);
+    let h_8_2 = mul_add(s_ang_b, t196, t195 * t5);
+    let h_8_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t423, c_ang_c * t425), s_ang_b * t424);
+    let h_8_4 = mul_add(s_ang_c, t425, c_ang_c * t423);
     let h_8_5 = t424;
     let h_8_8 = t250;
-    let h_9_0 = t201 * t7 - s_ang_a * t203;
-    let h_9_1 = c_ang_a * t203 + t201 * t8;
-    let h_9_2 = -t201 * t9 + s_ang_b * t202;
-    let h_9_3 = s_ang_b * t427 + c_ang_b * (c_ang_c * t428 - s_ang_c * t426);
-    let h_9_4 = c_ang_c * t426 + s_ang_c * t428;
+    let h_9_0 = mul_add(s_ang_a, -t203, t201 * t7);
+    let h_9_1 = mul_add(t201, t8, c_ang_a * t203);
+    let h_9_2 = mul_add(s_ang_b, t202, -t201 * t9);
+    let h_9_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t426, c_ang_c * t428), s_ang_b * t427);
+    let h_9_4 = mul_add(s_ang_c, t428, c_ang_c * t426);
     let h_9_5 = t427;
     let h_9_9 = t258;
-    let h_10_0 = c_ang_a * t209 + t210 * t3;
-    let h_10_1 = -t210 * t2 + s_ang_a * t209;
+    let h_10_0 = mul_add(t210, t3, c_ang_a * t209);
+    let h_10_1 = mul_add(s_ang_a, t209, -t210 * t2);
     let h_10_2 = c_ang_b * t210;
-    let h_10_3 = s_ang_b * t430 + c_ang_b * (c_ang_c * t431 - s_ang_c * t429);
-    let h_10_4 = c_ang_c * t429 + s_ang_c * t431;
+    let h_10_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
+    let h_10_4 = mul_add(s_ang_c, t431, c_ang_c * t429);
     let h_10_5 = t430;
     let h_10_10 = t262;
-    let h_11_0 = t214 * t11 - s_ang_a * t216;
-    let h_11_1 = c_ang_a * t216 + t214 * t12;
-    let h_11_2 = t214 * t5 + s_ang_b * t215;
-    let h_11_3 = s_ang_b * t433 + c_ang_b * (c_ang_c * t434 - s_ang_c * t432);
-    let h_11_4 = c_ang_c * t432 + s_ang_c * t434;
+    let h_11_0 = mul_add(s_ang_a, -t216, t214 * t11);
+    let h_11_1 = mul_add(t214, t12, c_ang_a * t216);
+    let h_11_2 = mul_add(s_ang_b, t215, t214 * t5);
+    let h_11_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t432, c_ang_c * t434), s_ang_b * t433);
+    let h_11_4 = mul_add(s_ang_c, t434, c_ang_c * t432);
     let h_11_5 = t433;
     let h_11_11 = t265;
-    let h_12_0 = t220 * t7 - s_ang_a * t222;
-    let h_12_1 = c_ang_a * t222 + t220 * t8;
-    let h_12_2 = -t220 * t9 + s_ang_b * t221;
-    let h_12_3 = s_ang_b * t436 + c_ang_b * (c_ang_c * t437 - s_ang_c * t435);
-    let h_12_4 = c_ang_c * t435 + s_ang_c * t437;
+    let h_12_0 = mul_add(s_ang_a, -t222, t220 * t7);
+    let h_12_1 = mul_add(t220, t8, c_ang_a * t222);
+    let h_12_2 = mul_add(s_ang_b, t221, -t220 * t9);
+    let h_12_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t435, c_ang_c * t437), s_ang_b * t436);
+    let h_12_4 = mul_add(s_ang_c, t437, c_ang_c * t435);
     let h_12_5 = t436;
     let h_12_12 = t273;
-    let h_13_0 = c_ang_a * t228 + t229 * t3;
-    let h_13_1 = -t229 * t2 + s_ang_a * t228;
+    let h_13_0 = mul_add(t229, t3, c_ang_a * t228);
+    let h_13_1 = mul_add(s_ang_a, t228, -t229 * t2);
     let h_13_2 = c_ang_b * t229;
-    let h_13_3 = s_ang_b * t439 + c_ang_b * (c_ang_c * t440 - s_ang_c * t438);
-    let h_13_4 = c_ang_c * t438 + s_ang_c * t440;
+    let h_13_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t438, c_ang_c * t440), s_ang_b * t439);
+    let h_13_4 = mul_add(s_ang_c, t440, c_ang_c * t438);
     let h_13_5 = t439;
     let h_13_13 = t277;
-    let h_14_0 = t233 * t11 - s_ang_a * t235;
-    let h_14_1 = c_ang_a * t235 + t233 * t12;
-    let h_14_2 = t233 * t5 + s_ang_b * t234;
-    let h_14_3 = s_ang_b * t442 + c_ang_b * (c_ang_c * t443 - s_ang_c * t441);
-    let h_14_4 = c_ang_c * t441 + s_ang_c * t443;
+    let h_14_0 = mul_add(s_ang_a, -t235, t233 * t11);
+    let h_14_1 = mul_add(t233, t12, c_ang_a * t235);
+    let h_14_2 = mul_add(s_ang_b, t234, t233 * t5);
+    let h_14_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t441, c_ang_c * t443), s_ang_b * t442);
+    let h_14_4 = mul_add(s_ang_c, t443, c_ang_c * t441);
     let h_14_5 = t442;
     let h_14_14 = t280;
     let inv_d_14 = 1.0 / h_14_14;
     let l_14_5 = h_14_5 * inv_d_14;
-    h_5_5 -= l_14_5 * h_14_5;
-    h_5_4 -= l_14_5 * h_14_4;
-    h_5_3 -= l_14_5 * h_14_3;
-    h_5_2 -= l_14_5 * h_14_2;
-    h_5_1 -= l_14_5 * h_14_1;
-    h_5_0 -= l_14_5 * h_14_0;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
     let l_14_4 = h_14_4 * inv_d_14;
-    h_4_4 -= l_14_4 * h_14_4;
-    h_4_3 -= l_14_4 * h_14_3;
-    h_4_2 -= l_14_4 * h_14_2;
-    h_4_1 -= l_14_4 * h_14_1;
-    h_4_0 -= l_14_4 * h_14_0;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
     let l_14_3 = h_14_3 * inv_d_14;
-    h_3_3 -= l_14_3 * h_14_3;
-    h_3_2 -= l_14_3 * h_14_2;
-    h_3_1 -= l_14_3 * h_14_1;
-    h_3_0 -= l_14_3 * h_14_0;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
     let l_14_2 = h_14_2 * inv_d_14;
-    h_2_2 -= l_14_2 * h_14_2;
-    h_2_1 -= l_14_2 * h_14_1;
-    h_2_0 -= l_14_2 * h_14_0;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
     let l_14_1 = h_14_1 * inv_d_14;
-    h_1_1 -= l_14_1 * h_14_1;
-    h_1_0 -= l_14_1 * h_14_0;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
     let l_14_0 = h_14_0 * inv_d_14;
-    h_0_0 -= l_14_0 * h_14_0;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
     let inv_d_13 = 1.0 / h_13_13;
     let l_13_5 = h_13_5 * inv_d_13;
-    h_5_5 -= l_13_5 * h_13_5;
-    h_5_4 -= l_13_5 * h_13_4;
-    h_5_3 -= l_13_5 * h_13_3;
-    h_5_2 -= l_13_5 * h_13_2;
-    h_5_1 -= l_13_5 * h_13_1;
-    h_5_0 -= l_13_5 * h_13_0;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
     let l_13_4 = h_13_4 * inv_d_13;
-    h_4_4 -= l_13_4 * h_13_4;
-    h_4_3 -= l_13_4 * h_13_3;
-    h_4_2 -= l_13_4 * h_13_2;
-    h_4_1 -= l_13_4 * h_13_1;
-    h_4_0 -= l_13_4 * h_13_0;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
     let l_13_3 = h_13_3 * inv_d_13;
-    h_3_3 -= l_13_3 * h_13_3;
-    h_3_2 -= l_13_3 * h_13_2;
-    h_3_1 -= l_13_3 * h_13_1;
-    h_3_0 -= l_13_3 * h_13_0;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
     let l_13_2 = h_13_2 * inv_d_13;
-    h_2_2 -= l_13_2 * h_13_2;
-    h_2_1 -= l_13_2 * h_13_1;
-    h_2_0 -= l_13_2 * h_13_0;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
     let l_13_1 = h_13_1 * inv_d_13;
-    h_1_1 -= l_13_1 * h_13_1;
-    h_1_0 -= l_13_1 * h_13_0;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
     let l_13_0 = h_13_0 * inv_d_13;
-    h_0_0 -= l_13_0 * h_13_0;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
     let inv_d_12 = 1.0 / h_12_12;
     let l_12_5 = h_12_5 * inv_d_12;
-    h_5_5 -= l_12_5 * h_12_5;
-    h_5_4 -= l_12_5 * h_12_4;
-    h_5_3 -= l_12_5 * h_12_3;
-    h_5_2 -= l_12_5 * h_12_2;
-    h_5_1 -= l_12_5 * h_12_1;
-    h_5_0 -= l_12_5 * h_12_0;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
     let l_12_4 = h_12_4 * inv_d_12;
-    h_4_4 -= l_12_4 * h_12_4;
-    h_4_3 -= l_12_4 * h_12_3;
-    h_4_2 -= l_12_4 * h_12_2;
-    h_4_1 -= l_12_4 * h_12_1;
-    h_4_0 -= l_12_4 * h_12_0;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
     let l_12_3 = h_12_3 * inv_d_12;
-    h_3_3 -= l_12_3 * h_12_3;
-    h_3_2 -= l_12_3 * h_12_2;
-    h_3_1 -= l_12_3 * h_12_1;
-    h_3_0 -= l_12_3 * h_12_0;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
     let l_12_2 = h_12_2 * inv_d_12;
-    h_2_2 -= l_12_2 * h_12_2;
-    h_2_1 -= l_12_2 * h_12_1;
-    h_2_0 -= l_12_2 * h_12_0;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
     let l_12_1 = h_12_1 * inv_d_12;
-    h_1_1 -= l_12_1 * h_12_1;
-    h_1_0 -= l_12_1 * h_12_0;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
     let l_12_0 = h_12_0 * inv_d_12;
-    h_0_0 -= l_12_0 * h_12_0;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 -= l_11_5 * h_11_5;
-    h_5_4 -= l_11_5 * h_11_4;
-    h_5_3 -= l_11_5 * h_11_3;
-    h_5_2 -= l_11_5 * h_11_2;
-    h_5_1 -= l_11_5 * h_11_1;
-    h_5_0 -= l_11_5 * h_11_0;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
     let l_11_4 = h_11_4 * inv_d_11;
-    h_4_4 -= l_11_4 * h_11_4;
-    h_4_3 -= l_11_4 * h_11_3;
-    h_4_2 -= l_11_4 * h_11_2;
-    h_4_1 -= l_11_4 * h_11_1;
-    h_4_0 -= l_11_4 * h_11_0;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
     let l_11_3 = h_11_3 * inv_d_11;
-    h_3_3 -= l_11_3 * h_11_3;
-    h_3_2 -= l_11_3 * h_11_2;
-    h_3_1 -= l_11_3 * h_11_1;
-    h_3_0 -= l_11_3 * h_11_0;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
     let l_11_2 = h_11_2 * inv_d_11;
-    h_2_2 -= l_11_2 * h_11_2;
-    h_2_1 -= l_11_2 * h_11_1;
-    h_2_0 -= l_11_2 * h_11_0;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
     let l_11_1 = h_11_1 * inv_d_11;
-    h_1_1 -= l_11_1 * h_11_1;
-    h_1_0 -= l_11_1 * h_11_0;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
     let l_11_0 = h_11_0 * inv_d_11;
-    h_0_0 -= l_11_0 * h_11_0;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_5 = h_10_5 * inv_d_10;
-    h_5_5 -= l_10_5 * h_10_5;
-    h_5_4 -= l_10_5 * h_10_4;
-    h_5_3 -= l_10_5 * h_10_3;
-    h_5_2 -= l_10_5 * h_10_2;
-    h_5_1 -= l_10_5 * h_10_1;
-    h_5_0 -= l_10_5 * h_10_0;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
     let l_10_4 = h_10_4 * inv_d_10;
-    h_4_4 -= l_10_4 * h_10_4;
-    h_4_3 -= l_10_4 * h_10_3;
-    h_4_2 -= l_10_4 * h_10_2;
-    h_4_1 -= l_10_4 * h_10_1;
-    h_4_0 -= l_10_4 * h_10_0;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
     let l_10_3 = h_10_3 * inv_d_10;
-    h_3_3 -= l_10_3 * h_10_3;
-    h_3_2 -= l_10_3 * h_10_2;
-    h_3_1 -= l_10_3 * h_10_1;
-    h_3_0 -= l_10_3 * h_10_0;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
     let l_10_2 = h_10_2 * inv_d_10;
-    h_2_2 -= l_10_2 * h_10_2;
-    h_2_1 -= l_10_2 * h_10_1;
-    h_2_0 -= l_10_2 * h_10_0;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
     let l_10_1 = h_10_1 * inv_d_10;
-    h_1_1 -= l_10_1 * h_10_1;
-    h_1_0 -= l_10_1 * h_10_0;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
     let l_10_0 = h_10_0 * inv_d_10;
-    h_0_0 -= l_10_0 * h_10_0;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
     let inv_d_9 = 1.0 / h_9_9;
     let l_9_5 = h_9_5 * inv_d_9;
-    h_5_5 -= l_9_5 * h_9_5;
-    h_5_4 -= l_9_5 * h_9_4;
-    h_5_3 -= l_9_5 * h_9_3;
-    h_5_2 -= l_9_5 * h_9_2;
-    h_5_1 -= l_9_5 * h_9_1;
-    h_5_0 -= l_9_5 * h_9_0;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
     let l_9_4 = h_9_4 * inv_d_9;
-    h_4_4 -= l_9_4 * h_9_4;
-    h_4_3 -= l_9_4 * h_9_3;
-    h_4_2 -= l_9_4 * h_9_2;
-    h_4_1 -= l_9_4 * h_9_1;
-    h_4_0 -= l_9_4 * h_9_0;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
     let l_9_3 = h_9_3 * inv_d_9;
-    h_3_3 -= l_9_3 * h_9_3;
-    h_3_2 -= l_9_3 * h_9_2;
-    h_3_1 -= l_9_3 * h_9_1;
-    h_3_0 -= l_9_3 * h_9_0;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
     let l_9_2 = h_9_2 * inv_d_9;
-    h_2_2 -= l_9_2 * h_9_2;
-    h_2_1 -= l_9_2 * h_9_1;
-    h_2_0 -= l_9_2 * h_9_0;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
     let l_9_1 = h_9_1 * inv_d_9;
-    h_1_1 -= l_9_1 * h_9_1;
-    h_1_0 -= l_9_1 * h_9_0;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
     let l_9_0 = h_9_0 * inv_d_9;
-    h_0_0 -= l_9_0 * h_9_0;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
     let inv_d_8 = 1.0 / h_8_8;
     let l_8_5 = h_8_5 * inv_d_8;
-    h_5_5 -= l_8_5 * h_8_5;
-    h_5_4 -= l_8_5 * h_8_4;
-    h_5_3 -= l_8_5 * h_8_3;
-    h_5_2 -= l_8_5 * h_8_2;
-    h_5_1 -= l_8_5 * h_8_1;
-    h_5_0 -= l_8_5 * h_8_0;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
     let l_8_4 = h_8_4 * inv_d_8;
-    h_4_4 -= l_8_4 * h_8_4;
-    h_4_3 -= l_8_4 * h_8_3;
-    h_4_2 -= l_8_4 * h_8_2;
-    h_4_1 -= l_8_4 * h_8_1;
-    h_4_0 -= l_8_4 * h_8_0;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
     let l_8_3 = h_8_3 * inv_d_8;
-    h_3_3 -= l_8_3 * h_8_3;
-    h_3_2 -= l_8_3 * h_8_2;
-    h_3_1 -= l_8_3 * h_8_1;
-    h_3_0 -= l_8_3 * h_8_0;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
     let l_8_2 = h_8_2 * inv_d_8;
-    h_2_2 -= l_8_2 * h_8_2;
-    h_2_1 -= l_8_2 * h_8_1;
-    h_2_0 -= l_8_2 * h_8_0;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
     let l_8_1 = h_8_1 * inv_d_8;
-    h_1_1 -= l_8_1 * h_8_1;
-    h_1_0 -= l_8_1 * h_8_0;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
     let l_8_0 = h_8_0 * inv_d_8;
-    h_0_0 -= l_8_0 * h_8_0;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
     let inv_d_7 = 1.0 / h_7_7;
     let l_7_5 = h_7_5 * inv_d_7;
-    h_5_5 -= l_7_5 * h_7_5;
-    h_5_4 -= l_7_5 * h_7_4;
-    h_5_3 -= l_7_5 * h_7_3;
-    h_5_2 -= l_7_5 * h_7_2;
-    h_5_1 -= l_7_5 * h_7_1;
-    h_5_0 -= l_7_5 * h_7_0;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
     let l_7_4 = h_7_4 * inv_d_7;
-    h_4_4 -= l_7_4 * h_7_4;
-    h_4_3 -= l_7_4 * h_7_3;
-    h_4_2 -= l_7_4 * h_7_2;
-    h_4_1 -= l_7_4 * h_7_1;
-    h_4_0 -= l_7_4 * h_7_0;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
     let l_7_3 = h_7_3 * inv_d_7;
-    h_3_3 -= l_7_3 * h_7_3;
-    h_3_2 -= l_7_3 * h_7_2;
-    h_3_1 -= l_7_3 * h_7_1;
-    h_3_0 -= l_7_3 * h_7_0;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
     let l_7_2 = h_7_2 * inv_d_7;
-    h_2_2 -= l_7_2 * h_7_2;
-    h_2_1 -= l_7_2 * h_7_1;
-    h_2_0 -= l_7_2 * h_7_0;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
     let l_7_1 = h_7_1 * inv_d_7;
-    h_1_1 -= l_7_1 * h_7_1;
-    h_1_0 -= l_7_1 * h_7_0;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
     let l_7_0 = h_7_0 * inv_d_7;
-    h_0_0 -= l_7_0 * h_7_0;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
     let inv_d_6 = 1.0 / h_6_6;
     let l_6_5 = h_6_5 * inv_d_6;
-    h_5_5 -= l_6_5 * h_6_5;
-    h_5_4 -= l_6_5 * h_6_4;
-    h_5_3 -= l_6_5 * h_6_3;
-    h_5_2 -= l_6_5 * h_6_2;
-    h_5_1 -= l_6_5 * h_6_1;
-    h_5_0 -= l_6_5 * h_6_0;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
     let l_6_4 = h_6_4 * inv_d_6;
-    h_4_4 -= l_6_4 * h_6_4;
-    h_4_3 -= l_6_4 * h_6_3;
-    h_4_2 -= l_6_4 * h_6_2;
-    h_4_1 -= l_6_4 * h_6_1;
-    h_4_0 -= l_6_4 * h_6_0;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
     let l_6_3 = h_6_3 * inv_d_6;
-    h_3_3 -= l_6_3 * h_6_3;
-    h_3_2 -= l_6_3 * h_6_2;
-    h_3_1 -= l_6_3 * h_6_1;
-    h_3_0 -= l_6_3 * h_6_0;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
     let l_6_2 = h_6_2 * inv_d_6;
-    h_2_2 -= l_6_2 * h_6_2;
-    h_2_1 -= l_6_2 * h_6_1;
-    h_2_0 -= l_6_2 * h_6_0;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
     let l_6_1 = h_6_1 * inv_d_6;
-    h_1_1 -= l_6_1 * h_6_1;
-    h_1_0 -= l_6_1 * h_6_0;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
     let l_6_0 = h_6_0 * inv_d_6;
-    h_0_0 -= l_6_0 * h_6_0;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
     let inv_d_5 = 1.0 / h_5_5;
     let l_5_4 = h_5_4 * inv_d_5;
-    h_4_4 -= l_5_4 * h_5_4;
-    h_4_3 -= l_5_4 * h_5_3;
-    h_4_2 -= l_5_4 * h_5_2;
-    h_4_1 -= l_5_4 * h_5_1;
-    h_4_0 -= l_5_4 * h_5_0;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
     let l_5_3 = h_5_3 * inv_d_5;
-    h_3_3 -= l_5_3 * h_5_3;
-    h_3_2 -= l_5_3 * h_5_2;
-    h_3_1 -= l_5_3 * h_5_1;
-    h_3_0 -= l_5_3 * h_5_0;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
     let l_5_2 = h_5_2 * inv_d_5;
-    h_2_2 -= l_5_2 * h_5_2;
-    h_2_1 -= l_5_2 * h_5_1;
-    h_2_0 -= l_5_2 * h_5_0;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
     let l_5_1 = h_5_1 * inv_d_5;
-    h_1_1 -= l_5_1 * h_5_1;
-    h_1_0 -= l_5_1 * h_5_0;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
     let l_5_0 = h_5_0 * inv_d_5;
-    h_0_0 -= l_5_0 * h_5_0;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
     let inv_d_4 = 1.0 / h_4_4;
     let l_4_3 = h_4_3 * inv_d_4;
-    h_3_3 -= l_4_3 * h_4_3;
-    h_3_2 -= l_4_3 * h_4_2;
-    h_3_1 -= l_4_3 * h_4_1;
-    h_3_0 -= l_4_3 * h_4_0;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
     let l_4_2 = h_4_2 * inv_d_4;
-    h_2_2 -= l_4_2 * h_4_2;
-    h_2_1 -= l_4_2 * h_4_1;
-    h_2_0 -= l_4_2 * h_4_0;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
     let l_4_1 = h_4_1 * inv_d_4;
-    h_1_1 -= l_4_1 * h_4_1;
-    h_1_0 -= l_4_1 * h_4_0;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
     let l_4_0 = h_4_0 * inv_d_4;
-    h_0_0 -= l_4_0 * h_4_0;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
     let inv_d_3 = 1.0 / h_3_3;
     let l_3_2 = h_3_2 * inv_d_3;
-    h_2_2 -= l_3_2 * h_3_2;
-    h_2_1 -= l_3_2 * h_3_1;
-    h_2_0 -= l_3_2 * h_3_0;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
     let l_3_1 = h_3_1 * inv_d_3;
-    h_1_1 -= l_3_1 * h_3_1;
-    h_1_0 -= l_3_1 * h_3_0;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
     let l_3_0 = h_3_0 * inv_d_3;
-    h_0_0 -= l_3_0 * h_3_0;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
     let inv_d_2 = 1.0 / h_2_2;
     let l_2_1 = h_2_1 * inv_d_2;
-    h_1_1 -= l_2_1 * h_2_1;
-    h_1_0 -= l_2_1 * h_2_0;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
     let l_2_0 = h_2_0 * inv_d_2;
-    h_0_0 -= l_2_0 * h_2_0;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_ang_a * t564 - s_ang_a * t566) + tau_px;
-    let mut x_1 = -(s_ang_a * t564 + c_ang_a * t566) + tau_py;
-    let mut x_2 = -((-t181 - t179) + (s_ang_b * t559 + c_ang_b * t565))
-        - (-p.gravity_z * t400 + (-t180 - t178)) + tau_pz;
-    let mut x_3 = -(s_ang_b * t562 + c_ang_b * (c_ang_c * t563 - s_ang_c * t561)) + tau_ang_a;
-    let mut x_4 = -((p.corner_two_point_z * t6 * t181 + p.corner_one_point_z * t6 * t179
-                - p.corner_two_point_x * t10 * t181 - c_ang_b * p.corner_two_point_y * t181
-                - p.corner_one_point_x * t10 * t179 - c_ang_b * p.corner_one_point_y * t179)
-            + (c_ang_c * t561 + s_ang_c * t563))
-        - (-(p.gravity_z * t403 - t406 * t1)
-                + (c_ang_b * (-p.corner_two_point_y * t180 - p.corner_one_point_y * t178)
-                        - s_ang_b * (s_ang_c * p.corner_two_point_x * t180
-                                + s_ang_c * p.corner_one_point_x * t178
-                                - c_ang_c * p.corner_two_point_z * t180
-                                - c_ang_c * p.corner_one_point_z * t178)))
+    let mut x_0 = -mul_add(s_ang_a, -t566, c_ang_a * t564) + tau_px;
+    let mut x_1 = -mul_add(c_ang_a, t566, s_ang_a * t564) + tau_py;
+    let mut x_2 = -((-t181 - t179) + mul_add(c_ang_b, t565, s_ang_b * t559))
+        - mul_add(-p.gravity_z, t400, -t180 - t178) + tau_pz;
+    let mut x_3 = -mul_add(c_ang_b, mul_add(s_ang_c, -t561, c_ang_c * t563), s_ang_b * t562)
+        + tau_ang_a;
+    let mut x_4 = -((mul_add(
+                c_ang_b * p.corner_two_point_y,
+                -t181,
+                mul_add(
+                    p.corner_two_point_x * t10,
+                    -t181,
+                    mul_add(p.corner_one_point_z * t6, t179, p.corner_two_point_z * t6 * t181),
+                ),
+            )
+                - mul_add(c_ang_b * p.corner_one_point_y, t179, p.corner_one_point_x * t10 * t179))
+            + mul_add(s_ang_c, t563, c_ang_c * t561))
+        - (-mul_add(t406, -t1, p.gravity_z * t403)
+                + mul_add(
+                    s_ang_b,
+                    -mul_add(
+                        c_ang_c * p.corner_one_point_z,
+                        -t178,
+                        mul_add(
+                            c_ang_c * p.corner_two_point_z,
+                            -t180,
+                            mul_add(
+                                s_ang_c * p.corner_one_point_x,
+                                t178,
+                                s_ang_c * p.corner_two_point_x * t180,
+                            ),
+                        ),
+                    ),
+                    c_ang_b * mul_add(p.corner_one_point_y, -t178, -p.corner_two_point_y * t180),
+                ))
         + tau_ang_b;
-    let mut x_5 = -((p.corner_two_point_x * t5 * t181 + p.corner_two_point_z * t9 * t181
-                + p.corner_one_point_x * t5 * t179 + p.corner_one_point_z * t9 * t179)
+    let mut x_5 = -(mul_add(
+            p.corner_one_point_z * t9,
+            t179,
+            mul_add(
+                p.corner_one_point_x * t5,
+                t179,
+                mul_add(p.corner_two_point_z * t9, t181, p.corner_two_point_x * t5 * t181),
+            ),
+        )
             + t562)
-        - (-(-t18 * t401 - t17 * t404)
-                + (c_ang_c * (c_ang_b * p.corner_two_point_x * t180
-                            + c_ang_b * p.corner_one_point_x * t178)
-                        - s_ang_c * (-c_ang_b * p.corner_two_point_z * t180
-                                - c_ang_b * p.corner_one_point_z * t178)))
+        - (-mul_add(t17, -t404, -t18 * t401)
+                + mul_add(
+                    s_ang_c,
+                    -mul_add(
+                        c_ang_b * p.corner_one_point_z,
+                        -t178,
+                        -c_ang_b * p.corner_two_point_z * t180,
+                    ),
+                    c_ang_c * mul_add(
+                        c_ang_b * p.corner_one_point_x,
+                        t178,
+                        c_ang_b * p.corner_two_point_x * t180,
+                    ),
+                ))
         + tau_ang_c;
     let mut x_6 = -t491
-        + ((t17 * s_arm_a_j + c_arm_a_j * t1) * t31 - (s_arm_a_j * t1 - t17 * c_arm_a_j) * t32)
+        + mul_add(
+            mul_add(t17, -c_arm_a_j, s_arm_a_j * t1),
+            -t32,
+            mul_add(c_arm_a_j, t1, t17 * s_arm_a_j) * t31,
+        )
         + tau_arm_a_j;
     let mut x_7 = -t496
-        + ((-t17 * c_arm_b_j - t18 * s_arm_b_j) * t48 - (t18 * c_arm_b_j - t17 * s_arm_b_j) * t46)
+        + mul_add(
+            mul_add(t17, -s_arm_b_j, t18 * c_arm_b_j),
+            -t46,
+            mul_add(t18, -s_arm_b_j, -t17 * c_arm_b_j) * t48,
+        )
         + tau_arm_b_j;
     let mut x_8 = -t501
-        + ((t18 * c_arm_c_j - s_arm_c_j * t1) * t62 - (c_arm_c_j * t1 + t18 * s_arm_c_j) * t63)
+        + mul_add(
+            mul_add(t18, s_arm_c_j, c_arm_c_j * t1),
+            -t63,
+            mul_add(s_arm_c_j, -t1, t18 * c_arm_c_j) * t62,
+        )
         + tau_arm_c_j;
     let mut x_9 = -t509
-        + ((t17 * s_arm_d_j + c_arm_d_j * t1) * t76 - (s_arm_d_j * t1 - t17 * c_arm_d_j) * t77)
+        + mul_add(
+            mul_add(t17, -c_arm_d_j, s_arm_d_j * t1),
+            -t77,
+            mul_add(c_arm_d_j, t1, t17 * s_arm_d_j) * t76,
+        )
         + tau_arm_d_j;
     let mut x_10 = -t514
-        + ((-t17 * c_arm_e_j - t18 * s_arm_e_j) * t90 - (t18 * c_arm_e_j - t17 * s_arm_e_j) * t88)
+        + mul_add(
+            mul_add(t17, -s_arm_e_j, t18 * c_arm_e_j),
+            -t88,
+            mul_add(t18, -s_arm_e_j, -t17 * c_arm_e_j) * t90,
+        )
         + tau_arm_e_j;
     let mut x_11 = -t519
-        + ((t18 * c_arm_f_j - s_arm_f_j * t1) * t104 - (c_arm_f_j * t1 + t18 * s_arm_f_j) * t105)
+        + mul_add(
+            mul_add(t18, s_arm_f_j, c_arm_f_j * t1),
+            -t105,
+            mul_add(s_arm_f_j, -t1, t18 * c_arm_f_j) * t104,
+        )
         + tau_arm_f_j;
     let mut x_12 = -t527
-        + ((t17 * s_arm_g_j + c_arm_g_j * t1) * t118 - (s_arm_g_j * t1 - t17 * c_arm_g_j) * t119)
+        + mul_add(
+            mul_add(t17, -c_arm_g_j, s_arm_g_j * t1),
+            -t119,
+            mul_add(c_arm_g_j, t1, t17 * s_arm_g_j) * t118,
+        )
         + tau_arm_g_j;
     let mut x_13 = -t532
-        + ((-t17 * c_arm_h_j - t18 * s_arm_h_j) * t135 - (t18 * c_arm_h_j - t17 * s_arm_h_j) * t133)
+        + mul_add(
+            mul_add(t17, -s_arm_h_j, t18 * c_arm_h_j),
+            -t133,
+            mul_add(t18, -s_arm_h_j, -t17 * c_arm_h_j) * t135,
+        )
         + tau_arm_h_j;
     let mut x_14 = -t537
-        + ((t18 * c_arm_i_j - s_arm_i_j * t1) * t149 - (c_arm_i_j * t1 + t18 * s_arm_i_j) * t150)
+        + mul_add(
+            mul_add(t18, s_arm_i_j, c_arm_i_j * t1),
+            -t150,
+            mul_add(s_arm_i_j, -t1, t18 * c_arm_i_j) * t149,
+        )
         + tau_arm_i_j;
-    x_5 -= l_14_5 * x_14;
-    x_4 -= l_14_4 * x_14;
-    x_3 -= l_14_3 * x_14;
-    x_2 -= l_14_2 * x_14;
-    x_1 -= l_14_1 * x_14;
-    x_0 -= l_14_0 * x_14;
-    x_5 -= l_13_5 * x_13;
-    x_4 -= l_13_4 * x_13;
-    x_3 -= l_13_3 * x_13;
-    x_2 -= l_13_2 * x_13;
-    x_1 -= l_13_1 * x_13;
-    x_0 -= l_13_0 * x_13;
-    x_5 -= l_12_5 * x_12;
-    x_4 -= l_12_4 * x_12;
-    x_3 -= l_12_3 * x_12;
-    x_2 -= l_12_2 * x_12;
-    x_1 -= l_12_1 * x_12;
-    x_0 -= l_12_0 * x_12;
-    x_5 -= l_11_5 * x_11;
-    x_4 -= l_11_4 * x_11;
-    x_3 -= l_11_3 * x_11;
-    x_2 -= l_11_2 * x_11;
-    x_1 -= l_11_1 * x_11;
-    x_0 -= l_11_0 * x_11;
-    x_5 -= l_10_5 * x_10;
-    x_4 -= l_10_4 * x_10;
-    x_3 -= l_10_3 * x_10;
-    x_2 -= l_10_2 * x_10;
-    x_1 -= l_10_1 * x_10;
-    x_0 -= l_10_0 * x_10;
-    x_5 -= l_9_5 * x_9;
-    x_4 -= l_9_4 * x_9;
-    x_3 -= l_9_3 * x_9;
-    x_2 -= l_9_2 * x_9;
-    x_1 -= l_9_1 * x_9;
-    x_0 -= l_9_0 * x_9;
-    x_5 -= l_8_5 * x_8;
-    x_4 -= l_8_4 * x_8;
-    x_3 -= l_8_3 * x_8;
-    x_2 -= l_8_2 * x_8;
-    x_1 -= l_8_1 * x_8;
-    x_0 -= l_8_0 * x_8;
-    x_5 -= l_7_5 * x_7;
-    x_4 -= l_7_4 * x_7;
-    x_3 -= l_7_3 * x_7;
-    x_2 -= l_7_2 * x_7;
-    x_1 -= l_7_1 * x_7;
-    x_0 -= l_7_0 * x_7;
-    x_5 -= l_6_5 * x_6;
-    x_4 -= l_6_4 * x_6;
-    x_3 -= l_6_3 * x_6;
-    x_2 -= l_6_2 * x_6;
-    x_1 -= l_6_1 * x_6;
-    x_0 -= l_6_0 * x_6;
-    x_4 -= l_5_4 * x_5;
-    x_3 -= l_5_3 * x_5;
-    x_2 -= l_5_2 * x_5;
-    x_1 -= l_5_1 * x_5;
-    x_0 -= l_5_0 * x_5;
-    x_3 -= l_4_3 * x_4;
-    x_2 -= l_4_2 * x_4;
-    x_1 -= l_4_1 * x_4;
-    x_0 -= l_4_0 * x_4;
-    x_2 -= l_3_2 * x_3;
-    x_1 -= l_3_1 * x_3;
-    x_0 -= l_3_0 * x_3;
-    x_1 -= l_2_1 * x_2;
-    x_0 -= l_2_0 * x_2;
-    x_0 -= l_1_0 * x_1;
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
     x_2 *= inv_d_2;
@@ -5520,75 +8819,75 @@ pub fn forward_dynamics(
     x_12 *= inv_d_12;
     x_13 *= inv_d_13;
     x_14 *= inv_d_14;
-    x_1 -= l_1_0 * x_0;
-    x_2 -= l_2_0 * x_0;
-    x_2 -= l_2_1 * x_1;
-    x_3 -= l_3_0 * x_0;
-    x_3 -= l_3_1 * x_1;
-    x_3 -= l_3_2 * x_2;
-    x_4 -= l_4_0 * x_0;
-    x_4 -= l_4_1 * x_1;
-    x_4 -= l_4_2 * x_2;
-    x_4 -= l_4_3 * x_3;
-    x_5 -= l_5_0 * x_0;
-    x_5 -= l_5_1 * x_1;
-    x_5 -= l_5_2 * x_2;
-    x_5 -= l_5_3 * x_3;
-    x_5 -= l_5_4 * x_4;
-    x_6 -= l_6_0 * x_0;
-    x_6 -= l_6_1 * x_1;
-    x_6 -= l_6_2 * x_2;
-    x_6 -= l_6_3 * x_3;
-    x_6 -= l_6_4 * x_4;
-    x_6 -= l_6_5 * x_5;
-    x_7 -= l_7_0 * x_0;
-    x_7 -= l_7_1 * x_1;
-    x_7 -= l_7_2 * x_2;
-    x_7 -= l_7_3 * x_3;
-    x_7 -= l_7_4 * x_4;
-    x_7 -= l_7_5 * x_5;
-    x_8 -= l_8_0 * x_0;
-    x_8 -= l_8_1 * x_1;
-    x_8 -= l_8_2 * x_2;
-    x_8 -= l_8_3 * x_3;
-    x_8 -= l_8_4 * x_4;
-    x_8 -= l_8_5 * x_5;
-    x_9 -= l_9_0 * x_0;
-    x_9 -= l_9_1 * x_1;
-    x_9 -= l_9_2 * x_2;
-    x_9 -= l_9_3 * x_3;
-    x_9 -= l_9_4 * x_4;
-    x_9 -= l_9_5 * x_5;
-    x_10 -= l_10_0 * x_0;
-    x_10 -= l_10_1 * x_1;
-    x_10 -= l_10_2 * x_2;
-    x_10 -= l_10_3 * x_3;
-    x_10 -= l_10_4 * x_4;
-    x_10 -= l_10_5 * x_5;
-    x_11 -= l_11_0 * x_0;
-    x_11 -= l_11_1 * x_1;
-    x_11 -= l_11_2 * x_2;
-    x_11 -= l_11_3 * x_3;
-    x_11 -= l_11_4 * x_4;
-    x_11 -= l_11_5 * x_5;
-    x_12 -= l_12_0 * x_0;
-    x_12 -= l_12_1 * x_1;
-    x_12 -= l_12_2 * x_2;
-    x_12 -= l_12_3 * x_3;
-    x_12 -= l_12_4 * x_4;
-    x_12 -= l_12_5 * x_5;
-    x_13 -= l_13_0 * x_0;
-    x_13 -= l_13_1 * x_1;
-    x_13 -= l_13_2 * x_2;
-    x_13 -= l_13_3 * x_3;
-    x_13 -= l_13_4 * x_4;
-    x_13 -= l_13_5 * x_5;
-    x_14 -= l_14_0 * x_0;
-    x_14 -= l_14_1 * x_1;
-    x_14 -= l_14_2 * x_2;
-    x_14 -= l_14_3 * x_3;
-    x_14 -= l_14_4 * x_4;
-    x_14 -= l_14_5 * x_5;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;

@@ -13,12 +13,12 @@
 //   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: e6a3a501ad18cec93013bafa22ead2d165f963bf095d14402ad5a4cd31cfddbf
+// Content sha256: e85e5b2621a6342c413d2d5fddc07fa7bbe1ed630b1627440438340e53269e8f
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -127,94 +127,126 @@ pub fn center_of_mass(
     let (s_ang_c, c_ang_c) = sincos(ang_c);
     let t7 = c_ang_b * c_ang_c;
     let t8 = c_ang_b * s_ang_c;
-    let t9 = c_ang_a * c_ang_c - s_ang_c * t5;
-    let t10 = c_ang_a * s_ang_c + c_ang_c * t5;
-    let t11 = s_ang_a * c_ang_c + s_ang_c * t4;
-    let t12 = s_ang_a * s_ang_c - c_ang_c * t4;
-    let t13 = s_ang_b * p.arm_a_mount_y + p.arm_a_mount_z * t7 - p.arm_a_mount_x * t8;
+    let t9 = mul_add(s_ang_c, -t5, c_ang_a * c_ang_c);
+    let t10 = mul_add(c_ang_c, t5, c_ang_a * s_ang_c);
+    let t11 = mul_add(s_ang_c, t4, s_ang_a * c_ang_c);
+    let t12 = mul_add(c_ang_c, -t4, s_ang_a * s_ang_c);
+    let t13 = mul_add(
+        p.arm_a_mount_x,
+        -t8,
+        mul_add(p.arm_a_mount_z, t7, s_ang_b * p.arm_a_mount_y),
+    );
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
     let t14 = p.arm_a_j_origin_z * t7;
     let t15 = (pz + t13) + t14;
-    let t16 = s_ang_b * p.arm_b_mount_y + p.arm_b_mount_z * t7 - p.arm_b_mount_x * t8;
+    let t16 = mul_add(
+        p.arm_b_mount_x,
+        -t8,
+        mul_add(p.arm_b_mount_z, t7, s_ang_b * p.arm_b_mount_y),
+    );
     let t17 = s_ang_b * arm_b_j_dot;
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
     let t18 = p.arm_b_j_origin_z * t7;
     let t19 = (pz + t16) + t18;
-    let t20 = s_ang_b * p.arm_c_mount_y + p.arm_c_mount_z * t7 - p.arm_c_mount_x * t8;
+    let t20 = mul_add(
+        p.arm_c_mount_x,
+        -t8,
+        mul_add(p.arm_c_mount_z, t7, s_ang_b * p.arm_c_mount_y),
+    );
     let t21 = t9 * arm_c_j_dot;
     let t22 = t11 * arm_c_j_dot;
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
     let t23 = p.arm_c_j_origin_z * t7;
     let t24 = (pz + t20) + t23;
-    let t25 = s_ang_b * p.arm_d_mount_y + p.arm_d_mount_z * t7 - p.arm_d_mount_x * t8;
+    let t25 = mul_add(
+        p.arm_d_mount_x,
+        -t8,
+        mul_add(p.arm_d_mount_z, t7, s_ang_b * p.arm_d_mount_y),
+    );
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
     let t26 = p.arm_d_j_origin_z * t7;
     let t27 = (pz + t25) + t26;
-    let t28 = s_ang_b * p.arm_e_mount_y + p.arm_e_mount_z * t7;
+    let t28 = mul_add(p.arm_e_mount_z, t7, s_ang_b * p.arm_e_mount_y);
     let t29 = s_ang_b * arm_e_j_dot;
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
     let t30 = p.arm_e_j_origin_z * t7;
     let t31 = (pz + t28) + t30;
-    let t32 = s_ang_b * p.arm_f_mount_y + p.arm_f_mount_z * t7 - p.arm_f_mount_x * t8;
+    let t32 = mul_add(
+        p.arm_f_mount_x,
+        -t8,
+        mul_add(p.arm_f_mount_z, t7, s_ang_b * p.arm_f_mount_y),
+    );
     let t33 = t9 * arm_f_j_dot;
     let t34 = t11 * arm_f_j_dot;
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
     let t35 = p.arm_f_j_origin_z * t7;
     let t36 = (pz + t32) + t35;
-    let t37 = s_ang_b * p.arm_g_mount_y + p.arm_g_mount_z * t7 - p.arm_g_mount_x * t8;
+    let t37 = mul_add(
+        p.arm_g_mount_x,
+        -t8,
+        mul_add(p.arm_g_mount_z, t7, s_ang_b * p.arm_g_mount_y),
+    );
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
     let t38 = p.arm_g_j_origin_z * t7;
     let t39 = (pz + t37) + t38;
-    let t40 = s_ang_b * p.arm_h_mount_y + p.arm_h_mount_z * t7 - p.arm_h_mount_x * t8;
+    let t40 = mul_add(
+        p.arm_h_mount_x,
+        -t8,
+        mul_add(p.arm_h_mount_z, t7, s_ang_b * p.arm_h_mount_y),
+    );
     let t41 = s_ang_b * arm_h_j_dot;
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
     let t42 = p.arm_h_j_origin_z * t7;
     let t43 = (pz + t40) + t42;
-    let t44 = s_ang_b * p.arm_i_mount_y + p.arm_i_mount_z * t7 - p.arm_i_mount_x * t8;
+    let t44 = mul_add(
+        p.arm_i_mount_x,
+        -t8,
+        mul_add(p.arm_i_mount_z, t7, s_ang_b * p.arm_i_mount_y),
+    );
     let t45 = t9 * arm_i_j_dot;
     let t46 = t11 * arm_i_j_dot;
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
     let t47 = p.arm_i_j_origin_z * t7;
     let t48 = (pz + t44) + t47;
-    let t49 = t9 * p.arm_a_mount_x + t10 * p.arm_a_mount_z - p.arm_a_mount_y * t3;
-    let t50 = t11 * p.arm_a_mount_x + p.arm_a_mount_y * t2 + t12 * p.arm_a_mount_z;
-    let t51 = (px + t49) + t10 * p.arm_a_j_origin_z;
-    let t52 = (py + t50) + t12 * p.arm_a_j_origin_z;
-    let t53 = t9 * p.arm_b_mount_x + t10 * p.arm_b_mount_z - p.arm_b_mount_y * t3;
-    let t54 = t11 * p.arm_b_mount_x + p.arm_b_mount_y * t2 + t12 * p.arm_b_mount_z;
-    let t55 = (px + t53) + t10 * p.arm_b_j_origin_z;
-    let t56 = (py + t54) + t12 * p.arm_b_j_origin_z;
-    let t57 = t9 * p.arm_c_mount_x + t10 * p.arm_c_mount_z - p.arm_c_mount_y * t3;
-    let t58 = t11 * p.arm_c_mount_x + p.arm_c_mount_y * t2 + t12 * p.arm_c_mount_z;
-    let t59 = (px + t57) + t10 * p.arm_c_j_origin_z;
-    let t60 = (py + t58) + t12 * p.arm_c_j_origin_z;
-    let t61 = t9 * p.arm_d_mount_x + t10 * p.arm_d_mount_z - p.arm_d_mount_y * t3;
-    let t62 = t11 * p.arm_d_mount_x + p.arm_d_mount_y * t2 + t12 * p.arm_d_mount_z;
-    let t63 = (px + t61) + t10 * p.arm_d_j_origin_z;
-    let t64 = (py + t62) + t12 * p.arm_d_j_origin_z;
-    let t65 = t10 * p.arm_e_mount_z - p.arm_e_mount_y * t3;
-    let t66 = p.arm_e_mount_y * t2 + t12 * p.arm_e_mount_z;
-    let t67 = (px + t65) + t10 * p.arm_e_j_origin_z;
-    let t68 = (py + t66) + t12 * p.arm_e_j_origin_z;
-    let t69 = t9 * p.arm_f_mount_x + t10 * p.arm_f_mount_z - p.arm_f_mount_y * t3;
-    let t70 = t11 * p.arm_f_mount_x + p.arm_f_mount_y * t2 + t12 * p.arm_f_mount_z;
-    let t71 = (px + t69) + t10 * p.arm_f_j_origin_z;
-    let t72 = (py + t70) + t12 * p.arm_f_j_origin_z;
-    let t73 = t9 * p.arm_g_mount_x + t10 * p.arm_g_mount_z - p.arm_g_mount_y * t3;
-    let t74 = t11 * p.arm_g_mount_x + p.arm_g_mount_y * t2 + t12 * p.arm_g_mount_z;
-    let t75 = (px + t73) + t10 * p.arm_g_j_origin_z;
-    let t76 = (py + t74) + t12 * p.arm_g_j_origin_z;
-    let t77 = t9 * p.arm_h_mount_x + t10 * p.arm_h_mount_z - p.arm_h_mount_y * t3;
-    let t78 = t11 * p.arm_h_mount_x + p.arm_h_mount_y * t2 + t12 * p.arm_h_mount_z;
-    let t79 = (px + t77) + t10 * p.arm_h_j_origin_z;
-    let t80 = (py + t78) + t12 * p.arm_h_j_origin_z;
-    let t81 = t9 * p.arm_i_mount_x + t10 * p.arm_i_mount_z - p.arm_i_mount_y * t3;
-    let t82 = t11 * p.arm_i_mount_x + p.arm_i_mount_y * t2 + t12 * p.arm_i_mount_z;
-    let t83 = (px + t81) + t10 * p.arm_i_j_origin_z;
-    let t84 = (py + t82) + t12 * p.arm_i_j_origin_z;
+    let t49 = mul_add(p.arm_a_mount_y, -t3, mul_add(t10, p.arm_a_mount_z, t9 * p.arm_a_mount_x));
+    let t50 = mul_add(t12, p.arm_a_mount_z, mul_add(p.arm_a_mount_y, t2, t11 * p.arm_a_mount_x));
+    let t51 = mul_add(t10, p.arm_a_j_origin_z, px + t49);
+    let t52 = mul_add(t12, p.arm_a_j_origin_z, py + t50);
+    let t53 = mul_add(p.arm_b_mount_y, -t3, mul_add(t10, p.arm_b_mount_z, t9 * p.arm_b_mount_x));
+    let t54 = mul_add(t12, p.arm_b_mount_z, mul_add(p.arm_b_mount_y, t2, t11 * p.arm_b_mount_x));
+    let t55 = mul_add(t10, p.arm_b_j_origin_z, px + t53);
+    let t56 = mul_add(t12, p.arm_b_j_origin_z, py + t54);
+    let t57 = mul_add(p.arm_c_mount_y, -t3, mul_add(t10, p.arm_c_mount_z, t9 * p.arm_c_mount_x));
+    let t58 = mul_add(t12, p.arm_c_mount_z, mul_add(p.arm_c_mount_y, t2, t11 * p.arm_c_mount_x));
+    let t59 = mul_add(t10, p.arm_c_j_origin_z, px + t57);
+    let t60 = mul_add(t12, p.arm_c_j_origin_z, py + t58);
+    let t61 = mul_add(p.arm_d_mount_y, -t3, mul_add(t10, p.arm_d_mount_z, t9 * p.arm_d_mount_x));
+    let t62 = mul_add(t12, p.arm_d_mount_z, mul_add(p.arm_d_mount_y, t2, t11 * p.arm_d_mount_x));
+    let t63 = mul_add(t10, p.arm_d_j_origin_z, px + t61);
+    let t64 = mul_add(t12, p.arm_d_j_origin_z, py + t62);
+    let t65 = mul_add(p.arm_e_mount_y, -t3, t10 * p.arm_e_mount_z);
+    let t66 = mul_add(t12, p.arm_e_mount_z, p.arm_e_mount_y * t2);
+    let t67 = mul_add(t10, p.arm_e_j_origin_z, px + t65);
+    let t68 = mul_add(t12, p.arm_e_j_origin_z, py + t66);
+    let t69 = mul_add(p.arm_f_mount_y, -t3, mul_add(t10, p.arm_f_mount_z, t9 * p.arm_f_mount_x));
+    let t70 = mul_add(t12, p.arm_f_mount_z, mul_add(p.arm_f_mount_y, t2, t11 * p.arm_f_mount_x));
+    let t71 = mul_add(t10, p.arm_f_j_origin_z, px + t69);
+    let t72 = mul_add(t12, p.arm_f_j_origin_z, py + t70);
+    let t73 = mul_add(p.arm_g_mount_y, -t3, mul_add(t10, p.arm_g_mount_z, t9 * p.arm_g_mount_x));
+    let t74 = mul_add(t12, p.arm_g_mount_z, mul_add(p.arm_g_mount_y, t2, t11 * p.arm_g_mount_x));
+    let t75 = mul_add(t10, p.arm_g_j_origin_z, px + t73);
+    let t76 = mul_add(t12, p.arm_g_j_origin_z, py + t74);
+    let t77 = mul_add(p.arm_h_mount_y, -t3, mul_add(t10, p.arm_h_mount_z, t9 * p.arm_h_mount_x));
+    let t78 = mul_add(t12, p.arm_h_mount_z, mul_add(p.arm_h_mount_y, t2, t11 * p.arm_h_mount_x));
+    let t79 = mul_add(t10, p.arm_h_j_origin_z, px + t77);
+    let t80 = mul_add(t12, p.arm_h_j_origin_z, py + t78);
+    let t81 = mul_add(p.arm_i_mount_y, -t3, mul_add(t10, p.arm_i_mount_z, t9 * p.arm_i_mount_x));
+    let t82 = mul_add(t12, p.arm_i_mount_z, mul_add(p.arm_i_mount_y, t2, t11 * p.arm_i_mount_x));
+    let t83 = mul_add(t10, p.arm_i_j_origin_z, px + t81);
+    let t84 = mul_add(t12, p.arm_i_j_origin_z, py + t82);
     let t85 = ang_c_dot * t2;
     let t86 = ang_c_dot * t3;
-    let t87 = t85 * t0 + t86 * t1;
+    let t87 = mul_add(t86, t1, t85 * t0);
     let t88 = t10 * t87;
     let t89 = t12 * t87;
     let t90 = t0 - t86;
@@ -224,408 +256,653 @@ pub fn center_of_mass(
     let t94 = ang_a_dot + t6;
     let t95 = t10 * t94;
     let t96 = t12 * t94;
-    let t97 = -ang_a_dot * t1 + (t1 * t6 - ang_a_dot * t85);
+    let t97 = mul_add(-ang_a_dot, t1, mul_add(ang_a_dot, -t85, t1 * t6));
     let t98 = t12 * t97;
-    let t99 = ang_a_dot * t0 + (-t0 * t6 - ang_a_dot * t86);
+    let t99 = mul_add(ang_a_dot, t0, mul_add(ang_a_dot, -t86, -t0 * t6));
     let t100 = t10 * t99;
-    let t101 = t13 * t92 - t50 * t94;
-    let t102 = t49 * t94 - t13 * t90;
-    let t103 = t50 * t90 - t49 * t92;
-    let t104 = t14 * t92 - p.arm_a_j_origin_z * t96;
-    let t105 = p.arm_a_j_origin_z * t95 - t14 * t90;
-    let t106 = p.arm_a_j_origin_z * t91 - p.arm_a_j_origin_z * t93;
+    let t101 = mul_add(t50, -t94, t13 * t92);
+    let t102 = mul_add(t13, -t90, t49 * t94);
+    let t103 = mul_add(t49, -t92, t50 * t90);
+    let t104 = mul_add(p.arm_a_j_origin_z, -t96, t14 * t92);
+    let t105 = mul_add(t14, -t90, p.arm_a_j_origin_z * t95);
+    let t106 = mul_add(p.arm_a_j_origin_z, -t93, p.arm_a_j_origin_z * t91);
     let t107 = arm_a_j_dot * t7;
-    let t108 = t90 + t10 * arm_a_j_dot;
-    let t109 = t92 + t12 * arm_a_j_dot;
+    let t108 = mul_add(t10, arm_a_j_dot, t90);
+    let t109 = mul_add(t12, arm_a_j_dot, t92);
     let t110 = t94 + t107;
-    let t111 = t97 + (t92 * t107 - arm_a_j_dot * t96);
-    let t112 = t99 + (arm_a_j_dot * t95 - t90 * t107);
-    let t113 = t87 + (arm_a_j_dot * t91 - arm_a_j_dot * t93);
-    let t114 = t16 * t92 - t54 * t94;
-    let t115 = t53 * t94 - t16 * t90;
-    let t116 = t54 * t90 - t53 * t92;
-    let t117 = t18 * t92 - p.arm_b_j_origin_z * t96;
-    let t118 = p.arm_b_j_origin_z * t95 - t18 * t90;
-    let t119 = p.arm_b_j_origin_z * t91 - p.arm_b_j_origin_z * t93;
+    let t111 = t97 + mul_add(arm_a_j_dot, -t96, t92 * t107);
+    let t112 = t99 + mul_add(t90, -t107, arm_a_j_dot * t95);
+    let t113 = t87 + mul_add(arm_a_j_dot, -t93, arm_a_j_dot * t91);
+    let t114 = mul_add(t54, -t94, t16 * t92);
+    let t115 = mul_add(t16, -t90, t53 * t94);
+    let t116 = mul_add(t53, -t92, t54 * t90);
+    let t117 = mul_add(p.arm_b_j_origin_z, -t96, t18 * t92);
+    let t118 = mul_add(t18, -t90, p.arm_b_j_origin_z * t95);
+    let t119 = mul_add(p.arm_b_j_origin_z, -t93, p.arm_b_j_origin_z * t91);
     let t120 = arm_b_j_dot * t2;
     let t121 = arm_b_j_dot * t3;
     let t122 = t90 - t121;
     let t123 = t92 + t120;
     let t124 = t94 + t17;
-    let t125 = t97 + (t92 * t17 - t94 * t120);
-    let t126 = t99 + (-t90 * t17 - t94 * t121);
-    let t127 = t87 + (t90 * t120 + t92 * t121);
-    let t128 = t20 * t92 - t58 * t94;
-    let t129 = t57 * t94 - t20 * t90;
-    let t130 = t58 * t90 - t57 * t92;
-    let t131 = t23 * t92 - p.arm_c_j_origin_z * t96;
-    let t132 = p.arm_c_j_origin_z * t95 - t23 * t90;
-    let t133 = p.arm_c_j_origin_z * t91 - p.arm_c_j_origin_z * t93;
+    let t125 = t97 + mul_add(t94, -t120, t92 * t17);
+    let t126 = t99 + mul_add(t94, -t121, -t90 * t17);
+    let t127 = t87 + mul_add(t92, t121, t90 * t120);
+    let t128 = mul_add(t58, -t94, t20 * t92);
+    let t129 = mul_add(t20, -t90, t57 * t94);
+    let t130 = mul_add(t57, -t92, t58 * t90);
+    let t131 = mul_add(p.arm_c_j_origin_z, -t96, t23 * t92);
+    let t132 = mul_add(t23, -t90, p.arm_c_j_origin_z * t95);
+    let t133 = mul_add(p.arm_c_j_origin_z, -t93, p.arm_c_j_origin_z * t91);
     let t134 = arm_c_j_dot * t8;
     let t135 = t90 + t21;
     let t136 = t92 + t22;
     let t137 = t94 - t134;
-    let t138 = t97 + (-t94 * t22 - t92 * t134);
-    let t139 = t99 + (t94 * t21 + t90 * t134);
-    let t140 = t87 + (t90 * t22 - t92 * t21);
-    let t141 = t25 * t92 - t62 * t94;
-    let t142 = t61 * t94 - t25 * t90;
-    let t143 = t62 * t90 - t61 * t92;
-    let t144 = t26 * t92 - p.arm_d_j_origin_z * t96;
-    let t145 = p.arm_d_j_origin_z * t95 - t26 * t90;
-    let t146 = p.arm_d_j_origin_z * t91 - p.arm_d_j_origin_z * t93;
+    let t138 = t97 + mul_add(t92, -t134, -t94 * t22);
+    let t139 = t99 + mul_add(t90, t134, t94 * t21);
+    let t140 = t87 + mul_add(t92, -t21, t90 * t22);
+    let t141 = mul_add(t62, -t94, t25 * t92);
+    let t142 = mul_add(t25, -t90, t61 * t94);
+    let t143 = mul_add(t61, -t92, t62 * t90);
+    let t144 = mul_add(p.arm_d_j_origin_z, -t96, t26 * t92);
+    let t145 = mul_add(t26, -t90, p.arm_d_j_origin_z * t95);
+    let t146 = mul_add(p.arm_d_j_origin_z, -t93, p.arm_d_j_origin_z * t91);
     let t147 = arm_d_j_dot * t7;
-    let t148 = t90 + t10 * arm_d_j_dot;
-    let t149 = t92 + t12 * arm_d_j_dot;
+    let t148 = mul_add(t10, arm_d_j_dot, t90);
+    let t149 = mul_add(t12, arm_d_j_dot, t92);
     let t150 = t94 + t147;
-    let t151 = t97 + (t92 * t147 - arm_d_j_dot * t96);
-    let t152 = t99 + (arm_d_j_dot * t95 - t90 * t147);
-    let t153 = t87 + (arm_d_j_dot * t91 - arm_d_j_dot * t93);
-    let t154 = t28 * t92 - t66 * t94;
-    let t155 = t65 * t94 - t28 * t90;
-    let t156 = t66 * t90 - t65 * t92;
-    let t157 = t30 * t92 - p.arm_e_j_origin_z * t96;
-    let t158 = p.arm_e_j_origin_z * t95 - t30 * t90;
-    let t159 = p.arm_e_j_origin_z * t91 - p.arm_e_j_origin_z * t93;
+    let t151 = t97 + mul_add(arm_d_j_dot, -t96, t92 * t147);
+    let t152 = t99 + mul_add(t90, -t147, arm_d_j_dot * t95);
+    let t153 = t87 + mul_add(arm_d_j_dot, -t93, arm_d_j_dot * t91);
+    let t154 = mul_add(t66, -t94, t28 * t92);
+    let t155 = mul_add(t28, -t90, t65 * t94);
+    let t156 = mul_add(t65, -t92, t66 * t90);
+    let t157 = mul_add(p.arm_e_j_origin_z, -t96, t30 * t92);
+    let t158 = mul_add(t30, -t90, p.arm_e_j_origin_z * t95);
+    let t159 = mul_add(p.arm_e_j_origin_z, -t93, p.arm_e_j_origin_z * t91);
     let t160 = arm_e_j_dot * t2;
     let t161 = arm_e_j_dot * t3;
     let t162 = t90 - t161;
     let t163 = t92 + t160;
     let t164 = t94 + t29;
-    let t165 = t97 + (t92 * t29 - t94 * t160);
-    let t166 = t99 + (-t90 * t29 - t94 * t161);
-    let t167 = t87 + (t90 * t160 + t92 * t161);
-    let t168 = t32 * t92 - t70 * t94;
-    let t169 = t69 * t94 - t32 * t90;
-    let t170 = t70 * t90 - t69 * t92;
-    let t171 = t35 * t92 - p.arm_f_j_origin_z * t96;
-    let t172 = p.arm_f_j_origin_z * t95 - t35 * t90;
-    let t173 = p.arm_f_j_origin_z * t91 - p.arm_f_j_origin_z * t93;
+    let t165 = t97 + mul_add(t94, -t160, t92 * t29);
+    let t166 = t99 + mul_add(t94, -t161, -t90 * t29);
+    let t167 = t87 + mul_add(t92, t161, t90 * t160);
+    let t168 = mul_add(t70, -t94, t32 * t92);
+    let t169 = mul_add(t32, -t90, t69 * t94);
+    let t170 = mul_add(t69, -t92, t70 * t90);
+    let t171 = mul_add(p.arm_f_j_origin_z, -t96, t35 * t92);
+    let t172 = mul_add(t35, -t90, p.arm_f_j_origin_z * t95);
+    let t173 = mul_add(p.arm_f_j_origin_z, -t93, p.arm_f_j_origin_z * t91);
     let t174 = arm_f_j_dot * t8;
     let t175 = t90 + t33;
     let t176 = t92 + t34;
     let t177 = t94 - t174;
-    let t178 = t97 + (-t94 * t34 - t92 * t174);
-    let t179 = t99 + (t94 * t33 + t90 * t174);
-    let t180 = t87 + (t90 * t34 - t92 * t33);
-    let t181 = t37 * t92 - t74 * t94;
-    let t182 = t73 * t94 - t37 * t90;
-    let t183 = t74 * t90 - t73 * t92;
-    let t184 = t38 * t92 - p.arm_g_j_origin_z * t96;
-    let t185 = p.arm_g_j_origin_z * t95 - t38 * t90;
-    let t186 = p.arm_g_j_origin_z * t91 - p.arm_g_j_origin_z * t93;
+    let t178 = t97 + mul_add(t92, -t174, -t94 * t34);
+    let t179 = t99 + mul_add(t90, t174, t94 * t33);
+    let t180 = t87 + mul_add(t92, -t33, t90 * t34);
+    let t181 = mul_add(t74, -t94, t37 * t92);
+    let t182 = mul_add(t37, -t90, t73 * t94);
+    let t183 = mul_add(t73, -t92, t74 * t90);
+    let t184 = mul_add(p.arm_g_j_origin_z, -t96, t38 * t92);
+    let t185 = mul_add(t38, -t90, p.arm_g_j_origin_z * t95);
+    let t186 = mul_add(p.arm_g_j_origin_z, -t93, p.arm_g_j_origin_z * t91);
     let t187 = arm_g_j_dot * t7;
-    let t188 = t90 + t10 * arm_g_j_dot;
-    let t189 = t92 + t12 * arm_g_j_dot;
+    let t188 = mul_add(t10, arm_g_j_dot, t90);
+    let t189 = mul_add(t12, arm_g_j_dot, t92);
     let t190 = t94 + t187;
-    let t191 = t97 + (t92 * t187 - arm_g_j_dot * t96);
-    let t192 = t99 + (arm_g_j_dot * t95 - t90 * t187);
-    let t193 = t87 + (arm_g_j_dot * t91 - arm_g_j_dot * t93);
-    let t194 = t40 * t92 - t78 * t94;
-    let t195 = t77 * t94 - t40 * t90;
-    let t196 = t78 * t90 - t77 * t92;
-    let t197 = t42 * t92 - p.arm_h_j_origin_z * t96;
-    let t198 = p.arm_h_j_origin_z * t95 - t42 * t90;
-    let t199 = p.arm_h_j_origin_z * t91 - p.arm_h_j_origin_z * t93;
+    let t191 = t97 + mul_add(arm_g_j_dot, -t96, t92 * t187);
+    let t192 = t99 + mul_add(t90, -t187, arm_g_j_dot * t95);
+    let t193 = t87 + mul_add(arm_g_j_dot, -t93, arm_g_j_dot * t91);
+    let t194 = mul_add(t78, -t94, t40 * t92);
+    let t195 = mul_add(t40, -t90, t77 * t94);
+    let t196 = mul_add(t77, -t92, t78 * t90);
+    let t197 = mul_add(p.arm_h_j_origin_z, -t96, t42 * t92);
+    let t198 = mul_add(t42, -t90, p.arm_h_j_origin_z * t95);
+    let t199 = mul_add(p.arm_h_j_origin_z, -t93, p.arm_h_j_origin_z * t91);
     let t200 = arm_h_j_dot * t2;
     let t201 = arm_h_j_dot * t3;
     let t202 = t90 - t201;
     let t203 = t92 + t200;
     let t204 = t94 + t41;
-    let t205 = t97 + (t92 * t41 - t94 * t200);
-    let t206 = t99 + (-t90 * t41 - t94 * t201);
-    let t207 = t87 + (t90 * t200 + t92 * t201);
-    let t208 = t44 * t92 - t82 * t94;
-    let t209 = t81 * t94 - t44 * t90;
-    let t210 = t82 * t90 - t81 * t92;
-    let t211 = t47 * t92 - p.arm_i_j_origin_z * t96;
-    let t212 = p.arm_i_j_origin_z * t95 - t47 * t90;
-    let t213 = p.arm_i_j_origin_z * t91 - p.arm_i_j_origin_z * t93;
+    let t205 = t97 + mul_add(t94, -t200, t92 * t41);
+    let t206 = t99 + mul_add(t94, -t201, -t90 * t41);
+    let t207 = t87 + mul_add(t92, t201, t90 * t200);
+    let t208 = mul_add(t82, -t94, t44 * t92);
+    let t209 = mul_add(t44, -t90, t81 * t94);
+    let t210 = mul_add(t81, -t92, t82 * t90);
+    let t211 = mul_add(p.arm_i_j_origin_z, -t96, t47 * t92);
+    let t212 = mul_add(t47, -t90, p.arm_i_j_origin_z * t95);
+    let t213 = mul_add(p.arm_i_j_origin_z, -t93, p.arm_i_j_origin_z * t91);
     let t214 = arm_i_j_dot * t8;
     let t215 = t90 + t45;
     let t216 = t92 + t46;
     let t217 = t94 - t214;
-    let t218 = t97 + (-t94 * t46 - t92 * t214);
-    let t219 = t99 + (t94 * t45 + t90 * t214);
-    let t220 = t87 + (t90 * t46 - t92 * t45);
-    let t221 = p.arm_a_j_com_x * (t9 * c_arm_a_j - s_arm_a_j * t3)
-        + p.arm_a_j_com_y * (-c_arm_a_j * t3 - t9 * s_arm_a_j) + t10 * p.arm_a_j_com_z;
-    let t222 = p.arm_a_j_com_x * (t11 * c_arm_a_j + s_arm_a_j * t2)
-        + p.arm_a_j_com_y * (c_arm_a_j * t2 - t11 * s_arm_a_j) + t12 * p.arm_a_j_com_z;
-    let t223 = (s_ang_b * s_arm_a_j - c_arm_a_j * t8) * p.arm_a_j_com_x
-        + (s_arm_a_j * t8 + s_ang_b * c_arm_a_j) * p.arm_a_j_com_y + p.arm_a_j_com_z * t7;
+    let t218 = t97 + mul_add(t92, -t214, -t94 * t46);
+    let t219 = t99 + mul_add(t90, t214, t94 * t45);
+    let t220 = t87 + mul_add(t92, -t45, t90 * t46);
+    let t221 = mul_add(
+        t10,
+        p.arm_a_j_com_z,
+        mul_add(
+            p.arm_a_j_com_y,
+            mul_add(t9, -s_arm_a_j, -c_arm_a_j * t3),
+            p.arm_a_j_com_x * mul_add(s_arm_a_j, -t3, t9 * c_arm_a_j),
+        ),
+    );
+    let t222 = mul_add(
+        t12,
+        p.arm_a_j_com_z,
+        mul_add(
+            p.arm_a_j_com_y,
+            mul_add(t11, -s_arm_a_j, c_arm_a_j * t2),
+            p.arm_a_j_com_x * mul_add(s_arm_a_j, t2, t11 * c_arm_a_j),
+        ),
+    );
+    let t223 = mul_add(
+        p.arm_a_j_com_z,
+        t7,
+        mul_add(
+            mul_add(s_ang_b, c_arm_a_j, s_arm_a_j * t8),
+            p.arm_a_j_com_y,
+            mul_add(c_arm_a_j, -t8, s_ang_b * s_arm_a_j) * p.arm_a_j_com_x,
+        ),
+    );
     let t224 = p.arm_a_j_mass * (t51 + t221);
     let t225 = p.arm_a_j_mass * (t52 + t222);
     let t226 = p.arm_a_j_mass * (t15 + t223);
-    let t227 = t109 * t223 - t110 * t222;
-    let t228 = t110 * t221 - t108 * t223;
-    let t229 = t108 * t222 - t109 * t221;
-    let t230 = p.arm_b_j_com_x * (t9 * c_arm_b_j - t10 * s_arm_b_j)
-        + p.arm_b_j_com_z * (t9 * s_arm_b_j + t10 * c_arm_b_j) - p.arm_b_j_com_y * t3;
-    let t231 = p.arm_b_j_com_x * (t11 * c_arm_b_j - t12 * s_arm_b_j) + p.arm_b_j_com_y * t2
-        + p.arm_b_j_com_z * (t11 * s_arm_b_j + t12 * c_arm_b_j);
-    let t232 = (-c_arm_b_j * t8 - s_arm_b_j * t7) * p.arm_b_j_com_x + s_ang_b * p.arm_b_j_com_y
-        + (c_arm_b_j * t7 - s_arm_b_j * t8) * p.arm_b_j_com_z;
+    let t227 = mul_add(t110, -t222, t109 * t223);
+    let t228 = mul_add(t108, -t223, t110 * t221);
+    let t229 = mul_add(t109, -t221, t108 * t222);
+    let t230 = mul_add(
+        p.arm_b_j_com_y,
+        -t3,
+        mul_add(
+            p.arm_b_j_com_z,
+            mul_add(t10, c_arm_b_j, t9 * s_arm_b_j),
+            p.arm_b_j_com_x * mul_add(t10, -s_arm_b_j, t9 * c_arm_b_j),
+        ),
+    );
+    let t231 = mul_add(
+        p.arm_b_j_com_z,
+        mul_add(t12, c_arm_b_j, t11 * s_arm_b_j),
+        mul_add(p.arm_b_j_com_y, t2, p.arm_b_j_com_x * mul_add(t12, -s_arm_b_j, t11 * c_arm_b_j)),
+    );
+    let t232 = mul_add(
+        mul_add(s_arm_b_j, -t8, c_arm_b_j * t7),
+        p.arm_b_j_com_z,
+        mul_add(
+            s_ang_b,
+            p.arm_b_j_com_y,
+            mul_add(s_arm_b_j, -t7, -c_arm_b_j * t8) * p.arm_b_j_com_x,
+        ),
+    );
     let t233 = p.arm_b_j_mass * (t55 + t230);
     let t234 = p.arm_b_j_mass * (t56 + t231);
     let t235 = p.arm_b_j_mass * (t19 + t232);
-    let t236 = t123 * t232 - t124 * t231;
-    let t237 = t124 * t230 - t122 * t232;
-    let t238 = t122 * t231 - t123 * t230;
-    let t239 = t9 * p.arm_c_j_com_x + p.arm_c_j_com_y * (-c_arm_c_j * t3 + t10 * s_arm_c_j)
-        + p.arm_c_j_com_z * (t10 * c_arm_c_j + s_arm_c_j * t3);
-    let t240 = t11 * p.arm_c_j_com_x + p.arm_c_j_com_y * (c_arm_c_j * t2 + t12 * s_arm_c_j)
-        + p.arm_c_j_com_z * (t12 * c_arm_c_j - s_arm_c_j * t2);
-    let t241 = (s_ang_b * c_arm_c_j + s_arm_c_j * t7) * p.arm_c_j_com_y
-        + (c_arm_c_j * t7 - s_ang_b * s_arm_c_j) * p.arm_c_j_com_z - p.arm_c_j_com_x * t8;
+    let t236 = mul_add(t124, -t231, t123 * t232);
+    let t237 = mul_add(t122, -t232, t124 * t230);
+    let t238 = mul_add(t123, -t230, t122 * t231);
+    let t239 = mul_add(
+        p.arm_c_j_com_z,
+        mul_add(s_arm_c_j, t3, t10 * c_arm_c_j),
+        mul_add(p.arm_c_j_com_y, mul_add(t10, s_arm_c_j, -c_arm_c_j * t3), t9 * p.arm_c_j_com_x),
+    );
+    let t240 = mul_add(
+        p.arm_c_j_com_z,
+        mul_add(s_arm_c_j, -t2, t12 * c_arm_c_j),
+        mul_add(p.arm_c_j_com_y, mul_add(t12, s_arm_c_j, c_arm_c_j * t2), t11 * p.arm_c_j_com_x),
+    );
+    let t241 = mul_add(
+        p.arm_c_j_com_x,
+        -t8,
+        mul_add(
+            mul_add(s_ang_b, -s_arm_c_j, c_arm_c_j * t7),
+            p.arm_c_j_com_z,
+            mul_add(s_arm_c_j, t7, s_ang_b * c_arm_c_j) * p.arm_c_j_com_y,
+        ),
+    );
     let t242 = p.arm_c_j_mass * (t59 + t239);
     let t243 = p.arm_c_j_mass * (t60 + t240);
     let t244 = p.arm_c_j_mass * (t24 + t241);
-    let t245 = t136 * t241 - t137 * t240;
-    let t246 = t137 * t239 - t135 * t241;
-    let t247 = t135 * t240 - t136 * t239;
-    let t248 = p.arm_d_j_com_x * (t9 * c_arm_d_j - s_arm_d_j * t3)
-        + p.arm_d_j_com_y * (-c_arm_d_j * t3 - t9 * s_arm_d_j) + t10 * p.arm_d_j_com_z;
-    let t249 = p.arm_d_j_com_x * (t11 * c_arm_d_j + s_arm_d_j * t2)
-        + p.arm_d_j_com_y * (c_arm_d_j * t2 - t11 * s_arm_d_j) + t12 * p.arm_d_j_com_z;
-    let t250 = (s_ang_b * s_arm_d_j - c_arm_d_j * t8) * p.arm_d_j_com_x
-        + (s_arm_d_j * t8 + s_ang_b * c_arm_d_j) * p.arm_d_j_com_y + p.arm_d_j_com_z * t7;
+    let t245 = mul_add(t137, -t240, t136 * t241);
+    let t246 = mul_add(t135, -t241, t137 * t239);
+    let t247 = mul_add(t136, -t239, t135 * t240);
+    let t248 = mul_add(
+        t10,
+        p.arm_d_j_com_z,
+        mul_add(
+            p.arm_d_j_com_y,
+            mul_add(t9, -s_arm_d_j, -c_arm_d_j * t3),
+            p.arm_d_j_com_x * mul_add(s_arm_d_j, -t3, t9 * c_arm_d_j),
+        ),
+    );
+    let t249 = mul_add(
+        t12,
+        p.arm_d_j_com_z,
+        mul_add(
+            p.arm_d_j_com_y,
+            mul_add(t11, -s_arm_d_j, c_arm_d_j * t2),
+            p.arm_d_j_com_x * mul_add(s_arm_d_j, t2, t11 * c_arm_d_j),
+        ),
+    );
+    let t250 = mul_add(
+        p.arm_d_j_com_z,
+        t7,
+        mul_add(
+            mul_add(s_ang_b, c_arm_d_j, s_arm_d_j * t8),
+            p.arm_d_j_com_y,
+            mul_add(c_arm_d_j, -t8, s_ang_b * s_arm_d_j) * p.arm_d_j_com_x,
+        ),
+    );
     let t251 = p.arm_d_j_mass * (t63 + t248);
     let t252 = p.arm_d_j_mass * (t64 + t249);
     let t253 = p.arm_d_j_mass * (t27 + t250);
-    let t254 = t149 * t250 - t150 * t249;
-    let t255 = t150 * t248 - t148 * t250;
-    let t256 = t148 * t249 - t149 * t248;
-    let t257 = p.arm_e_j_com_x * (t9 * c_arm_e_j - t10 * s_arm_e_j)
-        + p.arm_e_j_com_z * (t9 * s_arm_e_j + t10 * c_arm_e_j) - p.arm_e_j_com_y * t3;
-    let t258 = p.arm_e_j_com_x * (t11 * c_arm_e_j - t12 * s_arm_e_j) + p.arm_e_j_com_y * t2
-        + p.arm_e_j_com_z * (t11 * s_arm_e_j + t12 * c_arm_e_j);
-    let t259 = (-c_arm_e_j * t8 - s_arm_e_j * t7) * p.arm_e_j_com_x + s_ang_b * p.arm_e_j_com_y
-        + (c_arm_e_j * t7 - s_arm_e_j * t8) * p.arm_e_j_com_z;
+    let t254 = mul_add(t150, -t249, t149 * t250);
+    let t255 = mul_add(t148, -t250, t150 * t248);
+    let t256 = mul_add(t149, -t248, t148 * t249);
+    let t257 = mul_add(
+        p.arm_e_j_com_y,
+        -t3,
+        mul_add(
+            p.arm_e_j_com_z,
+            mul_add(t10, c_arm_e_j, t9 * s_arm_e_j),
+            p.arm_e_j_com_x * mul_add(t10, -s_arm_e_j, t9 * c_arm_e_j),
+        ),
+    );
+    let t258 = mul_add(
+        p.arm_e_j_com_z,
+        mul_add(t12, c_arm_e_j, t11 * s_arm_e_j),
+        mul_add(p.arm_e_j_com_y, t2, p.arm_e_j_com_x * mul_add(t12, -s_arm_e_j, t11 * c_arm_e_j)),
+    );
+    let t259 = mul_add(
+        mul_add(s_arm_e_j, -t8, c_arm_e_j * t7),
+        p.arm_e_j_com_z,
+        mul_add(
+            s_ang_b,
+            p.arm_e_j_com_y,
+            mul_add(s_arm_e_j, -t7, -c_arm_e_j * t8) * p.arm_e_j_com_x,
+        ),
+    );
     let t260 = p.arm_e_j_mass * (t67 + t257);
     let t261 = p.arm_e_j_mass * (t68 + t258);
     let t262 = p.arm_e_j_mass * (t31 + t259);
-    let t263 = t163 * t259 - t164 * t258;
-    let t264 = t164 * t257 - t162 * t259;
-    let t265 = t162 * t258 - t163 * t257;
-    let t266 = t9 * p.arm_f_j_com_x + p.arm_f_j_com_y * (-c_arm_f_j * t3 + t10 * s_arm_f_j)
-        + p.arm_f_j_com_z * (t10 * c_arm_f_j + s_arm_f_j * t3);
-    let t267 = t11 * p.arm_f_j_com_x + p.arm_f_j_com_y * (c_arm_f_j * t2 + t12 * s_arm_f_j)
-        + p.arm_f_j_com_z * (t12 * c_arm_f_j - s_arm_f_j * t2);
-    let t268 = (s_ang_b * c_arm_f_j + s_arm_f_j * t7) * p.arm_f_j_com_y
-        + (c_arm_f_j * t7 - s_ang_b * s_arm_f_j) * p.arm_f_j_com_z - p.arm_f_j_com_x * t8;
+    let t263 = mul_add(t164, -t258, t163 * t259);
+    let t264 = mul_add(t162, -t259, t164 * t257);
+    let t265 = mul_add(t163, -t257, t162 * t258);
+    let t266 = mul_add(
+        p.arm_f_j_com_z,
+        mul_add(s_arm_f_j, t3, t10 * c_arm_f_j),
+        mul_add(p.arm_f_j_com_y, mul_add(t10, s_arm_f_j, -c_arm_f_j * t3), t9 * p.arm_f_j_com_x),
+    );
+    let t267 = mul_add(
+        p.arm_f_j_com_z,
+        mul_add(s_arm_f_j, -t2, t12 * c_arm_f_j),
+        mul_add(p.arm_f_j_com_y, mul_add(t12, s_arm_f_j, c_arm_f_j * t2), t11 * p.arm_f_j_com_x),
+    );
+    let t268 = mul_add(
+        p.arm_f_j_com_x,
+        -t8,
+        mul_add(
+            mul_add(s_ang_b, -s_arm_f_j, c_arm_f_j * t7),
+            p.arm_f_j_com_z,
+            mul_add(s_arm_f_j, t7, s_ang_b * c_arm_f_j) * p.arm_f_j_com_y,
+        ),
+    );
     let t269 = p.arm_f_j_mass * (t71 + t266);
     let t270 = p.arm_f_j_mass * (t72 + t267);
     let t271 = p.arm_f_j_mass * (t36 + t268);
-    let t272 = t176 * t268 - t177 * t267;
-    let t273 = t177 * t266 - t175 * t268;
-    let t274 = t175 * t267 - t176 * t266;
-    let t275 = p.arm_g_j_com_x * (t9 * c_arm_g_j - s_arm_g_j * t3)
-        + p.arm_g_j_com_y * (-c_arm_g_j * t3 - t9 * s_arm_g_j) + t10 * p.arm_g_j_com_z;
-    let t276 = p.arm_g_j_com_x * (t11 * c_arm_g_j + s_arm_g_j * t2)
-        + p.arm_g_j_com_y * (c_arm_g_j * t2 - t11 * s_arm_g_j) + t12 * p.arm_g_j_com_z;
-    let t277 = (s_ang_b * s_arm_g_j - c_arm_g_j * t8) * p.arm_g_j_com_x
-        + (s_arm_g_j * t8 + s_ang_b * c_arm_g_j) * p.arm_g_j_com_y + p.arm_g_j_com_z * t7;
+    let t272 = mul_add(t177, -t267, t176 * t268);
+    let t273 = mul_add(t175, -t268, t177 * t266);
+    let t274 = mul_add(t176, -t266, t175 * t267);
+    let t275 = mul_add(
+        t10,
+        p.arm_g_j_com_z,
+        mul_add(
+            p.arm_g_j_com_y,
+            mul_add(t9, -s_arm_g_j, -c_arm_g_j * t3),
+            p.arm_g_j_com_x * mul_add(s_arm_g_j, -t3, t9 * c_arm_g_j),
+        ),
+    );
+    let t276 = mul_add(
+        t12,
+        p.arm_g_j_com_z,
+        mul_add(
+            p.arm_g_j_com_y,
+            mul_add(t11, -s_arm_g_j, c_arm_g_j * t2),
+            p.arm_g_j_com_x * mul_add(s_arm_g_j, t2, t11 * c_arm_g_j),
+        ),
+    );
+    let t277 = mul_add(
+        p.arm_g_j_com_z,
+        t7,
+        mul_add(
+            mul_add(s_ang_b, c_arm_g_j, s_arm_g_j * t8),
+            p.arm_g_j_com_y,
+            mul_add(c_arm_g_j, -t8, s_ang_b * s_arm_g_j) * p.arm_g_j_com_x,
+        ),
+    );
     let t278 = p.arm_g_j_mass * (t75 + t275);
     let t279 = p.arm_g_j_mass * (t76 + t276);
     let t280 = p.arm_g_j_mass * (t39 + t277);
-    let t281 = t189 * t277 - t190 * t276;
-    let t282 = t190 * t275 - t188 * t277;
-    let t283 = t188 * t276 - t189 * t275;
-    let t284 = p.arm_h_j_com_x * (t9 * c_arm_h_j - t10 * s_arm_h_j)
-        + p.arm_h_j_com_z * (t9 * s_arm_h_j + t10 * c_arm_h_j) - p.arm_h_j_com_y * t3;
-    let t285 = p.arm_h_j_com_x * (t11 * c_arm_h_j - t12 * s_arm_h_j) + p.arm_h_j_com_y * t2
-        + p.arm_h_j_com_z * (t11 * s_arm_h_j + t12 * c_arm_h_j);
-    let t286 = (-c_arm_h_j * t8 - s_arm_h_j * t7) * p.arm_h_j_com_x + s_ang_b * p.arm_h_j_com_y
-        + (c_arm_h_j * t7 - s_arm_h_j * t8) * p.arm_h_j_com_z;
+    let t281 = mul_add(t190, -t276, t189 * t277);
+    let t282 = mul_add(t188, -t277, t190 * t275);
+    let t283 = mul_add(t189, -t275, t188 * t276);
+    let t284 = mul_add(
+        p.arm_h_j_com_y,
+        -t3,
+        mul_add(
+            p.arm_h_j_com_z,
+            mul_add(t10, c_arm_h_j, t9 * s_arm_h_j),
+            p.arm_h_j_com_x * mul_add(t10, -s_arm_h_j, t9 * c_arm_h_j),
+        ),
+    );
+    let t285 = mul_add(
+        p.arm_h_j_com_z,
+        mul_add(t12, c_arm_h_j, t11 * s_arm_h_j),
+        mul_add(p.arm_h_j_com_y, t2, p.arm_h_j_com_x * mul_add(t12, -s_arm_h_j, t11 * c_arm_h_j)),
+    );
+    let t286 = mul_add(
+        mul_add(s_arm_h_j, -t8, c_arm_h_j * t7),
+        p.arm_h_j_com_z,
+        mul_add(
+            s_ang_b,
+            p.arm_h_j_com_y,
+            mul_add(s_arm_h_j, -t7, -c_arm_h_j * t8) * p.arm_h_j_com_x,
+        ),
+    );
     let t287 = p.arm_h_j_mass * (t79 + t284);
     let t288 = p.arm_h_j_mass * (t80 + t285);
     let t289 = p.arm_h_j_mass * (t43 + t286);
-    let t290 = t203 * t286 - t204 * t285;
-    let t291 = t204 * t284 - t202 * t286;
-    let t292 = t202 * t285 - t203 * t284;
-    let t293 = t9 * p.arm_i_j_com_x + p.arm_i_j_com_y * (-c_arm_i_j * t3 + t10 * s_arm_i_j)
-        + p.arm_i_j_com_z * (t10 * c_arm_i_j + s_arm_i_j * t3);
-    let t294 = t11 * p.arm_i_j_com_x + p.arm_i_j_com_y * (c_arm_i_j * t2 + t12 * s_arm_i_j)
-        + p.arm_i_j_com_z * (t12 * c_arm_i_j - s_arm_i_j * t2);
-    let t295 = (s_ang_b * c_arm_i_j + s_arm_i_j * t7) * p.arm_i_j_com_y
-        + (c_arm_i_j * t7 - s_ang_b * s_arm_i_j) * p.arm_i_j_com_z - p.arm_i_j_com_x * t8;
+    let t290 = mul_add(t204, -t285, t203 * t286);
+    let t291 = mul_add(t202, -t286, t204 * t284);
+    let t292 = mul_add(t203, -t284, t202 * t285);
+    let t293 = mul_add(
+        p.arm_i_j_com_z,
+        mul_add(s_arm_i_j, t3, t10 * c_arm_i_j),
+        mul_add(p.arm_i_j_com_y, mul_add(t10, s_arm_i_j, -c_arm_i_j * t3), t9 * p.arm_i_j_com_x),
+    );
+    let t294 = mul_add(
+        p.arm_i_j_com_z,
+        mul_add(s_arm_i_j, -t2, t12 * c_arm_i_j),
+        mul_add(p.arm_i_j_com_y, mul_add(t12, s_arm_i_j, c_arm_i_j * t2), t11 * p.arm_i_j_com_x),
+    );
+    let t295 = mul_add(
+        p.arm_i_j_com_x,
+        -t8,
+        mul_add(
+            mul_add(s_ang_b, -s_arm_i_j, c_arm_i_j * t7),
+            p.arm_i_j_com_z,
+            mul_add(s_arm_i_j, t7, s_ang_b * c_arm_i_j) * p.arm_i_j_com_y,
+        ),
+    );
     let t296 = p.arm_i_j_mass * (t83 + t293);
     let t297 = p.arm_i_j_mass * (t84 + t294);
     let t298 = p.arm_i_j_mass * (t48 + t295);
-    let t299 = t216 * t295 - t217 * t294;
-    let t300 = t217 * t293 - t215 * t295;
-    let t301 = t215 * t294 - t216 * t293;
-    let t302 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
-        + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass;
-    com_bias[0] = (p.arm_a_j_mass * ((((t13 * t99 - t50 * t87) + (t92 * t103 - t94 * t102))
-                    + ((t14 * t99 - p.arm_a_j_origin_z * t89) + (t92 * t106 - t94 * t105)))
-                + ((t112 * t223 - t113 * t222) + (t109 * t229 - t110 * t228)))
-            + p.arm_b_j_mass * ((((t16 * t99 - t54 * t87) + (t92 * t116 - t94 * t115))
-                        + ((t18 * t99 - p.arm_b_j_origin_z * t89) + (t92 * t119 - t94 * t118)))
-                    + ((t126 * t232 - t127 * t231) + (t123 * t238 - t124 * t237)))
-            + p.arm_c_j_mass * ((((t20 * t99 - t58 * t87) + (t92 * t130 - t94 * t129))
-                        + ((t23 * t99 - p.arm_c_j_origin_z * t89) + (t92 * t133 - t94 * t132)))
-                    + ((t139 * t241 - t140 * t240) + (t136 * t247 - t137 * t246)))
-            + p.arm_d_j_mass * ((((t25 * t99 - t62 * t87) + (t92 * t143 - t94 * t142))
-                        + ((t26 * t99 - p.arm_d_j_origin_z * t89) + (t92 * t146 - t94 * t145)))
-                    + ((t152 * t250 - t153 * t249) + (t149 * t256 - t150 * t255)))
-            + p.arm_e_j_mass * ((((t28 * t99 - t66 * t87) + (t92 * t156 - t94 * t155))
-                        + ((t30 * t99 - p.arm_e_j_origin_z * t89) + (t92 * t159 - t94 * t158)))
-                    + ((t166 * t259 - t167 * t258) + (t163 * t265 - t164 * t264)))
-            + p.arm_f_j_mass * ((((t32 * t99 - t70 * t87) + (t92 * t170 - t94 * t169))
-                        + ((t35 * t99 - p.arm_f_j_origin_z * t89) + (t92 * t173 - t94 * t172)))
-                    + ((t179 * t268 - t180 * t267) + (t176 * t274 - t177 * t273)))
-            + p.arm_g_j_mass * ((((t37 * t99 - t74 * t87) + (t92 * t183 - t94 * t182))
-                        + ((t38 * t99 - p.arm_g_j_origin_z * t89) + (t92 * t186 - t94 * t185)))
-                    + ((t192 * t277 - t193 * t276) + (t189 * t283 - t190 * t282)))
-            + p.arm_h_j_mass * ((((t40 * t99 - t78 * t87) + (t92 * t196 - t94 * t195))
-                        + ((t42 * t99 - p.arm_h_j_origin_z * t89) + (t92 * t199 - t94 * t198)))
-                    + ((t206 * t286 - t207 * t285) + (t203 * t292 - t204 * t291)))
-            + p.arm_i_j_mass * ((((t44 * t99 - t82 * t87) + (t92 * t210 - t94 * t209))
-                        + ((t47 * t99 - p.arm_i_j_origin_z * t89) + (t92 * t213 - t94 * t212)))
-                    + ((t219 * t295 - t220 * t294) + (t216 * t301 - t217 * t300)))) / t302;
-    com_bias[1] = (p.arm_a_j_mass * ((((t49 * t87 - t13 * t97) + (t94 * t101 - t90 * t103))
-                    + ((p.arm_a_j_origin_z * t88 - t14 * t97) + (t94 * t104 - t90 * t106)))
-                + ((t113 * t221 - t111 * t223) + (t110 * t227 - t108 * t229)))
-            + p.arm_b_j_mass * ((((t53 * t87 - t16 * t97) + (t94 * t114 - t90 * t116))
-                        + ((p.arm_b_j_origin_z * t88 - t18 * t97) + (t94 * t117 - t90 * t119)))
-                    + ((t127 * t230 - t125 * t232) + (t124 * t236 - t122 * t238)))
-            + p.arm_c_j_mass * ((((t57 * t87 - t20 * t97) + (t94 * t128 - t90 * t130))
-                        + ((p.arm_c_j_origin_z * t88 - t23 * t97) + (t94 * t131 - t90 * t133)))
-                    + ((t140 * t239 - t138 * t241) + (t137 * t245 - t135 * t247)))
-            + p.arm_d_j_mass * ((((t61 * t87 - t25 * t97) + (t94 * t141 - t90 * t143))
-                        + ((p.arm_d_j_origin_z * t88 - t26 * t97) + (t94 * t144 - t90 * t146)))
-                    + ((t153 * t248 - t151 * t250) + (t150 * t254 - t148 * t256)))
-            + p.arm_e_j_mass * ((((t65 * t87 - t28 * t97) + (t94 * t154 - t90 * t156))
-                        + ((p.arm_e_j_origin_z * t88 - t30 * t97) + (t94 * t157 - t90 * t159)))
-                    + ((t167 * t257 - t165 * t259) + (t164 * t263 - t162 * t265)))
-            + p.arm_f_j_mass * ((((t69 * t87 - t32 * t97) + (t94 * t168 - t90 * t170))
-                        + ((p.arm_f_j_origin_z * t88 - t35 * t97) + (t94 * t171 - t90 * t173)))
-                    + ((t180 * t266 - t178 * t268) + (t177 * t272 - t175 * t274)))
-            + p.arm_g_j_mass * ((((t73 * t87 - t37 * t97) + (t94 * t181 - t90 * t183))
-                        + ((p.arm_g_j_origin_z * t88 - t38 * t97) + (t94 * t184 - t90 * t186)))
-                    + ((t193 * t275 - t191 * t277) + (t190 * t281 - t188 * t283)))
-            + p.arm_h_j_mass * ((((t77 * t87 - t40 * t97) + (t94 * t194 - t90 * t196))
-                        + ((p.arm_h_j_origin_z * t88 - t42 * t97) + (t94 * t197 - t90 * t199)))
-                    + ((t207 * t284 - t205 * t286) + (t204 * t290 - t202 * t292)))
-            + p.arm_i_j_mass * ((((t81 * t87 - t44 * t97) + (t94 * t208 - t90 * t210))
-                        + ((p.arm_i_j_origin_z * t88 - t47 * t97) + (t94 * t211 - t90 * t213)))
-                    + ((t220 * t293 - t218 * t295) + (t217 * t299 - t215 * t301)))) / t302;
-    com_bias[2] = (p.arm_a_j_mass * ((((t50 * t97 - t49 * t99) + (t90 * t102 - t92 * t101))
-                    + ((p.arm_a_j_origin_z * t98 - p.arm_a_j_origin_z * t100)
-                            + (t90 * t105 - t92 * t104)))
-                + ((t111 * t222 - t112 * t221) + (t108 * t228 - t109 * t227)))
-            + p.arm_b_j_mass * ((((t54 * t97 - t53 * t99) + (t90 * t115 - t92 * t114))
-                        + ((p.arm_b_j_origin_z * t98 - p.arm_b_j_origin_z * t100)
-                                + (t90 * t118 - t92 * t117)))
-                    + ((t125 * t231 - t126 * t230) + (t122 * t237 - t123 * t236)))
-            + p.arm_c_j_mass * ((((t58 * t97 - t57 * t99) + (t90 * t129 - t92 * t128))
-                        + ((p.arm_c_j_origin_z * t98 - p.arm_c_j_origin_z * t100)
-                                + (t90 * t132 - t92 * t131)))
-                    + ((t138 * t240 - t139 * t239) + (t135 * t246 - t136 * t245)))
-            + p.arm_d_j_mass * ((((t62 * t97 - t61 * t99) + (t90 * t142 - t92 * t141))
-                        + ((p.arm_d_j_origin_z * t98 - p.arm_d_j_origin_z * t100)
-                                + (t90 * t145 - t92 * t144)))
-                    + ((t151 * t249 - t152 * t248) + (t148 * t255 - t149 * t254)))
-            + p.arm_e_j_mass * ((((t66 * t97 - t65 * t99) + (t90 * t155 - t92 * t154))
-                        + ((p.arm_e_j_origin_z * t98 - p.arm_e_j_origin_z * t100)
-                                + (t90 * t158 - t92 * t157)))
-                    + ((t165 * t258 - t166 * t257) + (t162 * t264 - t163 * t263)))
-            + p.arm_f_j_mass * ((((t70 * t97 - t69 * t99) + (t90 * t169 - t92 * t168))
-                        + ((p.arm_f_j_origin_z * t98 - p.arm_f_j_origin_z * t100)
-                                + (t90 * t172 - t92 * t171)))
-                    + ((t178 * t267 - t179 * t266) + (t175 * t273 - t176 * t272)))
-            + p.arm_g_j_mass * ((((t74 * t97 - t73 * t99) + (t90 * t182 - t92 * t181))
-                        + ((p.arm_g_j_origin_z * t98 - p.arm_g_j_origin_z * t100)
-                                + (t90 * t185 - t92 * t184)))
-                    + ((t191 * t276 - t192 * t275) + (t188 * t282 - t189 * t281)))
-            + p.arm_h_j_mass * ((((t78 * t97 - t77 * t99) + (t90 * t195 - t92 * t194))
-                        + ((p.arm_h_j_origin_z * t98 - p.arm_h_j_origin_z * t100)
-                                + (t90 * t198 - t92 * t197)))
-                    + ((t205 * t285 - t206 * t284) + (t202 * t291 - t203 * t290)))
-            + p.arm_i_j_mass * ((((t82 * t97 - t81 * t99) + (t90 * t209 - t92 * t208))
-                        + ((p.arm_i_j_origin_z * t98 - p.arm_i_j_origin_z * t100)
-                                + (t90 * t212 - t92 * t211)))
-                    + ((t218 * t294 - t219 * t293) + (t215 * t300 - t216 * t299)))) / t302;
-    let t303 = px * p.platform_mass + t224 + t233 + t242 + t251 + t260 + t269 + t278 + t287 + t296;
+    let t299 = mul_add(t217, -t294, t216 * t295);
+    let t300 = mul_add(t215, -t295, t217 * t293);
+    let t301 = mul_add(t216, -t293, t215 * t294);
+    let t302 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass
+        + (p.arm_d_j_mass + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass)
+        + (p.arm_h_j_mass + p.arm_i_j_mass);
+    com_bias[0] = (mul_add(
+            p.arm_d_j_mass,
+            ((mul_add(t62, -t87, t25 * t99) + mul_add(t94, -t142, t92 * t143))
+                    + (mul_add(p.arm_d_j_origin_z, -t89, t26 * t99)
+                            + mul_add(t94, -t145, t92 * t146)))
+                + (mul_add(t153, -t249, t152 * t250) + mul_add(t150, -t255, t149 * t256)),
+            mul_add(
+                p.arm_c_j_mass,
+                ((mul_add(t58, -t87, t20 * t99) + mul_add(t94, -t129, t92 * t130))
+                        + (mul_add(p.arm_c_j_origin_z, -t89, t23 * t99)
+                                + mul_add(t94, -t132, t92 * t133)))
+                    + (mul_add(t140, -t240, t139 * t241) + mul_add(t137, -t246, t136 * t247)),
+                mul_add(
+                    p.arm_b_j_mass,
+                    ((mul_add(t54, -t87, t16 * t99) + mul_add(t94, -t115, t92 * t116))
+                            + (mul_add(p.arm_b_j_origin_z, -t89, t18 * t99)
+                                    + mul_add(t94, -t118, t92 * t119)))
+                        + (mul_add(t127, -t231, t126 * t232) + mul_add(t124, -t237, t123 * t238)),
+                    p.arm_a_j_mass * (((mul_add(t50, -t87, t13 * t99)
+                                    + mul_add(t94, -t102, t92 * t103))
+                                + (mul_add(p.arm_a_j_origin_z, -t89, t14 * t99)
+                                        + mul_add(t94, -t105, t92 * t106)))
+                            + (mul_add(t113, -t222, t112 * t223)
+                                    + mul_add(t110, -t228, t109 * t229))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.arm_h_j_mass,
+                ((mul_add(t78, -t87, t40 * t99) + mul_add(t94, -t195, t92 * t196))
+                        + (mul_add(p.arm_h_j_origin_z, -t89, t42 * t99)
+                                + mul_add(t94, -t198, t92 * t199)))
+                    + (mul_add(t207, -t285, t206 * t286) + mul_add(t204, -t291, t203 * t292)),
+                mul_add(
+                    p.arm_g_j_mass,
+                    ((mul_add(t74, -t87, t37 * t99) + mul_add(t94, -t182, t92 * t183))
+                            + (mul_add(p.arm_g_j_origin_z, -t89, t38 * t99)
+                                    + mul_add(t94, -t185, t92 * t186)))
+                        + (mul_add(t193, -t276, t192 * t277) + mul_add(t190, -t282, t189 * t283)),
+                    mul_add(
+                        p.arm_f_j_mass,
+                        ((mul_add(t70, -t87, t32 * t99) + mul_add(t94, -t169, t92 * t170))
+                                + (mul_add(p.arm_f_j_origin_z, -t89, t35 * t99)
+                                        + mul_add(t94, -t172, t92 * t173)))
+                            + (mul_add(t180, -t267, t179 * t268)
+                                    + mul_add(t177, -t273, t176 * t274)),
+                        p.arm_e_j_mass * (((mul_add(t66, -t87, t28 * t99)
+                                        + mul_add(t94, -t155, t92 * t156))
+                                    + (mul_add(p.arm_e_j_origin_z, -t89, t30 * t99)
+                                            + mul_add(t94, -t158, t92 * t159)))
+                                + (mul_add(t167, -t258, t166 * t259)
+                                        + mul_add(t164, -t264, t163 * t265))),
+                    ),
+                ),
+            )
+            + p.arm_i_j_mass * (((mul_add(t82, -t87, t44 * t99) + mul_add(t94, -t209, t92 * t210))
+                        + (mul_add(p.arm_i_j_origin_z, -t89, t47 * t99)
+                                + mul_add(t94, -t212, t92 * t213)))
+                    + (mul_add(t220, -t294, t219 * t295) + mul_add(t217, -t300, t216 * t301)))) / t302;
+    com_bias[1] = (mul_add(
+            p.arm_d_j_mass,
+            ((mul_add(t25, -t97, t61 * t87) + mul_add(t90, -t143, t94 * t141))
+                    + (mul_add(t26, -t97, p.arm_d_j_origin_z * t88)
+                            + mul_add(t90, -t146, t94 * t144)))
+                + (mul_add(t151, -t250, t153 * t248) + mul_add(t148, -t256, t150 * t254)),
+            mul_add(
+                p.arm_c_j_mass,
+                ((mul_add(t20, -t97, t57 * t87) + mul_add(t90, -t130, t94 * t128))
+                        + (mul_add(t23, -t97, p.arm_c_j_origin_z * t88)
+                                + mul_add(t90, -t133, t94 * t131)))
+                    + (mul_add(t138, -t241, t140 * t239) + mul_add(t135, -t247, t137 * t245)),
+                mul_add(
+                    p.arm_b_j_mass,
+                    ((mul_add(t16, -t97, t53 * t87) + mul_add(t90, -t116, t94 * t114))
+                            + (mul_add(t18, -t97, p.arm_b_j_origin_z * t88)
+                                    + mul_add(t90, -t119, t94 * t117)))
+                        + (mul_add(t125, -t232, t127 * t230) + mul_add(t122, -t238, t124 * t236)),
+                    p.arm_a_j_mass * (((mul_add(t13, -t97, t49 * t87)
+                                    + mul_add(t90, -t103, t94 * t101))
+                                + (mul_add(t14, -t97, p.arm_a_j_origin_z * t88)
+                                        + mul_add(t90, -t106, t94 * t104)))
+                            + (mul_add(t111, -t223, t113 * t221)
+                                    + mul_add(t108, -t229, t110 * t227))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.arm_h_j_mass,
+                ((mul_add(t40, -t97, t77 * t87) + mul_add(t90, -t196, t94 * t194))
+                        + (mul_add(t42, -t97, p.arm_h_j_origin_z * t88)
+                                + mul_add(t90, -t199, t94 * t197)))
+                    + (mul_add(t205, -t286, t207 * t284) + mul_add(t202, -t292, t204 * t290)),
+                mul_add(
+                    p.arm_g_j_mass,
+                    ((mul_add(t37, -t97, t73 * t87) + mul_add(t90, -t183, t94 * t181))
+                            + (mul_add(t38, -t97, p.arm_g_j_origin_z * t88)
+                                    + mul_add(t90, -t186, t94 * t184)))
+                        + (mul_add(t191, -t277, t193 * t275) + mul_add(t188, -t283, t190 * t281)),
+                    mul_add(
+                        p.arm_f_j_mass,
+                        ((mul_add(t32, -t97, t69 * t87) + mul_add(t90, -t170, t94 * t168))
+                                + (mul_add(t35, -t97, p.arm_f_j_origin_z * t88)
+                                        + mul_add(t90, -t173, t94 * t171)))
+                            + (mul_add(t178, -t268, t180 * t266)
+                                    + mul_add(t175, -t274, t177 * t272)),
+                        p.arm_e_j_mass * (((mul_add(t28, -t97, t65 * t87)
+                                        + mul_add(t90, -t156, t94 * t154))
+                                    + (mul_add(t30, -t97, p.arm_e_j_origin_z * t88)
+                                            + mul_add(t90, -t159, t94 * t157)))
+                                + (mul_add(t165, -t259, t167 * t257)
+                                        + mul_add(t162, -t265, t164 * t263))),
+                    ),
+                ),
+            )
+            + p.arm_i_j_mass * (((mul_add(t44, -t97, t81 * t87) + mul_add(t90, -t210, t94 * t208))
+                        + (mul_add(t47, -t97, p.arm_i_j_origin_z * t88)
+                                + mul_add(t90, -t213, t94 * t211)))
+                    + (mul_add(t218, -t295, t220 * t293) + mul_add(t215, -t301, t217 * t299)))) / t302;
+    com_bias[2] = (mul_add(
+            p.arm_d_j_mass,
+            ((mul_add(t61, -t99, t62 * t97) + mul_add(t92, -t141, t90 * t142))
+                    + (mul_add(p.arm_d_j_origin_z, -t100, p.arm_d_j_origin_z * t98)
+                            + mul_add(t92, -t144, t90 * t145)))
+                + (mul_add(t152, -t248, t151 * t249) + mul_add(t149, -t254, t148 * t255)),
+            mul_add(
+                p.arm_c_j_mass,
+                ((mul_add(t57, -t99, t58 * t97) + mul_add(t92, -t128, t90 * t129))
+                        + (mul_add(p.arm_c_j_origin_z, -t100, p.arm_c_j_origin_z * t98)
+                                + mul_add(t92, -t131, t90 * t132)))
+                    + (mul_add(t139, -t239, t138 * t240) + mul_add(t136, -t245, t135 * t246)),
+                mul_add(
+                    p.arm_b_j_mass,
+                    ((mul_add(t53, -t99, t54 * t97) + mul_add(t92, -t114, t90 * t115))
+                            + (mul_add(p.arm_b_j_origin_z, -t100, p.arm_b_j_origin_z * t98)
+                                    + mul_add(t92, -t117, t90 * t118)))
+                        + (mul_add(t126, -t230, t125 * t231) + mul_add(t123, -t236, t122 * t237)),
+                    p.arm_a_j_mass * (((mul_add(t49, -t99, t50 * t97)
+                                    + mul_add(t92, -t101, t90 * t102))
+                                + (mul_add(p.arm_a_j_origin_z, -t100, p.arm_a_j_origin_z * t98)
+                                        + mul_add(t92, -t104, t90 * t105)))
+                            + (mul_add(t112, -t221, t111 * t222)
+                                    + mul_add(t109, -t227, t108 * t228))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.arm_h_j_mass,
+                ((mul_add(t77, -t99, t78 * t97) + mul_add(t92, -t194, t90 * t195))
+                        + (mul_add(p.arm_h_j_origin_z, -t100, p.arm_h_j_origin_z * t98)
+                                + mul_add(t92, -t197, t90 * t198)))
+                    + (mul_add(t206, -t284, t205 * t285) + mul_add(t203, -t290, t202 * t291)),
+                mul_add(
+                    p.arm_g_j_mass,
+                    ((mul_add(t73, -t99, t74 * t97) + mul_add(t92, -t181, t90 * t182))
+                            + (mul_add(p.arm_g_j_origin_z, -t100, p.arm_g_j_origin_z * t98)
+                                    + mul_add(t92, -t184, t90 * t185)))
+                        + (mul_add(t192, -t275, t191 * t276) + mul_add(t189, -t281, t188 * t282)),
+                    mul_add(
+                        p.arm_f_j_mass,
+                        ((mul_add(t69, -t99, t70 * t97) + mul_add(t92, -t168, t90 * t169))
+                                + (mul_add(p.arm_f_j_origin_z, -t100, p.arm_f_j_origin_z * t98)
+                                        + mul_add(t92, -t171, t90 * t172)))
+                            + (mul_add(t179, -t266, t178 * t267)
+                                    + mul_add(t176, -t272, t175 * t273)),
+                        p.arm_e_j_mass * (((mul_add(t65, -t99, t66 * t97)
+                                        + mul_add(t92, -t154, t90 * t155))
+                                    + (mul_add(p.arm_e_j_origin_z, -t100, p.arm_e_j_origin_z * t98)
+                                            + mul_add(t92, -t157, t90 * t158)))
+                                + (mul_add(t166, -t257, t165 * t258)
+                                        + mul_add(t163, -t263, t162 * t264))),
+                    ),
+                ),
+            )
+            + p.arm_i_j_mass * (((mul_add(t81, -t99, t82 * t97) + mul_add(t92, -t208, t90 * t209))
+                        + (mul_add(p.arm_i_j_origin_z, -t100, p.arm_i_j_origin_z * t98)
+                                + mul_add(t92, -t211, t90 * t212)))
+                    + (mul_add(t219, -t293, t218 * t294) + mul_add(t216, -t299, t215 * t300)))) / t302;
+    let t303 = mul_add(px, p.platform_mass, t224) + t233 + t242 + (t251 + t260 + t269 + t278)
+        + (t287 + t296);
     com[0] = t303 / t302;
-    let t304 = py * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
+    let t304 = mul_add(py, p.platform_mass, t225) + t234 + t243 + (t252 + t261 + t270 + t279)
+        + (t288 + t297);
     com[1] = t304 / t302;
-    let t305 = pz * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
+    let t305 = mul_add(pz, p.platform_mass, t226) + t235 + t244 + (t253 + t262 + t271 + t280)
+        + (t289 + t298);
     com[2] = t305 / t302;
-    let t306 = t303 - px * t302;
+    let t306 = mul_add(px, -t302, t303);
     com_jacobian[1][3] = t306 / t302;
-    let t307 = t304 - py * t302;
+    let t307 = mul_add(py, -t302, t304);
     com_jacobian[0][3] = -t307 / t302;
-    com_jacobian[2][4] = (c_ang_a * t307 - s_ang_a * t306) / t302;
-    com_jacobian[2][5] = (-t306 * t2 - t307 * t3) / t302;
-    let t308 = t305 - pz * t302;
+    com_jacobian[2][4] = mul_add(s_ang_a, -t306, c_ang_a * t307) / t302;
+    com_jacobian[2][5] = mul_add(t307, -t3, -t306 * t2) / t302;
+    let t308 = mul_add(pz, -t302, t305);
     com_jacobian[0][4] = s_ang_a * t308 / t302;
-    com_jacobian[0][5] = (t308 * t2 - s_ang_b * t307) / t302;
+    com_jacobian[0][5] = mul_add(s_ang_b, -t307, t308 * t2) / t302;
     com_jacobian[1][4] = -c_ang_a * t308 / t302;
-    com_jacobian[1][5] = (s_ang_b * t306 + t308 * t3) / t302;
-    let t309 = t224 - p.arm_a_j_mass * t51;
-    let t310 = t225 - p.arm_a_j_mass * t52;
-    com_jacobian[2][6] = (t10 * t310 - t12 * t309) / t302;
-    let t311 = t226 - t15 * p.arm_a_j_mass;
-    com_jacobian[0][6] = (t12 * t311 - t310 * t7) / t302;
-    com_jacobian[1][6] = (t309 * t7 - t10 * t311) / t302;
-    let t312 = t233 - p.arm_b_j_mass * t55;
-    let t313 = t234 - p.arm_b_j_mass * t56;
-    com_jacobian[2][7] = (-t312 * t2 - t313 * t3) / t302;
-    let t314 = t235 - t19 * p.arm_b_j_mass;
-    com_jacobian[0][7] = (t314 * t2 - s_ang_b * t313) / t302;
-    com_jacobian[1][7] = (s_ang_b * t312 + t314 * t3) / t302;
-    let t315 = t242 - p.arm_c_j_mass * t59;
-    let t316 = t243 - p.arm_c_j_mass * t60;
-    com_jacobian[2][8] = (t9 * t316 - t11 * t315) / t302;
-    let t317 = t244 - t24 * p.arm_c_j_mass;
-    com_jacobian[0][8] = (t11 * t317 + t316 * t8) / t302;
-    com_jacobian[1][8] = (-t9 * t317 - t315 * t8) / t302;
-    let t318 = t251 - p.arm_d_j_mass * t63;
-    let t319 = t252 - p.arm_d_j_mass * t64;
-    com_jacobian[2][9] = (t10 * t319 - t12 * t318) / t302;
-    let t320 = t253 - t27 * p.arm_d_j_mass;
-    com_jacobian[0][9] = (t12 * t320 - t319 * t7) / t302;
-    com_jacobian[1][9] = (t318 * t7 - t10 * t320) / t302;
-    let t321 = t260 - p.arm_e_j_mass * t67;
-    let t322 = t261 - p.arm_e_j_mass * t68;
-    com_jacobian[2][10] = (-t321 * t2 - t322 * t3) / t302;
-    let t323 = t262 - t31 * p.arm_e_j_mass;
-    com_jacobian[0][10] = (t323 * t2 - s_ang_b * t322) / t302;
-    com_jacobian[1][10] = (s_ang_b * t321 + t323 * t3) / t302;
-    let t324 = t269 - p.arm_f_j_mass * t71;
-    let t325 = t270 - p.arm_f_j_mass * t72;
-    com_jacobian[2][11] = (t9 * t325 - t11 * t324) / t302;
-    let t326 = t271 - t36 * p.arm_f_j_mass;
-    com_jacobian[0][11] = (t11 * t326 + t325 * t8) / t302;
-    com_jacobian[1][11] = (-t9 * t326 - t324 * t8) / t302;
-    let t327 = t278 - p.arm_g_j_mass * t75;
-    let t328 = t279 - p.arm_g_j_mass * t76;
-    com_jacobian[2][12] = (t10 * t328 - t12 * t327) / t302;
-    let t329 = t280 - t39 * p.arm_g_j_mass;
-    com_jacobian[0][12] = (t12 * t329 - t328 * t7) / t302;
-    com_jacobian[1][12] = (t327 * t7 - t10 * t329) / t302;
-    let t330 = t287 - p.arm_h_j_mass * t79;
-    let t331 = t288 - p.arm_h_j_mass * t80;
-    com_jacobian[2][13] = (-t330 * t2 - t331 * t3) / t302;
-    let t332 = t289 - t43 * p.arm_h_j_mass;
-    com_jacobian[0][13] = (t332 * t2 - s_ang_b * t331) / t302;
-    com_jacobian[1][13] = (s_ang_b * t330 + t332 * t3) / t302;
-    let t333 = t296 - p.arm_i_j_mass * t83;
-    let t334 = t297 - p.arm_i_j_mass * t84;
-    com_jacobian[2][14] = (t9 * t334 - t11 * t333) / t302;
-    let t335 = t298 - t48 * p.arm_i_j_mass;
-    com_jacobian[0][14] = (t11 * t335 + t334 * t8) / t302;
-    com_jacobian[1][14] = (-t9 * t335 - t333 * t8) / t302;
+    com_jacobian[1][5] = mul_add(t308, t3, s_ang_b * t306) / t302;
+    let t309 = mul_add(p.arm_a_j_mass, -t51, t224);
+    let t310 = mul_add(p.arm_a_j_mass, -t52, t225);
+    com_jacobian[2][6] = mul_add(t12, -t309, t10 * t310) / t302;
+    let t311 = mul_add(t15, -p.arm_a_j_mass, t226);
+    com_jacobian[0][6] = mul_add(t310, -t7, t12 * t311) / t302;
+    com_jacobian[1][6] = mul_add(t10, -t311, t309 * t7) / t302;
+    let t312 = mul_add(p.arm_b_j_mass, -t55, t233);
+    let t313 = mul_add(p.arm_b_j_mass, -t56, t234);
+    com_jacobian[2][7] = mul_add(t313, -t3, -t312 * t2) / t302;
+    let t314 = mul_add(t19, -p.arm_b_j_mass, t235);
+    com_jacobian[0][7] = mul_add(s_ang_b, -t313, t314 * t2) / t302;
+    com_jacobian[1][7] = mul_add(t314, t3, s_ang_b * t312) / t302;
+    let t315 = mul_add(p.arm_c_j_mass, -t59, t242);
+    let t316 = mul_add(p.arm_c_j_mass, -t60, t243);
+    com_jacobian[2][8] = mul_add(t11, -t315, t9 * t316) / t302;
+    let t317 = mul_add(t24, -p.arm_c_j_mass, t244);
+    com_jacobian[0][8] = mul_add(t316, t8, t11 * t317) / t302;
+    com_jacobian[1][8] = mul_add(t315, -t8, -t9 * t317) / t302;
+    let t318 = mul_add(p.arm_d_j_mass, -t63, t251);
+    let t319 = mul_add(p.arm_d_j_mass, -t64, t252);
+    com_jacobian[2][9] = mul_add(t12, -t318, t10 * t319) / t302;
+    let t320 = mul_add(t27, -p.arm_d_j_mass, t253);
+    com_jacobian[0][9] = mul_add(t319, -t7, t12 * t320) / t302;
+    com_jacobian[1][9] = mul_add(t10, -t320, t318 * t7) / t302;
+    let t321 = mul_add(p.arm_e_j_mass, -t67, t260);
+    let t322 = mul_add(p.arm_e_j_mass, -t68, t261);
+    com_jacobian[2][10] = mul_add(t322, -t3, -t321 * t2) / t302;
+    let t323 = mul_add(t31, -p.arm_e_j_mass, t262);
+    com_jacobian[0][10] = mul_add(s_ang_b, -t322, t323 * t2) / t302;
+    com_jacobian[1][10] = mul_add(t323, t3, s_ang_b * t321) / t302;
+    let t324 = mul_add(p.arm_f_j_mass, -t71, t269);
+    let t325 = mul_add(p.arm_f_j_mass, -t72, t270);
+    com_jacobian[2][11] = mul_add(t11, -t324, t9 * t325) / t302;
+    let t326 = mul_add(t36, -p.arm_f_j_mass, t271);
+    com_jacobian[0][11] = mul_add(t325, t8, t11 * t326) / t302;
+    com_jacobian[1][11] = mul_add(t324, -t8, -t9 * t326) / t302;
+    let t327 = mul_add(p.arm_g_j_mass, -t75, t278);
+    let t328 = mul_add(p.arm_g_j_mass, -t76, t279);
+    com_jacobian[2][12] = mul_add(t12, -t327, t10 * t328) / t302;
+    let t329 = mul_add(t39, -p.arm_g_j_mass, t280);
+    com_jacobian[0][12] = mul_add(t328, -t7, t12 * t329) / t302;
+    com_jacobian[1][12] = mul_add(t10, -t329, t327 * t7) / t302;
+    let t330 = mul_add(p.arm_h_j_mass, -t79, t287);
+    let t331 = mul_add(p.arm_h_j_mass, -t80, t288);
+    com_jacobian[2][13] = mul_add(t331, -t3, -t330 * t2) / t302;
+    let t332 = mul_add(t43, -p.arm_h_j_mass, t289);
+    com_jacobian[0][13] = mul_add(s_ang_b, -t331, t332 * t2) / t302;
+    com_jacobian[1][13] = mul_add(t332, t3, s_ang_b * t330) / t302;
+    let t333 = mul_add(p.arm_i_j_mass, -t83, t296);
+    let t334 = mul_add(p.arm_i_j_mass, -t84, t297);
+    com_jacobian[2][14] = mul_add(t11, -t333, t9 * t334) / t302;
+    let t335 = mul_add(t48, -p.arm_i_j_mass, t298);
+    com_jacobian[0][14] = mul_add(t334, t8, t11 * t335) / t302;
+    com_jacobian[1][14] = mul_add(t333, -t8, -t9 * t335) / t302;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
-        + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass
+    p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass
+        + (p.arm_d_j_mass + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass)
+        + (p.arm_h_j_mass + p.arm_i_j_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -655,26 +932,56 @@ pub fn wheel_loads(
     let (s_ang_c, c_ang_c) = sincos(ang_c);
     let t3 = c_ang_b * c_ang_c;
     let t4 = c_ang_b * s_ang_c;
-    loads[0] = p.corner_one_damping * (hd_corner_one
-            - (pz_dot
-                    + (p.corner_one_point_y * t0
-                            + (-c_ang_c * p.corner_one_point_z * t1
-                                    - s_ang_c * p.corner_one_point_z * t2)
-                            - (c_ang_c * p.corner_one_point_x * t2
-                                    - s_ang_c * p.corner_one_point_x * t1))))
-        + p.corner_one_stiffness * (-(pz
-                    + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t3
-                            - p.corner_one_point_x * t4))
-                + p.corner_one_free_length + h_corner_one);
-    loads[1] = p.corner_two_damping * (hd_corner_two
-            - (pz_dot
-                    + (p.corner_two_point_y * t0
-                            + (-c_ang_c * p.corner_two_point_z * t1
-                                    - s_ang_c * p.corner_two_point_z * t2)
-                            - (c_ang_c * p.corner_two_point_x * t2
-                                    - s_ang_c * p.corner_two_point_x * t1))))
-        + p.corner_two_stiffness * (-(pz
-                    + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t3
-                            - p.corner_two_point_x * t4))
-                + p.corner_two_free_length + h_corner_two);
+    loads[0] = mul_add(
+        p.corner_one_stiffness,
+        -(pz
+                + mul_add(
+                    p.corner_one_point_x,
+                    -t4,
+                    mul_add(p.corner_one_point_z, t3, s_ang_b * p.corner_one_point_y),
+                ))
+            + p.corner_one_free_length + h_corner_one,
+        p.corner_one_damping * (hd_corner_one
+                - (pz_dot
+                        + (mul_add(
+                                p.corner_one_point_y,
+                                t0,
+                                mul_add(
+                                    s_ang_c * p.corner_one_point_z,
+                                    -t2,
+                                    -c_ang_c * p.corner_one_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_ang_c * p.corner_one_point_x,
+                                    -t1,
+                                    c_ang_c * p.corner_one_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.corner_two_stiffness,
+        -(pz
+                + mul_add(
+                    p.corner_two_point_x,
+                    -t4,
+                    mul_add(p.corner_two_point_z, t3, s_ang_b * p.corner_two_point_y),
+                ))
+            + p.corner_two_free_length + h_corner_two,
+        p.corner_two_damping * (hd_corner_two
+                - (pz_dot
+                        + (mul_add(
+                                p.corner_two_point_y,
+                                t0,
+                                mul_add(
+                                    s_ang_c * p.corner_two_point_z,
+                                    -t2,
+                                    -c_ang_c * p.corner_two_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_ang_c * p.corner_two_point_x,
+                                    -t1,
+                                    c_ang_c * p.corner_two_point_x * t2,
+                                )))),
+    );
 }

@@ -13,12 +13,12 @@
 //   center_of_mass            1452 add  1744 mul  68 div  40 sin/cos
 //   total_mass                  19 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: a8c56612a62f82a7ed4ef9f88c9fe8fdd836dbc95aa2f29279ebd11395b40bbb
+// Content sha256: 10d301e8cc74537d9b0754b86a47cd78dd92795ad50a3bc70c893db61ee2c8e5
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -62,372 +62,834 @@ pub fn frame_poses(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = t4;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t11 = s_roll * s_ur5_shoulder_pan_joint - c_ur5_shoulder_pan_joint * t5;
-    let t12 = s_ur5_shoulder_pan_joint * t5 + s_roll * c_ur5_shoulder_pan_joint;
+    let t11 = mul_add(c_ur5_shoulder_pan_joint, -t5, s_roll * s_ur5_shoulder_pan_joint);
+    let t12 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5);
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t13 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t14 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t13 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t14 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t15 = -t14;
-    let t16 = t11 * t13 + t15 * t4;
-    let t17 = t11 * t14 + t13 * t4;
+    let t16 = mul_add(t15, t4, t11 * t13);
+    let t17 = mul_add(t13, t4, t11 * t14);
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t18 = t16 * c_ur5_elbow_joint - t17 * s_ur5_elbow_joint;
-    let t19 = t16 * s_ur5_elbow_joint + t17 * c_ur5_elbow_joint;
+    let t18 = mul_add(t17, -s_ur5_elbow_joint, t16 * c_ur5_elbow_joint);
+    let t19 = mul_add(t17, c_ur5_elbow_joint, t16 * s_ur5_elbow_joint);
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t20 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t21 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t20 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t21 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t22 = -t21;
-    let t23 = t18 * t20 + t19 * t22;
-    let t24 = t18 * t21 + t19 * t20;
+    let t23 = mul_add(t19, t22, t18 * t20);
+    let t24 = mul_add(t19, t20, t18 * t21);
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t25 = t23 * c_ur5_wrist_2_joint + t12 * s_ur5_wrist_2_joint;
-    let t26 = t12 * c_ur5_wrist_2_joint - t23 * s_ur5_wrist_2_joint;
-    position[0][2] = (((((((z + (s_roll * p.ur5_mount_y + p.ur5_mount_z * t4 - p.ur5_mount_x * t5))
-                                + p.ur5_shoulder_pan_joint_origin_z * t4)
-                            + t12 * p.ur5_shoulder_lift_joint_origin_y)
-                        + (t12 * p.ur5_elbow_joint_origin_y + t17 * p.ur5_elbow_joint_origin_z))
-                    + t19 * p.ur5_wrist_1_joint_origin_z)
-                + t12 * p.ur5_wrist_2_joint_origin_y)
-            + t24 * p.ur5_wrist_3_joint_origin_z)
-        + t26 * p.ur5_tool_position_y;
+    let t25 = mul_add(t12, s_ur5_wrist_2_joint, t23 * c_ur5_wrist_2_joint);
+    let t26 = mul_add(t23, -s_ur5_wrist_2_joint, t12 * c_ur5_wrist_2_joint);
+    position[0][2] = mul_add(
+        t26,
+        p.ur5_tool_position_y,
+        mul_add(
+            t24,
+            p.ur5_wrist_3_joint_origin_z,
+            mul_add(
+                t12,
+                p.ur5_wrist_2_joint_origin_y,
+                mul_add(
+                    t19,
+                    p.ur5_wrist_1_joint_origin_z,
+                    mul_add(
+                        t12,
+                        p.ur5_shoulder_lift_joint_origin_y,
+                        mul_add(
+                            p.ur5_shoulder_pan_joint_origin_z,
+                            t4,
+                            z
+                                + mul_add(
+                                    p.ur5_mount_x,
+                                    -t5,
+                                    mul_add(p.ur5_mount_z, t4, s_roll * p.ur5_mount_y),
+                                ),
+                        ),
+                    )
+                        + mul_add(
+                            t17,
+                            p.ur5_elbow_joint_origin_z,
+                            t12 * p.ur5_elbow_joint_origin_y,
+                        ),
+                ),
+            ),
+        ),
+    );
     let (s_ur5_wrist_3_joint, c_ur5_wrist_3_joint) = sincos(ur5_wrist_3_joint);
-    rotation[0][2][0] = t25 * c_ur5_wrist_3_joint - t24 * s_ur5_wrist_3_joint;
-    let t27 = t25 * s_ur5_wrist_3_joint + t24 * c_ur5_wrist_3_joint;
-    rotation[0][2][1] = 0.0000000000048965888601467475 * t26 - t27;
-    rotation[0][2][2] = t26 + 0.0000000000048965888601467475 * t27;
+    rotation[0][2][0] = mul_add(t24, -s_ur5_wrist_3_joint, t25 * c_ur5_wrist_3_joint);
+    let t27 = mul_add(t24, c_ur5_wrist_3_joint, t25 * s_ur5_wrist_3_joint);
+    rotation[0][2][1] = mul_add(0.0000000000048965888601467475, t26, -t27);
+    rotation[0][2][2] = mul_add(0.0000000000048965888601467475, t27, t26);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t28 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t29 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t28 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t29 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t30 = -t28;
-    let t31 = s_roll * t29 - t28 * t5
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t4;
-    let t32 = s_roll * t30 - t29 * t5
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t4;
-    let t33 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t5 - t10;
+    let t31 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t4,
+        mul_add(t28, -t5, s_roll * t29),
+    );
+    let t32 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t4,
+        mul_add(t29, -t5, s_roll * t30),
+    );
+    let t33 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t5,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t10),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t34 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t35 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t36 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t37 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t38 = t31 * t34 + t32 * t36 - t33 * s_jaco_j2s6s200_joint_2;
-    let t39 = t31 * t35 + t32 * t37 - t33 * c_jaco_j2s6s200_joint_2;
-    let t40 = 0.00000000000020682310711021444 * t31 - t32 + 0.0000000000048965888601467475 * t33;
+    let t34 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t35 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t36 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t37 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t38 = mul_add(t33, -s_jaco_j2s6s200_joint_2, mul_add(t32, t36, t31 * t34));
+    let t39 = mul_add(t33, -c_jaco_j2s6s200_joint_2, mul_add(t32, t37, t31 * t35));
+    let t40 = mul_add(
+        0.0000000000048965888601467475,
+        t33,
+        mul_add(0.00000000000020682310711021444, t31, -t32),
+    );
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t41 = t39 * s_jaco_j2s6s200_joint_3 - t38 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t40 * c_jaco_j2s6s200_joint_3;
-    let t42 = t38 * s_jaco_j2s6s200_joint_3 + t39 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t40 * s_jaco_j2s6s200_joint_3;
-    let t43 = -0.00000000000020682310711021444 * t38 - t40;
+    let t41 = mul_add(
+        0.00000000000020682310711021444 * t40,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t38, -c_jaco_j2s6s200_joint_3, t39 * s_jaco_j2s6s200_joint_3),
+    );
+    let t42 = mul_add(
+        0.00000000000020682310711021444 * t40,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t39, c_jaco_j2s6s200_joint_3, t38 * s_jaco_j2s6s200_joint_3),
+    );
+    let t43 = mul_add(-0.00000000000020682310711021444, t38, -t40);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t44 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t45 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t46 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t47 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t48 = t41 * t44 + t42 * t46 - t43 * s_jaco_j2s6s200_joint_4;
-    let t49 = t41 * t45 + t42 * t47 - t43 * c_jaco_j2s6s200_joint_4;
-    let t50 = 0.00000000000020682310711021444 * t41 - t42 + 0.0000000000048965888601467475 * t43;
+    let t44 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t45 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t46 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t47 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t48 = mul_add(t43, -s_jaco_j2s6s200_joint_4, mul_add(t42, t46, t41 * t44));
+    let t49 = mul_add(t43, -c_jaco_j2s6s200_joint_4, mul_add(t42, t47, t41 * t45));
+    let t50 = mul_add(
+        0.0000000000048965888601467475,
+        t43,
+        mul_add(0.00000000000020682310711021444, t41, -t42),
+    );
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t51 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t52 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t53 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t54 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t55 = t48 * t51 + t49 * t53 + t50 * s_jaco_j2s6s200_joint_5;
-    let t56 = t48 * t52 + t49 * t54 + t50 * c_jaco_j2s6s200_joint_5;
-    let t57 = -0.00000000000020682310711021444 * t48 + t49 + 0.0000000000048965888601467475 * t50;
+    let t51 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t52 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t53 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t54 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t55 = mul_add(t50, s_jaco_j2s6s200_joint_5, mul_add(t49, t53, t48 * t51));
+    let t56 = mul_add(t50, c_jaco_j2s6s200_joint_5, mul_add(t49, t54, t48 * t52));
+    let t57 = mul_add(
+        0.0000000000048965888601467475,
+        t50,
+        mul_add(-0.00000000000020682310711021444, t48, t49),
+    );
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t58 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t59 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t60 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t61 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t62 = t55 * t58 + t56 * t60 - t57 * s_jaco_j2s6s200_joint_6;
-    let t63 = t55 * t59 + t56 * t61 - t57 * c_jaco_j2s6s200_joint_6;
-    let t64 = 0.00000000000020682310711021444 * t55 - t56 + 0.0000000000048965888601467475 * t57;
-    position[1][2] = (((((((z
-                                    + (s_roll * p.jaco_mount_y + p.jaco_mount_z * t4
-                                            - p.jaco_mount_x * t5))
-                                + p.jaco_j2s6s200_joint_1_origin_z * t4)
-                            + (t32 * p.jaco_j2s6s200_joint_2_origin_y
-                                    + t33 * p.jaco_j2s6s200_joint_2_origin_z))
-                        + t39 * p.jaco_j2s6s200_joint_3_origin_y)
-                    + (t42 * p.jaco_j2s6s200_joint_4_origin_y
-                            + t43 * p.jaco_j2s6s200_joint_4_origin_z))
-                + t50 * p.jaco_j2s6s200_joint_5_origin_z)
-            + t56 * p.jaco_j2s6s200_joint_6_origin_y)
-        + t64 * p.jaco_tool_position_z;
-    rotation[1][2][0] = 0.0000000000048965888601467475 * t62 - t64;
-    rotation[1][2][1] = -0.00000000000020682310711021444 * t62 - t63
-        - 0.0000000000000000000000010127277222968137 * t64;
-    rotation[1][2][2] = -t62 + 0.00000000000020682310711021444 * t63
-        - 0.0000000000048965888601467475 * t64;
+    let t58 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t59 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t60 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t61 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t62 = mul_add(t57, -s_jaco_j2s6s200_joint_6, mul_add(t56, t60, t55 * t58));
+    let t63 = mul_add(t57, -c_jaco_j2s6s200_joint_6, mul_add(t56, t61, t55 * t59));
+    let t64 = mul_add(
+        0.0000000000048965888601467475,
+        t57,
+        mul_add(0.00000000000020682310711021444, t55, -t56),
+    );
+    position[1][2] = mul_add(
+        t64,
+        p.jaco_tool_position_z,
+        mul_add(
+            t56,
+            p.jaco_j2s6s200_joint_6_origin_y,
+            mul_add(
+                t50,
+                p.jaco_j2s6s200_joint_5_origin_z,
+                mul_add(
+                    t39,
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        t4,
+                        z
+                            + mul_add(
+                                p.jaco_mount_x,
+                                -t5,
+                                mul_add(p.jaco_mount_z, t4, s_roll * p.jaco_mount_y),
+                            ),
+                    )
+                        + mul_add(
+                            t33,
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t32 * p.jaco_j2s6s200_joint_2_origin_y,
+                        ),
+                )
+                    + mul_add(
+                        t43,
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t42 * p.jaco_j2s6s200_joint_4_origin_y,
+                    ),
+            ),
+        ),
+    );
+    rotation[1][2][0] = mul_add(0.0000000000048965888601467475, t62, -t64);
+    rotation[1][2][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t64,
+        mul_add(-0.00000000000020682310711021444, t62, -t63),
+    );
+    rotation[1][2][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t64,
+        mul_add(0.00000000000020682310711021444, t63, -t62),
+    );
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t65 = s_roll * s_xarm_joint1 - c_xarm_joint1 * t5;
-    let t66 = s_xarm_joint1 * t5 + s_roll * c_xarm_joint1;
+    let t65 = mul_add(c_xarm_joint1, -t5, s_roll * s_xarm_joint1);
+    let t66 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t5);
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t67 = t65 * c_xarm_joint2 - 0.000003673205103346574 * t66 * s_xarm_joint2
-        - 0.9999999999932537 * s_xarm_joint2 * t4;
-    let t68 = -t65 * s_xarm_joint2 - 0.000003673205103346574 * t66 * c_xarm_joint2
-        - 0.9999999999932537 * c_xarm_joint2 * t4;
-    let t69 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t66;
+    let t67 = mul_add(
+        0.9999999999932537 * s_xarm_joint2,
+        -t4,
+        mul_add(0.000003673205103346574 * t66, -s_xarm_joint2, t65 * c_xarm_joint2),
+    );
+    let t68 = mul_add(
+        0.9999999999932537 * c_xarm_joint2,
+        -t4,
+        mul_add(0.000003673205103346574 * t66, -c_xarm_joint2, -t65 * s_xarm_joint2),
+    );
+    let t69 = mul_add(0.9999999999932537, t66, -0.000003673205103346574 * t10);
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t70 = t67 * c_xarm_joint3 - 0.000003673205103346574 * t68 * s_xarm_joint3
-        + 0.9999999999932537 * t69 * s_xarm_joint3;
-    let t71 = -t67 * s_xarm_joint3 - 0.000003673205103346574 * t68 * c_xarm_joint3
-        + 0.9999999999932537 * t69 * c_xarm_joint3;
-    let t72 = -0.9999999999932537 * t68 - 0.000003673205103346574 * t69;
+    let t70 = mul_add(
+        0.9999999999932537 * t69,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t68, -s_xarm_joint3, t67 * c_xarm_joint3),
+    );
+    let t71 = mul_add(
+        0.9999999999932537 * t69,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t68, -c_xarm_joint3, -t67 * s_xarm_joint3),
+    );
+    let t72 = mul_add(0.000003673205103346574, -t69, -0.9999999999932537 * t68);
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t73 = t70 * c_xarm_joint4 - 0.000003673205103346574 * t71 * s_xarm_joint4
-        + 0.9999999999932537 * t72 * s_xarm_joint4;
-    let t74 = -t70 * s_xarm_joint4 - 0.000003673205103346574 * t71 * c_xarm_joint4
-        + 0.9999999999932537 * t72 * c_xarm_joint4;
-    let t75 = -0.9999999999932537 * t71 - 0.000003673205103346574 * t72;
+    let t73 = mul_add(
+        0.9999999999932537 * t72,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t71, -s_xarm_joint4, t70 * c_xarm_joint4),
+    );
+    let t74 = mul_add(
+        0.9999999999932537 * t72,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t71, -c_xarm_joint4, -t70 * s_xarm_joint4),
+    );
+    let t75 = mul_add(0.000003673205103346574, -t72, -0.9999999999932537 * t71);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t76 = t73 * c_xarm_joint5 - 0.000003673205103346574 * t74 * s_xarm_joint5
-        + 0.9999999999932537 * t75 * s_xarm_joint5;
-    let t77 = -t73 * s_xarm_joint5 - 0.000003673205103346574 * t74 * c_xarm_joint5
-        + 0.9999999999932537 * t75 * c_xarm_joint5;
-    let t78 = -0.9999999999932537 * t74 - 0.000003673205103346574 * t75;
+    let t76 = mul_add(
+        0.9999999999932537 * t75,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t74, -s_xarm_joint5, t73 * c_xarm_joint5),
+    );
+    let t77 = mul_add(
+        0.9999999999932537 * t75,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t74, -c_xarm_joint5, -t73 * s_xarm_joint5),
+    );
+    let t78 = mul_add(0.000003673205103346574, -t75, -0.9999999999932537 * t74);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t79 = t76 * c_xarm_joint6 - 0.000003673205103346574 * t77 * s_xarm_joint6
-        + 0.9999999999932537 * t78 * s_xarm_joint6;
-    let t80 = -t76 * s_xarm_joint6 - 0.000003673205103346574 * t77 * c_xarm_joint6
-        + 0.9999999999932537 * t78 * c_xarm_joint6;
-    position[2][2] = (((((z + (p.xarm_mount_z * t4 - p.xarm_mount_x * t5))
-                        + p.xarm_joint1_origin_z * t4)
-                    + t68 * p.xarm_joint3_origin_y)
-                + t70 * p.xarm_joint4_origin_x)
-            + (t73 * p.xarm_joint5_origin_x + t74 * p.xarm_joint5_origin_y))
-        + (t79 * p.xarm_joint7_origin_x + t80 * p.xarm_joint7_origin_y);
-    let t81 = -0.9999999999932537 * t77 - 0.000003673205103346574 * t78;
-    rotation[2][2][2] = 0.9999999999932537 * t80 - 0.000003673205103346574 * t81;
+    let t79 = mul_add(
+        0.9999999999932537 * t78,
+        s_xarm_joint6,
+        mul_add(0.000003673205103346574 * t77, -s_xarm_joint6, t76 * c_xarm_joint6),
+    );
+    let t80 = mul_add(
+        0.9999999999932537 * t78,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t77, -c_xarm_joint6, -t76 * s_xarm_joint6),
+    );
+    position[2][2] = (mul_add(
+            t70,
+            p.xarm_joint4_origin_x,
+            mul_add(
+                t68,
+                p.xarm_joint3_origin_y,
+                mul_add(
+                    p.xarm_joint1_origin_z,
+                    t4,
+                    z + mul_add(p.xarm_mount_x, -t5, p.xarm_mount_z * t4),
+                ),
+            ),
+        )
+            + mul_add(t74, p.xarm_joint5_origin_y, t73 * p.xarm_joint5_origin_x))
+        + mul_add(t80, p.xarm_joint7_origin_y, t79 * p.xarm_joint7_origin_x);
+    let t81 = mul_add(0.000003673205103346574, -t78, -0.9999999999932537 * t77);
+    rotation[2][2][2] = mul_add(0.000003673205103346574, -t81, 0.9999999999932537 * t80);
     let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
-    rotation[2][2][0] = t79 * c_xarm_joint7 - 0.000003673205103346574 * t80 * s_xarm_joint7
-        - 0.9999999999932537 * t81 * s_xarm_joint7;
-    rotation[2][2][1] = -t79 * s_xarm_joint7 - 0.000003673205103346574 * t80 * c_xarm_joint7
-        - 0.9999999999932537 * t81 * c_xarm_joint7;
-    let t82 = -c_xarm_joint1 * t1 - t6 * s_xarm_joint1;
-    let t83 = -0.000003673205103346574 * t7 + 0.9999999999932537 * t82;
-    let t84 = t6 * c_xarm_joint1 - s_xarm_joint1 * t1;
-    let t85 = -s_xarm_joint2 * t84 - 0.000003673205103346574 * c_xarm_joint2 * t82
-        - 0.9999999999932537 * t7 * c_xarm_joint2;
-    let t86 = -0.000003673205103346574 * t83 - 0.9999999999932537 * t85;
-    let t87 = c_xarm_joint2 * t84 - 0.000003673205103346574 * s_xarm_joint2 * t82
-        - 0.9999999999932537 * t7 * s_xarm_joint2;
-    let t88 = -s_xarm_joint3 * t87 - 0.000003673205103346574 * c_xarm_joint3 * t85
-        + 0.9999999999932537 * c_xarm_joint3 * t83;
-    let t89 = -0.000003673205103346574 * t86 - 0.9999999999932537 * t88;
-    let t90 = c_xarm_joint3 * t87 - 0.000003673205103346574 * s_xarm_joint3 * t85
-        + 0.9999999999932537 * s_xarm_joint3 * t83;
-    let t91 = -s_xarm_joint4 * t90 - 0.000003673205103346574 * c_xarm_joint4 * t88
-        + 0.9999999999932537 * c_xarm_joint4 * t86;
-    let t92 = -0.000003673205103346574 * t89 - 0.9999999999932537 * t91;
-    let t93 = c_xarm_joint4 * t90 - 0.000003673205103346574 * s_xarm_joint4 * t88
-        + 0.9999999999932537 * s_xarm_joint4 * t86;
-    let t94 = -s_xarm_joint5 * t93 - 0.000003673205103346574 * c_xarm_joint5 * t91
-        + 0.9999999999932537 * c_xarm_joint5 * t89;
-    let t95 = -0.000003673205103346574 * t92 - 0.9999999999932537 * t94;
-    let t96 = c_xarm_joint5 * t93 - 0.000003673205103346574 * s_xarm_joint5 * t91
-        + 0.9999999999932537 * s_xarm_joint5 * t89;
-    let t97 = -s_xarm_joint6 * t96 - 0.000003673205103346574 * c_xarm_joint6 * t94
-        + 0.9999999999932537 * c_xarm_joint6 * t92;
-    rotation[2][0][2] = -0.000003673205103346574 * t95 + 0.9999999999932537 * t97;
-    let t98 = c_xarm_joint6 * t96 - 0.000003673205103346574 * s_xarm_joint6 * t94
-        + 0.9999999999932537 * s_xarm_joint6 * t92;
-    position[2][0] = (((((x + (t6 * p.xarm_mount_x + t7 * p.xarm_mount_z))
-                        + t7 * p.xarm_joint1_origin_z)
-                    + p.xarm_joint3_origin_y * t85)
-                + p.xarm_joint4_origin_x * t90)
-            + (p.xarm_joint5_origin_x * t93 + p.xarm_joint5_origin_y * t91))
-        + (p.xarm_joint7_origin_x * t98 + p.xarm_joint7_origin_y * t97);
-    rotation[2][0][0] = c_xarm_joint7 * t98 - 0.000003673205103346574 * s_xarm_joint7 * t97
-        - 0.9999999999932537 * s_xarm_joint7 * t95;
-    rotation[2][0][1] = -s_xarm_joint7 * t98 - 0.000003673205103346574 * c_xarm_joint7 * t97
-        - 0.9999999999932537 * c_xarm_joint7 * t95;
-    let t99 = 0.00000000000020682310711021444 * t1 - 0.0000000000000000000000010127277222968137 * t6
-        - t7;
-    let t100 = t6 * t28 - t29 * t1 + 0.00000000000020682310711021444 * t7 * c_jaco_j2s6s200_joint_1;
-    let t101 = t6 * t29 - t30 * t1 - 0.00000000000020682310711021444 * t7 * s_jaco_j2s6s200_joint_1;
-    let t102 = 0.0000000000048965888601467475 * t99 + 0.00000000000020682310711021444 * t100 - t101;
-    let t103 = t34 * t100 + t36 * t101 - s_jaco_j2s6s200_joint_2 * t99;
-    let t104 = -t102 - 0.00000000000020682310711021444 * t103;
-    let t105 = t35 * t100 + t37 * t101 - c_jaco_j2s6s200_joint_2 * t99;
-    let t106 = s_jaco_j2s6s200_joint_3 * t105 - c_jaco_j2s6s200_joint_3 * t103
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t102;
-    let t107 = s_jaco_j2s6s200_joint_3 * t103 + c_jaco_j2s6s200_joint_3 * t105
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t102;
-    let t108 = 0.0000000000048965888601467475 * t104 + 0.00000000000020682310711021444 * t106
-        - t107;
-    let t109 = t44 * t106 + t46 * t107 - s_jaco_j2s6s200_joint_4 * t104;
-    let t110 = t45 * t106 + t47 * t107 - c_jaco_j2s6s200_joint_4 * t104;
-    let t111 = 0.0000000000048965888601467475 * t108 - 0.00000000000020682310711021444 * t109
-        + t110;
-    let t112 = t52 * t109 + t54 * t110 + c_jaco_j2s6s200_joint_5 * t108;
-    let t113 = t51 * t109 + t53 * t110 + s_jaco_j2s6s200_joint_5 * t108;
-    let t114 = 0.0000000000048965888601467475 * t111 - t112
-        + 0.00000000000020682310711021444 * t113;
-    position[1][0] = (((((((x + (t6 * p.jaco_mount_x + t7 * p.jaco_mount_z - p.jaco_mount_y * t1))
-                                + t7 * p.jaco_j2s6s200_joint_1_origin_z)
-                            + (p.jaco_j2s6s200_joint_2_origin_y * t101
-                                    + p.jaco_j2s6s200_joint_2_origin_z * t99))
-                        + p.jaco_j2s6s200_joint_3_origin_y * t105)
-                    + (p.jaco_j2s6s200_joint_4_origin_y * t107
-                            + p.jaco_j2s6s200_joint_4_origin_z * t104))
-                + p.jaco_j2s6s200_joint_5_origin_z * t108)
-            + p.jaco_j2s6s200_joint_6_origin_y * t112)
-        + t114 * p.jaco_tool_position_z;
-    let t115 = t59 * t113 + t61 * t112 - c_jaco_j2s6s200_joint_6 * t111;
-    let t116 = t58 * t113 + t60 * t112 - s_jaco_j2s6s200_joint_6 * t111;
-    rotation[1][0][0] = -t114 + 0.0000000000048965888601467475 * t116;
-    rotation[1][0][1] = -0.0000000000000000000000010127277222968137 * t114 - t115
-        - 0.00000000000020682310711021444 * t116;
-    rotation[1][0][2] = -0.0000000000048965888601467475 * t114
-        + 0.00000000000020682310711021444 * t115 - t116;
-    let t117 = t6 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t1;
-    let t118 = t14 * t117 + t7 * t13;
-    let t119 = t13 * t117 + t7 * t15;
-    let t120 = s_ur5_elbow_joint * t119 + c_ur5_elbow_joint * t118;
-    let t121 = c_ur5_elbow_joint * t119 - s_ur5_elbow_joint * t118;
-    let t122 = t21 * t121 + t20 * t120;
-    let t123 = t20 * t121 + t22 * t120;
-    let t124 = -c_ur5_shoulder_pan_joint * t1 - t6 * s_ur5_shoulder_pan_joint;
-    let t125 = c_ur5_wrist_2_joint * t123 + s_ur5_wrist_2_joint * t124;
-    rotation[0][0][0] = c_ur5_wrist_3_joint * t125 - s_ur5_wrist_3_joint * t122;
-    let t126 = s_ur5_wrist_3_joint * t125 + c_ur5_wrist_3_joint * t122;
-    let t127 = c_ur5_wrist_2_joint * t124 - s_ur5_wrist_2_joint * t123;
-    position[0][0] = (((((((x + (t6 * p.ur5_mount_x + t7 * p.ur5_mount_z - p.ur5_mount_y * t1))
-                                + t7 * p.ur5_shoulder_pan_joint_origin_z)
-                            + p.ur5_shoulder_lift_joint_origin_y * t124)
-                        + (p.ur5_elbow_joint_origin_y * t124 + p.ur5_elbow_joint_origin_z * t118))
-                    + p.ur5_wrist_1_joint_origin_z * t120)
-                + p.ur5_wrist_2_joint_origin_y * t124)
-            + p.ur5_wrist_3_joint_origin_z * t122)
-        + t127 * p.ur5_tool_position_y;
-    rotation[0][0][1] = -t126 + 0.0000000000048965888601467475 * t127;
-    rotation[0][0][2] = 0.0000000000048965888601467475 * t126 + t127;
-    let t128 = c_xarm_joint1 * t0 - t8 * s_xarm_joint1;
-    let t129 = -0.000003673205103346574 * t9 + 0.9999999999932537 * t128;
-    let t130 = t8 * c_xarm_joint1 + s_xarm_joint1 * t0;
-    let t131 = -s_xarm_joint2 * t130 - 0.000003673205103346574 * c_xarm_joint2 * t128
-        - 0.9999999999932537 * t9 * c_xarm_joint2;
-    let t132 = -0.000003673205103346574 * t129 - 0.9999999999932537 * t131;
-    let t133 = c_xarm_joint2 * t130 - 0.000003673205103346574 * s_xarm_joint2 * t128
-        - 0.9999999999932537 * t9 * s_xarm_joint2;
-    let t134 = -s_xarm_joint3 * t133 - 0.000003673205103346574 * c_xarm_joint3 * t131
-        + 0.9999999999932537 * c_xarm_joint3 * t129;
-    let t135 = -0.000003673205103346574 * t132 - 0.9999999999932537 * t134;
-    let t136 = c_xarm_joint3 * t133 - 0.000003673205103346574 * s_xarm_joint3 * t131
-        + 0.9999999999932537 * s_xarm_joint3 * t129;
-    let t137 = -s_xarm_joint4 * t136 - 0.000003673205103346574 * c_xarm_joint4 * t134
-        + 0.9999999999932537 * c_xarm_joint4 * t132;
-    let t138 = -0.000003673205103346574 * t135 - 0.9999999999932537 * t137;
-    let t139 = c_xarm_joint4 * t136 - 0.000003673205103346574 * s_xarm_joint4 * t134
-        + 0.9999999999932537 * s_xarm_joint4 * t132;
-    let t140 = -s_xarm_joint5 * t139 - 0.000003673205103346574 * c_xarm_joint5 * t137
-        + 0.9999999999932537 * c_xarm_joint5 * t135;
-    let t141 = -0.000003673205103346574 * t138 - 0.9999999999932537 * t140;
-    let t142 = c_xarm_joint5 * t139 - 0.000003673205103346574 * s_xarm_joint5 * t137
-        + 0.9999999999932537 * s_xarm_joint5 * t135;
-    let t143 = -s_xarm_joint6 * t142 - 0.000003673205103346574 * c_xarm_joint6 * t140
-        + 0.9999999999932537 * c_xarm_joint6 * t138;
-    rotation[2][1][2] = -0.000003673205103346574 * t141 + 0.9999999999932537 * t143;
-    let t144 = c_xarm_joint6 * t142 - 0.000003673205103346574 * s_xarm_joint6 * t140
-        + 0.9999999999932537 * s_xarm_joint6 * t138;
-    position[2][1] = (((((y + (t8 * p.xarm_mount_x + t9 * p.xarm_mount_z))
-                        + t9 * p.xarm_joint1_origin_z)
-                    + p.xarm_joint3_origin_y * t131)
-                + p.xarm_joint4_origin_x * t136)
-            + (p.xarm_joint5_origin_x * t139 + p.xarm_joint5_origin_y * t137))
-        + (p.xarm_joint7_origin_x * t144 + p.xarm_joint7_origin_y * t143);
-    rotation[2][1][0] = c_xarm_joint7 * t144 - 0.000003673205103346574 * s_xarm_joint7 * t143
-        - 0.9999999999932537 * s_xarm_joint7 * t141;
-    rotation[2][1][1] = -s_xarm_joint7 * t144 - 0.000003673205103346574 * c_xarm_joint7 * t143
-        - 0.9999999999932537 * c_xarm_joint7 * t141;
-    let t145 = -0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
-    let t146 = t8 * t28 + t29 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t147 = t8 * t29 + t30 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t148 = 0.0000000000048965888601467475 * t145 + 0.00000000000020682310711021444 * t146
-        - t147;
-    let t149 = t34 * t146 + t36 * t147 - s_jaco_j2s6s200_joint_2 * t145;
-    let t150 = -t148 - 0.00000000000020682310711021444 * t149;
-    let t151 = t35 * t146 + t37 * t147 - c_jaco_j2s6s200_joint_2 * t145;
-    let t152 = s_jaco_j2s6s200_joint_3 * t151 - c_jaco_j2s6s200_joint_3 * t149
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t148;
-    let t153 = s_jaco_j2s6s200_joint_3 * t149 + c_jaco_j2s6s200_joint_3 * t151
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t148;
-    let t154 = 0.0000000000048965888601467475 * t150 + 0.00000000000020682310711021444 * t152
-        - t153;
-    let t155 = t44 * t152 + t46 * t153 - s_jaco_j2s6s200_joint_4 * t150;
-    let t156 = t45 * t152 + t47 * t153 - c_jaco_j2s6s200_joint_4 * t150;
-    let t157 = 0.0000000000048965888601467475 * t154 - 0.00000000000020682310711021444 * t155
-        + t156;
-    let t158 = t52 * t155 + t54 * t156 + c_jaco_j2s6s200_joint_5 * t154;
-    let t159 = t51 * t155 + t53 * t156 + s_jaco_j2s6s200_joint_5 * t154;
-    let t160 = 0.0000000000048965888601467475 * t157 - t158
-        + 0.00000000000020682310711021444 * t159;
-    position[1][1] = (((((((y + (t8 * p.jaco_mount_x + p.jaco_mount_y * t0 + t9 * p.jaco_mount_z))
-                                + t9 * p.jaco_j2s6s200_joint_1_origin_z)
-                            + (p.jaco_j2s6s200_joint_2_origin_y * t147
-                                    + p.jaco_j2s6s200_joint_2_origin_z * t145))
-                        + p.jaco_j2s6s200_joint_3_origin_y * t151)
-                    + (p.jaco_j2s6s200_joint_4_origin_y * t153
-                            + p.jaco_j2s6s200_joint_4_origin_z * t150))
-                + p.jaco_j2s6s200_joint_5_origin_z * t154)
-            + p.jaco_j2s6s200_joint_6_origin_y * t158)
-        + t160 * p.jaco_tool_position_z;
-    let t161 = t59 * t159 + t61 * t158 - c_jaco_j2s6s200_joint_6 * t157;
-    let t162 = t58 * t159 + t60 * t158 - s_jaco_j2s6s200_joint_6 * t157;
-    rotation[1][1][0] = -t160 + 0.0000000000048965888601467475 * t162;
-    rotation[1][1][1] = -0.0000000000000000000000010127277222968137 * t160 - t161
-        - 0.00000000000020682310711021444 * t162;
-    rotation[1][1][2] = -0.0000000000048965888601467475 * t160
-        + 0.00000000000020682310711021444 * t161 - t162;
-    let t163 = t8 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t0;
-    let t164 = t14 * t163 + t9 * t13;
-    let t165 = t13 * t163 + t9 * t15;
-    let t166 = s_ur5_elbow_joint * t165 + c_ur5_elbow_joint * t164;
-    let t167 = c_ur5_elbow_joint * t165 - s_ur5_elbow_joint * t164;
-    let t168 = t21 * t167 + t20 * t166;
-    let t169 = t20 * t167 + t22 * t166;
-    let t170 = c_ur5_shoulder_pan_joint * t0 - t8 * s_ur5_shoulder_pan_joint;
-    let t171 = c_ur5_wrist_2_joint * t169 + s_ur5_wrist_2_joint * t170;
-    rotation[0][1][0] = c_ur5_wrist_3_joint * t171 - s_ur5_wrist_3_joint * t168;
-    let t172 = s_ur5_wrist_3_joint * t171 + c_ur5_wrist_3_joint * t168;
-    let t173 = c_ur5_wrist_2_joint * t170 - s_ur5_wrist_2_joint * t169;
-    position[0][1] = (((((((y + (t8 * p.ur5_mount_x + p.ur5_mount_y * t0 + t9 * p.ur5_mount_z))
-                                + t9 * p.ur5_shoulder_pan_joint_origin_z)
-                            + p.ur5_shoulder_lift_joint_origin_y * t170)
-                        + (p.ur5_elbow_joint_origin_y * t170 + p.ur5_elbow_joint_origin_z * t164))
-                    + p.ur5_wrist_1_joint_origin_z * t166)
-                + p.ur5_wrist_2_joint_origin_y * t170)
-            + p.ur5_wrist_3_joint_origin_z * t168)
-        + t173 * p.ur5_tool_position_y;
-    rotation[0][1][1] = -t172 + 0.0000000000048965888601467475 * t173;
-    rotation[0][1][2] = 0.0000000000048965888601467475 * t172 + t173;
+    rotation[2][2][0] = mul_add(
+        0.9999999999932537 * t81,
+        -s_xarm_joint7,
+        mul_add(0.000003673205103346574 * t80, -s_xarm_joint7, t79 * c_xarm_joint7),
+    );
+    rotation[2][2][1] = mul_add(
+        0.9999999999932537 * t81,
+        -c_xarm_joint7,
+        mul_add(0.000003673205103346574 * t80, -c_xarm_joint7, -t79 * s_xarm_joint7),
+    );
+    let t82 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
+    let t83 = mul_add(0.9999999999932537, t82, -0.000003673205103346574 * t7);
+    let t84 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t85 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t82, -s_xarm_joint2 * t84),
+    );
+    let t86 = mul_add(0.9999999999932537, -t85, -0.000003673205103346574 * t83);
+    let t87 = mul_add(
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t82, c_xarm_joint2 * t84),
+    );
+    let t88 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t83,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t85, -s_xarm_joint3 * t87),
+    );
+    let t89 = mul_add(0.9999999999932537, -t88, -0.000003673205103346574 * t86);
+    let t90 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t83,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t85, c_xarm_joint3 * t87),
+    );
+    let t91 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t86,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t88, -s_xarm_joint4 * t90),
+    );
+    let t92 = mul_add(0.9999999999932537, -t91, -0.000003673205103346574 * t89);
+    let t93 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t86,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t88, c_xarm_joint4 * t90),
+    );
+    let t94 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t89,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t91, -s_xarm_joint5 * t93),
+    );
+    let t95 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
+    let t96 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t89,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t91, c_xarm_joint5 * t93),
+    );
+    let t97 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t92,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t94, -s_xarm_joint6 * t96),
+    );
+    rotation[2][0][2] = mul_add(0.9999999999932537, t97, -0.000003673205103346574 * t95);
+    let t98 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t92,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t94, c_xarm_joint6 * t96),
+    );
+    position[2][0] = (mul_add(
+            p.xarm_joint4_origin_x,
+            t90,
+            mul_add(
+                p.xarm_joint3_origin_y,
+                t85,
+                mul_add(
+                    t7,
+                    p.xarm_joint1_origin_z,
+                    x + mul_add(t7, p.xarm_mount_z, t6 * p.xarm_mount_x),
+                ),
+            ),
+        )
+            + mul_add(p.xarm_joint5_origin_y, t91, p.xarm_joint5_origin_x * t93))
+        + mul_add(p.xarm_joint7_origin_y, t97, p.xarm_joint7_origin_x * t98);
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t95,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t97, c_xarm_joint7 * t98),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t95,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t97, -s_xarm_joint7 * t98),
+    );
+    let t99 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
+    let t100 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t29, -t1, t6 * t28),
+    );
+    let t101 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t30, -t1, t6 * t29),
+    );
+    let t102 = mul_add(
+        0.00000000000020682310711021444,
+        t100,
+        mul_add(0.0000000000048965888601467475, t99, -t101),
+    );
+    let t103 = mul_add(s_jaco_j2s6s200_joint_2, -t99, mul_add(t36, t101, t34 * t100));
+    let t104 = mul_add(0.00000000000020682310711021444, -t103, -t102);
+    let t105 = mul_add(c_jaco_j2s6s200_joint_2, -t99, mul_add(t37, t101, t35 * t100));
+    let t106 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t102,
+        mul_add(c_jaco_j2s6s200_joint_3, -t103, s_jaco_j2s6s200_joint_3 * t105),
+    );
+    let t107 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t102,
+        mul_add(c_jaco_j2s6s200_joint_3, t105, s_jaco_j2s6s200_joint_3 * t103),
+    );
+    let t108 = mul_add(
+        0.00000000000020682310711021444,
+        t106,
+        mul_add(0.0000000000048965888601467475, t104, -t107),
+    );
+    let t109 = mul_add(s_jaco_j2s6s200_joint_4, -t104, mul_add(t46, t107, t44 * t106));
+    let t110 = mul_add(c_jaco_j2s6s200_joint_4, -t104, mul_add(t47, t107, t45 * t106));
+    let t111 = mul_add(
+        0.00000000000020682310711021444,
+        -t109,
+        mul_add(0.0000000000048965888601467475, t108, t110),
+    );
+    let t112 = mul_add(c_jaco_j2s6s200_joint_5, t108, mul_add(t54, t110, t52 * t109));
+    let t113 = mul_add(s_jaco_j2s6s200_joint_5, t108, mul_add(t53, t110, t51 * t109));
+    let t114 = mul_add(
+        0.00000000000020682310711021444,
+        t113,
+        mul_add(0.0000000000048965888601467475, t111, -t112),
+    );
+    position[1][0] = mul_add(
+        t114,
+        p.jaco_tool_position_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t112,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                t108,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    t105,
+                    mul_add(
+                        t7,
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        x
+                            + mul_add(
+                                p.jaco_mount_y,
+                                -t1,
+                                mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x),
+                            ),
+                    )
+                        + mul_add(
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t99,
+                            p.jaco_j2s6s200_joint_2_origin_y * t101,
+                        ),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t104,
+                        p.jaco_j2s6s200_joint_4_origin_y * t107,
+                    ),
+            ),
+        ),
+    );
+    let t115 = mul_add(c_jaco_j2s6s200_joint_6, -t111, mul_add(t61, t112, t59 * t113));
+    let t116 = mul_add(s_jaco_j2s6s200_joint_6, -t111, mul_add(t60, t112, t58 * t113));
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t116, -t114);
+    rotation[1][0][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t116,
+        mul_add(-0.0000000000000000000000010127277222968137, t114, -t115),
+    );
+    rotation[1][0][2] = mul_add(
+        0.00000000000020682310711021444,
+        t115,
+        mul_add(-0.0000000000048965888601467475, t114, -t116),
+    );
+    let t117 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t118 = mul_add(t7, t13, t14 * t117);
+    let t119 = mul_add(t7, t15, t13 * t117);
+    let t120 = mul_add(c_ur5_elbow_joint, t118, s_ur5_elbow_joint * t119);
+    let t121 = mul_add(s_ur5_elbow_joint, -t118, c_ur5_elbow_joint * t119);
+    let t122 = mul_add(t20, t120, t21 * t121);
+    let t123 = mul_add(t22, t120, t20 * t121);
+    let t124 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
+    let t125 = mul_add(s_ur5_wrist_2_joint, t124, c_ur5_wrist_2_joint * t123);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t122, c_ur5_wrist_3_joint * t125);
+    let t126 = mul_add(c_ur5_wrist_3_joint, t122, s_ur5_wrist_3_joint * t125);
+    let t127 = mul_add(s_ur5_wrist_2_joint, -t123, c_ur5_wrist_2_joint * t124);
+    position[0][0] = mul_add(
+        t127,
+        p.ur5_tool_position_y,
+        mul_add(
+            p.ur5_wrist_3_joint_origin_z,
+            t122,
+            mul_add(
+                p.ur5_wrist_2_joint_origin_y,
+                t124,
+                mul_add(
+                    p.ur5_wrist_1_joint_origin_z,
+                    t120,
+                    mul_add(
+                        p.ur5_shoulder_lift_joint_origin_y,
+                        t124,
+                        mul_add(
+                            t7,
+                            p.ur5_shoulder_pan_joint_origin_z,
+                            x
+                                + mul_add(
+                                    p.ur5_mount_y,
+                                    -t1,
+                                    mul_add(t7, p.ur5_mount_z, t6 * p.ur5_mount_x),
+                                ),
+                        ),
+                    )
+                        + mul_add(
+                            p.ur5_elbow_joint_origin_z,
+                            t118,
+                            p.ur5_elbow_joint_origin_y * t124,
+                        ),
+                ),
+            ),
+        ),
+    );
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t127, -t126);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t126, t127);
+    let t128 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
+    let t129 = mul_add(0.9999999999932537, t128, -0.000003673205103346574 * t9);
+    let t130 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t131 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t128, -s_xarm_joint2 * t130),
+    );
+    let t132 = mul_add(0.9999999999932537, -t131, -0.000003673205103346574 * t129);
+    let t133 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t128, c_xarm_joint2 * t130),
+    );
+    let t134 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t129,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t131, -s_xarm_joint3 * t133),
+    );
+    let t135 = mul_add(0.9999999999932537, -t134, -0.000003673205103346574 * t132);
+    let t136 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t129,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t131, c_xarm_joint3 * t133),
+    );
+    let t137 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t132,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t134, -s_xarm_joint4 * t136),
+    );
+    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t135);
+    let t139 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t132,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t134, c_xarm_joint4 * t136),
+    );
+    let t140 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t135,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t137, -s_xarm_joint5 * t139),
+    );
+    let t141 = mul_add(0.9999999999932537, -t140, -0.000003673205103346574 * t138);
+    let t142 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t135,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t137, c_xarm_joint5 * t139),
+    );
+    let t143 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t138,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t140, -s_xarm_joint6 * t142),
+    );
+    rotation[2][1][2] = mul_add(0.9999999999932537, t143, -0.000003673205103346574 * t141);
+    let t144 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t138,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t140, c_xarm_joint6 * t142),
+    );
+    position[2][1] = (mul_add(
+            p.xarm_joint4_origin_x,
+            t136,
+            mul_add(
+                p.xarm_joint3_origin_y,
+                t131,
+                mul_add(
+                    t9,
+                    p.xarm_joint1_origin_z,
+                    y + mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x),
+                ),
+            ),
+        )
+            + mul_add(p.xarm_joint5_origin_y, t137, p.xarm_joint5_origin_x * t139))
+        + mul_add(p.xarm_joint7_origin_y, t143, p.xarm_joint7_origin_x * t144);
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t141,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t143, c_xarm_joint7 * t144),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t141,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t143, -s_xarm_joint7 * t144),
+    );
+    let t145 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t146 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t29, t0, t8 * t28),
+    );
+    let t147 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t30, t0, t8 * t29),
+    );
+    let t148 = mul_add(
+        0.00000000000020682310711021444,
+        t146,
+        mul_add(0.0000000000048965888601467475, t145, -t147),
+    );
+    let t149 = mul_add(s_jaco_j2s6s200_joint_2, -t145, mul_add(t36, t147, t34 * t146));
+    let t150 = mul_add(0.00000000000020682310711021444, -t149, -t148);
+    let t151 = mul_add(c_jaco_j2s6s200_joint_2, -t145, mul_add(t37, t147, t35 * t146));
+    let t152 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t148,
+        mul_add(c_jaco_j2s6s200_joint_3, -t149, s_jaco_j2s6s200_joint_3 * t151),
+    );
+    let t153 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t148,
+        mul_add(c_jaco_j2s6s200_joint_3, t151, s_jaco_j2s6s200_joint_3 * t149),
+    );
+    let t154 = mul_add(
+        0.00000000000020682310711021444,
+        t152,
+        mul_add(0.0000000000048965888601467475, t150, -t153),
+    );
+    let t155 = mul_add(s_jaco_j2s6s200_joint_4, -t150, mul_add(t46, t153, t44 * t152));
+    let t156 = mul_add(c_jaco_j2s6s200_joint_4, -t150, mul_add(t47, t153, t45 * t152));
+    let t157 = mul_add(
+        0.00000000000020682310711021444,
+        -t155,
+        mul_add(0.0000000000048965888601467475, t154, t156),
+    );
+    let t158 = mul_add(c_jaco_j2s6s200_joint_5, t154, mul_add(t54, t156, t52 * t155));
+    let t159 = mul_add(s_jaco_j2s6s200_joint_5, t154, mul_add(t53, t156, t51 * t155));
+    let t160 = mul_add(
+        0.00000000000020682310711021444,
+        t159,
+        mul_add(0.0000000000048965888601467475, t157, -t158),
+    );
+    position[1][1] = mul_add(
+        t160,
+        p.jaco_tool_position_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t158,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                t154,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    t151,
+                    mul_add(
+                        t9,
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        y
+                            + mul_add(
+                                t9,
+                                p.jaco_mount_z,
+                                mul_add(p.jaco_mount_y, t0, t8 * p.jaco_mount_x),
+                            ),
+                    )
+                        + mul_add(
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t145,
+                            p.jaco_j2s6s200_joint_2_origin_y * t147,
+                        ),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t150,
+                        p.jaco_j2s6s200_joint_4_origin_y * t153,
+                    ),
+            ),
+        ),
+    );
+    let t161 = mul_add(c_jaco_j2s6s200_joint_6, -t157, mul_add(t61, t158, t59 * t159));
+    let t162 = mul_add(s_jaco_j2s6s200_joint_6, -t157, mul_add(t60, t158, t58 * t159));
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t162, -t160);
+    rotation[1][1][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t162,
+        mul_add(-0.0000000000000000000000010127277222968137, t160, -t161),
+    );
+    rotation[1][1][2] = mul_add(
+        0.00000000000020682310711021444,
+        t161,
+        mul_add(-0.0000000000048965888601467475, t160, -t162),
+    );
+    let t163 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t164 = mul_add(t9, t13, t14 * t163);
+    let t165 = mul_add(t9, t15, t13 * t163);
+    let t166 = mul_add(c_ur5_elbow_joint, t164, s_ur5_elbow_joint * t165);
+    let t167 = mul_add(s_ur5_elbow_joint, -t164, c_ur5_elbow_joint * t165);
+    let t168 = mul_add(t20, t166, t21 * t167);
+    let t169 = mul_add(t22, t166, t20 * t167);
+    let t170 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
+    let t171 = mul_add(s_ur5_wrist_2_joint, t170, c_ur5_wrist_2_joint * t169);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t168, c_ur5_wrist_3_joint * t171);
+    let t172 = mul_add(c_ur5_wrist_3_joint, t168, s_ur5_wrist_3_joint * t171);
+    let t173 = mul_add(s_ur5_wrist_2_joint, -t169, c_ur5_wrist_2_joint * t170);
+    position[0][1] = mul_add(
+        t173,
+        p.ur5_tool_position_y,
+        mul_add(
+            p.ur5_wrist_3_joint_origin_z,
+            t168,
+            mul_add(
+                p.ur5_wrist_2_joint_origin_y,
+                t170,
+                mul_add(
+                    p.ur5_wrist_1_joint_origin_z,
+                    t166,
+                    mul_add(
+                        p.ur5_shoulder_lift_joint_origin_y,
+                        t170,
+                        mul_add(
+                            t9,
+                            p.ur5_shoulder_pan_joint_origin_z,
+                            y
+                                + mul_add(
+                                    t9,
+                                    p.ur5_mount_z,
+                                    mul_add(p.ur5_mount_y, t0, t8 * p.ur5_mount_x),
+                                ),
+                        ),
+                    )
+                        + mul_add(
+                            p.ur5_elbow_joint_origin_z,
+                            t164,
+                            p.ur5_elbow_joint_origin_y * t170,
+                        ),
+                ),
+            ),
+        ),
+    );
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t173, -t172);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t172, t173);
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -781,503 +1243,779 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     jacobian[0][3][6] = t9;
     jacobian[2][3][18] = t9;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     jacobian[0][4][6] = t11;
     jacobian[2][4][18] = t11;
     let t12 = t6;
     jacobian[0][5][6] = t12;
     jacobian[2][5][18] = t12;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t13 = s_roll * s_ur5_shoulder_pan_joint - c_ur5_shoulder_pan_joint * t7;
-    let t14 = s_ur5_shoulder_pan_joint * t7 + s_roll * c_ur5_shoulder_pan_joint;
+    let t13 = mul_add(c_ur5_shoulder_pan_joint, -t7, s_roll * s_ur5_shoulder_pan_joint);
+    let t14 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t7);
     jacobian[0][5][7] = t14;
     jacobian[0][5][8] = t14;
     jacobian[0][5][9] = t14;
-    let t15 = (z + (s_roll * p.ur5_mount_y + p.ur5_mount_z * t6 - p.ur5_mount_x * t7))
-        + p.ur5_shoulder_pan_joint_origin_z * t6;
+    let t15 = mul_add(
+        p.ur5_shoulder_pan_joint_origin_z,
+        t6,
+        z + mul_add(p.ur5_mount_x, -t7, mul_add(p.ur5_mount_z, t6, s_roll * p.ur5_mount_y)),
+    );
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t16 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t17 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t16 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t17 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t18 = -t17;
-    let t19 = t13 * t16 + t18 * t6;
-    let t20 = t13 * t17 + t16 * t6;
-    let t21 = t15 + t14 * p.ur5_shoulder_lift_joint_origin_y;
+    let t19 = mul_add(t18, t6, t13 * t16);
+    let t20 = mul_add(t16, t6, t13 * t17);
+    let t21 = mul_add(t14, p.ur5_shoulder_lift_joint_origin_y, t15);
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t22 = t19 * c_ur5_elbow_joint - t20 * s_ur5_elbow_joint;
-    let t23 = t19 * s_ur5_elbow_joint + t20 * c_ur5_elbow_joint;
-    let t24 = t21 + (t14 * p.ur5_elbow_joint_origin_y + t20 * p.ur5_elbow_joint_origin_z);
+    let t22 = mul_add(t20, -s_ur5_elbow_joint, t19 * c_ur5_elbow_joint);
+    let t23 = mul_add(t20, c_ur5_elbow_joint, t19 * s_ur5_elbow_joint);
+    let t24 = t21 + mul_add(t20, p.ur5_elbow_joint_origin_z, t14 * p.ur5_elbow_joint_origin_y);
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t25 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t26 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t25 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t26 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t27 = -t26;
-    let t28 = t22 * t26 + t23 * t25;
+    let t28 = mul_add(t23, t25, t22 * t26);
     jacobian[0][5][10] = t28;
-    let t29 = t24 + t23 * p.ur5_wrist_1_joint_origin_z;
+    let t29 = mul_add(t23, p.ur5_wrist_1_joint_origin_z, t24);
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t30 = t14 * c_ur5_wrist_2_joint - (t22 * t25 + t23 * t27) * s_ur5_wrist_2_joint;
+    let t30 = mul_add(
+        mul_add(t23, t27, t22 * t25),
+        -s_ur5_wrist_2_joint,
+        t14 * c_ur5_wrist_2_joint,
+    );
     jacobian[0][5][11] = t30;
-    let t31 = t29 + t14 * p.ur5_wrist_2_joint_origin_y;
-    let t32 = t31 + t28 * p.ur5_wrist_3_joint_origin_z;
+    let t31 = mul_add(t14, p.ur5_wrist_2_joint_origin_y, t29);
+    let t32 = mul_add(t28, p.ur5_wrist_3_joint_origin_z, t31);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t33 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t34 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t33 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t34 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t35 = -t33;
-    let t36 = s_roll * t34 - t33 * t7
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t6;
-    let t37 = s_roll * t35 - t34 * t7
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t6;
-    let t38 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t7 - t12;
+    let t36 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t6,
+        mul_add(t33, -t7, s_roll * t34),
+    );
+    let t37 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t6,
+        mul_add(t34, -t7, s_roll * t35),
+    );
+    let t38 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t7,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t12),
+    );
     jacobian[1][5][12] = t38;
-    let t39 = (z + (s_roll * p.jaco_mount_y + p.jaco_mount_z * t6 - p.jaco_mount_x * t7))
-        + p.jaco_j2s6s200_joint_1_origin_z * t6;
+    let t39 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t6,
+        z + mul_add(p.jaco_mount_x, -t7, mul_add(p.jaco_mount_z, t6, s_roll * p.jaco_mount_y)),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t40 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t41 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t42 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t43 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t44 = t36 * t40 + t37 * t42 - t38 * s_jaco_j2s6s200_joint_2;
-    let t45 = t36 * t41 + t37 * t43 - t38 * c_jaco_j2s6s200_joint_2;
-    let t46 = 0.00000000000020682310711021444 * t36 - t37 + 0.0000000000048965888601467475 * t38;
+    let t40 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t41 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t42 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t43 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t44 = mul_add(t38, -s_jaco_j2s6s200_joint_2, mul_add(t37, t42, t36 * t40));
+    let t45 = mul_add(t38, -c_jaco_j2s6s200_joint_2, mul_add(t37, t43, t36 * t41));
+    let t46 = mul_add(
+        0.0000000000048965888601467475,
+        t38,
+        mul_add(0.00000000000020682310711021444, t36, -t37),
+    );
     jacobian[1][5][13] = t46;
     let t47 = t39
-        + (t37 * p.jaco_j2s6s200_joint_2_origin_y + t38 * p.jaco_j2s6s200_joint_2_origin_z);
+        + mul_add(t38, p.jaco_j2s6s200_joint_2_origin_z, t37 * p.jaco_j2s6s200_joint_2_origin_y);
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t48 = t45 * s_jaco_j2s6s200_joint_3 - t44 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t46 * c_jaco_j2s6s200_joint_3;
-    let t49 = t44 * s_jaco_j2s6s200_joint_3 + t45 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t46 * s_jaco_j2s6s200_joint_3;
-    let t50 = -0.00000000000020682310711021444 * t44 - t46;
+    let t48 = mul_add(
+        0.00000000000020682310711021444 * t46,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t44, -c_jaco_j2s6s200_joint_3, t45 * s_jaco_j2s6s200_joint_3),
+    );
+    let t49 = mul_add(
+        0.00000000000020682310711021444 * t46,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t45, c_jaco_j2s6s200_joint_3, t44 * s_jaco_j2s6s200_joint_3),
+    );
+    let t50 = mul_add(-0.00000000000020682310711021444, t44, -t46);
     jacobian[1][5][14] = t50;
-    let t51 = t47 + t45 * p.jaco_j2s6s200_joint_3_origin_y;
+    let t51 = mul_add(t45, p.jaco_j2s6s200_joint_3_origin_y, t47);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t52 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t53 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t54 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t55 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t56 = t48 * t52 + t49 * t54 - t50 * s_jaco_j2s6s200_joint_4;
-    let t57 = t48 * t53 + t49 * t55 - t50 * c_jaco_j2s6s200_joint_4;
-    let t58 = 0.00000000000020682310711021444 * t48 - t49 + 0.0000000000048965888601467475 * t50;
+    let t52 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t53 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t54 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t55 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t56 = mul_add(t50, -s_jaco_j2s6s200_joint_4, mul_add(t49, t54, t48 * t52));
+    let t57 = mul_add(t50, -c_jaco_j2s6s200_joint_4, mul_add(t49, t55, t48 * t53));
+    let t58 = mul_add(
+        0.0000000000048965888601467475,
+        t50,
+        mul_add(0.00000000000020682310711021444, t48, -t49),
+    );
     jacobian[1][5][15] = t58;
     let t59 = t51
-        + (t49 * p.jaco_j2s6s200_joint_4_origin_y + t50 * p.jaco_j2s6s200_joint_4_origin_z);
+        + mul_add(t50, p.jaco_j2s6s200_joint_4_origin_z, t49 * p.jaco_j2s6s200_joint_4_origin_y);
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t60 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t61 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t62 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t63 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t64 = t56 * t61 + t57 * t63 + t58 * c_jaco_j2s6s200_joint_5;
-    let t65 = -0.00000000000020682310711021444 * t56 + t57 + 0.0000000000048965888601467475 * t58;
+    let t60 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t61 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t62 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t63 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t64 = mul_add(t58, c_jaco_j2s6s200_joint_5, mul_add(t57, t63, t56 * t61));
+    let t65 = mul_add(
+        0.0000000000048965888601467475,
+        t58,
+        mul_add(-0.00000000000020682310711021444, t56, t57),
+    );
     jacobian[1][5][16] = t65;
-    let t66 = t59 + t58 * p.jaco_j2s6s200_joint_5_origin_z;
-    let t67 = 0.00000000000020682310711021444 * (t56 * t60 + t57 * t62
-            + t58 * s_jaco_j2s6s200_joint_5)
-        - t64 + 0.0000000000048965888601467475 * t65;
+    let t66 = mul_add(t58, p.jaco_j2s6s200_joint_5_origin_z, t59);
+    let t67 = mul_add(
+        0.0000000000048965888601467475,
+        t65,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t58, s_jaco_j2s6s200_joint_5, mul_add(t57, t62, t56 * t60)),
+            -t64,
+        ),
+    );
     jacobian[1][5][17] = t67;
-    let t68 = t66 + t64 * p.jaco_j2s6s200_joint_6_origin_y;
+    let t68 = mul_add(t64, p.jaco_j2s6s200_joint_6_origin_y, t66);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t69 = s_roll * s_xarm_joint1 - c_xarm_joint1 * t7;
-    let t70 = s_xarm_joint1 * t7 + s_roll * c_xarm_joint1;
-    let t71 = (z + (p.xarm_mount_z * t6 - p.xarm_mount_x * t7)) + p.xarm_joint1_origin_z * t6;
+    let t69 = mul_add(c_xarm_joint1, -t7, s_roll * s_xarm_joint1);
+    let t70 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t7);
+    let t71 = mul_add(
+        p.xarm_joint1_origin_z,
+        t6,
+        z + mul_add(p.xarm_mount_x, -t7, p.xarm_mount_z * t6),
+    );
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t72 = t69 * c_xarm_joint2 - 0.000003673205103346574 * t70 * s_xarm_joint2
-        - 0.9999999999932537 * s_xarm_joint2 * t6;
-    let t73 = -t69 * s_xarm_joint2 - 0.000003673205103346574 * t70 * c_xarm_joint2
-        - 0.9999999999932537 * c_xarm_joint2 * t6;
-    let t74 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t70;
+    let t72 = mul_add(
+        0.9999999999932537 * s_xarm_joint2,
+        -t6,
+        mul_add(0.000003673205103346574 * t70, -s_xarm_joint2, t69 * c_xarm_joint2),
+    );
+    let t73 = mul_add(
+        0.9999999999932537 * c_xarm_joint2,
+        -t6,
+        mul_add(0.000003673205103346574 * t70, -c_xarm_joint2, -t69 * s_xarm_joint2),
+    );
+    let t74 = mul_add(0.9999999999932537, t70, -0.000003673205103346574 * t12);
     jacobian[2][5][19] = t74;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t75 = t72 * c_xarm_joint3 - 0.000003673205103346574 * t73 * s_xarm_joint3
-        + 0.9999999999932537 * t74 * s_xarm_joint3;
-    let t76 = -t72 * s_xarm_joint3 - 0.000003673205103346574 * t73 * c_xarm_joint3
-        + 0.9999999999932537 * t74 * c_xarm_joint3;
-    let t77 = -0.9999999999932537 * t73 - 0.000003673205103346574 * t74;
+    let t75 = mul_add(
+        0.9999999999932537 * t74,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t73, -s_xarm_joint3, t72 * c_xarm_joint3),
+    );
+    let t76 = mul_add(
+        0.9999999999932537 * t74,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t73, -c_xarm_joint3, -t72 * s_xarm_joint3),
+    );
+    let t77 = mul_add(0.000003673205103346574, -t74, -0.9999999999932537 * t73);
     jacobian[2][5][20] = t77;
-    let t78 = t71 + t73 * p.xarm_joint3_origin_y;
+    let t78 = mul_add(t73, p.xarm_joint3_origin_y, t71);
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t79 = t75 * c_xarm_joint4 - 0.000003673205103346574 * t76 * s_xarm_joint4
-        + 0.9999999999932537 * t77 * s_xarm_joint4;
-    let t80 = -t75 * s_xarm_joint4 - 0.000003673205103346574 * t76 * c_xarm_joint4
-        + 0.9999999999932537 * t77 * c_xarm_joint4;
-    let t81 = -0.9999999999932537 * t76 - 0.000003673205103346574 * t77;
+    let t79 = mul_add(
+        0.9999999999932537 * t77,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t76, -s_xarm_joint4, t75 * c_xarm_joint4),
+    );
+    let t80 = mul_add(
+        0.9999999999932537 * t77,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t76, -c_xarm_joint4, -t75 * s_xarm_joint4),
+    );
+    let t81 = mul_add(0.000003673205103346574, -t77, -0.9999999999932537 * t76);
     jacobian[2][5][21] = t81;
-    let t82 = t78 + t75 * p.xarm_joint4_origin_x;
+    let t82 = mul_add(t75, p.xarm_joint4_origin_x, t78);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t83 = t79 * c_xarm_joint5 - 0.000003673205103346574 * t80 * s_xarm_joint5
-        + 0.9999999999932537 * t81 * s_xarm_joint5;
-    let t84 = -t79 * s_xarm_joint5 - 0.000003673205103346574 * t80 * c_xarm_joint5
-        + 0.9999999999932537 * t81 * c_xarm_joint5;
-    let t85 = -0.9999999999932537 * t80 - 0.000003673205103346574 * t81;
+    let t83 = mul_add(
+        0.9999999999932537 * t81,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t80, -s_xarm_joint5, t79 * c_xarm_joint5),
+    );
+    let t84 = mul_add(
+        0.9999999999932537 * t81,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t80, -c_xarm_joint5, -t79 * s_xarm_joint5),
+    );
+    let t85 = mul_add(0.000003673205103346574, -t81, -0.9999999999932537 * t80);
     jacobian[2][5][22] = t85;
-    let t86 = t82 + (t79 * p.xarm_joint5_origin_x + t80 * p.xarm_joint5_origin_y);
+    let t86 = t82 + mul_add(t80, p.xarm_joint5_origin_y, t79 * p.xarm_joint5_origin_x);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t87 = -t83 * s_xarm_joint6 - 0.000003673205103346574 * t84 * c_xarm_joint6
-        + 0.9999999999932537 * t85 * c_xarm_joint6;
-    let t88 = -0.9999999999932537 * t84 - 0.000003673205103346574 * t85;
+    let t87 = mul_add(
+        0.9999999999932537 * t85,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t84, -c_xarm_joint6, -t83 * s_xarm_joint6),
+    );
+    let t88 = mul_add(0.000003673205103346574, -t85, -0.9999999999932537 * t84);
     jacobian[2][5][23] = t88;
-    jacobian[2][5][24] = 0.9999999999932537 * t87 - 0.000003673205103346574 * t88;
+    jacobian[2][5][24] = mul_add(0.000003673205103346574, -t88, 0.9999999999932537 * t87);
     let t89 = t86
-        + ((t83 * c_xarm_joint6 - 0.000003673205103346574 * t84 * s_xarm_joint6
-                    + 0.9999999999932537 * t85 * s_xarm_joint6) * p.xarm_joint7_origin_x
-                + t87 * p.xarm_joint7_origin_y);
-    let t90 = -c_xarm_joint1 * t0 - t8 * s_xarm_joint1;
-    let t91 = -0.000003673205103346574 * t9 + 0.9999999999932537 * t90;
+        + mul_add(
+            t87,
+            p.xarm_joint7_origin_y,
+            mul_add(
+                0.9999999999932537 * t85,
+                s_xarm_joint6,
+                mul_add(0.000003673205103346574 * t84, -s_xarm_joint6, t83 * c_xarm_joint6),
+            ) * p.xarm_joint7_origin_x,
+        );
+    let t90 = mul_add(t8, -s_xarm_joint1, -c_xarm_joint1 * t0);
+    let t91 = mul_add(0.9999999999932537, t90, -0.000003673205103346574 * t9);
     jacobian[2][3][19] = t91;
-    let t92 = t8 * c_xarm_joint1 - s_xarm_joint1 * t0;
-    let t93 = -s_xarm_joint2 * t92 - 0.000003673205103346574 * c_xarm_joint2 * t90
-        - 0.9999999999932537 * t9 * c_xarm_joint2;
-    let t94 = -0.000003673205103346574 * t91 - 0.9999999999932537 * t93;
+    let t92 = mul_add(s_xarm_joint1, -t0, t8 * c_xarm_joint1);
+    let t93 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t90, -s_xarm_joint2 * t92),
+    );
+    let t94 = mul_add(0.9999999999932537, -t93, -0.000003673205103346574 * t91);
     jacobian[2][3][20] = t94;
-    let t95 = c_xarm_joint2 * t92 - 0.000003673205103346574 * s_xarm_joint2 * t90
-        - 0.9999999999932537 * t9 * s_xarm_joint2;
-    let t96 = -s_xarm_joint3 * t95 - 0.000003673205103346574 * c_xarm_joint3 * t93
-        + 0.9999999999932537 * c_xarm_joint3 * t91;
-    let t97 = -0.000003673205103346574 * t94 - 0.9999999999932537 * t96;
+    let t95 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t90, c_xarm_joint2 * t92),
+    );
+    let t96 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t91,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t93, -s_xarm_joint3 * t95),
+    );
+    let t97 = mul_add(0.9999999999932537, -t96, -0.000003673205103346574 * t94);
     jacobian[2][3][21] = t97;
-    let t98 = c_xarm_joint3 * t95 - 0.000003673205103346574 * s_xarm_joint3 * t93
-        + 0.9999999999932537 * s_xarm_joint3 * t91;
-    let t99 = -s_xarm_joint4 * t98 - 0.000003673205103346574 * c_xarm_joint4 * t96
-        + 0.9999999999932537 * c_xarm_joint4 * t94;
-    let t100 = -0.000003673205103346574 * t97 - 0.9999999999932537 * t99;
+    let t98 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t91,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t93, c_xarm_joint3 * t95),
+    );
+    let t99 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t94,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t96, -s_xarm_joint4 * t98),
+    );
+    let t100 = mul_add(0.9999999999932537, -t99, -0.000003673205103346574 * t97);
     jacobian[2][3][22] = t100;
-    let t101 = c_xarm_joint4 * t98 - 0.000003673205103346574 * s_xarm_joint4 * t96
-        + 0.9999999999932537 * s_xarm_joint4 * t94;
-    let t102 = -s_xarm_joint5 * t101 - 0.000003673205103346574 * c_xarm_joint5 * t99
-        + 0.9999999999932537 * c_xarm_joint5 * t97;
-    let t103 = -0.000003673205103346574 * t100 - 0.9999999999932537 * t102;
+    let t101 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t94,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t96, c_xarm_joint4 * t98),
+    );
+    let t102 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t97,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t99, -s_xarm_joint5 * t101),
+    );
+    let t103 = mul_add(0.9999999999932537, -t102, -0.000003673205103346574 * t100);
     jacobian[2][3][23] = t103;
-    let t104 = c_xarm_joint5 * t101 - 0.000003673205103346574 * s_xarm_joint5 * t99
-        + 0.9999999999932537 * s_xarm_joint5 * t97;
-    let t105 = -s_xarm_joint6 * t104 - 0.000003673205103346574 * c_xarm_joint6 * t102
-        + 0.9999999999932537 * c_xarm_joint6 * t100;
-    jacobian[2][3][24] = -0.000003673205103346574 * t103 + 0.9999999999932537 * t105;
-    let t106 = 0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
+    let t104 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t97,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t99, c_xarm_joint5 * t101),
+    );
+    let t105 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t100,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t102, -s_xarm_joint6 * t104),
+    );
+    jacobian[2][3][24] = mul_add(0.9999999999932537, t105, -0.000003673205103346574 * t103);
+    let t106 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(0.00000000000020682310711021444, t0, -t9),
+    );
     jacobian[1][3][12] = t106;
-    let t107 = t8 * t33 - t34 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t108 = t8 * t34 - t35 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t109 = 0.0000000000048965888601467475 * t106 + 0.00000000000020682310711021444 * t107
-        - t108;
+    let t107 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t34, -t0, t8 * t33),
+    );
+    let t108 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t35, -t0, t8 * t34),
+    );
+    let t109 = mul_add(
+        0.00000000000020682310711021444,
+        t107,
+        mul_add(0.0000000000048965888601467475, t106, -t108),
+    );
     jacobian[1][3][13] = t109;
-    let t110 = t40 * t107 + t42 * t108 - s_jaco_j2s6s200_joint_2 * t106;
-    let t111 = -t109 - 0.00000000000020682310711021444 * t110;
+    let t110 = mul_add(s_jaco_j2s6s200_joint_2, -t106, mul_add(t42, t108, t40 * t107));
+    let t111 = mul_add(0.00000000000020682310711021444, -t110, -t109);
     jacobian[1][3][14] = t111;
-    let t112 = t41 * t107 + t43 * t108 - c_jaco_j2s6s200_joint_2 * t106;
-    let t113 = s_jaco_j2s6s200_joint_3 * t112 - c_jaco_j2s6s200_joint_3 * t110
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t109;
-    let t114 = s_jaco_j2s6s200_joint_3 * t110 + c_jaco_j2s6s200_joint_3 * t112
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t109;
-    let t115 = 0.0000000000048965888601467475 * t111 + 0.00000000000020682310711021444 * t113
-        - t114;
+    let t112 = mul_add(c_jaco_j2s6s200_joint_2, -t106, mul_add(t43, t108, t41 * t107));
+    let t113 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t109,
+        mul_add(c_jaco_j2s6s200_joint_3, -t110, s_jaco_j2s6s200_joint_3 * t112),
+    );
+    let t114 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t109,
+        mul_add(c_jaco_j2s6s200_joint_3, t112, s_jaco_j2s6s200_joint_3 * t110),
+    );
+    let t115 = mul_add(
+        0.00000000000020682310711021444,
+        t113,
+        mul_add(0.0000000000048965888601467475, t111, -t114),
+    );
     jacobian[1][3][15] = t115;
-    let t116 = t52 * t113 + t54 * t114 - s_jaco_j2s6s200_joint_4 * t111;
-    let t117 = t53 * t113 + t55 * t114 - c_jaco_j2s6s200_joint_4 * t111;
-    let t118 = 0.0000000000048965888601467475 * t115 - 0.00000000000020682310711021444 * t116
-        + t117;
+    let t116 = mul_add(s_jaco_j2s6s200_joint_4, -t111, mul_add(t54, t114, t52 * t113));
+    let t117 = mul_add(c_jaco_j2s6s200_joint_4, -t111, mul_add(t55, t114, t53 * t113));
+    let t118 = mul_add(
+        0.00000000000020682310711021444,
+        -t116,
+        mul_add(0.0000000000048965888601467475, t115, t117),
+    );
     jacobian[1][3][16] = t118;
-    let t119 = t61 * t116 + t63 * t117 + c_jaco_j2s6s200_joint_5 * t115;
-    let t120 = 0.0000000000048965888601467475 * t118 - t119
-        + 0.00000000000020682310711021444 * (t60 * t116 + t62 * t117
-                + s_jaco_j2s6s200_joint_5 * t115);
+    let t119 = mul_add(c_jaco_j2s6s200_joint_5, t115, mul_add(t63, t117, t61 * t116));
+    let t120 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t115, mul_add(t62, t117, t60 * t116)),
+        mul_add(0.0000000000048965888601467475, t118, -t119),
+    );
     jacobian[1][3][17] = t120;
-    let t121 = t8 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t0;
-    let t122 = t17 * t121 + t9 * t16;
-    let t123 = t16 * t121 + t9 * t18;
-    let t124 = s_ur5_elbow_joint * t123 + c_ur5_elbow_joint * t122;
-    let t125 = c_ur5_elbow_joint * t123 - s_ur5_elbow_joint * t122;
-    let t126 = t26 * t125 + t25 * t124;
+    let t121 = mul_add(s_ur5_shoulder_pan_joint, -t0, t8 * c_ur5_shoulder_pan_joint);
+    let t122 = mul_add(t9, t16, t17 * t121);
+    let t123 = mul_add(t9, t18, t16 * t121);
+    let t124 = mul_add(c_ur5_elbow_joint, t122, s_ur5_elbow_joint * t123);
+    let t125 = mul_add(s_ur5_elbow_joint, -t122, c_ur5_elbow_joint * t123);
+    let t126 = mul_add(t25, t124, t26 * t125);
     jacobian[0][3][10] = t126;
-    let t127 = -c_ur5_shoulder_pan_joint * t0 - t8 * s_ur5_shoulder_pan_joint;
+    let t127 = mul_add(t8, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t0);
     jacobian[0][3][7] = t127;
     jacobian[0][3][8] = t127;
     jacobian[0][3][9] = t127;
-    let t128 = c_ur5_wrist_2_joint * t127 - s_ur5_wrist_2_joint * (t25 * t125 + t27 * t124);
+    let t128 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t124, t25 * t125),
+        c_ur5_wrist_2_joint * t127,
+    );
     jacobian[0][3][11] = t128;
-    let t129 = c_xarm_joint1 * t1 - t10 * s_xarm_joint1;
-    let t130 = -0.000003673205103346574 * t11 + 0.9999999999932537 * t129;
+    let t129 = mul_add(t10, -s_xarm_joint1, c_xarm_joint1 * t1);
+    let t130 = mul_add(0.9999999999932537, t129, -0.000003673205103346574 * t11);
     jacobian[2][4][19] = t130;
-    let t131 = t10 * c_xarm_joint1 + s_xarm_joint1 * t1;
-    let t132 = -s_xarm_joint2 * t131 - 0.000003673205103346574 * c_xarm_joint2 * t129
-        - 0.9999999999932537 * t11 * c_xarm_joint2;
-    let t133 = -0.000003673205103346574 * t130 - 0.9999999999932537 * t132;
+    let t131 = mul_add(s_xarm_joint1, t1, t10 * c_xarm_joint1);
+    let t132 = mul_add(
+        0.9999999999932537 * t11,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t129, -s_xarm_joint2 * t131),
+    );
+    let t133 = mul_add(0.9999999999932537, -t132, -0.000003673205103346574 * t130);
     jacobian[2][4][20] = t133;
-    let t134 = c_xarm_joint2 * t131 - 0.000003673205103346574 * s_xarm_joint2 * t129
-        - 0.9999999999932537 * t11 * s_xarm_joint2;
-    let t135 = -s_xarm_joint3 * t134 - 0.000003673205103346574 * c_xarm_joint3 * t132
-        + 0.9999999999932537 * c_xarm_joint3 * t130;
-    let t136 = -0.000003673205103346574 * t133 - 0.9999999999932537 * t135;
+    let t134 = mul_add(
+        0.9999999999932537 * t11,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t129, c_xarm_joint2 * t131),
+    );
+    let t135 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t130,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t132, -s_xarm_joint3 * t134),
+    );
+    let t136 = mul_add(0.9999999999932537, -t135, -0.000003673205103346574 * t133);
     jacobian[2][4][21] = t136;
-    let t137 = c_xarm_joint3 * t134 - 0.000003673205103346574 * s_xarm_joint3 * t132
-        + 0.9999999999932537 * s_xarm_joint3 * t130;
-    let t138 = -s_xarm_joint4 * t137 - 0.000003673205103346574 * c_xarm_joint4 * t135
-        + 0.9999999999932537 * c_xarm_joint4 * t133;
-    let t139 = -0.000003673205103346574 * t136 - 0.9999999999932537 * t138;
+    let t137 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t130,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t132, c_xarm_joint3 * t134),
+    );
+    let t138 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t133,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t135, -s_xarm_joint4 * t137),
+    );
+    let t139 = mul_add(0.9999999999932537, -t138, -0.000003673205103346574 * t136);
     jacobian[2][4][22] = t139;
-    let t140 = c_xarm_joint4 * t137 - 0.000003673205103346574 * s_xarm_joint4 * t135
-        + 0.9999999999932537 * s_xarm_joint4 * t133;
-    let t141 = -s_xarm_joint5 * t140 - 0.000003673205103346574 * c_xarm_joint5 * t138
-        + 0.9999999999932537 * c_xarm_joint5 * t136;
-    let t142 = -0.000003673205103346574 * t139 - 0.9999999999932537 * t141;
+    let t140 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t133,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t135, c_xarm_joint4 * t137),
+    );
+    let t141 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t136,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t138, -s_xarm_joint5 * t140),
+    );
+    let t142 = mul_add(0.9999999999932537, -t141, -0.000003673205103346574 * t139);
     jacobian[2][4][23] = t142;
-    let t143 = c_xarm_joint5 * t140 - 0.000003673205103346574 * s_xarm_joint5 * t138
-        + 0.9999999999932537 * s_xarm_joint5 * t136;
-    let t144 = -s_xarm_joint6 * t143 - 0.000003673205103346574 * c_xarm_joint6 * t141
-        + 0.9999999999932537 * c_xarm_joint6 * t139;
-    jacobian[2][4][24] = -0.000003673205103346574 * t142 + 0.9999999999932537 * t144;
-    let t145 = -0.00000000000020682310711021444 * t5
-        - 0.0000000000000000000000010127277222968137 * t10 - t11;
+    let t143 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t136,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t138, c_xarm_joint5 * t140),
+    );
+    let t144 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t139,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t141, -s_xarm_joint6 * t143),
+    );
+    jacobian[2][4][24] = mul_add(0.9999999999932537, t144, -0.000003673205103346574 * t142);
+    let t145 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t10,
+        mul_add(-0.00000000000020682310711021444, t5, -t11),
+    );
     jacobian[1][4][12] = t145;
-    let t146 = t10 * t33 + t34 * t1
-        + 0.00000000000020682310711021444 * t11 * c_jaco_j2s6s200_joint_1;
-    let t147 = t10 * t34 + t35 * t1
-        - 0.00000000000020682310711021444 * t11 * s_jaco_j2s6s200_joint_1;
-    let t148 = 0.0000000000048965888601467475 * t145 + 0.00000000000020682310711021444 * t146
-        - t147;
+    let t146 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t34, t1, t10 * t33),
+    );
+    let t147 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t35, t1, t10 * t34),
+    );
+    let t148 = mul_add(
+        0.00000000000020682310711021444,
+        t146,
+        mul_add(0.0000000000048965888601467475, t145, -t147),
+    );
     jacobian[1][4][13] = t148;
-    let t149 = t40 * t146 + t42 * t147 - s_jaco_j2s6s200_joint_2 * t145;
-    let t150 = -t148 - 0.00000000000020682310711021444 * t149;
+    let t149 = mul_add(s_jaco_j2s6s200_joint_2, -t145, mul_add(t42, t147, t40 * t146));
+    let t150 = mul_add(0.00000000000020682310711021444, -t149, -t148);
     jacobian[1][4][14] = t150;
-    let t151 = t41 * t146 + t43 * t147 - c_jaco_j2s6s200_joint_2 * t145;
-    let t152 = s_jaco_j2s6s200_joint_3 * t151 - c_jaco_j2s6s200_joint_3 * t149
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t148;
-    let t153 = s_jaco_j2s6s200_joint_3 * t149 + c_jaco_j2s6s200_joint_3 * t151
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t148;
-    let t154 = 0.0000000000048965888601467475 * t150 + 0.00000000000020682310711021444 * t152
-        - t153;
+    let t151 = mul_add(c_jaco_j2s6s200_joint_2, -t145, mul_add(t43, t147, t41 * t146));
+    let t152 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t148,
+        mul_add(c_jaco_j2s6s200_joint_3, -t149, s_jaco_j2s6s200_joint_3 * t151),
+    );
+    let t153 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t148,
+        mul_add(c_jaco_j2s6s200_joint_3, t151, s_jaco_j2s6s200_joint_3 * t149),
+    );
+    let t154 = mul_add(
+        0.00000000000020682310711021444,
+        t152,
+        mul_add(0.0000000000048965888601467475, t150, -t153),
+    );
     jacobian[1][4][15] = t154;
-    let t155 = t52 * t152 + t54 * t153 - s_jaco_j2s6s200_joint_4 * t150;
-    let t156 = t53 * t152 + t55 * t153 - c_jaco_j2s6s200_joint_4 * t150;
-    let t157 = 0.0000000000048965888601467475 * t154 - 0.00000000000020682310711021444 * t155
-        + t156;
+    let t155 = mul_add(s_jaco_j2s6s200_joint_4, -t150, mul_add(t54, t153, t52 * t152));
+    let t156 = mul_add(c_jaco_j2s6s200_joint_4, -t150, mul_add(t55, t153, t53 * t152));
+    let t157 = mul_add(
+        0.00000000000020682310711021444,
+        -t155,
+        mul_add(0.0000000000048965888601467475, t154, t156),
+    );
     jacobian[1][4][16] = t157;
-    let t158 = t61 * t155 + t63 * t156 + c_jaco_j2s6s200_joint_5 * t154;
-    let t159 = 0.0000000000048965888601467475 * t157 - t158
-        + 0.00000000000020682310711021444 * (t60 * t155 + t62 * t156
-                + s_jaco_j2s6s200_joint_5 * t154);
+    let t158 = mul_add(c_jaco_j2s6s200_joint_5, t154, mul_add(t63, t156, t61 * t155));
+    let t159 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t154, mul_add(t62, t156, t60 * t155)),
+        mul_add(0.0000000000048965888601467475, t157, -t158),
+    );
     jacobian[1][4][17] = t159;
-    let t160 = t10 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t1;
-    let t161 = t17 * t160 + t11 * t16;
-    let t162 = t16 * t160 + t11 * t18;
-    let t163 = s_ur5_elbow_joint * t162 + c_ur5_elbow_joint * t161;
-    let t164 = c_ur5_elbow_joint * t162 - s_ur5_elbow_joint * t161;
-    let t165 = t26 * t164 + t25 * t163;
+    let t160 = mul_add(s_ur5_shoulder_pan_joint, t1, t10 * c_ur5_shoulder_pan_joint);
+    let t161 = mul_add(t11, t16, t17 * t160);
+    let t162 = mul_add(t11, t18, t16 * t160);
+    let t163 = mul_add(c_ur5_elbow_joint, t161, s_ur5_elbow_joint * t162);
+    let t164 = mul_add(s_ur5_elbow_joint, -t161, c_ur5_elbow_joint * t162);
+    let t165 = mul_add(t25, t163, t26 * t164);
     jacobian[0][4][10] = t165;
-    let t166 = c_ur5_shoulder_pan_joint * t1 - t10 * s_ur5_shoulder_pan_joint;
+    let t166 = mul_add(t10, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t1);
     jacobian[0][4][7] = t166;
     jacobian[0][4][8] = t166;
     jacobian[0][4][9] = t166;
-    let t167 = c_ur5_wrist_2_joint * t166 - s_ur5_wrist_2_joint * (t25 * t164 + t27 * t163);
+    let t167 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t163, t25 * t164),
+        c_ur5_wrist_2_joint * t166,
+    );
     jacobian[0][4][11] = t167;
-    let t168 = (x + (t8 * p.ur5_mount_x + t9 * p.ur5_mount_z - p.ur5_mount_y * t0))
-        + t9 * p.ur5_shoulder_pan_joint_origin_z;
-    let t169 = (y + (t10 * p.ur5_mount_x + p.ur5_mount_y * t1 + t11 * p.ur5_mount_z))
-        + t11 * p.ur5_shoulder_pan_joint_origin_z;
-    let t170 = t168 + p.ur5_shoulder_lift_joint_origin_y * t127;
-    let t171 = t169 + p.ur5_shoulder_lift_joint_origin_y * t166;
-    let t172 = t170 + (p.ur5_elbow_joint_origin_y * t127 + p.ur5_elbow_joint_origin_z * t122);
-    let t173 = t171 + (p.ur5_elbow_joint_origin_y * t166 + p.ur5_elbow_joint_origin_z * t161);
-    let t174 = t172 + p.ur5_wrist_1_joint_origin_z * t124;
-    let t175 = t173 + p.ur5_wrist_1_joint_origin_z * t163;
-    let t176 = t174 + p.ur5_wrist_2_joint_origin_y * t127;
-    let t177 = t175 + p.ur5_wrist_2_joint_origin_y * t166;
-    let t178 = t176 + p.ur5_wrist_3_joint_origin_z * t126;
-    let t179 = t177 + p.ur5_wrist_3_joint_origin_z * t165;
-    let t180 = (x + (t8 * p.jaco_mount_x + t9 * p.jaco_mount_z - p.jaco_mount_y * t0))
-        + t9 * p.jaco_j2s6s200_joint_1_origin_z;
-    let t181 = (y + (t10 * p.jaco_mount_x + p.jaco_mount_y * t1 + t11 * p.jaco_mount_z))
-        + t11 * p.jaco_j2s6s200_joint_1_origin_z;
+    let t168 = mul_add(
+        t9,
+        p.ur5_shoulder_pan_joint_origin_z,
+        x + mul_add(p.ur5_mount_y, -t0, mul_add(t9, p.ur5_mount_z, t8 * p.ur5_mount_x)),
+    );
+    let t169 = mul_add(
+        t11,
+        p.ur5_shoulder_pan_joint_origin_z,
+        y + mul_add(t11, p.ur5_mount_z, mul_add(p.ur5_mount_y, t1, t10 * p.ur5_mount_x)),
+    );
+    let t170 = mul_add(p.ur5_shoulder_lift_joint_origin_y, t127, t168);
+    let t171 = mul_add(p.ur5_shoulder_lift_joint_origin_y, t166, t169);
+    let t172 = t170 + mul_add(p.ur5_elbow_joint_origin_z, t122, p.ur5_elbow_joint_origin_y * t127);
+    let t173 = t171 + mul_add(p.ur5_elbow_joint_origin_z, t161, p.ur5_elbow_joint_origin_y * t166);
+    let t174 = mul_add(p.ur5_wrist_1_joint_origin_z, t124, t172);
+    let t175 = mul_add(p.ur5_wrist_1_joint_origin_z, t163, t173);
+    let t176 = mul_add(p.ur5_wrist_2_joint_origin_y, t127, t174);
+    let t177 = mul_add(p.ur5_wrist_2_joint_origin_y, t166, t175);
+    let t178 = mul_add(p.ur5_wrist_3_joint_origin_z, t126, t176);
+    let t179 = mul_add(p.ur5_wrist_3_joint_origin_z, t165, t177);
+    let t180 = mul_add(
+        t9,
+        p.jaco_j2s6s200_joint_1_origin_z,
+        x + mul_add(p.jaco_mount_y, -t0, mul_add(t9, p.jaco_mount_z, t8 * p.jaco_mount_x)),
+    );
+    let t181 = mul_add(
+        t11,
+        p.jaco_j2s6s200_joint_1_origin_z,
+        y + mul_add(t11, p.jaco_mount_z, mul_add(p.jaco_mount_y, t1, t10 * p.jaco_mount_x)),
+    );
     let t182 = t180
-        + (p.jaco_j2s6s200_joint_2_origin_y * t108 + p.jaco_j2s6s200_joint_2_origin_z * t106);
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t106, p.jaco_j2s6s200_joint_2_origin_y * t108);
     let t183 = t181
-        + (p.jaco_j2s6s200_joint_2_origin_y * t147 + p.jaco_j2s6s200_joint_2_origin_z * t145);
-    let t184 = t182 + p.jaco_j2s6s200_joint_3_origin_y * t112;
-    let t185 = t183 + p.jaco_j2s6s200_joint_3_origin_y * t151;
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t145, p.jaco_j2s6s200_joint_2_origin_y * t147);
+    let t184 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t112, t182);
+    let t185 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t151, t183);
     let t186 = t184
-        + (p.jaco_j2s6s200_joint_4_origin_y * t114 + p.jaco_j2s6s200_joint_4_origin_z * t111);
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t111, p.jaco_j2s6s200_joint_4_origin_y * t114);
     let t187 = t185
-        + (p.jaco_j2s6s200_joint_4_origin_y * t153 + p.jaco_j2s6s200_joint_4_origin_z * t150);
-    let t188 = t186 + p.jaco_j2s6s200_joint_5_origin_z * t115;
-    let t189 = t187 + p.jaco_j2s6s200_joint_5_origin_z * t154;
-    let t190 = t188 + p.jaco_j2s6s200_joint_6_origin_y * t119;
-    let t191 = t189 + p.jaco_j2s6s200_joint_6_origin_y * t158;
-    let t192 = (x + (t8 * p.xarm_mount_x + t9 * p.xarm_mount_z)) + t9 * p.xarm_joint1_origin_z;
-    let t193 = (y + (t10 * p.xarm_mount_x + t11 * p.xarm_mount_z)) + t11 * p.xarm_joint1_origin_z;
-    let t194 = t192 + p.xarm_joint3_origin_y * t93;
-    let t195 = t193 + p.xarm_joint3_origin_y * t132;
-    let t196 = t194 + p.xarm_joint4_origin_x * t98;
-    let t197 = t195 + p.xarm_joint4_origin_x * t137;
-    let t198 = t196 + (p.xarm_joint5_origin_x * t101 + p.xarm_joint5_origin_y * t99);
-    let t199 = t197 + (p.xarm_joint5_origin_x * t140 + p.xarm_joint5_origin_y * t138);
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t150, p.jaco_j2s6s200_joint_4_origin_y * t153);
+    let t188 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t115, t186);
+    let t189 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t154, t187);
+    let t190 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t119, t188);
+    let t191 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t158, t189);
+    let t192 = mul_add(
+        t9,
+        p.xarm_joint1_origin_z,
+        x + mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x),
+    );
+    let t193 = mul_add(
+        t11,
+        p.xarm_joint1_origin_z,
+        y + mul_add(t11, p.xarm_mount_z, t10 * p.xarm_mount_x),
+    );
+    let t194 = mul_add(p.xarm_joint3_origin_y, t93, t192);
+    let t195 = mul_add(p.xarm_joint3_origin_y, t132, t193);
+    let t196 = mul_add(p.xarm_joint4_origin_x, t98, t194);
+    let t197 = mul_add(p.xarm_joint4_origin_x, t137, t195);
+    let t198 = t196 + mul_add(p.xarm_joint5_origin_y, t99, p.xarm_joint5_origin_x * t101);
+    let t199 = t197 + mul_add(p.xarm_joint5_origin_y, t138, p.xarm_joint5_origin_x * t140);
     let t200 = t198
-        + (p.xarm_joint7_origin_x * (c_xarm_joint6 * t104
-                    - 0.000003673205103346574 * s_xarm_joint6 * t102
-                    + 0.9999999999932537 * s_xarm_joint6 * t100)
-                + p.xarm_joint7_origin_y * t105);
+        + mul_add(
+            p.xarm_joint7_origin_y,
+            t105,
+            p.xarm_joint7_origin_x * mul_add(
+                0.9999999999932537 * s_xarm_joint6,
+                t100,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t102, c_xarm_joint6 * t104),
+            ),
+        );
     let t201 = t199
-        + (p.xarm_joint7_origin_x * (c_xarm_joint6 * t143
-                    - 0.000003673205103346574 * s_xarm_joint6 * t141
-                    + 0.9999999999932537 * s_xarm_joint6 * t139)
-                + p.xarm_joint7_origin_y * t144);
-    let t202 = t178 + t128 * p.ur5_tool_position_y;
-    let t203 = t179 + t167 * p.ur5_tool_position_y;
-    let t204 = t32 + t30 * p.ur5_tool_position_y;
+        + mul_add(
+            p.xarm_joint7_origin_y,
+            t144,
+            p.xarm_joint7_origin_x * mul_add(
+                0.9999999999932537 * s_xarm_joint6,
+                t139,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t141, c_xarm_joint6 * t143),
+            ),
+        );
+    let t202 = mul_add(t128, p.ur5_tool_position_y, t178);
+    let t203 = mul_add(t167, p.ur5_tool_position_y, t179);
+    let t204 = mul_add(t30, p.ur5_tool_position_y, t32);
     let t205 = -t178 + t202;
     let t206 = -t179 + t203;
-    jacobian[0][2][11] = t128 * t206 - t167 * t205;
+    jacobian[0][2][11] = mul_add(t167, -t205, t128 * t206);
     let t207 = -t32 + t204;
-    jacobian[0][0][11] = t167 * t207 - t30 * t206;
-    jacobian[0][1][11] = t30 * t205 - t128 * t207;
+    jacobian[0][0][11] = mul_add(t30, -t206, t167 * t207);
+    jacobian[0][1][11] = mul_add(t128, -t207, t30 * t205);
     let t208 = -t176 + t202;
     let t209 = -t177 + t203;
-    jacobian[0][2][10] = t126 * t209 - t165 * t208;
+    jacobian[0][2][10] = mul_add(t165, -t208, t126 * t209);
     let t210 = -t31 + t204;
-    jacobian[0][0][10] = t165 * t210 - t28 * t209;
-    jacobian[0][1][10] = t28 * t208 - t126 * t210;
+    jacobian[0][0][10] = mul_add(t28, -t209, t165 * t210);
+    jacobian[0][1][10] = mul_add(t126, -t210, t28 * t208);
     let t211 = -t174 + t202;
     let t212 = -t175 + t203;
-    jacobian[0][2][9] = t127 * t212 - t166 * t211;
+    jacobian[0][2][9] = mul_add(t166, -t211, t127 * t212);
     let t213 = -t29 + t204;
-    jacobian[0][0][9] = t166 * t213 - t14 * t212;
-    jacobian[0][1][9] = t14 * t211 - t127 * t213;
+    jacobian[0][0][9] = mul_add(t14, -t212, t166 * t213);
+    jacobian[0][1][9] = mul_add(t127, -t213, t14 * t211);
     let t214 = -t172 + t202;
     let t215 = -t173 + t203;
-    jacobian[0][2][8] = t127 * t215 - t166 * t214;
+    jacobian[0][2][8] = mul_add(t166, -t214, t127 * t215);
     let t216 = -t24 + t204;
-    jacobian[0][0][8] = t166 * t216 - t14 * t215;
-    jacobian[0][1][8] = t14 * t214 - t127 * t216;
+    jacobian[0][0][8] = mul_add(t14, -t215, t166 * t216);
+    jacobian[0][1][8] = mul_add(t127, -t216, t14 * t214);
     let t217 = -t170 + t202;
     let t218 = -t171 + t203;
-    jacobian[0][2][7] = t127 * t218 - t166 * t217;
+    jacobian[0][2][7] = mul_add(t166, -t217, t127 * t218);
     let t219 = -t21 + t204;
-    jacobian[0][0][7] = t166 * t219 - t14 * t218;
-    jacobian[0][1][7] = t14 * t217 - t127 * t219;
+    jacobian[0][0][7] = mul_add(t14, -t218, t166 * t219);
+    jacobian[0][1][7] = mul_add(t127, -t219, t14 * t217);
     let t220 = -t168 + t202;
     let t221 = -t169 + t203;
-    jacobian[0][2][6] = t9 * t221 - t11 * t220;
+    jacobian[0][2][6] = mul_add(t11, -t220, t9 * t221);
     let t222 = -t15 + t204;
-    jacobian[0][0][6] = t11 * t222 - t221 * t6;
-    jacobian[0][1][6] = t220 * t6 - t9 * t222;
+    jacobian[0][0][6] = mul_add(t221, -t6, t11 * t222);
+    jacobian[0][1][6] = mul_add(t9, -t222, t220 * t6);
     let t223 = -x + t202;
     jacobian[0][1][3] = t223;
     let t224 = -y + t203;
     jacobian[0][0][3] = -t224;
-    jacobian[0][2][4] = c_yaw * t224 - s_yaw * t223;
-    jacobian[0][2][5] = -t223 * t1 - t224 * t0;
+    jacobian[0][2][4] = mul_add(s_yaw, -t223, c_yaw * t224);
+    jacobian[0][2][5] = mul_add(t224, -t0, -t223 * t1);
     let t225 = -z + t204;
     jacobian[0][0][4] = s_yaw * t225;
-    jacobian[0][0][5] = t225 * t1 - s_roll * t224;
+    jacobian[0][0][5] = mul_add(s_roll, -t224, t225 * t1);
     jacobian[0][1][4] = -c_yaw * t225;
-    jacobian[0][1][5] = s_roll * t223 + t225 * t0;
-    let t226 = t190 + t120 * p.jaco_tool_position_z;
-    let t227 = t191 + t159 * p.jaco_tool_position_z;
-    let t228 = t68 + t67 * p.jaco_tool_position_z;
+    jacobian[0][1][5] = mul_add(t225, t0, s_roll * t223);
+    let t226 = mul_add(t120, p.jaco_tool_position_z, t190);
+    let t227 = mul_add(t159, p.jaco_tool_position_z, t191);
+    let t228 = mul_add(t67, p.jaco_tool_position_z, t68);
     let t229 = -t190 + t226;
     let t230 = -t191 + t227;
-    jacobian[1][2][17] = t120 * t230 - t159 * t229;
+    jacobian[1][2][17] = mul_add(t159, -t229, t120 * t230);
     let t231 = -t68 + t228;
-    jacobian[1][0][17] = t159 * t231 - t67 * t230;
-    jacobian[1][1][17] = t67 * t229 - t120 * t231;
+    jacobian[1][0][17] = mul_add(t67, -t230, t159 * t231);
+    jacobian[1][1][17] = mul_add(t120, -t231, t67 * t229);
     let t232 = -t188 + t226;
     let t233 = -t189 + t227;
-    jacobian[1][2][16] = t118 * t233 - t157 * t232;
+    jacobian[1][2][16] = mul_add(t157, -t232, t118 * t233);
     let t234 = -t66 + t228;
-    jacobian[1][0][16] = t157 * t234 - t65 * t233;
-    jacobian[1][1][16] = t65 * t232 - t118 * t234;
+    jacobian[1][0][16] = mul_add(t65, -t233, t157 * t234);
+    jacobian[1][1][16] = mul_add(t118, -t234, t65 * t232);
     let t235 = -t186 + t226;
     let t236 = -t187 + t227;
-    jacobian[1][2][15] = t115 * t236 - t154 * t235;
+    jacobian[1][2][15] = mul_add(t154, -t235, t115 * t236);
     let t237 = -t59 + t228;
-    jacobian[1][0][15] = t154 * t237 - t58 * t236;
-    jacobian[1][1][15] = t58 * t235 - t115 * t237;
+    jacobian[1][0][15] = mul_add(t58, -t236, t154 * t237);
+    jacobian[1][1][15] = mul_add(t115, -t237, t58 * t235);
     let t238 = -t184 + t226;
     let t239 = -t185 + t227;
-    jacobian[1][2][14] = t111 * t239 - t150 * t238;
+    jacobian[1][2][14] = mul_add(t150, -t238, t111 * t239);
     let t240 = -t51 + t228;
-    jacobian[1][0][14] = t150 * t240 - t50 * t239;
-    jacobian[1][1][14] = t50 * t238 - t111 * t240;
+    jacobian[1][0][14] = mul_add(t50, -t239, t150 * t240);
+    jacobian[1][1][14] = mul_add(t111, -t240, t50 * t238);
     let t241 = -t182 + t226;
     let t242 = -t183 + t227;
-    jacobian[1][2][13] = t109 * t242 - t148 * t241;
+    jacobian[1][2][13] = mul_add(t148, -t241, t109 * t242);
     let t243 = -t47 + t228;
-    jacobian[1][0][13] = t148 * t243 - t46 * t242;
-    jacobian[1][1][13] = t46 * t241 - t109 * t243;
+    jacobian[1][0][13] = mul_add(t46, -t242, t148 * t243);
+    jacobian[1][1][13] = mul_add(t109, -t243, t46 * t241);
     let t244 = -t180 + t226;
     let t245 = -t181 + t227;
-    jacobian[1][2][12] = t106 * t245 - t145 * t244;
+    jacobian[1][2][12] = mul_add(t145, -t244, t106 * t245);
     let t246 = -t39 + t228;
-    jacobian[1][0][12] = t145 * t246 - t38 * t245;
-    jacobian[1][1][12] = t38 * t244 - t106 * t246;
+    jacobian[1][0][12] = mul_add(t38, -t245, t145 * t246);
+    jacobian[1][1][12] = mul_add(t106, -t246, t38 * t244);
     let t247 = -x + t226;
     jacobian[1][1][3] = t247;
     let t248 = -y + t227;
     jacobian[1][0][3] = -t248;
-    jacobian[1][2][4] = c_yaw * t248 - s_yaw * t247;
-    jacobian[1][2][5] = -t247 * t1 - t248 * t0;
+    jacobian[1][2][4] = mul_add(s_yaw, -t247, c_yaw * t248);
+    jacobian[1][2][5] = mul_add(t248, -t0, -t247 * t1);
     let t249 = -z + t228;
     jacobian[1][0][4] = s_yaw * t249;
-    jacobian[1][0][5] = t249 * t1 - s_roll * t248;
+    jacobian[1][0][5] = mul_add(s_roll, -t248, t249 * t1);
     jacobian[1][1][4] = -c_yaw * t249;
-    jacobian[1][1][5] = s_roll * t247 + t249 * t0;
+    jacobian[1][1][5] = mul_add(t249, t0, s_roll * t247);
     let t250 = -t198 + t200;
     let t251 = -t199 + t201;
-    jacobian[2][2][22] = t100 * t251 - t139 * t250;
-    jacobian[2][2][23] = t103 * t251 - t142 * t250;
+    jacobian[2][2][22] = mul_add(t139, -t250, t100 * t251);
+    jacobian[2][2][23] = mul_add(t142, -t250, t103 * t251);
     let t252 = -t86 + t89;
-    jacobian[2][0][22] = t139 * t252 - t85 * t251;
-    jacobian[2][0][23] = t142 * t252 - t88 * t251;
-    jacobian[2][1][22] = t85 * t250 - t100 * t252;
-    jacobian[2][1][23] = t88 * t250 - t103 * t252;
+    jacobian[2][0][22] = mul_add(t85, -t251, t139 * t252);
+    jacobian[2][0][23] = mul_add(t88, -t251, t142 * t252);
+    jacobian[2][1][22] = mul_add(t100, -t252, t85 * t250);
+    jacobian[2][1][23] = mul_add(t103, -t252, t88 * t250);
     let t253 = -t196 + t200;
     let t254 = -t197 + t201;
-    jacobian[2][2][21] = t97 * t254 - t136 * t253;
+    jacobian[2][2][21] = mul_add(t136, -t253, t97 * t254);
     let t255 = -t82 + t89;
-    jacobian[2][0][21] = t136 * t255 - t81 * t254;
-    jacobian[2][1][21] = t81 * t253 - t97 * t255;
+    jacobian[2][0][21] = mul_add(t81, -t254, t136 * t255);
+    jacobian[2][1][21] = mul_add(t97, -t255, t81 * t253);
     let t256 = -t194 + t200;
     let t257 = -t195 + t201;
-    jacobian[2][2][20] = t94 * t257 - t133 * t256;
+    jacobian[2][2][20] = mul_add(t133, -t256, t94 * t257);
     let t258 = -t78 + t89;
-    jacobian[2][0][20] = t133 * t258 - t77 * t257;
-    jacobian[2][1][20] = t77 * t256 - t94 * t258;
+    jacobian[2][0][20] = mul_add(t77, -t257, t133 * t258);
+    jacobian[2][1][20] = mul_add(t94, -t258, t77 * t256);
     let t259 = -t192 + t200;
     let t260 = -t193 + t201;
-    jacobian[2][2][18] = t9 * t260 - t11 * t259;
-    jacobian[2][2][19] = t91 * t260 - t130 * t259;
+    jacobian[2][2][18] = mul_add(t11, -t259, t9 * t260);
+    jacobian[2][2][19] = mul_add(t130, -t259, t91 * t260);
     let t261 = -t71 + t89;
-    jacobian[2][0][18] = t11 * t261 - t260 * t6;
-    jacobian[2][0][19] = t130 * t261 - t74 * t260;
-    jacobian[2][1][18] = t259 * t6 - t9 * t261;
-    jacobian[2][1][19] = t74 * t259 - t91 * t261;
+    jacobian[2][0][18] = mul_add(t260, -t6, t11 * t261);
+    jacobian[2][0][19] = mul_add(t74, -t260, t130 * t261);
+    jacobian[2][1][18] = mul_add(t9, -t261, t259 * t6);
+    jacobian[2][1][19] = mul_add(t91, -t261, t74 * t259);
     let t262 = -x + t200;
     jacobian[2][1][3] = t262;
     let t263 = -y + t201;
     jacobian[2][0][3] = -t263;
-    jacobian[2][2][4] = c_yaw * t263 - s_yaw * t262;
-    jacobian[2][2][5] = -t262 * t1 - t263 * t0;
+    jacobian[2][2][4] = mul_add(s_yaw, -t262, c_yaw * t263);
+    jacobian[2][2][5] = mul_add(t263, -t0, -t262 * t1);
     let t264 = -z + t89;
     jacobian[2][0][4] = s_yaw * t264;
-    jacobian[2][0][5] = t264 * t1 - s_roll * t263;
+    jacobian[2][0][5] = mul_add(s_roll, -t263, t264 * t1);
     jacobian[2][1][4] = -c_yaw * t264;
-    jacobian[2][1][5] = s_roll * t262 + t264 * t0;
+    jacobian[2][1][5] = mul_add(t264, t0, s_roll * t262);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -1341,432 +2079,719 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = t4;
-    let t11 = s_roll * p.ur5_mount_y + p.ur5_mount_z * t4 - p.ur5_mount_x * t5;
+    let t11 = mul_add(p.ur5_mount_x, -t5, mul_add(p.ur5_mount_z, t4, s_roll * p.ur5_mount_y));
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t12 = s_roll * s_ur5_shoulder_pan_joint - c_ur5_shoulder_pan_joint * t5;
-    let t13 = s_ur5_shoulder_pan_joint * t5 + s_roll * c_ur5_shoulder_pan_joint;
+    let t12 = mul_add(c_ur5_shoulder_pan_joint, -t5, s_roll * s_ur5_shoulder_pan_joint);
+    let t13 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5);
     let t14 = p.ur5_shoulder_pan_joint_origin_z * t4;
     let t15 = t13 * p.ur5_shoulder_lift_joint_origin_y;
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t16 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t17 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t16 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t17 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t18 = -t17;
-    let t19 = t12 * t16 + t18 * t4;
-    let t20 = t12 * t17 + t16 * t4;
+    let t19 = mul_add(t18, t4, t12 * t16);
+    let t20 = mul_add(t16, t4, t12 * t17);
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t21 = t19 * c_ur5_elbow_joint - t20 * s_ur5_elbow_joint;
-    let t22 = t19 * s_ur5_elbow_joint + t20 * c_ur5_elbow_joint;
-    let t23 = t13 * p.ur5_elbow_joint_origin_y + t20 * p.ur5_elbow_joint_origin_z;
+    let t21 = mul_add(t20, -s_ur5_elbow_joint, t19 * c_ur5_elbow_joint);
+    let t22 = mul_add(t20, c_ur5_elbow_joint, t19 * s_ur5_elbow_joint);
+    let t23 = mul_add(t20, p.ur5_elbow_joint_origin_z, t13 * p.ur5_elbow_joint_origin_y);
     let t24 = t22 * p.ur5_wrist_1_joint_origin_z;
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t25 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t26 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t25 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t26 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t27 = -t26;
-    let t28 = t21 * t26 + t22 * t25;
+    let t28 = mul_add(t22, t25, t21 * t26);
     let t29 = t13 * p.ur5_wrist_2_joint_origin_y;
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t30 = t13 * c_ur5_wrist_2_joint - (t21 * t25 + t22 * t27) * s_ur5_wrist_2_joint;
+    let t30 = mul_add(
+        mul_add(t22, t27, t21 * t25),
+        -s_ur5_wrist_2_joint,
+        t13 * c_ur5_wrist_2_joint,
+    );
     let t31 = t28 * p.ur5_wrist_3_joint_origin_z;
-    let t32 = s_roll * p.jaco_mount_y + p.jaco_mount_z * t4 - p.jaco_mount_x * t5;
+    let t32 = mul_add(p.jaco_mount_x, -t5, mul_add(p.jaco_mount_z, t4, s_roll * p.jaco_mount_y));
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t33 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t34 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t33 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t34 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t35 = -t33;
-    let t36 = s_roll * t34 - t33 * t5
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t4;
-    let t37 = s_roll * t35 - t34 * t5
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t4;
-    let t38 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t5 - t10;
+    let t36 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t4,
+        mul_add(t33, -t5, s_roll * t34),
+    );
+    let t37 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t4,
+        mul_add(t34, -t5, s_roll * t35),
+    );
+    let t38 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t5,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t10),
+    );
     let t39 = p.jaco_j2s6s200_joint_1_origin_z * t4;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t40 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t41 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t42 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t43 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t44 = t36 * t40 + t37 * t42 - t38 * s_jaco_j2s6s200_joint_2;
-    let t45 = t36 * t41 + t37 * t43 - t38 * c_jaco_j2s6s200_joint_2;
-    let t46 = 0.00000000000020682310711021444 * t36 - t37 + 0.0000000000048965888601467475 * t38;
-    let t47 = t37 * p.jaco_j2s6s200_joint_2_origin_y + t38 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t40 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t41 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t42 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t43 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t44 = mul_add(t38, -s_jaco_j2s6s200_joint_2, mul_add(t37, t42, t36 * t40));
+    let t45 = mul_add(t38, -c_jaco_j2s6s200_joint_2, mul_add(t37, t43, t36 * t41));
+    let t46 = mul_add(
+        0.0000000000048965888601467475,
+        t38,
+        mul_add(0.00000000000020682310711021444, t36, -t37),
+    );
+    let t47 = mul_add(
+        t38,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t37 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t48 = t45 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t49 = t45 * s_jaco_j2s6s200_joint_3 - t44 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t46 * c_jaco_j2s6s200_joint_3;
-    let t50 = t44 * s_jaco_j2s6s200_joint_3 + t45 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t46 * s_jaco_j2s6s200_joint_3;
-    let t51 = -0.00000000000020682310711021444 * t44 - t46;
+    let t49 = mul_add(
+        0.00000000000020682310711021444 * t46,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t44, -c_jaco_j2s6s200_joint_3, t45 * s_jaco_j2s6s200_joint_3),
+    );
+    let t50 = mul_add(
+        0.00000000000020682310711021444 * t46,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t45, c_jaco_j2s6s200_joint_3, t44 * s_jaco_j2s6s200_joint_3),
+    );
+    let t51 = mul_add(-0.00000000000020682310711021444, t44, -t46);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t52 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t53 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t54 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t55 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t56 = t49 * t52 + t50 * t54 - t51 * s_jaco_j2s6s200_joint_4;
-    let t57 = t49 * t53 + t50 * t55 - t51 * c_jaco_j2s6s200_joint_4;
-    let t58 = 0.00000000000020682310711021444 * t49 - t50 + 0.0000000000048965888601467475 * t51;
-    let t59 = t50 * p.jaco_j2s6s200_joint_4_origin_y + t51 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t52 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t53 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t54 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t55 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t56 = mul_add(t51, -s_jaco_j2s6s200_joint_4, mul_add(t50, t54, t49 * t52));
+    let t57 = mul_add(t51, -c_jaco_j2s6s200_joint_4, mul_add(t50, t55, t49 * t53));
+    let t58 = mul_add(
+        0.0000000000048965888601467475,
+        t51,
+        mul_add(0.00000000000020682310711021444, t49, -t50),
+    );
+    let t59 = mul_add(
+        t51,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t50 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t60 = t58 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t61 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t62 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t63 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t64 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t65 = t56 * t62 + t57 * t64 + t58 * c_jaco_j2s6s200_joint_5;
-    let t66 = -0.00000000000020682310711021444 * t56 + t57 + 0.0000000000048965888601467475 * t58;
+    let t61 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t62 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t63 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t64 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t65 = mul_add(t58, c_jaco_j2s6s200_joint_5, mul_add(t57, t64, t56 * t62));
+    let t66 = mul_add(
+        0.0000000000048965888601467475,
+        t58,
+        mul_add(-0.00000000000020682310711021444, t56, t57),
+    );
     let t67 = t65 * p.jaco_j2s6s200_joint_6_origin_y;
-    let t68 = 0.00000000000020682310711021444 * (t56 * t61 + t57 * t63
-            + t58 * s_jaco_j2s6s200_joint_5)
-        - t65 + 0.0000000000048965888601467475 * t66;
-    let t69 = p.xarm_mount_z * t4 - p.xarm_mount_x * t5;
+    let t68 = mul_add(
+        0.0000000000048965888601467475,
+        t66,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t58, s_jaco_j2s6s200_joint_5, mul_add(t57, t63, t56 * t61)),
+            -t65,
+        ),
+    );
+    let t69 = mul_add(p.xarm_mount_x, -t5, p.xarm_mount_z * t4);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t70 = s_roll * s_xarm_joint1 - c_xarm_joint1 * t5;
-    let t71 = s_xarm_joint1 * t5 + s_roll * c_xarm_joint1;
+    let t70 = mul_add(c_xarm_joint1, -t5, s_roll * s_xarm_joint1);
+    let t71 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t5);
     let t72 = p.xarm_joint1_origin_z * t4;
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t73 = t70 * c_xarm_joint2 - 0.000003673205103346574 * t71 * s_xarm_joint2
-        - 0.9999999999932537 * s_xarm_joint2 * t4;
-    let t74 = -t70 * s_xarm_joint2 - 0.000003673205103346574 * t71 * c_xarm_joint2
-        - 0.9999999999932537 * c_xarm_joint2 * t4;
-    let t75 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t71;
+    let t73 = mul_add(
+        0.9999999999932537 * s_xarm_joint2,
+        -t4,
+        mul_add(0.000003673205103346574 * t71, -s_xarm_joint2, t70 * c_xarm_joint2),
+    );
+    let t74 = mul_add(
+        0.9999999999932537 * c_xarm_joint2,
+        -t4,
+        mul_add(0.000003673205103346574 * t71, -c_xarm_joint2, -t70 * s_xarm_joint2),
+    );
+    let t75 = mul_add(0.9999999999932537, t71, -0.000003673205103346574 * t10);
     let t76 = t74 * p.xarm_joint3_origin_y;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t77 = t73 * c_xarm_joint3 - 0.000003673205103346574 * t74 * s_xarm_joint3
-        + 0.9999999999932537 * t75 * s_xarm_joint3;
-    let t78 = -t73 * s_xarm_joint3 - 0.000003673205103346574 * t74 * c_xarm_joint3
-        + 0.9999999999932537 * t75 * c_xarm_joint3;
-    let t79 = -0.9999999999932537 * t74 - 0.000003673205103346574 * t75;
+    let t77 = mul_add(
+        0.9999999999932537 * t75,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t74, -s_xarm_joint3, t73 * c_xarm_joint3),
+    );
+    let t78 = mul_add(
+        0.9999999999932537 * t75,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t74, -c_xarm_joint3, -t73 * s_xarm_joint3),
+    );
+    let t79 = mul_add(0.000003673205103346574, -t75, -0.9999999999932537 * t74);
     let t80 = t77 * p.xarm_joint4_origin_x;
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t81 = t77 * c_xarm_joint4 - 0.000003673205103346574 * t78 * s_xarm_joint4
-        + 0.9999999999932537 * t79 * s_xarm_joint4;
-    let t82 = -t77 * s_xarm_joint4 - 0.000003673205103346574 * t78 * c_xarm_joint4
-        + 0.9999999999932537 * t79 * c_xarm_joint4;
-    let t83 = -0.9999999999932537 * t78 - 0.000003673205103346574 * t79;
+    let t81 = mul_add(
+        0.9999999999932537 * t79,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t78, -s_xarm_joint4, t77 * c_xarm_joint4),
+    );
+    let t82 = mul_add(
+        0.9999999999932537 * t79,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t78, -c_xarm_joint4, -t77 * s_xarm_joint4),
+    );
+    let t83 = mul_add(0.000003673205103346574, -t79, -0.9999999999932537 * t78);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t84 = t81 * c_xarm_joint5 - 0.000003673205103346574 * t82 * s_xarm_joint5
-        + 0.9999999999932537 * t83 * s_xarm_joint5;
-    let t85 = -t81 * s_xarm_joint5 - 0.000003673205103346574 * t82 * c_xarm_joint5
-        + 0.9999999999932537 * t83 * c_xarm_joint5;
-    let t86 = -0.9999999999932537 * t82 - 0.000003673205103346574 * t83;
-    let t87 = t81 * p.xarm_joint5_origin_x + t82 * p.xarm_joint5_origin_y;
+    let t84 = mul_add(
+        0.9999999999932537 * t83,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t82, -s_xarm_joint5, t81 * c_xarm_joint5),
+    );
+    let t85 = mul_add(
+        0.9999999999932537 * t83,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t82, -c_xarm_joint5, -t81 * s_xarm_joint5),
+    );
+    let t86 = mul_add(0.000003673205103346574, -t83, -0.9999999999932537 * t82);
+    let t87 = mul_add(t82, p.xarm_joint5_origin_y, t81 * p.xarm_joint5_origin_x);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t88 = -t84 * s_xarm_joint6 - 0.000003673205103346574 * t85 * c_xarm_joint6
-        + 0.9999999999932537 * t86 * c_xarm_joint6;
-    let t89 = -0.9999999999932537 * t85 - 0.000003673205103346574 * t86;
-    let t90 = (t84 * c_xarm_joint6 - 0.000003673205103346574 * t85 * s_xarm_joint6
-            + 0.9999999999932537 * t86 * s_xarm_joint6) * p.xarm_joint7_origin_x
-        + t88 * p.xarm_joint7_origin_y;
-    let t91 = -c_xarm_joint1 * t1 - t6 * s_xarm_joint1;
-    let t92 = -0.000003673205103346574 * t7 + 0.9999999999932537 * t91;
-    let t93 = t6 * c_xarm_joint1 - s_xarm_joint1 * t1;
-    let t94 = -s_xarm_joint2 * t93 - 0.000003673205103346574 * c_xarm_joint2 * t91
-        - 0.9999999999932537 * t7 * c_xarm_joint2;
+    let t88 = mul_add(
+        0.9999999999932537 * t86,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t85, -c_xarm_joint6, -t84 * s_xarm_joint6),
+    );
+    let t89 = mul_add(0.000003673205103346574, -t86, -0.9999999999932537 * t85);
+    let t90 = mul_add(
+        t88,
+        p.xarm_joint7_origin_y,
+        mul_add(
+            0.9999999999932537 * t86,
+            s_xarm_joint6,
+            mul_add(0.000003673205103346574 * t85, -s_xarm_joint6, t84 * c_xarm_joint6),
+        ) * p.xarm_joint7_origin_x,
+    );
+    let t91 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
+    let t92 = mul_add(0.9999999999932537, t91, -0.000003673205103346574 * t7);
+    let t93 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t94 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t91, -s_xarm_joint2 * t93),
+    );
     let t95 = p.xarm_joint3_origin_y * t94;
-    let t96 = -0.000003673205103346574 * t92 - 0.9999999999932537 * t94;
-    let t97 = c_xarm_joint2 * t93 - 0.000003673205103346574 * s_xarm_joint2 * t91
-        - 0.9999999999932537 * t7 * s_xarm_joint2;
-    let t98 = -s_xarm_joint3 * t97 - 0.000003673205103346574 * c_xarm_joint3 * t94
-        + 0.9999999999932537 * c_xarm_joint3 * t92;
-    let t99 = -0.000003673205103346574 * t96 - 0.9999999999932537 * t98;
-    let t100 = c_xarm_joint3 * t97 - 0.000003673205103346574 * s_xarm_joint3 * t94
-        + 0.9999999999932537 * s_xarm_joint3 * t92;
+    let t96 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
+    let t97 = mul_add(
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t91, c_xarm_joint2 * t93),
+    );
+    let t98 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t92,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t94, -s_xarm_joint3 * t97),
+    );
+    let t99 = mul_add(0.9999999999932537, -t98, -0.000003673205103346574 * t96);
+    let t100 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t92,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t94, c_xarm_joint3 * t97),
+    );
     let t101 = p.xarm_joint4_origin_x * t100;
-    let t102 = -s_xarm_joint4 * t100 - 0.000003673205103346574 * c_xarm_joint4 * t98
-        + 0.9999999999932537 * c_xarm_joint4 * t96;
-    let t103 = -0.000003673205103346574 * t99 - 0.9999999999932537 * t102;
-    let t104 = c_xarm_joint4 * t100 - 0.000003673205103346574 * s_xarm_joint4 * t98
-        + 0.9999999999932537 * s_xarm_joint4 * t96;
-    let t105 = -s_xarm_joint5 * t104 - 0.000003673205103346574 * c_xarm_joint5 * t102
-        + 0.9999999999932537 * c_xarm_joint5 * t99;
-    let t106 = -0.000003673205103346574 * t103 - 0.9999999999932537 * t105;
-    let t107 = c_xarm_joint5 * t104 - 0.000003673205103346574 * s_xarm_joint5 * t102
-        + 0.9999999999932537 * s_xarm_joint5 * t99;
-    let t108 = -s_xarm_joint6 * t107 - 0.000003673205103346574 * c_xarm_joint6 * t105
-        + 0.9999999999932537 * c_xarm_joint6 * t103;
-    let t109 = 0.00000000000020682310711021444 * t1
-        - 0.0000000000000000000000010127277222968137 * t6 - t7;
-    let t110 = t6 * t33 - t34 * t1 + 0.00000000000020682310711021444 * t7 * c_jaco_j2s6s200_joint_1;
-    let t111 = t6 * t34 - t35 * t1 - 0.00000000000020682310711021444 * t7 * s_jaco_j2s6s200_joint_1;
-    let t112 = 0.0000000000048965888601467475 * t109 + 0.00000000000020682310711021444 * t110
-        - t111;
-    let t113 = t40 * t110 + t42 * t111 - s_jaco_j2s6s200_joint_2 * t109;
-    let t114 = -t112 - 0.00000000000020682310711021444 * t113;
-    let t115 = t41 * t110 + t43 * t111 - c_jaco_j2s6s200_joint_2 * t109;
+    let t102 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t96,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t98, -s_xarm_joint4 * t100),
+    );
+    let t103 = mul_add(0.9999999999932537, -t102, -0.000003673205103346574 * t99);
+    let t104 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t96,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t98, c_xarm_joint4 * t100),
+    );
+    let t105 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t99,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t102, -s_xarm_joint5 * t104),
+    );
+    let t106 = mul_add(0.9999999999932537, -t105, -0.000003673205103346574 * t103);
+    let t107 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t99,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t102, c_xarm_joint5 * t104),
+    );
+    let t108 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t103,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t105, -s_xarm_joint6 * t107),
+    );
+    let t109 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
+    let t110 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t34, -t1, t6 * t33),
+    );
+    let t111 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t35, -t1, t6 * t34),
+    );
+    let t112 = mul_add(
+        0.00000000000020682310711021444,
+        t110,
+        mul_add(0.0000000000048965888601467475, t109, -t111),
+    );
+    let t113 = mul_add(s_jaco_j2s6s200_joint_2, -t109, mul_add(t42, t111, t40 * t110));
+    let t114 = mul_add(0.00000000000020682310711021444, -t113, -t112);
+    let t115 = mul_add(c_jaco_j2s6s200_joint_2, -t109, mul_add(t43, t111, t41 * t110));
     let t116 = p.jaco_j2s6s200_joint_3_origin_y * t115;
-    let t117 = s_jaco_j2s6s200_joint_3 * t115 - c_jaco_j2s6s200_joint_3 * t113
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t112;
-    let t118 = s_jaco_j2s6s200_joint_3 * t113 + c_jaco_j2s6s200_joint_3 * t115
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t112;
-    let t119 = 0.0000000000048965888601467475 * t114 + 0.00000000000020682310711021444 * t117
-        - t118;
+    let t117 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t112,
+        mul_add(c_jaco_j2s6s200_joint_3, -t113, s_jaco_j2s6s200_joint_3 * t115),
+    );
+    let t118 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t112,
+        mul_add(c_jaco_j2s6s200_joint_3, t115, s_jaco_j2s6s200_joint_3 * t113),
+    );
+    let t119 = mul_add(
+        0.00000000000020682310711021444,
+        t117,
+        mul_add(0.0000000000048965888601467475, t114, -t118),
+    );
     let t120 = p.jaco_j2s6s200_joint_5_origin_z * t119;
-    let t121 = t52 * t117 + t54 * t118 - s_jaco_j2s6s200_joint_4 * t114;
-    let t122 = t53 * t117 + t55 * t118 - c_jaco_j2s6s200_joint_4 * t114;
-    let t123 = 0.0000000000048965888601467475 * t119 - 0.00000000000020682310711021444 * t121
-        + t122;
-    let t124 = t62 * t121 + t64 * t122 + c_jaco_j2s6s200_joint_5 * t119;
+    let t121 = mul_add(s_jaco_j2s6s200_joint_4, -t114, mul_add(t54, t118, t52 * t117));
+    let t122 = mul_add(c_jaco_j2s6s200_joint_4, -t114, mul_add(t55, t118, t53 * t117));
+    let t123 = mul_add(
+        0.00000000000020682310711021444,
+        -t121,
+        mul_add(0.0000000000048965888601467475, t119, t122),
+    );
+    let t124 = mul_add(c_jaco_j2s6s200_joint_5, t119, mul_add(t64, t122, t62 * t121));
     let t125 = p.jaco_j2s6s200_joint_6_origin_y * t124;
-    let t126 = 0.0000000000048965888601467475 * t123 - t124
-        + 0.00000000000020682310711021444 * (t61 * t121 + t63 * t122
-                + s_jaco_j2s6s200_joint_5 * t119);
-    let t127 = t6 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t1;
-    let t128 = t17 * t127 + t7 * t16;
-    let t129 = t16 * t127 + t7 * t18;
-    let t130 = s_ur5_elbow_joint * t129 + c_ur5_elbow_joint * t128;
+    let t126 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t119, mul_add(t63, t122, t61 * t121)),
+        mul_add(0.0000000000048965888601467475, t123, -t124),
+    );
+    let t127 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t128 = mul_add(t7, t16, t17 * t127);
+    let t129 = mul_add(t7, t18, t16 * t127);
+    let t130 = mul_add(c_ur5_elbow_joint, t128, s_ur5_elbow_joint * t129);
     let t131 = p.ur5_wrist_1_joint_origin_z * t130;
-    let t132 = c_ur5_elbow_joint * t129 - s_ur5_elbow_joint * t128;
-    let t133 = t26 * t132 + t25 * t130;
+    let t132 = mul_add(s_ur5_elbow_joint, -t128, c_ur5_elbow_joint * t129);
+    let t133 = mul_add(t25, t130, t26 * t132);
     let t134 = p.ur5_wrist_3_joint_origin_z * t133;
-    let t135 = -c_ur5_shoulder_pan_joint * t1 - t6 * s_ur5_shoulder_pan_joint;
+    let t135 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
     let t136 = p.ur5_shoulder_lift_joint_origin_y * t135;
     let t137 = p.ur5_wrist_2_joint_origin_y * t135;
-    let t138 = c_ur5_wrist_2_joint * t135 - s_ur5_wrist_2_joint * (t25 * t132 + t27 * t130);
-    let t139 = c_xarm_joint1 * t0 - t8 * s_xarm_joint1;
-    let t140 = -0.000003673205103346574 * t9 + 0.9999999999932537 * t139;
-    let t141 = t8 * c_xarm_joint1 + s_xarm_joint1 * t0;
-    let t142 = -s_xarm_joint2 * t141 - 0.000003673205103346574 * c_xarm_joint2 * t139
-        - 0.9999999999932537 * t9 * c_xarm_joint2;
+    let t138 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t130, t25 * t132),
+        c_ur5_wrist_2_joint * t135,
+    );
+    let t139 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
+    let t140 = mul_add(0.9999999999932537, t139, -0.000003673205103346574 * t9);
+    let t141 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t142 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t139, -s_xarm_joint2 * t141),
+    );
     let t143 = p.xarm_joint3_origin_y * t142;
-    let t144 = -0.000003673205103346574 * t140 - 0.9999999999932537 * t142;
-    let t145 = c_xarm_joint2 * t141 - 0.000003673205103346574 * s_xarm_joint2 * t139
-        - 0.9999999999932537 * t9 * s_xarm_joint2;
-    let t146 = -s_xarm_joint3 * t145 - 0.000003673205103346574 * c_xarm_joint3 * t142
-        + 0.9999999999932537 * c_xarm_joint3 * t140;
-    let t147 = -0.000003673205103346574 * t144 - 0.9999999999932537 * t146;
-    let t148 = c_xarm_joint3 * t145 - 0.000003673205103346574 * s_xarm_joint3 * t142
-        + 0.9999999999932537 * s_xarm_joint3 * t140;
+    let t144 = mul_add(0.9999999999932537, -t142, -0.000003673205103346574 * t140);
+    let t145 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t139, c_xarm_joint2 * t141),
+    );
+    let t146 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t140,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t142, -s_xarm_joint3 * t145),
+    );
+    let t147 = mul_add(0.9999999999932537, -t146, -0.000003673205103346574 * t144);
+    let t148 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t140,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t142, c_xarm_joint3 * t145),
+    );
     let t149 = p.xarm_joint4_origin_x * t148;
-    let t150 = -s_xarm_joint4 * t148 - 0.000003673205103346574 * c_xarm_joint4 * t146
-        + 0.9999999999932537 * c_xarm_joint4 * t144;
-    let t151 = -0.000003673205103346574 * t147 - 0.9999999999932537 * t150;
-    let t152 = c_xarm_joint4 * t148 - 0.000003673205103346574 * s_xarm_joint4 * t146
-        + 0.9999999999932537 * s_xarm_joint4 * t144;
-    let t153 = -s_xarm_joint5 * t152 - 0.000003673205103346574 * c_xarm_joint5 * t150
-        + 0.9999999999932537 * c_xarm_joint5 * t147;
-    let t154 = -0.000003673205103346574 * t151 - 0.9999999999932537 * t153;
-    let t155 = c_xarm_joint5 * t152 - 0.000003673205103346574 * s_xarm_joint5 * t150
-        + 0.9999999999932537 * s_xarm_joint5 * t147;
-    let t156 = -s_xarm_joint6 * t155 - 0.000003673205103346574 * c_xarm_joint6 * t153
-        + 0.9999999999932537 * c_xarm_joint6 * t151;
-    let t157 = -0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
-    let t158 = t8 * t33 + t34 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t159 = t8 * t34 + t35 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t160 = 0.0000000000048965888601467475 * t157 + 0.00000000000020682310711021444 * t158
-        - t159;
-    let t161 = t40 * t158 + t42 * t159 - s_jaco_j2s6s200_joint_2 * t157;
-    let t162 = -t160 - 0.00000000000020682310711021444 * t161;
-    let t163 = t41 * t158 + t43 * t159 - c_jaco_j2s6s200_joint_2 * t157;
+    let t150 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t144,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t146, -s_xarm_joint4 * t148),
+    );
+    let t151 = mul_add(0.9999999999932537, -t150, -0.000003673205103346574 * t147);
+    let t152 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t144,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t146, c_xarm_joint4 * t148),
+    );
+    let t153 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t147,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t150, -s_xarm_joint5 * t152),
+    );
+    let t154 = mul_add(0.9999999999932537, -t153, -0.000003673205103346574 * t151);
+    let t155 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t147,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t150, c_xarm_joint5 * t152),
+    );
+    let t156 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t151,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t153, -s_xarm_joint6 * t155),
+    );
+    let t157 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t158 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t34, t0, t8 * t33),
+    );
+    let t159 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t35, t0, t8 * t34),
+    );
+    let t160 = mul_add(
+        0.00000000000020682310711021444,
+        t158,
+        mul_add(0.0000000000048965888601467475, t157, -t159),
+    );
+    let t161 = mul_add(s_jaco_j2s6s200_joint_2, -t157, mul_add(t42, t159, t40 * t158));
+    let t162 = mul_add(0.00000000000020682310711021444, -t161, -t160);
+    let t163 = mul_add(c_jaco_j2s6s200_joint_2, -t157, mul_add(t43, t159, t41 * t158));
     let t164 = p.jaco_j2s6s200_joint_3_origin_y * t163;
-    let t165 = s_jaco_j2s6s200_joint_3 * t163 - c_jaco_j2s6s200_joint_3 * t161
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t160;
-    let t166 = s_jaco_j2s6s200_joint_3 * t161 + c_jaco_j2s6s200_joint_3 * t163
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t160;
-    let t167 = 0.0000000000048965888601467475 * t162 + 0.00000000000020682310711021444 * t165
-        - t166;
+    let t165 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t160,
+        mul_add(c_jaco_j2s6s200_joint_3, -t161, s_jaco_j2s6s200_joint_3 * t163),
+    );
+    let t166 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t160,
+        mul_add(c_jaco_j2s6s200_joint_3, t163, s_jaco_j2s6s200_joint_3 * t161),
+    );
+    let t167 = mul_add(
+        0.00000000000020682310711021444,
+        t165,
+        mul_add(0.0000000000048965888601467475, t162, -t166),
+    );
     let t168 = p.jaco_j2s6s200_joint_5_origin_z * t167;
-    let t169 = t52 * t165 + t54 * t166 - s_jaco_j2s6s200_joint_4 * t162;
-    let t170 = t53 * t165 + t55 * t166 - c_jaco_j2s6s200_joint_4 * t162;
-    let t171 = 0.0000000000048965888601467475 * t167 - 0.00000000000020682310711021444 * t169
-        + t170;
-    let t172 = t62 * t169 + t64 * t170 + c_jaco_j2s6s200_joint_5 * t167;
+    let t169 = mul_add(s_jaco_j2s6s200_joint_4, -t162, mul_add(t54, t166, t52 * t165));
+    let t170 = mul_add(c_jaco_j2s6s200_joint_4, -t162, mul_add(t55, t166, t53 * t165));
+    let t171 = mul_add(
+        0.00000000000020682310711021444,
+        -t169,
+        mul_add(0.0000000000048965888601467475, t167, t170),
+    );
+    let t172 = mul_add(c_jaco_j2s6s200_joint_5, t167, mul_add(t64, t170, t62 * t169));
     let t173 = p.jaco_j2s6s200_joint_6_origin_y * t172;
-    let t174 = 0.0000000000048965888601467475 * t171 - t172
-        + 0.00000000000020682310711021444 * (t61 * t169 + t63 * t170
-                + s_jaco_j2s6s200_joint_5 * t167);
-    let t175 = t8 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t0;
-    let t176 = t17 * t175 + t9 * t16;
-    let t177 = t16 * t175 + t9 * t18;
-    let t178 = s_ur5_elbow_joint * t177 + c_ur5_elbow_joint * t176;
+    let t174 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t167, mul_add(t63, t170, t61 * t169)),
+        mul_add(0.0000000000048965888601467475, t171, -t172),
+    );
+    let t175 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t176 = mul_add(t9, t16, t17 * t175);
+    let t177 = mul_add(t9, t18, t16 * t175);
+    let t178 = mul_add(c_ur5_elbow_joint, t176, s_ur5_elbow_joint * t177);
     let t179 = p.ur5_wrist_1_joint_origin_z * t178;
-    let t180 = c_ur5_elbow_joint * t177 - s_ur5_elbow_joint * t176;
-    let t181 = t26 * t180 + t25 * t178;
+    let t180 = mul_add(s_ur5_elbow_joint, -t176, c_ur5_elbow_joint * t177);
+    let t181 = mul_add(t25, t178, t26 * t180);
     let t182 = p.ur5_wrist_3_joint_origin_z * t181;
-    let t183 = c_ur5_shoulder_pan_joint * t0 - t8 * s_ur5_shoulder_pan_joint;
+    let t183 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
     let t184 = p.ur5_shoulder_lift_joint_origin_y * t183;
     let t185 = p.ur5_wrist_2_joint_origin_y * t183;
-    let t186 = c_ur5_wrist_2_joint * t183 - s_ur5_wrist_2_joint * (t25 * t180 + t27 * t178);
-    let t187 = t6 * p.ur5_mount_x + t7 * p.ur5_mount_z - p.ur5_mount_y * t1;
-    let t188 = t8 * p.ur5_mount_x + p.ur5_mount_y * t0 + t9 * p.ur5_mount_z;
-    let t189 = p.ur5_elbow_joint_origin_y * t135 + p.ur5_elbow_joint_origin_z * t128;
-    let t190 = p.ur5_elbow_joint_origin_y * t183 + p.ur5_elbow_joint_origin_z * t176;
-    let t191 = t6 * p.jaco_mount_x + t7 * p.jaco_mount_z - p.jaco_mount_y * t1;
-    let t192 = t8 * p.jaco_mount_x + p.jaco_mount_y * t0 + t9 * p.jaco_mount_z;
-    let t193 = p.jaco_j2s6s200_joint_2_origin_y * t111 + p.jaco_j2s6s200_joint_2_origin_z * t109;
-    let t194 = p.jaco_j2s6s200_joint_2_origin_y * t159 + p.jaco_j2s6s200_joint_2_origin_z * t157;
-    let t195 = p.jaco_j2s6s200_joint_4_origin_y * t118 + p.jaco_j2s6s200_joint_4_origin_z * t114;
-    let t196 = p.jaco_j2s6s200_joint_4_origin_y * t166 + p.jaco_j2s6s200_joint_4_origin_z * t162;
-    let t197 = t6 * p.xarm_mount_x + t7 * p.xarm_mount_z;
-    let t198 = t8 * p.xarm_mount_x + t9 * p.xarm_mount_z;
-    let t199 = p.xarm_joint5_origin_x * t104 + p.xarm_joint5_origin_y * t102;
-    let t200 = p.xarm_joint5_origin_x * t152 + p.xarm_joint5_origin_y * t150;
-    let t201 = p.xarm_joint7_origin_x * (c_xarm_joint6 * t107
-            - 0.000003673205103346574 * s_xarm_joint6 * t105
-            + 0.9999999999932537 * s_xarm_joint6 * t103)
-        + p.xarm_joint7_origin_y * t108;
-    let t202 = p.xarm_joint7_origin_x * (c_xarm_joint6 * t155
-            - 0.000003673205103346574 * s_xarm_joint6 * t153
-            + 0.9999999999932537 * s_xarm_joint6 * t151)
-        + p.xarm_joint7_origin_y * t156;
-    let t203 = c_yaw * roll_dot - pitch_dot * t1;
+    let t186 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t178, t25 * t180),
+        c_ur5_wrist_2_joint * t183,
+    );
+    let t187 = mul_add(p.ur5_mount_y, -t1, mul_add(t7, p.ur5_mount_z, t6 * p.ur5_mount_x));
+    let t188 = mul_add(t9, p.ur5_mount_z, mul_add(p.ur5_mount_y, t0, t8 * p.ur5_mount_x));
+    let t189 = mul_add(p.ur5_elbow_joint_origin_z, t128, p.ur5_elbow_joint_origin_y * t135);
+    let t190 = mul_add(p.ur5_elbow_joint_origin_z, t176, p.ur5_elbow_joint_origin_y * t183);
+    let t191 = mul_add(p.jaco_mount_y, -t1, mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x));
+    let t192 = mul_add(t9, p.jaco_mount_z, mul_add(p.jaco_mount_y, t0, t8 * p.jaco_mount_x));
+    let t193 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t109,
+        p.jaco_j2s6s200_joint_2_origin_y * t111,
+    );
+    let t194 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t157,
+        p.jaco_j2s6s200_joint_2_origin_y * t159,
+    );
+    let t195 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t114,
+        p.jaco_j2s6s200_joint_4_origin_y * t118,
+    );
+    let t196 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t162,
+        p.jaco_j2s6s200_joint_4_origin_y * t166,
+    );
+    let t197 = mul_add(t7, p.xarm_mount_z, t6 * p.xarm_mount_x);
+    let t198 = mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x);
+    let t199 = mul_add(p.xarm_joint5_origin_y, t102, p.xarm_joint5_origin_x * t104);
+    let t200 = mul_add(p.xarm_joint5_origin_y, t150, p.xarm_joint5_origin_x * t152);
+    let t201 = mul_add(
+        p.xarm_joint7_origin_y,
+        t108,
+        p.xarm_joint7_origin_x * mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t103,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t105, c_xarm_joint6 * t107),
+        ),
+    );
+    let t202 = mul_add(
+        p.xarm_joint7_origin_y,
+        t156,
+        p.xarm_joint7_origin_x * mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t151,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t153, c_xarm_joint6 * t155),
+        ),
+    );
+    let t203 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t204 = t9 * t203;
-    let t205 = s_yaw * roll_dot + pitch_dot * t0;
+    let t205 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t206 = t7 * t205;
-    let t207 = yaw_dot + s_roll * pitch_dot;
+    let t207 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t208 = t7 * t207;
     let t209 = t9 * t207;
-    let t210 = t203 + t7 * ur5_shoulder_pan_joint_dot;
-    let t211 = t205 + t9 * ur5_shoulder_pan_joint_dot;
-    let t212 = t207 + ur5_shoulder_pan_joint_dot * t4;
-    let t213 = t210 + ur5_shoulder_lift_joint_dot * t135;
-    let t214 = t211 + ur5_shoulder_lift_joint_dot * t183;
-    let t215 = t212 + t13 * ur5_shoulder_lift_joint_dot;
-    let t216 = t213 + ur5_elbow_joint_dot * t135;
-    let t217 = t214 + ur5_elbow_joint_dot * t183;
-    let t218 = t215 + t13 * ur5_elbow_joint_dot;
-    let t219 = t216 + ur5_wrist_1_joint_dot * t135;
-    let t220 = t217 + ur5_wrist_1_joint_dot * t183;
-    let t221 = t218 + t13 * ur5_wrist_1_joint_dot;
-    let t222 = t219 + ur5_wrist_2_joint_dot * t133;
-    let t223 = t220 + ur5_wrist_2_joint_dot * t181;
-    let t224 = t221 + t28 * ur5_wrist_2_joint_dot;
-    let t225 = t222 + ur5_wrist_3_joint_dot * t138;
+    let t210 = mul_add(t7, ur5_shoulder_pan_joint_dot, t203);
+    let t211 = mul_add(t9, ur5_shoulder_pan_joint_dot, t205);
+    let t212 = mul_add(ur5_shoulder_pan_joint_dot, t4, t207);
+    let t213 = mul_add(ur5_shoulder_lift_joint_dot, t135, t210);
+    let t214 = mul_add(ur5_shoulder_lift_joint_dot, t183, t211);
+    let t215 = mul_add(t13, ur5_shoulder_lift_joint_dot, t212);
+    let t216 = mul_add(ur5_elbow_joint_dot, t135, t213);
+    let t217 = mul_add(ur5_elbow_joint_dot, t183, t214);
+    let t218 = mul_add(t13, ur5_elbow_joint_dot, t215);
+    let t219 = mul_add(ur5_wrist_1_joint_dot, t135, t216);
+    let t220 = mul_add(ur5_wrist_1_joint_dot, t183, t217);
+    let t221 = mul_add(t13, ur5_wrist_1_joint_dot, t218);
+    let t222 = mul_add(ur5_wrist_2_joint_dot, t133, t219);
+    let t223 = mul_add(ur5_wrist_2_joint_dot, t181, t220);
+    let t224 = mul_add(t28, ur5_wrist_2_joint_dot, t221);
+    let t225 = mul_add(ur5_wrist_3_joint_dot, t138, t222);
     velocity[0][3] = t225;
-    let t226 = t223 + ur5_wrist_3_joint_dot * t186;
+    let t226 = mul_add(ur5_wrist_3_joint_dot, t186, t223);
     velocity[0][4] = t226;
-    let t227 = t224 + t30 * ur5_wrist_3_joint_dot;
+    let t227 = mul_add(t30, ur5_wrist_3_joint_dot, t224);
     velocity[0][5] = t227;
-    let t228 = t203 + jaco_j2s6s200_joint_1_dot * t109;
-    let t229 = t205 + jaco_j2s6s200_joint_1_dot * t157;
-    let t230 = t207 + jaco_j2s6s200_joint_1_dot * t38;
-    let t231 = t228 + jaco_j2s6s200_joint_2_dot * t112;
-    let t232 = t229 + jaco_j2s6s200_joint_2_dot * t160;
-    let t233 = t230 + jaco_j2s6s200_joint_2_dot * t46;
-    let t234 = t231 + jaco_j2s6s200_joint_3_dot * t114;
-    let t235 = t232 + jaco_j2s6s200_joint_3_dot * t162;
-    let t236 = t233 + jaco_j2s6s200_joint_3_dot * t51;
-    let t237 = t234 + jaco_j2s6s200_joint_4_dot * t119;
-    let t238 = t235 + jaco_j2s6s200_joint_4_dot * t167;
-    let t239 = t236 + jaco_j2s6s200_joint_4_dot * t58;
-    let t240 = t237 + jaco_j2s6s200_joint_5_dot * t123;
-    let t241 = t238 + jaco_j2s6s200_joint_5_dot * t171;
-    let t242 = t239 + jaco_j2s6s200_joint_5_dot * t66;
-    let t243 = t240 + jaco_j2s6s200_joint_6_dot * t126;
+    let t228 = mul_add(jaco_j2s6s200_joint_1_dot, t109, t203);
+    let t229 = mul_add(jaco_j2s6s200_joint_1_dot, t157, t205);
+    let t230 = mul_add(jaco_j2s6s200_joint_1_dot, t38, t207);
+    let t231 = mul_add(jaco_j2s6s200_joint_2_dot, t112, t228);
+    let t232 = mul_add(jaco_j2s6s200_joint_2_dot, t160, t229);
+    let t233 = mul_add(jaco_j2s6s200_joint_2_dot, t46, t230);
+    let t234 = mul_add(jaco_j2s6s200_joint_3_dot, t114, t231);
+    let t235 = mul_add(jaco_j2s6s200_joint_3_dot, t162, t232);
+    let t236 = mul_add(jaco_j2s6s200_joint_3_dot, t51, t233);
+    let t237 = mul_add(jaco_j2s6s200_joint_4_dot, t119, t234);
+    let t238 = mul_add(jaco_j2s6s200_joint_4_dot, t167, t235);
+    let t239 = mul_add(jaco_j2s6s200_joint_4_dot, t58, t236);
+    let t240 = mul_add(jaco_j2s6s200_joint_5_dot, t123, t237);
+    let t241 = mul_add(jaco_j2s6s200_joint_5_dot, t171, t238);
+    let t242 = mul_add(jaco_j2s6s200_joint_5_dot, t66, t239);
+    let t243 = mul_add(jaco_j2s6s200_joint_6_dot, t126, t240);
     velocity[1][3] = t243;
-    let t244 = t241 + jaco_j2s6s200_joint_6_dot * t174;
+    let t244 = mul_add(jaco_j2s6s200_joint_6_dot, t174, t241);
     velocity[1][4] = t244;
-    let t245 = t242 + jaco_j2s6s200_joint_6_dot * t68;
+    let t245 = mul_add(jaco_j2s6s200_joint_6_dot, t68, t242);
     velocity[1][5] = t245;
-    let t246 = (t203 + t7 * xarm_joint1_dot) + xarm_joint2_dot * t92;
-    let t247 = (t205 + t9 * xarm_joint1_dot) + xarm_joint2_dot * t140;
-    let t248 = (t207 + xarm_joint1_dot * t4) + xarm_joint2_dot * t75;
-    let t249 = t246 + xarm_joint3_dot * t96;
-    let t250 = t247 + xarm_joint3_dot * t144;
-    let t251 = t248 + xarm_joint3_dot * t79;
-    let t252 = t249 + xarm_joint4_dot * t99;
-    let t253 = t250 + xarm_joint4_dot * t147;
-    let t254 = t251 + xarm_joint4_dot * t83;
-    let t255 = (t252 + xarm_joint5_dot * t103) + xarm_joint6_dot * t106;
-    velocity[2][3] = t255
-        + xarm_joint7_dot * (-0.000003673205103346574 * t106 + 0.9999999999932537 * t108);
-    let t256 = (t253 + xarm_joint5_dot * t151) + xarm_joint6_dot * t154;
-    velocity[2][2] = (((((z_dot + (t198 * t203 - t197 * t205))
-                        + (p.xarm_joint1_origin_z * t204 - p.xarm_joint1_origin_z * t206))
-                    + (t246 * t143 - t247 * t95))
-                + (t249 * t149 - t250 * t101))
-            + (t200 * t252 - t199 * t253))
-        + (t202 * t255 - t201 * t256);
-    velocity[2][4] = t256
-        + xarm_joint7_dot * (-0.000003673205103346574 * t154 + 0.9999999999932537 * t156);
-    let t257 = (t254 + xarm_joint5_dot * t86) + xarm_joint6_dot * t89;
-    velocity[2][0] = (((((x_dot + (t69 * t205 - t198 * t207))
-                        + (t72 * t205 - p.xarm_joint1_origin_z * t209))
-                    + (t247 * t76 - t248 * t143))
-                + (t250 * t80 - t251 * t149))
-            + (t87 * t253 - t200 * t254))
-        + (t90 * t256 - t202 * t257);
-    velocity[2][1] = (((((y_dot + (t197 * t207 - t69 * t203))
-                        + (p.xarm_joint1_origin_z * t208 - t72 * t203))
-                    + (t248 * t95 - t246 * t76))
-                + (t251 * t101 - t249 * t80))
-            + (t199 * t254 - t87 * t252))
-        + (t201 * t257 - t90 * t255);
-    velocity[2][5] = t257
-        + xarm_joint7_dot * (0.9999999999932537 * t88 - 0.000003673205103346574 * t89);
+    let t246 = mul_add(xarm_joint2_dot, t92, mul_add(t7, xarm_joint1_dot, t203));
+    let t247 = mul_add(xarm_joint2_dot, t140, mul_add(t9, xarm_joint1_dot, t205));
+    let t248 = mul_add(xarm_joint2_dot, t75, mul_add(xarm_joint1_dot, t4, t207));
+    let t249 = mul_add(xarm_joint3_dot, t96, t246);
+    let t250 = mul_add(xarm_joint3_dot, t144, t247);
+    let t251 = mul_add(xarm_joint3_dot, t79, t248);
+    let t252 = mul_add(xarm_joint4_dot, t99, t249);
+    let t253 = mul_add(xarm_joint4_dot, t147, t250);
+    let t254 = mul_add(xarm_joint4_dot, t83, t251);
+    let t255 = mul_add(xarm_joint6_dot, t106, mul_add(xarm_joint5_dot, t103, t252));
+    velocity[2][3] = mul_add(
+        xarm_joint7_dot,
+        mul_add(0.9999999999932537, t108, -0.000003673205103346574 * t106),
+        t255,
+    );
+    let t256 = mul_add(xarm_joint6_dot, t154, mul_add(xarm_joint5_dot, t151, t253));
+    velocity[2][2] = (((((z_dot + mul_add(t197, -t205, t198 * t203))
+                        + mul_add(p.xarm_joint1_origin_z, -t206, p.xarm_joint1_origin_z * t204))
+                    + mul_add(t247, -t95, t246 * t143))
+                + mul_add(t250, -t101, t249 * t149))
+            + mul_add(t199, -t253, t200 * t252))
+        + mul_add(t201, -t256, t202 * t255);
+    velocity[2][4] = mul_add(
+        xarm_joint7_dot,
+        mul_add(0.9999999999932537, t156, -0.000003673205103346574 * t154),
+        t256,
+    );
+    let t257 = mul_add(xarm_joint6_dot, t89, mul_add(xarm_joint5_dot, t86, t254));
+    velocity[2][0] = (((((x_dot + mul_add(t198, -t207, t69 * t205))
+                        + mul_add(p.xarm_joint1_origin_z, -t209, t72 * t205))
+                    + mul_add(t248, -t143, t247 * t76))
+                + mul_add(t251, -t149, t250 * t80))
+            + mul_add(t200, -t254, t87 * t253))
+        + mul_add(t202, -t257, t90 * t256);
+    velocity[2][1] = (((((y_dot + mul_add(t69, -t203, t197 * t207))
+                        + mul_add(t72, -t203, p.xarm_joint1_origin_z * t208))
+                    + mul_add(t246, -t76, t248 * t95))
+                + mul_add(t249, -t80, t251 * t101))
+            + mul_add(t87, -t252, t199 * t254))
+        + mul_add(t90, -t255, t201 * t257);
+    velocity[2][5] = mul_add(
+        xarm_joint7_dot,
+        mul_add(0.000003673205103346574, -t89, 0.9999999999932537 * t88),
+        t257,
+    );
     let t258 = t30 * p.ur5_tool_position_y;
     let t259 = t138 * p.ur5_tool_position_y;
-    velocity[0][1] = (((((((y_dot + (t187 * t207 - t11 * t203))
-                                + (p.ur5_shoulder_pan_joint_origin_z * t208 - t14 * t203))
-                            + (t212 * t136 - t210 * t15))
-                        + (t189 * t215 - t23 * t213))
-                    + (t218 * t131 - t216 * t24))
-                + (t221 * t137 - t219 * t29))
-            + (t224 * t134 - t222 * t31))
-        + (t227 * t259 - t225 * t258);
+    velocity[0][1] = (((((((y_dot + mul_add(t11, -t203, t187 * t207))
+                                + mul_add(t14, -t203, p.ur5_shoulder_pan_joint_origin_z * t208))
+                            + mul_add(t210, -t15, t212 * t136))
+                        + mul_add(t23, -t213, t189 * t215))
+                    + mul_add(t216, -t24, t218 * t131))
+                + mul_add(t219, -t29, t221 * t137))
+            + mul_add(t222, -t31, t224 * t134))
+        + mul_add(t225, -t258, t227 * t259);
     let t260 = t186 * p.ur5_tool_position_y;
-    velocity[0][0] = (((((((x_dot + (t11 * t205 - t188 * t207))
-                                + (t14 * t205 - p.ur5_shoulder_pan_joint_origin_z * t209))
-                            + (t211 * t15 - t212 * t184))
-                        + (t23 * t214 - t190 * t215))
-                    + (t217 * t24 - t218 * t179))
-                + (t220 * t29 - t221 * t185))
-            + (t223 * t31 - t224 * t182))
-        + (t226 * t258 - t227 * t260);
-    velocity[0][2] = (((((((z_dot + (t188 * t203 - t187 * t205))
-                                + (p.ur5_shoulder_pan_joint_origin_z * t204
-                                        - p.ur5_shoulder_pan_joint_origin_z * t206))
-                            + (t210 * t184 - t211 * t136))
-                        + (t190 * t213 - t189 * t214))
-                    + (t216 * t179 - t217 * t131))
-                + (t219 * t185 - t220 * t137))
-            + (t222 * t182 - t223 * t134))
-        + (t225 * t260 - t226 * t259);
+    velocity[0][0] = (((((((x_dot + mul_add(t188, -t207, t11 * t205))
+                                + mul_add(p.ur5_shoulder_pan_joint_origin_z, -t209, t14 * t205))
+                            + mul_add(t212, -t184, t211 * t15))
+                        + mul_add(t190, -t215, t23 * t214))
+                    + mul_add(t218, -t179, t217 * t24))
+                + mul_add(t221, -t185, t220 * t29))
+            + mul_add(t224, -t182, t223 * t31))
+        + mul_add(t227, -t260, t226 * t258);
+    velocity[0][2] = (((((((z_dot + mul_add(t187, -t205, t188 * t203))
+                                + mul_add(
+                                    p.ur5_shoulder_pan_joint_origin_z,
+                                    -t206,
+                                    p.ur5_shoulder_pan_joint_origin_z * t204,
+                                ))
+                            + mul_add(t211, -t136, t210 * t184))
+                        + mul_add(t189, -t214, t190 * t213))
+                    + mul_add(t217, -t131, t216 * t179))
+                + mul_add(t220, -t137, t219 * t185))
+            + mul_add(t223, -t134, t222 * t182))
+        + mul_add(t226, -t259, t225 * t260);
     let t261 = t68 * p.jaco_tool_position_z;
     let t262 = t126 * p.jaco_tool_position_z;
-    velocity[1][1] = (((((((y_dot + (t191 * t207 - t32 * t203))
-                                + (p.jaco_j2s6s200_joint_1_origin_z * t208 - t39 * t203))
-                            + (t193 * t230 - t47 * t228))
-                        + (t233 * t116 - t231 * t48))
-                    + (t195 * t236 - t59 * t234))
-                + (t239 * t120 - t237 * t60))
-            + (t242 * t125 - t240 * t67))
-        + (t245 * t262 - t243 * t261);
+    velocity[1][1] = (((((((y_dot + mul_add(t32, -t203, t191 * t207))
+                                + mul_add(t39, -t203, p.jaco_j2s6s200_joint_1_origin_z * t208))
+                            + mul_add(t47, -t228, t193 * t230))
+                        + mul_add(t231, -t48, t233 * t116))
+                    + mul_add(t59, -t234, t195 * t236))
+                + mul_add(t237, -t60, t239 * t120))
+            + mul_add(t240, -t67, t242 * t125))
+        + mul_add(t243, -t261, t245 * t262);
     let t263 = t174 * p.jaco_tool_position_z;
-    velocity[1][0] = (((((((x_dot + (t32 * t205 - t192 * t207))
-                                + (t39 * t205 - p.jaco_j2s6s200_joint_1_origin_z * t209))
-                            + (t47 * t229 - t194 * t230))
-                        + (t232 * t48 - t233 * t164))
-                    + (t59 * t235 - t196 * t236))
-                + (t238 * t60 - t239 * t168))
-            + (t241 * t67 - t242 * t173))
-        + (t244 * t261 - t245 * t263);
-    velocity[1][2] = (((((((z_dot + (t192 * t203 - t191 * t205))
-                                + (p.jaco_j2s6s200_joint_1_origin_z * t204
-                                        - p.jaco_j2s6s200_joint_1_origin_z * t206))
-                            + (t194 * t228 - t193 * t229))
-                        + (t231 * t164 - t232 * t116))
-                    + (t196 * t234 - t195 * t235))
-                + (t237 * t168 - t238 * t120))
-            + (t240 * t173 - t241 * t125))
-        + (t243 * t263 - t244 * t262);
+    velocity[1][0] = (((((((x_dot + mul_add(t192, -t207, t32 * t205))
+                                + mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t209, t39 * t205))
+                            + mul_add(t194, -t230, t47 * t229))
+                        + mul_add(t233, -t164, t232 * t48))
+                    + mul_add(t196, -t236, t59 * t235))
+                + mul_add(t239, -t168, t238 * t60))
+            + mul_add(t242, -t173, t241 * t67))
+        + mul_add(t245, -t263, t244 * t261);
+    velocity[1][2] = (((((((z_dot + mul_add(t191, -t205, t192 * t203))
+                                + mul_add(
+                                    p.jaco_j2s6s200_joint_1_origin_z,
+                                    -t206,
+                                    p.jaco_j2s6s200_joint_1_origin_z * t204,
+                                ))
+                            + mul_add(t193, -t229, t194 * t228))
+                        + mul_add(t232, -t116, t231 * t164))
+                    + mul_add(t195, -t235, t196 * t234))
+                + mul_add(t238, -t120, t237 * t168))
+            + mul_add(t241, -t125, t240 * t173))
+        + mul_add(t244, -t262, t243 * t263);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -1830,349 +2855,617 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = t7;
-    let t14 = s_roll * p.ur5_mount_y + p.ur5_mount_z * t7 - p.ur5_mount_x * t8;
+    let t14 = mul_add(p.ur5_mount_x, -t8, mul_add(p.ur5_mount_z, t7, s_roll * p.ur5_mount_y));
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t15 = s_roll * s_ur5_shoulder_pan_joint - c_ur5_shoulder_pan_joint * t8;
-    let t16 = s_ur5_shoulder_pan_joint * t8 + s_roll * c_ur5_shoulder_pan_joint;
+    let t15 = mul_add(c_ur5_shoulder_pan_joint, -t8, s_roll * s_ur5_shoulder_pan_joint);
+    let t16 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t8);
     let t17 = p.ur5_shoulder_pan_joint_origin_z * t7;
     let t18 = t16 * ur5_shoulder_lift_joint_dot;
     let t19 = t16 * p.ur5_shoulder_lift_joint_origin_y;
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t20 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t21 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t20 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t21 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t22 = -t21;
-    let t23 = t15 * t20 + t22 * t7;
-    let t24 = t15 * t21 + t20 * t7;
+    let t23 = mul_add(t22, t7, t15 * t20);
+    let t24 = mul_add(t20, t7, t15 * t21);
     let t25 = t16 * ur5_elbow_joint_dot;
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t26 = t23 * c_ur5_elbow_joint - t24 * s_ur5_elbow_joint;
-    let t27 = t23 * s_ur5_elbow_joint + t24 * c_ur5_elbow_joint;
-    let t28 = t16 * p.ur5_elbow_joint_origin_y + t24 * p.ur5_elbow_joint_origin_z;
+    let t26 = mul_add(t24, -s_ur5_elbow_joint, t23 * c_ur5_elbow_joint);
+    let t27 = mul_add(t24, c_ur5_elbow_joint, t23 * s_ur5_elbow_joint);
+    let t28 = mul_add(t24, p.ur5_elbow_joint_origin_z, t16 * p.ur5_elbow_joint_origin_y);
     let t29 = t16 * ur5_wrist_1_joint_dot;
     let t30 = t27 * p.ur5_wrist_1_joint_origin_z;
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t31 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t32 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t31 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t32 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t33 = -t32;
-    let t34 = t26 * t32 + t27 * t31;
+    let t34 = mul_add(t27, t31, t26 * t32);
     let t35 = t34 * ur5_wrist_2_joint_dot;
     let t36 = t16 * p.ur5_wrist_2_joint_origin_y;
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t37 = t16 * c_ur5_wrist_2_joint - (t26 * t31 + t27 * t33) * s_ur5_wrist_2_joint;
+    let t37 = mul_add(
+        mul_add(t27, t33, t26 * t31),
+        -s_ur5_wrist_2_joint,
+        t16 * c_ur5_wrist_2_joint,
+    );
     let t38 = t37 * ur5_wrist_3_joint_dot;
     let t39 = t34 * p.ur5_wrist_3_joint_origin_z;
-    let t40 = s_roll * p.jaco_mount_y + p.jaco_mount_z * t7 - p.jaco_mount_x * t8;
+    let t40 = mul_add(p.jaco_mount_x, -t8, mul_add(p.jaco_mount_z, t7, s_roll * p.jaco_mount_y));
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t41 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t42 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t41 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t42 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t43 = -t41;
-    let t44 = s_roll * t42 - t41 * t8
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t7;
-    let t45 = s_roll * t43 - t42 * t8
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t7;
-    let t46 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t8 - t13;
+    let t44 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t7,
+        mul_add(t41, -t8, s_roll * t42),
+    );
+    let t45 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t7,
+        mul_add(t42, -t8, s_roll * t43),
+    );
+    let t46 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t8,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t13),
+    );
     let t47 = jaco_j2s6s200_joint_1_dot * t46;
     let t48 = p.jaco_j2s6s200_joint_1_origin_z * t7;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t49 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t50 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t51 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t52 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t53 = t44 * t49 + t45 * t51 - t46 * s_jaco_j2s6s200_joint_2;
-    let t54 = t44 * t50 + t45 * t52 - t46 * c_jaco_j2s6s200_joint_2;
-    let t55 = 0.00000000000020682310711021444 * t44 - t45 + 0.0000000000048965888601467475 * t46;
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t50 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t51 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t52 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t53 = mul_add(t46, -s_jaco_j2s6s200_joint_2, mul_add(t45, t51, t44 * t49));
+    let t54 = mul_add(t46, -c_jaco_j2s6s200_joint_2, mul_add(t45, t52, t44 * t50));
+    let t55 = mul_add(
+        0.0000000000048965888601467475,
+        t46,
+        mul_add(0.00000000000020682310711021444, t44, -t45),
+    );
     let t56 = jaco_j2s6s200_joint_2_dot * t55;
-    let t57 = t45 * p.jaco_j2s6s200_joint_2_origin_y + t46 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t57 = mul_add(
+        t46,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t45 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t58 = t54 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t59 = t54 * s_jaco_j2s6s200_joint_3 - t53 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t55 * c_jaco_j2s6s200_joint_3;
-    let t60 = t53 * s_jaco_j2s6s200_joint_3 + t54 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t55 * s_jaco_j2s6s200_joint_3;
-    let t61 = -0.00000000000020682310711021444 * t53 - t55;
+    let t59 = mul_add(
+        0.00000000000020682310711021444 * t55,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t53, -c_jaco_j2s6s200_joint_3, t54 * s_jaco_j2s6s200_joint_3),
+    );
+    let t60 = mul_add(
+        0.00000000000020682310711021444 * t55,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t54, c_jaco_j2s6s200_joint_3, t53 * s_jaco_j2s6s200_joint_3),
+    );
+    let t61 = mul_add(-0.00000000000020682310711021444, t53, -t55);
     let t62 = jaco_j2s6s200_joint_3_dot * t61;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t63 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t64 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t65 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t66 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t67 = t59 * t63 + t60 * t65 - t61 * s_jaco_j2s6s200_joint_4;
-    let t68 = t59 * t64 + t60 * t66 - t61 * c_jaco_j2s6s200_joint_4;
-    let t69 = 0.00000000000020682310711021444 * t59 - t60 + 0.0000000000048965888601467475 * t61;
+    let t63 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t64 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t65 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t66 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t67 = mul_add(t61, -s_jaco_j2s6s200_joint_4, mul_add(t60, t65, t59 * t63));
+    let t68 = mul_add(t61, -c_jaco_j2s6s200_joint_4, mul_add(t60, t66, t59 * t64));
+    let t69 = mul_add(
+        0.0000000000048965888601467475,
+        t61,
+        mul_add(0.00000000000020682310711021444, t59, -t60),
+    );
     let t70 = jaco_j2s6s200_joint_4_dot * t69;
-    let t71 = t60 * p.jaco_j2s6s200_joint_4_origin_y + t61 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t71 = mul_add(
+        t61,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t60 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t72 = t69 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t73 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t74 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t75 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t76 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t77 = t67 * t74 + t68 * t76 + t69 * c_jaco_j2s6s200_joint_5;
-    let t78 = -0.00000000000020682310711021444 * t67 + t68 + 0.0000000000048965888601467475 * t69;
+    let t73 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t74 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t75 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t77 = mul_add(t69, c_jaco_j2s6s200_joint_5, mul_add(t68, t76, t67 * t74));
+    let t78 = mul_add(
+        0.0000000000048965888601467475,
+        t69,
+        mul_add(-0.00000000000020682310711021444, t67, t68),
+    );
     let t79 = jaco_j2s6s200_joint_5_dot * t78;
     let t80 = t77 * p.jaco_j2s6s200_joint_6_origin_y;
-    let t81 = 0.00000000000020682310711021444 * (t67 * t73 + t68 * t75
-            + t69 * s_jaco_j2s6s200_joint_5)
-        - t77 + 0.0000000000048965888601467475 * t78;
+    let t81 = mul_add(
+        0.0000000000048965888601467475,
+        t78,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t69, s_jaco_j2s6s200_joint_5, mul_add(t68, t75, t67 * t73)),
+            -t77,
+        ),
+    );
     let t82 = jaco_j2s6s200_joint_6_dot * t81;
-    let t83 = p.xarm_mount_z * t7 - p.xarm_mount_x * t8;
+    let t83 = mul_add(p.xarm_mount_x, -t8, p.xarm_mount_z * t7);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t84 = s_roll * s_xarm_joint1 - c_xarm_joint1 * t8;
-    let t85 = s_xarm_joint1 * t8 + s_roll * c_xarm_joint1;
+    let t84 = mul_add(c_xarm_joint1, -t8, s_roll * s_xarm_joint1);
+    let t85 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t8);
     let t86 = p.xarm_joint1_origin_z * t7;
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t87 = t84 * c_xarm_joint2 - 0.000003673205103346574 * t85 * s_xarm_joint2
-        - 0.9999999999932537 * s_xarm_joint2 * t7;
-    let t88 = -t84 * s_xarm_joint2 - 0.000003673205103346574 * t85 * c_xarm_joint2
-        - 0.9999999999932537 * c_xarm_joint2 * t7;
-    let t89 = -0.000003673205103346574 * t13 + 0.9999999999932537 * t85;
+    let t87 = mul_add(
+        0.9999999999932537 * s_xarm_joint2,
+        -t7,
+        mul_add(0.000003673205103346574 * t85, -s_xarm_joint2, t84 * c_xarm_joint2),
+    );
+    let t88 = mul_add(
+        0.9999999999932537 * c_xarm_joint2,
+        -t7,
+        mul_add(0.000003673205103346574 * t85, -c_xarm_joint2, -t84 * s_xarm_joint2),
+    );
+    let t89 = mul_add(0.9999999999932537, t85, -0.000003673205103346574 * t13);
     let t90 = xarm_joint2_dot * t89;
     let t91 = t88 * p.xarm_joint3_origin_y;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t92 = t87 * c_xarm_joint3 - 0.000003673205103346574 * t88 * s_xarm_joint3
-        + 0.9999999999932537 * t89 * s_xarm_joint3;
-    let t93 = -t87 * s_xarm_joint3 - 0.000003673205103346574 * t88 * c_xarm_joint3
-        + 0.9999999999932537 * t89 * c_xarm_joint3;
-    let t94 = -0.9999999999932537 * t88 - 0.000003673205103346574 * t89;
+    let t92 = mul_add(
+        0.9999999999932537 * t89,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t88, -s_xarm_joint3, t87 * c_xarm_joint3),
+    );
+    let t93 = mul_add(
+        0.9999999999932537 * t89,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t88, -c_xarm_joint3, -t87 * s_xarm_joint3),
+    );
+    let t94 = mul_add(0.000003673205103346574, -t89, -0.9999999999932537 * t88);
     let t95 = xarm_joint3_dot * t94;
     let t96 = t92 * p.xarm_joint4_origin_x;
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t97 = t92 * c_xarm_joint4 - 0.000003673205103346574 * t93 * s_xarm_joint4
-        + 0.9999999999932537 * t94 * s_xarm_joint4;
-    let t98 = -t92 * s_xarm_joint4 - 0.000003673205103346574 * t93 * c_xarm_joint4
-        + 0.9999999999932537 * t94 * c_xarm_joint4;
-    let t99 = -0.9999999999932537 * t93 - 0.000003673205103346574 * t94;
+    let t97 = mul_add(
+        0.9999999999932537 * t94,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t93, -s_xarm_joint4, t92 * c_xarm_joint4),
+    );
+    let t98 = mul_add(
+        0.9999999999932537 * t94,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t93, -c_xarm_joint4, -t92 * s_xarm_joint4),
+    );
+    let t99 = mul_add(0.000003673205103346574, -t94, -0.9999999999932537 * t93);
     let t100 = xarm_joint4_dot * t99;
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t101 = t97 * c_xarm_joint5 - 0.000003673205103346574 * t98 * s_xarm_joint5
-        + 0.9999999999932537 * t99 * s_xarm_joint5;
-    let t102 = -t97 * s_xarm_joint5 - 0.000003673205103346574 * t98 * c_xarm_joint5
-        + 0.9999999999932537 * t99 * c_xarm_joint5;
-    let t103 = -0.9999999999932537 * t98 - 0.000003673205103346574 * t99;
+    let t101 = mul_add(
+        0.9999999999932537 * t99,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t98, -s_xarm_joint5, t97 * c_xarm_joint5),
+    );
+    let t102 = mul_add(
+        0.9999999999932537 * t99,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t98, -c_xarm_joint5, -t97 * s_xarm_joint5),
+    );
+    let t103 = mul_add(0.000003673205103346574, -t99, -0.9999999999932537 * t98);
     let t104 = xarm_joint5_dot * t103;
-    let t105 = t97 * p.xarm_joint5_origin_x + t98 * p.xarm_joint5_origin_y;
+    let t105 = mul_add(t98, p.xarm_joint5_origin_y, t97 * p.xarm_joint5_origin_x);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t106 = -t101 * s_xarm_joint6 - 0.000003673205103346574 * t102 * c_xarm_joint6
-        + 0.9999999999932537 * t103 * c_xarm_joint6;
-    let t107 = -0.9999999999932537 * t102 - 0.000003673205103346574 * t103;
+    let t106 = mul_add(
+        0.9999999999932537 * t103,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t102, -c_xarm_joint6, -t101 * s_xarm_joint6),
+    );
+    let t107 = mul_add(0.000003673205103346574, -t103, -0.9999999999932537 * t102);
     let t108 = xarm_joint6_dot * t107;
-    let t109 = xarm_joint7_dot * (0.9999999999932537 * t106 - 0.000003673205103346574 * t107);
-    let t110 = (t101 * c_xarm_joint6 - 0.000003673205103346574 * t102 * s_xarm_joint6
-            + 0.9999999999932537 * t103 * s_xarm_joint6) * p.xarm_joint7_origin_x
-        + t106 * p.xarm_joint7_origin_y;
-    let t111 = -c_xarm_joint1 * t3 - t9 * s_xarm_joint1;
-    let t112 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t111;
+    let t109 = xarm_joint7_dot * mul_add(0.000003673205103346574, -t107, 0.9999999999932537 * t106);
+    let t110 = mul_add(
+        t106,
+        p.xarm_joint7_origin_y,
+        mul_add(
+            0.9999999999932537 * t103,
+            s_xarm_joint6,
+            mul_add(0.000003673205103346574 * t102, -s_xarm_joint6, t101 * c_xarm_joint6),
+        ) * p.xarm_joint7_origin_x,
+    );
+    let t111 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
+    let t112 = mul_add(0.9999999999932537, t111, -0.000003673205103346574 * t10);
     let t113 = xarm_joint2_dot * t112;
-    let t114 = t9 * c_xarm_joint1 - s_xarm_joint1 * t3;
-    let t115 = -s_xarm_joint2 * t114 - 0.000003673205103346574 * c_xarm_joint2 * t111
-        - 0.9999999999932537 * t10 * c_xarm_joint2;
+    let t114 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t115 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t111, -s_xarm_joint2 * t114),
+    );
     let t116 = p.xarm_joint3_origin_y * t115;
-    let t117 = -0.000003673205103346574 * t112 - 0.9999999999932537 * t115;
+    let t117 = mul_add(0.9999999999932537, -t115, -0.000003673205103346574 * t112);
     let t118 = xarm_joint3_dot * t117;
-    let t119 = c_xarm_joint2 * t114 - 0.000003673205103346574 * s_xarm_joint2 * t111
-        - 0.9999999999932537 * t10 * s_xarm_joint2;
-    let t120 = -s_xarm_joint3 * t119 - 0.000003673205103346574 * c_xarm_joint3 * t115
-        + 0.9999999999932537 * c_xarm_joint3 * t112;
-    let t121 = -0.000003673205103346574 * t117 - 0.9999999999932537 * t120;
+    let t119 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t111, c_xarm_joint2 * t114),
+    );
+    let t120 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t112,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t115, -s_xarm_joint3 * t119),
+    );
+    let t121 = mul_add(0.9999999999932537, -t120, -0.000003673205103346574 * t117);
     let t122 = xarm_joint4_dot * t121;
-    let t123 = c_xarm_joint3 * t119 - 0.000003673205103346574 * s_xarm_joint3 * t115
-        + 0.9999999999932537 * s_xarm_joint3 * t112;
+    let t123 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t112,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t115, c_xarm_joint3 * t119),
+    );
     let t124 = p.xarm_joint4_origin_x * t123;
-    let t125 = -s_xarm_joint4 * t123 - 0.000003673205103346574 * c_xarm_joint4 * t120
-        + 0.9999999999932537 * c_xarm_joint4 * t117;
-    let t126 = -0.000003673205103346574 * t121 - 0.9999999999932537 * t125;
+    let t125 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t117,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t120, -s_xarm_joint4 * t123),
+    );
+    let t126 = mul_add(0.9999999999932537, -t125, -0.000003673205103346574 * t121);
     let t127 = xarm_joint5_dot * t126;
-    let t128 = c_xarm_joint4 * t123 - 0.000003673205103346574 * s_xarm_joint4 * t120
-        + 0.9999999999932537 * s_xarm_joint4 * t117;
-    let t129 = -s_xarm_joint5 * t128 - 0.000003673205103346574 * c_xarm_joint5 * t125
-        + 0.9999999999932537 * c_xarm_joint5 * t121;
-    let t130 = -0.000003673205103346574 * t126 - 0.9999999999932537 * t129;
+    let t128 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t117,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t120, c_xarm_joint4 * t123),
+    );
+    let t129 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t121,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t125, -s_xarm_joint5 * t128),
+    );
+    let t130 = mul_add(0.9999999999932537, -t129, -0.000003673205103346574 * t126);
     let t131 = xarm_joint6_dot * t130;
-    let t132 = c_xarm_joint5 * t128 - 0.000003673205103346574 * s_xarm_joint5 * t125
-        + 0.9999999999932537 * s_xarm_joint5 * t121;
-    let t133 = -s_xarm_joint6 * t132 - 0.000003673205103346574 * c_xarm_joint6 * t129
-        + 0.9999999999932537 * c_xarm_joint6 * t126;
-    let t134 = xarm_joint7_dot * (-0.000003673205103346574 * t130 + 0.9999999999932537 * t133);
-    let t135 = 0.00000000000020682310711021444 * t3
-        - 0.0000000000000000000000010127277222968137 * t9 - t10;
+    let t132 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t121,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t125, c_xarm_joint5 * t128),
+    );
+    let t133 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t126,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t129, -s_xarm_joint6 * t132),
+    );
+    let t134 = xarm_joint7_dot * mul_add(0.9999999999932537, t133, -0.000003673205103346574 * t130);
+    let t135 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
     let t136 = jaco_j2s6s200_joint_1_dot * t135;
-    let t137 = t9 * t41 - t42 * t3
-        + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
-    let t138 = t9 * t42 - t43 * t3
-        - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
-    let t139 = 0.0000000000048965888601467475 * t135 + 0.00000000000020682310711021444 * t137
-        - t138;
+    let t137 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t42, -t3, t9 * t41),
+    );
+    let t138 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t43, -t3, t9 * t42),
+    );
+    let t139 = mul_add(
+        0.00000000000020682310711021444,
+        t137,
+        mul_add(0.0000000000048965888601467475, t135, -t138),
+    );
     let t140 = jaco_j2s6s200_joint_2_dot * t139;
-    let t141 = t49 * t137 + t51 * t138 - s_jaco_j2s6s200_joint_2 * t135;
-    let t142 = -t139 - 0.00000000000020682310711021444 * t141;
+    let t141 = mul_add(s_jaco_j2s6s200_joint_2, -t135, mul_add(t51, t138, t49 * t137));
+    let t142 = mul_add(0.00000000000020682310711021444, -t141, -t139);
     let t143 = jaco_j2s6s200_joint_3_dot * t142;
-    let t144 = t50 * t137 + t52 * t138 - c_jaco_j2s6s200_joint_2 * t135;
+    let t144 = mul_add(c_jaco_j2s6s200_joint_2, -t135, mul_add(t52, t138, t50 * t137));
     let t145 = p.jaco_j2s6s200_joint_3_origin_y * t144;
-    let t146 = s_jaco_j2s6s200_joint_3 * t144 - c_jaco_j2s6s200_joint_3 * t141
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t139;
-    let t147 = s_jaco_j2s6s200_joint_3 * t141 + c_jaco_j2s6s200_joint_3 * t144
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t139;
-    let t148 = 0.0000000000048965888601467475 * t142 + 0.00000000000020682310711021444 * t146
-        - t147;
+    let t146 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t139,
+        mul_add(c_jaco_j2s6s200_joint_3, -t141, s_jaco_j2s6s200_joint_3 * t144),
+    );
+    let t147 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t139,
+        mul_add(c_jaco_j2s6s200_joint_3, t144, s_jaco_j2s6s200_joint_3 * t141),
+    );
+    let t148 = mul_add(
+        0.00000000000020682310711021444,
+        t146,
+        mul_add(0.0000000000048965888601467475, t142, -t147),
+    );
     let t149 = p.jaco_j2s6s200_joint_5_origin_z * t148;
     let t150 = jaco_j2s6s200_joint_4_dot * t148;
-    let t151 = t63 * t146 + t65 * t147 - s_jaco_j2s6s200_joint_4 * t142;
-    let t152 = t64 * t146 + t66 * t147 - c_jaco_j2s6s200_joint_4 * t142;
-    let t153 = 0.0000000000048965888601467475 * t148 - 0.00000000000020682310711021444 * t151
-        + t152;
+    let t151 = mul_add(s_jaco_j2s6s200_joint_4, -t142, mul_add(t65, t147, t63 * t146));
+    let t152 = mul_add(c_jaco_j2s6s200_joint_4, -t142, mul_add(t66, t147, t64 * t146));
+    let t153 = mul_add(
+        0.00000000000020682310711021444,
+        -t151,
+        mul_add(0.0000000000048965888601467475, t148, t152),
+    );
     let t154 = jaco_j2s6s200_joint_5_dot * t153;
-    let t155 = t74 * t151 + t76 * t152 + c_jaco_j2s6s200_joint_5 * t148;
+    let t155 = mul_add(c_jaco_j2s6s200_joint_5, t148, mul_add(t76, t152, t74 * t151));
     let t156 = p.jaco_j2s6s200_joint_6_origin_y * t155;
-    let t157 = 0.0000000000048965888601467475 * t153 - t155
-        + 0.00000000000020682310711021444 * (t73 * t151 + t75 * t152
-                + s_jaco_j2s6s200_joint_5 * t148);
+    let t157 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t148, mul_add(t75, t152, t73 * t151)),
+        mul_add(0.0000000000048965888601467475, t153, -t155),
+    );
     let t158 = jaco_j2s6s200_joint_6_dot * t157;
-    let t159 = t9 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t3;
-    let t160 = t21 * t159 + t10 * t20;
-    let t161 = t20 * t159 + t10 * t22;
-    let t162 = s_ur5_elbow_joint * t161 + c_ur5_elbow_joint * t160;
+    let t159 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t160 = mul_add(t10, t20, t21 * t159);
+    let t161 = mul_add(t10, t22, t20 * t159);
+    let t162 = mul_add(c_ur5_elbow_joint, t160, s_ur5_elbow_joint * t161);
     let t163 = p.ur5_wrist_1_joint_origin_z * t162;
-    let t164 = c_ur5_elbow_joint * t161 - s_ur5_elbow_joint * t160;
-    let t165 = t32 * t164 + t31 * t162;
+    let t164 = mul_add(s_ur5_elbow_joint, -t160, c_ur5_elbow_joint * t161);
+    let t165 = mul_add(t31, t162, t32 * t164);
     let t166 = p.ur5_wrist_3_joint_origin_z * t165;
     let t167 = ur5_wrist_2_joint_dot * t165;
-    let t168 = -c_ur5_shoulder_pan_joint * t3 - t9 * s_ur5_shoulder_pan_joint;
+    let t168 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
     let t169 = p.ur5_shoulder_lift_joint_origin_y * t168;
     let t170 = p.ur5_wrist_2_joint_origin_y * t168;
     let t171 = ur5_shoulder_lift_joint_dot * t168;
     let t172 = ur5_elbow_joint_dot * t168;
     let t173 = ur5_wrist_1_joint_dot * t168;
-    let t174 = c_ur5_wrist_2_joint * t168 - s_ur5_wrist_2_joint * (t31 * t164 + t33 * t162);
+    let t174 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t162, t31 * t164),
+        c_ur5_wrist_2_joint * t168,
+    );
     let t175 = ur5_wrist_3_joint_dot * t174;
-    let t176 = c_xarm_joint1 * t2 - t11 * s_xarm_joint1;
-    let t177 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t176;
+    let t176 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t177 = mul_add(0.9999999999932537, t176, -0.000003673205103346574 * t12);
     let t178 = xarm_joint2_dot * t177;
-    let t179 = t11 * c_xarm_joint1 + s_xarm_joint1 * t2;
-    let t180 = -s_xarm_joint2 * t179 - 0.000003673205103346574 * c_xarm_joint2 * t176
-        - 0.9999999999932537 * t12 * c_xarm_joint2;
+    let t179 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t180 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t176, -s_xarm_joint2 * t179),
+    );
     let t181 = p.xarm_joint3_origin_y * t180;
-    let t182 = -0.000003673205103346574 * t177 - 0.9999999999932537 * t180;
+    let t182 = mul_add(0.9999999999932537, -t180, -0.000003673205103346574 * t177);
     let t183 = xarm_joint3_dot * t182;
-    let t184 = c_xarm_joint2 * t179 - 0.000003673205103346574 * s_xarm_joint2 * t176
-        - 0.9999999999932537 * t12 * s_xarm_joint2;
-    let t185 = -s_xarm_joint3 * t184 - 0.000003673205103346574 * c_xarm_joint3 * t180
-        + 0.9999999999932537 * c_xarm_joint3 * t177;
-    let t186 = -0.000003673205103346574 * t182 - 0.9999999999932537 * t185;
+    let t184 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t176, c_xarm_joint2 * t179),
+    );
+    let t185 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t177,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t180, -s_xarm_joint3 * t184),
+    );
+    let t186 = mul_add(0.9999999999932537, -t185, -0.000003673205103346574 * t182);
     let t187 = xarm_joint4_dot * t186;
-    let t188 = c_xarm_joint3 * t184 - 0.000003673205103346574 * s_xarm_joint3 * t180
-        + 0.9999999999932537 * s_xarm_joint3 * t177;
+    let t188 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t177,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t180, c_xarm_joint3 * t184),
+    );
     let t189 = p.xarm_joint4_origin_x * t188;
-    let t190 = -s_xarm_joint4 * t188 - 0.000003673205103346574 * c_xarm_joint4 * t185
-        + 0.9999999999932537 * c_xarm_joint4 * t182;
-    let t191 = -0.000003673205103346574 * t186 - 0.9999999999932537 * t190;
+    let t190 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t182,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t185, -s_xarm_joint4 * t188),
+    );
+    let t191 = mul_add(0.9999999999932537, -t190, -0.000003673205103346574 * t186);
     let t192 = xarm_joint5_dot * t191;
-    let t193 = c_xarm_joint4 * t188 - 0.000003673205103346574 * s_xarm_joint4 * t185
-        + 0.9999999999932537 * s_xarm_joint4 * t182;
-    let t194 = -s_xarm_joint5 * t193 - 0.000003673205103346574 * c_xarm_joint5 * t190
-        + 0.9999999999932537 * c_xarm_joint5 * t186;
-    let t195 = -0.000003673205103346574 * t191 - 0.9999999999932537 * t194;
+    let t193 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t182,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t185, c_xarm_joint4 * t188),
+    );
+    let t194 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t186,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t190, -s_xarm_joint5 * t193),
+    );
+    let t195 = mul_add(0.9999999999932537, -t194, -0.000003673205103346574 * t191);
     let t196 = xarm_joint6_dot * t195;
-    let t197 = c_xarm_joint5 * t193 - 0.000003673205103346574 * s_xarm_joint5 * t190
-        + 0.9999999999932537 * s_xarm_joint5 * t186;
-    let t198 = -s_xarm_joint6 * t197 - 0.000003673205103346574 * c_xarm_joint6 * t194
-        + 0.9999999999932537 * c_xarm_joint6 * t191;
-    let t199 = xarm_joint7_dot * (-0.000003673205103346574 * t195 + 0.9999999999932537 * t198);
-    let t200 = -0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t197 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t186,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t190, c_xarm_joint5 * t193),
+    );
+    let t198 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t191,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t194, -s_xarm_joint6 * t197),
+    );
+    let t199 = xarm_joint7_dot * mul_add(0.9999999999932537, t198, -0.000003673205103346574 * t195);
+    let t200 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t201 = jaco_j2s6s200_joint_1_dot * t200;
-    let t202 = t11 * t41 + t42 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t203 = t11 * t42 + t43 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t204 = 0.0000000000048965888601467475 * t200 + 0.00000000000020682310711021444 * t202
-        - t203;
+    let t202 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t42, t2, t11 * t41),
+    );
+    let t203 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t43, t2, t11 * t42),
+    );
+    let t204 = mul_add(
+        0.00000000000020682310711021444,
+        t202,
+        mul_add(0.0000000000048965888601467475, t200, -t203),
+    );
     let t205 = jaco_j2s6s200_joint_2_dot * t204;
-    let t206 = t49 * t202 + t51 * t203 - s_jaco_j2s6s200_joint_2 * t200;
-    let t207 = -t204 - 0.00000000000020682310711021444 * t206;
+    let t206 = mul_add(s_jaco_j2s6s200_joint_2, -t200, mul_add(t51, t203, t49 * t202));
+    let t207 = mul_add(0.00000000000020682310711021444, -t206, -t204);
     let t208 = jaco_j2s6s200_joint_3_dot * t207;
-    let t209 = t50 * t202 + t52 * t203 - c_jaco_j2s6s200_joint_2 * t200;
+    let t209 = mul_add(c_jaco_j2s6s200_joint_2, -t200, mul_add(t52, t203, t50 * t202));
     let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
-    let t211 = s_jaco_j2s6s200_joint_3 * t209 - c_jaco_j2s6s200_joint_3 * t206
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t204;
-    let t212 = s_jaco_j2s6s200_joint_3 * t206 + c_jaco_j2s6s200_joint_3 * t209
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t204;
-    let t213 = 0.0000000000048965888601467475 * t207 + 0.00000000000020682310711021444 * t211
-        - t212;
+    let t211 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t204,
+        mul_add(c_jaco_j2s6s200_joint_3, -t206, s_jaco_j2s6s200_joint_3 * t209),
+    );
+    let t212 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t204,
+        mul_add(c_jaco_j2s6s200_joint_3, t209, s_jaco_j2s6s200_joint_3 * t206),
+    );
+    let t213 = mul_add(
+        0.00000000000020682310711021444,
+        t211,
+        mul_add(0.0000000000048965888601467475, t207, -t212),
+    );
     let t214 = p.jaco_j2s6s200_joint_5_origin_z * t213;
     let t215 = jaco_j2s6s200_joint_4_dot * t213;
-    let t216 = t63 * t211 + t65 * t212 - s_jaco_j2s6s200_joint_4 * t207;
-    let t217 = t64 * t211 + t66 * t212 - c_jaco_j2s6s200_joint_4 * t207;
-    let t218 = 0.0000000000048965888601467475 * t213 - 0.00000000000020682310711021444 * t216
-        + t217;
+    let t216 = mul_add(s_jaco_j2s6s200_joint_4, -t207, mul_add(t65, t212, t63 * t211));
+    let t217 = mul_add(c_jaco_j2s6s200_joint_4, -t207, mul_add(t66, t212, t64 * t211));
+    let t218 = mul_add(
+        0.00000000000020682310711021444,
+        -t216,
+        mul_add(0.0000000000048965888601467475, t213, t217),
+    );
     let t219 = jaco_j2s6s200_joint_5_dot * t218;
-    let t220 = t74 * t216 + t76 * t217 + c_jaco_j2s6s200_joint_5 * t213;
+    let t220 = mul_add(c_jaco_j2s6s200_joint_5, t213, mul_add(t76, t217, t74 * t216));
     let t221 = p.jaco_j2s6s200_joint_6_origin_y * t220;
-    let t222 = 0.0000000000048965888601467475 * t218 - t220
-        + 0.00000000000020682310711021444 * (t73 * t216 + t75 * t217
-                + s_jaco_j2s6s200_joint_5 * t213);
+    let t222 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t213, mul_add(t75, t217, t73 * t216)),
+        mul_add(0.0000000000048965888601467475, t218, -t220),
+    );
     let t223 = jaco_j2s6s200_joint_6_dot * t222;
-    let t224 = t11 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t2;
-    let t225 = t21 * t224 + t12 * t20;
-    let t226 = t20 * t224 + t12 * t22;
-    let t227 = s_ur5_elbow_joint * t226 + c_ur5_elbow_joint * t225;
+    let t224 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t225 = mul_add(t12, t20, t21 * t224);
+    let t226 = mul_add(t12, t22, t20 * t224);
+    let t227 = mul_add(c_ur5_elbow_joint, t225, s_ur5_elbow_joint * t226);
     let t228 = p.ur5_wrist_1_joint_origin_z * t227;
-    let t229 = c_ur5_elbow_joint * t226 - s_ur5_elbow_joint * t225;
-    let t230 = t32 * t229 + t31 * t227;
+    let t229 = mul_add(s_ur5_elbow_joint, -t225, c_ur5_elbow_joint * t226);
+    let t230 = mul_add(t31, t227, t32 * t229);
     let t231 = p.ur5_wrist_3_joint_origin_z * t230;
     let t232 = ur5_wrist_2_joint_dot * t230;
-    let t233 = c_ur5_shoulder_pan_joint * t2 - t11 * s_ur5_shoulder_pan_joint;
+    let t233 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
     let t234 = p.ur5_shoulder_lift_joint_origin_y * t233;
     let t235 = p.ur5_wrist_2_joint_origin_y * t233;
     let t236 = ur5_shoulder_lift_joint_dot * t233;
     let t237 = ur5_elbow_joint_dot * t233;
     let t238 = ur5_wrist_1_joint_dot * t233;
-    let t239 = c_ur5_wrist_2_joint * t233 - s_ur5_wrist_2_joint * (t31 * t229 + t33 * t227);
+    let t239 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t227, t31 * t229),
+        c_ur5_wrist_2_joint * t233,
+    );
     let t240 = ur5_wrist_3_joint_dot * t239;
-    let t241 = t9 * p.ur5_mount_x + t10 * p.ur5_mount_z - p.ur5_mount_y * t3;
-    let t242 = t11 * p.ur5_mount_x + p.ur5_mount_y * t2 + t12 * p.ur5_mount_z;
-    let t243 = p.ur5_elbow_joint_origin_y * t168 + p.ur5_elbow_joint_origin_z * t160;
-    let t244 = p.ur5_elbow_joint_origin_y * t233 + p.ur5_elbow_joint_origin_z * t225;
-    let t245 = t9 * p.jaco_mount_x + t10 * p.jaco_mount_z - p.jaco_mount_y * t3;
-    let t246 = t11 * p.jaco_mount_x + p.jaco_mount_y * t2 + t12 * p.jaco_mount_z;
-    let t247 = p.jaco_j2s6s200_joint_2_origin_y * t138 + p.jaco_j2s6s200_joint_2_origin_z * t135;
-    let t248 = p.jaco_j2s6s200_joint_2_origin_y * t203 + p.jaco_j2s6s200_joint_2_origin_z * t200;
-    let t249 = p.jaco_j2s6s200_joint_4_origin_y * t147 + p.jaco_j2s6s200_joint_4_origin_z * t142;
-    let t250 = p.jaco_j2s6s200_joint_4_origin_y * t212 + p.jaco_j2s6s200_joint_4_origin_z * t207;
-    let t251 = t9 * p.xarm_mount_x + t10 * p.xarm_mount_z;
-    let t252 = t11 * p.xarm_mount_x + t12 * p.xarm_mount_z;
-    let t253 = p.xarm_joint5_origin_x * t128 + p.xarm_joint5_origin_y * t125;
-    let t254 = p.xarm_joint5_origin_x * t193 + p.xarm_joint5_origin_y * t190;
-    let t255 = p.xarm_joint7_origin_x * (c_xarm_joint6 * t132
-            - 0.000003673205103346574 * s_xarm_joint6 * t129
-            + 0.9999999999932537 * s_xarm_joint6 * t126)
-        + p.xarm_joint7_origin_y * t133;
-    let t256 = p.xarm_joint7_origin_x * (c_xarm_joint6 * t197
-            - 0.000003673205103346574 * s_xarm_joint6 * t194
-            + 0.9999999999932537 * s_xarm_joint6 * t191)
-        + p.xarm_joint7_origin_y * t198;
+    let t241 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
+    let t242 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
+    let t243 = mul_add(p.ur5_elbow_joint_origin_z, t160, p.ur5_elbow_joint_origin_y * t168);
+    let t244 = mul_add(p.ur5_elbow_joint_origin_z, t225, p.ur5_elbow_joint_origin_y * t233);
+    let t245 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
+    let t246 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
+    let t247 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t135,
+        p.jaco_j2s6s200_joint_2_origin_y * t138,
+    );
+    let t248 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t200,
+        p.jaco_j2s6s200_joint_2_origin_y * t203,
+    );
+    let t249 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t142,
+        p.jaco_j2s6s200_joint_4_origin_y * t147,
+    );
+    let t250 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t207,
+        p.jaco_j2s6s200_joint_4_origin_y * t212,
+    );
+    let t251 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
+    let t252 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
+    let t253 = mul_add(p.xarm_joint5_origin_y, t125, p.xarm_joint5_origin_x * t128);
+    let t254 = mul_add(p.xarm_joint5_origin_y, t190, p.xarm_joint5_origin_x * t193);
+    let t255 = mul_add(
+        p.xarm_joint7_origin_y,
+        t133,
+        p.xarm_joint7_origin_x * mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t126,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t129, c_xarm_joint6 * t132),
+        ),
+    );
+    let t256 = mul_add(
+        p.xarm_joint7_origin_y,
+        t198,
+        p.xarm_joint7_origin_x * mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t191,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t194, c_xarm_joint6 * t197),
+        ),
+    );
     let t257 = pitch_dot * t2;
     let t258 = pitch_dot * t3;
-    let t259 = t257 * t0 + t258 * t1;
+    let t259 = mul_add(t258, t1, t257 * t0);
     let t260 = t10 * t259;
     let t261 = t12 * t259;
     let t262 = t0 - t258;
@@ -2182,273 +3475,291 @@ pub fn frame_bias_accelerations(
     let t266 = yaw_dot + t6;
     let t267 = t10 * t266;
     let t268 = t12 * t266;
-    let t269 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t257);
+    let t269 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t257, t1 * t6));
     let t270 = t12 * t269;
-    let t271 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t258);
+    let t271 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t258, -t0 * t6));
     let t272 = t10 * t271;
-    let t273 = t14 * t264 - t242 * t266;
-    let t274 = t241 * t266 - t14 * t262;
-    let t275 = t242 * t262 - t241 * t264;
-    let t276 = t17 * t264 - p.ur5_shoulder_pan_joint_origin_z * t268;
-    let t277 = p.ur5_shoulder_pan_joint_origin_z * t267 - t17 * t262;
-    let t278 = p.ur5_shoulder_pan_joint_origin_z * t263 - p.ur5_shoulder_pan_joint_origin_z * t265;
+    let t273 = mul_add(t242, -t266, t14 * t264);
+    let t274 = mul_add(t14, -t262, t241 * t266);
+    let t275 = mul_add(t241, -t264, t242 * t262);
+    let t276 = mul_add(p.ur5_shoulder_pan_joint_origin_z, -t268, t17 * t264);
+    let t277 = mul_add(t17, -t262, p.ur5_shoulder_pan_joint_origin_z * t267);
+    let t278 = mul_add(
+        p.ur5_shoulder_pan_joint_origin_z,
+        -t265,
+        p.ur5_shoulder_pan_joint_origin_z * t263,
+    );
     let t279 = ur5_shoulder_pan_joint_dot * t7;
-    let t280 = t262 + t10 * ur5_shoulder_pan_joint_dot;
-    let t281 = t264 + t12 * ur5_shoulder_pan_joint_dot;
+    let t280 = mul_add(t10, ur5_shoulder_pan_joint_dot, t262);
+    let t281 = mul_add(t12, ur5_shoulder_pan_joint_dot, t264);
     let t282 = t266 + t279;
-    let t283 = t269 + (t264 * t279 - ur5_shoulder_pan_joint_dot * t268);
-    let t284 = t271 + (ur5_shoulder_pan_joint_dot * t267 - t262 * t279);
-    let t285 = t259 + (ur5_shoulder_pan_joint_dot * t263 - ur5_shoulder_pan_joint_dot * t265);
-    let t286 = t281 * t19 - t282 * t234;
-    let t287 = t282 * t169 - t280 * t19;
-    let t288 = t280 * t234 - t281 * t169;
+    let t283 = t269 + mul_add(ur5_shoulder_pan_joint_dot, -t268, t264 * t279);
+    let t284 = t271 + mul_add(t262, -t279, ur5_shoulder_pan_joint_dot * t267);
+    let t285 = t259 + mul_add(ur5_shoulder_pan_joint_dot, -t265, ur5_shoulder_pan_joint_dot * t263);
+    let t286 = mul_add(t282, -t234, t281 * t19);
+    let t287 = mul_add(t280, -t19, t282 * t169);
+    let t288 = mul_add(t281, -t169, t280 * t234);
     let t289 = t280 + t171;
     let t290 = t281 + t236;
     let t291 = t282 + t18;
-    let t292 = t283 + (t281 * t18 - t282 * t236);
-    let t293 = t284 + (t282 * t171 - t280 * t18);
-    let t294 = t285 + (t280 * t236 - t281 * t171);
-    let t295 = t28 * t290 - t244 * t291;
-    let t296 = t243 * t291 - t28 * t289;
-    let t297 = t244 * t289 - t243 * t290;
+    let t292 = t283 + mul_add(t282, -t236, t281 * t18);
+    let t293 = t284 + mul_add(t280, -t18, t282 * t171);
+    let t294 = t285 + mul_add(t281, -t171, t280 * t236);
+    let t295 = mul_add(t244, -t291, t28 * t290);
+    let t296 = mul_add(t28, -t289, t243 * t291);
+    let t297 = mul_add(t243, -t290, t244 * t289);
     let t298 = t289 + t172;
     let t299 = t290 + t237;
     let t300 = t291 + t25;
-    let t301 = t292 + (t290 * t25 - t291 * t237);
-    let t302 = t293 + (t291 * t172 - t289 * t25);
-    let t303 = t294 + (t289 * t237 - t290 * t172);
-    let t304 = t299 * t30 - t300 * t228;
-    let t305 = t300 * t163 - t298 * t30;
-    let t306 = t298 * t228 - t299 * t163;
+    let t301 = t292 + mul_add(t291, -t237, t290 * t25);
+    let t302 = t293 + mul_add(t289, -t25, t291 * t172);
+    let t303 = t294 + mul_add(t290, -t172, t289 * t237);
+    let t304 = mul_add(t300, -t228, t299 * t30);
+    let t305 = mul_add(t298, -t30, t300 * t163);
+    let t306 = mul_add(t299, -t163, t298 * t228);
     let t307 = t298 + t173;
     let t308 = t299 + t238;
     let t309 = t300 + t29;
-    let t310 = t301 + (t299 * t29 - t300 * t238);
-    let t311 = t302 + (t300 * t173 - t298 * t29);
-    let t312 = t303 + (t298 * t238 - t299 * t173);
-    let t313 = t308 * t36 - t309 * t235;
-    let t314 = t309 * t170 - t307 * t36;
-    let t315 = t307 * t235 - t308 * t170;
+    let t310 = t301 + mul_add(t300, -t238, t299 * t29);
+    let t311 = t302 + mul_add(t298, -t29, t300 * t173);
+    let t312 = t303 + mul_add(t299, -t173, t298 * t238);
+    let t313 = mul_add(t309, -t235, t308 * t36);
+    let t314 = mul_add(t307, -t36, t309 * t170);
+    let t315 = mul_add(t308, -t170, t307 * t235);
     let t316 = t307 + t167;
     let t317 = t308 + t232;
     let t318 = t309 + t35;
-    let t319 = t310 + (t308 * t35 - t309 * t232);
-    let t320 = t311 + (t309 * t167 - t307 * t35);
-    let t321 = t312 + (t307 * t232 - t308 * t167);
-    let t322 = t317 * t39 - t318 * t231;
-    let t323 = t318 * t166 - t316 * t39;
-    let t324 = t316 * t231 - t317 * t166;
+    let t319 = t310 + mul_add(t309, -t232, t308 * t35);
+    let t320 = t311 + mul_add(t307, -t35, t309 * t167);
+    let t321 = t312 + mul_add(t308, -t167, t307 * t232);
+    let t322 = mul_add(t318, -t231, t317 * t39);
+    let t323 = mul_add(t316, -t39, t318 * t166);
+    let t324 = mul_add(t317, -t166, t316 * t231);
     let t325 = t316 + t175;
     let t326 = t317 + t240;
     let t327 = t318 + t38;
-    let t328 = t319 + (t317 * t38 - t318 * t240);
+    let t328 = t319 + mul_add(t318, -t240, t317 * t38);
     bias[0][3] = t328;
-    let t329 = t320 + (t318 * t175 - t316 * t38);
+    let t329 = t320 + mul_add(t316, -t38, t318 * t175);
     bias[0][4] = t329;
-    let t330 = t321 + (t316 * t240 - t317 * t175);
+    let t330 = t321 + mul_add(t317, -t175, t316 * t240);
     bias[0][5] = t330;
-    let t331 = t40 * t264 - t246 * t266;
-    let t332 = t245 * t266 - t40 * t262;
-    let t333 = t246 * t262 - t245 * t264;
-    let t334 = t48 * t264 - p.jaco_j2s6s200_joint_1_origin_z * t268;
-    let t335 = p.jaco_j2s6s200_joint_1_origin_z * t267 - t48 * t262;
-    let t336 = p.jaco_j2s6s200_joint_1_origin_z * t263 - p.jaco_j2s6s200_joint_1_origin_z * t265;
+    let t331 = mul_add(t246, -t266, t40 * t264);
+    let t332 = mul_add(t40, -t262, t245 * t266);
+    let t333 = mul_add(t245, -t264, t246 * t262);
+    let t334 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t268, t48 * t264);
+    let t335 = mul_add(t48, -t262, p.jaco_j2s6s200_joint_1_origin_z * t267);
+    let t336 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        -t265,
+        p.jaco_j2s6s200_joint_1_origin_z * t263,
+    );
     let t337 = t262 + t136;
     let t338 = t264 + t201;
     let t339 = t266 + t47;
-    let t340 = t269 + (t264 * t47 - t266 * t201);
-    let t341 = t271 + (t266 * t136 - t262 * t47);
-    let t342 = t259 + (t262 * t201 - t264 * t136);
-    let t343 = t57 * t338 - t248 * t339;
-    let t344 = t247 * t339 - t57 * t337;
-    let t345 = t248 * t337 - t247 * t338;
+    let t340 = t269 + mul_add(t266, -t201, t264 * t47);
+    let t341 = t271 + mul_add(t262, -t47, t266 * t136);
+    let t342 = t259 + mul_add(t264, -t136, t262 * t201);
+    let t343 = mul_add(t248, -t339, t57 * t338);
+    let t344 = mul_add(t57, -t337, t247 * t339);
+    let t345 = mul_add(t247, -t338, t248 * t337);
     let t346 = t337 + t140;
     let t347 = t338 + t205;
     let t348 = t339 + t56;
-    let t349 = t340 + (t338 * t56 - t339 * t205);
-    let t350 = t341 + (t339 * t140 - t337 * t56);
-    let t351 = t342 + (t337 * t205 - t338 * t140);
-    let t352 = t347 * t58 - t348 * t210;
-    let t353 = t348 * t145 - t346 * t58;
-    let t354 = t346 * t210 - t347 * t145;
+    let t349 = t340 + mul_add(t339, -t205, t338 * t56);
+    let t350 = t341 + mul_add(t337, -t56, t339 * t140);
+    let t351 = t342 + mul_add(t338, -t140, t337 * t205);
+    let t352 = mul_add(t348, -t210, t347 * t58);
+    let t353 = mul_add(t346, -t58, t348 * t145);
+    let t354 = mul_add(t347, -t145, t346 * t210);
     let t355 = t346 + t143;
     let t356 = t347 + t208;
     let t357 = t348 + t62;
-    let t358 = t349 + (t347 * t62 - t348 * t208);
-    let t359 = t350 + (t348 * t143 - t346 * t62);
-    let t360 = t351 + (t346 * t208 - t347 * t143);
-    let t361 = t71 * t356 - t250 * t357;
-    let t362 = t249 * t357 - t71 * t355;
-    let t363 = t250 * t355 - t249 * t356;
+    let t358 = t349 + mul_add(t348, -t208, t347 * t62);
+    let t359 = t350 + mul_add(t346, -t62, t348 * t143);
+    let t360 = t351 + mul_add(t347, -t143, t346 * t208);
+    let t361 = mul_add(t250, -t357, t71 * t356);
+    let t362 = mul_add(t71, -t355, t249 * t357);
+    let t363 = mul_add(t249, -t356, t250 * t355);
     let t364 = t355 + t150;
     let t365 = t356 + t215;
     let t366 = t357 + t70;
-    let t367 = t358 + (t356 * t70 - t357 * t215);
-    let t368 = t359 + (t357 * t150 - t355 * t70);
-    let t369 = t360 + (t355 * t215 - t356 * t150);
-    let t370 = t365 * t72 - t366 * t214;
-    let t371 = t366 * t149 - t364 * t72;
-    let t372 = t364 * t214 - t365 * t149;
+    let t367 = t358 + mul_add(t357, -t215, t356 * t70);
+    let t368 = t359 + mul_add(t355, -t70, t357 * t150);
+    let t369 = t360 + mul_add(t356, -t150, t355 * t215);
+    let t370 = mul_add(t366, -t214, t365 * t72);
+    let t371 = mul_add(t364, -t72, t366 * t149);
+    let t372 = mul_add(t365, -t149, t364 * t214);
     let t373 = t364 + t154;
     let t374 = t365 + t219;
     let t375 = t366 + t79;
-    let t376 = t367 + (t365 * t79 - t366 * t219);
-    let t377 = t368 + (t366 * t154 - t364 * t79);
-    let t378 = t369 + (t364 * t219 - t365 * t154);
-    let t379 = t374 * t80 - t375 * t221;
-    let t380 = t375 * t156 - t373 * t80;
-    let t381 = t373 * t221 - t374 * t156;
+    let t376 = t367 + mul_add(t366, -t219, t365 * t79);
+    let t377 = t368 + mul_add(t364, -t79, t366 * t154);
+    let t378 = t369 + mul_add(t365, -t154, t364 * t219);
+    let t379 = mul_add(t375, -t221, t374 * t80);
+    let t380 = mul_add(t373, -t80, t375 * t156);
+    let t381 = mul_add(t374, -t156, t373 * t221);
     let t382 = t373 + t158;
     let t383 = t374 + t223;
     let t384 = t375 + t82;
-    let t385 = t376 + (t374 * t82 - t375 * t223);
+    let t385 = t376 + mul_add(t375, -t223, t374 * t82);
     bias[1][3] = t385;
-    let t386 = t377 + (t375 * t158 - t373 * t82);
+    let t386 = t377 + mul_add(t373, -t82, t375 * t158);
     bias[1][4] = t386;
-    let t387 = t378 + (t373 * t223 - t374 * t158);
+    let t387 = t378 + mul_add(t374, -t158, t373 * t223);
     bias[1][5] = t387;
-    let t388 = t83 * t264 - t252 * t266;
-    let t389 = t251 * t266 - t83 * t262;
-    let t390 = t252 * t262 - t251 * t264;
-    let t391 = t86 * t264 - p.xarm_joint1_origin_z * t268;
-    let t392 = p.xarm_joint1_origin_z * t267 - t86 * t262;
-    let t393 = p.xarm_joint1_origin_z * t263 - p.xarm_joint1_origin_z * t265;
+    let t388 = mul_add(t252, -t266, t83 * t264);
+    let t389 = mul_add(t83, -t262, t251 * t266);
+    let t390 = mul_add(t251, -t264, t252 * t262);
+    let t391 = mul_add(p.xarm_joint1_origin_z, -t268, t86 * t264);
+    let t392 = mul_add(t86, -t262, p.xarm_joint1_origin_z * t267);
+    let t393 = mul_add(p.xarm_joint1_origin_z, -t265, p.xarm_joint1_origin_z * t263);
     let t394 = xarm_joint1_dot * t7;
-    let t395 = t262 + t10 * xarm_joint1_dot;
-    let t396 = t264 + t12 * xarm_joint1_dot;
+    let t395 = mul_add(t10, xarm_joint1_dot, t262);
+    let t396 = mul_add(t12, xarm_joint1_dot, t264);
     let t397 = t266 + t394;
     let t398 = t395 + t113;
     let t399 = t396 + t178;
     let t400 = t397 + t90;
-    let t401 = (t269 + (t264 * t394 - xarm_joint1_dot * t268)) + (t396 * t90 - t397 * t178);
-    let t402 = (t271 + (xarm_joint1_dot * t267 - t262 * t394)) + (t397 * t113 - t395 * t90);
-    let t403 = (t259 + (xarm_joint1_dot * t263 - xarm_joint1_dot * t265))
-        + (t395 * t178 - t396 * t113);
-    let t404 = t399 * t91 - t400 * t181;
-    let t405 = t400 * t116 - t398 * t91;
-    let t406 = t398 * t181 - t399 * t116;
+    let t401 = (t269 + mul_add(xarm_joint1_dot, -t268, t264 * t394))
+        + mul_add(t397, -t178, t396 * t90);
+    let t402 = (t271 + mul_add(t262, -t394, xarm_joint1_dot * t267))
+        + mul_add(t395, -t90, t397 * t113);
+    let t403 = (t259 + mul_add(xarm_joint1_dot, -t265, xarm_joint1_dot * t263))
+        + mul_add(t396, -t113, t395 * t178);
+    let t404 = mul_add(t400, -t181, t399 * t91);
+    let t405 = mul_add(t398, -t91, t400 * t116);
+    let t406 = mul_add(t399, -t116, t398 * t181);
     let t407 = t398 + t118;
     let t408 = t399 + t183;
     let t409 = t400 + t95;
-    let t410 = t401 + (t399 * t95 - t400 * t183);
-    let t411 = t402 + (t400 * t118 - t398 * t95);
-    let t412 = t403 + (t398 * t183 - t399 * t118);
-    let t413 = t408 * t96 - t409 * t189;
-    let t414 = t409 * t124 - t407 * t96;
-    let t415 = t407 * t189 - t408 * t124;
+    let t410 = t401 + mul_add(t400, -t183, t399 * t95);
+    let t411 = t402 + mul_add(t398, -t95, t400 * t118);
+    let t412 = t403 + mul_add(t399, -t118, t398 * t183);
+    let t413 = mul_add(t409, -t189, t408 * t96);
+    let t414 = mul_add(t407, -t96, t409 * t124);
+    let t415 = mul_add(t408, -t124, t407 * t189);
     let t416 = t407 + t122;
     let t417 = t408 + t187;
     let t418 = t409 + t100;
-    let t419 = t410 + (t408 * t100 - t409 * t187);
-    let t420 = t411 + (t409 * t122 - t407 * t100);
-    let t421 = t412 + (t407 * t187 - t408 * t122);
-    let t422 = t105 * t417 - t254 * t418;
-    let t423 = t253 * t418 - t105 * t416;
-    let t424 = t254 * t416 - t253 * t417;
+    let t419 = t410 + mul_add(t409, -t187, t408 * t100);
+    let t420 = t411 + mul_add(t407, -t100, t409 * t122);
+    let t421 = t412 + mul_add(t408, -t122, t407 * t187);
+    let t422 = mul_add(t254, -t418, t105 * t417);
+    let t423 = mul_add(t105, -t416, t253 * t418);
+    let t424 = mul_add(t253, -t417, t254 * t416);
     let t425 = t416 + t127;
     let t426 = t417 + t192;
     let t427 = t418 + t104;
     let t428 = t425 + t131;
     let t429 = t426 + t196;
     let t430 = t427 + t108;
-    let t431 = (t419 + (t417 * t104 - t418 * t192)) + (t426 * t108 - t427 * t196);
-    bias[2][3] = t431 + (t429 * t109 - t430 * t199);
-    let t432 = (t420 + (t418 * t127 - t416 * t104)) + (t427 * t131 - t425 * t108);
-    bias[2][4] = t432 + (t430 * t134 - t428 * t109);
-    let t433 = (t421 + (t416 * t192 - t417 * t127)) + (t425 * t196 - t426 * t131);
-    bias[2][5] = t433 + (t428 * t199 - t429 * t134);
-    let t434 = t110 * t429 - t256 * t430;
-    let t435 = t255 * t430 - t110 * t428;
-    bias[2][2] = ((((((t252 * t269 - t251 * t271) + (t262 * t389 - t264 * t388))
-                        + ((p.xarm_joint1_origin_z * t270 - p.xarm_joint1_origin_z * t272)
-                                + (t262 * t392 - t264 * t391)))
-                    + ((t401 * t181 - t402 * t116) + (t398 * t405 - t399 * t404)))
-                + ((t410 * t189 - t411 * t124) + (t407 * t414 - t408 * t413)))
-            + ((t254 * t419 - t253 * t420) + (t416 * t423 - t417 * t422)))
-        + ((t256 * t431 - t255 * t432) + (t428 * t435 - t429 * t434));
-    let t436 = t256 * t428 - t255 * t429;
-    bias[2][0] = ((((((t83 * t271 - t252 * t259) + (t264 * t390 - t266 * t389))
-                        + ((t86 * t271 - p.xarm_joint1_origin_z * t261)
-                                + (t264 * t393 - t266 * t392)))
-                    + ((t402 * t91 - t403 * t181) + (t399 * t406 - t400 * t405)))
-                + ((t411 * t96 - t412 * t189) + (t408 * t415 - t409 * t414)))
-            + ((t105 * t420 - t254 * t421) + (t417 * t424 - t418 * t423)))
-        + ((t110 * t432 - t256 * t433) + (t429 * t436 - t430 * t435));
-    bias[2][1] = ((((((t251 * t259 - t83 * t269) + (t266 * t388 - t262 * t390))
-                        + ((p.xarm_joint1_origin_z * t260 - t86 * t269)
-                                + (t266 * t391 - t262 * t393)))
-                    + ((t403 * t116 - t401 * t91) + (t400 * t404 - t398 * t406)))
-                + ((t412 * t124 - t410 * t96) + (t409 * t413 - t407 * t415)))
-            + ((t253 * t421 - t105 * t419) + (t418 * t422 - t416 * t424)))
-        + ((t255 * t433 - t110 * t431) + (t430 * t434 - t428 * t436));
+    let t431 = (t419 + mul_add(t418, -t192, t417 * t104)) + mul_add(t427, -t196, t426 * t108);
+    bias[2][3] = t431 + mul_add(t430, -t199, t429 * t109);
+    let t432 = (t420 + mul_add(t416, -t104, t418 * t127)) + mul_add(t425, -t108, t427 * t131);
+    bias[2][4] = t432 + mul_add(t428, -t109, t430 * t134);
+    let t433 = (t421 + mul_add(t417, -t127, t416 * t192)) + mul_add(t426, -t131, t425 * t196);
+    bias[2][5] = t433 + mul_add(t429, -t134, t428 * t199);
+    let t434 = mul_add(t256, -t430, t110 * t429);
+    let t435 = mul_add(t110, -t428, t255 * t430);
+    bias[2][2] = (((((mul_add(t251, -t271, t252 * t269) + mul_add(t264, -t388, t262 * t389))
+                        + (mul_add(p.xarm_joint1_origin_z, -t272, p.xarm_joint1_origin_z * t270)
+                                + mul_add(t264, -t391, t262 * t392)))
+                    + (mul_add(t402, -t116, t401 * t181) + mul_add(t399, -t404, t398 * t405)))
+                + (mul_add(t411, -t124, t410 * t189) + mul_add(t408, -t413, t407 * t414)))
+            + (mul_add(t253, -t420, t254 * t419) + mul_add(t417, -t422, t416 * t423)))
+        + (mul_add(t255, -t432, t256 * t431) + mul_add(t429, -t434, t428 * t435));
+    let t436 = mul_add(t255, -t429, t256 * t428);
+    bias[2][0] = (((((mul_add(t252, -t259, t83 * t271) + mul_add(t266, -t389, t264 * t390))
+                        + (mul_add(p.xarm_joint1_origin_z, -t261, t86 * t271)
+                                + mul_add(t266, -t392, t264 * t393)))
+                    + (mul_add(t403, -t181, t402 * t91) + mul_add(t400, -t405, t399 * t406)))
+                + (mul_add(t412, -t189, t411 * t96) + mul_add(t409, -t414, t408 * t415)))
+            + (mul_add(t254, -t421, t105 * t420) + mul_add(t418, -t423, t417 * t424)))
+        + (mul_add(t256, -t433, t110 * t432) + mul_add(t430, -t435, t429 * t436));
+    bias[2][1] = (((((mul_add(t83, -t269, t251 * t259) + mul_add(t262, -t390, t266 * t388))
+                        + (mul_add(t86, -t269, p.xarm_joint1_origin_z * t260)
+                                + mul_add(t262, -t393, t266 * t391)))
+                    + (mul_add(t401, -t91, t403 * t116) + mul_add(t398, -t406, t400 * t404)))
+                + (mul_add(t410, -t96, t412 * t124) + mul_add(t407, -t415, t409 * t413)))
+            + (mul_add(t105, -t419, t253 * t421) + mul_add(t416, -t424, t418 * t422)))
+        + (mul_add(t110, -t431, t255 * t433) + mul_add(t428, -t436, t430 * t434));
     let t437 = t37 * p.ur5_tool_position_y;
     let t438 = t174 * p.ur5_tool_position_y;
     let t439 = t239 * p.ur5_tool_position_y;
-    let t440 = t326 * t437 - t327 * t439;
-    let t441 = t327 * t438 - t325 * t437;
-    bias[0][2] = ((((((((t242 * t269 - t241 * t271) + (t262 * t274 - t264 * t273))
-                                + ((p.ur5_shoulder_pan_joint_origin_z * t270
-                                            - p.ur5_shoulder_pan_joint_origin_z * t272)
-                                        + (t262 * t277 - t264 * t276)))
-                            + ((t283 * t234 - t284 * t169) + (t280 * t287 - t281 * t286)))
-                        + ((t244 * t292 - t243 * t293) + (t289 * t296 - t290 * t295)))
-                    + ((t301 * t228 - t302 * t163) + (t298 * t305 - t299 * t304)))
-                + ((t310 * t235 - t311 * t170) + (t307 * t314 - t308 * t313)))
-            + ((t319 * t231 - t320 * t166) + (t316 * t323 - t317 * t322)))
-        + ((t328 * t439 - t329 * t438) + (t325 * t441 - t326 * t440));
-    let t442 = t325 * t439 - t326 * t438;
-    bias[0][0] = ((((((((t14 * t271 - t242 * t259) + (t264 * t275 - t266 * t274))
-                                + ((t17 * t271 - p.ur5_shoulder_pan_joint_origin_z * t261)
-                                        + (t264 * t278 - t266 * t277)))
-                            + ((t284 * t19 - t285 * t234) + (t281 * t288 - t282 * t287)))
-                        + ((t28 * t293 - t244 * t294) + (t290 * t297 - t291 * t296)))
-                    + ((t302 * t30 - t303 * t228) + (t299 * t306 - t300 * t305)))
-                + ((t311 * t36 - t312 * t235) + (t308 * t315 - t309 * t314)))
-            + ((t320 * t39 - t321 * t231) + (t317 * t324 - t318 * t323)))
-        + ((t329 * t437 - t330 * t439) + (t326 * t442 - t327 * t441));
-    bias[0][1] = ((((((((t241 * t259 - t14 * t269) + (t266 * t273 - t262 * t275))
-                                + ((p.ur5_shoulder_pan_joint_origin_z * t260 - t17 * t269)
-                                        + (t266 * t276 - t262 * t278)))
-                            + ((t285 * t169 - t283 * t19) + (t282 * t286 - t280 * t288)))
-                        + ((t243 * t294 - t28 * t292) + (t291 * t295 - t289 * t297)))
-                    + ((t303 * t163 - t301 * t30) + (t300 * t304 - t298 * t306)))
-                + ((t312 * t170 - t310 * t36) + (t309 * t313 - t307 * t315)))
-            + ((t321 * t166 - t319 * t39) + (t318 * t322 - t316 * t324)))
-        + ((t330 * t438 - t328 * t437) + (t327 * t440 - t325 * t442));
+    let t440 = mul_add(t327, -t439, t326 * t437);
+    let t441 = mul_add(t325, -t437, t327 * t438);
+    bias[0][2] = (((((((mul_add(t241, -t271, t242 * t269) + mul_add(t264, -t273, t262 * t274))
+                                + (mul_add(
+                                        p.ur5_shoulder_pan_joint_origin_z,
+                                        -t272,
+                                        p.ur5_shoulder_pan_joint_origin_z * t270,
+                                    )
+                                        + mul_add(t264, -t276, t262 * t277)))
+                            + (mul_add(t284, -t169, t283 * t234)
+                                    + mul_add(t281, -t286, t280 * t287)))
+                        + (mul_add(t243, -t293, t244 * t292) + mul_add(t290, -t295, t289 * t296)))
+                    + (mul_add(t302, -t163, t301 * t228) + mul_add(t299, -t304, t298 * t305)))
+                + (mul_add(t311, -t170, t310 * t235) + mul_add(t308, -t313, t307 * t314)))
+            + (mul_add(t320, -t166, t319 * t231) + mul_add(t317, -t322, t316 * t323)))
+        + (mul_add(t329, -t438, t328 * t439) + mul_add(t326, -t440, t325 * t441));
+    let t442 = mul_add(t326, -t438, t325 * t439);
+    bias[0][0] = (((((((mul_add(t242, -t259, t14 * t271) + mul_add(t266, -t274, t264 * t275))
+                                + (mul_add(p.ur5_shoulder_pan_joint_origin_z, -t261, t17 * t271)
+                                        + mul_add(t266, -t277, t264 * t278)))
+                            + (mul_add(t285, -t234, t284 * t19) + mul_add(t282, -t287, t281 * t288)))
+                        + (mul_add(t244, -t294, t28 * t293) + mul_add(t291, -t296, t290 * t297)))
+                    + (mul_add(t303, -t228, t302 * t30) + mul_add(t300, -t305, t299 * t306)))
+                + (mul_add(t312, -t235, t311 * t36) + mul_add(t309, -t314, t308 * t315)))
+            + (mul_add(t321, -t231, t320 * t39) + mul_add(t318, -t323, t317 * t324)))
+        + (mul_add(t330, -t439, t329 * t437) + mul_add(t327, -t441, t326 * t442));
+    bias[0][1] = (((((((mul_add(t14, -t269, t241 * t259) + mul_add(t262, -t275, t266 * t273))
+                                + (mul_add(t17, -t269, p.ur5_shoulder_pan_joint_origin_z * t260)
+                                        + mul_add(t262, -t278, t266 * t276)))
+                            + (mul_add(t283, -t19, t285 * t169) + mul_add(t280, -t288, t282 * t286)))
+                        + (mul_add(t28, -t292, t243 * t294) + mul_add(t289, -t297, t291 * t295)))
+                    + (mul_add(t301, -t30, t303 * t163) + mul_add(t298, -t306, t300 * t304)))
+                + (mul_add(t310, -t36, t312 * t170) + mul_add(t307, -t315, t309 * t313)))
+            + (mul_add(t319, -t39, t321 * t166) + mul_add(t316, -t324, t318 * t322)))
+        + (mul_add(t328, -t437, t330 * t438) + mul_add(t325, -t442, t327 * t440));
     let t443 = t81 * p.jaco_tool_position_z;
     let t444 = t157 * p.jaco_tool_position_z;
     let t445 = t222 * p.jaco_tool_position_z;
-    let t446 = t383 * t443 - t384 * t445;
-    let t447 = t384 * t444 - t382 * t443;
-    bias[1][2] = ((((((((t246 * t269 - t245 * t271) + (t262 * t332 - t264 * t331))
-                                + ((p.jaco_j2s6s200_joint_1_origin_z * t270
-                                            - p.jaco_j2s6s200_joint_1_origin_z * t272)
-                                        + (t262 * t335 - t264 * t334)))
-                            + ((t248 * t340 - t247 * t341) + (t337 * t344 - t338 * t343)))
-                        + ((t349 * t210 - t350 * t145) + (t346 * t353 - t347 * t352)))
-                    + ((t250 * t358 - t249 * t359) + (t355 * t362 - t356 * t361)))
-                + ((t367 * t214 - t368 * t149) + (t364 * t371 - t365 * t370)))
-            + ((t376 * t221 - t377 * t156) + (t373 * t380 - t374 * t379)))
-        + ((t385 * t445 - t386 * t444) + (t382 * t447 - t383 * t446));
-    let t448 = t382 * t445 - t383 * t444;
-    bias[1][0] = ((((((((t40 * t271 - t246 * t259) + (t264 * t333 - t266 * t332))
-                                + ((t48 * t271 - p.jaco_j2s6s200_joint_1_origin_z * t261)
-                                        + (t264 * t336 - t266 * t335)))
-                            + ((t57 * t341 - t248 * t342) + (t338 * t345 - t339 * t344)))
-                        + ((t350 * t58 - t351 * t210) + (t347 * t354 - t348 * t353)))
-                    + ((t71 * t359 - t250 * t360) + (t356 * t363 - t357 * t362)))
-                + ((t368 * t72 - t369 * t214) + (t365 * t372 - t366 * t371)))
-            + ((t377 * t80 - t378 * t221) + (t374 * t381 - t375 * t380)))
-        + ((t386 * t443 - t387 * t445) + (t383 * t448 - t384 * t447));
-    bias[1][1] = ((((((((t245 * t259 - t40 * t269) + (t266 * t331 - t262 * t333))
-                                + ((p.jaco_j2s6s200_joint_1_origin_z * t260 - t48 * t269)
-                                        + (t266 * t334 - t262 * t336)))
-                            + ((t247 * t342 - t57 * t340) + (t339 * t343 - t337 * t345)))
-                        + ((t351 * t145 - t349 * t58) + (t348 * t352 - t346 * t354)))
-                    + ((t249 * t360 - t71 * t358) + (t357 * t361 - t355 * t363)))
-                + ((t369 * t149 - t367 * t72) + (t366 * t370 - t364 * t372)))
-            + ((t378 * t156 - t376 * t80) + (t375 * t379 - t373 * t381)))
-        + ((t387 * t444 - t385 * t443) + (t384 * t446 - t382 * t448));
+    let t446 = mul_add(t384, -t445, t383 * t443);
+    let t447 = mul_add(t382, -t443, t384 * t444);
+    bias[1][2] = (((((((mul_add(t245, -t271, t246 * t269) + mul_add(t264, -t331, t262 * t332))
+                                + (mul_add(
+                                        p.jaco_j2s6s200_joint_1_origin_z,
+                                        -t272,
+                                        p.jaco_j2s6s200_joint_1_origin_z * t270,
+                                    )
+                                        + mul_add(t264, -t334, t262 * t335)))
+                            + (mul_add(t247, -t341, t248 * t340)
+                                    + mul_add(t338, -t343, t337 * t344)))
+                        + (mul_add(t350, -t145, t349 * t210) + mul_add(t347, -t352, t346 * t353)))
+                    + (mul_add(t249, -t359, t250 * t358) + mul_add(t356, -t361, t355 * t362)))
+                + (mul_add(t368, -t149, t367 * t214) + mul_add(t365, -t370, t364 * t371)))
+            + (mul_add(t377, -t156, t376 * t221) + mul_add(t374, -t379, t373 * t380)))
+        + (mul_add(t386, -t444, t385 * t445) + mul_add(t383, -t446, t382 * t447));
+    let t448 = mul_add(t383, -t444, t382 * t445);
+    bias[1][0] = (((((((mul_add(t246, -t259, t40 * t271) + mul_add(t266, -t332, t264 * t333))
+                                + (mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t261, t48 * t271)
+                                        + mul_add(t266, -t335, t264 * t336)))
+                            + (mul_add(t248, -t342, t57 * t341) + mul_add(t339, -t344, t338 * t345)))
+                        + (mul_add(t351, -t210, t350 * t58) + mul_add(t348, -t353, t347 * t354)))
+                    + (mul_add(t250, -t360, t71 * t359) + mul_add(t357, -t362, t356 * t363)))
+                + (mul_add(t369, -t214, t368 * t72) + mul_add(t366, -t371, t365 * t372)))
+            + (mul_add(t378, -t221, t377 * t80) + mul_add(t375, -t380, t374 * t381)))
+        + (mul_add(t387, -t445, t386 * t443) + mul_add(t384, -t447, t383 * t448));
+    bias[1][1] = (((((((mul_add(t40, -t269, t245 * t259) + mul_add(t262, -t333, t266 * t331))
+                                + (mul_add(t48, -t269, p.jaco_j2s6s200_joint_1_origin_z * t260)
+                                        + mul_add(t262, -t336, t266 * t334)))
+                            + (mul_add(t57, -t340, t247 * t342) + mul_add(t337, -t345, t339 * t343)))
+                        + (mul_add(t349, -t58, t351 * t145) + mul_add(t346, -t354, t348 * t352)))
+                    + (mul_add(t71, -t358, t249 * t360) + mul_add(t355, -t363, t357 * t361)))
+                + (mul_add(t367, -t72, t369 * t149) + mul_add(t364, -t372, t366 * t370)))
+            + (mul_add(t376, -t80, t378 * t156) + mul_add(t373, -t381, t375 * t379)))
+        + (mul_add(t385, -t443, t387 * t444) + mul_add(t382, -t448, t384 * t446));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -2838,25 +4149,25 @@ pub fn frame_kinematics(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     jacobian[0][3][6] = t12;
     jacobian[2][3][18] = t12;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     jacobian[0][4][6] = t14;
     jacobian[2][4][18] = t14;
     let t15 = t9;
     jacobian[0][5][6] = t15;
     jacobian[2][5][18] = t15;
-    let t16 = s_roll * p.ur5_mount_y + p.ur5_mount_z * t9 - p.ur5_mount_x * t10;
+    let t16 = mul_add(p.ur5_mount_x, -t10, mul_add(p.ur5_mount_z, t9, s_roll * p.ur5_mount_y));
     let t17 = t12 * ur5_shoulder_pan_joint_dot;
     let t18 = t14 * ur5_shoulder_pan_joint_dot;
     let t19 = t12 * p.ur5_shoulder_pan_joint_origin_z;
     let t20 = t14 * p.ur5_shoulder_pan_joint_origin_z;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t21 = s_roll * s_ur5_shoulder_pan_joint - c_ur5_shoulder_pan_joint * t10;
-    let t22 = s_ur5_shoulder_pan_joint * t10 + s_roll * c_ur5_shoulder_pan_joint;
+    let t21 = mul_add(c_ur5_shoulder_pan_joint, -t10, s_roll * s_ur5_shoulder_pan_joint);
+    let t22 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t10);
     jacobian[0][5][7] = t22;
     jacobian[0][5][8] = t22;
     jacobian[0][5][9] = t22;
@@ -2865,315 +4176,527 @@ pub fn frame_kinematics(
     let t25 = t22 * ur5_shoulder_lift_joint_dot;
     let t26 = t22 * p.ur5_shoulder_lift_joint_origin_y;
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t27 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t28 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t27 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t28 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t29 = -t28;
-    let t30 = t21 * t27 + t29 * t9;
-    let t31 = t21 * t28 + t27 * t9;
+    let t30 = mul_add(t29, t9, t21 * t27);
+    let t31 = mul_add(t27, t9, t21 * t28);
     let t32 = t24 + t26;
     let t33 = t22 * ur5_elbow_joint_dot;
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t34 = t30 * c_ur5_elbow_joint - t31 * s_ur5_elbow_joint;
-    let t35 = t30 * s_ur5_elbow_joint + t31 * c_ur5_elbow_joint;
-    let t36 = t22 * p.ur5_elbow_joint_origin_y + t31 * p.ur5_elbow_joint_origin_z;
+    let t34 = mul_add(t31, -s_ur5_elbow_joint, t30 * c_ur5_elbow_joint);
+    let t35 = mul_add(t31, c_ur5_elbow_joint, t30 * s_ur5_elbow_joint);
+    let t36 = mul_add(t31, p.ur5_elbow_joint_origin_z, t22 * p.ur5_elbow_joint_origin_y);
     let t37 = t32 + t36;
     let t38 = t22 * ur5_wrist_1_joint_dot;
     let t39 = t35 * p.ur5_wrist_1_joint_origin_z;
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t40 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t41 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t40 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t41 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t42 = -t41;
-    let t43 = t34 * t40 + t35 * t42;
-    let t44 = t34 * t41 + t35 * t40;
+    let t43 = mul_add(t35, t42, t34 * t40);
+    let t44 = mul_add(t35, t40, t34 * t41);
     jacobian[0][5][10] = t44;
     let t45 = t37 + t39;
     let t46 = t44 * ur5_wrist_2_joint_dot;
     let t47 = t22 * p.ur5_wrist_2_joint_origin_y;
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t48 = t43 * c_ur5_wrist_2_joint + t22 * s_ur5_wrist_2_joint;
-    let t49 = t22 * c_ur5_wrist_2_joint - t43 * s_ur5_wrist_2_joint;
+    let t48 = mul_add(t22, s_ur5_wrist_2_joint, t43 * c_ur5_wrist_2_joint);
+    let t49 = mul_add(t43, -s_ur5_wrist_2_joint, t22 * c_ur5_wrist_2_joint);
     jacobian[0][5][11] = t49;
     let t50 = t45 + t47;
     let t51 = t49 * ur5_wrist_3_joint_dot;
     let t52 = t44 * p.ur5_wrist_3_joint_origin_z;
     let (s_ur5_wrist_3_joint, c_ur5_wrist_3_joint) = sincos(ur5_wrist_3_joint);
-    rotation[0][2][0] = t48 * c_ur5_wrist_3_joint - t44 * s_ur5_wrist_3_joint;
-    let t53 = t48 * s_ur5_wrist_3_joint + t44 * c_ur5_wrist_3_joint;
-    rotation[0][2][1] = 0.0000000000048965888601467475 * t49 - t53;
-    rotation[0][2][2] = t49 + 0.0000000000048965888601467475 * t53;
+    rotation[0][2][0] = mul_add(t44, -s_ur5_wrist_3_joint, t48 * c_ur5_wrist_3_joint);
+    let t53 = mul_add(t44, c_ur5_wrist_3_joint, t48 * s_ur5_wrist_3_joint);
+    rotation[0][2][1] = mul_add(0.0000000000048965888601467475, t49, -t53);
+    rotation[0][2][2] = mul_add(0.0000000000048965888601467475, t53, t49);
     let t54 = t50 + t52;
-    let t55 = s_roll * p.jaco_mount_y + p.jaco_mount_z * t9 - p.jaco_mount_x * t10;
+    let t55 = mul_add(p.jaco_mount_x, -t10, mul_add(p.jaco_mount_z, t9, s_roll * p.jaco_mount_y));
     let t56 = t12 * p.jaco_j2s6s200_joint_1_origin_z;
     let t57 = t14 * p.jaco_j2s6s200_joint_1_origin_z;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t58 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t59 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t58 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t59 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t60 = -t58;
-    let t61 = s_roll * t59 - t58 * t10
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t9;
-    let t62 = s_roll * t60 - t59 * t10
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t9;
-    let t63 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t10 - t15;
+    let t61 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t9,
+        mul_add(t58, -t10, s_roll * t59),
+    );
+    let t62 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t9,
+        mul_add(t59, -t10, s_roll * t60),
+    );
+    let t63 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t10,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t15),
+    );
     jacobian[1][5][12] = t63;
     let t64 = jaco_j2s6s200_joint_1_dot * t63;
     let t65 = p.jaco_j2s6s200_joint_1_origin_z * t9;
     let t66 = (z + t55) + t65;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t67 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t68 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t69 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t70 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t71 = t61 * t67 + t62 * t69 - t63 * s_jaco_j2s6s200_joint_2;
-    let t72 = t61 * t68 + t62 * t70 - t63 * c_jaco_j2s6s200_joint_2;
-    let t73 = 0.00000000000020682310711021444 * t61 - t62 + 0.0000000000048965888601467475 * t63;
+    let t67 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t68 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t69 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t70 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t71 = mul_add(t63, -s_jaco_j2s6s200_joint_2, mul_add(t62, t69, t61 * t67));
+    let t72 = mul_add(t63, -c_jaco_j2s6s200_joint_2, mul_add(t62, t70, t61 * t68));
+    let t73 = mul_add(
+        0.0000000000048965888601467475,
+        t63,
+        mul_add(0.00000000000020682310711021444, t61, -t62),
+    );
     jacobian[1][5][13] = t73;
     let t74 = jaco_j2s6s200_joint_2_dot * t73;
-    let t75 = t62 * p.jaco_j2s6s200_joint_2_origin_y + t63 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t75 = mul_add(
+        t63,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t62 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t76 = t66 + t75;
     let t77 = t72 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t78 = t72 * s_jaco_j2s6s200_joint_3 - t71 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t73 * c_jaco_j2s6s200_joint_3;
-    let t79 = t71 * s_jaco_j2s6s200_joint_3 + t72 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t73 * s_jaco_j2s6s200_joint_3;
-    let t80 = -0.00000000000020682310711021444 * t71 - t73;
+    let t78 = mul_add(
+        0.00000000000020682310711021444 * t73,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t71, -c_jaco_j2s6s200_joint_3, t72 * s_jaco_j2s6s200_joint_3),
+    );
+    let t79 = mul_add(
+        0.00000000000020682310711021444 * t73,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t72, c_jaco_j2s6s200_joint_3, t71 * s_jaco_j2s6s200_joint_3),
+    );
+    let t80 = mul_add(-0.00000000000020682310711021444, t71, -t73);
     jacobian[1][5][14] = t80;
     let t81 = jaco_j2s6s200_joint_3_dot * t80;
     let t82 = t76 + t77;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t83 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t84 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t85 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t86 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t87 = t78 * t83 + t79 * t85 - t80 * s_jaco_j2s6s200_joint_4;
-    let t88 = t78 * t84 + t79 * t86 - t80 * c_jaco_j2s6s200_joint_4;
-    let t89 = 0.00000000000020682310711021444 * t78 - t79 + 0.0000000000048965888601467475 * t80;
+    let t83 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t84 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t85 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t86 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t87 = mul_add(t80, -s_jaco_j2s6s200_joint_4, mul_add(t79, t85, t78 * t83));
+    let t88 = mul_add(t80, -c_jaco_j2s6s200_joint_4, mul_add(t79, t86, t78 * t84));
+    let t89 = mul_add(
+        0.0000000000048965888601467475,
+        t80,
+        mul_add(0.00000000000020682310711021444, t78, -t79),
+    );
     jacobian[1][5][15] = t89;
     let t90 = jaco_j2s6s200_joint_4_dot * t89;
-    let t91 = t79 * p.jaco_j2s6s200_joint_4_origin_y + t80 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t91 = mul_add(
+        t80,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t79 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t92 = t82 + t91;
     let t93 = t89 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t94 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t95 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t96 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t97 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t98 = t87 * t94 + t88 * t96 + t89 * s_jaco_j2s6s200_joint_5;
-    let t99 = t87 * t95 + t88 * t97 + t89 * c_jaco_j2s6s200_joint_5;
-    let t100 = -0.00000000000020682310711021444 * t87 + t88 + 0.0000000000048965888601467475 * t89;
+    let t94 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t95 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t96 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t97 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t98 = mul_add(t89, s_jaco_j2s6s200_joint_5, mul_add(t88, t96, t87 * t94));
+    let t99 = mul_add(t89, c_jaco_j2s6s200_joint_5, mul_add(t88, t97, t87 * t95));
+    let t100 = mul_add(
+        0.0000000000048965888601467475,
+        t89,
+        mul_add(-0.00000000000020682310711021444, t87, t88),
+    );
     jacobian[1][5][16] = t100;
     let t101 = jaco_j2s6s200_joint_5_dot * t100;
     let t102 = t92 + t93;
     let t103 = t99 * p.jaco_j2s6s200_joint_6_origin_y;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t104 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t105 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t106 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t107 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t108 = t98 * t104 + t99 * t106 - t100 * s_jaco_j2s6s200_joint_6;
-    let t109 = t98 * t105 + t99 * t107 - t100 * c_jaco_j2s6s200_joint_6;
-    let t110 = 0.00000000000020682310711021444 * t98 - t99 + 0.0000000000048965888601467475 * t100;
-    rotation[1][2][0] = 0.0000000000048965888601467475 * t108 - t110;
-    rotation[1][2][1] = -0.00000000000020682310711021444 * t108 - t109
-        - 0.0000000000000000000000010127277222968137 * t110;
-    rotation[1][2][2] = -t108 + 0.00000000000020682310711021444 * t109
-        - 0.0000000000048965888601467475 * t110;
+    let t104 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t105 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t106 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t107 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t108 = mul_add(t100, -s_jaco_j2s6s200_joint_6, mul_add(t99, t106, t98 * t104));
+    let t109 = mul_add(t100, -c_jaco_j2s6s200_joint_6, mul_add(t99, t107, t98 * t105));
+    let t110 = mul_add(
+        0.0000000000048965888601467475,
+        t100,
+        mul_add(0.00000000000020682310711021444, t98, -t99),
+    );
+    rotation[1][2][0] = mul_add(0.0000000000048965888601467475, t108, -t110);
+    rotation[1][2][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t110,
+        mul_add(-0.00000000000020682310711021444, t108, -t109),
+    );
+    rotation[1][2][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t110,
+        mul_add(0.00000000000020682310711021444, t109, -t108),
+    );
     jacobian[1][5][17] = t110;
     let t111 = jaco_j2s6s200_joint_6_dot * t110;
     let t112 = t102 + t103;
-    let t113 = p.xarm_mount_z * t9 - p.xarm_mount_x * t10;
+    let t113 = mul_add(p.xarm_mount_x, -t10, p.xarm_mount_z * t9);
     let t114 = t12 * xarm_joint1_dot;
     let t115 = t14 * xarm_joint1_dot;
     let t116 = t12 * p.xarm_joint1_origin_z;
     let t117 = t14 * p.xarm_joint1_origin_z;
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t118 = s_roll * s_xarm_joint1 - c_xarm_joint1 * t10;
-    let t119 = s_xarm_joint1 * t10 + s_roll * c_xarm_joint1;
+    let t118 = mul_add(c_xarm_joint1, -t10, s_roll * s_xarm_joint1);
+    let t119 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t10);
     let t120 = p.xarm_joint1_origin_z * t9;
     let t121 = (z + t113) + t120;
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t122 = t118 * c_xarm_joint2 - 0.000003673205103346574 * t119 * s_xarm_joint2
-        - 0.9999999999932537 * s_xarm_joint2 * t9;
-    let t123 = -t118 * s_xarm_joint2 - 0.000003673205103346574 * t119 * c_xarm_joint2
-        - 0.9999999999932537 * c_xarm_joint2 * t9;
-    let t124 = -0.000003673205103346574 * t15 + 0.9999999999932537 * t119;
+    let t122 = mul_add(
+        0.9999999999932537 * s_xarm_joint2,
+        -t9,
+        mul_add(0.000003673205103346574 * t119, -s_xarm_joint2, t118 * c_xarm_joint2),
+    );
+    let t123 = mul_add(
+        0.9999999999932537 * c_xarm_joint2,
+        -t9,
+        mul_add(0.000003673205103346574 * t119, -c_xarm_joint2, -t118 * s_xarm_joint2),
+    );
+    let t124 = mul_add(0.9999999999932537, t119, -0.000003673205103346574 * t15);
     jacobian[2][5][19] = t124;
     let t125 = xarm_joint2_dot * t124;
     let t126 = t123 * p.xarm_joint3_origin_y;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t127 = t122 * c_xarm_joint3 - 0.000003673205103346574 * t123 * s_xarm_joint3
-        + 0.9999999999932537 * t124 * s_xarm_joint3;
-    let t128 = -t122 * s_xarm_joint3 - 0.000003673205103346574 * t123 * c_xarm_joint3
-        + 0.9999999999932537 * t124 * c_xarm_joint3;
-    let t129 = -0.9999999999932537 * t123 - 0.000003673205103346574 * t124;
+    let t127 = mul_add(
+        0.9999999999932537 * t124,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t123, -s_xarm_joint3, t122 * c_xarm_joint3),
+    );
+    let t128 = mul_add(
+        0.9999999999932537 * t124,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t123, -c_xarm_joint3, -t122 * s_xarm_joint3),
+    );
+    let t129 = mul_add(0.000003673205103346574, -t124, -0.9999999999932537 * t123);
     jacobian[2][5][20] = t129;
     let t130 = xarm_joint3_dot * t129;
     let t131 = t121 + t126;
     let t132 = t127 * p.xarm_joint4_origin_x;
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t133 = t127 * c_xarm_joint4 - 0.000003673205103346574 * t128 * s_xarm_joint4
-        + 0.9999999999932537 * t129 * s_xarm_joint4;
-    let t134 = -t127 * s_xarm_joint4 - 0.000003673205103346574 * t128 * c_xarm_joint4
-        + 0.9999999999932537 * t129 * c_xarm_joint4;
-    let t135 = -0.9999999999932537 * t128 - 0.000003673205103346574 * t129;
+    let t133 = mul_add(
+        0.9999999999932537 * t129,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t128, -s_xarm_joint4, t127 * c_xarm_joint4),
+    );
+    let t134 = mul_add(
+        0.9999999999932537 * t129,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t128, -c_xarm_joint4, -t127 * s_xarm_joint4),
+    );
+    let t135 = mul_add(0.000003673205103346574, -t129, -0.9999999999932537 * t128);
     jacobian[2][5][21] = t135;
     let t136 = xarm_joint4_dot * t135;
     let t137 = t131 + t132;
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t138 = t133 * c_xarm_joint5 - 0.000003673205103346574 * t134 * s_xarm_joint5
-        + 0.9999999999932537 * t135 * s_xarm_joint5;
-    let t139 = -t133 * s_xarm_joint5 - 0.000003673205103346574 * t134 * c_xarm_joint5
-        + 0.9999999999932537 * t135 * c_xarm_joint5;
-    let t140 = -0.9999999999932537 * t134 - 0.000003673205103346574 * t135;
+    let t138 = mul_add(
+        0.9999999999932537 * t135,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t134, -s_xarm_joint5, t133 * c_xarm_joint5),
+    );
+    let t139 = mul_add(
+        0.9999999999932537 * t135,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t134, -c_xarm_joint5, -t133 * s_xarm_joint5),
+    );
+    let t140 = mul_add(0.000003673205103346574, -t135, -0.9999999999932537 * t134);
     jacobian[2][5][22] = t140;
     let t141 = xarm_joint5_dot * t140;
-    let t142 = t133 * p.xarm_joint5_origin_x + t134 * p.xarm_joint5_origin_y;
+    let t142 = mul_add(t134, p.xarm_joint5_origin_y, t133 * p.xarm_joint5_origin_x);
     let t143 = t137 + t142;
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t144 = t138 * c_xarm_joint6 - 0.000003673205103346574 * t139 * s_xarm_joint6
-        + 0.9999999999932537 * t140 * s_xarm_joint6;
-    let t145 = -t138 * s_xarm_joint6 - 0.000003673205103346574 * t139 * c_xarm_joint6
-        + 0.9999999999932537 * t140 * c_xarm_joint6;
-    let t146 = -0.9999999999932537 * t139 - 0.000003673205103346574 * t140;
+    let t144 = mul_add(
+        0.9999999999932537 * t140,
+        s_xarm_joint6,
+        mul_add(0.000003673205103346574 * t139, -s_xarm_joint6, t138 * c_xarm_joint6),
+    );
+    let t145 = mul_add(
+        0.9999999999932537 * t140,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t139, -c_xarm_joint6, -t138 * s_xarm_joint6),
+    );
+    let t146 = mul_add(0.000003673205103346574, -t140, -0.9999999999932537 * t139);
     jacobian[2][5][23] = t146;
     let t147 = xarm_joint6_dot * t146;
     let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
-    rotation[2][2][0] = t144 * c_xarm_joint7 - 0.000003673205103346574 * t145 * s_xarm_joint7
-        - 0.9999999999932537 * t146 * s_xarm_joint7;
-    rotation[2][2][1] = -t144 * s_xarm_joint7 - 0.000003673205103346574 * t145 * c_xarm_joint7
-        - 0.9999999999932537 * t146 * c_xarm_joint7;
-    let t148 = 0.9999999999932537 * t145 - 0.000003673205103346574 * t146;
+    rotation[2][2][0] = mul_add(
+        0.9999999999932537 * t146,
+        -s_xarm_joint7,
+        mul_add(0.000003673205103346574 * t145, -s_xarm_joint7, t144 * c_xarm_joint7),
+    );
+    rotation[2][2][1] = mul_add(
+        0.9999999999932537 * t146,
+        -c_xarm_joint7,
+        mul_add(0.000003673205103346574 * t145, -c_xarm_joint7, -t144 * s_xarm_joint7),
+    );
+    let t148 = mul_add(0.000003673205103346574, -t146, 0.9999999999932537 * t145);
     rotation[2][2][2] = t148;
     jacobian[2][5][24] = t148;
     let t149 = xarm_joint7_dot * t148;
-    let t150 = t144 * p.xarm_joint7_origin_x + t145 * p.xarm_joint7_origin_y;
+    let t150 = mul_add(t145, p.xarm_joint7_origin_y, t144 * p.xarm_joint7_origin_x);
     let t151 = t143 + t150;
     position[2][2] = t151;
-    let t152 = -c_xarm_joint1 * t2 - t11 * s_xarm_joint1;
-    let t153 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t152;
+    let t152 = mul_add(t11, -s_xarm_joint1, -c_xarm_joint1 * t2);
+    let t153 = mul_add(0.9999999999932537, t152, -0.000003673205103346574 * t12);
     jacobian[2][3][19] = t153;
     let t154 = xarm_joint2_dot * t153;
-    let t155 = t11 * c_xarm_joint1 - s_xarm_joint1 * t2;
-    let t156 = -s_xarm_joint2 * t155 - 0.000003673205103346574 * c_xarm_joint2 * t152
-        - 0.9999999999932537 * t12 * c_xarm_joint2;
+    let t155 = mul_add(s_xarm_joint1, -t2, t11 * c_xarm_joint1);
+    let t156 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t152, -s_xarm_joint2 * t155),
+    );
     let t157 = p.xarm_joint3_origin_y * t156;
-    let t158 = -0.000003673205103346574 * t153 - 0.9999999999932537 * t156;
+    let t158 = mul_add(0.9999999999932537, -t156, -0.000003673205103346574 * t153);
     jacobian[2][3][20] = t158;
     let t159 = xarm_joint3_dot * t158;
-    let t160 = c_xarm_joint2 * t155 - 0.000003673205103346574 * s_xarm_joint2 * t152
-        - 0.9999999999932537 * t12 * s_xarm_joint2;
-    let t161 = -s_xarm_joint3 * t160 - 0.000003673205103346574 * c_xarm_joint3 * t156
-        + 0.9999999999932537 * c_xarm_joint3 * t153;
-    let t162 = -0.000003673205103346574 * t158 - 0.9999999999932537 * t161;
+    let t160 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t152, c_xarm_joint2 * t155),
+    );
+    let t161 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t153,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t156, -s_xarm_joint3 * t160),
+    );
+    let t162 = mul_add(0.9999999999932537, -t161, -0.000003673205103346574 * t158);
     jacobian[2][3][21] = t162;
     let t163 = xarm_joint4_dot * t162;
-    let t164 = c_xarm_joint3 * t160 - 0.000003673205103346574 * s_xarm_joint3 * t156
-        + 0.9999999999932537 * s_xarm_joint3 * t153;
+    let t164 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t153,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t156, c_xarm_joint3 * t160),
+    );
     let t165 = p.xarm_joint4_origin_x * t164;
-    let t166 = -s_xarm_joint4 * t164 - 0.000003673205103346574 * c_xarm_joint4 * t161
-        + 0.9999999999932537 * c_xarm_joint4 * t158;
-    let t167 = -0.000003673205103346574 * t162 - 0.9999999999932537 * t166;
+    let t166 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t158,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t161, -s_xarm_joint4 * t164),
+    );
+    let t167 = mul_add(0.9999999999932537, -t166, -0.000003673205103346574 * t162);
     jacobian[2][3][22] = t167;
     let t168 = xarm_joint5_dot * t167;
-    let t169 = c_xarm_joint4 * t164 - 0.000003673205103346574 * s_xarm_joint4 * t161
-        + 0.9999999999932537 * s_xarm_joint4 * t158;
-    let t170 = -s_xarm_joint5 * t169 - 0.000003673205103346574 * c_xarm_joint5 * t166
-        + 0.9999999999932537 * c_xarm_joint5 * t162;
-    let t171 = -0.000003673205103346574 * t167 - 0.9999999999932537 * t170;
+    let t169 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t158,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t161, c_xarm_joint4 * t164),
+    );
+    let t170 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t162,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t166, -s_xarm_joint5 * t169),
+    );
+    let t171 = mul_add(0.9999999999932537, -t170, -0.000003673205103346574 * t167);
     jacobian[2][3][23] = t171;
     let t172 = xarm_joint6_dot * t171;
-    let t173 = c_xarm_joint5 * t169 - 0.000003673205103346574 * s_xarm_joint5 * t166
-        + 0.9999999999932537 * s_xarm_joint5 * t162;
-    let t174 = -s_xarm_joint6 * t173 - 0.000003673205103346574 * c_xarm_joint6 * t170
-        + 0.9999999999932537 * c_xarm_joint6 * t167;
-    let t175 = -0.000003673205103346574 * t171 + 0.9999999999932537 * t174;
+    let t173 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t162,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t166, c_xarm_joint5 * t169),
+    );
+    let t174 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t167,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t170, -s_xarm_joint6 * t173),
+    );
+    let t175 = mul_add(0.9999999999932537, t174, -0.000003673205103346574 * t171);
     rotation[2][0][2] = t175;
     jacobian[2][3][24] = t175;
     let t176 = xarm_joint7_dot * t175;
-    let t177 = c_xarm_joint6 * t173 - 0.000003673205103346574 * s_xarm_joint6 * t170
-        + 0.9999999999932537 * s_xarm_joint6 * t167;
-    rotation[2][0][0] = c_xarm_joint7 * t177 - 0.000003673205103346574 * s_xarm_joint7 * t174
-        - 0.9999999999932537 * s_xarm_joint7 * t171;
-    rotation[2][0][1] = -s_xarm_joint7 * t177 - 0.000003673205103346574 * c_xarm_joint7 * t174
-        - 0.9999999999932537 * c_xarm_joint7 * t171;
-    let t178 = 0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t177 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t167,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t170, c_xarm_joint6 * t173),
+    );
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t171,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t174, c_xarm_joint7 * t177),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t171,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t174, -s_xarm_joint7 * t177),
+    );
+    let t178 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(0.00000000000020682310711021444, t2, -t12),
+    );
     jacobian[1][3][12] = t178;
     let t179 = jaco_j2s6s200_joint_1_dot * t178;
-    let t180 = t11 * t58 - t59 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t181 = t11 * t59 - t60 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t182 = 0.0000000000048965888601467475 * t178 + 0.00000000000020682310711021444 * t180
-        - t181;
+    let t180 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t59, -t2, t11 * t58),
+    );
+    let t181 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t60, -t2, t11 * t59),
+    );
+    let t182 = mul_add(
+        0.00000000000020682310711021444,
+        t180,
+        mul_add(0.0000000000048965888601467475, t178, -t181),
+    );
     jacobian[1][3][13] = t182;
     let t183 = jaco_j2s6s200_joint_2_dot * t182;
-    let t184 = t67 * t180 + t69 * t181 - s_jaco_j2s6s200_joint_2 * t178;
-    let t185 = -t182 - 0.00000000000020682310711021444 * t184;
+    let t184 = mul_add(s_jaco_j2s6s200_joint_2, -t178, mul_add(t69, t181, t67 * t180));
+    let t185 = mul_add(0.00000000000020682310711021444, -t184, -t182);
     jacobian[1][3][14] = t185;
     let t186 = jaco_j2s6s200_joint_3_dot * t185;
-    let t187 = t68 * t180 + t70 * t181 - c_jaco_j2s6s200_joint_2 * t178;
+    let t187 = mul_add(c_jaco_j2s6s200_joint_2, -t178, mul_add(t70, t181, t68 * t180));
     let t188 = p.jaco_j2s6s200_joint_3_origin_y * t187;
-    let t189 = s_jaco_j2s6s200_joint_3 * t187 - c_jaco_j2s6s200_joint_3 * t184
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t182;
-    let t190 = s_jaco_j2s6s200_joint_3 * t184 + c_jaco_j2s6s200_joint_3 * t187
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t182;
-    let t191 = 0.0000000000048965888601467475 * t185 + 0.00000000000020682310711021444 * t189
-        - t190;
+    let t189 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t182,
+        mul_add(c_jaco_j2s6s200_joint_3, -t184, s_jaco_j2s6s200_joint_3 * t187),
+    );
+    let t190 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t182,
+        mul_add(c_jaco_j2s6s200_joint_3, t187, s_jaco_j2s6s200_joint_3 * t184),
+    );
+    let t191 = mul_add(
+        0.00000000000020682310711021444,
+        t189,
+        mul_add(0.0000000000048965888601467475, t185, -t190),
+    );
     jacobian[1][3][15] = t191;
     let t192 = p.jaco_j2s6s200_joint_5_origin_z * t191;
     let t193 = jaco_j2s6s200_joint_4_dot * t191;
-    let t194 = t83 * t189 + t85 * t190 - s_jaco_j2s6s200_joint_4 * t185;
-    let t195 = t84 * t189 + t86 * t190 - c_jaco_j2s6s200_joint_4 * t185;
-    let t196 = 0.0000000000048965888601467475 * t191 - 0.00000000000020682310711021444 * t194
-        + t195;
+    let t194 = mul_add(s_jaco_j2s6s200_joint_4, -t185, mul_add(t85, t190, t83 * t189));
+    let t195 = mul_add(c_jaco_j2s6s200_joint_4, -t185, mul_add(t86, t190, t84 * t189));
+    let t196 = mul_add(
+        0.00000000000020682310711021444,
+        -t194,
+        mul_add(0.0000000000048965888601467475, t191, t195),
+    );
     jacobian[1][3][16] = t196;
     let t197 = jaco_j2s6s200_joint_5_dot * t196;
-    let t198 = t95 * t194 + t97 * t195 + c_jaco_j2s6s200_joint_5 * t191;
+    let t198 = mul_add(c_jaco_j2s6s200_joint_5, t191, mul_add(t97, t195, t95 * t194));
     let t199 = p.jaco_j2s6s200_joint_6_origin_y * t198;
-    let t200 = t94 * t194 + t96 * t195 + s_jaco_j2s6s200_joint_5 * t191;
-    let t201 = 0.0000000000048965888601467475 * t196 - t198
-        + 0.00000000000020682310711021444 * t200;
+    let t200 = mul_add(s_jaco_j2s6s200_joint_5, t191, mul_add(t96, t195, t94 * t194));
+    let t201 = mul_add(
+        0.00000000000020682310711021444,
+        t200,
+        mul_add(0.0000000000048965888601467475, t196, -t198),
+    );
     jacobian[1][3][17] = t201;
     let t202 = jaco_j2s6s200_joint_6_dot * t201;
-    let t203 = t105 * t200 + t107 * t198 - c_jaco_j2s6s200_joint_6 * t196;
-    let t204 = t104 * t200 + t106 * t198 - s_jaco_j2s6s200_joint_6 * t196;
-    rotation[1][0][0] = -t201 + 0.0000000000048965888601467475 * t204;
-    rotation[1][0][1] = -0.0000000000000000000000010127277222968137 * t201 - t203
-        - 0.00000000000020682310711021444 * t204;
-    rotation[1][0][2] = -0.0000000000048965888601467475 * t201
-        + 0.00000000000020682310711021444 * t203 - t204;
-    let t205 = t11 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t2;
-    let t206 = t28 * t205 + t12 * t27;
-    let t207 = t27 * t205 + t12 * t29;
-    let t208 = s_ur5_elbow_joint * t207 + c_ur5_elbow_joint * t206;
+    let t203 = mul_add(c_jaco_j2s6s200_joint_6, -t196, mul_add(t107, t198, t105 * t200));
+    let t204 = mul_add(s_jaco_j2s6s200_joint_6, -t196, mul_add(t106, t198, t104 * t200));
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t204, -t201);
+    rotation[1][0][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t204,
+        mul_add(-0.0000000000000000000000010127277222968137, t201, -t203),
+    );
+    rotation[1][0][2] = mul_add(
+        0.00000000000020682310711021444,
+        t203,
+        mul_add(-0.0000000000048965888601467475, t201, -t204),
+    );
+    let t205 = mul_add(s_ur5_shoulder_pan_joint, -t2, t11 * c_ur5_shoulder_pan_joint);
+    let t206 = mul_add(t12, t27, t28 * t205);
+    let t207 = mul_add(t12, t29, t27 * t205);
+    let t208 = mul_add(c_ur5_elbow_joint, t206, s_ur5_elbow_joint * t207);
     let t209 = p.ur5_wrist_1_joint_origin_z * t208;
-    let t210 = c_ur5_elbow_joint * t207 - s_ur5_elbow_joint * t206;
-    let t211 = t41 * t210 + t40 * t208;
+    let t210 = mul_add(s_ur5_elbow_joint, -t206, c_ur5_elbow_joint * t207);
+    let t211 = mul_add(t40, t208, t41 * t210);
     jacobian[0][3][10] = t211;
     let t212 = p.ur5_wrist_3_joint_origin_z * t211;
     let t213 = ur5_wrist_2_joint_dot * t211;
-    let t214 = t40 * t210 + t42 * t208;
-    let t215 = -c_ur5_shoulder_pan_joint * t2 - t11 * s_ur5_shoulder_pan_joint;
+    let t214 = mul_add(t42, t208, t40 * t210);
+    let t215 = mul_add(t11, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t2);
     jacobian[0][3][7] = t215;
     jacobian[0][3][8] = t215;
     jacobian[0][3][9] = t215;
@@ -3182,120 +4705,189 @@ pub fn frame_kinematics(
     let t218 = ur5_shoulder_lift_joint_dot * t215;
     let t219 = ur5_elbow_joint_dot * t215;
     let t220 = ur5_wrist_1_joint_dot * t215;
-    let t221 = c_ur5_wrist_2_joint * t214 + s_ur5_wrist_2_joint * t215;
-    rotation[0][0][0] = c_ur5_wrist_3_joint * t221 - s_ur5_wrist_3_joint * t211;
-    let t222 = s_ur5_wrist_3_joint * t221 + c_ur5_wrist_3_joint * t211;
-    let t223 = c_ur5_wrist_2_joint * t215 - s_ur5_wrist_2_joint * t214;
-    rotation[0][0][1] = -t222 + 0.0000000000048965888601467475 * t223;
-    rotation[0][0][2] = 0.0000000000048965888601467475 * t222 + t223;
+    let t221 = mul_add(s_ur5_wrist_2_joint, t215, c_ur5_wrist_2_joint * t214);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t211, c_ur5_wrist_3_joint * t221);
+    let t222 = mul_add(c_ur5_wrist_3_joint, t211, s_ur5_wrist_3_joint * t221);
+    let t223 = mul_add(s_ur5_wrist_2_joint, -t214, c_ur5_wrist_2_joint * t215);
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t223, -t222);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t222, t223);
     jacobian[0][3][11] = t223;
     let t224 = ur5_wrist_3_joint_dot * t223;
-    let t225 = c_xarm_joint1 * t3 - t13 * s_xarm_joint1;
-    let t226 = -0.000003673205103346574 * t14 + 0.9999999999932537 * t225;
+    let t225 = mul_add(t13, -s_xarm_joint1, c_xarm_joint1 * t3);
+    let t226 = mul_add(0.9999999999932537, t225, -0.000003673205103346574 * t14);
     jacobian[2][4][19] = t226;
     let t227 = xarm_joint2_dot * t226;
-    let t228 = t13 * c_xarm_joint1 + s_xarm_joint1 * t3;
-    let t229 = -s_xarm_joint2 * t228 - 0.000003673205103346574 * c_xarm_joint2 * t225
-        - 0.9999999999932537 * t14 * c_xarm_joint2;
+    let t228 = mul_add(s_xarm_joint1, t3, t13 * c_xarm_joint1);
+    let t229 = mul_add(
+        0.9999999999932537 * t14,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t225, -s_xarm_joint2 * t228),
+    );
     let t230 = p.xarm_joint3_origin_y * t229;
-    let t231 = -0.000003673205103346574 * t226 - 0.9999999999932537 * t229;
+    let t231 = mul_add(0.9999999999932537, -t229, -0.000003673205103346574 * t226);
     jacobian[2][4][20] = t231;
     let t232 = xarm_joint3_dot * t231;
-    let t233 = c_xarm_joint2 * t228 - 0.000003673205103346574 * s_xarm_joint2 * t225
-        - 0.9999999999932537 * t14 * s_xarm_joint2;
-    let t234 = -s_xarm_joint3 * t233 - 0.000003673205103346574 * c_xarm_joint3 * t229
-        + 0.9999999999932537 * c_xarm_joint3 * t226;
-    let t235 = -0.000003673205103346574 * t231 - 0.9999999999932537 * t234;
+    let t233 = mul_add(
+        0.9999999999932537 * t14,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t225, c_xarm_joint2 * t228),
+    );
+    let t234 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t226,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t229, -s_xarm_joint3 * t233),
+    );
+    let t235 = mul_add(0.9999999999932537, -t234, -0.000003673205103346574 * t231);
     jacobian[2][4][21] = t235;
     let t236 = xarm_joint4_dot * t235;
-    let t237 = c_xarm_joint3 * t233 - 0.000003673205103346574 * s_xarm_joint3 * t229
-        + 0.9999999999932537 * s_xarm_joint3 * t226;
+    let t237 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t226,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t229, c_xarm_joint3 * t233),
+    );
     let t238 = p.xarm_joint4_origin_x * t237;
-    let t239 = -s_xarm_joint4 * t237 - 0.000003673205103346574 * c_xarm_joint4 * t234
-        + 0.9999999999932537 * c_xarm_joint4 * t231;
-    let t240 = -0.000003673205103346574 * t235 - 0.9999999999932537 * t239;
+    let t239 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t231,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t234, -s_xarm_joint4 * t237),
+    );
+    let t240 = mul_add(0.9999999999932537, -t239, -0.000003673205103346574 * t235);
     jacobian[2][4][22] = t240;
     let t241 = xarm_joint5_dot * t240;
-    let t242 = c_xarm_joint4 * t237 - 0.000003673205103346574 * s_xarm_joint4 * t234
-        + 0.9999999999932537 * s_xarm_joint4 * t231;
-    let t243 = -s_xarm_joint5 * t242 - 0.000003673205103346574 * c_xarm_joint5 * t239
-        + 0.9999999999932537 * c_xarm_joint5 * t235;
-    let t244 = -0.000003673205103346574 * t240 - 0.9999999999932537 * t243;
+    let t242 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t231,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t234, c_xarm_joint4 * t237),
+    );
+    let t243 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t235,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t239, -s_xarm_joint5 * t242),
+    );
+    let t244 = mul_add(0.9999999999932537, -t243, -0.000003673205103346574 * t240);
     jacobian[2][4][23] = t244;
     let t245 = xarm_joint6_dot * t244;
-    let t246 = c_xarm_joint5 * t242 - 0.000003673205103346574 * s_xarm_joint5 * t239
-        + 0.9999999999932537 * s_xarm_joint5 * t235;
-    let t247 = -s_xarm_joint6 * t246 - 0.000003673205103346574 * c_xarm_joint6 * t243
-        + 0.9999999999932537 * c_xarm_joint6 * t240;
-    let t248 = -0.000003673205103346574 * t244 + 0.9999999999932537 * t247;
+    let t246 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t235,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t239, c_xarm_joint5 * t242),
+    );
+    let t247 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t240,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t243, -s_xarm_joint6 * t246),
+    );
+    let t248 = mul_add(0.9999999999932537, t247, -0.000003673205103346574 * t244);
     rotation[2][1][2] = t248;
     jacobian[2][4][24] = t248;
     let t249 = xarm_joint7_dot * t248;
-    let t250 = c_xarm_joint6 * t246 - 0.000003673205103346574 * s_xarm_joint6 * t243
-        + 0.9999999999932537 * s_xarm_joint6 * t240;
-    rotation[2][1][0] = c_xarm_joint7 * t250 - 0.000003673205103346574 * s_xarm_joint7 * t247
-        - 0.9999999999932537 * s_xarm_joint7 * t244;
-    rotation[2][1][1] = -s_xarm_joint7 * t250 - 0.000003673205103346574 * c_xarm_joint7 * t247
-        - 0.9999999999932537 * c_xarm_joint7 * t244;
-    let t251 = -0.00000000000020682310711021444 * t7
-        - 0.0000000000000000000000010127277222968137 * t13 - t14;
+    let t250 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t240,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t243, c_xarm_joint6 * t246),
+    );
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t244,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t247, c_xarm_joint7 * t250),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t244,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t247, -s_xarm_joint7 * t250),
+    );
+    let t251 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t13,
+        mul_add(-0.00000000000020682310711021444, t7, -t14),
+    );
     jacobian[1][4][12] = t251;
     let t252 = jaco_j2s6s200_joint_1_dot * t251;
-    let t253 = t13 * t58 + t59 * t3
-        + 0.00000000000020682310711021444 * t14 * c_jaco_j2s6s200_joint_1;
-    let t254 = t13 * t59 + t60 * t3
-        - 0.00000000000020682310711021444 * t14 * s_jaco_j2s6s200_joint_1;
-    let t255 = 0.0000000000048965888601467475 * t251 + 0.00000000000020682310711021444 * t253
-        - t254;
+    let t253 = mul_add(
+        0.00000000000020682310711021444 * t14,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t59, t3, t13 * t58),
+    );
+    let t254 = mul_add(
+        0.00000000000020682310711021444 * t14,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t60, t3, t13 * t59),
+    );
+    let t255 = mul_add(
+        0.00000000000020682310711021444,
+        t253,
+        mul_add(0.0000000000048965888601467475, t251, -t254),
+    );
     jacobian[1][4][13] = t255;
     let t256 = jaco_j2s6s200_joint_2_dot * t255;
-    let t257 = t67 * t253 + t69 * t254 - s_jaco_j2s6s200_joint_2 * t251;
-    let t258 = -t255 - 0.00000000000020682310711021444 * t257;
+    let t257 = mul_add(s_jaco_j2s6s200_joint_2, -t251, mul_add(t69, t254, t67 * t253));
+    let t258 = mul_add(0.00000000000020682310711021444, -t257, -t255);
     jacobian[1][4][14] = t258;
     let t259 = jaco_j2s6s200_joint_3_dot * t258;
-    let t260 = t68 * t253 + t70 * t254 - c_jaco_j2s6s200_joint_2 * t251;
+    let t260 = mul_add(c_jaco_j2s6s200_joint_2, -t251, mul_add(t70, t254, t68 * t253));
     let t261 = p.jaco_j2s6s200_joint_3_origin_y * t260;
-    let t262 = s_jaco_j2s6s200_joint_3 * t260 - c_jaco_j2s6s200_joint_3 * t257
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t255;
-    let t263 = s_jaco_j2s6s200_joint_3 * t257 + c_jaco_j2s6s200_joint_3 * t260
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t255;
-    let t264 = 0.0000000000048965888601467475 * t258 + 0.00000000000020682310711021444 * t262
-        - t263;
+    let t262 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t255,
+        mul_add(c_jaco_j2s6s200_joint_3, -t257, s_jaco_j2s6s200_joint_3 * t260),
+    );
+    let t263 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t255,
+        mul_add(c_jaco_j2s6s200_joint_3, t260, s_jaco_j2s6s200_joint_3 * t257),
+    );
+    let t264 = mul_add(
+        0.00000000000020682310711021444,
+        t262,
+        mul_add(0.0000000000048965888601467475, t258, -t263),
+    );
     jacobian[1][4][15] = t264;
     let t265 = p.jaco_j2s6s200_joint_5_origin_z * t264;
     let t266 = jaco_j2s6s200_joint_4_dot * t264;
-    let t267 = t83 * t262 + t85 * t263 - s_jaco_j2s6s200_joint_4 * t258;
-    let t268 = t84 * t262 + t86 * t263 - c_jaco_j2s6s200_joint_4 * t258;
-    let t269 = 0.0000000000048965888601467475 * t264 - 0.00000000000020682310711021444 * t267
-        + t268;
+    let t267 = mul_add(s_jaco_j2s6s200_joint_4, -t258, mul_add(t85, t263, t83 * t262));
+    let t268 = mul_add(c_jaco_j2s6s200_joint_4, -t258, mul_add(t86, t263, t84 * t262));
+    let t269 = mul_add(
+        0.00000000000020682310711021444,
+        -t267,
+        mul_add(0.0000000000048965888601467475, t264, t268),
+    );
     jacobian[1][4][16] = t269;
     let t270 = jaco_j2s6s200_joint_5_dot * t269;
-    let t271 = t95 * t267 + t97 * t268 + c_jaco_j2s6s200_joint_5 * t264;
+    let t271 = mul_add(c_jaco_j2s6s200_joint_5, t264, mul_add(t97, t268, t95 * t267));
     let t272 = p.jaco_j2s6s200_joint_6_origin_y * t271;
-    let t273 = t94 * t267 + t96 * t268 + s_jaco_j2s6s200_joint_5 * t264;
-    let t274 = 0.0000000000048965888601467475 * t269 - t271
-        + 0.00000000000020682310711021444 * t273;
+    let t273 = mul_add(s_jaco_j2s6s200_joint_5, t264, mul_add(t96, t268, t94 * t267));
+    let t274 = mul_add(
+        0.00000000000020682310711021444,
+        t273,
+        mul_add(0.0000000000048965888601467475, t269, -t271),
+    );
     jacobian[1][4][17] = t274;
     let t275 = jaco_j2s6s200_joint_6_dot * t274;
-    let t276 = t105 * t273 + t107 * t271 - c_jaco_j2s6s200_joint_6 * t269;
-    let t277 = t104 * t273 + t106 * t271 - s_jaco_j2s6s200_joint_6 * t269;
-    rotation[1][1][0] = -t274 + 0.0000000000048965888601467475 * t277;
-    rotation[1][1][1] = -0.0000000000000000000000010127277222968137 * t274 - t276
-        - 0.00000000000020682310711021444 * t277;
-    rotation[1][1][2] = -0.0000000000048965888601467475 * t274
-        + 0.00000000000020682310711021444 * t276 - t277;
-    let t278 = t13 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t3;
-    let t279 = t28 * t278 + t14 * t27;
-    let t280 = t27 * t278 + t14 * t29;
-    let t281 = s_ur5_elbow_joint * t280 + c_ur5_elbow_joint * t279;
+    let t276 = mul_add(c_jaco_j2s6s200_joint_6, -t269, mul_add(t107, t271, t105 * t273));
+    let t277 = mul_add(s_jaco_j2s6s200_joint_6, -t269, mul_add(t106, t271, t104 * t273));
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t277, -t274);
+    rotation[1][1][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t277,
+        mul_add(-0.0000000000000000000000010127277222968137, t274, -t276),
+    );
+    rotation[1][1][2] = mul_add(
+        0.00000000000020682310711021444,
+        t276,
+        mul_add(-0.0000000000048965888601467475, t274, -t277),
+    );
+    let t278 = mul_add(s_ur5_shoulder_pan_joint, t3, t13 * c_ur5_shoulder_pan_joint);
+    let t279 = mul_add(t14, t27, t28 * t278);
+    let t280 = mul_add(t14, t29, t27 * t278);
+    let t281 = mul_add(c_ur5_elbow_joint, t279, s_ur5_elbow_joint * t280);
     let t282 = p.ur5_wrist_1_joint_origin_z * t281;
-    let t283 = c_ur5_elbow_joint * t280 - s_ur5_elbow_joint * t279;
-    let t284 = t41 * t283 + t40 * t281;
+    let t283 = mul_add(s_ur5_elbow_joint, -t279, c_ur5_elbow_joint * t280);
+    let t284 = mul_add(t40, t281, t41 * t283);
     jacobian[0][4][10] = t284;
     let t285 = p.ur5_wrist_3_joint_origin_z * t284;
     let t286 = ur5_wrist_2_joint_dot * t284;
-    let t287 = t40 * t283 + t42 * t281;
-    let t288 = c_ur5_shoulder_pan_joint * t3 - t13 * s_ur5_shoulder_pan_joint;
+    let t287 = mul_add(t42, t281, t40 * t283);
+    let t288 = mul_add(t13, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t3);
     jacobian[0][4][7] = t288;
     jacobian[0][4][8] = t288;
     jacobian[0][4][9] = t288;
@@ -3304,22 +4896,22 @@ pub fn frame_kinematics(
     let t291 = ur5_shoulder_lift_joint_dot * t288;
     let t292 = ur5_elbow_joint_dot * t288;
     let t293 = ur5_wrist_1_joint_dot * t288;
-    let t294 = c_ur5_wrist_2_joint * t287 + s_ur5_wrist_2_joint * t288;
-    rotation[0][1][0] = c_ur5_wrist_3_joint * t294 - s_ur5_wrist_3_joint * t284;
-    let t295 = s_ur5_wrist_3_joint * t294 + c_ur5_wrist_3_joint * t284;
-    let t296 = c_ur5_wrist_2_joint * t288 - s_ur5_wrist_2_joint * t287;
-    rotation[0][1][1] = -t295 + 0.0000000000048965888601467475 * t296;
-    rotation[0][1][2] = 0.0000000000048965888601467475 * t295 + t296;
+    let t294 = mul_add(s_ur5_wrist_2_joint, t288, c_ur5_wrist_2_joint * t287);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t284, c_ur5_wrist_3_joint * t294);
+    let t295 = mul_add(c_ur5_wrist_3_joint, t284, s_ur5_wrist_3_joint * t294);
+    let t296 = mul_add(s_ur5_wrist_2_joint, -t287, c_ur5_wrist_2_joint * t288);
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t296, -t295);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t295, t296);
     jacobian[0][4][11] = t296;
     let t297 = ur5_wrist_3_joint_dot * t296;
-    let t298 = t11 * p.ur5_mount_x + t12 * p.ur5_mount_z - p.ur5_mount_y * t2;
-    let t299 = t13 * p.ur5_mount_x + p.ur5_mount_y * t3 + t14 * p.ur5_mount_z;
+    let t298 = mul_add(p.ur5_mount_y, -t2, mul_add(t12, p.ur5_mount_z, t11 * p.ur5_mount_x));
+    let t299 = mul_add(t14, p.ur5_mount_z, mul_add(p.ur5_mount_y, t3, t13 * p.ur5_mount_x));
     let t300 = (x + t298) + t19;
     let t301 = (y + t299) + t20;
     let t302 = t300 + t216;
     let t303 = t301 + t289;
-    let t304 = p.ur5_elbow_joint_origin_y * t215 + p.ur5_elbow_joint_origin_z * t206;
-    let t305 = p.ur5_elbow_joint_origin_y * t288 + p.ur5_elbow_joint_origin_z * t279;
+    let t304 = mul_add(p.ur5_elbow_joint_origin_z, t206, p.ur5_elbow_joint_origin_y * t215);
+    let t305 = mul_add(p.ur5_elbow_joint_origin_z, t279, p.ur5_elbow_joint_origin_y * t288);
     let t306 = t302 + t304;
     let t307 = t303 + t305;
     let t308 = t306 + t209;
@@ -3328,177 +4920,193 @@ pub fn frame_kinematics(
     let t311 = t309 + t290;
     let t312 = t310 + t212;
     let t313 = t311 + t285;
-    let t314 = t11 * p.jaco_mount_x + t12 * p.jaco_mount_z - p.jaco_mount_y * t2;
-    let t315 = t13 * p.jaco_mount_x + p.jaco_mount_y * t3 + t14 * p.jaco_mount_z;
+    let t314 = mul_add(p.jaco_mount_y, -t2, mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x));
+    let t315 = mul_add(t14, p.jaco_mount_z, mul_add(p.jaco_mount_y, t3, t13 * p.jaco_mount_x));
     let t316 = (x + t314) + t56;
     let t317 = (y + t315) + t57;
-    let t318 = p.jaco_j2s6s200_joint_2_origin_y * t181 + p.jaco_j2s6s200_joint_2_origin_z * t178;
-    let t319 = p.jaco_j2s6s200_joint_2_origin_y * t254 + p.jaco_j2s6s200_joint_2_origin_z * t251;
+    let t318 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t178,
+        p.jaco_j2s6s200_joint_2_origin_y * t181,
+    );
+    let t319 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t251,
+        p.jaco_j2s6s200_joint_2_origin_y * t254,
+    );
     let t320 = t316 + t318;
     let t321 = t317 + t319;
     let t322 = t320 + t188;
     let t323 = t321 + t261;
-    let t324 = p.jaco_j2s6s200_joint_4_origin_y * t190 + p.jaco_j2s6s200_joint_4_origin_z * t185;
-    let t325 = p.jaco_j2s6s200_joint_4_origin_y * t263 + p.jaco_j2s6s200_joint_4_origin_z * t258;
+    let t324 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t185,
+        p.jaco_j2s6s200_joint_4_origin_y * t190,
+    );
+    let t325 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t258,
+        p.jaco_j2s6s200_joint_4_origin_y * t263,
+    );
     let t326 = t322 + t324;
     let t327 = t323 + t325;
     let t328 = t326 + t192;
     let t329 = t327 + t265;
     let t330 = t328 + t199;
     let t331 = t329 + t272;
-    let t332 = t11 * p.xarm_mount_x + t12 * p.xarm_mount_z;
-    let t333 = t13 * p.xarm_mount_x + t14 * p.xarm_mount_z;
+    let t332 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
+    let t333 = mul_add(t14, p.xarm_mount_z, t13 * p.xarm_mount_x);
     let t334 = (x + t332) + t116;
     let t335 = (y + t333) + t117;
     let t336 = t334 + t157;
     let t337 = t335 + t230;
     let t338 = t336 + t165;
     let t339 = t337 + t238;
-    let t340 = p.xarm_joint5_origin_x * t169 + p.xarm_joint5_origin_y * t166;
-    let t341 = p.xarm_joint5_origin_x * t242 + p.xarm_joint5_origin_y * t239;
+    let t340 = mul_add(p.xarm_joint5_origin_y, t166, p.xarm_joint5_origin_x * t169);
+    let t341 = mul_add(p.xarm_joint5_origin_y, t239, p.xarm_joint5_origin_x * t242);
     let t342 = t338 + t340;
     let t343 = t339 + t341;
-    let t344 = p.xarm_joint7_origin_x * t177 + p.xarm_joint7_origin_y * t174;
-    let t345 = p.xarm_joint7_origin_x * t250 + p.xarm_joint7_origin_y * t247;
+    let t344 = mul_add(p.xarm_joint7_origin_y, t174, p.xarm_joint7_origin_x * t177);
+    let t345 = mul_add(p.xarm_joint7_origin_y, t247, p.xarm_joint7_origin_x * t250);
     let t346 = t342 + t344;
     position[2][0] = t346;
     let t347 = t343 + t345;
     position[2][1] = t347;
     let t348 = pitch_dot * t3;
     let t349 = pitch_dot * t2;
-    let t350 = t348 * t0 + t349 * t1;
+    let t350 = mul_add(t349, t1, t348 * t0);
     let t351 = t0 - t349;
     let t352 = t1 + t348;
     let t353 = yaw_dot + t8;
-    let t354 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t348);
-    let t355 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t349);
-    let t356 = t16 * t352 - t299 * t353;
-    let t357 = t298 * t353 - t16 * t351;
-    let t358 = t299 * t351 - t298 * t352;
-    let t359 = t23 * t352 - t353 * t20;
-    let t360 = t353 * t19 - t23 * t351;
-    let t361 = t351 * t20 - t352 * t19;
+    let t354 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t348, t1 * t8));
+    let t355 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t349, -t0 * t8));
+    let t356 = mul_add(t299, -t353, t16 * t352);
+    let t357 = mul_add(t16, -t351, t298 * t353);
+    let t358 = mul_add(t298, -t352, t299 * t351);
+    let t359 = mul_add(t353, -t20, t23 * t352);
+    let t360 = mul_add(t23, -t351, t353 * t19);
+    let t361 = mul_add(t352, -t19, t351 * t20);
     let t362 = ur5_shoulder_pan_joint_dot * t9;
     let t363 = t351 + t17;
     let t364 = t352 + t18;
     let t365 = t353 + t362;
-    let t366 = t354 + (t352 * t362 - t353 * t18);
-    let t367 = t355 + (t353 * t17 - t351 * t362);
-    let t368 = t350 + (t351 * t18 - t352 * t17);
-    let t369 = t364 * t26 - t365 * t289;
-    let t370 = t365 * t216 - t363 * t26;
-    let t371 = t363 * t289 - t364 * t216;
+    let t366 = t354 + mul_add(t353, -t18, t352 * t362);
+    let t367 = t355 + mul_add(t351, -t362, t353 * t17);
+    let t368 = t350 + mul_add(t352, -t17, t351 * t18);
+    let t369 = mul_add(t365, -t289, t364 * t26);
+    let t370 = mul_add(t363, -t26, t365 * t216);
+    let t371 = mul_add(t364, -t216, t363 * t289);
     let t372 = t363 + t218;
     let t373 = t364 + t291;
     let t374 = t365 + t25;
-    let t375 = t366 + (t364 * t25 - t365 * t291);
-    let t376 = t367 + (t365 * t218 - t363 * t25);
-    let t377 = t368 + (t363 * t291 - t364 * t218);
-    let t378 = t36 * t373 - t305 * t374;
-    let t379 = t304 * t374 - t36 * t372;
-    let t380 = t305 * t372 - t304 * t373;
+    let t375 = t366 + mul_add(t365, -t291, t364 * t25);
+    let t376 = t367 + mul_add(t363, -t25, t365 * t218);
+    let t377 = t368 + mul_add(t364, -t218, t363 * t291);
+    let t378 = mul_add(t305, -t374, t36 * t373);
+    let t379 = mul_add(t36, -t372, t304 * t374);
+    let t380 = mul_add(t304, -t373, t305 * t372);
     let t381 = t372 + t219;
     let t382 = t373 + t292;
     let t383 = t374 + t33;
-    let t384 = t375 + (t373 * t33 - t374 * t292);
-    let t385 = t376 + (t374 * t219 - t372 * t33);
-    let t386 = t377 + (t372 * t292 - t373 * t219);
-    let t387 = t382 * t39 - t383 * t282;
-    let t388 = t383 * t209 - t381 * t39;
-    let t389 = t381 * t282 - t382 * t209;
+    let t384 = t375 + mul_add(t374, -t292, t373 * t33);
+    let t385 = t376 + mul_add(t372, -t33, t374 * t219);
+    let t386 = t377 + mul_add(t373, -t219, t372 * t292);
+    let t387 = mul_add(t383, -t282, t382 * t39);
+    let t388 = mul_add(t381, -t39, t383 * t209);
+    let t389 = mul_add(t382, -t209, t381 * t282);
     let t390 = t381 + t220;
     let t391 = t382 + t293;
     let t392 = t383 + t38;
-    let t393 = t384 + (t382 * t38 - t383 * t293);
-    let t394 = t385 + (t383 * t220 - t381 * t38);
-    let t395 = t386 + (t381 * t293 - t382 * t220);
-    let t396 = t391 * t47 - t392 * t290;
-    let t397 = t392 * t217 - t390 * t47;
-    let t398 = t390 * t290 - t391 * t217;
+    let t393 = t384 + mul_add(t383, -t293, t382 * t38);
+    let t394 = t385 + mul_add(t381, -t38, t383 * t220);
+    let t395 = t386 + mul_add(t382, -t220, t381 * t293);
+    let t396 = mul_add(t392, -t290, t391 * t47);
+    let t397 = mul_add(t390, -t47, t392 * t217);
+    let t398 = mul_add(t391, -t217, t390 * t290);
     let t399 = t390 + t213;
     let t400 = t391 + t286;
     let t401 = t392 + t46;
-    let t402 = t393 + (t391 * t46 - t392 * t286);
-    let t403 = t394 + (t392 * t213 - t390 * t46);
-    let t404 = t395 + (t390 * t286 - t391 * t213);
-    let t405 = t400 * t52 - t401 * t285;
-    let t406 = t401 * t212 - t399 * t52;
-    let t407 = t399 * t285 - t400 * t212;
+    let t402 = t393 + mul_add(t392, -t286, t391 * t46);
+    let t403 = t394 + mul_add(t390, -t46, t392 * t213);
+    let t404 = t395 + mul_add(t391, -t213, t390 * t286);
+    let t405 = mul_add(t401, -t285, t400 * t52);
+    let t406 = mul_add(t399, -t52, t401 * t212);
+    let t407 = mul_add(t400, -t212, t399 * t285);
     let t408 = t399 + t224;
     let t409 = t400 + t297;
     let t410 = t401 + t51;
-    let t411 = t402 + (t400 * t51 - t401 * t297);
+    let t411 = t402 + mul_add(t401, -t297, t400 * t51);
     bias[0][3] = t411;
-    let t412 = t403 + (t401 * t224 - t399 * t51);
+    let t412 = t403 + mul_add(t399, -t51, t401 * t224);
     bias[0][4] = t412;
-    let t413 = t404 + (t399 * t297 - t400 * t224);
+    let t413 = t404 + mul_add(t400, -t224, t399 * t297);
     bias[0][5] = t413;
-    let t414 = t55 * t352 - t315 * t353;
-    let t415 = t314 * t353 - t55 * t351;
-    let t416 = t315 * t351 - t314 * t352;
-    let t417 = t65 * t352 - t353 * t57;
-    let t418 = t353 * t56 - t65 * t351;
-    let t419 = t351 * t57 - t352 * t56;
+    let t414 = mul_add(t315, -t353, t55 * t352);
+    let t415 = mul_add(t55, -t351, t314 * t353);
+    let t416 = mul_add(t314, -t352, t315 * t351);
+    let t417 = mul_add(t353, -t57, t65 * t352);
+    let t418 = mul_add(t65, -t351, t353 * t56);
+    let t419 = mul_add(t352, -t56, t351 * t57);
     let t420 = t351 + t179;
     let t421 = t352 + t252;
     let t422 = t353 + t64;
-    let t423 = t354 + (t352 * t64 - t353 * t252);
-    let t424 = t355 + (t353 * t179 - t351 * t64);
-    let t425 = t350 + (t351 * t252 - t352 * t179);
-    let t426 = t75 * t421 - t319 * t422;
-    let t427 = t318 * t422 - t75 * t420;
-    let t428 = t319 * t420 - t318 * t421;
+    let t423 = t354 + mul_add(t353, -t252, t352 * t64);
+    let t424 = t355 + mul_add(t351, -t64, t353 * t179);
+    let t425 = t350 + mul_add(t352, -t179, t351 * t252);
+    let t426 = mul_add(t319, -t422, t75 * t421);
+    let t427 = mul_add(t75, -t420, t318 * t422);
+    let t428 = mul_add(t318, -t421, t319 * t420);
     let t429 = t420 + t183;
     let t430 = t421 + t256;
     let t431 = t422 + t74;
-    let t432 = t423 + (t421 * t74 - t422 * t256);
-    let t433 = t424 + (t422 * t183 - t420 * t74);
-    let t434 = t425 + (t420 * t256 - t421 * t183);
-    let t435 = t430 * t77 - t431 * t261;
-    let t436 = t431 * t188 - t429 * t77;
-    let t437 = t429 * t261 - t430 * t188;
+    let t432 = t423 + mul_add(t422, -t256, t421 * t74);
+    let t433 = t424 + mul_add(t420, -t74, t422 * t183);
+    let t434 = t425 + mul_add(t421, -t183, t420 * t256);
+    let t435 = mul_add(t431, -t261, t430 * t77);
+    let t436 = mul_add(t429, -t77, t431 * t188);
+    let t437 = mul_add(t430, -t188, t429 * t261);
     let t438 = t429 + t186;
     let t439 = t430 + t259;
     let t440 = t431 + t81;
-    let t441 = t432 + (t430 * t81 - t431 * t259);
-    let t442 = t433 + (t431 * t186 - t429 * t81);
-    let t443 = t434 + (t429 * t259 - t430 * t186);
-    let t444 = t91 * t439 - t325 * t440;
-    let t445 = t324 * t440 - t91 * t438;
-    let t446 = t325 * t438 - t324 * t439;
+    let t441 = t432 + mul_add(t431, -t259, t430 * t81);
+    let t442 = t433 + mul_add(t429, -t81, t431 * t186);
+    let t443 = t434 + mul_add(t430, -t186, t429 * t259);
+    let t444 = mul_add(t325, -t440, t91 * t439);
+    let t445 = mul_add(t91, -t438, t324 * t440);
+    let t446 = mul_add(t324, -t439, t325 * t438);
     let t447 = t438 + t193;
     let t448 = t439 + t266;
     let t449 = t440 + t90;
-    let t450 = t441 + (t439 * t90 - t440 * t266);
-    let t451 = t442 + (t440 * t193 - t438 * t90);
-    let t452 = t443 + (t438 * t266 - t439 * t193);
-    let t453 = t448 * t93 - t449 * t265;
-    let t454 = t449 * t192 - t447 * t93;
-    let t455 = t447 * t265 - t448 * t192;
+    let t450 = t441 + mul_add(t440, -t266, t439 * t90);
+    let t451 = t442 + mul_add(t438, -t90, t440 * t193);
+    let t452 = t443 + mul_add(t439, -t193, t438 * t266);
+    let t453 = mul_add(t449, -t265, t448 * t93);
+    let t454 = mul_add(t447, -t93, t449 * t192);
+    let t455 = mul_add(t448, -t192, t447 * t265);
     let t456 = t447 + t197;
     let t457 = t448 + t270;
     let t458 = t449 + t101;
-    let t459 = t450 + (t448 * t101 - t449 * t270);
-    let t460 = t451 + (t449 * t197 - t447 * t101);
-    let t461 = t452 + (t447 * t270 - t448 * t197);
-    let t462 = t457 * t103 - t458 * t272;
-    let t463 = t458 * t199 - t456 * t103;
-    let t464 = t456 * t272 - t457 * t199;
+    let t459 = t450 + mul_add(t449, -t270, t448 * t101);
+    let t460 = t451 + mul_add(t447, -t101, t449 * t197);
+    let t461 = t452 + mul_add(t448, -t197, t447 * t270);
+    let t462 = mul_add(t458, -t272, t457 * t103);
+    let t463 = mul_add(t456, -t103, t458 * t199);
+    let t464 = mul_add(t457, -t199, t456 * t272);
     let t465 = t456 + t202;
     let t466 = t457 + t275;
     let t467 = t458 + t111;
-    let t468 = t459 + (t457 * t111 - t458 * t275);
+    let t468 = t459 + mul_add(t458, -t275, t457 * t111);
     bias[1][3] = t468;
-    let t469 = t460 + (t458 * t202 - t456 * t111);
+    let t469 = t460 + mul_add(t456, -t111, t458 * t202);
     bias[1][4] = t469;
-    let t470 = t461 + (t456 * t275 - t457 * t202);
+    let t470 = t461 + mul_add(t457, -t202, t456 * t275);
     bias[1][5] = t470;
-    let t471 = t113 * t352 - t333 * t353;
-    let t472 = t332 * t353 - t113 * t351;
-    let t473 = t333 * t351 - t332 * t352;
-    let t474 = t120 * t352 - t353 * t117;
-    let t475 = t353 * t116 - t120 * t351;
-    let t476 = t351 * t117 - t352 * t116;
+    let t471 = mul_add(t333, -t353, t113 * t352);
+    let t472 = mul_add(t113, -t351, t332 * t353);
+    let t473 = mul_add(t332, -t352, t333 * t351);
+    let t474 = mul_add(t353, -t117, t120 * t352);
+    let t475 = mul_add(t120, -t351, t353 * t116);
+    let t476 = mul_add(t352, -t116, t351 * t117);
     let t477 = xarm_joint1_dot * t9;
     let t478 = t351 + t114;
     let t479 = t352 + t115;
@@ -3506,63 +5114,63 @@ pub fn frame_kinematics(
     let t481 = t478 + t154;
     let t482 = t479 + t227;
     let t483 = t480 + t125;
-    let t484 = (t354 + (t352 * t477 - t353 * t115)) + (t479 * t125 - t480 * t227);
-    let t485 = (t355 + (t353 * t114 - t351 * t477)) + (t480 * t154 - t478 * t125);
-    let t486 = (t350 + (t351 * t115 - t352 * t114)) + (t478 * t227 - t479 * t154);
-    let t487 = t482 * t126 - t483 * t230;
-    let t488 = t483 * t157 - t481 * t126;
-    let t489 = t481 * t230 - t482 * t157;
+    let t484 = (t354 + mul_add(t353, -t115, t352 * t477)) + mul_add(t480, -t227, t479 * t125);
+    let t485 = (t355 + mul_add(t351, -t477, t353 * t114)) + mul_add(t478, -t125, t480 * t154);
+    let t486 = (t350 + mul_add(t352, -t114, t351 * t115)) + mul_add(t479, -t154, t478 * t227);
+    let t487 = mul_add(t483, -t230, t482 * t126);
+    let t488 = mul_add(t481, -t126, t483 * t157);
+    let t489 = mul_add(t482, -t157, t481 * t230);
     let t490 = t481 + t159;
     let t491 = t482 + t232;
     let t492 = t483 + t130;
-    let t493 = t484 + (t482 * t130 - t483 * t232);
-    let t494 = t485 + (t483 * t159 - t481 * t130);
-    let t495 = t486 + (t481 * t232 - t482 * t159);
-    let t496 = t491 * t132 - t492 * t238;
-    let t497 = t492 * t165 - t490 * t132;
-    let t498 = t490 * t238 - t491 * t165;
+    let t493 = t484 + mul_add(t483, -t232, t482 * t130);
+    let t494 = t485 + mul_add(t481, -t130, t483 * t159);
+    let t495 = t486 + mul_add(t482, -t159, t481 * t232);
+    let t496 = mul_add(t492, -t238, t491 * t132);
+    let t497 = mul_add(t490, -t132, t492 * t165);
+    let t498 = mul_add(t491, -t165, t490 * t238);
     let t499 = t490 + t163;
     let t500 = t491 + t236;
     let t501 = t492 + t136;
-    let t502 = t493 + (t491 * t136 - t492 * t236);
-    let t503 = t494 + (t492 * t163 - t490 * t136);
-    let t504 = t495 + (t490 * t236 - t491 * t163);
-    let t505 = t142 * t500 - t341 * t501;
-    let t506 = t340 * t501 - t142 * t499;
-    let t507 = t341 * t499 - t340 * t500;
+    let t502 = t493 + mul_add(t492, -t236, t491 * t136);
+    let t503 = t494 + mul_add(t490, -t136, t492 * t163);
+    let t504 = t495 + mul_add(t491, -t163, t490 * t236);
+    let t505 = mul_add(t341, -t501, t142 * t500);
+    let t506 = mul_add(t142, -t499, t340 * t501);
+    let t507 = mul_add(t340, -t500, t341 * t499);
     let t508 = t499 + t168;
     let t509 = t500 + t241;
     let t510 = t501 + t141;
     let t511 = t508 + t172;
     let t512 = t509 + t245;
     let t513 = t510 + t147;
-    let t514 = (t502 + (t500 * t141 - t501 * t241)) + (t509 * t147 - t510 * t245);
-    bias[2][3] = t514 + (t512 * t149 - t513 * t249);
-    let t515 = (t503 + (t501 * t168 - t499 * t141)) + (t510 * t172 - t508 * t147);
-    bias[2][4] = t515 + (t513 * t176 - t511 * t149);
-    let t516 = (t504 + (t499 * t241 - t500 * t168)) + (t508 * t245 - t509 * t172);
-    bias[2][5] = t516 + (t511 * t249 - t512 * t176);
-    let t517 = t150 * t512 - t345 * t513;
-    let t518 = t344 * t513 - t150 * t511;
-    bias[2][2] = ((((((t333 * t354 - t332 * t355) + (t351 * t472 - t352 * t471))
-                        + ((t354 * t117 - t355 * t116) + (t351 * t475 - t352 * t474)))
-                    + ((t484 * t230 - t485 * t157) + (t481 * t488 - t482 * t487)))
-                + ((t493 * t238 - t494 * t165) + (t490 * t497 - t491 * t496)))
-            + ((t341 * t502 - t340 * t503) + (t499 * t506 - t500 * t505)))
-        + ((t345 * t514 - t344 * t515) + (t511 * t518 - t512 * t517));
-    let t519 = t345 * t511 - t344 * t512;
-    bias[2][0] = ((((((t113 * t355 - t333 * t350) + (t352 * t473 - t353 * t472))
-                        + ((t120 * t355 - t350 * t117) + (t352 * t476 - t353 * t475)))
-                    + ((t485 * t126 - t486 * t230) + (t482 * t489 - t483 * t488)))
-                + ((t494 * t132 - t495 * t238) + (t491 * t498 - t492 * t497)))
-            + ((t142 * t503 - t341 * t504) + (t500 * t507 - t501 * t506)))
-        + ((t150 * t515 - t345 * t516) + (t512 * t519 - t513 * t518));
-    bias[2][1] = ((((((t332 * t350 - t113 * t354) + (t353 * t471 - t351 * t473))
-                        + ((t350 * t116 - t120 * t354) + (t353 * t474 - t351 * t476)))
-                    + ((t486 * t157 - t484 * t126) + (t483 * t487 - t481 * t489)))
-                + ((t495 * t165 - t493 * t132) + (t492 * t496 - t490 * t498)))
-            + ((t340 * t504 - t142 * t502) + (t501 * t505 - t499 * t507)))
-        + ((t344 * t516 - t150 * t514) + (t513 * t517 - t511 * t519));
+    let t514 = (t502 + mul_add(t501, -t241, t500 * t141)) + mul_add(t510, -t245, t509 * t147);
+    bias[2][3] = t514 + mul_add(t513, -t249, t512 * t149);
+    let t515 = (t503 + mul_add(t499, -t141, t501 * t168)) + mul_add(t508, -t147, t510 * t172);
+    bias[2][4] = t515 + mul_add(t511, -t149, t513 * t176);
+    let t516 = (t504 + mul_add(t500, -t168, t499 * t241)) + mul_add(t509, -t172, t508 * t245);
+    bias[2][5] = t516 + mul_add(t512, -t176, t511 * t249);
+    let t517 = mul_add(t345, -t513, t150 * t512);
+    let t518 = mul_add(t150, -t511, t344 * t513);
+    bias[2][2] = (((((mul_add(t332, -t355, t333 * t354) + mul_add(t352, -t471, t351 * t472))
+                        + (mul_add(t355, -t116, t354 * t117) + mul_add(t352, -t474, t351 * t475)))
+                    + (mul_add(t485, -t157, t484 * t230) + mul_add(t482, -t487, t481 * t488)))
+                + (mul_add(t494, -t165, t493 * t238) + mul_add(t491, -t496, t490 * t497)))
+            + (mul_add(t340, -t503, t341 * t502) + mul_add(t500, -t505, t499 * t506)))
+        + (mul_add(t344, -t515, t345 * t514) + mul_add(t512, -t517, t511 * t518));
+    let t519 = mul_add(t344, -t512, t345 * t511);
+    bias[2][0] = (((((mul_add(t333, -t350, t113 * t355) + mul_add(t353, -t472, t352 * t473))
+                        + (mul_add(t350, -t117, t120 * t355) + mul_add(t353, -t475, t352 * t476)))
+                    + (mul_add(t486, -t230, t485 * t126) + mul_add(t483, -t488, t482 * t489)))
+                + (mul_add(t495, -t238, t494 * t132) + mul_add(t492, -t497, t491 * t498)))
+            + (mul_add(t341, -t504, t142 * t503) + mul_add(t501, -t506, t500 * t507)))
+        + (mul_add(t345, -t516, t150 * t515) + mul_add(t513, -t518, t512 * t519));
+    bias[2][1] = (((((mul_add(t113, -t354, t332 * t350) + mul_add(t351, -t473, t353 * t471))
+                        + (mul_add(t120, -t354, t350 * t116) + mul_add(t351, -t476, t353 * t474)))
+                    + (mul_add(t484, -t126, t486 * t157) + mul_add(t481, -t489, t483 * t487)))
+                + (mul_add(t493, -t132, t495 * t165) + mul_add(t490, -t498, t492 * t496)))
+            + (mul_add(t142, -t502, t340 * t504) + mul_add(t499, -t507, t501 * t505)))
+        + (mul_add(t150, -t514, t344 * t516) + mul_add(t511, -t519, t513 * t517));
     let t520 = t49 * p.ur5_tool_position_y;
     let t521 = t223 * p.ur5_tool_position_y;
     let t522 = t296 * p.ur5_tool_position_y;
@@ -3572,80 +5180,84 @@ pub fn frame_kinematics(
     position[0][1] = t524;
     let t525 = t54 + t520;
     position[0][2] = t525;
-    let t526 = t409 * t520 - t410 * t522;
-    let t527 = t410 * t521 - t408 * t520;
-    bias[0][2] = ((((((((t299 * t354 - t298 * t355) + (t351 * t357 - t352 * t356))
-                                + ((t354 * t20 - t355 * t19) + (t351 * t360 - t352 * t359)))
-                            + ((t366 * t289 - t367 * t216) + (t363 * t370 - t364 * t369)))
-                        + ((t305 * t375 - t304 * t376) + (t372 * t379 - t373 * t378)))
-                    + ((t384 * t282 - t385 * t209) + (t381 * t388 - t382 * t387)))
-                + ((t393 * t290 - t394 * t217) + (t390 * t397 - t391 * t396)))
-            + ((t402 * t285 - t403 * t212) + (t399 * t406 - t400 * t405)))
-        + ((t411 * t522 - t412 * t521) + (t408 * t527 - t409 * t526));
-    let t528 = t408 * t522 - t409 * t521;
-    bias[0][0] = ((((((((t16 * t355 - t299 * t350) + (t352 * t358 - t353 * t357))
-                                + ((t23 * t355 - t350 * t20) + (t352 * t361 - t353 * t360)))
-                            + ((t367 * t26 - t368 * t289) + (t364 * t371 - t365 * t370)))
-                        + ((t36 * t376 - t305 * t377) + (t373 * t380 - t374 * t379)))
-                    + ((t385 * t39 - t386 * t282) + (t382 * t389 - t383 * t388)))
-                + ((t394 * t47 - t395 * t290) + (t391 * t398 - t392 * t397)))
-            + ((t403 * t52 - t404 * t285) + (t400 * t407 - t401 * t406)))
-        + ((t412 * t520 - t413 * t522) + (t409 * t528 - t410 * t527));
-    bias[0][1] = ((((((((t298 * t350 - t16 * t354) + (t353 * t356 - t351 * t358))
-                                + ((t350 * t19 - t23 * t354) + (t353 * t359 - t351 * t361)))
-                            + ((t368 * t216 - t366 * t26) + (t365 * t369 - t363 * t371)))
-                        + ((t304 * t377 - t36 * t375) + (t374 * t378 - t372 * t380)))
-                    + ((t386 * t209 - t384 * t39) + (t383 * t387 - t381 * t389)))
-                + ((t395 * t217 - t393 * t47) + (t392 * t396 - t390 * t398)))
-            + ((t404 * t212 - t402 * t52) + (t401 * t405 - t399 * t407)))
-        + ((t413 * t521 - t411 * t520) + (t410 * t526 - t408 * t528));
+    let t526 = mul_add(t410, -t522, t409 * t520);
+    let t527 = mul_add(t408, -t520, t410 * t521);
+    bias[0][2] = (((((((mul_add(t298, -t355, t299 * t354) + mul_add(t352, -t356, t351 * t357))
+                                + (mul_add(t355, -t19, t354 * t20)
+                                        + mul_add(t352, -t359, t351 * t360)))
+                            + (mul_add(t367, -t216, t366 * t289)
+                                    + mul_add(t364, -t369, t363 * t370)))
+                        + (mul_add(t304, -t376, t305 * t375) + mul_add(t373, -t378, t372 * t379)))
+                    + (mul_add(t385, -t209, t384 * t282) + mul_add(t382, -t387, t381 * t388)))
+                + (mul_add(t394, -t217, t393 * t290) + mul_add(t391, -t396, t390 * t397)))
+            + (mul_add(t403, -t212, t402 * t285) + mul_add(t400, -t405, t399 * t406)))
+        + (mul_add(t412, -t521, t411 * t522) + mul_add(t409, -t526, t408 * t527));
+    let t528 = mul_add(t409, -t521, t408 * t522);
+    bias[0][0] = (((((((mul_add(t299, -t350, t16 * t355) + mul_add(t353, -t357, t352 * t358))
+                                + (mul_add(t350, -t20, t23 * t355)
+                                        + mul_add(t353, -t360, t352 * t361)))
+                            + (mul_add(t368, -t289, t367 * t26) + mul_add(t365, -t370, t364 * t371)))
+                        + (mul_add(t305, -t377, t36 * t376) + mul_add(t374, -t379, t373 * t380)))
+                    + (mul_add(t386, -t282, t385 * t39) + mul_add(t383, -t388, t382 * t389)))
+                + (mul_add(t395, -t290, t394 * t47) + mul_add(t392, -t397, t391 * t398)))
+            + (mul_add(t404, -t285, t403 * t52) + mul_add(t401, -t406, t400 * t407)))
+        + (mul_add(t413, -t522, t412 * t520) + mul_add(t410, -t527, t409 * t528));
+    bias[0][1] = (((((((mul_add(t16, -t354, t298 * t350) + mul_add(t351, -t358, t353 * t356))
+                                + (mul_add(t23, -t354, t350 * t19)
+                                        + mul_add(t351, -t361, t353 * t359)))
+                            + (mul_add(t366, -t26, t368 * t216) + mul_add(t363, -t371, t365 * t369)))
+                        + (mul_add(t36, -t375, t304 * t377) + mul_add(t372, -t380, t374 * t378)))
+                    + (mul_add(t384, -t39, t386 * t209) + mul_add(t381, -t389, t383 * t387)))
+                + (mul_add(t393, -t47, t395 * t217) + mul_add(t390, -t398, t392 * t396)))
+            + (mul_add(t402, -t52, t404 * t212) + mul_add(t399, -t407, t401 * t405)))
+        + (mul_add(t411, -t520, t413 * t521) + mul_add(t408, -t528, t410 * t526));
     let t529 = -t312 + t523;
     let t530 = -t313 + t524;
-    jacobian[0][2][11] = t223 * t530 - t296 * t529;
+    jacobian[0][2][11] = mul_add(t296, -t529, t223 * t530);
     let t531 = -t54 + t525;
-    jacobian[0][0][11] = t296 * t531 - t49 * t530;
-    jacobian[0][1][11] = t49 * t529 - t223 * t531;
+    jacobian[0][0][11] = mul_add(t49, -t530, t296 * t531);
+    jacobian[0][1][11] = mul_add(t223, -t531, t49 * t529);
     let t532 = -t310 + t523;
     let t533 = -t311 + t524;
-    jacobian[0][2][10] = t211 * t533 - t284 * t532;
+    jacobian[0][2][10] = mul_add(t284, -t532, t211 * t533);
     let t534 = -t50 + t525;
-    jacobian[0][0][10] = t284 * t534 - t44 * t533;
-    jacobian[0][1][10] = t44 * t532 - t211 * t534;
+    jacobian[0][0][10] = mul_add(t44, -t533, t284 * t534);
+    jacobian[0][1][10] = mul_add(t211, -t534, t44 * t532);
     let t535 = -t308 + t523;
     let t536 = -t309 + t524;
-    jacobian[0][2][9] = t215 * t536 - t288 * t535;
+    jacobian[0][2][9] = mul_add(t288, -t535, t215 * t536);
     let t537 = -t45 + t525;
-    jacobian[0][0][9] = t288 * t537 - t22 * t536;
-    jacobian[0][1][9] = t22 * t535 - t215 * t537;
+    jacobian[0][0][9] = mul_add(t22, -t536, t288 * t537);
+    jacobian[0][1][9] = mul_add(t215, -t537, t22 * t535);
     let t538 = -t306 + t523;
     let t539 = -t307 + t524;
-    jacobian[0][2][8] = t215 * t539 - t288 * t538;
+    jacobian[0][2][8] = mul_add(t288, -t538, t215 * t539);
     let t540 = -t37 + t525;
-    jacobian[0][0][8] = t288 * t540 - t22 * t539;
-    jacobian[0][1][8] = t22 * t538 - t215 * t540;
+    jacobian[0][0][8] = mul_add(t22, -t539, t288 * t540);
+    jacobian[0][1][8] = mul_add(t215, -t540, t22 * t538);
     let t541 = -t302 + t523;
     let t542 = -t303 + t524;
-    jacobian[0][2][7] = t215 * t542 - t288 * t541;
+    jacobian[0][2][7] = mul_add(t288, -t541, t215 * t542);
     let t543 = -t32 + t525;
-    jacobian[0][0][7] = t288 * t543 - t22 * t542;
-    jacobian[0][1][7] = t22 * t541 - t215 * t543;
+    jacobian[0][0][7] = mul_add(t22, -t542, t288 * t543);
+    jacobian[0][1][7] = mul_add(t215, -t543, t22 * t541);
     let t544 = -t300 + t523;
     let t545 = -t301 + t524;
-    jacobian[0][2][6] = t12 * t545 - t14 * t544;
+    jacobian[0][2][6] = mul_add(t14, -t544, t12 * t545);
     let t546 = -t24 + t525;
-    jacobian[0][0][6] = t14 * t546 - t545 * t9;
-    jacobian[0][1][6] = t544 * t9 - t12 * t546;
+    jacobian[0][0][6] = mul_add(t545, -t9, t14 * t546);
+    jacobian[0][1][6] = mul_add(t12, -t546, t544 * t9);
     let t547 = -x + t523;
     jacobian[0][1][3] = t547;
     let t548 = -y + t524;
     jacobian[0][0][3] = -t548;
-    jacobian[0][2][4] = c_yaw * t548 - s_yaw * t547;
-    jacobian[0][2][5] = -t547 * t3 - t548 * t2;
+    jacobian[0][2][4] = mul_add(s_yaw, -t547, c_yaw * t548);
+    jacobian[0][2][5] = mul_add(t548, -t2, -t547 * t3);
     let t549 = -z + t525;
     jacobian[0][0][4] = s_yaw * t549;
-    jacobian[0][0][5] = t549 * t3 - s_roll * t548;
+    jacobian[0][0][5] = mul_add(s_roll, -t548, t549 * t3);
     jacobian[0][1][4] = -c_yaw * t549;
-    jacobian[0][1][5] = s_roll * t547 + t549 * t2;
+    jacobian[0][1][5] = mul_add(t549, t2, s_roll * t547);
     let t550 = t110 * p.jaco_tool_position_z;
     let t551 = t201 * p.jaco_tool_position_z;
     let t552 = t274 * p.jaco_tool_position_z;
@@ -3655,121 +5267,125 @@ pub fn frame_kinematics(
     position[1][1] = t554;
     let t555 = t112 + t550;
     position[1][2] = t555;
-    let t556 = t466 * t550 - t467 * t552;
-    let t557 = t467 * t551 - t465 * t550;
-    bias[1][2] = ((((((((t315 * t354 - t314 * t355) + (t351 * t415 - t352 * t414))
-                                + ((t354 * t57 - t355 * t56) + (t351 * t418 - t352 * t417)))
-                            + ((t319 * t423 - t318 * t424) + (t420 * t427 - t421 * t426)))
-                        + ((t432 * t261 - t433 * t188) + (t429 * t436 - t430 * t435)))
-                    + ((t325 * t441 - t324 * t442) + (t438 * t445 - t439 * t444)))
-                + ((t450 * t265 - t451 * t192) + (t447 * t454 - t448 * t453)))
-            + ((t459 * t272 - t460 * t199) + (t456 * t463 - t457 * t462)))
-        + ((t468 * t552 - t469 * t551) + (t465 * t557 - t466 * t556));
-    let t558 = t465 * t552 - t466 * t551;
-    bias[1][0] = ((((((((t55 * t355 - t315 * t350) + (t352 * t416 - t353 * t415))
-                                + ((t65 * t355 - t350 * t57) + (t352 * t419 - t353 * t418)))
-                            + ((t75 * t424 - t319 * t425) + (t421 * t428 - t422 * t427)))
-                        + ((t433 * t77 - t434 * t261) + (t430 * t437 - t431 * t436)))
-                    + ((t91 * t442 - t325 * t443) + (t439 * t446 - t440 * t445)))
-                + ((t451 * t93 - t452 * t265) + (t448 * t455 - t449 * t454)))
-            + ((t460 * t103 - t461 * t272) + (t457 * t464 - t458 * t463)))
-        + ((t469 * t550 - t470 * t552) + (t466 * t558 - t467 * t557));
-    bias[1][1] = ((((((((t314 * t350 - t55 * t354) + (t353 * t414 - t351 * t416))
-                                + ((t350 * t56 - t65 * t354) + (t353 * t417 - t351 * t419)))
-                            + ((t318 * t425 - t75 * t423) + (t422 * t426 - t420 * t428)))
-                        + ((t434 * t188 - t432 * t77) + (t431 * t435 - t429 * t437)))
-                    + ((t324 * t443 - t91 * t441) + (t440 * t444 - t438 * t446)))
-                + ((t452 * t192 - t450 * t93) + (t449 * t453 - t447 * t455)))
-            + ((t461 * t199 - t459 * t103) + (t458 * t462 - t456 * t464)))
-        + ((t470 * t551 - t468 * t550) + (t467 * t556 - t465 * t558));
+    let t556 = mul_add(t467, -t552, t466 * t550);
+    let t557 = mul_add(t465, -t550, t467 * t551);
+    bias[1][2] = (((((((mul_add(t314, -t355, t315 * t354) + mul_add(t352, -t414, t351 * t415))
+                                + (mul_add(t355, -t56, t354 * t57)
+                                        + mul_add(t352, -t417, t351 * t418)))
+                            + (mul_add(t318, -t424, t319 * t423)
+                                    + mul_add(t421, -t426, t420 * t427)))
+                        + (mul_add(t433, -t188, t432 * t261) + mul_add(t430, -t435, t429 * t436)))
+                    + (mul_add(t324, -t442, t325 * t441) + mul_add(t439, -t444, t438 * t445)))
+                + (mul_add(t451, -t192, t450 * t265) + mul_add(t448, -t453, t447 * t454)))
+            + (mul_add(t460, -t199, t459 * t272) + mul_add(t457, -t462, t456 * t463)))
+        + (mul_add(t469, -t551, t468 * t552) + mul_add(t466, -t556, t465 * t557));
+    let t558 = mul_add(t466, -t551, t465 * t552);
+    bias[1][0] = (((((((mul_add(t315, -t350, t55 * t355) + mul_add(t353, -t415, t352 * t416))
+                                + (mul_add(t350, -t57, t65 * t355)
+                                        + mul_add(t353, -t418, t352 * t419)))
+                            + (mul_add(t319, -t425, t75 * t424) + mul_add(t422, -t427, t421 * t428)))
+                        + (mul_add(t434, -t261, t433 * t77) + mul_add(t431, -t436, t430 * t437)))
+                    + (mul_add(t325, -t443, t91 * t442) + mul_add(t440, -t445, t439 * t446)))
+                + (mul_add(t452, -t265, t451 * t93) + mul_add(t449, -t454, t448 * t455)))
+            + (mul_add(t461, -t272, t460 * t103) + mul_add(t458, -t463, t457 * t464)))
+        + (mul_add(t470, -t552, t469 * t550) + mul_add(t467, -t557, t466 * t558));
+    bias[1][1] = (((((((mul_add(t55, -t354, t314 * t350) + mul_add(t351, -t416, t353 * t414))
+                                + (mul_add(t65, -t354, t350 * t56)
+                                        + mul_add(t351, -t419, t353 * t417)))
+                            + (mul_add(t75, -t423, t318 * t425) + mul_add(t420, -t428, t422 * t426)))
+                        + (mul_add(t432, -t77, t434 * t188) + mul_add(t429, -t437, t431 * t435)))
+                    + (mul_add(t91, -t441, t324 * t443) + mul_add(t438, -t446, t440 * t444)))
+                + (mul_add(t450, -t93, t452 * t192) + mul_add(t447, -t455, t449 * t453)))
+            + (mul_add(t459, -t103, t461 * t199) + mul_add(t456, -t464, t458 * t462)))
+        + (mul_add(t468, -t550, t470 * t551) + mul_add(t465, -t558, t467 * t556));
     let t559 = -t330 + t553;
     let t560 = -t331 + t554;
-    jacobian[1][2][17] = t201 * t560 - t274 * t559;
+    jacobian[1][2][17] = mul_add(t274, -t559, t201 * t560);
     let t561 = -t112 + t555;
-    jacobian[1][0][17] = t274 * t561 - t110 * t560;
-    jacobian[1][1][17] = t110 * t559 - t201 * t561;
+    jacobian[1][0][17] = mul_add(t110, -t560, t274 * t561);
+    jacobian[1][1][17] = mul_add(t201, -t561, t110 * t559);
     let t562 = -t328 + t553;
     let t563 = -t329 + t554;
-    jacobian[1][2][16] = t196 * t563 - t269 * t562;
+    jacobian[1][2][16] = mul_add(t269, -t562, t196 * t563);
     let t564 = -t102 + t555;
-    jacobian[1][0][16] = t269 * t564 - t100 * t563;
-    jacobian[1][1][16] = t100 * t562 - t196 * t564;
+    jacobian[1][0][16] = mul_add(t100, -t563, t269 * t564);
+    jacobian[1][1][16] = mul_add(t196, -t564, t100 * t562);
     let t565 = -t326 + t553;
     let t566 = -t327 + t554;
-    jacobian[1][2][15] = t191 * t566 - t264 * t565;
+    jacobian[1][2][15] = mul_add(t264, -t565, t191 * t566);
     let t567 = -t92 + t555;
-    jacobian[1][0][15] = t264 * t567 - t89 * t566;
-    jacobian[1][1][15] = t89 * t565 - t191 * t567;
+    jacobian[1][0][15] = mul_add(t89, -t566, t264 * t567);
+    jacobian[1][1][15] = mul_add(t191, -t567, t89 * t565);
     let t568 = -t322 + t553;
     let t569 = -t323 + t554;
-    jacobian[1][2][14] = t185 * t569 - t258 * t568;
+    jacobian[1][2][14] = mul_add(t258, -t568, t185 * t569);
     let t570 = -t82 + t555;
-    jacobian[1][0][14] = t258 * t570 - t80 * t569;
-    jacobian[1][1][14] = t80 * t568 - t185 * t570;
+    jacobian[1][0][14] = mul_add(t80, -t569, t258 * t570);
+    jacobian[1][1][14] = mul_add(t185, -t570, t80 * t568);
     let t571 = -t320 + t553;
     let t572 = -t321 + t554;
-    jacobian[1][2][13] = t182 * t572 - t255 * t571;
+    jacobian[1][2][13] = mul_add(t255, -t571, t182 * t572);
     let t573 = -t76 + t555;
-    jacobian[1][0][13] = t255 * t573 - t73 * t572;
-    jacobian[1][1][13] = t73 * t571 - t182 * t573;
+    jacobian[1][0][13] = mul_add(t73, -t572, t255 * t573);
+    jacobian[1][1][13] = mul_add(t182, -t573, t73 * t571);
     let t574 = -t316 + t553;
     let t575 = -t317 + t554;
-    jacobian[1][2][12] = t178 * t575 - t251 * t574;
+    jacobian[1][2][12] = mul_add(t251, -t574, t178 * t575);
     let t576 = -t66 + t555;
-    jacobian[1][0][12] = t251 * t576 - t63 * t575;
-    jacobian[1][1][12] = t63 * t574 - t178 * t576;
+    jacobian[1][0][12] = mul_add(t63, -t575, t251 * t576);
+    jacobian[1][1][12] = mul_add(t178, -t576, t63 * t574);
     let t577 = -x + t553;
     jacobian[1][1][3] = t577;
     let t578 = -y + t554;
     jacobian[1][0][3] = -t578;
-    jacobian[1][2][4] = c_yaw * t578 - s_yaw * t577;
-    jacobian[1][2][5] = -t577 * t3 - t578 * t2;
+    jacobian[1][2][4] = mul_add(s_yaw, -t577, c_yaw * t578);
+    jacobian[1][2][5] = mul_add(t578, -t2, -t577 * t3);
     let t579 = -z + t555;
     jacobian[1][0][4] = s_yaw * t579;
-    jacobian[1][0][5] = t579 * t3 - s_roll * t578;
+    jacobian[1][0][5] = mul_add(s_roll, -t578, t579 * t3);
     jacobian[1][1][4] = -c_yaw * t579;
-    jacobian[1][1][5] = s_roll * t577 + t579 * t2;
+    jacobian[1][1][5] = mul_add(t579, t2, s_roll * t577);
     let t580 = -t342 + t346;
     let t581 = -t343 + t347;
-    jacobian[2][2][22] = t167 * t581 - t240 * t580;
-    jacobian[2][2][23] = t171 * t581 - t244 * t580;
+    jacobian[2][2][22] = mul_add(t240, -t580, t167 * t581);
+    jacobian[2][2][23] = mul_add(t244, -t580, t171 * t581);
     let t582 = -t143 + t151;
-    jacobian[2][0][22] = t240 * t582 - t140 * t581;
-    jacobian[2][0][23] = t244 * t582 - t146 * t581;
-    jacobian[2][1][22] = t140 * t580 - t167 * t582;
-    jacobian[2][1][23] = t146 * t580 - t171 * t582;
+    jacobian[2][0][22] = mul_add(t140, -t581, t240 * t582);
+    jacobian[2][0][23] = mul_add(t146, -t581, t244 * t582);
+    jacobian[2][1][22] = mul_add(t167, -t582, t140 * t580);
+    jacobian[2][1][23] = mul_add(t171, -t582, t146 * t580);
     let t583 = -t338 + t346;
     let t584 = -t339 + t347;
-    jacobian[2][2][21] = t162 * t584 - t235 * t583;
+    jacobian[2][2][21] = mul_add(t235, -t583, t162 * t584);
     let t585 = -t137 + t151;
-    jacobian[2][0][21] = t235 * t585 - t135 * t584;
-    jacobian[2][1][21] = t135 * t583 - t162 * t585;
+    jacobian[2][0][21] = mul_add(t135, -t584, t235 * t585);
+    jacobian[2][1][21] = mul_add(t162, -t585, t135 * t583);
     let t586 = -t336 + t346;
     let t587 = -t337 + t347;
-    jacobian[2][2][20] = t158 * t587 - t231 * t586;
+    jacobian[2][2][20] = mul_add(t231, -t586, t158 * t587);
     let t588 = -t131 + t151;
-    jacobian[2][0][20] = t231 * t588 - t129 * t587;
-    jacobian[2][1][20] = t129 * t586 - t158 * t588;
+    jacobian[2][0][20] = mul_add(t129, -t587, t231 * t588);
+    jacobian[2][1][20] = mul_add(t158, -t588, t129 * t586);
     let t589 = -t334 + t346;
     let t590 = -t335 + t347;
-    jacobian[2][2][18] = t12 * t590 - t14 * t589;
-    jacobian[2][2][19] = t153 * t590 - t226 * t589;
+    jacobian[2][2][18] = mul_add(t14, -t589, t12 * t590);
+    jacobian[2][2][19] = mul_add(t226, -t589, t153 * t590);
     let t591 = -t121 + t151;
-    jacobian[2][0][18] = t14 * t591 - t590 * t9;
-    jacobian[2][0][19] = t226 * t591 - t124 * t590;
-    jacobian[2][1][18] = t589 * t9 - t12 * t591;
-    jacobian[2][1][19] = t124 * t589 - t153 * t591;
+    jacobian[2][0][18] = mul_add(t590, -t9, t14 * t591);
+    jacobian[2][0][19] = mul_add(t124, -t590, t226 * t591);
+    jacobian[2][1][18] = mul_add(t12, -t591, t589 * t9);
+    jacobian[2][1][19] = mul_add(t153, -t591, t124 * t589);
     let t592 = -x + t346;
     jacobian[2][1][3] = t592;
     let t593 = -y + t347;
     jacobian[2][0][3] = -t593;
-    jacobian[2][2][4] = c_yaw * t593 - s_yaw * t592;
-    jacobian[2][2][5] = -t592 * t3 - t593 * t2;
+    jacobian[2][2][4] = mul_add(s_yaw, -t592, c_yaw * t593);
+    jacobian[2][2][5] = mul_add(t593, -t2, -t592 * t3);
     let t594 = -z + t151;
     jacobian[2][0][4] = s_yaw * t594;
-    jacobian[2][0][5] = t594 * t3 - s_roll * t593;
+    jacobian[2][0][5] = mul_add(s_roll, -t593, t594 * t3);
     jacobian[2][1][4] = -c_yaw * t594;
-    jacobian[2][1][5] = s_roll * t592 + t594 * t2;
+    jacobian[2][1][5] = mul_add(t594, t2, s_roll * t592);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -3851,46 +5467,52 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = t7;
-    let t14 = s_roll * p.ur5_mount_y + p.ur5_mount_z * t7 - p.ur5_mount_x * t8;
+    let t14 = mul_add(p.ur5_mount_x, -t8, mul_add(p.ur5_mount_z, t7, s_roll * p.ur5_mount_y));
     let t15 = t10 * ur5_shoulder_pan_joint_dot;
     let t16 = t12 * ur5_shoulder_pan_joint_dot;
     let t17 = t10 * p.ur5_shoulder_pan_joint_origin_z;
     let t18 = t12 * p.ur5_shoulder_pan_joint_origin_z;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t19 = s_roll * s_ur5_shoulder_pan_joint - c_ur5_shoulder_pan_joint * t8;
-    let t20 = s_ur5_shoulder_pan_joint * t8 + s_roll * c_ur5_shoulder_pan_joint;
+    let t19 = mul_add(c_ur5_shoulder_pan_joint, -t8, s_roll * s_ur5_shoulder_pan_joint);
+    let t20 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t8);
     let t21 = p.ur5_shoulder_pan_joint_origin_z * t7;
     let t22 = (z + t14) + t21;
     let t23 = t20 * ur5_shoulder_lift_joint_dot;
     let t24 = t20 * p.ur5_shoulder_lift_joint_origin_y;
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t25 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t26 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t25 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t26 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t27 = -t26;
-    let t28 = t19 * t25 + t27 * t7;
-    let t29 = t19 * t26 + t25 * t7;
+    let t28 = mul_add(t27, t7, t19 * t25);
+    let t29 = mul_add(t25, t7, t19 * t26);
     let t30 = t22 + t24;
     let t31 = p.ur5_shoulder_pan_joint_mass + p.ur5_shoulder_lift_joint_mass;
     let t32 = t29 * p.ur5_shoulder_lift_joint_com_z;
     let t33 = t20 * ur5_elbow_joint_dot;
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t34 = t28 * s_ur5_elbow_joint + t29 * c_ur5_elbow_joint;
-    let t35 = t20 * p.ur5_elbow_joint_origin_y + t29 * p.ur5_elbow_joint_origin_z;
+    let t34 = mul_add(t29, c_ur5_elbow_joint, t28 * s_ur5_elbow_joint);
+    let t35 = mul_add(t29, p.ur5_elbow_joint_origin_z, t20 * p.ur5_elbow_joint_origin_y);
     let t36 = t30 + t35;
     let t37 = t34 * p.ur5_elbow_joint_com_z;
     let t38 = t20 * ur5_wrist_1_joint_dot;
     let t39 = t34 * p.ur5_wrist_1_joint_origin_z;
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t40 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t41 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
-    let t42 = (t28 * c_ur5_elbow_joint - t29 * s_ur5_elbow_joint) * t41 + t34 * t40;
+    let t40 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t41 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
+    let t42 = mul_add(t34, t40, mul_add(t29, -s_ur5_elbow_joint, t28 * c_ur5_elbow_joint) * t41);
     let t43 = t36 + t39;
     let t44 = p.ur5_elbow_joint_mass + p.ur5_wrist_1_joint_mass;
     let t45 = t42 * ur5_wrist_2_joint_dot;
@@ -3898,318 +5520,565 @@ pub fn center_of_mass(
     let t47 = t43 + t46;
     let t48 = t42 * p.ur5_wrist_3_joint_origin_z;
     let t49 = p.ur5_wrist_2_joint_mass + p.ur5_wrist_3_joint_mass;
-    let t50 = s_roll * p.jaco_mount_y + p.jaco_mount_z * t7 - p.jaco_mount_x * t8;
+    let t50 = mul_add(p.jaco_mount_x, -t8, mul_add(p.jaco_mount_z, t7, s_roll * p.jaco_mount_y));
     let t51 = t10 * p.jaco_j2s6s200_joint_1_origin_z;
     let t52 = t12 * p.jaco_j2s6s200_joint_1_origin_z;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t53 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t54 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t53 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t54 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t55 = -t53;
-    let t56 = s_roll * t54 - t53 * t8
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t7;
-    let t57 = s_roll * t55 - t54 * t8
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t7;
-    let t58 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t8 - t13;
+    let t56 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t7,
+        mul_add(t53, -t8, s_roll * t54),
+    );
+    let t57 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t7,
+        mul_add(t54, -t8, s_roll * t55),
+    );
+    let t58 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t8,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t13),
+    );
     let t59 = jaco_j2s6s200_joint_1_dot * t58;
     let t60 = p.jaco_j2s6s200_joint_1_origin_z * t7;
     let t61 = (z + t50) + t60;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t62 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t63 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t64 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t65 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t66 = t56 * t62 + t57 * t64 - t58 * s_jaco_j2s6s200_joint_2;
-    let t67 = t56 * t63 + t57 * t65 - t58 * c_jaco_j2s6s200_joint_2;
-    let t68 = 0.00000000000020682310711021444 * t56 - t57 + 0.0000000000048965888601467475 * t58;
+    let t62 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t63 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t64 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t65 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t66 = mul_add(t58, -s_jaco_j2s6s200_joint_2, mul_add(t57, t64, t56 * t62));
+    let t67 = mul_add(t58, -c_jaco_j2s6s200_joint_2, mul_add(t57, t65, t56 * t63));
+    let t68 = mul_add(
+        0.0000000000048965888601467475,
+        t58,
+        mul_add(0.00000000000020682310711021444, t56, -t57),
+    );
     let t69 = jaco_j2s6s200_joint_2_dot * t68;
-    let t70 = t57 * p.jaco_j2s6s200_joint_2_origin_y + t58 * p.jaco_j2s6s200_joint_2_origin_z;
+    let t70 = mul_add(
+        t58,
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t57 * p.jaco_j2s6s200_joint_2_origin_y,
+    );
     let t71 = t61 + t70;
     let t72 = p.jaco_j2s6s200_joint_1_mass + p.jaco_j2s6s200_joint_2_mass;
     let t73 = t67 * p.jaco_j2s6s200_joint_3_origin_y;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t74 = t67 * s_jaco_j2s6s200_joint_3 - t66 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t68 * c_jaco_j2s6s200_joint_3;
-    let t75 = t66 * s_jaco_j2s6s200_joint_3 + t67 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t68 * s_jaco_j2s6s200_joint_3;
-    let t76 = -0.00000000000020682310711021444 * t66 - t68;
+    let t74 = mul_add(
+        0.00000000000020682310711021444 * t68,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t66, -c_jaco_j2s6s200_joint_3, t67 * s_jaco_j2s6s200_joint_3),
+    );
+    let t75 = mul_add(
+        0.00000000000020682310711021444 * t68,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t67, c_jaco_j2s6s200_joint_3, t66 * s_jaco_j2s6s200_joint_3),
+    );
+    let t76 = mul_add(-0.00000000000020682310711021444, t66, -t68);
     let t77 = jaco_j2s6s200_joint_3_dot * t76;
     let t78 = t71 + t73;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t79 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t80 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t81 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t82 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t83 = t74 * t79 + t75 * t81 - t76 * s_jaco_j2s6s200_joint_4;
-    let t84 = t74 * t80 + t75 * t82 - t76 * c_jaco_j2s6s200_joint_4;
-    let t85 = 0.00000000000020682310711021444 * t74 - t75 + 0.0000000000048965888601467475 * t76;
+    let t79 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t80 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t81 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t82 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t83 = mul_add(t76, -s_jaco_j2s6s200_joint_4, mul_add(t75, t81, t74 * t79));
+    let t84 = mul_add(t76, -c_jaco_j2s6s200_joint_4, mul_add(t75, t82, t74 * t80));
+    let t85 = mul_add(
+        0.0000000000048965888601467475,
+        t76,
+        mul_add(0.00000000000020682310711021444, t74, -t75),
+    );
     let t86 = jaco_j2s6s200_joint_4_dot * t85;
-    let t87 = t75 * p.jaco_j2s6s200_joint_4_origin_y + t76 * p.jaco_j2s6s200_joint_4_origin_z;
+    let t87 = mul_add(
+        t76,
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t75 * p.jaco_j2s6s200_joint_4_origin_y,
+    );
     let t88 = t78 + t87;
     let t89 = p.jaco_j2s6s200_joint_3_mass + p.jaco_j2s6s200_joint_4_mass;
     let t90 = t85 * p.jaco_j2s6s200_joint_5_origin_z;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t91 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t92 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t93 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t94 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t95 = t83 * t91 + t84 * t93 + t85 * s_jaco_j2s6s200_joint_5;
-    let t96 = t83 * t92 + t84 * t94 + t85 * c_jaco_j2s6s200_joint_5;
-    let t97 = -0.00000000000020682310711021444 * t83 + t84 + 0.0000000000048965888601467475 * t85;
+    let t91 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t92 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t93 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t94 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t95 = mul_add(t85, s_jaco_j2s6s200_joint_5, mul_add(t84, t93, t83 * t91));
+    let t96 = mul_add(t85, c_jaco_j2s6s200_joint_5, mul_add(t84, t94, t83 * t92));
+    let t97 = mul_add(
+        0.0000000000048965888601467475,
+        t85,
+        mul_add(-0.00000000000020682310711021444, t83, t84),
+    );
     let t98 = jaco_j2s6s200_joint_5_dot * t97;
     let t99 = t88 + t90;
     let t100 = t96 * p.jaco_j2s6s200_joint_6_origin_y;
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t101 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t102 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t103 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t104 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t105 = 0.00000000000020682310711021444 * t95 - t96 + 0.0000000000048965888601467475 * t97;
+    let t101 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t102 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t103 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t104 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t105 = mul_add(
+        0.0000000000048965888601467475,
+        t97,
+        mul_add(0.00000000000020682310711021444, t95, -t96),
+    );
     let t106 = jaco_j2s6s200_joint_6_dot * t105;
     let t107 = t99 + t100;
     let t108 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t109 = p.xarm_mount_z * t7 - p.xarm_mount_x * t8;
+    let t109 = mul_add(p.xarm_mount_x, -t8, p.xarm_mount_z * t7);
     let t110 = t10 * xarm_joint1_dot;
     let t111 = t12 * xarm_joint1_dot;
     let t112 = t10 * p.xarm_joint1_origin_z;
     let t113 = t12 * p.xarm_joint1_origin_z;
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t114 = s_roll * s_xarm_joint1 - c_xarm_joint1 * t8;
-    let t115 = s_xarm_joint1 * t8 + s_roll * c_xarm_joint1;
+    let t114 = mul_add(c_xarm_joint1, -t8, s_roll * s_xarm_joint1);
+    let t115 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t8);
     let t116 = p.xarm_joint1_origin_z * t7;
     let t117 = (z + t109) + t116;
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t118 = t114 * c_xarm_joint2 - 0.000003673205103346574 * t115 * s_xarm_joint2
-        - 0.9999999999932537 * s_xarm_joint2 * t7;
-    let t119 = -t114 * s_xarm_joint2 - 0.000003673205103346574 * t115 * c_xarm_joint2
-        - 0.9999999999932537 * c_xarm_joint2 * t7;
-    let t120 = -0.000003673205103346574 * t13 + 0.9999999999932537 * t115;
+    let t118 = mul_add(
+        0.9999999999932537 * s_xarm_joint2,
+        -t7,
+        mul_add(0.000003673205103346574 * t115, -s_xarm_joint2, t114 * c_xarm_joint2),
+    );
+    let t119 = mul_add(
+        0.9999999999932537 * c_xarm_joint2,
+        -t7,
+        mul_add(0.000003673205103346574 * t115, -c_xarm_joint2, -t114 * s_xarm_joint2),
+    );
+    let t120 = mul_add(0.9999999999932537, t115, -0.000003673205103346574 * t13);
     let t121 = xarm_joint2_dot * t120;
     let t122 = t119 * p.xarm_joint3_origin_y;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t123 = t118 * c_xarm_joint3 - 0.000003673205103346574 * t119 * s_xarm_joint3
-        + 0.9999999999932537 * t120 * s_xarm_joint3;
-    let t124 = -t118 * s_xarm_joint3 - 0.000003673205103346574 * t119 * c_xarm_joint3
-        + 0.9999999999932537 * t120 * c_xarm_joint3;
-    let t125 = -0.9999999999932537 * t119 - 0.000003673205103346574 * t120;
+    let t123 = mul_add(
+        0.9999999999932537 * t120,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t119, -s_xarm_joint3, t118 * c_xarm_joint3),
+    );
+    let t124 = mul_add(
+        0.9999999999932537 * t120,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t119, -c_xarm_joint3, -t118 * s_xarm_joint3),
+    );
+    let t125 = mul_add(0.000003673205103346574, -t120, -0.9999999999932537 * t119);
     let t126 = xarm_joint3_dot * t125;
     let t127 = t117 + t122;
     let t128 = p.xarm_joint2_mass + p.xarm_joint3_mass;
     let t129 = t123 * p.xarm_joint4_origin_x;
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t130 = t123 * c_xarm_joint4 - 0.000003673205103346574 * t124 * s_xarm_joint4
-        + 0.9999999999932537 * t125 * s_xarm_joint4;
-    let t131 = -t123 * s_xarm_joint4 - 0.000003673205103346574 * t124 * c_xarm_joint4
-        + 0.9999999999932537 * t125 * c_xarm_joint4;
-    let t132 = -0.9999999999932537 * t124 - 0.000003673205103346574 * t125;
+    let t130 = mul_add(
+        0.9999999999932537 * t125,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t124, -s_xarm_joint4, t123 * c_xarm_joint4),
+    );
+    let t131 = mul_add(
+        0.9999999999932537 * t125,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t124, -c_xarm_joint4, -t123 * s_xarm_joint4),
+    );
+    let t132 = mul_add(0.000003673205103346574, -t125, -0.9999999999932537 * t124);
     let t133 = xarm_joint4_dot * t132;
     let t134 = t127 + t129;
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t135 = t130 * c_xarm_joint5 - 0.000003673205103346574 * t131 * s_xarm_joint5
-        + 0.9999999999932537 * t132 * s_xarm_joint5;
-    let t136 = -t130 * s_xarm_joint5 - 0.000003673205103346574 * t131 * c_xarm_joint5
-        + 0.9999999999932537 * t132 * c_xarm_joint5;
-    let t137 = -0.9999999999932537 * t131 - 0.000003673205103346574 * t132;
+    let t135 = mul_add(
+        0.9999999999932537 * t132,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t131, -s_xarm_joint5, t130 * c_xarm_joint5),
+    );
+    let t136 = mul_add(
+        0.9999999999932537 * t132,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t131, -c_xarm_joint5, -t130 * s_xarm_joint5),
+    );
+    let t137 = mul_add(0.000003673205103346574, -t132, -0.9999999999932537 * t131);
     let t138 = xarm_joint5_dot * t137;
-    let t139 = t130 * p.xarm_joint5_origin_x + t131 * p.xarm_joint5_origin_y;
+    let t139 = mul_add(t131, p.xarm_joint5_origin_y, t130 * p.xarm_joint5_origin_x);
     let t140 = t134 + t139;
     let t141 = p.xarm_joint4_mass + p.xarm_joint5_mass;
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t142 = t135 * c_xarm_joint6 - 0.000003673205103346574 * t136 * s_xarm_joint6
-        + 0.9999999999932537 * t137 * s_xarm_joint6;
-    let t143 = -t135 * s_xarm_joint6 - 0.000003673205103346574 * t136 * c_xarm_joint6
-        + 0.9999999999932537 * t137 * c_xarm_joint6;
-    let t144 = -0.9999999999932537 * t136 - 0.000003673205103346574 * t137;
+    let t142 = mul_add(
+        0.9999999999932537 * t137,
+        s_xarm_joint6,
+        mul_add(0.000003673205103346574 * t136, -s_xarm_joint6, t135 * c_xarm_joint6),
+    );
+    let t143 = mul_add(
+        0.9999999999932537 * t137,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t136, -c_xarm_joint6, -t135 * s_xarm_joint6),
+    );
+    let t144 = mul_add(0.000003673205103346574, -t137, -0.9999999999932537 * t136);
     let t145 = xarm_joint6_dot * t144;
     let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
-    let t146 = 0.9999999999932537 * t143 - 0.000003673205103346574 * t144;
+    let t146 = mul_add(0.000003673205103346574, -t144, 0.9999999999932537 * t143);
     let t147 = xarm_joint7_dot * t146;
-    let t148 = t142 * p.xarm_joint7_origin_x + t143 * p.xarm_joint7_origin_y;
+    let t148 = mul_add(t143, p.xarm_joint7_origin_y, t142 * p.xarm_joint7_origin_x);
     let t149 = t140 + t148;
     let t150 = p.xarm_joint6_mass + p.xarm_joint7_mass;
-    let t151 = -c_xarm_joint1 * t3 - t9 * s_xarm_joint1;
-    let t152 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t151;
+    let t151 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
+    let t152 = mul_add(0.9999999999932537, t151, -0.000003673205103346574 * t10);
     let t153 = xarm_joint2_dot * t152;
-    let t154 = t9 * c_xarm_joint1 - s_xarm_joint1 * t3;
-    let t155 = -s_xarm_joint2 * t154 - 0.000003673205103346574 * c_xarm_joint2 * t151
-        - 0.9999999999932537 * t10 * c_xarm_joint2;
+    let t154 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t155 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t151, -s_xarm_joint2 * t154),
+    );
     let t156 = p.xarm_joint3_origin_y * t155;
-    let t157 = -0.000003673205103346574 * t152 - 0.9999999999932537 * t155;
+    let t157 = mul_add(0.9999999999932537, -t155, -0.000003673205103346574 * t152);
     let t158 = xarm_joint3_dot * t157;
-    let t159 = c_xarm_joint2 * t154 - 0.000003673205103346574 * s_xarm_joint2 * t151
-        - 0.9999999999932537 * t10 * s_xarm_joint2;
-    let t160 = -s_xarm_joint3 * t159 - 0.000003673205103346574 * c_xarm_joint3 * t155
-        + 0.9999999999932537 * c_xarm_joint3 * t152;
-    let t161 = -0.000003673205103346574 * t157 - 0.9999999999932537 * t160;
+    let t159 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t151, c_xarm_joint2 * t154),
+    );
+    let t160 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t152,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t155, -s_xarm_joint3 * t159),
+    );
+    let t161 = mul_add(0.9999999999932537, -t160, -0.000003673205103346574 * t157);
     let t162 = xarm_joint4_dot * t161;
-    let t163 = c_xarm_joint3 * t159 - 0.000003673205103346574 * s_xarm_joint3 * t155
-        + 0.9999999999932537 * s_xarm_joint3 * t152;
+    let t163 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t152,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t155, c_xarm_joint3 * t159),
+    );
     let t164 = p.xarm_joint4_origin_x * t163;
-    let t165 = -s_xarm_joint4 * t163 - 0.000003673205103346574 * c_xarm_joint4 * t160
-        + 0.9999999999932537 * c_xarm_joint4 * t157;
-    let t166 = -0.000003673205103346574 * t161 - 0.9999999999932537 * t165;
+    let t165 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t157,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t160, -s_xarm_joint4 * t163),
+    );
+    let t166 = mul_add(0.9999999999932537, -t165, -0.000003673205103346574 * t161);
     let t167 = xarm_joint5_dot * t166;
-    let t168 = c_xarm_joint4 * t163 - 0.000003673205103346574 * s_xarm_joint4 * t160
-        + 0.9999999999932537 * s_xarm_joint4 * t157;
-    let t169 = -s_xarm_joint5 * t168 - 0.000003673205103346574 * c_xarm_joint5 * t165
-        + 0.9999999999932537 * c_xarm_joint5 * t161;
-    let t170 = -0.000003673205103346574 * t166 - 0.9999999999932537 * t169;
+    let t168 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t157,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t160, c_xarm_joint4 * t163),
+    );
+    let t169 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t161,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t165, -s_xarm_joint5 * t168),
+    );
+    let t170 = mul_add(0.9999999999932537, -t169, -0.000003673205103346574 * t166);
     let t171 = xarm_joint6_dot * t170;
-    let t172 = c_xarm_joint5 * t168 - 0.000003673205103346574 * s_xarm_joint5 * t165
-        + 0.9999999999932537 * s_xarm_joint5 * t161;
-    let t173 = -s_xarm_joint6 * t172 - 0.000003673205103346574 * c_xarm_joint6 * t169
-        + 0.9999999999932537 * c_xarm_joint6 * t166;
-    let t174 = -0.000003673205103346574 * t170 + 0.9999999999932537 * t173;
+    let t172 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t161,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t165, c_xarm_joint5 * t168),
+    );
+    let t173 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t166,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t169, -s_xarm_joint6 * t172),
+    );
+    let t174 = mul_add(0.9999999999932537, t173, -0.000003673205103346574 * t170);
     let t175 = xarm_joint7_dot * t174;
-    let t176 = c_xarm_joint6 * t172 - 0.000003673205103346574 * s_xarm_joint6 * t169
-        + 0.9999999999932537 * s_xarm_joint6 * t166;
-    let t177 = 0.00000000000020682310711021444 * t3
-        - 0.0000000000000000000000010127277222968137 * t9 - t10;
+    let t176 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t166,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t169, c_xarm_joint6 * t172),
+    );
+    let t177 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
     let t178 = jaco_j2s6s200_joint_1_dot * t177;
-    let t179 = t9 * t53 - t54 * t3
-        + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
-    let t180 = t9 * t54 - t55 * t3
-        - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
-    let t181 = 0.0000000000048965888601467475 * t177 + 0.00000000000020682310711021444 * t179
-        - t180;
+    let t179 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t54, -t3, t9 * t53),
+    );
+    let t180 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t55, -t3, t9 * t54),
+    );
+    let t181 = mul_add(
+        0.00000000000020682310711021444,
+        t179,
+        mul_add(0.0000000000048965888601467475, t177, -t180),
+    );
     let t182 = jaco_j2s6s200_joint_2_dot * t181;
-    let t183 = t62 * t179 + t64 * t180 - s_jaco_j2s6s200_joint_2 * t177;
-    let t184 = -t181 - 0.00000000000020682310711021444 * t183;
+    let t183 = mul_add(s_jaco_j2s6s200_joint_2, -t177, mul_add(t64, t180, t62 * t179));
+    let t184 = mul_add(0.00000000000020682310711021444, -t183, -t181);
     let t185 = jaco_j2s6s200_joint_3_dot * t184;
-    let t186 = t63 * t179 + t65 * t180 - c_jaco_j2s6s200_joint_2 * t177;
+    let t186 = mul_add(c_jaco_j2s6s200_joint_2, -t177, mul_add(t65, t180, t63 * t179));
     let t187 = p.jaco_j2s6s200_joint_3_origin_y * t186;
-    let t188 = s_jaco_j2s6s200_joint_3 * t186 - c_jaco_j2s6s200_joint_3 * t183
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t181;
-    let t189 = s_jaco_j2s6s200_joint_3 * t183 + c_jaco_j2s6s200_joint_3 * t186
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t181;
-    let t190 = 0.0000000000048965888601467475 * t184 + 0.00000000000020682310711021444 * t188
-        - t189;
+    let t188 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t181,
+        mul_add(c_jaco_j2s6s200_joint_3, -t183, s_jaco_j2s6s200_joint_3 * t186),
+    );
+    let t189 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t181,
+        mul_add(c_jaco_j2s6s200_joint_3, t186, s_jaco_j2s6s200_joint_3 * t183),
+    );
+    let t190 = mul_add(
+        0.00000000000020682310711021444,
+        t188,
+        mul_add(0.0000000000048965888601467475, t184, -t189),
+    );
     let t191 = p.jaco_j2s6s200_joint_5_origin_z * t190;
     let t192 = jaco_j2s6s200_joint_4_dot * t190;
-    let t193 = t79 * t188 + t81 * t189 - s_jaco_j2s6s200_joint_4 * t184;
-    let t194 = t80 * t188 + t82 * t189 - c_jaco_j2s6s200_joint_4 * t184;
-    let t195 = 0.0000000000048965888601467475 * t190 - 0.00000000000020682310711021444 * t193
-        + t194;
+    let t193 = mul_add(s_jaco_j2s6s200_joint_4, -t184, mul_add(t81, t189, t79 * t188));
+    let t194 = mul_add(c_jaco_j2s6s200_joint_4, -t184, mul_add(t82, t189, t80 * t188));
+    let t195 = mul_add(
+        0.00000000000020682310711021444,
+        -t193,
+        mul_add(0.0000000000048965888601467475, t190, t194),
+    );
     let t196 = jaco_j2s6s200_joint_5_dot * t195;
-    let t197 = t92 * t193 + t94 * t194 + c_jaco_j2s6s200_joint_5 * t190;
+    let t197 = mul_add(c_jaco_j2s6s200_joint_5, t190, mul_add(t94, t194, t92 * t193));
     let t198 = p.jaco_j2s6s200_joint_6_origin_y * t197;
-    let t199 = t91 * t193 + t93 * t194 + s_jaco_j2s6s200_joint_5 * t190;
-    let t200 = 0.0000000000048965888601467475 * t195 - t197
-        + 0.00000000000020682310711021444 * t199;
+    let t199 = mul_add(s_jaco_j2s6s200_joint_5, t190, mul_add(t93, t194, t91 * t193));
+    let t200 = mul_add(
+        0.00000000000020682310711021444,
+        t199,
+        mul_add(0.0000000000048965888601467475, t195, -t197),
+    );
     let t201 = jaco_j2s6s200_joint_6_dot * t200;
-    let t202 = t9 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t3;
-    let t203 = t26 * t202 + t10 * t25;
+    let t202 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t203 = mul_add(t10, t25, t26 * t202);
     let t204 = p.ur5_shoulder_lift_joint_com_z * t203;
-    let t205 = t25 * t202 + t10 * t27;
-    let t206 = s_ur5_elbow_joint * t205 + c_ur5_elbow_joint * t203;
+    let t205 = mul_add(t10, t27, t25 * t202);
+    let t206 = mul_add(c_ur5_elbow_joint, t203, s_ur5_elbow_joint * t205);
     let t207 = p.ur5_elbow_joint_com_z * t206;
     let t208 = p.ur5_wrist_1_joint_origin_z * t206;
-    let t209 = t41 * (c_ur5_elbow_joint * t205 - s_ur5_elbow_joint * t203) + t40 * t206;
+    let t209 = mul_add(
+        t40,
+        t206,
+        t41 * mul_add(s_ur5_elbow_joint, -t203, c_ur5_elbow_joint * t205),
+    );
     let t210 = p.ur5_wrist_3_joint_origin_z * t209;
     let t211 = ur5_wrist_2_joint_dot * t209;
-    let t212 = -c_ur5_shoulder_pan_joint * t3 - t9 * s_ur5_shoulder_pan_joint;
+    let t212 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
     let t213 = p.ur5_shoulder_lift_joint_origin_y * t212;
     let t214 = p.ur5_wrist_2_joint_origin_y * t212;
     let t215 = ur5_shoulder_lift_joint_dot * t212;
     let t216 = ur5_elbow_joint_dot * t212;
     let t217 = ur5_wrist_1_joint_dot * t212;
-    let t218 = c_xarm_joint1 * t2 - t11 * s_xarm_joint1;
-    let t219 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t218;
+    let t218 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t219 = mul_add(0.9999999999932537, t218, -0.000003673205103346574 * t12);
     let t220 = xarm_joint2_dot * t219;
-    let t221 = t11 * c_xarm_joint1 + s_xarm_joint1 * t2;
-    let t222 = -s_xarm_joint2 * t221 - 0.000003673205103346574 * c_xarm_joint2 * t218
-        - 0.9999999999932537 * t12 * c_xarm_joint2;
+    let t221 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t222 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t218, -s_xarm_joint2 * t221),
+    );
     let t223 = p.xarm_joint3_origin_y * t222;
-    let t224 = -0.000003673205103346574 * t219 - 0.9999999999932537 * t222;
+    let t224 = mul_add(0.9999999999932537, -t222, -0.000003673205103346574 * t219);
     let t225 = xarm_joint3_dot * t224;
-    let t226 = c_xarm_joint2 * t221 - 0.000003673205103346574 * s_xarm_joint2 * t218
-        - 0.9999999999932537 * t12 * s_xarm_joint2;
-    let t227 = -s_xarm_joint3 * t226 - 0.000003673205103346574 * c_xarm_joint3 * t222
-        + 0.9999999999932537 * c_xarm_joint3 * t219;
-    let t228 = -0.000003673205103346574 * t224 - 0.9999999999932537 * t227;
+    let t226 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t218, c_xarm_joint2 * t221),
+    );
+    let t227 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t219,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t222, -s_xarm_joint3 * t226),
+    );
+    let t228 = mul_add(0.9999999999932537, -t227, -0.000003673205103346574 * t224);
     let t229 = xarm_joint4_dot * t228;
-    let t230 = c_xarm_joint3 * t226 - 0.000003673205103346574 * s_xarm_joint3 * t222
-        + 0.9999999999932537 * s_xarm_joint3 * t219;
+    let t230 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t219,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t222, c_xarm_joint3 * t226),
+    );
     let t231 = p.xarm_joint4_origin_x * t230;
-    let t232 = -s_xarm_joint4 * t230 - 0.000003673205103346574 * c_xarm_joint4 * t227
-        + 0.9999999999932537 * c_xarm_joint4 * t224;
-    let t233 = -0.000003673205103346574 * t228 - 0.9999999999932537 * t232;
+    let t232 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t224,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t227, -s_xarm_joint4 * t230),
+    );
+    let t233 = mul_add(0.9999999999932537, -t232, -0.000003673205103346574 * t228);
     let t234 = xarm_joint5_dot * t233;
-    let t235 = c_xarm_joint4 * t230 - 0.000003673205103346574 * s_xarm_joint4 * t227
-        + 0.9999999999932537 * s_xarm_joint4 * t224;
-    let t236 = -s_xarm_joint5 * t235 - 0.000003673205103346574 * c_xarm_joint5 * t232
-        + 0.9999999999932537 * c_xarm_joint5 * t228;
-    let t237 = -0.000003673205103346574 * t233 - 0.9999999999932537 * t236;
+    let t235 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t224,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t227, c_xarm_joint4 * t230),
+    );
+    let t236 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t228,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t232, -s_xarm_joint5 * t235),
+    );
+    let t237 = mul_add(0.9999999999932537, -t236, -0.000003673205103346574 * t233);
     let t238 = xarm_joint6_dot * t237;
-    let t239 = c_xarm_joint5 * t235 - 0.000003673205103346574 * s_xarm_joint5 * t232
-        + 0.9999999999932537 * s_xarm_joint5 * t228;
-    let t240 = -s_xarm_joint6 * t239 - 0.000003673205103346574 * c_xarm_joint6 * t236
-        + 0.9999999999932537 * c_xarm_joint6 * t233;
-    let t241 = -0.000003673205103346574 * t237 + 0.9999999999932537 * t240;
+    let t239 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t228,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t232, c_xarm_joint5 * t235),
+    );
+    let t240 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t233,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t236, -s_xarm_joint6 * t239),
+    );
+    let t241 = mul_add(0.9999999999932537, t240, -0.000003673205103346574 * t237);
     let t242 = xarm_joint7_dot * t241;
-    let t243 = c_xarm_joint6 * t239 - 0.000003673205103346574 * s_xarm_joint6 * t236
-        + 0.9999999999932537 * s_xarm_joint6 * t233;
-    let t244 = -0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t243 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t233,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t236, c_xarm_joint6 * t239),
+    );
+    let t244 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t245 = jaco_j2s6s200_joint_1_dot * t244;
-    let t246 = t11 * t53 + t54 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t247 = t11 * t54 + t55 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t248 = 0.0000000000048965888601467475 * t244 + 0.00000000000020682310711021444 * t246
-        - t247;
+    let t246 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t54, t2, t11 * t53),
+    );
+    let t247 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t55, t2, t11 * t54),
+    );
+    let t248 = mul_add(
+        0.00000000000020682310711021444,
+        t246,
+        mul_add(0.0000000000048965888601467475, t244, -t247),
+    );
     let t249 = jaco_j2s6s200_joint_2_dot * t248;
-    let t250 = t62 * t246 + t64 * t247 - s_jaco_j2s6s200_joint_2 * t244;
-    let t251 = -t248 - 0.00000000000020682310711021444 * t250;
+    let t250 = mul_add(s_jaco_j2s6s200_joint_2, -t244, mul_add(t64, t247, t62 * t246));
+    let t251 = mul_add(0.00000000000020682310711021444, -t250, -t248);
     let t252 = jaco_j2s6s200_joint_3_dot * t251;
-    let t253 = t63 * t246 + t65 * t247 - c_jaco_j2s6s200_joint_2 * t244;
+    let t253 = mul_add(c_jaco_j2s6s200_joint_2, -t244, mul_add(t65, t247, t63 * t246));
     let t254 = p.jaco_j2s6s200_joint_3_origin_y * t253;
-    let t255 = s_jaco_j2s6s200_joint_3 * t253 - c_jaco_j2s6s200_joint_3 * t250
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t248;
-    let t256 = s_jaco_j2s6s200_joint_3 * t250 + c_jaco_j2s6s200_joint_3 * t253
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t248;
-    let t257 = 0.0000000000048965888601467475 * t251 + 0.00000000000020682310711021444 * t255
-        - t256;
+    let t255 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t248,
+        mul_add(c_jaco_j2s6s200_joint_3, -t250, s_jaco_j2s6s200_joint_3 * t253),
+    );
+    let t256 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t248,
+        mul_add(c_jaco_j2s6s200_joint_3, t253, s_jaco_j2s6s200_joint_3 * t250),
+    );
+    let t257 = mul_add(
+        0.00000000000020682310711021444,
+        t255,
+        mul_add(0.0000000000048965888601467475, t251, -t256),
+    );
     let t258 = p.jaco_j2s6s200_joint_5_origin_z * t257;
     let t259 = jaco_j2s6s200_joint_4_dot * t257;
-    let t260 = t79 * t255 + t81 * t256 - s_jaco_j2s6s200_joint_4 * t251;
-    let t261 = t80 * t255 + t82 * t256 - c_jaco_j2s6s200_joint_4 * t251;
-    let t262 = 0.0000000000048965888601467475 * t257 - 0.00000000000020682310711021444 * t260
-        + t261;
+    let t260 = mul_add(s_jaco_j2s6s200_joint_4, -t251, mul_add(t81, t256, t79 * t255));
+    let t261 = mul_add(c_jaco_j2s6s200_joint_4, -t251, mul_add(t82, t256, t80 * t255));
+    let t262 = mul_add(
+        0.00000000000020682310711021444,
+        -t260,
+        mul_add(0.0000000000048965888601467475, t257, t261),
+    );
     let t263 = jaco_j2s6s200_joint_5_dot * t262;
-    let t264 = t92 * t260 + t94 * t261 + c_jaco_j2s6s200_joint_5 * t257;
+    let t264 = mul_add(c_jaco_j2s6s200_joint_5, t257, mul_add(t94, t261, t92 * t260));
     let t265 = p.jaco_j2s6s200_joint_6_origin_y * t264;
-    let t266 = t91 * t260 + t93 * t261 + s_jaco_j2s6s200_joint_5 * t257;
-    let t267 = 0.0000000000048965888601467475 * t262 - t264
-        + 0.00000000000020682310711021444 * t266;
+    let t266 = mul_add(s_jaco_j2s6s200_joint_5, t257, mul_add(t93, t261, t91 * t260));
+    let t267 = mul_add(
+        0.00000000000020682310711021444,
+        t266,
+        mul_add(0.0000000000048965888601467475, t262, -t264),
+    );
     let t268 = jaco_j2s6s200_joint_6_dot * t267;
-    let t269 = t11 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t2;
-    let t270 = t26 * t269 + t12 * t25;
+    let t269 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t270 = mul_add(t12, t25, t26 * t269);
     let t271 = p.ur5_shoulder_lift_joint_com_z * t270;
-    let t272 = t25 * t269 + t12 * t27;
-    let t273 = s_ur5_elbow_joint * t272 + c_ur5_elbow_joint * t270;
+    let t272 = mul_add(t12, t27, t25 * t269);
+    let t273 = mul_add(c_ur5_elbow_joint, t270, s_ur5_elbow_joint * t272);
     let t274 = p.ur5_elbow_joint_com_z * t273;
     let t275 = p.ur5_wrist_1_joint_origin_z * t273;
-    let t276 = t41 * (c_ur5_elbow_joint * t272 - s_ur5_elbow_joint * t270) + t40 * t273;
+    let t276 = mul_add(
+        t40,
+        t273,
+        t41 * mul_add(s_ur5_elbow_joint, -t270, c_ur5_elbow_joint * t272),
+    );
     let t277 = p.ur5_wrist_3_joint_origin_z * t276;
     let t278 = ur5_wrist_2_joint_dot * t276;
-    let t279 = c_ur5_shoulder_pan_joint * t2 - t11 * s_ur5_shoulder_pan_joint;
+    let t279 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
     let t280 = p.ur5_shoulder_lift_joint_origin_y * t279;
     let t281 = p.ur5_wrist_2_joint_origin_y * t279;
     let t282 = ur5_shoulder_lift_joint_dot * t279;
@@ -4218,702 +6087,949 @@ pub fn center_of_mass(
     let t285 = t150;
     let t286 = t108;
     let t287 = t49;
-    let t288 = t9 * p.ur5_mount_x + t10 * p.ur5_mount_z - p.ur5_mount_y * t3;
-    let t289 = t11 * p.ur5_mount_x + p.ur5_mount_y * t2 + t12 * p.ur5_mount_z;
+    let t288 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
+    let t289 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
     let t290 = (x + t288) + t17;
     let t291 = (y + t289) + t18;
     let t292 = t290 + t213;
     let t293 = t291 + t280;
-    let t294 = p.ur5_elbow_joint_origin_y * t212 + p.ur5_elbow_joint_origin_z * t203;
-    let t295 = p.ur5_elbow_joint_origin_y * t279 + p.ur5_elbow_joint_origin_z * t270;
+    let t294 = mul_add(p.ur5_elbow_joint_origin_z, t203, p.ur5_elbow_joint_origin_y * t212);
+    let t295 = mul_add(p.ur5_elbow_joint_origin_z, t270, p.ur5_elbow_joint_origin_y * t279);
     let t296 = t292 + t294;
     let t297 = t293 + t295;
     let t298 = t296 + t208;
     let t299 = t297 + t275;
     let t300 = t298 + t214;
     let t301 = t299 + t281;
-    let t302 = t9 * p.jaco_mount_x + t10 * p.jaco_mount_z - p.jaco_mount_y * t3;
-    let t303 = t11 * p.jaco_mount_x + p.jaco_mount_y * t2 + t12 * p.jaco_mount_z;
+    let t302 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
+    let t303 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
     let t304 = (x + t302) + t51;
     let t305 = (y + t303) + t52;
-    let t306 = p.jaco_j2s6s200_joint_2_origin_y * t180 + p.jaco_j2s6s200_joint_2_origin_z * t177;
-    let t307 = p.jaco_j2s6s200_joint_2_origin_y * t247 + p.jaco_j2s6s200_joint_2_origin_z * t244;
+    let t306 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t177,
+        p.jaco_j2s6s200_joint_2_origin_y * t180,
+    );
+    let t307 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t244,
+        p.jaco_j2s6s200_joint_2_origin_y * t247,
+    );
     let t308 = t304 + t306;
     let t309 = t305 + t307;
     let t310 = t308 + t187;
     let t311 = t309 + t254;
-    let t312 = p.jaco_j2s6s200_joint_4_origin_y * t189 + p.jaco_j2s6s200_joint_4_origin_z * t184;
-    let t313 = p.jaco_j2s6s200_joint_4_origin_y * t256 + p.jaco_j2s6s200_joint_4_origin_z * t251;
+    let t312 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t184,
+        p.jaco_j2s6s200_joint_4_origin_y * t189,
+    );
+    let t313 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t251,
+        p.jaco_j2s6s200_joint_4_origin_y * t256,
+    );
     let t314 = t310 + t312;
     let t315 = t311 + t313;
     let t316 = t314 + t191;
     let t317 = t315 + t258;
     let t318 = t316 + t198;
     let t319 = t317 + t265;
-    let t320 = t9 * p.xarm_mount_x + t10 * p.xarm_mount_z;
-    let t321 = t11 * p.xarm_mount_x + t12 * p.xarm_mount_z;
+    let t320 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
+    let t321 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
     let t322 = (x + t320) + t112;
     let t323 = (y + t321) + t113;
     let t324 = t322 + t156;
     let t325 = t323 + t223;
     let t326 = t324 + t164;
     let t327 = t325 + t231;
-    let t328 = p.xarm_joint5_origin_x * t168 + p.xarm_joint5_origin_y * t165;
-    let t329 = p.xarm_joint5_origin_x * t235 + p.xarm_joint5_origin_y * t232;
+    let t328 = mul_add(p.xarm_joint5_origin_y, t165, p.xarm_joint5_origin_x * t168);
+    let t329 = mul_add(p.xarm_joint5_origin_y, t232, p.xarm_joint5_origin_x * t235);
     let t330 = t326 + t328;
     let t331 = t327 + t329;
-    let t332 = p.xarm_joint7_origin_x * t176 + p.xarm_joint7_origin_y * t173;
-    let t333 = p.xarm_joint7_origin_x * t243 + p.xarm_joint7_origin_y * t240;
+    let t332 = mul_add(p.xarm_joint7_origin_y, t173, p.xarm_joint7_origin_x * t176);
+    let t333 = mul_add(p.xarm_joint7_origin_y, t240, p.xarm_joint7_origin_x * t243);
     let t334 = t330 + t332;
     let t335 = t331 + t333;
     let t336 = pitch_dot * t2;
     let t337 = pitch_dot * t3;
-    let t338 = t336 * t0 + t337 * t1;
+    let t338 = mul_add(t337, t1, t336 * t0);
     let t339 = t0 - t337;
     let t340 = t1 + t336;
     let t341 = yaw_dot + t6;
-    let t342 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t336);
-    let t343 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t337);
-    let t344 = t14 * t340 - t289 * t341;
-    let t345 = t288 * t341 - t14 * t339;
-    let t346 = t289 * t339 - t288 * t340;
-    let t347 = t21 * t340 - t341 * t18;
-    let t348 = t341 * t17 - t21 * t339;
-    let t349 = t339 * t18 - t340 * t17;
-    let t350 = ((t14 * t343 - t289 * t338) + (t340 * t346 - t341 * t345))
-        + ((t21 * t343 - t338 * t18) + (t340 * t349 - t341 * t348));
-    let t351 = ((t288 * t338 - t14 * t342) + (t341 * t344 - t339 * t346))
-        + ((t338 * t17 - t21 * t342) + (t341 * t347 - t339 * t349));
-    let t352 = ((t289 * t342 - t288 * t343) + (t339 * t345 - t340 * t344))
-        + ((t342 * t18 - t343 * t17) + (t339 * t348 - t340 * t347));
+    let t342 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t336, t1 * t6));
+    let t343 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t337, -t0 * t6));
+    let t344 = mul_add(t289, -t341, t14 * t340);
+    let t345 = mul_add(t14, -t339, t288 * t341);
+    let t346 = mul_add(t288, -t340, t289 * t339);
+    let t347 = mul_add(t341, -t18, t21 * t340);
+    let t348 = mul_add(t21, -t339, t341 * t17);
+    let t349 = mul_add(t340, -t17, t339 * t18);
+    let t350 = (mul_add(t289, -t338, t14 * t343) + mul_add(t341, -t345, t340 * t346))
+        + (mul_add(t338, -t18, t21 * t343) + mul_add(t341, -t348, t340 * t349));
+    let t351 = (mul_add(t14, -t342, t288 * t338) + mul_add(t339, -t346, t341 * t344))
+        + (mul_add(t21, -t342, t338 * t17) + mul_add(t339, -t349, t341 * t347));
+    let t352 = (mul_add(t288, -t343, t289 * t342) + mul_add(t340, -t344, t339 * t345))
+        + (mul_add(t343, -t17, t342 * t18) + mul_add(t340, -t347, t339 * t348));
     let t353 = ur5_shoulder_pan_joint_dot * t7;
     let t354 = t339 + t15;
     let t355 = t340 + t16;
     let t356 = t341 + t353;
-    let t357 = t342 + (t340 * t353 - t341 * t16);
-    let t358 = t343 + (t341 * t15 - t339 * t353);
-    let t359 = t338 + (t339 * t16 - t340 * t15);
-    let t360 = t355 * t24 - t356 * t280;
-    let t361 = t356 * t213 - t354 * t24;
-    let t362 = t354 * t280 - t355 * t213;
-    let t363 = t350 + ((t358 * t24 - t359 * t280) + (t355 * t362 - t356 * t361));
-    let t364 = t351 + ((t359 * t213 - t357 * t24) + (t356 * t360 - t354 * t362));
-    let t365 = t352 + ((t357 * t280 - t358 * t213) + (t354 * t361 - t355 * t360));
+    let t357 = t342 + mul_add(t341, -t16, t340 * t353);
+    let t358 = t343 + mul_add(t339, -t353, t341 * t15);
+    let t359 = t338 + mul_add(t340, -t15, t339 * t16);
+    let t360 = mul_add(t356, -t280, t355 * t24);
+    let t361 = mul_add(t354, -t24, t356 * t213);
+    let t362 = mul_add(t355, -t213, t354 * t280);
+    let t363 = t350 + (mul_add(t359, -t280, t358 * t24) + mul_add(t356, -t361, t355 * t362));
+    let t364 = t351 + (mul_add(t357, -t24, t359 * t213) + mul_add(t354, -t362, t356 * t360));
+    let t365 = t352 + (mul_add(t358, -t213, t357 * t280) + mul_add(t355, -t360, t354 * t361));
     let t366 = t354 + t215;
     let t367 = t355 + t282;
     let t368 = t356 + t23;
-    let t369 = t357 + (t355 * t23 - t356 * t282);
-    let t370 = t358 + (t356 * t215 - t354 * t23);
-    let t371 = t359 + (t354 * t282 - t355 * t215);
-    let t372 = t35 * t367 - t295 * t368;
-    let t373 = t294 * t368 - t35 * t366;
-    let t374 = t295 * t366 - t294 * t367;
-    let t375 = t363 + ((t35 * t370 - t295 * t371) + (t367 * t374 - t368 * t373));
-    let t376 = t364 + ((t294 * t371 - t35 * t369) + (t368 * t372 - t366 * t374));
-    let t377 = t365 + ((t295 * t369 - t294 * t370) + (t366 * t373 - t367 * t372));
+    let t369 = t357 + mul_add(t356, -t282, t355 * t23);
+    let t370 = t358 + mul_add(t354, -t23, t356 * t215);
+    let t371 = t359 + mul_add(t355, -t215, t354 * t282);
+    let t372 = mul_add(t295, -t368, t35 * t367);
+    let t373 = mul_add(t35, -t366, t294 * t368);
+    let t374 = mul_add(t294, -t367, t295 * t366);
+    let t375 = t363 + (mul_add(t295, -t371, t35 * t370) + mul_add(t368, -t373, t367 * t374));
+    let t376 = t364 + (mul_add(t35, -t369, t294 * t371) + mul_add(t366, -t374, t368 * t372));
+    let t377 = t365 + (mul_add(t294, -t370, t295 * t369) + mul_add(t367, -t372, t366 * t373));
     let t378 = t366 + t216;
     let t379 = t367 + t283;
     let t380 = t368 + t33;
-    let t381 = t369 + (t367 * t33 - t368 * t283);
-    let t382 = t370 + (t368 * t216 - t366 * t33);
-    let t383 = t371 + (t366 * t283 - t367 * t216);
-    let t384 = t379 * t39 - t380 * t275;
-    let t385 = t380 * t208 - t378 * t39;
-    let t386 = t378 * t275 - t379 * t208;
-    let t387 = t375 + ((t382 * t39 - t383 * t275) + (t379 * t386 - t380 * t385));
-    let t388 = t376 + ((t383 * t208 - t381 * t39) + (t380 * t384 - t378 * t386));
-    let t389 = t377 + ((t381 * t275 - t382 * t208) + (t378 * t385 - t379 * t384));
+    let t381 = t369 + mul_add(t368, -t283, t367 * t33);
+    let t382 = t370 + mul_add(t366, -t33, t368 * t216);
+    let t383 = t371 + mul_add(t367, -t216, t366 * t283);
+    let t384 = mul_add(t380, -t275, t379 * t39);
+    let t385 = mul_add(t378, -t39, t380 * t208);
+    let t386 = mul_add(t379, -t208, t378 * t275);
+    let t387 = t375 + (mul_add(t383, -t275, t382 * t39) + mul_add(t380, -t385, t379 * t386));
+    let t388 = t376 + (mul_add(t381, -t39, t383 * t208) + mul_add(t378, -t386, t380 * t384));
+    let t389 = t377 + (mul_add(t382, -t208, t381 * t275) + mul_add(t379, -t384, t378 * t385));
     let t390 = t378 + t217;
     let t391 = t379 + t284;
     let t392 = t380 + t38;
-    let t393 = t381 + (t379 * t38 - t380 * t284);
-    let t394 = t382 + (t380 * t217 - t378 * t38);
-    let t395 = t383 + (t378 * t284 - t379 * t217);
-    let t396 = t391 * t46 - t392 * t281;
-    let t397 = t392 * t214 - t390 * t46;
-    let t398 = t390 * t281 - t391 * t214;
-    let t399 = t387 + ((t394 * t46 - t395 * t281) + (t391 * t398 - t392 * t397));
-    let t400 = t388 + ((t395 * t214 - t393 * t46) + (t392 * t396 - t390 * t398));
-    let t401 = t389 + ((t393 * t281 - t394 * t214) + (t390 * t397 - t391 * t396));
+    let t393 = t381 + mul_add(t380, -t284, t379 * t38);
+    let t394 = t382 + mul_add(t378, -t38, t380 * t217);
+    let t395 = t383 + mul_add(t379, -t217, t378 * t284);
+    let t396 = mul_add(t392, -t281, t391 * t46);
+    let t397 = mul_add(t390, -t46, t392 * t214);
+    let t398 = mul_add(t391, -t214, t390 * t281);
+    let t399 = t387 + (mul_add(t395, -t281, t394 * t46) + mul_add(t392, -t397, t391 * t398));
+    let t400 = t388 + (mul_add(t393, -t46, t395 * t214) + mul_add(t390, -t398, t392 * t396));
+    let t401 = t389 + (mul_add(t394, -t214, t393 * t281) + mul_add(t391, -t396, t390 * t397));
     let t402 = t390 + t211;
     let t403 = t391 + t278;
     let t404 = t392 + t45;
-    let t405 = t393 + (t391 * t45 - t392 * t278);
-    let t406 = t394 + (t392 * t211 - t390 * t45);
-    let t407 = t395 + (t390 * t278 - t391 * t211);
-    let t408 = t403 * t48 - t404 * t277;
-    let t409 = t404 * t210 - t402 * t48;
-    let t410 = t402 * t277 - t403 * t210;
-    let t411 = t50 * t340 - t303 * t341;
-    let t412 = t302 * t341 - t50 * t339;
-    let t413 = t303 * t339 - t302 * t340;
-    let t414 = t60 * t340 - t341 * t52;
-    let t415 = t341 * t51 - t60 * t339;
-    let t416 = t339 * t52 - t340 * t51;
-    let t417 = ((t50 * t343 - t303 * t338) + (t340 * t413 - t341 * t412))
-        + ((t60 * t343 - t338 * t52) + (t340 * t416 - t341 * t415));
-    let t418 = ((t302 * t338 - t50 * t342) + (t341 * t411 - t339 * t413))
-        + ((t338 * t51 - t60 * t342) + (t341 * t414 - t339 * t416));
-    let t419 = ((t303 * t342 - t302 * t343) + (t339 * t412 - t340 * t411))
-        + ((t342 * t52 - t343 * t51) + (t339 * t415 - t340 * t414));
+    let t405 = t393 + mul_add(t392, -t278, t391 * t45);
+    let t406 = t394 + mul_add(t390, -t45, t392 * t211);
+    let t407 = t395 + mul_add(t391, -t211, t390 * t278);
+    let t408 = mul_add(t404, -t277, t403 * t48);
+    let t409 = mul_add(t402, -t48, t404 * t210);
+    let t410 = mul_add(t403, -t210, t402 * t277);
+    let t411 = mul_add(t303, -t341, t50 * t340);
+    let t412 = mul_add(t50, -t339, t302 * t341);
+    let t413 = mul_add(t302, -t340, t303 * t339);
+    let t414 = mul_add(t341, -t52, t60 * t340);
+    let t415 = mul_add(t60, -t339, t341 * t51);
+    let t416 = mul_add(t340, -t51, t339 * t52);
+    let t417 = (mul_add(t303, -t338, t50 * t343) + mul_add(t341, -t412, t340 * t413))
+        + (mul_add(t338, -t52, t60 * t343) + mul_add(t341, -t415, t340 * t416));
+    let t418 = (mul_add(t50, -t342, t302 * t338) + mul_add(t339, -t413, t341 * t411))
+        + (mul_add(t60, -t342, t338 * t51) + mul_add(t339, -t416, t341 * t414));
+    let t419 = (mul_add(t302, -t343, t303 * t342) + mul_add(t340, -t411, t339 * t412))
+        + (mul_add(t343, -t51, t342 * t52) + mul_add(t340, -t414, t339 * t415));
     let t420 = t339 + t178;
     let t421 = t340 + t245;
     let t422 = t341 + t59;
-    let t423 = t342 + (t340 * t59 - t341 * t245);
-    let t424 = t343 + (t341 * t178 - t339 * t59);
-    let t425 = t338 + (t339 * t245 - t340 * t178);
-    let t426 = t70 * t421 - t307 * t422;
-    let t427 = t306 * t422 - t70 * t420;
-    let t428 = t307 * t420 - t306 * t421;
-    let t429 = t417 + ((t70 * t424 - t307 * t425) + (t421 * t428 - t422 * t427));
-    let t430 = t418 + ((t306 * t425 - t70 * t423) + (t422 * t426 - t420 * t428));
-    let t431 = t419 + ((t307 * t423 - t306 * t424) + (t420 * t427 - t421 * t426));
+    let t423 = t342 + mul_add(t341, -t245, t340 * t59);
+    let t424 = t343 + mul_add(t339, -t59, t341 * t178);
+    let t425 = t338 + mul_add(t340, -t178, t339 * t245);
+    let t426 = mul_add(t307, -t422, t70 * t421);
+    let t427 = mul_add(t70, -t420, t306 * t422);
+    let t428 = mul_add(t306, -t421, t307 * t420);
+    let t429 = t417 + (mul_add(t307, -t425, t70 * t424) + mul_add(t422, -t427, t421 * t428));
+    let t430 = t418 + (mul_add(t70, -t423, t306 * t425) + mul_add(t420, -t428, t422 * t426));
+    let t431 = t419 + (mul_add(t306, -t424, t307 * t423) + mul_add(t421, -t426, t420 * t427));
     let t432 = t420 + t182;
     let t433 = t421 + t249;
     let t434 = t422 + t69;
-    let t435 = t423 + (t421 * t69 - t422 * t249);
-    let t436 = t424 + (t422 * t182 - t420 * t69);
-    let t437 = t425 + (t420 * t249 - t421 * t182);
-    let t438 = t433 * t73 - t434 * t254;
-    let t439 = t434 * t187 - t432 * t73;
-    let t440 = t432 * t254 - t433 * t187;
-    let t441 = t429 + ((t436 * t73 - t437 * t254) + (t433 * t440 - t434 * t439));
-    let t442 = t430 + ((t437 * t187 - t435 * t73) + (t434 * t438 - t432 * t440));
-    let t443 = t431 + ((t435 * t254 - t436 * t187) + (t432 * t439 - t433 * t438));
+    let t435 = t423 + mul_add(t422, -t249, t421 * t69);
+    let t436 = t424 + mul_add(t420, -t69, t422 * t182);
+    let t437 = t425 + mul_add(t421, -t182, t420 * t249);
+    let t438 = mul_add(t434, -t254, t433 * t73);
+    let t439 = mul_add(t432, -t73, t434 * t187);
+    let t440 = mul_add(t433, -t187, t432 * t254);
+    let t441 = t429 + (mul_add(t437, -t254, t436 * t73) + mul_add(t434, -t439, t433 * t440));
+    let t442 = t430 + (mul_add(t435, -t73, t437 * t187) + mul_add(t432, -t440, t434 * t438));
+    let t443 = t431 + (mul_add(t436, -t187, t435 * t254) + mul_add(t433, -t438, t432 * t439));
     let t444 = t432 + t185;
     let t445 = t433 + t252;
     let t446 = t434 + t77;
-    let t447 = t435 + (t433 * t77 - t434 * t252);
-    let t448 = t436 + (t434 * t185 - t432 * t77);
-    let t449 = t437 + (t432 * t252 - t433 * t185);
-    let t450 = t87 * t445 - t313 * t446;
-    let t451 = t312 * t446 - t87 * t444;
-    let t452 = t313 * t444 - t312 * t445;
-    let t453 = t441 + ((t87 * t448 - t313 * t449) + (t445 * t452 - t446 * t451));
-    let t454 = t442 + ((t312 * t449 - t87 * t447) + (t446 * t450 - t444 * t452));
-    let t455 = t443 + ((t313 * t447 - t312 * t448) + (t444 * t451 - t445 * t450));
+    let t447 = t435 + mul_add(t434, -t252, t433 * t77);
+    let t448 = t436 + mul_add(t432, -t77, t434 * t185);
+    let t449 = t437 + mul_add(t433, -t185, t432 * t252);
+    let t450 = mul_add(t313, -t446, t87 * t445);
+    let t451 = mul_add(t87, -t444, t312 * t446);
+    let t452 = mul_add(t312, -t445, t313 * t444);
+    let t453 = t441 + (mul_add(t313, -t449, t87 * t448) + mul_add(t446, -t451, t445 * t452));
+    let t454 = t442 + (mul_add(t87, -t447, t312 * t449) + mul_add(t444, -t452, t446 * t450));
+    let t455 = t443 + (mul_add(t312, -t448, t313 * t447) + mul_add(t445, -t450, t444 * t451));
     let t456 = t444 + t192;
     let t457 = t445 + t259;
     let t458 = t446 + t86;
-    let t459 = t447 + (t445 * t86 - t446 * t259);
-    let t460 = t448 + (t446 * t192 - t444 * t86);
-    let t461 = t449 + (t444 * t259 - t445 * t192);
-    let t462 = t457 * t90 - t458 * t258;
-    let t463 = t458 * t191 - t456 * t90;
-    let t464 = t456 * t258 - t457 * t191;
-    let t465 = t453 + ((t460 * t90 - t461 * t258) + (t457 * t464 - t458 * t463));
-    let t466 = t454 + ((t461 * t191 - t459 * t90) + (t458 * t462 - t456 * t464));
-    let t467 = t455 + ((t459 * t258 - t460 * t191) + (t456 * t463 - t457 * t462));
+    let t459 = t447 + mul_add(t446, -t259, t445 * t86);
+    let t460 = t448 + mul_add(t444, -t86, t446 * t192);
+    let t461 = t449 + mul_add(t445, -t192, t444 * t259);
+    let t462 = mul_add(t458, -t258, t457 * t90);
+    let t463 = mul_add(t456, -t90, t458 * t191);
+    let t464 = mul_add(t457, -t191, t456 * t258);
+    let t465 = t453 + (mul_add(t461, -t258, t460 * t90) + mul_add(t458, -t463, t457 * t464));
+    let t466 = t454 + (mul_add(t459, -t90, t461 * t191) + mul_add(t456, -t464, t458 * t462));
+    let t467 = t455 + (mul_add(t460, -t191, t459 * t258) + mul_add(t457, -t462, t456 * t463));
     let t468 = t456 + t196;
     let t469 = t457 + t263;
     let t470 = t458 + t98;
-    let t471 = t459 + (t457 * t98 - t458 * t263);
-    let t472 = t460 + (t458 * t196 - t456 * t98);
-    let t473 = t461 + (t456 * t263 - t457 * t196);
-    let t474 = t469 * t100 - t470 * t265;
-    let t475 = t470 * t198 - t468 * t100;
-    let t476 = t468 * t265 - t469 * t198;
+    let t471 = t459 + mul_add(t458, -t263, t457 * t98);
+    let t472 = t460 + mul_add(t456, -t98, t458 * t196);
+    let t473 = t461 + mul_add(t457, -t196, t456 * t263);
+    let t474 = mul_add(t470, -t265, t469 * t100);
+    let t475 = mul_add(t468, -t100, t470 * t198);
+    let t476 = mul_add(t469, -t198, t468 * t265);
     let t477 = t468 + t201;
     let t478 = t469 + t268;
     let t479 = t470 + t106;
-    let t480 = t471 + (t469 * t106 - t470 * t268);
-    let t481 = t472 + (t470 * t201 - t468 * t106);
-    let t482 = t473 + (t468 * t268 - t469 * t201);
-    let t483 = t109 * t340 - t321 * t341;
-    let t484 = t320 * t341 - t109 * t339;
-    let t485 = t321 * t339 - t320 * t340;
-    let t486 = t116 * t340 - t341 * t113;
-    let t487 = t341 * t112 - t116 * t339;
-    let t488 = t339 * t113 - t340 * t112;
-    let t489 = ((t109 * t343 - t321 * t338) + (t340 * t485 - t341 * t484))
-        + ((t116 * t343 - t338 * t113) + (t340 * t488 - t341 * t487));
-    let t490 = ((t320 * t338 - t109 * t342) + (t341 * t483 - t339 * t485))
-        + ((t338 * t112 - t116 * t342) + (t341 * t486 - t339 * t488));
-    let t491 = ((t321 * t342 - t320 * t343) + (t339 * t484 - t340 * t483))
-        + ((t342 * t113 - t343 * t112) + (t339 * t487 - t340 * t486));
+    let t480 = t471 + mul_add(t470, -t268, t469 * t106);
+    let t481 = t472 + mul_add(t468, -t106, t470 * t201);
+    let t482 = t473 + mul_add(t469, -t201, t468 * t268);
+    let t483 = mul_add(t321, -t341, t109 * t340);
+    let t484 = mul_add(t109, -t339, t320 * t341);
+    let t485 = mul_add(t320, -t340, t321 * t339);
+    let t486 = mul_add(t341, -t113, t116 * t340);
+    let t487 = mul_add(t116, -t339, t341 * t112);
+    let t488 = mul_add(t340, -t112, t339 * t113);
+    let t489 = (mul_add(t321, -t338, t109 * t343) + mul_add(t341, -t484, t340 * t485))
+        + (mul_add(t338, -t113, t116 * t343) + mul_add(t341, -t487, t340 * t488));
+    let t490 = (mul_add(t109, -t342, t320 * t338) + mul_add(t339, -t485, t341 * t483))
+        + (mul_add(t116, -t342, t338 * t112) + mul_add(t339, -t488, t341 * t486));
+    let t491 = (mul_add(t320, -t343, t321 * t342) + mul_add(t340, -t483, t339 * t484))
+        + (mul_add(t343, -t112, t342 * t113) + mul_add(t340, -t486, t339 * t487));
     let t492 = xarm_joint1_dot * t7;
     let t493 = t339 + t110;
     let t494 = t340 + t111;
     let t495 = t341 + t492;
-    let t496 = t342 + (t340 * t492 - t341 * t111);
-    let t497 = t343 + (t341 * t110 - t339 * t492);
-    let t498 = t338 + (t339 * t111 - t340 * t110);
+    let t496 = t342 + mul_add(t341, -t111, t340 * t492);
+    let t497 = t343 + mul_add(t339, -t492, t341 * t110);
+    let t498 = t338 + mul_add(t340, -t110, t339 * t111);
     let t499 = t493 + t153;
     let t500 = t494 + t220;
     let t501 = t495 + t121;
-    let t502 = t496 + (t494 * t121 - t495 * t220);
-    let t503 = t497 + (t495 * t153 - t493 * t121);
-    let t504 = t498 + (t493 * t220 - t494 * t153);
-    let t505 = t500 * t122 - t501 * t223;
-    let t506 = t501 * t156 - t499 * t122;
-    let t507 = t499 * t223 - t500 * t156;
-    let t508 = t489 + ((t503 * t122 - t504 * t223) + (t500 * t507 - t501 * t506));
-    let t509 = t490 + ((t504 * t156 - t502 * t122) + (t501 * t505 - t499 * t507));
-    let t510 = t491 + ((t502 * t223 - t503 * t156) + (t499 * t506 - t500 * t505));
+    let t502 = t496 + mul_add(t495, -t220, t494 * t121);
+    let t503 = t497 + mul_add(t493, -t121, t495 * t153);
+    let t504 = t498 + mul_add(t494, -t153, t493 * t220);
+    let t505 = mul_add(t501, -t223, t500 * t122);
+    let t506 = mul_add(t499, -t122, t501 * t156);
+    let t507 = mul_add(t500, -t156, t499 * t223);
+    let t508 = t489 + (mul_add(t504, -t223, t503 * t122) + mul_add(t501, -t506, t500 * t507));
+    let t509 = t490 + (mul_add(t502, -t122, t504 * t156) + mul_add(t499, -t507, t501 * t505));
+    let t510 = t491 + (mul_add(t503, -t156, t502 * t223) + mul_add(t500, -t505, t499 * t506));
     let t511 = t499 + t158;
     let t512 = t500 + t225;
     let t513 = t501 + t126;
-    let t514 = t502 + (t500 * t126 - t501 * t225);
-    let t515 = t503 + (t501 * t158 - t499 * t126);
-    let t516 = t504 + (t499 * t225 - t500 * t158);
-    let t517 = t512 * t129 - t513 * t231;
-    let t518 = t513 * t164 - t511 * t129;
-    let t519 = t511 * t231 - t512 * t164;
-    let t520 = t508 + ((t515 * t129 - t516 * t231) + (t512 * t519 - t513 * t518));
-    let t521 = t509 + ((t516 * t164 - t514 * t129) + (t513 * t517 - t511 * t519));
-    let t522 = t510 + ((t514 * t231 - t515 * t164) + (t511 * t518 - t512 * t517));
+    let t514 = t502 + mul_add(t501, -t225, t500 * t126);
+    let t515 = t503 + mul_add(t499, -t126, t501 * t158);
+    let t516 = t504 + mul_add(t500, -t158, t499 * t225);
+    let t517 = mul_add(t513, -t231, t512 * t129);
+    let t518 = mul_add(t511, -t129, t513 * t164);
+    let t519 = mul_add(t512, -t164, t511 * t231);
+    let t520 = t508 + (mul_add(t516, -t231, t515 * t129) + mul_add(t513, -t518, t512 * t519));
+    let t521 = t509 + (mul_add(t514, -t129, t516 * t164) + mul_add(t511, -t519, t513 * t517));
+    let t522 = t510 + (mul_add(t515, -t164, t514 * t231) + mul_add(t512, -t517, t511 * t518));
     let t523 = t511 + t162;
     let t524 = t512 + t229;
     let t525 = t513 + t133;
-    let t526 = t514 + (t512 * t133 - t513 * t229);
-    let t527 = t515 + (t513 * t162 - t511 * t133);
-    let t528 = t516 + (t511 * t229 - t512 * t162);
-    let t529 = t139 * t524 - t329 * t525;
-    let t530 = t328 * t525 - t139 * t523;
-    let t531 = t329 * t523 - t328 * t524;
-    let t532 = t520 + ((t139 * t527 - t329 * t528) + (t524 * t531 - t525 * t530));
-    let t533 = t521 + ((t328 * t528 - t139 * t526) + (t525 * t529 - t523 * t531));
-    let t534 = t522 + ((t329 * t526 - t328 * t527) + (t523 * t530 - t524 * t529));
+    let t526 = t514 + mul_add(t513, -t229, t512 * t133);
+    let t527 = t515 + mul_add(t511, -t133, t513 * t162);
+    let t528 = t516 + mul_add(t512, -t162, t511 * t229);
+    let t529 = mul_add(t329, -t525, t139 * t524);
+    let t530 = mul_add(t139, -t523, t328 * t525);
+    let t531 = mul_add(t328, -t524, t329 * t523);
+    let t532 = t520 + (mul_add(t329, -t528, t139 * t527) + mul_add(t525, -t530, t524 * t531));
+    let t533 = t521 + (mul_add(t139, -t526, t328 * t528) + mul_add(t523, -t531, t525 * t529));
+    let t534 = t522 + (mul_add(t328, -t527, t329 * t526) + mul_add(t524, -t529, t523 * t530));
     let t535 = t523 + t167;
     let t536 = t524 + t234;
     let t537 = t525 + t138;
-    let t538 = t526 + (t524 * t138 - t525 * t234);
-    let t539 = t527 + (t525 * t167 - t523 * t138);
-    let t540 = t528 + (t523 * t234 - t524 * t167);
+    let t538 = t526 + mul_add(t525, -t234, t524 * t138);
+    let t539 = t527 + mul_add(t523, -t138, t525 * t167);
+    let t540 = t528 + mul_add(t524, -t167, t523 * t234);
     let t541 = t535 + t171;
     let t542 = t536 + t238;
     let t543 = t537 + t145;
-    let t544 = t538 + (t536 * t145 - t537 * t238);
-    let t545 = t539 + (t537 * t171 - t535 * t145);
-    let t546 = t540 + (t535 * t238 - t536 * t171);
-    let t547 = t148 * t542 - t333 * t543;
-    let t548 = t332 * t543 - t148 * t541;
-    let t549 = t333 * t541 - t332 * t542;
+    let t544 = t538 + mul_add(t537, -t238, t536 * t145);
+    let t545 = t539 + mul_add(t535, -t145, t537 * t171);
+    let t546 = t540 + mul_add(t536, -t171, t535 * t238);
+    let t547 = mul_add(t333, -t543, t148 * t542);
+    let t548 = mul_add(t148, -t541, t332 * t543);
+    let t549 = mul_add(t332, -t542, t333 * t541);
     let t550 = t541 + t175;
     let t551 = t542 + t242;
     let t552 = t543 + t147;
-    let t553 = t544 + (t542 * t147 - t543 * t242);
-    let t554 = t545 + (t543 * t175 - t541 * t147);
-    let t555 = t546 + (t541 * t242 - t542 * t175);
+    let t553 = t544 + mul_add(t543, -t242, t542 * t147);
+    let t554 = t545 + mul_add(t541, -t147, t543 * t175);
+    let t555 = t546 + mul_add(t542, -t175, t541 * t242);
     let t556 = p.ur5_shoulder_lift_joint_mass * (t292 + t204);
-    let t557 = p.ur5_shoulder_pan_joint_mass * t290 + t556;
+    let t557 = mul_add(p.ur5_shoulder_pan_joint_mass, t290, t556);
     let t558 = p.ur5_shoulder_lift_joint_mass * (t293 + t271);
-    let t559 = p.ur5_shoulder_pan_joint_mass * t291 + t558;
+    let t559 = mul_add(p.ur5_shoulder_pan_joint_mass, t291, t558);
     let t560 = p.ur5_shoulder_lift_joint_mass * (t30 + t32);
-    let t561 = t22 * p.ur5_shoulder_pan_joint_mass + t560;
-    let t562 = t367 * t32 - t368 * t271;
-    let t563 = t368 * t204 - t366 * t32;
-    let t564 = t366 * t271 - t367 * t204;
-    let t565 = t379 * t37 - t380 * t274;
-    let t566 = t380 * t207 - t378 * t37;
-    let t567 = t378 * t274 - t379 * t207;
+    let t561 = mul_add(t22, p.ur5_shoulder_pan_joint_mass, t560);
+    let t562 = mul_add(t368, -t271, t367 * t32);
+    let t563 = mul_add(t366, -t32, t368 * t204);
+    let t564 = mul_add(t367, -t204, t366 * t271);
+    let t565 = mul_add(t380, -t274, t379 * t37);
+    let t566 = mul_add(t378, -t37, t380 * t207);
+    let t567 = mul_add(t379, -t207, t378 * t274);
     let t568 = p.ur5_wrist_1_joint_mass * t298;
-    let t569 = p.ur5_elbow_joint_mass * (t296 + t207) + t568;
+    let t569 = mul_add(p.ur5_elbow_joint_mass, t296 + t207, t568);
     let t570 = p.ur5_wrist_1_joint_mass * t299;
-    let t571 = p.ur5_elbow_joint_mass * (t297 + t274) + t570;
+    let t571 = mul_add(p.ur5_elbow_joint_mass, t297 + t274, t570);
     let t572 = t43 * p.ur5_wrist_1_joint_mass;
-    let t573 = p.ur5_elbow_joint_mass * (t36 + t37) + t572;
-    let t574 = p.ur5_wrist_2_joint_mass * t300 + p.ur5_wrist_3_joint_mass * (t300 + t210);
-    let t575 = p.ur5_wrist_2_joint_mass * t301 + p.ur5_wrist_3_joint_mass * (t301 + t277);
-    let t576 = t47 * p.ur5_wrist_2_joint_mass + (t47 + t48) * p.ur5_wrist_3_joint_mass;
-    let t577 = p.jaco_j2s6s200_joint_1_com_y * t180 + p.jaco_j2s6s200_joint_1_com_z * t177;
-    let t578 = p.jaco_j2s6s200_joint_1_com_y * t247 + p.jaco_j2s6s200_joint_1_com_z * t244;
-    let t579 = t57 * p.jaco_j2s6s200_joint_1_com_y + t58 * p.jaco_j2s6s200_joint_1_com_z;
-    let t580 = t421 * t579 - t422 * t578;
-    let t581 = t422 * t577 - t420 * t579;
-    let t582 = t420 * t578 - t421 * t577;
-    let t583 = p.jaco_j2s6s200_joint_2_com_y * t186 + p.jaco_j2s6s200_joint_2_com_z * t181;
-    let t584 = p.jaco_j2s6s200_joint_2_com_y * t253 + p.jaco_j2s6s200_joint_2_com_z * t248;
-    let t585 = t67 * p.jaco_j2s6s200_joint_2_com_y + t68 * p.jaco_j2s6s200_joint_2_com_z;
+    let t573 = mul_add(p.ur5_elbow_joint_mass, t36 + t37, t572);
+    let t574 = mul_add(p.ur5_wrist_3_joint_mass, t300 + t210, p.ur5_wrist_2_joint_mass * t300);
+    let t575 = mul_add(p.ur5_wrist_3_joint_mass, t301 + t277, p.ur5_wrist_2_joint_mass * t301);
+    let t576 = mul_add(t47 + t48, p.ur5_wrist_3_joint_mass, t47 * p.ur5_wrist_2_joint_mass);
+    let t577 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t177, p.jaco_j2s6s200_joint_1_com_y * t180);
+    let t578 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t244, p.jaco_j2s6s200_joint_1_com_y * t247);
+    let t579 = mul_add(t58, p.jaco_j2s6s200_joint_1_com_z, t57 * p.jaco_j2s6s200_joint_1_com_y);
+    let t580 = mul_add(t422, -t578, t421 * t579);
+    let t581 = mul_add(t420, -t579, t422 * t577);
+    let t582 = mul_add(t421, -t577, t420 * t578);
+    let t583 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t181, p.jaco_j2s6s200_joint_2_com_y * t186);
+    let t584 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t248, p.jaco_j2s6s200_joint_2_com_y * t253);
+    let t585 = mul_add(t68, p.jaco_j2s6s200_joint_2_com_z, t67 * p.jaco_j2s6s200_joint_2_com_y);
     let t586 = p.jaco_j2s6s200_joint_2_mass * (t308 + t583);
-    let t587 = p.jaco_j2s6s200_joint_1_mass * (t304 + t577) + t586;
+    let t587 = mul_add(p.jaco_j2s6s200_joint_1_mass, t304 + t577, t586);
     let t588 = p.jaco_j2s6s200_joint_2_mass * (t309 + t584);
-    let t589 = p.jaco_j2s6s200_joint_1_mass * (t305 + t578) + t588;
+    let t589 = mul_add(p.jaco_j2s6s200_joint_1_mass, t305 + t578, t588);
     let t590 = p.jaco_j2s6s200_joint_2_mass * (t71 + t585);
-    let t591 = p.jaco_j2s6s200_joint_1_mass * (t61 + t579) + t590;
-    let t592 = t433 * t585 - t434 * t584;
-    let t593 = t434 * t583 - t432 * t585;
-    let t594 = t432 * t584 - t433 * t583;
-    let t595 = p.jaco_j2s6s200_joint_3_com_y * t189 + p.jaco_j2s6s200_joint_3_com_z * t184;
-    let t596 = p.jaco_j2s6s200_joint_3_com_y * t256 + p.jaco_j2s6s200_joint_3_com_z * t251;
-    let t597 = t75 * p.jaco_j2s6s200_joint_3_com_y + t76 * p.jaco_j2s6s200_joint_3_com_z;
-    let t598 = t445 * t597 - t446 * t596;
-    let t599 = t446 * t595 - t444 * t597;
-    let t600 = t444 * t596 - t445 * t595;
-    let t601 = p.jaco_j2s6s200_joint_4_com_y * t194 + p.jaco_j2s6s200_joint_4_com_z * t190;
-    let t602 = p.jaco_j2s6s200_joint_4_com_y * t261 + p.jaco_j2s6s200_joint_4_com_z * t257;
-    let t603 = t84 * p.jaco_j2s6s200_joint_4_com_y + t85 * p.jaco_j2s6s200_joint_4_com_z;
+    let t591 = mul_add(p.jaco_j2s6s200_joint_1_mass, t61 + t579, t590);
+    let t592 = mul_add(t434, -t584, t433 * t585);
+    let t593 = mul_add(t432, -t585, t434 * t583);
+    let t594 = mul_add(t433, -t583, t432 * t584);
+    let t595 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t184, p.jaco_j2s6s200_joint_3_com_y * t189);
+    let t596 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t251, p.jaco_j2s6s200_joint_3_com_y * t256);
+    let t597 = mul_add(t76, p.jaco_j2s6s200_joint_3_com_z, t75 * p.jaco_j2s6s200_joint_3_com_y);
+    let t598 = mul_add(t446, -t596, t445 * t597);
+    let t599 = mul_add(t444, -t597, t446 * t595);
+    let t600 = mul_add(t445, -t595, t444 * t596);
+    let t601 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t190, p.jaco_j2s6s200_joint_4_com_y * t194);
+    let t602 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t257, p.jaco_j2s6s200_joint_4_com_y * t261);
+    let t603 = mul_add(t85, p.jaco_j2s6s200_joint_4_com_z, t84 * p.jaco_j2s6s200_joint_4_com_y);
     let t604 = p.jaco_j2s6s200_joint_4_mass * (t314 + t601);
-    let t605 = p.jaco_j2s6s200_joint_3_mass * (t310 + t595) + t604;
+    let t605 = mul_add(p.jaco_j2s6s200_joint_3_mass, t310 + t595, t604);
     let t606 = p.jaco_j2s6s200_joint_4_mass * (t315 + t602);
-    let t607 = p.jaco_j2s6s200_joint_3_mass * (t311 + t596) + t606;
+    let t607 = mul_add(p.jaco_j2s6s200_joint_3_mass, t311 + t596, t606);
     let t608 = p.jaco_j2s6s200_joint_4_mass * (t88 + t603);
-    let t609 = p.jaco_j2s6s200_joint_3_mass * (t78 + t597) + t608;
-    let t610 = t457 * t603 - t458 * t602;
-    let t611 = t458 * t601 - t456 * t603;
-    let t612 = t456 * t602 - t457 * t601;
-    let t613 = p.jaco_j2s6s200_joint_5_com_y * t197 + p.jaco_j2s6s200_joint_5_com_z * t195;
-    let t614 = p.jaco_j2s6s200_joint_5_com_y * t264 + p.jaco_j2s6s200_joint_5_com_z * t262;
-    let t615 = t96 * p.jaco_j2s6s200_joint_5_com_y + t97 * p.jaco_j2s6s200_joint_5_com_z;
-    let t616 = t469 * t615 - t470 * t614;
-    let t617 = t470 * t613 - t468 * t615;
-    let t618 = t468 * t614 - t469 * t613;
-    let t619 = p.jaco_j2s6s200_joint_6_com_x * (t101 * t199 + t103 * t197
-            - s_jaco_j2s6s200_joint_6 * t195)
-        + p.jaco_j2s6s200_joint_6_com_y * (t102 * t199 + t104 * t197
-                - c_jaco_j2s6s200_joint_6 * t195)
-        + p.jaco_j2s6s200_joint_6_com_z * t200;
-    let t620 = p.jaco_j2s6s200_joint_6_com_x * (t101 * t266 + t103 * t264
-            - s_jaco_j2s6s200_joint_6 * t262)
-        + p.jaco_j2s6s200_joint_6_com_y * (t102 * t266 + t104 * t264
-                - c_jaco_j2s6s200_joint_6 * t262)
-        + p.jaco_j2s6s200_joint_6_com_z * t267;
-    let t621 = (t95 * t101 + t96 * t103 - t97 * s_jaco_j2s6s200_joint_6) * p.jaco_j2s6s200_joint_6_com_x
-        + (t95 * t102 + t96 * t104 - t97 * c_jaco_j2s6s200_joint_6) * p.jaco_j2s6s200_joint_6_com_y
-        + t105 * p.jaco_j2s6s200_joint_6_com_z;
+    let t609 = mul_add(p.jaco_j2s6s200_joint_3_mass, t78 + t597, t608);
+    let t610 = mul_add(t458, -t602, t457 * t603);
+    let t611 = mul_add(t456, -t603, t458 * t601);
+    let t612 = mul_add(t457, -t601, t456 * t602);
+    let t613 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t195, p.jaco_j2s6s200_joint_5_com_y * t197);
+    let t614 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t262, p.jaco_j2s6s200_joint_5_com_y * t264);
+    let t615 = mul_add(t97, p.jaco_j2s6s200_joint_5_com_z, t96 * p.jaco_j2s6s200_joint_5_com_y);
+    let t616 = mul_add(t470, -t614, t469 * t615);
+    let t617 = mul_add(t468, -t615, t470 * t613);
+    let t618 = mul_add(t469, -t613, t468 * t614);
+    let t619 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        t200,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            mul_add(c_jaco_j2s6s200_joint_6, -t195, mul_add(t104, t197, t102 * t199)),
+            p.jaco_j2s6s200_joint_6_com_x * mul_add(
+                s_jaco_j2s6s200_joint_6,
+                -t195,
+                mul_add(t103, t197, t101 * t199),
+            ),
+        ),
+    );
+    let t620 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        t267,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            mul_add(c_jaco_j2s6s200_joint_6, -t262, mul_add(t104, t264, t102 * t266)),
+            p.jaco_j2s6s200_joint_6_com_x * mul_add(
+                s_jaco_j2s6s200_joint_6,
+                -t262,
+                mul_add(t103, t264, t101 * t266),
+            ),
+        ),
+    );
+    let t621 = mul_add(
+        t105,
+        p.jaco_j2s6s200_joint_6_com_z,
+        mul_add(
+            mul_add(t97, -c_jaco_j2s6s200_joint_6, mul_add(t96, t104, t95 * t102)),
+            p.jaco_j2s6s200_joint_6_com_y,
+            mul_add(
+                t97,
+                -s_jaco_j2s6s200_joint_6,
+                mul_add(t96, t103, t95 * t101),
+            ) * p.jaco_j2s6s200_joint_6_com_x,
+        ),
+    );
     let t622 = p.jaco_j2s6s200_joint_6_mass * (t318 + t619);
-    let t623 = p.jaco_j2s6s200_joint_5_mass * (t316 + t613) + t622;
+    let t623 = mul_add(p.jaco_j2s6s200_joint_5_mass, t316 + t613, t622);
     let t624 = p.jaco_j2s6s200_joint_6_mass * (t319 + t620);
-    let t625 = p.jaco_j2s6s200_joint_5_mass * (t317 + t614) + t624;
+    let t625 = mul_add(p.jaco_j2s6s200_joint_5_mass, t317 + t614, t624);
     let t626 = p.jaco_j2s6s200_joint_6_mass * (t107 + t621);
-    let t627 = p.jaco_j2s6s200_joint_5_mass * (t99 + t615) + t626;
-    let t628 = t478 * t621 - t479 * t620;
-    let t629 = t479 * t619 - t477 * t621;
-    let t630 = t477 * t620 - t478 * t619;
-    let t631 = p.xarm_joint1_com_x * t154 + p.xarm_joint1_com_y * t151 + t10 * p.xarm_joint1_com_z;
-    let t632 = p.xarm_joint1_com_x * t221 + p.xarm_joint1_com_y * t218 + t12 * p.xarm_joint1_com_z;
-    let t633 = t114 * p.xarm_joint1_com_x + t115 * p.xarm_joint1_com_y + p.xarm_joint1_com_z * t7;
+    let t627 = mul_add(p.jaco_j2s6s200_joint_5_mass, t99 + t615, t626);
+    let t628 = mul_add(t479, -t620, t478 * t621);
+    let t629 = mul_add(t477, -t621, t479 * t619);
+    let t630 = mul_add(t478, -t619, t477 * t620);
+    let t631 = mul_add(
+        t10,
+        p.xarm_joint1_com_z,
+        mul_add(p.xarm_joint1_com_y, t151, p.xarm_joint1_com_x * t154),
+    );
+    let t632 = mul_add(
+        t12,
+        p.xarm_joint1_com_z,
+        mul_add(p.xarm_joint1_com_y, t218, p.xarm_joint1_com_x * t221),
+    );
+    let t633 = mul_add(
+        p.xarm_joint1_com_z,
+        t7,
+        mul_add(t115, p.xarm_joint1_com_y, t114 * p.xarm_joint1_com_x),
+    );
     let t634 = p.xarm_joint1_mass * (t322 + t631);
     let t635 = p.xarm_joint1_mass * (t323 + t632);
     let t636 = p.xarm_joint1_mass * (t117 + t633);
-    let t637 = t494 * t633 - t495 * t632;
-    let t638 = t495 * t631 - t493 * t633;
-    let t639 = t493 * t632 - t494 * t631;
-    let t640 = p.xarm_joint2_com_x * t159 + p.xarm_joint2_com_y * t155 + p.xarm_joint2_com_z * t152;
-    let t641 = p.xarm_joint2_com_x * t226 + p.xarm_joint2_com_y * t222 + p.xarm_joint2_com_z * t219;
-    let t642 = t118 * p.xarm_joint2_com_x + t119 * p.xarm_joint2_com_y + t120 * p.xarm_joint2_com_z;
-    let t643 = t500 * t642 - t501 * t641;
-    let t644 = t501 * t640 - t499 * t642;
-    let t645 = t499 * t641 - t500 * t640;
-    let t646 = p.xarm_joint3_com_x * t163 + p.xarm_joint3_com_y * t160 + p.xarm_joint3_com_z * t157;
-    let t647 = p.xarm_joint3_com_x * t230 + p.xarm_joint3_com_y * t227 + p.xarm_joint3_com_z * t224;
-    let t648 = t123 * p.xarm_joint3_com_x + t124 * p.xarm_joint3_com_y + t125 * p.xarm_joint3_com_z;
+    let t637 = mul_add(t495, -t632, t494 * t633);
+    let t638 = mul_add(t493, -t633, t495 * t631);
+    let t639 = mul_add(t494, -t631, t493 * t632);
+    let t640 = mul_add(
+        p.xarm_joint2_com_z,
+        t152,
+        mul_add(p.xarm_joint2_com_y, t155, p.xarm_joint2_com_x * t159),
+    );
+    let t641 = mul_add(
+        p.xarm_joint2_com_z,
+        t219,
+        mul_add(p.xarm_joint2_com_y, t222, p.xarm_joint2_com_x * t226),
+    );
+    let t642 = mul_add(
+        t120,
+        p.xarm_joint2_com_z,
+        mul_add(t119, p.xarm_joint2_com_y, t118 * p.xarm_joint2_com_x),
+    );
+    let t643 = mul_add(t501, -t641, t500 * t642);
+    let t644 = mul_add(t499, -t642, t501 * t640);
+    let t645 = mul_add(t500, -t640, t499 * t641);
+    let t646 = mul_add(
+        p.xarm_joint3_com_z,
+        t157,
+        mul_add(p.xarm_joint3_com_y, t160, p.xarm_joint3_com_x * t163),
+    );
+    let t647 = mul_add(
+        p.xarm_joint3_com_z,
+        t224,
+        mul_add(p.xarm_joint3_com_y, t227, p.xarm_joint3_com_x * t230),
+    );
+    let t648 = mul_add(
+        t125,
+        p.xarm_joint3_com_z,
+        mul_add(t124, p.xarm_joint3_com_y, t123 * p.xarm_joint3_com_x),
+    );
     let t649 = p.xarm_joint3_mass * (t324 + t646);
-    let t650 = p.xarm_joint2_mass * (t322 + t640) + t649;
+    let t650 = mul_add(p.xarm_joint2_mass, t322 + t640, t649);
     let t651 = p.xarm_joint3_mass * (t325 + t647);
-    let t652 = p.xarm_joint2_mass * (t323 + t641) + t651;
+    let t652 = mul_add(p.xarm_joint2_mass, t323 + t641, t651);
     let t653 = p.xarm_joint3_mass * (t127 + t648);
-    let t654 = p.xarm_joint2_mass * (t117 + t642) + t653;
-    let t655 = t512 * t648 - t513 * t647;
-    let t656 = t513 * t646 - t511 * t648;
-    let t657 = t511 * t647 - t512 * t646;
-    let t658 = p.xarm_joint4_com_x * t168 + p.xarm_joint4_com_y * t165 + p.xarm_joint4_com_z * t161;
-    let t659 = p.xarm_joint4_com_x * t235 + p.xarm_joint4_com_y * t232 + p.xarm_joint4_com_z * t228;
-    let t660 = t130 * p.xarm_joint4_com_x + t131 * p.xarm_joint4_com_y + t132 * p.xarm_joint4_com_z;
-    let t661 = t524 * t660 - t525 * t659;
-    let t662 = t525 * t658 - t523 * t660;
-    let t663 = t523 * t659 - t524 * t658;
-    let t664 = p.xarm_joint5_com_x * t172 + p.xarm_joint5_com_y * t169 + p.xarm_joint5_com_z * t166;
-    let t665 = p.xarm_joint5_com_x * t239 + p.xarm_joint5_com_y * t236 + p.xarm_joint5_com_z * t233;
-    let t666 = t135 * p.xarm_joint5_com_x + t136 * p.xarm_joint5_com_y + t137 * p.xarm_joint5_com_z;
+    let t654 = mul_add(p.xarm_joint2_mass, t117 + t642, t653);
+    let t655 = mul_add(t513, -t647, t512 * t648);
+    let t656 = mul_add(t511, -t648, t513 * t646);
+    let t657 = mul_add(t512, -t646, t511 * t647);
+    let t658 = mul_add(
+        p.xarm_joint4_com_z,
+        t161,
+        mul_add(p.xarm_joint4_com_y, t165, p.xarm_joint4_com_x * t168),
+    );
+    let t659 = mul_add(
+        p.xarm_joint4_com_z,
+        t228,
+        mul_add(p.xarm_joint4_com_y, t232, p.xarm_joint4_com_x * t235),
+    );
+    let t660 = mul_add(
+        t132,
+        p.xarm_joint4_com_z,
+        mul_add(t131, p.xarm_joint4_com_y, t130 * p.xarm_joint4_com_x),
+    );
+    let t661 = mul_add(t525, -t659, t524 * t660);
+    let t662 = mul_add(t523, -t660, t525 * t658);
+    let t663 = mul_add(t524, -t658, t523 * t659);
+    let t664 = mul_add(
+        p.xarm_joint5_com_z,
+        t166,
+        mul_add(p.xarm_joint5_com_y, t169, p.xarm_joint5_com_x * t172),
+    );
+    let t665 = mul_add(
+        p.xarm_joint5_com_z,
+        t233,
+        mul_add(p.xarm_joint5_com_y, t236, p.xarm_joint5_com_x * t239),
+    );
+    let t666 = mul_add(
+        t137,
+        p.xarm_joint5_com_z,
+        mul_add(t136, p.xarm_joint5_com_y, t135 * p.xarm_joint5_com_x),
+    );
     let t667 = p.xarm_joint5_mass * (t330 + t664);
-    let t668 = p.xarm_joint4_mass * (t326 + t658) + t667;
+    let t668 = mul_add(p.xarm_joint4_mass, t326 + t658, t667);
     let t669 = p.xarm_joint5_mass * (t331 + t665);
-    let t670 = p.xarm_joint4_mass * (t327 + t659) + t669;
+    let t670 = mul_add(p.xarm_joint4_mass, t327 + t659, t669);
     let t671 = p.xarm_joint5_mass * (t140 + t666);
-    let t672 = p.xarm_joint4_mass * (t134 + t660) + t671;
-    let t673 = t536 * t666 - t537 * t665;
-    let t674 = t537 * t664 - t535 * t666;
-    let t675 = t535 * t665 - t536 * t664;
-    let t676 = p.xarm_joint6_com_x * t176 + p.xarm_joint6_com_y * t173 + p.xarm_joint6_com_z * t170;
-    let t677 = p.xarm_joint6_com_x * t243 + p.xarm_joint6_com_y * t240 + p.xarm_joint6_com_z * t237;
-    let t678 = t142 * p.xarm_joint6_com_x + t143 * p.xarm_joint6_com_y + t144 * p.xarm_joint6_com_z;
-    let t679 = t542 * t678 - t543 * t677;
-    let t680 = t543 * t676 - t541 * t678;
-    let t681 = t541 * t677 - t542 * t676;
-    let t682 = p.xarm_joint7_com_y * (-s_xarm_joint7 * t176
-            - 0.000003673205103346574 * c_xarm_joint7 * t173
-            - 0.9999999999932537 * c_xarm_joint7 * t170)
-        + p.xarm_joint7_com_z * t174;
-    let t683 = p.xarm_joint7_com_y * (-s_xarm_joint7 * t243
-            - 0.000003673205103346574 * c_xarm_joint7 * t240
-            - 0.9999999999932537 * c_xarm_joint7 * t237)
-        + p.xarm_joint7_com_z * t241;
-    let t684 = (-t142 * s_xarm_joint7 - 0.000003673205103346574 * t143 * c_xarm_joint7
-            - 0.9999999999932537 * t144 * c_xarm_joint7) * p.xarm_joint7_com_y
-        + t146 * p.xarm_joint7_com_z;
+    let t672 = mul_add(p.xarm_joint4_mass, t134 + t660, t671);
+    let t673 = mul_add(t537, -t665, t536 * t666);
+    let t674 = mul_add(t535, -t666, t537 * t664);
+    let t675 = mul_add(t536, -t664, t535 * t665);
+    let t676 = mul_add(
+        p.xarm_joint6_com_z,
+        t170,
+        mul_add(p.xarm_joint6_com_y, t173, p.xarm_joint6_com_x * t176),
+    );
+    let t677 = mul_add(
+        p.xarm_joint6_com_z,
+        t237,
+        mul_add(p.xarm_joint6_com_y, t240, p.xarm_joint6_com_x * t243),
+    );
+    let t678 = mul_add(
+        t144,
+        p.xarm_joint6_com_z,
+        mul_add(t143, p.xarm_joint6_com_y, t142 * p.xarm_joint6_com_x),
+    );
+    let t679 = mul_add(t543, -t677, t542 * t678);
+    let t680 = mul_add(t541, -t678, t543 * t676);
+    let t681 = mul_add(t542, -t676, t541 * t677);
+    let t682 = mul_add(
+        p.xarm_joint7_com_z,
+        t174,
+        p.xarm_joint7_com_y * mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t170,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t173, -s_xarm_joint7 * t176),
+        ),
+    );
+    let t683 = mul_add(
+        p.xarm_joint7_com_z,
+        t241,
+        p.xarm_joint7_com_y * mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t237,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t240, -s_xarm_joint7 * t243),
+        ),
+    );
+    let t684 = mul_add(
+        t146,
+        p.xarm_joint7_com_z,
+        mul_add(
+            0.9999999999932537 * t144,
+            -c_xarm_joint7,
+            mul_add(0.000003673205103346574 * t143, -c_xarm_joint7, -t142 * s_xarm_joint7),
+        ) * p.xarm_joint7_com_y,
+    );
     let t685 = p.xarm_joint7_mass * (t334 + t682);
-    let t686 = p.xarm_joint6_mass * (t330 + t676) + t685;
+    let t686 = mul_add(p.xarm_joint6_mass, t330 + t676, t685);
     let t687 = p.xarm_joint7_mass * (t335 + t683);
-    let t688 = p.xarm_joint6_mass * (t331 + t677) + t687;
+    let t688 = mul_add(p.xarm_joint6_mass, t331 + t677, t687);
     let t689 = p.xarm_joint7_mass * (t149 + t684);
-    let t690 = p.xarm_joint6_mass * (t140 + t678) + t689;
-    let t691 = t551 * t684 - t552 * t683;
-    let t692 = t552 * t682 - t550 * t684;
-    let t693 = t550 * t683 - t551 * t682;
-    let t694 = p.platform_mass + p.xarm_joint1_mass + t150 + t49 + t108 + t141 + t44 + t89 + t128
-        + t31 + t72;
-    com_bias[0] = (p.ur5_shoulder_pan_joint_mass * t350
-            + p.ur5_shoulder_lift_joint_mass * (t363
-                    + ((t370 * t32 - t371 * t271) + (t367 * t564 - t368 * t563)))
-            + p.ur5_elbow_joint_mass * (t375
-                    + ((t382 * t37 - t383 * t274) + (t379 * t567 - t380 * t566)))
-            + p.ur5_wrist_1_joint_mass * t387 + p.ur5_wrist_2_joint_mass * t399
-            + p.ur5_wrist_3_joint_mass * (t399
-                    + ((t406 * t48 - t407 * t277) + (t403 * t410 - t404 * t409)))
-            + p.jaco_j2s6s200_joint_1_mass * (t417
-                    + ((t424 * t579 - t425 * t578) + (t421 * t582 - t422 * t581)))
-            + p.jaco_j2s6s200_joint_2_mass * (t429
-                    + ((t436 * t585 - t437 * t584) + (t433 * t594 - t434 * t593)))
-            + p.jaco_j2s6s200_joint_3_mass * (t441
-                    + ((t448 * t597 - t449 * t596) + (t445 * t600 - t446 * t599)))
-            + p.jaco_j2s6s200_joint_4_mass * (t453
-                    + ((t460 * t603 - t461 * t602) + (t457 * t612 - t458 * t611)))
-            + p.jaco_j2s6s200_joint_5_mass * (t465
-                    + ((t472 * t615 - t473 * t614) + (t469 * t618 - t470 * t617)))
-            + p.jaco_j2s6s200_joint_6_mass * ((t465
-                        + ((t472 * t100 - t473 * t265) + (t469 * t476 - t470 * t475)))
-                    + ((t481 * t621 - t482 * t620) + (t478 * t630 - t479 * t629)))
-            + p.xarm_joint1_mass * (t489
-                    + ((t497 * t633 - t498 * t632) + (t494 * t639 - t495 * t638)))
-            + p.xarm_joint2_mass * (t489
-                    + ((t503 * t642 - t504 * t641) + (t500 * t645 - t501 * t644)))
-            + p.xarm_joint3_mass * (t508
-                    + ((t515 * t648 - t516 * t647) + (t512 * t657 - t513 * t656)))
-            + p.xarm_joint4_mass * (t520
-                    + ((t527 * t660 - t528 * t659) + (t524 * t663 - t525 * t662)))
-            + p.xarm_joint5_mass * (t532
-                    + ((t539 * t666 - t540 * t665) + (t536 * t675 - t537 * t674)))
-            + p.xarm_joint6_mass * (t532
-                    + ((t545 * t678 - t546 * t677) + (t542 * t681 - t543 * t680)))
-            + p.xarm_joint7_mass * ((t532
-                        + ((t148 * t545 - t333 * t546) + (t542 * t549 - t543 * t548)))
-                    + ((t554 * t684 - t555 * t683) + (t551 * t693 - t552 * t692)))) / t694;
-    com_bias[1] = (p.ur5_shoulder_pan_joint_mass * t351
-            + p.ur5_shoulder_lift_joint_mass * (t364
-                    + ((t371 * t204 - t369 * t32) + (t368 * t562 - t366 * t564)))
-            + p.ur5_elbow_joint_mass * (t376
-                    + ((t383 * t207 - t381 * t37) + (t380 * t565 - t378 * t567)))
-            + p.ur5_wrist_1_joint_mass * t388 + p.ur5_wrist_2_joint_mass * t400
-            + p.ur5_wrist_3_joint_mass * (t400
-                    + ((t407 * t210 - t405 * t48) + (t404 * t408 - t402 * t410)))
-            + p.jaco_j2s6s200_joint_1_mass * (t418
-                    + ((t425 * t577 - t423 * t579) + (t422 * t580 - t420 * t582)))
-            + p.jaco_j2s6s200_joint_2_mass * (t430
-                    + ((t437 * t583 - t435 * t585) + (t434 * t592 - t432 * t594)))
-            + p.jaco_j2s6s200_joint_3_mass * (t442
-                    + ((t449 * t595 - t447 * t597) + (t446 * t598 - t444 * t600)))
-            + p.jaco_j2s6s200_joint_4_mass * (t454
-                    + ((t461 * t601 - t459 * t603) + (t458 * t610 - t456 * t612)))
-            + p.jaco_j2s6s200_joint_5_mass * (t466
-                    + ((t473 * t613 - t471 * t615) + (t470 * t616 - t468 * t618)))
-            + p.jaco_j2s6s200_joint_6_mass * ((t466
-                        + ((t473 * t198 - t471 * t100) + (t470 * t474 - t468 * t476)))
-                    + ((t482 * t619 - t480 * t621) + (t479 * t628 - t477 * t630)))
-            + p.xarm_joint1_mass * (t490
-                    + ((t498 * t631 - t496 * t633) + (t495 * t637 - t493 * t639)))
-            + p.xarm_joint2_mass * (t490
-                    + ((t504 * t640 - t502 * t642) + (t501 * t643 - t499 * t645)))
-            + p.xarm_joint3_mass * (t509
-                    + ((t516 * t646 - t514 * t648) + (t513 * t655 - t511 * t657)))
-            + p.xarm_joint4_mass * (t521
-                    + ((t528 * t658 - t526 * t660) + (t525 * t661 - t523 * t663)))
-            + p.xarm_joint5_mass * (t533
-                    + ((t540 * t664 - t538 * t666) + (t537 * t673 - t535 * t675)))
-            + p.xarm_joint6_mass * (t533
-                    + ((t546 * t676 - t544 * t678) + (t543 * t679 - t541 * t681)))
-            + p.xarm_joint7_mass * ((t533
-                        + ((t332 * t546 - t148 * t544) + (t543 * t547 - t541 * t549)))
-                    + ((t555 * t682 - t553 * t684) + (t552 * t691 - t550 * t693)))) / t694;
-    com_bias[2] = (p.ur5_shoulder_pan_joint_mass * t352
-            + p.ur5_shoulder_lift_joint_mass * (t365
-                    + ((t369 * t271 - t370 * t204) + (t366 * t563 - t367 * t562)))
-            + p.ur5_elbow_joint_mass * (t377
-                    + ((t381 * t274 - t382 * t207) + (t378 * t566 - t379 * t565)))
-            + p.ur5_wrist_1_joint_mass * t389 + p.ur5_wrist_2_joint_mass * t401
-            + p.ur5_wrist_3_joint_mass * (t401
-                    + ((t405 * t277 - t406 * t210) + (t402 * t409 - t403 * t408)))
-            + p.jaco_j2s6s200_joint_1_mass * (t419
-                    + ((t423 * t578 - t424 * t577) + (t420 * t581 - t421 * t580)))
-            + p.jaco_j2s6s200_joint_2_mass * (t431
-                    + ((t435 * t584 - t436 * t583) + (t432 * t593 - t433 * t592)))
-            + p.jaco_j2s6s200_joint_3_mass * (t443
-                    + ((t447 * t596 - t448 * t595) + (t444 * t599 - t445 * t598)))
-            + p.jaco_j2s6s200_joint_4_mass * (t455
-                    + ((t459 * t602 - t460 * t601) + (t456 * t611 - t457 * t610)))
-            + p.jaco_j2s6s200_joint_5_mass * (t467
-                    + ((t471 * t614 - t472 * t613) + (t468 * t617 - t469 * t616)))
-            + p.jaco_j2s6s200_joint_6_mass * ((t467
-                        + ((t471 * t265 - t472 * t198) + (t468 * t475 - t469 * t474)))
-                    + ((t480 * t620 - t481 * t619) + (t477 * t629 - t478 * t628)))
-            + p.xarm_joint1_mass * (t491
-                    + ((t496 * t632 - t497 * t631) + (t493 * t638 - t494 * t637)))
-            + p.xarm_joint2_mass * (t491
-                    + ((t502 * t641 - t503 * t640) + (t499 * t644 - t500 * t643)))
-            + p.xarm_joint3_mass * (t510
-                    + ((t514 * t647 - t515 * t646) + (t511 * t656 - t512 * t655)))
-            + p.xarm_joint4_mass * (t522
-                    + ((t526 * t659 - t527 * t658) + (t523 * t662 - t524 * t661)))
-            + p.xarm_joint5_mass * (t534
-                    + ((t538 * t665 - t539 * t664) + (t535 * t674 - t536 * t673)))
-            + p.xarm_joint6_mass * (t534
-                    + ((t544 * t677 - t545 * t676) + (t541 * t680 - t542 * t679)))
-            + p.xarm_joint7_mass * ((t534
-                        + ((t333 * t544 - t332 * t545) + (t541 * t548 - t542 * t547)))
-                    + ((t553 * t683 - t554 * t682) + (t550 * t692 - t551 * t691)))) / t694;
-    let t695 = x * p.platform_mass + t634 + t686 + t574 + t623 + t668 + t569 + t605 + t650 + t557
-        + t587;
+    let t690 = mul_add(p.xarm_joint6_mass, t140 + t678, t689);
+    let t691 = mul_add(t552, -t683, t551 * t684);
+    let t692 = mul_add(t550, -t684, t552 * t682);
+    let t693 = mul_add(t551, -t682, t550 * t683);
+    let t694 = p.platform_mass + p.xarm_joint1_mass + t150 + t49 + (t108 + t141 + t44 + t89)
+        + (t128 + t31 + t72);
+    com_bias[0] = (mul_add(
+            p.ur5_wrist_1_joint_mass,
+            t387,
+            mul_add(
+                p.ur5_elbow_joint_mass,
+                t375 + (mul_add(t383, -t274, t382 * t37) + mul_add(t380, -t566, t379 * t567)),
+                mul_add(
+                    p.ur5_shoulder_lift_joint_mass,
+                    t363 + (mul_add(t371, -t271, t370 * t32) + mul_add(t368, -t563, t367 * t564)),
+                    p.ur5_shoulder_pan_joint_mass * t350,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_mass,
+                t429 + (mul_add(t437, -t584, t436 * t585) + mul_add(t434, -t593, t433 * t594)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_mass,
+                    t417 + (mul_add(t425, -t578, t424 * t579) + mul_add(t422, -t581, t421 * t582)),
+                    mul_add(
+                        p.ur5_wrist_3_joint_mass,
+                        t399
+                            + (mul_add(t407, -t277, t406 * t48) + mul_add(t404, -t409, t403 * t410)),
+                        p.ur5_wrist_2_joint_mass * t399,
+                    ),
+                ),
+            )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_mass,
+                (t465 + (mul_add(t473, -t265, t472 * t100) + mul_add(t470, -t475, t469 * t476)))
+                    + (mul_add(t482, -t620, t481 * t621) + mul_add(t479, -t629, t478 * t630)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_mass,
+                    t465 + (mul_add(t473, -t614, t472 * t615) + mul_add(t470, -t617, t469 * t618)),
+                    mul_add(
+                        p.jaco_j2s6s200_joint_4_mass,
+                        t453
+                            + (mul_add(t461, -t602, t460 * t603)
+                                    + mul_add(t458, -t611, t457 * t612)),
+                        p.jaco_j2s6s200_joint_3_mass * (t441
+                                + (mul_add(t449, -t596, t448 * t597)
+                                        + mul_add(t446, -t599, t445 * t600))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.xarm_joint4_mass,
+                t520 + (mul_add(t528, -t659, t527 * t660) + mul_add(t525, -t662, t524 * t663)),
+                mul_add(
+                    p.xarm_joint3_mass,
+                    t508 + (mul_add(t516, -t647, t515 * t648) + mul_add(t513, -t656, t512 * t657)),
+                    mul_add(
+                        p.xarm_joint2_mass,
+                        t489
+                            + (mul_add(t504, -t641, t503 * t642)
+                                    + mul_add(t501, -t644, t500 * t645)),
+                        p.xarm_joint1_mass * (t489
+                                + (mul_add(t498, -t632, t497 * t633)
+                                        + mul_add(t495, -t638, t494 * t639))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.xarm_joint7_mass,
+                (t532 + (mul_add(t333, -t546, t148 * t545) + mul_add(t543, -t548, t542 * t549)))
+                    + (mul_add(t555, -t683, t554 * t684) + mul_add(t552, -t692, t551 * t693)),
+                mul_add(
+                    p.xarm_joint6_mass,
+                    t532 + (mul_add(t546, -t677, t545 * t678) + mul_add(t543, -t680, t542 * t681)),
+                    p.xarm_joint5_mass * (t532
+                            + (mul_add(t540, -t665, t539 * t666)
+                                    + mul_add(t537, -t674, t536 * t675))),
+                ),
+            )) / t694;
+    com_bias[1] = (mul_add(
+            p.ur5_wrist_1_joint_mass,
+            t388,
+            mul_add(
+                p.ur5_elbow_joint_mass,
+                t376 + (mul_add(t381, -t37, t383 * t207) + mul_add(t378, -t567, t380 * t565)),
+                mul_add(
+                    p.ur5_shoulder_lift_joint_mass,
+                    t364 + (mul_add(t369, -t32, t371 * t204) + mul_add(t366, -t564, t368 * t562)),
+                    p.ur5_shoulder_pan_joint_mass * t351,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_mass,
+                t430 + (mul_add(t435, -t585, t437 * t583) + mul_add(t432, -t594, t434 * t592)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_mass,
+                    t418 + (mul_add(t423, -t579, t425 * t577) + mul_add(t420, -t582, t422 * t580)),
+                    mul_add(
+                        p.ur5_wrist_3_joint_mass,
+                        t400
+                            + (mul_add(t405, -t48, t407 * t210) + mul_add(t402, -t410, t404 * t408)),
+                        p.ur5_wrist_2_joint_mass * t400,
+                    ),
+                ),
+            )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_mass,
+                (t466 + (mul_add(t471, -t100, t473 * t198) + mul_add(t468, -t476, t470 * t474)))
+                    + (mul_add(t480, -t621, t482 * t619) + mul_add(t477, -t630, t479 * t628)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_mass,
+                    t466 + (mul_add(t471, -t615, t473 * t613) + mul_add(t468, -t618, t470 * t616)),
+                    mul_add(
+                        p.jaco_j2s6s200_joint_4_mass,
+                        t454
+                            + (mul_add(t459, -t603, t461 * t601)
+                                    + mul_add(t456, -t612, t458 * t610)),
+                        p.jaco_j2s6s200_joint_3_mass * (t442
+                                + (mul_add(t447, -t597, t449 * t595)
+                                        + mul_add(t444, -t600, t446 * t598))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.xarm_joint4_mass,
+                t521 + (mul_add(t526, -t660, t528 * t658) + mul_add(t523, -t663, t525 * t661)),
+                mul_add(
+                    p.xarm_joint3_mass,
+                    t509 + (mul_add(t514, -t648, t516 * t646) + mul_add(t511, -t657, t513 * t655)),
+                    mul_add(
+                        p.xarm_joint2_mass,
+                        t490
+                            + (mul_add(t502, -t642, t504 * t640)
+                                    + mul_add(t499, -t645, t501 * t643)),
+                        p.xarm_joint1_mass * (t490
+                                + (mul_add(t496, -t633, t498 * t631)
+                                        + mul_add(t493, -t639, t495 * t637))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.xarm_joint7_mass,
+                (t533 + (mul_add(t148, -t544, t332 * t546) + mul_add(t541, -t549, t543 * t547)))
+                    + (mul_add(t553, -t684, t555 * t682) + mul_add(t550, -t693, t552 * t691)),
+                mul_add(
+                    p.xarm_joint6_mass,
+                    t533 + (mul_add(t544, -t678, t546 * t676) + mul_add(t541, -t681, t543 * t679)),
+                    p.xarm_joint5_mass * (t533
+                            + (mul_add(t538, -t666, t540 * t664)
+                                    + mul_add(t535, -t675, t537 * t673))),
+                ),
+            )) / t694;
+    com_bias[2] = (mul_add(
+            p.ur5_wrist_1_joint_mass,
+            t389,
+            mul_add(
+                p.ur5_elbow_joint_mass,
+                t377 + (mul_add(t382, -t207, t381 * t274) + mul_add(t379, -t565, t378 * t566)),
+                mul_add(
+                    p.ur5_shoulder_lift_joint_mass,
+                    t365 + (mul_add(t370, -t204, t369 * t271) + mul_add(t367, -t562, t366 * t563)),
+                    p.ur5_shoulder_pan_joint_mass * t352,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_mass,
+                t431 + (mul_add(t436, -t583, t435 * t584) + mul_add(t433, -t592, t432 * t593)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_mass,
+                    t419 + (mul_add(t424, -t577, t423 * t578) + mul_add(t421, -t580, t420 * t581)),
+                    mul_add(
+                        p.ur5_wrist_3_joint_mass,
+                        t401
+                            + (mul_add(t406, -t210, t405 * t277)
+                                    + mul_add(t403, -t408, t402 * t409)),
+                        p.ur5_wrist_2_joint_mass * t401,
+                    ),
+                ),
+            )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_mass,
+                (t467 + (mul_add(t472, -t198, t471 * t265) + mul_add(t469, -t474, t468 * t475)))
+                    + (mul_add(t481, -t619, t480 * t620) + mul_add(t478, -t628, t477 * t629)),
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_mass,
+                    t467 + (mul_add(t472, -t613, t471 * t614) + mul_add(t469, -t616, t468 * t617)),
+                    mul_add(
+                        p.jaco_j2s6s200_joint_4_mass,
+                        t455
+                            + (mul_add(t460, -t601, t459 * t602)
+                                    + mul_add(t457, -t610, t456 * t611)),
+                        p.jaco_j2s6s200_joint_3_mass * (t443
+                                + (mul_add(t448, -t595, t447 * t596)
+                                        + mul_add(t445, -t598, t444 * t599))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.xarm_joint4_mass,
+                t522 + (mul_add(t527, -t658, t526 * t659) + mul_add(t524, -t661, t523 * t662)),
+                mul_add(
+                    p.xarm_joint3_mass,
+                    t510 + (mul_add(t515, -t646, t514 * t647) + mul_add(t512, -t655, t511 * t656)),
+                    mul_add(
+                        p.xarm_joint2_mass,
+                        t491
+                            + (mul_add(t503, -t640, t502 * t641)
+                                    + mul_add(t500, -t643, t499 * t644)),
+                        p.xarm_joint1_mass * (t491
+                                + (mul_add(t497, -t631, t496 * t632)
+                                        + mul_add(t494, -t637, t493 * t638))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.xarm_joint7_mass,
+                (t534 + (mul_add(t332, -t545, t333 * t544) + mul_add(t542, -t547, t541 * t548)))
+                    + (mul_add(t554, -t682, t553 * t683) + mul_add(t551, -t691, t550 * t692)),
+                mul_add(
+                    p.xarm_joint6_mass,
+                    t534 + (mul_add(t545, -t676, t544 * t677) + mul_add(t542, -t679, t541 * t680)),
+                    p.xarm_joint5_mass * (t534
+                            + (mul_add(t539, -t664, t538 * t665)
+                                    + mul_add(t536, -t673, t535 * t674))),
+                ),
+            )) / t694;
+    let t695 = mul_add(x, p.platform_mass, t634) + t686 + t574 + (t623 + t668 + t569 + t605)
+        + (t650 + t557 + t587);
     com[0] = t695 / t694;
-    let t696 = y * p.platform_mass + t635 + t688 + t575 + t625 + t670 + t571 + t607 + t652 + t559
-        + t589;
+    let t696 = mul_add(y, p.platform_mass, t635) + t688 + t575 + (t625 + t670 + t571 + t607)
+        + (t652 + t559 + t589);
     com[1] = t696 / t694;
-    let t697 = z * p.platform_mass + t636 + t690 + t576 + t627 + t672 + t573 + t609 + t654 + t561
-        + t591;
+    let t697 = mul_add(z, p.platform_mass, t636) + t690 + t576 + (t627 + t672 + t573 + t609)
+        + (t654 + t561 + t591);
     com[2] = t697 / t694;
-    let t698 = t695 - x * t694;
+    let t698 = mul_add(x, -t694, t695);
     com_jacobian[1][3] = t698 / t694;
-    let t699 = t696 - y * t694;
+    let t699 = mul_add(y, -t694, t696);
     com_jacobian[0][3] = -t699 / t694;
-    com_jacobian[2][4] = (c_yaw * t699 - s_yaw * t698) / t694;
-    com_jacobian[2][5] = (-t698 * t2 - t699 * t3) / t694;
-    let t700 = t697 - z * t694;
+    com_jacobian[2][4] = mul_add(s_yaw, -t698, c_yaw * t699) / t694;
+    com_jacobian[2][5] = mul_add(t699, -t3, -t698 * t2) / t694;
+    let t700 = mul_add(z, -t694, t697);
     com_jacobian[0][4] = s_yaw * t700 / t694;
-    com_jacobian[0][5] = (t700 * t2 - s_roll * t699) / t694;
+    com_jacobian[0][5] = mul_add(s_roll, -t699, t700 * t2) / t694;
     com_jacobian[1][4] = -c_yaw * t700 / t694;
-    com_jacobian[1][5] = (s_roll * t698 + t700 * t3) / t694;
+    com_jacobian[1][5] = mul_add(t700, t3, s_roll * t698) / t694;
     let t701 = t49 + t44 + t31;
-    let t702 = (t574 + t569 + t557) - t290 * t701;
-    let t703 = (t575 + t571 + t559) - t291 * t701;
-    com_jacobian[2][6] = (t10 * t703 - t12 * t702) / t694;
-    let t704 = (t576 + t573 + t561) - t22 * t701;
-    com_jacobian[0][6] = (t12 * t704 - t703 * t7) / t694;
-    com_jacobian[1][6] = (t702 * t7 - t10 * t704) / t694;
+    let t702 = mul_add(t290, -t701, t574 + t569 + t557);
+    let t703 = mul_add(t291, -t701, t575 + t571 + t559);
+    com_jacobian[2][6] = mul_add(t12, -t702, t10 * t703) / t694;
+    let t704 = mul_add(t22, -t701, t576 + t573 + t561);
+    com_jacobian[0][6] = mul_add(t703, -t7, t12 * t704) / t694;
+    com_jacobian[1][6] = mul_add(t10, -t704, t702 * t7) / t694;
     let t705 = p.ur5_shoulder_lift_joint_mass + t49 + t44;
-    let t706 = (t556 + t574 + t569) - t292 * t705;
-    let t707 = (t558 + t575 + t571) - t293 * t705;
-    com_jacobian[2][7] = (t212 * t707 - t279 * t706) / t694;
-    let t708 = (t560 + t576 + t573) - t30 * t705;
-    com_jacobian[0][7] = (t279 * t708 - t20 * t707) / t694;
-    com_jacobian[1][7] = (t20 * t706 - t212 * t708) / t694;
+    let t706 = mul_add(t292, -t705, t556 + t574 + t569);
+    let t707 = mul_add(t293, -t705, t558 + t575 + t571);
+    com_jacobian[2][7] = mul_add(t279, -t706, t212 * t707) / t694;
+    let t708 = mul_add(t30, -t705, t560 + t576 + t573);
+    com_jacobian[0][7] = mul_add(t20, -t707, t279 * t708) / t694;
+    com_jacobian[1][7] = mul_add(t212, -t708, t20 * t706) / t694;
     let t709 = t49 + t44;
-    let t710 = (t574 + t569) - t296 * t709;
-    let t711 = (t575 + t571) - t297 * t709;
-    com_jacobian[2][8] = (t212 * t711 - t279 * t710) / t694;
-    let t712 = (t576 + t573) - t36 * t709;
-    com_jacobian[0][8] = (t279 * t712 - t20 * t711) / t694;
-    com_jacobian[1][8] = (t20 * t710 - t212 * t712) / t694;
+    let t710 = mul_add(t296, -t709, t574 + t569);
+    let t711 = mul_add(t297, -t709, t575 + t571);
+    com_jacobian[2][8] = mul_add(t279, -t710, t212 * t711) / t694;
+    let t712 = mul_add(t36, -t709, t576 + t573);
+    com_jacobian[0][8] = mul_add(t20, -t711, t279 * t712) / t694;
+    com_jacobian[1][8] = mul_add(t212, -t712, t20 * t710) / t694;
     let t713 = p.ur5_wrist_1_joint_mass + t49;
-    let t714 = (t568 + t574) - t298 * t713;
-    let t715 = (t570 + t575) - t299 * t713;
-    com_jacobian[2][9] = (t212 * t715 - t279 * t714) / t694;
-    let t716 = (t572 + t576) - t43 * t713;
-    com_jacobian[0][9] = (t279 * t716 - t20 * t715) / t694;
-    com_jacobian[1][9] = (t20 * t714 - t212 * t716) / t694;
-    let t717 = (t574) - t287 * t300;
-    let t718 = (t575) - t287 * t301;
-    com_jacobian[2][10] = (t209 * t718 - t276 * t717) / t694;
-    let t719 = (t576) - t47 * t287;
-    com_jacobian[0][10] = (t276 * t719 - t42 * t718) / t694;
-    com_jacobian[1][10] = (t42 * t717 - t209 * t719) / t694;
+    let t714 = mul_add(t298, -t713, t568 + t574);
+    let t715 = mul_add(t299, -t713, t570 + t575);
+    com_jacobian[2][9] = mul_add(t279, -t714, t212 * t715) / t694;
+    let t716 = mul_add(t43, -t713, t572 + t576);
+    com_jacobian[0][9] = mul_add(t20, -t715, t279 * t716) / t694;
+    com_jacobian[1][9] = mul_add(t212, -t716, t20 * t714) / t694;
+    let t717 = mul_add(t287, -t300, t574);
+    let t718 = mul_add(t287, -t301, t575);
+    com_jacobian[2][10] = mul_add(t276, -t717, t209 * t718) / t694;
+    let t719 = mul_add(t47, -t287, t576);
+    com_jacobian[0][10] = mul_add(t42, -t718, t276 * t719) / t694;
+    com_jacobian[1][10] = mul_add(t209, -t719, t42 * t717) / t694;
     let t720 = t108 + t89 + t72;
-    let t721 = (t623 + t605 + t587) - t304 * t720;
-    let t722 = (t625 + t607 + t589) - t305 * t720;
-    com_jacobian[2][12] = (t177 * t722 - t244 * t721) / t694;
-    let t723 = (t627 + t609 + t591) - t61 * t720;
-    com_jacobian[0][12] = (t244 * t723 - t58 * t722) / t694;
-    com_jacobian[1][12] = (t58 * t721 - t177 * t723) / t694;
+    let t721 = mul_add(t304, -t720, t623 + t605 + t587);
+    let t722 = mul_add(t305, -t720, t625 + t607 + t589);
+    com_jacobian[2][12] = mul_add(t244, -t721, t177 * t722) / t694;
+    let t723 = mul_add(t61, -t720, t627 + t609 + t591);
+    com_jacobian[0][12] = mul_add(t58, -t722, t244 * t723) / t694;
+    com_jacobian[1][12] = mul_add(t177, -t723, t58 * t721) / t694;
     let t724 = p.jaco_j2s6s200_joint_2_mass + t108 + t89;
-    let t725 = (t586 + t623 + t605) - t308 * t724;
-    let t726 = (t588 + t625 + t607) - t309 * t724;
-    com_jacobian[2][13] = (t181 * t726 - t248 * t725) / t694;
-    let t727 = (t590 + t627 + t609) - t71 * t724;
-    com_jacobian[0][13] = (t248 * t727 - t68 * t726) / t694;
-    com_jacobian[1][13] = (t68 * t725 - t181 * t727) / t694;
+    let t725 = mul_add(t308, -t724, t586 + t623 + t605);
+    let t726 = mul_add(t309, -t724, t588 + t625 + t607);
+    com_jacobian[2][13] = mul_add(t248, -t725, t181 * t726) / t694;
+    let t727 = mul_add(t71, -t724, t590 + t627 + t609);
+    com_jacobian[0][13] = mul_add(t68, -t726, t248 * t727) / t694;
+    com_jacobian[1][13] = mul_add(t181, -t727, t68 * t725) / t694;
     let t728 = t108 + t89;
-    let t729 = (t623 + t605) - t310 * t728;
-    let t730 = (t625 + t607) - t311 * t728;
-    com_jacobian[2][14] = (t184 * t730 - t251 * t729) / t694;
-    let t731 = (t627 + t609) - t78 * t728;
-    com_jacobian[0][14] = (t251 * t731 - t76 * t730) / t694;
-    com_jacobian[1][14] = (t76 * t729 - t184 * t731) / t694;
+    let t729 = mul_add(t310, -t728, t623 + t605);
+    let t730 = mul_add(t311, -t728, t625 + t607);
+    com_jacobian[2][14] = mul_add(t251, -t729, t184 * t730) / t694;
+    let t731 = mul_add(t78, -t728, t627 + t609);
+    com_jacobian[0][14] = mul_add(t76, -t730, t251 * t731) / t694;
+    com_jacobian[1][14] = mul_add(t184, -t731, t76 * t729) / t694;
     let t732 = p.jaco_j2s6s200_joint_4_mass + t108;
-    let t733 = (t604 + t623) - t314 * t732;
-    let t734 = (t606 + t625) - t315 * t732;
-    com_jacobian[2][15] = (t190 * t734 - t257 * t733) / t694;
-    let t735 = (t608 + t627) - t88 * t732;
-    com_jacobian[0][15] = (t257 * t735 - t85 * t734) / t694;
-    com_jacobian[1][15] = (t85 * t733 - t190 * t735) / t694;
-    let t736 = (t623) - t286 * t316;
-    let t737 = (t625) - t286 * t317;
-    com_jacobian[2][16] = (t195 * t737 - t262 * t736) / t694;
-    let t738 = (t627) - t99 * t286;
-    com_jacobian[0][16] = (t262 * t738 - t97 * t737) / t694;
-    com_jacobian[1][16] = (t97 * t736 - t195 * t738) / t694;
-    let t739 = t622 - p.jaco_j2s6s200_joint_6_mass * t318;
-    let t740 = t624 - p.jaco_j2s6s200_joint_6_mass * t319;
-    com_jacobian[2][17] = (t200 * t740 - t267 * t739) / t694;
-    let t741 = t626 - t107 * p.jaco_j2s6s200_joint_6_mass;
-    com_jacobian[0][17] = (t267 * t741 - t105 * t740) / t694;
-    com_jacobian[1][17] = (t105 * t739 - t200 * t741) / t694;
+    let t733 = mul_add(t314, -t732, t604 + t623);
+    let t734 = mul_add(t315, -t732, t606 + t625);
+    com_jacobian[2][15] = mul_add(t257, -t733, t190 * t734) / t694;
+    let t735 = mul_add(t88, -t732, t608 + t627);
+    com_jacobian[0][15] = mul_add(t85, -t734, t257 * t735) / t694;
+    com_jacobian[1][15] = mul_add(t190, -t735, t85 * t733) / t694;
+    let t736 = mul_add(t286, -t316, t623);
+    let t737 = mul_add(t286, -t317, t625);
+    com_jacobian[2][16] = mul_add(t262, -t736, t195 * t737) / t694;
+    let t738 = mul_add(t99, -t286, t627);
+    com_jacobian[0][16] = mul_add(t97, -t737, t262 * t738) / t694;
+    com_jacobian[1][16] = mul_add(t195, -t738, t97 * t736) / t694;
+    let t739 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t318, t622);
+    let t740 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t319, t624);
+    com_jacobian[2][17] = mul_add(t267, -t739, t200 * t740) / t694;
+    let t741 = mul_add(t107, -p.jaco_j2s6s200_joint_6_mass, t626);
+    com_jacobian[0][17] = mul_add(t105, -t740, t267 * t741) / t694;
+    com_jacobian[1][17] = mul_add(t200, -t741, t105 * t739) / t694;
     let t742 = p.xarm_joint1_mass + t150 + t141 + t128;
-    let t743 = (t634 + t686 + t668 + t650) - t322 * t742;
-    let t744 = (t635 + t688 + t670 + t652) - t323 * t742;
-    com_jacobian[2][18] = (t10 * t744 - t12 * t743) / t694;
-    let t745 = (t636 + t690 + t672 + t654) - t117 * t742;
-    com_jacobian[0][18] = (t12 * t745 - t744 * t7) / t694;
-    com_jacobian[1][18] = (t743 * t7 - t10 * t745) / t694;
+    let t743 = mul_add(t322, -t742, t634 + t686 + t668 + t650);
+    let t744 = mul_add(t323, -t742, t635 + t688 + t670 + t652);
+    com_jacobian[2][18] = mul_add(t12, -t743, t10 * t744) / t694;
+    let t745 = mul_add(t117, -t742, t636 + t690 + t672 + t654);
+    com_jacobian[0][18] = mul_add(t744, -t7, t12 * t745) / t694;
+    com_jacobian[1][18] = mul_add(t10, -t745, t743 * t7) / t694;
     let t746 = t150 + t141 + t128;
-    let t747 = (t686 + t668 + t650) - t322 * t746;
-    let t748 = (t688 + t670 + t652) - t323 * t746;
-    com_jacobian[2][19] = (t152 * t748 - t219 * t747) / t694;
-    let t749 = (t690 + t672 + t654) - t117 * t746;
-    com_jacobian[0][19] = (t219 * t749 - t120 * t748) / t694;
-    com_jacobian[1][19] = (t120 * t747 - t152 * t749) / t694;
+    let t747 = mul_add(t322, -t746, t686 + t668 + t650);
+    let t748 = mul_add(t323, -t746, t688 + t670 + t652);
+    com_jacobian[2][19] = mul_add(t219, -t747, t152 * t748) / t694;
+    let t749 = mul_add(t117, -t746, t690 + t672 + t654);
+    com_jacobian[0][19] = mul_add(t120, -t748, t219 * t749) / t694;
+    com_jacobian[1][19] = mul_add(t152, -t749, t120 * t747) / t694;
     let t750 = p.xarm_joint3_mass + t150 + t141;
-    let t751 = (t649 + t686 + t668) - t324 * t750;
-    let t752 = (t651 + t688 + t670) - t325 * t750;
-    com_jacobian[2][20] = (t157 * t752 - t224 * t751) / t694;
-    let t753 = (t653 + t690 + t672) - t127 * t750;
-    com_jacobian[0][20] = (t224 * t753 - t125 * t752) / t694;
-    com_jacobian[1][20] = (t125 * t751 - t157 * t753) / t694;
+    let t751 = mul_add(t324, -t750, t649 + t686 + t668);
+    let t752 = mul_add(t325, -t750, t651 + t688 + t670);
+    com_jacobian[2][20] = mul_add(t224, -t751, t157 * t752) / t694;
+    let t753 = mul_add(t127, -t750, t653 + t690 + t672);
+    com_jacobian[0][20] = mul_add(t125, -t752, t224 * t753) / t694;
+    com_jacobian[1][20] = mul_add(t157, -t753, t125 * t751) / t694;
     let t754 = t150 + t141;
-    let t755 = (t686 + t668) - t326 * t754;
-    let t756 = (t688 + t670) - t327 * t754;
-    com_jacobian[2][21] = (t161 * t756 - t228 * t755) / t694;
-    let t757 = (t690 + t672) - t134 * t754;
-    com_jacobian[0][21] = (t228 * t757 - t132 * t756) / t694;
-    com_jacobian[1][21] = (t132 * t755 - t161 * t757) / t694;
+    let t755 = mul_add(t326, -t754, t686 + t668);
+    let t756 = mul_add(t327, -t754, t688 + t670);
+    com_jacobian[2][21] = mul_add(t228, -t755, t161 * t756) / t694;
+    let t757 = mul_add(t134, -t754, t690 + t672);
+    com_jacobian[0][21] = mul_add(t132, -t756, t228 * t757) / t694;
+    com_jacobian[1][21] = mul_add(t161, -t757, t132 * t755) / t694;
     let t758 = p.xarm_joint5_mass + t150;
-    let t759 = (t667 + t686) - t330 * t758;
-    let t760 = (t669 + t688) - t331 * t758;
-    com_jacobian[2][22] = (t166 * t760 - t233 * t759) / t694;
-    let t761 = (t671 + t690) - t140 * t758;
-    com_jacobian[0][22] = (t233 * t761 - t137 * t760) / t694;
-    com_jacobian[1][22] = (t137 * t759 - t166 * t761) / t694;
-    let t762 = (t686) - t285 * t330;
-    let t763 = (t688) - t285 * t331;
-    com_jacobian[2][23] = (t170 * t763 - t237 * t762) / t694;
-    let t764 = (t690) - t140 * t285;
-    com_jacobian[0][23] = (t237 * t764 - t144 * t763) / t694;
-    com_jacobian[1][23] = (t144 * t762 - t170 * t764) / t694;
-    let t765 = t685 - p.xarm_joint7_mass * t334;
-    let t766 = t687 - p.xarm_joint7_mass * t335;
-    com_jacobian[2][24] = (t174 * t766 - t241 * t765) / t694;
-    let t767 = t689 - t149 * p.xarm_joint7_mass;
-    com_jacobian[0][24] = (t241 * t767 - t146 * t766) / t694;
-    com_jacobian[1][24] = (t146 * t765 - t174 * t767) / t694;
+    let t759 = mul_add(t330, -t758, t667 + t686);
+    let t760 = mul_add(t331, -t758, t669 + t688);
+    com_jacobian[2][22] = mul_add(t233, -t759, t166 * t760) / t694;
+    let t761 = mul_add(t140, -t758, t671 + t690);
+    com_jacobian[0][22] = mul_add(t137, -t760, t233 * t761) / t694;
+    com_jacobian[1][22] = mul_add(t166, -t761, t137 * t759) / t694;
+    let t762 = mul_add(t285, -t330, t686);
+    let t763 = mul_add(t285, -t331, t688);
+    com_jacobian[2][23] = mul_add(t237, -t762, t170 * t763) / t694;
+    let t764 = mul_add(t140, -t285, t690);
+    com_jacobian[0][23] = mul_add(t144, -t763, t237 * t764) / t694;
+    com_jacobian[1][23] = mul_add(t170, -t764, t144 * t762) / t694;
+    let t765 = mul_add(p.xarm_joint7_mass, -t334, t685);
+    let t766 = mul_add(p.xarm_joint7_mass, -t335, t687);
+    com_jacobian[2][24] = mul_add(t241, -t765, t174 * t766) / t694;
+    let t767 = mul_add(t149, -p.xarm_joint7_mass, t689);
+    com_jacobian[0][24] = mul_add(t146, -t766, t241 * t767) / t694;
+    com_jacobian[1][24] = mul_add(t174, -t767, t146 * t765) / t694;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.ur5_shoulder_pan_joint_mass + p.ur5_shoulder_lift_joint_mass
-        + p.ur5_elbow_joint_mass + p.ur5_wrist_1_joint_mass + p.ur5_wrist_2_joint_mass
-        + p.ur5_wrist_3_joint_mass + p.jaco_j2s6s200_joint_1_mass + p.jaco_j2s6s200_joint_2_mass
-        + p.jaco_j2s6s200_joint_3_mass + p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass
-        + p.jaco_j2s6s200_joint_6_mass + p.xarm_joint1_mass + p.xarm_joint2_mass
-        + p.xarm_joint3_mass + p.xarm_joint4_mass + p.xarm_joint5_mass + p.xarm_joint6_mass
-        + p.xarm_joint7_mass
+        + p.ur5_elbow_joint_mass
+        + (p.ur5_wrist_1_joint_mass + p.ur5_wrist_2_joint_mass + p.ur5_wrist_3_joint_mass
+                + p.jaco_j2s6s200_joint_1_mass)
+        + (p.jaco_j2s6s200_joint_2_mass + p.jaco_j2s6s200_joint_3_mass
+                + p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass)
+        + (p.jaco_j2s6s200_joint_6_mass + p.xarm_joint1_mass + p.xarm_joint2_mass
+                + p.xarm_joint3_mass)
+        + (p.xarm_joint4_mass + p.xarm_joint5_mass + p.xarm_joint6_mass + p.xarm_joint7_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -4947,48 +7063,108 @@ pub fn wheel_loads(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t3 = c_roll * c_pitch;
     let t4 = c_roll * s_pitch;
-    loads[0] = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - s_pitch * p.front_left_point_z * t2)
-                            - (c_pitch * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))))
-        + p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t4))
-                + p.front_left_free_length + h_front_left);
-    loads[1] = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - s_pitch * p.front_right_point_z * t2)
-                            - (c_pitch * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))))
-        + p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t4))
-                + p.front_right_free_length + h_front_right);
-    loads[2] = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - s_pitch * p.rear_left_point_z * t2)
-                            - (c_pitch * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))))
-        + p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t4))
-                + p.rear_left_free_length + h_rear_left);
-    loads[3] = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - s_pitch * p.rear_right_point_z * t2)
-                            - (c_pitch * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))))
-        + p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t4))
-                + p.rear_right_free_length + h_rear_right);
+    loads[0] = mul_add(
+        p.front_left_stiffness,
+        -(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left,
+        p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_left_point_x,
+                                    -t1,
+                                    c_pitch * p.front_left_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.front_right_stiffness,
+        -(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right,
+        p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_right_point_x,
+                                    -t1,
+                                    c_pitch * p.front_right_point_x * t2,
+                                )))),
+    );
+    loads[2] = mul_add(
+        p.rear_left_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left,
+        p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_left_point_x * t2,
+                                )))),
+    );
+    loads[3] = mul_add(
+        p.rear_right_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right,
+        p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_right_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_right_point_x * t2,
+                                )))),
+    );
 }

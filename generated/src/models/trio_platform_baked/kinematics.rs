@@ -13,12 +13,12 @@
 //   center_of_mass            1409 add  1842 mul   0 div  40 sin/cos
 //   total_mass                   0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 38 add    23 mul   0 div   4 sin/cos
-// Content sha256: f14b11c995c306885c15cefb2fb52e2935f344e8009cffe3669f3c79edfb2f9e
+// Content sha256: 0dff952e6f43195af537e5a16429799f2920e7523c649faac86e6af1cded3672
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -62,356 +62,716 @@ pub fn frame_poses(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = t4;
     let t11 = 0.25 * s_roll;
     let t12 = 0.12 * t10;
-    let t13 = t12 - 0.35 * t5;
+    let t13 = mul_add(0.35, -t5, t12);
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t14 = -c_ur5_shoulder_pan_joint * t5 + s_roll * s_ur5_shoulder_pan_joint;
-    let t15 = s_ur5_shoulder_pan_joint * t5 + s_roll * c_ur5_shoulder_pan_joint;
+    let t14 = mul_add(s_roll, s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t5);
+    let t15 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5);
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t16 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t17 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t16 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t17 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t18 = -t17;
-    let t19 = t18 * t4 + t14 * t16;
-    let t20 = t16 * t4 + t14 * t17;
+    let t19 = mul_add(t14, t16, t18 * t4);
+    let t20 = mul_add(t14, t17, t16 * t4);
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t21 = t19 * c_ur5_elbow_joint - t20 * s_ur5_elbow_joint;
-    let t22 = t19 * s_ur5_elbow_joint + t20 * c_ur5_elbow_joint;
+    let t21 = mul_add(t20, -s_ur5_elbow_joint, t19 * c_ur5_elbow_joint);
+    let t22 = mul_add(t20, c_ur5_elbow_joint, t19 * s_ur5_elbow_joint);
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t23 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t24 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t23 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t24 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t25 = -t24;
-    let t26 = t21 * t23 + t22 * t25;
-    let t27 = t21 * t24 + t22 * t23;
+    let t26 = mul_add(t22, t25, t21 * t23);
+    let t27 = mul_add(t22, t23, t21 * t24);
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t28 = t26 * c_ur5_wrist_2_joint + t15 * s_ur5_wrist_2_joint;
-    let t29 = t15 * c_ur5_wrist_2_joint - t26 * s_ur5_wrist_2_joint;
-    position[0][2] = 0.0823 * t29
-        + (0.09465 * t27
-                + (0.093 * t15
-                        + (0.39225 * t22
-                                + ((0.13585 * t15 + (0.089159 * t10 + (z + (t11 + t13))))
-                                        + (-0.1197 * t15 + 0.425 * t20)))));
+    let t28 = mul_add(t15, s_ur5_wrist_2_joint, t26 * c_ur5_wrist_2_joint);
+    let t29 = mul_add(t26, -s_ur5_wrist_2_joint, t15 * c_ur5_wrist_2_joint);
+    position[0][2] = mul_add(
+        0.0823,
+        t29,
+        mul_add(
+            0.09465,
+            t27,
+            mul_add(
+                0.093,
+                t15,
+                mul_add(
+                    0.39225,
+                    t22,
+                    mul_add(0.13585, t15, mul_add(0.089159, t10, z + (t11 + t13)))
+                        + mul_add(0.425, t20, -0.1197 * t15),
+                ),
+            ),
+        ),
+    );
     let (s_ur5_wrist_3_joint, c_ur5_wrist_3_joint) = sincos(ur5_wrist_3_joint);
-    rotation[0][2][0] = t28 * c_ur5_wrist_3_joint - t27 * s_ur5_wrist_3_joint;
-    let t30 = t28 * s_ur5_wrist_3_joint + t27 * c_ur5_wrist_3_joint;
-    rotation[0][2][1] = 0.0000000000048965888601467475 * t29 - t30;
-    rotation[0][2][2] = t29 + 0.0000000000048965888601467475 * t30;
+    rotation[0][2][0] = mul_add(t27, -s_ur5_wrist_3_joint, t28 * c_ur5_wrist_3_joint);
+    let t30 = mul_add(t27, c_ur5_wrist_3_joint, t28 * s_ur5_wrist_3_joint);
+    rotation[0][2][1] = mul_add(0.0000000000048965888601467475, t29, -t30);
+    rotation[0][2][2] = mul_add(0.0000000000048965888601467475, t30, t29);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t31 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t32 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t31 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t32 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t33 = -t31;
-    let t34 = -t31 * t5 + s_roll * t32
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t4;
-    let t35 = -t32 * t5 + s_roll * t33
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t4;
-    let t36 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t5 - t10;
+    let t34 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t4,
+        mul_add(s_roll, t32, -t31 * t5),
+    );
+    let t35 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t4,
+        mul_add(s_roll, t33, -t32 * t5),
+    );
+    let t36 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t5,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t10),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t37 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t38 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t39 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t40 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t41 = t34 * t37 + t35 * t39 - t36 * s_jaco_j2s6s200_joint_2;
-    let t42 = t34 * t38 + t35 * t40 - t36 * c_jaco_j2s6s200_joint_2;
-    let t43 = 0.00000000000020682310711021444 * t34 - t35 + 0.0000000000048965888601467475 * t36;
+    let t37 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t38 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t39 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t40 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t41 = mul_add(t36, -s_jaco_j2s6s200_joint_2, mul_add(t35, t39, t34 * t37));
+    let t42 = mul_add(t36, -c_jaco_j2s6s200_joint_2, mul_add(t35, t40, t34 * t38));
+    let t43 = mul_add(
+        0.0000000000048965888601467475,
+        t36,
+        mul_add(0.00000000000020682310711021444, t34, -t35),
+    );
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t44 = t42 * s_jaco_j2s6s200_joint_3 - t41 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t43 * c_jaco_j2s6s200_joint_3;
-    let t45 = t41 * s_jaco_j2s6s200_joint_3 + t42 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t43 * s_jaco_j2s6s200_joint_3;
-    let t46 = -0.00000000000020682310711021444 * t41 - t43;
+    let t44 = mul_add(
+        0.00000000000020682310711021444 * t43,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t41, -c_jaco_j2s6s200_joint_3, t42 * s_jaco_j2s6s200_joint_3),
+    );
+    let t45 = mul_add(
+        0.00000000000020682310711021444 * t43,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t42, c_jaco_j2s6s200_joint_3, t41 * s_jaco_j2s6s200_joint_3),
+    );
+    let t46 = mul_add(-0.00000000000020682310711021444, t41, -t43);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t47 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t48 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t49 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t50 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t51 = t44 * t47 + t45 * t49 - t46 * s_jaco_j2s6s200_joint_4;
-    let t52 = t44 * t48 + t45 * t50 - t46 * c_jaco_j2s6s200_joint_4;
-    let t53 = 0.00000000000020682310711021444 * t44 - t45 + 0.0000000000048965888601467475 * t46;
+    let t47 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t48 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t49 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t50 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t51 = mul_add(t46, -s_jaco_j2s6s200_joint_4, mul_add(t45, t49, t44 * t47));
+    let t52 = mul_add(t46, -c_jaco_j2s6s200_joint_4, mul_add(t45, t50, t44 * t48));
+    let t53 = mul_add(
+        0.0000000000048965888601467475,
+        t46,
+        mul_add(0.00000000000020682310711021444, t44, -t45),
+    );
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t54 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t55 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t56 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t57 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t58 = t51 * t54 + t52 * t56 + t53 * s_jaco_j2s6s200_joint_5;
-    let t59 = t51 * t55 + t52 * t57 + t53 * c_jaco_j2s6s200_joint_5;
-    let t60 = -0.00000000000020682310711021444 * t51 + t52 + 0.0000000000048965888601467475 * t53;
+    let t54 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t55 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t56 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t57 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t58 = mul_add(t53, s_jaco_j2s6s200_joint_5, mul_add(t52, t56, t51 * t54));
+    let t59 = mul_add(t53, c_jaco_j2s6s200_joint_5, mul_add(t52, t57, t51 * t55));
+    let t60 = mul_add(
+        0.0000000000048965888601467475,
+        t53,
+        mul_add(-0.00000000000020682310711021444, t51, t52),
+    );
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t61 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t62 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t63 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t64 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t65 = t58 * t61 + t59 * t63 - t60 * s_jaco_j2s6s200_joint_6;
-    let t66 = t58 * t62 + t59 * t64 - t60 * c_jaco_j2s6s200_joint_6;
-    let t67 = 0.00000000000020682310711021444 * t58 - t59 + 0.0000000000048965888601467475 * t60;
-    position[1][2] = -0.16 * t67
-        + (0.10375 * t59
-                + (-0.10375 * t53
-                        + ((-0.41 * t42
-                                    + ((0.15675 * t10 + (z + (-t11 + t13)))
-                                            + (0.0016 * t35 - 0.11875 * t36)))
-                                + (0.2073 * t45 - 0.0114 * t46))));
-    rotation[1][2][0] = 0.0000000000048965888601467475 * t65 - t67;
-    rotation[1][2][1] = -0.00000000000020682310711021444 * t65 - t66
-        - 0.0000000000000000000000010127277222968137 * t67;
-    rotation[1][2][2] = -t65 + 0.00000000000020682310711021444 * t66
-        - 0.0000000000048965888601467475 * t67;
+    let t61 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t62 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t63 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t64 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t65 = mul_add(t60, -s_jaco_j2s6s200_joint_6, mul_add(t59, t63, t58 * t61));
+    let t66 = mul_add(t60, -c_jaco_j2s6s200_joint_6, mul_add(t59, t64, t58 * t62));
+    let t67 = mul_add(
+        0.0000000000048965888601467475,
+        t60,
+        mul_add(0.00000000000020682310711021444, t58, -t59),
+    );
+    position[1][2] = mul_add(
+        -0.16,
+        t67,
+        mul_add(
+            0.10375,
+            t59,
+            mul_add(
+                -0.10375,
+                t53,
+                mul_add(
+                    -0.41,
+                    t42,
+                    mul_add(0.15675, t10, z + (-t11 + t13)) + mul_add(0.11875, -t36, 0.0016 * t35),
+                )
+                    + mul_add(0.0114, -t46, 0.2073 * t45),
+            ),
+        ),
+    );
+    rotation[1][2][0] = mul_add(0.0000000000048965888601467475, t65, -t67);
+    rotation[1][2][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t67,
+        mul_add(-0.00000000000020682310711021444, t65, -t66),
+    );
+    rotation[1][2][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t67,
+        mul_add(0.00000000000020682310711021444, t66, -t65),
+    );
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t68 = -c_xarm_joint1 * t5 + s_roll * s_xarm_joint1;
-    let t69 = s_xarm_joint1 * t5 + s_roll * c_xarm_joint1;
+    let t68 = mul_add(s_roll, s_xarm_joint1, -c_xarm_joint1 * t5);
+    let t69 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t5);
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t70 = -0.9999999999932537 * s_xarm_joint2 * t4 + t68 * c_xarm_joint2
-        - 0.000003673205103346574 * t69 * s_xarm_joint2;
-    let t71 = -0.9999999999932537 * c_xarm_joint2 * t4 - t68 * s_xarm_joint2
-        - 0.000003673205103346574 * t69 * c_xarm_joint2;
-    let t72 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t69;
+    let t70 = mul_add(
+        0.000003673205103346574 * t69,
+        -s_xarm_joint2,
+        mul_add(t68, c_xarm_joint2, -0.9999999999932537 * s_xarm_joint2 * t4),
+    );
+    let t71 = mul_add(
+        0.000003673205103346574 * t69,
+        -c_xarm_joint2,
+        mul_add(t68, -s_xarm_joint2, -0.9999999999932537 * c_xarm_joint2 * t4),
+    );
+    let t72 = mul_add(0.9999999999932537, t69, -0.000003673205103346574 * t10);
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t73 = t70 * c_xarm_joint3 - 0.000003673205103346574 * t71 * s_xarm_joint3
-        + 0.9999999999932537 * t72 * s_xarm_joint3;
-    let t74 = -t70 * s_xarm_joint3 - 0.000003673205103346574 * t71 * c_xarm_joint3
-        + 0.9999999999932537 * t72 * c_xarm_joint3;
-    let t75 = -0.9999999999932537 * t71 - 0.000003673205103346574 * t72;
+    let t73 = mul_add(
+        0.9999999999932537 * t72,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t71, -s_xarm_joint3, t70 * c_xarm_joint3),
+    );
+    let t74 = mul_add(
+        0.9999999999932537 * t72,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t71, -c_xarm_joint3, -t70 * s_xarm_joint3),
+    );
+    let t75 = mul_add(0.000003673205103346574, -t72, -0.9999999999932537 * t71);
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t76 = t73 * c_xarm_joint4 - 0.000003673205103346574 * t74 * s_xarm_joint4
-        + 0.9999999999932537 * t75 * s_xarm_joint4;
-    let t77 = -t73 * s_xarm_joint4 - 0.000003673205103346574 * t74 * c_xarm_joint4
-        + 0.9999999999932537 * t75 * c_xarm_joint4;
-    let t78 = -0.9999999999932537 * t74 - 0.000003673205103346574 * t75;
+    let t76 = mul_add(
+        0.9999999999932537 * t75,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t74, -s_xarm_joint4, t73 * c_xarm_joint4),
+    );
+    let t77 = mul_add(
+        0.9999999999932537 * t75,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t74, -c_xarm_joint4, -t73 * s_xarm_joint4),
+    );
+    let t78 = mul_add(0.000003673205103346574, -t75, -0.9999999999932537 * t74);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t79 = t76 * c_xarm_joint5 - 0.000003673205103346574 * t77 * s_xarm_joint5
-        + 0.9999999999932537 * t78 * s_xarm_joint5;
-    let t80 = -t76 * s_xarm_joint5 - 0.000003673205103346574 * t77 * c_xarm_joint5
-        + 0.9999999999932537 * t78 * c_xarm_joint5;
-    let t81 = -0.9999999999932537 * t77 - 0.000003673205103346574 * t78;
+    let t79 = mul_add(
+        0.9999999999932537 * t78,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t77, -s_xarm_joint5, t76 * c_xarm_joint5),
+    );
+    let t80 = mul_add(
+        0.9999999999932537 * t78,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t77, -c_xarm_joint5, -t76 * s_xarm_joint5),
+    );
+    let t81 = mul_add(0.000003673205103346574, -t78, -0.9999999999932537 * t77);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t82 = t79 * c_xarm_joint6 - 0.000003673205103346574 * t80 * s_xarm_joint6
-        + 0.9999999999932537 * t81 * s_xarm_joint6;
-    let t83 = -t79 * s_xarm_joint6 - 0.000003673205103346574 * t80 * c_xarm_joint6
-        + 0.9999999999932537 * t81 * c_xarm_joint6;
-    position[2][2] = ((0.0525 * t73 + ((0.267 * t10 + (z + (0.3 * t5 + t12))) - 0.293 * t71))
-            + (0.0775 * t76 - 0.3425 * t77))
-        + (0.076 * t82 + 0.097 * t83);
-    let t84 = -0.9999999999932537 * t80 - 0.000003673205103346574 * t81;
-    rotation[2][2][2] = 0.9999999999932537 * t83 - 0.000003673205103346574 * t84;
+    let t82 = mul_add(
+        0.9999999999932537 * t81,
+        s_xarm_joint6,
+        mul_add(0.000003673205103346574 * t80, -s_xarm_joint6, t79 * c_xarm_joint6),
+    );
+    let t83 = mul_add(
+        0.9999999999932537 * t81,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t80, -c_xarm_joint6, -t79 * s_xarm_joint6),
+    );
+    position[2][2] = (mul_add(
+            0.0525,
+            t73,
+            mul_add(0.293, -t71, mul_add(0.267, t10, z + mul_add(0.3, t5, t12))),
+        )
+            + mul_add(0.3425, -t77, 0.0775 * t76))
+        + mul_add(0.097, t83, 0.076 * t82);
+    let t84 = mul_add(0.000003673205103346574, -t81, -0.9999999999932537 * t80);
+    rotation[2][2][2] = mul_add(0.000003673205103346574, -t84, 0.9999999999932537 * t83);
     let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
-    rotation[2][2][0] = t82 * c_xarm_joint7 - 0.000003673205103346574 * t83 * s_xarm_joint7
-        - 0.9999999999932537 * t84 * s_xarm_joint7;
-    rotation[2][2][1] = -t82 * s_xarm_joint7 - 0.000003673205103346574 * t83 * c_xarm_joint7
-        - 0.9999999999932537 * t84 * c_xarm_joint7;
-    let t85 = -c_xarm_joint1 * t1 - t6 * s_xarm_joint1;
-    let t86 = -0.000003673205103346574 * t7 + 0.9999999999932537 * t85;
-    let t87 = t6 * c_xarm_joint1 - s_xarm_joint1 * t1;
-    let t88 = -s_xarm_joint2 * t87 - 0.000003673205103346574 * c_xarm_joint2 * t85
-        - 0.9999999999932537 * t7 * c_xarm_joint2;
-    let t89 = -0.000003673205103346574 * t86 - 0.9999999999932537 * t88;
-    let t90 = c_xarm_joint2 * t87 - 0.000003673205103346574 * s_xarm_joint2 * t85
-        - 0.9999999999932537 * t7 * s_xarm_joint2;
-    let t91 = -s_xarm_joint3 * t90 - 0.000003673205103346574 * c_xarm_joint3 * t88
-        + 0.9999999999932537 * c_xarm_joint3 * t86;
-    let t92 = -0.000003673205103346574 * t89 - 0.9999999999932537 * t91;
-    let t93 = c_xarm_joint3 * t90 - 0.000003673205103346574 * s_xarm_joint3 * t88
-        + 0.9999999999932537 * s_xarm_joint3 * t86;
-    let t94 = -s_xarm_joint4 * t93 - 0.000003673205103346574 * c_xarm_joint4 * t91
-        + 0.9999999999932537 * c_xarm_joint4 * t89;
-    let t95 = -0.000003673205103346574 * t92 - 0.9999999999932537 * t94;
-    let t96 = c_xarm_joint4 * t93 - 0.000003673205103346574 * s_xarm_joint4 * t91
-        + 0.9999999999932537 * s_xarm_joint4 * t89;
-    let t97 = -s_xarm_joint5 * t96 - 0.000003673205103346574 * c_xarm_joint5 * t94
-        + 0.9999999999932537 * c_xarm_joint5 * t92;
-    let t98 = -0.000003673205103346574 * t95 - 0.9999999999932537 * t97;
-    let t99 = c_xarm_joint5 * t96 - 0.000003673205103346574 * s_xarm_joint5 * t94
-        + 0.9999999999932537 * s_xarm_joint5 * t92;
-    let t100 = -s_xarm_joint6 * t99 - 0.000003673205103346574 * c_xarm_joint6 * t97
-        + 0.9999999999932537 * c_xarm_joint6 * t95;
-    rotation[2][0][2] = -0.000003673205103346574 * t98 + 0.9999999999932537 * t100;
-    let t101 = c_xarm_joint6 * t99 - 0.000003673205103346574 * s_xarm_joint6 * t97
-        + 0.9999999999932537 * s_xarm_joint6 * t95;
-    rotation[2][0][0] = c_xarm_joint7 * t101 - 0.000003673205103346574 * s_xarm_joint7 * t100
-        - 0.9999999999932537 * s_xarm_joint7 * t98;
-    rotation[2][0][1] = -s_xarm_joint7 * t101 - 0.000003673205103346574 * c_xarm_joint7 * t100
-        - 0.9999999999932537 * c_xarm_joint7 * t98;
-    let t102 = 0.00000000000020682310711021444 * t1
-        - 0.0000000000000000000000010127277222968137 * t6 - t7;
-    let t103 = t6 * t31 - t32 * t1 + 0.00000000000020682310711021444 * t7 * c_jaco_j2s6s200_joint_1;
-    let t104 = t6 * t32 - t33 * t1 - 0.00000000000020682310711021444 * t7 * s_jaco_j2s6s200_joint_1;
-    let t105 = 0.0000000000048965888601467475 * t102 + 0.00000000000020682310711021444 * t103
-        - t104;
-    let t106 = t37 * t103 + t39 * t104 - s_jaco_j2s6s200_joint_2 * t102;
-    let t107 = -t105 - 0.00000000000020682310711021444 * t106;
-    let t108 = t38 * t103 + t40 * t104 - c_jaco_j2s6s200_joint_2 * t102;
-    let t109 = s_jaco_j2s6s200_joint_3 * t108 - c_jaco_j2s6s200_joint_3 * t106
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t105;
-    let t110 = s_jaco_j2s6s200_joint_3 * t106 + c_jaco_j2s6s200_joint_3 * t108
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t105;
-    let t111 = 0.0000000000048965888601467475 * t107 + 0.00000000000020682310711021444 * t109
-        - t110;
-    let t112 = t47 * t109 + t49 * t110 - s_jaco_j2s6s200_joint_4 * t107;
-    let t113 = t48 * t109 + t50 * t110 - c_jaco_j2s6s200_joint_4 * t107;
-    let t114 = 0.0000000000048965888601467475 * t111 - 0.00000000000020682310711021444 * t112
-        + t113;
-    let t115 = t55 * t112 + t57 * t113 + c_jaco_j2s6s200_joint_5 * t111;
-    let t116 = t54 * t112 + t56 * t113 + s_jaco_j2s6s200_joint_5 * t111;
-    let t117 = 0.0000000000048965888601467475 * t114 - t115
-        + 0.00000000000020682310711021444 * t116;
-    let t118 = t62 * t116 + t64 * t115 - c_jaco_j2s6s200_joint_6 * t114;
-    let t119 = t61 * t116 + t63 * t115 - s_jaco_j2s6s200_joint_6 * t114;
-    rotation[1][0][0] = -t117 + 0.0000000000048965888601467475 * t119;
-    rotation[1][0][1] = -0.0000000000000000000000010127277222968137 * t117 - t118
-        - 0.00000000000020682310711021444 * t119;
-    rotation[1][0][2] = -0.0000000000048965888601467475 * t117
-        + 0.00000000000020682310711021444 * t118 - t119;
-    let t120 = t6 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t1;
-    let t121 = t17 * t120 + t7 * t16;
-    let t122 = t16 * t120 + t7 * t18;
-    let t123 = s_ur5_elbow_joint * t122 + c_ur5_elbow_joint * t121;
-    let t124 = c_ur5_elbow_joint * t122 - s_ur5_elbow_joint * t121;
-    let t125 = t24 * t124 + t23 * t123;
-    let t126 = t23 * t124 + t25 * t123;
-    let t127 = -c_ur5_shoulder_pan_joint * t1 - t6 * s_ur5_shoulder_pan_joint;
-    let t128 = c_ur5_wrist_2_joint * t126 + s_ur5_wrist_2_joint * t127;
-    rotation[0][0][0] = c_ur5_wrist_3_joint * t128 - s_ur5_wrist_3_joint * t125;
-    let t129 = s_ur5_wrist_3_joint * t128 + c_ur5_wrist_3_joint * t125;
-    let t130 = c_ur5_wrist_2_joint * t127 - s_ur5_wrist_2_joint * t126;
-    rotation[0][0][1] = -t129 + 0.0000000000048965888601467475 * t130;
-    rotation[0][0][2] = 0.0000000000048965888601467475 * t129 + t130;
-    let t131 = c_xarm_joint1 * t0 - t8 * s_xarm_joint1;
-    let t132 = -0.000003673205103346574 * t9 + 0.9999999999932537 * t131;
-    let t133 = t8 * c_xarm_joint1 + s_xarm_joint1 * t0;
-    let t134 = -s_xarm_joint2 * t133 - 0.000003673205103346574 * c_xarm_joint2 * t131
-        - 0.9999999999932537 * t9 * c_xarm_joint2;
-    let t135 = -0.000003673205103346574 * t132 - 0.9999999999932537 * t134;
-    let t136 = c_xarm_joint2 * t133 - 0.000003673205103346574 * s_xarm_joint2 * t131
-        - 0.9999999999932537 * t9 * s_xarm_joint2;
-    let t137 = -s_xarm_joint3 * t136 - 0.000003673205103346574 * c_xarm_joint3 * t134
-        + 0.9999999999932537 * c_xarm_joint3 * t132;
-    let t138 = -0.000003673205103346574 * t135 - 0.9999999999932537 * t137;
-    let t139 = c_xarm_joint3 * t136 - 0.000003673205103346574 * s_xarm_joint3 * t134
-        + 0.9999999999932537 * s_xarm_joint3 * t132;
-    let t140 = -s_xarm_joint4 * t139 - 0.000003673205103346574 * c_xarm_joint4 * t137
-        + 0.9999999999932537 * c_xarm_joint4 * t135;
-    let t141 = -0.000003673205103346574 * t138 - 0.9999999999932537 * t140;
-    let t142 = c_xarm_joint4 * t139 - 0.000003673205103346574 * s_xarm_joint4 * t137
-        + 0.9999999999932537 * s_xarm_joint4 * t135;
-    let t143 = -s_xarm_joint5 * t142 - 0.000003673205103346574 * c_xarm_joint5 * t140
-        + 0.9999999999932537 * c_xarm_joint5 * t138;
-    let t144 = -0.000003673205103346574 * t141 - 0.9999999999932537 * t143;
-    let t145 = c_xarm_joint5 * t142 - 0.000003673205103346574 * s_xarm_joint5 * t140
-        + 0.9999999999932537 * s_xarm_joint5 * t138;
-    let t146 = -s_xarm_joint6 * t145 - 0.000003673205103346574 * c_xarm_joint6 * t143
-        + 0.9999999999932537 * c_xarm_joint6 * t141;
-    rotation[2][1][2] = -0.000003673205103346574 * t144 + 0.9999999999932537 * t146;
-    let t147 = c_xarm_joint6 * t145 - 0.000003673205103346574 * s_xarm_joint6 * t143
-        + 0.9999999999932537 * s_xarm_joint6 * t141;
-    rotation[2][1][0] = c_xarm_joint7 * t147 - 0.000003673205103346574 * s_xarm_joint7 * t146
-        - 0.9999999999932537 * s_xarm_joint7 * t144;
-    rotation[2][1][1] = -s_xarm_joint7 * t147 - 0.000003673205103346574 * c_xarm_joint7 * t146
-        - 0.9999999999932537 * c_xarm_joint7 * t144;
-    let t148 = -0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
-    let t149 = t8 * t31 + t32 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t150 = t8 * t32 + t33 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t151 = 0.0000000000048965888601467475 * t148 + 0.00000000000020682310711021444 * t149
-        - t150;
-    let t152 = t37 * t149 + t39 * t150 - s_jaco_j2s6s200_joint_2 * t148;
-    let t153 = -t151 - 0.00000000000020682310711021444 * t152;
-    let t154 = t38 * t149 + t40 * t150 - c_jaco_j2s6s200_joint_2 * t148;
-    let t155 = s_jaco_j2s6s200_joint_3 * t154 - c_jaco_j2s6s200_joint_3 * t152
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t151;
-    let t156 = s_jaco_j2s6s200_joint_3 * t152 + c_jaco_j2s6s200_joint_3 * t154
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t151;
-    let t157 = 0.0000000000048965888601467475 * t153 + 0.00000000000020682310711021444 * t155
-        - t156;
-    let t158 = t47 * t155 + t49 * t156 - s_jaco_j2s6s200_joint_4 * t153;
-    let t159 = t48 * t155 + t50 * t156 - c_jaco_j2s6s200_joint_4 * t153;
-    let t160 = 0.0000000000048965888601467475 * t157 - 0.00000000000020682310711021444 * t158
-        + t159;
-    let t161 = t55 * t158 + t57 * t159 + c_jaco_j2s6s200_joint_5 * t157;
-    let t162 = t54 * t158 + t56 * t159 + s_jaco_j2s6s200_joint_5 * t157;
-    let t163 = 0.0000000000048965888601467475 * t160 - t161
-        + 0.00000000000020682310711021444 * t162;
-    let t164 = t62 * t162 + t64 * t161 - c_jaco_j2s6s200_joint_6 * t160;
-    let t165 = t61 * t162 + t63 * t161 - s_jaco_j2s6s200_joint_6 * t160;
-    rotation[1][1][0] = -t163 + 0.0000000000048965888601467475 * t165;
-    rotation[1][1][1] = -0.0000000000000000000000010127277222968137 * t163 - t164
-        - 0.00000000000020682310711021444 * t165;
-    rotation[1][1][2] = -0.0000000000048965888601467475 * t163
-        + 0.00000000000020682310711021444 * t164 - t165;
-    let t166 = t8 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t0;
-    let t167 = t17 * t166 + t9 * t16;
-    let t168 = t16 * t166 + t9 * t18;
-    let t169 = s_ur5_elbow_joint * t168 + c_ur5_elbow_joint * t167;
-    let t170 = c_ur5_elbow_joint * t168 - s_ur5_elbow_joint * t167;
-    let t171 = t24 * t170 + t23 * t169;
-    let t172 = t23 * t170 + t25 * t169;
-    let t173 = c_ur5_shoulder_pan_joint * t0 - t8 * s_ur5_shoulder_pan_joint;
-    let t174 = c_ur5_wrist_2_joint * t172 + s_ur5_wrist_2_joint * t173;
-    rotation[0][1][0] = c_ur5_wrist_3_joint * t174 - s_ur5_wrist_3_joint * t171;
-    let t175 = s_ur5_wrist_3_joint * t174 + c_ur5_wrist_3_joint * t171;
-    let t176 = c_ur5_wrist_2_joint * t173 - s_ur5_wrist_2_joint * t172;
-    rotation[0][1][1] = -t175 + 0.0000000000048965888601467475 * t176;
-    rotation[0][1][2] = 0.0000000000048965888601467475 * t175 + t176;
+    rotation[2][2][0] = mul_add(
+        0.9999999999932537 * t84,
+        -s_xarm_joint7,
+        mul_add(0.000003673205103346574 * t83, -s_xarm_joint7, t82 * c_xarm_joint7),
+    );
+    rotation[2][2][1] = mul_add(
+        0.9999999999932537 * t84,
+        -c_xarm_joint7,
+        mul_add(0.000003673205103346574 * t83, -c_xarm_joint7, -t82 * s_xarm_joint7),
+    );
+    let t85 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
+    let t86 = mul_add(0.9999999999932537, t85, -0.000003673205103346574 * t7);
+    let t87 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t88 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t85, -s_xarm_joint2 * t87),
+    );
+    let t89 = mul_add(0.9999999999932537, -t88, -0.000003673205103346574 * t86);
+    let t90 = mul_add(
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t85, c_xarm_joint2 * t87),
+    );
+    let t91 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t86,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t88, -s_xarm_joint3 * t90),
+    );
+    let t92 = mul_add(0.9999999999932537, -t91, -0.000003673205103346574 * t89);
+    let t93 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t86,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t88, c_xarm_joint3 * t90),
+    );
+    let t94 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t89,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t91, -s_xarm_joint4 * t93),
+    );
+    let t95 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
+    let t96 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t89,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t91, c_xarm_joint4 * t93),
+    );
+    let t97 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t92,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t94, -s_xarm_joint5 * t96),
+    );
+    let t98 = mul_add(0.9999999999932537, -t97, -0.000003673205103346574 * t95);
+    let t99 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t92,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t94, c_xarm_joint5 * t96),
+    );
+    let t100 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t95,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t97, -s_xarm_joint6 * t99),
+    );
+    rotation[2][0][2] = mul_add(0.9999999999932537, t100, -0.000003673205103346574 * t98);
+    let t101 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t95,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t97, c_xarm_joint6 * t99),
+    );
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t98,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t100, c_xarm_joint7 * t101),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t98,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t100, -s_xarm_joint7 * t101),
+    );
+    let t102 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
+    let t103 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t32, -t1, t6 * t31),
+    );
+    let t104 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t33, -t1, t6 * t32),
+    );
+    let t105 = mul_add(
+        0.00000000000020682310711021444,
+        t103,
+        mul_add(0.0000000000048965888601467475, t102, -t104),
+    );
+    let t106 = mul_add(s_jaco_j2s6s200_joint_2, -t102, mul_add(t39, t104, t37 * t103));
+    let t107 = mul_add(0.00000000000020682310711021444, -t106, -t105);
+    let t108 = mul_add(c_jaco_j2s6s200_joint_2, -t102, mul_add(t40, t104, t38 * t103));
+    let t109 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t105,
+        mul_add(c_jaco_j2s6s200_joint_3, -t106, s_jaco_j2s6s200_joint_3 * t108),
+    );
+    let t110 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t105,
+        mul_add(c_jaco_j2s6s200_joint_3, t108, s_jaco_j2s6s200_joint_3 * t106),
+    );
+    let t111 = mul_add(
+        0.00000000000020682310711021444,
+        t109,
+        mul_add(0.0000000000048965888601467475, t107, -t110),
+    );
+    let t112 = mul_add(s_jaco_j2s6s200_joint_4, -t107, mul_add(t49, t110, t47 * t109));
+    let t113 = mul_add(c_jaco_j2s6s200_joint_4, -t107, mul_add(t50, t110, t48 * t109));
+    let t114 = mul_add(
+        0.00000000000020682310711021444,
+        -t112,
+        mul_add(0.0000000000048965888601467475, t111, t113),
+    );
+    let t115 = mul_add(c_jaco_j2s6s200_joint_5, t111, mul_add(t57, t113, t55 * t112));
+    let t116 = mul_add(s_jaco_j2s6s200_joint_5, t111, mul_add(t56, t113, t54 * t112));
+    let t117 = mul_add(
+        0.00000000000020682310711021444,
+        t116,
+        mul_add(0.0000000000048965888601467475, t114, -t115),
+    );
+    let t118 = mul_add(c_jaco_j2s6s200_joint_6, -t114, mul_add(t64, t115, t62 * t116));
+    let t119 = mul_add(s_jaco_j2s6s200_joint_6, -t114, mul_add(t63, t115, t61 * t116));
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t119, -t117);
+    rotation[1][0][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t119,
+        mul_add(-0.0000000000000000000000010127277222968137, t117, -t118),
+    );
+    rotation[1][0][2] = mul_add(
+        0.00000000000020682310711021444,
+        t118,
+        mul_add(-0.0000000000048965888601467475, t117, -t119),
+    );
+    let t120 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t121 = mul_add(t7, t16, t17 * t120);
+    let t122 = mul_add(t7, t18, t16 * t120);
+    let t123 = mul_add(c_ur5_elbow_joint, t121, s_ur5_elbow_joint * t122);
+    let t124 = mul_add(s_ur5_elbow_joint, -t121, c_ur5_elbow_joint * t122);
+    let t125 = mul_add(t23, t123, t24 * t124);
+    let t126 = mul_add(t25, t123, t23 * t124);
+    let t127 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
+    let t128 = mul_add(s_ur5_wrist_2_joint, t127, c_ur5_wrist_2_joint * t126);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t125, c_ur5_wrist_3_joint * t128);
+    let t129 = mul_add(c_ur5_wrist_3_joint, t125, s_ur5_wrist_3_joint * t128);
+    let t130 = mul_add(s_ur5_wrist_2_joint, -t126, c_ur5_wrist_2_joint * t127);
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t130, -t129);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t129, t130);
+    let t131 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
+    let t132 = mul_add(0.9999999999932537, t131, -0.000003673205103346574 * t9);
+    let t133 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t134 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t131, -s_xarm_joint2 * t133),
+    );
+    let t135 = mul_add(0.9999999999932537, -t134, -0.000003673205103346574 * t132);
+    let t136 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t131, c_xarm_joint2 * t133),
+    );
+    let t137 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t132,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t134, -s_xarm_joint3 * t136),
+    );
+    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t135);
+    let t139 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t132,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t134, c_xarm_joint3 * t136),
+    );
+    let t140 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t135,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t137, -s_xarm_joint4 * t139),
+    );
+    let t141 = mul_add(0.9999999999932537, -t140, -0.000003673205103346574 * t138);
+    let t142 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t135,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t137, c_xarm_joint4 * t139),
+    );
+    let t143 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t138,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t140, -s_xarm_joint5 * t142),
+    );
+    let t144 = mul_add(0.9999999999932537, -t143, -0.000003673205103346574 * t141);
+    let t145 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t138,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t140, c_xarm_joint5 * t142),
+    );
+    let t146 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t141,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t143, -s_xarm_joint6 * t145),
+    );
+    rotation[2][1][2] = mul_add(0.9999999999932537, t146, -0.000003673205103346574 * t144);
+    let t147 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t141,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t143, c_xarm_joint6 * t145),
+    );
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t144,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t146, c_xarm_joint7 * t147),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t144,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t146, -s_xarm_joint7 * t147),
+    );
+    let t148 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t149 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t32, t0, t8 * t31),
+    );
+    let t150 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t33, t0, t8 * t32),
+    );
+    let t151 = mul_add(
+        0.00000000000020682310711021444,
+        t149,
+        mul_add(0.0000000000048965888601467475, t148, -t150),
+    );
+    let t152 = mul_add(s_jaco_j2s6s200_joint_2, -t148, mul_add(t39, t150, t37 * t149));
+    let t153 = mul_add(0.00000000000020682310711021444, -t152, -t151);
+    let t154 = mul_add(c_jaco_j2s6s200_joint_2, -t148, mul_add(t40, t150, t38 * t149));
+    let t155 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t151,
+        mul_add(c_jaco_j2s6s200_joint_3, -t152, s_jaco_j2s6s200_joint_3 * t154),
+    );
+    let t156 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t151,
+        mul_add(c_jaco_j2s6s200_joint_3, t154, s_jaco_j2s6s200_joint_3 * t152),
+    );
+    let t157 = mul_add(
+        0.00000000000020682310711021444,
+        t155,
+        mul_add(0.0000000000048965888601467475, t153, -t156),
+    );
+    let t158 = mul_add(s_jaco_j2s6s200_joint_4, -t153, mul_add(t49, t156, t47 * t155));
+    let t159 = mul_add(c_jaco_j2s6s200_joint_4, -t153, mul_add(t50, t156, t48 * t155));
+    let t160 = mul_add(
+        0.00000000000020682310711021444,
+        -t158,
+        mul_add(0.0000000000048965888601467475, t157, t159),
+    );
+    let t161 = mul_add(c_jaco_j2s6s200_joint_5, t157, mul_add(t57, t159, t55 * t158));
+    let t162 = mul_add(s_jaco_j2s6s200_joint_5, t157, mul_add(t56, t159, t54 * t158));
+    let t163 = mul_add(
+        0.00000000000020682310711021444,
+        t162,
+        mul_add(0.0000000000048965888601467475, t160, -t161),
+    );
+    let t164 = mul_add(c_jaco_j2s6s200_joint_6, -t160, mul_add(t64, t161, t62 * t162));
+    let t165 = mul_add(s_jaco_j2s6s200_joint_6, -t160, mul_add(t63, t161, t61 * t162));
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t165, -t163);
+    rotation[1][1][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t165,
+        mul_add(-0.0000000000000000000000010127277222968137, t163, -t164),
+    );
+    rotation[1][1][2] = mul_add(
+        0.00000000000020682310711021444,
+        t164,
+        mul_add(-0.0000000000048965888601467475, t163, -t165),
+    );
+    let t166 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t167 = mul_add(t9, t16, t17 * t166);
+    let t168 = mul_add(t9, t18, t16 * t166);
+    let t169 = mul_add(c_ur5_elbow_joint, t167, s_ur5_elbow_joint * t168);
+    let t170 = mul_add(s_ur5_elbow_joint, -t167, c_ur5_elbow_joint * t168);
+    let t171 = mul_add(t23, t169, t24 * t170);
+    let t172 = mul_add(t25, t169, t23 * t170);
+    let t173 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
+    let t174 = mul_add(s_ur5_wrist_2_joint, t173, c_ur5_wrist_2_joint * t172);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t171, c_ur5_wrist_3_joint * t174);
+    let t175 = mul_add(c_ur5_wrist_3_joint, t171, s_ur5_wrist_3_joint * t174);
+    let t176 = mul_add(s_ur5_wrist_2_joint, -t172, c_ur5_wrist_2_joint * t173);
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t176, -t175);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t175, t176);
     let t177 = 0.12 * t7;
-    position[2][0] = ((0.0525 * t93 + (-0.293 * t88 + (0.267 * t7 + (x + (-0.3 * t6 + t177)))))
-            + (-0.3425 * t94 + 0.0775 * t96))
-        + (0.097 * t100 + 0.076 * t101);
-    let t178 = 0.35 * t6 + t177;
+    position[2][0] = (mul_add(
+            0.0525,
+            t93,
+            mul_add(-0.293, t88, mul_add(0.267, t7, x + mul_add(-0.3, t6, t177))),
+        )
+            + mul_add(0.0775, t96, -0.3425 * t94))
+        + mul_add(0.076, t101, 0.097 * t100);
+    let t178 = mul_add(0.35, t6, t177);
     let t179 = 0.25 * t1;
-    position[0][0] = 0.0823 * t130
-        + (0.09465 * t125
-                + (0.093 * t127
-                        + (0.39225 * t123
-                                + ((0.13585 * t127 + (0.089159 * t7 + (x + (-t179 + t178))))
-                                        + (0.425 * t121 - 0.1197 * t127)))));
-    position[1][0] = -0.16 * t117
-        + (0.10375 * t115
-                + (-0.10375 * t111
-                        + ((-0.41 * t108
-                                    + ((0.15675 * t7 + (x + (t179 + t178)))
-                                            + (-0.11875 * t102 + 0.0016 * t104)))
-                                + (-0.0114 * t107 + 0.2073 * t110))));
+    position[0][0] = mul_add(
+        0.0823,
+        t130,
+        mul_add(
+            0.09465,
+            t125,
+            mul_add(
+                0.093,
+                t127,
+                mul_add(
+                    0.39225,
+                    t123,
+                    mul_add(0.13585, t127, mul_add(0.089159, t7, x + (-t179 + t178)))
+                        + mul_add(0.1197, -t127, 0.425 * t121),
+                ),
+            ),
+        ),
+    );
+    position[1][0] = mul_add(
+        -0.16,
+        t117,
+        mul_add(
+            0.10375,
+            t115,
+            mul_add(
+                -0.10375,
+                t111,
+                mul_add(
+                    -0.41,
+                    t108,
+                    mul_add(0.15675, t7, x + (t179 + t178))
+                        + mul_add(0.0016, t104, -0.11875 * t102),
+                )
+                    + mul_add(0.2073, t110, -0.0114 * t107),
+            ),
+        ),
+    );
     let t180 = 0.25 * t0;
     let t181 = 0.12 * t9;
-    position[2][1] = ((0.0525 * t139 + (-0.293 * t134 + (0.267 * t9 + (y + (-0.3 * t8 + t181)))))
-            + (-0.3425 * t140 + 0.0775 * t142))
-        + (0.097 * t146 + 0.076 * t147);
-    let t182 = 0.35 * t8 + t181;
-    position[0][1] = 0.0823 * t176
-        + (0.09465 * t171
-                + (0.093 * t173
-                        + (0.39225 * t169
-                                + ((0.13585 * t173 + (0.089159 * t9 + (y + (t180 + t182))))
-                                        + (0.425 * t167 - 0.1197 * t173)))));
-    position[1][1] = -0.16 * t163
-        + (0.10375 * t161
-                + (-0.10375 * t157
-                        + ((-0.41 * t154
-                                    + ((0.15675 * t9 + (y + (-t180 + t182)))
-                                            + (-0.11875 * t148 + 0.0016 * t150)))
-                                + (-0.0114 * t153 + 0.2073 * t156))));
+    position[2][1] = (mul_add(
+            0.0525,
+            t139,
+            mul_add(-0.293, t134, mul_add(0.267, t9, y + mul_add(-0.3, t8, t181))),
+        )
+            + mul_add(0.0775, t142, -0.3425 * t140))
+        + mul_add(0.076, t147, 0.097 * t146);
+    let t182 = mul_add(0.35, t8, t181);
+    position[0][1] = mul_add(
+        0.0823,
+        t176,
+        mul_add(
+            0.09465,
+            t171,
+            mul_add(
+                0.093,
+                t173,
+                mul_add(
+                    0.39225,
+                    t169,
+                    mul_add(0.13585, t173, mul_add(0.089159, t9, y + (t180 + t182)))
+                        + mul_add(0.1197, -t173, 0.425 * t167),
+                ),
+            ),
+        ),
+    );
+    position[1][1] = mul_add(
+        -0.16,
+        t163,
+        mul_add(
+            0.10375,
+            t161,
+            mul_add(
+                -0.10375,
+                t157,
+                mul_add(
+                    -0.41,
+                    t154,
+                    mul_add(0.15675, t9, y + (-t180 + t182))
+                        + mul_add(0.0016, t150, -0.11875 * t148),
+                )
+                    + mul_add(0.2073, t156, -0.0114 * t153),
+            ),
+        ),
+    );
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -765,12 +1125,12 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     jacobian[0][3][6] = t9;
     jacobian[2][3][18] = t9;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     jacobian[0][4][6] = t11;
     jacobian[2][4][18] = t11;
     let t12 = t6;
@@ -778,485 +1138,733 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     jacobian[2][5][18] = t12;
     let t13 = 0.25 * s_roll;
     let t14 = 0.12 * t12;
-    let t15 = t14 - 0.35 * t7;
+    let t15 = mul_add(0.35, -t7, t14);
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t16 = -c_ur5_shoulder_pan_joint * t7 + s_roll * s_ur5_shoulder_pan_joint;
-    let t17 = s_ur5_shoulder_pan_joint * t7 + s_roll * c_ur5_shoulder_pan_joint;
+    let t16 = mul_add(s_roll, s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t7);
+    let t17 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t7);
     jacobian[0][5][7] = t17;
     jacobian[0][5][8] = t17;
     jacobian[0][5][9] = t17;
-    let t18 = 0.089159 * t12 + (z + (t13 + t15));
+    let t18 = mul_add(0.089159, t12, z + (t13 + t15));
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t19 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t20 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t19 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t20 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t21 = -t20;
-    let t22 = t21 * t6 + t16 * t19;
-    let t23 = t19 * t6 + t16 * t20;
-    let t24 = 0.13585 * t17 + t18;
+    let t22 = mul_add(t16, t19, t21 * t6);
+    let t23 = mul_add(t16, t20, t19 * t6);
+    let t24 = mul_add(0.13585, t17, t18);
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t25 = t22 * c_ur5_elbow_joint - t23 * s_ur5_elbow_joint;
-    let t26 = t22 * s_ur5_elbow_joint + t23 * c_ur5_elbow_joint;
-    let t27 = t24 + (-0.1197 * t17 + 0.425 * t23);
+    let t25 = mul_add(t23, -s_ur5_elbow_joint, t22 * c_ur5_elbow_joint);
+    let t26 = mul_add(t23, c_ur5_elbow_joint, t22 * s_ur5_elbow_joint);
+    let t27 = t24 + mul_add(0.425, t23, -0.1197 * t17);
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t28 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t29 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t28 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t29 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t30 = -t29;
-    let t31 = t25 * t29 + t26 * t28;
+    let t31 = mul_add(t26, t28, t25 * t29);
     jacobian[0][5][10] = t31;
-    let t32 = 0.39225 * t26 + t27;
+    let t32 = mul_add(0.39225, t26, t27);
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t33 = t17 * c_ur5_wrist_2_joint - (t25 * t28 + t26 * t30) * s_ur5_wrist_2_joint;
+    let t33 = mul_add(
+        mul_add(t26, t30, t25 * t28),
+        -s_ur5_wrist_2_joint,
+        t17 * c_ur5_wrist_2_joint,
+    );
     jacobian[0][5][11] = t33;
-    let t34 = 0.093 * t17 + t32;
-    let t35 = 0.09465 * t31 + t34;
+    let t34 = mul_add(0.093, t17, t32);
+    let t35 = mul_add(0.09465, t31, t34);
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t36 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t37 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t36 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t37 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t38 = -t36;
-    let t39 = -t36 * t7 + s_roll * t37
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t6;
-    let t40 = -t37 * t7 + s_roll * t38
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t6;
-    let t41 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t7 - t12;
+    let t39 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t6,
+        mul_add(s_roll, t37, -t36 * t7),
+    );
+    let t40 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t6,
+        mul_add(s_roll, t38, -t37 * t7),
+    );
+    let t41 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t7,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t12),
+    );
     jacobian[1][5][12] = t41;
-    let t42 = 0.15675 * t12 + (z + (-t13 + t15));
+    let t42 = mul_add(0.15675, t12, z + (-t13 + t15));
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t43 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t44 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t45 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t46 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t47 = t39 * t43 + t40 * t45 - t41 * s_jaco_j2s6s200_joint_2;
-    let t48 = t39 * t44 + t40 * t46 - t41 * c_jaco_j2s6s200_joint_2;
-    let t49 = 0.00000000000020682310711021444 * t39 - t40 + 0.0000000000048965888601467475 * t41;
+    let t43 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t44 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t45 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t46 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t47 = mul_add(t41, -s_jaco_j2s6s200_joint_2, mul_add(t40, t45, t39 * t43));
+    let t48 = mul_add(t41, -c_jaco_j2s6s200_joint_2, mul_add(t40, t46, t39 * t44));
+    let t49 = mul_add(
+        0.0000000000048965888601467475,
+        t41,
+        mul_add(0.00000000000020682310711021444, t39, -t40),
+    );
     jacobian[1][5][13] = t49;
-    let t50 = t42 + (0.0016 * t40 - 0.11875 * t41);
+    let t50 = t42 + mul_add(0.11875, -t41, 0.0016 * t40);
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t51 = t48 * s_jaco_j2s6s200_joint_3 - t47 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t49 * c_jaco_j2s6s200_joint_3;
-    let t52 = t47 * s_jaco_j2s6s200_joint_3 + t48 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t49 * s_jaco_j2s6s200_joint_3;
-    let t53 = -0.00000000000020682310711021444 * t47 - t49;
+    let t51 = mul_add(
+        0.00000000000020682310711021444 * t49,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t47, -c_jaco_j2s6s200_joint_3, t48 * s_jaco_j2s6s200_joint_3),
+    );
+    let t52 = mul_add(
+        0.00000000000020682310711021444 * t49,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t48, c_jaco_j2s6s200_joint_3, t47 * s_jaco_j2s6s200_joint_3),
+    );
+    let t53 = mul_add(-0.00000000000020682310711021444, t47, -t49);
     jacobian[1][5][14] = t53;
-    let t54 = -0.41 * t48 + t50;
+    let t54 = mul_add(-0.41, t48, t50);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t55 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t56 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t57 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t58 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t59 = t51 * t55 + t52 * t57 - t53 * s_jaco_j2s6s200_joint_4;
-    let t60 = t51 * t56 + t52 * t58 - t53 * c_jaco_j2s6s200_joint_4;
-    let t61 = 0.00000000000020682310711021444 * t51 - t52 + 0.0000000000048965888601467475 * t53;
+    let t55 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t56 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t57 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t58 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t59 = mul_add(t53, -s_jaco_j2s6s200_joint_4, mul_add(t52, t57, t51 * t55));
+    let t60 = mul_add(t53, -c_jaco_j2s6s200_joint_4, mul_add(t52, t58, t51 * t56));
+    let t61 = mul_add(
+        0.0000000000048965888601467475,
+        t53,
+        mul_add(0.00000000000020682310711021444, t51, -t52),
+    );
     jacobian[1][5][15] = t61;
-    let t62 = t54 + (0.2073 * t52 - 0.0114 * t53);
+    let t62 = t54 + mul_add(0.0114, -t53, 0.2073 * t52);
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t63 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t64 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t65 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t66 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t67 = t59 * t64 + t60 * t66 + t61 * c_jaco_j2s6s200_joint_5;
-    let t68 = -0.00000000000020682310711021444 * t59 + t60 + 0.0000000000048965888601467475 * t61;
+    let t63 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t64 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t65 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t66 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t67 = mul_add(t61, c_jaco_j2s6s200_joint_5, mul_add(t60, t66, t59 * t64));
+    let t68 = mul_add(
+        0.0000000000048965888601467475,
+        t61,
+        mul_add(-0.00000000000020682310711021444, t59, t60),
+    );
     jacobian[1][5][16] = t68;
-    let t69 = -0.10375 * t61 + t62;
-    let t70 = 0.00000000000020682310711021444 * (t59 * t63 + t60 * t65
-            + t61 * s_jaco_j2s6s200_joint_5)
-        - t67 + 0.0000000000048965888601467475 * t68;
+    let t69 = mul_add(-0.10375, t61, t62);
+    let t70 = mul_add(
+        0.0000000000048965888601467475,
+        t68,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t61, s_jaco_j2s6s200_joint_5, mul_add(t60, t65, t59 * t63)),
+            -t67,
+        ),
+    );
     jacobian[1][5][17] = t70;
-    let t71 = 0.10375 * t67 + t69;
+    let t71 = mul_add(0.10375, t67, t69);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t72 = -c_xarm_joint1 * t7 + s_roll * s_xarm_joint1;
-    let t73 = s_xarm_joint1 * t7 + s_roll * c_xarm_joint1;
-    let t74 = 0.267 * t12 + (z + (0.3 * t7 + t14));
+    let t72 = mul_add(s_roll, s_xarm_joint1, -c_xarm_joint1 * t7);
+    let t73 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t7);
+    let t74 = mul_add(0.267, t12, z + mul_add(0.3, t7, t14));
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t75 = -0.9999999999932537 * s_xarm_joint2 * t6 + t72 * c_xarm_joint2
-        - 0.000003673205103346574 * t73 * s_xarm_joint2;
-    let t76 = -0.9999999999932537 * c_xarm_joint2 * t6 - t72 * s_xarm_joint2
-        - 0.000003673205103346574 * t73 * c_xarm_joint2;
-    let t77 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t73;
+    let t75 = mul_add(
+        0.000003673205103346574 * t73,
+        -s_xarm_joint2,
+        mul_add(t72, c_xarm_joint2, -0.9999999999932537 * s_xarm_joint2 * t6),
+    );
+    let t76 = mul_add(
+        0.000003673205103346574 * t73,
+        -c_xarm_joint2,
+        mul_add(t72, -s_xarm_joint2, -0.9999999999932537 * c_xarm_joint2 * t6),
+    );
+    let t77 = mul_add(0.9999999999932537, t73, -0.000003673205103346574 * t12);
     jacobian[2][5][19] = t77;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t78 = t75 * c_xarm_joint3 - 0.000003673205103346574 * t76 * s_xarm_joint3
-        + 0.9999999999932537 * t77 * s_xarm_joint3;
-    let t79 = -t75 * s_xarm_joint3 - 0.000003673205103346574 * t76 * c_xarm_joint3
-        + 0.9999999999932537 * t77 * c_xarm_joint3;
-    let t80 = -0.9999999999932537 * t76 - 0.000003673205103346574 * t77;
+    let t78 = mul_add(
+        0.9999999999932537 * t77,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t76, -s_xarm_joint3, t75 * c_xarm_joint3),
+    );
+    let t79 = mul_add(
+        0.9999999999932537 * t77,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t76, -c_xarm_joint3, -t75 * s_xarm_joint3),
+    );
+    let t80 = mul_add(0.000003673205103346574, -t77, -0.9999999999932537 * t76);
     jacobian[2][5][20] = t80;
-    let t81 = t74 - 0.293 * t76;
+    let t81 = mul_add(0.293, -t76, t74);
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t82 = t78 * c_xarm_joint4 - 0.000003673205103346574 * t79 * s_xarm_joint4
-        + 0.9999999999932537 * t80 * s_xarm_joint4;
-    let t83 = -t78 * s_xarm_joint4 - 0.000003673205103346574 * t79 * c_xarm_joint4
-        + 0.9999999999932537 * t80 * c_xarm_joint4;
-    let t84 = -0.9999999999932537 * t79 - 0.000003673205103346574 * t80;
+    let t82 = mul_add(
+        0.9999999999932537 * t80,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t79, -s_xarm_joint4, t78 * c_xarm_joint4),
+    );
+    let t83 = mul_add(
+        0.9999999999932537 * t80,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t79, -c_xarm_joint4, -t78 * s_xarm_joint4),
+    );
+    let t84 = mul_add(0.000003673205103346574, -t80, -0.9999999999932537 * t79);
     jacobian[2][5][21] = t84;
-    let t85 = 0.0525 * t78 + t81;
+    let t85 = mul_add(0.0525, t78, t81);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t86 = t82 * c_xarm_joint5 - 0.000003673205103346574 * t83 * s_xarm_joint5
-        + 0.9999999999932537 * t84 * s_xarm_joint5;
-    let t87 = -t82 * s_xarm_joint5 - 0.000003673205103346574 * t83 * c_xarm_joint5
-        + 0.9999999999932537 * t84 * c_xarm_joint5;
-    let t88 = -0.9999999999932537 * t83 - 0.000003673205103346574 * t84;
+    let t86 = mul_add(
+        0.9999999999932537 * t84,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t83, -s_xarm_joint5, t82 * c_xarm_joint5),
+    );
+    let t87 = mul_add(
+        0.9999999999932537 * t84,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t83, -c_xarm_joint5, -t82 * s_xarm_joint5),
+    );
+    let t88 = mul_add(0.000003673205103346574, -t84, -0.9999999999932537 * t83);
     jacobian[2][5][22] = t88;
-    let t89 = t85 + (0.0775 * t82 - 0.3425 * t83);
+    let t89 = t85 + mul_add(0.3425, -t83, 0.0775 * t82);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t90 = -t86 * s_xarm_joint6 - 0.000003673205103346574 * t87 * c_xarm_joint6
-        + 0.9999999999932537 * t88 * c_xarm_joint6;
-    let t91 = -0.9999999999932537 * t87 - 0.000003673205103346574 * t88;
+    let t90 = mul_add(
+        0.9999999999932537 * t88,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t87, -c_xarm_joint6, -t86 * s_xarm_joint6),
+    );
+    let t91 = mul_add(0.000003673205103346574, -t88, -0.9999999999932537 * t87);
     jacobian[2][5][23] = t91;
-    jacobian[2][5][24] = 0.9999999999932537 * t90 - 0.000003673205103346574 * t91;
+    jacobian[2][5][24] = mul_add(0.000003673205103346574, -t91, 0.9999999999932537 * t90);
     let t92 = t89
-        + (0.076 * (t86 * c_xarm_joint6 - 0.000003673205103346574 * t87 * s_xarm_joint6
-                    + 0.9999999999932537 * t88 * s_xarm_joint6)
-                + 0.097 * t90);
-    let t93 = -c_xarm_joint1 * t0 - t8 * s_xarm_joint1;
-    let t94 = -0.000003673205103346574 * t9 + 0.9999999999932537 * t93;
+        + mul_add(
+            0.097,
+            t90,
+            0.076 * mul_add(
+                0.9999999999932537 * t88,
+                s_xarm_joint6,
+                mul_add(0.000003673205103346574 * t87, -s_xarm_joint6, t86 * c_xarm_joint6),
+            ),
+        );
+    let t93 = mul_add(t8, -s_xarm_joint1, -c_xarm_joint1 * t0);
+    let t94 = mul_add(0.9999999999932537, t93, -0.000003673205103346574 * t9);
     jacobian[2][3][19] = t94;
-    let t95 = t8 * c_xarm_joint1 - s_xarm_joint1 * t0;
-    let t96 = -s_xarm_joint2 * t95 - 0.000003673205103346574 * c_xarm_joint2 * t93
-        - 0.9999999999932537 * t9 * c_xarm_joint2;
-    let t97 = -0.000003673205103346574 * t94 - 0.9999999999932537 * t96;
+    let t95 = mul_add(s_xarm_joint1, -t0, t8 * c_xarm_joint1);
+    let t96 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t93, -s_xarm_joint2 * t95),
+    );
+    let t97 = mul_add(0.9999999999932537, -t96, -0.000003673205103346574 * t94);
     jacobian[2][3][20] = t97;
-    let t98 = c_xarm_joint2 * t95 - 0.000003673205103346574 * s_xarm_joint2 * t93
-        - 0.9999999999932537 * t9 * s_xarm_joint2;
-    let t99 = -s_xarm_joint3 * t98 - 0.000003673205103346574 * c_xarm_joint3 * t96
-        + 0.9999999999932537 * c_xarm_joint3 * t94;
-    let t100 = -0.000003673205103346574 * t97 - 0.9999999999932537 * t99;
+    let t98 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t93, c_xarm_joint2 * t95),
+    );
+    let t99 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t94,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t96, -s_xarm_joint3 * t98),
+    );
+    let t100 = mul_add(0.9999999999932537, -t99, -0.000003673205103346574 * t97);
     jacobian[2][3][21] = t100;
-    let t101 = c_xarm_joint3 * t98 - 0.000003673205103346574 * s_xarm_joint3 * t96
-        + 0.9999999999932537 * s_xarm_joint3 * t94;
-    let t102 = -s_xarm_joint4 * t101 - 0.000003673205103346574 * c_xarm_joint4 * t99
-        + 0.9999999999932537 * c_xarm_joint4 * t97;
-    let t103 = -0.000003673205103346574 * t100 - 0.9999999999932537 * t102;
+    let t101 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t94,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t96, c_xarm_joint3 * t98),
+    );
+    let t102 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t97,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t99, -s_xarm_joint4 * t101),
+    );
+    let t103 = mul_add(0.9999999999932537, -t102, -0.000003673205103346574 * t100);
     jacobian[2][3][22] = t103;
-    let t104 = c_xarm_joint4 * t101 - 0.000003673205103346574 * s_xarm_joint4 * t99
-        + 0.9999999999932537 * s_xarm_joint4 * t97;
-    let t105 = -s_xarm_joint5 * t104 - 0.000003673205103346574 * c_xarm_joint5 * t102
-        + 0.9999999999932537 * c_xarm_joint5 * t100;
-    let t106 = -0.000003673205103346574 * t103 - 0.9999999999932537 * t105;
+    let t104 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t97,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t99, c_xarm_joint4 * t101),
+    );
+    let t105 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t100,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t102, -s_xarm_joint5 * t104),
+    );
+    let t106 = mul_add(0.9999999999932537, -t105, -0.000003673205103346574 * t103);
     jacobian[2][3][23] = t106;
-    let t107 = c_xarm_joint5 * t104 - 0.000003673205103346574 * s_xarm_joint5 * t102
-        + 0.9999999999932537 * s_xarm_joint5 * t100;
-    let t108 = -s_xarm_joint6 * t107 - 0.000003673205103346574 * c_xarm_joint6 * t105
-        + 0.9999999999932537 * c_xarm_joint6 * t103;
-    jacobian[2][3][24] = -0.000003673205103346574 * t106 + 0.9999999999932537 * t108;
-    let t109 = 0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
+    let t107 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t100,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t102, c_xarm_joint5 * t104),
+    );
+    let t108 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t103,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t105, -s_xarm_joint6 * t107),
+    );
+    jacobian[2][3][24] = mul_add(0.9999999999932537, t108, -0.000003673205103346574 * t106);
+    let t109 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(0.00000000000020682310711021444, t0, -t9),
+    );
     jacobian[1][3][12] = t109;
-    let t110 = t8 * t36 - t37 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t111 = t8 * t37 - t38 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t112 = 0.0000000000048965888601467475 * t109 + 0.00000000000020682310711021444 * t110
-        - t111;
+    let t110 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t37, -t0, t8 * t36),
+    );
+    let t111 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t38, -t0, t8 * t37),
+    );
+    let t112 = mul_add(
+        0.00000000000020682310711021444,
+        t110,
+        mul_add(0.0000000000048965888601467475, t109, -t111),
+    );
     jacobian[1][3][13] = t112;
-    let t113 = t43 * t110 + t45 * t111 - s_jaco_j2s6s200_joint_2 * t109;
-    let t114 = -t112 - 0.00000000000020682310711021444 * t113;
+    let t113 = mul_add(s_jaco_j2s6s200_joint_2, -t109, mul_add(t45, t111, t43 * t110));
+    let t114 = mul_add(0.00000000000020682310711021444, -t113, -t112);
     jacobian[1][3][14] = t114;
-    let t115 = t44 * t110 + t46 * t111 - c_jaco_j2s6s200_joint_2 * t109;
-    let t116 = s_jaco_j2s6s200_joint_3 * t115 - c_jaco_j2s6s200_joint_3 * t113
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t112;
-    let t117 = s_jaco_j2s6s200_joint_3 * t113 + c_jaco_j2s6s200_joint_3 * t115
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t112;
-    let t118 = 0.0000000000048965888601467475 * t114 + 0.00000000000020682310711021444 * t116
-        - t117;
+    let t115 = mul_add(c_jaco_j2s6s200_joint_2, -t109, mul_add(t46, t111, t44 * t110));
+    let t116 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t112,
+        mul_add(c_jaco_j2s6s200_joint_3, -t113, s_jaco_j2s6s200_joint_3 * t115),
+    );
+    let t117 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t112,
+        mul_add(c_jaco_j2s6s200_joint_3, t115, s_jaco_j2s6s200_joint_3 * t113),
+    );
+    let t118 = mul_add(
+        0.00000000000020682310711021444,
+        t116,
+        mul_add(0.0000000000048965888601467475, t114, -t117),
+    );
     jacobian[1][3][15] = t118;
-    let t119 = t55 * t116 + t57 * t117 - s_jaco_j2s6s200_joint_4 * t114;
-    let t120 = t56 * t116 + t58 * t117 - c_jaco_j2s6s200_joint_4 * t114;
-    let t121 = 0.0000000000048965888601467475 * t118 - 0.00000000000020682310711021444 * t119
-        + t120;
+    let t119 = mul_add(s_jaco_j2s6s200_joint_4, -t114, mul_add(t57, t117, t55 * t116));
+    let t120 = mul_add(c_jaco_j2s6s200_joint_4, -t114, mul_add(t58, t117, t56 * t116));
+    let t121 = mul_add(
+        0.00000000000020682310711021444,
+        -t119,
+        mul_add(0.0000000000048965888601467475, t118, t120),
+    );
     jacobian[1][3][16] = t121;
-    let t122 = t64 * t119 + t66 * t120 + c_jaco_j2s6s200_joint_5 * t118;
-    let t123 = 0.0000000000048965888601467475 * t121 - t122
-        + 0.00000000000020682310711021444 * (t63 * t119 + t65 * t120
-                + s_jaco_j2s6s200_joint_5 * t118);
+    let t122 = mul_add(c_jaco_j2s6s200_joint_5, t118, mul_add(t66, t120, t64 * t119));
+    let t123 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t118, mul_add(t65, t120, t63 * t119)),
+        mul_add(0.0000000000048965888601467475, t121, -t122),
+    );
     jacobian[1][3][17] = t123;
-    let t124 = t8 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t0;
-    let t125 = t20 * t124 + t9 * t19;
-    let t126 = t19 * t124 + t9 * t21;
-    let t127 = s_ur5_elbow_joint * t126 + c_ur5_elbow_joint * t125;
-    let t128 = c_ur5_elbow_joint * t126 - s_ur5_elbow_joint * t125;
-    let t129 = t29 * t128 + t28 * t127;
+    let t124 = mul_add(s_ur5_shoulder_pan_joint, -t0, t8 * c_ur5_shoulder_pan_joint);
+    let t125 = mul_add(t9, t19, t20 * t124);
+    let t126 = mul_add(t9, t21, t19 * t124);
+    let t127 = mul_add(c_ur5_elbow_joint, t125, s_ur5_elbow_joint * t126);
+    let t128 = mul_add(s_ur5_elbow_joint, -t125, c_ur5_elbow_joint * t126);
+    let t129 = mul_add(t28, t127, t29 * t128);
     jacobian[0][3][10] = t129;
-    let t130 = -c_ur5_shoulder_pan_joint * t0 - t8 * s_ur5_shoulder_pan_joint;
+    let t130 = mul_add(t8, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t0);
     jacobian[0][3][7] = t130;
     jacobian[0][3][8] = t130;
     jacobian[0][3][9] = t130;
-    let t131 = c_ur5_wrist_2_joint * t130 - s_ur5_wrist_2_joint * (t28 * t128 + t30 * t127);
+    let t131 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t30, t127, t28 * t128),
+        c_ur5_wrist_2_joint * t130,
+    );
     jacobian[0][3][11] = t131;
-    let t132 = c_xarm_joint1 * t1 - t10 * s_xarm_joint1;
-    let t133 = -0.000003673205103346574 * t11 + 0.9999999999932537 * t132;
+    let t132 = mul_add(t10, -s_xarm_joint1, c_xarm_joint1 * t1);
+    let t133 = mul_add(0.9999999999932537, t132, -0.000003673205103346574 * t11);
     jacobian[2][4][19] = t133;
-    let t134 = t10 * c_xarm_joint1 + s_xarm_joint1 * t1;
-    let t135 = -s_xarm_joint2 * t134 - 0.000003673205103346574 * c_xarm_joint2 * t132
-        - 0.9999999999932537 * t11 * c_xarm_joint2;
-    let t136 = -0.000003673205103346574 * t133 - 0.9999999999932537 * t135;
+    let t134 = mul_add(s_xarm_joint1, t1, t10 * c_xarm_joint1);
+    let t135 = mul_add(
+        0.9999999999932537 * t11,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t132, -s_xarm_joint2 * t134),
+    );
+    let t136 = mul_add(0.9999999999932537, -t135, -0.000003673205103346574 * t133);
     jacobian[2][4][20] = t136;
-    let t137 = c_xarm_joint2 * t134 - 0.000003673205103346574 * s_xarm_joint2 * t132
-        - 0.9999999999932537 * t11 * s_xarm_joint2;
-    let t138 = -s_xarm_joint3 * t137 - 0.000003673205103346574 * c_xarm_joint3 * t135
-        + 0.9999999999932537 * c_xarm_joint3 * t133;
-    let t139 = -0.000003673205103346574 * t136 - 0.9999999999932537 * t138;
+    let t137 = mul_add(
+        0.9999999999932537 * t11,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t132, c_xarm_joint2 * t134),
+    );
+    let t138 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t133,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t135, -s_xarm_joint3 * t137),
+    );
+    let t139 = mul_add(0.9999999999932537, -t138, -0.000003673205103346574 * t136);
     jacobian[2][4][21] = t139;
-    let t140 = c_xarm_joint3 * t137 - 0.000003673205103346574 * s_xarm_joint3 * t135
-        + 0.9999999999932537 * s_xarm_joint3 * t133;
-    let t141 = -s_xarm_joint4 * t140 - 0.000003673205103346574 * c_xarm_joint4 * t138
-        + 0.9999999999932537 * c_xarm_joint4 * t136;
-    let t142 = -0.000003673205103346574 * t139 - 0.9999999999932537 * t141;
+    let t140 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t133,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t135, c_xarm_joint3 * t137),
+    );
+    let t141 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t136,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t138, -s_xarm_joint4 * t140),
+    );
+    let t142 = mul_add(0.9999999999932537, -t141, -0.000003673205103346574 * t139);
     jacobian[2][4][22] = t142;
-    let t143 = c_xarm_joint4 * t140 - 0.000003673205103346574 * s_xarm_joint4 * t138
-        + 0.9999999999932537 * s_xarm_joint4 * t136;
-    let t144 = -s_xarm_joint5 * t143 - 0.000003673205103346574 * c_xarm_joint5 * t141
-        + 0.9999999999932537 * c_xarm_joint5 * t139;
-    let t145 = -0.000003673205103346574 * t142 - 0.9999999999932537 * t144;
+    let t143 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t136,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t138, c_xarm_joint4 * t140),
+    );
+    let t144 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t139,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t141, -s_xarm_joint5 * t143),
+    );
+    let t145 = mul_add(0.9999999999932537, -t144, -0.000003673205103346574 * t142);
     jacobian[2][4][23] = t145;
-    let t146 = c_xarm_joint5 * t143 - 0.000003673205103346574 * s_xarm_joint5 * t141
-        + 0.9999999999932537 * s_xarm_joint5 * t139;
-    let t147 = -s_xarm_joint6 * t146 - 0.000003673205103346574 * c_xarm_joint6 * t144
-        + 0.9999999999932537 * c_xarm_joint6 * t142;
-    jacobian[2][4][24] = -0.000003673205103346574 * t145 + 0.9999999999932537 * t147;
-    let t148 = -0.00000000000020682310711021444 * t5
-        - 0.0000000000000000000000010127277222968137 * t10 - t11;
+    let t146 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t139,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t141, c_xarm_joint5 * t143),
+    );
+    let t147 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t142,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t144, -s_xarm_joint6 * t146),
+    );
+    jacobian[2][4][24] = mul_add(0.9999999999932537, t147, -0.000003673205103346574 * t145);
+    let t148 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t10,
+        mul_add(-0.00000000000020682310711021444, t5, -t11),
+    );
     jacobian[1][4][12] = t148;
-    let t149 = t10 * t36 + t37 * t1
-        + 0.00000000000020682310711021444 * t11 * c_jaco_j2s6s200_joint_1;
-    let t150 = t10 * t37 + t38 * t1
-        - 0.00000000000020682310711021444 * t11 * s_jaco_j2s6s200_joint_1;
-    let t151 = 0.0000000000048965888601467475 * t148 + 0.00000000000020682310711021444 * t149
-        - t150;
+    let t149 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t37, t1, t10 * t36),
+    );
+    let t150 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t38, t1, t10 * t37),
+    );
+    let t151 = mul_add(
+        0.00000000000020682310711021444,
+        t149,
+        mul_add(0.0000000000048965888601467475, t148, -t150),
+    );
     jacobian[1][4][13] = t151;
-    let t152 = t43 * t149 + t45 * t150 - s_jaco_j2s6s200_joint_2 * t148;
-    let t153 = -t151 - 0.00000000000020682310711021444 * t152;
+    let t152 = mul_add(s_jaco_j2s6s200_joint_2, -t148, mul_add(t45, t150, t43 * t149));
+    let t153 = mul_add(0.00000000000020682310711021444, -t152, -t151);
     jacobian[1][4][14] = t153;
-    let t154 = t44 * t149 + t46 * t150 - c_jaco_j2s6s200_joint_2 * t148;
-    let t155 = s_jaco_j2s6s200_joint_3 * t154 - c_jaco_j2s6s200_joint_3 * t152
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t151;
-    let t156 = s_jaco_j2s6s200_joint_3 * t152 + c_jaco_j2s6s200_joint_3 * t154
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t151;
-    let t157 = 0.0000000000048965888601467475 * t153 + 0.00000000000020682310711021444 * t155
-        - t156;
+    let t154 = mul_add(c_jaco_j2s6s200_joint_2, -t148, mul_add(t46, t150, t44 * t149));
+    let t155 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t151,
+        mul_add(c_jaco_j2s6s200_joint_3, -t152, s_jaco_j2s6s200_joint_3 * t154),
+    );
+    let t156 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t151,
+        mul_add(c_jaco_j2s6s200_joint_3, t154, s_jaco_j2s6s200_joint_3 * t152),
+    );
+    let t157 = mul_add(
+        0.00000000000020682310711021444,
+        t155,
+        mul_add(0.0000000000048965888601467475, t153, -t156),
+    );
     jacobian[1][4][15] = t157;
-    let t158 = t55 * t155 + t57 * t156 - s_jaco_j2s6s200_joint_4 * t153;
-    let t159 = t56 * t155 + t58 * t156 - c_jaco_j2s6s200_joint_4 * t153;
-    let t160 = 0.0000000000048965888601467475 * t157 - 0.00000000000020682310711021444 * t158
-        + t159;
+    let t158 = mul_add(s_jaco_j2s6s200_joint_4, -t153, mul_add(t57, t156, t55 * t155));
+    let t159 = mul_add(c_jaco_j2s6s200_joint_4, -t153, mul_add(t58, t156, t56 * t155));
+    let t160 = mul_add(
+        0.00000000000020682310711021444,
+        -t158,
+        mul_add(0.0000000000048965888601467475, t157, t159),
+    );
     jacobian[1][4][16] = t160;
-    let t161 = t64 * t158 + t66 * t159 + c_jaco_j2s6s200_joint_5 * t157;
-    let t162 = 0.0000000000048965888601467475 * t160 - t161
-        + 0.00000000000020682310711021444 * (t63 * t158 + t65 * t159
-                + s_jaco_j2s6s200_joint_5 * t157);
+    let t161 = mul_add(c_jaco_j2s6s200_joint_5, t157, mul_add(t66, t159, t64 * t158));
+    let t162 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t157, mul_add(t65, t159, t63 * t158)),
+        mul_add(0.0000000000048965888601467475, t160, -t161),
+    );
     jacobian[1][4][17] = t162;
-    let t163 = t10 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t1;
-    let t164 = t20 * t163 + t11 * t19;
-    let t165 = t19 * t163 + t11 * t21;
-    let t166 = s_ur5_elbow_joint * t165 + c_ur5_elbow_joint * t164;
-    let t167 = c_ur5_elbow_joint * t165 - s_ur5_elbow_joint * t164;
-    let t168 = t29 * t167 + t28 * t166;
+    let t163 = mul_add(s_ur5_shoulder_pan_joint, t1, t10 * c_ur5_shoulder_pan_joint);
+    let t164 = mul_add(t11, t19, t20 * t163);
+    let t165 = mul_add(t11, t21, t19 * t163);
+    let t166 = mul_add(c_ur5_elbow_joint, t164, s_ur5_elbow_joint * t165);
+    let t167 = mul_add(s_ur5_elbow_joint, -t164, c_ur5_elbow_joint * t165);
+    let t168 = mul_add(t28, t166, t29 * t167);
     jacobian[0][4][10] = t168;
-    let t169 = c_ur5_shoulder_pan_joint * t1 - t10 * s_ur5_shoulder_pan_joint;
+    let t169 = mul_add(t10, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t1);
     jacobian[0][4][7] = t169;
     jacobian[0][4][8] = t169;
     jacobian[0][4][9] = t169;
-    let t170 = c_ur5_wrist_2_joint * t169 - s_ur5_wrist_2_joint * (t28 * t167 + t30 * t166);
+    let t170 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t30, t166, t28 * t167),
+        c_ur5_wrist_2_joint * t169,
+    );
     jacobian[0][4][11] = t170;
     let t171 = 0.12 * t9;
-    let t172 = 0.35 * t8 + t171;
+    let t172 = mul_add(0.35, t8, t171);
     let t173 = 0.25 * t0;
     let t174 = 0.25 * t5;
     let t175 = 0.12 * t11;
-    let t176 = 0.35 * t10 + t175;
-    let t177 = 0.089159 * t9 + (x + (-t173 + t172));
-    let t178 = 0.089159 * t11 + (y + (t174 + t176));
-    let t179 = 0.13585 * t130 + t177;
-    let t180 = 0.13585 * t169 + t178;
-    let t181 = t179 + (0.425 * t125 - 0.1197 * t130);
-    let t182 = t180 + (0.425 * t164 - 0.1197 * t169);
-    let t183 = 0.39225 * t127 + t181;
-    let t184 = 0.39225 * t166 + t182;
-    let t185 = 0.093 * t130 + t183;
-    let t186 = 0.093 * t169 + t184;
-    let t187 = 0.09465 * t129 + t185;
-    let t188 = 0.09465 * t168 + t186;
-    let t189 = 0.15675 * t9 + (x + (t173 + t172));
-    let t190 = 0.15675 * t11 + (y + (-t174 + t176));
-    let t191 = t189 + (-0.11875 * t109 + 0.0016 * t111);
-    let t192 = t190 + (-0.11875 * t148 + 0.0016 * t150);
-    let t193 = -0.41 * t115 + t191;
-    let t194 = -0.41 * t154 + t192;
-    let t195 = t193 + (-0.0114 * t114 + 0.2073 * t117);
-    let t196 = t194 + (-0.0114 * t153 + 0.2073 * t156);
-    let t197 = -0.10375 * t118 + t195;
-    let t198 = -0.10375 * t157 + t196;
-    let t199 = 0.10375 * t122 + t197;
-    let t200 = 0.10375 * t161 + t198;
-    let t201 = 0.267 * t9 + (x + (-0.3 * t8 + t171));
-    let t202 = 0.267 * t11 + (y + (-0.3 * t10 + t175));
-    let t203 = -0.293 * t96 + t201;
-    let t204 = -0.293 * t135 + t202;
-    let t205 = 0.0525 * t101 + t203;
-    let t206 = 0.0525 * t140 + t204;
-    let t207 = t205 + (-0.3425 * t102 + 0.0775 * t104);
-    let t208 = t206 + (-0.3425 * t141 + 0.0775 * t143);
+    let t176 = mul_add(0.35, t10, t175);
+    let t177 = mul_add(0.089159, t9, x + (-t173 + t172));
+    let t178 = mul_add(0.089159, t11, y + (t174 + t176));
+    let t179 = mul_add(0.13585, t130, t177);
+    let t180 = mul_add(0.13585, t169, t178);
+    let t181 = t179 + mul_add(0.1197, -t130, 0.425 * t125);
+    let t182 = t180 + mul_add(0.1197, -t169, 0.425 * t164);
+    let t183 = mul_add(0.39225, t127, t181);
+    let t184 = mul_add(0.39225, t166, t182);
+    let t185 = mul_add(0.093, t130, t183);
+    let t186 = mul_add(0.093, t169, t184);
+    let t187 = mul_add(0.09465, t129, t185);
+    let t188 = mul_add(0.09465, t168, t186);
+    let t189 = mul_add(0.15675, t9, x + (t173 + t172));
+    let t190 = mul_add(0.15675, t11, y + (-t174 + t176));
+    let t191 = t189 + mul_add(0.0016, t111, -0.11875 * t109);
+    let t192 = t190 + mul_add(0.0016, t150, -0.11875 * t148);
+    let t193 = mul_add(-0.41, t115, t191);
+    let t194 = mul_add(-0.41, t154, t192);
+    let t195 = t193 + mul_add(0.2073, t117, -0.0114 * t114);
+    let t196 = t194 + mul_add(0.2073, t156, -0.0114 * t153);
+    let t197 = mul_add(-0.10375, t118, t195);
+    let t198 = mul_add(-0.10375, t157, t196);
+    let t199 = mul_add(0.10375, t122, t197);
+    let t200 = mul_add(0.10375, t161, t198);
+    let t201 = mul_add(0.267, t9, x + mul_add(-0.3, t8, t171));
+    let t202 = mul_add(0.267, t11, y + mul_add(-0.3, t10, t175));
+    let t203 = mul_add(-0.293, t96, t201);
+    let t204 = mul_add(-0.293, t135, t202);
+    let t205 = mul_add(0.0525, t101, t203);
+    let t206 = mul_add(0.0525, t140, t204);
+    let t207 = t205 + mul_add(0.0775, t104, -0.3425 * t102);
+    let t208 = t206 + mul_add(0.0775, t143, -0.3425 * t141);
     let t209 = t207
-        + (0.097 * t108
-                + 0.076 * (c_xarm_joint6 * t107 - 0.000003673205103346574 * s_xarm_joint6 * t105
-                        + 0.9999999999932537 * s_xarm_joint6 * t103));
+        + mul_add(
+            0.076,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint6,
+                t103,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t105, c_xarm_joint6 * t107),
+            ),
+            0.097 * t108,
+        );
     let t210 = t208
-        + (0.097 * t147
-                + 0.076 * (c_xarm_joint6 * t146 - 0.000003673205103346574 * s_xarm_joint6 * t144
-                        + 0.9999999999932537 * s_xarm_joint6 * t142));
-    let t211 = 0.0823 * t131 + t187;
-    let t212 = 0.0823 * t170 + t188;
-    let t213 = 0.0823 * t33 + t35;
+        + mul_add(
+            0.076,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint6,
+                t142,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t144, c_xarm_joint6 * t146),
+            ),
+            0.097 * t147,
+        );
+    let t211 = mul_add(0.0823, t131, t187);
+    let t212 = mul_add(0.0823, t170, t188);
+    let t213 = mul_add(0.0823, t33, t35);
     let t214 = -t187 + t211;
     let t215 = -t188 + t212;
-    jacobian[0][2][11] = t131 * t215 - t170 * t214;
+    jacobian[0][2][11] = mul_add(t170, -t214, t131 * t215);
     let t216 = -t35 + t213;
-    jacobian[0][0][11] = t170 * t216 - t33 * t215;
-    jacobian[0][1][11] = t33 * t214 - t131 * t216;
+    jacobian[0][0][11] = mul_add(t33, -t215, t170 * t216);
+    jacobian[0][1][11] = mul_add(t131, -t216, t33 * t214);
     let t217 = -t185 + t211;
     let t218 = -t186 + t212;
-    jacobian[0][2][10] = t129 * t218 - t168 * t217;
+    jacobian[0][2][10] = mul_add(t168, -t217, t129 * t218);
     let t219 = -t34 + t213;
-    jacobian[0][0][10] = t168 * t219 - t31 * t218;
-    jacobian[0][1][10] = t31 * t217 - t129 * t219;
+    jacobian[0][0][10] = mul_add(t31, -t218, t168 * t219);
+    jacobian[0][1][10] = mul_add(t129, -t219, t31 * t217);
     let t220 = -t183 + t211;
     let t221 = -t184 + t212;
-    jacobian[0][2][9] = t130 * t221 - t169 * t220;
+    jacobian[0][2][9] = mul_add(t169, -t220, t130 * t221);
     let t222 = -t32 + t213;
-    jacobian[0][0][9] = t169 * t222 - t17 * t221;
-    jacobian[0][1][9] = t17 * t220 - t130 * t222;
+    jacobian[0][0][9] = mul_add(t17, -t221, t169 * t222);
+    jacobian[0][1][9] = mul_add(t130, -t222, t17 * t220);
     let t223 = -t181 + t211;
     let t224 = -t182 + t212;
-    jacobian[0][2][8] = t130 * t224 - t169 * t223;
+    jacobian[0][2][8] = mul_add(t169, -t223, t130 * t224);
     let t225 = -t27 + t213;
-    jacobian[0][0][8] = t169 * t225 - t17 * t224;
-    jacobian[0][1][8] = t17 * t223 - t130 * t225;
+    jacobian[0][0][8] = mul_add(t17, -t224, t169 * t225);
+    jacobian[0][1][8] = mul_add(t130, -t225, t17 * t223);
     let t226 = -t179 + t211;
     let t227 = -t180 + t212;
-    jacobian[0][2][7] = t130 * t227 - t169 * t226;
+    jacobian[0][2][7] = mul_add(t169, -t226, t130 * t227);
     let t228 = -t24 + t213;
-    jacobian[0][0][7] = t169 * t228 - t17 * t227;
-    jacobian[0][1][7] = t17 * t226 - t130 * t228;
+    jacobian[0][0][7] = mul_add(t17, -t227, t169 * t228);
+    jacobian[0][1][7] = mul_add(t130, -t228, t17 * t226);
     let t229 = -t177 + t211;
     let t230 = -t178 + t212;
-    jacobian[0][2][6] = t9 * t230 - t11 * t229;
+    jacobian[0][2][6] = mul_add(t11, -t229, t9 * t230);
     let t231 = -t18 + t213;
-    jacobian[0][0][6] = t11 * t231 - t230 * t6;
-    jacobian[0][1][6] = t229 * t6 - t9 * t231;
+    jacobian[0][0][6] = mul_add(t230, -t6, t11 * t231);
+    jacobian[0][1][6] = mul_add(t9, -t231, t229 * t6);
     let t232 = -x + t211;
     jacobian[0][1][3] = t232;
     let t233 = -y + t212;
     jacobian[0][0][3] = -t233;
-    jacobian[0][2][4] = c_yaw * t233 - s_yaw * t232;
-    jacobian[0][2][5] = -t232 * t1 - t233 * t0;
+    jacobian[0][2][4] = mul_add(s_yaw, -t232, c_yaw * t233);
+    jacobian[0][2][5] = mul_add(t233, -t0, -t232 * t1);
     let t234 = -z + t213;
     jacobian[0][0][4] = s_yaw * t234;
-    jacobian[0][0][5] = t234 * t1 - s_roll * t233;
+    jacobian[0][0][5] = mul_add(s_roll, -t233, t234 * t1);
     jacobian[0][1][4] = -c_yaw * t234;
-    jacobian[0][1][5] = s_roll * t232 + t234 * t0;
-    let t235 = -0.16 * t123 + t199;
-    let t236 = -0.16 * t162 + t200;
-    let t237 = -0.16 * t70 + t71;
+    jacobian[0][1][5] = mul_add(t234, t0, s_roll * t232);
+    let t235 = mul_add(-0.16, t123, t199);
+    let t236 = mul_add(-0.16, t162, t200);
+    let t237 = mul_add(-0.16, t70, t71);
     let t238 = -t199 + t235;
     let t239 = -t200 + t236;
-    jacobian[1][2][17] = t123 * t239 - t162 * t238;
+    jacobian[1][2][17] = mul_add(t162, -t238, t123 * t239);
     let t240 = -t71 + t237;
-    jacobian[1][0][17] = t162 * t240 - t70 * t239;
-    jacobian[1][1][17] = t70 * t238 - t123 * t240;
+    jacobian[1][0][17] = mul_add(t70, -t239, t162 * t240);
+    jacobian[1][1][17] = mul_add(t123, -t240, t70 * t238);
     let t241 = -t197 + t235;
     let t242 = -t198 + t236;
-    jacobian[1][2][16] = t121 * t242 - t160 * t241;
+    jacobian[1][2][16] = mul_add(t160, -t241, t121 * t242);
     let t243 = -t69 + t237;
-    jacobian[1][0][16] = t160 * t243 - t68 * t242;
-    jacobian[1][1][16] = t68 * t241 - t121 * t243;
+    jacobian[1][0][16] = mul_add(t68, -t242, t160 * t243);
+    jacobian[1][1][16] = mul_add(t121, -t243, t68 * t241);
     let t244 = -t195 + t235;
     let t245 = -t196 + t236;
-    jacobian[1][2][15] = t118 * t245 - t157 * t244;
+    jacobian[1][2][15] = mul_add(t157, -t244, t118 * t245);
     let t246 = -t62 + t237;
-    jacobian[1][0][15] = t157 * t246 - t61 * t245;
-    jacobian[1][1][15] = t61 * t244 - t118 * t246;
+    jacobian[1][0][15] = mul_add(t61, -t245, t157 * t246);
+    jacobian[1][1][15] = mul_add(t118, -t246, t61 * t244);
     let t247 = -t193 + t235;
     let t248 = -t194 + t236;
-    jacobian[1][2][14] = t114 * t248 - t153 * t247;
+    jacobian[1][2][14] = mul_add(t153, -t247, t114 * t248);
     let t249 = -t54 + t237;
-    jacobian[1][0][14] = t153 * t249 - t53 * t248;
-    jacobian[1][1][14] = t53 * t247 - t114 * t249;
+    jacobian[1][0][14] = mul_add(t53, -t248, t153 * t249);
+    jacobian[1][1][14] = mul_add(t114, -t249, t53 * t247);
     let t250 = -t191 + t235;
     let t251 = -t192 + t236;
-    jacobian[1][2][13] = t112 * t251 - t151 * t250;
+    jacobian[1][2][13] = mul_add(t151, -t250, t112 * t251);
     let t252 = -t50 + t237;
-    jacobian[1][0][13] = t151 * t252 - t49 * t251;
-    jacobian[1][1][13] = t49 * t250 - t112 * t252;
+    jacobian[1][0][13] = mul_add(t49, -t251, t151 * t252);
+    jacobian[1][1][13] = mul_add(t112, -t252, t49 * t250);
     let t253 = -t189 + t235;
     let t254 = -t190 + t236;
-    jacobian[1][2][12] = t109 * t254 - t148 * t253;
+    jacobian[1][2][12] = mul_add(t148, -t253, t109 * t254);
     let t255 = -t42 + t237;
-    jacobian[1][0][12] = t148 * t255 - t41 * t254;
-    jacobian[1][1][12] = t41 * t253 - t109 * t255;
+    jacobian[1][0][12] = mul_add(t41, -t254, t148 * t255);
+    jacobian[1][1][12] = mul_add(t109, -t255, t41 * t253);
     let t256 = -x + t235;
     jacobian[1][1][3] = t256;
     let t257 = -y + t236;
     jacobian[1][0][3] = -t257;
-    jacobian[1][2][4] = c_yaw * t257 - s_yaw * t256;
-    jacobian[1][2][5] = -t256 * t1 - t257 * t0;
+    jacobian[1][2][4] = mul_add(s_yaw, -t256, c_yaw * t257);
+    jacobian[1][2][5] = mul_add(t257, -t0, -t256 * t1);
     let t258 = -z + t237;
     jacobian[1][0][4] = s_yaw * t258;
-    jacobian[1][0][5] = t258 * t1 - s_roll * t257;
+    jacobian[1][0][5] = mul_add(s_roll, -t257, t258 * t1);
     jacobian[1][1][4] = -c_yaw * t258;
-    jacobian[1][1][5] = s_roll * t256 + t258 * t0;
+    jacobian[1][1][5] = mul_add(t258, t0, s_roll * t256);
     let t259 = -t207 + t209;
     let t260 = -t208 + t210;
-    jacobian[2][2][22] = t103 * t260 - t142 * t259;
-    jacobian[2][2][23] = t106 * t260 - t145 * t259;
+    jacobian[2][2][22] = mul_add(t142, -t259, t103 * t260);
+    jacobian[2][2][23] = mul_add(t145, -t259, t106 * t260);
     let t261 = -t89 + t92;
-    jacobian[2][0][22] = t142 * t261 - t88 * t260;
-    jacobian[2][0][23] = t145 * t261 - t91 * t260;
-    jacobian[2][1][22] = t88 * t259 - t103 * t261;
-    jacobian[2][1][23] = t91 * t259 - t106 * t261;
+    jacobian[2][0][22] = mul_add(t88, -t260, t142 * t261);
+    jacobian[2][0][23] = mul_add(t91, -t260, t145 * t261);
+    jacobian[2][1][22] = mul_add(t103, -t261, t88 * t259);
+    jacobian[2][1][23] = mul_add(t106, -t261, t91 * t259);
     let t262 = -t205 + t209;
     let t263 = -t206 + t210;
-    jacobian[2][2][21] = t100 * t263 - t139 * t262;
+    jacobian[2][2][21] = mul_add(t139, -t262, t100 * t263);
     let t264 = -t85 + t92;
-    jacobian[2][0][21] = t139 * t264 - t84 * t263;
-    jacobian[2][1][21] = t84 * t262 - t100 * t264;
+    jacobian[2][0][21] = mul_add(t84, -t263, t139 * t264);
+    jacobian[2][1][21] = mul_add(t100, -t264, t84 * t262);
     let t265 = -t203 + t209;
     let t266 = -t204 + t210;
-    jacobian[2][2][20] = t97 * t266 - t136 * t265;
+    jacobian[2][2][20] = mul_add(t136, -t265, t97 * t266);
     let t267 = -t81 + t92;
-    jacobian[2][0][20] = t136 * t267 - t80 * t266;
-    jacobian[2][1][20] = t80 * t265 - t97 * t267;
+    jacobian[2][0][20] = mul_add(t80, -t266, t136 * t267);
+    jacobian[2][1][20] = mul_add(t97, -t267, t80 * t265);
     let t268 = -t201 + t209;
     let t269 = -t202 + t210;
-    jacobian[2][2][18] = t9 * t269 - t11 * t268;
-    jacobian[2][2][19] = t94 * t269 - t133 * t268;
+    jacobian[2][2][18] = mul_add(t11, -t268, t9 * t269);
+    jacobian[2][2][19] = mul_add(t133, -t268, t94 * t269);
     let t270 = -t74 + t92;
-    jacobian[2][0][18] = t11 * t270 - t269 * t6;
-    jacobian[2][0][19] = t133 * t270 - t77 * t269;
-    jacobian[2][1][18] = t268 * t6 - t9 * t270;
-    jacobian[2][1][19] = t77 * t268 - t94 * t270;
+    jacobian[2][0][18] = mul_add(t269, -t6, t11 * t270);
+    jacobian[2][0][19] = mul_add(t77, -t269, t133 * t270);
+    jacobian[2][1][18] = mul_add(t9, -t270, t268 * t6);
+    jacobian[2][1][19] = mul_add(t94, -t270, t77 * t268);
     let t271 = -x + t209;
     jacobian[2][1][3] = t271;
     let t272 = -y + t210;
     jacobian[2][0][3] = -t272;
-    jacobian[2][2][4] = c_yaw * t272 - s_yaw * t271;
-    jacobian[2][2][5] = -t271 * t1 - t272 * t0;
+    jacobian[2][2][4] = mul_add(s_yaw, -t271, c_yaw * t272);
+    jacobian[2][2][5] = mul_add(t272, -t0, -t271 * t1);
     let t273 = -z + t92;
     jacobian[2][0][4] = s_yaw * t273;
-    jacobian[2][0][5] = t273 * t1 - s_roll * t272;
+    jacobian[2][0][5] = mul_add(s_roll, -t272, t273 * t1);
     jacobian[2][1][4] = -c_yaw * t273;
-    jacobian[2][1][5] = s_roll * t271 + t273 * t0;
+    jacobian[2][1][5] = mul_add(t273, t0, s_roll * t271);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -1320,393 +1928,653 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = t4;
     let t11 = 0.25 * s_roll;
     let t12 = 0.12 * t10;
-    let t13 = t12 - 0.35 * t5;
+    let t13 = mul_add(0.35, -t5, t12);
     let t14 = t11 + t13;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t15 = -c_ur5_shoulder_pan_joint * t5 + s_roll * s_ur5_shoulder_pan_joint;
-    let t16 = s_ur5_shoulder_pan_joint * t5 + s_roll * c_ur5_shoulder_pan_joint;
+    let t15 = mul_add(s_roll, s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t5);
+    let t16 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5);
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t17 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t18 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t17 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t18 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t19 = -t18;
-    let t20 = t19 * t4 + t15 * t17;
-    let t21 = t17 * t4 + t15 * t18;
+    let t20 = mul_add(t15, t17, t19 * t4);
+    let t21 = mul_add(t15, t18, t17 * t4);
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t22 = t20 * c_ur5_elbow_joint - t21 * s_ur5_elbow_joint;
-    let t23 = t20 * s_ur5_elbow_joint + t21 * c_ur5_elbow_joint;
-    let t24 = -0.1197 * t16 + 0.425 * t21;
+    let t22 = mul_add(t21, -s_ur5_elbow_joint, t20 * c_ur5_elbow_joint);
+    let t23 = mul_add(t21, c_ur5_elbow_joint, t20 * s_ur5_elbow_joint);
+    let t24 = mul_add(0.425, t21, -0.1197 * t16);
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t25 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t26 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t25 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t26 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t27 = -t26;
-    let t28 = t22 * t26 + t23 * t25;
+    let t28 = mul_add(t23, t25, t22 * t26);
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t29 = t16 * c_ur5_wrist_2_joint - (t22 * t25 + t23 * t27) * s_ur5_wrist_2_joint;
+    let t29 = mul_add(
+        mul_add(t23, t27, t22 * t25),
+        -s_ur5_wrist_2_joint,
+        t16 * c_ur5_wrist_2_joint,
+    );
     let t30 = -t11 + t13;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t31 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t32 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t31 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t32 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t33 = -t31;
-    let t34 = -t31 * t5 + s_roll * t32
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t4;
-    let t35 = -t32 * t5 + s_roll * t33
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t4;
-    let t36 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t5 - t10;
+    let t34 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t4,
+        mul_add(s_roll, t32, -t31 * t5),
+    );
+    let t35 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t4,
+        mul_add(s_roll, t33, -t32 * t5),
+    );
+    let t36 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t5,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t10),
+    );
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t37 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t38 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t39 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t40 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t41 = t34 * t37 + t35 * t39 - t36 * s_jaco_j2s6s200_joint_2;
-    let t42 = t34 * t38 + t35 * t40 - t36 * c_jaco_j2s6s200_joint_2;
-    let t43 = 0.00000000000020682310711021444 * t34 - t35 + 0.0000000000048965888601467475 * t36;
-    let t44 = 0.0016 * t35 - 0.11875 * t36;
+    let t37 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t38 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t39 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t40 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t41 = mul_add(t36, -s_jaco_j2s6s200_joint_2, mul_add(t35, t39, t34 * t37));
+    let t42 = mul_add(t36, -c_jaco_j2s6s200_joint_2, mul_add(t35, t40, t34 * t38));
+    let t43 = mul_add(
+        0.0000000000048965888601467475,
+        t36,
+        mul_add(0.00000000000020682310711021444, t34, -t35),
+    );
+    let t44 = mul_add(0.11875, -t36, 0.0016 * t35);
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t45 = t42 * s_jaco_j2s6s200_joint_3 - t41 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t43 * c_jaco_j2s6s200_joint_3;
-    let t46 = t41 * s_jaco_j2s6s200_joint_3 + t42 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t43 * s_jaco_j2s6s200_joint_3;
-    let t47 = -0.00000000000020682310711021444 * t41 - t43;
+    let t45 = mul_add(
+        0.00000000000020682310711021444 * t43,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t41, -c_jaco_j2s6s200_joint_3, t42 * s_jaco_j2s6s200_joint_3),
+    );
+    let t46 = mul_add(
+        0.00000000000020682310711021444 * t43,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t42, c_jaco_j2s6s200_joint_3, t41 * s_jaco_j2s6s200_joint_3),
+    );
+    let t47 = mul_add(-0.00000000000020682310711021444, t41, -t43);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t48 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t49 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t50 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t51 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t52 = t45 * t48 + t46 * t50 - t47 * s_jaco_j2s6s200_joint_4;
-    let t53 = t45 * t49 + t46 * t51 - t47 * c_jaco_j2s6s200_joint_4;
-    let t54 = 0.00000000000020682310711021444 * t45 - t46 + 0.0000000000048965888601467475 * t47;
-    let t55 = 0.2073 * t46 - 0.0114 * t47;
+    let t48 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t50 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t51 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t52 = mul_add(t47, -s_jaco_j2s6s200_joint_4, mul_add(t46, t50, t45 * t48));
+    let t53 = mul_add(t47, -c_jaco_j2s6s200_joint_4, mul_add(t46, t51, t45 * t49));
+    let t54 = mul_add(
+        0.0000000000048965888601467475,
+        t47,
+        mul_add(0.00000000000020682310711021444, t45, -t46),
+    );
+    let t55 = mul_add(0.0114, -t47, 0.2073 * t46);
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t56 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t57 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t58 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t59 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t60 = t52 * t57 + t53 * t59 + t54 * c_jaco_j2s6s200_joint_5;
-    let t61 = -0.00000000000020682310711021444 * t52 + t53 + 0.0000000000048965888601467475 * t54;
-    let t62 = 0.00000000000020682310711021444 * (t52 * t56 + t53 * t58
-            + t54 * s_jaco_j2s6s200_joint_5)
-        - t60 + 0.0000000000048965888601467475 * t61;
-    let t63 = 0.3 * t5 + t12;
+    let t56 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t57 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t58 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t59 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t60 = mul_add(t54, c_jaco_j2s6s200_joint_5, mul_add(t53, t59, t52 * t57));
+    let t61 = mul_add(
+        0.0000000000048965888601467475,
+        t54,
+        mul_add(-0.00000000000020682310711021444, t52, t53),
+    );
+    let t62 = mul_add(
+        0.0000000000048965888601467475,
+        t61,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t54, s_jaco_j2s6s200_joint_5, mul_add(t53, t58, t52 * t56)),
+            -t60,
+        ),
+    );
+    let t63 = mul_add(0.3, t5, t12);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t64 = -c_xarm_joint1 * t5 + s_roll * s_xarm_joint1;
-    let t65 = s_xarm_joint1 * t5 + s_roll * c_xarm_joint1;
+    let t64 = mul_add(s_roll, s_xarm_joint1, -c_xarm_joint1 * t5);
+    let t65 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t5);
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t66 = -0.9999999999932537 * s_xarm_joint2 * t4 + t64 * c_xarm_joint2
-        - 0.000003673205103346574 * t65 * s_xarm_joint2;
-    let t67 = -0.9999999999932537 * c_xarm_joint2 * t4 - t64 * s_xarm_joint2
-        - 0.000003673205103346574 * t65 * c_xarm_joint2;
-    let t68 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t65;
+    let t66 = mul_add(
+        0.000003673205103346574 * t65,
+        -s_xarm_joint2,
+        mul_add(t64, c_xarm_joint2, -0.9999999999932537 * s_xarm_joint2 * t4),
+    );
+    let t67 = mul_add(
+        0.000003673205103346574 * t65,
+        -c_xarm_joint2,
+        mul_add(t64, -s_xarm_joint2, -0.9999999999932537 * c_xarm_joint2 * t4),
+    );
+    let t68 = mul_add(0.9999999999932537, t65, -0.000003673205103346574 * t10);
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t69 = t66 * c_xarm_joint3 - 0.000003673205103346574 * t67 * s_xarm_joint3
-        + 0.9999999999932537 * t68 * s_xarm_joint3;
-    let t70 = -t66 * s_xarm_joint3 - 0.000003673205103346574 * t67 * c_xarm_joint3
-        + 0.9999999999932537 * t68 * c_xarm_joint3;
-    let t71 = -0.9999999999932537 * t67 - 0.000003673205103346574 * t68;
+    let t69 = mul_add(
+        0.9999999999932537 * t68,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t67, -s_xarm_joint3, t66 * c_xarm_joint3),
+    );
+    let t70 = mul_add(
+        0.9999999999932537 * t68,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t67, -c_xarm_joint3, -t66 * s_xarm_joint3),
+    );
+    let t71 = mul_add(0.000003673205103346574, -t68, -0.9999999999932537 * t67);
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t72 = t69 * c_xarm_joint4 - 0.000003673205103346574 * t70 * s_xarm_joint4
-        + 0.9999999999932537 * t71 * s_xarm_joint4;
-    let t73 = -t69 * s_xarm_joint4 - 0.000003673205103346574 * t70 * c_xarm_joint4
-        + 0.9999999999932537 * t71 * c_xarm_joint4;
-    let t74 = -0.9999999999932537 * t70 - 0.000003673205103346574 * t71;
+    let t72 = mul_add(
+        0.9999999999932537 * t71,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t70, -s_xarm_joint4, t69 * c_xarm_joint4),
+    );
+    let t73 = mul_add(
+        0.9999999999932537 * t71,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t70, -c_xarm_joint4, -t69 * s_xarm_joint4),
+    );
+    let t74 = mul_add(0.000003673205103346574, -t71, -0.9999999999932537 * t70);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t75 = t72 * c_xarm_joint5 - 0.000003673205103346574 * t73 * s_xarm_joint5
-        + 0.9999999999932537 * t74 * s_xarm_joint5;
-    let t76 = -t72 * s_xarm_joint5 - 0.000003673205103346574 * t73 * c_xarm_joint5
-        + 0.9999999999932537 * t74 * c_xarm_joint5;
-    let t77 = -0.9999999999932537 * t73 - 0.000003673205103346574 * t74;
-    let t78 = 0.0775 * t72 - 0.3425 * t73;
+    let t75 = mul_add(
+        0.9999999999932537 * t74,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t73, -s_xarm_joint5, t72 * c_xarm_joint5),
+    );
+    let t76 = mul_add(
+        0.9999999999932537 * t74,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t73, -c_xarm_joint5, -t72 * s_xarm_joint5),
+    );
+    let t77 = mul_add(0.000003673205103346574, -t74, -0.9999999999932537 * t73);
+    let t78 = mul_add(0.3425, -t73, 0.0775 * t72);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t79 = -t75 * s_xarm_joint6 - 0.000003673205103346574 * t76 * c_xarm_joint6
-        + 0.9999999999932537 * t77 * c_xarm_joint6;
-    let t80 = -0.9999999999932537 * t76 - 0.000003673205103346574 * t77;
-    let t81 = 0.076 * (t75 * c_xarm_joint6 - 0.000003673205103346574 * t76 * s_xarm_joint6
-            + 0.9999999999932537 * t77 * s_xarm_joint6)
-        + 0.097 * t79;
-    let t82 = -c_xarm_joint1 * t1 - t6 * s_xarm_joint1;
-    let t83 = -0.000003673205103346574 * t7 + 0.9999999999932537 * t82;
-    let t84 = t6 * c_xarm_joint1 - s_xarm_joint1 * t1;
-    let t85 = -s_xarm_joint2 * t84 - 0.000003673205103346574 * c_xarm_joint2 * t82
-        - 0.9999999999932537 * t7 * c_xarm_joint2;
-    let t86 = -0.000003673205103346574 * t83 - 0.9999999999932537 * t85;
-    let t87 = c_xarm_joint2 * t84 - 0.000003673205103346574 * s_xarm_joint2 * t82
-        - 0.9999999999932537 * t7 * s_xarm_joint2;
-    let t88 = -s_xarm_joint3 * t87 - 0.000003673205103346574 * c_xarm_joint3 * t85
-        + 0.9999999999932537 * c_xarm_joint3 * t83;
-    let t89 = -0.000003673205103346574 * t86 - 0.9999999999932537 * t88;
-    let t90 = c_xarm_joint3 * t87 - 0.000003673205103346574 * s_xarm_joint3 * t85
-        + 0.9999999999932537 * s_xarm_joint3 * t83;
-    let t91 = -s_xarm_joint4 * t90 - 0.000003673205103346574 * c_xarm_joint4 * t88
-        + 0.9999999999932537 * c_xarm_joint4 * t86;
-    let t92 = -0.000003673205103346574 * t89 - 0.9999999999932537 * t91;
-    let t93 = c_xarm_joint4 * t90 - 0.000003673205103346574 * s_xarm_joint4 * t88
-        + 0.9999999999932537 * s_xarm_joint4 * t86;
-    let t94 = -s_xarm_joint5 * t93 - 0.000003673205103346574 * c_xarm_joint5 * t91
-        + 0.9999999999932537 * c_xarm_joint5 * t89;
-    let t95 = -0.000003673205103346574 * t92 - 0.9999999999932537 * t94;
-    let t96 = c_xarm_joint5 * t93 - 0.000003673205103346574 * s_xarm_joint5 * t91
-        + 0.9999999999932537 * s_xarm_joint5 * t89;
-    let t97 = -s_xarm_joint6 * t96 - 0.000003673205103346574 * c_xarm_joint6 * t94
-        + 0.9999999999932537 * c_xarm_joint6 * t92;
-    let t98 = 0.00000000000020682310711021444 * t1 - 0.0000000000000000000000010127277222968137 * t6
-        - t7;
-    let t99 = t6 * t31 - t32 * t1 + 0.00000000000020682310711021444 * t7 * c_jaco_j2s6s200_joint_1;
-    let t100 = t6 * t32 - t33 * t1 - 0.00000000000020682310711021444 * t7 * s_jaco_j2s6s200_joint_1;
-    let t101 = 0.0000000000048965888601467475 * t98 + 0.00000000000020682310711021444 * t99 - t100;
-    let t102 = t37 * t99 + t39 * t100 - s_jaco_j2s6s200_joint_2 * t98;
-    let t103 = -t101 - 0.00000000000020682310711021444 * t102;
-    let t104 = t38 * t99 + t40 * t100 - c_jaco_j2s6s200_joint_2 * t98;
-    let t105 = s_jaco_j2s6s200_joint_3 * t104 - c_jaco_j2s6s200_joint_3 * t102
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t101;
-    let t106 = s_jaco_j2s6s200_joint_3 * t102 + c_jaco_j2s6s200_joint_3 * t104
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t101;
-    let t107 = 0.0000000000048965888601467475 * t103 + 0.00000000000020682310711021444 * t105
-        - t106;
-    let t108 = t48 * t105 + t50 * t106 - s_jaco_j2s6s200_joint_4 * t103;
-    let t109 = t49 * t105 + t51 * t106 - c_jaco_j2s6s200_joint_4 * t103;
-    let t110 = 0.0000000000048965888601467475 * t107 - 0.00000000000020682310711021444 * t108
-        + t109;
-    let t111 = t57 * t108 + t59 * t109 + c_jaco_j2s6s200_joint_5 * t107;
-    let t112 = 0.0000000000048965888601467475 * t110 - t111
-        + 0.00000000000020682310711021444 * (t56 * t108 + t58 * t109
-                + s_jaco_j2s6s200_joint_5 * t107);
-    let t113 = t6 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t1;
-    let t114 = t18 * t113 + t7 * t17;
-    let t115 = t17 * t113 + t7 * t19;
-    let t116 = s_ur5_elbow_joint * t115 + c_ur5_elbow_joint * t114;
-    let t117 = c_ur5_elbow_joint * t115 - s_ur5_elbow_joint * t114;
-    let t118 = t26 * t117 + t25 * t116;
-    let t119 = -c_ur5_shoulder_pan_joint * t1 - t6 * s_ur5_shoulder_pan_joint;
-    let t120 = c_ur5_wrist_2_joint * t119 - s_ur5_wrist_2_joint * (t25 * t117 + t27 * t116);
-    let t121 = c_xarm_joint1 * t0 - t8 * s_xarm_joint1;
-    let t122 = -0.000003673205103346574 * t9 + 0.9999999999932537 * t121;
-    let t123 = t8 * c_xarm_joint1 + s_xarm_joint1 * t0;
-    let t124 = -s_xarm_joint2 * t123 - 0.000003673205103346574 * c_xarm_joint2 * t121
-        - 0.9999999999932537 * t9 * c_xarm_joint2;
-    let t125 = -0.000003673205103346574 * t122 - 0.9999999999932537 * t124;
-    let t126 = c_xarm_joint2 * t123 - 0.000003673205103346574 * s_xarm_joint2 * t121
-        - 0.9999999999932537 * t9 * s_xarm_joint2;
-    let t127 = -s_xarm_joint3 * t126 - 0.000003673205103346574 * c_xarm_joint3 * t124
-        + 0.9999999999932537 * c_xarm_joint3 * t122;
-    let t128 = -0.000003673205103346574 * t125 - 0.9999999999932537 * t127;
-    let t129 = c_xarm_joint3 * t126 - 0.000003673205103346574 * s_xarm_joint3 * t124
-        + 0.9999999999932537 * s_xarm_joint3 * t122;
-    let t130 = -s_xarm_joint4 * t129 - 0.000003673205103346574 * c_xarm_joint4 * t127
-        + 0.9999999999932537 * c_xarm_joint4 * t125;
-    let t131 = -0.000003673205103346574 * t128 - 0.9999999999932537 * t130;
-    let t132 = c_xarm_joint4 * t129 - 0.000003673205103346574 * s_xarm_joint4 * t127
-        + 0.9999999999932537 * s_xarm_joint4 * t125;
-    let t133 = -s_xarm_joint5 * t132 - 0.000003673205103346574 * c_xarm_joint5 * t130
-        + 0.9999999999932537 * c_xarm_joint5 * t128;
-    let t134 = -0.000003673205103346574 * t131 - 0.9999999999932537 * t133;
-    let t135 = c_xarm_joint5 * t132 - 0.000003673205103346574 * s_xarm_joint5 * t130
-        + 0.9999999999932537 * s_xarm_joint5 * t128;
-    let t136 = -s_xarm_joint6 * t135 - 0.000003673205103346574 * c_xarm_joint6 * t133
-        + 0.9999999999932537 * c_xarm_joint6 * t131;
-    let t137 = -0.00000000000020682310711021444 * t0
-        - 0.0000000000000000000000010127277222968137 * t8 - t9;
-    let t138 = t8 * t31 + t32 * t0 + 0.00000000000020682310711021444 * t9 * c_jaco_j2s6s200_joint_1;
-    let t139 = t8 * t32 + t33 * t0 - 0.00000000000020682310711021444 * t9 * s_jaco_j2s6s200_joint_1;
-    let t140 = 0.0000000000048965888601467475 * t137 + 0.00000000000020682310711021444 * t138
-        - t139;
-    let t141 = t37 * t138 + t39 * t139 - s_jaco_j2s6s200_joint_2 * t137;
-    let t142 = -t140 - 0.00000000000020682310711021444 * t141;
-    let t143 = t38 * t138 + t40 * t139 - c_jaco_j2s6s200_joint_2 * t137;
-    let t144 = s_jaco_j2s6s200_joint_3 * t143 - c_jaco_j2s6s200_joint_3 * t141
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t140;
-    let t145 = s_jaco_j2s6s200_joint_3 * t141 + c_jaco_j2s6s200_joint_3 * t143
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t140;
-    let t146 = 0.0000000000048965888601467475 * t142 + 0.00000000000020682310711021444 * t144
-        - t145;
-    let t147 = t48 * t144 + t50 * t145 - s_jaco_j2s6s200_joint_4 * t142;
-    let t148 = t49 * t144 + t51 * t145 - c_jaco_j2s6s200_joint_4 * t142;
-    let t149 = 0.0000000000048965888601467475 * t146 - 0.00000000000020682310711021444 * t147
-        + t148;
-    let t150 = t57 * t147 + t59 * t148 + c_jaco_j2s6s200_joint_5 * t146;
-    let t151 = 0.0000000000048965888601467475 * t149 - t150
-        + 0.00000000000020682310711021444 * (t56 * t147 + t58 * t148
-                + s_jaco_j2s6s200_joint_5 * t146);
-    let t152 = t8 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t0;
-    let t153 = t18 * t152 + t9 * t17;
-    let t154 = t17 * t152 + t9 * t19;
-    let t155 = s_ur5_elbow_joint * t154 + c_ur5_elbow_joint * t153;
-    let t156 = c_ur5_elbow_joint * t154 - s_ur5_elbow_joint * t153;
-    let t157 = t26 * t156 + t25 * t155;
-    let t158 = c_ur5_shoulder_pan_joint * t0 - t8 * s_ur5_shoulder_pan_joint;
-    let t159 = c_ur5_wrist_2_joint * t158 - s_ur5_wrist_2_joint * (t25 * t156 + t27 * t155);
+    let t79 = mul_add(
+        0.9999999999932537 * t77,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t76, -c_xarm_joint6, -t75 * s_xarm_joint6),
+    );
+    let t80 = mul_add(0.000003673205103346574, -t77, -0.9999999999932537 * t76);
+    let t81 = mul_add(
+        0.097,
+        t79,
+        0.076 * mul_add(
+            0.9999999999932537 * t77,
+            s_xarm_joint6,
+            mul_add(0.000003673205103346574 * t76, -s_xarm_joint6, t75 * c_xarm_joint6),
+        ),
+    );
+    let t82 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
+    let t83 = mul_add(0.9999999999932537, t82, -0.000003673205103346574 * t7);
+    let t84 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t85 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t82, -s_xarm_joint2 * t84),
+    );
+    let t86 = mul_add(0.9999999999932537, -t85, -0.000003673205103346574 * t83);
+    let t87 = mul_add(
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t82, c_xarm_joint2 * t84),
+    );
+    let t88 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t83,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t85, -s_xarm_joint3 * t87),
+    );
+    let t89 = mul_add(0.9999999999932537, -t88, -0.000003673205103346574 * t86);
+    let t90 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t83,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t85, c_xarm_joint3 * t87),
+    );
+    let t91 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t86,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t88, -s_xarm_joint4 * t90),
+    );
+    let t92 = mul_add(0.9999999999932537, -t91, -0.000003673205103346574 * t89);
+    let t93 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t86,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t88, c_xarm_joint4 * t90),
+    );
+    let t94 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t89,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t91, -s_xarm_joint5 * t93),
+    );
+    let t95 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
+    let t96 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t89,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t91, c_xarm_joint5 * t93),
+    );
+    let t97 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t92,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t94, -s_xarm_joint6 * t96),
+    );
+    let t98 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
+    let t99 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t32, -t1, t6 * t31),
+    );
+    let t100 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t33, -t1, t6 * t32),
+    );
+    let t101 = mul_add(
+        0.00000000000020682310711021444,
+        t99,
+        mul_add(0.0000000000048965888601467475, t98, -t100),
+    );
+    let t102 = mul_add(s_jaco_j2s6s200_joint_2, -t98, mul_add(t39, t100, t37 * t99));
+    let t103 = mul_add(0.00000000000020682310711021444, -t102, -t101);
+    let t104 = mul_add(c_jaco_j2s6s200_joint_2, -t98, mul_add(t40, t100, t38 * t99));
+    let t105 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t101,
+        mul_add(c_jaco_j2s6s200_joint_3, -t102, s_jaco_j2s6s200_joint_3 * t104),
+    );
+    let t106 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t101,
+        mul_add(c_jaco_j2s6s200_joint_3, t104, s_jaco_j2s6s200_joint_3 * t102),
+    );
+    let t107 = mul_add(
+        0.00000000000020682310711021444,
+        t105,
+        mul_add(0.0000000000048965888601467475, t103, -t106),
+    );
+    let t108 = mul_add(s_jaco_j2s6s200_joint_4, -t103, mul_add(t50, t106, t48 * t105));
+    let t109 = mul_add(c_jaco_j2s6s200_joint_4, -t103, mul_add(t51, t106, t49 * t105));
+    let t110 = mul_add(
+        0.00000000000020682310711021444,
+        -t108,
+        mul_add(0.0000000000048965888601467475, t107, t109),
+    );
+    let t111 = mul_add(c_jaco_j2s6s200_joint_5, t107, mul_add(t59, t109, t57 * t108));
+    let t112 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t107, mul_add(t58, t109, t56 * t108)),
+        mul_add(0.0000000000048965888601467475, t110, -t111),
+    );
+    let t113 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t114 = mul_add(t7, t17, t18 * t113);
+    let t115 = mul_add(t7, t19, t17 * t113);
+    let t116 = mul_add(c_ur5_elbow_joint, t114, s_ur5_elbow_joint * t115);
+    let t117 = mul_add(s_ur5_elbow_joint, -t114, c_ur5_elbow_joint * t115);
+    let t118 = mul_add(t25, t116, t26 * t117);
+    let t119 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
+    let t120 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t116, t25 * t117),
+        c_ur5_wrist_2_joint * t119,
+    );
+    let t121 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
+    let t122 = mul_add(0.9999999999932537, t121, -0.000003673205103346574 * t9);
+    let t123 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t124 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t121, -s_xarm_joint2 * t123),
+    );
+    let t125 = mul_add(0.9999999999932537, -t124, -0.000003673205103346574 * t122);
+    let t126 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t121, c_xarm_joint2 * t123),
+    );
+    let t127 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t122,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t124, -s_xarm_joint3 * t126),
+    );
+    let t128 = mul_add(0.9999999999932537, -t127, -0.000003673205103346574 * t125);
+    let t129 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t122,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t124, c_xarm_joint3 * t126),
+    );
+    let t130 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t125,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t127, -s_xarm_joint4 * t129),
+    );
+    let t131 = mul_add(0.9999999999932537, -t130, -0.000003673205103346574 * t128);
+    let t132 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t125,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t127, c_xarm_joint4 * t129),
+    );
+    let t133 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t128,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t130, -s_xarm_joint5 * t132),
+    );
+    let t134 = mul_add(0.9999999999932537, -t133, -0.000003673205103346574 * t131);
+    let t135 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t128,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t130, c_xarm_joint5 * t132),
+    );
+    let t136 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t131,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t133, -s_xarm_joint6 * t135),
+    );
+    let t137 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t138 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t32, t0, t8 * t31),
+    );
+    let t139 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t33, t0, t8 * t32),
+    );
+    let t140 = mul_add(
+        0.00000000000020682310711021444,
+        t138,
+        mul_add(0.0000000000048965888601467475, t137, -t139),
+    );
+    let t141 = mul_add(s_jaco_j2s6s200_joint_2, -t137, mul_add(t39, t139, t37 * t138));
+    let t142 = mul_add(0.00000000000020682310711021444, -t141, -t140);
+    let t143 = mul_add(c_jaco_j2s6s200_joint_2, -t137, mul_add(t40, t139, t38 * t138));
+    let t144 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t140,
+        mul_add(c_jaco_j2s6s200_joint_3, -t141, s_jaco_j2s6s200_joint_3 * t143),
+    );
+    let t145 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t140,
+        mul_add(c_jaco_j2s6s200_joint_3, t143, s_jaco_j2s6s200_joint_3 * t141),
+    );
+    let t146 = mul_add(
+        0.00000000000020682310711021444,
+        t144,
+        mul_add(0.0000000000048965888601467475, t142, -t145),
+    );
+    let t147 = mul_add(s_jaco_j2s6s200_joint_4, -t142, mul_add(t50, t145, t48 * t144));
+    let t148 = mul_add(c_jaco_j2s6s200_joint_4, -t142, mul_add(t51, t145, t49 * t144));
+    let t149 = mul_add(
+        0.00000000000020682310711021444,
+        -t147,
+        mul_add(0.0000000000048965888601467475, t146, t148),
+    );
+    let t150 = mul_add(c_jaco_j2s6s200_joint_5, t146, mul_add(t59, t148, t57 * t147));
+    let t151 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t146, mul_add(t58, t148, t56 * t147)),
+        mul_add(0.0000000000048965888601467475, t149, -t150),
+    );
+    let t152 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t153 = mul_add(t9, t17, t18 * t152);
+    let t154 = mul_add(t9, t19, t17 * t152);
+    let t155 = mul_add(c_ur5_elbow_joint, t153, s_ur5_elbow_joint * t154);
+    let t156 = mul_add(s_ur5_elbow_joint, -t153, c_ur5_elbow_joint * t154);
+    let t157 = mul_add(t25, t155, t26 * t156);
+    let t158 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
+    let t159 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t155, t25 * t156),
+        c_ur5_wrist_2_joint * t158,
+    );
     let t160 = 0.12 * t7;
-    let t161 = 0.35 * t6 + t160;
+    let t161 = mul_add(0.35, t6, t160);
     let t162 = 0.25 * t1;
     let t163 = -t162 + t161;
     let t164 = 0.25 * t0;
     let t165 = 0.12 * t9;
-    let t166 = 0.35 * t8 + t165;
+    let t166 = mul_add(0.35, t8, t165);
     let t167 = t164 + t166;
-    let t168 = 0.425 * t114 - 0.1197 * t119;
-    let t169 = 0.425 * t153 - 0.1197 * t158;
+    let t168 = mul_add(0.1197, -t119, 0.425 * t114);
+    let t169 = mul_add(0.1197, -t158, 0.425 * t153);
     let t170 = t162 + t161;
     let t171 = -t164 + t166;
-    let t172 = -0.11875 * t98 + 0.0016 * t100;
-    let t173 = -0.11875 * t137 + 0.0016 * t139;
-    let t174 = -0.0114 * t103 + 0.2073 * t106;
-    let t175 = -0.0114 * t142 + 0.2073 * t145;
-    let t176 = -0.3 * t6 + t160;
-    let t177 = -0.3 * t8 + t165;
-    let t178 = -0.3425 * t91 + 0.0775 * t93;
-    let t179 = -0.3425 * t130 + 0.0775 * t132;
-    let t180 = 0.097 * t97
-        + 0.076 * (c_xarm_joint6 * t96 - 0.000003673205103346574 * s_xarm_joint6 * t94
-                + 0.9999999999932537 * s_xarm_joint6 * t92);
-    let t181 = 0.097 * t136
-        + 0.076 * (c_xarm_joint6 * t135 - 0.000003673205103346574 * s_xarm_joint6 * t133
-                + 0.9999999999932537 * s_xarm_joint6 * t131);
-    let t182 = c_yaw * roll_dot - pitch_dot * t1;
+    let t172 = mul_add(0.0016, t100, -0.11875 * t98);
+    let t173 = mul_add(0.0016, t139, -0.11875 * t137);
+    let t174 = mul_add(0.2073, t106, -0.0114 * t103);
+    let t175 = mul_add(0.2073, t145, -0.0114 * t142);
+    let t176 = mul_add(-0.3, t6, t160);
+    let t177 = mul_add(-0.3, t8, t165);
+    let t178 = mul_add(0.0775, t93, -0.3425 * t91);
+    let t179 = mul_add(0.0775, t132, -0.3425 * t130);
+    let t180 = mul_add(
+        0.076,
+        mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t92,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t94, c_xarm_joint6 * t96),
+        ),
+        0.097 * t97,
+    );
+    let t181 = mul_add(
+        0.076,
+        mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t131,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t133, c_xarm_joint6 * t135),
+        ),
+        0.097 * t136,
+    );
+    let t182 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t183 = t9 * t182;
-    let t184 = s_yaw * roll_dot + pitch_dot * t0;
+    let t184 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t185 = t7 * t184;
-    let t186 = yaw_dot + s_roll * pitch_dot;
+    let t186 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t187 = t7 * t186;
     let t188 = t9 * t186;
     let t189 = t184 * t4;
     let t190 = t182 * t4;
-    let t191 = t182 + t7 * ur5_shoulder_pan_joint_dot;
-    let t192 = t184 + t9 * ur5_shoulder_pan_joint_dot;
-    let t193 = t186 + ur5_shoulder_pan_joint_dot * t4;
-    let t194 = t191 + ur5_shoulder_lift_joint_dot * t119;
-    let t195 = t192 + ur5_shoulder_lift_joint_dot * t158;
-    let t196 = t193 + t16 * ur5_shoulder_lift_joint_dot;
-    let t197 = t194 + ur5_elbow_joint_dot * t119;
-    let t198 = t195 + ur5_elbow_joint_dot * t158;
-    let t199 = t196 + t16 * ur5_elbow_joint_dot;
-    let t200 = t197 + ur5_wrist_1_joint_dot * t119;
-    let t201 = t198 + ur5_wrist_1_joint_dot * t158;
-    let t202 = t199 + t16 * ur5_wrist_1_joint_dot;
-    let t203 = t200 + ur5_wrist_2_joint_dot * t118;
-    let t204 = t201 + ur5_wrist_2_joint_dot * t157;
-    let t205 = t202 + t28 * ur5_wrist_2_joint_dot;
-    let t206 = t203 + ur5_wrist_3_joint_dot * t120;
+    let t191 = mul_add(t7, ur5_shoulder_pan_joint_dot, t182);
+    let t192 = mul_add(t9, ur5_shoulder_pan_joint_dot, t184);
+    let t193 = mul_add(ur5_shoulder_pan_joint_dot, t4, t186);
+    let t194 = mul_add(ur5_shoulder_lift_joint_dot, t119, t191);
+    let t195 = mul_add(ur5_shoulder_lift_joint_dot, t158, t192);
+    let t196 = mul_add(t16, ur5_shoulder_lift_joint_dot, t193);
+    let t197 = mul_add(ur5_elbow_joint_dot, t119, t194);
+    let t198 = mul_add(ur5_elbow_joint_dot, t158, t195);
+    let t199 = mul_add(t16, ur5_elbow_joint_dot, t196);
+    let t200 = mul_add(ur5_wrist_1_joint_dot, t119, t197);
+    let t201 = mul_add(ur5_wrist_1_joint_dot, t158, t198);
+    let t202 = mul_add(t16, ur5_wrist_1_joint_dot, t199);
+    let t203 = mul_add(ur5_wrist_2_joint_dot, t118, t200);
+    let t204 = mul_add(ur5_wrist_2_joint_dot, t157, t201);
+    let t205 = mul_add(t28, ur5_wrist_2_joint_dot, t202);
+    let t206 = mul_add(ur5_wrist_3_joint_dot, t120, t203);
     velocity[0][3] = t206;
-    let t207 = t204 + ur5_wrist_3_joint_dot * t159;
-    velocity[0][2] = (((((((z_dot + (t167 * t182 - t163 * t184)) + (0.089159 * (t183 - t185)))
-                            + (0.13585 * (t158 * t191 - t119 * t192)))
-                        + (t169 * t194 - t168 * t195))
-                    + (0.39225 * (t155 * t197 - t116 * t198)))
-                + (0.093 * (t158 * t200 - t119 * t201)))
-            + (0.09465 * (t157 * t203 - t118 * t204)))
-        + (0.0823 * (t159 * t206 - t120 * t207));
+    let t207 = mul_add(ur5_wrist_3_joint_dot, t159, t204);
+    velocity[0][2] = (((((((z_dot + mul_add(t163, -t184, t167 * t182)) + (0.089159 * (t183 - t185)))
+                            + (0.13585 * mul_add(t119, -t192, t158 * t191)))
+                        + mul_add(t168, -t195, t169 * t194))
+                    + (0.39225 * mul_add(t116, -t198, t155 * t197)))
+                + (0.093 * mul_add(t119, -t201, t158 * t200)))
+            + (0.09465 * mul_add(t118, -t204, t157 * t203)))
+        + (0.0823 * mul_add(t120, -t207, t159 * t206));
     velocity[0][4] = t207;
-    let t208 = t205 + t29 * ur5_wrist_3_joint_dot;
-    velocity[0][0] = (((((((x_dot + (t14 * t184 - t167 * t186)) + (0.089159 * (t189 - t188)))
-                            + (0.13585 * (t16 * t192 - t158 * t193)))
-                        + (t24 * t195 - t169 * t196))
-                    + (0.39225 * (t23 * t198 - t155 * t199)))
-                + (0.093 * (t16 * t201 - t158 * t202)))
-            + (0.09465 * (t28 * t204 - t157 * t205)))
-        + (0.0823 * (t29 * t207 - t159 * t208));
-    velocity[0][1] = (((((((y_dot + (t163 * t186 - t14 * t182)) + (0.089159 * (t187 - t190)))
-                            + (0.13585 * (t119 * t193 - t16 * t191)))
-                        + (t168 * t196 - t24 * t194))
-                    + (0.39225 * (t116 * t199 - t23 * t197)))
-                + (0.093 * (t119 * t202 - t16 * t200)))
-            + (0.09465 * (t118 * t205 - t28 * t203)))
-        + (0.0823 * (t120 * t208 - t29 * t206));
+    let t208 = mul_add(t29, ur5_wrist_3_joint_dot, t205);
+    velocity[0][0] = (((((((x_dot + mul_add(t167, -t186, t14 * t184)) + (0.089159 * (t189 - t188)))
+                            + (0.13585 * mul_add(t158, -t193, t16 * t192)))
+                        + mul_add(t169, -t196, t24 * t195))
+                    + (0.39225 * mul_add(t155, -t199, t23 * t198)))
+                + (0.093 * mul_add(t158, -t202, t16 * t201)))
+            + (0.09465 * mul_add(t157, -t205, t28 * t204)))
+        + (0.0823 * mul_add(t159, -t208, t29 * t207));
+    velocity[0][1] = (((((((y_dot + mul_add(t14, -t182, t163 * t186)) + (0.089159 * (t187 - t190)))
+                            + (0.13585 * mul_add(t16, -t191, t119 * t193)))
+                        + mul_add(t24, -t194, t168 * t196))
+                    + (0.39225 * mul_add(t23, -t197, t116 * t199)))
+                + (0.093 * mul_add(t16, -t200, t119 * t202)))
+            + (0.09465 * mul_add(t28, -t203, t118 * t205)))
+        + (0.0823 * mul_add(t29, -t206, t120 * t208));
     velocity[0][5] = t208;
-    let t209 = t182 + jaco_j2s6s200_joint_1_dot * t98;
-    let t210 = t184 + jaco_j2s6s200_joint_1_dot * t137;
-    let t211 = t186 + jaco_j2s6s200_joint_1_dot * t36;
-    let t212 = t209 + jaco_j2s6s200_joint_2_dot * t101;
-    let t213 = t210 + jaco_j2s6s200_joint_2_dot * t140;
-    let t214 = t211 + jaco_j2s6s200_joint_2_dot * t43;
-    let t215 = t212 + jaco_j2s6s200_joint_3_dot * t103;
-    let t216 = t213 + jaco_j2s6s200_joint_3_dot * t142;
-    let t217 = t214 + jaco_j2s6s200_joint_3_dot * t47;
-    let t218 = t215 + jaco_j2s6s200_joint_4_dot * t107;
-    let t219 = t216 + jaco_j2s6s200_joint_4_dot * t146;
-    let t220 = t217 + jaco_j2s6s200_joint_4_dot * t54;
-    let t221 = t218 + jaco_j2s6s200_joint_5_dot * t110;
-    let t222 = t219 + jaco_j2s6s200_joint_5_dot * t149;
-    let t223 = t220 + jaco_j2s6s200_joint_5_dot * t61;
-    let t224 = t221 + jaco_j2s6s200_joint_6_dot * t112;
+    let t209 = mul_add(jaco_j2s6s200_joint_1_dot, t98, t182);
+    let t210 = mul_add(jaco_j2s6s200_joint_1_dot, t137, t184);
+    let t211 = mul_add(jaco_j2s6s200_joint_1_dot, t36, t186);
+    let t212 = mul_add(jaco_j2s6s200_joint_2_dot, t101, t209);
+    let t213 = mul_add(jaco_j2s6s200_joint_2_dot, t140, t210);
+    let t214 = mul_add(jaco_j2s6s200_joint_2_dot, t43, t211);
+    let t215 = mul_add(jaco_j2s6s200_joint_3_dot, t103, t212);
+    let t216 = mul_add(jaco_j2s6s200_joint_3_dot, t142, t213);
+    let t217 = mul_add(jaco_j2s6s200_joint_3_dot, t47, t214);
+    let t218 = mul_add(jaco_j2s6s200_joint_4_dot, t107, t215);
+    let t219 = mul_add(jaco_j2s6s200_joint_4_dot, t146, t216);
+    let t220 = mul_add(jaco_j2s6s200_joint_4_dot, t54, t217);
+    let t221 = mul_add(jaco_j2s6s200_joint_5_dot, t110, t218);
+    let t222 = mul_add(jaco_j2s6s200_joint_5_dot, t149, t219);
+    let t223 = mul_add(jaco_j2s6s200_joint_5_dot, t61, t220);
+    let t224 = mul_add(jaco_j2s6s200_joint_6_dot, t112, t221);
     velocity[1][3] = t224;
-    let t225 = t222 + jaco_j2s6s200_joint_6_dot * t151;
-    velocity[1][2] = (((((((z_dot + (t171 * t182 - t170 * t184)) + (0.15675 * (t183 - t185)))
-                            + (t173 * t209 - t172 * t210))
-                        + (-0.41 * (t143 * t212 - t104 * t213)))
-                    + (t175 * t215 - t174 * t216))
-                + (-0.10375 * (t146 * t218 - t107 * t219)))
-            + (0.10375 * (t150 * t221 - t111 * t222)))
-        + (-0.16 * (t151 * t224 - t112 * t225));
+    let t225 = mul_add(jaco_j2s6s200_joint_6_dot, t151, t222);
+    velocity[1][2] = (((((((z_dot + mul_add(t170, -t184, t171 * t182)) + (0.15675 * (t183 - t185)))
+                            + mul_add(t172, -t210, t173 * t209))
+                        + (-0.41 * mul_add(t104, -t213, t143 * t212)))
+                    + mul_add(t174, -t216, t175 * t215))
+                + (-0.10375 * mul_add(t107, -t219, t146 * t218)))
+            + (0.10375 * mul_add(t111, -t222, t150 * t221)))
+        + (-0.16 * mul_add(t112, -t225, t151 * t224));
     velocity[1][4] = t225;
-    let t226 = t223 + jaco_j2s6s200_joint_6_dot * t62;
-    velocity[1][0] = (((((((x_dot + (t30 * t184 - t171 * t186)) + (0.15675 * (t189 - t188)))
-                            + (t44 * t210 - t173 * t211))
-                        + (-0.41 * (t42 * t213 - t143 * t214)))
-                    + (t55 * t216 - t175 * t217))
-                + (-0.10375 * (t54 * t219 - t146 * t220)))
-            + (0.10375 * (t60 * t222 - t150 * t223)))
-        + (-0.16 * (t62 * t225 - t151 * t226));
-    velocity[1][1] = (((((((y_dot + (t170 * t186 - t30 * t182)) + (0.15675 * (t187 - t190)))
-                            + (t172 * t211 - t44 * t209))
-                        + (-0.41 * (t104 * t214 - t42 * t212)))
-                    + (t174 * t217 - t55 * t215))
-                + (-0.10375 * (t107 * t220 - t54 * t218)))
-            + (0.10375 * (t111 * t223 - t60 * t221)))
-        + (-0.16 * (t112 * t226 - t62 * t224));
+    let t226 = mul_add(jaco_j2s6s200_joint_6_dot, t62, t223);
+    velocity[1][0] = (((((((x_dot + mul_add(t171, -t186, t30 * t184)) + (0.15675 * (t189 - t188)))
+                            + mul_add(t173, -t211, t44 * t210))
+                        + (-0.41 * mul_add(t143, -t214, t42 * t213)))
+                    + mul_add(t175, -t217, t55 * t216))
+                + (-0.10375 * mul_add(t146, -t220, t54 * t219)))
+            + (0.10375 * mul_add(t150, -t223, t60 * t222)))
+        + (-0.16 * mul_add(t151, -t226, t62 * t225));
+    velocity[1][1] = (((((((y_dot + mul_add(t30, -t182, t170 * t186)) + (0.15675 * (t187 - t190)))
+                            + mul_add(t44, -t209, t172 * t211))
+                        + (-0.41 * mul_add(t42, -t212, t104 * t214)))
+                    + mul_add(t55, -t215, t174 * t217))
+                + (-0.10375 * mul_add(t54, -t218, t107 * t220)))
+            + (0.10375 * mul_add(t60, -t221, t111 * t223)))
+        + (-0.16 * mul_add(t62, -t224, t112 * t226));
     velocity[1][5] = t226;
-    let t227 = (t182 + t7 * xarm_joint1_dot) + xarm_joint2_dot * t83;
-    let t228 = (t184 + t9 * xarm_joint1_dot) + xarm_joint2_dot * t122;
-    let t229 = (t186 + xarm_joint1_dot * t4) + xarm_joint2_dot * t68;
-    let t230 = t227 + xarm_joint3_dot * t86;
-    let t231 = t228 + xarm_joint3_dot * t125;
-    let t232 = t229 + xarm_joint3_dot * t71;
-    let t233 = t230 + xarm_joint4_dot * t89;
-    let t234 = t231 + xarm_joint4_dot * t128;
-    let t235 = t232 + xarm_joint4_dot * t74;
-    let t236 = (t233 + xarm_joint5_dot * t92) + xarm_joint6_dot * t95;
-    velocity[2][3] = t236
-        + xarm_joint7_dot * (-0.000003673205103346574 * t95 + 0.9999999999932537 * t97);
-    let t237 = (t234 + xarm_joint5_dot * t131) + xarm_joint6_dot * t134;
-    velocity[2][2] = (((((z_dot + (t177 * t182 - t176 * t184)) + (0.267 * (t183 - t185)))
-                    + (-0.293 * (t124 * t227 - t85 * t228)))
-                + (0.0525 * (t129 * t230 - t90 * t231)))
-            + (t179 * t233 - t178 * t234))
-        + (t181 * t236 - t180 * t237);
-    velocity[2][4] = t237
-        + xarm_joint7_dot * (-0.000003673205103346574 * t134 + 0.9999999999932537 * t136);
-    let t238 = (t235 + xarm_joint5_dot * t77) + xarm_joint6_dot * t80;
-    velocity[2][0] = (((((x_dot + (t63 * t184 - t177 * t186)) + (0.267 * (t189 - t188)))
-                    + (-0.293 * (t67 * t228 - t124 * t229)))
-                + (0.0525 * (t69 * t231 - t129 * t232)))
-            + (t78 * t234 - t179 * t235))
-        + (t81 * t237 - t181 * t238);
-    velocity[2][1] = (((((y_dot + (t176 * t186 - t63 * t182)) + (0.267 * (t187 - t190)))
-                    + (-0.293 * (t85 * t229 - t67 * t227)))
-                + (0.0525 * (t90 * t232 - t69 * t230)))
-            + (t178 * t235 - t78 * t233))
-        + (t180 * t238 - t81 * t236);
-    velocity[2][5] = t238
-        + xarm_joint7_dot * (0.9999999999932537 * t79 - 0.000003673205103346574 * t80);
+    let t227 = mul_add(xarm_joint2_dot, t83, mul_add(t7, xarm_joint1_dot, t182));
+    let t228 = mul_add(xarm_joint2_dot, t122, mul_add(t9, xarm_joint1_dot, t184));
+    let t229 = mul_add(xarm_joint2_dot, t68, mul_add(xarm_joint1_dot, t4, t186));
+    let t230 = mul_add(xarm_joint3_dot, t86, t227);
+    let t231 = mul_add(xarm_joint3_dot, t125, t228);
+    let t232 = mul_add(xarm_joint3_dot, t71, t229);
+    let t233 = mul_add(xarm_joint4_dot, t89, t230);
+    let t234 = mul_add(xarm_joint4_dot, t128, t231);
+    let t235 = mul_add(xarm_joint4_dot, t74, t232);
+    let t236 = mul_add(xarm_joint6_dot, t95, mul_add(xarm_joint5_dot, t92, t233));
+    velocity[2][3] = mul_add(
+        xarm_joint7_dot,
+        mul_add(0.9999999999932537, t97, -0.000003673205103346574 * t95),
+        t236,
+    );
+    let t237 = mul_add(xarm_joint6_dot, t134, mul_add(xarm_joint5_dot, t131, t234));
+    velocity[2][2] = (((((z_dot + mul_add(t176, -t184, t177 * t182)) + (0.267 * (t183 - t185)))
+                    + (-0.293 * mul_add(t85, -t228, t124 * t227)))
+                + (0.0525 * mul_add(t90, -t231, t129 * t230)))
+            + mul_add(t178, -t234, t179 * t233))
+        + mul_add(t180, -t237, t181 * t236);
+    velocity[2][4] = mul_add(
+        xarm_joint7_dot,
+        mul_add(0.9999999999932537, t136, -0.000003673205103346574 * t134),
+        t237,
+    );
+    let t238 = mul_add(xarm_joint6_dot, t80, mul_add(xarm_joint5_dot, t77, t235));
+    velocity[2][0] = (((((x_dot + mul_add(t177, -t186, t63 * t184)) + (0.267 * (t189 - t188)))
+                    + (-0.293 * mul_add(t124, -t229, t67 * t228)))
+                + (0.0525 * mul_add(t129, -t232, t69 * t231)))
+            + mul_add(t179, -t235, t78 * t234))
+        + mul_add(t181, -t238, t81 * t237);
+    velocity[2][1] = (((((y_dot + mul_add(t63, -t182, t176 * t186)) + (0.267 * (t187 - t190)))
+                    + (-0.293 * mul_add(t67, -t227, t85 * t229)))
+                + (0.0525 * mul_add(t69, -t230, t90 * t232)))
+            + mul_add(t78, -t233, t178 * t235))
+        + mul_add(t81, -t236, t180 * t238);
+    velocity[2][5] = mul_add(
+        xarm_joint7_dot,
+        mul_add(0.000003673205103346574, -t80, 0.9999999999932537 * t79),
+        t238,
+    );
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -1770,326 +2638,572 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = t7;
     let t14 = 0.25 * s_roll;
     let t15 = 0.12 * t13;
-    let t16 = t15 - 0.35 * t8;
+    let t16 = mul_add(0.35, -t8, t15);
     let t17 = t14 + t16;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t18 = -c_ur5_shoulder_pan_joint * t8 + s_roll * s_ur5_shoulder_pan_joint;
-    let t19 = s_ur5_shoulder_pan_joint * t8 + s_roll * c_ur5_shoulder_pan_joint;
+    let t18 = mul_add(s_roll, s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t8);
+    let t19 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t8);
     let t20 = t19 * ur5_shoulder_lift_joint_dot;
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t21 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t22 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t21 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t22 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t23 = -t22;
-    let t24 = t23 * t7 + t18 * t21;
-    let t25 = t21 * t7 + t18 * t22;
+    let t24 = mul_add(t18, t21, t23 * t7);
+    let t25 = mul_add(t18, t22, t21 * t7);
     let t26 = t19 * ur5_elbow_joint_dot;
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t27 = t24 * c_ur5_elbow_joint - t25 * s_ur5_elbow_joint;
-    let t28 = t24 * s_ur5_elbow_joint + t25 * c_ur5_elbow_joint;
-    let t29 = -0.1197 * t19 + 0.425 * t25;
+    let t27 = mul_add(t25, -s_ur5_elbow_joint, t24 * c_ur5_elbow_joint);
+    let t28 = mul_add(t25, c_ur5_elbow_joint, t24 * s_ur5_elbow_joint);
+    let t29 = mul_add(0.425, t25, -0.1197 * t19);
     let t30 = t19 * ur5_wrist_1_joint_dot;
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t31 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t32 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t31 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t32 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t33 = -t32;
-    let t34 = t27 * t32 + t28 * t31;
+    let t34 = mul_add(t28, t31, t27 * t32);
     let t35 = t34 * ur5_wrist_2_joint_dot;
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t36 = t19 * c_ur5_wrist_2_joint - (t27 * t31 + t28 * t33) * s_ur5_wrist_2_joint;
+    let t36 = mul_add(
+        mul_add(t28, t33, t27 * t31),
+        -s_ur5_wrist_2_joint,
+        t19 * c_ur5_wrist_2_joint,
+    );
     let t37 = t36 * ur5_wrist_3_joint_dot;
     let t38 = -t14 + t16;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t39 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t40 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t39 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t40 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t41 = -t39;
-    let t42 = -t39 * t8 + s_roll * t40
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t7;
-    let t43 = -t40 * t8 + s_roll * t41
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t7;
-    let t44 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t8 - t13;
+    let t42 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t7,
+        mul_add(s_roll, t40, -t39 * t8),
+    );
+    let t43 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t7,
+        mul_add(s_roll, t41, -t40 * t8),
+    );
+    let t44 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t8,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t13),
+    );
     let t45 = jaco_j2s6s200_joint_1_dot * t44;
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t46 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t47 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t48 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t49 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t50 = t42 * t46 + t43 * t48 - t44 * s_jaco_j2s6s200_joint_2;
-    let t51 = t42 * t47 + t43 * t49 - t44 * c_jaco_j2s6s200_joint_2;
-    let t52 = 0.00000000000020682310711021444 * t42 - t43 + 0.0000000000048965888601467475 * t44;
+    let t46 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t47 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t48 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t49 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t50 = mul_add(t44, -s_jaco_j2s6s200_joint_2, mul_add(t43, t48, t42 * t46));
+    let t51 = mul_add(t44, -c_jaco_j2s6s200_joint_2, mul_add(t43, t49, t42 * t47));
+    let t52 = mul_add(
+        0.0000000000048965888601467475,
+        t44,
+        mul_add(0.00000000000020682310711021444, t42, -t43),
+    );
     let t53 = jaco_j2s6s200_joint_2_dot * t52;
-    let t54 = 0.0016 * t43 - 0.11875 * t44;
+    let t54 = mul_add(0.11875, -t44, 0.0016 * t43);
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t55 = t51 * s_jaco_j2s6s200_joint_3 - t50 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t52 * c_jaco_j2s6s200_joint_3;
-    let t56 = t50 * s_jaco_j2s6s200_joint_3 + t51 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t52 * s_jaco_j2s6s200_joint_3;
-    let t57 = -0.00000000000020682310711021444 * t50 - t52;
+    let t55 = mul_add(
+        0.00000000000020682310711021444 * t52,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t50, -c_jaco_j2s6s200_joint_3, t51 * s_jaco_j2s6s200_joint_3),
+    );
+    let t56 = mul_add(
+        0.00000000000020682310711021444 * t52,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t51, c_jaco_j2s6s200_joint_3, t50 * s_jaco_j2s6s200_joint_3),
+    );
+    let t57 = mul_add(-0.00000000000020682310711021444, t50, -t52);
     let t58 = jaco_j2s6s200_joint_3_dot * t57;
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t59 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t60 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t61 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t62 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t63 = t55 * t59 + t56 * t61 - t57 * s_jaco_j2s6s200_joint_4;
-    let t64 = t55 * t60 + t56 * t62 - t57 * c_jaco_j2s6s200_joint_4;
-    let t65 = 0.00000000000020682310711021444 * t55 - t56 + 0.0000000000048965888601467475 * t57;
+    let t59 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t60 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t61 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t62 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t63 = mul_add(t57, -s_jaco_j2s6s200_joint_4, mul_add(t56, t61, t55 * t59));
+    let t64 = mul_add(t57, -c_jaco_j2s6s200_joint_4, mul_add(t56, t62, t55 * t60));
+    let t65 = mul_add(
+        0.0000000000048965888601467475,
+        t57,
+        mul_add(0.00000000000020682310711021444, t55, -t56),
+    );
     let t66 = jaco_j2s6s200_joint_4_dot * t65;
-    let t67 = 0.2073 * t56 - 0.0114 * t57;
+    let t67 = mul_add(0.0114, -t57, 0.2073 * t56);
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t68 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t69 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t70 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t71 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t72 = t63 * t69 + t64 * t71 + t65 * c_jaco_j2s6s200_joint_5;
-    let t73 = -0.00000000000020682310711021444 * t63 + t64 + 0.0000000000048965888601467475 * t65;
+    let t68 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t69 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t70 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t71 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t72 = mul_add(t65, c_jaco_j2s6s200_joint_5, mul_add(t64, t71, t63 * t69));
+    let t73 = mul_add(
+        0.0000000000048965888601467475,
+        t65,
+        mul_add(-0.00000000000020682310711021444, t63, t64),
+    );
     let t74 = jaco_j2s6s200_joint_5_dot * t73;
-    let t75 = 0.00000000000020682310711021444 * (t63 * t68 + t64 * t70
-            + t65 * s_jaco_j2s6s200_joint_5)
-        - t72 + 0.0000000000048965888601467475 * t73;
+    let t75 = mul_add(
+        0.0000000000048965888601467475,
+        t73,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(t65, s_jaco_j2s6s200_joint_5, mul_add(t64, t70, t63 * t68)),
+            -t72,
+        ),
+    );
     let t76 = jaco_j2s6s200_joint_6_dot * t75;
-    let t77 = 0.3 * t8 + t15;
+    let t77 = mul_add(0.3, t8, t15);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t78 = -c_xarm_joint1 * t8 + s_roll * s_xarm_joint1;
-    let t79 = s_xarm_joint1 * t8 + s_roll * c_xarm_joint1;
+    let t78 = mul_add(s_roll, s_xarm_joint1, -c_xarm_joint1 * t8);
+    let t79 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t8);
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t80 = -0.9999999999932537 * s_xarm_joint2 * t7 + t78 * c_xarm_joint2
-        - 0.000003673205103346574 * t79 * s_xarm_joint2;
-    let t81 = -0.9999999999932537 * c_xarm_joint2 * t7 - t78 * s_xarm_joint2
-        - 0.000003673205103346574 * t79 * c_xarm_joint2;
-    let t82 = -0.000003673205103346574 * t13 + 0.9999999999932537 * t79;
+    let t80 = mul_add(
+        0.000003673205103346574 * t79,
+        -s_xarm_joint2,
+        mul_add(t78, c_xarm_joint2, -0.9999999999932537 * s_xarm_joint2 * t7),
+    );
+    let t81 = mul_add(
+        0.000003673205103346574 * t79,
+        -c_xarm_joint2,
+        mul_add(t78, -s_xarm_joint2, -0.9999999999932537 * c_xarm_joint2 * t7),
+    );
+    let t82 = mul_add(0.9999999999932537, t79, -0.000003673205103346574 * t13);
     let t83 = xarm_joint2_dot * t82;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t84 = t80 * c_xarm_joint3 - 0.000003673205103346574 * t81 * s_xarm_joint3
-        + 0.9999999999932537 * t82 * s_xarm_joint3;
-    let t85 = -t80 * s_xarm_joint3 - 0.000003673205103346574 * t81 * c_xarm_joint3
-        + 0.9999999999932537 * t82 * c_xarm_joint3;
-    let t86 = -0.9999999999932537 * t81 - 0.000003673205103346574 * t82;
+    let t84 = mul_add(
+        0.9999999999932537 * t82,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t81, -s_xarm_joint3, t80 * c_xarm_joint3),
+    );
+    let t85 = mul_add(
+        0.9999999999932537 * t82,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t81, -c_xarm_joint3, -t80 * s_xarm_joint3),
+    );
+    let t86 = mul_add(0.000003673205103346574, -t82, -0.9999999999932537 * t81);
     let t87 = xarm_joint3_dot * t86;
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t88 = t84 * c_xarm_joint4 - 0.000003673205103346574 * t85 * s_xarm_joint4
-        + 0.9999999999932537 * t86 * s_xarm_joint4;
-    let t89 = -t84 * s_xarm_joint4 - 0.000003673205103346574 * t85 * c_xarm_joint4
-        + 0.9999999999932537 * t86 * c_xarm_joint4;
-    let t90 = -0.9999999999932537 * t85 - 0.000003673205103346574 * t86;
+    let t88 = mul_add(
+        0.9999999999932537 * t86,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t85, -s_xarm_joint4, t84 * c_xarm_joint4),
+    );
+    let t89 = mul_add(
+        0.9999999999932537 * t86,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t85, -c_xarm_joint4, -t84 * s_xarm_joint4),
+    );
+    let t90 = mul_add(0.000003673205103346574, -t86, -0.9999999999932537 * t85);
     let t91 = xarm_joint4_dot * t90;
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t92 = t88 * c_xarm_joint5 - 0.000003673205103346574 * t89 * s_xarm_joint5
-        + 0.9999999999932537 * t90 * s_xarm_joint5;
-    let t93 = -t88 * s_xarm_joint5 - 0.000003673205103346574 * t89 * c_xarm_joint5
-        + 0.9999999999932537 * t90 * c_xarm_joint5;
-    let t94 = -0.9999999999932537 * t89 - 0.000003673205103346574 * t90;
+    let t92 = mul_add(
+        0.9999999999932537 * t90,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t89, -s_xarm_joint5, t88 * c_xarm_joint5),
+    );
+    let t93 = mul_add(
+        0.9999999999932537 * t90,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t89, -c_xarm_joint5, -t88 * s_xarm_joint5),
+    );
+    let t94 = mul_add(0.000003673205103346574, -t90, -0.9999999999932537 * t89);
     let t95 = xarm_joint5_dot * t94;
-    let t96 = 0.0775 * t88 - 0.3425 * t89;
+    let t96 = mul_add(0.3425, -t89, 0.0775 * t88);
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t97 = -t92 * s_xarm_joint6 - 0.000003673205103346574 * t93 * c_xarm_joint6
-        + 0.9999999999932537 * t94 * c_xarm_joint6;
-    let t98 = -0.9999999999932537 * t93 - 0.000003673205103346574 * t94;
+    let t97 = mul_add(
+        0.9999999999932537 * t94,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t93, -c_xarm_joint6, -t92 * s_xarm_joint6),
+    );
+    let t98 = mul_add(0.000003673205103346574, -t94, -0.9999999999932537 * t93);
     let t99 = xarm_joint6_dot * t98;
-    let t100 = xarm_joint7_dot * (0.9999999999932537 * t97 - 0.000003673205103346574 * t98);
-    let t101 = 0.076 * (t92 * c_xarm_joint6 - 0.000003673205103346574 * t93 * s_xarm_joint6
-            + 0.9999999999932537 * t94 * s_xarm_joint6)
-        + 0.097 * t97;
-    let t102 = -c_xarm_joint1 * t3 - t9 * s_xarm_joint1;
-    let t103 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t102;
+    let t100 = xarm_joint7_dot * mul_add(0.000003673205103346574, -t98, 0.9999999999932537 * t97);
+    let t101 = mul_add(
+        0.097,
+        t97,
+        0.076 * mul_add(
+            0.9999999999932537 * t94,
+            s_xarm_joint6,
+            mul_add(0.000003673205103346574 * t93, -s_xarm_joint6, t92 * c_xarm_joint6),
+        ),
+    );
+    let t102 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
+    let t103 = mul_add(0.9999999999932537, t102, -0.000003673205103346574 * t10);
     let t104 = xarm_joint2_dot * t103;
-    let t105 = t9 * c_xarm_joint1 - s_xarm_joint1 * t3;
-    let t106 = -s_xarm_joint2 * t105 - 0.000003673205103346574 * c_xarm_joint2 * t102
-        - 0.9999999999932537 * t10 * c_xarm_joint2;
-    let t107 = -0.000003673205103346574 * t103 - 0.9999999999932537 * t106;
+    let t105 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t106 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t102, -s_xarm_joint2 * t105),
+    );
+    let t107 = mul_add(0.9999999999932537, -t106, -0.000003673205103346574 * t103);
     let t108 = xarm_joint3_dot * t107;
-    let t109 = c_xarm_joint2 * t105 - 0.000003673205103346574 * s_xarm_joint2 * t102
-        - 0.9999999999932537 * t10 * s_xarm_joint2;
-    let t110 = -s_xarm_joint3 * t109 - 0.000003673205103346574 * c_xarm_joint3 * t106
-        + 0.9999999999932537 * c_xarm_joint3 * t103;
-    let t111 = -0.000003673205103346574 * t107 - 0.9999999999932537 * t110;
+    let t109 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t102, c_xarm_joint2 * t105),
+    );
+    let t110 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t103,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t106, -s_xarm_joint3 * t109),
+    );
+    let t111 = mul_add(0.9999999999932537, -t110, -0.000003673205103346574 * t107);
     let t112 = xarm_joint4_dot * t111;
-    let t113 = c_xarm_joint3 * t109 - 0.000003673205103346574 * s_xarm_joint3 * t106
-        + 0.9999999999932537 * s_xarm_joint3 * t103;
-    let t114 = -s_xarm_joint4 * t113 - 0.000003673205103346574 * c_xarm_joint4 * t110
-        + 0.9999999999932537 * c_xarm_joint4 * t107;
-    let t115 = -0.000003673205103346574 * t111 - 0.9999999999932537 * t114;
+    let t113 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t103,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t106, c_xarm_joint3 * t109),
+    );
+    let t114 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t107,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t110, -s_xarm_joint4 * t113),
+    );
+    let t115 = mul_add(0.9999999999932537, -t114, -0.000003673205103346574 * t111);
     let t116 = xarm_joint5_dot * t115;
-    let t117 = c_xarm_joint4 * t113 - 0.000003673205103346574 * s_xarm_joint4 * t110
-        + 0.9999999999932537 * s_xarm_joint4 * t107;
-    let t118 = -s_xarm_joint5 * t117 - 0.000003673205103346574 * c_xarm_joint5 * t114
-        + 0.9999999999932537 * c_xarm_joint5 * t111;
-    let t119 = -0.000003673205103346574 * t115 - 0.9999999999932537 * t118;
+    let t117 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t107,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t110, c_xarm_joint4 * t113),
+    );
+    let t118 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t111,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t114, -s_xarm_joint5 * t117),
+    );
+    let t119 = mul_add(0.9999999999932537, -t118, -0.000003673205103346574 * t115);
     let t120 = xarm_joint6_dot * t119;
-    let t121 = c_xarm_joint5 * t117 - 0.000003673205103346574 * s_xarm_joint5 * t114
-        + 0.9999999999932537 * s_xarm_joint5 * t111;
-    let t122 = -s_xarm_joint6 * t121 - 0.000003673205103346574 * c_xarm_joint6 * t118
-        + 0.9999999999932537 * c_xarm_joint6 * t115;
-    let t123 = xarm_joint7_dot * (-0.000003673205103346574 * t119 + 0.9999999999932537 * t122);
-    let t124 = 0.00000000000020682310711021444 * t3
-        - 0.0000000000000000000000010127277222968137 * t9 - t10;
+    let t121 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t111,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t114, c_xarm_joint5 * t117),
+    );
+    let t122 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t115,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t118, -s_xarm_joint6 * t121),
+    );
+    let t123 = xarm_joint7_dot * mul_add(0.9999999999932537, t122, -0.000003673205103346574 * t119);
+    let t124 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
     let t125 = jaco_j2s6s200_joint_1_dot * t124;
-    let t126 = t9 * t39 - t40 * t3
-        + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
-    let t127 = t9 * t40 - t41 * t3
-        - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
-    let t128 = 0.0000000000048965888601467475 * t124 + 0.00000000000020682310711021444 * t126
-        - t127;
+    let t126 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t40, -t3, t9 * t39),
+    );
+    let t127 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t41, -t3, t9 * t40),
+    );
+    let t128 = mul_add(
+        0.00000000000020682310711021444,
+        t126,
+        mul_add(0.0000000000048965888601467475, t124, -t127),
+    );
     let t129 = jaco_j2s6s200_joint_2_dot * t128;
-    let t130 = t46 * t126 + t48 * t127 - s_jaco_j2s6s200_joint_2 * t124;
-    let t131 = -t128 - 0.00000000000020682310711021444 * t130;
+    let t130 = mul_add(s_jaco_j2s6s200_joint_2, -t124, mul_add(t48, t127, t46 * t126));
+    let t131 = mul_add(0.00000000000020682310711021444, -t130, -t128);
     let t132 = jaco_j2s6s200_joint_3_dot * t131;
-    let t133 = t47 * t126 + t49 * t127 - c_jaco_j2s6s200_joint_2 * t124;
-    let t134 = s_jaco_j2s6s200_joint_3 * t133 - c_jaco_j2s6s200_joint_3 * t130
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t128;
-    let t135 = s_jaco_j2s6s200_joint_3 * t130 + c_jaco_j2s6s200_joint_3 * t133
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t128;
-    let t136 = 0.0000000000048965888601467475 * t131 + 0.00000000000020682310711021444 * t134
-        - t135;
+    let t133 = mul_add(c_jaco_j2s6s200_joint_2, -t124, mul_add(t49, t127, t47 * t126));
+    let t134 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t128,
+        mul_add(c_jaco_j2s6s200_joint_3, -t130, s_jaco_j2s6s200_joint_3 * t133),
+    );
+    let t135 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t128,
+        mul_add(c_jaco_j2s6s200_joint_3, t133, s_jaco_j2s6s200_joint_3 * t130),
+    );
+    let t136 = mul_add(
+        0.00000000000020682310711021444,
+        t134,
+        mul_add(0.0000000000048965888601467475, t131, -t135),
+    );
     let t137 = jaco_j2s6s200_joint_4_dot * t136;
-    let t138 = t59 * t134 + t61 * t135 - s_jaco_j2s6s200_joint_4 * t131;
-    let t139 = t60 * t134 + t62 * t135 - c_jaco_j2s6s200_joint_4 * t131;
-    let t140 = 0.0000000000048965888601467475 * t136 - 0.00000000000020682310711021444 * t138
-        + t139;
+    let t138 = mul_add(s_jaco_j2s6s200_joint_4, -t131, mul_add(t61, t135, t59 * t134));
+    let t139 = mul_add(c_jaco_j2s6s200_joint_4, -t131, mul_add(t62, t135, t60 * t134));
+    let t140 = mul_add(
+        0.00000000000020682310711021444,
+        -t138,
+        mul_add(0.0000000000048965888601467475, t136, t139),
+    );
     let t141 = jaco_j2s6s200_joint_5_dot * t140;
-    let t142 = t69 * t138 + t71 * t139 + c_jaco_j2s6s200_joint_5 * t136;
-    let t143 = 0.0000000000048965888601467475 * t140 - t142
-        + 0.00000000000020682310711021444 * (t68 * t138 + t70 * t139
-                + s_jaco_j2s6s200_joint_5 * t136);
+    let t142 = mul_add(c_jaco_j2s6s200_joint_5, t136, mul_add(t71, t139, t69 * t138));
+    let t143 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t136, mul_add(t70, t139, t68 * t138)),
+        mul_add(0.0000000000048965888601467475, t140, -t142),
+    );
     let t144 = jaco_j2s6s200_joint_6_dot * t143;
-    let t145 = t9 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t3;
-    let t146 = t22 * t145 + t10 * t21;
-    let t147 = t21 * t145 + t10 * t23;
-    let t148 = s_ur5_elbow_joint * t147 + c_ur5_elbow_joint * t146;
-    let t149 = c_ur5_elbow_joint * t147 - s_ur5_elbow_joint * t146;
-    let t150 = t32 * t149 + t31 * t148;
+    let t145 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t146 = mul_add(t10, t21, t22 * t145);
+    let t147 = mul_add(t10, t23, t21 * t145);
+    let t148 = mul_add(c_ur5_elbow_joint, t146, s_ur5_elbow_joint * t147);
+    let t149 = mul_add(s_ur5_elbow_joint, -t146, c_ur5_elbow_joint * t147);
+    let t150 = mul_add(t31, t148, t32 * t149);
     let t151 = ur5_wrist_2_joint_dot * t150;
-    let t152 = -c_ur5_shoulder_pan_joint * t3 - t9 * s_ur5_shoulder_pan_joint;
+    let t152 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
     let t153 = ur5_shoulder_lift_joint_dot * t152;
     let t154 = ur5_elbow_joint_dot * t152;
     let t155 = ur5_wrist_1_joint_dot * t152;
-    let t156 = c_ur5_wrist_2_joint * t152 - s_ur5_wrist_2_joint * (t31 * t149 + t33 * t148);
+    let t156 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t148, t31 * t149),
+        c_ur5_wrist_2_joint * t152,
+    );
     let t157 = ur5_wrist_3_joint_dot * t156;
-    let t158 = c_xarm_joint1 * t2 - t11 * s_xarm_joint1;
-    let t159 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t158;
+    let t158 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t159 = mul_add(0.9999999999932537, t158, -0.000003673205103346574 * t12);
     let t160 = xarm_joint2_dot * t159;
-    let t161 = t11 * c_xarm_joint1 + s_xarm_joint1 * t2;
-    let t162 = -s_xarm_joint2 * t161 - 0.000003673205103346574 * c_xarm_joint2 * t158
-        - 0.9999999999932537 * t12 * c_xarm_joint2;
-    let t163 = -0.000003673205103346574 * t159 - 0.9999999999932537 * t162;
+    let t161 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t162 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t158, -s_xarm_joint2 * t161),
+    );
+    let t163 = mul_add(0.9999999999932537, -t162, -0.000003673205103346574 * t159);
     let t164 = xarm_joint3_dot * t163;
-    let t165 = c_xarm_joint2 * t161 - 0.000003673205103346574 * s_xarm_joint2 * t158
-        - 0.9999999999932537 * t12 * s_xarm_joint2;
-    let t166 = -s_xarm_joint3 * t165 - 0.000003673205103346574 * c_xarm_joint3 * t162
-        + 0.9999999999932537 * c_xarm_joint3 * t159;
-    let t167 = -0.000003673205103346574 * t163 - 0.9999999999932537 * t166;
+    let t165 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t158, c_xarm_joint2 * t161),
+    );
+    let t166 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t159,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t162, -s_xarm_joint3 * t165),
+    );
+    let t167 = mul_add(0.9999999999932537, -t166, -0.000003673205103346574 * t163);
     let t168 = xarm_joint4_dot * t167;
-    let t169 = c_xarm_joint3 * t165 - 0.000003673205103346574 * s_xarm_joint3 * t162
-        + 0.9999999999932537 * s_xarm_joint3 * t159;
-    let t170 = -s_xarm_joint4 * t169 - 0.000003673205103346574 * c_xarm_joint4 * t166
-        + 0.9999999999932537 * c_xarm_joint4 * t163;
-    let t171 = -0.000003673205103346574 * t167 - 0.9999999999932537 * t170;
+    let t169 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t159,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t162, c_xarm_joint3 * t165),
+    );
+    let t170 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t163,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t166, -s_xarm_joint4 * t169),
+    );
+    let t171 = mul_add(0.9999999999932537, -t170, -0.000003673205103346574 * t167);
     let t172 = xarm_joint5_dot * t171;
-    let t173 = c_xarm_joint4 * t169 - 0.000003673205103346574 * s_xarm_joint4 * t166
-        + 0.9999999999932537 * s_xarm_joint4 * t163;
-    let t174 = -s_xarm_joint5 * t173 - 0.000003673205103346574 * c_xarm_joint5 * t170
-        + 0.9999999999932537 * c_xarm_joint5 * t167;
-    let t175 = -0.000003673205103346574 * t171 - 0.9999999999932537 * t174;
+    let t173 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t163,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t166, c_xarm_joint4 * t169),
+    );
+    let t174 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t167,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t170, -s_xarm_joint5 * t173),
+    );
+    let t175 = mul_add(0.9999999999932537, -t174, -0.000003673205103346574 * t171);
     let t176 = xarm_joint6_dot * t175;
-    let t177 = c_xarm_joint5 * t173 - 0.000003673205103346574 * s_xarm_joint5 * t170
-        + 0.9999999999932537 * s_xarm_joint5 * t167;
-    let t178 = -s_xarm_joint6 * t177 - 0.000003673205103346574 * c_xarm_joint6 * t174
-        + 0.9999999999932537 * c_xarm_joint6 * t171;
-    let t179 = xarm_joint7_dot * (-0.000003673205103346574 * t175 + 0.9999999999932537 * t178);
-    let t180 = -0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t177 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t167,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t170, c_xarm_joint5 * t173),
+    );
+    let t178 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t171,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t174, -s_xarm_joint6 * t177),
+    );
+    let t179 = xarm_joint7_dot * mul_add(0.9999999999932537, t178, -0.000003673205103346574 * t175);
+    let t180 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t181 = jaco_j2s6s200_joint_1_dot * t180;
-    let t182 = t11 * t39 + t40 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t183 = t11 * t40 + t41 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t184 = 0.0000000000048965888601467475 * t180 + 0.00000000000020682310711021444 * t182
-        - t183;
+    let t182 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t40, t2, t11 * t39),
+    );
+    let t183 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t41, t2, t11 * t40),
+    );
+    let t184 = mul_add(
+        0.00000000000020682310711021444,
+        t182,
+        mul_add(0.0000000000048965888601467475, t180, -t183),
+    );
     let t185 = jaco_j2s6s200_joint_2_dot * t184;
-    let t186 = t46 * t182 + t48 * t183 - s_jaco_j2s6s200_joint_2 * t180;
-    let t187 = -t184 - 0.00000000000020682310711021444 * t186;
+    let t186 = mul_add(s_jaco_j2s6s200_joint_2, -t180, mul_add(t48, t183, t46 * t182));
+    let t187 = mul_add(0.00000000000020682310711021444, -t186, -t184);
     let t188 = jaco_j2s6s200_joint_3_dot * t187;
-    let t189 = t47 * t182 + t49 * t183 - c_jaco_j2s6s200_joint_2 * t180;
-    let t190 = s_jaco_j2s6s200_joint_3 * t189 - c_jaco_j2s6s200_joint_3 * t186
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t184;
-    let t191 = s_jaco_j2s6s200_joint_3 * t186 + c_jaco_j2s6s200_joint_3 * t189
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t184;
-    let t192 = 0.0000000000048965888601467475 * t187 + 0.00000000000020682310711021444 * t190
-        - t191;
+    let t189 = mul_add(c_jaco_j2s6s200_joint_2, -t180, mul_add(t49, t183, t47 * t182));
+    let t190 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t184,
+        mul_add(c_jaco_j2s6s200_joint_3, -t186, s_jaco_j2s6s200_joint_3 * t189),
+    );
+    let t191 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t184,
+        mul_add(c_jaco_j2s6s200_joint_3, t189, s_jaco_j2s6s200_joint_3 * t186),
+    );
+    let t192 = mul_add(
+        0.00000000000020682310711021444,
+        t190,
+        mul_add(0.0000000000048965888601467475, t187, -t191),
+    );
     let t193 = jaco_j2s6s200_joint_4_dot * t192;
-    let t194 = t59 * t190 + t61 * t191 - s_jaco_j2s6s200_joint_4 * t187;
-    let t195 = t60 * t190 + t62 * t191 - c_jaco_j2s6s200_joint_4 * t187;
-    let t196 = 0.0000000000048965888601467475 * t192 - 0.00000000000020682310711021444 * t194
-        + t195;
+    let t194 = mul_add(s_jaco_j2s6s200_joint_4, -t187, mul_add(t61, t191, t59 * t190));
+    let t195 = mul_add(c_jaco_j2s6s200_joint_4, -t187, mul_add(t62, t191, t60 * t190));
+    let t196 = mul_add(
+        0.00000000000020682310711021444,
+        -t194,
+        mul_add(0.0000000000048965888601467475, t192, t195),
+    );
     let t197 = jaco_j2s6s200_joint_5_dot * t196;
-    let t198 = t69 * t194 + t71 * t195 + c_jaco_j2s6s200_joint_5 * t192;
-    let t199 = 0.0000000000048965888601467475 * t196 - t198
-        + 0.00000000000020682310711021444 * (t68 * t194 + t70 * t195
-                + s_jaco_j2s6s200_joint_5 * t192);
+    let t198 = mul_add(c_jaco_j2s6s200_joint_5, t192, mul_add(t71, t195, t69 * t194));
+    let t199 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_5, t192, mul_add(t70, t195, t68 * t194)),
+        mul_add(0.0000000000048965888601467475, t196, -t198),
+    );
     let t200 = jaco_j2s6s200_joint_6_dot * t199;
-    let t201 = t11 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t2;
-    let t202 = t22 * t201 + t12 * t21;
-    let t203 = t21 * t201 + t12 * t23;
-    let t204 = s_ur5_elbow_joint * t203 + c_ur5_elbow_joint * t202;
-    let t205 = c_ur5_elbow_joint * t203 - s_ur5_elbow_joint * t202;
-    let t206 = t32 * t205 + t31 * t204;
+    let t201 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t202 = mul_add(t12, t21, t22 * t201);
+    let t203 = mul_add(t12, t23, t21 * t201);
+    let t204 = mul_add(c_ur5_elbow_joint, t202, s_ur5_elbow_joint * t203);
+    let t205 = mul_add(s_ur5_elbow_joint, -t202, c_ur5_elbow_joint * t203);
+    let t206 = mul_add(t31, t204, t32 * t205);
     let t207 = ur5_wrist_2_joint_dot * t206;
-    let t208 = c_ur5_shoulder_pan_joint * t2 - t11 * s_ur5_shoulder_pan_joint;
+    let t208 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
     let t209 = ur5_shoulder_lift_joint_dot * t208;
     let t210 = ur5_elbow_joint_dot * t208;
     let t211 = ur5_wrist_1_joint_dot * t208;
-    let t212 = c_ur5_wrist_2_joint * t208 - s_ur5_wrist_2_joint * (t31 * t205 + t33 * t204);
+    let t212 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t204, t31 * t205),
+        c_ur5_wrist_2_joint * t208,
+    );
     let t213 = ur5_wrist_3_joint_dot * t212;
     let t214 = 0.12 * t10;
-    let t215 = 0.35 * t9 + t214;
+    let t215 = mul_add(0.35, t9, t214);
     let t216 = 0.25 * t3;
     let t217 = -t216 + t215;
     let t218 = 0.25 * t2;
     let t219 = 0.12 * t12;
-    let t220 = 0.35 * t11 + t219;
+    let t220 = mul_add(0.35, t11, t219);
     let t221 = t218 + t220;
-    let t222 = 0.425 * t146 - 0.1197 * t152;
-    let t223 = 0.425 * t202 - 0.1197 * t208;
+    let t222 = mul_add(0.1197, -t152, 0.425 * t146);
+    let t223 = mul_add(0.1197, -t208, 0.425 * t202);
     let t224 = t216 + t215;
     let t225 = -t218 + t220;
-    let t226 = -0.11875 * t124 + 0.0016 * t127;
-    let t227 = -0.11875 * t180 + 0.0016 * t183;
-    let t228 = -0.0114 * t131 + 0.2073 * t135;
-    let t229 = -0.0114 * t187 + 0.2073 * t191;
-    let t230 = -0.3 * t9 + t214;
-    let t231 = -0.3 * t11 + t219;
-    let t232 = -0.3425 * t114 + 0.0775 * t117;
-    let t233 = -0.3425 * t170 + 0.0775 * t173;
-    let t234 = 0.097 * t122
-        + 0.076 * (c_xarm_joint6 * t121 - 0.000003673205103346574 * s_xarm_joint6 * t118
-                + 0.9999999999932537 * s_xarm_joint6 * t115);
-    let t235 = 0.097 * t178
-        + 0.076 * (c_xarm_joint6 * t177 - 0.000003673205103346574 * s_xarm_joint6 * t174
-                + 0.9999999999932537 * s_xarm_joint6 * t171);
+    let t226 = mul_add(0.0016, t127, -0.11875 * t124);
+    let t227 = mul_add(0.0016, t183, -0.11875 * t180);
+    let t228 = mul_add(0.2073, t135, -0.0114 * t131);
+    let t229 = mul_add(0.2073, t191, -0.0114 * t187);
+    let t230 = mul_add(-0.3, t9, t214);
+    let t231 = mul_add(-0.3, t11, t219);
+    let t232 = mul_add(0.0775, t117, -0.3425 * t114);
+    let t233 = mul_add(0.0775, t173, -0.3425 * t170);
+    let t234 = mul_add(
+        0.076,
+        mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t115,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t118, c_xarm_joint6 * t121),
+        ),
+        0.097 * t122,
+    );
+    let t235 = mul_add(
+        0.076,
+        mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t171,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t174, c_xarm_joint6 * t177),
+        ),
+        0.097 * t178,
+    );
     let t236 = pitch_dot * t2;
     let t237 = pitch_dot * t3;
-    let t238 = t236 * t0 + t237 * t1;
+    let t238 = mul_add(t237, t1, t236 * t0);
     let t239 = t10 * t238;
     let t240 = t12 * t238;
     let t241 = t0 - t237;
@@ -2099,13 +3213,13 @@ pub fn frame_bias_accelerations(
     let t245 = yaw_dot + t6;
     let t246 = t10 * t245;
     let t247 = t12 * t245;
-    let t248 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t236);
+    let t248 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t236, t1 * t6));
     let t249 = t12 * t248;
-    let t250 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t237);
+    let t250 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t237, -t0 * t6));
     let t251 = t10 * t250;
-    let t252 = t17 * t243 - t221 * t245;
-    let t253 = t217 * t245 - t17 * t241;
-    let t254 = t221 * t241 - t217 * t243;
+    let t252 = mul_add(t221, -t245, t17 * t243);
+    let t253 = mul_add(t17, -t241, t217 * t245);
+    let t254 = mul_add(t217, -t243, t221 * t241);
     let t255 = t243 * t7;
     let t256 = 0.089159 * (t255 - t247);
     let t257 = t241 * t7;
@@ -2114,246 +3228,263 @@ pub fn frame_bias_accelerations(
     let t260 = t250 * t7;
     let t261 = t248 * t7;
     let t262 = ur5_shoulder_pan_joint_dot * t7;
-    let t263 = t241 + t10 * ur5_shoulder_pan_joint_dot;
-    let t264 = t243 + t12 * ur5_shoulder_pan_joint_dot;
+    let t263 = mul_add(t10, ur5_shoulder_pan_joint_dot, t241);
+    let t264 = mul_add(t12, ur5_shoulder_pan_joint_dot, t243);
     let t265 = t245 + t262;
-    let t266 = t248 + (t243 * t262 - ur5_shoulder_pan_joint_dot * t247);
-    let t267 = t250 + (ur5_shoulder_pan_joint_dot * t246 - t241 * t262);
-    let t268 = t238 + (ur5_shoulder_pan_joint_dot * t242 - ur5_shoulder_pan_joint_dot * t244);
-    let t269 = 0.13585 * (t19 * t264 - t208 * t265);
-    let t270 = 0.13585 * (t152 * t265 - t19 * t263);
-    let t271 = 0.13585 * (t208 * t263 - t152 * t264);
+    let t266 = t248 + mul_add(ur5_shoulder_pan_joint_dot, -t247, t243 * t262);
+    let t267 = t250 + mul_add(t241, -t262, ur5_shoulder_pan_joint_dot * t246);
+    let t268 = t238 + mul_add(ur5_shoulder_pan_joint_dot, -t244, ur5_shoulder_pan_joint_dot * t242);
+    let t269 = 0.13585 * mul_add(t208, -t265, t19 * t264);
+    let t270 = 0.13585 * mul_add(t19, -t263, t152 * t265);
+    let t271 = 0.13585 * mul_add(t152, -t264, t208 * t263);
     let t272 = t263 + t153;
     let t273 = t264 + t209;
     let t274 = t265 + t20;
-    let t275 = t266 + (t264 * t20 - t265 * t209);
-    let t276 = t267 + (t265 * t153 - t263 * t20);
-    let t277 = t268 + (t263 * t209 - t264 * t153);
-    let t278 = t29 * t273 - t223 * t274;
-    let t279 = t222 * t274 - t29 * t272;
-    let t280 = t223 * t272 - t222 * t273;
+    let t275 = t266 + mul_add(t265, -t209, t264 * t20);
+    let t276 = t267 + mul_add(t263, -t20, t265 * t153);
+    let t277 = t268 + mul_add(t264, -t153, t263 * t209);
+    let t278 = mul_add(t223, -t274, t29 * t273);
+    let t279 = mul_add(t29, -t272, t222 * t274);
+    let t280 = mul_add(t222, -t273, t223 * t272);
     let t281 = t272 + t154;
     let t282 = t273 + t210;
     let t283 = t274 + t26;
-    let t284 = t275 + (t273 * t26 - t274 * t210);
-    let t285 = t276 + (t274 * t154 - t272 * t26);
-    let t286 = t277 + (t272 * t210 - t273 * t154);
-    let t287 = 0.39225 * (t28 * t282 - t204 * t283);
-    let t288 = 0.39225 * (t148 * t283 - t28 * t281);
-    let t289 = 0.39225 * (t204 * t281 - t148 * t282);
+    let t284 = t275 + mul_add(t274, -t210, t273 * t26);
+    let t285 = t276 + mul_add(t272, -t26, t274 * t154);
+    let t286 = t277 + mul_add(t273, -t154, t272 * t210);
+    let t287 = 0.39225 * mul_add(t204, -t283, t28 * t282);
+    let t288 = 0.39225 * mul_add(t28, -t281, t148 * t283);
+    let t289 = 0.39225 * mul_add(t148, -t282, t204 * t281);
     let t290 = t281 + t155;
     let t291 = t282 + t211;
     let t292 = t283 + t30;
-    let t293 = t284 + (t282 * t30 - t283 * t211);
-    let t294 = t285 + (t283 * t155 - t281 * t30);
-    let t295 = t286 + (t281 * t211 - t282 * t155);
-    let t296 = 0.093 * (t19 * t291 - t208 * t292);
-    let t297 = 0.093 * (t152 * t292 - t19 * t290);
-    let t298 = 0.093 * (t208 * t290 - t152 * t291);
+    let t293 = t284 + mul_add(t283, -t211, t282 * t30);
+    let t294 = t285 + mul_add(t281, -t30, t283 * t155);
+    let t295 = t286 + mul_add(t282, -t155, t281 * t211);
+    let t296 = 0.093 * mul_add(t208, -t292, t19 * t291);
+    let t297 = 0.093 * mul_add(t19, -t290, t152 * t292);
+    let t298 = 0.093 * mul_add(t152, -t291, t208 * t290);
     let t299 = t290 + t151;
     let t300 = t291 + t207;
     let t301 = t292 + t35;
-    let t302 = t293 + (t291 * t35 - t292 * t207);
-    let t303 = t294 + (t292 * t151 - t290 * t35);
-    let t304 = t295 + (t290 * t207 - t291 * t151);
-    let t305 = 0.09465 * (t34 * t300 - t206 * t301);
-    let t306 = 0.09465 * (t150 * t301 - t34 * t299);
-    let t307 = 0.09465 * (t206 * t299 - t150 * t300);
+    let t302 = t293 + mul_add(t292, -t207, t291 * t35);
+    let t303 = t294 + mul_add(t290, -t35, t292 * t151);
+    let t304 = t295 + mul_add(t291, -t151, t290 * t207);
+    let t305 = 0.09465 * mul_add(t206, -t301, t34 * t300);
+    let t306 = 0.09465 * mul_add(t34, -t299, t150 * t301);
+    let t307 = 0.09465 * mul_add(t150, -t300, t206 * t299);
     let t308 = t299 + t157;
     let t309 = t300 + t213;
     let t310 = t301 + t37;
-    let t311 = t302 + (t300 * t37 - t301 * t213);
+    let t311 = t302 + mul_add(t301, -t213, t300 * t37);
     bias[0][3] = t311;
-    let t312 = t303 + (t301 * t157 - t299 * t37);
+    let t312 = t303 + mul_add(t299, -t37, t301 * t157);
     bias[0][4] = t312;
-    let t313 = t304 + (t299 * t213 - t300 * t157);
+    let t313 = t304 + mul_add(t300, -t157, t299 * t213);
     bias[0][5] = t313;
-    let t314 = t38 * t243 - t225 * t245;
-    let t315 = t224 * t245 - t38 * t241;
-    let t316 = t225 * t241 - t224 * t243;
+    let t314 = mul_add(t225, -t245, t38 * t243);
+    let t315 = mul_add(t38, -t241, t224 * t245);
+    let t316 = mul_add(t224, -t243, t225 * t241);
     let t317 = 0.15675 * (t255 - t247);
     let t318 = 0.15675 * (t246 - t257);
     let t319 = 0.15675 * (t242 - t244);
     let t320 = t241 + t125;
     let t321 = t243 + t181;
     let t322 = t245 + t45;
-    let t323 = t248 + (t243 * t45 - t245 * t181);
-    let t324 = t250 + (t245 * t125 - t241 * t45);
-    let t325 = t238 + (t241 * t181 - t243 * t125);
-    let t326 = t54 * t321 - t227 * t322;
-    let t327 = t226 * t322 - t54 * t320;
-    let t328 = t227 * t320 - t226 * t321;
+    let t323 = t248 + mul_add(t245, -t181, t243 * t45);
+    let t324 = t250 + mul_add(t241, -t45, t245 * t125);
+    let t325 = t238 + mul_add(t243, -t125, t241 * t181);
+    let t326 = mul_add(t227, -t322, t54 * t321);
+    let t327 = mul_add(t54, -t320, t226 * t322);
+    let t328 = mul_add(t226, -t321, t227 * t320);
     let t329 = t320 + t129;
     let t330 = t321 + t185;
     let t331 = t322 + t53;
-    let t332 = t323 + (t321 * t53 - t322 * t185);
-    let t333 = t324 + (t322 * t129 - t320 * t53);
-    let t334 = t325 + (t320 * t185 - t321 * t129);
-    let t335 = -0.41 * (t51 * t330 - t189 * t331);
-    let t336 = -0.41 * (t133 * t331 - t51 * t329);
-    let t337 = -0.41 * (t189 * t329 - t133 * t330);
+    let t332 = t323 + mul_add(t322, -t185, t321 * t53);
+    let t333 = t324 + mul_add(t320, -t53, t322 * t129);
+    let t334 = t325 + mul_add(t321, -t129, t320 * t185);
+    let t335 = -0.41 * mul_add(t189, -t331, t51 * t330);
+    let t336 = -0.41 * mul_add(t51, -t329, t133 * t331);
+    let t337 = -0.41 * mul_add(t133, -t330, t189 * t329);
     let t338 = t329 + t132;
     let t339 = t330 + t188;
     let t340 = t331 + t58;
-    let t341 = t332 + (t330 * t58 - t331 * t188);
-    let t342 = t333 + (t331 * t132 - t329 * t58);
-    let t343 = t334 + (t329 * t188 - t330 * t132);
-    let t344 = t67 * t339 - t229 * t340;
-    let t345 = t228 * t340 - t67 * t338;
-    let t346 = t229 * t338 - t228 * t339;
+    let t341 = t332 + mul_add(t331, -t188, t330 * t58);
+    let t342 = t333 + mul_add(t329, -t58, t331 * t132);
+    let t343 = t334 + mul_add(t330, -t132, t329 * t188);
+    let t344 = mul_add(t229, -t340, t67 * t339);
+    let t345 = mul_add(t67, -t338, t228 * t340);
+    let t346 = mul_add(t228, -t339, t229 * t338);
     let t347 = t338 + t137;
     let t348 = t339 + t193;
     let t349 = t340 + t66;
-    let t350 = t341 + (t339 * t66 - t340 * t193);
-    let t351 = t342 + (t340 * t137 - t338 * t66);
-    let t352 = t343 + (t338 * t193 - t339 * t137);
-    let t353 = -0.10375 * (t65 * t348 - t192 * t349);
-    let t354 = -0.10375 * (t136 * t349 - t65 * t347);
-    let t355 = -0.10375 * (t192 * t347 - t136 * t348);
+    let t350 = t341 + mul_add(t340, -t193, t339 * t66);
+    let t351 = t342 + mul_add(t338, -t66, t340 * t137);
+    let t352 = t343 + mul_add(t339, -t137, t338 * t193);
+    let t353 = -0.10375 * mul_add(t192, -t349, t65 * t348);
+    let t354 = -0.10375 * mul_add(t65, -t347, t136 * t349);
+    let t355 = -0.10375 * mul_add(t136, -t348, t192 * t347);
     let t356 = t347 + t141;
     let t357 = t348 + t197;
     let t358 = t349 + t74;
-    let t359 = t350 + (t348 * t74 - t349 * t197);
-    let t360 = t351 + (t349 * t141 - t347 * t74);
-    let t361 = t352 + (t347 * t197 - t348 * t141);
-    let t362 = 0.10375 * (t72 * t357 - t198 * t358);
-    let t363 = 0.10375 * (t142 * t358 - t72 * t356);
-    let t364 = 0.10375 * (t198 * t356 - t142 * t357);
+    let t359 = t350 + mul_add(t349, -t197, t348 * t74);
+    let t360 = t351 + mul_add(t347, -t74, t349 * t141);
+    let t361 = t352 + mul_add(t348, -t141, t347 * t197);
+    let t362 = 0.10375 * mul_add(t198, -t358, t72 * t357);
+    let t363 = 0.10375 * mul_add(t72, -t356, t142 * t358);
+    let t364 = 0.10375 * mul_add(t142, -t357, t198 * t356);
     let t365 = t356 + t144;
     let t366 = t357 + t200;
     let t367 = t358 + t76;
-    let t368 = t359 + (t357 * t76 - t358 * t200);
+    let t368 = t359 + mul_add(t358, -t200, t357 * t76);
     bias[1][3] = t368;
-    let t369 = t360 + (t358 * t144 - t356 * t76);
+    let t369 = t360 + mul_add(t356, -t76, t358 * t144);
     bias[1][4] = t369;
-    let t370 = t361 + (t356 * t200 - t357 * t144);
+    let t370 = t361 + mul_add(t357, -t144, t356 * t200);
     bias[1][5] = t370;
-    let t371 = t77 * t243 - t231 * t245;
-    let t372 = t230 * t245 - t77 * t241;
-    let t373 = t231 * t241 - t230 * t243;
+    let t371 = mul_add(t231, -t245, t77 * t243);
+    let t372 = mul_add(t77, -t241, t230 * t245);
+    let t373 = mul_add(t230, -t243, t231 * t241);
     let t374 = 0.267 * (t255 - t247);
     let t375 = 0.267 * (t246 - t257);
     let t376 = 0.267 * (t242 - t244);
     let t377 = xarm_joint1_dot * t7;
-    let t378 = t241 + t10 * xarm_joint1_dot;
-    let t379 = t243 + t12 * xarm_joint1_dot;
+    let t378 = mul_add(t10, xarm_joint1_dot, t241);
+    let t379 = mul_add(t12, xarm_joint1_dot, t243);
     let t380 = t245 + t377;
     let t381 = t378 + t104;
     let t382 = t379 + t160;
     let t383 = t380 + t83;
-    let t384 = (t248 + (t243 * t377 - xarm_joint1_dot * t247)) + (t379 * t83 - t380 * t160);
-    let t385 = (t250 + (xarm_joint1_dot * t246 - t241 * t377)) + (t380 * t104 - t378 * t83);
-    let t386 = (t238 + (xarm_joint1_dot * t242 - xarm_joint1_dot * t244))
-        + (t378 * t160 - t379 * t104);
-    let t387 = -0.293 * (t81 * t382 - t162 * t383);
-    let t388 = -0.293 * (t106 * t383 - t81 * t381);
-    let t389 = -0.293 * (t162 * t381 - t106 * t382);
+    let t384 = (t248 + mul_add(xarm_joint1_dot, -t247, t243 * t377))
+        + mul_add(t380, -t160, t379 * t83);
+    let t385 = (t250 + mul_add(t241, -t377, xarm_joint1_dot * t246))
+        + mul_add(t378, -t83, t380 * t104);
+    let t386 = (t238 + mul_add(xarm_joint1_dot, -t244, xarm_joint1_dot * t242))
+        + mul_add(t379, -t104, t378 * t160);
+    let t387 = -0.293 * mul_add(t162, -t383, t81 * t382);
+    let t388 = -0.293 * mul_add(t81, -t381, t106 * t383);
+    let t389 = -0.293 * mul_add(t106, -t382, t162 * t381);
     let t390 = t381 + t108;
     let t391 = t382 + t164;
     let t392 = t383 + t87;
-    let t393 = t384 + (t382 * t87 - t383 * t164);
-    let t394 = t385 + (t383 * t108 - t381 * t87);
-    let t395 = t386 + (t381 * t164 - t382 * t108);
-    let t396 = 0.0525 * (t84 * t391 - t169 * t392);
-    let t397 = 0.0525 * (t113 * t392 - t84 * t390);
-    let t398 = 0.0525 * (t169 * t390 - t113 * t391);
+    let t393 = t384 + mul_add(t383, -t164, t382 * t87);
+    let t394 = t385 + mul_add(t381, -t87, t383 * t108);
+    let t395 = t386 + mul_add(t382, -t108, t381 * t164);
+    let t396 = 0.0525 * mul_add(t169, -t392, t84 * t391);
+    let t397 = 0.0525 * mul_add(t84, -t390, t113 * t392);
+    let t398 = 0.0525 * mul_add(t113, -t391, t169 * t390);
     let t399 = t390 + t112;
     let t400 = t391 + t168;
     let t401 = t392 + t91;
-    let t402 = t393 + (t391 * t91 - t392 * t168);
-    let t403 = t394 + (t392 * t112 - t390 * t91);
-    let t404 = t395 + (t390 * t168 - t391 * t112);
-    let t405 = t96 * t400 - t233 * t401;
-    let t406 = t232 * t401 - t96 * t399;
-    let t407 = t233 * t399 - t232 * t400;
+    let t402 = t393 + mul_add(t392, -t168, t391 * t91);
+    let t403 = t394 + mul_add(t390, -t91, t392 * t112);
+    let t404 = t395 + mul_add(t391, -t112, t390 * t168);
+    let t405 = mul_add(t233, -t401, t96 * t400);
+    let t406 = mul_add(t96, -t399, t232 * t401);
+    let t407 = mul_add(t232, -t400, t233 * t399);
     let t408 = t399 + t116;
     let t409 = t400 + t172;
     let t410 = t401 + t95;
     let t411 = t408 + t120;
     let t412 = t409 + t176;
     let t413 = t410 + t99;
-    let t414 = (t402 + (t400 * t95 - t401 * t172)) + (t409 * t99 - t410 * t176);
-    bias[2][3] = t414 + (t412 * t100 - t413 * t179);
-    let t415 = (t403 + (t401 * t116 - t399 * t95)) + (t410 * t120 - t408 * t99);
-    bias[2][4] = t415 + (t413 * t123 - t411 * t100);
-    let t416 = (t404 + (t399 * t172 - t400 * t116)) + (t408 * t176 - t409 * t120);
-    bias[2][5] = t416 + (t411 * t179 - t412 * t123);
-    let t417 = t101 * t412 - t235 * t413;
-    let t418 = t234 * t413 - t101 * t411;
-    bias[2][2] = ((((((t231 * t248 - t230 * t250) + (t241 * t372 - t243 * t371))
-                        + ((0.267 * (t249 - t251)) + (t241 * t375 - t243 * t374)))
-                    + ((-0.293 * (t162 * t384 - t106 * t385)) + (t381 * t388 - t382 * t387)))
-                + ((0.0525 * (t169 * t393 - t113 * t394)) + (t390 * t397 - t391 * t396)))
-            + ((t233 * t402 - t232 * t403) + (t399 * t406 - t400 * t405)))
-        + ((t235 * t414 - t234 * t415) + (t411 * t418 - t412 * t417));
-    let t419 = t235 * t411 - t234 * t412;
-    bias[2][0] = ((((((t77 * t250 - t231 * t238) + (t243 * t373 - t245 * t372))
-                        + ((0.267 * (t260 - t240)) + (t243 * t376 - t245 * t375)))
-                    + ((-0.293 * (t81 * t385 - t162 * t386)) + (t382 * t389 - t383 * t388)))
-                + ((0.0525 * (t84 * t394 - t169 * t395)) + (t391 * t398 - t392 * t397)))
-            + ((t96 * t403 - t233 * t404) + (t400 * t407 - t401 * t406)))
-        + ((t101 * t415 - t235 * t416) + (t412 * t419 - t413 * t418));
-    bias[2][1] = ((((((t230 * t238 - t77 * t248) + (t245 * t371 - t241 * t373))
-                        + ((0.267 * (t239 - t261)) + (t245 * t374 - t241 * t376)))
-                    + ((-0.293 * (t106 * t386 - t81 * t384)) + (t383 * t387 - t381 * t389)))
-                + ((0.0525 * (t113 * t395 - t84 * t393)) + (t392 * t396 - t390 * t398)))
-            + ((t232 * t404 - t96 * t402) + (t401 * t405 - t399 * t407)))
-        + ((t234 * t416 - t101 * t414) + (t413 * t417 - t411 * t419));
-    let t420 = 0.0823 * (t36 * t309 - t212 * t310);
-    let t421 = 0.0823 * (t156 * t310 - t36 * t308);
-    bias[0][2] = ((((((((t221 * t248 - t217 * t250) + (t241 * t253 - t243 * t252))
-                                + ((0.089159 * (t249 - t251)) + (t241 * t258 - t243 * t256)))
-                            + ((0.13585 * (t208 * t266 - t152 * t267))
-                                    + (t263 * t270 - t264 * t269)))
-                        + ((t223 * t275 - t222 * t276) + (t272 * t279 - t273 * t278)))
-                    + ((0.39225 * (t204 * t284 - t148 * t285)) + (t281 * t288 - t282 * t287)))
-                + ((0.093 * (t208 * t293 - t152 * t294)) + (t290 * t297 - t291 * t296)))
-            + ((0.09465 * (t206 * t302 - t150 * t303)) + (t299 * t306 - t300 * t305)))
-        + ((0.0823 * (t212 * t311 - t156 * t312)) + (t308 * t421 - t309 * t420));
-    let t422 = 0.0823 * (t212 * t308 - t156 * t309);
-    bias[0][0] = ((((((((t17 * t250 - t221 * t238) + (t243 * t254 - t245 * t253))
-                                + ((0.089159 * (t260 - t240)) + (t243 * t259 - t245 * t258)))
-                            + ((0.13585 * (t19 * t267 - t208 * t268)) + (t264 * t271 - t265 * t270)))
-                        + ((t29 * t276 - t223 * t277) + (t273 * t280 - t274 * t279)))
-                    + ((0.39225 * (t28 * t285 - t204 * t286)) + (t282 * t289 - t283 * t288)))
-                + ((0.093 * (t19 * t294 - t208 * t295)) + (t291 * t298 - t292 * t297)))
-            + ((0.09465 * (t34 * t303 - t206 * t304)) + (t300 * t307 - t301 * t306)))
-        + ((0.0823 * (t36 * t312 - t212 * t313)) + (t309 * t422 - t310 * t421));
-    bias[0][1] = ((((((((t217 * t238 - t17 * t248) + (t245 * t252 - t241 * t254))
-                                + ((0.089159 * (t239 - t261)) + (t245 * t256 - t241 * t259)))
-                            + ((0.13585 * (t152 * t268 - t19 * t266)) + (t265 * t269 - t263 * t271)))
-                        + ((t222 * t277 - t29 * t275) + (t274 * t278 - t272 * t280)))
-                    + ((0.39225 * (t148 * t286 - t28 * t284)) + (t283 * t287 - t281 * t289)))
-                + ((0.093 * (t152 * t295 - t19 * t293)) + (t292 * t296 - t290 * t298)))
-            + ((0.09465 * (t150 * t304 - t34 * t302)) + (t301 * t305 - t299 * t307)))
-        + ((0.0823 * (t156 * t313 - t36 * t311)) + (t310 * t420 - t308 * t422));
-    let t423 = -0.16 * (t75 * t366 - t199 * t367);
-    let t424 = -0.16 * (t143 * t367 - t75 * t365);
-    bias[1][2] = ((((((((t225 * t248 - t224 * t250) + (t241 * t315 - t243 * t314))
-                                + ((0.15675 * (t249 - t251)) + (t241 * t318 - t243 * t317)))
-                            + ((t227 * t323 - t226 * t324) + (t320 * t327 - t321 * t326)))
-                        + ((-0.41 * (t189 * t332 - t133 * t333)) + (t329 * t336 - t330 * t335)))
-                    + ((t229 * t341 - t228 * t342) + (t338 * t345 - t339 * t344)))
-                + ((-0.10375 * (t192 * t350 - t136 * t351)) + (t347 * t354 - t348 * t353)))
-            + ((0.10375 * (t198 * t359 - t142 * t360)) + (t356 * t363 - t357 * t362)))
-        + ((-0.16 * (t199 * t368 - t143 * t369)) + (t365 * t424 - t366 * t423));
-    let t425 = -0.16 * (t199 * t365 - t143 * t366);
-    bias[1][0] = ((((((((t38 * t250 - t225 * t238) + (t243 * t316 - t245 * t315))
-                                + ((0.15675 * (t260 - t240)) + (t243 * t319 - t245 * t318)))
-                            + ((t54 * t324 - t227 * t325) + (t321 * t328 - t322 * t327)))
-                        + ((-0.41 * (t51 * t333 - t189 * t334)) + (t330 * t337 - t331 * t336)))
-                    + ((t67 * t342 - t229 * t343) + (t339 * t346 - t340 * t345)))
-                + ((-0.10375 * (t65 * t351 - t192 * t352)) + (t348 * t355 - t349 * t354)))
-            + ((0.10375 * (t72 * t360 - t198 * t361)) + (t357 * t364 - t358 * t363)))
-        + ((-0.16 * (t75 * t369 - t199 * t370)) + (t366 * t425 - t367 * t424));
-    bias[1][1] = ((((((((t224 * t238 - t38 * t248) + (t245 * t314 - t241 * t316))
-                                + ((0.15675 * (t239 - t261)) + (t245 * t317 - t241 * t319)))
-                            + ((t226 * t325 - t54 * t323) + (t322 * t326 - t320 * t328)))
-                        + ((-0.41 * (t133 * t334 - t51 * t332)) + (t331 * t335 - t329 * t337)))
-                    + ((t228 * t343 - t67 * t341) + (t340 * t344 - t338 * t346)))
-                + ((-0.10375 * (t136 * t352 - t65 * t350)) + (t349 * t353 - t347 * t355)))
-            + ((0.10375 * (t142 * t361 - t72 * t359)) + (t358 * t362 - t356 * t364)))
-        + ((-0.16 * (t143 * t370 - t75 * t368)) + (t367 * t423 - t365 * t425));
+    let t414 = (t402 + mul_add(t401, -t172, t400 * t95)) + mul_add(t410, -t176, t409 * t99);
+    bias[2][3] = t414 + mul_add(t413, -t179, t412 * t100);
+    let t415 = (t403 + mul_add(t399, -t95, t401 * t116)) + mul_add(t408, -t99, t410 * t120);
+    bias[2][4] = t415 + mul_add(t411, -t100, t413 * t123);
+    let t416 = (t404 + mul_add(t400, -t116, t399 * t172)) + mul_add(t409, -t120, t408 * t176);
+    bias[2][5] = t416 + mul_add(t412, -t123, t411 * t179);
+    let t417 = mul_add(t235, -t413, t101 * t412);
+    let t418 = mul_add(t101, -t411, t234 * t413);
+    bias[2][2] = (((((mul_add(t230, -t250, t231 * t248) + mul_add(t243, -t371, t241 * t372))
+                        + ((0.267 * (t249 - t251)) + mul_add(t243, -t374, t241 * t375)))
+                    + ((-0.293 * mul_add(t106, -t385, t162 * t384))
+                            + mul_add(t382, -t387, t381 * t388)))
+                + ((0.0525 * mul_add(t113, -t394, t169 * t393)) + mul_add(t391, -t396, t390 * t397)))
+            + (mul_add(t232, -t403, t233 * t402) + mul_add(t400, -t405, t399 * t406)))
+        + (mul_add(t234, -t415, t235 * t414) + mul_add(t412, -t417, t411 * t418));
+    let t419 = mul_add(t234, -t412, t235 * t411);
+    bias[2][0] = (((((mul_add(t231, -t238, t77 * t250) + mul_add(t245, -t372, t243 * t373))
+                        + ((0.267 * (t260 - t240)) + mul_add(t245, -t375, t243 * t376)))
+                    + ((-0.293 * mul_add(t162, -t386, t81 * t385))
+                            + mul_add(t383, -t388, t382 * t389)))
+                + ((0.0525 * mul_add(t169, -t395, t84 * t394)) + mul_add(t392, -t397, t391 * t398)))
+            + (mul_add(t233, -t404, t96 * t403) + mul_add(t401, -t406, t400 * t407)))
+        + (mul_add(t235, -t416, t101 * t415) + mul_add(t413, -t418, t412 * t419));
+    bias[2][1] = (((((mul_add(t77, -t248, t230 * t238) + mul_add(t241, -t373, t245 * t371))
+                        + ((0.267 * (t239 - t261)) + mul_add(t241, -t376, t245 * t374)))
+                    + ((-0.293 * mul_add(t81, -t384, t106 * t386))
+                            + mul_add(t381, -t389, t383 * t387)))
+                + ((0.0525 * mul_add(t84, -t393, t113 * t395)) + mul_add(t390, -t398, t392 * t396)))
+            + (mul_add(t96, -t402, t232 * t404) + mul_add(t399, -t407, t401 * t405)))
+        + (mul_add(t101, -t414, t234 * t416) + mul_add(t411, -t419, t413 * t417));
+    let t420 = 0.0823 * mul_add(t212, -t310, t36 * t309);
+    let t421 = 0.0823 * mul_add(t36, -t308, t156 * t310);
+    bias[0][2] = (((((((mul_add(t217, -t250, t221 * t248) + mul_add(t243, -t252, t241 * t253))
+                                + ((0.089159 * (t249 - t251)) + mul_add(t243, -t256, t241 * t258)))
+                            + ((0.13585 * mul_add(t152, -t267, t208 * t266))
+                                    + mul_add(t264, -t269, t263 * t270)))
+                        + (mul_add(t222, -t276, t223 * t275) + mul_add(t273, -t278, t272 * t279)))
+                    + ((0.39225 * mul_add(t148, -t285, t204 * t284))
+                            + mul_add(t282, -t287, t281 * t288)))
+                + ((0.093 * mul_add(t152, -t294, t208 * t293)) + mul_add(t291, -t296, t290 * t297)))
+            + ((0.09465 * mul_add(t150, -t303, t206 * t302)) + mul_add(t300, -t305, t299 * t306)))
+        + ((0.0823 * mul_add(t156, -t312, t212 * t311)) + mul_add(t309, -t420, t308 * t421));
+    let t422 = 0.0823 * mul_add(t156, -t309, t212 * t308);
+    bias[0][0] = (((((((mul_add(t221, -t238, t17 * t250) + mul_add(t245, -t253, t243 * t254))
+                                + ((0.089159 * (t260 - t240)) + mul_add(t245, -t258, t243 * t259)))
+                            + ((0.13585 * mul_add(t208, -t268, t19 * t267))
+                                    + mul_add(t265, -t270, t264 * t271)))
+                        + (mul_add(t223, -t277, t29 * t276) + mul_add(t274, -t279, t273 * t280)))
+                    + ((0.39225 * mul_add(t204, -t286, t28 * t285))
+                            + mul_add(t283, -t288, t282 * t289)))
+                + ((0.093 * mul_add(t208, -t295, t19 * t294)) + mul_add(t292, -t297, t291 * t298)))
+            + ((0.09465 * mul_add(t206, -t304, t34 * t303)) + mul_add(t301, -t306, t300 * t307)))
+        + ((0.0823 * mul_add(t212, -t313, t36 * t312)) + mul_add(t310, -t421, t309 * t422));
+    bias[0][1] = (((((((mul_add(t17, -t248, t217 * t238) + mul_add(t241, -t254, t245 * t252))
+                                + ((0.089159 * (t239 - t261)) + mul_add(t241, -t259, t245 * t256)))
+                            + ((0.13585 * mul_add(t19, -t266, t152 * t268))
+                                    + mul_add(t263, -t271, t265 * t269)))
+                        + (mul_add(t29, -t275, t222 * t277) + mul_add(t272, -t280, t274 * t278)))
+                    + ((0.39225 * mul_add(t28, -t284, t148 * t286))
+                            + mul_add(t281, -t289, t283 * t287)))
+                + ((0.093 * mul_add(t19, -t293, t152 * t295)) + mul_add(t290, -t298, t292 * t296)))
+            + ((0.09465 * mul_add(t34, -t302, t150 * t304)) + mul_add(t299, -t307, t301 * t305)))
+        + ((0.0823 * mul_add(t36, -t311, t156 * t313)) + mul_add(t308, -t422, t310 * t420));
+    let t423 = -0.16 * mul_add(t199, -t367, t75 * t366);
+    let t424 = -0.16 * mul_add(t75, -t365, t143 * t367);
+    bias[1][2] = (((((((mul_add(t224, -t250, t225 * t248) + mul_add(t243, -t314, t241 * t315))
+                                + ((0.15675 * (t249 - t251)) + mul_add(t243, -t317, t241 * t318)))
+                            + (mul_add(t226, -t324, t227 * t323)
+                                    + mul_add(t321, -t326, t320 * t327)))
+                        + ((-0.41 * mul_add(t133, -t333, t189 * t332))
+                                + mul_add(t330, -t335, t329 * t336)))
+                    + (mul_add(t228, -t342, t229 * t341) + mul_add(t339, -t344, t338 * t345)))
+                + ((-0.10375 * mul_add(t136, -t351, t192 * t350))
+                        + mul_add(t348, -t353, t347 * t354)))
+            + ((0.10375 * mul_add(t142, -t360, t198 * t359)) + mul_add(t357, -t362, t356 * t363)))
+        + ((-0.16 * mul_add(t143, -t369, t199 * t368)) + mul_add(t366, -t423, t365 * t424));
+    let t425 = -0.16 * mul_add(t143, -t366, t199 * t365);
+    bias[1][0] = (((((((mul_add(t225, -t238, t38 * t250) + mul_add(t245, -t315, t243 * t316))
+                                + ((0.15675 * (t260 - t240)) + mul_add(t245, -t318, t243 * t319)))
+                            + (mul_add(t227, -t325, t54 * t324) + mul_add(t322, -t327, t321 * t328)))
+                        + ((-0.41 * mul_add(t189, -t334, t51 * t333))
+                                + mul_add(t331, -t336, t330 * t337)))
+                    + (mul_add(t229, -t343, t67 * t342) + mul_add(t340, -t345, t339 * t346)))
+                + ((-0.10375 * mul_add(t192, -t352, t65 * t351))
+                        + mul_add(t349, -t354, t348 * t355)))
+            + ((0.10375 * mul_add(t198, -t361, t72 * t360)) + mul_add(t358, -t363, t357 * t364)))
+        + ((-0.16 * mul_add(t199, -t370, t75 * t369)) + mul_add(t367, -t424, t366 * t425));
+    bias[1][1] = (((((((mul_add(t38, -t248, t224 * t238) + mul_add(t241, -t316, t245 * t314))
+                                + ((0.15675 * (t239 - t261)) + mul_add(t241, -t319, t245 * t317)))
+                            + (mul_add(t54, -t323, t226 * t325) + mul_add(t320, -t328, t322 * t326)))
+                        + ((-0.41 * mul_add(t51, -t332, t133 * t334))
+                                + mul_add(t329, -t337, t331 * t335)))
+                    + (mul_add(t67, -t341, t228 * t343) + mul_add(t338, -t346, t340 * t344)))
+                + ((-0.10375 * mul_add(t65, -t350, t136 * t352))
+                        + mul_add(t347, -t355, t349 * t353)))
+            + ((0.10375 * mul_add(t72, -t359, t142 * t361)) + mul_add(t356, -t364, t358 * t362)))
+        + ((-0.16 * mul_add(t75, -t368, t143 * t370)) + mul_add(t365, -t425, t367 * t423));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -2743,12 +3874,12 @@ pub fn frame_kinematics(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     jacobian[0][3][6] = t12;
     jacobian[2][3][18] = t12;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     jacobian[0][4][6] = t14;
     jacobian[2][4][18] = t14;
     let t15 = t9;
@@ -2756,491 +3887,764 @@ pub fn frame_kinematics(
     jacobian[2][5][18] = t15;
     let t16 = 0.25 * s_roll;
     let t17 = 0.12 * t15;
-    let t18 = t17 - 0.35 * t10;
+    let t18 = mul_add(0.35, -t10, t17);
     let t19 = t16 + t18;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t20 = -c_ur5_shoulder_pan_joint * t10 + s_roll * s_ur5_shoulder_pan_joint;
-    let t21 = s_ur5_shoulder_pan_joint * t10 + s_roll * c_ur5_shoulder_pan_joint;
+    let t20 = mul_add(s_roll, s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t10);
+    let t21 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t10);
     jacobian[0][5][7] = t21;
     jacobian[0][5][8] = t21;
     jacobian[0][5][9] = t21;
-    let t22 = 0.089159 * t15 + (z + t19);
+    let t22 = mul_add(0.089159, t15, z + t19);
     let t23 = t21 * ur5_shoulder_lift_joint_dot;
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t24 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t25 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t24 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t25 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t26 = -t25;
-    let t27 = t26 * t9 + t20 * t24;
-    let t28 = t24 * t9 + t20 * t25;
-    let t29 = 0.13585 * t21 + t22;
+    let t27 = mul_add(t20, t24, t26 * t9);
+    let t28 = mul_add(t20, t25, t24 * t9);
+    let t29 = mul_add(0.13585, t21, t22);
     let t30 = t21 * ur5_elbow_joint_dot;
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t31 = t27 * c_ur5_elbow_joint - t28 * s_ur5_elbow_joint;
-    let t32 = t27 * s_ur5_elbow_joint + t28 * c_ur5_elbow_joint;
-    let t33 = -0.1197 * t21 + 0.425 * t28;
+    let t31 = mul_add(t28, -s_ur5_elbow_joint, t27 * c_ur5_elbow_joint);
+    let t32 = mul_add(t28, c_ur5_elbow_joint, t27 * s_ur5_elbow_joint);
+    let t33 = mul_add(0.425, t28, -0.1197 * t21);
     let t34 = t29 + t33;
     let t35 = t21 * ur5_wrist_1_joint_dot;
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t36 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t37 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
+    let t36 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t37 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
     let t38 = -t37;
-    let t39 = t31 * t36 + t32 * t38;
-    let t40 = t31 * t37 + t32 * t36;
+    let t39 = mul_add(t32, t38, t31 * t36);
+    let t40 = mul_add(t32, t36, t31 * t37);
     jacobian[0][5][10] = t40;
-    let t41 = 0.39225 * t32 + t34;
+    let t41 = mul_add(0.39225, t32, t34);
     let t42 = t40 * ur5_wrist_2_joint_dot;
     let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
-    let t43 = t39 * c_ur5_wrist_2_joint + t21 * s_ur5_wrist_2_joint;
-    let t44 = t21 * c_ur5_wrist_2_joint - t39 * s_ur5_wrist_2_joint;
+    let t43 = mul_add(t21, s_ur5_wrist_2_joint, t39 * c_ur5_wrist_2_joint);
+    let t44 = mul_add(t39, -s_ur5_wrist_2_joint, t21 * c_ur5_wrist_2_joint);
     jacobian[0][5][11] = t44;
-    let t45 = 0.093 * t21 + t41;
+    let t45 = mul_add(0.093, t21, t41);
     let t46 = t44 * ur5_wrist_3_joint_dot;
     let (s_ur5_wrist_3_joint, c_ur5_wrist_3_joint) = sincos(ur5_wrist_3_joint);
-    rotation[0][2][0] = t43 * c_ur5_wrist_3_joint - t40 * s_ur5_wrist_3_joint;
-    let t47 = t43 * s_ur5_wrist_3_joint + t40 * c_ur5_wrist_3_joint;
-    rotation[0][2][1] = 0.0000000000048965888601467475 * t44 - t47;
-    rotation[0][2][2] = t44 + 0.0000000000048965888601467475 * t47;
-    let t48 = 0.09465 * t40 + t45;
+    rotation[0][2][0] = mul_add(t40, -s_ur5_wrist_3_joint, t43 * c_ur5_wrist_3_joint);
+    let t47 = mul_add(t40, c_ur5_wrist_3_joint, t43 * s_ur5_wrist_3_joint);
+    rotation[0][2][1] = mul_add(0.0000000000048965888601467475, t44, -t47);
+    rotation[0][2][2] = mul_add(0.0000000000048965888601467475, t47, t44);
+    let t48 = mul_add(0.09465, t40, t45);
     let t49 = -t16 + t18;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t50 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t51 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t50 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t51 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t52 = -t50;
-    let t53 = -t50 * t10 + s_roll * t51
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t9;
-    let t54 = -t51 * t10 + s_roll * t52
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t9;
-    let t55 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t10 - t15;
+    let t53 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t9,
+        mul_add(s_roll, t51, -t50 * t10),
+    );
+    let t54 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t9,
+        mul_add(s_roll, t52, -t51 * t10),
+    );
+    let t55 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t10,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t15),
+    );
     jacobian[1][5][12] = t55;
     let t56 = jaco_j2s6s200_joint_1_dot * t55;
-    let t57 = 0.15675 * t15 + (z + t49);
+    let t57 = mul_add(0.15675, t15, z + t49);
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t58 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t59 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t60 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t61 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t62 = t53 * t58 + t54 * t60 - t55 * s_jaco_j2s6s200_joint_2;
-    let t63 = t53 * t59 + t54 * t61 - t55 * c_jaco_j2s6s200_joint_2;
-    let t64 = 0.00000000000020682310711021444 * t53 - t54 + 0.0000000000048965888601467475 * t55;
+    let t58 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t59 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t60 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t61 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t62 = mul_add(t55, -s_jaco_j2s6s200_joint_2, mul_add(t54, t60, t53 * t58));
+    let t63 = mul_add(t55, -c_jaco_j2s6s200_joint_2, mul_add(t54, t61, t53 * t59));
+    let t64 = mul_add(
+        0.0000000000048965888601467475,
+        t55,
+        mul_add(0.00000000000020682310711021444, t53, -t54),
+    );
     jacobian[1][5][13] = t64;
     let t65 = jaco_j2s6s200_joint_2_dot * t64;
-    let t66 = 0.0016 * t54 - 0.11875 * t55;
+    let t66 = mul_add(0.11875, -t55, 0.0016 * t54);
     let t67 = t57 + t66;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t68 = t63 * s_jaco_j2s6s200_joint_3 - t62 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t64 * c_jaco_j2s6s200_joint_3;
-    let t69 = t62 * s_jaco_j2s6s200_joint_3 + t63 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t64 * s_jaco_j2s6s200_joint_3;
-    let t70 = -0.00000000000020682310711021444 * t62 - t64;
+    let t68 = mul_add(
+        0.00000000000020682310711021444 * t64,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t62, -c_jaco_j2s6s200_joint_3, t63 * s_jaco_j2s6s200_joint_3),
+    );
+    let t69 = mul_add(
+        0.00000000000020682310711021444 * t64,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t63, c_jaco_j2s6s200_joint_3, t62 * s_jaco_j2s6s200_joint_3),
+    );
+    let t70 = mul_add(-0.00000000000020682310711021444, t62, -t64);
     jacobian[1][5][14] = t70;
     let t71 = jaco_j2s6s200_joint_3_dot * t70;
-    let t72 = -0.41 * t63 + t67;
+    let t72 = mul_add(-0.41, t63, t67);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t73 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t74 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t75 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t76 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t77 = t68 * t73 + t69 * t75 - t70 * s_jaco_j2s6s200_joint_4;
-    let t78 = t68 * t74 + t69 * t76 - t70 * c_jaco_j2s6s200_joint_4;
-    let t79 = 0.00000000000020682310711021444 * t68 - t69 + 0.0000000000048965888601467475 * t70;
+    let t73 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t74 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t75 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t77 = mul_add(t70, -s_jaco_j2s6s200_joint_4, mul_add(t69, t75, t68 * t73));
+    let t78 = mul_add(t70, -c_jaco_j2s6s200_joint_4, mul_add(t69, t76, t68 * t74));
+    let t79 = mul_add(
+        0.0000000000048965888601467475,
+        t70,
+        mul_add(0.00000000000020682310711021444, t68, -t69),
+    );
     jacobian[1][5][15] = t79;
     let t80 = jaco_j2s6s200_joint_4_dot * t79;
-    let t81 = 0.2073 * t69 - 0.0114 * t70;
+    let t81 = mul_add(0.0114, -t70, 0.2073 * t69);
     let t82 = t72 + t81;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t83 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t84 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t85 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t86 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t87 = t77 * t83 + t78 * t85 + t79 * s_jaco_j2s6s200_joint_5;
-    let t88 = t77 * t84 + t78 * t86 + t79 * c_jaco_j2s6s200_joint_5;
-    let t89 = -0.00000000000020682310711021444 * t77 + t78 + 0.0000000000048965888601467475 * t79;
+    let t83 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t84 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t85 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t86 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t87 = mul_add(t79, s_jaco_j2s6s200_joint_5, mul_add(t78, t85, t77 * t83));
+    let t88 = mul_add(t79, c_jaco_j2s6s200_joint_5, mul_add(t78, t86, t77 * t84));
+    let t89 = mul_add(
+        0.0000000000048965888601467475,
+        t79,
+        mul_add(-0.00000000000020682310711021444, t77, t78),
+    );
     jacobian[1][5][16] = t89;
     let t90 = jaco_j2s6s200_joint_5_dot * t89;
-    let t91 = -0.10375 * t79 + t82;
+    let t91 = mul_add(-0.10375, t79, t82);
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t92 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t93 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t94 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t95 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t96 = t87 * t92 + t88 * t94 - t89 * s_jaco_j2s6s200_joint_6;
-    let t97 = t87 * t93 + t88 * t95 - t89 * c_jaco_j2s6s200_joint_6;
-    let t98 = 0.00000000000020682310711021444 * t87 - t88 + 0.0000000000048965888601467475 * t89;
-    rotation[1][2][0] = 0.0000000000048965888601467475 * t96 - t98;
-    rotation[1][2][1] = -0.00000000000020682310711021444 * t96 - t97
-        - 0.0000000000000000000000010127277222968137 * t98;
-    rotation[1][2][2] = -t96 + 0.00000000000020682310711021444 * t97
-        - 0.0000000000048965888601467475 * t98;
+    let t92 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t93 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t94 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t95 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t96 = mul_add(t89, -s_jaco_j2s6s200_joint_6, mul_add(t88, t94, t87 * t92));
+    let t97 = mul_add(t89, -c_jaco_j2s6s200_joint_6, mul_add(t88, t95, t87 * t93));
+    let t98 = mul_add(
+        0.0000000000048965888601467475,
+        t89,
+        mul_add(0.00000000000020682310711021444, t87, -t88),
+    );
+    rotation[1][2][0] = mul_add(0.0000000000048965888601467475, t96, -t98);
+    rotation[1][2][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t98,
+        mul_add(-0.00000000000020682310711021444, t96, -t97),
+    );
+    rotation[1][2][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t98,
+        mul_add(0.00000000000020682310711021444, t97, -t96),
+    );
     jacobian[1][5][17] = t98;
     let t99 = jaco_j2s6s200_joint_6_dot * t98;
-    let t100 = 0.10375 * t88 + t91;
-    let t101 = 0.3 * t10 + t17;
+    let t100 = mul_add(0.10375, t88, t91);
+    let t101 = mul_add(0.3, t10, t17);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t102 = -c_xarm_joint1 * t10 + s_roll * s_xarm_joint1;
-    let t103 = s_xarm_joint1 * t10 + s_roll * c_xarm_joint1;
-    let t104 = 0.267 * t15 + (z + t101);
+    let t102 = mul_add(s_roll, s_xarm_joint1, -c_xarm_joint1 * t10);
+    let t103 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t10);
+    let t104 = mul_add(0.267, t15, z + t101);
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t105 = -0.9999999999932537 * s_xarm_joint2 * t9 + t102 * c_xarm_joint2
-        - 0.000003673205103346574 * t103 * s_xarm_joint2;
-    let t106 = -0.9999999999932537 * c_xarm_joint2 * t9 - t102 * s_xarm_joint2
-        - 0.000003673205103346574 * t103 * c_xarm_joint2;
-    let t107 = -0.000003673205103346574 * t15 + 0.9999999999932537 * t103;
+    let t105 = mul_add(
+        0.000003673205103346574 * t103,
+        -s_xarm_joint2,
+        mul_add(t102, c_xarm_joint2, -0.9999999999932537 * s_xarm_joint2 * t9),
+    );
+    let t106 = mul_add(
+        0.000003673205103346574 * t103,
+        -c_xarm_joint2,
+        mul_add(t102, -s_xarm_joint2, -0.9999999999932537 * c_xarm_joint2 * t9),
+    );
+    let t107 = mul_add(0.9999999999932537, t103, -0.000003673205103346574 * t15);
     jacobian[2][5][19] = t107;
     let t108 = xarm_joint2_dot * t107;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t109 = t105 * c_xarm_joint3 - 0.000003673205103346574 * t106 * s_xarm_joint3
-        + 0.9999999999932537 * t107 * s_xarm_joint3;
-    let t110 = -t105 * s_xarm_joint3 - 0.000003673205103346574 * t106 * c_xarm_joint3
-        + 0.9999999999932537 * t107 * c_xarm_joint3;
-    let t111 = -0.9999999999932537 * t106 - 0.000003673205103346574 * t107;
+    let t109 = mul_add(
+        0.9999999999932537 * t107,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t106, -s_xarm_joint3, t105 * c_xarm_joint3),
+    );
+    let t110 = mul_add(
+        0.9999999999932537 * t107,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t106, -c_xarm_joint3, -t105 * s_xarm_joint3),
+    );
+    let t111 = mul_add(0.000003673205103346574, -t107, -0.9999999999932537 * t106);
     jacobian[2][5][20] = t111;
     let t112 = xarm_joint3_dot * t111;
-    let t113 = t104 - 0.293 * t106;
+    let t113 = mul_add(0.293, -t106, t104);
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t114 = t109 * c_xarm_joint4 - 0.000003673205103346574 * t110 * s_xarm_joint4
-        + 0.9999999999932537 * t111 * s_xarm_joint4;
-    let t115 = -t109 * s_xarm_joint4 - 0.000003673205103346574 * t110 * c_xarm_joint4
-        + 0.9999999999932537 * t111 * c_xarm_joint4;
-    let t116 = -0.9999999999932537 * t110 - 0.000003673205103346574 * t111;
+    let t114 = mul_add(
+        0.9999999999932537 * t111,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t110, -s_xarm_joint4, t109 * c_xarm_joint4),
+    );
+    let t115 = mul_add(
+        0.9999999999932537 * t111,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t110, -c_xarm_joint4, -t109 * s_xarm_joint4),
+    );
+    let t116 = mul_add(0.000003673205103346574, -t111, -0.9999999999932537 * t110);
     jacobian[2][5][21] = t116;
     let t117 = xarm_joint4_dot * t116;
-    let t118 = 0.0525 * t109 + t113;
+    let t118 = mul_add(0.0525, t109, t113);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t119 = t114 * c_xarm_joint5 - 0.000003673205103346574 * t115 * s_xarm_joint5
-        + 0.9999999999932537 * t116 * s_xarm_joint5;
-    let t120 = -t114 * s_xarm_joint5 - 0.000003673205103346574 * t115 * c_xarm_joint5
-        + 0.9999999999932537 * t116 * c_xarm_joint5;
-    let t121 = -0.9999999999932537 * t115 - 0.000003673205103346574 * t116;
+    let t119 = mul_add(
+        0.9999999999932537 * t116,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t115, -s_xarm_joint5, t114 * c_xarm_joint5),
+    );
+    let t120 = mul_add(
+        0.9999999999932537 * t116,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t115, -c_xarm_joint5, -t114 * s_xarm_joint5),
+    );
+    let t121 = mul_add(0.000003673205103346574, -t116, -0.9999999999932537 * t115);
     jacobian[2][5][22] = t121;
     let t122 = xarm_joint5_dot * t121;
-    let t123 = 0.0775 * t114 - 0.3425 * t115;
+    let t123 = mul_add(0.3425, -t115, 0.0775 * t114);
     let t124 = t118 + t123;
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t125 = t119 * c_xarm_joint6 - 0.000003673205103346574 * t120 * s_xarm_joint6
-        + 0.9999999999932537 * t121 * s_xarm_joint6;
-    let t126 = -t119 * s_xarm_joint6 - 0.000003673205103346574 * t120 * c_xarm_joint6
-        + 0.9999999999932537 * t121 * c_xarm_joint6;
-    let t127 = -0.9999999999932537 * t120 - 0.000003673205103346574 * t121;
+    let t125 = mul_add(
+        0.9999999999932537 * t121,
+        s_xarm_joint6,
+        mul_add(0.000003673205103346574 * t120, -s_xarm_joint6, t119 * c_xarm_joint6),
+    );
+    let t126 = mul_add(
+        0.9999999999932537 * t121,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t120, -c_xarm_joint6, -t119 * s_xarm_joint6),
+    );
+    let t127 = mul_add(0.000003673205103346574, -t121, -0.9999999999932537 * t120);
     jacobian[2][5][23] = t127;
     let t128 = xarm_joint6_dot * t127;
     let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
-    rotation[2][2][0] = t125 * c_xarm_joint7 - 0.000003673205103346574 * t126 * s_xarm_joint7
-        - 0.9999999999932537 * t127 * s_xarm_joint7;
-    rotation[2][2][1] = -t125 * s_xarm_joint7 - 0.000003673205103346574 * t126 * c_xarm_joint7
-        - 0.9999999999932537 * t127 * c_xarm_joint7;
-    let t129 = 0.9999999999932537 * t126 - 0.000003673205103346574 * t127;
+    rotation[2][2][0] = mul_add(
+        0.9999999999932537 * t127,
+        -s_xarm_joint7,
+        mul_add(0.000003673205103346574 * t126, -s_xarm_joint7, t125 * c_xarm_joint7),
+    );
+    rotation[2][2][1] = mul_add(
+        0.9999999999932537 * t127,
+        -c_xarm_joint7,
+        mul_add(0.000003673205103346574 * t126, -c_xarm_joint7, -t125 * s_xarm_joint7),
+    );
+    let t129 = mul_add(0.000003673205103346574, -t127, 0.9999999999932537 * t126);
     rotation[2][2][2] = t129;
     jacobian[2][5][24] = t129;
     let t130 = xarm_joint7_dot * t129;
-    let t131 = 0.076 * t125 + 0.097 * t126;
+    let t131 = mul_add(0.097, t126, 0.076 * t125);
     let t132 = t124 + t131;
     position[2][2] = t132;
-    let t133 = -c_xarm_joint1 * t2 - t11 * s_xarm_joint1;
-    let t134 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t133;
+    let t133 = mul_add(t11, -s_xarm_joint1, -c_xarm_joint1 * t2);
+    let t134 = mul_add(0.9999999999932537, t133, -0.000003673205103346574 * t12);
     jacobian[2][3][19] = t134;
     let t135 = xarm_joint2_dot * t134;
-    let t136 = t11 * c_xarm_joint1 - s_xarm_joint1 * t2;
-    let t137 = -s_xarm_joint2 * t136 - 0.000003673205103346574 * c_xarm_joint2 * t133
-        - 0.9999999999932537 * t12 * c_xarm_joint2;
-    let t138 = -0.000003673205103346574 * t134 - 0.9999999999932537 * t137;
+    let t136 = mul_add(s_xarm_joint1, -t2, t11 * c_xarm_joint1);
+    let t137 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t133, -s_xarm_joint2 * t136),
+    );
+    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t134);
     jacobian[2][3][20] = t138;
     let t139 = xarm_joint3_dot * t138;
-    let t140 = c_xarm_joint2 * t136 - 0.000003673205103346574 * s_xarm_joint2 * t133
-        - 0.9999999999932537 * t12 * s_xarm_joint2;
-    let t141 = -s_xarm_joint3 * t140 - 0.000003673205103346574 * c_xarm_joint3 * t137
-        + 0.9999999999932537 * c_xarm_joint3 * t134;
-    let t142 = -0.000003673205103346574 * t138 - 0.9999999999932537 * t141;
+    let t140 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t133, c_xarm_joint2 * t136),
+    );
+    let t141 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t134,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t137, -s_xarm_joint3 * t140),
+    );
+    let t142 = mul_add(0.9999999999932537, -t141, -0.000003673205103346574 * t138);
     jacobian[2][3][21] = t142;
     let t143 = xarm_joint4_dot * t142;
-    let t144 = c_xarm_joint3 * t140 - 0.000003673205103346574 * s_xarm_joint3 * t137
-        + 0.9999999999932537 * s_xarm_joint3 * t134;
-    let t145 = -s_xarm_joint4 * t144 - 0.000003673205103346574 * c_xarm_joint4 * t141
-        + 0.9999999999932537 * c_xarm_joint4 * t138;
-    let t146 = -0.000003673205103346574 * t142 - 0.9999999999932537 * t145;
+    let t144 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t134,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t137, c_xarm_joint3 * t140),
+    );
+    let t145 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t138,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t141, -s_xarm_joint4 * t144),
+    );
+    let t146 = mul_add(0.9999999999932537, -t145, -0.000003673205103346574 * t142);
     jacobian[2][3][22] = t146;
     let t147 = xarm_joint5_dot * t146;
-    let t148 = c_xarm_joint4 * t144 - 0.000003673205103346574 * s_xarm_joint4 * t141
-        + 0.9999999999932537 * s_xarm_joint4 * t138;
-    let t149 = -s_xarm_joint5 * t148 - 0.000003673205103346574 * c_xarm_joint5 * t145
-        + 0.9999999999932537 * c_xarm_joint5 * t142;
-    let t150 = -0.000003673205103346574 * t146 - 0.9999999999932537 * t149;
+    let t148 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t138,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t141, c_xarm_joint4 * t144),
+    );
+    let t149 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t142,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t145, -s_xarm_joint5 * t148),
+    );
+    let t150 = mul_add(0.9999999999932537, -t149, -0.000003673205103346574 * t146);
     jacobian[2][3][23] = t150;
     let t151 = xarm_joint6_dot * t150;
-    let t152 = c_xarm_joint5 * t148 - 0.000003673205103346574 * s_xarm_joint5 * t145
-        + 0.9999999999932537 * s_xarm_joint5 * t142;
-    let t153 = -s_xarm_joint6 * t152 - 0.000003673205103346574 * c_xarm_joint6 * t149
-        + 0.9999999999932537 * c_xarm_joint6 * t146;
-    let t154 = -0.000003673205103346574 * t150 + 0.9999999999932537 * t153;
+    let t152 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t142,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t145, c_xarm_joint5 * t148),
+    );
+    let t153 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t146,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t149, -s_xarm_joint6 * t152),
+    );
+    let t154 = mul_add(0.9999999999932537, t153, -0.000003673205103346574 * t150);
     rotation[2][0][2] = t154;
     jacobian[2][3][24] = t154;
     let t155 = xarm_joint7_dot * t154;
-    let t156 = c_xarm_joint6 * t152 - 0.000003673205103346574 * s_xarm_joint6 * t149
-        + 0.9999999999932537 * s_xarm_joint6 * t146;
-    rotation[2][0][0] = c_xarm_joint7 * t156 - 0.000003673205103346574 * s_xarm_joint7 * t153
-        - 0.9999999999932537 * s_xarm_joint7 * t150;
-    rotation[2][0][1] = -s_xarm_joint7 * t156 - 0.000003673205103346574 * c_xarm_joint7 * t153
-        - 0.9999999999932537 * c_xarm_joint7 * t150;
-    let t157 = 0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t156 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t146,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t149, c_xarm_joint6 * t152),
+    );
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t150,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t153, c_xarm_joint7 * t156),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t150,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t153, -s_xarm_joint7 * t156),
+    );
+    let t157 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(0.00000000000020682310711021444, t2, -t12),
+    );
     jacobian[1][3][12] = t157;
     let t158 = jaco_j2s6s200_joint_1_dot * t157;
-    let t159 = t11 * t50 - t51 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t160 = t11 * t51 - t52 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t161 = 0.0000000000048965888601467475 * t157 + 0.00000000000020682310711021444 * t159
-        - t160;
+    let t159 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t51, -t2, t11 * t50),
+    );
+    let t160 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t52, -t2, t11 * t51),
+    );
+    let t161 = mul_add(
+        0.00000000000020682310711021444,
+        t159,
+        mul_add(0.0000000000048965888601467475, t157, -t160),
+    );
     jacobian[1][3][13] = t161;
     let t162 = jaco_j2s6s200_joint_2_dot * t161;
-    let t163 = t58 * t159 + t60 * t160 - s_jaco_j2s6s200_joint_2 * t157;
-    let t164 = -t161 - 0.00000000000020682310711021444 * t163;
+    let t163 = mul_add(s_jaco_j2s6s200_joint_2, -t157, mul_add(t60, t160, t58 * t159));
+    let t164 = mul_add(0.00000000000020682310711021444, -t163, -t161);
     jacobian[1][3][14] = t164;
     let t165 = jaco_j2s6s200_joint_3_dot * t164;
-    let t166 = t59 * t159 + t61 * t160 - c_jaco_j2s6s200_joint_2 * t157;
-    let t167 = s_jaco_j2s6s200_joint_3 * t166 - c_jaco_j2s6s200_joint_3 * t163
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t161;
-    let t168 = s_jaco_j2s6s200_joint_3 * t163 + c_jaco_j2s6s200_joint_3 * t166
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t161;
-    let t169 = 0.0000000000048965888601467475 * t164 + 0.00000000000020682310711021444 * t167
-        - t168;
+    let t166 = mul_add(c_jaco_j2s6s200_joint_2, -t157, mul_add(t61, t160, t59 * t159));
+    let t167 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t161,
+        mul_add(c_jaco_j2s6s200_joint_3, -t163, s_jaco_j2s6s200_joint_3 * t166),
+    );
+    let t168 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t161,
+        mul_add(c_jaco_j2s6s200_joint_3, t166, s_jaco_j2s6s200_joint_3 * t163),
+    );
+    let t169 = mul_add(
+        0.00000000000020682310711021444,
+        t167,
+        mul_add(0.0000000000048965888601467475, t164, -t168),
+    );
     jacobian[1][3][15] = t169;
     let t170 = jaco_j2s6s200_joint_4_dot * t169;
-    let t171 = t73 * t167 + t75 * t168 - s_jaco_j2s6s200_joint_4 * t164;
-    let t172 = t74 * t167 + t76 * t168 - c_jaco_j2s6s200_joint_4 * t164;
-    let t173 = 0.0000000000048965888601467475 * t169 - 0.00000000000020682310711021444 * t171
-        + t172;
+    let t171 = mul_add(s_jaco_j2s6s200_joint_4, -t164, mul_add(t75, t168, t73 * t167));
+    let t172 = mul_add(c_jaco_j2s6s200_joint_4, -t164, mul_add(t76, t168, t74 * t167));
+    let t173 = mul_add(
+        0.00000000000020682310711021444,
+        -t171,
+        mul_add(0.0000000000048965888601467475, t169, t172),
+    );
     jacobian[1][3][16] = t173;
     let t174 = jaco_j2s6s200_joint_5_dot * t173;
-    let t175 = t84 * t171 + t86 * t172 + c_jaco_j2s6s200_joint_5 * t169;
-    let t176 = t83 * t171 + t85 * t172 + s_jaco_j2s6s200_joint_5 * t169;
-    let t177 = 0.0000000000048965888601467475 * t173 - t175
-        + 0.00000000000020682310711021444 * t176;
+    let t175 = mul_add(c_jaco_j2s6s200_joint_5, t169, mul_add(t86, t172, t84 * t171));
+    let t176 = mul_add(s_jaco_j2s6s200_joint_5, t169, mul_add(t85, t172, t83 * t171));
+    let t177 = mul_add(
+        0.00000000000020682310711021444,
+        t176,
+        mul_add(0.0000000000048965888601467475, t173, -t175),
+    );
     jacobian[1][3][17] = t177;
     let t178 = jaco_j2s6s200_joint_6_dot * t177;
-    let t179 = t93 * t176 + t95 * t175 - c_jaco_j2s6s200_joint_6 * t173;
-    let t180 = t92 * t176 + t94 * t175 - s_jaco_j2s6s200_joint_6 * t173;
-    rotation[1][0][0] = -t177 + 0.0000000000048965888601467475 * t180;
-    rotation[1][0][1] = -0.0000000000000000000000010127277222968137 * t177 - t179
-        - 0.00000000000020682310711021444 * t180;
-    rotation[1][0][2] = -0.0000000000048965888601467475 * t177
-        + 0.00000000000020682310711021444 * t179 - t180;
-    let t181 = t11 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t2;
-    let t182 = t25 * t181 + t12 * t24;
-    let t183 = t24 * t181 + t12 * t26;
-    let t184 = s_ur5_elbow_joint * t183 + c_ur5_elbow_joint * t182;
-    let t185 = c_ur5_elbow_joint * t183 - s_ur5_elbow_joint * t182;
-    let t186 = t37 * t185 + t36 * t184;
+    let t179 = mul_add(c_jaco_j2s6s200_joint_6, -t173, mul_add(t95, t175, t93 * t176));
+    let t180 = mul_add(s_jaco_j2s6s200_joint_6, -t173, mul_add(t94, t175, t92 * t176));
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t180, -t177);
+    rotation[1][0][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t180,
+        mul_add(-0.0000000000000000000000010127277222968137, t177, -t179),
+    );
+    rotation[1][0][2] = mul_add(
+        0.00000000000020682310711021444,
+        t179,
+        mul_add(-0.0000000000048965888601467475, t177, -t180),
+    );
+    let t181 = mul_add(s_ur5_shoulder_pan_joint, -t2, t11 * c_ur5_shoulder_pan_joint);
+    let t182 = mul_add(t12, t24, t25 * t181);
+    let t183 = mul_add(t12, t26, t24 * t181);
+    let t184 = mul_add(c_ur5_elbow_joint, t182, s_ur5_elbow_joint * t183);
+    let t185 = mul_add(s_ur5_elbow_joint, -t182, c_ur5_elbow_joint * t183);
+    let t186 = mul_add(t36, t184, t37 * t185);
     jacobian[0][3][10] = t186;
     let t187 = ur5_wrist_2_joint_dot * t186;
-    let t188 = t36 * t185 + t38 * t184;
-    let t189 = -c_ur5_shoulder_pan_joint * t2 - t11 * s_ur5_shoulder_pan_joint;
+    let t188 = mul_add(t38, t184, t36 * t185);
+    let t189 = mul_add(t11, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t2);
     jacobian[0][3][7] = t189;
     jacobian[0][3][8] = t189;
     jacobian[0][3][9] = t189;
     let t190 = ur5_shoulder_lift_joint_dot * t189;
     let t191 = ur5_elbow_joint_dot * t189;
     let t192 = ur5_wrist_1_joint_dot * t189;
-    let t193 = c_ur5_wrist_2_joint * t188 + s_ur5_wrist_2_joint * t189;
-    rotation[0][0][0] = c_ur5_wrist_3_joint * t193 - s_ur5_wrist_3_joint * t186;
-    let t194 = s_ur5_wrist_3_joint * t193 + c_ur5_wrist_3_joint * t186;
-    let t195 = c_ur5_wrist_2_joint * t189 - s_ur5_wrist_2_joint * t188;
-    rotation[0][0][1] = -t194 + 0.0000000000048965888601467475 * t195;
-    rotation[0][0][2] = 0.0000000000048965888601467475 * t194 + t195;
+    let t193 = mul_add(s_ur5_wrist_2_joint, t189, c_ur5_wrist_2_joint * t188);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t186, c_ur5_wrist_3_joint * t193);
+    let t194 = mul_add(c_ur5_wrist_3_joint, t186, s_ur5_wrist_3_joint * t193);
+    let t195 = mul_add(s_ur5_wrist_2_joint, -t188, c_ur5_wrist_2_joint * t189);
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t195, -t194);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t194, t195);
     jacobian[0][3][11] = t195;
     let t196 = ur5_wrist_3_joint_dot * t195;
-    let t197 = c_xarm_joint1 * t3 - t13 * s_xarm_joint1;
-    let t198 = -0.000003673205103346574 * t14 + 0.9999999999932537 * t197;
+    let t197 = mul_add(t13, -s_xarm_joint1, c_xarm_joint1 * t3);
+    let t198 = mul_add(0.9999999999932537, t197, -0.000003673205103346574 * t14);
     jacobian[2][4][19] = t198;
     let t199 = xarm_joint2_dot * t198;
-    let t200 = t13 * c_xarm_joint1 + s_xarm_joint1 * t3;
-    let t201 = -s_xarm_joint2 * t200 - 0.000003673205103346574 * c_xarm_joint2 * t197
-        - 0.9999999999932537 * t14 * c_xarm_joint2;
-    let t202 = -0.000003673205103346574 * t198 - 0.9999999999932537 * t201;
+    let t200 = mul_add(s_xarm_joint1, t3, t13 * c_xarm_joint1);
+    let t201 = mul_add(
+        0.9999999999932537 * t14,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t197, -s_xarm_joint2 * t200),
+    );
+    let t202 = mul_add(0.9999999999932537, -t201, -0.000003673205103346574 * t198);
     jacobian[2][4][20] = t202;
     let t203 = xarm_joint3_dot * t202;
-    let t204 = c_xarm_joint2 * t200 - 0.000003673205103346574 * s_xarm_joint2 * t197
-        - 0.9999999999932537 * t14 * s_xarm_joint2;
-    let t205 = -s_xarm_joint3 * t204 - 0.000003673205103346574 * c_xarm_joint3 * t201
-        + 0.9999999999932537 * c_xarm_joint3 * t198;
-    let t206 = -0.000003673205103346574 * t202 - 0.9999999999932537 * t205;
+    let t204 = mul_add(
+        0.9999999999932537 * t14,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t197, c_xarm_joint2 * t200),
+    );
+    let t205 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t198,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t201, -s_xarm_joint3 * t204),
+    );
+    let t206 = mul_add(0.9999999999932537, -t205, -0.000003673205103346574 * t202);
     jacobian[2][4][21] = t206;
     let t207 = xarm_joint4_dot * t206;
-    let t208 = c_xarm_joint3 * t204 - 0.000003673205103346574 * s_xarm_joint3 * t201
-        + 0.9999999999932537 * s_xarm_joint3 * t198;
-    let t209 = -s_xarm_joint4 * t208 - 0.000003673205103346574 * c_xarm_joint4 * t205
-        + 0.9999999999932537 * c_xarm_joint4 * t202;
-    let t210 = -0.000003673205103346574 * t206 - 0.9999999999932537 * t209;
+    let t208 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t198,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t201, c_xarm_joint3 * t204),
+    );
+    let t209 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t202,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t205, -s_xarm_joint4 * t208),
+    );
+    let t210 = mul_add(0.9999999999932537, -t209, -0.000003673205103346574 * t206);
     jacobian[2][4][22] = t210;
     let t211 = xarm_joint5_dot * t210;
-    let t212 = c_xarm_joint4 * t208 - 0.000003673205103346574 * s_xarm_joint4 * t205
-        + 0.9999999999932537 * s_xarm_joint4 * t202;
-    let t213 = -s_xarm_joint5 * t212 - 0.000003673205103346574 * c_xarm_joint5 * t209
-        + 0.9999999999932537 * c_xarm_joint5 * t206;
-    let t214 = -0.000003673205103346574 * t210 - 0.9999999999932537 * t213;
+    let t212 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t202,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t205, c_xarm_joint4 * t208),
+    );
+    let t213 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t206,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t209, -s_xarm_joint5 * t212),
+    );
+    let t214 = mul_add(0.9999999999932537, -t213, -0.000003673205103346574 * t210);
     jacobian[2][4][23] = t214;
     let t215 = xarm_joint6_dot * t214;
-    let t216 = c_xarm_joint5 * t212 - 0.000003673205103346574 * s_xarm_joint5 * t209
-        + 0.9999999999932537 * s_xarm_joint5 * t206;
-    let t217 = -s_xarm_joint6 * t216 - 0.000003673205103346574 * c_xarm_joint6 * t213
-        + 0.9999999999932537 * c_xarm_joint6 * t210;
-    let t218 = -0.000003673205103346574 * t214 + 0.9999999999932537 * t217;
+    let t216 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t206,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t209, c_xarm_joint5 * t212),
+    );
+    let t217 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t210,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t213, -s_xarm_joint6 * t216),
+    );
+    let t218 = mul_add(0.9999999999932537, t217, -0.000003673205103346574 * t214);
     rotation[2][1][2] = t218;
     jacobian[2][4][24] = t218;
     let t219 = xarm_joint7_dot * t218;
-    let t220 = c_xarm_joint6 * t216 - 0.000003673205103346574 * s_xarm_joint6 * t213
-        + 0.9999999999932537 * s_xarm_joint6 * t210;
-    rotation[2][1][0] = c_xarm_joint7 * t220 - 0.000003673205103346574 * s_xarm_joint7 * t217
-        - 0.9999999999932537 * s_xarm_joint7 * t214;
-    rotation[2][1][1] = -s_xarm_joint7 * t220 - 0.000003673205103346574 * c_xarm_joint7 * t217
-        - 0.9999999999932537 * c_xarm_joint7 * t214;
-    let t221 = -0.00000000000020682310711021444 * t7
-        - 0.0000000000000000000000010127277222968137 * t13 - t14;
+    let t220 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t210,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t213, c_xarm_joint6 * t216),
+    );
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t214,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t217, c_xarm_joint7 * t220),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t214,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t217, -s_xarm_joint7 * t220),
+    );
+    let t221 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t13,
+        mul_add(-0.00000000000020682310711021444, t7, -t14),
+    );
     jacobian[1][4][12] = t221;
     let t222 = jaco_j2s6s200_joint_1_dot * t221;
-    let t223 = t13 * t50 + t51 * t3
-        + 0.00000000000020682310711021444 * t14 * c_jaco_j2s6s200_joint_1;
-    let t224 = t13 * t51 + t52 * t3
-        - 0.00000000000020682310711021444 * t14 * s_jaco_j2s6s200_joint_1;
-    let t225 = 0.0000000000048965888601467475 * t221 + 0.00000000000020682310711021444 * t223
-        - t224;
+    let t223 = mul_add(
+        0.00000000000020682310711021444 * t14,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t51, t3, t13 * t50),
+    );
+    let t224 = mul_add(
+        0.00000000000020682310711021444 * t14,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t52, t3, t13 * t51),
+    );
+    let t225 = mul_add(
+        0.00000000000020682310711021444,
+        t223,
+        mul_add(0.0000000000048965888601467475, t221, -t224),
+    );
     jacobian[1][4][13] = t225;
     let t226 = jaco_j2s6s200_joint_2_dot * t225;
-    let t227 = t58 * t223 + t60 * t224 - s_jaco_j2s6s200_joint_2 * t221;
-    let t228 = -t225 - 0.00000000000020682310711021444 * t227;
+    let t227 = mul_add(s_jaco_j2s6s200_joint_2, -t221, mul_add(t60, t224, t58 * t223));
+    let t228 = mul_add(0.00000000000020682310711021444, -t227, -t225);
     jacobian[1][4][14] = t228;
     let t229 = jaco_j2s6s200_joint_3_dot * t228;
-    let t230 = t59 * t223 + t61 * t224 - c_jaco_j2s6s200_joint_2 * t221;
-    let t231 = s_jaco_j2s6s200_joint_3 * t230 - c_jaco_j2s6s200_joint_3 * t227
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t225;
-    let t232 = s_jaco_j2s6s200_joint_3 * t227 + c_jaco_j2s6s200_joint_3 * t230
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t225;
-    let t233 = 0.0000000000048965888601467475 * t228 + 0.00000000000020682310711021444 * t231
-        - t232;
+    let t230 = mul_add(c_jaco_j2s6s200_joint_2, -t221, mul_add(t61, t224, t59 * t223));
+    let t231 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t225,
+        mul_add(c_jaco_j2s6s200_joint_3, -t227, s_jaco_j2s6s200_joint_3 * t230),
+    );
+    let t232 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t225,
+        mul_add(c_jaco_j2s6s200_joint_3, t230, s_jaco_j2s6s200_joint_3 * t227),
+    );
+    let t233 = mul_add(
+        0.00000000000020682310711021444,
+        t231,
+        mul_add(0.0000000000048965888601467475, t228, -t232),
+    );
     jacobian[1][4][15] = t233;
     let t234 = jaco_j2s6s200_joint_4_dot * t233;
-    let t235 = t73 * t231 + t75 * t232 - s_jaco_j2s6s200_joint_4 * t228;
-    let t236 = t74 * t231 + t76 * t232 - c_jaco_j2s6s200_joint_4 * t228;
-    let t237 = 0.0000000000048965888601467475 * t233 - 0.00000000000020682310711021444 * t235
-        + t236;
+    let t235 = mul_add(s_jaco_j2s6s200_joint_4, -t228, mul_add(t75, t232, t73 * t231));
+    let t236 = mul_add(c_jaco_j2s6s200_joint_4, -t228, mul_add(t76, t232, t74 * t231));
+    let t237 = mul_add(
+        0.00000000000020682310711021444,
+        -t235,
+        mul_add(0.0000000000048965888601467475, t233, t236),
+    );
     jacobian[1][4][16] = t237;
     let t238 = jaco_j2s6s200_joint_5_dot * t237;
-    let t239 = t84 * t235 + t86 * t236 + c_jaco_j2s6s200_joint_5 * t233;
-    let t240 = t83 * t235 + t85 * t236 + s_jaco_j2s6s200_joint_5 * t233;
-    let t241 = 0.0000000000048965888601467475 * t237 - t239
-        + 0.00000000000020682310711021444 * t240;
+    let t239 = mul_add(c_jaco_j2s6s200_joint_5, t233, mul_add(t86, t236, t84 * t235));
+    let t240 = mul_add(s_jaco_j2s6s200_joint_5, t233, mul_add(t85, t236, t83 * t235));
+    let t241 = mul_add(
+        0.00000000000020682310711021444,
+        t240,
+        mul_add(0.0000000000048965888601467475, t237, -t239),
+    );
     jacobian[1][4][17] = t241;
     let t242 = jaco_j2s6s200_joint_6_dot * t241;
-    let t243 = t93 * t240 + t95 * t239 - c_jaco_j2s6s200_joint_6 * t237;
-    let t244 = t92 * t240 + t94 * t239 - s_jaco_j2s6s200_joint_6 * t237;
-    rotation[1][1][0] = -t241 + 0.0000000000048965888601467475 * t244;
-    rotation[1][1][1] = -0.0000000000000000000000010127277222968137 * t241 - t243
-        - 0.00000000000020682310711021444 * t244;
-    rotation[1][1][2] = -0.0000000000048965888601467475 * t241
-        + 0.00000000000020682310711021444 * t243 - t244;
-    let t245 = t13 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t3;
-    let t246 = t25 * t245 + t14 * t24;
-    let t247 = t24 * t245 + t14 * t26;
-    let t248 = s_ur5_elbow_joint * t247 + c_ur5_elbow_joint * t246;
-    let t249 = c_ur5_elbow_joint * t247 - s_ur5_elbow_joint * t246;
-    let t250 = t37 * t249 + t36 * t248;
+    let t243 = mul_add(c_jaco_j2s6s200_joint_6, -t237, mul_add(t95, t239, t93 * t240));
+    let t244 = mul_add(s_jaco_j2s6s200_joint_6, -t237, mul_add(t94, t239, t92 * t240));
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t244, -t241);
+    rotation[1][1][1] = mul_add(
+        0.00000000000020682310711021444,
+        -t244,
+        mul_add(-0.0000000000000000000000010127277222968137, t241, -t243),
+    );
+    rotation[1][1][2] = mul_add(
+        0.00000000000020682310711021444,
+        t243,
+        mul_add(-0.0000000000048965888601467475, t241, -t244),
+    );
+    let t245 = mul_add(s_ur5_shoulder_pan_joint, t3, t13 * c_ur5_shoulder_pan_joint);
+    let t246 = mul_add(t14, t24, t25 * t245);
+    let t247 = mul_add(t14, t26, t24 * t245);
+    let t248 = mul_add(c_ur5_elbow_joint, t246, s_ur5_elbow_joint * t247);
+    let t249 = mul_add(s_ur5_elbow_joint, -t246, c_ur5_elbow_joint * t247);
+    let t250 = mul_add(t36, t248, t37 * t249);
     jacobian[0][4][10] = t250;
     let t251 = ur5_wrist_2_joint_dot * t250;
-    let t252 = t36 * t249 + t38 * t248;
-    let t253 = c_ur5_shoulder_pan_joint * t3 - t13 * s_ur5_shoulder_pan_joint;
+    let t252 = mul_add(t38, t248, t36 * t249);
+    let t253 = mul_add(t13, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t3);
     jacobian[0][4][7] = t253;
     jacobian[0][4][8] = t253;
     jacobian[0][4][9] = t253;
     let t254 = ur5_shoulder_lift_joint_dot * t253;
     let t255 = ur5_elbow_joint_dot * t253;
     let t256 = ur5_wrist_1_joint_dot * t253;
-    let t257 = c_ur5_wrist_2_joint * t252 + s_ur5_wrist_2_joint * t253;
-    rotation[0][1][0] = c_ur5_wrist_3_joint * t257 - s_ur5_wrist_3_joint * t250;
-    let t258 = s_ur5_wrist_3_joint * t257 + c_ur5_wrist_3_joint * t250;
-    let t259 = c_ur5_wrist_2_joint * t253 - s_ur5_wrist_2_joint * t252;
-    rotation[0][1][1] = -t258 + 0.0000000000048965888601467475 * t259;
-    rotation[0][1][2] = 0.0000000000048965888601467475 * t258 + t259;
+    let t257 = mul_add(s_ur5_wrist_2_joint, t253, c_ur5_wrist_2_joint * t252);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t250, c_ur5_wrist_3_joint * t257);
+    let t258 = mul_add(c_ur5_wrist_3_joint, t250, s_ur5_wrist_3_joint * t257);
+    let t259 = mul_add(s_ur5_wrist_2_joint, -t252, c_ur5_wrist_2_joint * t253);
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t259, -t258);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t258, t259);
     jacobian[0][4][11] = t259;
     let t260 = ur5_wrist_3_joint_dot * t259;
     let t261 = 0.12 * t12;
-    let t262 = 0.35 * t11 + t261;
+    let t262 = mul_add(0.35, t11, t261);
     let t263 = 0.25 * t2;
     let t264 = -t263 + t262;
     let t265 = 0.25 * t7;
     let t266 = 0.12 * t14;
-    let t267 = 0.35 * t13 + t266;
+    let t267 = mul_add(0.35, t13, t266);
     let t268 = t265 + t267;
-    let t269 = 0.089159 * t12 + (x + t264);
-    let t270 = 0.089159 * t14 + (y + t268);
-    let t271 = 0.13585 * t189 + t269;
-    let t272 = 0.13585 * t253 + t270;
-    let t273 = 0.425 * t182 - 0.1197 * t189;
-    let t274 = 0.425 * t246 - 0.1197 * t253;
+    let t269 = mul_add(0.089159, t12, x + t264);
+    let t270 = mul_add(0.089159, t14, y + t268);
+    let t271 = mul_add(0.13585, t189, t269);
+    let t272 = mul_add(0.13585, t253, t270);
+    let t273 = mul_add(0.1197, -t189, 0.425 * t182);
+    let t274 = mul_add(0.1197, -t253, 0.425 * t246);
     let t275 = t271 + t273;
     let t276 = t272 + t274;
-    let t277 = 0.39225 * t184 + t275;
-    let t278 = 0.39225 * t248 + t276;
-    let t279 = 0.093 * t189 + t277;
-    let t280 = 0.093 * t253 + t278;
-    let t281 = 0.09465 * t186 + t279;
-    let t282 = 0.09465 * t250 + t280;
+    let t277 = mul_add(0.39225, t184, t275);
+    let t278 = mul_add(0.39225, t248, t276);
+    let t279 = mul_add(0.093, t189, t277);
+    let t280 = mul_add(0.093, t253, t278);
+    let t281 = mul_add(0.09465, t186, t279);
+    let t282 = mul_add(0.09465, t250, t280);
     let t283 = t263 + t262;
     let t284 = -t265 + t267;
-    let t285 = 0.15675 * t12 + (x + t283);
-    let t286 = 0.15675 * t14 + (y + t284);
-    let t287 = -0.11875 * t157 + 0.0016 * t160;
-    let t288 = -0.11875 * t221 + 0.0016 * t224;
+    let t285 = mul_add(0.15675, t12, x + t283);
+    let t286 = mul_add(0.15675, t14, y + t284);
+    let t287 = mul_add(0.0016, t160, -0.11875 * t157);
+    let t288 = mul_add(0.0016, t224, -0.11875 * t221);
     let t289 = t285 + t287;
     let t290 = t286 + t288;
-    let t291 = -0.41 * t166 + t289;
-    let t292 = -0.41 * t230 + t290;
-    let t293 = -0.0114 * t164 + 0.2073 * t168;
-    let t294 = -0.0114 * t228 + 0.2073 * t232;
+    let t291 = mul_add(-0.41, t166, t289);
+    let t292 = mul_add(-0.41, t230, t290);
+    let t293 = mul_add(0.2073, t168, -0.0114 * t164);
+    let t294 = mul_add(0.2073, t232, -0.0114 * t228);
     let t295 = t291 + t293;
     let t296 = t292 + t294;
-    let t297 = -0.10375 * t169 + t295;
-    let t298 = -0.10375 * t233 + t296;
-    let t299 = 0.10375 * t175 + t297;
-    let t300 = 0.10375 * t239 + t298;
-    let t301 = -0.3 * t11 + t261;
-    let t302 = -0.3 * t13 + t266;
-    let t303 = 0.267 * t12 + (x + t301);
-    let t304 = 0.267 * t14 + (y + t302);
-    let t305 = -0.293 * t137 + t303;
-    let t306 = -0.293 * t201 + t304;
-    let t307 = 0.0525 * t144 + t305;
-    let t308 = 0.0525 * t208 + t306;
-    let t309 = -0.3425 * t145 + 0.0775 * t148;
-    let t310 = -0.3425 * t209 + 0.0775 * t212;
+    let t297 = mul_add(-0.10375, t169, t295);
+    let t298 = mul_add(-0.10375, t233, t296);
+    let t299 = mul_add(0.10375, t175, t297);
+    let t300 = mul_add(0.10375, t239, t298);
+    let t301 = mul_add(-0.3, t11, t261);
+    let t302 = mul_add(-0.3, t13, t266);
+    let t303 = mul_add(0.267, t12, x + t301);
+    let t304 = mul_add(0.267, t14, y + t302);
+    let t305 = mul_add(-0.293, t137, t303);
+    let t306 = mul_add(-0.293, t201, t304);
+    let t307 = mul_add(0.0525, t144, t305);
+    let t308 = mul_add(0.0525, t208, t306);
+    let t309 = mul_add(0.0775, t148, -0.3425 * t145);
+    let t310 = mul_add(0.0775, t212, -0.3425 * t209);
     let t311 = t307 + t309;
     let t312 = t308 + t310;
-    let t313 = 0.097 * t153 + 0.076 * t156;
-    let t314 = 0.097 * t217 + 0.076 * t220;
+    let t313 = mul_add(0.076, t156, 0.097 * t153);
+    let t314 = mul_add(0.076, t220, 0.097 * t217);
     let t315 = t311 + t313;
     position[2][0] = t315;
     let t316 = t312 + t314;
     position[2][1] = t316;
     let t317 = pitch_dot * t3;
     let t318 = pitch_dot * t2;
-    let t319 = t317 * t0 + t318 * t1;
+    let t319 = mul_add(t318, t1, t317 * t0);
     let t320 = t12 * t319;
     let t321 = t14 * t319;
     let t322 = t0 - t318;
@@ -3250,13 +4654,13 @@ pub fn frame_kinematics(
     let t326 = yaw_dot + t8;
     let t327 = t12 * t326;
     let t328 = t14 * t326;
-    let t329 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t317);
+    let t329 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t317, t1 * t8));
     let t330 = t14 * t329;
-    let t331 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t318);
+    let t331 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t318, -t0 * t8));
     let t332 = t12 * t331;
-    let t333 = t19 * t324 - t268 * t326;
-    let t334 = t264 * t326 - t19 * t322;
-    let t335 = t268 * t322 - t264 * t324;
+    let t333 = mul_add(t268, -t326, t19 * t324);
+    let t334 = mul_add(t19, -t322, t264 * t326);
+    let t335 = mul_add(t264, -t324, t268 * t322);
     let t336 = t324 * t9;
     let t337 = 0.089159 * (t336 - t328);
     let t338 = t322 * t9;
@@ -3265,393 +4669,410 @@ pub fn frame_kinematics(
     let t341 = t331 * t9;
     let t342 = t329 * t9;
     let t343 = ur5_shoulder_pan_joint_dot * t9;
-    let t344 = t322 + t12 * ur5_shoulder_pan_joint_dot;
-    let t345 = t324 + t14 * ur5_shoulder_pan_joint_dot;
+    let t344 = mul_add(t12, ur5_shoulder_pan_joint_dot, t322);
+    let t345 = mul_add(t14, ur5_shoulder_pan_joint_dot, t324);
     let t346 = t326 + t343;
-    let t347 = t329 + (t324 * t343 - ur5_shoulder_pan_joint_dot * t328);
-    let t348 = t331 + (ur5_shoulder_pan_joint_dot * t327 - t322 * t343);
-    let t349 = t319 + (ur5_shoulder_pan_joint_dot * t323 - ur5_shoulder_pan_joint_dot * t325);
-    let t350 = 0.13585 * (t21 * t345 - t253 * t346);
-    let t351 = 0.13585 * (t189 * t346 - t21 * t344);
-    let t352 = 0.13585 * (t253 * t344 - t189 * t345);
+    let t347 = t329 + mul_add(ur5_shoulder_pan_joint_dot, -t328, t324 * t343);
+    let t348 = t331 + mul_add(t322, -t343, ur5_shoulder_pan_joint_dot * t327);
+    let t349 = t319 + mul_add(ur5_shoulder_pan_joint_dot, -t325, ur5_shoulder_pan_joint_dot * t323);
+    let t350 = 0.13585 * mul_add(t253, -t346, t21 * t345);
+    let t351 = 0.13585 * mul_add(t21, -t344, t189 * t346);
+    let t352 = 0.13585 * mul_add(t189, -t345, t253 * t344);
     let t353 = t344 + t190;
     let t354 = t345 + t254;
     let t355 = t346 + t23;
-    let t356 = t347 + (t345 * t23 - t346 * t254);
-    let t357 = t348 + (t346 * t190 - t344 * t23);
-    let t358 = t349 + (t344 * t254 - t345 * t190);
-    let t359 = t33 * t354 - t274 * t355;
-    let t360 = t273 * t355 - t33 * t353;
-    let t361 = t274 * t353 - t273 * t354;
+    let t356 = t347 + mul_add(t346, -t254, t345 * t23);
+    let t357 = t348 + mul_add(t344, -t23, t346 * t190);
+    let t358 = t349 + mul_add(t345, -t190, t344 * t254);
+    let t359 = mul_add(t274, -t355, t33 * t354);
+    let t360 = mul_add(t33, -t353, t273 * t355);
+    let t361 = mul_add(t273, -t354, t274 * t353);
     let t362 = t353 + t191;
     let t363 = t354 + t255;
     let t364 = t355 + t30;
-    let t365 = t356 + (t354 * t30 - t355 * t255);
-    let t366 = t357 + (t355 * t191 - t353 * t30);
-    let t367 = t358 + (t353 * t255 - t354 * t191);
-    let t368 = 0.39225 * (t32 * t363 - t248 * t364);
-    let t369 = 0.39225 * (t184 * t364 - t32 * t362);
-    let t370 = 0.39225 * (t248 * t362 - t184 * t363);
+    let t365 = t356 + mul_add(t355, -t255, t354 * t30);
+    let t366 = t357 + mul_add(t353, -t30, t355 * t191);
+    let t367 = t358 + mul_add(t354, -t191, t353 * t255);
+    let t368 = 0.39225 * mul_add(t248, -t364, t32 * t363);
+    let t369 = 0.39225 * mul_add(t32, -t362, t184 * t364);
+    let t370 = 0.39225 * mul_add(t184, -t363, t248 * t362);
     let t371 = t362 + t192;
     let t372 = t363 + t256;
     let t373 = t364 + t35;
-    let t374 = t365 + (t363 * t35 - t364 * t256);
-    let t375 = t366 + (t364 * t192 - t362 * t35);
-    let t376 = t367 + (t362 * t256 - t363 * t192);
-    let t377 = 0.093 * (t21 * t372 - t253 * t373);
-    let t378 = 0.093 * (t189 * t373 - t21 * t371);
-    let t379 = 0.093 * (t253 * t371 - t189 * t372);
+    let t374 = t365 + mul_add(t364, -t256, t363 * t35);
+    let t375 = t366 + mul_add(t362, -t35, t364 * t192);
+    let t376 = t367 + mul_add(t363, -t192, t362 * t256);
+    let t377 = 0.093 * mul_add(t253, -t373, t21 * t372);
+    let t378 = 0.093 * mul_add(t21, -t371, t189 * t373);
+    let t379 = 0.093 * mul_add(t189, -t372, t253 * t371);
     let t380 = t371 + t187;
     let t381 = t372 + t251;
     let t382 = t373 + t42;
-    let t383 = t374 + (t372 * t42 - t373 * t251);
-    let t384 = t375 + (t373 * t187 - t371 * t42);
-    let t385 = t376 + (t371 * t251 - t372 * t187);
-    let t386 = 0.09465 * (t40 * t381 - t250 * t382);
-    let t387 = 0.09465 * (t186 * t382 - t40 * t380);
-    let t388 = 0.09465 * (t250 * t380 - t186 * t381);
+    let t383 = t374 + mul_add(t373, -t251, t372 * t42);
+    let t384 = t375 + mul_add(t371, -t42, t373 * t187);
+    let t385 = t376 + mul_add(t372, -t187, t371 * t251);
+    let t386 = 0.09465 * mul_add(t250, -t382, t40 * t381);
+    let t387 = 0.09465 * mul_add(t40, -t380, t186 * t382);
+    let t388 = 0.09465 * mul_add(t186, -t381, t250 * t380);
     let t389 = t380 + t196;
     let t390 = t381 + t260;
     let t391 = t382 + t46;
-    let t392 = t383 + (t381 * t46 - t382 * t260);
+    let t392 = t383 + mul_add(t382, -t260, t381 * t46);
     bias[0][3] = t392;
-    let t393 = t384 + (t382 * t196 - t380 * t46);
+    let t393 = t384 + mul_add(t380, -t46, t382 * t196);
     bias[0][4] = t393;
-    let t394 = t385 + (t380 * t260 - t381 * t196);
+    let t394 = t385 + mul_add(t381, -t196, t380 * t260);
     bias[0][5] = t394;
-    let t395 = t49 * t324 - t284 * t326;
-    let t396 = t283 * t326 - t49 * t322;
-    let t397 = t284 * t322 - t283 * t324;
+    let t395 = mul_add(t284, -t326, t49 * t324);
+    let t396 = mul_add(t49, -t322, t283 * t326);
+    let t397 = mul_add(t283, -t324, t284 * t322);
     let t398 = 0.15675 * (t336 - t328);
     let t399 = 0.15675 * (t327 - t338);
     let t400 = 0.15675 * (t323 - t325);
     let t401 = t322 + t158;
     let t402 = t324 + t222;
     let t403 = t326 + t56;
-    let t404 = t329 + (t324 * t56 - t326 * t222);
-    let t405 = t331 + (t326 * t158 - t322 * t56);
-    let t406 = t319 + (t322 * t222 - t324 * t158);
-    let t407 = t66 * t402 - t288 * t403;
-    let t408 = t287 * t403 - t66 * t401;
-    let t409 = t288 * t401 - t287 * t402;
+    let t404 = t329 + mul_add(t326, -t222, t324 * t56);
+    let t405 = t331 + mul_add(t322, -t56, t326 * t158);
+    let t406 = t319 + mul_add(t324, -t158, t322 * t222);
+    let t407 = mul_add(t288, -t403, t66 * t402);
+    let t408 = mul_add(t66, -t401, t287 * t403);
+    let t409 = mul_add(t287, -t402, t288 * t401);
     let t410 = t401 + t162;
     let t411 = t402 + t226;
     let t412 = t403 + t65;
-    let t413 = t404 + (t402 * t65 - t403 * t226);
-    let t414 = t405 + (t403 * t162 - t401 * t65);
-    let t415 = t406 + (t401 * t226 - t402 * t162);
-    let t416 = -0.41 * (t63 * t411 - t230 * t412);
-    let t417 = -0.41 * (t166 * t412 - t63 * t410);
-    let t418 = -0.41 * (t230 * t410 - t166 * t411);
+    let t413 = t404 + mul_add(t403, -t226, t402 * t65);
+    let t414 = t405 + mul_add(t401, -t65, t403 * t162);
+    let t415 = t406 + mul_add(t402, -t162, t401 * t226);
+    let t416 = -0.41 * mul_add(t230, -t412, t63 * t411);
+    let t417 = -0.41 * mul_add(t63, -t410, t166 * t412);
+    let t418 = -0.41 * mul_add(t166, -t411, t230 * t410);
     let t419 = t410 + t165;
     let t420 = t411 + t229;
     let t421 = t412 + t71;
-    let t422 = t413 + (t411 * t71 - t412 * t229);
-    let t423 = t414 + (t412 * t165 - t410 * t71);
-    let t424 = t415 + (t410 * t229 - t411 * t165);
-    let t425 = t81 * t420 - t294 * t421;
-    let t426 = t293 * t421 - t81 * t419;
-    let t427 = t294 * t419 - t293 * t420;
+    let t422 = t413 + mul_add(t412, -t229, t411 * t71);
+    let t423 = t414 + mul_add(t410, -t71, t412 * t165);
+    let t424 = t415 + mul_add(t411, -t165, t410 * t229);
+    let t425 = mul_add(t294, -t421, t81 * t420);
+    let t426 = mul_add(t81, -t419, t293 * t421);
+    let t427 = mul_add(t293, -t420, t294 * t419);
     let t428 = t419 + t170;
     let t429 = t420 + t234;
     let t430 = t421 + t80;
-    let t431 = t422 + (t420 * t80 - t421 * t234);
-    let t432 = t423 + (t421 * t170 - t419 * t80);
-    let t433 = t424 + (t419 * t234 - t420 * t170);
-    let t434 = -0.10375 * (t79 * t429 - t233 * t430);
-    let t435 = -0.10375 * (t169 * t430 - t79 * t428);
-    let t436 = -0.10375 * (t233 * t428 - t169 * t429);
+    let t431 = t422 + mul_add(t421, -t234, t420 * t80);
+    let t432 = t423 + mul_add(t419, -t80, t421 * t170);
+    let t433 = t424 + mul_add(t420, -t170, t419 * t234);
+    let t434 = -0.10375 * mul_add(t233, -t430, t79 * t429);
+    let t435 = -0.10375 * mul_add(t79, -t428, t169 * t430);
+    let t436 = -0.10375 * mul_add(t169, -t429, t233 * t428);
     let t437 = t428 + t174;
     let t438 = t429 + t238;
     let t439 = t430 + t90;
-    let t440 = t431 + (t429 * t90 - t430 * t238);
-    let t441 = t432 + (t430 * t174 - t428 * t90);
-    let t442 = t433 + (t428 * t238 - t429 * t174);
-    let t443 = 0.10375 * (t88 * t438 - t239 * t439);
-    let t444 = 0.10375 * (t175 * t439 - t88 * t437);
-    let t445 = 0.10375 * (t239 * t437 - t175 * t438);
+    let t440 = t431 + mul_add(t430, -t238, t429 * t90);
+    let t441 = t432 + mul_add(t428, -t90, t430 * t174);
+    let t442 = t433 + mul_add(t429, -t174, t428 * t238);
+    let t443 = 0.10375 * mul_add(t239, -t439, t88 * t438);
+    let t444 = 0.10375 * mul_add(t88, -t437, t175 * t439);
+    let t445 = 0.10375 * mul_add(t175, -t438, t239 * t437);
     let t446 = t437 + t178;
     let t447 = t438 + t242;
     let t448 = t439 + t99;
-    let t449 = t440 + (t438 * t99 - t439 * t242);
+    let t449 = t440 + mul_add(t439, -t242, t438 * t99);
     bias[1][3] = t449;
-    let t450 = t441 + (t439 * t178 - t437 * t99);
+    let t450 = t441 + mul_add(t437, -t99, t439 * t178);
     bias[1][4] = t450;
-    let t451 = t442 + (t437 * t242 - t438 * t178);
+    let t451 = t442 + mul_add(t438, -t178, t437 * t242);
     bias[1][5] = t451;
-    let t452 = t101 * t324 - t302 * t326;
-    let t453 = t301 * t326 - t101 * t322;
-    let t454 = t302 * t322 - t301 * t324;
+    let t452 = mul_add(t302, -t326, t101 * t324);
+    let t453 = mul_add(t101, -t322, t301 * t326);
+    let t454 = mul_add(t301, -t324, t302 * t322);
     let t455 = 0.267 * (t336 - t328);
     let t456 = 0.267 * (t327 - t338);
     let t457 = 0.267 * (t323 - t325);
     let t458 = xarm_joint1_dot * t9;
-    let t459 = t322 + t12 * xarm_joint1_dot;
-    let t460 = t324 + t14 * xarm_joint1_dot;
+    let t459 = mul_add(t12, xarm_joint1_dot, t322);
+    let t460 = mul_add(t14, xarm_joint1_dot, t324);
     let t461 = t326 + t458;
     let t462 = t459 + t135;
     let t463 = t460 + t199;
     let t464 = t461 + t108;
-    let t465 = (t329 + (t324 * t458 - xarm_joint1_dot * t328)) + (t460 * t108 - t461 * t199);
-    let t466 = (t331 + (xarm_joint1_dot * t327 - t322 * t458)) + (t461 * t135 - t459 * t108);
-    let t467 = (t319 + (xarm_joint1_dot * t323 - xarm_joint1_dot * t325))
-        + (t459 * t199 - t460 * t135);
-    let t468 = -0.293 * (t106 * t463 - t201 * t464);
-    let t469 = -0.293 * (t137 * t464 - t106 * t462);
-    let t470 = -0.293 * (t201 * t462 - t137 * t463);
+    let t465 = (t329 + mul_add(xarm_joint1_dot, -t328, t324 * t458))
+        + mul_add(t461, -t199, t460 * t108);
+    let t466 = (t331 + mul_add(t322, -t458, xarm_joint1_dot * t327))
+        + mul_add(t459, -t108, t461 * t135);
+    let t467 = (t319 + mul_add(xarm_joint1_dot, -t325, xarm_joint1_dot * t323))
+        + mul_add(t460, -t135, t459 * t199);
+    let t468 = -0.293 * mul_add(t201, -t464, t106 * t463);
+    let t469 = -0.293 * mul_add(t106, -t462, t137 * t464);
+    let t470 = -0.293 * mul_add(t137, -t463, t201 * t462);
     let t471 = t462 + t139;
     let t472 = t463 + t203;
     let t473 = t464 + t112;
-    let t474 = t465 + (t463 * t112 - t464 * t203);
-    let t475 = t466 + (t464 * t139 - t462 * t112);
-    let t476 = t467 + (t462 * t203 - t463 * t139);
-    let t477 = 0.0525 * (t109 * t472 - t208 * t473);
-    let t478 = 0.0525 * (t144 * t473 - t109 * t471);
-    let t479 = 0.0525 * (t208 * t471 - t144 * t472);
+    let t474 = t465 + mul_add(t464, -t203, t463 * t112);
+    let t475 = t466 + mul_add(t462, -t112, t464 * t139);
+    let t476 = t467 + mul_add(t463, -t139, t462 * t203);
+    let t477 = 0.0525 * mul_add(t208, -t473, t109 * t472);
+    let t478 = 0.0525 * mul_add(t109, -t471, t144 * t473);
+    let t479 = 0.0525 * mul_add(t144, -t472, t208 * t471);
     let t480 = t471 + t143;
     let t481 = t472 + t207;
     let t482 = t473 + t117;
-    let t483 = t474 + (t472 * t117 - t473 * t207);
-    let t484 = t475 + (t473 * t143 - t471 * t117);
-    let t485 = t476 + (t471 * t207 - t472 * t143);
-    let t486 = t123 * t481 - t310 * t482;
-    let t487 = t309 * t482 - t123 * t480;
-    let t488 = t310 * t480 - t309 * t481;
+    let t483 = t474 + mul_add(t473, -t207, t472 * t117);
+    let t484 = t475 + mul_add(t471, -t117, t473 * t143);
+    let t485 = t476 + mul_add(t472, -t143, t471 * t207);
+    let t486 = mul_add(t310, -t482, t123 * t481);
+    let t487 = mul_add(t123, -t480, t309 * t482);
+    let t488 = mul_add(t309, -t481, t310 * t480);
     let t489 = t480 + t147;
     let t490 = t481 + t211;
     let t491 = t482 + t122;
     let t492 = t489 + t151;
     let t493 = t490 + t215;
     let t494 = t491 + t128;
-    let t495 = (t483 + (t481 * t122 - t482 * t211)) + (t490 * t128 - t491 * t215);
-    bias[2][3] = t495 + (t493 * t130 - t494 * t219);
-    let t496 = (t484 + (t482 * t147 - t480 * t122)) + (t491 * t151 - t489 * t128);
-    bias[2][4] = t496 + (t494 * t155 - t492 * t130);
-    let t497 = (t485 + (t480 * t211 - t481 * t147)) + (t489 * t215 - t490 * t151);
-    bias[2][5] = t497 + (t492 * t219 - t493 * t155);
-    let t498 = t131 * t493 - t314 * t494;
-    let t499 = t313 * t494 - t131 * t492;
-    bias[2][2] = ((((((t302 * t329 - t301 * t331) + (t322 * t453 - t324 * t452))
-                        + ((0.267 * (t330 - t332)) + (t322 * t456 - t324 * t455)))
-                    + ((-0.293 * (t201 * t465 - t137 * t466)) + (t462 * t469 - t463 * t468)))
-                + ((0.0525 * (t208 * t474 - t144 * t475)) + (t471 * t478 - t472 * t477)))
-            + ((t310 * t483 - t309 * t484) + (t480 * t487 - t481 * t486)))
-        + ((t314 * t495 - t313 * t496) + (t492 * t499 - t493 * t498));
-    let t500 = t314 * t492 - t313 * t493;
-    bias[2][0] = ((((((t101 * t331 - t302 * t319) + (t324 * t454 - t326 * t453))
-                        + ((0.267 * (t341 - t321)) + (t324 * t457 - t326 * t456)))
-                    + ((-0.293 * (t106 * t466 - t201 * t467)) + (t463 * t470 - t464 * t469)))
-                + ((0.0525 * (t109 * t475 - t208 * t476)) + (t472 * t479 - t473 * t478)))
-            + ((t123 * t484 - t310 * t485) + (t481 * t488 - t482 * t487)))
-        + ((t131 * t496 - t314 * t497) + (t493 * t500 - t494 * t499));
-    bias[2][1] = ((((((t301 * t319 - t101 * t329) + (t326 * t452 - t322 * t454))
-                        + ((0.267 * (t320 - t342)) + (t326 * t455 - t322 * t457)))
-                    + ((-0.293 * (t137 * t467 - t106 * t465)) + (t464 * t468 - t462 * t470)))
-                + ((0.0525 * (t144 * t476 - t109 * t474)) + (t473 * t477 - t471 * t479)))
-            + ((t309 * t485 - t123 * t483) + (t482 * t486 - t480 * t488)))
-        + ((t313 * t497 - t131 * t495) + (t494 * t498 - t492 * t500));
-    let t501 = 0.0823 * t195 + t281;
+    let t495 = (t483 + mul_add(t482, -t211, t481 * t122)) + mul_add(t491, -t215, t490 * t128);
+    bias[2][3] = t495 + mul_add(t494, -t219, t493 * t130);
+    let t496 = (t484 + mul_add(t480, -t122, t482 * t147)) + mul_add(t489, -t128, t491 * t151);
+    bias[2][4] = t496 + mul_add(t492, -t130, t494 * t155);
+    let t497 = (t485 + mul_add(t481, -t147, t480 * t211)) + mul_add(t490, -t151, t489 * t215);
+    bias[2][5] = t497 + mul_add(t493, -t155, t492 * t219);
+    let t498 = mul_add(t314, -t494, t131 * t493);
+    let t499 = mul_add(t131, -t492, t313 * t494);
+    bias[2][2] = (((((mul_add(t301, -t331, t302 * t329) + mul_add(t324, -t452, t322 * t453))
+                        + ((0.267 * (t330 - t332)) + mul_add(t324, -t455, t322 * t456)))
+                    + ((-0.293 * mul_add(t137, -t466, t201 * t465))
+                            + mul_add(t463, -t468, t462 * t469)))
+                + ((0.0525 * mul_add(t144, -t475, t208 * t474)) + mul_add(t472, -t477, t471 * t478)))
+            + (mul_add(t309, -t484, t310 * t483) + mul_add(t481, -t486, t480 * t487)))
+        + (mul_add(t313, -t496, t314 * t495) + mul_add(t493, -t498, t492 * t499));
+    let t500 = mul_add(t313, -t493, t314 * t492);
+    bias[2][0] = (((((mul_add(t302, -t319, t101 * t331) + mul_add(t326, -t453, t324 * t454))
+                        + ((0.267 * (t341 - t321)) + mul_add(t326, -t456, t324 * t457)))
+                    + ((-0.293 * mul_add(t201, -t467, t106 * t466))
+                            + mul_add(t464, -t469, t463 * t470)))
+                + ((0.0525 * mul_add(t208, -t476, t109 * t475)) + mul_add(t473, -t478, t472 * t479)))
+            + (mul_add(t310, -t485, t123 * t484) + mul_add(t482, -t487, t481 * t488)))
+        + (mul_add(t314, -t497, t131 * t496) + mul_add(t494, -t499, t493 * t500));
+    bias[2][1] = (((((mul_add(t101, -t329, t301 * t319) + mul_add(t322, -t454, t326 * t452))
+                        + ((0.267 * (t320 - t342)) + mul_add(t322, -t457, t326 * t455)))
+                    + ((-0.293 * mul_add(t106, -t465, t137 * t467))
+                            + mul_add(t462, -t470, t464 * t468)))
+                + ((0.0525 * mul_add(t109, -t474, t144 * t476)) + mul_add(t471, -t479, t473 * t477)))
+            + (mul_add(t123, -t483, t309 * t485) + mul_add(t480, -t488, t482 * t486)))
+        + (mul_add(t131, -t495, t313 * t497) + mul_add(t492, -t500, t494 * t498));
+    let t501 = mul_add(0.0823, t195, t281);
     position[0][0] = t501;
-    let t502 = 0.0823 * t259 + t282;
+    let t502 = mul_add(0.0823, t259, t282);
     position[0][1] = t502;
-    let t503 = 0.0823 * t44 + t48;
+    let t503 = mul_add(0.0823, t44, t48);
     position[0][2] = t503;
-    let t504 = 0.0823 * (t44 * t390 - t259 * t391);
-    let t505 = 0.0823 * (t195 * t391 - t44 * t389);
-    bias[0][2] = ((((((((t268 * t329 - t264 * t331) + (t322 * t334 - t324 * t333))
-                                + ((0.089159 * (t330 - t332)) + (t322 * t339 - t324 * t337)))
-                            + ((0.13585 * (t253 * t347 - t189 * t348))
-                                    + (t344 * t351 - t345 * t350)))
-                        + ((t274 * t356 - t273 * t357) + (t353 * t360 - t354 * t359)))
-                    + ((0.39225 * (t248 * t365 - t184 * t366)) + (t362 * t369 - t363 * t368)))
-                + ((0.093 * (t253 * t374 - t189 * t375)) + (t371 * t378 - t372 * t377)))
-            + ((0.09465 * (t250 * t383 - t186 * t384)) + (t380 * t387 - t381 * t386)))
-        + ((0.0823 * (t259 * t392 - t195 * t393)) + (t389 * t505 - t390 * t504));
-    let t506 = 0.0823 * (t259 * t389 - t195 * t390);
-    bias[0][0] = ((((((((t19 * t331 - t268 * t319) + (t324 * t335 - t326 * t334))
-                                + ((0.089159 * (t341 - t321)) + (t324 * t340 - t326 * t339)))
-                            + ((0.13585 * (t21 * t348 - t253 * t349)) + (t345 * t352 - t346 * t351)))
-                        + ((t33 * t357 - t274 * t358) + (t354 * t361 - t355 * t360)))
-                    + ((0.39225 * (t32 * t366 - t248 * t367)) + (t363 * t370 - t364 * t369)))
-                + ((0.093 * (t21 * t375 - t253 * t376)) + (t372 * t379 - t373 * t378)))
-            + ((0.09465 * (t40 * t384 - t250 * t385)) + (t381 * t388 - t382 * t387)))
-        + ((0.0823 * (t44 * t393 - t259 * t394)) + (t390 * t506 - t391 * t505));
-    bias[0][1] = ((((((((t264 * t319 - t19 * t329) + (t326 * t333 - t322 * t335))
-                                + ((0.089159 * (t320 - t342)) + (t326 * t337 - t322 * t340)))
-                            + ((0.13585 * (t189 * t349 - t21 * t347)) + (t346 * t350 - t344 * t352)))
-                        + ((t273 * t358 - t33 * t356) + (t355 * t359 - t353 * t361)))
-                    + ((0.39225 * (t184 * t367 - t32 * t365)) + (t364 * t368 - t362 * t370)))
-                + ((0.093 * (t189 * t376 - t21 * t374)) + (t373 * t377 - t371 * t379)))
-            + ((0.09465 * (t186 * t385 - t40 * t383)) + (t382 * t386 - t380 * t388)))
-        + ((0.0823 * (t195 * t394 - t44 * t392)) + (t391 * t504 - t389 * t506));
+    let t504 = 0.0823 * mul_add(t259, -t391, t44 * t390);
+    let t505 = 0.0823 * mul_add(t44, -t389, t195 * t391);
+    bias[0][2] = (((((((mul_add(t264, -t331, t268 * t329) + mul_add(t324, -t333, t322 * t334))
+                                + ((0.089159 * (t330 - t332)) + mul_add(t324, -t337, t322 * t339)))
+                            + ((0.13585 * mul_add(t189, -t348, t253 * t347))
+                                    + mul_add(t345, -t350, t344 * t351)))
+                        + (mul_add(t273, -t357, t274 * t356) + mul_add(t354, -t359, t353 * t360)))
+                    + ((0.39225 * mul_add(t184, -t366, t248 * t365))
+                            + mul_add(t363, -t368, t362 * t369)))
+                + ((0.093 * mul_add(t189, -t375, t253 * t374)) + mul_add(t372, -t377, t371 * t378)))
+            + ((0.09465 * mul_add(t186, -t384, t250 * t383)) + mul_add(t381, -t386, t380 * t387)))
+        + ((0.0823 * mul_add(t195, -t393, t259 * t392)) + mul_add(t390, -t504, t389 * t505));
+    let t506 = 0.0823 * mul_add(t195, -t390, t259 * t389);
+    bias[0][0] = (((((((mul_add(t268, -t319, t19 * t331) + mul_add(t326, -t334, t324 * t335))
+                                + ((0.089159 * (t341 - t321)) + mul_add(t326, -t339, t324 * t340)))
+                            + ((0.13585 * mul_add(t253, -t349, t21 * t348))
+                                    + mul_add(t346, -t351, t345 * t352)))
+                        + (mul_add(t274, -t358, t33 * t357) + mul_add(t355, -t360, t354 * t361)))
+                    + ((0.39225 * mul_add(t248, -t367, t32 * t366))
+                            + mul_add(t364, -t369, t363 * t370)))
+                + ((0.093 * mul_add(t253, -t376, t21 * t375)) + mul_add(t373, -t378, t372 * t379)))
+            + ((0.09465 * mul_add(t250, -t385, t40 * t384)) + mul_add(t382, -t387, t381 * t388)))
+        + ((0.0823 * mul_add(t259, -t394, t44 * t393)) + mul_add(t391, -t505, t390 * t506));
+    bias[0][1] = (((((((mul_add(t19, -t329, t264 * t319) + mul_add(t322, -t335, t326 * t333))
+                                + ((0.089159 * (t320 - t342)) + mul_add(t322, -t340, t326 * t337)))
+                            + ((0.13585 * mul_add(t21, -t347, t189 * t349))
+                                    + mul_add(t344, -t352, t346 * t350)))
+                        + (mul_add(t33, -t356, t273 * t358) + mul_add(t353, -t361, t355 * t359)))
+                    + ((0.39225 * mul_add(t32, -t365, t184 * t367))
+                            + mul_add(t362, -t370, t364 * t368)))
+                + ((0.093 * mul_add(t21, -t374, t189 * t376)) + mul_add(t371, -t379, t373 * t377)))
+            + ((0.09465 * mul_add(t40, -t383, t186 * t385)) + mul_add(t380, -t388, t382 * t386)))
+        + ((0.0823 * mul_add(t44, -t392, t195 * t394)) + mul_add(t389, -t506, t391 * t504));
     let t507 = -t281 + t501;
     let t508 = -t282 + t502;
-    jacobian[0][2][11] = t195 * t508 - t259 * t507;
+    jacobian[0][2][11] = mul_add(t259, -t507, t195 * t508);
     let t509 = -t48 + t503;
-    jacobian[0][0][11] = t259 * t509 - t44 * t508;
-    jacobian[0][1][11] = t44 * t507 - t195 * t509;
+    jacobian[0][0][11] = mul_add(t44, -t508, t259 * t509);
+    jacobian[0][1][11] = mul_add(t195, -t509, t44 * t507);
     let t510 = -t279 + t501;
     let t511 = -t280 + t502;
-    jacobian[0][2][10] = t186 * t511 - t250 * t510;
+    jacobian[0][2][10] = mul_add(t250, -t510, t186 * t511);
     let t512 = -t45 + t503;
-    jacobian[0][0][10] = t250 * t512 - t40 * t511;
-    jacobian[0][1][10] = t40 * t510 - t186 * t512;
+    jacobian[0][0][10] = mul_add(t40, -t511, t250 * t512);
+    jacobian[0][1][10] = mul_add(t186, -t512, t40 * t510);
     let t513 = -t277 + t501;
     let t514 = -t278 + t502;
-    jacobian[0][2][9] = t189 * t514 - t253 * t513;
+    jacobian[0][2][9] = mul_add(t253, -t513, t189 * t514);
     let t515 = -t41 + t503;
-    jacobian[0][0][9] = t253 * t515 - t21 * t514;
-    jacobian[0][1][9] = t21 * t513 - t189 * t515;
+    jacobian[0][0][9] = mul_add(t21, -t514, t253 * t515);
+    jacobian[0][1][9] = mul_add(t189, -t515, t21 * t513);
     let t516 = -t275 + t501;
     let t517 = -t276 + t502;
-    jacobian[0][2][8] = t189 * t517 - t253 * t516;
+    jacobian[0][2][8] = mul_add(t253, -t516, t189 * t517);
     let t518 = -t34 + t503;
-    jacobian[0][0][8] = t253 * t518 - t21 * t517;
-    jacobian[0][1][8] = t21 * t516 - t189 * t518;
+    jacobian[0][0][8] = mul_add(t21, -t517, t253 * t518);
+    jacobian[0][1][8] = mul_add(t189, -t518, t21 * t516);
     let t519 = -t271 + t501;
     let t520 = -t272 + t502;
-    jacobian[0][2][7] = t189 * t520 - t253 * t519;
+    jacobian[0][2][7] = mul_add(t253, -t519, t189 * t520);
     let t521 = -t29 + t503;
-    jacobian[0][0][7] = t253 * t521 - t21 * t520;
-    jacobian[0][1][7] = t21 * t519 - t189 * t521;
+    jacobian[0][0][7] = mul_add(t21, -t520, t253 * t521);
+    jacobian[0][1][7] = mul_add(t189, -t521, t21 * t519);
     let t522 = -t269 + t501;
     let t523 = -t270 + t502;
-    jacobian[0][2][6] = t12 * t523 - t14 * t522;
+    jacobian[0][2][6] = mul_add(t14, -t522, t12 * t523);
     let t524 = -t22 + t503;
-    jacobian[0][0][6] = t14 * t524 - t523 * t9;
-    jacobian[0][1][6] = t522 * t9 - t12 * t524;
+    jacobian[0][0][6] = mul_add(t523, -t9, t14 * t524);
+    jacobian[0][1][6] = mul_add(t12, -t524, t522 * t9);
     let t525 = -x + t501;
     jacobian[0][1][3] = t525;
     let t526 = -y + t502;
     jacobian[0][0][3] = -t526;
-    jacobian[0][2][4] = c_yaw * t526 - s_yaw * t525;
-    jacobian[0][2][5] = -t525 * t3 - t526 * t2;
+    jacobian[0][2][4] = mul_add(s_yaw, -t525, c_yaw * t526);
+    jacobian[0][2][5] = mul_add(t526, -t2, -t525 * t3);
     let t527 = -z + t503;
     jacobian[0][0][4] = s_yaw * t527;
-    jacobian[0][0][5] = t527 * t3 - s_roll * t526;
+    jacobian[0][0][5] = mul_add(s_roll, -t526, t527 * t3);
     jacobian[0][1][4] = -c_yaw * t527;
-    jacobian[0][1][5] = s_roll * t525 + t527 * t2;
-    let t528 = -0.16 * t177 + t299;
+    jacobian[0][1][5] = mul_add(t527, t2, s_roll * t525);
+    let t528 = mul_add(-0.16, t177, t299);
     position[1][0] = t528;
-    let t529 = -0.16 * t241 + t300;
+    let t529 = mul_add(-0.16, t241, t300);
     position[1][1] = t529;
-    let t530 = -0.16 * t98 + t100;
+    let t530 = mul_add(-0.16, t98, t100);
     position[1][2] = t530;
-    let t531 = -0.16 * (t98 * t447 - t241 * t448);
-    let t532 = -0.16 * (t177 * t448 - t98 * t446);
-    bias[1][2] = ((((((((t284 * t329 - t283 * t331) + (t322 * t396 - t324 * t395))
-                                + ((0.15675 * (t330 - t332)) + (t322 * t399 - t324 * t398)))
-                            + ((t288 * t404 - t287 * t405) + (t401 * t408 - t402 * t407)))
-                        + ((-0.41 * (t230 * t413 - t166 * t414)) + (t410 * t417 - t411 * t416)))
-                    + ((t294 * t422 - t293 * t423) + (t419 * t426 - t420 * t425)))
-                + ((-0.10375 * (t233 * t431 - t169 * t432)) + (t428 * t435 - t429 * t434)))
-            + ((0.10375 * (t239 * t440 - t175 * t441)) + (t437 * t444 - t438 * t443)))
-        + ((-0.16 * (t241 * t449 - t177 * t450)) + (t446 * t532 - t447 * t531));
-    let t533 = -0.16 * (t241 * t446 - t177 * t447);
-    bias[1][0] = ((((((((t49 * t331 - t284 * t319) + (t324 * t397 - t326 * t396))
-                                + ((0.15675 * (t341 - t321)) + (t324 * t400 - t326 * t399)))
-                            + ((t66 * t405 - t288 * t406) + (t402 * t409 - t403 * t408)))
-                        + ((-0.41 * (t63 * t414 - t230 * t415)) + (t411 * t418 - t412 * t417)))
-                    + ((t81 * t423 - t294 * t424) + (t420 * t427 - t421 * t426)))
-                + ((-0.10375 * (t79 * t432 - t233 * t433)) + (t429 * t436 - t430 * t435)))
-            + ((0.10375 * (t88 * t441 - t239 * t442)) + (t438 * t445 - t439 * t444)))
-        + ((-0.16 * (t98 * t450 - t241 * t451)) + (t447 * t533 - t448 * t532));
-    bias[1][1] = ((((((((t283 * t319 - t49 * t329) + (t326 * t395 - t322 * t397))
-                                + ((0.15675 * (t320 - t342)) + (t326 * t398 - t322 * t400)))
-                            + ((t287 * t406 - t66 * t404) + (t403 * t407 - t401 * t409)))
-                        + ((-0.41 * (t166 * t415 - t63 * t413)) + (t412 * t416 - t410 * t418)))
-                    + ((t293 * t424 - t81 * t422) + (t421 * t425 - t419 * t427)))
-                + ((-0.10375 * (t169 * t433 - t79 * t431)) + (t430 * t434 - t428 * t436)))
-            + ((0.10375 * (t175 * t442 - t88 * t440)) + (t439 * t443 - t437 * t445)))
-        + ((-0.16 * (t177 * t451 - t98 * t449)) + (t448 * t531 - t446 * t533));
+    let t531 = -0.16 * mul_add(t241, -t448, t98 * t447);
+    let t532 = -0.16 * mul_add(t98, -t446, t177 * t448);
+    bias[1][2] = (((((((mul_add(t283, -t331, t284 * t329) + mul_add(t324, -t395, t322 * t396))
+                                + ((0.15675 * (t330 - t332)) + mul_add(t324, -t398, t322 * t399)))
+                            + (mul_add(t287, -t405, t288 * t404)
+                                    + mul_add(t402, -t407, t401 * t408)))
+                        + ((-0.41 * mul_add(t166, -t414, t230 * t413))
+                                + mul_add(t411, -t416, t410 * t417)))
+                    + (mul_add(t293, -t423, t294 * t422) + mul_add(t420, -t425, t419 * t426)))
+                + ((-0.10375 * mul_add(t169, -t432, t233 * t431))
+                        + mul_add(t429, -t434, t428 * t435)))
+            + ((0.10375 * mul_add(t175, -t441, t239 * t440)) + mul_add(t438, -t443, t437 * t444)))
+        + ((-0.16 * mul_add(t177, -t450, t241 * t449)) + mul_add(t447, -t531, t446 * t532));
+    let t533 = -0.16 * mul_add(t177, -t447, t241 * t446);
+    bias[1][0] = (((((((mul_add(t284, -t319, t49 * t331) + mul_add(t326, -t396, t324 * t397))
+                                + ((0.15675 * (t341 - t321)) + mul_add(t326, -t399, t324 * t400)))
+                            + (mul_add(t288, -t406, t66 * t405) + mul_add(t403, -t408, t402 * t409)))
+                        + ((-0.41 * mul_add(t230, -t415, t63 * t414))
+                                + mul_add(t412, -t417, t411 * t418)))
+                    + (mul_add(t294, -t424, t81 * t423) + mul_add(t421, -t426, t420 * t427)))
+                + ((-0.10375 * mul_add(t233, -t433, t79 * t432))
+                        + mul_add(t430, -t435, t429 * t436)))
+            + ((0.10375 * mul_add(t239, -t442, t88 * t441)) + mul_add(t439, -t444, t438 * t445)))
+        + ((-0.16 * mul_add(t241, -t451, t98 * t450)) + mul_add(t448, -t532, t447 * t533));
+    bias[1][1] = (((((((mul_add(t49, -t329, t283 * t319) + mul_add(t322, -t397, t326 * t395))
+                                + ((0.15675 * (t320 - t342)) + mul_add(t322, -t400, t326 * t398)))
+                            + (mul_add(t66, -t404, t287 * t406) + mul_add(t401, -t409, t403 * t407)))
+                        + ((-0.41 * mul_add(t63, -t413, t166 * t415))
+                                + mul_add(t410, -t418, t412 * t416)))
+                    + (mul_add(t81, -t422, t293 * t424) + mul_add(t419, -t427, t421 * t425)))
+                + ((-0.10375 * mul_add(t79, -t431, t169 * t433))
+                        + mul_add(t428, -t436, t430 * t434)))
+            + ((0.10375 * mul_add(t88, -t440, t175 * t442)) + mul_add(t437, -t445, t439 * t443)))
+        + ((-0.16 * mul_add(t98, -t449, t177 * t451)) + mul_add(t446, -t533, t448 * t531));
     let t534 = -t299 + t528;
     let t535 = -t300 + t529;
-    jacobian[1][2][17] = t177 * t535 - t241 * t534;
+    jacobian[1][2][17] = mul_add(t241, -t534, t177 * t535);
     let t536 = -t100 + t530;
-    jacobian[1][0][17] = t241 * t536 - t98 * t535;
-    jacobian[1][1][17] = t98 * t534 - t177 * t536;
+    jacobian[1][0][17] = mul_add(t98, -t535, t241 * t536);
+    jacobian[1][1][17] = mul_add(t177, -t536, t98 * t534);
     let t537 = -t297 + t528;
     let t538 = -t298 + t529;
-    jacobian[1][2][16] = t173 * t538 - t237 * t537;
+    jacobian[1][2][16] = mul_add(t237, -t537, t173 * t538);
     let t539 = -t91 + t530;
-    jacobian[1][0][16] = t237 * t539 - t89 * t538;
-    jacobian[1][1][16] = t89 * t537 - t173 * t539;
+    jacobian[1][0][16] = mul_add(t89, -t538, t237 * t539);
+    jacobian[1][1][16] = mul_add(t173, -t539, t89 * t537);
     let t540 = -t295 + t528;
     let t541 = -t296 + t529;
-    jacobian[1][2][15] = t169 * t541 - t233 * t540;
+    jacobian[1][2][15] = mul_add(t233, -t540, t169 * t541);
     let t542 = -t82 + t530;
-    jacobian[1][0][15] = t233 * t542 - t79 * t541;
-    jacobian[1][1][15] = t79 * t540 - t169 * t542;
+    jacobian[1][0][15] = mul_add(t79, -t541, t233 * t542);
+    jacobian[1][1][15] = mul_add(t169, -t542, t79 * t540);
     let t543 = -t291 + t528;
     let t544 = -t292 + t529;
-    jacobian[1][2][14] = t164 * t544 - t228 * t543;
+    jacobian[1][2][14] = mul_add(t228, -t543, t164 * t544);
     let t545 = -t72 + t530;
-    jacobian[1][0][14] = t228 * t545 - t70 * t544;
-    jacobian[1][1][14] = t70 * t543 - t164 * t545;
+    jacobian[1][0][14] = mul_add(t70, -t544, t228 * t545);
+    jacobian[1][1][14] = mul_add(t164, -t545, t70 * t543);
     let t546 = -t289 + t528;
     let t547 = -t290 + t529;
-    jacobian[1][2][13] = t161 * t547 - t225 * t546;
+    jacobian[1][2][13] = mul_add(t225, -t546, t161 * t547);
     let t548 = -t67 + t530;
-    jacobian[1][0][13] = t225 * t548 - t64 * t547;
-    jacobian[1][1][13] = t64 * t546 - t161 * t548;
+    jacobian[1][0][13] = mul_add(t64, -t547, t225 * t548);
+    jacobian[1][1][13] = mul_add(t161, -t548, t64 * t546);
     let t549 = -t285 + t528;
     let t550 = -t286 + t529;
-    jacobian[1][2][12] = t157 * t550 - t221 * t549;
+    jacobian[1][2][12] = mul_add(t221, -t549, t157 * t550);
     let t551 = -t57 + t530;
-    jacobian[1][0][12] = t221 * t551 - t55 * t550;
-    jacobian[1][1][12] = t55 * t549 - t157 * t551;
+    jacobian[1][0][12] = mul_add(t55, -t550, t221 * t551);
+    jacobian[1][1][12] = mul_add(t157, -t551, t55 * t549);
     let t552 = -x + t528;
     jacobian[1][1][3] = t552;
     let t553 = -y + t529;
     jacobian[1][0][3] = -t553;
-    jacobian[1][2][4] = c_yaw * t553 - s_yaw * t552;
-    jacobian[1][2][5] = -t552 * t3 - t553 * t2;
+    jacobian[1][2][4] = mul_add(s_yaw, -t552, c_yaw * t553);
+    jacobian[1][2][5] = mul_add(t553, -t2, -t552 * t3);
     let t554 = -z + t530;
     jacobian[1][0][4] = s_yaw * t554;
-    jacobian[1][0][5] = t554 * t3 - s_roll * t553;
+    jacobian[1][0][5] = mul_add(s_roll, -t553, t554 * t3);
     jacobian[1][1][4] = -c_yaw * t554;
-    jacobian[1][1][5] = s_roll * t552 + t554 * t2;
+    jacobian[1][1][5] = mul_add(t554, t2, s_roll * t552);
     let t555 = -t311 + t315;
     let t556 = -t312 + t316;
-    jacobian[2][2][22] = t146 * t556 - t210 * t555;
-    jacobian[2][2][23] = t150 * t556 - t214 * t555;
+    jacobian[2][2][22] = mul_add(t210, -t555, t146 * t556);
+    jacobian[2][2][23] = mul_add(t214, -t555, t150 * t556);
     let t557 = -t124 + t132;
-    jacobian[2][0][22] = t210 * t557 - t121 * t556;
-    jacobian[2][0][23] = t214 * t557 - t127 * t556;
-    jacobian[2][1][22] = t121 * t555 - t146 * t557;
-    jacobian[2][1][23] = t127 * t555 - t150 * t557;
+    jacobian[2][0][22] = mul_add(t121, -t556, t210 * t557);
+    jacobian[2][0][23] = mul_add(t127, -t556, t214 * t557);
+    jacobian[2][1][22] = mul_add(t146, -t557, t121 * t555);
+    jacobian[2][1][23] = mul_add(t150, -t557, t127 * t555);
     let t558 = -t307 + t315;
     let t559 = -t308 + t316;
-    jacobian[2][2][21] = t142 * t559 - t206 * t558;
+    jacobian[2][2][21] = mul_add(t206, -t558, t142 * t559);
     let t560 = -t118 + t132;
-    jacobian[2][0][21] = t206 * t560 - t116 * t559;
-    jacobian[2][1][21] = t116 * t558 - t142 * t560;
+    jacobian[2][0][21] = mul_add(t116, -t559, t206 * t560);
+    jacobian[2][1][21] = mul_add(t142, -t560, t116 * t558);
     let t561 = -t305 + t315;
     let t562 = -t306 + t316;
-    jacobian[2][2][20] = t138 * t562 - t202 * t561;
+    jacobian[2][2][20] = mul_add(t202, -t561, t138 * t562);
     let t563 = -t113 + t132;
-    jacobian[2][0][20] = t202 * t563 - t111 * t562;
-    jacobian[2][1][20] = t111 * t561 - t138 * t563;
+    jacobian[2][0][20] = mul_add(t111, -t562, t202 * t563);
+    jacobian[2][1][20] = mul_add(t138, -t563, t111 * t561);
     let t564 = -t303 + t315;
     let t565 = -t304 + t316;
-    jacobian[2][2][18] = t12 * t565 - t14 * t564;
-    jacobian[2][2][19] = t134 * t565 - t198 * t564;
+    jacobian[2][2][18] = mul_add(t14, -t564, t12 * t565);
+    jacobian[2][2][19] = mul_add(t198, -t564, t134 * t565);
     let t566 = -t104 + t132;
-    jacobian[2][0][18] = t14 * t566 - t565 * t9;
-    jacobian[2][0][19] = t198 * t566 - t107 * t565;
-    jacobian[2][1][18] = t564 * t9 - t12 * t566;
-    jacobian[2][1][19] = t107 * t564 - t134 * t566;
+    jacobian[2][0][18] = mul_add(t565, -t9, t14 * t566);
+    jacobian[2][0][19] = mul_add(t107, -t565, t198 * t566);
+    jacobian[2][1][18] = mul_add(t12, -t566, t564 * t9);
+    jacobian[2][1][19] = mul_add(t134, -t566, t107 * t564);
     let t567 = -x + t315;
     jacobian[2][1][3] = t567;
     let t568 = -y + t316;
     jacobian[2][0][3] = -t568;
-    jacobian[2][2][4] = c_yaw * t568 - s_yaw * t567;
-    jacobian[2][2][5] = -t567 * t3 - t568 * t2;
+    jacobian[2][2][4] = mul_add(s_yaw, -t567, c_yaw * t568);
+    jacobian[2][2][5] = mul_add(t568, -t2, -t567 * t3);
     let t569 = -z + t132;
     jacobian[2][0][4] = s_yaw * t569;
-    jacobian[2][0][5] = t569 * t3 - s_roll * t568;
+    jacobian[2][0][5] = mul_add(s_roll, -t568, t569 * t3);
     jacobian[2][1][4] = -c_yaw * t569;
-    jacobian[2][1][5] = s_roll * t567 + t569 * t2;
+    jacobian[2][1][5] = mul_add(t569, t2, s_roll * t567);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -3733,375 +5154,620 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = t7;
     let t14 = 0.25 * s_roll;
     let t15 = 0.12 * t13;
-    let t16 = t15 - 0.35 * t8;
+    let t16 = mul_add(0.35, -t8, t15);
     let t17 = t14 + t16;
     let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
-    let t18 = -c_ur5_shoulder_pan_joint * t8 + s_roll * s_ur5_shoulder_pan_joint;
-    let t19 = s_ur5_shoulder_pan_joint * t8 + s_roll * c_ur5_shoulder_pan_joint;
-    let t20 = 0.089159 * t13 + (z + t17);
+    let t18 = mul_add(s_roll, s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t8);
+    let t19 = mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t8);
+    let t20 = mul_add(0.089159, t13, z + t17);
     let t21 = t19 * ur5_shoulder_lift_joint_dot;
     let (s_ur5_shoulder_lift_joint, c_ur5_shoulder_lift_joint) = sincos(ur5_shoulder_lift_joint);
-    let t22 = 0.0000000000048965888601467475 * c_ur5_shoulder_lift_joint
-        - s_ur5_shoulder_lift_joint;
-    let t23 = c_ur5_shoulder_lift_joint
-        + 0.0000000000048965888601467475 * s_ur5_shoulder_lift_joint;
+    let t22 = mul_add(
+        0.0000000000048965888601467475,
+        c_ur5_shoulder_lift_joint,
+        -s_ur5_shoulder_lift_joint,
+    );
+    let t23 = mul_add(
+        0.0000000000048965888601467475,
+        s_ur5_shoulder_lift_joint,
+        c_ur5_shoulder_lift_joint,
+    );
     let t24 = -t23;
-    let t25 = t24 * t7 + t18 * t22;
-    let t26 = t22 * t7 + t18 * t23;
-    let t27 = 0.13585 * t19 + t20;
+    let t25 = mul_add(t18, t22, t24 * t7);
+    let t26 = mul_add(t18, t23, t22 * t7);
+    let t27 = mul_add(0.13585, t19, t20);
     let t28 = t19 * ur5_elbow_joint_dot;
     let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
-    let t29 = t25 * s_ur5_elbow_joint + t26 * c_ur5_elbow_joint;
-    let t30 = -0.1197 * t19 + 0.425 * t26;
+    let t29 = mul_add(t26, c_ur5_elbow_joint, t25 * s_ur5_elbow_joint);
+    let t30 = mul_add(0.425, t26, -0.1197 * t19);
     let t31 = t27 + t30;
     let t32 = t19 * ur5_wrist_1_joint_dot;
     let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
-    let t33 = 0.0000000000048965888601467475 * c_ur5_wrist_1_joint - s_ur5_wrist_1_joint;
-    let t34 = c_ur5_wrist_1_joint + 0.0000000000048965888601467475 * s_ur5_wrist_1_joint;
-    let t35 = (t25 * c_ur5_elbow_joint - t26 * s_ur5_elbow_joint) * t34 + t29 * t33;
-    let t36 = 0.39225 * t29 + t31;
+    let t33 = mul_add(0.0000000000048965888601467475, c_ur5_wrist_1_joint, -s_ur5_wrist_1_joint);
+    let t34 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
+    let t35 = mul_add(t29, t33, mul_add(t26, -s_ur5_elbow_joint, t25 * c_ur5_elbow_joint) * t34);
+    let t36 = mul_add(0.39225, t29, t31);
     let t37 = t35 * ur5_wrist_2_joint_dot;
-    let t38 = 0.093 * t19 + t36;
+    let t38 = mul_add(0.093, t19, t36);
     let t39 = -t14 + t16;
     let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
-    let t40 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_1 - s_jaco_j2s6s200_joint_1;
-    let t41 = -c_jaco_j2s6s200_joint_1 + 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_1;
+    let t40 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t41 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
     let t42 = -t40;
-    let t43 = -t40 * t8 + s_roll * t41
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1 * t7;
-    let t44 = -t41 * t8 + s_roll * t42
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1 * t7;
-    let t45 = -0.00000000000020682310711021444 * s_roll
-        + 0.0000000000000000000000010127277222968137 * t8 - t13;
+    let t43 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t7,
+        mul_add(s_roll, t41, -t40 * t8),
+    );
+    let t44 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t7,
+        mul_add(s_roll, t42, -t41 * t8),
+    );
+    let t45 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t8,
+        mul_add(-0.00000000000020682310711021444, s_roll, -t13),
+    );
     let t46 = jaco_j2s6s200_joint_1_dot * t45;
-    let t47 = 0.15675 * t13 + (z + t39);
+    let t47 = mul_add(0.15675, t13, z + t39);
     let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
-    let t48 = -c_jaco_j2s6s200_joint_2
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_2;
-    let t49 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_2
-        + s_jaco_j2s6s200_joint_2;
-    let t50 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_2;
-    let t51 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_2;
-    let t52 = t43 * t48 + t44 * t50 - t45 * s_jaco_j2s6s200_joint_2;
-    let t53 = t43 * t49 + t44 * t51 - t45 * c_jaco_j2s6s200_joint_2;
-    let t54 = 0.00000000000020682310711021444 * t43 - t44 + 0.0000000000048965888601467475 * t45;
+    let t48 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t50 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t51 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let t52 = mul_add(t45, -s_jaco_j2s6s200_joint_2, mul_add(t44, t50, t43 * t48));
+    let t53 = mul_add(t45, -c_jaco_j2s6s200_joint_2, mul_add(t44, t51, t43 * t49));
+    let t54 = mul_add(
+        0.0000000000048965888601467475,
+        t45,
+        mul_add(0.00000000000020682310711021444, t43, -t44),
+    );
     let t55 = jaco_j2s6s200_joint_2_dot * t54;
-    let t56 = 0.0016 * t44 - 0.11875 * t45;
+    let t56 = mul_add(0.11875, -t45, 0.0016 * t44);
     let t57 = t47 + t56;
     let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
-    let t58 = t53 * s_jaco_j2s6s200_joint_3 - t52 * c_jaco_j2s6s200_joint_3
-        + 0.00000000000020682310711021444 * t54 * c_jaco_j2s6s200_joint_3;
-    let t59 = t52 * s_jaco_j2s6s200_joint_3 + t53 * c_jaco_j2s6s200_joint_3
-        - 0.00000000000020682310711021444 * t54 * s_jaco_j2s6s200_joint_3;
-    let t60 = -0.00000000000020682310711021444 * t52 - t54;
+    let t58 = mul_add(
+        0.00000000000020682310711021444 * t54,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t52, -c_jaco_j2s6s200_joint_3, t53 * s_jaco_j2s6s200_joint_3),
+    );
+    let t59 = mul_add(
+        0.00000000000020682310711021444 * t54,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t53, c_jaco_j2s6s200_joint_3, t52 * s_jaco_j2s6s200_joint_3),
+    );
+    let t60 = mul_add(-0.00000000000020682310711021444, t52, -t54);
     let t61 = jaco_j2s6s200_joint_3_dot * t60;
-    let t62 = -0.41 * t53 + t57;
+    let t62 = mul_add(-0.41, t53, t57);
     let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
-    let t63 = -c_jaco_j2s6s200_joint_4
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_4;
-    let t64 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_4
-        + s_jaco_j2s6s200_joint_4;
-    let t65 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_4;
-    let t66 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_4;
-    let t67 = t58 * t63 + t59 * t65 - t60 * s_jaco_j2s6s200_joint_4;
-    let t68 = t58 * t64 + t59 * t66 - t60 * c_jaco_j2s6s200_joint_4;
-    let t69 = 0.00000000000020682310711021444 * t58 - t59 + 0.0000000000048965888601467475 * t60;
+    let t63 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t64 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t65 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t66 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let t67 = mul_add(t60, -s_jaco_j2s6s200_joint_4, mul_add(t59, t65, t58 * t63));
+    let t68 = mul_add(t60, -c_jaco_j2s6s200_joint_4, mul_add(t59, t66, t58 * t64));
+    let t69 = mul_add(
+        0.0000000000048965888601467475,
+        t60,
+        mul_add(0.00000000000020682310711021444, t58, -t59),
+    );
     let t70 = jaco_j2s6s200_joint_4_dot * t69;
-    let t71 = 0.2073 * t59 - 0.0114 * t60;
+    let t71 = mul_add(0.0114, -t60, 0.2073 * t59);
     let t72 = t62 + t71;
     let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
-    let t73 = -c_jaco_j2s6s200_joint_5
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_5;
-    let t74 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_5
-        + s_jaco_j2s6s200_joint_5;
-    let t75 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_5;
-    let t76 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_5;
-    let t77 = t67 * t73 + t68 * t75 + t69 * s_jaco_j2s6s200_joint_5;
-    let t78 = t67 * t74 + t68 * t76 + t69 * c_jaco_j2s6s200_joint_5;
-    let t79 = -0.00000000000020682310711021444 * t67 + t68 + 0.0000000000048965888601467475 * t69;
+    let t73 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t74 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t75 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t76 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let t77 = mul_add(t69, s_jaco_j2s6s200_joint_5, mul_add(t68, t75, t67 * t73));
+    let t78 = mul_add(t69, c_jaco_j2s6s200_joint_5, mul_add(t68, t76, t67 * t74));
+    let t79 = mul_add(
+        0.0000000000048965888601467475,
+        t69,
+        mul_add(-0.00000000000020682310711021444, t67, t68),
+    );
     let t80 = jaco_j2s6s200_joint_5_dot * t79;
-    let t81 = -0.10375 * t69 + t72;
+    let t81 = mul_add(-0.10375, t69, t72);
     let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
-    let t82 = -c_jaco_j2s6s200_joint_6
-        + 0.0000000000000000000000010127277222968137 * s_jaco_j2s6s200_joint_6;
-    let t83 = 0.0000000000000000000000010127277222968137 * c_jaco_j2s6s200_joint_6
-        + s_jaco_j2s6s200_joint_6;
-    let t84 = -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6
-        - 0.0000000000048965888601467475 * s_jaco_j2s6s200_joint_6;
-    let t85 = -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6
-        + 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_6;
-    let t86 = 0.00000000000020682310711021444 * t77 - t78 + 0.0000000000048965888601467475 * t79;
+    let t82 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t83 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t84 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t85 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let t86 = mul_add(
+        0.0000000000048965888601467475,
+        t79,
+        mul_add(0.00000000000020682310711021444, t77, -t78),
+    );
     let t87 = jaco_j2s6s200_joint_6_dot * t86;
-    let t88 = 0.10375 * t78 + t81;
-    let t89 = 0.3 * t8 + t15;
+    let t88 = mul_add(0.10375, t78, t81);
+    let t89 = mul_add(0.3, t8, t15);
     let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
-    let t90 = -c_xarm_joint1 * t8 + s_roll * s_xarm_joint1;
-    let t91 = s_xarm_joint1 * t8 + s_roll * c_xarm_joint1;
-    let t92 = 0.267 * t13 + (z + t89);
+    let t90 = mul_add(s_roll, s_xarm_joint1, -c_xarm_joint1 * t8);
+    let t91 = mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t8);
+    let t92 = mul_add(0.267, t13, z + t89);
     let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
-    let t93 = -0.9999999999932537 * s_xarm_joint2 * t7 + t90 * c_xarm_joint2
-        - 0.000003673205103346574 * t91 * s_xarm_joint2;
-    let t94 = -0.9999999999932537 * c_xarm_joint2 * t7 - t90 * s_xarm_joint2
-        - 0.000003673205103346574 * t91 * c_xarm_joint2;
-    let t95 = -0.000003673205103346574 * t13 + 0.9999999999932537 * t91;
+    let t93 = mul_add(
+        0.000003673205103346574 * t91,
+        -s_xarm_joint2,
+        mul_add(t90, c_xarm_joint2, -0.9999999999932537 * s_xarm_joint2 * t7),
+    );
+    let t94 = mul_add(
+        0.000003673205103346574 * t91,
+        -c_xarm_joint2,
+        mul_add(t90, -s_xarm_joint2, -0.9999999999932537 * c_xarm_joint2 * t7),
+    );
+    let t95 = mul_add(0.9999999999932537, t91, -0.000003673205103346574 * t13);
     let t96 = xarm_joint2_dot * t95;
     let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
-    let t97 = t93 * c_xarm_joint3 - 0.000003673205103346574 * t94 * s_xarm_joint3
-        + 0.9999999999932537 * t95 * s_xarm_joint3;
-    let t98 = -t93 * s_xarm_joint3 - 0.000003673205103346574 * t94 * c_xarm_joint3
-        + 0.9999999999932537 * t95 * c_xarm_joint3;
-    let t99 = -0.9999999999932537 * t94 - 0.000003673205103346574 * t95;
+    let t97 = mul_add(
+        0.9999999999932537 * t95,
+        s_xarm_joint3,
+        mul_add(0.000003673205103346574 * t94, -s_xarm_joint3, t93 * c_xarm_joint3),
+    );
+    let t98 = mul_add(
+        0.9999999999932537 * t95,
+        c_xarm_joint3,
+        mul_add(0.000003673205103346574 * t94, -c_xarm_joint3, -t93 * s_xarm_joint3),
+    );
+    let t99 = mul_add(0.000003673205103346574, -t95, -0.9999999999932537 * t94);
     let t100 = xarm_joint3_dot * t99;
-    let t101 = t92 - 0.293 * t94;
+    let t101 = mul_add(0.293, -t94, t92);
     let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
-    let t102 = t97 * c_xarm_joint4 - 0.000003673205103346574 * t98 * s_xarm_joint4
-        + 0.9999999999932537 * t99 * s_xarm_joint4;
-    let t103 = -t97 * s_xarm_joint4 - 0.000003673205103346574 * t98 * c_xarm_joint4
-        + 0.9999999999932537 * t99 * c_xarm_joint4;
-    let t104 = -0.9999999999932537 * t98 - 0.000003673205103346574 * t99;
+    let t102 = mul_add(
+        0.9999999999932537 * t99,
+        s_xarm_joint4,
+        mul_add(0.000003673205103346574 * t98, -s_xarm_joint4, t97 * c_xarm_joint4),
+    );
+    let t103 = mul_add(
+        0.9999999999932537 * t99,
+        c_xarm_joint4,
+        mul_add(0.000003673205103346574 * t98, -c_xarm_joint4, -t97 * s_xarm_joint4),
+    );
+    let t104 = mul_add(0.000003673205103346574, -t99, -0.9999999999932537 * t98);
     let t105 = xarm_joint4_dot * t104;
-    let t106 = 0.0525 * t97 + t101;
+    let t106 = mul_add(0.0525, t97, t101);
     let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
-    let t107 = t102 * c_xarm_joint5 - 0.000003673205103346574 * t103 * s_xarm_joint5
-        + 0.9999999999932537 * t104 * s_xarm_joint5;
-    let t108 = -t102 * s_xarm_joint5 - 0.000003673205103346574 * t103 * c_xarm_joint5
-        + 0.9999999999932537 * t104 * c_xarm_joint5;
-    let t109 = -0.9999999999932537 * t103 - 0.000003673205103346574 * t104;
+    let t107 = mul_add(
+        0.9999999999932537 * t104,
+        s_xarm_joint5,
+        mul_add(0.000003673205103346574 * t103, -s_xarm_joint5, t102 * c_xarm_joint5),
+    );
+    let t108 = mul_add(
+        0.9999999999932537 * t104,
+        c_xarm_joint5,
+        mul_add(0.000003673205103346574 * t103, -c_xarm_joint5, -t102 * s_xarm_joint5),
+    );
+    let t109 = mul_add(0.000003673205103346574, -t104, -0.9999999999932537 * t103);
     let t110 = xarm_joint5_dot * t109;
-    let t111 = 0.0775 * t102 - 0.3425 * t103;
+    let t111 = mul_add(0.3425, -t103, 0.0775 * t102);
     let t112 = t106 + t111;
     let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
-    let t113 = t107 * c_xarm_joint6 - 0.000003673205103346574 * t108 * s_xarm_joint6
-        + 0.9999999999932537 * t109 * s_xarm_joint6;
-    let t114 = -t107 * s_xarm_joint6 - 0.000003673205103346574 * t108 * c_xarm_joint6
-        + 0.9999999999932537 * t109 * c_xarm_joint6;
-    let t115 = -0.9999999999932537 * t108 - 0.000003673205103346574 * t109;
+    let t113 = mul_add(
+        0.9999999999932537 * t109,
+        s_xarm_joint6,
+        mul_add(0.000003673205103346574 * t108, -s_xarm_joint6, t107 * c_xarm_joint6),
+    );
+    let t114 = mul_add(
+        0.9999999999932537 * t109,
+        c_xarm_joint6,
+        mul_add(0.000003673205103346574 * t108, -c_xarm_joint6, -t107 * s_xarm_joint6),
+    );
+    let t115 = mul_add(0.000003673205103346574, -t109, -0.9999999999932537 * t108);
     let t116 = xarm_joint6_dot * t115;
     let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
-    let t117 = 0.9999999999932537 * t114 - 0.000003673205103346574 * t115;
+    let t117 = mul_add(0.000003673205103346574, -t115, 0.9999999999932537 * t114);
     let t118 = xarm_joint7_dot * t117;
-    let t119 = 0.076 * t113 + 0.097 * t114;
+    let t119 = mul_add(0.097, t114, 0.076 * t113);
     let t120 = t112 + t119;
-    let t121 = -c_xarm_joint1 * t3 - t9 * s_xarm_joint1;
-    let t122 = -0.000003673205103346574 * t10 + 0.9999999999932537 * t121;
+    let t121 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
+    let t122 = mul_add(0.9999999999932537, t121, -0.000003673205103346574 * t10);
     let t123 = xarm_joint2_dot * t122;
-    let t124 = t9 * c_xarm_joint1 - s_xarm_joint1 * t3;
-    let t125 = -s_xarm_joint2 * t124 - 0.000003673205103346574 * c_xarm_joint2 * t121
-        - 0.9999999999932537 * t10 * c_xarm_joint2;
-    let t126 = -0.000003673205103346574 * t122 - 0.9999999999932537 * t125;
+    let t124 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t125 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t121, -s_xarm_joint2 * t124),
+    );
+    let t126 = mul_add(0.9999999999932537, -t125, -0.000003673205103346574 * t122);
     let t127 = xarm_joint3_dot * t126;
-    let t128 = c_xarm_joint2 * t124 - 0.000003673205103346574 * s_xarm_joint2 * t121
-        - 0.9999999999932537 * t10 * s_xarm_joint2;
-    let t129 = -s_xarm_joint3 * t128 - 0.000003673205103346574 * c_xarm_joint3 * t125
-        + 0.9999999999932537 * c_xarm_joint3 * t122;
-    let t130 = -0.000003673205103346574 * t126 - 0.9999999999932537 * t129;
+    let t128 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t121, c_xarm_joint2 * t124),
+    );
+    let t129 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t122,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t125, -s_xarm_joint3 * t128),
+    );
+    let t130 = mul_add(0.9999999999932537, -t129, -0.000003673205103346574 * t126);
     let t131 = xarm_joint4_dot * t130;
-    let t132 = c_xarm_joint3 * t128 - 0.000003673205103346574 * s_xarm_joint3 * t125
-        + 0.9999999999932537 * s_xarm_joint3 * t122;
-    let t133 = -s_xarm_joint4 * t132 - 0.000003673205103346574 * c_xarm_joint4 * t129
-        + 0.9999999999932537 * c_xarm_joint4 * t126;
-    let t134 = -0.000003673205103346574 * t130 - 0.9999999999932537 * t133;
+    let t132 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t122,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t125, c_xarm_joint3 * t128),
+    );
+    let t133 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t126,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t129, -s_xarm_joint4 * t132),
+    );
+    let t134 = mul_add(0.9999999999932537, -t133, -0.000003673205103346574 * t130);
     let t135 = xarm_joint5_dot * t134;
-    let t136 = c_xarm_joint4 * t132 - 0.000003673205103346574 * s_xarm_joint4 * t129
-        + 0.9999999999932537 * s_xarm_joint4 * t126;
-    let t137 = -s_xarm_joint5 * t136 - 0.000003673205103346574 * c_xarm_joint5 * t133
-        + 0.9999999999932537 * c_xarm_joint5 * t130;
-    let t138 = -0.000003673205103346574 * t134 - 0.9999999999932537 * t137;
+    let t136 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t126,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t129, c_xarm_joint4 * t132),
+    );
+    let t137 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t130,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t133, -s_xarm_joint5 * t136),
+    );
+    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t134);
     let t139 = xarm_joint6_dot * t138;
-    let t140 = c_xarm_joint5 * t136 - 0.000003673205103346574 * s_xarm_joint5 * t133
-        + 0.9999999999932537 * s_xarm_joint5 * t130;
-    let t141 = -s_xarm_joint6 * t140 - 0.000003673205103346574 * c_xarm_joint6 * t137
-        + 0.9999999999932537 * c_xarm_joint6 * t134;
-    let t142 = -0.000003673205103346574 * t138 + 0.9999999999932537 * t141;
+    let t140 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t130,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t133, c_xarm_joint5 * t136),
+    );
+    let t141 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t134,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t137, -s_xarm_joint6 * t140),
+    );
+    let t142 = mul_add(0.9999999999932537, t141, -0.000003673205103346574 * t138);
     let t143 = xarm_joint7_dot * t142;
-    let t144 = c_xarm_joint6 * t140 - 0.000003673205103346574 * s_xarm_joint6 * t137
-        + 0.9999999999932537 * s_xarm_joint6 * t134;
-    let t145 = 0.00000000000020682310711021444 * t3
-        - 0.0000000000000000000000010127277222968137 * t9 - t10;
+    let t144 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t134,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t137, c_xarm_joint6 * t140),
+    );
+    let t145 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
     let t146 = jaco_j2s6s200_joint_1_dot * t145;
-    let t147 = t9 * t40 - t41 * t3
-        + 0.00000000000020682310711021444 * t10 * c_jaco_j2s6s200_joint_1;
-    let t148 = t9 * t41 - t42 * t3
-        - 0.00000000000020682310711021444 * t10 * s_jaco_j2s6s200_joint_1;
-    let t149 = 0.0000000000048965888601467475 * t145 + 0.00000000000020682310711021444 * t147
-        - t148;
+    let t147 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t41, -t3, t9 * t40),
+    );
+    let t148 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t42, -t3, t9 * t41),
+    );
+    let t149 = mul_add(
+        0.00000000000020682310711021444,
+        t147,
+        mul_add(0.0000000000048965888601467475, t145, -t148),
+    );
     let t150 = jaco_j2s6s200_joint_2_dot * t149;
-    let t151 = t48 * t147 + t50 * t148 - s_jaco_j2s6s200_joint_2 * t145;
-    let t152 = -t149 - 0.00000000000020682310711021444 * t151;
+    let t151 = mul_add(s_jaco_j2s6s200_joint_2, -t145, mul_add(t50, t148, t48 * t147));
+    let t152 = mul_add(0.00000000000020682310711021444, -t151, -t149);
     let t153 = jaco_j2s6s200_joint_3_dot * t152;
-    let t154 = t49 * t147 + t51 * t148 - c_jaco_j2s6s200_joint_2 * t145;
-    let t155 = s_jaco_j2s6s200_joint_3 * t154 - c_jaco_j2s6s200_joint_3 * t151
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t149;
-    let t156 = s_jaco_j2s6s200_joint_3 * t151 + c_jaco_j2s6s200_joint_3 * t154
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t149;
-    let t157 = 0.0000000000048965888601467475 * t152 + 0.00000000000020682310711021444 * t155
-        - t156;
+    let t154 = mul_add(c_jaco_j2s6s200_joint_2, -t145, mul_add(t51, t148, t49 * t147));
+    let t155 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t149,
+        mul_add(c_jaco_j2s6s200_joint_3, -t151, s_jaco_j2s6s200_joint_3 * t154),
+    );
+    let t156 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t149,
+        mul_add(c_jaco_j2s6s200_joint_3, t154, s_jaco_j2s6s200_joint_3 * t151),
+    );
+    let t157 = mul_add(
+        0.00000000000020682310711021444,
+        t155,
+        mul_add(0.0000000000048965888601467475, t152, -t156),
+    );
     let t158 = jaco_j2s6s200_joint_4_dot * t157;
-    let t159 = t63 * t155 + t65 * t156 - s_jaco_j2s6s200_joint_4 * t152;
-    let t160 = t64 * t155 + t66 * t156 - c_jaco_j2s6s200_joint_4 * t152;
-    let t161 = 0.0000000000048965888601467475 * t157 - 0.00000000000020682310711021444 * t159
-        + t160;
+    let t159 = mul_add(s_jaco_j2s6s200_joint_4, -t152, mul_add(t65, t156, t63 * t155));
+    let t160 = mul_add(c_jaco_j2s6s200_joint_4, -t152, mul_add(t66, t156, t64 * t155));
+    let t161 = mul_add(
+        0.00000000000020682310711021444,
+        -t159,
+        mul_add(0.0000000000048965888601467475, t157, t160),
+    );
     let t162 = jaco_j2s6s200_joint_5_dot * t161;
-    let t163 = t74 * t159 + t76 * t160 + c_jaco_j2s6s200_joint_5 * t157;
-    let t164 = t73 * t159 + t75 * t160 + s_jaco_j2s6s200_joint_5 * t157;
-    let t165 = 0.0000000000048965888601467475 * t161 - t163
-        + 0.00000000000020682310711021444 * t164;
+    let t163 = mul_add(c_jaco_j2s6s200_joint_5, t157, mul_add(t76, t160, t74 * t159));
+    let t164 = mul_add(s_jaco_j2s6s200_joint_5, t157, mul_add(t75, t160, t73 * t159));
+    let t165 = mul_add(
+        0.00000000000020682310711021444,
+        t164,
+        mul_add(0.0000000000048965888601467475, t161, -t163),
+    );
     let t166 = jaco_j2s6s200_joint_6_dot * t165;
-    let t167 = t9 * c_ur5_shoulder_pan_joint - s_ur5_shoulder_pan_joint * t3;
-    let t168 = t23 * t167 + t10 * t22;
-    let t169 = t22 * t167 + t10 * t24;
-    let t170 = s_ur5_elbow_joint * t169 + c_ur5_elbow_joint * t168;
-    let t171 = t34 * (c_ur5_elbow_joint * t169 - s_ur5_elbow_joint * t168) + t33 * t170;
+    let t167 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t168 = mul_add(t10, t22, t23 * t167);
+    let t169 = mul_add(t10, t24, t22 * t167);
+    let t170 = mul_add(c_ur5_elbow_joint, t168, s_ur5_elbow_joint * t169);
+    let t171 = mul_add(
+        t33,
+        t170,
+        t34 * mul_add(s_ur5_elbow_joint, -t168, c_ur5_elbow_joint * t169),
+    );
     let t172 = ur5_wrist_2_joint_dot * t171;
-    let t173 = -c_ur5_shoulder_pan_joint * t3 - t9 * s_ur5_shoulder_pan_joint;
+    let t173 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
     let t174 = ur5_shoulder_lift_joint_dot * t173;
     let t175 = ur5_elbow_joint_dot * t173;
     let t176 = ur5_wrist_1_joint_dot * t173;
-    let t177 = c_xarm_joint1 * t2 - t11 * s_xarm_joint1;
-    let t178 = -0.000003673205103346574 * t12 + 0.9999999999932537 * t177;
+    let t177 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t178 = mul_add(0.9999999999932537, t177, -0.000003673205103346574 * t12);
     let t179 = xarm_joint2_dot * t178;
-    let t180 = t11 * c_xarm_joint1 + s_xarm_joint1 * t2;
-    let t181 = -s_xarm_joint2 * t180 - 0.000003673205103346574 * c_xarm_joint2 * t177
-        - 0.9999999999932537 * t12 * c_xarm_joint2;
-    let t182 = -0.000003673205103346574 * t178 - 0.9999999999932537 * t181;
+    let t180 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t181 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t177, -s_xarm_joint2 * t180),
+    );
+    let t182 = mul_add(0.9999999999932537, -t181, -0.000003673205103346574 * t178);
     let t183 = xarm_joint3_dot * t182;
-    let t184 = c_xarm_joint2 * t180 - 0.000003673205103346574 * s_xarm_joint2 * t177
-        - 0.9999999999932537 * t12 * s_xarm_joint2;
-    let t185 = -s_xarm_joint3 * t184 - 0.000003673205103346574 * c_xarm_joint3 * t181
-        + 0.9999999999932537 * c_xarm_joint3 * t178;
-    let t186 = -0.000003673205103346574 * t182 - 0.9999999999932537 * t185;
+    let t184 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t177, c_xarm_joint2 * t180),
+    );
+    let t185 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t178,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t181, -s_xarm_joint3 * t184),
+    );
+    let t186 = mul_add(0.9999999999932537, -t185, -0.000003673205103346574 * t182);
     let t187 = xarm_joint4_dot * t186;
-    let t188 = c_xarm_joint3 * t184 - 0.000003673205103346574 * s_xarm_joint3 * t181
-        + 0.9999999999932537 * s_xarm_joint3 * t178;
-    let t189 = -s_xarm_joint4 * t188 - 0.000003673205103346574 * c_xarm_joint4 * t185
-        + 0.9999999999932537 * c_xarm_joint4 * t182;
-    let t190 = -0.000003673205103346574 * t186 - 0.9999999999932537 * t189;
+    let t188 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t178,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t181, c_xarm_joint3 * t184),
+    );
+    let t189 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t182,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t185, -s_xarm_joint4 * t188),
+    );
+    let t190 = mul_add(0.9999999999932537, -t189, -0.000003673205103346574 * t186);
     let t191 = xarm_joint5_dot * t190;
-    let t192 = c_xarm_joint4 * t188 - 0.000003673205103346574 * s_xarm_joint4 * t185
-        + 0.9999999999932537 * s_xarm_joint4 * t182;
-    let t193 = -s_xarm_joint5 * t192 - 0.000003673205103346574 * c_xarm_joint5 * t189
-        + 0.9999999999932537 * c_xarm_joint5 * t186;
-    let t194 = -0.000003673205103346574 * t190 - 0.9999999999932537 * t193;
+    let t192 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t182,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t185, c_xarm_joint4 * t188),
+    );
+    let t193 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t186,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t189, -s_xarm_joint5 * t192),
+    );
+    let t194 = mul_add(0.9999999999932537, -t193, -0.000003673205103346574 * t190);
     let t195 = xarm_joint6_dot * t194;
-    let t196 = c_xarm_joint5 * t192 - 0.000003673205103346574 * s_xarm_joint5 * t189
-        + 0.9999999999932537 * s_xarm_joint5 * t186;
-    let t197 = -s_xarm_joint6 * t196 - 0.000003673205103346574 * c_xarm_joint6 * t193
-        + 0.9999999999932537 * c_xarm_joint6 * t190;
-    let t198 = -0.000003673205103346574 * t194 + 0.9999999999932537 * t197;
+    let t196 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t186,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t189, c_xarm_joint5 * t192),
+    );
+    let t197 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t190,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t193, -s_xarm_joint6 * t196),
+    );
+    let t198 = mul_add(0.9999999999932537, t197, -0.000003673205103346574 * t194);
     let t199 = xarm_joint7_dot * t198;
-    let t200 = c_xarm_joint6 * t196 - 0.000003673205103346574 * s_xarm_joint6 * t193
-        + 0.9999999999932537 * s_xarm_joint6 * t190;
-    let t201 = -0.00000000000020682310711021444 * t2
-        - 0.0000000000000000000000010127277222968137 * t11 - t12;
+    let t200 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t190,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t193, c_xarm_joint6 * t196),
+    );
+    let t201 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
     let t202 = jaco_j2s6s200_joint_1_dot * t201;
-    let t203 = t11 * t40 + t41 * t2
-        + 0.00000000000020682310711021444 * t12 * c_jaco_j2s6s200_joint_1;
-    let t204 = t11 * t41 + t42 * t2
-        - 0.00000000000020682310711021444 * t12 * s_jaco_j2s6s200_joint_1;
-    let t205 = 0.0000000000048965888601467475 * t201 + 0.00000000000020682310711021444 * t203
-        - t204;
+    let t203 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t41, t2, t11 * t40),
+    );
+    let t204 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t42, t2, t11 * t41),
+    );
+    let t205 = mul_add(
+        0.00000000000020682310711021444,
+        t203,
+        mul_add(0.0000000000048965888601467475, t201, -t204),
+    );
     let t206 = jaco_j2s6s200_joint_2_dot * t205;
-    let t207 = t48 * t203 + t50 * t204 - s_jaco_j2s6s200_joint_2 * t201;
-    let t208 = -t205 - 0.00000000000020682310711021444 * t207;
+    let t207 = mul_add(s_jaco_j2s6s200_joint_2, -t201, mul_add(t50, t204, t48 * t203));
+    let t208 = mul_add(0.00000000000020682310711021444, -t207, -t205);
     let t209 = jaco_j2s6s200_joint_3_dot * t208;
-    let t210 = t49 * t203 + t51 * t204 - c_jaco_j2s6s200_joint_2 * t201;
-    let t211 = s_jaco_j2s6s200_joint_3 * t210 - c_jaco_j2s6s200_joint_3 * t207
-        + 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3 * t205;
-    let t212 = s_jaco_j2s6s200_joint_3 * t207 + c_jaco_j2s6s200_joint_3 * t210
-        - 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3 * t205;
-    let t213 = 0.0000000000048965888601467475 * t208 + 0.00000000000020682310711021444 * t211
-        - t212;
+    let t210 = mul_add(c_jaco_j2s6s200_joint_2, -t201, mul_add(t51, t204, t49 * t203));
+    let t211 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t205,
+        mul_add(c_jaco_j2s6s200_joint_3, -t207, s_jaco_j2s6s200_joint_3 * t210),
+    );
+    let t212 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t205,
+        mul_add(c_jaco_j2s6s200_joint_3, t210, s_jaco_j2s6s200_joint_3 * t207),
+    );
+    let t213 = mul_add(
+        0.00000000000020682310711021444,
+        t211,
+        mul_add(0.0000000000048965888601467475, t208, -t212),
+    );
     let t214 = jaco_j2s6s200_joint_4_dot * t213;
-    let t215 = t63 * t211 + t65 * t212 - s_jaco_j2s6s200_joint_4 * t208;
-    let t216 = t64 * t211 + t66 * t212 - c_jaco_j2s6s200_joint_4 * t208;
-    let t217 = 0.0000000000048965888601467475 * t213 - 0.00000000000020682310711021444 * t215
-        + t216;
+    let t215 = mul_add(s_jaco_j2s6s200_joint_4, -t208, mul_add(t65, t212, t63 * t211));
+    let t216 = mul_add(c_jaco_j2s6s200_joint_4, -t208, mul_add(t66, t212, t64 * t211));
+    let t217 = mul_add(
+        0.00000000000020682310711021444,
+        -t215,
+        mul_add(0.0000000000048965888601467475, t213, t216),
+    );
     let t218 = jaco_j2s6s200_joint_5_dot * t217;
-    let t219 = t74 * t215 + t76 * t216 + c_jaco_j2s6s200_joint_5 * t213;
-    let t220 = t73 * t215 + t75 * t216 + s_jaco_j2s6s200_joint_5 * t213;
-    let t221 = 0.0000000000048965888601467475 * t217 - t219
-        + 0.00000000000020682310711021444 * t220;
+    let t219 = mul_add(c_jaco_j2s6s200_joint_5, t213, mul_add(t76, t216, t74 * t215));
+    let t220 = mul_add(s_jaco_j2s6s200_joint_5, t213, mul_add(t75, t216, t73 * t215));
+    let t221 = mul_add(
+        0.00000000000020682310711021444,
+        t220,
+        mul_add(0.0000000000048965888601467475, t217, -t219),
+    );
     let t222 = jaco_j2s6s200_joint_6_dot * t221;
-    let t223 = t11 * c_ur5_shoulder_pan_joint + s_ur5_shoulder_pan_joint * t2;
-    let t224 = t23 * t223 + t12 * t22;
-    let t225 = t22 * t223 + t12 * t24;
-    let t226 = s_ur5_elbow_joint * t225 + c_ur5_elbow_joint * t224;
-    let t227 = t34 * (c_ur5_elbow_joint * t225 - s_ur5_elbow_joint * t224) + t33 * t226;
+    let t223 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t224 = mul_add(t12, t22, t23 * t223);
+    let t225 = mul_add(t12, t24, t22 * t223);
+    let t226 = mul_add(c_ur5_elbow_joint, t224, s_ur5_elbow_joint * t225);
+    let t227 = mul_add(
+        t33,
+        t226,
+        t34 * mul_add(s_ur5_elbow_joint, -t224, c_ur5_elbow_joint * t225),
+    );
     let t228 = ur5_wrist_2_joint_dot * t227;
-    let t229 = c_ur5_shoulder_pan_joint * t2 - t11 * s_ur5_shoulder_pan_joint;
+    let t229 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
     let t230 = ur5_shoulder_lift_joint_dot * t229;
     let t231 = ur5_elbow_joint_dot * t229;
     let t232 = ur5_wrist_1_joint_dot * t229;
     let t233 = 0.12 * t10;
-    let t234 = 0.35 * t9 + t233;
+    let t234 = mul_add(0.35, t9, t233);
     let t235 = 0.25 * t3;
     let t236 = -t235 + t234;
     let t237 = 0.25 * t2;
     let t238 = 0.12 * t12;
-    let t239 = 0.35 * t11 + t238;
+    let t239 = mul_add(0.35, t11, t238);
     let t240 = t237 + t239;
-    let t241 = 0.089159 * t10 + (x + t236);
-    let t242 = 0.089159 * t12 + (y + t240);
-    let t243 = 0.13585 * t173 + t241;
-    let t244 = 0.13585 * t229 + t242;
-    let t245 = 0.425 * t168 - 0.1197 * t173;
-    let t246 = 0.425 * t224 - 0.1197 * t229;
+    let t241 = mul_add(0.089159, t10, x + t236);
+    let t242 = mul_add(0.089159, t12, y + t240);
+    let t243 = mul_add(0.13585, t173, t241);
+    let t244 = mul_add(0.13585, t229, t242);
+    let t245 = mul_add(0.1197, -t173, 0.425 * t168);
+    let t246 = mul_add(0.1197, -t229, 0.425 * t224);
     let t247 = t243 + t245;
     let t248 = t244 + t246;
-    let t249 = 0.39225 * t170 + t247;
-    let t250 = 0.39225 * t226 + t248;
-    let t251 = 0.093 * t173 + t249;
-    let t252 = 0.093 * t229 + t250;
+    let t249 = mul_add(0.39225, t170, t247);
+    let t250 = mul_add(0.39225, t226, t248);
+    let t251 = mul_add(0.093, t173, t249);
+    let t252 = mul_add(0.093, t229, t250);
     let t253 = t235 + t234;
     let t254 = -t237 + t239;
-    let t255 = 0.15675 * t10 + (x + t253);
-    let t256 = 0.15675 * t12 + (y + t254);
-    let t257 = -0.11875 * t145 + 0.0016 * t148;
-    let t258 = -0.11875 * t201 + 0.0016 * t204;
+    let t255 = mul_add(0.15675, t10, x + t253);
+    let t256 = mul_add(0.15675, t12, y + t254);
+    let t257 = mul_add(0.0016, t148, -0.11875 * t145);
+    let t258 = mul_add(0.0016, t204, -0.11875 * t201);
     let t259 = t255 + t257;
     let t260 = t256 + t258;
-    let t261 = -0.41 * t154 + t259;
-    let t262 = -0.41 * t210 + t260;
-    let t263 = -0.0114 * t152 + 0.2073 * t156;
-    let t264 = -0.0114 * t208 + 0.2073 * t212;
+    let t261 = mul_add(-0.41, t154, t259);
+    let t262 = mul_add(-0.41, t210, t260);
+    let t263 = mul_add(0.2073, t156, -0.0114 * t152);
+    let t264 = mul_add(0.2073, t212, -0.0114 * t208);
     let t265 = t261 + t263;
     let t266 = t262 + t264;
-    let t267 = -0.10375 * t157 + t265;
-    let t268 = -0.10375 * t213 + t266;
-    let t269 = 0.10375 * t163 + t267;
-    let t270 = 0.10375 * t219 + t268;
-    let t271 = -0.3 * t9 + t233;
-    let t272 = -0.3 * t11 + t238;
-    let t273 = 0.267 * t10 + (x + t271);
-    let t274 = 0.267 * t12 + (y + t272);
-    let t275 = -0.293 * t125 + t273;
-    let t276 = -0.293 * t181 + t274;
-    let t277 = 0.0525 * t132 + t275;
-    let t278 = 0.0525 * t188 + t276;
-    let t279 = -0.3425 * t133 + 0.0775 * t136;
-    let t280 = -0.3425 * t189 + 0.0775 * t192;
+    let t267 = mul_add(-0.10375, t157, t265);
+    let t268 = mul_add(-0.10375, t213, t266);
+    let t269 = mul_add(0.10375, t163, t267);
+    let t270 = mul_add(0.10375, t219, t268);
+    let t271 = mul_add(-0.3, t9, t233);
+    let t272 = mul_add(-0.3, t11, t238);
+    let t273 = mul_add(0.267, t10, x + t271);
+    let t274 = mul_add(0.267, t12, y + t272);
+    let t275 = mul_add(-0.293, t125, t273);
+    let t276 = mul_add(-0.293, t181, t274);
+    let t277 = mul_add(0.0525, t132, t275);
+    let t278 = mul_add(0.0525, t188, t276);
+    let t279 = mul_add(0.0775, t136, -0.3425 * t133);
+    let t280 = mul_add(0.0775, t192, -0.3425 * t189);
     let t281 = t277 + t279;
     let t282 = t278 + t280;
-    let t283 = 0.097 * t141 + 0.076 * t144;
-    let t284 = 0.097 * t197 + 0.076 * t200;
+    let t283 = mul_add(0.076, t144, 0.097 * t141);
+    let t284 = mul_add(0.076, t200, 0.097 * t197);
     let t285 = t281 + t283;
     let t286 = t282 + t284;
     let t287 = pitch_dot * t2;
     let t288 = pitch_dot * t3;
-    let t289 = t287 * t0 + t288 * t1;
+    let t289 = mul_add(t288, t1, t287 * t0);
     let t290 = t10 * t289;
     let t291 = t12 * t289;
     let t292 = t0 - t288;
@@ -4111,13 +5777,13 @@ pub fn center_of_mass(
     let t296 = yaw_dot + t6;
     let t297 = t10 * t296;
     let t298 = t12 * t296;
-    let t299 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t287);
+    let t299 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t287, t1 * t6));
     let t300 = t12 * t299;
-    let t301 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t288);
+    let t301 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t288, -t0 * t6));
     let t302 = t10 * t301;
-    let t303 = t17 * t294 - t240 * t296;
-    let t304 = t236 * t296 - t17 * t292;
-    let t305 = t240 * t292 - t236 * t294;
+    let t303 = mul_add(t240, -t296, t17 * t294);
+    let t304 = mul_add(t17, -t292, t236 * t296);
+    let t305 = mul_add(t236, -t294, t240 * t292);
     let t306 = t294 * t7;
     let t307 = 0.089159 * (t306 - t298);
     let t308 = t292 * t7;
@@ -4125,37 +5791,40 @@ pub fn center_of_mass(
     let t310 = 0.089159 * (t293 - t295);
     let t311 = t301 * t7;
     let t312 = t299 * t7;
-    let t313 = ((t17 * t301 - t240 * t289) + (t294 * t305 - t296 * t304))
-        + ((0.089159 * (t311 - t291)) + (t294 * t310 - t296 * t309));
-    let t314 = ((t236 * t289 - t17 * t299) + (t296 * t303 - t292 * t305))
-        + ((0.089159 * (t290 - t312)) + (t296 * t307 - t292 * t310));
-    let t315 = ((t240 * t299 - t236 * t301) + (t292 * t304 - t294 * t303))
-        + ((0.089159 * (t300 - t302)) + (t292 * t309 - t294 * t307));
+    let t313 = (mul_add(t240, -t289, t17 * t301) + mul_add(t296, -t304, t294 * t305))
+        + ((0.089159 * (t311 - t291)) + mul_add(t296, -t309, t294 * t310));
+    let t314 = (mul_add(t17, -t299, t236 * t289) + mul_add(t292, -t305, t296 * t303))
+        + ((0.089159 * (t290 - t312)) + mul_add(t292, -t310, t296 * t307));
+    let t315 = (mul_add(t236, -t301, t240 * t299) + mul_add(t294, -t303, t292 * t304))
+        + ((0.089159 * (t300 - t302)) + mul_add(t294, -t307, t292 * t309));
     let t316 = ur5_shoulder_pan_joint_dot * t7;
-    let t317 = t292 + t10 * ur5_shoulder_pan_joint_dot;
-    let t318 = t294 + t12 * ur5_shoulder_pan_joint_dot;
+    let t317 = mul_add(t10, ur5_shoulder_pan_joint_dot, t292);
+    let t318 = mul_add(t12, ur5_shoulder_pan_joint_dot, t294);
     let t319 = t296 + t316;
-    let t320 = t299 + (t294 * t316 - ur5_shoulder_pan_joint_dot * t298);
-    let t321 = t301 + (ur5_shoulder_pan_joint_dot * t297 - t292 * t316);
-    let t322 = t289 + (ur5_shoulder_pan_joint_dot * t293 - ur5_shoulder_pan_joint_dot * t295);
-    let t323 = 0.13585 * (t19 * t318 - t229 * t319);
-    let t324 = 0.13585 * (t173 * t319 - t19 * t317);
-    let t325 = 0.13585 * (t229 * t317 - t173 * t318);
-    let t326 = t313 + ((0.13585 * (t19 * t321 - t229 * t322)) + (t318 * t325 - t319 * t324));
-    let t327 = t314 + ((0.13585 * (t173 * t322 - t19 * t320)) + (t319 * t323 - t317 * t325));
-    let t328 = t315 + ((0.13585 * (t229 * t320 - t173 * t321)) + (t317 * t324 - t318 * t323));
+    let t320 = t299 + mul_add(ur5_shoulder_pan_joint_dot, -t298, t294 * t316);
+    let t321 = t301 + mul_add(t292, -t316, ur5_shoulder_pan_joint_dot * t297);
+    let t322 = t289 + mul_add(ur5_shoulder_pan_joint_dot, -t295, ur5_shoulder_pan_joint_dot * t293);
+    let t323 = 0.13585 * mul_add(t229, -t319, t19 * t318);
+    let t324 = 0.13585 * mul_add(t19, -t317, t173 * t319);
+    let t325 = 0.13585 * mul_add(t173, -t318, t229 * t317);
+    let t326 = t313
+        + ((0.13585 * mul_add(t229, -t322, t19 * t321)) + mul_add(t319, -t324, t318 * t325));
+    let t327 = t314
+        + ((0.13585 * mul_add(t19, -t320, t173 * t322)) + mul_add(t317, -t325, t319 * t323));
+    let t328 = t315
+        + ((0.13585 * mul_add(t173, -t321, t229 * t320)) + mul_add(t318, -t323, t317 * t324));
     let t329 = t317 + t174;
     let t330 = t318 + t230;
     let t331 = t319 + t21;
-    let t332 = t320 + (t318 * t21 - t319 * t230);
-    let t333 = t321 + (t319 * t174 - t317 * t21);
-    let t334 = t322 + (t317 * t230 - t318 * t174);
-    let t335 = t30 * t330 - t246 * t331;
-    let t336 = t245 * t331 - t30 * t329;
-    let t337 = t246 * t329 - t245 * t330;
-    let t338 = t326 + ((t30 * t333 - t246 * t334) + (t330 * t337 - t331 * t336));
-    let t339 = t327 + ((t245 * t334 - t30 * t332) + (t331 * t335 - t329 * t337));
-    let t340 = t328 + ((t246 * t332 - t245 * t333) + (t329 * t336 - t330 * t335));
+    let t332 = t320 + mul_add(t319, -t230, t318 * t21);
+    let t333 = t321 + mul_add(t317, -t21, t319 * t174);
+    let t334 = t322 + mul_add(t318, -t174, t317 * t230);
+    let t335 = mul_add(t246, -t331, t30 * t330);
+    let t336 = mul_add(t30, -t329, t245 * t331);
+    let t337 = mul_add(t245, -t330, t246 * t329);
+    let t338 = t326 + (mul_add(t246, -t334, t30 * t333) + mul_add(t331, -t336, t330 * t337));
+    let t339 = t327 + (mul_add(t30, -t332, t245 * t334) + mul_add(t329, -t337, t331 * t335));
+    let t340 = t328 + (mul_add(t245, -t333, t246 * t332) + mul_add(t330, -t335, t329 * t336));
     let t341 = t329 + t175;
     let t342 = t29 * t341;
     let t343 = t226 * t341;
@@ -4165,535 +5834,757 @@ pub fn center_of_mass(
     let t347 = t331 + t28;
     let t348 = t170 * t347;
     let t349 = t226 * t347;
-    let t350 = t332 + (t330 * t28 - t331 * t231);
+    let t350 = t332 + mul_add(t331, -t231, t330 * t28);
     let t351 = t29 * t350;
     let t352 = t226 * t350;
-    let t353 = t333 + (t331 * t175 - t329 * t28);
+    let t353 = t333 + mul_add(t329, -t28, t331 * t175);
     let t354 = t29 * t353;
     let t355 = t170 * t353;
-    let t356 = t334 + (t329 * t231 - t330 * t175);
+    let t356 = t334 + mul_add(t330, -t175, t329 * t231);
     let t357 = t170 * t356;
     let t358 = t226 * t356;
     let t359 = 0.39225 * (t345 - t349);
     let t360 = 0.39225 * (t348 - t342);
     let t361 = 0.39225 * (t343 - t346);
-    let t362 = t338 + ((0.39225 * (t354 - t358)) + (t344 * t361 - t347 * t360));
-    let t363 = t339 + ((0.39225 * (t357 - t351)) + (t347 * t359 - t341 * t361));
-    let t364 = t340 + ((0.39225 * (t352 - t355)) + (t341 * t360 - t344 * t359));
+    let t362 = t338 + ((0.39225 * (t354 - t358)) + mul_add(t347, -t360, t344 * t361));
+    let t363 = t339 + ((0.39225 * (t357 - t351)) + mul_add(t341, -t361, t347 * t359));
+    let t364 = t340 + ((0.39225 * (t352 - t355)) + mul_add(t344, -t359, t341 * t360));
     let t365 = t341 + t176;
     let t366 = t344 + t232;
     let t367 = t347 + t32;
-    let t368 = t350 + (t344 * t32 - t347 * t232);
-    let t369 = t353 + (t347 * t176 - t341 * t32);
-    let t370 = t356 + (t341 * t232 - t344 * t176);
-    let t371 = 0.093 * (t19 * t366 - t229 * t367);
-    let t372 = 0.093 * (t173 * t367 - t19 * t365);
-    let t373 = 0.093 * (t229 * t365 - t173 * t366);
-    let t374 = t362 + ((0.093 * (t19 * t369 - t229 * t370)) + (t366 * t373 - t367 * t372));
-    let t375 = t363 + ((0.093 * (t173 * t370 - t19 * t368)) + (t367 * t371 - t365 * t373));
-    let t376 = t364 + ((0.093 * (t229 * t368 - t173 * t369)) + (t365 * t372 - t366 * t371));
+    let t368 = t350 + mul_add(t347, -t232, t344 * t32);
+    let t369 = t353 + mul_add(t341, -t32, t347 * t176);
+    let t370 = t356 + mul_add(t344, -t176, t341 * t232);
+    let t371 = 0.093 * mul_add(t229, -t367, t19 * t366);
+    let t372 = 0.093 * mul_add(t19, -t365, t173 * t367);
+    let t373 = 0.093 * mul_add(t173, -t366, t229 * t365);
+    let t374 = t362
+        + ((0.093 * mul_add(t229, -t370, t19 * t369)) + mul_add(t367, -t372, t366 * t373));
+    let t375 = t363
+        + ((0.093 * mul_add(t19, -t368, t173 * t370)) + mul_add(t365, -t373, t367 * t371));
+    let t376 = t364
+        + ((0.093 * mul_add(t173, -t369, t229 * t368)) + mul_add(t366, -t371, t365 * t372));
     let t377 = t365 + t172;
     let t378 = t366 + t228;
     let t379 = t367 + t37;
-    let t380 = t368 + (t366 * t37 - t367 * t228);
-    let t381 = t369 + (t367 * t172 - t365 * t37);
-    let t382 = t370 + (t365 * t228 - t366 * t172);
-    let t383 = 0.09465 * (t35 * t378 - t227 * t379);
-    let t384 = 0.09465 * (t171 * t379 - t35 * t377);
-    let t385 = 0.09465 * (t227 * t377 - t171 * t378);
-    let t386 = t39 * t294 - t254 * t296;
-    let t387 = t253 * t296 - t39 * t292;
-    let t388 = t254 * t292 - t253 * t294;
+    let t380 = t368 + mul_add(t367, -t228, t366 * t37);
+    let t381 = t369 + mul_add(t365, -t37, t367 * t172);
+    let t382 = t370 + mul_add(t366, -t172, t365 * t228);
+    let t383 = 0.09465 * mul_add(t227, -t379, t35 * t378);
+    let t384 = 0.09465 * mul_add(t35, -t377, t171 * t379);
+    let t385 = 0.09465 * mul_add(t171, -t378, t227 * t377);
+    let t386 = mul_add(t254, -t296, t39 * t294);
+    let t387 = mul_add(t39, -t292, t253 * t296);
+    let t388 = mul_add(t253, -t294, t254 * t292);
     let t389 = 0.15675 * (t306 - t298);
     let t390 = 0.15675 * (t297 - t308);
     let t391 = 0.15675 * (t293 - t295);
-    let t392 = ((t39 * t301 - t254 * t289) + (t294 * t388 - t296 * t387))
-        + ((0.15675 * (t311 - t291)) + (t294 * t391 - t296 * t390));
-    let t393 = ((t253 * t289 - t39 * t299) + (t296 * t386 - t292 * t388))
-        + ((0.15675 * (t290 - t312)) + (t296 * t389 - t292 * t391));
-    let t394 = ((t254 * t299 - t253 * t301) + (t292 * t387 - t294 * t386))
-        + ((0.15675 * (t300 - t302)) + (t292 * t390 - t294 * t389));
+    let t392 = (mul_add(t254, -t289, t39 * t301) + mul_add(t296, -t387, t294 * t388))
+        + ((0.15675 * (t311 - t291)) + mul_add(t296, -t390, t294 * t391));
+    let t393 = (mul_add(t39, -t299, t253 * t289) + mul_add(t292, -t388, t296 * t386))
+        + ((0.15675 * (t290 - t312)) + mul_add(t292, -t391, t296 * t389));
+    let t394 = (mul_add(t253, -t301, t254 * t299) + mul_add(t294, -t386, t292 * t387))
+        + ((0.15675 * (t300 - t302)) + mul_add(t294, -t389, t292 * t390));
     let t395 = t292 + t146;
     let t396 = t294 + t202;
     let t397 = t296 + t46;
-    let t398 = t299 + (t294 * t46 - t296 * t202);
-    let t399 = t301 + (t296 * t146 - t292 * t46);
-    let t400 = t289 + (t292 * t202 - t294 * t146);
-    let t401 = t56 * t396 - t258 * t397;
-    let t402 = t257 * t397 - t56 * t395;
-    let t403 = t258 * t395 - t257 * t396;
-    let t404 = t392 + ((t56 * t399 - t258 * t400) + (t396 * t403 - t397 * t402));
-    let t405 = t393 + ((t257 * t400 - t56 * t398) + (t397 * t401 - t395 * t403));
-    let t406 = t394 + ((t258 * t398 - t257 * t399) + (t395 * t402 - t396 * t401));
+    let t398 = t299 + mul_add(t296, -t202, t294 * t46);
+    let t399 = t301 + mul_add(t292, -t46, t296 * t146);
+    let t400 = t289 + mul_add(t294, -t146, t292 * t202);
+    let t401 = mul_add(t258, -t397, t56 * t396);
+    let t402 = mul_add(t56, -t395, t257 * t397);
+    let t403 = mul_add(t257, -t396, t258 * t395);
+    let t404 = t392 + (mul_add(t258, -t400, t56 * t399) + mul_add(t397, -t402, t396 * t403));
+    let t405 = t393 + (mul_add(t56, -t398, t257 * t400) + mul_add(t395, -t403, t397 * t401));
+    let t406 = t394 + (mul_add(t257, -t399, t258 * t398) + mul_add(t396, -t401, t395 * t402));
     let t407 = t395 + t150;
     let t408 = t396 + t206;
     let t409 = t397 + t55;
-    let t410 = t398 + (t396 * t55 - t397 * t206);
-    let t411 = t399 + (t397 * t150 - t395 * t55);
-    let t412 = t400 + (t395 * t206 - t396 * t150);
-    let t413 = -0.41 * (t53 * t408 - t210 * t409);
-    let t414 = -0.41 * (t154 * t409 - t53 * t407);
-    let t415 = -0.41 * (t210 * t407 - t154 * t408);
-    let t416 = t404 + ((-0.41 * (t53 * t411 - t210 * t412)) + (t408 * t415 - t409 * t414));
-    let t417 = t405 + ((-0.41 * (t154 * t412 - t53 * t410)) + (t409 * t413 - t407 * t415));
-    let t418 = t406 + ((-0.41 * (t210 * t410 - t154 * t411)) + (t407 * t414 - t408 * t413));
+    let t410 = t398 + mul_add(t397, -t206, t396 * t55);
+    let t411 = t399 + mul_add(t395, -t55, t397 * t150);
+    let t412 = t400 + mul_add(t396, -t150, t395 * t206);
+    let t413 = -0.41 * mul_add(t210, -t409, t53 * t408);
+    let t414 = -0.41 * mul_add(t53, -t407, t154 * t409);
+    let t415 = -0.41 * mul_add(t154, -t408, t210 * t407);
+    let t416 = t404
+        + ((-0.41 * mul_add(t210, -t412, t53 * t411)) + mul_add(t409, -t414, t408 * t415));
+    let t417 = t405
+        + ((-0.41 * mul_add(t53, -t410, t154 * t412)) + mul_add(t407, -t415, t409 * t413));
+    let t418 = t406
+        + ((-0.41 * mul_add(t154, -t411, t210 * t410)) + mul_add(t408, -t413, t407 * t414));
     let t419 = t407 + t153;
     let t420 = t408 + t209;
     let t421 = t409 + t61;
-    let t422 = t410 + (t408 * t61 - t409 * t209);
-    let t423 = t411 + (t409 * t153 - t407 * t61);
-    let t424 = t412 + (t407 * t209 - t408 * t153);
-    let t425 = t71 * t420 - t264 * t421;
-    let t426 = t263 * t421 - t71 * t419;
-    let t427 = t264 * t419 - t263 * t420;
-    let t428 = t416 + ((t71 * t423 - t264 * t424) + (t420 * t427 - t421 * t426));
-    let t429 = t417 + ((t263 * t424 - t71 * t422) + (t421 * t425 - t419 * t427));
-    let t430 = t418 + ((t264 * t422 - t263 * t423) + (t419 * t426 - t420 * t425));
+    let t422 = t410 + mul_add(t409, -t209, t408 * t61);
+    let t423 = t411 + mul_add(t407, -t61, t409 * t153);
+    let t424 = t412 + mul_add(t408, -t153, t407 * t209);
+    let t425 = mul_add(t264, -t421, t71 * t420);
+    let t426 = mul_add(t71, -t419, t263 * t421);
+    let t427 = mul_add(t263, -t420, t264 * t419);
+    let t428 = t416 + (mul_add(t264, -t424, t71 * t423) + mul_add(t421, -t426, t420 * t427));
+    let t429 = t417 + (mul_add(t71, -t422, t263 * t424) + mul_add(t419, -t427, t421 * t425));
+    let t430 = t418 + (mul_add(t263, -t423, t264 * t422) + mul_add(t420, -t425, t419 * t426));
     let t431 = t419 + t158;
     let t432 = t420 + t214;
     let t433 = t421 + t70;
-    let t434 = t422 + (t420 * t70 - t421 * t214);
-    let t435 = t423 + (t421 * t158 - t419 * t70);
-    let t436 = t424 + (t419 * t214 - t420 * t158);
-    let t437 = -0.10375 * (t69 * t432 - t213 * t433);
-    let t438 = -0.10375 * (t157 * t433 - t69 * t431);
-    let t439 = -0.10375 * (t213 * t431 - t157 * t432);
-    let t440 = t428 + ((-0.10375 * (t69 * t435 - t213 * t436)) + (t432 * t439 - t433 * t438));
-    let t441 = t429 + ((-0.10375 * (t157 * t436 - t69 * t434)) + (t433 * t437 - t431 * t439));
-    let t442 = t430 + ((-0.10375 * (t213 * t434 - t157 * t435)) + (t431 * t438 - t432 * t437));
+    let t434 = t422 + mul_add(t421, -t214, t420 * t70);
+    let t435 = t423 + mul_add(t419, -t70, t421 * t158);
+    let t436 = t424 + mul_add(t420, -t158, t419 * t214);
+    let t437 = -0.10375 * mul_add(t213, -t433, t69 * t432);
+    let t438 = -0.10375 * mul_add(t69, -t431, t157 * t433);
+    let t439 = -0.10375 * mul_add(t157, -t432, t213 * t431);
+    let t440 = t428
+        + ((-0.10375 * mul_add(t213, -t436, t69 * t435)) + mul_add(t433, -t438, t432 * t439));
+    let t441 = t429
+        + ((-0.10375 * mul_add(t69, -t434, t157 * t436)) + mul_add(t431, -t439, t433 * t437));
+    let t442 = t430
+        + ((-0.10375 * mul_add(t157, -t435, t213 * t434)) + mul_add(t432, -t437, t431 * t438));
     let t443 = t431 + t162;
     let t444 = t432 + t218;
     let t445 = t433 + t80;
-    let t446 = t434 + (t432 * t80 - t433 * t218);
-    let t447 = t435 + (t433 * t162 - t431 * t80);
-    let t448 = t436 + (t431 * t218 - t432 * t162);
-    let t449 = 0.10375 * (t78 * t444 - t219 * t445);
-    let t450 = 0.10375 * (t163 * t445 - t78 * t443);
-    let t451 = 0.10375 * (t219 * t443 - t163 * t444);
+    let t446 = t434 + mul_add(t433, -t218, t432 * t80);
+    let t447 = t435 + mul_add(t431, -t80, t433 * t162);
+    let t448 = t436 + mul_add(t432, -t162, t431 * t218);
+    let t449 = 0.10375 * mul_add(t219, -t445, t78 * t444);
+    let t450 = 0.10375 * mul_add(t78, -t443, t163 * t445);
+    let t451 = 0.10375 * mul_add(t163, -t444, t219 * t443);
     let t452 = t443 + t166;
     let t453 = t444 + t222;
     let t454 = t445 + t87;
-    let t455 = t446 + (t444 * t87 - t445 * t222);
-    let t456 = t447 + (t445 * t166 - t443 * t87);
-    let t457 = t448 + (t443 * t222 - t444 * t166);
-    let t458 = t89 * t294 - t272 * t296;
-    let t459 = t271 * t296 - t89 * t292;
-    let t460 = t272 * t292 - t271 * t294;
+    let t455 = t446 + mul_add(t445, -t222, t444 * t87);
+    let t456 = t447 + mul_add(t443, -t87, t445 * t166);
+    let t457 = t448 + mul_add(t444, -t166, t443 * t222);
+    let t458 = mul_add(t272, -t296, t89 * t294);
+    let t459 = mul_add(t89, -t292, t271 * t296);
+    let t460 = mul_add(t271, -t294, t272 * t292);
     let t461 = 0.267 * (t306 - t298);
     let t462 = 0.267 * (t297 - t308);
     let t463 = 0.267 * (t293 - t295);
-    let t464 = ((t89 * t301 - t272 * t289) + (t294 * t460 - t296 * t459))
-        + ((0.267 * (t311 - t291)) + (t294 * t463 - t296 * t462));
-    let t465 = ((t271 * t289 - t89 * t299) + (t296 * t458 - t292 * t460))
-        + ((0.267 * (t290 - t312)) + (t296 * t461 - t292 * t463));
-    let t466 = ((t272 * t299 - t271 * t301) + (t292 * t459 - t294 * t458))
-        + ((0.267 * (t300 - t302)) + (t292 * t462 - t294 * t461));
+    let t464 = (mul_add(t272, -t289, t89 * t301) + mul_add(t296, -t459, t294 * t460))
+        + ((0.267 * (t311 - t291)) + mul_add(t296, -t462, t294 * t463));
+    let t465 = (mul_add(t89, -t299, t271 * t289) + mul_add(t292, -t460, t296 * t458))
+        + ((0.267 * (t290 - t312)) + mul_add(t292, -t463, t296 * t461));
+    let t466 = (mul_add(t271, -t301, t272 * t299) + mul_add(t294, -t458, t292 * t459))
+        + ((0.267 * (t300 - t302)) + mul_add(t294, -t461, t292 * t462));
     let t467 = xarm_joint1_dot * t7;
-    let t468 = t292 + t10 * xarm_joint1_dot;
-    let t469 = t294 + t12 * xarm_joint1_dot;
+    let t468 = mul_add(t10, xarm_joint1_dot, t292);
+    let t469 = mul_add(t12, xarm_joint1_dot, t294);
     let t470 = t296 + t467;
-    let t471 = t299 + (t294 * t467 - xarm_joint1_dot * t298);
-    let t472 = t301 + (xarm_joint1_dot * t297 - t292 * t467);
-    let t473 = t289 + (xarm_joint1_dot * t293 - xarm_joint1_dot * t295);
+    let t471 = t299 + mul_add(xarm_joint1_dot, -t298, t294 * t467);
+    let t472 = t301 + mul_add(t292, -t467, xarm_joint1_dot * t297);
+    let t473 = t289 + mul_add(xarm_joint1_dot, -t295, xarm_joint1_dot * t293);
     let t474 = t468 + t123;
     let t475 = t469 + t179;
     let t476 = t470 + t96;
-    let t477 = t471 + (t469 * t96 - t470 * t179);
-    let t478 = t472 + (t470 * t123 - t468 * t96);
-    let t479 = t473 + (t468 * t179 - t469 * t123);
-    let t480 = -0.293 * (t94 * t475 - t181 * t476);
-    let t481 = -0.293 * (t125 * t476 - t94 * t474);
-    let t482 = -0.293 * (t181 * t474 - t125 * t475);
-    let t483 = t464 + ((-0.293 * (t94 * t478 - t181 * t479)) + (t475 * t482 - t476 * t481));
-    let t484 = t465 + ((-0.293 * (t125 * t479 - t94 * t477)) + (t476 * t480 - t474 * t482));
-    let t485 = t466 + ((-0.293 * (t181 * t477 - t125 * t478)) + (t474 * t481 - t475 * t480));
+    let t477 = t471 + mul_add(t470, -t179, t469 * t96);
+    let t478 = t472 + mul_add(t468, -t96, t470 * t123);
+    let t479 = t473 + mul_add(t469, -t123, t468 * t179);
+    let t480 = -0.293 * mul_add(t181, -t476, t94 * t475);
+    let t481 = -0.293 * mul_add(t94, -t474, t125 * t476);
+    let t482 = -0.293 * mul_add(t125, -t475, t181 * t474);
+    let t483 = t464
+        + ((-0.293 * mul_add(t181, -t479, t94 * t478)) + mul_add(t476, -t481, t475 * t482));
+    let t484 = t465
+        + ((-0.293 * mul_add(t94, -t477, t125 * t479)) + mul_add(t474, -t482, t476 * t480));
+    let t485 = t466
+        + ((-0.293 * mul_add(t125, -t478, t181 * t477)) + mul_add(t475, -t480, t474 * t481));
     let t486 = t474 + t127;
     let t487 = t475 + t183;
     let t488 = t476 + t100;
-    let t489 = t477 + (t475 * t100 - t476 * t183);
-    let t490 = t478 + (t476 * t127 - t474 * t100);
-    let t491 = t479 + (t474 * t183 - t475 * t127);
-    let t492 = 0.0525 * (t97 * t487 - t188 * t488);
-    let t493 = 0.0525 * (t132 * t488 - t97 * t486);
-    let t494 = 0.0525 * (t188 * t486 - t132 * t487);
-    let t495 = t483 + ((0.0525 * (t97 * t490 - t188 * t491)) + (t487 * t494 - t488 * t493));
-    let t496 = t484 + ((0.0525 * (t132 * t491 - t97 * t489)) + (t488 * t492 - t486 * t494));
-    let t497 = t485 + ((0.0525 * (t188 * t489 - t132 * t490)) + (t486 * t493 - t487 * t492));
+    let t489 = t477 + mul_add(t476, -t183, t475 * t100);
+    let t490 = t478 + mul_add(t474, -t100, t476 * t127);
+    let t491 = t479 + mul_add(t475, -t127, t474 * t183);
+    let t492 = 0.0525 * mul_add(t188, -t488, t97 * t487);
+    let t493 = 0.0525 * mul_add(t97, -t486, t132 * t488);
+    let t494 = 0.0525 * mul_add(t132, -t487, t188 * t486);
+    let t495 = t483
+        + ((0.0525 * mul_add(t188, -t491, t97 * t490)) + mul_add(t488, -t493, t487 * t494));
+    let t496 = t484
+        + ((0.0525 * mul_add(t97, -t489, t132 * t491)) + mul_add(t486, -t494, t488 * t492));
+    let t497 = t485
+        + ((0.0525 * mul_add(t132, -t490, t188 * t489)) + mul_add(t487, -t492, t486 * t493));
     let t498 = t486 + t131;
     let t499 = t487 + t187;
     let t500 = t488 + t105;
-    let t501 = t489 + (t487 * t105 - t488 * t187);
-    let t502 = t490 + (t488 * t131 - t486 * t105);
-    let t503 = t491 + (t486 * t187 - t487 * t131);
-    let t504 = t111 * t499 - t280 * t500;
-    let t505 = t279 * t500 - t111 * t498;
-    let t506 = t280 * t498 - t279 * t499;
-    let t507 = t495 + ((t111 * t502 - t280 * t503) + (t499 * t506 - t500 * t505));
-    let t508 = t496 + ((t279 * t503 - t111 * t501) + (t500 * t504 - t498 * t506));
-    let t509 = t497 + ((t280 * t501 - t279 * t502) + (t498 * t505 - t499 * t504));
+    let t501 = t489 + mul_add(t488, -t187, t487 * t105);
+    let t502 = t490 + mul_add(t486, -t105, t488 * t131);
+    let t503 = t491 + mul_add(t487, -t131, t486 * t187);
+    let t504 = mul_add(t280, -t500, t111 * t499);
+    let t505 = mul_add(t111, -t498, t279 * t500);
+    let t506 = mul_add(t279, -t499, t280 * t498);
+    let t507 = t495 + (mul_add(t280, -t503, t111 * t502) + mul_add(t500, -t505, t499 * t506));
+    let t508 = t496 + (mul_add(t111, -t501, t279 * t503) + mul_add(t498, -t506, t500 * t504));
+    let t509 = t497 + (mul_add(t279, -t502, t280 * t501) + mul_add(t499, -t504, t498 * t505));
     let t510 = t498 + t135;
     let t511 = t499 + t191;
     let t512 = t500 + t110;
-    let t513 = t501 + (t499 * t110 - t500 * t191);
-    let t514 = t502 + (t500 * t135 - t498 * t110);
-    let t515 = t503 + (t498 * t191 - t499 * t135);
+    let t513 = t501 + mul_add(t500, -t191, t499 * t110);
+    let t514 = t502 + mul_add(t498, -t110, t500 * t135);
+    let t515 = t503 + mul_add(t499, -t135, t498 * t191);
     let t516 = t510 + t139;
     let t517 = t511 + t195;
     let t518 = t512 + t116;
-    let t519 = t513 + (t511 * t116 - t512 * t195);
-    let t520 = t514 + (t512 * t139 - t510 * t116);
-    let t521 = t515 + (t510 * t195 - t511 * t139);
-    let t522 = t119 * t517 - t284 * t518;
-    let t523 = t283 * t518 - t119 * t516;
-    let t524 = t284 * t516 - t283 * t517;
+    let t519 = t513 + mul_add(t512, -t195, t511 * t116);
+    let t520 = t514 + mul_add(t510, -t116, t512 * t139);
+    let t521 = t515 + mul_add(t511, -t139, t510 * t195);
+    let t522 = mul_add(t284, -t518, t119 * t517);
+    let t523 = mul_add(t119, -t516, t283 * t518);
+    let t524 = mul_add(t283, -t517, t284 * t516);
     let t525 = t516 + t143;
     let t526 = t517 + t199;
     let t527 = t518 + t118;
-    let t528 = t519 + (t517 * t118 - t518 * t199);
-    let t529 = t520 + (t518 * t143 - t516 * t118);
-    let t530 = t521 + (t516 * t199 - t517 * t143);
-    let t531 = 8.393 * (0.28 * t168 + t243);
-    let t532 = 3.7 * t241 + t531;
-    let t533 = 8.393 * (0.28 * t224 + t244);
-    let t534 = 3.7 * t242 + t533;
-    let t535 = 8.393 * (0.28 * t26 + t27);
-    let t536 = 3.7 * t20 + t535;
-    let t537 = 0.28 * (t26 * t330 - t224 * t331);
-    let t538 = 0.28 * (t168 * t331 - t26 * t329);
-    let t539 = 0.28 * (t224 * t329 - t168 * t330);
+    let t528 = t519 + mul_add(t518, -t199, t517 * t118);
+    let t529 = t520 + mul_add(t516, -t118, t518 * t143);
+    let t530 = t521 + mul_add(t517, -t143, t516 * t199);
+    let t531 = 8.393 * mul_add(0.28, t168, t243);
+    let t532 = mul_add(3.7, t241, t531);
+    let t533 = 8.393 * mul_add(0.28, t224, t244);
+    let t534 = mul_add(3.7, t242, t533);
+    let t535 = 8.393 * mul_add(0.28, t26, t27);
+    let t536 = mul_add(3.7, t20, t535);
+    let t537 = 0.28 * mul_add(t224, -t331, t26 * t330);
+    let t538 = 0.28 * mul_add(t26, -t329, t168 * t331);
+    let t539 = 0.28 * mul_add(t168, -t330, t224 * t329);
     let t540 = 0.25 * (t345 - t349);
     let t541 = 0.25 * (t348 - t342);
     let t542 = 0.25 * (t343 - t346);
     let t543 = 1.219 * t249;
-    let t544 = 2.275 * (0.25 * t170 + t247) + t543;
+    let t544 = mul_add(2.275, mul_add(0.25, t170, t247), t543);
     let t545 = 1.219 * t250;
-    let t546 = 2.275 * (0.25 * t226 + t248) + t545;
+    let t546 = mul_add(2.275, mul_add(0.25, t226, t248), t545);
     let t547 = 1.219 * t36;
-    let t548 = 2.275 * (0.25 * t29 + t31) + t547;
-    let t549 = 1.219 * t251 + 0.1879 * (0.09465 * t171 + t251);
-    let t550 = 1.219 * t252 + 0.1879 * (0.09465 * t227 + t252);
-    let t551 = 1.219 * t38 + 0.1879 * (0.09465 * t35 + t38);
-    let t552 = -0.0605 * t145 - 0.002 * t148;
-    let t553 = -0.0605 * t201 - 0.002 * t204;
-    let t554 = -0.002 * t44 - 0.0605 * t45;
-    let t555 = t396 * t554 - t397 * t553;
-    let t556 = t397 * t552 - t395 * t554;
-    let t557 = t395 * t553 - t396 * t552;
-    let t558 = -0.01 * t149 - 0.2065 * t154;
-    let t559 = -0.01 * t205 - 0.2065 * t210;
-    let t560 = -0.2065 * t53 - 0.01 * t54;
+    let t548 = mul_add(2.275, mul_add(0.25, t29, t31), t547);
+    let t549 = mul_add(0.1879, mul_add(0.09465, t171, t251), 1.219 * t251);
+    let t550 = mul_add(0.1879, mul_add(0.09465, t227, t252), 1.219 * t252);
+    let t551 = mul_add(0.1879, mul_add(0.09465, t35, t38), 1.219 * t38);
+    let t552 = mul_add(0.002, -t148, -0.0605 * t145);
+    let t553 = mul_add(0.002, -t204, -0.0605 * t201);
+    let t554 = mul_add(0.0605, -t45, -0.002 * t44);
+    let t555 = mul_add(t397, -t553, t396 * t554);
+    let t556 = mul_add(t395, -t554, t397 * t552);
+    let t557 = mul_add(t396, -t552, t395 * t553);
+    let t558 = mul_add(0.2065, -t154, -0.01 * t149);
+    let t559 = mul_add(0.2065, -t210, -0.01 * t205);
+    let t560 = mul_add(0.01, -t54, -0.2065 * t53);
     let t561 = 0.99 * (t259 + t558);
-    let t562 = 0.7477 * (t255 + t552) + t561;
+    let t562 = mul_add(0.7477, t255 + t552, t561);
     let t563 = 0.99 * (t260 + t559);
-    let t564 = 0.7477 * (t256 + t553) + t563;
+    let t564 = mul_add(0.7477, t256 + t553, t563);
     let t565 = 0.99 * (t57 + t560);
-    let t566 = 0.7477 * (t47 + t554) + t565;
-    let t567 = t408 * t560 - t409 * t559;
-    let t568 = t409 * t558 - t407 * t560;
-    let t569 = t407 * t559 - t408 * t558;
-    let t570 = -0.0086 * t152 + 0.081 * t156;
-    let t571 = -0.0086 * t208 + 0.081 * t212;
-    let t572 = 0.081 * t59 - 0.0086 * t60;
-    let t573 = t420 * t572 - t421 * t571;
-    let t574 = t421 * t570 - t419 * t572;
-    let t575 = t419 * t571 - t420 * t570;
-    let t576 = -0.0541932613 * t157 + 0.0028848942 * t160;
-    let t577 = -0.0541932613 * t213 + 0.0028848942 * t216;
-    let t578 = 0.0028848942 * t68 - 0.0541932613 * t69;
+    let t566 = mul_add(0.7477, t47 + t554, t565);
+    let t567 = mul_add(t409, -t559, t408 * t560);
+    let t568 = mul_add(t407, -t560, t409 * t558);
+    let t569 = mul_add(t408, -t558, t407 * t559);
+    let t570 = mul_add(0.081, t156, -0.0086 * t152);
+    let t571 = mul_add(0.081, t212, -0.0086 * t208);
+    let t572 = mul_add(0.0086, -t60, 0.081 * t59);
+    let t573 = mul_add(t421, -t571, t420 * t572);
+    let t574 = mul_add(t419, -t572, t421 * t570);
+    let t575 = mul_add(t420, -t570, t419 * t571);
+    let t576 = mul_add(0.0028848942, t160, -0.0541932613 * t157);
+    let t577 = mul_add(0.0028848942, t216, -0.0541932613 * t213);
+    let t578 = mul_add(0.0541932613, -t69, 0.0028848942 * t68);
     let t579 = 0.463 * (t265 + t576);
-    let t580 = 0.6763 * (t261 + t570) + t579;
+    let t580 = mul_add(0.6763, t261 + t570, t579);
     let t581 = 0.463 * (t266 + t577);
-    let t582 = 0.6763 * (t262 + t571) + t581;
+    let t582 = mul_add(0.6763, t262 + t571, t581);
     let t583 = 0.463 * (t72 + t578);
-    let t584 = 0.6763 * (t62 + t572) + t583;
-    let t585 = t432 * t578 - t433 * t577;
-    let t586 = t433 * t576 - t431 * t578;
-    let t587 = t431 * t577 - t432 * t576;
-    let t588 = -0.0028562765 * t161 + 0.0497208855 * t163;
-    let t589 = -0.0028562765 * t217 + 0.0497208855 * t219;
-    let t590 = 0.0497208855 * t78 - 0.0028562765 * t79;
-    let t591 = t444 * t590 - t445 * t589;
-    let t592 = t445 * t588 - t443 * t590;
-    let t593 = t443 * t589 - t444 * t588;
-    let t594 = -0.06311563363782884 * t165
-        - 0.00000000000000000010526234684325286 * (t83 * t164 + t85 * t163
-                - c_jaco_j2s6s200_joint_6 * t161)
-        - 0.00009708737864078158 * (t82 * t164 + t84 * t163 - s_jaco_j2s6s200_joint_6 * t161);
-    let t595 = -0.06311563363782884 * t221
-        - 0.00000000000000000010526234684325286 * (t83 * t220 + t85 * t219
-                - c_jaco_j2s6s200_joint_6 * t217)
-        - 0.00009708737864078158 * (t82 * t220 + t84 * t219 - s_jaco_j2s6s200_joint_6 * t217);
-    let t596 = -0.00009708737864078158 * (t77 * t82 + t78 * t84 - t79 * s_jaco_j2s6s200_joint_6)
-        - 0.00000000000000000010526234684325286 * (t77 * t83 + t78 * t85
-                - t79 * c_jaco_j2s6s200_joint_6)
-        - 0.06311563363782884 * t86;
+    let t584 = mul_add(0.6763, t62 + t572, t583);
+    let t585 = mul_add(t433, -t577, t432 * t578);
+    let t586 = mul_add(t431, -t578, t433 * t576);
+    let t587 = mul_add(t432, -t576, t431 * t577);
+    let t588 = mul_add(0.0497208855, t163, -0.0028562765 * t161);
+    let t589 = mul_add(0.0497208855, t219, -0.0028562765 * t217);
+    let t590 = mul_add(0.0028562765, -t79, 0.0497208855 * t78);
+    let t591 = mul_add(t445, -t589, t444 * t590);
+    let t592 = mul_add(t443, -t590, t445 * t588);
+    let t593 = mul_add(t444, -t588, t443 * t589);
+    let t594 = mul_add(
+        0.00009708737864078158,
+        -mul_add(s_jaco_j2s6s200_joint_6, -t161, mul_add(t84, t163, t82 * t164)),
+        mul_add(
+            0.00000000000000000010526234684325286,
+            -mul_add(c_jaco_j2s6s200_joint_6, -t161, mul_add(t85, t163, t83 * t164)),
+            -0.06311563363782884 * t165,
+        ),
+    );
+    let t595 = mul_add(
+        0.00009708737864078158,
+        -mul_add(s_jaco_j2s6s200_joint_6, -t217, mul_add(t84, t219, t82 * t220)),
+        mul_add(
+            0.00000000000000000010526234684325286,
+            -mul_add(c_jaco_j2s6s200_joint_6, -t217, mul_add(t85, t219, t83 * t220)),
+            -0.06311563363782884 * t221,
+        ),
+    );
+    let t596 = mul_add(
+        0.06311563363782884,
+        -t86,
+        mul_add(
+            0.00000000000000000010526234684325286,
+            -mul_add(t79, -c_jaco_j2s6s200_joint_6, mul_add(t78, t85, t77 * t83)),
+            -0.00009708737864078158 * mul_add(
+                t79,
+                -s_jaco_j2s6s200_joint_6,
+                mul_add(t78, t84, t77 * t82),
+            ),
+        ),
+    );
     let t597 = 1.03 * (t269 + t594);
-    let t598 = 0.463 * (t267 + t588) + t597;
+    let t598 = mul_add(0.463, t267 + t588, t597);
     let t599 = 1.03 * (t270 + t595);
-    let t600 = 0.463 * (t268 + t589) + t599;
+    let t600 = mul_add(0.463, t268 + t589, t599);
     let t601 = 1.03 * (t88 + t596);
-    let t602 = 0.463 * (t81 + t590) + t601;
-    let t603 = t453 * t596 - t454 * t595;
-    let t604 = t454 * t594 - t452 * t596;
-    let t605 = t452 * t595 - t453 * t594;
-    let t606 = -0.01233 * t10 + 0.02905 * t121 - 0.0002 * t124;
-    let t607 = -0.01233 * t12 + 0.02905 * t177 - 0.0002 * t180;
-    let t608 = -0.01233 * t13 - 0.0002 * t90 + 0.02905 * t91;
+    let t602 = mul_add(0.463, t81 + t590, t601);
+    let t603 = mul_add(t454, -t595, t453 * t596);
+    let t604 = mul_add(t452, -t596, t454 * t594);
+    let t605 = mul_add(t453, -t594, t452 * t595);
+    let t606 = mul_add(0.0002, -t124, mul_add(0.02905, t121, -0.01233 * t10));
+    let t607 = mul_add(0.0002, -t180, mul_add(0.02905, t177, -0.01233 * t12));
+    let t608 = mul_add(0.02905, t91, mul_add(0.0002, -t90, -0.01233 * t13));
     let t609 = 2.382 * (t273 + t606);
     let t610 = 2.382 * (t274 + t607);
     let t611 = 2.382 * (t92 + t608);
-    let t612 = t469 * t608 - t470 * t607;
-    let t613 = t470 * t606 - t468 * t608;
-    let t614 = t468 * t607 - t469 * t606;
-    let t615 = 0.01735 * t122 - 0.12856 * t125 + 0.00022 * t128;
-    let t616 = 0.01735 * t178 - 0.12856 * t181 + 0.00022 * t184;
-    let t617 = 0.00022 * t93 - 0.12856 * t94 + 0.01735 * t95;
-    let t618 = t475 * t617 - t476 * t616;
-    let t619 = t476 * t615 - t474 * t617;
-    let t620 = t474 * t616 - t475 * t615;
-    let t621 = -0.00768 * t126 - 0.02463 * t129 + 0.0466 * t132;
-    let t622 = -0.00768 * t182 - 0.02463 * t185 + 0.0466 * t188;
-    let t623 = 0.0466 * t97 - 0.02463 * t98 - 0.00768 * t99;
+    let t612 = mul_add(t470, -t607, t469 * t608);
+    let t613 = mul_add(t468, -t608, t470 * t606);
+    let t614 = mul_add(t469, -t606, t468 * t607);
+    let t615 = mul_add(0.00022, t128, mul_add(0.12856, -t125, 0.01735 * t122));
+    let t616 = mul_add(0.00022, t184, mul_add(0.12856, -t181, 0.01735 * t178));
+    let t617 = mul_add(0.01735, t95, mul_add(0.12856, -t94, 0.00022 * t93));
+    let t618 = mul_add(t476, -t616, t475 * t617);
+    let t619 = mul_add(t474, -t617, t476 * t615);
+    let t620 = mul_add(t475, -t615, t474 * t616);
+    let t621 = mul_add(0.0466, t132, mul_add(0.02463, -t129, -0.00768 * t126));
+    let t622 = mul_add(0.0466, t188, mul_add(0.02463, -t185, -0.00768 * t182));
+    let t623 = mul_add(0.00768, -t99, mul_add(0.02463, -t98, 0.0466 * t97));
     let t624 = 1.6383 * (t275 + t621);
-    let t625 = 1.869 * (t273 + t615) + t624;
+    let t625 = mul_add(1.869, t273 + t615, t624);
     let t626 = 1.6383 * (t276 + t622);
-    let t627 = 1.869 * (t274 + t616) + t626;
+    let t627 = mul_add(1.869, t274 + t616, t626);
     let t628 = 1.6383 * (t101 + t623);
-    let t629 = 1.869 * (t92 + t617) + t628;
-    let t630 = t487 * t623 - t488 * t622;
-    let t631 = t488 * t621 - t486 * t623;
-    let t632 = t486 * t622 - t487 * t621;
-    let t633 = 0.012 * t130 - 0.11575 * t133 + 0.07047 * t136;
-    let t634 = 0.012 * t186 - 0.11575 * t189 + 0.07047 * t192;
-    let t635 = 0.07047 * t102 - 0.11575 * t103 + 0.012 * t104;
-    let t636 = t499 * t635 - t500 * t634;
-    let t637 = t500 * t633 - t498 * t635;
-    let t638 = t498 * t634 - t499 * t633;
-    let t639 = -0.026 * t134 + 0.01604 * t137 - 0.00032 * t140;
-    let t640 = -0.026 * t190 + 0.01604 * t193 - 0.00032 * t196;
-    let t641 = -0.00032 * t107 + 0.01604 * t108 - 0.026 * t109;
+    let t629 = mul_add(1.869, t92 + t617, t628);
+    let t630 = mul_add(t488, -t622, t487 * t623);
+    let t631 = mul_add(t486, -t623, t488 * t621);
+    let t632 = mul_add(t487, -t621, t486 * t622);
+    let t633 = mul_add(0.07047, t136, mul_add(0.11575, -t133, 0.012 * t130));
+    let t634 = mul_add(0.07047, t192, mul_add(0.11575, -t189, 0.012 * t186));
+    let t635 = mul_add(0.012, t104, mul_add(0.11575, -t103, 0.07047 * t102));
+    let t636 = mul_add(t500, -t634, t499 * t635);
+    let t637 = mul_add(t498, -t635, t500 * t633);
+    let t638 = mul_add(t499, -t633, t498 * t634);
+    let t639 = mul_add(0.00032, -t140, mul_add(0.01604, t137, -0.026 * t134));
+    let t640 = mul_add(0.00032, -t196, mul_add(0.01604, t193, -0.026 * t190));
+    let t641 = mul_add(0.026, -t109, mul_add(0.01604, t108, -0.00032 * t107));
     let t642 = 1.3203 * (t281 + t639);
-    let t643 = 1.7269 * (t277 + t633) + t642;
+    let t643 = mul_add(1.7269, t277 + t633, t642);
     let t644 = 1.3203 * (t282 + t640);
-    let t645 = 1.7269 * (t278 + t634) + t644;
+    let t645 = mul_add(1.7269, t278 + t634, t644);
     let t646 = 1.3203 * (t112 + t641);
-    let t647 = 1.7269 * (t106 + t635) + t646;
-    let t648 = t511 * t641 - t512 * t640;
-    let t649 = t512 * t639 - t510 * t641;
-    let t650 = t510 * t640 - t511 * t639;
-    let t651 = 0.02141 * t138 + 0.03278 * t141 + 0.06469 * t144;
-    let t652 = 0.02141 * t194 + 0.03278 * t197 + 0.06469 * t200;
-    let t653 = 0.06469 * t113 + 0.03278 * t114 + 0.02141 * t115;
-    let t654 = t517 * t653 - t518 * t652;
-    let t655 = t518 * t651 - t516 * t653;
-    let t656 = t516 * t652 - t517 * t651;
-    let t657 = -0.01098 * t142
-        - 0.00677 * (-s_xarm_joint7 * t144 - 0.000003673205103346574 * c_xarm_joint7 * t141
-                - 0.9999999999932537 * c_xarm_joint7 * t138);
-    let t658 = -0.01098 * t198
-        - 0.00677 * (-s_xarm_joint7 * t200 - 0.000003673205103346574 * c_xarm_joint7 * t197
-                - 0.9999999999932537 * c_xarm_joint7 * t194);
-    let t659 = -0.00677 * (-t113 * s_xarm_joint7 - 0.000003673205103346574 * t114 * c_xarm_joint7
-            - 0.9999999999932537 * t115 * c_xarm_joint7)
-        - 0.01098 * t117;
+    let t647 = mul_add(1.7269, t106 + t635, t646);
+    let t648 = mul_add(t512, -t640, t511 * t641);
+    let t649 = mul_add(t510, -t641, t512 * t639);
+    let t650 = mul_add(t511, -t639, t510 * t640);
+    let t651 = mul_add(0.06469, t144, mul_add(0.03278, t141, 0.02141 * t138));
+    let t652 = mul_add(0.06469, t200, mul_add(0.03278, t197, 0.02141 * t194));
+    let t653 = mul_add(0.02141, t115, mul_add(0.03278, t114, 0.06469 * t113));
+    let t654 = mul_add(t518, -t652, t517 * t653);
+    let t655 = mul_add(t516, -t653, t518 * t651);
+    let t656 = mul_add(t517, -t651, t516 * t652);
+    let t657 = mul_add(
+        0.00677,
+        -mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t138,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t141, -s_xarm_joint7 * t144),
+        ),
+        -0.01098 * t142,
+    );
+    let t658 = mul_add(
+        0.00677,
+        -mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t194,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t197, -s_xarm_joint7 * t200),
+        ),
+        -0.01098 * t198,
+    );
+    let t659 = mul_add(
+        0.01098,
+        -t117,
+        -0.00677 * mul_add(
+            0.9999999999932537 * t115,
+            -c_xarm_joint7,
+            mul_add(0.000003673205103346574 * t114, -c_xarm_joint7, -t113 * s_xarm_joint7),
+        ),
+    );
     let t660 = 0.17 * (t285 + t657);
-    let t661 = 1.325 * (t281 + t651) + t660;
+    let t661 = mul_add(1.325, t281 + t651, t660);
     let t662 = 0.17 * (t286 + t658);
-    let t663 = 1.325 * (t282 + t652) + t662;
+    let t663 = mul_add(1.325, t282 + t652, t662);
     let t664 = 0.17 * (t120 + t659);
-    let t665 = 1.325 * (t112 + t653) + t664;
-    let t666 = t526 * t659 - t527 * t658;
-    let t667 = t527 * t657 - t525 * t659;
-    com_bias[2] = 0.0023159116563075937 * (3.7 * t315
-            + 0.1879 * (t376
-                    + ((0.09465 * (t227 * t380 - t171 * t381)) + (t377 * t384 - t378 * t383)))
-            + 8.393 * (t328 + ((0.28 * (t224 * t332 - t168 * t333)) + (t329 * t538 - t330 * t537)))
-            + 2.275 * (t340 + ((0.25 * (t352 - t355)) + (t341 * t541 - t344 * t540)))
-            + 0.7477 * (t394 + ((t398 * t553 - t399 * t552) + (t395 * t556 - t396 * t555)))
-            + 0.99 * (t406 + ((t410 * t559 - t411 * t558) + (t407 * t568 - t408 * t567)))
-            + 0.6763 * (t418 + ((t422 * t571 - t423 * t570) + (t419 * t574 - t420 * t573)))
-            + 1.03 * ((t442
-                        + ((0.10375 * (t219 * t446 - t163 * t447)) + (t443 * t450 - t444 * t449)))
-                    + ((t455 * t595 - t456 * t594) + (t452 * t604 - t453 * t603)))
-            + 2.382 * (t466 + ((t471 * t607 - t472 * t606) + (t468 * t613 - t469 * t612)))
-            + 1.869 * (t466 + ((t477 * t616 - t478 * t615) + (t474 * t619 - t475 * t618)))
-            + 1.6383 * (t485 + ((t489 * t622 - t490 * t621) + (t486 * t631 - t487 * t630)))
-            + 1.7269 * (t497 + ((t501 * t634 - t502 * t633) + (t498 * t637 - t499 * t636)))
-            + 1.3203 * (t509 + ((t513 * t640 - t514 * t639) + (t510 * t649 - t511 * t648)))
-            + 1.325 * (t509 + ((t519 * t652 - t520 * t651) + (t516 * t655 - t517 * t654)))
-            + 0.17 * ((t509 + ((t284 * t519 - t283 * t520) + (t516 * t523 - t517 * t522)))
-                    + ((t528 * t658 - t529 * t657) + (t525 * t667 - t526 * t666)))
-            + 1.219 * (t364 + t376)
-            + 0.463 * ((t430 + ((t434 * t577 - t435 * t576) + (t431 * t586 - t432 * t585)))
-                    + (t442 + ((t446 * t589 - t447 * t588) + (t443 * t592 - t444 * t591)))));
-    let t668 = t525 * t658 - t526 * t657;
-    com_bias[0] = 0.0023159116563075937 * (3.7 * t313
-            + 0.1879 * (t374
-                    + ((0.09465 * (t35 * t381 - t227 * t382)) + (t378 * t385 - t379 * t384)))
-            + 8.393 * (t326 + ((0.28 * (t26 * t333 - t224 * t334)) + (t330 * t539 - t331 * t538)))
-            + 2.275 * (t338 + ((0.25 * (t354 - t358)) + (t344 * t542 - t347 * t541)))
-            + 0.7477 * (t392 + ((t399 * t554 - t400 * t553) + (t396 * t557 - t397 * t556)))
-            + 0.99 * (t404 + ((t411 * t560 - t412 * t559) + (t408 * t569 - t409 * t568)))
-            + 0.6763 * (t416 + ((t423 * t572 - t424 * t571) + (t420 * t575 - t421 * t574)))
-            + 1.03 * ((t440 + ((0.10375 * (t78 * t447 - t219 * t448)) + (t444 * t451 - t445 * t450)))
-                    + ((t456 * t596 - t457 * t595) + (t453 * t605 - t454 * t604)))
-            + 2.382 * (t464 + ((t472 * t608 - t473 * t607) + (t469 * t614 - t470 * t613)))
-            + 1.869 * (t464 + ((t478 * t617 - t479 * t616) + (t475 * t620 - t476 * t619)))
-            + 1.6383 * (t483 + ((t490 * t623 - t491 * t622) + (t487 * t632 - t488 * t631)))
-            + 1.7269 * (t495 + ((t502 * t635 - t503 * t634) + (t499 * t638 - t500 * t637)))
-            + 1.3203 * (t507 + ((t514 * t641 - t515 * t640) + (t511 * t650 - t512 * t649)))
-            + 1.325 * (t507 + ((t520 * t653 - t521 * t652) + (t517 * t656 - t518 * t655)))
-            + 0.17 * ((t507 + ((t119 * t520 - t284 * t521) + (t517 * t524 - t518 * t523)))
-                    + ((t529 * t659 - t530 * t658) + (t526 * t668 - t527 * t667)))
-            + 1.219 * (t362 + t374)
-            + 0.463 * ((t428 + ((t435 * t578 - t436 * t577) + (t432 * t587 - t433 * t586)))
-                    + (t440 + ((t447 * t590 - t448 * t589) + (t444 * t593 - t445 * t592)))));
-    com_bias[1] = 0.0023159116563075937 * (3.7 * t314
-            + 0.1879 * (t375
-                    + ((0.09465 * (t171 * t382 - t35 * t380)) + (t379 * t383 - t377 * t385)))
-            + 8.393 * (t327 + ((0.28 * (t168 * t334 - t26 * t332)) + (t331 * t537 - t329 * t539)))
-            + 2.275 * (t339 + ((0.25 * (t357 - t351)) + (t347 * t540 - t341 * t542)))
-            + 0.7477 * (t393 + ((t400 * t552 - t398 * t554) + (t397 * t555 - t395 * t557)))
-            + 0.99 * (t405 + ((t412 * t558 - t410 * t560) + (t409 * t567 - t407 * t569)))
-            + 0.6763 * (t417 + ((t424 * t570 - t422 * t572) + (t421 * t573 - t419 * t575)))
-            + 1.03 * ((t441 + ((0.10375 * (t163 * t448 - t78 * t446)) + (t445 * t449 - t443 * t451)))
-                    + ((t457 * t594 - t455 * t596) + (t454 * t603 - t452 * t605)))
-            + 2.382 * (t465 + ((t473 * t606 - t471 * t608) + (t470 * t612 - t468 * t614)))
-            + 1.869 * (t465 + ((t479 * t615 - t477 * t617) + (t476 * t618 - t474 * t620)))
-            + 1.6383 * (t484 + ((t491 * t621 - t489 * t623) + (t488 * t630 - t486 * t632)))
-            + 1.7269 * (t496 + ((t503 * t633 - t501 * t635) + (t500 * t636 - t498 * t638)))
-            + 1.3203 * (t508 + ((t515 * t639 - t513 * t641) + (t512 * t648 - t510 * t650)))
-            + 1.325 * (t508 + ((t521 * t651 - t519 * t653) + (t518 * t654 - t516 * t656)))
-            + 0.17 * ((t508 + ((t283 * t521 - t119 * t519) + (t518 * t522 - t516 * t524)))
-                    + ((t530 * t657 - t528 * t659) + (t527 * t666 - t525 * t668)))
-            + 1.219 * (t363 + t375)
-            + 0.463 * ((t429 + ((t436 * t576 - t434 * t578) + (t433 * t585 - t431 * t587)))
-                    + (t441 + ((t448 * t588 - t446 * t590) + (t445 * t591 - t443 * t593)))));
-    let t669 = 400.0 * x + t609 + t661 + t549 + t598 + t643 + t544 + t580 + t625 + t532 + t562;
+    let t665 = mul_add(1.325, t112 + t653, t664);
+    let t666 = mul_add(t527, -t658, t526 * t659);
+    let t667 = mul_add(t525, -t659, t527 * t657);
+    com_bias[2] = 0.0023159116563075937 * (mul_add(
+            2.275,
+            t340 + ((0.25 * (t352 - t355)) + mul_add(t344, -t540, t341 * t541)),
+            mul_add(
+                8.393,
+                t328
+                    + ((0.28 * mul_add(t168, -t333, t224 * t332))
+                            + mul_add(t330, -t537, t329 * t538)),
+                mul_add(
+                    0.1879,
+                    t376
+                        + ((0.09465 * mul_add(t171, -t381, t227 * t380))
+                                + mul_add(t378, -t383, t377 * t384)),
+                    3.7 * t315,
+                ),
+            ),
+        )
+            + mul_add(
+                1.03,
+                (t442
+                        + ((0.10375 * mul_add(t163, -t447, t219 * t446))
+                                + mul_add(t444, -t449, t443 * t450)))
+                    + (mul_add(t456, -t594, t455 * t595) + mul_add(t453, -t603, t452 * t604)),
+                mul_add(
+                    0.6763,
+                    t418 + (mul_add(t423, -t570, t422 * t571) + mul_add(t420, -t573, t419 * t574)),
+                    mul_add(
+                        0.99,
+                        t406
+                            + (mul_add(t411, -t558, t410 * t559)
+                                    + mul_add(t408, -t567, t407 * t568)),
+                        0.7477 * (t394
+                                + (mul_add(t399, -t552, t398 * t553)
+                                        + mul_add(t396, -t555, t395 * t556))),
+                    ),
+                ),
+            )
+            + mul_add(
+                1.7269,
+                t497 + (mul_add(t502, -t633, t501 * t634) + mul_add(t499, -t636, t498 * t637)),
+                mul_add(
+                    1.6383,
+                    t485 + (mul_add(t490, -t621, t489 * t622) + mul_add(t487, -t630, t486 * t631)),
+                    mul_add(
+                        1.869,
+                        t466
+                            + (mul_add(t478, -t615, t477 * t616)
+                                    + mul_add(t475, -t618, t474 * t619)),
+                        2.382 * (t466
+                                + (mul_add(t472, -t606, t471 * t607)
+                                        + mul_add(t469, -t612, t468 * t613))),
+                    ),
+                ),
+            )
+            + mul_add(
+                1.219,
+                t364 + t376,
+                mul_add(
+                    0.17,
+                    (t509 + (mul_add(t283, -t520, t284 * t519) + mul_add(t517, -t522, t516 * t523)))
+                        + (mul_add(t529, -t657, t528 * t658) + mul_add(t526, -t666, t525 * t667)),
+                    mul_add(
+                        1.325,
+                        t509
+                            + (mul_add(t520, -t651, t519 * t652)
+                                    + mul_add(t517, -t654, t516 * t655)),
+                        1.3203 * (t509
+                                + (mul_add(t514, -t639, t513 * t640)
+                                        + mul_add(t511, -t648, t510 * t649))),
+                    ),
+                ),
+            )
+            + 0.463 * ((t430
+                        + (mul_add(t435, -t576, t434 * t577) + mul_add(t432, -t585, t431 * t586)))
+                    + (t442
+                            + (mul_add(t447, -t588, t446 * t589)
+                                    + mul_add(t444, -t591, t443 * t592)))));
+    let t668 = mul_add(t526, -t657, t525 * t658);
+    com_bias[0] = 0.0023159116563075937 * (mul_add(
+            2.275,
+            t338 + ((0.25 * (t354 - t358)) + mul_add(t347, -t541, t344 * t542)),
+            mul_add(
+                8.393,
+                t326
+                    + ((0.28 * mul_add(t224, -t334, t26 * t333))
+                            + mul_add(t331, -t538, t330 * t539)),
+                mul_add(
+                    0.1879,
+                    t374
+                        + ((0.09465 * mul_add(t227, -t382, t35 * t381))
+                                + mul_add(t379, -t384, t378 * t385)),
+                    3.7 * t313,
+                ),
+            ),
+        )
+            + mul_add(
+                1.03,
+                (t440
+                        + ((0.10375 * mul_add(t219, -t448, t78 * t447))
+                                + mul_add(t445, -t450, t444 * t451)))
+                    + (mul_add(t457, -t595, t456 * t596) + mul_add(t454, -t604, t453 * t605)),
+                mul_add(
+                    0.6763,
+                    t416 + (mul_add(t424, -t571, t423 * t572) + mul_add(t421, -t574, t420 * t575)),
+                    mul_add(
+                        0.99,
+                        t404
+                            + (mul_add(t412, -t559, t411 * t560)
+                                    + mul_add(t409, -t568, t408 * t569)),
+                        0.7477 * (t392
+                                + (mul_add(t400, -t553, t399 * t554)
+                                        + mul_add(t397, -t556, t396 * t557))),
+                    ),
+                ),
+            )
+            + mul_add(
+                1.7269,
+                t495 + (mul_add(t503, -t634, t502 * t635) + mul_add(t500, -t637, t499 * t638)),
+                mul_add(
+                    1.6383,
+                    t483 + (mul_add(t491, -t622, t490 * t623) + mul_add(t488, -t631, t487 * t632)),
+                    mul_add(
+                        1.869,
+                        t464
+                            + (mul_add(t479, -t616, t478 * t617)
+                                    + mul_add(t476, -t619, t475 * t620)),
+                        2.382 * (t464
+                                + (mul_add(t473, -t607, t472 * t608)
+                                        + mul_add(t470, -t613, t469 * t614))),
+                    ),
+                ),
+            )
+            + mul_add(
+                1.219,
+                t362 + t374,
+                mul_add(
+                    0.17,
+                    (t507 + (mul_add(t284, -t521, t119 * t520) + mul_add(t518, -t523, t517 * t524)))
+                        + (mul_add(t530, -t658, t529 * t659) + mul_add(t527, -t667, t526 * t668)),
+                    mul_add(
+                        1.325,
+                        t507
+                            + (mul_add(t521, -t652, t520 * t653)
+                                    + mul_add(t518, -t655, t517 * t656)),
+                        1.3203 * (t507
+                                + (mul_add(t515, -t640, t514 * t641)
+                                        + mul_add(t512, -t649, t511 * t650))),
+                    ),
+                ),
+            )
+            + 0.463 * ((t428
+                        + (mul_add(t436, -t577, t435 * t578) + mul_add(t433, -t586, t432 * t587)))
+                    + (t440
+                            + (mul_add(t448, -t589, t447 * t590)
+                                    + mul_add(t445, -t592, t444 * t593)))));
+    com_bias[1] = 0.0023159116563075937 * (mul_add(
+            2.275,
+            t339 + ((0.25 * (t357 - t351)) + mul_add(t341, -t542, t347 * t540)),
+            mul_add(
+                8.393,
+                t327
+                    + ((0.28 * mul_add(t26, -t332, t168 * t334))
+                            + mul_add(t329, -t539, t331 * t537)),
+                mul_add(
+                    0.1879,
+                    t375
+                        + ((0.09465 * mul_add(t35, -t380, t171 * t382))
+                                + mul_add(t377, -t385, t379 * t383)),
+                    3.7 * t314,
+                ),
+            ),
+        )
+            + mul_add(
+                1.03,
+                (t441
+                        + ((0.10375 * mul_add(t78, -t446, t163 * t448))
+                                + mul_add(t443, -t451, t445 * t449)))
+                    + (mul_add(t455, -t596, t457 * t594) + mul_add(t452, -t605, t454 * t603)),
+                mul_add(
+                    0.6763,
+                    t417 + (mul_add(t422, -t572, t424 * t570) + mul_add(t419, -t575, t421 * t573)),
+                    mul_add(
+                        0.99,
+                        t405
+                            + (mul_add(t410, -t560, t412 * t558)
+                                    + mul_add(t407, -t569, t409 * t567)),
+                        0.7477 * (t393
+                                + (mul_add(t398, -t554, t400 * t552)
+                                        + mul_add(t395, -t557, t397 * t555))),
+                    ),
+                ),
+            )
+            + mul_add(
+                1.7269,
+                t496 + (mul_add(t501, -t635, t503 * t633) + mul_add(t498, -t638, t500 * t636)),
+                mul_add(
+                    1.6383,
+                    t484 + (mul_add(t489, -t623, t491 * t621) + mul_add(t486, -t632, t488 * t630)),
+                    mul_add(
+                        1.869,
+                        t465
+                            + (mul_add(t477, -t617, t479 * t615)
+                                    + mul_add(t474, -t620, t476 * t618)),
+                        2.382 * (t465
+                                + (mul_add(t471, -t608, t473 * t606)
+                                        + mul_add(t468, -t614, t470 * t612))),
+                    ),
+                ),
+            )
+            + mul_add(
+                1.219,
+                t363 + t375,
+                mul_add(
+                    0.17,
+                    (t508 + (mul_add(t119, -t519, t283 * t521) + mul_add(t516, -t524, t518 * t522)))
+                        + (mul_add(t528, -t659, t530 * t657) + mul_add(t525, -t668, t527 * t666)),
+                    mul_add(
+                        1.325,
+                        t508
+                            + (mul_add(t519, -t653, t521 * t651)
+                                    + mul_add(t516, -t656, t518 * t654)),
+                        1.3203 * (t508
+                                + (mul_add(t513, -t641, t515 * t639)
+                                        + mul_add(t510, -t650, t512 * t648))),
+                    ),
+                ),
+            )
+            + 0.463 * ((t429
+                        + (mul_add(t434, -t578, t436 * t576) + mul_add(t431, -t587, t433 * t585)))
+                    + (t441
+                            + (mul_add(t446, -t590, t448 * t588)
+                                    + mul_add(t443, -t593, t445 * t591)))));
+    let t669 = mul_add(400.0, x, t609) + t661 + t549 + (t598 + t643 + t544 + t580)
+        + (t625 + t532 + t562);
     com[0] = 0.0023159116563075937 * t669;
-    let t670 = 400.0 * y + t610 + t663 + t550 + t600 + t645 + t546 + t582 + t627 + t534 + t564;
+    let t670 = mul_add(400.0, y, t610) + t663 + t550 + (t600 + t645 + t546 + t582)
+        + (t627 + t534 + t564);
     com[1] = 0.0023159116563075937 * t670;
-    let t671 = 400.0 * z + t611 + t665 + t551 + t602 + t647 + t548 + t584 + t629 + t536 + t566;
+    let t671 = mul_add(400.0, z, t611) + t665 + t551 + (t602 + t647 + t548 + t584)
+        + (t629 + t536 + t566);
     com[2] = 0.0023159116563075937 * t671;
-    let t672 = -431.79540000000003 * x + t669;
+    let t672 = mul_add(-431.79540000000003, x, t669);
     com_jacobian[1][3] = 0.0023159116563075937 * t672;
-    let t673 = -431.79540000000003 * y + t670;
+    let t673 = mul_add(-431.79540000000003, y, t670);
     com_jacobian[0][3] = -0.0023159116563075937 * t673;
-    com_jacobian[2][4] = 0.0023159116563075937 * (c_yaw * t673 - s_yaw * t672);
-    com_jacobian[2][5] = 0.0023159116563075937 * (-t672 * t2 - t673 * t3);
-    let t674 = -431.79540000000003 * z + t671;
+    com_jacobian[2][4] = 0.0023159116563075937 * mul_add(s_yaw, -t672, c_yaw * t673);
+    com_jacobian[2][5] = 0.0023159116563075937 * mul_add(t673, -t3, -t672 * t2);
+    let t674 = mul_add(-431.79540000000003, z, t671);
     com_jacobian[0][4] = 0.0023159116563075937 * s_yaw * t674;
-    com_jacobian[0][5] = 0.0023159116563075937 * (t674 * t2 - s_roll * t673);
+    com_jacobian[0][5] = 0.0023159116563075937 * mul_add(s_roll, -t673, t674 * t2);
     com_jacobian[1][4] = -0.0023159116563075937 * c_yaw * t674;
-    com_jacobian[1][5] = 0.0023159116563075937 * (s_roll * t672 + t674 * t3);
-    let t675 = -16.9939 * t241 + (t549 + t544 + t532);
-    let t676 = -16.9939 * t242 + (t550 + t546 + t534);
-    com_jacobian[2][6] = 0.0023159116563075937 * (t10 * t676 - t12 * t675);
-    let t677 = -16.9939 * t20 + (t551 + t548 + t536);
-    com_jacobian[0][6] = 0.0023159116563075937 * (t12 * t677 - t676 * t7);
-    com_jacobian[1][6] = 0.0023159116563075937 * (t675 * t7 - t10 * t677);
-    let t678 = -13.2939 * t243 + (t531 + t549 + t544);
-    let t679 = -13.2939 * t244 + (t533 + t550 + t546);
-    com_jacobian[2][7] = 0.0023159116563075937 * (t173 * t679 - t229 * t678);
-    let t680 = -13.2939 * t27 + (t535 + t551 + t548);
-    com_jacobian[0][7] = 0.0023159116563075937 * (t229 * t680 - t19 * t679);
-    com_jacobian[1][7] = 0.0023159116563075937 * (t19 * t678 - t173 * t680);
-    let t681 = -4.9009 * t247 + (t549 + t544);
-    let t682 = -4.9009 * t248 + (t550 + t546);
-    com_jacobian[2][8] = 0.0023159116563075937 * (t173 * t682 - t229 * t681);
-    let t683 = -4.9009 * t31 + (t551 + t548);
-    com_jacobian[0][8] = 0.0023159116563075937 * (t229 * t683 - t19 * t682);
-    com_jacobian[1][8] = 0.0023159116563075937 * (t19 * t681 - t173 * t683);
-    let t684 = -2.6259 * t249 + (t543 + t549);
-    let t685 = -2.6259 * t250 + (t545 + t550);
-    com_jacobian[2][9] = 0.0023159116563075937 * (t173 * t685 - t229 * t684);
-    let t686 = -2.6259 * t36 + (t547 + t551);
-    com_jacobian[0][9] = 0.0023159116563075937 * (t229 * t686 - t19 * t685);
-    com_jacobian[1][9] = 0.0023159116563075937 * (t19 * t684 - t173 * t686);
-    let t687 = -1.4069 * t251 + (t549);
-    let t688 = -1.4069 * t252 + (t550);
-    com_jacobian[2][10] = 0.0023159116563075937 * (t171 * t688 - t227 * t687);
-    let t689 = -1.4069 * t38 + (t551);
-    com_jacobian[0][10] = 0.0023159116563075937 * (t227 * t689 - t35 * t688);
-    com_jacobian[1][10] = 0.0023159116563075937 * (t35 * t687 - t171 * t689);
-    let t690 = -4.37 * t255 + (t598 + t580 + t562);
-    let t691 = -4.37 * t256 + (t600 + t582 + t564);
-    com_jacobian[2][12] = 0.0023159116563075937 * (t145 * t691 - t201 * t690);
-    let t692 = -4.37 * t47 + (t602 + t584 + t566);
-    com_jacobian[0][12] = 0.0023159116563075937 * (t201 * t692 - t45 * t691);
-    com_jacobian[1][12] = 0.0023159116563075937 * (t45 * t690 - t145 * t692);
-    let t693 = -3.6223 * t259 + (t561 + t598 + t580);
-    let t694 = -3.6223 * t260 + (t563 + t600 + t582);
-    com_jacobian[2][13] = 0.0023159116563075937 * (t149 * t694 - t205 * t693);
-    let t695 = -3.6223 * t57 + (t565 + t602 + t584);
-    com_jacobian[0][13] = 0.0023159116563075937 * (t205 * t695 - t54 * t694);
-    com_jacobian[1][13] = 0.0023159116563075937 * (t54 * t693 - t149 * t695);
-    let t696 = -2.6323 * t261 + (t598 + t580);
-    let t697 = -2.6323 * t262 + (t600 + t582);
-    com_jacobian[2][14] = 0.0023159116563075937 * (t152 * t697 - t208 * t696);
-    let t698 = -2.6323 * t62 + (t602 + t584);
-    com_jacobian[0][14] = 0.0023159116563075937 * (t208 * t698 - t60 * t697);
-    com_jacobian[1][14] = 0.0023159116563075937 * (t60 * t696 - t152 * t698);
-    let t699 = -1.956 * t265 + (t579 + t598);
-    let t700 = -1.956 * t266 + (t581 + t600);
-    com_jacobian[2][15] = 0.0023159116563075937 * (t157 * t700 - t213 * t699);
-    let t701 = -1.956 * t72 + (t583 + t602);
-    com_jacobian[0][15] = 0.0023159116563075937 * (t213 * t701 - t69 * t700);
-    com_jacobian[1][15] = 0.0023159116563075937 * (t69 * t699 - t157 * t701);
-    let t702 = -1.493 * t267 + (t598);
-    let t703 = -1.493 * t268 + (t600);
-    com_jacobian[2][16] = 0.0023159116563075937 * (t161 * t703 - t217 * t702);
-    let t704 = -1.493 * t81 + (t602);
-    com_jacobian[0][16] = 0.0023159116563075937 * (t217 * t704 - t79 * t703);
-    com_jacobian[1][16] = 0.0023159116563075937 * (t79 * t702 - t161 * t704);
-    let t705 = -1.03 * t269 + t597;
-    let t706 = -1.03 * t270 + t599;
-    com_jacobian[2][17] = 0.0023159116563075937 * (t165 * t706 - t221 * t705);
-    let t707 = -1.03 * t88 + t601;
-    com_jacobian[0][17] = 0.0023159116563075937 * (t221 * t707 - t86 * t706);
-    com_jacobian[1][17] = 0.0023159116563075937 * (t86 * t705 - t165 * t707);
-    let t708 = -10.4315 * t273 + (t609 + t661 + t643 + t625);
-    let t709 = -10.4315 * t274 + (t610 + t663 + t645 + t627);
-    com_jacobian[2][18] = 0.0023159116563075937 * (t10 * t709 - t12 * t708);
-    let t710 = -10.4315 * t92 + (t611 + t665 + t647 + t629);
-    com_jacobian[0][18] = 0.0023159116563075937 * (t12 * t710 - t709 * t7);
-    com_jacobian[1][18] = 0.0023159116563075937 * (t708 * t7 - t10 * t710);
-    let t711 = -8.0495 * t273 + (t661 + t643 + t625);
-    let t712 = -8.0495 * t274 + (t663 + t645 + t627);
-    com_jacobian[2][19] = 0.0023159116563075937 * (t122 * t712 - t178 * t711);
-    let t713 = -8.0495 * t92 + (t665 + t647 + t629);
-    com_jacobian[0][19] = 0.0023159116563075937 * (t178 * t713 - t95 * t712);
-    com_jacobian[1][19] = 0.0023159116563075937 * (t95 * t711 - t122 * t713);
-    let t714 = -6.1805 * t275 + (t624 + t661 + t643);
-    let t715 = -6.1805 * t276 + (t626 + t663 + t645);
-    com_jacobian[2][20] = 0.0023159116563075937 * (t126 * t715 - t182 * t714);
-    let t716 = -6.1805 * t101 + (t628 + t665 + t647);
-    com_jacobian[0][20] = 0.0023159116563075937 * (t182 * t716 - t99 * t715);
-    com_jacobian[1][20] = 0.0023159116563075937 * (t99 * t714 - t126 * t716);
-    let t717 = -4.5422 * t277 + (t661 + t643);
-    let t718 = -4.5422 * t278 + (t663 + t645);
-    com_jacobian[2][21] = 0.0023159116563075937 * (t130 * t718 - t186 * t717);
-    let t719 = -4.5422 * t106 + (t665 + t647);
-    com_jacobian[0][21] = 0.0023159116563075937 * (t186 * t719 - t104 * t718);
-    com_jacobian[1][21] = 0.0023159116563075937 * (t104 * t717 - t130 * t719);
-    let t720 = -2.8152999999999997 * t281 + (t642 + t661);
-    let t721 = -2.8152999999999997 * t282 + (t644 + t663);
-    com_jacobian[2][22] = 0.0023159116563075937 * (t134 * t721 - t190 * t720);
-    let t722 = -2.8152999999999997 * t112 + (t646 + t665);
-    com_jacobian[0][22] = 0.0023159116563075937 * (t190 * t722 - t109 * t721);
-    com_jacobian[1][22] = 0.0023159116563075937 * (t109 * t720 - t134 * t722);
-    let t723 = -1.4949999999999999 * t281 + (t661);
-    let t724 = -1.4949999999999999 * t282 + (t663);
-    com_jacobian[2][23] = 0.0023159116563075937 * (t138 * t724 - t194 * t723);
-    let t725 = -1.4949999999999999 * t112 + (t665);
-    com_jacobian[0][23] = 0.0023159116563075937 * (t194 * t725 - t115 * t724);
-    com_jacobian[1][23] = 0.0023159116563075937 * (t115 * t723 - t138 * t725);
-    let t726 = -0.17 * t285 + t660;
-    let t727 = -0.17 * t286 + t662;
-    com_jacobian[2][24] = 0.0023159116563075937 * (t142 * t727 - t198 * t726);
-    let t728 = -0.17 * t120 + t664;
-    com_jacobian[0][24] = 0.0023159116563075937 * (t198 * t728 - t117 * t727);
-    com_jacobian[1][24] = 0.0023159116563075937 * (t117 * t726 - t142 * t728);
+    com_jacobian[1][5] = 0.0023159116563075937 * mul_add(t674, t3, s_roll * t672);
+    let t675 = mul_add(-16.9939, t241, t549 + t544 + t532);
+    let t676 = mul_add(-16.9939, t242, t550 + t546 + t534);
+    com_jacobian[2][6] = 0.0023159116563075937 * mul_add(t12, -t675, t10 * t676);
+    let t677 = mul_add(-16.9939, t20, t551 + t548 + t536);
+    com_jacobian[0][6] = 0.0023159116563075937 * mul_add(t676, -t7, t12 * t677);
+    com_jacobian[1][6] = 0.0023159116563075937 * mul_add(t10, -t677, t675 * t7);
+    let t678 = mul_add(-13.2939, t243, t531 + t549 + t544);
+    let t679 = mul_add(-13.2939, t244, t533 + t550 + t546);
+    com_jacobian[2][7] = 0.0023159116563075937 * mul_add(t229, -t678, t173 * t679);
+    let t680 = mul_add(-13.2939, t27, t535 + t551 + t548);
+    com_jacobian[0][7] = 0.0023159116563075937 * mul_add(t19, -t679, t229 * t680);
+    com_jacobian[1][7] = 0.0023159116563075937 * mul_add(t173, -t680, t19 * t678);
+    let t681 = mul_add(-4.9009, t247, t549 + t544);
+    let t682 = mul_add(-4.9009, t248, t550 + t546);
+    com_jacobian[2][8] = 0.0023159116563075937 * mul_add(t229, -t681, t173 * t682);
+    let t683 = mul_add(-4.9009, t31, t551 + t548);
+    com_jacobian[0][8] = 0.0023159116563075937 * mul_add(t19, -t682, t229 * t683);
+    com_jacobian[1][8] = 0.0023159116563075937 * mul_add(t173, -t683, t19 * t681);
+    let t684 = mul_add(-2.6259, t249, t543 + t549);
+    let t685 = mul_add(-2.6259, t250, t545 + t550);
+    com_jacobian[2][9] = 0.0023159116563075937 * mul_add(t229, -t684, t173 * t685);
+    let t686 = mul_add(-2.6259, t36, t547 + t551);
+    com_jacobian[0][9] = 0.0023159116563075937 * mul_add(t19, -t685, t229 * t686);
+    com_jacobian[1][9] = 0.0023159116563075937 * mul_add(t173, -t686, t19 * t684);
+    let t687 = mul_add(-1.4069, t251, t549);
+    let t688 = mul_add(-1.4069, t252, t550);
+    com_jacobian[2][10] = 0.0023159116563075937 * mul_add(t227, -t687, t171 * t688);
+    let t689 = mul_add(-1.4069, t38, t551);
+    com_jacobian[0][10] = 0.0023159116563075937 * mul_add(t35, -t688, t227 * t689);
+    com_jacobian[1][10] = 0.0023159116563075937 * mul_add(t171, -t689, t35 * t687);
+    let t690 = mul_add(-4.37, t255, t598 + t580 + t562);
+    let t691 = mul_add(-4.37, t256, t600 + t582 + t564);
+    com_jacobian[2][12] = 0.0023159116563075937 * mul_add(t201, -t690, t145 * t691);
+    let t692 = mul_add(-4.37, t47, t602 + t584 + t566);
+    com_jacobian[0][12] = 0.0023159116563075937 * mul_add(t45, -t691, t201 * t692);
+    com_jacobian[1][12] = 0.0023159116563075937 * mul_add(t145, -t692, t45 * t690);
+    let t693 = mul_add(-3.6223, t259, t561 + t598 + t580);
+    let t694 = mul_add(-3.6223, t260, t563 + t600 + t582);
+    com_jacobian[2][13] = 0.0023159116563075937 * mul_add(t205, -t693, t149 * t694);
+    let t695 = mul_add(-3.6223, t57, t565 + t602 + t584);
+    com_jacobian[0][13] = 0.0023159116563075937 * mul_add(t54, -t694, t205 * t695);
+    com_jacobian[1][13] = 0.0023159116563075937 * mul_add(t149, -t695, t54 * t693);
+    let t696 = mul_add(-2.6323, t261, t598 + t580);
+    let t697 = mul_add(-2.6323, t262, t600 + t582);
+    com_jacobian[2][14] = 0.0023159116563075937 * mul_add(t208, -t696, t152 * t697);
+    let t698 = mul_add(-2.6323, t62, t602 + t584);
+    com_jacobian[0][14] = 0.0023159116563075937 * mul_add(t60, -t697, t208 * t698);
+    com_jacobian[1][14] = 0.0023159116563075937 * mul_add(t152, -t698, t60 * t696);
+    let t699 = mul_add(-1.956, t265, t579 + t598);
+    let t700 = mul_add(-1.956, t266, t581 + t600);
+    com_jacobian[2][15] = 0.0023159116563075937 * mul_add(t213, -t699, t157 * t700);
+    let t701 = mul_add(-1.956, t72, t583 + t602);
+    com_jacobian[0][15] = 0.0023159116563075937 * mul_add(t69, -t700, t213 * t701);
+    com_jacobian[1][15] = 0.0023159116563075937 * mul_add(t157, -t701, t69 * t699);
+    let t702 = mul_add(-1.493, t267, t598);
+    let t703 = mul_add(-1.493, t268, t600);
+    com_jacobian[2][16] = 0.0023159116563075937 * mul_add(t217, -t702, t161 * t703);
+    let t704 = mul_add(-1.493, t81, t602);
+    com_jacobian[0][16] = 0.0023159116563075937 * mul_add(t79, -t703, t217 * t704);
+    com_jacobian[1][16] = 0.0023159116563075937 * mul_add(t161, -t704, t79 * t702);
+    let t705 = mul_add(-1.03, t269, t597);
+    let t706 = mul_add(-1.03, t270, t599);
+    com_jacobian[2][17] = 0.0023159116563075937 * mul_add(t221, -t705, t165 * t706);
+    let t707 = mul_add(-1.03, t88, t601);
+    com_jacobian[0][17] = 0.0023159116563075937 * mul_add(t86, -t706, t221 * t707);
+    com_jacobian[1][17] = 0.0023159116563075937 * mul_add(t165, -t707, t86 * t705);
+    let t708 = mul_add(-10.4315, t273, t609 + t661 + t643 + t625);
+    let t709 = mul_add(-10.4315, t274, t610 + t663 + t645 + t627);
+    com_jacobian[2][18] = 0.0023159116563075937 * mul_add(t12, -t708, t10 * t709);
+    let t710 = mul_add(-10.4315, t92, t611 + t665 + t647 + t629);
+    com_jacobian[0][18] = 0.0023159116563075937 * mul_add(t709, -t7, t12 * t710);
+    com_jacobian[1][18] = 0.0023159116563075937 * mul_add(t10, -t710, t708 * t7);
+    let t711 = mul_add(-8.0495, t273, t661 + t643 + t625);
+    let t712 = mul_add(-8.0495, t274, t663 + t645 + t627);
+    com_jacobian[2][19] = 0.0023159116563075937 * mul_add(t178, -t711, t122 * t712);
+    let t713 = mul_add(-8.0495, t92, t665 + t647 + t629);
+    com_jacobian[0][19] = 0.0023159116563075937 * mul_add(t95, -t712, t178 * t713);
+    com_jacobian[1][19] = 0.0023159116563075937 * mul_add(t122, -t713, t95 * t711);
+    let t714 = mul_add(-6.1805, t275, t624 + t661 + t643);
+    let t715 = mul_add(-6.1805, t276, t626 + t663 + t645);
+    com_jacobian[2][20] = 0.0023159116563075937 * mul_add(t182, -t714, t126 * t715);
+    let t716 = mul_add(-6.1805, t101, t628 + t665 + t647);
+    com_jacobian[0][20] = 0.0023159116563075937 * mul_add(t99, -t715, t182 * t716);
+    com_jacobian[1][20] = 0.0023159116563075937 * mul_add(t126, -t716, t99 * t714);
+    let t717 = mul_add(-4.5422, t277, t661 + t643);
+    let t718 = mul_add(-4.5422, t278, t663 + t645);
+    com_jacobian[2][21] = 0.0023159116563075937 * mul_add(t186, -t717, t130 * t718);
+    let t719 = mul_add(-4.5422, t106, t665 + t647);
+    com_jacobian[0][21] = 0.0023159116563075937 * mul_add(t104, -t718, t186 * t719);
+    com_jacobian[1][21] = 0.0023159116563075937 * mul_add(t130, -t719, t104 * t717);
+    let t720 = mul_add(-2.8152999999999997, t281, t642 + t661);
+    let t721 = mul_add(-2.8152999999999997, t282, t644 + t663);
+    com_jacobian[2][22] = 0.0023159116563075937 * mul_add(t190, -t720, t134 * t721);
+    let t722 = mul_add(-2.8152999999999997, t112, t646 + t665);
+    com_jacobian[0][22] = 0.0023159116563075937 * mul_add(t109, -t721, t190 * t722);
+    com_jacobian[1][22] = 0.0023159116563075937 * mul_add(t134, -t722, t109 * t720);
+    let t723 = mul_add(-1.4949999999999999, t281, t661);
+    let t724 = mul_add(-1.4949999999999999, t282, t663);
+    com_jacobian[2][23] = 0.0023159116563075937 * mul_add(t194, -t723, t138 * t724);
+    let t725 = mul_add(-1.4949999999999999, t112, t665);
+    com_jacobian[0][23] = 0.0023159116563075937 * mul_add(t115, -t724, t194 * t725);
+    com_jacobian[1][23] = 0.0023159116563075937 * mul_add(t138, -t725, t115 * t723);
+    let t726 = mul_add(-0.17, t285, t660);
+    let t727 = mul_add(-0.17, t286, t662);
+    com_jacobian[2][24] = 0.0023159116563075937 * mul_add(t198, -t726, t142 * t727);
+    let t728 = mul_add(-0.17, t120, t664);
+    com_jacobian[0][24] = 0.0023159116563075937 * mul_add(t117, -t727, t198 * t728);
+    com_jacobian[1][24] = 0.0023159116563075937 * mul_add(t142, -t728, t117 * t726);
 }
 
 /// Total mass of the platform and every link, kg.
@@ -4736,16 +6627,28 @@ pub fn wheel_loads(
     let t5 = t2 - t3;
     let t6 = 0.1 * c_roll * c_pitch;
     let t7 = 0.4 * roll_dot * c_roll;
-    let t8 = -0.6 * (s_pitch * t0 - c_pitch * t1);
+    let t8 = -0.6 * mul_add(c_pitch, -t1, s_pitch * t0);
     let t9 = t7 + t8;
     let t10 = t7 - t8;
-    let t11 = -0.1 * (c_pitch * t0 + s_pitch * t1);
-    loads[0] = 80000.0 * (-(z + (-t6 + t5)) + h_front_left + 0.4)
-        + 4000.0 * (hd_front_left - (z_dot + (-t11 + t10)));
-    loads[1] = 80000.0 * (-(z + (-t6 - t4)) + h_front_right + 0.4)
-        + 4000.0 * (hd_front_right - (z_dot + (-t11 - t9)));
-    loads[2] = 80000.0 * (-(z + (-t6 + t4)) + h_rear_left + 0.4)
-        + 4000.0 * (hd_rear_left - (z_dot + (-t11 + t9)));
-    loads[3] = 80000.0 * (-(z + (-t6 - t5)) + h_rear_right + 0.4)
-        + 4000.0 * (hd_rear_right - (z_dot + (-t11 - t10)));
+    let t11 = -0.1 * mul_add(s_pitch, t1, c_pitch * t0);
+    loads[0] = mul_add(
+        4000.0,
+        hd_front_left - (z_dot + (-t11 + t10)),
+        80000.0 * (-(z + (-t6 + t5)) + h_front_left + 0.4),
+    );
+    loads[1] = mul_add(
+        4000.0,
+        hd_front_right - (z_dot + (-t11 - t9)),
+        80000.0 * (-(z + (-t6 - t4)) + h_front_right + 0.4),
+    );
+    loads[2] = mul_add(
+        4000.0,
+        hd_rear_left - (z_dot + (-t11 + t9)),
+        80000.0 * (-(z + (-t6 + t4)) + h_rear_left + 0.4),
+    );
+    loads[3] = mul_add(
+        4000.0,
+        hd_rear_right - (z_dot + (-t11 - t10)),
+        80000.0 * (-(z + (-t6 - t5)) + h_rear_right + 0.4),
+    );
 }

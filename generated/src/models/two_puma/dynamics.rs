@@ -15,12 +15,12 @@
 //   dynamics_terms      608 add   901 mul   0 div  18 sin/cos
 //   inverse_dynamics    380 add   536 mul   0 div  18 sin/cos
 //   forward_dynamics    910 add  1247 mul  12 div  18 sin/cos
-// Content sha256: c7d9968a83d56d78822f861fa8bf8135f7c166d661b76b860c8233fe387064c4
+// Content sha256: 0b828dff7f83220dee303e283112d6358281e21fead4b76bf5fe406e56eb56f7
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -97,24 +97,24 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t17 = c_a1_q3 * t7;
     let t18 = s_a1_q3 * t7;
     let t19 = s_a1_q2 * t18;
-    let t20 = -c_a1_q2 * t17 + t19;
+    let t20 = mul_add(-c_a1_q2, t17, t19);
     let t21 = c_a1_q2 * t18;
-    let t22 = -s_a1_q2 * t17 - t21;
+    let t22 = mul_add(-s_a1_q2, t17, -t21);
     let t23 = c_a1_q1 * t22;
     let t24 = s_a1_q1 * t22;
-    let t25 = s_pitch * t20 + c_pitch * t23;
-    let t26 = c_pitch * t20 - s_pitch * t23;
-    let h_2_8 = c_roll * t26 + s_roll * t24;
+    let t25 = mul_add(c_pitch, t23, s_pitch * t20);
+    let t26 = mul_add(s_pitch, -t23, c_pitch * t20);
+    let h_2_8 = mul_add(s_roll, t24, c_roll * t26);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t27 = c_roll * t24 - s_roll * t26;
-    let h_0_8 = c_yaw * t25 - s_yaw * t27;
+    let t27 = mul_add(s_roll, -t26, c_roll * t24);
+    let h_0_8 = mul_add(s_yaw, -t27, c_yaw * t25);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = c_yaw * t27 + s_yaw * t25;
+    let h_1_8 = mul_add(s_yaw, t25, c_yaw * t27);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t28 = p.a1_mount_x * t24 - p.a1_mount_y * t23;
+    let t28 = mul_add(p.a1_mount_y, -t23, p.a1_mount_x * t24);
     let t29 = p.a1_q3_com_x * t7;
     let t30 = p.a1_q3_inertia_yy + t29;
     h[8][8] = t30;
@@ -122,29 +122,29 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t32 = t30 + t31;
     h[7][8] = t32;
     h[8][7] = t32;
-    let t33 = p.a1_q2_origin_z * t22 + t32;
+    let t33 = mul_add(p.a1_q2_origin_z, t22, t32);
     let t34 = p.a2_q2_com_x * t13;
     let t35 = c_a2_q3 * t15;
     let t36 = s_a2_q3 * t15;
     let t37 = s_a2_q2 * t36;
-    let t38 = -c_a2_q2 * t35 + t37;
+    let t38 = mul_add(-c_a2_q2, t35, t37);
     let t39 = c_a2_q2 * t36;
-    let t40 = -s_a2_q2 * t35 - t39;
+    let t40 = mul_add(-s_a2_q2, t35, -t39);
     let t41 = c_a2_q1 * t40;
     let t42 = s_a2_q1 * t40;
-    let t43 = s_pitch * t38 + c_pitch * t41;
-    let t44 = c_pitch * t38 - s_pitch * t41;
-    let h_2_11 = c_roll * t44 + s_roll * t42;
+    let t43 = mul_add(c_pitch, t41, s_pitch * t38);
+    let t44 = mul_add(s_pitch, -t41, c_pitch * t38);
+    let h_2_11 = mul_add(s_roll, t42, c_roll * t44);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t45 = c_roll * t42 - s_roll * t44;
-    let h_0_11 = c_yaw * t43 - s_yaw * t45;
+    let t45 = mul_add(s_roll, -t44, c_roll * t42);
+    let h_0_11 = mul_add(s_yaw, -t45, c_yaw * t43);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_yaw * t45 + s_yaw * t43;
+    let h_1_11 = mul_add(s_yaw, t43, c_yaw * t45);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
-    let t46 = p.a2_mount_x * t42 - p.a2_mount_y * t41;
+    let t46 = mul_add(p.a2_mount_y, -t41, p.a2_mount_x * t42);
     let t47 = p.a2_q3_com_x * t15;
     let t48 = p.a2_q3_inertia_yy + t47;
     h[11][11] = t48;
@@ -152,37 +152,41 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t50 = t48 + t49;
     h[10][11] = t50;
     h[11][10] = t50;
-    let t51 = p.a2_q2_origin_z * t40 + t50;
+    let t51 = mul_add(p.a2_q2_origin_z, t40, t50);
     let t52 = p.a1_q1_com_z * t4;
     let t53 = p.a1_q3_inertia_zz + t29;
     let t54 = s_a1_q3 * t53;
     let t55 = p.a2_q1_com_z * t12;
     let t56 = p.a2_q3_inertia_zz + t47;
     let t57 = s_a2_q3 * t56;
-    let t58 = c_a2_q3 * t57 + p.a2_q3_origin_x * t36;
-    let t59 = p.a2_q3_origin_x * t14 + 2.0 * t49;
+    let t58 = mul_add(p.a2_q3_origin_x, t36, c_a2_q3 * t57);
+    let t59 = mul_add(2.0, t49, p.a2_q3_origin_x * t14);
     let t60 = (p.a2_q2_inertia_yy + t34) + (t48 + t59);
     h[10][10] = t60;
-    let t61 = (p.a2_q2_inertia_zz + t34) + (c_a2_q3 * c_a2_q3 * t56 + t59);
+    let t61 = (p.a2_q2_inertia_zz + t34) + mul_add(c_a2_q3 * c_a2_q3, t56, t59);
     let t62 = p.a2_q2_mass + p.a2_q3_mass;
     let t63 = p.a2_q2_origin_z * t62;
     let t64 = t13 + (t14 + t35);
-    let t65 = -t37 + c_a2_q2 * t64;
+    let t65 = mul_add(c_a2_q2, t64, -t37);
     let t66 = c_a2_q1 * t65;
     let t67 = s_a2_q1 * t65;
-    let t68 = -t39 - s_a2_q2 * t64;
+    let t68 = mul_add(s_a2_q2, -t64, -t39);
     let t69 = c_a2_q1 * t68;
     let t70 = s_a2_q1 * t68;
     let t71 = s_a2_q2 * t58;
-    let t72 = c_a2_q2 * s_a2_q3 * t57 + t71;
+    let t72 = mul_add(c_a2_q2 * s_a2_q3, t57, t71);
     let t73 = c_a2_q2 * t58;
-    let t74 = t73 + s_a2_q2 * t61;
-    let t75 = c_a2_q2 * (-t71 + c_a2_q2 * t61) - s_a2_q2 * (t73 - s_a2_q2 * s_a2_q3 * t57);
+    let t74 = mul_add(s_a2_q2, t61, t73);
+    let t75 = mul_add(
+        s_a2_q2,
+        -mul_add(s_a2_q2 * s_a2_q3, -t57, t73),
+        c_a2_q2 * mul_add(c_a2_q2, t61, -t71),
+    );
     h[9][9] = t75;
     let t76 = p.a2_q2_origin_z * t68;
-    let t77 = p.a2_q2_origin_z * t63 + 2.0 * t76;
-    let t78 = (c_a2_q2 * t74 - s_a2_q2 * t72) - p.a2_q2_origin_z * t65;
-    let t79 = (p.a2_q1_inertia_xx + t55) + ((c_a2_q2 * t72 + s_a2_q2 * t74) + t77);
+    let t77 = mul_add(2.0, t76, p.a2_q2_origin_z * t63);
+    let t78 = mul_add(p.a2_q2_origin_z, -t65, mul_add(s_a2_q2, -t72, c_a2_q2 * t74));
+    let t79 = (p.a2_q1_inertia_xx + t55) + (mul_add(s_a2_q2, t74, c_a2_q2 * t72) + t77);
     let t80 = (p.a2_q1_inertia_yy + t55) + (t60 + t77);
     let t81 = p.a2_q1_mass + t62;
     let t82 = p.a2_mount_x * t81;
@@ -192,34 +196,41 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t86 = p.a2_mount_y * t67;
     let t87 = t85 + t86;
     let t88 = p.a2_mount_z * t84;
-    let t89 = t81 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t8)
-        + 2.0 * (t88 + t87);
-    let t90 = c_a2_q1 * t78 - p.a2_mount_z * t66;
-    let t91 = s_a2_q1 * t78 - p.a2_mount_z * t67;
-    let t92 = c_a1_q3 * t54 + p.a1_q3_origin_x * t18;
-    let t93 = p.a1_q3_origin_x * t6 + 2.0 * t31;
+    let t89 = mul_add(
+        2.0,
+        t88 + t87,
+        t81 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t8)),
+    );
+    let t90 = mul_add(p.a2_mount_z, -t66, c_a2_q1 * t78);
+    let t91 = mul_add(p.a2_mount_z, -t67, s_a2_q1 * t78);
+    let t92 = mul_add(p.a1_q3_origin_x, t18, c_a1_q3 * t54);
+    let t93 = mul_add(2.0, t31, p.a1_q3_origin_x * t6);
     let t94 = (p.a1_q2_inertia_yy + t16) + (t30 + t93);
     h[7][7] = t94;
-    let t95 = (p.a1_q2_inertia_zz + t16) + (c_a1_q3 * c_a1_q3 * t53 + t93);
+    let t95 = (p.a1_q2_inertia_zz + t16) + mul_add(c_a1_q3 * c_a1_q3, t53, t93);
     let t96 = p.a1_q2_mass + p.a1_q3_mass;
     let t97 = p.a1_q2_origin_z * t96;
     let t98 = t5 + (t6 + t17);
-    let t99 = -t19 + c_a1_q2 * t98;
+    let t99 = mul_add(c_a1_q2, t98, -t19);
     let t100 = c_a1_q1 * t99;
     let t101 = s_a1_q1 * t99;
-    let t102 = -t21 - s_a1_q2 * t98;
+    let t102 = mul_add(s_a1_q2, -t98, -t21);
     let t103 = c_a1_q1 * t102;
     let t104 = s_a1_q1 * t102;
     let t105 = s_a1_q2 * t92;
-    let t106 = c_a1_q2 * s_a1_q3 * t54 + t105;
+    let t106 = mul_add(c_a1_q2 * s_a1_q3, t54, t105);
     let t107 = c_a1_q2 * t92;
-    let t108 = t107 + s_a1_q2 * t95;
-    let t109 = c_a1_q2 * (-t105 + c_a1_q2 * t95) - s_a1_q2 * (t107 - s_a1_q2 * s_a1_q3 * t54);
+    let t108 = mul_add(s_a1_q2, t95, t107);
+    let t109 = mul_add(
+        s_a1_q2,
+        -mul_add(s_a1_q2 * s_a1_q3, -t54, t107),
+        c_a1_q2 * mul_add(c_a1_q2, t95, -t105),
+    );
     h[6][6] = t109;
     let t110 = p.a1_q2_origin_z * t102;
-    let t111 = p.a1_q2_origin_z * t97 + 2.0 * t110;
-    let t112 = (c_a1_q2 * t108 - s_a1_q2 * t106) - p.a1_q2_origin_z * t99;
-    let t113 = (p.a1_q1_inertia_xx + t52) + ((c_a1_q2 * t106 + s_a1_q2 * t108) + t111);
+    let t111 = mul_add(2.0, t110, p.a1_q2_origin_z * t97);
+    let t112 = mul_add(p.a1_q2_origin_z, -t99, mul_add(s_a1_q2, -t106, c_a1_q2 * t108));
+    let t113 = (p.a1_q1_inertia_xx + t52) + (mul_add(s_a1_q2, t108, c_a1_q2 * t106) + t111);
     let t114 = (p.a1_q1_inertia_yy + t52) + (t94 + t111);
     let t115 = p.a1_q1_mass + t96;
     let t116 = p.a1_mount_x * t115;
@@ -229,64 +240,87 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t120 = p.a1_mount_y * t101;
     let t121 = t119 + t120;
     let t122 = p.a1_mount_z * t118;
-    let t123 = t115 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t0)
-        + 2.0 * (t122 + t121);
-    let t124 = c_a1_q1 * t112 - p.a1_mount_z * t100;
-    let t125 = s_a1_q1 * t112 - p.a1_mount_z * t101;
+    let t123 = mul_add(
+        2.0,
+        t122 + t121,
+        t115 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t0)),
+    );
+    let t124 = mul_add(p.a1_mount_z, -t100, c_a1_q1 * t112);
+    let t125 = mul_add(p.a1_mount_z, -t101, s_a1_q1 * t112);
     let t126 = (p.platform_inertia_xx
-            + ((t79 * t9 + t80 * t11) - p.a2_mount_x * t82 - 2.0 * t85 + t89))
-        + ((t113 * t1 + t114 * t3) - p.a1_mount_x * t116 - 2.0 * t119 + t123);
-    let t127 = ((t79 * t10 - t80 * t10) - p.a2_mount_y * t82 - p.a2_mount_x * t67
-            - p.a2_mount_y * t66)
-        + ((t113 * t2 - t114 * t2) - p.a1_mount_y * t116 - p.a1_mount_x * t101
-                - p.a1_mount_y * t100);
-    let t128 = (-p.a2_mount_z * t82 - p.a2_mount_x * t84 + t90)
-        + (-p.a1_mount_z * t116 - p.a1_mount_x * t118 + t124);
+            + (mul_add(2.0, -t85, mul_add(p.a2_mount_x, -t82, mul_add(t80, t11, t79 * t9))) + t89))
+        + (mul_add(2.0, -t119, mul_add(p.a1_mount_x, -t116, mul_add(t114, t3, t113 * t1))) + t123);
+    let t127 = mul_add(
+        p.a2_mount_y,
+        -t66,
+        mul_add(p.a2_mount_x, -t67, mul_add(p.a2_mount_y, -t82, mul_add(t80, -t10, t79 * t10))),
+    )
+        + mul_add(
+            p.a1_mount_y,
+            -t100,
+            mul_add(
+                p.a1_mount_x,
+                -t101,
+                mul_add(p.a1_mount_y, -t116, mul_add(t114, -t2, t113 * t2)),
+            ),
+        );
+    let t128 = mul_add(p.a2_mount_x, -t84, mul_add(-p.a2_mount_z, t82, t90))
+        + mul_add(p.a1_mount_x, -t118, mul_add(-p.a1_mount_z, t116, t124));
     let t129 = (p.platform_inertia_yy
-            + ((t79 * t11 + t80 * t9) - p.a2_mount_y * t83 - 2.0 * t86 + t89))
-        + ((t113 * t3 + t114 * t1) - p.a1_mount_y * t117 - 2.0 * t120 + t123);
+            + (mul_add(2.0, -t86, mul_add(p.a2_mount_y, -t83, mul_add(t80, t9, t79 * t11))) + t89))
+        + (mul_add(2.0, -t120, mul_add(p.a1_mount_y, -t117, mul_add(t114, t1, t113 * t3))) + t123);
     h[5][5] = t129;
-    let t130 = (-p.a2_mount_z * t83 - p.a2_mount_y * t84 + t91)
-        + (-p.a1_mount_z * t117 - p.a1_mount_y * t118 + t125);
-    let t131 = (p.platform_inertia_zz + (t75 - t81 * t8 - 2.0 * t88 + t89))
-        + (t109 - t115 * t0 - 2.0 * t122 + t123);
+    let t130 = mul_add(p.a2_mount_y, -t84, mul_add(-p.a2_mount_z, t83, t91))
+        + mul_add(p.a1_mount_y, -t118, mul_add(-p.a1_mount_z, t117, t125));
+    let t131 = (p.platform_inertia_zz + (mul_add(2.0, -t88, mul_add(t81, -t8, t75)) + t89))
+        + (mul_add(2.0, -t122, mul_add(t115, -t0, t109)) + t123);
     let t132 = (p.platform_mass + t81) + t115;
     h[0][0] = t132;
     h[1][1] = t132;
     h[2][2] = t132;
     let t133 = (t66 + t82) + (t100 + t116);
     let t134 = (t67 + t83) + (t101 + t117);
-    let t135 = (t84 + p.a2_mount_z * t81) + (t118 + p.a1_mount_z * t115);
-    let t136 = c_pitch * t133 + s_pitch * t135;
-    let t137 = c_pitch * t135 - s_pitch * t133;
+    let t135 = mul_add(p.a2_mount_z, t81, t84) + mul_add(p.a1_mount_z, t115, t118);
+    let t136 = mul_add(s_pitch, t135, c_pitch * t133);
+    let t137 = mul_add(s_pitch, -t133, c_pitch * t135);
     let t138 = s_pitch * t128;
-    let t139 = c_pitch * t126 + t138;
-    let t140 = c_pitch * t127 + s_pitch * t130;
+    let t139 = mul_add(c_pitch, t126, t138);
+    let t140 = mul_add(s_pitch, t130, c_pitch * t127);
     h[4][5] = t140;
     h[5][4] = t140;
     let t141 = c_pitch * t128;
-    let t142 = t141 + s_pitch * t131;
-    let h_3_4 = s_roll * t140 + c_roll * (c_pitch * t142 - s_pitch * t139);
+    let t142 = mul_add(s_pitch, t131, t141);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t139, c_pitch * t142), s_roll * t140);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t139 + s_pitch * t142;
-    let t143 = c_pitch * t130 - s_pitch * t127;
-    let t144 = c_roll * t134 - s_roll * t137;
-    let h_0_3 = -s_yaw * t136 - c_yaw * t144;
+    h[4][4] = mul_add(s_pitch, t142, c_pitch * t139);
+    let t143 = mul_add(s_pitch, -t127, c_pitch * t130);
+    let t144 = mul_add(s_roll, -t137, c_roll * t134);
+    let h_0_3 = mul_add(c_yaw, -t144, -s_yaw * t136);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t136 - s_yaw * t144;
+    let h_1_3 = mul_add(s_yaw, -t144, c_yaw * t136);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t144;
     h[4][2] = t144;
-    let t145 = c_roll * t143 + s_roll * t129;
-    h[3][3] = s_roll * t145
-        + c_roll * (s_roll * t143
-                + c_roll * (c_pitch * (-t138 + c_pitch * t131) - s_pitch * (t141 - s_pitch * t126)));
+    let t145 = mul_add(s_roll, t129, c_roll * t143);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t126, t141),
+                c_pitch * mul_add(c_pitch, t131, -t138),
+            ),
+            s_roll * t143,
+        ),
+        s_roll * t145,
+    );
     h[3][5] = t145;
     h[5][3] = t145;
-    let t146 = -s_roll * t134 - c_roll * t137;
+    let t146 = mul_add(c_roll, -t137, -s_roll * t134);
     let h_0_4 = -s_yaw * t146;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -298,10 +332,10 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t148 = s_roll * t147;
-    let h_0_5 = c_yaw * t137 + s_yaw * t148;
+    let h_0_5 = mul_add(s_yaw, t148, c_yaw * t137);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t137 - c_yaw * t148;
+    let h_1_5 = mul_add(c_yaw, -t148, s_yaw * t137);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let t149 = t124;
@@ -309,55 +343,55 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[5][6] = t150;
     h[6][5] = t150;
     let t151 = t109 + (t121);
-    let h_3_6 = s_roll * t150 + c_roll * (c_pitch * t151 - s_pitch * t149);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t149 + s_pitch * t151;
+    let h_4_6 = mul_add(s_pitch, t151, c_pitch * t149);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
     let t152 = c_pitch * t101;
     let t153 = s_pitch * t101;
-    let h_2_6 = s_roll * t100 + c_roll * t153;
+    let h_2_6 = mul_add(c_roll, t153, s_roll * t100);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t154 = c_roll * t100 - s_roll * t153;
-    let h_0_6 = -c_yaw * t152 - s_yaw * t154;
+    let t154 = mul_add(s_roll, -t153, c_roll * t100);
+    let h_0_6 = mul_add(s_yaw, -t154, -c_yaw * t152);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = c_yaw * t154 - s_yaw * t152;
+    let h_1_6 = mul_add(s_yaw, -t152, c_yaw * t154);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t155 = -t99;
     let t156 = t94 + t110;
-    let t157 = p.a1_mount_x * t104 - p.a1_mount_y * t103;
-    let t158 = -s_a1_q1 * t156 + (p.a1_mount_y * t155 - p.a1_mount_z * t104);
-    let h_4_7 = c_pitch * t158 + s_pitch * t157;
+    let t157 = mul_add(p.a1_mount_y, -t103, p.a1_mount_x * t104);
+    let t158 = mul_add(-s_a1_q1, t156, mul_add(p.a1_mount_z, -t104, p.a1_mount_y * t155));
+    let h_4_7 = mul_add(s_pitch, t157, c_pitch * t158);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t159 = c_a1_q1 * t156 + (p.a1_mount_z * t103 - p.a1_mount_x * t155);
-    let h_3_7 = s_roll * t159 + c_roll * (c_pitch * t157 - s_pitch * t158);
+    let t159 = mul_add(c_a1_q1, t156, mul_add(p.a1_mount_x, -t155, p.a1_mount_z * t103));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t158, c_pitch * t157), s_roll * t159);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
     h[5][7] = t159;
     h[7][5] = t159;
-    let t160 = c_pitch * t103 + s_pitch * t155;
-    let t161 = c_pitch * t155 - s_pitch * t103;
-    let h_2_7 = s_roll * t104 + c_roll * t161;
+    let t160 = mul_add(s_pitch, t155, c_pitch * t103);
+    let t161 = mul_add(s_pitch, -t103, c_pitch * t155);
+    let h_2_7 = mul_add(c_roll, t161, s_roll * t104);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t162 = c_roll * t104 - s_roll * t161;
-    let h_0_7 = c_yaw * t160 - s_yaw * t162;
+    let t162 = mul_add(s_roll, -t161, c_roll * t104);
+    let h_0_7 = mul_add(s_yaw, -t162, c_yaw * t160);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t160 + c_yaw * t162;
+    let h_1_7 = mul_add(c_yaw, t162, s_yaw * t160);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t163 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * t24);
-    let h_4_8 = s_pitch * t28 + c_pitch * t163;
+    let t163 = mul_add(-s_a1_q1, t33, mul_add(p.a1_mount_z, -t24, p.a1_mount_y * t20));
+    let h_4_8 = mul_add(c_pitch, t163, s_pitch * t28);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t164 = c_a1_q1 * t33 + (p.a1_mount_z * t23 - p.a1_mount_x * t20);
-    let h_3_8 = s_roll * t164 + c_roll * (c_pitch * t28 - s_pitch * t163);
+    let t164 = mul_add(c_a1_q1, t33, mul_add(p.a1_mount_x, -t20, p.a1_mount_z * t23));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t163, c_pitch * t28), s_roll * t164);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
     h[5][8] = t164;
@@ -367,55 +401,55 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[5][9] = t166;
     h[9][5] = t166;
     let t167 = t75 + (t87);
-    let h_3_9 = s_roll * t166 + c_roll * (c_pitch * t167 - s_pitch * t165);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t165, c_pitch * t167), s_roll * t166);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t165 + s_pitch * t167;
+    let h_4_9 = mul_add(s_pitch, t167, c_pitch * t165);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
     let t168 = c_pitch * t67;
     let t169 = s_pitch * t67;
-    let h_2_9 = s_roll * t66 + c_roll * t169;
+    let h_2_9 = mul_add(c_roll, t169, s_roll * t66);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t170 = c_roll * t66 - s_roll * t169;
-    let h_0_9 = -c_yaw * t168 - s_yaw * t170;
+    let t170 = mul_add(s_roll, -t169, c_roll * t66);
+    let h_0_9 = mul_add(s_yaw, -t170, -c_yaw * t168);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = c_yaw * t170 - s_yaw * t168;
+    let h_1_9 = mul_add(s_yaw, -t168, c_yaw * t170);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
     let t171 = -t65;
     let t172 = t60 + t76;
-    let t173 = p.a2_mount_x * t70 - p.a2_mount_y * t69;
-    let t174 = -s_a2_q1 * t172 + (p.a2_mount_y * t171 - p.a2_mount_z * t70);
-    let h_4_10 = c_pitch * t174 + s_pitch * t173;
+    let t173 = mul_add(p.a2_mount_y, -t69, p.a2_mount_x * t70);
+    let t174 = mul_add(-s_a2_q1, t172, mul_add(p.a2_mount_z, -t70, p.a2_mount_y * t171));
+    let h_4_10 = mul_add(s_pitch, t173, c_pitch * t174);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t175 = c_a2_q1 * t172 + (p.a2_mount_z * t69 - p.a2_mount_x * t171);
-    let h_3_10 = s_roll * t175 + c_roll * (c_pitch * t173 - s_pitch * t174);
+    let t175 = mul_add(c_a2_q1, t172, mul_add(p.a2_mount_x, -t171, p.a2_mount_z * t69));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t174, c_pitch * t173), s_roll * t175);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
     h[5][10] = t175;
     h[10][5] = t175;
-    let t176 = c_pitch * t69 + s_pitch * t171;
-    let t177 = c_pitch * t171 - s_pitch * t69;
-    let h_2_10 = s_roll * t70 + c_roll * t177;
+    let t176 = mul_add(s_pitch, t171, c_pitch * t69);
+    let t177 = mul_add(s_pitch, -t69, c_pitch * t171);
+    let h_2_10 = mul_add(c_roll, t177, s_roll * t70);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t178 = c_roll * t70 - s_roll * t177;
-    let h_0_10 = c_yaw * t176 - s_yaw * t178;
+    let t178 = mul_add(s_roll, -t177, c_roll * t70);
+    let h_0_10 = mul_add(s_yaw, -t178, c_yaw * t176);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t176 + c_yaw * t178;
+    let h_1_10 = mul_add(c_yaw, t178, s_yaw * t176);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t179 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
-    let h_4_11 = s_pitch * t46 + c_pitch * t179;
+    let t179 = mul_add(-s_a2_q1, t51, mul_add(p.a2_mount_z, -t42, p.a2_mount_y * t38));
+    let h_4_11 = mul_add(c_pitch, t179, s_pitch * t46);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t180 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
-    let h_3_11 = s_roll * t180 + c_roll * (c_pitch * t46 - s_pitch * t179);
+    let t180 = mul_add(c_a2_q1, t51, mul_add(p.a2_mount_x, -t38, p.a2_mount_z * t41));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t179, c_pitch * t46), s_roll * t180);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
     h[5][11] = t180;
@@ -463,19 +497,19 @@ pub fn velocity_terms(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_x * w_platform_y;
     let t8 = w_platform_z * w_platform_y;
-    let t9 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t10 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t11 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t9 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t10 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t11 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
     let t12 = w_a1_q1_x * w_a1_q1_x;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let t13 = w_a1_q1_x * w_a1_q1_y;
     let t14 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
@@ -483,8 +517,8 @@ pub fn velocity_terms(
     let t16 = w_a1_q1_y * w_a1_q1_z;
     let t17 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let t18 = w_a1_q2_x * w_a1_q2_z;
     let t19 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
@@ -493,19 +527,19 @@ pub fn velocity_terms(
     let t22 = w_a1_q2_y * w_a1_q2_y;
     let t23 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t24 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t25 = w_a1_q3_x * w_a1_q3_y;
     let t26 = w_a1_q3_z * w_a1_q3_y;
-    let t27 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t28 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t29 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t27 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t28 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t29 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
     let t30 = w_a2_q1_x * w_a2_q1_x;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let t31 = w_a2_q1_x * w_a2_q1_y;
     let t32 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
@@ -513,8 +547,8 @@ pub fn velocity_terms(
     let t34 = w_a2_q1_y * w_a2_q1_z;
     let t35 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let t36 = w_a2_q2_x * w_a2_q2_z;
     let t37 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
@@ -523,193 +557,344 @@ pub fn velocity_terms(
     let t40 = w_a2_q2_y * w_a2_q2_y;
     let t41 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t42 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t43 = w_a2_q3_x * w_a2_q3_y;
     let t44 = w_a2_q3_z * w_a2_q3_y;
     let t45 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_left_point_z,
+                                -t4,
+                                -c_pitch * p.front_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_left_point_x,
+                                -t1,
+                                pitch_dot * p.front_left_point_x * t2,
+                            ))));
     let t46 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_right_point_z,
+                                -t4,
+                                -c_pitch * p.front_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_right_point_x,
+                                -t1,
+                                pitch_dot * p.front_right_point_x * t2,
+                            ))));
     let t47 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_left_point_z,
+                                -t4,
+                                -c_pitch * p.rear_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_left_point_x,
+                                -t1,
+                                pitch_dot * p.rear_left_point_x * t2,
+                            ))));
     let t48 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_right_point_z,
+                                -t4,
+                                -c_pitch * p.rear_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_right_point_x,
+                                -t1,
+                                pitch_dot * p.rear_right_point_x * t2,
+                            ))));
     let t49 = yaw_dot * t0;
     let t50 = yaw_dot * t1;
-    let t51 = s_pitch * t50 - pitch_dot * w_platform_z;
-    let t52 = -c_pitch * t50 + pitch_dot * w_platform_x;
-    let t53 = (p.a1_mount_z * t49 - p.a1_mount_y * t52) + (w_platform_y * t11 - w_platform_z * t10);
-    let t54 = (p.a1_mount_x * t52 - p.a1_mount_z * t51) + (w_platform_z * t9 - w_platform_x * t11);
-    let t55 = (-p.a1_mount_x * t49 + p.a1_mount_y * t51) + (w_platform_x * t10 - w_platform_y * t9);
-    let t56 = (s_a1_q1 * t49 + c_a1_q1 * t51) + a1_q1_dot * w_a1_q1_y;
-    let t57 = (c_a1_q1 * t49 - s_a1_q1 * t51) - a1_q1_dot * w_a1_q1_x;
-    let t58 = c_a1_q1 * t53 + s_a1_q1 * t54;
-    let t59 = c_a1_q1 * t54 - s_a1_q1 * t53;
-    let t60 = p.a1_q2_origin_z * t15 + (t58 + p.a1_q2_origin_z * t57);
-    let t61 = p.a1_q2_origin_z * t16 + (t59 - p.a1_q2_origin_z * t56);
-    let t62 = t55 + (-p.a1_q2_origin_z * t14 - p.a1_q2_origin_z * t12);
-    let t63 = (s_a1_q2 * t56 + c_a1_q2 * t52) + a1_q2_dot * w_a1_q2_x;
-    let t64 = c_a1_q2 * t60 - s_a1_q2 * t62;
-    let t65 = s_a1_q2 * t60 + c_a1_q2 * t62;
-    let t66 = t64 + (-p.a1_q3_origin_x * t19 - p.a1_q3_origin_x * t22);
-    let t67 = p.a1_q3_origin_x * t18 + (t65 - p.a1_q3_origin_x * t57);
-    let t68 = (s_a1_q3 * ((c_a1_q2 * t56 - s_a1_q2 * t52) - a1_q2_dot * w_a1_q2_z) + c_a1_q3 * t63)
-        + a1_q3_dot * w_a1_q3_x;
-    let t69 = (p.a2_mount_z * t49 - p.a2_mount_y * t52) + (w_platform_y * t29 - w_platform_z * t28);
-    let t70 = (p.a2_mount_x * t52 - p.a2_mount_z * t51) + (w_platform_z * t27 - w_platform_x * t29);
-    let t71 = (-p.a2_mount_x * t49 + p.a2_mount_y * t51)
-        + (w_platform_x * t28 - w_platform_y * t27);
-    let t72 = (s_a2_q1 * t49 + c_a2_q1 * t51) + a2_q1_dot * w_a2_q1_y;
-    let t73 = (c_a2_q1 * t49 - s_a2_q1 * t51) - a2_q1_dot * w_a2_q1_x;
-    let t74 = c_a2_q1 * t69 + s_a2_q1 * t70;
-    let t75 = c_a2_q1 * t70 - s_a2_q1 * t69;
-    let t76 = p.a2_q2_origin_z * t33 + (t74 + p.a2_q2_origin_z * t73);
-    let t77 = p.a2_q2_origin_z * t34 + (t75 - p.a2_q2_origin_z * t72);
-    let t78 = t71 + (-p.a2_q2_origin_z * t32 - p.a2_q2_origin_z * t30);
-    let t79 = (s_a2_q2 * t72 + c_a2_q2 * t52) + a2_q2_dot * w_a2_q2_x;
-    let t80 = c_a2_q2 * t76 - s_a2_q2 * t78;
-    let t81 = s_a2_q2 * t76 + c_a2_q2 * t78;
-    let t82 = t80 + (-p.a2_q3_origin_x * t37 - p.a2_q3_origin_x * t40);
-    let t83 = p.a2_q3_origin_x * t36 + (t81 - p.a2_q3_origin_x * t73);
-    let t84 = (s_a2_q3 * ((c_a2_q2 * t72 - s_a2_q2 * t52) - a2_q2_dot * w_a2_q2_z) + c_a2_q3 * t79)
-        + a2_q3_dot * w_a2_q3_x;
-    let t85 = p.a1_q1_com_z * t15 + (t58 + p.a1_q1_com_z * t57);
-    let t86 = p.a1_q1_com_z * t16 + (t59 - p.a1_q1_com_z * t56);
-    let t87 = p.a1_q2_com_x * t20 + (t61 + p.a1_q2_com_x * t63);
-    let t88 = p.a1_q2_com_x * t18 + (t65 - p.a1_q2_com_x * t57);
-    let t89 = p.a1_q3_mass * ((c_a1_q3 * t66 - s_a1_q3 * t67)
-            + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x));
-    let t90 = p.a1_q3_mass * (p.a1_q3_com_x * t25
-            + ((p.a1_q3_origin_x * t20 + (t61 + p.a1_q3_origin_x * t63)) + p.a1_q3_com_x * t68));
-    let t91 = p.a1_q3_mass * (p.a1_q3_com_x * t24
-            + ((s_a1_q3 * t66 + c_a1_q3 * t67) - p.a1_q3_com_x * t57));
-    let t92 = p.a1_q3_inertia_zz * t26 - p.a1_q3_inertia_yy * t26;
-    let t93 = -p.a1_q3_com_x * t91 + (p.a1_q3_inertia_yy * t57 - p.a1_q3_inertia_zz * t24);
+    let t51 = mul_add(pitch_dot, -w_platform_z, s_pitch * t50);
+    let t52 = mul_add(pitch_dot, w_platform_x, -c_pitch * t50);
+    let t53 = mul_add(p.a1_mount_y, -t52, p.a1_mount_z * t49)
+        + mul_add(w_platform_z, -t10, w_platform_y * t11);
+    let t54 = mul_add(p.a1_mount_z, -t51, p.a1_mount_x * t52)
+        + mul_add(w_platform_x, -t11, w_platform_z * t9);
+    let t55 = mul_add(p.a1_mount_y, t51, -p.a1_mount_x * t49)
+        + mul_add(w_platform_y, -t9, w_platform_x * t10);
+    let t56 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t51, s_a1_q1 * t49));
+    let t57 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t51, c_a1_q1 * t49));
+    let t58 = mul_add(s_a1_q1, t54, c_a1_q1 * t53);
+    let t59 = mul_add(s_a1_q1, -t53, c_a1_q1 * t54);
+    let t60 = mul_add(p.a1_q2_origin_z, t15, mul_add(p.a1_q2_origin_z, t57, t58));
+    let t61 = mul_add(p.a1_q2_origin_z, t16, mul_add(p.a1_q2_origin_z, -t56, t59));
+    let t62 = t55 + mul_add(p.a1_q2_origin_z, -t12, -p.a1_q2_origin_z * t14);
+    let t63 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t52, s_a1_q2 * t56));
+    let t64 = mul_add(s_a1_q2, -t62, c_a1_q2 * t60);
+    let t65 = mul_add(c_a1_q2, t62, s_a1_q2 * t60);
+    let t66 = t64 + mul_add(p.a1_q3_origin_x, -t22, -p.a1_q3_origin_x * t19);
+    let t67 = mul_add(p.a1_q3_origin_x, t18, mul_add(p.a1_q3_origin_x, -t57, t65));
+    let t68 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t63,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t52, c_a1_q2 * t56)),
+        ),
+    );
+    let t69 = mul_add(p.a2_mount_y, -t52, p.a2_mount_z * t49)
+        + mul_add(w_platform_z, -t28, w_platform_y * t29);
+    let t70 = mul_add(p.a2_mount_z, -t51, p.a2_mount_x * t52)
+        + mul_add(w_platform_x, -t29, w_platform_z * t27);
+    let t71 = mul_add(p.a2_mount_y, t51, -p.a2_mount_x * t49)
+        + mul_add(w_platform_y, -t27, w_platform_x * t28);
+    let t72 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t51, s_a2_q1 * t49));
+    let t73 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t51, c_a2_q1 * t49));
+    let t74 = mul_add(s_a2_q1, t70, c_a2_q1 * t69);
+    let t75 = mul_add(s_a2_q1, -t69, c_a2_q1 * t70);
+    let t76 = mul_add(p.a2_q2_origin_z, t33, mul_add(p.a2_q2_origin_z, t73, t74));
+    let t77 = mul_add(p.a2_q2_origin_z, t34, mul_add(p.a2_q2_origin_z, -t72, t75));
+    let t78 = t71 + mul_add(p.a2_q2_origin_z, -t30, -p.a2_q2_origin_z * t32);
+    let t79 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t52, s_a2_q2 * t72));
+    let t80 = mul_add(s_a2_q2, -t78, c_a2_q2 * t76);
+    let t81 = mul_add(c_a2_q2, t78, s_a2_q2 * t76);
+    let t82 = t80 + mul_add(p.a2_q3_origin_x, -t40, -p.a2_q3_origin_x * t37);
+    let t83 = mul_add(p.a2_q3_origin_x, t36, mul_add(p.a2_q3_origin_x, -t73, t81));
+    let t84 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t79,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t52, c_a2_q2 * t72)),
+        ),
+    );
+    let t85 = mul_add(p.a1_q1_com_z, t15, mul_add(p.a1_q1_com_z, t57, t58));
+    let t86 = mul_add(p.a1_q1_com_z, t16, mul_add(p.a1_q1_com_z, -t56, t59));
+    let t87 = mul_add(p.a1_q2_com_x, t20, mul_add(p.a1_q2_com_x, t63, t61));
+    let t88 = mul_add(p.a1_q2_com_x, t18, mul_add(p.a1_q2_com_x, -t57, t65));
+    let t89 = p.a1_q3_mass * (mul_add(s_a1_q3, -t67, c_a1_q3 * t66)
+            + mul_add(w_a1_q3_y * w_a1_q3_y, -p.a1_q3_com_x, -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x));
+    let t90 = p.a1_q3_mass * mul_add(
+        p.a1_q3_com_x,
+        t25,
+        mul_add(
+            p.a1_q3_com_x,
+            t68,
+            mul_add(p.a1_q3_origin_x, t20, mul_add(p.a1_q3_origin_x, t63, t61)),
+        ),
+    );
+    let t91 = p.a1_q3_mass * mul_add(
+        p.a1_q3_com_x,
+        t24,
+        mul_add(p.a1_q3_com_x, -t57, mul_add(c_a1_q3, t67, s_a1_q3 * t66)),
+    );
+    let t92 = mul_add(p.a1_q3_inertia_yy, -t26, p.a1_q3_inertia_zz * t26);
+    let t93 = mul_add(
+        -p.a1_q3_com_x,
+        t91,
+        mul_add(p.a1_q3_inertia_zz, -t24, p.a1_q3_inertia_yy * t57),
+    );
     c[8] = t93;
-    let t94 = p.a1_q3_com_x * t90 + (p.a1_q3_inertia_zz * t68 + p.a1_q3_inertia_yy * t25);
-    let t95 = p.a2_q1_com_z * t33 + (t74 + p.a2_q1_com_z * t73);
-    let t96 = p.a2_q1_com_z * t34 + (t75 - p.a2_q1_com_z * t72);
-    let t97 = p.a2_q2_com_x * t38 + (t77 + p.a2_q2_com_x * t79);
-    let t98 = p.a2_q2_com_x * t36 + (t81 - p.a2_q2_com_x * t73);
-    let t99 = p.a2_q3_mass * ((c_a2_q3 * t82 - s_a2_q3 * t83)
-            + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x));
-    let t100 = p.a2_q3_mass * (p.a2_q3_com_x * t43
-            + ((p.a2_q3_origin_x * t38 + (t77 + p.a2_q3_origin_x * t79)) + p.a2_q3_com_x * t84));
-    let t101 = p.a2_q3_mass * (p.a2_q3_com_x * t42
-            + ((s_a2_q3 * t82 + c_a2_q3 * t83) - p.a2_q3_com_x * t73));
-    let t102 = p.a2_q3_inertia_zz * t44 - p.a2_q3_inertia_yy * t44;
-    let t103 = -p.a2_q3_com_x * t101 + (p.a2_q3_inertia_yy * t73 - p.a2_q3_inertia_zz * t42);
+    let t94 = mul_add(
+        p.a1_q3_com_x,
+        t90,
+        mul_add(p.a1_q3_inertia_yy, t25, p.a1_q3_inertia_zz * t68),
+    );
+    let t95 = mul_add(p.a2_q1_com_z, t33, mul_add(p.a2_q1_com_z, t73, t74));
+    let t96 = mul_add(p.a2_q1_com_z, t34, mul_add(p.a2_q1_com_z, -t72, t75));
+    let t97 = mul_add(p.a2_q2_com_x, t38, mul_add(p.a2_q2_com_x, t79, t77));
+    let t98 = mul_add(p.a2_q2_com_x, t36, mul_add(p.a2_q2_com_x, -t73, t81));
+    let t99 = p.a2_q3_mass * (mul_add(s_a2_q3, -t83, c_a2_q3 * t82)
+            + mul_add(w_a2_q3_y * w_a2_q3_y, -p.a2_q3_com_x, -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x));
+    let t100 = p.a2_q3_mass * mul_add(
+        p.a2_q3_com_x,
+        t43,
+        mul_add(
+            p.a2_q3_com_x,
+            t84,
+            mul_add(p.a2_q3_origin_x, t38, mul_add(p.a2_q3_origin_x, t79, t77)),
+        ),
+    );
+    let t101 = p.a2_q3_mass * mul_add(
+        p.a2_q3_com_x,
+        t42,
+        mul_add(p.a2_q3_com_x, -t73, mul_add(c_a2_q3, t83, s_a2_q3 * t82)),
+    );
+    let t102 = mul_add(p.a2_q3_inertia_yy, -t44, p.a2_q3_inertia_zz * t44);
+    let t103 = mul_add(
+        -p.a2_q3_com_x,
+        t101,
+        mul_add(p.a2_q3_inertia_zz, -t42, p.a2_q3_inertia_yy * t73),
+    );
     c[11] = t103;
-    let t104 = p.a2_q3_com_x * t100 + (p.a2_q3_inertia_zz * t84 + p.a2_q3_inertia_yy * t43);
-    let t105 = c_a2_q3 * t101 - s_a2_q3 * t99;
-    let t106 = p.a2_q2_mass * (t80 + (-p.a2_q2_com_x * t37 - p.a2_q2_com_x * t40))
-        + (c_a2_q3 * t99 + s_a2_q3 * t101);
-    let t107 = p.a2_q2_mass * t97 + t100;
-    let t108 = p.a2_q2_mass * t98 + t105;
-    let t109 = (p.a2_q2_inertia_zz * t39 - p.a2_q2_inertia_yy * t39)
-        + (c_a2_q3 * t102 + s_a2_q3 * t104);
-    let t110 = (-t98 * t41 + (p.a2_q2_inertia_yy * t73 - p.a2_q2_inertia_zz * t36))
-        + (t103 - p.a2_q3_origin_x * t105);
+    let t104 = mul_add(
+        p.a2_q3_com_x,
+        t100,
+        mul_add(p.a2_q3_inertia_yy, t43, p.a2_q3_inertia_zz * t84),
+    );
+    let t105 = mul_add(s_a2_q3, -t99, c_a2_q3 * t101);
+    let t106 = mul_add(
+        p.a2_q2_mass,
+        t80 + mul_add(p.a2_q2_com_x, -t40, -p.a2_q2_com_x * t37),
+        mul_add(s_a2_q3, t101, c_a2_q3 * t99),
+    );
+    let t107 = mul_add(p.a2_q2_mass, t97, t100);
+    let t108 = mul_add(p.a2_q2_mass, t98, t105);
+    let t109 = mul_add(p.a2_q2_inertia_yy, -t39, p.a2_q2_inertia_zz * t39)
+        + mul_add(s_a2_q3, t104, c_a2_q3 * t102);
+    let t110 = mul_add(-t98, t41, mul_add(p.a2_q2_inertia_zz, -t36, p.a2_q2_inertia_yy * t73))
+        + mul_add(p.a2_q3_origin_x, -t105, t103);
     c[10] = t110;
-    let t111 = (t97 * t41 + (p.a2_q2_inertia_zz * t79 + p.a2_q2_inertia_yy * t38))
-        + ((c_a2_q3 * t104 - s_a2_q3 * t102) + p.a2_q3_origin_x * t100);
-    let t112 = c_a2_q2 * t106 + s_a2_q2 * t108;
-    let t113 = p.a2_q1_mass * t95 + t112;
-    let t114 = p.a2_q1_mass * t96 + t107;
-    let t115 = p.a2_q1_mass * (t71 + (-p.a2_q1_com_z * t32 - p.a2_q1_com_z * t30))
-        + (c_a2_q2 * t108 - s_a2_q2 * t106);
-    let t116 = (-t96 * t35 + (p.a2_q1_inertia_xx * t72 - p.a2_q1_inertia_yy * t34))
-        + ((c_a2_q2 * t109 + s_a2_q2 * t111) - p.a2_q2_origin_z * t107);
-    let t117 = (t95 * t35 + (p.a2_q1_inertia_yy * t73 + p.a2_q1_inertia_xx * t33))
-        + (t110 + p.a2_q2_origin_z * t112);
-    let t118 = (p.a2_q1_inertia_yy * t31 - p.a2_q1_inertia_xx * t31)
-        + (c_a2_q2 * t111 - s_a2_q2 * t109);
+    let t111 = mul_add(t97, t41, mul_add(p.a2_q2_inertia_yy, t38, p.a2_q2_inertia_zz * t79))
+        + mul_add(p.a2_q3_origin_x, t100, mul_add(s_a2_q3, -t102, c_a2_q3 * t104));
+    let t112 = mul_add(s_a2_q2, t108, c_a2_q2 * t106);
+    let t113 = mul_add(p.a2_q1_mass, t95, t112);
+    let t114 = mul_add(p.a2_q1_mass, t96, t107);
+    let t115 = mul_add(
+        p.a2_q1_mass,
+        t71 + mul_add(p.a2_q1_com_z, -t30, -p.a2_q1_com_z * t32),
+        mul_add(s_a2_q2, -t106, c_a2_q2 * t108),
+    );
+    let t116 = mul_add(-t96, t35, mul_add(p.a2_q1_inertia_yy, -t34, p.a2_q1_inertia_xx * t72))
+        + mul_add(p.a2_q2_origin_z, -t107, mul_add(s_a2_q2, t111, c_a2_q2 * t109));
+    let t117 = mul_add(t95, t35, mul_add(p.a2_q1_inertia_xx, t33, p.a2_q1_inertia_yy * t73))
+        + mul_add(p.a2_q2_origin_z, t112, t110);
+    let t118 = mul_add(p.a2_q1_inertia_xx, -t31, p.a2_q1_inertia_yy * t31)
+        + mul_add(s_a2_q2, -t109, c_a2_q2 * t111);
     c[9] = t118;
-    let t119 = c_a2_q1 * t113 - s_a2_q1 * t114;
-    let t120 = s_a2_q1 * t113 + c_a2_q1 * t114;
-    let t121 = c_a1_q3 * t91 - s_a1_q3 * t89;
-    let t122 = p.a1_q2_mass * (t64 + (-p.a1_q2_com_x * t19 - p.a1_q2_com_x * t22))
-        + (c_a1_q3 * t89 + s_a1_q3 * t91);
-    let t123 = p.a1_q2_mass * t87 + t90;
-    let t124 = p.a1_q2_mass * t88 + t121;
-    let t125 = (p.a1_q2_inertia_zz * t21 - p.a1_q2_inertia_yy * t21)
-        + (c_a1_q3 * t92 + s_a1_q3 * t94);
-    let t126 = (-t88 * t23 + (p.a1_q2_inertia_yy * t57 - p.a1_q2_inertia_zz * t18))
-        + (t93 - p.a1_q3_origin_x * t121);
+    let t119 = mul_add(s_a2_q1, -t114, c_a2_q1 * t113);
+    let t120 = mul_add(c_a2_q1, t114, s_a2_q1 * t113);
+    let t121 = mul_add(s_a1_q3, -t89, c_a1_q3 * t91);
+    let t122 = mul_add(
+        p.a1_q2_mass,
+        t64 + mul_add(p.a1_q2_com_x, -t22, -p.a1_q2_com_x * t19),
+        mul_add(s_a1_q3, t91, c_a1_q3 * t89),
+    );
+    let t123 = mul_add(p.a1_q2_mass, t87, t90);
+    let t124 = mul_add(p.a1_q2_mass, t88, t121);
+    let t125 = mul_add(p.a1_q2_inertia_yy, -t21, p.a1_q2_inertia_zz * t21)
+        + mul_add(s_a1_q3, t94, c_a1_q3 * t92);
+    let t126 = mul_add(-t88, t23, mul_add(p.a1_q2_inertia_zz, -t18, p.a1_q2_inertia_yy * t57))
+        + mul_add(p.a1_q3_origin_x, -t121, t93);
     c[7] = t126;
-    let t127 = (t87 * t23 + (p.a1_q2_inertia_zz * t63 + p.a1_q2_inertia_yy * t20))
-        + ((c_a1_q3 * t94 - s_a1_q3 * t92) + p.a1_q3_origin_x * t90);
-    let t128 = c_a1_q2 * t122 + s_a1_q2 * t124;
-    let t129 = p.a1_q1_mass * t85 + t128;
-    let t130 = p.a1_q1_mass * t86 + t123;
-    let t131 = p.a1_q1_mass * (t55 + (-p.a1_q1_com_z * t14 - p.a1_q1_com_z * t12))
-        + (c_a1_q2 * t124 - s_a1_q2 * t122);
-    let t132 = (-t86 * t17 + (p.a1_q1_inertia_xx * t56 - p.a1_q1_inertia_yy * t16))
-        + ((c_a1_q2 * t125 + s_a1_q2 * t127) - p.a1_q2_origin_z * t123);
-    let t133 = (t85 * t17 + (p.a1_q1_inertia_yy * t57 + p.a1_q1_inertia_xx * t15))
-        + (t126 + p.a1_q2_origin_z * t128);
-    let t134 = (p.a1_q1_inertia_yy * t13 - p.a1_q1_inertia_xx * t13)
-        + (c_a1_q2 * t127 - s_a1_q2 * t125);
+    let t127 = mul_add(t87, t23, mul_add(p.a1_q2_inertia_yy, t20, p.a1_q2_inertia_zz * t63))
+        + mul_add(p.a1_q3_origin_x, t90, mul_add(s_a1_q3, -t92, c_a1_q3 * t94));
+    let t128 = mul_add(s_a1_q2, t124, c_a1_q2 * t122);
+    let t129 = mul_add(p.a1_q1_mass, t85, t128);
+    let t130 = mul_add(p.a1_q1_mass, t86, t123);
+    let t131 = mul_add(
+        p.a1_q1_mass,
+        t55 + mul_add(p.a1_q1_com_z, -t12, -p.a1_q1_com_z * t14),
+        mul_add(s_a1_q2, -t122, c_a1_q2 * t124),
+    );
+    let t132 = mul_add(-t86, t17, mul_add(p.a1_q1_inertia_yy, -t16, p.a1_q1_inertia_xx * t56))
+        + mul_add(p.a1_q2_origin_z, -t123, mul_add(s_a1_q2, t127, c_a1_q2 * t125));
+    let t133 = mul_add(t85, t17, mul_add(p.a1_q1_inertia_xx, t15, p.a1_q1_inertia_yy * t57))
+        + mul_add(p.a1_q2_origin_z, t128, t126);
+    let t134 = mul_add(p.a1_q1_inertia_xx, -t13, p.a1_q1_inertia_yy * t13)
+        + mul_add(s_a1_q2, -t125, c_a1_q2 * t127);
     c[6] = t134;
-    let t135 = c_a1_q1 * t129 - s_a1_q1 * t130;
-    let t136 = s_a1_q1 * t129 + c_a1_q1 * t130;
+    let t135 = mul_add(s_a1_q1, -t130, c_a1_q1 * t129);
+    let t136 = mul_add(c_a1_q1, t130, s_a1_q1 * t129);
     let t137 = t119 + t135;
     let t138 = t120 + t136;
     let t139 = t115 + t131;
-    let t140 = ((p.platform_inertia_xx * t51
-                + (p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8))
-            + ((c_a2_q1 * t116 - s_a2_q1 * t117) + (p.a2_mount_y * t115 - p.a2_mount_z * t120)))
-        + ((c_a1_q1 * t132 - s_a1_q1 * t133) + (p.a1_mount_y * t131 - p.a1_mount_z * t136));
-    let t141 = ((p.platform_inertia_yy * t49
-                + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
-            + ((s_a2_q1 * t116 + c_a2_q1 * t117) + (p.a2_mount_z * t119 - p.a2_mount_x * t115)))
-        + ((s_a1_q1 * t132 + c_a1_q1 * t133) + (p.a1_mount_z * t135 - p.a1_mount_x * t131));
-    c[5] = (p.rear_right_point_x * t2 * t48 + p.rear_right_point_z * t4 * t48
-            + p.rear_left_point_x * t2 * t47 + p.rear_left_point_z * t4 * t47
-            + p.front_right_point_x * t2 * t46 + p.front_right_point_z * t4 * t46
-            + p.front_left_point_x * t2 * t45 + p.front_left_point_z * t4 * t45)
+    let t140 = (mul_add(
+            p.platform_inertia_xx,
+            t51,
+            mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+        )
+            + (mul_add(s_a2_q1, -t117, c_a2_q1 * t116)
+                    + mul_add(p.a2_mount_z, -t120, p.a2_mount_y * t115)))
+        + (mul_add(s_a1_q1, -t133, c_a1_q1 * t132)
+                + mul_add(p.a1_mount_z, -t136, p.a1_mount_y * t131));
+    let t141 = (mul_add(
+            p.platform_inertia_yy,
+            t49,
+            mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+        )
+            + (mul_add(c_a2_q1, t117, s_a2_q1 * t116)
+                    + mul_add(p.a2_mount_x, -t115, p.a2_mount_z * t119)))
+        + (mul_add(c_a1_q1, t133, s_a1_q1 * t132)
+                + mul_add(p.a1_mount_x, -t131, p.a1_mount_z * t135));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t47,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t47,
+                mul_add(p.rear_right_point_z * t4, t48, p.rear_right_point_x * t2 * t48),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t45,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t45,
+                    mul_add(p.front_right_point_z * t4, t46, p.front_right_point_x * t2 * t46),
+                ),
+            ))
         + t141;
-    let t142 = ((p.platform_inertia_zz * t52
-                + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
-            + (t118 + (p.a2_mount_x * t120 - p.a2_mount_y * t119)))
-        + (t134 + (p.a1_mount_x * t136 - p.a1_mount_y * t135));
-    c[3] = s_roll * t141 + c_roll * (c_pitch * t142 - s_pitch * t140);
-    c[4] = (p.rear_right_point_z * t3 * t48 + p.rear_left_point_z * t3 * t47
-            + p.front_right_point_z * t3 * t46 + p.front_left_point_z * t3 * t45
-            - p.rear_right_point_x * t5 * t48 - c_roll * p.rear_right_point_y * t48
-            - p.rear_left_point_x * t5 * t47 - c_roll * p.rear_left_point_y * t47
-            - p.front_right_point_x * t5 * t46 - c_roll * p.front_right_point_y * t46
-            - p.front_left_point_x * t5 * t45 - c_roll * p.front_left_point_y * t45)
-        + (c_pitch * t140 + s_pitch * t142);
-    let t143 = c_pitch * t137 + s_pitch * t139;
-    let t144 = c_pitch * t139 - s_pitch * t137;
-    c[2] = (-t48 - t47 - t46 - t45) + (s_roll * t138 + c_roll * t144);
-    let t145 = c_roll * t138 - s_roll * t144;
-    c[0] = c_yaw * t143 - s_yaw * t145;
-    c[1] = s_yaw * t143 + c_yaw * t145;
+    let t142 = (mul_add(
+            p.platform_inertia_zz,
+            t52,
+            mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
+        )
+            + (t118 + mul_add(p.a2_mount_y, -t119, p.a2_mount_x * t120)))
+        + (t134 + mul_add(p.a1_mount_y, -t135, p.a1_mount_x * t136));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t140, c_pitch * t142), s_roll * t141);
+    c[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t45,
+            mul_add(
+                p.front_right_point_z * t3,
+                t46,
+                mul_add(p.rear_left_point_z * t3, t47, p.rear_right_point_z * t3 * t48),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t47,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t47,
+                    mul_add(c_roll * p.rear_right_point_y, t48, p.rear_right_point_x * t5 * t48),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t45,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t45,
+                    mul_add(c_roll * p.front_right_point_y, t46, p.front_right_point_x * t5 * t46),
+                ),
+            ))
+        + mul_add(s_pitch, t142, c_pitch * t140);
+    let t143 = mul_add(s_pitch, t139, c_pitch * t137);
+    let t144 = mul_add(s_pitch, -t137, c_pitch * t139);
+    c[2] = (-t48 - t47 - t46 - t45) + mul_add(c_roll, t144, s_roll * t138);
+    let t145 = mul_add(s_roll, -t144, c_roll * t138);
+    c[0] = mul_add(s_yaw, -t145, c_yaw * t143);
+    c[1] = mul_add(c_yaw, t145, s_yaw * t143);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -739,77 +924,161 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t3 = p.gravity_z * t2;
     let t4 = p.gravity_z * t1;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t5 = s_a1_q1 * t0 - t3 * c_a1_q1;
+    let t5 = mul_add(t3, -c_a1_q1, s_a1_q1 * t0);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t6 = t5 * c_a1_q2 - t4 * s_a1_q2;
-    let t7 = t5 * s_a1_q2 + t4 * c_a1_q2;
+    let t6 = mul_add(t4, -s_a1_q2, t5 * c_a1_q2);
+    let t7 = mul_add(t4, c_a1_q2, t5 * s_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t8 = p.a1_q3_mass * p.a1_q3_com_x;
-    g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * t8;
+    g[8] = mul_add(t7, c_a1_q3, t6 * s_a1_q3) * t8;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t9 = s_a2_q1 * t0 - t3 * c_a2_q1;
+    let t9 = mul_add(t3, -c_a2_q1, s_a2_q1 * t0);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t10 = t9 * c_a2_q2 - t4 * s_a2_q2;
-    let t11 = t9 * s_a2_q2 + t4 * c_a2_q2;
+    let t10 = mul_add(t4, -s_a2_q2, t9 * c_a2_q2);
+    let t11 = mul_add(t4, c_a2_q2, t9 * s_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t12 = p.a2_q3_mass * p.a2_q3_com_x;
-    g[11] = (t10 * s_a2_q3 + t11 * c_a2_q3) * t12;
+    g[11] = mul_add(t11, c_a2_q3, t10 * s_a2_q3) * t12;
     let t13 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
-                        - p.front_left_point_x * t2))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t2,
+                    mul_add(p.front_left_point_z, t1, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t14 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t1
-                        - p.front_right_point_x * t2))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t2,
+                    mul_add(p.front_right_point_z, t1, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t15 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t1
-                        - p.rear_left_point_x * t2))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t2,
+                    mul_add(p.rear_left_point_z, t1, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t16 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t1
-                        - p.rear_right_point_x * t2))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t2,
+                    mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t17 = s_a1_q3 * t8;
     let t18 = s_a2_q3 * t12;
     let t19 = p.a2_q2_mass + p.a2_q3_mass;
-    let t20 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + c_a2_q3 * t12);
-    g[10] = -(-t11 * t20 - t10 * t18);
-    let t21 = -s_a2_q2 * t18 + c_a2_q2 * t20;
-    g[9] = -(t3 * s_a2_q1 + c_a2_q1 * t0) * t21;
+    let t20 = mul_add(
+        p.a2_q2_mass,
+        p.a2_q2_com_x,
+        mul_add(c_a2_q3, t12, p.a2_q3_origin_x * p.a2_q3_mass),
+    );
+    g[10] = -mul_add(t10, -t18, -t11 * t20);
+    let t21 = mul_add(c_a2_q2, t20, -s_a2_q2 * t18);
+    g[9] = -mul_add(c_a2_q1, t0, t3 * s_a2_q1) * t21;
     let t22 = p.a2_q1_mass + t19;
     let t23 = p.a1_q2_mass + p.a1_q3_mass;
-    let t24 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + c_a1_q3 * t8);
-    g[7] = -(-t7 * t24 - t6 * t17);
-    let t25 = -s_a1_q2 * t17 + c_a1_q2 * t24;
-    g[6] = -(t3 * s_a1_q1 + c_a1_q1 * t0) * t25;
+    let t24 = mul_add(
+        p.a1_q2_mass,
+        p.a1_q2_com_x,
+        mul_add(c_a1_q3, t8, p.a1_q3_origin_x * p.a1_q3_mass),
+    );
+    g[7] = -mul_add(t6, -t17, -t7 * t24);
+    let t25 = mul_add(c_a1_q2, t24, -s_a1_q2 * t17);
+    g[6] = -mul_add(c_a1_q1, t0, t3 * s_a1_q1) * t25;
     let t26 = p.a1_q1_mass + t23;
-    g[2] = -p.gravity_z * ((p.platform_mass + t22) + t26) + (-t16 - t15 - t14 - t13);
-    let t27 = (c_a2_q1 * t21 + p.a2_mount_x * t22) + (c_a1_q1 * t25 + p.a1_mount_x * t26);
-    let t28 = ((p.a2_q1_mass * p.a2_q1_com_z
-                + ((-c_a2_q2 * t18 - s_a2_q2 * t20) + p.a2_q2_origin_z * t19))
-            + p.a2_mount_z * t22)
-        + ((p.a1_q1_mass * p.a1_q1_com_z
-                    + ((-c_a1_q2 * t17 - s_a1_q2 * t24) + p.a1_q2_origin_z * t23))
-                + p.a1_mount_z * t26);
-    g[4] = -(p.gravity_z * c_roll * ((s_a2_q1 * t21 + p.a2_mount_y * t22)
-                + (s_a1_q1 * t25 + p.a1_mount_y * t26))
-            - (c_pitch * t28 - s_pitch * t27) * t0)
-        + (c_roll * (-p.rear_right_point_y * t16 - p.rear_left_point_y * t15
-                    - p.front_right_point_y * t14 - p.front_left_point_y * t13)
-                - s_roll * (s_pitch * p.rear_right_point_x * t16
-                        + s_pitch * p.rear_left_point_x * t15
-                        + s_pitch * p.front_right_point_x * t14
-                        + s_pitch * p.front_left_point_x * t13
-                        - c_pitch * p.rear_right_point_z * t16 - c_pitch * p.rear_left_point_z * t15
-                        - c_pitch * p.front_right_point_z * t14
-                        - c_pitch * p.front_left_point_z * t13));
-    g[5] = -(-t4 * t27 - t3 * t28)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t16 + c_roll * p.rear_left_point_x * t15
-                    + c_roll * p.front_right_point_x * t14 + c_roll * p.front_left_point_x * t13)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t16
-                        - c_roll * p.rear_left_point_z * t15 - c_roll * p.front_right_point_z * t14
-                        - c_roll * p.front_left_point_z * t13));
+    g[2] = mul_add(-p.gravity_z, (p.platform_mass + t22) + t26, -t16 - t15 - t14 - t13);
+    let t27 = mul_add(p.a2_mount_x, t22, c_a2_q1 * t21) + mul_add(p.a1_mount_x, t26, c_a1_q1 * t25);
+    let t28 = mul_add(
+        p.a2_mount_z,
+        t22,
+        mul_add(
+            p.a2_q1_mass,
+            p.a2_q1_com_z,
+            mul_add(p.a2_q2_origin_z, t19, mul_add(s_a2_q2, -t20, -c_a2_q2 * t18)),
+        ),
+    )
+        + mul_add(
+            p.a1_mount_z,
+            t26,
+            mul_add(
+                p.a1_q1_mass,
+                p.a1_q1_com_z,
+                mul_add(p.a1_q2_origin_z, t23, mul_add(s_a1_q2, -t24, -c_a1_q2 * t17)),
+            ),
+        );
+    g[4] = -mul_add(
+        mul_add(s_pitch, -t27, c_pitch * t28),
+        -t0,
+        p.gravity_z * c_roll * (mul_add(p.a2_mount_y, t22, s_a2_q1 * t21)
+                + mul_add(p.a1_mount_y, t26, s_a1_q1 * t25)),
+    )
+        + mul_add(
+            s_roll,
+            -(mul_add(
+                    s_pitch * p.front_left_point_x,
+                    t13,
+                    mul_add(
+                        s_pitch * p.front_right_point_x,
+                        t14,
+                        mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            t15,
+                            s_pitch * p.rear_right_point_x * t16,
+                        ),
+                    ),
+                )
+                    - mul_add(
+                        c_pitch * p.front_left_point_z,
+                        t13,
+                        mul_add(
+                            c_pitch * p.front_right_point_z,
+                            t14,
+                            mul_add(
+                                c_pitch * p.rear_left_point_z,
+                                t15,
+                                c_pitch * p.rear_right_point_z * t16,
+                            ),
+                        ),
+                    )),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t13,
+                mul_add(
+                    p.front_right_point_y,
+                    -t14,
+                    mul_add(p.rear_left_point_y, -t15, -p.rear_right_point_y * t16),
+                ),
+            ),
+        );
+    g[5] = -mul_add(t3, -t28, -t4 * t27)
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t13,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t14,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t15,
+                        -c_roll * p.rear_right_point_z * t16,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t13,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t14,
+                    mul_add(c_roll * p.rear_left_point_x, t15, c_roll * p.rear_right_point_x * t16),
+                ),
+            ),
+        );
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -918,95 +1187,147 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let t0 = mul_add(y_dot, s_yaw, x_dot * c_yaw);
+    let t1 = mul_add(x_dot, -s_yaw, y_dot * c_yaw);
     let (s_roll, c_roll) = sincos(roll);
     let t2 = yaw_dot * c_roll;
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t3 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = mul_add(z_dot, s_roll, t1 * c_roll);
+    let t3 = mul_add(t1, -s_roll, z_dot * c_roll);
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - s_pitch * t2;
-    let w_platform_z = roll_dot * s_pitch + c_pitch * t2;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t3 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t3 * c_pitch;
-    let t4 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
-    let t5 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
-    let v_a1_q1_z = v_platform_z + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
+    let w_platform_x = mul_add(s_pitch, -t2, roll_dot * c_pitch);
+    let w_platform_z = mul_add(c_pitch, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let v_platform_x = mul_add(t3, -s_pitch, t0 * c_pitch);
+    let v_platform_z = mul_add(t3, c_pitch, t0 * s_pitch);
+    let t4 = v_platform_x + mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t5 = v_platform_y + mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let v_a1_q1_z = v_platform_z
+        + mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t4 * c_a1_q1 + t5 * s_a1_q1;
-    let v_a1_q1_y = t5 * c_a1_q1 - t4 * s_a1_q1;
+    let v_a1_q1_x = mul_add(t5, s_a1_q1, t4 * c_a1_q1);
+    let v_a1_q1_y = mul_add(t4, -s_a1_q1, t5 * c_a1_q1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t6 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t6 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t6 + v_a1_q1_z * c_a1_q2;
+    let t6 = mul_add(w_a1_q1_y, p.a1_q2_origin_z, v_a1_q1_x);
+    let v_a1_q2_y = mul_add(w_a1_q1_x, -p.a1_q2_origin_z, v_a1_q1_y);
+    let v_a1_q2_x = mul_add(v_a1_q1_z, -s_a1_q2, c_a1_q2 * t6);
+    let v_a1_q2_z = mul_add(v_a1_q1_z, c_a1_q2, s_a1_q2 * t6);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_z = mul_add(
+        w_a1_q2_z,
+        c_a1_q3,
+        mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2) * s_a1_q3,
+    );
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t7 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t7;
-    let t8 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
-    let t9 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
-    let v_a2_q1_z = v_platform_z + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
+    let t7 = mul_add(w_a1_q2_y, -p.a1_q3_origin_x, v_a1_q2_z);
+    let v_a1_q3_x = mul_add(s_a1_q3, -t7, v_a1_q2_x * c_a1_q3);
+    let t8 = v_platform_x + mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t9 = v_platform_y + mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let v_a2_q1_z = v_platform_z
+        + mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t8 * c_a2_q1 + t9 * s_a2_q1;
-    let v_a2_q1_y = t9 * c_a2_q1 - t8 * s_a2_q1;
+    let v_a2_q1_x = mul_add(t9, s_a2_q1, t8 * c_a2_q1);
+    let v_a2_q1_y = mul_add(t8, -s_a2_q1, t9 * c_a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t10 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t10 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t10 + v_a2_q1_z * c_a2_q2;
+    let t10 = mul_add(w_a2_q1_y, p.a2_q2_origin_z, v_a2_q1_x);
+    let v_a2_q2_y = mul_add(w_a2_q1_x, -p.a2_q2_origin_z, v_a2_q1_y);
+    let v_a2_q2_x = mul_add(v_a2_q1_z, -s_a2_q2, c_a2_q2 * t10);
+    let v_a2_q2_z = mul_add(v_a2_q1_z, c_a2_q2, s_a2_q2 * t10);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_z = mul_add(
+        w_a2_q2_z,
+        c_a2_q3,
+        mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2) * s_a2_q3,
+    );
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t11 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t11;
-    let t12 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
-    let t13 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
-    let t14 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
-    let t15 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
-    let t16 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
-    let t17 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t7) - w_a1_q3_y * p.a1_q3_com_x;
-    let t18 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
-    let t19 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
-    let t20 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
-    let t21 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
-    let t22 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
-    let t23 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t11) - w_a2_q3_y * p.a2_q3_com_x;
-    0.5 * ((w_platform_x * w_platform_x * p.platform_inertia_xx
-                + w_platform_y * w_platform_y * p.platform_inertia_yy
-                + w_platform_z * w_platform_z * p.platform_inertia_zz)
-            + (w_a1_q1_x * w_a1_q1_x * p.a1_q1_inertia_xx
-                    + w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy)
-            + (w_a1_q2_y * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + w_a1_q2_z * w_a1_q2_z * p.a1_q2_inertia_zz)
-            + (w_a1_q3_y * w_a1_q3_y * p.a1_q3_inertia_yy
-                    + w_a1_q3_z * w_a1_q3_z * p.a1_q3_inertia_zz)
-            + (w_a2_q1_x * w_a2_q1_x * p.a2_q1_inertia_xx
-                    + w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy)
-            + (w_a2_q2_y * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + w_a2_q2_z * w_a2_q2_z * p.a2_q2_inertia_zz)
-            + (w_a2_q3_y * w_a2_q3_y * p.a2_q3_inertia_yy
-                    + w_a2_q3_z * w_a2_q3_z * p.a2_q3_inertia_zz)
-            + p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
-                    + v_platform_z * v_platform_z)
-            + p.a1_q1_mass * (t12 * t12 + t13 * t13 + v_a1_q1_z * v_a1_q1_z)
-            + p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t14 * t14 + t15 * t15)
-            + p.a1_q3_mass * (v_a1_q3_x * v_a1_q3_x + t16 * t16 + t17 * t17)
-            + p.a2_q1_mass * (t18 * t18 + t19 * t19 + v_a2_q1_z * v_a2_q1_z)
-            + p.a2_q2_mass * (v_a2_q2_x * v_a2_q2_x + t20 * t20 + t21 * t21)
-            + p.a2_q3_mass * (v_a2_q3_x * v_a2_q3_x + t22 * t22 + t23 * t23))
+    let t11 = mul_add(w_a2_q2_y, -p.a2_q3_origin_x, v_a2_q2_z);
+    let v_a2_q3_x = mul_add(s_a2_q3, -t11, v_a2_q2_x * c_a2_q3);
+    let t12 = mul_add(w_a1_q1_y, p.a1_q1_com_z, v_a1_q1_x);
+    let t13 = mul_add(w_a1_q1_x, -p.a1_q1_com_z, v_a1_q1_y);
+    let t14 = mul_add(w_a1_q2_z, p.a1_q2_com_x, v_a1_q2_y);
+    let t15 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, v_a1_q2_z);
+    let t16 = mul_add(w_a1_q3_z, p.a1_q3_com_x, mul_add(w_a1_q2_z, p.a1_q3_origin_x, v_a1_q2_y));
+    let t17 = mul_add(w_a1_q3_y, -p.a1_q3_com_x, mul_add(c_a1_q3, t7, v_a1_q2_x * s_a1_q3));
+    let t18 = mul_add(w_a2_q1_y, p.a2_q1_com_z, v_a2_q1_x);
+    let t19 = mul_add(w_a2_q1_x, -p.a2_q1_com_z, v_a2_q1_y);
+    let t20 = mul_add(w_a2_q2_z, p.a2_q2_com_x, v_a2_q2_y);
+    let t21 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, v_a2_q2_z);
+    let t22 = mul_add(w_a2_q3_z, p.a2_q3_com_x, mul_add(w_a2_q2_z, p.a2_q3_origin_x, v_a2_q2_y));
+    let t23 = mul_add(w_a2_q3_y, -p.a2_q3_com_x, mul_add(c_a2_q3, t11, v_a2_q2_x * s_a2_q3));
+    0.5 * (mul_add(
+            w_platform_z * w_platform_z,
+            p.platform_inertia_zz,
+            mul_add(
+                w_platform_y * w_platform_y,
+                p.platform_inertia_yy,
+                w_platform_x * w_platform_x * p.platform_inertia_xx,
+            ),
+        )
+            + mul_add(
+                w_a1_q1_y * w_a1_q1_y,
+                p.a1_q1_inertia_yy,
+                w_a1_q1_x * w_a1_q1_x * p.a1_q1_inertia_xx,
+            )
+            + mul_add(
+                w_a1_q2_z * w_a1_q2_z,
+                p.a1_q2_inertia_zz,
+                w_a1_q2_y * w_a1_q2_y * p.a1_q2_inertia_yy,
+            )
+            + mul_add(
+                w_a1_q3_z * w_a1_q3_z,
+                p.a1_q3_inertia_zz,
+                w_a1_q3_y * w_a1_q3_y * p.a1_q3_inertia_yy,
+            )
+            + mul_add(
+                p.platform_mass,
+                mul_add(
+                    v_platform_z,
+                    v_platform_z,
+                    mul_add(v_platform_y, v_platform_y, v_platform_x * v_platform_x),
+                ),
+                mul_add(
+                    w_a2_q1_y * w_a2_q1_y,
+                    p.a2_q1_inertia_yy,
+                    w_a2_q1_x * w_a2_q1_x * p.a2_q1_inertia_xx,
+                )
+                    + mul_add(
+                        w_a2_q2_z * w_a2_q2_z,
+                        p.a2_q2_inertia_zz,
+                        w_a2_q2_y * w_a2_q2_y * p.a2_q2_inertia_yy,
+                    )
+                    + mul_add(
+                        w_a2_q3_z * w_a2_q3_z,
+                        p.a2_q3_inertia_zz,
+                        w_a2_q3_y * w_a2_q3_y * p.a2_q3_inertia_yy,
+                    ),
+            )
+            + mul_add(
+                p.a2_q1_mass,
+                mul_add(v_a2_q1_z, v_a2_q1_z, mul_add(t19, t19, t18 * t18)),
+                mul_add(
+                    p.a1_q3_mass,
+                    mul_add(t17, t17, mul_add(t16, t16, v_a1_q3_x * v_a1_q3_x)),
+                    mul_add(
+                        p.a1_q2_mass,
+                        mul_add(t15, t15, mul_add(t14, t14, v_a1_q2_x * v_a1_q2_x)),
+                        p.a1_q1_mass * mul_add(v_a1_q1_z, v_a1_q1_z, mul_add(t13, t13, t12 * t12)),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.a2_q3_mass,
+                mul_add(t23, t23, mul_add(t22, t22, v_a2_q3_x * v_a2_q3_x)),
+                p.a2_q2_mass * mul_add(t21, t21, mul_add(t20, t20, v_a2_q2_x * v_a2_q2_x)),
+            ))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -1034,47 +1355,87 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let t4 = c_roll * s_pitch;
     let t5 = p.gravity_z * t4;
     let t6 = p.gravity_z * t3;
-    let t7 = t1 + (p.a1_mount_y * t2 + t6 * p.a1_mount_z - t5 * p.a1_mount_x);
+    let t7 = t1 + mul_add(t5, -p.a1_mount_x, mul_add(t6, p.a1_mount_z, p.a1_mount_y * t2));
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t8 = s_a1_q1 * t2 - t5 * c_a1_q1;
+    let t8 = mul_add(t5, -c_a1_q1, s_a1_q1 * t2);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t9 = t8 * c_a1_q2 - t6 * s_a1_q2;
-    let t10 = t7 + t6 * p.a1_q2_origin_z;
+    let t9 = mul_add(t6, -s_a1_q2, t8 * c_a1_q2);
+    let t10 = mul_add(t6, p.a1_q2_origin_z, t7);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t11 = t1 + (p.a2_mount_y * t2 + t6 * p.a2_mount_z - t5 * p.a2_mount_x);
+    let t11 = t1 + mul_add(t5, -p.a2_mount_x, mul_add(t6, p.a2_mount_z, p.a2_mount_y * t2));
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t12 = s_a2_q1 * t2 - t5 * c_a2_q1;
+    let t12 = mul_add(t5, -c_a2_q1, s_a2_q1 * t2);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t13 = t12 * c_a2_q2 - t6 * s_a2_q2;
-    let t14 = t11 + t6 * p.a2_q2_origin_z;
+    let t13 = mul_add(t6, -s_a2_q2, t12 * c_a2_q2);
+    let t14 = mul_add(t6, p.a2_q2_origin_z, t11);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                    - p.front_left_point_x * t4))
+            + mul_add(
+                p.front_left_point_x,
+                -t4,
+                mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+            ))
         + p.front_left_free_length + h_front_left;
     let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                    - p.front_right_point_x * t4))
+            + mul_add(
+                p.front_right_point_x,
+                -t4,
+                mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+            ))
         + p.front_right_free_length + h_front_right;
     let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3 - p.rear_left_point_x * t4))
+            + mul_add(
+                p.rear_left_point_x,
+                -t4,
+                mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+            ))
         + p.rear_left_free_length + h_rear_left;
     let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                    - p.rear_right_point_x * t4))
+            + mul_add(
+                p.rear_right_point_x,
+                -t4,
+                mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+            ))
         + p.rear_right_free_length + h_rear_right;
-    (0.5 * (p.front_left_stiffness * deflection_front_left * deflection_front_left
-                + p.front_right_stiffness * deflection_front_right * deflection_front_right
-                + p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
-                + p.rear_right_stiffness * deflection_rear_right * deflection_rear_right))
-        + (-p.platform_mass * t0 - p.a1_q1_mass * (t7 + t6 * p.a1_q1_com_z)
-                - p.a1_q2_mass * (t10 + t9 * p.a1_q2_com_x)
-                - p.a1_q3_mass * ((t10 + t9 * p.a1_q3_origin_x)
-                        + (t9 * c_a1_q3 - (t8 * s_a1_q2 + t6 * c_a1_q2) * s_a1_q3) * p.a1_q3_com_x)
-                - p.a2_q1_mass * (t11 + t6 * p.a2_q1_com_z)
-                - p.a2_q2_mass * (t14 + t13 * p.a2_q2_com_x)
-                - p.a2_q3_mass * ((t14 + t13 * p.a2_q3_origin_x)
-                        + (t13 * c_a2_q3 - (t12 * s_a2_q2 + t6 * c_a2_q2) * s_a2_q3) * p.a2_q3_com_x))
+    (0.5 * mul_add(
+            p.rear_right_stiffness * deflection_rear_right,
+            deflection_rear_right,
+            mul_add(
+                p.rear_left_stiffness * deflection_rear_left,
+                deflection_rear_left,
+                mul_add(
+                    p.front_right_stiffness * deflection_front_right,
+                    deflection_front_right,
+                    p.front_left_stiffness * deflection_front_left * deflection_front_left,
+                ),
+            ),
+        ))
+        + (mul_add(
+                p.a1_q3_mass,
+                -mul_add(
+                    mul_add(mul_add(t6, c_a1_q2, t8 * s_a1_q2), -s_a1_q3, t9 * c_a1_q3),
+                    p.a1_q3_com_x,
+                    mul_add(t9, p.a1_q3_origin_x, t10),
+                ),
+                mul_add(
+                    p.a1_q2_mass,
+                    -mul_add(t9, p.a1_q2_com_x, t10),
+                    mul_add(p.a1_q1_mass, -mul_add(t6, p.a1_q1_com_z, t7), -p.platform_mass * t0),
+                ),
+            )
+                - mul_add(
+                    p.a2_q3_mass,
+                    mul_add(
+                        mul_add(mul_add(t6, c_a2_q2, t12 * s_a2_q2), -s_a2_q3, t13 * c_a2_q3),
+                        p.a2_q3_com_x,
+                        mul_add(t13, p.a2_q3_origin_x, t14),
+                    ),
+                    mul_add(
+                        p.a2_q2_mass,
+                        mul_add(t13, p.a2_q2_com_x, t14),
+                        p.a2_q1_mass * mul_add(t6, p.a2_q1_com_z, t11),
+                    ),
+                ))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -1096,34 +1457,81 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let (s_pitch, c_pitch) = sincos(pitch);
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-                + (p.front_left_point_y * t0
-                        + (-c_pitch * p.front_left_point_z * t1
-                                - s_pitch * p.front_left_point_z * t2)
-                        - (c_pitch * p.front_left_point_x * t2
-                                - s_pitch * p.front_left_point_x * t1)));
+                + (mul_add(
+                        p.front_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_left_point_z,
+                            -t2,
+                            -c_pitch * p.front_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_left_point_x,
+                            -t1,
+                            c_pitch * p.front_left_point_x * t2,
+                        )));
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-                + (p.front_right_point_y * t0
-                        + (-c_pitch * p.front_right_point_z * t1
-                                - s_pitch * p.front_right_point_z * t2)
-                        - (c_pitch * p.front_right_point_x * t2
-                                - s_pitch * p.front_right_point_x * t1)));
+                + (mul_add(
+                        p.front_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_right_point_z,
+                            -t2,
+                            -c_pitch * p.front_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_right_point_x,
+                            -t1,
+                            c_pitch * p.front_right_point_x * t2,
+                        )));
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-                + (p.rear_left_point_y * t0
-                        + (-c_pitch * p.rear_left_point_z * t1 - s_pitch * p.rear_left_point_z * t2)
-                        - (c_pitch * p.rear_left_point_x * t2 - s_pitch * p.rear_left_point_x * t1)));
+                + (mul_add(
+                        p.rear_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_left_point_z,
+                            -t2,
+                            -c_pitch * p.rear_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            -t1,
+                            c_pitch * p.rear_left_point_x * t2,
+                        )));
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-                + (p.rear_right_point_y * t0
-                        + (-c_pitch * p.rear_right_point_z * t1
-                                - s_pitch * p.rear_right_point_z * t2)
-                        - (c_pitch * p.rear_right_point_x * t2
-                                - s_pitch * p.rear_right_point_x * t1)));
-    0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-            + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
-            + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
-            + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right)
+                + (mul_add(
+                        p.rear_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_right_point_z,
+                            -t2,
+                            -c_pitch * p.rear_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_right_point_x,
+                            -t1,
+                            c_pitch * p.rear_right_point_x * t2,
+                        )));
+    0.5 * mul_add(
+        p.rear_right_damping * deflection_rate_rear_right,
+        deflection_rate_rear_right,
+        mul_add(
+            p.rear_left_damping * deflection_rate_rear_left,
+            deflection_rate_rear_left,
+            mul_add(
+                p.front_right_damping * deflection_rate_front_right,
+                deflection_rate_front_right,
+                p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left,
+            ),
+        ),
+    )
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -1214,10 +1622,10 @@ pub fn dynamics_terms(
     let t4 = s_roll * c_pitch;
     let t5 = c_roll * s_pitch;
     let t6 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
     let t7 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t8 = w_platform_x * w_platform_y;
     let t9 = w_platform_z * w_platform_y;
     let t10 = p.gravity_z * t5;
@@ -1231,38 +1639,38 @@ pub fn dynamics_terms(
     let t18 = s_pitch * p.rear_right_point_x;
     let t19 = c_pitch * p.rear_right_point_z;
     let t20 = p.a1_mount_z * p.a1_mount_z;
-    let t21 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t22 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t23 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t21 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t22 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t23 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t24 = c_a1_q1 * c_a1_q1;
     let t25 = c_a1_q1 * s_a1_q1;
     let t26 = s_a1_q1 * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
     let t27 = w_a1_q1_x * w_a1_q1_x;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let t28 = w_a1_q1_x * w_a1_q1_y;
     let t29 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let t30 = w_a1_q1_x * w_a1_q1_z;
     let t31 = w_a1_q1_y * w_a1_q1_z;
-    let t32 = s_a1_q1 * t2 - t10 * c_a1_q1;
+    let t32 = mul_add(t10, -c_a1_q1, s_a1_q1 * t2);
     let t33 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let t34 = w_a1_q2_x * w_a1_q2_z;
     let t35 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
     let t36 = w_a1_q2_x * w_a1_q2_y;
     let t37 = w_a1_q2_z * w_a1_q2_y;
     let t38 = w_a1_q2_y * w_a1_q2_y;
-    let t39 = t32 * c_a1_q2 - t11 * s_a1_q2;
-    let t40 = t32 * s_a1_q2 + t11 * c_a1_q2;
+    let t39 = mul_add(t11, -s_a1_q2, t32 * c_a1_q2);
+    let t40 = mul_add(t11, c_a1_q2, t32 * s_a1_q2);
     let t41 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t42 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t43 = w_a1_q3_x * w_a1_q3_y;
@@ -1271,40 +1679,40 @@ pub fn dynamics_terms(
     let t46 = c_a1_q3 * p.a1_q3_mass;
     let t47 = s_a1_q3 * p.a1_q3_mass;
     let t48 = p.a1_q3_mass * p.a1_q3_com_x;
-    g[8] = (t39 * s_a1_q3 + t40 * c_a1_q3) * t48;
+    g[8] = mul_add(t40, c_a1_q3, t39 * s_a1_q3) * t48;
     let t49 = p.a2_mount_z * p.a2_mount_z;
-    let t50 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t51 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t52 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t50 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t51 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t52 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t53 = c_a2_q1 * c_a2_q1;
     let t54 = c_a2_q1 * s_a2_q1;
     let t55 = s_a2_q1 * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
     let t56 = w_a2_q1_x * w_a2_q1_x;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let t57 = w_a2_q1_x * w_a2_q1_y;
     let t58 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let t59 = w_a2_q1_x * w_a2_q1_z;
     let t60 = w_a2_q1_y * w_a2_q1_z;
-    let t61 = s_a2_q1 * t2 - t10 * c_a2_q1;
+    let t61 = mul_add(t10, -c_a2_q1, s_a2_q1 * t2);
     let t62 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let t63 = w_a2_q2_x * w_a2_q2_z;
     let t64 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
     let t65 = w_a2_q2_x * w_a2_q2_y;
     let t66 = w_a2_q2_z * w_a2_q2_y;
     let t67 = w_a2_q2_y * w_a2_q2_y;
-    let t68 = t61 * c_a2_q2 - t11 * s_a2_q2;
-    let t69 = t61 * s_a2_q2 + t11 * c_a2_q2;
+    let t68 = mul_add(t11, -s_a2_q2, t61 * c_a2_q2);
+    let t69 = mul_add(t11, c_a2_q2, t61 * s_a2_q2);
     let t70 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t71 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t72 = w_a2_q3_x * w_a2_q3_y;
@@ -1313,65 +1721,89 @@ pub fn dynamics_terms(
     let t75 = c_a2_q3 * p.a2_q3_mass;
     let t76 = s_a2_q3 * p.a2_q3_mass;
     let t77 = p.a2_q3_mass * p.a2_q3_com_x;
-    g[11] = (t68 * s_a2_q3 + t69 * c_a2_q3) * t77;
+    g[11] = mul_add(t69, c_a2_q3, t68 * s_a2_q3) * t77;
     let t78 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                        - p.front_left_point_x * t5))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t5,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t79 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t13 - pitch_dot * p.front_left_point_z * t5)
-                            - (pitch_dot * p.front_left_point_x * t3 - t1 * t12))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t13),
+                        )
+                            - mul_add(t1, -t12, pitch_dot * p.front_left_point_x * t3))));
     let t80 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                        - p.front_right_point_x * t5))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t5,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t81 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t15 - pitch_dot * p.front_right_point_z * t5)
-                            - (pitch_dot * p.front_right_point_x * t3 - t1 * t14))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t15),
+                        )
+                            - mul_add(t1, -t14, pitch_dot * p.front_right_point_x * t3))));
     let t82 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                        - p.rear_left_point_x * t5))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t5,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t83 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t17 - pitch_dot * p.rear_left_point_z * t5)
-                            - (pitch_dot * p.rear_left_point_x * t3 - t1 * t16))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t17),
+                        )
+                            - mul_add(t1, -t16, pitch_dot * p.rear_left_point_x * t3))));
     let t84 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                        - p.rear_right_point_x * t5))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t5,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t85 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t19 - pitch_dot * p.rear_right_point_z * t5)
-                            - (pitch_dot * p.rear_right_point_x * t3 - t1 * t18))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t19),
+                        )
+                            - mul_add(t1, -t18, pitch_dot * p.rear_right_point_x * t3))));
     let t86 = p.a1_q2_com_x * t41;
     let t87 = c_a1_q3 * t48;
     let t88 = s_a1_q3 * t48;
     let t89 = s_a1_q2 * t88;
-    let t90 = -c_a1_q2 * t87 + t89;
+    let t90 = mul_add(-c_a1_q2, t87, t89);
     let t91 = c_a1_q2 * t88;
-    let t92 = -s_a1_q2 * t87 - t91;
+    let t92 = mul_add(-s_a1_q2, t87, -t91);
     let t93 = c_a1_q1 * t92;
     let t94 = s_a1_q1 * t92;
-    let t95 = s_pitch * t90 + c_pitch * t93;
-    let t96 = c_pitch * t90 - s_pitch * t93;
-    let h_2_8 = c_roll * t96 + s_roll * t94;
+    let t95 = mul_add(c_pitch, t93, s_pitch * t90);
+    let t96 = mul_add(s_pitch, -t93, c_pitch * t90);
+    let h_2_8 = mul_add(s_roll, t94, c_roll * t96);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t97 = c_roll * t94 - s_roll * t96;
-    let h_0_8 = c_yaw * t95 - s_yaw * t97;
+    let t97 = mul_add(s_roll, -t96, c_roll * t94);
+    let h_0_8 = mul_add(s_yaw, -t97, c_yaw * t95);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = c_yaw * t97 + s_yaw * t95;
+    let h_1_8 = mul_add(s_yaw, t95, c_yaw * t97);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t98 = p.a1_mount_x * t94 - p.a1_mount_y * t93;
+    let t98 = mul_add(p.a1_mount_y, -t93, p.a1_mount_x * t94);
     let t99 = p.a1_q3_com_x * t48;
     let t100 = p.a1_q3_inertia_yy + t99;
     h[8][8] = t100;
@@ -1379,29 +1811,29 @@ pub fn dynamics_terms(
     let t102 = t100 + t101;
     h[7][8] = t102;
     h[8][7] = t102;
-    let t103 = p.a1_q2_origin_z * t92 + t102;
+    let t103 = mul_add(p.a1_q2_origin_z, t92, t102);
     let t104 = p.a2_q2_com_x * t70;
     let t105 = c_a2_q3 * t77;
     let t106 = s_a2_q3 * t77;
     let t107 = s_a2_q2 * t106;
-    let t108 = -c_a2_q2 * t105 + t107;
+    let t108 = mul_add(-c_a2_q2, t105, t107);
     let t109 = c_a2_q2 * t106;
-    let t110 = -s_a2_q2 * t105 - t109;
+    let t110 = mul_add(-s_a2_q2, t105, -t109);
     let t111 = c_a2_q1 * t110;
     let t112 = s_a2_q1 * t110;
-    let t113 = s_pitch * t108 + c_pitch * t111;
-    let t114 = c_pitch * t108 - s_pitch * t111;
-    let h_2_11 = c_roll * t114 + s_roll * t112;
+    let t113 = mul_add(c_pitch, t111, s_pitch * t108);
+    let t114 = mul_add(s_pitch, -t111, c_pitch * t108);
+    let h_2_11 = mul_add(s_roll, t112, c_roll * t114);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t115 = c_roll * t112 - s_roll * t114;
-    let h_0_11 = c_yaw * t113 - s_yaw * t115;
+    let t115 = mul_add(s_roll, -t114, c_roll * t112);
+    let h_0_11 = mul_add(s_yaw, -t115, c_yaw * t113);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_yaw * t115 + s_yaw * t113;
+    let h_1_11 = mul_add(s_yaw, t113, c_yaw * t115);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
-    let t116 = p.a2_mount_x * t112 - p.a2_mount_y * t111;
+    let t116 = mul_add(p.a2_mount_y, -t111, p.a2_mount_x * t112);
     let t117 = p.a2_q3_com_x * t77;
     let t118 = p.a2_q3_inertia_yy + t117;
     h[11][11] = t118;
@@ -1409,39 +1841,43 @@ pub fn dynamics_terms(
     let t120 = t118 + t119;
     h[10][11] = t120;
     h[11][10] = t120;
-    let t121 = p.a2_q2_origin_z * t110 + t120;
+    let t121 = mul_add(p.a2_q2_origin_z, t110, t120);
     let t122 = p.a1_q1_com_z * t33;
     let t123 = p.a1_q3_inertia_zz + t99;
     let t124 = s_a1_q3 * t123;
     let t125 = p.a2_q1_com_z * t62;
     let t126 = p.a2_q3_inertia_zz + t117;
     let t127 = s_a2_q3 * t126;
-    let t128 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
-    let t129 = p.a2_q3_origin_x * t74 + 2.0 * t119;
+    let t128 = mul_add(p.a2_q3_origin_x, t106, c_a2_q3 * t127);
+    let t129 = mul_add(2.0, t119, p.a2_q3_origin_x * t74);
     let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
     h[10][10] = t130;
-    let t131 = (p.a2_q2_inertia_zz + t104) + (c_a2_q3 * c_a2_q3 * t126 + t129);
+    let t131 = (p.a2_q2_inertia_zz + t104) + mul_add(c_a2_q3 * c_a2_q3, t126, t129);
     let t132 = p.a2_q2_mass + p.a2_q3_mass;
     let t133 = p.a2_q2_origin_z * t132;
     let t134 = t70 + (t74 + t105);
-    g[10] = -(-t69 * t134 - t68 * t106);
-    let t135 = -t107 + c_a2_q2 * t134;
-    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t135;
+    g[10] = -mul_add(t68, -t106, -t69 * t134);
+    let t135 = mul_add(c_a2_q2, t134, -t107);
+    g[9] = -mul_add(c_a2_q1, t2, t10 * s_a2_q1) * t135;
     let t136 = c_a2_q1 * t135;
     let t137 = s_a2_q1 * t135;
-    let t138 = -t109 - s_a2_q2 * t134;
+    let t138 = mul_add(s_a2_q2, -t134, -t109);
     let t139 = c_a2_q1 * t138;
     let t140 = s_a2_q1 * t138;
     let t141 = s_a2_q2 * t128;
-    let t142 = c_a2_q2 * s_a2_q3 * t127 + t141;
+    let t142 = mul_add(c_a2_q2 * s_a2_q3, t127, t141);
     let t143 = c_a2_q2 * t128;
-    let t144 = t143 + s_a2_q2 * t131;
-    let t145 = c_a2_q2 * (-t141 + c_a2_q2 * t131) - s_a2_q2 * (t143 - s_a2_q2 * s_a2_q3 * t127);
+    let t144 = mul_add(s_a2_q2, t131, t143);
+    let t145 = mul_add(
+        s_a2_q2,
+        -mul_add(s_a2_q2 * s_a2_q3, -t127, t143),
+        c_a2_q2 * mul_add(c_a2_q2, t131, -t141),
+    );
     h[9][9] = t145;
     let t146 = p.a2_q2_origin_z * t138;
-    let t147 = p.a2_q2_origin_z * t133 + 2.0 * t146;
-    let t148 = (c_a2_q2 * t144 - s_a2_q2 * t142) - p.a2_q2_origin_z * t135;
-    let t149 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t142 + s_a2_q2 * t144) + t147);
+    let t147 = mul_add(2.0, t146, p.a2_q2_origin_z * t133);
+    let t148 = mul_add(p.a2_q2_origin_z, -t135, mul_add(s_a2_q2, -t142, c_a2_q2 * t144));
+    let t149 = (p.a2_q1_inertia_xx + t125) + (mul_add(s_a2_q2, t144, c_a2_q2 * t142) + t147);
     let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
     let t151 = p.a2_q1_mass + t132;
     let t152 = p.a2_mount_x * t151;
@@ -1451,36 +1887,43 @@ pub fn dynamics_terms(
     let t156 = p.a2_mount_y * t137;
     let t157 = t155 + t156;
     let t158 = p.a2_mount_z * t154;
-    let t159 = t151 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49)
-        + 2.0 * (t158 + t157);
-    let t160 = c_a2_q1 * t148 - p.a2_mount_z * t136;
-    let t161 = s_a2_q1 * t148 - p.a2_mount_z * t137;
-    let t162 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
-    let t163 = p.a1_q3_origin_x * t45 + 2.0 * t101;
+    let t159 = mul_add(
+        2.0,
+        t158 + t157,
+        t151 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
+    );
+    let t160 = mul_add(p.a2_mount_z, -t136, c_a2_q1 * t148);
+    let t161 = mul_add(p.a2_mount_z, -t137, s_a2_q1 * t148);
+    let t162 = mul_add(p.a1_q3_origin_x, t88, c_a1_q3 * t124);
+    let t163 = mul_add(2.0, t101, p.a1_q3_origin_x * t45);
     let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
     h[7][7] = t164;
-    let t165 = (p.a1_q2_inertia_zz + t86) + (c_a1_q3 * c_a1_q3 * t123 + t163);
+    let t165 = (p.a1_q2_inertia_zz + t86) + mul_add(c_a1_q3 * c_a1_q3, t123, t163);
     let t166 = p.a1_q2_mass + p.a1_q3_mass;
     let t167 = p.a1_q2_origin_z * t166;
     let t168 = t41 + (t45 + t87);
-    g[7] = -(-t40 * t168 - t39 * t88);
-    let t169 = -t89 + c_a1_q2 * t168;
-    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t169;
+    g[7] = -mul_add(t39, -t88, -t40 * t168);
+    let t169 = mul_add(c_a1_q2, t168, -t89);
+    g[6] = -mul_add(c_a1_q1, t2, t10 * s_a1_q1) * t169;
     let t170 = c_a1_q1 * t169;
     let t171 = s_a1_q1 * t169;
-    let t172 = -t91 - s_a1_q2 * t168;
+    let t172 = mul_add(s_a1_q2, -t168, -t91);
     let t173 = c_a1_q1 * t172;
     let t174 = s_a1_q1 * t172;
     let t175 = s_a1_q2 * t162;
-    let t176 = c_a1_q2 * s_a1_q3 * t124 + t175;
+    let t176 = mul_add(c_a1_q2 * s_a1_q3, t124, t175);
     let t177 = c_a1_q2 * t162;
-    let t178 = t177 + s_a1_q2 * t165;
-    let t179 = c_a1_q2 * (-t175 + c_a1_q2 * t165) - s_a1_q2 * (t177 - s_a1_q2 * s_a1_q3 * t124);
+    let t178 = mul_add(s_a1_q2, t165, t177);
+    let t179 = mul_add(
+        s_a1_q2,
+        -mul_add(s_a1_q2 * s_a1_q3, -t124, t177),
+        c_a1_q2 * mul_add(c_a1_q2, t165, -t175),
+    );
     h[6][6] = t179;
     let t180 = p.a1_q2_origin_z * t172;
-    let t181 = p.a1_q2_origin_z * t167 + 2.0 * t180;
-    let t182 = (c_a1_q2 * t178 - s_a1_q2 * t176) - p.a1_q2_origin_z * t169;
-    let t183 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t176 + s_a1_q2 * t178) + t181);
+    let t181 = mul_add(2.0, t180, p.a1_q2_origin_z * t167);
+    let t182 = mul_add(p.a1_q2_origin_z, -t169, mul_add(s_a1_q2, -t176, c_a1_q2 * t178));
+    let t183 = (p.a1_q1_inertia_xx + t122) + (mul_add(s_a1_q2, t178, c_a1_q2 * t176) + t181);
     let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
     let t185 = p.a1_q1_mass + t166;
     let t186 = p.a1_mount_x * t185;
@@ -1490,77 +1933,132 @@ pub fn dynamics_terms(
     let t190 = p.a1_mount_y * t171;
     let t191 = t189 + t190;
     let t192 = p.a1_mount_z * t188;
-    let t193 = t185 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20)
-        + 2.0 * (t192 + t191);
-    let t194 = c_a1_q1 * t182 - p.a1_mount_z * t170;
-    let t195 = s_a1_q1 * t182 - p.a1_mount_z * t171;
+    let t193 = mul_add(
+        2.0,
+        t192 + t191,
+        t185 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
+    );
+    let t194 = mul_add(p.a1_mount_z, -t170, c_a1_q1 * t182);
+    let t195 = mul_add(p.a1_mount_z, -t171, s_a1_q1 * t182);
     let t196 = (p.platform_inertia_xx
-            + ((t149 * t53 + t150 * t55) - p.a2_mount_x * t152 - 2.0 * t155 + t159))
-        + ((t183 * t24 + t184 * t26) - p.a1_mount_x * t186 - 2.0 * t189 + t193);
-    let t197 = ((t149 * t54 - t150 * t54) - p.a2_mount_y * t152 - p.a2_mount_x * t137
-            - p.a2_mount_y * t136)
-        + ((t183 * t25 - t184 * t25) - p.a1_mount_y * t186 - p.a1_mount_x * t171
-                - p.a1_mount_y * t170);
-    let t198 = (-p.a2_mount_z * t152 - p.a2_mount_x * t154 + t160)
-        + (-p.a1_mount_z * t186 - p.a1_mount_x * t188 + t194);
+            + (mul_add(2.0, -t155, mul_add(p.a2_mount_x, -t152, mul_add(t150, t55, t149 * t53)))
+                    + t159))
+        + (mul_add(2.0, -t189, mul_add(p.a1_mount_x, -t186, mul_add(t184, t26, t183 * t24))) + t193);
+    let t197 = mul_add(
+        p.a2_mount_y,
+        -t136,
+        mul_add(p.a2_mount_x, -t137, mul_add(p.a2_mount_y, -t152, mul_add(t150, -t54, t149 * t54))),
+    )
+        + mul_add(
+            p.a1_mount_y,
+            -t170,
+            mul_add(
+                p.a1_mount_x,
+                -t171,
+                mul_add(p.a1_mount_y, -t186, mul_add(t184, -t25, t183 * t25)),
+            ),
+        );
+    let t198 = mul_add(p.a2_mount_x, -t154, mul_add(-p.a2_mount_z, t152, t160))
+        + mul_add(p.a1_mount_x, -t188, mul_add(-p.a1_mount_z, t186, t194));
     let t199 = (p.platform_inertia_yy
-            + ((t149 * t55 + t150 * t53) - p.a2_mount_y * t153 - 2.0 * t156 + t159))
-        + ((t183 * t26 + t184 * t24) - p.a1_mount_y * t187 - 2.0 * t190 + t193);
+            + (mul_add(2.0, -t156, mul_add(p.a2_mount_y, -t153, mul_add(t150, t53, t149 * t55)))
+                    + t159))
+        + (mul_add(2.0, -t190, mul_add(p.a1_mount_y, -t187, mul_add(t184, t24, t183 * t26))) + t193);
     h[5][5] = t199;
-    let t200 = (-p.a2_mount_z * t153 - p.a2_mount_y * t154 + t161)
-        + (-p.a1_mount_z * t187 - p.a1_mount_y * t188 + t195);
-    let t201 = (p.platform_inertia_zz + (t145 - t151 * t49 - 2.0 * t158 + t159))
-        + (t179 - t185 * t20 - 2.0 * t192 + t193);
+    let t200 = mul_add(p.a2_mount_y, -t154, mul_add(-p.a2_mount_z, t153, t161))
+        + mul_add(p.a1_mount_y, -t188, mul_add(-p.a1_mount_z, t187, t195));
+    let t201 = (p.platform_inertia_zz + (mul_add(2.0, -t158, mul_add(t151, -t49, t145)) + t159))
+        + (mul_add(2.0, -t192, mul_add(t185, -t20, t179)) + t193);
     let t202 = (p.platform_mass + t151) + t185;
     h[0][0] = t202;
     h[1][1] = t202;
     h[2][2] = t202;
-    g[2] = -p.gravity_z * t202 + (-t84 - t82 - t80 - t78);
+    g[2] = mul_add(-p.gravity_z, t202, -t84 - t82 - t80 - t78);
     let t203 = (t136 + t152) + (t170 + t186);
     let t204 = (t137 + t153) + (t171 + t187);
     let t205 = c_roll * t204;
-    let t206 = (t154 + p.a2_mount_z * t151) + (t188 + p.a1_mount_z * t185);
-    g[5] = -(-t11 * t203 - t10 * t206)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t84 + c_roll * p.rear_left_point_x * t82
-                    + c_roll * p.front_right_point_x * t80 + c_roll * p.front_left_point_x * t78)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t84
-                        - c_roll * p.rear_left_point_z * t82 - c_roll * p.front_right_point_z * t80
-                        - c_roll * p.front_left_point_z * t78));
-    let t207 = c_pitch * t203 + s_pitch * t206;
-    let t208 = c_pitch * t206 - s_pitch * t203;
-    g[4] = -(p.gravity_z * t205 - t208 * t2)
-        + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
-                    - p.front_right_point_y * t80 - p.front_left_point_y * t78)
-                - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19 - t82 * t17
-                        - t80 * t15 - t78 * t13));
+    let t206 = mul_add(p.a2_mount_z, t151, t154) + mul_add(p.a1_mount_z, t185, t188);
+    g[5] = -mul_add(t10, -t206, -t11 * t203)
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t78,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t80,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t82,
+                        -c_roll * p.rear_right_point_z * t84,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t78,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t80,
+                    mul_add(c_roll * p.rear_left_point_x, t82, c_roll * p.rear_right_point_x * t84),
+                ),
+            ),
+        );
+    let t207 = mul_add(s_pitch, t206, c_pitch * t203);
+    let t208 = mul_add(s_pitch, -t203, c_pitch * t206);
+    g[4] = -mul_add(t208, -t2, p.gravity_z * t205)
+        + mul_add(
+            s_roll,
+            -(mul_add(t78, t12, mul_add(t80, t14, mul_add(t82, t16, t84 * t18)))
+                    - mul_add(t78, t13, mul_add(t80, t15, mul_add(t82, t17, t84 * t19)))),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t78,
+                mul_add(
+                    p.front_right_point_y,
+                    -t80,
+                    mul_add(p.rear_left_point_y, -t82, -p.rear_right_point_y * t84),
+                ),
+            ),
+        );
     let t209 = s_pitch * t198;
-    let t210 = c_pitch * t196 + t209;
-    let t211 = c_pitch * t197 + s_pitch * t200;
+    let t210 = mul_add(c_pitch, t196, t209);
+    let t211 = mul_add(s_pitch, t200, c_pitch * t197);
     h[4][5] = t211;
     h[5][4] = t211;
     let t212 = c_pitch * t198;
-    let t213 = t212 + s_pitch * t201;
-    let h_3_4 = s_roll * t211 + c_roll * (c_pitch * t213 - s_pitch * t210);
+    let t213 = mul_add(s_pitch, t201, t212);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t213), s_roll * t211);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t210 + s_pitch * t213;
-    let t214 = c_pitch * t200 - s_pitch * t197;
-    let t215 = t205 - s_roll * t208;
-    let h_0_3 = -s_yaw * t207 - c_yaw * t215;
+    h[4][4] = mul_add(s_pitch, t213, c_pitch * t210);
+    let t214 = mul_add(s_pitch, -t197, c_pitch * t200);
+    let t215 = mul_add(s_roll, -t208, t205);
+    let h_0_3 = mul_add(c_yaw, -t215, -s_yaw * t207);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t207 - s_yaw * t215;
+    let h_1_3 = mul_add(s_yaw, -t215, c_yaw * t207);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t215;
     h[4][2] = t215;
-    let t216 = c_roll * t214 + s_roll * t199;
-    h[3][3] = s_roll * t216
-        + c_roll * (s_roll * t214
-                + c_roll * (c_pitch * (-t209 + c_pitch * t201) - s_pitch * (t212 - s_pitch * t196)));
+    let t216 = mul_add(s_roll, t199, c_roll * t214);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t196, t212),
+                c_pitch * mul_add(c_pitch, t201, -t209),
+            ),
+            s_roll * t214,
+        ),
+        s_roll * t216,
+    );
     h[3][5] = t216;
     h[5][3] = t216;
-    let t217 = -s_roll * t204 - c_roll * t208;
+    let t217 = mul_add(c_roll, -t208, -s_roll * t204);
     let h_0_4 = -s_yaw * t217;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -1572,10 +2070,10 @@ pub fn dynamics_terms(
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t219 = s_roll * t218;
-    let h_0_5 = c_yaw * t208 + s_yaw * t219;
+    let h_0_5 = mul_add(s_yaw, t219, c_yaw * t208);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t208 - c_yaw * t219;
+    let h_1_5 = mul_add(c_yaw, -t219, s_yaw * t208);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let t220 = t194;
@@ -1583,55 +2081,55 @@ pub fn dynamics_terms(
     h[5][6] = t221;
     h[6][5] = t221;
     let t222 = t179 + (t191);
-    let h_3_6 = s_roll * t221 + c_roll * (c_pitch * t222 - s_pitch * t220);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t220, c_pitch * t222), s_roll * t221);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t220 + s_pitch * t222;
+    let h_4_6 = mul_add(s_pitch, t222, c_pitch * t220);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
     let t223 = c_pitch * t171;
     let t224 = s_pitch * t171;
-    let h_2_6 = s_roll * t170 + c_roll * t224;
+    let h_2_6 = mul_add(c_roll, t224, s_roll * t170);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t225 = c_roll * t170 - s_roll * t224;
-    let h_0_6 = -c_yaw * t223 - s_yaw * t225;
+    let t225 = mul_add(s_roll, -t224, c_roll * t170);
+    let h_0_6 = mul_add(s_yaw, -t225, -c_yaw * t223);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = c_yaw * t225 - s_yaw * t223;
+    let h_1_6 = mul_add(s_yaw, -t223, c_yaw * t225);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t226 = -t169;
     let t227 = t164 + t180;
-    let t228 = p.a1_mount_x * t174 - p.a1_mount_y * t173;
-    let t229 = -s_a1_q1 * t227 + (p.a1_mount_y * t226 - p.a1_mount_z * t174);
-    let h_4_7 = c_pitch * t229 + s_pitch * t228;
+    let t228 = mul_add(p.a1_mount_y, -t173, p.a1_mount_x * t174);
+    let t229 = mul_add(-s_a1_q1, t227, mul_add(p.a1_mount_z, -t174, p.a1_mount_y * t226));
+    let h_4_7 = mul_add(s_pitch, t228, c_pitch * t229);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t230 = c_a1_q1 * t227 + (p.a1_mount_z * t173 - p.a1_mount_x * t226);
-    let h_3_7 = s_roll * t230 + c_roll * (c_pitch * t228 - s_pitch * t229);
+    let t230 = mul_add(c_a1_q1, t227, mul_add(p.a1_mount_x, -t226, p.a1_mount_z * t173));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t229, c_pitch * t228), s_roll * t230);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
     h[5][7] = t230;
     h[7][5] = t230;
-    let t231 = c_pitch * t173 + s_pitch * t226;
-    let t232 = c_pitch * t226 - s_pitch * t173;
-    let h_2_7 = s_roll * t174 + c_roll * t232;
+    let t231 = mul_add(s_pitch, t226, c_pitch * t173);
+    let t232 = mul_add(s_pitch, -t173, c_pitch * t226);
+    let h_2_7 = mul_add(c_roll, t232, s_roll * t174);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t233 = c_roll * t174 - s_roll * t232;
-    let h_0_7 = c_yaw * t231 - s_yaw * t233;
+    let t233 = mul_add(s_roll, -t232, c_roll * t174);
+    let h_0_7 = mul_add(s_yaw, -t233, c_yaw * t231);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t231 + c_yaw * t233;
+    let h_1_7 = mul_add(c_yaw, t233, s_yaw * t231);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t234 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
-    let h_4_8 = s_pitch * t98 + c_pitch * t234;
+    let t234 = mul_add(-s_a1_q1, t103, mul_add(p.a1_mount_z, -t94, p.a1_mount_y * t90));
+    let h_4_8 = mul_add(c_pitch, t234, s_pitch * t98);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t235 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
-    let h_3_8 = s_roll * t235 + c_roll * (c_pitch * t98 - s_pitch * t234);
+    let t235 = mul_add(c_a1_q1, t103, mul_add(p.a1_mount_x, -t90, p.a1_mount_z * t93));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t234, c_pitch * t98), s_roll * t235);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
     h[5][8] = t235;
@@ -1641,217 +2139,311 @@ pub fn dynamics_terms(
     h[5][9] = t237;
     h[9][5] = t237;
     let t238 = t145 + (t157);
-    let h_3_9 = s_roll * t237 + c_roll * (c_pitch * t238 - s_pitch * t236);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t236, c_pitch * t238), s_roll * t237);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t236 + s_pitch * t238;
+    let h_4_9 = mul_add(s_pitch, t238, c_pitch * t236);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
     let t239 = c_pitch * t137;
     let t240 = s_pitch * t137;
-    let h_2_9 = s_roll * t136 + c_roll * t240;
+    let h_2_9 = mul_add(c_roll, t240, s_roll * t136);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t241 = c_roll * t136 - s_roll * t240;
-    let h_0_9 = -c_yaw * t239 - s_yaw * t241;
+    let t241 = mul_add(s_roll, -t240, c_roll * t136);
+    let h_0_9 = mul_add(s_yaw, -t241, -c_yaw * t239);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = c_yaw * t241 - s_yaw * t239;
+    let h_1_9 = mul_add(s_yaw, -t239, c_yaw * t241);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
     let t242 = -t135;
     let t243 = t130 + t146;
-    let t244 = p.a2_mount_x * t140 - p.a2_mount_y * t139;
-    let t245 = -s_a2_q1 * t243 + (p.a2_mount_y * t242 - p.a2_mount_z * t140);
-    let h_4_10 = c_pitch * t245 + s_pitch * t244;
+    let t244 = mul_add(p.a2_mount_y, -t139, p.a2_mount_x * t140);
+    let t245 = mul_add(-s_a2_q1, t243, mul_add(p.a2_mount_z, -t140, p.a2_mount_y * t242));
+    let h_4_10 = mul_add(s_pitch, t244, c_pitch * t245);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t246 = c_a2_q1 * t243 + (p.a2_mount_z * t139 - p.a2_mount_x * t242);
-    let h_3_10 = s_roll * t246 + c_roll * (c_pitch * t244 - s_pitch * t245);
+    let t246 = mul_add(c_a2_q1, t243, mul_add(p.a2_mount_x, -t242, p.a2_mount_z * t139));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t245, c_pitch * t244), s_roll * t246);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
     h[5][10] = t246;
     h[10][5] = t246;
-    let t247 = c_pitch * t139 + s_pitch * t242;
-    let t248 = c_pitch * t242 - s_pitch * t139;
-    let h_2_10 = s_roll * t140 + c_roll * t248;
+    let t247 = mul_add(s_pitch, t242, c_pitch * t139);
+    let t248 = mul_add(s_pitch, -t139, c_pitch * t242);
+    let h_2_10 = mul_add(c_roll, t248, s_roll * t140);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t249 = c_roll * t140 - s_roll * t248;
-    let h_0_10 = c_yaw * t247 - s_yaw * t249;
+    let t249 = mul_add(s_roll, -t248, c_roll * t140);
+    let h_0_10 = mul_add(s_yaw, -t249, c_yaw * t247);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t247 + c_yaw * t249;
+    let h_1_10 = mul_add(c_yaw, t249, s_yaw * t247);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t250 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
-    let h_4_11 = s_pitch * t116 + c_pitch * t250;
+    let t250 = mul_add(-s_a2_q1, t121, mul_add(p.a2_mount_z, -t112, p.a2_mount_y * t108));
+    let h_4_11 = mul_add(c_pitch, t250, s_pitch * t116);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t251 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
-    let h_3_11 = s_roll * t251 + c_roll * (c_pitch * t116 - s_pitch * t250);
+    let t251 = mul_add(c_a2_q1, t121, mul_add(p.a2_mount_x, -t108, p.a2_mount_z * t111));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t250, c_pitch * t116), s_roll * t251);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
     h[5][11] = t251;
     h[11][5] = t251;
     let t252 = yaw_dot * t0;
     let t253 = yaw_dot * t1;
-    let t254 = s_pitch * t253 - pitch_dot * w_platform_z;
-    let t255 = -c_pitch * t253 + pitch_dot * w_platform_x;
-    let t256 = (p.a1_mount_z * t252 - p.a1_mount_y * t255)
-        + (w_platform_y * t23 - w_platform_z * t22);
-    let t257 = (p.a1_mount_x * t255 - p.a1_mount_z * t254)
-        + (w_platform_z * t21 - w_platform_x * t23);
-    let t258 = (-p.a1_mount_x * t252 + p.a1_mount_y * t254)
-        + (w_platform_x * t22 - w_platform_y * t21);
-    let t259 = (s_a1_q1 * t252 + c_a1_q1 * t254) + a1_q1_dot * w_a1_q1_y;
-    let t260 = (c_a1_q1 * t252 - s_a1_q1 * t254) - a1_q1_dot * w_a1_q1_x;
-    let t261 = c_a1_q1 * t256 + s_a1_q1 * t257;
-    let t262 = c_a1_q1 * t257 - s_a1_q1 * t256;
-    let t263 = p.a1_q2_origin_z * t30 + (t261 + p.a1_q2_origin_z * t260);
-    let t264 = p.a1_q2_origin_z * t31 + (t262 - p.a1_q2_origin_z * t259);
-    let t265 = t258 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
-    let t266 = (s_a1_q2 * t259 + c_a1_q2 * t255) + a1_q2_dot * w_a1_q2_x;
-    let t267 = c_a1_q2 * t263 - s_a1_q2 * t265;
-    let t268 = s_a1_q2 * t263 + c_a1_q2 * t265;
-    let t269 = t267 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
-    let t270 = p.a1_q3_origin_x * t34 + (t268 - p.a1_q3_origin_x * t260);
-    let t271 = (s_a1_q3 * ((c_a1_q2 * t259 - s_a1_q2 * t255) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t266)
-        + a1_q3_dot * w_a1_q3_x;
-    let t272 = (p.a2_mount_z * t252 - p.a2_mount_y * t255)
-        + (w_platform_y * t52 - w_platform_z * t51);
-    let t273 = (p.a2_mount_x * t255 - p.a2_mount_z * t254)
-        + (w_platform_z * t50 - w_platform_x * t52);
-    let t274 = (-p.a2_mount_x * t252 + p.a2_mount_y * t254)
-        + (w_platform_x * t51 - w_platform_y * t50);
-    let t275 = (s_a2_q1 * t252 + c_a2_q1 * t254) + a2_q1_dot * w_a2_q1_y;
-    let t276 = (c_a2_q1 * t252 - s_a2_q1 * t254) - a2_q1_dot * w_a2_q1_x;
-    let t277 = c_a2_q1 * t272 + s_a2_q1 * t273;
-    let t278 = c_a2_q1 * t273 - s_a2_q1 * t272;
-    let t279 = p.a2_q2_origin_z * t59 + (t277 + p.a2_q2_origin_z * t276);
-    let t280 = p.a2_q2_origin_z * t60 + (t278 - p.a2_q2_origin_z * t275);
-    let t281 = t274 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
-    let t282 = (s_a2_q2 * t275 + c_a2_q2 * t255) + a2_q2_dot * w_a2_q2_x;
-    let t283 = c_a2_q2 * t279 - s_a2_q2 * t281;
-    let t284 = s_a2_q2 * t279 + c_a2_q2 * t281;
-    let t285 = t283 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
-    let t286 = p.a2_q3_origin_x * t63 + (t284 - p.a2_q3_origin_x * t276);
-    let t287 = (s_a2_q3 * ((c_a2_q2 * t275 - s_a2_q2 * t255) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t282)
-        + a2_q3_dot * w_a2_q3_x;
-    let t288 = p.a1_q1_com_z * t30 + (t261 + p.a1_q1_com_z * t260);
-    let t289 = p.a1_q1_com_z * t31 + (t262 - p.a1_q1_com_z * t259);
-    let t290 = p.a1_q2_com_x * t36 + (t264 + p.a1_q2_com_x * t266);
-    let t291 = p.a1_q2_com_x * t34 + (t268 - p.a1_q2_com_x * t260);
-    let t292 = (c_a1_q3 * t269 - s_a1_q3 * t270)
-        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t293 = p.a1_q3_com_x * t43
-        + ((p.a1_q3_origin_x * t36 + (t264 + p.a1_q3_origin_x * t266)) + p.a1_q3_com_x * t271);
-    let t294 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t269 + c_a1_q3 * t270) - p.a1_q3_com_x * t260);
-    let t295 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
-    let t296 = -t294 * t48 + (p.a1_q3_inertia_yy * t260 - p.a1_q3_inertia_zz * t42);
+    let t254 = mul_add(pitch_dot, -w_platform_z, s_pitch * t253);
+    let t255 = mul_add(pitch_dot, w_platform_x, -c_pitch * t253);
+    let t256 = mul_add(p.a1_mount_y, -t255, p.a1_mount_z * t252)
+        + mul_add(w_platform_z, -t22, w_platform_y * t23);
+    let t257 = mul_add(p.a1_mount_z, -t254, p.a1_mount_x * t255)
+        + mul_add(w_platform_x, -t23, w_platform_z * t21);
+    let t258 = mul_add(p.a1_mount_y, t254, -p.a1_mount_x * t252)
+        + mul_add(w_platform_y, -t21, w_platform_x * t22);
+    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t254, s_a1_q1 * t252));
+    let t260 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t254, c_a1_q1 * t252));
+    let t261 = mul_add(s_a1_q1, t257, c_a1_q1 * t256);
+    let t262 = mul_add(s_a1_q1, -t256, c_a1_q1 * t257);
+    let t263 = mul_add(p.a1_q2_origin_z, t30, mul_add(p.a1_q2_origin_z, t260, t261));
+    let t264 = mul_add(p.a1_q2_origin_z, t31, mul_add(p.a1_q2_origin_z, -t259, t262));
+    let t265 = t258 + mul_add(p.a1_q2_origin_z, -t27, -p.a1_q2_origin_z * t29);
+    let t266 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t255, s_a1_q2 * t259));
+    let t267 = mul_add(s_a1_q2, -t265, c_a1_q2 * t263);
+    let t268 = mul_add(c_a1_q2, t265, s_a1_q2 * t263);
+    let t269 = t267 + mul_add(p.a1_q3_origin_x, -t38, -p.a1_q3_origin_x * t35);
+    let t270 = mul_add(p.a1_q3_origin_x, t34, mul_add(p.a1_q3_origin_x, -t260, t268));
+    let t271 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t266,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t255, c_a1_q2 * t259)),
+        ),
+    );
+    let t272 = mul_add(p.a2_mount_y, -t255, p.a2_mount_z * t252)
+        + mul_add(w_platform_z, -t51, w_platform_y * t52);
+    let t273 = mul_add(p.a2_mount_z, -t254, p.a2_mount_x * t255)
+        + mul_add(w_platform_x, -t52, w_platform_z * t50);
+    let t274 = mul_add(p.a2_mount_y, t254, -p.a2_mount_x * t252)
+        + mul_add(w_platform_y, -t50, w_platform_x * t51);
+    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t254, s_a2_q1 * t252));
+    let t276 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t254, c_a2_q1 * t252));
+    let t277 = mul_add(s_a2_q1, t273, c_a2_q1 * t272);
+    let t278 = mul_add(s_a2_q1, -t272, c_a2_q1 * t273);
+    let t279 = mul_add(p.a2_q2_origin_z, t59, mul_add(p.a2_q2_origin_z, t276, t277));
+    let t280 = mul_add(p.a2_q2_origin_z, t60, mul_add(p.a2_q2_origin_z, -t275, t278));
+    let t281 = t274 + mul_add(p.a2_q2_origin_z, -t56, -p.a2_q2_origin_z * t58);
+    let t282 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t255, s_a2_q2 * t275));
+    let t283 = mul_add(s_a2_q2, -t281, c_a2_q2 * t279);
+    let t284 = mul_add(c_a2_q2, t281, s_a2_q2 * t279);
+    let t285 = t283 + mul_add(p.a2_q3_origin_x, -t67, -p.a2_q3_origin_x * t64);
+    let t286 = mul_add(p.a2_q3_origin_x, t63, mul_add(p.a2_q3_origin_x, -t276, t284));
+    let t287 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t282,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t255, c_a2_q2 * t275)),
+        ),
+    );
+    let t288 = mul_add(p.a1_q1_com_z, t30, mul_add(p.a1_q1_com_z, t260, t261));
+    let t289 = mul_add(p.a1_q1_com_z, t31, mul_add(p.a1_q1_com_z, -t259, t262));
+    let t290 = mul_add(p.a1_q2_com_x, t36, mul_add(p.a1_q2_com_x, t266, t264));
+    let t291 = mul_add(p.a1_q2_com_x, t34, mul_add(p.a1_q2_com_x, -t260, t268));
+    let t292 = mul_add(s_a1_q3, -t270, c_a1_q3 * t269)
+        + mul_add(w_a1_q3_y * w_a1_q3_y, -p.a1_q3_com_x, -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x);
+    let t293 = mul_add(
+        p.a1_q3_com_x,
+        t43,
+        mul_add(
+            p.a1_q3_com_x,
+            t271,
+            mul_add(p.a1_q3_origin_x, t36, mul_add(p.a1_q3_origin_x, t266, t264)),
+        ),
+    );
+    let t294 = mul_add(
+        p.a1_q3_com_x,
+        t42,
+        mul_add(p.a1_q3_com_x, -t260, mul_add(c_a1_q3, t270, s_a1_q3 * t269)),
+    );
+    let t295 = mul_add(p.a1_q3_inertia_yy, -t44, p.a1_q3_inertia_zz * t44);
+    let t296 = mul_add(-t294, t48, mul_add(p.a1_q3_inertia_zz, -t42, p.a1_q3_inertia_yy * t260));
     c[8] = t296;
-    let t297 = t293 * t48 + (p.a1_q3_inertia_zz * t271 + p.a1_q3_inertia_yy * t43);
-    let t298 = p.a2_q1_com_z * t59 + (t277 + p.a2_q1_com_z * t276);
-    let t299 = p.a2_q1_com_z * t60 + (t278 - p.a2_q1_com_z * t275);
-    let t300 = p.a2_q2_com_x * t65 + (t280 + p.a2_q2_com_x * t282);
-    let t301 = p.a2_q2_com_x * t63 + (t284 - p.a2_q2_com_x * t276);
-    let t302 = (c_a2_q3 * t285 - s_a2_q3 * t286)
-        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t303 = p.a2_q3_com_x * t72
-        + ((p.a2_q3_origin_x * t65 + (t280 + p.a2_q3_origin_x * t282)) + p.a2_q3_com_x * t287);
-    let t304 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t285 + c_a2_q3 * t286) - p.a2_q3_com_x * t276);
-    let t305 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
-    let t306 = -t304 * t77 + (p.a2_q3_inertia_yy * t276 - p.a2_q3_inertia_zz * t71);
+    let t297 = mul_add(t293, t48, mul_add(p.a1_q3_inertia_yy, t43, p.a1_q3_inertia_zz * t271));
+    let t298 = mul_add(p.a2_q1_com_z, t59, mul_add(p.a2_q1_com_z, t276, t277));
+    let t299 = mul_add(p.a2_q1_com_z, t60, mul_add(p.a2_q1_com_z, -t275, t278));
+    let t300 = mul_add(p.a2_q2_com_x, t65, mul_add(p.a2_q2_com_x, t282, t280));
+    let t301 = mul_add(p.a2_q2_com_x, t63, mul_add(p.a2_q2_com_x, -t276, t284));
+    let t302 = mul_add(s_a2_q3, -t286, c_a2_q3 * t285)
+        + mul_add(w_a2_q3_y * w_a2_q3_y, -p.a2_q3_com_x, -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x);
+    let t303 = mul_add(
+        p.a2_q3_com_x,
+        t72,
+        mul_add(
+            p.a2_q3_com_x,
+            t287,
+            mul_add(p.a2_q3_origin_x, t65, mul_add(p.a2_q3_origin_x, t282, t280)),
+        ),
+    );
+    let t304 = mul_add(
+        p.a2_q3_com_x,
+        t71,
+        mul_add(p.a2_q3_com_x, -t276, mul_add(c_a2_q3, t286, s_a2_q3 * t285)),
+    );
+    let t305 = mul_add(p.a2_q3_inertia_yy, -t73, p.a2_q3_inertia_zz * t73);
+    let t306 = mul_add(-t304, t77, mul_add(p.a2_q3_inertia_zz, -t71, p.a2_q3_inertia_yy * t276));
     c[11] = t306;
-    let t307 = t303 * t77 + (p.a2_q3_inertia_zz * t287 + p.a2_q3_inertia_yy * t72);
-    let t308 = t304 * t75 - t302 * t76;
-    let t309 = p.a2_q2_mass * (t283 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
-        + (t302 * t75 + t304 * t76);
-    let t310 = p.a2_q2_mass * t300 + p.a2_q3_mass * t303;
-    let t311 = p.a2_q2_mass * t301 + t308;
-    let t312 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
-        + (c_a2_q3 * t305 + s_a2_q3 * t307);
-    let t313 = (-t301 * t70 + (p.a2_q2_inertia_yy * t276 - p.a2_q2_inertia_zz * t63))
-        + (t306 - p.a2_q3_origin_x * t308);
+    let t307 = mul_add(t303, t77, mul_add(p.a2_q3_inertia_yy, t72, p.a2_q3_inertia_zz * t287));
+    let t308 = mul_add(t302, -t76, t304 * t75);
+    let t309 = mul_add(
+        p.a2_q2_mass,
+        t283 + mul_add(p.a2_q2_com_x, -t67, -p.a2_q2_com_x * t64),
+        mul_add(t304, t76, t302 * t75),
+    );
+    let t310 = mul_add(p.a2_q3_mass, t303, p.a2_q2_mass * t300);
+    let t311 = mul_add(p.a2_q2_mass, t301, t308);
+    let t312 = mul_add(p.a2_q2_inertia_yy, -t66, p.a2_q2_inertia_zz * t66)
+        + mul_add(s_a2_q3, t307, c_a2_q3 * t305);
+    let t313 = mul_add(-t301, t70, mul_add(p.a2_q2_inertia_zz, -t63, p.a2_q2_inertia_yy * t276))
+        + mul_add(p.a2_q3_origin_x, -t308, t306);
     c[10] = t313;
-    let t314 = (t300 * t70 + (p.a2_q2_inertia_zz * t282 + p.a2_q2_inertia_yy * t65))
-        + ((c_a2_q3 * t307 - s_a2_q3 * t305) + t303 * t74);
-    let t315 = c_a2_q2 * t309 + s_a2_q2 * t311;
-    let t316 = p.a2_q1_mass * t298 + t315;
-    let t317 = p.a2_q1_mass * t299 + t310;
-    let t318 = p.a2_q1_mass * (t274 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
-        + (c_a2_q2 * t311 - s_a2_q2 * t309);
-    let t319 = (-t299 * t62 + (p.a2_q1_inertia_xx * t275 - p.a2_q1_inertia_yy * t60))
-        + ((c_a2_q2 * t312 + s_a2_q2 * t314) - p.a2_q2_origin_z * t310);
-    let t320 = (t298 * t62 + (p.a2_q1_inertia_yy * t276 + p.a2_q1_inertia_xx * t59))
-        + (t313 + p.a2_q2_origin_z * t315);
-    let t321 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
-        + (c_a2_q2 * t314 - s_a2_q2 * t312);
+    let t314 = mul_add(t300, t70, mul_add(p.a2_q2_inertia_yy, t65, p.a2_q2_inertia_zz * t282))
+        + mul_add(t303, t74, mul_add(s_a2_q3, -t305, c_a2_q3 * t307));
+    let t315 = mul_add(s_a2_q2, t311, c_a2_q2 * t309);
+    let t316 = mul_add(p.a2_q1_mass, t298, t315);
+    let t317 = mul_add(p.a2_q1_mass, t299, t310);
+    let t318 = mul_add(
+        p.a2_q1_mass,
+        t274 + mul_add(p.a2_q1_com_z, -t56, -p.a2_q1_com_z * t58),
+        mul_add(s_a2_q2, -t309, c_a2_q2 * t311),
+    );
+    let t319 = mul_add(-t299, t62, mul_add(p.a2_q1_inertia_yy, -t60, p.a2_q1_inertia_xx * t275))
+        + mul_add(p.a2_q2_origin_z, -t310, mul_add(s_a2_q2, t314, c_a2_q2 * t312));
+    let t320 = mul_add(t298, t62, mul_add(p.a2_q1_inertia_xx, t59, p.a2_q1_inertia_yy * t276))
+        + mul_add(p.a2_q2_origin_z, t315, t313);
+    let t321 = mul_add(p.a2_q1_inertia_xx, -t57, p.a2_q1_inertia_yy * t57)
+        + mul_add(s_a2_q2, -t312, c_a2_q2 * t314);
     c[9] = t321;
-    let t322 = c_a2_q1 * t316 - s_a2_q1 * t317;
-    let t323 = s_a2_q1 * t316 + c_a2_q1 * t317;
-    let t324 = t294 * t46 - t292 * t47;
-    let t325 = p.a1_q2_mass * (t267 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
-        + (t292 * t46 + t294 * t47);
-    let t326 = p.a1_q2_mass * t290 + p.a1_q3_mass * t293;
-    let t327 = p.a1_q2_mass * t291 + t324;
-    let t328 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
-        + (c_a1_q3 * t295 + s_a1_q3 * t297);
-    let t329 = (-t291 * t41 + (p.a1_q2_inertia_yy * t260 - p.a1_q2_inertia_zz * t34))
-        + (t296 - p.a1_q3_origin_x * t324);
+    let t322 = mul_add(s_a2_q1, -t317, c_a2_q1 * t316);
+    let t323 = mul_add(c_a2_q1, t317, s_a2_q1 * t316);
+    let t324 = mul_add(t292, -t47, t294 * t46);
+    let t325 = mul_add(
+        p.a1_q2_mass,
+        t267 + mul_add(p.a1_q2_com_x, -t38, -p.a1_q2_com_x * t35),
+        mul_add(t294, t47, t292 * t46),
+    );
+    let t326 = mul_add(p.a1_q3_mass, t293, p.a1_q2_mass * t290);
+    let t327 = mul_add(p.a1_q2_mass, t291, t324);
+    let t328 = mul_add(p.a1_q2_inertia_yy, -t37, p.a1_q2_inertia_zz * t37)
+        + mul_add(s_a1_q3, t297, c_a1_q3 * t295);
+    let t329 = mul_add(-t291, t41, mul_add(p.a1_q2_inertia_zz, -t34, p.a1_q2_inertia_yy * t260))
+        + mul_add(p.a1_q3_origin_x, -t324, t296);
     c[7] = t329;
-    let t330 = (t290 * t41 + (p.a1_q2_inertia_zz * t266 + p.a1_q2_inertia_yy * t36))
-        + ((c_a1_q3 * t297 - s_a1_q3 * t295) + t293 * t45);
-    let t331 = c_a1_q2 * t325 + s_a1_q2 * t327;
-    let t332 = p.a1_q1_mass * t288 + t331;
-    let t333 = p.a1_q1_mass * t289 + t326;
-    let t334 = p.a1_q1_mass * (t258 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
-        + (c_a1_q2 * t327 - s_a1_q2 * t325);
-    let t335 = (-t289 * t33 + (p.a1_q1_inertia_xx * t259 - p.a1_q1_inertia_yy * t31))
-        + ((c_a1_q2 * t328 + s_a1_q2 * t330) - p.a1_q2_origin_z * t326);
-    let t336 = (t288 * t33 + (p.a1_q1_inertia_yy * t260 + p.a1_q1_inertia_xx * t30))
-        + (t329 + p.a1_q2_origin_z * t331);
-    let t337 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
-        + (c_a1_q2 * t330 - s_a1_q2 * t328);
+    let t330 = mul_add(t290, t41, mul_add(p.a1_q2_inertia_yy, t36, p.a1_q2_inertia_zz * t266))
+        + mul_add(t293, t45, mul_add(s_a1_q3, -t295, c_a1_q3 * t297));
+    let t331 = mul_add(s_a1_q2, t327, c_a1_q2 * t325);
+    let t332 = mul_add(p.a1_q1_mass, t288, t331);
+    let t333 = mul_add(p.a1_q1_mass, t289, t326);
+    let t334 = mul_add(
+        p.a1_q1_mass,
+        t258 + mul_add(p.a1_q1_com_z, -t27, -p.a1_q1_com_z * t29),
+        mul_add(s_a1_q2, -t325, c_a1_q2 * t327),
+    );
+    let t335 = mul_add(-t289, t33, mul_add(p.a1_q1_inertia_yy, -t31, p.a1_q1_inertia_xx * t259))
+        + mul_add(p.a1_q2_origin_z, -t326, mul_add(s_a1_q2, t330, c_a1_q2 * t328));
+    let t336 = mul_add(t288, t33, mul_add(p.a1_q1_inertia_xx, t30, p.a1_q1_inertia_yy * t260))
+        + mul_add(p.a1_q2_origin_z, t331, t329);
+    let t337 = mul_add(p.a1_q1_inertia_xx, -t28, p.a1_q1_inertia_yy * t28)
+        + mul_add(s_a1_q2, -t328, c_a1_q2 * t330);
     c[6] = t337;
-    let t338 = c_a1_q1 * t332 - s_a1_q1 * t333;
-    let t339 = s_a1_q1 * t332 + c_a1_q1 * t333;
+    let t338 = mul_add(s_a1_q1, -t333, c_a1_q1 * t332);
+    let t339 = mul_add(c_a1_q1, t333, s_a1_q1 * t332);
     let t340 = t322 + t338;
     let t341 = t323 + t339;
     let t342 = t318 + t334;
-    let t343 = ((p.platform_inertia_xx * t254
-                + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-            + ((c_a2_q1 * t319 - s_a2_q1 * t320) + (p.a2_mount_y * t318 - p.a2_mount_z * t323)))
-        + ((c_a1_q1 * t335 - s_a1_q1 * t336) + (p.a1_mount_y * t334 - p.a1_mount_z * t339));
-    let t344 = ((p.platform_inertia_yy * t252
-                + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-            + ((s_a2_q1 * t319 + c_a2_q1 * t320) + (p.a2_mount_z * t322 - p.a2_mount_x * t318)))
-        + ((s_a1_q1 * t335 + c_a1_q1 * t336) + (p.a1_mount_z * t338 - p.a1_mount_x * t334));
-    c[5] = (p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
-            + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
-            + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
-            + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
+    let t343 = (mul_add(
+            p.platform_inertia_xx,
+            t254,
+            mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
+        )
+            + (mul_add(s_a2_q1, -t320, c_a2_q1 * t319)
+                    + mul_add(p.a2_mount_z, -t323, p.a2_mount_y * t318)))
+        + (mul_add(s_a1_q1, -t336, c_a1_q1 * t335)
+                + mul_add(p.a1_mount_z, -t339, p.a1_mount_y * t334));
+    let t344 = (mul_add(
+            p.platform_inertia_yy,
+            t252,
+            mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+        )
+            + (mul_add(c_a2_q1, t320, s_a2_q1 * t319)
+                    + mul_add(p.a2_mount_x, -t318, p.a2_mount_z * t322)))
+        + (mul_add(c_a1_q1, t336, s_a1_q1 * t335)
+                + mul_add(p.a1_mount_x, -t334, p.a1_mount_z * t338));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t5,
+            t83,
+            mul_add(
+                p.rear_left_point_x * t3,
+                t83,
+                mul_add(p.rear_right_point_z * t5, t85, p.rear_right_point_x * t3 * t85),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t5,
+                t79,
+                mul_add(
+                    p.front_left_point_x * t3,
+                    t79,
+                    mul_add(p.front_right_point_z * t5, t81, p.front_right_point_x * t3 * t81),
+                ),
+            ))
         + t344;
-    let t345 = ((p.platform_inertia_zz * t255
-                + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-            + (t321 + (p.a2_mount_x * t323 - p.a2_mount_y * t322)))
-        + (t337 + (p.a1_mount_x * t339 - p.a1_mount_y * t338));
-    c[3] = s_roll * t344 + c_roll * (c_pitch * t345 - s_pitch * t343);
-    c[4] = (p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
-            + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
-            - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
-            - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
-            - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
-            - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
-        + (c_pitch * t343 + s_pitch * t345);
-    let t346 = c_pitch * t340 + s_pitch * t342;
-    let t347 = c_pitch * t342 - s_pitch * t340;
-    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t341 + c_roll * t347);
-    let t348 = c_roll * t341 - s_roll * t347;
-    c[0] = c_yaw * t346 - s_yaw * t348;
-    c[1] = s_yaw * t346 + c_yaw * t348;
+    let t345 = (mul_add(
+            p.platform_inertia_zz,
+            t255,
+            mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+        )
+            + (t321 + mul_add(p.a2_mount_y, -t322, p.a2_mount_x * t323)))
+        + (t337 + mul_add(p.a1_mount_y, -t338, p.a1_mount_x * t339));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344);
+    c[4] = (mul_add(
+            p.front_left_point_z * t4,
+            t79,
+            mul_add(
+                p.front_right_point_z * t4,
+                t81,
+                mul_add(p.rear_left_point_z * t4, t83, p.rear_right_point_z * t4 * t85),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t83,
+                mul_add(
+                    p.rear_left_point_x * t6,
+                    t83,
+                    mul_add(c_roll * p.rear_right_point_y, t85, p.rear_right_point_x * t6 * t85),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t79,
+                mul_add(
+                    p.front_left_point_x * t6,
+                    t79,
+                    mul_add(c_roll * p.front_right_point_y, t81, p.front_right_point_x * t6 * t81),
+                ),
+            ))
+        + mul_add(s_pitch, t345, c_pitch * t343);
+    let t346 = mul_add(s_pitch, t342, c_pitch * t340);
+    let t347 = mul_add(s_pitch, -t340, c_pitch * t342);
+    c[2] = (-t85 - t83 - t81 - t79) + mul_add(c_roll, t347, s_roll * t341);
+    let t348 = mul_add(s_roll, -t347, c_roll * t341);
+    c[0] = mul_add(s_yaw, -t348, c_yaw * t346);
+    c[1] = mul_add(c_yaw, t348, s_yaw * t346);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -1914,10 +2506,10 @@ pub fn inverse_dynamics(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_x * w_platform_y;
     let t8 = w_platform_z * w_platform_y;
     let t9 = s_pitch * p.front_left_point_x;
@@ -1928,13 +2520,13 @@ pub fn inverse_dynamics(
     let t14 = c_pitch * p.rear_left_point_z;
     let t15 = s_pitch * p.rear_right_point_x;
     let t16 = c_pitch * p.rear_right_point_z;
-    let t17 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t18 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t19 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t17 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t18 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t19 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
     let t20 = w_a1_q1_x * w_a1_q1_x;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let t21 = w_a1_q1_x * w_a1_q1_y;
     let t22 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
@@ -1942,8 +2534,8 @@ pub fn inverse_dynamics(
     let t24 = w_a1_q1_y * w_a1_q1_z;
     let t25 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let t26 = w_a1_q2_x * w_a1_q2_z;
     let t27 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
@@ -1952,19 +2544,19 @@ pub fn inverse_dynamics(
     let t30 = w_a1_q2_y * w_a1_q2_y;
     let t31 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t32 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t33 = w_a1_q3_x * w_a1_q3_y;
     let t34 = w_a1_q3_z * w_a1_q3_y;
-    let t35 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t36 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t37 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t35 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t36 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t37 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
     let t38 = w_a2_q1_x * w_a2_q1_x;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let t39 = w_a2_q1_x * w_a2_q1_y;
     let t40 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
@@ -1972,8 +2564,8 @@ pub fn inverse_dynamics(
     let t42 = w_a2_q1_y * w_a2_q1_z;
     let t43 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let t44 = w_a2_q2_x * w_a2_q2_z;
     let t45 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
@@ -1982,230 +2574,401 @@ pub fn inverse_dynamics(
     let t48 = w_a2_q2_y * w_a2_q2_y;
     let t49 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t50 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t51 = w_a2_q3_x * w_a2_q3_y;
     let t52 = w_a2_q3_z * w_a2_q3_y;
     let t53 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t2
-                        - p.front_left_point_x * t4))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t2, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t54 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t10 - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2 - t1 * t9))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t4, -t1 * t10),
+                        )
+                            - mul_add(t1, -t9, pitch_dot * p.front_left_point_x * t2))));
     let t55 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t2
-                        - p.front_right_point_x * t4))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t2, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t56 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t12 - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2 - t1 * t11))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t4, -t1 * t12),
+                        )
+                            - mul_add(t1, -t11, pitch_dot * p.front_right_point_x * t2))));
     let t57 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t2
-                        - p.rear_left_point_x * t4))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t2, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t58 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t14 - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2 - t1 * t13))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t4, -t1 * t14),
+                        )
+                            - mul_add(t1, -t13, pitch_dot * p.rear_left_point_x * t2))));
     let t59 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t2
-                        - p.rear_right_point_x * t4))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t2, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t60 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t16 - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2 - t1 * t15))));
-    let t61 = p.a1_q3_inertia_zz * t34 - p.a1_q3_inertia_yy * t34;
-    let t62 = p.a2_q3_inertia_zz * t52 - p.a2_q3_inertia_yy * t52;
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t4, -t1 * t16),
+                        )
+                            - mul_add(t1, -t15, pitch_dot * p.rear_right_point_x * t2))));
+    let t61 = mul_add(p.a1_q3_inertia_yy, -t34, p.a1_q3_inertia_zz * t34);
+    let t62 = mul_add(p.a2_q3_inertia_yy, -t52, p.a2_q3_inertia_zz * t52);
     let t63 = -p.gravity_z + z_ddot;
-    let t64 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t65 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t66 = -yaw_dot * t1 + c_roll * yaw_ddot;
-    let t67 = c_roll * t65 + s_roll * t63;
-    let t68 = c_roll * t63 - s_roll * t65;
-    let t69 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t66);
-    let t70 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t66);
-    let t71 = c_pitch * t64 - s_pitch * t68;
-    let t72 = s_pitch * t64 + c_pitch * t68;
-    let t73 = (yaw_dot * t0 + s_roll * yaw_ddot) + pitch_ddot;
-    let t74 = (w_platform_y * t19 - w_platform_z * t18)
-        + (t71 + (p.a1_mount_z * t73 - p.a1_mount_y * t70));
-    let t75 = (w_platform_z * t17 - w_platform_x * t19)
-        + (t67 + (p.a1_mount_x * t70 - p.a1_mount_z * t69));
-    let t76 = (w_platform_x * t18 - w_platform_y * t17)
-        + (t72 + (p.a1_mount_y * t69 - p.a1_mount_x * t73));
-    let t77 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t69 + s_a1_q1 * t73);
-    let t78 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t73 - s_a1_q1 * t69);
-    let t79 = c_a1_q1 * t74 + s_a1_q1 * t75;
-    let t80 = c_a1_q1 * t75 - s_a1_q1 * t74;
+    let t64 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t65 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t66 = mul_add(c_roll, yaw_ddot, -yaw_dot * t1);
+    let t67 = mul_add(s_roll, t63, c_roll * t65);
+    let t68 = mul_add(s_roll, -t65, c_roll * t63);
+    let t69 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t66, c_pitch * roll_ddot));
+    let t70 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t66, s_pitch * roll_ddot));
+    let t71 = mul_add(s_pitch, -t68, c_pitch * t64);
+    let t72 = mul_add(c_pitch, t68, s_pitch * t64);
+    let t73 = mul_add(s_roll, yaw_ddot, yaw_dot * t0) + pitch_ddot;
+    let t74 = mul_add(w_platform_z, -t18, w_platform_y * t19)
+        + (t71 + mul_add(p.a1_mount_y, -t70, p.a1_mount_z * t73));
+    let t75 = mul_add(w_platform_x, -t19, w_platform_z * t17)
+        + (t67 + mul_add(p.a1_mount_z, -t69, p.a1_mount_x * t70));
+    let t76 = mul_add(w_platform_y, -t17, w_platform_x * t18)
+        + (t72 + mul_add(p.a1_mount_x, -t73, p.a1_mount_y * t69));
+    let t77 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t73, c_a1_q1 * t69));
+    let t78 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t69, c_a1_q1 * t73));
+    let t79 = mul_add(s_a1_q1, t75, c_a1_q1 * t74);
+    let t80 = mul_add(s_a1_q1, -t74, c_a1_q1 * t75);
     let t81 = t70 + a1_q1_ddot;
-    let t82 = p.a1_q2_origin_z * t23 + (t79 + p.a1_q2_origin_z * t78);
-    let t83 = p.a1_q2_origin_z * t24 + (t80 - p.a1_q2_origin_z * t77);
-    let t84 = (-p.a1_q2_origin_z * t22 - p.a1_q2_origin_z * t20) + t76;
-    let t85 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t77 + c_a1_q2 * t81);
-    let t86 = c_a1_q2 * t82 - s_a1_q2 * t84;
-    let t87 = s_a1_q2 * t82 + c_a1_q2 * t84;
+    let t82 = mul_add(p.a1_q2_origin_z, t23, mul_add(p.a1_q2_origin_z, t78, t79));
+    let t83 = mul_add(p.a1_q2_origin_z, t24, mul_add(p.a1_q2_origin_z, -t77, t80));
+    let t84 = mul_add(p.a1_q2_origin_z, -t20, -p.a1_q2_origin_z * t22) + t76;
+    let t85 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t81, s_a1_q2 * t77));
+    let t86 = mul_add(s_a1_q2, -t84, c_a1_q2 * t82);
+    let t87 = mul_add(c_a1_q2, t84, s_a1_q2 * t82);
     let t88 = t78 + a1_q2_ddot;
-    let t89 = (-p.a1_q3_origin_x * t27 - p.a1_q3_origin_x * t30) + t86;
-    let t90 = p.a1_q3_origin_x * t26 + (t87 - p.a1_q3_origin_x * t88);
-    let t91 = a1_q3_dot * w_a1_q3_x
-        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t77 - s_a1_q2 * t81)) + c_a1_q3 * t85);
+    let t89 = mul_add(p.a1_q3_origin_x, -t30, -p.a1_q3_origin_x * t27) + t86;
+    let t90 = mul_add(p.a1_q3_origin_x, t26, mul_add(p.a1_q3_origin_x, -t88, t87));
+    let t91 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t85,
+            s_a1_q3 * mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t81, c_a1_q2 * t77)),
+        ),
+    );
     let t92 = t88 + a1_q3_ddot;
-    let t93 = (w_platform_y * t37 - w_platform_z * t36)
-        + (t71 + (p.a2_mount_z * t73 - p.a2_mount_y * t70));
-    let t94 = (w_platform_z * t35 - w_platform_x * t37)
-        + (t67 + (p.a2_mount_x * t70 - p.a2_mount_z * t69));
-    let t95 = (w_platform_x * t36 - w_platform_y * t35)
-        + (t72 + (p.a2_mount_y * t69 - p.a2_mount_x * t73));
-    let t96 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t69 + s_a2_q1 * t73);
-    let t97 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t73 - s_a2_q1 * t69);
-    let t98 = c_a2_q1 * t93 + s_a2_q1 * t94;
-    let t99 = c_a2_q1 * t94 - s_a2_q1 * t93;
+    let t93 = mul_add(w_platform_z, -t36, w_platform_y * t37)
+        + (t71 + mul_add(p.a2_mount_y, -t70, p.a2_mount_z * t73));
+    let t94 = mul_add(w_platform_x, -t37, w_platform_z * t35)
+        + (t67 + mul_add(p.a2_mount_z, -t69, p.a2_mount_x * t70));
+    let t95 = mul_add(w_platform_y, -t35, w_platform_x * t36)
+        + (t72 + mul_add(p.a2_mount_x, -t73, p.a2_mount_y * t69));
+    let t96 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t73, c_a2_q1 * t69));
+    let t97 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t69, c_a2_q1 * t73));
+    let t98 = mul_add(s_a2_q1, t94, c_a2_q1 * t93);
+    let t99 = mul_add(s_a2_q1, -t93, c_a2_q1 * t94);
     let t100 = t70 + a2_q1_ddot;
-    let t101 = p.a2_q2_origin_z * t41 + (t98 + p.a2_q2_origin_z * t97);
-    let t102 = p.a2_q2_origin_z * t42 + (t99 - p.a2_q2_origin_z * t96);
-    let t103 = (-p.a2_q2_origin_z * t40 - p.a2_q2_origin_z * t38) + t95;
-    let t104 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t96 + c_a2_q2 * t100);
-    let t105 = c_a2_q2 * t101 - s_a2_q2 * t103;
-    let t106 = s_a2_q2 * t101 + c_a2_q2 * t103;
+    let t101 = mul_add(p.a2_q2_origin_z, t41, mul_add(p.a2_q2_origin_z, t97, t98));
+    let t102 = mul_add(p.a2_q2_origin_z, t42, mul_add(p.a2_q2_origin_z, -t96, t99));
+    let t103 = mul_add(p.a2_q2_origin_z, -t38, -p.a2_q2_origin_z * t40) + t95;
+    let t104 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t100, s_a2_q2 * t96));
+    let t105 = mul_add(s_a2_q2, -t103, c_a2_q2 * t101);
+    let t106 = mul_add(c_a2_q2, t103, s_a2_q2 * t101);
     let t107 = t97 + a2_q2_ddot;
-    let t108 = (-p.a2_q3_origin_x * t45 - p.a2_q3_origin_x * t48) + t105;
-    let t109 = p.a2_q3_origin_x * t44 + (t106 - p.a2_q3_origin_x * t107);
-    let t110 = a2_q3_dot * w_a2_q3_x
-        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t96 - s_a2_q2 * t100)) + c_a2_q3 * t104);
+    let t108 = mul_add(p.a2_q3_origin_x, -t48, -p.a2_q3_origin_x * t45) + t105;
+    let t109 = mul_add(p.a2_q3_origin_x, t44, mul_add(p.a2_q3_origin_x, -t107, t106));
+    let t110 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t104,
+            s_a2_q3 * mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t100, c_a2_q2 * t96)),
+        ),
+    );
     let t111 = t107 + a2_q3_ddot;
-    let t112 = p.a1_q1_com_z * t23 + (t79 + p.a1_q1_com_z * t78);
-    let t113 = p.a1_q1_com_z * t24 + (t80 - p.a1_q1_com_z * t77);
-    let t114 = p.a1_q2_com_x * t28 + (t83 + p.a1_q2_com_x * t85);
-    let t115 = p.a1_q2_com_x * t26 + (t87 - p.a1_q2_com_x * t88);
-    let t116 = p.a1_q3_mass * ((-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-                - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
-            + (c_a1_q3 * t89 - s_a1_q3 * t90));
-    let t117 = p.a1_q3_mass * (p.a1_q3_com_x * t33
-            + ((p.a1_q3_origin_x * t28 + (t83 + p.a1_q3_origin_x * t85)) + p.a1_q3_com_x * t91));
-    let t118 = p.a1_q3_mass * (p.a1_q3_com_x * t32
-            + ((s_a1_q3 * t89 + c_a1_q3 * t90) - p.a1_q3_com_x * t92));
-    let t119 = -p.a1_q3_com_x * t118 + (-p.a1_q3_inertia_zz * t32 + p.a1_q3_inertia_yy * t92);
+    let t112 = mul_add(p.a1_q1_com_z, t23, mul_add(p.a1_q1_com_z, t78, t79));
+    let t113 = mul_add(p.a1_q1_com_z, t24, mul_add(p.a1_q1_com_z, -t77, t80));
+    let t114 = mul_add(p.a1_q2_com_x, t28, mul_add(p.a1_q2_com_x, t85, t83));
+    let t115 = mul_add(p.a1_q2_com_x, t26, mul_add(p.a1_q2_com_x, -t88, t87));
+    let t116 = p.a1_q3_mass * (mul_add(
+            w_a1_q3_y * w_a1_q3_y,
+            -p.a1_q3_com_x,
+            -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x,
+        )
+            + mul_add(s_a1_q3, -t90, c_a1_q3 * t89));
+    let t117 = p.a1_q3_mass * mul_add(
+        p.a1_q3_com_x,
+        t33,
+        mul_add(
+            p.a1_q3_com_x,
+            t91,
+            mul_add(p.a1_q3_origin_x, t28, mul_add(p.a1_q3_origin_x, t85, t83)),
+        ),
+    );
+    let t118 = p.a1_q3_mass * mul_add(
+        p.a1_q3_com_x,
+        t32,
+        mul_add(p.a1_q3_com_x, -t92, mul_add(c_a1_q3, t90, s_a1_q3 * t89)),
+    );
+    let t119 = mul_add(
+        -p.a1_q3_com_x,
+        t118,
+        mul_add(p.a1_q3_inertia_yy, t92, -p.a1_q3_inertia_zz * t32),
+    );
     tau[8] = t119;
-    let t120 = p.a1_q3_com_x * t117 + (p.a1_q3_inertia_yy * t33 + p.a1_q3_inertia_zz * t91);
-    let t121 = p.a2_q1_com_z * t41 + (t98 + p.a2_q1_com_z * t97);
-    let t122 = p.a2_q1_com_z * t42 + (t99 - p.a2_q1_com_z * t96);
-    let t123 = p.a2_q2_com_x * t46 + (t102 + p.a2_q2_com_x * t104);
-    let t124 = p.a2_q2_com_x * t44 + (t106 - p.a2_q2_com_x * t107);
-    let t125 = p.a2_q3_mass * ((-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-                - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
-            + (c_a2_q3 * t108 - s_a2_q3 * t109));
-    let t126 = p.a2_q3_mass * (p.a2_q3_com_x * t51
-            + ((p.a2_q3_origin_x * t46 + (t102 + p.a2_q3_origin_x * t104)) + p.a2_q3_com_x * t110));
-    let t127 = p.a2_q3_mass * (p.a2_q3_com_x * t50
-            + ((s_a2_q3 * t108 + c_a2_q3 * t109) - p.a2_q3_com_x * t111));
-    let t128 = -p.a2_q3_com_x * t127 + (-p.a2_q3_inertia_zz * t50 + p.a2_q3_inertia_yy * t111);
+    let t120 = mul_add(
+        p.a1_q3_com_x,
+        t117,
+        mul_add(p.a1_q3_inertia_zz, t91, p.a1_q3_inertia_yy * t33),
+    );
+    let t121 = mul_add(p.a2_q1_com_z, t41, mul_add(p.a2_q1_com_z, t97, t98));
+    let t122 = mul_add(p.a2_q1_com_z, t42, mul_add(p.a2_q1_com_z, -t96, t99));
+    let t123 = mul_add(p.a2_q2_com_x, t46, mul_add(p.a2_q2_com_x, t104, t102));
+    let t124 = mul_add(p.a2_q2_com_x, t44, mul_add(p.a2_q2_com_x, -t107, t106));
+    let t125 = p.a2_q3_mass * (mul_add(
+            w_a2_q3_y * w_a2_q3_y,
+            -p.a2_q3_com_x,
+            -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x,
+        )
+            + mul_add(s_a2_q3, -t109, c_a2_q3 * t108));
+    let t126 = p.a2_q3_mass * mul_add(
+        p.a2_q3_com_x,
+        t51,
+        mul_add(
+            p.a2_q3_com_x,
+            t110,
+            mul_add(p.a2_q3_origin_x, t46, mul_add(p.a2_q3_origin_x, t104, t102)),
+        ),
+    );
+    let t127 = p.a2_q3_mass * mul_add(
+        p.a2_q3_com_x,
+        t50,
+        mul_add(p.a2_q3_com_x, -t111, mul_add(c_a2_q3, t109, s_a2_q3 * t108)),
+    );
+    let t128 = mul_add(
+        -p.a2_q3_com_x,
+        t127,
+        mul_add(p.a2_q3_inertia_yy, t111, -p.a2_q3_inertia_zz * t50),
+    );
     tau[11] = t128;
-    let t129 = p.a2_q3_com_x * t126 + (p.a2_q3_inertia_yy * t51 + p.a2_q3_inertia_zz * t110);
-    let t130 = c_a2_q3 * t127 - s_a2_q3 * t125;
-    let t131 = p.a2_q2_mass * ((-p.a2_q2_com_x * t45 - p.a2_q2_com_x * t48) + t105)
-        + (c_a2_q3 * t125 + s_a2_q3 * t127);
-    let t132 = p.a2_q2_mass * t123 + t126;
-    let t133 = p.a2_q2_mass * t124 + t130;
-    let t134 = (p.a2_q2_inertia_zz * t47 - p.a2_q2_inertia_yy * t47)
-        + (c_a2_q3 * t62 + s_a2_q3 * t129);
-    let t135 = (-t124 * t49 + (-p.a2_q2_inertia_zz * t44 + p.a2_q2_inertia_yy * t107))
-        + (t128 - p.a2_q3_origin_x * t130);
+    let t129 = mul_add(
+        p.a2_q3_com_x,
+        t126,
+        mul_add(p.a2_q3_inertia_zz, t110, p.a2_q3_inertia_yy * t51),
+    );
+    let t130 = mul_add(s_a2_q3, -t125, c_a2_q3 * t127);
+    let t131 = mul_add(
+        p.a2_q2_mass,
+        mul_add(p.a2_q2_com_x, -t48, -p.a2_q2_com_x * t45) + t105,
+        mul_add(s_a2_q3, t127, c_a2_q3 * t125),
+    );
+    let t132 = mul_add(p.a2_q2_mass, t123, t126);
+    let t133 = mul_add(p.a2_q2_mass, t124, t130);
+    let t134 = mul_add(p.a2_q2_inertia_yy, -t47, p.a2_q2_inertia_zz * t47)
+        + mul_add(s_a2_q3, t129, c_a2_q3 * t62);
+    let t135 = mul_add(-t124, t49, mul_add(p.a2_q2_inertia_yy, t107, -p.a2_q2_inertia_zz * t44))
+        + mul_add(p.a2_q3_origin_x, -t130, t128);
     tau[10] = t135;
-    let t136 = (t123 * t49 + (p.a2_q2_inertia_yy * t46 + p.a2_q2_inertia_zz * t104))
-        + ((-s_a2_q3 * t62 + c_a2_q3 * t129) + p.a2_q3_origin_x * t126);
-    let t137 = c_a2_q2 * t131 + s_a2_q2 * t133;
-    let t138 = p.a2_q1_mass * t121 + t137;
-    let t139 = p.a2_q1_mass * t122 + t132;
-    let t140 = p.a2_q1_mass * ((-p.a2_q1_com_z * t40 - p.a2_q1_com_z * t38) + t95)
-        + (c_a2_q2 * t133 - s_a2_q2 * t131);
-    let t141 = (-t122 * t43 + (-p.a2_q1_inertia_yy * t42 + p.a2_q1_inertia_xx * t96))
-        + ((c_a2_q2 * t134 + s_a2_q2 * t136) - p.a2_q2_origin_z * t132);
-    let t142 = (t121 * t43 + (p.a2_q1_inertia_xx * t41 + p.a2_q1_inertia_yy * t97))
-        + (t135 + p.a2_q2_origin_z * t137);
-    let t143 = (p.a2_q1_inertia_yy * t39 - p.a2_q1_inertia_xx * t39)
-        + (c_a2_q2 * t136 - s_a2_q2 * t134);
+    let t136 = mul_add(t123, t49, mul_add(p.a2_q2_inertia_zz, t104, p.a2_q2_inertia_yy * t46))
+        + mul_add(p.a2_q3_origin_x, t126, mul_add(c_a2_q3, t129, -s_a2_q3 * t62));
+    let t137 = mul_add(s_a2_q2, t133, c_a2_q2 * t131);
+    let t138 = mul_add(p.a2_q1_mass, t121, t137);
+    let t139 = mul_add(p.a2_q1_mass, t122, t132);
+    let t140 = mul_add(
+        p.a2_q1_mass,
+        mul_add(p.a2_q1_com_z, -t38, -p.a2_q1_com_z * t40) + t95,
+        mul_add(s_a2_q2, -t131, c_a2_q2 * t133),
+    );
+    let t141 = mul_add(-t122, t43, mul_add(p.a2_q1_inertia_xx, t96, -p.a2_q1_inertia_yy * t42))
+        + mul_add(p.a2_q2_origin_z, -t132, mul_add(s_a2_q2, t136, c_a2_q2 * t134));
+    let t142 = mul_add(t121, t43, mul_add(p.a2_q1_inertia_yy, t97, p.a2_q1_inertia_xx * t41))
+        + mul_add(p.a2_q2_origin_z, t137, t135);
+    let t143 = mul_add(p.a2_q1_inertia_xx, -t39, p.a2_q1_inertia_yy * t39)
+        + mul_add(s_a2_q2, -t134, c_a2_q2 * t136);
     tau[9] = t143;
-    let t144 = c_a2_q1 * t138 - s_a2_q1 * t139;
-    let t145 = s_a2_q1 * t138 + c_a2_q1 * t139;
-    let t146 = c_a1_q3 * t118 - s_a1_q3 * t116;
-    let t147 = p.a1_q2_mass * ((-p.a1_q2_com_x * t27 - p.a1_q2_com_x * t30) + t86)
-        + (c_a1_q3 * t116 + s_a1_q3 * t118);
-    let t148 = p.a1_q2_mass * t114 + t117;
-    let t149 = p.a1_q2_mass * t115 + t146;
-    let t150 = (p.a1_q2_inertia_zz * t29 - p.a1_q2_inertia_yy * t29)
-        + (c_a1_q3 * t61 + s_a1_q3 * t120);
-    let t151 = (-t115 * t31 + (-p.a1_q2_inertia_zz * t26 + p.a1_q2_inertia_yy * t88))
-        + (t119 - p.a1_q3_origin_x * t146);
+    let t144 = mul_add(s_a2_q1, -t139, c_a2_q1 * t138);
+    let t145 = mul_add(c_a2_q1, t139, s_a2_q1 * t138);
+    let t146 = mul_add(s_a1_q3, -t116, c_a1_q3 * t118);
+    let t147 = mul_add(
+        p.a1_q2_mass,
+        mul_add(p.a1_q2_com_x, -t30, -p.a1_q2_com_x * t27) + t86,
+        mul_add(s_a1_q3, t118, c_a1_q3 * t116),
+    );
+    let t148 = mul_add(p.a1_q2_mass, t114, t117);
+    let t149 = mul_add(p.a1_q2_mass, t115, t146);
+    let t150 = mul_add(p.a1_q2_inertia_yy, -t29, p.a1_q2_inertia_zz * t29)
+        + mul_add(s_a1_q3, t120, c_a1_q3 * t61);
+    let t151 = mul_add(-t115, t31, mul_add(p.a1_q2_inertia_yy, t88, -p.a1_q2_inertia_zz * t26))
+        + mul_add(p.a1_q3_origin_x, -t146, t119);
     tau[7] = t151;
-    let t152 = (t114 * t31 + (p.a1_q2_inertia_yy * t28 + p.a1_q2_inertia_zz * t85))
-        + ((-s_a1_q3 * t61 + c_a1_q3 * t120) + p.a1_q3_origin_x * t117);
-    let t153 = c_a1_q2 * t147 + s_a1_q2 * t149;
-    let t154 = p.a1_q1_mass * t112 + t153;
-    let t155 = p.a1_q1_mass * t113 + t148;
-    let t156 = p.a1_q1_mass * ((-p.a1_q1_com_z * t22 - p.a1_q1_com_z * t20) + t76)
-        + (c_a1_q2 * t149 - s_a1_q2 * t147);
-    let t157 = (-t113 * t25 + (-p.a1_q1_inertia_yy * t24 + p.a1_q1_inertia_xx * t77))
-        + ((c_a1_q2 * t150 + s_a1_q2 * t152) - p.a1_q2_origin_z * t148);
-    let t158 = (t112 * t25 + (p.a1_q1_inertia_xx * t23 + p.a1_q1_inertia_yy * t78))
-        + (t151 + p.a1_q2_origin_z * t153);
-    let t159 = (p.a1_q1_inertia_yy * t21 - p.a1_q1_inertia_xx * t21)
-        + (c_a1_q2 * t152 - s_a1_q2 * t150);
+    let t152 = mul_add(t114, t31, mul_add(p.a1_q2_inertia_zz, t85, p.a1_q2_inertia_yy * t28))
+        + mul_add(p.a1_q3_origin_x, t117, mul_add(c_a1_q3, t120, -s_a1_q3 * t61));
+    let t153 = mul_add(s_a1_q2, t149, c_a1_q2 * t147);
+    let t154 = mul_add(p.a1_q1_mass, t112, t153);
+    let t155 = mul_add(p.a1_q1_mass, t113, t148);
+    let t156 = mul_add(
+        p.a1_q1_mass,
+        mul_add(p.a1_q1_com_z, -t20, -p.a1_q1_com_z * t22) + t76,
+        mul_add(s_a1_q2, -t147, c_a1_q2 * t149),
+    );
+    let t157 = mul_add(-t113, t25, mul_add(p.a1_q1_inertia_xx, t77, -p.a1_q1_inertia_yy * t24))
+        + mul_add(p.a1_q2_origin_z, -t148, mul_add(s_a1_q2, t152, c_a1_q2 * t150));
+    let t158 = mul_add(t112, t25, mul_add(p.a1_q1_inertia_yy, t78, p.a1_q1_inertia_xx * t23))
+        + mul_add(p.a1_q2_origin_z, t153, t151);
+    let t159 = mul_add(p.a1_q1_inertia_xx, -t21, p.a1_q1_inertia_yy * t21)
+        + mul_add(s_a1_q2, -t150, c_a1_q2 * t152);
     tau[6] = t159;
-    let t160 = c_a1_q1 * t154 - s_a1_q1 * t155;
-    let t161 = s_a1_q1 * t154 + c_a1_q1 * t155;
-    let t162 = (p.platform_mass * t71 + t144) + t160;
-    let t163 = (p.platform_mass * t67 + t145) + t161;
-    let t164 = (p.platform_mass * t72 + t140) + t156;
-    let t165 = (((p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8)
-                + p.platform_inertia_xx * t69)
-            + ((c_a2_q1 * t141 - s_a2_q1 * t142) + (p.a2_mount_y * t140 - p.a2_mount_z * t145)))
-        + ((c_a1_q1 * t157 - s_a1_q1 * t158) + (p.a1_mount_y * t156 - p.a1_mount_z * t161));
-    let t166 = (((p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6)
-                + p.platform_inertia_yy * t73)
-            + ((s_a2_q1 * t141 + c_a2_q1 * t142) + (p.a2_mount_z * t144 - p.a2_mount_x * t140)))
-        + ((s_a1_q1 * t157 + c_a1_q1 * t158) + (p.a1_mount_z * t160 - p.a1_mount_x * t156));
-    tau[5] = (p.rear_right_point_x * t2 * t60 + p.rear_right_point_z * t4 * t60
-            + p.rear_left_point_x * t2 * t58 + p.rear_left_point_z * t4 * t58
-            + p.front_right_point_x * t2 * t56 + p.front_right_point_z * t4 * t56
-            + p.front_left_point_x * t2 * t54 + p.front_left_point_z * t4 * t54)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t59 + c_roll * p.rear_left_point_x * t57
-                    + c_roll * p.front_right_point_x * t55 + c_roll * p.front_left_point_x * t53)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t59
-                        - c_roll * p.rear_left_point_z * t57 - c_roll * p.front_right_point_z * t55
-                        - c_roll * p.front_left_point_z * t53))
+    let t160 = mul_add(s_a1_q1, -t155, c_a1_q1 * t154);
+    let t161 = mul_add(c_a1_q1, t155, s_a1_q1 * t154);
+    let t162 = mul_add(p.platform_mass, t71, t144) + t160;
+    let t163 = mul_add(p.platform_mass, t67, t145) + t161;
+    let t164 = mul_add(p.platform_mass, t72, t140) + t156;
+    let t165 = (mul_add(
+            p.platform_inertia_xx,
+            t69,
+            mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+        )
+            + (mul_add(s_a2_q1, -t142, c_a2_q1 * t141)
+                    + mul_add(p.a2_mount_z, -t145, p.a2_mount_y * t140)))
+        + (mul_add(s_a1_q1, -t158, c_a1_q1 * t157)
+                + mul_add(p.a1_mount_z, -t161, p.a1_mount_y * t156));
+    let t166 = (mul_add(
+            p.platform_inertia_yy,
+            t73,
+            mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+        )
+            + (mul_add(c_a2_q1, t142, s_a2_q1 * t141)
+                    + mul_add(p.a2_mount_x, -t140, p.a2_mount_z * t144)))
+        + (mul_add(c_a1_q1, t158, s_a1_q1 * t157)
+                + mul_add(p.a1_mount_x, -t156, p.a1_mount_z * t160));
+    tau[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t58,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t58,
+                mul_add(p.rear_right_point_z * t4, t60, p.rear_right_point_x * t2 * t60),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t54,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t54,
+                    mul_add(p.front_right_point_z * t4, t56, p.front_right_point_x * t2 * t56),
+                ),
+            ))
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t53,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t55,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t57,
+                        -c_roll * p.rear_right_point_z * t59,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t53,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t55,
+                    mul_add(c_roll * p.rear_left_point_x, t57, c_roll * p.rear_right_point_x * t59),
+                ),
+            ),
+        )
         + t166;
-    let t167 = (((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
-                + p.platform_inertia_zz * t70)
-            + (t143 + (p.a2_mount_x * t145 - p.a2_mount_y * t144)))
-        + (t159 + (p.a1_mount_x * t161 - p.a1_mount_y * t160));
-    tau[3] = s_roll * t166 + c_roll * (c_pitch * t167 - s_pitch * t165);
-    tau[4] = (p.rear_right_point_z * t3 * t60 + p.rear_left_point_z * t3 * t58
-            + p.front_right_point_z * t3 * t56 + p.front_left_point_z * t3 * t54
-            - p.rear_right_point_x * t5 * t60 - c_roll * p.rear_right_point_y * t60
-            - p.rear_left_point_x * t5 * t58 - c_roll * p.rear_left_point_y * t58
-            - p.front_right_point_x * t5 * t56 - c_roll * p.front_right_point_y * t56
-            - p.front_left_point_x * t5 * t54 - c_roll * p.front_left_point_y * t54)
-        + (c_roll * (-p.rear_right_point_y * t59 - p.rear_left_point_y * t57
-                    - p.front_right_point_y * t55 - p.front_left_point_y * t53)
-                - s_roll * (t59 * t15 + t57 * t13 + t55 * t11 + t53 * t9 - t59 * t16 - t57 * t14
-                        - t55 * t12 - t53 * t10))
-        + (c_pitch * t165 + s_pitch * t167);
-    let t168 = c_pitch * t162 + s_pitch * t164;
-    let t169 = c_pitch * t164 - s_pitch * t162;
-    tau[2] = (-t60 - t58 - t56 - t54) + (-t59 - t57 - t55 - t53) + (s_roll * t163 + c_roll * t169);
-    let t170 = c_roll * t163 - s_roll * t169;
-    tau[0] = c_yaw * t168 - s_yaw * t170;
-    tau[1] = s_yaw * t168 + c_yaw * t170;
+    let t167 = (mul_add(
+            p.platform_inertia_zz,
+            t70,
+            mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
+        )
+            + (t143 + mul_add(p.a2_mount_y, -t144, p.a2_mount_x * t145)))
+        + (t159 + mul_add(p.a1_mount_y, -t160, p.a1_mount_x * t161));
+    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t165, c_pitch * t167), s_roll * t166);
+    tau[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t54,
+            mul_add(
+                p.front_right_point_z * t3,
+                t56,
+                mul_add(p.rear_left_point_z * t3, t58, p.rear_right_point_z * t3 * t60),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t58,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t58,
+                    mul_add(c_roll * p.rear_right_point_y, t60, p.rear_right_point_x * t5 * t60),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t54,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t54,
+                    mul_add(c_roll * p.front_right_point_y, t56, p.front_right_point_x * t5 * t56),
+                ),
+            ))
+        + mul_add(
+            s_roll,
+            -(mul_add(t53, t9, mul_add(t55, t11, mul_add(t57, t13, t59 * t15)))
+                    - mul_add(t53, t10, mul_add(t55, t12, mul_add(t57, t14, t59 * t16)))),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t53,
+                mul_add(
+                    p.front_right_point_y,
+                    -t55,
+                    mul_add(p.rear_left_point_y, -t57, -p.rear_right_point_y * t59),
+                ),
+            ),
+        )
+        + mul_add(s_pitch, t167, c_pitch * t165);
+    let t168 = mul_add(s_pitch, t164, c_pitch * t162);
+    let t169 = mul_add(s_pitch, -t162, c_pitch * t164);
+    tau[2] = (-t60 - t58 - t56 - t54) + (-t59 - t57 - t55 - t53)
+        + mul_add(c_roll, t169, s_roll * t163);
+    let t170 = mul_add(s_roll, -t169, c_roll * t163);
+    tau[0] = mul_add(s_yaw, -t170, c_yaw * t168);
+    tau[1] = mul_add(c_yaw, t170, s_yaw * t168);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -2269,10 +3032,10 @@ pub fn forward_dynamics(
     let t4 = s_roll * c_pitch;
     let t5 = c_roll * s_pitch;
     let t6 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
     let t7 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t8 = w_platform_x * w_platform_y;
     let t9 = w_platform_z * w_platform_y;
     let t10 = p.gravity_z * t5;
@@ -2286,38 +3049,38 @@ pub fn forward_dynamics(
     let t18 = s_pitch * p.rear_right_point_x;
     let t19 = c_pitch * p.rear_right_point_z;
     let t20 = p.a1_mount_z * p.a1_mount_z;
-    let t21 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t22 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t23 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t21 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t22 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t23 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t24 = c_a1_q1 * c_a1_q1;
     let t25 = c_a1_q1 * s_a1_q1;
     let t26 = s_a1_q1 * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
     let t27 = w_a1_q1_x * w_a1_q1_x;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let t28 = w_a1_q1_x * w_a1_q1_y;
     let t29 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let t30 = w_a1_q1_x * w_a1_q1_z;
     let t31 = w_a1_q1_y * w_a1_q1_z;
-    let t32 = s_a1_q1 * t2 - t10 * c_a1_q1;
+    let t32 = mul_add(t10, -c_a1_q1, s_a1_q1 * t2);
     let t33 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let t34 = w_a1_q2_x * w_a1_q2_z;
     let t35 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
     let t36 = w_a1_q2_x * w_a1_q2_y;
     let t37 = w_a1_q2_z * w_a1_q2_y;
     let t38 = w_a1_q2_y * w_a1_q2_y;
-    let t39 = t32 * c_a1_q2 - t11 * s_a1_q2;
-    let t40 = t32 * s_a1_q2 + t11 * c_a1_q2;
+    let t39 = mul_add(t11, -s_a1_q2, t32 * c_a1_q2);
+    let t40 = mul_add(t11, c_a1_q2, t32 * s_a1_q2);
     let t41 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t42 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t43 = w_a1_q3_x * w_a1_q3_y;
@@ -2327,38 +3090,38 @@ pub fn forward_dynamics(
     let t47 = s_a1_q3 * p.a1_q3_mass;
     let t48 = p.a1_q3_mass * p.a1_q3_com_x;
     let t49 = p.a2_mount_z * p.a2_mount_z;
-    let t50 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t51 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t52 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t50 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t51 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t52 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t53 = c_a2_q1 * c_a2_q1;
     let t54 = c_a2_q1 * s_a2_q1;
     let t55 = s_a2_q1 * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
     let t56 = w_a2_q1_x * w_a2_q1_x;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let t57 = w_a2_q1_x * w_a2_q1_y;
     let t58 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let t59 = w_a2_q1_x * w_a2_q1_z;
     let t60 = w_a2_q1_y * w_a2_q1_z;
-    let t61 = s_a2_q1 * t2 - t10 * c_a2_q1;
+    let t61 = mul_add(t10, -c_a2_q1, s_a2_q1 * t2);
     let t62 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let t63 = w_a2_q2_x * w_a2_q2_z;
     let t64 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
     let t65 = w_a2_q2_x * w_a2_q2_y;
     let t66 = w_a2_q2_z * w_a2_q2_y;
     let t67 = w_a2_q2_y * w_a2_q2_y;
-    let t68 = t61 * c_a2_q2 - t11 * s_a2_q2;
-    let t69 = t61 * s_a2_q2 + t11 * c_a2_q2;
+    let t68 = mul_add(t11, -s_a2_q2, t61 * c_a2_q2);
+    let t69 = mul_add(t11, c_a2_q2, t61 * s_a2_q2);
     let t70 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t71 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t72 = w_a2_q3_x * w_a2_q3_y;
@@ -2368,105 +3131,133 @@ pub fn forward_dynamics(
     let t76 = s_a2_q3 * p.a2_q3_mass;
     let t77 = p.a2_q3_mass * p.a2_q3_com_x;
     let t78 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                        - p.front_left_point_x * t5))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t5,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t79 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t13 - pitch_dot * p.front_left_point_z * t5)
-                            - (pitch_dot * p.front_left_point_x * t3 - t1 * t12))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t13),
+                        )
+                            - mul_add(t1, -t12, pitch_dot * p.front_left_point_x * t3))));
     let t80 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                        - p.front_right_point_x * t5))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t5,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t81 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t15 - pitch_dot * p.front_right_point_z * t5)
-                            - (pitch_dot * p.front_right_point_x * t3 - t1 * t14))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t15),
+                        )
+                            - mul_add(t1, -t14, pitch_dot * p.front_right_point_x * t3))));
     let t82 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                        - p.rear_left_point_x * t5))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t5,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t83 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t17 - pitch_dot * p.rear_left_point_z * t5)
-                            - (pitch_dot * p.rear_left_point_x * t3 - t1 * t16))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t17),
+                        )
+                            - mul_add(t1, -t16, pitch_dot * p.rear_left_point_x * t3))));
     let t84 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                        - p.rear_right_point_x * t5))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t5,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t85 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t19 - pitch_dot * p.rear_right_point_z * t5)
-                            - (pitch_dot * p.rear_right_point_x * t3 - t1 * t18))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t19),
+                        )
+                            - mul_add(t1, -t18, pitch_dot * p.rear_right_point_x * t3))));
     let t86 = p.a1_q2_com_x * t41;
     let t87 = c_a1_q3 * t48;
     let t88 = s_a1_q3 * t48;
     let t89 = s_a1_q2 * t88;
-    let t90 = -c_a1_q2 * t87 + t89;
+    let t90 = mul_add(-c_a1_q2, t87, t89);
     let t91 = c_a1_q2 * t88;
-    let t92 = -s_a1_q2 * t87 - t91;
+    let t92 = mul_add(-s_a1_q2, t87, -t91);
     let t93 = c_a1_q1 * t92;
     let t94 = s_a1_q1 * t92;
-    let t95 = s_pitch * t90 + c_pitch * t93;
-    let t96 = c_pitch * t90 - s_pitch * t93;
-    let t97 = c_roll * t94 - s_roll * t96;
-    let t98 = p.a1_mount_x * t94 - p.a1_mount_y * t93;
+    let t95 = mul_add(c_pitch, t93, s_pitch * t90);
+    let t96 = mul_add(s_pitch, -t93, c_pitch * t90);
+    let t97 = mul_add(s_roll, -t96, c_roll * t94);
+    let t98 = mul_add(p.a1_mount_y, -t93, p.a1_mount_x * t94);
     let t99 = p.a1_q3_com_x * t48;
     let t100 = p.a1_q3_inertia_yy + t99;
     let t101 = p.a1_q3_origin_x * t87;
     let t102 = t100 + t101;
-    let t103 = p.a1_q2_origin_z * t92 + t102;
+    let t103 = mul_add(p.a1_q2_origin_z, t92, t102);
     let t104 = p.a2_q2_com_x * t70;
     let t105 = c_a2_q3 * t77;
     let t106 = s_a2_q3 * t77;
     let t107 = s_a2_q2 * t106;
-    let t108 = -c_a2_q2 * t105 + t107;
+    let t108 = mul_add(-c_a2_q2, t105, t107);
     let t109 = c_a2_q2 * t106;
-    let t110 = -s_a2_q2 * t105 - t109;
+    let t110 = mul_add(-s_a2_q2, t105, -t109);
     let t111 = c_a2_q1 * t110;
     let t112 = s_a2_q1 * t110;
-    let t113 = s_pitch * t108 + c_pitch * t111;
-    let t114 = c_pitch * t108 - s_pitch * t111;
-    let t115 = c_roll * t112 - s_roll * t114;
-    let t116 = p.a2_mount_x * t112 - p.a2_mount_y * t111;
+    let t113 = mul_add(c_pitch, t111, s_pitch * t108);
+    let t114 = mul_add(s_pitch, -t111, c_pitch * t108);
+    let t115 = mul_add(s_roll, -t114, c_roll * t112);
+    let t116 = mul_add(p.a2_mount_y, -t111, p.a2_mount_x * t112);
     let t117 = p.a2_q3_com_x * t77;
     let t118 = p.a2_q3_inertia_yy + t117;
     let t119 = p.a2_q3_origin_x * t105;
     let t120 = t118 + t119;
-    let t121 = p.a2_q2_origin_z * t110 + t120;
+    let t121 = mul_add(p.a2_q2_origin_z, t110, t120);
     let t122 = p.a1_q1_com_z * t33;
     let t123 = p.a1_q3_inertia_zz + t99;
     let t124 = s_a1_q3 * t123;
     let t125 = p.a2_q1_com_z * t62;
     let t126 = p.a2_q3_inertia_zz + t117;
     let t127 = s_a2_q3 * t126;
-    let t128 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
-    let t129 = p.a2_q3_origin_x * t74 + 2.0 * t119;
+    let t128 = mul_add(p.a2_q3_origin_x, t106, c_a2_q3 * t127);
+    let t129 = mul_add(2.0, t119, p.a2_q3_origin_x * t74);
     let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
-    let t131 = (p.a2_q2_inertia_zz + t104) + (c_a2_q3 * c_a2_q3 * t126 + t129);
+    let t131 = (p.a2_q2_inertia_zz + t104) + mul_add(c_a2_q3 * c_a2_q3, t126, t129);
     let t132 = p.a2_q2_mass + p.a2_q3_mass;
     let t133 = p.a2_q2_origin_z * t132;
     let t134 = t70 + (t74 + t105);
-    let t135 = -t107 + c_a2_q2 * t134;
+    let t135 = mul_add(c_a2_q2, t134, -t107);
     let t136 = c_a2_q1 * t135;
     let t137 = s_a2_q1 * t135;
-    let t138 = -t109 - s_a2_q2 * t134;
+    let t138 = mul_add(s_a2_q2, -t134, -t109);
     let t139 = c_a2_q1 * t138;
     let t140 = s_a2_q1 * t138;
     let t141 = s_a2_q2 * t128;
-    let t142 = c_a2_q2 * s_a2_q3 * t127 + t141;
+    let t142 = mul_add(c_a2_q2 * s_a2_q3, t127, t141);
     let t143 = c_a2_q2 * t128;
-    let t144 = t143 + s_a2_q2 * t131;
-    let t145 = c_a2_q2 * (-t141 + c_a2_q2 * t131) - s_a2_q2 * (t143 - s_a2_q2 * s_a2_q3 * t127);
+    let t144 = mul_add(s_a2_q2, t131, t143);
+    let t145 = mul_add(
+        s_a2_q2,
+        -mul_add(s_a2_q2 * s_a2_q3, -t127, t143),
+        c_a2_q2 * mul_add(c_a2_q2, t131, -t141),
+    );
     let t146 = p.a2_q2_origin_z * t138;
-    let t147 = p.a2_q2_origin_z * t133 + 2.0 * t146;
-    let t148 = (c_a2_q2 * t144 - s_a2_q2 * t142) - p.a2_q2_origin_z * t135;
-    let t149 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t142 + s_a2_q2 * t144) + t147);
+    let t147 = mul_add(2.0, t146, p.a2_q2_origin_z * t133);
+    let t148 = mul_add(p.a2_q2_origin_z, -t135, mul_add(s_a2_q2, -t142, c_a2_q2 * t144));
+    let t149 = (p.a2_q1_inertia_xx + t125) + (mul_add(s_a2_q2, t144, c_a2_q2 * t142) + t147);
     let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
     let t151 = p.a2_q1_mass + t132;
     let t152 = p.a2_mount_x * t151;
@@ -2476,32 +3267,39 @@ pub fn forward_dynamics(
     let t156 = p.a2_mount_y * t137;
     let t157 = t155 + t156;
     let t158 = p.a2_mount_z * t154;
-    let t159 = t151 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49)
-        + 2.0 * (t158 + t157);
-    let t160 = c_a2_q1 * t148 - p.a2_mount_z * t136;
-    let t161 = s_a2_q1 * t148 - p.a2_mount_z * t137;
-    let t162 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
-    let t163 = p.a1_q3_origin_x * t45 + 2.0 * t101;
+    let t159 = mul_add(
+        2.0,
+        t158 + t157,
+        t151 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
+    );
+    let t160 = mul_add(p.a2_mount_z, -t136, c_a2_q1 * t148);
+    let t161 = mul_add(p.a2_mount_z, -t137, s_a2_q1 * t148);
+    let t162 = mul_add(p.a1_q3_origin_x, t88, c_a1_q3 * t124);
+    let t163 = mul_add(2.0, t101, p.a1_q3_origin_x * t45);
     let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
-    let t165 = (p.a1_q2_inertia_zz + t86) + (c_a1_q3 * c_a1_q3 * t123 + t163);
+    let t165 = (p.a1_q2_inertia_zz + t86) + mul_add(c_a1_q3 * c_a1_q3, t123, t163);
     let t166 = p.a1_q2_mass + p.a1_q3_mass;
     let t167 = p.a1_q2_origin_z * t166;
     let t168 = t41 + (t45 + t87);
-    let t169 = -t89 + c_a1_q2 * t168;
+    let t169 = mul_add(c_a1_q2, t168, -t89);
     let t170 = c_a1_q1 * t169;
     let t171 = s_a1_q1 * t169;
-    let t172 = -t91 - s_a1_q2 * t168;
+    let t172 = mul_add(s_a1_q2, -t168, -t91);
     let t173 = c_a1_q1 * t172;
     let t174 = s_a1_q1 * t172;
     let t175 = s_a1_q2 * t162;
-    let t176 = c_a1_q2 * s_a1_q3 * t124 + t175;
+    let t176 = mul_add(c_a1_q2 * s_a1_q3, t124, t175);
     let t177 = c_a1_q2 * t162;
-    let t178 = t177 + s_a1_q2 * t165;
-    let t179 = c_a1_q2 * (-t175 + c_a1_q2 * t165) - s_a1_q2 * (t177 - s_a1_q2 * s_a1_q3 * t124);
+    let t178 = mul_add(s_a1_q2, t165, t177);
+    let t179 = mul_add(
+        s_a1_q2,
+        -mul_add(s_a1_q2 * s_a1_q3, -t124, t177),
+        c_a1_q2 * mul_add(c_a1_q2, t165, -t175),
+    );
     let t180 = p.a1_q2_origin_z * t172;
-    let t181 = p.a1_q2_origin_z * t167 + 2.0 * t180;
-    let t182 = (c_a1_q2 * t178 - s_a1_q2 * t176) - p.a1_q2_origin_z * t169;
-    let t183 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t176 + s_a1_q2 * t178) + t181);
+    let t181 = mul_add(2.0, t180, p.a1_q2_origin_z * t167);
+    let t182 = mul_add(p.a1_q2_origin_z, -t169, mul_add(s_a1_q2, -t176, c_a1_q2 * t178));
+    let t183 = (p.a1_q1_inertia_xx + t122) + (mul_add(s_a1_q2, t178, c_a1_q2 * t176) + t181);
     let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
     let t185 = p.a1_q1_mass + t166;
     let t186 = p.a1_mount_x * t185;
@@ -2511,42 +3309,57 @@ pub fn forward_dynamics(
     let t190 = p.a1_mount_y * t171;
     let t191 = t189 + t190;
     let t192 = p.a1_mount_z * t188;
-    let t193 = t185 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20)
-        + 2.0 * (t192 + t191);
-    let t194 = c_a1_q1 * t182 - p.a1_mount_z * t170;
-    let t195 = s_a1_q1 * t182 - p.a1_mount_z * t171;
+    let t193 = mul_add(
+        2.0,
+        t192 + t191,
+        t185 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
+    );
+    let t194 = mul_add(p.a1_mount_z, -t170, c_a1_q1 * t182);
+    let t195 = mul_add(p.a1_mount_z, -t171, s_a1_q1 * t182);
     let t196 = (p.platform_inertia_xx
-            + ((t149 * t53 + t150 * t55) - p.a2_mount_x * t152 - 2.0 * t155 + t159))
-        + ((t183 * t24 + t184 * t26) - p.a1_mount_x * t186 - 2.0 * t189 + t193);
-    let t197 = ((t149 * t54 - t150 * t54) - p.a2_mount_y * t152 - p.a2_mount_x * t137
-            - p.a2_mount_y * t136)
-        + ((t183 * t25 - t184 * t25) - p.a1_mount_y * t186 - p.a1_mount_x * t171
-                - p.a1_mount_y * t170);
-    let t198 = (-p.a2_mount_z * t152 - p.a2_mount_x * t154 + t160)
-        + (-p.a1_mount_z * t186 - p.a1_mount_x * t188 + t194);
+            + (mul_add(2.0, -t155, mul_add(p.a2_mount_x, -t152, mul_add(t150, t55, t149 * t53)))
+                    + t159))
+        + (mul_add(2.0, -t189, mul_add(p.a1_mount_x, -t186, mul_add(t184, t26, t183 * t24))) + t193);
+    let t197 = mul_add(
+        p.a2_mount_y,
+        -t136,
+        mul_add(p.a2_mount_x, -t137, mul_add(p.a2_mount_y, -t152, mul_add(t150, -t54, t149 * t54))),
+    )
+        + mul_add(
+            p.a1_mount_y,
+            -t170,
+            mul_add(
+                p.a1_mount_x,
+                -t171,
+                mul_add(p.a1_mount_y, -t186, mul_add(t184, -t25, t183 * t25)),
+            ),
+        );
+    let t198 = mul_add(p.a2_mount_x, -t154, mul_add(-p.a2_mount_z, t152, t160))
+        + mul_add(p.a1_mount_x, -t188, mul_add(-p.a1_mount_z, t186, t194));
     let t199 = (p.platform_inertia_yy
-            + ((t149 * t55 + t150 * t53) - p.a2_mount_y * t153 - 2.0 * t156 + t159))
-        + ((t183 * t26 + t184 * t24) - p.a1_mount_y * t187 - 2.0 * t190 + t193);
-    let t200 = (-p.a2_mount_z * t153 - p.a2_mount_y * t154 + t161)
-        + (-p.a1_mount_z * t187 - p.a1_mount_y * t188 + t195);
-    let t201 = (p.platform_inertia_zz + (t145 - t151 * t49 - 2.0 * t158 + t159))
-        + (t179 - t185 * t20 - 2.0 * t192 + t193);
+            + (mul_add(2.0, -t156, mul_add(p.a2_mount_y, -t153, mul_add(t150, t53, t149 * t55)))
+                    + t159))
+        + (mul_add(2.0, -t190, mul_add(p.a1_mount_y, -t187, mul_add(t184, t24, t183 * t26))) + t193);
+    let t200 = mul_add(p.a2_mount_y, -t154, mul_add(-p.a2_mount_z, t153, t161))
+        + mul_add(p.a1_mount_y, -t188, mul_add(-p.a1_mount_z, t187, t195));
+    let t201 = (p.platform_inertia_zz + (mul_add(2.0, -t158, mul_add(t151, -t49, t145)) + t159))
+        + (mul_add(2.0, -t192, mul_add(t185, -t20, t179)) + t193);
     let t202 = (p.platform_mass + t151) + t185;
     let t203 = (t136 + t152) + (t170 + t186);
     let t204 = (t137 + t153) + (t171 + t187);
     let t205 = c_roll * t204;
-    let t206 = (t154 + p.a2_mount_z * t151) + (t188 + p.a1_mount_z * t185);
-    let t207 = c_pitch * t203 + s_pitch * t206;
-    let t208 = c_pitch * t206 - s_pitch * t203;
+    let t206 = mul_add(p.a2_mount_z, t151, t154) + mul_add(p.a1_mount_z, t185, t188);
+    let t207 = mul_add(s_pitch, t206, c_pitch * t203);
+    let t208 = mul_add(s_pitch, -t203, c_pitch * t206);
     let t209 = s_pitch * t198;
-    let t210 = c_pitch * t196 + t209;
-    let t211 = c_pitch * t197 + s_pitch * t200;
+    let t210 = mul_add(c_pitch, t196, t209);
+    let t211 = mul_add(s_pitch, t200, c_pitch * t197);
     let t212 = c_pitch * t198;
-    let t213 = t212 + s_pitch * t201;
-    let t214 = c_pitch * t200 - s_pitch * t197;
-    let t215 = t205 - s_roll * t208;
-    let t216 = c_roll * t214 + s_roll * t199;
-    let t217 = -s_roll * t204 - c_roll * t208;
+    let t213 = mul_add(s_pitch, t201, t212);
+    let t214 = mul_add(s_pitch, -t197, c_pitch * t200);
+    let t215 = mul_add(s_roll, -t208, t205);
+    let t216 = mul_add(s_roll, t199, c_roll * t214);
+    let t217 = mul_add(c_roll, -t208, -s_roll * t204);
     let t218 = -t207;
     let t219 = s_roll * t218;
     let t220 = t194;
@@ -2554,568 +3367,712 @@ pub fn forward_dynamics(
     let t222 = t179 + (t191);
     let t223 = c_pitch * t171;
     let t224 = s_pitch * t171;
-    let t225 = c_roll * t170 - s_roll * t224;
+    let t225 = mul_add(s_roll, -t224, c_roll * t170);
     let t226 = -t169;
     let t227 = t164 + t180;
-    let t228 = p.a1_mount_x * t174 - p.a1_mount_y * t173;
-    let t229 = -s_a1_q1 * t227 + (p.a1_mount_y * t226 - p.a1_mount_z * t174);
-    let t230 = c_a1_q1 * t227 + (p.a1_mount_z * t173 - p.a1_mount_x * t226);
-    let t231 = c_pitch * t173 + s_pitch * t226;
-    let t232 = c_pitch * t226 - s_pitch * t173;
-    let t233 = c_roll * t174 - s_roll * t232;
-    let t234 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
-    let t235 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let t228 = mul_add(p.a1_mount_y, -t173, p.a1_mount_x * t174);
+    let t229 = mul_add(-s_a1_q1, t227, mul_add(p.a1_mount_z, -t174, p.a1_mount_y * t226));
+    let t230 = mul_add(c_a1_q1, t227, mul_add(p.a1_mount_x, -t226, p.a1_mount_z * t173));
+    let t231 = mul_add(s_pitch, t226, c_pitch * t173);
+    let t232 = mul_add(s_pitch, -t173, c_pitch * t226);
+    let t233 = mul_add(s_roll, -t232, c_roll * t174);
+    let t234 = mul_add(-s_a1_q1, t103, mul_add(p.a1_mount_z, -t94, p.a1_mount_y * t90));
+    let t235 = mul_add(c_a1_q1, t103, mul_add(p.a1_mount_x, -t90, p.a1_mount_z * t93));
     let t236 = t160;
     let t237 = t161;
     let t238 = t145 + (t157);
     let t239 = c_pitch * t137;
     let t240 = s_pitch * t137;
-    let t241 = c_roll * t136 - s_roll * t240;
+    let t241 = mul_add(s_roll, -t240, c_roll * t136);
     let t242 = -t135;
     let t243 = t130 + t146;
-    let t244 = p.a2_mount_x * t140 - p.a2_mount_y * t139;
-    let t245 = -s_a2_q1 * t243 + (p.a2_mount_y * t242 - p.a2_mount_z * t140);
-    let t246 = c_a2_q1 * t243 + (p.a2_mount_z * t139 - p.a2_mount_x * t242);
-    let t247 = c_pitch * t139 + s_pitch * t242;
-    let t248 = c_pitch * t242 - s_pitch * t139;
-    let t249 = c_roll * t140 - s_roll * t248;
-    let t250 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
-    let t251 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let t244 = mul_add(p.a2_mount_y, -t139, p.a2_mount_x * t140);
+    let t245 = mul_add(-s_a2_q1, t243, mul_add(p.a2_mount_z, -t140, p.a2_mount_y * t242));
+    let t246 = mul_add(c_a2_q1, t243, mul_add(p.a2_mount_x, -t242, p.a2_mount_z * t139));
+    let t247 = mul_add(s_pitch, t242, c_pitch * t139);
+    let t248 = mul_add(s_pitch, -t139, c_pitch * t242);
+    let t249 = mul_add(s_roll, -t248, c_roll * t140);
+    let t250 = mul_add(-s_a2_q1, t121, mul_add(p.a2_mount_z, -t112, p.a2_mount_y * t108));
+    let t251 = mul_add(c_a2_q1, t121, mul_add(p.a2_mount_x, -t108, p.a2_mount_z * t111));
     let t252 = yaw_dot * t0;
     let t253 = yaw_dot * t1;
-    let t254 = s_pitch * t253 - pitch_dot * w_platform_z;
-    let t255 = -c_pitch * t253 + pitch_dot * w_platform_x;
-    let t256 = (p.a1_mount_z * t252 - p.a1_mount_y * t255)
-        + (w_platform_y * t23 - w_platform_z * t22);
-    let t257 = (p.a1_mount_x * t255 - p.a1_mount_z * t254)
-        + (w_platform_z * t21 - w_platform_x * t23);
-    let t258 = (-p.a1_mount_x * t252 + p.a1_mount_y * t254)
-        + (w_platform_x * t22 - w_platform_y * t21);
-    let t259 = (s_a1_q1 * t252 + c_a1_q1 * t254) + a1_q1_dot * w_a1_q1_y;
-    let t260 = (c_a1_q1 * t252 - s_a1_q1 * t254) - a1_q1_dot * w_a1_q1_x;
-    let t261 = c_a1_q1 * t256 + s_a1_q1 * t257;
-    let t262 = c_a1_q1 * t257 - s_a1_q1 * t256;
-    let t263 = p.a1_q2_origin_z * t30 + (t261 + p.a1_q2_origin_z * t260);
-    let t264 = p.a1_q2_origin_z * t31 + (t262 - p.a1_q2_origin_z * t259);
-    let t265 = t258 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
-    let t266 = (s_a1_q2 * t259 + c_a1_q2 * t255) + a1_q2_dot * w_a1_q2_x;
-    let t267 = c_a1_q2 * t263 - s_a1_q2 * t265;
-    let t268 = s_a1_q2 * t263 + c_a1_q2 * t265;
-    let t269 = t267 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
-    let t270 = p.a1_q3_origin_x * t34 + (t268 - p.a1_q3_origin_x * t260);
-    let t271 = (s_a1_q3 * ((c_a1_q2 * t259 - s_a1_q2 * t255) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t266)
-        + a1_q3_dot * w_a1_q3_x;
-    let t272 = (p.a2_mount_z * t252 - p.a2_mount_y * t255)
-        + (w_platform_y * t52 - w_platform_z * t51);
-    let t273 = (p.a2_mount_x * t255 - p.a2_mount_z * t254)
-        + (w_platform_z * t50 - w_platform_x * t52);
-    let t274 = (-p.a2_mount_x * t252 + p.a2_mount_y * t254)
-        + (w_platform_x * t51 - w_platform_y * t50);
-    let t275 = (s_a2_q1 * t252 + c_a2_q1 * t254) + a2_q1_dot * w_a2_q1_y;
-    let t276 = (c_a2_q1 * t252 - s_a2_q1 * t254) - a2_q1_dot * w_a2_q1_x;
-    let t277 = c_a2_q1 * t272 + s_a2_q1 * t273;
-    let t278 = c_a2_q1 * t273 - s_a2_q1 * t272;
-    let t279 = p.a2_q2_origin_z * t59 + (t277 + p.a2_q2_origin_z * t276);
-    let t280 = p.a2_q2_origin_z * t60 + (t278 - p.a2_q2_origin_z * t275);
-    let t281 = t274 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
-    let t282 = (s_a2_q2 * t275 + c_a2_q2 * t255) + a2_q2_dot * w_a2_q2_x;
-    let t283 = c_a2_q2 * t279 - s_a2_q2 * t281;
-    let t284 = s_a2_q2 * t279 + c_a2_q2 * t281;
-    let t285 = t283 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
-    let t286 = p.a2_q3_origin_x * t63 + (t284 - p.a2_q3_origin_x * t276);
-    let t287 = (s_a2_q3 * ((c_a2_q2 * t275 - s_a2_q2 * t255) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t282)
-        + a2_q3_dot * w_a2_q3_x;
-    let t288 = p.a1_q1_com_z * t30 + (t261 + p.a1_q1_com_z * t260);
-    let t289 = p.a1_q1_com_z * t31 + (t262 - p.a1_q1_com_z * t259);
-    let t290 = p.a1_q2_com_x * t36 + (t264 + p.a1_q2_com_x * t266);
-    let t291 = p.a1_q2_com_x * t34 + (t268 - p.a1_q2_com_x * t260);
-    let t292 = (c_a1_q3 * t269 - s_a1_q3 * t270)
-        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t293 = p.a1_q3_com_x * t43
-        + ((p.a1_q3_origin_x * t36 + (t264 + p.a1_q3_origin_x * t266)) + p.a1_q3_com_x * t271);
-    let t294 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t269 + c_a1_q3 * t270) - p.a1_q3_com_x * t260);
-    let t295 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
-    let t296 = -t294 * t48 + (p.a1_q3_inertia_yy * t260 - p.a1_q3_inertia_zz * t42);
-    let t297 = t293 * t48 + (p.a1_q3_inertia_zz * t271 + p.a1_q3_inertia_yy * t43);
-    let t298 = p.a2_q1_com_z * t59 + (t277 + p.a2_q1_com_z * t276);
-    let t299 = p.a2_q1_com_z * t60 + (t278 - p.a2_q1_com_z * t275);
-    let t300 = p.a2_q2_com_x * t65 + (t280 + p.a2_q2_com_x * t282);
-    let t301 = p.a2_q2_com_x * t63 + (t284 - p.a2_q2_com_x * t276);
-    let t302 = (c_a2_q3 * t285 - s_a2_q3 * t286)
-        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t303 = p.a2_q3_com_x * t72
-        + ((p.a2_q3_origin_x * t65 + (t280 + p.a2_q3_origin_x * t282)) + p.a2_q3_com_x * t287);
-    let t304 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t285 + c_a2_q3 * t286) - p.a2_q3_com_x * t276);
-    let t305 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
-    let t306 = -t304 * t77 + (p.a2_q3_inertia_yy * t276 - p.a2_q3_inertia_zz * t71);
-    let t307 = t303 * t77 + (p.a2_q3_inertia_zz * t287 + p.a2_q3_inertia_yy * t72);
-    let t308 = t304 * t75 - t302 * t76;
-    let t309 = p.a2_q2_mass * (t283 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
-        + (t302 * t75 + t304 * t76);
-    let t310 = p.a2_q2_mass * t300 + p.a2_q3_mass * t303;
-    let t311 = p.a2_q2_mass * t301 + t308;
-    let t312 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
-        + (c_a2_q3 * t305 + s_a2_q3 * t307);
-    let t313 = (-t301 * t70 + (p.a2_q2_inertia_yy * t276 - p.a2_q2_inertia_zz * t63))
-        + (t306 - p.a2_q3_origin_x * t308);
-    let t314 = (t300 * t70 + (p.a2_q2_inertia_zz * t282 + p.a2_q2_inertia_yy * t65))
-        + ((c_a2_q3 * t307 - s_a2_q3 * t305) + t303 * t74);
-    let t315 = c_a2_q2 * t309 + s_a2_q2 * t311;
-    let t316 = p.a2_q1_mass * t298 + t315;
-    let t317 = p.a2_q1_mass * t299 + t310;
-    let t318 = p.a2_q1_mass * (t274 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
-        + (c_a2_q2 * t311 - s_a2_q2 * t309);
-    let t319 = (-t299 * t62 + (p.a2_q1_inertia_xx * t275 - p.a2_q1_inertia_yy * t60))
-        + ((c_a2_q2 * t312 + s_a2_q2 * t314) - p.a2_q2_origin_z * t310);
-    let t320 = (t298 * t62 + (p.a2_q1_inertia_yy * t276 + p.a2_q1_inertia_xx * t59))
-        + (t313 + p.a2_q2_origin_z * t315);
-    let t321 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
-        + (c_a2_q2 * t314 - s_a2_q2 * t312);
-    let t322 = c_a2_q1 * t316 - s_a2_q1 * t317;
-    let t323 = s_a2_q1 * t316 + c_a2_q1 * t317;
-    let t324 = t294 * t46 - t292 * t47;
-    let t325 = p.a1_q2_mass * (t267 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
-        + (t292 * t46 + t294 * t47);
-    let t326 = p.a1_q2_mass * t290 + p.a1_q3_mass * t293;
-    let t327 = p.a1_q2_mass * t291 + t324;
-    let t328 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
-        + (c_a1_q3 * t295 + s_a1_q3 * t297);
-    let t329 = (-t291 * t41 + (p.a1_q2_inertia_yy * t260 - p.a1_q2_inertia_zz * t34))
-        + (t296 - p.a1_q3_origin_x * t324);
-    let t330 = (t290 * t41 + (p.a1_q2_inertia_zz * t266 + p.a1_q2_inertia_yy * t36))
-        + ((c_a1_q3 * t297 - s_a1_q3 * t295) + t293 * t45);
-    let t331 = c_a1_q2 * t325 + s_a1_q2 * t327;
-    let t332 = p.a1_q1_mass * t288 + t331;
-    let t333 = p.a1_q1_mass * t289 + t326;
-    let t334 = p.a1_q1_mass * (t258 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
-        + (c_a1_q2 * t327 - s_a1_q2 * t325);
-    let t335 = (-t289 * t33 + (p.a1_q1_inertia_xx * t259 - p.a1_q1_inertia_yy * t31))
-        + ((c_a1_q2 * t328 + s_a1_q2 * t330) - p.a1_q2_origin_z * t326);
-    let t336 = (t288 * t33 + (p.a1_q1_inertia_yy * t260 + p.a1_q1_inertia_xx * t30))
-        + (t329 + p.a1_q2_origin_z * t331);
-    let t337 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
-        + (c_a1_q2 * t330 - s_a1_q2 * t328);
-    let t338 = c_a1_q1 * t332 - s_a1_q1 * t333;
-    let t339 = s_a1_q1 * t332 + c_a1_q1 * t333;
+    let t254 = mul_add(pitch_dot, -w_platform_z, s_pitch * t253);
+    let t255 = mul_add(pitch_dot, w_platform_x, -c_pitch * t253);
+    let t256 = mul_add(p.a1_mount_y, -t255, p.a1_mount_z * t252)
+        + mul_add(w_platform_z, -t22, w_platform_y * t23);
+    let t257 = mul_add(p.a1_mount_z, -t254, p.a1_mount_x * t255)
+        + mul_add(w_platform_x, -t23, w_platform_z * t21);
+    let t258 = mul_add(p.a1_mount_y, t254, -p.a1_mount_x * t252)
+        + mul_add(w_platform_y, -t21, w_platform_x * t22);
+    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t254, s_a1_q1 * t252));
+    let t260 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t254, c_a1_q1 * t252));
+    let t261 = mul_add(s_a1_q1, t257, c_a1_q1 * t256);
+    let t262 = mul_add(s_a1_q1, -t256, c_a1_q1 * t257);
+    let t263 = mul_add(p.a1_q2_origin_z, t30, mul_add(p.a1_q2_origin_z, t260, t261));
+    let t264 = mul_add(p.a1_q2_origin_z, t31, mul_add(p.a1_q2_origin_z, -t259, t262));
+    let t265 = t258 + mul_add(p.a1_q2_origin_z, -t27, -p.a1_q2_origin_z * t29);
+    let t266 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t255, s_a1_q2 * t259));
+    let t267 = mul_add(s_a1_q2, -t265, c_a1_q2 * t263);
+    let t268 = mul_add(c_a1_q2, t265, s_a1_q2 * t263);
+    let t269 = t267 + mul_add(p.a1_q3_origin_x, -t38, -p.a1_q3_origin_x * t35);
+    let t270 = mul_add(p.a1_q3_origin_x, t34, mul_add(p.a1_q3_origin_x, -t260, t268));
+    let t271 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t266,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t255, c_a1_q2 * t259)),
+        ),
+    );
+    let t272 = mul_add(p.a2_mount_y, -t255, p.a2_mount_z * t252)
+        + mul_add(w_platform_z, -t51, w_platform_y * t52);
+    let t273 = mul_add(p.a2_mount_z, -t254, p.a2_mount_x * t255)
+        + mul_add(w_platform_x, -t52, w_platform_z * t50);
+    let t274 = mul_add(p.a2_mount_y, t254, -p.a2_mount_x * t252)
+        + mul_add(w_platform_y, -t50, w_platform_x * t51);
+    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t254, s_a2_q1 * t252));
+    let t276 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t254, c_a2_q1 * t252));
+    let t277 = mul_add(s_a2_q1, t273, c_a2_q1 * t272);
+    let t278 = mul_add(s_a2_q1, -t272, c_a2_q1 * t273);
+    let t279 = mul_add(p.a2_q2_origin_z, t59, mul_add(p.a2_q2_origin_z, t276, t277));
+    let t280 = mul_add(p.a2_q2_origin_z, t60, mul_add(p.a2_q2_origin_z, -t275, t278));
+    let t281 = t274 + mul_add(p.a2_q2_origin_z, -t56, -p.a2_q2_origin_z * t58);
+    let t282 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t255, s_a2_q2 * t275));
+    let t283 = mul_add(s_a2_q2, -t281, c_a2_q2 * t279);
+    let t284 = mul_add(c_a2_q2, t281, s_a2_q2 * t279);
+    let t285 = t283 + mul_add(p.a2_q3_origin_x, -t67, -p.a2_q3_origin_x * t64);
+    let t286 = mul_add(p.a2_q3_origin_x, t63, mul_add(p.a2_q3_origin_x, -t276, t284));
+    let t287 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t282,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t255, c_a2_q2 * t275)),
+        ),
+    );
+    let t288 = mul_add(p.a1_q1_com_z, t30, mul_add(p.a1_q1_com_z, t260, t261));
+    let t289 = mul_add(p.a1_q1_com_z, t31, mul_add(p.a1_q1_com_z, -t259, t262));
+    let t290 = mul_add(p.a1_q2_com_x, t36, mul_add(p.a1_q2_com_x, t266, t264));
+    let t291 = mul_add(p.a1_q2_com_x, t34, mul_add(p.a1_q2_com_x, -t260, t268));
+    let t292 = mul_add(s_a1_q3, -t270, c_a1_q3 * t269)
+        + mul_add(w_a1_q3_y * w_a1_q3_y, -p.a1_q3_com_x, -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x);
+    let t293 = mul_add(
+        p.a1_q3_com_x,
+        t43,
+        mul_add(
+            p.a1_q3_com_x,
+            t271,
+            mul_add(p.a1_q3_origin_x, t36, mul_add(p.a1_q3_origin_x, t266, t264)),
+        ),
+    );
+    let t294 = mul_add(
+        p.a1_q3_com_x,
+        t42,
+        mul_add(p.a1_q3_com_x, -t260, mul_add(c_a1_q3, t270, s_a1_q3 * t269)),
+    );
+    let t295 = mul_add(p.a1_q3_inertia_yy, -t44, p.a1_q3_inertia_zz * t44);
+    let t296 = mul_add(-t294, t48, mul_add(p.a1_q3_inertia_zz, -t42, p.a1_q3_inertia_yy * t260));
+    let t297 = mul_add(t293, t48, mul_add(p.a1_q3_inertia_yy, t43, p.a1_q3_inertia_zz * t271));
+    let t298 = mul_add(p.a2_q1_com_z, t59, mul_add(p.a2_q1_com_z, t276, t277));
+    let t299 = mul_add(p.a2_q1_com_z, t60, mul_add(p.a2_q1_com_z, -t275, t278));
+    let t300 = mul_add(p.a2_q2_com_x, t65, mul_add(p.a2_q2_com_x, t282, t280));
+    let t301 = mul_add(p.a2_q2_com_x, t63, mul_add(p.a2_q2_com_x, -t276, t284));
+    let t302 = mul_add(s_a2_q3, -t286, c_a2_q3 * t285)
+        + mul_add(w_a2_q3_y * w_a2_q3_y, -p.a2_q3_com_x, -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x);
+    let t303 = mul_add(
+        p.a2_q3_com_x,
+        t72,
+        mul_add(
+            p.a2_q3_com_x,
+            t287,
+            mul_add(p.a2_q3_origin_x, t65, mul_add(p.a2_q3_origin_x, t282, t280)),
+        ),
+    );
+    let t304 = mul_add(
+        p.a2_q3_com_x,
+        t71,
+        mul_add(p.a2_q3_com_x, -t276, mul_add(c_a2_q3, t286, s_a2_q3 * t285)),
+    );
+    let t305 = mul_add(p.a2_q3_inertia_yy, -t73, p.a2_q3_inertia_zz * t73);
+    let t306 = mul_add(-t304, t77, mul_add(p.a2_q3_inertia_zz, -t71, p.a2_q3_inertia_yy * t276));
+    let t307 = mul_add(t303, t77, mul_add(p.a2_q3_inertia_yy, t72, p.a2_q3_inertia_zz * t287));
+    let t308 = mul_add(t302, -t76, t304 * t75);
+    let t309 = mul_add(
+        p.a2_q2_mass,
+        t283 + mul_add(p.a2_q2_com_x, -t67, -p.a2_q2_com_x * t64),
+        mul_add(t304, t76, t302 * t75),
+    );
+    let t310 = mul_add(p.a2_q3_mass, t303, p.a2_q2_mass * t300);
+    let t311 = mul_add(p.a2_q2_mass, t301, t308);
+    let t312 = mul_add(p.a2_q2_inertia_yy, -t66, p.a2_q2_inertia_zz * t66)
+        + mul_add(s_a2_q3, t307, c_a2_q3 * t305);
+    let t313 = mul_add(-t301, t70, mul_add(p.a2_q2_inertia_zz, -t63, p.a2_q2_inertia_yy * t276))
+        + mul_add(p.a2_q3_origin_x, -t308, t306);
+    let t314 = mul_add(t300, t70, mul_add(p.a2_q2_inertia_yy, t65, p.a2_q2_inertia_zz * t282))
+        + mul_add(t303, t74, mul_add(s_a2_q3, -t305, c_a2_q3 * t307));
+    let t315 = mul_add(s_a2_q2, t311, c_a2_q2 * t309);
+    let t316 = mul_add(p.a2_q1_mass, t298, t315);
+    let t317 = mul_add(p.a2_q1_mass, t299, t310);
+    let t318 = mul_add(
+        p.a2_q1_mass,
+        t274 + mul_add(p.a2_q1_com_z, -t56, -p.a2_q1_com_z * t58),
+        mul_add(s_a2_q2, -t309, c_a2_q2 * t311),
+    );
+    let t319 = mul_add(-t299, t62, mul_add(p.a2_q1_inertia_yy, -t60, p.a2_q1_inertia_xx * t275))
+        + mul_add(p.a2_q2_origin_z, -t310, mul_add(s_a2_q2, t314, c_a2_q2 * t312));
+    let t320 = mul_add(t298, t62, mul_add(p.a2_q1_inertia_xx, t59, p.a2_q1_inertia_yy * t276))
+        + mul_add(p.a2_q2_origin_z, t315, t313);
+    let t321 = mul_add(p.a2_q1_inertia_xx, -t57, p.a2_q1_inertia_yy * t57)
+        + mul_add(s_a2_q2, -t312, c_a2_q2 * t314);
+    let t322 = mul_add(s_a2_q1, -t317, c_a2_q1 * t316);
+    let t323 = mul_add(c_a2_q1, t317, s_a2_q1 * t316);
+    let t324 = mul_add(t292, -t47, t294 * t46);
+    let t325 = mul_add(
+        p.a1_q2_mass,
+        t267 + mul_add(p.a1_q2_com_x, -t38, -p.a1_q2_com_x * t35),
+        mul_add(t294, t47, t292 * t46),
+    );
+    let t326 = mul_add(p.a1_q3_mass, t293, p.a1_q2_mass * t290);
+    let t327 = mul_add(p.a1_q2_mass, t291, t324);
+    let t328 = mul_add(p.a1_q2_inertia_yy, -t37, p.a1_q2_inertia_zz * t37)
+        + mul_add(s_a1_q3, t297, c_a1_q3 * t295);
+    let t329 = mul_add(-t291, t41, mul_add(p.a1_q2_inertia_zz, -t34, p.a1_q2_inertia_yy * t260))
+        + mul_add(p.a1_q3_origin_x, -t324, t296);
+    let t330 = mul_add(t290, t41, mul_add(p.a1_q2_inertia_yy, t36, p.a1_q2_inertia_zz * t266))
+        + mul_add(t293, t45, mul_add(s_a1_q3, -t295, c_a1_q3 * t297));
+    let t331 = mul_add(s_a1_q2, t327, c_a1_q2 * t325);
+    let t332 = mul_add(p.a1_q1_mass, t288, t331);
+    let t333 = mul_add(p.a1_q1_mass, t289, t326);
+    let t334 = mul_add(
+        p.a1_q1_mass,
+        t258 + mul_add(p.a1_q1_com_z, -t27, -p.a1_q1_com_z * t29),
+        mul_add(s_a1_q2, -t325, c_a1_q2 * t327),
+    );
+    let t335 = mul_add(-t289, t33, mul_add(p.a1_q1_inertia_yy, -t31, p.a1_q1_inertia_xx * t259))
+        + mul_add(p.a1_q2_origin_z, -t326, mul_add(s_a1_q2, t330, c_a1_q2 * t328));
+    let t336 = mul_add(t288, t33, mul_add(p.a1_q1_inertia_xx, t30, p.a1_q1_inertia_yy * t260))
+        + mul_add(p.a1_q2_origin_z, t331, t329);
+    let t337 = mul_add(p.a1_q1_inertia_xx, -t28, p.a1_q1_inertia_yy * t28)
+        + mul_add(s_a1_q2, -t328, c_a1_q2 * t330);
+    let t338 = mul_add(s_a1_q1, -t333, c_a1_q1 * t332);
+    let t339 = mul_add(c_a1_q1, t333, s_a1_q1 * t332);
     let t340 = t322 + t338;
     let t341 = t323 + t339;
     let t342 = t318 + t334;
-    let t343 = ((p.platform_inertia_xx * t254
-                + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-            + ((c_a2_q1 * t319 - s_a2_q1 * t320) + (p.a2_mount_y * t318 - p.a2_mount_z * t323)))
-        + ((c_a1_q1 * t335 - s_a1_q1 * t336) + (p.a1_mount_y * t334 - p.a1_mount_z * t339));
-    let t344 = ((p.platform_inertia_yy * t252
-                + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-            + ((s_a2_q1 * t319 + c_a2_q1 * t320) + (p.a2_mount_z * t322 - p.a2_mount_x * t318)))
-        + ((s_a1_q1 * t335 + c_a1_q1 * t336) + (p.a1_mount_z * t338 - p.a1_mount_x * t334));
-    let t345 = ((p.platform_inertia_zz * t255
-                + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-            + (t321 + (p.a2_mount_x * t323 - p.a2_mount_y * t322)))
-        + (t337 + (p.a1_mount_x * t339 - p.a1_mount_y * t338));
-    let t346 = c_pitch * t340 + s_pitch * t342;
-    let t347 = c_pitch * t342 - s_pitch * t340;
-    let t348 = c_roll * t341 - s_roll * t347;
+    let t343 = (mul_add(
+            p.platform_inertia_xx,
+            t254,
+            mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
+        )
+            + (mul_add(s_a2_q1, -t320, c_a2_q1 * t319)
+                    + mul_add(p.a2_mount_z, -t323, p.a2_mount_y * t318)))
+        + (mul_add(s_a1_q1, -t336, c_a1_q1 * t335)
+                + mul_add(p.a1_mount_z, -t339, p.a1_mount_y * t334));
+    let t344 = (mul_add(
+            p.platform_inertia_yy,
+            t252,
+            mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+        )
+            + (mul_add(c_a2_q1, t320, s_a2_q1 * t319)
+                    + mul_add(p.a2_mount_x, -t318, p.a2_mount_z * t322)))
+        + (mul_add(c_a1_q1, t336, s_a1_q1 * t335)
+                + mul_add(p.a1_mount_x, -t334, p.a1_mount_z * t338));
+    let t345 = (mul_add(
+            p.platform_inertia_zz,
+            t255,
+            mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+        )
+            + (t321 + mul_add(p.a2_mount_y, -t322, p.a2_mount_x * t323)))
+        + (t337 + mul_add(p.a1_mount_y, -t338, p.a1_mount_x * t339));
+    let t346 = mul_add(s_pitch, t342, c_pitch * t340);
+    let t347 = mul_add(s_pitch, -t340, c_pitch * t342);
+    let t348 = mul_add(s_roll, -t347, c_roll * t341);
     let mut h_0_0 = t202;
     let mut h_1_0 = 0.0;
     let mut h_1_1 = t202;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = t202;
-    let mut h_3_0 = -s_yaw * t207 - c_yaw * t215;
-    let mut h_3_1 = c_yaw * t207 - s_yaw * t215;
+    let mut h_3_0 = mul_add(c_yaw, -t215, -s_yaw * t207);
+    let mut h_3_1 = mul_add(s_yaw, -t215, c_yaw * t207);
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t216
-        + c_roll * (s_roll * t214
-                + c_roll * (c_pitch * (-t209 + c_pitch * t201) - s_pitch * (t212 - s_pitch * t196)));
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t196, t212),
+                c_pitch * mul_add(c_pitch, t201, -t209),
+            ),
+            s_roll * t214,
+        ),
+        s_roll * t216,
+    );
     let mut h_4_0 = -s_yaw * t217;
     let mut h_4_1 = c_yaw * t217;
     let mut h_4_2 = t215;
-    let mut h_4_3 = s_roll * t211 + c_roll * (c_pitch * t213 - s_pitch * t210);
-    let mut h_4_4 = c_pitch * t210 + s_pitch * t213;
-    let mut h_5_0 = c_yaw * t208 + s_yaw * t219;
-    let mut h_5_1 = s_yaw * t208 - c_yaw * t219;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t213), s_roll * t211);
+    let mut h_4_4 = mul_add(s_pitch, t213, c_pitch * t210);
+    let mut h_5_0 = mul_add(s_yaw, t219, c_yaw * t208);
+    let mut h_5_1 = mul_add(c_yaw, -t219, s_yaw * t208);
     let mut h_5_2 = c_roll * t218;
     let mut h_5_3 = t216;
     let mut h_5_4 = t211;
     let mut h_5_5 = t199;
-    let h_6_0 = -c_yaw * t223 - s_yaw * t225;
-    let h_6_1 = c_yaw * t225 - s_yaw * t223;
-    let h_6_2 = s_roll * t170 + c_roll * t224;
-    let h_6_3 = s_roll * t221 + c_roll * (c_pitch * t222 - s_pitch * t220);
-    let h_6_4 = c_pitch * t220 + s_pitch * t222;
+    let h_6_0 = mul_add(s_yaw, -t225, -c_yaw * t223);
+    let h_6_1 = mul_add(s_yaw, -t223, c_yaw * t225);
+    let h_6_2 = mul_add(c_roll, t224, s_roll * t170);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t220, c_pitch * t222), s_roll * t221);
+    let h_6_4 = mul_add(s_pitch, t222, c_pitch * t220);
     let h_6_5 = t221;
     let h_6_6 = t179;
-    let mut h_7_0 = c_yaw * t231 - s_yaw * t233;
-    let mut h_7_1 = s_yaw * t231 + c_yaw * t233;
-    let mut h_7_2 = s_roll * t174 + c_roll * t232;
-    let mut h_7_3 = s_roll * t230 + c_roll * (c_pitch * t228 - s_pitch * t229);
-    let mut h_7_4 = c_pitch * t229 + s_pitch * t228;
+    let mut h_7_0 = mul_add(s_yaw, -t233, c_yaw * t231);
+    let mut h_7_1 = mul_add(c_yaw, t233, s_yaw * t231);
+    let mut h_7_2 = mul_add(c_roll, t232, s_roll * t174);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t229, c_pitch * t228), s_roll * t230);
+    let mut h_7_4 = mul_add(s_pitch, t228, c_pitch * t229);
     let mut h_7_5 = t230;
     let mut h_7_7 = t164;
-    let h_8_0 = c_yaw * t95 - s_yaw * t97;
-    let h_8_1 = c_yaw * t97 + s_yaw * t95;
-    let h_8_2 = c_roll * t96 + s_roll * t94;
-    let h_8_3 = s_roll * t235 + c_roll * (c_pitch * t98 - s_pitch * t234);
-    let h_8_4 = s_pitch * t98 + c_pitch * t234;
+    let h_8_0 = mul_add(s_yaw, -t97, c_yaw * t95);
+    let h_8_1 = mul_add(s_yaw, t95, c_yaw * t97);
+    let h_8_2 = mul_add(s_roll, t94, c_roll * t96);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t234, c_pitch * t98), s_roll * t235);
+    let h_8_4 = mul_add(c_pitch, t234, s_pitch * t98);
     let h_8_5 = t235;
     let h_8_7 = t102;
     let h_8_8 = t100;
-    let h_9_0 = -c_yaw * t239 - s_yaw * t241;
-    let h_9_1 = c_yaw * t241 - s_yaw * t239;
-    let h_9_2 = s_roll * t136 + c_roll * t240;
-    let h_9_3 = s_roll * t237 + c_roll * (c_pitch * t238 - s_pitch * t236);
-    let h_9_4 = c_pitch * t236 + s_pitch * t238;
+    let h_9_0 = mul_add(s_yaw, -t241, -c_yaw * t239);
+    let h_9_1 = mul_add(s_yaw, -t239, c_yaw * t241);
+    let h_9_2 = mul_add(c_roll, t240, s_roll * t136);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t236, c_pitch * t238), s_roll * t237);
+    let h_9_4 = mul_add(s_pitch, t238, c_pitch * t236);
     let h_9_5 = t237;
     let h_9_9 = t145;
-    let mut h_10_0 = c_yaw * t247 - s_yaw * t249;
-    let mut h_10_1 = s_yaw * t247 + c_yaw * t249;
-    let mut h_10_2 = s_roll * t140 + c_roll * t248;
-    let mut h_10_3 = s_roll * t246 + c_roll * (c_pitch * t244 - s_pitch * t245);
-    let mut h_10_4 = c_pitch * t245 + s_pitch * t244;
+    let mut h_10_0 = mul_add(s_yaw, -t249, c_yaw * t247);
+    let mut h_10_1 = mul_add(c_yaw, t249, s_yaw * t247);
+    let mut h_10_2 = mul_add(c_roll, t248, s_roll * t140);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t245, c_pitch * t244), s_roll * t246);
+    let mut h_10_4 = mul_add(s_pitch, t244, c_pitch * t245);
     let mut h_10_5 = t246;
     let mut h_10_10 = t130;
-    let h_11_0 = c_yaw * t113 - s_yaw * t115;
-    let h_11_1 = c_yaw * t115 + s_yaw * t113;
-    let h_11_2 = c_roll * t114 + s_roll * t112;
-    let h_11_3 = s_roll * t251 + c_roll * (c_pitch * t116 - s_pitch * t250);
-    let h_11_4 = s_pitch * t116 + c_pitch * t250;
+    let h_11_0 = mul_add(s_yaw, -t115, c_yaw * t113);
+    let h_11_1 = mul_add(s_yaw, t113, c_yaw * t115);
+    let h_11_2 = mul_add(s_roll, t112, c_roll * t114);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t250, c_pitch * t116), s_roll * t251);
+    let h_11_4 = mul_add(c_pitch, t250, s_pitch * t116);
     let h_11_5 = t251;
     let h_11_10 = t120;
     let h_11_11 = t118;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 -= l_11_10 * h_11_10;
-    h_10_5 -= l_11_10 * h_11_5;
-    h_10_4 -= l_11_10 * h_11_4;
-    h_10_3 -= l_11_10 * h_11_3;
-    h_10_2 -= l_11_10 * h_11_2;
-    h_10_1 -= l_11_10 * h_11_1;
-    h_10_0 -= l_11_10 * h_11_0;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
     let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 -= l_11_5 * h_11_5;
-    h_5_4 -= l_11_5 * h_11_4;
-    h_5_3 -= l_11_5 * h_11_3;
-    h_5_2 -= l_11_5 * h_11_2;
-    h_5_1 -= l_11_5 * h_11_1;
-    h_5_0 -= l_11_5 * h_11_0;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
     let l_11_4 = h_11_4 * inv_d_11;
-    h_4_4 -= l_11_4 * h_11_4;
-    h_4_3 -= l_11_4 * h_11_3;
-    h_4_2 -= l_11_4 * h_11_2;
-    h_4_1 -= l_11_4 * h_11_1;
-    h_4_0 -= l_11_4 * h_11_0;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
     let l_11_3 = h_11_3 * inv_d_11;
-    h_3_3 -= l_11_3 * h_11_3;
-    h_3_2 -= l_11_3 * h_11_2;
-    h_3_1 -= l_11_3 * h_11_1;
-    h_3_0 -= l_11_3 * h_11_0;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
     let l_11_2 = h_11_2 * inv_d_11;
-    h_2_2 -= l_11_2 * h_11_2;
-    h_2_1 -= l_11_2 * h_11_1;
-    h_2_0 -= l_11_2 * h_11_0;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
     let l_11_1 = h_11_1 * inv_d_11;
-    h_1_1 -= l_11_1 * h_11_1;
-    h_1_0 -= l_11_1 * h_11_0;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
     let l_11_0 = h_11_0 * inv_d_11;
-    h_0_0 -= l_11_0 * h_11_0;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_5 = h_10_5 * inv_d_10;
-    h_5_5 -= l_10_5 * h_10_5;
-    h_5_4 -= l_10_5 * h_10_4;
-    h_5_3 -= l_10_5 * h_10_3;
-    h_5_2 -= l_10_5 * h_10_2;
-    h_5_1 -= l_10_5 * h_10_1;
-    h_5_0 -= l_10_5 * h_10_0;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
     let l_10_4 = h_10_4 * inv_d_10;
-    h_4_4 -= l_10_4 * h_10_4;
-    h_4_3 -= l_10_4 * h_10_3;
-    h_4_2 -= l_10_4 * h_10_2;
-    h_4_1 -= l_10_4 * h_10_1;
-    h_4_0 -= l_10_4 * h_10_0;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
     let l_10_3 = h_10_3 * inv_d_10;
-    h_3_3 -= l_10_3 * h_10_3;
-    h_3_2 -= l_10_3 * h_10_2;
-    h_3_1 -= l_10_3 * h_10_1;
-    h_3_0 -= l_10_3 * h_10_0;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
     let l_10_2 = h_10_2 * inv_d_10;
-    h_2_2 -= l_10_2 * h_10_2;
-    h_2_1 -= l_10_2 * h_10_1;
-    h_2_0 -= l_10_2 * h_10_0;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
     let l_10_1 = h_10_1 * inv_d_10;
-    h_1_1 -= l_10_1 * h_10_1;
-    h_1_0 -= l_10_1 * h_10_0;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
     let l_10_0 = h_10_0 * inv_d_10;
-    h_0_0 -= l_10_0 * h_10_0;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
     let inv_d_9 = 1.0 / h_9_9;
     let l_9_5 = h_9_5 * inv_d_9;
-    h_5_5 -= l_9_5 * h_9_5;
-    h_5_4 -= l_9_5 * h_9_4;
-    h_5_3 -= l_9_5 * h_9_3;
-    h_5_2 -= l_9_5 * h_9_2;
-    h_5_1 -= l_9_5 * h_9_1;
-    h_5_0 -= l_9_5 * h_9_0;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
     let l_9_4 = h_9_4 * inv_d_9;
-    h_4_4 -= l_9_4 * h_9_4;
-    h_4_3 -= l_9_4 * h_9_3;
-    h_4_2 -= l_9_4 * h_9_2;
-    h_4_1 -= l_9_4 * h_9_1;
-    h_4_0 -= l_9_4 * h_9_0;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
     let l_9_3 = h_9_3 * inv_d_9;
-    h_3_3 -= l_9_3 * h_9_3;
-    h_3_2 -= l_9_3 * h_9_2;
-    h_3_1 -= l_9_3 * h_9_1;
-    h_3_0 -= l_9_3 * h_9_0;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
     let l_9_2 = h_9_2 * inv_d_9;
-    h_2_2 -= l_9_2 * h_9_2;
-    h_2_1 -= l_9_2 * h_9_1;
-    h_2_0 -= l_9_2 * h_9_0;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
     let l_9_1 = h_9_1 * inv_d_9;
-    h_1_1 -= l_9_1 * h_9_1;
-    h_1_0 -= l_9_1 * h_9_0;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
     let l_9_0 = h_9_0 * inv_d_9;
-    h_0_0 -= l_9_0 * h_9_0;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
     let inv_d_8 = 1.0 / h_8_8;
     let l_8_7 = h_8_7 * inv_d_8;
-    h_7_7 -= l_8_7 * h_8_7;
-    h_7_5 -= l_8_7 * h_8_5;
-    h_7_4 -= l_8_7 * h_8_4;
-    h_7_3 -= l_8_7 * h_8_3;
-    h_7_2 -= l_8_7 * h_8_2;
-    h_7_1 -= l_8_7 * h_8_1;
-    h_7_0 -= l_8_7 * h_8_0;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
     let l_8_5 = h_8_5 * inv_d_8;
-    h_5_5 -= l_8_5 * h_8_5;
-    h_5_4 -= l_8_5 * h_8_4;
-    h_5_3 -= l_8_5 * h_8_3;
-    h_5_2 -= l_8_5 * h_8_2;
-    h_5_1 -= l_8_5 * h_8_1;
-    h_5_0 -= l_8_5 * h_8_0;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
     let l_8_4 = h_8_4 * inv_d_8;
-    h_4_4 -= l_8_4 * h_8_4;
-    h_4_3 -= l_8_4 * h_8_3;
-    h_4_2 -= l_8_4 * h_8_2;
-    h_4_1 -= l_8_4 * h_8_1;
-    h_4_0 -= l_8_4 * h_8_0;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
     let l_8_3 = h_8_3 * inv_d_8;
-    h_3_3 -= l_8_3 * h_8_3;
-    h_3_2 -= l_8_3 * h_8_2;
-    h_3_1 -= l_8_3 * h_8_1;
-    h_3_0 -= l_8_3 * h_8_0;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
     let l_8_2 = h_8_2 * inv_d_8;
-    h_2_2 -= l_8_2 * h_8_2;
-    h_2_1 -= l_8_2 * h_8_1;
-    h_2_0 -= l_8_2 * h_8_0;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
     let l_8_1 = h_8_1 * inv_d_8;
-    h_1_1 -= l_8_1 * h_8_1;
-    h_1_0 -= l_8_1 * h_8_0;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
     let l_8_0 = h_8_0 * inv_d_8;
-    h_0_0 -= l_8_0 * h_8_0;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
     let inv_d_7 = 1.0 / h_7_7;
     let l_7_5 = h_7_5 * inv_d_7;
-    h_5_5 -= l_7_5 * h_7_5;
-    h_5_4 -= l_7_5 * h_7_4;
-    h_5_3 -= l_7_5 * h_7_3;
-    h_5_2 -= l_7_5 * h_7_2;
-    h_5_1 -= l_7_5 * h_7_1;
-    h_5_0 -= l_7_5 * h_7_0;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
     let l_7_4 = h_7_4 * inv_d_7;
-    h_4_4 -= l_7_4 * h_7_4;
-    h_4_3 -= l_7_4 * h_7_3;
-    h_4_2 -= l_7_4 * h_7_2;
-    h_4_1 -= l_7_4 * h_7_1;
-    h_4_0 -= l_7_4 * h_7_0;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
     let l_7_3 = h_7_3 * inv_d_7;
-    h_3_3 -= l_7_3 * h_7_3;
-    h_3_2 -= l_7_3 * h_7_2;
-    h_3_1 -= l_7_3 * h_7_1;
-    h_3_0 -= l_7_3 * h_7_0;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
     let l_7_2 = h_7_2 * inv_d_7;
-    h_2_2 -= l_7_2 * h_7_2;
-    h_2_1 -= l_7_2 * h_7_1;
-    h_2_0 -= l_7_2 * h_7_0;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
     let l_7_1 = h_7_1 * inv_d_7;
-    h_1_1 -= l_7_1 * h_7_1;
-    h_1_0 -= l_7_1 * h_7_0;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
     let l_7_0 = h_7_0 * inv_d_7;
-    h_0_0 -= l_7_0 * h_7_0;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
     let inv_d_6 = 1.0 / h_6_6;
     let l_6_5 = h_6_5 * inv_d_6;
-    h_5_5 -= l_6_5 * h_6_5;
-    h_5_4 -= l_6_5 * h_6_4;
-    h_5_3 -= l_6_5 * h_6_3;
-    h_5_2 -= l_6_5 * h_6_2;
-    h_5_1 -= l_6_5 * h_6_1;
-    h_5_0 -= l_6_5 * h_6_0;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
     let l_6_4 = h_6_4 * inv_d_6;
-    h_4_4 -= l_6_4 * h_6_4;
-    h_4_3 -= l_6_4 * h_6_3;
-    h_4_2 -= l_6_4 * h_6_2;
-    h_4_1 -= l_6_4 * h_6_1;
-    h_4_0 -= l_6_4 * h_6_0;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
     let l_6_3 = h_6_3 * inv_d_6;
-    h_3_3 -= l_6_3 * h_6_3;
-    h_3_2 -= l_6_3 * h_6_2;
-    h_3_1 -= l_6_3 * h_6_1;
-    h_3_0 -= l_6_3 * h_6_0;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
     let l_6_2 = h_6_2 * inv_d_6;
-    h_2_2 -= l_6_2 * h_6_2;
-    h_2_1 -= l_6_2 * h_6_1;
-    h_2_0 -= l_6_2 * h_6_0;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
     let l_6_1 = h_6_1 * inv_d_6;
-    h_1_1 -= l_6_1 * h_6_1;
-    h_1_0 -= l_6_1 * h_6_0;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
     let l_6_0 = h_6_0 * inv_d_6;
-    h_0_0 -= l_6_0 * h_6_0;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
     let inv_d_5 = 1.0 / h_5_5;
     let l_5_4 = h_5_4 * inv_d_5;
-    h_4_4 -= l_5_4 * h_5_4;
-    h_4_3 -= l_5_4 * h_5_3;
-    h_4_2 -= l_5_4 * h_5_2;
-    h_4_1 -= l_5_4 * h_5_1;
-    h_4_0 -= l_5_4 * h_5_0;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
     let l_5_3 = h_5_3 * inv_d_5;
-    h_3_3 -= l_5_3 * h_5_3;
-    h_3_2 -= l_5_3 * h_5_2;
-    h_3_1 -= l_5_3 * h_5_1;
-    h_3_0 -= l_5_3 * h_5_0;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
     let l_5_2 = h_5_2 * inv_d_5;
-    h_2_2 -= l_5_2 * h_5_2;
-    h_2_1 -= l_5_2 * h_5_1;
-    h_2_0 -= l_5_2 * h_5_0;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
     let l_5_1 = h_5_1 * inv_d_5;
-    h_1_1 -= l_5_1 * h_5_1;
-    h_1_0 -= l_5_1 * h_5_0;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
     let l_5_0 = h_5_0 * inv_d_5;
-    h_0_0 -= l_5_0 * h_5_0;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
     let inv_d_4 = 1.0 / h_4_4;
     let l_4_3 = h_4_3 * inv_d_4;
-    h_3_3 -= l_4_3 * h_4_3;
-    h_3_2 -= l_4_3 * h_4_2;
-    h_3_1 -= l_4_3 * h_4_1;
-    h_3_0 -= l_4_3 * h_4_0;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
     let l_4_2 = h_4_2 * inv_d_4;
-    h_2_2 -= l_4_2 * h_4_2;
-    h_2_1 -= l_4_2 * h_4_1;
-    h_2_0 -= l_4_2 * h_4_0;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
     let l_4_1 = h_4_1 * inv_d_4;
-    h_1_1 -= l_4_1 * h_4_1;
-    h_1_0 -= l_4_1 * h_4_0;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
     let l_4_0 = h_4_0 * inv_d_4;
-    h_0_0 -= l_4_0 * h_4_0;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
     let inv_d_3 = 1.0 / h_3_3;
     let l_3_2 = h_3_2 * inv_d_3;
-    h_2_2 -= l_3_2 * h_3_2;
-    h_2_1 -= l_3_2 * h_3_1;
-    h_2_0 -= l_3_2 * h_3_0;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
     let l_3_1 = h_3_1 * inv_d_3;
-    h_1_1 -= l_3_1 * h_3_1;
-    h_1_0 -= l_3_1 * h_3_0;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
     let l_3_0 = h_3_0 * inv_d_3;
-    h_0_0 -= l_3_0 * h_3_0;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
     let inv_d_2 = 1.0 / h_2_2;
     let l_2_1 = h_2_1 * inv_d_2;
-    h_1_1 -= l_2_1 * h_2_1;
-    h_1_0 -= l_2_1 * h_2_0;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
     let l_2_0 = h_2_0 * inv_d_2;
-    h_0_0 -= l_2_0 * h_2_0;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t346 - s_yaw * t348) + tau_x;
-    let mut x_1 = -(s_yaw * t346 + c_yaw * t348) + tau_y;
-    let mut x_2 = -((-t85 - t83 - t81 - t79) + (s_roll * t341 + c_roll * t347))
-        - (-p.gravity_z * t202 + (-t84 - t82 - t80 - t78)) + tau_z;
-    let mut x_3 = -(s_roll * t344 + c_roll * (c_pitch * t345 - s_pitch * t343)) + tau_yaw;
-    let mut x_4 = -((p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
-                + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
-                - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
-                - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
-                - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
-                - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
-            + (c_pitch * t343 + s_pitch * t345))
-        - (-(p.gravity_z * t205 - t208 * t2)
-                + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
-                            - p.front_right_point_y * t80 - p.front_left_point_y * t78)
-                        - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19
-                                - t82 * t17 - t80 * t15 - t78 * t13)))
+    let mut x_0 = -mul_add(s_yaw, -t348, c_yaw * t346) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t348, s_yaw * t346) + tau_y;
+    let mut x_2 = -((-t85 - t83 - t81 - t79) + mul_add(c_roll, t347, s_roll * t341))
+        - mul_add(-p.gravity_z, t202, -t84 - t82 - t80 - t78) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t79,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t81,
+                    mul_add(p.rear_left_point_z * t4, t83, p.rear_right_point_z * t4 * t85),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t83,
+                    mul_add(
+                        p.rear_left_point_x * t6,
+                        t83,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t85,
+                            p.rear_right_point_x * t6 * t85,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t79,
+                    mul_add(
+                        p.front_left_point_x * t6,
+                        t79,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t81,
+                            p.front_right_point_x * t6 * t81,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t345, c_pitch * t343))
+        - (-mul_add(t208, -t2, p.gravity_z * t205)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(t78, t12, mul_add(t80, t14, mul_add(t82, t16, t84 * t18)))
+                            - mul_add(t78, t13, mul_add(t80, t15, mul_add(t82, t17, t84 * t19)))),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t78,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t80,
+                            mul_add(p.rear_left_point_y, -t82, -p.rear_right_point_y * t84),
+                        ),
+                    ),
+                ))
         + tau_roll;
-    let mut x_5 = -((p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
-                + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
-                + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
-                + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t5,
+                t83,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t83,
+                    mul_add(p.rear_right_point_z * t5, t85, p.rear_right_point_x * t3 * t85),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t5,
+                    t79,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t79,
+                        mul_add(p.front_right_point_z * t5, t81, p.front_right_point_x * t3 * t81),
+                    ),
+                ))
             + t344)
-        - (-(-t11 * t203 - t10 * t206)
-                + (c_pitch * (c_roll * p.rear_right_point_x * t84
-                            + c_roll * p.rear_left_point_x * t82
-                            + c_roll * p.front_right_point_x * t80
-                            + c_roll * p.front_left_point_x * t78)
-                        - s_pitch * (-c_roll * p.rear_right_point_z * t84
-                                - c_roll * p.rear_left_point_z * t82
-                                - c_roll * p.front_right_point_z * t80
-                                - c_roll * p.front_left_point_z * t78)))
+        - (-mul_add(t10, -t206, -t11 * t203)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t78,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t80,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t82,
+                                -c_roll * p.rear_right_point_z * t84,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t78,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t80,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t82,
+                                c_roll * p.rear_right_point_x * t84,
+                            ),
+                        ),
+                    ),
+                ))
         + tau_pitch;
-    let mut x_6 = -t337 + (t10 * s_a1_q1 + c_a1_q1 * t2) * t169 + tau_a1_q1;
-    let mut x_7 = -t329 + (-t40 * t168 - t39 * t88) + tau_a1_q2;
-    let mut x_8 = -t296 - (t39 * s_a1_q3 + t40 * c_a1_q3) * t48 + tau_a1_q3;
-    let mut x_9 = -t321 + (t10 * s_a2_q1 + c_a2_q1 * t2) * t135 + tau_a2_q1;
-    let mut x_10 = -t313 + (-t69 * t134 - t68 * t106) + tau_a2_q2;
-    let mut x_11 = -t306 - (t68 * s_a2_q3 + t69 * c_a2_q3) * t77 + tau_a2_q3;
-    x_10 -= l_11_10 * x_11;
-    x_5 -= l_11_5 * x_11;
-    x_4 -= l_11_4 * x_11;
-    x_3 -= l_11_3 * x_11;
-    x_2 -= l_11_2 * x_11;
-    x_1 -= l_11_1 * x_11;
-    x_0 -= l_11_0 * x_11;
-    x_5 -= l_10_5 * x_10;
-    x_4 -= l_10_4 * x_10;
-    x_3 -= l_10_3 * x_10;
-    x_2 -= l_10_2 * x_10;
-    x_1 -= l_10_1 * x_10;
-    x_0 -= l_10_0 * x_10;
-    x_5 -= l_9_5 * x_9;
-    x_4 -= l_9_4 * x_9;
-    x_3 -= l_9_3 * x_9;
-    x_2 -= l_9_2 * x_9;
-    x_1 -= l_9_1 * x_9;
-    x_0 -= l_9_0 * x_9;
-    x_7 -= l_8_7 * x_8;
-    x_5 -= l_8_5 * x_8;
-    x_4 -= l_8_4 * x_8;
-    x_3 -= l_8_3 * x_8;
-    x_2 -= l_8_2 * x_8;
-    x_1 -= l_8_1 * x_8;
-    x_0 -= l_8_0 * x_8;
-    x_5 -= l_7_5 * x_7;
-    x_4 -= l_7_4 * x_7;
-    x_3 -= l_7_3 * x_7;
-    x_2 -= l_7_2 * x_7;
-    x_1 -= l_7_1 * x_7;
-    x_0 -= l_7_0 * x_7;
-    x_5 -= l_6_5 * x_6;
-    x_4 -= l_6_4 * x_6;
-    x_3 -= l_6_3 * x_6;
-    x_2 -= l_6_2 * x_6;
-    x_1 -= l_6_1 * x_6;
-    x_0 -= l_6_0 * x_6;
-    x_4 -= l_5_4 * x_5;
-    x_3 -= l_5_3 * x_5;
-    x_2 -= l_5_2 * x_5;
-    x_1 -= l_5_1 * x_5;
-    x_0 -= l_5_0 * x_5;
-    x_3 -= l_4_3 * x_4;
-    x_2 -= l_4_2 * x_4;
-    x_1 -= l_4_1 * x_4;
-    x_0 -= l_4_0 * x_4;
-    x_2 -= l_3_2 * x_3;
-    x_1 -= l_3_1 * x_3;
-    x_0 -= l_3_0 * x_3;
-    x_1 -= l_2_1 * x_2;
-    x_0 -= l_2_0 * x_2;
-    x_0 -= l_1_0 * x_1;
+    let mut x_6 = mul_add(mul_add(c_a1_q1, t2, t10 * s_a1_q1), t169, -t337) + tau_a1_q1;
+    let mut x_7 = -t329 + mul_add(t39, -t88, -t40 * t168) + tau_a1_q2;
+    let mut x_8 = mul_add(mul_add(t40, c_a1_q3, t39 * s_a1_q3), -t48, -t296) + tau_a1_q3;
+    let mut x_9 = mul_add(mul_add(c_a2_q1, t2, t10 * s_a2_q1), t135, -t321) + tau_a2_q1;
+    let mut x_10 = -t313 + mul_add(t68, -t106, -t69 * t134) + tau_a2_q2;
+    let mut x_11 = mul_add(mul_add(t69, c_a2_q3, t68 * s_a2_q3), -t77, -t306) + tau_a2_q3;
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
     x_2 *= inv_d_2;
@@ -3128,59 +4085,59 @@ pub fn forward_dynamics(
     x_9 *= inv_d_9;
     x_10 *= inv_d_10;
     x_11 *= inv_d_11;
-    x_1 -= l_1_0 * x_0;
-    x_2 -= l_2_0 * x_0;
-    x_2 -= l_2_1 * x_1;
-    x_3 -= l_3_0 * x_0;
-    x_3 -= l_3_1 * x_1;
-    x_3 -= l_3_2 * x_2;
-    x_4 -= l_4_0 * x_0;
-    x_4 -= l_4_1 * x_1;
-    x_4 -= l_4_2 * x_2;
-    x_4 -= l_4_3 * x_3;
-    x_5 -= l_5_0 * x_0;
-    x_5 -= l_5_1 * x_1;
-    x_5 -= l_5_2 * x_2;
-    x_5 -= l_5_3 * x_3;
-    x_5 -= l_5_4 * x_4;
-    x_6 -= l_6_0 * x_0;
-    x_6 -= l_6_1 * x_1;
-    x_6 -= l_6_2 * x_2;
-    x_6 -= l_6_3 * x_3;
-    x_6 -= l_6_4 * x_4;
-    x_6 -= l_6_5 * x_5;
-    x_7 -= l_7_0 * x_0;
-    x_7 -= l_7_1 * x_1;
-    x_7 -= l_7_2 * x_2;
-    x_7 -= l_7_3 * x_3;
-    x_7 -= l_7_4 * x_4;
-    x_7 -= l_7_5 * x_5;
-    x_8 -= l_8_0 * x_0;
-    x_8 -= l_8_1 * x_1;
-    x_8 -= l_8_2 * x_2;
-    x_8 -= l_8_3 * x_3;
-    x_8 -= l_8_4 * x_4;
-    x_8 -= l_8_5 * x_5;
-    x_8 -= l_8_7 * x_7;
-    x_9 -= l_9_0 * x_0;
-    x_9 -= l_9_1 * x_1;
-    x_9 -= l_9_2 * x_2;
-    x_9 -= l_9_3 * x_3;
-    x_9 -= l_9_4 * x_4;
-    x_9 -= l_9_5 * x_5;
-    x_10 -= l_10_0 * x_0;
-    x_10 -= l_10_1 * x_1;
-    x_10 -= l_10_2 * x_2;
-    x_10 -= l_10_3 * x_3;
-    x_10 -= l_10_4 * x_4;
-    x_10 -= l_10_5 * x_5;
-    x_11 -= l_11_0 * x_0;
-    x_11 -= l_11_1 * x_1;
-    x_11 -= l_11_2 * x_2;
-    x_11 -= l_11_3 * x_3;
-    x_11 -= l_11_4 * x_4;
-    x_11 -= l_11_5 * x_5;
-    x_11 -= l_11_10 * x_10;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;

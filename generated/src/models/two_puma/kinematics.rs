@@ -13,12 +13,12 @@
 //   center_of_mass             408 add   511 mul  32 div  18 sin/cos
 //   total_mass                   6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 5918150eab27a728ee8831dcc710d15b2c41b52871b11db6bcc5662d38834559
+// Content sha256: f0e8538ed6402e0c23cc49d01b6e68de5cbb67cfb0cc01f74fa161ef24d8560b
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -49,81 +49,135 @@ pub fn frame_poses(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    rotation[0][0][1] = -c_a1_q1 * t1 - t6 * s_a1_q1;
-    rotation[0][1][1] = c_a1_q1 * t0 - t8 * s_a1_q1;
-    rotation[0][2][1] = s_a1_q1 * t5 + s_roll * c_a1_q1;
-    let t10 = s_roll * s_a1_q1 - c_a1_q1 * t5;
+    rotation[0][0][1] = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
+    rotation[0][1][1] = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    rotation[0][2][1] = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
+    let t10 = mul_add(c_a1_q1, -t5, s_roll * s_a1_q1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t11 = t10 * c_a1_q2 - s_a1_q2 * t4;
-    let t12 = t10 * s_a1_q2 + c_a1_q2 * t4;
+    let t11 = mul_add(s_a1_q2, -t4, t10 * c_a1_q2);
+    let t12 = mul_add(c_a1_q2, t4, t10 * s_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    rotation[0][2][2] = t11 * s_a1_q3 + t12 * c_a1_q3;
-    let t13 = t11 * c_a1_q3 - t12 * s_a1_q3;
-    position[0][2] = (((z + (s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5))
-                + p.a1_q2_origin_z * t4)
-            + t11 * p.a1_q3_origin_x)
-        + t13 * p.a1_tool_position_x;
+    rotation[0][2][2] = mul_add(t12, c_a1_q3, t11 * s_a1_q3);
+    let t13 = mul_add(t12, -s_a1_q3, t11 * c_a1_q3);
+    position[0][2] = mul_add(
+        t13,
+        p.a1_tool_position_x,
+        mul_add(
+            t11,
+            p.a1_q3_origin_x,
+            mul_add(
+                p.a1_q2_origin_z,
+                t4,
+                z + mul_add(p.a1_mount_x, -t5, mul_add(p.a1_mount_z, t4, s_roll * p.a1_mount_y)),
+            ),
+        ),
+    );
     rotation[0][2][0] = t13;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    rotation[1][0][1] = -c_a2_q1 * t1 - t6 * s_a2_q1;
-    rotation[1][1][1] = c_a2_q1 * t0 - t8 * s_a2_q1;
-    rotation[1][2][1] = s_a2_q1 * t5 + s_roll * c_a2_q1;
-    let t14 = s_roll * s_a2_q1 - c_a2_q1 * t5;
+    rotation[1][0][1] = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
+    rotation[1][1][1] = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    rotation[1][2][1] = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
+    let t14 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t15 = t14 * c_a2_q2 - s_a2_q2 * t4;
-    let t16 = t14 * s_a2_q2 + c_a2_q2 * t4;
+    let t15 = mul_add(s_a2_q2, -t4, t14 * c_a2_q2);
+    let t16 = mul_add(c_a2_q2, t4, t14 * s_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    rotation[1][2][2] = t15 * s_a2_q3 + t16 * c_a2_q3;
-    let t17 = t15 * c_a2_q3 - t16 * s_a2_q3;
-    position[1][2] = (((z + (s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5))
-                + p.a2_q2_origin_z * t4)
-            + t15 * p.a2_q3_origin_x)
-        + t17 * p.a2_tool_position_x;
+    rotation[1][2][2] = mul_add(t16, c_a2_q3, t15 * s_a2_q3);
+    let t17 = mul_add(t16, -s_a2_q3, t15 * c_a2_q3);
+    position[1][2] = mul_add(
+        t17,
+        p.a2_tool_position_x,
+        mul_add(
+            t15,
+            p.a2_q3_origin_x,
+            mul_add(
+                p.a2_q2_origin_z,
+                t4,
+                z + mul_add(p.a2_mount_x, -t5, mul_add(p.a2_mount_z, t4, s_roll * p.a2_mount_y)),
+            ),
+        ),
+    );
     rotation[1][2][0] = t17;
-    let t18 = t6 * c_a2_q1 - s_a2_q1 * t1;
-    let t19 = s_a2_q2 * t18 + t7 * c_a2_q2;
-    let t20 = c_a2_q2 * t18 - t7 * s_a2_q2;
-    rotation[1][0][2] = s_a2_q3 * t20 + c_a2_q3 * t19;
-    let t21 = c_a2_q3 * t20 - s_a2_q3 * t19;
-    position[1][0] = (((x + (t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1))
-                + t7 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t20)
-        + t21 * p.a2_tool_position_x;
+    let t18 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t19 = mul_add(t7, c_a2_q2, s_a2_q2 * t18);
+    let t20 = mul_add(t7, -s_a2_q2, c_a2_q2 * t18);
+    rotation[1][0][2] = mul_add(c_a2_q3, t19, s_a2_q3 * t20);
+    let t21 = mul_add(s_a2_q3, -t19, c_a2_q3 * t20);
+    position[1][0] = mul_add(
+        t21,
+        p.a2_tool_position_x,
+        mul_add(
+            p.a2_q3_origin_x,
+            t20,
+            mul_add(
+                t7,
+                p.a2_q2_origin_z,
+                x + mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x)),
+            ),
+        ),
+    );
     rotation[1][0][0] = t21;
-    let t22 = t6 * c_a1_q1 - s_a1_q1 * t1;
-    let t23 = s_a1_q2 * t22 + t7 * c_a1_q2;
-    let t24 = c_a1_q2 * t22 - t7 * s_a1_q2;
-    rotation[0][0][2] = s_a1_q3 * t24 + c_a1_q3 * t23;
-    let t25 = c_a1_q3 * t24 - s_a1_q3 * t23;
-    position[0][0] = (((x + (t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1))
-                + t7 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t24)
-        + t25 * p.a1_tool_position_x;
+    let t22 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t23 = mul_add(t7, c_a1_q2, s_a1_q2 * t22);
+    let t24 = mul_add(t7, -s_a1_q2, c_a1_q2 * t22);
+    rotation[0][0][2] = mul_add(c_a1_q3, t23, s_a1_q3 * t24);
+    let t25 = mul_add(s_a1_q3, -t23, c_a1_q3 * t24);
+    position[0][0] = mul_add(
+        t25,
+        p.a1_tool_position_x,
+        mul_add(
+            p.a1_q3_origin_x,
+            t24,
+            mul_add(
+                t7,
+                p.a1_q2_origin_z,
+                x + mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x)),
+            ),
+        ),
+    );
     rotation[0][0][0] = t25;
-    let t26 = t8 * c_a2_q1 + s_a2_q1 * t0;
-    let t27 = s_a2_q2 * t26 + t9 * c_a2_q2;
-    let t28 = c_a2_q2 * t26 - t9 * s_a2_q2;
-    rotation[1][1][2] = s_a2_q3 * t28 + c_a2_q3 * t27;
-    let t29 = c_a2_q3 * t28 - s_a2_q3 * t27;
-    position[1][1] = (((y + (t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z))
-                + t9 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t28)
-        + t29 * p.a2_tool_position_x;
+    let t26 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t27 = mul_add(t9, c_a2_q2, s_a2_q2 * t26);
+    let t28 = mul_add(t9, -s_a2_q2, c_a2_q2 * t26);
+    rotation[1][1][2] = mul_add(c_a2_q3, t27, s_a2_q3 * t28);
+    let t29 = mul_add(s_a2_q3, -t27, c_a2_q3 * t28);
+    position[1][1] = mul_add(
+        t29,
+        p.a2_tool_position_x,
+        mul_add(
+            p.a2_q3_origin_x,
+            t28,
+            mul_add(
+                t9,
+                p.a2_q2_origin_z,
+                y + mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x)),
+            ),
+        ),
+    );
     rotation[1][1][0] = t29;
-    let t30 = t8 * c_a1_q1 + s_a1_q1 * t0;
-    let t31 = s_a1_q2 * t30 + t9 * c_a1_q2;
-    let t32 = c_a1_q2 * t30 - t9 * s_a1_q2;
-    rotation[0][1][2] = s_a1_q3 * t32 + c_a1_q3 * t31;
-    let t33 = c_a1_q3 * t32 - s_a1_q3 * t31;
-    position[0][1] = (((y + (t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z))
-                + t9 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t32)
-        + t33 * p.a1_tool_position_x;
+    let t30 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t31 = mul_add(t9, c_a1_q2, s_a1_q2 * t30);
+    let t32 = mul_add(t9, -s_a1_q2, c_a1_q2 * t30);
+    rotation[0][1][2] = mul_add(c_a1_q3, t31, s_a1_q3 * t32);
+    let t33 = mul_add(s_a1_q3, -t31, c_a1_q3 * t32);
+    position[0][1] = mul_add(
+        t33,
+        p.a1_tool_position_x,
+        mul_add(
+            p.a1_q3_origin_x,
+            t32,
+            mul_add(
+                t9,
+                p.a1_q2_origin_z,
+                y + mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x)),
+            ),
+        ),
+    );
     rotation[0][1][0] = t33;
 }
 
@@ -245,141 +299,159 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     jacobian[0][3][6] = t9;
     jacobian[1][3][9] = t9;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     jacobian[0][4][6] = t11;
     jacobian[1][4][9] = t11;
     let t12 = t6;
     jacobian[0][5][6] = t12;
     jacobian[1][5][9] = t12;
-    let t13 = z + (s_roll * p.a1_mount_y + p.a1_mount_z * t6 - p.a1_mount_x * t7);
+    let t13 = z + mul_add(p.a1_mount_x, -t7, mul_add(p.a1_mount_z, t6, s_roll * p.a1_mount_y));
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t14 = s_roll * s_a1_q1 - c_a1_q1 * t7;
-    let t15 = s_a1_q1 * t7 + s_roll * c_a1_q1;
+    let t14 = mul_add(c_a1_q1, -t7, s_roll * s_a1_q1);
+    let t15 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t7);
     jacobian[0][5][7] = t15;
     jacobian[0][5][8] = t15;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t16 = t14 * c_a1_q2 - s_a1_q2 * t6;
-    let t17 = t13 + p.a1_q2_origin_z * t6;
+    let t16 = mul_add(s_a1_q2, -t6, t14 * c_a1_q2);
+    let t17 = mul_add(p.a1_q2_origin_z, t6, t13);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t18 = t17 + t16 * p.a1_q3_origin_x;
-    let t19 = z + (s_roll * p.a2_mount_y + p.a2_mount_z * t6 - p.a2_mount_x * t7);
+    let t18 = mul_add(t16, p.a1_q3_origin_x, t17);
+    let t19 = z + mul_add(p.a2_mount_x, -t7, mul_add(p.a2_mount_z, t6, s_roll * p.a2_mount_y));
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t20 = s_roll * s_a2_q1 - c_a2_q1 * t7;
-    let t21 = s_a2_q1 * t7 + s_roll * c_a2_q1;
+    let t20 = mul_add(c_a2_q1, -t7, s_roll * s_a2_q1);
+    let t21 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t7);
     jacobian[1][5][10] = t21;
     jacobian[1][5][11] = t21;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t22 = t20 * c_a2_q2 - s_a2_q2 * t6;
-    let t23 = t19 + p.a2_q2_origin_z * t6;
+    let t22 = mul_add(s_a2_q2, -t6, t20 * c_a2_q2);
+    let t23 = mul_add(p.a2_q2_origin_z, t6, t19);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t24 = t23 + t22 * p.a2_q3_origin_x;
-    let t25 = t8 * c_a2_q1 - s_a2_q1 * t1;
-    let t26 = c_a2_q2 * t25 - t9 * s_a2_q2;
-    let t27 = t8 * c_a1_q1 - s_a1_q1 * t1;
-    let t28 = c_a1_q2 * t27 - t9 * s_a1_q2;
-    let t29 = -c_a2_q1 * t1 - t8 * s_a2_q1;
+    let t24 = mul_add(t22, p.a2_q3_origin_x, t23);
+    let t25 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
+    let t26 = mul_add(t9, -s_a2_q2, c_a2_q2 * t25);
+    let t27 = mul_add(s_a1_q1, -t1, t8 * c_a1_q1);
+    let t28 = mul_add(t9, -s_a1_q2, c_a1_q2 * t27);
+    let t29 = mul_add(t8, -s_a2_q1, -c_a2_q1 * t1);
     jacobian[1][3][10] = t29;
     jacobian[1][3][11] = t29;
-    let t30 = -c_a1_q1 * t1 - t8 * s_a1_q1;
+    let t30 = mul_add(t8, -s_a1_q1, -c_a1_q1 * t1);
     jacobian[0][3][7] = t30;
     jacobian[0][3][8] = t30;
-    let t31 = t10 * c_a2_q1 + s_a2_q1 * t0;
-    let t32 = c_a2_q2 * t31 - t11 * s_a2_q2;
-    let t33 = t10 * c_a1_q1 + s_a1_q1 * t0;
-    let t34 = c_a1_q2 * t33 - t11 * s_a1_q2;
-    let t35 = c_a2_q1 * t0 - t10 * s_a2_q1;
+    let t31 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
+    let t32 = mul_add(t11, -s_a2_q2, c_a2_q2 * t31);
+    let t33 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
+    let t34 = mul_add(t11, -s_a1_q2, c_a1_q2 * t33);
+    let t35 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
     jacobian[1][4][10] = t35;
     jacobian[1][4][11] = t35;
-    let t36 = c_a1_q1 * t0 - t10 * s_a1_q1;
+    let t36 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
     jacobian[0][4][7] = t36;
     jacobian[0][4][8] = t36;
-    let t37 = x + (t8 * p.a1_mount_x + t9 * p.a1_mount_z - p.a1_mount_y * t1);
-    let t38 = y + (t10 * p.a1_mount_x + p.a1_mount_y * t0 + t11 * p.a1_mount_z);
-    let t39 = t37 + t9 * p.a1_q2_origin_z;
-    let t40 = t38 + t11 * p.a1_q2_origin_z;
-    let t41 = t39 + p.a1_q3_origin_x * t28;
-    let t42 = t40 + p.a1_q3_origin_x * t34;
-    let t43 = x + (t8 * p.a2_mount_x + t9 * p.a2_mount_z - p.a2_mount_y * t1);
-    let t44 = y + (t10 * p.a2_mount_x + p.a2_mount_y * t0 + t11 * p.a2_mount_z);
-    let t45 = t43 + t9 * p.a2_q2_origin_z;
-    let t46 = t44 + t11 * p.a2_q2_origin_z;
-    let t47 = t45 + p.a2_q3_origin_x * t26;
-    let t48 = t46 + p.a2_q3_origin_x * t32;
-    let t49 = t41
-        + (c_a1_q3 * t28 - s_a1_q3 * (s_a1_q2 * t27 + t9 * c_a1_q2)) * p.a1_tool_position_x;
-    let t50 = t42
-        + (c_a1_q3 * t34 - s_a1_q3 * (s_a1_q2 * t33 + t11 * c_a1_q2)) * p.a1_tool_position_x;
-    let t51 = t18
-        + (t16 * c_a1_q3 - (t14 * s_a1_q2 + c_a1_q2 * t6) * s_a1_q3) * p.a1_tool_position_x;
+    let t37 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
+    let t38 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
+    let t39 = mul_add(t9, p.a1_q2_origin_z, t37);
+    let t40 = mul_add(t11, p.a1_q2_origin_z, t38);
+    let t41 = mul_add(p.a1_q3_origin_x, t28, t39);
+    let t42 = mul_add(p.a1_q3_origin_x, t34, t40);
+    let t43 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
+    let t44 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
+    let t45 = mul_add(t9, p.a2_q2_origin_z, t43);
+    let t46 = mul_add(t11, p.a2_q2_origin_z, t44);
+    let t47 = mul_add(p.a2_q3_origin_x, t26, t45);
+    let t48 = mul_add(p.a2_q3_origin_x, t32, t46);
+    let t49 = mul_add(
+        mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t27), c_a1_q3 * t28),
+        p.a1_tool_position_x,
+        t41,
+    );
+    let t50 = mul_add(
+        mul_add(s_a1_q3, -mul_add(t11, c_a1_q2, s_a1_q2 * t33), c_a1_q3 * t34),
+        p.a1_tool_position_x,
+        t42,
+    );
+    let t51 = mul_add(
+        mul_add(mul_add(c_a1_q2, t6, t14 * s_a1_q2), -s_a1_q3, t16 * c_a1_q3),
+        p.a1_tool_position_x,
+        t18,
+    );
     let t52 = -t41 + t49;
     let t53 = -t42 + t50;
-    jacobian[0][2][8] = t30 * t53 - t36 * t52;
+    jacobian[0][2][8] = mul_add(t36, -t52, t30 * t53);
     let t54 = -t18 + t51;
-    jacobian[0][0][8] = t36 * t54 - t15 * t53;
-    jacobian[0][1][8] = t15 * t52 - t30 * t54;
+    jacobian[0][0][8] = mul_add(t15, -t53, t36 * t54);
+    jacobian[0][1][8] = mul_add(t30, -t54, t15 * t52);
     let t55 = -t39 + t49;
     let t56 = -t40 + t50;
-    jacobian[0][2][7] = t30 * t56 - t36 * t55;
+    jacobian[0][2][7] = mul_add(t36, -t55, t30 * t56);
     let t57 = -t17 + t51;
-    jacobian[0][0][7] = t36 * t57 - t15 * t56;
-    jacobian[0][1][7] = t15 * t55 - t30 * t57;
+    jacobian[0][0][7] = mul_add(t15, -t56, t36 * t57);
+    jacobian[0][1][7] = mul_add(t30, -t57, t15 * t55);
     let t58 = -t37 + t49;
     let t59 = -t38 + t50;
-    jacobian[0][2][6] = t9 * t59 - t11 * t58;
+    jacobian[0][2][6] = mul_add(t11, -t58, t9 * t59);
     let t60 = -t13 + t51;
-    jacobian[0][0][6] = t11 * t60 - t59 * t6;
-    jacobian[0][1][6] = t58 * t6 - t9 * t60;
+    jacobian[0][0][6] = mul_add(t59, -t6, t11 * t60);
+    jacobian[0][1][6] = mul_add(t9, -t60, t58 * t6);
     let t61 = -x + t49;
     jacobian[0][1][3] = t61;
     let t62 = -y + t50;
     jacobian[0][0][3] = -t62;
-    jacobian[0][2][4] = c_yaw * t62 - s_yaw * t61;
-    jacobian[0][2][5] = -t61 * t0 - t62 * t1;
+    jacobian[0][2][4] = mul_add(s_yaw, -t61, c_yaw * t62);
+    jacobian[0][2][5] = mul_add(t62, -t1, -t61 * t0);
     let t63 = -z + t51;
     jacobian[0][0][4] = s_yaw * t63;
-    jacobian[0][0][5] = t63 * t0 - s_roll * t62;
+    jacobian[0][0][5] = mul_add(s_roll, -t62, t63 * t0);
     jacobian[0][1][4] = -c_yaw * t63;
-    jacobian[0][1][5] = s_roll * t61 + t63 * t1;
-    let t64 = t47
-        + (c_a2_q3 * t26 - s_a2_q3 * (s_a2_q2 * t25 + t9 * c_a2_q2)) * p.a2_tool_position_x;
-    let t65 = t48
-        + (c_a2_q3 * t32 - s_a2_q3 * (s_a2_q2 * t31 + t11 * c_a2_q2)) * p.a2_tool_position_x;
-    let t66 = t24
-        + (t22 * c_a2_q3 - (t20 * s_a2_q2 + c_a2_q2 * t6) * s_a2_q3) * p.a2_tool_position_x;
+    jacobian[0][1][5] = mul_add(t63, t1, s_roll * t61);
+    let t64 = mul_add(
+        mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t25), c_a2_q3 * t26),
+        p.a2_tool_position_x,
+        t47,
+    );
+    let t65 = mul_add(
+        mul_add(s_a2_q3, -mul_add(t11, c_a2_q2, s_a2_q2 * t31), c_a2_q3 * t32),
+        p.a2_tool_position_x,
+        t48,
+    );
+    let t66 = mul_add(
+        mul_add(mul_add(c_a2_q2, t6, t20 * s_a2_q2), -s_a2_q3, t22 * c_a2_q3),
+        p.a2_tool_position_x,
+        t24,
+    );
     let t67 = -t47 + t64;
     let t68 = -t48 + t65;
-    jacobian[1][2][11] = t29 * t68 - t35 * t67;
+    jacobian[1][2][11] = mul_add(t35, -t67, t29 * t68);
     let t69 = -t24 + t66;
-    jacobian[1][0][11] = t35 * t69 - t21 * t68;
-    jacobian[1][1][11] = t21 * t67 - t29 * t69;
+    jacobian[1][0][11] = mul_add(t21, -t68, t35 * t69);
+    jacobian[1][1][11] = mul_add(t29, -t69, t21 * t67);
     let t70 = -t45 + t64;
     let t71 = -t46 + t65;
-    jacobian[1][2][10] = t29 * t71 - t35 * t70;
+    jacobian[1][2][10] = mul_add(t35, -t70, t29 * t71);
     let t72 = -t23 + t66;
-    jacobian[1][0][10] = t35 * t72 - t21 * t71;
-    jacobian[1][1][10] = t21 * t70 - t29 * t72;
+    jacobian[1][0][10] = mul_add(t21, -t71, t35 * t72);
+    jacobian[1][1][10] = mul_add(t29, -t72, t21 * t70);
     let t73 = -t43 + t64;
     let t74 = -t44 + t65;
-    jacobian[1][2][9] = t9 * t74 - t11 * t73;
+    jacobian[1][2][9] = mul_add(t11, -t73, t9 * t74);
     let t75 = -t19 + t66;
-    jacobian[1][0][9] = t11 * t75 - t74 * t6;
-    jacobian[1][1][9] = t73 * t6 - t9 * t75;
+    jacobian[1][0][9] = mul_add(t74, -t6, t11 * t75);
+    jacobian[1][1][9] = mul_add(t9, -t75, t73 * t6);
     let t76 = -x + t64;
     jacobian[1][1][3] = t76;
     let t77 = -y + t65;
     jacobian[1][0][3] = -t77;
-    jacobian[1][2][4] = c_yaw * t77 - s_yaw * t76;
-    jacobian[1][2][5] = -t76 * t0 - t77 * t1;
+    jacobian[1][2][4] = mul_add(s_yaw, -t76, c_yaw * t77);
+    jacobian[1][2][5] = mul_add(t77, -t1, -t76 * t0);
     let t78 = -z + t66;
     jacobian[1][0][4] = s_yaw * t78;
-    jacobian[1][0][5] = t78 * t0 - s_roll * t77;
+    jacobian[1][0][5] = mul_add(s_roll, -t77, t78 * t0);
     jacobian[1][1][4] = -c_yaw * t78;
-    jacobian[1][1][5] = s_roll * t76 + t78 * t1;
+    jacobian[1][1][5] = mul_add(t78, t1, s_roll * t76);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -420,103 +492,127 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
-    let t10 = s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    let t10 = mul_add(p.a1_mount_x, -t5, mul_add(p.a1_mount_z, t4, s_roll * p.a1_mount_y));
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t11 = s_roll * s_a1_q1 - c_a1_q1 * t5;
-    let t12 = s_a1_q1 * t5 + s_roll * c_a1_q1;
+    let t11 = mul_add(c_a1_q1, -t5, s_roll * s_a1_q1);
+    let t12 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
     let t13 = t7 * p.a1_q2_origin_z;
     let t14 = t9 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t15 = t11 * c_a1_q2 - s_a1_q2 * t4;
+    let t15 = mul_add(s_a1_q2, -t4, t11 * c_a1_q2);
     let t16 = p.a1_q2_origin_z * t4;
     let t17 = t15 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t18 = s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5;
+    let t18 = mul_add(p.a2_mount_x, -t5, mul_add(p.a2_mount_z, t4, s_roll * p.a2_mount_y));
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t19 = s_roll * s_a2_q1 - c_a2_q1 * t5;
-    let t20 = s_a2_q1 * t5 + s_roll * c_a2_q1;
+    let t19 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
+    let t20 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
     let t21 = t7 * p.a2_q2_origin_z;
     let t22 = t9 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t23 = t19 * c_a2_q2 - s_a2_q2 * t4;
+    let t23 = mul_add(s_a2_q2, -t4, t19 * c_a2_q2);
     let t24 = p.a2_q2_origin_z * t4;
     let t25 = t23 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t26 = t6 * c_a2_q1 - s_a2_q1 * t1;
-    let t27 = c_a2_q2 * t26 - t7 * s_a2_q2;
+    let t26 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t27 = mul_add(t7, -s_a2_q2, c_a2_q2 * t26);
     let t28 = p.a2_q3_origin_x * t27;
-    let t29 = t6 * c_a1_q1 - s_a1_q1 * t1;
-    let t30 = c_a1_q2 * t29 - t7 * s_a1_q2;
+    let t29 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t30 = mul_add(t7, -s_a1_q2, c_a1_q2 * t29);
     let t31 = p.a1_q3_origin_x * t30;
-    let t32 = -c_a2_q1 * t1 - t6 * s_a2_q1;
-    let t33 = -c_a1_q1 * t1 - t6 * s_a1_q1;
-    let t34 = t8 * c_a2_q1 + s_a2_q1 * t0;
-    let t35 = c_a2_q2 * t34 - t9 * s_a2_q2;
+    let t32 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
+    let t33 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
+    let t34 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t35 = mul_add(t9, -s_a2_q2, c_a2_q2 * t34);
     let t36 = p.a2_q3_origin_x * t35;
-    let t37 = t8 * c_a1_q1 + s_a1_q1 * t0;
-    let t38 = c_a1_q2 * t37 - t9 * s_a1_q2;
+    let t37 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t38 = mul_add(t9, -s_a1_q2, c_a1_q2 * t37);
     let t39 = p.a1_q3_origin_x * t38;
-    let t40 = c_a2_q1 * t0 - t8 * s_a2_q1;
-    let t41 = c_a1_q1 * t0 - t8 * s_a1_q1;
-    let t42 = t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1;
-    let t43 = t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z;
-    let t44 = t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1;
-    let t45 = t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z;
-    let t46 = c_yaw * roll_dot - pitch_dot * t1;
-    let t47 = s_yaw * roll_dot + pitch_dot * t0;
-    let t48 = yaw_dot + s_roll * pitch_dot;
-    let t49 = t46 + t7 * a1_q1_dot;
-    let t50 = t47 + t9 * a1_q1_dot;
-    let t51 = t48 + a1_q1_dot * t4;
-    let t52 = t49 + a1_q2_dot * t33;
-    let t53 = t50 + a1_q2_dot * t41;
-    let t54 = t51 + t12 * a1_q2_dot;
-    let t55 = t52 + a1_q3_dot * t33;
+    let t40 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    let t41 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    let t42 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
+    let t43 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
+    let t44 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
+    let t45 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
+    let t46 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    let t47 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    let t48 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t49 = mul_add(t7, a1_q1_dot, t46);
+    let t50 = mul_add(t9, a1_q1_dot, t47);
+    let t51 = mul_add(a1_q1_dot, t4, t48);
+    let t52 = mul_add(a1_q2_dot, t33, t49);
+    let t53 = mul_add(a1_q2_dot, t41, t50);
+    let t54 = mul_add(t12, a1_q2_dot, t51);
+    let t55 = mul_add(a1_q3_dot, t33, t52);
     velocity[0][3] = t55;
-    let t56 = t53 + a1_q3_dot * t41;
+    let t56 = mul_add(a1_q3_dot, t41, t53);
     velocity[0][4] = t56;
-    let t57 = t54 + t12 * a1_q3_dot;
+    let t57 = mul_add(t12, a1_q3_dot, t54);
     velocity[0][5] = t57;
-    let t58 = t46 + t7 * a2_q1_dot;
-    let t59 = t47 + t9 * a2_q1_dot;
-    let t60 = t48 + a2_q1_dot * t4;
-    let t61 = t58 + a2_q2_dot * t32;
-    let t62 = t59 + a2_q2_dot * t40;
-    let t63 = t60 + t20 * a2_q2_dot;
-    let t64 = t61 + a2_q3_dot * t32;
+    let t58 = mul_add(t7, a2_q1_dot, t46);
+    let t59 = mul_add(t9, a2_q1_dot, t47);
+    let t60 = mul_add(a2_q1_dot, t4, t48);
+    let t61 = mul_add(a2_q2_dot, t32, t58);
+    let t62 = mul_add(a2_q2_dot, t40, t59);
+    let t63 = mul_add(t20, a2_q2_dot, t60);
+    let t64 = mul_add(a2_q3_dot, t32, t61);
     velocity[1][3] = t64;
-    let t65 = t62 + a2_q3_dot * t40;
+    let t65 = mul_add(a2_q3_dot, t40, t62);
     velocity[1][4] = t65;
-    let t66 = t63 + t20 * a2_q3_dot;
+    let t66 = mul_add(t20, a2_q3_dot, t63);
     velocity[1][5] = t66;
-    let t67 = (t15 * c_a1_q3 - (t11 * s_a1_q2 + c_a1_q2 * t4) * s_a1_q3) * p.a1_tool_position_x;
-    let t68 = (c_a1_q3 * t30 - s_a1_q3 * (s_a1_q2 * t29 + t7 * c_a1_q2)) * p.a1_tool_position_x;
-    velocity[0][1] = (((y_dot + (t42 * t48 - t10 * t46)) + (t51 * t13 - t16 * t49))
-            + (t54 * t31 - t52 * t17))
-        + (t57 * t68 - t55 * t67);
-    let t69 = (c_a1_q3 * t38 - s_a1_q3 * (s_a1_q2 * t37 + t9 * c_a1_q2)) * p.a1_tool_position_x;
-    velocity[0][0] = (((x_dot + (t10 * t47 - t43 * t48)) + (t16 * t50 - t51 * t14))
-            + (t53 * t17 - t54 * t39))
-        + (t56 * t67 - t57 * t69);
-    velocity[0][2] = (((z_dot + (t43 * t46 - t42 * t47)) + (t49 * t14 - t50 * t13))
-            + (t52 * t39 - t53 * t31))
-        + (t55 * t69 - t56 * t68);
-    let t70 = (t23 * c_a2_q3 - (t19 * s_a2_q2 + c_a2_q2 * t4) * s_a2_q3) * p.a2_tool_position_x;
-    let t71 = (c_a2_q3 * t27 - s_a2_q3 * (s_a2_q2 * t26 + t7 * c_a2_q2)) * p.a2_tool_position_x;
-    velocity[1][1] = (((y_dot + (t44 * t48 - t18 * t46)) + (t60 * t21 - t24 * t58))
-            + (t63 * t28 - t61 * t25))
-        + (t66 * t71 - t64 * t70);
-    let t72 = (c_a2_q3 * t35 - s_a2_q3 * (s_a2_q2 * t34 + t9 * c_a2_q2)) * p.a2_tool_position_x;
-    velocity[1][0] = (((x_dot + (t18 * t47 - t45 * t48)) + (t24 * t59 - t60 * t22))
-            + (t62 * t25 - t63 * t36))
-        + (t65 * t70 - t66 * t72);
-    velocity[1][2] = (((z_dot + (t45 * t46 - t44 * t47)) + (t58 * t22 - t59 * t21))
-            + (t61 * t36 - t62 * t28))
-        + (t64 * t72 - t65 * t71);
+    let t67 = mul_add(
+        mul_add(c_a1_q2, t4, t11 * s_a1_q2),
+        -s_a1_q3,
+        t15 * c_a1_q3,
+    ) * p.a1_tool_position_x;
+    let t68 = mul_add(
+        s_a1_q3,
+        -mul_add(t7, c_a1_q2, s_a1_q2 * t29),
+        c_a1_q3 * t30,
+    ) * p.a1_tool_position_x;
+    velocity[0][1] = (((y_dot + mul_add(t10, -t46, t42 * t48)) + mul_add(t16, -t49, t51 * t13))
+            + mul_add(t52, -t17, t54 * t31))
+        + mul_add(t55, -t67, t57 * t68);
+    let t69 = mul_add(
+        s_a1_q3,
+        -mul_add(t9, c_a1_q2, s_a1_q2 * t37),
+        c_a1_q3 * t38,
+    ) * p.a1_tool_position_x;
+    velocity[0][0] = (((x_dot + mul_add(t43, -t48, t10 * t47)) + mul_add(t51, -t14, t16 * t50))
+            + mul_add(t54, -t39, t53 * t17))
+        + mul_add(t57, -t69, t56 * t67);
+    velocity[0][2] = (((z_dot + mul_add(t42, -t47, t43 * t46)) + mul_add(t50, -t13, t49 * t14))
+            + mul_add(t53, -t31, t52 * t39))
+        + mul_add(t56, -t68, t55 * t69);
+    let t70 = mul_add(
+        mul_add(c_a2_q2, t4, t19 * s_a2_q2),
+        -s_a2_q3,
+        t23 * c_a2_q3,
+    ) * p.a2_tool_position_x;
+    let t71 = mul_add(
+        s_a2_q3,
+        -mul_add(t7, c_a2_q2, s_a2_q2 * t26),
+        c_a2_q3 * t27,
+    ) * p.a2_tool_position_x;
+    velocity[1][1] = (((y_dot + mul_add(t18, -t46, t44 * t48)) + mul_add(t24, -t58, t60 * t21))
+            + mul_add(t61, -t25, t63 * t28))
+        + mul_add(t64, -t70, t66 * t71);
+    let t72 = mul_add(
+        s_a2_q3,
+        -mul_add(t9, c_a2_q2, s_a2_q2 * t34),
+        c_a2_q3 * t35,
+    ) * p.a2_tool_position_x;
+    velocity[1][0] = (((x_dot + mul_add(t45, -t48, t18 * t47)) + mul_add(t60, -t22, t24 * t59))
+            + mul_add(t63, -t36, t62 * t25))
+        + mul_add(t66, -t72, t65 * t70);
+    velocity[1][2] = (((z_dot + mul_add(t44, -t47, t45 * t46)) + mul_add(t59, -t21, t58 * t22))
+            + mul_add(t62, -t28, t61 * t36))
+        + mul_add(t65, -t71, t64 * t72);
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -557,174 +653,198 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = s_roll * p.a1_mount_y + p.a1_mount_z * t7 - p.a1_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.a1_mount_x, -t8, mul_add(p.a1_mount_z, t7, s_roll * p.a1_mount_y));
     let t14 = t10 * a1_q1_dot;
     let t15 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t16 = s_roll * s_a1_q1 - c_a1_q1 * t8;
-    let t17 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t16 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
+    let t17 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
     let t18 = t17 * a1_q2_dot;
     let t19 = t10 * p.a1_q2_origin_z;
     let t20 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t21 = t16 * c_a1_q2 - s_a1_q2 * t7;
+    let t21 = mul_add(s_a1_q2, -t7, t16 * c_a1_q2);
     let t22 = p.a1_q2_origin_z * t7;
     let t23 = t17 * a1_q3_dot;
     let t24 = t21 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t25 = s_roll * p.a2_mount_y + p.a2_mount_z * t7 - p.a2_mount_x * t8;
+    let t25 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
     let t26 = t10 * a2_q1_dot;
     let t27 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t28 = s_roll * s_a2_q1 - c_a2_q1 * t8;
-    let t29 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t28 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+    let t29 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
     let t30 = t29 * a2_q2_dot;
     let t31 = t10 * p.a2_q2_origin_z;
     let t32 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t33 = t28 * c_a2_q2 - s_a2_q2 * t7;
+    let t33 = mul_add(s_a2_q2, -t7, t28 * c_a2_q2);
     let t34 = p.a2_q2_origin_z * t7;
     let t35 = t29 * a2_q3_dot;
     let t36 = t33 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t37 = t9 * c_a2_q1 - s_a2_q1 * t3;
-    let t38 = c_a2_q2 * t37 - t10 * s_a2_q2;
+    let t37 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t38 = mul_add(t10, -s_a2_q2, c_a2_q2 * t37);
     let t39 = p.a2_q3_origin_x * t38;
-    let t40 = t9 * c_a1_q1 - s_a1_q1 * t3;
-    let t41 = c_a1_q2 * t40 - t10 * s_a1_q2;
+    let t40 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t41 = mul_add(t10, -s_a1_q2, c_a1_q2 * t40);
     let t42 = p.a1_q3_origin_x * t41;
-    let t43 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t43 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
     let t44 = a2_q2_dot * t43;
     let t45 = a2_q3_dot * t43;
-    let t46 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t46 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
     let t47 = a1_q2_dot * t46;
     let t48 = a1_q3_dot * t46;
-    let t49 = t11 * c_a2_q1 + s_a2_q1 * t2;
-    let t50 = c_a2_q2 * t49 - t12 * s_a2_q2;
+    let t49 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t50 = mul_add(t12, -s_a2_q2, c_a2_q2 * t49);
     let t51 = p.a2_q3_origin_x * t50;
-    let t52 = t11 * c_a1_q1 + s_a1_q1 * t2;
-    let t53 = c_a1_q2 * t52 - t12 * s_a1_q2;
+    let t52 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t53 = mul_add(t12, -s_a1_q2, c_a1_q2 * t52);
     let t54 = p.a1_q3_origin_x * t53;
-    let t55 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t55 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
     let t56 = a2_q2_dot * t55;
     let t57 = a2_q3_dot * t55;
-    let t58 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t58 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
     let t59 = a1_q2_dot * t58;
     let t60 = a1_q3_dot * t58;
-    let t61 = t9 * p.a1_mount_x + t10 * p.a1_mount_z - p.a1_mount_y * t3;
-    let t62 = t11 * p.a1_mount_x + p.a1_mount_y * t2 + t12 * p.a1_mount_z;
-    let t63 = t9 * p.a2_mount_x + t10 * p.a2_mount_z - p.a2_mount_y * t3;
-    let t64 = t11 * p.a2_mount_x + p.a2_mount_y * t2 + t12 * p.a2_mount_z;
+    let t61 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t62 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t63 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t64 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
     let t65 = pitch_dot * t2;
     let t66 = pitch_dot * t3;
-    let t67 = t65 * t0 + t66 * t1;
+    let t67 = mul_add(t66, t1, t65 * t0);
     let t68 = t0 - t66;
     let t69 = t1 + t65;
     let t70 = yaw_dot + t6;
-    let t71 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t65);
-    let t72 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t66);
-    let t73 = t13 * t69 - t62 * t70;
-    let t74 = t61 * t70 - t13 * t68;
-    let t75 = t62 * t68 - t61 * t69;
+    let t71 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t65, t1 * t6));
+    let t72 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t66, -t0 * t6));
+    let t73 = mul_add(t62, -t70, t13 * t69);
+    let t74 = mul_add(t13, -t68, t61 * t70);
+    let t75 = mul_add(t61, -t69, t62 * t68);
     let t76 = a1_q1_dot * t7;
     let t77 = t68 + t14;
     let t78 = t69 + t15;
     let t79 = t70 + t76;
-    let t80 = t71 + (t69 * t76 - t70 * t15);
-    let t81 = t72 + (t70 * t14 - t68 * t76);
-    let t82 = t67 + (t68 * t15 - t69 * t14);
-    let t83 = t22 * t78 - t79 * t20;
-    let t84 = t79 * t19 - t22 * t77;
-    let t85 = t77 * t20 - t78 * t19;
+    let t80 = t71 + mul_add(t70, -t15, t69 * t76);
+    let t81 = t72 + mul_add(t68, -t76, t70 * t14);
+    let t82 = t67 + mul_add(t69, -t14, t68 * t15);
+    let t83 = mul_add(t79, -t20, t22 * t78);
+    let t84 = mul_add(t22, -t77, t79 * t19);
+    let t85 = mul_add(t78, -t19, t77 * t20);
     let t86 = t77 + t47;
     let t87 = t78 + t59;
     let t88 = t79 + t18;
-    let t89 = t80 + (t78 * t18 - t79 * t59);
-    let t90 = t81 + (t79 * t47 - t77 * t18);
-    let t91 = t82 + (t77 * t59 - t78 * t47);
-    let t92 = t87 * t24 - t88 * t54;
-    let t93 = t88 * t42 - t86 * t24;
-    let t94 = t86 * t54 - t87 * t42;
+    let t89 = t80 + mul_add(t79, -t59, t78 * t18);
+    let t90 = t81 + mul_add(t77, -t18, t79 * t47);
+    let t91 = t82 + mul_add(t78, -t47, t77 * t59);
+    let t92 = mul_add(t88, -t54, t87 * t24);
+    let t93 = mul_add(t86, -t24, t88 * t42);
+    let t94 = mul_add(t87, -t42, t86 * t54);
     let t95 = t86 + t48;
     let t96 = t87 + t60;
     let t97 = t88 + t23;
-    let t98 = t89 + (t87 * t23 - t88 * t60);
+    let t98 = t89 + mul_add(t88, -t60, t87 * t23);
     bias[0][3] = t98;
-    let t99 = t90 + (t88 * t48 - t86 * t23);
+    let t99 = t90 + mul_add(t86, -t23, t88 * t48);
     bias[0][4] = t99;
-    let t100 = t91 + (t86 * t60 - t87 * t48);
+    let t100 = t91 + mul_add(t87, -t48, t86 * t60);
     bias[0][5] = t100;
-    let t101 = t25 * t69 - t64 * t70;
-    let t102 = t63 * t70 - t25 * t68;
-    let t103 = t64 * t68 - t63 * t69;
+    let t101 = mul_add(t64, -t70, t25 * t69);
+    let t102 = mul_add(t25, -t68, t63 * t70);
+    let t103 = mul_add(t63, -t69, t64 * t68);
     let t104 = a2_q1_dot * t7;
     let t105 = t68 + t26;
     let t106 = t69 + t27;
     let t107 = t70 + t104;
-    let t108 = t71 + (t69 * t104 - t70 * t27);
-    let t109 = t72 + (t70 * t26 - t68 * t104);
-    let t110 = t67 + (t68 * t27 - t69 * t26);
-    let t111 = t34 * t106 - t107 * t32;
-    let t112 = t107 * t31 - t34 * t105;
-    let t113 = t105 * t32 - t106 * t31;
+    let t108 = t71 + mul_add(t70, -t27, t69 * t104);
+    let t109 = t72 + mul_add(t68, -t104, t70 * t26);
+    let t110 = t67 + mul_add(t69, -t26, t68 * t27);
+    let t111 = mul_add(t107, -t32, t34 * t106);
+    let t112 = mul_add(t34, -t105, t107 * t31);
+    let t113 = mul_add(t106, -t31, t105 * t32);
     let t114 = t105 + t44;
     let t115 = t106 + t56;
     let t116 = t107 + t30;
-    let t117 = t108 + (t106 * t30 - t107 * t56);
-    let t118 = t109 + (t107 * t44 - t105 * t30);
-    let t119 = t110 + (t105 * t56 - t106 * t44);
-    let t120 = t115 * t36 - t116 * t51;
-    let t121 = t116 * t39 - t114 * t36;
-    let t122 = t114 * t51 - t115 * t39;
+    let t117 = t108 + mul_add(t107, -t56, t106 * t30);
+    let t118 = t109 + mul_add(t105, -t30, t107 * t44);
+    let t119 = t110 + mul_add(t106, -t44, t105 * t56);
+    let t120 = mul_add(t116, -t51, t115 * t36);
+    let t121 = mul_add(t114, -t36, t116 * t39);
+    let t122 = mul_add(t115, -t39, t114 * t51);
     let t123 = t114 + t45;
     let t124 = t115 + t57;
     let t125 = t116 + t35;
-    let t126 = t117 + (t115 * t35 - t116 * t57);
+    let t126 = t117 + mul_add(t116, -t57, t115 * t35);
     bias[1][3] = t126;
-    let t127 = t118 + (t116 * t45 - t114 * t35);
+    let t127 = t118 + mul_add(t114, -t35, t116 * t45);
     bias[1][4] = t127;
-    let t128 = t119 + (t114 * t57 - t115 * t45);
+    let t128 = t119 + mul_add(t115, -t45, t114 * t57);
     bias[1][5] = t128;
-    let t129 = (t21 * c_a1_q3 - (t16 * s_a1_q2 + c_a1_q2 * t7) * s_a1_q3) * p.a1_tool_position_x;
-    let t130 = (c_a1_q3 * t41 - s_a1_q3 * (s_a1_q2 * t40 + t10 * c_a1_q2)) * p.a1_tool_position_x;
-    let t131 = (c_a1_q3 * t53 - s_a1_q3 * (s_a1_q2 * t52 + t12 * c_a1_q2)) * p.a1_tool_position_x;
-    let t132 = t96 * t129 - t97 * t131;
-    let t133 = t97 * t130 - t95 * t129;
-    bias[0][2] = ((((t62 * t71 - t61 * t72) + (t68 * t74 - t69 * t73))
-                + ((t80 * t20 - t81 * t19) + (t77 * t84 - t78 * t83)))
-            + ((t89 * t54 - t90 * t42) + (t86 * t93 - t87 * t92)))
-        + ((t98 * t131 - t99 * t130) + (t95 * t133 - t96 * t132));
-    let t134 = t95 * t131 - t96 * t130;
-    bias[0][0] = ((((t13 * t72 - t62 * t67) + (t69 * t75 - t70 * t74))
-                + ((t22 * t81 - t82 * t20) + (t78 * t85 - t79 * t84)))
-            + ((t90 * t24 - t91 * t54) + (t87 * t94 - t88 * t93)))
-        + ((t99 * t129 - t100 * t131) + (t96 * t134 - t97 * t133));
-    bias[0][1] = ((((t61 * t67 - t13 * t71) + (t70 * t73 - t68 * t75))
-                + ((t82 * t19 - t22 * t80) + (t79 * t83 - t77 * t85)))
-            + ((t91 * t42 - t89 * t24) + (t88 * t92 - t86 * t94)))
-        + ((t100 * t130 - t98 * t129) + (t97 * t132 - t95 * t134));
-    let t135 = (t33 * c_a2_q3 - (t28 * s_a2_q2 + c_a2_q2 * t7) * s_a2_q3) * p.a2_tool_position_x;
-    let t136 = (c_a2_q3 * t38 - s_a2_q3 * (s_a2_q2 * t37 + t10 * c_a2_q2)) * p.a2_tool_position_x;
-    let t137 = (c_a2_q3 * t50 - s_a2_q3 * (s_a2_q2 * t49 + t12 * c_a2_q2)) * p.a2_tool_position_x;
-    let t138 = t124 * t135 - t125 * t137;
-    let t139 = t125 * t136 - t123 * t135;
-    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
-                + ((t108 * t32 - t109 * t31) + (t105 * t112 - t106 * t111)))
-            + ((t117 * t51 - t118 * t39) + (t114 * t121 - t115 * t120)))
-        + ((t126 * t137 - t127 * t136) + (t123 * t139 - t124 * t138));
-    let t140 = t123 * t137 - t124 * t136;
-    bias[1][0] = ((((t25 * t72 - t64 * t67) + (t69 * t103 - t70 * t102))
-                + ((t34 * t109 - t110 * t32) + (t106 * t113 - t107 * t112)))
-            + ((t118 * t36 - t119 * t51) + (t115 * t122 - t116 * t121)))
-        + ((t127 * t135 - t128 * t137) + (t124 * t140 - t125 * t139));
-    bias[1][1] = ((((t63 * t67 - t25 * t71) + (t70 * t101 - t68 * t103))
-                + ((t110 * t31 - t34 * t108) + (t107 * t111 - t105 * t113)))
-            + ((t119 * t39 - t117 * t36) + (t116 * t120 - t114 * t122)))
-        + ((t128 * t136 - t126 * t135) + (t125 * t138 - t123 * t140));
+    let t129 = mul_add(
+        mul_add(c_a1_q2, t7, t16 * s_a1_q2),
+        -s_a1_q3,
+        t21 * c_a1_q3,
+    ) * p.a1_tool_position_x;
+    let t130 = mul_add(
+        s_a1_q3,
+        -mul_add(t10, c_a1_q2, s_a1_q2 * t40),
+        c_a1_q3 * t41,
+    ) * p.a1_tool_position_x;
+    let t131 = mul_add(
+        s_a1_q3,
+        -mul_add(t12, c_a1_q2, s_a1_q2 * t52),
+        c_a1_q3 * t53,
+    ) * p.a1_tool_position_x;
+    let t132 = mul_add(t97, -t131, t96 * t129);
+    let t133 = mul_add(t95, -t129, t97 * t130);
+    bias[0][2] = (((mul_add(t61, -t72, t62 * t71) + mul_add(t69, -t73, t68 * t74))
+                + (mul_add(t81, -t19, t80 * t20) + mul_add(t78, -t83, t77 * t84)))
+            + (mul_add(t90, -t42, t89 * t54) + mul_add(t87, -t92, t86 * t93)))
+        + (mul_add(t99, -t130, t98 * t131) + mul_add(t96, -t132, t95 * t133));
+    let t134 = mul_add(t96, -t130, t95 * t131);
+    bias[0][0] = (((mul_add(t62, -t67, t13 * t72) + mul_add(t70, -t74, t69 * t75))
+                + (mul_add(t82, -t20, t22 * t81) + mul_add(t79, -t84, t78 * t85)))
+            + (mul_add(t91, -t54, t90 * t24) + mul_add(t88, -t93, t87 * t94)))
+        + (mul_add(t100, -t131, t99 * t129) + mul_add(t97, -t133, t96 * t134));
+    bias[0][1] = (((mul_add(t13, -t71, t61 * t67) + mul_add(t68, -t75, t70 * t73))
+                + (mul_add(t22, -t80, t82 * t19) + mul_add(t77, -t85, t79 * t83)))
+            + (mul_add(t89, -t24, t91 * t42) + mul_add(t86, -t94, t88 * t92)))
+        + (mul_add(t98, -t129, t100 * t130) + mul_add(t95, -t134, t97 * t132));
+    let t135 = mul_add(
+        mul_add(c_a2_q2, t7, t28 * s_a2_q2),
+        -s_a2_q3,
+        t33 * c_a2_q3,
+    ) * p.a2_tool_position_x;
+    let t136 = mul_add(
+        s_a2_q3,
+        -mul_add(t10, c_a2_q2, s_a2_q2 * t37),
+        c_a2_q3 * t38,
+    ) * p.a2_tool_position_x;
+    let t137 = mul_add(
+        s_a2_q3,
+        -mul_add(t12, c_a2_q2, s_a2_q2 * t49),
+        c_a2_q3 * t50,
+    ) * p.a2_tool_position_x;
+    let t138 = mul_add(t125, -t137, t124 * t135);
+    let t139 = mul_add(t123, -t135, t125 * t136);
+    bias[1][2] = (((mul_add(t63, -t72, t64 * t71) + mul_add(t69, -t101, t68 * t102))
+                + (mul_add(t109, -t31, t108 * t32) + mul_add(t106, -t111, t105 * t112)))
+            + (mul_add(t118, -t39, t117 * t51) + mul_add(t115, -t120, t114 * t121)))
+        + (mul_add(t127, -t136, t126 * t137) + mul_add(t124, -t138, t123 * t139));
+    let t140 = mul_add(t124, -t136, t123 * t137);
+    bias[1][0] = (((mul_add(t64, -t67, t25 * t72) + mul_add(t70, -t102, t69 * t103))
+                + (mul_add(t110, -t32, t34 * t109) + mul_add(t107, -t112, t106 * t113)))
+            + (mul_add(t119, -t51, t118 * t36) + mul_add(t116, -t121, t115 * t122)))
+        + (mul_add(t128, -t137, t127 * t135) + mul_add(t125, -t139, t124 * t140));
+    bias[1][1] = (((mul_add(t25, -t71, t63 * t67) + mul_add(t68, -t103, t70 * t101))
+                + (mul_add(t34, -t108, t110 * t31) + mul_add(t105, -t113, t107 * t111)))
+            + (mul_add(t117, -t36, t119 * t39) + mul_add(t114, -t122, t116 * t120)))
+        + (mul_add(t126, -t135, t128 * t136) + mul_add(t123, -t140, t125 * t138));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -865,24 +985,24 @@ pub fn frame_kinematics(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     jacobian[0][3][6] = t12;
     jacobian[1][3][9] = t12;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     jacobian[0][4][6] = t14;
     jacobian[1][4][9] = t14;
     let t15 = t9;
     jacobian[0][5][6] = t15;
     jacobian[1][5][9] = t15;
-    let t16 = s_roll * p.a1_mount_y + p.a1_mount_z * t9 - p.a1_mount_x * t10;
+    let t16 = mul_add(p.a1_mount_x, -t10, mul_add(p.a1_mount_z, t9, s_roll * p.a1_mount_y));
     let t17 = z + t16;
     let t18 = t12 * a1_q1_dot;
     let t19 = t14 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t20 = s_roll * s_a1_q1 - c_a1_q1 * t10;
-    let t21 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    let t20 = mul_add(c_a1_q1, -t10, s_roll * s_a1_q1);
+    let t21 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t10);
     rotation[0][2][1] = t21;
     jacobian[0][5][7] = t21;
     jacobian[0][5][8] = t21;
@@ -890,24 +1010,24 @@ pub fn frame_kinematics(
     let t23 = t12 * p.a1_q2_origin_z;
     let t24 = t14 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t25 = t20 * c_a1_q2 - s_a1_q2 * t9;
-    let t26 = t20 * s_a1_q2 + c_a1_q2 * t9;
+    let t25 = mul_add(s_a1_q2, -t9, t20 * c_a1_q2);
+    let t26 = mul_add(c_a1_q2, t9, t20 * s_a1_q2);
     let t27 = p.a1_q2_origin_z * t9;
     let t28 = t17 + t27;
     let t29 = t21 * a1_q3_dot;
     let t30 = t25 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
-    let t31 = t25 * c_a1_q3 - t26 * s_a1_q3;
+    rotation[0][2][2] = mul_add(t26, c_a1_q3, t25 * s_a1_q3);
+    let t31 = mul_add(t26, -s_a1_q3, t25 * c_a1_q3);
     rotation[0][2][0] = t31;
     let t32 = t28 + t30;
-    let t33 = s_roll * p.a2_mount_y + p.a2_mount_z * t9 - p.a2_mount_x * t10;
+    let t33 = mul_add(p.a2_mount_x, -t10, mul_add(p.a2_mount_z, t9, s_roll * p.a2_mount_y));
     let t34 = z + t33;
     let t35 = t12 * a2_q1_dot;
     let t36 = t14 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t37 = s_roll * s_a2_q1 - c_a2_q1 * t10;
-    let t38 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    let t37 = mul_add(c_a2_q1, -t10, s_roll * s_a2_q1);
+    let t38 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t10);
     rotation[1][2][1] = t38;
     jacobian[1][5][10] = t38;
     jacobian[1][5][11] = t38;
@@ -915,79 +1035,79 @@ pub fn frame_kinematics(
     let t40 = t12 * p.a2_q2_origin_z;
     let t41 = t14 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t42 = t37 * c_a2_q2 - s_a2_q2 * t9;
-    let t43 = t37 * s_a2_q2 + c_a2_q2 * t9;
+    let t42 = mul_add(s_a2_q2, -t9, t37 * c_a2_q2);
+    let t43 = mul_add(c_a2_q2, t9, t37 * s_a2_q2);
     let t44 = p.a2_q2_origin_z * t9;
     let t45 = t34 + t44;
     let t46 = t38 * a2_q3_dot;
     let t47 = t42 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    rotation[1][2][2] = t42 * s_a2_q3 + t43 * c_a2_q3;
-    let t48 = t42 * c_a2_q3 - t43 * s_a2_q3;
+    rotation[1][2][2] = mul_add(t43, c_a2_q3, t42 * s_a2_q3);
+    let t48 = mul_add(t43, -s_a2_q3, t42 * c_a2_q3);
     rotation[1][2][0] = t48;
     let t49 = t45 + t47;
-    let t50 = t11 * c_a2_q1 - s_a2_q1 * t3;
-    let t51 = s_a2_q2 * t50 + t12 * c_a2_q2;
-    let t52 = c_a2_q2 * t50 - t12 * s_a2_q2;
-    rotation[1][0][2] = s_a2_q3 * t52 + c_a2_q3 * t51;
+    let t50 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
+    let t51 = mul_add(t12, c_a2_q2, s_a2_q2 * t50);
+    let t52 = mul_add(t12, -s_a2_q2, c_a2_q2 * t50);
+    rotation[1][0][2] = mul_add(c_a2_q3, t51, s_a2_q3 * t52);
     let t53 = p.a2_q3_origin_x * t52;
-    let t54 = c_a2_q3 * t52 - s_a2_q3 * t51;
+    let t54 = mul_add(s_a2_q3, -t51, c_a2_q3 * t52);
     rotation[1][0][0] = t54;
-    let t55 = t11 * c_a1_q1 - s_a1_q1 * t3;
-    let t56 = s_a1_q2 * t55 + t12 * c_a1_q2;
-    let t57 = c_a1_q2 * t55 - t12 * s_a1_q2;
-    rotation[0][0][2] = s_a1_q3 * t57 + c_a1_q3 * t56;
+    let t55 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
+    let t56 = mul_add(t12, c_a1_q2, s_a1_q2 * t55);
+    let t57 = mul_add(t12, -s_a1_q2, c_a1_q2 * t55);
+    rotation[0][0][2] = mul_add(c_a1_q3, t56, s_a1_q3 * t57);
     let t58 = p.a1_q3_origin_x * t57;
-    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
+    let t59 = mul_add(s_a1_q3, -t56, c_a1_q3 * t57);
     rotation[0][0][0] = t59;
-    let t60 = -c_a2_q1 * t3 - t11 * s_a2_q1;
+    let t60 = mul_add(t11, -s_a2_q1, -c_a2_q1 * t3);
     rotation[1][0][1] = t60;
     jacobian[1][3][10] = t60;
     jacobian[1][3][11] = t60;
     let t61 = a2_q2_dot * t60;
     let t62 = a2_q3_dot * t60;
-    let t63 = -c_a1_q1 * t3 - t11 * s_a1_q1;
+    let t63 = mul_add(t11, -s_a1_q1, -c_a1_q1 * t3);
     rotation[0][0][1] = t63;
     jacobian[0][3][7] = t63;
     jacobian[0][3][8] = t63;
     let t64 = a1_q2_dot * t63;
     let t65 = a1_q3_dot * t63;
-    let t66 = t13 * c_a2_q1 + s_a2_q1 * t2;
-    let t67 = s_a2_q2 * t66 + t14 * c_a2_q2;
-    let t68 = c_a2_q2 * t66 - t14 * s_a2_q2;
-    rotation[1][1][2] = s_a2_q3 * t68 + c_a2_q3 * t67;
+    let t66 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
+    let t67 = mul_add(t14, c_a2_q2, s_a2_q2 * t66);
+    let t68 = mul_add(t14, -s_a2_q2, c_a2_q2 * t66);
+    rotation[1][1][2] = mul_add(c_a2_q3, t67, s_a2_q3 * t68);
     let t69 = p.a2_q3_origin_x * t68;
-    let t70 = c_a2_q3 * t68 - s_a2_q3 * t67;
+    let t70 = mul_add(s_a2_q3, -t67, c_a2_q3 * t68);
     rotation[1][1][0] = t70;
-    let t71 = t13 * c_a1_q1 + s_a1_q1 * t2;
-    let t72 = s_a1_q2 * t71 + t14 * c_a1_q2;
-    let t73 = c_a1_q2 * t71 - t14 * s_a1_q2;
-    rotation[0][1][2] = s_a1_q3 * t73 + c_a1_q3 * t72;
+    let t71 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
+    let t72 = mul_add(t14, c_a1_q2, s_a1_q2 * t71);
+    let t73 = mul_add(t14, -s_a1_q2, c_a1_q2 * t71);
+    rotation[0][1][2] = mul_add(c_a1_q3, t72, s_a1_q3 * t73);
     let t74 = p.a1_q3_origin_x * t73;
-    let t75 = c_a1_q3 * t73 - s_a1_q3 * t72;
+    let t75 = mul_add(s_a1_q3, -t72, c_a1_q3 * t73);
     rotation[0][1][0] = t75;
-    let t76 = c_a2_q1 * t2 - t13 * s_a2_q1;
+    let t76 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
     rotation[1][1][1] = t76;
     jacobian[1][4][10] = t76;
     jacobian[1][4][11] = t76;
     let t77 = a2_q2_dot * t76;
     let t78 = a2_q3_dot * t76;
-    let t79 = c_a1_q1 * t2 - t13 * s_a1_q1;
+    let t79 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
     rotation[0][1][1] = t79;
     jacobian[0][4][7] = t79;
     jacobian[0][4][8] = t79;
     let t80 = a1_q2_dot * t79;
     let t81 = a1_q3_dot * t79;
-    let t82 = t11 * p.a1_mount_x + t12 * p.a1_mount_z - p.a1_mount_y * t3;
-    let t83 = t13 * p.a1_mount_x + p.a1_mount_y * t2 + t14 * p.a1_mount_z;
+    let t82 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
+    let t83 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
     let t84 = x + t82;
     let t85 = y + t83;
     let t86 = t84 + t23;
     let t87 = t85 + t24;
     let t88 = t86 + t58;
     let t89 = t87 + t74;
-    let t90 = t11 * p.a2_mount_x + t12 * p.a2_mount_z - p.a2_mount_y * t3;
-    let t91 = t13 * p.a2_mount_x + p.a2_mount_y * t2 + t14 * p.a2_mount_z;
+    let t90 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
+    let t91 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
     let t92 = x + t90;
     let t93 = y + t91;
     let t94 = t92 + t40;
@@ -996,73 +1116,73 @@ pub fn frame_kinematics(
     let t97 = t95 + t69;
     let t98 = pitch_dot * t2;
     let t99 = pitch_dot * t3;
-    let t100 = t98 * t0 + t99 * t1;
+    let t100 = mul_add(t99, t1, t98 * t0);
     let t101 = t0 - t99;
     let t102 = t1 + t98;
     let t103 = yaw_dot + t8;
-    let t104 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t98);
-    let t105 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t99);
-    let t106 = t16 * t102 - t83 * t103;
-    let t107 = t82 * t103 - t16 * t101;
-    let t108 = t83 * t101 - t82 * t102;
+    let t104 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t98, t1 * t8));
+    let t105 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t99, -t0 * t8));
+    let t106 = mul_add(t83, -t103, t16 * t102);
+    let t107 = mul_add(t16, -t101, t82 * t103);
+    let t108 = mul_add(t82, -t102, t83 * t101);
     let t109 = a1_q1_dot * t9;
     let t110 = t101 + t18;
     let t111 = t102 + t19;
     let t112 = t103 + t109;
-    let t113 = t104 + (t102 * t109 - t103 * t19);
-    let t114 = t105 + (t103 * t18 - t101 * t109);
-    let t115 = t100 + (t101 * t19 - t102 * t18);
-    let t116 = t27 * t111 - t112 * t24;
-    let t117 = t112 * t23 - t27 * t110;
-    let t118 = t110 * t24 - t111 * t23;
+    let t113 = t104 + mul_add(t103, -t19, t102 * t109);
+    let t114 = t105 + mul_add(t101, -t109, t103 * t18);
+    let t115 = t100 + mul_add(t102, -t18, t101 * t19);
+    let t116 = mul_add(t112, -t24, t27 * t111);
+    let t117 = mul_add(t27, -t110, t112 * t23);
+    let t118 = mul_add(t111, -t23, t110 * t24);
     let t119 = t110 + t64;
     let t120 = t111 + t80;
     let t121 = t112 + t22;
-    let t122 = t113 + (t111 * t22 - t112 * t80);
-    let t123 = t114 + (t112 * t64 - t110 * t22);
-    let t124 = t115 + (t110 * t80 - t111 * t64);
-    let t125 = t120 * t30 - t121 * t74;
-    let t126 = t121 * t58 - t119 * t30;
-    let t127 = t119 * t74 - t120 * t58;
+    let t122 = t113 + mul_add(t112, -t80, t111 * t22);
+    let t123 = t114 + mul_add(t110, -t22, t112 * t64);
+    let t124 = t115 + mul_add(t111, -t64, t110 * t80);
+    let t125 = mul_add(t121, -t74, t120 * t30);
+    let t126 = mul_add(t119, -t30, t121 * t58);
+    let t127 = mul_add(t120, -t58, t119 * t74);
     let t128 = t119 + t65;
     let t129 = t120 + t81;
     let t130 = t121 + t29;
-    let t131 = t122 + (t120 * t29 - t121 * t81);
+    let t131 = t122 + mul_add(t121, -t81, t120 * t29);
     bias[0][3] = t131;
-    let t132 = t123 + (t121 * t65 - t119 * t29);
+    let t132 = t123 + mul_add(t119, -t29, t121 * t65);
     bias[0][4] = t132;
-    let t133 = t124 + (t119 * t81 - t120 * t65);
+    let t133 = t124 + mul_add(t120, -t65, t119 * t81);
     bias[0][5] = t133;
-    let t134 = t33 * t102 - t91 * t103;
-    let t135 = t90 * t103 - t33 * t101;
-    let t136 = t91 * t101 - t90 * t102;
+    let t134 = mul_add(t91, -t103, t33 * t102);
+    let t135 = mul_add(t33, -t101, t90 * t103);
+    let t136 = mul_add(t90, -t102, t91 * t101);
     let t137 = a2_q1_dot * t9;
     let t138 = t101 + t35;
     let t139 = t102 + t36;
     let t140 = t103 + t137;
-    let t141 = t104 + (t102 * t137 - t103 * t36);
-    let t142 = t105 + (t103 * t35 - t101 * t137);
-    let t143 = t100 + (t101 * t36 - t102 * t35);
-    let t144 = t44 * t139 - t140 * t41;
-    let t145 = t140 * t40 - t44 * t138;
-    let t146 = t138 * t41 - t139 * t40;
+    let t141 = t104 + mul_add(t103, -t36, t102 * t137);
+    let t142 = t105 + mul_add(t101, -t137, t103 * t35);
+    let t143 = t100 + mul_add(t102, -t35, t101 * t36);
+    let t144 = mul_add(t140, -t41, t44 * t139);
+    let t145 = mul_add(t44, -t138, t140 * t40);
+    let t146 = mul_add(t139, -t40, t138 * t41);
     let t147 = t138 + t61;
     let t148 = t139 + t77;
     let t149 = t140 + t39;
-    let t150 = t141 + (t139 * t39 - t140 * t77);
-    let t151 = t142 + (t140 * t61 - t138 * t39);
-    let t152 = t143 + (t138 * t77 - t139 * t61);
-    let t153 = t148 * t47 - t149 * t69;
-    let t154 = t149 * t53 - t147 * t47;
-    let t155 = t147 * t69 - t148 * t53;
+    let t150 = t141 + mul_add(t140, -t77, t139 * t39);
+    let t151 = t142 + mul_add(t138, -t39, t140 * t61);
+    let t152 = t143 + mul_add(t139, -t61, t138 * t77);
+    let t153 = mul_add(t149, -t69, t148 * t47);
+    let t154 = mul_add(t147, -t47, t149 * t53);
+    let t155 = mul_add(t148, -t53, t147 * t69);
     let t156 = t147 + t62;
     let t157 = t148 + t78;
     let t158 = t149 + t46;
-    let t159 = t150 + (t148 * t46 - t149 * t78);
+    let t159 = t150 + mul_add(t149, -t78, t148 * t46);
     bias[1][3] = t159;
-    let t160 = t151 + (t149 * t62 - t147 * t46);
+    let t160 = t151 + mul_add(t147, -t46, t149 * t62);
     bias[1][4] = t160;
-    let t161 = t152 + (t147 * t78 - t148 * t62);
+    let t161 = t152 + mul_add(t148, -t62, t147 * t78);
     bias[1][5] = t161;
     let t162 = t31 * p.a1_tool_position_x;
     let t163 = t59 * p.a1_tool_position_x;
@@ -1073,50 +1193,50 @@ pub fn frame_kinematics(
     position[0][1] = t166;
     let t167 = t32 + t162;
     position[0][2] = t167;
-    let t168 = t129 * t162 - t130 * t164;
-    let t169 = t130 * t163 - t128 * t162;
-    bias[0][2] = ((((t83 * t104 - t82 * t105) + (t101 * t107 - t102 * t106))
-                + ((t113 * t24 - t114 * t23) + (t110 * t117 - t111 * t116)))
-            + ((t122 * t74 - t123 * t58) + (t119 * t126 - t120 * t125)))
-        + ((t131 * t164 - t132 * t163) + (t128 * t169 - t129 * t168));
-    let t170 = t128 * t164 - t129 * t163;
-    bias[0][0] = ((((t16 * t105 - t83 * t100) + (t102 * t108 - t103 * t107))
-                + ((t27 * t114 - t115 * t24) + (t111 * t118 - t112 * t117)))
-            + ((t123 * t30 - t124 * t74) + (t120 * t127 - t121 * t126)))
-        + ((t132 * t162 - t133 * t164) + (t129 * t170 - t130 * t169));
-    bias[0][1] = ((((t82 * t100 - t16 * t104) + (t103 * t106 - t101 * t108))
-                + ((t115 * t23 - t27 * t113) + (t112 * t116 - t110 * t118)))
-            + ((t124 * t58 - t122 * t30) + (t121 * t125 - t119 * t127)))
-        + ((t133 * t163 - t131 * t162) + (t130 * t168 - t128 * t170));
+    let t168 = mul_add(t130, -t164, t129 * t162);
+    let t169 = mul_add(t128, -t162, t130 * t163);
+    bias[0][2] = (((mul_add(t82, -t105, t83 * t104) + mul_add(t102, -t106, t101 * t107))
+                + (mul_add(t114, -t23, t113 * t24) + mul_add(t111, -t116, t110 * t117)))
+            + (mul_add(t123, -t58, t122 * t74) + mul_add(t120, -t125, t119 * t126)))
+        + (mul_add(t132, -t163, t131 * t164) + mul_add(t129, -t168, t128 * t169));
+    let t170 = mul_add(t129, -t163, t128 * t164);
+    bias[0][0] = (((mul_add(t83, -t100, t16 * t105) + mul_add(t103, -t107, t102 * t108))
+                + (mul_add(t115, -t24, t27 * t114) + mul_add(t112, -t117, t111 * t118)))
+            + (mul_add(t124, -t74, t123 * t30) + mul_add(t121, -t126, t120 * t127)))
+        + (mul_add(t133, -t164, t132 * t162) + mul_add(t130, -t169, t129 * t170));
+    bias[0][1] = (((mul_add(t16, -t104, t82 * t100) + mul_add(t101, -t108, t103 * t106))
+                + (mul_add(t27, -t113, t115 * t23) + mul_add(t110, -t118, t112 * t116)))
+            + (mul_add(t122, -t30, t124 * t58) + mul_add(t119, -t127, t121 * t125)))
+        + (mul_add(t131, -t162, t133 * t163) + mul_add(t128, -t170, t130 * t168));
     let t171 = -t88 + t165;
     let t172 = -t89 + t166;
-    jacobian[0][2][8] = t63 * t172 - t79 * t171;
+    jacobian[0][2][8] = mul_add(t79, -t171, t63 * t172);
     let t173 = -t32 + t167;
-    jacobian[0][0][8] = t79 * t173 - t21 * t172;
-    jacobian[0][1][8] = t21 * t171 - t63 * t173;
+    jacobian[0][0][8] = mul_add(t21, -t172, t79 * t173);
+    jacobian[0][1][8] = mul_add(t63, -t173, t21 * t171);
     let t174 = -t86 + t165;
     let t175 = -t87 + t166;
-    jacobian[0][2][7] = t63 * t175 - t79 * t174;
+    jacobian[0][2][7] = mul_add(t79, -t174, t63 * t175);
     let t176 = -t28 + t167;
-    jacobian[0][0][7] = t79 * t176 - t21 * t175;
-    jacobian[0][1][7] = t21 * t174 - t63 * t176;
+    jacobian[0][0][7] = mul_add(t21, -t175, t79 * t176);
+    jacobian[0][1][7] = mul_add(t63, -t176, t21 * t174);
     let t177 = -t84 + t165;
     let t178 = -t85 + t166;
-    jacobian[0][2][6] = t12 * t178 - t14 * t177;
+    jacobian[0][2][6] = mul_add(t14, -t177, t12 * t178);
     let t179 = -t17 + t167;
-    jacobian[0][0][6] = t14 * t179 - t178 * t9;
-    jacobian[0][1][6] = t177 * t9 - t12 * t179;
+    jacobian[0][0][6] = mul_add(t178, -t9, t14 * t179);
+    jacobian[0][1][6] = mul_add(t12, -t179, t177 * t9);
     let t180 = -x + t165;
     jacobian[0][1][3] = t180;
     let t181 = -y + t166;
     jacobian[0][0][3] = -t181;
-    jacobian[0][2][4] = c_yaw * t181 - s_yaw * t180;
-    jacobian[0][2][5] = -t180 * t2 - t181 * t3;
+    jacobian[0][2][4] = mul_add(s_yaw, -t180, c_yaw * t181);
+    jacobian[0][2][5] = mul_add(t181, -t3, -t180 * t2);
     let t182 = -z + t167;
     jacobian[0][0][4] = s_yaw * t182;
-    jacobian[0][0][5] = t182 * t2 - s_roll * t181;
+    jacobian[0][0][5] = mul_add(s_roll, -t181, t182 * t2);
     jacobian[0][1][4] = -c_yaw * t182;
-    jacobian[0][1][5] = s_roll * t180 + t182 * t3;
+    jacobian[0][1][5] = mul_add(t182, t3, s_roll * t180);
     let t183 = t48 * p.a2_tool_position_x;
     let t184 = t54 * p.a2_tool_position_x;
     let t185 = t70 * p.a2_tool_position_x;
@@ -1126,50 +1246,50 @@ pub fn frame_kinematics(
     position[1][1] = t187;
     let t188 = t49 + t183;
     position[1][2] = t188;
-    let t189 = t157 * t183 - t158 * t185;
-    let t190 = t158 * t184 - t156 * t183;
-    bias[1][2] = ((((t91 * t104 - t90 * t105) + (t101 * t135 - t102 * t134))
-                + ((t141 * t41 - t142 * t40) + (t138 * t145 - t139 * t144)))
-            + ((t150 * t69 - t151 * t53) + (t147 * t154 - t148 * t153)))
-        + ((t159 * t185 - t160 * t184) + (t156 * t190 - t157 * t189));
-    let t191 = t156 * t185 - t157 * t184;
-    bias[1][0] = ((((t33 * t105 - t91 * t100) + (t102 * t136 - t103 * t135))
-                + ((t44 * t142 - t143 * t41) + (t139 * t146 - t140 * t145)))
-            + ((t151 * t47 - t152 * t69) + (t148 * t155 - t149 * t154)))
-        + ((t160 * t183 - t161 * t185) + (t157 * t191 - t158 * t190));
-    bias[1][1] = ((((t90 * t100 - t33 * t104) + (t103 * t134 - t101 * t136))
-                + ((t143 * t40 - t44 * t141) + (t140 * t144 - t138 * t146)))
-            + ((t152 * t53 - t150 * t47) + (t149 * t153 - t147 * t155)))
-        + ((t161 * t184 - t159 * t183) + (t158 * t189 - t156 * t191));
+    let t189 = mul_add(t158, -t185, t157 * t183);
+    let t190 = mul_add(t156, -t183, t158 * t184);
+    bias[1][2] = (((mul_add(t90, -t105, t91 * t104) + mul_add(t102, -t134, t101 * t135))
+                + (mul_add(t142, -t40, t141 * t41) + mul_add(t139, -t144, t138 * t145)))
+            + (mul_add(t151, -t53, t150 * t69) + mul_add(t148, -t153, t147 * t154)))
+        + (mul_add(t160, -t184, t159 * t185) + mul_add(t157, -t189, t156 * t190));
+    let t191 = mul_add(t157, -t184, t156 * t185);
+    bias[1][0] = (((mul_add(t91, -t100, t33 * t105) + mul_add(t103, -t135, t102 * t136))
+                + (mul_add(t143, -t41, t44 * t142) + mul_add(t140, -t145, t139 * t146)))
+            + (mul_add(t152, -t69, t151 * t47) + mul_add(t149, -t154, t148 * t155)))
+        + (mul_add(t161, -t185, t160 * t183) + mul_add(t158, -t190, t157 * t191));
+    bias[1][1] = (((mul_add(t33, -t104, t90 * t100) + mul_add(t101, -t136, t103 * t134))
+                + (mul_add(t44, -t141, t143 * t40) + mul_add(t138, -t146, t140 * t144)))
+            + (mul_add(t150, -t47, t152 * t53) + mul_add(t147, -t155, t149 * t153)))
+        + (mul_add(t159, -t183, t161 * t184) + mul_add(t156, -t191, t158 * t189));
     let t192 = -t96 + t186;
     let t193 = -t97 + t187;
-    jacobian[1][2][11] = t60 * t193 - t76 * t192;
+    jacobian[1][2][11] = mul_add(t76, -t192, t60 * t193);
     let t194 = -t49 + t188;
-    jacobian[1][0][11] = t76 * t194 - t38 * t193;
-    jacobian[1][1][11] = t38 * t192 - t60 * t194;
+    jacobian[1][0][11] = mul_add(t38, -t193, t76 * t194);
+    jacobian[1][1][11] = mul_add(t60, -t194, t38 * t192);
     let t195 = -t94 + t186;
     let t196 = -t95 + t187;
-    jacobian[1][2][10] = t60 * t196 - t76 * t195;
+    jacobian[1][2][10] = mul_add(t76, -t195, t60 * t196);
     let t197 = -t45 + t188;
-    jacobian[1][0][10] = t76 * t197 - t38 * t196;
-    jacobian[1][1][10] = t38 * t195 - t60 * t197;
+    jacobian[1][0][10] = mul_add(t38, -t196, t76 * t197);
+    jacobian[1][1][10] = mul_add(t60, -t197, t38 * t195);
     let t198 = -t92 + t186;
     let t199 = -t93 + t187;
-    jacobian[1][2][9] = t12 * t199 - t14 * t198;
+    jacobian[1][2][9] = mul_add(t14, -t198, t12 * t199);
     let t200 = -t34 + t188;
-    jacobian[1][0][9] = t14 * t200 - t199 * t9;
-    jacobian[1][1][9] = t198 * t9 - t12 * t200;
+    jacobian[1][0][9] = mul_add(t199, -t9, t14 * t200);
+    jacobian[1][1][9] = mul_add(t12, -t200, t198 * t9);
     let t201 = -x + t186;
     jacobian[1][1][3] = t201;
     let t202 = -y + t187;
     jacobian[1][0][3] = -t202;
-    jacobian[1][2][4] = c_yaw * t202 - s_yaw * t201;
-    jacobian[1][2][5] = -t201 * t2 - t202 * t3;
+    jacobian[1][2][4] = mul_add(s_yaw, -t201, c_yaw * t202);
+    jacobian[1][2][5] = mul_add(t202, -t3, -t201 * t2);
     let t203 = -z + t188;
     jacobian[1][0][4] = s_yaw * t203;
-    jacobian[1][0][5] = t203 * t2 - s_roll * t202;
+    jacobian[1][0][5] = mul_add(s_roll, -t202, t203 * t2);
     jacobian[1][1][4] = -c_yaw * t203;
-    jacobian[1][1][5] = s_roll * t201 + t203 * t3;
+    jacobian[1][1][5] = mul_add(t203, t3, s_roll * t201);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1225,24 +1345,24 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = s_roll * p.a1_mount_y + p.a1_mount_z * t7 - p.a1_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.a1_mount_x, -t8, mul_add(p.a1_mount_z, t7, s_roll * p.a1_mount_y));
     let t14 = z + t13;
     let t15 = t10 * a1_q1_dot;
     let t16 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t17 = s_roll * s_a1_q1 - c_a1_q1 * t8;
-    let t18 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t17 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
+    let t18 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
     let t19 = t10 * p.a1_q1_com_z;
     let t20 = t12 * p.a1_q1_com_z;
     let t21 = t18 * a1_q2_dot;
     let t22 = t10 * p.a1_q2_origin_z;
     let t23 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t24 = t17 * c_a1_q2 - s_a1_q2 * t7;
+    let t24 = mul_add(s_a1_q2, -t7, t17 * c_a1_q2);
     let t25 = p.a1_q2_origin_z * t7;
     let t26 = t14 + t25;
     let t27 = t24 * p.a1_q2_com_x;
@@ -1251,21 +1371,21 @@ pub fn center_of_mass(
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t30 = t26 + t29;
     let t31 = p.a1_q2_mass + p.a1_q3_mass;
-    let t32 = (t24 * c_a1_q3 - (t17 * s_a1_q2 + c_a1_q2 * t7) * s_a1_q3) * p.a1_q3_com_x;
-    let t33 = s_roll * p.a2_mount_y + p.a2_mount_z * t7 - p.a2_mount_x * t8;
+    let t32 = mul_add(mul_add(c_a1_q2, t7, t17 * s_a1_q2), -s_a1_q3, t24 * c_a1_q3) * p.a1_q3_com_x;
+    let t33 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
     let t34 = z + t33;
     let t35 = t10 * a2_q1_dot;
     let t36 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t37 = s_roll * s_a2_q1 - c_a2_q1 * t8;
-    let t38 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t37 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+    let t38 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
     let t39 = t10 * p.a2_q1_com_z;
     let t40 = t12 * p.a2_q1_com_z;
     let t41 = t38 * a2_q2_dot;
     let t42 = t10 * p.a2_q2_origin_z;
     let t43 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t44 = t37 * c_a2_q2 - s_a2_q2 * t7;
+    let t44 = mul_add(s_a2_q2, -t7, t37 * c_a2_q2);
     let t45 = p.a2_q2_origin_z * t7;
     let t46 = t34 + t45;
     let t47 = t44 * p.a2_q2_com_x;
@@ -1274,51 +1394,67 @@ pub fn center_of_mass(
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t50 = t46 + t49;
     let t51 = p.a2_q2_mass + p.a2_q3_mass;
-    let t52 = (t44 * c_a2_q3 - (t37 * s_a2_q2 + c_a2_q2 * t7) * s_a2_q3) * p.a2_q3_com_x;
-    let t53 = t9 * c_a2_q1 - s_a2_q1 * t3;
-    let t54 = c_a2_q2 * t53 - t10 * s_a2_q2;
+    let t52 = mul_add(mul_add(c_a2_q2, t7, t37 * s_a2_q2), -s_a2_q3, t44 * c_a2_q3) * p.a2_q3_com_x;
+    let t53 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t54 = mul_add(t10, -s_a2_q2, c_a2_q2 * t53);
     let t55 = p.a2_q2_com_x * t54;
     let t56 = p.a2_q3_origin_x * t54;
-    let t57 = p.a2_q3_com_x * (c_a2_q3 * t54 - s_a2_q3 * (s_a2_q2 * t53 + t10 * c_a2_q2));
-    let t58 = t9 * c_a1_q1 - s_a1_q1 * t3;
-    let t59 = c_a1_q2 * t58 - t10 * s_a1_q2;
+    let t57 = p.a2_q3_com_x * mul_add(
+        s_a2_q3,
+        -mul_add(t10, c_a2_q2, s_a2_q2 * t53),
+        c_a2_q3 * t54,
+    );
+    let t58 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t59 = mul_add(t10, -s_a1_q2, c_a1_q2 * t58);
     let t60 = p.a1_q2_com_x * t59;
     let t61 = p.a1_q3_origin_x * t59;
-    let t62 = p.a1_q3_com_x * (c_a1_q3 * t59 - s_a1_q3 * (s_a1_q2 * t58 + t10 * c_a1_q2));
-    let t63 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t62 = p.a1_q3_com_x * mul_add(
+        s_a1_q3,
+        -mul_add(t10, c_a1_q2, s_a1_q2 * t58),
+        c_a1_q3 * t59,
+    );
+    let t63 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
     let t64 = a2_q2_dot * t63;
     let t65 = a2_q3_dot * t63;
-    let t66 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t66 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
     let t67 = a1_q2_dot * t66;
     let t68 = a1_q3_dot * t66;
-    let t69 = t11 * c_a2_q1 + s_a2_q1 * t2;
-    let t70 = c_a2_q2 * t69 - t12 * s_a2_q2;
+    let t69 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t70 = mul_add(t12, -s_a2_q2, c_a2_q2 * t69);
     let t71 = p.a2_q2_com_x * t70;
     let t72 = p.a2_q3_origin_x * t70;
-    let t73 = p.a2_q3_com_x * (c_a2_q3 * t70 - s_a2_q3 * (s_a2_q2 * t69 + t12 * c_a2_q2));
-    let t74 = t11 * c_a1_q1 + s_a1_q1 * t2;
-    let t75 = c_a1_q2 * t74 - t12 * s_a1_q2;
+    let t73 = p.a2_q3_com_x * mul_add(
+        s_a2_q3,
+        -mul_add(t12, c_a2_q2, s_a2_q2 * t69),
+        c_a2_q3 * t70,
+    );
+    let t74 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t75 = mul_add(t12, -s_a1_q2, c_a1_q2 * t74);
     let t76 = p.a1_q2_com_x * t75;
     let t77 = p.a1_q3_origin_x * t75;
-    let t78 = p.a1_q3_com_x * (c_a1_q3 * t75 - s_a1_q3 * (s_a1_q2 * t74 + t12 * c_a1_q2));
-    let t79 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t78 = p.a1_q3_com_x * mul_add(
+        s_a1_q3,
+        -mul_add(t12, c_a1_q2, s_a1_q2 * t74),
+        c_a1_q3 * t75,
+    );
+    let t79 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
     let t80 = a2_q2_dot * t79;
     let t81 = a2_q3_dot * t79;
-    let t82 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t82 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
     let t83 = a1_q2_dot * t82;
     let t84 = a1_q3_dot * t82;
     let t85 = t51;
     let t86 = t31;
-    let t87 = t9 * p.a1_mount_x + t10 * p.a1_mount_z - p.a1_mount_y * t3;
-    let t88 = t11 * p.a1_mount_x + p.a1_mount_y * t2 + t12 * p.a1_mount_z;
+    let t87 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t88 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
     let t89 = x + t87;
     let t90 = y + t88;
     let t91 = t89 + t22;
     let t92 = t90 + t23;
     let t93 = t91 + t61;
     let t94 = t92 + t77;
-    let t95 = t9 * p.a2_mount_x + t10 * p.a2_mount_z - p.a2_mount_y * t3;
-    let t96 = t11 * p.a2_mount_x + p.a2_mount_y * t2 + t12 * p.a2_mount_z;
+    let t95 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t96 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
     let t97 = x + t95;
     let t98 = y + t96;
     let t99 = t97 + t42;
@@ -1327,205 +1463,247 @@ pub fn center_of_mass(
     let t102 = t100 + t72;
     let t103 = pitch_dot * t2;
     let t104 = pitch_dot * t3;
-    let t105 = t103 * t0 + t104 * t1;
+    let t105 = mul_add(t104, t1, t103 * t0);
     let t106 = t0 - t104;
     let t107 = t1 + t103;
     let t108 = yaw_dot + t6;
-    let t109 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t103);
-    let t110 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t104);
-    let t111 = t13 * t107 - t88 * t108;
-    let t112 = t87 * t108 - t13 * t106;
-    let t113 = t88 * t106 - t87 * t107;
-    let t114 = (t13 * t110 - t88 * t105) + (t107 * t113 - t108 * t112);
-    let t115 = (t87 * t105 - t13 * t109) + (t108 * t111 - t106 * t113);
-    let t116 = (t88 * t109 - t87 * t110) + (t106 * t112 - t107 * t111);
+    let t109 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t103, t1 * t6));
+    let t110 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t104, -t0 * t6));
+    let t111 = mul_add(t88, -t108, t13 * t107);
+    let t112 = mul_add(t13, -t106, t87 * t108);
+    let t113 = mul_add(t87, -t107, t88 * t106);
+    let t114 = mul_add(t88, -t105, t13 * t110) + mul_add(t108, -t112, t107 * t113);
+    let t115 = mul_add(t13, -t109, t87 * t105) + mul_add(t106, -t113, t108 * t111);
+    let t116 = mul_add(t87, -t110, t88 * t109) + mul_add(t107, -t111, t106 * t112);
     let t117 = a1_q1_dot * t7;
     let t118 = t106 + t15;
     let t119 = t107 + t16;
     let t120 = t108 + t117;
-    let t121 = t109 + (t107 * t117 - t108 * t16);
-    let t122 = t110 + (t108 * t15 - t106 * t117);
-    let t123 = t105 + (t106 * t16 - t107 * t15);
-    let t124 = t25 * t119 - t120 * t23;
-    let t125 = t120 * t22 - t25 * t118;
-    let t126 = t118 * t23 - t119 * t22;
-    let t127 = t114 + ((t25 * t122 - t123 * t23) + (t119 * t126 - t120 * t125));
-    let t128 = t115 + ((t123 * t22 - t25 * t121) + (t120 * t124 - t118 * t126));
-    let t129 = t116 + ((t121 * t23 - t122 * t22) + (t118 * t125 - t119 * t124));
+    let t121 = t109 + mul_add(t108, -t16, t107 * t117);
+    let t122 = t110 + mul_add(t106, -t117, t108 * t15);
+    let t123 = t105 + mul_add(t107, -t15, t106 * t16);
+    let t124 = mul_add(t120, -t23, t25 * t119);
+    let t125 = mul_add(t25, -t118, t120 * t22);
+    let t126 = mul_add(t119, -t22, t118 * t23);
+    let t127 = t114 + (mul_add(t123, -t23, t25 * t122) + mul_add(t120, -t125, t119 * t126));
+    let t128 = t115 + (mul_add(t25, -t121, t123 * t22) + mul_add(t118, -t126, t120 * t124));
+    let t129 = t116 + (mul_add(t122, -t22, t121 * t23) + mul_add(t119, -t124, t118 * t125));
     let t130 = t118 + t67;
     let t131 = t119 + t83;
     let t132 = t120 + t21;
-    let t133 = t121 + (t119 * t21 - t120 * t83);
-    let t134 = t122 + (t120 * t67 - t118 * t21);
-    let t135 = t123 + (t118 * t83 - t119 * t67);
-    let t136 = t131 * t29 - t132 * t77;
-    let t137 = t132 * t61 - t130 * t29;
-    let t138 = t130 * t77 - t131 * t61;
+    let t133 = t121 + mul_add(t120, -t83, t119 * t21);
+    let t134 = t122 + mul_add(t118, -t21, t120 * t67);
+    let t135 = t123 + mul_add(t119, -t67, t118 * t83);
+    let t136 = mul_add(t132, -t77, t131 * t29);
+    let t137 = mul_add(t130, -t29, t132 * t61);
+    let t138 = mul_add(t131, -t61, t130 * t77);
     let t139 = t130 + t68;
     let t140 = t131 + t84;
     let t141 = t132 + t28;
-    let t142 = t133 + (t131 * t28 - t132 * t84);
-    let t143 = t134 + (t132 * t68 - t130 * t28);
-    let t144 = t135 + (t130 * t84 - t131 * t68);
-    let t145 = t33 * t107 - t96 * t108;
-    let t146 = t95 * t108 - t33 * t106;
-    let t147 = t96 * t106 - t95 * t107;
-    let t148 = (t33 * t110 - t96 * t105) + (t107 * t147 - t108 * t146);
-    let t149 = (t95 * t105 - t33 * t109) + (t108 * t145 - t106 * t147);
-    let t150 = (t96 * t109 - t95 * t110) + (t106 * t146 - t107 * t145);
+    let t142 = t133 + mul_add(t132, -t84, t131 * t28);
+    let t143 = t134 + mul_add(t130, -t28, t132 * t68);
+    let t144 = t135 + mul_add(t131, -t68, t130 * t84);
+    let t145 = mul_add(t96, -t108, t33 * t107);
+    let t146 = mul_add(t33, -t106, t95 * t108);
+    let t147 = mul_add(t95, -t107, t96 * t106);
+    let t148 = mul_add(t96, -t105, t33 * t110) + mul_add(t108, -t146, t107 * t147);
+    let t149 = mul_add(t33, -t109, t95 * t105) + mul_add(t106, -t147, t108 * t145);
+    let t150 = mul_add(t95, -t110, t96 * t109) + mul_add(t107, -t145, t106 * t146);
     let t151 = a2_q1_dot * t7;
     let t152 = t106 + t35;
     let t153 = t107 + t36;
     let t154 = t108 + t151;
-    let t155 = t109 + (t107 * t151 - t108 * t36);
-    let t156 = t110 + (t108 * t35 - t106 * t151);
-    let t157 = t105 + (t106 * t36 - t107 * t35);
-    let t158 = t45 * t153 - t154 * t43;
-    let t159 = t154 * t42 - t45 * t152;
-    let t160 = t152 * t43 - t153 * t42;
-    let t161 = t148 + ((t45 * t156 - t157 * t43) + (t153 * t160 - t154 * t159));
-    let t162 = t149 + ((t157 * t42 - t45 * t155) + (t154 * t158 - t152 * t160));
-    let t163 = t150 + ((t155 * t43 - t156 * t42) + (t152 * t159 - t153 * t158));
+    let t155 = t109 + mul_add(t108, -t36, t107 * t151);
+    let t156 = t110 + mul_add(t106, -t151, t108 * t35);
+    let t157 = t105 + mul_add(t107, -t35, t106 * t36);
+    let t158 = mul_add(t154, -t43, t45 * t153);
+    let t159 = mul_add(t45, -t152, t154 * t42);
+    let t160 = mul_add(t153, -t42, t152 * t43);
+    let t161 = t148 + (mul_add(t157, -t43, t45 * t156) + mul_add(t154, -t159, t153 * t160));
+    let t162 = t149 + (mul_add(t45, -t155, t157 * t42) + mul_add(t152, -t160, t154 * t158));
+    let t163 = t150 + (mul_add(t156, -t42, t155 * t43) + mul_add(t153, -t158, t152 * t159));
     let t164 = t152 + t64;
     let t165 = t153 + t80;
     let t166 = t154 + t41;
-    let t167 = t155 + (t153 * t41 - t154 * t80);
-    let t168 = t156 + (t154 * t64 - t152 * t41);
-    let t169 = t157 + (t152 * t80 - t153 * t64);
-    let t170 = t165 * t49 - t166 * t72;
-    let t171 = t166 * t56 - t164 * t49;
-    let t172 = t164 * t72 - t165 * t56;
+    let t167 = t155 + mul_add(t154, -t80, t153 * t41);
+    let t168 = t156 + mul_add(t152, -t41, t154 * t64);
+    let t169 = t157 + mul_add(t153, -t64, t152 * t80);
+    let t170 = mul_add(t166, -t72, t165 * t49);
+    let t171 = mul_add(t164, -t49, t166 * t56);
+    let t172 = mul_add(t165, -t56, t164 * t72);
     let t173 = t164 + t65;
     let t174 = t165 + t81;
     let t175 = t166 + t48;
-    let t176 = t167 + (t165 * t48 - t166 * t81);
-    let t177 = t168 + (t166 * t65 - t164 * t48);
-    let t178 = t169 + (t164 * t81 - t165 * t65);
+    let t176 = t167 + mul_add(t166, -t81, t165 * t48);
+    let t177 = t168 + mul_add(t164, -t48, t166 * t65);
+    let t178 = t169 + mul_add(t165, -t65, t164 * t81);
     let t179 = p.a1_q1_com_z * t7;
     let t180 = p.a1_q1_mass * (t89 + t19);
     let t181 = p.a1_q1_mass * (t90 + t20);
     let t182 = p.a1_q1_mass * (t14 + t179);
-    let t183 = t119 * t179 - t120 * t20;
-    let t184 = t120 * t19 - t118 * t179;
-    let t185 = t118 * t20 - t119 * t19;
-    let t186 = t131 * t27 - t132 * t76;
-    let t187 = t132 * t60 - t130 * t27;
-    let t188 = t130 * t76 - t131 * t60;
+    let t183 = mul_add(t120, -t20, t119 * t179);
+    let t184 = mul_add(t118, -t179, t120 * t19);
+    let t185 = mul_add(t119, -t19, t118 * t20);
+    let t186 = mul_add(t132, -t76, t131 * t27);
+    let t187 = mul_add(t130, -t27, t132 * t60);
+    let t188 = mul_add(t131, -t60, t130 * t76);
     let t189 = p.a1_q3_mass * (t93 + t62);
-    let t190 = p.a1_q2_mass * (t91 + t60) + t189;
+    let t190 = mul_add(p.a1_q2_mass, t91 + t60, t189);
     let t191 = p.a1_q3_mass * (t94 + t78);
-    let t192 = p.a1_q2_mass * (t92 + t76) + t191;
+    let t192 = mul_add(p.a1_q2_mass, t92 + t76, t191);
     let t193 = p.a1_q3_mass * (t30 + t32);
-    let t194 = p.a1_q2_mass * (t26 + t27) + t193;
-    let t195 = t140 * t32 - t141 * t78;
-    let t196 = t141 * t62 - t139 * t32;
-    let t197 = t139 * t78 - t140 * t62;
+    let t194 = mul_add(p.a1_q2_mass, t26 + t27, t193);
+    let t195 = mul_add(t141, -t78, t140 * t32);
+    let t196 = mul_add(t139, -t32, t141 * t62);
+    let t197 = mul_add(t140, -t62, t139 * t78);
     let t198 = p.a2_q1_com_z * t7;
     let t199 = p.a2_q1_mass * (t97 + t39);
     let t200 = p.a2_q1_mass * (t98 + t40);
     let t201 = p.a2_q1_mass * (t34 + t198);
-    let t202 = t153 * t198 - t154 * t40;
-    let t203 = t154 * t39 - t152 * t198;
-    let t204 = t152 * t40 - t153 * t39;
-    let t205 = t165 * t47 - t166 * t71;
-    let t206 = t166 * t55 - t164 * t47;
-    let t207 = t164 * t71 - t165 * t55;
+    let t202 = mul_add(t154, -t40, t153 * t198);
+    let t203 = mul_add(t152, -t198, t154 * t39);
+    let t204 = mul_add(t153, -t39, t152 * t40);
+    let t205 = mul_add(t166, -t71, t165 * t47);
+    let t206 = mul_add(t164, -t47, t166 * t55);
+    let t207 = mul_add(t165, -t55, t164 * t71);
     let t208 = p.a2_q3_mass * (t101 + t57);
-    let t209 = p.a2_q2_mass * (t99 + t55) + t208;
+    let t209 = mul_add(p.a2_q2_mass, t99 + t55, t208);
     let t210 = p.a2_q3_mass * (t102 + t73);
-    let t211 = p.a2_q2_mass * (t100 + t71) + t210;
+    let t211 = mul_add(p.a2_q2_mass, t100 + t71, t210);
     let t212 = p.a2_q3_mass * (t50 + t52);
-    let t213 = p.a2_q2_mass * (t46 + t47) + t212;
-    let t214 = t174 * t52 - t175 * t73;
-    let t215 = t175 * t57 - t173 * t52;
-    let t216 = t173 * t73 - t174 * t57;
+    let t213 = mul_add(p.a2_q2_mass, t46 + t47, t212);
+    let t214 = mul_add(t175, -t73, t174 * t52);
+    let t215 = mul_add(t173, -t52, t175 * t57);
+    let t216 = mul_add(t174, -t57, t173 * t73);
     let t217 = p.platform_mass + p.a1_q1_mass + p.a2_q1_mass + t31 + t51;
-    com_bias[0] = (p.a1_q1_mass * (t114 + ((t122 * t179 - t123 * t20) + (t119 * t185 - t120 * t184)))
-            + p.a1_q2_mass * (t127 + ((t134 * t27 - t135 * t76) + (t131 * t188 - t132 * t187)))
-            + p.a1_q3_mass * ((t127 + ((t134 * t29 - t135 * t77) + (t131 * t138 - t132 * t137)))
-                    + ((t143 * t32 - t144 * t78) + (t140 * t197 - t141 * t196)))
-            + p.a2_q1_mass * (t148 + ((t156 * t198 - t157 * t40) + (t153 * t204 - t154 * t203)))
-            + p.a2_q2_mass * (t161 + ((t168 * t47 - t169 * t71) + (t165 * t207 - t166 * t206)))
-            + p.a2_q3_mass * ((t161 + ((t168 * t49 - t169 * t72) + (t165 * t172 - t166 * t171)))
-                    + ((t177 * t52 - t178 * t73) + (t174 * t216 - t175 * t215)))) / t217;
-    com_bias[1] = (p.a1_q1_mass * (t115 + ((t123 * t19 - t121 * t179) + (t120 * t183 - t118 * t185)))
-            + p.a1_q2_mass * (t128 + ((t135 * t60 - t133 * t27) + (t132 * t186 - t130 * t188)))
-            + p.a1_q3_mass * ((t128 + ((t135 * t61 - t133 * t29) + (t132 * t136 - t130 * t138)))
-                    + ((t144 * t62 - t142 * t32) + (t141 * t195 - t139 * t197)))
-            + p.a2_q1_mass * (t149 + ((t157 * t39 - t155 * t198) + (t154 * t202 - t152 * t204)))
-            + p.a2_q2_mass * (t162 + ((t169 * t55 - t167 * t47) + (t166 * t205 - t164 * t207)))
-            + p.a2_q3_mass * ((t162 + ((t169 * t56 - t167 * t49) + (t166 * t170 - t164 * t172)))
-                    + ((t178 * t57 - t176 * t52) + (t175 * t214 - t173 * t216)))) / t217;
-    com_bias[2] = (p.a1_q1_mass * (t116 + ((t121 * t20 - t122 * t19) + (t118 * t184 - t119 * t183)))
-            + p.a1_q2_mass * (t129 + ((t133 * t76 - t134 * t60) + (t130 * t187 - t131 * t186)))
-            + p.a1_q3_mass * ((t129 + ((t133 * t77 - t134 * t61) + (t130 * t137 - t131 * t136)))
-                    + ((t142 * t78 - t143 * t62) + (t139 * t196 - t140 * t195)))
-            + p.a2_q1_mass * (t150 + ((t155 * t40 - t156 * t39) + (t152 * t203 - t153 * t202)))
-            + p.a2_q2_mass * (t163 + ((t167 * t71 - t168 * t55) + (t164 * t206 - t165 * t205)))
-            + p.a2_q3_mass * ((t163 + ((t167 * t72 - t168 * t56) + (t164 * t171 - t165 * t170)))
-                    + ((t176 * t73 - t177 * t57) + (t173 * t215 - t174 * t214)))) / t217;
-    let t218 = x * p.platform_mass + t180 + t199 + t190 + t209;
+    com_bias[0] = (mul_add(
+            p.a2_q1_mass,
+            t148 + (mul_add(t157, -t40, t156 * t198) + mul_add(t154, -t203, t153 * t204)),
+            mul_add(
+                p.a1_q3_mass,
+                (t127 + (mul_add(t135, -t77, t134 * t29) + mul_add(t132, -t137, t131 * t138)))
+                    + (mul_add(t144, -t78, t143 * t32) + mul_add(t141, -t196, t140 * t197)),
+                mul_add(
+                    p.a1_q2_mass,
+                    t127 + (mul_add(t135, -t76, t134 * t27) + mul_add(t132, -t187, t131 * t188)),
+                    p.a1_q1_mass * (t114
+                            + (mul_add(t123, -t20, t122 * t179) + mul_add(t120, -t184, t119 * t185))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.a2_q3_mass,
+                (t161 + (mul_add(t169, -t72, t168 * t49) + mul_add(t166, -t171, t165 * t172)))
+                    + (mul_add(t178, -t73, t177 * t52) + mul_add(t175, -t215, t174 * t216)),
+                p.a2_q2_mass * (t161
+                        + (mul_add(t169, -t71, t168 * t47) + mul_add(t166, -t206, t165 * t207))),
+            )) / t217;
+    com_bias[1] = (mul_add(
+            p.a2_q1_mass,
+            t149 + (mul_add(t155, -t198, t157 * t39) + mul_add(t152, -t204, t154 * t202)),
+            mul_add(
+                p.a1_q3_mass,
+                (t128 + (mul_add(t133, -t29, t135 * t61) + mul_add(t130, -t138, t132 * t136)))
+                    + (mul_add(t142, -t32, t144 * t62) + mul_add(t139, -t197, t141 * t195)),
+                mul_add(
+                    p.a1_q2_mass,
+                    t128 + (mul_add(t133, -t27, t135 * t60) + mul_add(t130, -t188, t132 * t186)),
+                    p.a1_q1_mass * (t115
+                            + (mul_add(t121, -t179, t123 * t19) + mul_add(t118, -t185, t120 * t183))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.a2_q3_mass,
+                (t162 + (mul_add(t167, -t49, t169 * t56) + mul_add(t164, -t172, t166 * t170)))
+                    + (mul_add(t176, -t52, t178 * t57) + mul_add(t173, -t216, t175 * t214)),
+                p.a2_q2_mass * (t162
+                        + (mul_add(t167, -t47, t169 * t55) + mul_add(t164, -t207, t166 * t205))),
+            )) / t217;
+    com_bias[2] = (mul_add(
+            p.a2_q1_mass,
+            t150 + (mul_add(t156, -t39, t155 * t40) + mul_add(t153, -t202, t152 * t203)),
+            mul_add(
+                p.a1_q3_mass,
+                (t129 + (mul_add(t134, -t61, t133 * t77) + mul_add(t131, -t136, t130 * t137)))
+                    + (mul_add(t143, -t62, t142 * t78) + mul_add(t140, -t195, t139 * t196)),
+                mul_add(
+                    p.a1_q2_mass,
+                    t129 + (mul_add(t134, -t60, t133 * t76) + mul_add(t131, -t186, t130 * t187)),
+                    p.a1_q1_mass * (t116
+                            + (mul_add(t122, -t19, t121 * t20) + mul_add(t119, -t183, t118 * t184))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.a2_q3_mass,
+                (t163 + (mul_add(t168, -t56, t167 * t72) + mul_add(t165, -t170, t164 * t171)))
+                    + (mul_add(t177, -t57, t176 * t73) + mul_add(t174, -t214, t173 * t215)),
+                p.a2_q2_mass * (t163
+                        + (mul_add(t168, -t55, t167 * t71) + mul_add(t165, -t205, t164 * t206))),
+            )) / t217;
+    let t218 = mul_add(x, p.platform_mass, t180) + t199 + t190 + t209;
     com[0] = t218 / t217;
-    let t219 = y * p.platform_mass + t181 + t200 + t192 + t211;
+    let t219 = mul_add(y, p.platform_mass, t181) + t200 + t192 + t211;
     com[1] = t219 / t217;
-    let t220 = z * p.platform_mass + t182 + t201 + t194 + t213;
+    let t220 = mul_add(z, p.platform_mass, t182) + t201 + t194 + t213;
     com[2] = t220 / t217;
-    let t221 = t218 - x * t217;
+    let t221 = mul_add(x, -t217, t218);
     com_jacobian[1][3] = t221 / t217;
-    let t222 = t219 - y * t217;
+    let t222 = mul_add(y, -t217, t219);
     com_jacobian[0][3] = -t222 / t217;
-    com_jacobian[2][4] = (c_yaw * t222 - s_yaw * t221) / t217;
-    com_jacobian[2][5] = (-t221 * t2 - t222 * t3) / t217;
-    let t223 = t220 - z * t217;
+    com_jacobian[2][4] = mul_add(s_yaw, -t221, c_yaw * t222) / t217;
+    com_jacobian[2][5] = mul_add(t222, -t3, -t221 * t2) / t217;
+    let t223 = mul_add(z, -t217, t220);
     com_jacobian[0][4] = s_yaw * t223 / t217;
-    com_jacobian[0][5] = (t223 * t2 - s_roll * t222) / t217;
+    com_jacobian[0][5] = mul_add(s_roll, -t222, t223 * t2) / t217;
     com_jacobian[1][4] = -c_yaw * t223 / t217;
-    com_jacobian[1][5] = (s_roll * t221 + t223 * t3) / t217;
+    com_jacobian[1][5] = mul_add(t223, t3, s_roll * t221) / t217;
     let t224 = p.a1_q1_mass + t31;
-    let t225 = (t180 + t190) - t89 * t224;
-    let t226 = (t181 + t192) - t90 * t224;
-    com_jacobian[2][6] = (t10 * t226 - t12 * t225) / t217;
-    let t227 = (t182 + t194) - t14 * t224;
-    com_jacobian[0][6] = (t12 * t227 - t226 * t7) / t217;
-    com_jacobian[1][6] = (t225 * t7 - t10 * t227) / t217;
-    let t228 = (t190) - t86 * t91;
-    let t229 = (t192) - t86 * t92;
-    com_jacobian[2][7] = (t66 * t229 - t82 * t228) / t217;
-    let t230 = (t194) - t26 * t86;
-    com_jacobian[0][7] = (t82 * t230 - t18 * t229) / t217;
-    com_jacobian[1][7] = (t18 * t228 - t66 * t230) / t217;
-    let t231 = t189 - p.a1_q3_mass * t93;
-    let t232 = t191 - p.a1_q3_mass * t94;
-    com_jacobian[2][8] = (t66 * t232 - t82 * t231) / t217;
-    let t233 = t193 - t30 * p.a1_q3_mass;
-    com_jacobian[0][8] = (t82 * t233 - t18 * t232) / t217;
-    com_jacobian[1][8] = (t18 * t231 - t66 * t233) / t217;
+    let t225 = mul_add(t89, -t224, t180 + t190);
+    let t226 = mul_add(t90, -t224, t181 + t192);
+    com_jacobian[2][6] = mul_add(t12, -t225, t10 * t226) / t217;
+    let t227 = mul_add(t14, -t224, t182 + t194);
+    com_jacobian[0][6] = mul_add(t226, -t7, t12 * t227) / t217;
+    com_jacobian[1][6] = mul_add(t10, -t227, t225 * t7) / t217;
+    let t228 = mul_add(t86, -t91, t190);
+    let t229 = mul_add(t86, -t92, t192);
+    com_jacobian[2][7] = mul_add(t82, -t228, t66 * t229) / t217;
+    let t230 = mul_add(t26, -t86, t194);
+    com_jacobian[0][7] = mul_add(t18, -t229, t82 * t230) / t217;
+    com_jacobian[1][7] = mul_add(t66, -t230, t18 * t228) / t217;
+    let t231 = mul_add(p.a1_q3_mass, -t93, t189);
+    let t232 = mul_add(p.a1_q3_mass, -t94, t191);
+    com_jacobian[2][8] = mul_add(t82, -t231, t66 * t232) / t217;
+    let t233 = mul_add(t30, -p.a1_q3_mass, t193);
+    com_jacobian[0][8] = mul_add(t18, -t232, t82 * t233) / t217;
+    com_jacobian[1][8] = mul_add(t66, -t233, t18 * t231) / t217;
     let t234 = p.a2_q1_mass + t51;
-    let t235 = (t199 + t209) - t97 * t234;
-    let t236 = (t200 + t211) - t98 * t234;
-    com_jacobian[2][9] = (t10 * t236 - t12 * t235) / t217;
-    let t237 = (t201 + t213) - t34 * t234;
-    com_jacobian[0][9] = (t12 * t237 - t236 * t7) / t217;
-    com_jacobian[1][9] = (t235 * t7 - t10 * t237) / t217;
-    let t238 = (t209) - t85 * t99;
-    let t239 = (t211) - t85 * t100;
-    com_jacobian[2][10] = (t63 * t239 - t79 * t238) / t217;
-    let t240 = (t213) - t46 * t85;
-    com_jacobian[0][10] = (t79 * t240 - t38 * t239) / t217;
-    com_jacobian[1][10] = (t38 * t238 - t63 * t240) / t217;
-    let t241 = t208 - p.a2_q3_mass * t101;
-    let t242 = t210 - p.a2_q3_mass * t102;
-    com_jacobian[2][11] = (t63 * t242 - t79 * t241) / t217;
-    let t243 = t212 - t50 * p.a2_q3_mass;
-    com_jacobian[0][11] = (t79 * t243 - t38 * t242) / t217;
-    com_jacobian[1][11] = (t38 * t241 - t63 * t243) / t217;
+    let t235 = mul_add(t97, -t234, t199 + t209);
+    let t236 = mul_add(t98, -t234, t200 + t211);
+    com_jacobian[2][9] = mul_add(t12, -t235, t10 * t236) / t217;
+    let t237 = mul_add(t34, -t234, t201 + t213);
+    com_jacobian[0][9] = mul_add(t236, -t7, t12 * t237) / t217;
+    com_jacobian[1][9] = mul_add(t10, -t237, t235 * t7) / t217;
+    let t238 = mul_add(t85, -t99, t209);
+    let t239 = mul_add(t85, -t100, t211);
+    com_jacobian[2][10] = mul_add(t79, -t238, t63 * t239) / t217;
+    let t240 = mul_add(t46, -t85, t213);
+    com_jacobian[0][10] = mul_add(t38, -t239, t79 * t240) / t217;
+    com_jacobian[1][10] = mul_add(t63, -t240, t38 * t238) / t217;
+    let t241 = mul_add(p.a2_q3_mass, -t101, t208);
+    let t242 = mul_add(p.a2_q3_mass, -t102, t210);
+    com_jacobian[2][11] = mul_add(t79, -t241, t63 * t242) / t217;
+    let t243 = mul_add(t50, -p.a2_q3_mass, t212);
+    com_jacobian[0][11] = mul_add(t38, -t242, t79 * t243) / t217;
+    com_jacobian[1][11] = mul_add(t63, -t243, t38 * t241) / t217;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + p.a2_q2_mass
-        + p.a2_q3_mass
+    p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass
+        + (p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -1559,48 +1737,108 @@ pub fn wheel_loads(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t3 = c_roll * c_pitch;
     let t4 = c_roll * s_pitch;
-    loads[0] = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - s_pitch * p.front_left_point_z * t2)
-                            - (c_pitch * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))))
-        + p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t4))
-                + p.front_left_free_length + h_front_left);
-    loads[1] = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - s_pitch * p.front_right_point_z * t2)
-                            - (c_pitch * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))))
-        + p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t4))
-                + p.front_right_free_length + h_front_right);
-    loads[2] = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - s_pitch * p.rear_left_point_z * t2)
-                            - (c_pitch * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))))
-        + p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t4))
-                + p.rear_left_free_length + h_rear_left);
-    loads[3] = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - s_pitch * p.rear_right_point_z * t2)
-                            - (c_pitch * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))))
-        + p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t4))
-                + p.rear_right_free_length + h_rear_right);
+    loads[0] = mul_add(
+        p.front_left_stiffness,
+        -(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left,
+        p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_left_point_x,
+                                    -t1,
+                                    c_pitch * p.front_left_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.front_right_stiffness,
+        -(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right,
+        p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_right_point_x,
+                                    -t1,
+                                    c_pitch * p.front_right_point_x * t2,
+                                )))),
+    );
+    loads[2] = mul_add(
+        p.rear_left_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left,
+        p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_left_point_x * t2,
+                                )))),
+    );
+    loads[3] = mul_add(
+        p.rear_right_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right,
+        p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_right_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_right_point_x * t2,
+                                )))),
+    );
 }

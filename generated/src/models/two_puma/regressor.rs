@@ -9,12 +9,12 @@
 //   standard_parameters           12 add    16 mul   0 div   0 sin/cos
 //   base_regressor              1024 add  1591 mul   0 div  24 sin/cos
 //   base_parameters               95 add    34 mul   0 div   0 sin/cos
-// Content sha256: f2841a21b618887318b761278ea7ee8533a4cd6ee673468c1a8d491e5c151f86
+// Content sha256: c88956494510a28817a2d65f2aef8033801d0cbdce4eb94d589a052e7cc17758
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
 use super::{BASE_PARAMETERS, CORNERS, DOF, PARAMETERS, Params};
-use crate::math::{sincos, tanh};
+use crate::math::{mul_add, sincos, tanh};
 
 /// The inverse dynamics regressor: `tau = Y π` exactly (`inverse_dynamics` at the same inputs), `y[i][k] = ∂tau_i/∂π_k` with `π` the standard parameters in the order of `PARAMETER_NAMES`: per body its mass, first moment `m c` and inertia about its frame's origin (10), per corner `K`, `K l0` and `C`, per arm joint its armature, viscous damping and Coulomb friction. `standard_parameters` gives `π` of a `Params`.
 #[inline]
@@ -843,32 +843,32 @@ pub fn inverse_dynamics_regressor(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t5 = c_roll * c_pitch;
     let t6 = c_roll * s_pitch;
-    let t7 = c_yaw * c_pitch - s_pitch * t4;
-    let t8 = c_yaw * s_pitch + c_pitch * t4;
-    let t9 = s_yaw * c_pitch + s_pitch * t3;
-    let t10 = s_yaw * s_pitch - c_pitch * t3;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t6;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t5;
-    y[5][6] = w_platform_z * w_platform_z - w_platform_x * w_platform_x;
+    let t7 = mul_add(s_pitch, -t4, c_yaw * c_pitch);
+    let t8 = mul_add(c_pitch, t4, c_yaw * s_pitch);
+    let t9 = mul_add(s_pitch, t3, s_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, -t3, s_yaw * s_pitch);
+    let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t5, roll_dot * s_pitch);
+    y[5][6] = mul_add(w_platform_x, -w_platform_x, w_platform_z * w_platform_z);
     let t11 = w_platform_x * w_platform_z;
     y[5][4] = t11;
     y[5][9] = -t11;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t12 = c_pitch * w_platform_y;
     let t13 = s_pitch * w_platform_y;
     let t14 = c_pitch * p.a1_mount_y;
     let t15 = s_pitch * p.a1_mount_y;
-    let t16 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t17 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t18 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t16 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t17 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t18 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t19 = c_pitch * c_a1_q1;
     let t20 = p.a1_mount_z * c_a1_q1;
     let t21 = c_pitch * s_a1_q1;
     let t22 = p.a1_mount_z * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
     let t23 = w_a1_q1_x * w_a1_q1_x;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let t24 = w_a1_q1_x * w_a1_q1_y;
     y[6][14] = -t24;
     y[6][17] = t24;
@@ -878,50 +878,50 @@ pub fn inverse_dynamics_regressor(
     let t26 = w_a1_q1_x * w_a1_q1_z;
     let t27 = w_a1_q1_y * w_a1_q1_z;
     let t28 = w_a1_q1_z * w_a1_q1_z;
-    let t29 = s_roll * s_a1_q1 - c_a1_q1 * t6;
-    let t30 = s_a1_q1 * t6 + s_roll * c_a1_q1;
+    let t29 = mul_add(c_a1_q1, -t6, s_roll * s_a1_q1);
+    let t30 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t6);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let t31 = s_a1_q1 * c_a1_q2;
     let t32 = s_a1_q1 * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let t33 = w_a1_q2_x * w_a1_q2_z;
     y[7][24] = t33;
     y[7][29] = -t33;
     let t34 = w_a1_q2_z * w_a1_q2_z;
-    y[7][26] = t34 - w_a1_q2_x * w_a1_q2_x;
+    y[7][26] = mul_add(w_a1_q2_x, -w_a1_q2_x, t34);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
     let t35 = w_a1_q2_x * w_a1_q2_y;
     let t36 = w_a1_q2_z * w_a1_q2_y;
     let t37 = w_a1_q2_y * w_a1_q2_y;
-    let t38 = t29 * c_a1_q2 - s_a1_q2 * t5;
-    let t39 = t29 * s_a1_q2 + c_a1_q2 * t5;
+    let t38 = mul_add(s_a1_q2, -t5, t29 * c_a1_q2);
+    let t39 = mul_add(c_a1_q2, t5, t29 * s_a1_q2);
     let t40 = c_a1_q2 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t41 = p.a1_q3_origin_x * c_a1_q3;
     let t42 = p.a1_q3_origin_x * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t43 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t44 = w_a1_q3_x * w_a1_q3_y;
     let t45 = w_a1_q3_z * w_a1_q3_y;
     let t46 = w_a1_q3_y * w_a1_q3_y;
-    let t47 = t38 * c_a1_q3 - t39 * s_a1_q3;
-    let t48 = t38 * s_a1_q3 + t39 * c_a1_q3;
+    let t47 = mul_add(t39, -s_a1_q3, t38 * c_a1_q3);
+    let t48 = mul_add(t39, c_a1_q3, t38 * s_a1_q3);
     let t49 = c_pitch * p.a2_mount_y;
     let t50 = s_pitch * p.a2_mount_y;
-    let t51 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t52 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t53 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t51 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t52 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t53 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t54 = c_pitch * c_a2_q1;
     let t55 = p.a2_mount_z * c_a2_q1;
     let t56 = c_pitch * s_a2_q1;
     let t57 = p.a2_mount_z * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
     let t58 = w_a2_q1_x * w_a2_q1_x;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let t59 = w_a2_q1_x * w_a2_q1_y;
     y[9][44] = -t59;
     y[9][47] = t59;
@@ -931,810 +931,986 @@ pub fn inverse_dynamics_regressor(
     let t61 = w_a2_q1_x * w_a2_q1_z;
     let t62 = w_a2_q1_y * w_a2_q1_z;
     let t63 = w_a2_q1_z * w_a2_q1_z;
-    let t64 = s_roll * s_a2_q1 - c_a2_q1 * t6;
-    let t65 = s_a2_q1 * t6 + s_roll * c_a2_q1;
+    let t64 = mul_add(c_a2_q1, -t6, s_roll * s_a2_q1);
+    let t65 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t6);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let t66 = s_a2_q1 * c_a2_q2;
     let t67 = s_a2_q1 * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let t68 = w_a2_q2_x * w_a2_q2_z;
     y[10][54] = t68;
     y[10][59] = -t68;
     let t69 = w_a2_q2_z * w_a2_q2_z;
-    y[10][56] = t69 - w_a2_q2_x * w_a2_q2_x;
+    y[10][56] = mul_add(w_a2_q2_x, -w_a2_q2_x, t69);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
     let t70 = w_a2_q2_x * w_a2_q2_y;
     let t71 = w_a2_q2_z * w_a2_q2_y;
     let t72 = w_a2_q2_y * w_a2_q2_y;
-    let t73 = t64 * c_a2_q2 - s_a2_q2 * t5;
-    let t74 = t64 * s_a2_q2 + c_a2_q2 * t5;
+    let t73 = mul_add(s_a2_q2, -t5, t64 * c_a2_q2);
+    let t74 = mul_add(c_a2_q2, t5, t64 * s_a2_q2);
     let t75 = c_a2_q2 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t76 = p.a2_q3_origin_x * c_a2_q3;
     let t77 = p.a2_q3_origin_x * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t78 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t79 = w_a2_q3_x * w_a2_q3_y;
     let t80 = w_a2_q3_z * w_a2_q3_y;
     let t81 = w_a2_q3_y * w_a2_q3_y;
-    let t82 = t73 * c_a2_q3 - t74 * s_a2_q3;
-    let t83 = t73 * s_a2_q3 + t74 * c_a2_q3;
-    let t84 = t7 * c_a2_q1 - s_a2_q1 * t2;
-    let t85 = s_a2_q2 * t84 + t8 * c_a2_q2;
-    let t86 = c_a2_q2 * t84 - t8 * s_a2_q2;
-    let t87 = s_a2_q3 * t86 + c_a2_q3 * t85;
-    let t88 = c_a2_q3 * t86 - s_a2_q3 * t85;
-    let t89 = t7 * c_a1_q1 - s_a1_q1 * t2;
-    let t90 = s_a1_q2 * t89 + t8 * c_a1_q2;
-    let t91 = c_a1_q2 * t89 - t8 * s_a1_q2;
-    let t92 = s_a1_q3 * t91 + c_a1_q3 * t90;
-    let t93 = c_a1_q3 * t91 - s_a1_q3 * t90;
-    let t94 = -c_a2_q1 * t2 - t7 * s_a2_q1;
-    let t95 = -c_a1_q1 * t2 - t7 * s_a1_q1;
-    let t96 = t9 * c_a2_q1 + s_a2_q1 * t1;
-    let t97 = s_a2_q2 * t96 + t10 * c_a2_q2;
-    let t98 = c_a2_q2 * t96 - t10 * s_a2_q2;
-    let t99 = s_a2_q3 * t98 + c_a2_q3 * t97;
-    let t100 = c_a2_q3 * t98 - s_a2_q3 * t97;
-    let t101 = t9 * c_a1_q1 + s_a1_q1 * t1;
-    let t102 = s_a1_q2 * t101 + t10 * c_a1_q2;
-    let t103 = c_a1_q2 * t101 - t10 * s_a1_q2;
-    let t104 = s_a1_q3 * t103 + c_a1_q3 * t102;
-    let t105 = c_a1_q3 * t103 - s_a1_q3 * t102;
-    let t106 = c_a2_q1 * t1 - t9 * s_a2_q1;
-    let t107 = c_a1_q1 * t1 - t9 * s_a1_q1;
-    let t108 = -p.a2_mount_y * t6 - s_roll * p.a2_mount_x;
-    let t109 = s_roll * p.a2_mount_z - p.a2_mount_y * t5;
-    let t110 = p.a2_mount_x * t5 + p.a2_mount_z * t6;
-    let t111 = c_a2_q1 * t109 + s_a2_q1 * t110;
-    let t112 = t111 + t65 * p.a2_q2_origin_z;
-    let t113 = s_a2_q2 * t112 + c_a2_q2 * t108;
-    let t114 = c_a2_q2 * t112 - s_a2_q2 * t108;
-    let t115 = t113 - t65 * p.a2_q3_origin_x;
-    let t116 = s_a2_q3 * t114 + c_a2_q3 * t115;
-    let t117 = c_a2_q3 * t114 - s_a2_q3 * t115;
-    let t118 = -p.a1_mount_y * t6 - s_roll * p.a1_mount_x;
-    let t119 = s_roll * p.a1_mount_z - p.a1_mount_y * t5;
-    let t120 = p.a1_mount_x * t5 + p.a1_mount_z * t6;
-    let t121 = c_a1_q1 * t119 + s_a1_q1 * t120;
-    let t122 = t121 + t30 * p.a1_q2_origin_z;
-    let t123 = s_a1_q2 * t122 + c_a1_q2 * t118;
-    let t124 = c_a1_q2 * t122 - s_a1_q2 * t118;
-    let t125 = t123 - t30 * p.a1_q3_origin_x;
-    let t126 = s_a1_q3 * t124 + c_a1_q3 * t125;
-    let t127 = c_a1_q3 * t124 - s_a1_q3 * t125;
-    let t128 = c_a2_q1 * t110 - s_a2_q1 * t109;
-    let t129 = t128 - t64 * p.a2_q2_origin_z;
-    let t130 = t129 + t74 * p.a2_q3_origin_x;
-    let t131 = c_a1_q1 * t120 - s_a1_q1 * t119;
-    let t132 = t131 - t29 * p.a1_q2_origin_z;
-    let t133 = t132 + t39 * p.a1_q3_origin_x;
-    let t134 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t135 = -c_a2_q1 * t50 + s_a2_q1 * t134;
-    let t136 = t135 - p.a2_q2_origin_z * t56;
-    let t137 = s_a2_q2 * t136 + c_a2_q2 * t49;
-    let t138 = c_a2_q2 * t136 - s_a2_q2 * t49;
-    let t139 = t137 + p.a2_q3_origin_x * t56;
-    let t140 = s_a2_q3 * t138 + c_a2_q3 * t139;
-    let t141 = c_a2_q3 * t138 - s_a2_q3 * t139;
-    let t142 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t143 = -c_a1_q1 * t15 + s_a1_q1 * t142;
-    let t144 = t143 - p.a1_q2_origin_z * t21;
-    let t145 = s_a1_q2 * t144 + c_a1_q2 * t14;
-    let t146 = c_a1_q2 * t144 - s_a1_q2 * t14;
-    let t147 = t145 + p.a1_q3_origin_x * t21;
-    let t148 = s_a1_q3 * t146 + c_a1_q3 * t147;
-    let t149 = c_a1_q3 * t146 - s_a1_q3 * t147;
-    let t150 = c_a2_q1 * t134 + s_a2_q1 * t50;
-    let t151 = t150 - p.a2_q2_origin_z * t54;
-    let t152 = s_a2_q2 * t54 + s_pitch * c_a2_q2;
-    let t153 = t151 + p.a2_q3_origin_x * t152;
-    let t154 = c_a2_q2 * t54 - s_pitch * s_a2_q2;
-    let t155 = s_a2_q3 * t154 + c_a2_q3 * t152;
-    let t156 = c_a1_q1 * t142 + s_a1_q1 * t15;
-    let t157 = t156 - p.a1_q2_origin_z * t19;
-    let t158 = s_a1_q2 * t19 + s_pitch * c_a1_q2;
-    let t159 = t157 + p.a1_q3_origin_x * t158;
-    let t160 = c_a1_q2 * t19 - s_pitch * s_a1_q2;
-    let t161 = s_a1_q3 * t160 + c_a1_q3 * t158;
-    let t162 = t55 + c_a2_q1 * p.a2_q2_origin_z;
-    let t163 = s_a2_q2 * t162 - p.a2_mount_x * c_a2_q2;
-    let t164 = c_a2_q2 * t162 + p.a2_mount_x * s_a2_q2;
-    let t165 = t163 - c_a2_q1 * p.a2_q3_origin_x;
-    let t166 = s_a2_q3 * t164 + c_a2_q3 * t165;
-    let t167 = c_a2_q3 * t164 - s_a2_q3 * t165;
-    let t168 = t20 + c_a1_q1 * p.a1_q2_origin_z;
-    let t169 = s_a1_q2 * t168 - p.a1_mount_x * c_a1_q2;
-    let t170 = c_a1_q2 * t168 + p.a1_mount_x * s_a1_q2;
-    let t171 = t169 - c_a1_q1 * p.a1_q3_origin_x;
-    let t172 = s_a1_q3 * t170 + c_a1_q3 * t171;
-    let t173 = c_a1_q3 * t170 - s_a1_q3 * t171;
-    let t174 = -t57 - s_a2_q1 * p.a2_q2_origin_z;
-    let t175 = t174 + p.a2_q3_origin_x * t67;
-    let t176 = s_a2_q3 * t66 + c_a2_q3 * t67;
-    let t177 = -t22 - s_a1_q1 * p.a1_q2_origin_z;
-    let t178 = t177 + p.a1_q3_origin_x * t32;
-    let t179 = s_a1_q3 * t31 + c_a1_q3 * t32;
-    let t180 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t181 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t82 = mul_add(t74, -s_a2_q3, t73 * c_a2_q3);
+    let t83 = mul_add(t74, c_a2_q3, t73 * s_a2_q3);
+    let t84 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
+    let t85 = mul_add(t8, c_a2_q2, s_a2_q2 * t84);
+    let t86 = mul_add(t8, -s_a2_q2, c_a2_q2 * t84);
+    let t87 = mul_add(c_a2_q3, t85, s_a2_q3 * t86);
+    let t88 = mul_add(s_a2_q3, -t85, c_a2_q3 * t86);
+    let t89 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
+    let t90 = mul_add(t8, c_a1_q2, s_a1_q2 * t89);
+    let t91 = mul_add(t8, -s_a1_q2, c_a1_q2 * t89);
+    let t92 = mul_add(c_a1_q3, t90, s_a1_q3 * t91);
+    let t93 = mul_add(s_a1_q3, -t90, c_a1_q3 * t91);
+    let t94 = mul_add(t7, -s_a2_q1, -c_a2_q1 * t2);
+    let t95 = mul_add(t7, -s_a1_q1, -c_a1_q1 * t2);
+    let t96 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
+    let t97 = mul_add(t10, c_a2_q2, s_a2_q2 * t96);
+    let t98 = mul_add(t10, -s_a2_q2, c_a2_q2 * t96);
+    let t99 = mul_add(c_a2_q3, t97, s_a2_q3 * t98);
+    let t100 = mul_add(s_a2_q3, -t97, c_a2_q3 * t98);
+    let t101 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
+    let t102 = mul_add(t10, c_a1_q2, s_a1_q2 * t101);
+    let t103 = mul_add(t10, -s_a1_q2, c_a1_q2 * t101);
+    let t104 = mul_add(c_a1_q3, t102, s_a1_q3 * t103);
+    let t105 = mul_add(s_a1_q3, -t102, c_a1_q3 * t103);
+    let t106 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
+    let t107 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
+    let t108 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t6);
+    let t109 = mul_add(p.a2_mount_y, -t5, s_roll * p.a2_mount_z);
+    let t110 = mul_add(p.a2_mount_z, t6, p.a2_mount_x * t5);
+    let t111 = mul_add(s_a2_q1, t110, c_a2_q1 * t109);
+    let t112 = mul_add(t65, p.a2_q2_origin_z, t111);
+    let t113 = mul_add(c_a2_q2, t108, s_a2_q2 * t112);
+    let t114 = mul_add(s_a2_q2, -t108, c_a2_q2 * t112);
+    let t115 = mul_add(t65, -p.a2_q3_origin_x, t113);
+    let t116 = mul_add(c_a2_q3, t115, s_a2_q3 * t114);
+    let t117 = mul_add(s_a2_q3, -t115, c_a2_q3 * t114);
+    let t118 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t6);
+    let t119 = mul_add(p.a1_mount_y, -t5, s_roll * p.a1_mount_z);
+    let t120 = mul_add(p.a1_mount_z, t6, p.a1_mount_x * t5);
+    let t121 = mul_add(s_a1_q1, t120, c_a1_q1 * t119);
+    let t122 = mul_add(t30, p.a1_q2_origin_z, t121);
+    let t123 = mul_add(c_a1_q2, t118, s_a1_q2 * t122);
+    let t124 = mul_add(s_a1_q2, -t118, c_a1_q2 * t122);
+    let t125 = mul_add(t30, -p.a1_q3_origin_x, t123);
+    let t126 = mul_add(c_a1_q3, t125, s_a1_q3 * t124);
+    let t127 = mul_add(s_a1_q3, -t125, c_a1_q3 * t124);
+    let t128 = mul_add(s_a2_q1, -t109, c_a2_q1 * t110);
+    let t129 = mul_add(t64, -p.a2_q2_origin_z, t128);
+    let t130 = mul_add(t74, p.a2_q3_origin_x, t129);
+    let t131 = mul_add(s_a1_q1, -t119, c_a1_q1 * t120);
+    let t132 = mul_add(t29, -p.a1_q2_origin_z, t131);
+    let t133 = mul_add(t39, p.a1_q3_origin_x, t132);
+    let t134 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
+    let t135 = mul_add(s_a2_q1, t134, -c_a2_q1 * t50);
+    let t136 = mul_add(p.a2_q2_origin_z, -t56, t135);
+    let t137 = mul_add(c_a2_q2, t49, s_a2_q2 * t136);
+    let t138 = mul_add(s_a2_q2, -t49, c_a2_q2 * t136);
+    let t139 = mul_add(p.a2_q3_origin_x, t56, t137);
+    let t140 = mul_add(c_a2_q3, t139, s_a2_q3 * t138);
+    let t141 = mul_add(s_a2_q3, -t139, c_a2_q3 * t138);
+    let t142 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
+    let t143 = mul_add(s_a1_q1, t142, -c_a1_q1 * t15);
+    let t144 = mul_add(p.a1_q2_origin_z, -t21, t143);
+    let t145 = mul_add(c_a1_q2, t14, s_a1_q2 * t144);
+    let t146 = mul_add(s_a1_q2, -t14, c_a1_q2 * t144);
+    let t147 = mul_add(p.a1_q3_origin_x, t21, t145);
+    let t148 = mul_add(c_a1_q3, t147, s_a1_q3 * t146);
+    let t149 = mul_add(s_a1_q3, -t147, c_a1_q3 * t146);
+    let t150 = mul_add(s_a2_q1, t50, c_a2_q1 * t134);
+    let t151 = mul_add(p.a2_q2_origin_z, -t54, t150);
+    let t152 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t54);
+    let t153 = mul_add(p.a2_q3_origin_x, t152, t151);
+    let t154 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t54);
+    let t155 = mul_add(c_a2_q3, t152, s_a2_q3 * t154);
+    let t156 = mul_add(s_a1_q1, t15, c_a1_q1 * t142);
+    let t157 = mul_add(p.a1_q2_origin_z, -t19, t156);
+    let t158 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t19);
+    let t159 = mul_add(p.a1_q3_origin_x, t158, t157);
+    let t160 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t19);
+    let t161 = mul_add(c_a1_q3, t158, s_a1_q3 * t160);
+    let t162 = mul_add(c_a2_q1, p.a2_q2_origin_z, t55);
+    let t163 = mul_add(p.a2_mount_x, -c_a2_q2, s_a2_q2 * t162);
+    let t164 = mul_add(p.a2_mount_x, s_a2_q2, c_a2_q2 * t162);
+    let t165 = mul_add(c_a2_q1, -p.a2_q3_origin_x, t163);
+    let t166 = mul_add(c_a2_q3, t165, s_a2_q3 * t164);
+    let t167 = mul_add(s_a2_q3, -t165, c_a2_q3 * t164);
+    let t168 = mul_add(c_a1_q1, p.a1_q2_origin_z, t20);
+    let t169 = mul_add(p.a1_mount_x, -c_a1_q2, s_a1_q2 * t168);
+    let t170 = mul_add(p.a1_mount_x, s_a1_q2, c_a1_q2 * t168);
+    let t171 = mul_add(c_a1_q1, -p.a1_q3_origin_x, t169);
+    let t172 = mul_add(c_a1_q3, t171, s_a1_q3 * t170);
+    let t173 = mul_add(s_a1_q3, -t171, c_a1_q3 * t170);
+    let t174 = mul_add(s_a2_q1, -p.a2_q2_origin_z, -t57);
+    let t175 = mul_add(p.a2_q3_origin_x, t67, t174);
+    let t176 = mul_add(c_a2_q3, t67, s_a2_q3 * t66);
+    let t177 = mul_add(s_a1_q1, -p.a1_q2_origin_z, -t22);
+    let t178 = mul_add(p.a1_q3_origin_x, t32, t177);
+    let t179 = mul_add(c_a1_q3, t32, s_a1_q3 * t31);
+    let t180 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
+    let t181 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
     let t182 = -p.gravity_z + z_ddot;
-    let t183 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t184 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t185 = -s_roll * t0 + c_roll * yaw_ddot;
-    let t186 = c_roll * t184 + s_roll * t182;
+    let t183 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t184 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t185 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t186 = mul_add(s_roll, t182, c_roll * t184);
     y[4][1] = s_pitch * t186;
     y[4][3] = -c_pitch * t186;
-    let t187 = c_roll * t182 - s_roll * t184;
-    let t188 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t185);
-    y[4][4] = c_pitch * t188 - w_platform_x * t13;
-    y[5][5] = t188 + w_platform_z * w_platform_y;
-    let t189 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t185);
-    y[4][6] = w_platform_x * t12 + s_pitch * t188 + c_pitch * t189 - w_platform_z * t13;
-    y[4][9] = w_platform_z * t12 + s_pitch * t189;
-    y[5][8] = t189 - w_platform_x * w_platform_y;
-    let t190 = c_pitch * t183 - s_pitch * t187;
-    y[3][3] = s_roll * t190 + t186 * t6;
+    let t187 = mul_add(s_roll, -t184, c_roll * t182);
+    let t188 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t185, c_pitch * roll_ddot));
+    y[4][4] = mul_add(w_platform_x, -t13, c_pitch * t188);
+    y[5][5] = mul_add(w_platform_z, w_platform_y, t188);
+    let t189 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t185, s_pitch * roll_ddot));
+    y[4][6] = mul_add(
+        w_platform_z,
+        -t13,
+        mul_add(c_pitch, t189, mul_add(s_pitch, t188, w_platform_x * t12)),
+    );
+    y[4][9] = mul_add(s_pitch, t189, w_platform_z * t12);
+    y[5][8] = mul_add(w_platform_x, -w_platform_y, t189);
+    let t190 = mul_add(s_pitch, -t187, c_pitch * t183);
+    y[3][3] = mul_add(t186, t6, s_roll * t190);
     y[5][3] = t190;
-    let t191 = s_pitch * t183 + c_pitch * t187;
-    y[0][0] = t8 * t191 + t7 * t190 - t186 * t2;
-    y[1][0] = t10 * t191 + t186 * t1 + t9 * t190;
-    y[2][0] = t191 * t5 + s_roll * t186 - t190 * t6;
-    y[3][1] = t186 * t5 - s_roll * t191;
-    y[3][2] = -t190 * t5 - t191 * t6;
-    y[4][2] = c_pitch * t191 - s_pitch * t190;
+    let t191 = mul_add(c_pitch, t187, s_pitch * t183);
+    y[0][0] = mul_add(t186, -t2, mul_add(t7, t190, t8 * t191));
+    y[1][0] = mul_add(t9, t190, mul_add(t186, t1, t10 * t191));
+    y[2][0] = mul_add(t190, -t6, mul_add(s_roll, t186, t191 * t5));
+    y[3][1] = mul_add(s_roll, -t191, t186 * t5);
+    y[3][2] = mul_add(t191, -t6, -t190 * t5);
+    y[4][2] = mul_add(s_pitch, -t190, c_pitch * t191);
     y[5][1] = -t191;
-    let t192 = (c_roll * t0 + s_roll * yaw_ddot) + pitch_ddot;
+    let t192 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
     y[5][7] = t192;
-    let t193 = (w_platform_y * t18 - w_platform_z * t17)
-        + (t190 + (p.a1_mount_z * t192 - p.a1_mount_y * t189));
-    let t194 = (w_platform_z * t16 - w_platform_x * t18)
-        + (t186 + (p.a1_mount_x * t189 - p.a1_mount_z * t188));
-    let t195 = (w_platform_x * t17 - w_platform_y * t16)
-        + (t191 + (p.a1_mount_y * t188 - p.a1_mount_x * t192));
-    let t196 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t188 + s_a1_q1 * t192);
-    y[5][14] = c_a1_q1 * t26 + s_a1_q1 * t196;
+    let t193 = mul_add(w_platform_z, -t17, w_platform_y * t18)
+        + (t190 + mul_add(p.a1_mount_y, -t189, p.a1_mount_z * t192));
+    let t194 = mul_add(w_platform_x, -t18, w_platform_z * t16)
+        + (t186 + mul_add(p.a1_mount_z, -t188, p.a1_mount_x * t189));
+    let t195 = mul_add(w_platform_y, -t16, w_platform_x * t17)
+        + (t191 + mul_add(p.a1_mount_x, -t192, p.a1_mount_y * t188));
+    let t196 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t192, c_a1_q1 * t188));
+    y[5][14] = mul_add(s_a1_q1, t196, c_a1_q1 * t26);
     y[6][16] = t196 - t27;
-    let t197 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t192 - s_a1_q1 * t188);
-    y[5][15] = c_a1_q1 * t27 + c_a1_q1 * t196 + s_a1_q1 * t197 - s_a1_q1 * t26;
-    y[5][17] = c_a1_q1 * t197 - s_a1_q1 * t27;
+    let t197 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t188, c_a1_q1 * t192));
+    y[5][15] = mul_add(
+        s_a1_q1,
+        -t26,
+        mul_add(s_a1_q1, t197, mul_add(c_a1_q1, t196, c_a1_q1 * t27)),
+    );
+    y[5][17] = mul_add(s_a1_q1, -t27, c_a1_q1 * t197);
     y[6][18] = t197 + t26;
-    let t198 = c_a1_q1 * t193 + s_a1_q1 * t194;
+    let t198 = mul_add(s_a1_q1, t194, c_a1_q1 * t193);
     y[6][12] = -t198;
-    let t199 = c_a1_q1 * t194 - s_a1_q1 * t193;
-    y[0][10] = t8 * t195 + t95 * t199 + t89 * t198;
-    y[1][10] = t10 * t195 + t107 * t199 + t101 * t198;
-    y[2][10] = t195 * t5 + t30 * t199 + t29 * t198;
-    y[3][10] = t118 * t195 + t131 * t199 + t121 * t198;
-    y[4][10] = t195 * t14 + t156 * t199 + t143 * t198;
-    y[5][10] = t198 * t20 - p.a1_mount_x * t195 - t199 * t22;
+    let t199 = mul_add(s_a1_q1, -t193, c_a1_q1 * t194);
+    y[0][10] = mul_add(t89, t198, mul_add(t95, t199, t8 * t195));
+    y[1][10] = mul_add(t101, t198, mul_add(t107, t199, t10 * t195));
+    y[2][10] = mul_add(t29, t198, mul_add(t30, t199, t195 * t5));
+    y[3][10] = mul_add(t121, t198, mul_add(t131, t199, t118 * t195));
+    y[4][10] = mul_add(t143, t198, mul_add(t156, t199, t195 * t14));
+    y[5][10] = mul_add(t199, -t22, mul_add(p.a1_mount_x, -t195, t198 * t20));
     y[6][11] = t199;
     let t200 = t189 + a1_q1_ddot;
     y[6][19] = t200;
-    let t201 = p.a1_q2_origin_z * t26 + (t198 + p.a1_q2_origin_z * t197);
-    let t202 = p.a1_q2_origin_z * t27 + (t199 - p.a1_q2_origin_z * t196);
+    let t201 = mul_add(p.a1_q2_origin_z, t26, mul_add(p.a1_q2_origin_z, t197, t198));
+    let t202 = mul_add(p.a1_q2_origin_z, t27, mul_add(p.a1_q2_origin_z, -t196, t199));
     y[6][21] = c_a1_q2 * t202;
     y[6][23] = s_a1_q2 * t202;
-    let t203 = (-p.a1_q2_origin_z * t25 - p.a1_q2_origin_z * t23) + t195;
-    let t204 = -a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t196 - s_a1_q2 * t200);
-    y[6][24] = -c_a1_q2 * t35 - s_a1_q2 * t204;
+    let t203 = mul_add(p.a1_q2_origin_z, -t23, -p.a1_q2_origin_z * t25) + t195;
+    let t204 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t200, c_a1_q2 * t196));
+    y[6][24] = mul_add(s_a1_q2, -t204, -c_a1_q2 * t35);
     y[7][25] = t204 + t36;
-    let t205 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t196 + c_a1_q2 * t200);
-    y[6][26] = c_a1_q2 * t204 - s_a1_q2 * t35 - c_a1_q2 * t36 - s_a1_q2 * t205;
-    y[6][29] = c_a1_q2 * t205 - s_a1_q2 * t36;
+    let t205 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t200, s_a1_q2 * t196));
+    y[6][26] = mul_add(
+        s_a1_q2,
+        -t205,
+        mul_add(c_a1_q2, -t36, mul_add(s_a1_q2, -t35, c_a1_q2 * t204)),
+    );
+    y[6][29] = mul_add(s_a1_q2, -t36, c_a1_q2 * t205);
     y[7][28] = t205 - t35;
-    let t206 = c_a1_q2 * t201 - s_a1_q2 * t203;
+    let t206 = mul_add(s_a1_q2, -t203, c_a1_q2 * t201);
     y[7][23] = t206;
-    let t207 = s_a1_q2 * t201 + c_a1_q2 * t203;
-    y[0][20] = t90 * t207 + t95 * t202 + t91 * t206;
-    y[1][20] = t102 * t207 + t107 * t202 + t103 * t206;
-    y[2][20] = t39 * t207 + t30 * t202 + t38 * t206;
-    y[3][20] = t123 * t207 + t132 * t202 + t124 * t206;
-    y[4][20] = t145 * t207 + t157 * t202 + t146 * t206;
-    y[5][20] = t169 * t207 + t177 * t202 + t170 * t206;
-    y[6][22] = -c_a1_q2 * t206 - s_a1_q2 * t207;
+    let t207 = mul_add(c_a1_q2, t203, s_a1_q2 * t201);
+    y[0][20] = mul_add(t91, t206, mul_add(t95, t202, t90 * t207));
+    y[1][20] = mul_add(t103, t206, mul_add(t107, t202, t102 * t207));
+    y[2][20] = mul_add(t38, t206, mul_add(t30, t202, t39 * t207));
+    y[3][20] = mul_add(t124, t206, mul_add(t132, t202, t123 * t207));
+    y[4][20] = mul_add(t146, t206, mul_add(t157, t202, t145 * t207));
+    y[5][20] = mul_add(t170, t206, mul_add(t177, t202, t169 * t207));
+    y[6][22] = mul_add(s_a1_q2, -t207, -c_a1_q2 * t206);
     y[7][21] = -t207;
     let t208 = t197 + a1_q2_ddot;
     y[7][27] = t208;
-    let t209 = (-p.a1_q3_origin_x * t34 - p.a1_q3_origin_x * t37) + t206;
-    let t210 = p.a1_q3_origin_x * t35 + (t202 + p.a1_q3_origin_x * t205);
+    let t209 = mul_add(p.a1_q3_origin_x, -t37, -p.a1_q3_origin_x * t34) + t206;
+    let t210 = mul_add(p.a1_q3_origin_x, t35, mul_add(p.a1_q3_origin_x, t205, t202));
     y[6][30] = t210 * t40;
-    let t211 = p.a1_q3_origin_x * t33 + (t207 - p.a1_q3_origin_x * t208);
-    let t212 = -a1_q3_dot * w_a1_q3_z + (c_a1_q3 * t204 - s_a1_q3 * t205);
-    let t213 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t204 + c_a1_q3 * t205);
-    let t214 = c_a1_q3 * t209 - s_a1_q3 * t211;
+    let t211 = mul_add(p.a1_q3_origin_x, t33, mul_add(p.a1_q3_origin_x, -t208, t207));
+    let t212 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t205, c_a1_q3 * t204));
+    let t213 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t205, s_a1_q3 * t204));
+    let t214 = mul_add(s_a1_q3, -t211, c_a1_q3 * t209);
     y[8][33] = t214;
-    let t215 = s_a1_q3 * t209 + c_a1_q3 * t211;
-    y[0][30] = t92 * t215 + t95 * t210 + t93 * t214;
-    y[1][30] = t104 * t215 + t107 * t210 + t105 * t214;
-    y[2][30] = t48 * t215 + t30 * t210 + t47 * t214;
-    y[3][30] = t126 * t215 + t133 * t210 + t127 * t214;
-    y[4][30] = t148 * t215 + t159 * t210 + t149 * t214;
-    y[5][30] = t172 * t215 + t178 * t210 + t173 * t214;
-    y[7][30] = t214 * t42 - t215 * t41;
+    let t215 = mul_add(c_a1_q3, t211, s_a1_q3 * t209);
+    y[0][30] = mul_add(t93, t214, mul_add(t95, t210, t92 * t215));
+    y[1][30] = mul_add(t105, t214, mul_add(t107, t210, t104 * t215));
+    y[2][30] = mul_add(t47, t214, mul_add(t30, t210, t48 * t215));
+    y[3][30] = mul_add(t127, t214, mul_add(t133, t210, t126 * t215));
+    y[4][30] = mul_add(t149, t214, mul_add(t159, t210, t148 * t215));
+    y[5][30] = mul_add(t173, t214, mul_add(t178, t210, t172 * t215));
+    y[7][30] = mul_add(t215, -t41, t214 * t42);
     y[8][31] = -t215;
     let t216 = t208 + a1_q3_ddot;
     y[7][37] = t216;
     y[8][37] = t216;
-    let t217 = (w_platform_y * t53 - w_platform_z * t52)
-        + (t190 + (p.a2_mount_z * t192 - p.a2_mount_y * t189));
-    let t218 = (w_platform_z * t51 - w_platform_x * t53)
-        + (t186 + (p.a2_mount_x * t189 - p.a2_mount_z * t188));
-    let t219 = (w_platform_x * t52 - w_platform_y * t51)
-        + (t191 + (p.a2_mount_y * t188 - p.a2_mount_x * t192));
-    let t220 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t188 + s_a2_q1 * t192);
-    y[5][44] = c_a2_q1 * t61 + s_a2_q1 * t220;
+    let t217 = mul_add(w_platform_z, -t52, w_platform_y * t53)
+        + (t190 + mul_add(p.a2_mount_y, -t189, p.a2_mount_z * t192));
+    let t218 = mul_add(w_platform_x, -t53, w_platform_z * t51)
+        + (t186 + mul_add(p.a2_mount_z, -t188, p.a2_mount_x * t189));
+    let t219 = mul_add(w_platform_y, -t51, w_platform_x * t52)
+        + (t191 + mul_add(p.a2_mount_x, -t192, p.a2_mount_y * t188));
+    let t220 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t192, c_a2_q1 * t188));
+    y[5][44] = mul_add(s_a2_q1, t220, c_a2_q1 * t61);
     y[9][46] = t220 - t62;
-    let t221 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t192 - s_a2_q1 * t188);
-    y[5][45] = c_a2_q1 * t62 + c_a2_q1 * t220 + s_a2_q1 * t221 - s_a2_q1 * t61;
-    y[5][47] = c_a2_q1 * t221 - s_a2_q1 * t62;
+    let t221 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t188, c_a2_q1 * t192));
+    y[5][45] = mul_add(
+        s_a2_q1,
+        -t61,
+        mul_add(s_a2_q1, t221, mul_add(c_a2_q1, t220, c_a2_q1 * t62)),
+    );
+    y[5][47] = mul_add(s_a2_q1, -t62, c_a2_q1 * t221);
     y[9][48] = t221 + t61;
-    let t222 = c_a2_q1 * t217 + s_a2_q1 * t218;
+    let t222 = mul_add(s_a2_q1, t218, c_a2_q1 * t217);
     y[9][42] = -t222;
-    let t223 = c_a2_q1 * t218 - s_a2_q1 * t217;
-    y[0][40] = t8 * t219 + t94 * t223 + t84 * t222;
-    y[1][40] = t10 * t219 + t106 * t223 + t96 * t222;
-    y[2][40] = t219 * t5 + t65 * t223 + t64 * t222;
-    y[3][40] = t108 * t219 + t128 * t223 + t111 * t222;
-    y[4][40] = t219 * t49 + t150 * t223 + t135 * t222;
-    y[5][40] = t222 * t55 - p.a2_mount_x * t219 - t223 * t57;
+    let t223 = mul_add(s_a2_q1, -t217, c_a2_q1 * t218);
+    y[0][40] = mul_add(t84, t222, mul_add(t94, t223, t8 * t219));
+    y[1][40] = mul_add(t96, t222, mul_add(t106, t223, t10 * t219));
+    y[2][40] = mul_add(t64, t222, mul_add(t65, t223, t219 * t5));
+    y[3][40] = mul_add(t111, t222, mul_add(t128, t223, t108 * t219));
+    y[4][40] = mul_add(t135, t222, mul_add(t150, t223, t219 * t49));
+    y[5][40] = mul_add(t223, -t57, mul_add(p.a2_mount_x, -t219, t222 * t55));
     y[9][41] = t223;
     let t224 = t189 + a2_q1_ddot;
     y[9][49] = t224;
-    let t225 = p.a2_q2_origin_z * t61 + (t222 + p.a2_q2_origin_z * t221);
-    let t226 = p.a2_q2_origin_z * t62 + (t223 - p.a2_q2_origin_z * t220);
+    let t225 = mul_add(p.a2_q2_origin_z, t61, mul_add(p.a2_q2_origin_z, t221, t222));
+    let t226 = mul_add(p.a2_q2_origin_z, t62, mul_add(p.a2_q2_origin_z, -t220, t223));
     y[9][51] = c_a2_q2 * t226;
     y[9][53] = s_a2_q2 * t226;
-    let t227 = (-p.a2_q2_origin_z * t60 - p.a2_q2_origin_z * t58) + t219;
-    let t228 = -a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t220 - s_a2_q2 * t224);
-    y[9][54] = -c_a2_q2 * t70 - s_a2_q2 * t228;
+    let t227 = mul_add(p.a2_q2_origin_z, -t58, -p.a2_q2_origin_z * t60) + t219;
+    let t228 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t224, c_a2_q2 * t220));
+    y[9][54] = mul_add(s_a2_q2, -t228, -c_a2_q2 * t70);
     y[10][55] = t228 + t71;
-    let t229 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t220 + c_a2_q2 * t224);
-    y[9][56] = c_a2_q2 * t228 - s_a2_q2 * t70 - c_a2_q2 * t71 - s_a2_q2 * t229;
-    y[9][59] = c_a2_q2 * t229 - s_a2_q2 * t71;
+    let t229 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t224, s_a2_q2 * t220));
+    y[9][56] = mul_add(
+        s_a2_q2,
+        -t229,
+        mul_add(c_a2_q2, -t71, mul_add(s_a2_q2, -t70, c_a2_q2 * t228)),
+    );
+    y[9][59] = mul_add(s_a2_q2, -t71, c_a2_q2 * t229);
     y[10][58] = t229 - t70;
-    let t230 = c_a2_q2 * t225 - s_a2_q2 * t227;
+    let t230 = mul_add(s_a2_q2, -t227, c_a2_q2 * t225);
     y[10][53] = t230;
-    let t231 = s_a2_q2 * t225 + c_a2_q2 * t227;
-    y[0][50] = t85 * t231 + t94 * t226 + t86 * t230;
-    y[1][50] = t97 * t231 + t106 * t226 + t98 * t230;
-    y[2][50] = t74 * t231 + t65 * t226 + t73 * t230;
-    y[3][50] = t113 * t231 + t129 * t226 + t114 * t230;
-    y[4][50] = t137 * t231 + t151 * t226 + t138 * t230;
-    y[5][50] = t163 * t231 + t174 * t226 + t164 * t230;
-    y[9][52] = -c_a2_q2 * t230 - s_a2_q2 * t231;
+    let t231 = mul_add(c_a2_q2, t227, s_a2_q2 * t225);
+    y[0][50] = mul_add(t86, t230, mul_add(t94, t226, t85 * t231));
+    y[1][50] = mul_add(t98, t230, mul_add(t106, t226, t97 * t231));
+    y[2][50] = mul_add(t73, t230, mul_add(t65, t226, t74 * t231));
+    y[3][50] = mul_add(t114, t230, mul_add(t129, t226, t113 * t231));
+    y[4][50] = mul_add(t138, t230, mul_add(t151, t226, t137 * t231));
+    y[5][50] = mul_add(t164, t230, mul_add(t174, t226, t163 * t231));
+    y[9][52] = mul_add(s_a2_q2, -t231, -c_a2_q2 * t230);
     y[10][51] = -t231;
     let t232 = t221 + a2_q2_ddot;
     y[10][57] = t232;
-    let t233 = (-p.a2_q3_origin_x * t69 - p.a2_q3_origin_x * t72) + t230;
-    let t234 = p.a2_q3_origin_x * t70 + (t226 + p.a2_q3_origin_x * t229);
+    let t233 = mul_add(p.a2_q3_origin_x, -t72, -p.a2_q3_origin_x * t69) + t230;
+    let t234 = mul_add(p.a2_q3_origin_x, t70, mul_add(p.a2_q3_origin_x, t229, t226));
     y[9][60] = t234 * t75;
-    let t235 = p.a2_q3_origin_x * t68 + (t231 - p.a2_q3_origin_x * t232);
-    let t236 = -a2_q3_dot * w_a2_q3_z + (c_a2_q3 * t228 - s_a2_q3 * t229);
-    let t237 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t228 + c_a2_q3 * t229);
-    let t238 = c_a2_q3 * t233 - s_a2_q3 * t235;
+    let t235 = mul_add(p.a2_q3_origin_x, t68, mul_add(p.a2_q3_origin_x, -t232, t231));
+    let t236 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t229, c_a2_q3 * t228));
+    let t237 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t229, s_a2_q3 * t228));
+    let t238 = mul_add(s_a2_q3, -t235, c_a2_q3 * t233);
     y[11][63] = t238;
-    let t239 = s_a2_q3 * t233 + c_a2_q3 * t235;
-    y[0][60] = t87 * t239 + t94 * t234 + t88 * t238;
-    y[1][60] = t99 * t239 + t106 * t234 + t100 * t238;
-    y[2][60] = t83 * t239 + t65 * t234 + t82 * t238;
-    y[3][60] = t116 * t239 + t130 * t234 + t117 * t238;
-    y[4][60] = t140 * t239 + t153 * t234 + t141 * t238;
-    y[5][60] = t166 * t239 + t175 * t234 + t167 * t238;
-    y[10][60] = t238 * t77 - t239 * t76;
+    let t239 = mul_add(c_a2_q3, t235, s_a2_q3 * t233);
+    y[0][60] = mul_add(t88, t238, mul_add(t94, t234, t87 * t239));
+    y[1][60] = mul_add(t100, t238, mul_add(t106, t234, t99 * t239));
+    y[2][60] = mul_add(t82, t238, mul_add(t65, t234, t83 * t239));
+    y[3][60] = mul_add(t117, t238, mul_add(t130, t234, t116 * t239));
+    y[4][60] = mul_add(t141, t238, mul_add(t153, t234, t140 * t239));
+    y[5][60] = mul_add(t167, t238, mul_add(t175, t234, t166 * t239));
+    y[10][60] = mul_add(t239, -t76, t238 * t77);
     y[11][61] = -t239;
     let t240 = t232 + a2_q3_ddot;
     y[10][67] = t240;
     y[11][67] = t240;
-    let t241 = -p.rear_right_point_x * t5 - p.rear_right_point_z * t6;
+    let t241 = mul_add(p.rear_right_point_z, -t6, -p.rear_right_point_x * t5);
     y[5][80] = -t241;
-    let t242 = -p.rear_left_point_x * t5 - p.rear_left_point_z * t6;
+    let t242 = mul_add(p.rear_left_point_z, -t6, -p.rear_left_point_x * t5);
     y[5][77] = -t242;
-    let t243 = -p.front_right_point_x * t5 - p.front_right_point_z * t6;
+    let t243 = mul_add(p.front_right_point_z, -t6, -p.front_right_point_x * t5);
     y[5][74] = -t243;
-    let t244 = -p.front_left_point_x * t5 - p.front_left_point_z * t6;
+    let t244 = mul_add(p.front_left_point_z, -t6, -p.front_left_point_x * t5);
     y[5][71] = -t244;
-    let t245 = c_a2_q3 * t154 - s_a2_q3 * t152;
-    let t246 = c_a1_q3 * t160 - s_a1_q3 * t158;
-    let t247 = c_a2_q3 * t66 - s_a2_q3 * t67;
-    let t248 = c_a1_q3 * t31 - s_a1_q3 * t32;
-    let t249 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
-    y[6][34] = t212 * t249 - t180 * t44;
-    y[6][36] = t249 * t44 + t180 * t212 + t213 * t249 - t180 * t45;
-    y[6][39] = t249 * t45 + t180 * t213;
-    let t250 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
-    y[9][64] = t236 * t250 - t181 * t79;
-    y[9][66] = t250 * t79 + t181 * t236 + t237 * t250 - t181 * t80;
-    y[9][69] = t250 * t80 + t181 * t237;
-    let t251 = w_a2_q3_y * t88 - w_a2_q3_x * t94;
-    let t252 = w_a2_q3_x * t87 - w_a2_q3_z * t88;
-    y[0][61] = w_a2_q3_z * t252 + t94 * t237 - w_a2_q3_y * t251 - t87 * t240;
-    let t253 = w_a2_q3_z * t94 - w_a2_q3_y * t87;
-    y[0][62] = w_a2_q3_x * t251 + t87 * t236 - w_a2_q3_z * t253 - t88 * t237;
-    y[0][63] = w_a2_q3_y * t253 + t88 * t240 - w_a2_q3_x * t252 - t94 * t236;
-    let t254 = w_a2_q2_y * t86 - w_a2_q2_x * t94;
-    let t255 = w_a2_q2_x * t85 - w_a2_q2_z * t86;
-    y[0][51] = w_a2_q2_z * t255 + t94 * t229 - w_a2_q2_y * t254 - t85 * t232;
-    let t256 = w_a2_q2_z * t94 - w_a2_q2_y * t85;
-    y[0][52] = w_a2_q2_x * t254 + t85 * t228 - w_a2_q2_z * t256 - t86 * t229;
-    y[0][53] = w_a2_q2_y * t256 + t86 * t232 - w_a2_q2_x * t255 - t94 * t228;
-    let t257 = w_a2_q1_y * t84 - w_a2_q1_x * t94;
-    let t258 = t8 * w_a2_q1_x - w_a2_q1_z * t84;
-    y[0][41] = w_a2_q1_z * t258 + t94 * t224 - w_a2_q1_y * t257 - t8 * t221;
-    let t259 = w_a2_q1_z * t94 - t8 * w_a2_q1_y;
-    y[0][42] = w_a2_q1_x * t257 + t8 * t220 - w_a2_q1_z * t259 - t84 * t224;
-    y[0][43] = w_a2_q1_y * t259 + t84 * t221 - w_a2_q1_x * t258 - t94 * t220;
-    let t260 = w_a1_q3_y * t93 - w_a1_q3_x * t95;
-    let t261 = w_a1_q3_x * t92 - w_a1_q3_z * t93;
-    y[0][31] = w_a1_q3_z * t261 + t95 * t213 - w_a1_q3_y * t260 - t92 * t216;
-    let t262 = w_a1_q3_z * t95 - w_a1_q3_y * t92;
-    y[0][32] = w_a1_q3_x * t260 + t92 * t212 - w_a1_q3_z * t262 - t93 * t213;
-    y[0][33] = w_a1_q3_y * t262 + t93 * t216 - w_a1_q3_x * t261 - t95 * t212;
-    let t263 = w_a1_q2_y * t91 - w_a1_q2_x * t95;
-    let t264 = w_a1_q2_x * t90 - w_a1_q2_z * t91;
-    y[0][21] = w_a1_q2_z * t264 + t95 * t205 - w_a1_q2_y * t263 - t90 * t208;
-    let t265 = w_a1_q2_z * t95 - w_a1_q2_y * t90;
-    y[0][22] = w_a1_q2_x * t263 + t90 * t204 - w_a1_q2_z * t265 - t91 * t205;
-    y[0][23] = w_a1_q2_y * t265 + t91 * t208 - w_a1_q2_x * t264 - t95 * t204;
-    let t266 = w_a1_q1_y * t89 - w_a1_q1_x * t95;
-    let t267 = t8 * w_a1_q1_x - w_a1_q1_z * t89;
-    y[0][11] = w_a1_q1_z * t267 + t95 * t200 - w_a1_q1_y * t266 - t8 * t197;
-    let t268 = w_a1_q1_z * t95 - t8 * w_a1_q1_y;
-    y[0][12] = w_a1_q1_x * t266 + t8 * t196 - w_a1_q1_z * t268 - t89 * t200;
-    y[0][13] = w_a1_q1_y * t268 + t89 * t197 - w_a1_q1_x * t267 - t95 * t196;
-    let t269 = w_platform_x * t2 + t7 * w_platform_y;
-    let t270 = t8 * w_platform_x - t7 * w_platform_z;
-    y[0][1] = w_platform_z * t270 - w_platform_y * t269 - t8 * t192 - t189 * t2;
-    let t271 = -t8 * w_platform_y - w_platform_z * t2;
-    y[0][2] = w_platform_x * t269 + t8 * t188 - w_platform_z * t271 - t7 * t189;
-    y[0][3] = w_platform_y * t271 + t188 * t2 + t7 * t192 - w_platform_x * t270;
-    let t272 = w_a2_q3_y * t100 - w_a2_q3_x * t106;
-    let t273 = w_a2_q3_x * t99 - w_a2_q3_z * t100;
-    y[1][61] = w_a2_q3_z * t273 + t106 * t237 - w_a2_q3_y * t272 - t99 * t240;
-    let t274 = w_a2_q3_z * t106 - w_a2_q3_y * t99;
-    y[1][62] = w_a2_q3_x * t272 + t99 * t236 - w_a2_q3_z * t274 - t100 * t237;
-    y[1][63] = w_a2_q3_y * t274 + t100 * t240 - w_a2_q3_x * t273 - t106 * t236;
-    let t275 = w_a2_q2_y * t98 - w_a2_q2_x * t106;
-    let t276 = w_a2_q2_x * t97 - w_a2_q2_z * t98;
-    y[1][51] = w_a2_q2_z * t276 + t106 * t229 - w_a2_q2_y * t275 - t97 * t232;
-    let t277 = w_a2_q2_z * t106 - w_a2_q2_y * t97;
-    y[1][52] = w_a2_q2_x * t275 + t97 * t228 - w_a2_q2_z * t277 - t98 * t229;
-    y[1][53] = w_a2_q2_y * t277 + t98 * t232 - w_a2_q2_x * t276 - t106 * t228;
-    let t278 = w_a2_q1_y * t96 - w_a2_q1_x * t106;
-    let t279 = t10 * w_a2_q1_x - w_a2_q1_z * t96;
-    y[1][41] = w_a2_q1_z * t279 + t106 * t224 - w_a2_q1_y * t278 - t10 * t221;
-    let t280 = w_a2_q1_z * t106 - t10 * w_a2_q1_y;
-    y[1][42] = w_a2_q1_x * t278 + t10 * t220 - w_a2_q1_z * t280 - t96 * t224;
-    y[1][43] = w_a2_q1_y * t280 + t96 * t221 - w_a2_q1_x * t279 - t106 * t220;
-    let t281 = w_a1_q3_y * t105 - w_a1_q3_x * t107;
-    let t282 = w_a1_q3_x * t104 - w_a1_q3_z * t105;
-    y[1][31] = w_a1_q3_z * t282 + t107 * t213 - w_a1_q3_y * t281 - t104 * t216;
-    let t283 = w_a1_q3_z * t107 - w_a1_q3_y * t104;
-    y[1][32] = w_a1_q3_x * t281 + t104 * t212 - w_a1_q3_z * t283 - t105 * t213;
-    y[1][33] = w_a1_q3_y * t283 + t105 * t216 - w_a1_q3_x * t282 - t107 * t212;
-    let t284 = w_a1_q2_y * t103 - w_a1_q2_x * t107;
-    let t285 = w_a1_q2_x * t102 - w_a1_q2_z * t103;
-    y[1][21] = w_a1_q2_z * t285 + t107 * t205 - w_a1_q2_y * t284 - t102 * t208;
-    let t286 = w_a1_q2_z * t107 - w_a1_q2_y * t102;
-    y[1][22] = w_a1_q2_x * t284 + t102 * t204 - w_a1_q2_z * t286 - t103 * t205;
-    y[1][23] = w_a1_q2_y * t286 + t103 * t208 - w_a1_q2_x * t285 - t107 * t204;
-    let t287 = w_a1_q1_y * t101 - w_a1_q1_x * t107;
-    let t288 = t10 * w_a1_q1_x - w_a1_q1_z * t101;
-    y[1][11] = w_a1_q1_z * t288 + t107 * t200 - w_a1_q1_y * t287 - t10 * t197;
-    let t289 = w_a1_q1_z * t107 - t10 * w_a1_q1_y;
-    y[1][12] = w_a1_q1_x * t287 + t10 * t196 - w_a1_q1_z * t289 - t101 * t200;
-    y[1][13] = w_a1_q1_y * t289 + t101 * t197 - w_a1_q1_x * t288 - t107 * t196;
-    let t290 = t9 * w_platform_y - w_platform_x * t1;
-    let t291 = t10 * w_platform_x - t9 * w_platform_z;
-    y[1][1] = w_platform_z * t291 + t189 * t1 - w_platform_y * t290 - t10 * t192;
-    let t292 = w_platform_z * t1 - t10 * w_platform_y;
-    y[1][2] = w_platform_x * t290 + t10 * t188 - w_platform_z * t292 - t9 * t189;
-    y[1][3] = w_platform_y * t292 + t9 * t192 - w_platform_x * t291 - t188 * t1;
-    let t293 = w_a2_q3_y * t82 - t65 * w_a2_q3_x;
-    y[3][69] = w_a2_q3_z * t293 + t83 * t237;
-    let t294 = w_a2_q3_x * t83 - w_a2_q3_z * t82;
-    y[3][67] = w_a2_q3_y * t294 + t65 * t240;
-    let t295 = t65 * w_a2_q3_z - w_a2_q3_y * t83;
-    y[3][64] = w_a2_q3_x * t295 + t82 * t236;
-    let t296 = w_a2_q3_x * t293 + t83 * t236;
-    let t297 = w_a2_q3_z * t294 + t65 * t237;
-    let t298 = w_a2_q3_y * t295 + t82 * t240;
-    let t299 = w_a2_q2_y * t73 - t65 * w_a2_q2_x;
-    y[3][59] = w_a2_q2_z * t299 + t74 * t229;
-    let t300 = w_a2_q2_x * t74 - w_a2_q2_z * t73;
-    y[3][57] = w_a2_q2_y * t300 + t65 * t232;
-    let t301 = t65 * w_a2_q2_z - w_a2_q2_y * t74;
-    y[3][54] = w_a2_q2_x * t301 + t73 * t228;
-    let t302 = w_a2_q2_x * t299 + t74 * t228;
-    let t303 = w_a2_q2_z * t300 + t65 * t229;
-    let t304 = w_a2_q2_y * t301 + t73 * t232;
-    let t305 = w_a2_q1_y * t64 - w_a2_q1_x * t65;
-    y[3][49] = w_a2_q1_z * t305 + t224 * t5;
-    let t306 = w_a2_q1_x * t5 - w_a2_q1_z * t64;
-    y[3][47] = w_a2_q1_y * t306 + t65 * t221;
-    let t307 = w_a2_q1_z * t65 - w_a2_q1_y * t5;
-    y[3][44] = w_a2_q1_x * t307 + t64 * t220;
-    let t308 = w_a2_q1_x * t305 + t220 * t5;
-    let t309 = w_a2_q1_z * t306 + t65 * t224;
-    let t310 = w_a2_q1_y * t307 + t64 * t221;
-    let t311 = w_a1_q3_y * t47 - t30 * w_a1_q3_x;
-    y[3][39] = w_a1_q3_z * t311 + t48 * t213;
-    let t312 = w_a1_q3_x * t48 - w_a1_q3_z * t47;
-    y[3][37] = w_a1_q3_y * t312 + t30 * t216;
-    let t313 = t30 * w_a1_q3_z - w_a1_q3_y * t48;
-    y[3][34] = w_a1_q3_x * t313 + t47 * t212;
-    let t314 = w_a1_q3_x * t311 + t48 * t212;
-    let t315 = w_a1_q3_z * t312 + t30 * t213;
-    let t316 = w_a1_q3_y * t313 + t47 * t216;
-    let t317 = w_a1_q2_y * t38 - t30 * w_a1_q2_x;
-    y[3][29] = w_a1_q2_z * t317 + t39 * t205;
-    let t318 = w_a1_q2_x * t39 - w_a1_q2_z * t38;
-    y[3][27] = w_a1_q2_y * t318 + t30 * t208;
-    let t319 = t30 * w_a1_q2_z - w_a1_q2_y * t39;
-    y[3][24] = w_a1_q2_x * t319 + t38 * t204;
-    let t320 = w_a1_q2_x * t317 + t39 * t204;
-    let t321 = w_a1_q2_z * t318 + t30 * t205;
-    let t322 = w_a1_q2_y * t319 + t38 * t208;
-    let t323 = w_a1_q1_y * t29 - w_a1_q1_x * t30;
-    y[3][19] = w_a1_q1_z * t323 + t200 * t5;
-    let t324 = w_a1_q1_x * t5 - w_a1_q1_z * t29;
-    y[3][17] = w_a1_q1_y * t324 + t30 * t197;
-    let t325 = w_a1_q1_z * t30 - w_a1_q1_y * t5;
-    y[3][14] = w_a1_q1_x * t325 + t29 * t196;
-    let t326 = w_a1_q1_x * t323 + t196 * t5;
-    let t327 = w_a1_q1_z * t324 + t30 * t200;
-    let t328 = w_a1_q1_y * t325 + t29 * t197;
-    let t329 = -s_roll * w_platform_x - w_platform_y * t6;
-    y[3][9] = w_platform_z * t329 + t189 * t5;
-    let t330 = w_platform_x * t5 + w_platform_z * t6;
-    y[3][7] = w_platform_y * t330 + s_roll * t192;
-    let t331 = s_roll * w_platform_z - w_platform_y * t5;
-    y[3][4] = w_platform_x * t331 - t188 * t6;
-    let t332 = w_platform_x * t329 + t188 * t5;
-    let t333 = w_platform_z * t330 + s_roll * t189;
-    let t334 = w_a2_q3_x * t294 + t65 * t236;
+    let t245 = mul_add(s_a2_q3, -t152, c_a2_q3 * t154);
+    let t246 = mul_add(s_a1_q3, -t158, c_a1_q3 * t160);
+    let t247 = mul_add(s_a2_q3, -t67, c_a2_q3 * t66);
+    let t248 = mul_add(s_a1_q3, -t32, c_a1_q3 * t31);
+    let t249 = mul_add(s_a1_q2, -c_a1_q3, -c_a1_q2 * s_a1_q3);
+    y[6][34] = mul_add(t180, -t44, t212 * t249);
+    y[6][36] = mul_add(t180, -t45, mul_add(t213, t249, mul_add(t180, t212, t249 * t44)));
+    y[6][39] = mul_add(t180, t213, t249 * t45);
+    let t250 = mul_add(s_a2_q2, -c_a2_q3, -c_a2_q2 * s_a2_q3);
+    y[9][64] = mul_add(t181, -t79, t236 * t250);
+    y[9][66] = mul_add(t181, -t80, mul_add(t237, t250, mul_add(t181, t236, t250 * t79)));
+    y[9][69] = mul_add(t181, t237, t250 * t80);
+    let t251 = mul_add(w_a2_q3_x, -t94, w_a2_q3_y * t88);
+    let t252 = mul_add(w_a2_q3_z, -t88, w_a2_q3_x * t87);
+    y[0][61] = mul_add(t87, -t240, mul_add(w_a2_q3_y, -t251, mul_add(t94, t237, w_a2_q3_z * t252)));
+    let t253 = mul_add(w_a2_q3_y, -t87, w_a2_q3_z * t94);
+    y[0][62] = mul_add(t88, -t237, mul_add(w_a2_q3_z, -t253, mul_add(t87, t236, w_a2_q3_x * t251)));
+    y[0][63] = mul_add(t94, -t236, mul_add(w_a2_q3_x, -t252, mul_add(t88, t240, w_a2_q3_y * t253)));
+    let t254 = mul_add(w_a2_q2_x, -t94, w_a2_q2_y * t86);
+    let t255 = mul_add(w_a2_q2_z, -t86, w_a2_q2_x * t85);
+    y[0][51] = mul_add(t85, -t232, mul_add(w_a2_q2_y, -t254, mul_add(t94, t229, w_a2_q2_z * t255)));
+    let t256 = mul_add(w_a2_q2_y, -t85, w_a2_q2_z * t94);
+    y[0][52] = mul_add(t86, -t229, mul_add(w_a2_q2_z, -t256, mul_add(t85, t228, w_a2_q2_x * t254)));
+    y[0][53] = mul_add(t94, -t228, mul_add(w_a2_q2_x, -t255, mul_add(t86, t232, w_a2_q2_y * t256)));
+    let t257 = mul_add(w_a2_q1_x, -t94, w_a2_q1_y * t84);
+    let t258 = mul_add(w_a2_q1_z, -t84, t8 * w_a2_q1_x);
+    y[0][41] = mul_add(t8, -t221, mul_add(w_a2_q1_y, -t257, mul_add(t94, t224, w_a2_q1_z * t258)));
+    let t259 = mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t94);
+    y[0][42] = mul_add(t84, -t224, mul_add(w_a2_q1_z, -t259, mul_add(t8, t220, w_a2_q1_x * t257)));
+    y[0][43] = mul_add(t94, -t220, mul_add(w_a2_q1_x, -t258, mul_add(t84, t221, w_a2_q1_y * t259)));
+    let t260 = mul_add(w_a1_q3_x, -t95, w_a1_q3_y * t93);
+    let t261 = mul_add(w_a1_q3_z, -t93, w_a1_q3_x * t92);
+    y[0][31] = mul_add(t92, -t216, mul_add(w_a1_q3_y, -t260, mul_add(t95, t213, w_a1_q3_z * t261)));
+    let t262 = mul_add(w_a1_q3_y, -t92, w_a1_q3_z * t95);
+    y[0][32] = mul_add(t93, -t213, mul_add(w_a1_q3_z, -t262, mul_add(t92, t212, w_a1_q3_x * t260)));
+    y[0][33] = mul_add(t95, -t212, mul_add(w_a1_q3_x, -t261, mul_add(t93, t216, w_a1_q3_y * t262)));
+    let t263 = mul_add(w_a1_q2_x, -t95, w_a1_q2_y * t91);
+    let t264 = mul_add(w_a1_q2_z, -t91, w_a1_q2_x * t90);
+    y[0][21] = mul_add(t90, -t208, mul_add(w_a1_q2_y, -t263, mul_add(t95, t205, w_a1_q2_z * t264)));
+    let t265 = mul_add(w_a1_q2_y, -t90, w_a1_q2_z * t95);
+    y[0][22] = mul_add(t91, -t205, mul_add(w_a1_q2_z, -t265, mul_add(t90, t204, w_a1_q2_x * t263)));
+    y[0][23] = mul_add(t95, -t204, mul_add(w_a1_q2_x, -t264, mul_add(t91, t208, w_a1_q2_y * t265)));
+    let t266 = mul_add(w_a1_q1_x, -t95, w_a1_q1_y * t89);
+    let t267 = mul_add(w_a1_q1_z, -t89, t8 * w_a1_q1_x);
+    y[0][11] = mul_add(t8, -t197, mul_add(w_a1_q1_y, -t266, mul_add(t95, t200, w_a1_q1_z * t267)));
+    let t268 = mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t95);
+    y[0][12] = mul_add(t89, -t200, mul_add(w_a1_q1_z, -t268, mul_add(t8, t196, w_a1_q1_x * t266)));
+    y[0][13] = mul_add(t95, -t196, mul_add(w_a1_q1_x, -t267, mul_add(t89, t197, w_a1_q1_y * t268)));
+    let t269 = mul_add(t7, w_platform_y, w_platform_x * t2);
+    let t270 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
+    y[0][1] = mul_add(
+        t189,
+        -t2,
+        mul_add(t8, -t192, mul_add(w_platform_y, -t269, w_platform_z * t270)),
+    );
+    let t271 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
+    y[0][2] = mul_add(
+        t7,
+        -t189,
+        mul_add(w_platform_z, -t271, mul_add(t8, t188, w_platform_x * t269)),
+    );
+    y[0][3] = mul_add(
+        w_platform_x,
+        -t270,
+        mul_add(t7, t192, mul_add(t188, t2, w_platform_y * t271)),
+    );
+    let t272 = mul_add(w_a2_q3_x, -t106, w_a2_q3_y * t100);
+    let t273 = mul_add(w_a2_q3_z, -t100, w_a2_q3_x * t99);
+    y[1][61] = mul_add(
+        t99,
+        -t240,
+        mul_add(w_a2_q3_y, -t272, mul_add(t106, t237, w_a2_q3_z * t273)),
+    );
+    let t274 = mul_add(w_a2_q3_y, -t99, w_a2_q3_z * t106);
+    y[1][62] = mul_add(
+        t100,
+        -t237,
+        mul_add(w_a2_q3_z, -t274, mul_add(t99, t236, w_a2_q3_x * t272)),
+    );
+    y[1][63] = mul_add(
+        t106,
+        -t236,
+        mul_add(w_a2_q3_x, -t273, mul_add(t100, t240, w_a2_q3_y * t274)),
+    );
+    let t275 = mul_add(w_a2_q2_x, -t106, w_a2_q2_y * t98);
+    let t276 = mul_add(w_a2_q2_z, -t98, w_a2_q2_x * t97);
+    y[1][51] = mul_add(
+        t97,
+        -t232,
+        mul_add(w_a2_q2_y, -t275, mul_add(t106, t229, w_a2_q2_z * t276)),
+    );
+    let t277 = mul_add(w_a2_q2_y, -t97, w_a2_q2_z * t106);
+    y[1][52] = mul_add(t98, -t229, mul_add(w_a2_q2_z, -t277, mul_add(t97, t228, w_a2_q2_x * t275)));
+    y[1][53] = mul_add(
+        t106,
+        -t228,
+        mul_add(w_a2_q2_x, -t276, mul_add(t98, t232, w_a2_q2_y * t277)),
+    );
+    let t278 = mul_add(w_a2_q1_x, -t106, w_a2_q1_y * t96);
+    let t279 = mul_add(w_a2_q1_z, -t96, t10 * w_a2_q1_x);
+    y[1][41] = mul_add(
+        t10,
+        -t221,
+        mul_add(w_a2_q1_y, -t278, mul_add(t106, t224, w_a2_q1_z * t279)),
+    );
+    let t280 = mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t106);
+    y[1][42] = mul_add(t96, -t224, mul_add(w_a2_q1_z, -t280, mul_add(t10, t220, w_a2_q1_x * t278)));
+    y[1][43] = mul_add(
+        t106,
+        -t220,
+        mul_add(w_a2_q1_x, -t279, mul_add(t96, t221, w_a2_q1_y * t280)),
+    );
+    let t281 = mul_add(w_a1_q3_x, -t107, w_a1_q3_y * t105);
+    let t282 = mul_add(w_a1_q3_z, -t105, w_a1_q3_x * t104);
+    y[1][31] = mul_add(
+        t104,
+        -t216,
+        mul_add(w_a1_q3_y, -t281, mul_add(t107, t213, w_a1_q3_z * t282)),
+    );
+    let t283 = mul_add(w_a1_q3_y, -t104, w_a1_q3_z * t107);
+    y[1][32] = mul_add(
+        t105,
+        -t213,
+        mul_add(w_a1_q3_z, -t283, mul_add(t104, t212, w_a1_q3_x * t281)),
+    );
+    y[1][33] = mul_add(
+        t107,
+        -t212,
+        mul_add(w_a1_q3_x, -t282, mul_add(t105, t216, w_a1_q3_y * t283)),
+    );
+    let t284 = mul_add(w_a1_q2_x, -t107, w_a1_q2_y * t103);
+    let t285 = mul_add(w_a1_q2_z, -t103, w_a1_q2_x * t102);
+    y[1][21] = mul_add(
+        t102,
+        -t208,
+        mul_add(w_a1_q2_y, -t284, mul_add(t107, t205, w_a1_q2_z * t285)),
+    );
+    let t286 = mul_add(w_a1_q2_y, -t102, w_a1_q2_z * t107);
+    y[1][22] = mul_add(
+        t103,
+        -t205,
+        mul_add(w_a1_q2_z, -t286, mul_add(t102, t204, w_a1_q2_x * t284)),
+    );
+    y[1][23] = mul_add(
+        t107,
+        -t204,
+        mul_add(w_a1_q2_x, -t285, mul_add(t103, t208, w_a1_q2_y * t286)),
+    );
+    let t287 = mul_add(w_a1_q1_x, -t107, w_a1_q1_y * t101);
+    let t288 = mul_add(w_a1_q1_z, -t101, t10 * w_a1_q1_x);
+    y[1][11] = mul_add(
+        t10,
+        -t197,
+        mul_add(w_a1_q1_y, -t287, mul_add(t107, t200, w_a1_q1_z * t288)),
+    );
+    let t289 = mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t107);
+    y[1][12] = mul_add(
+        t101,
+        -t200,
+        mul_add(w_a1_q1_z, -t289, mul_add(t10, t196, w_a1_q1_x * t287)),
+    );
+    y[1][13] = mul_add(
+        t107,
+        -t196,
+        mul_add(w_a1_q1_x, -t288, mul_add(t101, t197, w_a1_q1_y * t289)),
+    );
+    let t290 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
+    let t291 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    y[1][1] = mul_add(
+        t10,
+        -t192,
+        mul_add(w_platform_y, -t290, mul_add(t189, t1, w_platform_z * t291)),
+    );
+    let t292 = mul_add(t10, -w_platform_y, w_platform_z * t1);
+    y[1][2] = mul_add(
+        t9,
+        -t189,
+        mul_add(w_platform_z, -t292, mul_add(t10, t188, w_platform_x * t290)),
+    );
+    y[1][3] = mul_add(
+        t188,
+        -t1,
+        mul_add(w_platform_x, -t291, mul_add(t9, t192, w_platform_y * t292)),
+    );
+    let t293 = mul_add(t65, -w_a2_q3_x, w_a2_q3_y * t82);
+    y[3][69] = mul_add(t83, t237, w_a2_q3_z * t293);
+    let t294 = mul_add(w_a2_q3_z, -t82, w_a2_q3_x * t83);
+    y[3][67] = mul_add(t65, t240, w_a2_q3_y * t294);
+    let t295 = mul_add(w_a2_q3_y, -t83, t65 * w_a2_q3_z);
+    y[3][64] = mul_add(t82, t236, w_a2_q3_x * t295);
+    let t296 = mul_add(t83, t236, w_a2_q3_x * t293);
+    let t297 = mul_add(t65, t237, w_a2_q3_z * t294);
+    let t298 = mul_add(t82, t240, w_a2_q3_y * t295);
+    let t299 = mul_add(t65, -w_a2_q2_x, w_a2_q2_y * t73);
+    y[3][59] = mul_add(t74, t229, w_a2_q2_z * t299);
+    let t300 = mul_add(w_a2_q2_z, -t73, w_a2_q2_x * t74);
+    y[3][57] = mul_add(t65, t232, w_a2_q2_y * t300);
+    let t301 = mul_add(w_a2_q2_y, -t74, t65 * w_a2_q2_z);
+    y[3][54] = mul_add(t73, t228, w_a2_q2_x * t301);
+    let t302 = mul_add(t74, t228, w_a2_q2_x * t299);
+    let t303 = mul_add(t65, t229, w_a2_q2_z * t300);
+    let t304 = mul_add(t73, t232, w_a2_q2_y * t301);
+    let t305 = mul_add(w_a2_q1_x, -t65, w_a2_q1_y * t64);
+    y[3][49] = mul_add(t224, t5, w_a2_q1_z * t305);
+    let t306 = mul_add(w_a2_q1_z, -t64, w_a2_q1_x * t5);
+    y[3][47] = mul_add(t65, t221, w_a2_q1_y * t306);
+    let t307 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t65);
+    y[3][44] = mul_add(t64, t220, w_a2_q1_x * t307);
+    let t308 = mul_add(t220, t5, w_a2_q1_x * t305);
+    let t309 = mul_add(t65, t224, w_a2_q1_z * t306);
+    let t310 = mul_add(t64, t221, w_a2_q1_y * t307);
+    let t311 = mul_add(t30, -w_a1_q3_x, w_a1_q3_y * t47);
+    y[3][39] = mul_add(t48, t213, w_a1_q3_z * t311);
+    let t312 = mul_add(w_a1_q3_z, -t47, w_a1_q3_x * t48);
+    y[3][37] = mul_add(t30, t216, w_a1_q3_y * t312);
+    let t313 = mul_add(w_a1_q3_y, -t48, t30 * w_a1_q3_z);
+    y[3][34] = mul_add(t47, t212, w_a1_q3_x * t313);
+    let t314 = mul_add(t48, t212, w_a1_q3_x * t311);
+    let t315 = mul_add(t30, t213, w_a1_q3_z * t312);
+    let t316 = mul_add(t47, t216, w_a1_q3_y * t313);
+    let t317 = mul_add(t30, -w_a1_q2_x, w_a1_q2_y * t38);
+    y[3][29] = mul_add(t39, t205, w_a1_q2_z * t317);
+    let t318 = mul_add(w_a1_q2_z, -t38, w_a1_q2_x * t39);
+    y[3][27] = mul_add(t30, t208, w_a1_q2_y * t318);
+    let t319 = mul_add(w_a1_q2_y, -t39, t30 * w_a1_q2_z);
+    y[3][24] = mul_add(t38, t204, w_a1_q2_x * t319);
+    let t320 = mul_add(t39, t204, w_a1_q2_x * t317);
+    let t321 = mul_add(t30, t205, w_a1_q2_z * t318);
+    let t322 = mul_add(t38, t208, w_a1_q2_y * t319);
+    let t323 = mul_add(w_a1_q1_x, -t30, w_a1_q1_y * t29);
+    y[3][19] = mul_add(t200, t5, w_a1_q1_z * t323);
+    let t324 = mul_add(w_a1_q1_z, -t29, w_a1_q1_x * t5);
+    y[3][17] = mul_add(t30, t197, w_a1_q1_y * t324);
+    let t325 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t30);
+    y[3][14] = mul_add(t29, t196, w_a1_q1_x * t325);
+    let t326 = mul_add(t196, t5, w_a1_q1_x * t323);
+    let t327 = mul_add(t30, t200, w_a1_q1_z * t324);
+    let t328 = mul_add(t29, t197, w_a1_q1_y * t325);
+    let t329 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
+    y[3][9] = mul_add(t189, t5, w_platform_z * t329);
+    let t330 = mul_add(w_platform_z, t6, w_platform_x * t5);
+    y[3][7] = mul_add(s_roll, t192, w_platform_y * t330);
+    let t331 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
+    y[3][4] = mul_add(t188, -t6, w_platform_x * t331);
+    let t332 = mul_add(t188, t5, w_platform_x * t329);
+    let t333 = mul_add(s_roll, t189, w_platform_z * t330);
+    let t334 = mul_add(t65, t236, w_a2_q3_x * t294);
     y[2][63] = t298 - t334;
     y[3][65] = t298 + t334;
-    let t335 = w_a2_q3_z * t295 + t82 * t237;
+    let t335 = mul_add(t82, t237, w_a2_q3_z * t295);
     y[2][62] = t296 - t335;
     y[3][66] = t296 + t335;
-    let t336 = w_a2_q3_y * t293 + t83 * t240;
+    let t336 = mul_add(t83, t240, w_a2_q3_y * t293);
     y[2][61] = t297 - t336;
     y[3][68] = t297 + t336;
-    let t337 = w_a2_q2_x * t300 + t65 * t228;
+    let t337 = mul_add(t65, t228, w_a2_q2_x * t300);
     y[2][53] = t304 - t337;
     y[3][55] = t304 + t337;
-    let t338 = w_a2_q2_z * t301 + t73 * t229;
+    let t338 = mul_add(t73, t229, w_a2_q2_z * t301);
     y[2][52] = t302 - t338;
     y[3][56] = t302 + t338;
-    let t339 = w_a2_q2_y * t299 + t74 * t232;
+    let t339 = mul_add(t74, t232, w_a2_q2_y * t299);
     y[2][51] = t303 - t339;
     y[3][58] = t303 + t339;
-    let t340 = w_a2_q1_x * t306 + t65 * t220;
+    let t340 = mul_add(t65, t220, w_a2_q1_x * t306);
     y[2][43] = t310 - t340;
     y[3][45] = t310 + t340;
-    let t341 = w_a2_q1_z * t307 + t64 * t224;
+    let t341 = mul_add(t64, t224, w_a2_q1_z * t307);
     y[2][42] = t308 - t341;
     y[3][46] = t308 + t341;
-    let t342 = w_a2_q1_y * t305 + t221 * t5;
+    let t342 = mul_add(t221, t5, w_a2_q1_y * t305);
     y[2][41] = t309 - t342;
     y[3][48] = t309 + t342;
-    let t343 = w_a1_q3_x * t312 + t30 * t212;
+    let t343 = mul_add(t30, t212, w_a1_q3_x * t312);
     y[2][33] = t316 - t343;
     y[3][35] = t316 + t343;
-    let t344 = w_a1_q3_z * t313 + t47 * t213;
+    let t344 = mul_add(t47, t213, w_a1_q3_z * t313);
     y[2][32] = t314 - t344;
     y[3][36] = t314 + t344;
-    let t345 = w_a1_q3_y * t311 + t48 * t216;
+    let t345 = mul_add(t48, t216, w_a1_q3_y * t311);
     y[2][31] = t315 - t345;
     y[3][38] = t315 + t345;
-    let t346 = w_a1_q2_x * t318 + t30 * t204;
+    let t346 = mul_add(t30, t204, w_a1_q2_x * t318);
     y[2][23] = t322 - t346;
     y[3][25] = t322 + t346;
-    let t347 = w_a1_q2_z * t319 + t38 * t205;
+    let t347 = mul_add(t38, t205, w_a1_q2_z * t319);
     y[2][22] = t320 - t347;
     y[3][26] = t320 + t347;
-    let t348 = w_a1_q2_y * t317 + t39 * t208;
+    let t348 = mul_add(t39, t208, w_a1_q2_y * t317);
     y[2][21] = t321 - t348;
     y[3][28] = t321 + t348;
-    let t349 = w_a1_q1_x * t324 + t30 * t196;
+    let t349 = mul_add(t30, t196, w_a1_q1_x * t324);
     y[2][13] = t328 - t349;
     y[3][15] = t328 + t349;
-    let t350 = w_a1_q1_z * t325 + t29 * t200;
+    let t350 = mul_add(t29, t200, w_a1_q1_z * t325);
     y[2][12] = t326 - t350;
     y[3][16] = t326 + t350;
-    let t351 = w_a1_q1_y * t323 + t197 * t5;
+    let t351 = mul_add(t197, t5, w_a1_q1_y * t323);
     y[2][11] = t327 - t351;
     y[3][18] = t327 + t351;
-    let t352 = w_platform_x * t330 + s_roll * t188;
-    let t353 = w_platform_y * t331 - t192 * t6;
+    let t352 = mul_add(s_roll, t188, w_platform_x * t330);
+    let t353 = mul_add(t192, -t6, w_platform_y * t331);
     y[2][3] = t353 - t352;
     y[3][5] = t353 + t352;
-    let t354 = t189 * t6 - w_platform_z * t331;
+    let t354 = mul_add(w_platform_z, -t331, t189 * t6);
     y[2][2] = t332 + t354;
     y[3][6] = t332 - t354;
-    let t355 = w_platform_y * t329 + t192 * t5;
+    let t355 = mul_add(t192, t5, w_platform_y * t329);
     y[2][1] = t333 - t355;
     y[3][8] = t333 + t355;
-    let t356 = w_a2_q3_y * t117 - w_a2_q3_x * t130;
-    let t357 = w_a2_q3_x * t116 - w_a2_q3_z * t117;
-    y[3][61] = t83 * t234 + w_a2_q3_z * t357 + t130 * t237 - t65 * t239 - w_a2_q3_y * t356
-        - t116 * t240;
-    let t358 = w_a2_q3_z * t130 - w_a2_q3_y * t116;
-    y[3][62] = t82 * t239 + w_a2_q3_x * t356 + t116 * t236 - t83 * t238 - w_a2_q3_z * t358
-        - t117 * t237;
-    y[3][63] = t65 * t238 + w_a2_q3_y * t358 + t117 * t240 - t82 * t234 - w_a2_q3_x * t357
-        - t130 * t236;
-    let t359 = w_a2_q2_y * t114 - w_a2_q2_x * t129;
-    let t360 = w_a2_q2_x * t113 - w_a2_q2_z * t114;
-    y[3][51] = t74 * t226 + w_a2_q2_z * t360 + t129 * t229 - t65 * t231 - w_a2_q2_y * t359
-        - t113 * t232;
-    let t361 = w_a2_q2_z * t129 - w_a2_q2_y * t113;
-    y[3][52] = t73 * t231 + w_a2_q2_x * t359 + t113 * t228 - t74 * t230 - w_a2_q2_z * t361
-        - t114 * t229;
-    y[3][53] = t65 * t230 + w_a2_q2_y * t361 + t114 * t232 - t73 * t226 - w_a2_q2_x * t360
-        - t129 * t228;
-    let t362 = w_a2_q1_y * t111 - w_a2_q1_x * t128;
-    let t363 = w_a2_q1_x * t108 - w_a2_q1_z * t111;
-    y[3][41] = t223 * t5 + w_a2_q1_z * t363 + t128 * t224 - t65 * t219 - w_a2_q1_y * t362
-        - t108 * t221;
-    let t364 = w_a2_q1_z * t128 - w_a2_q1_y * t108;
-    y[3][42] = t64 * t219 + w_a2_q1_x * t362 + t108 * t220 - t222 * t5 - w_a2_q1_z * t364
-        - t111 * t224;
-    y[3][43] = t65 * t222 + w_a2_q1_y * t364 + t111 * t221 - t64 * t223 - w_a2_q1_x * t363
-        - t128 * t220;
-    let t365 = w_a1_q3_y * t127 - w_a1_q3_x * t133;
-    let t366 = w_a1_q3_x * t126 - w_a1_q3_z * t127;
-    y[3][31] = t48 * t210 + w_a1_q3_z * t366 + t133 * t213 - t30 * t215 - w_a1_q3_y * t365
-        - t126 * t216;
-    let t367 = w_a1_q3_z * t133 - w_a1_q3_y * t126;
-    y[3][32] = t47 * t215 + w_a1_q3_x * t365 + t126 * t212 - t48 * t214 - w_a1_q3_z * t367
-        - t127 * t213;
-    y[3][33] = t30 * t214 + w_a1_q3_y * t367 + t127 * t216 - t47 * t210 - w_a1_q3_x * t366
-        - t133 * t212;
-    let t368 = w_a1_q2_y * t124 - w_a1_q2_x * t132;
-    let t369 = w_a1_q2_x * t123 - w_a1_q2_z * t124;
-    y[3][21] = t39 * t202 + w_a1_q2_z * t369 + t132 * t205 - t30 * t207 - w_a1_q2_y * t368
-        - t123 * t208;
-    let t370 = w_a1_q2_z * t132 - w_a1_q2_y * t123;
-    y[3][22] = t38 * t207 + w_a1_q2_x * t368 + t123 * t204 - t39 * t206 - w_a1_q2_z * t370
-        - t124 * t205;
-    y[3][23] = t30 * t206 + w_a1_q2_y * t370 + t124 * t208 - t38 * t202 - w_a1_q2_x * t369
-        - t132 * t204;
-    let t371 = w_a1_q1_y * t121 - w_a1_q1_x * t131;
-    let t372 = w_a1_q1_x * t118 - w_a1_q1_z * t121;
-    y[3][11] = t199 * t5 + w_a1_q1_z * t372 + t131 * t200 - t30 * t195 - w_a1_q1_y * t371
-        - t118 * t197;
-    let t373 = w_a1_q1_z * t131 - w_a1_q1_y * t118;
-    y[3][12] = t29 * t195 + w_a1_q1_x * t371 + t118 * t196 - t198 * t5 - w_a1_q1_z * t373
-        - t121 * t200;
-    y[3][13] = t30 * t198 + w_a1_q1_y * t373 + t121 * t197 - t29 * t199 - w_a1_q1_x * t372
-        - t131 * t196;
-    let t374 = w_a2_q3_x * t56 + w_a2_q3_y * t245;
-    y[4][69] = w_a2_q3_z * t374 + t155 * t237;
-    let t375 = w_a2_q3_x * t155 - w_a2_q3_z * t245;
-    y[4][67] = w_a2_q3_y * t375 - t240 * t56;
-    y[4][68] = w_a2_q3_y * t374 + w_a2_q3_z * t375 + t155 * t240 - t237 * t56;
-    let t376 = -w_a2_q3_y * t155 - w_a2_q3_z * t56;
-    y[4][64] = w_a2_q3_x * t376 + t236 * t245;
-    y[4][65] = w_a2_q3_x * t375 + w_a2_q3_y * t376 + t240 * t245 - t236 * t56;
-    y[4][66] = w_a2_q3_x * t374 + w_a2_q3_z * t376 + t155 * t236 + t237 * t245;
-    let t377 = w_a2_q3_y * t141 - w_a2_q3_x * t153;
-    let t378 = w_a2_q3_x * t140 - w_a2_q3_z * t141;
-    y[4][61] = t155 * t234 + t239 * t56 + w_a2_q3_z * t378 + t153 * t237 - w_a2_q3_y * t377
-        - t140 * t240;
-    let t379 = w_a2_q3_z * t153 - w_a2_q3_y * t140;
-    y[4][62] = t239 * t245 + w_a2_q3_x * t377 + t140 * t236 - t155 * t238 - w_a2_q3_z * t379
-        - t141 * t237;
-    y[4][63] = w_a2_q3_y * t379 + t141 * t240 - t238 * t56 - t234 * t245 - w_a2_q3_x * t378
-        - t153 * t236;
-    let t380 = w_a2_q2_x * t56 + w_a2_q2_y * t154;
-    y[4][59] = w_a2_q2_z * t380 + t152 * t229;
-    let t381 = w_a2_q2_x * t152 - w_a2_q2_z * t154;
-    y[4][57] = w_a2_q2_y * t381 - t232 * t56;
-    y[4][58] = w_a2_q2_y * t380 + w_a2_q2_z * t381 + t152 * t232 - t229 * t56;
-    let t382 = -w_a2_q2_y * t152 - w_a2_q2_z * t56;
-    y[4][54] = w_a2_q2_x * t382 + t154 * t228;
-    y[4][55] = w_a2_q2_x * t381 + w_a2_q2_y * t382 + t154 * t232 - t228 * t56;
-    y[4][56] = w_a2_q2_x * t380 + w_a2_q2_z * t382 + t152 * t228 + t154 * t229;
-    let t383 = w_a2_q2_y * t138 - w_a2_q2_x * t151;
-    let t384 = w_a2_q2_x * t137 - w_a2_q2_z * t138;
-    y[4][51] = t152 * t226 + t231 * t56 + w_a2_q2_z * t384 + t151 * t229 - w_a2_q2_y * t383
-        - t137 * t232;
-    let t385 = w_a2_q2_z * t151 - w_a2_q2_y * t137;
-    y[4][52] = t154 * t231 + w_a2_q2_x * t383 + t137 * t228 - t152 * t230 - w_a2_q2_z * t385
-        - t138 * t229;
-    y[4][53] = w_a2_q2_y * t385 + t138 * t232 - t230 * t56 - t154 * t226 - w_a2_q2_x * t384
-        - t151 * t228;
-    let t386 = w_a2_q1_x * t56 + w_a2_q1_y * t54;
-    y[4][49] = w_a2_q1_z * t386 + s_pitch * t224;
-    let t387 = s_pitch * w_a2_q1_x - w_a2_q1_z * t54;
-    y[4][47] = w_a2_q1_y * t387 - t221 * t56;
-    y[4][48] = w_a2_q1_y * t386 + w_a2_q1_z * t387 + s_pitch * t221 - t224 * t56;
-    let t388 = -s_pitch * w_a2_q1_y - w_a2_q1_z * t56;
-    y[4][44] = w_a2_q1_x * t388 + t220 * t54;
-    y[4][45] = w_a2_q1_x * t387 + w_a2_q1_y * t388 + t221 * t54 - t220 * t56;
-    y[4][46] = w_a2_q1_x * t386 + w_a2_q1_z * t388 + s_pitch * t220 + t224 * t54;
-    let t389 = w_a2_q1_y * t135 - w_a2_q1_x * t150;
-    let t390 = w_a2_q1_x * t49 - w_a2_q1_z * t135;
-    y[4][41] = s_pitch * t223 + t219 * t56 + w_a2_q1_z * t390 + t150 * t224 - w_a2_q1_y * t389
-        - t221 * t49;
-    let t391 = w_a2_q1_z * t150 - w_a2_q1_y * t49;
-    y[4][42] = t219 * t54 + w_a2_q1_x * t389 + t220 * t49 - s_pitch * t222 - w_a2_q1_z * t391
-        - t135 * t224;
-    y[4][43] = w_a2_q1_y * t391 + t135 * t221 - t222 * t56 - t223 * t54 - w_a2_q1_x * t390
-        - t150 * t220;
-    let t392 = w_a1_q3_x * t21 + w_a1_q3_y * t246;
-    y[4][39] = w_a1_q3_z * t392 + t161 * t213;
-    let t393 = w_a1_q3_x * t161 - w_a1_q3_z * t246;
-    y[4][37] = w_a1_q3_y * t393 - t216 * t21;
-    y[4][38] = w_a1_q3_y * t392 + w_a1_q3_z * t393 + t161 * t216 - t213 * t21;
-    let t394 = -w_a1_q3_y * t161 - w_a1_q3_z * t21;
-    y[4][34] = w_a1_q3_x * t394 + t212 * t246;
-    y[4][35] = w_a1_q3_x * t393 + w_a1_q3_y * t394 + t216 * t246 - t212 * t21;
-    y[4][36] = w_a1_q3_x * t392 + w_a1_q3_z * t394 + t161 * t212 + t213 * t246;
-    let t395 = w_a1_q3_y * t149 - w_a1_q3_x * t159;
-    let t396 = w_a1_q3_x * t148 - w_a1_q3_z * t149;
-    y[4][31] = t161 * t210 + t215 * t21 + w_a1_q3_z * t396 + t159 * t213 - w_a1_q3_y * t395
-        - t148 * t216;
-    let t397 = w_a1_q3_z * t159 - w_a1_q3_y * t148;
-    y[4][32] = t215 * t246 + w_a1_q3_x * t395 + t148 * t212 - t161 * t214 - w_a1_q3_z * t397
-        - t149 * t213;
-    y[4][33] = w_a1_q3_y * t397 + t149 * t216 - t214 * t21 - t210 * t246 - w_a1_q3_x * t396
-        - t159 * t212;
-    let t398 = w_a1_q2_x * t21 + w_a1_q2_y * t160;
-    y[4][29] = w_a1_q2_z * t398 + t158 * t205;
-    let t399 = w_a1_q2_x * t158 - w_a1_q2_z * t160;
-    y[4][27] = w_a1_q2_y * t399 - t208 * t21;
-    y[4][28] = w_a1_q2_y * t398 + w_a1_q2_z * t399 + t158 * t208 - t205 * t21;
-    let t400 = -w_a1_q2_y * t158 - w_a1_q2_z * t21;
-    y[4][24] = w_a1_q2_x * t400 + t160 * t204;
-    y[4][25] = w_a1_q2_x * t399 + w_a1_q2_y * t400 + t160 * t208 - t204 * t21;
-    y[4][26] = w_a1_q2_x * t398 + w_a1_q2_z * t400 + t158 * t204 + t160 * t205;
-    let t401 = w_a1_q2_y * t146 - w_a1_q2_x * t157;
-    let t402 = w_a1_q2_x * t145 - w_a1_q2_z * t146;
-    y[4][21] = t158 * t202 + t207 * t21 + w_a1_q2_z * t402 + t157 * t205 - w_a1_q2_y * t401
-        - t145 * t208;
-    let t403 = w_a1_q2_z * t157 - w_a1_q2_y * t145;
-    y[4][22] = t160 * t207 + w_a1_q2_x * t401 + t145 * t204 - t158 * t206 - w_a1_q2_z * t403
-        - t146 * t205;
-    y[4][23] = w_a1_q2_y * t403 + t146 * t208 - t206 * t21 - t160 * t202 - w_a1_q2_x * t402
-        - t157 * t204;
-    let t404 = w_a1_q1_x * t21 + w_a1_q1_y * t19;
-    y[4][19] = w_a1_q1_z * t404 + s_pitch * t200;
-    let t405 = s_pitch * w_a1_q1_x - w_a1_q1_z * t19;
-    y[4][17] = w_a1_q1_y * t405 - t197 * t21;
-    y[4][18] = w_a1_q1_y * t404 + w_a1_q1_z * t405 + s_pitch * t197 - t200 * t21;
-    let t406 = -s_pitch * w_a1_q1_y - w_a1_q1_z * t21;
-    y[4][14] = w_a1_q1_x * t406 + t196 * t19;
-    y[4][15] = w_a1_q1_x * t405 + w_a1_q1_y * t406 + t197 * t19 - t196 * t21;
-    y[4][16] = w_a1_q1_x * t404 + w_a1_q1_z * t406 + s_pitch * t196 + t200 * t19;
-    let t407 = w_a1_q1_y * t143 - w_a1_q1_x * t156;
-    let t408 = w_a1_q1_x * t14 - w_a1_q1_z * t143;
-    y[4][11] = s_pitch * t199 + t195 * t21 + w_a1_q1_z * t408 + t156 * t200 - w_a1_q1_y * t407
-        - t197 * t14;
-    let t409 = w_a1_q1_z * t156 - w_a1_q1_y * t14;
-    y[4][12] = t195 * t19 + w_a1_q1_x * t407 + t196 * t14 - s_pitch * t198 - w_a1_q1_z * t409
-        - t143 * t200;
-    y[4][13] = w_a1_q1_y * t409 + t143 * t197 - t198 * t21 - t199 * t19 - w_a1_q1_x * t408
-        - t156 * t196;
-    let t410 = s_pitch * w_platform_x - c_pitch * w_platform_z;
-    y[4][5] = w_platform_x * t410 + c_pitch * t192 - w_platform_y * t13;
+    let t356 = mul_add(w_a2_q3_x, -t130, w_a2_q3_y * t117);
+    let t357 = mul_add(w_a2_q3_z, -t117, w_a2_q3_x * t116);
+    y[3][61] = mul_add(t65, -t239, mul_add(t130, t237, mul_add(w_a2_q3_z, t357, t83 * t234)))
+        - mul_add(t116, t240, w_a2_q3_y * t356);
+    let t358 = mul_add(w_a2_q3_y, -t116, w_a2_q3_z * t130);
+    y[3][62] = mul_add(t83, -t238, mul_add(t116, t236, mul_add(w_a2_q3_x, t356, t82 * t239)))
+        - mul_add(t117, t237, w_a2_q3_z * t358);
+    y[3][63] = mul_add(t82, -t234, mul_add(t117, t240, mul_add(w_a2_q3_y, t358, t65 * t238)))
+        - mul_add(t130, t236, w_a2_q3_x * t357);
+    let t359 = mul_add(w_a2_q2_x, -t129, w_a2_q2_y * t114);
+    let t360 = mul_add(w_a2_q2_z, -t114, w_a2_q2_x * t113);
+    y[3][51] = mul_add(t65, -t231, mul_add(t129, t229, mul_add(w_a2_q2_z, t360, t74 * t226)))
+        - mul_add(t113, t232, w_a2_q2_y * t359);
+    let t361 = mul_add(w_a2_q2_y, -t113, w_a2_q2_z * t129);
+    y[3][52] = mul_add(t74, -t230, mul_add(t113, t228, mul_add(w_a2_q2_x, t359, t73 * t231)))
+        - mul_add(t114, t229, w_a2_q2_z * t361);
+    y[3][53] = mul_add(t73, -t226, mul_add(t114, t232, mul_add(w_a2_q2_y, t361, t65 * t230)))
+        - mul_add(t129, t228, w_a2_q2_x * t360);
+    let t362 = mul_add(w_a2_q1_x, -t128, w_a2_q1_y * t111);
+    let t363 = mul_add(w_a2_q1_z, -t111, w_a2_q1_x * t108);
+    y[3][41] = mul_add(t65, -t219, mul_add(t128, t224, mul_add(w_a2_q1_z, t363, t223 * t5)))
+        - mul_add(t108, t221, w_a2_q1_y * t362);
+    let t364 = mul_add(w_a2_q1_y, -t108, w_a2_q1_z * t128);
+    y[3][42] = mul_add(t222, -t5, mul_add(t108, t220, mul_add(w_a2_q1_x, t362, t64 * t219)))
+        - mul_add(t111, t224, w_a2_q1_z * t364);
+    y[3][43] = mul_add(t64, -t223, mul_add(t111, t221, mul_add(w_a2_q1_y, t364, t65 * t222)))
+        - mul_add(t128, t220, w_a2_q1_x * t363);
+    let t365 = mul_add(w_a1_q3_x, -t133, w_a1_q3_y * t127);
+    let t366 = mul_add(w_a1_q3_z, -t127, w_a1_q3_x * t126);
+    y[3][31] = mul_add(t30, -t215, mul_add(t133, t213, mul_add(w_a1_q3_z, t366, t48 * t210)))
+        - mul_add(t126, t216, w_a1_q3_y * t365);
+    let t367 = mul_add(w_a1_q3_y, -t126, w_a1_q3_z * t133);
+    y[3][32] = mul_add(t48, -t214, mul_add(t126, t212, mul_add(w_a1_q3_x, t365, t47 * t215)))
+        - mul_add(t127, t213, w_a1_q3_z * t367);
+    y[3][33] = mul_add(t47, -t210, mul_add(t127, t216, mul_add(w_a1_q3_y, t367, t30 * t214)))
+        - mul_add(t133, t212, w_a1_q3_x * t366);
+    let t368 = mul_add(w_a1_q2_x, -t132, w_a1_q2_y * t124);
+    let t369 = mul_add(w_a1_q2_z, -t124, w_a1_q2_x * t123);
+    y[3][21] = mul_add(t30, -t207, mul_add(t132, t205, mul_add(w_a1_q2_z, t369, t39 * t202)))
+        - mul_add(t123, t208, w_a1_q2_y * t368);
+    let t370 = mul_add(w_a1_q2_y, -t123, w_a1_q2_z * t132);
+    y[3][22] = mul_add(t39, -t206, mul_add(t123, t204, mul_add(w_a1_q2_x, t368, t38 * t207)))
+        - mul_add(t124, t205, w_a1_q2_z * t370);
+    y[3][23] = mul_add(t38, -t202, mul_add(t124, t208, mul_add(w_a1_q2_y, t370, t30 * t206)))
+        - mul_add(t132, t204, w_a1_q2_x * t369);
+    let t371 = mul_add(w_a1_q1_x, -t131, w_a1_q1_y * t121);
+    let t372 = mul_add(w_a1_q1_z, -t121, w_a1_q1_x * t118);
+    y[3][11] = mul_add(t30, -t195, mul_add(t131, t200, mul_add(w_a1_q1_z, t372, t199 * t5)))
+        - mul_add(t118, t197, w_a1_q1_y * t371);
+    let t373 = mul_add(w_a1_q1_y, -t118, w_a1_q1_z * t131);
+    y[3][12] = mul_add(t198, -t5, mul_add(t118, t196, mul_add(w_a1_q1_x, t371, t29 * t195)))
+        - mul_add(t121, t200, w_a1_q1_z * t373);
+    y[3][13] = mul_add(t29, -t199, mul_add(t121, t197, mul_add(w_a1_q1_y, t373, t30 * t198)))
+        - mul_add(t131, t196, w_a1_q1_x * t372);
+    let t374 = mul_add(w_a2_q3_y, t245, w_a2_q3_x * t56);
+    y[4][69] = mul_add(t155, t237, w_a2_q3_z * t374);
+    let t375 = mul_add(w_a2_q3_z, -t245, w_a2_q3_x * t155);
+    y[4][67] = mul_add(t240, -t56, w_a2_q3_y * t375);
+    y[4][68] = mul_add(t237, -t56, mul_add(t155, t240, mul_add(w_a2_q3_z, t375, w_a2_q3_y * t374)));
+    let t376 = mul_add(w_a2_q3_z, -t56, -w_a2_q3_y * t155);
+    y[4][64] = mul_add(t236, t245, w_a2_q3_x * t376);
+    y[4][65] = mul_add(t236, -t56, mul_add(t240, t245, mul_add(w_a2_q3_y, t376, w_a2_q3_x * t375)));
+    y[4][66] = mul_add(t237, t245, mul_add(t155, t236, mul_add(w_a2_q3_z, t376, w_a2_q3_x * t374)));
+    let t377 = mul_add(w_a2_q3_x, -t153, w_a2_q3_y * t141);
+    let t378 = mul_add(w_a2_q3_z, -t141, w_a2_q3_x * t140);
+    y[4][61] = mul_add(t153, t237, mul_add(w_a2_q3_z, t378, mul_add(t239, t56, t155 * t234)))
+        - mul_add(t140, t240, w_a2_q3_y * t377);
+    let t379 = mul_add(w_a2_q3_y, -t140, w_a2_q3_z * t153);
+    y[4][62] = mul_add(t155, -t238, mul_add(t140, t236, mul_add(w_a2_q3_x, t377, t239 * t245)))
+        - mul_add(t141, t237, w_a2_q3_z * t379);
+    y[4][63] = mul_add(t234, -t245, mul_add(t238, -t56, mul_add(t141, t240, w_a2_q3_y * t379)))
+        - mul_add(t153, t236, w_a2_q3_x * t378);
+    let t380 = mul_add(w_a2_q2_y, t154, w_a2_q2_x * t56);
+    y[4][59] = mul_add(t152, t229, w_a2_q2_z * t380);
+    let t381 = mul_add(w_a2_q2_z, -t154, w_a2_q2_x * t152);
+    y[4][57] = mul_add(t232, -t56, w_a2_q2_y * t381);
+    y[4][58] = mul_add(t229, -t56, mul_add(t152, t232, mul_add(w_a2_q2_z, t381, w_a2_q2_y * t380)));
+    let t382 = mul_add(w_a2_q2_z, -t56, -w_a2_q2_y * t152);
+    y[4][54] = mul_add(t154, t228, w_a2_q2_x * t382);
+    y[4][55] = mul_add(t228, -t56, mul_add(t154, t232, mul_add(w_a2_q2_y, t382, w_a2_q2_x * t381)));
+    y[4][56] = mul_add(t154, t229, mul_add(t152, t228, mul_add(w_a2_q2_z, t382, w_a2_q2_x * t380)));
+    let t383 = mul_add(w_a2_q2_x, -t151, w_a2_q2_y * t138);
+    let t384 = mul_add(w_a2_q2_z, -t138, w_a2_q2_x * t137);
+    y[4][51] = mul_add(t151, t229, mul_add(w_a2_q2_z, t384, mul_add(t231, t56, t152 * t226)))
+        - mul_add(t137, t232, w_a2_q2_y * t383);
+    let t385 = mul_add(w_a2_q2_y, -t137, w_a2_q2_z * t151);
+    y[4][52] = mul_add(t152, -t230, mul_add(t137, t228, mul_add(w_a2_q2_x, t383, t154 * t231)))
+        - mul_add(t138, t229, w_a2_q2_z * t385);
+    y[4][53] = mul_add(t154, -t226, mul_add(t230, -t56, mul_add(t138, t232, w_a2_q2_y * t385)))
+        - mul_add(t151, t228, w_a2_q2_x * t384);
+    let t386 = mul_add(w_a2_q1_y, t54, w_a2_q1_x * t56);
+    y[4][49] = mul_add(s_pitch, t224, w_a2_q1_z * t386);
+    let t387 = mul_add(w_a2_q1_z, -t54, s_pitch * w_a2_q1_x);
+    y[4][47] = mul_add(t221, -t56, w_a2_q1_y * t387);
+    y[4][48] = mul_add(
+        t224,
+        -t56,
+        mul_add(s_pitch, t221, mul_add(w_a2_q1_z, t387, w_a2_q1_y * t386)),
+    );
+    let t388 = mul_add(w_a2_q1_z, -t56, -s_pitch * w_a2_q1_y);
+    y[4][44] = mul_add(t220, t54, w_a2_q1_x * t388);
+    y[4][45] = mul_add(t220, -t56, mul_add(t221, t54, mul_add(w_a2_q1_y, t388, w_a2_q1_x * t387)));
+    y[4][46] = mul_add(
+        t224,
+        t54,
+        mul_add(s_pitch, t220, mul_add(w_a2_q1_z, t388, w_a2_q1_x * t386)),
+    );
+    let t389 = mul_add(w_a2_q1_x, -t150, w_a2_q1_y * t135);
+    let t390 = mul_add(w_a2_q1_z, -t135, w_a2_q1_x * t49);
+    y[4][41] = mul_add(t150, t224, mul_add(w_a2_q1_z, t390, mul_add(t219, t56, s_pitch * t223)))
+        - mul_add(t221, t49, w_a2_q1_y * t389);
+    let t391 = mul_add(w_a2_q1_y, -t49, w_a2_q1_z * t150);
+    y[4][42] = mul_add(s_pitch, -t222, mul_add(t220, t49, mul_add(w_a2_q1_x, t389, t219 * t54)))
+        - mul_add(t135, t224, w_a2_q1_z * t391);
+    y[4][43] = mul_add(t223, -t54, mul_add(t222, -t56, mul_add(t135, t221, w_a2_q1_y * t391)))
+        - mul_add(t150, t220, w_a2_q1_x * t390);
+    let t392 = mul_add(w_a1_q3_y, t246, w_a1_q3_x * t21);
+    y[4][39] = mul_add(t161, t213, w_a1_q3_z * t392);
+    let t393 = mul_add(w_a1_q3_z, -t246, w_a1_q3_x * t161);
+    y[4][37] = mul_add(t216, -t21, w_a1_q3_y * t393);
+    y[4][38] = mul_add(t213, -t21, mul_add(t161, t216, mul_add(w_a1_q3_z, t393, w_a1_q3_y * t392)));
+    let t394 = mul_add(w_a1_q3_z, -t21, -w_a1_q3_y * t161);
+    y[4][34] = mul_add(t212, t246, w_a1_q3_x * t394);
+    y[4][35] = mul_add(t212, -t21, mul_add(t216, t246, mul_add(w_a1_q3_y, t394, w_a1_q3_x * t393)));
+    y[4][36] = mul_add(t213, t246, mul_add(t161, t212, mul_add(w_a1_q3_z, t394, w_a1_q3_x * t392)));
+    let t395 = mul_add(w_a1_q3_x, -t159, w_a1_q3_y * t149);
+    let t396 = mul_add(w_a1_q3_z, -t149, w_a1_q3_x * t148);
+    y[4][31] = mul_add(t159, t213, mul_add(w_a1_q3_z, t396, mul_add(t215, t21, t161 * t210)))
+        - mul_add(t148, t216, w_a1_q3_y * t395);
+    let t397 = mul_add(w_a1_q3_y, -t148, w_a1_q3_z * t159);
+    y[4][32] = mul_add(t161, -t214, mul_add(t148, t212, mul_add(w_a1_q3_x, t395, t215 * t246)))
+        - mul_add(t149, t213, w_a1_q3_z * t397);
+    y[4][33] = mul_add(t210, -t246, mul_add(t214, -t21, mul_add(t149, t216, w_a1_q3_y * t397)))
+        - mul_add(t159, t212, w_a1_q3_x * t396);
+    let t398 = mul_add(w_a1_q2_y, t160, w_a1_q2_x * t21);
+    y[4][29] = mul_add(t158, t205, w_a1_q2_z * t398);
+    let t399 = mul_add(w_a1_q2_z, -t160, w_a1_q2_x * t158);
+    y[4][27] = mul_add(t208, -t21, w_a1_q2_y * t399);
+    y[4][28] = mul_add(t205, -t21, mul_add(t158, t208, mul_add(w_a1_q2_z, t399, w_a1_q2_y * t398)));
+    let t400 = mul_add(w_a1_q2_z, -t21, -w_a1_q2_y * t158);
+    y[4][24] = mul_add(t160, t204, w_a1_q2_x * t400);
+    y[4][25] = mul_add(t204, -t21, mul_add(t160, t208, mul_add(w_a1_q2_y, t400, w_a1_q2_x * t399)));
+    y[4][26] = mul_add(t160, t205, mul_add(t158, t204, mul_add(w_a1_q2_z, t400, w_a1_q2_x * t398)));
+    let t401 = mul_add(w_a1_q2_x, -t157, w_a1_q2_y * t146);
+    let t402 = mul_add(w_a1_q2_z, -t146, w_a1_q2_x * t145);
+    y[4][21] = mul_add(t157, t205, mul_add(w_a1_q2_z, t402, mul_add(t207, t21, t158 * t202)))
+        - mul_add(t145, t208, w_a1_q2_y * t401);
+    let t403 = mul_add(w_a1_q2_y, -t145, w_a1_q2_z * t157);
+    y[4][22] = mul_add(t158, -t206, mul_add(t145, t204, mul_add(w_a1_q2_x, t401, t160 * t207)))
+        - mul_add(t146, t205, w_a1_q2_z * t403);
+    y[4][23] = mul_add(t160, -t202, mul_add(t206, -t21, mul_add(t146, t208, w_a1_q2_y * t403)))
+        - mul_add(t157, t204, w_a1_q2_x * t402);
+    let t404 = mul_add(w_a1_q1_y, t19, w_a1_q1_x * t21);
+    y[4][19] = mul_add(s_pitch, t200, w_a1_q1_z * t404);
+    let t405 = mul_add(w_a1_q1_z, -t19, s_pitch * w_a1_q1_x);
+    y[4][17] = mul_add(t197, -t21, w_a1_q1_y * t405);
+    y[4][18] = mul_add(
+        t200,
+        -t21,
+        mul_add(s_pitch, t197, mul_add(w_a1_q1_z, t405, w_a1_q1_y * t404)),
+    );
+    let t406 = mul_add(w_a1_q1_z, -t21, -s_pitch * w_a1_q1_y);
+    y[4][14] = mul_add(t196, t19, w_a1_q1_x * t406);
+    y[4][15] = mul_add(t196, -t21, mul_add(t197, t19, mul_add(w_a1_q1_y, t406, w_a1_q1_x * t405)));
+    y[4][16] = mul_add(
+        t200,
+        t19,
+        mul_add(s_pitch, t196, mul_add(w_a1_q1_z, t406, w_a1_q1_x * t404)),
+    );
+    let t407 = mul_add(w_a1_q1_x, -t156, w_a1_q1_y * t143);
+    let t408 = mul_add(w_a1_q1_z, -t143, w_a1_q1_x * t14);
+    y[4][11] = mul_add(t156, t200, mul_add(w_a1_q1_z, t408, mul_add(t195, t21, s_pitch * t199)))
+        - mul_add(t197, t14, w_a1_q1_y * t407);
+    let t409 = mul_add(w_a1_q1_y, -t14, w_a1_q1_z * t156);
+    y[4][12] = mul_add(s_pitch, -t198, mul_add(t196, t14, mul_add(w_a1_q1_x, t407, t195 * t19)))
+        - mul_add(t143, t200, w_a1_q1_z * t409);
+    y[4][13] = mul_add(t199, -t19, mul_add(t198, -t21, mul_add(t143, t197, w_a1_q1_y * t409)))
+        - mul_add(t156, t196, w_a1_q1_x * t408);
+    let t410 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    y[4][5] = mul_add(w_platform_y, -t13, mul_add(c_pitch, t192, w_platform_x * t410));
     y[4][7] = w_platform_y * t410;
-    y[4][8] = w_platform_y * t12 + w_platform_z * t410 + s_pitch * t192;
-    let t411 = w_a2_q3_y * t247 - c_a2_q1 * w_a2_q3_x;
-    y[5][69] = w_a2_q3_z * t411 + t176 * t237;
-    let t412 = w_a2_q3_x * t176 - w_a2_q3_z * t247;
-    y[5][67] = w_a2_q3_y * t412 + c_a2_q1 * t240;
-    y[5][68] = w_a2_q3_y * t411 + w_a2_q3_z * t412 + t176 * t240 + c_a2_q1 * t237;
-    let t413 = c_a2_q1 * w_a2_q3_z - w_a2_q3_y * t176;
-    y[5][64] = w_a2_q3_x * t413 + t236 * t247;
-    y[5][65] = w_a2_q3_x * t412 + w_a2_q3_y * t413 + c_a2_q1 * t236 + t240 * t247;
-    y[5][66] = w_a2_q3_x * t411 + w_a2_q3_z * t413 + t176 * t236 + t237 * t247;
-    let t414 = w_a2_q3_y * t167 - w_a2_q3_x * t175;
-    let t415 = w_a2_q3_x * t166 - w_a2_q3_z * t167;
-    y[5][61] = t176 * t234 + w_a2_q3_z * t415 + t175 * t237 - c_a2_q1 * t239 - w_a2_q3_y * t414
-        - t166 * t240;
-    let t416 = w_a2_q3_z * t175 - w_a2_q3_y * t166;
-    y[5][62] = t239 * t247 + w_a2_q3_x * t414 + t166 * t236 - t176 * t238 - w_a2_q3_z * t416
-        - t167 * t237;
-    y[5][63] = c_a2_q1 * t238 + w_a2_q3_y * t416 + t167 * t240 - t234 * t247 - w_a2_q3_x * t415
-        - t175 * t236;
-    let t417 = w_a2_q2_y * t66 - c_a2_q1 * w_a2_q2_x;
-    y[5][59] = w_a2_q2_z * t417 + t229 * t67;
-    let t418 = w_a2_q2_x * t67 - w_a2_q2_z * t66;
-    y[5][57] = w_a2_q2_y * t418 + c_a2_q1 * t232;
-    y[5][58] = w_a2_q2_y * t417 + w_a2_q2_z * t418 + t232 * t67 + c_a2_q1 * t229;
-    let t419 = c_a2_q1 * w_a2_q2_z - w_a2_q2_y * t67;
-    y[5][54] = w_a2_q2_x * t419 + t228 * t66;
-    y[5][55] = w_a2_q2_x * t418 + w_a2_q2_y * t419 + c_a2_q1 * t228 + t232 * t66;
-    y[5][56] = w_a2_q2_x * t417 + w_a2_q2_z * t419 + t228 * t67 + t229 * t66;
-    let t420 = w_a2_q2_y * t164 - w_a2_q2_x * t174;
-    let t421 = w_a2_q2_x * t163 - w_a2_q2_z * t164;
-    y[5][51] = t226 * t67 + w_a2_q2_z * t421 + t174 * t229 - c_a2_q1 * t231 - w_a2_q2_y * t420
-        - t163 * t232;
-    let t422 = w_a2_q2_z * t174 - w_a2_q2_y * t163;
-    y[5][52] = t231 * t66 + w_a2_q2_x * t420 + t163 * t228 - t230 * t67 - w_a2_q2_z * t422
-        - t164 * t229;
-    y[5][53] = c_a2_q1 * t230 + w_a2_q2_y * t422 + t164 * t232 - t226 * t66 - w_a2_q2_x * t421
-        - t174 * t228;
-    let t423 = s_a2_q1 * w_a2_q1_y - c_a2_q1 * w_a2_q1_x;
-    y[5][46] = w_a2_q1_x * t423 + c_a2_q1 * t63 + s_a2_q1 * t224;
-    y[5][48] = w_a2_q1_y * t423 + c_a2_q1 * t224 - s_a2_q1 * t63;
+    y[4][8] = mul_add(s_pitch, t192, mul_add(w_platform_z, t410, w_platform_y * t12));
+    let t411 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t247);
+    y[5][69] = mul_add(t176, t237, w_a2_q3_z * t411);
+    let t412 = mul_add(w_a2_q3_z, -t247, w_a2_q3_x * t176);
+    y[5][67] = mul_add(c_a2_q1, t240, w_a2_q3_y * t412);
+    y[5][68] = mul_add(
+        c_a2_q1,
+        t237,
+        mul_add(t176, t240, mul_add(w_a2_q3_z, t412, w_a2_q3_y * t411)),
+    );
+    let t413 = mul_add(w_a2_q3_y, -t176, c_a2_q1 * w_a2_q3_z);
+    y[5][64] = mul_add(t236, t247, w_a2_q3_x * t413);
+    y[5][65] = mul_add(
+        t240,
+        t247,
+        mul_add(c_a2_q1, t236, mul_add(w_a2_q3_y, t413, w_a2_q3_x * t412)),
+    );
+    y[5][66] = mul_add(t237, t247, mul_add(t176, t236, mul_add(w_a2_q3_z, t413, w_a2_q3_x * t411)));
+    let t414 = mul_add(w_a2_q3_x, -t175, w_a2_q3_y * t167);
+    let t415 = mul_add(w_a2_q3_z, -t167, w_a2_q3_x * t166);
+    y[5][61] = mul_add(c_a2_q1, -t239, mul_add(t175, t237, mul_add(w_a2_q3_z, t415, t176 * t234)))
+        - mul_add(t166, t240, w_a2_q3_y * t414);
+    let t416 = mul_add(w_a2_q3_y, -t166, w_a2_q3_z * t175);
+    y[5][62] = mul_add(t176, -t238, mul_add(t166, t236, mul_add(w_a2_q3_x, t414, t239 * t247)))
+        - mul_add(t167, t237, w_a2_q3_z * t416);
+    y[5][63] = mul_add(t234, -t247, mul_add(t167, t240, mul_add(w_a2_q3_y, t416, c_a2_q1 * t238)))
+        - mul_add(t175, t236, w_a2_q3_x * t415);
+    let t417 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t66);
+    y[5][59] = mul_add(t229, t67, w_a2_q2_z * t417);
+    let t418 = mul_add(w_a2_q2_z, -t66, w_a2_q2_x * t67);
+    y[5][57] = mul_add(c_a2_q1, t232, w_a2_q2_y * t418);
+    y[5][58] = mul_add(
+        c_a2_q1,
+        t229,
+        mul_add(t232, t67, mul_add(w_a2_q2_z, t418, w_a2_q2_y * t417)),
+    );
+    let t419 = mul_add(w_a2_q2_y, -t67, c_a2_q1 * w_a2_q2_z);
+    y[5][54] = mul_add(t228, t66, w_a2_q2_x * t419);
+    y[5][55] = mul_add(
+        t232,
+        t66,
+        mul_add(c_a2_q1, t228, mul_add(w_a2_q2_y, t419, w_a2_q2_x * t418)),
+    );
+    y[5][56] = mul_add(t229, t66, mul_add(t228, t67, mul_add(w_a2_q2_z, t419, w_a2_q2_x * t417)));
+    let t420 = mul_add(w_a2_q2_x, -t174, w_a2_q2_y * t164);
+    let t421 = mul_add(w_a2_q2_z, -t164, w_a2_q2_x * t163);
+    y[5][51] = mul_add(c_a2_q1, -t231, mul_add(t174, t229, mul_add(w_a2_q2_z, t421, t226 * t67)))
+        - mul_add(t163, t232, w_a2_q2_y * t420);
+    let t422 = mul_add(w_a2_q2_y, -t163, w_a2_q2_z * t174);
+    y[5][52] = mul_add(t230, -t67, mul_add(t163, t228, mul_add(w_a2_q2_x, t420, t231 * t66)))
+        - mul_add(t164, t229, w_a2_q2_z * t422);
+    y[5][53] = mul_add(t226, -t66, mul_add(t164, t232, mul_add(w_a2_q2_y, t422, c_a2_q1 * t230)))
+        - mul_add(t174, t228, w_a2_q2_x * t421);
+    let t423 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
+    y[5][46] = mul_add(s_a2_q1, t224, mul_add(c_a2_q1, t63, w_a2_q1_x * t423));
+    y[5][48] = mul_add(s_a2_q1, -t63, mul_add(c_a2_q1, t224, w_a2_q1_y * t423));
     y[5][49] = w_a2_q1_z * t423;
-    let t424 = w_a2_q1_x * t57 + w_a2_q1_y * t55;
-    let t425 = -p.a2_mount_x * w_a2_q1_x - w_a2_q1_z * t55;
-    y[5][41] = w_a2_q1_z * t425 + p.a2_mount_x * t221 - c_a2_q1 * t219 - w_a2_q1_y * t424
+    let t424 = mul_add(w_a2_q1_y, t55, w_a2_q1_x * t57);
+    let t425 = mul_add(w_a2_q1_z, -t55, -p.a2_mount_x * w_a2_q1_x);
+    y[5][41] = mul_add(
+        w_a2_q1_y,
+        -t424,
+        mul_add(c_a2_q1, -t219, mul_add(p.a2_mount_x, t221, w_a2_q1_z * t425)),
+    )
         - t224 * t57;
-    let t426 = p.a2_mount_x * w_a2_q1_y - w_a2_q1_z * t57;
-    y[5][42] = s_a2_q1 * t219 + w_a2_q1_x * t424 - w_a2_q1_z * t426 - p.a2_mount_x * t220
+    let t426 = mul_add(w_a2_q1_z, -t57, p.a2_mount_x * w_a2_q1_y);
+    y[5][42] = mul_add(
+        p.a2_mount_x,
+        -t220,
+        mul_add(w_a2_q1_z, -t426, mul_add(w_a2_q1_x, t424, s_a2_q1 * t219)),
+    )
         - t224 * t55;
-    y[5][43] = c_a2_q1 * t222 + w_a2_q1_y * t426 + t220 * t57 + t221 * t55 - s_a2_q1 * t223
-        - w_a2_q1_x * t425;
-    let t427 = w_a1_q3_y * t248 - c_a1_q1 * w_a1_q3_x;
-    y[5][39] = w_a1_q3_z * t427 + t179 * t213;
-    let t428 = w_a1_q3_x * t179 - w_a1_q3_z * t248;
-    y[5][37] = w_a1_q3_y * t428 + c_a1_q1 * t216;
-    y[5][38] = w_a1_q3_y * t427 + w_a1_q3_z * t428 + t179 * t216 + c_a1_q1 * t213;
-    let t429 = c_a1_q1 * w_a1_q3_z - w_a1_q3_y * t179;
-    y[5][34] = w_a1_q3_x * t429 + t212 * t248;
-    y[5][35] = w_a1_q3_x * t428 + w_a1_q3_y * t429 + c_a1_q1 * t212 + t216 * t248;
-    y[5][36] = w_a1_q3_x * t427 + w_a1_q3_z * t429 + t179 * t212 + t213 * t248;
-    let t430 = w_a1_q3_y * t173 - w_a1_q3_x * t178;
-    let t431 = w_a1_q3_x * t172 - w_a1_q3_z * t173;
-    y[5][31] = t179 * t210 + w_a1_q3_z * t431 + t178 * t213 - c_a1_q1 * t215 - w_a1_q3_y * t430
-        - t172 * t216;
-    let t432 = w_a1_q3_z * t178 - w_a1_q3_y * t172;
-    y[5][32] = t215 * t248 + w_a1_q3_x * t430 + t172 * t212 - t179 * t214 - w_a1_q3_z * t432
-        - t173 * t213;
-    y[5][33] = c_a1_q1 * t214 + w_a1_q3_y * t432 + t173 * t216 - t210 * t248 - w_a1_q3_x * t431
-        - t178 * t212;
-    let t433 = w_a1_q2_y * t31 - c_a1_q1 * w_a1_q2_x;
-    y[5][29] = w_a1_q2_z * t433 + t205 * t32;
-    let t434 = w_a1_q2_x * t32 - w_a1_q2_z * t31;
-    y[5][27] = w_a1_q2_y * t434 + c_a1_q1 * t208;
-    y[5][28] = w_a1_q2_y * t433 + w_a1_q2_z * t434 + t208 * t32 + c_a1_q1 * t205;
-    let t435 = c_a1_q1 * w_a1_q2_z - w_a1_q2_y * t32;
-    y[5][24] = w_a1_q2_x * t435 + t204 * t31;
-    y[5][25] = w_a1_q2_x * t434 + w_a1_q2_y * t435 + c_a1_q1 * t204 + t208 * t31;
-    y[5][26] = w_a1_q2_x * t433 + w_a1_q2_z * t435 + t204 * t32 + t205 * t31;
-    let t436 = w_a1_q2_y * t170 - w_a1_q2_x * t177;
-    let t437 = w_a1_q2_x * t169 - w_a1_q2_z * t170;
-    y[5][21] = t202 * t32 + w_a1_q2_z * t437 + t177 * t205 - c_a1_q1 * t207 - w_a1_q2_y * t436
-        - t169 * t208;
-    let t438 = w_a1_q2_z * t177 - w_a1_q2_y * t169;
-    y[5][22] = t207 * t31 + w_a1_q2_x * t436 + t169 * t204 - t206 * t32 - w_a1_q2_z * t438
-        - t170 * t205;
-    y[5][23] = c_a1_q1 * t206 + w_a1_q2_y * t438 + t170 * t208 - t202 * t31 - w_a1_q2_x * t437
-        - t177 * t204;
-    let t439 = s_a1_q1 * w_a1_q1_y - c_a1_q1 * w_a1_q1_x;
-    y[5][16] = w_a1_q1_x * t439 + c_a1_q1 * t28 + s_a1_q1 * t200;
-    y[5][18] = w_a1_q1_y * t439 + c_a1_q1 * t200 - s_a1_q1 * t28;
+    y[5][43] = mul_add(t221, t55, mul_add(t220, t57, mul_add(w_a2_q1_y, t426, c_a2_q1 * t222)))
+        - mul_add(w_a2_q1_x, t425, s_a2_q1 * t223);
+    let t427 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t248);
+    y[5][39] = mul_add(t179, t213, w_a1_q3_z * t427);
+    let t428 = mul_add(w_a1_q3_z, -t248, w_a1_q3_x * t179);
+    y[5][37] = mul_add(c_a1_q1, t216, w_a1_q3_y * t428);
+    y[5][38] = mul_add(
+        c_a1_q1,
+        t213,
+        mul_add(t179, t216, mul_add(w_a1_q3_z, t428, w_a1_q3_y * t427)),
+    );
+    let t429 = mul_add(w_a1_q3_y, -t179, c_a1_q1 * w_a1_q3_z);
+    y[5][34] = mul_add(t212, t248, w_a1_q3_x * t429);
+    y[5][35] = mul_add(
+        t216,
+        t248,
+        mul_add(c_a1_q1, t212, mul_add(w_a1_q3_y, t429, w_a1_q3_x * t428)),
+    );
+    y[5][36] = mul_add(t213, t248, mul_add(t179, t212, mul_add(w_a1_q3_z, t429, w_a1_q3_x * t427)));
+    let t430 = mul_add(w_a1_q3_x, -t178, w_a1_q3_y * t173);
+    let t431 = mul_add(w_a1_q3_z, -t173, w_a1_q3_x * t172);
+    y[5][31] = mul_add(c_a1_q1, -t215, mul_add(t178, t213, mul_add(w_a1_q3_z, t431, t179 * t210)))
+        - mul_add(t172, t216, w_a1_q3_y * t430);
+    let t432 = mul_add(w_a1_q3_y, -t172, w_a1_q3_z * t178);
+    y[5][32] = mul_add(t179, -t214, mul_add(t172, t212, mul_add(w_a1_q3_x, t430, t215 * t248)))
+        - mul_add(t173, t213, w_a1_q3_z * t432);
+    y[5][33] = mul_add(t210, -t248, mul_add(t173, t216, mul_add(w_a1_q3_y, t432, c_a1_q1 * t214)))
+        - mul_add(t178, t212, w_a1_q3_x * t431);
+    let t433 = mul_add(c_a1_q1, -w_a1_q2_x, w_a1_q2_y * t31);
+    y[5][29] = mul_add(t205, t32, w_a1_q2_z * t433);
+    let t434 = mul_add(w_a1_q2_z, -t31, w_a1_q2_x * t32);
+    y[5][27] = mul_add(c_a1_q1, t208, w_a1_q2_y * t434);
+    y[5][28] = mul_add(
+        c_a1_q1,
+        t205,
+        mul_add(t208, t32, mul_add(w_a1_q2_z, t434, w_a1_q2_y * t433)),
+    );
+    let t435 = mul_add(w_a1_q2_y, -t32, c_a1_q1 * w_a1_q2_z);
+    y[5][24] = mul_add(t204, t31, w_a1_q2_x * t435);
+    y[5][25] = mul_add(
+        t208,
+        t31,
+        mul_add(c_a1_q1, t204, mul_add(w_a1_q2_y, t435, w_a1_q2_x * t434)),
+    );
+    y[5][26] = mul_add(t205, t31, mul_add(t204, t32, mul_add(w_a1_q2_z, t435, w_a1_q2_x * t433)));
+    let t436 = mul_add(w_a1_q2_x, -t177, w_a1_q2_y * t170);
+    let t437 = mul_add(w_a1_q2_z, -t170, w_a1_q2_x * t169);
+    y[5][21] = mul_add(c_a1_q1, -t207, mul_add(t177, t205, mul_add(w_a1_q2_z, t437, t202 * t32)))
+        - mul_add(t169, t208, w_a1_q2_y * t436);
+    let t438 = mul_add(w_a1_q2_y, -t169, w_a1_q2_z * t177);
+    y[5][22] = mul_add(t206, -t32, mul_add(t169, t204, mul_add(w_a1_q2_x, t436, t207 * t31)))
+        - mul_add(t170, t205, w_a1_q2_z * t438);
+    y[5][23] = mul_add(t202, -t31, mul_add(t170, t208, mul_add(w_a1_q2_y, t438, c_a1_q1 * t206)))
+        - mul_add(t177, t204, w_a1_q2_x * t437);
+    let t439 = mul_add(c_a1_q1, -w_a1_q1_x, s_a1_q1 * w_a1_q1_y);
+    y[5][16] = mul_add(s_a1_q1, t200, mul_add(c_a1_q1, t28, w_a1_q1_x * t439));
+    y[5][18] = mul_add(s_a1_q1, -t28, mul_add(c_a1_q1, t200, w_a1_q1_y * t439));
     y[5][19] = w_a1_q1_z * t439;
-    let t440 = w_a1_q1_x * t22 + w_a1_q1_y * t20;
-    let t441 = -p.a1_mount_x * w_a1_q1_x - w_a1_q1_z * t20;
-    y[5][11] = w_a1_q1_z * t441 + p.a1_mount_x * t197 - c_a1_q1 * t195 - w_a1_q1_y * t440
+    let t440 = mul_add(w_a1_q1_y, t20, w_a1_q1_x * t22);
+    let t441 = mul_add(w_a1_q1_z, -t20, -p.a1_mount_x * w_a1_q1_x);
+    y[5][11] = mul_add(
+        w_a1_q1_y,
+        -t440,
+        mul_add(c_a1_q1, -t195, mul_add(p.a1_mount_x, t197, w_a1_q1_z * t441)),
+    )
         - t200 * t22;
-    let t442 = p.a1_mount_x * w_a1_q1_y - w_a1_q1_z * t22;
-    y[5][12] = s_a1_q1 * t195 + w_a1_q1_x * t440 - w_a1_q1_z * t442 - p.a1_mount_x * t196
+    let t442 = mul_add(w_a1_q1_z, -t22, p.a1_mount_x * w_a1_q1_y);
+    y[5][12] = mul_add(
+        p.a1_mount_x,
+        -t196,
+        mul_add(w_a1_q1_z, -t442, mul_add(w_a1_q1_x, t440, s_a1_q1 * t195)),
+    )
         - t200 * t20;
-    y[5][13] = c_a1_q1 * t198 + w_a1_q1_y * t442 + t196 * t22 + t197 * t20 - s_a1_q1 * t199
-        - w_a1_q1_x * t441;
-    let t443 = w_a1_q3_x * t180 - w_a1_q3_z * t249;
-    y[6][35] = w_a1_q3_x * t443 + t216 * t249 - t180 * t46;
+    y[5][13] = mul_add(t197, t20, mul_add(t196, t22, mul_add(w_a1_q1_y, t442, c_a1_q1 * t198)))
+        - mul_add(w_a1_q1_x, t441, s_a1_q1 * t199);
+    let t443 = mul_add(w_a1_q3_z, -t249, w_a1_q3_x * t180);
+    y[6][35] = mul_add(t180, -t46, mul_add(t216, t249, w_a1_q3_x * t443));
     y[6][37] = w_a1_q3_y * t443;
-    y[6][38] = t249 * t46 + w_a1_q3_z * t443 + t180 * t216;
+    y[6][38] = mul_add(t180, t216, mul_add(w_a1_q3_z, t443, t249 * t46));
     let t444 = w_a1_q3_z * t40;
-    y[6][33] = w_a1_q3_y * t444 - t210 * t249 - t212 * t40;
+    y[6][33] = mul_add(t212, -t40, mul_add(t210, -t249, w_a1_q3_y * t444));
     let t445 = w_a1_q3_x * t40;
-    y[6][31] = t180 * t210 + w_a1_q3_y * t445 + t213 * t40;
-    y[6][32] = t215 * t249 - t180 * t214 - w_a1_q3_x * t445 - w_a1_q3_z * t444;
-    let t446 = c_a1_q2 * w_a1_q2_x + s_a1_q2 * w_a1_q2_z;
-    y[6][25] = w_a1_q2_x * t446 - c_a1_q2 * t37 - s_a1_q2 * t208;
+    y[6][31] = mul_add(t213, t40, mul_add(w_a1_q3_y, t445, t180 * t210));
+    y[6][32] = mul_add(
+        w_a1_q3_z,
+        -t444,
+        mul_add(w_a1_q3_x, -t445, mul_add(t180, -t214, t215 * t249)),
+    );
+    let t446 = mul_add(s_a1_q2, w_a1_q2_z, c_a1_q2 * w_a1_q2_x);
+    y[6][25] = mul_add(s_a1_q2, -t208, mul_add(c_a1_q2, -t37, w_a1_q2_x * t446));
     y[6][27] = w_a1_q2_y * t446;
-    y[6][28] = w_a1_q2_z * t446 + c_a1_q2 * t208 - s_a1_q2 * t37;
+    y[6][28] = mul_add(s_a1_q2, -t37, mul_add(c_a1_q2, t208, w_a1_q2_z * t446));
     let t447 = -t43;
     y[7][39] = t447;
     y[8][39] = t447;
@@ -1743,32 +1919,40 @@ pub fn inverse_dynamics_regressor(
     y[8][34] = t448;
     let t449 = w_a1_q3_y * t41;
     let t450 = w_a1_q3_y * t42;
-    y[7][32] = w_a1_q3_x * t450 - w_a1_q3_z * t449 - t212 * t41 - t213 * t42;
-    let t451 = -w_a1_q3_x * t41 - w_a1_q3_z * t42;
-    y[7][31] = -t215 + w_a1_q3_z * t451 + t216 * t41 - w_a1_q3_y * t450;
-    y[7][33] = t214 + w_a1_q3_y * t449 + t216 * t42 - w_a1_q3_x * t451;
+    y[7][32] = mul_add(
+        t213,
+        -t42,
+        mul_add(t212, -t41, mul_add(w_a1_q3_z, -t449, w_a1_q3_x * t450)),
+    );
+    let t451 = mul_add(w_a1_q3_z, -t42, -w_a1_q3_x * t41);
+    y[7][31] = mul_add(w_a1_q3_y, -t450, mul_add(t216, t41, mul_add(w_a1_q3_z, t451, -t215)));
+    y[7][33] = mul_add(w_a1_q3_x, -t451, mul_add(t216, t42, mul_add(w_a1_q3_y, t449, t214)));
     let t452 = t213 - t44;
     y[7][38] = t452;
     y[8][38] = t452;
-    let t453 = w_a1_q3_z * w_a1_q3_z - w_a1_q3_x * w_a1_q3_x;
+    let t453 = mul_add(w_a1_q3_x, -w_a1_q3_x, w_a1_q3_z * w_a1_q3_z);
     y[7][36] = t453;
     y[8][36] = t453;
     let t454 = t212 + t45;
     y[7][35] = t454;
     y[8][35] = t454;
-    let t455 = w_a2_q3_x * t181 - w_a2_q3_z * t250;
-    y[9][65] = w_a2_q3_x * t455 + t240 * t250 - t181 * t81;
+    let t455 = mul_add(w_a2_q3_z, -t250, w_a2_q3_x * t181);
+    y[9][65] = mul_add(t181, -t81, mul_add(t240, t250, w_a2_q3_x * t455));
     y[9][67] = w_a2_q3_y * t455;
-    y[9][68] = t250 * t81 + w_a2_q3_z * t455 + t181 * t240;
+    y[9][68] = mul_add(t181, t240, mul_add(w_a2_q3_z, t455, t250 * t81));
     let t456 = w_a2_q3_z * t75;
-    y[9][63] = w_a2_q3_y * t456 - t234 * t250 - t236 * t75;
+    y[9][63] = mul_add(t236, -t75, mul_add(t234, -t250, w_a2_q3_y * t456));
     let t457 = w_a2_q3_x * t75;
-    y[9][61] = t181 * t234 + w_a2_q3_y * t457 + t237 * t75;
-    y[9][62] = t239 * t250 - t181 * t238 - w_a2_q3_x * t457 - w_a2_q3_z * t456;
-    let t458 = c_a2_q2 * w_a2_q2_x + s_a2_q2 * w_a2_q2_z;
-    y[9][55] = w_a2_q2_x * t458 - c_a2_q2 * t72 - s_a2_q2 * t232;
+    y[9][61] = mul_add(t237, t75, mul_add(w_a2_q3_y, t457, t181 * t234));
+    y[9][62] = mul_add(
+        w_a2_q3_z,
+        -t456,
+        mul_add(w_a2_q3_x, -t457, mul_add(t181, -t238, t239 * t250)),
+    );
+    let t458 = mul_add(s_a2_q2, w_a2_q2_z, c_a2_q2 * w_a2_q2_x);
+    y[9][55] = mul_add(s_a2_q2, -t232, mul_add(c_a2_q2, -t72, w_a2_q2_x * t458));
     y[9][57] = w_a2_q2_y * t458;
-    y[9][58] = w_a2_q2_z * t458 + c_a2_q2 * t232 - s_a2_q2 * t72;
+    y[9][58] = mul_add(s_a2_q2, -t72, mul_add(c_a2_q2, t232, w_a2_q2_z * t458));
     let t459 = -t78;
     y[10][69] = t459;
     y[11][69] = t459;
@@ -1777,71 +1961,100 @@ pub fn inverse_dynamics_regressor(
     y[11][64] = t460;
     let t461 = w_a2_q3_y * t76;
     let t462 = w_a2_q3_y * t77;
-    y[10][62] = w_a2_q3_x * t462 - w_a2_q3_z * t461 - t236 * t76 - t237 * t77;
-    let t463 = -w_a2_q3_x * t76 - w_a2_q3_z * t77;
-    y[10][61] = -t239 + w_a2_q3_z * t463 + t240 * t76 - w_a2_q3_y * t462;
-    y[10][63] = t238 + w_a2_q3_y * t461 + t240 * t77 - w_a2_q3_x * t463;
+    y[10][62] = mul_add(
+        t237,
+        -t77,
+        mul_add(t236, -t76, mul_add(w_a2_q3_z, -t461, w_a2_q3_x * t462)),
+    );
+    let t463 = mul_add(w_a2_q3_z, -t77, -w_a2_q3_x * t76);
+    y[10][61] = mul_add(w_a2_q3_y, -t462, mul_add(t240, t76, mul_add(w_a2_q3_z, t463, -t239)));
+    y[10][63] = mul_add(w_a2_q3_x, -t463, mul_add(t240, t77, mul_add(w_a2_q3_y, t461, t238)));
     let t464 = t237 - t79;
     y[10][68] = t464;
     y[11][68] = t464;
-    let t465 = w_a2_q3_z * w_a2_q3_z - w_a2_q3_x * w_a2_q3_x;
+    let t465 = mul_add(w_a2_q3_x, -w_a2_q3_x, w_a2_q3_z * w_a2_q3_z);
     y[10][66] = t465;
     y[11][66] = t465;
     let t466 = t236 + t80;
     y[10][65] = t466;
     y[11][65] = t466;
-    let t467 = c_roll * p.front_left_point_y
-        - s_roll * (c_pitch * p.front_left_point_z - s_pitch * p.front_left_point_x);
+    let t467 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.front_left_point_x, c_pitch * p.front_left_point_z),
+        c_roll * p.front_left_point_y,
+    );
     y[4][71] = -t467;
     let t468 = (z
-            + (s_roll * p.front_left_point_y + p.front_left_point_z * t5
-                    - p.front_left_point_x * t6))
+            + mul_add(
+                p.front_left_point_x,
+                -t6,
+                mul_add(p.front_left_point_z, t5, s_roll * p.front_left_point_y),
+            ))
         - h_front_left;
     y[2][70] = t468;
     y[4][70] = t467 * t468;
     y[5][70] = t244 * t468;
-    let t469 = -hd_front_left + (z_dot + roll_dot * t467 + pitch_dot * t244);
+    let t469 = -hd_front_left + mul_add(pitch_dot, t244, mul_add(roll_dot, t467, z_dot));
     y[2][72] = t469;
     y[4][72] = t467 * t469;
     y[5][72] = t244 * t469;
-    let t470 = c_roll * p.front_right_point_y
-        - s_roll * (c_pitch * p.front_right_point_z - s_pitch * p.front_right_point_x);
+    let t470 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.front_right_point_x, c_pitch * p.front_right_point_z),
+        c_roll * p.front_right_point_y,
+    );
     y[4][74] = -t470;
     let t471 = (z
-            + (s_roll * p.front_right_point_y + p.front_right_point_z * t5
-                    - p.front_right_point_x * t6))
+            + mul_add(
+                p.front_right_point_x,
+                -t6,
+                mul_add(p.front_right_point_z, t5, s_roll * p.front_right_point_y),
+            ))
         - h_front_right;
     y[2][73] = t471;
     y[4][73] = t470 * t471;
     y[5][73] = t243 * t471;
-    let t472 = -hd_front_right + (z_dot + roll_dot * t470 + pitch_dot * t243);
+    let t472 = -hd_front_right + mul_add(pitch_dot, t243, mul_add(roll_dot, t470, z_dot));
     y[2][75] = t472;
     y[4][75] = t470 * t472;
     y[5][75] = t243 * t472;
-    let t473 = c_roll * p.rear_left_point_y
-        - s_roll * (c_pitch * p.rear_left_point_z - s_pitch * p.rear_left_point_x);
+    let t473 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.rear_left_point_x, c_pitch * p.rear_left_point_z),
+        c_roll * p.rear_left_point_y,
+    );
     y[4][77] = -t473;
     let t474 = (z
-            + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t5 - p.rear_left_point_x * t6))
+            + mul_add(
+                p.rear_left_point_x,
+                -t6,
+                mul_add(p.rear_left_point_z, t5, s_roll * p.rear_left_point_y),
+            ))
         - h_rear_left;
     y[2][76] = t474;
     y[4][76] = t473 * t474;
     y[5][76] = t242 * t474;
-    let t475 = -hd_rear_left + (z_dot + roll_dot * t473 + pitch_dot * t242);
+    let t475 = -hd_rear_left + mul_add(pitch_dot, t242, mul_add(roll_dot, t473, z_dot));
     y[2][78] = t475;
     y[4][78] = t473 * t475;
     y[5][78] = t242 * t475;
-    let t476 = c_roll * p.rear_right_point_y
-        - s_roll * (c_pitch * p.rear_right_point_z - s_pitch * p.rear_right_point_x);
+    let t476 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.rear_right_point_x, c_pitch * p.rear_right_point_z),
+        c_roll * p.rear_right_point_y,
+    );
     y[4][80] = -t476;
     let t477 = (z
-            + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t5
-                    - p.rear_right_point_x * t6))
+            + mul_add(
+                p.rear_right_point_x,
+                -t6,
+                mul_add(p.rear_right_point_z, t5, s_roll * p.rear_right_point_y),
+            ))
         - h_rear_right;
     y[2][79] = t477;
     y[4][79] = t476 * t477;
     y[5][79] = t241 * t477;
-    let t478 = -hd_rear_right + (z_dot + roll_dot * t476 + pitch_dot * t241);
+    let t478 = -hd_rear_right + mul_add(pitch_dot, t241, mul_add(roll_dot, t476, z_dot));
     y[2][81] = t478;
     y[4][81] = t476 * t478;
     y[5][81] = t241 * t478;
@@ -2689,32 +2902,32 @@ pub fn base_regressor(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t5 = c_roll * c_pitch;
     let t6 = c_roll * s_pitch;
-    let t7 = c_yaw * c_pitch - s_pitch * t4;
-    let t8 = c_yaw * s_pitch + c_pitch * t4;
-    let t9 = s_yaw * c_pitch + s_pitch * t3;
-    let t10 = s_yaw * s_pitch - c_pitch * t3;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t6;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t5;
-    y[5][6] = w_platform_z * w_platform_z - w_platform_x * w_platform_x;
+    let t7 = mul_add(s_pitch, -t4, c_yaw * c_pitch);
+    let t8 = mul_add(c_pitch, t4, c_yaw * s_pitch);
+    let t9 = mul_add(s_pitch, t3, s_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, -t3, s_yaw * s_pitch);
+    let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t5, roll_dot * s_pitch);
+    y[5][6] = mul_add(w_platform_x, -w_platform_x, w_platform_z * w_platform_z);
     let t11 = w_platform_x * w_platform_z;
     y[5][4] = t11;
     y[5][9] = -t11;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t12 = c_pitch * w_platform_y;
     let t13 = s_pitch * w_platform_y;
     let t14 = c_pitch * p.a1_mount_y;
     let t15 = s_pitch * p.a1_mount_y;
-    let t16 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t17 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t18 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t16 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t17 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t18 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let t19 = c_pitch * c_a1_q1;
     let t20 = p.a1_mount_z * c_a1_q1;
     let t21 = c_pitch * s_a1_q1;
     let t22 = p.a1_mount_z * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
     let t23 = w_a1_q1_x * w_a1_q1_x;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     y[6][12] = -w_a1_q1_x * w_a1_q1_y;
     let t24 = w_a1_q1_y * w_a1_q1_y;
     y[6][13] = -t24 + t23;
@@ -2722,48 +2935,48 @@ pub fn base_regressor(
     let t25 = w_a1_q1_x * w_a1_q1_z;
     let t26 = w_a1_q1_y * w_a1_q1_z;
     let t27 = w_a1_q1_z * w_a1_q1_z;
-    let t28 = s_roll * s_a1_q1 - c_a1_q1 * t6;
-    let t29 = s_a1_q1 * t6 + s_roll * c_a1_q1;
+    let t28 = mul_add(c_a1_q1, -t6, s_roll * s_a1_q1);
+    let t29 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t6);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let t30 = s_a1_q1 * c_a1_q2;
     let t31 = s_a1_q1 * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let t32 = w_a1_q2_x * w_a1_q2_z;
     y[7][19] = t32;
     let t33 = w_a1_q2_z * w_a1_q2_z;
-    y[7][21] = t33 - w_a1_q2_x * w_a1_q2_x;
+    y[7][21] = mul_add(w_a1_q2_x, -w_a1_q2_x, t33);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
     let t34 = w_a1_q2_x * w_a1_q2_y;
     let t35 = w_a1_q2_y * w_a1_q2_y;
     let t36 = w_a1_q2_z * w_a1_q2_y;
-    let t37 = t28 * c_a1_q2 - s_a1_q2 * t5;
-    let t38 = t28 * s_a1_q2 + c_a1_q2 * t5;
+    let t37 = mul_add(s_a1_q2, -t5, t28 * c_a1_q2);
+    let t38 = mul_add(c_a1_q2, t5, t28 * s_a1_q2);
     let t39 = c_a1_q2 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t40 = p.a1_q3_origin_x * c_a1_q3;
     let t41 = p.a1_q3_origin_x * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t42 = w_a1_q3_x * w_a1_q3_y;
     let t43 = w_a1_q3_z * w_a1_q3_y;
     let t44 = w_a1_q3_y * w_a1_q3_y;
-    let t45 = t37 * c_a1_q3 - t38 * s_a1_q3;
-    let t46 = t37 * s_a1_q3 + t38 * c_a1_q3;
+    let t45 = mul_add(t38, -s_a1_q3, t37 * c_a1_q3);
+    let t46 = mul_add(t38, c_a1_q3, t37 * s_a1_q3);
     let t47 = c_pitch * p.a2_mount_y;
     let t48 = s_pitch * p.a2_mount_y;
-    let t49 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t50 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t51 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t49 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t50 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t51 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t52 = c_pitch * c_a2_q1;
     let t53 = p.a2_mount_z * c_a2_q1;
     let t54 = c_pitch * s_a2_q1;
     let t55 = p.a2_mount_z * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
     let t56 = w_a2_q1_x * w_a2_q1_x;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     y[9][33] = -w_a2_q1_x * w_a2_q1_y;
     let t57 = w_a2_q1_y * w_a2_q1_y;
     y[9][34] = -t57 + t56;
@@ -2771,731 +2984,1198 @@ pub fn base_regressor(
     let t58 = w_a2_q1_x * w_a2_q1_z;
     let t59 = w_a2_q1_y * w_a2_q1_z;
     let t60 = w_a2_q1_z * w_a2_q1_z;
-    let t61 = s_roll * s_a2_q1 - c_a2_q1 * t6;
-    let t62 = s_a2_q1 * t6 + s_roll * c_a2_q1;
+    let t61 = mul_add(c_a2_q1, -t6, s_roll * s_a2_q1);
+    let t62 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t6);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let t63 = s_a2_q1 * c_a2_q2;
     let t64 = s_a2_q1 * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let t65 = w_a2_q2_x * w_a2_q2_z;
     y[10][40] = t65;
     let t66 = w_a2_q2_z * w_a2_q2_z;
-    y[10][42] = t66 - w_a2_q2_x * w_a2_q2_x;
+    y[10][42] = mul_add(w_a2_q2_x, -w_a2_q2_x, t66);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
     let t67 = w_a2_q2_x * w_a2_q2_y;
     let t68 = w_a2_q2_y * w_a2_q2_y;
     let t69 = w_a2_q2_z * w_a2_q2_y;
-    let t70 = t61 * c_a2_q2 - s_a2_q2 * t5;
-    let t71 = t61 * s_a2_q2 + c_a2_q2 * t5;
+    let t70 = mul_add(s_a2_q2, -t5, t61 * c_a2_q2);
+    let t71 = mul_add(c_a2_q2, t5, t61 * s_a2_q2);
     let t72 = c_a2_q2 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t73 = p.a2_q3_origin_x * c_a2_q3;
     let t74 = p.a2_q3_origin_x * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t75 = w_a2_q3_x * w_a2_q3_y;
     let t76 = w_a2_q3_z * w_a2_q3_y;
     let t77 = w_a2_q3_y * w_a2_q3_y;
-    let t78 = t70 * c_a2_q3 - t71 * s_a2_q3;
-    let t79 = t70 * s_a2_q3 + t71 * c_a2_q3;
-    let t80 = t7 * c_a2_q1 - s_a2_q1 * t2;
-    let t81 = s_a2_q2 * t80 + t8 * c_a2_q2;
-    let t82 = c_a2_q2 * t80 - t8 * s_a2_q2;
-    let t83 = s_a2_q3 * t82 + c_a2_q3 * t81;
-    let t84 = c_a2_q3 * t82 - s_a2_q3 * t81;
-    let t85 = t7 * c_a1_q1 - s_a1_q1 * t2;
-    let t86 = s_a1_q2 * t85 + t8 * c_a1_q2;
-    let t87 = c_a1_q2 * t85 - t8 * s_a1_q2;
-    let t88 = s_a1_q3 * t87 + c_a1_q3 * t86;
-    let t89 = c_a1_q3 * t87 - s_a1_q3 * t86;
-    let t90 = -c_a2_q1 * t2 - t7 * s_a2_q1;
-    let t91 = -c_a1_q1 * t2 - t7 * s_a1_q1;
-    let t92 = t9 * c_a2_q1 + s_a2_q1 * t1;
-    let t93 = s_a2_q2 * t92 + t10 * c_a2_q2;
-    let t94 = c_a2_q2 * t92 - t10 * s_a2_q2;
-    let t95 = s_a2_q3 * t94 + c_a2_q3 * t93;
-    let t96 = c_a2_q3 * t94 - s_a2_q3 * t93;
-    let t97 = t9 * c_a1_q1 + s_a1_q1 * t1;
-    let t98 = s_a1_q2 * t97 + t10 * c_a1_q2;
-    let t99 = c_a1_q2 * t97 - t10 * s_a1_q2;
-    let t100 = s_a1_q3 * t99 + c_a1_q3 * t98;
-    let t101 = c_a1_q3 * t99 - s_a1_q3 * t98;
-    let t102 = c_a2_q1 * t1 - t9 * s_a2_q1;
-    let t103 = c_a1_q1 * t1 - t9 * s_a1_q1;
-    let t104 = -p.a2_mount_y * t6 - s_roll * p.a2_mount_x;
-    let t105 = s_roll * p.a2_mount_z - p.a2_mount_y * t5;
-    let t106 = p.a2_mount_x * t5 + p.a2_mount_z * t6;
-    let t107 = c_a2_q1 * t105 + s_a2_q1 * t106;
-    let t108 = t107 + t62 * p.a2_q2_origin_z;
-    let t109 = s_a2_q2 * t108 + c_a2_q2 * t104;
-    let t110 = c_a2_q2 * t108 - s_a2_q2 * t104;
-    let t111 = t109 - t62 * p.a2_q3_origin_x;
-    let t112 = s_a2_q3 * t110 + c_a2_q3 * t111;
-    let t113 = c_a2_q3 * t110 - s_a2_q3 * t111;
-    let t114 = -p.a1_mount_y * t6 - s_roll * p.a1_mount_x;
-    let t115 = s_roll * p.a1_mount_z - p.a1_mount_y * t5;
-    let t116 = p.a1_mount_x * t5 + p.a1_mount_z * t6;
-    let t117 = c_a1_q1 * t115 + s_a1_q1 * t116;
-    let t118 = t117 + t29 * p.a1_q2_origin_z;
-    let t119 = s_a1_q2 * t118 + c_a1_q2 * t114;
-    let t120 = c_a1_q2 * t118 - s_a1_q2 * t114;
-    let t121 = t119 - t29 * p.a1_q3_origin_x;
-    let t122 = s_a1_q3 * t120 + c_a1_q3 * t121;
-    let t123 = c_a1_q3 * t120 - s_a1_q3 * t121;
-    let t124 = c_a2_q1 * t106 - s_a2_q1 * t105;
-    let t125 = t124 - t61 * p.a2_q2_origin_z;
-    let t126 = t125 + t71 * p.a2_q3_origin_x;
-    let t127 = c_a1_q1 * t116 - s_a1_q1 * t115;
-    let t128 = t127 - t28 * p.a1_q2_origin_z;
-    let t129 = t128 + t38 * p.a1_q3_origin_x;
-    let t130 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t131 = -c_a2_q1 * t48 + s_a2_q1 * t130;
-    let t132 = t131 - p.a2_q2_origin_z * t54;
-    let t133 = s_a2_q2 * t132 + c_a2_q2 * t47;
-    let t134 = c_a2_q2 * t132 - s_a2_q2 * t47;
-    let t135 = t133 + p.a2_q3_origin_x * t54;
-    let t136 = s_a2_q3 * t134 + c_a2_q3 * t135;
-    let t137 = c_a2_q3 * t134 - s_a2_q3 * t135;
-    let t138 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t139 = -c_a1_q1 * t15 + s_a1_q1 * t138;
-    let t140 = t139 - p.a1_q2_origin_z * t21;
-    let t141 = s_a1_q2 * t140 + c_a1_q2 * t14;
-    let t142 = c_a1_q2 * t140 - s_a1_q2 * t14;
-    let t143 = t141 + p.a1_q3_origin_x * t21;
-    let t144 = s_a1_q3 * t142 + c_a1_q3 * t143;
-    let t145 = c_a1_q3 * t142 - s_a1_q3 * t143;
-    let t146 = c_a2_q1 * t130 + s_a2_q1 * t48;
-    let t147 = t146 - p.a2_q2_origin_z * t52;
-    let t148 = s_a2_q2 * t52 + s_pitch * c_a2_q2;
-    let t149 = t147 + p.a2_q3_origin_x * t148;
-    let t150 = c_a2_q2 * t52 - s_pitch * s_a2_q2;
-    let t151 = s_a2_q3 * t150 + c_a2_q3 * t148;
-    let t152 = c_a1_q1 * t138 + s_a1_q1 * t15;
-    let t153 = t152 - p.a1_q2_origin_z * t19;
-    let t154 = s_a1_q2 * t19 + s_pitch * c_a1_q2;
-    let t155 = t153 + p.a1_q3_origin_x * t154;
-    let t156 = c_a1_q2 * t19 - s_pitch * s_a1_q2;
-    let t157 = s_a1_q3 * t156 + c_a1_q3 * t154;
-    let t158 = t53 + c_a2_q1 * p.a2_q2_origin_z;
-    let t159 = s_a2_q2 * t158 - p.a2_mount_x * c_a2_q2;
-    let t160 = c_a2_q2 * t158 + p.a2_mount_x * s_a2_q2;
-    let t161 = t159 - c_a2_q1 * p.a2_q3_origin_x;
-    let t162 = s_a2_q3 * t160 + c_a2_q3 * t161;
-    let t163 = c_a2_q3 * t160 - s_a2_q3 * t161;
-    let t164 = t20 + c_a1_q1 * p.a1_q2_origin_z;
-    let t165 = s_a1_q2 * t164 - p.a1_mount_x * c_a1_q2;
-    let t166 = c_a1_q2 * t164 + p.a1_mount_x * s_a1_q2;
-    let t167 = t165 - c_a1_q1 * p.a1_q3_origin_x;
-    let t168 = s_a1_q3 * t166 + c_a1_q3 * t167;
-    let t169 = c_a1_q3 * t166 - s_a1_q3 * t167;
-    let t170 = -t55 - s_a2_q1 * p.a2_q2_origin_z;
-    let t171 = t170 + p.a2_q3_origin_x * t64;
-    let t172 = s_a2_q3 * t63 + c_a2_q3 * t64;
-    let t173 = -t22 - s_a1_q1 * p.a1_q2_origin_z;
-    let t174 = t173 + p.a1_q3_origin_x * t31;
-    let t175 = s_a1_q3 * t30 + c_a1_q3 * t31;
-    let t176 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t177 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t78 = mul_add(t71, -s_a2_q3, t70 * c_a2_q3);
+    let t79 = mul_add(t71, c_a2_q3, t70 * s_a2_q3);
+    let t80 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
+    let t81 = mul_add(t8, c_a2_q2, s_a2_q2 * t80);
+    let t82 = mul_add(t8, -s_a2_q2, c_a2_q2 * t80);
+    let t83 = mul_add(c_a2_q3, t81, s_a2_q3 * t82);
+    let t84 = mul_add(s_a2_q3, -t81, c_a2_q3 * t82);
+    let t85 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
+    let t86 = mul_add(t8, c_a1_q2, s_a1_q2 * t85);
+    let t87 = mul_add(t8, -s_a1_q2, c_a1_q2 * t85);
+    let t88 = mul_add(c_a1_q3, t86, s_a1_q3 * t87);
+    let t89 = mul_add(s_a1_q3, -t86, c_a1_q3 * t87);
+    let t90 = mul_add(t7, -s_a2_q1, -c_a2_q1 * t2);
+    let t91 = mul_add(t7, -s_a1_q1, -c_a1_q1 * t2);
+    let t92 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
+    let t93 = mul_add(t10, c_a2_q2, s_a2_q2 * t92);
+    let t94 = mul_add(t10, -s_a2_q2, c_a2_q2 * t92);
+    let t95 = mul_add(c_a2_q3, t93, s_a2_q3 * t94);
+    let t96 = mul_add(s_a2_q3, -t93, c_a2_q3 * t94);
+    let t97 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
+    let t98 = mul_add(t10, c_a1_q2, s_a1_q2 * t97);
+    let t99 = mul_add(t10, -s_a1_q2, c_a1_q2 * t97);
+    let t100 = mul_add(c_a1_q3, t98, s_a1_q3 * t99);
+    let t101 = mul_add(s_a1_q3, -t98, c_a1_q3 * t99);
+    let t102 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
+    let t103 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
+    let t104 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t6);
+    let t105 = mul_add(p.a2_mount_y, -t5, s_roll * p.a2_mount_z);
+    let t106 = mul_add(p.a2_mount_z, t6, p.a2_mount_x * t5);
+    let t107 = mul_add(s_a2_q1, t106, c_a2_q1 * t105);
+    let t108 = mul_add(t62, p.a2_q2_origin_z, t107);
+    let t109 = mul_add(c_a2_q2, t104, s_a2_q2 * t108);
+    let t110 = mul_add(s_a2_q2, -t104, c_a2_q2 * t108);
+    let t111 = mul_add(t62, -p.a2_q3_origin_x, t109);
+    let t112 = mul_add(c_a2_q3, t111, s_a2_q3 * t110);
+    let t113 = mul_add(s_a2_q3, -t111, c_a2_q3 * t110);
+    let t114 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t6);
+    let t115 = mul_add(p.a1_mount_y, -t5, s_roll * p.a1_mount_z);
+    let t116 = mul_add(p.a1_mount_z, t6, p.a1_mount_x * t5);
+    let t117 = mul_add(s_a1_q1, t116, c_a1_q1 * t115);
+    let t118 = mul_add(t29, p.a1_q2_origin_z, t117);
+    let t119 = mul_add(c_a1_q2, t114, s_a1_q2 * t118);
+    let t120 = mul_add(s_a1_q2, -t114, c_a1_q2 * t118);
+    let t121 = mul_add(t29, -p.a1_q3_origin_x, t119);
+    let t122 = mul_add(c_a1_q3, t121, s_a1_q3 * t120);
+    let t123 = mul_add(s_a1_q3, -t121, c_a1_q3 * t120);
+    let t124 = mul_add(s_a2_q1, -t105, c_a2_q1 * t106);
+    let t125 = mul_add(t61, -p.a2_q2_origin_z, t124);
+    let t126 = mul_add(t71, p.a2_q3_origin_x, t125);
+    let t127 = mul_add(s_a1_q1, -t115, c_a1_q1 * t116);
+    let t128 = mul_add(t28, -p.a1_q2_origin_z, t127);
+    let t129 = mul_add(t38, p.a1_q3_origin_x, t128);
+    let t130 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
+    let t131 = mul_add(s_a2_q1, t130, -c_a2_q1 * t48);
+    let t132 = mul_add(p.a2_q2_origin_z, -t54, t131);
+    let t133 = mul_add(c_a2_q2, t47, s_a2_q2 * t132);
+    let t134 = mul_add(s_a2_q2, -t47, c_a2_q2 * t132);
+    let t135 = mul_add(p.a2_q3_origin_x, t54, t133);
+    let t136 = mul_add(c_a2_q3, t135, s_a2_q3 * t134);
+    let t137 = mul_add(s_a2_q3, -t135, c_a2_q3 * t134);
+    let t138 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
+    let t139 = mul_add(s_a1_q1, t138, -c_a1_q1 * t15);
+    let t140 = mul_add(p.a1_q2_origin_z, -t21, t139);
+    let t141 = mul_add(c_a1_q2, t14, s_a1_q2 * t140);
+    let t142 = mul_add(s_a1_q2, -t14, c_a1_q2 * t140);
+    let t143 = mul_add(p.a1_q3_origin_x, t21, t141);
+    let t144 = mul_add(c_a1_q3, t143, s_a1_q3 * t142);
+    let t145 = mul_add(s_a1_q3, -t143, c_a1_q3 * t142);
+    let t146 = mul_add(s_a2_q1, t48, c_a2_q1 * t130);
+    let t147 = mul_add(p.a2_q2_origin_z, -t52, t146);
+    let t148 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t52);
+    let t149 = mul_add(p.a2_q3_origin_x, t148, t147);
+    let t150 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t52);
+    let t151 = mul_add(c_a2_q3, t148, s_a2_q3 * t150);
+    let t152 = mul_add(s_a1_q1, t15, c_a1_q1 * t138);
+    let t153 = mul_add(p.a1_q2_origin_z, -t19, t152);
+    let t154 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t19);
+    let t155 = mul_add(p.a1_q3_origin_x, t154, t153);
+    let t156 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t19);
+    let t157 = mul_add(c_a1_q3, t154, s_a1_q3 * t156);
+    let t158 = mul_add(c_a2_q1, p.a2_q2_origin_z, t53);
+    let t159 = mul_add(p.a2_mount_x, -c_a2_q2, s_a2_q2 * t158);
+    let t160 = mul_add(p.a2_mount_x, s_a2_q2, c_a2_q2 * t158);
+    let t161 = mul_add(c_a2_q1, -p.a2_q3_origin_x, t159);
+    let t162 = mul_add(c_a2_q3, t161, s_a2_q3 * t160);
+    let t163 = mul_add(s_a2_q3, -t161, c_a2_q3 * t160);
+    let t164 = mul_add(c_a1_q1, p.a1_q2_origin_z, t20);
+    let t165 = mul_add(p.a1_mount_x, -c_a1_q2, s_a1_q2 * t164);
+    let t166 = mul_add(p.a1_mount_x, s_a1_q2, c_a1_q2 * t164);
+    let t167 = mul_add(c_a1_q1, -p.a1_q3_origin_x, t165);
+    let t168 = mul_add(c_a1_q3, t167, s_a1_q3 * t166);
+    let t169 = mul_add(s_a1_q3, -t167, c_a1_q3 * t166);
+    let t170 = mul_add(s_a2_q1, -p.a2_q2_origin_z, -t55);
+    let t171 = mul_add(p.a2_q3_origin_x, t64, t170);
+    let t172 = mul_add(c_a2_q3, t64, s_a2_q3 * t63);
+    let t173 = mul_add(s_a1_q1, -p.a1_q2_origin_z, -t22);
+    let t174 = mul_add(p.a1_q3_origin_x, t31, t173);
+    let t175 = mul_add(c_a1_q3, t31, s_a1_q3 * t30);
+    let t176 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
+    let t177 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
     let t178 = -p.gravity_z + z_ddot;
-    let t179 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t180 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t181 = -s_roll * t0 + c_roll * yaw_ddot;
-    let t182 = c_roll * t180 + s_roll * t178;
+    let t179 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t180 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t181 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t182 = mul_add(s_roll, t178, c_roll * t180);
     y[4][1] = s_pitch * t182;
     y[4][3] = -c_pitch * t182;
-    let t183 = c_roll * t178 - s_roll * t180;
-    let t184 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t181);
-    y[4][4] = c_pitch * t184 - w_platform_x * t13;
-    y[5][5] = t184 + w_platform_z * w_platform_y;
-    let t185 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t181);
-    y[4][6] = w_platform_x * t12 + s_pitch * t184 + c_pitch * t185 - w_platform_z * t13;
-    y[4][9] = w_platform_z * t12 + s_pitch * t185;
-    y[5][8] = t185 - w_platform_x * w_platform_y;
-    let t186 = c_pitch * t179 - s_pitch * t183;
-    y[3][3] = s_roll * t186 + t182 * t6;
+    let t183 = mul_add(s_roll, -t180, c_roll * t178);
+    let t184 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t181, c_pitch * roll_ddot));
+    y[4][4] = mul_add(w_platform_x, -t13, c_pitch * t184);
+    y[5][5] = mul_add(w_platform_z, w_platform_y, t184);
+    let t185 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t181, s_pitch * roll_ddot));
+    y[4][6] = mul_add(
+        w_platform_z,
+        -t13,
+        mul_add(c_pitch, t185, mul_add(s_pitch, t184, w_platform_x * t12)),
+    );
+    y[4][9] = mul_add(s_pitch, t185, w_platform_z * t12);
+    y[5][8] = mul_add(w_platform_x, -w_platform_y, t185);
+    let t186 = mul_add(s_pitch, -t183, c_pitch * t179);
+    y[3][3] = mul_add(t182, t6, s_roll * t186);
     y[5][3] = t186;
-    let t187 = s_pitch * t179 + c_pitch * t183;
-    y[0][0] = t8 * t187 + t7 * t186 - t182 * t2;
-    y[1][0] = t10 * t187 + t182 * t1 + t9 * t186;
-    y[2][0] = t187 * t5 + s_roll * t182 - t186 * t6;
-    y[3][1] = t182 * t5 - s_roll * t187;
-    y[3][2] = -t186 * t5 - t187 * t6;
-    y[4][2] = c_pitch * t187 - s_pitch * t186;
+    let t187 = mul_add(c_pitch, t183, s_pitch * t179);
+    y[0][0] = mul_add(t182, -t2, mul_add(t7, t186, t8 * t187));
+    y[1][0] = mul_add(t9, t186, mul_add(t182, t1, t10 * t187));
+    y[2][0] = mul_add(t186, -t6, mul_add(s_roll, t182, t187 * t5));
+    y[3][1] = mul_add(s_roll, -t187, t182 * t5);
+    y[3][2] = mul_add(t187, -t6, -t186 * t5);
+    y[4][2] = mul_add(s_pitch, -t186, c_pitch * t187);
     y[5][1] = -t187;
-    let t188 = (c_roll * t0 + s_roll * yaw_ddot) + pitch_ddot;
+    let t188 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
     y[5][7] = t188;
-    let t189 = (w_platform_y * t18 - w_platform_z * t17)
-        + (t186 + (p.a1_mount_z * t188 - p.a1_mount_y * t185));
-    let t190 = (w_platform_z * t16 - w_platform_x * t18)
-        + (t182 + (p.a1_mount_x * t185 - p.a1_mount_z * t184));
-    let t191 = (w_platform_x * t17 - w_platform_y * t16)
-        + (t187 + (p.a1_mount_y * t184 - p.a1_mount_x * t188));
-    let t192 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t184 + s_a1_q1 * t188);
-    y[5][12] = c_a1_q1 * t25 + s_a1_q1 * t192;
+    let t189 = mul_add(w_platform_z, -t17, w_platform_y * t18)
+        + (t186 + mul_add(p.a1_mount_y, -t185, p.a1_mount_z * t188));
+    let t190 = mul_add(w_platform_x, -t18, w_platform_z * t16)
+        + (t182 + mul_add(p.a1_mount_z, -t184, p.a1_mount_x * t185));
+    let t191 = mul_add(w_platform_y, -t16, w_platform_x * t17)
+        + (t187 + mul_add(p.a1_mount_x, -t188, p.a1_mount_y * t184));
+    let t192 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t188, c_a1_q1 * t184));
+    y[5][12] = mul_add(s_a1_q1, t192, c_a1_q1 * t25);
     y[6][14] = t192 - t26;
-    let t193 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t188 - s_a1_q1 * t184);
-    y[5][13] = c_a1_q1 * t26 + c_a1_q1 * t192 + s_a1_q1 * t193 - s_a1_q1 * t25;
+    let t193 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t184, c_a1_q1 * t188));
+    y[5][13] = mul_add(
+        s_a1_q1,
+        -t25,
+        mul_add(s_a1_q1, t193, mul_add(c_a1_q1, t192, c_a1_q1 * t26)),
+    );
     y[6][15] = t193 + t25;
-    let t194 = c_a1_q1 * t189 + s_a1_q1 * t190;
+    let t194 = mul_add(s_a1_q1, t190, c_a1_q1 * t189);
     y[6][11] = -t194;
-    let t195 = c_a1_q1 * t190 - s_a1_q1 * t189;
+    let t195 = mul_add(s_a1_q1, -t189, c_a1_q1 * t190);
     y[6][10] = t195;
     let t196 = t185 + a1_q1_ddot;
     y[6][16] = t196;
-    let t197 = p.a1_q2_origin_z * t25 + (t194 + p.a1_q2_origin_z * t193);
-    let t198 = p.a1_q2_origin_z * t26 + (t195 - p.a1_q2_origin_z * t192);
+    let t197 = mul_add(p.a1_q2_origin_z, t25, mul_add(p.a1_q2_origin_z, t193, t194));
+    let t198 = mul_add(p.a1_q2_origin_z, t26, mul_add(p.a1_q2_origin_z, -t192, t195));
     y[6][17] = c_a1_q2 * t198;
     y[6][18] = s_a1_q2 * t198;
-    let t199 = (-p.a1_q2_origin_z * t24 - p.a1_q2_origin_z * t23) + t191;
-    let t200 = -a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t192 - s_a1_q2 * t196);
-    y[6][19] = -c_a1_q2 * t34 - s_a1_q2 * t200;
+    let t199 = mul_add(p.a1_q2_origin_z, -t23, -p.a1_q2_origin_z * t24) + t191;
+    let t200 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t196, c_a1_q2 * t192));
+    y[6][19] = mul_add(s_a1_q2, -t200, -c_a1_q2 * t34);
     y[7][20] = t200 + t36;
-    let t201 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t192 + c_a1_q2 * t196);
-    y[6][21] = c_a1_q2 * t200 - s_a1_q2 * t34 - c_a1_q2 * t36 - s_a1_q2 * t201;
+    let t201 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t196, s_a1_q2 * t192));
+    y[6][21] = mul_add(
+        s_a1_q2,
+        -t201,
+        mul_add(c_a1_q2, -t36, mul_add(s_a1_q2, -t34, c_a1_q2 * t200)),
+    );
     y[7][23] = t201 - t34;
-    let t202 = c_a1_q2 * t197 - s_a1_q2 * t199;
+    let t202 = mul_add(s_a1_q2, -t199, c_a1_q2 * t197);
     y[7][18] = t202;
-    let t203 = s_a1_q2 * t197 + c_a1_q2 * t199;
+    let t203 = mul_add(c_a1_q2, t199, s_a1_q2 * t197);
     y[7][17] = -t203;
     let t204 = t193 + a1_q2_ddot;
     y[7][22] = t204;
-    let t205 = (-p.a1_q3_origin_x * t33 - p.a1_q3_origin_x * t35) + t202;
-    let t206 = p.a1_q3_origin_x * t34 + (t198 + p.a1_q3_origin_x * t201);
-    let t207 = p.a1_q3_origin_x * t32 + (t203 - p.a1_q3_origin_x * t204);
-    let t208 = -a1_q3_dot * w_a1_q3_z + (c_a1_q3 * t200 - s_a1_q3 * t201);
-    let t209 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t200 + c_a1_q3 * t201);
-    y[6][24] = t176 * t206 + w_a1_q3_y * w_a1_q3_x * t39 + t209 * t39;
-    let t210 = c_a1_q3 * t205 - s_a1_q3 * t207;
+    let t205 = mul_add(p.a1_q3_origin_x, -t35, -p.a1_q3_origin_x * t33) + t202;
+    let t206 = mul_add(p.a1_q3_origin_x, t34, mul_add(p.a1_q3_origin_x, t201, t198));
+    let t207 = mul_add(p.a1_q3_origin_x, t32, mul_add(p.a1_q3_origin_x, -t204, t203));
+    let t208 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t201, c_a1_q3 * t200));
+    let t209 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t201, s_a1_q3 * t200));
+    y[6][24] = mul_add(t209, t39, mul_add(w_a1_q3_y * w_a1_q3_x, t39, t176 * t206));
+    let t210 = mul_add(s_a1_q3, -t207, c_a1_q3 * t205);
     y[8][25] = t210;
-    let t211 = s_a1_q3 * t205 + c_a1_q3 * t207;
+    let t211 = mul_add(c_a1_q3, t207, s_a1_q3 * t205);
     y[8][24] = -t211;
     let t212 = t204 + a1_q3_ddot;
     y[7][29] = t212;
     y[8][29] = t212;
-    let t213 = (w_platform_y * t51 - w_platform_z * t50)
-        + (t186 + (p.a2_mount_z * t188 - p.a2_mount_y * t185));
-    let t214 = (w_platform_z * t49 - w_platform_x * t51)
-        + (t182 + (p.a2_mount_x * t185 - p.a2_mount_z * t184));
-    let t215 = (w_platform_x * t50 - w_platform_y * t49)
-        + (t187 + (p.a2_mount_y * t184 - p.a2_mount_x * t188));
-    let t216 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t184 + s_a2_q1 * t188);
-    y[5][33] = c_a2_q1 * t58 + s_a2_q1 * t216;
+    let t213 = mul_add(w_platform_z, -t50, w_platform_y * t51)
+        + (t186 + mul_add(p.a2_mount_y, -t185, p.a2_mount_z * t188));
+    let t214 = mul_add(w_platform_x, -t51, w_platform_z * t49)
+        + (t182 + mul_add(p.a2_mount_z, -t184, p.a2_mount_x * t185));
+    let t215 = mul_add(w_platform_y, -t49, w_platform_x * t50)
+        + (t187 + mul_add(p.a2_mount_x, -t188, p.a2_mount_y * t184));
+    let t216 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t188, c_a2_q1 * t184));
+    y[5][33] = mul_add(s_a2_q1, t216, c_a2_q1 * t58);
     y[9][35] = t216 - t59;
-    let t217 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t188 - s_a2_q1 * t184);
-    y[5][34] = c_a2_q1 * t59 + c_a2_q1 * t216 + s_a2_q1 * t217 - s_a2_q1 * t58;
+    let t217 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t184, c_a2_q1 * t188));
+    y[5][34] = mul_add(
+        s_a2_q1,
+        -t58,
+        mul_add(s_a2_q1, t217, mul_add(c_a2_q1, t216, c_a2_q1 * t59)),
+    );
     y[9][36] = t217 + t58;
-    let t218 = c_a2_q1 * t213 + s_a2_q1 * t214;
+    let t218 = mul_add(s_a2_q1, t214, c_a2_q1 * t213);
     y[9][32] = -t218;
-    let t219 = c_a2_q1 * t214 - s_a2_q1 * t213;
+    let t219 = mul_add(s_a2_q1, -t213, c_a2_q1 * t214);
     y[9][31] = t219;
     let t220 = t185 + a2_q1_ddot;
     y[9][37] = t220;
-    let t221 = p.a2_q2_origin_z * t58 + (t218 + p.a2_q2_origin_z * t217);
-    let t222 = p.a2_q2_origin_z * t59 + (t219 - p.a2_q2_origin_z * t216);
+    let t221 = mul_add(p.a2_q2_origin_z, t58, mul_add(p.a2_q2_origin_z, t217, t218));
+    let t222 = mul_add(p.a2_q2_origin_z, t59, mul_add(p.a2_q2_origin_z, -t216, t219));
     y[9][38] = c_a2_q2 * t222;
     y[9][39] = s_a2_q2 * t222;
-    let t223 = (-p.a2_q2_origin_z * t57 - p.a2_q2_origin_z * t56) + t215;
-    let t224 = -a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t216 - s_a2_q2 * t220);
-    y[9][40] = -c_a2_q2 * t67 - s_a2_q2 * t224;
+    let t223 = mul_add(p.a2_q2_origin_z, -t56, -p.a2_q2_origin_z * t57) + t215;
+    let t224 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t220, c_a2_q2 * t216));
+    y[9][40] = mul_add(s_a2_q2, -t224, -c_a2_q2 * t67);
     y[10][41] = t224 + t69;
-    let t225 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t216 + c_a2_q2 * t220);
-    y[9][42] = c_a2_q2 * t224 - s_a2_q2 * t67 - c_a2_q2 * t69 - s_a2_q2 * t225;
+    let t225 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t220, s_a2_q2 * t216));
+    y[9][42] = mul_add(
+        s_a2_q2,
+        -t225,
+        mul_add(c_a2_q2, -t69, mul_add(s_a2_q2, -t67, c_a2_q2 * t224)),
+    );
     y[10][44] = t225 - t67;
-    let t226 = c_a2_q2 * t221 - s_a2_q2 * t223;
+    let t226 = mul_add(s_a2_q2, -t223, c_a2_q2 * t221);
     y[10][39] = t226;
-    let t227 = s_a2_q2 * t221 + c_a2_q2 * t223;
+    let t227 = mul_add(c_a2_q2, t223, s_a2_q2 * t221);
     y[10][38] = -t227;
     let t228 = t217 + a2_q2_ddot;
     y[10][43] = t228;
-    let t229 = (-p.a2_q3_origin_x * t66 - p.a2_q3_origin_x * t68) + t226;
-    let t230 = p.a2_q3_origin_x * t67 + (t222 + p.a2_q3_origin_x * t225);
-    let t231 = p.a2_q3_origin_x * t65 + (t227 - p.a2_q3_origin_x * t228);
-    let t232 = -a2_q3_dot * w_a2_q3_z + (c_a2_q3 * t224 - s_a2_q3 * t225);
-    let t233 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t224 + c_a2_q3 * t225);
-    y[9][45] = t177 * t230 + w_a2_q3_y * w_a2_q3_x * t72 + t233 * t72;
-    let t234 = c_a2_q3 * t229 - s_a2_q3 * t231;
+    let t229 = mul_add(p.a2_q3_origin_x, -t68, -p.a2_q3_origin_x * t66) + t226;
+    let t230 = mul_add(p.a2_q3_origin_x, t67, mul_add(p.a2_q3_origin_x, t225, t222));
+    let t231 = mul_add(p.a2_q3_origin_x, t65, mul_add(p.a2_q3_origin_x, -t228, t227));
+    let t232 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t225, c_a2_q3 * t224));
+    let t233 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t225, s_a2_q3 * t224));
+    y[9][45] = mul_add(t233, t72, mul_add(w_a2_q3_y * w_a2_q3_x, t72, t177 * t230));
+    let t234 = mul_add(s_a2_q3, -t231, c_a2_q3 * t229);
     y[11][46] = t234;
-    let t235 = s_a2_q3 * t229 + c_a2_q3 * t231;
+    let t235 = mul_add(c_a2_q3, t231, s_a2_q3 * t229);
     y[11][45] = -t235;
     let t236 = t228 + a2_q3_ddot;
     y[10][50] = t236;
     y[11][50] = t236;
-    let t237 = -p.rear_right_point_x * t5 - p.rear_right_point_z * t6;
-    let t238 = -p.rear_left_point_x * t5 - p.rear_left_point_z * t6;
+    let t237 = mul_add(p.rear_right_point_z, -t6, -p.rear_right_point_x * t5);
+    let t238 = mul_add(p.rear_left_point_z, -t6, -p.rear_left_point_x * t5);
     y[5][59] = -t238;
-    let t239 = -p.front_right_point_x * t5 - p.front_right_point_z * t6;
+    let t239 = mul_add(p.front_right_point_z, -t6, -p.front_right_point_x * t5);
     y[5][56] = -t239;
-    let t240 = -p.front_left_point_x * t5 - p.front_left_point_z * t6;
+    let t240 = mul_add(p.front_left_point_z, -t6, -p.front_left_point_x * t5);
     y[5][53] = -t240;
-    let t241 = c_a2_q3 * t150 - s_a2_q3 * t148;
-    let t242 = c_a1_q3 * t156 - s_a1_q3 * t154;
-    let t243 = c_a2_q3 * t63 - s_a2_q3 * t64;
-    let t244 = c_a1_q3 * t30 - s_a1_q3 * t31;
-    let t245 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
-    y[6][25] = w_a1_q3_y * w_a1_q3_z * t39 - t206 * t245 - t208 * t39;
-    y[6][26] = t208 * t245 - t176 * t42;
-    y[6][28] = t245 * t42 + t176 * t208 + t209 * t245 - t176 * t43;
-    let t246 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
-    y[9][46] = w_a2_q3_y * w_a2_q3_z * t72 - t230 * t246 - t232 * t72;
-    y[9][47] = t232 * t246 - t177 * t75;
-    y[9][49] = t246 * t75 + t177 * t232 + t233 * t246 - t177 * t76;
-    let t247 = w_a2_q3_x * t83 - w_a2_q3_z * t84;
-    y[0][45] = w_a2_q3_z * t247 + t90 * t233 - w_a2_q3_y * (w_a2_q3_y * t84 - w_a2_q3_x * t90)
-        - t83 * t236;
-    y[0][46] = w_a2_q3_y * (w_a2_q3_z * t90 - w_a2_q3_y * t83) + t84 * t236 - w_a2_q3_x * t247
-        - t90 * t232;
-    let t248 = w_a2_q2_x * t81 - w_a2_q2_z * t82;
-    y[0][38] = w_a2_q2_z * t248 + t90 * t225 - w_a2_q2_y * (w_a2_q2_y * t82 - w_a2_q2_x * t90)
-        - t81 * t228;
-    y[0][39] = w_a2_q2_y * (w_a2_q2_z * t90 - w_a2_q2_y * t81) + t82 * t228 - w_a2_q2_x * t248
-        - t90 * t224;
-    let t249 = w_a2_q1_y * t80 - w_a2_q1_x * t90;
-    y[0][31] = w_a2_q1_z * (t8 * w_a2_q1_x - w_a2_q1_z * t80) + t90 * t220 - w_a2_q1_y * t249
-        - t8 * t217;
-    y[0][32] = w_a2_q1_x * t249 + t8 * t216 - w_a2_q1_z * (w_a2_q1_z * t90 - t8 * w_a2_q1_y)
-        - t80 * t220;
-    let t250 = w_a1_q3_x * t88 - w_a1_q3_z * t89;
-    y[0][24] = w_a1_q3_z * t250 + t91 * t209 - w_a1_q3_y * (w_a1_q3_y * t89 - w_a1_q3_x * t91)
-        - t88 * t212;
-    y[0][25] = w_a1_q3_y * (w_a1_q3_z * t91 - w_a1_q3_y * t88) + t89 * t212 - w_a1_q3_x * t250
-        - t91 * t208;
-    let t251 = w_a1_q2_x * t86 - w_a1_q2_z * t87;
-    y[0][17] = w_a1_q2_z * t251 + t91 * t201 - w_a1_q2_y * (w_a1_q2_y * t87 - w_a1_q2_x * t91)
-        - t86 * t204;
-    y[0][18] = w_a1_q2_y * (w_a1_q2_z * t91 - w_a1_q2_y * t86) + t87 * t204 - w_a1_q2_x * t251
-        - t91 * t200;
-    let t252 = w_a1_q1_y * t85 - w_a1_q1_x * t91;
-    y[0][10] = w_a1_q1_z * (t8 * w_a1_q1_x - w_a1_q1_z * t85) + t91 * t196 - w_a1_q1_y * t252
-        - t8 * t193;
-    y[0][11] = w_a1_q1_x * t252 + t8 * t192 - w_a1_q1_z * (w_a1_q1_z * t91 - t8 * w_a1_q1_y)
-        - t85 * t196;
-    let t253 = w_platform_x * t2 + t7 * w_platform_y;
-    let t254 = t8 * w_platform_x - t7 * w_platform_z;
-    y[0][1] = w_platform_z * t254 - w_platform_y * t253 - t8 * t188 - t185 * t2;
-    let t255 = -t8 * w_platform_y - w_platform_z * t2;
-    y[0][2] = w_platform_x * t253 + t8 * t184 - w_platform_z * t255 - t7 * t185;
-    y[0][3] = w_platform_y * t255 + t184 * t2 + t7 * t188 - w_platform_x * t254;
-    let t256 = w_a2_q3_x * t95 - w_a2_q3_z * t96;
-    y[1][45] = w_a2_q3_z * t256 + t102 * t233 - w_a2_q3_y * (w_a2_q3_y * t96 - w_a2_q3_x * t102)
-        - t95 * t236;
-    y[1][46] = w_a2_q3_y * (w_a2_q3_z * t102 - w_a2_q3_y * t95) + t96 * t236 - w_a2_q3_x * t256
-        - t102 * t232;
-    let t257 = w_a2_q2_x * t93 - w_a2_q2_z * t94;
-    y[1][38] = w_a2_q2_z * t257 + t102 * t225 - w_a2_q2_y * (w_a2_q2_y * t94 - w_a2_q2_x * t102)
-        - t93 * t228;
-    y[1][39] = w_a2_q2_y * (w_a2_q2_z * t102 - w_a2_q2_y * t93) + t94 * t228 - w_a2_q2_x * t257
-        - t102 * t224;
-    let t258 = w_a2_q1_y * t92 - w_a2_q1_x * t102;
-    y[1][31] = w_a2_q1_z * (t10 * w_a2_q1_x - w_a2_q1_z * t92) + t102 * t220 - w_a2_q1_y * t258
-        - t10 * t217;
-    y[1][32] = w_a2_q1_x * t258 + t10 * t216 - w_a2_q1_z * (w_a2_q1_z * t102 - t10 * w_a2_q1_y)
-        - t92 * t220;
-    let t259 = w_a1_q3_x * t100 - w_a1_q3_z * t101;
-    y[1][24] = w_a1_q3_z * t259 + t103 * t209 - w_a1_q3_y * (w_a1_q3_y * t101 - w_a1_q3_x * t103)
-        - t100 * t212;
-    y[1][25] = w_a1_q3_y * (w_a1_q3_z * t103 - w_a1_q3_y * t100) + t101 * t212 - w_a1_q3_x * t259
-        - t103 * t208;
-    let t260 = w_a1_q2_x * t98 - w_a1_q2_z * t99;
-    y[1][17] = w_a1_q2_z * t260 + t103 * t201 - w_a1_q2_y * (w_a1_q2_y * t99 - w_a1_q2_x * t103)
-        - t98 * t204;
-    y[1][18] = w_a1_q2_y * (w_a1_q2_z * t103 - w_a1_q2_y * t98) + t99 * t204 - w_a1_q2_x * t260
-        - t103 * t200;
-    let t261 = w_a1_q1_y * t97 - w_a1_q1_x * t103;
-    y[1][10] = w_a1_q1_z * (t10 * w_a1_q1_x - w_a1_q1_z * t97) + t103 * t196 - w_a1_q1_y * t261
-        - t10 * t193;
-    y[1][11] = w_a1_q1_x * t261 + t10 * t192 - w_a1_q1_z * (w_a1_q1_z * t103 - t10 * w_a1_q1_y)
-        - t97 * t196;
-    let t262 = t9 * w_platform_y - w_platform_x * t1;
-    let t263 = t10 * w_platform_x - t9 * w_platform_z;
-    y[1][1] = w_platform_z * t263 + t185 * t1 - w_platform_y * t262 - t10 * t188;
-    let t264 = w_platform_z * t1 - t10 * w_platform_y;
-    y[1][2] = w_platform_x * t262 + t10 * t184 - w_platform_z * t264 - t9 * t185;
-    y[1][3] = w_platform_y * t264 + t9 * t188 - w_platform_x * t263 - t184 * t1;
-    let t265 = w_a2_q3_y * t78 - t62 * w_a2_q3_x;
-    let t266 = w_a2_q3_x * t79 - w_a2_q3_z * t78;
-    y[3][50] = w_a2_q3_y * t266 + t62 * t236;
-    let t267 = t62 * w_a2_q3_z - w_a2_q3_y * t79;
-    y[3][47] = w_a2_q3_x * t267 + t78 * t232;
-    y[3][49] = w_a2_q3_x * t265 + t79 * t232 + w_a2_q3_z * t267 + t78 * t233;
-    let t268 = w_a2_q3_z * t266 + t62 * t233;
-    let t269 = w_a2_q3_y * t267 + t78 * t236;
-    let t270 = w_a2_q2_y * t70 - t62 * w_a2_q2_x;
-    let t271 = w_a2_q2_x * t71 - w_a2_q2_z * t70;
-    y[3][43] = w_a2_q2_y * t271 + t62 * t228;
-    let t272 = t62 * w_a2_q2_z - w_a2_q2_y * t71;
-    y[3][40] = w_a2_q2_x * t272 + t70 * t224;
-    y[3][42] = w_a2_q2_x * t270 + t71 * t224 + w_a2_q2_z * t272 + t70 * t225;
-    let t273 = w_a2_q2_z * t271 + t62 * t225;
-    let t274 = w_a2_q2_y * t272 + t70 * t228;
-    let t275 = w_a2_q1_y * t61 - w_a2_q1_x * t62;
-    y[3][37] = w_a2_q1_z * t275 + t220 * t5;
-    let t276 = w_a2_q1_x * t5 - w_a2_q1_z * t61;
-    let t277 = w_a2_q1_z * t62 - w_a2_q1_y * t5;
-    y[3][33] = w_a2_q1_x * t277 + t61 * t216;
-    y[3][34] = w_a2_q1_y * t277 + t61 * t217 + w_a2_q1_x * t276 + t62 * t216;
-    let t278 = w_a2_q1_x * t275 + t216 * t5;
-    let t279 = w_a2_q1_z * t276 + t62 * t220;
-    let t280 = w_a1_q3_y * t45 - t29 * w_a1_q3_x;
-    let t281 = w_a1_q3_x * t46 - w_a1_q3_z * t45;
-    y[3][29] = w_a1_q3_y * t281 + t29 * t212;
-    let t282 = t29 * w_a1_q3_z - w_a1_q3_y * t46;
-    y[3][26] = w_a1_q3_x * t282 + t45 * t208;
-    y[3][28] = w_a1_q3_x * t280 + t46 * t208 + w_a1_q3_z * t282 + t45 * t209;
-    let t283 = w_a1_q3_z * t281 + t29 * t209;
-    let t284 = w_a1_q3_y * t282 + t45 * t212;
-    let t285 = w_a1_q2_y * t37 - t29 * w_a1_q2_x;
-    let t286 = w_a1_q2_x * t38 - w_a1_q2_z * t37;
-    y[3][22] = w_a1_q2_y * t286 + t29 * t204;
-    let t287 = t29 * w_a1_q2_z - w_a1_q2_y * t38;
-    y[3][19] = w_a1_q2_x * t287 + t37 * t200;
-    y[3][21] = w_a1_q2_x * t285 + t38 * t200 + w_a1_q2_z * t287 + t37 * t201;
-    let t288 = w_a1_q2_z * t286 + t29 * t201;
-    let t289 = w_a1_q2_y * t287 + t37 * t204;
-    let t290 = w_a1_q1_y * t28 - w_a1_q1_x * t29;
-    y[3][16] = w_a1_q1_z * t290 + t196 * t5;
-    let t291 = w_a1_q1_x * t5 - w_a1_q1_z * t28;
-    let t292 = w_a1_q1_z * t29 - w_a1_q1_y * t5;
-    y[3][12] = w_a1_q1_x * t292 + t28 * t192;
-    y[3][13] = w_a1_q1_y * t292 + t28 * t193 + w_a1_q1_x * t291 + t29 * t192;
-    let t293 = w_a1_q1_x * t290 + t192 * t5;
-    let t294 = w_a1_q1_z * t291 + t29 * t196;
-    let t295 = -s_roll * w_platform_x - w_platform_y * t6;
-    y[3][9] = w_platform_z * t295 + t185 * t5;
-    let t296 = w_platform_x * t5 + w_platform_z * t6;
-    y[3][7] = w_platform_y * t296 + s_roll * t188;
-    let t297 = s_roll * w_platform_z - w_platform_y * t5;
-    y[3][4] = w_platform_x * t297 - t184 * t6;
-    let t298 = w_platform_x * t295 + t184 * t5;
-    let t299 = w_platform_z * t296 + s_roll * t185;
-    let t300 = w_a2_q3_x * t266 + t62 * t232;
+    let t241 = mul_add(s_a2_q3, -t148, c_a2_q3 * t150);
+    let t242 = mul_add(s_a1_q3, -t154, c_a1_q3 * t156);
+    let t243 = mul_add(s_a2_q3, -t64, c_a2_q3 * t63);
+    let t244 = mul_add(s_a1_q3, -t31, c_a1_q3 * t30);
+    let t245 = mul_add(s_a1_q2, -c_a1_q3, -c_a1_q2 * s_a1_q3);
+    y[6][25] = mul_add(t208, -t39, mul_add(t206, -t245, w_a1_q3_y * w_a1_q3_z * t39));
+    y[6][26] = mul_add(t176, -t42, t208 * t245);
+    y[6][28] = mul_add(t176, -t43, mul_add(t209, t245, mul_add(t176, t208, t245 * t42)));
+    let t246 = mul_add(s_a2_q2, -c_a2_q3, -c_a2_q2 * s_a2_q3);
+    y[9][46] = mul_add(t232, -t72, mul_add(t230, -t246, w_a2_q3_y * w_a2_q3_z * t72));
+    y[9][47] = mul_add(t177, -t75, t232 * t246);
+    y[9][49] = mul_add(t177, -t76, mul_add(t233, t246, mul_add(t177, t232, t246 * t75)));
+    let t247 = mul_add(w_a2_q3_z, -t84, w_a2_q3_x * t83);
+    y[0][45] = mul_add(
+        t83,
+        -t236,
+        mul_add(
+            w_a2_q3_y,
+            -mul_add(w_a2_q3_x, -t90, w_a2_q3_y * t84),
+            mul_add(t90, t233, w_a2_q3_z * t247),
+        ),
+    );
+    y[0][46] = mul_add(
+        t90,
+        -t232,
+        mul_add(
+            w_a2_q3_x,
+            -t247,
+            mul_add(t84, t236, w_a2_q3_y * mul_add(w_a2_q3_y, -t83, w_a2_q3_z * t90)),
+        ),
+    );
+    let t248 = mul_add(w_a2_q2_z, -t82, w_a2_q2_x * t81);
+    y[0][38] = mul_add(
+        t81,
+        -t228,
+        mul_add(
+            w_a2_q2_y,
+            -mul_add(w_a2_q2_x, -t90, w_a2_q2_y * t82),
+            mul_add(t90, t225, w_a2_q2_z * t248),
+        ),
+    );
+    y[0][39] = mul_add(
+        t90,
+        -t224,
+        mul_add(
+            w_a2_q2_x,
+            -t248,
+            mul_add(t82, t228, w_a2_q2_y * mul_add(w_a2_q2_y, -t81, w_a2_q2_z * t90)),
+        ),
+    );
+    let t249 = mul_add(w_a2_q1_x, -t90, w_a2_q1_y * t80);
+    y[0][31] = mul_add(
+        t8,
+        -t217,
+        mul_add(
+            w_a2_q1_y,
+            -t249,
+            mul_add(t90, t220, w_a2_q1_z * mul_add(w_a2_q1_z, -t80, t8 * w_a2_q1_x)),
+        ),
+    );
+    y[0][32] = mul_add(
+        t80,
+        -t220,
+        mul_add(
+            w_a2_q1_z,
+            -mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t90),
+            mul_add(t8, t216, w_a2_q1_x * t249),
+        ),
+    );
+    let t250 = mul_add(w_a1_q3_z, -t89, w_a1_q3_x * t88);
+    y[0][24] = mul_add(
+        t88,
+        -t212,
+        mul_add(
+            w_a1_q3_y,
+            -mul_add(w_a1_q3_x, -t91, w_a1_q3_y * t89),
+            mul_add(t91, t209, w_a1_q3_z * t250),
+        ),
+    );
+    y[0][25] = mul_add(
+        t91,
+        -t208,
+        mul_add(
+            w_a1_q3_x,
+            -t250,
+            mul_add(t89, t212, w_a1_q3_y * mul_add(w_a1_q3_y, -t88, w_a1_q3_z * t91)),
+        ),
+    );
+    let t251 = mul_add(w_a1_q2_z, -t87, w_a1_q2_x * t86);
+    y[0][17] = mul_add(
+        t86,
+        -t204,
+        mul_add(
+            w_a1_q2_y,
+            -mul_add(w_a1_q2_x, -t91, w_a1_q2_y * t87),
+            mul_add(t91, t201, w_a1_q2_z * t251),
+        ),
+    );
+    y[0][18] = mul_add(
+        t91,
+        -t200,
+        mul_add(
+            w_a1_q2_x,
+            -t251,
+            mul_add(t87, t204, w_a1_q2_y * mul_add(w_a1_q2_y, -t86, w_a1_q2_z * t91)),
+        ),
+    );
+    let t252 = mul_add(w_a1_q1_x, -t91, w_a1_q1_y * t85);
+    y[0][10] = mul_add(
+        t8,
+        -t193,
+        mul_add(
+            w_a1_q1_y,
+            -t252,
+            mul_add(t91, t196, w_a1_q1_z * mul_add(w_a1_q1_z, -t85, t8 * w_a1_q1_x)),
+        ),
+    );
+    y[0][11] = mul_add(
+        t85,
+        -t196,
+        mul_add(
+            w_a1_q1_z,
+            -mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t91),
+            mul_add(t8, t192, w_a1_q1_x * t252),
+        ),
+    );
+    let t253 = mul_add(t7, w_platform_y, w_platform_x * t2);
+    let t254 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
+    y[0][1] = mul_add(
+        t185,
+        -t2,
+        mul_add(t8, -t188, mul_add(w_platform_y, -t253, w_platform_z * t254)),
+    );
+    let t255 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
+    y[0][2] = mul_add(
+        t7,
+        -t185,
+        mul_add(w_platform_z, -t255, mul_add(t8, t184, w_platform_x * t253)),
+    );
+    y[0][3] = mul_add(
+        w_platform_x,
+        -t254,
+        mul_add(t7, t188, mul_add(t184, t2, w_platform_y * t255)),
+    );
+    let t256 = mul_add(w_a2_q3_z, -t96, w_a2_q3_x * t95);
+    y[1][45] = mul_add(
+        t95,
+        -t236,
+        mul_add(
+            w_a2_q3_y,
+            -mul_add(w_a2_q3_x, -t102, w_a2_q3_y * t96),
+            mul_add(t102, t233, w_a2_q3_z * t256),
+        ),
+    );
+    y[1][46] = mul_add(
+        t102,
+        -t232,
+        mul_add(
+            w_a2_q3_x,
+            -t256,
+            mul_add(t96, t236, w_a2_q3_y * mul_add(w_a2_q3_y, -t95, w_a2_q3_z * t102)),
+        ),
+    );
+    let t257 = mul_add(w_a2_q2_z, -t94, w_a2_q2_x * t93);
+    y[1][38] = mul_add(
+        t93,
+        -t228,
+        mul_add(
+            w_a2_q2_y,
+            -mul_add(w_a2_q2_x, -t102, w_a2_q2_y * t94),
+            mul_add(t102, t225, w_a2_q2_z * t257),
+        ),
+    );
+    y[1][39] = mul_add(
+        t102,
+        -t224,
+        mul_add(
+            w_a2_q2_x,
+            -t257,
+            mul_add(t94, t228, w_a2_q2_y * mul_add(w_a2_q2_y, -t93, w_a2_q2_z * t102)),
+        ),
+    );
+    let t258 = mul_add(w_a2_q1_x, -t102, w_a2_q1_y * t92);
+    y[1][31] = mul_add(
+        t10,
+        -t217,
+        mul_add(
+            w_a2_q1_y,
+            -t258,
+            mul_add(t102, t220, w_a2_q1_z * mul_add(w_a2_q1_z, -t92, t10 * w_a2_q1_x)),
+        ),
+    );
+    y[1][32] = mul_add(
+        t92,
+        -t220,
+        mul_add(
+            w_a2_q1_z,
+            -mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t102),
+            mul_add(t10, t216, w_a2_q1_x * t258),
+        ),
+    );
+    let t259 = mul_add(w_a1_q3_z, -t101, w_a1_q3_x * t100);
+    y[1][24] = mul_add(
+        t100,
+        -t212,
+        mul_add(
+            w_a1_q3_y,
+            -mul_add(w_a1_q3_x, -t103, w_a1_q3_y * t101),
+            mul_add(t103, t209, w_a1_q3_z * t259),
+        ),
+    );
+    y[1][25] = mul_add(
+        t103,
+        -t208,
+        mul_add(
+            w_a1_q3_x,
+            -t259,
+            mul_add(t101, t212, w_a1_q3_y * mul_add(w_a1_q3_y, -t100, w_a1_q3_z * t103)),
+        ),
+    );
+    let t260 = mul_add(w_a1_q2_z, -t99, w_a1_q2_x * t98);
+    y[1][17] = mul_add(
+        t98,
+        -t204,
+        mul_add(
+            w_a1_q2_y,
+            -mul_add(w_a1_q2_x, -t103, w_a1_q2_y * t99),
+            mul_add(t103, t201, w_a1_q2_z * t260),
+        ),
+    );
+    y[1][18] = mul_add(
+        t103,
+        -t200,
+        mul_add(
+            w_a1_q2_x,
+            -t260,
+            mul_add(t99, t204, w_a1_q2_y * mul_add(w_a1_q2_y, -t98, w_a1_q2_z * t103)),
+        ),
+    );
+    let t261 = mul_add(w_a1_q1_x, -t103, w_a1_q1_y * t97);
+    y[1][10] = mul_add(
+        t10,
+        -t193,
+        mul_add(
+            w_a1_q1_y,
+            -t261,
+            mul_add(t103, t196, w_a1_q1_z * mul_add(w_a1_q1_z, -t97, t10 * w_a1_q1_x)),
+        ),
+    );
+    y[1][11] = mul_add(
+        t97,
+        -t196,
+        mul_add(
+            w_a1_q1_z,
+            -mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t103),
+            mul_add(t10, t192, w_a1_q1_x * t261),
+        ),
+    );
+    let t262 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
+    let t263 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    y[1][1] = mul_add(
+        t10,
+        -t188,
+        mul_add(w_platform_y, -t262, mul_add(t185, t1, w_platform_z * t263)),
+    );
+    let t264 = mul_add(t10, -w_platform_y, w_platform_z * t1);
+    y[1][2] = mul_add(
+        t9,
+        -t185,
+        mul_add(w_platform_z, -t264, mul_add(t10, t184, w_platform_x * t262)),
+    );
+    y[1][3] = mul_add(
+        t184,
+        -t1,
+        mul_add(w_platform_x, -t263, mul_add(t9, t188, w_platform_y * t264)),
+    );
+    let t265 = mul_add(t62, -w_a2_q3_x, w_a2_q3_y * t78);
+    let t266 = mul_add(w_a2_q3_z, -t78, w_a2_q3_x * t79);
+    y[3][50] = mul_add(t62, t236, w_a2_q3_y * t266);
+    let t267 = mul_add(w_a2_q3_y, -t79, t62 * w_a2_q3_z);
+    y[3][47] = mul_add(t78, t232, w_a2_q3_x * t267);
+    y[3][49] = mul_add(t78, t233, mul_add(w_a2_q3_z, t267, mul_add(t79, t232, w_a2_q3_x * t265)));
+    let t268 = mul_add(t62, t233, w_a2_q3_z * t266);
+    let t269 = mul_add(t78, t236, w_a2_q3_y * t267);
+    let t270 = mul_add(t62, -w_a2_q2_x, w_a2_q2_y * t70);
+    let t271 = mul_add(w_a2_q2_z, -t70, w_a2_q2_x * t71);
+    y[3][43] = mul_add(t62, t228, w_a2_q2_y * t271);
+    let t272 = mul_add(w_a2_q2_y, -t71, t62 * w_a2_q2_z);
+    y[3][40] = mul_add(t70, t224, w_a2_q2_x * t272);
+    y[3][42] = mul_add(t70, t225, mul_add(w_a2_q2_z, t272, mul_add(t71, t224, w_a2_q2_x * t270)));
+    let t273 = mul_add(t62, t225, w_a2_q2_z * t271);
+    let t274 = mul_add(t70, t228, w_a2_q2_y * t272);
+    let t275 = mul_add(w_a2_q1_x, -t62, w_a2_q1_y * t61);
+    y[3][37] = mul_add(t220, t5, w_a2_q1_z * t275);
+    let t276 = mul_add(w_a2_q1_z, -t61, w_a2_q1_x * t5);
+    let t277 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t62);
+    y[3][33] = mul_add(t61, t216, w_a2_q1_x * t277);
+    y[3][34] = mul_add(t62, t216, mul_add(w_a2_q1_x, t276, mul_add(t61, t217, w_a2_q1_y * t277)));
+    let t278 = mul_add(t216, t5, w_a2_q1_x * t275);
+    let t279 = mul_add(t62, t220, w_a2_q1_z * t276);
+    let t280 = mul_add(t29, -w_a1_q3_x, w_a1_q3_y * t45);
+    let t281 = mul_add(w_a1_q3_z, -t45, w_a1_q3_x * t46);
+    y[3][29] = mul_add(t29, t212, w_a1_q3_y * t281);
+    let t282 = mul_add(w_a1_q3_y, -t46, t29 * w_a1_q3_z);
+    y[3][26] = mul_add(t45, t208, w_a1_q3_x * t282);
+    y[3][28] = mul_add(t45, t209, mul_add(w_a1_q3_z, t282, mul_add(t46, t208, w_a1_q3_x * t280)));
+    let t283 = mul_add(t29, t209, w_a1_q3_z * t281);
+    let t284 = mul_add(t45, t212, w_a1_q3_y * t282);
+    let t285 = mul_add(t29, -w_a1_q2_x, w_a1_q2_y * t37);
+    let t286 = mul_add(w_a1_q2_z, -t37, w_a1_q2_x * t38);
+    y[3][22] = mul_add(t29, t204, w_a1_q2_y * t286);
+    let t287 = mul_add(w_a1_q2_y, -t38, t29 * w_a1_q2_z);
+    y[3][19] = mul_add(t37, t200, w_a1_q2_x * t287);
+    y[3][21] = mul_add(t37, t201, mul_add(w_a1_q2_z, t287, mul_add(t38, t200, w_a1_q2_x * t285)));
+    let t288 = mul_add(t29, t201, w_a1_q2_z * t286);
+    let t289 = mul_add(t37, t204, w_a1_q2_y * t287);
+    let t290 = mul_add(w_a1_q1_x, -t29, w_a1_q1_y * t28);
+    y[3][16] = mul_add(t196, t5, w_a1_q1_z * t290);
+    let t291 = mul_add(w_a1_q1_z, -t28, w_a1_q1_x * t5);
+    let t292 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t29);
+    y[3][12] = mul_add(t28, t192, w_a1_q1_x * t292);
+    y[3][13] = mul_add(t29, t192, mul_add(w_a1_q1_x, t291, mul_add(t28, t193, w_a1_q1_y * t292)));
+    let t293 = mul_add(t192, t5, w_a1_q1_x * t290);
+    let t294 = mul_add(t29, t196, w_a1_q1_z * t291);
+    let t295 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
+    y[3][9] = mul_add(t185, t5, w_platform_z * t295);
+    let t296 = mul_add(w_platform_z, t6, w_platform_x * t5);
+    y[3][7] = mul_add(s_roll, t188, w_platform_y * t296);
+    let t297 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
+    y[3][4] = mul_add(t184, -t6, w_platform_x * t297);
+    let t298 = mul_add(t184, t5, w_platform_x * t295);
+    let t299 = mul_add(s_roll, t185, w_platform_z * t296);
+    let t300 = mul_add(t62, t232, w_a2_q3_x * t266);
     y[2][46] = t269 - t300;
     y[3][48] = t269 + t300;
-    let t301 = w_a2_q3_y * t265 + t79 * t236;
+    let t301 = mul_add(t79, t236, w_a2_q3_y * t265);
     y[2][45] = t268 - t301;
     y[3][51] = t268 + t301;
-    let t302 = w_a2_q2_x * t271 + t62 * t224;
+    let t302 = mul_add(t62, t224, w_a2_q2_x * t271);
     y[2][39] = t274 - t302;
     y[3][41] = t274 + t302;
-    let t303 = w_a2_q2_y * t270 + t71 * t228;
+    let t303 = mul_add(t71, t228, w_a2_q2_y * t270);
     y[2][38] = t273 - t303;
     y[3][44] = t273 + t303;
-    let t304 = w_a2_q1_z * t277 + t61 * t220;
+    let t304 = mul_add(t61, t220, w_a2_q1_z * t277);
     y[2][32] = t278 - t304;
     y[3][35] = t278 + t304;
-    let t305 = w_a2_q1_y * t275 + t217 * t5;
+    let t305 = mul_add(t217, t5, w_a2_q1_y * t275);
     y[2][31] = t279 - t305;
     y[3][36] = t279 + t305;
-    let t306 = w_a1_q3_x * t281 + t29 * t208;
+    let t306 = mul_add(t29, t208, w_a1_q3_x * t281);
     y[2][25] = t284 - t306;
     y[3][27] = t284 + t306;
-    let t307 = w_a1_q3_y * t280 + t46 * t212;
+    let t307 = mul_add(t46, t212, w_a1_q3_y * t280);
     y[2][24] = t283 - t307;
     y[3][30] = t283 + t307;
-    let t308 = w_a1_q2_x * t286 + t29 * t200;
+    let t308 = mul_add(t29, t200, w_a1_q2_x * t286);
     y[2][18] = t289 - t308;
     y[3][20] = t289 + t308;
-    let t309 = w_a1_q2_y * t285 + t38 * t204;
+    let t309 = mul_add(t38, t204, w_a1_q2_y * t285);
     y[2][17] = t288 - t309;
     y[3][23] = t288 + t309;
-    let t310 = w_a1_q1_z * t292 + t28 * t196;
+    let t310 = mul_add(t28, t196, w_a1_q1_z * t292);
     y[2][11] = t293 - t310;
     y[3][14] = t293 + t310;
-    let t311 = w_a1_q1_y * t290 + t193 * t5;
+    let t311 = mul_add(t193, t5, w_a1_q1_y * t290);
     y[2][10] = t294 - t311;
     y[3][15] = t294 + t311;
-    let t312 = w_platform_x * t296 + s_roll * t184;
-    let t313 = w_platform_y * t297 - t188 * t6;
+    let t312 = mul_add(s_roll, t184, w_platform_x * t296);
+    let t313 = mul_add(t188, -t6, w_platform_y * t297);
     y[2][3] = t313 - t312;
     y[3][5] = t313 + t312;
-    let t314 = t185 * t6 - w_platform_z * t297;
+    let t314 = mul_add(w_platform_z, -t297, t185 * t6);
     y[2][2] = t298 + t314;
     y[3][6] = t298 - t314;
-    let t315 = w_platform_y * t295 + t188 * t5;
+    let t315 = mul_add(t188, t5, w_platform_y * t295);
     y[2][1] = t299 - t315;
     y[3][8] = t299 + t315;
-    let t316 = w_a2_q3_x * t112 - w_a2_q3_z * t113;
-    y[3][45] = t79 * t230 + w_a2_q3_z * t316 + t126 * t233 - t62 * t235
-        - w_a2_q3_y * (w_a2_q3_y * t113 - w_a2_q3_x * t126) - t112 * t236;
-    y[3][46] = t62 * t234 + w_a2_q3_y * (w_a2_q3_z * t126 - w_a2_q3_y * t112) + t113 * t236
-        - t78 * t230 - w_a2_q3_x * t316 - t126 * t232;
-    let t317 = w_a2_q2_x * t109 - w_a2_q2_z * t110;
-    y[3][38] = t71 * t222 + w_a2_q2_z * t317 + t125 * t225 - t62 * t227
-        - w_a2_q2_y * (w_a2_q2_y * t110 - w_a2_q2_x * t125) - t109 * t228;
-    y[3][39] = t62 * t226 + w_a2_q2_y * (w_a2_q2_z * t125 - w_a2_q2_y * t109) + t110 * t228
-        - t70 * t222 - w_a2_q2_x * t317 - t125 * t224;
-    let t318 = w_a2_q1_y * t107 - w_a2_q1_x * t124;
-    y[3][31] = t219 * t5 + w_a2_q1_z * (w_a2_q1_x * t104 - w_a2_q1_z * t107) + t124 * t220
-        - t62 * t215 - w_a2_q1_y * t318 - t104 * t217;
-    y[3][32] = t61 * t215 + w_a2_q1_x * t318 + t104 * t216 - t218 * t5
-        - w_a2_q1_z * (w_a2_q1_z * t124 - w_a2_q1_y * t104) - t107 * t220;
-    let t319 = w_a1_q3_x * t122 - w_a1_q3_z * t123;
-    y[3][24] = t46 * t206 + w_a1_q3_z * t319 + t129 * t209 - t29 * t211
-        - w_a1_q3_y * (w_a1_q3_y * t123 - w_a1_q3_x * t129) - t122 * t212;
-    y[3][25] = t29 * t210 + w_a1_q3_y * (w_a1_q3_z * t129 - w_a1_q3_y * t122) + t123 * t212
-        - t45 * t206 - w_a1_q3_x * t319 - t129 * t208;
-    let t320 = w_a1_q2_x * t119 - w_a1_q2_z * t120;
-    y[3][17] = t38 * t198 + w_a1_q2_z * t320 + t128 * t201 - t29 * t203
-        - w_a1_q2_y * (w_a1_q2_y * t120 - w_a1_q2_x * t128) - t119 * t204;
-    y[3][18] = t29 * t202 + w_a1_q2_y * (w_a1_q2_z * t128 - w_a1_q2_y * t119) + t120 * t204
-        - t37 * t198 - w_a1_q2_x * t320 - t128 * t200;
-    let t321 = w_a1_q1_y * t117 - w_a1_q1_x * t127;
-    y[3][10] = t195 * t5 + w_a1_q1_z * (w_a1_q1_x * t114 - w_a1_q1_z * t117) + t127 * t196
-        - t29 * t191 - w_a1_q1_y * t321 - t114 * t193;
-    y[3][11] = t28 * t191 + w_a1_q1_x * t321 + t114 * t192 - t194 * t5
-        - w_a1_q1_z * (w_a1_q1_z * t127 - w_a1_q1_y * t114) - t117 * t196;
-    let t322 = w_a2_q3_x * t54 + w_a2_q3_y * t241;
-    let t323 = w_a2_q3_x * t151 - w_a2_q3_z * t241;
-    y[4][50] = w_a2_q3_y * t323 - t236 * t54;
-    y[4][51] = w_a2_q3_y * t322 + w_a2_q3_z * t323 + t151 * t236 - t233 * t54;
-    let t324 = -w_a2_q3_y * t151 - w_a2_q3_z * t54;
-    y[4][47] = w_a2_q3_x * t324 + t232 * t241;
-    y[4][48] = w_a2_q3_x * t323 + w_a2_q3_y * t324 + t236 * t241 - t232 * t54;
-    y[4][49] = w_a2_q3_x * t322 + w_a2_q3_z * t324 + t151 * t232 + t233 * t241;
-    let t325 = w_a2_q3_x * t136 - w_a2_q3_z * t137;
-    y[4][45] = t151 * t230 + t235 * t54 + w_a2_q3_z * t325 + t149 * t233
-        - w_a2_q3_y * (w_a2_q3_y * t137 - w_a2_q3_x * t149) - t136 * t236;
-    y[4][46] = w_a2_q3_y * (w_a2_q3_z * t149 - w_a2_q3_y * t136) + t137 * t236 - t234 * t54
-        - t230 * t241 - w_a2_q3_x * t325 - t149 * t232;
-    let t326 = w_a2_q2_x * t54 + w_a2_q2_y * t150;
-    let t327 = w_a2_q2_x * t148 - w_a2_q2_z * t150;
-    y[4][43] = w_a2_q2_y * t327 - t228 * t54;
-    y[4][44] = w_a2_q2_y * t326 + w_a2_q2_z * t327 + t148 * t228 - t225 * t54;
-    let t328 = -w_a2_q2_y * t148 - w_a2_q2_z * t54;
-    y[4][40] = w_a2_q2_x * t328 + t150 * t224;
-    y[4][41] = w_a2_q2_x * t327 + w_a2_q2_y * t328 + t150 * t228 - t224 * t54;
-    y[4][42] = w_a2_q2_x * t326 + w_a2_q2_z * t328 + t148 * t224 + t150 * t225;
-    let t329 = w_a2_q2_x * t133 - w_a2_q2_z * t134;
-    y[4][38] = t148 * t222 + t227 * t54 + w_a2_q2_z * t329 + t147 * t225
-        - w_a2_q2_y * (w_a2_q2_y * t134 - w_a2_q2_x * t147) - t133 * t228;
-    y[4][39] = w_a2_q2_y * (w_a2_q2_z * t147 - w_a2_q2_y * t133) + t134 * t228 - t226 * t54
-        - t150 * t222 - w_a2_q2_x * t329 - t147 * t224;
-    let t330 = w_a2_q1_x * t54 + w_a2_q1_y * t52;
-    y[4][37] = w_a2_q1_z * t330 + s_pitch * t220;
-    let t331 = s_pitch * w_a2_q1_x - w_a2_q1_z * t52;
-    y[4][36] = w_a2_q1_y * t330 + w_a2_q1_z * t331 + s_pitch * t217 - t220 * t54;
-    let t332 = -s_pitch * w_a2_q1_y - w_a2_q1_z * t54;
-    y[4][33] = w_a2_q1_x * t332 + t216 * t52;
-    y[4][34] = w_a2_q1_x * t331 + w_a2_q1_y * t332 + t217 * t52 - t216 * t54;
-    y[4][35] = w_a2_q1_x * t330 + w_a2_q1_z * t332 + s_pitch * t216 + t220 * t52;
-    let t333 = w_a2_q1_y * t131 - w_a2_q1_x * t146;
-    y[4][31] = s_pitch * t219 + t215 * t54 + w_a2_q1_z * (w_a2_q1_x * t47 - w_a2_q1_z * t131)
-        + t146 * t220 - w_a2_q1_y * t333 - t217 * t47;
-    y[4][32] = t215 * t52 + w_a2_q1_x * t333 + t216 * t47 - s_pitch * t218
-        - w_a2_q1_z * (w_a2_q1_z * t146 - w_a2_q1_y * t47) - t131 * t220;
-    let t334 = w_a1_q3_x * t21 + w_a1_q3_y * t242;
-    let t335 = w_a1_q3_x * t157 - w_a1_q3_z * t242;
-    y[4][29] = w_a1_q3_y * t335 - t212 * t21;
-    y[4][30] = w_a1_q3_y * t334 + w_a1_q3_z * t335 + t157 * t212 - t209 * t21;
-    let t336 = -w_a1_q3_y * t157 - w_a1_q3_z * t21;
-    y[4][26] = w_a1_q3_x * t336 + t208 * t242;
-    y[4][27] = w_a1_q3_x * t335 + w_a1_q3_y * t336 + t212 * t242 - t208 * t21;
-    y[4][28] = w_a1_q3_x * t334 + w_a1_q3_z * t336 + t157 * t208 + t209 * t242;
-    let t337 = w_a1_q3_x * t144 - w_a1_q3_z * t145;
-    y[4][24] = t157 * t206 + t211 * t21 + w_a1_q3_z * t337 + t155 * t209
-        - w_a1_q3_y * (w_a1_q3_y * t145 - w_a1_q3_x * t155) - t144 * t212;
-    y[4][25] = w_a1_q3_y * (w_a1_q3_z * t155 - w_a1_q3_y * t144) + t145 * t212 - t210 * t21
-        - t206 * t242 - w_a1_q3_x * t337 - t155 * t208;
-    let t338 = w_a1_q2_x * t21 + w_a1_q2_y * t156;
-    let t339 = w_a1_q2_x * t154 - w_a1_q2_z * t156;
-    y[4][22] = w_a1_q2_y * t339 - t204 * t21;
-    y[4][23] = w_a1_q2_y * t338 + w_a1_q2_z * t339 + t154 * t204 - t201 * t21;
-    let t340 = -w_a1_q2_y * t154 - w_a1_q2_z * t21;
-    y[4][19] = w_a1_q2_x * t340 + t156 * t200;
-    y[4][20] = w_a1_q2_x * t339 + w_a1_q2_y * t340 + t156 * t204 - t200 * t21;
-    y[4][21] = w_a1_q2_x * t338 + w_a1_q2_z * t340 + t154 * t200 + t156 * t201;
-    let t341 = w_a1_q2_x * t141 - w_a1_q2_z * t142;
-    y[4][17] = t154 * t198 + t203 * t21 + w_a1_q2_z * t341 + t153 * t201
-        - w_a1_q2_y * (w_a1_q2_y * t142 - w_a1_q2_x * t153) - t141 * t204;
-    y[4][18] = w_a1_q2_y * (w_a1_q2_z * t153 - w_a1_q2_y * t141) + t142 * t204 - t202 * t21
-        - t156 * t198 - w_a1_q2_x * t341 - t153 * t200;
-    let t342 = w_a1_q1_x * t21 + w_a1_q1_y * t19;
-    y[4][16] = w_a1_q1_z * t342 + s_pitch * t196;
-    let t343 = s_pitch * w_a1_q1_x - w_a1_q1_z * t19;
-    y[4][15] = w_a1_q1_y * t342 + w_a1_q1_z * t343 + s_pitch * t193 - t196 * t21;
-    let t344 = -s_pitch * w_a1_q1_y - w_a1_q1_z * t21;
-    y[4][12] = w_a1_q1_x * t344 + t192 * t19;
-    y[4][13] = w_a1_q1_x * t343 + w_a1_q1_y * t344 + t193 * t19 - t192 * t21;
-    y[4][14] = w_a1_q1_x * t342 + w_a1_q1_z * t344 + s_pitch * t192 + t196 * t19;
-    let t345 = w_a1_q1_y * t139 - w_a1_q1_x * t152;
-    y[4][10] = s_pitch * t195 + t191 * t21 + w_a1_q1_z * (w_a1_q1_x * t14 - w_a1_q1_z * t139)
-        + t152 * t196 - w_a1_q1_y * t345 - t193 * t14;
-    y[4][11] = t191 * t19 + w_a1_q1_x * t345 + t192 * t14 - s_pitch * t194
-        - w_a1_q1_z * (w_a1_q1_z * t152 - w_a1_q1_y * t14) - t139 * t196;
-    let t346 = s_pitch * w_platform_x - c_pitch * w_platform_z;
-    y[4][5] = w_platform_x * t346 + c_pitch * t188 - w_platform_y * t13;
+    let t316 = mul_add(w_a2_q3_z, -t113, w_a2_q3_x * t112);
+    y[3][45] = mul_add(t62, -t235, mul_add(t126, t233, mul_add(w_a2_q3_z, t316, t79 * t230)))
+        - mul_add(t112, t236, w_a2_q3_y * mul_add(w_a2_q3_x, -t126, w_a2_q3_y * t113));
+    y[3][46] = mul_add(
+        t78,
+        -t230,
+        mul_add(
+            t113,
+            t236,
+            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t112, w_a2_q3_z * t126), t62 * t234),
+        ),
+    )
+        - mul_add(t126, t232, w_a2_q3_x * t316);
+    let t317 = mul_add(w_a2_q2_z, -t110, w_a2_q2_x * t109);
+    y[3][38] = mul_add(t62, -t227, mul_add(t125, t225, mul_add(w_a2_q2_z, t317, t71 * t222)))
+        - mul_add(t109, t228, w_a2_q2_y * mul_add(w_a2_q2_x, -t125, w_a2_q2_y * t110));
+    y[3][39] = mul_add(
+        t70,
+        -t222,
+        mul_add(
+            t110,
+            t228,
+            mul_add(w_a2_q2_y, mul_add(w_a2_q2_y, -t109, w_a2_q2_z * t125), t62 * t226),
+        ),
+    )
+        - mul_add(t125, t224, w_a2_q2_x * t317);
+    let t318 = mul_add(w_a2_q1_x, -t124, w_a2_q1_y * t107);
+    y[3][31] = mul_add(
+        t62,
+        -t215,
+        mul_add(
+            t124,
+            t220,
+            mul_add(w_a2_q1_z, mul_add(w_a2_q1_z, -t107, w_a2_q1_x * t104), t219 * t5),
+        ),
+    )
+        - mul_add(t104, t217, w_a2_q1_y * t318);
+    y[3][32] = mul_add(t218, -t5, mul_add(t104, t216, mul_add(w_a2_q1_x, t318, t61 * t215)))
+        - mul_add(t107, t220, w_a2_q1_z * mul_add(w_a2_q1_y, -t104, w_a2_q1_z * t124));
+    let t319 = mul_add(w_a1_q3_z, -t123, w_a1_q3_x * t122);
+    y[3][24] = mul_add(t29, -t211, mul_add(t129, t209, mul_add(w_a1_q3_z, t319, t46 * t206)))
+        - mul_add(t122, t212, w_a1_q3_y * mul_add(w_a1_q3_x, -t129, w_a1_q3_y * t123));
+    y[3][25] = mul_add(
+        t45,
+        -t206,
+        mul_add(
+            t123,
+            t212,
+            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t122, w_a1_q3_z * t129), t29 * t210),
+        ),
+    )
+        - mul_add(t129, t208, w_a1_q3_x * t319);
+    let t320 = mul_add(w_a1_q2_z, -t120, w_a1_q2_x * t119);
+    y[3][17] = mul_add(t29, -t203, mul_add(t128, t201, mul_add(w_a1_q2_z, t320, t38 * t198)))
+        - mul_add(t119, t204, w_a1_q2_y * mul_add(w_a1_q2_x, -t128, w_a1_q2_y * t120));
+    y[3][18] = mul_add(
+        t37,
+        -t198,
+        mul_add(
+            t120,
+            t204,
+            mul_add(w_a1_q2_y, mul_add(w_a1_q2_y, -t119, w_a1_q2_z * t128), t29 * t202),
+        ),
+    )
+        - mul_add(t128, t200, w_a1_q2_x * t320);
+    let t321 = mul_add(w_a1_q1_x, -t127, w_a1_q1_y * t117);
+    y[3][10] = mul_add(
+        t29,
+        -t191,
+        mul_add(
+            t127,
+            t196,
+            mul_add(w_a1_q1_z, mul_add(w_a1_q1_z, -t117, w_a1_q1_x * t114), t195 * t5),
+        ),
+    )
+        - mul_add(t114, t193, w_a1_q1_y * t321);
+    y[3][11] = mul_add(t194, -t5, mul_add(t114, t192, mul_add(w_a1_q1_x, t321, t28 * t191)))
+        - mul_add(t117, t196, w_a1_q1_z * mul_add(w_a1_q1_y, -t114, w_a1_q1_z * t127));
+    let t322 = mul_add(w_a2_q3_y, t241, w_a2_q3_x * t54);
+    let t323 = mul_add(w_a2_q3_z, -t241, w_a2_q3_x * t151);
+    y[4][50] = mul_add(t236, -t54, w_a2_q3_y * t323);
+    y[4][51] = mul_add(t233, -t54, mul_add(t151, t236, mul_add(w_a2_q3_z, t323, w_a2_q3_y * t322)));
+    let t324 = mul_add(w_a2_q3_z, -t54, -w_a2_q3_y * t151);
+    y[4][47] = mul_add(t232, t241, w_a2_q3_x * t324);
+    y[4][48] = mul_add(t232, -t54, mul_add(t236, t241, mul_add(w_a2_q3_y, t324, w_a2_q3_x * t323)));
+    y[4][49] = mul_add(t233, t241, mul_add(t151, t232, mul_add(w_a2_q3_z, t324, w_a2_q3_x * t322)));
+    let t325 = mul_add(w_a2_q3_z, -t137, w_a2_q3_x * t136);
+    y[4][45] = mul_add(t149, t233, mul_add(w_a2_q3_z, t325, mul_add(t235, t54, t151 * t230)))
+        - mul_add(t136, t236, w_a2_q3_y * mul_add(w_a2_q3_x, -t149, w_a2_q3_y * t137));
+    y[4][46] = mul_add(
+        t230,
+        -t241,
+        mul_add(
+            t234,
+            -t54,
+            mul_add(t137, t236, w_a2_q3_y * mul_add(w_a2_q3_y, -t136, w_a2_q3_z * t149)),
+        ),
+    )
+        - mul_add(t149, t232, w_a2_q3_x * t325);
+    let t326 = mul_add(w_a2_q2_y, t150, w_a2_q2_x * t54);
+    let t327 = mul_add(w_a2_q2_z, -t150, w_a2_q2_x * t148);
+    y[4][43] = mul_add(t228, -t54, w_a2_q2_y * t327);
+    y[4][44] = mul_add(t225, -t54, mul_add(t148, t228, mul_add(w_a2_q2_z, t327, w_a2_q2_y * t326)));
+    let t328 = mul_add(w_a2_q2_z, -t54, -w_a2_q2_y * t148);
+    y[4][40] = mul_add(t150, t224, w_a2_q2_x * t328);
+    y[4][41] = mul_add(t224, -t54, mul_add(t150, t228, mul_add(w_a2_q2_y, t328, w_a2_q2_x * t327)));
+    y[4][42] = mul_add(t150, t225, mul_add(t148, t224, mul_add(w_a2_q2_z, t328, w_a2_q2_x * t326)));
+    let t329 = mul_add(w_a2_q2_z, -t134, w_a2_q2_x * t133);
+    y[4][38] = mul_add(t147, t225, mul_add(w_a2_q2_z, t329, mul_add(t227, t54, t148 * t222)))
+        - mul_add(t133, t228, w_a2_q2_y * mul_add(w_a2_q2_x, -t147, w_a2_q2_y * t134));
+    y[4][39] = mul_add(
+        t150,
+        -t222,
+        mul_add(
+            t226,
+            -t54,
+            mul_add(t134, t228, w_a2_q2_y * mul_add(w_a2_q2_y, -t133, w_a2_q2_z * t147)),
+        ),
+    )
+        - mul_add(t147, t224, w_a2_q2_x * t329);
+    let t330 = mul_add(w_a2_q1_y, t52, w_a2_q1_x * t54);
+    y[4][37] = mul_add(s_pitch, t220, w_a2_q1_z * t330);
+    let t331 = mul_add(w_a2_q1_z, -t52, s_pitch * w_a2_q1_x);
+    y[4][36] = mul_add(
+        t220,
+        -t54,
+        mul_add(s_pitch, t217, mul_add(w_a2_q1_z, t331, w_a2_q1_y * t330)),
+    );
+    let t332 = mul_add(w_a2_q1_z, -t54, -s_pitch * w_a2_q1_y);
+    y[4][33] = mul_add(t216, t52, w_a2_q1_x * t332);
+    y[4][34] = mul_add(t216, -t54, mul_add(t217, t52, mul_add(w_a2_q1_y, t332, w_a2_q1_x * t331)));
+    y[4][35] = mul_add(
+        t220,
+        t52,
+        mul_add(s_pitch, t216, mul_add(w_a2_q1_z, t332, w_a2_q1_x * t330)),
+    );
+    let t333 = mul_add(w_a2_q1_x, -t146, w_a2_q1_y * t131);
+    y[4][31] = mul_add(
+        t146,
+        t220,
+        mul_add(
+            w_a2_q1_z,
+            mul_add(w_a2_q1_z, -t131, w_a2_q1_x * t47),
+            mul_add(t215, t54, s_pitch * t219),
+        ),
+    )
+        - mul_add(t217, t47, w_a2_q1_y * t333);
+    y[4][32] = mul_add(s_pitch, -t218, mul_add(t216, t47, mul_add(w_a2_q1_x, t333, t215 * t52)))
+        - mul_add(t131, t220, w_a2_q1_z * mul_add(w_a2_q1_y, -t47, w_a2_q1_z * t146));
+    let t334 = mul_add(w_a1_q3_y, t242, w_a1_q3_x * t21);
+    let t335 = mul_add(w_a1_q3_z, -t242, w_a1_q3_x * t157);
+    y[4][29] = mul_add(t212, -t21, w_a1_q3_y * t335);
+    y[4][30] = mul_add(t209, -t21, mul_add(t157, t212, mul_add(w_a1_q3_z, t335, w_a1_q3_y * t334)));
+    let t336 = mul_add(w_a1_q3_z, -t21, -w_a1_q3_y * t157);
+    y[4][26] = mul_add(t208, t242, w_a1_q3_x * t336);
+    y[4][27] = mul_add(t208, -t21, mul_add(t212, t242, mul_add(w_a1_q3_y, t336, w_a1_q3_x * t335)));
+    y[4][28] = mul_add(t209, t242, mul_add(t157, t208, mul_add(w_a1_q3_z, t336, w_a1_q3_x * t334)));
+    let t337 = mul_add(w_a1_q3_z, -t145, w_a1_q3_x * t144);
+    y[4][24] = mul_add(t155, t209, mul_add(w_a1_q3_z, t337, mul_add(t211, t21, t157 * t206)))
+        - mul_add(t144, t212, w_a1_q3_y * mul_add(w_a1_q3_x, -t155, w_a1_q3_y * t145));
+    y[4][25] = mul_add(
+        t206,
+        -t242,
+        mul_add(
+            t210,
+            -t21,
+            mul_add(t145, t212, w_a1_q3_y * mul_add(w_a1_q3_y, -t144, w_a1_q3_z * t155)),
+        ),
+    )
+        - mul_add(t155, t208, w_a1_q3_x * t337);
+    let t338 = mul_add(w_a1_q2_y, t156, w_a1_q2_x * t21);
+    let t339 = mul_add(w_a1_q2_z, -t156, w_a1_q2_x * t154);
+    y[4][22] = mul_add(t204, -t21, w_a1_q2_y * t339);
+    y[4][23] = mul_add(t201, -t21, mul_add(t154, t204, mul_add(w_a1_q2_z, t339, w_a1_q2_y * t338)));
+    let t340 = mul_add(w_a1_q2_z, -t21, -w_a1_q2_y * t154);
+    y[4][19] = mul_add(t156, t200, w_a1_q2_x * t340);
+    y[4][20] = mul_add(t200, -t21, mul_add(t156, t204, mul_add(w_a1_q2_y, t340, w_a1_q2_x * t339)));
+    y[4][21] = mul_add(t156, t201, mul_add(t154, t200, mul_add(w_a1_q2_z, t340, w_a1_q2_x * t338)));
+    let t341 = mul_add(w_a1_q2_z, -t142, w_a1_q2_x * t141);
+    y[4][17] = mul_add(t153, t201, mul_add(w_a1_q2_z, t341, mul_add(t203, t21, t154 * t198)))
+        - mul_add(t141, t204, w_a1_q2_y * mul_add(w_a1_q2_x, -t153, w_a1_q2_y * t142));
+    y[4][18] = mul_add(
+        t156,
+        -t198,
+        mul_add(
+            t202,
+            -t21,
+            mul_add(t142, t204, w_a1_q2_y * mul_add(w_a1_q2_y, -t141, w_a1_q2_z * t153)),
+        ),
+    )
+        - mul_add(t153, t200, w_a1_q2_x * t341);
+    let t342 = mul_add(w_a1_q1_y, t19, w_a1_q1_x * t21);
+    y[4][16] = mul_add(s_pitch, t196, w_a1_q1_z * t342);
+    let t343 = mul_add(w_a1_q1_z, -t19, s_pitch * w_a1_q1_x);
+    y[4][15] = mul_add(
+        t196,
+        -t21,
+        mul_add(s_pitch, t193, mul_add(w_a1_q1_z, t343, w_a1_q1_y * t342)),
+    );
+    let t344 = mul_add(w_a1_q1_z, -t21, -s_pitch * w_a1_q1_y);
+    y[4][12] = mul_add(t192, t19, w_a1_q1_x * t344);
+    y[4][13] = mul_add(t192, -t21, mul_add(t193, t19, mul_add(w_a1_q1_y, t344, w_a1_q1_x * t343)));
+    y[4][14] = mul_add(
+        t196,
+        t19,
+        mul_add(s_pitch, t192, mul_add(w_a1_q1_z, t344, w_a1_q1_x * t342)),
+    );
+    let t345 = mul_add(w_a1_q1_x, -t152, w_a1_q1_y * t139);
+    y[4][10] = mul_add(
+        t152,
+        t196,
+        mul_add(
+            w_a1_q1_z,
+            mul_add(w_a1_q1_z, -t139, w_a1_q1_x * t14),
+            mul_add(t191, t21, s_pitch * t195),
+        ),
+    )
+        - mul_add(t193, t14, w_a1_q1_y * t345);
+    y[4][11] = mul_add(s_pitch, -t194, mul_add(t192, t14, mul_add(w_a1_q1_x, t345, t191 * t19)))
+        - mul_add(t139, t196, w_a1_q1_z * mul_add(w_a1_q1_y, -t14, w_a1_q1_z * t152));
+    let t346 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    y[4][5] = mul_add(w_platform_y, -t13, mul_add(c_pitch, t188, w_platform_x * t346));
     y[4][7] = w_platform_y * t346;
-    y[4][8] = w_platform_y * t12 + w_platform_z * t346 + s_pitch * t188;
-    let t347 = w_a2_q3_y * t243 - c_a2_q1 * w_a2_q3_x;
-    let t348 = w_a2_q3_x * t172 - w_a2_q3_z * t243;
-    y[5][50] = w_a2_q3_y * t348 + c_a2_q1 * t236;
-    y[5][51] = w_a2_q3_y * t347 + w_a2_q3_z * t348 + t172 * t236 + c_a2_q1 * t233;
-    let t349 = c_a2_q1 * w_a2_q3_z - w_a2_q3_y * t172;
-    y[5][47] = w_a2_q3_x * t349 + t232 * t243;
-    y[5][48] = w_a2_q3_x * t348 + w_a2_q3_y * t349 + c_a2_q1 * t232 + t236 * t243;
-    y[5][49] = w_a2_q3_x * t347 + w_a2_q3_z * t349 + t172 * t232 + t233 * t243;
-    let t350 = w_a2_q3_x * t162 - w_a2_q3_z * t163;
-    y[5][45] = t172 * t230 + w_a2_q3_z * t350 + t171 * t233 - c_a2_q1 * t235
-        - w_a2_q3_y * (w_a2_q3_y * t163 - w_a2_q3_x * t171) - t162 * t236;
-    y[5][46] = c_a2_q1 * t234 + w_a2_q3_y * (w_a2_q3_z * t171 - w_a2_q3_y * t162) + t163 * t236
-        - t230 * t243 - w_a2_q3_x * t350 - t171 * t232;
-    let t351 = w_a2_q2_y * t63 - c_a2_q1 * w_a2_q2_x;
-    let t352 = w_a2_q2_x * t64 - w_a2_q2_z * t63;
-    y[5][43] = w_a2_q2_y * t352 + c_a2_q1 * t228;
-    y[5][44] = w_a2_q2_y * t351 + w_a2_q2_z * t352 + t228 * t64 + c_a2_q1 * t225;
-    let t353 = c_a2_q1 * w_a2_q2_z - w_a2_q2_y * t64;
-    y[5][40] = w_a2_q2_x * t353 + t224 * t63;
-    y[5][41] = w_a2_q2_x * t352 + w_a2_q2_y * t353 + c_a2_q1 * t224 + t228 * t63;
-    y[5][42] = w_a2_q2_x * t351 + w_a2_q2_z * t353 + t224 * t64 + t225 * t63;
-    let t354 = w_a2_q2_x * t159 - w_a2_q2_z * t160;
-    y[5][38] = t222 * t64 + w_a2_q2_z * t354 + t170 * t225 - c_a2_q1 * t227
-        - w_a2_q2_y * (w_a2_q2_y * t160 - w_a2_q2_x * t170) - t159 * t228;
-    y[5][39] = c_a2_q1 * t226 + w_a2_q2_y * (w_a2_q2_z * t170 - w_a2_q2_y * t159) + t160 * t228
-        - t222 * t63 - w_a2_q2_x * t354 - t170 * t224;
-    let t355 = s_a2_q1 * w_a2_q1_y - c_a2_q1 * w_a2_q1_x;
-    y[5][35] = w_a2_q1_x * t355 + c_a2_q1 * t60 + s_a2_q1 * t220;
-    y[5][36] = w_a2_q1_y * t355 + c_a2_q1 * t220 - s_a2_q1 * t60;
+    y[4][8] = mul_add(s_pitch, t188, mul_add(w_platform_z, t346, w_platform_y * t12));
+    let t347 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t243);
+    let t348 = mul_add(w_a2_q3_z, -t243, w_a2_q3_x * t172);
+    y[5][50] = mul_add(c_a2_q1, t236, w_a2_q3_y * t348);
+    y[5][51] = mul_add(
+        c_a2_q1,
+        t233,
+        mul_add(t172, t236, mul_add(w_a2_q3_z, t348, w_a2_q3_y * t347)),
+    );
+    let t349 = mul_add(w_a2_q3_y, -t172, c_a2_q1 * w_a2_q3_z);
+    y[5][47] = mul_add(t232, t243, w_a2_q3_x * t349);
+    y[5][48] = mul_add(
+        t236,
+        t243,
+        mul_add(c_a2_q1, t232, mul_add(w_a2_q3_y, t349, w_a2_q3_x * t348)),
+    );
+    y[5][49] = mul_add(t233, t243, mul_add(t172, t232, mul_add(w_a2_q3_z, t349, w_a2_q3_x * t347)));
+    let t350 = mul_add(w_a2_q3_z, -t163, w_a2_q3_x * t162);
+    y[5][45] = mul_add(c_a2_q1, -t235, mul_add(t171, t233, mul_add(w_a2_q3_z, t350, t172 * t230)))
+        - mul_add(t162, t236, w_a2_q3_y * mul_add(w_a2_q3_x, -t171, w_a2_q3_y * t163));
+    y[5][46] = mul_add(
+        t230,
+        -t243,
+        mul_add(
+            t163,
+            t236,
+            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t162, w_a2_q3_z * t171), c_a2_q1 * t234),
+        ),
+    )
+        - mul_add(t171, t232, w_a2_q3_x * t350);
+    let t351 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t63);
+    let t352 = mul_add(w_a2_q2_z, -t63, w_a2_q2_x * t64);
+    y[5][43] = mul_add(c_a2_q1, t228, w_a2_q2_y * t352);
+    y[5][44] = mul_add(
+        c_a2_q1,
+        t225,
+        mul_add(t228, t64, mul_add(w_a2_q2_z, t352, w_a2_q2_y * t351)),
+    );
+    let t353 = mul_add(w_a2_q2_y, -t64, c_a2_q1 * w_a2_q2_z);
+    y[5][40] = mul_add(t224, t63, w_a2_q2_x * t353);
+    y[5][41] = mul_add(
+        t228,
+        t63,
+        mul_add(c_a2_q1, t224, mul_add(w_a2_q2_y, t353, w_a2_q2_x * t352)),
+    );
+    y[5][42] = mul_add(t225, t63, mul_add(t224, t64, mul_add(w_a2_q2_z, t353, w_a2_q2_x * t351)));
+    let t354 = mul_add(w_a2_q2_z, -t160, w_a2_q2_x * t159);
+    y[5][38] = mul_add(c_a2_q1, -t227, mul_add(t170, t225, mul_add(w_a2_q2_z, t354, t222 * t64)))
+        - mul_add(t159, t228, w_a2_q2_y * mul_add(w_a2_q2_x, -t170, w_a2_q2_y * t160));
+    y[5][39] = mul_add(
+        t222,
+        -t63,
+        mul_add(
+            t160,
+            t228,
+            mul_add(w_a2_q2_y, mul_add(w_a2_q2_y, -t159, w_a2_q2_z * t170), c_a2_q1 * t226),
+        ),
+    )
+        - mul_add(t170, t224, w_a2_q2_x * t354);
+    let t355 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
+    y[5][35] = mul_add(s_a2_q1, t220, mul_add(c_a2_q1, t60, w_a2_q1_x * t355));
+    y[5][36] = mul_add(s_a2_q1, -t60, mul_add(c_a2_q1, t220, w_a2_q1_y * t355));
     y[5][37] = w_a2_q1_z * t355;
-    let t356 = w_a2_q1_x * t55 + w_a2_q1_y * t53;
-    y[5][31] = w_a2_q1_z * (-p.a2_mount_x * w_a2_q1_x - w_a2_q1_z * t53) + p.a2_mount_x * t217
-        - c_a2_q1 * t215 - w_a2_q1_y * t356 - t220 * t55;
-    y[5][32] = s_a2_q1 * t215 + w_a2_q1_x * t356
-        - w_a2_q1_z * (p.a2_mount_x * w_a2_q1_y - w_a2_q1_z * t55) - p.a2_mount_x * t216
+    let t356 = mul_add(w_a2_q1_y, t53, w_a2_q1_x * t55);
+    y[5][31] = mul_add(
+        w_a2_q1_y,
+        -t356,
+        mul_add(
+            c_a2_q1,
+            -t215,
+            mul_add(
+                p.a2_mount_x,
+                t217,
+                w_a2_q1_z * mul_add(w_a2_q1_z, -t53, -p.a2_mount_x * w_a2_q1_x),
+            ),
+        ),
+    )
+        - t220 * t55;
+    y[5][32] = mul_add(
+        p.a2_mount_x,
+        -t216,
+        mul_add(
+            w_a2_q1_z,
+            -mul_add(w_a2_q1_z, -t55, p.a2_mount_x * w_a2_q1_y),
+            mul_add(w_a2_q1_x, t356, s_a2_q1 * t215),
+        ),
+    )
         - t220 * t53;
-    let t357 = w_a1_q3_y * t244 - c_a1_q1 * w_a1_q3_x;
-    let t358 = w_a1_q3_x * t175 - w_a1_q3_z * t244;
-    y[5][29] = w_a1_q3_y * t358 + c_a1_q1 * t212;
-    y[5][30] = w_a1_q3_y * t357 + w_a1_q3_z * t358 + t175 * t212 + c_a1_q1 * t209;
-    let t359 = c_a1_q1 * w_a1_q3_z - w_a1_q3_y * t175;
-    y[5][26] = w_a1_q3_x * t359 + t208 * t244;
-    y[5][27] = w_a1_q3_x * t358 + w_a1_q3_y * t359 + c_a1_q1 * t208 + t212 * t244;
-    y[5][28] = w_a1_q3_x * t357 + w_a1_q3_z * t359 + t175 * t208 + t209 * t244;
-    let t360 = w_a1_q3_x * t168 - w_a1_q3_z * t169;
-    y[5][24] = t175 * t206 + w_a1_q3_z * t360 + t174 * t209 - c_a1_q1 * t211
-        - w_a1_q3_y * (w_a1_q3_y * t169 - w_a1_q3_x * t174) - t168 * t212;
-    y[5][25] = c_a1_q1 * t210 + w_a1_q3_y * (w_a1_q3_z * t174 - w_a1_q3_y * t168) + t169 * t212
-        - t206 * t244 - w_a1_q3_x * t360 - t174 * t208;
-    let t361 = w_a1_q2_y * t30 - c_a1_q1 * w_a1_q2_x;
-    let t362 = w_a1_q2_x * t31 - w_a1_q2_z * t30;
-    y[5][22] = w_a1_q2_y * t362 + c_a1_q1 * t204;
-    y[5][23] = w_a1_q2_y * t361 + w_a1_q2_z * t362 + t204 * t31 + c_a1_q1 * t201;
-    let t363 = c_a1_q1 * w_a1_q2_z - w_a1_q2_y * t31;
-    y[5][19] = w_a1_q2_x * t363 + t200 * t30;
-    y[5][20] = w_a1_q2_x * t362 + w_a1_q2_y * t363 + c_a1_q1 * t200 + t204 * t30;
-    y[5][21] = w_a1_q2_x * t361 + w_a1_q2_z * t363 + t200 * t31 + t201 * t30;
-    let t364 = w_a1_q2_x * t165 - w_a1_q2_z * t166;
-    y[5][17] = t198 * t31 + w_a1_q2_z * t364 + t173 * t201 - c_a1_q1 * t203
-        - w_a1_q2_y * (w_a1_q2_y * t166 - w_a1_q2_x * t173) - t165 * t204;
-    y[5][18] = c_a1_q1 * t202 + w_a1_q2_y * (w_a1_q2_z * t173 - w_a1_q2_y * t165) + t166 * t204
-        - t198 * t30 - w_a1_q2_x * t364 - t173 * t200;
-    let t365 = s_a1_q1 * w_a1_q1_y - c_a1_q1 * w_a1_q1_x;
-    y[5][14] = w_a1_q1_x * t365 + c_a1_q1 * t27 + s_a1_q1 * t196;
-    y[5][15] = w_a1_q1_y * t365 + c_a1_q1 * t196 - s_a1_q1 * t27;
+    let t357 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t244);
+    let t358 = mul_add(w_a1_q3_z, -t244, w_a1_q3_x * t175);
+    y[5][29] = mul_add(c_a1_q1, t212, w_a1_q3_y * t358);
+    y[5][30] = mul_add(
+        c_a1_q1,
+        t209,
+        mul_add(t175, t212, mul_add(w_a1_q3_z, t358, w_a1_q3_y * t357)),
+    );
+    let t359 = mul_add(w_a1_q3_y, -t175, c_a1_q1 * w_a1_q3_z);
+    y[5][26] = mul_add(t208, t244, w_a1_q3_x * t359);
+    y[5][27] = mul_add(
+        t212,
+        t244,
+        mul_add(c_a1_q1, t208, mul_add(w_a1_q3_y, t359, w_a1_q3_x * t358)),
+    );
+    y[5][28] = mul_add(t209, t244, mul_add(t175, t208, mul_add(w_a1_q3_z, t359, w_a1_q3_x * t357)));
+    let t360 = mul_add(w_a1_q3_z, -t169, w_a1_q3_x * t168);
+    y[5][24] = mul_add(c_a1_q1, -t211, mul_add(t174, t209, mul_add(w_a1_q3_z, t360, t175 * t206)))
+        - mul_add(t168, t212, w_a1_q3_y * mul_add(w_a1_q3_x, -t174, w_a1_q3_y * t169));
+    y[5][25] = mul_add(
+        t206,
+        -t244,
+        mul_add(
+            t169,
+            t212,
+            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t168, w_a1_q3_z * t174), c_a1_q1 * t210),
+        ),
+    )
+        - mul_add(t174, t208, w_a1_q3_x * t360);
+    let t361 = mul_add(c_a1_q1, -w_a1_q2_x, w_a1_q2_y * t30);
+    let t362 = mul_add(w_a1_q2_z, -t30, w_a1_q2_x * t31);
+    y[5][22] = mul_add(c_a1_q1, t204, w_a1_q2_y * t362);
+    y[5][23] = mul_add(
+        c_a1_q1,
+        t201,
+        mul_add(t204, t31, mul_add(w_a1_q2_z, t362, w_a1_q2_y * t361)),
+    );
+    let t363 = mul_add(w_a1_q2_y, -t31, c_a1_q1 * w_a1_q2_z);
+    y[5][19] = mul_add(t200, t30, w_a1_q2_x * t363);
+    y[5][20] = mul_add(
+        t204,
+        t30,
+        mul_add(c_a1_q1, t200, mul_add(w_a1_q2_y, t363, w_a1_q2_x * t362)),
+    );
+    y[5][21] = mul_add(t201, t30, mul_add(t200, t31, mul_add(w_a1_q2_z, t363, w_a1_q2_x * t361)));
+    let t364 = mul_add(w_a1_q2_z, -t166, w_a1_q2_x * t165);
+    y[5][17] = mul_add(c_a1_q1, -t203, mul_add(t173, t201, mul_add(w_a1_q2_z, t364, t198 * t31)))
+        - mul_add(t165, t204, w_a1_q2_y * mul_add(w_a1_q2_x, -t173, w_a1_q2_y * t166));
+    y[5][18] = mul_add(
+        t198,
+        -t30,
+        mul_add(
+            t166,
+            t204,
+            mul_add(w_a1_q2_y, mul_add(w_a1_q2_y, -t165, w_a1_q2_z * t173), c_a1_q1 * t202),
+        ),
+    )
+        - mul_add(t173, t200, w_a1_q2_x * t364);
+    let t365 = mul_add(c_a1_q1, -w_a1_q1_x, s_a1_q1 * w_a1_q1_y);
+    y[5][14] = mul_add(s_a1_q1, t196, mul_add(c_a1_q1, t27, w_a1_q1_x * t365));
+    y[5][15] = mul_add(s_a1_q1, -t27, mul_add(c_a1_q1, t196, w_a1_q1_y * t365));
     y[5][16] = w_a1_q1_z * t365;
-    let t366 = w_a1_q1_x * t22 + w_a1_q1_y * t20;
-    y[5][10] = w_a1_q1_z * (-p.a1_mount_x * w_a1_q1_x - w_a1_q1_z * t20) + p.a1_mount_x * t193
-        - c_a1_q1 * t191 - w_a1_q1_y * t366 - t196 * t22;
-    y[5][11] = s_a1_q1 * t191 + w_a1_q1_x * t366
-        - w_a1_q1_z * (p.a1_mount_x * w_a1_q1_y - w_a1_q1_z * t22) - p.a1_mount_x * t192
+    let t366 = mul_add(w_a1_q1_y, t20, w_a1_q1_x * t22);
+    y[5][10] = mul_add(
+        w_a1_q1_y,
+        -t366,
+        mul_add(
+            c_a1_q1,
+            -t191,
+            mul_add(
+                p.a1_mount_x,
+                t193,
+                w_a1_q1_z * mul_add(w_a1_q1_z, -t20, -p.a1_mount_x * w_a1_q1_x),
+            ),
+        ),
+    )
+        - t196 * t22;
+    y[5][11] = mul_add(
+        p.a1_mount_x,
+        -t192,
+        mul_add(
+            w_a1_q1_z,
+            -mul_add(w_a1_q1_z, -t22, p.a1_mount_x * w_a1_q1_y),
+            mul_add(w_a1_q1_x, t366, s_a1_q1 * t191),
+        ),
+    )
         - t196 * t20;
-    let t367 = w_a1_q3_x * t176 - w_a1_q3_z * t245;
-    y[6][27] = w_a1_q3_x * t367 + t212 * t245 - t176 * t44;
+    let t367 = mul_add(w_a1_q3_z, -t245, w_a1_q3_x * t176);
+    y[6][27] = mul_add(t176, -t44, mul_add(t212, t245, w_a1_q3_x * t367));
     y[6][29] = w_a1_q3_y * t367;
-    y[6][30] = t245 * t44 + w_a1_q3_z * t367 + t176 * t212;
-    let t368 = c_a1_q2 * w_a1_q2_x + s_a1_q2 * w_a1_q2_z;
-    y[6][20] = w_a1_q2_x * t368 - c_a1_q2 * t35 - s_a1_q2 * t204;
+    y[6][30] = mul_add(t176, t212, mul_add(w_a1_q3_z, t367, t245 * t44));
+    let t368 = mul_add(s_a1_q2, w_a1_q2_z, c_a1_q2 * w_a1_q2_x);
+    y[6][20] = mul_add(s_a1_q2, -t204, mul_add(c_a1_q2, -t35, w_a1_q2_x * t368));
     y[6][22] = w_a1_q2_y * t368;
-    y[6][23] = w_a1_q2_z * t368 + c_a1_q2 * t204 - s_a1_q2 * t35;
+    y[6][23] = mul_add(s_a1_q2, -t35, mul_add(c_a1_q2, t204, w_a1_q2_z * t368));
     let t369 = w_a1_q3_x * w_a1_q3_z;
     y[7][26] = t369;
     y[8][26] = t369;
-    let t370 = -w_a1_q3_x * t40 - w_a1_q3_z * t41;
-    y[7][24] = -t211 + w_a1_q3_z * t370 + t212 * t40 - w_a1_q3_y * w_a1_q3_y * t41;
-    y[7][25] = t210 + w_a1_q3_y * w_a1_q3_y * t40 + t212 * t41 - w_a1_q3_x * t370;
+    let t370 = mul_add(w_a1_q3_z, -t41, -w_a1_q3_x * t40);
+    y[7][24] = mul_add(
+        w_a1_q3_y * w_a1_q3_y,
+        -t41,
+        mul_add(t212, t40, mul_add(w_a1_q3_z, t370, -t211)),
+    );
+    y[7][25] = mul_add(
+        w_a1_q3_x,
+        -t370,
+        mul_add(t212, t41, mul_add(w_a1_q3_y * w_a1_q3_y, t40, t210)),
+    );
     let t371 = t209 - t42;
     y[7][30] = t371;
     y[8][30] = t371;
-    let t372 = w_a1_q3_z * w_a1_q3_z - w_a1_q3_x * w_a1_q3_x;
+    let t372 = mul_add(w_a1_q3_x, -w_a1_q3_x, w_a1_q3_z * w_a1_q3_z);
     y[7][28] = t372;
     y[8][28] = t372;
     let t373 = t208 + t43;
     y[7][27] = t373;
     y[8][27] = t373;
-    let t374 = w_a2_q3_x * t177 - w_a2_q3_z * t246;
-    y[9][48] = w_a2_q3_x * t374 + t236 * t246 - t177 * t77;
+    let t374 = mul_add(w_a2_q3_z, -t246, w_a2_q3_x * t177);
+    y[9][48] = mul_add(t177, -t77, mul_add(t236, t246, w_a2_q3_x * t374));
     y[9][50] = w_a2_q3_y * t374;
-    y[9][51] = t246 * t77 + w_a2_q3_z * t374 + t177 * t236;
-    let t375 = c_a2_q2 * w_a2_q2_x + s_a2_q2 * w_a2_q2_z;
-    y[9][41] = w_a2_q2_x * t375 - c_a2_q2 * t68 - s_a2_q2 * t228;
+    y[9][51] = mul_add(t177, t236, mul_add(w_a2_q3_z, t374, t246 * t77));
+    let t375 = mul_add(s_a2_q2, w_a2_q2_z, c_a2_q2 * w_a2_q2_x);
+    y[9][41] = mul_add(s_a2_q2, -t228, mul_add(c_a2_q2, -t68, w_a2_q2_x * t375));
     y[9][43] = w_a2_q2_y * t375;
-    y[9][44] = w_a2_q2_z * t375 + c_a2_q2 * t228 - s_a2_q2 * t68;
+    y[9][44] = mul_add(s_a2_q2, -t68, mul_add(c_a2_q2, t228, w_a2_q2_z * t375));
     let t376 = w_a2_q3_x * w_a2_q3_z;
     y[10][47] = t376;
     y[11][47] = t376;
-    let t377 = -w_a2_q3_x * t73 - w_a2_q3_z * t74;
-    y[10][45] = -t235 + w_a2_q3_z * t377 + t236 * t73 - w_a2_q3_y * w_a2_q3_y * t74;
-    y[10][46] = t234 + w_a2_q3_y * w_a2_q3_y * t73 + t236 * t74 - w_a2_q3_x * t377;
+    let t377 = mul_add(w_a2_q3_z, -t74, -w_a2_q3_x * t73);
+    y[10][45] = mul_add(
+        w_a2_q3_y * w_a2_q3_y,
+        -t74,
+        mul_add(t236, t73, mul_add(w_a2_q3_z, t377, -t235)),
+    );
+    y[10][46] = mul_add(
+        w_a2_q3_x,
+        -t377,
+        mul_add(t236, t74, mul_add(w_a2_q3_y * w_a2_q3_y, t73, t234)),
+    );
     let t378 = t233 - t75;
     y[10][51] = t378;
     y[11][51] = t378;
-    let t379 = w_a2_q3_z * w_a2_q3_z - w_a2_q3_x * w_a2_q3_x;
+    let t379 = mul_add(w_a2_q3_x, -w_a2_q3_x, w_a2_q3_z * w_a2_q3_z);
     y[10][49] = t379;
     y[11][49] = t379;
     let t380 = t232 + t76;
     y[10][48] = t380;
     y[11][48] = t380;
-    let t381 = c_roll * p.front_left_point_y
-        - s_roll * (c_pitch * p.front_left_point_z - s_pitch * p.front_left_point_x);
+    let t381 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.front_left_point_x, c_pitch * p.front_left_point_z),
+        c_roll * p.front_left_point_y,
+    );
     y[4][53] = -t381;
     let t382 = (z
-            + (s_roll * p.front_left_point_y + p.front_left_point_z * t5
-                    - p.front_left_point_x * t6))
+            + mul_add(
+                p.front_left_point_x,
+                -t6,
+                mul_add(p.front_left_point_z, t5, s_roll * p.front_left_point_y),
+            ))
         - h_front_left;
     y[2][52] = t382;
     y[4][52] = t381 * t382;
     y[5][52] = t240 * t382;
-    let t383 = -hd_front_left + (z_dot + roll_dot * t381 + pitch_dot * t240);
+    let t383 = -hd_front_left + mul_add(pitch_dot, t240, mul_add(roll_dot, t381, z_dot));
     y[2][54] = t383;
     y[4][54] = t381 * t383;
     y[5][54] = t240 * t383;
-    let t384 = c_roll * p.front_right_point_y
-        - s_roll * (c_pitch * p.front_right_point_z - s_pitch * p.front_right_point_x);
+    let t384 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.front_right_point_x, c_pitch * p.front_right_point_z),
+        c_roll * p.front_right_point_y,
+    );
     y[4][56] = -t384;
     let t385 = (z
-            + (s_roll * p.front_right_point_y + p.front_right_point_z * t5
-                    - p.front_right_point_x * t6))
+            + mul_add(
+                p.front_right_point_x,
+                -t6,
+                mul_add(p.front_right_point_z, t5, s_roll * p.front_right_point_y),
+            ))
         - h_front_right;
     y[2][55] = t385;
     y[4][55] = t384 * t385;
     y[5][55] = t239 * t385;
-    let t386 = -hd_front_right + (z_dot + roll_dot * t384 + pitch_dot * t239);
+    let t386 = -hd_front_right + mul_add(pitch_dot, t239, mul_add(roll_dot, t384, z_dot));
     y[2][57] = t386;
     y[4][57] = t384 * t386;
     y[5][57] = t239 * t386;
-    let t387 = c_roll * p.rear_left_point_y
-        - s_roll * (c_pitch * p.rear_left_point_z - s_pitch * p.rear_left_point_x);
+    let t387 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.rear_left_point_x, c_pitch * p.rear_left_point_z),
+        c_roll * p.rear_left_point_y,
+    );
     y[4][59] = -t387;
     let t388 = (z
-            + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t5 - p.rear_left_point_x * t6))
+            + mul_add(
+                p.rear_left_point_x,
+                -t6,
+                mul_add(p.rear_left_point_z, t5, s_roll * p.rear_left_point_y),
+            ))
         - h_rear_left;
     y[2][58] = t388;
     y[4][58] = t387 * t388;
     y[5][58] = t238 * t388;
-    let t389 = -hd_rear_left + (z_dot + roll_dot * t387 + pitch_dot * t238);
+    let t389 = -hd_rear_left + mul_add(pitch_dot, t238, mul_add(roll_dot, t387, z_dot));
     y[2][60] = t389;
     y[4][60] = t387 * t389;
     y[5][60] = t238 * t389;
-    let t390 = c_roll * p.rear_right_point_y
-        - s_roll * (c_pitch * p.rear_right_point_z - s_pitch * p.rear_right_point_x);
+    let t390 = mul_add(
+        s_roll,
+        -mul_add(s_pitch, -p.rear_right_point_x, c_pitch * p.rear_right_point_z),
+        c_roll * p.rear_right_point_y,
+    );
     let t391 = (z
-            + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t5
-                    - p.rear_right_point_x * t6))
+            + mul_add(
+                p.rear_right_point_x,
+                -t6,
+                mul_add(p.rear_right_point_z, t5, s_roll * p.rear_right_point_y),
+            ))
         - h_rear_right;
     y[2][61] = t391;
     y[4][61] = t390 * t391;
     y[5][61] = t237 * t391;
-    let t392 = -hd_rear_right + (z_dot + roll_dot * t390 + pitch_dot * t237);
+    let t392 = -hd_rear_right + mul_add(pitch_dot, t237, mul_add(roll_dot, t390, z_dot));
     y[2][62] = t392;
     y[4][62] = t390 * t392;
     y[5][62] = t237 * t392;
@@ -3516,17 +4196,19 @@ pub fn base_regressor(
 /// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.
 #[inline]
 pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
-    beta[0] = p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass
-        + p.a2_q2_mass + p.a2_q3_mass;
-    beta[1] = 0.5 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + p.a2_q2_mass
-            + p.a2_q3_mass);
-    beta[2] = 0.25 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
-            - p.a2_q3_mass);
-    beta[5] = -0.125 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
-            - p.a2_q3_mass);
-    beta[9] = p.platform_inertia_zz
-        + 0.3125 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + p.a2_q2_mass
-                + p.a2_q3_mass);
+    beta[0] = p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass
+        + (p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass);
+    beta[1] = 0.5 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass
+            + (p.a2_q2_mass + p.a2_q3_mass));
+    beta[2] = 0.25 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass
+            - (p.a2_q2_mass + p.a2_q3_mass));
+    beta[5] = -0.125 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass
+            - (p.a2_q2_mass + p.a2_q3_mass));
+    beta[9] = mul_add(
+        0.3125,
+        p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + (p.a2_q2_mass + p.a2_q3_mass),
+        p.platform_inertia_zz,
+    );
     beta[10] = 0.0;
     beta[11] = 0.0;
     beta[13] = 0.0;
@@ -3591,12 +4273,29 @@ pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[45] = t5;
     let t6 = t3;
     let t7 = t0;
-    beta[3] = t6 + t7 + 0.1 * (p.a1_q1_mass + p.a2_q1_mass)
-        + 1.1 * (p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass);
-    beta[6] = -0.05 * (p.a1_q1_mass + p.a2_q1_mass)
-        - 0.55 * (p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass) - 0.5 * (t6 + t7);
-    beta[8] = -0.025 * (p.a1_q1_mass - p.a2_q1_mass)
-        - 0.275 * (p.a1_q2_mass + p.a1_q3_mass - p.a2_q2_mass - p.a2_q3_mass) + 0.25 * (t6 - t7);
+    beta[3] = mul_add(
+        1.1,
+        p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass,
+        mul_add(0.1, p.a1_q1_mass + p.a2_q1_mass, t6 + t7),
+    );
+    beta[6] = mul_add(
+        0.5,
+        -(t6 + t7),
+        mul_add(
+            0.55,
+            -(p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass),
+            -0.05 * (p.a1_q1_mass + p.a2_q1_mass),
+        ),
+    );
+    beta[8] = mul_add(
+        0.25,
+        t6 - t7,
+        mul_add(
+            0.275,
+            -(p.a1_q2_mass + p.a1_q3_mass - p.a2_q2_mass - p.a2_q3_mass),
+            -0.025 * (p.a1_q1_mass - p.a2_q1_mass),
+        ),
+    );
     let t8 = p.a1_q2_com_x * t1;
     beta[22] = p.a1_q3_mass + (p.a1_q2_inertia_yy + t8);
     let t9 = p.a1_q3_com_x * t2;
@@ -3623,12 +4322,12 @@ pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[37] = t20 + t19;
     beta[47] = -t20;
     let t21 = p.rear_right_stiffness * p.rear_right_free_length;
-    beta[53] = p.front_left_stiffness * p.front_left_free_length - t21;
-    beta[56] = p.front_right_stiffness * p.front_right_free_length + t21;
-    beta[59] = p.rear_left_stiffness * p.rear_left_free_length + t21;
-    let t22 = 0.2 * t6 + 0.2 * t7;
-    beta[4] = p.platform_inertia_xx + t18 + t22 + 0.0725 * (p.a1_q1_mass + p.a2_q1_mass)
+    beta[53] = mul_add(p.front_left_stiffness, p.front_left_free_length, -t21);
+    beta[56] = mul_add(p.front_right_stiffness, p.front_right_free_length, t21);
+    beta[59] = mul_add(p.rear_left_stiffness, p.rear_left_free_length, t21);
+    let t22 = mul_add(0.2, t7, 0.2 * t6);
+    beta[4] = mul_add(0.0725, p.a1_q1_mass + p.a2_q1_mass, p.platform_inertia_xx + t18 + t22)
         + 1.2725 * (p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass);
-    beta[7] = p.platform_inertia_yy + t18 + t22 + 0.26 * (p.a1_q1_mass + p.a2_q1_mass)
+    beta[7] = mul_add(0.26, p.a1_q1_mass + p.a2_q1_mass, p.platform_inertia_yy + t18 + t22)
         + 1.46 * (p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass);
 }

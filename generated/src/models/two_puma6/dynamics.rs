@@ -15,12 +15,12 @@
 //   dynamics_terms     1639 add  2180 mul   0 div  30 sin/cos
 //   inverse_dynamics    782 add  1054 mul   0 div  30 sin/cos
 //   forward_dynamics   2369 add  3008 mul  18 div  30 sin/cos
-// Content sha256: 6696f191def347599c1be188077c27438c718f4ca31698234db097ef3bd81381
+// Content sha256: 86047cfa89f9a28313acd9b5bd1c47f077f6a31a9f0fac19edc9a2a07288280f
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -192,33 +192,33 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t36 = t34 + t35;
     h[9][11] = t36;
     h[11][9] = t36;
-    let t37 = -t33 + 0.00000000000000006123233995736766 * t35;
+    let t37 = mul_add(0.00000000000000006123233995736766, t35, -t33);
     let t38 = c_a1_q4 * t37;
     let t39 = s_a1_q4 * t32;
-    let t40 = 0.00000000000000006123233995736766 * t36 - t38 + t39;
+    let t40 = mul_add(0.00000000000000006123233995736766, t36, -t38) + t39;
     h[7][11] = t40;
     h[11][7] = t40;
     h[8][11] = t40;
     h[11][8] = t40;
-    let t41 = t36 + 0.00000000000000006123233995736766 * (t38 - t39);
-    let t42 = -c_a1_q4 * t32 - s_a1_q4 * t37;
-    let t43 = c_a1_q3 * t41 + s_a1_q3 * t42;
+    let t41 = mul_add(0.00000000000000006123233995736766, t38 - t39, t36);
+    let t42 = mul_add(s_a1_q4, -t37, -c_a1_q4 * t32);
+    let t43 = mul_add(s_a1_q3, t42, c_a1_q3 * t41);
     let t44 = c_a1_q2 * t43;
-    let t45 = c_a1_q3 * t42 - s_a1_q3 * t41;
+    let t45 = mul_add(s_a1_q3, -t41, c_a1_q3 * t42);
     let t46 = s_a1_q2 * t45;
-    let t47 = 0.00000000000000006123233995736766 * t40 + t44 + t46;
+    let t47 = mul_add(0.00000000000000006123233995736766, t40, t44) + t46;
     h[6][11] = t47;
     h[11][6] = t47;
-    let t48 = -t40 + 0.00000000000000006123233995736766 * (t44 + t46);
-    let t49 = c_a1_q2 * t45 - s_a1_q2 * t43;
-    let t50 = c_a1_q1 * t48 + s_a1_q1 * t49;
+    let t48 = mul_add(0.00000000000000006123233995736766, t44 + t46, -t40);
+    let t49 = mul_add(s_a1_q2, -t43, c_a1_q2 * t45);
+    let t50 = mul_add(s_a1_q1, t49, c_a1_q1 * t48);
     h[5][11] = t50;
     h[11][5] = t50;
-    let t51 = c_a1_q1 * t49 - s_a1_q1 * t48;
-    let h_3_11 = s_roll * t50 + c_roll * (c_pitch * t47 - s_pitch * t51);
+    let t51 = mul_add(s_a1_q1, -t48, c_a1_q1 * t49);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t51, c_pitch * t47), s_roll * t50);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = s_pitch * t47 + c_pitch * t51;
+    let h_4_11 = mul_add(c_pitch, t51, s_pitch * t47);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
     let t52 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
@@ -226,43 +226,49 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t54 = t52 + t53;
     h[15][17] = t54;
     h[17][15] = t54;
-    let t55 = -t30 + 0.00000000000000006123233995736766 * t53;
+    let t55 = mul_add(0.00000000000000006123233995736766, t53, -t30);
     let t56 = c_a2_q4 * t55;
     let t57 = s_a2_q4 * t28;
-    let t58 = 0.00000000000000006123233995736766 * t54 - t56 + t57;
+    let t58 = mul_add(0.00000000000000006123233995736766, t54, -t56) + t57;
     h[13][17] = t58;
     h[17][13] = t58;
     h[14][17] = t58;
     h[17][14] = t58;
-    let t59 = t54 + 0.00000000000000006123233995736766 * (t56 - t57);
-    let t60 = -c_a2_q4 * t28 - s_a2_q4 * t55;
-    let t61 = c_a2_q3 * t59 + s_a2_q3 * t60;
+    let t59 = mul_add(0.00000000000000006123233995736766, t56 - t57, t54);
+    let t60 = mul_add(s_a2_q4, -t55, -c_a2_q4 * t28);
+    let t61 = mul_add(s_a2_q3, t60, c_a2_q3 * t59);
     let t62 = c_a2_q2 * t61;
-    let t63 = c_a2_q3 * t60 - s_a2_q3 * t59;
+    let t63 = mul_add(s_a2_q3, -t59, c_a2_q3 * t60);
     let t64 = s_a2_q2 * t63;
-    let t65 = 0.00000000000000006123233995736766 * t58 + t62 + t64;
+    let t65 = mul_add(0.00000000000000006123233995736766, t58, t62) + t64;
     h[12][17] = t65;
     h[17][12] = t65;
-    let t66 = -t58 + 0.00000000000000006123233995736766 * (t62 + t64);
-    let t67 = c_a2_q2 * t63 - s_a2_q2 * t61;
-    let t68 = c_a2_q1 * t66 + s_a2_q1 * t67;
+    let t66 = mul_add(0.00000000000000006123233995736766, t62 + t64, -t58);
+    let t67 = mul_add(s_a2_q2, -t61, c_a2_q2 * t63);
+    let t68 = mul_add(s_a2_q1, t67, c_a2_q1 * t66);
     h[5][17] = t68;
     h[17][5] = t68;
-    let t69 = c_a2_q1 * t67 - s_a2_q1 * t66;
-    let h_3_17 = s_roll * t68 + c_roll * (c_pitch * t65 - s_pitch * t69);
+    let t69 = mul_add(s_a2_q1, -t66, c_a2_q1 * t67);
+    let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t69, c_pitch * t65), s_roll * t68);
     h[3][17] = h_3_17;
     h[17][3] = h_3_17;
-    let h_4_17 = s_pitch * t65 + c_pitch * t69;
+    let h_4_17 = mul_add(c_pitch, t69, s_pitch * t65);
     h[4][17] = h_4_17;
     h[17][4] = h_4_17;
-    let t70 = p.a1_q2_mass * (p.a1_q2_com_x * p.a1_q2_com_x + p.a1_q2_com_y * p.a1_q2_com_y
-            + p.a1_q2_com_z * p.a1_q2_com_z);
-    let t71 = p.a1_q3_mass * (p.a1_q3_com_y * p.a1_q3_com_y + p.a1_q3_com_z * p.a1_q3_com_z);
+    let t70 = p.a1_q2_mass * mul_add(
+        p.a1_q2_com_z,
+        p.a1_q2_com_z,
+        mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
+    );
+    let t71 = p.a1_q3_mass * mul_add(p.a1_q3_com_z, p.a1_q3_com_z, p.a1_q3_com_y * p.a1_q3_com_y);
     let t72 = p.a1_q4_com_z * t11;
     let t73 = p.a1_q6_com_z * t15;
-    let t74 = p.a2_q2_mass * (p.a2_q2_com_x * p.a2_q2_com_x + p.a2_q2_com_y * p.a2_q2_com_y
-            + p.a2_q2_com_z * p.a2_q2_com_z);
-    let t75 = p.a2_q3_mass * (p.a2_q3_com_y * p.a2_q3_com_y + p.a2_q3_com_z * p.a2_q3_com_z);
+    let t74 = p.a2_q2_mass * mul_add(
+        p.a2_q2_com_z,
+        p.a2_q2_com_z,
+        mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
+    );
+    let t75 = p.a2_q3_mass * mul_add(p.a2_q3_com_z, p.a2_q3_com_z, p.a2_q3_com_y * p.a2_q3_com_y);
     let t76 = p.a2_q4_com_z * t23;
     let t77 = p.a2_q6_com_z * t27;
     let t78 = p.a2_q6_inertia_xx + t77;
@@ -280,13 +286,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t90 = s_a2_q5 * t89;
     let t91 = t78 * t25;
     let t92 = t79 * t24;
-    let t93 = t30 - 0.00000000000000006123233995736766 * (t91 + t92);
+    let t93 = mul_add(0.00000000000000006123233995736766, -(t91 + t92), t30);
     let t94 = c_a2_q5 * t93;
-    let t95 = p.a2_q5_inertia_xx + (t78 * t24 + t79 * t25);
+    let t95 = p.a2_q5_inertia_xx + mul_add(t79, t25, t78 * t24);
     let t96 = s_a2_q5 * t95;
     let t97 = p.a2_q5_inertia_yy
-        + (p.a2_q6_inertia_zz
-                + 0.000000000000000000000000000000003749399456654644 * (t78 * t25 + t79 * t24));
+        + mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(t79, t24, t78 * t25),
+            p.a2_q6_inertia_zz,
+        );
     let t98 = c_a2_q5 * t97;
     let t99 = p.a2_q5_inertia_zz + (t52 + t91 + t92);
     h[16][16] = t99;
@@ -296,36 +305,43 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t103 = c_a2_q5 * t27;
     let t104 = -0.00000000000000006123233995736766 * (t27 - t103);
     let t105 = c_a2_q4 * t104;
-    let t106 = 0.000000000000000000000000000000003749399456654644 * t27 + t103;
+    let t106 = mul_add(0.000000000000000000000000000000003749399456654644, t27, t103);
     let t107 = s_a2_q5 * t88;
-    let t108 = c_a2_q5 * t95 - t107;
+    let t108 = mul_add(c_a2_q5, t95, -t107);
     let t109 = s_a2_q5 * t108;
     let t110 = c_a2_q5 * t88;
-    let t111 = t110 - s_a2_q5 * t97;
+    let t111 = mul_add(s_a2_q5, -t97, t110);
     let t112 = c_a2_q5 * t111;
-    let t113 = c_a2_q5 * t89 - s_a2_q5 * t93;
-    let t114 = s_a2_q5 * (-t89 + 0.00000000000000006123233995736766 * (t110 + t96));
-    let t115 = c_a2_q5 * (-t93 + 0.00000000000000006123233995736766 * (t107 + t98));
-    let t116 = -t99 + 0.00000000000000006123233995736766 * (t90 + t94);
-    let t117 = 0.00000000000000006123233995736766 * t99 + t90 + t94;
+    let t113 = mul_add(s_a2_q5, -t93, c_a2_q5 * t89);
+    let t114 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t110 + t96, -t89);
+    let t115 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t107 + t98, -t93);
+    let t116 = mul_add(0.00000000000000006123233995736766, t90 + t94, -t99);
+    let t117 = mul_add(0.00000000000000006123233995736766, t99, t90) + t94;
     h[15][16] = t117;
     h[16][15] = t117;
-    let t118 = -t113 + 0.00000000000000006123233995736766 * (t109 + t112);
+    let t118 = mul_add(0.00000000000000006123233995736766, t109 + t112, -t113);
     let t119 = 0.00000000000000006123233995736766 * t117;
-    let t120 = p.a2_q5_origin_z * t101 + 2.0 * p.a2_q5_origin_z * t106;
+    let t120 = mul_add(2.0 * p.a2_q5_origin_z, t106, p.a2_q5_origin_z * t101);
     let t121 = p.a2_q5_origin_z * t102;
-    let t122 = (0.00000000000000006123233995736766 * t113 + t109 + t112) + t121;
+    let t122 = (mul_add(0.00000000000000006123233995736766, t113, t109) + t112) + t121;
     let t123 = s_a2_q4 * t122;
-    let t124 = (0.00000000000000006123233995736766 * t116 + t114 + t115) - p.a2_q5_origin_z * t104;
+    let t124 = mul_add(
+        p.a2_q5_origin_z,
+        -t104,
+        mul_add(0.00000000000000006123233995736766, t116, t114) + t115,
+    );
     let t125 = c_a2_q4 * t124;
-    let t126 = (p.a2_q4_inertia_xx + t76) + ((c_a2_q5 * t108 - s_a2_q5 * t111) + t120);
+    let t126 = (p.a2_q4_inertia_xx + t76) + (mul_add(s_a2_q5, -t111, c_a2_q5 * t108) + t120);
     let t127 = s_a2_q4 * t126;
     let t128 = (p.a2_q4_inertia_yy + t76)
-        + ((-t116 + 0.00000000000000006123233995736766 * (t114 + t115)) + t120);
+        + (mul_add(0.00000000000000006123233995736766, t114 + t115, -t116) + t120);
     let t129 = c_a2_q4 * t128;
     let t130 = p.a2_q4_inertia_zz
-        + (t119 + s_a2_q5 * (0.00000000000000006123233995736766 * t89 + t110 + t96)
-                + c_a2_q5 * (0.00000000000000006123233995736766 * t93 + t107 + t98));
+        + mul_add(
+            c_a2_q5,
+            mul_add(0.00000000000000006123233995736766, t93, t107) + t98,
+            mul_add(s_a2_q5, mul_add(0.00000000000000006123233995736766, t89, t110) + t96, t119),
+        );
     h[15][15] = t130;
     let t131 = p.a2_q4_mass + t100;
     let t132 = p.a2_q4_origin_x * t131;
@@ -336,67 +352,113 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t137 = s_a2_q4 * t102;
     let t138 = t137 - t105;
     let t139 = 0.00000000000000006123233995736766 * t137;
-    let t140 = t133 - t139 + 0.00000000000000006123233995736766 * t105;
-    let t141 = 0.00000000000000006123233995736766 * t133 + t138;
+    let t140 = mul_add(0.00000000000000006123233995736766, t105, t133 - t139);
+    let t141 = mul_add(0.00000000000000006123233995736766, t133, t138);
     let t142 = s_a2_q4 * t118;
-    let t143 = c_a2_q4 * t126 - t142;
+    let t143 = mul_add(c_a2_q4, t126, -t142);
     let t144 = s_a2_q4 * t143;
     let t145 = c_a2_q4 * t118;
-    let t146 = t145 - s_a2_q4 * t128;
+    let t146 = mul_add(s_a2_q4, -t128, t145);
     let t147 = c_a2_q4 * t146;
-    let t148 = c_a2_q4 * t122 - s_a2_q4 * t124;
-    let t149 = s_a2_q4 * (t122 + 0.00000000000000006123233995736766 * (t145 + t127));
-    let t150 = c_a2_q4 * (t124 + 0.00000000000000006123233995736766 * (t142 + t129));
-    let t151 = t130 + 0.00000000000000006123233995736766 * (t123 + t125);
-    let t152 = 0.00000000000000006123233995736766 * t130 - t123 - t125;
+    let t148 = mul_add(s_a2_q4, -t124, c_a2_q4 * t122);
+    let t149 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t145 + t127, t122);
+    let t150 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t142 + t129, t124);
+    let t151 = mul_add(0.00000000000000006123233995736766, t123 + t125, t130);
+    let t152 = mul_add(0.00000000000000006123233995736766, t130, -t123) - t125;
     let t153 = p.a2_q4_origin_x * t136;
     let t154 = p.a2_q4_origin_z * t141;
-    let t155 = t131 * (p.a2_q4_origin_x * p.a2_q4_origin_x + t22) + 2.0 * (t153 + t154);
-    let t156 = (t148 + 0.00000000000000006123233995736766 * (t144 + t147))
-        - p.a2_q4_origin_x * t140;
-    let t157 = (0.00000000000000006123233995736766 * t148 - t144 - t147) - p.a2_q4_origin_z * t132
-        - p.a2_q4_origin_x * t141 - p.a2_q4_origin_z * t136;
+    let t155 = mul_add(2.0, t153 + t154, t131 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t22));
+    let t156 = mul_add(
+        p.a2_q4_origin_x,
+        -t140,
+        mul_add(0.00000000000000006123233995736766, t144 + t147, t148),
+    );
+    let t157 = mul_add(
+        p.a2_q4_origin_z,
+        -t136,
+        mul_add(
+            p.a2_q4_origin_x,
+            -t141,
+            mul_add(
+                p.a2_q4_origin_z,
+                -t132,
+                mul_add(0.00000000000000006123233995736766, t148, -t144) - t147,
+            ),
+        ),
+    );
     let t158 = t136 + t132;
     let t159 = (p.a2_q3_inertia_xx + t75)
-        + ((c_a2_q4 * t143 - s_a2_q4 * t146) - p.a2_q4_origin_x * t132 - 2.0 * t153 + t155);
-    let t160 = (p.a2_q3_inertia_yy - p.a2_q3_com_y * t20 + t75)
-        + ((t151 + 0.00000000000000006123233995736766 * (t149 + t150)) + t155);
-    let t161 = -p.a2_q3_com_z * t20
-        + ((0.00000000000000006123233995736766 * t151 - t149 - t150) - p.a2_q4_origin_z * t140);
-    let t162 = (p.a2_q3_inertia_zz + t75 - p.a2_q3_com_z * t21)
-        + ((0.00000000000000006123233995736766 * t152
-                    - s_a2_q4 * (0.00000000000000006123233995736766 * t122 - t145 - t127)
-                    - c_a2_q4 * (0.00000000000000006123233995736766 * t124 - t142 - t129))
-                - t131 * t22 - 2.0 * t154 + t155);
+        + (mul_add(
+                2.0,
+                -t153,
+                mul_add(p.a2_q4_origin_x, -t132, mul_add(s_a2_q4, -t146, c_a2_q4 * t143)),
+            )
+                + t155);
+    let t160 = (mul_add(p.a2_q3_com_y, -t20, p.a2_q3_inertia_yy) + t75)
+        + (mul_add(0.00000000000000006123233995736766, t149 + t150, t151) + t155);
+    let t161 = mul_add(
+        -p.a2_q3_com_z,
+        t20,
+        mul_add(
+            p.a2_q4_origin_z,
+            -t140,
+            mul_add(0.00000000000000006123233995736766, t151, -t149) - t150,
+        ),
+    );
+    let t162 = mul_add(p.a2_q3_com_z, -t21, p.a2_q3_inertia_zz + t75)
+        + (mul_add(
+                2.0,
+                -t154,
+                mul_add(
+                    t131,
+                    -t22,
+                    mul_add(
+                        c_a2_q4,
+                        -(mul_add(0.00000000000000006123233995736766, t124, -t142) - t129),
+                        mul_add(
+                            s_a2_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t122, -t145) - t127),
+                            0.00000000000000006123233995736766 * t152,
+                        ),
+                    ),
+                ),
+            )
+                + t155);
     h[14][14] = t162;
     let t163 = p.a2_q3_mass + t131;
     let t164 = p.a2_q3_origin_x * t163;
     let t165 = t20 + t140;
-    let t166 = t21 + (t141 + p.a2_q4_origin_z * t131);
-    let t167 = c_a2_q3 * t158 - s_a2_q3 * t165;
+    let t166 = t21 + mul_add(p.a2_q4_origin_z, t131, t141);
+    let t167 = mul_add(s_a2_q3, -t165, c_a2_q3 * t158);
     let t168 = c_a2_q2 * t167;
-    let t169 = s_a2_q3 * t158 + c_a2_q3 * t165;
+    let t169 = mul_add(c_a2_q3, t165, s_a2_q3 * t158);
     let t170 = s_a2_q3 * t156;
-    let t171 = c_a2_q3 * t159 - t170;
+    let t171 = mul_add(c_a2_q3, t159, -t170);
     let t172 = c_a2_q3 * t156;
-    let t173 = t172 - s_a2_q3 * t160;
-    let t174 = c_a2_q3 * t157 - s_a2_q3 * t161;
+    let t173 = mul_add(s_a2_q3, -t160, t172);
+    let t174 = mul_add(s_a2_q3, -t161, c_a2_q3 * t157);
     let t175 = s_a2_q2 * t174;
-    let t176 = s_a2_q3 * t157 + c_a2_q3 * t161;
+    let t176 = mul_add(c_a2_q3, t161, s_a2_q3 * t157);
     let t177 = c_a2_q2 * t176;
     let t178 = p.a2_q3_origin_x * t167;
-    let t179 = p.a2_q3_origin_x * t164 + 2.0 * t178;
-    let t180 = (p.a2_q2_inertia_xx - p.a2_q2_com_x * t17 + t74) + (c_a2_q3 * t171 - s_a2_q3 * t173);
+    let t179 = mul_add(2.0, t178, p.a2_q3_origin_x * t164);
+    let t180 = (mul_add(p.a2_q2_com_x, -t17, p.a2_q2_inertia_xx) + t74)
+        + mul_add(s_a2_q3, -t173, c_a2_q3 * t171);
     let t181 = s_a2_q2 * t180;
-    let t182 = -p.a2_q2_com_y * t17 + ((s_a2_q3 * t171 + c_a2_q3 * t173) - p.a2_q3_origin_x * t169);
-    let t183 = -p.a2_q2_com_z * t17 + (t174 - p.a2_q3_origin_x * t166);
+    let t182 = mul_add(
+        -p.a2_q2_com_y,
+        t17,
+        mul_add(p.a2_q3_origin_x, -t169, mul_add(c_a2_q3, t173, s_a2_q3 * t171)),
+    );
+    let t183 = mul_add(-p.a2_q2_com_z, t17, mul_add(p.a2_q3_origin_x, -t166, t174));
     let t184 = s_a2_q2 * t183;
-    let t185 = (p.a2_q2_inertia_yy - p.a2_q2_com_y * t18 + t74)
-        + ((s_a2_q3 * (t172 + s_a2_q3 * t159) + c_a2_q3 * (t170 + c_a2_q3 * t160)) + t179);
+    let t185 = (mul_add(p.a2_q2_com_y, -t18, p.a2_q2_inertia_yy) + t74)
+        + (mul_add(c_a2_q3, mul_add(c_a2_q3, t160, t170), s_a2_q3 * mul_add(s_a2_q3, t159, t172))
+                + t179);
     let t186 = c_a2_q2 * t185;
-    let t187 = -p.a2_q2_com_z * t18 + t176;
+    let t187 = mul_add(-p.a2_q2_com_z, t18, t176);
     let t188 = c_a2_q2 * t187;
-    let t189 = (p.a2_q2_inertia_zz + t74 - p.a2_q2_com_z * t19) + (t162 + t179);
+    let t189 = mul_add(p.a2_q2_com_z, -t19, p.a2_q2_inertia_zz + t74) + (t162 + t179);
     h[13][13] = t189;
     let t190 = p.a2_q2_mass + t163;
     let t191 = p.a2_mount_x * t190;
@@ -411,46 +473,63 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t200 = s_a2_q2 * t196;
     let t201 = t199 - t200;
     let t202 = t195 + t197;
-    let t203 = -t198 + 0.00000000000000006123233995736766 * (t195 + t197);
-    let t204 = 0.00000000000000006123233995736766 * t198 + t202;
+    let t203 = mul_add(0.00000000000000006123233995736766, t195 + t197, -t198);
+    let t204 = mul_add(0.00000000000000006123233995736766, t198, t202);
     let t205 = s_a2_q2 * t182;
-    let t206 = c_a2_q2 * t180 - t205;
+    let t206 = mul_add(c_a2_q2, t180, -t205);
     let t207 = s_a2_q2 * t206;
     let t208 = c_a2_q2 * t182;
-    let t209 = t208 - s_a2_q2 * t185;
+    let t209 = mul_add(s_a2_q2, -t185, t208);
     let t210 = c_a2_q2 * t209;
-    let t211 = c_a2_q2 * t183 - s_a2_q2 * t187;
-    let t212 = s_a2_q2 * (-t183 + 0.00000000000000006123233995736766 * (t208 + t181));
-    let t213 = c_a2_q2 * (-t187 + 0.00000000000000006123233995736766 * (t205 + t186));
-    let t214 = -t189 + 0.00000000000000006123233995736766 * (t184 + t188);
-    let t215 = 0.00000000000000006123233995736766 * t189 + t184 + t188;
+    let t211 = mul_add(s_a2_q2, -t187, c_a2_q2 * t183);
+    let t212 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t208 + t181, -t183);
+    let t213 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t205 + t186, -t187);
+    let t214 = mul_add(0.00000000000000006123233995736766, t184 + t188, -t189);
+    let t215 = mul_add(0.00000000000000006123233995736766, t189, t184) + t188;
     h[12][13] = t215;
     h[13][12] = t215;
-    let t216 = -t211 + 0.00000000000000006123233995736766 * (t207 + t210);
-    let t217 = p.a2_q2_origin_z * t193 + 2.0 * p.a2_q2_origin_z * t204;
-    let t218 = (c_a2_q2 * t206 - s_a2_q2 * t209) + t217;
-    let t219 = (0.00000000000000006123233995736766 * t211 + t207 + t210) - p.a2_q2_origin_z * t201;
-    let t220 = (-t214 + 0.00000000000000006123233995736766 * (t212 + t213)) + t217;
-    let t221 = (0.00000000000000006123233995736766 * t214 + t212 + t213) - p.a2_q2_origin_z * t203;
+    let t216 = mul_add(0.00000000000000006123233995736766, t207 + t210, -t211);
+    let t217 = mul_add(2.0 * p.a2_q2_origin_z, t204, p.a2_q2_origin_z * t193);
+    let t218 = mul_add(s_a2_q2, -t209, c_a2_q2 * t206) + t217;
+    let t219 = mul_add(
+        p.a2_q2_origin_z,
+        -t201,
+        mul_add(0.00000000000000006123233995736766, t211, t207) + t210,
+    );
+    let t220 = mul_add(0.00000000000000006123233995736766, t212 + t213, -t214) + t217;
+    let t221 = mul_add(
+        p.a2_q2_origin_z,
+        -t203,
+        mul_add(0.00000000000000006123233995736766, t214, t212) + t213,
+    );
     let t222 = t204 + t193;
     let t223 = p.a2_q1_inertia_zz
-        + (0.00000000000000006123233995736766 * t215
-                + s_a2_q2 * (0.00000000000000006123233995736766 * t183 + t208 + t181)
-                + c_a2_q2 * (0.00000000000000006123233995736766 * t187 + t205 + t186));
+        + mul_add(
+            c_a2_q2,
+            mul_add(0.00000000000000006123233995736766, t187, t205) + t186,
+            mul_add(
+                s_a2_q2,
+                mul_add(0.00000000000000006123233995736766, t183, t208) + t181,
+                0.00000000000000006123233995736766 * t215,
+            ),
+        );
     h[12][12] = t223;
-    let t224 = c_a2_q1 * t201 - s_a2_q1 * t203;
-    let t225 = s_a2_q1 * t201 + c_a2_q1 * t203;
+    let t224 = mul_add(s_a2_q1, -t203, c_a2_q1 * t201);
+    let t225 = mul_add(c_a2_q1, t203, s_a2_q1 * t201);
     let t226 = s_a2_q1 * t216;
-    let t227 = c_a2_q1 * t218 - t226;
+    let t227 = mul_add(c_a2_q1, t218, -t226);
     let t228 = c_a2_q1 * t216;
-    let t229 = t228 - s_a2_q1 * t220;
-    let t230 = s_a2_q1 * t219 + c_a2_q1 * t221;
+    let t229 = mul_add(s_a2_q1, -t220, t228);
+    let t230 = mul_add(c_a2_q1, t221, s_a2_q1 * t219);
     let t231 = p.a2_mount_x * t224;
     let t232 = p.a2_mount_y * t225;
     let t233 = p.a2_mount_z * t222;
-    let t234 = t190 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t16)
-        + 2.0 * (t231 + t232 + t233);
-    let t235 = (c_a2_q1 * t219 - s_a2_q1 * t221) - p.a2_mount_z * t224;
+    let t234 = mul_add(
+        2.0,
+        t231 + t232 + t233,
+        t190 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t16)),
+    );
+    let t235 = mul_add(p.a2_mount_z, -t224, mul_add(s_a2_q1, -t221, c_a2_q1 * t219));
     let t236 = t81 * t14;
     let t237 = t82 * t14;
     let t238 = 0.00000000000000006123233995736766 * (t236 - t237);
@@ -458,12 +537,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t240 = s_a1_q5 * t239;
     let t241 = t81 * t13;
     let t242 = t82 * t12;
-    let t243 = t33 - 0.00000000000000006123233995736766 * (t241 + t242);
+    let t243 = mul_add(0.00000000000000006123233995736766, -(t241 + t242), t33);
     let t244 = c_a1_q5 * t243;
-    let t245 = p.a1_q5_inertia_xx + (t81 * t12 + t82 * t13);
+    let t245 = p.a1_q5_inertia_xx + mul_add(t82, t13, t81 * t12);
     let t246 = s_a1_q5 * t245;
     let t247 = p.a1_q5_inertia_yy
-        + (t31 + 0.000000000000000000000000000000003749399456654644 * (t81 * t13 + t82 * t12));
+        + mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(t82, t12, t81 * t13),
+            t31,
+        );
     let t248 = c_a1_q5 * t247;
     let t249 = p.a1_q5_inertia_zz + (t34 + t241 + t242);
     h[10][10] = t249;
@@ -472,36 +555,43 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t252 = t85;
     let t253 = -0.00000000000000006123233995736766 * (t83 - t84);
     let t254 = c_a1_q4 * t253;
-    let t255 = 0.000000000000000000000000000000003749399456654644 * t83 + t84;
+    let t255 = mul_add(0.000000000000000000000000000000003749399456654644, t83, t84);
     let t256 = s_a1_q5 * t238;
-    let t257 = c_a1_q5 * t245 - t256;
+    let t257 = mul_add(c_a1_q5, t245, -t256);
     let t258 = s_a1_q5 * t257;
     let t259 = c_a1_q5 * t238;
-    let t260 = t259 - s_a1_q5 * t247;
+    let t260 = mul_add(s_a1_q5, -t247, t259);
     let t261 = c_a1_q5 * t260;
-    let t262 = c_a1_q5 * t239 - s_a1_q5 * t243;
-    let t263 = s_a1_q5 * (-t239 + 0.00000000000000006123233995736766 * (t259 + t246));
-    let t264 = c_a1_q5 * (-t243 + 0.00000000000000006123233995736766 * (t256 + t248));
-    let t265 = -t249 + 0.00000000000000006123233995736766 * (t240 + t244);
-    let t266 = 0.00000000000000006123233995736766 * t249 + t240 + t244;
+    let t262 = mul_add(s_a1_q5, -t243, c_a1_q5 * t239);
+    let t263 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t259 + t246, -t239);
+    let t264 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t256 + t248, -t243);
+    let t265 = mul_add(0.00000000000000006123233995736766, t240 + t244, -t249);
+    let t266 = mul_add(0.00000000000000006123233995736766, t249, t240) + t244;
     h[9][10] = t266;
     h[10][9] = t266;
-    let t267 = -t262 + 0.00000000000000006123233995736766 * (t258 + t261);
+    let t267 = mul_add(0.00000000000000006123233995736766, t258 + t261, -t262);
     let t268 = 0.00000000000000006123233995736766 * t266;
-    let t269 = p.a1_q5_origin_z * t251 + 2.0 * p.a1_q5_origin_z * t255;
+    let t269 = mul_add(2.0 * p.a1_q5_origin_z, t255, p.a1_q5_origin_z * t251);
     let t270 = p.a1_q5_origin_z * t85;
-    let t271 = (0.00000000000000006123233995736766 * t262 + t258 + t261) + t270;
+    let t271 = (mul_add(0.00000000000000006123233995736766, t262, t258) + t261) + t270;
     let t272 = s_a1_q4 * t271;
-    let t273 = (0.00000000000000006123233995736766 * t265 + t263 + t264) - p.a1_q5_origin_z * t253;
+    let t273 = mul_add(
+        p.a1_q5_origin_z,
+        -t253,
+        mul_add(0.00000000000000006123233995736766, t265, t263) + t264,
+    );
     let t274 = c_a1_q4 * t273;
-    let t275 = (p.a1_q4_inertia_xx + t72) + ((c_a1_q5 * t257 - s_a1_q5 * t260) + t269);
+    let t275 = (p.a1_q4_inertia_xx + t72) + (mul_add(s_a1_q5, -t260, c_a1_q5 * t257) + t269);
     let t276 = s_a1_q4 * t275;
     let t277 = (p.a1_q4_inertia_yy + t72)
-        + ((-t265 + 0.00000000000000006123233995736766 * (t263 + t264)) + t269);
+        + (mul_add(0.00000000000000006123233995736766, t263 + t264, -t265) + t269);
     let t278 = c_a1_q4 * t277;
     let t279 = p.a1_q4_inertia_zz
-        + (t268 + s_a1_q5 * (0.00000000000000006123233995736766 * t239 + t259 + t246)
-                + c_a1_q5 * (0.00000000000000006123233995736766 * t243 + t256 + t248));
+        + mul_add(
+            c_a1_q5,
+            mul_add(0.00000000000000006123233995736766, t243, t256) + t248,
+            mul_add(s_a1_q5, mul_add(0.00000000000000006123233995736766, t239, t259) + t246, t268),
+        );
     h[9][9] = t279;
     let t280 = p.a1_q4_mass + t250;
     let t281 = p.a1_q4_origin_x * t280;
@@ -512,67 +602,113 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t286 = s_a1_q4 * t85;
     let t287 = t286 - t254;
     let t288 = 0.00000000000000006123233995736766 * t286;
-    let t289 = t282 - t288 + 0.00000000000000006123233995736766 * t254;
-    let t290 = 0.00000000000000006123233995736766 * t282 + t287;
+    let t289 = mul_add(0.00000000000000006123233995736766, t254, t282 - t288);
+    let t290 = mul_add(0.00000000000000006123233995736766, t282, t287);
     let t291 = s_a1_q4 * t267;
-    let t292 = c_a1_q4 * t275 - t291;
+    let t292 = mul_add(c_a1_q4, t275, -t291);
     let t293 = s_a1_q4 * t292;
     let t294 = c_a1_q4 * t267;
-    let t295 = t294 - s_a1_q4 * t277;
+    let t295 = mul_add(s_a1_q4, -t277, t294);
     let t296 = c_a1_q4 * t295;
-    let t297 = c_a1_q4 * t271 - s_a1_q4 * t273;
-    let t298 = s_a1_q4 * (t271 + 0.00000000000000006123233995736766 * (t294 + t276));
-    let t299 = c_a1_q4 * (t273 + 0.00000000000000006123233995736766 * (t291 + t278));
-    let t300 = t279 + 0.00000000000000006123233995736766 * (t272 + t274);
-    let t301 = 0.00000000000000006123233995736766 * t279 - t272 - t274;
+    let t297 = mul_add(s_a1_q4, -t273, c_a1_q4 * t271);
+    let t298 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t294 + t276, t271);
+    let t299 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t291 + t278, t273);
+    let t300 = mul_add(0.00000000000000006123233995736766, t272 + t274, t279);
+    let t301 = mul_add(0.00000000000000006123233995736766, t279, -t272) - t274;
     let t302 = p.a1_q4_origin_x * t285;
     let t303 = p.a1_q4_origin_z * t290;
-    let t304 = t280 * (p.a1_q4_origin_x * p.a1_q4_origin_x + t10) + 2.0 * (t302 + t303);
-    let t305 = (t297 + 0.00000000000000006123233995736766 * (t293 + t296))
-        - p.a1_q4_origin_x * t289;
-    let t306 = (0.00000000000000006123233995736766 * t297 - t293 - t296) - p.a1_q4_origin_z * t281
-        - p.a1_q4_origin_x * t290 - p.a1_q4_origin_z * t285;
+    let t304 = mul_add(2.0, t302 + t303, t280 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t10));
+    let t305 = mul_add(
+        p.a1_q4_origin_x,
+        -t289,
+        mul_add(0.00000000000000006123233995736766, t293 + t296, t297),
+    );
+    let t306 = mul_add(
+        p.a1_q4_origin_z,
+        -t285,
+        mul_add(
+            p.a1_q4_origin_x,
+            -t290,
+            mul_add(
+                p.a1_q4_origin_z,
+                -t281,
+                mul_add(0.00000000000000006123233995736766, t297, -t293) - t296,
+            ),
+        ),
+    );
     let t307 = t285 + t281;
     let t308 = (p.a1_q3_inertia_xx + t71)
-        + ((c_a1_q4 * t292 - s_a1_q4 * t295) - p.a1_q4_origin_x * t281 - 2.0 * t302 + t304);
-    let t309 = (p.a1_q3_inertia_yy - p.a1_q3_com_y * t8 + t71)
-        + ((t300 + 0.00000000000000006123233995736766 * (t298 + t299)) + t304);
-    let t310 = -p.a1_q3_com_z * t8
-        + ((0.00000000000000006123233995736766 * t300 - t298 - t299) - p.a1_q4_origin_z * t289);
-    let t311 = (p.a1_q3_inertia_zz + t71 - p.a1_q3_com_z * t9)
-        + ((0.00000000000000006123233995736766 * t301
-                    - s_a1_q4 * (0.00000000000000006123233995736766 * t271 - t294 - t276)
-                    - c_a1_q4 * (0.00000000000000006123233995736766 * t273 - t291 - t278))
-                - t280 * t10 - 2.0 * t303 + t304);
+        + (mul_add(
+                2.0,
+                -t302,
+                mul_add(p.a1_q4_origin_x, -t281, mul_add(s_a1_q4, -t295, c_a1_q4 * t292)),
+            )
+                + t304);
+    let t309 = (mul_add(p.a1_q3_com_y, -t8, p.a1_q3_inertia_yy) + t71)
+        + (mul_add(0.00000000000000006123233995736766, t298 + t299, t300) + t304);
+    let t310 = mul_add(
+        -p.a1_q3_com_z,
+        t8,
+        mul_add(
+            p.a1_q4_origin_z,
+            -t289,
+            mul_add(0.00000000000000006123233995736766, t300, -t298) - t299,
+        ),
+    );
+    let t311 = mul_add(p.a1_q3_com_z, -t9, p.a1_q3_inertia_zz + t71)
+        + (mul_add(
+                2.0,
+                -t303,
+                mul_add(
+                    t280,
+                    -t10,
+                    mul_add(
+                        c_a1_q4,
+                        -(mul_add(0.00000000000000006123233995736766, t273, -t291) - t278),
+                        mul_add(
+                            s_a1_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t271, -t294) - t276),
+                            0.00000000000000006123233995736766 * t301,
+                        ),
+                    ),
+                ),
+            )
+                + t304);
     h[8][8] = t311;
     let t312 = p.a1_q3_mass + t280;
     let t313 = p.a1_q3_origin_x * t312;
     let t314 = t8 + t289;
-    let t315 = t9 + (t290 + p.a1_q4_origin_z * t280);
-    let t316 = c_a1_q3 * t307 - s_a1_q3 * t314;
+    let t315 = t9 + mul_add(p.a1_q4_origin_z, t280, t290);
+    let t316 = mul_add(s_a1_q3, -t314, c_a1_q3 * t307);
     let t317 = c_a1_q2 * t316;
-    let t318 = s_a1_q3 * t307 + c_a1_q3 * t314;
+    let t318 = mul_add(c_a1_q3, t314, s_a1_q3 * t307);
     let t319 = s_a1_q3 * t305;
-    let t320 = c_a1_q3 * t308 - t319;
+    let t320 = mul_add(c_a1_q3, t308, -t319);
     let t321 = c_a1_q3 * t305;
-    let t322 = t321 - s_a1_q3 * t309;
-    let t323 = c_a1_q3 * t306 - s_a1_q3 * t310;
+    let t322 = mul_add(s_a1_q3, -t309, t321);
+    let t323 = mul_add(s_a1_q3, -t310, c_a1_q3 * t306);
     let t324 = s_a1_q2 * t323;
-    let t325 = s_a1_q3 * t306 + c_a1_q3 * t310;
+    let t325 = mul_add(c_a1_q3, t310, s_a1_q3 * t306);
     let t326 = c_a1_q2 * t325;
     let t327 = p.a1_q3_origin_x * t316;
-    let t328 = p.a1_q3_origin_x * t313 + 2.0 * t327;
-    let t329 = (p.a1_q2_inertia_xx - p.a1_q2_com_x * t5 + t70) + (c_a1_q3 * t320 - s_a1_q3 * t322);
+    let t328 = mul_add(2.0, t327, p.a1_q3_origin_x * t313);
+    let t329 = (mul_add(p.a1_q2_com_x, -t5, p.a1_q2_inertia_xx) + t70)
+        + mul_add(s_a1_q3, -t322, c_a1_q3 * t320);
     let t330 = s_a1_q2 * t329;
-    let t331 = -p.a1_q2_com_y * t5 + ((s_a1_q3 * t320 + c_a1_q3 * t322) - p.a1_q3_origin_x * t318);
-    let t332 = -p.a1_q2_com_z * t5 + (t323 - p.a1_q3_origin_x * t315);
+    let t331 = mul_add(
+        -p.a1_q2_com_y,
+        t5,
+        mul_add(p.a1_q3_origin_x, -t318, mul_add(c_a1_q3, t322, s_a1_q3 * t320)),
+    );
+    let t332 = mul_add(-p.a1_q2_com_z, t5, mul_add(p.a1_q3_origin_x, -t315, t323));
     let t333 = s_a1_q2 * t332;
-    let t334 = (p.a1_q2_inertia_yy - p.a1_q2_com_y * t6 + t70)
-        + ((s_a1_q3 * (t321 + s_a1_q3 * t308) + c_a1_q3 * (t319 + c_a1_q3 * t309)) + t328);
+    let t334 = (mul_add(p.a1_q2_com_y, -t6, p.a1_q2_inertia_yy) + t70)
+        + (mul_add(c_a1_q3, mul_add(c_a1_q3, t309, t319), s_a1_q3 * mul_add(s_a1_q3, t308, t321))
+                + t328);
     let t335 = c_a1_q2 * t334;
-    let t336 = -p.a1_q2_com_z * t6 + t325;
+    let t336 = mul_add(-p.a1_q2_com_z, t6, t325);
     let t337 = c_a1_q2 * t336;
-    let t338 = (p.a1_q2_inertia_zz + t70 - p.a1_q2_com_z * t7) + (t311 + t328);
+    let t338 = mul_add(p.a1_q2_com_z, -t7, p.a1_q2_inertia_zz + t70) + (t311 + t328);
     h[7][7] = t338;
     let t339 = p.a1_q2_mass + t312;
     let t340 = p.a1_mount_x * t339;
@@ -587,102 +723,185 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t349 = s_a1_q2 * t345;
     let t350 = t348 - t349;
     let t351 = t344 + t346;
-    let t352 = -t347 + 0.00000000000000006123233995736766 * (t344 + t346);
-    let t353 = 0.00000000000000006123233995736766 * t347 + t351;
+    let t352 = mul_add(0.00000000000000006123233995736766, t344 + t346, -t347);
+    let t353 = mul_add(0.00000000000000006123233995736766, t347, t351);
     let t354 = s_a1_q2 * t331;
-    let t355 = c_a1_q2 * t329 - t354;
+    let t355 = mul_add(c_a1_q2, t329, -t354);
     let t356 = s_a1_q2 * t355;
     let t357 = c_a1_q2 * t331;
-    let t358 = t357 - s_a1_q2 * t334;
+    let t358 = mul_add(s_a1_q2, -t334, t357);
     let t359 = c_a1_q2 * t358;
-    let t360 = c_a1_q2 * t332 - s_a1_q2 * t336;
-    let t361 = s_a1_q2 * (-t332 + 0.00000000000000006123233995736766 * (t357 + t330));
-    let t362 = c_a1_q2 * (-t336 + 0.00000000000000006123233995736766 * (t354 + t335));
-    let t363 = -t338 + 0.00000000000000006123233995736766 * (t333 + t337);
-    let t364 = 0.00000000000000006123233995736766 * t338 + t333 + t337;
+    let t360 = mul_add(s_a1_q2, -t336, c_a1_q2 * t332);
+    let t361 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t357 + t330, -t332);
+    let t362 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t354 + t335, -t336);
+    let t363 = mul_add(0.00000000000000006123233995736766, t333 + t337, -t338);
+    let t364 = mul_add(0.00000000000000006123233995736766, t338, t333) + t337;
     h[6][7] = t364;
     h[7][6] = t364;
-    let t365 = -t360 + 0.00000000000000006123233995736766 * (t356 + t359);
-    let t366 = p.a1_q2_origin_z * t342 + 2.0 * p.a1_q2_origin_z * t353;
-    let t367 = (c_a1_q2 * t355 - s_a1_q2 * t358) + t366;
-    let t368 = (0.00000000000000006123233995736766 * t360 + t356 + t359) - p.a1_q2_origin_z * t350;
-    let t369 = (-t363 + 0.00000000000000006123233995736766 * (t361 + t362)) + t366;
-    let t370 = (0.00000000000000006123233995736766 * t363 + t361 + t362) - p.a1_q2_origin_z * t352;
+    let t365 = mul_add(0.00000000000000006123233995736766, t356 + t359, -t360);
+    let t366 = mul_add(2.0 * p.a1_q2_origin_z, t353, p.a1_q2_origin_z * t342);
+    let t367 = mul_add(s_a1_q2, -t358, c_a1_q2 * t355) + t366;
+    let t368 = mul_add(
+        p.a1_q2_origin_z,
+        -t350,
+        mul_add(0.00000000000000006123233995736766, t360, t356) + t359,
+    );
+    let t369 = mul_add(0.00000000000000006123233995736766, t361 + t362, -t363) + t366;
+    let t370 = mul_add(
+        p.a1_q2_origin_z,
+        -t352,
+        mul_add(0.00000000000000006123233995736766, t363, t361) + t362,
+    );
     let t371 = t353 + t342;
     let t372 = p.a1_q1_inertia_zz
-        + (0.00000000000000006123233995736766 * t364
-                + s_a1_q2 * (0.00000000000000006123233995736766 * t332 + t357 + t330)
-                + c_a1_q2 * (0.00000000000000006123233995736766 * t336 + t354 + t335));
+        + mul_add(
+            c_a1_q2,
+            mul_add(0.00000000000000006123233995736766, t336, t354) + t335,
+            mul_add(
+                s_a1_q2,
+                mul_add(0.00000000000000006123233995736766, t332, t357) + t330,
+                0.00000000000000006123233995736766 * t364,
+            ),
+        );
     h[6][6] = t372;
-    let t373 = c_a1_q1 * t350 - s_a1_q1 * t352;
-    let t374 = s_a1_q1 * t350 + c_a1_q1 * t352;
+    let t373 = mul_add(s_a1_q1, -t352, c_a1_q1 * t350);
+    let t374 = mul_add(c_a1_q1, t352, s_a1_q1 * t350);
     let t375 = s_a1_q1 * t365;
-    let t376 = c_a1_q1 * t367 - t375;
+    let t376 = mul_add(c_a1_q1, t367, -t375);
     let t377 = c_a1_q1 * t365;
-    let t378 = t377 - s_a1_q1 * t369;
-    let t379 = s_a1_q1 * t368 + c_a1_q1 * t370;
+    let t378 = mul_add(s_a1_q1, -t369, t377);
+    let t379 = mul_add(c_a1_q1, t370, s_a1_q1 * t368);
     let t380 = p.a1_mount_x * t373;
     let t381 = p.a1_mount_y * t374;
     let t382 = p.a1_mount_z * t371;
-    let t383 = t339 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t4)
-        + 2.0 * (t380 + t381 + t382);
-    let t384 = (c_a1_q1 * t368 - s_a1_q1 * t370) - p.a1_mount_z * t373;
+    let t383 = mul_add(
+        2.0,
+        t380 + t381 + t382,
+        t339 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t4)),
+    );
+    let t384 = mul_add(p.a1_mount_z, -t373, mul_add(s_a1_q1, -t370, c_a1_q1 * t368));
     let t385 = (p.platform_inertia_xx
-            + ((c_a2_q1 * t227 - s_a2_q1 * t229) - p.a2_mount_x * t191 - 2.0 * t231 + t234))
-        + ((c_a1_q1 * t376 - s_a1_q1 * t378) - p.a1_mount_x * t340 - 2.0 * t380 + t383);
-    let t386 = ((s_a2_q1 * t227 + c_a2_q1 * t229) - p.a2_mount_y * t191 - p.a2_mount_x * t225
-            - p.a2_mount_y * t224)
-        + ((s_a1_q1 * t376 + c_a1_q1 * t378) - p.a1_mount_y * t340 - p.a1_mount_x * t374
-                - p.a1_mount_y * t373);
-    let t387 = (-p.a2_mount_z * t191 - p.a2_mount_x * t222 + t235)
-        + (-p.a1_mount_z * t340 - p.a1_mount_x * t371 + t384);
+            + (mul_add(
+                    2.0,
+                    -t231,
+                    mul_add(p.a2_mount_x, -t191, mul_add(s_a2_q1, -t229, c_a2_q1 * t227)),
+                )
+                    + t234))
+        + (mul_add(
+                2.0,
+                -t380,
+                mul_add(p.a1_mount_x, -t340, mul_add(s_a1_q1, -t378, c_a1_q1 * t376)),
+            )
+                + t383);
+    let t386 = mul_add(
+        p.a2_mount_y,
+        -t224,
+        mul_add(
+            p.a2_mount_x,
+            -t225,
+            mul_add(p.a2_mount_y, -t191, mul_add(c_a2_q1, t229, s_a2_q1 * t227)),
+        ),
+    )
+        + mul_add(
+            p.a1_mount_y,
+            -t373,
+            mul_add(
+                p.a1_mount_x,
+                -t374,
+                mul_add(p.a1_mount_y, -t340, mul_add(c_a1_q1, t378, s_a1_q1 * t376)),
+            ),
+        );
+    let t387 = mul_add(p.a2_mount_x, -t222, mul_add(-p.a2_mount_z, t191, t235))
+        + mul_add(p.a1_mount_x, -t371, mul_add(-p.a1_mount_z, t340, t384));
     let t388 = (p.platform_inertia_yy
-            + ((s_a2_q1 * (t228 + s_a2_q1 * t218) + c_a2_q1 * (t226 + c_a2_q1 * t220))
-                    - p.a2_mount_y * t192 - 2.0 * t232 + t234))
-        + ((s_a1_q1 * (t377 + s_a1_q1 * t367) + c_a1_q1 * (t375 + c_a1_q1 * t369))
-                - p.a1_mount_y * t341 - 2.0 * t381 + t383);
+            + (mul_add(
+                    2.0,
+                    -t232,
+                    mul_add(
+                        p.a2_mount_y,
+                        -t192,
+                        mul_add(
+                            c_a2_q1,
+                            mul_add(c_a2_q1, t220, t226),
+                            s_a2_q1 * mul_add(s_a2_q1, t218, t228),
+                        ),
+                    ),
+                )
+                    + t234))
+        + (mul_add(
+                2.0,
+                -t381,
+                mul_add(
+                    p.a1_mount_y,
+                    -t341,
+                    mul_add(
+                        c_a1_q1,
+                        mul_add(c_a1_q1, t369, t375),
+                        s_a1_q1 * mul_add(s_a1_q1, t367, t377),
+                    ),
+                ),
+            )
+                + t383);
     h[5][5] = t388;
-    let t389 = (t230 - p.a2_mount_z * t192 - p.a2_mount_y * t222 - p.a2_mount_z * t225)
-        + (t379 - p.a1_mount_z * t341 - p.a1_mount_y * t371 - p.a1_mount_z * t374);
-    let t390 = (p.platform_inertia_zz + (t223 - t190 * t16 - 2.0 * t233 + t234))
-        + (t372 - t339 * t4 - 2.0 * t382 + t383);
+    let t389 = mul_add(
+        p.a2_mount_z,
+        -t225,
+        mul_add(p.a2_mount_y, -t222, mul_add(p.a2_mount_z, -t192, t230)),
+    )
+        + mul_add(
+            p.a1_mount_z,
+            -t374,
+            mul_add(p.a1_mount_y, -t371, mul_add(p.a1_mount_z, -t341, t379)),
+        );
+    let t390 = (p.platform_inertia_zz + (mul_add(2.0, -t233, mul_add(t190, -t16, t223)) + t234))
+        + (mul_add(2.0, -t382, mul_add(t339, -t4, t372)) + t383);
     let t391 = (p.platform_mass + t190) + t339;
     h[0][0] = t391;
     h[1][1] = t391;
     h[2][2] = t391;
     let t392 = (t224 + t191) + (t373 + t340);
     let t393 = (t225 + t192) + (t374 + t341);
-    let t394 = (t222 + p.a2_mount_z * t190) + (t371 + p.a1_mount_z * t339);
-    let t395 = c_pitch * t392 + s_pitch * t394;
-    let t396 = c_pitch * t394 - s_pitch * t392;
+    let t394 = mul_add(p.a2_mount_z, t190, t222) + mul_add(p.a1_mount_z, t339, t371);
+    let t395 = mul_add(s_pitch, t394, c_pitch * t392);
+    let t396 = mul_add(s_pitch, -t392, c_pitch * t394);
     let t397 = s_pitch * t387;
-    let t398 = c_pitch * t385 + t397;
-    let t399 = c_pitch * t386 + s_pitch * t389;
+    let t398 = mul_add(c_pitch, t385, t397);
+    let t399 = mul_add(s_pitch, t389, c_pitch * t386);
     h[4][5] = t399;
     h[5][4] = t399;
     let t400 = c_pitch * t387;
-    let t401 = t400 + s_pitch * t390;
-    let h_3_4 = s_roll * t399 + c_roll * (c_pitch * t401 - s_pitch * t398);
+    let t401 = mul_add(s_pitch, t390, t400);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t398, c_pitch * t401), s_roll * t399);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t398 + s_pitch * t401;
-    let t402 = c_pitch * t389 - s_pitch * t386;
-    let t403 = c_roll * t393 - s_roll * t396;
-    let h_0_3 = -s_yaw * t395 - c_yaw * t403;
+    h[4][4] = mul_add(s_pitch, t401, c_pitch * t398);
+    let t402 = mul_add(s_pitch, -t386, c_pitch * t389);
+    let t403 = mul_add(s_roll, -t396, c_roll * t393);
+    let h_0_3 = mul_add(c_yaw, -t403, -s_yaw * t395);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t395 - s_yaw * t403;
+    let h_1_3 = mul_add(s_yaw, -t403, c_yaw * t395);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t403;
     h[4][2] = t403;
-    let t404 = c_roll * t402 + s_roll * t388;
-    h[3][3] = s_roll * t404
-        + c_roll * (s_roll * t402
-                + c_roll * (c_pitch * (-t397 + c_pitch * t390) - s_pitch * (t400 - s_pitch * t385)));
+    let t404 = mul_add(s_roll, t388, c_roll * t402);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t385, t400),
+                c_pitch * mul_add(c_pitch, t390, -t397),
+            ),
+            s_roll * t402,
+        ),
+        s_roll * t404,
+    );
     h[3][5] = t404;
     h[5][3] = t404;
-    let t405 = -s_roll * t393 - c_roll * t396;
+    let t405 = mul_add(c_roll, -t396, -s_roll * t393);
     let h_0_4 = -s_yaw * t405;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -694,61 +913,63 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t407 = s_roll * t406;
-    let h_0_5 = c_yaw * t396 + s_yaw * t407;
+    let h_0_5 = mul_add(s_yaw, t407, c_yaw * t396);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t396 - c_yaw * t407;
+    let h_1_5 = mul_add(c_yaw, -t407, s_yaw * t396);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let t408 = -t374;
-    let h_2_6 = s_roll * t373 - t408 * t2;
+    let h_2_6 = mul_add(t408, -t2, s_roll * t373);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
     let t409 = t384;
-    let t410 = t379 + p.a1_mount_z * t408;
+    let t410 = mul_add(p.a1_mount_z, t408, t379);
     h[5][6] = t410;
     h[6][5] = t410;
-    let t411 = t372 + (t380 - p.a1_mount_y * t408);
-    let h_3_6 = s_roll * t410 + c_roll * (c_pitch * t411 - s_pitch * t409);
+    let t411 = t372 + mul_add(p.a1_mount_y, -t408, t380);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t409, c_pitch * t411), s_roll * t410);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t409 + s_pitch * t411;
+    let h_4_6 = mul_add(s_pitch, t411, c_pitch * t409);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t412 = c_roll * t373 + t408 * t3;
-    let h_0_6 = t408 * t0 - s_yaw * t412;
+    let t412 = mul_add(t408, t3, c_roll * t373);
+    let h_0_6 = mul_add(s_yaw, -t412, t408 * t0);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = t408 * t1 + c_yaw * t412;
+    let h_1_6 = mul_add(c_yaw, t412, t408 * t1);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t413 = -t351;
     let t414 = 0.00000000000000006123233995736766 * (t348 - t349);
-    let t415 = t360 - p.a1_q2_origin_z * t414;
-    let t416 = t363 + p.a1_q2_origin_z * t413;
-    let t417 = c_a1_q1 * t413 - s_a1_q1 * t414;
-    let t418 = s_a1_q1 * t413 + c_a1_q1 * t414;
-    let t419 = (c_a1_q1 * t415 - s_a1_q1 * t416) + (p.a1_mount_y * t350 - p.a1_mount_z * t418);
-    let t420 = (s_a1_q1 * t415 + c_a1_q1 * t416) + (p.a1_mount_z * t417 - p.a1_mount_x * t350);
+    let t415 = mul_add(p.a1_q2_origin_z, -t414, t360);
+    let t416 = mul_add(p.a1_q2_origin_z, t413, t363);
+    let t417 = mul_add(s_a1_q1, -t414, c_a1_q1 * t413);
+    let t418 = mul_add(c_a1_q1, t414, s_a1_q1 * t413);
+    let t419 = mul_add(s_a1_q1, -t416, c_a1_q1 * t415)
+        + mul_add(p.a1_mount_z, -t418, p.a1_mount_y * t350);
+    let t420 = mul_add(c_a1_q1, t416, s_a1_q1 * t415)
+        + mul_add(p.a1_mount_x, -t350, p.a1_mount_z * t417);
     h[5][7] = t420;
     h[7][5] = t420;
-    let t421 = t364 + (p.a1_mount_x * t418 - p.a1_mount_y * t417);
-    let h_3_7 = s_roll * t420 + c_roll * (c_pitch * t421 - s_pitch * t419);
+    let t421 = t364 + mul_add(p.a1_mount_y, -t417, p.a1_mount_x * t418);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t419, c_pitch * t421), s_roll * t420);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = c_pitch * t419 + s_pitch * t421;
+    let h_4_7 = mul_add(s_pitch, t421, c_pitch * t419);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t422 = c_pitch * t417 + s_pitch * t350;
-    let t423 = c_pitch * t350 - s_pitch * t417;
-    let h_2_7 = s_roll * t418 + c_roll * t423;
+    let t422 = mul_add(s_pitch, t350, c_pitch * t417);
+    let t423 = mul_add(s_pitch, -t417, c_pitch * t350);
+    let h_2_7 = mul_add(c_roll, t423, s_roll * t418);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t424 = c_roll * t418 - s_roll * t423;
-    let h_0_7 = c_yaw * t422 - s_yaw * t424;
+    let t424 = mul_add(s_roll, -t423, c_roll * t418);
+    let h_0_7 = mul_add(s_yaw, -t424, c_yaw * t422);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t422 + c_yaw * t424;
+    let h_1_7 = mul_add(c_yaw, t424, s_yaw * t422);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
     let t425 = -t318;
@@ -756,203 +977,223 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t427 = t311 + t327;
     h[7][8] = t427;
     h[8][7] = t427;
-    let t428 = c_a1_q2 * t425 - s_a1_q2 * t316;
+    let t428 = mul_add(s_a1_q2, -t316, c_a1_q2 * t425);
     let t429 = 0.00000000000000006123233995736766 * (t426 + t317);
     let t430 = t426 + t317;
-    let t431 = 0.00000000000000006123233995736766 * t427 + t324 + t326;
+    let t431 = mul_add(0.00000000000000006123233995736766, t427, t324) + t326;
     h[6][8] = t431;
     h[8][6] = t431;
-    let t432 = (c_a1_q2 * t323 - s_a1_q2 * t325) - p.a1_q2_origin_z * t429;
-    let t433 = (-t427 + 0.00000000000000006123233995736766 * (t324 + t326))
-        + p.a1_q2_origin_z * t428;
-    let t434 = c_a1_q1 * t428 - s_a1_q1 * t429;
-    let t435 = s_a1_q1 * t428 + c_a1_q1 * t429;
-    let t436 = (c_a1_q1 * t432 - s_a1_q1 * t433) + (p.a1_mount_y * t430 - p.a1_mount_z * t435);
-    let t437 = (s_a1_q1 * t432 + c_a1_q1 * t433) + (p.a1_mount_z * t434 - p.a1_mount_x * t430);
+    let t432 = mul_add(p.a1_q2_origin_z, -t429, mul_add(s_a1_q2, -t325, c_a1_q2 * t323));
+    let t433 = mul_add(
+        p.a1_q2_origin_z,
+        t428,
+        mul_add(0.00000000000000006123233995736766, t324 + t326, -t427),
+    );
+    let t434 = mul_add(s_a1_q1, -t429, c_a1_q1 * t428);
+    let t435 = mul_add(c_a1_q1, t429, s_a1_q1 * t428);
+    let t436 = mul_add(s_a1_q1, -t433, c_a1_q1 * t432)
+        + mul_add(p.a1_mount_z, -t435, p.a1_mount_y * t430);
+    let t437 = mul_add(c_a1_q1, t433, s_a1_q1 * t432)
+        + mul_add(p.a1_mount_x, -t430, p.a1_mount_z * t434);
     h[5][8] = t437;
     h[8][5] = t437;
-    let t438 = t431 + (p.a1_mount_x * t435 - p.a1_mount_y * t434);
-    let h_3_8 = s_roll * t437 + c_roll * (c_pitch * t438 - s_pitch * t436);
+    let t438 = t431 + mul_add(p.a1_mount_y, -t434, p.a1_mount_x * t435);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t436, c_pitch * t438), s_roll * t437);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = c_pitch * t436 + s_pitch * t438;
+    let h_4_8 = mul_add(s_pitch, t438, c_pitch * t436);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t439 = c_pitch * t434 + s_pitch * t430;
-    let t440 = c_pitch * t430 - s_pitch * t434;
-    let h_2_8 = s_roll * t435 + c_roll * t440;
+    let t439 = mul_add(s_pitch, t430, c_pitch * t434);
+    let t440 = mul_add(s_pitch, -t434, c_pitch * t430);
+    let h_2_8 = mul_add(c_roll, t440, s_roll * t435);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t441 = c_roll * t435 - s_roll * t440;
-    let h_0_8 = c_yaw * t439 - s_yaw * t441;
+    let t441 = mul_add(s_roll, -t440, c_roll * t435);
+    let h_0_8 = mul_add(s_yaw, -t441, c_yaw * t439);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = s_yaw * t439 + c_yaw * t441;
+    let h_1_8 = mul_add(c_yaw, t441, s_yaw * t439);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
     let t442 = t287;
     let t443 = 0.00000000000000006123233995736766 * t283;
-    let t444 = -t443 - 0.00000000000000006123233995736766 * t284;
+    let t444 = mul_add(0.00000000000000006123233995736766, -t284, -t443);
     let t445 = -t285;
-    let t446 = t297 - p.a1_q4_origin_z * t444;
-    let t447 = t300 + (p.a1_q4_origin_z * t442 - p.a1_q4_origin_x * t445);
-    let t448 = t301 + p.a1_q4_origin_x * t444;
+    let t446 = mul_add(p.a1_q4_origin_z, -t444, t297);
+    let t447 = t300 + mul_add(p.a1_q4_origin_x, -t445, p.a1_q4_origin_z * t442);
+    let t448 = mul_add(p.a1_q4_origin_x, t444, t301);
     h[8][9] = t448;
     h[9][8] = t448;
-    let t449 = c_a1_q3 * t442 - s_a1_q3 * t444;
+    let t449 = mul_add(s_a1_q3, -t444, c_a1_q3 * t442);
     let t450 = s_a1_q2 * t449;
-    let t451 = s_a1_q3 * t442 + c_a1_q3 * t444;
+    let t451 = mul_add(c_a1_q3, t444, s_a1_q3 * t442);
     let t452 = c_a1_q2 * t451;
-    let t453 = c_a1_q3 * t446 - s_a1_q3 * t447;
+    let t453 = mul_add(s_a1_q3, -t447, c_a1_q3 * t446);
     let t454 = s_a1_q2 * t453;
-    let t455 = (s_a1_q3 * t446 + c_a1_q3 * t447) - p.a1_q3_origin_x * t445;
+    let t455 = mul_add(p.a1_q3_origin_x, -t445, mul_add(c_a1_q3, t447, s_a1_q3 * t446));
     let t456 = c_a1_q2 * t455;
-    let t457 = t448 + p.a1_q3_origin_x * t451;
+    let t457 = mul_add(p.a1_q3_origin_x, t451, t448);
     h[7][9] = t457;
     h[9][7] = t457;
-    let t458 = c_a1_q2 * t449 - s_a1_q2 * t451;
-    let t459 = -t445 + 0.00000000000000006123233995736766 * (t450 + t452);
-    let t460 = 0.00000000000000006123233995736766 * t445 + t450 + t452;
-    let t461 = 0.00000000000000006123233995736766 * t457 + t454 + t456;
+    let t458 = mul_add(s_a1_q2, -t451, c_a1_q2 * t449);
+    let t459 = mul_add(0.00000000000000006123233995736766, t450 + t452, -t445);
+    let t460 = mul_add(0.00000000000000006123233995736766, t445, t450) + t452;
+    let t461 = mul_add(0.00000000000000006123233995736766, t457, t454) + t456;
     h[6][9] = t461;
     h[9][6] = t461;
-    let t462 = (c_a1_q2 * t453 - s_a1_q2 * t455) - p.a1_q2_origin_z * t459;
-    let t463 = (-t457 + 0.00000000000000006123233995736766 * (t454 + t456))
-        + p.a1_q2_origin_z * t458;
-    let t464 = c_a1_q1 * t458 - s_a1_q1 * t459;
-    let t465 = s_a1_q1 * t458 + c_a1_q1 * t459;
-    let t466 = (c_a1_q1 * t462 - s_a1_q1 * t463) + (p.a1_mount_y * t460 - p.a1_mount_z * t465);
-    let t467 = (s_a1_q1 * t462 + c_a1_q1 * t463) + (p.a1_mount_z * t464 - p.a1_mount_x * t460);
+    let t462 = mul_add(p.a1_q2_origin_z, -t459, mul_add(s_a1_q2, -t455, c_a1_q2 * t453));
+    let t463 = mul_add(
+        p.a1_q2_origin_z,
+        t458,
+        mul_add(0.00000000000000006123233995736766, t454 + t456, -t457),
+    );
+    let t464 = mul_add(s_a1_q1, -t459, c_a1_q1 * t458);
+    let t465 = mul_add(c_a1_q1, t459, s_a1_q1 * t458);
+    let t466 = mul_add(s_a1_q1, -t463, c_a1_q1 * t462)
+        + mul_add(p.a1_mount_z, -t465, p.a1_mount_y * t460);
+    let t467 = mul_add(c_a1_q1, t463, s_a1_q1 * t462)
+        + mul_add(p.a1_mount_x, -t460, p.a1_mount_z * t464);
     h[5][9] = t467;
     h[9][5] = t467;
-    let t468 = t461 + (p.a1_mount_x * t465 - p.a1_mount_y * t464);
-    let h_3_9 = s_roll * t467 + c_roll * (c_pitch * t468 - s_pitch * t466);
+    let t468 = t461 + mul_add(p.a1_mount_y, -t464, p.a1_mount_x * t465);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t468), s_roll * t467);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t466 + s_pitch * t468;
+    let h_4_9 = mul_add(s_pitch, t468, c_pitch * t466);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t469 = c_pitch * t464 + s_pitch * t460;
-    let t470 = c_pitch * t460 - s_pitch * t464;
-    let h_2_9 = s_roll * t465 + c_roll * t470;
+    let t469 = mul_add(s_pitch, t460, c_pitch * t464);
+    let t470 = mul_add(s_pitch, -t464, c_pitch * t460);
+    let h_2_9 = mul_add(c_roll, t470, s_roll * t465);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t471 = c_roll * t465 - s_roll * t470;
-    let h_0_9 = c_yaw * t469 - s_yaw * t471;
+    let t471 = mul_add(s_roll, -t470, c_roll * t465);
+    let h_0_9 = mul_add(s_yaw, -t471, c_yaw * t469);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = s_yaw * t469 + c_yaw * t471;
+    let h_1_9 = mul_add(c_yaw, t471, s_yaw * t469);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t472 = t262 + 0.00000000000000006123233995736766 * t270;
+    let t472 = mul_add(0.00000000000000006123233995736766, t270, t262);
     let t473 = s_a1_q4 * t472;
-    let t474 = t265 - p.a1_q5_origin_z * t84;
+    let t474 = mul_add(p.a1_q5_origin_z, -t84, t265);
     let t475 = c_a1_q4 * t474;
-    let t476 = t288 - c_a1_q4 * t84;
+    let t476 = mul_add(c_a1_q4, -t84, t288);
     let t477 = s_a1_q4 * t84;
-    let t478 = -t252 - 0.000000000000000000000000000000003749399456654644 * t283
-        - 0.00000000000000006123233995736766 * t477;
-    let t479 = -0.00000000000000006123233995736766 * t252 + t443 + t477;
-    let t480 = (c_a1_q4 * t472 - s_a1_q4 * t474) - p.a1_q4_origin_z * t478;
-    let t481 = (t266 + 0.00000000000000006123233995736766 * (t473 + t475))
-        + (p.a1_q4_origin_z * t476 - p.a1_q4_origin_x * t479);
-    let t482 = (t268 - t473 - t475) + p.a1_q4_origin_x * t478;
+    let t478 = mul_add(
+        0.00000000000000006123233995736766,
+        -t477,
+        mul_add(0.000000000000000000000000000000003749399456654644, -t283, -t252),
+    );
+    let t479 = mul_add(-0.00000000000000006123233995736766, t252, t443) + t477;
+    let t480 = mul_add(p.a1_q4_origin_z, -t478, mul_add(s_a1_q4, -t474, c_a1_q4 * t472));
+    let t481 = mul_add(0.00000000000000006123233995736766, t473 + t475, t266)
+        + mul_add(p.a1_q4_origin_x, -t479, p.a1_q4_origin_z * t476);
+    let t482 = mul_add(p.a1_q4_origin_x, t478, t268 - t473 - t475);
     h[8][10] = t482;
     h[10][8] = t482;
-    let t483 = c_a1_q3 * t476 - s_a1_q3 * t478;
+    let t483 = mul_add(s_a1_q3, -t478, c_a1_q3 * t476);
     let t484 = s_a1_q2 * t483;
-    let t485 = s_a1_q3 * t476 + c_a1_q3 * t478;
+    let t485 = mul_add(c_a1_q3, t478, s_a1_q3 * t476);
     let t486 = c_a1_q2 * t485;
-    let t487 = c_a1_q3 * t480 - s_a1_q3 * t481;
+    let t487 = mul_add(s_a1_q3, -t481, c_a1_q3 * t480);
     let t488 = s_a1_q2 * t487;
-    let t489 = (s_a1_q3 * t480 + c_a1_q3 * t481) - p.a1_q3_origin_x * t479;
+    let t489 = mul_add(p.a1_q3_origin_x, -t479, mul_add(c_a1_q3, t481, s_a1_q3 * t480));
     let t490 = c_a1_q2 * t489;
-    let t491 = t482 + p.a1_q3_origin_x * t485;
+    let t491 = mul_add(p.a1_q3_origin_x, t485, t482);
     h[7][10] = t491;
     h[10][7] = t491;
-    let t492 = c_a1_q2 * t483 - s_a1_q2 * t485;
-    let t493 = -t479 + 0.00000000000000006123233995736766 * (t484 + t486);
-    let t494 = 0.00000000000000006123233995736766 * t479 + t484 + t486;
-    let t495 = 0.00000000000000006123233995736766 * t491 + t488 + t490;
+    let t492 = mul_add(s_a1_q2, -t485, c_a1_q2 * t483);
+    let t493 = mul_add(0.00000000000000006123233995736766, t484 + t486, -t479);
+    let t494 = mul_add(0.00000000000000006123233995736766, t479, t484) + t486;
+    let t495 = mul_add(0.00000000000000006123233995736766, t491, t488) + t490;
     h[6][10] = t495;
     h[10][6] = t495;
-    let t496 = (c_a1_q2 * t487 - s_a1_q2 * t489) - p.a1_q2_origin_z * t493;
-    let t497 = (-t491 + 0.00000000000000006123233995736766 * (t488 + t490))
-        + p.a1_q2_origin_z * t492;
-    let t498 = c_a1_q1 * t492 - s_a1_q1 * t493;
-    let t499 = s_a1_q1 * t492 + c_a1_q1 * t493;
-    let t500 = (c_a1_q1 * t496 - s_a1_q1 * t497) + (p.a1_mount_y * t494 - p.a1_mount_z * t499);
-    let t501 = (s_a1_q1 * t496 + c_a1_q1 * t497) + (p.a1_mount_z * t498 - p.a1_mount_x * t494);
+    let t496 = mul_add(p.a1_q2_origin_z, -t493, mul_add(s_a1_q2, -t489, c_a1_q2 * t487));
+    let t497 = mul_add(
+        p.a1_q2_origin_z,
+        t492,
+        mul_add(0.00000000000000006123233995736766, t488 + t490, -t491),
+    );
+    let t498 = mul_add(s_a1_q1, -t493, c_a1_q1 * t492);
+    let t499 = mul_add(c_a1_q1, t493, s_a1_q1 * t492);
+    let t500 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496)
+        + mul_add(p.a1_mount_z, -t499, p.a1_mount_y * t494);
+    let t501 = mul_add(c_a1_q1, t497, s_a1_q1 * t496)
+        + mul_add(p.a1_mount_x, -t494, p.a1_mount_z * t498);
     h[5][10] = t501;
     h[10][5] = t501;
-    let t502 = t495 + (p.a1_mount_x * t499 - p.a1_mount_y * t498);
-    let h_3_10 = s_roll * t501 + c_roll * (c_pitch * t502 - s_pitch * t500);
+    let t502 = t495 + mul_add(p.a1_mount_y, -t498, p.a1_mount_x * t499);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t500, c_pitch * t502), s_roll * t501);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = c_pitch * t500 + s_pitch * t502;
+    let h_4_10 = mul_add(s_pitch, t502, c_pitch * t500);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t503 = c_pitch * t498 + s_pitch * t494;
-    let t504 = c_pitch * t494 - s_pitch * t498;
-    let h_2_10 = s_roll * t499 + c_roll * t504;
+    let t503 = mul_add(s_pitch, t494, c_pitch * t498);
+    let t504 = mul_add(s_pitch, -t498, c_pitch * t494);
+    let h_2_10 = mul_add(c_roll, t504, s_roll * t499);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t505 = c_roll * t499 - s_roll * t504;
-    let h_0_10 = c_yaw * t503 - s_yaw * t505;
+    let t505 = mul_add(s_roll, -t504, c_roll * t499);
+    let h_0_10 = mul_add(s_yaw, -t505, c_yaw * t503);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t503 + c_yaw * t505;
+    let h_1_10 = mul_add(c_yaw, t505, s_yaw * t503);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
     let t506 = -t225;
-    let h_2_12 = s_roll * t224 - t506 * t2;
+    let h_2_12 = mul_add(t506, -t2, s_roll * t224);
     h[2][12] = h_2_12;
     h[12][2] = h_2_12;
     let t507 = t235;
-    let t508 = t230 + p.a2_mount_z * t506;
+    let t508 = mul_add(p.a2_mount_z, t506, t230);
     h[5][12] = t508;
     h[12][5] = t508;
-    let t509 = t223 + (t231 - p.a2_mount_y * t506);
-    let h_3_12 = s_roll * t508 + c_roll * (c_pitch * t509 - s_pitch * t507);
+    let t509 = t223 + mul_add(p.a2_mount_y, -t506, t231);
+    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t507, c_pitch * t509), s_roll * t508);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = c_pitch * t507 + s_pitch * t509;
+    let h_4_12 = mul_add(s_pitch, t509, c_pitch * t507);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t510 = c_roll * t224 + t506 * t3;
-    let h_0_12 = t506 * t0 - s_yaw * t510;
+    let t510 = mul_add(t506, t3, c_roll * t224);
+    let h_0_12 = mul_add(s_yaw, -t510, t506 * t0);
     h[0][12] = h_0_12;
     h[12][0] = h_0_12;
-    let h_1_12 = t506 * t1 + c_yaw * t510;
+    let h_1_12 = mul_add(c_yaw, t510, t506 * t1);
     h[1][12] = h_1_12;
     h[12][1] = h_1_12;
     let t511 = -t202;
     let t512 = 0.00000000000000006123233995736766 * (t199 - t200);
-    let t513 = t211 - p.a2_q2_origin_z * t512;
-    let t514 = t214 + p.a2_q2_origin_z * t511;
-    let t515 = c_a2_q1 * t511 - s_a2_q1 * t512;
-    let t516 = s_a2_q1 * t511 + c_a2_q1 * t512;
-    let t517 = (c_a2_q1 * t513 - s_a2_q1 * t514) + (p.a2_mount_y * t201 - p.a2_mount_z * t516);
-    let t518 = (s_a2_q1 * t513 + c_a2_q1 * t514) + (p.a2_mount_z * t515 - p.a2_mount_x * t201);
+    let t513 = mul_add(p.a2_q2_origin_z, -t512, t211);
+    let t514 = mul_add(p.a2_q2_origin_z, t511, t214);
+    let t515 = mul_add(s_a2_q1, -t512, c_a2_q1 * t511);
+    let t516 = mul_add(c_a2_q1, t512, s_a2_q1 * t511);
+    let t517 = mul_add(s_a2_q1, -t514, c_a2_q1 * t513)
+        + mul_add(p.a2_mount_z, -t516, p.a2_mount_y * t201);
+    let t518 = mul_add(c_a2_q1, t514, s_a2_q1 * t513)
+        + mul_add(p.a2_mount_x, -t201, p.a2_mount_z * t515);
     h[5][13] = t518;
     h[13][5] = t518;
-    let t519 = t215 + (p.a2_mount_x * t516 - p.a2_mount_y * t515);
-    let h_3_13 = s_roll * t518 + c_roll * (c_pitch * t519 - s_pitch * t517);
+    let t519 = t215 + mul_add(p.a2_mount_y, -t515, p.a2_mount_x * t516);
+    let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t517, c_pitch * t519), s_roll * t518);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = c_pitch * t517 + s_pitch * t519;
+    let h_4_13 = mul_add(s_pitch, t519, c_pitch * t517);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t520 = c_pitch * t515 + s_pitch * t201;
-    let t521 = c_pitch * t201 - s_pitch * t515;
-    let h_2_13 = s_roll * t516 + c_roll * t521;
+    let t520 = mul_add(s_pitch, t201, c_pitch * t515);
+    let t521 = mul_add(s_pitch, -t515, c_pitch * t201);
+    let h_2_13 = mul_add(c_roll, t521, s_roll * t516);
     h[2][13] = h_2_13;
     h[13][2] = h_2_13;
-    let t522 = c_roll * t516 - s_roll * t521;
-    let h_0_13 = c_yaw * t520 - s_yaw * t522;
+    let t522 = mul_add(s_roll, -t521, c_roll * t516);
+    let h_0_13 = mul_add(s_yaw, -t522, c_yaw * t520);
     h[0][13] = h_0_13;
     h[13][0] = h_0_13;
-    let h_1_13 = s_yaw * t520 + c_yaw * t522;
+    let h_1_13 = mul_add(c_yaw, t522, s_yaw * t520);
     h[1][13] = h_1_13;
     h[13][1] = h_1_13;
     let t523 = -t169;
@@ -960,152 +1201,170 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t525 = t162 + t178;
     h[13][14] = t525;
     h[14][13] = t525;
-    let t526 = c_a2_q2 * t523 - s_a2_q2 * t167;
+    let t526 = mul_add(s_a2_q2, -t167, c_a2_q2 * t523);
     let t527 = 0.00000000000000006123233995736766 * (t524 + t168);
     let t528 = t524 + t168;
-    let t529 = 0.00000000000000006123233995736766 * t525 + t175 + t177;
+    let t529 = mul_add(0.00000000000000006123233995736766, t525, t175) + t177;
     h[12][14] = t529;
     h[14][12] = t529;
-    let t530 = (c_a2_q2 * t174 - s_a2_q2 * t176) - p.a2_q2_origin_z * t527;
-    let t531 = (-t525 + 0.00000000000000006123233995736766 * (t175 + t177))
-        + p.a2_q2_origin_z * t526;
-    let t532 = c_a2_q1 * t526 - s_a2_q1 * t527;
-    let t533 = s_a2_q1 * t526 + c_a2_q1 * t527;
-    let t534 = (c_a2_q1 * t530 - s_a2_q1 * t531) + (p.a2_mount_y * t528 - p.a2_mount_z * t533);
-    let t535 = (s_a2_q1 * t530 + c_a2_q1 * t531) + (p.a2_mount_z * t532 - p.a2_mount_x * t528);
+    let t530 = mul_add(p.a2_q2_origin_z, -t527, mul_add(s_a2_q2, -t176, c_a2_q2 * t174));
+    let t531 = mul_add(
+        p.a2_q2_origin_z,
+        t526,
+        mul_add(0.00000000000000006123233995736766, t175 + t177, -t525),
+    );
+    let t532 = mul_add(s_a2_q1, -t527, c_a2_q1 * t526);
+    let t533 = mul_add(c_a2_q1, t527, s_a2_q1 * t526);
+    let t534 = mul_add(s_a2_q1, -t531, c_a2_q1 * t530)
+        + mul_add(p.a2_mount_z, -t533, p.a2_mount_y * t528);
+    let t535 = mul_add(c_a2_q1, t531, s_a2_q1 * t530)
+        + mul_add(p.a2_mount_x, -t528, p.a2_mount_z * t532);
     h[5][14] = t535;
     h[14][5] = t535;
-    let t536 = t529 + (p.a2_mount_x * t533 - p.a2_mount_y * t532);
-    let h_3_14 = s_roll * t535 + c_roll * (c_pitch * t536 - s_pitch * t534);
+    let t536 = t529 + mul_add(p.a2_mount_y, -t532, p.a2_mount_x * t533);
+    let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
     h[3][14] = h_3_14;
     h[14][3] = h_3_14;
-    let h_4_14 = c_pitch * t534 + s_pitch * t536;
+    let h_4_14 = mul_add(s_pitch, t536, c_pitch * t534);
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
-    let t537 = c_pitch * t532 + s_pitch * t528;
-    let t538 = c_pitch * t528 - s_pitch * t532;
-    let h_2_14 = s_roll * t533 + c_roll * t538;
+    let t537 = mul_add(s_pitch, t528, c_pitch * t532);
+    let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
+    let h_2_14 = mul_add(c_roll, t538, s_roll * t533);
     h[2][14] = h_2_14;
     h[14][2] = h_2_14;
-    let t539 = c_roll * t533 - s_roll * t538;
-    let h_0_14 = c_yaw * t537 - s_yaw * t539;
+    let t539 = mul_add(s_roll, -t538, c_roll * t533);
+    let h_0_14 = mul_add(s_yaw, -t539, c_yaw * t537);
     h[0][14] = h_0_14;
     h[14][0] = h_0_14;
-    let h_1_14 = s_yaw * t537 + c_yaw * t539;
+    let h_1_14 = mul_add(c_yaw, t539, s_yaw * t537);
     h[1][14] = h_1_14;
     h[14][1] = h_1_14;
     let t540 = t138;
     let t541 = 0.00000000000000006123233995736766 * t134;
-    let t542 = -t541 - 0.00000000000000006123233995736766 * t135;
+    let t542 = mul_add(0.00000000000000006123233995736766, -t135, -t541);
     let t543 = -t136;
-    let t544 = t148 - p.a2_q4_origin_z * t542;
-    let t545 = t151 + (p.a2_q4_origin_z * t540 - p.a2_q4_origin_x * t543);
-    let t546 = t152 + p.a2_q4_origin_x * t542;
+    let t544 = mul_add(p.a2_q4_origin_z, -t542, t148);
+    let t545 = t151 + mul_add(p.a2_q4_origin_x, -t543, p.a2_q4_origin_z * t540);
+    let t546 = mul_add(p.a2_q4_origin_x, t542, t152);
     h[14][15] = t546;
     h[15][14] = t546;
-    let t547 = c_a2_q3 * t540 - s_a2_q3 * t542;
+    let t547 = mul_add(s_a2_q3, -t542, c_a2_q3 * t540);
     let t548 = s_a2_q2 * t547;
-    let t549 = s_a2_q3 * t540 + c_a2_q3 * t542;
+    let t549 = mul_add(c_a2_q3, t542, s_a2_q3 * t540);
     let t550 = c_a2_q2 * t549;
-    let t551 = c_a2_q3 * t544 - s_a2_q3 * t545;
+    let t551 = mul_add(s_a2_q3, -t545, c_a2_q3 * t544);
     let t552 = s_a2_q2 * t551;
-    let t553 = (s_a2_q3 * t544 + c_a2_q3 * t545) - p.a2_q3_origin_x * t543;
+    let t553 = mul_add(p.a2_q3_origin_x, -t543, mul_add(c_a2_q3, t545, s_a2_q3 * t544));
     let t554 = c_a2_q2 * t553;
-    let t555 = t546 + p.a2_q3_origin_x * t549;
+    let t555 = mul_add(p.a2_q3_origin_x, t549, t546);
     h[13][15] = t555;
     h[15][13] = t555;
-    let t556 = c_a2_q2 * t547 - s_a2_q2 * t549;
-    let t557 = -t543 + 0.00000000000000006123233995736766 * (t548 + t550);
-    let t558 = 0.00000000000000006123233995736766 * t543 + t548 + t550;
-    let t559 = 0.00000000000000006123233995736766 * t555 + t552 + t554;
+    let t556 = mul_add(s_a2_q2, -t549, c_a2_q2 * t547);
+    let t557 = mul_add(0.00000000000000006123233995736766, t548 + t550, -t543);
+    let t558 = mul_add(0.00000000000000006123233995736766, t543, t548) + t550;
+    let t559 = mul_add(0.00000000000000006123233995736766, t555, t552) + t554;
     h[12][15] = t559;
     h[15][12] = t559;
-    let t560 = (c_a2_q2 * t551 - s_a2_q2 * t553) - p.a2_q2_origin_z * t557;
-    let t561 = (-t555 + 0.00000000000000006123233995736766 * (t552 + t554))
-        + p.a2_q2_origin_z * t556;
-    let t562 = c_a2_q1 * t556 - s_a2_q1 * t557;
-    let t563 = s_a2_q1 * t556 + c_a2_q1 * t557;
-    let t564 = (c_a2_q1 * t560 - s_a2_q1 * t561) + (p.a2_mount_y * t558 - p.a2_mount_z * t563);
-    let t565 = (s_a2_q1 * t560 + c_a2_q1 * t561) + (p.a2_mount_z * t562 - p.a2_mount_x * t558);
+    let t560 = mul_add(p.a2_q2_origin_z, -t557, mul_add(s_a2_q2, -t553, c_a2_q2 * t551));
+    let t561 = mul_add(
+        p.a2_q2_origin_z,
+        t556,
+        mul_add(0.00000000000000006123233995736766, t552 + t554, -t555),
+    );
+    let t562 = mul_add(s_a2_q1, -t557, c_a2_q1 * t556);
+    let t563 = mul_add(c_a2_q1, t557, s_a2_q1 * t556);
+    let t564 = mul_add(s_a2_q1, -t561, c_a2_q1 * t560)
+        + mul_add(p.a2_mount_z, -t563, p.a2_mount_y * t558);
+    let t565 = mul_add(c_a2_q1, t561, s_a2_q1 * t560)
+        + mul_add(p.a2_mount_x, -t558, p.a2_mount_z * t562);
     h[5][15] = t565;
     h[15][5] = t565;
-    let t566 = t559 + (p.a2_mount_x * t563 - p.a2_mount_y * t562);
-    let h_3_15 = s_roll * t565 + c_roll * (c_pitch * t566 - s_pitch * t564);
+    let t566 = t559 + mul_add(p.a2_mount_y, -t562, p.a2_mount_x * t563);
+    let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t564, c_pitch * t566), s_roll * t565);
     h[3][15] = h_3_15;
     h[15][3] = h_3_15;
-    let h_4_15 = c_pitch * t564 + s_pitch * t566;
+    let h_4_15 = mul_add(s_pitch, t566, c_pitch * t564);
     h[4][15] = h_4_15;
     h[15][4] = h_4_15;
-    let t567 = c_pitch * t562 + s_pitch * t558;
-    let t568 = c_pitch * t558 - s_pitch * t562;
-    let h_2_15 = s_roll * t563 + c_roll * t568;
+    let t567 = mul_add(s_pitch, t558, c_pitch * t562);
+    let t568 = mul_add(s_pitch, -t562, c_pitch * t558);
+    let h_2_15 = mul_add(c_roll, t568, s_roll * t563);
     h[2][15] = h_2_15;
     h[15][2] = h_2_15;
-    let t569 = c_roll * t563 - s_roll * t568;
-    let h_0_15 = c_yaw * t567 - s_yaw * t569;
+    let t569 = mul_add(s_roll, -t568, c_roll * t563);
+    let h_0_15 = mul_add(s_yaw, -t569, c_yaw * t567);
     h[0][15] = h_0_15;
     h[15][0] = h_0_15;
-    let h_1_15 = s_yaw * t567 + c_yaw * t569;
+    let h_1_15 = mul_add(c_yaw, t569, s_yaw * t567);
     h[1][15] = h_1_15;
     h[15][1] = h_1_15;
-    let t570 = t113 + 0.00000000000000006123233995736766 * t121;
+    let t570 = mul_add(0.00000000000000006123233995736766, t121, t113);
     let t571 = s_a2_q4 * t570;
-    let t572 = t116 - p.a2_q5_origin_z * t103;
+    let t572 = mul_add(p.a2_q5_origin_z, -t103, t116);
     let t573 = c_a2_q4 * t572;
-    let t574 = t139 - c_a2_q4 * t103;
+    let t574 = mul_add(c_a2_q4, -t103, t139);
     let t575 = s_a2_q4 * t103;
-    let t576 = -t102 - 0.000000000000000000000000000000003749399456654644 * t134
-        - 0.00000000000000006123233995736766 * t575;
-    let t577 = -0.00000000000000006123233995736766 * t102 + t541 + t575;
-    let t578 = (c_a2_q4 * t570 - s_a2_q4 * t572) - p.a2_q4_origin_z * t576;
-    let t579 = (t117 + 0.00000000000000006123233995736766 * (t571 + t573))
-        + (p.a2_q4_origin_z * t574 - p.a2_q4_origin_x * t577);
-    let t580 = (t119 - t571 - t573) + p.a2_q4_origin_x * t576;
+    let t576 = mul_add(
+        0.00000000000000006123233995736766,
+        -t575,
+        mul_add(0.000000000000000000000000000000003749399456654644, -t134, -t102),
+    );
+    let t577 = mul_add(-0.00000000000000006123233995736766, t102, t541) + t575;
+    let t578 = mul_add(p.a2_q4_origin_z, -t576, mul_add(s_a2_q4, -t572, c_a2_q4 * t570));
+    let t579 = mul_add(0.00000000000000006123233995736766, t571 + t573, t117)
+        + mul_add(p.a2_q4_origin_x, -t577, p.a2_q4_origin_z * t574);
+    let t580 = mul_add(p.a2_q4_origin_x, t576, t119 - t571 - t573);
     h[14][16] = t580;
     h[16][14] = t580;
-    let t581 = c_a2_q3 * t574 - s_a2_q3 * t576;
+    let t581 = mul_add(s_a2_q3, -t576, c_a2_q3 * t574);
     let t582 = s_a2_q2 * t581;
-    let t583 = s_a2_q3 * t574 + c_a2_q3 * t576;
+    let t583 = mul_add(c_a2_q3, t576, s_a2_q3 * t574);
     let t584 = c_a2_q2 * t583;
-    let t585 = c_a2_q3 * t578 - s_a2_q3 * t579;
+    let t585 = mul_add(s_a2_q3, -t579, c_a2_q3 * t578);
     let t586 = s_a2_q2 * t585;
-    let t587 = (s_a2_q3 * t578 + c_a2_q3 * t579) - p.a2_q3_origin_x * t577;
+    let t587 = mul_add(p.a2_q3_origin_x, -t577, mul_add(c_a2_q3, t579, s_a2_q3 * t578));
     let t588 = c_a2_q2 * t587;
-    let t589 = t580 + p.a2_q3_origin_x * t583;
+    let t589 = mul_add(p.a2_q3_origin_x, t583, t580);
     h[13][16] = t589;
     h[16][13] = t589;
-    let t590 = c_a2_q2 * t581 - s_a2_q2 * t583;
-    let t591 = -t577 + 0.00000000000000006123233995736766 * (t582 + t584);
-    let t592 = 0.00000000000000006123233995736766 * t577 + t582 + t584;
-    let t593 = 0.00000000000000006123233995736766 * t589 + t586 + t588;
+    let t590 = mul_add(s_a2_q2, -t583, c_a2_q2 * t581);
+    let t591 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t577);
+    let t592 = mul_add(0.00000000000000006123233995736766, t577, t582) + t584;
+    let t593 = mul_add(0.00000000000000006123233995736766, t589, t586) + t588;
     h[12][16] = t593;
     h[16][12] = t593;
-    let t594 = (c_a2_q2 * t585 - s_a2_q2 * t587) - p.a2_q2_origin_z * t591;
-    let t595 = (-t589 + 0.00000000000000006123233995736766 * (t586 + t588))
-        + p.a2_q2_origin_z * t590;
-    let t596 = c_a2_q1 * t590 - s_a2_q1 * t591;
-    let t597 = s_a2_q1 * t590 + c_a2_q1 * t591;
-    let t598 = (c_a2_q1 * t594 - s_a2_q1 * t595) + (p.a2_mount_y * t592 - p.a2_mount_z * t597);
-    let t599 = (s_a2_q1 * t594 + c_a2_q1 * t595) + (p.a2_mount_z * t596 - p.a2_mount_x * t592);
+    let t594 = mul_add(p.a2_q2_origin_z, -t591, mul_add(s_a2_q2, -t587, c_a2_q2 * t585));
+    let t595 = mul_add(
+        p.a2_q2_origin_z,
+        t590,
+        mul_add(0.00000000000000006123233995736766, t586 + t588, -t589),
+    );
+    let t596 = mul_add(s_a2_q1, -t591, c_a2_q1 * t590);
+    let t597 = mul_add(c_a2_q1, t591, s_a2_q1 * t590);
+    let t598 = mul_add(s_a2_q1, -t595, c_a2_q1 * t594)
+        + mul_add(p.a2_mount_z, -t597, p.a2_mount_y * t592);
+    let t599 = mul_add(c_a2_q1, t595, s_a2_q1 * t594)
+        + mul_add(p.a2_mount_x, -t592, p.a2_mount_z * t596);
     h[5][16] = t599;
     h[16][5] = t599;
-    let t600 = t593 + (p.a2_mount_x * t597 - p.a2_mount_y * t596);
-    let h_3_16 = s_roll * t599 + c_roll * (c_pitch * t600 - s_pitch * t598);
+    let t600 = t593 + mul_add(p.a2_mount_y, -t596, p.a2_mount_x * t597);
+    let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t598, c_pitch * t600), s_roll * t599);
     h[3][16] = h_3_16;
     h[16][3] = h_3_16;
-    let h_4_16 = c_pitch * t598 + s_pitch * t600;
+    let h_4_16 = mul_add(s_pitch, t600, c_pitch * t598);
     h[4][16] = h_4_16;
     h[16][4] = h_4_16;
-    let t601 = c_pitch * t596 + s_pitch * t592;
-    let t602 = c_pitch * t592 - s_pitch * t596;
-    let h_2_16 = s_roll * t597 + c_roll * t602;
+    let t601 = mul_add(s_pitch, t592, c_pitch * t596);
+    let t602 = mul_add(s_pitch, -t596, c_pitch * t592);
+    let h_2_16 = mul_add(c_roll, t602, s_roll * t597);
     h[2][16] = h_2_16;
     h[16][2] = h_2_16;
-    let t603 = c_roll * t597 - s_roll * t602;
-    let h_0_16 = c_yaw * t601 - s_yaw * t603;
+    let t603 = mul_add(s_roll, -t602, c_roll * t597);
+    let h_0_16 = mul_add(s_yaw, -t603, c_yaw * t601);
     h[0][16] = h_0_16;
     h[16][0] = h_0_16;
-    let h_1_16 = s_yaw * t601 + c_yaw * t603;
+    let h_1_16 = mul_add(c_yaw, t603, s_yaw * t601);
     h[1][16] = h_1_16;
     h[16][1] = h_1_16;
 }
@@ -1163,572 +1422,1145 @@ pub fn velocity_terms(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_x * w_platform_y;
     let t8 = w_platform_z * w_platform_y;
-    let t9 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t10 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t11 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t9 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t10 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t11 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let t12 = w_a1_q1_x * w_a1_q1_z;
     let t13 = w_a1_q1_y * w_a1_q1_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 + w_a1_q1_z * s_a1_q2
-        + 0.00000000000000006123233995736766 * w_a1_q1_y * s_a1_q2;
-    let w_a1_q2_y = w_a1_q1_z * c_a1_q2 - w_a1_q1_x * s_a1_q2
-        + 0.00000000000000006123233995736766 * w_a1_q1_y * c_a1_q2;
+    let w_a1_q2_x = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q1_y,
+        s_a1_q2,
+        mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
+    );
+    let w_a1_q2_y = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q1_y,
+        c_a1_q2,
+        mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
+    );
     let t14 = w_a1_q2_x * w_a1_q2_y;
-    let w_a1_q2_z = a1_q2_dot + (-w_a1_q1_y + 0.00000000000000006123233995736766 * w_a1_q1_z);
+    let w_a1_q2_z = a1_q2_dot + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
     let t15 = w_a1_q2_x * w_a1_q2_z;
     let t16 = w_a1_q2_y * w_a1_q2_z;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 + w_a1_q2_y * s_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
     let t17 = w_a1_q3_x * w_a1_q3_x;
-    let w_a1_q3_y = w_a1_q2_y * c_a1_q3 - w_a1_q2_x * s_a1_q3;
+    let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
     let t18 = w_a1_q3_x * w_a1_q3_y;
     let t19 = w_a1_q3_y * w_a1_q3_y;
     let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
     let t20 = w_a1_q3_x * w_a1_q3_z;
     let t21 = w_a1_q3_y * w_a1_q3_z;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let w_a1_q4_x = w_a1_q3_x * c_a1_q4 + 0.00000000000000006123233995736766 * w_a1_q3_y * s_a1_q4
-        - w_a1_q3_z * s_a1_q4;
+    let w_a1_q4_x = mul_add(
+        w_a1_q3_z,
+        -s_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
+    );
     let t22 = w_a1_q4_x * w_a1_q4_x;
-    let w_a1_q4_y = -w_a1_q3_x * s_a1_q4 + 0.00000000000000006123233995736766 * w_a1_q3_y * c_a1_q4
-        - w_a1_q3_z * c_a1_q4;
+    let w_a1_q4_y = mul_add(
+        w_a1_q3_z,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
+    );
     let t23 = w_a1_q4_x * w_a1_q4_y;
     let t24 = w_a1_q4_y * w_a1_q4_y;
-    let w_a1_q4_z = a1_q4_dot + (w_a1_q3_y + 0.00000000000000006123233995736766 * w_a1_q3_z);
+    let w_a1_q4_z = a1_q4_dot + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
     let t25 = w_a1_q4_x * w_a1_q4_z;
     let t26 = w_a1_q4_y * w_a1_q4_z;
-    let t27 = w_a1_q3_z * p.a1_q4_origin_x - w_a1_q3_x * p.a1_q4_origin_z;
+    let t27 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
     let t28 = p.a1_q4_mass * p.a1_q4_com_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let w_a1_q5_x = w_a1_q4_x * c_a1_q5 + w_a1_q4_z * s_a1_q5
-        + 0.00000000000000006123233995736766 * w_a1_q4_y * s_a1_q5;
-    let w_a1_q5_y = w_a1_q4_z * c_a1_q5 - w_a1_q4_x * s_a1_q5
-        + 0.00000000000000006123233995736766 * w_a1_q4_y * c_a1_q5;
+    let w_a1_q5_x = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q4_y,
+        s_a1_q5,
+        mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
+    );
+    let w_a1_q5_y = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q4_y,
+        c_a1_q5,
+        mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
+    );
     let t29 = w_a1_q5_x * w_a1_q5_y;
-    let w_a1_q5_z = a1_q5_dot + (-w_a1_q4_y + 0.00000000000000006123233995736766 * w_a1_q4_z);
+    let w_a1_q5_z = a1_q5_dot + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
     let t30 = w_a1_q5_x * w_a1_q5_z;
     let t31 = w_a1_q5_y * w_a1_q5_z;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let w_a1_q6_x = w_a1_q5_x * c_a1_q6 + 0.00000000000000006123233995736766 * w_a1_q5_y * s_a1_q6
-        - w_a1_q5_z * s_a1_q6;
+    let w_a1_q6_x = mul_add(
+        w_a1_q5_z,
+        -s_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
+    );
     let t32 = w_a1_q6_x * w_a1_q6_x;
-    let w_a1_q6_y = -w_a1_q5_x * s_a1_q6 + 0.00000000000000006123233995736766 * w_a1_q5_y * c_a1_q6
-        - w_a1_q5_z * c_a1_q6;
+    let w_a1_q6_y = mul_add(
+        w_a1_q5_z,
+        -c_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
+    );
     let t33 = w_a1_q6_x * w_a1_q6_y;
     let t34 = w_a1_q6_y * w_a1_q6_y;
-    let w_a1_q6_z = a1_q6_dot + (w_a1_q5_y + 0.00000000000000006123233995736766 * w_a1_q5_z);
+    let w_a1_q6_z = a1_q6_dot + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
     let t35 = w_a1_q6_x * w_a1_q6_z;
     let t36 = w_a1_q6_y * w_a1_q6_z;
     let t37 = p.a1_q6_mass * p.a1_q6_com_z;
-    let t38 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t39 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t40 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t38 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t39 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t40 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let t41 = w_a2_q1_x * w_a2_q1_z;
     let t42 = w_a2_q1_y * w_a2_q1_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 + w_a2_q1_z * s_a2_q2
-        + 0.00000000000000006123233995736766 * w_a2_q1_y * s_a2_q2;
-    let w_a2_q2_y = w_a2_q1_z * c_a2_q2 - w_a2_q1_x * s_a2_q2
-        + 0.00000000000000006123233995736766 * w_a2_q1_y * c_a2_q2;
+    let w_a2_q2_x = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q1_y,
+        s_a2_q2,
+        mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
+    );
+    let w_a2_q2_y = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q1_y,
+        c_a2_q2,
+        mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
+    );
     let t43 = w_a2_q2_x * w_a2_q2_y;
-    let w_a2_q2_z = a2_q2_dot + (-w_a2_q1_y + 0.00000000000000006123233995736766 * w_a2_q1_z);
+    let w_a2_q2_z = a2_q2_dot + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
     let t44 = w_a2_q2_x * w_a2_q2_z;
     let t45 = w_a2_q2_y * w_a2_q2_z;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 + w_a2_q2_y * s_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
     let t46 = w_a2_q3_x * w_a2_q3_x;
-    let w_a2_q3_y = w_a2_q2_y * c_a2_q3 - w_a2_q2_x * s_a2_q3;
+    let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
     let t47 = w_a2_q3_x * w_a2_q3_y;
     let t48 = w_a2_q3_y * w_a2_q3_y;
     let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
     let t49 = w_a2_q3_x * w_a2_q3_z;
     let t50 = w_a2_q3_y * w_a2_q3_z;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let w_a2_q4_x = w_a2_q3_x * c_a2_q4 + 0.00000000000000006123233995736766 * w_a2_q3_y * s_a2_q4
-        - w_a2_q3_z * s_a2_q4;
+    let w_a2_q4_x = mul_add(
+        w_a2_q3_z,
+        -s_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
+    );
     let t51 = w_a2_q4_x * w_a2_q4_x;
-    let w_a2_q4_y = -w_a2_q3_x * s_a2_q4 + 0.00000000000000006123233995736766 * w_a2_q3_y * c_a2_q4
-        - w_a2_q3_z * c_a2_q4;
+    let w_a2_q4_y = mul_add(
+        w_a2_q3_z,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
+    );
     let t52 = w_a2_q4_x * w_a2_q4_y;
     let t53 = w_a2_q4_y * w_a2_q4_y;
-    let w_a2_q4_z = a2_q4_dot + (w_a2_q3_y + 0.00000000000000006123233995736766 * w_a2_q3_z);
+    let w_a2_q4_z = a2_q4_dot + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
     let t54 = w_a2_q4_x * w_a2_q4_z;
     let t55 = w_a2_q4_y * w_a2_q4_z;
-    let t56 = w_a2_q3_z * p.a2_q4_origin_x - w_a2_q3_x * p.a2_q4_origin_z;
+    let t56 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
     let t57 = p.a2_q4_mass * p.a2_q4_com_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let w_a2_q5_x = w_a2_q4_x * c_a2_q5 + w_a2_q4_z * s_a2_q5
-        + 0.00000000000000006123233995736766 * w_a2_q4_y * s_a2_q5;
-    let w_a2_q5_y = w_a2_q4_z * c_a2_q5 - w_a2_q4_x * s_a2_q5
-        + 0.00000000000000006123233995736766 * w_a2_q4_y * c_a2_q5;
+    let w_a2_q5_x = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q4_y,
+        s_a2_q5,
+        mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
+    );
+    let w_a2_q5_y = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q4_y,
+        c_a2_q5,
+        mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
+    );
     let t58 = w_a2_q5_x * w_a2_q5_y;
-    let w_a2_q5_z = a2_q5_dot + (-w_a2_q4_y + 0.00000000000000006123233995736766 * w_a2_q4_z);
+    let w_a2_q5_z = a2_q5_dot + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
     let t59 = w_a2_q5_x * w_a2_q5_z;
     let t60 = w_a2_q5_y * w_a2_q5_z;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let w_a2_q6_x = w_a2_q5_x * c_a2_q6 + 0.00000000000000006123233995736766 * w_a2_q5_y * s_a2_q6
-        - w_a2_q5_z * s_a2_q6;
-    let w_a2_q6_y = -w_a2_q5_x * s_a2_q6 + 0.00000000000000006123233995736766 * w_a2_q5_y * c_a2_q6
-        - w_a2_q5_z * c_a2_q6;
+    let w_a2_q6_x = mul_add(
+        w_a2_q5_z,
+        -s_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
+    );
+    let w_a2_q6_y = mul_add(
+        w_a2_q5_z,
+        -c_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
+    );
     let t61 = w_a2_q6_x * w_a2_q6_y;
-    let w_a2_q6_z = a2_q6_dot + (w_a2_q5_y + 0.00000000000000006123233995736766 * w_a2_q5_z);
+    let w_a2_q6_z = a2_q6_dot + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
     let t62 = w_a2_q6_x * w_a2_q6_z;
     let t63 = w_a2_q6_y * w_a2_q6_z;
     let t64 = p.object_mass * p.object_com_z;
-    let t65 = w_a1_q2_y * p.a1_q2_com_z - w_a1_q2_z * p.a1_q2_com_y;
-    let t66 = w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_x * p.a1_q2_com_z;
-    let t67 = w_a1_q2_x * p.a1_q2_com_y - w_a1_q2_y * p.a1_q2_com_x;
-    let t68 = w_a1_q3_y * p.a1_q3_com_z - w_a1_q3_z * p.a1_q3_com_y;
-    let t69 = w_a2_q2_y * p.a2_q2_com_z - w_a2_q2_z * p.a2_q2_com_y;
-    let t70 = w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_x * p.a2_q2_com_z;
-    let t71 = w_a2_q2_x * p.a2_q2_com_y - w_a2_q2_y * p.a2_q2_com_x;
-    let t72 = w_a2_q3_y * p.a2_q3_com_z - w_a2_q3_z * p.a2_q3_com_y;
+    let t65 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+    let t66 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+    let t67 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+    let t68 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+    let t69 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+    let t70 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+    let t71 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+    let t72 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
     let t73 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_left_point_z,
+                                -t4,
+                                -c_pitch * p.front_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_left_point_x,
+                                -t1,
+                                pitch_dot * p.front_left_point_x * t2,
+                            ))));
     let t74 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.front_right_point_z,
+                                -t4,
+                                -c_pitch * p.front_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.front_right_point_x,
+                                -t1,
+                                pitch_dot * p.front_right_point_x * t2,
+                            ))));
     let t75 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_left_point_z,
+                                -t4,
+                                -c_pitch * p.rear_left_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_left_point_x,
+                                -t1,
+                                pitch_dot * p.rear_left_point_x * t2,
+                            ))));
     let t76 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(
+                                pitch_dot * p.rear_right_point_z,
+                                -t4,
+                                -c_pitch * p.rear_right_point_z * t1,
+                            ),
+                        )
+                            - mul_add(
+                                s_pitch * p.rear_right_point_x,
+                                -t1,
+                                pitch_dot * p.rear_right_point_x * t2,
+                            ))));
     let t77 = yaw_dot * t0;
     let t78 = yaw_dot * t1;
-    let t79 = s_pitch * t78 - pitch_dot * w_platform_z;
-    let t80 = -c_pitch * t78 + pitch_dot * w_platform_x;
-    let t81 = (p.a1_mount_z * t77 - p.a1_mount_y * t80) + (w_platform_y * t11 - w_platform_z * t10);
-    let t82 = (p.a1_mount_x * t80 - p.a1_mount_z * t79) + (w_platform_z * t9 - w_platform_x * t11);
-    let t83 = (s_a1_q1 * t77 + c_a1_q1 * t79) + a1_q1_dot * w_a1_q1_y;
-    let t84 = (c_a1_q1 * t77 - s_a1_q1 * t79) - a1_q1_dot * w_a1_q1_x;
-    let t85 = p.a1_q2_origin_z * t12 + ((c_a1_q1 * t81 + s_a1_q1 * t82) + p.a1_q2_origin_z * t84);
-    let t86 = p.a1_q2_origin_z * t13 + ((c_a1_q1 * t82 - s_a1_q1 * t81) - p.a1_q2_origin_z * t83);
-    let t87 = ((-p.a1_mount_x * t77 + p.a1_mount_y * t79) + (w_platform_x * t10 - w_platform_y * t9))
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+    let t79 = mul_add(pitch_dot, -w_platform_z, s_pitch * t78);
+    let t80 = mul_add(pitch_dot, w_platform_x, -c_pitch * t78);
+    let t81 = mul_add(p.a1_mount_y, -t80, p.a1_mount_z * t77)
+        + mul_add(w_platform_z, -t10, w_platform_y * t11);
+    let t82 = mul_add(p.a1_mount_z, -t79, p.a1_mount_x * t80)
+        + mul_add(w_platform_x, -t11, w_platform_z * t9);
+    let t83 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t79, s_a1_q1 * t77));
+    let t84 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t79, c_a1_q1 * t77));
+    let t85 = mul_add(
+        p.a1_q2_origin_z,
+        t12,
+        mul_add(p.a1_q2_origin_z, t84, mul_add(s_a1_q1, t82, c_a1_q1 * t81)),
+    );
+    let t86 = mul_add(
+        p.a1_q2_origin_z,
+        t13,
+        mul_add(p.a1_q2_origin_z, -t83, mul_add(s_a1_q1, -t81, c_a1_q1 * t82)),
+    );
+    let t87 = (mul_add(p.a1_mount_y, t79, -p.a1_mount_x * t77)
+            + mul_add(w_platform_y, -t9, w_platform_x * t10))
+        + mul_add(
+            w_a1_q1_x * w_a1_q1_x,
+            -p.a1_q2_origin_z,
+            -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
+        );
     let t88 = 0.00000000000000006123233995736766 * t80;
     let t89 = t88 - t84;
-    let t90 = (c_a1_q2 * t83 + s_a1_q2 * t80 + 0.00000000000000006123233995736766 * s_a1_q2 * t84)
-        + a1_q2_dot * w_a1_q2_y;
-    let t91 = (c_a1_q2 * t80 - s_a1_q2 * t83 + 0.00000000000000006123233995736766 * c_a1_q2 * t84)
-        - a1_q2_dot * w_a1_q2_x;
-    let t92 = c_a1_q2 * t85 + s_a1_q2 * t87 + 0.00000000000000006123233995736766 * s_a1_q2 * t86;
-    let t93 = c_a1_q2 * t87 - s_a1_q2 * t85 + 0.00000000000000006123233995736766 * c_a1_q2 * t86;
-    let t94 = -t86 + 0.00000000000000006123233995736766 * t87;
+    let t90 = mul_add(
+        a1_q2_dot,
+        w_a1_q2_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t84,
+            mul_add(s_a1_q2, t80, c_a1_q2 * t83),
+        ),
+    );
+    let t91 = mul_add(
+        a1_q2_dot,
+        -w_a1_q2_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t84,
+            mul_add(s_a1_q2, -t83, c_a1_q2 * t80),
+        ),
+    );
+    let t92 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t86,
+        mul_add(s_a1_q2, t87, c_a1_q2 * t85),
+    );
+    let t93 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t86,
+        mul_add(s_a1_q2, -t85, c_a1_q2 * t87),
+    );
+    let t94 = mul_add(0.00000000000000006123233995736766, t87, -t86);
     let t95 = t92
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t96 = p.a1_q3_origin_x * t14 + (t93 + p.a1_q3_origin_x * t89);
-    let t97 = p.a1_q3_origin_x * t15 + (t94 - p.a1_q3_origin_x * t91);
-    let t98 = (c_a1_q3 * t90 + s_a1_q3 * t91) + a1_q3_dot * w_a1_q3_y;
-    let t99 = (c_a1_q3 * t91 - s_a1_q3 * t90) - a1_q3_dot * w_a1_q3_x;
-    let t100 = c_a1_q3 * t95 + s_a1_q3 * t96;
-    let t101 = c_a1_q3 * t96 - s_a1_q3 * t95;
-    let t102 = (-w_a1_q3_z * t27 - p.a1_q4_origin_x * t19) + (t100 + p.a1_q4_origin_z * t99);
-    let t103 = (p.a1_q4_origin_z * t21 + p.a1_q4_origin_x * t18)
-        + (t101 + (p.a1_q4_origin_x * t89 - p.a1_q4_origin_z * t98));
-    let t104 = (w_a1_q3_x * t27 - p.a1_q4_origin_z * t19) + (t97 - p.a1_q4_origin_x * t99);
-    let t105 = 0.00000000000000006123233995736766 * t89 + t99;
-    let t106 = (c_a1_q4 * t98 + 0.00000000000000006123233995736766 * s_a1_q4 * t99 - s_a1_q4 * t89)
-        + a1_q4_dot * w_a1_q4_y;
-    let t107 = (-s_a1_q4 * t98 + 0.00000000000000006123233995736766 * c_a1_q4 * t99 - c_a1_q4 * t89)
-        - a1_q4_dot * w_a1_q4_x;
-    let t108 = c_a1_q4 * t102 + 0.00000000000000006123233995736766 * s_a1_q4 * t103
-        - s_a1_q4 * t104;
-    let t109 = -s_a1_q4 * t102 + 0.00000000000000006123233995736766 * c_a1_q4 * t103
-        - c_a1_q4 * t104;
-    let t110 = t103 + 0.00000000000000006123233995736766 * t104;
-    let t111 = p.a1_q5_origin_z * t25 + (t108 + p.a1_q5_origin_z * t107);
-    let t112 = p.a1_q5_origin_z * t26 + (t109 - p.a1_q5_origin_z * t106);
-    let t113 = t110 + (-p.a1_q5_origin_z * t24 - p.a1_q5_origin_z * t22);
-    let t114 = 0.00000000000000006123233995736766 * t105 - t107;
-    let t115 = (c_a1_q5 * t106 + s_a1_q5 * t105
-            + 0.00000000000000006123233995736766 * s_a1_q5 * t107)
-        + a1_q5_dot * w_a1_q5_y;
-    let t116 = (c_a1_q5 * t105 - s_a1_q5 * t106
-            + 0.00000000000000006123233995736766 * c_a1_q5 * t107)
-        - a1_q5_dot * w_a1_q5_x;
-    let t117 = c_a1_q5 * t111 + s_a1_q5 * t113
-        + 0.00000000000000006123233995736766 * s_a1_q5 * t112;
-    let t118 = c_a1_q5 * t113 - s_a1_q5 * t111
-        + 0.00000000000000006123233995736766 * c_a1_q5 * t112;
-    let t119 = -t112 + 0.00000000000000006123233995736766 * t113;
-    let t120 = 0.00000000000000006123233995736766 * t114 + t116;
-    let t121 = (c_a1_q6 * t115 + 0.00000000000000006123233995736766 * s_a1_q6 * t116
-            - s_a1_q6 * t114)
-        + a1_q6_dot * w_a1_q6_y;
-    let t122 = (-s_a1_q6 * t115 + 0.00000000000000006123233995736766 * c_a1_q6 * t116
-            - c_a1_q6 * t114)
-        - a1_q6_dot * w_a1_q6_x;
-    let t123 = c_a1_q6 * t117 + 0.00000000000000006123233995736766 * s_a1_q6 * t118
-        - s_a1_q6 * t119;
-    let t124 = -s_a1_q6 * t117 + 0.00000000000000006123233995736766 * c_a1_q6 * t118
-        - c_a1_q6 * t119;
-    let t125 = t118 + 0.00000000000000006123233995736766 * t119;
-    let t126 = (p.a2_mount_z * t77 - p.a2_mount_y * t80)
-        + (w_platform_y * t40 - w_platform_z * t39);
-    let t127 = (p.a2_mount_x * t80 - p.a2_mount_z * t79)
-        + (w_platform_z * t38 - w_platform_x * t40);
-    let t128 = (s_a2_q1 * t77 + c_a2_q1 * t79) + a2_q1_dot * w_a2_q1_y;
-    let t129 = (c_a2_q1 * t77 - s_a2_q1 * t79) - a2_q1_dot * w_a2_q1_x;
-    let t130 = p.a2_q2_origin_z * t41
-        + ((c_a2_q1 * t126 + s_a2_q1 * t127) + p.a2_q2_origin_z * t129);
-    let t131 = p.a2_q2_origin_z * t42
-        + ((c_a2_q1 * t127 - s_a2_q1 * t126) - p.a2_q2_origin_z * t128);
-    let t132 = ((-p.a2_mount_x * t77 + p.a2_mount_y * t79)
-            + (w_platform_x * t39 - w_platform_y * t38))
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+        + mul_add(
+            w_a1_q2_y * w_a1_q2_y,
+            -p.a1_q3_origin_x,
+            -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
+        );
+    let t96 = mul_add(p.a1_q3_origin_x, t14, mul_add(p.a1_q3_origin_x, t89, t93));
+    let t97 = mul_add(p.a1_q3_origin_x, t15, mul_add(p.a1_q3_origin_x, -t91, t94));
+    let t98 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t91, c_a1_q3 * t90));
+    let t99 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t90, c_a1_q3 * t91));
+    let t100 = mul_add(s_a1_q3, t96, c_a1_q3 * t95);
+    let t101 = mul_add(s_a1_q3, -t95, c_a1_q3 * t96);
+    let t102 = mul_add(p.a1_q4_origin_x, -t19, -w_a1_q3_z * t27)
+        + mul_add(p.a1_q4_origin_z, t99, t100);
+    let t103 = mul_add(p.a1_q4_origin_x, t18, p.a1_q4_origin_z * t21)
+        + (t101 + mul_add(p.a1_q4_origin_z, -t98, p.a1_q4_origin_x * t89));
+    let t104 = mul_add(p.a1_q4_origin_z, -t19, w_a1_q3_x * t27)
+        + mul_add(p.a1_q4_origin_x, -t99, t97);
+    let t105 = mul_add(0.00000000000000006123233995736766, t89, t99);
+    let t106 = mul_add(
+        a1_q4_dot,
+        w_a1_q4_y,
+        mul_add(
+            s_a1_q4,
+            -t89,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t99, c_a1_q4 * t98),
+        ),
+    );
+    let t107 = mul_add(
+        a1_q4_dot,
+        -w_a1_q4_x,
+        mul_add(
+            c_a1_q4,
+            -t89,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t99, -s_a1_q4 * t98),
+        ),
+    );
+    let t108 = mul_add(
+        s_a1_q4,
+        -t104,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t103, c_a1_q4 * t102),
+    );
+    let t109 = mul_add(
+        c_a1_q4,
+        -t104,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t103, -s_a1_q4 * t102),
+    );
+    let t110 = mul_add(0.00000000000000006123233995736766, t104, t103);
+    let t111 = mul_add(p.a1_q5_origin_z, t25, mul_add(p.a1_q5_origin_z, t107, t108));
+    let t112 = mul_add(p.a1_q5_origin_z, t26, mul_add(p.a1_q5_origin_z, -t106, t109));
+    let t113 = t110 + mul_add(p.a1_q5_origin_z, -t22, -p.a1_q5_origin_z * t24);
+    let t114 = mul_add(0.00000000000000006123233995736766, t105, -t107);
+    let t115 = mul_add(
+        a1_q5_dot,
+        w_a1_q5_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t107,
+            mul_add(s_a1_q5, t105, c_a1_q5 * t106),
+        ),
+    );
+    let t116 = mul_add(
+        a1_q5_dot,
+        -w_a1_q5_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t107,
+            mul_add(s_a1_q5, -t106, c_a1_q5 * t105),
+        ),
+    );
+    let t117 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t112,
+        mul_add(s_a1_q5, t113, c_a1_q5 * t111),
+    );
+    let t118 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t112,
+        mul_add(s_a1_q5, -t111, c_a1_q5 * t113),
+    );
+    let t119 = mul_add(0.00000000000000006123233995736766, t113, -t112);
+    let t120 = mul_add(0.00000000000000006123233995736766, t114, t116);
+    let t121 = mul_add(
+        a1_q6_dot,
+        w_a1_q6_y,
+        mul_add(
+            s_a1_q6,
+            -t114,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t116, c_a1_q6 * t115),
+        ),
+    );
+    let t122 = mul_add(
+        a1_q6_dot,
+        -w_a1_q6_x,
+        mul_add(
+            c_a1_q6,
+            -t114,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t116, -s_a1_q6 * t115),
+        ),
+    );
+    let t123 = mul_add(
+        s_a1_q6,
+        -t119,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t118, c_a1_q6 * t117),
+    );
+    let t124 = mul_add(
+        c_a1_q6,
+        -t119,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t118, -s_a1_q6 * t117),
+    );
+    let t125 = mul_add(0.00000000000000006123233995736766, t119, t118);
+    let t126 = mul_add(p.a2_mount_y, -t80, p.a2_mount_z * t77)
+        + mul_add(w_platform_z, -t39, w_platform_y * t40);
+    let t127 = mul_add(p.a2_mount_z, -t79, p.a2_mount_x * t80)
+        + mul_add(w_platform_x, -t40, w_platform_z * t38);
+    let t128 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t79, s_a2_q1 * t77));
+    let t129 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t79, c_a2_q1 * t77));
+    let t130 = mul_add(
+        p.a2_q2_origin_z,
+        t41,
+        mul_add(p.a2_q2_origin_z, t129, mul_add(s_a2_q1, t127, c_a2_q1 * t126)),
+    );
+    let t131 = mul_add(
+        p.a2_q2_origin_z,
+        t42,
+        mul_add(p.a2_q2_origin_z, -t128, mul_add(s_a2_q1, -t126, c_a2_q1 * t127)),
+    );
+    let t132 = (mul_add(p.a2_mount_y, t79, -p.a2_mount_x * t77)
+            + mul_add(w_platform_y, -t38, w_platform_x * t39))
+        + mul_add(
+            w_a2_q1_x * w_a2_q1_x,
+            -p.a2_q2_origin_z,
+            -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
+        );
     let t133 = t88 - t129;
-    let t134 = (c_a2_q2 * t128 + s_a2_q2 * t80 + 0.00000000000000006123233995736766 * s_a2_q2 * t129)
-        + a2_q2_dot * w_a2_q2_y;
-    let t135 = (c_a2_q2 * t80 - s_a2_q2 * t128 + 0.00000000000000006123233995736766 * c_a2_q2 * t129)
-        - a2_q2_dot * w_a2_q2_x;
-    let t136 = c_a2_q2 * t130 + s_a2_q2 * t132
-        + 0.00000000000000006123233995736766 * s_a2_q2 * t131;
-    let t137 = c_a2_q2 * t132 - s_a2_q2 * t130
-        + 0.00000000000000006123233995736766 * c_a2_q2 * t131;
-    let t138 = -t131 + 0.00000000000000006123233995736766 * t132;
+    let t134 = mul_add(
+        a2_q2_dot,
+        w_a2_q2_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t129,
+            mul_add(s_a2_q2, t80, c_a2_q2 * t128),
+        ),
+    );
+    let t135 = mul_add(
+        a2_q2_dot,
+        -w_a2_q2_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t129,
+            mul_add(s_a2_q2, -t128, c_a2_q2 * t80),
+        ),
+    );
+    let t136 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t131,
+        mul_add(s_a2_q2, t132, c_a2_q2 * t130),
+    );
+    let t137 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t131,
+        mul_add(s_a2_q2, -t130, c_a2_q2 * t132),
+    );
+    let t138 = mul_add(0.00000000000000006123233995736766, t132, -t131);
     let t139 = t136
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t140 = p.a2_q3_origin_x * t43 + (t137 + p.a2_q3_origin_x * t133);
-    let t141 = p.a2_q3_origin_x * t44 + (t138 - p.a2_q3_origin_x * t135);
-    let t142 = (c_a2_q3 * t134 + s_a2_q3 * t135) + a2_q3_dot * w_a2_q3_y;
-    let t143 = (c_a2_q3 * t135 - s_a2_q3 * t134) - a2_q3_dot * w_a2_q3_x;
-    let t144 = c_a2_q3 * t139 + s_a2_q3 * t140;
-    let t145 = c_a2_q3 * t140 - s_a2_q3 * t139;
-    let t146 = (-w_a2_q3_z * t56 - p.a2_q4_origin_x * t48) + (t144 + p.a2_q4_origin_z * t143);
-    let t147 = (p.a2_q4_origin_z * t50 + p.a2_q4_origin_x * t47)
-        + (t145 + (p.a2_q4_origin_x * t133 - p.a2_q4_origin_z * t142));
-    let t148 = (w_a2_q3_x * t56 - p.a2_q4_origin_z * t48) + (t141 - p.a2_q4_origin_x * t143);
-    let t149 = 0.00000000000000006123233995736766 * t133 + t143;
-    let t150 = (c_a2_q4 * t142 + 0.00000000000000006123233995736766 * s_a2_q4 * t143
-            - s_a2_q4 * t133)
-        + a2_q4_dot * w_a2_q4_y;
-    let t151 = (-s_a2_q4 * t142 + 0.00000000000000006123233995736766 * c_a2_q4 * t143
-            - c_a2_q4 * t133)
-        - a2_q4_dot * w_a2_q4_x;
-    let t152 = c_a2_q4 * t146 + 0.00000000000000006123233995736766 * s_a2_q4 * t147
-        - s_a2_q4 * t148;
-    let t153 = -s_a2_q4 * t146 + 0.00000000000000006123233995736766 * c_a2_q4 * t147
-        - c_a2_q4 * t148;
-    let t154 = t147 + 0.00000000000000006123233995736766 * t148;
-    let t155 = p.a2_q5_origin_z * t54 + (t152 + p.a2_q5_origin_z * t151);
-    let t156 = p.a2_q5_origin_z * t55 + (t153 - p.a2_q5_origin_z * t150);
-    let t157 = t154 + (-p.a2_q5_origin_z * t53 - p.a2_q5_origin_z * t51);
-    let t158 = 0.00000000000000006123233995736766 * t149 - t151;
-    let t159 = (c_a2_q5 * t150 + s_a2_q5 * t149
-            + 0.00000000000000006123233995736766 * s_a2_q5 * t151)
-        + a2_q5_dot * w_a2_q5_y;
-    let t160 = (c_a2_q5 * t149 - s_a2_q5 * t150
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t151)
-        - a2_q5_dot * w_a2_q5_x;
-    let t161 = c_a2_q5 * t155 + s_a2_q5 * t157
-        + 0.00000000000000006123233995736766 * s_a2_q5 * t156;
-    let t162 = c_a2_q5 * t157 - s_a2_q5 * t155
-        + 0.00000000000000006123233995736766 * c_a2_q5 * t156;
-    let t163 = -t156 + 0.00000000000000006123233995736766 * t157;
-    let t164 = (c_a2_q6 * t159 + 0.00000000000000006123233995736766 * s_a2_q6 * t160
-            - s_a2_q6 * t158)
-        + a2_q6_dot * w_a2_q6_y;
-    let t165 = (-s_a2_q6 * t159 + 0.00000000000000006123233995736766 * c_a2_q6 * t160
-            - c_a2_q6 * t158)
-        - a2_q6_dot * w_a2_q6_x;
-    let t166 = p.a1_q2_mass * ((w_a1_q2_y * t67 - w_a1_q2_z * t66)
-            + (t92 + (p.a1_q2_com_z * t91 - p.a1_q2_com_y * t89)));
-    let t167 = p.a1_q2_mass * ((w_a1_q2_z * t65 - w_a1_q2_x * t67)
-            + (t93 + (p.a1_q2_com_x * t89 - p.a1_q2_com_z * t90)));
-    let t168 = p.a1_q2_mass * ((w_a1_q2_x * t66 - w_a1_q2_y * t65)
-            + (t94 + (p.a1_q2_com_y * t90 - p.a1_q2_com_x * t91)));
-    let t169 = p.a1_q3_mass * ((p.a1_q3_com_y * t18 + p.a1_q3_com_z * t20)
-            + (t100 + (p.a1_q3_com_z * t99 - p.a1_q3_com_y * t89)));
-    let t170 = p.a1_q3_mass * ((w_a1_q3_z * t68 - p.a1_q3_com_y * t17)
-            + (t101 - p.a1_q3_com_z * t98));
-    let t171 = p.a1_q3_mass * ((-w_a1_q3_y * t68 - p.a1_q3_com_z * t17)
-            + (t97 + p.a1_q3_com_y * t98));
-    let t172 = p.a1_q4_com_z * t25 + (t108 + p.a1_q4_com_z * t107);
-    let t173 = p.a1_q4_com_z * t26 + (t109 - p.a1_q4_com_z * t106);
-    let t174 = p.a1_q6_com_z * t35 + (t123 + p.a1_q6_com_z * t122);
-    let t175 = p.a1_q6_com_z * t36 + (t124 - p.a1_q6_com_z * t121);
-    let t176 = p.a2_q2_mass * ((w_a2_q2_y * t71 - w_a2_q2_z * t70)
-            + (t136 + (p.a2_q2_com_z * t135 - p.a2_q2_com_y * t133)));
-    let t177 = p.a2_q2_mass * ((w_a2_q2_z * t69 - w_a2_q2_x * t71)
-            + (t137 + (p.a2_q2_com_x * t133 - p.a2_q2_com_z * t134)));
-    let t178 = p.a2_q2_mass * ((w_a2_q2_x * t70 - w_a2_q2_y * t69)
-            + (t138 + (p.a2_q2_com_y * t134 - p.a2_q2_com_x * t135)));
-    let t179 = p.a2_q3_mass * ((p.a2_q3_com_y * t47 + p.a2_q3_com_z * t49)
-            + (t144 + (p.a2_q3_com_z * t143 - p.a2_q3_com_y * t133)));
-    let t180 = p.a2_q3_mass * ((w_a2_q3_z * t72 - p.a2_q3_com_y * t46)
-            + (t145 - p.a2_q3_com_z * t142));
-    let t181 = p.a2_q3_mass * ((-w_a2_q3_y * t72 - p.a2_q3_com_z * t46)
-            + (t141 + p.a2_q3_com_y * t142));
-    let t182 = p.a2_q4_com_z * t54 + (t152 + p.a2_q4_com_z * t151);
-    let t183 = p.a2_q4_com_z * t55 + (t153 - p.a2_q4_com_z * t150);
-    let t184 = p.a2_q6_mass * (p.a2_q6_com_z * t62
-            + ((c_a2_q6 * t161 + 0.00000000000000006123233995736766 * s_a2_q6 * t162
-                        - s_a2_q6 * t163)
-                    + p.a2_q6_com_z * t165));
-    let t185 = p.a2_q6_mass * (p.a2_q6_com_z * t63
-            + ((-s_a2_q6 * t161 + 0.00000000000000006123233995736766 * c_a2_q6 * t162
-                        - c_a2_q6 * t163)
-                    - p.a2_q6_com_z * t164));
-    let t186 = p.a2_q6_mass * ((t162 + 0.00000000000000006123233995736766 * t163)
-            + (-w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z - w_a2_q6_x * w_a2_q6_x * p.a2_q6_com_z));
-    let t187 = p.a2_q6_inertia_zz * (0.00000000000000006123233995736766 * t158 + t160)
-        + (p.a2_q6_inertia_yy * t61 - p.a2_q6_inertia_xx * t61);
+        + mul_add(
+            w_a2_q2_y * w_a2_q2_y,
+            -p.a2_q3_origin_x,
+            -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
+        );
+    let t140 = mul_add(p.a2_q3_origin_x, t43, mul_add(p.a2_q3_origin_x, t133, t137));
+    let t141 = mul_add(p.a2_q3_origin_x, t44, mul_add(p.a2_q3_origin_x, -t135, t138));
+    let t142 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t135, c_a2_q3 * t134));
+    let t143 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t134, c_a2_q3 * t135));
+    let t144 = mul_add(s_a2_q3, t140, c_a2_q3 * t139);
+    let t145 = mul_add(s_a2_q3, -t139, c_a2_q3 * t140);
+    let t146 = mul_add(p.a2_q4_origin_x, -t48, -w_a2_q3_z * t56)
+        + mul_add(p.a2_q4_origin_z, t143, t144);
+    let t147 = mul_add(p.a2_q4_origin_x, t47, p.a2_q4_origin_z * t50)
+        + (t145 + mul_add(p.a2_q4_origin_z, -t142, p.a2_q4_origin_x * t133));
+    let t148 = mul_add(p.a2_q4_origin_z, -t48, w_a2_q3_x * t56)
+        + mul_add(p.a2_q4_origin_x, -t143, t141);
+    let t149 = mul_add(0.00000000000000006123233995736766, t133, t143);
+    let t150 = mul_add(
+        a2_q4_dot,
+        w_a2_q4_y,
+        mul_add(
+            s_a2_q4,
+            -t133,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t143, c_a2_q4 * t142),
+        ),
+    );
+    let t151 = mul_add(
+        a2_q4_dot,
+        -w_a2_q4_x,
+        mul_add(
+            c_a2_q4,
+            -t133,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t143, -s_a2_q4 * t142),
+        ),
+    );
+    let t152 = mul_add(
+        s_a2_q4,
+        -t148,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t147, c_a2_q4 * t146),
+    );
+    let t153 = mul_add(
+        c_a2_q4,
+        -t148,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t147, -s_a2_q4 * t146),
+    );
+    let t154 = mul_add(0.00000000000000006123233995736766, t148, t147);
+    let t155 = mul_add(p.a2_q5_origin_z, t54, mul_add(p.a2_q5_origin_z, t151, t152));
+    let t156 = mul_add(p.a2_q5_origin_z, t55, mul_add(p.a2_q5_origin_z, -t150, t153));
+    let t157 = t154 + mul_add(p.a2_q5_origin_z, -t51, -p.a2_q5_origin_z * t53);
+    let t158 = mul_add(0.00000000000000006123233995736766, t149, -t151);
+    let t159 = mul_add(
+        a2_q5_dot,
+        w_a2_q5_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t151,
+            mul_add(s_a2_q5, t149, c_a2_q5 * t150),
+        ),
+    );
+    let t160 = mul_add(
+        a2_q5_dot,
+        -w_a2_q5_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t151,
+            mul_add(s_a2_q5, -t150, c_a2_q5 * t149),
+        ),
+    );
+    let t161 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t156,
+        mul_add(s_a2_q5, t157, c_a2_q5 * t155),
+    );
+    let t162 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t156,
+        mul_add(s_a2_q5, -t155, c_a2_q5 * t157),
+    );
+    let t163 = mul_add(0.00000000000000006123233995736766, t157, -t156);
+    let t164 = mul_add(
+        a2_q6_dot,
+        w_a2_q6_y,
+        mul_add(
+            s_a2_q6,
+            -t158,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t160, c_a2_q6 * t159),
+        ),
+    );
+    let t165 = mul_add(
+        a2_q6_dot,
+        -w_a2_q6_x,
+        mul_add(
+            c_a2_q6,
+            -t158,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t160, -s_a2_q6 * t159),
+        ),
+    );
+    let t166 = p.a1_q2_mass * (mul_add(w_a1_q2_z, -t66, w_a1_q2_y * t67)
+            + (t92 + mul_add(p.a1_q2_com_y, -t89, p.a1_q2_com_z * t91)));
+    let t167 = p.a1_q2_mass * (mul_add(w_a1_q2_x, -t67, w_a1_q2_z * t65)
+            + (t93 + mul_add(p.a1_q2_com_z, -t90, p.a1_q2_com_x * t89)));
+    let t168 = p.a1_q2_mass * (mul_add(w_a1_q2_y, -t65, w_a1_q2_x * t66)
+            + (t94 + mul_add(p.a1_q2_com_x, -t91, p.a1_q2_com_y * t90)));
+    let t169 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, t20, p.a1_q3_com_y * t18)
+            + (t100 + mul_add(p.a1_q3_com_y, -t89, p.a1_q3_com_z * t99)));
+    let t170 = p.a1_q3_mass * (mul_add(p.a1_q3_com_y, -t17, w_a1_q3_z * t68)
+            + mul_add(p.a1_q3_com_z, -t98, t101));
+    let t171 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, -t17, -w_a1_q3_y * t68)
+            + mul_add(p.a1_q3_com_y, t98, t97));
+    let t172 = mul_add(p.a1_q4_com_z, t25, mul_add(p.a1_q4_com_z, t107, t108));
+    let t173 = mul_add(p.a1_q4_com_z, t26, mul_add(p.a1_q4_com_z, -t106, t109));
+    let t174 = mul_add(p.a1_q6_com_z, t35, mul_add(p.a1_q6_com_z, t122, t123));
+    let t175 = mul_add(p.a1_q6_com_z, t36, mul_add(p.a1_q6_com_z, -t121, t124));
+    let t176 = p.a2_q2_mass * (mul_add(w_a2_q2_z, -t70, w_a2_q2_y * t71)
+            + (t136 + mul_add(p.a2_q2_com_y, -t133, p.a2_q2_com_z * t135)));
+    let t177 = p.a2_q2_mass * (mul_add(w_a2_q2_x, -t71, w_a2_q2_z * t69)
+            + (t137 + mul_add(p.a2_q2_com_z, -t134, p.a2_q2_com_x * t133)));
+    let t178 = p.a2_q2_mass * (mul_add(w_a2_q2_y, -t69, w_a2_q2_x * t70)
+            + (t138 + mul_add(p.a2_q2_com_x, -t135, p.a2_q2_com_y * t134)));
+    let t179 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, t49, p.a2_q3_com_y * t47)
+            + (t144 + mul_add(p.a2_q3_com_y, -t133, p.a2_q3_com_z * t143)));
+    let t180 = p.a2_q3_mass * (mul_add(p.a2_q3_com_y, -t46, w_a2_q3_z * t72)
+            + mul_add(p.a2_q3_com_z, -t142, t145));
+    let t181 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, -t46, -w_a2_q3_y * t72)
+            + mul_add(p.a2_q3_com_y, t142, t141));
+    let t182 = mul_add(p.a2_q4_com_z, t54, mul_add(p.a2_q4_com_z, t151, t152));
+    let t183 = mul_add(p.a2_q4_com_z, t55, mul_add(p.a2_q4_com_z, -t150, t153));
+    let t184 = p.a2_q6_mass * mul_add(
+        p.a2_q6_com_z,
+        t62,
+        mul_add(
+            p.a2_q6_com_z,
+            t165,
+            mul_add(
+                s_a2_q6,
+                -t163,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t162, c_a2_q6 * t161),
+            ),
+        ),
+    );
+    let t185 = p.a2_q6_mass * mul_add(
+        p.a2_q6_com_z,
+        t63,
+        mul_add(
+            p.a2_q6_com_z,
+            -t164,
+            mul_add(
+                c_a2_q6,
+                -t163,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t162, -s_a2_q6 * t161),
+            ),
+        ),
+    );
+    let t186 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t163, t162)
+            + mul_add(w_a2_q6_x * w_a2_q6_x, -p.a2_q6_com_z, -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z));
+    let t187 = mul_add(
+        p.a2_q6_inertia_zz,
+        mul_add(0.00000000000000006123233995736766, t158, t160),
+        mul_add(p.a2_q6_inertia_xx, -t61, p.a2_q6_inertia_yy * t61),
+    );
     c[17] = t187;
-    let t188 = -p.a2_q6_com_z * t185
-        + (p.a2_q6_inertia_xx * t164 + (p.a2_q6_inertia_zz * t63 - p.a2_q6_inertia_yy * t63));
+    let t188 = mul_add(
+        -p.a2_q6_com_z,
+        t185,
+        mul_add(
+            p.a2_q6_inertia_xx,
+            t164,
+            mul_add(p.a2_q6_inertia_yy, -t63, p.a2_q6_inertia_zz * t63),
+        ),
+    );
     let t189 = s_a2_q6 * t188;
-    let t190 = p.a2_q6_com_z * t184
-        + (p.a2_q6_inertia_yy * t165 + (p.a2_q6_inertia_xx * t62 - p.a2_q6_inertia_zz * t62));
+    let t190 = mul_add(
+        p.a2_q6_com_z,
+        t184,
+        mul_add(
+            p.a2_q6_inertia_yy,
+            t165,
+            mul_add(p.a2_q6_inertia_zz, -t62, p.a2_q6_inertia_xx * t62),
+        ),
+    );
     let t191 = c_a2_q6 * t190;
-    let t192 = p.object_com_z * t35 + (t123 + p.object_com_z * t122);
-    let t193 = p.object_com_z * t36 + (t124 - p.object_com_z * t121);
-    let t194 = p.a1_q6_mass * t174 + p.object_mass * t192;
+    let t192 = mul_add(p.object_com_z, t35, mul_add(p.object_com_z, t122, t123));
+    let t193 = mul_add(p.object_com_z, t36, mul_add(p.object_com_z, -t121, t124));
+    let t194 = mul_add(p.object_mass, t192, p.a1_q6_mass * t174);
     let t195 = s_a1_q6 * t194;
-    let t196 = p.a1_q6_mass * t175 + p.object_mass * t193;
+    let t196 = mul_add(p.object_mass, t193, p.a1_q6_mass * t175);
     let t197 = c_a1_q6 * t196;
-    let t198 = p.a1_q6_mass * (t125 + (-p.a1_q6_com_z * t34 - p.a1_q6_com_z * t32))
-        + p.object_mass * (t125 + (-p.object_com_z * t34 - p.object_com_z * t32));
-    let t199 = (-t175 * t37
-            + (p.a1_q6_inertia_xx * t121 + (p.a1_q6_inertia_zz * t36 - p.a1_q6_inertia_yy * t36)))
-        + (-t193 * t64
-                + (p.object_inertia_xx * t121
-                        + (p.object_inertia_zz * t36 - p.object_inertia_yy * t36)));
+    let t198 = mul_add(
+        p.object_mass,
+        t125 + mul_add(p.object_com_z, -t32, -p.object_com_z * t34),
+        p.a1_q6_mass * (t125 + mul_add(p.a1_q6_com_z, -t32, -p.a1_q6_com_z * t34)),
+    );
+    let t199 = mul_add(
+        -t175,
+        t37,
+        mul_add(
+            p.a1_q6_inertia_xx,
+            t121,
+            mul_add(p.a1_q6_inertia_yy, -t36, p.a1_q6_inertia_zz * t36),
+        ),
+    )
+        + mul_add(
+            -t193,
+            t64,
+            mul_add(
+                p.object_inertia_xx,
+                t121,
+                mul_add(p.object_inertia_yy, -t36, p.object_inertia_zz * t36),
+            ),
+        );
     let t200 = s_a1_q6 * t199;
-    let t201 = (t174 * t37
-            + (p.a1_q6_inertia_yy * t122 + (p.a1_q6_inertia_xx * t35 - p.a1_q6_inertia_zz * t35)))
-        + (t192 * t64
-                + (p.object_inertia_yy * t122
-                        + (p.object_inertia_xx * t35 - p.object_inertia_zz * t35)));
+    let t201 = mul_add(
+        t174,
+        t37,
+        mul_add(
+            p.a1_q6_inertia_yy,
+            t122,
+            mul_add(p.a1_q6_inertia_zz, -t35, p.a1_q6_inertia_xx * t35),
+        ),
+    )
+        + mul_add(
+            t192,
+            t64,
+            mul_add(
+                p.object_inertia_yy,
+                t122,
+                mul_add(p.object_inertia_zz, -t35, p.object_inertia_xx * t35),
+            ),
+        );
     let t202 = c_a1_q6 * t201;
-    let t203 = (p.a1_q6_inertia_zz * t120 + (p.a1_q6_inertia_yy * t33 - p.a1_q6_inertia_xx * t33))
-        + (p.object_inertia_zz * t120 + (p.object_inertia_yy * t33 - p.object_inertia_xx * t33));
+    let t203 = mul_add(
+        p.a1_q6_inertia_zz,
+        t120,
+        mul_add(p.a1_q6_inertia_xx, -t33, p.a1_q6_inertia_yy * t33),
+    )
+        + mul_add(
+            p.object_inertia_zz,
+            t120,
+            mul_add(p.object_inertia_xx, -t33, p.object_inertia_yy * t33),
+        );
     c[11] = t203;
     let t204 = s_a2_q6 * t184;
     let t205 = c_a2_q6 * t185;
-    let t206 = p.a2_q5_mass * t161 + (c_a2_q6 * t184 - s_a2_q6 * t185);
+    let t206 = mul_add(p.a2_q5_mass, t161, mul_add(s_a2_q6, -t185, c_a2_q6 * t184));
     let t207 = s_a2_q5 * t206;
-    let t208 = p.a2_q5_mass * t162 + (t186 + 0.00000000000000006123233995736766 * (t204 + t205));
+    let t208 = mul_add(
+        p.a2_q5_mass,
+        t162,
+        mul_add(0.00000000000000006123233995736766, t204 + t205, t186),
+    );
     let t209 = c_a2_q5 * t208;
-    let t210 = p.a2_q5_mass * t163 + (0.00000000000000006123233995736766 * t186 - t204 - t205);
-    let t211 = (p.a2_q5_inertia_xx * t159 + (p.a2_q5_inertia_zz * t60 - p.a2_q5_inertia_yy * t60))
-        + (c_a2_q6 * t188 - s_a2_q6 * t190);
+    let t210 = mul_add(
+        p.a2_q5_mass,
+        t163,
+        mul_add(0.00000000000000006123233995736766, t186, -t204) - t205,
+    );
+    let t211 = mul_add(
+        p.a2_q5_inertia_xx,
+        t159,
+        mul_add(p.a2_q5_inertia_yy, -t60, p.a2_q5_inertia_zz * t60),
+    )
+        + mul_add(s_a2_q6, -t190, c_a2_q6 * t188);
     let t212 = s_a2_q5 * t211;
-    let t213 = (p.a2_q5_inertia_yy * t160 + (p.a2_q5_inertia_xx * t59 - p.a2_q5_inertia_zz * t59))
-        + (t187 + 0.00000000000000006123233995736766 * (t189 + t191));
+    let t213 = mul_add(
+        p.a2_q5_inertia_yy,
+        t160,
+        mul_add(p.a2_q5_inertia_zz, -t59, p.a2_q5_inertia_xx * t59),
+    )
+        + mul_add(0.00000000000000006123233995736766, t189 + t191, t187);
     let t214 = c_a2_q5 * t213;
-    let t215 = (p.a2_q5_inertia_zz * t158 + (p.a2_q5_inertia_yy * t58 - p.a2_q5_inertia_xx * t58))
-        + (0.00000000000000006123233995736766 * t187 - t189 - t191);
+    let t215 = mul_add(
+        p.a2_q5_inertia_zz,
+        t158,
+        mul_add(p.a2_q5_inertia_xx, -t58, p.a2_q5_inertia_yy * t58),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t187, -t189) - t191);
     c[16] = t215;
-    let t216 = c_a2_q5 * t206 - s_a2_q5 * t208;
-    let t217 = -t210 + 0.00000000000000006123233995736766 * (t207 + t209);
-    let t218 = p.a2_q4_mass * t182 + t216;
+    let t216 = mul_add(s_a2_q5, -t208, c_a2_q5 * t206);
+    let t217 = mul_add(0.00000000000000006123233995736766, t207 + t209, -t210);
+    let t218 = mul_add(p.a2_q4_mass, t182, t216);
     let t219 = s_a2_q4 * t218;
-    let t220 = p.a2_q4_mass * t183 + t217;
+    let t220 = mul_add(p.a2_q4_mass, t183, t217);
     let t221 = c_a2_q4 * t220;
-    let t222 = p.a2_q4_mass * (t154 + (-p.a2_q4_com_z * t53 - p.a2_q4_com_z * t51))
-        + (0.00000000000000006123233995736766 * t210 + t207 + t209);
-    let t223 = (-t183 * t57
-            + (p.a2_q4_inertia_xx * t150 + (p.a2_q4_inertia_zz * t55 - p.a2_q4_inertia_yy * t55)))
-        + ((c_a2_q5 * t211 - s_a2_q5 * t213) - p.a2_q5_origin_z * t217);
+    let t222 = mul_add(
+        p.a2_q4_mass,
+        t154 + mul_add(p.a2_q4_com_z, -t51, -p.a2_q4_com_z * t53),
+        mul_add(0.00000000000000006123233995736766, t210, t207) + t209,
+    );
+    let t223 = mul_add(
+        -t183,
+        t57,
+        mul_add(
+            p.a2_q4_inertia_xx,
+            t150,
+            mul_add(p.a2_q4_inertia_yy, -t55, p.a2_q4_inertia_zz * t55),
+        ),
+    )
+        + mul_add(p.a2_q5_origin_z, -t217, mul_add(s_a2_q5, -t213, c_a2_q5 * t211));
     let t224 = s_a2_q4 * t223;
-    let t225 = (t182 * t57
-            + (p.a2_q4_inertia_yy * t151 + (p.a2_q4_inertia_xx * t54 - p.a2_q4_inertia_zz * t54)))
-        + ((-t215 + 0.00000000000000006123233995736766 * (t212 + t214)) + p.a2_q5_origin_z * t216);
+    let t225 = mul_add(
+        t182,
+        t57,
+        mul_add(
+            p.a2_q4_inertia_yy,
+            t151,
+            mul_add(p.a2_q4_inertia_zz, -t54, p.a2_q4_inertia_xx * t54),
+        ),
+    )
+        + mul_add(
+            p.a2_q5_origin_z,
+            t216,
+            mul_add(0.00000000000000006123233995736766, t212 + t214, -t215),
+        );
     let t226 = c_a2_q4 * t225;
-    let t227 = (p.a2_q4_inertia_zz * t149 + (p.a2_q4_inertia_yy * t52 - p.a2_q4_inertia_xx * t52))
-        + (0.00000000000000006123233995736766 * t215 + t212 + t214);
+    let t227 = mul_add(
+        p.a2_q4_inertia_zz,
+        t149,
+        mul_add(p.a2_q4_inertia_xx, -t52, p.a2_q4_inertia_yy * t52),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t215, t212) + t214);
     c[15] = t227;
-    let t228 = c_a2_q4 * t218 - s_a2_q4 * t220;
-    let t229 = t222 + 0.00000000000000006123233995736766 * (t219 + t221);
-    let t230 = 0.00000000000000006123233995736766 * t222 - t219 - t221;
+    let t228 = mul_add(s_a2_q4, -t220, c_a2_q4 * t218);
+    let t229 = mul_add(0.00000000000000006123233995736766, t219 + t221, t222);
+    let t230 = mul_add(0.00000000000000006123233995736766, t222, -t219) - t221;
     let t231 = t179 + t228;
     let t232 = t180 + t229;
     let t233 = t181 + t230;
-    let t234 = ((p.a2_q3_com_y * t181 - p.a2_q3_com_z * t180)
-            + (p.a2_q3_inertia_xx * t142 + (p.a2_q3_inertia_zz * t50 - p.a2_q3_inertia_yy * t50)))
-        + ((c_a2_q4 * t223 - s_a2_q4 * t225) - p.a2_q4_origin_z * t229);
-    let t235 = (p.a2_q3_com_z * t179
-            + (p.a2_q3_inertia_yy * t143 + (p.a2_q3_inertia_xx * t49 - p.a2_q3_inertia_zz * t49)))
-        + ((t227 + 0.00000000000000006123233995736766 * (t224 + t226))
-                + (p.a2_q4_origin_z * t228 - p.a2_q4_origin_x * t230));
-    let t236 = (-p.a2_q3_com_y * t179
-            + (p.a2_q3_inertia_zz * t133 + (p.a2_q3_inertia_yy * t47 - p.a2_q3_inertia_xx * t47)))
-        + ((0.00000000000000006123233995736766 * t227 - t224 - t226) + p.a2_q4_origin_x * t229);
+    let t234 = (mul_add(p.a2_q3_com_z, -t180, p.a2_q3_com_y * t181)
+            + mul_add(
+                p.a2_q3_inertia_xx,
+                t142,
+                mul_add(p.a2_q3_inertia_yy, -t50, p.a2_q3_inertia_zz * t50),
+            ))
+        + mul_add(p.a2_q4_origin_z, -t229, mul_add(s_a2_q4, -t225, c_a2_q4 * t223));
+    let t235 = mul_add(
+        p.a2_q3_com_z,
+        t179,
+        mul_add(
+            p.a2_q3_inertia_yy,
+            t143,
+            mul_add(p.a2_q3_inertia_zz, -t49, p.a2_q3_inertia_xx * t49),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t224 + t226, t227)
+                + mul_add(p.a2_q4_origin_x, -t230, p.a2_q4_origin_z * t228));
+    let t236 = mul_add(
+        -p.a2_q3_com_y,
+        t179,
+        mul_add(
+            p.a2_q3_inertia_zz,
+            t133,
+            mul_add(p.a2_q3_inertia_xx, -t47, p.a2_q3_inertia_yy * t47),
+        ),
+    )
+        + mul_add(
+            p.a2_q4_origin_x,
+            t229,
+            mul_add(0.00000000000000006123233995736766, t227, -t224) - t226,
+        );
     c[14] = t236;
-    let t237 = s_a2_q3 * t231 + c_a2_q3 * t232;
-    let t238 = t176 + (c_a2_q3 * t231 - s_a2_q3 * t232);
+    let t237 = mul_add(c_a2_q3, t232, s_a2_q3 * t231);
+    let t238 = t176 + mul_add(s_a2_q3, -t232, c_a2_q3 * t231);
     let t239 = s_a2_q2 * t238;
     let t240 = t177 + t237;
     let t241 = c_a2_q2 * t240;
     let t242 = t178 + t233;
-    let t243 = ((p.a2_q2_com_y * t178 - p.a2_q2_com_z * t177)
-            + (p.a2_q2_inertia_xx * t134 + (p.a2_q2_inertia_zz * t45 - p.a2_q2_inertia_yy * t45)))
-        + (c_a2_q3 * t234 - s_a2_q3 * t235);
+    let t243 = (mul_add(p.a2_q2_com_z, -t177, p.a2_q2_com_y * t178)
+            + mul_add(
+                p.a2_q2_inertia_xx,
+                t134,
+                mul_add(p.a2_q2_inertia_yy, -t45, p.a2_q2_inertia_zz * t45),
+            ))
+        + mul_add(s_a2_q3, -t235, c_a2_q3 * t234);
     let t244 = s_a2_q2 * t243;
-    let t245 = ((p.a2_q2_com_z * t176 - p.a2_q2_com_x * t178)
-            + (p.a2_q2_inertia_yy * t135 + (p.a2_q2_inertia_xx * t44 - p.a2_q2_inertia_zz * t44)))
-        + ((s_a2_q3 * t234 + c_a2_q3 * t235) - p.a2_q3_origin_x * t233);
+    let t245 = (mul_add(p.a2_q2_com_x, -t178, p.a2_q2_com_z * t176)
+            + mul_add(
+                p.a2_q2_inertia_yy,
+                t135,
+                mul_add(p.a2_q2_inertia_zz, -t44, p.a2_q2_inertia_xx * t44),
+            ))
+        + mul_add(p.a2_q3_origin_x, -t233, mul_add(c_a2_q3, t235, s_a2_q3 * t234));
     let t246 = c_a2_q2 * t245;
-    let t247 = ((p.a2_q2_com_x * t177 - p.a2_q2_com_y * t176)
-            + (p.a2_q2_inertia_zz * t133 + (p.a2_q2_inertia_yy * t43 - p.a2_q2_inertia_xx * t43)))
-        + (t236 + p.a2_q3_origin_x * t237);
+    let t247 = (mul_add(p.a2_q2_com_y, -t176, p.a2_q2_com_x * t177)
+            + mul_add(
+                p.a2_q2_inertia_zz,
+                t133,
+                mul_add(p.a2_q2_inertia_xx, -t43, p.a2_q2_inertia_yy * t43),
+            ))
+        + mul_add(p.a2_q3_origin_x, t237, t236);
     c[13] = t247;
-    let t248 = c_a2_q2 * t238 - s_a2_q2 * t240;
-    let t249 = -t242 + 0.00000000000000006123233995736766 * (t239 + t241);
-    let t250 = 0.00000000000000006123233995736766 * t242 + t239 + t241;
-    let t251 = p.a2_q1_inertia_zz * t42
-        + ((c_a2_q2 * t243 - s_a2_q2 * t245) - p.a2_q2_origin_z * t249);
-    let t252 = -p.a2_q1_inertia_zz * t41
-        + ((-t247 + 0.00000000000000006123233995736766 * (t244 + t246)) + p.a2_q2_origin_z * t248);
-    let t253 = p.a2_q1_inertia_zz * t80 + (0.00000000000000006123233995736766 * t247 + t244 + t246);
+    let t248 = mul_add(s_a2_q2, -t240, c_a2_q2 * t238);
+    let t249 = mul_add(0.00000000000000006123233995736766, t239 + t241, -t242);
+    let t250 = mul_add(0.00000000000000006123233995736766, t242, t239) + t241;
+    let t251 = mul_add(
+        p.a2_q1_inertia_zz,
+        t42,
+        mul_add(p.a2_q2_origin_z, -t249, mul_add(s_a2_q2, -t245, c_a2_q2 * t243)),
+    );
+    let t252 = mul_add(
+        -p.a2_q1_inertia_zz,
+        t41,
+        mul_add(
+            p.a2_q2_origin_z,
+            t248,
+            mul_add(0.00000000000000006123233995736766, t244 + t246, -t247),
+        ),
+    );
+    let t253 = mul_add(
+        p.a2_q1_inertia_zz,
+        t80,
+        mul_add(0.00000000000000006123233995736766, t247, t244) + t246,
+    );
     c[12] = t253;
-    let t254 = c_a2_q1 * t248 - s_a2_q1 * t249;
-    let t255 = s_a2_q1 * t248 + c_a2_q1 * t249;
-    let t256 = p.a1_q5_mass * t117 + (c_a1_q6 * t194 - s_a1_q6 * t196);
+    let t254 = mul_add(s_a2_q1, -t249, c_a2_q1 * t248);
+    let t255 = mul_add(c_a2_q1, t249, s_a2_q1 * t248);
+    let t256 = mul_add(p.a1_q5_mass, t117, mul_add(s_a1_q6, -t196, c_a1_q6 * t194));
     let t257 = s_a1_q5 * t256;
-    let t258 = p.a1_q5_mass * t118 + (t198 + 0.00000000000000006123233995736766 * (t195 + t197));
+    let t258 = mul_add(
+        p.a1_q5_mass,
+        t118,
+        mul_add(0.00000000000000006123233995736766, t195 + t197, t198),
+    );
     let t259 = c_a1_q5 * t258;
-    let t260 = p.a1_q5_mass * t119 + (0.00000000000000006123233995736766 * t198 - t195 - t197);
-    let t261 = (p.a1_q5_inertia_xx * t115 + (p.a1_q5_inertia_zz * t31 - p.a1_q5_inertia_yy * t31))
-        + (c_a1_q6 * t199 - s_a1_q6 * t201);
+    let t260 = mul_add(
+        p.a1_q5_mass,
+        t119,
+        mul_add(0.00000000000000006123233995736766, t198, -t195) - t197,
+    );
+    let t261 = mul_add(
+        p.a1_q5_inertia_xx,
+        t115,
+        mul_add(p.a1_q5_inertia_yy, -t31, p.a1_q5_inertia_zz * t31),
+    )
+        + mul_add(s_a1_q6, -t201, c_a1_q6 * t199);
     let t262 = s_a1_q5 * t261;
-    let t263 = (p.a1_q5_inertia_yy * t116 + (p.a1_q5_inertia_xx * t30 - p.a1_q5_inertia_zz * t30))
-        + (t203 + 0.00000000000000006123233995736766 * (t200 + t202));
+    let t263 = mul_add(
+        p.a1_q5_inertia_yy,
+        t116,
+        mul_add(p.a1_q5_inertia_zz, -t30, p.a1_q5_inertia_xx * t30),
+    )
+        + mul_add(0.00000000000000006123233995736766, t200 + t202, t203);
     let t264 = c_a1_q5 * t263;
-    let t265 = (p.a1_q5_inertia_zz * t114 + (p.a1_q5_inertia_yy * t29 - p.a1_q5_inertia_xx * t29))
-        + (0.00000000000000006123233995736766 * t203 - t200 - t202);
+    let t265 = mul_add(
+        p.a1_q5_inertia_zz,
+        t114,
+        mul_add(p.a1_q5_inertia_xx, -t29, p.a1_q5_inertia_yy * t29),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t203, -t200) - t202);
     c[10] = t265;
-    let t266 = c_a1_q5 * t256 - s_a1_q5 * t258;
-    let t267 = -t260 + 0.00000000000000006123233995736766 * (t257 + t259);
-    let t268 = p.a1_q4_mass * t172 + t266;
+    let t266 = mul_add(s_a1_q5, -t258, c_a1_q5 * t256);
+    let t267 = mul_add(0.00000000000000006123233995736766, t257 + t259, -t260);
+    let t268 = mul_add(p.a1_q4_mass, t172, t266);
     let t269 = s_a1_q4 * t268;
-    let t270 = p.a1_q4_mass * t173 + t267;
+    let t270 = mul_add(p.a1_q4_mass, t173, t267);
     let t271 = c_a1_q4 * t270;
-    let t272 = p.a1_q4_mass * (t110 + (-p.a1_q4_com_z * t24 - p.a1_q4_com_z * t22))
-        + (0.00000000000000006123233995736766 * t260 + t257 + t259);
-    let t273 = (-t173 * t28
-            + (p.a1_q4_inertia_xx * t106 + (p.a1_q4_inertia_zz * t26 - p.a1_q4_inertia_yy * t26)))
-        + ((c_a1_q5 * t261 - s_a1_q5 * t263) - p.a1_q5_origin_z * t267);
+    let t272 = mul_add(
+        p.a1_q4_mass,
+        t110 + mul_add(p.a1_q4_com_z, -t22, -p.a1_q4_com_z * t24),
+        mul_add(0.00000000000000006123233995736766, t260, t257) + t259,
+    );
+    let t273 = mul_add(
+        -t173,
+        t28,
+        mul_add(
+            p.a1_q4_inertia_xx,
+            t106,
+            mul_add(p.a1_q4_inertia_yy, -t26, p.a1_q4_inertia_zz * t26),
+        ),
+    )
+        + mul_add(p.a1_q5_origin_z, -t267, mul_add(s_a1_q5, -t263, c_a1_q5 * t261));
     let t274 = s_a1_q4 * t273;
-    let t275 = (t172 * t28
-            + (p.a1_q4_inertia_yy * t107 + (p.a1_q4_inertia_xx * t25 - p.a1_q4_inertia_zz * t25)))
-        + ((-t265 + 0.00000000000000006123233995736766 * (t262 + t264)) + p.a1_q5_origin_z * t266);
+    let t275 = mul_add(
+        t172,
+        t28,
+        mul_add(
+            p.a1_q4_inertia_yy,
+            t107,
+            mul_add(p.a1_q4_inertia_zz, -t25, p.a1_q4_inertia_xx * t25),
+        ),
+    )
+        + mul_add(
+            p.a1_q5_origin_z,
+            t266,
+            mul_add(0.00000000000000006123233995736766, t262 + t264, -t265),
+        );
     let t276 = c_a1_q4 * t275;
-    let t277 = (p.a1_q4_inertia_zz * t105 + (p.a1_q4_inertia_yy * t23 - p.a1_q4_inertia_xx * t23))
-        + (0.00000000000000006123233995736766 * t265 + t262 + t264);
+    let t277 = mul_add(
+        p.a1_q4_inertia_zz,
+        t105,
+        mul_add(p.a1_q4_inertia_xx, -t23, p.a1_q4_inertia_yy * t23),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t265, t262) + t264);
     c[9] = t277;
-    let t278 = c_a1_q4 * t268 - s_a1_q4 * t270;
-    let t279 = t272 + 0.00000000000000006123233995736766 * (t269 + t271);
-    let t280 = 0.00000000000000006123233995736766 * t272 - t269 - t271;
+    let t278 = mul_add(s_a1_q4, -t270, c_a1_q4 * t268);
+    let t279 = mul_add(0.00000000000000006123233995736766, t269 + t271, t272);
+    let t280 = mul_add(0.00000000000000006123233995736766, t272, -t269) - t271;
     let t281 = t169 + t278;
     let t282 = t170 + t279;
     let t283 = t171 + t280;
-    let t284 = ((p.a1_q3_com_y * t171 - p.a1_q3_com_z * t170)
-            + (p.a1_q3_inertia_xx * t98 + (p.a1_q3_inertia_zz * t21 - p.a1_q3_inertia_yy * t21)))
-        + ((c_a1_q4 * t273 - s_a1_q4 * t275) - p.a1_q4_origin_z * t279);
-    let t285 = (p.a1_q3_com_z * t169
-            + (p.a1_q3_inertia_yy * t99 + (p.a1_q3_inertia_xx * t20 - p.a1_q3_inertia_zz * t20)))
-        + ((t277 + 0.00000000000000006123233995736766 * (t274 + t276))
-                + (p.a1_q4_origin_z * t278 - p.a1_q4_origin_x * t280));
-    let t286 = (-p.a1_q3_com_y * t169
-            + (p.a1_q3_inertia_zz * t89 + (p.a1_q3_inertia_yy * t18 - p.a1_q3_inertia_xx * t18)))
-        + ((0.00000000000000006123233995736766 * t277 - t274 - t276) + p.a1_q4_origin_x * t279);
+    let t284 = (mul_add(p.a1_q3_com_z, -t170, p.a1_q3_com_y * t171)
+            + mul_add(
+                p.a1_q3_inertia_xx,
+                t98,
+                mul_add(p.a1_q3_inertia_yy, -t21, p.a1_q3_inertia_zz * t21),
+            ))
+        + mul_add(p.a1_q4_origin_z, -t279, mul_add(s_a1_q4, -t275, c_a1_q4 * t273));
+    let t285 = mul_add(
+        p.a1_q3_com_z,
+        t169,
+        mul_add(
+            p.a1_q3_inertia_yy,
+            t99,
+            mul_add(p.a1_q3_inertia_zz, -t20, p.a1_q3_inertia_xx * t20),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t274 + t276, t277)
+                + mul_add(p.a1_q4_origin_x, -t280, p.a1_q4_origin_z * t278));
+    let t286 = mul_add(
+        -p.a1_q3_com_y,
+        t169,
+        mul_add(
+            p.a1_q3_inertia_zz,
+            t89,
+            mul_add(p.a1_q3_inertia_xx, -t18, p.a1_q3_inertia_yy * t18),
+        ),
+    )
+        + mul_add(
+            p.a1_q4_origin_x,
+            t279,
+            mul_add(0.00000000000000006123233995736766, t277, -t274) - t276,
+        );
     c[8] = t286;
-    let t287 = s_a1_q3 * t281 + c_a1_q3 * t282;
-    let t288 = t166 + (c_a1_q3 * t281 - s_a1_q3 * t282);
+    let t287 = mul_add(c_a1_q3, t282, s_a1_q3 * t281);
+    let t288 = t166 + mul_add(s_a1_q3, -t282, c_a1_q3 * t281);
     let t289 = s_a1_q2 * t288;
     let t290 = t167 + t287;
     let t291 = c_a1_q2 * t290;
     let t292 = t168 + t283;
-    let t293 = ((p.a1_q2_com_y * t168 - p.a1_q2_com_z * t167)
-            + (p.a1_q2_inertia_xx * t90 + (p.a1_q2_inertia_zz * t16 - p.a1_q2_inertia_yy * t16)))
-        + (c_a1_q3 * t284 - s_a1_q3 * t285);
+    let t293 = (mul_add(p.a1_q2_com_z, -t167, p.a1_q2_com_y * t168)
+            + mul_add(
+                p.a1_q2_inertia_xx,
+                t90,
+                mul_add(p.a1_q2_inertia_yy, -t16, p.a1_q2_inertia_zz * t16),
+            ))
+        + mul_add(s_a1_q3, -t285, c_a1_q3 * t284);
     let t294 = s_a1_q2 * t293;
-    let t295 = ((p.a1_q2_com_z * t166 - p.a1_q2_com_x * t168)
-            + (p.a1_q2_inertia_yy * t91 + (p.a1_q2_inertia_xx * t15 - p.a1_q2_inertia_zz * t15)))
-        + ((s_a1_q3 * t284 + c_a1_q3 * t285) - p.a1_q3_origin_x * t283);
+    let t295 = (mul_add(p.a1_q2_com_x, -t168, p.a1_q2_com_z * t166)
+            + mul_add(
+                p.a1_q2_inertia_yy,
+                t91,
+                mul_add(p.a1_q2_inertia_zz, -t15, p.a1_q2_inertia_xx * t15),
+            ))
+        + mul_add(p.a1_q3_origin_x, -t283, mul_add(c_a1_q3, t285, s_a1_q3 * t284));
     let t296 = c_a1_q2 * t295;
-    let t297 = ((p.a1_q2_com_x * t167 - p.a1_q2_com_y * t166)
-            + (p.a1_q2_inertia_zz * t89 + (p.a1_q2_inertia_yy * t14 - p.a1_q2_inertia_xx * t14)))
-        + (t286 + p.a1_q3_origin_x * t287);
+    let t297 = (mul_add(p.a1_q2_com_y, -t166, p.a1_q2_com_x * t167)
+            + mul_add(
+                p.a1_q2_inertia_zz,
+                t89,
+                mul_add(p.a1_q2_inertia_xx, -t14, p.a1_q2_inertia_yy * t14),
+            ))
+        + mul_add(p.a1_q3_origin_x, t287, t286);
     c[7] = t297;
-    let t298 = c_a1_q2 * t288 - s_a1_q2 * t290;
-    let t299 = -t292 + 0.00000000000000006123233995736766 * (t289 + t291);
-    let t300 = 0.00000000000000006123233995736766 * t292 + t289 + t291;
-    let t301 = p.a1_q1_inertia_zz * t13
-        + ((c_a1_q2 * t293 - s_a1_q2 * t295) - p.a1_q2_origin_z * t299);
-    let t302 = -p.a1_q1_inertia_zz * t12
-        + ((-t297 + 0.00000000000000006123233995736766 * (t294 + t296)) + p.a1_q2_origin_z * t298);
-    let t303 = p.a1_q1_inertia_zz * t80 + (0.00000000000000006123233995736766 * t297 + t294 + t296);
+    let t298 = mul_add(s_a1_q2, -t290, c_a1_q2 * t288);
+    let t299 = mul_add(0.00000000000000006123233995736766, t289 + t291, -t292);
+    let t300 = mul_add(0.00000000000000006123233995736766, t292, t289) + t291;
+    let t301 = mul_add(
+        p.a1_q1_inertia_zz,
+        t13,
+        mul_add(p.a1_q2_origin_z, -t299, mul_add(s_a1_q2, -t295, c_a1_q2 * t293)),
+    );
+    let t302 = mul_add(
+        -p.a1_q1_inertia_zz,
+        t12,
+        mul_add(
+            p.a1_q2_origin_z,
+            t298,
+            mul_add(0.00000000000000006123233995736766, t294 + t296, -t297),
+        ),
+    );
+    let t303 = mul_add(
+        p.a1_q1_inertia_zz,
+        t80,
+        mul_add(0.00000000000000006123233995736766, t297, t294) + t296,
+    );
     c[6] = t303;
-    let t304 = c_a1_q1 * t298 - s_a1_q1 * t299;
-    let t305 = s_a1_q1 * t298 + c_a1_q1 * t299;
+    let t304 = mul_add(s_a1_q1, -t299, c_a1_q1 * t298);
+    let t305 = mul_add(c_a1_q1, t299, s_a1_q1 * t298);
     let t306 = t254 + t304;
     let t307 = t255 + t305;
     let t308 = t250 + t300;
-    let t309 = ((p.platform_inertia_xx * t79
-                + (p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8))
-            + ((c_a2_q1 * t251 - s_a2_q1 * t252) + (p.a2_mount_y * t250 - p.a2_mount_z * t255)))
-        + ((c_a1_q1 * t301 - s_a1_q1 * t302) + (p.a1_mount_y * t300 - p.a1_mount_z * t305));
-    let t310 = ((p.platform_inertia_yy * t77
-                + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
-            + ((s_a2_q1 * t251 + c_a2_q1 * t252) + (p.a2_mount_z * t254 - p.a2_mount_x * t250)))
-        + ((s_a1_q1 * t301 + c_a1_q1 * t302) + (p.a1_mount_z * t304 - p.a1_mount_x * t300));
-    c[5] = (p.rear_right_point_x * t2 * t76 + p.rear_right_point_z * t4 * t76
-            + p.rear_left_point_x * t2 * t75 + p.rear_left_point_z * t4 * t75
-            + p.front_right_point_x * t2 * t74 + p.front_right_point_z * t4 * t74
-            + p.front_left_point_x * t2 * t73 + p.front_left_point_z * t4 * t73)
+    let t309 = (mul_add(
+            p.platform_inertia_xx,
+            t79,
+            mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+        )
+            + (mul_add(s_a2_q1, -t252, c_a2_q1 * t251)
+                    + mul_add(p.a2_mount_z, -t255, p.a2_mount_y * t250)))
+        + (mul_add(s_a1_q1, -t302, c_a1_q1 * t301)
+                + mul_add(p.a1_mount_z, -t305, p.a1_mount_y * t300));
+    let t310 = (mul_add(
+            p.platform_inertia_yy,
+            t77,
+            mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+        )
+            + (mul_add(c_a2_q1, t252, s_a2_q1 * t251)
+                    + mul_add(p.a2_mount_x, -t250, p.a2_mount_z * t254)))
+        + (mul_add(c_a1_q1, t302, s_a1_q1 * t301)
+                + mul_add(p.a1_mount_x, -t300, p.a1_mount_z * t304));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t75,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t75,
+                mul_add(p.rear_right_point_z * t4, t76, p.rear_right_point_x * t2 * t76),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t73,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t73,
+                    mul_add(p.front_right_point_z * t4, t74, p.front_right_point_x * t2 * t74),
+                ),
+            ))
         + t310;
-    let t311 = ((p.platform_inertia_zz * t80
-                + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
-            + (t253 + (p.a2_mount_x * t255 - p.a2_mount_y * t254)))
-        + (t303 + (p.a1_mount_x * t305 - p.a1_mount_y * t304));
-    c[3] = s_roll * t310 + c_roll * (c_pitch * t311 - s_pitch * t309);
-    c[4] = (p.rear_right_point_z * t3 * t76 + p.rear_left_point_z * t3 * t75
-            + p.front_right_point_z * t3 * t74 + p.front_left_point_z * t3 * t73
-            - p.rear_right_point_x * t5 * t76 - c_roll * p.rear_right_point_y * t76
-            - p.rear_left_point_x * t5 * t75 - c_roll * p.rear_left_point_y * t75
-            - p.front_right_point_x * t5 * t74 - c_roll * p.front_right_point_y * t74
-            - p.front_left_point_x * t5 * t73 - c_roll * p.front_left_point_y * t73)
-        + (c_pitch * t309 + s_pitch * t311);
-    let t312 = c_pitch * t306 + s_pitch * t308;
-    let t313 = c_pitch * t308 - s_pitch * t306;
-    c[2] = (-t76 - t75 - t74 - t73) + (s_roll * t307 + c_roll * t313);
-    let t314 = c_roll * t307 - s_roll * t313;
-    c[0] = c_yaw * t312 - s_yaw * t314;
-    c[1] = s_yaw * t312 + c_yaw * t314;
+    let t311 = (mul_add(
+            p.platform_inertia_zz,
+            t80,
+            mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
+        )
+            + (t253 + mul_add(p.a2_mount_y, -t254, p.a2_mount_x * t255)))
+        + (t303 + mul_add(p.a1_mount_y, -t304, p.a1_mount_x * t305));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t309, c_pitch * t311), s_roll * t310);
+    c[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t73,
+            mul_add(
+                p.front_right_point_z * t3,
+                t74,
+                mul_add(p.rear_left_point_z * t3, t75, p.rear_right_point_z * t3 * t76),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t75,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t75,
+                    mul_add(c_roll * p.rear_right_point_y, t76, p.rear_right_point_x * t5 * t76),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t73,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t73,
+                    mul_add(c_roll * p.front_right_point_y, t74, p.front_right_point_x * t5 * t74),
+                ),
+            ))
+        + mul_add(s_pitch, t311, c_pitch * t309);
+    let t312 = mul_add(s_pitch, t308, c_pitch * t306);
+    let t313 = mul_add(s_pitch, -t306, c_pitch * t308);
+    c[2] = (-t76 - t75 - t74 - t73) + mul_add(c_roll, t313, s_roll * t307);
+    let t314 = mul_add(s_roll, -t313, c_roll * t307);
+    c[0] = mul_add(s_yaw, -t314, c_yaw * t312);
+    c[1] = mul_add(c_yaw, t314, s_yaw * t312);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1764,139 +2596,295 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let t3 = p.gravity_z * t2;
     let t4 = p.gravity_z * t1;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t5 = s_a1_q1 * t0 - t3 * c_a1_q1;
-    let t6 = t3 * s_a1_q1 + c_a1_q1 * t0;
+    let t5 = mul_add(t3, -c_a1_q1, s_a1_q1 * t0);
+    let t6 = mul_add(c_a1_q1, t0, t3 * s_a1_q1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t7 = t5 * c_a1_q2 + t4 * s_a1_q2 + 0.00000000000000006123233995736766 * t6 * s_a1_q2;
-    let t8 = t4 * c_a1_q2 - t5 * s_a1_q2 + 0.00000000000000006123233995736766 * t6 * c_a1_q2;
+    let t7 = mul_add(
+        0.00000000000000006123233995736766 * t6,
+        s_a1_q2,
+        mul_add(t4, s_a1_q2, t5 * c_a1_q2),
+    );
+    let t8 = mul_add(
+        0.00000000000000006123233995736766 * t6,
+        c_a1_q2,
+        mul_add(t5, -s_a1_q2, t4 * c_a1_q2),
+    );
     let t9 = 0.00000000000000006123233995736766 * t4;
     let t10 = t9 - t6;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t11 = t7 * c_a1_q3 + t8 * s_a1_q3;
-    let t12 = t8 * c_a1_q3 - t7 * s_a1_q3;
+    let t11 = mul_add(t8, s_a1_q3, t7 * c_a1_q3);
+    let t12 = mul_add(t7, -s_a1_q3, t8 * c_a1_q3);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t13 = t11 * c_a1_q4 + 0.00000000000000006123233995736766 * t12 * s_a1_q4 - t10 * s_a1_q4;
-    let t14 = -t11 * s_a1_q4 + 0.00000000000000006123233995736766 * t12 * c_a1_q4 - t10 * c_a1_q4;
+    let t13 = mul_add(
+        t10,
+        -s_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t12, s_a1_q4, t11 * c_a1_q4),
+    );
+    let t14 = mul_add(
+        t10,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t12, c_a1_q4, -t11 * s_a1_q4),
+    );
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t15 = s_a2_q1 * t0 - t3 * c_a2_q1;
-    let t16 = t3 * s_a2_q1 + c_a2_q1 * t0;
+    let t15 = mul_add(t3, -c_a2_q1, s_a2_q1 * t0);
+    let t16 = mul_add(c_a2_q1, t0, t3 * s_a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t17 = t15 * c_a2_q2 + t4 * s_a2_q2 + 0.00000000000000006123233995736766 * t16 * s_a2_q2;
-    let t18 = t4 * c_a2_q2 - t15 * s_a2_q2 + 0.00000000000000006123233995736766 * t16 * c_a2_q2;
+    let t17 = mul_add(
+        0.00000000000000006123233995736766 * t16,
+        s_a2_q2,
+        mul_add(t4, s_a2_q2, t15 * c_a2_q2),
+    );
+    let t18 = mul_add(
+        0.00000000000000006123233995736766 * t16,
+        c_a2_q2,
+        mul_add(t15, -s_a2_q2, t4 * c_a2_q2),
+    );
     let t19 = t9 - t16;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t20 = t17 * c_a2_q3 + t18 * s_a2_q3;
-    let t21 = t18 * c_a2_q3 - t17 * s_a2_q3;
+    let t20 = mul_add(t18, s_a2_q3, t17 * c_a2_q3);
+    let t21 = mul_add(t17, -s_a2_q3, t18 * c_a2_q3);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t22 = t20 * c_a2_q4 + 0.00000000000000006123233995736766 * t21 * s_a2_q4 - t19 * s_a2_q4;
-    let t23 = -t20 * s_a2_q4 + 0.00000000000000006123233995736766 * t21 * c_a2_q4 - t19 * c_a2_q4;
+    let t22 = mul_add(
+        t19,
+        -s_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t21, s_a2_q4, t20 * c_a2_q4),
+    );
+    let t23 = mul_add(
+        t19,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t21, c_a2_q4, -t20 * s_a2_q4),
+    );
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
     let t24 = p.a2_q6_mass * p.a2_q6_com_z;
-    g[16] = (t22 * c_a2_q5 + (0.00000000000000006123233995736766 * t19 + t21) * s_a2_q5
-            + 0.00000000000000006123233995736766 * t23 * s_a2_q5) * t24;
+    g[16] = mul_add(
+        0.00000000000000006123233995736766 * t23,
+        s_a2_q5,
+        mul_add(mul_add(0.00000000000000006123233995736766, t19, t21), s_a2_q5, t22 * c_a2_q5),
+    ) * t24;
     let t25 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
-                        - p.front_left_point_x * t2))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t2,
+                    mul_add(p.front_left_point_z, t1, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t26 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t1
-                        - p.front_right_point_x * t2))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t2,
+                    mul_add(p.front_right_point_z, t1, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t27 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t1
-                        - p.rear_left_point_x * t2))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t2,
+                    mul_add(p.rear_left_point_z, t1, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t28 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t1
-                        - p.rear_right_point_x * t2))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t2,
+                    mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
-    let t29 = p.object_mass * p.object_com_z + p.a1_q6_mass * p.a1_q6_com_z;
-    g[10] = (t13 * c_a1_q5 + (0.00000000000000006123233995736766 * t10 + t12) * s_a1_q5
-            + 0.00000000000000006123233995736766 * t14 * s_a1_q5) * t29;
+    let t29 = mul_add(p.a1_q6_mass, p.a1_q6_com_z, p.object_mass * p.object_com_z);
+    g[10] = mul_add(
+        0.00000000000000006123233995736766 * t14,
+        s_a1_q5,
+        mul_add(mul_add(0.00000000000000006123233995736766, t10, t12), s_a1_q5, t13 * c_a1_q5),
+    ) * t29;
     let t30 = s_a1_q5 * t29;
     let t31 = c_a1_q5 * t29;
     let t32 = p.a2_q5_mass + p.a2_q6_mass;
     let t33 = s_a2_q5 * t24;
     let t34 = c_a2_q5 * t24;
     let t35 = -0.00000000000000006123233995736766 * (t24 - t34);
-    g[15] = -(-t22 * t35 - t23 * t33);
+    g[15] = -mul_add(t23, -t33, -t22 * t35);
     let t36 = c_a2_q4 * t35;
     let t37 = p.a2_q4_mass + t32;
-    let t38 = p.a2_q4_mass * p.a2_q4_com_z
-        + ((0.000000000000000000000000000000003749399456654644 * t24 + t34)
-                + p.a2_q5_origin_z * t32);
+    let t38 = mul_add(
+        p.a2_q4_mass,
+        p.a2_q4_com_z,
+        mul_add(
+            p.a2_q5_origin_z,
+            t32,
+            mul_add(0.000000000000000000000000000000003749399456654644, t24, t34),
+        ),
+    );
     let t39 = s_a2_q4 * t33;
-    let t40 = (-c_a2_q4 * t33 - s_a2_q4 * t35) + p.a2_q4_origin_x * t37;
+    let t40 = mul_add(p.a2_q4_origin_x, t37, mul_add(s_a2_q4, -t35, -c_a2_q4 * t33));
     let t41 = p.a2_q3_mass + t37;
-    let t42 = p.a2_q3_mass * p.a2_q3_com_y
-        + (t38 - 0.00000000000000006123233995736766 * (t39 - t36));
-    g[14] = -(t21 * t40 - t20 * t42);
+    let t42 = mul_add(
+        p.a2_q3_mass,
+        p.a2_q3_com_y,
+        mul_add(0.00000000000000006123233995736766, -(t39 - t36), t38),
+    );
+    g[14] = -mul_add(t20, -t42, t21 * t40);
     let t43 = p.a2_q2_mass + t41;
-    let t44 = p.a2_q2_mass * p.a2_q2_com_x
-        + ((c_a2_q3 * t40 - s_a2_q3 * t42) + p.a2_q3_origin_x * t41);
+    let t44 = mul_add(
+        p.a2_q2_mass,
+        p.a2_q2_com_x,
+        mul_add(p.a2_q3_origin_x, t41, mul_add(s_a2_q3, -t42, c_a2_q3 * t40)),
+    );
     let t45 = s_a2_q2 * t44;
-    let t46 = p.a2_q2_mass * p.a2_q2_com_y + (s_a2_q3 * t40 + c_a2_q3 * t42);
-    g[13] = -(t18 * t44 - t17 * t46);
+    let t46 = mul_add(p.a2_q2_mass, p.a2_q2_com_y, mul_add(c_a2_q3, t42, s_a2_q3 * t40));
+    g[13] = -mul_add(t17, -t46, t18 * t44);
     let t47 = c_a2_q2 * t46;
-    let t48 = p.a2_q2_mass * p.a2_q2_com_z
-        + (p.a2_q3_mass * p.a2_q3_com_z
-                + ((0.00000000000000006123233995736766 * t38 + t39 - t36) + p.a2_q4_origin_z * t37));
-    let t49 = c_a2_q2 * t44 - s_a2_q2 * t46;
-    let t50 = -t48 + 0.00000000000000006123233995736766 * (t45 + t47);
-    g[12] = -(t16 * t49 - t15 * t50);
+    let t48 = mul_add(
+        p.a2_q2_mass,
+        p.a2_q2_com_z,
+        mul_add(
+            p.a2_q3_mass,
+            p.a2_q3_com_z,
+            mul_add(
+                p.a2_q4_origin_z,
+                t37,
+                mul_add(0.00000000000000006123233995736766, t38, t39) - t36,
+            ),
+        ),
+    );
+    let t49 = mul_add(s_a2_q2, -t46, c_a2_q2 * t44);
+    let t50 = mul_add(0.00000000000000006123233995736766, t45 + t47, -t48);
+    g[12] = -mul_add(t15, -t50, t16 * t49);
     let t51 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
     let t52 = -0.00000000000000006123233995736766 * (t29 - t31);
-    g[9] = -(-t13 * t52 - t14 * t30);
+    g[9] = -mul_add(t14, -t30, -t13 * t52);
     let t53 = c_a1_q4 * t52;
     let t54 = p.a1_q4_mass + t51;
-    let t55 = p.a1_q4_mass * p.a1_q4_com_z
-        + ((0.000000000000000000000000000000003749399456654644 * t29 + t31)
-                + p.a1_q5_origin_z * t51);
+    let t55 = mul_add(
+        p.a1_q4_mass,
+        p.a1_q4_com_z,
+        mul_add(
+            p.a1_q5_origin_z,
+            t51,
+            mul_add(0.000000000000000000000000000000003749399456654644, t29, t31),
+        ),
+    );
     let t56 = s_a1_q4 * t30;
-    let t57 = (-c_a1_q4 * t30 - s_a1_q4 * t52) + p.a1_q4_origin_x * t54;
+    let t57 = mul_add(p.a1_q4_origin_x, t54, mul_add(s_a1_q4, -t52, -c_a1_q4 * t30));
     let t58 = p.a1_q3_mass + t54;
-    let t59 = p.a1_q3_mass * p.a1_q3_com_y
-        + (t55 - 0.00000000000000006123233995736766 * (t56 - t53));
-    g[8] = -(t12 * t57 - t11 * t59);
+    let t59 = mul_add(
+        p.a1_q3_mass,
+        p.a1_q3_com_y,
+        mul_add(0.00000000000000006123233995736766, -(t56 - t53), t55),
+    );
+    g[8] = -mul_add(t11, -t59, t12 * t57);
     let t60 = p.a1_q2_mass + t58;
-    g[2] = -p.gravity_z * ((p.platform_mass + t43) + t60) + (-t28 - t27 - t26 - t25);
-    let t61 = p.a1_q2_mass * p.a1_q2_com_x
-        + ((c_a1_q3 * t57 - s_a1_q3 * t59) + p.a1_q3_origin_x * t58);
+    g[2] = mul_add(-p.gravity_z, (p.platform_mass + t43) + t60, -t28 - t27 - t26 - t25);
+    let t61 = mul_add(
+        p.a1_q2_mass,
+        p.a1_q2_com_x,
+        mul_add(p.a1_q3_origin_x, t58, mul_add(s_a1_q3, -t59, c_a1_q3 * t57)),
+    );
     let t62 = s_a1_q2 * t61;
-    let t63 = p.a1_q2_mass * p.a1_q2_com_y + (s_a1_q3 * t57 + c_a1_q3 * t59);
-    g[7] = -(t8 * t61 - t7 * t63);
+    let t63 = mul_add(p.a1_q2_mass, p.a1_q2_com_y, mul_add(c_a1_q3, t59, s_a1_q3 * t57));
+    g[7] = -mul_add(t7, -t63, t8 * t61);
     let t64 = c_a1_q2 * t63;
-    let t65 = p.a1_q2_mass * p.a1_q2_com_z
-        + (p.a1_q3_mass * p.a1_q3_com_z
-                + ((0.00000000000000006123233995736766 * t55 + t56 - t53) + p.a1_q4_origin_z * t54));
-    let t66 = c_a1_q2 * t61 - s_a1_q2 * t63;
-    let t67 = -t65 + 0.00000000000000006123233995736766 * (t62 + t64);
-    g[6] = -(t6 * t66 - t5 * t67);
-    let t68 = ((c_a2_q1 * t49 - s_a2_q1 * t50) + p.a2_mount_x * t43)
-        + ((c_a1_q1 * t66 - s_a1_q1 * t67) + p.a1_mount_x * t60);
-    let t69 = (((0.00000000000000006123233995736766 * t48 + t45 + t47) + p.a2_q2_origin_z * t43)
-            + p.a2_mount_z * t43)
-        + (((0.00000000000000006123233995736766 * t65 + t62 + t64) + p.a1_q2_origin_z * t60)
-                + p.a1_mount_z * t60);
-    g[4] = -(p.gravity_z * c_roll * (((s_a2_q1 * t49 + c_a2_q1 * t50) + p.a2_mount_y * t43)
-                + ((s_a1_q1 * t66 + c_a1_q1 * t67) + p.a1_mount_y * t60))
-            - (c_pitch * t69 - s_pitch * t68) * t0)
-        + (c_roll * (-p.rear_right_point_y * t28 - p.rear_left_point_y * t27
-                    - p.front_right_point_y * t26 - p.front_left_point_y * t25)
-                - s_roll * (s_pitch * p.rear_right_point_x * t28
-                        + s_pitch * p.rear_left_point_x * t27
-                        + s_pitch * p.front_right_point_x * t26
-                        + s_pitch * p.front_left_point_x * t25
-                        - c_pitch * p.rear_right_point_z * t28 - c_pitch * p.rear_left_point_z * t27
-                        - c_pitch * p.front_right_point_z * t26
-                        - c_pitch * p.front_left_point_z * t25));
-    g[5] = -(-t4 * t68 - t3 * t69)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t28 + c_roll * p.rear_left_point_x * t27
-                    + c_roll * p.front_right_point_x * t26 + c_roll * p.front_left_point_x * t25)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t28
-                        - c_roll * p.rear_left_point_z * t27 - c_roll * p.front_right_point_z * t26
-                        - c_roll * p.front_left_point_z * t25));
+    let t65 = mul_add(
+        p.a1_q2_mass,
+        p.a1_q2_com_z,
+        mul_add(
+            p.a1_q3_mass,
+            p.a1_q3_com_z,
+            mul_add(
+                p.a1_q4_origin_z,
+                t54,
+                mul_add(0.00000000000000006123233995736766, t55, t56) - t53,
+            ),
+        ),
+    );
+    let t66 = mul_add(s_a1_q2, -t63, c_a1_q2 * t61);
+    let t67 = mul_add(0.00000000000000006123233995736766, t62 + t64, -t65);
+    g[6] = -mul_add(t5, -t67, t6 * t66);
+    let t68 = mul_add(p.a2_mount_x, t43, mul_add(s_a2_q1, -t50, c_a2_q1 * t49))
+        + mul_add(p.a1_mount_x, t60, mul_add(s_a1_q1, -t67, c_a1_q1 * t66));
+    let t69 = mul_add(
+        p.a2_mount_z,
+        t43,
+        mul_add(p.a2_q2_origin_z, t43, mul_add(0.00000000000000006123233995736766, t48, t45) + t47),
+    )
+        + mul_add(
+            p.a1_mount_z,
+            t60,
+            mul_add(
+                p.a1_q2_origin_z,
+                t60,
+                mul_add(0.00000000000000006123233995736766, t65, t62) + t64,
+            ),
+        );
+    g[4] = -mul_add(
+        mul_add(s_pitch, -t68, c_pitch * t69),
+        -t0,
+        p.gravity_z * c_roll * (mul_add(p.a2_mount_y, t43, mul_add(c_a2_q1, t50, s_a2_q1 * t49))
+                + mul_add(p.a1_mount_y, t60, mul_add(c_a1_q1, t67, s_a1_q1 * t66))),
+    )
+        + mul_add(
+            s_roll,
+            -(mul_add(
+                    s_pitch * p.front_left_point_x,
+                    t25,
+                    mul_add(
+                        s_pitch * p.front_right_point_x,
+                        t26,
+                        mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            t27,
+                            s_pitch * p.rear_right_point_x * t28,
+                        ),
+                    ),
+                )
+                    - mul_add(
+                        c_pitch * p.front_left_point_z,
+                        t25,
+                        mul_add(
+                            c_pitch * p.front_right_point_z,
+                            t26,
+                            mul_add(
+                                c_pitch * p.rear_left_point_z,
+                                t27,
+                                c_pitch * p.rear_right_point_z * t28,
+                            ),
+                        ),
+                    )),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t25,
+                mul_add(
+                    p.front_right_point_y,
+                    -t26,
+                    mul_add(p.rear_left_point_y, -t27, -p.rear_right_point_y * t28),
+                ),
+            ),
+        );
+    g[5] = -mul_add(t3, -t69, -t4 * t68)
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t25,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t26,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t27,
+                        -c_roll * p.rear_right_point_z * t28,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t25,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t26,
+                    mul_add(c_roll * p.rear_left_point_x, t27, c_roll * p.rear_right_point_x * t28),
+                ),
+            ),
+        );
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -2053,223 +3041,435 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let a2_q5_dot = qd[16];
     let a2_q6_dot = qd[17];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let t0 = mul_add(y_dot, s_yaw, x_dot * c_yaw);
+    let t1 = mul_add(x_dot, -s_yaw, y_dot * c_yaw);
     let (s_roll, c_roll) = sincos(roll);
     let t2 = yaw_dot * c_roll;
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t3 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = mul_add(z_dot, s_roll, t1 * c_roll);
+    let t3 = mul_add(t1, -s_roll, z_dot * c_roll);
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - s_pitch * t2;
-    let w_platform_z = roll_dot * s_pitch + c_pitch * t2;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t3 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t3 * c_pitch;
-    let t4 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
-    let t5 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
-    let v_a1_q1_z = v_platform_z + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
+    let w_platform_x = mul_add(s_pitch, -t2, roll_dot * c_pitch);
+    let w_platform_z = mul_add(c_pitch, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let v_platform_x = mul_add(t3, -s_pitch, t0 * c_pitch);
+    let v_platform_z = mul_add(t3, c_pitch, t0 * s_pitch);
+    let t4 = v_platform_x + mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t5 = v_platform_y + mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let v_a1_q1_z = v_platform_z
+        + mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 + w_a1_q1_z * s_a1_q2
-        + 0.00000000000000006123233995736766 * w_a1_q1_y * s_a1_q2;
-    let w_a1_q2_y = w_a1_q1_z * c_a1_q2 - w_a1_q1_x * s_a1_q2
-        + 0.00000000000000006123233995736766 * w_a1_q1_y * c_a1_q2;
-    let w_a1_q2_z = a1_q2_dot + (-w_a1_q1_y + 0.00000000000000006123233995736766 * w_a1_q1_z);
-    let t6 = (t4 * c_a1_q1 + t5 * s_a1_q1) + w_a1_q1_y * p.a1_q2_origin_z;
-    let t7 = (t5 * c_a1_q1 - t4 * s_a1_q1) - w_a1_q1_x * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t6 + v_a1_q1_z * s_a1_q2
-        + 0.00000000000000006123233995736766 * s_a1_q2 * t7;
-    let v_a1_q2_y = v_a1_q1_z * c_a1_q2 - s_a1_q2 * t6
-        + 0.00000000000000006123233995736766 * c_a1_q2 * t7;
-    let v_a1_q2_z = 0.00000000000000006123233995736766 * v_a1_q1_z - t7;
+    let w_a1_q2_x = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q1_y,
+        s_a1_q2,
+        mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
+    );
+    let w_a1_q2_y = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q1_y,
+        c_a1_q2,
+        mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
+    );
+    let w_a1_q2_z = a1_q2_dot + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
+    let t6 = mul_add(w_a1_q1_y, p.a1_q2_origin_z, mul_add(t5, s_a1_q1, t4 * c_a1_q1));
+    let t7 = mul_add(w_a1_q1_x, -p.a1_q2_origin_z, mul_add(t4, -s_a1_q1, t5 * c_a1_q1));
+    let v_a1_q2_x = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t7,
+        mul_add(v_a1_q1_z, s_a1_q2, c_a1_q2 * t6),
+    );
+    let v_a1_q2_y = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t7,
+        mul_add(s_a1_q2, -t6, v_a1_q1_z * c_a1_q2),
+    );
+    let v_a1_q2_z = mul_add(0.00000000000000006123233995736766, v_a1_q1_z, -t7);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 + w_a1_q2_y * s_a1_q3;
-    let w_a1_q3_y = w_a1_q2_y * c_a1_q3 - w_a1_q2_x * s_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
     let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
-    let t8 = v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x;
-    let v_a1_q3_z = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 + s_a1_q3 * t8;
-    let v_a1_q3_y = c_a1_q3 * t8 - v_a1_q2_x * s_a1_q3;
+    let t8 = mul_add(w_a1_q2_z, p.a1_q3_origin_x, v_a1_q2_y);
+    let v_a1_q3_z = mul_add(w_a1_q2_y, -p.a1_q3_origin_x, v_a1_q2_z);
+    let v_a1_q3_x = mul_add(s_a1_q3, t8, v_a1_q2_x * c_a1_q3);
+    let v_a1_q3_y = mul_add(v_a1_q2_x, -s_a1_q3, c_a1_q3 * t8);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let w_a1_q4_x = w_a1_q3_x * c_a1_q4 + 0.00000000000000006123233995736766 * w_a1_q3_y * s_a1_q4
-        - w_a1_q3_z * s_a1_q4;
-    let w_a1_q4_y = -w_a1_q3_x * s_a1_q4 + 0.00000000000000006123233995736766 * w_a1_q3_y * c_a1_q4
-        - w_a1_q3_z * c_a1_q4;
-    let w_a1_q4_z = a1_q4_dot + (w_a1_q3_y + 0.00000000000000006123233995736766 * w_a1_q3_z);
-    let t9 = v_a1_q3_x + w_a1_q3_y * p.a1_q4_origin_z;
-    let t10 = v_a1_q3_y + (w_a1_q3_z * p.a1_q4_origin_x - w_a1_q3_x * p.a1_q4_origin_z);
-    let t11 = v_a1_q3_z - w_a1_q3_y * p.a1_q4_origin_x;
-    let v_a1_q4_x = c_a1_q4 * t9 + 0.00000000000000006123233995736766 * s_a1_q4 * t10
-        - s_a1_q4 * t11;
-    let v_a1_q4_y = -s_a1_q4 * t9 + 0.00000000000000006123233995736766 * c_a1_q4 * t10
-        - c_a1_q4 * t11;
-    let v_a1_q4_z = t10 + 0.00000000000000006123233995736766 * t11;
+    let w_a1_q4_x = mul_add(
+        w_a1_q3_z,
+        -s_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
+    );
+    let w_a1_q4_y = mul_add(
+        w_a1_q3_z,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
+    );
+    let w_a1_q4_z = a1_q4_dot + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
+    let t9 = mul_add(w_a1_q3_y, p.a1_q4_origin_z, v_a1_q3_x);
+    let t10 = v_a1_q3_y + mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+    let t11 = mul_add(w_a1_q3_y, -p.a1_q4_origin_x, v_a1_q3_z);
+    let v_a1_q4_x = mul_add(
+        s_a1_q4,
+        -t11,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t10, c_a1_q4 * t9),
+    );
+    let v_a1_q4_y = mul_add(
+        c_a1_q4,
+        -t11,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t10, -s_a1_q4 * t9),
+    );
+    let v_a1_q4_z = mul_add(0.00000000000000006123233995736766, t11, t10);
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let w_a1_q5_x = w_a1_q4_x * c_a1_q5 + w_a1_q4_z * s_a1_q5
-        + 0.00000000000000006123233995736766 * w_a1_q4_y * s_a1_q5;
-    let w_a1_q5_y = w_a1_q4_z * c_a1_q5 - w_a1_q4_x * s_a1_q5
-        + 0.00000000000000006123233995736766 * w_a1_q4_y * c_a1_q5;
-    let w_a1_q5_z = a1_q5_dot + (-w_a1_q4_y + 0.00000000000000006123233995736766 * w_a1_q4_z);
-    let t12 = v_a1_q4_x + w_a1_q4_y * p.a1_q5_origin_z;
-    let t13 = v_a1_q4_y - w_a1_q4_x * p.a1_q5_origin_z;
-    let v_a1_q5_x = c_a1_q5 * t12 + v_a1_q4_z * s_a1_q5
-        + 0.00000000000000006123233995736766 * s_a1_q5 * t13;
-    let v_a1_q5_y = v_a1_q4_z * c_a1_q5 - s_a1_q5 * t12
-        + 0.00000000000000006123233995736766 * c_a1_q5 * t13;
-    let v_a1_q5_z = 0.00000000000000006123233995736766 * v_a1_q4_z - t13;
+    let w_a1_q5_x = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q4_y,
+        s_a1_q5,
+        mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
+    );
+    let w_a1_q5_y = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q4_y,
+        c_a1_q5,
+        mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
+    );
+    let w_a1_q5_z = a1_q5_dot + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
+    let t12 = mul_add(w_a1_q4_y, p.a1_q5_origin_z, v_a1_q4_x);
+    let t13 = mul_add(w_a1_q4_x, -p.a1_q5_origin_z, v_a1_q4_y);
+    let v_a1_q5_x = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t13,
+        mul_add(v_a1_q4_z, s_a1_q5, c_a1_q5 * t12),
+    );
+    let v_a1_q5_y = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t13,
+        mul_add(s_a1_q5, -t12, v_a1_q4_z * c_a1_q5),
+    );
+    let v_a1_q5_z = mul_add(0.00000000000000006123233995736766, v_a1_q4_z, -t13);
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let w_a1_q6_x = w_a1_q5_x * c_a1_q6 + 0.00000000000000006123233995736766 * w_a1_q5_y * s_a1_q6
-        - w_a1_q5_z * s_a1_q6;
+    let w_a1_q6_x = mul_add(
+        w_a1_q5_z,
+        -s_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
+    );
     let t14 = w_a1_q6_x * w_a1_q6_x;
-    let w_a1_q6_y = -w_a1_q5_x * s_a1_q6 + 0.00000000000000006123233995736766 * w_a1_q5_y * c_a1_q6
-        - w_a1_q5_z * c_a1_q6;
+    let w_a1_q6_y = mul_add(
+        w_a1_q5_z,
+        -c_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
+    );
     let t15 = w_a1_q6_y * w_a1_q6_y;
-    let w_a1_q6_z = a1_q6_dot + (w_a1_q5_y + 0.00000000000000006123233995736766 * w_a1_q5_z);
+    let w_a1_q6_z = a1_q6_dot + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
     let t16 = w_a1_q6_z * w_a1_q6_z;
-    let v_a1_q6_x = v_a1_q5_x * c_a1_q6 + 0.00000000000000006123233995736766 * v_a1_q5_y * s_a1_q6
-        - v_a1_q5_z * s_a1_q6;
-    let v_a1_q6_y = -v_a1_q5_x * s_a1_q6 + 0.00000000000000006123233995736766 * v_a1_q5_y * c_a1_q6
-        - v_a1_q5_z * c_a1_q6;
-    let v_a1_q6_z = v_a1_q5_y + 0.00000000000000006123233995736766 * v_a1_q5_z;
-    let t17 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
-    let t18 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
-    let v_a2_q1_z = v_platform_z + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
+    let v_a1_q6_x = mul_add(
+        v_a1_q5_z,
+        -s_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * v_a1_q5_y, s_a1_q6, v_a1_q5_x * c_a1_q6),
+    );
+    let v_a1_q6_y = mul_add(
+        v_a1_q5_z,
+        -c_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * v_a1_q5_y, c_a1_q6, -v_a1_q5_x * s_a1_q6),
+    );
+    let v_a1_q6_z = mul_add(0.00000000000000006123233995736766, v_a1_q5_z, v_a1_q5_y);
+    let t17 = v_platform_x + mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t18 = v_platform_y + mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let v_a2_q1_z = v_platform_z
+        + mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 + w_a2_q1_z * s_a2_q2
-        + 0.00000000000000006123233995736766 * w_a2_q1_y * s_a2_q2;
-    let w_a2_q2_y = w_a2_q1_z * c_a2_q2 - w_a2_q1_x * s_a2_q2
-        + 0.00000000000000006123233995736766 * w_a2_q1_y * c_a2_q2;
-    let w_a2_q2_z = a2_q2_dot + (-w_a2_q1_y + 0.00000000000000006123233995736766 * w_a2_q1_z);
-    let t19 = (t17 * c_a2_q1 + t18 * s_a2_q1) + w_a2_q1_y * p.a2_q2_origin_z;
-    let t20 = (t18 * c_a2_q1 - t17 * s_a2_q1) - w_a2_q1_x * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t19 + v_a2_q1_z * s_a2_q2
-        + 0.00000000000000006123233995736766 * s_a2_q2 * t20;
-    let v_a2_q2_y = v_a2_q1_z * c_a2_q2 - s_a2_q2 * t19
-        + 0.00000000000000006123233995736766 * c_a2_q2 * t20;
-    let v_a2_q2_z = 0.00000000000000006123233995736766 * v_a2_q1_z - t20;
+    let w_a2_q2_x = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q1_y,
+        s_a2_q2,
+        mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
+    );
+    let w_a2_q2_y = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q1_y,
+        c_a2_q2,
+        mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
+    );
+    let w_a2_q2_z = a2_q2_dot + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
+    let t19 = mul_add(w_a2_q1_y, p.a2_q2_origin_z, mul_add(t18, s_a2_q1, t17 * c_a2_q1));
+    let t20 = mul_add(w_a2_q1_x, -p.a2_q2_origin_z, mul_add(t17, -s_a2_q1, t18 * c_a2_q1));
+    let v_a2_q2_x = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t20,
+        mul_add(v_a2_q1_z, s_a2_q2, c_a2_q2 * t19),
+    );
+    let v_a2_q2_y = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t20,
+        mul_add(s_a2_q2, -t19, v_a2_q1_z * c_a2_q2),
+    );
+    let v_a2_q2_z = mul_add(0.00000000000000006123233995736766, v_a2_q1_z, -t20);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 + w_a2_q2_y * s_a2_q3;
-    let w_a2_q3_y = w_a2_q2_y * c_a2_q3 - w_a2_q2_x * s_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
     let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
-    let t21 = v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x;
-    let v_a2_q3_z = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 + s_a2_q3 * t21;
-    let v_a2_q3_y = c_a2_q3 * t21 - v_a2_q2_x * s_a2_q3;
+    let t21 = mul_add(w_a2_q2_z, p.a2_q3_origin_x, v_a2_q2_y);
+    let v_a2_q3_z = mul_add(w_a2_q2_y, -p.a2_q3_origin_x, v_a2_q2_z);
+    let v_a2_q3_x = mul_add(s_a2_q3, t21, v_a2_q2_x * c_a2_q3);
+    let v_a2_q3_y = mul_add(v_a2_q2_x, -s_a2_q3, c_a2_q3 * t21);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let w_a2_q4_x = w_a2_q3_x * c_a2_q4 + 0.00000000000000006123233995736766 * w_a2_q3_y * s_a2_q4
-        - w_a2_q3_z * s_a2_q4;
-    let w_a2_q4_y = -w_a2_q3_x * s_a2_q4 + 0.00000000000000006123233995736766 * w_a2_q3_y * c_a2_q4
-        - w_a2_q3_z * c_a2_q4;
-    let w_a2_q4_z = a2_q4_dot + (w_a2_q3_y + 0.00000000000000006123233995736766 * w_a2_q3_z);
-    let t22 = v_a2_q3_x + w_a2_q3_y * p.a2_q4_origin_z;
-    let t23 = v_a2_q3_y + (w_a2_q3_z * p.a2_q4_origin_x - w_a2_q3_x * p.a2_q4_origin_z);
-    let t24 = v_a2_q3_z - w_a2_q3_y * p.a2_q4_origin_x;
-    let v_a2_q4_x = c_a2_q4 * t22 + 0.00000000000000006123233995736766 * s_a2_q4 * t23
-        - s_a2_q4 * t24;
-    let v_a2_q4_y = -s_a2_q4 * t22 + 0.00000000000000006123233995736766 * c_a2_q4 * t23
-        - c_a2_q4 * t24;
-    let v_a2_q4_z = t23 + 0.00000000000000006123233995736766 * t24;
+    let w_a2_q4_x = mul_add(
+        w_a2_q3_z,
+        -s_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
+    );
+    let w_a2_q4_y = mul_add(
+        w_a2_q3_z,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
+    );
+    let w_a2_q4_z = a2_q4_dot + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
+    let t22 = mul_add(w_a2_q3_y, p.a2_q4_origin_z, v_a2_q3_x);
+    let t23 = v_a2_q3_y + mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+    let t24 = mul_add(w_a2_q3_y, -p.a2_q4_origin_x, v_a2_q3_z);
+    let v_a2_q4_x = mul_add(
+        s_a2_q4,
+        -t24,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t23, c_a2_q4 * t22),
+    );
+    let v_a2_q4_y = mul_add(
+        c_a2_q4,
+        -t24,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t23, -s_a2_q4 * t22),
+    );
+    let v_a2_q4_z = mul_add(0.00000000000000006123233995736766, t24, t23);
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let w_a2_q5_x = w_a2_q4_x * c_a2_q5 + w_a2_q4_z * s_a2_q5
-        + 0.00000000000000006123233995736766 * w_a2_q4_y * s_a2_q5;
-    let w_a2_q5_y = w_a2_q4_z * c_a2_q5 - w_a2_q4_x * s_a2_q5
-        + 0.00000000000000006123233995736766 * w_a2_q4_y * c_a2_q5;
-    let w_a2_q5_z = a2_q5_dot + (-w_a2_q4_y + 0.00000000000000006123233995736766 * w_a2_q4_z);
-    let t25 = v_a2_q4_x + w_a2_q4_y * p.a2_q5_origin_z;
-    let t26 = v_a2_q4_y - w_a2_q4_x * p.a2_q5_origin_z;
-    let v_a2_q5_x = c_a2_q5 * t25 + v_a2_q4_z * s_a2_q5
-        + 0.00000000000000006123233995736766 * s_a2_q5 * t26;
-    let v_a2_q5_y = v_a2_q4_z * c_a2_q5 - s_a2_q5 * t25
-        + 0.00000000000000006123233995736766 * c_a2_q5 * t26;
-    let v_a2_q5_z = 0.00000000000000006123233995736766 * v_a2_q4_z - t26;
+    let w_a2_q5_x = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q4_y,
+        s_a2_q5,
+        mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
+    );
+    let w_a2_q5_y = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q4_y,
+        c_a2_q5,
+        mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
+    );
+    let w_a2_q5_z = a2_q5_dot + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
+    let t25 = mul_add(w_a2_q4_y, p.a2_q5_origin_z, v_a2_q4_x);
+    let t26 = mul_add(w_a2_q4_x, -p.a2_q5_origin_z, v_a2_q4_y);
+    let v_a2_q5_x = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t26,
+        mul_add(v_a2_q4_z, s_a2_q5, c_a2_q5 * t25),
+    );
+    let v_a2_q5_y = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t26,
+        mul_add(s_a2_q5, -t25, v_a2_q4_z * c_a2_q5),
+    );
+    let v_a2_q5_z = mul_add(0.00000000000000006123233995736766, v_a2_q4_z, -t26);
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let w_a2_q6_x = w_a2_q5_x * c_a2_q6 + 0.00000000000000006123233995736766 * w_a2_q5_y * s_a2_q6
-        - w_a2_q5_z * s_a2_q6;
-    let w_a2_q6_y = -w_a2_q5_x * s_a2_q6 + 0.00000000000000006123233995736766 * w_a2_q5_y * c_a2_q6
-        - w_a2_q5_z * c_a2_q6;
-    let w_a2_q6_z = a2_q6_dot + (w_a2_q5_y + 0.00000000000000006123233995736766 * w_a2_q5_z);
-    let v_a2_q6_z = v_a2_q5_y + 0.00000000000000006123233995736766 * v_a2_q5_z;
-    let t27 = v_a1_q2_x + (w_a1_q2_y * p.a1_q2_com_z - w_a1_q2_z * p.a1_q2_com_y);
-    let t28 = v_a1_q2_y + (w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_x * p.a1_q2_com_z);
-    let t29 = v_a1_q2_z + (w_a1_q2_x * p.a1_q2_com_y - w_a1_q2_y * p.a1_q2_com_x);
-    let t30 = v_a1_q3_x + (w_a1_q3_y * p.a1_q3_com_z - w_a1_q3_z * p.a1_q3_com_y);
-    let t31 = v_a1_q3_y - w_a1_q3_x * p.a1_q3_com_z;
-    let t32 = v_a1_q3_z + w_a1_q3_x * p.a1_q3_com_y;
-    let t33 = v_a1_q4_x + w_a1_q4_y * p.a1_q4_com_z;
-    let t34 = v_a1_q4_y - w_a1_q4_x * p.a1_q4_com_z;
-    let t35 = v_a1_q6_x + w_a1_q6_y * p.a1_q6_com_z;
-    let t36 = v_a1_q6_y - w_a1_q6_x * p.a1_q6_com_z;
+    let w_a2_q6_x = mul_add(
+        w_a2_q5_z,
+        -s_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
+    );
+    let w_a2_q6_y = mul_add(
+        w_a2_q5_z,
+        -c_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
+    );
+    let w_a2_q6_z = a2_q6_dot + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
+    let v_a2_q6_z = mul_add(0.00000000000000006123233995736766, v_a2_q5_z, v_a2_q5_y);
+    let t27 = v_a1_q2_x + mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+    let t28 = v_a1_q2_y + mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+    let t29 = v_a1_q2_z + mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+    let t30 = v_a1_q3_x + mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+    let t31 = mul_add(w_a1_q3_x, -p.a1_q3_com_z, v_a1_q3_y);
+    let t32 = mul_add(w_a1_q3_x, p.a1_q3_com_y, v_a1_q3_z);
+    let t33 = mul_add(w_a1_q4_y, p.a1_q4_com_z, v_a1_q4_x);
+    let t34 = mul_add(w_a1_q4_x, -p.a1_q4_com_z, v_a1_q4_y);
+    let t35 = mul_add(w_a1_q6_y, p.a1_q6_com_z, v_a1_q6_x);
+    let t36 = mul_add(w_a1_q6_x, -p.a1_q6_com_z, v_a1_q6_y);
     let t37 = v_a1_q6_z * v_a1_q6_z;
-    let t38 = v_a2_q2_x + (w_a2_q2_y * p.a2_q2_com_z - w_a2_q2_z * p.a2_q2_com_y);
-    let t39 = v_a2_q2_y + (w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_x * p.a2_q2_com_z);
-    let t40 = v_a2_q2_z + (w_a2_q2_x * p.a2_q2_com_y - w_a2_q2_y * p.a2_q2_com_x);
-    let t41 = v_a2_q3_x + (w_a2_q3_y * p.a2_q3_com_z - w_a2_q3_z * p.a2_q3_com_y);
-    let t42 = v_a2_q3_y - w_a2_q3_x * p.a2_q3_com_z;
-    let t43 = v_a2_q3_z + w_a2_q3_x * p.a2_q3_com_y;
-    let t44 = v_a2_q4_x + w_a2_q4_y * p.a2_q4_com_z;
-    let t45 = v_a2_q4_y - w_a2_q4_x * p.a2_q4_com_z;
-    let t46 = (v_a2_q5_x * c_a2_q6 + 0.00000000000000006123233995736766 * v_a2_q5_y * s_a2_q6
-            - v_a2_q5_z * s_a2_q6)
-        + w_a2_q6_y * p.a2_q6_com_z;
-    let t47 = (-v_a2_q5_x * s_a2_q6 + 0.00000000000000006123233995736766 * v_a2_q5_y * c_a2_q6
-            - v_a2_q5_z * c_a2_q6)
-        - w_a2_q6_x * p.a2_q6_com_z;
-    let t48 = v_a1_q6_x + w_a1_q6_y * p.object_com_z;
-    let t49 = v_a1_q6_y - w_a1_q6_x * p.object_com_z;
-    0.5 * ((w_platform_x * w_platform_x * p.platform_inertia_xx
-                + w_platform_y * w_platform_y * p.platform_inertia_yy
-                + w_platform_z * w_platform_z * p.platform_inertia_zz)
-            + w_a1_q1_z * w_a1_q1_z * p.a1_q1_inertia_zz
-            + (w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_xx
-                    + w_a1_q2_y * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + w_a1_q2_z * w_a1_q2_z * p.a1_q2_inertia_zz)
-            + (w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_xx
-                    + w_a1_q3_y * w_a1_q3_y * p.a1_q3_inertia_yy
-                    + w_a1_q3_z * w_a1_q3_z * p.a1_q3_inertia_zz)
-            + (w_a1_q4_x * w_a1_q4_x * p.a1_q4_inertia_xx
-                    + w_a1_q4_y * w_a1_q4_y * p.a1_q4_inertia_yy
-                    + w_a1_q4_z * w_a1_q4_z * p.a1_q4_inertia_zz)
-            + (w_a1_q5_x * w_a1_q5_x * p.a1_q5_inertia_xx
-                    + w_a1_q5_y * w_a1_q5_y * p.a1_q5_inertia_yy
-                    + w_a1_q5_z * w_a1_q5_z * p.a1_q5_inertia_zz)
-            + (p.a1_q6_inertia_xx * t14 + p.a1_q6_inertia_yy * t15 + p.a1_q6_inertia_zz * t16)
-            + w_a2_q1_z * w_a2_q1_z * p.a2_q1_inertia_zz
-            + (w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_xx
-                    + w_a2_q2_y * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + w_a2_q2_z * w_a2_q2_z * p.a2_q2_inertia_zz)
-            + (w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_xx
-                    + w_a2_q3_y * w_a2_q3_y * p.a2_q3_inertia_yy
-                    + w_a2_q3_z * w_a2_q3_z * p.a2_q3_inertia_zz)
-            + (w_a2_q4_x * w_a2_q4_x * p.a2_q4_inertia_xx
-                    + w_a2_q4_y * w_a2_q4_y * p.a2_q4_inertia_yy
-                    + w_a2_q4_z * w_a2_q4_z * p.a2_q4_inertia_zz)
-            + (w_a2_q5_x * w_a2_q5_x * p.a2_q5_inertia_xx
-                    + w_a2_q5_y * w_a2_q5_y * p.a2_q5_inertia_yy
-                    + w_a2_q5_z * w_a2_q5_z * p.a2_q5_inertia_zz)
-            + (w_a2_q6_x * w_a2_q6_x * p.a2_q6_inertia_xx
-                    + w_a2_q6_y * w_a2_q6_y * p.a2_q6_inertia_yy
-                    + w_a2_q6_z * w_a2_q6_z * p.a2_q6_inertia_zz)
-            + (p.object_inertia_xx * t14 + p.object_inertia_yy * t15 + p.object_inertia_zz * t16)
-            + p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
-                    + v_platform_z * v_platform_z)
-            + p.a1_q2_mass * (t27 * t27 + t28 * t28 + t29 * t29)
-            + p.a1_q3_mass * (t30 * t30 + t31 * t31 + t32 * t32)
-            + p.a1_q4_mass * (t33 * t33 + t34 * t34 + v_a1_q4_z * v_a1_q4_z)
-            + p.a1_q5_mass * (v_a1_q5_x * v_a1_q5_x + v_a1_q5_y * v_a1_q5_y + v_a1_q5_z * v_a1_q5_z)
-            + p.a1_q6_mass * (t35 * t35 + t36 * t36 + t37)
-            + p.a2_q2_mass * (t38 * t38 + t39 * t39 + t40 * t40)
-            + p.a2_q3_mass * (t41 * t41 + t42 * t42 + t43 * t43)
-            + p.a2_q4_mass * (t44 * t44 + t45 * t45 + v_a2_q4_z * v_a2_q4_z)
-            + p.a2_q5_mass * (v_a2_q5_x * v_a2_q5_x + v_a2_q5_y * v_a2_q5_y + v_a2_q5_z * v_a2_q5_z)
-            + p.a2_q6_mass * (t46 * t46 + t47 * t47 + v_a2_q6_z * v_a2_q6_z)
-            + p.object_mass * (t37 + t48 * t48 + t49 * t49))
+    let t38 = v_a2_q2_x + mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+    let t39 = v_a2_q2_y + mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+    let t40 = v_a2_q2_z + mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+    let t41 = v_a2_q3_x + mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+    let t42 = mul_add(w_a2_q3_x, -p.a2_q3_com_z, v_a2_q3_y);
+    let t43 = mul_add(w_a2_q3_x, p.a2_q3_com_y, v_a2_q3_z);
+    let t44 = mul_add(w_a2_q4_y, p.a2_q4_com_z, v_a2_q4_x);
+    let t45 = mul_add(w_a2_q4_x, -p.a2_q4_com_z, v_a2_q4_y);
+    let t46 = mul_add(
+        w_a2_q6_y,
+        p.a2_q6_com_z,
+        mul_add(
+            v_a2_q5_z,
+            -s_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * v_a2_q5_y, s_a2_q6, v_a2_q5_x * c_a2_q6),
+        ),
+    );
+    let t47 = mul_add(
+        w_a2_q6_x,
+        -p.a2_q6_com_z,
+        mul_add(
+            v_a2_q5_z,
+            -c_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * v_a2_q5_y, c_a2_q6, -v_a2_q5_x * s_a2_q6),
+        ),
+    );
+    let t48 = mul_add(w_a1_q6_y, p.object_com_z, v_a1_q6_x);
+    let t49 = mul_add(w_a1_q6_x, -p.object_com_z, v_a1_q6_y);
+    0.5 * (mul_add(
+            w_a1_q1_z * w_a1_q1_z,
+            p.a1_q1_inertia_zz,
+            mul_add(
+                w_platform_z * w_platform_z,
+                p.platform_inertia_zz,
+                mul_add(
+                    w_platform_y * w_platform_y,
+                    p.platform_inertia_yy,
+                    w_platform_x * w_platform_x * p.platform_inertia_xx,
+                ),
+            ),
+        )
+            + mul_add(
+                w_a1_q2_z * w_a1_q2_z,
+                p.a1_q2_inertia_zz,
+                mul_add(
+                    w_a1_q2_y * w_a1_q2_y,
+                    p.a1_q2_inertia_yy,
+                    w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_xx,
+                ),
+            )
+            + mul_add(
+                w_a1_q3_z * w_a1_q3_z,
+                p.a1_q3_inertia_zz,
+                mul_add(
+                    w_a1_q3_y * w_a1_q3_y,
+                    p.a1_q3_inertia_yy,
+                    w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_xx,
+                ),
+            )
+            + mul_add(
+                w_a2_q1_z * w_a2_q1_z,
+                p.a2_q1_inertia_zz,
+                mul_add(
+                    w_a1_q4_z * w_a1_q4_z,
+                    p.a1_q4_inertia_zz,
+                    mul_add(
+                        w_a1_q4_y * w_a1_q4_y,
+                        p.a1_q4_inertia_yy,
+                        w_a1_q4_x * w_a1_q4_x * p.a1_q4_inertia_xx,
+                    ),
+                )
+                    + mul_add(
+                        w_a1_q5_z * w_a1_q5_z,
+                        p.a1_q5_inertia_zz,
+                        mul_add(
+                            w_a1_q5_y * w_a1_q5_y,
+                            p.a1_q5_inertia_yy,
+                            w_a1_q5_x * w_a1_q5_x * p.a1_q5_inertia_xx,
+                        ),
+                    )
+                    + mul_add(
+                        p.a1_q6_inertia_zz,
+                        t16,
+                        mul_add(p.a1_q6_inertia_yy, t15, p.a1_q6_inertia_xx * t14),
+                    ),
+            )
+            + (mul_add(
+                    w_a2_q2_z * w_a2_q2_z,
+                    p.a2_q2_inertia_zz,
+                    mul_add(
+                        w_a2_q2_y * w_a2_q2_y,
+                        p.a2_q2_inertia_yy,
+                        w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_xx,
+                    ),
+                )
+                    + mul_add(
+                        w_a2_q3_z * w_a2_q3_z,
+                        p.a2_q3_inertia_zz,
+                        mul_add(
+                            w_a2_q3_y * w_a2_q3_y,
+                            p.a2_q3_inertia_yy,
+                            w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_xx,
+                        ),
+                    )
+                    + mul_add(
+                        w_a2_q4_z * w_a2_q4_z,
+                        p.a2_q4_inertia_zz,
+                        mul_add(
+                            w_a2_q4_y * w_a2_q4_y,
+                            p.a2_q4_inertia_yy,
+                            w_a2_q4_x * w_a2_q4_x * p.a2_q4_inertia_xx,
+                        ),
+                    )
+                    + mul_add(
+                        w_a2_q5_z * w_a2_q5_z,
+                        p.a2_q5_inertia_zz,
+                        mul_add(
+                            w_a2_q5_y * w_a2_q5_y,
+                            p.a2_q5_inertia_yy,
+                            w_a2_q5_x * w_a2_q5_x * p.a2_q5_inertia_xx,
+                        ),
+                    ))
+            + mul_add(
+                p.a1_q2_mass,
+                mul_add(t29, t29, mul_add(t28, t28, t27 * t27)),
+                mul_add(
+                    p.platform_mass,
+                    mul_add(
+                        v_platform_z,
+                        v_platform_z,
+                        mul_add(v_platform_y, v_platform_y, v_platform_x * v_platform_x),
+                    ),
+                    mul_add(
+                        w_a2_q6_z * w_a2_q6_z,
+                        p.a2_q6_inertia_zz,
+                        mul_add(
+                            w_a2_q6_y * w_a2_q6_y,
+                            p.a2_q6_inertia_yy,
+                            w_a2_q6_x * w_a2_q6_x * p.a2_q6_inertia_xx,
+                        ),
+                    )
+                        + mul_add(
+                            p.object_inertia_zz,
+                            t16,
+                            mul_add(p.object_inertia_yy, t15, p.object_inertia_xx * t14),
+                        ),
+                ),
+            )
+            + mul_add(
+                p.a1_q6_mass,
+                mul_add(t36, t36, mul_add(t35, t35, t37)),
+                mul_add(
+                    p.a1_q5_mass,
+                    mul_add(
+                        v_a1_q5_z,
+                        v_a1_q5_z,
+                        mul_add(v_a1_q5_y, v_a1_q5_y, v_a1_q5_x * v_a1_q5_x),
+                    ),
+                    mul_add(
+                        p.a1_q4_mass,
+                        mul_add(v_a1_q4_z, v_a1_q4_z, mul_add(t34, t34, t33 * t33)),
+                        p.a1_q3_mass * mul_add(t32, t32, mul_add(t31, t31, t30 * t30)),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.a2_q5_mass,
+                mul_add(v_a2_q5_z, v_a2_q5_z, mul_add(v_a2_q5_y, v_a2_q5_y, v_a2_q5_x * v_a2_q5_x)),
+                mul_add(
+                    p.a2_q4_mass,
+                    mul_add(v_a2_q4_z, v_a2_q4_z, mul_add(t45, t45, t44 * t44)),
+                    mul_add(
+                        p.a2_q3_mass,
+                        mul_add(t43, t43, mul_add(t42, t42, t41 * t41)),
+                        p.a2_q2_mass * mul_add(t40, t40, mul_add(t39, t39, t38 * t38)),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.object_mass,
+                mul_add(t49, t49, mul_add(t48, t48, t37)),
+                p.a2_q6_mass * mul_add(v_a2_q6_z, v_a2_q6_z, mul_add(t47, t47, t46 * t46)),
+            ))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -2302,86 +3502,197 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let t5 = p.gravity_z * t4;
     let t6 = p.gravity_z * t3;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t7 = s_a1_q1 * t2 - t5 * c_a1_q1;
-    let t8 = t5 * s_a1_q1 + c_a1_q1 * t2;
+    let t7 = mul_add(t5, -c_a1_q1, s_a1_q1 * t2);
+    let t8 = mul_add(c_a1_q1, t2, t5 * s_a1_q1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t9 = t7 * c_a1_q2 + t6 * s_a1_q2 + 0.00000000000000006123233995736766 * t8 * s_a1_q2;
-    let t10 = t6 * c_a1_q2 - t7 * s_a1_q2 + 0.00000000000000006123233995736766 * t8 * c_a1_q2;
+    let t9 = mul_add(
+        0.00000000000000006123233995736766 * t8,
+        s_a1_q2,
+        mul_add(t6, s_a1_q2, t7 * c_a1_q2),
+    );
+    let t10 = mul_add(
+        0.00000000000000006123233995736766 * t8,
+        c_a1_q2,
+        mul_add(t7, -s_a1_q2, t6 * c_a1_q2),
+    );
     let t11 = 0.00000000000000006123233995736766 * t6;
     let t12 = t11 - t8;
-    let t13 = (t1 + (p.a1_mount_y * t2 + t6 * p.a1_mount_z - t5 * p.a1_mount_x))
-        + t6 * p.a1_q2_origin_z;
+    let t13 = mul_add(
+        t6,
+        p.a1_q2_origin_z,
+        t1 + mul_add(t5, -p.a1_mount_x, mul_add(t6, p.a1_mount_z, p.a1_mount_y * t2)),
+    );
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t14 = t9 * c_a1_q3 + t10 * s_a1_q3;
-    let t15 = t10 * c_a1_q3 - t9 * s_a1_q3;
-    let t16 = t13 + t9 * p.a1_q3_origin_x;
+    let t14 = mul_add(t10, s_a1_q3, t9 * c_a1_q3);
+    let t15 = mul_add(t9, -s_a1_q3, t10 * c_a1_q3);
+    let t16 = mul_add(t9, p.a1_q3_origin_x, t13);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t17 = -t14 * s_a1_q4 + 0.00000000000000006123233995736766 * t15 * c_a1_q4 - t12 * c_a1_q4;
-    let t18 = 0.00000000000000006123233995736766 * t12 + t15;
-    let t19 = t16 + (t14 * p.a1_q4_origin_x + t12 * p.a1_q4_origin_z);
+    let t17 = mul_add(
+        t12,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t15, c_a1_q4, -t14 * s_a1_q4),
+    );
+    let t18 = mul_add(0.00000000000000006123233995736766, t12, t15);
+    let t19 = t16 + mul_add(t12, p.a1_q4_origin_z, t14 * p.a1_q4_origin_x);
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t20 = t19 + t18 * p.a1_q5_origin_z;
-    let t21 = (t18 * c_a1_q5
-            - (t14 * c_a1_q4 + 0.00000000000000006123233995736766 * t15 * s_a1_q4 - t12 * s_a1_q4) * s_a1_q5
-            + 0.00000000000000006123233995736766 * t17 * c_a1_q5)
-        + 0.00000000000000006123233995736766 * (-t17 + 0.00000000000000006123233995736766 * t18);
+    let t20 = mul_add(t18, p.a1_q5_origin_z, t19);
+    let t21 = mul_add(
+        0.00000000000000006123233995736766,
+        mul_add(0.00000000000000006123233995736766, t18, -t17),
+        mul_add(
+            0.00000000000000006123233995736766 * t17,
+            c_a1_q5,
+            mul_add(
+                mul_add(
+                    t12,
+                    -s_a1_q4,
+                    mul_add(0.00000000000000006123233995736766 * t15, s_a1_q4, t14 * c_a1_q4),
+                ),
+                -s_a1_q5,
+                t18 * c_a1_q5,
+            ),
+        ),
+    );
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t22 = s_a2_q1 * t2 - t5 * c_a2_q1;
-    let t23 = t5 * s_a2_q1 + c_a2_q1 * t2;
+    let t22 = mul_add(t5, -c_a2_q1, s_a2_q1 * t2);
+    let t23 = mul_add(c_a2_q1, t2, t5 * s_a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t24 = t22 * c_a2_q2 + t6 * s_a2_q2 + 0.00000000000000006123233995736766 * t23 * s_a2_q2;
-    let t25 = t6 * c_a2_q2 - t22 * s_a2_q2 + 0.00000000000000006123233995736766 * t23 * c_a2_q2;
+    let t24 = mul_add(
+        0.00000000000000006123233995736766 * t23,
+        s_a2_q2,
+        mul_add(t6, s_a2_q2, t22 * c_a2_q2),
+    );
+    let t25 = mul_add(
+        0.00000000000000006123233995736766 * t23,
+        c_a2_q2,
+        mul_add(t22, -s_a2_q2, t6 * c_a2_q2),
+    );
     let t26 = t11 - t23;
-    let t27 = (t1 + (p.a2_mount_y * t2 + t6 * p.a2_mount_z - t5 * p.a2_mount_x))
-        + t6 * p.a2_q2_origin_z;
+    let t27 = mul_add(
+        t6,
+        p.a2_q2_origin_z,
+        t1 + mul_add(t5, -p.a2_mount_x, mul_add(t6, p.a2_mount_z, p.a2_mount_y * t2)),
+    );
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t28 = t24 * c_a2_q3 + t25 * s_a2_q3;
-    let t29 = t25 * c_a2_q3 - t24 * s_a2_q3;
-    let t30 = t27 + t24 * p.a2_q3_origin_x;
+    let t28 = mul_add(t25, s_a2_q3, t24 * c_a2_q3);
+    let t29 = mul_add(t24, -s_a2_q3, t25 * c_a2_q3);
+    let t30 = mul_add(t24, p.a2_q3_origin_x, t27);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t31 = -t28 * s_a2_q4 + 0.00000000000000006123233995736766 * t29 * c_a2_q4 - t26 * c_a2_q4;
-    let t32 = 0.00000000000000006123233995736766 * t26 + t29;
-    let t33 = t30 + (t28 * p.a2_q4_origin_x + t26 * p.a2_q4_origin_z);
+    let t31 = mul_add(
+        t26,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t29, c_a2_q4, -t28 * s_a2_q4),
+    );
+    let t32 = mul_add(0.00000000000000006123233995736766, t26, t29);
+    let t33 = t30 + mul_add(t26, p.a2_q4_origin_z, t28 * p.a2_q4_origin_x);
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t34 = t33 + t32 * p.a2_q5_origin_z;
+    let t34 = mul_add(t32, p.a2_q5_origin_z, t33);
     let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                    - p.front_left_point_x * t4))
+            + mul_add(
+                p.front_left_point_x,
+                -t4,
+                mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+            ))
         + p.front_left_free_length + h_front_left;
     let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                    - p.front_right_point_x * t4))
+            + mul_add(
+                p.front_right_point_x,
+                -t4,
+                mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+            ))
         + p.front_right_free_length + h_front_right;
     let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3 - p.rear_left_point_x * t4))
+            + mul_add(
+                p.rear_left_point_x,
+                -t4,
+                mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+            ))
         + p.rear_left_free_length + h_rear_left;
     let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                    - p.rear_right_point_x * t4))
+            + mul_add(
+                p.rear_right_point_x,
+                -t4,
+                mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+            ))
         + p.rear_right_free_length + h_rear_right;
-    (0.5 * (p.front_left_stiffness * deflection_front_left * deflection_front_left
-                + p.front_right_stiffness * deflection_front_right * deflection_front_right
-                + p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
-                + p.rear_right_stiffness * deflection_rear_right * deflection_rear_right))
-        + (-p.platform_mass * t0
-                - p.a1_q2_mass * (t13
-                        + (t9 * p.a1_q2_com_x + t10 * p.a1_q2_com_y + t12 * p.a1_q2_com_z))
-                - p.a1_q3_mass * (t16 + (t15 * p.a1_q3_com_y + t12 * p.a1_q3_com_z))
-                - p.a1_q4_mass * (t19 + t18 * p.a1_q4_com_z) - t20 * p.a1_q5_mass
-                - p.a1_q6_mass * (t20 + t21 * p.a1_q6_com_z)
-                - p.a2_q2_mass * (t27
-                        + (t24 * p.a2_q2_com_x + t25 * p.a2_q2_com_y + t26 * p.a2_q2_com_z))
-                - p.a2_q3_mass * (t30 + (t29 * p.a2_q3_com_y + t26 * p.a2_q3_com_z))
-                - p.a2_q4_mass * (t33 + t32 * p.a2_q4_com_z) - t34 * p.a2_q5_mass
-                - p.a2_q6_mass * (t34
-                        + ((t32 * c_a2_q5
-                                    - (t28 * c_a2_q4
-                                            + 0.00000000000000006123233995736766 * t29 * s_a2_q4
-                                            - t26 * s_a2_q4) * s_a2_q5
-                                    + 0.00000000000000006123233995736766 * t31 * c_a2_q5)
-                                + 0.00000000000000006123233995736766 * (-t31
-                                        + 0.00000000000000006123233995736766 * t32)) * p.a2_q6_com_z)
-                - p.object_mass * (t20 + t21 * p.object_com_z))
+    (0.5 * mul_add(
+            p.rear_right_stiffness * deflection_rear_right,
+            deflection_rear_right,
+            mul_add(
+                p.rear_left_stiffness * deflection_rear_left,
+                deflection_rear_left,
+                mul_add(
+                    p.front_right_stiffness * deflection_front_right,
+                    deflection_front_right,
+                    p.front_left_stiffness * deflection_front_left * deflection_front_left,
+                ),
+            ),
+        ))
+        + (mul_add(
+                p.a1_q4_mass,
+                -mul_add(t18, p.a1_q4_com_z, t19),
+                mul_add(
+                    p.a1_q3_mass,
+                    -(t16 + mul_add(t12, p.a1_q3_com_z, t15 * p.a1_q3_com_y)),
+                    mul_add(
+                        p.a1_q2_mass,
+                        -(t13
+                                + mul_add(
+                                    t12,
+                                    p.a1_q2_com_z,
+                                    mul_add(t10, p.a1_q2_com_y, t9 * p.a1_q2_com_x),
+                                )),
+                        -p.platform_mass * t0,
+                    ),
+                ),
+            )
+                - mul_add(
+                    p.a2_q3_mass,
+                    t30 + mul_add(t26, p.a2_q3_com_z, t29 * p.a2_q3_com_y),
+                    mul_add(
+                        p.a2_q2_mass,
+                        t27
+                            + mul_add(
+                                t26,
+                                p.a2_q2_com_z,
+                                mul_add(t25, p.a2_q2_com_y, t24 * p.a2_q2_com_x),
+                            ),
+                        mul_add(p.a1_q6_mass, mul_add(t21, p.a1_q6_com_z, t20), t20 * p.a1_q5_mass),
+                    ),
+                )
+                - mul_add(
+                    p.object_mass,
+                    mul_add(t21, p.object_com_z, t20),
+                    mul_add(
+                        p.a2_q6_mass,
+                        mul_add(
+                            mul_add(
+                                0.00000000000000006123233995736766,
+                                mul_add(0.00000000000000006123233995736766, t32, -t31),
+                                mul_add(
+                                    0.00000000000000006123233995736766 * t31,
+                                    c_a2_q5,
+                                    mul_add(
+                                        mul_add(
+                                            t26,
+                                            -s_a2_q4,
+                                            mul_add(
+                                                0.00000000000000006123233995736766 * t29,
+                                                s_a2_q4,
+                                                t28 * c_a2_q4,
+                                            ),
+                                        ),
+                                        -s_a2_q5,
+                                        t32 * c_a2_q5,
+                                    ),
+                                ),
+                            ),
+                            p.a2_q6_com_z,
+                            t34,
+                        ),
+                        mul_add(t34, p.a2_q5_mass, p.a2_q4_mass * mul_add(t32, p.a2_q4_com_z, t33)),
+                    ),
+                ))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -2403,34 +3714,81 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let (s_pitch, c_pitch) = sincos(pitch);
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-                + (p.front_left_point_y * t0
-                        + (-c_pitch * p.front_left_point_z * t1
-                                - s_pitch * p.front_left_point_z * t2)
-                        - (c_pitch * p.front_left_point_x * t2
-                                - s_pitch * p.front_left_point_x * t1)));
+                + (mul_add(
+                        p.front_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_left_point_z,
+                            -t2,
+                            -c_pitch * p.front_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_left_point_x,
+                            -t1,
+                            c_pitch * p.front_left_point_x * t2,
+                        )));
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-                + (p.front_right_point_y * t0
-                        + (-c_pitch * p.front_right_point_z * t1
-                                - s_pitch * p.front_right_point_z * t2)
-                        - (c_pitch * p.front_right_point_x * t2
-                                - s_pitch * p.front_right_point_x * t1)));
+                + (mul_add(
+                        p.front_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.front_right_point_z,
+                            -t2,
+                            -c_pitch * p.front_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.front_right_point_x,
+                            -t1,
+                            c_pitch * p.front_right_point_x * t2,
+                        )));
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-                + (p.rear_left_point_y * t0
-                        + (-c_pitch * p.rear_left_point_z * t1 - s_pitch * p.rear_left_point_z * t2)
-                        - (c_pitch * p.rear_left_point_x * t2 - s_pitch * p.rear_left_point_x * t1)));
+                + (mul_add(
+                        p.rear_left_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_left_point_z,
+                            -t2,
+                            -c_pitch * p.rear_left_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_left_point_x,
+                            -t1,
+                            c_pitch * p.rear_left_point_x * t2,
+                        )));
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-                + (p.rear_right_point_y * t0
-                        + (-c_pitch * p.rear_right_point_z * t1
-                                - s_pitch * p.rear_right_point_z * t2)
-                        - (c_pitch * p.rear_right_point_x * t2
-                                - s_pitch * p.rear_right_point_x * t1)));
-    0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-            + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
-            + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
-            + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right)
+                + (mul_add(
+                        p.rear_right_point_y,
+                        t0,
+                        mul_add(
+                            s_pitch * p.rear_right_point_z,
+                            -t2,
+                            -c_pitch * p.rear_right_point_z * t1,
+                        ),
+                    )
+                        - mul_add(
+                            s_pitch * p.rear_right_point_x,
+                            -t1,
+                            c_pitch * p.rear_right_point_x * t2,
+                        )));
+    0.5 * mul_add(
+        p.rear_right_damping * deflection_rate_rear_right,
+        deflection_rate_rear_right,
+        mul_add(
+            p.rear_left_damping * deflection_rate_rear_left,
+            deflection_rate_rear_left,
+            mul_add(
+                p.front_right_damping * deflection_rate_front_right,
+                deflection_rate_front_right,
+                p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left,
+            ),
+        ),
+    )
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -2609,8 +3967,8 @@ pub fn dynamics_terms(
         let t6 = s_yaw * c_pitch;
         let t7 = c_roll * s_pitch;
         let t8 = s_roll * s_pitch;
-        let w_platform_x = roll_dot * c_pitch - yaw_dot * t7;
-        let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
         let t9 = w_platform_x * w_platform_z;
         let w_platform_y = t2 + pitch_dot;
         let t10 = w_platform_x * w_platform_y;
@@ -2618,230 +3976,361 @@ pub fn dynamics_terms(
         let t12 = p.gravity_z * t7;
         let t13 = p.gravity_z * t3;
         let t14 = p.a1_mount_z * p.a1_mount_z;
-        let t15 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-        let t16 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-        let t17 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+        let t15 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+        let t16 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+        let t17 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
         let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-        let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-        let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+        let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+        let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
         let w_a1_q1_z = w_platform_z + a1_q1_dot;
         let t18 = w_a1_q1_x * w_a1_q1_z;
         let t19 = w_a1_q1_y * w_a1_q1_z;
-        let t20 = s_a1_q1 * t1 - t12 * c_a1_q1;
-        let t21 = t12 * s_a1_q1 + c_a1_q1 * t1;
+        let t20 = mul_add(t12, -c_a1_q1, s_a1_q1 * t1);
+        let t21 = mul_add(c_a1_q1, t1, t12 * s_a1_q1);
         let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let w_a1_q2_x = w_a1_q1_x * c_a1_q2 + w_a1_q1_z * s_a1_q2
-            + 0.00000000000000006123233995736766 * w_a1_q1_y * s_a1_q2;
-        let w_a1_q2_y = w_a1_q1_z * c_a1_q2 - w_a1_q1_x * s_a1_q2
-            + 0.00000000000000006123233995736766 * w_a1_q1_y * c_a1_q2;
+        let w_a1_q2_x = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q1_y,
+            s_a1_q2,
+            mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
+        );
+        let w_a1_q2_y = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q1_y,
+            c_a1_q2,
+            mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
+        );
         let t22 = w_a1_q2_x * w_a1_q2_y;
-        let w_a1_q2_z = a1_q2_dot + (-w_a1_q1_y + 0.00000000000000006123233995736766 * w_a1_q1_z);
+        let w_a1_q2_z = a1_q2_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
         let t23 = w_a1_q2_x * w_a1_q2_z;
         let t24 = w_a1_q2_y * w_a1_q2_z;
-        let t25 = t20 * c_a1_q2 + t13 * s_a1_q2
-            + 0.00000000000000006123233995736766 * t21 * s_a1_q2;
-        let t26 = t13 * c_a1_q2 - t20 * s_a1_q2
-            + 0.00000000000000006123233995736766 * t21 * c_a1_q2;
+        let t25 = mul_add(
+            0.00000000000000006123233995736766 * t21,
+            s_a1_q2,
+            mul_add(t13, s_a1_q2, t20 * c_a1_q2),
+        );
+        let t26 = mul_add(
+            0.00000000000000006123233995736766 * t21,
+            c_a1_q2,
+            mul_add(t20, -s_a1_q2, t13 * c_a1_q2),
+        );
         let t27 = 0.00000000000000006123233995736766 * t13;
         let t28 = t27 - t21;
         let t29 = p.a1_q2_mass * p.a1_q2_com_x;
         let t30 = p.a1_q2_mass * p.a1_q2_com_y;
         let t31 = p.a1_q2_mass * p.a1_q2_com_z;
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-        let w_a1_q3_x = w_a1_q2_x * c_a1_q3 + w_a1_q2_y * s_a1_q3;
+        let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
         let t32 = w_a1_q3_x * w_a1_q3_x;
-        let w_a1_q3_y = w_a1_q2_y * c_a1_q3 - w_a1_q2_x * s_a1_q3;
+        let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
         let t33 = w_a1_q3_x * w_a1_q3_y;
         let t34 = w_a1_q3_y * w_a1_q3_y;
         let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
         let t35 = w_a1_q3_x * w_a1_q3_z;
         let t36 = w_a1_q3_y * w_a1_q3_z;
-        let t37 = t25 * c_a1_q3 + t26 * s_a1_q3;
-        let t38 = t26 * c_a1_q3 - t25 * s_a1_q3;
+        let t37 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
+        let t38 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
         let t39 = p.a1_q3_mass * p.a1_q3_com_y;
         let t40 = p.a1_q3_mass * p.a1_q3_com_z;
         let t41 = p.a1_q4_origin_z * p.a1_q4_origin_z;
         let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let w_a1_q4_x = w_a1_q3_x * c_a1_q4
-            + 0.00000000000000006123233995736766 * w_a1_q3_y * s_a1_q4 - w_a1_q3_z * s_a1_q4;
+        let w_a1_q4_x = mul_add(
+            w_a1_q3_z,
+            -s_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
+        );
         let t42 = w_a1_q4_x * w_a1_q4_x;
-        let w_a1_q4_y = -w_a1_q3_x * s_a1_q4
-            + 0.00000000000000006123233995736766 * w_a1_q3_y * c_a1_q4 - w_a1_q3_z * c_a1_q4;
+        let w_a1_q4_y = mul_add(
+            w_a1_q3_z,
+            -c_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
+        );
         let t43 = w_a1_q4_x * w_a1_q4_y;
         let t44 = w_a1_q4_y * w_a1_q4_y;
-        let w_a1_q4_z = a1_q4_dot + (w_a1_q3_y + 0.00000000000000006123233995736766 * w_a1_q3_z);
+        let w_a1_q4_z = a1_q4_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
         let t45 = w_a1_q4_x * w_a1_q4_z;
         let t46 = w_a1_q4_y * w_a1_q4_z;
-        let t47 = w_a1_q3_z * p.a1_q4_origin_x - w_a1_q3_x * p.a1_q4_origin_z;
-        let t48 = t37 * c_a1_q4 + 0.00000000000000006123233995736766 * t38 * s_a1_q4
-            - t28 * s_a1_q4;
-        let t49 = -t37 * s_a1_q4 + 0.00000000000000006123233995736766 * t38 * c_a1_q4
-            - t28 * c_a1_q4;
+        let t47 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+        let t48 = mul_add(
+            t28,
+            -s_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * t38, s_a1_q4, t37 * c_a1_q4),
+        );
+        let t49 = mul_add(
+            t28,
+            -c_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * t38, c_a1_q4, -t37 * s_a1_q4),
+        );
         let t50 = p.a1_q4_mass * p.a1_q4_com_z;
         let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let w_a1_q5_x = w_a1_q4_x * c_a1_q5 + w_a1_q4_z * s_a1_q5
-            + 0.00000000000000006123233995736766 * w_a1_q4_y * s_a1_q5;
-        let w_a1_q5_y = w_a1_q4_z * c_a1_q5 - w_a1_q4_x * s_a1_q5
-            + 0.00000000000000006123233995736766 * w_a1_q4_y * c_a1_q5;
+        let w_a1_q5_x = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q4_y,
+            s_a1_q5,
+            mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
+        );
+        let w_a1_q5_y = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q4_y,
+            c_a1_q5,
+            mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
+        );
         let t51 = w_a1_q5_x * w_a1_q5_y;
-        let w_a1_q5_z = a1_q5_dot + (-w_a1_q4_y + 0.00000000000000006123233995736766 * w_a1_q4_z);
+        let w_a1_q5_z = a1_q5_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
         let t52 = w_a1_q5_x * w_a1_q5_z;
         let t53 = w_a1_q5_y * w_a1_q5_z;
         let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
         let t54 = c_a1_q6 * c_a1_q6;
         let t55 = s_a1_q6 * s_a1_q6;
         let t56 = c_a1_q6 * s_a1_q6;
-        let w_a1_q6_x = w_a1_q5_x * c_a1_q6
-            + 0.00000000000000006123233995736766 * w_a1_q5_y * s_a1_q6 - w_a1_q5_z * s_a1_q6;
+        let w_a1_q6_x = mul_add(
+            w_a1_q5_z,
+            -s_a1_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
+        );
         let t57 = w_a1_q6_x * w_a1_q6_x;
-        let w_a1_q6_y = -w_a1_q5_x * s_a1_q6
-            + 0.00000000000000006123233995736766 * w_a1_q5_y * c_a1_q6 - w_a1_q5_z * c_a1_q6;
+        let w_a1_q6_y = mul_add(
+            w_a1_q5_z,
+            -c_a1_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
+        );
         let t58 = w_a1_q6_x * w_a1_q6_y;
         let t59 = w_a1_q6_y * w_a1_q6_y;
-        let w_a1_q6_z = a1_q6_dot + (w_a1_q5_y + 0.00000000000000006123233995736766 * w_a1_q5_z);
+        let w_a1_q6_z = a1_q6_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
         let t60 = w_a1_q6_x * w_a1_q6_z;
         let t61 = w_a1_q6_y * w_a1_q6_z;
         let t62 = p.a1_q6_mass * p.a1_q6_com_z;
         let t63 = p.a2_mount_z * p.a2_mount_z;
-        let t64 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-        let t65 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-        let t66 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+        let t64 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+        let t65 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+        let t66 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
         let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-        let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-        let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+        let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+        let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
         let w_a2_q1_z = w_platform_z + a2_q1_dot;
         let t67 = w_a2_q1_x * w_a2_q1_z;
         let t68 = w_a2_q1_y * w_a2_q1_z;
-        let t69 = s_a2_q1 * t1 - t12 * c_a2_q1;
-        let t70 = t12 * s_a2_q1 + c_a2_q1 * t1;
+        let t69 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
+        let t70 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
         let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let w_a2_q2_x = w_a2_q1_x * c_a2_q2 + w_a2_q1_z * s_a2_q2
-            + 0.00000000000000006123233995736766 * w_a2_q1_y * s_a2_q2;
-        let w_a2_q2_y = w_a2_q1_z * c_a2_q2 - w_a2_q1_x * s_a2_q2
-            + 0.00000000000000006123233995736766 * w_a2_q1_y * c_a2_q2;
+        let w_a2_q2_x = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q1_y,
+            s_a2_q2,
+            mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
+        );
+        let w_a2_q2_y = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q1_y,
+            c_a2_q2,
+            mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
+        );
         let t71 = w_a2_q2_x * w_a2_q2_y;
-        let w_a2_q2_z = a2_q2_dot + (-w_a2_q1_y + 0.00000000000000006123233995736766 * w_a2_q1_z);
+        let w_a2_q2_z = a2_q2_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
         let t72 = w_a2_q2_x * w_a2_q2_z;
         let t73 = w_a2_q2_y * w_a2_q2_z;
-        let t74 = t69 * c_a2_q2 + t13 * s_a2_q2
-            + 0.00000000000000006123233995736766 * t70 * s_a2_q2;
-        let t75 = t13 * c_a2_q2 - t69 * s_a2_q2
-            + 0.00000000000000006123233995736766 * t70 * c_a2_q2;
+        let t74 = mul_add(
+            0.00000000000000006123233995736766 * t70,
+            s_a2_q2,
+            mul_add(t13, s_a2_q2, t69 * c_a2_q2),
+        );
+        let t75 = mul_add(
+            0.00000000000000006123233995736766 * t70,
+            c_a2_q2,
+            mul_add(t69, -s_a2_q2, t13 * c_a2_q2),
+        );
         let t76 = t27 - t70;
         let t77 = p.a2_q2_mass * p.a2_q2_com_x;
         let t78 = p.a2_q2_mass * p.a2_q2_com_y;
         let t79 = p.a2_q2_mass * p.a2_q2_com_z;
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-        let w_a2_q3_x = w_a2_q2_x * c_a2_q3 + w_a2_q2_y * s_a2_q3;
+        let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
         let t80 = w_a2_q3_x * w_a2_q3_x;
-        let w_a2_q3_y = w_a2_q2_y * c_a2_q3 - w_a2_q2_x * s_a2_q3;
+        let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
         let t81 = w_a2_q3_x * w_a2_q3_y;
         let t82 = w_a2_q3_y * w_a2_q3_y;
         let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
         let t83 = w_a2_q3_x * w_a2_q3_z;
         let t84 = w_a2_q3_y * w_a2_q3_z;
-        let t85 = t74 * c_a2_q3 + t75 * s_a2_q3;
-        let t86 = t75 * c_a2_q3 - t74 * s_a2_q3;
+        let t85 = mul_add(t75, s_a2_q3, t74 * c_a2_q3);
+        let t86 = mul_add(t74, -s_a2_q3, t75 * c_a2_q3);
         let t87 = p.a2_q3_mass * p.a2_q3_com_y;
         let t88 = p.a2_q3_mass * p.a2_q3_com_z;
         let t89 = p.a2_q4_origin_z * p.a2_q4_origin_z;
         let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let w_a2_q4_x = w_a2_q3_x * c_a2_q4
-            + 0.00000000000000006123233995736766 * w_a2_q3_y * s_a2_q4 - w_a2_q3_z * s_a2_q4;
+        let w_a2_q4_x = mul_add(
+            w_a2_q3_z,
+            -s_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
+        );
         let t90 = w_a2_q4_x * w_a2_q4_x;
-        let w_a2_q4_y = -w_a2_q3_x * s_a2_q4
-            + 0.00000000000000006123233995736766 * w_a2_q3_y * c_a2_q4 - w_a2_q3_z * c_a2_q4;
+        let w_a2_q4_y = mul_add(
+            w_a2_q3_z,
+            -c_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
+        );
         let t91 = w_a2_q4_x * w_a2_q4_y;
         let t92 = w_a2_q4_y * w_a2_q4_y;
-        let w_a2_q4_z = a2_q4_dot + (w_a2_q3_y + 0.00000000000000006123233995736766 * w_a2_q3_z);
+        let w_a2_q4_z = a2_q4_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
         let t93 = w_a2_q4_x * w_a2_q4_z;
         let t94 = w_a2_q4_y * w_a2_q4_z;
-        let t95 = w_a2_q3_z * p.a2_q4_origin_x - w_a2_q3_x * p.a2_q4_origin_z;
-        let t96 = t85 * c_a2_q4 + 0.00000000000000006123233995736766 * t86 * s_a2_q4
-            - t76 * s_a2_q4;
-        let t97 = -t85 * s_a2_q4 + 0.00000000000000006123233995736766 * t86 * c_a2_q4
-            - t76 * c_a2_q4;
+        let t95 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+        let t96 = mul_add(
+            t76,
+            -s_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * t86, s_a2_q4, t85 * c_a2_q4),
+        );
+        let t97 = mul_add(
+            t76,
+            -c_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * t86, c_a2_q4, -t85 * s_a2_q4),
+        );
         let t98 = p.a2_q4_mass * p.a2_q4_com_z;
         let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let w_a2_q5_x = w_a2_q4_x * c_a2_q5 + w_a2_q4_z * s_a2_q5
-            + 0.00000000000000006123233995736766 * w_a2_q4_y * s_a2_q5;
-        let w_a2_q5_y = w_a2_q4_z * c_a2_q5 - w_a2_q4_x * s_a2_q5
-            + 0.00000000000000006123233995736766 * w_a2_q4_y * c_a2_q5;
+        let w_a2_q5_x = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q4_y,
+            s_a2_q5,
+            mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
+        );
+        let w_a2_q5_y = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q4_y,
+            c_a2_q5,
+            mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
+        );
         let t99 = w_a2_q5_x * w_a2_q5_y;
-        let w_a2_q5_z = a2_q5_dot + (-w_a2_q4_y + 0.00000000000000006123233995736766 * w_a2_q4_z);
+        let w_a2_q5_z = a2_q5_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
         let t100 = w_a2_q5_x * w_a2_q5_z;
         let t101 = w_a2_q5_y * w_a2_q5_z;
         let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
         let t102 = c_a2_q6 * c_a2_q6;
         let t103 = s_a2_q6 * s_a2_q6;
         let t104 = c_a2_q6 * s_a2_q6;
-        let w_a2_q6_x = w_a2_q5_x * c_a2_q6
-            + 0.00000000000000006123233995736766 * w_a2_q5_y * s_a2_q6 - w_a2_q5_z * s_a2_q6;
-        let w_a2_q6_y = -w_a2_q5_x * s_a2_q6
-            + 0.00000000000000006123233995736766 * w_a2_q5_y * c_a2_q6 - w_a2_q5_z * c_a2_q6;
+        let w_a2_q6_x = mul_add(
+            w_a2_q5_z,
+            -s_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
+        );
+        let w_a2_q6_y = mul_add(
+            w_a2_q5_z,
+            -c_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
+        );
         let t105 = w_a2_q6_x * w_a2_q6_y;
-        let w_a2_q6_z = a2_q6_dot + (w_a2_q5_y + 0.00000000000000006123233995736766 * w_a2_q5_z);
+        let w_a2_q6_z = a2_q6_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
         let t106 = w_a2_q6_x * w_a2_q6_z;
         let t107 = w_a2_q6_y * w_a2_q6_z;
         let t108 = c_a2_q6 * p.a2_q6_mass;
         let t109 = s_a2_q6 * p.a2_q6_mass;
         let t110 = p.a2_q6_mass * p.a2_q6_com_z;
-        g[16] = (t96 * c_a2_q5 + (0.00000000000000006123233995736766 * t76 + t86) * s_a2_q5
-                + 0.00000000000000006123233995736766 * t97 * s_a2_q5) * t110;
+        g[16] = mul_add(
+            0.00000000000000006123233995736766 * t97,
+            s_a2_q5,
+            mul_add(mul_add(0.00000000000000006123233995736766, t76, t86), s_a2_q5, t96 * c_a2_q5),
+        ) * t110;
         let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
         let t112 = p.object_mass * p.object_com_z;
-        let t113 = w_a1_q2_y * p.a1_q2_com_z - w_a1_q2_z * p.a1_q2_com_y;
-        let t114 = w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_x * p.a1_q2_com_z;
-        let t115 = w_a1_q2_x * p.a1_q2_com_y - w_a1_q2_y * p.a1_q2_com_x;
-        let t116 = w_a1_q3_y * p.a1_q3_com_z - w_a1_q3_z * p.a1_q3_com_y;
-        let t117 = w_a2_q2_y * p.a2_q2_com_z - w_a2_q2_z * p.a2_q2_com_y;
-        let t118 = w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_x * p.a2_q2_com_z;
-        let t119 = w_a2_q2_x * p.a2_q2_com_y - w_a2_q2_y * p.a2_q2_com_x;
-        let t120 = w_a2_q3_y * p.a2_q3_com_z - w_a2_q3_z * p.a2_q3_com_y;
+        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
         let t121 = p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t7))
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t7,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
                 + p.front_left_free_length + h_front_left);
         let t122 = p.front_left_damping * (hd_front_left
                 - (z_dot
-                        + (p.front_left_point_y * t0
-                                + (-roll_dot * p.front_left_point_z * t4
-                                        - pitch_dot * p.front_left_point_z * t7)
-                                - (pitch_dot * p.front_left_point_x * t3
-                                        - roll_dot * p.front_left_point_x * t8))));
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_left_point_x * t3,
+                                ))));
         let t123 = p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t7))
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t7,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
                 + p.front_right_free_length + h_front_right);
         let t124 = p.front_right_damping * (hd_front_right
                 - (z_dot
-                        + (p.front_right_point_y * t0
-                                + (-roll_dot * p.front_right_point_z * t4
-                                        - pitch_dot * p.front_right_point_z * t7)
-                                - (pitch_dot * p.front_right_point_x * t3
-                                        - roll_dot * p.front_right_point_x * t8))));
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_right_point_x * t3,
+                                ))));
         let t125 = p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t7))
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t7,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
                 + p.rear_left_free_length + h_rear_left);
         let t126 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
-                        + (p.rear_left_point_y * t0
-                                + (-roll_dot * p.rear_left_point_z * t4
-                                        - pitch_dot * p.rear_left_point_z * t7)
-                                - (pitch_dot * p.rear_left_point_x * t3
-                                        - roll_dot * p.rear_left_point_x * t8))));
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_left_point_x * t3,
+                                ))));
         let t127 = p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t7))
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t7,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
                 + p.rear_right_free_length + h_rear_right);
         let t128 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
-                        + (p.rear_right_point_y * t0
-                                + (-roll_dot * p.rear_right_point_z * t4
-                                        - pitch_dot * p.rear_right_point_z * t7)
-                                - (pitch_dot * p.rear_right_point_x * t3
-                                        - roll_dot * p.rear_right_point_x * t8))));
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_right_point_x * t3,
+                                ))));
         let t129 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
         h[16][17] = t129;
         h[17][16] = t129;
@@ -2856,33 +4345,33 @@ pub fn dynamics_terms(
         let t135 = t133 + t134;
         h[9][11] = t135;
         h[11][9] = t135;
-        let t136 = -t132 + 0.00000000000000006123233995736766 * t134;
+        let t136 = mul_add(0.00000000000000006123233995736766, t134, -t132);
         let t137 = c_a1_q4 * t136;
         let t138 = s_a1_q4 * t131;
-        let t139 = 0.00000000000000006123233995736766 * t135 - t137 + t138;
+        let t139 = mul_add(0.00000000000000006123233995736766, t135, -t137) + t138;
         h[7][11] = t139;
         h[11][7] = t139;
         h[8][11] = t139;
         h[11][8] = t139;
-        let t140 = t135 + 0.00000000000000006123233995736766 * (t137 - t138);
-        let t141 = -c_a1_q4 * t131 - s_a1_q4 * t136;
-        let t142 = c_a1_q3 * t140 + s_a1_q3 * t141;
+        let t140 = mul_add(0.00000000000000006123233995736766, t137 - t138, t135);
+        let t141 = mul_add(s_a1_q4, -t136, -c_a1_q4 * t131);
+        let t142 = mul_add(s_a1_q3, t141, c_a1_q3 * t140);
         let t143 = c_a1_q2 * t142;
-        let t144 = c_a1_q3 * t141 - s_a1_q3 * t140;
+        let t144 = mul_add(s_a1_q3, -t140, c_a1_q3 * t141);
         let t145 = s_a1_q2 * t144;
-        let t146 = 0.00000000000000006123233995736766 * t139 + t143 + t145;
+        let t146 = mul_add(0.00000000000000006123233995736766, t139, t143) + t145;
         h[6][11] = t146;
         h[11][6] = t146;
-        let t147 = -t139 + 0.00000000000000006123233995736766 * (t143 + t145);
-        let t148 = c_a1_q2 * t144 - s_a1_q2 * t142;
-        let t149 = c_a1_q1 * t147 + s_a1_q1 * t148;
+        let t147 = mul_add(0.00000000000000006123233995736766, t143 + t145, -t139);
+        let t148 = mul_add(s_a1_q2, -t142, c_a1_q2 * t144);
+        let t149 = mul_add(s_a1_q1, t148, c_a1_q1 * t147);
         h[5][11] = t149;
         h[11][5] = t149;
-        let t150 = c_a1_q1 * t148 - s_a1_q1 * t147;
-        let h_3_11 = s_roll * t149 + c_roll * (c_pitch * t146 - s_pitch * t150);
+        let t150 = mul_add(s_a1_q1, -t147, c_a1_q1 * t148);
+        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t146), s_roll * t149);
         h[3][11] = h_3_11;
         h[11][3] = h_3_11;
-        let h_4_11 = s_pitch * t146 + c_pitch * t150;
+        let h_4_11 = mul_add(c_pitch, t150, s_pitch * t146);
         h[4][11] = h_4_11;
         h[11][4] = h_4_11;
         let t151 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
@@ -2890,43 +4379,57 @@ pub fn dynamics_terms(
         let t153 = t151 + t152;
         h[15][17] = t153;
         h[17][15] = t153;
-        let t154 = -t129 + 0.00000000000000006123233995736766 * t152;
+        let t154 = mul_add(0.00000000000000006123233995736766, t152, -t129);
         let t155 = c_a2_q4 * t154;
         let t156 = s_a2_q4 * t111;
-        let t157 = 0.00000000000000006123233995736766 * t153 - t155 + t156;
+        let t157 = mul_add(0.00000000000000006123233995736766, t153, -t155) + t156;
         h[13][17] = t157;
         h[17][13] = t157;
         h[14][17] = t157;
         h[17][14] = t157;
-        let t158 = t153 + 0.00000000000000006123233995736766 * (t155 - t156);
-        let t159 = -c_a2_q4 * t111 - s_a2_q4 * t154;
-        let t160 = c_a2_q3 * t158 + s_a2_q3 * t159;
+        let t158 = mul_add(0.00000000000000006123233995736766, t155 - t156, t153);
+        let t159 = mul_add(s_a2_q4, -t154, -c_a2_q4 * t111);
+        let t160 = mul_add(s_a2_q3, t159, c_a2_q3 * t158);
         let t161 = c_a2_q2 * t160;
-        let t162 = c_a2_q3 * t159 - s_a2_q3 * t158;
+        let t162 = mul_add(s_a2_q3, -t158, c_a2_q3 * t159);
         let t163 = s_a2_q2 * t162;
-        let t164 = 0.00000000000000006123233995736766 * t157 + t161 + t163;
+        let t164 = mul_add(0.00000000000000006123233995736766, t157, t161) + t163;
         h[12][17] = t164;
         h[17][12] = t164;
-        let t165 = -t157 + 0.00000000000000006123233995736766 * (t161 + t163);
-        let t166 = c_a2_q2 * t162 - s_a2_q2 * t160;
-        let t167 = c_a2_q1 * t165 + s_a2_q1 * t166;
+        let t165 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t157);
+        let t166 = mul_add(s_a2_q2, -t160, c_a2_q2 * t162);
+        let t167 = mul_add(s_a2_q1, t166, c_a2_q1 * t165);
         h[5][17] = t167;
         h[17][5] = t167;
-        let t168 = c_a2_q1 * t166 - s_a2_q1 * t165;
-        let h_3_17 = s_roll * t167 + c_roll * (c_pitch * t164 - s_pitch * t168);
+        let t168 = mul_add(s_a2_q1, -t165, c_a2_q1 * t166);
+        let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t168, c_pitch * t164), s_roll * t167);
         h[3][17] = h_3_17;
         h[17][3] = h_3_17;
-        let h_4_17 = s_pitch * t164 + c_pitch * t168;
+        let h_4_17 = mul_add(c_pitch, t168, s_pitch * t164);
         h[4][17] = h_4_17;
         h[17][4] = h_4_17;
-        let t169 = p.a1_q2_mass * (p.a1_q2_com_x * p.a1_q2_com_x + p.a1_q2_com_y * p.a1_q2_com_y
-                + p.a1_q2_com_z * p.a1_q2_com_z);
-        let t170 = p.a1_q3_mass * (p.a1_q3_com_y * p.a1_q3_com_y + p.a1_q3_com_z * p.a1_q3_com_z);
+        let t169 = p.a1_q2_mass * mul_add(
+            p.a1_q2_com_z,
+            p.a1_q2_com_z,
+            mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
+        );
+        let t170 = p.a1_q3_mass * mul_add(
+            p.a1_q3_com_z,
+            p.a1_q3_com_z,
+            p.a1_q3_com_y * p.a1_q3_com_y,
+        );
         let t171 = p.a1_q4_com_z * t50;
         let t172 = p.a1_q6_com_z * t62;
-        let t173 = p.a2_q2_mass * (p.a2_q2_com_x * p.a2_q2_com_x + p.a2_q2_com_y * p.a2_q2_com_y
-                + p.a2_q2_com_z * p.a2_q2_com_z);
-        let t174 = p.a2_q3_mass * (p.a2_q3_com_y * p.a2_q3_com_y + p.a2_q3_com_z * p.a2_q3_com_z);
+        let t173 = p.a2_q2_mass * mul_add(
+            p.a2_q2_com_z,
+            p.a2_q2_com_z,
+            mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
+        );
+        let t174 = p.a2_q3_mass * mul_add(
+            p.a2_q3_com_z,
+            p.a2_q3_com_z,
+            p.a2_q3_com_y * p.a2_q3_com_y,
+        );
         let t175 = p.a2_q4_com_z * t98;
         let t176 = p.a2_q6_com_z * t110;
         let t177 = p.a2_q6_inertia_xx + t176;
@@ -2935,8 +4438,11 @@ pub fn dynamics_terms(
         let t180 = (p.a1_q6_inertia_xx + t172) + (p.object_inertia_xx + t179);
         let t181 = (p.a1_q6_inertia_yy + t172) + (p.object_inertia_yy + t179);
         let t182 = t112 + t62;
-        g[10] = (t48 * c_a1_q5 + (0.00000000000000006123233995736766 * t28 + t38) * s_a1_q5
-                + 0.00000000000000006123233995736766 * t49 * s_a1_q5) * t182;
+        g[10] = mul_add(
+            0.00000000000000006123233995736766 * t49,
+            s_a1_q5,
+            mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
+        ) * t182;
         let t183 = c_a1_q5 * t182;
         let t184 = s_a1_q5 * t182;
         let t185 = t177 * t104;
@@ -2946,14 +4452,16 @@ pub fn dynamics_terms(
         let t189 = s_a2_q5 * t188;
         let t190 = t177 * t103;
         let t191 = t178 * t102;
-        let t192 = t129 - 0.00000000000000006123233995736766 * (t190 + t191);
+        let t192 = mul_add(0.00000000000000006123233995736766, -(t190 + t191), t129);
         let t193 = c_a2_q5 * t192;
-        let t194 = p.a2_q5_inertia_xx + (t177 * t102 + t178 * t103);
+        let t194 = p.a2_q5_inertia_xx + mul_add(t178, t103, t177 * t102);
         let t195 = s_a2_q5 * t194;
         let t196 = p.a2_q5_inertia_yy
-            + (p.a2_q6_inertia_zz
-                    + 0.000000000000000000000000000000003749399456654644 * (t177 * t103
-                            + t178 * t102));
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                mul_add(t178, t102, t177 * t103),
+                p.a2_q6_inertia_zz,
+            );
         let t197 = c_a2_q5 * t196;
         let t198 = p.a2_q5_inertia_zz + (t151 + t190 + t191);
         h[16][16] = t198;
@@ -2962,39 +4470,49 @@ pub fn dynamics_terms(
         let t201 = s_a2_q5 * t110;
         let t202 = c_a2_q5 * t110;
         let t203 = -0.00000000000000006123233995736766 * (t110 - t202);
-        g[15] = -(-t96 * t203 - t97 * t201);
+        g[15] = -mul_add(t97, -t201, -t96 * t203);
         let t204 = c_a2_q4 * t203;
-        let t205 = 0.000000000000000000000000000000003749399456654644 * t110 + t202;
+        let t205 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t202);
         let t206 = s_a2_q5 * t187;
-        let t207 = c_a2_q5 * t194 - t206;
+        let t207 = mul_add(c_a2_q5, t194, -t206);
         let t208 = s_a2_q5 * t207;
         let t209 = c_a2_q5 * t187;
-        let t210 = t209 - s_a2_q5 * t196;
+        let t210 = mul_add(s_a2_q5, -t196, t209);
         let t211 = c_a2_q5 * t210;
-        let t212 = c_a2_q5 * t188 - s_a2_q5 * t192;
-        let t213 = s_a2_q5 * (-t188 + 0.00000000000000006123233995736766 * (t209 + t195));
-        let t214 = c_a2_q5 * (-t192 + 0.00000000000000006123233995736766 * (t206 + t197));
-        let t215 = -t198 + 0.00000000000000006123233995736766 * (t189 + t193);
-        let t216 = 0.00000000000000006123233995736766 * t198 + t189 + t193;
+        let t212 = mul_add(s_a2_q5, -t192, c_a2_q5 * t188);
+        let t213 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t209 + t195, -t188);
+        let t214 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t206 + t197, -t192);
+        let t215 = mul_add(0.00000000000000006123233995736766, t189 + t193, -t198);
+        let t216 = mul_add(0.00000000000000006123233995736766, t198, t189) + t193;
         h[15][16] = t216;
         h[16][15] = t216;
-        let t217 = -t212 + 0.00000000000000006123233995736766 * (t208 + t211);
+        let t217 = mul_add(0.00000000000000006123233995736766, t208 + t211, -t212);
         let t218 = 0.00000000000000006123233995736766 * t216;
-        let t219 = p.a2_q5_origin_z * t200 + 2.0 * p.a2_q5_origin_z * t205;
+        let t219 = mul_add(2.0 * p.a2_q5_origin_z, t205, p.a2_q5_origin_z * t200);
         let t220 = p.a2_q5_origin_z * t201;
-        let t221 = (0.00000000000000006123233995736766 * t212 + t208 + t211) + t220;
+        let t221 = (mul_add(0.00000000000000006123233995736766, t212, t208) + t211) + t220;
         let t222 = s_a2_q4 * t221;
-        let t223 = (0.00000000000000006123233995736766 * t215 + t213 + t214)
-            - p.a2_q5_origin_z * t203;
+        let t223 = mul_add(
+            p.a2_q5_origin_z,
+            -t203,
+            mul_add(0.00000000000000006123233995736766, t215, t213) + t214,
+        );
         let t224 = c_a2_q4 * t223;
-        let t225 = (p.a2_q4_inertia_xx + t175) + ((c_a2_q5 * t207 - s_a2_q5 * t210) + t219);
+        let t225 = (p.a2_q4_inertia_xx + t175) + (mul_add(s_a2_q5, -t210, c_a2_q5 * t207) + t219);
         let t226 = s_a2_q4 * t225;
         let t227 = (p.a2_q4_inertia_yy + t175)
-            + ((-t215 + 0.00000000000000006123233995736766 * (t213 + t214)) + t219);
+            + (mul_add(0.00000000000000006123233995736766, t213 + t214, -t215) + t219);
         let t228 = c_a2_q4 * t227;
         let t229 = p.a2_q4_inertia_zz
-            + (t218 + s_a2_q5 * (0.00000000000000006123233995736766 * t188 + t209 + t195)
-                    + c_a2_q5 * (0.00000000000000006123233995736766 * t192 + t206 + t197));
+            + mul_add(
+                c_a2_q5,
+                mul_add(0.00000000000000006123233995736766, t192, t206) + t197,
+                mul_add(
+                    s_a2_q5,
+                    mul_add(0.00000000000000006123233995736766, t188, t209) + t195,
+                    t218,
+                ),
+            );
         h[15][15] = t229;
         let t230 = p.a2_q4_mass + t199;
         let t231 = p.a2_q4_origin_x * t230;
@@ -3005,70 +4523,122 @@ pub fn dynamics_terms(
         let t236 = s_a2_q4 * t201;
         let t237 = t236 - t204;
         let t238 = 0.00000000000000006123233995736766 * t236;
-        let t239 = t232 - t238 + 0.00000000000000006123233995736766 * t204;
-        let t240 = 0.00000000000000006123233995736766 * t232 + t237;
+        let t239 = mul_add(0.00000000000000006123233995736766, t204, t232 - t238);
+        let t240 = mul_add(0.00000000000000006123233995736766, t232, t237);
         let t241 = s_a2_q4 * t217;
-        let t242 = c_a2_q4 * t225 - t241;
+        let t242 = mul_add(c_a2_q4, t225, -t241);
         let t243 = s_a2_q4 * t242;
         let t244 = c_a2_q4 * t217;
-        let t245 = t244 - s_a2_q4 * t227;
+        let t245 = mul_add(s_a2_q4, -t227, t244);
         let t246 = c_a2_q4 * t245;
-        let t247 = c_a2_q4 * t221 - s_a2_q4 * t223;
-        let t248 = s_a2_q4 * (t221 + 0.00000000000000006123233995736766 * (t244 + t226));
-        let t249 = c_a2_q4 * (t223 + 0.00000000000000006123233995736766 * (t241 + t228));
-        let t250 = t229 + 0.00000000000000006123233995736766 * (t222 + t224);
-        let t251 = 0.00000000000000006123233995736766 * t229 - t222 - t224;
+        let t247 = mul_add(s_a2_q4, -t223, c_a2_q4 * t221);
+        let t248 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t244 + t226, t221);
+        let t249 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t241 + t228, t223);
+        let t250 = mul_add(0.00000000000000006123233995736766, t222 + t224, t229);
+        let t251 = mul_add(0.00000000000000006123233995736766, t229, -t222) - t224;
         let t252 = p.a2_q4_origin_x * t235;
         let t253 = p.a2_q4_origin_z * t240;
-        let t254 = t230 * (p.a2_q4_origin_x * p.a2_q4_origin_x + t89) + 2.0 * (t252 + t253);
-        let t255 = (t247 + 0.00000000000000006123233995736766 * (t243 + t246))
-            - p.a2_q4_origin_x * t239;
-        let t256 = (0.00000000000000006123233995736766 * t247 - t243 - t246)
-            - p.a2_q4_origin_z * t231 - p.a2_q4_origin_x * t240 - p.a2_q4_origin_z * t235;
+        let t254 = mul_add(
+            2.0,
+            t252 + t253,
+            t230 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
+        );
+        let t255 = mul_add(
+            p.a2_q4_origin_x,
+            -t239,
+            mul_add(0.00000000000000006123233995736766, t243 + t246, t247),
+        );
+        let t256 = mul_add(
+            p.a2_q4_origin_z,
+            -t235,
+            mul_add(
+                p.a2_q4_origin_x,
+                -t240,
+                mul_add(
+                    p.a2_q4_origin_z,
+                    -t231,
+                    mul_add(0.00000000000000006123233995736766, t247, -t243) - t246,
+                ),
+            ),
+        );
         let t257 = t235 + t231;
         let t258 = (p.a2_q3_inertia_xx + t174)
-            + ((c_a2_q4 * t242 - s_a2_q4 * t245) - p.a2_q4_origin_x * t231 - 2.0 * t252 + t254);
-        let t259 = (p.a2_q3_inertia_yy - p.a2_q3_com_y * t87 + t174)
-            + ((t250 + 0.00000000000000006123233995736766 * (t248 + t249)) + t254);
-        let t260 = -p.a2_q3_com_z * t87
-            + ((0.00000000000000006123233995736766 * t250 - t248 - t249) - p.a2_q4_origin_z * t239);
-        let t261 = (p.a2_q3_inertia_zz + t174 - p.a2_q3_com_z * t88)
-            + ((0.00000000000000006123233995736766 * t251
-                        - s_a2_q4 * (0.00000000000000006123233995736766 * t221 - t244 - t226)
-                        - c_a2_q4 * (0.00000000000000006123233995736766 * t223 - t241 - t228))
-                    - t230 * t89 - 2.0 * t253 + t254);
+            + (mul_add(
+                    2.0,
+                    -t252,
+                    mul_add(p.a2_q4_origin_x, -t231, mul_add(s_a2_q4, -t245, c_a2_q4 * t242)),
+                )
+                    + t254);
+        let t259 = (mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy) + t174)
+            + (mul_add(0.00000000000000006123233995736766, t248 + t249, t250) + t254);
+        let t260 = mul_add(
+            -p.a2_q3_com_z,
+            t87,
+            mul_add(
+                p.a2_q4_origin_z,
+                -t239,
+                mul_add(0.00000000000000006123233995736766, t250, -t248) - t249,
+            ),
+        );
+        let t261 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t174)
+            + (mul_add(
+                    2.0,
+                    -t253,
+                    mul_add(
+                        t230,
+                        -t89,
+                        mul_add(
+                            c_a2_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t223, -t241) - t228),
+                            mul_add(
+                                s_a2_q4,
+                                -(mul_add(0.00000000000000006123233995736766, t221, -t244) - t226),
+                                0.00000000000000006123233995736766 * t251,
+                            ),
+                        ),
+                    ),
+                )
+                    + t254);
         h[14][14] = t261;
         let t262 = p.a2_q3_mass + t230;
         let t263 = p.a2_q3_origin_x * t262;
         let t264 = t87 + t239;
-        g[14] = -(t86 * t257 - t85 * t264);
-        let t265 = t88 + (t240 + p.a2_q4_origin_z * t230);
-        let t266 = c_a2_q3 * t257 - s_a2_q3 * t264;
+        g[14] = -mul_add(t85, -t264, t86 * t257);
+        let t265 = t88 + mul_add(p.a2_q4_origin_z, t230, t240);
+        let t266 = mul_add(s_a2_q3, -t264, c_a2_q3 * t257);
         let t267 = c_a2_q2 * t266;
-        let t268 = s_a2_q3 * t257 + c_a2_q3 * t264;
+        let t268 = mul_add(c_a2_q3, t264, s_a2_q3 * t257);
         let t269 = s_a2_q3 * t255;
-        let t270 = c_a2_q3 * t258 - t269;
+        let t270 = mul_add(c_a2_q3, t258, -t269);
         let t271 = c_a2_q3 * t255;
-        let t272 = t271 - s_a2_q3 * t259;
-        let t273 = c_a2_q3 * t256 - s_a2_q3 * t260;
+        let t272 = mul_add(s_a2_q3, -t259, t271);
+        let t273 = mul_add(s_a2_q3, -t260, c_a2_q3 * t256);
         let t274 = s_a2_q2 * t273;
-        let t275 = s_a2_q3 * t256 + c_a2_q3 * t260;
+        let t275 = mul_add(c_a2_q3, t260, s_a2_q3 * t256);
         let t276 = c_a2_q2 * t275;
         let t277 = p.a2_q3_origin_x * t266;
-        let t278 = p.a2_q3_origin_x * t263 + 2.0 * t277;
-        let t279 = (p.a2_q2_inertia_xx - p.a2_q2_com_x * t77 + t173)
-            + (c_a2_q3 * t270 - s_a2_q3 * t272);
+        let t278 = mul_add(2.0, t277, p.a2_q3_origin_x * t263);
+        let t279 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t173)
+            + mul_add(s_a2_q3, -t272, c_a2_q3 * t270);
         let t280 = s_a2_q2 * t279;
-        let t281 = -p.a2_q2_com_y * t77
-            + ((s_a2_q3 * t270 + c_a2_q3 * t272) - p.a2_q3_origin_x * t268);
-        let t282 = -p.a2_q2_com_z * t77 + (t273 - p.a2_q3_origin_x * t265);
+        let t281 = mul_add(
+            -p.a2_q2_com_y,
+            t77,
+            mul_add(p.a2_q3_origin_x, -t268, mul_add(c_a2_q3, t272, s_a2_q3 * t270)),
+        );
+        let t282 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t265, t273));
         let t283 = s_a2_q2 * t282;
-        let t284 = (p.a2_q2_inertia_yy - p.a2_q2_com_y * t78 + t173)
-            + ((s_a2_q3 * (t271 + s_a2_q3 * t258) + c_a2_q3 * (t269 + c_a2_q3 * t259)) + t278);
+        let t284 = (mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy) + t173)
+            + (mul_add(
+                    c_a2_q3,
+                    mul_add(c_a2_q3, t259, t269),
+                    s_a2_q3 * mul_add(s_a2_q3, t258, t271),
+                )
+                    + t278);
         let t285 = c_a2_q2 * t284;
-        let t286 = -p.a2_q2_com_z * t78 + t275;
+        let t286 = mul_add(-p.a2_q2_com_z, t78, t275);
         let t287 = c_a2_q2 * t286;
-        let t288 = (p.a2_q2_inertia_zz + t173 - p.a2_q2_com_z * t79) + (t261 + t278);
+        let t288 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t173) + (t261 + t278);
         h[13][13] = t288;
         let t289 = p.a2_q2_mass + t262;
         let t290 = p.a2_mount_x * t289;
@@ -3077,56 +4647,71 @@ pub fn dynamics_terms(
         let t293 = t77 + (t266 + t263);
         let t294 = s_a2_q2 * t293;
         let t295 = t78 + t268;
-        g[13] = -(t75 * t293 - t74 * t295);
+        g[13] = -mul_add(t74, -t295, t75 * t293);
         let t296 = c_a2_q2 * t295;
         let t297 = t79 + t265;
         let t298 = c_a2_q2 * t293;
         let t299 = s_a2_q2 * t295;
         let t300 = t298 - t299;
         let t301 = t294 + t296;
-        let t302 = -t297 + 0.00000000000000006123233995736766 * (t294 + t296);
-        g[12] = -(t70 * t300 - t69 * t302);
-        let t303 = 0.00000000000000006123233995736766 * t297 + t301;
+        let t302 = mul_add(0.00000000000000006123233995736766, t294 + t296, -t297);
+        g[12] = -mul_add(t69, -t302, t70 * t300);
+        let t303 = mul_add(0.00000000000000006123233995736766, t297, t301);
         let t304 = s_a2_q2 * t281;
-        let t305 = c_a2_q2 * t279 - t304;
+        let t305 = mul_add(c_a2_q2, t279, -t304);
         let t306 = s_a2_q2 * t305;
         let t307 = c_a2_q2 * t281;
-        let t308 = t307 - s_a2_q2 * t284;
+        let t308 = mul_add(s_a2_q2, -t284, t307);
         let t309 = c_a2_q2 * t308;
-        let t310 = c_a2_q2 * t282 - s_a2_q2 * t286;
-        let t311 = s_a2_q2 * (-t282 + 0.00000000000000006123233995736766 * (t307 + t280));
-        let t312 = c_a2_q2 * (-t286 + 0.00000000000000006123233995736766 * (t304 + t285));
-        let t313 = -t288 + 0.00000000000000006123233995736766 * (t283 + t287);
-        let t314 = 0.00000000000000006123233995736766 * t288 + t283 + t287;
+        let t310 = mul_add(s_a2_q2, -t286, c_a2_q2 * t282);
+        let t311 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t307 + t280, -t282);
+        let t312 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t304 + t285, -t286);
+        let t313 = mul_add(0.00000000000000006123233995736766, t283 + t287, -t288);
+        let t314 = mul_add(0.00000000000000006123233995736766, t288, t283) + t287;
         h[12][13] = t314;
         h[13][12] = t314;
-        let t315 = -t310 + 0.00000000000000006123233995736766 * (t306 + t309);
-        let t316 = p.a2_q2_origin_z * t292 + 2.0 * p.a2_q2_origin_z * t303;
-        let t317 = (c_a2_q2 * t305 - s_a2_q2 * t308) + t316;
-        let t318 = (0.00000000000000006123233995736766 * t310 + t306 + t309)
-            - p.a2_q2_origin_z * t300;
-        let t319 = (-t313 + 0.00000000000000006123233995736766 * (t311 + t312)) + t316;
-        let t320 = (0.00000000000000006123233995736766 * t313 + t311 + t312)
-            - p.a2_q2_origin_z * t302;
+        let t315 = mul_add(0.00000000000000006123233995736766, t306 + t309, -t310);
+        let t316 = mul_add(2.0 * p.a2_q2_origin_z, t303, p.a2_q2_origin_z * t292);
+        let t317 = mul_add(s_a2_q2, -t308, c_a2_q2 * t305) + t316;
+        let t318 = mul_add(
+            p.a2_q2_origin_z,
+            -t300,
+            mul_add(0.00000000000000006123233995736766, t310, t306) + t309,
+        );
+        let t319 = mul_add(0.00000000000000006123233995736766, t311 + t312, -t313) + t316;
+        let t320 = mul_add(
+            p.a2_q2_origin_z,
+            -t302,
+            mul_add(0.00000000000000006123233995736766, t313, t311) + t312,
+        );
         let t321 = t303 + t292;
         let t322 = p.a2_q1_inertia_zz
-            + (0.00000000000000006123233995736766 * t314
-                    + s_a2_q2 * (0.00000000000000006123233995736766 * t282 + t307 + t280)
-                    + c_a2_q2 * (0.00000000000000006123233995736766 * t286 + t304 + t285));
+            + mul_add(
+                c_a2_q2,
+                mul_add(0.00000000000000006123233995736766, t286, t304) + t285,
+                mul_add(
+                    s_a2_q2,
+                    mul_add(0.00000000000000006123233995736766, t282, t307) + t280,
+                    0.00000000000000006123233995736766 * t314,
+                ),
+            );
         h[12][12] = t322;
-        let t323 = c_a2_q1 * t300 - s_a2_q1 * t302;
-        let t324 = s_a2_q1 * t300 + c_a2_q1 * t302;
+        let t323 = mul_add(s_a2_q1, -t302, c_a2_q1 * t300);
+        let t324 = mul_add(c_a2_q1, t302, s_a2_q1 * t300);
         let t325 = s_a2_q1 * t315;
-        let t326 = c_a2_q1 * t317 - t325;
+        let t326 = mul_add(c_a2_q1, t317, -t325);
         let t327 = c_a2_q1 * t315;
-        let t328 = t327 - s_a2_q1 * t319;
-        let t329 = s_a2_q1 * t318 + c_a2_q1 * t320;
+        let t328 = mul_add(s_a2_q1, -t319, t327);
+        let t329 = mul_add(c_a2_q1, t320, s_a2_q1 * t318);
         let t330 = p.a2_mount_x * t323;
         let t331 = p.a2_mount_y * t324;
         let t332 = p.a2_mount_z * t321;
-        let t333 = t289 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t63)
-            + 2.0 * (t330 + t331 + t332);
-        let t334 = (c_a2_q1 * t318 - s_a2_q1 * t320) - p.a2_mount_z * t323;
+        let t333 = mul_add(
+            2.0,
+            t330 + t331 + t332,
+            t289 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+        );
+        let t334 = mul_add(p.a2_mount_z, -t323, mul_add(s_a2_q1, -t320, c_a2_q1 * t318));
         let t335 = t180 * t56;
         let t336 = t181 * t56;
         let t337 = 0.00000000000000006123233995736766 * (t335 - t336);
@@ -3134,13 +4719,16 @@ pub fn dynamics_terms(
         let t339 = s_a1_q5 * t338;
         let t340 = t180 * t55;
         let t341 = t181 * t54;
-        let t342 = t132 - 0.00000000000000006123233995736766 * (t340 + t341);
+        let t342 = mul_add(0.00000000000000006123233995736766, -(t340 + t341), t132);
         let t343 = c_a1_q5 * t342;
-        let t344 = p.a1_q5_inertia_xx + (t180 * t54 + t181 * t55);
+        let t344 = p.a1_q5_inertia_xx + mul_add(t181, t55, t180 * t54);
         let t345 = s_a1_q5 * t344;
         let t346 = p.a1_q5_inertia_yy
-            + (t130
-                    + 0.000000000000000000000000000000003749399456654644 * (t180 * t55 + t181 * t54));
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                mul_add(t181, t54, t180 * t55),
+                t130,
+            );
         let t347 = c_a1_q5 * t346;
         let t348 = p.a1_q5_inertia_zz + (t133 + t340 + t341);
         h[10][10] = t348;
@@ -3148,39 +4736,49 @@ pub fn dynamics_terms(
         let t350 = p.a1_q5_origin_z * t349;
         let t351 = t184;
         let t352 = -0.00000000000000006123233995736766 * (t182 - t183);
-        g[9] = -(-t48 * t352 - t49 * t184);
+        g[9] = -mul_add(t49, -t184, -t48 * t352);
         let t353 = c_a1_q4 * t352;
-        let t354 = 0.000000000000000000000000000000003749399456654644 * t182 + t183;
+        let t354 = mul_add(0.000000000000000000000000000000003749399456654644, t182, t183);
         let t355 = s_a1_q5 * t337;
-        let t356 = c_a1_q5 * t344 - t355;
+        let t356 = mul_add(c_a1_q5, t344, -t355);
         let t357 = s_a1_q5 * t356;
         let t358 = c_a1_q5 * t337;
-        let t359 = t358 - s_a1_q5 * t346;
+        let t359 = mul_add(s_a1_q5, -t346, t358);
         let t360 = c_a1_q5 * t359;
-        let t361 = c_a1_q5 * t338 - s_a1_q5 * t342;
-        let t362 = s_a1_q5 * (-t338 + 0.00000000000000006123233995736766 * (t358 + t345));
-        let t363 = c_a1_q5 * (-t342 + 0.00000000000000006123233995736766 * (t355 + t347));
-        let t364 = -t348 + 0.00000000000000006123233995736766 * (t339 + t343);
-        let t365 = 0.00000000000000006123233995736766 * t348 + t339 + t343;
+        let t361 = mul_add(s_a1_q5, -t342, c_a1_q5 * t338);
+        let t362 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t358 + t345, -t338);
+        let t363 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t355 + t347, -t342);
+        let t364 = mul_add(0.00000000000000006123233995736766, t339 + t343, -t348);
+        let t365 = mul_add(0.00000000000000006123233995736766, t348, t339) + t343;
         h[9][10] = t365;
         h[10][9] = t365;
-        let t366 = -t361 + 0.00000000000000006123233995736766 * (t357 + t360);
+        let t366 = mul_add(0.00000000000000006123233995736766, t357 + t360, -t361);
         let t367 = 0.00000000000000006123233995736766 * t365;
-        let t368 = p.a1_q5_origin_z * t350 + 2.0 * p.a1_q5_origin_z * t354;
+        let t368 = mul_add(2.0 * p.a1_q5_origin_z, t354, p.a1_q5_origin_z * t350);
         let t369 = p.a1_q5_origin_z * t184;
-        let t370 = (0.00000000000000006123233995736766 * t361 + t357 + t360) + t369;
+        let t370 = (mul_add(0.00000000000000006123233995736766, t361, t357) + t360) + t369;
         let t371 = s_a1_q4 * t370;
-        let t372 = (0.00000000000000006123233995736766 * t364 + t362 + t363)
-            - p.a1_q5_origin_z * t352;
+        let t372 = mul_add(
+            p.a1_q5_origin_z,
+            -t352,
+            mul_add(0.00000000000000006123233995736766, t364, t362) + t363,
+        );
         let t373 = c_a1_q4 * t372;
-        let t374 = (p.a1_q4_inertia_xx + t171) + ((c_a1_q5 * t356 - s_a1_q5 * t359) + t368);
+        let t374 = (p.a1_q4_inertia_xx + t171) + (mul_add(s_a1_q5, -t359, c_a1_q5 * t356) + t368);
         let t375 = s_a1_q4 * t374;
         let t376 = (p.a1_q4_inertia_yy + t171)
-            + ((-t364 + 0.00000000000000006123233995736766 * (t362 + t363)) + t368);
+            + (mul_add(0.00000000000000006123233995736766, t362 + t363, -t364) + t368);
         let t377 = c_a1_q4 * t376;
         let t378 = p.a1_q4_inertia_zz
-            + (t367 + s_a1_q5 * (0.00000000000000006123233995736766 * t338 + t358 + t345)
-                    + c_a1_q5 * (0.00000000000000006123233995736766 * t342 + t355 + t347));
+            + mul_add(
+                c_a1_q5,
+                mul_add(0.00000000000000006123233995736766, t342, t355) + t347,
+                mul_add(
+                    s_a1_q5,
+                    mul_add(0.00000000000000006123233995736766, t338, t358) + t345,
+                    t367,
+                ),
+            );
         h[9][9] = t378;
         let t379 = p.a1_q4_mass + t349;
         let t380 = p.a1_q4_origin_x * t379;
@@ -3191,70 +4789,122 @@ pub fn dynamics_terms(
         let t385 = s_a1_q4 * t184;
         let t386 = t385 - t353;
         let t387 = 0.00000000000000006123233995736766 * t385;
-        let t388 = t381 - t387 + 0.00000000000000006123233995736766 * t353;
-        let t389 = 0.00000000000000006123233995736766 * t381 + t386;
+        let t388 = mul_add(0.00000000000000006123233995736766, t353, t381 - t387);
+        let t389 = mul_add(0.00000000000000006123233995736766, t381, t386);
         let t390 = s_a1_q4 * t366;
-        let t391 = c_a1_q4 * t374 - t390;
+        let t391 = mul_add(c_a1_q4, t374, -t390);
         let t392 = s_a1_q4 * t391;
         let t393 = c_a1_q4 * t366;
-        let t394 = t393 - s_a1_q4 * t376;
+        let t394 = mul_add(s_a1_q4, -t376, t393);
         let t395 = c_a1_q4 * t394;
-        let t396 = c_a1_q4 * t370 - s_a1_q4 * t372;
-        let t397 = s_a1_q4 * (t370 + 0.00000000000000006123233995736766 * (t393 + t375));
-        let t398 = c_a1_q4 * (t372 + 0.00000000000000006123233995736766 * (t390 + t377));
-        let t399 = t378 + 0.00000000000000006123233995736766 * (t371 + t373);
-        let t400 = 0.00000000000000006123233995736766 * t378 - t371 - t373;
+        let t396 = mul_add(s_a1_q4, -t372, c_a1_q4 * t370);
+        let t397 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t393 + t375, t370);
+        let t398 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t390 + t377, t372);
+        let t399 = mul_add(0.00000000000000006123233995736766, t371 + t373, t378);
+        let t400 = mul_add(0.00000000000000006123233995736766, t378, -t371) - t373;
         let t401 = p.a1_q4_origin_x * t384;
         let t402 = p.a1_q4_origin_z * t389;
-        let t403 = t379 * (p.a1_q4_origin_x * p.a1_q4_origin_x + t41) + 2.0 * (t401 + t402);
-        let t404 = (t396 + 0.00000000000000006123233995736766 * (t392 + t395))
-            - p.a1_q4_origin_x * t388;
-        let t405 = (0.00000000000000006123233995736766 * t396 - t392 - t395)
-            - p.a1_q4_origin_z * t380 - p.a1_q4_origin_x * t389 - p.a1_q4_origin_z * t384;
+        let t403 = mul_add(
+            2.0,
+            t401 + t402,
+            t379 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
+        );
+        let t404 = mul_add(
+            p.a1_q4_origin_x,
+            -t388,
+            mul_add(0.00000000000000006123233995736766, t392 + t395, t396),
+        );
+        let t405 = mul_add(
+            p.a1_q4_origin_z,
+            -t384,
+            mul_add(
+                p.a1_q4_origin_x,
+                -t389,
+                mul_add(
+                    p.a1_q4_origin_z,
+                    -t380,
+                    mul_add(0.00000000000000006123233995736766, t396, -t392) - t395,
+                ),
+            ),
+        );
         let t406 = t384 + t380;
         let t407 = (p.a1_q3_inertia_xx + t170)
-            + ((c_a1_q4 * t391 - s_a1_q4 * t394) - p.a1_q4_origin_x * t380 - 2.0 * t401 + t403);
-        let t408 = (p.a1_q3_inertia_yy - p.a1_q3_com_y * t39 + t170)
-            + ((t399 + 0.00000000000000006123233995736766 * (t397 + t398)) + t403);
-        let t409 = -p.a1_q3_com_z * t39
-            + ((0.00000000000000006123233995736766 * t399 - t397 - t398) - p.a1_q4_origin_z * t388);
-        let t410 = (p.a1_q3_inertia_zz + t170 - p.a1_q3_com_z * t40)
-            + ((0.00000000000000006123233995736766 * t400
-                        - s_a1_q4 * (0.00000000000000006123233995736766 * t370 - t393 - t375)
-                        - c_a1_q4 * (0.00000000000000006123233995736766 * t372 - t390 - t377))
-                    - t379 * t41 - 2.0 * t402 + t403);
+            + (mul_add(
+                    2.0,
+                    -t401,
+                    mul_add(p.a1_q4_origin_x, -t380, mul_add(s_a1_q4, -t394, c_a1_q4 * t391)),
+                )
+                    + t403);
+        let t408 = (mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy) + t170)
+            + (mul_add(0.00000000000000006123233995736766, t397 + t398, t399) + t403);
+        let t409 = mul_add(
+            -p.a1_q3_com_z,
+            t39,
+            mul_add(
+                p.a1_q4_origin_z,
+                -t388,
+                mul_add(0.00000000000000006123233995736766, t399, -t397) - t398,
+            ),
+        );
+        let t410 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t170)
+            + (mul_add(
+                    2.0,
+                    -t402,
+                    mul_add(
+                        t379,
+                        -t41,
+                        mul_add(
+                            c_a1_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t372, -t390) - t377),
+                            mul_add(
+                                s_a1_q4,
+                                -(mul_add(0.00000000000000006123233995736766, t370, -t393) - t375),
+                                0.00000000000000006123233995736766 * t400,
+                            ),
+                        ),
+                    ),
+                )
+                    + t403);
         h[8][8] = t410;
         let t411 = p.a1_q3_mass + t379;
         let t412 = p.a1_q3_origin_x * t411;
         let t413 = t39 + t388;
-        g[8] = -(t38 * t406 - t37 * t413);
-        let t414 = t40 + (t389 + p.a1_q4_origin_z * t379);
-        let t415 = c_a1_q3 * t406 - s_a1_q3 * t413;
+        g[8] = -mul_add(t37, -t413, t38 * t406);
+        let t414 = t40 + mul_add(p.a1_q4_origin_z, t379, t389);
+        let t415 = mul_add(s_a1_q3, -t413, c_a1_q3 * t406);
         let t416 = c_a1_q2 * t415;
-        let t417 = s_a1_q3 * t406 + c_a1_q3 * t413;
+        let t417 = mul_add(c_a1_q3, t413, s_a1_q3 * t406);
         let t418 = s_a1_q3 * t404;
-        let t419 = c_a1_q3 * t407 - t418;
+        let t419 = mul_add(c_a1_q3, t407, -t418);
         let t420 = c_a1_q3 * t404;
-        let t421 = t420 - s_a1_q3 * t408;
-        let t422 = c_a1_q3 * t405 - s_a1_q3 * t409;
+        let t421 = mul_add(s_a1_q3, -t408, t420);
+        let t422 = mul_add(s_a1_q3, -t409, c_a1_q3 * t405);
         let t423 = s_a1_q2 * t422;
-        let t424 = s_a1_q3 * t405 + c_a1_q3 * t409;
+        let t424 = mul_add(c_a1_q3, t409, s_a1_q3 * t405);
         let t425 = c_a1_q2 * t424;
         let t426 = p.a1_q3_origin_x * t415;
-        let t427 = p.a1_q3_origin_x * t412 + 2.0 * t426;
-        let t428 = (p.a1_q2_inertia_xx - p.a1_q2_com_x * t29 + t169)
-            + (c_a1_q3 * t419 - s_a1_q3 * t421);
+        let t427 = mul_add(2.0, t426, p.a1_q3_origin_x * t412);
+        let t428 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t169)
+            + mul_add(s_a1_q3, -t421, c_a1_q3 * t419);
         let t429 = s_a1_q2 * t428;
-        let t430 = -p.a1_q2_com_y * t29
-            + ((s_a1_q3 * t419 + c_a1_q3 * t421) - p.a1_q3_origin_x * t417);
-        let t431 = -p.a1_q2_com_z * t29 + (t422 - p.a1_q3_origin_x * t414);
+        let t430 = mul_add(
+            -p.a1_q2_com_y,
+            t29,
+            mul_add(p.a1_q3_origin_x, -t417, mul_add(c_a1_q3, t421, s_a1_q3 * t419)),
+        );
+        let t431 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t414, t422));
         let t432 = s_a1_q2 * t431;
-        let t433 = (p.a1_q2_inertia_yy - p.a1_q2_com_y * t30 + t169)
-            + ((s_a1_q3 * (t420 + s_a1_q3 * t407) + c_a1_q3 * (t418 + c_a1_q3 * t408)) + t427);
+        let t433 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t169)
+            + (mul_add(
+                    c_a1_q3,
+                    mul_add(c_a1_q3, t408, t418),
+                    s_a1_q3 * mul_add(s_a1_q3, t407, t420),
+                )
+                    + t427);
         let t434 = c_a1_q2 * t433;
-        let t435 = -p.a1_q2_com_z * t30 + t424;
+        let t435 = mul_add(-p.a1_q2_com_z, t30, t424);
         let t436 = c_a1_q2 * t435;
-        let t437 = (p.a1_q2_inertia_zz + t169 - p.a1_q2_com_z * t31) + (t410 + t427);
+        let t437 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t169) + (t410 + t427);
         h[7][7] = t437;
         let t438 = p.a1_q2_mass + t411;
         let t439 = p.a1_mount_x * t438;
@@ -3263,135 +4913,264 @@ pub fn dynamics_terms(
         let t442 = t29 + (t415 + t412);
         let t443 = s_a1_q2 * t442;
         let t444 = t30 + t417;
-        g[7] = -(t26 * t442 - t25 * t444);
+        g[7] = -mul_add(t25, -t444, t26 * t442);
         let t445 = c_a1_q2 * t444;
         let t446 = t31 + t414;
         let t447 = c_a1_q2 * t442;
         let t448 = s_a1_q2 * t444;
         let t449 = t447 - t448;
         let t450 = t443 + t445;
-        let t451 = -t446 + 0.00000000000000006123233995736766 * (t443 + t445);
-        g[6] = -(t21 * t449 - t20 * t451);
-        let t452 = 0.00000000000000006123233995736766 * t446 + t450;
+        let t451 = mul_add(0.00000000000000006123233995736766, t443 + t445, -t446);
+        g[6] = -mul_add(t20, -t451, t21 * t449);
+        let t452 = mul_add(0.00000000000000006123233995736766, t446, t450);
         let t453 = s_a1_q2 * t430;
-        let t454 = c_a1_q2 * t428 - t453;
+        let t454 = mul_add(c_a1_q2, t428, -t453);
         let t455 = s_a1_q2 * t454;
         let t456 = c_a1_q2 * t430;
-        let t457 = t456 - s_a1_q2 * t433;
+        let t457 = mul_add(s_a1_q2, -t433, t456);
         let t458 = c_a1_q2 * t457;
-        let t459 = c_a1_q2 * t431 - s_a1_q2 * t435;
-        let t460 = s_a1_q2 * (-t431 + 0.00000000000000006123233995736766 * (t456 + t429));
-        let t461 = c_a1_q2 * (-t435 + 0.00000000000000006123233995736766 * (t453 + t434));
-        let t462 = -t437 + 0.00000000000000006123233995736766 * (t432 + t436);
-        let t463 = 0.00000000000000006123233995736766 * t437 + t432 + t436;
+        let t459 = mul_add(s_a1_q2, -t435, c_a1_q2 * t431);
+        let t460 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t456 + t429, -t431);
+        let t461 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t453 + t434, -t435);
+        let t462 = mul_add(0.00000000000000006123233995736766, t432 + t436, -t437);
+        let t463 = mul_add(0.00000000000000006123233995736766, t437, t432) + t436;
         h[6][7] = t463;
         h[7][6] = t463;
-        let t464 = -t459 + 0.00000000000000006123233995736766 * (t455 + t458);
-        let t465 = p.a1_q2_origin_z * t441 + 2.0 * p.a1_q2_origin_z * t452;
-        let t466 = (c_a1_q2 * t454 - s_a1_q2 * t457) + t465;
-        let t467 = (0.00000000000000006123233995736766 * t459 + t455 + t458)
-            - p.a1_q2_origin_z * t449;
-        let t468 = (-t462 + 0.00000000000000006123233995736766 * (t460 + t461)) + t465;
-        let t469 = (0.00000000000000006123233995736766 * t462 + t460 + t461)
-            - p.a1_q2_origin_z * t451;
+        let t464 = mul_add(0.00000000000000006123233995736766, t455 + t458, -t459);
+        let t465 = mul_add(2.0 * p.a1_q2_origin_z, t452, p.a1_q2_origin_z * t441);
+        let t466 = mul_add(s_a1_q2, -t457, c_a1_q2 * t454) + t465;
+        let t467 = mul_add(
+            p.a1_q2_origin_z,
+            -t449,
+            mul_add(0.00000000000000006123233995736766, t459, t455) + t458,
+        );
+        let t468 = mul_add(0.00000000000000006123233995736766, t460 + t461, -t462) + t465;
+        let t469 = mul_add(
+            p.a1_q2_origin_z,
+            -t451,
+            mul_add(0.00000000000000006123233995736766, t462, t460) + t461,
+        );
         let t470 = t452 + t441;
         let t471 = p.a1_q1_inertia_zz
-            + (0.00000000000000006123233995736766 * t463
-                    + s_a1_q2 * (0.00000000000000006123233995736766 * t431 + t456 + t429)
-                    + c_a1_q2 * (0.00000000000000006123233995736766 * t435 + t453 + t434));
+            + mul_add(
+                c_a1_q2,
+                mul_add(0.00000000000000006123233995736766, t435, t453) + t434,
+                mul_add(
+                    s_a1_q2,
+                    mul_add(0.00000000000000006123233995736766, t431, t456) + t429,
+                    0.00000000000000006123233995736766 * t463,
+                ),
+            );
         h[6][6] = t471;
-        let t472 = c_a1_q1 * t449 - s_a1_q1 * t451;
-        let t473 = s_a1_q1 * t449 + c_a1_q1 * t451;
+        let t472 = mul_add(s_a1_q1, -t451, c_a1_q1 * t449);
+        let t473 = mul_add(c_a1_q1, t451, s_a1_q1 * t449);
         let t474 = s_a1_q1 * t464;
-        let t475 = c_a1_q1 * t466 - t474;
+        let t475 = mul_add(c_a1_q1, t466, -t474);
         let t476 = c_a1_q1 * t464;
-        let t477 = t476 - s_a1_q1 * t468;
-        let t478 = s_a1_q1 * t467 + c_a1_q1 * t469;
+        let t477 = mul_add(s_a1_q1, -t468, t476);
+        let t478 = mul_add(c_a1_q1, t469, s_a1_q1 * t467);
         let t479 = p.a1_mount_x * t472;
         let t480 = p.a1_mount_y * t473;
         let t481 = p.a1_mount_z * t470;
-        let t482 = t438 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t14)
-            + 2.0 * (t479 + t480 + t481);
-        let t483 = (c_a1_q1 * t467 - s_a1_q1 * t469) - p.a1_mount_z * t472;
+        let t482 = mul_add(
+            2.0,
+            t479 + t480 + t481,
+            t438 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+        );
+        let t483 = mul_add(p.a1_mount_z, -t472, mul_add(s_a1_q1, -t469, c_a1_q1 * t467));
         let t484 = (p.platform_inertia_xx
-                + ((c_a2_q1 * t326 - s_a2_q1 * t328) - p.a2_mount_x * t290 - 2.0 * t330 + t333))
-            + ((c_a1_q1 * t475 - s_a1_q1 * t477) - p.a1_mount_x * t439 - 2.0 * t479 + t482);
-        let t485 = ((s_a2_q1 * t326 + c_a2_q1 * t328) - p.a2_mount_y * t290 - p.a2_mount_x * t324
-                - p.a2_mount_y * t323)
-            + ((s_a1_q1 * t475 + c_a1_q1 * t477) - p.a1_mount_y * t439 - p.a1_mount_x * t473
-                    - p.a1_mount_y * t472);
-        let t486 = (-p.a2_mount_z * t290 - p.a2_mount_x * t321 + t334)
-            + (-p.a1_mount_z * t439 - p.a1_mount_x * t470 + t483);
+                + (mul_add(
+                        2.0,
+                        -t330,
+                        mul_add(p.a2_mount_x, -t290, mul_add(s_a2_q1, -t328, c_a2_q1 * t326)),
+                    )
+                        + t333))
+            + (mul_add(
+                    2.0,
+                    -t479,
+                    mul_add(p.a1_mount_x, -t439, mul_add(s_a1_q1, -t477, c_a1_q1 * t475)),
+                )
+                    + t482);
+        let t485 = mul_add(
+            p.a2_mount_y,
+            -t323,
+            mul_add(
+                p.a2_mount_x,
+                -t324,
+                mul_add(p.a2_mount_y, -t290, mul_add(c_a2_q1, t328, s_a2_q1 * t326)),
+            ),
+        )
+            + mul_add(
+                p.a1_mount_y,
+                -t472,
+                mul_add(
+                    p.a1_mount_x,
+                    -t473,
+                    mul_add(p.a1_mount_y, -t439, mul_add(c_a1_q1, t477, s_a1_q1 * t475)),
+                ),
+            );
+        let t486 = mul_add(p.a2_mount_x, -t321, mul_add(-p.a2_mount_z, t290, t334))
+            + mul_add(p.a1_mount_x, -t470, mul_add(-p.a1_mount_z, t439, t483));
         let t487 = (p.platform_inertia_yy
-                + ((s_a2_q1 * (t327 + s_a2_q1 * t317) + c_a2_q1 * (t325 + c_a2_q1 * t319))
-                        - p.a2_mount_y * t291 - 2.0 * t331 + t333))
-            + ((s_a1_q1 * (t476 + s_a1_q1 * t466) + c_a1_q1 * (t474 + c_a1_q1 * t468))
-                    - p.a1_mount_y * t440 - 2.0 * t480 + t482);
+                + (mul_add(
+                        2.0,
+                        -t331,
+                        mul_add(
+                            p.a2_mount_y,
+                            -t291,
+                            mul_add(
+                                c_a2_q1,
+                                mul_add(c_a2_q1, t319, t325),
+                                s_a2_q1 * mul_add(s_a2_q1, t317, t327),
+                            ),
+                        ),
+                    )
+                        + t333))
+            + (mul_add(
+                    2.0,
+                    -t480,
+                    mul_add(
+                        p.a1_mount_y,
+                        -t440,
+                        mul_add(
+                            c_a1_q1,
+                            mul_add(c_a1_q1, t468, t474),
+                            s_a1_q1 * mul_add(s_a1_q1, t466, t476),
+                        ),
+                    ),
+                )
+                    + t482);
         h[5][5] = t487;
-        let t488 = (t329 - p.a2_mount_z * t291 - p.a2_mount_y * t321 - p.a2_mount_z * t324)
-            + (t478 - p.a1_mount_z * t440 - p.a1_mount_y * t470 - p.a1_mount_z * t473);
-        let t489 = (p.platform_inertia_zz + (t322 - t289 * t63 - 2.0 * t332 + t333))
-            + (t471 - t438 * t14 - 2.0 * t481 + t482);
+        let t488 = mul_add(
+            p.a2_mount_z,
+            -t324,
+            mul_add(p.a2_mount_y, -t321, mul_add(p.a2_mount_z, -t291, t329)),
+        )
+            + mul_add(
+                p.a1_mount_z,
+                -t473,
+                mul_add(p.a1_mount_y, -t470, mul_add(p.a1_mount_z, -t440, t478)),
+            );
+        let t489 = (p.platform_inertia_zz + (mul_add(2.0, -t332, mul_add(t289, -t63, t322)) + t333))
+            + (mul_add(2.0, -t481, mul_add(t438, -t14, t471)) + t482);
         let t490 = (p.platform_mass + t289) + t438;
         h[0][0] = t490;
         h[1][1] = t490;
         h[2][2] = t490;
-        g[2] = -p.gravity_z * t490 + (-t127 - t125 - t123 - t121);
+        g[2] = mul_add(-p.gravity_z, t490, -t127 - t125 - t123 - t121);
         let t491 = (t323 + t290) + (t472 + t439);
         let t492 = (t324 + t291) + (t473 + t440);
         let t493 = c_roll * t492;
-        let t494 = (t321 + p.a2_mount_z * t289) + (t470 + p.a1_mount_z * t438);
-        g[5] = -(-t13 * t491 - t12 * t494)
-            + (c_pitch * (c_roll * p.rear_right_point_x * t127
-                        + c_roll * p.rear_left_point_x * t125
-                        + c_roll * p.front_right_point_x * t123
-                        + c_roll * p.front_left_point_x * t121)
-                    - s_pitch * (-c_roll * p.rear_right_point_z * t127
-                            - c_roll * p.rear_left_point_z * t125
-                            - c_roll * p.front_right_point_z * t123
-                            - c_roll * p.front_left_point_z * t121));
-        let t495 = c_pitch * t491 + s_pitch * t494;
-        let t496 = c_pitch * t494 - s_pitch * t491;
-        g[4] = -(p.gravity_z * t493 - t496 * t1)
-            + (c_roll * (-p.rear_right_point_y * t127 - p.rear_left_point_y * t125
-                        - p.front_right_point_y * t123 - p.front_left_point_y * t121)
-                    - s_roll * (s_pitch * p.rear_right_point_x * t127
-                            + s_pitch * p.rear_left_point_x * t125
-                            + s_pitch * p.front_right_point_x * t123
-                            + s_pitch * p.front_left_point_x * t121
-                            - c_pitch * p.rear_right_point_z * t127
-                            - c_pitch * p.rear_left_point_z * t125
-                            - c_pitch * p.front_right_point_z * t123
-                            - c_pitch * p.front_left_point_z * t121));
+        let t494 = mul_add(p.a2_mount_z, t289, t321) + mul_add(p.a1_mount_z, t438, t470);
+        g[5] = -mul_add(t12, -t494, -t13 * t491)
+            + mul_add(
+                s_pitch,
+                -mul_add(
+                    c_roll * p.front_left_point_z,
+                    -t121,
+                    mul_add(
+                        c_roll * p.front_right_point_z,
+                        -t123,
+                        mul_add(
+                            c_roll * p.rear_left_point_z,
+                            -t125,
+                            -c_roll * p.rear_right_point_z * t127,
+                        ),
+                    ),
+                ),
+                c_pitch * mul_add(
+                    c_roll * p.front_left_point_x,
+                    t121,
+                    mul_add(
+                        c_roll * p.front_right_point_x,
+                        t123,
+                        mul_add(
+                            c_roll * p.rear_left_point_x,
+                            t125,
+                            c_roll * p.rear_right_point_x * t127,
+                        ),
+                    ),
+                ),
+            );
+        let t495 = mul_add(s_pitch, t494, c_pitch * t491);
+        let t496 = mul_add(s_pitch, -t491, c_pitch * t494);
+        g[4] = -mul_add(t496, -t1, p.gravity_z * t493)
+            + mul_add(
+                s_roll,
+                -(mul_add(
+                        s_pitch * p.front_left_point_x,
+                        t121,
+                        mul_add(
+                            s_pitch * p.front_right_point_x,
+                            t123,
+                            mul_add(
+                                s_pitch * p.rear_left_point_x,
+                                t125,
+                                s_pitch * p.rear_right_point_x * t127,
+                            ),
+                        ),
+                    )
+                        - mul_add(
+                            c_pitch * p.front_left_point_z,
+                            t121,
+                            mul_add(
+                                c_pitch * p.front_right_point_z,
+                                t123,
+                                mul_add(
+                                    c_pitch * p.rear_left_point_z,
+                                    t125,
+                                    c_pitch * p.rear_right_point_z * t127,
+                                ),
+                            ),
+                        )),
+                c_roll * mul_add(
+                    p.front_left_point_y,
+                    -t121,
+                    mul_add(
+                        p.front_right_point_y,
+                        -t123,
+                        mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
+                    ),
+                ),
+            );
         let t497 = s_pitch * t486;
-        let t498 = c_pitch * t484 + t497;
-        let t499 = c_pitch * t485 + s_pitch * t488;
+        let t498 = mul_add(c_pitch, t484, t497);
+        let t499 = mul_add(s_pitch, t488, c_pitch * t485);
         h[4][5] = t499;
         h[5][4] = t499;
         let t500 = c_pitch * t486;
-        let t501 = t500 + s_pitch * t489;
-        let h_3_4 = s_roll * t499 + c_roll * (c_pitch * t501 - s_pitch * t498);
+        let t501 = mul_add(s_pitch, t489, t500);
+        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t498, c_pitch * t501), s_roll * t499);
         h[3][4] = h_3_4;
         h[4][3] = h_3_4;
-        h[4][4] = c_pitch * t498 + s_pitch * t501;
-        let t502 = c_pitch * t488 - s_pitch * t485;
-        let t503 = t493 - s_roll * t496;
-        let h_0_3 = -s_yaw * t495 - c_yaw * t503;
+        h[4][4] = mul_add(s_pitch, t501, c_pitch * t498);
+        let t502 = mul_add(s_pitch, -t485, c_pitch * t488);
+        let t503 = mul_add(s_roll, -t496, t493);
+        let h_0_3 = mul_add(c_yaw, -t503, -s_yaw * t495);
         h[0][3] = h_0_3;
         h[3][0] = h_0_3;
-        let h_1_3 = c_yaw * t495 - s_yaw * t503;
+        let h_1_3 = mul_add(s_yaw, -t503, c_yaw * t495);
         h[1][3] = h_1_3;
         h[3][1] = h_1_3;
         h[2][4] = t503;
         h[4][2] = t503;
-        let t504 = c_roll * t502 + s_roll * t487;
-        h[3][3] = s_roll * t504
-            + c_roll * (s_roll * t502
-                    + c_roll * (c_pitch * (-t497 + c_pitch * t489)
-                            - s_pitch * (t500 - s_pitch * t484)));
+        let t504 = mul_add(s_roll, t487, c_roll * t502);
+        h[3][3] = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t484, t500),
+                    c_pitch * mul_add(c_pitch, t489, -t497),
+                ),
+                s_roll * t502,
+            ),
+            s_roll * t504,
+        );
         h[3][5] = t504;
         h[5][3] = t504;
-        let t505 = -s_roll * t492 - c_roll * t496;
+        let t505 = mul_add(c_roll, -t496, -s_roll * t492);
         let h_0_4 = -s_yaw * t505;
         h[0][4] = h_0_4;
         h[4][0] = h_0_4;
@@ -3403,61 +5182,63 @@ pub fn dynamics_terms(
         h[2][5] = h_2_5;
         h[5][2] = h_2_5;
         let t507 = s_roll * t506;
-        let h_0_5 = c_yaw * t496 + s_yaw * t507;
+        let h_0_5 = mul_add(s_yaw, t507, c_yaw * t496);
         h[0][5] = h_0_5;
         h[5][0] = h_0_5;
-        let h_1_5 = s_yaw * t496 - c_yaw * t507;
+        let h_1_5 = mul_add(c_yaw, -t507, s_yaw * t496);
         h[1][5] = h_1_5;
         h[5][1] = h_1_5;
         let t508 = -t473;
-        let h_2_6 = s_roll * t472 - t508 * t7;
+        let h_2_6 = mul_add(t508, -t7, s_roll * t472);
         h[2][6] = h_2_6;
         h[6][2] = h_2_6;
         let t509 = t483;
-        let t510 = t478 + p.a1_mount_z * t508;
+        let t510 = mul_add(p.a1_mount_z, t508, t478);
         h[5][6] = t510;
         h[6][5] = t510;
-        let t511 = t471 + (t479 - p.a1_mount_y * t508);
-        let h_3_6 = s_roll * t510 + c_roll * (c_pitch * t511 - s_pitch * t509);
+        let t511 = t471 + mul_add(p.a1_mount_y, -t508, t479);
+        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510);
         h[3][6] = h_3_6;
         h[6][3] = h_3_6;
-        let h_4_6 = c_pitch * t509 + s_pitch * t511;
+        let h_4_6 = mul_add(s_pitch, t511, c_pitch * t509);
         h[4][6] = h_4_6;
         h[6][4] = h_4_6;
-        let t512 = c_roll * t472 + t508 * t8;
-        let h_0_6 = t508 * t5 - s_yaw * t512;
+        let t512 = mul_add(t508, t8, c_roll * t472);
+        let h_0_6 = mul_add(s_yaw, -t512, t508 * t5);
         h[0][6] = h_0_6;
         h[6][0] = h_0_6;
-        let h_1_6 = t508 * t6 + c_yaw * t512;
+        let h_1_6 = mul_add(c_yaw, t512, t508 * t6);
         h[1][6] = h_1_6;
         h[6][1] = h_1_6;
         let t513 = -t450;
         let t514 = 0.00000000000000006123233995736766 * (t447 - t448);
-        let t515 = t459 - p.a1_q2_origin_z * t514;
-        let t516 = t462 + p.a1_q2_origin_z * t513;
-        let t517 = c_a1_q1 * t513 - s_a1_q1 * t514;
-        let t518 = s_a1_q1 * t513 + c_a1_q1 * t514;
-        let t519 = (c_a1_q1 * t515 - s_a1_q1 * t516) + (p.a1_mount_y * t449 - p.a1_mount_z * t518);
-        let t520 = (s_a1_q1 * t515 + c_a1_q1 * t516) + (p.a1_mount_z * t517 - p.a1_mount_x * t449);
+        let t515 = mul_add(p.a1_q2_origin_z, -t514, t459);
+        let t516 = mul_add(p.a1_q2_origin_z, t513, t462);
+        let t517 = mul_add(s_a1_q1, -t514, c_a1_q1 * t513);
+        let t518 = mul_add(c_a1_q1, t514, s_a1_q1 * t513);
+        let t519 = mul_add(s_a1_q1, -t516, c_a1_q1 * t515)
+            + mul_add(p.a1_mount_z, -t518, p.a1_mount_y * t449);
+        let t520 = mul_add(c_a1_q1, t516, s_a1_q1 * t515)
+            + mul_add(p.a1_mount_x, -t449, p.a1_mount_z * t517);
         h[5][7] = t520;
         h[7][5] = t520;
-        let t521 = t463 + (p.a1_mount_x * t518 - p.a1_mount_y * t517);
-        let h_3_7 = s_roll * t520 + c_roll * (c_pitch * t521 - s_pitch * t519);
+        let t521 = t463 + mul_add(p.a1_mount_y, -t517, p.a1_mount_x * t518);
+        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t519, c_pitch * t521), s_roll * t520);
         h[3][7] = h_3_7;
         h[7][3] = h_3_7;
-        let h_4_7 = c_pitch * t519 + s_pitch * t521;
+        let h_4_7 = mul_add(s_pitch, t521, c_pitch * t519);
         h[4][7] = h_4_7;
         h[7][4] = h_4_7;
-        let t522 = c_pitch * t517 + s_pitch * t449;
-        let t523 = c_pitch * t449 - s_pitch * t517;
-        let h_2_7 = s_roll * t518 + c_roll * t523;
+        let t522 = mul_add(s_pitch, t449, c_pitch * t517);
+        let t523 = mul_add(s_pitch, -t517, c_pitch * t449);
+        let h_2_7 = mul_add(c_roll, t523, s_roll * t518);
         h[2][7] = h_2_7;
         h[7][2] = h_2_7;
-        let t524 = c_roll * t518 - s_roll * t523;
-        let h_0_7 = c_yaw * t522 - s_yaw * t524;
+        let t524 = mul_add(s_roll, -t523, c_roll * t518);
+        let h_0_7 = mul_add(s_yaw, -t524, c_yaw * t522);
         h[0][7] = h_0_7;
         h[7][0] = h_0_7;
-        let h_1_7 = s_yaw * t522 + c_yaw * t524;
+        let h_1_7 = mul_add(c_yaw, t524, s_yaw * t522);
         h[1][7] = h_1_7;
         h[7][1] = h_1_7;
         let t525 = -t417;
@@ -3465,203 +5246,223 @@ pub fn dynamics_terms(
         let t527 = t410 + t426;
         h[7][8] = t527;
         h[8][7] = t527;
-        let t528 = c_a1_q2 * t525 - s_a1_q2 * t415;
+        let t528 = mul_add(s_a1_q2, -t415, c_a1_q2 * t525);
         let t529 = 0.00000000000000006123233995736766 * (t526 + t416);
         let t530 = t526 + t416;
-        let t531 = 0.00000000000000006123233995736766 * t527 + t423 + t425;
+        let t531 = mul_add(0.00000000000000006123233995736766, t527, t423) + t425;
         h[6][8] = t531;
         h[8][6] = t531;
-        let t532 = (c_a1_q2 * t422 - s_a1_q2 * t424) - p.a1_q2_origin_z * t529;
-        let t533 = (-t527 + 0.00000000000000006123233995736766 * (t423 + t425))
-            + p.a1_q2_origin_z * t528;
-        let t534 = c_a1_q1 * t528 - s_a1_q1 * t529;
-        let t535 = s_a1_q1 * t528 + c_a1_q1 * t529;
-        let t536 = (c_a1_q1 * t532 - s_a1_q1 * t533) + (p.a1_mount_y * t530 - p.a1_mount_z * t535);
-        let t537 = (s_a1_q1 * t532 + c_a1_q1 * t533) + (p.a1_mount_z * t534 - p.a1_mount_x * t530);
+        let t532 = mul_add(p.a1_q2_origin_z, -t529, mul_add(s_a1_q2, -t424, c_a1_q2 * t422));
+        let t533 = mul_add(
+            p.a1_q2_origin_z,
+            t528,
+            mul_add(0.00000000000000006123233995736766, t423 + t425, -t527),
+        );
+        let t534 = mul_add(s_a1_q1, -t529, c_a1_q1 * t528);
+        let t535 = mul_add(c_a1_q1, t529, s_a1_q1 * t528);
+        let t536 = mul_add(s_a1_q1, -t533, c_a1_q1 * t532)
+            + mul_add(p.a1_mount_z, -t535, p.a1_mount_y * t530);
+        let t537 = mul_add(c_a1_q1, t533, s_a1_q1 * t532)
+            + mul_add(p.a1_mount_x, -t530, p.a1_mount_z * t534);
         h[5][8] = t537;
         h[8][5] = t537;
-        let t538 = t531 + (p.a1_mount_x * t535 - p.a1_mount_y * t534);
-        let h_3_8 = s_roll * t537 + c_roll * (c_pitch * t538 - s_pitch * t536);
+        let t538 = t531 + mul_add(p.a1_mount_y, -t534, p.a1_mount_x * t535);
+        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t536, c_pitch * t538), s_roll * t537);
         h[3][8] = h_3_8;
         h[8][3] = h_3_8;
-        let h_4_8 = c_pitch * t536 + s_pitch * t538;
+        let h_4_8 = mul_add(s_pitch, t538, c_pitch * t536);
         h[4][8] = h_4_8;
         h[8][4] = h_4_8;
-        let t539 = c_pitch * t534 + s_pitch * t530;
-        let t540 = c_pitch * t530 - s_pitch * t534;
-        let h_2_8 = s_roll * t535 + c_roll * t540;
+        let t539 = mul_add(s_pitch, t530, c_pitch * t534);
+        let t540 = mul_add(s_pitch, -t534, c_pitch * t530);
+        let h_2_8 = mul_add(c_roll, t540, s_roll * t535);
         h[2][8] = h_2_8;
         h[8][2] = h_2_8;
-        let t541 = c_roll * t535 - s_roll * t540;
-        let h_0_8 = c_yaw * t539 - s_yaw * t541;
+        let t541 = mul_add(s_roll, -t540, c_roll * t535);
+        let h_0_8 = mul_add(s_yaw, -t541, c_yaw * t539);
         h[0][8] = h_0_8;
         h[8][0] = h_0_8;
-        let h_1_8 = s_yaw * t539 + c_yaw * t541;
+        let h_1_8 = mul_add(c_yaw, t541, s_yaw * t539);
         h[1][8] = h_1_8;
         h[8][1] = h_1_8;
         let t542 = t386;
         let t543 = 0.00000000000000006123233995736766 * t382;
-        let t544 = -t543 - 0.00000000000000006123233995736766 * t383;
+        let t544 = mul_add(0.00000000000000006123233995736766, -t383, -t543);
         let t545 = -t384;
-        let t546 = t396 - p.a1_q4_origin_z * t544;
-        let t547 = t399 + (p.a1_q4_origin_z * t542 - p.a1_q4_origin_x * t545);
-        let t548 = t400 + p.a1_q4_origin_x * t544;
+        let t546 = mul_add(p.a1_q4_origin_z, -t544, t396);
+        let t547 = t399 + mul_add(p.a1_q4_origin_x, -t545, p.a1_q4_origin_z * t542);
+        let t548 = mul_add(p.a1_q4_origin_x, t544, t400);
         h[8][9] = t548;
         h[9][8] = t548;
-        let t549 = c_a1_q3 * t542 - s_a1_q3 * t544;
+        let t549 = mul_add(s_a1_q3, -t544, c_a1_q3 * t542);
         let t550 = s_a1_q2 * t549;
-        let t551 = s_a1_q3 * t542 + c_a1_q3 * t544;
+        let t551 = mul_add(c_a1_q3, t544, s_a1_q3 * t542);
         let t552 = c_a1_q2 * t551;
-        let t553 = c_a1_q3 * t546 - s_a1_q3 * t547;
+        let t553 = mul_add(s_a1_q3, -t547, c_a1_q3 * t546);
         let t554 = s_a1_q2 * t553;
-        let t555 = (s_a1_q3 * t546 + c_a1_q3 * t547) - p.a1_q3_origin_x * t545;
+        let t555 = mul_add(p.a1_q3_origin_x, -t545, mul_add(c_a1_q3, t547, s_a1_q3 * t546));
         let t556 = c_a1_q2 * t555;
-        let t557 = t548 + p.a1_q3_origin_x * t551;
+        let t557 = mul_add(p.a1_q3_origin_x, t551, t548);
         h[7][9] = t557;
         h[9][7] = t557;
-        let t558 = c_a1_q2 * t549 - s_a1_q2 * t551;
-        let t559 = -t545 + 0.00000000000000006123233995736766 * (t550 + t552);
-        let t560 = 0.00000000000000006123233995736766 * t545 + t550 + t552;
-        let t561 = 0.00000000000000006123233995736766 * t557 + t554 + t556;
+        let t558 = mul_add(s_a1_q2, -t551, c_a1_q2 * t549);
+        let t559 = mul_add(0.00000000000000006123233995736766, t550 + t552, -t545);
+        let t560 = mul_add(0.00000000000000006123233995736766, t545, t550) + t552;
+        let t561 = mul_add(0.00000000000000006123233995736766, t557, t554) + t556;
         h[6][9] = t561;
         h[9][6] = t561;
-        let t562 = (c_a1_q2 * t553 - s_a1_q2 * t555) - p.a1_q2_origin_z * t559;
-        let t563 = (-t557 + 0.00000000000000006123233995736766 * (t554 + t556))
-            + p.a1_q2_origin_z * t558;
-        let t564 = c_a1_q1 * t558 - s_a1_q1 * t559;
-        let t565 = s_a1_q1 * t558 + c_a1_q1 * t559;
-        let t566 = (c_a1_q1 * t562 - s_a1_q1 * t563) + (p.a1_mount_y * t560 - p.a1_mount_z * t565);
-        let t567 = (s_a1_q1 * t562 + c_a1_q1 * t563) + (p.a1_mount_z * t564 - p.a1_mount_x * t560);
+        let t562 = mul_add(p.a1_q2_origin_z, -t559, mul_add(s_a1_q2, -t555, c_a1_q2 * t553));
+        let t563 = mul_add(
+            p.a1_q2_origin_z,
+            t558,
+            mul_add(0.00000000000000006123233995736766, t554 + t556, -t557),
+        );
+        let t564 = mul_add(s_a1_q1, -t559, c_a1_q1 * t558);
+        let t565 = mul_add(c_a1_q1, t559, s_a1_q1 * t558);
+        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
+            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t560);
+        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
+            + mul_add(p.a1_mount_x, -t560, p.a1_mount_z * t564);
         h[5][9] = t567;
         h[9][5] = t567;
-        let t568 = t561 + (p.a1_mount_x * t565 - p.a1_mount_y * t564);
-        let h_3_9 = s_roll * t567 + c_roll * (c_pitch * t568 - s_pitch * t566);
+        let t568 = t561 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
+        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
         h[3][9] = h_3_9;
         h[9][3] = h_3_9;
-        let h_4_9 = c_pitch * t566 + s_pitch * t568;
+        let h_4_9 = mul_add(s_pitch, t568, c_pitch * t566);
         h[4][9] = h_4_9;
         h[9][4] = h_4_9;
-        let t569 = c_pitch * t564 + s_pitch * t560;
-        let t570 = c_pitch * t560 - s_pitch * t564;
-        let h_2_9 = s_roll * t565 + c_roll * t570;
+        let t569 = mul_add(s_pitch, t560, c_pitch * t564);
+        let t570 = mul_add(s_pitch, -t564, c_pitch * t560);
+        let h_2_9 = mul_add(c_roll, t570, s_roll * t565);
         h[2][9] = h_2_9;
         h[9][2] = h_2_9;
-        let t571 = c_roll * t565 - s_roll * t570;
-        let h_0_9 = c_yaw * t569 - s_yaw * t571;
+        let t571 = mul_add(s_roll, -t570, c_roll * t565);
+        let h_0_9 = mul_add(s_yaw, -t571, c_yaw * t569);
         h[0][9] = h_0_9;
         h[9][0] = h_0_9;
-        let h_1_9 = s_yaw * t569 + c_yaw * t571;
+        let h_1_9 = mul_add(c_yaw, t571, s_yaw * t569);
         h[1][9] = h_1_9;
         h[9][1] = h_1_9;
-        let t572 = t361 + 0.00000000000000006123233995736766 * t369;
+        let t572 = mul_add(0.00000000000000006123233995736766, t369, t361);
         let t573 = s_a1_q4 * t572;
-        let t574 = t364 - p.a1_q5_origin_z * t183;
+        let t574 = mul_add(p.a1_q5_origin_z, -t183, t364);
         let t575 = c_a1_q4 * t574;
-        let t576 = t387 - c_a1_q4 * t183;
+        let t576 = mul_add(c_a1_q4, -t183, t387);
         let t577 = s_a1_q4 * t183;
-        let t578 = -t351 - 0.000000000000000000000000000000003749399456654644 * t382
-            - 0.00000000000000006123233995736766 * t577;
-        let t579 = -0.00000000000000006123233995736766 * t351 + t543 + t577;
-        let t580 = (c_a1_q4 * t572 - s_a1_q4 * t574) - p.a1_q4_origin_z * t578;
-        let t581 = (t365 + 0.00000000000000006123233995736766 * (t573 + t575))
-            + (p.a1_q4_origin_z * t576 - p.a1_q4_origin_x * t579);
-        let t582 = (t367 - t573 - t575) + p.a1_q4_origin_x * t578;
+        let t578 = mul_add(
+            0.00000000000000006123233995736766,
+            -t577,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t382, -t351),
+        );
+        let t579 = mul_add(-0.00000000000000006123233995736766, t351, t543) + t577;
+        let t580 = mul_add(p.a1_q4_origin_z, -t578, mul_add(s_a1_q4, -t574, c_a1_q4 * t572));
+        let t581 = mul_add(0.00000000000000006123233995736766, t573 + t575, t365)
+            + mul_add(p.a1_q4_origin_x, -t579, p.a1_q4_origin_z * t576);
+        let t582 = mul_add(p.a1_q4_origin_x, t578, t367 - t573 - t575);
         h[8][10] = t582;
         h[10][8] = t582;
-        let t583 = c_a1_q3 * t576 - s_a1_q3 * t578;
+        let t583 = mul_add(s_a1_q3, -t578, c_a1_q3 * t576);
         let t584 = s_a1_q2 * t583;
-        let t585 = s_a1_q3 * t576 + c_a1_q3 * t578;
+        let t585 = mul_add(c_a1_q3, t578, s_a1_q3 * t576);
         let t586 = c_a1_q2 * t585;
-        let t587 = c_a1_q3 * t580 - s_a1_q3 * t581;
+        let t587 = mul_add(s_a1_q3, -t581, c_a1_q3 * t580);
         let t588 = s_a1_q2 * t587;
-        let t589 = (s_a1_q3 * t580 + c_a1_q3 * t581) - p.a1_q3_origin_x * t579;
+        let t589 = mul_add(p.a1_q3_origin_x, -t579, mul_add(c_a1_q3, t581, s_a1_q3 * t580));
         let t590 = c_a1_q2 * t589;
-        let t591 = t582 + p.a1_q3_origin_x * t585;
+        let t591 = mul_add(p.a1_q3_origin_x, t585, t582);
         h[7][10] = t591;
         h[10][7] = t591;
-        let t592 = c_a1_q2 * t583 - s_a1_q2 * t585;
-        let t593 = -t579 + 0.00000000000000006123233995736766 * (t584 + t586);
-        let t594 = 0.00000000000000006123233995736766 * t579 + t584 + t586;
-        let t595 = 0.00000000000000006123233995736766 * t591 + t588 + t590;
+        let t592 = mul_add(s_a1_q2, -t585, c_a1_q2 * t583);
+        let t593 = mul_add(0.00000000000000006123233995736766, t584 + t586, -t579);
+        let t594 = mul_add(0.00000000000000006123233995736766, t579, t584) + t586;
+        let t595 = mul_add(0.00000000000000006123233995736766, t591, t588) + t590;
         h[6][10] = t595;
         h[10][6] = t595;
-        let t596 = (c_a1_q2 * t587 - s_a1_q2 * t589) - p.a1_q2_origin_z * t593;
-        let t597 = (-t591 + 0.00000000000000006123233995736766 * (t588 + t590))
-            + p.a1_q2_origin_z * t592;
-        let t598 = c_a1_q1 * t592 - s_a1_q1 * t593;
-        let t599 = s_a1_q1 * t592 + c_a1_q1 * t593;
-        let t600 = (c_a1_q1 * t596 - s_a1_q1 * t597) + (p.a1_mount_y * t594 - p.a1_mount_z * t599);
-        let t601 = (s_a1_q1 * t596 + c_a1_q1 * t597) + (p.a1_mount_z * t598 - p.a1_mount_x * t594);
+        let t596 = mul_add(p.a1_q2_origin_z, -t593, mul_add(s_a1_q2, -t589, c_a1_q2 * t587));
+        let t597 = mul_add(
+            p.a1_q2_origin_z,
+            t592,
+            mul_add(0.00000000000000006123233995736766, t588 + t590, -t591),
+        );
+        let t598 = mul_add(s_a1_q1, -t593, c_a1_q1 * t592);
+        let t599 = mul_add(c_a1_q1, t593, s_a1_q1 * t592);
+        let t600 = mul_add(s_a1_q1, -t597, c_a1_q1 * t596)
+            + mul_add(p.a1_mount_z, -t599, p.a1_mount_y * t594);
+        let t601 = mul_add(c_a1_q1, t597, s_a1_q1 * t596)
+            + mul_add(p.a1_mount_x, -t594, p.a1_mount_z * t598);
         h[5][10] = t601;
         h[10][5] = t601;
-        let t602 = t595 + (p.a1_mount_x * t599 - p.a1_mount_y * t598);
-        let h_3_10 = s_roll * t601 + c_roll * (c_pitch * t602 - s_pitch * t600);
+        let t602 = t595 + mul_add(p.a1_mount_y, -t598, p.a1_mount_x * t599);
+        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t600, c_pitch * t602), s_roll * t601);
         h[3][10] = h_3_10;
         h[10][3] = h_3_10;
-        let h_4_10 = c_pitch * t600 + s_pitch * t602;
+        let h_4_10 = mul_add(s_pitch, t602, c_pitch * t600);
         h[4][10] = h_4_10;
         h[10][4] = h_4_10;
-        let t603 = c_pitch * t598 + s_pitch * t594;
-        let t604 = c_pitch * t594 - s_pitch * t598;
-        let h_2_10 = s_roll * t599 + c_roll * t604;
+        let t603 = mul_add(s_pitch, t594, c_pitch * t598);
+        let t604 = mul_add(s_pitch, -t598, c_pitch * t594);
+        let h_2_10 = mul_add(c_roll, t604, s_roll * t599);
         h[2][10] = h_2_10;
         h[10][2] = h_2_10;
-        let t605 = c_roll * t599 - s_roll * t604;
-        let h_0_10 = c_yaw * t603 - s_yaw * t605;
+        let t605 = mul_add(s_roll, -t604, c_roll * t599);
+        let h_0_10 = mul_add(s_yaw, -t605, c_yaw * t603);
         h[0][10] = h_0_10;
         h[10][0] = h_0_10;
-        let h_1_10 = s_yaw * t603 + c_yaw * t605;
+        let h_1_10 = mul_add(c_yaw, t605, s_yaw * t603);
         h[1][10] = h_1_10;
         h[10][1] = h_1_10;
         let t606 = -t324;
-        let h_2_12 = s_roll * t323 - t606 * t7;
+        let h_2_12 = mul_add(t606, -t7, s_roll * t323);
         h[2][12] = h_2_12;
         h[12][2] = h_2_12;
         let t607 = t334;
-        let t608 = t329 + p.a2_mount_z * t606;
+        let t608 = mul_add(p.a2_mount_z, t606, t329);
         h[5][12] = t608;
         h[12][5] = t608;
-        let t609 = t322 + (t330 - p.a2_mount_y * t606);
-        let h_3_12 = s_roll * t608 + c_roll * (c_pitch * t609 - s_pitch * t607);
+        let t609 = t322 + mul_add(p.a2_mount_y, -t606, t330);
+        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
         h[3][12] = h_3_12;
         h[12][3] = h_3_12;
-        let h_4_12 = c_pitch * t607 + s_pitch * t609;
+        let h_4_12 = mul_add(s_pitch, t609, c_pitch * t607);
         h[4][12] = h_4_12;
         h[12][4] = h_4_12;
-        let t610 = c_roll * t323 + t606 * t8;
-        let h_0_12 = t606 * t5 - s_yaw * t610;
+        let t610 = mul_add(t606, t8, c_roll * t323);
+        let h_0_12 = mul_add(s_yaw, -t610, t606 * t5);
         h[0][12] = h_0_12;
         h[12][0] = h_0_12;
-        let h_1_12 = t606 * t6 + c_yaw * t610;
+        let h_1_12 = mul_add(c_yaw, t610, t606 * t6);
         h[1][12] = h_1_12;
         h[12][1] = h_1_12;
         let t611 = -t301;
         let t612 = 0.00000000000000006123233995736766 * (t298 - t299);
-        let t613 = t310 - p.a2_q2_origin_z * t612;
-        let t614 = t313 + p.a2_q2_origin_z * t611;
-        let t615 = c_a2_q1 * t611 - s_a2_q1 * t612;
-        let t616 = s_a2_q1 * t611 + c_a2_q1 * t612;
-        let t617 = (c_a2_q1 * t613 - s_a2_q1 * t614) + (p.a2_mount_y * t300 - p.a2_mount_z * t616);
-        let t618 = (s_a2_q1 * t613 + c_a2_q1 * t614) + (p.a2_mount_z * t615 - p.a2_mount_x * t300);
+        let t613 = mul_add(p.a2_q2_origin_z, -t612, t310);
+        let t614 = mul_add(p.a2_q2_origin_z, t611, t313);
+        let t615 = mul_add(s_a2_q1, -t612, c_a2_q1 * t611);
+        let t616 = mul_add(c_a2_q1, t612, s_a2_q1 * t611);
+        let t617 = mul_add(s_a2_q1, -t614, c_a2_q1 * t613)
+            + mul_add(p.a2_mount_z, -t616, p.a2_mount_y * t300);
+        let t618 = mul_add(c_a2_q1, t614, s_a2_q1 * t613)
+            + mul_add(p.a2_mount_x, -t300, p.a2_mount_z * t615);
         h[5][13] = t618;
         h[13][5] = t618;
-        let t619 = t314 + (p.a2_mount_x * t616 - p.a2_mount_y * t615);
-        let h_3_13 = s_roll * t618 + c_roll * (c_pitch * t619 - s_pitch * t617);
+        let t619 = t314 + mul_add(p.a2_mount_y, -t615, p.a2_mount_x * t616);
+        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t617, c_pitch * t619), s_roll * t618);
         h[3][13] = h_3_13;
         h[13][3] = h_3_13;
-        let h_4_13 = c_pitch * t617 + s_pitch * t619;
+        let h_4_13 = mul_add(s_pitch, t619, c_pitch * t617);
         h[4][13] = h_4_13;
         h[13][4] = h_4_13;
-        let t620 = c_pitch * t615 + s_pitch * t300;
-        let t621 = c_pitch * t300 - s_pitch * t615;
-        let h_2_13 = s_roll * t616 + c_roll * t621;
+        let t620 = mul_add(s_pitch, t300, c_pitch * t615);
+        let t621 = mul_add(s_pitch, -t615, c_pitch * t300);
+        let h_2_13 = mul_add(c_roll, t621, s_roll * t616);
         h[2][13] = h_2_13;
         h[13][2] = h_2_13;
-        let t622 = c_roll * t616 - s_roll * t621;
-        let h_0_13 = c_yaw * t620 - s_yaw * t622;
+        let t622 = mul_add(s_roll, -t621, c_roll * t616);
+        let h_0_13 = mul_add(s_yaw, -t622, c_yaw * t620);
         h[0][13] = h_0_13;
         h[13][0] = h_0_13;
-        let h_1_13 = s_yaw * t620 + c_yaw * t622;
+        let h_1_13 = mul_add(c_yaw, t622, s_yaw * t620);
         h[1][13] = h_1_13;
         h[13][1] = h_1_13;
         let t623 = -t268;
@@ -3669,397 +5470,678 @@ pub fn dynamics_terms(
         let t625 = t261 + t277;
         h[13][14] = t625;
         h[14][13] = t625;
-        let t626 = c_a2_q2 * t623 - s_a2_q2 * t266;
+        let t626 = mul_add(s_a2_q2, -t266, c_a2_q2 * t623);
         let t627 = 0.00000000000000006123233995736766 * (t624 + t267);
         let t628 = t624 + t267;
-        let t629 = 0.00000000000000006123233995736766 * t625 + t274 + t276;
+        let t629 = mul_add(0.00000000000000006123233995736766, t625, t274) + t276;
         h[12][14] = t629;
         h[14][12] = t629;
-        let t630 = (c_a2_q2 * t273 - s_a2_q2 * t275) - p.a2_q2_origin_z * t627;
-        let t631 = (-t625 + 0.00000000000000006123233995736766 * (t274 + t276))
-            + p.a2_q2_origin_z * t626;
-        let t632 = c_a2_q1 * t626 - s_a2_q1 * t627;
-        let t633 = s_a2_q1 * t626 + c_a2_q1 * t627;
-        let t634 = (c_a2_q1 * t630 - s_a2_q1 * t631) + (p.a2_mount_y * t628 - p.a2_mount_z * t633);
-        let t635 = (s_a2_q1 * t630 + c_a2_q1 * t631) + (p.a2_mount_z * t632 - p.a2_mount_x * t628);
+        let t630 = mul_add(p.a2_q2_origin_z, -t627, mul_add(s_a2_q2, -t275, c_a2_q2 * t273));
+        let t631 = mul_add(
+            p.a2_q2_origin_z,
+            t626,
+            mul_add(0.00000000000000006123233995736766, t274 + t276, -t625),
+        );
+        let t632 = mul_add(s_a2_q1, -t627, c_a2_q1 * t626);
+        let t633 = mul_add(c_a2_q1, t627, s_a2_q1 * t626);
+        let t634 = mul_add(s_a2_q1, -t631, c_a2_q1 * t630)
+            + mul_add(p.a2_mount_z, -t633, p.a2_mount_y * t628);
+        let t635 = mul_add(c_a2_q1, t631, s_a2_q1 * t630)
+            + mul_add(p.a2_mount_x, -t628, p.a2_mount_z * t632);
         h[5][14] = t635;
         h[14][5] = t635;
-        let t636 = t629 + (p.a2_mount_x * t633 - p.a2_mount_y * t632);
-        let h_3_14 = s_roll * t635 + c_roll * (c_pitch * t636 - s_pitch * t634);
+        let t636 = t629 + mul_add(p.a2_mount_y, -t632, p.a2_mount_x * t633);
+        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t634, c_pitch * t636), s_roll * t635);
         h[3][14] = h_3_14;
         h[14][3] = h_3_14;
-        let h_4_14 = c_pitch * t634 + s_pitch * t636;
+        let h_4_14 = mul_add(s_pitch, t636, c_pitch * t634);
         h[4][14] = h_4_14;
         h[14][4] = h_4_14;
-        let t637 = c_pitch * t632 + s_pitch * t628;
-        let t638 = c_pitch * t628 - s_pitch * t632;
-        let h_2_14 = s_roll * t633 + c_roll * t638;
+        let t637 = mul_add(s_pitch, t628, c_pitch * t632);
+        let t638 = mul_add(s_pitch, -t632, c_pitch * t628);
+        let h_2_14 = mul_add(c_roll, t638, s_roll * t633);
         h[2][14] = h_2_14;
         h[14][2] = h_2_14;
-        let t639 = c_roll * t633 - s_roll * t638;
-        let h_0_14 = c_yaw * t637 - s_yaw * t639;
+        let t639 = mul_add(s_roll, -t638, c_roll * t633);
+        let h_0_14 = mul_add(s_yaw, -t639, c_yaw * t637);
         h[0][14] = h_0_14;
         h[14][0] = h_0_14;
-        let h_1_14 = s_yaw * t637 + c_yaw * t639;
+        let h_1_14 = mul_add(c_yaw, t639, s_yaw * t637);
         h[1][14] = h_1_14;
         h[14][1] = h_1_14;
         let t640 = t237;
         let t641 = 0.00000000000000006123233995736766 * t233;
-        let t642 = -t641 - 0.00000000000000006123233995736766 * t234;
+        let t642 = mul_add(0.00000000000000006123233995736766, -t234, -t641);
         let t643 = -t235;
-        let t644 = t247 - p.a2_q4_origin_z * t642;
-        let t645 = t250 + (p.a2_q4_origin_z * t640 - p.a2_q4_origin_x * t643);
-        let t646 = t251 + p.a2_q4_origin_x * t642;
+        let t644 = mul_add(p.a2_q4_origin_z, -t642, t247);
+        let t645 = t250 + mul_add(p.a2_q4_origin_x, -t643, p.a2_q4_origin_z * t640);
+        let t646 = mul_add(p.a2_q4_origin_x, t642, t251);
         h[14][15] = t646;
         h[15][14] = t646;
-        let t647 = c_a2_q3 * t640 - s_a2_q3 * t642;
+        let t647 = mul_add(s_a2_q3, -t642, c_a2_q3 * t640);
         let t648 = s_a2_q2 * t647;
-        let t649 = s_a2_q3 * t640 + c_a2_q3 * t642;
+        let t649 = mul_add(c_a2_q3, t642, s_a2_q3 * t640);
         let t650 = c_a2_q2 * t649;
-        let t651 = c_a2_q3 * t644 - s_a2_q3 * t645;
+        let t651 = mul_add(s_a2_q3, -t645, c_a2_q3 * t644);
         let t652 = s_a2_q2 * t651;
-        let t653 = (s_a2_q3 * t644 + c_a2_q3 * t645) - p.a2_q3_origin_x * t643;
+        let t653 = mul_add(p.a2_q3_origin_x, -t643, mul_add(c_a2_q3, t645, s_a2_q3 * t644));
         let t654 = c_a2_q2 * t653;
-        let t655 = t646 + p.a2_q3_origin_x * t649;
+        let t655 = mul_add(p.a2_q3_origin_x, t649, t646);
         h[13][15] = t655;
         h[15][13] = t655;
-        let t656 = c_a2_q2 * t647 - s_a2_q2 * t649;
-        let t657 = -t643 + 0.00000000000000006123233995736766 * (t648 + t650);
-        let t658 = 0.00000000000000006123233995736766 * t643 + t648 + t650;
-        let t659 = 0.00000000000000006123233995736766 * t655 + t652 + t654;
+        let t656 = mul_add(s_a2_q2, -t649, c_a2_q2 * t647);
+        let t657 = mul_add(0.00000000000000006123233995736766, t648 + t650, -t643);
+        let t658 = mul_add(0.00000000000000006123233995736766, t643, t648) + t650;
+        let t659 = mul_add(0.00000000000000006123233995736766, t655, t652) + t654;
         h[12][15] = t659;
         h[15][12] = t659;
-        let t660 = (c_a2_q2 * t651 - s_a2_q2 * t653) - p.a2_q2_origin_z * t657;
-        let t661 = (-t655 + 0.00000000000000006123233995736766 * (t652 + t654))
-            + p.a2_q2_origin_z * t656;
-        let t662 = c_a2_q1 * t656 - s_a2_q1 * t657;
-        let t663 = s_a2_q1 * t656 + c_a2_q1 * t657;
-        let t664 = (c_a2_q1 * t660 - s_a2_q1 * t661) + (p.a2_mount_y * t658 - p.a2_mount_z * t663);
-        let t665 = (s_a2_q1 * t660 + c_a2_q1 * t661) + (p.a2_mount_z * t662 - p.a2_mount_x * t658);
+        let t660 = mul_add(p.a2_q2_origin_z, -t657, mul_add(s_a2_q2, -t653, c_a2_q2 * t651));
+        let t661 = mul_add(
+            p.a2_q2_origin_z,
+            t656,
+            mul_add(0.00000000000000006123233995736766, t652 + t654, -t655),
+        );
+        let t662 = mul_add(s_a2_q1, -t657, c_a2_q1 * t656);
+        let t663 = mul_add(c_a2_q1, t657, s_a2_q1 * t656);
+        let t664 = mul_add(s_a2_q1, -t661, c_a2_q1 * t660)
+            + mul_add(p.a2_mount_z, -t663, p.a2_mount_y * t658);
+        let t665 = mul_add(c_a2_q1, t661, s_a2_q1 * t660)
+            + mul_add(p.a2_mount_x, -t658, p.a2_mount_z * t662);
         h[5][15] = t665;
         h[15][5] = t665;
-        let t666 = t659 + (p.a2_mount_x * t663 - p.a2_mount_y * t662);
-        let h_3_15 = s_roll * t665 + c_roll * (c_pitch * t666 - s_pitch * t664);
+        let t666 = t659 + mul_add(p.a2_mount_y, -t662, p.a2_mount_x * t663);
+        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t664, c_pitch * t666), s_roll * t665);
         h[3][15] = h_3_15;
         h[15][3] = h_3_15;
-        let h_4_15 = c_pitch * t664 + s_pitch * t666;
+        let h_4_15 = mul_add(s_pitch, t666, c_pitch * t664);
         h[4][15] = h_4_15;
         h[15][4] = h_4_15;
-        let t667 = c_pitch * t662 + s_pitch * t658;
-        let t668 = c_pitch * t658 - s_pitch * t662;
-        let h_2_15 = s_roll * t663 + c_roll * t668;
+        let t667 = mul_add(s_pitch, t658, c_pitch * t662);
+        let t668 = mul_add(s_pitch, -t662, c_pitch * t658);
+        let h_2_15 = mul_add(c_roll, t668, s_roll * t663);
         h[2][15] = h_2_15;
         h[15][2] = h_2_15;
-        let t669 = c_roll * t663 - s_roll * t668;
-        let h_0_15 = c_yaw * t667 - s_yaw * t669;
+        let t669 = mul_add(s_roll, -t668, c_roll * t663);
+        let h_0_15 = mul_add(s_yaw, -t669, c_yaw * t667);
         h[0][15] = h_0_15;
         h[15][0] = h_0_15;
-        let h_1_15 = s_yaw * t667 + c_yaw * t669;
+        let h_1_15 = mul_add(c_yaw, t669, s_yaw * t667);
         h[1][15] = h_1_15;
         h[15][1] = h_1_15;
-        let t670 = t212 + 0.00000000000000006123233995736766 * t220;
+        let t670 = mul_add(0.00000000000000006123233995736766, t220, t212);
         let t671 = s_a2_q4 * t670;
-        let t672 = t215 - p.a2_q5_origin_z * t202;
+        let t672 = mul_add(p.a2_q5_origin_z, -t202, t215);
         let t673 = c_a2_q4 * t672;
-        let t674 = t238 - c_a2_q4 * t202;
+        let t674 = mul_add(c_a2_q4, -t202, t238);
         let t675 = s_a2_q4 * t202;
-        let t676 = -t201 - 0.000000000000000000000000000000003749399456654644 * t233
-            - 0.00000000000000006123233995736766 * t675;
-        let t677 = -0.00000000000000006123233995736766 * t201 + t641 + t675;
-        let t678 = (c_a2_q4 * t670 - s_a2_q4 * t672) - p.a2_q4_origin_z * t676;
-        let t679 = (t216 + 0.00000000000000006123233995736766 * (t671 + t673))
-            + (p.a2_q4_origin_z * t674 - p.a2_q4_origin_x * t677);
-        let t680 = (t218 - t671 - t673) + p.a2_q4_origin_x * t676;
+        let t676 = mul_add(
+            0.00000000000000006123233995736766,
+            -t675,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t233, -t201),
+        );
+        let t677 = mul_add(-0.00000000000000006123233995736766, t201, t641) + t675;
+        let t678 = mul_add(p.a2_q4_origin_z, -t676, mul_add(s_a2_q4, -t672, c_a2_q4 * t670));
+        let t679 = mul_add(0.00000000000000006123233995736766, t671 + t673, t216)
+            + mul_add(p.a2_q4_origin_x, -t677, p.a2_q4_origin_z * t674);
+        let t680 = mul_add(p.a2_q4_origin_x, t676, t218 - t671 - t673);
         h[14][16] = t680;
         h[16][14] = t680;
-        let t681 = c_a2_q3 * t674 - s_a2_q3 * t676;
+        let t681 = mul_add(s_a2_q3, -t676, c_a2_q3 * t674);
         let t682 = s_a2_q2 * t681;
-        let t683 = s_a2_q3 * t674 + c_a2_q3 * t676;
+        let t683 = mul_add(c_a2_q3, t676, s_a2_q3 * t674);
         let t684 = c_a2_q2 * t683;
-        let t685 = c_a2_q3 * t678 - s_a2_q3 * t679;
+        let t685 = mul_add(s_a2_q3, -t679, c_a2_q3 * t678);
         let t686 = s_a2_q2 * t685;
-        let t687 = (s_a2_q3 * t678 + c_a2_q3 * t679) - p.a2_q3_origin_x * t677;
+        let t687 = mul_add(p.a2_q3_origin_x, -t677, mul_add(c_a2_q3, t679, s_a2_q3 * t678));
         let t688 = c_a2_q2 * t687;
-        let t689 = t680 + p.a2_q3_origin_x * t683;
+        let t689 = mul_add(p.a2_q3_origin_x, t683, t680);
         h[13][16] = t689;
         h[16][13] = t689;
-        let t690 = c_a2_q2 * t681 - s_a2_q2 * t683;
-        let t691 = -t677 + 0.00000000000000006123233995736766 * (t682 + t684);
-        let t692 = 0.00000000000000006123233995736766 * t677 + t682 + t684;
-        let t693 = 0.00000000000000006123233995736766 * t689 + t686 + t688;
+        let t690 = mul_add(s_a2_q2, -t683, c_a2_q2 * t681);
+        let t691 = mul_add(0.00000000000000006123233995736766, t682 + t684, -t677);
+        let t692 = mul_add(0.00000000000000006123233995736766, t677, t682) + t684;
+        let t693 = mul_add(0.00000000000000006123233995736766, t689, t686) + t688;
         h[12][16] = t693;
         h[16][12] = t693;
-        let t694 = (c_a2_q2 * t685 - s_a2_q2 * t687) - p.a2_q2_origin_z * t691;
-        let t695 = (-t689 + 0.00000000000000006123233995736766 * (t686 + t688))
-            + p.a2_q2_origin_z * t690;
-        let t696 = c_a2_q1 * t690 - s_a2_q1 * t691;
-        let t697 = s_a2_q1 * t690 + c_a2_q1 * t691;
-        let t698 = (c_a2_q1 * t694 - s_a2_q1 * t695) + (p.a2_mount_y * t692 - p.a2_mount_z * t697);
-        let t699 = (s_a2_q1 * t694 + c_a2_q1 * t695) + (p.a2_mount_z * t696 - p.a2_mount_x * t692);
+        let t694 = mul_add(p.a2_q2_origin_z, -t691, mul_add(s_a2_q2, -t687, c_a2_q2 * t685));
+        let t695 = mul_add(
+            p.a2_q2_origin_z,
+            t690,
+            mul_add(0.00000000000000006123233995736766, t686 + t688, -t689),
+        );
+        let t696 = mul_add(s_a2_q1, -t691, c_a2_q1 * t690);
+        let t697 = mul_add(c_a2_q1, t691, s_a2_q1 * t690);
+        let t698 = mul_add(s_a2_q1, -t695, c_a2_q1 * t694)
+            + mul_add(p.a2_mount_z, -t697, p.a2_mount_y * t692);
+        let t699 = mul_add(c_a2_q1, t695, s_a2_q1 * t694)
+            + mul_add(p.a2_mount_x, -t692, p.a2_mount_z * t696);
         h[5][16] = t699;
         h[16][5] = t699;
-        let t700 = t693 + (p.a2_mount_x * t697 - p.a2_mount_y * t696);
-        let h_3_16 = s_roll * t699 + c_roll * (c_pitch * t700 - s_pitch * t698);
+        let t700 = t693 + mul_add(p.a2_mount_y, -t696, p.a2_mount_x * t697);
+        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t698, c_pitch * t700), s_roll * t699);
         h[3][16] = h_3_16;
         h[16][3] = h_3_16;
-        let h_4_16 = c_pitch * t698 + s_pitch * t700;
+        let h_4_16 = mul_add(s_pitch, t700, c_pitch * t698);
         h[4][16] = h_4_16;
         h[16][4] = h_4_16;
-        let t701 = c_pitch * t696 + s_pitch * t692;
-        let t702 = c_pitch * t692 - s_pitch * t696;
-        let h_2_16 = s_roll * t697 + c_roll * t702;
+        let t701 = mul_add(s_pitch, t692, c_pitch * t696);
+        let t702 = mul_add(s_pitch, -t696, c_pitch * t692);
+        let h_2_16 = mul_add(c_roll, t702, s_roll * t697);
         h[2][16] = h_2_16;
         h[16][2] = h_2_16;
-        let t703 = c_roll * t697 - s_roll * t702;
-        let h_0_16 = c_yaw * t701 - s_yaw * t703;
+        let t703 = mul_add(s_roll, -t702, c_roll * t697);
+        let h_0_16 = mul_add(s_yaw, -t703, c_yaw * t701);
         h[0][16] = h_0_16;
         h[16][0] = h_0_16;
-        let h_1_16 = s_yaw * t701 + c_yaw * t703;
+        let h_1_16 = mul_add(c_yaw, t703, s_yaw * t701);
         h[1][16] = h_1_16;
         h[16][1] = h_1_16;
         let t704 = yaw_dot * t0;
         let t705 = roll_dot * t2;
-        let t706 = s_pitch * t705 - pitch_dot * w_platform_z;
-        let t707 = -c_pitch * t705 + pitch_dot * w_platform_x;
-        let t708 = (p.a1_mount_z * t704 - p.a1_mount_y * t707)
-            + (w_platform_y * t17 - w_platform_z * t16);
-        let t709 = (p.a1_mount_x * t707 - p.a1_mount_z * t706)
-            + (w_platform_z * t15 - w_platform_x * t17);
-        let t710 = (s_a1_q1 * t704 + c_a1_q1 * t706) + a1_q1_dot * w_a1_q1_y;
-        let t711 = (c_a1_q1 * t704 - s_a1_q1 * t706) - a1_q1_dot * w_a1_q1_x;
-        let t712 = p.a1_q2_origin_z * t18
-            + ((c_a1_q1 * t708 + s_a1_q1 * t709) + p.a1_q2_origin_z * t711);
-        let t713 = p.a1_q2_origin_z * t19
-            + ((c_a1_q1 * t709 - s_a1_q1 * t708) - p.a1_q2_origin_z * t710);
-        let t714 = ((-p.a1_mount_x * t704 + p.a1_mount_y * t706)
-                + (w_platform_x * t16 - w_platform_y * t15))
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+        let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
+        let t707 = mul_add(pitch_dot, w_platform_x, -c_pitch * t705);
+        let t708 = mul_add(p.a1_mount_y, -t707, p.a1_mount_z * t704)
+            + mul_add(w_platform_z, -t16, w_platform_y * t17);
+        let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
+            + mul_add(w_platform_x, -t17, w_platform_z * t15);
+        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t706, s_a1_q1 * t704));
+        let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
+        let t712 = mul_add(
+            p.a1_q2_origin_z,
+            t18,
+            mul_add(p.a1_q2_origin_z, t711, mul_add(s_a1_q1, t709, c_a1_q1 * t708)),
+        );
+        let t713 = mul_add(
+            p.a1_q2_origin_z,
+            t19,
+            mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
+        );
+        let t714 = (mul_add(p.a1_mount_y, t706, -p.a1_mount_x * t704)
+                + mul_add(w_platform_y, -t15, w_platform_x * t16))
+            + mul_add(
+                w_a1_q1_x * w_a1_q1_x,
+                -p.a1_q2_origin_z,
+                -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
+            );
         let t715 = 0.00000000000000006123233995736766 * t707;
         let t716 = t715 - t711;
-        let t717 = (c_a1_q2 * t710 + s_a1_q2 * t707
-                + 0.00000000000000006123233995736766 * s_a1_q2 * t711)
-            + a1_q2_dot * w_a1_q2_y;
-        let t718 = (c_a1_q2 * t707 - s_a1_q2 * t710
-                + 0.00000000000000006123233995736766 * c_a1_q2 * t711)
-            - a1_q2_dot * w_a1_q2_x;
-        let t719 = c_a1_q2 * t712 + s_a1_q2 * t714
-            + 0.00000000000000006123233995736766 * s_a1_q2 * t713;
-        let t720 = c_a1_q2 * t714 - s_a1_q2 * t712
-            + 0.00000000000000006123233995736766 * c_a1_q2 * t713;
-        let t721 = -t713 + 0.00000000000000006123233995736766 * t714;
+        let t717 = mul_add(
+            a1_q2_dot,
+            w_a1_q2_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a1_q2,
+                t711,
+                mul_add(s_a1_q2, t707, c_a1_q2 * t710),
+            ),
+        );
+        let t718 = mul_add(
+            a1_q2_dot,
+            -w_a1_q2_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q2,
+                t711,
+                mul_add(s_a1_q2, -t710, c_a1_q2 * t707),
+            ),
+        );
+        let t719 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t713,
+            mul_add(s_a1_q2, t714, c_a1_q2 * t712),
+        );
+        let t720 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t713,
+            mul_add(s_a1_q2, -t712, c_a1_q2 * t714),
+        );
+        let t721 = mul_add(0.00000000000000006123233995736766, t714, -t713);
         let t722 = t719
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-        let t723 = p.a1_q3_origin_x * t22 + (t720 + p.a1_q3_origin_x * t716);
-        let t724 = p.a1_q3_origin_x * t23 + (t721 - p.a1_q3_origin_x * t718);
-        let t725 = (c_a1_q3 * t717 + s_a1_q3 * t718) + a1_q3_dot * w_a1_q3_y;
-        let t726 = (c_a1_q3 * t718 - s_a1_q3 * t717) - a1_q3_dot * w_a1_q3_x;
-        let t727 = c_a1_q3 * t722 + s_a1_q3 * t723;
-        let t728 = c_a1_q3 * t723 - s_a1_q3 * t722;
-        let t729 = (-w_a1_q3_z * t47 - p.a1_q4_origin_x * t34) + (t727 + p.a1_q4_origin_z * t726);
-        let t730 = (p.a1_q4_origin_z * t36 + p.a1_q4_origin_x * t33)
-            + (t728 + (p.a1_q4_origin_x * t716 - p.a1_q4_origin_z * t725));
-        let t731 = (w_a1_q3_x * t47 - p.a1_q4_origin_z * t34) + (t724 - p.a1_q4_origin_x * t726);
-        let t732 = 0.00000000000000006123233995736766 * t716 + t726;
-        let t733 = (c_a1_q4 * t725 + 0.00000000000000006123233995736766 * s_a1_q4 * t726
-                - s_a1_q4 * t716)
-            + a1_q4_dot * w_a1_q4_y;
-        let t734 = (-s_a1_q4 * t725 + 0.00000000000000006123233995736766 * c_a1_q4 * t726
-                - c_a1_q4 * t716)
-            - a1_q4_dot * w_a1_q4_x;
-        let t735 = c_a1_q4 * t729 + 0.00000000000000006123233995736766 * s_a1_q4 * t730
-            - s_a1_q4 * t731;
-        let t736 = -s_a1_q4 * t729 + 0.00000000000000006123233995736766 * c_a1_q4 * t730
-            - c_a1_q4 * t731;
-        let t737 = t730 + 0.00000000000000006123233995736766 * t731;
-        let t738 = p.a1_q5_origin_z * t45 + (t735 + p.a1_q5_origin_z * t734);
-        let t739 = p.a1_q5_origin_z * t46 + (t736 - p.a1_q5_origin_z * t733);
-        let t740 = t737 + (-p.a1_q5_origin_z * t44 - p.a1_q5_origin_z * t42);
-        let t741 = 0.00000000000000006123233995736766 * t732 - t734;
-        let t742 = (c_a1_q5 * t733 + s_a1_q5 * t732
-                + 0.00000000000000006123233995736766 * s_a1_q5 * t734)
-            + a1_q5_dot * w_a1_q5_y;
-        let t743 = (c_a1_q5 * t732 - s_a1_q5 * t733
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t734)
-            - a1_q5_dot * w_a1_q5_x;
-        let t744 = c_a1_q5 * t738 + s_a1_q5 * t740
-            + 0.00000000000000006123233995736766 * s_a1_q5 * t739;
-        let t745 = c_a1_q5 * t740 - s_a1_q5 * t738
-            + 0.00000000000000006123233995736766 * c_a1_q5 * t739;
-        let t746 = -t739 + 0.00000000000000006123233995736766 * t740;
-        let t747 = 0.00000000000000006123233995736766 * t741 + t743;
-        let t748 = (c_a1_q6 * t742 + 0.00000000000000006123233995736766 * s_a1_q6 * t743
-                - s_a1_q6 * t741)
-            + a1_q6_dot * w_a1_q6_y;
-        let t749 = (-s_a1_q6 * t742 + 0.00000000000000006123233995736766 * c_a1_q6 * t743
-                - c_a1_q6 * t741)
-            - a1_q6_dot * w_a1_q6_x;
-        let t750 = c_a1_q6 * t744 + 0.00000000000000006123233995736766 * s_a1_q6 * t745
-            - s_a1_q6 * t746;
-        let t751 = -s_a1_q6 * t744 + 0.00000000000000006123233995736766 * c_a1_q6 * t745
-            - c_a1_q6 * t746;
-        let t752 = t745 + 0.00000000000000006123233995736766 * t746;
-        let t753 = (p.a2_mount_z * t704 - p.a2_mount_y * t707)
-            + (w_platform_y * t66 - w_platform_z * t65);
-        let t754 = (p.a2_mount_x * t707 - p.a2_mount_z * t706)
-            + (w_platform_z * t64 - w_platform_x * t66);
-        let t755 = (s_a2_q1 * t704 + c_a2_q1 * t706) + a2_q1_dot * w_a2_q1_y;
-        let t756 = (c_a2_q1 * t704 - s_a2_q1 * t706) - a2_q1_dot * w_a2_q1_x;
-        let t757 = p.a2_q2_origin_z * t67
-            + ((c_a2_q1 * t753 + s_a2_q1 * t754) + p.a2_q2_origin_z * t756);
-        let t758 = p.a2_q2_origin_z * t68
-            + ((c_a2_q1 * t754 - s_a2_q1 * t753) - p.a2_q2_origin_z * t755);
-        let t759 = ((-p.a2_mount_x * t704 + p.a2_mount_y * t706)
-                + (w_platform_x * t65 - w_platform_y * t64))
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+            + mul_add(
+                w_a1_q2_y * w_a1_q2_y,
+                -p.a1_q3_origin_x,
+                -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
+            );
+        let t723 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t716, t720));
+        let t724 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t718, t721));
+        let t725 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t718, c_a1_q3 * t717));
+        let t726 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t717, c_a1_q3 * t718));
+        let t727 = mul_add(s_a1_q3, t723, c_a1_q3 * t722);
+        let t728 = mul_add(s_a1_q3, -t722, c_a1_q3 * t723);
+        let t729 = mul_add(p.a1_q4_origin_x, -t34, -w_a1_q3_z * t47)
+            + mul_add(p.a1_q4_origin_z, t726, t727);
+        let t730 = mul_add(p.a1_q4_origin_x, t33, p.a1_q4_origin_z * t36)
+            + (t728 + mul_add(p.a1_q4_origin_z, -t725, p.a1_q4_origin_x * t716));
+        let t731 = mul_add(p.a1_q4_origin_z, -t34, w_a1_q3_x * t47)
+            + mul_add(p.a1_q4_origin_x, -t726, t724);
+        let t732 = mul_add(0.00000000000000006123233995736766, t716, t726);
+        let t733 = mul_add(
+            a1_q4_dot,
+            w_a1_q4_y,
+            mul_add(
+                s_a1_q4,
+                -t716,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t726, c_a1_q4 * t725),
+            ),
+        );
+        let t734 = mul_add(
+            a1_q4_dot,
+            -w_a1_q4_x,
+            mul_add(
+                c_a1_q4,
+                -t716,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t726, -s_a1_q4 * t725),
+            ),
+        );
+        let t735 = mul_add(
+            s_a1_q4,
+            -t731,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t730, c_a1_q4 * t729),
+        );
+        let t736 = mul_add(
+            c_a1_q4,
+            -t731,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t730, -s_a1_q4 * t729),
+        );
+        let t737 = mul_add(0.00000000000000006123233995736766, t731, t730);
+        let t738 = mul_add(p.a1_q5_origin_z, t45, mul_add(p.a1_q5_origin_z, t734, t735));
+        let t739 = mul_add(p.a1_q5_origin_z, t46, mul_add(p.a1_q5_origin_z, -t733, t736));
+        let t740 = t737 + mul_add(p.a1_q5_origin_z, -t42, -p.a1_q5_origin_z * t44);
+        let t741 = mul_add(0.00000000000000006123233995736766, t732, -t734);
+        let t742 = mul_add(
+            a1_q5_dot,
+            w_a1_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a1_q5,
+                t734,
+                mul_add(s_a1_q5, t732, c_a1_q5 * t733),
+            ),
+        );
+        let t743 = mul_add(
+            a1_q5_dot,
+            -w_a1_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q5,
+                t734,
+                mul_add(s_a1_q5, -t733, c_a1_q5 * t732),
+            ),
+        );
+        let t744 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t739,
+            mul_add(s_a1_q5, t740, c_a1_q5 * t738),
+        );
+        let t745 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t739,
+            mul_add(s_a1_q5, -t738, c_a1_q5 * t740),
+        );
+        let t746 = mul_add(0.00000000000000006123233995736766, t740, -t739);
+        let t747 = mul_add(0.00000000000000006123233995736766, t741, t743);
+        let t748 = mul_add(
+            a1_q6_dot,
+            w_a1_q6_y,
+            mul_add(
+                s_a1_q6,
+                -t741,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t743, c_a1_q6 * t742),
+            ),
+        );
+        let t749 = mul_add(
+            a1_q6_dot,
+            -w_a1_q6_x,
+            mul_add(
+                c_a1_q6,
+                -t741,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t743, -s_a1_q6 * t742),
+            ),
+        );
+        let t750 = mul_add(
+            s_a1_q6,
+            -t746,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t745, c_a1_q6 * t744),
+        );
+        let t751 = mul_add(
+            c_a1_q6,
+            -t746,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t745, -s_a1_q6 * t744),
+        );
+        let t752 = mul_add(0.00000000000000006123233995736766, t746, t745);
+        let t753 = mul_add(p.a2_mount_y, -t707, p.a2_mount_z * t704)
+            + mul_add(w_platform_z, -t65, w_platform_y * t66);
+        let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
+            + mul_add(w_platform_x, -t66, w_platform_z * t64);
+        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t706, s_a2_q1 * t704));
+        let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
+        let t757 = mul_add(
+            p.a2_q2_origin_z,
+            t67,
+            mul_add(p.a2_q2_origin_z, t756, mul_add(s_a2_q1, t754, c_a2_q1 * t753)),
+        );
+        let t758 = mul_add(
+            p.a2_q2_origin_z,
+            t68,
+            mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
+        );
+        let t759 = (mul_add(p.a2_mount_y, t706, -p.a2_mount_x * t704)
+                + mul_add(w_platform_y, -t64, w_platform_x * t65))
+            + mul_add(
+                w_a2_q1_x * w_a2_q1_x,
+                -p.a2_q2_origin_z,
+                -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
+            );
         let t760 = t715 - t756;
-        let t761 = (c_a2_q2 * t755 + s_a2_q2 * t707
-                + 0.00000000000000006123233995736766 * s_a2_q2 * t756)
-            + a2_q2_dot * w_a2_q2_y;
-        let t762 = (c_a2_q2 * t707 - s_a2_q2 * t755
-                + 0.00000000000000006123233995736766 * c_a2_q2 * t756)
-            - a2_q2_dot * w_a2_q2_x;
-        let t763 = c_a2_q2 * t757 + s_a2_q2 * t759
-            + 0.00000000000000006123233995736766 * s_a2_q2 * t758;
-        let t764 = c_a2_q2 * t759 - s_a2_q2 * t757
-            + 0.00000000000000006123233995736766 * c_a2_q2 * t758;
-        let t765 = -t758 + 0.00000000000000006123233995736766 * t759;
+        let t761 = mul_add(
+            a2_q2_dot,
+            w_a2_q2_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q2,
+                t756,
+                mul_add(s_a2_q2, t707, c_a2_q2 * t755),
+            ),
+        );
+        let t762 = mul_add(
+            a2_q2_dot,
+            -w_a2_q2_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q2,
+                t756,
+                mul_add(s_a2_q2, -t755, c_a2_q2 * t707),
+            ),
+        );
+        let t763 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t758,
+            mul_add(s_a2_q2, t759, c_a2_q2 * t757),
+        );
+        let t764 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t758,
+            mul_add(s_a2_q2, -t757, c_a2_q2 * t759),
+        );
+        let t765 = mul_add(0.00000000000000006123233995736766, t759, -t758);
         let t766 = t763
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-        let t767 = p.a2_q3_origin_x * t71 + (t764 + p.a2_q3_origin_x * t760);
-        let t768 = p.a2_q3_origin_x * t72 + (t765 - p.a2_q3_origin_x * t762);
-        let t769 = (c_a2_q3 * t761 + s_a2_q3 * t762) + a2_q3_dot * w_a2_q3_y;
-        let t770 = (c_a2_q3 * t762 - s_a2_q3 * t761) - a2_q3_dot * w_a2_q3_x;
-        let t771 = c_a2_q3 * t766 + s_a2_q3 * t767;
-        let t772 = c_a2_q3 * t767 - s_a2_q3 * t766;
-        let t773 = (-w_a2_q3_z * t95 - p.a2_q4_origin_x * t82) + (t771 + p.a2_q4_origin_z * t770);
-        let t774 = (p.a2_q4_origin_z * t84 + p.a2_q4_origin_x * t81)
-            + (t772 + (p.a2_q4_origin_x * t760 - p.a2_q4_origin_z * t769));
-        let t775 = (w_a2_q3_x * t95 - p.a2_q4_origin_z * t82) + (t768 - p.a2_q4_origin_x * t770);
-        let t776 = 0.00000000000000006123233995736766 * t760 + t770;
-        let t777 = (c_a2_q4 * t769 + 0.00000000000000006123233995736766 * s_a2_q4 * t770
-                - s_a2_q4 * t760)
-            + a2_q4_dot * w_a2_q4_y;
-        let t778 = (-s_a2_q4 * t769 + 0.00000000000000006123233995736766 * c_a2_q4 * t770
-                - c_a2_q4 * t760)
-            - a2_q4_dot * w_a2_q4_x;
-        let t779 = c_a2_q4 * t773 + 0.00000000000000006123233995736766 * s_a2_q4 * t774
-            - s_a2_q4 * t775;
-        let t780 = -s_a2_q4 * t773 + 0.00000000000000006123233995736766 * c_a2_q4 * t774
-            - c_a2_q4 * t775;
-        let t781 = t774 + 0.00000000000000006123233995736766 * t775;
-        let t782 = p.a2_q5_origin_z * t93 + (t779 + p.a2_q5_origin_z * t778);
-        let t783 = p.a2_q5_origin_z * t94 + (t780 - p.a2_q5_origin_z * t777);
-        let t784 = t781 + (-p.a2_q5_origin_z * t92 - p.a2_q5_origin_z * t90);
-        let t785 = 0.00000000000000006123233995736766 * t776 - t778;
-        let t786 = (c_a2_q5 * t777 + s_a2_q5 * t776
-                + 0.00000000000000006123233995736766 * s_a2_q5 * t778)
-            + a2_q5_dot * w_a2_q5_y;
-        let t787 = (c_a2_q5 * t776 - s_a2_q5 * t777
-                + 0.00000000000000006123233995736766 * c_a2_q5 * t778)
-            - a2_q5_dot * w_a2_q5_x;
-        let t788 = c_a2_q5 * t782 + s_a2_q5 * t784
-            + 0.00000000000000006123233995736766 * s_a2_q5 * t783;
-        let t789 = c_a2_q5 * t784 - s_a2_q5 * t782
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t783;
-        let t790 = -t783 + 0.00000000000000006123233995736766 * t784;
-        let t791 = (c_a2_q6 * t786 + 0.00000000000000006123233995736766 * s_a2_q6 * t787
-                - s_a2_q6 * t785)
-            + a2_q6_dot * w_a2_q6_y;
-        let t792 = (-s_a2_q6 * t786 + 0.00000000000000006123233995736766 * c_a2_q6 * t787
-                - c_a2_q6 * t785)
-            - a2_q6_dot * w_a2_q6_x;
-        let t793 = (w_a1_q2_y * t115 - w_a1_q2_z * t114)
-            + (t719 + (p.a1_q2_com_z * t718 - p.a1_q2_com_y * t716));
-        let t794 = (w_a1_q2_z * t113 - w_a1_q2_x * t115)
-            + (t720 + (p.a1_q2_com_x * t716 - p.a1_q2_com_z * t717));
-        let t795 = (w_a1_q2_x * t114 - w_a1_q2_y * t113)
-            + (t721 + (p.a1_q2_com_y * t717 - p.a1_q2_com_x * t718));
-        let t796 = (p.a1_q3_com_y * t33 + p.a1_q3_com_z * t35)
-            + (t727 + (p.a1_q3_com_z * t726 - p.a1_q3_com_y * t716));
-        let t797 = (w_a1_q3_z * t116 - p.a1_q3_com_y * t32) + (t728 - p.a1_q3_com_z * t725);
-        let t798 = (-w_a1_q3_y * t116 - p.a1_q3_com_z * t32) + (t724 + p.a1_q3_com_y * t725);
-        let t799 = p.a1_q4_com_z * t45 + (t735 + p.a1_q4_com_z * t734);
-        let t800 = p.a1_q4_com_z * t46 + (t736 - p.a1_q4_com_z * t733);
-        let t801 = p.a1_q6_com_z * t60 + (t750 + p.a1_q6_com_z * t749);
-        let t802 = p.a1_q6_com_z * t61 + (t751 - p.a1_q6_com_z * t748);
-        let t803 = (w_a2_q2_y * t119 - w_a2_q2_z * t118)
-            + (t763 + (p.a2_q2_com_z * t762 - p.a2_q2_com_y * t760));
-        let t804 = (w_a2_q2_z * t117 - w_a2_q2_x * t119)
-            + (t764 + (p.a2_q2_com_x * t760 - p.a2_q2_com_z * t761));
-        let t805 = (w_a2_q2_x * t118 - w_a2_q2_y * t117)
-            + (t765 + (p.a2_q2_com_y * t761 - p.a2_q2_com_x * t762));
-        let t806 = (p.a2_q3_com_y * t81 + p.a2_q3_com_z * t83)
-            + (t771 + (p.a2_q3_com_z * t770 - p.a2_q3_com_y * t760));
-        let t807 = (w_a2_q3_z * t120 - p.a2_q3_com_y * t80) + (t772 - p.a2_q3_com_z * t769);
-        let t808 = (-w_a2_q3_y * t120 - p.a2_q3_com_z * t80) + (t768 + p.a2_q3_com_y * t769);
-        let t809 = p.a2_q4_com_z * t93 + (t779 + p.a2_q4_com_z * t778);
-        let t810 = p.a2_q4_com_z * t94 + (t780 - p.a2_q4_com_z * t777);
-        let t811 = p.a2_q6_com_z * t106
-            + ((c_a2_q6 * t788 + 0.00000000000000006123233995736766 * s_a2_q6 * t789
-                        - s_a2_q6 * t790)
-                    + p.a2_q6_com_z * t792);
-        let t812 = p.a2_q6_com_z * t107
-            + ((-s_a2_q6 * t788 + 0.00000000000000006123233995736766 * c_a2_q6 * t789
-                        - c_a2_q6 * t790)
-                    - p.a2_q6_com_z * t791);
-        let t813 = p.a2_q6_mass * ((t789 + 0.00000000000000006123233995736766 * t790)
-                + (-w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z - w_a2_q6_x * w_a2_q6_x * p.a2_q6_com_z));
-        let t814 = p.a2_q6_inertia_zz * (0.00000000000000006123233995736766 * t785 + t787)
-            + (p.a2_q6_inertia_yy * t105 - p.a2_q6_inertia_xx * t105);
+            + mul_add(
+                w_a2_q2_y * w_a2_q2_y,
+                -p.a2_q3_origin_x,
+                -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
+            );
+        let t767 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, t760, t764));
+        let t768 = mul_add(p.a2_q3_origin_x, t72, mul_add(p.a2_q3_origin_x, -t762, t765));
+        let t769 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t762, c_a2_q3 * t761));
+        let t770 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t761, c_a2_q3 * t762));
+        let t771 = mul_add(s_a2_q3, t767, c_a2_q3 * t766);
+        let t772 = mul_add(s_a2_q3, -t766, c_a2_q3 * t767);
+        let t773 = mul_add(p.a2_q4_origin_x, -t82, -w_a2_q3_z * t95)
+            + mul_add(p.a2_q4_origin_z, t770, t771);
+        let t774 = mul_add(p.a2_q4_origin_x, t81, p.a2_q4_origin_z * t84)
+            + (t772 + mul_add(p.a2_q4_origin_z, -t769, p.a2_q4_origin_x * t760));
+        let t775 = mul_add(p.a2_q4_origin_z, -t82, w_a2_q3_x * t95)
+            + mul_add(p.a2_q4_origin_x, -t770, t768);
+        let t776 = mul_add(0.00000000000000006123233995736766, t760, t770);
+        let t777 = mul_add(
+            a2_q4_dot,
+            w_a2_q4_y,
+            mul_add(
+                s_a2_q4,
+                -t760,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t770, c_a2_q4 * t769),
+            ),
+        );
+        let t778 = mul_add(
+            a2_q4_dot,
+            -w_a2_q4_x,
+            mul_add(
+                c_a2_q4,
+                -t760,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t770, -s_a2_q4 * t769),
+            ),
+        );
+        let t779 = mul_add(
+            s_a2_q4,
+            -t775,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t774, c_a2_q4 * t773),
+        );
+        let t780 = mul_add(
+            c_a2_q4,
+            -t775,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t774, -s_a2_q4 * t773),
+        );
+        let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
+        let t782 = mul_add(p.a2_q5_origin_z, t93, mul_add(p.a2_q5_origin_z, t778, t779));
+        let t783 = mul_add(p.a2_q5_origin_z, t94, mul_add(p.a2_q5_origin_z, -t777, t780));
+        let t784 = t781 + mul_add(p.a2_q5_origin_z, -t90, -p.a2_q5_origin_z * t92);
+        let t785 = mul_add(0.00000000000000006123233995736766, t776, -t778);
+        let t786 = mul_add(
+            a2_q5_dot,
+            w_a2_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q5,
+                t778,
+                mul_add(s_a2_q5, t776, c_a2_q5 * t777),
+            ),
+        );
+        let t787 = mul_add(
+            a2_q5_dot,
+            -w_a2_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q5,
+                t778,
+                mul_add(s_a2_q5, -t777, c_a2_q5 * t776),
+            ),
+        );
+        let t788 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t783,
+            mul_add(s_a2_q5, t784, c_a2_q5 * t782),
+        );
+        let t789 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t783,
+            mul_add(s_a2_q5, -t782, c_a2_q5 * t784),
+        );
+        let t790 = mul_add(0.00000000000000006123233995736766, t784, -t783);
+        let t791 = mul_add(
+            a2_q6_dot,
+            w_a2_q6_y,
+            mul_add(
+                s_a2_q6,
+                -t785,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t787, c_a2_q6 * t786),
+            ),
+        );
+        let t792 = mul_add(
+            a2_q6_dot,
+            -w_a2_q6_x,
+            mul_add(
+                c_a2_q6,
+                -t785,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
+            ),
+        );
+        let t793 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+            + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
+        let t794 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+            + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
+        let t795 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+            + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
+        let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
+            + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
+        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t116)
+            + mul_add(p.a1_q3_com_z, -t725, t728);
+        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t116)
+            + mul_add(p.a1_q3_com_y, t725, t724);
+        let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
+        let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
+        let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
+        let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
+        let t803 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+            + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
+        let t804 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+            + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
+        let t805 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+            + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
+        let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
+            + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
+        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t120)
+            + mul_add(p.a2_q3_com_z, -t769, t772);
+        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t120)
+            + mul_add(p.a2_q3_com_y, t769, t768);
+        let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
+        let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
+        let t811 = mul_add(
+            p.a2_q6_com_z,
+            t106,
+            mul_add(
+                p.a2_q6_com_z,
+                t792,
+                mul_add(
+                    s_a2_q6,
+                    -t790,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q6, t789, c_a2_q6 * t788),
+                ),
+            ),
+        );
+        let t812 = mul_add(
+            p.a2_q6_com_z,
+            t107,
+            mul_add(
+                p.a2_q6_com_z,
+                -t791,
+                mul_add(
+                    c_a2_q6,
+                    -t790,
+                    mul_add(0.00000000000000006123233995736766 * c_a2_q6, t789, -s_a2_q6 * t788),
+                ),
+            ),
+        );
+        let t813 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t790, t789)
+                + mul_add(
+                    w_a2_q6_x * w_a2_q6_x,
+                    -p.a2_q6_com_z,
+                    -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
+                ));
+        let t814 = mul_add(
+            p.a2_q6_inertia_zz,
+            mul_add(0.00000000000000006123233995736766, t785, t787),
+            mul_add(p.a2_q6_inertia_xx, -t105, p.a2_q6_inertia_yy * t105),
+        );
         c[17] = t814;
-        let t815 = -t812 * t110
-            + (p.a2_q6_inertia_xx * t791 + (p.a2_q6_inertia_zz * t107 - p.a2_q6_inertia_yy * t107));
+        let t815 = mul_add(
+            -t812,
+            t110,
+            mul_add(
+                p.a2_q6_inertia_xx,
+                t791,
+                mul_add(p.a2_q6_inertia_yy, -t107, p.a2_q6_inertia_zz * t107),
+            ),
+        );
         let t816 = s_a2_q6 * t815;
-        let t817 = t811 * t110
-            + (p.a2_q6_inertia_yy * t792 + (p.a2_q6_inertia_xx * t106 - p.a2_q6_inertia_zz * t106));
+        let t817 = mul_add(
+            t811,
+            t110,
+            mul_add(
+                p.a2_q6_inertia_yy,
+                t792,
+                mul_add(p.a2_q6_inertia_zz, -t106, p.a2_q6_inertia_xx * t106),
+            ),
+        );
         let t818 = c_a2_q6 * t817;
-        let t819 = p.object_com_z * t60 + (t750 + p.object_com_z * t749);
-        let t820 = p.object_com_z * t61 + (t751 - p.object_com_z * t748);
-        let t821 = p.a1_q6_mass * t801 + p.object_mass * t819;
+        let t819 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, t749, t750));
+        let t820 = mul_add(p.object_com_z, t61, mul_add(p.object_com_z, -t748, t751));
+        let t821 = mul_add(p.object_mass, t819, p.a1_q6_mass * t801);
         let t822 = s_a1_q6 * t821;
-        let t823 = p.a1_q6_mass * t802 + p.object_mass * t820;
+        let t823 = mul_add(p.object_mass, t820, p.a1_q6_mass * t802);
         let t824 = c_a1_q6 * t823;
-        let t825 = p.a1_q6_mass * (t752 + (-p.a1_q6_com_z * t59 - p.a1_q6_com_z * t57))
-            + p.object_mass * (t752 + (-p.object_com_z * t59 - p.object_com_z * t57));
-        let t826 = (-t802 * t62
-                + (p.a1_q6_inertia_xx * t748
-                        + (p.a1_q6_inertia_zz * t61 - p.a1_q6_inertia_yy * t61)))
-            + (-t820 * t112
-                    + (p.object_inertia_xx * t748
-                            + (p.object_inertia_zz * t61 - p.object_inertia_yy * t61)));
+        let t825 = mul_add(
+            p.object_mass,
+            t752 + mul_add(p.object_com_z, -t57, -p.object_com_z * t59),
+            p.a1_q6_mass * (t752 + mul_add(p.a1_q6_com_z, -t57, -p.a1_q6_com_z * t59)),
+        );
+        let t826 = mul_add(
+            -t802,
+            t62,
+            mul_add(
+                p.a1_q6_inertia_xx,
+                t748,
+                mul_add(p.a1_q6_inertia_yy, -t61, p.a1_q6_inertia_zz * t61),
+            ),
+        )
+            + mul_add(
+                -t820,
+                t112,
+                mul_add(
+                    p.object_inertia_xx,
+                    t748,
+                    mul_add(p.object_inertia_yy, -t61, p.object_inertia_zz * t61),
+                ),
+            );
         let t827 = s_a1_q6 * t826;
-        let t828 = (t801 * t62
-                + (p.a1_q6_inertia_yy * t749
-                        + (p.a1_q6_inertia_xx * t60 - p.a1_q6_inertia_zz * t60)))
-            + (t819 * t112
-                    + (p.object_inertia_yy * t749
-                            + (p.object_inertia_xx * t60 - p.object_inertia_zz * t60)));
+        let t828 = mul_add(
+            t801,
+            t62,
+            mul_add(
+                p.a1_q6_inertia_yy,
+                t749,
+                mul_add(p.a1_q6_inertia_zz, -t60, p.a1_q6_inertia_xx * t60),
+            ),
+        )
+            + mul_add(
+                t819,
+                t112,
+                mul_add(
+                    p.object_inertia_yy,
+                    t749,
+                    mul_add(p.object_inertia_zz, -t60, p.object_inertia_xx * t60),
+                ),
+            );
         let t829 = c_a1_q6 * t828;
-        let t830 = (p.a1_q6_inertia_zz * t747
-                + (p.a1_q6_inertia_yy * t58 - p.a1_q6_inertia_xx * t58))
-            + (p.object_inertia_zz * t747 + (p.object_inertia_yy * t58 - p.object_inertia_xx * t58));
+        let t830 = mul_add(
+            p.a1_q6_inertia_zz,
+            t747,
+            mul_add(p.a1_q6_inertia_xx, -t58, p.a1_q6_inertia_yy * t58),
+        )
+            + mul_add(
+                p.object_inertia_zz,
+                t747,
+                mul_add(p.object_inertia_xx, -t58, p.object_inertia_yy * t58),
+            );
         c[11] = t830;
         let t831 = t811 * t109;
         let t832 = t812 * t108;
-        let t833 = p.a2_q5_mass * t788 + (t811 * t108 - t812 * t109);
+        let t833 = mul_add(p.a2_q5_mass, t788, mul_add(t812, -t109, t811 * t108));
         let t834 = s_a2_q5 * t833;
-        let t835 = p.a2_q5_mass * t789
-            + (t813 + 0.00000000000000006123233995736766 * (t831 + t832));
+        let t835 = mul_add(
+            p.a2_q5_mass,
+            t789,
+            mul_add(0.00000000000000006123233995736766, t831 + t832, t813),
+        );
         let t836 = c_a2_q5 * t835;
-        let t837 = p.a2_q5_mass * t790 + (0.00000000000000006123233995736766 * t813 - t831 - t832);
-        let t838 = (p.a2_q5_inertia_xx * t786
-                + (p.a2_q5_inertia_zz * t101 - p.a2_q5_inertia_yy * t101))
-            + (c_a2_q6 * t815 - s_a2_q6 * t817);
+        let t837 = mul_add(
+            p.a2_q5_mass,
+            t790,
+            mul_add(0.00000000000000006123233995736766, t813, -t831) - t832,
+        );
+        let t838 = mul_add(
+            p.a2_q5_inertia_xx,
+            t786,
+            mul_add(p.a2_q5_inertia_yy, -t101, p.a2_q5_inertia_zz * t101),
+        )
+            + mul_add(s_a2_q6, -t817, c_a2_q6 * t815);
         let t839 = s_a2_q5 * t838;
-        let t840 = (p.a2_q5_inertia_yy * t787
-                + (p.a2_q5_inertia_xx * t100 - p.a2_q5_inertia_zz * t100))
-            + (t814 + 0.00000000000000006123233995736766 * (t816 + t818));
+        let t840 = mul_add(
+            p.a2_q5_inertia_yy,
+            t787,
+            mul_add(p.a2_q5_inertia_zz, -t100, p.a2_q5_inertia_xx * t100),
+        )
+            + mul_add(0.00000000000000006123233995736766, t816 + t818, t814);
         let t841 = c_a2_q5 * t840;
-        let t842 = (p.a2_q5_inertia_zz * t785
-                + (p.a2_q5_inertia_yy * t99 - p.a2_q5_inertia_xx * t99))
-            + (0.00000000000000006123233995736766 * t814 - t816 - t818);
+        let t842 = mul_add(
+            p.a2_q5_inertia_zz,
+            t785,
+            mul_add(p.a2_q5_inertia_xx, -t99, p.a2_q5_inertia_yy * t99),
+        )
+            + (mul_add(0.00000000000000006123233995736766, t814, -t816) - t818);
         c[16] = t842;
-        let t843 = c_a2_q5 * t833 - s_a2_q5 * t835;
+        let t843 = mul_add(s_a2_q5, -t835, c_a2_q5 * t833);
         (
             s_yaw, c_yaw, s_roll, c_roll, s_pitch, c_pitch, t3, t4, t7, t8, t9, t10, t11, s_a1_q1,
             c_a1_q1, t18, t19, s_a1_q2, c_a1_q2, t22, t23, t24, t29, t30, t31, s_a1_q3, c_a1_q3,
@@ -4074,185 +6156,401 @@ pub fn dynamics_terms(
             t839, t840, t841, t842, t843,
         )
     };
-    let t844 = -t837 + 0.00000000000000006123233995736766 * (t834 + t836);
-    let t845 = p.a2_q4_mass * t809 + t843;
+    let t844 = mul_add(0.00000000000000006123233995736766, t834 + t836, -t837);
+    let t845 = mul_add(p.a2_q4_mass, t809, t843);
     let t846 = s_a2_q4 * t845;
-    let t847 = p.a2_q4_mass * t810 + t844;
+    let t847 = mul_add(p.a2_q4_mass, t810, t844);
     let t848 = c_a2_q4 * t847;
-    let t849 = p.a2_q4_mass * (t781 + (-p.a2_q4_com_z * t92 - p.a2_q4_com_z * t90))
-        + (0.00000000000000006123233995736766 * t837 + t834 + t836);
-    let t850 = (-t810 * t98
-            + (p.a2_q4_inertia_xx * t777 + (p.a2_q4_inertia_zz * t94 - p.a2_q4_inertia_yy * t94)))
-        + ((c_a2_q5 * t838 - s_a2_q5 * t840) - p.a2_q5_origin_z * t844);
+    let t849 = mul_add(
+        p.a2_q4_mass,
+        t781 + mul_add(p.a2_q4_com_z, -t90, -p.a2_q4_com_z * t92),
+        mul_add(0.00000000000000006123233995736766, t837, t834) + t836,
+    );
+    let t850 = mul_add(
+        -t810,
+        t98,
+        mul_add(
+            p.a2_q4_inertia_xx,
+            t777,
+            mul_add(p.a2_q4_inertia_yy, -t94, p.a2_q4_inertia_zz * t94),
+        ),
+    )
+        + mul_add(p.a2_q5_origin_z, -t844, mul_add(s_a2_q5, -t840, c_a2_q5 * t838));
     let t851 = s_a2_q4 * t850;
-    let t852 = (t809 * t98
-            + (p.a2_q4_inertia_yy * t778 + (p.a2_q4_inertia_xx * t93 - p.a2_q4_inertia_zz * t93)))
-        + ((-t842 + 0.00000000000000006123233995736766 * (t839 + t841)) + p.a2_q5_origin_z * t843);
+    let t852 = mul_add(
+        t809,
+        t98,
+        mul_add(
+            p.a2_q4_inertia_yy,
+            t778,
+            mul_add(p.a2_q4_inertia_zz, -t93, p.a2_q4_inertia_xx * t93),
+        ),
+    )
+        + mul_add(
+            p.a2_q5_origin_z,
+            t843,
+            mul_add(0.00000000000000006123233995736766, t839 + t841, -t842),
+        );
     let t853 = c_a2_q4 * t852;
-    let t854 = (p.a2_q4_inertia_zz * t776 + (p.a2_q4_inertia_yy * t91 - p.a2_q4_inertia_xx * t91))
-        + (0.00000000000000006123233995736766 * t842 + t839 + t841);
+    let t854 = mul_add(
+        p.a2_q4_inertia_zz,
+        t776,
+        mul_add(p.a2_q4_inertia_xx, -t91, p.a2_q4_inertia_yy * t91),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t842, t839) + t841);
     c[15] = t854;
-    let t855 = c_a2_q4 * t845 - s_a2_q4 * t847;
-    let t856 = t849 + 0.00000000000000006123233995736766 * (t846 + t848);
-    let t857 = 0.00000000000000006123233995736766 * t849 - t846 - t848;
-    let t858 = p.a2_q3_mass * t806 + t855;
-    let t859 = p.a2_q3_mass * t807 + t856;
-    let t860 = p.a2_q3_mass * t808 + t857;
-    let t861 = ((t808 * t87 - t807 * t88)
-            + (p.a2_q3_inertia_xx * t769 + (p.a2_q3_inertia_zz * t84 - p.a2_q3_inertia_yy * t84)))
-        + ((c_a2_q4 * t850 - s_a2_q4 * t852) - p.a2_q4_origin_z * t856);
-    let t862 = (t806 * t88
-            + (p.a2_q3_inertia_yy * t770 + (p.a2_q3_inertia_xx * t83 - p.a2_q3_inertia_zz * t83)))
-        + ((t854 + 0.00000000000000006123233995736766 * (t851 + t853))
-                + (p.a2_q4_origin_z * t855 - p.a2_q4_origin_x * t857));
-    let t863 = (-t806 * t87
-            + (p.a2_q3_inertia_zz * t760 + (p.a2_q3_inertia_yy * t81 - p.a2_q3_inertia_xx * t81)))
-        + ((0.00000000000000006123233995736766 * t854 - t851 - t853) + p.a2_q4_origin_x * t856);
+    let t855 = mul_add(s_a2_q4, -t847, c_a2_q4 * t845);
+    let t856 = mul_add(0.00000000000000006123233995736766, t846 + t848, t849);
+    let t857 = mul_add(0.00000000000000006123233995736766, t849, -t846) - t848;
+    let t858 = mul_add(p.a2_q3_mass, t806, t855);
+    let t859 = mul_add(p.a2_q3_mass, t807, t856);
+    let t860 = mul_add(p.a2_q3_mass, t808, t857);
+    let t861 = (mul_add(t807, -t88, t808 * t87)
+            + mul_add(
+                p.a2_q3_inertia_xx,
+                t769,
+                mul_add(p.a2_q3_inertia_yy, -t84, p.a2_q3_inertia_zz * t84),
+            ))
+        + mul_add(p.a2_q4_origin_z, -t856, mul_add(s_a2_q4, -t852, c_a2_q4 * t850));
+    let t862 = mul_add(
+        t806,
+        t88,
+        mul_add(
+            p.a2_q3_inertia_yy,
+            t770,
+            mul_add(p.a2_q3_inertia_zz, -t83, p.a2_q3_inertia_xx * t83),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t851 + t853, t854)
+                + mul_add(p.a2_q4_origin_x, -t857, p.a2_q4_origin_z * t855));
+    let t863 = mul_add(
+        -t806,
+        t87,
+        mul_add(
+            p.a2_q3_inertia_zz,
+            t760,
+            mul_add(p.a2_q3_inertia_xx, -t81, p.a2_q3_inertia_yy * t81),
+        ),
+    )
+        + mul_add(
+            p.a2_q4_origin_x,
+            t856,
+            mul_add(0.00000000000000006123233995736766, t854, -t851) - t853,
+        );
     c[14] = t863;
-    let t864 = s_a2_q3 * t858 + c_a2_q3 * t859;
-    let t865 = p.a2_q2_mass * t803 + (c_a2_q3 * t858 - s_a2_q3 * t859);
+    let t864 = mul_add(c_a2_q3, t859, s_a2_q3 * t858);
+    let t865 = mul_add(p.a2_q2_mass, t803, mul_add(s_a2_q3, -t859, c_a2_q3 * t858));
     let t866 = s_a2_q2 * t865;
-    let t867 = p.a2_q2_mass * t804 + t864;
+    let t867 = mul_add(p.a2_q2_mass, t804, t864);
     let t868 = c_a2_q2 * t867;
-    let t869 = p.a2_q2_mass * t805 + t860;
-    let t870 = ((t805 * t78 - t804 * t79)
-            + (p.a2_q2_inertia_xx * t761 + (p.a2_q2_inertia_zz * t73 - p.a2_q2_inertia_yy * t73)))
-        + (c_a2_q3 * t861 - s_a2_q3 * t862);
+    let t869 = mul_add(p.a2_q2_mass, t805, t860);
+    let t870 = (mul_add(t804, -t79, t805 * t78)
+            + mul_add(
+                p.a2_q2_inertia_xx,
+                t761,
+                mul_add(p.a2_q2_inertia_yy, -t73, p.a2_q2_inertia_zz * t73),
+            ))
+        + mul_add(s_a2_q3, -t862, c_a2_q3 * t861);
     let t871 = s_a2_q2 * t870;
-    let t872 = ((t803 * t79 - t805 * t77)
-            + (p.a2_q2_inertia_yy * t762 + (p.a2_q2_inertia_xx * t72 - p.a2_q2_inertia_zz * t72)))
-        + ((s_a2_q3 * t861 + c_a2_q3 * t862) - p.a2_q3_origin_x * t860);
+    let t872 = (mul_add(t805, -t77, t803 * t79)
+            + mul_add(
+                p.a2_q2_inertia_yy,
+                t762,
+                mul_add(p.a2_q2_inertia_zz, -t72, p.a2_q2_inertia_xx * t72),
+            ))
+        + mul_add(p.a2_q3_origin_x, -t860, mul_add(c_a2_q3, t862, s_a2_q3 * t861));
     let t873 = c_a2_q2 * t872;
-    let t874 = ((t804 * t77 - t803 * t78)
-            + (p.a2_q2_inertia_zz * t760 + (p.a2_q2_inertia_yy * t71 - p.a2_q2_inertia_xx * t71)))
-        + (t863 + p.a2_q3_origin_x * t864);
+    let t874 = (mul_add(t803, -t78, t804 * t77)
+            + mul_add(
+                p.a2_q2_inertia_zz,
+                t760,
+                mul_add(p.a2_q2_inertia_xx, -t71, p.a2_q2_inertia_yy * t71),
+            ))
+        + mul_add(p.a2_q3_origin_x, t864, t863);
     c[13] = t874;
-    let t875 = c_a2_q2 * t865 - s_a2_q2 * t867;
-    let t876 = -t869 + 0.00000000000000006123233995736766 * (t866 + t868);
-    let t877 = 0.00000000000000006123233995736766 * t869 + t866 + t868;
-    let t878 = p.a2_q1_inertia_zz * t68
-        + ((c_a2_q2 * t870 - s_a2_q2 * t872) - p.a2_q2_origin_z * t876);
-    let t879 = -p.a2_q1_inertia_zz * t67
-        + ((-t874 + 0.00000000000000006123233995736766 * (t871 + t873)) + p.a2_q2_origin_z * t875);
-    let t880 = p.a2_q1_inertia_zz * t707
-        + (0.00000000000000006123233995736766 * t874 + t871 + t873);
+    let t875 = mul_add(s_a2_q2, -t867, c_a2_q2 * t865);
+    let t876 = mul_add(0.00000000000000006123233995736766, t866 + t868, -t869);
+    let t877 = mul_add(0.00000000000000006123233995736766, t869, t866) + t868;
+    let t878 = mul_add(
+        p.a2_q1_inertia_zz,
+        t68,
+        mul_add(p.a2_q2_origin_z, -t876, mul_add(s_a2_q2, -t872, c_a2_q2 * t870)),
+    );
+    let t879 = mul_add(
+        -p.a2_q1_inertia_zz,
+        t67,
+        mul_add(
+            p.a2_q2_origin_z,
+            t875,
+            mul_add(0.00000000000000006123233995736766, t871 + t873, -t874),
+        ),
+    );
+    let t880 = mul_add(
+        p.a2_q1_inertia_zz,
+        t707,
+        mul_add(0.00000000000000006123233995736766, t874, t871) + t873,
+    );
     c[12] = t880;
-    let t881 = c_a2_q1 * t875 - s_a2_q1 * t876;
-    let t882 = s_a2_q1 * t875 + c_a2_q1 * t876;
-    let t883 = p.a1_q5_mass * t744 + (c_a1_q6 * t821 - s_a1_q6 * t823);
+    let t881 = mul_add(s_a2_q1, -t876, c_a2_q1 * t875);
+    let t882 = mul_add(c_a2_q1, t876, s_a2_q1 * t875);
+    let t883 = mul_add(p.a1_q5_mass, t744, mul_add(s_a1_q6, -t823, c_a1_q6 * t821));
     let t884 = s_a1_q5 * t883;
-    let t885 = p.a1_q5_mass * t745 + (t825 + 0.00000000000000006123233995736766 * (t822 + t824));
+    let t885 = mul_add(
+        p.a1_q5_mass,
+        t745,
+        mul_add(0.00000000000000006123233995736766, t822 + t824, t825),
+    );
     let t886 = c_a1_q5 * t885;
-    let t887 = p.a1_q5_mass * t746 + (0.00000000000000006123233995736766 * t825 - t822 - t824);
-    let t888 = (p.a1_q5_inertia_xx * t742 + (p.a1_q5_inertia_zz * t53 - p.a1_q5_inertia_yy * t53))
-        + (c_a1_q6 * t826 - s_a1_q6 * t828);
+    let t887 = mul_add(
+        p.a1_q5_mass,
+        t746,
+        mul_add(0.00000000000000006123233995736766, t825, -t822) - t824,
+    );
+    let t888 = mul_add(
+        p.a1_q5_inertia_xx,
+        t742,
+        mul_add(p.a1_q5_inertia_yy, -t53, p.a1_q5_inertia_zz * t53),
+    )
+        + mul_add(s_a1_q6, -t828, c_a1_q6 * t826);
     let t889 = s_a1_q5 * t888;
-    let t890 = (p.a1_q5_inertia_yy * t743 + (p.a1_q5_inertia_xx * t52 - p.a1_q5_inertia_zz * t52))
-        + (t830 + 0.00000000000000006123233995736766 * (t827 + t829));
+    let t890 = mul_add(
+        p.a1_q5_inertia_yy,
+        t743,
+        mul_add(p.a1_q5_inertia_zz, -t52, p.a1_q5_inertia_xx * t52),
+    )
+        + mul_add(0.00000000000000006123233995736766, t827 + t829, t830);
     let t891 = c_a1_q5 * t890;
-    let t892 = (p.a1_q5_inertia_zz * t741 + (p.a1_q5_inertia_yy * t51 - p.a1_q5_inertia_xx * t51))
-        + (0.00000000000000006123233995736766 * t830 - t827 - t829);
+    let t892 = mul_add(
+        p.a1_q5_inertia_zz,
+        t741,
+        mul_add(p.a1_q5_inertia_xx, -t51, p.a1_q5_inertia_yy * t51),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t830, -t827) - t829);
     c[10] = t892;
-    let t893 = c_a1_q5 * t883 - s_a1_q5 * t885;
-    let t894 = -t887 + 0.00000000000000006123233995736766 * (t884 + t886);
-    let t895 = p.a1_q4_mass * t799 + t893;
+    let t893 = mul_add(s_a1_q5, -t885, c_a1_q5 * t883);
+    let t894 = mul_add(0.00000000000000006123233995736766, t884 + t886, -t887);
+    let t895 = mul_add(p.a1_q4_mass, t799, t893);
     let t896 = s_a1_q4 * t895;
-    let t897 = p.a1_q4_mass * t800 + t894;
+    let t897 = mul_add(p.a1_q4_mass, t800, t894);
     let t898 = c_a1_q4 * t897;
-    let t899 = p.a1_q4_mass * (t737 + (-p.a1_q4_com_z * t44 - p.a1_q4_com_z * t42))
-        + (0.00000000000000006123233995736766 * t887 + t884 + t886);
-    let t900 = (-t800 * t50
-            + (p.a1_q4_inertia_xx * t733 + (p.a1_q4_inertia_zz * t46 - p.a1_q4_inertia_yy * t46)))
-        + ((c_a1_q5 * t888 - s_a1_q5 * t890) - p.a1_q5_origin_z * t894);
+    let t899 = mul_add(
+        p.a1_q4_mass,
+        t737 + mul_add(p.a1_q4_com_z, -t42, -p.a1_q4_com_z * t44),
+        mul_add(0.00000000000000006123233995736766, t887, t884) + t886,
+    );
+    let t900 = mul_add(
+        -t800,
+        t50,
+        mul_add(
+            p.a1_q4_inertia_xx,
+            t733,
+            mul_add(p.a1_q4_inertia_yy, -t46, p.a1_q4_inertia_zz * t46),
+        ),
+    )
+        + mul_add(p.a1_q5_origin_z, -t894, mul_add(s_a1_q5, -t890, c_a1_q5 * t888));
     let t901 = s_a1_q4 * t900;
-    let t902 = (t799 * t50
-            + (p.a1_q4_inertia_yy * t734 + (p.a1_q4_inertia_xx * t45 - p.a1_q4_inertia_zz * t45)))
-        + ((-t892 + 0.00000000000000006123233995736766 * (t889 + t891)) + p.a1_q5_origin_z * t893);
+    let t902 = mul_add(
+        t799,
+        t50,
+        mul_add(
+            p.a1_q4_inertia_yy,
+            t734,
+            mul_add(p.a1_q4_inertia_zz, -t45, p.a1_q4_inertia_xx * t45),
+        ),
+    )
+        + mul_add(
+            p.a1_q5_origin_z,
+            t893,
+            mul_add(0.00000000000000006123233995736766, t889 + t891, -t892),
+        );
     let t903 = c_a1_q4 * t902;
-    let t904 = (p.a1_q4_inertia_zz * t732 + (p.a1_q4_inertia_yy * t43 - p.a1_q4_inertia_xx * t43))
-        + (0.00000000000000006123233995736766 * t892 + t889 + t891);
+    let t904 = mul_add(
+        p.a1_q4_inertia_zz,
+        t732,
+        mul_add(p.a1_q4_inertia_xx, -t43, p.a1_q4_inertia_yy * t43),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t892, t889) + t891);
     c[9] = t904;
-    let t905 = c_a1_q4 * t895 - s_a1_q4 * t897;
-    let t906 = t899 + 0.00000000000000006123233995736766 * (t896 + t898);
-    let t907 = 0.00000000000000006123233995736766 * t899 - t896 - t898;
-    let t908 = p.a1_q3_mass * t796 + t905;
-    let t909 = p.a1_q3_mass * t797 + t906;
-    let t910 = p.a1_q3_mass * t798 + t907;
-    let t911 = ((t798 * t39 - t797 * t40)
-            + (p.a1_q3_inertia_xx * t725 + (p.a1_q3_inertia_zz * t36 - p.a1_q3_inertia_yy * t36)))
-        + ((c_a1_q4 * t900 - s_a1_q4 * t902) - p.a1_q4_origin_z * t906);
-    let t912 = (t796 * t40
-            + (p.a1_q3_inertia_yy * t726 + (p.a1_q3_inertia_xx * t35 - p.a1_q3_inertia_zz * t35)))
-        + ((t904 + 0.00000000000000006123233995736766 * (t901 + t903))
-                + (p.a1_q4_origin_z * t905 - p.a1_q4_origin_x * t907));
-    let t913 = (-t796 * t39
-            + (p.a1_q3_inertia_zz * t716 + (p.a1_q3_inertia_yy * t33 - p.a1_q3_inertia_xx * t33)))
-        + ((0.00000000000000006123233995736766 * t904 - t901 - t903) + p.a1_q4_origin_x * t906);
+    let t905 = mul_add(s_a1_q4, -t897, c_a1_q4 * t895);
+    let t906 = mul_add(0.00000000000000006123233995736766, t896 + t898, t899);
+    let t907 = mul_add(0.00000000000000006123233995736766, t899, -t896) - t898;
+    let t908 = mul_add(p.a1_q3_mass, t796, t905);
+    let t909 = mul_add(p.a1_q3_mass, t797, t906);
+    let t910 = mul_add(p.a1_q3_mass, t798, t907);
+    let t911 = (mul_add(t797, -t40, t798 * t39)
+            + mul_add(
+                p.a1_q3_inertia_xx,
+                t725,
+                mul_add(p.a1_q3_inertia_yy, -t36, p.a1_q3_inertia_zz * t36),
+            ))
+        + mul_add(p.a1_q4_origin_z, -t906, mul_add(s_a1_q4, -t902, c_a1_q4 * t900));
+    let t912 = mul_add(
+        t796,
+        t40,
+        mul_add(
+            p.a1_q3_inertia_yy,
+            t726,
+            mul_add(p.a1_q3_inertia_zz, -t35, p.a1_q3_inertia_xx * t35),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t901 + t903, t904)
+                + mul_add(p.a1_q4_origin_x, -t907, p.a1_q4_origin_z * t905));
+    let t913 = mul_add(
+        -t796,
+        t39,
+        mul_add(
+            p.a1_q3_inertia_zz,
+            t716,
+            mul_add(p.a1_q3_inertia_xx, -t33, p.a1_q3_inertia_yy * t33),
+        ),
+    )
+        + mul_add(
+            p.a1_q4_origin_x,
+            t906,
+            mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
+        );
     c[8] = t913;
-    let t914 = s_a1_q3 * t908 + c_a1_q3 * t909;
-    let t915 = p.a1_q2_mass * t793 + (c_a1_q3 * t908 - s_a1_q3 * t909);
+    let t914 = mul_add(c_a1_q3, t909, s_a1_q3 * t908);
+    let t915 = mul_add(p.a1_q2_mass, t793, mul_add(s_a1_q3, -t909, c_a1_q3 * t908));
     let t916 = s_a1_q2 * t915;
-    let t917 = p.a1_q2_mass * t794 + t914;
+    let t917 = mul_add(p.a1_q2_mass, t794, t914);
     let t918 = c_a1_q2 * t917;
-    let t919 = p.a1_q2_mass * t795 + t910;
-    let t920 = ((t795 * t30 - t794 * t31)
-            + (p.a1_q2_inertia_xx * t717 + (p.a1_q2_inertia_zz * t24 - p.a1_q2_inertia_yy * t24)))
-        + (c_a1_q3 * t911 - s_a1_q3 * t912);
+    let t919 = mul_add(p.a1_q2_mass, t795, t910);
+    let t920 = (mul_add(t794, -t31, t795 * t30)
+            + mul_add(
+                p.a1_q2_inertia_xx,
+                t717,
+                mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
+            ))
+        + mul_add(s_a1_q3, -t912, c_a1_q3 * t911);
     let t921 = s_a1_q2 * t920;
-    let t922 = ((t793 * t31 - t795 * t29)
-            + (p.a1_q2_inertia_yy * t718 + (p.a1_q2_inertia_xx * t23 - p.a1_q2_inertia_zz * t23)))
-        + ((s_a1_q3 * t911 + c_a1_q3 * t912) - p.a1_q3_origin_x * t910);
+    let t922 = (mul_add(t795, -t29, t793 * t31)
+            + mul_add(
+                p.a1_q2_inertia_yy,
+                t718,
+                mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
+            ))
+        + mul_add(p.a1_q3_origin_x, -t910, mul_add(c_a1_q3, t912, s_a1_q3 * t911));
     let t923 = c_a1_q2 * t922;
-    let t924 = ((t794 * t29 - t793 * t30)
-            + (p.a1_q2_inertia_zz * t716 + (p.a1_q2_inertia_yy * t22 - p.a1_q2_inertia_xx * t22)))
-        + (t913 + p.a1_q3_origin_x * t914);
+    let t924 = (mul_add(t793, -t30, t794 * t29)
+            + mul_add(
+                p.a1_q2_inertia_zz,
+                t716,
+                mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
+            ))
+        + mul_add(p.a1_q3_origin_x, t914, t913);
     c[7] = t924;
-    let t925 = c_a1_q2 * t915 - s_a1_q2 * t917;
-    let t926 = -t919 + 0.00000000000000006123233995736766 * (t916 + t918);
-    let t927 = 0.00000000000000006123233995736766 * t919 + t916 + t918;
-    let t928 = p.a1_q1_inertia_zz * t19
-        + ((c_a1_q2 * t920 - s_a1_q2 * t922) - p.a1_q2_origin_z * t926);
-    let t929 = -p.a1_q1_inertia_zz * t18
-        + ((-t924 + 0.00000000000000006123233995736766 * (t921 + t923)) + p.a1_q2_origin_z * t925);
-    let t930 = p.a1_q1_inertia_zz * t707
-        + (0.00000000000000006123233995736766 * t924 + t921 + t923);
+    let t925 = mul_add(s_a1_q2, -t917, c_a1_q2 * t915);
+    let t926 = mul_add(0.00000000000000006123233995736766, t916 + t918, -t919);
+    let t927 = mul_add(0.00000000000000006123233995736766, t919, t916) + t918;
+    let t928 = mul_add(
+        p.a1_q1_inertia_zz,
+        t19,
+        mul_add(p.a1_q2_origin_z, -t926, mul_add(s_a1_q2, -t922, c_a1_q2 * t920)),
+    );
+    let t929 = mul_add(
+        -p.a1_q1_inertia_zz,
+        t18,
+        mul_add(
+            p.a1_q2_origin_z,
+            t925,
+            mul_add(0.00000000000000006123233995736766, t921 + t923, -t924),
+        ),
+    );
+    let t930 = mul_add(
+        p.a1_q1_inertia_zz,
+        t707,
+        mul_add(0.00000000000000006123233995736766, t924, t921) + t923,
+    );
     c[6] = t930;
-    let t931 = c_a1_q1 * t925 - s_a1_q1 * t926;
-    let t932 = s_a1_q1 * t925 + c_a1_q1 * t926;
+    let t931 = mul_add(s_a1_q1, -t926, c_a1_q1 * t925);
+    let t932 = mul_add(c_a1_q1, t926, s_a1_q1 * t925);
     let t933 = t881 + t931;
     let t934 = t882 + t932;
     let t935 = t877 + t927;
-    let t936 = ((p.platform_inertia_xx * t706
-                + (p.platform_inertia_zz * t11 - p.platform_inertia_yy * t11))
-            + ((c_a2_q1 * t878 - s_a2_q1 * t879) + (p.a2_mount_y * t877 - p.a2_mount_z * t882)))
-        + ((c_a1_q1 * t928 - s_a1_q1 * t929) + (p.a1_mount_y * t927 - p.a1_mount_z * t932));
-    let t937 = ((p.platform_inertia_yy * t704
-                + (p.platform_inertia_xx * t9 - p.platform_inertia_zz * t9))
-            + ((s_a2_q1 * t878 + c_a2_q1 * t879) + (p.a2_mount_z * t881 - p.a2_mount_x * t877)))
-        + ((s_a1_q1 * t928 + c_a1_q1 * t929) + (p.a1_mount_z * t931 - p.a1_mount_x * t927));
-    c[5] = (p.rear_right_point_x * t3 * t128 + p.rear_right_point_z * t7 * t128
-            + p.rear_left_point_x * t3 * t126 + p.rear_left_point_z * t7 * t126
-            + p.front_right_point_x * t3 * t124 + p.front_right_point_z * t7 * t124
-            + p.front_left_point_x * t3 * t122 + p.front_left_point_z * t7 * t122)
+    let t936 = (mul_add(
+            p.platform_inertia_xx,
+            t706,
+            mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
+        )
+            + (mul_add(s_a2_q1, -t879, c_a2_q1 * t878)
+                    + mul_add(p.a2_mount_z, -t882, p.a2_mount_y * t877)))
+        + (mul_add(s_a1_q1, -t929, c_a1_q1 * t928)
+                + mul_add(p.a1_mount_z, -t932, p.a1_mount_y * t927));
+    let t937 = (mul_add(
+            p.platform_inertia_yy,
+            t704,
+            mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
+        )
+            + (mul_add(c_a2_q1, t879, s_a2_q1 * t878)
+                    + mul_add(p.a2_mount_x, -t877, p.a2_mount_z * t881)))
+        + (mul_add(c_a1_q1, t929, s_a1_q1 * t928)
+                + mul_add(p.a1_mount_x, -t927, p.a1_mount_z * t931));
+    c[5] = (mul_add(
+            p.rear_left_point_z * t7,
+            t126,
+            mul_add(
+                p.rear_left_point_x * t3,
+                t126,
+                mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t7,
+                t122,
+                mul_add(
+                    p.front_left_point_x * t3,
+                    t122,
+                    mul_add(p.front_right_point_z * t7, t124, p.front_right_point_x * t3 * t124),
+                ),
+            ))
         + t937;
-    let t938 = ((p.platform_inertia_zz * t707
-                + (p.platform_inertia_yy * t10 - p.platform_inertia_xx * t10))
-            + (t880 + (p.a2_mount_x * t882 - p.a2_mount_y * t881)))
-        + (t930 + (p.a1_mount_x * t932 - p.a1_mount_y * t931));
-    c[3] = s_roll * t937 + c_roll * (c_pitch * t938 - s_pitch * t936);
-    c[4] = (p.rear_right_point_z * t4 * t128 + p.rear_left_point_z * t4 * t126
-            + p.front_right_point_z * t4 * t124 + p.front_left_point_z * t4 * t122
-            - p.rear_right_point_x * t8 * t128 - c_roll * p.rear_right_point_y * t128
-            - p.rear_left_point_x * t8 * t126 - c_roll * p.rear_left_point_y * t126
-            - p.front_right_point_x * t8 * t124 - c_roll * p.front_right_point_y * t124
-            - p.front_left_point_x * t8 * t122 - c_roll * p.front_left_point_y * t122)
-        + (c_pitch * t936 + s_pitch * t938);
-    let t939 = c_pitch * t933 + s_pitch * t935;
-    let t940 = c_pitch * t935 - s_pitch * t933;
-    c[2] = (-t128 - t126 - t124 - t122) + (s_roll * t934 + c_roll * t940);
-    let t941 = c_roll * t934 - s_roll * t940;
-    c[0] = c_yaw * t939 - s_yaw * t941;
-    c[1] = s_yaw * t939 + c_yaw * t941;
+    let t938 = (mul_add(
+            p.platform_inertia_zz,
+            t707,
+            mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
+        )
+            + (t880 + mul_add(p.a2_mount_y, -t881, p.a2_mount_x * t882)))
+        + (t930 + mul_add(p.a1_mount_y, -t931, p.a1_mount_x * t932));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937);
+    c[4] = (mul_add(
+            p.front_left_point_z * t4,
+            t122,
+            mul_add(
+                p.front_right_point_z * t4,
+                t124,
+                mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t126,
+                mul_add(
+                    p.rear_left_point_x * t8,
+                    t126,
+                    mul_add(c_roll * p.rear_right_point_y, t128, p.rear_right_point_x * t8 * t128),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t122,
+                mul_add(
+                    p.front_left_point_x * t8,
+                    t122,
+                    mul_add(
+                        c_roll * p.front_right_point_y,
+                        t124,
+                        p.front_right_point_x * t8 * t124,
+                    ),
+                ),
+            ))
+        + mul_add(s_pitch, t938, c_pitch * t936);
+    let t939 = mul_add(s_pitch, t935, c_pitch * t933);
+    let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
+    c[2] = (-t128 - t126 - t124 - t122) + mul_add(c_roll, t940, s_roll * t934);
+    let t941 = mul_add(s_roll, -t940, c_roll * t934);
+    c[0] = mul_add(s_yaw, -t941, c_yaw * t939);
+    c[1] = mul_add(c_yaw, t941, s_yaw * t939);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -4333,10 +6631,10 @@ pub fn inverse_dynamics(
     let t3 = s_roll * c_pitch;
     let t4 = c_roll * s_pitch;
     let t5 = s_roll * s_pitch;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let w_platform_x = mul_add(yaw_dot, -t4, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
     let t6 = w_platform_x * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t7 = w_platform_x * w_platform_y;
     let t8 = w_platform_z * w_platform_y;
     let t9 = s_pitch * p.front_left_point_x;
@@ -4347,593 +6645,1189 @@ pub fn inverse_dynamics(
     let t14 = c_pitch * p.rear_left_point_z;
     let t15 = s_pitch * p.rear_right_point_x;
     let t16 = c_pitch * p.rear_right_point_z;
-    let t17 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t18 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t19 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t17 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t18 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t19 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let t20 = w_a1_q1_x * w_a1_q1_z;
     let t21 = w_a1_q1_y * w_a1_q1_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 + w_a1_q1_z * s_a1_q2
-        + 0.00000000000000006123233995736766 * w_a1_q1_y * s_a1_q2;
-    let w_a1_q2_y = w_a1_q1_z * c_a1_q2 - w_a1_q1_x * s_a1_q2
-        + 0.00000000000000006123233995736766 * w_a1_q1_y * c_a1_q2;
+    let w_a1_q2_x = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q1_y,
+        s_a1_q2,
+        mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
+    );
+    let w_a1_q2_y = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q1_y,
+        c_a1_q2,
+        mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
+    );
     let t22 = w_a1_q2_x * w_a1_q2_y;
-    let w_a1_q2_z = a1_q2_dot + (-w_a1_q1_y + 0.00000000000000006123233995736766 * w_a1_q1_z);
+    let w_a1_q2_z = a1_q2_dot + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
     let t23 = w_a1_q2_x * w_a1_q2_z;
     let t24 = w_a1_q2_y * w_a1_q2_z;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 + w_a1_q2_y * s_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
     let t25 = w_a1_q3_x * w_a1_q3_x;
-    let w_a1_q3_y = w_a1_q2_y * c_a1_q3 - w_a1_q2_x * s_a1_q3;
+    let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
     let t26 = w_a1_q3_x * w_a1_q3_y;
     let t27 = w_a1_q3_y * w_a1_q3_y;
     let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
     let t28 = w_a1_q3_x * w_a1_q3_z;
     let t29 = w_a1_q3_y * w_a1_q3_z;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let w_a1_q4_x = w_a1_q3_x * c_a1_q4 + 0.00000000000000006123233995736766 * w_a1_q3_y * s_a1_q4
-        - w_a1_q3_z * s_a1_q4;
+    let w_a1_q4_x = mul_add(
+        w_a1_q3_z,
+        -s_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
+    );
     let t30 = w_a1_q4_x * w_a1_q4_x;
-    let w_a1_q4_y = -w_a1_q3_x * s_a1_q4 + 0.00000000000000006123233995736766 * w_a1_q3_y * c_a1_q4
-        - w_a1_q3_z * c_a1_q4;
+    let w_a1_q4_y = mul_add(
+        w_a1_q3_z,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
+    );
     let t31 = w_a1_q4_x * w_a1_q4_y;
     let t32 = w_a1_q4_y * w_a1_q4_y;
-    let w_a1_q4_z = a1_q4_dot + (w_a1_q3_y + 0.00000000000000006123233995736766 * w_a1_q3_z);
+    let w_a1_q4_z = a1_q4_dot + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
     let t33 = w_a1_q4_x * w_a1_q4_z;
     let t34 = w_a1_q4_y * w_a1_q4_z;
-    let t35 = w_a1_q3_z * p.a1_q4_origin_x - w_a1_q3_x * p.a1_q4_origin_z;
+    let t35 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
     let t36 = p.a1_q4_mass * p.a1_q4_com_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let w_a1_q5_x = w_a1_q4_x * c_a1_q5 + w_a1_q4_z * s_a1_q5
-        + 0.00000000000000006123233995736766 * w_a1_q4_y * s_a1_q5;
-    let w_a1_q5_y = w_a1_q4_z * c_a1_q5 - w_a1_q4_x * s_a1_q5
-        + 0.00000000000000006123233995736766 * w_a1_q4_y * c_a1_q5;
+    let w_a1_q5_x = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q4_y,
+        s_a1_q5,
+        mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
+    );
+    let w_a1_q5_y = mul_add(
+        0.00000000000000006123233995736766 * w_a1_q4_y,
+        c_a1_q5,
+        mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
+    );
     let t37 = w_a1_q5_x * w_a1_q5_y;
-    let w_a1_q5_z = a1_q5_dot + (-w_a1_q4_y + 0.00000000000000006123233995736766 * w_a1_q4_z);
+    let w_a1_q5_z = a1_q5_dot + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
     let t38 = w_a1_q5_x * w_a1_q5_z;
     let t39 = w_a1_q5_y * w_a1_q5_z;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    let w_a1_q6_x = w_a1_q5_x * c_a1_q6 + 0.00000000000000006123233995736766 * w_a1_q5_y * s_a1_q6
-        - w_a1_q5_z * s_a1_q6;
+    let w_a1_q6_x = mul_add(
+        w_a1_q5_z,
+        -s_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
+    );
     let t40 = w_a1_q6_x * w_a1_q6_x;
-    let w_a1_q6_y = -w_a1_q5_x * s_a1_q6 + 0.00000000000000006123233995736766 * w_a1_q5_y * c_a1_q6
-        - w_a1_q5_z * c_a1_q6;
+    let w_a1_q6_y = mul_add(
+        w_a1_q5_z,
+        -c_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
+    );
     let t41 = w_a1_q6_x * w_a1_q6_y;
     let t42 = w_a1_q6_y * w_a1_q6_y;
-    let w_a1_q6_z = a1_q6_dot + (w_a1_q5_y + 0.00000000000000006123233995736766 * w_a1_q5_z);
+    let w_a1_q6_z = a1_q6_dot + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
     let t43 = w_a1_q6_x * w_a1_q6_z;
     let t44 = w_a1_q6_y * w_a1_q6_z;
     let t45 = p.a1_q6_mass * p.a1_q6_com_z;
-    let t46 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t47 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t48 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t46 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t47 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t48 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let t49 = w_a2_q1_x * w_a2_q1_z;
     let t50 = w_a2_q1_y * w_a2_q1_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 + w_a2_q1_z * s_a2_q2
-        + 0.00000000000000006123233995736766 * w_a2_q1_y * s_a2_q2;
-    let w_a2_q2_y = w_a2_q1_z * c_a2_q2 - w_a2_q1_x * s_a2_q2
-        + 0.00000000000000006123233995736766 * w_a2_q1_y * c_a2_q2;
+    let w_a2_q2_x = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q1_y,
+        s_a2_q2,
+        mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
+    );
+    let w_a2_q2_y = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q1_y,
+        c_a2_q2,
+        mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
+    );
     let t51 = w_a2_q2_x * w_a2_q2_y;
-    let w_a2_q2_z = a2_q2_dot + (-w_a2_q1_y + 0.00000000000000006123233995736766 * w_a2_q1_z);
+    let w_a2_q2_z = a2_q2_dot + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
     let t52 = w_a2_q2_x * w_a2_q2_z;
     let t53 = w_a2_q2_y * w_a2_q2_z;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 + w_a2_q2_y * s_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
     let t54 = w_a2_q3_x * w_a2_q3_x;
-    let w_a2_q3_y = w_a2_q2_y * c_a2_q3 - w_a2_q2_x * s_a2_q3;
+    let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
     let t55 = w_a2_q3_x * w_a2_q3_y;
     let t56 = w_a2_q3_y * w_a2_q3_y;
     let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
     let t57 = w_a2_q3_x * w_a2_q3_z;
     let t58 = w_a2_q3_y * w_a2_q3_z;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let w_a2_q4_x = w_a2_q3_x * c_a2_q4 + 0.00000000000000006123233995736766 * w_a2_q3_y * s_a2_q4
-        - w_a2_q3_z * s_a2_q4;
+    let w_a2_q4_x = mul_add(
+        w_a2_q3_z,
+        -s_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
+    );
     let t59 = w_a2_q4_x * w_a2_q4_x;
-    let w_a2_q4_y = -w_a2_q3_x * s_a2_q4 + 0.00000000000000006123233995736766 * w_a2_q3_y * c_a2_q4
-        - w_a2_q3_z * c_a2_q4;
+    let w_a2_q4_y = mul_add(
+        w_a2_q3_z,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
+    );
     let t60 = w_a2_q4_x * w_a2_q4_y;
     let t61 = w_a2_q4_y * w_a2_q4_y;
-    let w_a2_q4_z = a2_q4_dot + (w_a2_q3_y + 0.00000000000000006123233995736766 * w_a2_q3_z);
+    let w_a2_q4_z = a2_q4_dot + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
     let t62 = w_a2_q4_x * w_a2_q4_z;
     let t63 = w_a2_q4_y * w_a2_q4_z;
-    let t64 = w_a2_q3_z * p.a2_q4_origin_x - w_a2_q3_x * p.a2_q4_origin_z;
+    let t64 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
     let t65 = p.a2_q4_mass * p.a2_q4_com_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let w_a2_q5_x = w_a2_q4_x * c_a2_q5 + w_a2_q4_z * s_a2_q5
-        + 0.00000000000000006123233995736766 * w_a2_q4_y * s_a2_q5;
-    let w_a2_q5_y = w_a2_q4_z * c_a2_q5 - w_a2_q4_x * s_a2_q5
-        + 0.00000000000000006123233995736766 * w_a2_q4_y * c_a2_q5;
+    let w_a2_q5_x = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q4_y,
+        s_a2_q5,
+        mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
+    );
+    let w_a2_q5_y = mul_add(
+        0.00000000000000006123233995736766 * w_a2_q4_y,
+        c_a2_q5,
+        mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
+    );
     let t66 = w_a2_q5_x * w_a2_q5_y;
-    let w_a2_q5_z = a2_q5_dot + (-w_a2_q4_y + 0.00000000000000006123233995736766 * w_a2_q4_z);
+    let w_a2_q5_z = a2_q5_dot + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
     let t67 = w_a2_q5_x * w_a2_q5_z;
     let t68 = w_a2_q5_y * w_a2_q5_z;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    let w_a2_q6_x = w_a2_q5_x * c_a2_q6 + 0.00000000000000006123233995736766 * w_a2_q5_y * s_a2_q6
-        - w_a2_q5_z * s_a2_q6;
-    let w_a2_q6_y = -w_a2_q5_x * s_a2_q6 + 0.00000000000000006123233995736766 * w_a2_q5_y * c_a2_q6
-        - w_a2_q5_z * c_a2_q6;
+    let w_a2_q6_x = mul_add(
+        w_a2_q5_z,
+        -s_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
+    );
+    let w_a2_q6_y = mul_add(
+        w_a2_q5_z,
+        -c_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
+    );
     let t69 = w_a2_q6_x * w_a2_q6_y;
-    let w_a2_q6_z = a2_q6_dot + (w_a2_q5_y + 0.00000000000000006123233995736766 * w_a2_q5_z);
+    let w_a2_q6_z = a2_q6_dot + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
     let t70 = w_a2_q6_x * w_a2_q6_z;
     let t71 = w_a2_q6_y * w_a2_q6_z;
     let t72 = p.object_mass * p.object_com_z;
-    let t73 = w_a1_q2_y * p.a1_q2_com_z - w_a1_q2_z * p.a1_q2_com_y;
-    let t74 = w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_x * p.a1_q2_com_z;
-    let t75 = w_a1_q2_x * p.a1_q2_com_y - w_a1_q2_y * p.a1_q2_com_x;
-    let t76 = w_a1_q3_y * p.a1_q3_com_z - w_a1_q3_z * p.a1_q3_com_y;
-    let t77 = w_a2_q2_y * p.a2_q2_com_z - w_a2_q2_z * p.a2_q2_com_y;
-    let t78 = w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_x * p.a2_q2_com_z;
-    let t79 = w_a2_q2_x * p.a2_q2_com_y - w_a2_q2_y * p.a2_q2_com_x;
-    let t80 = w_a2_q3_y * p.a2_q3_com_z - w_a2_q3_z * p.a2_q3_com_y;
+    let t73 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+    let t74 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+    let t75 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+    let t76 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+    let t77 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+    let t78 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+    let t79 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+    let t80 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
     let t81 = p.front_left_stiffness * (-(z
-                + (s_roll * p.front_left_point_y + p.front_left_point_z * t2
-                        - p.front_left_point_x * t4))
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t2, s_roll * p.front_left_point_y),
+                ))
             + p.front_left_free_length + h_front_left);
     let t82 = p.front_left_damping * (hd_front_left
             - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-t1 * t10 - pitch_dot * p.front_left_point_z * t4)
-                            - (pitch_dot * p.front_left_point_x * t2 - t1 * t9))));
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t4, -t1 * t10),
+                        )
+                            - mul_add(t1, -t9, pitch_dot * p.front_left_point_x * t2))));
     let t83 = p.front_right_stiffness * (-(z
-                + (s_roll * p.front_right_point_y + p.front_right_point_z * t2
-                        - p.front_right_point_x * t4))
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t2, s_roll * p.front_right_point_y),
+                ))
             + p.front_right_free_length + h_front_right);
     let t84 = p.front_right_damping * (hd_front_right
             - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-t1 * t12 - pitch_dot * p.front_right_point_z * t4)
-                            - (pitch_dot * p.front_right_point_x * t2 - t1 * t11))));
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t4, -t1 * t12),
+                        )
+                            - mul_add(t1, -t11, pitch_dot * p.front_right_point_x * t2))));
     let t85 = p.rear_left_stiffness * (-(z
-                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t2
-                        - p.rear_left_point_x * t4))
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t2, s_roll * p.rear_left_point_y),
+                ))
             + p.rear_left_free_length + h_rear_left);
     let t86 = p.rear_left_damping * (hd_rear_left
             - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-t1 * t14 - pitch_dot * p.rear_left_point_z * t4)
-                            - (pitch_dot * p.rear_left_point_x * t2 - t1 * t13))));
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t4, -t1 * t14),
+                        )
+                            - mul_add(t1, -t13, pitch_dot * p.rear_left_point_x * t2))));
     let t87 = p.rear_right_stiffness * (-(z
-                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t2
-                        - p.rear_right_point_x * t4))
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t2, s_roll * p.rear_right_point_y),
+                ))
             + p.rear_right_free_length + h_rear_right);
     let t88 = p.rear_right_damping * (hd_rear_right
             - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-t1 * t16 - pitch_dot * p.rear_right_point_z * t4)
-                            - (pitch_dot * p.rear_right_point_x * t2 - t1 * t15))));
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t4, -t1 * t16),
+                        )
+                            - mul_add(t1, -t15, pitch_dot * p.rear_right_point_x * t2))));
     let t89 = -p.gravity_z + z_ddot;
-    let t90 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t91 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t92 = -yaw_dot * t1 + c_roll * yaw_ddot;
-    let t93 = c_roll * t91 + s_roll * t89;
-    let t94 = c_roll * t89 - s_roll * t91;
-    let t95 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t92);
-    let t96 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t92);
-    let t97 = c_pitch * t90 - s_pitch * t94;
-    let t98 = s_pitch * t90 + c_pitch * t94;
-    let t99 = (yaw_dot * t0 + s_roll * yaw_ddot) + pitch_ddot;
-    let t100 = (w_platform_y * t19 - w_platform_z * t18)
-        + (t97 + (p.a1_mount_z * t99 - p.a1_mount_y * t96));
-    let t101 = (w_platform_z * t17 - w_platform_x * t19)
-        + (t93 + (p.a1_mount_x * t96 - p.a1_mount_z * t95));
-    let t102 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t95 + s_a1_q1 * t99);
-    let t103 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t99 - s_a1_q1 * t95);
+    let t90 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t91 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t92 = mul_add(c_roll, yaw_ddot, -yaw_dot * t1);
+    let t93 = mul_add(s_roll, t89, c_roll * t91);
+    let t94 = mul_add(s_roll, -t91, c_roll * t89);
+    let t95 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t92, c_pitch * roll_ddot));
+    let t96 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t92, s_pitch * roll_ddot));
+    let t97 = mul_add(s_pitch, -t94, c_pitch * t90);
+    let t98 = mul_add(c_pitch, t94, s_pitch * t90);
+    let t99 = mul_add(s_roll, yaw_ddot, yaw_dot * t0) + pitch_ddot;
+    let t100 = mul_add(w_platform_z, -t18, w_platform_y * t19)
+        + (t97 + mul_add(p.a1_mount_y, -t96, p.a1_mount_z * t99));
+    let t101 = mul_add(w_platform_x, -t19, w_platform_z * t17)
+        + (t93 + mul_add(p.a1_mount_z, -t95, p.a1_mount_x * t96));
+    let t102 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t99, c_a1_q1 * t95));
+    let t103 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t95, c_a1_q1 * t99));
     let t104 = t96 + a1_q1_ddot;
-    let t105 = p.a1_q2_origin_z * t20
-        + ((c_a1_q1 * t100 + s_a1_q1 * t101) + p.a1_q2_origin_z * t103);
-    let t106 = p.a1_q2_origin_z * t21
-        + ((c_a1_q1 * t101 - s_a1_q1 * t100) - p.a1_q2_origin_z * t102);
-    let t107 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + ((w_platform_x * t18 - w_platform_y * t17)
-                + (t98 + (p.a1_mount_y * t95 - p.a1_mount_x * t99)));
-    let t108 = a1_q2_dot * w_a1_q2_y
-        + (c_a1_q2 * t102 + s_a1_q2 * t104 + 0.00000000000000006123233995736766 * s_a1_q2 * t103);
-    let t109 = -a1_q2_dot * w_a1_q2_x
-        + (c_a1_q2 * t104 - s_a1_q2 * t102 + 0.00000000000000006123233995736766 * c_a1_q2 * t103);
-    let t110 = c_a1_q2 * t105 + s_a1_q2 * t107
-        + 0.00000000000000006123233995736766 * s_a1_q2 * t106;
-    let t111 = c_a1_q2 * t107 - s_a1_q2 * t105
-        + 0.00000000000000006123233995736766 * c_a1_q2 * t106;
-    let t112 = -t106 + 0.00000000000000006123233995736766 * t107;
-    let t113 = (-t103 + 0.00000000000000006123233995736766 * t104) + a1_q2_ddot;
-    let t114 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x)
+    let t105 = mul_add(
+        p.a1_q2_origin_z,
+        t20,
+        mul_add(p.a1_q2_origin_z, t103, mul_add(s_a1_q1, t101, c_a1_q1 * t100)),
+    );
+    let t106 = mul_add(
+        p.a1_q2_origin_z,
+        t21,
+        mul_add(p.a1_q2_origin_z, -t102, mul_add(s_a1_q1, -t100, c_a1_q1 * t101)),
+    );
+    let t107 = mul_add(
+        w_a1_q1_x * w_a1_q1_x,
+        -p.a1_q2_origin_z,
+        -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
+    )
+        + (mul_add(w_platform_y, -t17, w_platform_x * t18)
+                + (t98 + mul_add(p.a1_mount_x, -t99, p.a1_mount_y * t95)));
+    let t108 = mul_add(
+        a1_q2_dot,
+        w_a1_q2_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t103,
+            mul_add(s_a1_q2, t104, c_a1_q2 * t102),
+        ),
+    );
+    let t109 = mul_add(
+        -a1_q2_dot,
+        w_a1_q2_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t103,
+            mul_add(s_a1_q2, -t102, c_a1_q2 * t104),
+        ),
+    );
+    let t110 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t106,
+        mul_add(s_a1_q2, t107, c_a1_q2 * t105),
+    );
+    let t111 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t106,
+        mul_add(s_a1_q2, -t105, c_a1_q2 * t107),
+    );
+    let t112 = mul_add(0.00000000000000006123233995736766, t107, -t106);
+    let t113 = mul_add(0.00000000000000006123233995736766, t104, -t103) + a1_q2_ddot;
+    let t114 = mul_add(
+        w_a1_q2_y * w_a1_q2_y,
+        -p.a1_q3_origin_x,
+        -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
+    )
         + t110;
-    let t115 = p.a1_q3_origin_x * t22 + (t111 + p.a1_q3_origin_x * t113);
-    let t116 = p.a1_q3_origin_x * t23 + (t112 - p.a1_q3_origin_x * t109);
-    let t117 = a1_q3_dot * w_a1_q3_y + (c_a1_q3 * t108 + s_a1_q3 * t109);
-    let t118 = -a1_q3_dot * w_a1_q3_x + (c_a1_q3 * t109 - s_a1_q3 * t108);
-    let t119 = c_a1_q3 * t114 + s_a1_q3 * t115;
-    let t120 = c_a1_q3 * t115 - s_a1_q3 * t114;
+    let t115 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t113, t111));
+    let t116 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t109, t112));
+    let t117 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t109, c_a1_q3 * t108));
+    let t118 = mul_add(-a1_q3_dot, w_a1_q3_x, mul_add(s_a1_q3, -t108, c_a1_q3 * t109));
+    let t119 = mul_add(s_a1_q3, t115, c_a1_q3 * t114);
+    let t120 = mul_add(s_a1_q3, -t114, c_a1_q3 * t115);
     let t121 = t113 + a1_q3_ddot;
-    let t122 = (-w_a1_q3_z * t35 - p.a1_q4_origin_x * t27) + (t119 + p.a1_q4_origin_z * t118);
-    let t123 = (p.a1_q4_origin_z * t29 + p.a1_q4_origin_x * t26)
-        + (t120 + (p.a1_q4_origin_x * t121 - p.a1_q4_origin_z * t117));
-    let t124 = (w_a1_q3_x * t35 - p.a1_q4_origin_z * t27) + (t116 - p.a1_q4_origin_x * t118);
-    let t125 = a1_q4_dot * w_a1_q4_y
-        + (c_a1_q4 * t117 + 0.00000000000000006123233995736766 * s_a1_q4 * t118 - s_a1_q4 * t121);
-    let t126 = -a1_q4_dot * w_a1_q4_x
-        + (-s_a1_q4 * t117 + 0.00000000000000006123233995736766 * c_a1_q4 * t118 - c_a1_q4 * t121);
-    let t127 = c_a1_q4 * t122 + 0.00000000000000006123233995736766 * s_a1_q4 * t123
-        - s_a1_q4 * t124;
-    let t128 = -s_a1_q4 * t122 + 0.00000000000000006123233995736766 * c_a1_q4 * t123
-        - c_a1_q4 * t124;
-    let t129 = t123 + 0.00000000000000006123233995736766 * t124;
-    let t130 = (t118 + 0.00000000000000006123233995736766 * t121) + a1_q4_ddot;
-    let t131 = p.a1_q5_origin_z * t33 + (t127 + p.a1_q5_origin_z * t126);
-    let t132 = p.a1_q5_origin_z * t34 + (t128 - p.a1_q5_origin_z * t125);
-    let t133 = (-p.a1_q5_origin_z * t32 - p.a1_q5_origin_z * t30) + t129;
-    let t134 = a1_q5_dot * w_a1_q5_y
-        + (c_a1_q5 * t125 + s_a1_q5 * t130 + 0.00000000000000006123233995736766 * s_a1_q5 * t126);
-    let t135 = -a1_q5_dot * w_a1_q5_x
-        + (c_a1_q5 * t130 - s_a1_q5 * t125 + 0.00000000000000006123233995736766 * c_a1_q5 * t126);
-    let t136 = c_a1_q5 * t131 + s_a1_q5 * t133
-        + 0.00000000000000006123233995736766 * s_a1_q5 * t132;
-    let t137 = c_a1_q5 * t133 - s_a1_q5 * t131
-        + 0.00000000000000006123233995736766 * c_a1_q5 * t132;
-    let t138 = -t132 + 0.00000000000000006123233995736766 * t133;
-    let t139 = (-t126 + 0.00000000000000006123233995736766 * t130) + a1_q5_ddot;
-    let t140 = a1_q6_dot * w_a1_q6_y
-        + (c_a1_q6 * t134 + 0.00000000000000006123233995736766 * s_a1_q6 * t135 - s_a1_q6 * t139);
-    let t141 = -a1_q6_dot * w_a1_q6_x
-        + (-s_a1_q6 * t134 + 0.00000000000000006123233995736766 * c_a1_q6 * t135 - c_a1_q6 * t139);
-    let t142 = c_a1_q6 * t136 + 0.00000000000000006123233995736766 * s_a1_q6 * t137
-        - s_a1_q6 * t138;
-    let t143 = -s_a1_q6 * t136 + 0.00000000000000006123233995736766 * c_a1_q6 * t137
-        - c_a1_q6 * t138;
-    let t144 = t137 + 0.00000000000000006123233995736766 * t138;
-    let t145 = (t135 + 0.00000000000000006123233995736766 * t139) + a1_q6_ddot;
-    let t146 = (w_platform_y * t48 - w_platform_z * t47)
-        + (t97 + (p.a2_mount_z * t99 - p.a2_mount_y * t96));
-    let t147 = (w_platform_z * t46 - w_platform_x * t48)
-        + (t93 + (p.a2_mount_x * t96 - p.a2_mount_z * t95));
-    let t148 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t95 + s_a2_q1 * t99);
-    let t149 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t99 - s_a2_q1 * t95);
+    let t122 = mul_add(p.a1_q4_origin_x, -t27, -w_a1_q3_z * t35)
+        + mul_add(p.a1_q4_origin_z, t118, t119);
+    let t123 = mul_add(p.a1_q4_origin_x, t26, p.a1_q4_origin_z * t29)
+        + (t120 + mul_add(p.a1_q4_origin_z, -t117, p.a1_q4_origin_x * t121));
+    let t124 = mul_add(p.a1_q4_origin_z, -t27, w_a1_q3_x * t35)
+        + mul_add(p.a1_q4_origin_x, -t118, t116);
+    let t125 = mul_add(
+        a1_q4_dot,
+        w_a1_q4_y,
+        mul_add(
+            s_a1_q4,
+            -t121,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t118, c_a1_q4 * t117),
+        ),
+    );
+    let t126 = mul_add(
+        -a1_q4_dot,
+        w_a1_q4_x,
+        mul_add(
+            c_a1_q4,
+            -t121,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t118, -s_a1_q4 * t117),
+        ),
+    );
+    let t127 = mul_add(
+        s_a1_q4,
+        -t124,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t123, c_a1_q4 * t122),
+    );
+    let t128 = mul_add(
+        c_a1_q4,
+        -t124,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t123, -s_a1_q4 * t122),
+    );
+    let t129 = mul_add(0.00000000000000006123233995736766, t124, t123);
+    let t130 = mul_add(0.00000000000000006123233995736766, t121, t118) + a1_q4_ddot;
+    let t131 = mul_add(p.a1_q5_origin_z, t33, mul_add(p.a1_q5_origin_z, t126, t127));
+    let t132 = mul_add(p.a1_q5_origin_z, t34, mul_add(p.a1_q5_origin_z, -t125, t128));
+    let t133 = mul_add(p.a1_q5_origin_z, -t30, -p.a1_q5_origin_z * t32) + t129;
+    let t134 = mul_add(
+        a1_q5_dot,
+        w_a1_q5_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t126,
+            mul_add(s_a1_q5, t130, c_a1_q5 * t125),
+        ),
+    );
+    let t135 = mul_add(
+        -a1_q5_dot,
+        w_a1_q5_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t126,
+            mul_add(s_a1_q5, -t125, c_a1_q5 * t130),
+        ),
+    );
+    let t136 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t132,
+        mul_add(s_a1_q5, t133, c_a1_q5 * t131),
+    );
+    let t137 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t132,
+        mul_add(s_a1_q5, -t131, c_a1_q5 * t133),
+    );
+    let t138 = mul_add(0.00000000000000006123233995736766, t133, -t132);
+    let t139 = mul_add(0.00000000000000006123233995736766, t130, -t126) + a1_q5_ddot;
+    let t140 = mul_add(
+        a1_q6_dot,
+        w_a1_q6_y,
+        mul_add(
+            s_a1_q6,
+            -t139,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t135, c_a1_q6 * t134),
+        ),
+    );
+    let t141 = mul_add(
+        -a1_q6_dot,
+        w_a1_q6_x,
+        mul_add(
+            c_a1_q6,
+            -t139,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t135, -s_a1_q6 * t134),
+        ),
+    );
+    let t142 = mul_add(
+        s_a1_q6,
+        -t138,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t137, c_a1_q6 * t136),
+    );
+    let t143 = mul_add(
+        c_a1_q6,
+        -t138,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t137, -s_a1_q6 * t136),
+    );
+    let t144 = mul_add(0.00000000000000006123233995736766, t138, t137);
+    let t145 = mul_add(0.00000000000000006123233995736766, t139, t135) + a1_q6_ddot;
+    let t146 = mul_add(w_platform_z, -t47, w_platform_y * t48)
+        + (t97 + mul_add(p.a2_mount_y, -t96, p.a2_mount_z * t99));
+    let t147 = mul_add(w_platform_x, -t48, w_platform_z * t46)
+        + (t93 + mul_add(p.a2_mount_z, -t95, p.a2_mount_x * t96));
+    let t148 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t99, c_a2_q1 * t95));
+    let t149 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t95, c_a2_q1 * t99));
     let t150 = t96 + a2_q1_ddot;
-    let t151 = p.a2_q2_origin_z * t49
-        + ((c_a2_q1 * t146 + s_a2_q1 * t147) + p.a2_q2_origin_z * t149);
-    let t152 = p.a2_q2_origin_z * t50
-        + ((c_a2_q1 * t147 - s_a2_q1 * t146) - p.a2_q2_origin_z * t148);
-    let t153 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z)
-        + ((w_platform_x * t47 - w_platform_y * t46)
-                + (t98 + (p.a2_mount_y * t95 - p.a2_mount_x * t99)));
-    let t154 = a2_q2_dot * w_a2_q2_y
-        + (c_a2_q2 * t148 + s_a2_q2 * t150 + 0.00000000000000006123233995736766 * s_a2_q2 * t149);
-    let t155 = -a2_q2_dot * w_a2_q2_x
-        + (c_a2_q2 * t150 - s_a2_q2 * t148 + 0.00000000000000006123233995736766 * c_a2_q2 * t149);
-    let t156 = c_a2_q2 * t151 + s_a2_q2 * t153
-        + 0.00000000000000006123233995736766 * s_a2_q2 * t152;
-    let t157 = c_a2_q2 * t153 - s_a2_q2 * t151
-        + 0.00000000000000006123233995736766 * c_a2_q2 * t152;
-    let t158 = -t152 + 0.00000000000000006123233995736766 * t153;
-    let t159 = (-t149 + 0.00000000000000006123233995736766 * t150) + a2_q2_ddot;
-    let t160 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x)
+    let t151 = mul_add(
+        p.a2_q2_origin_z,
+        t49,
+        mul_add(p.a2_q2_origin_z, t149, mul_add(s_a2_q1, t147, c_a2_q1 * t146)),
+    );
+    let t152 = mul_add(
+        p.a2_q2_origin_z,
+        t50,
+        mul_add(p.a2_q2_origin_z, -t148, mul_add(s_a2_q1, -t146, c_a2_q1 * t147)),
+    );
+    let t153 = mul_add(
+        w_a2_q1_x * w_a2_q1_x,
+        -p.a2_q2_origin_z,
+        -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
+    )
+        + (mul_add(w_platform_y, -t46, w_platform_x * t47)
+                + (t98 + mul_add(p.a2_mount_x, -t99, p.a2_mount_y * t95)));
+    let t154 = mul_add(
+        a2_q2_dot,
+        w_a2_q2_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t149,
+            mul_add(s_a2_q2, t150, c_a2_q2 * t148),
+        ),
+    );
+    let t155 = mul_add(
+        -a2_q2_dot,
+        w_a2_q2_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t149,
+            mul_add(s_a2_q2, -t148, c_a2_q2 * t150),
+        ),
+    );
+    let t156 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t152,
+        mul_add(s_a2_q2, t153, c_a2_q2 * t151),
+    );
+    let t157 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t152,
+        mul_add(s_a2_q2, -t151, c_a2_q2 * t153),
+    );
+    let t158 = mul_add(0.00000000000000006123233995736766, t153, -t152);
+    let t159 = mul_add(0.00000000000000006123233995736766, t150, -t149) + a2_q2_ddot;
+    let t160 = mul_add(
+        w_a2_q2_y * w_a2_q2_y,
+        -p.a2_q3_origin_x,
+        -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
+    )
         + t156;
-    let t161 = p.a2_q3_origin_x * t51 + (t157 + p.a2_q3_origin_x * t159);
-    let t162 = p.a2_q3_origin_x * t52 + (t158 - p.a2_q3_origin_x * t155);
-    let t163 = a2_q3_dot * w_a2_q3_y + (c_a2_q3 * t154 + s_a2_q3 * t155);
-    let t164 = -a2_q3_dot * w_a2_q3_x + (c_a2_q3 * t155 - s_a2_q3 * t154);
-    let t165 = c_a2_q3 * t160 + s_a2_q3 * t161;
-    let t166 = c_a2_q3 * t161 - s_a2_q3 * t160;
+    let t161 = mul_add(p.a2_q3_origin_x, t51, mul_add(p.a2_q3_origin_x, t159, t157));
+    let t162 = mul_add(p.a2_q3_origin_x, t52, mul_add(p.a2_q3_origin_x, -t155, t158));
+    let t163 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t155, c_a2_q3 * t154));
+    let t164 = mul_add(-a2_q3_dot, w_a2_q3_x, mul_add(s_a2_q3, -t154, c_a2_q3 * t155));
+    let t165 = mul_add(s_a2_q3, t161, c_a2_q3 * t160);
+    let t166 = mul_add(s_a2_q3, -t160, c_a2_q3 * t161);
     let t167 = t159 + a2_q3_ddot;
-    let t168 = (-w_a2_q3_z * t64 - p.a2_q4_origin_x * t56) + (t165 + p.a2_q4_origin_z * t164);
-    let t169 = (p.a2_q4_origin_z * t58 + p.a2_q4_origin_x * t55)
-        + (t166 + (p.a2_q4_origin_x * t167 - p.a2_q4_origin_z * t163));
-    let t170 = (w_a2_q3_x * t64 - p.a2_q4_origin_z * t56) + (t162 - p.a2_q4_origin_x * t164);
-    let t171 = a2_q4_dot * w_a2_q4_y
-        + (c_a2_q4 * t163 + 0.00000000000000006123233995736766 * s_a2_q4 * t164 - s_a2_q4 * t167);
-    let t172 = -a2_q4_dot * w_a2_q4_x
-        + (-s_a2_q4 * t163 + 0.00000000000000006123233995736766 * c_a2_q4 * t164 - c_a2_q4 * t167);
-    let t173 = c_a2_q4 * t168 + 0.00000000000000006123233995736766 * s_a2_q4 * t169
-        - s_a2_q4 * t170;
-    let t174 = -s_a2_q4 * t168 + 0.00000000000000006123233995736766 * c_a2_q4 * t169
-        - c_a2_q4 * t170;
-    let t175 = t169 + 0.00000000000000006123233995736766 * t170;
-    let t176 = (t164 + 0.00000000000000006123233995736766 * t167) + a2_q4_ddot;
-    let t177 = p.a2_q5_origin_z * t62 + (t173 + p.a2_q5_origin_z * t172);
-    let t178 = p.a2_q5_origin_z * t63 + (t174 - p.a2_q5_origin_z * t171);
-    let t179 = (-p.a2_q5_origin_z * t61 - p.a2_q5_origin_z * t59) + t175;
-    let t180 = a2_q5_dot * w_a2_q5_y
-        + (c_a2_q5 * t171 + s_a2_q5 * t176 + 0.00000000000000006123233995736766 * s_a2_q5 * t172);
-    let t181 = -a2_q5_dot * w_a2_q5_x
-        + (c_a2_q5 * t176 - s_a2_q5 * t171 + 0.00000000000000006123233995736766 * c_a2_q5 * t172);
-    let t182 = c_a2_q5 * t177 + s_a2_q5 * t179
-        + 0.00000000000000006123233995736766 * s_a2_q5 * t178;
-    let t183 = c_a2_q5 * t179 - s_a2_q5 * t177
-        + 0.00000000000000006123233995736766 * c_a2_q5 * t178;
-    let t184 = -t178 + 0.00000000000000006123233995736766 * t179;
-    let t185 = (-t172 + 0.00000000000000006123233995736766 * t176) + a2_q5_ddot;
-    let t186 = a2_q6_dot * w_a2_q6_y
-        + (c_a2_q6 * t180 + 0.00000000000000006123233995736766 * s_a2_q6 * t181 - s_a2_q6 * t185);
-    let t187 = -a2_q6_dot * w_a2_q6_x
-        + (-s_a2_q6 * t180 + 0.00000000000000006123233995736766 * c_a2_q6 * t181 - c_a2_q6 * t185);
-    let t188 = p.a1_q2_mass * ((w_a1_q2_y * t75 - w_a1_q2_z * t74)
-            + (t110 + (p.a1_q2_com_z * t109 - p.a1_q2_com_y * t113)));
-    let t189 = p.a1_q2_mass * ((w_a1_q2_z * t73 - w_a1_q2_x * t75)
-            + (t111 + (p.a1_q2_com_x * t113 - p.a1_q2_com_z * t108)));
-    let t190 = p.a1_q2_mass * ((w_a1_q2_x * t74 - w_a1_q2_y * t73)
-            + (t112 + (p.a1_q2_com_y * t108 - p.a1_q2_com_x * t109)));
-    let t191 = p.a1_q3_mass * ((p.a1_q3_com_y * t26 + p.a1_q3_com_z * t28)
-            + (t119 + (p.a1_q3_com_z * t118 - p.a1_q3_com_y * t121)));
-    let t192 = p.a1_q3_mass * ((w_a1_q3_z * t76 - p.a1_q3_com_y * t25)
-            + (t120 - p.a1_q3_com_z * t117));
-    let t193 = p.a1_q3_mass * ((-w_a1_q3_y * t76 - p.a1_q3_com_z * t25)
-            + (t116 + p.a1_q3_com_y * t117));
-    let t194 = p.a1_q4_com_z * t33 + (t127 + p.a1_q4_com_z * t126);
-    let t195 = p.a1_q4_com_z * t34 + (t128 - p.a1_q4_com_z * t125);
-    let t196 = p.a1_q6_com_z * t43 + (t142 + p.a1_q6_com_z * t141);
-    let t197 = p.a1_q6_com_z * t44 + (t143 - p.a1_q6_com_z * t140);
-    let t198 = p.a2_q2_mass * ((w_a2_q2_y * t79 - w_a2_q2_z * t78)
-            + (t156 + (p.a2_q2_com_z * t155 - p.a2_q2_com_y * t159)));
-    let t199 = p.a2_q2_mass * ((w_a2_q2_z * t77 - w_a2_q2_x * t79)
-            + (t157 + (p.a2_q2_com_x * t159 - p.a2_q2_com_z * t154)));
-    let t200 = p.a2_q2_mass * ((w_a2_q2_x * t78 - w_a2_q2_y * t77)
-            + (t158 + (p.a2_q2_com_y * t154 - p.a2_q2_com_x * t155)));
-    let t201 = p.a2_q3_mass * ((p.a2_q3_com_y * t55 + p.a2_q3_com_z * t57)
-            + (t165 + (p.a2_q3_com_z * t164 - p.a2_q3_com_y * t167)));
-    let t202 = p.a2_q3_mass * ((w_a2_q3_z * t80 - p.a2_q3_com_y * t54)
-            + (t166 - p.a2_q3_com_z * t163));
-    let t203 = p.a2_q3_mass * ((-w_a2_q3_y * t80 - p.a2_q3_com_z * t54)
-            + (t162 + p.a2_q3_com_y * t163));
-    let t204 = p.a2_q4_com_z * t62 + (t173 + p.a2_q4_com_z * t172);
-    let t205 = p.a2_q4_com_z * t63 + (t174 - p.a2_q4_com_z * t171);
-    let t206 = p.a2_q6_mass * (p.a2_q6_com_z * t70
-            + ((c_a2_q6 * t182 + 0.00000000000000006123233995736766 * s_a2_q6 * t183
-                        - s_a2_q6 * t184)
-                    + p.a2_q6_com_z * t187));
-    let t207 = p.a2_q6_mass * (p.a2_q6_com_z * t71
-            + ((-s_a2_q6 * t182 + 0.00000000000000006123233995736766 * c_a2_q6 * t183
-                        - c_a2_q6 * t184)
-                    - p.a2_q6_com_z * t186));
-    let t208 = p.a2_q6_mass * ((-w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z
-                - w_a2_q6_x * w_a2_q6_x * p.a2_q6_com_z)
-            + (t183 + 0.00000000000000006123233995736766 * t184));
-    let t209 = (p.a2_q6_inertia_yy * t69 - p.a2_q6_inertia_xx * t69)
-        + p.a2_q6_inertia_zz * ((t181 + 0.00000000000000006123233995736766 * t185) + a2_q6_ddot);
+    let t168 = mul_add(p.a2_q4_origin_x, -t56, -w_a2_q3_z * t64)
+        + mul_add(p.a2_q4_origin_z, t164, t165);
+    let t169 = mul_add(p.a2_q4_origin_x, t55, p.a2_q4_origin_z * t58)
+        + (t166 + mul_add(p.a2_q4_origin_z, -t163, p.a2_q4_origin_x * t167));
+    let t170 = mul_add(p.a2_q4_origin_z, -t56, w_a2_q3_x * t64)
+        + mul_add(p.a2_q4_origin_x, -t164, t162);
+    let t171 = mul_add(
+        a2_q4_dot,
+        w_a2_q4_y,
+        mul_add(
+            s_a2_q4,
+            -t167,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t164, c_a2_q4 * t163),
+        ),
+    );
+    let t172 = mul_add(
+        -a2_q4_dot,
+        w_a2_q4_x,
+        mul_add(
+            c_a2_q4,
+            -t167,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t164, -s_a2_q4 * t163),
+        ),
+    );
+    let t173 = mul_add(
+        s_a2_q4,
+        -t170,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t169, c_a2_q4 * t168),
+    );
+    let t174 = mul_add(
+        c_a2_q4,
+        -t170,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t169, -s_a2_q4 * t168),
+    );
+    let t175 = mul_add(0.00000000000000006123233995736766, t170, t169);
+    let t176 = mul_add(0.00000000000000006123233995736766, t167, t164) + a2_q4_ddot;
+    let t177 = mul_add(p.a2_q5_origin_z, t62, mul_add(p.a2_q5_origin_z, t172, t173));
+    let t178 = mul_add(p.a2_q5_origin_z, t63, mul_add(p.a2_q5_origin_z, -t171, t174));
+    let t179 = mul_add(p.a2_q5_origin_z, -t59, -p.a2_q5_origin_z * t61) + t175;
+    let t180 = mul_add(
+        a2_q5_dot,
+        w_a2_q5_y,
+        mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t172,
+            mul_add(s_a2_q5, t176, c_a2_q5 * t171),
+        ),
+    );
+    let t181 = mul_add(
+        -a2_q5_dot,
+        w_a2_q5_x,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t172,
+            mul_add(s_a2_q5, -t171, c_a2_q5 * t176),
+        ),
+    );
+    let t182 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t178,
+        mul_add(s_a2_q5, t179, c_a2_q5 * t177),
+    );
+    let t183 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t178,
+        mul_add(s_a2_q5, -t177, c_a2_q5 * t179),
+    );
+    let t184 = mul_add(0.00000000000000006123233995736766, t179, -t178);
+    let t185 = mul_add(0.00000000000000006123233995736766, t176, -t172) + a2_q5_ddot;
+    let t186 = mul_add(
+        a2_q6_dot,
+        w_a2_q6_y,
+        mul_add(
+            s_a2_q6,
+            -t185,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t181, c_a2_q6 * t180),
+        ),
+    );
+    let t187 = mul_add(
+        -a2_q6_dot,
+        w_a2_q6_x,
+        mul_add(
+            c_a2_q6,
+            -t185,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t181, -s_a2_q6 * t180),
+        ),
+    );
+    let t188 = p.a1_q2_mass * (mul_add(w_a1_q2_z, -t74, w_a1_q2_y * t75)
+            + (t110 + mul_add(p.a1_q2_com_y, -t113, p.a1_q2_com_z * t109)));
+    let t189 = p.a1_q2_mass * (mul_add(w_a1_q2_x, -t75, w_a1_q2_z * t73)
+            + (t111 + mul_add(p.a1_q2_com_z, -t108, p.a1_q2_com_x * t113)));
+    let t190 = p.a1_q2_mass * (mul_add(w_a1_q2_y, -t73, w_a1_q2_x * t74)
+            + (t112 + mul_add(p.a1_q2_com_x, -t109, p.a1_q2_com_y * t108)));
+    let t191 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, t28, p.a1_q3_com_y * t26)
+            + (t119 + mul_add(p.a1_q3_com_y, -t121, p.a1_q3_com_z * t118)));
+    let t192 = p.a1_q3_mass * (mul_add(p.a1_q3_com_y, -t25, w_a1_q3_z * t76)
+            + mul_add(p.a1_q3_com_z, -t117, t120));
+    let t193 = p.a1_q3_mass * (mul_add(p.a1_q3_com_z, -t25, -w_a1_q3_y * t76)
+            + mul_add(p.a1_q3_com_y, t117, t116));
+    let t194 = mul_add(p.a1_q4_com_z, t33, mul_add(p.a1_q4_com_z, t126, t127));
+    let t195 = mul_add(p.a1_q4_com_z, t34, mul_add(p.a1_q4_com_z, -t125, t128));
+    let t196 = mul_add(p.a1_q6_com_z, t43, mul_add(p.a1_q6_com_z, t141, t142));
+    let t197 = mul_add(p.a1_q6_com_z, t44, mul_add(p.a1_q6_com_z, -t140, t143));
+    let t198 = p.a2_q2_mass * (mul_add(w_a2_q2_z, -t78, w_a2_q2_y * t79)
+            + (t156 + mul_add(p.a2_q2_com_y, -t159, p.a2_q2_com_z * t155)));
+    let t199 = p.a2_q2_mass * (mul_add(w_a2_q2_x, -t79, w_a2_q2_z * t77)
+            + (t157 + mul_add(p.a2_q2_com_z, -t154, p.a2_q2_com_x * t159)));
+    let t200 = p.a2_q2_mass * (mul_add(w_a2_q2_y, -t77, w_a2_q2_x * t78)
+            + (t158 + mul_add(p.a2_q2_com_x, -t155, p.a2_q2_com_y * t154)));
+    let t201 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, t57, p.a2_q3_com_y * t55)
+            + (t165 + mul_add(p.a2_q3_com_y, -t167, p.a2_q3_com_z * t164)));
+    let t202 = p.a2_q3_mass * (mul_add(p.a2_q3_com_y, -t54, w_a2_q3_z * t80)
+            + mul_add(p.a2_q3_com_z, -t163, t166));
+    let t203 = p.a2_q3_mass * (mul_add(p.a2_q3_com_z, -t54, -w_a2_q3_y * t80)
+            + mul_add(p.a2_q3_com_y, t163, t162));
+    let t204 = mul_add(p.a2_q4_com_z, t62, mul_add(p.a2_q4_com_z, t172, t173));
+    let t205 = mul_add(p.a2_q4_com_z, t63, mul_add(p.a2_q4_com_z, -t171, t174));
+    let t206 = p.a2_q6_mass * mul_add(
+        p.a2_q6_com_z,
+        t70,
+        mul_add(
+            p.a2_q6_com_z,
+            t187,
+            mul_add(
+                s_a2_q6,
+                -t184,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t183, c_a2_q6 * t182),
+            ),
+        ),
+    );
+    let t207 = p.a2_q6_mass * mul_add(
+        p.a2_q6_com_z,
+        t71,
+        mul_add(
+            p.a2_q6_com_z,
+            -t186,
+            mul_add(
+                c_a2_q6,
+                -t184,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t183, -s_a2_q6 * t182),
+            ),
+        ),
+    );
+    let t208 = p.a2_q6_mass * (mul_add(
+            w_a2_q6_x * w_a2_q6_x,
+            -p.a2_q6_com_z,
+            -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
+        )
+            + mul_add(0.00000000000000006123233995736766, t184, t183));
+    let t209 = mul_add(
+        p.a2_q6_inertia_zz,
+        mul_add(0.00000000000000006123233995736766, t185, t181) + a2_q6_ddot,
+        mul_add(p.a2_q6_inertia_xx, -t69, p.a2_q6_inertia_yy * t69),
+    );
     tau[17] = t209;
-    let t210 = -p.a2_q6_com_z * t207
-        + ((p.a2_q6_inertia_zz * t71 - p.a2_q6_inertia_yy * t71) + p.a2_q6_inertia_xx * t186);
+    let t210 = mul_add(
+        -p.a2_q6_com_z,
+        t207,
+        mul_add(
+            p.a2_q6_inertia_xx,
+            t186,
+            mul_add(p.a2_q6_inertia_yy, -t71, p.a2_q6_inertia_zz * t71),
+        ),
+    );
     let t211 = s_a2_q6 * t210;
-    let t212 = p.a2_q6_com_z * t206
-        + ((p.a2_q6_inertia_xx * t70 - p.a2_q6_inertia_zz * t70) + p.a2_q6_inertia_yy * t187);
+    let t212 = mul_add(
+        p.a2_q6_com_z,
+        t206,
+        mul_add(
+            p.a2_q6_inertia_yy,
+            t187,
+            mul_add(p.a2_q6_inertia_zz, -t70, p.a2_q6_inertia_xx * t70),
+        ),
+    );
     let t213 = c_a2_q6 * t212;
-    let t214 = p.object_com_z * t43 + (t142 + p.object_com_z * t141);
-    let t215 = p.object_com_z * t44 + (t143 - p.object_com_z * t140);
-    let t216 = p.a1_q6_mass * t196 + p.object_mass * t214;
+    let t214 = mul_add(p.object_com_z, t43, mul_add(p.object_com_z, t141, t142));
+    let t215 = mul_add(p.object_com_z, t44, mul_add(p.object_com_z, -t140, t143));
+    let t216 = mul_add(p.object_mass, t214, p.a1_q6_mass * t196);
     let t217 = s_a1_q6 * t216;
-    let t218 = p.a1_q6_mass * t197 + p.object_mass * t215;
+    let t218 = mul_add(p.object_mass, t215, p.a1_q6_mass * t197);
     let t219 = c_a1_q6 * t218;
-    let t220 = p.a1_q6_mass * ((-p.a1_q6_com_z * t42 - p.a1_q6_com_z * t40) + t144)
-        + p.object_mass * ((-p.object_com_z * t42 - p.object_com_z * t40) + t144);
-    let t221 = (-t197 * t45
-            + ((p.a1_q6_inertia_zz * t44 - p.a1_q6_inertia_yy * t44) + p.a1_q6_inertia_xx * t140))
-        + (-t215 * t72
-                + ((p.object_inertia_zz * t44 - p.object_inertia_yy * t44)
-                        + p.object_inertia_xx * t140));
+    let t220 = mul_add(
+        p.object_mass,
+        mul_add(p.object_com_z, -t40, -p.object_com_z * t42) + t144,
+        p.a1_q6_mass * (mul_add(p.a1_q6_com_z, -t40, -p.a1_q6_com_z * t42) + t144),
+    );
+    let t221 = mul_add(
+        -t197,
+        t45,
+        mul_add(
+            p.a1_q6_inertia_xx,
+            t140,
+            mul_add(p.a1_q6_inertia_yy, -t44, p.a1_q6_inertia_zz * t44),
+        ),
+    )
+        + mul_add(
+            -t215,
+            t72,
+            mul_add(
+                p.object_inertia_xx,
+                t140,
+                mul_add(p.object_inertia_yy, -t44, p.object_inertia_zz * t44),
+            ),
+        );
     let t222 = s_a1_q6 * t221;
-    let t223 = (t196 * t45
-            + ((p.a1_q6_inertia_xx * t43 - p.a1_q6_inertia_zz * t43) + p.a1_q6_inertia_yy * t141))
-        + (t214 * t72
-                + ((p.object_inertia_xx * t43 - p.object_inertia_zz * t43)
-                        + p.object_inertia_yy * t141));
+    let t223 = mul_add(
+        t196,
+        t45,
+        mul_add(
+            p.a1_q6_inertia_yy,
+            t141,
+            mul_add(p.a1_q6_inertia_zz, -t43, p.a1_q6_inertia_xx * t43),
+        ),
+    )
+        + mul_add(
+            t214,
+            t72,
+            mul_add(
+                p.object_inertia_yy,
+                t141,
+                mul_add(p.object_inertia_zz, -t43, p.object_inertia_xx * t43),
+            ),
+        );
     let t224 = c_a1_q6 * t223;
-    let t225 = ((p.a1_q6_inertia_yy * t41 - p.a1_q6_inertia_xx * t41) + p.a1_q6_inertia_zz * t145)
-        + ((p.object_inertia_yy * t41 - p.object_inertia_xx * t41) + p.object_inertia_zz * t145);
+    let t225 = mul_add(
+        p.a1_q6_inertia_zz,
+        t145,
+        mul_add(p.a1_q6_inertia_xx, -t41, p.a1_q6_inertia_yy * t41),
+    )
+        + mul_add(
+            p.object_inertia_zz,
+            t145,
+            mul_add(p.object_inertia_xx, -t41, p.object_inertia_yy * t41),
+        );
     tau[11] = t225;
     let t226 = s_a2_q6 * t206;
     let t227 = c_a2_q6 * t207;
-    let t228 = p.a2_q5_mass * t182 + (c_a2_q6 * t206 - s_a2_q6 * t207);
+    let t228 = mul_add(p.a2_q5_mass, t182, mul_add(s_a2_q6, -t207, c_a2_q6 * t206));
     let t229 = s_a2_q5 * t228;
-    let t230 = p.a2_q5_mass * t183 + (t208 + 0.00000000000000006123233995736766 * (t226 + t227));
+    let t230 = mul_add(
+        p.a2_q5_mass,
+        t183,
+        mul_add(0.00000000000000006123233995736766, t226 + t227, t208),
+    );
     let t231 = c_a2_q5 * t230;
-    let t232 = p.a2_q5_mass * t184 + (0.00000000000000006123233995736766 * t208 - t226 - t227);
-    let t233 = ((p.a2_q5_inertia_zz * t68 - p.a2_q5_inertia_yy * t68) + p.a2_q5_inertia_xx * t180)
-        + (c_a2_q6 * t210 - s_a2_q6 * t212);
+    let t232 = mul_add(
+        p.a2_q5_mass,
+        t184,
+        mul_add(0.00000000000000006123233995736766, t208, -t226) - t227,
+    );
+    let t233 = mul_add(
+        p.a2_q5_inertia_xx,
+        t180,
+        mul_add(p.a2_q5_inertia_yy, -t68, p.a2_q5_inertia_zz * t68),
+    )
+        + mul_add(s_a2_q6, -t212, c_a2_q6 * t210);
     let t234 = s_a2_q5 * t233;
-    let t235 = ((p.a2_q5_inertia_xx * t67 - p.a2_q5_inertia_zz * t67) + p.a2_q5_inertia_yy * t181)
-        + (t209 + 0.00000000000000006123233995736766 * (t211 + t213));
+    let t235 = mul_add(
+        p.a2_q5_inertia_yy,
+        t181,
+        mul_add(p.a2_q5_inertia_zz, -t67, p.a2_q5_inertia_xx * t67),
+    )
+        + mul_add(0.00000000000000006123233995736766, t211 + t213, t209);
     let t236 = c_a2_q5 * t235;
-    let t237 = ((p.a2_q5_inertia_yy * t66 - p.a2_q5_inertia_xx * t66) + p.a2_q5_inertia_zz * t185)
-        + (0.00000000000000006123233995736766 * t209 - t211 - t213);
+    let t237 = mul_add(
+        p.a2_q5_inertia_zz,
+        t185,
+        mul_add(p.a2_q5_inertia_xx, -t66, p.a2_q5_inertia_yy * t66),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t209, -t211) - t213);
     tau[16] = t237;
-    let t238 = c_a2_q5 * t228 - s_a2_q5 * t230;
-    let t239 = -t232 + 0.00000000000000006123233995736766 * (t229 + t231);
-    let t240 = p.a2_q4_mass * t204 + t238;
+    let t238 = mul_add(s_a2_q5, -t230, c_a2_q5 * t228);
+    let t239 = mul_add(0.00000000000000006123233995736766, t229 + t231, -t232);
+    let t240 = mul_add(p.a2_q4_mass, t204, t238);
     let t241 = s_a2_q4 * t240;
-    let t242 = p.a2_q4_mass * t205 + t239;
+    let t242 = mul_add(p.a2_q4_mass, t205, t239);
     let t243 = c_a2_q4 * t242;
-    let t244 = p.a2_q4_mass * ((-p.a2_q4_com_z * t61 - p.a2_q4_com_z * t59) + t175)
-        + (0.00000000000000006123233995736766 * t232 + t229 + t231);
-    let t245 = (-t205 * t65
-            + ((p.a2_q4_inertia_zz * t63 - p.a2_q4_inertia_yy * t63) + p.a2_q4_inertia_xx * t171))
-        + ((c_a2_q5 * t233 - s_a2_q5 * t235) - p.a2_q5_origin_z * t239);
+    let t244 = mul_add(
+        p.a2_q4_mass,
+        mul_add(p.a2_q4_com_z, -t59, -p.a2_q4_com_z * t61) + t175,
+        mul_add(0.00000000000000006123233995736766, t232, t229) + t231,
+    );
+    let t245 = mul_add(
+        -t205,
+        t65,
+        mul_add(
+            p.a2_q4_inertia_xx,
+            t171,
+            mul_add(p.a2_q4_inertia_yy, -t63, p.a2_q4_inertia_zz * t63),
+        ),
+    )
+        + mul_add(p.a2_q5_origin_z, -t239, mul_add(s_a2_q5, -t235, c_a2_q5 * t233));
     let t246 = s_a2_q4 * t245;
-    let t247 = (t204 * t65
-            + ((p.a2_q4_inertia_xx * t62 - p.a2_q4_inertia_zz * t62) + p.a2_q4_inertia_yy * t172))
-        + ((-t237 + 0.00000000000000006123233995736766 * (t234 + t236)) + p.a2_q5_origin_z * t238);
+    let t247 = mul_add(
+        t204,
+        t65,
+        mul_add(
+            p.a2_q4_inertia_yy,
+            t172,
+            mul_add(p.a2_q4_inertia_zz, -t62, p.a2_q4_inertia_xx * t62),
+        ),
+    )
+        + mul_add(
+            p.a2_q5_origin_z,
+            t238,
+            mul_add(0.00000000000000006123233995736766, t234 + t236, -t237),
+        );
     let t248 = c_a2_q4 * t247;
-    let t249 = ((p.a2_q4_inertia_yy * t60 - p.a2_q4_inertia_xx * t60) + p.a2_q4_inertia_zz * t176)
-        + (0.00000000000000006123233995736766 * t237 + t234 + t236);
+    let t249 = mul_add(
+        p.a2_q4_inertia_zz,
+        t176,
+        mul_add(p.a2_q4_inertia_xx, -t60, p.a2_q4_inertia_yy * t60),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t237, t234) + t236);
     tau[15] = t249;
-    let t250 = c_a2_q4 * t240 - s_a2_q4 * t242;
-    let t251 = t244 + 0.00000000000000006123233995736766 * (t241 + t243);
-    let t252 = 0.00000000000000006123233995736766 * t244 - t241 - t243;
+    let t250 = mul_add(s_a2_q4, -t242, c_a2_q4 * t240);
+    let t251 = mul_add(0.00000000000000006123233995736766, t241 + t243, t244);
+    let t252 = mul_add(0.00000000000000006123233995736766, t244, -t241) - t243;
     let t253 = t201 + t250;
     let t254 = t202 + t251;
     let t255 = t203 + t252;
-    let t256 = ((p.a2_q3_com_y * t203 - p.a2_q3_com_z * t202)
-            + ((p.a2_q3_inertia_zz * t58 - p.a2_q3_inertia_yy * t58) + p.a2_q3_inertia_xx * t163))
-        + ((c_a2_q4 * t245 - s_a2_q4 * t247) - p.a2_q4_origin_z * t251);
-    let t257 = (p.a2_q3_com_z * t201
-            + ((p.a2_q3_inertia_xx * t57 - p.a2_q3_inertia_zz * t57) + p.a2_q3_inertia_yy * t164))
-        + ((t249 + 0.00000000000000006123233995736766 * (t246 + t248))
-                + (p.a2_q4_origin_z * t250 - p.a2_q4_origin_x * t252));
-    let t258 = (-p.a2_q3_com_y * t201
-            + ((p.a2_q3_inertia_yy * t55 - p.a2_q3_inertia_xx * t55) + p.a2_q3_inertia_zz * t167))
-        + ((0.00000000000000006123233995736766 * t249 - t246 - t248) + p.a2_q4_origin_x * t251);
+    let t256 = (mul_add(p.a2_q3_com_z, -t202, p.a2_q3_com_y * t203)
+            + mul_add(
+                p.a2_q3_inertia_xx,
+                t163,
+                mul_add(p.a2_q3_inertia_yy, -t58, p.a2_q3_inertia_zz * t58),
+            ))
+        + mul_add(p.a2_q4_origin_z, -t251, mul_add(s_a2_q4, -t247, c_a2_q4 * t245));
+    let t257 = mul_add(
+        p.a2_q3_com_z,
+        t201,
+        mul_add(
+            p.a2_q3_inertia_yy,
+            t164,
+            mul_add(p.a2_q3_inertia_zz, -t57, p.a2_q3_inertia_xx * t57),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t246 + t248, t249)
+                + mul_add(p.a2_q4_origin_x, -t252, p.a2_q4_origin_z * t250));
+    let t258 = mul_add(
+        -p.a2_q3_com_y,
+        t201,
+        mul_add(
+            p.a2_q3_inertia_zz,
+            t167,
+            mul_add(p.a2_q3_inertia_xx, -t55, p.a2_q3_inertia_yy * t55),
+        ),
+    )
+        + mul_add(
+            p.a2_q4_origin_x,
+            t251,
+            mul_add(0.00000000000000006123233995736766, t249, -t246) - t248,
+        );
     tau[14] = t258;
-    let t259 = s_a2_q3 * t253 + c_a2_q3 * t254;
-    let t260 = t198 + (c_a2_q3 * t253 - s_a2_q3 * t254);
+    let t259 = mul_add(c_a2_q3, t254, s_a2_q3 * t253);
+    let t260 = t198 + mul_add(s_a2_q3, -t254, c_a2_q3 * t253);
     let t261 = s_a2_q2 * t260;
     let t262 = t199 + t259;
     let t263 = c_a2_q2 * t262;
     let t264 = t200 + t255;
-    let t265 = ((p.a2_q2_com_y * t200 - p.a2_q2_com_z * t199)
-            + ((p.a2_q2_inertia_zz * t53 - p.a2_q2_inertia_yy * t53) + p.a2_q2_inertia_xx * t154))
-        + (c_a2_q3 * t256 - s_a2_q3 * t257);
+    let t265 = (mul_add(p.a2_q2_com_z, -t199, p.a2_q2_com_y * t200)
+            + mul_add(
+                p.a2_q2_inertia_xx,
+                t154,
+                mul_add(p.a2_q2_inertia_yy, -t53, p.a2_q2_inertia_zz * t53),
+            ))
+        + mul_add(s_a2_q3, -t257, c_a2_q3 * t256);
     let t266 = s_a2_q2 * t265;
-    let t267 = ((p.a2_q2_com_z * t198 - p.a2_q2_com_x * t200)
-            + ((p.a2_q2_inertia_xx * t52 - p.a2_q2_inertia_zz * t52) + p.a2_q2_inertia_yy * t155))
-        + ((s_a2_q3 * t256 + c_a2_q3 * t257) - p.a2_q3_origin_x * t255);
+    let t267 = (mul_add(p.a2_q2_com_x, -t200, p.a2_q2_com_z * t198)
+            + mul_add(
+                p.a2_q2_inertia_yy,
+                t155,
+                mul_add(p.a2_q2_inertia_zz, -t52, p.a2_q2_inertia_xx * t52),
+            ))
+        + mul_add(p.a2_q3_origin_x, -t255, mul_add(c_a2_q3, t257, s_a2_q3 * t256));
     let t268 = c_a2_q2 * t267;
-    let t269 = ((p.a2_q2_com_x * t199 - p.a2_q2_com_y * t198)
-            + ((p.a2_q2_inertia_yy * t51 - p.a2_q2_inertia_xx * t51) + p.a2_q2_inertia_zz * t159))
-        + (t258 + p.a2_q3_origin_x * t259);
+    let t269 = (mul_add(p.a2_q2_com_y, -t198, p.a2_q2_com_x * t199)
+            + mul_add(
+                p.a2_q2_inertia_zz,
+                t159,
+                mul_add(p.a2_q2_inertia_xx, -t51, p.a2_q2_inertia_yy * t51),
+            ))
+        + mul_add(p.a2_q3_origin_x, t259, t258);
     tau[13] = t269;
-    let t270 = c_a2_q2 * t260 - s_a2_q2 * t262;
-    let t271 = -t264 + 0.00000000000000006123233995736766 * (t261 + t263);
-    let t272 = 0.00000000000000006123233995736766 * t264 + t261 + t263;
-    let t273 = p.a2_q1_inertia_zz * t50
-        + ((c_a2_q2 * t265 - s_a2_q2 * t267) - p.a2_q2_origin_z * t271);
-    let t274 = -p.a2_q1_inertia_zz * t49
-        + ((-t269 + 0.00000000000000006123233995736766 * (t266 + t268)) + p.a2_q2_origin_z * t270);
-    let t275 = p.a2_q1_inertia_zz * t150
-        + (0.00000000000000006123233995736766 * t269 + t266 + t268);
+    let t270 = mul_add(s_a2_q2, -t262, c_a2_q2 * t260);
+    let t271 = mul_add(0.00000000000000006123233995736766, t261 + t263, -t264);
+    let t272 = mul_add(0.00000000000000006123233995736766, t264, t261) + t263;
+    let t273 = mul_add(
+        p.a2_q1_inertia_zz,
+        t50,
+        mul_add(p.a2_q2_origin_z, -t271, mul_add(s_a2_q2, -t267, c_a2_q2 * t265)),
+    );
+    let t274 = mul_add(
+        -p.a2_q1_inertia_zz,
+        t49,
+        mul_add(
+            p.a2_q2_origin_z,
+            t270,
+            mul_add(0.00000000000000006123233995736766, t266 + t268, -t269),
+        ),
+    );
+    let t275 = mul_add(
+        p.a2_q1_inertia_zz,
+        t150,
+        mul_add(0.00000000000000006123233995736766, t269, t266) + t268,
+    );
     tau[12] = t275;
-    let t276 = c_a2_q1 * t270 - s_a2_q1 * t271;
-    let t277 = s_a2_q1 * t270 + c_a2_q1 * t271;
-    let t278 = p.a1_q5_mass * t136 + (c_a1_q6 * t216 - s_a1_q6 * t218);
+    let t276 = mul_add(s_a2_q1, -t271, c_a2_q1 * t270);
+    let t277 = mul_add(c_a2_q1, t271, s_a2_q1 * t270);
+    let t278 = mul_add(p.a1_q5_mass, t136, mul_add(s_a1_q6, -t218, c_a1_q6 * t216));
     let t279 = s_a1_q5 * t278;
-    let t280 = p.a1_q5_mass * t137 + (t220 + 0.00000000000000006123233995736766 * (t217 + t219));
+    let t280 = mul_add(
+        p.a1_q5_mass,
+        t137,
+        mul_add(0.00000000000000006123233995736766, t217 + t219, t220),
+    );
     let t281 = c_a1_q5 * t280;
-    let t282 = p.a1_q5_mass * t138 + (0.00000000000000006123233995736766 * t220 - t217 - t219);
-    let t283 = ((p.a1_q5_inertia_zz * t39 - p.a1_q5_inertia_yy * t39) + p.a1_q5_inertia_xx * t134)
-        + (c_a1_q6 * t221 - s_a1_q6 * t223);
+    let t282 = mul_add(
+        p.a1_q5_mass,
+        t138,
+        mul_add(0.00000000000000006123233995736766, t220, -t217) - t219,
+    );
+    let t283 = mul_add(
+        p.a1_q5_inertia_xx,
+        t134,
+        mul_add(p.a1_q5_inertia_yy, -t39, p.a1_q5_inertia_zz * t39),
+    )
+        + mul_add(s_a1_q6, -t223, c_a1_q6 * t221);
     let t284 = s_a1_q5 * t283;
-    let t285 = ((p.a1_q5_inertia_xx * t38 - p.a1_q5_inertia_zz * t38) + p.a1_q5_inertia_yy * t135)
-        + (t225 + 0.00000000000000006123233995736766 * (t222 + t224));
+    let t285 = mul_add(
+        p.a1_q5_inertia_yy,
+        t135,
+        mul_add(p.a1_q5_inertia_zz, -t38, p.a1_q5_inertia_xx * t38),
+    )
+        + mul_add(0.00000000000000006123233995736766, t222 + t224, t225);
     let t286 = c_a1_q5 * t285;
-    let t287 = ((p.a1_q5_inertia_yy * t37 - p.a1_q5_inertia_xx * t37) + p.a1_q5_inertia_zz * t139)
-        + (0.00000000000000006123233995736766 * t225 - t222 - t224);
+    let t287 = mul_add(
+        p.a1_q5_inertia_zz,
+        t139,
+        mul_add(p.a1_q5_inertia_xx, -t37, p.a1_q5_inertia_yy * t37),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t225, -t222) - t224);
     tau[10] = t287;
-    let t288 = c_a1_q5 * t278 - s_a1_q5 * t280;
-    let t289 = -t282 + 0.00000000000000006123233995736766 * (t279 + t281);
-    let t290 = p.a1_q4_mass * t194 + t288;
+    let t288 = mul_add(s_a1_q5, -t280, c_a1_q5 * t278);
+    let t289 = mul_add(0.00000000000000006123233995736766, t279 + t281, -t282);
+    let t290 = mul_add(p.a1_q4_mass, t194, t288);
     let t291 = s_a1_q4 * t290;
-    let t292 = p.a1_q4_mass * t195 + t289;
+    let t292 = mul_add(p.a1_q4_mass, t195, t289);
     let t293 = c_a1_q4 * t292;
-    let t294 = p.a1_q4_mass * ((-p.a1_q4_com_z * t32 - p.a1_q4_com_z * t30) + t129)
-        + (0.00000000000000006123233995736766 * t282 + t279 + t281);
-    let t295 = (-t195 * t36
-            + ((p.a1_q4_inertia_zz * t34 - p.a1_q4_inertia_yy * t34) + p.a1_q4_inertia_xx * t125))
-        + ((c_a1_q5 * t283 - s_a1_q5 * t285) - p.a1_q5_origin_z * t289);
+    let t294 = mul_add(
+        p.a1_q4_mass,
+        mul_add(p.a1_q4_com_z, -t30, -p.a1_q4_com_z * t32) + t129,
+        mul_add(0.00000000000000006123233995736766, t282, t279) + t281,
+    );
+    let t295 = mul_add(
+        -t195,
+        t36,
+        mul_add(
+            p.a1_q4_inertia_xx,
+            t125,
+            mul_add(p.a1_q4_inertia_yy, -t34, p.a1_q4_inertia_zz * t34),
+        ),
+    )
+        + mul_add(p.a1_q5_origin_z, -t289, mul_add(s_a1_q5, -t285, c_a1_q5 * t283));
     let t296 = s_a1_q4 * t295;
-    let t297 = (t194 * t36
-            + ((p.a1_q4_inertia_xx * t33 - p.a1_q4_inertia_zz * t33) + p.a1_q4_inertia_yy * t126))
-        + ((-t287 + 0.00000000000000006123233995736766 * (t284 + t286)) + p.a1_q5_origin_z * t288);
+    let t297 = mul_add(
+        t194,
+        t36,
+        mul_add(
+            p.a1_q4_inertia_yy,
+            t126,
+            mul_add(p.a1_q4_inertia_zz, -t33, p.a1_q4_inertia_xx * t33),
+        ),
+    )
+        + mul_add(
+            p.a1_q5_origin_z,
+            t288,
+            mul_add(0.00000000000000006123233995736766, t284 + t286, -t287),
+        );
     let t298 = c_a1_q4 * t297;
-    let t299 = ((p.a1_q4_inertia_yy * t31 - p.a1_q4_inertia_xx * t31) + p.a1_q4_inertia_zz * t130)
-        + (0.00000000000000006123233995736766 * t287 + t284 + t286);
+    let t299 = mul_add(
+        p.a1_q4_inertia_zz,
+        t130,
+        mul_add(p.a1_q4_inertia_xx, -t31, p.a1_q4_inertia_yy * t31),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t287, t284) + t286);
     tau[9] = t299;
-    let t300 = c_a1_q4 * t290 - s_a1_q4 * t292;
-    let t301 = t294 + 0.00000000000000006123233995736766 * (t291 + t293);
-    let t302 = 0.00000000000000006123233995736766 * t294 - t291 - t293;
+    let t300 = mul_add(s_a1_q4, -t292, c_a1_q4 * t290);
+    let t301 = mul_add(0.00000000000000006123233995736766, t291 + t293, t294);
+    let t302 = mul_add(0.00000000000000006123233995736766, t294, -t291) - t293;
     let t303 = t191 + t300;
     let t304 = t192 + t301;
     let t305 = t193 + t302;
-    let t306 = ((p.a1_q3_com_y * t193 - p.a1_q3_com_z * t192)
-            + ((p.a1_q3_inertia_zz * t29 - p.a1_q3_inertia_yy * t29) + p.a1_q3_inertia_xx * t117))
-        + ((c_a1_q4 * t295 - s_a1_q4 * t297) - p.a1_q4_origin_z * t301);
-    let t307 = (p.a1_q3_com_z * t191
-            + ((p.a1_q3_inertia_xx * t28 - p.a1_q3_inertia_zz * t28) + p.a1_q3_inertia_yy * t118))
-        + ((t299 + 0.00000000000000006123233995736766 * (t296 + t298))
-                + (p.a1_q4_origin_z * t300 - p.a1_q4_origin_x * t302));
-    let t308 = (-p.a1_q3_com_y * t191
-            + ((p.a1_q3_inertia_yy * t26 - p.a1_q3_inertia_xx * t26) + p.a1_q3_inertia_zz * t121))
-        + ((0.00000000000000006123233995736766 * t299 - t296 - t298) + p.a1_q4_origin_x * t301);
+    let t306 = (mul_add(p.a1_q3_com_z, -t192, p.a1_q3_com_y * t193)
+            + mul_add(
+                p.a1_q3_inertia_xx,
+                t117,
+                mul_add(p.a1_q3_inertia_yy, -t29, p.a1_q3_inertia_zz * t29),
+            ))
+        + mul_add(p.a1_q4_origin_z, -t301, mul_add(s_a1_q4, -t297, c_a1_q4 * t295));
+    let t307 = mul_add(
+        p.a1_q3_com_z,
+        t191,
+        mul_add(
+            p.a1_q3_inertia_yy,
+            t118,
+            mul_add(p.a1_q3_inertia_zz, -t28, p.a1_q3_inertia_xx * t28),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t296 + t298, t299)
+                + mul_add(p.a1_q4_origin_x, -t302, p.a1_q4_origin_z * t300));
+    let t308 = mul_add(
+        -p.a1_q3_com_y,
+        t191,
+        mul_add(
+            p.a1_q3_inertia_zz,
+            t121,
+            mul_add(p.a1_q3_inertia_xx, -t26, p.a1_q3_inertia_yy * t26),
+        ),
+    )
+        + mul_add(
+            p.a1_q4_origin_x,
+            t301,
+            mul_add(0.00000000000000006123233995736766, t299, -t296) - t298,
+        );
     tau[8] = t308;
-    let t309 = s_a1_q3 * t303 + c_a1_q3 * t304;
-    let t310 = t188 + (c_a1_q3 * t303 - s_a1_q3 * t304);
+    let t309 = mul_add(c_a1_q3, t304, s_a1_q3 * t303);
+    let t310 = t188 + mul_add(s_a1_q3, -t304, c_a1_q3 * t303);
     let t311 = s_a1_q2 * t310;
     let t312 = t189 + t309;
     let t313 = c_a1_q2 * t312;
     let t314 = t190 + t305;
-    let t315 = ((p.a1_q2_com_y * t190 - p.a1_q2_com_z * t189)
-            + ((p.a1_q2_inertia_zz * t24 - p.a1_q2_inertia_yy * t24) + p.a1_q2_inertia_xx * t108))
-        + (c_a1_q3 * t306 - s_a1_q3 * t307);
+    let t315 = (mul_add(p.a1_q2_com_z, -t189, p.a1_q2_com_y * t190)
+            + mul_add(
+                p.a1_q2_inertia_xx,
+                t108,
+                mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
+            ))
+        + mul_add(s_a1_q3, -t307, c_a1_q3 * t306);
     let t316 = s_a1_q2 * t315;
-    let t317 = ((p.a1_q2_com_z * t188 - p.a1_q2_com_x * t190)
-            + ((p.a1_q2_inertia_xx * t23 - p.a1_q2_inertia_zz * t23) + p.a1_q2_inertia_yy * t109))
-        + ((s_a1_q3 * t306 + c_a1_q3 * t307) - p.a1_q3_origin_x * t305);
+    let t317 = (mul_add(p.a1_q2_com_x, -t190, p.a1_q2_com_z * t188)
+            + mul_add(
+                p.a1_q2_inertia_yy,
+                t109,
+                mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
+            ))
+        + mul_add(p.a1_q3_origin_x, -t305, mul_add(c_a1_q3, t307, s_a1_q3 * t306));
     let t318 = c_a1_q2 * t317;
-    let t319 = ((p.a1_q2_com_x * t189 - p.a1_q2_com_y * t188)
-            + ((p.a1_q2_inertia_yy * t22 - p.a1_q2_inertia_xx * t22) + p.a1_q2_inertia_zz * t113))
-        + (t308 + p.a1_q3_origin_x * t309);
+    let t319 = (mul_add(p.a1_q2_com_y, -t188, p.a1_q2_com_x * t189)
+            + mul_add(
+                p.a1_q2_inertia_zz,
+                t113,
+                mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
+            ))
+        + mul_add(p.a1_q3_origin_x, t309, t308);
     tau[7] = t319;
-    let t320 = c_a1_q2 * t310 - s_a1_q2 * t312;
-    let t321 = -t314 + 0.00000000000000006123233995736766 * (t311 + t313);
-    let t322 = 0.00000000000000006123233995736766 * t314 + t311 + t313;
-    let t323 = p.a1_q1_inertia_zz * t21
-        + ((c_a1_q2 * t315 - s_a1_q2 * t317) - p.a1_q2_origin_z * t321);
-    let t324 = -p.a1_q1_inertia_zz * t20
-        + ((-t319 + 0.00000000000000006123233995736766 * (t316 + t318)) + p.a1_q2_origin_z * t320);
-    let t325 = p.a1_q1_inertia_zz * t104
-        + (0.00000000000000006123233995736766 * t319 + t316 + t318);
+    let t320 = mul_add(s_a1_q2, -t312, c_a1_q2 * t310);
+    let t321 = mul_add(0.00000000000000006123233995736766, t311 + t313, -t314);
+    let t322 = mul_add(0.00000000000000006123233995736766, t314, t311) + t313;
+    let t323 = mul_add(
+        p.a1_q1_inertia_zz,
+        t21,
+        mul_add(p.a1_q2_origin_z, -t321, mul_add(s_a1_q2, -t317, c_a1_q2 * t315)),
+    );
+    let t324 = mul_add(
+        -p.a1_q1_inertia_zz,
+        t20,
+        mul_add(
+            p.a1_q2_origin_z,
+            t320,
+            mul_add(0.00000000000000006123233995736766, t316 + t318, -t319),
+        ),
+    );
+    let t325 = mul_add(
+        p.a1_q1_inertia_zz,
+        t104,
+        mul_add(0.00000000000000006123233995736766, t319, t316) + t318,
+    );
     tau[6] = t325;
-    let t326 = c_a1_q1 * t320 - s_a1_q1 * t321;
-    let t327 = s_a1_q1 * t320 + c_a1_q1 * t321;
-    let t328 = (p.platform_mass * t97 + t276) + t326;
-    let t329 = (p.platform_mass * t93 + t277) + t327;
-    let t330 = (p.platform_mass * t98 + t272) + t322;
-    let t331 = (((p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8)
-                + p.platform_inertia_xx * t95)
-            + ((c_a2_q1 * t273 - s_a2_q1 * t274) + (p.a2_mount_y * t272 - p.a2_mount_z * t277)))
-        + ((c_a1_q1 * t323 - s_a1_q1 * t324) + (p.a1_mount_y * t322 - p.a1_mount_z * t327));
-    let t332 = (((p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6)
-                + p.platform_inertia_yy * t99)
-            + ((s_a2_q1 * t273 + c_a2_q1 * t274) + (p.a2_mount_z * t276 - p.a2_mount_x * t272)))
-        + ((s_a1_q1 * t323 + c_a1_q1 * t324) + (p.a1_mount_z * t326 - p.a1_mount_x * t322));
-    tau[5] = (p.rear_right_point_x * t2 * t88 + p.rear_right_point_z * t4 * t88
-            + p.rear_left_point_x * t2 * t86 + p.rear_left_point_z * t4 * t86
-            + p.front_right_point_x * t2 * t84 + p.front_right_point_z * t4 * t84
-            + p.front_left_point_x * t2 * t82 + p.front_left_point_z * t4 * t82)
-        + (c_pitch * (c_roll * p.rear_right_point_x * t87 + c_roll * p.rear_left_point_x * t85
-                    + c_roll * p.front_right_point_x * t83 + c_roll * p.front_left_point_x * t81)
-                - s_pitch * (-c_roll * p.rear_right_point_z * t87
-                        - c_roll * p.rear_left_point_z * t85 - c_roll * p.front_right_point_z * t83
-                        - c_roll * p.front_left_point_z * t81))
+    let t326 = mul_add(s_a1_q1, -t321, c_a1_q1 * t320);
+    let t327 = mul_add(c_a1_q1, t321, s_a1_q1 * t320);
+    let t328 = mul_add(p.platform_mass, t97, t276) + t326;
+    let t329 = mul_add(p.platform_mass, t93, t277) + t327;
+    let t330 = mul_add(p.platform_mass, t98, t272) + t322;
+    let t331 = (mul_add(
+            p.platform_inertia_xx,
+            t95,
+            mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+        )
+            + (mul_add(s_a2_q1, -t274, c_a2_q1 * t273)
+                    + mul_add(p.a2_mount_z, -t277, p.a2_mount_y * t272)))
+        + (mul_add(s_a1_q1, -t324, c_a1_q1 * t323)
+                + mul_add(p.a1_mount_z, -t327, p.a1_mount_y * t322));
+    let t332 = (mul_add(
+            p.platform_inertia_yy,
+            t99,
+            mul_add(p.platform_inertia_zz, -t6, p.platform_inertia_xx * t6),
+        )
+            + (mul_add(c_a2_q1, t274, s_a2_q1 * t273)
+                    + mul_add(p.a2_mount_x, -t272, p.a2_mount_z * t276)))
+        + (mul_add(c_a1_q1, t324, s_a1_q1 * t323)
+                + mul_add(p.a1_mount_x, -t322, p.a1_mount_z * t326));
+    tau[5] = (mul_add(
+            p.rear_left_point_z * t4,
+            t86,
+            mul_add(
+                p.rear_left_point_x * t2,
+                t86,
+                mul_add(p.rear_right_point_z * t4, t88, p.rear_right_point_x * t2 * t88),
+            ),
+        )
+            + mul_add(
+                p.front_left_point_z * t4,
+                t82,
+                mul_add(
+                    p.front_left_point_x * t2,
+                    t82,
+                    mul_add(p.front_right_point_z * t4, t84, p.front_right_point_x * t2 * t84),
+                ),
+            ))
+        + mul_add(
+            s_pitch,
+            -mul_add(
+                c_roll * p.front_left_point_z,
+                -t81,
+                mul_add(
+                    c_roll * p.front_right_point_z,
+                    -t83,
+                    mul_add(
+                        c_roll * p.rear_left_point_z,
+                        -t85,
+                        -c_roll * p.rear_right_point_z * t87,
+                    ),
+                ),
+            ),
+            c_pitch * mul_add(
+                c_roll * p.front_left_point_x,
+                t81,
+                mul_add(
+                    c_roll * p.front_right_point_x,
+                    t83,
+                    mul_add(c_roll * p.rear_left_point_x, t85, c_roll * p.rear_right_point_x * t87),
+                ),
+            ),
+        )
         + t332;
-    let t333 = (((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
-                + p.platform_inertia_zz * t96)
-            + (t275 + (p.a2_mount_x * t277 - p.a2_mount_y * t276)))
-        + (t325 + (p.a1_mount_x * t327 - p.a1_mount_y * t326));
-    tau[3] = s_roll * t332 + c_roll * (c_pitch * t333 - s_pitch * t331);
-    tau[4] = (p.rear_right_point_z * t3 * t88 + p.rear_left_point_z * t3 * t86
-            + p.front_right_point_z * t3 * t84 + p.front_left_point_z * t3 * t82
-            - p.rear_right_point_x * t5 * t88 - c_roll * p.rear_right_point_y * t88
-            - p.rear_left_point_x * t5 * t86 - c_roll * p.rear_left_point_y * t86
-            - p.front_right_point_x * t5 * t84 - c_roll * p.front_right_point_y * t84
-            - p.front_left_point_x * t5 * t82 - c_roll * p.front_left_point_y * t82)
-        + (c_roll * (-p.rear_right_point_y * t87 - p.rear_left_point_y * t85
-                    - p.front_right_point_y * t83 - p.front_left_point_y * t81)
-                - s_roll * (t87 * t15 + t85 * t13 + t83 * t11 + t81 * t9 - t87 * t16 - t85 * t14
-                        - t83 * t12 - t81 * t10))
-        + (c_pitch * t331 + s_pitch * t333);
-    let t334 = c_pitch * t328 + s_pitch * t330;
-    let t335 = c_pitch * t330 - s_pitch * t328;
-    tau[2] = (-t88 - t86 - t84 - t82) + (-t87 - t85 - t83 - t81) + (s_roll * t329 + c_roll * t335);
-    let t336 = c_roll * t329 - s_roll * t335;
-    tau[0] = c_yaw * t334 - s_yaw * t336;
-    tau[1] = s_yaw * t334 + c_yaw * t336;
+    let t333 = (mul_add(
+            p.platform_inertia_zz,
+            t96,
+            mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
+        )
+            + (t275 + mul_add(p.a2_mount_y, -t276, p.a2_mount_x * t277)))
+        + (t325 + mul_add(p.a1_mount_y, -t326, p.a1_mount_x * t327));
+    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
+    tau[4] = (mul_add(
+            p.front_left_point_z * t3,
+            t82,
+            mul_add(
+                p.front_right_point_z * t3,
+                t84,
+                mul_add(p.rear_left_point_z * t3, t86, p.rear_right_point_z * t3 * t88),
+            ),
+        )
+            - mul_add(
+                c_roll * p.rear_left_point_y,
+                t86,
+                mul_add(
+                    p.rear_left_point_x * t5,
+                    t86,
+                    mul_add(c_roll * p.rear_right_point_y, t88, p.rear_right_point_x * t5 * t88),
+                ),
+            )
+            - mul_add(
+                c_roll * p.front_left_point_y,
+                t82,
+                mul_add(
+                    p.front_left_point_x * t5,
+                    t82,
+                    mul_add(c_roll * p.front_right_point_y, t84, p.front_right_point_x * t5 * t84),
+                ),
+            ))
+        + mul_add(
+            s_roll,
+            -(mul_add(t81, t9, mul_add(t83, t11, mul_add(t85, t13, t87 * t15)))
+                    - mul_add(t81, t10, mul_add(t83, t12, mul_add(t85, t14, t87 * t16)))),
+            c_roll * mul_add(
+                p.front_left_point_y,
+                -t81,
+                mul_add(
+                    p.front_right_point_y,
+                    -t83,
+                    mul_add(p.rear_left_point_y, -t85, -p.rear_right_point_y * t87),
+                ),
+            ),
+        )
+        + mul_add(s_pitch, t333, c_pitch * t331);
+    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
+    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
+    tau[2] = (-t88 - t86 - t84 - t82) + (-t87 - t85 - t83 - t81)
+        + mul_add(c_roll, t335, s_roll * t329);
+    let t336 = mul_add(s_roll, -t335, c_roll * t329);
+    tau[0] = mul_add(s_yaw, -t336, c_yaw * t334);
+    tau[1] = mul_add(c_yaw, t336, s_yaw * t334);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -5041,8 +7935,8 @@ pub fn forward_dynamics(
         let t6 = s_yaw * c_pitch;
         let t7 = c_roll * s_pitch;
         let t8 = s_roll * s_pitch;
-        let w_platform_x = roll_dot * c_pitch - yaw_dot * t7;
-        let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
         let t9 = w_platform_x * w_platform_z;
         let w_platform_y = t2 + pitch_dot;
         let t10 = w_platform_x * w_platform_y;
@@ -5050,169 +7944,249 @@ pub fn forward_dynamics(
         let t12 = p.gravity_z * t7;
         let t13 = p.gravity_z * t3;
         let t14 = p.a1_mount_z * p.a1_mount_z;
-        let t15 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-        let t16 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-        let t17 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+        let t15 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+        let t16 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+        let t17 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
         let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-        let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-        let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+        let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+        let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
         let w_a1_q1_z = w_platform_z + a1_q1_dot;
         let t18 = w_a1_q1_x * w_a1_q1_z;
         let t19 = w_a1_q1_y * w_a1_q1_z;
-        let t20 = s_a1_q1 * t1 - t12 * c_a1_q1;
-        let t21 = t12 * s_a1_q1 + c_a1_q1 * t1;
+        let t20 = mul_add(t12, -c_a1_q1, s_a1_q1 * t1);
+        let t21 = mul_add(c_a1_q1, t1, t12 * s_a1_q1);
         let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-        let w_a1_q2_x = w_a1_q1_x * c_a1_q2 + w_a1_q1_z * s_a1_q2
-            + 0.00000000000000006123233995736766 * w_a1_q1_y * s_a1_q2;
-        let w_a1_q2_y = w_a1_q1_z * c_a1_q2 - w_a1_q1_x * s_a1_q2
-            + 0.00000000000000006123233995736766 * w_a1_q1_y * c_a1_q2;
+        let w_a1_q2_x = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q1_y,
+            s_a1_q2,
+            mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
+        );
+        let w_a1_q2_y = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q1_y,
+            c_a1_q2,
+            mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
+        );
         let t22 = w_a1_q2_x * w_a1_q2_y;
-        let w_a1_q2_z = a1_q2_dot + (-w_a1_q1_y + 0.00000000000000006123233995736766 * w_a1_q1_z);
+        let w_a1_q2_z = a1_q2_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
         let t23 = w_a1_q2_x * w_a1_q2_z;
         let t24 = w_a1_q2_y * w_a1_q2_z;
-        let t25 = t20 * c_a1_q2 + t13 * s_a1_q2
-            + 0.00000000000000006123233995736766 * t21 * s_a1_q2;
-        let t26 = t13 * c_a1_q2 - t20 * s_a1_q2
-            + 0.00000000000000006123233995736766 * t21 * c_a1_q2;
+        let t25 = mul_add(
+            0.00000000000000006123233995736766 * t21,
+            s_a1_q2,
+            mul_add(t13, s_a1_q2, t20 * c_a1_q2),
+        );
+        let t26 = mul_add(
+            0.00000000000000006123233995736766 * t21,
+            c_a1_q2,
+            mul_add(t20, -s_a1_q2, t13 * c_a1_q2),
+        );
         let t27 = 0.00000000000000006123233995736766 * t13;
         let t28 = t27 - t21;
         let t29 = p.a1_q2_mass * p.a1_q2_com_x;
         let t30 = p.a1_q2_mass * p.a1_q2_com_y;
         let t31 = p.a1_q2_mass * p.a1_q2_com_z;
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-        let w_a1_q3_x = w_a1_q2_x * c_a1_q3 + w_a1_q2_y * s_a1_q3;
+        let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
         let t32 = w_a1_q3_x * w_a1_q3_x;
-        let w_a1_q3_y = w_a1_q2_y * c_a1_q3 - w_a1_q2_x * s_a1_q3;
+        let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
         let t33 = w_a1_q3_x * w_a1_q3_y;
         let t34 = w_a1_q3_y * w_a1_q3_y;
         let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
         let t35 = w_a1_q3_x * w_a1_q3_z;
         let t36 = w_a1_q3_y * w_a1_q3_z;
-        let t37 = t25 * c_a1_q3 + t26 * s_a1_q3;
-        let t38 = t26 * c_a1_q3 - t25 * s_a1_q3;
+        let t37 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
+        let t38 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
         let t39 = p.a1_q3_mass * p.a1_q3_com_y;
         let t40 = p.a1_q3_mass * p.a1_q3_com_z;
         let t41 = p.a1_q4_origin_z * p.a1_q4_origin_z;
         let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-        let w_a1_q4_x = w_a1_q3_x * c_a1_q4
-            + 0.00000000000000006123233995736766 * w_a1_q3_y * s_a1_q4 - w_a1_q3_z * s_a1_q4;
+        let w_a1_q4_x = mul_add(
+            w_a1_q3_z,
+            -s_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
+        );
         let t42 = w_a1_q4_x * w_a1_q4_x;
-        let w_a1_q4_y = -w_a1_q3_x * s_a1_q4
-            + 0.00000000000000006123233995736766 * w_a1_q3_y * c_a1_q4 - w_a1_q3_z * c_a1_q4;
+        let w_a1_q4_y = mul_add(
+            w_a1_q3_z,
+            -c_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
+        );
         let t43 = w_a1_q4_x * w_a1_q4_y;
         let t44 = w_a1_q4_y * w_a1_q4_y;
-        let w_a1_q4_z = a1_q4_dot + (w_a1_q3_y + 0.00000000000000006123233995736766 * w_a1_q3_z);
+        let w_a1_q4_z = a1_q4_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
         let t45 = w_a1_q4_x * w_a1_q4_z;
         let t46 = w_a1_q4_y * w_a1_q4_z;
-        let t47 = w_a1_q3_z * p.a1_q4_origin_x - w_a1_q3_x * p.a1_q4_origin_z;
-        let t48 = t37 * c_a1_q4 + 0.00000000000000006123233995736766 * t38 * s_a1_q4
-            - t28 * s_a1_q4;
-        let t49 = -t37 * s_a1_q4 + 0.00000000000000006123233995736766 * t38 * c_a1_q4
-            - t28 * c_a1_q4;
+        let t47 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+        let t48 = mul_add(
+            t28,
+            -s_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * t38, s_a1_q4, t37 * c_a1_q4),
+        );
+        let t49 = mul_add(
+            t28,
+            -c_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * t38, c_a1_q4, -t37 * s_a1_q4),
+        );
         let t50 = p.a1_q4_mass * p.a1_q4_com_z;
         let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-        let w_a1_q5_x = w_a1_q4_x * c_a1_q5 + w_a1_q4_z * s_a1_q5
-            + 0.00000000000000006123233995736766 * w_a1_q4_y * s_a1_q5;
-        let w_a1_q5_y = w_a1_q4_z * c_a1_q5 - w_a1_q4_x * s_a1_q5
-            + 0.00000000000000006123233995736766 * w_a1_q4_y * c_a1_q5;
+        let w_a1_q5_x = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q4_y,
+            s_a1_q5,
+            mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
+        );
+        let w_a1_q5_y = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q4_y,
+            c_a1_q5,
+            mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
+        );
         let t51 = w_a1_q5_x * w_a1_q5_y;
-        let w_a1_q5_z = a1_q5_dot + (-w_a1_q4_y + 0.00000000000000006123233995736766 * w_a1_q4_z);
+        let w_a1_q5_z = a1_q5_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
         let t52 = w_a1_q5_x * w_a1_q5_z;
         let t53 = w_a1_q5_y * w_a1_q5_z;
         let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
         let t54 = c_a1_q6 * c_a1_q6;
         let t55 = s_a1_q6 * s_a1_q6;
         let t56 = c_a1_q6 * s_a1_q6;
-        let w_a1_q6_x = w_a1_q5_x * c_a1_q6
-            + 0.00000000000000006123233995736766 * w_a1_q5_y * s_a1_q6 - w_a1_q5_z * s_a1_q6;
+        let w_a1_q6_x = mul_add(
+            w_a1_q5_z,
+            -s_a1_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
+        );
         let t57 = w_a1_q6_x * w_a1_q6_x;
-        let w_a1_q6_y = -w_a1_q5_x * s_a1_q6
-            + 0.00000000000000006123233995736766 * w_a1_q5_y * c_a1_q6 - w_a1_q5_z * c_a1_q6;
+        let w_a1_q6_y = mul_add(
+            w_a1_q5_z,
+            -c_a1_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
+        );
         let t58 = w_a1_q6_x * w_a1_q6_y;
         let t59 = w_a1_q6_y * w_a1_q6_y;
-        let w_a1_q6_z = a1_q6_dot + (w_a1_q5_y + 0.00000000000000006123233995736766 * w_a1_q5_z);
+        let w_a1_q6_z = a1_q6_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
         let t60 = w_a1_q6_x * w_a1_q6_z;
         let t61 = w_a1_q6_y * w_a1_q6_z;
         let t62 = p.a1_q6_mass * p.a1_q6_com_z;
         let t63 = p.a2_mount_z * p.a2_mount_z;
-        let t64 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-        let t65 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-        let t66 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+        let t64 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+        let t65 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+        let t66 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
         let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-        let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-        let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+        let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+        let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
         let w_a2_q1_z = w_platform_z + a2_q1_dot;
         let t67 = w_a2_q1_x * w_a2_q1_z;
         let t68 = w_a2_q1_y * w_a2_q1_z;
-        let t69 = s_a2_q1 * t1 - t12 * c_a2_q1;
-        let t70 = t12 * s_a2_q1 + c_a2_q1 * t1;
+        let t69 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
+        let t70 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
         let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-        let w_a2_q2_x = w_a2_q1_x * c_a2_q2 + w_a2_q1_z * s_a2_q2
-            + 0.00000000000000006123233995736766 * w_a2_q1_y * s_a2_q2;
-        let w_a2_q2_y = w_a2_q1_z * c_a2_q2 - w_a2_q1_x * s_a2_q2
-            + 0.00000000000000006123233995736766 * w_a2_q1_y * c_a2_q2;
+        let w_a2_q2_x = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q1_y,
+            s_a2_q2,
+            mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
+        );
+        let w_a2_q2_y = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q1_y,
+            c_a2_q2,
+            mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
+        );
         let t71 = w_a2_q2_x * w_a2_q2_y;
-        let w_a2_q2_z = a2_q2_dot + (-w_a2_q1_y + 0.00000000000000006123233995736766 * w_a2_q1_z);
+        let w_a2_q2_z = a2_q2_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
         let t72 = w_a2_q2_x * w_a2_q2_z;
         let t73 = w_a2_q2_y * w_a2_q2_z;
-        let t74 = t69 * c_a2_q2 + t13 * s_a2_q2
-            + 0.00000000000000006123233995736766 * t70 * s_a2_q2;
-        let t75 = t13 * c_a2_q2 - t69 * s_a2_q2
-            + 0.00000000000000006123233995736766 * t70 * c_a2_q2;
+        let t74 = mul_add(
+            0.00000000000000006123233995736766 * t70,
+            s_a2_q2,
+            mul_add(t13, s_a2_q2, t69 * c_a2_q2),
+        );
+        let t75 = mul_add(
+            0.00000000000000006123233995736766 * t70,
+            c_a2_q2,
+            mul_add(t69, -s_a2_q2, t13 * c_a2_q2),
+        );
         let t76 = t27 - t70;
         let t77 = p.a2_q2_mass * p.a2_q2_com_x;
         let t78 = p.a2_q2_mass * p.a2_q2_com_y;
         let t79 = p.a2_q2_mass * p.a2_q2_com_z;
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-        let w_a2_q3_x = w_a2_q2_x * c_a2_q3 + w_a2_q2_y * s_a2_q3;
+        let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
         let t80 = w_a2_q3_x * w_a2_q3_x;
-        let w_a2_q3_y = w_a2_q2_y * c_a2_q3 - w_a2_q2_x * s_a2_q3;
+        let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
         let t81 = w_a2_q3_x * w_a2_q3_y;
         let t82 = w_a2_q3_y * w_a2_q3_y;
         let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
         let t83 = w_a2_q3_x * w_a2_q3_z;
         let t84 = w_a2_q3_y * w_a2_q3_z;
-        let t85 = t74 * c_a2_q3 + t75 * s_a2_q3;
-        let t86 = t75 * c_a2_q3 - t74 * s_a2_q3;
+        let t85 = mul_add(t75, s_a2_q3, t74 * c_a2_q3);
+        let t86 = mul_add(t74, -s_a2_q3, t75 * c_a2_q3);
         let t87 = p.a2_q3_mass * p.a2_q3_com_y;
         let t88 = p.a2_q3_mass * p.a2_q3_com_z;
         let t89 = p.a2_q4_origin_z * p.a2_q4_origin_z;
         let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-        let w_a2_q4_x = w_a2_q3_x * c_a2_q4
-            + 0.00000000000000006123233995736766 * w_a2_q3_y * s_a2_q4 - w_a2_q3_z * s_a2_q4;
+        let w_a2_q4_x = mul_add(
+            w_a2_q3_z,
+            -s_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
+        );
         let t90 = w_a2_q4_x * w_a2_q4_x;
-        let w_a2_q4_y = -w_a2_q3_x * s_a2_q4
-            + 0.00000000000000006123233995736766 * w_a2_q3_y * c_a2_q4 - w_a2_q3_z * c_a2_q4;
+        let w_a2_q4_y = mul_add(
+            w_a2_q3_z,
+            -c_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
+        );
         let t91 = w_a2_q4_x * w_a2_q4_y;
         let t92 = w_a2_q4_y * w_a2_q4_y;
-        let w_a2_q4_z = a2_q4_dot + (w_a2_q3_y + 0.00000000000000006123233995736766 * w_a2_q3_z);
+        let w_a2_q4_z = a2_q4_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
         let t93 = w_a2_q4_x * w_a2_q4_z;
         let t94 = w_a2_q4_y * w_a2_q4_z;
-        let t95 = w_a2_q3_z * p.a2_q4_origin_x - w_a2_q3_x * p.a2_q4_origin_z;
-        let t96 = t85 * c_a2_q4 + 0.00000000000000006123233995736766 * t86 * s_a2_q4
-            - t76 * s_a2_q4;
-        let t97 = -t85 * s_a2_q4 + 0.00000000000000006123233995736766 * t86 * c_a2_q4
-            - t76 * c_a2_q4;
+        let t95 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+        let t96 = mul_add(
+            t76,
+            -s_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * t86, s_a2_q4, t85 * c_a2_q4),
+        );
+        let t97 = mul_add(
+            t76,
+            -c_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * t86, c_a2_q4, -t85 * s_a2_q4),
+        );
         let t98 = p.a2_q4_mass * p.a2_q4_com_z;
         let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-        let w_a2_q5_x = w_a2_q4_x * c_a2_q5 + w_a2_q4_z * s_a2_q5
-            + 0.00000000000000006123233995736766 * w_a2_q4_y * s_a2_q5;
-        let w_a2_q5_y = w_a2_q4_z * c_a2_q5 - w_a2_q4_x * s_a2_q5
-            + 0.00000000000000006123233995736766 * w_a2_q4_y * c_a2_q5;
+        let w_a2_q5_x = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q4_y,
+            s_a2_q5,
+            mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
+        );
+        let w_a2_q5_y = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q4_y,
+            c_a2_q5,
+            mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
+        );
         let t99 = w_a2_q5_x * w_a2_q5_y;
-        let w_a2_q5_z = a2_q5_dot + (-w_a2_q4_y + 0.00000000000000006123233995736766 * w_a2_q4_z);
+        let w_a2_q5_z = a2_q5_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
         let t100 = w_a2_q5_x * w_a2_q5_z;
         let t101 = w_a2_q5_y * w_a2_q5_z;
         let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
         let t102 = c_a2_q6 * c_a2_q6;
         let t103 = s_a2_q6 * s_a2_q6;
         let t104 = c_a2_q6 * s_a2_q6;
-        let w_a2_q6_x = w_a2_q5_x * c_a2_q6
-            + 0.00000000000000006123233995736766 * w_a2_q5_y * s_a2_q6 - w_a2_q5_z * s_a2_q6;
-        let w_a2_q6_y = -w_a2_q5_x * s_a2_q6
-            + 0.00000000000000006123233995736766 * w_a2_q5_y * c_a2_q6 - w_a2_q5_z * c_a2_q6;
+        let w_a2_q6_x = mul_add(
+            w_a2_q5_z,
+            -s_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
+        );
+        let w_a2_q6_y = mul_add(
+            w_a2_q5_z,
+            -c_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
+        );
         let t105 = w_a2_q6_x * w_a2_q6_y;
-        let w_a2_q6_z = a2_q6_dot + (w_a2_q5_y + 0.00000000000000006123233995736766 * w_a2_q5_z);
+        let w_a2_q6_z = a2_q6_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
         let t106 = w_a2_q6_x * w_a2_q6_z;
         let t107 = w_a2_q6_y * w_a2_q6_z;
         let t108 = c_a2_q6 * p.a2_q6_mass;
@@ -5220,58 +8194,106 @@ pub fn forward_dynamics(
         let t110 = p.a2_q6_mass * p.a2_q6_com_z;
         let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
         let t112 = p.object_mass * p.object_com_z;
-        let t113 = w_a1_q2_y * p.a1_q2_com_z - w_a1_q2_z * p.a1_q2_com_y;
-        let t114 = w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_x * p.a1_q2_com_z;
-        let t115 = w_a1_q2_x * p.a1_q2_com_y - w_a1_q2_y * p.a1_q2_com_x;
-        let t116 = w_a1_q3_y * p.a1_q3_com_z - w_a1_q3_z * p.a1_q3_com_y;
-        let t117 = w_a2_q2_y * p.a2_q2_com_z - w_a2_q2_z * p.a2_q2_com_y;
-        let t118 = w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_x * p.a2_q2_com_z;
-        let t119 = w_a2_q2_x * p.a2_q2_com_y - w_a2_q2_y * p.a2_q2_com_x;
-        let t120 = w_a2_q3_y * p.a2_q3_com_z - w_a2_q3_z * p.a2_q3_com_y;
+        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
         let t121 = p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t7))
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t7,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
                 + p.front_left_free_length + h_front_left);
         let t122 = p.front_left_damping * (hd_front_left
                 - (z_dot
-                        + (p.front_left_point_y * t0
-                                + (-roll_dot * p.front_left_point_z * t4
-                                        - pitch_dot * p.front_left_point_z * t7)
-                                - (pitch_dot * p.front_left_point_x * t3
-                                        - roll_dot * p.front_left_point_x * t8))));
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_left_point_x * t3,
+                                ))));
         let t123 = p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t7))
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t7,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
                 + p.front_right_free_length + h_front_right);
         let t124 = p.front_right_damping * (hd_front_right
                 - (z_dot
-                        + (p.front_right_point_y * t0
-                                + (-roll_dot * p.front_right_point_z * t4
-                                        - pitch_dot * p.front_right_point_z * t7)
-                                - (pitch_dot * p.front_right_point_x * t3
-                                        - roll_dot * p.front_right_point_x * t8))));
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_right_point_x * t3,
+                                ))));
         let t125 = p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t7))
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t7,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
                 + p.rear_left_free_length + h_rear_left);
         let t126 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
-                        + (p.rear_left_point_y * t0
-                                + (-roll_dot * p.rear_left_point_z * t4
-                                        - pitch_dot * p.rear_left_point_z * t7)
-                                - (pitch_dot * p.rear_left_point_x * t3
-                                        - roll_dot * p.rear_left_point_x * t8))));
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_left_point_x * t3,
+                                ))));
         let t127 = p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t7))
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t7,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
                 + p.rear_right_free_length + h_rear_right);
         let t128 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
-                        + (p.rear_right_point_y * t0
-                                + (-roll_dot * p.rear_right_point_z * t4
-                                        - pitch_dot * p.rear_right_point_z * t7)
-                                - (pitch_dot * p.rear_right_point_x * t3
-                                        - roll_dot * p.rear_right_point_x * t8))));
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_right_point_x * t3,
+                                ))));
         let t129 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
         let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
         let t131 = s_a1_q5 * t130;
@@ -5279,47 +8301,61 @@ pub fn forward_dynamics(
         let t133 = 0.000000000000000000000000000000003749399456654644 * t130;
         let t134 = c_a1_q5 * t130;
         let t135 = t133 + t134;
-        let t136 = -t132 + 0.00000000000000006123233995736766 * t134;
+        let t136 = mul_add(0.00000000000000006123233995736766, t134, -t132);
         let t137 = c_a1_q4 * t136;
         let t138 = s_a1_q4 * t131;
-        let t139 = 0.00000000000000006123233995736766 * t135 - t137 + t138;
-        let t140 = t135 + 0.00000000000000006123233995736766 * (t137 - t138);
-        let t141 = -c_a1_q4 * t131 - s_a1_q4 * t136;
-        let t142 = c_a1_q3 * t140 + s_a1_q3 * t141;
+        let t139 = mul_add(0.00000000000000006123233995736766, t135, -t137) + t138;
+        let t140 = mul_add(0.00000000000000006123233995736766, t137 - t138, t135);
+        let t141 = mul_add(s_a1_q4, -t136, -c_a1_q4 * t131);
+        let t142 = mul_add(s_a1_q3, t141, c_a1_q3 * t140);
         let t143 = c_a1_q2 * t142;
-        let t144 = c_a1_q3 * t141 - s_a1_q3 * t140;
+        let t144 = mul_add(s_a1_q3, -t140, c_a1_q3 * t141);
         let t145 = s_a1_q2 * t144;
-        let t146 = 0.00000000000000006123233995736766 * t139 + t143 + t145;
-        let t147 = -t139 + 0.00000000000000006123233995736766 * (t143 + t145);
-        let t148 = c_a1_q2 * t144 - s_a1_q2 * t142;
-        let t149 = c_a1_q1 * t147 + s_a1_q1 * t148;
-        let t150 = c_a1_q1 * t148 - s_a1_q1 * t147;
+        let t146 = mul_add(0.00000000000000006123233995736766, t139, t143) + t145;
+        let t147 = mul_add(0.00000000000000006123233995736766, t143 + t145, -t139);
+        let t148 = mul_add(s_a1_q2, -t142, c_a1_q2 * t144);
+        let t149 = mul_add(s_a1_q1, t148, c_a1_q1 * t147);
+        let t150 = mul_add(s_a1_q1, -t147, c_a1_q1 * t148);
         let t151 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
         let t152 = c_a2_q5 * p.a2_q6_inertia_zz;
         let t153 = t151 + t152;
-        let t154 = -t129 + 0.00000000000000006123233995736766 * t152;
+        let t154 = mul_add(0.00000000000000006123233995736766, t152, -t129);
         let t155 = c_a2_q4 * t154;
         let t156 = s_a2_q4 * t111;
-        let t157 = 0.00000000000000006123233995736766 * t153 - t155 + t156;
-        let t158 = t153 + 0.00000000000000006123233995736766 * (t155 - t156);
-        let t159 = -c_a2_q4 * t111 - s_a2_q4 * t154;
-        let t160 = c_a2_q3 * t158 + s_a2_q3 * t159;
+        let t157 = mul_add(0.00000000000000006123233995736766, t153, -t155) + t156;
+        let t158 = mul_add(0.00000000000000006123233995736766, t155 - t156, t153);
+        let t159 = mul_add(s_a2_q4, -t154, -c_a2_q4 * t111);
+        let t160 = mul_add(s_a2_q3, t159, c_a2_q3 * t158);
         let t161 = c_a2_q2 * t160;
-        let t162 = c_a2_q3 * t159 - s_a2_q3 * t158;
+        let t162 = mul_add(s_a2_q3, -t158, c_a2_q3 * t159);
         let t163 = s_a2_q2 * t162;
-        let t164 = 0.00000000000000006123233995736766 * t157 + t161 + t163;
-        let t165 = -t157 + 0.00000000000000006123233995736766 * (t161 + t163);
-        let t166 = c_a2_q2 * t162 - s_a2_q2 * t160;
-        let t167 = c_a2_q1 * t165 + s_a2_q1 * t166;
-        let t168 = c_a2_q1 * t166 - s_a2_q1 * t165;
-        let t169 = p.a1_q2_mass * (p.a1_q2_com_x * p.a1_q2_com_x + p.a1_q2_com_y * p.a1_q2_com_y
-                + p.a1_q2_com_z * p.a1_q2_com_z);
-        let t170 = p.a1_q3_mass * (p.a1_q3_com_y * p.a1_q3_com_y + p.a1_q3_com_z * p.a1_q3_com_z);
+        let t164 = mul_add(0.00000000000000006123233995736766, t157, t161) + t163;
+        let t165 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t157);
+        let t166 = mul_add(s_a2_q2, -t160, c_a2_q2 * t162);
+        let t167 = mul_add(s_a2_q1, t166, c_a2_q1 * t165);
+        let t168 = mul_add(s_a2_q1, -t165, c_a2_q1 * t166);
+        let t169 = p.a1_q2_mass * mul_add(
+            p.a1_q2_com_z,
+            p.a1_q2_com_z,
+            mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
+        );
+        let t170 = p.a1_q3_mass * mul_add(
+            p.a1_q3_com_z,
+            p.a1_q3_com_z,
+            p.a1_q3_com_y * p.a1_q3_com_y,
+        );
         let t171 = p.a1_q4_com_z * t50;
         let t172 = p.a1_q6_com_z * t62;
-        let t173 = p.a2_q2_mass * (p.a2_q2_com_x * p.a2_q2_com_x + p.a2_q2_com_y * p.a2_q2_com_y
-                + p.a2_q2_com_z * p.a2_q2_com_z);
-        let t174 = p.a2_q3_mass * (p.a2_q3_com_y * p.a2_q3_com_y + p.a2_q3_com_z * p.a2_q3_com_z);
+        let t173 = p.a2_q2_mass * mul_add(
+            p.a2_q2_com_z,
+            p.a2_q2_com_z,
+            mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
+        );
+        let t174 = p.a2_q3_mass * mul_add(
+            p.a2_q3_com_z,
+            p.a2_q3_com_z,
+            p.a2_q3_com_y * p.a2_q3_com_y,
+        );
         let t175 = p.a2_q4_com_z * t98;
         let t176 = p.a2_q6_com_z * t110;
         let t177 = p.a2_q6_inertia_xx + t176;
@@ -5337,14 +8373,16 @@ pub fn forward_dynamics(
         let t189 = s_a2_q5 * t188;
         let t190 = t177 * t103;
         let t191 = t178 * t102;
-        let t192 = t129 - 0.00000000000000006123233995736766 * (t190 + t191);
+        let t192 = mul_add(0.00000000000000006123233995736766, -(t190 + t191), t129);
         let t193 = c_a2_q5 * t192;
-        let t194 = p.a2_q5_inertia_xx + (t177 * t102 + t178 * t103);
+        let t194 = p.a2_q5_inertia_xx + mul_add(t178, t103, t177 * t102);
         let t195 = s_a2_q5 * t194;
         let t196 = p.a2_q5_inertia_yy
-            + (p.a2_q6_inertia_zz
-                    + 0.000000000000000000000000000000003749399456654644 * (t177 * t103
-                            + t178 * t102));
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                mul_add(t178, t102, t177 * t103),
+                p.a2_q6_inertia_zz,
+            );
         let t197 = c_a2_q5 * t196;
         let t198 = p.a2_q5_inertia_zz + (t151 + t190 + t191);
         let t199 = p.a2_q5_mass + p.a2_q6_mass;
@@ -5353,35 +8391,45 @@ pub fn forward_dynamics(
         let t202 = c_a2_q5 * t110;
         let t203 = -0.00000000000000006123233995736766 * (t110 - t202);
         let t204 = c_a2_q4 * t203;
-        let t205 = 0.000000000000000000000000000000003749399456654644 * t110 + t202;
+        let t205 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t202);
         let t206 = s_a2_q5 * t187;
-        let t207 = c_a2_q5 * t194 - t206;
+        let t207 = mul_add(c_a2_q5, t194, -t206);
         let t208 = s_a2_q5 * t207;
         let t209 = c_a2_q5 * t187;
-        let t210 = t209 - s_a2_q5 * t196;
+        let t210 = mul_add(s_a2_q5, -t196, t209);
         let t211 = c_a2_q5 * t210;
-        let t212 = c_a2_q5 * t188 - s_a2_q5 * t192;
-        let t213 = s_a2_q5 * (-t188 + 0.00000000000000006123233995736766 * (t209 + t195));
-        let t214 = c_a2_q5 * (-t192 + 0.00000000000000006123233995736766 * (t206 + t197));
-        let t215 = -t198 + 0.00000000000000006123233995736766 * (t189 + t193);
-        let t216 = 0.00000000000000006123233995736766 * t198 + t189 + t193;
-        let t217 = -t212 + 0.00000000000000006123233995736766 * (t208 + t211);
+        let t212 = mul_add(s_a2_q5, -t192, c_a2_q5 * t188);
+        let t213 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t209 + t195, -t188);
+        let t214 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t206 + t197, -t192);
+        let t215 = mul_add(0.00000000000000006123233995736766, t189 + t193, -t198);
+        let t216 = mul_add(0.00000000000000006123233995736766, t198, t189) + t193;
+        let t217 = mul_add(0.00000000000000006123233995736766, t208 + t211, -t212);
         let t218 = 0.00000000000000006123233995736766 * t216;
-        let t219 = p.a2_q5_origin_z * t200 + 2.0 * p.a2_q5_origin_z * t205;
+        let t219 = mul_add(2.0 * p.a2_q5_origin_z, t205, p.a2_q5_origin_z * t200);
         let t220 = p.a2_q5_origin_z * t201;
-        let t221 = (0.00000000000000006123233995736766 * t212 + t208 + t211) + t220;
+        let t221 = (mul_add(0.00000000000000006123233995736766, t212, t208) + t211) + t220;
         let t222 = s_a2_q4 * t221;
-        let t223 = (0.00000000000000006123233995736766 * t215 + t213 + t214)
-            - p.a2_q5_origin_z * t203;
+        let t223 = mul_add(
+            p.a2_q5_origin_z,
+            -t203,
+            mul_add(0.00000000000000006123233995736766, t215, t213) + t214,
+        );
         let t224 = c_a2_q4 * t223;
-        let t225 = (p.a2_q4_inertia_xx + t175) + ((c_a2_q5 * t207 - s_a2_q5 * t210) + t219);
+        let t225 = (p.a2_q4_inertia_xx + t175) + (mul_add(s_a2_q5, -t210, c_a2_q5 * t207) + t219);
         let t226 = s_a2_q4 * t225;
         let t227 = (p.a2_q4_inertia_yy + t175)
-            + ((-t215 + 0.00000000000000006123233995736766 * (t213 + t214)) + t219);
+            + (mul_add(0.00000000000000006123233995736766, t213 + t214, -t215) + t219);
         let t228 = c_a2_q4 * t227;
         let t229 = p.a2_q4_inertia_zz
-            + (t218 + s_a2_q5 * (0.00000000000000006123233995736766 * t188 + t209 + t195)
-                    + c_a2_q5 * (0.00000000000000006123233995736766 * t192 + t206 + t197));
+            + mul_add(
+                c_a2_q5,
+                mul_add(0.00000000000000006123233995736766, t192, t206) + t197,
+                mul_add(
+                    s_a2_q5,
+                    mul_add(0.00000000000000006123233995736766, t188, t209) + t195,
+                    t218,
+                ),
+            );
         let t230 = p.a2_q4_mass + t199;
         let t231 = p.a2_q4_origin_x * t230;
         let t232 = t98 + (t205 + t200);
@@ -5391,68 +8439,120 @@ pub fn forward_dynamics(
         let t236 = s_a2_q4 * t201;
         let t237 = t236 - t204;
         let t238 = 0.00000000000000006123233995736766 * t236;
-        let t239 = t232 - t238 + 0.00000000000000006123233995736766 * t204;
-        let t240 = 0.00000000000000006123233995736766 * t232 + t237;
+        let t239 = mul_add(0.00000000000000006123233995736766, t204, t232 - t238);
+        let t240 = mul_add(0.00000000000000006123233995736766, t232, t237);
         let t241 = s_a2_q4 * t217;
-        let t242 = c_a2_q4 * t225 - t241;
+        let t242 = mul_add(c_a2_q4, t225, -t241);
         let t243 = s_a2_q4 * t242;
         let t244 = c_a2_q4 * t217;
-        let t245 = t244 - s_a2_q4 * t227;
+        let t245 = mul_add(s_a2_q4, -t227, t244);
         let t246 = c_a2_q4 * t245;
-        let t247 = c_a2_q4 * t221 - s_a2_q4 * t223;
-        let t248 = s_a2_q4 * (t221 + 0.00000000000000006123233995736766 * (t244 + t226));
-        let t249 = c_a2_q4 * (t223 + 0.00000000000000006123233995736766 * (t241 + t228));
-        let t250 = t229 + 0.00000000000000006123233995736766 * (t222 + t224);
-        let t251 = 0.00000000000000006123233995736766 * t229 - t222 - t224;
+        let t247 = mul_add(s_a2_q4, -t223, c_a2_q4 * t221);
+        let t248 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t244 + t226, t221);
+        let t249 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t241 + t228, t223);
+        let t250 = mul_add(0.00000000000000006123233995736766, t222 + t224, t229);
+        let t251 = mul_add(0.00000000000000006123233995736766, t229, -t222) - t224;
         let t252 = p.a2_q4_origin_x * t235;
         let t253 = p.a2_q4_origin_z * t240;
-        let t254 = t230 * (p.a2_q4_origin_x * p.a2_q4_origin_x + t89) + 2.0 * (t252 + t253);
-        let t255 = (t247 + 0.00000000000000006123233995736766 * (t243 + t246))
-            - p.a2_q4_origin_x * t239;
-        let t256 = (0.00000000000000006123233995736766 * t247 - t243 - t246)
-            - p.a2_q4_origin_z * t231 - p.a2_q4_origin_x * t240 - p.a2_q4_origin_z * t235;
+        let t254 = mul_add(
+            2.0,
+            t252 + t253,
+            t230 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
+        );
+        let t255 = mul_add(
+            p.a2_q4_origin_x,
+            -t239,
+            mul_add(0.00000000000000006123233995736766, t243 + t246, t247),
+        );
+        let t256 = mul_add(
+            p.a2_q4_origin_z,
+            -t235,
+            mul_add(
+                p.a2_q4_origin_x,
+                -t240,
+                mul_add(
+                    p.a2_q4_origin_z,
+                    -t231,
+                    mul_add(0.00000000000000006123233995736766, t247, -t243) - t246,
+                ),
+            ),
+        );
         let t257 = t235 + t231;
         let t258 = (p.a2_q3_inertia_xx + t174)
-            + ((c_a2_q4 * t242 - s_a2_q4 * t245) - p.a2_q4_origin_x * t231 - 2.0 * t252 + t254);
-        let t259 = (p.a2_q3_inertia_yy - p.a2_q3_com_y * t87 + t174)
-            + ((t250 + 0.00000000000000006123233995736766 * (t248 + t249)) + t254);
-        let t260 = -p.a2_q3_com_z * t87
-            + ((0.00000000000000006123233995736766 * t250 - t248 - t249) - p.a2_q4_origin_z * t239);
-        let t261 = (p.a2_q3_inertia_zz + t174 - p.a2_q3_com_z * t88)
-            + ((0.00000000000000006123233995736766 * t251
-                        - s_a2_q4 * (0.00000000000000006123233995736766 * t221 - t244 - t226)
-                        - c_a2_q4 * (0.00000000000000006123233995736766 * t223 - t241 - t228))
-                    - t230 * t89 - 2.0 * t253 + t254);
+            + (mul_add(
+                    2.0,
+                    -t252,
+                    mul_add(p.a2_q4_origin_x, -t231, mul_add(s_a2_q4, -t245, c_a2_q4 * t242)),
+                )
+                    + t254);
+        let t259 = (mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy) + t174)
+            + (mul_add(0.00000000000000006123233995736766, t248 + t249, t250) + t254);
+        let t260 = mul_add(
+            -p.a2_q3_com_z,
+            t87,
+            mul_add(
+                p.a2_q4_origin_z,
+                -t239,
+                mul_add(0.00000000000000006123233995736766, t250, -t248) - t249,
+            ),
+        );
+        let t261 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t174)
+            + (mul_add(
+                    2.0,
+                    -t253,
+                    mul_add(
+                        t230,
+                        -t89,
+                        mul_add(
+                            c_a2_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t223, -t241) - t228),
+                            mul_add(
+                                s_a2_q4,
+                                -(mul_add(0.00000000000000006123233995736766, t221, -t244) - t226),
+                                0.00000000000000006123233995736766 * t251,
+                            ),
+                        ),
+                    ),
+                )
+                    + t254);
         let t262 = p.a2_q3_mass + t230;
         let t263 = p.a2_q3_origin_x * t262;
         let t264 = t87 + t239;
-        let t265 = t88 + (t240 + p.a2_q4_origin_z * t230);
-        let t266 = c_a2_q3 * t257 - s_a2_q3 * t264;
+        let t265 = t88 + mul_add(p.a2_q4_origin_z, t230, t240);
+        let t266 = mul_add(s_a2_q3, -t264, c_a2_q3 * t257);
         let t267 = c_a2_q2 * t266;
-        let t268 = s_a2_q3 * t257 + c_a2_q3 * t264;
+        let t268 = mul_add(c_a2_q3, t264, s_a2_q3 * t257);
         let t269 = s_a2_q3 * t255;
-        let t270 = c_a2_q3 * t258 - t269;
+        let t270 = mul_add(c_a2_q3, t258, -t269);
         let t271 = c_a2_q3 * t255;
-        let t272 = t271 - s_a2_q3 * t259;
-        let t273 = c_a2_q3 * t256 - s_a2_q3 * t260;
+        let t272 = mul_add(s_a2_q3, -t259, t271);
+        let t273 = mul_add(s_a2_q3, -t260, c_a2_q3 * t256);
         let t274 = s_a2_q2 * t273;
-        let t275 = s_a2_q3 * t256 + c_a2_q3 * t260;
+        let t275 = mul_add(c_a2_q3, t260, s_a2_q3 * t256);
         let t276 = c_a2_q2 * t275;
         let t277 = p.a2_q3_origin_x * t266;
-        let t278 = p.a2_q3_origin_x * t263 + 2.0 * t277;
-        let t279 = (p.a2_q2_inertia_xx - p.a2_q2_com_x * t77 + t173)
-            + (c_a2_q3 * t270 - s_a2_q3 * t272);
+        let t278 = mul_add(2.0, t277, p.a2_q3_origin_x * t263);
+        let t279 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t173)
+            + mul_add(s_a2_q3, -t272, c_a2_q3 * t270);
         let t280 = s_a2_q2 * t279;
-        let t281 = -p.a2_q2_com_y * t77
-            + ((s_a2_q3 * t270 + c_a2_q3 * t272) - p.a2_q3_origin_x * t268);
-        let t282 = -p.a2_q2_com_z * t77 + (t273 - p.a2_q3_origin_x * t265);
+        let t281 = mul_add(
+            -p.a2_q2_com_y,
+            t77,
+            mul_add(p.a2_q3_origin_x, -t268, mul_add(c_a2_q3, t272, s_a2_q3 * t270)),
+        );
+        let t282 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t265, t273));
         let t283 = s_a2_q2 * t282;
-        let t284 = (p.a2_q2_inertia_yy - p.a2_q2_com_y * t78 + t173)
-            + ((s_a2_q3 * (t271 + s_a2_q3 * t258) + c_a2_q3 * (t269 + c_a2_q3 * t259)) + t278);
+        let t284 = (mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy) + t173)
+            + (mul_add(
+                    c_a2_q3,
+                    mul_add(c_a2_q3, t259, t269),
+                    s_a2_q3 * mul_add(s_a2_q3, t258, t271),
+                )
+                    + t278);
         let t285 = c_a2_q2 * t284;
-        let t286 = -p.a2_q2_com_z * t78 + t275;
+        let t286 = mul_add(-p.a2_q2_com_z, t78, t275);
         let t287 = c_a2_q2 * t286;
-        let t288 = (p.a2_q2_inertia_zz + t173 - p.a2_q2_com_z * t79) + (t261 + t278);
+        let t288 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t173) + (t261 + t278);
         let t289 = p.a2_q2_mass + t262;
         let t290 = p.a2_mount_x * t289;
         let t291 = p.a2_mount_y * t289;
@@ -5466,45 +8566,60 @@ pub fn forward_dynamics(
         let t299 = s_a2_q2 * t295;
         let t300 = t298 - t299;
         let t301 = t294 + t296;
-        let t302 = -t297 + 0.00000000000000006123233995736766 * (t294 + t296);
-        let t303 = 0.00000000000000006123233995736766 * t297 + t301;
+        let t302 = mul_add(0.00000000000000006123233995736766, t294 + t296, -t297);
+        let t303 = mul_add(0.00000000000000006123233995736766, t297, t301);
         let t304 = s_a2_q2 * t281;
-        let t305 = c_a2_q2 * t279 - t304;
+        let t305 = mul_add(c_a2_q2, t279, -t304);
         let t306 = s_a2_q2 * t305;
         let t307 = c_a2_q2 * t281;
-        let t308 = t307 - s_a2_q2 * t284;
+        let t308 = mul_add(s_a2_q2, -t284, t307);
         let t309 = c_a2_q2 * t308;
-        let t310 = c_a2_q2 * t282 - s_a2_q2 * t286;
-        let t311 = s_a2_q2 * (-t282 + 0.00000000000000006123233995736766 * (t307 + t280));
-        let t312 = c_a2_q2 * (-t286 + 0.00000000000000006123233995736766 * (t304 + t285));
-        let t313 = -t288 + 0.00000000000000006123233995736766 * (t283 + t287);
-        let t314 = 0.00000000000000006123233995736766 * t288 + t283 + t287;
-        let t315 = -t310 + 0.00000000000000006123233995736766 * (t306 + t309);
-        let t316 = p.a2_q2_origin_z * t292 + 2.0 * p.a2_q2_origin_z * t303;
-        let t317 = (c_a2_q2 * t305 - s_a2_q2 * t308) + t316;
-        let t318 = (0.00000000000000006123233995736766 * t310 + t306 + t309)
-            - p.a2_q2_origin_z * t300;
-        let t319 = (-t313 + 0.00000000000000006123233995736766 * (t311 + t312)) + t316;
-        let t320 = (0.00000000000000006123233995736766 * t313 + t311 + t312)
-            - p.a2_q2_origin_z * t302;
+        let t310 = mul_add(s_a2_q2, -t286, c_a2_q2 * t282);
+        let t311 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t307 + t280, -t282);
+        let t312 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t304 + t285, -t286);
+        let t313 = mul_add(0.00000000000000006123233995736766, t283 + t287, -t288);
+        let t314 = mul_add(0.00000000000000006123233995736766, t288, t283) + t287;
+        let t315 = mul_add(0.00000000000000006123233995736766, t306 + t309, -t310);
+        let t316 = mul_add(2.0 * p.a2_q2_origin_z, t303, p.a2_q2_origin_z * t292);
+        let t317 = mul_add(s_a2_q2, -t308, c_a2_q2 * t305) + t316;
+        let t318 = mul_add(
+            p.a2_q2_origin_z,
+            -t300,
+            mul_add(0.00000000000000006123233995736766, t310, t306) + t309,
+        );
+        let t319 = mul_add(0.00000000000000006123233995736766, t311 + t312, -t313) + t316;
+        let t320 = mul_add(
+            p.a2_q2_origin_z,
+            -t302,
+            mul_add(0.00000000000000006123233995736766, t313, t311) + t312,
+        );
         let t321 = t303 + t292;
         let t322 = p.a2_q1_inertia_zz
-            + (0.00000000000000006123233995736766 * t314
-                    + s_a2_q2 * (0.00000000000000006123233995736766 * t282 + t307 + t280)
-                    + c_a2_q2 * (0.00000000000000006123233995736766 * t286 + t304 + t285));
-        let t323 = c_a2_q1 * t300 - s_a2_q1 * t302;
-        let t324 = s_a2_q1 * t300 + c_a2_q1 * t302;
+            + mul_add(
+                c_a2_q2,
+                mul_add(0.00000000000000006123233995736766, t286, t304) + t285,
+                mul_add(
+                    s_a2_q2,
+                    mul_add(0.00000000000000006123233995736766, t282, t307) + t280,
+                    0.00000000000000006123233995736766 * t314,
+                ),
+            );
+        let t323 = mul_add(s_a2_q1, -t302, c_a2_q1 * t300);
+        let t324 = mul_add(c_a2_q1, t302, s_a2_q1 * t300);
         let t325 = s_a2_q1 * t315;
-        let t326 = c_a2_q1 * t317 - t325;
+        let t326 = mul_add(c_a2_q1, t317, -t325);
         let t327 = c_a2_q1 * t315;
-        let t328 = t327 - s_a2_q1 * t319;
-        let t329 = s_a2_q1 * t318 + c_a2_q1 * t320;
+        let t328 = mul_add(s_a2_q1, -t319, t327);
+        let t329 = mul_add(c_a2_q1, t320, s_a2_q1 * t318);
         let t330 = p.a2_mount_x * t323;
         let t331 = p.a2_mount_y * t324;
         let t332 = p.a2_mount_z * t321;
-        let t333 = t289 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t63)
-            + 2.0 * (t330 + t331 + t332);
-        let t334 = (c_a2_q1 * t318 - s_a2_q1 * t320) - p.a2_mount_z * t323;
+        let t333 = mul_add(
+            2.0,
+            t330 + t331 + t332,
+            t289 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+        );
+        let t334 = mul_add(p.a2_mount_z, -t323, mul_add(s_a2_q1, -t320, c_a2_q1 * t318));
         let t335 = t180 * t56;
         let t336 = t181 * t56;
         let t337 = 0.00000000000000006123233995736766 * (t335 - t336);
@@ -5512,13 +8627,16 @@ pub fn forward_dynamics(
         let t339 = s_a1_q5 * t338;
         let t340 = t180 * t55;
         let t341 = t181 * t54;
-        let t342 = t132 - 0.00000000000000006123233995736766 * (t340 + t341);
+        let t342 = mul_add(0.00000000000000006123233995736766, -(t340 + t341), t132);
         let t343 = c_a1_q5 * t342;
-        let t344 = p.a1_q5_inertia_xx + (t180 * t54 + t181 * t55);
+        let t344 = p.a1_q5_inertia_xx + mul_add(t181, t55, t180 * t54);
         let t345 = s_a1_q5 * t344;
         let t346 = p.a1_q5_inertia_yy
-            + (t130
-                    + 0.000000000000000000000000000000003749399456654644 * (t180 * t55 + t181 * t54));
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                mul_add(t181, t54, t180 * t55),
+                t130,
+            );
         let t347 = c_a1_q5 * t346;
         let t348 = p.a1_q5_inertia_zz + (t133 + t340 + t341);
         let t349 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
@@ -5526,35 +8644,45 @@ pub fn forward_dynamics(
         let t351 = t184;
         let t352 = -0.00000000000000006123233995736766 * (t182 - t183);
         let t353 = c_a1_q4 * t352;
-        let t354 = 0.000000000000000000000000000000003749399456654644 * t182 + t183;
+        let t354 = mul_add(0.000000000000000000000000000000003749399456654644, t182, t183);
         let t355 = s_a1_q5 * t337;
-        let t356 = c_a1_q5 * t344 - t355;
+        let t356 = mul_add(c_a1_q5, t344, -t355);
         let t357 = s_a1_q5 * t356;
         let t358 = c_a1_q5 * t337;
-        let t359 = t358 - s_a1_q5 * t346;
+        let t359 = mul_add(s_a1_q5, -t346, t358);
         let t360 = c_a1_q5 * t359;
-        let t361 = c_a1_q5 * t338 - s_a1_q5 * t342;
-        let t362 = s_a1_q5 * (-t338 + 0.00000000000000006123233995736766 * (t358 + t345));
-        let t363 = c_a1_q5 * (-t342 + 0.00000000000000006123233995736766 * (t355 + t347));
-        let t364 = -t348 + 0.00000000000000006123233995736766 * (t339 + t343);
-        let t365 = 0.00000000000000006123233995736766 * t348 + t339 + t343;
-        let t366 = -t361 + 0.00000000000000006123233995736766 * (t357 + t360);
+        let t361 = mul_add(s_a1_q5, -t342, c_a1_q5 * t338);
+        let t362 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t358 + t345, -t338);
+        let t363 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t355 + t347, -t342);
+        let t364 = mul_add(0.00000000000000006123233995736766, t339 + t343, -t348);
+        let t365 = mul_add(0.00000000000000006123233995736766, t348, t339) + t343;
+        let t366 = mul_add(0.00000000000000006123233995736766, t357 + t360, -t361);
         let t367 = 0.00000000000000006123233995736766 * t365;
-        let t368 = p.a1_q5_origin_z * t350 + 2.0 * p.a1_q5_origin_z * t354;
+        let t368 = mul_add(2.0 * p.a1_q5_origin_z, t354, p.a1_q5_origin_z * t350);
         let t369 = p.a1_q5_origin_z * t184;
-        let t370 = (0.00000000000000006123233995736766 * t361 + t357 + t360) + t369;
+        let t370 = (mul_add(0.00000000000000006123233995736766, t361, t357) + t360) + t369;
         let t371 = s_a1_q4 * t370;
-        let t372 = (0.00000000000000006123233995736766 * t364 + t362 + t363)
-            - p.a1_q5_origin_z * t352;
+        let t372 = mul_add(
+            p.a1_q5_origin_z,
+            -t352,
+            mul_add(0.00000000000000006123233995736766, t364, t362) + t363,
+        );
         let t373 = c_a1_q4 * t372;
-        let t374 = (p.a1_q4_inertia_xx + t171) + ((c_a1_q5 * t356 - s_a1_q5 * t359) + t368);
+        let t374 = (p.a1_q4_inertia_xx + t171) + (mul_add(s_a1_q5, -t359, c_a1_q5 * t356) + t368);
         let t375 = s_a1_q4 * t374;
         let t376 = (p.a1_q4_inertia_yy + t171)
-            + ((-t364 + 0.00000000000000006123233995736766 * (t362 + t363)) + t368);
+            + (mul_add(0.00000000000000006123233995736766, t362 + t363, -t364) + t368);
         let t377 = c_a1_q4 * t376;
         let t378 = p.a1_q4_inertia_zz
-            + (t367 + s_a1_q5 * (0.00000000000000006123233995736766 * t338 + t358 + t345)
-                    + c_a1_q5 * (0.00000000000000006123233995736766 * t342 + t355 + t347));
+            + mul_add(
+                c_a1_q5,
+                mul_add(0.00000000000000006123233995736766, t342, t355) + t347,
+                mul_add(
+                    s_a1_q5,
+                    mul_add(0.00000000000000006123233995736766, t338, t358) + t345,
+                    t367,
+                ),
+            );
         let t379 = p.a1_q4_mass + t349;
         let t380 = p.a1_q4_origin_x * t379;
         let t381 = t50 + (t354 + t350);
@@ -5564,68 +8692,120 @@ pub fn forward_dynamics(
         let t385 = s_a1_q4 * t184;
         let t386 = t385 - t353;
         let t387 = 0.00000000000000006123233995736766 * t385;
-        let t388 = t381 - t387 + 0.00000000000000006123233995736766 * t353;
-        let t389 = 0.00000000000000006123233995736766 * t381 + t386;
+        let t388 = mul_add(0.00000000000000006123233995736766, t353, t381 - t387);
+        let t389 = mul_add(0.00000000000000006123233995736766, t381, t386);
         let t390 = s_a1_q4 * t366;
-        let t391 = c_a1_q4 * t374 - t390;
+        let t391 = mul_add(c_a1_q4, t374, -t390);
         let t392 = s_a1_q4 * t391;
         let t393 = c_a1_q4 * t366;
-        let t394 = t393 - s_a1_q4 * t376;
+        let t394 = mul_add(s_a1_q4, -t376, t393);
         let t395 = c_a1_q4 * t394;
-        let t396 = c_a1_q4 * t370 - s_a1_q4 * t372;
-        let t397 = s_a1_q4 * (t370 + 0.00000000000000006123233995736766 * (t393 + t375));
-        let t398 = c_a1_q4 * (t372 + 0.00000000000000006123233995736766 * (t390 + t377));
-        let t399 = t378 + 0.00000000000000006123233995736766 * (t371 + t373);
-        let t400 = 0.00000000000000006123233995736766 * t378 - t371 - t373;
+        let t396 = mul_add(s_a1_q4, -t372, c_a1_q4 * t370);
+        let t397 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t393 + t375, t370);
+        let t398 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t390 + t377, t372);
+        let t399 = mul_add(0.00000000000000006123233995736766, t371 + t373, t378);
+        let t400 = mul_add(0.00000000000000006123233995736766, t378, -t371) - t373;
         let t401 = p.a1_q4_origin_x * t384;
         let t402 = p.a1_q4_origin_z * t389;
-        let t403 = t379 * (p.a1_q4_origin_x * p.a1_q4_origin_x + t41) + 2.0 * (t401 + t402);
-        let t404 = (t396 + 0.00000000000000006123233995736766 * (t392 + t395))
-            - p.a1_q4_origin_x * t388;
-        let t405 = (0.00000000000000006123233995736766 * t396 - t392 - t395)
-            - p.a1_q4_origin_z * t380 - p.a1_q4_origin_x * t389 - p.a1_q4_origin_z * t384;
+        let t403 = mul_add(
+            2.0,
+            t401 + t402,
+            t379 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
+        );
+        let t404 = mul_add(
+            p.a1_q4_origin_x,
+            -t388,
+            mul_add(0.00000000000000006123233995736766, t392 + t395, t396),
+        );
+        let t405 = mul_add(
+            p.a1_q4_origin_z,
+            -t384,
+            mul_add(
+                p.a1_q4_origin_x,
+                -t389,
+                mul_add(
+                    p.a1_q4_origin_z,
+                    -t380,
+                    mul_add(0.00000000000000006123233995736766, t396, -t392) - t395,
+                ),
+            ),
+        );
         let t406 = t384 + t380;
         let t407 = (p.a1_q3_inertia_xx + t170)
-            + ((c_a1_q4 * t391 - s_a1_q4 * t394) - p.a1_q4_origin_x * t380 - 2.0 * t401 + t403);
-        let t408 = (p.a1_q3_inertia_yy - p.a1_q3_com_y * t39 + t170)
-            + ((t399 + 0.00000000000000006123233995736766 * (t397 + t398)) + t403);
-        let t409 = -p.a1_q3_com_z * t39
-            + ((0.00000000000000006123233995736766 * t399 - t397 - t398) - p.a1_q4_origin_z * t388);
-        let t410 = (p.a1_q3_inertia_zz + t170 - p.a1_q3_com_z * t40)
-            + ((0.00000000000000006123233995736766 * t400
-                        - s_a1_q4 * (0.00000000000000006123233995736766 * t370 - t393 - t375)
-                        - c_a1_q4 * (0.00000000000000006123233995736766 * t372 - t390 - t377))
-                    - t379 * t41 - 2.0 * t402 + t403);
+            + (mul_add(
+                    2.0,
+                    -t401,
+                    mul_add(p.a1_q4_origin_x, -t380, mul_add(s_a1_q4, -t394, c_a1_q4 * t391)),
+                )
+                    + t403);
+        let t408 = (mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy) + t170)
+            + (mul_add(0.00000000000000006123233995736766, t397 + t398, t399) + t403);
+        let t409 = mul_add(
+            -p.a1_q3_com_z,
+            t39,
+            mul_add(
+                p.a1_q4_origin_z,
+                -t388,
+                mul_add(0.00000000000000006123233995736766, t399, -t397) - t398,
+            ),
+        );
+        let t410 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t170)
+            + (mul_add(
+                    2.0,
+                    -t402,
+                    mul_add(
+                        t379,
+                        -t41,
+                        mul_add(
+                            c_a1_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t372, -t390) - t377),
+                            mul_add(
+                                s_a1_q4,
+                                -(mul_add(0.00000000000000006123233995736766, t370, -t393) - t375),
+                                0.00000000000000006123233995736766 * t400,
+                            ),
+                        ),
+                    ),
+                )
+                    + t403);
         let t411 = p.a1_q3_mass + t379;
         let t412 = p.a1_q3_origin_x * t411;
         let t413 = t39 + t388;
-        let t414 = t40 + (t389 + p.a1_q4_origin_z * t379);
-        let t415 = c_a1_q3 * t406 - s_a1_q3 * t413;
+        let t414 = t40 + mul_add(p.a1_q4_origin_z, t379, t389);
+        let t415 = mul_add(s_a1_q3, -t413, c_a1_q3 * t406);
         let t416 = c_a1_q2 * t415;
-        let t417 = s_a1_q3 * t406 + c_a1_q3 * t413;
+        let t417 = mul_add(c_a1_q3, t413, s_a1_q3 * t406);
         let t418 = s_a1_q3 * t404;
-        let t419 = c_a1_q3 * t407 - t418;
+        let t419 = mul_add(c_a1_q3, t407, -t418);
         let t420 = c_a1_q3 * t404;
-        let t421 = t420 - s_a1_q3 * t408;
-        let t422 = c_a1_q3 * t405 - s_a1_q3 * t409;
+        let t421 = mul_add(s_a1_q3, -t408, t420);
+        let t422 = mul_add(s_a1_q3, -t409, c_a1_q3 * t405);
         let t423 = s_a1_q2 * t422;
-        let t424 = s_a1_q3 * t405 + c_a1_q3 * t409;
+        let t424 = mul_add(c_a1_q3, t409, s_a1_q3 * t405);
         let t425 = c_a1_q2 * t424;
         let t426 = p.a1_q3_origin_x * t415;
-        let t427 = p.a1_q3_origin_x * t412 + 2.0 * t426;
-        let t428 = (p.a1_q2_inertia_xx - p.a1_q2_com_x * t29 + t169)
-            + (c_a1_q3 * t419 - s_a1_q3 * t421);
+        let t427 = mul_add(2.0, t426, p.a1_q3_origin_x * t412);
+        let t428 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t169)
+            + mul_add(s_a1_q3, -t421, c_a1_q3 * t419);
         let t429 = s_a1_q2 * t428;
-        let t430 = -p.a1_q2_com_y * t29
-            + ((s_a1_q3 * t419 + c_a1_q3 * t421) - p.a1_q3_origin_x * t417);
-        let t431 = -p.a1_q2_com_z * t29 + (t422 - p.a1_q3_origin_x * t414);
+        let t430 = mul_add(
+            -p.a1_q2_com_y,
+            t29,
+            mul_add(p.a1_q3_origin_x, -t417, mul_add(c_a1_q3, t421, s_a1_q3 * t419)),
+        );
+        let t431 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t414, t422));
         let t432 = s_a1_q2 * t431;
-        let t433 = (p.a1_q2_inertia_yy - p.a1_q2_com_y * t30 + t169)
-            + ((s_a1_q3 * (t420 + s_a1_q3 * t407) + c_a1_q3 * (t418 + c_a1_q3 * t408)) + t427);
+        let t433 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t169)
+            + (mul_add(
+                    c_a1_q3,
+                    mul_add(c_a1_q3, t408, t418),
+                    s_a1_q3 * mul_add(s_a1_q3, t407, t420),
+                )
+                    + t427);
         let t434 = c_a1_q2 * t433;
-        let t435 = -p.a1_q2_com_z * t30 + t424;
+        let t435 = mul_add(-p.a1_q2_com_z, t30, t424);
         let t436 = c_a1_q2 * t435;
-        let t437 = (p.a1_q2_inertia_zz + t169 - p.a1_q2_com_z * t31) + (t410 + t427);
+        let t437 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t169) + (t410 + t427);
         let t438 = p.a1_q2_mass + t411;
         let t439 = p.a1_mount_x * t438;
         let t440 = p.a1_mount_y * t438;
@@ -5639,605 +8819,1047 @@ pub fn forward_dynamics(
         let t448 = s_a1_q2 * t444;
         let t449 = t447 - t448;
         let t450 = t443 + t445;
-        let t451 = -t446 + 0.00000000000000006123233995736766 * (t443 + t445);
-        let t452 = 0.00000000000000006123233995736766 * t446 + t450;
+        let t451 = mul_add(0.00000000000000006123233995736766, t443 + t445, -t446);
+        let t452 = mul_add(0.00000000000000006123233995736766, t446, t450);
         let t453 = s_a1_q2 * t430;
-        let t454 = c_a1_q2 * t428 - t453;
+        let t454 = mul_add(c_a1_q2, t428, -t453);
         let t455 = s_a1_q2 * t454;
         let t456 = c_a1_q2 * t430;
-        let t457 = t456 - s_a1_q2 * t433;
+        let t457 = mul_add(s_a1_q2, -t433, t456);
         let t458 = c_a1_q2 * t457;
-        let t459 = c_a1_q2 * t431 - s_a1_q2 * t435;
-        let t460 = s_a1_q2 * (-t431 + 0.00000000000000006123233995736766 * (t456 + t429));
-        let t461 = c_a1_q2 * (-t435 + 0.00000000000000006123233995736766 * (t453 + t434));
-        let t462 = -t437 + 0.00000000000000006123233995736766 * (t432 + t436);
-        let t463 = 0.00000000000000006123233995736766 * t437 + t432 + t436;
-        let t464 = -t459 + 0.00000000000000006123233995736766 * (t455 + t458);
-        let t465 = p.a1_q2_origin_z * t441 + 2.0 * p.a1_q2_origin_z * t452;
-        let t466 = (c_a1_q2 * t454 - s_a1_q2 * t457) + t465;
-        let t467 = (0.00000000000000006123233995736766 * t459 + t455 + t458)
-            - p.a1_q2_origin_z * t449;
-        let t468 = (-t462 + 0.00000000000000006123233995736766 * (t460 + t461)) + t465;
-        let t469 = (0.00000000000000006123233995736766 * t462 + t460 + t461)
-            - p.a1_q2_origin_z * t451;
+        let t459 = mul_add(s_a1_q2, -t435, c_a1_q2 * t431);
+        let t460 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t456 + t429, -t431);
+        let t461 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t453 + t434, -t435);
+        let t462 = mul_add(0.00000000000000006123233995736766, t432 + t436, -t437);
+        let t463 = mul_add(0.00000000000000006123233995736766, t437, t432) + t436;
+        let t464 = mul_add(0.00000000000000006123233995736766, t455 + t458, -t459);
+        let t465 = mul_add(2.0 * p.a1_q2_origin_z, t452, p.a1_q2_origin_z * t441);
+        let t466 = mul_add(s_a1_q2, -t457, c_a1_q2 * t454) + t465;
+        let t467 = mul_add(
+            p.a1_q2_origin_z,
+            -t449,
+            mul_add(0.00000000000000006123233995736766, t459, t455) + t458,
+        );
+        let t468 = mul_add(0.00000000000000006123233995736766, t460 + t461, -t462) + t465;
+        let t469 = mul_add(
+            p.a1_q2_origin_z,
+            -t451,
+            mul_add(0.00000000000000006123233995736766, t462, t460) + t461,
+        );
         let t470 = t452 + t441;
         let t471 = p.a1_q1_inertia_zz
-            + (0.00000000000000006123233995736766 * t463
-                    + s_a1_q2 * (0.00000000000000006123233995736766 * t431 + t456 + t429)
-                    + c_a1_q2 * (0.00000000000000006123233995736766 * t435 + t453 + t434));
-        let t472 = c_a1_q1 * t449 - s_a1_q1 * t451;
-        let t473 = s_a1_q1 * t449 + c_a1_q1 * t451;
+            + mul_add(
+                c_a1_q2,
+                mul_add(0.00000000000000006123233995736766, t435, t453) + t434,
+                mul_add(
+                    s_a1_q2,
+                    mul_add(0.00000000000000006123233995736766, t431, t456) + t429,
+                    0.00000000000000006123233995736766 * t463,
+                ),
+            );
+        let t472 = mul_add(s_a1_q1, -t451, c_a1_q1 * t449);
+        let t473 = mul_add(c_a1_q1, t451, s_a1_q1 * t449);
         let t474 = s_a1_q1 * t464;
-        let t475 = c_a1_q1 * t466 - t474;
+        let t475 = mul_add(c_a1_q1, t466, -t474);
         let t476 = c_a1_q1 * t464;
-        let t477 = t476 - s_a1_q1 * t468;
-        let t478 = s_a1_q1 * t467 + c_a1_q1 * t469;
+        let t477 = mul_add(s_a1_q1, -t468, t476);
+        let t478 = mul_add(c_a1_q1, t469, s_a1_q1 * t467);
         let t479 = p.a1_mount_x * t472;
         let t480 = p.a1_mount_y * t473;
         let t481 = p.a1_mount_z * t470;
-        let t482 = t438 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t14)
-            + 2.0 * (t479 + t480 + t481);
-        let t483 = (c_a1_q1 * t467 - s_a1_q1 * t469) - p.a1_mount_z * t472;
+        let t482 = mul_add(
+            2.0,
+            t479 + t480 + t481,
+            t438 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+        );
+        let t483 = mul_add(p.a1_mount_z, -t472, mul_add(s_a1_q1, -t469, c_a1_q1 * t467));
         let t484 = (p.platform_inertia_xx
-                + ((c_a2_q1 * t326 - s_a2_q1 * t328) - p.a2_mount_x * t290 - 2.0 * t330 + t333))
-            + ((c_a1_q1 * t475 - s_a1_q1 * t477) - p.a1_mount_x * t439 - 2.0 * t479 + t482);
-        let t485 = ((s_a2_q1 * t326 + c_a2_q1 * t328) - p.a2_mount_y * t290 - p.a2_mount_x * t324
-                - p.a2_mount_y * t323)
-            + ((s_a1_q1 * t475 + c_a1_q1 * t477) - p.a1_mount_y * t439 - p.a1_mount_x * t473
-                    - p.a1_mount_y * t472);
-        let t486 = (-p.a2_mount_z * t290 - p.a2_mount_x * t321 + t334)
-            + (-p.a1_mount_z * t439 - p.a1_mount_x * t470 + t483);
+                + (mul_add(
+                        2.0,
+                        -t330,
+                        mul_add(p.a2_mount_x, -t290, mul_add(s_a2_q1, -t328, c_a2_q1 * t326)),
+                    )
+                        + t333))
+            + (mul_add(
+                    2.0,
+                    -t479,
+                    mul_add(p.a1_mount_x, -t439, mul_add(s_a1_q1, -t477, c_a1_q1 * t475)),
+                )
+                    + t482);
+        let t485 = mul_add(
+            p.a2_mount_y,
+            -t323,
+            mul_add(
+                p.a2_mount_x,
+                -t324,
+                mul_add(p.a2_mount_y, -t290, mul_add(c_a2_q1, t328, s_a2_q1 * t326)),
+            ),
+        )
+            + mul_add(
+                p.a1_mount_y,
+                -t472,
+                mul_add(
+                    p.a1_mount_x,
+                    -t473,
+                    mul_add(p.a1_mount_y, -t439, mul_add(c_a1_q1, t477, s_a1_q1 * t475)),
+                ),
+            );
+        let t486 = mul_add(p.a2_mount_x, -t321, mul_add(-p.a2_mount_z, t290, t334))
+            + mul_add(p.a1_mount_x, -t470, mul_add(-p.a1_mount_z, t439, t483));
         let t487 = (p.platform_inertia_yy
-                + ((s_a2_q1 * (t327 + s_a2_q1 * t317) + c_a2_q1 * (t325 + c_a2_q1 * t319))
-                        - p.a2_mount_y * t291 - 2.0 * t331 + t333))
-            + ((s_a1_q1 * (t476 + s_a1_q1 * t466) + c_a1_q1 * (t474 + c_a1_q1 * t468))
-                    - p.a1_mount_y * t440 - 2.0 * t480 + t482);
-        let t488 = (t329 - p.a2_mount_z * t291 - p.a2_mount_y * t321 - p.a2_mount_z * t324)
-            + (t478 - p.a1_mount_z * t440 - p.a1_mount_y * t470 - p.a1_mount_z * t473);
-        let t489 = (p.platform_inertia_zz + (t322 - t289 * t63 - 2.0 * t332 + t333))
-            + (t471 - t438 * t14 - 2.0 * t481 + t482);
+                + (mul_add(
+                        2.0,
+                        -t331,
+                        mul_add(
+                            p.a2_mount_y,
+                            -t291,
+                            mul_add(
+                                c_a2_q1,
+                                mul_add(c_a2_q1, t319, t325),
+                                s_a2_q1 * mul_add(s_a2_q1, t317, t327),
+                            ),
+                        ),
+                    )
+                        + t333))
+            + (mul_add(
+                    2.0,
+                    -t480,
+                    mul_add(
+                        p.a1_mount_y,
+                        -t440,
+                        mul_add(
+                            c_a1_q1,
+                            mul_add(c_a1_q1, t468, t474),
+                            s_a1_q1 * mul_add(s_a1_q1, t466, t476),
+                        ),
+                    ),
+                )
+                    + t482);
+        let t488 = mul_add(
+            p.a2_mount_z,
+            -t324,
+            mul_add(p.a2_mount_y, -t321, mul_add(p.a2_mount_z, -t291, t329)),
+        )
+            + mul_add(
+                p.a1_mount_z,
+                -t473,
+                mul_add(p.a1_mount_y, -t470, mul_add(p.a1_mount_z, -t440, t478)),
+            );
+        let t489 = (p.platform_inertia_zz + (mul_add(2.0, -t332, mul_add(t289, -t63, t322)) + t333))
+            + (mul_add(2.0, -t481, mul_add(t438, -t14, t471)) + t482);
         let t490 = (p.platform_mass + t289) + t438;
         let t491 = (t323 + t290) + (t472 + t439);
         let t492 = (t324 + t291) + (t473 + t440);
         let t493 = c_roll * t492;
-        let t494 = (t321 + p.a2_mount_z * t289) + (t470 + p.a1_mount_z * t438);
-        let t495 = c_pitch * t491 + s_pitch * t494;
-        let t496 = c_pitch * t494 - s_pitch * t491;
+        let t494 = mul_add(p.a2_mount_z, t289, t321) + mul_add(p.a1_mount_z, t438, t470);
+        let t495 = mul_add(s_pitch, t494, c_pitch * t491);
+        let t496 = mul_add(s_pitch, -t491, c_pitch * t494);
         let t497 = s_pitch * t486;
-        let t498 = c_pitch * t484 + t497;
-        let t499 = c_pitch * t485 + s_pitch * t488;
+        let t498 = mul_add(c_pitch, t484, t497);
+        let t499 = mul_add(s_pitch, t488, c_pitch * t485);
         let t500 = c_pitch * t486;
-        let t501 = t500 + s_pitch * t489;
-        let t502 = c_pitch * t488 - s_pitch * t485;
-        let t503 = t493 - s_roll * t496;
-        let t504 = c_roll * t502 + s_roll * t487;
-        let t505 = -s_roll * t492 - c_roll * t496;
+        let t501 = mul_add(s_pitch, t489, t500);
+        let t502 = mul_add(s_pitch, -t485, c_pitch * t488);
+        let t503 = mul_add(s_roll, -t496, t493);
+        let t504 = mul_add(s_roll, t487, c_roll * t502);
+        let t505 = mul_add(c_roll, -t496, -s_roll * t492);
         let t506 = -t495;
         let t507 = s_roll * t506;
         let t508 = -t473;
         let t509 = t483;
-        let t510 = t478 + p.a1_mount_z * t508;
-        let t511 = t471 + (t479 - p.a1_mount_y * t508);
-        let t512 = c_roll * t472 + t508 * t8;
+        let t510 = mul_add(p.a1_mount_z, t508, t478);
+        let t511 = t471 + mul_add(p.a1_mount_y, -t508, t479);
+        let t512 = mul_add(t508, t8, c_roll * t472);
         let t513 = -t450;
         let t514 = 0.00000000000000006123233995736766 * (t447 - t448);
-        let t515 = t459 - p.a1_q2_origin_z * t514;
-        let t516 = t462 + p.a1_q2_origin_z * t513;
-        let t517 = c_a1_q1 * t513 - s_a1_q1 * t514;
-        let t518 = s_a1_q1 * t513 + c_a1_q1 * t514;
-        let t519 = (c_a1_q1 * t515 - s_a1_q1 * t516) + (p.a1_mount_y * t449 - p.a1_mount_z * t518);
-        let t520 = (s_a1_q1 * t515 + c_a1_q1 * t516) + (p.a1_mount_z * t517 - p.a1_mount_x * t449);
-        let t521 = t463 + (p.a1_mount_x * t518 - p.a1_mount_y * t517);
-        let t522 = c_pitch * t517 + s_pitch * t449;
-        let t523 = c_pitch * t449 - s_pitch * t517;
-        let t524 = c_roll * t518 - s_roll * t523;
+        let t515 = mul_add(p.a1_q2_origin_z, -t514, t459);
+        let t516 = mul_add(p.a1_q2_origin_z, t513, t462);
+        let t517 = mul_add(s_a1_q1, -t514, c_a1_q1 * t513);
+        let t518 = mul_add(c_a1_q1, t514, s_a1_q1 * t513);
+        let t519 = mul_add(s_a1_q1, -t516, c_a1_q1 * t515)
+            + mul_add(p.a1_mount_z, -t518, p.a1_mount_y * t449);
+        let t520 = mul_add(c_a1_q1, t516, s_a1_q1 * t515)
+            + mul_add(p.a1_mount_x, -t449, p.a1_mount_z * t517);
+        let t521 = t463 + mul_add(p.a1_mount_y, -t517, p.a1_mount_x * t518);
+        let t522 = mul_add(s_pitch, t449, c_pitch * t517);
+        let t523 = mul_add(s_pitch, -t517, c_pitch * t449);
+        let t524 = mul_add(s_roll, -t523, c_roll * t518);
         let t525 = -t417;
         let t526 = s_a1_q2 * t525;
         let t527 = t410 + t426;
-        let t528 = c_a1_q2 * t525 - s_a1_q2 * t415;
+        let t528 = mul_add(s_a1_q2, -t415, c_a1_q2 * t525);
         let t529 = 0.00000000000000006123233995736766 * (t526 + t416);
         let t530 = t526 + t416;
-        let t531 = 0.00000000000000006123233995736766 * t527 + t423 + t425;
-        let t532 = (c_a1_q2 * t422 - s_a1_q2 * t424) - p.a1_q2_origin_z * t529;
-        let t533 = (-t527 + 0.00000000000000006123233995736766 * (t423 + t425))
-            + p.a1_q2_origin_z * t528;
-        let t534 = c_a1_q1 * t528 - s_a1_q1 * t529;
-        let t535 = s_a1_q1 * t528 + c_a1_q1 * t529;
-        let t536 = (c_a1_q1 * t532 - s_a1_q1 * t533) + (p.a1_mount_y * t530 - p.a1_mount_z * t535);
-        let t537 = (s_a1_q1 * t532 + c_a1_q1 * t533) + (p.a1_mount_z * t534 - p.a1_mount_x * t530);
-        let t538 = t531 + (p.a1_mount_x * t535 - p.a1_mount_y * t534);
-        let t539 = c_pitch * t534 + s_pitch * t530;
-        let t540 = c_pitch * t530 - s_pitch * t534;
-        let t541 = c_roll * t535 - s_roll * t540;
+        let t531 = mul_add(0.00000000000000006123233995736766, t527, t423) + t425;
+        let t532 = mul_add(p.a1_q2_origin_z, -t529, mul_add(s_a1_q2, -t424, c_a1_q2 * t422));
+        let t533 = mul_add(
+            p.a1_q2_origin_z,
+            t528,
+            mul_add(0.00000000000000006123233995736766, t423 + t425, -t527),
+        );
+        let t534 = mul_add(s_a1_q1, -t529, c_a1_q1 * t528);
+        let t535 = mul_add(c_a1_q1, t529, s_a1_q1 * t528);
+        let t536 = mul_add(s_a1_q1, -t533, c_a1_q1 * t532)
+            + mul_add(p.a1_mount_z, -t535, p.a1_mount_y * t530);
+        let t537 = mul_add(c_a1_q1, t533, s_a1_q1 * t532)
+            + mul_add(p.a1_mount_x, -t530, p.a1_mount_z * t534);
+        let t538 = t531 + mul_add(p.a1_mount_y, -t534, p.a1_mount_x * t535);
+        let t539 = mul_add(s_pitch, t530, c_pitch * t534);
+        let t540 = mul_add(s_pitch, -t534, c_pitch * t530);
+        let t541 = mul_add(s_roll, -t540, c_roll * t535);
         let t542 = t386;
         let t543 = 0.00000000000000006123233995736766 * t382;
-        let t544 = -t543 - 0.00000000000000006123233995736766 * t383;
+        let t544 = mul_add(0.00000000000000006123233995736766, -t383, -t543);
         let t545 = -t384;
-        let t546 = t396 - p.a1_q4_origin_z * t544;
-        let t547 = t399 + (p.a1_q4_origin_z * t542 - p.a1_q4_origin_x * t545);
-        let t548 = t400 + p.a1_q4_origin_x * t544;
-        let t549 = c_a1_q3 * t542 - s_a1_q3 * t544;
+        let t546 = mul_add(p.a1_q4_origin_z, -t544, t396);
+        let t547 = t399 + mul_add(p.a1_q4_origin_x, -t545, p.a1_q4_origin_z * t542);
+        let t548 = mul_add(p.a1_q4_origin_x, t544, t400);
+        let t549 = mul_add(s_a1_q3, -t544, c_a1_q3 * t542);
         let t550 = s_a1_q2 * t549;
-        let t551 = s_a1_q3 * t542 + c_a1_q3 * t544;
+        let t551 = mul_add(c_a1_q3, t544, s_a1_q3 * t542);
         let t552 = c_a1_q2 * t551;
-        let t553 = c_a1_q3 * t546 - s_a1_q3 * t547;
+        let t553 = mul_add(s_a1_q3, -t547, c_a1_q3 * t546);
         let t554 = s_a1_q2 * t553;
-        let t555 = (s_a1_q3 * t546 + c_a1_q3 * t547) - p.a1_q3_origin_x * t545;
+        let t555 = mul_add(p.a1_q3_origin_x, -t545, mul_add(c_a1_q3, t547, s_a1_q3 * t546));
         let t556 = c_a1_q2 * t555;
-        let t557 = t548 + p.a1_q3_origin_x * t551;
-        let t558 = c_a1_q2 * t549 - s_a1_q2 * t551;
-        let t559 = -t545 + 0.00000000000000006123233995736766 * (t550 + t552);
-        let t560 = 0.00000000000000006123233995736766 * t545 + t550 + t552;
-        let t561 = 0.00000000000000006123233995736766 * t557 + t554 + t556;
-        let t562 = (c_a1_q2 * t553 - s_a1_q2 * t555) - p.a1_q2_origin_z * t559;
-        let t563 = (-t557 + 0.00000000000000006123233995736766 * (t554 + t556))
-            + p.a1_q2_origin_z * t558;
-        let t564 = c_a1_q1 * t558 - s_a1_q1 * t559;
-        let t565 = s_a1_q1 * t558 + c_a1_q1 * t559;
-        let t566 = (c_a1_q1 * t562 - s_a1_q1 * t563) + (p.a1_mount_y * t560 - p.a1_mount_z * t565);
-        let t567 = (s_a1_q1 * t562 + c_a1_q1 * t563) + (p.a1_mount_z * t564 - p.a1_mount_x * t560);
-        let t568 = t561 + (p.a1_mount_x * t565 - p.a1_mount_y * t564);
-        let t569 = c_pitch * t564 + s_pitch * t560;
-        let t570 = c_pitch * t560 - s_pitch * t564;
-        let t571 = c_roll * t565 - s_roll * t570;
-        let t572 = t361 + 0.00000000000000006123233995736766 * t369;
+        let t557 = mul_add(p.a1_q3_origin_x, t551, t548);
+        let t558 = mul_add(s_a1_q2, -t551, c_a1_q2 * t549);
+        let t559 = mul_add(0.00000000000000006123233995736766, t550 + t552, -t545);
+        let t560 = mul_add(0.00000000000000006123233995736766, t545, t550) + t552;
+        let t561 = mul_add(0.00000000000000006123233995736766, t557, t554) + t556;
+        let t562 = mul_add(p.a1_q2_origin_z, -t559, mul_add(s_a1_q2, -t555, c_a1_q2 * t553));
+        let t563 = mul_add(
+            p.a1_q2_origin_z,
+            t558,
+            mul_add(0.00000000000000006123233995736766, t554 + t556, -t557),
+        );
+        let t564 = mul_add(s_a1_q1, -t559, c_a1_q1 * t558);
+        let t565 = mul_add(c_a1_q1, t559, s_a1_q1 * t558);
+        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
+            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t560);
+        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
+            + mul_add(p.a1_mount_x, -t560, p.a1_mount_z * t564);
+        let t568 = t561 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
+        let t569 = mul_add(s_pitch, t560, c_pitch * t564);
+        let t570 = mul_add(s_pitch, -t564, c_pitch * t560);
+        let t571 = mul_add(s_roll, -t570, c_roll * t565);
+        let t572 = mul_add(0.00000000000000006123233995736766, t369, t361);
         let t573 = s_a1_q4 * t572;
-        let t574 = t364 - p.a1_q5_origin_z * t183;
+        let t574 = mul_add(p.a1_q5_origin_z, -t183, t364);
         let t575 = c_a1_q4 * t574;
-        let t576 = t387 - c_a1_q4 * t183;
+        let t576 = mul_add(c_a1_q4, -t183, t387);
         let t577 = s_a1_q4 * t183;
-        let t578 = -t351 - 0.000000000000000000000000000000003749399456654644 * t382
-            - 0.00000000000000006123233995736766 * t577;
-        let t579 = -0.00000000000000006123233995736766 * t351 + t543 + t577;
-        let t580 = (c_a1_q4 * t572 - s_a1_q4 * t574) - p.a1_q4_origin_z * t578;
-        let t581 = (t365 + 0.00000000000000006123233995736766 * (t573 + t575))
-            + (p.a1_q4_origin_z * t576 - p.a1_q4_origin_x * t579);
-        let t582 = (t367 - t573 - t575) + p.a1_q4_origin_x * t578;
-        let t583 = c_a1_q3 * t576 - s_a1_q3 * t578;
+        let t578 = mul_add(
+            0.00000000000000006123233995736766,
+            -t577,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t382, -t351),
+        );
+        let t579 = mul_add(-0.00000000000000006123233995736766, t351, t543) + t577;
+        let t580 = mul_add(p.a1_q4_origin_z, -t578, mul_add(s_a1_q4, -t574, c_a1_q4 * t572));
+        let t581 = mul_add(0.00000000000000006123233995736766, t573 + t575, t365)
+            + mul_add(p.a1_q4_origin_x, -t579, p.a1_q4_origin_z * t576);
+        let t582 = mul_add(p.a1_q4_origin_x, t578, t367 - t573 - t575);
+        let t583 = mul_add(s_a1_q3, -t578, c_a1_q3 * t576);
         let t584 = s_a1_q2 * t583;
-        let t585 = s_a1_q3 * t576 + c_a1_q3 * t578;
+        let t585 = mul_add(c_a1_q3, t578, s_a1_q3 * t576);
         let t586 = c_a1_q2 * t585;
-        let t587 = c_a1_q3 * t580 - s_a1_q3 * t581;
+        let t587 = mul_add(s_a1_q3, -t581, c_a1_q3 * t580);
         let t588 = s_a1_q2 * t587;
-        let t589 = (s_a1_q3 * t580 + c_a1_q3 * t581) - p.a1_q3_origin_x * t579;
+        let t589 = mul_add(p.a1_q3_origin_x, -t579, mul_add(c_a1_q3, t581, s_a1_q3 * t580));
         let t590 = c_a1_q2 * t589;
-        let t591 = t582 + p.a1_q3_origin_x * t585;
-        let t592 = c_a1_q2 * t583 - s_a1_q2 * t585;
-        let t593 = -t579 + 0.00000000000000006123233995736766 * (t584 + t586);
-        let t594 = 0.00000000000000006123233995736766 * t579 + t584 + t586;
-        let t595 = 0.00000000000000006123233995736766 * t591 + t588 + t590;
-        let t596 = (c_a1_q2 * t587 - s_a1_q2 * t589) - p.a1_q2_origin_z * t593;
-        let t597 = (-t591 + 0.00000000000000006123233995736766 * (t588 + t590))
-            + p.a1_q2_origin_z * t592;
-        let t598 = c_a1_q1 * t592 - s_a1_q1 * t593;
-        let t599 = s_a1_q1 * t592 + c_a1_q1 * t593;
-        let t600 = (c_a1_q1 * t596 - s_a1_q1 * t597) + (p.a1_mount_y * t594 - p.a1_mount_z * t599);
-        let t601 = (s_a1_q1 * t596 + c_a1_q1 * t597) + (p.a1_mount_z * t598 - p.a1_mount_x * t594);
-        let t602 = t595 + (p.a1_mount_x * t599 - p.a1_mount_y * t598);
-        let t603 = c_pitch * t598 + s_pitch * t594;
-        let t604 = c_pitch * t594 - s_pitch * t598;
-        let t605 = c_roll * t599 - s_roll * t604;
+        let t591 = mul_add(p.a1_q3_origin_x, t585, t582);
+        let t592 = mul_add(s_a1_q2, -t585, c_a1_q2 * t583);
+        let t593 = mul_add(0.00000000000000006123233995736766, t584 + t586, -t579);
+        let t594 = mul_add(0.00000000000000006123233995736766, t579, t584) + t586;
+        let t595 = mul_add(0.00000000000000006123233995736766, t591, t588) + t590;
+        let t596 = mul_add(p.a1_q2_origin_z, -t593, mul_add(s_a1_q2, -t589, c_a1_q2 * t587));
+        let t597 = mul_add(
+            p.a1_q2_origin_z,
+            t592,
+            mul_add(0.00000000000000006123233995736766, t588 + t590, -t591),
+        );
+        let t598 = mul_add(s_a1_q1, -t593, c_a1_q1 * t592);
+        let t599 = mul_add(c_a1_q1, t593, s_a1_q1 * t592);
+        let t600 = mul_add(s_a1_q1, -t597, c_a1_q1 * t596)
+            + mul_add(p.a1_mount_z, -t599, p.a1_mount_y * t594);
+        let t601 = mul_add(c_a1_q1, t597, s_a1_q1 * t596)
+            + mul_add(p.a1_mount_x, -t594, p.a1_mount_z * t598);
+        let t602 = t595 + mul_add(p.a1_mount_y, -t598, p.a1_mount_x * t599);
+        let t603 = mul_add(s_pitch, t594, c_pitch * t598);
+        let t604 = mul_add(s_pitch, -t598, c_pitch * t594);
+        let t605 = mul_add(s_roll, -t604, c_roll * t599);
         let t606 = -t324;
         let t607 = t334;
-        let t608 = t329 + p.a2_mount_z * t606;
-        let t609 = t322 + (t330 - p.a2_mount_y * t606);
-        let t610 = c_roll * t323 + t606 * t8;
+        let t608 = mul_add(p.a2_mount_z, t606, t329);
+        let t609 = t322 + mul_add(p.a2_mount_y, -t606, t330);
+        let t610 = mul_add(t606, t8, c_roll * t323);
         let t611 = -t301;
         let t612 = 0.00000000000000006123233995736766 * (t298 - t299);
-        let t613 = t310 - p.a2_q2_origin_z * t612;
-        let t614 = t313 + p.a2_q2_origin_z * t611;
-        let t615 = c_a2_q1 * t611 - s_a2_q1 * t612;
-        let t616 = s_a2_q1 * t611 + c_a2_q1 * t612;
-        let t617 = (c_a2_q1 * t613 - s_a2_q1 * t614) + (p.a2_mount_y * t300 - p.a2_mount_z * t616);
-        let t618 = (s_a2_q1 * t613 + c_a2_q1 * t614) + (p.a2_mount_z * t615 - p.a2_mount_x * t300);
-        let t619 = t314 + (p.a2_mount_x * t616 - p.a2_mount_y * t615);
-        let t620 = c_pitch * t615 + s_pitch * t300;
-        let t621 = c_pitch * t300 - s_pitch * t615;
-        let t622 = c_roll * t616 - s_roll * t621;
+        let t613 = mul_add(p.a2_q2_origin_z, -t612, t310);
+        let t614 = mul_add(p.a2_q2_origin_z, t611, t313);
+        let t615 = mul_add(s_a2_q1, -t612, c_a2_q1 * t611);
+        let t616 = mul_add(c_a2_q1, t612, s_a2_q1 * t611);
+        let t617 = mul_add(s_a2_q1, -t614, c_a2_q1 * t613)
+            + mul_add(p.a2_mount_z, -t616, p.a2_mount_y * t300);
+        let t618 = mul_add(c_a2_q1, t614, s_a2_q1 * t613)
+            + mul_add(p.a2_mount_x, -t300, p.a2_mount_z * t615);
+        let t619 = t314 + mul_add(p.a2_mount_y, -t615, p.a2_mount_x * t616);
+        let t620 = mul_add(s_pitch, t300, c_pitch * t615);
+        let t621 = mul_add(s_pitch, -t615, c_pitch * t300);
+        let t622 = mul_add(s_roll, -t621, c_roll * t616);
         let t623 = -t268;
         let t624 = s_a2_q2 * t623;
         let t625 = t261 + t277;
-        let t626 = c_a2_q2 * t623 - s_a2_q2 * t266;
+        let t626 = mul_add(s_a2_q2, -t266, c_a2_q2 * t623);
         let t627 = 0.00000000000000006123233995736766 * (t624 + t267);
         let t628 = t624 + t267;
-        let t629 = 0.00000000000000006123233995736766 * t625 + t274 + t276;
-        let t630 = (c_a2_q2 * t273 - s_a2_q2 * t275) - p.a2_q2_origin_z * t627;
-        let t631 = (-t625 + 0.00000000000000006123233995736766 * (t274 + t276))
-            + p.a2_q2_origin_z * t626;
-        let t632 = c_a2_q1 * t626 - s_a2_q1 * t627;
-        let t633 = s_a2_q1 * t626 + c_a2_q1 * t627;
-        let t634 = (c_a2_q1 * t630 - s_a2_q1 * t631) + (p.a2_mount_y * t628 - p.a2_mount_z * t633);
-        let t635 = (s_a2_q1 * t630 + c_a2_q1 * t631) + (p.a2_mount_z * t632 - p.a2_mount_x * t628);
-        let t636 = t629 + (p.a2_mount_x * t633 - p.a2_mount_y * t632);
-        let t637 = c_pitch * t632 + s_pitch * t628;
-        let t638 = c_pitch * t628 - s_pitch * t632;
-        let t639 = c_roll * t633 - s_roll * t638;
+        let t629 = mul_add(0.00000000000000006123233995736766, t625, t274) + t276;
+        let t630 = mul_add(p.a2_q2_origin_z, -t627, mul_add(s_a2_q2, -t275, c_a2_q2 * t273));
+        let t631 = mul_add(
+            p.a2_q2_origin_z,
+            t626,
+            mul_add(0.00000000000000006123233995736766, t274 + t276, -t625),
+        );
+        let t632 = mul_add(s_a2_q1, -t627, c_a2_q1 * t626);
+        let t633 = mul_add(c_a2_q1, t627, s_a2_q1 * t626);
+        let t634 = mul_add(s_a2_q1, -t631, c_a2_q1 * t630)
+            + mul_add(p.a2_mount_z, -t633, p.a2_mount_y * t628);
+        let t635 = mul_add(c_a2_q1, t631, s_a2_q1 * t630)
+            + mul_add(p.a2_mount_x, -t628, p.a2_mount_z * t632);
+        let t636 = t629 + mul_add(p.a2_mount_y, -t632, p.a2_mount_x * t633);
+        let t637 = mul_add(s_pitch, t628, c_pitch * t632);
+        let t638 = mul_add(s_pitch, -t632, c_pitch * t628);
+        let t639 = mul_add(s_roll, -t638, c_roll * t633);
         let t640 = t237;
         let t641 = 0.00000000000000006123233995736766 * t233;
-        let t642 = -t641 - 0.00000000000000006123233995736766 * t234;
+        let t642 = mul_add(0.00000000000000006123233995736766, -t234, -t641);
         let t643 = -t235;
-        let t644 = t247 - p.a2_q4_origin_z * t642;
-        let t645 = t250 + (p.a2_q4_origin_z * t640 - p.a2_q4_origin_x * t643);
-        let t646 = t251 + p.a2_q4_origin_x * t642;
-        let t647 = c_a2_q3 * t640 - s_a2_q3 * t642;
+        let t644 = mul_add(p.a2_q4_origin_z, -t642, t247);
+        let t645 = t250 + mul_add(p.a2_q4_origin_x, -t643, p.a2_q4_origin_z * t640);
+        let t646 = mul_add(p.a2_q4_origin_x, t642, t251);
+        let t647 = mul_add(s_a2_q3, -t642, c_a2_q3 * t640);
         let t648 = s_a2_q2 * t647;
-        let t649 = s_a2_q3 * t640 + c_a2_q3 * t642;
+        let t649 = mul_add(c_a2_q3, t642, s_a2_q3 * t640);
         let t650 = c_a2_q2 * t649;
-        let t651 = c_a2_q3 * t644 - s_a2_q3 * t645;
+        let t651 = mul_add(s_a2_q3, -t645, c_a2_q3 * t644);
         let t652 = s_a2_q2 * t651;
-        let t653 = (s_a2_q3 * t644 + c_a2_q3 * t645) - p.a2_q3_origin_x * t643;
+        let t653 = mul_add(p.a2_q3_origin_x, -t643, mul_add(c_a2_q3, t645, s_a2_q3 * t644));
         let t654 = c_a2_q2 * t653;
-        let t655 = t646 + p.a2_q3_origin_x * t649;
-        let t656 = c_a2_q2 * t647 - s_a2_q2 * t649;
-        let t657 = -t643 + 0.00000000000000006123233995736766 * (t648 + t650);
-        let t658 = 0.00000000000000006123233995736766 * t643 + t648 + t650;
-        let t659 = 0.00000000000000006123233995736766 * t655 + t652 + t654;
-        let t660 = (c_a2_q2 * t651 - s_a2_q2 * t653) - p.a2_q2_origin_z * t657;
-        let t661 = (-t655 + 0.00000000000000006123233995736766 * (t652 + t654))
-            + p.a2_q2_origin_z * t656;
-        let t662 = c_a2_q1 * t656 - s_a2_q1 * t657;
-        let t663 = s_a2_q1 * t656 + c_a2_q1 * t657;
-        let t664 = (c_a2_q1 * t660 - s_a2_q1 * t661) + (p.a2_mount_y * t658 - p.a2_mount_z * t663);
-        let t665 = (s_a2_q1 * t660 + c_a2_q1 * t661) + (p.a2_mount_z * t662 - p.a2_mount_x * t658);
-        let t666 = t659 + (p.a2_mount_x * t663 - p.a2_mount_y * t662);
-        let t667 = c_pitch * t662 + s_pitch * t658;
-        let t668 = c_pitch * t658 - s_pitch * t662;
-        let t669 = c_roll * t663 - s_roll * t668;
-        let t670 = t212 + 0.00000000000000006123233995736766 * t220;
+        let t655 = mul_add(p.a2_q3_origin_x, t649, t646);
+        let t656 = mul_add(s_a2_q2, -t649, c_a2_q2 * t647);
+        let t657 = mul_add(0.00000000000000006123233995736766, t648 + t650, -t643);
+        let t658 = mul_add(0.00000000000000006123233995736766, t643, t648) + t650;
+        let t659 = mul_add(0.00000000000000006123233995736766, t655, t652) + t654;
+        let t660 = mul_add(p.a2_q2_origin_z, -t657, mul_add(s_a2_q2, -t653, c_a2_q2 * t651));
+        let t661 = mul_add(
+            p.a2_q2_origin_z,
+            t656,
+            mul_add(0.00000000000000006123233995736766, t652 + t654, -t655),
+        );
+        let t662 = mul_add(s_a2_q1, -t657, c_a2_q1 * t656);
+        let t663 = mul_add(c_a2_q1, t657, s_a2_q1 * t656);
+        let t664 = mul_add(s_a2_q1, -t661, c_a2_q1 * t660)
+            + mul_add(p.a2_mount_z, -t663, p.a2_mount_y * t658);
+        let t665 = mul_add(c_a2_q1, t661, s_a2_q1 * t660)
+            + mul_add(p.a2_mount_x, -t658, p.a2_mount_z * t662);
+        let t666 = t659 + mul_add(p.a2_mount_y, -t662, p.a2_mount_x * t663);
+        let t667 = mul_add(s_pitch, t658, c_pitch * t662);
+        let t668 = mul_add(s_pitch, -t662, c_pitch * t658);
+        let t669 = mul_add(s_roll, -t668, c_roll * t663);
+        let t670 = mul_add(0.00000000000000006123233995736766, t220, t212);
         let t671 = s_a2_q4 * t670;
-        let t672 = t215 - p.a2_q5_origin_z * t202;
+        let t672 = mul_add(p.a2_q5_origin_z, -t202, t215);
         let t673 = c_a2_q4 * t672;
-        let t674 = t238 - c_a2_q4 * t202;
+        let t674 = mul_add(c_a2_q4, -t202, t238);
         let t675 = s_a2_q4 * t202;
-        let t676 = -t201 - 0.000000000000000000000000000000003749399456654644 * t233
-            - 0.00000000000000006123233995736766 * t675;
-        let t677 = -0.00000000000000006123233995736766 * t201 + t641 + t675;
-        let t678 = (c_a2_q4 * t670 - s_a2_q4 * t672) - p.a2_q4_origin_z * t676;
-        let t679 = (t216 + 0.00000000000000006123233995736766 * (t671 + t673))
-            + (p.a2_q4_origin_z * t674 - p.a2_q4_origin_x * t677);
-        let t680 = (t218 - t671 - t673) + p.a2_q4_origin_x * t676;
-        let t681 = c_a2_q3 * t674 - s_a2_q3 * t676;
+        let t676 = mul_add(
+            0.00000000000000006123233995736766,
+            -t675,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t233, -t201),
+        );
+        let t677 = mul_add(-0.00000000000000006123233995736766, t201, t641) + t675;
+        let t678 = mul_add(p.a2_q4_origin_z, -t676, mul_add(s_a2_q4, -t672, c_a2_q4 * t670));
+        let t679 = mul_add(0.00000000000000006123233995736766, t671 + t673, t216)
+            + mul_add(p.a2_q4_origin_x, -t677, p.a2_q4_origin_z * t674);
+        let t680 = mul_add(p.a2_q4_origin_x, t676, t218 - t671 - t673);
+        let t681 = mul_add(s_a2_q3, -t676, c_a2_q3 * t674);
         let t682 = s_a2_q2 * t681;
-        let t683 = s_a2_q3 * t674 + c_a2_q3 * t676;
+        let t683 = mul_add(c_a2_q3, t676, s_a2_q3 * t674);
         let t684 = c_a2_q2 * t683;
-        let t685 = c_a2_q3 * t678 - s_a2_q3 * t679;
+        let t685 = mul_add(s_a2_q3, -t679, c_a2_q3 * t678);
         let t686 = s_a2_q2 * t685;
-        let t687 = (s_a2_q3 * t678 + c_a2_q3 * t679) - p.a2_q3_origin_x * t677;
+        let t687 = mul_add(p.a2_q3_origin_x, -t677, mul_add(c_a2_q3, t679, s_a2_q3 * t678));
         let t688 = c_a2_q2 * t687;
-        let t689 = t680 + p.a2_q3_origin_x * t683;
-        let t690 = c_a2_q2 * t681 - s_a2_q2 * t683;
-        let t691 = -t677 + 0.00000000000000006123233995736766 * (t682 + t684);
-        let t692 = 0.00000000000000006123233995736766 * t677 + t682 + t684;
-        let t693 = 0.00000000000000006123233995736766 * t689 + t686 + t688;
-        let t694 = (c_a2_q2 * t685 - s_a2_q2 * t687) - p.a2_q2_origin_z * t691;
-        let t695 = (-t689 + 0.00000000000000006123233995736766 * (t686 + t688))
-            + p.a2_q2_origin_z * t690;
-        let t696 = c_a2_q1 * t690 - s_a2_q1 * t691;
-        let t697 = s_a2_q1 * t690 + c_a2_q1 * t691;
-        let t698 = (c_a2_q1 * t694 - s_a2_q1 * t695) + (p.a2_mount_y * t692 - p.a2_mount_z * t697);
-        let t699 = (s_a2_q1 * t694 + c_a2_q1 * t695) + (p.a2_mount_z * t696 - p.a2_mount_x * t692);
-        let t700 = t693 + (p.a2_mount_x * t697 - p.a2_mount_y * t696);
-        let t701 = c_pitch * t696 + s_pitch * t692;
-        let t702 = c_pitch * t692 - s_pitch * t696;
-        let t703 = c_roll * t697 - s_roll * t702;
+        let t689 = mul_add(p.a2_q3_origin_x, t683, t680);
+        let t690 = mul_add(s_a2_q2, -t683, c_a2_q2 * t681);
+        let t691 = mul_add(0.00000000000000006123233995736766, t682 + t684, -t677);
+        let t692 = mul_add(0.00000000000000006123233995736766, t677, t682) + t684;
+        let t693 = mul_add(0.00000000000000006123233995736766, t689, t686) + t688;
+        let t694 = mul_add(p.a2_q2_origin_z, -t691, mul_add(s_a2_q2, -t687, c_a2_q2 * t685));
+        let t695 = mul_add(
+            p.a2_q2_origin_z,
+            t690,
+            mul_add(0.00000000000000006123233995736766, t686 + t688, -t689),
+        );
+        let t696 = mul_add(s_a2_q1, -t691, c_a2_q1 * t690);
+        let t697 = mul_add(c_a2_q1, t691, s_a2_q1 * t690);
+        let t698 = mul_add(s_a2_q1, -t695, c_a2_q1 * t694)
+            + mul_add(p.a2_mount_z, -t697, p.a2_mount_y * t692);
+        let t699 = mul_add(c_a2_q1, t695, s_a2_q1 * t694)
+            + mul_add(p.a2_mount_x, -t692, p.a2_mount_z * t696);
+        let t700 = t693 + mul_add(p.a2_mount_y, -t696, p.a2_mount_x * t697);
+        let t701 = mul_add(s_pitch, t692, c_pitch * t696);
+        let t702 = mul_add(s_pitch, -t696, c_pitch * t692);
+        let t703 = mul_add(s_roll, -t702, c_roll * t697);
         let t704 = yaw_dot * t0;
         let t705 = roll_dot * t2;
-        let t706 = s_pitch * t705 - pitch_dot * w_platform_z;
-        let t707 = -c_pitch * t705 + pitch_dot * w_platform_x;
-        let t708 = (p.a1_mount_z * t704 - p.a1_mount_y * t707)
-            + (w_platform_y * t17 - w_platform_z * t16);
-        let t709 = (p.a1_mount_x * t707 - p.a1_mount_z * t706)
-            + (w_platform_z * t15 - w_platform_x * t17);
-        let t710 = (s_a1_q1 * t704 + c_a1_q1 * t706) + a1_q1_dot * w_a1_q1_y;
-        let t711 = (c_a1_q1 * t704 - s_a1_q1 * t706) - a1_q1_dot * w_a1_q1_x;
-        let t712 = p.a1_q2_origin_z * t18
-            + ((c_a1_q1 * t708 + s_a1_q1 * t709) + p.a1_q2_origin_z * t711);
-        let t713 = p.a1_q2_origin_z * t19
-            + ((c_a1_q1 * t709 - s_a1_q1 * t708) - p.a1_q2_origin_z * t710);
-        let t714 = ((-p.a1_mount_x * t704 + p.a1_mount_y * t706)
-                + (w_platform_x * t16 - w_platform_y * t15))
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+        let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
+        let t707 = mul_add(pitch_dot, w_platform_x, -c_pitch * t705);
+        let t708 = mul_add(p.a1_mount_y, -t707, p.a1_mount_z * t704)
+            + mul_add(w_platform_z, -t16, w_platform_y * t17);
+        let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
+            + mul_add(w_platform_x, -t17, w_platform_z * t15);
+        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t706, s_a1_q1 * t704));
+        let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
+        let t712 = mul_add(
+            p.a1_q2_origin_z,
+            t18,
+            mul_add(p.a1_q2_origin_z, t711, mul_add(s_a1_q1, t709, c_a1_q1 * t708)),
+        );
+        let t713 = mul_add(
+            p.a1_q2_origin_z,
+            t19,
+            mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
+        );
+        let t714 = (mul_add(p.a1_mount_y, t706, -p.a1_mount_x * t704)
+                + mul_add(w_platform_y, -t15, w_platform_x * t16))
+            + mul_add(
+                w_a1_q1_x * w_a1_q1_x,
+                -p.a1_q2_origin_z,
+                -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
+            );
         let t715 = 0.00000000000000006123233995736766 * t707;
         let t716 = t715 - t711;
-        let t717 = (c_a1_q2 * t710 + s_a1_q2 * t707
-                + 0.00000000000000006123233995736766 * s_a1_q2 * t711)
-            + a1_q2_dot * w_a1_q2_y;
-        let t718 = (c_a1_q2 * t707 - s_a1_q2 * t710
-                + 0.00000000000000006123233995736766 * c_a1_q2 * t711)
-            - a1_q2_dot * w_a1_q2_x;
-        let t719 = c_a1_q2 * t712 + s_a1_q2 * t714
-            + 0.00000000000000006123233995736766 * s_a1_q2 * t713;
-        let t720 = c_a1_q2 * t714 - s_a1_q2 * t712
-            + 0.00000000000000006123233995736766 * c_a1_q2 * t713;
-        let t721 = -t713 + 0.00000000000000006123233995736766 * t714;
+        let t717 = mul_add(
+            a1_q2_dot,
+            w_a1_q2_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a1_q2,
+                t711,
+                mul_add(s_a1_q2, t707, c_a1_q2 * t710),
+            ),
+        );
+        let t718 = mul_add(
+            a1_q2_dot,
+            -w_a1_q2_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q2,
+                t711,
+                mul_add(s_a1_q2, -t710, c_a1_q2 * t707),
+            ),
+        );
+        let t719 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t713,
+            mul_add(s_a1_q2, t714, c_a1_q2 * t712),
+        );
+        let t720 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t713,
+            mul_add(s_a1_q2, -t712, c_a1_q2 * t714),
+        );
+        let t721 = mul_add(0.00000000000000006123233995736766, t714, -t713);
         let t722 = t719
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-        let t723 = p.a1_q3_origin_x * t22 + (t720 + p.a1_q3_origin_x * t716);
-        let t724 = p.a1_q3_origin_x * t23 + (t721 - p.a1_q3_origin_x * t718);
-        let t725 = (c_a1_q3 * t717 + s_a1_q3 * t718) + a1_q3_dot * w_a1_q3_y;
-        let t726 = (c_a1_q3 * t718 - s_a1_q3 * t717) - a1_q3_dot * w_a1_q3_x;
-        let t727 = c_a1_q3 * t722 + s_a1_q3 * t723;
-        let t728 = c_a1_q3 * t723 - s_a1_q3 * t722;
-        let t729 = (-w_a1_q3_z * t47 - p.a1_q4_origin_x * t34) + (t727 + p.a1_q4_origin_z * t726);
-        let t730 = (p.a1_q4_origin_z * t36 + p.a1_q4_origin_x * t33)
-            + (t728 + (p.a1_q4_origin_x * t716 - p.a1_q4_origin_z * t725));
-        let t731 = (w_a1_q3_x * t47 - p.a1_q4_origin_z * t34) + (t724 - p.a1_q4_origin_x * t726);
-        let t732 = 0.00000000000000006123233995736766 * t716 + t726;
-        let t733 = (c_a1_q4 * t725 + 0.00000000000000006123233995736766 * s_a1_q4 * t726
-                - s_a1_q4 * t716)
-            + a1_q4_dot * w_a1_q4_y;
-        let t734 = (-s_a1_q4 * t725 + 0.00000000000000006123233995736766 * c_a1_q4 * t726
-                - c_a1_q4 * t716)
-            - a1_q4_dot * w_a1_q4_x;
-        let t735 = c_a1_q4 * t729 + 0.00000000000000006123233995736766 * s_a1_q4 * t730
-            - s_a1_q4 * t731;
-        let t736 = -s_a1_q4 * t729 + 0.00000000000000006123233995736766 * c_a1_q4 * t730
-            - c_a1_q4 * t731;
-        let t737 = t730 + 0.00000000000000006123233995736766 * t731;
-        let t738 = p.a1_q5_origin_z * t45 + (t735 + p.a1_q5_origin_z * t734);
-        let t739 = p.a1_q5_origin_z * t46 + (t736 - p.a1_q5_origin_z * t733);
-        let t740 = t737 + (-p.a1_q5_origin_z * t44 - p.a1_q5_origin_z * t42);
-        let t741 = 0.00000000000000006123233995736766 * t732 - t734;
-        let t742 = (c_a1_q5 * t733 + s_a1_q5 * t732
-                + 0.00000000000000006123233995736766 * s_a1_q5 * t734)
-            + a1_q5_dot * w_a1_q5_y;
-        let t743 = (c_a1_q5 * t732 - s_a1_q5 * t733
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t734)
-            - a1_q5_dot * w_a1_q5_x;
-        let t744 = c_a1_q5 * t738 + s_a1_q5 * t740
-            + 0.00000000000000006123233995736766 * s_a1_q5 * t739;
-        let t745 = c_a1_q5 * t740 - s_a1_q5 * t738
-            + 0.00000000000000006123233995736766 * c_a1_q5 * t739;
-        let t746 = -t739 + 0.00000000000000006123233995736766 * t740;
-        let t747 = 0.00000000000000006123233995736766 * t741 + t743;
-        let t748 = (c_a1_q6 * t742 + 0.00000000000000006123233995736766 * s_a1_q6 * t743
-                - s_a1_q6 * t741)
-            + a1_q6_dot * w_a1_q6_y;
-        let t749 = (-s_a1_q6 * t742 + 0.00000000000000006123233995736766 * c_a1_q6 * t743
-                - c_a1_q6 * t741)
-            - a1_q6_dot * w_a1_q6_x;
-        let t750 = c_a1_q6 * t744 + 0.00000000000000006123233995736766 * s_a1_q6 * t745
-            - s_a1_q6 * t746;
-        let t751 = -s_a1_q6 * t744 + 0.00000000000000006123233995736766 * c_a1_q6 * t745
-            - c_a1_q6 * t746;
-        let t752 = t745 + 0.00000000000000006123233995736766 * t746;
-        let t753 = (p.a2_mount_z * t704 - p.a2_mount_y * t707)
-            + (w_platform_y * t66 - w_platform_z * t65);
-        let t754 = (p.a2_mount_x * t707 - p.a2_mount_z * t706)
-            + (w_platform_z * t64 - w_platform_x * t66);
-        let t755 = (s_a2_q1 * t704 + c_a2_q1 * t706) + a2_q1_dot * w_a2_q1_y;
-        let t756 = (c_a2_q1 * t704 - s_a2_q1 * t706) - a2_q1_dot * w_a2_q1_x;
-        let t757 = p.a2_q2_origin_z * t67
-            + ((c_a2_q1 * t753 + s_a2_q1 * t754) + p.a2_q2_origin_z * t756);
-        let t758 = p.a2_q2_origin_z * t68
-            + ((c_a2_q1 * t754 - s_a2_q1 * t753) - p.a2_q2_origin_z * t755);
-        let t759 = ((-p.a2_mount_x * t704 + p.a2_mount_y * t706)
-                + (w_platform_x * t65 - w_platform_y * t64))
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+            + mul_add(
+                w_a1_q2_y * w_a1_q2_y,
+                -p.a1_q3_origin_x,
+                -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
+            );
+        let t723 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t716, t720));
+        let t724 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t718, t721));
+        let t725 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t718, c_a1_q3 * t717));
+        let t726 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t717, c_a1_q3 * t718));
+        let t727 = mul_add(s_a1_q3, t723, c_a1_q3 * t722);
+        let t728 = mul_add(s_a1_q3, -t722, c_a1_q3 * t723);
+        let t729 = mul_add(p.a1_q4_origin_x, -t34, -w_a1_q3_z * t47)
+            + mul_add(p.a1_q4_origin_z, t726, t727);
+        let t730 = mul_add(p.a1_q4_origin_x, t33, p.a1_q4_origin_z * t36)
+            + (t728 + mul_add(p.a1_q4_origin_z, -t725, p.a1_q4_origin_x * t716));
+        let t731 = mul_add(p.a1_q4_origin_z, -t34, w_a1_q3_x * t47)
+            + mul_add(p.a1_q4_origin_x, -t726, t724);
+        let t732 = mul_add(0.00000000000000006123233995736766, t716, t726);
+        let t733 = mul_add(
+            a1_q4_dot,
+            w_a1_q4_y,
+            mul_add(
+                s_a1_q4,
+                -t716,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t726, c_a1_q4 * t725),
+            ),
+        );
+        let t734 = mul_add(
+            a1_q4_dot,
+            -w_a1_q4_x,
+            mul_add(
+                c_a1_q4,
+                -t716,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t726, -s_a1_q4 * t725),
+            ),
+        );
+        let t735 = mul_add(
+            s_a1_q4,
+            -t731,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t730, c_a1_q4 * t729),
+        );
+        let t736 = mul_add(
+            c_a1_q4,
+            -t731,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t730, -s_a1_q4 * t729),
+        );
+        let t737 = mul_add(0.00000000000000006123233995736766, t731, t730);
+        let t738 = mul_add(p.a1_q5_origin_z, t45, mul_add(p.a1_q5_origin_z, t734, t735));
+        let t739 = mul_add(p.a1_q5_origin_z, t46, mul_add(p.a1_q5_origin_z, -t733, t736));
+        let t740 = t737 + mul_add(p.a1_q5_origin_z, -t42, -p.a1_q5_origin_z * t44);
+        let t741 = mul_add(0.00000000000000006123233995736766, t732, -t734);
+        let t742 = mul_add(
+            a1_q5_dot,
+            w_a1_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a1_q5,
+                t734,
+                mul_add(s_a1_q5, t732, c_a1_q5 * t733),
+            ),
+        );
+        let t743 = mul_add(
+            a1_q5_dot,
+            -w_a1_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q5,
+                t734,
+                mul_add(s_a1_q5, -t733, c_a1_q5 * t732),
+            ),
+        );
+        let t744 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t739,
+            mul_add(s_a1_q5, t740, c_a1_q5 * t738),
+        );
+        let t745 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t739,
+            mul_add(s_a1_q5, -t738, c_a1_q5 * t740),
+        );
+        let t746 = mul_add(0.00000000000000006123233995736766, t740, -t739);
+        let t747 = mul_add(0.00000000000000006123233995736766, t741, t743);
+        let t748 = mul_add(
+            a1_q6_dot,
+            w_a1_q6_y,
+            mul_add(
+                s_a1_q6,
+                -t741,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t743, c_a1_q6 * t742),
+            ),
+        );
+        let t749 = mul_add(
+            a1_q6_dot,
+            -w_a1_q6_x,
+            mul_add(
+                c_a1_q6,
+                -t741,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t743, -s_a1_q6 * t742),
+            ),
+        );
+        let t750 = mul_add(
+            s_a1_q6,
+            -t746,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t745, c_a1_q6 * t744),
+        );
+        let t751 = mul_add(
+            c_a1_q6,
+            -t746,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t745, -s_a1_q6 * t744),
+        );
+        let t752 = mul_add(0.00000000000000006123233995736766, t746, t745);
+        let t753 = mul_add(p.a2_mount_y, -t707, p.a2_mount_z * t704)
+            + mul_add(w_platform_z, -t65, w_platform_y * t66);
+        let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
+            + mul_add(w_platform_x, -t66, w_platform_z * t64);
+        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t706, s_a2_q1 * t704));
+        let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
+        let t757 = mul_add(
+            p.a2_q2_origin_z,
+            t67,
+            mul_add(p.a2_q2_origin_z, t756, mul_add(s_a2_q1, t754, c_a2_q1 * t753)),
+        );
+        let t758 = mul_add(
+            p.a2_q2_origin_z,
+            t68,
+            mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
+        );
+        let t759 = (mul_add(p.a2_mount_y, t706, -p.a2_mount_x * t704)
+                + mul_add(w_platform_y, -t64, w_platform_x * t65))
+            + mul_add(
+                w_a2_q1_x * w_a2_q1_x,
+                -p.a2_q2_origin_z,
+                -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
+            );
         let t760 = t715 - t756;
-        let t761 = (c_a2_q2 * t755 + s_a2_q2 * t707
-                + 0.00000000000000006123233995736766 * s_a2_q2 * t756)
-            + a2_q2_dot * w_a2_q2_y;
-        let t762 = (c_a2_q2 * t707 - s_a2_q2 * t755
-                + 0.00000000000000006123233995736766 * c_a2_q2 * t756)
-            - a2_q2_dot * w_a2_q2_x;
-        let t763 = c_a2_q2 * t757 + s_a2_q2 * t759
-            + 0.00000000000000006123233995736766 * s_a2_q2 * t758;
-        let t764 = c_a2_q2 * t759 - s_a2_q2 * t757
-            + 0.00000000000000006123233995736766 * c_a2_q2 * t758;
-        let t765 = -t758 + 0.00000000000000006123233995736766 * t759;
+        let t761 = mul_add(
+            a2_q2_dot,
+            w_a2_q2_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q2,
+                t756,
+                mul_add(s_a2_q2, t707, c_a2_q2 * t755),
+            ),
+        );
+        let t762 = mul_add(
+            a2_q2_dot,
+            -w_a2_q2_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q2,
+                t756,
+                mul_add(s_a2_q2, -t755, c_a2_q2 * t707),
+            ),
+        );
+        let t763 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t758,
+            mul_add(s_a2_q2, t759, c_a2_q2 * t757),
+        );
+        let t764 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t758,
+            mul_add(s_a2_q2, -t757, c_a2_q2 * t759),
+        );
+        let t765 = mul_add(0.00000000000000006123233995736766, t759, -t758);
         let t766 = t763
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-        let t767 = p.a2_q3_origin_x * t71 + (t764 + p.a2_q3_origin_x * t760);
-        let t768 = p.a2_q3_origin_x * t72 + (t765 - p.a2_q3_origin_x * t762);
-        let t769 = (c_a2_q3 * t761 + s_a2_q3 * t762) + a2_q3_dot * w_a2_q3_y;
-        let t770 = (c_a2_q3 * t762 - s_a2_q3 * t761) - a2_q3_dot * w_a2_q3_x;
-        let t771 = c_a2_q3 * t766 + s_a2_q3 * t767;
-        let t772 = c_a2_q3 * t767 - s_a2_q3 * t766;
-        let t773 = (-w_a2_q3_z * t95 - p.a2_q4_origin_x * t82) + (t771 + p.a2_q4_origin_z * t770);
-        let t774 = (p.a2_q4_origin_z * t84 + p.a2_q4_origin_x * t81)
-            + (t772 + (p.a2_q4_origin_x * t760 - p.a2_q4_origin_z * t769));
-        let t775 = (w_a2_q3_x * t95 - p.a2_q4_origin_z * t82) + (t768 - p.a2_q4_origin_x * t770);
-        let t776 = 0.00000000000000006123233995736766 * t760 + t770;
-        let t777 = (c_a2_q4 * t769 + 0.00000000000000006123233995736766 * s_a2_q4 * t770
-                - s_a2_q4 * t760)
-            + a2_q4_dot * w_a2_q4_y;
-        let t778 = (-s_a2_q4 * t769 + 0.00000000000000006123233995736766 * c_a2_q4 * t770
-                - c_a2_q4 * t760)
-            - a2_q4_dot * w_a2_q4_x;
-        let t779 = c_a2_q4 * t773 + 0.00000000000000006123233995736766 * s_a2_q4 * t774
-            - s_a2_q4 * t775;
-        let t780 = -s_a2_q4 * t773 + 0.00000000000000006123233995736766 * c_a2_q4 * t774
-            - c_a2_q4 * t775;
-        let t781 = t774 + 0.00000000000000006123233995736766 * t775;
-        let t782 = p.a2_q5_origin_z * t93 + (t779 + p.a2_q5_origin_z * t778);
-        let t783 = p.a2_q5_origin_z * t94 + (t780 - p.a2_q5_origin_z * t777);
-        let t784 = t781 + (-p.a2_q5_origin_z * t92 - p.a2_q5_origin_z * t90);
-        let t785 = 0.00000000000000006123233995736766 * t776 - t778;
-        let t786 = (c_a2_q5 * t777 + s_a2_q5 * t776
-                + 0.00000000000000006123233995736766 * s_a2_q5 * t778)
-            + a2_q5_dot * w_a2_q5_y;
-        let t787 = (c_a2_q5 * t776 - s_a2_q5 * t777
-                + 0.00000000000000006123233995736766 * c_a2_q5 * t778)
-            - a2_q5_dot * w_a2_q5_x;
-        let t788 = c_a2_q5 * t782 + s_a2_q5 * t784
-            + 0.00000000000000006123233995736766 * s_a2_q5 * t783;
-        let t789 = c_a2_q5 * t784 - s_a2_q5 * t782
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t783;
-        let t790 = -t783 + 0.00000000000000006123233995736766 * t784;
-        let t791 = (c_a2_q6 * t786 + 0.00000000000000006123233995736766 * s_a2_q6 * t787
-                - s_a2_q6 * t785)
-            + a2_q6_dot * w_a2_q6_y;
-        let t792 = (-s_a2_q6 * t786 + 0.00000000000000006123233995736766 * c_a2_q6 * t787
-                - c_a2_q6 * t785)
-            - a2_q6_dot * w_a2_q6_x;
-        let t793 = (w_a1_q2_y * t115 - w_a1_q2_z * t114)
-            + (t719 + (p.a1_q2_com_z * t718 - p.a1_q2_com_y * t716));
-        let t794 = (w_a1_q2_z * t113 - w_a1_q2_x * t115)
-            + (t720 + (p.a1_q2_com_x * t716 - p.a1_q2_com_z * t717));
-        let t795 = (w_a1_q2_x * t114 - w_a1_q2_y * t113)
-            + (t721 + (p.a1_q2_com_y * t717 - p.a1_q2_com_x * t718));
-        let t796 = (p.a1_q3_com_y * t33 + p.a1_q3_com_z * t35)
-            + (t727 + (p.a1_q3_com_z * t726 - p.a1_q3_com_y * t716));
-        let t797 = (w_a1_q3_z * t116 - p.a1_q3_com_y * t32) + (t728 - p.a1_q3_com_z * t725);
-        let t798 = (-w_a1_q3_y * t116 - p.a1_q3_com_z * t32) + (t724 + p.a1_q3_com_y * t725);
-        let t799 = p.a1_q4_com_z * t45 + (t735 + p.a1_q4_com_z * t734);
-        let t800 = p.a1_q4_com_z * t46 + (t736 - p.a1_q4_com_z * t733);
-        let t801 = p.a1_q6_com_z * t60 + (t750 + p.a1_q6_com_z * t749);
-        let t802 = p.a1_q6_com_z * t61 + (t751 - p.a1_q6_com_z * t748);
-        let t803 = (w_a2_q2_y * t119 - w_a2_q2_z * t118)
-            + (t763 + (p.a2_q2_com_z * t762 - p.a2_q2_com_y * t760));
-        let t804 = (w_a2_q2_z * t117 - w_a2_q2_x * t119)
-            + (t764 + (p.a2_q2_com_x * t760 - p.a2_q2_com_z * t761));
-        let t805 = (w_a2_q2_x * t118 - w_a2_q2_y * t117)
-            + (t765 + (p.a2_q2_com_y * t761 - p.a2_q2_com_x * t762));
-        let t806 = (p.a2_q3_com_y * t81 + p.a2_q3_com_z * t83)
-            + (t771 + (p.a2_q3_com_z * t770 - p.a2_q3_com_y * t760));
-        let t807 = (w_a2_q3_z * t120 - p.a2_q3_com_y * t80) + (t772 - p.a2_q3_com_z * t769);
-        let t808 = (-w_a2_q3_y * t120 - p.a2_q3_com_z * t80) + (t768 + p.a2_q3_com_y * t769);
-        let t809 = p.a2_q4_com_z * t93 + (t779 + p.a2_q4_com_z * t778);
-        let t810 = p.a2_q4_com_z * t94 + (t780 - p.a2_q4_com_z * t777);
-        let t811 = p.a2_q6_com_z * t106
-            + ((c_a2_q6 * t788 + 0.00000000000000006123233995736766 * s_a2_q6 * t789
-                        - s_a2_q6 * t790)
-                    + p.a2_q6_com_z * t792);
-        let t812 = p.a2_q6_com_z * t107
-            + ((-s_a2_q6 * t788 + 0.00000000000000006123233995736766 * c_a2_q6 * t789
-                        - c_a2_q6 * t790)
-                    - p.a2_q6_com_z * t791);
-        let t813 = p.a2_q6_mass * ((t789 + 0.00000000000000006123233995736766 * t790)
-                + (-w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z - w_a2_q6_x * w_a2_q6_x * p.a2_q6_com_z));
-        let t814 = p.a2_q6_inertia_zz * (0.00000000000000006123233995736766 * t785 + t787)
-            + (p.a2_q6_inertia_yy * t105 - p.a2_q6_inertia_xx * t105);
-        let t815 = -t812 * t110
-            + (p.a2_q6_inertia_xx * t791 + (p.a2_q6_inertia_zz * t107 - p.a2_q6_inertia_yy * t107));
+            + mul_add(
+                w_a2_q2_y * w_a2_q2_y,
+                -p.a2_q3_origin_x,
+                -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
+            );
+        let t767 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, t760, t764));
+        let t768 = mul_add(p.a2_q3_origin_x, t72, mul_add(p.a2_q3_origin_x, -t762, t765));
+        let t769 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t762, c_a2_q3 * t761));
+        let t770 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t761, c_a2_q3 * t762));
+        let t771 = mul_add(s_a2_q3, t767, c_a2_q3 * t766);
+        let t772 = mul_add(s_a2_q3, -t766, c_a2_q3 * t767);
+        let t773 = mul_add(p.a2_q4_origin_x, -t82, -w_a2_q3_z * t95)
+            + mul_add(p.a2_q4_origin_z, t770, t771);
+        let t774 = mul_add(p.a2_q4_origin_x, t81, p.a2_q4_origin_z * t84)
+            + (t772 + mul_add(p.a2_q4_origin_z, -t769, p.a2_q4_origin_x * t760));
+        let t775 = mul_add(p.a2_q4_origin_z, -t82, w_a2_q3_x * t95)
+            + mul_add(p.a2_q4_origin_x, -t770, t768);
+        let t776 = mul_add(0.00000000000000006123233995736766, t760, t770);
+        let t777 = mul_add(
+            a2_q4_dot,
+            w_a2_q4_y,
+            mul_add(
+                s_a2_q4,
+                -t760,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t770, c_a2_q4 * t769),
+            ),
+        );
+        let t778 = mul_add(
+            a2_q4_dot,
+            -w_a2_q4_x,
+            mul_add(
+                c_a2_q4,
+                -t760,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t770, -s_a2_q4 * t769),
+            ),
+        );
+        let t779 = mul_add(
+            s_a2_q4,
+            -t775,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t774, c_a2_q4 * t773),
+        );
+        let t780 = mul_add(
+            c_a2_q4,
+            -t775,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t774, -s_a2_q4 * t773),
+        );
+        let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
+        let t782 = mul_add(p.a2_q5_origin_z, t93, mul_add(p.a2_q5_origin_z, t778, t779));
+        let t783 = mul_add(p.a2_q5_origin_z, t94, mul_add(p.a2_q5_origin_z, -t777, t780));
+        let t784 = t781 + mul_add(p.a2_q5_origin_z, -t90, -p.a2_q5_origin_z * t92);
+        let t785 = mul_add(0.00000000000000006123233995736766, t776, -t778);
+        let t786 = mul_add(
+            a2_q5_dot,
+            w_a2_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q5,
+                t778,
+                mul_add(s_a2_q5, t776, c_a2_q5 * t777),
+            ),
+        );
+        let t787 = mul_add(
+            a2_q5_dot,
+            -w_a2_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q5,
+                t778,
+                mul_add(s_a2_q5, -t777, c_a2_q5 * t776),
+            ),
+        );
+        let t788 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t783,
+            mul_add(s_a2_q5, t784, c_a2_q5 * t782),
+        );
+        let t789 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t783,
+            mul_add(s_a2_q5, -t782, c_a2_q5 * t784),
+        );
+        let t790 = mul_add(0.00000000000000006123233995736766, t784, -t783);
+        let t791 = mul_add(
+            a2_q6_dot,
+            w_a2_q6_y,
+            mul_add(
+                s_a2_q6,
+                -t785,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t787, c_a2_q6 * t786),
+            ),
+        );
+        let t792 = mul_add(
+            a2_q6_dot,
+            -w_a2_q6_x,
+            mul_add(
+                c_a2_q6,
+                -t785,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
+            ),
+        );
+        let t793 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+            + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
+        let t794 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+            + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
+        let t795 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+            + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
+        let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
+            + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
+        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t116)
+            + mul_add(p.a1_q3_com_z, -t725, t728);
+        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t116)
+            + mul_add(p.a1_q3_com_y, t725, t724);
+        let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
+        let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
+        let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
+        let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
+        let t803 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+            + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
+        let t804 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+            + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
+        let t805 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+            + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
+        let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
+            + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
+        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t120)
+            + mul_add(p.a2_q3_com_z, -t769, t772);
+        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t120)
+            + mul_add(p.a2_q3_com_y, t769, t768);
+        let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
+        let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
+        let t811 = mul_add(
+            p.a2_q6_com_z,
+            t106,
+            mul_add(
+                p.a2_q6_com_z,
+                t792,
+                mul_add(
+                    s_a2_q6,
+                    -t790,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q6, t789, c_a2_q6 * t788),
+                ),
+            ),
+        );
+        let t812 = mul_add(
+            p.a2_q6_com_z,
+            t107,
+            mul_add(
+                p.a2_q6_com_z,
+                -t791,
+                mul_add(
+                    c_a2_q6,
+                    -t790,
+                    mul_add(0.00000000000000006123233995736766 * c_a2_q6, t789, -s_a2_q6 * t788),
+                ),
+            ),
+        );
+        let t813 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t790, t789)
+                + mul_add(
+                    w_a2_q6_x * w_a2_q6_x,
+                    -p.a2_q6_com_z,
+                    -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
+                ));
+        let t814 = mul_add(
+            p.a2_q6_inertia_zz,
+            mul_add(0.00000000000000006123233995736766, t785, t787),
+            mul_add(p.a2_q6_inertia_xx, -t105, p.a2_q6_inertia_yy * t105),
+        );
+        let t815 = mul_add(
+            -t812,
+            t110,
+            mul_add(
+                p.a2_q6_inertia_xx,
+                t791,
+                mul_add(p.a2_q6_inertia_yy, -t107, p.a2_q6_inertia_zz * t107),
+            ),
+        );
         let t816 = s_a2_q6 * t815;
-        let t817 = t811 * t110
-            + (p.a2_q6_inertia_yy * t792 + (p.a2_q6_inertia_xx * t106 - p.a2_q6_inertia_zz * t106));
+        let t817 = mul_add(
+            t811,
+            t110,
+            mul_add(
+                p.a2_q6_inertia_yy,
+                t792,
+                mul_add(p.a2_q6_inertia_zz, -t106, p.a2_q6_inertia_xx * t106),
+            ),
+        );
         let t818 = c_a2_q6 * t817;
-        let t819 = p.object_com_z * t60 + (t750 + p.object_com_z * t749);
-        let t820 = p.object_com_z * t61 + (t751 - p.object_com_z * t748);
-        let t821 = p.a1_q6_mass * t801 + p.object_mass * t819;
+        let t819 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, t749, t750));
+        let t820 = mul_add(p.object_com_z, t61, mul_add(p.object_com_z, -t748, t751));
+        let t821 = mul_add(p.object_mass, t819, p.a1_q6_mass * t801);
         let t822 = s_a1_q6 * t821;
-        let t823 = p.a1_q6_mass * t802 + p.object_mass * t820;
+        let t823 = mul_add(p.object_mass, t820, p.a1_q6_mass * t802);
         let t824 = c_a1_q6 * t823;
-        let t825 = p.a1_q6_mass * (t752 + (-p.a1_q6_com_z * t59 - p.a1_q6_com_z * t57))
-            + p.object_mass * (t752 + (-p.object_com_z * t59 - p.object_com_z * t57));
-        let t826 = (-t802 * t62
-                + (p.a1_q6_inertia_xx * t748
-                        + (p.a1_q6_inertia_zz * t61 - p.a1_q6_inertia_yy * t61)))
-            + (-t820 * t112
-                    + (p.object_inertia_xx * t748
-                            + (p.object_inertia_zz * t61 - p.object_inertia_yy * t61)));
+        let t825 = mul_add(
+            p.object_mass,
+            t752 + mul_add(p.object_com_z, -t57, -p.object_com_z * t59),
+            p.a1_q6_mass * (t752 + mul_add(p.a1_q6_com_z, -t57, -p.a1_q6_com_z * t59)),
+        );
+        let t826 = mul_add(
+            -t802,
+            t62,
+            mul_add(
+                p.a1_q6_inertia_xx,
+                t748,
+                mul_add(p.a1_q6_inertia_yy, -t61, p.a1_q6_inertia_zz * t61),
+            ),
+        )
+            + mul_add(
+                -t820,
+                t112,
+                mul_add(
+                    p.object_inertia_xx,
+                    t748,
+                    mul_add(p.object_inertia_yy, -t61, p.object_inertia_zz * t61),
+                ),
+            );
         let t827 = s_a1_q6 * t826;
-        let t828 = (t801 * t62
-                + (p.a1_q6_inertia_yy * t749
-                        + (p.a1_q6_inertia_xx * t60 - p.a1_q6_inertia_zz * t60)))
-            + (t819 * t112
-                    + (p.object_inertia_yy * t749
-                            + (p.object_inertia_xx * t60 - p.object_inertia_zz * t60)));
+        let t828 = mul_add(
+            t801,
+            t62,
+            mul_add(
+                p.a1_q6_inertia_yy,
+                t749,
+                mul_add(p.a1_q6_inertia_zz, -t60, p.a1_q6_inertia_xx * t60),
+            ),
+        )
+            + mul_add(
+                t819,
+                t112,
+                mul_add(
+                    p.object_inertia_yy,
+                    t749,
+                    mul_add(p.object_inertia_zz, -t60, p.object_inertia_xx * t60),
+                ),
+            );
         let t829 = c_a1_q6 * t828;
-        let t830 = (p.a1_q6_inertia_zz * t747
-                + (p.a1_q6_inertia_yy * t58 - p.a1_q6_inertia_xx * t58))
-            + (p.object_inertia_zz * t747 + (p.object_inertia_yy * t58 - p.object_inertia_xx * t58));
+        let t830 = mul_add(
+            p.a1_q6_inertia_zz,
+            t747,
+            mul_add(p.a1_q6_inertia_xx, -t58, p.a1_q6_inertia_yy * t58),
+        )
+            + mul_add(
+                p.object_inertia_zz,
+                t747,
+                mul_add(p.object_inertia_xx, -t58, p.object_inertia_yy * t58),
+            );
         let t831 = t811 * t109;
         let t832 = t812 * t108;
-        let t833 = p.a2_q5_mass * t788 + (t811 * t108 - t812 * t109);
+        let t833 = mul_add(p.a2_q5_mass, t788, mul_add(t812, -t109, t811 * t108));
         let t834 = s_a2_q5 * t833;
-        let t835 = p.a2_q5_mass * t789
-            + (t813 + 0.00000000000000006123233995736766 * (t831 + t832));
+        let t835 = mul_add(
+            p.a2_q5_mass,
+            t789,
+            mul_add(0.00000000000000006123233995736766, t831 + t832, t813),
+        );
         let t836 = c_a2_q5 * t835;
-        let t837 = p.a2_q5_mass * t790 + (0.00000000000000006123233995736766 * t813 - t831 - t832);
-        let t838 = (p.a2_q5_inertia_xx * t786
-                + (p.a2_q5_inertia_zz * t101 - p.a2_q5_inertia_yy * t101))
-            + (c_a2_q6 * t815 - s_a2_q6 * t817);
+        let t837 = mul_add(
+            p.a2_q5_mass,
+            t790,
+            mul_add(0.00000000000000006123233995736766, t813, -t831) - t832,
+        );
+        let t838 = mul_add(
+            p.a2_q5_inertia_xx,
+            t786,
+            mul_add(p.a2_q5_inertia_yy, -t101, p.a2_q5_inertia_zz * t101),
+        )
+            + mul_add(s_a2_q6, -t817, c_a2_q6 * t815);
         let t839 = s_a2_q5 * t838;
-        let t840 = (p.a2_q5_inertia_yy * t787
-                + (p.a2_q5_inertia_xx * t100 - p.a2_q5_inertia_zz * t100))
-            + (t814 + 0.00000000000000006123233995736766 * (t816 + t818));
+        let t840 = mul_add(
+            p.a2_q5_inertia_yy,
+            t787,
+            mul_add(p.a2_q5_inertia_zz, -t100, p.a2_q5_inertia_xx * t100),
+        )
+            + mul_add(0.00000000000000006123233995736766, t816 + t818, t814);
         let t841 = c_a2_q5 * t840;
-        let t842 = (p.a2_q5_inertia_zz * t785
-                + (p.a2_q5_inertia_yy * t99 - p.a2_q5_inertia_xx * t99))
-            + (0.00000000000000006123233995736766 * t814 - t816 - t818);
-        let t843 = c_a2_q5 * t833 - s_a2_q5 * t835;
-        let t844 = -t837 + 0.00000000000000006123233995736766 * (t834 + t836);
-        let t845 = p.a2_q4_mass * t809 + t843;
+        let t842 = mul_add(
+            p.a2_q5_inertia_zz,
+            t785,
+            mul_add(p.a2_q5_inertia_xx, -t99, p.a2_q5_inertia_yy * t99),
+        )
+            + (mul_add(0.00000000000000006123233995736766, t814, -t816) - t818);
+        let t843 = mul_add(s_a2_q5, -t835, c_a2_q5 * t833);
+        let t844 = mul_add(0.00000000000000006123233995736766, t834 + t836, -t837);
+        let t845 = mul_add(p.a2_q4_mass, t809, t843);
         let t846 = s_a2_q4 * t845;
-        let t847 = p.a2_q4_mass * t810 + t844;
+        let t847 = mul_add(p.a2_q4_mass, t810, t844);
         let t848 = c_a2_q4 * t847;
-        let t849 = p.a2_q4_mass * (t781 + (-p.a2_q4_com_z * t92 - p.a2_q4_com_z * t90))
-            + (0.00000000000000006123233995736766 * t837 + t834 + t836);
-        let t850 = (-t810 * t98
-                + (p.a2_q4_inertia_xx * t777
-                        + (p.a2_q4_inertia_zz * t94 - p.a2_q4_inertia_yy * t94)))
-            + ((c_a2_q5 * t838 - s_a2_q5 * t840) - p.a2_q5_origin_z * t844);
+        let t849 = mul_add(
+            p.a2_q4_mass,
+            t781 + mul_add(p.a2_q4_com_z, -t90, -p.a2_q4_com_z * t92),
+            mul_add(0.00000000000000006123233995736766, t837, t834) + t836,
+        );
+        let t850 = mul_add(
+            -t810,
+            t98,
+            mul_add(
+                p.a2_q4_inertia_xx,
+                t777,
+                mul_add(p.a2_q4_inertia_yy, -t94, p.a2_q4_inertia_zz * t94),
+            ),
+        )
+            + mul_add(p.a2_q5_origin_z, -t844, mul_add(s_a2_q5, -t840, c_a2_q5 * t838));
         let t851 = s_a2_q4 * t850;
-        let t852 = (t809 * t98
-                + (p.a2_q4_inertia_yy * t778
-                        + (p.a2_q4_inertia_xx * t93 - p.a2_q4_inertia_zz * t93)))
-            + ((-t842 + 0.00000000000000006123233995736766 * (t839 + t841))
-                    + p.a2_q5_origin_z * t843);
+        let t852 = mul_add(
+            t809,
+            t98,
+            mul_add(
+                p.a2_q4_inertia_yy,
+                t778,
+                mul_add(p.a2_q4_inertia_zz, -t93, p.a2_q4_inertia_xx * t93),
+            ),
+        )
+            + mul_add(
+                p.a2_q5_origin_z,
+                t843,
+                mul_add(0.00000000000000006123233995736766, t839 + t841, -t842),
+            );
         let t853 = c_a2_q4 * t852;
-        let t854 = (p.a2_q4_inertia_zz * t776
-                + (p.a2_q4_inertia_yy * t91 - p.a2_q4_inertia_xx * t91))
-            + (0.00000000000000006123233995736766 * t842 + t839 + t841);
-        let t855 = c_a2_q4 * t845 - s_a2_q4 * t847;
-        let t856 = t849 + 0.00000000000000006123233995736766 * (t846 + t848);
-        let t857 = 0.00000000000000006123233995736766 * t849 - t846 - t848;
-        let t858 = p.a2_q3_mass * t806 + t855;
-        let t859 = p.a2_q3_mass * t807 + t856;
-        let t860 = p.a2_q3_mass * t808 + t857;
-        let t861 = ((t808 * t87 - t807 * t88)
-                + (p.a2_q3_inertia_xx * t769
-                        + (p.a2_q3_inertia_zz * t84 - p.a2_q3_inertia_yy * t84)))
-            + ((c_a2_q4 * t850 - s_a2_q4 * t852) - p.a2_q4_origin_z * t856);
-        let t862 = (t806 * t88
-                + (p.a2_q3_inertia_yy * t770
-                        + (p.a2_q3_inertia_xx * t83 - p.a2_q3_inertia_zz * t83)))
-            + ((t854 + 0.00000000000000006123233995736766 * (t851 + t853))
-                    + (p.a2_q4_origin_z * t855 - p.a2_q4_origin_x * t857));
-        let t863 = (-t806 * t87
-                + (p.a2_q3_inertia_zz * t760
-                        + (p.a2_q3_inertia_yy * t81 - p.a2_q3_inertia_xx * t81)))
-            + ((0.00000000000000006123233995736766 * t854 - t851 - t853) + p.a2_q4_origin_x * t856);
-        let t864 = s_a2_q3 * t858 + c_a2_q3 * t859;
-        let t865 = p.a2_q2_mass * t803 + (c_a2_q3 * t858 - s_a2_q3 * t859);
+        let t854 = mul_add(
+            p.a2_q4_inertia_zz,
+            t776,
+            mul_add(p.a2_q4_inertia_xx, -t91, p.a2_q4_inertia_yy * t91),
+        )
+            + (mul_add(0.00000000000000006123233995736766, t842, t839) + t841);
+        let t855 = mul_add(s_a2_q4, -t847, c_a2_q4 * t845);
+        let t856 = mul_add(0.00000000000000006123233995736766, t846 + t848, t849);
+        let t857 = mul_add(0.00000000000000006123233995736766, t849, -t846) - t848;
+        let t858 = mul_add(p.a2_q3_mass, t806, t855);
+        let t859 = mul_add(p.a2_q3_mass, t807, t856);
+        let t860 = mul_add(p.a2_q3_mass, t808, t857);
+        let t861 = (mul_add(t807, -t88, t808 * t87)
+                + mul_add(
+                    p.a2_q3_inertia_xx,
+                    t769,
+                    mul_add(p.a2_q3_inertia_yy, -t84, p.a2_q3_inertia_zz * t84),
+                ))
+            + mul_add(p.a2_q4_origin_z, -t856, mul_add(s_a2_q4, -t852, c_a2_q4 * t850));
+        let t862 = mul_add(
+            t806,
+            t88,
+            mul_add(
+                p.a2_q3_inertia_yy,
+                t770,
+                mul_add(p.a2_q3_inertia_zz, -t83, p.a2_q3_inertia_xx * t83),
+            ),
+        )
+            + (mul_add(0.00000000000000006123233995736766, t851 + t853, t854)
+                    + mul_add(p.a2_q4_origin_x, -t857, p.a2_q4_origin_z * t855));
+        let t863 = mul_add(
+            -t806,
+            t87,
+            mul_add(
+                p.a2_q3_inertia_zz,
+                t760,
+                mul_add(p.a2_q3_inertia_xx, -t81, p.a2_q3_inertia_yy * t81),
+            ),
+        )
+            + mul_add(
+                p.a2_q4_origin_x,
+                t856,
+                mul_add(0.00000000000000006123233995736766, t854, -t851) - t853,
+            );
+        let t864 = mul_add(c_a2_q3, t859, s_a2_q3 * t858);
+        let t865 = mul_add(p.a2_q2_mass, t803, mul_add(s_a2_q3, -t859, c_a2_q3 * t858));
         let t866 = s_a2_q2 * t865;
-        let t867 = p.a2_q2_mass * t804 + t864;
+        let t867 = mul_add(p.a2_q2_mass, t804, t864);
         let t868 = c_a2_q2 * t867;
-        let t869 = p.a2_q2_mass * t805 + t860;
-        let t870 = ((t805 * t78 - t804 * t79)
-                + (p.a2_q2_inertia_xx * t761
-                        + (p.a2_q2_inertia_zz * t73 - p.a2_q2_inertia_yy * t73)))
-            + (c_a2_q3 * t861 - s_a2_q3 * t862);
+        let t869 = mul_add(p.a2_q2_mass, t805, t860);
+        let t870 = (mul_add(t804, -t79, t805 * t78)
+                + mul_add(
+                    p.a2_q2_inertia_xx,
+                    t761,
+                    mul_add(p.a2_q2_inertia_yy, -t73, p.a2_q2_inertia_zz * t73),
+                ))
+            + mul_add(s_a2_q3, -t862, c_a2_q3 * t861);
         let t871 = s_a2_q2 * t870;
-        let t872 = ((t803 * t79 - t805 * t77)
-                + (p.a2_q2_inertia_yy * t762
-                        + (p.a2_q2_inertia_xx * t72 - p.a2_q2_inertia_zz * t72)))
-            + ((s_a2_q3 * t861 + c_a2_q3 * t862) - p.a2_q3_origin_x * t860);
+        let t872 = (mul_add(t805, -t77, t803 * t79)
+                + mul_add(
+                    p.a2_q2_inertia_yy,
+                    t762,
+                    mul_add(p.a2_q2_inertia_zz, -t72, p.a2_q2_inertia_xx * t72),
+                ))
+            + mul_add(p.a2_q3_origin_x, -t860, mul_add(c_a2_q3, t862, s_a2_q3 * t861));
         let t873 = c_a2_q2 * t872;
-        let t874 = ((t804 * t77 - t803 * t78)
-                + (p.a2_q2_inertia_zz * t760
-                        + (p.a2_q2_inertia_yy * t71 - p.a2_q2_inertia_xx * t71)))
-            + (t863 + p.a2_q3_origin_x * t864);
-        let t875 = c_a2_q2 * t865 - s_a2_q2 * t867;
-        let t876 = -t869 + 0.00000000000000006123233995736766 * (t866 + t868);
-        let t877 = 0.00000000000000006123233995736766 * t869 + t866 + t868;
-        let t878 = p.a2_q1_inertia_zz * t68
-            + ((c_a2_q2 * t870 - s_a2_q2 * t872) - p.a2_q2_origin_z * t876);
-        let t879 = -p.a2_q1_inertia_zz * t67
-            + ((-t874 + 0.00000000000000006123233995736766 * (t871 + t873))
-                    + p.a2_q2_origin_z * t875);
-        let t880 = p.a2_q1_inertia_zz * t707
-            + (0.00000000000000006123233995736766 * t874 + t871 + t873);
-        let t881 = c_a2_q1 * t875 - s_a2_q1 * t876;
-        let t882 = s_a2_q1 * t875 + c_a2_q1 * t876;
-        let t883 = p.a1_q5_mass * t744 + (c_a1_q6 * t821 - s_a1_q6 * t823);
+        let t874 = (mul_add(t803, -t78, t804 * t77)
+                + mul_add(
+                    p.a2_q2_inertia_zz,
+                    t760,
+                    mul_add(p.a2_q2_inertia_xx, -t71, p.a2_q2_inertia_yy * t71),
+                ))
+            + mul_add(p.a2_q3_origin_x, t864, t863);
+        let t875 = mul_add(s_a2_q2, -t867, c_a2_q2 * t865);
+        let t876 = mul_add(0.00000000000000006123233995736766, t866 + t868, -t869);
+        let t877 = mul_add(0.00000000000000006123233995736766, t869, t866) + t868;
+        let t878 = mul_add(
+            p.a2_q1_inertia_zz,
+            t68,
+            mul_add(p.a2_q2_origin_z, -t876, mul_add(s_a2_q2, -t872, c_a2_q2 * t870)),
+        );
+        let t879 = mul_add(
+            -p.a2_q1_inertia_zz,
+            t67,
+            mul_add(
+                p.a2_q2_origin_z,
+                t875,
+                mul_add(0.00000000000000006123233995736766, t871 + t873, -t874),
+            ),
+        );
+        let t880 = mul_add(
+            p.a2_q1_inertia_zz,
+            t707,
+            mul_add(0.00000000000000006123233995736766, t874, t871) + t873,
+        );
+        let t881 = mul_add(s_a2_q1, -t876, c_a2_q1 * t875);
+        let t882 = mul_add(c_a2_q1, t876, s_a2_q1 * t875);
+        let t883 = mul_add(p.a1_q5_mass, t744, mul_add(s_a1_q6, -t823, c_a1_q6 * t821));
         let t884 = s_a1_q5 * t883;
-        let t885 = p.a1_q5_mass * t745
-            + (t825 + 0.00000000000000006123233995736766 * (t822 + t824));
+        let t885 = mul_add(
+            p.a1_q5_mass,
+            t745,
+            mul_add(0.00000000000000006123233995736766, t822 + t824, t825),
+        );
         let t886 = c_a1_q5 * t885;
-        let t887 = p.a1_q5_mass * t746 + (0.00000000000000006123233995736766 * t825 - t822 - t824);
+        let t887 = mul_add(
+            p.a1_q5_mass,
+            t746,
+            mul_add(0.00000000000000006123233995736766, t825, -t822) - t824,
+        );
         (
             tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3,
             tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5,
@@ -6263,164 +9885,271 @@ pub fn forward_dynamics(
             t880, t881, t882, t883, t884, t885, t886, t887,
         )
     };
-    let t888 = (p.a1_q5_inertia_xx * t742 + (p.a1_q5_inertia_zz * t53 - p.a1_q5_inertia_yy * t53))
-        + (c_a1_q6 * t826 - s_a1_q6 * t828);
+    let t888 = mul_add(
+        p.a1_q5_inertia_xx,
+        t742,
+        mul_add(p.a1_q5_inertia_yy, -t53, p.a1_q5_inertia_zz * t53),
+    )
+        + mul_add(s_a1_q6, -t828, c_a1_q6 * t826);
     let t889 = s_a1_q5 * t888;
-    let t890 = (p.a1_q5_inertia_yy * t743 + (p.a1_q5_inertia_xx * t52 - p.a1_q5_inertia_zz * t52))
-        + (t830 + 0.00000000000000006123233995736766 * (t827 + t829));
+    let t890 = mul_add(
+        p.a1_q5_inertia_yy,
+        t743,
+        mul_add(p.a1_q5_inertia_zz, -t52, p.a1_q5_inertia_xx * t52),
+    )
+        + mul_add(0.00000000000000006123233995736766, t827 + t829, t830);
     let t891 = c_a1_q5 * t890;
-    let t892 = (p.a1_q5_inertia_zz * t741 + (p.a1_q5_inertia_yy * t51 - p.a1_q5_inertia_xx * t51))
-        + (0.00000000000000006123233995736766 * t830 - t827 - t829);
-    let t893 = c_a1_q5 * t883 - s_a1_q5 * t885;
-    let t894 = -t887 + 0.00000000000000006123233995736766 * (t884 + t886);
-    let t895 = p.a1_q4_mass * t799 + t893;
+    let t892 = mul_add(
+        p.a1_q5_inertia_zz,
+        t741,
+        mul_add(p.a1_q5_inertia_xx, -t51, p.a1_q5_inertia_yy * t51),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t830, -t827) - t829);
+    let t893 = mul_add(s_a1_q5, -t885, c_a1_q5 * t883);
+    let t894 = mul_add(0.00000000000000006123233995736766, t884 + t886, -t887);
+    let t895 = mul_add(p.a1_q4_mass, t799, t893);
     let t896 = s_a1_q4 * t895;
-    let t897 = p.a1_q4_mass * t800 + t894;
+    let t897 = mul_add(p.a1_q4_mass, t800, t894);
     let t898 = c_a1_q4 * t897;
-    let t899 = p.a1_q4_mass * (t737 + (-p.a1_q4_com_z * t44 - p.a1_q4_com_z * t42))
-        + (0.00000000000000006123233995736766 * t887 + t884 + t886);
-    let t900 = (-t800 * t50
-            + (p.a1_q4_inertia_xx * t733 + (p.a1_q4_inertia_zz * t46 - p.a1_q4_inertia_yy * t46)))
-        + ((c_a1_q5 * t888 - s_a1_q5 * t890) - p.a1_q5_origin_z * t894);
+    let t899 = mul_add(
+        p.a1_q4_mass,
+        t737 + mul_add(p.a1_q4_com_z, -t42, -p.a1_q4_com_z * t44),
+        mul_add(0.00000000000000006123233995736766, t887, t884) + t886,
+    );
+    let t900 = mul_add(
+        -t800,
+        t50,
+        mul_add(
+            p.a1_q4_inertia_xx,
+            t733,
+            mul_add(p.a1_q4_inertia_yy, -t46, p.a1_q4_inertia_zz * t46),
+        ),
+    )
+        + mul_add(p.a1_q5_origin_z, -t894, mul_add(s_a1_q5, -t890, c_a1_q5 * t888));
     let t901 = s_a1_q4 * t900;
-    let t902 = (t799 * t50
-            + (p.a1_q4_inertia_yy * t734 + (p.a1_q4_inertia_xx * t45 - p.a1_q4_inertia_zz * t45)))
-        + ((-t892 + 0.00000000000000006123233995736766 * (t889 + t891)) + p.a1_q5_origin_z * t893);
+    let t902 = mul_add(
+        t799,
+        t50,
+        mul_add(
+            p.a1_q4_inertia_yy,
+            t734,
+            mul_add(p.a1_q4_inertia_zz, -t45, p.a1_q4_inertia_xx * t45),
+        ),
+    )
+        + mul_add(
+            p.a1_q5_origin_z,
+            t893,
+            mul_add(0.00000000000000006123233995736766, t889 + t891, -t892),
+        );
     let t903 = c_a1_q4 * t902;
-    let t904 = (p.a1_q4_inertia_zz * t732 + (p.a1_q4_inertia_yy * t43 - p.a1_q4_inertia_xx * t43))
-        + (0.00000000000000006123233995736766 * t892 + t889 + t891);
-    let t905 = c_a1_q4 * t895 - s_a1_q4 * t897;
-    let t906 = t899 + 0.00000000000000006123233995736766 * (t896 + t898);
-    let t907 = 0.00000000000000006123233995736766 * t899 - t896 - t898;
-    let t908 = p.a1_q3_mass * t796 + t905;
-    let t909 = p.a1_q3_mass * t797 + t906;
-    let t910 = p.a1_q3_mass * t798 + t907;
-    let t911 = ((t798 * t39 - t797 * t40)
-            + (p.a1_q3_inertia_xx * t725 + (p.a1_q3_inertia_zz * t36 - p.a1_q3_inertia_yy * t36)))
-        + ((c_a1_q4 * t900 - s_a1_q4 * t902) - p.a1_q4_origin_z * t906);
-    let t912 = (t796 * t40
-            + (p.a1_q3_inertia_yy * t726 + (p.a1_q3_inertia_xx * t35 - p.a1_q3_inertia_zz * t35)))
-        + ((t904 + 0.00000000000000006123233995736766 * (t901 + t903))
-                + (p.a1_q4_origin_z * t905 - p.a1_q4_origin_x * t907));
-    let t913 = (-t796 * t39
-            + (p.a1_q3_inertia_zz * t716 + (p.a1_q3_inertia_yy * t33 - p.a1_q3_inertia_xx * t33)))
-        + ((0.00000000000000006123233995736766 * t904 - t901 - t903) + p.a1_q4_origin_x * t906);
-    let t914 = s_a1_q3 * t908 + c_a1_q3 * t909;
-    let t915 = p.a1_q2_mass * t793 + (c_a1_q3 * t908 - s_a1_q3 * t909);
+    let t904 = mul_add(
+        p.a1_q4_inertia_zz,
+        t732,
+        mul_add(p.a1_q4_inertia_xx, -t43, p.a1_q4_inertia_yy * t43),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t892, t889) + t891);
+    let t905 = mul_add(s_a1_q4, -t897, c_a1_q4 * t895);
+    let t906 = mul_add(0.00000000000000006123233995736766, t896 + t898, t899);
+    let t907 = mul_add(0.00000000000000006123233995736766, t899, -t896) - t898;
+    let t908 = mul_add(p.a1_q3_mass, t796, t905);
+    let t909 = mul_add(p.a1_q3_mass, t797, t906);
+    let t910 = mul_add(p.a1_q3_mass, t798, t907);
+    let t911 = (mul_add(t797, -t40, t798 * t39)
+            + mul_add(
+                p.a1_q3_inertia_xx,
+                t725,
+                mul_add(p.a1_q3_inertia_yy, -t36, p.a1_q3_inertia_zz * t36),
+            ))
+        + mul_add(p.a1_q4_origin_z, -t906, mul_add(s_a1_q4, -t902, c_a1_q4 * t900));
+    let t912 = mul_add(
+        t796,
+        t40,
+        mul_add(
+            p.a1_q3_inertia_yy,
+            t726,
+            mul_add(p.a1_q3_inertia_zz, -t35, p.a1_q3_inertia_xx * t35),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t901 + t903, t904)
+                + mul_add(p.a1_q4_origin_x, -t907, p.a1_q4_origin_z * t905));
+    let t913 = mul_add(
+        -t796,
+        t39,
+        mul_add(
+            p.a1_q3_inertia_zz,
+            t716,
+            mul_add(p.a1_q3_inertia_xx, -t33, p.a1_q3_inertia_yy * t33),
+        ),
+    )
+        + mul_add(
+            p.a1_q4_origin_x,
+            t906,
+            mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
+        );
+    let t914 = mul_add(c_a1_q3, t909, s_a1_q3 * t908);
+    let t915 = mul_add(p.a1_q2_mass, t793, mul_add(s_a1_q3, -t909, c_a1_q3 * t908));
     let t916 = s_a1_q2 * t915;
-    let t917 = p.a1_q2_mass * t794 + t914;
+    let t917 = mul_add(p.a1_q2_mass, t794, t914);
     let t918 = c_a1_q2 * t917;
-    let t919 = p.a1_q2_mass * t795 + t910;
-    let t920 = ((t795 * t30 - t794 * t31)
-            + (p.a1_q2_inertia_xx * t717 + (p.a1_q2_inertia_zz * t24 - p.a1_q2_inertia_yy * t24)))
-        + (c_a1_q3 * t911 - s_a1_q3 * t912);
+    let t919 = mul_add(p.a1_q2_mass, t795, t910);
+    let t920 = (mul_add(t794, -t31, t795 * t30)
+            + mul_add(
+                p.a1_q2_inertia_xx,
+                t717,
+                mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
+            ))
+        + mul_add(s_a1_q3, -t912, c_a1_q3 * t911);
     let t921 = s_a1_q2 * t920;
-    let t922 = ((t793 * t31 - t795 * t29)
-            + (p.a1_q2_inertia_yy * t718 + (p.a1_q2_inertia_xx * t23 - p.a1_q2_inertia_zz * t23)))
-        + ((s_a1_q3 * t911 + c_a1_q3 * t912) - p.a1_q3_origin_x * t910);
+    let t922 = (mul_add(t795, -t29, t793 * t31)
+            + mul_add(
+                p.a1_q2_inertia_yy,
+                t718,
+                mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
+            ))
+        + mul_add(p.a1_q3_origin_x, -t910, mul_add(c_a1_q3, t912, s_a1_q3 * t911));
     let t923 = c_a1_q2 * t922;
-    let t924 = ((t794 * t29 - t793 * t30)
-            + (p.a1_q2_inertia_zz * t716 + (p.a1_q2_inertia_yy * t22 - p.a1_q2_inertia_xx * t22)))
-        + (t913 + p.a1_q3_origin_x * t914);
-    let t925 = c_a1_q2 * t915 - s_a1_q2 * t917;
-    let t926 = -t919 + 0.00000000000000006123233995736766 * (t916 + t918);
-    let t927 = 0.00000000000000006123233995736766 * t919 + t916 + t918;
-    let t928 = p.a1_q1_inertia_zz * t19
-        + ((c_a1_q2 * t920 - s_a1_q2 * t922) - p.a1_q2_origin_z * t926);
-    let t929 = -p.a1_q1_inertia_zz * t18
-        + ((-t924 + 0.00000000000000006123233995736766 * (t921 + t923)) + p.a1_q2_origin_z * t925);
-    let t930 = p.a1_q1_inertia_zz * t707
-        + (0.00000000000000006123233995736766 * t924 + t921 + t923);
-    let t931 = c_a1_q1 * t925 - s_a1_q1 * t926;
-    let t932 = s_a1_q1 * t925 + c_a1_q1 * t926;
+    let t924 = (mul_add(t793, -t30, t794 * t29)
+            + mul_add(
+                p.a1_q2_inertia_zz,
+                t716,
+                mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
+            ))
+        + mul_add(p.a1_q3_origin_x, t914, t913);
+    let t925 = mul_add(s_a1_q2, -t917, c_a1_q2 * t915);
+    let t926 = mul_add(0.00000000000000006123233995736766, t916 + t918, -t919);
+    let t927 = mul_add(0.00000000000000006123233995736766, t919, t916) + t918;
+    let t928 = mul_add(
+        p.a1_q1_inertia_zz,
+        t19,
+        mul_add(p.a1_q2_origin_z, -t926, mul_add(s_a1_q2, -t922, c_a1_q2 * t920)),
+    );
+    let t929 = mul_add(
+        -p.a1_q1_inertia_zz,
+        t18,
+        mul_add(
+            p.a1_q2_origin_z,
+            t925,
+            mul_add(0.00000000000000006123233995736766, t921 + t923, -t924),
+        ),
+    );
+    let t930 = mul_add(
+        p.a1_q1_inertia_zz,
+        t707,
+        mul_add(0.00000000000000006123233995736766, t924, t921) + t923,
+    );
+    let t931 = mul_add(s_a1_q1, -t926, c_a1_q1 * t925);
+    let t932 = mul_add(c_a1_q1, t926, s_a1_q1 * t925);
     let t933 = t881 + t931;
     let t934 = t882 + t932;
     let t935 = t877 + t927;
-    let t936 = ((p.platform_inertia_xx * t706
-                + (p.platform_inertia_zz * t11 - p.platform_inertia_yy * t11))
-            + ((c_a2_q1 * t878 - s_a2_q1 * t879) + (p.a2_mount_y * t877 - p.a2_mount_z * t882)))
-        + ((c_a1_q1 * t928 - s_a1_q1 * t929) + (p.a1_mount_y * t927 - p.a1_mount_z * t932));
-    let t937 = ((p.platform_inertia_yy * t704
-                + (p.platform_inertia_xx * t9 - p.platform_inertia_zz * t9))
-            + ((s_a2_q1 * t878 + c_a2_q1 * t879) + (p.a2_mount_z * t881 - p.a2_mount_x * t877)))
-        + ((s_a1_q1 * t928 + c_a1_q1 * t929) + (p.a1_mount_z * t931 - p.a1_mount_x * t927));
-    let t938 = ((p.platform_inertia_zz * t707
-                + (p.platform_inertia_yy * t10 - p.platform_inertia_xx * t10))
-            + (t880 + (p.a2_mount_x * t882 - p.a2_mount_y * t881)))
-        + (t930 + (p.a1_mount_x * t932 - p.a1_mount_y * t931));
-    let t939 = c_pitch * t933 + s_pitch * t935;
-    let t940 = c_pitch * t935 - s_pitch * t933;
-    let t941 = c_roll * t934 - s_roll * t940;
+    let t936 = (mul_add(
+            p.platform_inertia_xx,
+            t706,
+            mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
+        )
+            + (mul_add(s_a2_q1, -t879, c_a2_q1 * t878)
+                    + mul_add(p.a2_mount_z, -t882, p.a2_mount_y * t877)))
+        + (mul_add(s_a1_q1, -t929, c_a1_q1 * t928)
+                + mul_add(p.a1_mount_z, -t932, p.a1_mount_y * t927));
+    let t937 = (mul_add(
+            p.platform_inertia_yy,
+            t704,
+            mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
+        )
+            + (mul_add(c_a2_q1, t879, s_a2_q1 * t878)
+                    + mul_add(p.a2_mount_x, -t877, p.a2_mount_z * t881)))
+        + (mul_add(c_a1_q1, t929, s_a1_q1 * t928)
+                + mul_add(p.a1_mount_x, -t927, p.a1_mount_z * t931));
+    let t938 = (mul_add(
+            p.platform_inertia_zz,
+            t707,
+            mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
+        )
+            + (t880 + mul_add(p.a2_mount_y, -t881, p.a2_mount_x * t882)))
+        + (t930 + mul_add(p.a1_mount_y, -t931, p.a1_mount_x * t932));
+    let t939 = mul_add(s_pitch, t935, c_pitch * t933);
+    let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
+    let t941 = mul_add(s_roll, -t940, c_roll * t934);
     let mut h_0_0 = t490;
     let mut h_1_0 = 0.0;
     let mut h_1_1 = t490;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = t490;
-    let mut h_3_0 = -s_yaw * t495 - c_yaw * t503;
-    let mut h_3_1 = c_yaw * t495 - s_yaw * t503;
+    let mut h_3_0 = mul_add(c_yaw, -t503, -s_yaw * t495);
+    let mut h_3_1 = mul_add(s_yaw, -t503, c_yaw * t495);
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t504
-        + c_roll * (s_roll * t502
-                + c_roll * (c_pitch * (-t497 + c_pitch * t489) - s_pitch * (t500 - s_pitch * t484)));
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t484, t500),
+                c_pitch * mul_add(c_pitch, t489, -t497),
+            ),
+            s_roll * t502,
+        ),
+        s_roll * t504,
+    );
     let mut h_4_0 = -s_yaw * t505;
     let mut h_4_1 = c_yaw * t505;
     let mut h_4_2 = t503;
-    let mut h_4_3 = s_roll * t499 + c_roll * (c_pitch * t501 - s_pitch * t498);
-    let mut h_4_4 = c_pitch * t498 + s_pitch * t501;
-    let mut h_5_0 = c_yaw * t496 + s_yaw * t507;
-    let mut h_5_1 = s_yaw * t496 - c_yaw * t507;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t498, c_pitch * t501), s_roll * t499);
+    let mut h_4_4 = mul_add(s_pitch, t501, c_pitch * t498);
+    let mut h_5_0 = mul_add(s_yaw, t507, c_yaw * t496);
+    let mut h_5_1 = mul_add(c_yaw, -t507, s_yaw * t496);
     let mut h_5_2 = c_roll * t506;
     let mut h_5_3 = t504;
     let mut h_5_4 = t499;
     let mut h_5_5 = t487;
-    let mut h_6_0 = t508 * t5 - s_yaw * t512;
-    let mut h_6_1 = t508 * t6 + c_yaw * t512;
-    let mut h_6_2 = s_roll * t472 - t508 * t7;
-    let mut h_6_3 = s_roll * t510 + c_roll * (c_pitch * t511 - s_pitch * t509);
-    let mut h_6_4 = c_pitch * t509 + s_pitch * t511;
+    let mut h_6_0 = mul_add(s_yaw, -t512, t508 * t5);
+    let mut h_6_1 = mul_add(c_yaw, t512, t508 * t6);
+    let mut h_6_2 = mul_add(t508, -t7, s_roll * t472);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510);
+    let mut h_6_4 = mul_add(s_pitch, t511, c_pitch * t509);
     let mut h_6_5 = t510;
     let mut h_6_6 = t471;
-    let mut h_7_0 = c_yaw * t522 - s_yaw * t524;
-    let mut h_7_1 = s_yaw * t522 + c_yaw * t524;
-    let mut h_7_2 = s_roll * t518 + c_roll * t523;
-    let mut h_7_3 = s_roll * t520 + c_roll * (c_pitch * t521 - s_pitch * t519);
-    let mut h_7_4 = c_pitch * t519 + s_pitch * t521;
+    let mut h_7_0 = mul_add(s_yaw, -t524, c_yaw * t522);
+    let mut h_7_1 = mul_add(c_yaw, t524, s_yaw * t522);
+    let mut h_7_2 = mul_add(c_roll, t523, s_roll * t518);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t519, c_pitch * t521), s_roll * t520);
+    let mut h_7_4 = mul_add(s_pitch, t521, c_pitch * t519);
     let mut h_7_5 = t520;
     let mut h_7_6 = t463;
     let mut h_7_7 = t437;
-    let mut h_8_0 = c_yaw * t539 - s_yaw * t541;
-    let mut h_8_1 = s_yaw * t539 + c_yaw * t541;
-    let mut h_8_2 = s_roll * t535 + c_roll * t540;
-    let mut h_8_3 = s_roll * t537 + c_roll * (c_pitch * t538 - s_pitch * t536);
-    let mut h_8_4 = c_pitch * t536 + s_pitch * t538;
+    let mut h_8_0 = mul_add(s_yaw, -t541, c_yaw * t539);
+    let mut h_8_1 = mul_add(c_yaw, t541, s_yaw * t539);
+    let mut h_8_2 = mul_add(c_roll, t540, s_roll * t535);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t536, c_pitch * t538), s_roll * t537);
+    let mut h_8_4 = mul_add(s_pitch, t538, c_pitch * t536);
     let mut h_8_5 = t537;
     let mut h_8_6 = t531;
     let mut h_8_7 = t527;
     let mut h_8_8 = t410;
-    let mut h_9_0 = c_yaw * t569 - s_yaw * t571;
-    let mut h_9_1 = s_yaw * t569 + c_yaw * t571;
-    let mut h_9_2 = s_roll * t565 + c_roll * t570;
-    let mut h_9_3 = s_roll * t567 + c_roll * (c_pitch * t568 - s_pitch * t566);
-    let mut h_9_4 = c_pitch * t566 + s_pitch * t568;
+    let mut h_9_0 = mul_add(s_yaw, -t571, c_yaw * t569);
+    let mut h_9_1 = mul_add(c_yaw, t571, s_yaw * t569);
+    let mut h_9_2 = mul_add(c_roll, t570, s_roll * t565);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
+    let mut h_9_4 = mul_add(s_pitch, t568, c_pitch * t566);
     let mut h_9_5 = t567;
     let mut h_9_6 = t561;
     let mut h_9_7 = t557;
     let mut h_9_8 = t548;
     let mut h_9_9 = t378;
-    let h_10_0 = c_yaw * t603 - s_yaw * t605;
-    let h_10_1 = s_yaw * t603 + c_yaw * t605;
-    let h_10_2 = s_roll * t599 + c_roll * t604;
-    let mut h_10_3 = s_roll * t601 + c_roll * (c_pitch * t602 - s_pitch * t600);
-    let mut h_10_4 = c_pitch * t600 + s_pitch * t602;
+    let h_10_0 = mul_add(s_yaw, -t605, c_yaw * t603);
+    let h_10_1 = mul_add(c_yaw, t605, s_yaw * t603);
+    let h_10_2 = mul_add(c_roll, t604, s_roll * t599);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t600, c_pitch * t602), s_roll * t601);
+    let mut h_10_4 = mul_add(s_pitch, t602, c_pitch * t600);
     let mut h_10_5 = t601;
     let mut h_10_6 = t595;
     let mut h_10_7 = t591;
     let mut h_10_8 = t582;
     let mut h_10_9 = t365;
     let mut h_10_10 = t348;
-    let h_11_3 = s_roll * t149 + c_roll * (c_pitch * t146 - s_pitch * t150);
-    let h_11_4 = s_pitch * t146 + c_pitch * t150;
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t146), s_roll * t149);
+    let h_11_4 = mul_add(c_pitch, t150, s_pitch * t146);
     let h_11_5 = t149;
     let h_11_6 = t146;
     let h_11_7 = t139;
@@ -6428,53 +10157,53 @@ pub fn forward_dynamics(
     let h_11_9 = t135;
     let h_11_10 = t132;
     let h_11_11 = t130;
-    let mut h_12_0 = t606 * t5 - s_yaw * t610;
-    let mut h_12_1 = t606 * t6 + c_yaw * t610;
-    let mut h_12_2 = s_roll * t323 - t606 * t7;
-    let mut h_12_3 = s_roll * t608 + c_roll * (c_pitch * t609 - s_pitch * t607);
-    let mut h_12_4 = c_pitch * t607 + s_pitch * t609;
+    let mut h_12_0 = mul_add(s_yaw, -t610, t606 * t5);
+    let mut h_12_1 = mul_add(c_yaw, t610, t606 * t6);
+    let mut h_12_2 = mul_add(t606, -t7, s_roll * t323);
+    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
+    let mut h_12_4 = mul_add(s_pitch, t609, c_pitch * t607);
     let mut h_12_5 = t608;
     let mut h_12_12 = t322;
-    let mut h_13_0 = c_yaw * t620 - s_yaw * t622;
-    let mut h_13_1 = s_yaw * t620 + c_yaw * t622;
-    let mut h_13_2 = s_roll * t616 + c_roll * t621;
-    let mut h_13_3 = s_roll * t618 + c_roll * (c_pitch * t619 - s_pitch * t617);
-    let mut h_13_4 = c_pitch * t617 + s_pitch * t619;
+    let mut h_13_0 = mul_add(s_yaw, -t622, c_yaw * t620);
+    let mut h_13_1 = mul_add(c_yaw, t622, s_yaw * t620);
+    let mut h_13_2 = mul_add(c_roll, t621, s_roll * t616);
+    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t617, c_pitch * t619), s_roll * t618);
+    let mut h_13_4 = mul_add(s_pitch, t619, c_pitch * t617);
     let mut h_13_5 = t618;
     let mut h_13_12 = t314;
     let mut h_13_13 = t288;
-    let mut h_14_0 = c_yaw * t637 - s_yaw * t639;
-    let mut h_14_1 = s_yaw * t637 + c_yaw * t639;
-    let mut h_14_2 = s_roll * t633 + c_roll * t638;
-    let mut h_14_3 = s_roll * t635 + c_roll * (c_pitch * t636 - s_pitch * t634);
-    let mut h_14_4 = c_pitch * t634 + s_pitch * t636;
+    let mut h_14_0 = mul_add(s_yaw, -t639, c_yaw * t637);
+    let mut h_14_1 = mul_add(c_yaw, t639, s_yaw * t637);
+    let mut h_14_2 = mul_add(c_roll, t638, s_roll * t633);
+    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t634, c_pitch * t636), s_roll * t635);
+    let mut h_14_4 = mul_add(s_pitch, t636, c_pitch * t634);
     let mut h_14_5 = t635;
     let mut h_14_12 = t629;
     let mut h_14_13 = t625;
     let mut h_14_14 = t261;
-    let mut h_15_0 = c_yaw * t667 - s_yaw * t669;
-    let mut h_15_1 = s_yaw * t667 + c_yaw * t669;
-    let mut h_15_2 = s_roll * t663 + c_roll * t668;
-    let mut h_15_3 = s_roll * t665 + c_roll * (c_pitch * t666 - s_pitch * t664);
-    let mut h_15_4 = c_pitch * t664 + s_pitch * t666;
+    let mut h_15_0 = mul_add(s_yaw, -t669, c_yaw * t667);
+    let mut h_15_1 = mul_add(c_yaw, t669, s_yaw * t667);
+    let mut h_15_2 = mul_add(c_roll, t668, s_roll * t663);
+    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t664, c_pitch * t666), s_roll * t665);
+    let mut h_15_4 = mul_add(s_pitch, t666, c_pitch * t664);
     let mut h_15_5 = t665;
     let mut h_15_12 = t659;
     let mut h_15_13 = t655;
     let mut h_15_14 = t646;
     let mut h_15_15 = t229;
-    let h_16_0 = c_yaw * t701 - s_yaw * t703;
-    let h_16_1 = s_yaw * t701 + c_yaw * t703;
-    let h_16_2 = s_roll * t697 + c_roll * t702;
-    let mut h_16_3 = s_roll * t699 + c_roll * (c_pitch * t700 - s_pitch * t698);
-    let mut h_16_4 = c_pitch * t698 + s_pitch * t700;
+    let h_16_0 = mul_add(s_yaw, -t703, c_yaw * t701);
+    let h_16_1 = mul_add(c_yaw, t703, s_yaw * t701);
+    let h_16_2 = mul_add(c_roll, t702, s_roll * t697);
+    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t698, c_pitch * t700), s_roll * t699);
+    let mut h_16_4 = mul_add(s_pitch, t700, c_pitch * t698);
     let mut h_16_5 = t699;
     let mut h_16_12 = t693;
     let mut h_16_13 = t689;
     let mut h_16_14 = t680;
     let mut h_16_15 = t216;
     let mut h_16_16 = t198;
-    let h_17_3 = s_roll * t167 + c_roll * (c_pitch * t164 - s_pitch * t168);
-    let h_17_4 = s_pitch * t164 + c_pitch * t168;
+    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t168, c_pitch * t164), s_roll * t167);
+    let h_17_4 = mul_add(c_pitch, t168, s_pitch * t164);
     let h_17_5 = t167;
     let h_17_12 = t164;
     let h_17_13 = t157;
@@ -6484,778 +10213,887 @@ pub fn forward_dynamics(
     let h_17_17 = p.a2_q6_inertia_zz;
     let inv_d_17 = 1.0 / h_17_17;
     let l_17_16 = h_17_16 * inv_d_17;
-    h_16_16 -= l_17_16 * h_17_16;
-    h_16_15 -= l_17_16 * h_17_15;
-    h_16_14 -= l_17_16 * h_17_14;
-    h_16_13 -= l_17_16 * h_17_13;
-    h_16_12 -= l_17_16 * h_17_12;
-    h_16_5 -= l_17_16 * h_17_5;
-    h_16_4 -= l_17_16 * h_17_4;
-    h_16_3 -= l_17_16 * h_17_3;
+    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
+    h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
+    h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
+    h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
+    h_16_12 = mul_add(l_17_16, -h_17_12, h_16_12);
+    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
+    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
+    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
     let l_17_15 = h_17_15 * inv_d_17;
-    h_15_15 -= l_17_15 * h_17_15;
-    h_15_14 -= l_17_15 * h_17_14;
-    h_15_13 -= l_17_15 * h_17_13;
-    h_15_12 -= l_17_15 * h_17_12;
-    h_15_5 -= l_17_15 * h_17_5;
-    h_15_4 -= l_17_15 * h_17_4;
-    h_15_3 -= l_17_15 * h_17_3;
+    h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
+    h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
+    h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
+    h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
+    h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
+    h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
+    h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
     let l_17_14 = h_17_14 * inv_d_17;
-    h_14_14 -= l_17_14 * h_17_14;
-    h_14_13 -= l_17_14 * h_17_13;
-    h_14_12 -= l_17_14 * h_17_12;
-    h_14_5 -= l_17_14 * h_17_5;
-    h_14_4 -= l_17_14 * h_17_4;
-    h_14_3 -= l_17_14 * h_17_3;
+    h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
+    h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
+    h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
+    h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
+    h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
+    h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
     let l_17_13 = h_17_13 * inv_d_17;
-    h_13_13 -= l_17_13 * h_17_13;
-    h_13_12 -= l_17_13 * h_17_12;
-    h_13_5 -= l_17_13 * h_17_5;
-    h_13_4 -= l_17_13 * h_17_4;
-    h_13_3 -= l_17_13 * h_17_3;
+    h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
+    h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
+    h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
+    h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
+    h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
     let l_17_12 = h_17_12 * inv_d_17;
-    h_12_12 -= l_17_12 * h_17_12;
-    h_12_5 -= l_17_12 * h_17_5;
-    h_12_4 -= l_17_12 * h_17_4;
-    h_12_3 -= l_17_12 * h_17_3;
+    h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
+    h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
+    h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
+    h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
     let l_17_5 = h_17_5 * inv_d_17;
-    h_5_5 -= l_17_5 * h_17_5;
-    h_5_4 -= l_17_5 * h_17_4;
-    h_5_3 -= l_17_5 * h_17_3;
+    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
     let l_17_4 = h_17_4 * inv_d_17;
-    h_4_4 -= l_17_4 * h_17_4;
-    h_4_3 -= l_17_4 * h_17_3;
+    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
     let l_17_3 = h_17_3 * inv_d_17;
-    h_3_3 -= l_17_3 * h_17_3;
+    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
     let inv_d_16 = 1.0 / h_16_16;
     let l_16_15 = h_16_15 * inv_d_16;
-    h_15_15 -= l_16_15 * h_16_15;
-    h_15_14 -= l_16_15 * h_16_14;
-    h_15_13 -= l_16_15 * h_16_13;
-    h_15_12 -= l_16_15 * h_16_12;
-    h_15_5 -= l_16_15 * h_16_5;
-    h_15_4 -= l_16_15 * h_16_4;
-    h_15_3 -= l_16_15 * h_16_3;
-    h_15_2 -= l_16_15 * h_16_2;
-    h_15_1 -= l_16_15 * h_16_1;
-    h_15_0 -= l_16_15 * h_16_0;
+    h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+    h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+    h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+    h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
+    h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+    h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+    h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+    h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+    h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+    h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
     let l_16_14 = h_16_14 * inv_d_16;
-    h_14_14 -= l_16_14 * h_16_14;
-    h_14_13 -= l_16_14 * h_16_13;
-    h_14_12 -= l_16_14 * h_16_12;
-    h_14_5 -= l_16_14 * h_16_5;
-    h_14_4 -= l_16_14 * h_16_4;
-    h_14_3 -= l_16_14 * h_16_3;
-    h_14_2 -= l_16_14 * h_16_2;
-    h_14_1 -= l_16_14 * h_16_1;
-    h_14_0 -= l_16_14 * h_16_0;
+    h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+    h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+    h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
+    h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+    h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+    h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+    h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+    h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+    h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
     let l_16_13 = h_16_13 * inv_d_16;
-    h_13_13 -= l_16_13 * h_16_13;
-    h_13_12 -= l_16_13 * h_16_12;
-    h_13_5 -= l_16_13 * h_16_5;
-    h_13_4 -= l_16_13 * h_16_4;
-    h_13_3 -= l_16_13 * h_16_3;
-    h_13_2 -= l_16_13 * h_16_2;
-    h_13_1 -= l_16_13 * h_16_1;
-    h_13_0 -= l_16_13 * h_16_0;
+    h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+    h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
+    h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+    h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+    h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+    h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+    h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+    h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
     let l_16_12 = h_16_12 * inv_d_16;
-    h_12_12 -= l_16_12 * h_16_12;
-    h_12_5 -= l_16_12 * h_16_5;
-    h_12_4 -= l_16_12 * h_16_4;
-    h_12_3 -= l_16_12 * h_16_3;
-    h_12_2 -= l_16_12 * h_16_2;
-    h_12_1 -= l_16_12 * h_16_1;
-    h_12_0 -= l_16_12 * h_16_0;
+    h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
+    h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
+    h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
+    h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
+    h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
+    h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
+    h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
     let l_16_5 = h_16_5 * inv_d_16;
-    h_5_5 -= l_16_5 * h_16_5;
-    h_5_4 -= l_16_5 * h_16_4;
-    h_5_3 -= l_16_5 * h_16_3;
-    h_5_2 -= l_16_5 * h_16_2;
-    h_5_1 -= l_16_5 * h_16_1;
-    h_5_0 -= l_16_5 * h_16_0;
+    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
     let l_16_4 = h_16_4 * inv_d_16;
-    h_4_4 -= l_16_4 * h_16_4;
-    h_4_3 -= l_16_4 * h_16_3;
-    h_4_2 -= l_16_4 * h_16_2;
-    h_4_1 -= l_16_4 * h_16_1;
-    h_4_0 -= l_16_4 * h_16_0;
+    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
     let l_16_3 = h_16_3 * inv_d_16;
-    h_3_3 -= l_16_3 * h_16_3;
-    h_3_2 -= l_16_3 * h_16_2;
-    h_3_1 -= l_16_3 * h_16_1;
-    h_3_0 -= l_16_3 * h_16_0;
+    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
     let l_16_2 = h_16_2 * inv_d_16;
-    h_2_2 -= l_16_2 * h_16_2;
-    h_2_1 -= l_16_2 * h_16_1;
-    h_2_0 -= l_16_2 * h_16_0;
+    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
     let l_16_1 = h_16_1 * inv_d_16;
-    h_1_1 -= l_16_1 * h_16_1;
-    h_1_0 -= l_16_1 * h_16_0;
+    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
     let l_16_0 = h_16_0 * inv_d_16;
-    h_0_0 -= l_16_0 * h_16_0;
+    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
     let inv_d_15 = 1.0 / h_15_15;
     let l_15_14 = h_15_14 * inv_d_15;
-    h_14_14 -= l_15_14 * h_15_14;
-    h_14_13 -= l_15_14 * h_15_13;
-    h_14_12 -= l_15_14 * h_15_12;
-    h_14_5 -= l_15_14 * h_15_5;
-    h_14_4 -= l_15_14 * h_15_4;
-    h_14_3 -= l_15_14 * h_15_3;
-    h_14_2 -= l_15_14 * h_15_2;
-    h_14_1 -= l_15_14 * h_15_1;
-    h_14_0 -= l_15_14 * h_15_0;
+    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+    h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
     let l_15_13 = h_15_13 * inv_d_15;
-    h_13_13 -= l_15_13 * h_15_13;
-    h_13_12 -= l_15_13 * h_15_12;
-    h_13_5 -= l_15_13 * h_15_5;
-    h_13_4 -= l_15_13 * h_15_4;
-    h_13_3 -= l_15_13 * h_15_3;
-    h_13_2 -= l_15_13 * h_15_2;
-    h_13_1 -= l_15_13 * h_15_1;
-    h_13_0 -= l_15_13 * h_15_0;
+    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+    h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
     let l_15_12 = h_15_12 * inv_d_15;
-    h_12_12 -= l_15_12 * h_15_12;
-    h_12_5 -= l_15_12 * h_15_5;
-    h_12_4 -= l_15_12 * h_15_4;
-    h_12_3 -= l_15_12 * h_15_3;
-    h_12_2 -= l_15_12 * h_15_2;
-    h_12_1 -= l_15_12 * h_15_1;
-    h_12_0 -= l_15_12 * h_15_0;
+    h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+    h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+    h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+    h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+    h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+    h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+    h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
     let l_15_5 = h_15_5 * inv_d_15;
-    h_5_5 -= l_15_5 * h_15_5;
-    h_5_4 -= l_15_5 * h_15_4;
-    h_5_3 -= l_15_5 * h_15_3;
-    h_5_2 -= l_15_5 * h_15_2;
-    h_5_1 -= l_15_5 * h_15_1;
-    h_5_0 -= l_15_5 * h_15_0;
+    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
     let l_15_4 = h_15_4 * inv_d_15;
-    h_4_4 -= l_15_4 * h_15_4;
-    h_4_3 -= l_15_4 * h_15_3;
-    h_4_2 -= l_15_4 * h_15_2;
-    h_4_1 -= l_15_4 * h_15_1;
-    h_4_0 -= l_15_4 * h_15_0;
+    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
     let l_15_3 = h_15_3 * inv_d_15;
-    h_3_3 -= l_15_3 * h_15_3;
-    h_3_2 -= l_15_3 * h_15_2;
-    h_3_1 -= l_15_3 * h_15_1;
-    h_3_0 -= l_15_3 * h_15_0;
+    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
     let l_15_2 = h_15_2 * inv_d_15;
-    h_2_2 -= l_15_2 * h_15_2;
-    h_2_1 -= l_15_2 * h_15_1;
-    h_2_0 -= l_15_2 * h_15_0;
+    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
     let l_15_1 = h_15_1 * inv_d_15;
-    h_1_1 -= l_15_1 * h_15_1;
-    h_1_0 -= l_15_1 * h_15_0;
+    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
     let l_15_0 = h_15_0 * inv_d_15;
-    h_0_0 -= l_15_0 * h_15_0;
+    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
     let inv_d_14 = 1.0 / h_14_14;
     let l_14_13 = h_14_13 * inv_d_14;
-    h_13_13 -= l_14_13 * h_14_13;
-    h_13_12 -= l_14_13 * h_14_12;
-    h_13_5 -= l_14_13 * h_14_5;
-    h_13_4 -= l_14_13 * h_14_4;
-    h_13_3 -= l_14_13 * h_14_3;
-    h_13_2 -= l_14_13 * h_14_2;
-    h_13_1 -= l_14_13 * h_14_1;
-    h_13_0 -= l_14_13 * h_14_0;
+    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+    h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
     let l_14_12 = h_14_12 * inv_d_14;
-    h_12_12 -= l_14_12 * h_14_12;
-    h_12_5 -= l_14_12 * h_14_5;
-    h_12_4 -= l_14_12 * h_14_4;
-    h_12_3 -= l_14_12 * h_14_3;
-    h_12_2 -= l_14_12 * h_14_2;
-    h_12_1 -= l_14_12 * h_14_1;
-    h_12_0 -= l_14_12 * h_14_0;
+    h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+    h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+    h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+    h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+    h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+    h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+    h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
     let l_14_5 = h_14_5 * inv_d_14;
-    h_5_5 -= l_14_5 * h_14_5;
-    h_5_4 -= l_14_5 * h_14_4;
-    h_5_3 -= l_14_5 * h_14_3;
-    h_5_2 -= l_14_5 * h_14_2;
-    h_5_1 -= l_14_5 * h_14_1;
-    h_5_0 -= l_14_5 * h_14_0;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
     let l_14_4 = h_14_4 * inv_d_14;
-    h_4_4 -= l_14_4 * h_14_4;
-    h_4_3 -= l_14_4 * h_14_3;
-    h_4_2 -= l_14_4 * h_14_2;
-    h_4_1 -= l_14_4 * h_14_1;
-    h_4_0 -= l_14_4 * h_14_0;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
     let l_14_3 = h_14_3 * inv_d_14;
-    h_3_3 -= l_14_3 * h_14_3;
-    h_3_2 -= l_14_3 * h_14_2;
-    h_3_1 -= l_14_3 * h_14_1;
-    h_3_0 -= l_14_3 * h_14_0;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
     let l_14_2 = h_14_2 * inv_d_14;
-    h_2_2 -= l_14_2 * h_14_2;
-    h_2_1 -= l_14_2 * h_14_1;
-    h_2_0 -= l_14_2 * h_14_0;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
     let l_14_1 = h_14_1 * inv_d_14;
-    h_1_1 -= l_14_1 * h_14_1;
-    h_1_0 -= l_14_1 * h_14_0;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
     let l_14_0 = h_14_0 * inv_d_14;
-    h_0_0 -= l_14_0 * h_14_0;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
     let inv_d_13 = 1.0 / h_13_13;
     let l_13_12 = h_13_12 * inv_d_13;
-    h_12_12 -= l_13_12 * h_13_12;
-    h_12_5 -= l_13_12 * h_13_5;
-    h_12_4 -= l_13_12 * h_13_4;
-    h_12_3 -= l_13_12 * h_13_3;
-    h_12_2 -= l_13_12 * h_13_2;
-    h_12_1 -= l_13_12 * h_13_1;
-    h_12_0 -= l_13_12 * h_13_0;
+    h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+    h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+    h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+    h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+    h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+    h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+    h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
     let l_13_5 = h_13_5 * inv_d_13;
-    h_5_5 -= l_13_5 * h_13_5;
-    h_5_4 -= l_13_5 * h_13_4;
-    h_5_3 -= l_13_5 * h_13_3;
-    h_5_2 -= l_13_5 * h_13_2;
-    h_5_1 -= l_13_5 * h_13_1;
-    h_5_0 -= l_13_5 * h_13_0;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
     let l_13_4 = h_13_4 * inv_d_13;
-    h_4_4 -= l_13_4 * h_13_4;
-    h_4_3 -= l_13_4 * h_13_3;
-    h_4_2 -= l_13_4 * h_13_2;
-    h_4_1 -= l_13_4 * h_13_1;
-    h_4_0 -= l_13_4 * h_13_0;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
     let l_13_3 = h_13_3 * inv_d_13;
-    h_3_3 -= l_13_3 * h_13_3;
-    h_3_2 -= l_13_3 * h_13_2;
-    h_3_1 -= l_13_3 * h_13_1;
-    h_3_0 -= l_13_3 * h_13_0;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
     let l_13_2 = h_13_2 * inv_d_13;
-    h_2_2 -= l_13_2 * h_13_2;
-    h_2_1 -= l_13_2 * h_13_1;
-    h_2_0 -= l_13_2 * h_13_0;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
     let l_13_1 = h_13_1 * inv_d_13;
-    h_1_1 -= l_13_1 * h_13_1;
-    h_1_0 -= l_13_1 * h_13_0;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
     let l_13_0 = h_13_0 * inv_d_13;
-    h_0_0 -= l_13_0 * h_13_0;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
     let inv_d_12 = 1.0 / h_12_12;
     let l_12_5 = h_12_5 * inv_d_12;
-    h_5_5 -= l_12_5 * h_12_5;
-    h_5_4 -= l_12_5 * h_12_4;
-    h_5_3 -= l_12_5 * h_12_3;
-    h_5_2 -= l_12_5 * h_12_2;
-    h_5_1 -= l_12_5 * h_12_1;
-    h_5_0 -= l_12_5 * h_12_0;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
     let l_12_4 = h_12_4 * inv_d_12;
-    h_4_4 -= l_12_4 * h_12_4;
-    h_4_3 -= l_12_4 * h_12_3;
-    h_4_2 -= l_12_4 * h_12_2;
-    h_4_1 -= l_12_4 * h_12_1;
-    h_4_0 -= l_12_4 * h_12_0;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
     let l_12_3 = h_12_3 * inv_d_12;
-    h_3_3 -= l_12_3 * h_12_3;
-    h_3_2 -= l_12_3 * h_12_2;
-    h_3_1 -= l_12_3 * h_12_1;
-    h_3_0 -= l_12_3 * h_12_0;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
     let l_12_2 = h_12_2 * inv_d_12;
-    h_2_2 -= l_12_2 * h_12_2;
-    h_2_1 -= l_12_2 * h_12_1;
-    h_2_0 -= l_12_2 * h_12_0;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
     let l_12_1 = h_12_1 * inv_d_12;
-    h_1_1 -= l_12_1 * h_12_1;
-    h_1_0 -= l_12_1 * h_12_0;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
     let l_12_0 = h_12_0 * inv_d_12;
-    h_0_0 -= l_12_0 * h_12_0;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 -= l_11_10 * h_11_10;
-    h_10_9 -= l_11_10 * h_11_9;
-    h_10_8 -= l_11_10 * h_11_8;
-    h_10_7 -= l_11_10 * h_11_7;
-    h_10_6 -= l_11_10 * h_11_6;
-    h_10_5 -= l_11_10 * h_11_5;
-    h_10_4 -= l_11_10 * h_11_4;
-    h_10_3 -= l_11_10 * h_11_3;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
+    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
     let l_11_9 = h_11_9 * inv_d_11;
-    h_9_9 -= l_11_9 * h_11_9;
-    h_9_8 -= l_11_9 * h_11_8;
-    h_9_7 -= l_11_9 * h_11_7;
-    h_9_6 -= l_11_9 * h_11_6;
-    h_9_5 -= l_11_9 * h_11_5;
-    h_9_4 -= l_11_9 * h_11_4;
-    h_9_3 -= l_11_9 * h_11_3;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
     let l_11_8 = h_11_8 * inv_d_11;
-    h_8_8 -= l_11_8 * h_11_8;
-    h_8_7 -= l_11_8 * h_11_7;
-    h_8_6 -= l_11_8 * h_11_6;
-    h_8_5 -= l_11_8 * h_11_5;
-    h_8_4 -= l_11_8 * h_11_4;
-    h_8_3 -= l_11_8 * h_11_3;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
     let l_11_7 = h_11_7 * inv_d_11;
-    h_7_7 -= l_11_7 * h_11_7;
-    h_7_6 -= l_11_7 * h_11_6;
-    h_7_5 -= l_11_7 * h_11_5;
-    h_7_4 -= l_11_7 * h_11_4;
-    h_7_3 -= l_11_7 * h_11_3;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
     let l_11_6 = h_11_6 * inv_d_11;
-    h_6_6 -= l_11_6 * h_11_6;
-    h_6_5 -= l_11_6 * h_11_5;
-    h_6_4 -= l_11_6 * h_11_4;
-    h_6_3 -= l_11_6 * h_11_3;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
     let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 -= l_11_5 * h_11_5;
-    h_5_4 -= l_11_5 * h_11_4;
-    h_5_3 -= l_11_5 * h_11_3;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
     let l_11_4 = h_11_4 * inv_d_11;
-    h_4_4 -= l_11_4 * h_11_4;
-    h_4_3 -= l_11_4 * h_11_3;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
     let l_11_3 = h_11_3 * inv_d_11;
-    h_3_3 -= l_11_3 * h_11_3;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
-    h_9_9 -= l_10_9 * h_10_9;
-    h_9_8 -= l_10_9 * h_10_8;
-    h_9_7 -= l_10_9 * h_10_7;
-    h_9_6 -= l_10_9 * h_10_6;
-    h_9_5 -= l_10_9 * h_10_5;
-    h_9_4 -= l_10_9 * h_10_4;
-    h_9_3 -= l_10_9 * h_10_3;
-    h_9_2 -= l_10_9 * h_10_2;
-    h_9_1 -= l_10_9 * h_10_1;
-    h_9_0 -= l_10_9 * h_10_0;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
     let l_10_8 = h_10_8 * inv_d_10;
-    h_8_8 -= l_10_8 * h_10_8;
-    h_8_7 -= l_10_8 * h_10_7;
-    h_8_6 -= l_10_8 * h_10_6;
-    h_8_5 -= l_10_8 * h_10_5;
-    h_8_4 -= l_10_8 * h_10_4;
-    h_8_3 -= l_10_8 * h_10_3;
-    h_8_2 -= l_10_8 * h_10_2;
-    h_8_1 -= l_10_8 * h_10_1;
-    h_8_0 -= l_10_8 * h_10_0;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    h_8_2 = mul_add(l_10_8, -h_10_2, h_8_2);
+    h_8_1 = mul_add(l_10_8, -h_10_1, h_8_1);
+    h_8_0 = mul_add(l_10_8, -h_10_0, h_8_0);
     let l_10_7 = h_10_7 * inv_d_10;
-    h_7_7 -= l_10_7 * h_10_7;
-    h_7_6 -= l_10_7 * h_10_6;
-    h_7_5 -= l_10_7 * h_10_5;
-    h_7_4 -= l_10_7 * h_10_4;
-    h_7_3 -= l_10_7 * h_10_3;
-    h_7_2 -= l_10_7 * h_10_2;
-    h_7_1 -= l_10_7 * h_10_1;
-    h_7_0 -= l_10_7 * h_10_0;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    h_7_2 = mul_add(l_10_7, -h_10_2, h_7_2);
+    h_7_1 = mul_add(l_10_7, -h_10_1, h_7_1);
+    h_7_0 = mul_add(l_10_7, -h_10_0, h_7_0);
     let l_10_6 = h_10_6 * inv_d_10;
-    h_6_6 -= l_10_6 * h_10_6;
-    h_6_5 -= l_10_6 * h_10_5;
-    h_6_4 -= l_10_6 * h_10_4;
-    h_6_3 -= l_10_6 * h_10_3;
-    h_6_2 -= l_10_6 * h_10_2;
-    h_6_1 -= l_10_6 * h_10_1;
-    h_6_0 -= l_10_6 * h_10_0;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
     let l_10_5 = h_10_5 * inv_d_10;
-    h_5_5 -= l_10_5 * h_10_5;
-    h_5_4 -= l_10_5 * h_10_4;
-    h_5_3 -= l_10_5 * h_10_3;
-    h_5_2 -= l_10_5 * h_10_2;
-    h_5_1 -= l_10_5 * h_10_1;
-    h_5_0 -= l_10_5 * h_10_0;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
     let l_10_4 = h_10_4 * inv_d_10;
-    h_4_4 -= l_10_4 * h_10_4;
-    h_4_3 -= l_10_4 * h_10_3;
-    h_4_2 -= l_10_4 * h_10_2;
-    h_4_1 -= l_10_4 * h_10_1;
-    h_4_0 -= l_10_4 * h_10_0;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
     let l_10_3 = h_10_3 * inv_d_10;
-    h_3_3 -= l_10_3 * h_10_3;
-    h_3_2 -= l_10_3 * h_10_2;
-    h_3_1 -= l_10_3 * h_10_1;
-    h_3_0 -= l_10_3 * h_10_0;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
     let l_10_2 = h_10_2 * inv_d_10;
-    h_2_2 -= l_10_2 * h_10_2;
-    h_2_1 -= l_10_2 * h_10_1;
-    h_2_0 -= l_10_2 * h_10_0;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
     let l_10_1 = h_10_1 * inv_d_10;
-    h_1_1 -= l_10_1 * h_10_1;
-    h_1_0 -= l_10_1 * h_10_0;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
     let l_10_0 = h_10_0 * inv_d_10;
-    h_0_0 -= l_10_0 * h_10_0;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
     let inv_d_9 = 1.0 / h_9_9;
     let l_9_8 = h_9_8 * inv_d_9;
-    h_8_8 -= l_9_8 * h_9_8;
-    h_8_7 -= l_9_8 * h_9_7;
-    h_8_6 -= l_9_8 * h_9_6;
-    h_8_5 -= l_9_8 * h_9_5;
-    h_8_4 -= l_9_8 * h_9_4;
-    h_8_3 -= l_9_8 * h_9_3;
-    h_8_2 -= l_9_8 * h_9_2;
-    h_8_1 -= l_9_8 * h_9_1;
-    h_8_0 -= l_9_8 * h_9_0;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
     let l_9_7 = h_9_7 * inv_d_9;
-    h_7_7 -= l_9_7 * h_9_7;
-    h_7_6 -= l_9_7 * h_9_6;
-    h_7_5 -= l_9_7 * h_9_5;
-    h_7_4 -= l_9_7 * h_9_4;
-    h_7_3 -= l_9_7 * h_9_3;
-    h_7_2 -= l_9_7 * h_9_2;
-    h_7_1 -= l_9_7 * h_9_1;
-    h_7_0 -= l_9_7 * h_9_0;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
     let l_9_6 = h_9_6 * inv_d_9;
-    h_6_6 -= l_9_6 * h_9_6;
-    h_6_5 -= l_9_6 * h_9_5;
-    h_6_4 -= l_9_6 * h_9_4;
-    h_6_3 -= l_9_6 * h_9_3;
-    h_6_2 -= l_9_6 * h_9_2;
-    h_6_1 -= l_9_6 * h_9_1;
-    h_6_0 -= l_9_6 * h_9_0;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
     let l_9_5 = h_9_5 * inv_d_9;
-    h_5_5 -= l_9_5 * h_9_5;
-    h_5_4 -= l_9_5 * h_9_4;
-    h_5_3 -= l_9_5 * h_9_3;
-    h_5_2 -= l_9_5 * h_9_2;
-    h_5_1 -= l_9_5 * h_9_1;
-    h_5_0 -= l_9_5 * h_9_0;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
     let l_9_4 = h_9_4 * inv_d_9;
-    h_4_4 -= l_9_4 * h_9_4;
-    h_4_3 -= l_9_4 * h_9_3;
-    h_4_2 -= l_9_4 * h_9_2;
-    h_4_1 -= l_9_4 * h_9_1;
-    h_4_0 -= l_9_4 * h_9_0;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
     let l_9_3 = h_9_3 * inv_d_9;
-    h_3_3 -= l_9_3 * h_9_3;
-    h_3_2 -= l_9_3 * h_9_2;
-    h_3_1 -= l_9_3 * h_9_1;
-    h_3_0 -= l_9_3 * h_9_0;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
     let l_9_2 = h_9_2 * inv_d_9;
-    h_2_2 -= l_9_2 * h_9_2;
-    h_2_1 -= l_9_2 * h_9_1;
-    h_2_0 -= l_9_2 * h_9_0;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
     let l_9_1 = h_9_1 * inv_d_9;
-    h_1_1 -= l_9_1 * h_9_1;
-    h_1_0 -= l_9_1 * h_9_0;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
     let l_9_0 = h_9_0 * inv_d_9;
-    h_0_0 -= l_9_0 * h_9_0;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
     let inv_d_8 = 1.0 / h_8_8;
     let l_8_7 = h_8_7 * inv_d_8;
-    h_7_7 -= l_8_7 * h_8_7;
-    h_7_6 -= l_8_7 * h_8_6;
-    h_7_5 -= l_8_7 * h_8_5;
-    h_7_4 -= l_8_7 * h_8_4;
-    h_7_3 -= l_8_7 * h_8_3;
-    h_7_2 -= l_8_7 * h_8_2;
-    h_7_1 -= l_8_7 * h_8_1;
-    h_7_0 -= l_8_7 * h_8_0;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
     let l_8_6 = h_8_6 * inv_d_8;
-    h_6_6 -= l_8_6 * h_8_6;
-    h_6_5 -= l_8_6 * h_8_5;
-    h_6_4 -= l_8_6 * h_8_4;
-    h_6_3 -= l_8_6 * h_8_3;
-    h_6_2 -= l_8_6 * h_8_2;
-    h_6_1 -= l_8_6 * h_8_1;
-    h_6_0 -= l_8_6 * h_8_0;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
     let l_8_5 = h_8_5 * inv_d_8;
-    h_5_5 -= l_8_5 * h_8_5;
-    h_5_4 -= l_8_5 * h_8_4;
-    h_5_3 -= l_8_5 * h_8_3;
-    h_5_2 -= l_8_5 * h_8_2;
-    h_5_1 -= l_8_5 * h_8_1;
-    h_5_0 -= l_8_5 * h_8_0;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
     let l_8_4 = h_8_4 * inv_d_8;
-    h_4_4 -= l_8_4 * h_8_4;
-    h_4_3 -= l_8_4 * h_8_3;
-    h_4_2 -= l_8_4 * h_8_2;
-    h_4_1 -= l_8_4 * h_8_1;
-    h_4_0 -= l_8_4 * h_8_0;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
     let l_8_3 = h_8_3 * inv_d_8;
-    h_3_3 -= l_8_3 * h_8_3;
-    h_3_2 -= l_8_3 * h_8_2;
-    h_3_1 -= l_8_3 * h_8_1;
-    h_3_0 -= l_8_3 * h_8_0;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
     let l_8_2 = h_8_2 * inv_d_8;
-    h_2_2 -= l_8_2 * h_8_2;
-    h_2_1 -= l_8_2 * h_8_1;
-    h_2_0 -= l_8_2 * h_8_0;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
     let l_8_1 = h_8_1 * inv_d_8;
-    h_1_1 -= l_8_1 * h_8_1;
-    h_1_0 -= l_8_1 * h_8_0;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
     let l_8_0 = h_8_0 * inv_d_8;
-    h_0_0 -= l_8_0 * h_8_0;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
     let inv_d_7 = 1.0 / h_7_7;
     let l_7_6 = h_7_6 * inv_d_7;
-    h_6_6 -= l_7_6 * h_7_6;
-    h_6_5 -= l_7_6 * h_7_5;
-    h_6_4 -= l_7_6 * h_7_4;
-    h_6_3 -= l_7_6 * h_7_3;
-    h_6_2 -= l_7_6 * h_7_2;
-    h_6_1 -= l_7_6 * h_7_1;
-    h_6_0 -= l_7_6 * h_7_0;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
     let l_7_5 = h_7_5 * inv_d_7;
-    h_5_5 -= l_7_5 * h_7_5;
-    h_5_4 -= l_7_5 * h_7_4;
-    h_5_3 -= l_7_5 * h_7_3;
-    h_5_2 -= l_7_5 * h_7_2;
-    h_5_1 -= l_7_5 * h_7_1;
-    h_5_0 -= l_7_5 * h_7_0;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
     let l_7_4 = h_7_4 * inv_d_7;
-    h_4_4 -= l_7_4 * h_7_4;
-    h_4_3 -= l_7_4 * h_7_3;
-    h_4_2 -= l_7_4 * h_7_2;
-    h_4_1 -= l_7_4 * h_7_1;
-    h_4_0 -= l_7_4 * h_7_0;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
     let l_7_3 = h_7_3 * inv_d_7;
-    h_3_3 -= l_7_3 * h_7_3;
-    h_3_2 -= l_7_3 * h_7_2;
-    h_3_1 -= l_7_3 * h_7_1;
-    h_3_0 -= l_7_3 * h_7_0;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
     let l_7_2 = h_7_2 * inv_d_7;
-    h_2_2 -= l_7_2 * h_7_2;
-    h_2_1 -= l_7_2 * h_7_1;
-    h_2_0 -= l_7_2 * h_7_0;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
     let l_7_1 = h_7_1 * inv_d_7;
-    h_1_1 -= l_7_1 * h_7_1;
-    h_1_0 -= l_7_1 * h_7_0;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
     let l_7_0 = h_7_0 * inv_d_7;
-    h_0_0 -= l_7_0 * h_7_0;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
     let inv_d_6 = 1.0 / h_6_6;
     let l_6_5 = h_6_5 * inv_d_6;
-    h_5_5 -= l_6_5 * h_6_5;
-    h_5_4 -= l_6_5 * h_6_4;
-    h_5_3 -= l_6_5 * h_6_3;
-    h_5_2 -= l_6_5 * h_6_2;
-    h_5_1 -= l_6_5 * h_6_1;
-    h_5_0 -= l_6_5 * h_6_0;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
     let l_6_4 = h_6_4 * inv_d_6;
-    h_4_4 -= l_6_4 * h_6_4;
-    h_4_3 -= l_6_4 * h_6_3;
-    h_4_2 -= l_6_4 * h_6_2;
-    h_4_1 -= l_6_4 * h_6_1;
-    h_4_0 -= l_6_4 * h_6_0;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
     let l_6_3 = h_6_3 * inv_d_6;
-    h_3_3 -= l_6_3 * h_6_3;
-    h_3_2 -= l_6_3 * h_6_2;
-    h_3_1 -= l_6_3 * h_6_1;
-    h_3_0 -= l_6_3 * h_6_0;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
     let l_6_2 = h_6_2 * inv_d_6;
-    h_2_2 -= l_6_2 * h_6_2;
-    h_2_1 -= l_6_2 * h_6_1;
-    h_2_0 -= l_6_2 * h_6_0;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
     let l_6_1 = h_6_1 * inv_d_6;
-    h_1_1 -= l_6_1 * h_6_1;
-    h_1_0 -= l_6_1 * h_6_0;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
     let l_6_0 = h_6_0 * inv_d_6;
-    h_0_0 -= l_6_0 * h_6_0;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
     let inv_d_5 = 1.0 / h_5_5;
     let l_5_4 = h_5_4 * inv_d_5;
-    h_4_4 -= l_5_4 * h_5_4;
-    h_4_3 -= l_5_4 * h_5_3;
-    h_4_2 -= l_5_4 * h_5_2;
-    h_4_1 -= l_5_4 * h_5_1;
-    h_4_0 -= l_5_4 * h_5_0;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
     let l_5_3 = h_5_3 * inv_d_5;
-    h_3_3 -= l_5_3 * h_5_3;
-    h_3_2 -= l_5_3 * h_5_2;
-    h_3_1 -= l_5_3 * h_5_1;
-    h_3_0 -= l_5_3 * h_5_0;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
     let l_5_2 = h_5_2 * inv_d_5;
-    h_2_2 -= l_5_2 * h_5_2;
-    h_2_1 -= l_5_2 * h_5_1;
-    h_2_0 -= l_5_2 * h_5_0;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
     let l_5_1 = h_5_1 * inv_d_5;
-    h_1_1 -= l_5_1 * h_5_1;
-    h_1_0 -= l_5_1 * h_5_0;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
     let l_5_0 = h_5_0 * inv_d_5;
-    h_0_0 -= l_5_0 * h_5_0;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
     let inv_d_4 = 1.0 / h_4_4;
     let l_4_3 = h_4_3 * inv_d_4;
-    h_3_3 -= l_4_3 * h_4_3;
-    h_3_2 -= l_4_3 * h_4_2;
-    h_3_1 -= l_4_3 * h_4_1;
-    h_3_0 -= l_4_3 * h_4_0;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
     let l_4_2 = h_4_2 * inv_d_4;
-    h_2_2 -= l_4_2 * h_4_2;
-    h_2_1 -= l_4_2 * h_4_1;
-    h_2_0 -= l_4_2 * h_4_0;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
     let l_4_1 = h_4_1 * inv_d_4;
-    h_1_1 -= l_4_1 * h_4_1;
-    h_1_0 -= l_4_1 * h_4_0;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
     let l_4_0 = h_4_0 * inv_d_4;
-    h_0_0 -= l_4_0 * h_4_0;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
     let inv_d_3 = 1.0 / h_3_3;
     let l_3_2 = h_3_2 * inv_d_3;
-    h_2_2 -= l_3_2 * h_3_2;
-    h_2_1 -= l_3_2 * h_3_1;
-    h_2_0 -= l_3_2 * h_3_0;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
     let l_3_1 = h_3_1 * inv_d_3;
-    h_1_1 -= l_3_1 * h_3_1;
-    h_1_0 -= l_3_1 * h_3_0;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
     let l_3_0 = h_3_0 * inv_d_3;
-    h_0_0 -= l_3_0 * h_3_0;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
     let inv_d_2 = 1.0 / h_2_2;
     let l_2_1 = h_2_1 * inv_d_2;
-    h_1_1 -= l_2_1 * h_2_1;
-    h_1_0 -= l_2_1 * h_2_0;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
     let l_2_0 = h_2_0 * inv_d_2;
-    h_0_0 -= l_2_0 * h_2_0;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t939 - s_yaw * t941) + tau_x;
-    let mut x_1 = -(s_yaw * t939 + c_yaw * t941) + tau_y;
-    let mut x_2 = -((-t128 - t126 - t124 - t122) + (s_roll * t934 + c_roll * t940))
-        - (-p.gravity_z * t490 + (-t127 - t125 - t123 - t121)) + tau_z;
-    let mut x_3 = -(s_roll * t937 + c_roll * (c_pitch * t938 - s_pitch * t936)) + tau_yaw;
-    let mut x_4 = -((p.rear_right_point_z * t4 * t128 + p.rear_left_point_z * t4 * t126
-                + p.front_right_point_z * t4 * t124 + p.front_left_point_z * t4 * t122
-                - p.rear_right_point_x * t8 * t128 - c_roll * p.rear_right_point_y * t128
-                - p.rear_left_point_x * t8 * t126 - c_roll * p.rear_left_point_y * t126
-                - p.front_right_point_x * t8 * t124 - c_roll * p.front_right_point_y * t124
-                - p.front_left_point_x * t8 * t122 - c_roll * p.front_left_point_y * t122)
-            + (c_pitch * t936 + s_pitch * t938))
-        - (-(p.gravity_z * t493 - t496 * t1)
-                + (c_roll * (-p.rear_right_point_y * t127 - p.rear_left_point_y * t125
-                            - p.front_right_point_y * t123 - p.front_left_point_y * t121)
-                        - s_roll * (s_pitch * p.rear_right_point_x * t127
-                                + s_pitch * p.rear_left_point_x * t125
-                                + s_pitch * p.front_right_point_x * t123
-                                + s_pitch * p.front_left_point_x * t121
-                                - c_pitch * p.rear_right_point_z * t127
-                                - c_pitch * p.rear_left_point_z * t125
-                                - c_pitch * p.front_right_point_z * t123
-                                - c_pitch * p.front_left_point_z * t121)))
+    let mut x_0 = -mul_add(s_yaw, -t941, c_yaw * t939) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t941, s_yaw * t939) + tau_y;
+    let mut x_2 = -((-t128 - t126 - t124 - t122) + mul_add(c_roll, t940, s_roll * t934))
+        - mul_add(-p.gravity_z, t490, -t127 - t125 - t123 - t121) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t122,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t124,
+                    mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t126,
+                    mul_add(
+                        p.rear_left_point_x * t8,
+                        t126,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t128,
+                            p.rear_right_point_x * t8 * t128,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t122,
+                    mul_add(
+                        p.front_left_point_x * t8,
+                        t122,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t124,
+                            p.front_right_point_x * t8 * t124,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t938, c_pitch * t936))
+        - (-mul_add(t496, -t1, p.gravity_z * t493)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(
+                            s_pitch * p.front_left_point_x,
+                            t121,
+                            mul_add(
+                                s_pitch * p.front_right_point_x,
+                                t123,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    t125,
+                                    s_pitch * p.rear_right_point_x * t127,
+                                ),
+                            ),
+                        )
+                            - mul_add(
+                                c_pitch * p.front_left_point_z,
+                                t121,
+                                mul_add(
+                                    c_pitch * p.front_right_point_z,
+                                    t123,
+                                    mul_add(
+                                        c_pitch * p.rear_left_point_z,
+                                        t125,
+                                        c_pitch * p.rear_right_point_z * t127,
+                                    ),
+                                ),
+                            )),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t121,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t123,
+                            mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
+                        ),
+                    ),
+                ))
         + tau_roll;
-    let mut x_5 = -((p.rear_right_point_x * t3 * t128 + p.rear_right_point_z * t7 * t128
-                + p.rear_left_point_x * t3 * t126 + p.rear_left_point_z * t7 * t126
-                + p.front_right_point_x * t3 * t124 + p.front_right_point_z * t7 * t124
-                + p.front_left_point_x * t3 * t122 + p.front_left_point_z * t7 * t122)
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t7,
+                t126,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t126,
+                    mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t7,
+                    t122,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t122,
+                        mul_add(
+                            p.front_right_point_z * t7,
+                            t124,
+                            p.front_right_point_x * t3 * t124,
+                        ),
+                    ),
+                ))
             + t937)
-        - (-(-t13 * t491 - t12 * t494)
-                + (c_pitch * (c_roll * p.rear_right_point_x * t127
-                            + c_roll * p.rear_left_point_x * t125
-                            + c_roll * p.front_right_point_x * t123
-                            + c_roll * p.front_left_point_x * t121)
-                        - s_pitch * (-c_roll * p.rear_right_point_z * t127
-                                - c_roll * p.rear_left_point_z * t125
-                                - c_roll * p.front_right_point_z * t123
-                                - c_roll * p.front_left_point_z * t121)))
+        - (-mul_add(t12, -t494, -t13 * t491)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t121,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t123,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t125,
+                                -c_roll * p.rear_right_point_z * t127,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t121,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t123,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t125,
+                                c_roll * p.rear_right_point_x * t127,
+                            ),
+                        ),
+                    ),
+                ))
         + tau_pitch;
-    let mut x_6 = -t930 + (t21 * t449 - t20 * t451) + tau_a1_q1;
-    let mut x_7 = -t924 + (t26 * t442 - t25 * t444) + tau_a1_q2;
-    let mut x_8 = -t913 + (t38 * t406 - t37 * t413) + tau_a1_q3;
-    let mut x_9 = -t904 + (-t48 * t352 - t49 * t184) + tau_a1_q4;
-    let mut x_10 = -t892
-        - (t48 * c_a1_q5 + (0.00000000000000006123233995736766 * t28 + t38) * s_a1_q5
-                + 0.00000000000000006123233995736766 * t49 * s_a1_q5) * t182
+    let mut x_6 = -t930 + mul_add(t20, -t451, t21 * t449) + tau_a1_q1;
+    let mut x_7 = -t924 + mul_add(t25, -t444, t26 * t442) + tau_a1_q2;
+    let mut x_8 = -t913 + mul_add(t37, -t413, t38 * t406) + tau_a1_q3;
+    let mut x_9 = -t904 + mul_add(t49, -t184, -t48 * t352) + tau_a1_q4;
+    let mut x_10 = mul_add(
+        mul_add(
+            0.00000000000000006123233995736766 * t49,
+            s_a1_q5,
+            mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
+        ),
+        -t182,
+        -t892,
+    )
         + tau_a1_q5;
     let mut x_11 = -t830 + tau_a1_q6;
-    let mut x_12 = -t880 + (t70 * t300 - t69 * t302) + tau_a2_q1;
-    let mut x_13 = -t874 + (t75 * t293 - t74 * t295) + tau_a2_q2;
-    let mut x_14 = -t863 + (t86 * t257 - t85 * t264) + tau_a2_q3;
-    let mut x_15 = -t854 + (-t96 * t203 - t97 * t201) + tau_a2_q4;
-    let mut x_16 = -t842
-        - (t96 * c_a2_q5 + (0.00000000000000006123233995736766 * t76 + t86) * s_a2_q5
-                + 0.00000000000000006123233995736766 * t97 * s_a2_q5) * t110
+    let mut x_12 = -t880 + mul_add(t69, -t302, t70 * t300) + tau_a2_q1;
+    let mut x_13 = -t874 + mul_add(t74, -t295, t75 * t293) + tau_a2_q2;
+    let mut x_14 = -t863 + mul_add(t85, -t264, t86 * t257) + tau_a2_q3;
+    let mut x_15 = -t854 + mul_add(t97, -t201, -t96 * t203) + tau_a2_q4;
+    let mut x_16 = mul_add(
+        mul_add(
+            0.00000000000000006123233995736766 * t97,
+            s_a2_q5,
+            mul_add(mul_add(0.00000000000000006123233995736766, t76, t86), s_a2_q5, t96 * c_a2_q5),
+        ),
+        -t110,
+        -t842,
+    )
         + tau_a2_q5;
     let mut x_17 = -t814 + tau_a2_q6;
-    x_16 -= l_17_16 * x_17;
-    x_15 -= l_17_15 * x_17;
-    x_14 -= l_17_14 * x_17;
-    x_13 -= l_17_13 * x_17;
-    x_12 -= l_17_12 * x_17;
-    x_5 -= l_17_5 * x_17;
-    x_4 -= l_17_4 * x_17;
-    x_3 -= l_17_3 * x_17;
-    x_15 -= l_16_15 * x_16;
-    x_14 -= l_16_14 * x_16;
-    x_13 -= l_16_13 * x_16;
-    x_12 -= l_16_12 * x_16;
-    x_5 -= l_16_5 * x_16;
-    x_4 -= l_16_4 * x_16;
-    x_3 -= l_16_3 * x_16;
-    x_2 -= l_16_2 * x_16;
-    x_1 -= l_16_1 * x_16;
-    x_0 -= l_16_0 * x_16;
-    x_14 -= l_15_14 * x_15;
-    x_13 -= l_15_13 * x_15;
-    x_12 -= l_15_12 * x_15;
-    x_5 -= l_15_5 * x_15;
-    x_4 -= l_15_4 * x_15;
-    x_3 -= l_15_3 * x_15;
-    x_2 -= l_15_2 * x_15;
-    x_1 -= l_15_1 * x_15;
-    x_0 -= l_15_0 * x_15;
-    x_13 -= l_14_13 * x_14;
-    x_12 -= l_14_12 * x_14;
-    x_5 -= l_14_5 * x_14;
-    x_4 -= l_14_4 * x_14;
-    x_3 -= l_14_3 * x_14;
-    x_2 -= l_14_2 * x_14;
-    x_1 -= l_14_1 * x_14;
-    x_0 -= l_14_0 * x_14;
-    x_12 -= l_13_12 * x_13;
-    x_5 -= l_13_5 * x_13;
-    x_4 -= l_13_4 * x_13;
-    x_3 -= l_13_3 * x_13;
-    x_2 -= l_13_2 * x_13;
-    x_1 -= l_13_1 * x_13;
-    x_0 -= l_13_0 * x_13;
-    x_5 -= l_12_5 * x_12;
-    x_4 -= l_12_4 * x_12;
-    x_3 -= l_12_3 * x_12;
-    x_2 -= l_12_2 * x_12;
-    x_1 -= l_12_1 * x_12;
-    x_0 -= l_12_0 * x_12;
-    x_10 -= l_11_10 * x_11;
-    x_9 -= l_11_9 * x_11;
-    x_8 -= l_11_8 * x_11;
-    x_7 -= l_11_7 * x_11;
-    x_6 -= l_11_6 * x_11;
-    x_5 -= l_11_5 * x_11;
-    x_4 -= l_11_4 * x_11;
-    x_3 -= l_11_3 * x_11;
-    x_9 -= l_10_9 * x_10;
-    x_8 -= l_10_8 * x_10;
-    x_7 -= l_10_7 * x_10;
-    x_6 -= l_10_6 * x_10;
-    x_5 -= l_10_5 * x_10;
-    x_4 -= l_10_4 * x_10;
-    x_3 -= l_10_3 * x_10;
-    x_2 -= l_10_2 * x_10;
-    x_1 -= l_10_1 * x_10;
-    x_0 -= l_10_0 * x_10;
-    x_8 -= l_9_8 * x_9;
-    x_7 -= l_9_7 * x_9;
-    x_6 -= l_9_6 * x_9;
-    x_5 -= l_9_5 * x_9;
-    x_4 -= l_9_4 * x_9;
-    x_3 -= l_9_3 * x_9;
-    x_2 -= l_9_2 * x_9;
-    x_1 -= l_9_1 * x_9;
-    x_0 -= l_9_0 * x_9;
-    x_7 -= l_8_7 * x_8;
-    x_6 -= l_8_6 * x_8;
-    x_5 -= l_8_5 * x_8;
-    x_4 -= l_8_4 * x_8;
-    x_3 -= l_8_3 * x_8;
-    x_2 -= l_8_2 * x_8;
-    x_1 -= l_8_1 * x_8;
-    x_0 -= l_8_0 * x_8;
-    x_6 -= l_7_6 * x_7;
-    x_5 -= l_7_5 * x_7;
-    x_4 -= l_7_4 * x_7;
-    x_3 -= l_7_3 * x_7;
-    x_2 -= l_7_2 * x_7;
-    x_1 -= l_7_1 * x_7;
-    x_0 -= l_7_0 * x_7;
-    x_5 -= l_6_5 * x_6;
-    x_4 -= l_6_4 * x_6;
-    x_3 -= l_6_3 * x_6;
-    x_2 -= l_6_2 * x_6;
-    x_1 -= l_6_1 * x_6;
-    x_0 -= l_6_0 * x_6;
-    x_4 -= l_5_4 * x_5;
-    x_3 -= l_5_3 * x_5;
-    x_2 -= l_5_2 * x_5;
-    x_1 -= l_5_1 * x_5;
-    x_0 -= l_5_0 * x_5;
-    x_3 -= l_4_3 * x_4;
-    x_2 -= l_4_2 * x_4;
-    x_1 -= l_4_1 * x_4;
-    x_0 -= l_4_0 * x_4;
-    x_2 -= l_3_2 * x_3;
-    x_1 -= l_3_1 * x_3;
-    x_0 -= l_3_0 * x_3;
-    x_1 -= l_2_1 * x_2;
-    x_0 -= l_2_0 * x_2;
-    x_0 -= l_1_0 * x_1;
+    x_16 = mul_add(l_17_16, -x_17, x_16);
+    x_15 = mul_add(l_17_15, -x_17, x_15);
+    x_14 = mul_add(l_17_14, -x_17, x_14);
+    x_13 = mul_add(l_17_13, -x_17, x_13);
+    x_12 = mul_add(l_17_12, -x_17, x_12);
+    x_5 = mul_add(l_17_5, -x_17, x_5);
+    x_4 = mul_add(l_17_4, -x_17, x_4);
+    x_3 = mul_add(l_17_3, -x_17, x_3);
+    x_15 = mul_add(l_16_15, -x_16, x_15);
+    x_14 = mul_add(l_16_14, -x_16, x_14);
+    x_13 = mul_add(l_16_13, -x_16, x_13);
+    x_12 = mul_add(l_16_12, -x_16, x_12);
+    x_5 = mul_add(l_16_5, -x_16, x_5);
+    x_4 = mul_add(l_16_4, -x_16, x_4);
+    x_3 = mul_add(l_16_3, -x_16, x_3);
+    x_2 = mul_add(l_16_2, -x_16, x_2);
+    x_1 = mul_add(l_16_1, -x_16, x_1);
+    x_0 = mul_add(l_16_0, -x_16, x_0);
+    x_14 = mul_add(l_15_14, -x_15, x_14);
+    x_13 = mul_add(l_15_13, -x_15, x_13);
+    x_12 = mul_add(l_15_12, -x_15, x_12);
+    x_5 = mul_add(l_15_5, -x_15, x_5);
+    x_4 = mul_add(l_15_4, -x_15, x_4);
+    x_3 = mul_add(l_15_3, -x_15, x_3);
+    x_2 = mul_add(l_15_2, -x_15, x_2);
+    x_1 = mul_add(l_15_1, -x_15, x_1);
+    x_0 = mul_add(l_15_0, -x_15, x_0);
+    x_13 = mul_add(l_14_13, -x_14, x_13);
+    x_12 = mul_add(l_14_12, -x_14, x_12);
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_12 = mul_add(l_13_12, -x_13, x_12);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
     x_2 *= inv_d_2;
@@ -7274,117 +11112,117 @@ pub fn forward_dynamics(
     x_15 *= inv_d_15;
     x_16 *= inv_d_16;
     x_17 *= inv_d_17;
-    x_1 -= l_1_0 * x_0;
-    x_2 -= l_2_0 * x_0;
-    x_2 -= l_2_1 * x_1;
-    x_3 -= l_3_0 * x_0;
-    x_3 -= l_3_1 * x_1;
-    x_3 -= l_3_2 * x_2;
-    x_4 -= l_4_0 * x_0;
-    x_4 -= l_4_1 * x_1;
-    x_4 -= l_4_2 * x_2;
-    x_4 -= l_4_3 * x_3;
-    x_5 -= l_5_0 * x_0;
-    x_5 -= l_5_1 * x_1;
-    x_5 -= l_5_2 * x_2;
-    x_5 -= l_5_3 * x_3;
-    x_5 -= l_5_4 * x_4;
-    x_6 -= l_6_0 * x_0;
-    x_6 -= l_6_1 * x_1;
-    x_6 -= l_6_2 * x_2;
-    x_6 -= l_6_3 * x_3;
-    x_6 -= l_6_4 * x_4;
-    x_6 -= l_6_5 * x_5;
-    x_7 -= l_7_0 * x_0;
-    x_7 -= l_7_1 * x_1;
-    x_7 -= l_7_2 * x_2;
-    x_7 -= l_7_3 * x_3;
-    x_7 -= l_7_4 * x_4;
-    x_7 -= l_7_5 * x_5;
-    x_7 -= l_7_6 * x_6;
-    x_8 -= l_8_0 * x_0;
-    x_8 -= l_8_1 * x_1;
-    x_8 -= l_8_2 * x_2;
-    x_8 -= l_8_3 * x_3;
-    x_8 -= l_8_4 * x_4;
-    x_8 -= l_8_5 * x_5;
-    x_8 -= l_8_6 * x_6;
-    x_8 -= l_8_7 * x_7;
-    x_9 -= l_9_0 * x_0;
-    x_9 -= l_9_1 * x_1;
-    x_9 -= l_9_2 * x_2;
-    x_9 -= l_9_3 * x_3;
-    x_9 -= l_9_4 * x_4;
-    x_9 -= l_9_5 * x_5;
-    x_9 -= l_9_6 * x_6;
-    x_9 -= l_9_7 * x_7;
-    x_9 -= l_9_8 * x_8;
-    x_10 -= l_10_0 * x_0;
-    x_10 -= l_10_1 * x_1;
-    x_10 -= l_10_2 * x_2;
-    x_10 -= l_10_3 * x_3;
-    x_10 -= l_10_4 * x_4;
-    x_10 -= l_10_5 * x_5;
-    x_10 -= l_10_6 * x_6;
-    x_10 -= l_10_7 * x_7;
-    x_10 -= l_10_8 * x_8;
-    x_10 -= l_10_9 * x_9;
-    x_11 -= l_11_3 * x_3;
-    x_11 -= l_11_4 * x_4;
-    x_11 -= l_11_5 * x_5;
-    x_11 -= l_11_6 * x_6;
-    x_11 -= l_11_7 * x_7;
-    x_11 -= l_11_8 * x_8;
-    x_11 -= l_11_9 * x_9;
-    x_11 -= l_11_10 * x_10;
-    x_12 -= l_12_0 * x_0;
-    x_12 -= l_12_1 * x_1;
-    x_12 -= l_12_2 * x_2;
-    x_12 -= l_12_3 * x_3;
-    x_12 -= l_12_4 * x_4;
-    x_12 -= l_12_5 * x_5;
-    x_13 -= l_13_0 * x_0;
-    x_13 -= l_13_1 * x_1;
-    x_13 -= l_13_2 * x_2;
-    x_13 -= l_13_3 * x_3;
-    x_13 -= l_13_4 * x_4;
-    x_13 -= l_13_5 * x_5;
-    x_13 -= l_13_12 * x_12;
-    x_14 -= l_14_0 * x_0;
-    x_14 -= l_14_1 * x_1;
-    x_14 -= l_14_2 * x_2;
-    x_14 -= l_14_3 * x_3;
-    x_14 -= l_14_4 * x_4;
-    x_14 -= l_14_5 * x_5;
-    x_14 -= l_14_12 * x_12;
-    x_14 -= l_14_13 * x_13;
-    x_15 -= l_15_0 * x_0;
-    x_15 -= l_15_1 * x_1;
-    x_15 -= l_15_2 * x_2;
-    x_15 -= l_15_3 * x_3;
-    x_15 -= l_15_4 * x_4;
-    x_15 -= l_15_5 * x_5;
-    x_15 -= l_15_12 * x_12;
-    x_15 -= l_15_13 * x_13;
-    x_15 -= l_15_14 * x_14;
-    x_16 -= l_16_0 * x_0;
-    x_16 -= l_16_1 * x_1;
-    x_16 -= l_16_2 * x_2;
-    x_16 -= l_16_3 * x_3;
-    x_16 -= l_16_4 * x_4;
-    x_16 -= l_16_5 * x_5;
-    x_16 -= l_16_12 * x_12;
-    x_16 -= l_16_13 * x_13;
-    x_16 -= l_16_14 * x_14;
-    x_16 -= l_16_15 * x_15;
-    x_17 -= l_17_3 * x_3;
-    x_17 -= l_17_4 * x_4;
-    x_17 -= l_17_5 * x_5;
-    x_17 -= l_17_12 * x_12;
-    x_17 -= l_17_13 * x_13;
-    x_17 -= l_17_14 * x_14;
-    x_17 -= l_17_15 * x_15;
-    x_17 -= l_17_16 * x_16;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_12, -x_12, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    x_14 = mul_add(l_14_12, -x_12, x_14);
+    x_14 = mul_add(l_14_13, -x_13, x_14);
+    x_15 = mul_add(l_15_0, -x_0, x_15);
+    x_15 = mul_add(l_15_1, -x_1, x_15);
+    x_15 = mul_add(l_15_2, -x_2, x_15);
+    x_15 = mul_add(l_15_3, -x_3, x_15);
+    x_15 = mul_add(l_15_4, -x_4, x_15);
+    x_15 = mul_add(l_15_5, -x_5, x_15);
+    x_15 = mul_add(l_15_12, -x_12, x_15);
+    x_15 = mul_add(l_15_13, -x_13, x_15);
+    x_15 = mul_add(l_15_14, -x_14, x_15);
+    x_16 = mul_add(l_16_0, -x_0, x_16);
+    x_16 = mul_add(l_16_1, -x_1, x_16);
+    x_16 = mul_add(l_16_2, -x_2, x_16);
+    x_16 = mul_add(l_16_3, -x_3, x_16);
+    x_16 = mul_add(l_16_4, -x_4, x_16);
+    x_16 = mul_add(l_16_5, -x_5, x_16);
+    x_16 = mul_add(l_16_12, -x_12, x_16);
+    x_16 = mul_add(l_16_13, -x_13, x_16);
+    x_16 = mul_add(l_16_14, -x_14, x_16);
+    x_16 = mul_add(l_16_15, -x_15, x_16);
+    x_17 = mul_add(l_17_3, -x_3, x_17);
+    x_17 = mul_add(l_17_4, -x_4, x_17);
+    x_17 = mul_add(l_17_5, -x_5, x_17);
+    x_17 = mul_add(l_17_12, -x_12, x_17);
+    x_17 = mul_add(l_17_13, -x_13, x_17);
+    x_17 = mul_add(l_17_14, -x_14, x_17);
+    x_17 = mul_add(l_17_15, -x_15, x_17);
+    x_17 = mul_add(l_17_16, -x_16, x_17);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;

@@ -13,12 +13,12 @@
 //   center_of_mass             793 add   949 mul  50 div  26 sin/cos
 //   total_mass                  11 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: f3ac111dc8bfd5c24c6fe3dbea4776efc8aae0573e4fe7d8f119243c217db32b
+// Content sha256: 575048ad1149e15b3e63d83987335041572674180a4ace1605998f6e519eb73b
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -62,169 +62,403 @@ pub fn frame_poses(
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
     rotation[2][2][0] = -t5;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
     rotation[2][0][0] = t6;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     rotation[2][0][2] = t7;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
     rotation[2][1][0] = t8;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     rotation[2][1][2] = t9;
     let t10 = t4;
     rotation[2][2][2] = t10;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t11 = s_roll * s_a1_q1 - c_a1_q1 * t5;
-    let t12 = s_a1_q1 * t5 + s_roll * c_a1_q1;
+    let t11 = mul_add(c_a1_q1, -t5, s_roll * s_a1_q1);
+    let t12 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t13 = t11 * c_a1_q2 + s_a1_q2 * t4 + 0.00000000000000006123233995736766 * t12 * s_a1_q2;
-    let t14 = c_a1_q2 * t4 - t11 * s_a1_q2 + 0.00000000000000006123233995736766 * t12 * c_a1_q2;
+    let t13 = mul_add(
+        0.00000000000000006123233995736766 * t12,
+        s_a1_q2,
+        mul_add(s_a1_q2, t4, t11 * c_a1_q2),
+    );
+    let t14 = mul_add(
+        0.00000000000000006123233995736766 * t12,
+        c_a1_q2,
+        mul_add(t11, -s_a1_q2, c_a1_q2 * t4),
+    );
     let t15 = 0.00000000000000006123233995736766 * t10;
     let t16 = t15 - t12;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t17 = t13 * c_a1_q3 + t14 * s_a1_q3;
-    let t18 = t14 * c_a1_q3 - t13 * s_a1_q3;
+    let t17 = mul_add(t14, s_a1_q3, t13 * c_a1_q3);
+    let t18 = mul_add(t13, -s_a1_q3, t14 * c_a1_q3);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t19 = t17 * c_a1_q4 + 0.00000000000000006123233995736766 * t18 * s_a1_q4 - t16 * s_a1_q4;
-    let t20 = -t17 * s_a1_q4 + 0.00000000000000006123233995736766 * t18 * c_a1_q4 - t16 * c_a1_q4;
-    let t21 = 0.00000000000000006123233995736766 * t16 + t18;
-    position[0][2] = ((((z + (s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5))
-                    + p.a1_q2_origin_z * t4)
-                + t13 * p.a1_q3_origin_x)
-            + (t17 * p.a1_q4_origin_x + t16 * p.a1_q4_origin_z))
-        + t21 * p.a1_q5_origin_z;
+    let t19 = mul_add(
+        t16,
+        -s_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t18, s_a1_q4, t17 * c_a1_q4),
+    );
+    let t20 = mul_add(
+        t16,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t18, c_a1_q4, -t17 * s_a1_q4),
+    );
+    let t21 = mul_add(0.00000000000000006123233995736766, t16, t18);
+    position[0][2] = mul_add(
+        t21,
+        p.a1_q5_origin_z,
+        mul_add(
+            t13,
+            p.a1_q3_origin_x,
+            mul_add(
+                p.a1_q2_origin_z,
+                t4,
+                z + mul_add(p.a1_mount_x, -t5, mul_add(p.a1_mount_z, t4, s_roll * p.a1_mount_y)),
+            ),
+        )
+            + mul_add(t16, p.a1_q4_origin_z, t17 * p.a1_q4_origin_x),
+    );
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t22 = t19 * c_a1_q5 + t21 * s_a1_q5 + 0.00000000000000006123233995736766 * t20 * s_a1_q5;
-    let t23 = t21 * c_a1_q5 - t19 * s_a1_q5 + 0.00000000000000006123233995736766 * t20 * c_a1_q5;
-    let t24 = -t20 + 0.00000000000000006123233995736766 * t21;
-    rotation[0][2][2] = t23 + 0.00000000000000006123233995736766 * t24;
+    let t22 = mul_add(
+        0.00000000000000006123233995736766 * t20,
+        s_a1_q5,
+        mul_add(t21, s_a1_q5, t19 * c_a1_q5),
+    );
+    let t23 = mul_add(
+        0.00000000000000006123233995736766 * t20,
+        c_a1_q5,
+        mul_add(t19, -s_a1_q5, t21 * c_a1_q5),
+    );
+    let t24 = mul_add(0.00000000000000006123233995736766, t21, -t20);
+    rotation[0][2][2] = mul_add(0.00000000000000006123233995736766, t24, t23);
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    rotation[0][2][0] = t22 * c_a1_q6 + 0.00000000000000006123233995736766 * t23 * s_a1_q6
-        - t24 * s_a1_q6;
-    rotation[0][2][1] = -t22 * s_a1_q6 + 0.00000000000000006123233995736766 * t23 * c_a1_q6
-        - t24 * c_a1_q6;
+    rotation[0][2][0] = mul_add(
+        t24,
+        -s_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * t23, s_a1_q6, t22 * c_a1_q6),
+    );
+    rotation[0][2][1] = mul_add(
+        t24,
+        -c_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * t23, c_a1_q6, -t22 * s_a1_q6),
+    );
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t25 = s_roll * s_a2_q1 - c_a2_q1 * t5;
-    let t26 = s_a2_q1 * t5 + s_roll * c_a2_q1;
+    let t25 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
+    let t26 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t27 = t25 * c_a2_q2 + s_a2_q2 * t4 + 0.00000000000000006123233995736766 * t26 * s_a2_q2;
-    let t28 = c_a2_q2 * t4 - t25 * s_a2_q2 + 0.00000000000000006123233995736766 * t26 * c_a2_q2;
+    let t27 = mul_add(
+        0.00000000000000006123233995736766 * t26,
+        s_a2_q2,
+        mul_add(s_a2_q2, t4, t25 * c_a2_q2),
+    );
+    let t28 = mul_add(
+        0.00000000000000006123233995736766 * t26,
+        c_a2_q2,
+        mul_add(t25, -s_a2_q2, c_a2_q2 * t4),
+    );
     let t29 = t15 - t26;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t30 = t27 * c_a2_q3 + t28 * s_a2_q3;
-    let t31 = t28 * c_a2_q3 - t27 * s_a2_q3;
+    let t30 = mul_add(t28, s_a2_q3, t27 * c_a2_q3);
+    let t31 = mul_add(t27, -s_a2_q3, t28 * c_a2_q3);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t32 = t30 * c_a2_q4 + 0.00000000000000006123233995736766 * t31 * s_a2_q4 - t29 * s_a2_q4;
-    let t33 = -t30 * s_a2_q4 + 0.00000000000000006123233995736766 * t31 * c_a2_q4 - t29 * c_a2_q4;
-    let t34 = 0.00000000000000006123233995736766 * t29 + t31;
-    position[1][2] = ((((z + (s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5))
-                    + p.a2_q2_origin_z * t4)
-                + t27 * p.a2_q3_origin_x)
-            + (t30 * p.a2_q4_origin_x + t29 * p.a2_q4_origin_z))
-        + t34 * p.a2_q5_origin_z;
+    let t32 = mul_add(
+        t29,
+        -s_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t31, s_a2_q4, t30 * c_a2_q4),
+    );
+    let t33 = mul_add(
+        t29,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t31, c_a2_q4, -t30 * s_a2_q4),
+    );
+    let t34 = mul_add(0.00000000000000006123233995736766, t29, t31);
+    position[1][2] = mul_add(
+        t34,
+        p.a2_q5_origin_z,
+        mul_add(
+            t27,
+            p.a2_q3_origin_x,
+            mul_add(
+                p.a2_q2_origin_z,
+                t4,
+                z + mul_add(p.a2_mount_x, -t5, mul_add(p.a2_mount_z, t4, s_roll * p.a2_mount_y)),
+            ),
+        )
+            + mul_add(t29, p.a2_q4_origin_z, t30 * p.a2_q4_origin_x),
+    );
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t35 = t32 * c_a2_q5 + t34 * s_a2_q5 + 0.00000000000000006123233995736766 * t33 * s_a2_q5;
-    let t36 = t34 * c_a2_q5 - t32 * s_a2_q5 + 0.00000000000000006123233995736766 * t33 * c_a2_q5;
-    let t37 = -t33 + 0.00000000000000006123233995736766 * t34;
-    rotation[1][2][2] = t36 + 0.00000000000000006123233995736766 * t37;
+    let t35 = mul_add(
+        0.00000000000000006123233995736766 * t33,
+        s_a2_q5,
+        mul_add(t34, s_a2_q5, t32 * c_a2_q5),
+    );
+    let t36 = mul_add(
+        0.00000000000000006123233995736766 * t33,
+        c_a2_q5,
+        mul_add(t32, -s_a2_q5, t34 * c_a2_q5),
+    );
+    let t37 = mul_add(0.00000000000000006123233995736766, t34, -t33);
+    rotation[1][2][2] = mul_add(0.00000000000000006123233995736766, t37, t36);
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    rotation[1][2][0] = t35 * c_a2_q6 + 0.00000000000000006123233995736766 * t36 * s_a2_q6
-        - t37 * s_a2_q6;
-    rotation[1][2][1] = -t35 * s_a2_q6 + 0.00000000000000006123233995736766 * t36 * c_a2_q6
-        - t37 * c_a2_q6;
+    rotation[1][2][0] = mul_add(
+        t37,
+        -s_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * t36, s_a2_q6, t35 * c_a2_q6),
+    );
+    rotation[1][2][1] = mul_add(
+        t37,
+        -c_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * t36, c_a2_q6, -t35 * s_a2_q6),
+    );
     let t38 = 0.00000000000000006123233995736766 * t7;
-    let t39 = -c_a2_q1 * t1 - t6 * s_a2_q1;
+    let t39 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
     let t40 = t38 - t39;
-    let t41 = t6 * c_a2_q1 - s_a2_q1 * t1;
-    let t42 = t7 * c_a2_q2 - s_a2_q2 * t41 + 0.00000000000000006123233995736766 * c_a2_q2 * t39;
-    let t43 = c_a2_q2 * t41 + t7 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t39;
-    let t44 = c_a2_q3 * t42 - s_a2_q3 * t43;
-    let t45 = 0.00000000000000006123233995736766 * t40 + t44;
-    let t46 = c_a2_q3 * t43 + s_a2_q3 * t42;
-    position[1][0] = ((((x + (t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1))
-                    + t7 * p.a2_q2_origin_z)
-                + p.a2_q3_origin_x * t43)
-            + (p.a2_q4_origin_x * t46 + p.a2_q4_origin_z * t40))
-        + p.a2_q5_origin_z * t45;
-    let t47 = c_a2_q4 * t46 + 0.00000000000000006123233995736766 * s_a2_q4 * t44 - s_a2_q4 * t40;
-    let t48 = -s_a2_q4 * t46 + 0.00000000000000006123233995736766 * c_a2_q4 * t44 - c_a2_q4 * t40;
-    let t49 = c_a2_q5 * t45 - s_a2_q5 * t47 + 0.00000000000000006123233995736766 * c_a2_q5 * t48;
-    let t50 = 0.00000000000000006123233995736766 * t45 - t48;
-    rotation[1][0][2] = t49 + 0.00000000000000006123233995736766 * t50;
-    let t51 = c_a2_q5 * t47 + s_a2_q5 * t45 + 0.00000000000000006123233995736766 * s_a2_q5 * t48;
-    rotation[1][0][0] = c_a2_q6 * t51 + 0.00000000000000006123233995736766 * s_a2_q6 * t49
-        - s_a2_q6 * t50;
-    rotation[1][0][1] = -s_a2_q6 * t51 + 0.00000000000000006123233995736766 * c_a2_q6 * t49
-        - c_a2_q6 * t50;
-    let t52 = -c_a1_q1 * t1 - t6 * s_a1_q1;
+    let t41 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t42 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t39,
+        mul_add(s_a2_q2, -t41, t7 * c_a2_q2),
+    );
+    let t43 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t39,
+        mul_add(t7, s_a2_q2, c_a2_q2 * t41),
+    );
+    let t44 = mul_add(s_a2_q3, -t43, c_a2_q3 * t42);
+    let t45 = mul_add(0.00000000000000006123233995736766, t40, t44);
+    let t46 = mul_add(s_a2_q3, t42, c_a2_q3 * t43);
+    position[1][0] = mul_add(
+        p.a2_q5_origin_z,
+        t45,
+        mul_add(
+            p.a2_q3_origin_x,
+            t43,
+            mul_add(
+                t7,
+                p.a2_q2_origin_z,
+                x + mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x)),
+            ),
+        )
+            + mul_add(p.a2_q4_origin_z, t40, p.a2_q4_origin_x * t46),
+    );
+    let t47 = mul_add(
+        s_a2_q4,
+        -t40,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t44, c_a2_q4 * t46),
+    );
+    let t48 = mul_add(
+        c_a2_q4,
+        -t40,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t44, -s_a2_q4 * t46),
+    );
+    let t49 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t48,
+        mul_add(s_a2_q5, -t47, c_a2_q5 * t45),
+    );
+    let t50 = mul_add(0.00000000000000006123233995736766, t45, -t48);
+    rotation[1][0][2] = mul_add(0.00000000000000006123233995736766, t50, t49);
+    let t51 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t48,
+        mul_add(s_a2_q5, t45, c_a2_q5 * t47),
+    );
+    rotation[1][0][0] = mul_add(
+        s_a2_q6,
+        -t50,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t49, c_a2_q6 * t51),
+    );
+    rotation[1][0][1] = mul_add(
+        c_a2_q6,
+        -t50,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t49, -s_a2_q6 * t51),
+    );
+    let t52 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
     let t53 = t38 - t52;
-    let t54 = t6 * c_a1_q1 - s_a1_q1 * t1;
-    let t55 = t7 * c_a1_q2 - s_a1_q2 * t54 + 0.00000000000000006123233995736766 * c_a1_q2 * t52;
-    let t56 = c_a1_q2 * t54 + t7 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t52;
-    let t57 = c_a1_q3 * t55 - s_a1_q3 * t56;
-    let t58 = 0.00000000000000006123233995736766 * t53 + t57;
-    let t59 = c_a1_q3 * t56 + s_a1_q3 * t55;
-    position[0][0] = ((((x + (t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1))
-                    + t7 * p.a1_q2_origin_z)
-                + p.a1_q3_origin_x * t56)
-            + (p.a1_q4_origin_x * t59 + p.a1_q4_origin_z * t53))
-        + p.a1_q5_origin_z * t58;
-    let t60 = -s_a1_q4 * t59 + 0.00000000000000006123233995736766 * c_a1_q4 * t57 - c_a1_q4 * t53;
-    let t61 = 0.00000000000000006123233995736766 * t58 - t60;
-    let t62 = c_a1_q4 * t59 + 0.00000000000000006123233995736766 * s_a1_q4 * t57 - s_a1_q4 * t53;
-    let t63 = c_a1_q5 * t58 - s_a1_q5 * t62 + 0.00000000000000006123233995736766 * c_a1_q5 * t60;
-    rotation[0][0][2] = 0.00000000000000006123233995736766 * t61 + t63;
-    let t64 = c_a1_q5 * t62 + s_a1_q5 * t58 + 0.00000000000000006123233995736766 * s_a1_q5 * t60;
-    rotation[0][0][0] = c_a1_q6 * t64 + 0.00000000000000006123233995736766 * s_a1_q6 * t63
-        - s_a1_q6 * t61;
-    rotation[0][0][1] = -s_a1_q6 * t64 + 0.00000000000000006123233995736766 * c_a1_q6 * t63
-        - c_a1_q6 * t61;
+    let t54 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t55 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t52,
+        mul_add(s_a1_q2, -t54, t7 * c_a1_q2),
+    );
+    let t56 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t52,
+        mul_add(t7, s_a1_q2, c_a1_q2 * t54),
+    );
+    let t57 = mul_add(s_a1_q3, -t56, c_a1_q3 * t55);
+    let t58 = mul_add(0.00000000000000006123233995736766, t53, t57);
+    let t59 = mul_add(s_a1_q3, t55, c_a1_q3 * t56);
+    position[0][0] = mul_add(
+        p.a1_q5_origin_z,
+        t58,
+        mul_add(
+            p.a1_q3_origin_x,
+            t56,
+            mul_add(
+                t7,
+                p.a1_q2_origin_z,
+                x + mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x)),
+            ),
+        )
+            + mul_add(p.a1_q4_origin_z, t53, p.a1_q4_origin_x * t59),
+    );
+    let t60 = mul_add(
+        c_a1_q4,
+        -t53,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t57, -s_a1_q4 * t59),
+    );
+    let t61 = mul_add(0.00000000000000006123233995736766, t58, -t60);
+    let t62 = mul_add(
+        s_a1_q4,
+        -t53,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t57, c_a1_q4 * t59),
+    );
+    let t63 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t60,
+        mul_add(s_a1_q5, -t62, c_a1_q5 * t58),
+    );
+    rotation[0][0][2] = mul_add(0.00000000000000006123233995736766, t61, t63);
+    let t64 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t60,
+        mul_add(s_a1_q5, t58, c_a1_q5 * t62),
+    );
+    rotation[0][0][0] = mul_add(
+        s_a1_q6,
+        -t61,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t63, c_a1_q6 * t64),
+    );
+    rotation[0][0][1] = mul_add(
+        c_a1_q6,
+        -t61,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t63, -s_a1_q6 * t64),
+    );
     let t65 = 0.00000000000000006123233995736766 * t9;
-    let t66 = c_a2_q1 * t0 - t8 * s_a2_q1;
+    let t66 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
     let t67 = t65 - t66;
-    let t68 = t8 * c_a2_q1 + s_a2_q1 * t0;
-    let t69 = t9 * c_a2_q2 - s_a2_q2 * t68 + 0.00000000000000006123233995736766 * c_a2_q2 * t66;
-    let t70 = c_a2_q2 * t68 + t9 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t66;
-    let t71 = c_a2_q3 * t69 - s_a2_q3 * t70;
-    let t72 = 0.00000000000000006123233995736766 * t67 + t71;
-    let t73 = c_a2_q3 * t70 + s_a2_q3 * t69;
-    position[1][1] = ((((y + (t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z))
-                    + t9 * p.a2_q2_origin_z)
-                + p.a2_q3_origin_x * t70)
-            + (p.a2_q4_origin_x * t73 + p.a2_q4_origin_z * t67))
-        + p.a2_q5_origin_z * t72;
-    let t74 = c_a2_q4 * t73 + 0.00000000000000006123233995736766 * s_a2_q4 * t71 - s_a2_q4 * t67;
-    let t75 = -s_a2_q4 * t73 + 0.00000000000000006123233995736766 * c_a2_q4 * t71 - c_a2_q4 * t67;
-    let t76 = c_a2_q5 * t72 - s_a2_q5 * t74 + 0.00000000000000006123233995736766 * c_a2_q5 * t75;
-    let t77 = 0.00000000000000006123233995736766 * t72 - t75;
-    rotation[1][1][2] = t76 + 0.00000000000000006123233995736766 * t77;
-    let t78 = c_a2_q5 * t74 + s_a2_q5 * t72 + 0.00000000000000006123233995736766 * s_a2_q5 * t75;
-    rotation[1][1][0] = c_a2_q6 * t78 + 0.00000000000000006123233995736766 * s_a2_q6 * t76
-        - s_a2_q6 * t77;
-    rotation[1][1][1] = -s_a2_q6 * t78 + 0.00000000000000006123233995736766 * c_a2_q6 * t76
-        - c_a2_q6 * t77;
-    let t79 = c_a1_q1 * t0 - t8 * s_a1_q1;
+    let t68 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t69 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t66,
+        mul_add(s_a2_q2, -t68, t9 * c_a2_q2),
+    );
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t66,
+        mul_add(t9, s_a2_q2, c_a2_q2 * t68),
+    );
+    let t71 = mul_add(s_a2_q3, -t70, c_a2_q3 * t69);
+    let t72 = mul_add(0.00000000000000006123233995736766, t67, t71);
+    let t73 = mul_add(s_a2_q3, t69, c_a2_q3 * t70);
+    position[1][1] = mul_add(
+        p.a2_q5_origin_z,
+        t72,
+        mul_add(
+            p.a2_q3_origin_x,
+            t70,
+            mul_add(
+                t9,
+                p.a2_q2_origin_z,
+                y + mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x)),
+            ),
+        )
+            + mul_add(p.a2_q4_origin_z, t67, p.a2_q4_origin_x * t73),
+    );
+    let t74 = mul_add(
+        s_a2_q4,
+        -t67,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t71, c_a2_q4 * t73),
+    );
+    let t75 = mul_add(
+        c_a2_q4,
+        -t67,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t71, -s_a2_q4 * t73),
+    );
+    let t76 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t75,
+        mul_add(s_a2_q5, -t74, c_a2_q5 * t72),
+    );
+    let t77 = mul_add(0.00000000000000006123233995736766, t72, -t75);
+    rotation[1][1][2] = mul_add(0.00000000000000006123233995736766, t77, t76);
+    let t78 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t75,
+        mul_add(s_a2_q5, t72, c_a2_q5 * t74),
+    );
+    rotation[1][1][0] = mul_add(
+        s_a2_q6,
+        -t77,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t76, c_a2_q6 * t78),
+    );
+    rotation[1][1][1] = mul_add(
+        c_a2_q6,
+        -t77,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t76, -s_a2_q6 * t78),
+    );
+    let t79 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
     let t80 = t65 - t79;
-    let t81 = t8 * c_a1_q1 + s_a1_q1 * t0;
-    let t82 = t9 * c_a1_q2 - s_a1_q2 * t81 + 0.00000000000000006123233995736766 * c_a1_q2 * t79;
-    let t83 = c_a1_q2 * t81 + t9 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t79;
-    let t84 = c_a1_q3 * t82 - s_a1_q3 * t83;
-    let t85 = 0.00000000000000006123233995736766 * t80 + t84;
-    let t86 = c_a1_q3 * t83 + s_a1_q3 * t82;
-    position[0][1] = ((((y + (t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z))
-                    + t9 * p.a1_q2_origin_z)
-                + p.a1_q3_origin_x * t83)
-            + (p.a1_q4_origin_x * t86 + p.a1_q4_origin_z * t80))
-        + p.a1_q5_origin_z * t85;
-    let t87 = -s_a1_q4 * t86 + 0.00000000000000006123233995736766 * c_a1_q4 * t84 - c_a1_q4 * t80;
-    let t88 = 0.00000000000000006123233995736766 * t85 - t87;
-    let t89 = c_a1_q4 * t86 + 0.00000000000000006123233995736766 * s_a1_q4 * t84 - s_a1_q4 * t80;
-    let t90 = c_a1_q5 * t85 - s_a1_q5 * t89 + 0.00000000000000006123233995736766 * c_a1_q5 * t87;
-    rotation[0][1][2] = 0.00000000000000006123233995736766 * t88 + t90;
-    let t91 = c_a1_q5 * t89 + s_a1_q5 * t85 + 0.00000000000000006123233995736766 * s_a1_q5 * t87;
-    rotation[0][1][0] = c_a1_q6 * t91 + 0.00000000000000006123233995736766 * s_a1_q6 * t90
-        - s_a1_q6 * t88;
-    rotation[0][1][1] = -s_a1_q6 * t91 + 0.00000000000000006123233995736766 * c_a1_q6 * t90
-        - c_a1_q6 * t88;
+    let t81 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t82 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t79,
+        mul_add(s_a1_q2, -t81, t9 * c_a1_q2),
+    );
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t79,
+        mul_add(t9, s_a1_q2, c_a1_q2 * t81),
+    );
+    let t84 = mul_add(s_a1_q3, -t83, c_a1_q3 * t82);
+    let t85 = mul_add(0.00000000000000006123233995736766, t80, t84);
+    let t86 = mul_add(s_a1_q3, t82, c_a1_q3 * t83);
+    position[0][1] = mul_add(
+        p.a1_q5_origin_z,
+        t85,
+        mul_add(
+            p.a1_q3_origin_x,
+            t83,
+            mul_add(
+                t9,
+                p.a1_q2_origin_z,
+                y + mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x)),
+            ),
+        )
+            + mul_add(p.a1_q4_origin_z, t80, p.a1_q4_origin_x * t86),
+    );
+    let t87 = mul_add(
+        c_a1_q4,
+        -t80,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t84, -s_a1_q4 * t86),
+    );
+    let t88 = mul_add(0.00000000000000006123233995736766, t85, -t87);
+    let t89 = mul_add(
+        s_a1_q4,
+        -t80,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t84, c_a1_q4 * t86),
+    );
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t87,
+        mul_add(s_a1_q5, -t89, c_a1_q5 * t85),
+    );
+    rotation[0][1][2] = mul_add(0.00000000000000006123233995736766, t88, t90);
+    let t91 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t87,
+        mul_add(s_a1_q5, t85, c_a1_q5 * t89),
+    );
+    rotation[0][1][0] = mul_add(
+        s_a1_q6,
+        -t88,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t90, c_a1_q6 * t91),
+    );
+    rotation[0][1][1] = mul_add(
+        c_a1_q6,
+        -t88,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t90, -s_a1_q6 * t91),
+    );
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -505,242 +739,388 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     jacobian[0][3][6] = t9;
     jacobian[1][3][12] = t9;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     jacobian[0][4][6] = t11;
     jacobian[1][4][12] = t11;
     let t12 = t6;
     jacobian[0][5][6] = t12;
     jacobian[1][5][12] = t12;
-    let t13 = z + (s_roll * p.a1_mount_y + p.a1_mount_z * t6 - p.a1_mount_x * t7);
+    let t13 = z + mul_add(p.a1_mount_x, -t7, mul_add(p.a1_mount_z, t6, s_roll * p.a1_mount_y));
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t14 = s_roll * s_a1_q1 - c_a1_q1 * t7;
-    let t15 = s_a1_q1 * t7 + s_roll * c_a1_q1;
+    let t14 = mul_add(c_a1_q1, -t7, s_roll * s_a1_q1);
+    let t15 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t7);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t16 = t14 * c_a1_q2 + s_a1_q2 * t6 + 0.00000000000000006123233995736766 * t15 * s_a1_q2;
-    let t17 = c_a1_q2 * t6 - t14 * s_a1_q2 + 0.00000000000000006123233995736766 * t15 * c_a1_q2;
+    let t16 = mul_add(
+        0.00000000000000006123233995736766 * t15,
+        s_a1_q2,
+        mul_add(s_a1_q2, t6, t14 * c_a1_q2),
+    );
+    let t17 = mul_add(
+        0.00000000000000006123233995736766 * t15,
+        c_a1_q2,
+        mul_add(t14, -s_a1_q2, c_a1_q2 * t6),
+    );
     let t18 = 0.00000000000000006123233995736766 * t12;
     let t19 = t18 - t15;
     jacobian[0][5][7] = t19;
     jacobian[0][5][8] = t19;
-    let t20 = t13 + p.a1_q2_origin_z * t6;
+    let t20 = mul_add(p.a1_q2_origin_z, t6, t13);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t21 = t16 * c_a1_q3 + t17 * s_a1_q3;
-    let t22 = t17 * c_a1_q3 - t16 * s_a1_q3;
-    let t23 = t20 + t16 * p.a1_q3_origin_x;
+    let t21 = mul_add(t17, s_a1_q3, t16 * c_a1_q3);
+    let t22 = mul_add(t16, -s_a1_q3, t17 * c_a1_q3);
+    let t23 = mul_add(t16, p.a1_q3_origin_x, t20);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t24 = -t21 * s_a1_q4 + 0.00000000000000006123233995736766 * t22 * c_a1_q4 - t19 * c_a1_q4;
-    let t25 = 0.00000000000000006123233995736766 * t19 + t22;
+    let t24 = mul_add(
+        t19,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t22, c_a1_q4, -t21 * s_a1_q4),
+    );
+    let t25 = mul_add(0.00000000000000006123233995736766, t19, t22);
     jacobian[0][5][9] = t25;
-    let t26 = t23 + (t21 * p.a1_q4_origin_x + t19 * p.a1_q4_origin_z);
+    let t26 = t23 + mul_add(t19, p.a1_q4_origin_z, t21 * p.a1_q4_origin_x);
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t27 = -t24 + 0.00000000000000006123233995736766 * t25;
+    let t27 = mul_add(0.00000000000000006123233995736766, t25, -t24);
     jacobian[0][5][10] = t27;
-    jacobian[0][5][11] = (t25 * c_a1_q5
-            - (t21 * c_a1_q4 + 0.00000000000000006123233995736766 * t22 * s_a1_q4 - t19 * s_a1_q4) * s_a1_q5
-            + 0.00000000000000006123233995736766 * t24 * c_a1_q5)
-        + 0.00000000000000006123233995736766 * t27;
-    let t28 = t26 + t25 * p.a1_q5_origin_z;
-    let t29 = z + (s_roll * p.a2_mount_y + p.a2_mount_z * t6 - p.a2_mount_x * t7);
+    jacobian[0][5][11] = mul_add(
+        0.00000000000000006123233995736766,
+        t27,
+        mul_add(
+            0.00000000000000006123233995736766 * t24,
+            c_a1_q5,
+            mul_add(
+                mul_add(
+                    t19,
+                    -s_a1_q4,
+                    mul_add(0.00000000000000006123233995736766 * t22, s_a1_q4, t21 * c_a1_q4),
+                ),
+                -s_a1_q5,
+                t25 * c_a1_q5,
+            ),
+        ),
+    );
+    let t28 = mul_add(t25, p.a1_q5_origin_z, t26);
+    let t29 = z + mul_add(p.a2_mount_x, -t7, mul_add(p.a2_mount_z, t6, s_roll * p.a2_mount_y));
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t30 = s_roll * s_a2_q1 - c_a2_q1 * t7;
-    let t31 = s_a2_q1 * t7 + s_roll * c_a2_q1;
+    let t30 = mul_add(c_a2_q1, -t7, s_roll * s_a2_q1);
+    let t31 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t7);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t32 = t30 * c_a2_q2 + s_a2_q2 * t6 + 0.00000000000000006123233995736766 * t31 * s_a2_q2;
-    let t33 = c_a2_q2 * t6 - t30 * s_a2_q2 + 0.00000000000000006123233995736766 * t31 * c_a2_q2;
+    let t32 = mul_add(
+        0.00000000000000006123233995736766 * t31,
+        s_a2_q2,
+        mul_add(s_a2_q2, t6, t30 * c_a2_q2),
+    );
+    let t33 = mul_add(
+        0.00000000000000006123233995736766 * t31,
+        c_a2_q2,
+        mul_add(t30, -s_a2_q2, c_a2_q2 * t6),
+    );
     let t34 = t18 - t31;
     jacobian[1][5][13] = t34;
     jacobian[1][5][14] = t34;
-    let t35 = t29 + p.a2_q2_origin_z * t6;
+    let t35 = mul_add(p.a2_q2_origin_z, t6, t29);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t36 = t32 * c_a2_q3 + t33 * s_a2_q3;
-    let t37 = t33 * c_a2_q3 - t32 * s_a2_q3;
-    let t38 = t35 + t32 * p.a2_q3_origin_x;
+    let t36 = mul_add(t33, s_a2_q3, t32 * c_a2_q3);
+    let t37 = mul_add(t32, -s_a2_q3, t33 * c_a2_q3);
+    let t38 = mul_add(t32, p.a2_q3_origin_x, t35);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t39 = -t36 * s_a2_q4 + 0.00000000000000006123233995736766 * t37 * c_a2_q4 - t34 * c_a2_q4;
-    let t40 = 0.00000000000000006123233995736766 * t34 + t37;
+    let t39 = mul_add(
+        t34,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t37, c_a2_q4, -t36 * s_a2_q4),
+    );
+    let t40 = mul_add(0.00000000000000006123233995736766, t34, t37);
     jacobian[1][5][15] = t40;
-    let t41 = t38 + (t36 * p.a2_q4_origin_x + t34 * p.a2_q4_origin_z);
+    let t41 = t38 + mul_add(t34, p.a2_q4_origin_z, t36 * p.a2_q4_origin_x);
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t42 = -t39 + 0.00000000000000006123233995736766 * t40;
+    let t42 = mul_add(0.00000000000000006123233995736766, t40, -t39);
     jacobian[1][5][16] = t42;
-    jacobian[1][5][17] = (t40 * c_a2_q5
-            - (t36 * c_a2_q4 + 0.00000000000000006123233995736766 * t37 * s_a2_q4 - t34 * s_a2_q4) * s_a2_q5
-            + 0.00000000000000006123233995736766 * t39 * c_a2_q5)
-        + 0.00000000000000006123233995736766 * t42;
-    let t43 = t41 + t40 * p.a2_q5_origin_z;
+    jacobian[1][5][17] = mul_add(
+        0.00000000000000006123233995736766,
+        t42,
+        mul_add(
+            0.00000000000000006123233995736766 * t39,
+            c_a2_q5,
+            mul_add(
+                mul_add(
+                    t34,
+                    -s_a2_q4,
+                    mul_add(0.00000000000000006123233995736766 * t37, s_a2_q4, t36 * c_a2_q4),
+                ),
+                -s_a2_q5,
+                t40 * c_a2_q5,
+            ),
+        ),
+    );
+    let t43 = mul_add(t40, p.a2_q5_origin_z, t41);
     let t44 = 0.00000000000000006123233995736766 * t9;
-    let t45 = -c_a2_q1 * t1 - t8 * s_a2_q1;
+    let t45 = mul_add(t8, -s_a2_q1, -c_a2_q1 * t1);
     let t46 = t44 - t45;
     jacobian[1][3][13] = t46;
     jacobian[1][3][14] = t46;
-    let t47 = t8 * c_a2_q1 - s_a2_q1 * t1;
-    let t48 = t9 * c_a2_q2 - s_a2_q2 * t47 + 0.00000000000000006123233995736766 * c_a2_q2 * t45;
-    let t49 = c_a2_q2 * t47 + t9 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t45;
-    let t50 = c_a2_q3 * t48 - s_a2_q3 * t49;
-    let t51 = 0.00000000000000006123233995736766 * t46 + t50;
+    let t47 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
+    let t48 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t45,
+        mul_add(s_a2_q2, -t47, t9 * c_a2_q2),
+    );
+    let t49 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t45,
+        mul_add(t9, s_a2_q2, c_a2_q2 * t47),
+    );
+    let t50 = mul_add(s_a2_q3, -t49, c_a2_q3 * t48);
+    let t51 = mul_add(0.00000000000000006123233995736766, t46, t50);
     jacobian[1][3][15] = t51;
-    let t52 = c_a2_q3 * t49 + s_a2_q3 * t48;
-    let t53 = -s_a2_q4 * t52 + 0.00000000000000006123233995736766 * c_a2_q4 * t50 - c_a2_q4 * t46;
-    let t54 = 0.00000000000000006123233995736766 * t51 - t53;
+    let t52 = mul_add(s_a2_q3, t48, c_a2_q3 * t49);
+    let t53 = mul_add(
+        c_a2_q4,
+        -t46,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t50, -s_a2_q4 * t52),
+    );
+    let t54 = mul_add(0.00000000000000006123233995736766, t51, -t53);
     jacobian[1][3][16] = t54;
-    jacobian[1][3][17] = (c_a2_q5 * t51
-            - s_a2_q5 * (c_a2_q4 * t52 + 0.00000000000000006123233995736766 * s_a2_q4 * t50
-                    - s_a2_q4 * t46)
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t53)
-        + 0.00000000000000006123233995736766 * t54;
-    let t55 = -c_a1_q1 * t1 - t8 * s_a1_q1;
+    jacobian[1][3][17] = mul_add(
+        0.00000000000000006123233995736766,
+        t54,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t53,
+            mul_add(
+                s_a2_q5,
+                -mul_add(
+                    s_a2_q4,
+                    -t46,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t50, c_a2_q4 * t52),
+                ),
+                c_a2_q5 * t51,
+            ),
+        ),
+    );
+    let t55 = mul_add(t8, -s_a1_q1, -c_a1_q1 * t1);
     let t56 = t44 - t55;
     jacobian[0][3][7] = t56;
     jacobian[0][3][8] = t56;
-    let t57 = t8 * c_a1_q1 - s_a1_q1 * t1;
-    let t58 = t9 * c_a1_q2 - s_a1_q2 * t57 + 0.00000000000000006123233995736766 * c_a1_q2 * t55;
-    let t59 = c_a1_q2 * t57 + t9 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t55;
-    let t60 = c_a1_q3 * t58 - s_a1_q3 * t59;
-    let t61 = 0.00000000000000006123233995736766 * t56 + t60;
+    let t57 = mul_add(s_a1_q1, -t1, t8 * c_a1_q1);
+    let t58 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t55,
+        mul_add(s_a1_q2, -t57, t9 * c_a1_q2),
+    );
+    let t59 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t55,
+        mul_add(t9, s_a1_q2, c_a1_q2 * t57),
+    );
+    let t60 = mul_add(s_a1_q3, -t59, c_a1_q3 * t58);
+    let t61 = mul_add(0.00000000000000006123233995736766, t56, t60);
     jacobian[0][3][9] = t61;
-    let t62 = c_a1_q3 * t59 + s_a1_q3 * t58;
-    let t63 = -s_a1_q4 * t62 + 0.00000000000000006123233995736766 * c_a1_q4 * t60 - c_a1_q4 * t56;
-    let t64 = 0.00000000000000006123233995736766 * t61 - t63;
+    let t62 = mul_add(s_a1_q3, t58, c_a1_q3 * t59);
+    let t63 = mul_add(
+        c_a1_q4,
+        -t56,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t60, -s_a1_q4 * t62),
+    );
+    let t64 = mul_add(0.00000000000000006123233995736766, t61, -t63);
     jacobian[0][3][10] = t64;
-    jacobian[0][3][11] = 0.00000000000000006123233995736766 * t64
-        + (c_a1_q5 * t61
-                - s_a1_q5 * (c_a1_q4 * t62 + 0.00000000000000006123233995736766 * s_a1_q4 * t60
-                        - s_a1_q4 * t56)
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t63);
+    jacobian[0][3][11] = mul_add(
+        0.00000000000000006123233995736766,
+        t64,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t63,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t56,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t60, c_a1_q4 * t62),
+                ),
+                c_a1_q5 * t61,
+            ),
+        ),
+    );
     let t65 = 0.00000000000000006123233995736766 * t11;
-    let t66 = c_a2_q1 * t0 - t10 * s_a2_q1;
+    let t66 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
     let t67 = t65 - t66;
     jacobian[1][4][13] = t67;
     jacobian[1][4][14] = t67;
-    let t68 = t10 * c_a2_q1 + s_a2_q1 * t0;
-    let t69 = t11 * c_a2_q2 - s_a2_q2 * t68 + 0.00000000000000006123233995736766 * c_a2_q2 * t66;
-    let t70 = c_a2_q2 * t68 + t11 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t66;
-    let t71 = c_a2_q3 * t69 - s_a2_q3 * t70;
-    let t72 = 0.00000000000000006123233995736766 * t67 + t71;
+    let t68 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
+    let t69 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t66,
+        mul_add(s_a2_q2, -t68, t11 * c_a2_q2),
+    );
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t66,
+        mul_add(t11, s_a2_q2, c_a2_q2 * t68),
+    );
+    let t71 = mul_add(s_a2_q3, -t70, c_a2_q3 * t69);
+    let t72 = mul_add(0.00000000000000006123233995736766, t67, t71);
     jacobian[1][4][15] = t72;
-    let t73 = c_a2_q3 * t70 + s_a2_q3 * t69;
-    let t74 = -s_a2_q4 * t73 + 0.00000000000000006123233995736766 * c_a2_q4 * t71 - c_a2_q4 * t67;
-    let t75 = 0.00000000000000006123233995736766 * t72 - t74;
+    let t73 = mul_add(s_a2_q3, t69, c_a2_q3 * t70);
+    let t74 = mul_add(
+        c_a2_q4,
+        -t67,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t71, -s_a2_q4 * t73),
+    );
+    let t75 = mul_add(0.00000000000000006123233995736766, t72, -t74);
     jacobian[1][4][16] = t75;
-    jacobian[1][4][17] = (c_a2_q5 * t72
-            - s_a2_q5 * (c_a2_q4 * t73 + 0.00000000000000006123233995736766 * s_a2_q4 * t71
-                    - s_a2_q4 * t67)
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t74)
-        + 0.00000000000000006123233995736766 * t75;
-    let t76 = c_a1_q1 * t0 - t10 * s_a1_q1;
+    jacobian[1][4][17] = mul_add(
+        0.00000000000000006123233995736766,
+        t75,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t74,
+            mul_add(
+                s_a2_q5,
+                -mul_add(
+                    s_a2_q4,
+                    -t67,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t71, c_a2_q4 * t73),
+                ),
+                c_a2_q5 * t72,
+            ),
+        ),
+    );
+    let t76 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
     let t77 = t65 - t76;
     jacobian[0][4][7] = t77;
     jacobian[0][4][8] = t77;
-    let t78 = t10 * c_a1_q1 + s_a1_q1 * t0;
-    let t79 = t11 * c_a1_q2 - s_a1_q2 * t78 + 0.00000000000000006123233995736766 * c_a1_q2 * t76;
-    let t80 = c_a1_q2 * t78 + t11 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t76;
-    let t81 = c_a1_q3 * t79 - s_a1_q3 * t80;
-    let t82 = 0.00000000000000006123233995736766 * t77 + t81;
+    let t78 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
+    let t79 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t76,
+        mul_add(s_a1_q2, -t78, t11 * c_a1_q2),
+    );
+    let t80 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t76,
+        mul_add(t11, s_a1_q2, c_a1_q2 * t78),
+    );
+    let t81 = mul_add(s_a1_q3, -t80, c_a1_q3 * t79);
+    let t82 = mul_add(0.00000000000000006123233995736766, t77, t81);
     jacobian[0][4][9] = t82;
-    let t83 = c_a1_q3 * t80 + s_a1_q3 * t79;
-    let t84 = -s_a1_q4 * t83 + 0.00000000000000006123233995736766 * c_a1_q4 * t81 - c_a1_q4 * t77;
-    let t85 = 0.00000000000000006123233995736766 * t82 - t84;
+    let t83 = mul_add(s_a1_q3, t79, c_a1_q3 * t80);
+    let t84 = mul_add(
+        c_a1_q4,
+        -t77,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t81, -s_a1_q4 * t83),
+    );
+    let t85 = mul_add(0.00000000000000006123233995736766, t82, -t84);
     jacobian[0][4][10] = t85;
-    jacobian[0][4][11] = 0.00000000000000006123233995736766 * t85
-        + (c_a1_q5 * t82
-                - s_a1_q5 * (c_a1_q4 * t83 + 0.00000000000000006123233995736766 * s_a1_q4 * t81
-                        - s_a1_q4 * t77)
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t84);
-    let t86 = x + (t8 * p.a1_mount_x + t9 * p.a1_mount_z - p.a1_mount_y * t1);
-    let t87 = y + (t10 * p.a1_mount_x + p.a1_mount_y * t0 + t11 * p.a1_mount_z);
-    let t88 = t86 + t9 * p.a1_q2_origin_z;
-    let t89 = t87 + t11 * p.a1_q2_origin_z;
-    let t90 = t88 + p.a1_q3_origin_x * t59;
-    let t91 = t89 + p.a1_q3_origin_x * t80;
-    let t92 = t90 + (p.a1_q4_origin_x * t62 + p.a1_q4_origin_z * t56);
-    let t93 = t91 + (p.a1_q4_origin_x * t83 + p.a1_q4_origin_z * t77);
-    let t94 = t92 + p.a1_q5_origin_z * t61;
-    let t95 = t93 + p.a1_q5_origin_z * t82;
-    let t96 = x + (t8 * p.a2_mount_x + t9 * p.a2_mount_z - p.a2_mount_y * t1);
-    let t97 = y + (t10 * p.a2_mount_x + p.a2_mount_y * t0 + t11 * p.a2_mount_z);
-    let t98 = t96 + t9 * p.a2_q2_origin_z;
-    let t99 = t97 + t11 * p.a2_q2_origin_z;
-    let t100 = t98 + p.a2_q3_origin_x * t49;
-    let t101 = t99 + p.a2_q3_origin_x * t70;
-    let t102 = t100 + (p.a2_q4_origin_x * t52 + p.a2_q4_origin_z * t46);
-    let t103 = t101 + (p.a2_q4_origin_x * t73 + p.a2_q4_origin_z * t67);
-    let t104 = t102 + p.a2_q5_origin_z * t51;
-    let t105 = t103 + p.a2_q5_origin_z * t72;
+    jacobian[0][4][11] = mul_add(
+        0.00000000000000006123233995736766,
+        t85,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t84,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t77,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t81, c_a1_q4 * t83),
+                ),
+                c_a1_q5 * t82,
+            ),
+        ),
+    );
+    let t86 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
+    let t87 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
+    let t88 = mul_add(t9, p.a1_q2_origin_z, t86);
+    let t89 = mul_add(t11, p.a1_q2_origin_z, t87);
+    let t90 = mul_add(p.a1_q3_origin_x, t59, t88);
+    let t91 = mul_add(p.a1_q3_origin_x, t80, t89);
+    let t92 = t90 + mul_add(p.a1_q4_origin_z, t56, p.a1_q4_origin_x * t62);
+    let t93 = t91 + mul_add(p.a1_q4_origin_z, t77, p.a1_q4_origin_x * t83);
+    let t94 = mul_add(p.a1_q5_origin_z, t61, t92);
+    let t95 = mul_add(p.a1_q5_origin_z, t82, t93);
+    let t96 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
+    let t97 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
+    let t98 = mul_add(t9, p.a2_q2_origin_z, t96);
+    let t99 = mul_add(t11, p.a2_q2_origin_z, t97);
+    let t100 = mul_add(p.a2_q3_origin_x, t49, t98);
+    let t101 = mul_add(p.a2_q3_origin_x, t70, t99);
+    let t102 = t100 + mul_add(p.a2_q4_origin_z, t46, p.a2_q4_origin_x * t52);
+    let t103 = t101 + mul_add(p.a2_q4_origin_z, t67, p.a2_q4_origin_x * t73);
+    let t104 = mul_add(p.a2_q5_origin_z, t51, t102);
+    let t105 = mul_add(p.a2_q5_origin_z, t72, t103);
     let t106 = -t92 + t94;
     let t107 = -t93 + t95;
-    jacobian[0][2][9] = t61 * t107 - t82 * t106;
+    jacobian[0][2][9] = mul_add(t82, -t106, t61 * t107);
     let t108 = -t26 + t28;
-    jacobian[0][0][9] = t82 * t108 - t25 * t107;
-    jacobian[0][1][9] = t25 * t106 - t61 * t108;
+    jacobian[0][0][9] = mul_add(t25, -t107, t82 * t108);
+    jacobian[0][1][9] = mul_add(t61, -t108, t25 * t106);
     let t109 = -t90 + t94;
     let t110 = -t91 + t95;
-    jacobian[0][2][8] = t56 * t110 - t77 * t109;
+    jacobian[0][2][8] = mul_add(t77, -t109, t56 * t110);
     let t111 = -t23 + t28;
-    jacobian[0][0][8] = t77 * t111 - t19 * t110;
-    jacobian[0][1][8] = t19 * t109 - t56 * t111;
+    jacobian[0][0][8] = mul_add(t19, -t110, t77 * t111);
+    jacobian[0][1][8] = mul_add(t56, -t111, t19 * t109);
     let t112 = -t88 + t94;
     let t113 = -t89 + t95;
-    jacobian[0][2][7] = t56 * t113 - t77 * t112;
+    jacobian[0][2][7] = mul_add(t77, -t112, t56 * t113);
     let t114 = -t20 + t28;
-    jacobian[0][0][7] = t77 * t114 - t19 * t113;
-    jacobian[0][1][7] = t19 * t112 - t56 * t114;
+    jacobian[0][0][7] = mul_add(t19, -t113, t77 * t114);
+    jacobian[0][1][7] = mul_add(t56, -t114, t19 * t112);
     let t115 = -t86 + t94;
     let t116 = -t87 + t95;
-    jacobian[0][2][6] = t9 * t116 - t11 * t115;
+    jacobian[0][2][6] = mul_add(t11, -t115, t9 * t116);
     let t117 = -t13 + t28;
-    jacobian[0][0][6] = t11 * t117 - t116 * t6;
-    jacobian[0][1][6] = t115 * t6 - t9 * t117;
+    jacobian[0][0][6] = mul_add(t116, -t6, t11 * t117);
+    jacobian[0][1][6] = mul_add(t9, -t117, t115 * t6);
     let t118 = -x + t94;
     jacobian[0][1][3] = t118;
     let t119 = -y + t95;
     jacobian[0][0][3] = -t119;
-    jacobian[0][2][4] = c_yaw * t119 - s_yaw * t118;
-    jacobian[0][2][5] = -t118 * t0 - t119 * t1;
+    jacobian[0][2][4] = mul_add(s_yaw, -t118, c_yaw * t119);
+    jacobian[0][2][5] = mul_add(t119, -t1, -t118 * t0);
     let t120 = -z + t28;
     jacobian[0][0][4] = s_yaw * t120;
-    jacobian[0][0][5] = t120 * t0 - s_roll * t119;
+    jacobian[0][0][5] = mul_add(s_roll, -t119, t120 * t0);
     jacobian[0][1][4] = -c_yaw * t120;
-    jacobian[0][1][5] = s_roll * t118 + t120 * t1;
+    jacobian[0][1][5] = mul_add(t120, t1, s_roll * t118);
     let t121 = -t102 + t104;
     let t122 = -t103 + t105;
-    jacobian[1][2][15] = t51 * t122 - t72 * t121;
+    jacobian[1][2][15] = mul_add(t72, -t121, t51 * t122);
     let t123 = -t41 + t43;
-    jacobian[1][0][15] = t72 * t123 - t40 * t122;
-    jacobian[1][1][15] = t40 * t121 - t51 * t123;
+    jacobian[1][0][15] = mul_add(t40, -t122, t72 * t123);
+    jacobian[1][1][15] = mul_add(t51, -t123, t40 * t121);
     let t124 = -t100 + t104;
     let t125 = -t101 + t105;
-    jacobian[1][2][14] = t46 * t125 - t67 * t124;
+    jacobian[1][2][14] = mul_add(t67, -t124, t46 * t125);
     let t126 = -t38 + t43;
-    jacobian[1][0][14] = t67 * t126 - t34 * t125;
-    jacobian[1][1][14] = t34 * t124 - t46 * t126;
+    jacobian[1][0][14] = mul_add(t34, -t125, t67 * t126);
+    jacobian[1][1][14] = mul_add(t46, -t126, t34 * t124);
     let t127 = -t98 + t104;
     let t128 = -t99 + t105;
-    jacobian[1][2][13] = t46 * t128 - t67 * t127;
+    jacobian[1][2][13] = mul_add(t67, -t127, t46 * t128);
     let t129 = -t35 + t43;
-    jacobian[1][0][13] = t67 * t129 - t34 * t128;
-    jacobian[1][1][13] = t34 * t127 - t46 * t129;
+    jacobian[1][0][13] = mul_add(t34, -t128, t67 * t129);
+    jacobian[1][1][13] = mul_add(t46, -t129, t34 * t127);
     let t130 = -t96 + t104;
     let t131 = -t97 + t105;
-    jacobian[1][2][12] = t9 * t131 - t11 * t130;
+    jacobian[1][2][12] = mul_add(t11, -t130, t9 * t131);
     let t132 = -t29 + t43;
-    jacobian[1][0][12] = t11 * t132 - t131 * t6;
-    jacobian[1][1][12] = t130 * t6 - t9 * t132;
+    jacobian[1][0][12] = mul_add(t131, -t6, t11 * t132);
+    jacobian[1][1][12] = mul_add(t9, -t132, t130 * t6);
     let t133 = -x + t104;
     jacobian[1][1][3] = t133;
     let t134 = -y + t105;
     jacobian[1][0][3] = -t134;
-    jacobian[1][2][4] = c_yaw * t134 - s_yaw * t133;
-    jacobian[1][2][5] = -t133 * t0 - t134 * t1;
+    jacobian[1][2][4] = mul_add(s_yaw, -t133, c_yaw * t134);
+    jacobian[1][2][5] = mul_add(t134, -t1, -t133 * t0);
     let t135 = -z + t43;
     jacobian[1][0][4] = s_yaw * t135;
-    jacobian[1][0][5] = t135 * t0 - s_roll * t134;
+    jacobian[1][0][5] = mul_add(s_roll, -t134, t135 * t0);
     jacobian[1][1][4] = -c_yaw * t135;
-    jacobian[1][1][5] = s_roll * t133 + t135 * t1;
+    jacobian[1][1][5] = mul_add(t135, t1, s_roll * t133);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -794,203 +1174,365 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
-    let t10 = s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
+    let t10 = mul_add(p.a1_mount_x, -t5, mul_add(p.a1_mount_z, t4, s_roll * p.a1_mount_y));
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t11 = s_roll * s_a1_q1 - c_a1_q1 * t5;
-    let t12 = s_a1_q1 * t5 + s_roll * c_a1_q1;
+    let t11 = mul_add(c_a1_q1, -t5, s_roll * s_a1_q1);
+    let t12 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
     let t13 = t7 * p.a1_q2_origin_z;
     let t14 = t9 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t15 = t11 * c_a1_q2 + s_a1_q2 * t4 + 0.00000000000000006123233995736766 * t12 * s_a1_q2;
-    let t16 = c_a1_q2 * t4 - t11 * s_a1_q2 + 0.00000000000000006123233995736766 * t12 * c_a1_q2;
+    let t15 = mul_add(
+        0.00000000000000006123233995736766 * t12,
+        s_a1_q2,
+        mul_add(s_a1_q2, t4, t11 * c_a1_q2),
+    );
+    let t16 = mul_add(
+        0.00000000000000006123233995736766 * t12,
+        c_a1_q2,
+        mul_add(t11, -s_a1_q2, c_a1_q2 * t4),
+    );
     let t17 = 0.00000000000000006123233995736766 * t4;
     let t18 = t17 - t12;
     let t19 = p.a1_q2_origin_z * t4;
     let t20 = t15 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t21 = t15 * c_a1_q3 + t16 * s_a1_q3;
-    let t22 = t16 * c_a1_q3 - t15 * s_a1_q3;
+    let t21 = mul_add(t16, s_a1_q3, t15 * c_a1_q3);
+    let t22 = mul_add(t15, -s_a1_q3, t16 * c_a1_q3);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t23 = -t21 * s_a1_q4 + 0.00000000000000006123233995736766 * t22 * c_a1_q4 - t18 * c_a1_q4;
-    let t24 = 0.00000000000000006123233995736766 * t18 + t22;
-    let t25 = t21 * p.a1_q4_origin_x + t18 * p.a1_q4_origin_z;
+    let t23 = mul_add(
+        t18,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t22, c_a1_q4, -t21 * s_a1_q4),
+    );
+    let t24 = mul_add(0.00000000000000006123233995736766, t18, t22);
+    let t25 = mul_add(t18, p.a1_q4_origin_z, t21 * p.a1_q4_origin_x);
     let t26 = t24 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t27 = -t23 + 0.00000000000000006123233995736766 * t24;
-    let t28 = s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5;
+    let t27 = mul_add(0.00000000000000006123233995736766, t24, -t23);
+    let t28 = mul_add(p.a2_mount_x, -t5, mul_add(p.a2_mount_z, t4, s_roll * p.a2_mount_y));
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t29 = s_roll * s_a2_q1 - c_a2_q1 * t5;
-    let t30 = s_a2_q1 * t5 + s_roll * c_a2_q1;
+    let t29 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
+    let t30 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
     let t31 = t7 * p.a2_q2_origin_z;
     let t32 = t9 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t33 = t29 * c_a2_q2 + s_a2_q2 * t4 + 0.00000000000000006123233995736766 * t30 * s_a2_q2;
-    let t34 = c_a2_q2 * t4 - t29 * s_a2_q2 + 0.00000000000000006123233995736766 * t30 * c_a2_q2;
+    let t33 = mul_add(
+        0.00000000000000006123233995736766 * t30,
+        s_a2_q2,
+        mul_add(s_a2_q2, t4, t29 * c_a2_q2),
+    );
+    let t34 = mul_add(
+        0.00000000000000006123233995736766 * t30,
+        c_a2_q2,
+        mul_add(t29, -s_a2_q2, c_a2_q2 * t4),
+    );
     let t35 = t17 - t30;
     let t36 = p.a2_q2_origin_z * t4;
     let t37 = t33 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t38 = t33 * c_a2_q3 + t34 * s_a2_q3;
-    let t39 = t34 * c_a2_q3 - t33 * s_a2_q3;
+    let t38 = mul_add(t34, s_a2_q3, t33 * c_a2_q3);
+    let t39 = mul_add(t33, -s_a2_q3, t34 * c_a2_q3);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t40 = -t38 * s_a2_q4 + 0.00000000000000006123233995736766 * t39 * c_a2_q4 - t35 * c_a2_q4;
-    let t41 = 0.00000000000000006123233995736766 * t35 + t39;
-    let t42 = t38 * p.a2_q4_origin_x + t35 * p.a2_q4_origin_z;
+    let t40 = mul_add(
+        t35,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t39, c_a2_q4, -t38 * s_a2_q4),
+    );
+    let t41 = mul_add(0.00000000000000006123233995736766, t35, t39);
+    let t42 = mul_add(t35, p.a2_q4_origin_z, t38 * p.a2_q4_origin_x);
     let t43 = t41 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t44 = -t40 + 0.00000000000000006123233995736766 * t41;
+    let t44 = mul_add(0.00000000000000006123233995736766, t41, -t40);
     let t45 = 0.00000000000000006123233995736766 * t7;
-    let t46 = -c_a2_q1 * t1 - t6 * s_a2_q1;
+    let t46 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
     let t47 = t45 - t46;
-    let t48 = t6 * c_a2_q1 - s_a2_q1 * t1;
-    let t49 = t7 * c_a2_q2 - s_a2_q2 * t48 + 0.00000000000000006123233995736766 * c_a2_q2 * t46;
-    let t50 = c_a2_q2 * t48 + t7 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t46;
+    let t48 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t49 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t46,
+        mul_add(s_a2_q2, -t48, t7 * c_a2_q2),
+    );
+    let t50 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t46,
+        mul_add(t7, s_a2_q2, c_a2_q2 * t48),
+    );
     let t51 = p.a2_q3_origin_x * t50;
-    let t52 = c_a2_q3 * t49 - s_a2_q3 * t50;
-    let t53 = 0.00000000000000006123233995736766 * t47 + t52;
+    let t52 = mul_add(s_a2_q3, -t50, c_a2_q3 * t49);
+    let t53 = mul_add(0.00000000000000006123233995736766, t47, t52);
     let t54 = p.a2_q5_origin_z * t53;
-    let t55 = c_a2_q3 * t50 + s_a2_q3 * t49;
-    let t56 = -s_a2_q4 * t55 + 0.00000000000000006123233995736766 * c_a2_q4 * t52 - c_a2_q4 * t47;
-    let t57 = 0.00000000000000006123233995736766 * t53 - t56;
-    let t58 = -c_a1_q1 * t1 - t6 * s_a1_q1;
+    let t55 = mul_add(s_a2_q3, t49, c_a2_q3 * t50);
+    let t56 = mul_add(
+        c_a2_q4,
+        -t47,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t52, -s_a2_q4 * t55),
+    );
+    let t57 = mul_add(0.00000000000000006123233995736766, t53, -t56);
+    let t58 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
     let t59 = t45 - t58;
-    let t60 = t6 * c_a1_q1 - s_a1_q1 * t1;
-    let t61 = t7 * c_a1_q2 - s_a1_q2 * t60 + 0.00000000000000006123233995736766 * c_a1_q2 * t58;
-    let t62 = c_a1_q2 * t60 + t7 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t58;
+    let t60 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t61 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t58,
+        mul_add(s_a1_q2, -t60, t7 * c_a1_q2),
+    );
+    let t62 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t58,
+        mul_add(t7, s_a1_q2, c_a1_q2 * t60),
+    );
     let t63 = p.a1_q3_origin_x * t62;
-    let t64 = c_a1_q3 * t61 - s_a1_q3 * t62;
-    let t65 = 0.00000000000000006123233995736766 * t59 + t64;
+    let t64 = mul_add(s_a1_q3, -t62, c_a1_q3 * t61);
+    let t65 = mul_add(0.00000000000000006123233995736766, t59, t64);
     let t66 = p.a1_q5_origin_z * t65;
-    let t67 = c_a1_q3 * t62 + s_a1_q3 * t61;
-    let t68 = -s_a1_q4 * t67 + 0.00000000000000006123233995736766 * c_a1_q4 * t64 - c_a1_q4 * t59;
-    let t69 = 0.00000000000000006123233995736766 * t65 - t68;
+    let t67 = mul_add(s_a1_q3, t61, c_a1_q3 * t62);
+    let t68 = mul_add(
+        c_a1_q4,
+        -t59,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t64, -s_a1_q4 * t67),
+    );
+    let t69 = mul_add(0.00000000000000006123233995736766, t65, -t68);
     let t70 = 0.00000000000000006123233995736766 * t9;
-    let t71 = c_a2_q1 * t0 - t8 * s_a2_q1;
+    let t71 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
     let t72 = t70 - t71;
-    let t73 = t8 * c_a2_q1 + s_a2_q1 * t0;
-    let t74 = t9 * c_a2_q2 - s_a2_q2 * t73 + 0.00000000000000006123233995736766 * c_a2_q2 * t71;
-    let t75 = c_a2_q2 * t73 + t9 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t71;
+    let t73 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t74 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t71,
+        mul_add(s_a2_q2, -t73, t9 * c_a2_q2),
+    );
+    let t75 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t71,
+        mul_add(t9, s_a2_q2, c_a2_q2 * t73),
+    );
     let t76 = p.a2_q3_origin_x * t75;
-    let t77 = c_a2_q3 * t74 - s_a2_q3 * t75;
-    let t78 = 0.00000000000000006123233995736766 * t72 + t77;
+    let t77 = mul_add(s_a2_q3, -t75, c_a2_q3 * t74);
+    let t78 = mul_add(0.00000000000000006123233995736766, t72, t77);
     let t79 = p.a2_q5_origin_z * t78;
-    let t80 = c_a2_q3 * t75 + s_a2_q3 * t74;
-    let t81 = -s_a2_q4 * t80 + 0.00000000000000006123233995736766 * c_a2_q4 * t77 - c_a2_q4 * t72;
-    let t82 = 0.00000000000000006123233995736766 * t78 - t81;
-    let t83 = c_a1_q1 * t0 - t8 * s_a1_q1;
+    let t80 = mul_add(s_a2_q3, t74, c_a2_q3 * t75);
+    let t81 = mul_add(
+        c_a2_q4,
+        -t72,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t77, -s_a2_q4 * t80),
+    );
+    let t82 = mul_add(0.00000000000000006123233995736766, t78, -t81);
+    let t83 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
     let t84 = t70 - t83;
-    let t85 = t8 * c_a1_q1 + s_a1_q1 * t0;
-    let t86 = t9 * c_a1_q2 - s_a1_q2 * t85 + 0.00000000000000006123233995736766 * c_a1_q2 * t83;
-    let t87 = c_a1_q2 * t85 + t9 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t83;
+    let t85 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t86 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t83,
+        mul_add(s_a1_q2, -t85, t9 * c_a1_q2),
+    );
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t83,
+        mul_add(t9, s_a1_q2, c_a1_q2 * t85),
+    );
     let t88 = p.a1_q3_origin_x * t87;
-    let t89 = c_a1_q3 * t86 - s_a1_q3 * t87;
-    let t90 = 0.00000000000000006123233995736766 * t84 + t89;
+    let t89 = mul_add(s_a1_q3, -t87, c_a1_q3 * t86);
+    let t90 = mul_add(0.00000000000000006123233995736766, t84, t89);
     let t91 = p.a1_q5_origin_z * t90;
-    let t92 = c_a1_q3 * t87 + s_a1_q3 * t86;
-    let t93 = -s_a1_q4 * t92 + 0.00000000000000006123233995736766 * c_a1_q4 * t89 - c_a1_q4 * t84;
-    let t94 = 0.00000000000000006123233995736766 * t90 - t93;
-    let t95 = t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1;
-    let t96 = t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z;
-    let t97 = p.a1_q4_origin_x * t67 + p.a1_q4_origin_z * t59;
-    let t98 = p.a1_q4_origin_x * t92 + p.a1_q4_origin_z * t84;
-    let t99 = t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1;
-    let t100 = t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z;
-    let t101 = p.a2_q4_origin_x * t55 + p.a2_q4_origin_z * t47;
-    let t102 = p.a2_q4_origin_x * t80 + p.a2_q4_origin_z * t72;
-    let t103 = c_yaw * roll_dot - pitch_dot * t1;
+    let t92 = mul_add(s_a1_q3, t86, c_a1_q3 * t87);
+    let t93 = mul_add(
+        c_a1_q4,
+        -t84,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t89, -s_a1_q4 * t92),
+    );
+    let t94 = mul_add(0.00000000000000006123233995736766, t90, -t93);
+    let t95 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
+    let t96 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
+    let t97 = mul_add(p.a1_q4_origin_z, t59, p.a1_q4_origin_x * t67);
+    let t98 = mul_add(p.a1_q4_origin_z, t84, p.a1_q4_origin_x * t92);
+    let t99 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
+    let t100 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
+    let t101 = mul_add(p.a2_q4_origin_z, t47, p.a2_q4_origin_x * t55);
+    let t102 = mul_add(p.a2_q4_origin_z, t72, p.a2_q4_origin_x * t80);
+    let t103 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     velocity[2][3] = t103;
-    let t104 = s_yaw * roll_dot + pitch_dot * t0;
+    let t104 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     velocity[2][4] = t104;
-    let t105 = yaw_dot + s_roll * pitch_dot;
+    let t105 = mul_add(s_roll, pitch_dot, yaw_dot);
     velocity[2][5] = t105;
-    let t106 = t103 + t7 * a1_q1_dot;
-    let t107 = t104 + t9 * a1_q1_dot;
-    let t108 = t105 + a1_q1_dot * t4;
-    let t109 = t106 + a1_q2_dot * t59;
-    let t110 = t107 + a1_q2_dot * t84;
-    let t111 = t108 + a1_q2_dot * t18;
-    let t112 = t109 + a1_q3_dot * t59;
-    let t113 = t110 + a1_q3_dot * t84;
-    let t114 = t111 + t18 * a1_q3_dot;
-    let t115 = t112 + a1_q4_dot * t65;
-    velocity[0][3] = (t115 + a1_q5_dot * t69)
-        + a1_q6_dot * (0.00000000000000006123233995736766 * t69
-                + (c_a1_q5 * t65
-                        - s_a1_q5 * (c_a1_q4 * t67
-                                + 0.00000000000000006123233995736766 * s_a1_q4 * t64 - s_a1_q4 * t59)
-                        + 0.00000000000000006123233995736766 * c_a1_q5 * t68));
-    let t116 = t113 + a1_q4_dot * t90;
-    velocity[0][2] = ((((z_dot + (t96 * t103 - t95 * t104)) + (t106 * t14 - t107 * t13))
-                + (t109 * t88 - t110 * t63))
-            + (t98 * t112 - t97 * t113))
-        + (t115 * t91 - t116 * t66);
-    velocity[0][4] = (t116 + a1_q5_dot * t94)
-        + a1_q6_dot * (0.00000000000000006123233995736766 * t94
-                + (c_a1_q5 * t90
-                        - s_a1_q5 * (c_a1_q4 * t92
-                                + 0.00000000000000006123233995736766 * s_a1_q4 * t89 - s_a1_q4 * t84)
-                        + 0.00000000000000006123233995736766 * c_a1_q5 * t93));
-    let t117 = t114 + a1_q4_dot * t24;
-    velocity[0][0] = ((((x_dot + (t10 * t104 - t96 * t105)) + (t19 * t107 - t108 * t14))
-                + (t110 * t20 - t111 * t88))
-            + (t25 * t113 - t98 * t114))
-        + (t116 * t26 - t117 * t91);
-    velocity[0][1] = ((((y_dot + (t95 * t105 - t10 * t103)) + (t108 * t13 - t19 * t106))
-                + (t111 * t63 - t109 * t20))
-            + (t97 * t114 - t25 * t112))
-        + (t117 * t66 - t115 * t26);
-    velocity[0][5] = (t117 + a1_q5_dot * t27)
-        + a1_q6_dot * ((t24 * c_a1_q5
-                    - (t21 * c_a1_q4 + 0.00000000000000006123233995736766 * t22 * s_a1_q4
-                            - t18 * s_a1_q4) * s_a1_q5
-                    + 0.00000000000000006123233995736766 * t23 * c_a1_q5)
-                + 0.00000000000000006123233995736766 * t27);
-    let t118 = t103 + t7 * a2_q1_dot;
-    let t119 = t104 + t9 * a2_q1_dot;
-    let t120 = t105 + a2_q1_dot * t4;
-    let t121 = t118 + a2_q2_dot * t47;
-    let t122 = t119 + a2_q2_dot * t72;
-    let t123 = t120 + a2_q2_dot * t35;
-    let t124 = t121 + a2_q3_dot * t47;
-    let t125 = t122 + a2_q3_dot * t72;
-    let t126 = t123 + t35 * a2_q3_dot;
-    let t127 = t124 + a2_q4_dot * t53;
-    velocity[1][3] = (t127 + a2_q5_dot * t57)
-        + a2_q6_dot * ((c_a2_q5 * t53
-                    - s_a2_q5 * (c_a2_q4 * t55 + 0.00000000000000006123233995736766 * s_a2_q4 * t52
-                            - s_a2_q4 * t47)
-                    + 0.00000000000000006123233995736766 * c_a2_q5 * t56)
-                + 0.00000000000000006123233995736766 * t57);
-    let t128 = t125 + a2_q4_dot * t78;
-    velocity[1][2] = ((((z_dot + (t100 * t103 - t99 * t104)) + (t118 * t32 - t119 * t31))
-                + (t121 * t76 - t122 * t51))
-            + (t102 * t124 - t101 * t125))
-        + (t127 * t79 - t128 * t54);
-    velocity[1][4] = (t128 + a2_q5_dot * t82)
-        + a2_q6_dot * ((c_a2_q5 * t78
-                    - s_a2_q5 * (c_a2_q4 * t80 + 0.00000000000000006123233995736766 * s_a2_q4 * t77
-                            - s_a2_q4 * t72)
-                    + 0.00000000000000006123233995736766 * c_a2_q5 * t81)
-                + 0.00000000000000006123233995736766 * t82);
-    let t129 = t126 + a2_q4_dot * t41;
-    velocity[1][0] = ((((x_dot + (t28 * t104 - t100 * t105)) + (t36 * t119 - t120 * t32))
-                + (t122 * t37 - t123 * t76))
-            + (t42 * t125 - t102 * t126))
-        + (t128 * t43 - t129 * t79);
-    velocity[1][1] = ((((y_dot + (t99 * t105 - t28 * t103)) + (t120 * t31 - t36 * t118))
-                + (t123 * t51 - t121 * t37))
-            + (t101 * t126 - t42 * t124))
-        + (t129 * t54 - t127 * t43);
-    velocity[1][5] = (t129 + a2_q5_dot * t44)
-        + a2_q6_dot * ((t41 * c_a2_q5
-                    - (t38 * c_a2_q4 + 0.00000000000000006123233995736766 * t39 * s_a2_q4
-                            - t35 * s_a2_q4) * s_a2_q5
-                    + 0.00000000000000006123233995736766 * t40 * c_a2_q5)
-                + 0.00000000000000006123233995736766 * t44);
+    let t106 = mul_add(t7, a1_q1_dot, t103);
+    let t107 = mul_add(t9, a1_q1_dot, t104);
+    let t108 = mul_add(a1_q1_dot, t4, t105);
+    let t109 = mul_add(a1_q2_dot, t59, t106);
+    let t110 = mul_add(a1_q2_dot, t84, t107);
+    let t111 = mul_add(a1_q2_dot, t18, t108);
+    let t112 = mul_add(a1_q3_dot, t59, t109);
+    let t113 = mul_add(a1_q3_dot, t84, t110);
+    let t114 = mul_add(t18, a1_q3_dot, t111);
+    let t115 = mul_add(a1_q4_dot, t65, t112);
+    velocity[0][3] = mul_add(
+        a1_q6_dot,
+        mul_add(
+            0.00000000000000006123233995736766,
+            t69,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q5,
+                t68,
+                mul_add(
+                    s_a1_q5,
+                    -mul_add(
+                        s_a1_q4,
+                        -t59,
+                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t64, c_a1_q4 * t67),
+                    ),
+                    c_a1_q5 * t65,
+                ),
+            ),
+        ),
+        mul_add(a1_q5_dot, t69, t115),
+    );
+    let t116 = mul_add(a1_q4_dot, t90, t113);
+    velocity[0][2] = ((((z_dot + mul_add(t95, -t104, t96 * t103)) + mul_add(t107, -t13, t106 * t14))
+                + mul_add(t110, -t63, t109 * t88))
+            + mul_add(t97, -t113, t98 * t112))
+        + mul_add(t116, -t66, t115 * t91);
+    velocity[0][4] = mul_add(
+        a1_q6_dot,
+        mul_add(
+            0.00000000000000006123233995736766,
+            t94,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q5,
+                t93,
+                mul_add(
+                    s_a1_q5,
+                    -mul_add(
+                        s_a1_q4,
+                        -t84,
+                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t89, c_a1_q4 * t92),
+                    ),
+                    c_a1_q5 * t90,
+                ),
+            ),
+        ),
+        mul_add(a1_q5_dot, t94, t116),
+    );
+    let t117 = mul_add(a1_q4_dot, t24, t114);
+    velocity[0][0] = ((((x_dot + mul_add(t96, -t105, t10 * t104)) + mul_add(t108, -t14, t19 * t107))
+                + mul_add(t111, -t88, t110 * t20))
+            + mul_add(t98, -t114, t25 * t113))
+        + mul_add(t117, -t91, t116 * t26);
+    velocity[0][1] = ((((y_dot + mul_add(t10, -t103, t95 * t105)) + mul_add(t19, -t106, t108 * t13))
+                + mul_add(t109, -t20, t111 * t63))
+            + mul_add(t25, -t112, t97 * t114))
+        + mul_add(t115, -t26, t117 * t66);
+    velocity[0][5] = mul_add(
+        a1_q6_dot,
+        mul_add(
+            0.00000000000000006123233995736766,
+            t27,
+            mul_add(
+                0.00000000000000006123233995736766 * t23,
+                c_a1_q5,
+                mul_add(
+                    mul_add(
+                        t18,
+                        -s_a1_q4,
+                        mul_add(0.00000000000000006123233995736766 * t22, s_a1_q4, t21 * c_a1_q4),
+                    ),
+                    -s_a1_q5,
+                    t24 * c_a1_q5,
+                ),
+            ),
+        ),
+        mul_add(a1_q5_dot, t27, t117),
+    );
+    let t118 = mul_add(t7, a2_q1_dot, t103);
+    let t119 = mul_add(t9, a2_q1_dot, t104);
+    let t120 = mul_add(a2_q1_dot, t4, t105);
+    let t121 = mul_add(a2_q2_dot, t47, t118);
+    let t122 = mul_add(a2_q2_dot, t72, t119);
+    let t123 = mul_add(a2_q2_dot, t35, t120);
+    let t124 = mul_add(a2_q3_dot, t47, t121);
+    let t125 = mul_add(a2_q3_dot, t72, t122);
+    let t126 = mul_add(t35, a2_q3_dot, t123);
+    let t127 = mul_add(a2_q4_dot, t53, t124);
+    velocity[1][3] = mul_add(
+        a2_q6_dot,
+        mul_add(
+            0.00000000000000006123233995736766,
+            t57,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q5,
+                t56,
+                mul_add(
+                    s_a2_q5,
+                    -mul_add(
+                        s_a2_q4,
+                        -t47,
+                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t52, c_a2_q4 * t55),
+                    ),
+                    c_a2_q5 * t53,
+                ),
+            ),
+        ),
+        mul_add(a2_q5_dot, t57, t127),
+    );
+    let t128 = mul_add(a2_q4_dot, t78, t125);
+    velocity[1][2] = ((((z_dot + mul_add(t99, -t104, t100 * t103)) + mul_add(t119, -t31, t118 * t32))
+                + mul_add(t122, -t51, t121 * t76))
+            + mul_add(t101, -t125, t102 * t124))
+        + mul_add(t128, -t54, t127 * t79);
+    velocity[1][4] = mul_add(
+        a2_q6_dot,
+        mul_add(
+            0.00000000000000006123233995736766,
+            t82,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q5,
+                t81,
+                mul_add(
+                    s_a2_q5,
+                    -mul_add(
+                        s_a2_q4,
+                        -t72,
+                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t77, c_a2_q4 * t80),
+                    ),
+                    c_a2_q5 * t78,
+                ),
+            ),
+        ),
+        mul_add(a2_q5_dot, t82, t128),
+    );
+    let t129 = mul_add(a2_q4_dot, t41, t126);
+    velocity[1][0] = ((((x_dot + mul_add(t100, -t105, t28 * t104)) + mul_add(t120, -t32, t36 * t119))
+                + mul_add(t123, -t76, t122 * t37))
+            + mul_add(t102, -t126, t42 * t125))
+        + mul_add(t129, -t79, t128 * t43);
+    velocity[1][1] = ((((y_dot + mul_add(t28, -t103, t99 * t105)) + mul_add(t36, -t118, t120 * t31))
+                + mul_add(t121, -t37, t123 * t51))
+            + mul_add(t42, -t124, t101 * t126))
+        + mul_add(t127, -t43, t129 * t54);
+    velocity[1][5] = mul_add(
+        a2_q6_dot,
+        mul_add(
+            0.00000000000000006123233995736766,
+            t44,
+            mul_add(
+                0.00000000000000006123233995736766 * t40,
+                c_a2_q5,
+                mul_add(
+                    mul_add(
+                        t35,
+                        -s_a2_q4,
+                        mul_add(0.00000000000000006123233995736766 * t39, s_a2_q4, t38 * c_a2_q4),
+                    ),
+                    -s_a2_q5,
+                    t41 * c_a2_q5,
+                ),
+            ),
+        ),
+        mul_add(a2_q5_dot, t44, t129),
+    );
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -1044,21 +1586,29 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = s_roll * p.a1_mount_y + p.a1_mount_z * t7 - p.a1_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.a1_mount_x, -t8, mul_add(p.a1_mount_z, t7, s_roll * p.a1_mount_y));
     let t14 = t10 * a1_q1_dot;
     let t15 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t16 = s_roll * s_a1_q1 - c_a1_q1 * t8;
-    let t17 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t16 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
+    let t17 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
     let t18 = t10 * p.a1_q2_origin_z;
     let t19 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t20 = t16 * c_a1_q2 + s_a1_q2 * t7 + 0.00000000000000006123233995736766 * t17 * s_a1_q2;
-    let t21 = c_a1_q2 * t7 - t16 * s_a1_q2 + 0.00000000000000006123233995736766 * t17 * c_a1_q2;
+    let t20 = mul_add(
+        0.00000000000000006123233995736766 * t17,
+        s_a1_q2,
+        mul_add(s_a1_q2, t7, t16 * c_a1_q2),
+    );
+    let t21 = mul_add(
+        0.00000000000000006123233995736766 * t17,
+        c_a1_q2,
+        mul_add(t16, -s_a1_q2, c_a1_q2 * t7),
+    );
     let t22 = 0.00000000000000006123233995736766 * t7;
     let t23 = t22 - t17;
     let t24 = a1_q2_dot * t23;
@@ -1066,284 +1616,418 @@ pub fn frame_bias_accelerations(
     let t26 = t23 * a1_q3_dot;
     let t27 = t20 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t28 = t20 * c_a1_q3 + t21 * s_a1_q3;
-    let t29 = t21 * c_a1_q3 - t20 * s_a1_q3;
+    let t28 = mul_add(t21, s_a1_q3, t20 * c_a1_q3);
+    let t29 = mul_add(t20, -s_a1_q3, t21 * c_a1_q3);
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t30 = -t28 * s_a1_q4 + 0.00000000000000006123233995736766 * t29 * c_a1_q4 - t23 * c_a1_q4;
-    let t31 = 0.00000000000000006123233995736766 * t23 + t29;
+    let t30 = mul_add(
+        t23,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t29, c_a1_q4, -t28 * s_a1_q4),
+    );
+    let t31 = mul_add(0.00000000000000006123233995736766, t23, t29);
     let t32 = a1_q4_dot * t31;
-    let t33 = t28 * p.a1_q4_origin_x + t23 * p.a1_q4_origin_z;
+    let t33 = mul_add(t23, p.a1_q4_origin_z, t28 * p.a1_q4_origin_x);
     let t34 = t31 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t35 = -t30 + 0.00000000000000006123233995736766 * t31;
+    let t35 = mul_add(0.00000000000000006123233995736766, t31, -t30);
     let t36 = a1_q5_dot * t35;
-    let t37 = a1_q6_dot * ((t31 * c_a1_q5
-                - (t28 * c_a1_q4 + 0.00000000000000006123233995736766 * t29 * s_a1_q4
-                        - t23 * s_a1_q4) * s_a1_q5
-                + 0.00000000000000006123233995736766 * t30 * c_a1_q5)
-            + 0.00000000000000006123233995736766 * t35);
-    let t38 = s_roll * p.a2_mount_y + p.a2_mount_z * t7 - p.a2_mount_x * t8;
+    let t37 = a1_q6_dot * mul_add(
+        0.00000000000000006123233995736766,
+        t35,
+        mul_add(
+            0.00000000000000006123233995736766 * t30,
+            c_a1_q5,
+            mul_add(
+                mul_add(
+                    t23,
+                    -s_a1_q4,
+                    mul_add(0.00000000000000006123233995736766 * t29, s_a1_q4, t28 * c_a1_q4),
+                ),
+                -s_a1_q5,
+                t31 * c_a1_q5,
+            ),
+        ),
+    );
+    let t38 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
     let t39 = t10 * a2_q1_dot;
     let t40 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t41 = s_roll * s_a2_q1 - c_a2_q1 * t8;
-    let t42 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t41 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+    let t42 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
     let t43 = t10 * p.a2_q2_origin_z;
     let t44 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t45 = t41 * c_a2_q2 + s_a2_q2 * t7 + 0.00000000000000006123233995736766 * t42 * s_a2_q2;
-    let t46 = c_a2_q2 * t7 - t41 * s_a2_q2 + 0.00000000000000006123233995736766 * t42 * c_a2_q2;
+    let t45 = mul_add(
+        0.00000000000000006123233995736766 * t42,
+        s_a2_q2,
+        mul_add(s_a2_q2, t7, t41 * c_a2_q2),
+    );
+    let t46 = mul_add(
+        0.00000000000000006123233995736766 * t42,
+        c_a2_q2,
+        mul_add(t41, -s_a2_q2, c_a2_q2 * t7),
+    );
     let t47 = t22 - t42;
     let t48 = a2_q2_dot * t47;
     let t49 = p.a2_q2_origin_z * t7;
     let t50 = t47 * a2_q3_dot;
     let t51 = t45 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t52 = t45 * c_a2_q3 + t46 * s_a2_q3;
-    let t53 = t46 * c_a2_q3 - t45 * s_a2_q3;
+    let t52 = mul_add(t46, s_a2_q3, t45 * c_a2_q3);
+    let t53 = mul_add(t45, -s_a2_q3, t46 * c_a2_q3);
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t54 = -t52 * s_a2_q4 + 0.00000000000000006123233995736766 * t53 * c_a2_q4 - t47 * c_a2_q4;
-    let t55 = 0.00000000000000006123233995736766 * t47 + t53;
+    let t54 = mul_add(
+        t47,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t53, c_a2_q4, -t52 * s_a2_q4),
+    );
+    let t55 = mul_add(0.00000000000000006123233995736766, t47, t53);
     let t56 = a2_q4_dot * t55;
-    let t57 = t52 * p.a2_q4_origin_x + t47 * p.a2_q4_origin_z;
+    let t57 = mul_add(t47, p.a2_q4_origin_z, t52 * p.a2_q4_origin_x);
     let t58 = t55 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t59 = -t54 + 0.00000000000000006123233995736766 * t55;
+    let t59 = mul_add(0.00000000000000006123233995736766, t55, -t54);
     let t60 = a2_q5_dot * t59;
-    let t61 = a2_q6_dot * ((t55 * c_a2_q5
-                - (t52 * c_a2_q4 + 0.00000000000000006123233995736766 * t53 * s_a2_q4
-                        - t47 * s_a2_q4) * s_a2_q5
-                + 0.00000000000000006123233995736766 * t54 * c_a2_q5)
-            + 0.00000000000000006123233995736766 * t59);
+    let t61 = a2_q6_dot * mul_add(
+        0.00000000000000006123233995736766,
+        t59,
+        mul_add(
+            0.00000000000000006123233995736766 * t54,
+            c_a2_q5,
+            mul_add(
+                mul_add(
+                    t47,
+                    -s_a2_q4,
+                    mul_add(0.00000000000000006123233995736766 * t53, s_a2_q4, t52 * c_a2_q4),
+                ),
+                -s_a2_q5,
+                t55 * c_a2_q5,
+            ),
+        ),
+    );
     let t62 = 0.00000000000000006123233995736766 * t10;
-    let t63 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t63 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
     let t64 = t62 - t63;
     let t65 = a2_q2_dot * t64;
     let t66 = a2_q3_dot * t64;
-    let t67 = t9 * c_a2_q1 - s_a2_q1 * t3;
-    let t68 = t10 * c_a2_q2 - s_a2_q2 * t67 + 0.00000000000000006123233995736766 * c_a2_q2 * t63;
-    let t69 = c_a2_q2 * t67 + t10 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t63;
+    let t67 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t68 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t63,
+        mul_add(s_a2_q2, -t67, t10 * c_a2_q2),
+    );
+    let t69 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t63,
+        mul_add(t10, s_a2_q2, c_a2_q2 * t67),
+    );
     let t70 = p.a2_q3_origin_x * t69;
-    let t71 = c_a2_q3 * t68 - s_a2_q3 * t69;
-    let t72 = 0.00000000000000006123233995736766 * t64 + t71;
+    let t71 = mul_add(s_a2_q3, -t69, c_a2_q3 * t68);
+    let t72 = mul_add(0.00000000000000006123233995736766, t64, t71);
     let t73 = p.a2_q5_origin_z * t72;
     let t74 = a2_q4_dot * t72;
-    let t75 = c_a2_q3 * t69 + s_a2_q3 * t68;
-    let t76 = -s_a2_q4 * t75 + 0.00000000000000006123233995736766 * c_a2_q4 * t71 - c_a2_q4 * t64;
-    let t77 = 0.00000000000000006123233995736766 * t72 - t76;
+    let t75 = mul_add(s_a2_q3, t68, c_a2_q3 * t69);
+    let t76 = mul_add(
+        c_a2_q4,
+        -t64,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t71, -s_a2_q4 * t75),
+    );
+    let t77 = mul_add(0.00000000000000006123233995736766, t72, -t76);
     let t78 = a2_q5_dot * t77;
-    let t79 = a2_q6_dot * ((c_a2_q5 * t72
-                - s_a2_q5 * (c_a2_q4 * t75 + 0.00000000000000006123233995736766 * s_a2_q4 * t71
-                        - s_a2_q4 * t64)
-                + 0.00000000000000006123233995736766 * c_a2_q5 * t76)
-            + 0.00000000000000006123233995736766 * t77);
-    let t80 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t79 = a2_q6_dot * mul_add(
+        0.00000000000000006123233995736766,
+        t77,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t76,
+            mul_add(
+                s_a2_q5,
+                -mul_add(
+                    s_a2_q4,
+                    -t64,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t71, c_a2_q4 * t75),
+                ),
+                c_a2_q5 * t72,
+            ),
+        ),
+    );
+    let t80 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
     let t81 = t62 - t80;
     let t82 = a1_q2_dot * t81;
     let t83 = a1_q3_dot * t81;
-    let t84 = t9 * c_a1_q1 - s_a1_q1 * t3;
-    let t85 = t10 * c_a1_q2 - s_a1_q2 * t84 + 0.00000000000000006123233995736766 * c_a1_q2 * t80;
-    let t86 = c_a1_q2 * t84 + t10 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t80;
+    let t84 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t85 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t80,
+        mul_add(s_a1_q2, -t84, t10 * c_a1_q2),
+    );
+    let t86 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t80,
+        mul_add(t10, s_a1_q2, c_a1_q2 * t84),
+    );
     let t87 = p.a1_q3_origin_x * t86;
-    let t88 = c_a1_q3 * t85 - s_a1_q3 * t86;
-    let t89 = 0.00000000000000006123233995736766 * t81 + t88;
+    let t88 = mul_add(s_a1_q3, -t86, c_a1_q3 * t85);
+    let t89 = mul_add(0.00000000000000006123233995736766, t81, t88);
     let t90 = p.a1_q5_origin_z * t89;
     let t91 = a1_q4_dot * t89;
-    let t92 = c_a1_q3 * t86 + s_a1_q3 * t85;
-    let t93 = -s_a1_q4 * t92 + 0.00000000000000006123233995736766 * c_a1_q4 * t88 - c_a1_q4 * t81;
-    let t94 = 0.00000000000000006123233995736766 * t89 - t93;
+    let t92 = mul_add(s_a1_q3, t85, c_a1_q3 * t86);
+    let t93 = mul_add(
+        c_a1_q4,
+        -t81,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t88, -s_a1_q4 * t92),
+    );
+    let t94 = mul_add(0.00000000000000006123233995736766, t89, -t93);
     let t95 = a1_q5_dot * t94;
-    let t96 = a1_q6_dot * (0.00000000000000006123233995736766 * t94
-            + (c_a1_q5 * t89
-                    - s_a1_q5 * (c_a1_q4 * t92 + 0.00000000000000006123233995736766 * s_a1_q4 * t88
-                            - s_a1_q4 * t81)
-                    + 0.00000000000000006123233995736766 * c_a1_q5 * t93));
+    let t96 = a1_q6_dot * mul_add(
+        0.00000000000000006123233995736766,
+        t94,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t93,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t81,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t88, c_a1_q4 * t92),
+                ),
+                c_a1_q5 * t89,
+            ),
+        ),
+    );
     let t97 = 0.00000000000000006123233995736766 * t12;
-    let t98 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t98 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
     let t99 = t97 - t98;
     let t100 = a2_q2_dot * t99;
     let t101 = a2_q3_dot * t99;
-    let t102 = t11 * c_a2_q1 + s_a2_q1 * t2;
-    let t103 = t12 * c_a2_q2 - s_a2_q2 * t102 + 0.00000000000000006123233995736766 * c_a2_q2 * t98;
-    let t104 = c_a2_q2 * t102 + t12 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t98;
+    let t102 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t103 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t98,
+        mul_add(s_a2_q2, -t102, t12 * c_a2_q2),
+    );
+    let t104 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t98,
+        mul_add(t12, s_a2_q2, c_a2_q2 * t102),
+    );
     let t105 = p.a2_q3_origin_x * t104;
-    let t106 = c_a2_q3 * t103 - s_a2_q3 * t104;
-    let t107 = 0.00000000000000006123233995736766 * t99 + t106;
+    let t106 = mul_add(s_a2_q3, -t104, c_a2_q3 * t103);
+    let t107 = mul_add(0.00000000000000006123233995736766, t99, t106);
     let t108 = p.a2_q5_origin_z * t107;
     let t109 = a2_q4_dot * t107;
-    let t110 = c_a2_q3 * t104 + s_a2_q3 * t103;
-    let t111 = -s_a2_q4 * t110 + 0.00000000000000006123233995736766 * c_a2_q4 * t106
-        - c_a2_q4 * t99;
-    let t112 = 0.00000000000000006123233995736766 * t107 - t111;
+    let t110 = mul_add(s_a2_q3, t103, c_a2_q3 * t104);
+    let t111 = mul_add(
+        c_a2_q4,
+        -t99,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t106, -s_a2_q4 * t110),
+    );
+    let t112 = mul_add(0.00000000000000006123233995736766, t107, -t111);
     let t113 = a2_q5_dot * t112;
-    let t114 = a2_q6_dot * ((c_a2_q5 * t107
-                - s_a2_q5 * (c_a2_q4 * t110 + 0.00000000000000006123233995736766 * s_a2_q4 * t106
-                        - s_a2_q4 * t99)
-                + 0.00000000000000006123233995736766 * c_a2_q5 * t111)
-            + 0.00000000000000006123233995736766 * t112);
-    let t115 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t114 = a2_q6_dot * mul_add(
+        0.00000000000000006123233995736766,
+        t112,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t111,
+            mul_add(
+                s_a2_q5,
+                -mul_add(
+                    s_a2_q4,
+                    -t99,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t106, c_a2_q4 * t110),
+                ),
+                c_a2_q5 * t107,
+            ),
+        ),
+    );
+    let t115 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
     let t116 = t97 - t115;
     let t117 = a1_q2_dot * t116;
     let t118 = a1_q3_dot * t116;
-    let t119 = t11 * c_a1_q1 + s_a1_q1 * t2;
-    let t120 = t12 * c_a1_q2 - s_a1_q2 * t119 + 0.00000000000000006123233995736766 * c_a1_q2 * t115;
-    let t121 = c_a1_q2 * t119 + t12 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t115;
+    let t119 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t120 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t115,
+        mul_add(s_a1_q2, -t119, t12 * c_a1_q2),
+    );
+    let t121 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t115,
+        mul_add(t12, s_a1_q2, c_a1_q2 * t119),
+    );
     let t122 = p.a1_q3_origin_x * t121;
-    let t123 = c_a1_q3 * t120 - s_a1_q3 * t121;
-    let t124 = 0.00000000000000006123233995736766 * t116 + t123;
+    let t123 = mul_add(s_a1_q3, -t121, c_a1_q3 * t120);
+    let t124 = mul_add(0.00000000000000006123233995736766, t116, t123);
     let t125 = p.a1_q5_origin_z * t124;
     let t126 = a1_q4_dot * t124;
-    let t127 = c_a1_q3 * t121 + s_a1_q3 * t120;
-    let t128 = -s_a1_q4 * t127 + 0.00000000000000006123233995736766 * c_a1_q4 * t123
-        - c_a1_q4 * t116;
-    let t129 = 0.00000000000000006123233995736766 * t124 - t128;
+    let t127 = mul_add(s_a1_q3, t120, c_a1_q3 * t121);
+    let t128 = mul_add(
+        c_a1_q4,
+        -t116,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t123, -s_a1_q4 * t127),
+    );
+    let t129 = mul_add(0.00000000000000006123233995736766, t124, -t128);
     let t130 = a1_q5_dot * t129;
-    let t131 = a1_q6_dot * (0.00000000000000006123233995736766 * t129
-            + (c_a1_q5 * t124
-                    - s_a1_q5 * (c_a1_q4 * t127
-                            + 0.00000000000000006123233995736766 * s_a1_q4 * t123 - s_a1_q4 * t116)
-                    + 0.00000000000000006123233995736766 * c_a1_q5 * t128));
-    let t132 = t9 * p.a1_mount_x + t10 * p.a1_mount_z - p.a1_mount_y * t3;
-    let t133 = t11 * p.a1_mount_x + p.a1_mount_y * t2 + t12 * p.a1_mount_z;
-    let t134 = p.a1_q4_origin_x * t92 + p.a1_q4_origin_z * t81;
-    let t135 = p.a1_q4_origin_x * t127 + p.a1_q4_origin_z * t116;
-    let t136 = t9 * p.a2_mount_x + t10 * p.a2_mount_z - p.a2_mount_y * t3;
-    let t137 = t11 * p.a2_mount_x + p.a2_mount_y * t2 + t12 * p.a2_mount_z;
-    let t138 = p.a2_q4_origin_x * t75 + p.a2_q4_origin_z * t64;
-    let t139 = p.a2_q4_origin_x * t110 + p.a2_q4_origin_z * t99;
+    let t131 = a1_q6_dot * mul_add(
+        0.00000000000000006123233995736766,
+        t129,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t128,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t116,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t123, c_a1_q4 * t127),
+                ),
+                c_a1_q5 * t124,
+            ),
+        ),
+    );
+    let t132 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t133 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t134 = mul_add(p.a1_q4_origin_z, t81, p.a1_q4_origin_x * t92);
+    let t135 = mul_add(p.a1_q4_origin_z, t116, p.a1_q4_origin_x * t127);
+    let t136 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t137 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t138 = mul_add(p.a2_q4_origin_z, t64, p.a2_q4_origin_x * t75);
+    let t139 = mul_add(p.a2_q4_origin_z, t99, p.a2_q4_origin_x * t110);
     let t140 = pitch_dot * t2;
     let t141 = pitch_dot * t3;
-    let t142 = t140 * t0 + t141 * t1;
+    let t142 = mul_add(t141, t1, t140 * t0);
     bias[2][5] = t142;
     let t143 = t0 - t141;
     let t144 = t1 + t140;
     let t145 = yaw_dot + t6;
-    let t146 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t140);
+    let t146 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t140, t1 * t6));
     bias[2][3] = t146;
-    let t147 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t141);
+    let t147 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t141, -t0 * t6));
     bias[2][4] = t147;
-    let t148 = t13 * t144 - t133 * t145;
-    let t149 = t132 * t145 - t13 * t143;
-    let t150 = t133 * t143 - t132 * t144;
+    let t148 = mul_add(t133, -t145, t13 * t144);
+    let t149 = mul_add(t13, -t143, t132 * t145);
+    let t150 = mul_add(t132, -t144, t133 * t143);
     let t151 = a1_q1_dot * t7;
     let t152 = t143 + t14;
     let t153 = t144 + t15;
     let t154 = t145 + t151;
-    let t155 = t146 + (t144 * t151 - t145 * t15);
-    let t156 = t147 + (t145 * t14 - t143 * t151);
-    let t157 = t142 + (t143 * t15 - t144 * t14);
-    let t158 = t25 * t153 - t154 * t19;
-    let t159 = t154 * t18 - t25 * t152;
-    let t160 = t152 * t19 - t153 * t18;
+    let t155 = t146 + mul_add(t145, -t15, t144 * t151);
+    let t156 = t147 + mul_add(t143, -t151, t145 * t14);
+    let t157 = t142 + mul_add(t144, -t14, t143 * t15);
+    let t158 = mul_add(t154, -t19, t25 * t153);
+    let t159 = mul_add(t25, -t152, t154 * t18);
+    let t160 = mul_add(t153, -t18, t152 * t19);
     let t161 = t152 + t82;
     let t162 = t153 + t117;
     let t163 = t154 + t24;
-    let t164 = t155 + (t153 * t24 - t154 * t117);
-    let t165 = t156 + (t154 * t82 - t152 * t24);
-    let t166 = t157 + (t152 * t117 - t153 * t82);
-    let t167 = t162 * t27 - t163 * t122;
-    let t168 = t163 * t87 - t161 * t27;
-    let t169 = t161 * t122 - t162 * t87;
+    let t164 = t155 + mul_add(t154, -t117, t153 * t24);
+    let t165 = t156 + mul_add(t152, -t24, t154 * t82);
+    let t166 = t157 + mul_add(t153, -t82, t152 * t117);
+    let t167 = mul_add(t163, -t122, t162 * t27);
+    let t168 = mul_add(t161, -t27, t163 * t87);
+    let t169 = mul_add(t162, -t87, t161 * t122);
     let t170 = t161 + t83;
     let t171 = t162 + t118;
     let t172 = t163 + t26;
-    let t173 = t164 + (t162 * t26 - t163 * t118);
-    let t174 = t165 + (t163 * t83 - t161 * t26);
-    let t175 = t166 + (t161 * t118 - t162 * t83);
-    let t176 = t33 * t171 - t135 * t172;
-    let t177 = t134 * t172 - t33 * t170;
-    let t178 = t135 * t170 - t134 * t171;
+    let t173 = t164 + mul_add(t163, -t118, t162 * t26);
+    let t174 = t165 + mul_add(t161, -t26, t163 * t83);
+    let t175 = t166 + mul_add(t162, -t83, t161 * t118);
+    let t176 = mul_add(t135, -t172, t33 * t171);
+    let t177 = mul_add(t33, -t170, t134 * t172);
+    let t178 = mul_add(t134, -t171, t135 * t170);
     let t179 = t170 + t91;
     let t180 = t171 + t126;
     let t181 = t172 + t32;
-    let t182 = t173 + (t171 * t32 - t172 * t126);
-    let t183 = t174 + (t172 * t91 - t170 * t32);
-    let t184 = t175 + (t170 * t126 - t171 * t91);
-    let t185 = t180 * t34 - t181 * t125;
-    let t186 = t181 * t90 - t179 * t34;
-    bias[0][2] = (((((t133 * t146 - t132 * t147) + (t143 * t149 - t144 * t148))
-                    + ((t155 * t19 - t156 * t18) + (t152 * t159 - t153 * t158)))
-                + ((t164 * t122 - t165 * t87) + (t161 * t168 - t162 * t167)))
-            + ((t135 * t173 - t134 * t174) + (t170 * t177 - t171 * t176)))
-        + ((t182 * t125 - t183 * t90) + (t179 * t186 - t180 * t185));
-    let t187 = t179 * t125 - t180 * t90;
-    bias[0][0] = (((((t13 * t147 - t133 * t142) + (t144 * t150 - t145 * t149))
-                    + ((t25 * t156 - t157 * t19) + (t153 * t160 - t154 * t159)))
-                + ((t165 * t27 - t166 * t122) + (t162 * t169 - t163 * t168)))
-            + ((t33 * t174 - t135 * t175) + (t171 * t178 - t172 * t177)))
-        + ((t183 * t34 - t184 * t125) + (t180 * t187 - t181 * t186));
-    bias[0][1] = (((((t132 * t142 - t13 * t146) + (t145 * t148 - t143 * t150))
-                    + ((t157 * t18 - t25 * t155) + (t154 * t158 - t152 * t160)))
-                + ((t166 * t87 - t164 * t27) + (t163 * t167 - t161 * t169)))
-            + ((t134 * t175 - t33 * t173) + (t172 * t176 - t170 * t178)))
-        + ((t184 * t90 - t182 * t34) + (t181 * t185 - t179 * t187));
+    let t182 = t173 + mul_add(t172, -t126, t171 * t32);
+    let t183 = t174 + mul_add(t170, -t32, t172 * t91);
+    let t184 = t175 + mul_add(t171, -t91, t170 * t126);
+    let t185 = mul_add(t181, -t125, t180 * t34);
+    let t186 = mul_add(t179, -t34, t181 * t90);
+    bias[0][2] = ((((mul_add(t132, -t147, t133 * t146) + mul_add(t144, -t148, t143 * t149))
+                    + (mul_add(t156, -t18, t155 * t19) + mul_add(t153, -t158, t152 * t159)))
+                + (mul_add(t165, -t87, t164 * t122) + mul_add(t162, -t167, t161 * t168)))
+            + (mul_add(t134, -t174, t135 * t173) + mul_add(t171, -t176, t170 * t177)))
+        + (mul_add(t183, -t90, t182 * t125) + mul_add(t180, -t185, t179 * t186));
+    let t187 = mul_add(t180, -t90, t179 * t125);
+    bias[0][0] = ((((mul_add(t133, -t142, t13 * t147) + mul_add(t145, -t149, t144 * t150))
+                    + (mul_add(t157, -t19, t25 * t156) + mul_add(t154, -t159, t153 * t160)))
+                + (mul_add(t166, -t122, t165 * t27) + mul_add(t163, -t168, t162 * t169)))
+            + (mul_add(t135, -t175, t33 * t174) + mul_add(t172, -t177, t171 * t178)))
+        + (mul_add(t184, -t125, t183 * t34) + mul_add(t181, -t186, t180 * t187));
+    bias[0][1] = ((((mul_add(t13, -t146, t132 * t142) + mul_add(t143, -t150, t145 * t148))
+                    + (mul_add(t25, -t155, t157 * t18) + mul_add(t152, -t160, t154 * t158)))
+                + (mul_add(t164, -t27, t166 * t87) + mul_add(t161, -t169, t163 * t167)))
+            + (mul_add(t33, -t173, t134 * t175) + mul_add(t170, -t178, t172 * t176)))
+        + (mul_add(t182, -t34, t184 * t90) + mul_add(t179, -t187, t181 * t185));
     let t188 = t179 + t95;
     let t189 = t180 + t130;
-    bias[0][5] = (t184 + (t179 * t130 - t180 * t95)) + (t188 * t131 - t189 * t96);
+    bias[0][5] = (t184 + mul_add(t180, -t95, t179 * t130)) + mul_add(t189, -t96, t188 * t131);
     let t190 = t181 + t36;
-    bias[0][3] = (t182 + (t180 * t36 - t181 * t130)) + (t189 * t37 - t190 * t131);
-    bias[0][4] = (t183 + (t181 * t95 - t179 * t36)) + (t190 * t96 - t188 * t37);
-    let t191 = t38 * t144 - t137 * t145;
-    let t192 = t136 * t145 - t38 * t143;
-    let t193 = t137 * t143 - t136 * t144;
+    bias[0][3] = (t182 + mul_add(t181, -t130, t180 * t36)) + mul_add(t190, -t131, t189 * t37);
+    bias[0][4] = (t183 + mul_add(t179, -t36, t181 * t95)) + mul_add(t188, -t37, t190 * t96);
+    let t191 = mul_add(t137, -t145, t38 * t144);
+    let t192 = mul_add(t38, -t143, t136 * t145);
+    let t193 = mul_add(t136, -t144, t137 * t143);
     let t194 = a2_q1_dot * t7;
     let t195 = t143 + t39;
     let t196 = t144 + t40;
     let t197 = t145 + t194;
-    let t198 = t146 + (t144 * t194 - t145 * t40);
-    let t199 = t147 + (t145 * t39 - t143 * t194);
-    let t200 = t142 + (t143 * t40 - t144 * t39);
-    let t201 = t49 * t196 - t197 * t44;
-    let t202 = t197 * t43 - t49 * t195;
-    let t203 = t195 * t44 - t196 * t43;
+    let t198 = t146 + mul_add(t145, -t40, t144 * t194);
+    let t199 = t147 + mul_add(t143, -t194, t145 * t39);
+    let t200 = t142 + mul_add(t144, -t39, t143 * t40);
+    let t201 = mul_add(t197, -t44, t49 * t196);
+    let t202 = mul_add(t49, -t195, t197 * t43);
+    let t203 = mul_add(t196, -t43, t195 * t44);
     let t204 = t195 + t65;
     let t205 = t196 + t100;
     let t206 = t197 + t48;
-    let t207 = t198 + (t196 * t48 - t197 * t100);
-    let t208 = t199 + (t197 * t65 - t195 * t48);
-    let t209 = t200 + (t195 * t100 - t196 * t65);
-    let t210 = t205 * t51 - t206 * t105;
-    let t211 = t206 * t70 - t204 * t51;
-    let t212 = t204 * t105 - t205 * t70;
+    let t207 = t198 + mul_add(t197, -t100, t196 * t48);
+    let t208 = t199 + mul_add(t195, -t48, t197 * t65);
+    let t209 = t200 + mul_add(t196, -t65, t195 * t100);
+    let t210 = mul_add(t206, -t105, t205 * t51);
+    let t211 = mul_add(t204, -t51, t206 * t70);
+    let t212 = mul_add(t205, -t70, t204 * t105);
     let t213 = t204 + t66;
     let t214 = t205 + t101;
     let t215 = t206 + t50;
-    let t216 = t207 + (t205 * t50 - t206 * t101);
-    let t217 = t208 + (t206 * t66 - t204 * t50);
-    let t218 = t209 + (t204 * t101 - t205 * t66);
-    let t219 = t57 * t214 - t139 * t215;
-    let t220 = t138 * t215 - t57 * t213;
-    let t221 = t139 * t213 - t138 * t214;
+    let t216 = t207 + mul_add(t206, -t101, t205 * t50);
+    let t217 = t208 + mul_add(t204, -t50, t206 * t66);
+    let t218 = t209 + mul_add(t205, -t66, t204 * t101);
+    let t219 = mul_add(t139, -t215, t57 * t214);
+    let t220 = mul_add(t57, -t213, t138 * t215);
+    let t221 = mul_add(t138, -t214, t139 * t213);
     let t222 = t213 + t74;
     let t223 = t214 + t109;
     let t224 = t215 + t56;
-    let t225 = t216 + (t214 * t56 - t215 * t109);
-    let t226 = t217 + (t215 * t74 - t213 * t56);
-    let t227 = t218 + (t213 * t109 - t214 * t74);
-    let t228 = t223 * t58 - t224 * t108;
-    let t229 = t224 * t73 - t222 * t58;
-    bias[1][2] = (((((t137 * t146 - t136 * t147) + (t143 * t192 - t144 * t191))
-                    + ((t198 * t44 - t199 * t43) + (t195 * t202 - t196 * t201)))
-                + ((t207 * t105 - t208 * t70) + (t204 * t211 - t205 * t210)))
-            + ((t139 * t216 - t138 * t217) + (t213 * t220 - t214 * t219)))
-        + ((t225 * t108 - t226 * t73) + (t222 * t229 - t223 * t228));
-    let t230 = t222 * t108 - t223 * t73;
-    bias[1][0] = (((((t38 * t147 - t137 * t142) + (t144 * t193 - t145 * t192))
-                    + ((t49 * t199 - t200 * t44) + (t196 * t203 - t197 * t202)))
-                + ((t208 * t51 - t209 * t105) + (t205 * t212 - t206 * t211)))
-            + ((t57 * t217 - t139 * t218) + (t214 * t221 - t215 * t220)))
-        + ((t226 * t58 - t227 * t108) + (t223 * t230 - t224 * t229));
-    bias[1][1] = (((((t136 * t142 - t38 * t146) + (t145 * t191 - t143 * t193))
-                    + ((t200 * t43 - t49 * t198) + (t197 * t201 - t195 * t203)))
-                + ((t209 * t70 - t207 * t51) + (t206 * t210 - t204 * t212)))
-            + ((t138 * t218 - t57 * t216) + (t215 * t219 - t213 * t221)))
-        + ((t227 * t73 - t225 * t58) + (t224 * t228 - t222 * t230));
+    let t225 = t216 + mul_add(t215, -t109, t214 * t56);
+    let t226 = t217 + mul_add(t213, -t56, t215 * t74);
+    let t227 = t218 + mul_add(t214, -t74, t213 * t109);
+    let t228 = mul_add(t224, -t108, t223 * t58);
+    let t229 = mul_add(t222, -t58, t224 * t73);
+    bias[1][2] = ((((mul_add(t136, -t147, t137 * t146) + mul_add(t144, -t191, t143 * t192))
+                    + (mul_add(t199, -t43, t198 * t44) + mul_add(t196, -t201, t195 * t202)))
+                + (mul_add(t208, -t70, t207 * t105) + mul_add(t205, -t210, t204 * t211)))
+            + (mul_add(t138, -t217, t139 * t216) + mul_add(t214, -t219, t213 * t220)))
+        + (mul_add(t226, -t73, t225 * t108) + mul_add(t223, -t228, t222 * t229));
+    let t230 = mul_add(t223, -t73, t222 * t108);
+    bias[1][0] = ((((mul_add(t137, -t142, t38 * t147) + mul_add(t145, -t192, t144 * t193))
+                    + (mul_add(t200, -t44, t49 * t199) + mul_add(t197, -t202, t196 * t203)))
+                + (mul_add(t209, -t105, t208 * t51) + mul_add(t206, -t211, t205 * t212)))
+            + (mul_add(t139, -t218, t57 * t217) + mul_add(t215, -t220, t214 * t221)))
+        + (mul_add(t227, -t108, t226 * t58) + mul_add(t224, -t229, t223 * t230));
+    bias[1][1] = ((((mul_add(t38, -t146, t136 * t142) + mul_add(t143, -t193, t145 * t191))
+                    + (mul_add(t49, -t198, t200 * t43) + mul_add(t195, -t203, t197 * t201)))
+                + (mul_add(t207, -t51, t209 * t70) + mul_add(t204, -t212, t206 * t210)))
+            + (mul_add(t57, -t216, t138 * t218) + mul_add(t213, -t221, t215 * t219)))
+        + (mul_add(t225, -t58, t227 * t73) + mul_add(t222, -t230, t224 * t228));
     let t231 = t222 + t78;
     let t232 = t223 + t113;
-    bias[1][5] = (t227 + (t222 * t113 - t223 * t78)) + (t231 * t114 - t232 * t79);
+    bias[1][5] = (t227 + mul_add(t223, -t78, t222 * t113)) + mul_add(t232, -t79, t231 * t114);
     let t233 = t224 + t60;
-    bias[1][3] = (t225 + (t223 * t60 - t224 * t113)) + (t232 * t61 - t233 * t114);
-    bias[1][4] = (t226 + (t224 * t78 - t222 * t60)) + (t233 * t79 - t231 * t61);
+    bias[1][3] = (t225 + mul_add(t224, -t113, t223 * t60)) + mul_add(t233, -t114, t232 * t61);
+    bias[1][4] = (t226 + mul_add(t222, -t60, t224 * t78)) + mul_add(t231, -t61, t233 * t79);
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -1662,15 +2346,15 @@ pub fn frame_kinematics(
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
     rotation[2][2][0] = -t10;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
+    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
     rotation[2][0][0] = t11;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     rotation[2][0][2] = t12;
     jacobian[0][3][6] = t12;
     jacobian[1][3][12] = t12;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
+    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
     rotation[2][1][0] = t13;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     rotation[2][1][2] = t14;
     jacobian[0][4][6] = t14;
     jacobian[1][4][12] = t14;
@@ -1678,18 +2362,26 @@ pub fn frame_kinematics(
     rotation[2][2][2] = t15;
     jacobian[0][5][6] = t15;
     jacobian[1][5][12] = t15;
-    let t16 = s_roll * p.a1_mount_y + p.a1_mount_z * t9 - p.a1_mount_x * t10;
+    let t16 = mul_add(p.a1_mount_x, -t10, mul_add(p.a1_mount_z, t9, s_roll * p.a1_mount_y));
     let t17 = z + t16;
     let t18 = t12 * a1_q1_dot;
     let t19 = t14 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t20 = s_roll * s_a1_q1 - c_a1_q1 * t10;
-    let t21 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    let t20 = mul_add(c_a1_q1, -t10, s_roll * s_a1_q1);
+    let t21 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t10);
     let t22 = t12 * p.a1_q2_origin_z;
     let t23 = t14 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t24 = t20 * c_a1_q2 + s_a1_q2 * t9 + 0.00000000000000006123233995736766 * t21 * s_a1_q2;
-    let t25 = c_a1_q2 * t9 - t20 * s_a1_q2 + 0.00000000000000006123233995736766 * t21 * c_a1_q2;
+    let t24 = mul_add(
+        0.00000000000000006123233995736766 * t21,
+        s_a1_q2,
+        mul_add(s_a1_q2, t9, t20 * c_a1_q2),
+    );
+    let t25 = mul_add(
+        0.00000000000000006123233995736766 * t21,
+        c_a1_q2,
+        mul_add(t20, -s_a1_q2, c_a1_q2 * t9),
+    );
     let t26 = 0.00000000000000006123233995736766 * t15;
     let t27 = t26 - t21;
     jacobian[0][5][7] = t27;
@@ -1700,47 +2392,77 @@ pub fn frame_kinematics(
     let t31 = t27 * a1_q3_dot;
     let t32 = t24 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t33 = t24 * c_a1_q3 + t25 * s_a1_q3;
-    let t34 = t25 * c_a1_q3 - t24 * s_a1_q3;
+    let t33 = mul_add(t25, s_a1_q3, t24 * c_a1_q3);
+    let t34 = mul_add(t24, -s_a1_q3, t25 * c_a1_q3);
     let t35 = t30 + t32;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t36 = t33 * c_a1_q4 + 0.00000000000000006123233995736766 * t34 * s_a1_q4 - t27 * s_a1_q4;
-    let t37 = -t33 * s_a1_q4 + 0.00000000000000006123233995736766 * t34 * c_a1_q4 - t27 * c_a1_q4;
-    let t38 = 0.00000000000000006123233995736766 * t27 + t34;
+    let t36 = mul_add(
+        t27,
+        -s_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t34, s_a1_q4, t33 * c_a1_q4),
+    );
+    let t37 = mul_add(
+        t27,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t34, c_a1_q4, -t33 * s_a1_q4),
+    );
+    let t38 = mul_add(0.00000000000000006123233995736766, t27, t34);
     jacobian[0][5][9] = t38;
     let t39 = a1_q4_dot * t38;
-    let t40 = t33 * p.a1_q4_origin_x + t27 * p.a1_q4_origin_z;
+    let t40 = mul_add(t27, p.a1_q4_origin_z, t33 * p.a1_q4_origin_x);
     let t41 = t35 + t40;
     let t42 = t38 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t43 = t36 * c_a1_q5 + t38 * s_a1_q5 + 0.00000000000000006123233995736766 * t37 * s_a1_q5;
-    let t44 = t38 * c_a1_q5 - t36 * s_a1_q5 + 0.00000000000000006123233995736766 * t37 * c_a1_q5;
-    let t45 = -t37 + 0.00000000000000006123233995736766 * t38;
+    let t43 = mul_add(
+        0.00000000000000006123233995736766 * t37,
+        s_a1_q5,
+        mul_add(t38, s_a1_q5, t36 * c_a1_q5),
+    );
+    let t44 = mul_add(
+        0.00000000000000006123233995736766 * t37,
+        c_a1_q5,
+        mul_add(t36, -s_a1_q5, t38 * c_a1_q5),
+    );
+    let t45 = mul_add(0.00000000000000006123233995736766, t38, -t37);
     jacobian[0][5][10] = t45;
     let t46 = a1_q5_dot * t45;
     let t47 = t41 + t42;
     position[0][2] = t47;
     let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
-    rotation[0][2][0] = t43 * c_a1_q6 + 0.00000000000000006123233995736766 * t44 * s_a1_q6
-        - t45 * s_a1_q6;
-    rotation[0][2][1] = -t43 * s_a1_q6 + 0.00000000000000006123233995736766 * t44 * c_a1_q6
-        - t45 * c_a1_q6;
-    let t48 = t44 + 0.00000000000000006123233995736766 * t45;
+    rotation[0][2][0] = mul_add(
+        t45,
+        -s_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * t44, s_a1_q6, t43 * c_a1_q6),
+    );
+    rotation[0][2][1] = mul_add(
+        t45,
+        -c_a1_q6,
+        mul_add(0.00000000000000006123233995736766 * t44, c_a1_q6, -t43 * s_a1_q6),
+    );
+    let t48 = mul_add(0.00000000000000006123233995736766, t45, t44);
     rotation[0][2][2] = t48;
     jacobian[0][5][11] = t48;
     let t49 = a1_q6_dot * t48;
-    let t50 = s_roll * p.a2_mount_y + p.a2_mount_z * t9 - p.a2_mount_x * t10;
+    let t50 = mul_add(p.a2_mount_x, -t10, mul_add(p.a2_mount_z, t9, s_roll * p.a2_mount_y));
     let t51 = z + t50;
     let t52 = t12 * a2_q1_dot;
     let t53 = t14 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t54 = s_roll * s_a2_q1 - c_a2_q1 * t10;
-    let t55 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    let t54 = mul_add(c_a2_q1, -t10, s_roll * s_a2_q1);
+    let t55 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t10);
     let t56 = t12 * p.a2_q2_origin_z;
     let t57 = t14 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t58 = t54 * c_a2_q2 + s_a2_q2 * t9 + 0.00000000000000006123233995736766 * t55 * s_a2_q2;
-    let t59 = c_a2_q2 * t9 - t54 * s_a2_q2 + 0.00000000000000006123233995736766 * t55 * c_a2_q2;
+    let t58 = mul_add(
+        0.00000000000000006123233995736766 * t55,
+        s_a2_q2,
+        mul_add(s_a2_q2, t9, t54 * c_a2_q2),
+    );
+    let t59 = mul_add(
+        0.00000000000000006123233995736766 * t55,
+        c_a2_q2,
+        mul_add(t54, -s_a2_q2, c_a2_q2 * t9),
+    );
     let t60 = t26 - t55;
     jacobian[1][5][13] = t60;
     jacobian[1][5][14] = t60;
@@ -1750,199 +2472,329 @@ pub fn frame_kinematics(
     let t64 = t60 * a2_q3_dot;
     let t65 = t58 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t66 = t58 * c_a2_q3 + t59 * s_a2_q3;
-    let t67 = t59 * c_a2_q3 - t58 * s_a2_q3;
+    let t66 = mul_add(t59, s_a2_q3, t58 * c_a2_q3);
+    let t67 = mul_add(t58, -s_a2_q3, t59 * c_a2_q3);
     let t68 = t63 + t65;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t69 = t66 * c_a2_q4 + 0.00000000000000006123233995736766 * t67 * s_a2_q4 - t60 * s_a2_q4;
-    let t70 = -t66 * s_a2_q4 + 0.00000000000000006123233995736766 * t67 * c_a2_q4 - t60 * c_a2_q4;
-    let t71 = 0.00000000000000006123233995736766 * t60 + t67;
+    let t69 = mul_add(
+        t60,
+        -s_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t67, s_a2_q4, t66 * c_a2_q4),
+    );
+    let t70 = mul_add(
+        t60,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t67, c_a2_q4, -t66 * s_a2_q4),
+    );
+    let t71 = mul_add(0.00000000000000006123233995736766, t60, t67);
     jacobian[1][5][15] = t71;
     let t72 = a2_q4_dot * t71;
-    let t73 = t66 * p.a2_q4_origin_x + t60 * p.a2_q4_origin_z;
+    let t73 = mul_add(t60, p.a2_q4_origin_z, t66 * p.a2_q4_origin_x);
     let t74 = t68 + t73;
     let t75 = t71 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t76 = t69 * c_a2_q5 + t71 * s_a2_q5 + 0.00000000000000006123233995736766 * t70 * s_a2_q5;
-    let t77 = t71 * c_a2_q5 - t69 * s_a2_q5 + 0.00000000000000006123233995736766 * t70 * c_a2_q5;
-    let t78 = -t70 + 0.00000000000000006123233995736766 * t71;
+    let t76 = mul_add(
+        0.00000000000000006123233995736766 * t70,
+        s_a2_q5,
+        mul_add(t71, s_a2_q5, t69 * c_a2_q5),
+    );
+    let t77 = mul_add(
+        0.00000000000000006123233995736766 * t70,
+        c_a2_q5,
+        mul_add(t69, -s_a2_q5, t71 * c_a2_q5),
+    );
+    let t78 = mul_add(0.00000000000000006123233995736766, t71, -t70);
     jacobian[1][5][16] = t78;
     let t79 = a2_q5_dot * t78;
     let t80 = t74 + t75;
     position[1][2] = t80;
     let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
-    rotation[1][2][0] = t76 * c_a2_q6 + 0.00000000000000006123233995736766 * t77 * s_a2_q6
-        - t78 * s_a2_q6;
-    rotation[1][2][1] = -t76 * s_a2_q6 + 0.00000000000000006123233995736766 * t77 * c_a2_q6
-        - t78 * c_a2_q6;
-    let t81 = t77 + 0.00000000000000006123233995736766 * t78;
+    rotation[1][2][0] = mul_add(
+        t78,
+        -s_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * t77, s_a2_q6, t76 * c_a2_q6),
+    );
+    rotation[1][2][1] = mul_add(
+        t78,
+        -c_a2_q6,
+        mul_add(0.00000000000000006123233995736766 * t77, c_a2_q6, -t76 * s_a2_q6),
+    );
+    let t81 = mul_add(0.00000000000000006123233995736766, t78, t77);
     rotation[1][2][2] = t81;
     jacobian[1][5][17] = t81;
     let t82 = a2_q6_dot * t81;
     let t83 = 0.00000000000000006123233995736766 * t12;
-    let t84 = -c_a2_q1 * t3 - t11 * s_a2_q1;
+    let t84 = mul_add(t11, -s_a2_q1, -c_a2_q1 * t3);
     let t85 = t83 - t84;
     jacobian[1][3][13] = t85;
     jacobian[1][3][14] = t85;
     let t86 = a2_q2_dot * t85;
     let t87 = a2_q3_dot * t85;
-    let t88 = t11 * c_a2_q1 - s_a2_q1 * t3;
-    let t89 = t12 * c_a2_q2 - s_a2_q2 * t88 + 0.00000000000000006123233995736766 * c_a2_q2 * t84;
-    let t90 = c_a2_q2 * t88 + t12 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t84;
+    let t88 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
+    let t89 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t84,
+        mul_add(s_a2_q2, -t88, t12 * c_a2_q2),
+    );
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t84,
+        mul_add(t12, s_a2_q2, c_a2_q2 * t88),
+    );
     let t91 = p.a2_q3_origin_x * t90;
-    let t92 = c_a2_q3 * t89 - s_a2_q3 * t90;
-    let t93 = 0.00000000000000006123233995736766 * t85 + t92;
+    let t92 = mul_add(s_a2_q3, -t90, c_a2_q3 * t89);
+    let t93 = mul_add(0.00000000000000006123233995736766, t85, t92);
     jacobian[1][3][15] = t93;
     let t94 = p.a2_q5_origin_z * t93;
     let t95 = a2_q4_dot * t93;
-    let t96 = c_a2_q3 * t90 + s_a2_q3 * t89;
-    let t97 = c_a2_q4 * t96 + 0.00000000000000006123233995736766 * s_a2_q4 * t92 - s_a2_q4 * t85;
-    let t98 = -s_a2_q4 * t96 + 0.00000000000000006123233995736766 * c_a2_q4 * t92 - c_a2_q4 * t85;
-    let t99 = c_a2_q5 * t93 - s_a2_q5 * t97 + 0.00000000000000006123233995736766 * c_a2_q5 * t98;
-    let t100 = 0.00000000000000006123233995736766 * t93 - t98;
+    let t96 = mul_add(s_a2_q3, t89, c_a2_q3 * t90);
+    let t97 = mul_add(
+        s_a2_q4,
+        -t85,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t92, c_a2_q4 * t96),
+    );
+    let t98 = mul_add(
+        c_a2_q4,
+        -t85,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t92, -s_a2_q4 * t96),
+    );
+    let t99 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t98,
+        mul_add(s_a2_q5, -t97, c_a2_q5 * t93),
+    );
+    let t100 = mul_add(0.00000000000000006123233995736766, t93, -t98);
     jacobian[1][3][16] = t100;
     let t101 = a2_q5_dot * t100;
-    let t102 = t99 + 0.00000000000000006123233995736766 * t100;
+    let t102 = mul_add(0.00000000000000006123233995736766, t100, t99);
     rotation[1][0][2] = t102;
     jacobian[1][3][17] = t102;
     let t103 = a2_q6_dot * t102;
-    let t104 = c_a2_q5 * t97 + s_a2_q5 * t93 + 0.00000000000000006123233995736766 * s_a2_q5 * t98;
-    rotation[1][0][0] = c_a2_q6 * t104 + 0.00000000000000006123233995736766 * s_a2_q6 * t99
-        - s_a2_q6 * t100;
-    rotation[1][0][1] = -s_a2_q6 * t104 + 0.00000000000000006123233995736766 * c_a2_q6 * t99
-        - c_a2_q6 * t100;
-    let t105 = -c_a1_q1 * t3 - t11 * s_a1_q1;
+    let t104 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t98,
+        mul_add(s_a2_q5, t93, c_a2_q5 * t97),
+    );
+    rotation[1][0][0] = mul_add(
+        s_a2_q6,
+        -t100,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t99, c_a2_q6 * t104),
+    );
+    rotation[1][0][1] = mul_add(
+        c_a2_q6,
+        -t100,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t99, -s_a2_q6 * t104),
+    );
+    let t105 = mul_add(t11, -s_a1_q1, -c_a1_q1 * t3);
     let t106 = t83 - t105;
     jacobian[0][3][7] = t106;
     jacobian[0][3][8] = t106;
     let t107 = a1_q2_dot * t106;
     let t108 = a1_q3_dot * t106;
-    let t109 = t11 * c_a1_q1 - s_a1_q1 * t3;
-    let t110 = t12 * c_a1_q2 - s_a1_q2 * t109 + 0.00000000000000006123233995736766 * c_a1_q2 * t105;
-    let t111 = c_a1_q2 * t109 + t12 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t105;
+    let t109 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
+    let t110 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t105,
+        mul_add(s_a1_q2, -t109, t12 * c_a1_q2),
+    );
+    let t111 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t105,
+        mul_add(t12, s_a1_q2, c_a1_q2 * t109),
+    );
     let t112 = p.a1_q3_origin_x * t111;
-    let t113 = c_a1_q3 * t110 - s_a1_q3 * t111;
-    let t114 = 0.00000000000000006123233995736766 * t106 + t113;
+    let t113 = mul_add(s_a1_q3, -t111, c_a1_q3 * t110);
+    let t114 = mul_add(0.00000000000000006123233995736766, t106, t113);
     jacobian[0][3][9] = t114;
     let t115 = p.a1_q5_origin_z * t114;
     let t116 = a1_q4_dot * t114;
-    let t117 = c_a1_q3 * t111 + s_a1_q3 * t110;
-    let t118 = -s_a1_q4 * t117 + 0.00000000000000006123233995736766 * c_a1_q4 * t113
-        - c_a1_q4 * t106;
-    let t119 = 0.00000000000000006123233995736766 * t114 - t118;
+    let t117 = mul_add(s_a1_q3, t110, c_a1_q3 * t111);
+    let t118 = mul_add(
+        c_a1_q4,
+        -t106,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t113, -s_a1_q4 * t117),
+    );
+    let t119 = mul_add(0.00000000000000006123233995736766, t114, -t118);
     jacobian[0][3][10] = t119;
     let t120 = a1_q5_dot * t119;
-    let t121 = c_a1_q4 * t117 + 0.00000000000000006123233995736766 * s_a1_q4 * t113
-        - s_a1_q4 * t106;
-    let t122 = c_a1_q5 * t114 - s_a1_q5 * t121
-        + 0.00000000000000006123233995736766 * c_a1_q5 * t118;
-    let t123 = 0.00000000000000006123233995736766 * t119 + t122;
+    let t121 = mul_add(
+        s_a1_q4,
+        -t106,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t113, c_a1_q4 * t117),
+    );
+    let t122 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t118,
+        mul_add(s_a1_q5, -t121, c_a1_q5 * t114),
+    );
+    let t123 = mul_add(0.00000000000000006123233995736766, t119, t122);
     rotation[0][0][2] = t123;
     jacobian[0][3][11] = t123;
     let t124 = a1_q6_dot * t123;
-    let t125 = c_a1_q5 * t121 + s_a1_q5 * t114
-        + 0.00000000000000006123233995736766 * s_a1_q5 * t118;
-    rotation[0][0][0] = c_a1_q6 * t125 + 0.00000000000000006123233995736766 * s_a1_q6 * t122
-        - s_a1_q6 * t119;
-    rotation[0][0][1] = -s_a1_q6 * t125 + 0.00000000000000006123233995736766 * c_a1_q6 * t122
-        - c_a1_q6 * t119;
+    let t125 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t118,
+        mul_add(s_a1_q5, t114, c_a1_q5 * t121),
+    );
+    rotation[0][0][0] = mul_add(
+        s_a1_q6,
+        -t119,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t122, c_a1_q6 * t125),
+    );
+    rotation[0][0][1] = mul_add(
+        c_a1_q6,
+        -t119,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t122, -s_a1_q6 * t125),
+    );
     let t126 = 0.00000000000000006123233995736766 * t14;
-    let t127 = c_a2_q1 * t2 - t13 * s_a2_q1;
+    let t127 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
     let t128 = t126 - t127;
     jacobian[1][4][13] = t128;
     jacobian[1][4][14] = t128;
     let t129 = a2_q2_dot * t128;
     let t130 = a2_q3_dot * t128;
-    let t131 = t13 * c_a2_q1 + s_a2_q1 * t2;
-    let t132 = t14 * c_a2_q2 - s_a2_q2 * t131 + 0.00000000000000006123233995736766 * c_a2_q2 * t127;
-    let t133 = c_a2_q2 * t131 + t14 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t127;
+    let t131 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
+    let t132 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t127,
+        mul_add(s_a2_q2, -t131, t14 * c_a2_q2),
+    );
+    let t133 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t127,
+        mul_add(t14, s_a2_q2, c_a2_q2 * t131),
+    );
     let t134 = p.a2_q3_origin_x * t133;
-    let t135 = c_a2_q3 * t132 - s_a2_q3 * t133;
-    let t136 = 0.00000000000000006123233995736766 * t128 + t135;
+    let t135 = mul_add(s_a2_q3, -t133, c_a2_q3 * t132);
+    let t136 = mul_add(0.00000000000000006123233995736766, t128, t135);
     jacobian[1][4][15] = t136;
     let t137 = p.a2_q5_origin_z * t136;
     let t138 = a2_q4_dot * t136;
-    let t139 = c_a2_q3 * t133 + s_a2_q3 * t132;
-    let t140 = c_a2_q4 * t139 + 0.00000000000000006123233995736766 * s_a2_q4 * t135
-        - s_a2_q4 * t128;
-    let t141 = -s_a2_q4 * t139 + 0.00000000000000006123233995736766 * c_a2_q4 * t135
-        - c_a2_q4 * t128;
-    let t142 = c_a2_q5 * t136 - s_a2_q5 * t140
-        + 0.00000000000000006123233995736766 * c_a2_q5 * t141;
-    let t143 = 0.00000000000000006123233995736766 * t136 - t141;
+    let t139 = mul_add(s_a2_q3, t132, c_a2_q3 * t133);
+    let t140 = mul_add(
+        s_a2_q4,
+        -t128,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t135, c_a2_q4 * t139),
+    );
+    let t141 = mul_add(
+        c_a2_q4,
+        -t128,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t135, -s_a2_q4 * t139),
+    );
+    let t142 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t141,
+        mul_add(s_a2_q5, -t140, c_a2_q5 * t136),
+    );
+    let t143 = mul_add(0.00000000000000006123233995736766, t136, -t141);
     jacobian[1][4][16] = t143;
     let t144 = a2_q5_dot * t143;
-    let t145 = t142 + 0.00000000000000006123233995736766 * t143;
+    let t145 = mul_add(0.00000000000000006123233995736766, t143, t142);
     rotation[1][1][2] = t145;
     jacobian[1][4][17] = t145;
     let t146 = a2_q6_dot * t145;
-    let t147 = c_a2_q5 * t140 + s_a2_q5 * t136
-        + 0.00000000000000006123233995736766 * s_a2_q5 * t141;
-    rotation[1][1][0] = c_a2_q6 * t147 + 0.00000000000000006123233995736766 * s_a2_q6 * t142
-        - s_a2_q6 * t143;
-    rotation[1][1][1] = -s_a2_q6 * t147 + 0.00000000000000006123233995736766 * c_a2_q6 * t142
-        - c_a2_q6 * t143;
-    let t148 = c_a1_q1 * t2 - t13 * s_a1_q1;
+    let t147 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t141,
+        mul_add(s_a2_q5, t136, c_a2_q5 * t140),
+    );
+    rotation[1][1][0] = mul_add(
+        s_a2_q6,
+        -t143,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t142, c_a2_q6 * t147),
+    );
+    rotation[1][1][1] = mul_add(
+        c_a2_q6,
+        -t143,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t142, -s_a2_q6 * t147),
+    );
+    let t148 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
     let t149 = t126 - t148;
     jacobian[0][4][7] = t149;
     jacobian[0][4][8] = t149;
     let t150 = a1_q2_dot * t149;
     let t151 = a1_q3_dot * t149;
-    let t152 = t13 * c_a1_q1 + s_a1_q1 * t2;
-    let t153 = t14 * c_a1_q2 - s_a1_q2 * t152 + 0.00000000000000006123233995736766 * c_a1_q2 * t148;
-    let t154 = c_a1_q2 * t152 + t14 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t148;
+    let t152 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
+    let t153 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t148,
+        mul_add(s_a1_q2, -t152, t14 * c_a1_q2),
+    );
+    let t154 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t148,
+        mul_add(t14, s_a1_q2, c_a1_q2 * t152),
+    );
     let t155 = p.a1_q3_origin_x * t154;
-    let t156 = c_a1_q3 * t153 - s_a1_q3 * t154;
-    let t157 = 0.00000000000000006123233995736766 * t149 + t156;
+    let t156 = mul_add(s_a1_q3, -t154, c_a1_q3 * t153);
+    let t157 = mul_add(0.00000000000000006123233995736766, t149, t156);
     jacobian[0][4][9] = t157;
     let t158 = p.a1_q5_origin_z * t157;
     let t159 = a1_q4_dot * t157;
-    let t160 = c_a1_q3 * t154 + s_a1_q3 * t153;
-    let t161 = -s_a1_q4 * t160 + 0.00000000000000006123233995736766 * c_a1_q4 * t156
-        - c_a1_q4 * t149;
-    let t162 = 0.00000000000000006123233995736766 * t157 - t161;
+    let t160 = mul_add(s_a1_q3, t153, c_a1_q3 * t154);
+    let t161 = mul_add(
+        c_a1_q4,
+        -t149,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t156, -s_a1_q4 * t160),
+    );
+    let t162 = mul_add(0.00000000000000006123233995736766, t157, -t161);
     jacobian[0][4][10] = t162;
     let t163 = a1_q5_dot * t162;
-    let t164 = c_a1_q4 * t160 + 0.00000000000000006123233995736766 * s_a1_q4 * t156
-        - s_a1_q4 * t149;
-    let t165 = c_a1_q5 * t157 - s_a1_q5 * t164
-        + 0.00000000000000006123233995736766 * c_a1_q5 * t161;
-    let t166 = 0.00000000000000006123233995736766 * t162 + t165;
+    let t164 = mul_add(
+        s_a1_q4,
+        -t149,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t156, c_a1_q4 * t160),
+    );
+    let t165 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t161,
+        mul_add(s_a1_q5, -t164, c_a1_q5 * t157),
+    );
+    let t166 = mul_add(0.00000000000000006123233995736766, t162, t165);
     rotation[0][1][2] = t166;
     jacobian[0][4][11] = t166;
     let t167 = a1_q6_dot * t166;
-    let t168 = c_a1_q5 * t164 + s_a1_q5 * t157
-        + 0.00000000000000006123233995736766 * s_a1_q5 * t161;
-    rotation[0][1][0] = c_a1_q6 * t168 + 0.00000000000000006123233995736766 * s_a1_q6 * t165
-        - s_a1_q6 * t162;
-    rotation[0][1][1] = -s_a1_q6 * t168 + 0.00000000000000006123233995736766 * c_a1_q6 * t165
-        - c_a1_q6 * t162;
-    let t169 = t11 * p.a1_mount_x + t12 * p.a1_mount_z - p.a1_mount_y * t3;
-    let t170 = t13 * p.a1_mount_x + p.a1_mount_y * t2 + t14 * p.a1_mount_z;
+    let t168 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t161,
+        mul_add(s_a1_q5, t157, c_a1_q5 * t164),
+    );
+    rotation[0][1][0] = mul_add(
+        s_a1_q6,
+        -t162,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t165, c_a1_q6 * t168),
+    );
+    rotation[0][1][1] = mul_add(
+        c_a1_q6,
+        -t162,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t165, -s_a1_q6 * t168),
+    );
+    let t169 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
+    let t170 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
     let t171 = x + t169;
     let t172 = y + t170;
     let t173 = t171 + t22;
     let t174 = t172 + t23;
     let t175 = t173 + t112;
     let t176 = t174 + t155;
-    let t177 = p.a1_q4_origin_x * t117 + p.a1_q4_origin_z * t106;
-    let t178 = p.a1_q4_origin_x * t160 + p.a1_q4_origin_z * t149;
+    let t177 = mul_add(p.a1_q4_origin_z, t106, p.a1_q4_origin_x * t117);
+    let t178 = mul_add(p.a1_q4_origin_z, t149, p.a1_q4_origin_x * t160);
     let t179 = t175 + t177;
     let t180 = t176 + t178;
     let t181 = t179 + t115;
     position[0][0] = t181;
     let t182 = t180 + t158;
     position[0][1] = t182;
-    let t183 = t11 * p.a2_mount_x + t12 * p.a2_mount_z - p.a2_mount_y * t3;
-    let t184 = t13 * p.a2_mount_x + p.a2_mount_y * t2 + t14 * p.a2_mount_z;
+    let t183 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
+    let t184 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
     let t185 = x + t183;
     let t186 = y + t184;
     let t187 = t185 + t56;
     let t188 = t186 + t57;
     let t189 = t187 + t91;
     let t190 = t188 + t134;
-    let t191 = p.a2_q4_origin_x * t96 + p.a2_q4_origin_z * t85;
-    let t192 = p.a2_q4_origin_x * t139 + p.a2_q4_origin_z * t128;
+    let t191 = mul_add(p.a2_q4_origin_z, t85, p.a2_q4_origin_x * t96);
+    let t192 = mul_add(p.a2_q4_origin_z, t128, p.a2_q4_origin_x * t139);
     let t193 = t189 + t191;
     let t194 = t190 + t192;
     let t195 = t193 + t94;
@@ -1951,207 +2803,207 @@ pub fn frame_kinematics(
     position[1][1] = t196;
     let t197 = pitch_dot * t2;
     let t198 = pitch_dot * t3;
-    let t199 = t197 * t0 + t198 * t1;
+    let t199 = mul_add(t198, t1, t197 * t0);
     bias[2][5] = t199;
     let t200 = t0 - t198;
     let t201 = t1 + t197;
     let t202 = yaw_dot + t8;
-    let t203 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t197);
+    let t203 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t197, t1 * t8));
     bias[2][3] = t203;
-    let t204 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t198);
+    let t204 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t198, -t0 * t8));
     bias[2][4] = t204;
-    let t205 = t16 * t201 - t170 * t202;
-    let t206 = t169 * t202 - t16 * t200;
-    let t207 = t170 * t200 - t169 * t201;
+    let t205 = mul_add(t170, -t202, t16 * t201);
+    let t206 = mul_add(t16, -t200, t169 * t202);
+    let t207 = mul_add(t169, -t201, t170 * t200);
     let t208 = a1_q1_dot * t9;
     let t209 = t200 + t18;
     let t210 = t201 + t19;
     let t211 = t202 + t208;
-    let t212 = t203 + (t201 * t208 - t202 * t19);
-    let t213 = t204 + (t202 * t18 - t200 * t208);
-    let t214 = t199 + (t200 * t19 - t201 * t18);
-    let t215 = t29 * t210 - t211 * t23;
-    let t216 = t211 * t22 - t29 * t209;
-    let t217 = t209 * t23 - t210 * t22;
+    let t212 = t203 + mul_add(t202, -t19, t201 * t208);
+    let t213 = t204 + mul_add(t200, -t208, t202 * t18);
+    let t214 = t199 + mul_add(t201, -t18, t200 * t19);
+    let t215 = mul_add(t211, -t23, t29 * t210);
+    let t216 = mul_add(t29, -t209, t211 * t22);
+    let t217 = mul_add(t210, -t22, t209 * t23);
     let t218 = t209 + t107;
     let t219 = t210 + t150;
     let t220 = t211 + t28;
-    let t221 = t212 + (t210 * t28 - t211 * t150);
-    let t222 = t213 + (t211 * t107 - t209 * t28);
-    let t223 = t214 + (t209 * t150 - t210 * t107);
-    let t224 = t219 * t32 - t220 * t155;
-    let t225 = t220 * t112 - t218 * t32;
-    let t226 = t218 * t155 - t219 * t112;
+    let t221 = t212 + mul_add(t211, -t150, t210 * t28);
+    let t222 = t213 + mul_add(t209, -t28, t211 * t107);
+    let t223 = t214 + mul_add(t210, -t107, t209 * t150);
+    let t224 = mul_add(t220, -t155, t219 * t32);
+    let t225 = mul_add(t218, -t32, t220 * t112);
+    let t226 = mul_add(t219, -t112, t218 * t155);
     let t227 = t218 + t108;
     let t228 = t219 + t151;
     let t229 = t220 + t31;
-    let t230 = t221 + (t219 * t31 - t220 * t151);
-    let t231 = t222 + (t220 * t108 - t218 * t31);
-    let t232 = t223 + (t218 * t151 - t219 * t108);
-    let t233 = t40 * t228 - t178 * t229;
-    let t234 = t177 * t229 - t40 * t227;
-    let t235 = t178 * t227 - t177 * t228;
+    let t230 = t221 + mul_add(t220, -t151, t219 * t31);
+    let t231 = t222 + mul_add(t218, -t31, t220 * t108);
+    let t232 = t223 + mul_add(t219, -t108, t218 * t151);
+    let t233 = mul_add(t178, -t229, t40 * t228);
+    let t234 = mul_add(t40, -t227, t177 * t229);
+    let t235 = mul_add(t177, -t228, t178 * t227);
     let t236 = t227 + t116;
     let t237 = t228 + t159;
     let t238 = t229 + t39;
-    let t239 = t230 + (t228 * t39 - t229 * t159);
-    let t240 = t231 + (t229 * t116 - t227 * t39);
-    let t241 = t232 + (t227 * t159 - t228 * t116);
-    let t242 = t237 * t42 - t238 * t158;
-    let t243 = t238 * t115 - t236 * t42;
-    bias[0][2] = (((((t170 * t203 - t169 * t204) + (t200 * t206 - t201 * t205))
-                    + ((t212 * t23 - t213 * t22) + (t209 * t216 - t210 * t215)))
-                + ((t221 * t155 - t222 * t112) + (t218 * t225 - t219 * t224)))
-            + ((t178 * t230 - t177 * t231) + (t227 * t234 - t228 * t233)))
-        + ((t239 * t158 - t240 * t115) + (t236 * t243 - t237 * t242));
-    let t244 = t236 * t158 - t237 * t115;
-    bias[0][0] = (((((t16 * t204 - t170 * t199) + (t201 * t207 - t202 * t206))
-                    + ((t29 * t213 - t214 * t23) + (t210 * t217 - t211 * t216)))
-                + ((t222 * t32 - t223 * t155) + (t219 * t226 - t220 * t225)))
-            + ((t40 * t231 - t178 * t232) + (t228 * t235 - t229 * t234)))
-        + ((t240 * t42 - t241 * t158) + (t237 * t244 - t238 * t243));
-    bias[0][1] = (((((t169 * t199 - t16 * t203) + (t202 * t205 - t200 * t207))
-                    + ((t214 * t22 - t29 * t212) + (t211 * t215 - t209 * t217)))
-                + ((t223 * t112 - t221 * t32) + (t220 * t224 - t218 * t226)))
-            + ((t177 * t232 - t40 * t230) + (t229 * t233 - t227 * t235)))
-        + ((t241 * t115 - t239 * t42) + (t238 * t242 - t236 * t244));
+    let t239 = t230 + mul_add(t229, -t159, t228 * t39);
+    let t240 = t231 + mul_add(t227, -t39, t229 * t116);
+    let t241 = t232 + mul_add(t228, -t116, t227 * t159);
+    let t242 = mul_add(t238, -t158, t237 * t42);
+    let t243 = mul_add(t236, -t42, t238 * t115);
+    bias[0][2] = ((((mul_add(t169, -t204, t170 * t203) + mul_add(t201, -t205, t200 * t206))
+                    + (mul_add(t213, -t22, t212 * t23) + mul_add(t210, -t215, t209 * t216)))
+                + (mul_add(t222, -t112, t221 * t155) + mul_add(t219, -t224, t218 * t225)))
+            + (mul_add(t177, -t231, t178 * t230) + mul_add(t228, -t233, t227 * t234)))
+        + (mul_add(t240, -t115, t239 * t158) + mul_add(t237, -t242, t236 * t243));
+    let t244 = mul_add(t237, -t115, t236 * t158);
+    bias[0][0] = ((((mul_add(t170, -t199, t16 * t204) + mul_add(t202, -t206, t201 * t207))
+                    + (mul_add(t214, -t23, t29 * t213) + mul_add(t211, -t216, t210 * t217)))
+                + (mul_add(t223, -t155, t222 * t32) + mul_add(t220, -t225, t219 * t226)))
+            + (mul_add(t178, -t232, t40 * t231) + mul_add(t229, -t234, t228 * t235)))
+        + (mul_add(t241, -t158, t240 * t42) + mul_add(t238, -t243, t237 * t244));
+    bias[0][1] = ((((mul_add(t16, -t203, t169 * t199) + mul_add(t200, -t207, t202 * t205))
+                    + (mul_add(t29, -t212, t214 * t22) + mul_add(t209, -t217, t211 * t215)))
+                + (mul_add(t221, -t32, t223 * t112) + mul_add(t218, -t226, t220 * t224)))
+            + (mul_add(t40, -t230, t177 * t232) + mul_add(t227, -t235, t229 * t233)))
+        + (mul_add(t239, -t42, t241 * t115) + mul_add(t236, -t244, t238 * t242));
     let t245 = t236 + t120;
     let t246 = t237 + t163;
-    bias[0][5] = (t241 + (t236 * t163 - t237 * t120)) + (t245 * t167 - t246 * t124);
+    bias[0][5] = (t241 + mul_add(t237, -t120, t236 * t163)) + mul_add(t246, -t124, t245 * t167);
     let t247 = t238 + t46;
-    bias[0][3] = (t239 + (t237 * t46 - t238 * t163)) + (t246 * t49 - t247 * t167);
-    bias[0][4] = (t240 + (t238 * t120 - t236 * t46)) + (t247 * t124 - t245 * t49);
-    let t248 = t50 * t201 - t184 * t202;
-    let t249 = t183 * t202 - t50 * t200;
-    let t250 = t184 * t200 - t183 * t201;
+    bias[0][3] = (t239 + mul_add(t238, -t163, t237 * t46)) + mul_add(t247, -t167, t246 * t49);
+    bias[0][4] = (t240 + mul_add(t236, -t46, t238 * t120)) + mul_add(t245, -t49, t247 * t124);
+    let t248 = mul_add(t184, -t202, t50 * t201);
+    let t249 = mul_add(t50, -t200, t183 * t202);
+    let t250 = mul_add(t183, -t201, t184 * t200);
     let t251 = a2_q1_dot * t9;
     let t252 = t200 + t52;
     let t253 = t201 + t53;
     let t254 = t202 + t251;
-    let t255 = t203 + (t201 * t251 - t202 * t53);
-    let t256 = t204 + (t202 * t52 - t200 * t251);
-    let t257 = t199 + (t200 * t53 - t201 * t52);
-    let t258 = t62 * t253 - t254 * t57;
-    let t259 = t254 * t56 - t62 * t252;
-    let t260 = t252 * t57 - t253 * t56;
+    let t255 = t203 + mul_add(t202, -t53, t201 * t251);
+    let t256 = t204 + mul_add(t200, -t251, t202 * t52);
+    let t257 = t199 + mul_add(t201, -t52, t200 * t53);
+    let t258 = mul_add(t254, -t57, t62 * t253);
+    let t259 = mul_add(t62, -t252, t254 * t56);
+    let t260 = mul_add(t253, -t56, t252 * t57);
     let t261 = t252 + t86;
     let t262 = t253 + t129;
     let t263 = t254 + t61;
-    let t264 = t255 + (t253 * t61 - t254 * t129);
-    let t265 = t256 + (t254 * t86 - t252 * t61);
-    let t266 = t257 + (t252 * t129 - t253 * t86);
-    let t267 = t262 * t65 - t263 * t134;
-    let t268 = t263 * t91 - t261 * t65;
-    let t269 = t261 * t134 - t262 * t91;
+    let t264 = t255 + mul_add(t254, -t129, t253 * t61);
+    let t265 = t256 + mul_add(t252, -t61, t254 * t86);
+    let t266 = t257 + mul_add(t253, -t86, t252 * t129);
+    let t267 = mul_add(t263, -t134, t262 * t65);
+    let t268 = mul_add(t261, -t65, t263 * t91);
+    let t269 = mul_add(t262, -t91, t261 * t134);
     let t270 = t261 + t87;
     let t271 = t262 + t130;
     let t272 = t263 + t64;
-    let t273 = t264 + (t262 * t64 - t263 * t130);
-    let t274 = t265 + (t263 * t87 - t261 * t64);
-    let t275 = t266 + (t261 * t130 - t262 * t87);
-    let t276 = t73 * t271 - t192 * t272;
-    let t277 = t191 * t272 - t73 * t270;
-    let t278 = t192 * t270 - t191 * t271;
+    let t273 = t264 + mul_add(t263, -t130, t262 * t64);
+    let t274 = t265 + mul_add(t261, -t64, t263 * t87);
+    let t275 = t266 + mul_add(t262, -t87, t261 * t130);
+    let t276 = mul_add(t192, -t272, t73 * t271);
+    let t277 = mul_add(t73, -t270, t191 * t272);
+    let t278 = mul_add(t191, -t271, t192 * t270);
     let t279 = t270 + t95;
     let t280 = t271 + t138;
     let t281 = t272 + t72;
-    let t282 = t273 + (t271 * t72 - t272 * t138);
-    let t283 = t274 + (t272 * t95 - t270 * t72);
-    let t284 = t275 + (t270 * t138 - t271 * t95);
-    let t285 = t280 * t75 - t281 * t137;
-    let t286 = t281 * t94 - t279 * t75;
-    bias[1][2] = (((((t184 * t203 - t183 * t204) + (t200 * t249 - t201 * t248))
-                    + ((t255 * t57 - t256 * t56) + (t252 * t259 - t253 * t258)))
-                + ((t264 * t134 - t265 * t91) + (t261 * t268 - t262 * t267)))
-            + ((t192 * t273 - t191 * t274) + (t270 * t277 - t271 * t276)))
-        + ((t282 * t137 - t283 * t94) + (t279 * t286 - t280 * t285));
-    let t287 = t279 * t137 - t280 * t94;
-    bias[1][0] = (((((t50 * t204 - t184 * t199) + (t201 * t250 - t202 * t249))
-                    + ((t62 * t256 - t257 * t57) + (t253 * t260 - t254 * t259)))
-                + ((t265 * t65 - t266 * t134) + (t262 * t269 - t263 * t268)))
-            + ((t73 * t274 - t192 * t275) + (t271 * t278 - t272 * t277)))
-        + ((t283 * t75 - t284 * t137) + (t280 * t287 - t281 * t286));
-    bias[1][1] = (((((t183 * t199 - t50 * t203) + (t202 * t248 - t200 * t250))
-                    + ((t257 * t56 - t62 * t255) + (t254 * t258 - t252 * t260)))
-                + ((t266 * t91 - t264 * t65) + (t263 * t267 - t261 * t269)))
-            + ((t191 * t275 - t73 * t273) + (t272 * t276 - t270 * t278)))
-        + ((t284 * t94 - t282 * t75) + (t281 * t285 - t279 * t287));
+    let t282 = t273 + mul_add(t272, -t138, t271 * t72);
+    let t283 = t274 + mul_add(t270, -t72, t272 * t95);
+    let t284 = t275 + mul_add(t271, -t95, t270 * t138);
+    let t285 = mul_add(t281, -t137, t280 * t75);
+    let t286 = mul_add(t279, -t75, t281 * t94);
+    bias[1][2] = ((((mul_add(t183, -t204, t184 * t203) + mul_add(t201, -t248, t200 * t249))
+                    + (mul_add(t256, -t56, t255 * t57) + mul_add(t253, -t258, t252 * t259)))
+                + (mul_add(t265, -t91, t264 * t134) + mul_add(t262, -t267, t261 * t268)))
+            + (mul_add(t191, -t274, t192 * t273) + mul_add(t271, -t276, t270 * t277)))
+        + (mul_add(t283, -t94, t282 * t137) + mul_add(t280, -t285, t279 * t286));
+    let t287 = mul_add(t280, -t94, t279 * t137);
+    bias[1][0] = ((((mul_add(t184, -t199, t50 * t204) + mul_add(t202, -t249, t201 * t250))
+                    + (mul_add(t257, -t57, t62 * t256) + mul_add(t254, -t259, t253 * t260)))
+                + (mul_add(t266, -t134, t265 * t65) + mul_add(t263, -t268, t262 * t269)))
+            + (mul_add(t192, -t275, t73 * t274) + mul_add(t272, -t277, t271 * t278)))
+        + (mul_add(t284, -t137, t283 * t75) + mul_add(t281, -t286, t280 * t287));
+    bias[1][1] = ((((mul_add(t50, -t203, t183 * t199) + mul_add(t200, -t250, t202 * t248))
+                    + (mul_add(t62, -t255, t257 * t56) + mul_add(t252, -t260, t254 * t258)))
+                + (mul_add(t264, -t65, t266 * t91) + mul_add(t261, -t269, t263 * t267)))
+            + (mul_add(t73, -t273, t191 * t275) + mul_add(t270, -t278, t272 * t276)))
+        + (mul_add(t282, -t75, t284 * t94) + mul_add(t279, -t287, t281 * t285));
     let t288 = t279 + t101;
     let t289 = t280 + t144;
-    bias[1][5] = (t284 + (t279 * t144 - t280 * t101)) + (t288 * t146 - t289 * t103);
+    bias[1][5] = (t284 + mul_add(t280, -t101, t279 * t144)) + mul_add(t289, -t103, t288 * t146);
     let t290 = t281 + t79;
-    bias[1][3] = (t282 + (t280 * t79 - t281 * t144)) + (t289 * t82 - t290 * t146);
-    bias[1][4] = (t283 + (t281 * t101 - t279 * t79)) + (t290 * t103 - t288 * t82);
+    bias[1][3] = (t282 + mul_add(t281, -t144, t280 * t79)) + mul_add(t290, -t146, t289 * t82);
+    bias[1][4] = (t283 + mul_add(t279, -t79, t281 * t101)) + mul_add(t288, -t82, t290 * t103);
     let t291 = -t179 + t181;
     let t292 = -t180 + t182;
-    jacobian[0][2][9] = t114 * t292 - t157 * t291;
+    jacobian[0][2][9] = mul_add(t157, -t291, t114 * t292);
     let t293 = -t41 + t47;
-    jacobian[0][0][9] = t157 * t293 - t38 * t292;
-    jacobian[0][1][9] = t38 * t291 - t114 * t293;
+    jacobian[0][0][9] = mul_add(t38, -t292, t157 * t293);
+    jacobian[0][1][9] = mul_add(t114, -t293, t38 * t291);
     let t294 = -t175 + t181;
     let t295 = -t176 + t182;
-    jacobian[0][2][8] = t106 * t295 - t149 * t294;
+    jacobian[0][2][8] = mul_add(t149, -t294, t106 * t295);
     let t296 = -t35 + t47;
-    jacobian[0][0][8] = t149 * t296 - t27 * t295;
-    jacobian[0][1][8] = t27 * t294 - t106 * t296;
+    jacobian[0][0][8] = mul_add(t27, -t295, t149 * t296);
+    jacobian[0][1][8] = mul_add(t106, -t296, t27 * t294);
     let t297 = -t173 + t181;
     let t298 = -t174 + t182;
-    jacobian[0][2][7] = t106 * t298 - t149 * t297;
+    jacobian[0][2][7] = mul_add(t149, -t297, t106 * t298);
     let t299 = -t30 + t47;
-    jacobian[0][0][7] = t149 * t299 - t27 * t298;
-    jacobian[0][1][7] = t27 * t297 - t106 * t299;
+    jacobian[0][0][7] = mul_add(t27, -t298, t149 * t299);
+    jacobian[0][1][7] = mul_add(t106, -t299, t27 * t297);
     let t300 = -t171 + t181;
     let t301 = -t172 + t182;
-    jacobian[0][2][6] = t12 * t301 - t14 * t300;
+    jacobian[0][2][6] = mul_add(t14, -t300, t12 * t301);
     let t302 = -t17 + t47;
-    jacobian[0][0][6] = t14 * t302 - t301 * t9;
-    jacobian[0][1][6] = t300 * t9 - t12 * t302;
+    jacobian[0][0][6] = mul_add(t301, -t9, t14 * t302);
+    jacobian[0][1][6] = mul_add(t12, -t302, t300 * t9);
     let t303 = -x + t181;
     jacobian[0][1][3] = t303;
     let t304 = -y + t182;
     jacobian[0][0][3] = -t304;
-    jacobian[0][2][4] = c_yaw * t304 - s_yaw * t303;
-    jacobian[0][2][5] = -t303 * t2 - t304 * t3;
+    jacobian[0][2][4] = mul_add(s_yaw, -t303, c_yaw * t304);
+    jacobian[0][2][5] = mul_add(t304, -t3, -t303 * t2);
     let t305 = -z + t47;
     jacobian[0][0][4] = s_yaw * t305;
-    jacobian[0][0][5] = t305 * t2 - s_roll * t304;
+    jacobian[0][0][5] = mul_add(s_roll, -t304, t305 * t2);
     jacobian[0][1][4] = -c_yaw * t305;
-    jacobian[0][1][5] = s_roll * t303 + t305 * t3;
+    jacobian[0][1][5] = mul_add(t305, t3, s_roll * t303);
     let t306 = -t193 + t195;
     let t307 = -t194 + t196;
-    jacobian[1][2][15] = t93 * t307 - t136 * t306;
+    jacobian[1][2][15] = mul_add(t136, -t306, t93 * t307);
     let t308 = -t74 + t80;
-    jacobian[1][0][15] = t136 * t308 - t71 * t307;
-    jacobian[1][1][15] = t71 * t306 - t93 * t308;
+    jacobian[1][0][15] = mul_add(t71, -t307, t136 * t308);
+    jacobian[1][1][15] = mul_add(t93, -t308, t71 * t306);
     let t309 = -t189 + t195;
     let t310 = -t190 + t196;
-    jacobian[1][2][14] = t85 * t310 - t128 * t309;
+    jacobian[1][2][14] = mul_add(t128, -t309, t85 * t310);
     let t311 = -t68 + t80;
-    jacobian[1][0][14] = t128 * t311 - t60 * t310;
-    jacobian[1][1][14] = t60 * t309 - t85 * t311;
+    jacobian[1][0][14] = mul_add(t60, -t310, t128 * t311);
+    jacobian[1][1][14] = mul_add(t85, -t311, t60 * t309);
     let t312 = -t187 + t195;
     let t313 = -t188 + t196;
-    jacobian[1][2][13] = t85 * t313 - t128 * t312;
+    jacobian[1][2][13] = mul_add(t128, -t312, t85 * t313);
     let t314 = -t63 + t80;
-    jacobian[1][0][13] = t128 * t314 - t60 * t313;
-    jacobian[1][1][13] = t60 * t312 - t85 * t314;
+    jacobian[1][0][13] = mul_add(t60, -t313, t128 * t314);
+    jacobian[1][1][13] = mul_add(t85, -t314, t60 * t312);
     let t315 = -t185 + t195;
     let t316 = -t186 + t196;
-    jacobian[1][2][12] = t12 * t316 - t14 * t315;
+    jacobian[1][2][12] = mul_add(t14, -t315, t12 * t316);
     let t317 = -t51 + t80;
-    jacobian[1][0][12] = t14 * t317 - t316 * t9;
-    jacobian[1][1][12] = t315 * t9 - t12 * t317;
+    jacobian[1][0][12] = mul_add(t316, -t9, t14 * t317);
+    jacobian[1][1][12] = mul_add(t12, -t317, t315 * t9);
     let t318 = -x + t195;
     jacobian[1][1][3] = t318;
     let t319 = -y + t196;
     jacobian[1][0][3] = -t319;
-    jacobian[1][2][4] = c_yaw * t319 - s_yaw * t318;
-    jacobian[1][2][5] = -t318 * t2 - t319 * t3;
+    jacobian[1][2][4] = mul_add(s_yaw, -t318, c_yaw * t319);
+    jacobian[1][2][5] = mul_add(t319, -t3, -t318 * t2);
     let t320 = -z + t80;
     jacobian[1][0][4] = s_yaw * t320;
-    jacobian[1][0][5] = t320 * t2 - s_roll * t319;
+    jacobian[1][0][5] = mul_add(s_roll, -t319, t320 * t2);
     jacobian[1][1][4] = -c_yaw * t320;
-    jacobian[1][1][5] = s_roll * t318 + t320 * t3;
+    jacobian[1][1][5] = mul_add(t320, t3, s_roll * t318);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -2217,22 +3069,30 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
-    let t13 = s_roll * p.a1_mount_y + p.a1_mount_z * t7 - p.a1_mount_x * t8;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
+    let t13 = mul_add(p.a1_mount_x, -t8, mul_add(p.a1_mount_z, t7, s_roll * p.a1_mount_y));
     let t14 = z + t13;
     let t15 = t10 * a1_q1_dot;
     let t16 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t17 = s_roll * s_a1_q1 - c_a1_q1 * t8;
-    let t18 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t17 = mul_add(c_a1_q1, -t8, s_roll * s_a1_q1);
+    let t18 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
     let t19 = t10 * p.a1_q2_origin_z;
     let t20 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t21 = t17 * c_a1_q2 + s_a1_q2 * t7 + 0.00000000000000006123233995736766 * t18 * s_a1_q2;
-    let t22 = c_a1_q2 * t7 - t17 * s_a1_q2 + 0.00000000000000006123233995736766 * t18 * c_a1_q2;
+    let t21 = mul_add(
+        0.00000000000000006123233995736766 * t18,
+        s_a1_q2,
+        mul_add(s_a1_q2, t7, t17 * c_a1_q2),
+    );
+    let t22 = mul_add(
+        0.00000000000000006123233995736766 * t18,
+        c_a1_q2,
+        mul_add(t17, -s_a1_q2, c_a1_q2 * t7),
+    );
     let t23 = 0.00000000000000006123233995736766 * t7;
     let t24 = t23 - t18;
     let t25 = a1_q2_dot * t24;
@@ -2241,41 +3101,66 @@ pub fn center_of_mass(
     let t28 = t24 * a1_q3_dot;
     let t29 = t21 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t30 = t21 * c_a1_q3 + t22 * s_a1_q3;
-    let t31 = t22 * c_a1_q3 - t21 * s_a1_q3;
+    let t30 = mul_add(t22, s_a1_q3, t21 * c_a1_q3);
+    let t31 = mul_add(t21, -s_a1_q3, t22 * c_a1_q3);
     let t32 = t27 + t29;
     let t33 = p.a1_q2_mass + p.a1_q3_mass;
     let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
-    let t34 = -t30 * s_a1_q4 + 0.00000000000000006123233995736766 * t31 * c_a1_q4 - t24 * c_a1_q4;
-    let t35 = 0.00000000000000006123233995736766 * t24 + t31;
+    let t34 = mul_add(
+        t24,
+        -c_a1_q4,
+        mul_add(0.00000000000000006123233995736766 * t31, c_a1_q4, -t30 * s_a1_q4),
+    );
+    let t35 = mul_add(0.00000000000000006123233995736766, t24, t31);
     let t36 = a1_q4_dot * t35;
-    let t37 = t30 * p.a1_q4_origin_x + t24 * p.a1_q4_origin_z;
+    let t37 = mul_add(t24, p.a1_q4_origin_z, t30 * p.a1_q4_origin_x);
     let t38 = t32 + t37;
     let t39 = t35 * p.a1_q4_com_z;
     let t40 = t35 * p.a1_q5_origin_z;
     let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
-    let t41 = -t34 + 0.00000000000000006123233995736766 * t35;
+    let t41 = mul_add(0.00000000000000006123233995736766, t35, -t34);
     let t42 = a1_q5_dot * t41;
     let t43 = t38 + t40;
     let t44 = p.a1_q4_mass + p.a1_q5_mass;
-    let t45 = (t35 * c_a1_q5
-            - (t30 * c_a1_q4 + 0.00000000000000006123233995736766 * t31 * s_a1_q4 - t24 * s_a1_q4) * s_a1_q5
-            + 0.00000000000000006123233995736766 * t34 * c_a1_q5)
-        + 0.00000000000000006123233995736766 * t41;
+    let t45 = mul_add(
+        0.00000000000000006123233995736766,
+        t41,
+        mul_add(
+            0.00000000000000006123233995736766 * t34,
+            c_a1_q5,
+            mul_add(
+                mul_add(
+                    t24,
+                    -s_a1_q4,
+                    mul_add(0.00000000000000006123233995736766 * t31, s_a1_q4, t30 * c_a1_q4),
+                ),
+                -s_a1_q5,
+                t35 * c_a1_q5,
+            ),
+        ),
+    );
     let t46 = a1_q6_dot * t45;
     let t47 = t45 * p.a1_q6_com_z;
-    let t48 = s_roll * p.a2_mount_y + p.a2_mount_z * t7 - p.a2_mount_x * t8;
+    let t48 = mul_add(p.a2_mount_x, -t8, mul_add(p.a2_mount_z, t7, s_roll * p.a2_mount_y));
     let t49 = z + t48;
     let t50 = t10 * a2_q1_dot;
     let t51 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t52 = s_roll * s_a2_q1 - c_a2_q1 * t8;
-    let t53 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t52 = mul_add(c_a2_q1, -t8, s_roll * s_a2_q1);
+    let t53 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
     let t54 = t10 * p.a2_q2_origin_z;
     let t55 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t56 = t52 * c_a2_q2 + s_a2_q2 * t7 + 0.00000000000000006123233995736766 * t53 * s_a2_q2;
-    let t57 = c_a2_q2 * t7 - t52 * s_a2_q2 + 0.00000000000000006123233995736766 * t53 * c_a2_q2;
+    let t56 = mul_add(
+        0.00000000000000006123233995736766 * t53,
+        s_a2_q2,
+        mul_add(s_a2_q2, t7, t52 * c_a2_q2),
+    );
+    let t57 = mul_add(
+        0.00000000000000006123233995736766 * t53,
+        c_a2_q2,
+        mul_add(t52, -s_a2_q2, c_a2_q2 * t7),
+    );
     let t58 = t23 - t53;
     let t59 = a2_q2_dot * t58;
     let t60 = p.a2_q2_origin_z * t7;
@@ -2283,411 +3168,608 @@ pub fn center_of_mass(
     let t62 = t58 * a2_q3_dot;
     let t63 = t56 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t64 = t56 * c_a2_q3 + t57 * s_a2_q3;
-    let t65 = t57 * c_a2_q3 - t56 * s_a2_q3;
+    let t64 = mul_add(t57, s_a2_q3, t56 * c_a2_q3);
+    let t65 = mul_add(t56, -s_a2_q3, t57 * c_a2_q3);
     let t66 = t61 + t63;
     let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
-    let t67 = -t64 * s_a2_q4 + 0.00000000000000006123233995736766 * t65 * c_a2_q4 - t58 * c_a2_q4;
-    let t68 = 0.00000000000000006123233995736766 * t58 + t65;
+    let t67 = mul_add(
+        t58,
+        -c_a2_q4,
+        mul_add(0.00000000000000006123233995736766 * t65, c_a2_q4, -t64 * s_a2_q4),
+    );
+    let t68 = mul_add(0.00000000000000006123233995736766, t58, t65);
     let t69 = a2_q4_dot * t68;
-    let t70 = t64 * p.a2_q4_origin_x + t58 * p.a2_q4_origin_z;
+    let t70 = mul_add(t58, p.a2_q4_origin_z, t64 * p.a2_q4_origin_x);
     let t71 = t66 + t70;
     let t72 = p.a2_q3_mass + p.a2_q4_mass;
     let t73 = t68 * p.a2_q4_com_z;
     let t74 = t68 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
-    let t75 = -t67 + 0.00000000000000006123233995736766 * t68;
+    let t75 = mul_add(0.00000000000000006123233995736766, t68, -t67);
     let t76 = a2_q5_dot * t75;
     let t77 = t71 + t74;
-    let t78 = (t68 * c_a2_q5
-            - (t64 * c_a2_q4 + 0.00000000000000006123233995736766 * t65 * s_a2_q4 - t58 * s_a2_q4) * s_a2_q5
-            + 0.00000000000000006123233995736766 * t67 * c_a2_q5)
-        + 0.00000000000000006123233995736766 * t75;
+    let t78 = mul_add(
+        0.00000000000000006123233995736766,
+        t75,
+        mul_add(
+            0.00000000000000006123233995736766 * t67,
+            c_a2_q5,
+            mul_add(
+                mul_add(
+                    t58,
+                    -s_a2_q4,
+                    mul_add(0.00000000000000006123233995736766 * t65, s_a2_q4, t64 * c_a2_q4),
+                ),
+                -s_a2_q5,
+                t68 * c_a2_q5,
+            ),
+        ),
+    );
     let t79 = a2_q6_dot * t78;
     let t80 = p.a2_q5_mass + p.a2_q6_mass;
     let t81 = t78 * p.a2_q6_com_z;
     let t82 = p.a1_q6_mass + p.object_mass;
     let t83 = t45 * p.object_com_z;
     let t84 = 0.00000000000000006123233995736766 * t10;
-    let t85 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t85 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
     let t86 = t84 - t85;
     let t87 = a2_q2_dot * t86;
     let t88 = a2_q3_dot * t86;
-    let t89 = t9 * c_a2_q1 - s_a2_q1 * t3;
-    let t90 = t10 * c_a2_q2 - s_a2_q2 * t89 + 0.00000000000000006123233995736766 * c_a2_q2 * t85;
-    let t91 = c_a2_q2 * t89 + t10 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t85;
+    let t89 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t85,
+        mul_add(s_a2_q2, -t89, t10 * c_a2_q2),
+    );
+    let t91 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t85,
+        mul_add(t10, s_a2_q2, c_a2_q2 * t89),
+    );
     let t92 = p.a2_q3_origin_x * t91;
-    let t93 = c_a2_q3 * t90 - s_a2_q3 * t91;
-    let t94 = 0.00000000000000006123233995736766 * t86 + t93;
+    let t93 = mul_add(s_a2_q3, -t91, c_a2_q3 * t90);
+    let t94 = mul_add(0.00000000000000006123233995736766, t86, t93);
     let t95 = p.a2_q4_com_z * t94;
     let t96 = p.a2_q5_origin_z * t94;
     let t97 = a2_q4_dot * t94;
-    let t98 = c_a2_q3 * t91 + s_a2_q3 * t90;
-    let t99 = -s_a2_q4 * t98 + 0.00000000000000006123233995736766 * c_a2_q4 * t93 - c_a2_q4 * t86;
-    let t100 = 0.00000000000000006123233995736766 * t94 - t99;
+    let t98 = mul_add(s_a2_q3, t90, c_a2_q3 * t91);
+    let t99 = mul_add(
+        c_a2_q4,
+        -t86,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t93, -s_a2_q4 * t98),
+    );
+    let t100 = mul_add(0.00000000000000006123233995736766, t94, -t99);
     let t101 = a2_q5_dot * t100;
-    let t102 = (c_a2_q5 * t94
-            - s_a2_q5 * (c_a2_q4 * t98 + 0.00000000000000006123233995736766 * s_a2_q4 * t93
-                    - s_a2_q4 * t86)
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t99)
-        + 0.00000000000000006123233995736766 * t100;
+    let t102 = mul_add(
+        0.00000000000000006123233995736766,
+        t100,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t99,
+            mul_add(
+                s_a2_q5,
+                -mul_add(
+                    s_a2_q4,
+                    -t86,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t93, c_a2_q4 * t98),
+                ),
+                c_a2_q5 * t94,
+            ),
+        ),
+    );
     let t103 = p.a2_q6_com_z * t102;
     let t104 = a2_q6_dot * t102;
-    let t105 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t105 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
     let t106 = t84 - t105;
     let t107 = a1_q2_dot * t106;
     let t108 = a1_q3_dot * t106;
-    let t109 = t9 * c_a1_q1 - s_a1_q1 * t3;
-    let t110 = t10 * c_a1_q2 - s_a1_q2 * t109 + 0.00000000000000006123233995736766 * c_a1_q2 * t105;
-    let t111 = c_a1_q2 * t109 + t10 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t105;
+    let t109 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t110 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t105,
+        mul_add(s_a1_q2, -t109, t10 * c_a1_q2),
+    );
+    let t111 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t105,
+        mul_add(t10, s_a1_q2, c_a1_q2 * t109),
+    );
     let t112 = p.a1_q3_origin_x * t111;
-    let t113 = c_a1_q3 * t110 - s_a1_q3 * t111;
-    let t114 = 0.00000000000000006123233995736766 * t106 + t113;
+    let t113 = mul_add(s_a1_q3, -t111, c_a1_q3 * t110);
+    let t114 = mul_add(0.00000000000000006123233995736766, t106, t113);
     let t115 = p.a1_q4_com_z * t114;
     let t116 = p.a1_q5_origin_z * t114;
     let t117 = a1_q4_dot * t114;
-    let t118 = c_a1_q3 * t111 + s_a1_q3 * t110;
-    let t119 = -s_a1_q4 * t118 + 0.00000000000000006123233995736766 * c_a1_q4 * t113
-        - c_a1_q4 * t106;
-    let t120 = 0.00000000000000006123233995736766 * t114 - t119;
+    let t118 = mul_add(s_a1_q3, t110, c_a1_q3 * t111);
+    let t119 = mul_add(
+        c_a1_q4,
+        -t106,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t113, -s_a1_q4 * t118),
+    );
+    let t120 = mul_add(0.00000000000000006123233995736766, t114, -t119);
     let t121 = a1_q5_dot * t120;
-    let t122 = 0.00000000000000006123233995736766 * t120
-        + (c_a1_q5 * t114
-                - s_a1_q5 * (c_a1_q4 * t118 + 0.00000000000000006123233995736766 * s_a1_q4 * t113
-                        - s_a1_q4 * t106)
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t119);
+    let t122 = mul_add(
+        0.00000000000000006123233995736766,
+        t120,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t119,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t106,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t113, c_a1_q4 * t118),
+                ),
+                c_a1_q5 * t114,
+            ),
+        ),
+    );
     let t123 = p.a1_q6_com_z * t122;
     let t124 = p.object_com_z * t122;
     let t125 = a1_q6_dot * t122;
     let t126 = 0.00000000000000006123233995736766 * t12;
-    let t127 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t127 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
     let t128 = t126 - t127;
     let t129 = a2_q2_dot * t128;
     let t130 = a2_q3_dot * t128;
-    let t131 = t11 * c_a2_q1 + s_a2_q1 * t2;
-    let t132 = t12 * c_a2_q2 - s_a2_q2 * t131 + 0.00000000000000006123233995736766 * c_a2_q2 * t127;
-    let t133 = c_a2_q2 * t131 + t12 * s_a2_q2 + 0.00000000000000006123233995736766 * s_a2_q2 * t127;
+    let t131 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t132 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t127,
+        mul_add(s_a2_q2, -t131, t12 * c_a2_q2),
+    );
+    let t133 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t127,
+        mul_add(t12, s_a2_q2, c_a2_q2 * t131),
+    );
     let t134 = p.a2_q3_origin_x * t133;
-    let t135 = c_a2_q3 * t132 - s_a2_q3 * t133;
-    let t136 = 0.00000000000000006123233995736766 * t128 + t135;
+    let t135 = mul_add(s_a2_q3, -t133, c_a2_q3 * t132);
+    let t136 = mul_add(0.00000000000000006123233995736766, t128, t135);
     let t137 = p.a2_q4_com_z * t136;
     let t138 = p.a2_q5_origin_z * t136;
     let t139 = a2_q4_dot * t136;
-    let t140 = c_a2_q3 * t133 + s_a2_q3 * t132;
-    let t141 = -s_a2_q4 * t140 + 0.00000000000000006123233995736766 * c_a2_q4 * t135
-        - c_a2_q4 * t128;
-    let t142 = 0.00000000000000006123233995736766 * t136 - t141;
+    let t140 = mul_add(s_a2_q3, t132, c_a2_q3 * t133);
+    let t141 = mul_add(
+        c_a2_q4,
+        -t128,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t135, -s_a2_q4 * t140),
+    );
+    let t142 = mul_add(0.00000000000000006123233995736766, t136, -t141);
     let t143 = a2_q5_dot * t142;
-    let t144 = (c_a2_q5 * t136
-            - s_a2_q5 * (c_a2_q4 * t140 + 0.00000000000000006123233995736766 * s_a2_q4 * t135
-                    - s_a2_q4 * t128)
-            + 0.00000000000000006123233995736766 * c_a2_q5 * t141)
-        + 0.00000000000000006123233995736766 * t142;
+    let t144 = mul_add(
+        0.00000000000000006123233995736766,
+        t142,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t141,
+            mul_add(
+                s_a2_q5,
+                -mul_add(
+                    s_a2_q4,
+                    -t128,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t135, c_a2_q4 * t140),
+                ),
+                c_a2_q5 * t136,
+            ),
+        ),
+    );
     let t145 = p.a2_q6_com_z * t144;
     let t146 = a2_q6_dot * t144;
-    let t147 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t147 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
     let t148 = t126 - t147;
     let t149 = a1_q2_dot * t148;
     let t150 = a1_q3_dot * t148;
-    let t151 = t11 * c_a1_q1 + s_a1_q1 * t2;
-    let t152 = t12 * c_a1_q2 - s_a1_q2 * t151 + 0.00000000000000006123233995736766 * c_a1_q2 * t147;
-    let t153 = c_a1_q2 * t151 + t12 * s_a1_q2 + 0.00000000000000006123233995736766 * s_a1_q2 * t147;
+    let t151 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t152 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t147,
+        mul_add(s_a1_q2, -t151, t12 * c_a1_q2),
+    );
+    let t153 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t147,
+        mul_add(t12, s_a1_q2, c_a1_q2 * t151),
+    );
     let t154 = p.a1_q3_origin_x * t153;
-    let t155 = c_a1_q3 * t152 - s_a1_q3 * t153;
-    let t156 = 0.00000000000000006123233995736766 * t148 + t155;
+    let t155 = mul_add(s_a1_q3, -t153, c_a1_q3 * t152);
+    let t156 = mul_add(0.00000000000000006123233995736766, t148, t155);
     let t157 = p.a1_q4_com_z * t156;
     let t158 = p.a1_q5_origin_z * t156;
     let t159 = a1_q4_dot * t156;
-    let t160 = c_a1_q3 * t153 + s_a1_q3 * t152;
-    let t161 = -s_a1_q4 * t160 + 0.00000000000000006123233995736766 * c_a1_q4 * t155
-        - c_a1_q4 * t148;
-    let t162 = 0.00000000000000006123233995736766 * t156 - t161;
+    let t160 = mul_add(s_a1_q3, t152, c_a1_q3 * t153);
+    let t161 = mul_add(
+        c_a1_q4,
+        -t148,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t155, -s_a1_q4 * t160),
+    );
+    let t162 = mul_add(0.00000000000000006123233995736766, t156, -t161);
     let t163 = a1_q5_dot * t162;
-    let t164 = 0.00000000000000006123233995736766 * t162
-        + (c_a1_q5 * t156
-                - s_a1_q5 * (c_a1_q4 * t160 + 0.00000000000000006123233995736766 * s_a1_q4 * t155
-                        - s_a1_q4 * t148)
-                + 0.00000000000000006123233995736766 * c_a1_q5 * t161);
+    let t164 = mul_add(
+        0.00000000000000006123233995736766,
+        t162,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t161,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t148,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t155, c_a1_q4 * t160),
+                ),
+                c_a1_q5 * t156,
+            ),
+        ),
+    );
     let t165 = p.a1_q6_com_z * t164;
     let t166 = p.object_com_z * t164;
     let t167 = a1_q6_dot * t164;
     let t168 = t82;
     let t169 = t80;
-    let t170 = t9 * p.a1_mount_x + t10 * p.a1_mount_z - p.a1_mount_y * t3;
-    let t171 = t11 * p.a1_mount_x + p.a1_mount_y * t2 + t12 * p.a1_mount_z;
+    let t170 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t171 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
     let t172 = x + t170;
     let t173 = y + t171;
     let t174 = t172 + t19;
     let t175 = t173 + t20;
     let t176 = t174 + t112;
     let t177 = t175 + t154;
-    let t178 = p.a1_q4_origin_x * t118 + p.a1_q4_origin_z * t106;
-    let t179 = p.a1_q4_origin_x * t160 + p.a1_q4_origin_z * t148;
+    let t178 = mul_add(p.a1_q4_origin_z, t106, p.a1_q4_origin_x * t118);
+    let t179 = mul_add(p.a1_q4_origin_z, t148, p.a1_q4_origin_x * t160);
     let t180 = t176 + t178;
     let t181 = t177 + t179;
     let t182 = t180 + t116;
     let t183 = t181 + t158;
-    let t184 = t9 * p.a2_mount_x + t10 * p.a2_mount_z - p.a2_mount_y * t3;
-    let t185 = t11 * p.a2_mount_x + p.a2_mount_y * t2 + t12 * p.a2_mount_z;
+    let t184 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t185 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
     let t186 = x + t184;
     let t187 = y + t185;
     let t188 = t186 + t54;
     let t189 = t187 + t55;
     let t190 = t188 + t92;
     let t191 = t189 + t134;
-    let t192 = p.a2_q4_origin_x * t98 + p.a2_q4_origin_z * t86;
-    let t193 = p.a2_q4_origin_x * t140 + p.a2_q4_origin_z * t128;
+    let t192 = mul_add(p.a2_q4_origin_z, t86, p.a2_q4_origin_x * t98);
+    let t193 = mul_add(p.a2_q4_origin_z, t128, p.a2_q4_origin_x * t140);
     let t194 = t190 + t192;
     let t195 = t191 + t193;
     let t196 = t194 + t96;
     let t197 = t195 + t138;
     let t198 = pitch_dot * t2;
     let t199 = pitch_dot * t3;
-    let t200 = t198 * t0 + t199 * t1;
+    let t200 = mul_add(t199, t1, t198 * t0);
     let t201 = t0 - t199;
     let t202 = t1 + t198;
     let t203 = yaw_dot + t6;
-    let t204 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t198);
-    let t205 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t199);
-    let t206 = t13 * t202 - t171 * t203;
-    let t207 = t170 * t203 - t13 * t201;
-    let t208 = t171 * t201 - t170 * t202;
+    let t204 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t198, t1 * t6));
+    let t205 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t199, -t0 * t6));
+    let t206 = mul_add(t171, -t203, t13 * t202);
+    let t207 = mul_add(t13, -t201, t170 * t203);
+    let t208 = mul_add(t170, -t202, t171 * t201);
     let t209 = a1_q1_dot * t7;
     let t210 = t201 + t15;
     let t211 = t202 + t16;
     let t212 = t203 + t209;
-    let t213 = t204 + (t202 * t209 - t203 * t16);
-    let t214 = t205 + (t203 * t15 - t201 * t209);
-    let t215 = t200 + (t201 * t16 - t202 * t15);
-    let t216 = t26 * t211 - t212 * t20;
-    let t217 = t212 * t19 - t26 * t210;
-    let t218 = t210 * t20 - t211 * t19;
-    let t219 = ((t13 * t205 - t171 * t200) + (t202 * t208 - t203 * t207))
-        + ((t26 * t214 - t215 * t20) + (t211 * t218 - t212 * t217));
-    let t220 = ((t170 * t200 - t13 * t204) + (t203 * t206 - t201 * t208))
-        + ((t215 * t19 - t26 * t213) + (t212 * t216 - t210 * t218));
-    let t221 = ((t171 * t204 - t170 * t205) + (t201 * t207 - t202 * t206))
-        + ((t213 * t20 - t214 * t19) + (t210 * t217 - t211 * t216));
+    let t213 = t204 + mul_add(t203, -t16, t202 * t209);
+    let t214 = t205 + mul_add(t201, -t209, t203 * t15);
+    let t215 = t200 + mul_add(t202, -t15, t201 * t16);
+    let t216 = mul_add(t212, -t20, t26 * t211);
+    let t217 = mul_add(t26, -t210, t212 * t19);
+    let t218 = mul_add(t211, -t19, t210 * t20);
+    let t219 = (mul_add(t171, -t200, t13 * t205) + mul_add(t203, -t207, t202 * t208))
+        + (mul_add(t215, -t20, t26 * t214) + mul_add(t212, -t217, t211 * t218));
+    let t220 = (mul_add(t13, -t204, t170 * t200) + mul_add(t201, -t208, t203 * t206))
+        + (mul_add(t26, -t213, t215 * t19) + mul_add(t210, -t218, t212 * t216));
+    let t221 = (mul_add(t170, -t205, t171 * t204) + mul_add(t202, -t206, t201 * t207))
+        + (mul_add(t214, -t19, t213 * t20) + mul_add(t211, -t216, t210 * t217));
     let t222 = t210 + t107;
     let t223 = t211 + t149;
     let t224 = t212 + t25;
-    let t225 = t213 + (t211 * t25 - t212 * t149);
-    let t226 = t214 + (t212 * t107 - t210 * t25);
-    let t227 = t215 + (t210 * t149 - t211 * t107);
-    let t228 = t223 * t29 - t224 * t154;
-    let t229 = t224 * t112 - t222 * t29;
-    let t230 = t222 * t154 - t223 * t112;
-    let t231 = t219 + ((t226 * t29 - t227 * t154) + (t223 * t230 - t224 * t229));
-    let t232 = t220 + ((t227 * t112 - t225 * t29) + (t224 * t228 - t222 * t230));
-    let t233 = t221 + ((t225 * t154 - t226 * t112) + (t222 * t229 - t223 * t228));
+    let t225 = t213 + mul_add(t212, -t149, t211 * t25);
+    let t226 = t214 + mul_add(t210, -t25, t212 * t107);
+    let t227 = t215 + mul_add(t211, -t107, t210 * t149);
+    let t228 = mul_add(t224, -t154, t223 * t29);
+    let t229 = mul_add(t222, -t29, t224 * t112);
+    let t230 = mul_add(t223, -t112, t222 * t154);
+    let t231 = t219 + (mul_add(t227, -t154, t226 * t29) + mul_add(t224, -t229, t223 * t230));
+    let t232 = t220 + (mul_add(t225, -t29, t227 * t112) + mul_add(t222, -t230, t224 * t228));
+    let t233 = t221 + (mul_add(t226, -t112, t225 * t154) + mul_add(t223, -t228, t222 * t229));
     let t234 = t222 + t108;
     let t235 = t223 + t150;
     let t236 = t224 + t28;
-    let t237 = t225 + (t223 * t28 - t224 * t150);
-    let t238 = t226 + (t224 * t108 - t222 * t28);
-    let t239 = t227 + (t222 * t150 - t223 * t108);
-    let t240 = t37 * t235 - t179 * t236;
-    let t241 = t178 * t236 - t37 * t234;
-    let t242 = t179 * t234 - t178 * t235;
-    let t243 = t231 + ((t37 * t238 - t179 * t239) + (t235 * t242 - t236 * t241));
-    let t244 = t232 + ((t178 * t239 - t37 * t237) + (t236 * t240 - t234 * t242));
-    let t245 = t233 + ((t179 * t237 - t178 * t238) + (t234 * t241 - t235 * t240));
+    let t237 = t225 + mul_add(t224, -t150, t223 * t28);
+    let t238 = t226 + mul_add(t222, -t28, t224 * t108);
+    let t239 = t227 + mul_add(t223, -t108, t222 * t150);
+    let t240 = mul_add(t179, -t236, t37 * t235);
+    let t241 = mul_add(t37, -t234, t178 * t236);
+    let t242 = mul_add(t178, -t235, t179 * t234);
+    let t243 = t231 + (mul_add(t179, -t239, t37 * t238) + mul_add(t236, -t241, t235 * t242));
+    let t244 = t232 + (mul_add(t37, -t237, t178 * t239) + mul_add(t234, -t242, t236 * t240));
+    let t245 = t233 + (mul_add(t178, -t238, t179 * t237) + mul_add(t235, -t240, t234 * t241));
     let t246 = t234 + t117;
     let t247 = t235 + t159;
     let t248 = t236 + t36;
-    let t249 = t237 + (t235 * t36 - t236 * t159);
-    let t250 = t238 + (t236 * t117 - t234 * t36);
-    let t251 = t239 + (t234 * t159 - t235 * t117);
-    let t252 = t247 * t40 - t248 * t158;
-    let t253 = t248 * t116 - t246 * t40;
-    let t254 = t246 * t158 - t247 * t116;
-    let t255 = t243 + ((t250 * t40 - t251 * t158) + (t247 * t254 - t248 * t253));
-    let t256 = t244 + ((t251 * t116 - t249 * t40) + (t248 * t252 - t246 * t254));
-    let t257 = t245 + ((t249 * t158 - t250 * t116) + (t246 * t253 - t247 * t252));
+    let t249 = t237 + mul_add(t236, -t159, t235 * t36);
+    let t250 = t238 + mul_add(t234, -t36, t236 * t117);
+    let t251 = t239 + mul_add(t235, -t117, t234 * t159);
+    let t252 = mul_add(t248, -t158, t247 * t40);
+    let t253 = mul_add(t246, -t40, t248 * t116);
+    let t254 = mul_add(t247, -t116, t246 * t158);
+    let t255 = t243 + (mul_add(t251, -t158, t250 * t40) + mul_add(t248, -t253, t247 * t254));
+    let t256 = t244 + (mul_add(t249, -t40, t251 * t116) + mul_add(t246, -t254, t248 * t252));
+    let t257 = t245 + (mul_add(t250, -t116, t249 * t158) + mul_add(t247, -t252, t246 * t253));
     let t258 = t246 + t121;
     let t259 = t247 + t163;
     let t260 = t248 + t42;
     let t261 = t258 + t125;
     let t262 = t259 + t167;
     let t263 = t260 + t46;
-    let t264 = (t249 + (t247 * t42 - t248 * t163)) + (t259 * t46 - t260 * t167);
-    let t265 = (t250 + (t248 * t121 - t246 * t42)) + (t260 * t125 - t258 * t46);
-    let t266 = (t251 + (t246 * t163 - t247 * t121)) + (t258 * t167 - t259 * t125);
-    let t267 = t48 * t202 - t185 * t203;
-    let t268 = t184 * t203 - t48 * t201;
-    let t269 = t185 * t201 - t184 * t202;
+    let t264 = (t249 + mul_add(t248, -t163, t247 * t42)) + mul_add(t260, -t167, t259 * t46);
+    let t265 = (t250 + mul_add(t246, -t42, t248 * t121)) + mul_add(t258, -t46, t260 * t125);
+    let t266 = (t251 + mul_add(t247, -t121, t246 * t163)) + mul_add(t259, -t125, t258 * t167);
+    let t267 = mul_add(t185, -t203, t48 * t202);
+    let t268 = mul_add(t48, -t201, t184 * t203);
+    let t269 = mul_add(t184, -t202, t185 * t201);
     let t270 = a2_q1_dot * t7;
     let t271 = t201 + t50;
     let t272 = t202 + t51;
     let t273 = t203 + t270;
-    let t274 = t204 + (t202 * t270 - t203 * t51);
-    let t275 = t205 + (t203 * t50 - t201 * t270);
-    let t276 = t200 + (t201 * t51 - t202 * t50);
-    let t277 = t60 * t272 - t273 * t55;
-    let t278 = t273 * t54 - t60 * t271;
-    let t279 = t271 * t55 - t272 * t54;
-    let t280 = ((t48 * t205 - t185 * t200) + (t202 * t269 - t203 * t268))
-        + ((t60 * t275 - t276 * t55) + (t272 * t279 - t273 * t278));
-    let t281 = ((t184 * t200 - t48 * t204) + (t203 * t267 - t201 * t269))
-        + ((t276 * t54 - t60 * t274) + (t273 * t277 - t271 * t279));
-    let t282 = ((t185 * t204 - t184 * t205) + (t201 * t268 - t202 * t267))
-        + ((t274 * t55 - t275 * t54) + (t271 * t278 - t272 * t277));
+    let t274 = t204 + mul_add(t203, -t51, t202 * t270);
+    let t275 = t205 + mul_add(t201, -t270, t203 * t50);
+    let t276 = t200 + mul_add(t202, -t50, t201 * t51);
+    let t277 = mul_add(t273, -t55, t60 * t272);
+    let t278 = mul_add(t60, -t271, t273 * t54);
+    let t279 = mul_add(t272, -t54, t271 * t55);
+    let t280 = (mul_add(t185, -t200, t48 * t205) + mul_add(t203, -t268, t202 * t269))
+        + (mul_add(t276, -t55, t60 * t275) + mul_add(t273, -t278, t272 * t279));
+    let t281 = (mul_add(t48, -t204, t184 * t200) + mul_add(t201, -t269, t203 * t267))
+        + (mul_add(t60, -t274, t276 * t54) + mul_add(t271, -t279, t273 * t277));
+    let t282 = (mul_add(t184, -t205, t185 * t204) + mul_add(t202, -t267, t201 * t268))
+        + (mul_add(t275, -t54, t274 * t55) + mul_add(t272, -t277, t271 * t278));
     let t283 = t271 + t87;
     let t284 = t272 + t129;
     let t285 = t273 + t59;
-    let t286 = t274 + (t272 * t59 - t273 * t129);
-    let t287 = t275 + (t273 * t87 - t271 * t59);
-    let t288 = t276 + (t271 * t129 - t272 * t87);
-    let t289 = t284 * t63 - t285 * t134;
-    let t290 = t285 * t92 - t283 * t63;
-    let t291 = t283 * t134 - t284 * t92;
-    let t292 = t280 + ((t287 * t63 - t288 * t134) + (t284 * t291 - t285 * t290));
-    let t293 = t281 + ((t288 * t92 - t286 * t63) + (t285 * t289 - t283 * t291));
-    let t294 = t282 + ((t286 * t134 - t287 * t92) + (t283 * t290 - t284 * t289));
+    let t286 = t274 + mul_add(t273, -t129, t272 * t59);
+    let t287 = t275 + mul_add(t271, -t59, t273 * t87);
+    let t288 = t276 + mul_add(t272, -t87, t271 * t129);
+    let t289 = mul_add(t285, -t134, t284 * t63);
+    let t290 = mul_add(t283, -t63, t285 * t92);
+    let t291 = mul_add(t284, -t92, t283 * t134);
+    let t292 = t280 + (mul_add(t288, -t134, t287 * t63) + mul_add(t285, -t290, t284 * t291));
+    let t293 = t281 + (mul_add(t286, -t63, t288 * t92) + mul_add(t283, -t291, t285 * t289));
+    let t294 = t282 + (mul_add(t287, -t92, t286 * t134) + mul_add(t284, -t289, t283 * t290));
     let t295 = t283 + t88;
     let t296 = t284 + t130;
     let t297 = t285 + t62;
-    let t298 = t286 + (t284 * t62 - t285 * t130);
-    let t299 = t287 + (t285 * t88 - t283 * t62);
-    let t300 = t288 + (t283 * t130 - t284 * t88);
-    let t301 = t70 * t296 - t193 * t297;
-    let t302 = t192 * t297 - t70 * t295;
-    let t303 = t193 * t295 - t192 * t296;
-    let t304 = t292 + ((t70 * t299 - t193 * t300) + (t296 * t303 - t297 * t302));
-    let t305 = t293 + ((t192 * t300 - t70 * t298) + (t297 * t301 - t295 * t303));
-    let t306 = t294 + ((t193 * t298 - t192 * t299) + (t295 * t302 - t296 * t301));
+    let t298 = t286 + mul_add(t285, -t130, t284 * t62);
+    let t299 = t287 + mul_add(t283, -t62, t285 * t88);
+    let t300 = t288 + mul_add(t284, -t88, t283 * t130);
+    let t301 = mul_add(t193, -t297, t70 * t296);
+    let t302 = mul_add(t70, -t295, t192 * t297);
+    let t303 = mul_add(t192, -t296, t193 * t295);
+    let t304 = t292 + (mul_add(t193, -t300, t70 * t299) + mul_add(t297, -t302, t296 * t303));
+    let t305 = t293 + (mul_add(t70, -t298, t192 * t300) + mul_add(t295, -t303, t297 * t301));
+    let t306 = t294 + (mul_add(t192, -t299, t193 * t298) + mul_add(t296, -t301, t295 * t302));
     let t307 = t295 + t97;
     let t308 = t296 + t139;
     let t309 = t297 + t69;
-    let t310 = t298 + (t296 * t69 - t297 * t139);
-    let t311 = t299 + (t297 * t97 - t295 * t69);
-    let t312 = t300 + (t295 * t139 - t296 * t97);
-    let t313 = t308 * t74 - t309 * t138;
-    let t314 = t309 * t96 - t307 * t74;
-    let t315 = t307 * t138 - t308 * t96;
-    let t316 = t304 + ((t311 * t74 - t312 * t138) + (t308 * t315 - t309 * t314));
-    let t317 = t305 + ((t312 * t96 - t310 * t74) + (t309 * t313 - t307 * t315));
-    let t318 = t306 + ((t310 * t138 - t311 * t96) + (t307 * t314 - t308 * t313));
+    let t310 = t298 + mul_add(t297, -t139, t296 * t69);
+    let t311 = t299 + mul_add(t295, -t69, t297 * t97);
+    let t312 = t300 + mul_add(t296, -t97, t295 * t139);
+    let t313 = mul_add(t309, -t138, t308 * t74);
+    let t314 = mul_add(t307, -t74, t309 * t96);
+    let t315 = mul_add(t308, -t96, t307 * t138);
+    let t316 = t304 + (mul_add(t312, -t138, t311 * t74) + mul_add(t309, -t314, t308 * t315));
+    let t317 = t305 + (mul_add(t310, -t74, t312 * t96) + mul_add(t307, -t315, t309 * t313));
+    let t318 = t306 + (mul_add(t311, -t96, t310 * t138) + mul_add(t308, -t313, t307 * t314));
     let t319 = t307 + t101;
     let t320 = t308 + t143;
     let t321 = t309 + t76;
     let t322 = t319 + t104;
     let t323 = t320 + t146;
     let t324 = t321 + t79;
-    let t325 = (t310 + (t308 * t76 - t309 * t143)) + (t320 * t79 - t321 * t146);
-    let t326 = (t311 + (t309 * t101 - t307 * t76)) + (t321 * t104 - t319 * t79);
-    let t327 = (t312 + (t307 * t143 - t308 * t101)) + (t319 * t146 - t320 * t104);
-    let t328 = p.a1_q2_com_x * t111 + p.a1_q2_com_y * t110 + p.a1_q2_com_z * t106;
-    let t329 = p.a1_q2_com_x * t153 + p.a1_q2_com_y * t152 + p.a1_q2_com_z * t148;
-    let t330 = t21 * p.a1_q2_com_x + t22 * p.a1_q2_com_y + t24 * p.a1_q2_com_z;
-    let t331 = t223 * t330 - t224 * t329;
-    let t332 = t224 * t328 - t222 * t330;
-    let t333 = t222 * t329 - t223 * t328;
-    let t334 = p.a1_q3_com_y * t113 + p.a1_q3_com_z * t106;
-    let t335 = p.a1_q3_com_y * t155 + p.a1_q3_com_z * t148;
-    let t336 = t31 * p.a1_q3_com_y + t24 * p.a1_q3_com_z;
+    let t325 = (t310 + mul_add(t309, -t143, t308 * t76)) + mul_add(t321, -t146, t320 * t79);
+    let t326 = (t311 + mul_add(t307, -t76, t309 * t101)) + mul_add(t319, -t79, t321 * t104);
+    let t327 = (t312 + mul_add(t308, -t101, t307 * t143)) + mul_add(t320, -t104, t319 * t146);
+    let t328 = mul_add(p.a1_q2_com_z, t106, mul_add(p.a1_q2_com_y, t110, p.a1_q2_com_x * t111));
+    let t329 = mul_add(p.a1_q2_com_z, t148, mul_add(p.a1_q2_com_y, t152, p.a1_q2_com_x * t153));
+    let t330 = mul_add(t24, p.a1_q2_com_z, mul_add(t22, p.a1_q2_com_y, t21 * p.a1_q2_com_x));
+    let t331 = mul_add(t224, -t329, t223 * t330);
+    let t332 = mul_add(t222, -t330, t224 * t328);
+    let t333 = mul_add(t223, -t328, t222 * t329);
+    let t334 = mul_add(p.a1_q3_com_z, t106, p.a1_q3_com_y * t113);
+    let t335 = mul_add(p.a1_q3_com_z, t148, p.a1_q3_com_y * t155);
+    let t336 = mul_add(t24, p.a1_q3_com_z, t31 * p.a1_q3_com_y);
     let t337 = p.a1_q3_mass * (t176 + t334);
-    let t338 = p.a1_q2_mass * (t174 + t328) + t337;
+    let t338 = mul_add(p.a1_q2_mass, t174 + t328, t337);
     let t339 = p.a1_q3_mass * (t177 + t335);
-    let t340 = p.a1_q2_mass * (t175 + t329) + t339;
+    let t340 = mul_add(p.a1_q2_mass, t175 + t329, t339);
     let t341 = p.a1_q3_mass * (t32 + t336);
-    let t342 = p.a1_q2_mass * (t27 + t330) + t341;
-    let t343 = t235 * t336 - t236 * t335;
-    let t344 = t236 * t334 - t234 * t336;
-    let t345 = t234 * t335 - t235 * t334;
-    let t346 = t247 * t39 - t248 * t157;
-    let t347 = t248 * t115 - t246 * t39;
-    let t348 = t246 * t157 - t247 * t115;
+    let t342 = mul_add(p.a1_q2_mass, t27 + t330, t341);
+    let t343 = mul_add(t236, -t335, t235 * t336);
+    let t344 = mul_add(t234, -t336, t236 * t334);
+    let t345 = mul_add(t235, -t334, t234 * t335);
+    let t346 = mul_add(t248, -t157, t247 * t39);
+    let t347 = mul_add(t246, -t39, t248 * t115);
+    let t348 = mul_add(t247, -t115, t246 * t157);
     let t349 = p.a1_q5_mass * t182;
-    let t350 = p.a1_q4_mass * (t180 + t115) + t349;
+    let t350 = mul_add(p.a1_q4_mass, t180 + t115, t349);
     let t351 = p.a1_q5_mass * t183;
-    let t352 = p.a1_q4_mass * (t181 + t157) + t351;
+    let t352 = mul_add(p.a1_q4_mass, t181 + t157, t351);
     let t353 = t43 * p.a1_q5_mass;
-    let t354 = p.a1_q4_mass * (t38 + t39) + t353;
-    let t355 = t262 * t47 - t263 * t165;
-    let t356 = t263 * t123 - t261 * t47;
-    let t357 = t261 * t165 - t262 * t123;
-    let t358 = p.a2_q2_com_x * t91 + p.a2_q2_com_y * t90 + p.a2_q2_com_z * t86;
-    let t359 = p.a2_q2_com_x * t133 + p.a2_q2_com_y * t132 + p.a2_q2_com_z * t128;
-    let t360 = t56 * p.a2_q2_com_x + t57 * p.a2_q2_com_y + t58 * p.a2_q2_com_z;
+    let t354 = mul_add(p.a1_q4_mass, t38 + t39, t353);
+    let t355 = mul_add(t263, -t165, t262 * t47);
+    let t356 = mul_add(t261, -t47, t263 * t123);
+    let t357 = mul_add(t262, -t123, t261 * t165);
+    let t358 = mul_add(p.a2_q2_com_z, t86, mul_add(p.a2_q2_com_y, t90, p.a2_q2_com_x * t91));
+    let t359 = mul_add(p.a2_q2_com_z, t128, mul_add(p.a2_q2_com_y, t132, p.a2_q2_com_x * t133));
+    let t360 = mul_add(t58, p.a2_q2_com_z, mul_add(t57, p.a2_q2_com_y, t56 * p.a2_q2_com_x));
     let t361 = p.a2_q2_mass * (t188 + t358);
     let t362 = p.a2_q2_mass * (t189 + t359);
     let t363 = p.a2_q2_mass * (t61 + t360);
-    let t364 = t284 * t360 - t285 * t359;
-    let t365 = t285 * t358 - t283 * t360;
-    let t366 = t283 * t359 - t284 * t358;
-    let t367 = p.a2_q3_com_y * t93 + p.a2_q3_com_z * t86;
-    let t368 = p.a2_q3_com_y * t135 + p.a2_q3_com_z * t128;
-    let t369 = t65 * p.a2_q3_com_y + t58 * p.a2_q3_com_z;
-    let t370 = t296 * t369 - t297 * t368;
-    let t371 = t297 * t367 - t295 * t369;
-    let t372 = t295 * t368 - t296 * t367;
+    let t364 = mul_add(t285, -t359, t284 * t360);
+    let t365 = mul_add(t283, -t360, t285 * t358);
+    let t366 = mul_add(t284, -t358, t283 * t359);
+    let t367 = mul_add(p.a2_q3_com_z, t86, p.a2_q3_com_y * t93);
+    let t368 = mul_add(p.a2_q3_com_z, t128, p.a2_q3_com_y * t135);
+    let t369 = mul_add(t58, p.a2_q3_com_z, t65 * p.a2_q3_com_y);
+    let t370 = mul_add(t297, -t368, t296 * t369);
+    let t371 = mul_add(t295, -t369, t297 * t367);
+    let t372 = mul_add(t296, -t367, t295 * t368);
     let t373 = p.a2_q4_mass * (t194 + t95);
-    let t374 = p.a2_q3_mass * (t190 + t367) + t373;
+    let t374 = mul_add(p.a2_q3_mass, t190 + t367, t373);
     let t375 = p.a2_q4_mass * (t195 + t137);
-    let t376 = p.a2_q3_mass * (t191 + t368) + t375;
+    let t376 = mul_add(p.a2_q3_mass, t191 + t368, t375);
     let t377 = p.a2_q4_mass * (t71 + t73);
-    let t378 = p.a2_q3_mass * (t66 + t369) + t377;
-    let t379 = t308 * t73 - t309 * t137;
-    let t380 = t309 * t95 - t307 * t73;
-    let t381 = t307 * t137 - t308 * t95;
+    let t378 = mul_add(p.a2_q3_mass, t66 + t369, t377);
+    let t379 = mul_add(t309, -t137, t308 * t73);
+    let t380 = mul_add(t307, -t73, t309 * t95);
+    let t381 = mul_add(t308, -t95, t307 * t137);
     let t382 = p.a2_q6_mass * (t196 + t103);
-    let t383 = p.a2_q5_mass * t196 + t382;
+    let t383 = mul_add(p.a2_q5_mass, t196, t382);
     let t384 = p.a2_q6_mass * (t197 + t145);
-    let t385 = p.a2_q5_mass * t197 + t384;
+    let t385 = mul_add(p.a2_q5_mass, t197, t384);
     let t386 = p.a2_q6_mass * (t77 + t81);
-    let t387 = t77 * p.a2_q5_mass + t386;
-    let t388 = t323 * t81 - t324 * t145;
-    let t389 = t324 * t103 - t322 * t81;
-    let t390 = t322 * t145 - t323 * t103;
-    let t391 = p.a1_q6_mass * (t182 + t123) + p.object_mass * (t182 + t124);
-    let t392 = p.a1_q6_mass * (t183 + t165) + p.object_mass * (t183 + t166);
-    let t393 = p.a1_q6_mass * (t43 + t47) + p.object_mass * (t43 + t83);
-    let t394 = t262 * t83 - t263 * t166;
-    let t395 = t263 * t124 - t261 * t83;
-    let t396 = t261 * t166 - t262 * t124;
-    let t397 = p.platform_mass + p.a2_q2_mass + t82 + t80 + t44 + t72 + t33;
-    com_bias[0] = (p.a1_q2_mass * (t219
-                + ((t226 * t330 - t227 * t329) + (t223 * t333 - t224 * t332)))
-            + p.a1_q3_mass * (t231 + ((t238 * t336 - t239 * t335) + (t235 * t345 - t236 * t344)))
-            + p.a1_q4_mass * (t243 + ((t250 * t39 - t251 * t157) + (t247 * t348 - t248 * t347)))
-            + p.a1_q5_mass * t255
-            + p.a1_q6_mass * (t255 + ((t265 * t47 - t266 * t165) + (t262 * t357 - t263 * t356)))
-            + p.a2_q2_mass * (t280 + ((t287 * t360 - t288 * t359) + (t284 * t366 - t285 * t365)))
-            + p.a2_q3_mass * (t292 + ((t299 * t369 - t300 * t368) + (t296 * t372 - t297 * t371)))
-            + p.a2_q4_mass * (t304 + ((t311 * t73 - t312 * t137) + (t308 * t381 - t309 * t380)))
-            + p.a2_q5_mass * t316
-            + p.a2_q6_mass * (t316 + ((t326 * t81 - t327 * t145) + (t323 * t390 - t324 * t389)))
-            + p.object_mass * (t255 + ((t265 * t83 - t266 * t166) + (t262 * t396 - t263 * t395)))) / t397;
-    com_bias[1] = (p.a1_q2_mass * (t220
-                + ((t227 * t328 - t225 * t330) + (t224 * t331 - t222 * t333)))
-            + p.a1_q3_mass * (t232 + ((t239 * t334 - t237 * t336) + (t236 * t343 - t234 * t345)))
-            + p.a1_q4_mass * (t244 + ((t251 * t115 - t249 * t39) + (t248 * t346 - t246 * t348)))
-            + p.a1_q5_mass * t256
-            + p.a1_q6_mass * (t256 + ((t266 * t123 - t264 * t47) + (t263 * t355 - t261 * t357)))
-            + p.a2_q2_mass * (t281 + ((t288 * t358 - t286 * t360) + (t285 * t364 - t283 * t366)))
-            + p.a2_q3_mass * (t293 + ((t300 * t367 - t298 * t369) + (t297 * t370 - t295 * t372)))
-            + p.a2_q4_mass * (t305 + ((t312 * t95 - t310 * t73) + (t309 * t379 - t307 * t381)))
-            + p.a2_q5_mass * t317
-            + p.a2_q6_mass * (t317 + ((t327 * t103 - t325 * t81) + (t324 * t388 - t322 * t390)))
-            + p.object_mass * (t256 + ((t266 * t124 - t264 * t83) + (t263 * t394 - t261 * t396)))) / t397;
-    com_bias[2] = (p.a1_q2_mass * (t221
-                + ((t225 * t329 - t226 * t328) + (t222 * t332 - t223 * t331)))
-            + p.a1_q3_mass * (t233 + ((t237 * t335 - t238 * t334) + (t234 * t344 - t235 * t343)))
-            + p.a1_q4_mass * (t245 + ((t249 * t157 - t250 * t115) + (t246 * t347 - t247 * t346)))
-            + p.a1_q5_mass * t257
-            + p.a1_q6_mass * (t257 + ((t264 * t165 - t265 * t123) + (t261 * t356 - t262 * t355)))
-            + p.a2_q2_mass * (t282 + ((t286 * t359 - t287 * t358) + (t283 * t365 - t284 * t364)))
-            + p.a2_q3_mass * (t294 + ((t298 * t368 - t299 * t367) + (t295 * t371 - t296 * t370)))
-            + p.a2_q4_mass * (t306 + ((t310 * t137 - t311 * t95) + (t307 * t380 - t308 * t379)))
-            + p.a2_q5_mass * t318
-            + p.a2_q6_mass * (t318 + ((t325 * t145 - t326 * t103) + (t322 * t389 - t323 * t388)))
-            + p.object_mass * (t257 + ((t264 * t166 - t265 * t124) + (t261 * t395 - t262 * t394)))) / t397;
-    let t398 = x * p.platform_mass + t361 + t391 + t383 + t350 + t374 + t338;
+    let t387 = mul_add(t77, p.a2_q5_mass, t386);
+    let t388 = mul_add(t324, -t145, t323 * t81);
+    let t389 = mul_add(t322, -t81, t324 * t103);
+    let t390 = mul_add(t323, -t103, t322 * t145);
+    let t391 = mul_add(p.object_mass, t182 + t124, p.a1_q6_mass * (t182 + t123));
+    let t392 = mul_add(p.object_mass, t183 + t166, p.a1_q6_mass * (t183 + t165));
+    let t393 = mul_add(p.object_mass, t43 + t83, p.a1_q6_mass * (t43 + t47));
+    let t394 = mul_add(t263, -t166, t262 * t83);
+    let t395 = mul_add(t261, -t83, t263 * t124);
+    let t396 = mul_add(t262, -t124, t261 * t166);
+    let t397 = p.platform_mass + p.a2_q2_mass + t82 + t80 + (t44 + t72 + t33);
+    com_bias[0] = (mul_add(
+            p.a1_q5_mass,
+            t255,
+            mul_add(
+                p.a1_q4_mass,
+                t243 + (mul_add(t251, -t157, t250 * t39) + mul_add(t248, -t347, t247 * t348)),
+                mul_add(
+                    p.a1_q3_mass,
+                    t231 + (mul_add(t239, -t335, t238 * t336) + mul_add(t236, -t344, t235 * t345)),
+                    p.a1_q2_mass * (t219
+                            + (mul_add(t227, -t329, t226 * t330)
+                                    + mul_add(t224, -t332, t223 * t333))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.a2_q4_mass,
+                t304 + (mul_add(t312, -t137, t311 * t73) + mul_add(t309, -t380, t308 * t381)),
+                mul_add(
+                    p.a2_q3_mass,
+                    t292 + (mul_add(t300, -t368, t299 * t369) + mul_add(t297, -t371, t296 * t372)),
+                    mul_add(
+                        p.a2_q2_mass,
+                        t280
+                            + (mul_add(t288, -t359, t287 * t360)
+                                    + mul_add(t285, -t365, t284 * t366)),
+                        p.a1_q6_mass * (t255
+                                + (mul_add(t266, -t165, t265 * t47)
+                                        + mul_add(t263, -t356, t262 * t357))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.object_mass,
+                t255 + (mul_add(t266, -t166, t265 * t83) + mul_add(t263, -t395, t262 * t396)),
+                mul_add(
+                    p.a2_q6_mass,
+                    t316 + (mul_add(t327, -t145, t326 * t81) + mul_add(t324, -t389, t323 * t390)),
+                    p.a2_q5_mass * t316,
+                ),
+            )) / t397;
+    com_bias[1] = (mul_add(
+            p.a1_q5_mass,
+            t256,
+            mul_add(
+                p.a1_q4_mass,
+                t244 + (mul_add(t249, -t39, t251 * t115) + mul_add(t246, -t348, t248 * t346)),
+                mul_add(
+                    p.a1_q3_mass,
+                    t232 + (mul_add(t237, -t336, t239 * t334) + mul_add(t234, -t345, t236 * t343)),
+                    p.a1_q2_mass * (t220
+                            + (mul_add(t225, -t330, t227 * t328)
+                                    + mul_add(t222, -t333, t224 * t331))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.a2_q4_mass,
+                t305 + (mul_add(t310, -t73, t312 * t95) + mul_add(t307, -t381, t309 * t379)),
+                mul_add(
+                    p.a2_q3_mass,
+                    t293 + (mul_add(t298, -t369, t300 * t367) + mul_add(t295, -t372, t297 * t370)),
+                    mul_add(
+                        p.a2_q2_mass,
+                        t281
+                            + (mul_add(t286, -t360, t288 * t358)
+                                    + mul_add(t283, -t366, t285 * t364)),
+                        p.a1_q6_mass * (t256
+                                + (mul_add(t264, -t47, t266 * t123)
+                                        + mul_add(t261, -t357, t263 * t355))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.object_mass,
+                t256 + (mul_add(t264, -t83, t266 * t124) + mul_add(t261, -t396, t263 * t394)),
+                mul_add(
+                    p.a2_q6_mass,
+                    t317 + (mul_add(t325, -t81, t327 * t103) + mul_add(t322, -t390, t324 * t388)),
+                    p.a2_q5_mass * t317,
+                ),
+            )) / t397;
+    com_bias[2] = (mul_add(
+            p.a1_q5_mass,
+            t257,
+            mul_add(
+                p.a1_q4_mass,
+                t245 + (mul_add(t250, -t115, t249 * t157) + mul_add(t247, -t346, t246 * t347)),
+                mul_add(
+                    p.a1_q3_mass,
+                    t233 + (mul_add(t238, -t334, t237 * t335) + mul_add(t235, -t343, t234 * t344)),
+                    p.a1_q2_mass * (t221
+                            + (mul_add(t226, -t328, t225 * t329)
+                                    + mul_add(t223, -t331, t222 * t332))),
+                ),
+            ),
+        )
+            + mul_add(
+                p.a2_q4_mass,
+                t306 + (mul_add(t311, -t95, t310 * t137) + mul_add(t308, -t379, t307 * t380)),
+                mul_add(
+                    p.a2_q3_mass,
+                    t294 + (mul_add(t299, -t367, t298 * t368) + mul_add(t296, -t370, t295 * t371)),
+                    mul_add(
+                        p.a2_q2_mass,
+                        t282
+                            + (mul_add(t287, -t358, t286 * t359)
+                                    + mul_add(t284, -t364, t283 * t365)),
+                        p.a1_q6_mass * (t257
+                                + (mul_add(t265, -t123, t264 * t165)
+                                        + mul_add(t262, -t355, t261 * t356))),
+                    ),
+                ),
+            )
+            + mul_add(
+                p.object_mass,
+                t257 + (mul_add(t265, -t124, t264 * t166) + mul_add(t262, -t394, t261 * t395)),
+                mul_add(
+                    p.a2_q6_mass,
+                    t318 + (mul_add(t326, -t103, t325 * t145) + mul_add(t323, -t388, t322 * t389)),
+                    p.a2_q5_mass * t318,
+                ),
+            )) / t397;
+    let t398 = mul_add(x, p.platform_mass, t361) + t391 + t383 + (t350 + t374 + t338);
     com[0] = t398 / t397;
-    let t399 = y * p.platform_mass + t362 + t392 + t385 + t352 + t376 + t340;
+    let t399 = mul_add(y, p.platform_mass, t362) + t392 + t385 + (t352 + t376 + t340);
     com[1] = t399 / t397;
-    let t400 = z * p.platform_mass + t363 + t393 + t387 + t354 + t378 + t342;
+    let t400 = mul_add(z, p.platform_mass, t363) + t393 + t387 + (t354 + t378 + t342);
     com[2] = t400 / t397;
     let t401 = t391 + t350 + t338;
     let t402 = t392 + t352 + t340;
@@ -2695,103 +3777,104 @@ pub fn center_of_mass(
     let t404 = t361 + t383 + t374;
     let t405 = t362 + t385 + t376;
     let t406 = t363 + t387 + t378;
-    let t407 = t398 - x * t397;
+    let t407 = mul_add(x, -t397, t398);
     com_jacobian[1][3] = t407 / t397;
-    let t408 = t399 - y * t397;
+    let t408 = mul_add(y, -t397, t399);
     com_jacobian[0][3] = -t408 / t397;
-    com_jacobian[2][4] = (c_yaw * t408 - s_yaw * t407) / t397;
-    com_jacobian[2][5] = (-t407 * t2 - t408 * t3) / t397;
-    let t409 = t400 - z * t397;
+    com_jacobian[2][4] = mul_add(s_yaw, -t407, c_yaw * t408) / t397;
+    com_jacobian[2][5] = mul_add(t408, -t3, -t407 * t2) / t397;
+    let t409 = mul_add(z, -t397, t400);
     com_jacobian[0][4] = s_yaw * t409 / t397;
-    com_jacobian[0][5] = (t409 * t2 - s_roll * t408) / t397;
+    com_jacobian[0][5] = mul_add(s_roll, -t408, t409 * t2) / t397;
     com_jacobian[1][4] = -c_yaw * t409 / t397;
-    com_jacobian[1][5] = (s_roll * t407 + t409 * t3) / t397;
+    com_jacobian[1][5] = mul_add(t409, t3, s_roll * t407) / t397;
     let t410 = t82 + t44 + t33;
-    let t411 = t401 - t172 * t410;
-    let t412 = t402 - t173 * t410;
-    com_jacobian[2][6] = (t10 * t412 - t12 * t411) / t397;
-    let t413 = t403 - t14 * t410;
-    com_jacobian[0][6] = (t12 * t413 - t412 * t7) / t397;
-    com_jacobian[1][6] = (t411 * t7 - t10 * t413) / t397;
-    let t414 = t401 - t174 * t410;
-    let t415 = t402 - t175 * t410;
-    com_jacobian[2][7] = (t106 * t415 - t148 * t414) / t397;
-    let t416 = t403 - t27 * t410;
-    com_jacobian[0][7] = (t148 * t416 - t24 * t415) / t397;
-    com_jacobian[1][7] = (t24 * t414 - t106 * t416) / t397;
+    let t411 = mul_add(t172, -t410, t401);
+    let t412 = mul_add(t173, -t410, t402);
+    com_jacobian[2][6] = mul_add(t12, -t411, t10 * t412) / t397;
+    let t413 = mul_add(t14, -t410, t403);
+    com_jacobian[0][6] = mul_add(t412, -t7, t12 * t413) / t397;
+    com_jacobian[1][6] = mul_add(t10, -t413, t411 * t7) / t397;
+    let t414 = mul_add(t174, -t410, t401);
+    let t415 = mul_add(t175, -t410, t402);
+    com_jacobian[2][7] = mul_add(t148, -t414, t106 * t415) / t397;
+    let t416 = mul_add(t27, -t410, t403);
+    com_jacobian[0][7] = mul_add(t24, -t415, t148 * t416) / t397;
+    com_jacobian[1][7] = mul_add(t106, -t416, t24 * t414) / t397;
     let t417 = p.a1_q3_mass + t82 + t44;
-    let t418 = (t337 + t391 + t350) - t176 * t417;
-    let t419 = (t339 + t392 + t352) - t177 * t417;
-    com_jacobian[2][8] = (t106 * t419 - t148 * t418) / t397;
-    let t420 = (t341 + t393 + t354) - t32 * t417;
-    com_jacobian[0][8] = (t148 * t420 - t24 * t419) / t397;
-    com_jacobian[1][8] = (t24 * t418 - t106 * t420) / t397;
+    let t418 = mul_add(t176, -t417, t337 + t391 + t350);
+    let t419 = mul_add(t177, -t417, t339 + t392 + t352);
+    com_jacobian[2][8] = mul_add(t148, -t418, t106 * t419) / t397;
+    let t420 = mul_add(t32, -t417, t341 + t393 + t354);
+    com_jacobian[0][8] = mul_add(t24, -t419, t148 * t420) / t397;
+    com_jacobian[1][8] = mul_add(t106, -t420, t24 * t418) / t397;
     let t421 = t82 + t44;
-    let t422 = (t391 + t350) - t180 * t421;
-    let t423 = (t392 + t352) - t181 * t421;
-    com_jacobian[2][9] = (t114 * t423 - t156 * t422) / t397;
-    let t424 = (t393 + t354) - t38 * t421;
-    com_jacobian[0][9] = (t156 * t424 - t35 * t423) / t397;
-    com_jacobian[1][9] = (t35 * t422 - t114 * t424) / t397;
+    let t422 = mul_add(t180, -t421, t391 + t350);
+    let t423 = mul_add(t181, -t421, t392 + t352);
+    com_jacobian[2][9] = mul_add(t156, -t422, t114 * t423) / t397;
+    let t424 = mul_add(t38, -t421, t393 + t354);
+    com_jacobian[0][9] = mul_add(t35, -t423, t156 * t424) / t397;
+    com_jacobian[1][9] = mul_add(t114, -t424, t35 * t422) / t397;
     let t425 = p.a1_q5_mass + t82;
-    let t426 = (t349 + t391) - t182 * t425;
-    let t427 = (t351 + t392) - t183 * t425;
-    com_jacobian[2][10] = (t120 * t427 - t162 * t426) / t397;
-    let t428 = (t353 + t393) - t43 * t425;
-    com_jacobian[0][10] = (t162 * t428 - t41 * t427) / t397;
-    com_jacobian[1][10] = (t41 * t426 - t120 * t428) / t397;
-    let t429 = (t391) - t168 * t182;
-    let t430 = (t392) - t168 * t183;
-    com_jacobian[2][11] = (t122 * t430 - t164 * t429) / t397;
-    let t431 = (t393) - t43 * t168;
-    com_jacobian[0][11] = (t164 * t431 - t45 * t430) / t397;
-    com_jacobian[1][11] = (t45 * t429 - t122 * t431) / t397;
+    let t426 = mul_add(t182, -t425, t349 + t391);
+    let t427 = mul_add(t183, -t425, t351 + t392);
+    com_jacobian[2][10] = mul_add(t162, -t426, t120 * t427) / t397;
+    let t428 = mul_add(t43, -t425, t353 + t393);
+    com_jacobian[0][10] = mul_add(t41, -t427, t162 * t428) / t397;
+    com_jacobian[1][10] = mul_add(t120, -t428, t41 * t426) / t397;
+    let t429 = mul_add(t168, -t182, t391);
+    let t430 = mul_add(t168, -t183, t392);
+    com_jacobian[2][11] = mul_add(t164, -t429, t122 * t430) / t397;
+    let t431 = mul_add(t43, -t168, t393);
+    com_jacobian[0][11] = mul_add(t45, -t430, t164 * t431) / t397;
+    com_jacobian[1][11] = mul_add(t122, -t431, t45 * t429) / t397;
     let t432 = p.a2_q2_mass + t80 + t72;
-    let t433 = t404 - t186 * t432;
-    let t434 = t405 - t187 * t432;
-    com_jacobian[2][12] = (t10 * t434 - t12 * t433) / t397;
-    let t435 = t406 - t49 * t432;
-    com_jacobian[0][12] = (t12 * t435 - t434 * t7) / t397;
-    com_jacobian[1][12] = (t433 * t7 - t10 * t435) / t397;
-    let t436 = t404 - t188 * t432;
-    let t437 = t405 - t189 * t432;
-    com_jacobian[2][13] = (t86 * t437 - t128 * t436) / t397;
-    let t438 = t406 - t61 * t432;
-    com_jacobian[0][13] = (t128 * t438 - t58 * t437) / t397;
-    com_jacobian[1][13] = (t58 * t436 - t86 * t438) / t397;
+    let t433 = mul_add(t186, -t432, t404);
+    let t434 = mul_add(t187, -t432, t405);
+    com_jacobian[2][12] = mul_add(t12, -t433, t10 * t434) / t397;
+    let t435 = mul_add(t49, -t432, t406);
+    com_jacobian[0][12] = mul_add(t434, -t7, t12 * t435) / t397;
+    com_jacobian[1][12] = mul_add(t10, -t435, t433 * t7) / t397;
+    let t436 = mul_add(t188, -t432, t404);
+    let t437 = mul_add(t189, -t432, t405);
+    com_jacobian[2][13] = mul_add(t128, -t436, t86 * t437) / t397;
+    let t438 = mul_add(t61, -t432, t406);
+    com_jacobian[0][13] = mul_add(t58, -t437, t128 * t438) / t397;
+    com_jacobian[1][13] = mul_add(t86, -t438, t58 * t436) / t397;
     let t439 = t80 + t72;
-    let t440 = (t383 + t374) - t190 * t439;
-    let t441 = (t385 + t376) - t191 * t439;
-    com_jacobian[2][14] = (t86 * t441 - t128 * t440) / t397;
-    let t442 = (t387 + t378) - t66 * t439;
-    com_jacobian[0][14] = (t128 * t442 - t58 * t441) / t397;
-    com_jacobian[1][14] = (t58 * t440 - t86 * t442) / t397;
+    let t440 = mul_add(t190, -t439, t383 + t374);
+    let t441 = mul_add(t191, -t439, t385 + t376);
+    com_jacobian[2][14] = mul_add(t128, -t440, t86 * t441) / t397;
+    let t442 = mul_add(t66, -t439, t387 + t378);
+    com_jacobian[0][14] = mul_add(t58, -t441, t128 * t442) / t397;
+    com_jacobian[1][14] = mul_add(t86, -t442, t58 * t440) / t397;
     let t443 = p.a2_q4_mass + t80;
-    let t444 = (t373 + t383) - t194 * t443;
-    let t445 = (t375 + t385) - t195 * t443;
-    com_jacobian[2][15] = (t94 * t445 - t136 * t444) / t397;
-    let t446 = (t377 + t387) - t71 * t443;
-    com_jacobian[0][15] = (t136 * t446 - t68 * t445) / t397;
-    com_jacobian[1][15] = (t68 * t444 - t94 * t446) / t397;
-    let t447 = (t383) - t169 * t196;
-    let t448 = (t385) - t169 * t197;
-    com_jacobian[2][16] = (t100 * t448 - t142 * t447) / t397;
-    let t449 = (t387) - t77 * t169;
-    com_jacobian[0][16] = (t142 * t449 - t75 * t448) / t397;
-    com_jacobian[1][16] = (t75 * t447 - t100 * t449) / t397;
-    let t450 = t382 - p.a2_q6_mass * t196;
-    let t451 = t384 - p.a2_q6_mass * t197;
-    com_jacobian[2][17] = (t102 * t451 - t144 * t450) / t397;
-    let t452 = t386 - t77 * p.a2_q6_mass;
-    com_jacobian[0][17] = (t144 * t452 - t78 * t451) / t397;
-    com_jacobian[1][17] = (t78 * t450 - t102 * t452) / t397;
+    let t444 = mul_add(t194, -t443, t373 + t383);
+    let t445 = mul_add(t195, -t443, t375 + t385);
+    com_jacobian[2][15] = mul_add(t136, -t444, t94 * t445) / t397;
+    let t446 = mul_add(t71, -t443, t377 + t387);
+    com_jacobian[0][15] = mul_add(t68, -t445, t136 * t446) / t397;
+    com_jacobian[1][15] = mul_add(t94, -t446, t68 * t444) / t397;
+    let t447 = mul_add(t169, -t196, t383);
+    let t448 = mul_add(t169, -t197, t385);
+    com_jacobian[2][16] = mul_add(t142, -t447, t100 * t448) / t397;
+    let t449 = mul_add(t77, -t169, t387);
+    com_jacobian[0][16] = mul_add(t75, -t448, t142 * t449) / t397;
+    com_jacobian[1][16] = mul_add(t100, -t449, t75 * t447) / t397;
+    let t450 = mul_add(p.a2_q6_mass, -t196, t382);
+    let t451 = mul_add(p.a2_q6_mass, -t197, t384);
+    com_jacobian[2][17] = mul_add(t144, -t450, t102 * t451) / t397;
+    let t452 = mul_add(t77, -p.a2_q6_mass, t386);
+    com_jacobian[0][17] = mul_add(t78, -t451, t144 * t452) / t397;
+    com_jacobian[1][17] = mul_add(t102, -t452, t78 * t450) / t397;
 }
 
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.a1_q2_mass + p.a1_q3_mass + p.a1_q4_mass + p.a1_q5_mass + p.a1_q6_mass
-        + p.a2_q2_mass + p.a2_q3_mass + p.a2_q4_mass + p.a2_q5_mass + p.a2_q6_mass + p.object_mass
+    p.platform_mass + p.a1_q2_mass + p.a1_q3_mass + p.a1_q4_mass
+        + (p.a1_q5_mass + p.a1_q6_mass + p.a2_q2_mass + p.a2_q3_mass)
+        + (p.a2_q4_mass + p.a2_q5_mass + p.a2_q6_mass + p.object_mass)
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
@@ -2825,48 +3908,108 @@ pub fn wheel_loads(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t3 = c_roll * c_pitch;
     let t4 = c_roll * s_pitch;
-    loads[0] = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t0
-                            + (-c_pitch * p.front_left_point_z * t1
-                                    - s_pitch * p.front_left_point_z * t2)
-                            - (c_pitch * p.front_left_point_x * t2
-                                    - s_pitch * p.front_left_point_x * t1))))
-        + p.front_left_stiffness * (-(z
-                    + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
-                            - p.front_left_point_x * t4))
-                + p.front_left_free_length + h_front_left);
-    loads[1] = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t0
-                            + (-c_pitch * p.front_right_point_z * t1
-                                    - s_pitch * p.front_right_point_z * t2)
-                            - (c_pitch * p.front_right_point_x * t2
-                                    - s_pitch * p.front_right_point_x * t1))))
-        + p.front_right_stiffness * (-(z
-                    + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
-                            - p.front_right_point_x * t4))
-                + p.front_right_free_length + h_front_right);
-    loads[2] = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t0
-                            + (-c_pitch * p.rear_left_point_z * t1
-                                    - s_pitch * p.rear_left_point_z * t2)
-                            - (c_pitch * p.rear_left_point_x * t2
-                                    - s_pitch * p.rear_left_point_x * t1))))
-        + p.rear_left_stiffness * (-(z
-                    + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
-                            - p.rear_left_point_x * t4))
-                + p.rear_left_free_length + h_rear_left);
-    loads[3] = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t0
-                            + (-c_pitch * p.rear_right_point_z * t1
-                                    - s_pitch * p.rear_right_point_z * t2)
-                            - (c_pitch * p.rear_right_point_x * t2
-                                    - s_pitch * p.rear_right_point_x * t1))))
-        + p.rear_right_stiffness * (-(z
-                    + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
-                            - p.rear_right_point_x * t4))
-                + p.rear_right_free_length + h_rear_right);
+    loads[0] = mul_add(
+        p.front_left_stiffness,
+        -(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t4,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left,
+        p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_left_point_x,
+                                    -t1,
+                                    c_pitch * p.front_left_point_x * t2,
+                                )))),
+    );
+    loads[1] = mul_add(
+        p.front_right_stiffness,
+        -(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t4,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right,
+        p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.front_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.front_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.front_right_point_x,
+                                    -t1,
+                                    c_pitch * p.front_right_point_x * t2,
+                                )))),
+    );
+    loads[2] = mul_add(
+        p.rear_left_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t4,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left,
+        p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_left_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_left_point_x * t2,
+                                )))),
+    );
+    loads[3] = mul_add(
+        p.rear_right_stiffness,
+        -(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t4,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right,
+        p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    s_pitch * p.rear_right_point_z,
+                                    -t2,
+                                    -c_pitch * p.rear_right_point_z * t1,
+                                ),
+                            )
+                                - mul_add(
+                                    s_pitch * p.rear_right_point_x,
+                                    -t1,
+                                    c_pitch * p.rear_right_point_x * t2,
+                                )))),
+    );
 }

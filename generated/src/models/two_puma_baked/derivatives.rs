@@ -7,12 +7,12 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  7071 add  8049 mul  12 div  18 sin/cos
-// Content sha256: 3727fbc5035a1e64cd2f26d3609f27cc245ae257e64098b23d2d21453e9705d0
+// Content sha256: 524a599460933b7915a2b191e9b7cefcb37d3fbf0da8fef6b63117e88bdeff7a
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
 #[inline]
@@ -258,8 +258,8 @@ pub fn inverse_dynamics_derivatives(
         dtau_dq[5][2] = 72000.0 * t7;
         dtau_dqd[5][2] = 3600.0 * t7;
         let t8 = t3;
-        let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-        let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+        let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
         let t9 = w_platform_x * w_platform_z;
         let w_platform_y = t2 + pitch_dot;
         let t10 = w_platform_x * w_platform_y;
@@ -272,7 +272,7 @@ pub fn inverse_dynamics_derivatives(
         let t17 = 0.1 * w_platform_y;
         let t18 = 0.25 * w_platform_z;
         let t19 = -t18 + t17;
-        let t20 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+        let t20 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
         let t21 = 0.25 * w_platform_x;
         let t22 = 0.5 * w_platform_y;
         let t23 = t21 - t22;
@@ -282,21 +282,21 @@ pub fn inverse_dynamics_derivatives(
         let t26 = c_pitch * s_a1_q1;
         let t27 = c_a1_q1 * s_a1_q1;
         let t28 = s_a1_q1 * s_a1_q1;
-        let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+        let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
         let t29 = s_pitch * w_a1_q1_x;
         let t30 = w_platform_x * w_a1_q1_x;
         let t31 = s_a1_q1 * w_a1_q1_x;
-        let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+        let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
         let t32 = s_pitch * w_a1_q1_y;
         let t33 = w_platform_x * w_a1_q1_y;
         let t34 = c_a1_q1 * w_a1_q1_y;
         let w_a1_q1_z = w_platform_z + a1_q1_dot;
         let t35 = c_a1_q1 * w_a1_q1_z;
         let t36 = s_a1_q1 * w_a1_q1_z;
-        let t37 = -c_a1_q1 * t5 + s_roll * s_a1_q1;
+        let t37 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t5);
         let t38 = w_a1_q1_x * t37;
         let t39 = w_a1_q1_z * t37;
-        let t40 = s_a1_q1 * t5 + s_roll * c_a1_q1;
+        let t40 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
         let t41 = w_a1_q1_y * t40;
         let t42 = w_a1_q1_z * t40;
         let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
@@ -304,14 +304,14 @@ pub fn inverse_dynamics_derivatives(
         let t44 = s_a1_q1 * c_a1_q2;
         let t45 = w_a1_q1_y * s_a1_q2;
         let t46 = s_a1_q1 * s_a1_q2;
-        let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
+        let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
         let t47 = c_a1_q1 * w_a1_q2_x;
         let t48 = t40 * w_a1_q2_x;
-        let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+        let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
         let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-        let t49 = -s_a1_q2 * t3 + t37 * c_a1_q2;
+        let t49 = mul_add(t37, c_a1_q2, -s_a1_q2 * t3);
         let t50 = w_a1_q2_y * t49;
-        let t51 = c_a1_q2 * t3 + t37 * s_a1_q2;
+        let t51 = mul_add(t37, s_a1_q2, c_a1_q2 * t3);
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
         let t52 = c_a1_q2 * c_a1_q3;
         let t53 = s_a1_q2 * c_a1_q3;
@@ -319,21 +319,21 @@ pub fn inverse_dynamics_derivatives(
         let t55 = s_a1_q2 * s_a1_q3;
         let t56 = w_a1_q2_y * s_a1_q3;
         let t57 = w_a1_q2_x * c_a1_q3;
-        let w_a1_q3_x = t57 - w_a1_q2_z * s_a1_q3;
+        let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, t57);
         let t58 = c_a1_q1 * w_a1_q3_x;
         let t59 = t40 * w_a1_q3_x;
         let t60 = w_a1_q3_x * w_a1_q3_x;
         let t61 = w_a1_q2_x * s_a1_q3;
-        let w_a1_q3_z = t61 + w_a1_q2_z * c_a1_q3;
+        let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, t61);
         let t62 = w_a1_q3_x * w_a1_q3_z;
         let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
         let t63 = s_a1_q3 * w_a1_q3_y;
         dtau_dqd[7][8] = -50.0 * t63;
         let t64 = w_a1_q3_x * w_a1_q3_y;
-        let t65 = t49 * c_a1_q3 - t51 * s_a1_q3;
+        let t65 = mul_add(t51, -s_a1_q3, t49 * c_a1_q3);
         let t66 = w_a1_q3_z * t65;
         let t67 = w_a1_q3_y * t65;
-        let t68 = t49 * s_a1_q3 + t51 * c_a1_q3;
+        let t68 = mul_add(t51, c_a1_q3, t49 * s_a1_q3);
         let t69 = w_a1_q3_x * t68;
         let t70 = t18 + t17;
         let t71 = -t21 - t22;
@@ -343,21 +343,21 @@ pub fn inverse_dynamics_derivatives(
         let t74 = c_pitch * s_a2_q1;
         let t75 = c_a2_q1 * s_a2_q1;
         let t76 = s_a2_q1 * s_a2_q1;
-        let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+        let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
         let t77 = s_pitch * w_a2_q1_x;
         let t78 = w_platform_x * w_a2_q1_x;
         let t79 = s_a2_q1 * w_a2_q1_x;
-        let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+        let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
         let t80 = s_pitch * w_a2_q1_y;
         let t81 = w_platform_x * w_a2_q1_y;
         let t82 = c_a2_q1 * w_a2_q1_y;
         let w_a2_q1_z = w_platform_z + a2_q1_dot;
         let t83 = c_a2_q1 * w_a2_q1_z;
         let t84 = s_a2_q1 * w_a2_q1_z;
-        let t85 = -c_a2_q1 * t5 + s_roll * s_a2_q1;
+        let t85 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t5);
         let t86 = w_a2_q1_x * t85;
         let t87 = w_a2_q1_z * t85;
-        let t88 = s_a2_q1 * t5 + s_roll * c_a2_q1;
+        let t88 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
         let t89 = w_a2_q1_y * t88;
         let t90 = w_a2_q1_z * t88;
         let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
@@ -365,14 +365,14 @@ pub fn inverse_dynamics_derivatives(
         let t92 = s_a2_q1 * c_a2_q2;
         let t93 = w_a2_q1_y * s_a2_q2;
         let t94 = s_a2_q1 * s_a2_q2;
-        let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
+        let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
         let t95 = c_a2_q1 * w_a2_q2_x;
         let t96 = t88 * w_a2_q2_x;
-        let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+        let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
         let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-        let t97 = -s_a2_q2 * t3 + t85 * c_a2_q2;
+        let t97 = mul_add(t85, c_a2_q2, -s_a2_q2 * t3);
         let t98 = w_a2_q2_y * t97;
-        let t99 = c_a2_q2 * t3 + t85 * s_a2_q2;
+        let t99 = mul_add(t85, s_a2_q2, c_a2_q2 * t3);
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
         let t100 = c_a2_q2 * c_a2_q3;
         let t101 = s_a2_q2 * c_a2_q3;
@@ -380,21 +380,21 @@ pub fn inverse_dynamics_derivatives(
         let t103 = s_a2_q2 * s_a2_q3;
         let t104 = w_a2_q2_y * s_a2_q3;
         let t105 = w_a2_q2_x * c_a2_q3;
-        let w_a2_q3_x = t105 - w_a2_q2_z * s_a2_q3;
+        let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, t105);
         let t106 = c_a2_q1 * w_a2_q3_x;
         let t107 = t88 * w_a2_q3_x;
         let t108 = w_a2_q3_x * w_a2_q3_x;
         let t109 = w_a2_q2_x * s_a2_q3;
-        let w_a2_q3_z = t109 + w_a2_q2_z * c_a2_q3;
+        let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, t109);
         let t110 = w_a2_q3_x * w_a2_q3_z;
         let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
         let t111 = s_a2_q3 * w_a2_q3_y;
         dtau_dqd[10][11] = -50.0 * t111;
         let t112 = w_a2_q3_x * w_a2_q3_y;
-        let t113 = t97 * c_a2_q3 - t99 * s_a2_q3;
+        let t113 = mul_add(t99, -s_a2_q3, t97 * c_a2_q3);
         let t114 = w_a2_q3_z * t113;
         let t115 = w_a2_q3_y * t113;
-        let t116 = t97 * s_a2_q3 + t99 * c_a2_q3;
+        let t116 = mul_add(t99, c_a2_q3, t97 * s_a2_q3);
         let t117 = w_a2_q3_x * t116;
         let t118 = 0.5 * w_a1_q1_x;
         let t119 = w_a1_q1_x * w_a1_q1_x;
@@ -425,51 +425,51 @@ pub fn inverse_dynamics_derivatives(
         let t142 = 0.1 * s_roll;
         let t143 = t142 + t141;
         let t144 = 0.1 * t7;
-        let t145 = t144 + 0.5 * t8;
+        let t145 = mul_add(0.5, t8, t144);
         let t146 = -t13 - t139;
         let t147 = t142 - t141;
         let t148 = t103;
         let t149 = t55;
         let t150 = t102;
         let t151 = t54;
-        let t152 = -0.1 * c_pitch + 0.5 * s_pitch;
-        let t153 = s_a2_q2 * t72 + s_pitch * c_a2_q2;
-        let t154 = c_a2_q2 * t72 - s_pitch * s_a2_q2;
+        let t152 = mul_add(0.5, s_pitch, -0.1 * c_pitch);
+        let t153 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t72);
+        let t154 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t72);
         let t155 = w_a2_q2_y * t154;
-        let t156 = s_a2_q3 * t154 + c_a2_q3 * t153;
+        let t156 = mul_add(c_a2_q3, t153, s_a2_q3 * t154);
         let t157 = w_a2_q3_x * t156;
-        let t158 = s_a1_q2 * t24 + s_pitch * c_a1_q2;
-        let t159 = c_a1_q2 * t24 - s_pitch * s_a1_q2;
+        let t158 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t24);
+        let t159 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t24);
         let t160 = w_a1_q2_y * t159;
-        let t161 = s_a1_q3 * t159 + c_a1_q3 * t158;
+        let t161 = mul_add(c_a1_q3, t158, s_a1_q3 * t159);
         let t162 = w_a1_q3_x * t161;
-        let t163 = s_a2_q1 * t102 + c_a2_q3 * t94;
+        let t163 = mul_add(c_a2_q3, t94, s_a2_q1 * t102);
         let t164 = w_a2_q3_x * t163;
-        let t165 = s_a1_q1 * t54 + c_a1_q3 * t46;
+        let t165 = mul_add(c_a1_q3, t46, s_a1_q1 * t54);
         let t166 = w_a1_q3_x * t165;
         let t167 = t52;
         let t168 = -t149 + t167;
         let t169 = w_a1_q3_x * t168;
         let t170 = 25.0 * t149;
-        let t171 = t170 - 25.0 * t167;
+        let t171 = mul_add(25.0, -t167, t170);
         let t172 = t53;
         let t173 = 25.0 * t151;
-        let t174 = -t173 - 25.0 * t172;
+        let t174 = mul_add(25.0, -t172, -t173);
         let t175 = s_a1_q1 * t174;
         let t176 = c_a1_q1 * t174;
-        let t177 = s_pitch * t171 + t174 * t24;
-        let t178 = c_pitch * t171 - s_pitch * t176;
-        let dtau_dqdd_2_8 = c_roll * t178 + s_roll * t175;
+        let t177 = mul_add(t174, t24, s_pitch * t171);
+        let t178 = mul_add(s_pitch, -t176, c_pitch * t171);
+        let dtau_dqdd_2_8 = mul_add(s_roll, t175, c_roll * t178);
         dtau_dqdd[2][8] = dtau_dqdd_2_8;
         dtau_dqdd[8][2] = dtau_dqdd_2_8;
-        let t179 = c_roll * t175 - s_roll * t178;
-        let dtau_dqdd_0_8 = c_yaw * t177 - s_yaw * t179;
+        let t179 = mul_add(s_roll, -t178, c_roll * t175);
+        let dtau_dqdd_0_8 = mul_add(s_yaw, -t179, c_yaw * t177);
         dtau_dqdd[0][8] = dtau_dqdd_0_8;
         dtau_dqdd[8][0] = dtau_dqdd_0_8;
-        let dtau_dqdd_1_8 = c_yaw * t179 + s_yaw * t177;
+        let dtau_dqdd_1_8 = mul_add(s_yaw, t177, c_yaw * t179);
         dtau_dqdd[1][8] = dtau_dqdd_1_8;
         dtau_dqdd[8][1] = dtau_dqdd_1_8;
-        let t180 = -0.25 * t176 + 0.5 * t175;
+        let t180 = mul_add(0.5, t175, -0.25 * t176);
         let t181 = 25.0 * c_a1_q3;
         let dtau_dqdd_7_8 = t181 + 17.5;
         dtau_dqdd[7][8] = dtau_dqdd_7_8;
@@ -479,124 +479,141 @@ pub fn inverse_dynamics_derivatives(
         let t184 = -t148 + t183;
         let t185 = w_a2_q3_x * t184;
         let t186 = 25.0 * t148;
-        let t187 = t186 - 25.0 * t183;
+        let t187 = mul_add(25.0, -t183, t186);
         let t188 = t101;
         let t189 = 25.0 * t150;
-        let t190 = -t189 - 25.0 * t188;
+        let t190 = mul_add(25.0, -t188, -t189);
         let t191 = s_a2_q1 * t190;
         let t192 = c_a2_q1 * t190;
-        let t193 = s_pitch * t187 + t190 * t72;
-        let t194 = c_pitch * t187 - s_pitch * t192;
-        let dtau_dqdd_2_11 = c_roll * t194 + s_roll * t191;
+        let t193 = mul_add(t190, t72, s_pitch * t187);
+        let t194 = mul_add(s_pitch, -t192, c_pitch * t187);
+        let dtau_dqdd_2_11 = mul_add(s_roll, t191, c_roll * t194);
         dtau_dqdd[2][11] = dtau_dqdd_2_11;
         dtau_dqdd[11][2] = dtau_dqdd_2_11;
-        let t195 = c_roll * t191 - s_roll * t194;
-        let dtau_dqdd_0_11 = c_yaw * t193 - s_yaw * t195;
+        let t195 = mul_add(s_roll, -t194, c_roll * t191);
+        let dtau_dqdd_0_11 = mul_add(s_yaw, -t195, c_yaw * t193);
         dtau_dqdd[0][11] = dtau_dqdd_0_11;
         dtau_dqdd[11][0] = dtau_dqdd_0_11;
-        let dtau_dqdd_1_11 = c_yaw * t195 + s_yaw * t193;
+        let dtau_dqdd_1_11 = mul_add(s_yaw, t193, c_yaw * t195);
         dtau_dqdd[1][11] = dtau_dqdd_1_11;
         dtau_dqdd[11][1] = dtau_dqdd_1_11;
-        let t196 = 0.25 * t192 + 0.5 * t191;
+        let t196 = mul_add(0.5, t191, 0.25 * t192);
         let t197 = 25.0 * c_a2_q3;
         let dtau_dqdd_10_11 = t197 + 17.5;
         dtau_dqdd[10][11] = dtau_dqdd_10_11;
         dtau_dqdd[11][10] = dtau_dqdd_10_11;
         let t198 = t190 + t197 + 17.5;
-        let t199 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-        let t200 = (t137 + 17.5 * c_a2_q3 * c_a2_q3) + 67.5;
+        let t199 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+        let t200 = mul_add(17.5 * c_a2_q3, c_a2_q3, t137) + 67.5;
         let t201 = t197 + 75.0;
-        let t202 = -t186 + c_a2_q2 * t201;
+        let t202 = mul_add(c_a2_q2, t201, -t186);
         let t203 = c_a2_q1 * t202;
         let t204 = s_a2_q1 * t202;
-        let t205 = -t189 - s_a2_q2 * t201;
+        let t205 = mul_add(s_a2_q2, -t201, -t189);
         let t206 = s_a2_q2 * t199;
-        let t207 = t206 + 17.5 * s_a2_q3 * t102;
+        let t207 = mul_add(17.5 * s_a2_q3, t102, t206);
         let t208 = c_a2_q2 * t199;
-        let t209 = t208 + s_a2_q2 * t200;
-        let t210 = c_a2_q2 * (-t206 + c_a2_q2 * t200) - s_a2_q2 * (t208 - 17.5 * s_a2_q3 * t103);
+        let t209 = mul_add(s_a2_q2, t200, t208);
+        let t210 = mul_add(
+            s_a2_q2,
+            -mul_add(17.5 * s_a2_q3, -t103, t208),
+            c_a2_q2 * mul_add(c_a2_q2, t200, -t206),
+        );
         dtau_dqdd[9][9] = t210;
         let t211 = 2.0 * t205;
-        let t212 = -t202 + (c_a2_q2 * t209 - s_a2_q2 * t207);
-        let t213 = (t211 + (c_a2_q2 * t207 + s_a2_q2 * t209)) + 128.0;
+        let t212 = -t202 + mul_add(s_a2_q2, -t207, c_a2_q2 * t209);
+        let t213 = (t211 + mul_add(s_a2_q2, t209, c_a2_q2 * t207)) + 128.0;
         let t214 = (t137 + t211) + 213.0;
         let t215 = t205 + 140.0;
         let t216 = t203;
         let t217 = t204;
-        let t218 = 0.5 * t216 - 0.25 * t217;
-        let t219 = 2.0 * (0.1 * t215 + t218);
+        let t218 = mul_add(0.25, -t217, 0.5 * t216);
+        let t219 = 2.0 * mul_add(0.1, t215, t218);
         let t220 = 0.5 * t217;
-        let t221 = c_a2_q1 * t212 - 0.1 * t216;
-        let t222 = s_a2_q1 * t212 - 0.1 * t217;
-        let t223 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-        let t224 = (t138 + 17.5 * c_a1_q3 * c_a1_q3) + 67.5;
+        let t221 = mul_add(0.1, -t216, c_a2_q1 * t212);
+        let t222 = mul_add(0.1, -t217, s_a2_q1 * t212);
+        let t223 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+        let t224 = mul_add(17.5 * c_a1_q3, c_a1_q3, t138) + 67.5;
         let t225 = t181 + 75.0;
-        let t226 = -t170 + c_a1_q2 * t225;
+        let t226 = mul_add(c_a1_q2, t225, -t170);
         let t227 = c_a1_q1 * t226;
         let t228 = s_a1_q1 * t226;
-        let t229 = -t173 - s_a1_q2 * t225;
+        let t229 = mul_add(s_a1_q2, -t225, -t173);
         let t230 = s_a1_q2 * t223;
-        let t231 = t230 + 17.5 * s_a1_q3 * t54;
+        let t231 = mul_add(17.5 * s_a1_q3, t54, t230);
         let t232 = c_a1_q2 * t223;
-        let t233 = t232 + s_a1_q2 * t224;
-        let t234 = c_a1_q2 * (-t230 + c_a1_q2 * t224) - s_a1_q2 * (t232 - 17.5 * s_a1_q3 * t55);
+        let t233 = mul_add(s_a1_q2, t224, t232);
+        let t234 = mul_add(
+            s_a1_q2,
+            -mul_add(17.5 * s_a1_q3, -t55, t232),
+            c_a1_q2 * mul_add(c_a1_q2, t224, -t230),
+        );
         dtau_dqdd[6][6] = t234;
         let t235 = 2.0 * t229;
-        let t236 = -t226 + (c_a1_q2 * t233 - s_a1_q2 * t231);
-        let t237 = (t235 + (c_a1_q2 * t231 + s_a1_q2 * t233)) + 128.0;
+        let t236 = -t226 + mul_add(s_a1_q2, -t231, c_a1_q2 * t233);
+        let t237 = (t235 + mul_add(s_a1_q2, t233, c_a1_q2 * t231)) + 128.0;
         let t238 = (t138 + t235) + 213.0;
         let t239 = t229 + 140.0;
         let t240 = t227;
         let t241 = t228;
-        let t242 = 0.5 * t240 + 0.25 * t241;
-        let t243 = 2.0 * (0.1 * t239 + t242);
+        let t242 = mul_add(0.25, t241, 0.5 * t240);
+        let t243 = 2.0 * mul_add(0.1, t239, t242);
         let t244 = 0.5 * t241;
-        let t245 = c_a1_q1 * t236 - 0.1 * t240;
-        let t246 = s_a1_q1 * t236 - 0.1 * t241;
-        let t247 = (-t216 + (t213 * t73 + t214 * t76) + t219)
-            + (-t240 + (t237 * t25 + t238 * t28) + t243) + 296.1;
-        let t248 = (0.25 * t216 - t220 + (t213 * t75 - t214 * t75))
-            + (-0.25 * t240 - t244 + (t237 * t27 - t238 * t27));
-        let t249 = (-0.5 * t215 + t221) + (-0.5 * t239 + t245) - 18.0;
-        let t250 = (t220 + (t213 * t76 + t214 * t73) + t219)
-            + (-t244 + (t237 * t28 + t238 * t25) + t243) + 1143.6;
+        let t245 = mul_add(0.1, -t240, c_a1_q1 * t236);
+        let t246 = mul_add(0.1, -t241, s_a1_q1 * t236);
+        let t247 = (-t216 + mul_add(t214, t76, t213 * t73) + t219)
+            + (-t240 + mul_add(t238, t28, t237 * t25) + t243) + 296.1;
+        let t248 = (mul_add(0.25, t216, -t220) + mul_add(t214, -t75, t213 * t75))
+            + (mul_add(-0.25, t240, -t244) + mul_add(t238, -t27, t237 * t27));
+        let t249 = mul_add(-0.5, t215, t221) + mul_add(-0.5, t239, t245) - 18.0;
+        let t250 = (t220 + mul_add(t214, t73, t213 * t76) + t219)
+            + (-t244 + mul_add(t238, t25, t237 * t28) + t243) + 1143.6;
         dtau_dqdd[5][5] = t250;
-        let t251 = (0.25 * t215 + t222) + (-0.25 * t239 + t246);
-        let t252 = (t210 - 0.2 * t215 + t219) + (t234 - 0.2 * t239 + t243) + 1412.5;
+        let t251 = mul_add(0.25, t215, t222) + mul_add(-0.25, t239, t246);
+        let t252 = (mul_add(0.2, -t215, t210) + t219) + (mul_add(0.2, -t239, t234) + t243) + 1412.5;
         let t253 = t216 + t240 + 180.0;
         let t254 = t217 + t241;
         let t255 = t205 + t229 + 316.0;
-        let t256 = c_pitch * t253 + s_pitch * t255;
-        let t257 = c_pitch * t255 - s_pitch * t253;
+        let t256 = mul_add(s_pitch, t255, c_pitch * t253);
+        let t257 = mul_add(s_pitch, -t253, c_pitch * t255);
         let t258 = s_pitch * t249;
-        let t259 = c_pitch * t247 + t258;
-        let t260 = c_pitch * t248 + s_pitch * t251;
+        let t259 = mul_add(c_pitch, t247, t258);
+        let t260 = mul_add(s_pitch, t251, c_pitch * t248);
         dtau_dqdd[4][5] = t260;
         dtau_dqdd[5][4] = t260;
         let t261 = c_pitch * t249;
-        let t262 = t261 + s_pitch * t252;
-        let dtau_dqdd_3_4 = s_roll * t260 + c_roll * (c_pitch * t262 - s_pitch * t259);
+        let t262 = mul_add(s_pitch, t252, t261);
+        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t259, c_pitch * t262), s_roll * t260);
         dtau_dqdd[3][4] = dtau_dqdd_3_4;
         dtau_dqdd[4][3] = dtau_dqdd_3_4;
-        dtau_dqdd[4][4] = c_pitch * t259 + s_pitch * t262;
-        let t263 = c_pitch * t251 - s_pitch * t248;
-        let t264 = c_roll * t254 - s_roll * t257;
-        let dtau_dqdd_0_3 = -s_yaw * t256 - c_yaw * t264;
+        dtau_dqdd[4][4] = mul_add(s_pitch, t262, c_pitch * t259);
+        let t263 = mul_add(s_pitch, -t248, c_pitch * t251);
+        let t264 = mul_add(s_roll, -t257, c_roll * t254);
+        let dtau_dqdd_0_3 = mul_add(c_yaw, -t264, -s_yaw * t256);
         dtau_dqdd[0][3] = dtau_dqdd_0_3;
         dtau_dqdd[3][0] = dtau_dqdd_0_3;
-        let dtau_dqdd_1_3 = c_yaw * t256 - s_yaw * t264;
+        let dtau_dqdd_1_3 = mul_add(s_yaw, -t264, c_yaw * t256);
         dtau_dqdd[1][3] = dtau_dqdd_1_3;
         dtau_dqdd[3][1] = dtau_dqdd_1_3;
         dtau_dqdd[2][4] = t264;
         dtau_dqdd[4][2] = t264;
-        let t265 = c_roll * t263 + s_roll * t250;
-        dtau_dqdd[3][3] = s_roll * t265
-            + c_roll * (s_roll * t263
-                    + c_roll * (c_pitch * (-t258 + c_pitch * t252)
-                            - s_pitch * (t261 - s_pitch * t247)));
+        let t265 = mul_add(s_roll, t250, c_roll * t263);
+        dtau_dqdd[3][3] = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t247, t261),
+                    c_pitch * mul_add(c_pitch, t252, -t258),
+                ),
+                s_roll * t263,
+            ),
+            s_roll * t265,
+        );
         dtau_dqdd[3][5] = t265;
         dtau_dqdd[5][3] = t265;
-        let t266 = -s_roll * t254 - c_roll * t257;
+        let t266 = mul_add(c_roll, -t257, -s_roll * t254);
         let dtau_dqdd_0_4 = -s_yaw * t266;
         dtau_dqdd[0][4] = dtau_dqdd_0_4;
         dtau_dqdd[4][0] = dtau_dqdd_0_4;
@@ -608,10 +625,10 @@ pub fn inverse_dynamics_derivatives(
         dtau_dqdd[2][5] = dtau_dqdd_2_5;
         dtau_dqdd[5][2] = dtau_dqdd_2_5;
         let t268 = s_roll * t267;
-        let dtau_dqdd_0_5 = c_yaw * t257 + s_yaw * t268;
+        let dtau_dqdd_0_5 = mul_add(s_yaw, t268, c_yaw * t257);
         dtau_dqdd[0][5] = dtau_dqdd_0_5;
         dtau_dqdd[5][0] = dtau_dqdd_0_5;
-        let dtau_dqdd_1_5 = s_yaw * t257 - c_yaw * t268;
+        let dtau_dqdd_1_5 = mul_add(c_yaw, -t268, s_yaw * t257);
         dtau_dqdd[1][5] = dtau_dqdd_1_5;
         dtau_dqdd[5][1] = dtau_dqdd_1_5;
         let t269 = t245;
@@ -619,59 +636,59 @@ pub fn inverse_dynamics_derivatives(
         dtau_dqdd[5][6] = t270;
         dtau_dqdd[6][5] = t270;
         let t271 = t234 + (t242);
-        let dtau_dqdd_3_6 = s_roll * t270 + c_roll * (c_pitch * t271 - s_pitch * t269);
+        let dtau_dqdd_3_6 = mul_add(c_roll, mul_add(s_pitch, -t269, c_pitch * t271), s_roll * t270);
         dtau_dqdd[3][6] = dtau_dqdd_3_6;
         dtau_dqdd[6][3] = dtau_dqdd_3_6;
-        let dtau_dqdd_4_6 = c_pitch * t269 + s_pitch * t271;
+        let dtau_dqdd_4_6 = mul_add(s_pitch, t271, c_pitch * t269);
         dtau_dqdd[4][6] = dtau_dqdd_4_6;
         dtau_dqdd[6][4] = dtau_dqdd_4_6;
         let t272 = t226 * t26;
         let t273 = s_pitch * t228;
-        let dtau_dqdd_2_6 = s_roll * t227 + c_roll * t273;
+        let dtau_dqdd_2_6 = mul_add(c_roll, t273, s_roll * t227);
         dtau_dqdd[2][6] = dtau_dqdd_2_6;
         dtau_dqdd[6][2] = dtau_dqdd_2_6;
-        let t274 = c_roll * t227 - s_roll * t273;
-        let dtau_dqdd_0_6 = -c_yaw * t272 - s_yaw * t274;
+        let t274 = mul_add(s_roll, -t273, c_roll * t227);
+        let dtau_dqdd_0_6 = mul_add(s_yaw, -t274, -c_yaw * t272);
         dtau_dqdd[0][6] = dtau_dqdd_0_6;
         dtau_dqdd[6][0] = dtau_dqdd_0_6;
-        let dtau_dqdd_1_6 = c_yaw * t274 - s_yaw * t272;
+        let dtau_dqdd_1_6 = mul_add(s_yaw, -t272, c_yaw * t274);
         dtau_dqdd[1][6] = dtau_dqdd_1_6;
         dtau_dqdd[6][1] = dtau_dqdd_1_6;
         let t275 = -t225;
-        let t276 = -t173 + s_a1_q2 * t275;
+        let t276 = mul_add(s_a1_q2, t275, -t173);
         let t277 = s_a1_q1 * t276;
         let t278 = c_a1_q1 * t276;
-        let t279 = t170 + c_a1_q2 * t275;
+        let t279 = mul_add(c_a1_q2, t275, t170);
         let t280 = t138 + t276 + 85.0;
-        let t281 = -0.25 * t278 + 0.5 * t277;
-        let t282 = -s_a1_q1 * t280 + (0.25 * t279 - 0.1 * t277);
-        let dtau_dqdd_4_7 = c_pitch * t282 + s_pitch * t281;
+        let t281 = mul_add(0.5, t277, -0.25 * t278);
+        let t282 = mul_add(-s_a1_q1, t280, mul_add(0.1, -t277, 0.25 * t279));
+        let dtau_dqdd_4_7 = mul_add(s_pitch, t281, c_pitch * t282);
         dtau_dqdd[4][7] = dtau_dqdd_4_7;
         dtau_dqdd[7][4] = dtau_dqdd_4_7;
-        let t283 = c_a1_q1 * t280 + (-0.5 * t279 + 0.1 * t278);
-        let dtau_dqdd_3_7 = s_roll * t283 + c_roll * (c_pitch * t281 - s_pitch * t282);
+        let t283 = mul_add(c_a1_q1, t280, mul_add(0.1, t278, -0.5 * t279));
+        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t282, c_pitch * t281), s_roll * t283);
         dtau_dqdd[3][7] = dtau_dqdd_3_7;
         dtau_dqdd[7][3] = dtau_dqdd_3_7;
         dtau_dqdd[5][7] = t283;
         dtau_dqdd[7][5] = t283;
-        let t284 = t276 * t24 + s_pitch * t279;
-        let t285 = c_pitch * t279 - s_pitch * t278;
-        let dtau_dqdd_2_7 = s_roll * t277 + c_roll * t285;
+        let t284 = mul_add(s_pitch, t279, t276 * t24);
+        let t285 = mul_add(s_pitch, -t278, c_pitch * t279);
+        let dtau_dqdd_2_7 = mul_add(c_roll, t285, s_roll * t277);
         dtau_dqdd[2][7] = dtau_dqdd_2_7;
         dtau_dqdd[7][2] = dtau_dqdd_2_7;
-        let t286 = c_roll * t277 - s_roll * t285;
-        let dtau_dqdd_0_7 = c_yaw * t284 - s_yaw * t286;
+        let t286 = mul_add(s_roll, -t285, c_roll * t277);
+        let dtau_dqdd_0_7 = mul_add(s_yaw, -t286, c_yaw * t284);
         dtau_dqdd[0][7] = dtau_dqdd_0_7;
         dtau_dqdd[7][0] = dtau_dqdd_0_7;
-        let dtau_dqdd_1_7 = s_yaw * t284 + c_yaw * t286;
+        let dtau_dqdd_1_7 = mul_add(c_yaw, t286, s_yaw * t284);
         dtau_dqdd[1][7] = dtau_dqdd_1_7;
         dtau_dqdd[7][1] = dtau_dqdd_1_7;
-        let t287 = -s_a1_q1 * t182 + (0.25 * t171 - 0.1 * t175);
-        let dtau_dqdd_4_8 = s_pitch * t180 + c_pitch * t287;
+        let t287 = mul_add(-s_a1_q1, t182, mul_add(0.1, -t175, 0.25 * t171));
+        let dtau_dqdd_4_8 = mul_add(c_pitch, t287, s_pitch * t180);
         dtau_dqdd[4][8] = dtau_dqdd_4_8;
         dtau_dqdd[8][4] = dtau_dqdd_4_8;
-        let t288 = c_a1_q1 * t182 + (-0.5 * t171 + 0.1 * t176);
-        let dtau_dqdd_3_8 = s_roll * t288 + c_roll * (c_pitch * t180 - s_pitch * t287);
+        let t288 = mul_add(c_a1_q1, t182, mul_add(0.1, t176, -0.5 * t171));
+        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t287, c_pitch * t180), s_roll * t288);
         dtau_dqdd[3][8] = dtau_dqdd_3_8;
         dtau_dqdd[8][3] = dtau_dqdd_3_8;
         dtau_dqdd[5][8] = t288;
@@ -681,59 +698,67 @@ pub fn inverse_dynamics_derivatives(
         dtau_dqdd[5][9] = t290;
         dtau_dqdd[9][5] = t290;
         let t291 = t210 + (t218);
-        let dtau_dqdd_3_9 = s_roll * t290 + c_roll * (c_pitch * t291 - s_pitch * t289);
+        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t289, c_pitch * t291), s_roll * t290);
         dtau_dqdd[3][9] = dtau_dqdd_3_9;
         dtau_dqdd[9][3] = dtau_dqdd_3_9;
-        let dtau_dqdd_4_9 = c_pitch * t289 + s_pitch * t291;
+        let dtau_dqdd_4_9 = mul_add(s_pitch, t291, c_pitch * t289);
         dtau_dqdd[4][9] = dtau_dqdd_4_9;
         dtau_dqdd[9][4] = dtau_dqdd_4_9;
         let t292 = t202 * t74;
         let t293 = s_pitch * t204;
-        let dtau_dqdd_2_9 = s_roll * t203 + c_roll * t293;
+        let dtau_dqdd_2_9 = mul_add(c_roll, t293, s_roll * t203);
         dtau_dqdd[2][9] = dtau_dqdd_2_9;
         dtau_dqdd[9][2] = dtau_dqdd_2_9;
-        let t294 = c_roll * t203 - s_roll * t293;
-        let dtau_dqdd_0_9 = -c_yaw * t292 - s_yaw * t294;
+        let t294 = mul_add(s_roll, -t293, c_roll * t203);
+        let dtau_dqdd_0_9 = mul_add(s_yaw, -t294, -c_yaw * t292);
         dtau_dqdd[0][9] = dtau_dqdd_0_9;
         dtau_dqdd[9][0] = dtau_dqdd_0_9;
-        let dtau_dqdd_1_9 = c_yaw * t294 - s_yaw * t292;
+        let dtau_dqdd_1_9 = mul_add(s_yaw, -t292, c_yaw * t294);
         dtau_dqdd[1][9] = dtau_dqdd_1_9;
         dtau_dqdd[9][1] = dtau_dqdd_1_9;
         let t295 = -t201;
-        let t296 = -t189 + s_a2_q2 * t295;
+        let t296 = mul_add(s_a2_q2, t295, -t189);
         let t297 = s_a2_q1 * t296;
         let t298 = c_a2_q1 * t296;
-        let t299 = t186 + c_a2_q2 * t295;
+        let t299 = mul_add(c_a2_q2, t295, t186);
         let t300 = t137 + t296 + 85.0;
-        let t301 = 0.25 * t298 + 0.5 * t297;
-        let t302 = -s_a2_q1 * t300 + (-0.25 * t299 - 0.1 * t297);
-        let dtau_dqdd_4_10 = c_pitch * t302 + s_pitch * t301;
+        let t301 = mul_add(0.5, t297, 0.25 * t298);
+        let t302 = mul_add(-s_a2_q1, t300, mul_add(0.1, -t297, -0.25 * t299));
+        let dtau_dqdd_4_10 = mul_add(s_pitch, t301, c_pitch * t302);
         dtau_dqdd[4][10] = dtau_dqdd_4_10;
         dtau_dqdd[10][4] = dtau_dqdd_4_10;
-        let t303 = c_a2_q1 * t300 + (-0.5 * t299 + 0.1 * t298);
-        let dtau_dqdd_3_10 = s_roll * t303 + c_roll * (c_pitch * t301 - s_pitch * t302);
+        let t303 = mul_add(c_a2_q1, t300, mul_add(0.1, t298, -0.5 * t299));
+        let dtau_dqdd_3_10 = mul_add(
+            c_roll,
+            mul_add(s_pitch, -t302, c_pitch * t301),
+            s_roll * t303,
+        );
         dtau_dqdd[3][10] = dtau_dqdd_3_10;
         dtau_dqdd[10][3] = dtau_dqdd_3_10;
         dtau_dqdd[5][10] = t303;
         dtau_dqdd[10][5] = t303;
-        let t304 = t296 * t72 + s_pitch * t299;
-        let t305 = c_pitch * t299 - s_pitch * t298;
-        let dtau_dqdd_2_10 = s_roll * t297 + c_roll * t305;
+        let t304 = mul_add(s_pitch, t299, t296 * t72);
+        let t305 = mul_add(s_pitch, -t298, c_pitch * t299);
+        let dtau_dqdd_2_10 = mul_add(c_roll, t305, s_roll * t297);
         dtau_dqdd[2][10] = dtau_dqdd_2_10;
         dtau_dqdd[10][2] = dtau_dqdd_2_10;
-        let t306 = c_roll * t297 - s_roll * t305;
-        let dtau_dqdd_0_10 = c_yaw * t304 - s_yaw * t306;
+        let t306 = mul_add(s_roll, -t305, c_roll * t297);
+        let dtau_dqdd_0_10 = mul_add(s_yaw, -t306, c_yaw * t304);
         dtau_dqdd[0][10] = dtau_dqdd_0_10;
         dtau_dqdd[10][0] = dtau_dqdd_0_10;
-        let dtau_dqdd_1_10 = s_yaw * t304 + c_yaw * t306;
+        let dtau_dqdd_1_10 = mul_add(c_yaw, t306, s_yaw * t304);
         dtau_dqdd[1][10] = dtau_dqdd_1_10;
         dtau_dqdd[10][1] = dtau_dqdd_1_10;
-        let t307 = -s_a2_q1 * t198 + (-0.25 * t187 - 0.1 * t191);
-        let dtau_dqdd_4_11 = s_pitch * t196 + c_pitch * t307;
+        let t307 = mul_add(-s_a2_q1, t198, mul_add(0.1, -t191, -0.25 * t187));
+        let dtau_dqdd_4_11 = mul_add(c_pitch, t307, s_pitch * t196);
         dtau_dqdd[4][11] = dtau_dqdd_4_11;
         dtau_dqdd[11][4] = dtau_dqdd_4_11;
-        let t308 = c_a2_q1 * t198 + (-0.5 * t187 + 0.1 * t192);
-        let dtau_dqdd_3_11 = s_roll * t308 + c_roll * (c_pitch * t196 - s_pitch * t307);
+        let t308 = mul_add(c_a2_q1, t198, mul_add(0.1, t192, -0.5 * t187));
+        let dtau_dqdd_3_11 = mul_add(
+            c_roll,
+            mul_add(s_pitch, -t307, c_pitch * t196),
+            s_roll * t308,
+        );
         dtau_dqdd[3][11] = dtau_dqdd_3_11;
         dtau_dqdd[11][3] = dtau_dqdd_3_11;
         dtau_dqdd[5][11] = t308;
@@ -783,112 +808,112 @@ pub fn inverse_dynamics_derivatives(
         let t351 = t347 + t350;
         let t352 = -t349 + t348 - t346 + t345;
         let t353 = -t347 + t350;
-        let t354 = s_pitch * t353 + 0.1 * c_pitch * t351;
+        let t354 = mul_add(0.1 * c_pitch, t351, s_pitch * t353);
         let t355 = z_ddot + 9.81;
-        let t356 = c_yaw * x_ddot + s_yaw * y_ddot;
-        let t357 = c_yaw * y_ddot - s_yaw * x_ddot;
-        let t358 = roll_dot * t0 + s_roll * yaw_ddot;
-        let t359 = -roll_dot * t2 + c_roll * yaw_ddot;
-        let t360 = c_roll * t357 + s_roll * t355;
-        let t361 = c_roll * t355 - s_roll * t357;
-        let t362 = c_pitch * roll_ddot - s_pitch * t359;
-        let t363 = s_pitch * roll_ddot + c_pitch * t359;
-        let t364 = -pitch_dot * w_platform_z + t362;
+        let t356 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t357 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t358 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
+        let t359 = mul_add(c_roll, yaw_ddot, -roll_dot * t2);
+        let t360 = mul_add(s_roll, t355, c_roll * t357);
+        let t361 = mul_add(s_roll, -t357, c_roll * t355);
+        let t362 = mul_add(s_pitch, -t359, c_pitch * roll_ddot);
+        let t363 = mul_add(c_pitch, t359, s_pitch * roll_ddot);
+        let t364 = mul_add(-pitch_dot, w_platform_z, t362);
         let t365 = t322 + t363;
-        let t366 = c_pitch * t356 - s_pitch * t361;
-        let t367 = s_pitch * t356 + c_pitch * t361;
+        let t366 = mul_add(s_pitch, -t361, c_pitch * t356);
+        let t367 = mul_add(c_pitch, t361, s_pitch * t356);
         let t368 = t358 + pitch_ddot;
         let t369 = 0.1 * t368;
         let t370 = 0.25 * t365;
         let t371 = 0.25 * t364;
         let t372 = 0.5 * t368;
-        let t373 = t360 + (-0.1 * t364 + 0.5 * t365);
-        let t374 = (w_platform_y * t23 - t323) + (t366 + (-t370 + t369));
-        let t375 = (w_platform_z * t19 - w_platform_x * t23) + t373;
-        let t376 = (t324 - w_platform_y * t19) + (t367 + (t371 - t372));
-        let t377 = c_a1_q1 * t364 + s_a1_q1 * t368;
-        let t378 = c_a1_q1 * t368 - s_a1_q1 * t364;
+        let t373 = t360 + mul_add(0.5, t365, -0.1 * t364);
+        let t374 = mul_add(w_platform_y, t23, -t323) + (t366 + (-t370 + t369));
+        let t375 = mul_add(w_platform_x, -t23, w_platform_z * t19) + t373;
+        let t376 = mul_add(w_platform_y, -t19, t324) + (t367 + (t371 - t372));
+        let t377 = mul_add(s_a1_q1, t368, c_a1_q1 * t364);
+        let t378 = mul_add(s_a1_q1, -t364, c_a1_q1 * t368);
         let t379 = t325 + t377;
-        let t380 = -a1_q1_dot * w_a1_q1_x + t378;
-        let t381 = c_a1_q1 * t374 + s_a1_q1 * t375;
-        let t382 = c_a1_q1 * t375 - s_a1_q1 * t374;
+        let t380 = mul_add(-a1_q1_dot, w_a1_q1_x, t378);
+        let t381 = mul_add(s_a1_q1, t375, c_a1_q1 * t374);
+        let t382 = mul_add(s_a1_q1, -t374, c_a1_q1 * t375);
         let t383 = t365 + a1_q1_ddot;
         let t384 = t326 + (t380 + t381);
         let t385 = t327 + (-t379 + t382);
         let t386 = (-t119 - t120) + t376;
-        let t387 = c_a1_q2 * t379 - s_a1_q2 * t383;
-        let t388 = s_a1_q2 * t379 + c_a1_q2 * t383;
-        let t389 = -a1_q2_dot * w_a1_q2_z + t387;
+        let t387 = mul_add(s_a1_q2, -t383, c_a1_q2 * t379);
+        let t388 = mul_add(c_a1_q2, t383, s_a1_q2 * t379);
+        let t389 = mul_add(-a1_q2_dot, w_a1_q2_z, t387);
         let t390 = t328 + t388;
-        let t391 = c_a1_q2 * t384 - s_a1_q2 * t386;
-        let t392 = s_a1_q2 * t384 + c_a1_q2 * t386;
+        let t391 = mul_add(s_a1_q2, -t386, c_a1_q2 * t384);
+        let t392 = mul_add(c_a1_q2, t386, s_a1_q2 * t384);
         let t393 = t380 + a1_q2_ddot;
         let t394 = (-t121 - t122) + t391;
         let t395 = t330 + (t392 - t393);
-        let t396 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t389 + c_a1_q3 * t390);
-        let t397 = c_a1_q3 * t394 - s_a1_q3 * t395;
-        let t398 = s_a1_q3 * t394 + c_a1_q3 * t395;
+        let t396 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t390, s_a1_q3 * t389));
+        let t397 = mul_add(s_a1_q3, -t395, c_a1_q3 * t394);
+        let t398 = mul_add(c_a1_q3, t395, s_a1_q3 * t394);
         let t399 = t393 + a1_q3_ddot;
-        let t400 = (-t323 + w_platform_y * t71) + (t366 + (t370 + t369));
-        let t401 = (w_platform_z * t70 - w_platform_x * t71) + t373;
-        let t402 = (t324 - w_platform_y * t70) + (t367 + (-t371 - t372));
-        let t403 = c_a2_q1 * t364 + s_a2_q1 * t368;
-        let t404 = c_a2_q1 * t368 - s_a2_q1 * t364;
+        let t400 = mul_add(w_platform_y, t71, -t323) + (t366 + (t370 + t369));
+        let t401 = mul_add(w_platform_x, -t71, w_platform_z * t70) + t373;
+        let t402 = mul_add(w_platform_y, -t70, t324) + (t367 + (-t371 - t372));
+        let t403 = mul_add(s_a2_q1, t368, c_a2_q1 * t364);
+        let t404 = mul_add(s_a2_q1, -t364, c_a2_q1 * t368);
         let t405 = t331 + t403;
-        let t406 = -a2_q1_dot * w_a2_q1_x + t404;
-        let t407 = c_a2_q1 * t400 + s_a2_q1 * t401;
-        let t408 = c_a2_q1 * t401 - s_a2_q1 * t400;
+        let t406 = mul_add(-a2_q1_dot, w_a2_q1_x, t404);
+        let t407 = mul_add(s_a2_q1, t401, c_a2_q1 * t400);
+        let t408 = mul_add(s_a2_q1, -t400, c_a2_q1 * t401);
         let t409 = t365 + a2_q1_ddot;
         let t410 = t332 + (t406 + t407);
         let t411 = t333 + (-t405 + t408);
         let t412 = (-t124 - t125) + t402;
-        let t413 = c_a2_q2 * t405 - s_a2_q2 * t409;
-        let t414 = s_a2_q2 * t405 + c_a2_q2 * t409;
-        let t415 = -a2_q2_dot * w_a2_q2_z + t413;
+        let t413 = mul_add(s_a2_q2, -t409, c_a2_q2 * t405);
+        let t414 = mul_add(c_a2_q2, t409, s_a2_q2 * t405);
+        let t415 = mul_add(-a2_q2_dot, w_a2_q2_z, t413);
         let t416 = t334 + t414;
-        let t417 = c_a2_q2 * t410 - s_a2_q2 * t412;
-        let t418 = s_a2_q2 * t410 + c_a2_q2 * t412;
+        let t417 = mul_add(s_a2_q2, -t412, c_a2_q2 * t410);
+        let t418 = mul_add(c_a2_q2, t412, s_a2_q2 * t410);
         let t419 = t406 + a2_q2_ddot;
         let t420 = (-t126 - t127) + t417;
         let t421 = t336 + (t418 - t419);
-        let t422 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t415 + c_a2_q3 * t416);
-        let t423 = c_a2_q3 * t420 - s_a2_q3 * t421;
-        let t424 = s_a2_q3 * t420 + c_a2_q3 * t421;
+        let t422 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t416, s_a2_q3 * t415));
+        let t423 = mul_add(s_a2_q3, -t421, c_a2_q3 * t420);
+        let t424 = mul_add(c_a2_q3, t421, s_a2_q3 * t420);
         let t425 = t419 + a2_q3_ddot;
         let t426 = 3000.0 * t366;
-        let t427 = 0.5 * t326 + (0.5 * t380 + t381);
-        let t428 = t337 + (-0.5 * t379 + t382);
-        let t429 = 0.5 * t329 + (t385 + 0.5 * t390);
-        let t430 = 0.5 * t330 + (t392 - 0.5 * t393);
-        let t431 = (-0.5 * (w_a1_q3_y * w_a1_q3_y + w_a1_q3_z * w_a1_q3_z)) + t397;
-        let t432 = 0.5 * t64 + ((t329 + (t385 + t390)) + 0.5 * t396);
-        let t433 = 0.5 * t62 + (t398 - 0.5 * t399);
+        let t427 = mul_add(0.5, t326, mul_add(0.5, t380, t381));
+        let t428 = t337 + mul_add(-0.5, t379, t382);
+        let t429 = mul_add(0.5, t329, mul_add(0.5, t390, t385));
+        let t430 = mul_add(0.5, t330, mul_add(0.5, -t393, t392));
+        let t431 = (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y)) + t397;
+        let t432 = mul_add(0.5, t64, mul_add(0.5, t396, t329 + (t385 + t390)));
+        let t433 = mul_add(0.5, t62, mul_add(0.5, -t399, t398));
         let t434 = 50.0 * t432;
-        let t435 = -25.0 * t433 + (-5.0 * (t340 - t399));
+        let t435 = mul_add(-25.0, t433, -5.0 * (t340 - t399));
         tau[8] = t435;
-        let t436 = 25.0 * t432 + (5.0 * (t64 + t396));
-        let t437 = 0.5 * t332 + (0.5 * t406 + t407);
-        let t438 = t341 + (-0.5 * t405 + t408);
-        let t439 = 0.5 * t335 + (t411 + 0.5 * t416);
-        let t440 = 0.5 * t336 + (t418 - 0.5 * t419);
-        let t441 = (-0.5 * (w_a2_q3_y * w_a2_q3_y + w_a2_q3_z * w_a2_q3_z)) + t423;
-        let t442 = 0.5 * t112 + ((t335 + (t411 + t416)) + 0.5 * t422);
-        let t443 = 0.5 * t110 + (t424 - 0.5 * t425);
+        let t436 = mul_add(25.0, t432, 5.0 * (t64 + t396));
+        let t437 = mul_add(0.5, t332, mul_add(0.5, t406, t407));
+        let t438 = t341 + mul_add(-0.5, t405, t408);
+        let t439 = mul_add(0.5, t335, mul_add(0.5, t416, t411));
+        let t440 = mul_add(0.5, t336, mul_add(0.5, -t419, t418));
+        let t441 = (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y)) + t423;
+        let t442 = mul_add(0.5, t112, mul_add(0.5, t422, t335 + (t411 + t416)));
+        let t443 = mul_add(0.5, t110, mul_add(0.5, -t425, t424));
         let t444 = 50.0 * t442;
-        let t445 = -25.0 * t443 + (-5.0 * (t344 - t425));
+        let t445 = mul_add(-25.0, t443, -5.0 * (t344 - t425));
         tau[11] = t445;
-        let t446 = 25.0 * t442 + (5.0 * (t112 + t422));
+        let t446 = mul_add(25.0, t442, 5.0 * (t112 + t422));
         let t447 = 50.0 * c_a2_q3 * t441;
         let t448 = 50.0 * s_a2_q3 * t443;
         let t449 = 50.0 * c_a2_q3 * t443;
         let t450 = 50.0 * s_a2_q3 * t441;
         let t451 = -t450 + t449;
-        let t452 = 50.0 * ((-0.5 * (t126 + t127)) + t417) + (t447 + t448);
-        let t453 = 50.0 * t439 + t444;
-        let t454 = 50.0 * t440 + t451;
-        let t455 = (-25.0 * t440 + (-5.0 * (t336 - t419))) + (t445 - t451);
+        let t452 = mul_add(50.0, (-0.5 * (t126 + t127)) + t417, t447 + t448);
+        let t453 = mul_add(50.0, t439, t444);
+        let t454 = mul_add(50.0, t440, t451);
+        let t455 = mul_add(-25.0, t440, -5.0 * (t336 - t419)) + (t445 - t451);
         tau[10] = t455;
-        let t456 = (25.0 * t439 + (5.0 * (t335 + t416))) + (t444 + c_a2_q3 * t446);
+        let t456 = mul_add(25.0, t439, 5.0 * (t335 + t416)) + mul_add(c_a2_q3, t446, t444);
         let t457 = c_a2_q2 * t452;
         let t458 = s_a2_q2 * t454;
         let t459 = t457 + t458;
@@ -900,11 +925,11 @@ pub fn inverse_dynamics_derivatives(
         let t465 = t446 * t103;
         let t466 = t464 - t465;
         tau[9] = t466;
-        let t467 = 80.0 * t437 + t459;
-        let t468 = 80.0 * t438 + t453;
-        let t469 = 80.0 * ((-0.5 * (t124 + t125)) + t402) + (t460 - t461);
-        let t470 = (-40.0 * t438 + (-t342 + 8.0 * t405)) + (-t453 + (t462 + t463));
-        let t471 = (40.0 * t437 + (8.0 * (t332 + t406))) + (t455 + t459);
+        let t467 = mul_add(80.0, t437, t459);
+        let t468 = mul_add(80.0, t438, t453);
+        let t469 = mul_add(80.0, (-0.5 * (t124 + t125)) + t402, t460 - t461);
+        let t470 = mul_add(-40.0, t438, mul_add(8.0, t405, -t342)) + (-t453 + (t462 + t463));
+        let t471 = mul_add(40.0, t437, 8.0 * (t332 + t406)) + (t455 + t459);
         let t472 = c_a2_q1 * t467;
         let t473 = s_a2_q1 * t468;
         let t474 = t472 - t473;
@@ -920,12 +945,12 @@ pub fn inverse_dynamics_derivatives(
         let t484 = 50.0 * c_a1_q3 * t433;
         let t485 = 50.0 * s_a1_q3 * t431;
         let t486 = -t485 + t484;
-        let t487 = 50.0 * ((-0.5 * (t121 + t122)) + t391) + (t482 + t483);
-        let t488 = 50.0 * t429 + t434;
-        let t489 = 50.0 * t430 + t486;
-        let t490 = (-25.0 * t430 + (-5.0 * (t330 - t393))) + (t435 - t486);
+        let t487 = mul_add(50.0, (-0.5 * (t121 + t122)) + t391, t482 + t483);
+        let t488 = mul_add(50.0, t429, t434);
+        let t489 = mul_add(50.0, t430, t486);
+        let t490 = mul_add(-25.0, t430, -5.0 * (t330 - t393)) + (t435 - t486);
         tau[7] = t490;
-        let t491 = (25.0 * t429 + (5.0 * (t329 + t390))) + (t434 + c_a1_q3 * t436);
+        let t491 = mul_add(25.0, t429, 5.0 * (t329 + t390)) + mul_add(c_a1_q3, t436, t434);
         let t492 = c_a1_q2 * t487;
         let t493 = s_a1_q2 * t489;
         let t494 = t492 + t493;
@@ -937,11 +962,11 @@ pub fn inverse_dynamics_derivatives(
         let t500 = t436 * t55;
         let t501 = t499 - t500;
         tau[6] = t501;
-        let t502 = 80.0 * t427 + t494;
-        let t503 = 80.0 * t428 + t488;
-        let t504 = 80.0 * ((-0.5 * (t119 + t120)) + t376) + (t495 - t496);
-        let t505 = (-40.0 * t428 + (-t338 + 8.0 * t379)) + (-t488 + (t497 + t498));
-        let t506 = (40.0 * t427 + (8.0 * (t326 + t380))) + (t490 + t494);
+        let t502 = mul_add(80.0, t427, t494);
+        let t503 = mul_add(80.0, t428, t488);
+        let t504 = mul_add(80.0, (-0.5 * (t119 + t120)) + t376, t495 - t496);
+        let t505 = mul_add(-40.0, t428, mul_add(8.0, t379, -t338)) + (-t488 + (t497 + t498));
+        let t506 = mul_add(40.0, t427, 8.0 * (t326 + t380)) + (t490 + t494);
         let t507 = c_a1_q1 * t502;
         let t508 = s_a1_q1 * t503;
         let t509 = t507 - t508;
@@ -953,16 +978,17 @@ pub fn inverse_dynamics_derivatives(
         let t515 = s_a1_q1 * t505;
         let t516 = c_a1_q1 * t506;
         let t517 = (t426 + t474) + t509;
-        let t518 = (3000.0 * t360 + t477) + t512;
-        let t519 = (3000.0 * t367 + t469) + t504;
-        let t520 = ((250.0 * w_platform_z * w_platform_y + 270.0 * t364)
-                + ((t478 - t479) + (-0.25 * t469 - 0.1 * t477)))
-            + ((t513 - t514) + (0.25 * t504 - 0.1 * t512));
-        let t521 = ((-1030.0 * t9 + 1050.0 * t368) + ((t480 + t481) + (-0.5 * t469 + 0.1 * t474)))
-            + ((t515 + t516) + (-0.5 * t504 + 0.1 * t509));
-        tau[5] = (t316 * t3 - 0.1 * t315 * t5) + (t353 * t3 - 0.1 * t351 * t5) + t521;
-        let t522 = ((780.0 * t10 + 1300.0 * t365) + (t466 + (0.25 * t474 + 0.5 * t477)))
-            + (t501 + (-0.25 * t509 + 0.5 * t512));
+        let t518 = mul_add(3000.0, t360, t477) + t512;
+        let t519 = mul_add(3000.0, t367, t469) + t504;
+        let t520 = (mul_add(270.0, t364, 250.0 * w_platform_z * w_platform_y)
+                + ((t478 - t479) + mul_add(0.1, -t477, -0.25 * t469)))
+            + ((t513 - t514) + mul_add(0.1, -t512, 0.25 * t504));
+        let t521 = (mul_add(1050.0, t368, -1030.0 * t9)
+                + ((t480 + t481) + mul_add(0.1, t474, -0.5 * t469)))
+            + ((t515 + t516) + mul_add(0.1, t509, -0.5 * t504));
+        tau[5] = mul_add(0.1 * t315, -t5, t316 * t3) + mul_add(0.1 * t351, -t5, t353 * t3) + t521;
+        let t522 = (mul_add(1300.0, t365, 780.0 * t10) + (t466 + mul_add(0.5, t477, 0.25 * t474)))
+            + (t501 + mul_add(0.5, t512, -0.25 * t509));
         let t523 = c_pitch * t517;
         let t524 = s_pitch * t519;
         let t525 = t523 + t524;
@@ -971,12 +997,12 @@ pub fn inverse_dynamics_derivatives(
         let t528 = t526 - t527;
         let t529 = c_pitch * t520;
         let t530 = s_pitch * t522;
-        tau[4] = (-0.1 * t315 * t4 - t316 * t6 + 0.5 * c_roll * t318)
-            + (0.5 * c_roll * t352 - s_roll * t354) + (t529 + t530);
+        tau[4] = mul_add(0.5 * c_roll, t318, mul_add(t316, -t6, -0.1 * t315 * t4))
+            + mul_add(s_roll, -t354, 0.5 * c_roll * t352) + (t529 + t530);
         let t531 = c_pitch * t522;
         let t532 = s_pitch * t520;
         let t533 = t531 - t532;
-        tau[3] = s_roll * t521 + c_roll * t533;
+        tau[3] = mul_add(c_roll, t533, s_roll * t521);
         let t534 = c_roll * t518;
         let t535 = s_roll * t528;
         let t536 = t534 - t535;
@@ -991,234 +1017,270 @@ pub fn inverse_dynamics_derivatives(
         tau[1] = t541 + t542;
         let t543 = -t356;
         let t544 = c_roll * t543;
-        let t545 = c_pitch * t357 + t543 * t6;
-        let t546 = c_a2_q1 * t545 + s_a2_q1 * t544;
-        let t547 = s_pitch * t357 - t543 * t4;
-        let t548 = c_a2_q2 * t546 - s_a2_q2 * t547;
-        let t549 = s_a2_q2 * t546 + c_a2_q2 * t547;
-        let t550 = c_a2_q3 * t548 - s_a2_q3 * t549;
-        let t551 = s_a2_q3 * t548 + c_a2_q3 * t549;
+        let t545 = mul_add(t543, t6, c_pitch * t357);
+        let t546 = mul_add(s_a2_q1, t544, c_a2_q1 * t545);
+        let t547 = mul_add(t543, -t4, s_pitch * t357);
+        let t548 = mul_add(s_a2_q2, -t547, c_a2_q2 * t546);
+        let t549 = mul_add(c_a2_q2, t547, s_a2_q2 * t546);
+        let t550 = mul_add(s_a2_q3, -t549, c_a2_q3 * t548);
+        let t551 = mul_add(c_a2_q3, t549, s_a2_q3 * t548);
         dtau_dq[11][3] = -25.0 * t551;
-        let t552 = 50.0 * t548 + (50.0 * (c_a2_q3 * t550 + s_a2_q3 * t551));
-        let t553 = -50.0 * (s_a2_q3 * t550 - c_a2_q3 * t551);
-        let t554 = 50.0 * t549 + t553;
-        let t555 = c_a2_q2 * t552 + s_a2_q2 * t554;
-        let t556 = 80.0 * t546 + t555;
-        let t557 = c_a2_q1 * t544 - s_a2_q1 * t545;
-        let t558 = c_a2_q1 * t556 - 180.0 * s_a2_q1 * t557;
-        let t559 = c_a1_q1 * t545 + s_a1_q1 * t544;
-        let t560 = c_a1_q2 * t559 - s_a1_q2 * t547;
-        let t561 = s_a1_q2 * t559 + c_a1_q2 * t547;
-        let t562 = c_a1_q3 * t560 - s_a1_q3 * t561;
-        let t563 = s_a1_q3 * t560 + c_a1_q3 * t561;
+        let t552 = mul_add(50.0, t548, 50.0 * mul_add(s_a2_q3, t551, c_a2_q3 * t550));
+        let t553 = -50.0 * mul_add(c_a2_q3, -t551, s_a2_q3 * t550);
+        let t554 = mul_add(50.0, t549, t553);
+        let t555 = mul_add(s_a2_q2, t554, c_a2_q2 * t552);
+        let t556 = mul_add(80.0, t546, t555);
+        let t557 = mul_add(s_a2_q1, -t545, c_a2_q1 * t544);
+        let t558 = mul_add(180.0 * s_a2_q1, -t557, c_a2_q1 * t556);
+        let t559 = mul_add(s_a1_q1, t544, c_a1_q1 * t545);
+        let t560 = mul_add(s_a1_q2, -t547, c_a1_q2 * t559);
+        let t561 = mul_add(c_a1_q2, t547, s_a1_q2 * t559);
+        let t562 = mul_add(s_a1_q3, -t561, c_a1_q3 * t560);
+        let t563 = mul_add(c_a1_q3, t561, s_a1_q3 * t560);
         dtau_dq[8][3] = -25.0 * t563;
-        let t564 = 50.0 * t560 + (50.0 * (c_a1_q3 * t562 + s_a1_q3 * t563));
-        let t565 = -50.0 * (s_a1_q3 * t562 - c_a1_q3 * t563);
-        let t566 = 50.0 * t561 + t565;
-        let t567 = c_a1_q2 * t564 + s_a1_q2 * t566;
-        let t568 = 80.0 * t559 + t567;
-        let t569 = c_a1_q1 * t544 - s_a1_q1 * t545;
-        let t570 = c_a1_q1 * t568 - 180.0 * s_a1_q1 * t569;
-        let t571 = (3000.0 * t545 + t558) + t570;
+        let t564 = mul_add(50.0, t560, 50.0 * mul_add(s_a1_q3, t563, c_a1_q3 * t562));
+        let t565 = -50.0 * mul_add(c_a1_q3, -t563, s_a1_q3 * t562);
+        let t566 = mul_add(50.0, t561, t565);
+        let t567 = mul_add(s_a1_q2, t566, c_a1_q2 * t564);
+        let t568 = mul_add(80.0, t559, t567);
+        let t569 = mul_add(s_a1_q1, -t545, c_a1_q1 * t544);
+        let t570 = mul_add(180.0 * s_a1_q1, -t569, c_a1_q1 * t568);
+        let t571 = mul_add(3000.0, t545, t558) + t570;
         let t572 = 80.0 * t547;
-        let t573 = t572 + (c_a2_q2 * t554 - s_a2_q2 * t552);
-        let t574 = t572 + (c_a1_q2 * t566 - s_a1_q2 * t564);
-        let t575 = (3000.0 * t547 + t573) + t574;
-        let t576 = c_pitch * t571 + s_pitch * t575;
-        let t577 = s_a2_q1 * t556 + 180.0 * c_a2_q1 * t557;
-        let t578 = s_a1_q1 * t568 + 180.0 * c_a1_q1 * t569;
-        let t579 = (3000.0 * t544 + t577) + t578;
-        let t580 = c_pitch * t575 - s_pitch * t571;
-        dtau_dq[2][3] = s_roll * t579 + c_roll * t580;
-        let t581 = c_roll * t579 - s_roll * t580;
-        dtau_dq[0][3] = (-t541 + c_yaw * t576) - (t542 + s_yaw * t581);
-        dtau_dq[1][3] = (t539 + s_yaw * t576) + (-t540 + c_yaw * t581);
-        let t582 = 25.0 * t557 + (50.0 * t557 + 25.0 * c_a2_q3 * t557);
-        let t583 = -40.0 * t557 + (-100.0 * t557 + (25.0 * t557 * t102 + s_a2_q2 * t582));
-        let t584 = -25.0 * t549 + (-25.0 * t551 - t553);
+        let t573 = t572 + mul_add(s_a2_q2, -t552, c_a2_q2 * t554);
+        let t574 = t572 + mul_add(s_a1_q2, -t564, c_a1_q2 * t566);
+        let t575 = mul_add(3000.0, t547, t573) + t574;
+        let t576 = mul_add(s_pitch, t575, c_pitch * t571);
+        let t577 = mul_add(180.0 * c_a2_q1, t557, s_a2_q1 * t556);
+        let t578 = mul_add(180.0 * c_a1_q1, t569, s_a1_q1 * t568);
+        let t579 = mul_add(3000.0, t544, t577) + t578;
+        let t580 = mul_add(s_pitch, -t571, c_pitch * t575);
+        dtau_dq[2][3] = mul_add(c_roll, t580, s_roll * t579);
+        let t581 = mul_add(s_roll, -t580, c_roll * t579);
+        dtau_dq[0][3] = mul_add(c_yaw, t576, -t541) - mul_add(s_yaw, t581, t542);
+        dtau_dq[1][3] = mul_add(s_yaw, t576, t539) + mul_add(c_yaw, t581, -t540);
+        let t582 = mul_add(25.0, t557, mul_add(25.0 * c_a2_q3, t557, 50.0 * t557));
+        let t583 = mul_add(
+            -40.0,
+            t557,
+            mul_add(-100.0, t557, mul_add(s_a2_q2, t582, 25.0 * t557 * t102)),
+        );
+        let t584 = mul_add(-25.0, t549, mul_add(-25.0, t551, -t553));
         dtau_dq[10][3] = t584;
-        let t585 = 40.0 * t546 + (t555 + t584);
-        let t586 = 25.0 * t569 + (50.0 * t569 + 25.0 * c_a1_q3 * t569);
-        let t587 = -40.0 * t569 + (-100.0 * t569 + (25.0 * t569 * t54 + s_a1_q2 * t586));
-        let t588 = -25.0 * t561 + (-25.0 * t563 - t565);
+        let t585 = mul_add(40.0, t546, t555 + t584);
+        let t586 = mul_add(25.0, t569, mul_add(25.0 * c_a1_q3, t569, 50.0 * t569));
+        let t587 = mul_add(
+            -40.0,
+            t569,
+            mul_add(-100.0, t569, mul_add(s_a1_q2, t586, 25.0 * t569 * t54)),
+        );
+        let t588 = mul_add(-25.0, t561, mul_add(-25.0, t563, -t565));
         dtau_dq[7][3] = t588;
-        let t589 = 40.0 * t559 + (t567 + t588);
-        let t590 = ((s_a2_q1 * t583 + c_a2_q1 * t585) + (0.1 * t558 - 0.5 * t573))
-            + ((s_a1_q1 * t587 + c_a1_q1 * t589) + (0.1 * t570 - 0.5 * t574));
+        let t589 = mul_add(40.0, t559, t567 + t588);
+        let t590 = (mul_add(c_a2_q1, t585, s_a2_q1 * t583) + mul_add(0.5, -t573, 0.1 * t558))
+            + (mul_add(c_a1_q1, t589, s_a1_q1 * t587) + mul_add(0.5, -t574, 0.1 * t570));
         dtau_dq[5][3] = t590;
-        let t591 = c_a2_q2 * t582 - 25.0 * t557 * t103;
+        let t591 = mul_add(25.0 * t557, -t103, c_a2_q2 * t582);
         dtau_dq[9][3] = t591;
-        let t592 = c_a1_q2 * t586 - 25.0 * t569 * t55;
+        let t592 = mul_add(25.0 * t569, -t55, c_a1_q2 * t586);
         dtau_dq[6][3] = t592;
-        let t593 = (t591 + (0.25 * t558 + 0.5 * t577)) + (t592 + (-0.25 * t570 + 0.5 * t578));
-        let t594 = ((c_a2_q1 * t583 - s_a2_q1 * t585) + (-0.25 * t573 - 0.1 * t577))
-            + ((c_a1_q1 * t587 - s_a1_q1 * t589) + (0.25 * t574 - 0.1 * t578));
-        dtau_dq[3][3] = s_roll * t590 + c_roll * (c_pitch * t593 - s_pitch * t594);
-        dtau_dq[4][3] = c_pitch * t594 + s_pitch * t593;
+        let t593 = (t591 + mul_add(0.5, t577, 0.25 * t558))
+            + (t592 + mul_add(0.5, t578, -0.25 * t570));
+        let t594 = (mul_add(s_a2_q1, -t585, c_a2_q1 * t583) + mul_add(0.1, -t577, -0.25 * t573))
+            + (mul_add(s_a1_q1, -t589, c_a1_q1 * t587) + mul_add(0.1, -t578, 0.25 * t574));
+        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t594, c_pitch * t593), s_roll * t590);
+        dtau_dq[4][3] = mul_add(s_pitch, t593, c_pitch * t594);
         let t595 = -t360;
         let t596 = s_pitch * t595;
         let t597 = yaw_dot * t6;
         let t598 = s_a2_q1 * t0;
-        let t599 = c_a2_q1 * t597 + t598;
+        let t599 = mul_add(c_a2_q1, t597, t598);
         let t600 = w_a2_q1_x * t599;
         let t601 = w_a2_q1_z * t599;
         let t602 = yaw_dot * t4;
         let t603 = t601;
         let t604 = w_a2_q1_x * t602;
         let t605 = -t358;
-        let t606 = pitch_dot * t602 - s_pitch * t605;
-        let t607 = -a2_q1_dot * t599 + (c_a2_q1 * t359 - s_a2_q1 * t606);
+        let t606 = mul_add(s_pitch, -t605, pitch_dot * t602);
+        let t607 = mul_add(-a2_q1_dot, t599, mul_add(s_a2_q1, -t606, c_a2_q1 * t359));
         let t608 = 0.5 * t607;
-        let t609 = -0.1 * t597 - 0.5 * t602;
-        let t610 = w_platform_z * t609 - t20 * t602;
+        let t609 = mul_add(0.5, -t602, -0.1 * t597);
+        let t610 = mul_add(t20, -t602, w_platform_z * t609);
         let t611 = 0.25 * t597;
         let t612 = 0.5 * t0;
         let t613 = -t612 - t611;
-        let t614 = pitch_dot * t597 + c_pitch * t605;
+        let t614 = mul_add(c_pitch, t605, pitch_dot * t597);
         let t615 = 0.25 * t614;
         let t616 = 0.1 * t359;
-        let t617 = (-t610 + (t71 * t0 + w_platform_y * t613)) + (-t596 + (t616 + t615));
+        let t617 = (-t610 + mul_add(w_platform_y, t613, t71 * t0)) + (-t596 + (t616 + t615));
         let t618 = 0.1 * t0;
         let t619 = 0.25 * t602;
         let t620 = t618 - t619;
-        let t621 = t361 + (-0.1 * t606 + 0.5 * t614);
-        let t622 = ((w_platform_z * t620 - t70 * t602) - (t71 * t597 + w_platform_x * t613)) + t621;
-        let t623 = c_a2_q1 * t617 + s_a2_q1 * t622;
+        let t621 = t361 + mul_add(0.5, t614, -0.1 * t606);
+        let t622 = (mul_add(t70, -t602, w_platform_z * t620)
+                - mul_add(w_platform_x, t613, t71 * t597))
+            + t621;
+        let t623 = mul_add(s_a2_q1, t622, c_a2_q1 * t617);
         let t624 = (0.5 * (t601 - t604)) + (t608 + t623);
         let t625 = c_a2_q1 * t0;
-        let t626 = t625 - s_a2_q1 * t597;
+        let t626 = mul_add(s_a2_q1, -t597, t625);
         let t627 = w_a2_q1_y * t626;
         let t628 = w_a2_q1_z * t626;
         let t629 = w_a2_q2_x * t626;
         let t630 = w_a2_q3_x * t626;
         let t631 = w_a2_q2_y * t626;
-        let t632 = s_a2_q2 * t599 - c_a2_q2 * t602;
+        let t632 = mul_add(c_a2_q2, -t602, s_a2_q2 * t599);
         let t633 = w_a2_q2_z * t632;
         let t634 = (t603 - t604) + (t607 + t623);
-        let t635 = t20 * t597 + w_platform_x * t609;
+        let t635 = mul_add(w_platform_x, t609, t20 * t597);
         let t636 = c_pitch * t595;
         let t637 = 0.25 * t606;
         let t638 = 0.5 * t359;
-        let t639 = (t635 - (t70 * t0 + w_platform_y * t620)) + (t636 + (-t638 - t637));
+        let t639 = (t635 - mul_add(w_platform_y, t620, t70 * t0)) + (t636 + (-t638 - t637));
         let t640 = (-2.0 * (t600 + t627)) + t639;
-        let t641 = c_a2_q2 * t634 - s_a2_q2 * t640;
-        let t642 = c_a2_q2 * t599 + s_a2_q2 * t602;
+        let t641 = mul_add(s_a2_q2, -t640, c_a2_q2 * t634);
+        let t642 = mul_add(s_a2_q2, t602, c_a2_q2 * t599);
         let t643 = w_a2_q2_y * t642;
-        let t644 = s_a2_q3 * t642 + c_a2_q3 * t632;
+        let t644 = mul_add(c_a2_q3, t632, s_a2_q3 * t642);
         let t645 = w_a2_q3_x * t644;
         let t646 = t641 + (-2.0 * (t631 + t633));
         let t647 = w_a2_q2_z * t642;
         let t648 = w_a2_q2_x * t632;
-        let t649 = s_a2_q2 * t634 + c_a2_q2 * t640;
+        let t649 = mul_add(c_a2_q2, t640, s_a2_q2 * t634);
         let t650 = (t647 + t648) + (-t607 + t649);
-        let t651 = (-w_a2_q3_y * t626 - w_a2_q3_z * t644) + (c_a2_q3 * t646 - s_a2_q3 * t650);
-        let t652 = c_a2_q3 * t642 - s_a2_q3 * t632;
+        let t651 = mul_add(w_a2_q3_z, -t644, -w_a2_q3_y * t626)
+            + mul_add(s_a2_q3, -t650, c_a2_q3 * t646);
+        let t652 = mul_add(s_a2_q3, -t632, c_a2_q3 * t642);
         let t653 = w_a2_q3_z * t652;
         let t654 = w_a2_q3_y * t652;
         let t655 = 0.5 * w_a2_q3_x;
-        let t656 = (0.5 * (t653 + t645)) + (-t608 + (s_a2_q3 * t646 + c_a2_q3 * t650));
-        let t657 = 50.0 * ((-t631 - t633) + t641) + (50.0 * (c_a2_q3 * t651 + s_a2_q3 * t656));
+        let t656 = (0.5 * (t653 + t645)) + (-t608 + mul_add(c_a2_q3, t650, s_a2_q3 * t646));
+        let t657 = mul_add(
+            50.0,
+            (-t631 - t633) + t641,
+            50.0 * mul_add(s_a2_q3, t656, c_a2_q3 * t651),
+        );
         let t658 = (0.5 * (t647 + t648)) + (-t608 + t649);
-        let t659 = -50.0 * (s_a2_q3 * t651 - c_a2_q3 * t656);
-        let t660 = 50.0 * t658 + t659;
-        let t661 = c_a2_q2 * t657 + s_a2_q2 * t660;
-        let t662 = 80.0 * t624 + t661;
+        let t659 = -50.0 * mul_add(c_a2_q3, -t656, s_a2_q3 * t651);
+        let t660 = mul_add(50.0, t658, t659);
+        let t661 = mul_add(s_a2_q2, t660, c_a2_q2 * t657);
+        let t662 = mul_add(80.0, t624, t661);
         let t663 = t628;
         let t664 = w_a2_q1_y * t602;
-        let t665 = a2_q1_dot * t626 + (c_a2_q1 * t606 + s_a2_q1 * t359);
-        let t666 = c_a2_q1 * t622 - s_a2_q1 * t617;
-        let t667 = (0.5 * (t628 - t664)) + (-0.5 * t665 + t666);
+        let t665 = mul_add(a2_q1_dot, t626, mul_add(s_a2_q1, t359, c_a2_q1 * t606));
+        let t666 = mul_add(s_a2_q1, -t617, c_a2_q1 * t622);
+        let t667 = (0.5 * (t628 - t664)) + mul_add(-0.5, t665, t666);
         let t668 = t643;
         let t669 = t629;
         let t670 = (t663 - t664) + (-t665 + t666);
-        let t671 = a2_q2_dot * t642 + (s_a2_q2 * t665 + c_a2_q2 * t614);
-        let t672 = (0.5 * (t643 + t629)) + (t670 + 0.5 * t671);
-        let t673 = a2_q3_dot * t652
-            + (s_a2_q3 * (-a2_q2_dot * t632 + (c_a2_q2 * t665 - s_a2_q2 * t614)) + c_a2_q3 * t671);
-        let t674 = (0.5 * (t654 + t630)) + (((t668 + t669) + (t670 + t671)) + 0.5 * t673);
+        let t671 = mul_add(a2_q2_dot, t642, mul_add(c_a2_q2, t614, s_a2_q2 * t665));
+        let t672 = (0.5 * (t643 + t629)) + mul_add(0.5, t671, t670);
+        let t673 = mul_add(
+            a2_q3_dot,
+            t652,
+            mul_add(
+                c_a2_q3,
+                t671,
+                s_a2_q3 * mul_add(-a2_q2_dot, t632, mul_add(s_a2_q2, -t614, c_a2_q2 * t665)),
+            ),
+        );
+        let t674 = (0.5 * (t654 + t630)) + mul_add(0.5, t673, (t668 + t669) + (t670 + t671));
         let t675 = 50.0 * t674;
-        let t676 = 50.0 * t672 + t675;
-        let t677 = 80.0 * t667 + t676;
-        let t678 = c_a2_q1 * t662 - s_a2_q1 * t677;
+        let t676 = mul_add(50.0, t672, t675);
+        let t677 = mul_add(80.0, t667, t676);
+        let t678 = mul_add(s_a2_q1, -t677, c_a2_q1 * t662);
         let t679 = s_a1_q1 * t0;
-        let t680 = c_a1_q1 * t597 + t679;
+        let t680 = mul_add(c_a1_q1, t597, t679);
         let t681 = w_a1_q1_x * t680;
         let t682 = w_a1_q1_z * t680;
         let t683 = t682;
         let t684 = w_a1_q1_x * t602;
-        let t685 = -a1_q1_dot * t680 + (c_a1_q1 * t359 - s_a1_q1 * t606);
+        let t685 = mul_add(-a1_q1_dot, t680, mul_add(s_a1_q1, -t606, c_a1_q1 * t359));
         let t686 = 0.5 * t685;
         let t687 = -t612 + t611;
-        let t688 = (-t610 + (t23 * t0 + w_platform_y * t687)) + (-t596 + (t616 - t615));
+        let t688 = (-t610 + mul_add(w_platform_y, t687, t23 * t0)) + (-t596 + (t616 - t615));
         let t689 = t618 + t619;
-        let t690 = t621 + ((w_platform_z * t689 - t19 * t602) - (t23 * t597 + w_platform_x * t687));
-        let t691 = c_a1_q1 * t688 + s_a1_q1 * t690;
+        let t690 = t621
+            + (mul_add(t19, -t602, w_platform_z * t689) - mul_add(w_platform_x, t687, t23 * t597));
+        let t691 = mul_add(s_a1_q1, t690, c_a1_q1 * t688);
         let t692 = (0.5 * (t682 - t684)) + (t686 + t691);
         let t693 = c_a1_q1 * t0;
-        let t694 = t693 - s_a1_q1 * t597;
+        let t694 = mul_add(s_a1_q1, -t597, t693);
         let t695 = w_a1_q1_y * t694;
         let t696 = w_a1_q1_z * t694;
         let t697 = w_a1_q2_x * t694;
         let t698 = w_a1_q3_x * t694;
         let t699 = w_a1_q2_y * t694;
-        let t700 = s_a1_q2 * t680 - c_a1_q2 * t602;
+        let t700 = mul_add(c_a1_q2, -t602, s_a1_q2 * t680);
         let t701 = w_a1_q2_z * t700;
         let t702 = (t683 - t684) + (t685 + t691);
-        let t703 = (t635 - (t19 * t0 + w_platform_y * t689)) + (t636 + (-t638 + t637));
+        let t703 = (t635 - mul_add(w_platform_y, t689, t19 * t0)) + (t636 + (-t638 + t637));
         let t704 = (-2.0 * (t681 + t695)) + t703;
-        let t705 = c_a1_q2 * t702 - s_a1_q2 * t704;
-        let t706 = c_a1_q2 * t680 + s_a1_q2 * t602;
+        let t705 = mul_add(s_a1_q2, -t704, c_a1_q2 * t702);
+        let t706 = mul_add(s_a1_q2, t602, c_a1_q2 * t680);
         let t707 = w_a1_q2_y * t706;
-        let t708 = s_a1_q3 * t706 + c_a1_q3 * t700;
+        let t708 = mul_add(c_a1_q3, t700, s_a1_q3 * t706);
         let t709 = w_a1_q3_x * t708;
         let t710 = t705 + (-2.0 * (t699 + t701));
         let t711 = w_a1_q2_z * t706;
         let t712 = w_a1_q2_x * t700;
-        let t713 = s_a1_q2 * t702 + c_a1_q2 * t704;
+        let t713 = mul_add(c_a1_q2, t704, s_a1_q2 * t702);
         let t714 = (t711 + t712) + (-t685 + t713);
-        let t715 = (-w_a1_q3_y * t694 - w_a1_q3_z * t708) + (c_a1_q3 * t710 - s_a1_q3 * t714);
-        let t716 = c_a1_q3 * t706 - s_a1_q3 * t700;
+        let t715 = mul_add(w_a1_q3_z, -t708, -w_a1_q3_y * t694)
+            + mul_add(s_a1_q3, -t714, c_a1_q3 * t710);
+        let t716 = mul_add(s_a1_q3, -t700, c_a1_q3 * t706);
         let t717 = w_a1_q3_z * t716;
         let t718 = w_a1_q3_y * t716;
         let t719 = 0.5 * w_a1_q3_x;
-        let t720 = (0.5 * (t717 + t709)) + (-t686 + (s_a1_q3 * t710 + c_a1_q3 * t714));
-        let t721 = 50.0 * ((-t699 - t701) + t705) + (50.0 * (c_a1_q3 * t715 + s_a1_q3 * t720));
+        let t720 = (0.5 * (t717 + t709)) + (-t686 + mul_add(c_a1_q3, t714, s_a1_q3 * t710));
+        let t721 = mul_add(
+            50.0,
+            (-t699 - t701) + t705,
+            50.0 * mul_add(s_a1_q3, t720, c_a1_q3 * t715),
+        );
         let t722 = (0.5 * (t711 + t712)) + (-t686 + t713);
-        let t723 = -50.0 * (s_a1_q3 * t715 - c_a1_q3 * t720);
-        let t724 = 50.0 * t722 + t723;
-        let t725 = c_a1_q2 * t721 + s_a1_q2 * t724;
-        let t726 = 80.0 * t692 + t725;
+        let t723 = -50.0 * mul_add(c_a1_q3, -t720, s_a1_q3 * t715);
+        let t724 = mul_add(50.0, t722, t723);
+        let t725 = mul_add(s_a1_q2, t724, c_a1_q2 * t721);
+        let t726 = mul_add(80.0, t692, t725);
         let t727 = t696;
         let t728 = w_a1_q1_y * t602;
-        let t729 = a1_q1_dot * t694 + (c_a1_q1 * t606 + s_a1_q1 * t359);
-        let t730 = c_a1_q1 * t690 - s_a1_q1 * t688;
-        let t731 = (0.5 * (t696 - t728)) + (-0.5 * t729 + t730);
+        let t729 = mul_add(a1_q1_dot, t694, mul_add(s_a1_q1, t359, c_a1_q1 * t606));
+        let t730 = mul_add(s_a1_q1, -t688, c_a1_q1 * t690);
+        let t731 = (0.5 * (t696 - t728)) + mul_add(-0.5, t729, t730);
         let t732 = t707;
         let t733 = t697;
         let t734 = (t727 - t728) + (-t729 + t730);
-        let t735 = a1_q2_dot * t706 + (s_a1_q2 * t729 + c_a1_q2 * t614);
-        let t736 = (0.5 * (t707 + t697)) + (t734 + 0.5 * t735);
-        let t737 = a1_q3_dot * t716
-            + (s_a1_q3 * (-a1_q2_dot * t700 + (c_a1_q2 * t729 - s_a1_q2 * t614)) + c_a1_q3 * t735);
-        let t738 = (0.5 * (t718 + t698)) + (((t732 + t733) + (t734 + t735)) + 0.5 * t737);
+        let t735 = mul_add(a1_q2_dot, t706, mul_add(c_a1_q2, t614, s_a1_q2 * t729));
+        let t736 = (0.5 * (t707 + t697)) + mul_add(0.5, t735, t734);
+        let t737 = mul_add(
+            a1_q3_dot,
+            t716,
+            mul_add(
+                c_a1_q3,
+                t735,
+                s_a1_q3 * mul_add(-a1_q2_dot, t700, mul_add(s_a1_q2, -t614, c_a1_q2 * t729)),
+            ),
+        );
+        let t738 = (0.5 * (t718 + t698)) + mul_add(0.5, t737, (t732 + t733) + (t734 + t735));
         let t739 = 50.0 * t738;
-        let t740 = 50.0 * t736 + t739;
-        let t741 = 80.0 * t731 + t740;
-        let t742 = c_a1_q1 * t726 - s_a1_q1 * t741;
-        let t743 = (-3000.0 * t596 + t678) + t742;
-        let t744 = 80.0 * (t639 + (-t600 - t627)) + (c_a2_q2 * t660 - s_a2_q2 * t657);
-        let t745 = 80.0 * (t703 + (-t681 - t695)) + (c_a1_q2 * t724 - s_a1_q2 * t721);
-        let t746 = (3000.0 * t636 + t744) + t745;
-        let t747 = c_pitch * t743 + s_pitch * t746;
-        let t748 = s_a2_q1 * t662 + c_a2_q1 * t677;
-        let t749 = s_a1_q1 * t726 + c_a1_q1 * t741;
-        let t750 = (3000.0 * t361 + t748) + t749;
-        let t751 = c_pitch * t746 - s_pitch * t743;
-        let t752 = (-t537 + c_roll * t750) - (t538 + s_roll * t751);
-        dtau_dq[0][4] = c_yaw * t747 - s_yaw * t752;
-        dtau_dq[1][4] = s_yaw * t747 + c_yaw * t752;
-        let t753 = -pitch_dot * t4 - roll_dot * t5;
-        let t754 = -0.1 * (roll_dot * t3 - pitch_dot * t6);
+        let t740 = mul_add(50.0, t736, t739);
+        let t741 = mul_add(80.0, t731, t740);
+        let t742 = mul_add(s_a1_q1, -t741, c_a1_q1 * t726);
+        let t743 = mul_add(-3000.0, t596, t678) + t742;
+        let t744 = mul_add(80.0, t639 + (-t600 - t627), mul_add(s_a2_q2, -t657, c_a2_q2 * t660));
+        let t745 = mul_add(80.0, t703 + (-t681 - t695), mul_add(s_a1_q2, -t721, c_a1_q2 * t724));
+        let t746 = mul_add(3000.0, t636, t744) + t745;
+        let t747 = mul_add(s_pitch, t746, c_pitch * t743);
+        let t748 = mul_add(c_a2_q1, t677, s_a2_q1 * t662);
+        let t749 = mul_add(c_a1_q1, t741, s_a1_q1 * t726);
+        let t750 = mul_add(3000.0, t361, t748) + t749;
+        let t751 = mul_add(s_pitch, -t743, c_pitch * t746);
+        let t752 = mul_add(c_roll, t750, -t537) - mul_add(s_roll, t751, t538);
+        dtau_dq[0][4] = mul_add(s_yaw, -t752, c_yaw * t747);
+        dtau_dq[1][4] = mul_add(c_yaw, t752, s_yaw * t747);
+        let t753 = mul_add(roll_dot, -t5, -pitch_dot * t4);
+        let t754 = -0.1 * mul_add(pitch_dot, -t6, roll_dot * t3);
         let t755 = t753 + t754;
         let t756 = t753 - t754;
         let t757 = 0.5 * roll_dot * s_roll;
@@ -1241,57 +1303,63 @@ pub fn inverse_dynamics_derivatives(
         let t774 = 180000.0 * t769;
         let t775 = t773 + t774;
         let t776 = t772 + t775;
-        dtau_dq[2][4] = t764 + t776 + ((t534 + s_roll * t750) + (-t535 + c_roll * t751));
-        let t777 = 25.0 * t674 + (5.0 * t673 + (5.0 * (t654 + t630)));
-        let t778 = (25.0 * t672 + (5.0 * t671 + (5.0 * (t668 + t669)))) + (t675 + c_a2_q3 * t777);
-        let t779 = (-40.0 * t667 + (8.0 * t665 - (8.0 * (t663 - t664))))
-            + (-t676 + (t777 * t102 + s_a2_q2 * t778));
+        dtau_dq[2][4] = t764 + t776 + (mul_add(s_roll, t750, t534) + mul_add(c_roll, t751, -t535));
+        let t777 = mul_add(25.0, t674, mul_add(5.0, t673, 5.0 * (t654 + t630)));
+        let t778 = mul_add(25.0, t672, mul_add(5.0, t671, 5.0 * (t668 + t669)))
+            + mul_add(c_a2_q3, t777, t675);
+        let t779 = mul_add(-40.0, t667, mul_add(8.0, t665, -(8.0 * (t663 - t664))))
+            + (-t676 + mul_add(s_a2_q2, t778, t777 * t102));
         let t780 = 5.0 * t607;
-        let t781 = -25.0 * t656 + (t780 - (5.0 * (t653 + t645)));
+        let t781 = mul_add(-25.0, t656, t780 - (5.0 * (t653 + t645)));
         dtau_dq[11][4] = t781;
-        let t782 = (-25.0 * t658 + (t780 - (5.0 * (t647 + t648)))) + (-t659 + t781);
+        let t782 = mul_add(-25.0, t658, t780 - (5.0 * (t647 + t648))) + (-t659 + t781);
         dtau_dq[10][4] = t782;
-        let t783 = (40.0 * t624 + (8.0 * t607 + (8.0 * (t603 - t604)))) + (t661 + t782);
-        let t784 = 25.0 * t738 + (5.0 * t737 + (5.0 * (t718 + t698)));
-        let t785 = (25.0 * t736 + (5.0 * t735 + (5.0 * (t732 + t733)))) + (t739 + c_a1_q3 * t784);
-        let t786 = (-40.0 * t731 + (8.0 * t729 - (8.0 * (t727 - t728))))
-            + (-t740 + (t784 * t54 + s_a1_q2 * t785));
+        let t783 = mul_add(40.0, t624, mul_add(8.0, t607, 8.0 * (t603 - t604))) + (t661 + t782);
+        let t784 = mul_add(25.0, t738, mul_add(5.0, t737, 5.0 * (t718 + t698)));
+        let t785 = mul_add(25.0, t736, mul_add(5.0, t735, 5.0 * (t732 + t733)))
+            + mul_add(c_a1_q3, t784, t739);
+        let t786 = mul_add(-40.0, t731, mul_add(8.0, t729, -(8.0 * (t727 - t728))))
+            + (-t740 + mul_add(s_a1_q2, t785, t784 * t54));
         let t787 = 5.0 * t685;
-        let t788 = -25.0 * t720 + (t787 - (5.0 * (t717 + t709)));
+        let t788 = mul_add(-25.0, t720, t787 - (5.0 * (t717 + t709)));
         dtau_dq[8][4] = t788;
-        let t789 = (-25.0 * t722 + (t787 - (5.0 * (t711 + t712)))) + (-t723 + t788);
+        let t789 = mul_add(-25.0, t722, t787 - (5.0 * (t711 + t712))) + (-t723 + t788);
         dtau_dq[7][4] = t789;
-        let t790 = (40.0 * t692 + (8.0 * t685 + (8.0 * (t683 - t684)))) + (t725 + t789);
-        let t791 = ((1050.0 * t359 - (1030.0 * (w_platform_z * t597 - w_platform_x * t602)))
-                + ((s_a2_q1 * t779 + c_a2_q1 * t783) + (0.1 * t678 - 0.5 * t744)))
-            + ((s_a1_q1 * t786 + c_a1_q1 * t790) + (0.1 * t742 - 0.5 * t745));
-        let t792 = c_a2_q2 * t778 - t777 * t103;
+        let t790 = mul_add(40.0, t692, mul_add(8.0, t685, 8.0 * (t683 - t684))) + (t725 + t789);
+        let t791 = (mul_add(
+                1050.0,
+                t359,
+                -(1030.0 * mul_add(w_platform_x, -t602, w_platform_z * t597)),
+            )
+                + (mul_add(c_a2_q1, t783, s_a2_q1 * t779) + mul_add(0.5, -t744, 0.1 * t678)))
+            + (mul_add(c_a1_q1, t790, s_a1_q1 * t786) + mul_add(0.5, -t745, 0.1 * t742));
+        let t792 = mul_add(t777, -t103, c_a2_q2 * t778);
         dtau_dq[9][4] = t792;
-        let t793 = c_a1_q2 * t785 - t784 * t55;
+        let t793 = mul_add(t784, -t55, c_a1_q2 * t785);
         dtau_dq[6][4] = t793;
-        let t794 = ((1300.0 * t614 + (780.0 * (w_platform_y * t597 + w_platform_x * t0)))
-                + (t792 + (0.25 * t678 + 0.5 * t748)))
-            + (t793 + (-0.25 * t742 + 0.5 * t749));
-        let t795 = ((270.0 * t606 + (-250.0 * (w_platform_y * t602 - w_platform_z * t0)))
-                + ((c_a2_q1 * t779 - s_a2_q1 * t783) + (-0.25 * t744 - 0.1 * t748)))
-            + ((c_a1_q1 * t786 - s_a1_q1 * t790) + (0.25 * t745 - 0.1 * t749));
-        dtau_dq[3][4] = (c_roll * t521 + s_roll * t791)
-            + (-s_roll * t533 + c_roll * (c_pitch * t794 - s_pitch * t795));
+        let t794 = (mul_add(1300.0, t614, 780.0 * mul_add(w_platform_x, t0, w_platform_y * t597))
+                + (t792 + mul_add(0.5, t748, 0.25 * t678)))
+            + (t793 + mul_add(0.5, t749, -0.25 * t742));
+        let t795 = (mul_add(270.0, t606, -250.0 * mul_add(w_platform_z, -t0, w_platform_y * t602))
+                + (mul_add(s_a2_q1, -t783, c_a2_q1 * t779) + mul_add(0.1, -t748, -0.25 * t744)))
+            + (mul_add(s_a1_q1, -t790, c_a1_q1 * t786) + mul_add(0.1, -t749, 0.25 * t745));
+        dtau_dq[3][4] = mul_add(s_roll, t791, c_roll * t521)
+            + mul_add(c_roll, mul_add(s_pitch, -t795, c_pitch * t794), -s_roll * t533);
         let t796 = t315 * t3;
         let t797 = -t764;
         let t798 = t316 * t5;
         let t799 = -t760 + t763;
         let t800 = -t772 + t775;
         let t801 = -t776;
-        dtau_dq[4][4] = (-0.1 * (t796 + t797 * t4) - (t798 + t799 * t6)
-                + (-0.5 * (s_roll * t318 - c_roll * (t758 - t759 + t761 - t762))))
-            + ((-0.5 * (s_roll * t352 - c_roll * (t770 - t771 + t773 - t774)))
-                    - (c_roll * t354 + s_roll * (s_pitch * t800 + 0.1 * c_pitch * t801)))
-            + (c_pitch * t795 + s_pitch * t794);
+        dtau_dq[4][4] = (mul_add(-0.1, mul_add(t797, t4, t796), -mul_add(t799, t6, t798))
+                + (-0.5 * mul_add(c_roll, -(t758 - t759 + t761 - t762), s_roll * t318)))
+            + ((-0.5 * mul_add(c_roll, -(t770 - t771 + t773 - t774), s_roll * t352))
+                    - mul_add(s_roll, mul_add(0.1 * c_pitch, t801, s_pitch * t800), c_roll * t354))
+            + mul_add(s_pitch, t794, c_pitch * t795);
         let t802 = t316 * t4;
         let t803 = t315 * t6;
-        dtau_dq[5][4] = t791 + ((t799 * t3 - t802) - 0.1 * (t797 * t5 - t803))
-            + ((t800 * t3 - t353 * t4) - 0.1 * (t801 * t5 - t351 * t6));
+        dtau_dq[5][4] = t791 + mul_add(0.1, -mul_add(t797, t5, -t803), mul_add(t799, t3, -t802))
+            + mul_add(0.1, -mul_add(t351, -t6, t801 * t5), mul_add(t353, -t4, t800 * t3));
         let t804 = -t367;
         let t805 = -w_platform_z;
         let t806 = s_a1_q1 * t805;
@@ -1302,80 +1370,92 @@ pub fn inverse_dynamics_derivatives(
         let t811 = w_a2_q1_z * t809;
         let t812 = t78;
         let t813 = -t322 - t363;
-        let t814 = -a2_q1_dot * t809 - s_a2_q1 * t813;
+        let t814 = mul_add(s_a2_q1, -t813, -a2_q1_dot * t809);
         let t815 = 0.5 * t814;
         let t816 = 0.5 * w_platform_x;
-        let t817 = t816 - 0.1 * t805;
-        let t818 = t324 + w_platform_z * t817;
+        let t817 = mul_add(0.1, -t805, t816);
+        let t818 = mul_add(w_platform_z, t817, t324);
         let t819 = 0.25 * t810;
-        let t820 = t362 + pitch_dot * t805;
+        let t820 = mul_add(pitch_dot, t805, t362);
         let t821 = 0.25 * t820;
         let t822 = (-t818 - t819) + (t804 + t821);
         let t823 = 0.25 * t9;
         let t824 = 0.25 * w_platform_x * t805;
-        let t825 = -0.1 * t813 + 0.5 * t820;
-        let t826 = ((t823 + w_platform_x * t70) - (t71 * t805 - t824)) + t825;
-        let t827 = c_a2_q1 * t822 + s_a2_q1 * t826;
+        let t825 = mul_add(0.5, t820, -0.1 * t813);
+        let t826 = (mul_add(w_platform_x, t70, t823) - mul_add(t71, t805, -t824)) + t825;
+        let t827 = mul_add(s_a2_q1, t826, c_a2_q1 * t822);
         let t828 = (0.5 * (t811 + t78)) + (t815 + t827);
         let t829 = w_a2_q2_y * t807;
         let t830 = w_platform_x * c_a2_q2;
-        let t831 = s_a2_q2 * t809 + t830;
+        let t831 = mul_add(s_a2_q2, t809, t830);
         let t832 = w_a2_q2_z * t831;
         let t833 = (t811 + t812) + (t814 + t827);
         let t834 = w_a2_q1_x * t809;
         let t835 = w_a2_q1_y * t807;
-        let t836 = t20 * t805 + w_platform_x * t817;
+        let t836 = mul_add(w_platform_x, t817, t20 * t805);
         let t837 = 0.25 * t10;
         let t838 = 0.25 * t813;
         let t839 = (-t837 + t836) + (t366 - t838);
         let t840 = (-2.0 * (t834 - t835)) + t839;
-        let t841 = c_a2_q2 * t833 - s_a2_q2 * t840;
+        let t841 = mul_add(s_a2_q2, -t840, c_a2_q2 * t833);
         let t842 = w_platform_x * s_a2_q2;
-        let t843 = c_a2_q2 * t809 - t842;
+        let t843 = mul_add(c_a2_q2, t809, -t842);
         let t844 = w_a2_q2_y * t843;
-        let t845 = s_a2_q3 * t843 + c_a2_q3 * t831;
+        let t845 = mul_add(c_a2_q3, t831, s_a2_q3 * t843);
         let t846 = w_a2_q3_x * t845;
         let t847 = t841 + (2.0 * (t829 - t832));
         let t848 = w_a2_q2_z * t843;
         let t849 = w_a2_q2_x * t831;
-        let t850 = s_a2_q2 * t833 + c_a2_q2 * t840;
+        let t850 = mul_add(c_a2_q2, t840, s_a2_q2 * t833);
         let t851 = (t848 + t849) + (-t814 + t850);
-        let t852 = (w_a2_q3_y * t807 - w_a2_q3_z * t845) + (c_a2_q3 * t847 - s_a2_q3 * t851);
-        let t853 = c_a2_q3 * t843 - s_a2_q3 * t831;
+        let t852 = mul_add(w_a2_q3_z, -t845, w_a2_q3_y * t807)
+            + mul_add(s_a2_q3, -t851, c_a2_q3 * t847);
+        let t853 = mul_add(s_a2_q3, -t831, c_a2_q3 * t843);
         let t854 = w_a2_q3_z * t853;
         let t855 = w_a2_q3_y * t853;
-        let t856 = (0.5 * (t854 + t846)) + (-t815 + (s_a2_q3 * t847 + c_a2_q3 * t851));
-        let t857 = 50.0 * ((t829 - t832) + t841) + (50.0 * (c_a2_q3 * t852 + s_a2_q3 * t856));
+        let t856 = (0.5 * (t854 + t846)) + (-t815 + mul_add(c_a2_q3, t851, s_a2_q3 * t847));
+        let t857 = mul_add(
+            50.0,
+            (t829 - t832) + t841,
+            50.0 * mul_add(s_a2_q3, t856, c_a2_q3 * t852),
+        );
         let t858 = (0.5 * (t848 + t849)) + (-t815 + t850);
-        let t859 = -50.0 * (s_a2_q3 * t852 - c_a2_q3 * t856);
-        let t860 = 50.0 * t858 + t859;
-        let t861 = c_a2_q2 * t857 + s_a2_q2 * t860;
-        let t862 = 80.0 * t828 + t861;
+        let t859 = -50.0 * mul_add(c_a2_q3, -t856, s_a2_q3 * t852);
+        let t860 = mul_add(50.0, t858, t859);
+        let t861 = mul_add(s_a2_q2, t860, c_a2_q2 * t857);
+        let t862 = mul_add(80.0, t828, t861);
         let t863 = w_a2_q1_z * t807;
         let t864 = t81;
-        let t865 = -a2_q1_dot * t807 + c_a2_q1 * t813;
-        let t866 = c_a2_q1 * t826 - s_a2_q1 * t822;
-        let t867 = (-0.5 * (t863 - t81)) + (-0.5 * t865 + t866);
+        let t865 = mul_add(c_a2_q1, t813, -a2_q1_dot * t807);
+        let t866 = mul_add(s_a2_q1, -t822, c_a2_q1 * t826);
+        let t867 = (-0.5 * (t863 - t81)) + mul_add(-0.5, t865, t866);
         let t868 = t844;
         let t869 = w_a2_q2_x * t807;
         let t870 = (-t863 + t864) + (-t865 + t866);
-        let t871 = a2_q2_dot * t843 + (s_a2_q2 * t865 + c_a2_q2 * t820);
-        let t872 = (0.5 * (t844 - t869)) + (t870 + 0.5 * t871);
+        let t871 = mul_add(a2_q2_dot, t843, mul_add(c_a2_q2, t820, s_a2_q2 * t865));
+        let t872 = (0.5 * (t844 - t869)) + mul_add(0.5, t871, t870);
         let t873 = w_a2_q3_x * t807;
-        let t874 = a2_q3_dot * t853
-            + (s_a2_q3 * (-a2_q2_dot * t831 + (c_a2_q2 * t865 - s_a2_q2 * t820)) + c_a2_q3 * t871);
-        let t875 = (0.5 * (t855 - t873)) + (((t868 - t869) + (t870 + t871)) + 0.5 * t874);
+        let t874 = mul_add(
+            a2_q3_dot,
+            t853,
+            mul_add(
+                c_a2_q3,
+                t871,
+                s_a2_q3 * mul_add(-a2_q2_dot, t831, mul_add(s_a2_q2, -t820, c_a2_q2 * t865)),
+            ),
+        );
+        let t875 = (0.5 * (t855 - t873)) + mul_add(0.5, t874, (t868 - t869) + (t870 + t871));
         let t876 = 50.0 * t875;
-        let t877 = 50.0 * t872 + t876;
-        let t878 = 80.0 * t867 + t877;
-        let t879 = c_a2_q1 * t862 - s_a2_q1 * t878;
+        let t877 = mul_add(50.0, t872, t876);
+        let t878 = mul_add(80.0, t867, t877);
+        let t879 = mul_add(s_a2_q1, -t878, c_a2_q1 * t862);
         let t880 = w_a1_q1_z * t808;
         let t881 = t30;
-        let t882 = -a1_q1_dot * t808 - s_a1_q1 * t813;
+        let t882 = mul_add(s_a1_q1, -t813, -a1_q1_dot * t808);
         let t883 = 0.5 * t882;
         let t884 = (-t818 + t819) + (t804 - t821);
-        let t885 = t825 + ((-t823 + w_platform_x * t19) - (t824 + t23 * t805));
-        let t886 = c_a1_q1 * t884 + s_a1_q1 * t885;
+        let t885 = t825 + (mul_add(w_platform_x, t19, -t823) - mul_add(t23, t805, t824));
+        let t886 = mul_add(s_a1_q1, t885, c_a1_q1 * t884);
         let t887 = (0.5 * (t880 + t30)) + (t883 + t886);
         let t888 = w_a1_q2_y * t806;
         let t889 = w_platform_x * c_a1_q2;
@@ -1408,65 +1488,73 @@ pub fn inverse_dynamics_derivatives(
             t877, t878, t879, t880, t881, t882, t883, t884, t885, t886, t887, t888, t889,
         )
     };
-    let t890 = s_a1_q2 * t808 + t889;
+    let t890 = mul_add(s_a1_q2, t808, t889);
     let t891 = w_a1_q2_z * t890;
     let t892 = (t880 + t881) + (t882 + t886);
     let t893 = w_a1_q1_x * t808;
     let t894 = w_a1_q1_y * t806;
     let t895 = (t837 + t836) + (t366 + t838);
     let t896 = (-2.0 * (t893 - t894)) + t895;
-    let t897 = c_a1_q2 * t892 - s_a1_q2 * t896;
+    let t897 = mul_add(s_a1_q2, -t896, c_a1_q2 * t892);
     let t898 = w_platform_x * s_a1_q2;
-    let t899 = c_a1_q2 * t808 - t898;
+    let t899 = mul_add(c_a1_q2, t808, -t898);
     let t900 = w_a1_q2_y * t899;
-    let t901 = s_a1_q3 * t899 + c_a1_q3 * t890;
+    let t901 = mul_add(c_a1_q3, t890, s_a1_q3 * t899);
     let t902 = w_a1_q3_x * t901;
     let t903 = t897 + (2.0 * (t888 - t891));
     let t904 = w_a1_q2_z * t899;
     let t905 = w_a1_q2_x * t890;
-    let t906 = s_a1_q2 * t892 + c_a1_q2 * t896;
+    let t906 = mul_add(c_a1_q2, t896, s_a1_q2 * t892);
     let t907 = (t904 + t905) + (-t882 + t906);
-    let t908 = (w_a1_q3_y * t806 - w_a1_q3_z * t901) + (c_a1_q3 * t903 - s_a1_q3 * t907);
-    let t909 = c_a1_q3 * t899 - s_a1_q3 * t890;
+    let t908 = mul_add(w_a1_q3_z, -t901, w_a1_q3_y * t806)
+        + mul_add(s_a1_q3, -t907, c_a1_q3 * t903);
+    let t909 = mul_add(s_a1_q3, -t890, c_a1_q3 * t899);
     let t910 = w_a1_q3_z * t909;
     let t911 = w_a1_q3_y * t909;
-    let t912 = (0.5 * (t910 + t902)) + (-t883 + (s_a1_q3 * t903 + c_a1_q3 * t907));
-    let t913 = 50.0 * ((t888 - t891) + t897) + (50.0 * (c_a1_q3 * t908 + s_a1_q3 * t912));
+    let t912 = (0.5 * (t910 + t902)) + (-t883 + mul_add(c_a1_q3, t907, s_a1_q3 * t903));
+    let t913 = mul_add(50.0, (t888 - t891) + t897, 50.0 * mul_add(s_a1_q3, t912, c_a1_q3 * t908));
     let t914 = (0.5 * (t904 + t905)) + (-t883 + t906);
-    let t915 = -50.0 * (s_a1_q3 * t908 - c_a1_q3 * t912);
-    let t916 = 50.0 * t914 + t915;
-    let t917 = c_a1_q2 * t913 + s_a1_q2 * t916;
-    let t918 = 80.0 * t887 + t917;
+    let t915 = -50.0 * mul_add(c_a1_q3, -t912, s_a1_q3 * t908);
+    let t916 = mul_add(50.0, t914, t915);
+    let t917 = mul_add(s_a1_q2, t916, c_a1_q2 * t913);
+    let t918 = mul_add(80.0, t887, t917);
     let t919 = w_a1_q1_z * t806;
     let t920 = t33;
-    let t921 = -a1_q1_dot * t806 + c_a1_q1 * t813;
-    let t922 = c_a1_q1 * t885 - s_a1_q1 * t884;
-    let t923 = (-0.5 * (t919 - t33)) + (-0.5 * t921 + t922);
+    let t921 = mul_add(c_a1_q1, t813, -a1_q1_dot * t806);
+    let t922 = mul_add(s_a1_q1, -t884, c_a1_q1 * t885);
+    let t923 = (-0.5 * (t919 - t33)) + mul_add(-0.5, t921, t922);
     let t924 = t900;
     let t925 = w_a1_q2_x * t806;
     let t926 = (-t919 + t920) + (-t921 + t922);
-    let t927 = a1_q2_dot * t899 + (s_a1_q2 * t921 + c_a1_q2 * t820);
-    let t928 = (0.5 * (t900 - t925)) + (t926 + 0.5 * t927);
+    let t927 = mul_add(a1_q2_dot, t899, mul_add(c_a1_q2, t820, s_a1_q2 * t921));
+    let t928 = (0.5 * (t900 - t925)) + mul_add(0.5, t927, t926);
     let t929 = w_a1_q3_x * t806;
-    let t930 = a1_q3_dot * t909
-        + (s_a1_q3 * (-a1_q2_dot * t890 + (c_a1_q2 * t921 - s_a1_q2 * t820)) + c_a1_q3 * t927);
-    let t931 = (0.5 * (t911 - t929)) + (((t924 - t925) + (t926 + t927)) + 0.5 * t930);
+    let t930 = mul_add(
+        a1_q3_dot,
+        t909,
+        mul_add(
+            c_a1_q3,
+            t927,
+            s_a1_q3 * mul_add(-a1_q2_dot, t890, mul_add(s_a1_q2, -t820, c_a1_q2 * t921)),
+        ),
+    );
+    let t931 = (0.5 * (t911 - t929)) + mul_add(0.5, t930, (t924 - t925) + (t926 + t927));
     let t932 = 50.0 * t931;
-    let t933 = 50.0 * t928 + t932;
-    let t934 = 80.0 * t923 + t933;
-    let t935 = c_a1_q1 * t918 - s_a1_q1 * t934;
-    let t936 = (3000.0 * t804 + t879) + t935;
-    let t937 = 80.0 * (t839 + (-t834 + t835)) + (c_a2_q2 * t860 - s_a2_q2 * t857);
-    let t938 = 80.0 * (t895 + (-t893 + t894)) + (c_a1_q2 * t916 - s_a1_q2 * t913);
+    let t933 = mul_add(50.0, t928, t932);
+    let t934 = mul_add(80.0, t923, t933);
+    let t935 = mul_add(s_a1_q1, -t934, c_a1_q1 * t918);
+    let t936 = mul_add(3000.0, t804, t879) + t935;
+    let t937 = mul_add(80.0, t839 + (-t834 + t835), mul_add(s_a2_q2, -t857, c_a2_q2 * t860));
+    let t938 = mul_add(80.0, t895 + (-t893 + t894), mul_add(s_a1_q2, -t913, c_a1_q2 * t916));
     let t939 = (t426 + t937) + t938;
-    let t940 = (-t527 + c_pitch * t936) + (t526 + s_pitch * t939);
-    let t941 = s_a2_q1 * t862 + c_a2_q1 * t878;
-    let t942 = s_a1_q1 * t918 + c_a1_q1 * t934;
+    let t940 = mul_add(c_pitch, t936, -t527) + mul_add(s_pitch, t939, t526);
+    let t941 = mul_add(c_a2_q1, t878, s_a2_q1 * t862);
+    let t942 = mul_add(c_a1_q1, t934, s_a1_q1 * t918);
     let t943 = t941 + t942;
-    let t944 = (-t524 + c_pitch * t939) - (t523 + s_pitch * t936);
-    let t945 = c_roll * t943 - s_roll * t944;
-    dtau_dq[0][5] = c_yaw * t940 - s_yaw * t945;
-    dtau_dq[1][5] = s_yaw * t940 + c_yaw * t945;
+    let t944 = mul_add(c_pitch, t939, -t524) - mul_add(s_pitch, t936, t523);
+    let t945 = mul_add(s_roll, -t944, c_roll * t943);
+    dtau_dq[0][5] = mul_add(s_yaw, -t945, c_yaw * t940);
+    dtau_dq[1][5] = mul_add(c_yaw, t945, s_yaw * t940);
     let t946 = -t134 - t135;
     let t947 = -0.1 * (t129 - t130);
     let t948 = 18000.0 * (-t946 - t947);
@@ -1477,49 +1565,59 @@ pub fn inverse_dynamics_derivatives(
     let t953 = 360000.0 * t951;
     let t954 = 360000.0 * t952;
     let t955 = t953 + t954;
-    dtau_dq[2][5] = t950 + t955 + (s_roll * t943 + c_roll * t944);
-    let t956 = 25.0 * t875 + (5.0 * t874 + (5.0 * (t855 - t873)));
-    let t957 = (25.0 * t872 + (5.0 * t871 + (5.0 * (t868 - t869)))) + (t876 + c_a2_q3 * t956);
-    let t958 = (-40.0 * t867 + (8.0 * t865 - (-8.0 * (t863 - t864))))
-        + (-t877 + (t956 * t102 + s_a2_q2 * t957));
+    dtau_dq[2][5] = t950 + t955 + mul_add(c_roll, t944, s_roll * t943);
+    let t956 = mul_add(25.0, t875, mul_add(5.0, t874, 5.0 * (t855 - t873)));
+    let t957 = mul_add(25.0, t872, mul_add(5.0, t871, 5.0 * (t868 - t869)))
+        + mul_add(c_a2_q3, t956, t876);
+    let t958 = mul_add(-40.0, t867, mul_add(8.0, t865, -(-8.0 * (t863 - t864))))
+        + (-t877 + mul_add(s_a2_q2, t957, t956 * t102));
     let t959 = 5.0 * t814;
-    let t960 = -25.0 * t856 + (t959 - (5.0 * (t854 + t846)));
+    let t960 = mul_add(-25.0, t856, t959 - (5.0 * (t854 + t846)));
     dtau_dq[11][5] = t960;
-    let t961 = (-25.0 * t858 + (t959 - (5.0 * (t848 + t849)))) + (-t859 + t960);
+    let t961 = mul_add(-25.0, t858, t959 - (5.0 * (t848 + t849))) + (-t859 + t960);
     dtau_dq[10][5] = t961;
-    let t962 = (40.0 * t828 + (8.0 * t814 + (8.0 * (t811 + t812)))) + (t861 + t961);
-    let t963 = 25.0 * t931 + (5.0 * t930 + (5.0 * (t911 - t929)));
-    let t964 = (25.0 * t928 + (5.0 * t927 + (5.0 * (t924 - t925)))) + (t932 + c_a1_q3 * t963);
-    let t965 = (-40.0 * t923 + (8.0 * t921 - (-8.0 * (t919 - t920))))
-        + (-t933 + (t963 * t54 + s_a1_q2 * t964));
+    let t962 = mul_add(40.0, t828, mul_add(8.0, t814, 8.0 * (t811 + t812))) + (t861 + t961);
+    let t963 = mul_add(25.0, t931, mul_add(5.0, t930, 5.0 * (t911 - t929)));
+    let t964 = mul_add(25.0, t928, mul_add(5.0, t927, 5.0 * (t924 - t925)))
+        + mul_add(c_a1_q3, t963, t932);
+    let t965 = mul_add(-40.0, t923, mul_add(8.0, t921, -(-8.0 * (t919 - t920))))
+        + (-t933 + mul_add(s_a1_q2, t964, t963 * t54));
     let t966 = 5.0 * t882;
-    let t967 = -25.0 * t912 + (t966 - (5.0 * (t910 + t902)));
+    let t967 = mul_add(-25.0, t912, t966 - (5.0 * (t910 + t902)));
     dtau_dq[8][5] = t967;
-    let t968 = (-25.0 * t914 + (t966 - (5.0 * (t904 + t905)))) + (-t915 + t967);
+    let t968 = mul_add(-25.0, t914, t966 - (5.0 * (t904 + t905))) + (-t915 + t967);
     dtau_dq[7][5] = t968;
-    let t969 = (40.0 * t887 + (8.0 * t882 + (8.0 * (t880 + t881)))) + (t917 + t968);
-    let t970 = (-(1030.0 * (w_platform_x * w_platform_x + w_platform_z * t805))
-            + ((s_a2_q1 * t958 + c_a2_q1 * t962) + (0.1 * t879 - 0.5 * t937)))
-        + ((s_a1_q1 * t965 + c_a1_q1 * t969) + (0.1 * t935 - 0.5 * t938));
-    let t971 = c_a2_q2 * t957 - t956 * t103;
+    let t969 = mul_add(40.0, t887, mul_add(8.0, t882, 8.0 * (t880 + t881))) + (t917 + t968);
+    let t970 = (-(1030.0 * mul_add(w_platform_z, t805, w_platform_x * w_platform_x))
+            + (mul_add(c_a2_q1, t962, s_a2_q1 * t958) + mul_add(0.5, -t937, 0.1 * t879)))
+        + (mul_add(c_a1_q1, t969, s_a1_q1 * t965) + mul_add(0.5, -t938, 0.1 * t935));
+    let t971 = mul_add(t956, -t103, c_a2_q2 * t957);
     dtau_dq[9][5] = t971;
-    let t972 = c_a1_q2 * t964 - t963 * t55;
+    let t972 = mul_add(t963, -t55, c_a1_q2 * t964);
     dtau_dq[6][5] = t972;
-    let t973 = ((780.0 * t810 + 1300.0 * t820) + (t971 + (0.25 * t879 + 0.5 * t941)))
-        + (t972 + (-0.25 * t935 + 0.5 * t942));
-    let t974 = ((250.0 * t10 + 270.0 * t813)
-            + ((c_a2_q1 * t958 - s_a2_q1 * t962) + (-0.25 * t937 - 0.1 * t941)))
-        + ((c_a1_q1 * t965 - s_a1_q1 * t969) + (0.25 * t938 - 0.1 * t942));
-    dtau_dq[3][5] = s_roll * t970 + c_roll * ((-t530 + c_pitch * t973) - (t529 + s_pitch * t974));
+    let t973 = (mul_add(1300.0, t820, 780.0 * t810) + (t971 + mul_add(0.5, t941, 0.25 * t879)))
+        + (t972 + mul_add(0.5, t942, -0.25 * t935));
+    let t974 = (mul_add(270.0, t813, 250.0 * t10)
+            + (mul_add(s_a2_q1, -t962, c_a2_q1 * t958) + mul_add(0.1, -t941, -0.25 * t937)))
+        + (mul_add(s_a1_q1, -t969, c_a1_q1 * t965) + mul_add(0.1, -t942, 0.25 * t938));
+    dtau_dq[3][5] = mul_add(
+        c_roll,
+        mul_add(c_pitch, t973, -t530) - mul_add(s_pitch, t974, t529),
+        s_roll * t970,
+    );
     let t975 = -t950;
     let t976 = -t948 + t949;
     let t977 = -t953 + t954;
     let t978 = -t955;
-    dtau_dq[4][5] = (-0.1 * (-t803 + t975 * t4) - (t802 + t976 * t6))
-        - s_roll * ((c_pitch * t353 + s_pitch * t977) + (-0.1 * (s_pitch * t351 - c_pitch * t978)))
-        + ((-t532 + c_pitch * t974) + (t531 + s_pitch * t973));
-    dtau_dq[5][5] = t970 + ((-t798 + t976 * t3) - 0.1 * (t796 + t975 * t5))
-        + ((t977 * t3 - t353 * t5) - 0.1 * (t351 * t3 + t978 * t5));
+    dtau_dq[4][5] = mul_add(
+        s_roll,
+        -(mul_add(s_pitch, t977, c_pitch * t353)
+                + (-0.1 * mul_add(c_pitch, -t978, s_pitch * t351))),
+        mul_add(-0.1, mul_add(t975, t4, -t803), -mul_add(t976, t6, t802)),
+    )
+        + (mul_add(c_pitch, t974, -t532) + mul_add(s_pitch, t973, t531));
+    dtau_dq[5][5] = t970 + mul_add(0.1, -mul_add(t975, t5, t796), mul_add(t976, t3, -t798))
+        + mul_add(0.1, -mul_add(t978, t5, t351 * t3), mul_add(t353, -t5, t977 * t3));
     let t979 = -t325 - t377;
     let t980 = 0.5 * t979;
     let t981 = t337 + (t382 + t980);
@@ -1532,157 +1630,165 @@ pub fn inverse_dynamics_derivatives(
     let t988 = w_a1_q2_z * t45;
     let t989 = t327 + (t382 + t979);
     let t990 = -2.0 * (t339 + t983);
-    let t991 = c_a1_q2 * t989 - s_a1_q2 * t990;
-    let t992 = w_a1_q1_y * t54 + c_a1_q3 * t45;
+    let t991 = mul_add(s_a1_q2, -t990, c_a1_q2 * t989);
+    let t992 = mul_add(c_a1_q3, t45, w_a1_q1_y * t54);
     let t993 = w_a1_q3_x * t992;
     let t994 = t991 + (-2.0 * (t987 + t988));
     let t995 = w_a1_q2_z * t43;
     let t996 = w_a1_q2_x * t45;
-    let t997 = s_a1_q2 * t989 + c_a1_q2 * t990;
+    let t997 = mul_add(c_a1_q2, t990, s_a1_q2 * t989);
     let t998 = (t995 + t996) + (-t979 + t997);
-    let t999 = (-w_a1_q3_y * t982 - w_a1_q3_z * t992) + (c_a1_q3 * t994 - s_a1_q3 * t998);
-    let t1000 = w_a1_q1_y * t52 - w_a1_q1_y * t55;
+    let t999 = mul_add(w_a1_q3_z, -t992, -w_a1_q3_y * t982)
+        + mul_add(s_a1_q3, -t998, c_a1_q3 * t994);
+    let t1000 = mul_add(w_a1_q1_y, -t55, w_a1_q1_y * t52);
     let t1001 = w_a1_q3_z * t1000;
     let t1002 = w_a1_q3_y * t1000;
-    let t1003 = (0.5 * (t1001 + t993)) + (-t980 + (s_a1_q3 * t994 + c_a1_q3 * t998));
-    let t1004 = 50.0 * ((-t987 - t988) + t991) + (50.0 * (c_a1_q3 * t999 + s_a1_q3 * t1003));
+    let t1003 = (0.5 * (t1001 + t993)) + (-t980 + mul_add(c_a1_q3, t998, s_a1_q3 * t994));
+    let t1004 = mul_add(
+        50.0,
+        (-t987 - t988) + t991,
+        50.0 * mul_add(s_a1_q3, t1003, c_a1_q3 * t999),
+    );
     let t1005 = (0.5 * (t995 + t996)) + (-t980 + t997);
-    let t1006 = -50.0 * (s_a1_q3 * t999 - c_a1_q3 * t1003);
-    let t1007 = 50.0 * t1005 + t1006;
-    let t1008 = c_a1_q2 * t1004 + s_a1_q2 * t1007;
-    let t1009 = 80.0 * t981 + t1008;
+    let t1006 = -50.0 * mul_add(c_a1_q3, -t1003, s_a1_q3 * t999);
+    let t1007 = mul_add(50.0, t1005, t1006);
+    let t1008 = mul_add(s_a1_q2, t1007, c_a1_q2 * t1004);
+    let t1009 = mul_add(80.0, t981, t1008);
     let t1010 = t984;
-    let t1011 = t378 + a1_q1_dot * t982;
+    let t1011 = mul_add(a1_q1_dot, t982, t378);
     let t1012 = -t381;
-    let t1013 = 0.5 * t984 + (-0.5 * t1011 + t1012);
+    let t1013 = mul_add(0.5, t984, mul_add(-0.5, t1011, t1012));
     let t1014 = w_a1_q2_y * t43;
     let t1015 = t985;
     let t1016 = t1010 + (-t1011 + t1012);
-    let t1017 = a1_q2_dot * t43 + s_a1_q2 * t1011;
-    let t1018 = (0.5 * (t1014 + t985)) + (t1016 + 0.5 * t1017);
-    let t1019 = a1_q3_dot * t1000
-        + (s_a1_q3 * (-a1_q2_dot * t45 + c_a1_q2 * t1011) + c_a1_q3 * t1017);
-    let t1020 = (0.5 * (t1002 + t986)) + (((t1014 + t1015) + (t1016 + t1017)) + 0.5 * t1019);
+    let t1017 = mul_add(s_a1_q2, t1011, a1_q2_dot * t43);
+    let t1018 = (0.5 * (t1014 + t985)) + mul_add(0.5, t1017, t1016);
+    let t1019 = mul_add(
+        a1_q3_dot,
+        t1000,
+        mul_add(c_a1_q3, t1017, s_a1_q3 * mul_add(c_a1_q2, t1011, -a1_q2_dot * t45)),
+    );
+    let t1020 = (0.5 * (t1002 + t986)) + mul_add(0.5, t1019, (t1014 + t1015) + (t1016 + t1017));
     let t1021 = 50.0 * t1020;
-    let t1022 = 50.0 * t1018 + t1021;
-    let t1023 = 80.0 * t1013 + t1022;
-    let t1024 = (-t510 + c_a1_q1 * t1009) - (t511 + s_a1_q1 * t1023);
-    let t1025 = 80.0 * (-t339 - t983) + (c_a1_q2 * t1007 - s_a1_q2 * t1004);
-    let t1026 = c_pitch * t1024 + s_pitch * t1025;
-    let t1027 = (t507 + s_a1_q1 * t1009) + (-t508 + c_a1_q1 * t1023);
-    let t1028 = c_pitch * t1025 - s_pitch * t1024;
-    dtau_dq[2][6] = s_roll * t1027 + c_roll * t1028;
-    let t1029 = c_roll * t1027 - s_roll * t1028;
-    dtau_dq[0][6] = c_yaw * t1026 - s_yaw * t1029;
-    dtau_dq[1][6] = s_yaw * t1026 + c_yaw * t1029;
-    let t1030 = 25.0 * t1020 + (5.0 * t1019 + (5.0 * (t1002 + t986)));
-    let t1031 = (25.0 * t1018 + (5.0 * t1017 + (5.0 * (t1014 + t1015))))
-        + (t1021 + c_a1_q3 * t1030);
-    let t1032 = (-40.0 * t1013 + (-8.0 * (t1010 - t1011)))
-        + (-t1022 + (t1030 * t54 + s_a1_q2 * t1031));
+    let t1022 = mul_add(50.0, t1018, t1021);
+    let t1023 = mul_add(80.0, t1013, t1022);
+    let t1024 = mul_add(c_a1_q1, t1009, -t510) - mul_add(s_a1_q1, t1023, t511);
+    let t1025 = mul_add(80.0, -t339 - t983, mul_add(s_a1_q2, -t1004, c_a1_q2 * t1007));
+    let t1026 = mul_add(s_pitch, t1025, c_pitch * t1024);
+    let t1027 = mul_add(s_a1_q1, t1009, t507) + mul_add(c_a1_q1, t1023, -t508);
+    let t1028 = mul_add(s_pitch, -t1024, c_pitch * t1025);
+    dtau_dq[2][6] = mul_add(c_roll, t1028, s_roll * t1027);
+    let t1029 = mul_add(s_roll, -t1028, c_roll * t1027);
+    dtau_dq[0][6] = mul_add(s_yaw, -t1029, c_yaw * t1026);
+    dtau_dq[1][6] = mul_add(c_yaw, t1029, s_yaw * t1026);
+    let t1030 = mul_add(25.0, t1020, mul_add(5.0, t1019, 5.0 * (t1002 + t986)));
+    let t1031 = mul_add(25.0, t1018, mul_add(5.0, t1017, 5.0 * (t1014 + t1015)))
+        + mul_add(c_a1_q3, t1030, t1021);
+    let t1032 = mul_add(-40.0, t1013, -8.0 * (t1010 - t1011))
+        + (-t1022 + mul_add(s_a1_q2, t1031, t1030 * t54));
     let t1033 = 5.0 * t979;
-    let t1034 = -25.0 * t1003 + (t1033 - (5.0 * (t1001 + t993)));
+    let t1034 = mul_add(-25.0, t1003, t1033 - (5.0 * (t1001 + t993)));
     dtau_dq[8][6] = t1034;
-    let t1035 = (-25.0 * t1005 + (t1033 - (5.0 * (t995 + t996)))) + (-t1006 + t1034);
+    let t1035 = mul_add(-25.0, t1005, t1033 - (5.0 * (t995 + t996))) + (-t1006 + t1034);
     dtau_dq[7][6] = t1035;
-    let t1036 = (40.0 * t981 + (t338 + 8.0 * t979)) + (t1008 + t1035);
-    let t1037 = ((t513 + s_a1_q1 * t1032) + (-t514 + c_a1_q1 * t1036))
-        + (0.1 * t1024 - 0.5 * t1025);
+    let t1036 = mul_add(40.0, t981, mul_add(8.0, t979, t338)) + (t1008 + t1035);
+    let t1037 = (mul_add(s_a1_q1, t1032, t513) + mul_add(c_a1_q1, t1036, -t514))
+        + mul_add(0.5, -t1025, 0.1 * t1024);
     dtau_dq[5][6] = t1037;
-    let t1038 = c_a1_q2 * t1031 - t1030 * t55;
+    let t1038 = mul_add(t1030, -t55, c_a1_q2 * t1031);
     dtau_dq[6][6] = t1038;
-    let t1039 = t1038 + (-0.25 * t1024 + 0.5 * t1027);
-    let t1040 = ((-t515 + c_a1_q1 * t1032) - (t516 + s_a1_q1 * t1036))
-        + (0.25 * t1025 - 0.1 * t1027);
-    dtau_dq[3][6] = s_roll * t1037 + c_roll * (c_pitch * t1039 - s_pitch * t1040);
-    dtau_dq[4][6] = c_pitch * t1040 + s_pitch * t1039;
+    let t1039 = t1038 + mul_add(0.5, t1027, -0.25 * t1024);
+    let t1040 = (mul_add(c_a1_q1, t1032, -t515) - mul_add(s_a1_q1, t1036, t516))
+        + mul_add(0.1, -t1027, 0.25 * t1025);
+    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1040, c_pitch * t1039), s_roll * t1037);
+    dtau_dq[4][6] = mul_add(s_pitch, t1039, c_pitch * t1040);
     let t1041 = -t392;
     let t1042 = -w_a1_q2_z;
     let t1043 = w_a1_q2_y * t1042;
-    let t1044 = t57 + s_a1_q3 * t1042;
+    let t1044 = mul_add(s_a1_q3, t1042, t57);
     let t1045 = w_a1_q3_x * t1044;
-    let t1046 = -2.0 * t330 + t1041;
+    let t1046 = mul_add(-2.0, t330, t1041);
     let t1047 = w_a1_q2_z * t1042;
     let t1048 = w_a1_q2_x * w_a1_q2_x;
     let t1049 = t391 + (t1047 + t1048);
-    let t1050 = -w_a1_q3_z * t1044 + (c_a1_q3 * t1046 - s_a1_q3 * t1049);
-    let t1051 = -t61 + c_a1_q3 * t1042;
+    let t1050 = mul_add(-w_a1_q3_z, t1044, mul_add(s_a1_q3, -t1049, c_a1_q3 * t1046));
+    let t1051 = mul_add(c_a1_q3, t1042, -t61);
     let t1052 = w_a1_q3_z * t1051;
     let t1053 = w_a1_q3_y * t1051;
-    let t1054 = (0.5 * (t1052 + t1045)) + (s_a1_q3 * t1046 + c_a1_q3 * t1049);
-    let t1055 = 50.0 * (-t330 + t1041) + (50.0 * (c_a1_q3 * t1050 + s_a1_q3 * t1054));
+    let t1054 = (0.5 * (t1052 + t1045)) + mul_add(c_a1_q3, t1049, s_a1_q3 * t1046);
+    let t1055 = mul_add(50.0, -t330 + t1041, 50.0 * mul_add(s_a1_q3, t1054, c_a1_q3 * t1050));
     let t1056 = t391 + (0.5 * (t1047 + t1048));
-    let t1057 = -50.0 * (s_a1_q3 * t1050 - c_a1_q3 * t1054);
-    let t1058 = 50.0 * t1056 + t1057;
-    let t1059 = (-t496 + c_a1_q2 * t1055) + (t495 + s_a1_q2 * t1058);
+    let t1057 = -50.0 * mul_add(c_a1_q3, -t1054, s_a1_q3 * t1050);
+    let t1058 = mul_add(50.0, t1056, t1057);
+    let t1059 = mul_add(c_a1_q2, t1055, -t496) + mul_add(s_a1_q2, t1058, t495);
     let t1060 = t1043;
-    let t1061 = t387 + a1_q2_dot * t1042;
+    let t1061 = mul_add(a1_q2_dot, t1042, t387);
     let t1062 = 0.5 * (t1043 + t1061);
-    let t1063 = a1_q3_dot * t1051 + (s_a1_q3 * (-t328 - t388) + c_a1_q3 * t1061);
-    let t1064 = 0.5 * t1053 + ((t1060 + t1061) + 0.5 * t1063);
+    let t1063 = mul_add(a1_q3_dot, t1051, mul_add(c_a1_q3, t1061, s_a1_q3 * (-t328 - t388)));
+    let t1064 = mul_add(0.5, t1053, mul_add(0.5, t1063, t1060 + t1061));
     let t1065 = 50.0 * t1064;
-    let t1066 = 50.0 * t1062 + t1065;
-    let t1067 = c_a1_q1 * t1059 - s_a1_q1 * t1066;
-    let t1068 = (-t493 + c_a1_q2 * t1058) - (t492 + s_a1_q2 * t1055);
-    let t1069 = c_pitch * t1067 + s_pitch * t1068;
-    let t1070 = s_a1_q1 * t1059 + c_a1_q1 * t1066;
-    let t1071 = c_pitch * t1068 - s_pitch * t1067;
-    dtau_dq[2][7] = s_roll * t1070 + c_roll * t1071;
-    let t1072 = c_roll * t1070 - s_roll * t1071;
-    dtau_dq[0][7] = c_yaw * t1069 - s_yaw * t1072;
-    dtau_dq[1][7] = s_yaw * t1069 + c_yaw * t1072;
-    let t1073 = 25.0 * t1064 + (5.0 * (t1053 + t1063));
-    let t1074 = (25.0 * t1062 + (5.0 * (t1060 + t1061))) + (t1065 + c_a1_q3 * t1073);
-    let t1075 = -t1066 + ((-t500 + t1073 * t54) + (t499 + s_a1_q2 * t1074));
-    let t1076 = -25.0 * t1054 - (5.0 * (t1052 + t1045));
+    let t1066 = mul_add(50.0, t1062, t1065);
+    let t1067 = mul_add(s_a1_q1, -t1066, c_a1_q1 * t1059);
+    let t1068 = mul_add(c_a1_q2, t1058, -t493) - mul_add(s_a1_q2, t1055, t492);
+    let t1069 = mul_add(s_pitch, t1068, c_pitch * t1067);
+    let t1070 = mul_add(c_a1_q1, t1066, s_a1_q1 * t1059);
+    let t1071 = mul_add(s_pitch, -t1067, c_pitch * t1068);
+    dtau_dq[2][7] = mul_add(c_roll, t1071, s_roll * t1070);
+    let t1072 = mul_add(s_roll, -t1071, c_roll * t1070);
+    dtau_dq[0][7] = mul_add(s_yaw, -t1072, c_yaw * t1069);
+    dtau_dq[1][7] = mul_add(c_yaw, t1072, s_yaw * t1069);
+    let t1073 = mul_add(25.0, t1064, 5.0 * (t1053 + t1063));
+    let t1074 = mul_add(25.0, t1062, 5.0 * (t1060 + t1061)) + mul_add(c_a1_q3, t1073, t1065);
+    let t1075 = -t1066 + (mul_add(t1073, t54, -t500) + mul_add(s_a1_q2, t1074, t499));
+    let t1076 = mul_add(-25.0, t1054, -(5.0 * (t1052 + t1045)));
     dtau_dq[8][7] = t1076;
-    let t1077 = (-25.0 * t1056 - (5.0 * (t1047 + t1048))) + (-t1057 + t1076);
+    let t1077 = mul_add(-25.0, t1056, -(5.0 * (t1047 + t1048))) + (-t1057 + t1076);
     dtau_dq[7][7] = t1077;
     let t1078 = t1059 + t1077;
-    let t1079 = (s_a1_q1 * t1075 + c_a1_q1 * t1078) + (0.1 * t1067 - 0.5 * t1068);
+    let t1079 = mul_add(c_a1_q1, t1078, s_a1_q1 * t1075) + mul_add(0.5, -t1068, 0.1 * t1067);
     dtau_dq[5][7] = t1079;
-    let t1080 = (-t498 + c_a1_q2 * t1074) - (t497 + t1073 * t55);
+    let t1080 = mul_add(c_a1_q2, t1074, -t498) - mul_add(t1073, t55, t497);
     dtau_dq[6][7] = t1080;
-    let t1081 = t1080 + (-0.25 * t1067 + 0.5 * t1070);
-    let t1082 = (c_a1_q1 * t1075 - s_a1_q1 * t1078) + (0.25 * t1068 - 0.1 * t1070);
-    dtau_dq[3][7] = s_roll * t1079 + c_roll * (c_pitch * t1081 - s_pitch * t1082);
-    dtau_dq[4][7] = c_pitch * t1082 + s_pitch * t1081;
+    let t1081 = t1080 + mul_add(0.5, t1070, -0.25 * t1067);
+    let t1082 = mul_add(s_a1_q1, -t1078, c_a1_q1 * t1075) + mul_add(0.1, -t1070, 0.25 * t1068);
+    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1082, c_pitch * t1081), s_roll * t1079);
+    dtau_dq[4][7] = mul_add(s_pitch, t1081, c_pitch * t1082);
     let t1083 = -t340 - t398;
     let t1084 = -w_a1_q3_z;
     let t1085 = w_a1_q3_z * t1084;
     let t1086 = w_a1_q3_y * t1084;
     let t1087 = t397 + (0.5 * (t1085 + t60));
-    let t1088 = (-t485 + 50.0 * c_a1_q3 * t1083) + (t484 + 50.0 * s_a1_q3 * t1087);
-    let t1089 = -(t482 + 50.0 * s_a1_q3 * t1083) + (-t483 + 50.0 * c_a1_q3 * t1087);
-    let t1090 = c_a1_q2 * t1088 + s_a1_q2 * t1089;
-    let t1091 = (c_a1_q3 * t389 - s_a1_q3 * t390) + a1_q3_dot * t1084;
+    let t1088 = mul_add(50.0 * c_a1_q3, t1083, -t485) + mul_add(50.0 * s_a1_q3, t1087, t484);
+    let t1089 = -mul_add(50.0 * s_a1_q3, t1083, t482) + mul_add(50.0 * c_a1_q3, t1087, -t483);
+    let t1090 = mul_add(s_a1_q2, t1089, c_a1_q2 * t1088);
+    let t1091 = mul_add(a1_q3_dot, t1084, mul_add(s_a1_q3, -t390, c_a1_q3 * t389));
     let t1092 = 0.5 * (t1086 + t1091);
     let t1093 = 50.0 * t1092;
-    let t1094 = c_a1_q1 * t1090 - 50.0 * s_a1_q1 * t1092;
-    let t1095 = c_a1_q2 * t1089 - s_a1_q2 * t1088;
-    let t1096 = c_pitch * t1094 + s_pitch * t1095;
-    let t1097 = s_a1_q1 * t1090 + 50.0 * c_a1_q1 * t1092;
-    let t1098 = c_pitch * t1095 - s_pitch * t1094;
-    dtau_dq[2][8] = s_roll * t1097 + c_roll * t1098;
-    let t1099 = c_roll * t1097 - s_roll * t1098;
-    dtau_dq[0][8] = c_yaw * t1096 - s_yaw * t1099;
-    dtau_dq[1][8] = s_yaw * t1096 + c_yaw * t1099;
-    let t1100 = 25.0 * t1092 + (5.0 * (t1086 + t1091));
-    let t1101 = t1093 + (-s_a1_q3 * t436 + c_a1_q3 * t1100);
-    let t1102 = -t1093 + ((t436 * t52 + t1100 * t54) + s_a1_q2 * t1101);
-    let t1103 = -25.0 * t1087 - (5.0 * (t1085 + t60));
+    let t1094 = mul_add(50.0 * s_a1_q1, -t1092, c_a1_q1 * t1090);
+    let t1095 = mul_add(s_a1_q2, -t1088, c_a1_q2 * t1089);
+    let t1096 = mul_add(s_pitch, t1095, c_pitch * t1094);
+    let t1097 = mul_add(50.0 * c_a1_q1, t1092, s_a1_q1 * t1090);
+    let t1098 = mul_add(s_pitch, -t1094, c_pitch * t1095);
+    dtau_dq[2][8] = mul_add(c_roll, t1098, s_roll * t1097);
+    let t1099 = mul_add(s_roll, -t1098, c_roll * t1097);
+    dtau_dq[0][8] = mul_add(s_yaw, -t1099, c_yaw * t1096);
+    dtau_dq[1][8] = mul_add(c_yaw, t1099, s_yaw * t1096);
+    let t1100 = mul_add(25.0, t1092, 5.0 * (t1086 + t1091));
+    let t1101 = t1093 + mul_add(c_a1_q3, t1100, -s_a1_q3 * t436);
+    let t1102 = -t1093 + mul_add(s_a1_q2, t1101, mul_add(t1100, t54, t436 * t52));
+    let t1103 = mul_add(-25.0, t1087, -(5.0 * (t1085 + t60)));
     dtau_dq[8][8] = t1103;
     let t1104 = -t1089 + t1103;
     dtau_dq[7][8] = t1104;
     let t1105 = t1090 + t1104;
-    let t1106 = (s_a1_q1 * t1102 + c_a1_q1 * t1105) + (0.1 * t1094 - 0.5 * t1095);
+    let t1106 = mul_add(c_a1_q1, t1105, s_a1_q1 * t1102) + mul_add(0.5, -t1095, 0.1 * t1094);
     dtau_dq[5][8] = t1106;
-    let t1107 = c_a1_q2 * t1101 - (t436 * t53 + t1100 * t55);
+    let t1107 = mul_add(c_a1_q2, t1101, -mul_add(t1100, t55, t436 * t53));
     dtau_dq[6][8] = t1107;
-    let t1108 = t1107 + (-0.25 * t1094 + 0.5 * t1097);
-    let t1109 = (c_a1_q1 * t1102 - s_a1_q1 * t1105) + (0.25 * t1095 - 0.1 * t1097);
-    dtau_dq[3][8] = s_roll * t1106 + c_roll * (c_pitch * t1108 - s_pitch * t1109);
-    dtau_dq[4][8] = c_pitch * t1109 + s_pitch * t1108;
+    let t1108 = t1107 + mul_add(0.5, t1097, -0.25 * t1094);
+    let t1109 = mul_add(s_a1_q1, -t1105, c_a1_q1 * t1102) + mul_add(0.1, -t1097, 0.25 * t1095);
+    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1109, c_pitch * t1108), s_roll * t1106);
+    dtau_dq[4][8] = mul_add(s_pitch, t1108, c_pitch * t1109);
     let t1110 = -t331 - t403;
     let t1111 = 0.5 * t1110;
     let t1112 = t341 + (t408 + t1111);
@@ -1695,371 +1801,417 @@ pub fn inverse_dynamics_derivatives(
     let t1119 = w_a2_q2_z * t93;
     let t1120 = t333 + (t408 + t1110);
     let t1121 = -2.0 * (t343 + t1114);
-    let t1122 = c_a2_q2 * t1120 - s_a2_q2 * t1121;
-    let t1123 = w_a2_q1_y * t102 + c_a2_q3 * t93;
+    let t1122 = mul_add(s_a2_q2, -t1121, c_a2_q2 * t1120);
+    let t1123 = mul_add(c_a2_q3, t93, w_a2_q1_y * t102);
     let t1124 = w_a2_q3_x * t1123;
     let t1125 = t1122 + (-2.0 * (t1118 + t1119));
     let t1126 = w_a2_q2_z * t91;
     let t1127 = w_a2_q2_x * t93;
-    let t1128 = s_a2_q2 * t1120 + c_a2_q2 * t1121;
+    let t1128 = mul_add(c_a2_q2, t1121, s_a2_q2 * t1120);
     let t1129 = (t1126 + t1127) + (-t1110 + t1128);
-    let t1130 = (-w_a2_q3_y * t1113 - w_a2_q3_z * t1123) + (c_a2_q3 * t1125 - s_a2_q3 * t1129);
-    let t1131 = w_a2_q1_y * t100 - w_a2_q1_y * t103;
+    let t1130 = mul_add(w_a2_q3_z, -t1123, -w_a2_q3_y * t1113)
+        + mul_add(s_a2_q3, -t1129, c_a2_q3 * t1125);
+    let t1131 = mul_add(w_a2_q1_y, -t103, w_a2_q1_y * t100);
     let t1132 = w_a2_q3_z * t1131;
     let t1133 = w_a2_q3_y * t1131;
-    let t1134 = (0.5 * (t1132 + t1124)) + (-t1111 + (s_a2_q3 * t1125 + c_a2_q3 * t1129));
-    let t1135 = 50.0 * ((-t1118 - t1119) + t1122) + (50.0 * (c_a2_q3 * t1130 + s_a2_q3 * t1134));
+    let t1134 = (0.5 * (t1132 + t1124)) + (-t1111 + mul_add(c_a2_q3, t1129, s_a2_q3 * t1125));
+    let t1135 = mul_add(
+        50.0,
+        (-t1118 - t1119) + t1122,
+        50.0 * mul_add(s_a2_q3, t1134, c_a2_q3 * t1130),
+    );
     let t1136 = (0.5 * (t1126 + t1127)) + (-t1111 + t1128);
-    let t1137 = -50.0 * (s_a2_q3 * t1130 - c_a2_q3 * t1134);
-    let t1138 = 50.0 * t1136 + t1137;
-    let t1139 = c_a2_q2 * t1135 + s_a2_q2 * t1138;
-    let t1140 = 80.0 * t1112 + t1139;
+    let t1137 = -50.0 * mul_add(c_a2_q3, -t1134, s_a2_q3 * t1130);
+    let t1138 = mul_add(50.0, t1136, t1137);
+    let t1139 = mul_add(s_a2_q2, t1138, c_a2_q2 * t1135);
+    let t1140 = mul_add(80.0, t1112, t1139);
     let t1141 = t1115;
-    let t1142 = t404 + a2_q1_dot * t1113;
+    let t1142 = mul_add(a2_q1_dot, t1113, t404);
     let t1143 = -t407;
-    let t1144 = 0.5 * t1115 + (-0.5 * t1142 + t1143);
+    let t1144 = mul_add(0.5, t1115, mul_add(-0.5, t1142, t1143));
     let t1145 = w_a2_q2_y * t91;
     let t1146 = t1116;
     let t1147 = t1141 + (-t1142 + t1143);
-    let t1148 = a2_q2_dot * t91 + s_a2_q2 * t1142;
-    let t1149 = (0.5 * (t1145 + t1116)) + (t1147 + 0.5 * t1148);
-    let t1150 = a2_q3_dot * t1131
-        + (s_a2_q3 * (-a2_q2_dot * t93 + c_a2_q2 * t1142) + c_a2_q3 * t1148);
-    let t1151 = (0.5 * (t1133 + t1117)) + (((t1145 + t1146) + (t1147 + t1148)) + 0.5 * t1150);
+    let t1148 = mul_add(s_a2_q2, t1142, a2_q2_dot * t91);
+    let t1149 = (0.5 * (t1145 + t1116)) + mul_add(0.5, t1148, t1147);
+    let t1150 = mul_add(
+        a2_q3_dot,
+        t1131,
+        mul_add(c_a2_q3, t1148, s_a2_q3 * mul_add(c_a2_q2, t1142, -a2_q2_dot * t93)),
+    );
+    let t1151 = (0.5 * (t1133 + t1117)) + mul_add(0.5, t1150, (t1145 + t1146) + (t1147 + t1148));
     let t1152 = 50.0 * t1151;
-    let t1153 = 50.0 * t1149 + t1152;
-    let t1154 = 80.0 * t1144 + t1153;
-    let t1155 = (-t475 + c_a2_q1 * t1140) - (t476 + s_a2_q1 * t1154);
-    let t1156 = 80.0 * (-t343 - t1114) + (c_a2_q2 * t1138 - s_a2_q2 * t1135);
-    let t1157 = c_pitch * t1155 + s_pitch * t1156;
-    let t1158 = (t472 + s_a2_q1 * t1140) + (-t473 + c_a2_q1 * t1154);
-    let t1159 = c_pitch * t1156 - s_pitch * t1155;
-    dtau_dq[2][9] = s_roll * t1158 + c_roll * t1159;
-    let t1160 = c_roll * t1158 - s_roll * t1159;
-    dtau_dq[0][9] = c_yaw * t1157 - s_yaw * t1160;
-    dtau_dq[1][9] = s_yaw * t1157 + c_yaw * t1160;
-    let t1161 = 25.0 * t1151 + (5.0 * t1150 + (5.0 * (t1133 + t1117)));
-    let t1162 = (25.0 * t1149 + (5.0 * t1148 + (5.0 * (t1145 + t1146))))
-        + (t1152 + c_a2_q3 * t1161);
-    let t1163 = (-40.0 * t1144 + (-8.0 * (t1141 - t1142)))
-        + (-t1153 + (t1161 * t102 + s_a2_q2 * t1162));
+    let t1153 = mul_add(50.0, t1149, t1152);
+    let t1154 = mul_add(80.0, t1144, t1153);
+    let t1155 = mul_add(c_a2_q1, t1140, -t475) - mul_add(s_a2_q1, t1154, t476);
+    let t1156 = mul_add(80.0, -t343 - t1114, mul_add(s_a2_q2, -t1135, c_a2_q2 * t1138));
+    let t1157 = mul_add(s_pitch, t1156, c_pitch * t1155);
+    let t1158 = mul_add(s_a2_q1, t1140, t472) + mul_add(c_a2_q1, t1154, -t473);
+    let t1159 = mul_add(s_pitch, -t1155, c_pitch * t1156);
+    dtau_dq[2][9] = mul_add(c_roll, t1159, s_roll * t1158);
+    let t1160 = mul_add(s_roll, -t1159, c_roll * t1158);
+    dtau_dq[0][9] = mul_add(s_yaw, -t1160, c_yaw * t1157);
+    dtau_dq[1][9] = mul_add(c_yaw, t1160, s_yaw * t1157);
+    let t1161 = mul_add(25.0, t1151, mul_add(5.0, t1150, 5.0 * (t1133 + t1117)));
+    let t1162 = mul_add(25.0, t1149, mul_add(5.0, t1148, 5.0 * (t1145 + t1146)))
+        + mul_add(c_a2_q3, t1161, t1152);
+    let t1163 = mul_add(-40.0, t1144, -8.0 * (t1141 - t1142))
+        + (-t1153 + mul_add(s_a2_q2, t1162, t1161 * t102));
     let t1164 = 5.0 * t1110;
-    let t1165 = -25.0 * t1134 + (t1164 - (5.0 * (t1132 + t1124)));
+    let t1165 = mul_add(-25.0, t1134, t1164 - (5.0 * (t1132 + t1124)));
     dtau_dq[11][9] = t1165;
-    let t1166 = (-25.0 * t1136 + (t1164 - (5.0 * (t1126 + t1127)))) + (-t1137 + t1165);
+    let t1166 = mul_add(-25.0, t1136, t1164 - (5.0 * (t1126 + t1127))) + (-t1137 + t1165);
     dtau_dq[10][9] = t1166;
-    let t1167 = (40.0 * t1112 + (t342 + 8.0 * t1110)) + (t1139 + t1166);
-    let t1168 = ((t478 + s_a2_q1 * t1163) + (-t479 + c_a2_q1 * t1167))
-        + (0.1 * t1155 - 0.5 * t1156);
+    let t1167 = mul_add(40.0, t1112, mul_add(8.0, t1110, t342)) + (t1139 + t1166);
+    let t1168 = (mul_add(s_a2_q1, t1163, t478) + mul_add(c_a2_q1, t1167, -t479))
+        + mul_add(0.5, -t1156, 0.1 * t1155);
     dtau_dq[5][9] = t1168;
-    let t1169 = c_a2_q2 * t1162 - t1161 * t103;
+    let t1169 = mul_add(t1161, -t103, c_a2_q2 * t1162);
     dtau_dq[9][9] = t1169;
-    let t1170 = t1169 + (0.25 * t1155 + 0.5 * t1158);
-    let t1171 = ((-t480 + c_a2_q1 * t1163) - (t481 + s_a2_q1 * t1167))
-        + (-0.25 * t1156 - 0.1 * t1158);
-    dtau_dq[3][9] = s_roll * t1168 + c_roll * (c_pitch * t1170 - s_pitch * t1171);
-    dtau_dq[4][9] = c_pitch * t1171 + s_pitch * t1170;
+    let t1170 = t1169 + mul_add(0.5, t1158, 0.25 * t1155);
+    let t1171 = (mul_add(c_a2_q1, t1163, -t480) - mul_add(s_a2_q1, t1167, t481))
+        + mul_add(0.1, -t1158, -0.25 * t1156);
+    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1171, c_pitch * t1170), s_roll * t1168);
+    dtau_dq[4][9] = mul_add(s_pitch, t1170, c_pitch * t1171);
     let t1172 = -t418;
     let t1173 = -w_a2_q2_z;
     let t1174 = w_a2_q2_y * t1173;
-    let t1175 = t105 + s_a2_q3 * t1173;
+    let t1175 = mul_add(s_a2_q3, t1173, t105);
     let t1176 = w_a2_q3_x * t1175;
-    let t1177 = -2.0 * t336 + t1172;
+    let t1177 = mul_add(-2.0, t336, t1172);
     let t1178 = w_a2_q2_z * t1173;
     let t1179 = w_a2_q2_x * w_a2_q2_x;
     let t1180 = t417 + (t1178 + t1179);
-    let t1181 = -w_a2_q3_z * t1175 + (c_a2_q3 * t1177 - s_a2_q3 * t1180);
-    let t1182 = -t109 + c_a2_q3 * t1173;
+    let t1181 = mul_add(-w_a2_q3_z, t1175, mul_add(s_a2_q3, -t1180, c_a2_q3 * t1177));
+    let t1182 = mul_add(c_a2_q3, t1173, -t109);
     let t1183 = w_a2_q3_z * t1182;
     let t1184 = w_a2_q3_y * t1182;
-    let t1185 = (0.5 * (t1183 + t1176)) + (s_a2_q3 * t1177 + c_a2_q3 * t1180);
-    let t1186 = 50.0 * (-t336 + t1172) + (50.0 * (c_a2_q3 * t1181 + s_a2_q3 * t1185));
+    let t1185 = (0.5 * (t1183 + t1176)) + mul_add(c_a2_q3, t1180, s_a2_q3 * t1177);
+    let t1186 = mul_add(50.0, -t336 + t1172, 50.0 * mul_add(s_a2_q3, t1185, c_a2_q3 * t1181));
     let t1187 = t417 + (0.5 * (t1178 + t1179));
-    let t1188 = -50.0 * (s_a2_q3 * t1181 - c_a2_q3 * t1185);
-    let t1189 = 50.0 * t1187 + t1188;
-    let t1190 = (-t461 + c_a2_q2 * t1186) + (t460 + s_a2_q2 * t1189);
+    let t1188 = -50.0 * mul_add(c_a2_q3, -t1185, s_a2_q3 * t1181);
+    let t1189 = mul_add(50.0, t1187, t1188);
+    let t1190 = mul_add(c_a2_q2, t1186, -t461) + mul_add(s_a2_q2, t1189, t460);
     let t1191 = t1174;
-    let t1192 = t413 + a2_q2_dot * t1173;
+    let t1192 = mul_add(a2_q2_dot, t1173, t413);
     let t1193 = 0.5 * (t1174 + t1192);
-    let t1194 = a2_q3_dot * t1182 + (s_a2_q3 * (-t334 - t414) + c_a2_q3 * t1192);
-    let t1195 = 0.5 * t1184 + ((t1191 + t1192) + 0.5 * t1194);
+    let t1194 = mul_add(a2_q3_dot, t1182, mul_add(c_a2_q3, t1192, s_a2_q3 * (-t334 - t414)));
+    let t1195 = mul_add(0.5, t1184, mul_add(0.5, t1194, t1191 + t1192));
     let t1196 = 50.0 * t1195;
-    let t1197 = 50.0 * t1193 + t1196;
-    let t1198 = c_a2_q1 * t1190 - s_a2_q1 * t1197;
-    let t1199 = (-t458 + c_a2_q2 * t1189) - (t457 + s_a2_q2 * t1186);
-    let t1200 = c_pitch * t1198 + s_pitch * t1199;
-    let t1201 = s_a2_q1 * t1190 + c_a2_q1 * t1197;
-    let t1202 = c_pitch * t1199 - s_pitch * t1198;
-    dtau_dq[2][10] = s_roll * t1201 + c_roll * t1202;
-    let t1203 = c_roll * t1201 - s_roll * t1202;
-    dtau_dq[0][10] = c_yaw * t1200 - s_yaw * t1203;
-    dtau_dq[1][10] = s_yaw * t1200 + c_yaw * t1203;
-    let t1204 = 25.0 * t1195 + (5.0 * (t1184 + t1194));
-    let t1205 = (25.0 * t1193 + (5.0 * (t1191 + t1192))) + (t1196 + c_a2_q3 * t1204);
-    let t1206 = -t1197 + ((-t465 + t1204 * t102) + (t464 + s_a2_q2 * t1205));
-    let t1207 = -25.0 * t1185 - (5.0 * (t1183 + t1176));
+    let t1197 = mul_add(50.0, t1193, t1196);
+    let t1198 = mul_add(s_a2_q1, -t1197, c_a2_q1 * t1190);
+    let t1199 = mul_add(c_a2_q2, t1189, -t458) - mul_add(s_a2_q2, t1186, t457);
+    let t1200 = mul_add(s_pitch, t1199, c_pitch * t1198);
+    let t1201 = mul_add(c_a2_q1, t1197, s_a2_q1 * t1190);
+    let t1202 = mul_add(s_pitch, -t1198, c_pitch * t1199);
+    dtau_dq[2][10] = mul_add(c_roll, t1202, s_roll * t1201);
+    let t1203 = mul_add(s_roll, -t1202, c_roll * t1201);
+    dtau_dq[0][10] = mul_add(s_yaw, -t1203, c_yaw * t1200);
+    dtau_dq[1][10] = mul_add(c_yaw, t1203, s_yaw * t1200);
+    let t1204 = mul_add(25.0, t1195, 5.0 * (t1184 + t1194));
+    let t1205 = mul_add(25.0, t1193, 5.0 * (t1191 + t1192)) + mul_add(c_a2_q3, t1204, t1196);
+    let t1206 = -t1197 + (mul_add(t1204, t102, -t465) + mul_add(s_a2_q2, t1205, t464));
+    let t1207 = mul_add(-25.0, t1185, -(5.0 * (t1183 + t1176)));
     dtau_dq[11][10] = t1207;
-    let t1208 = (-25.0 * t1187 - (5.0 * (t1178 + t1179))) + (-t1188 + t1207);
+    let t1208 = mul_add(-25.0, t1187, -(5.0 * (t1178 + t1179))) + (-t1188 + t1207);
     dtau_dq[10][10] = t1208;
     let t1209 = t1190 + t1208;
-    let t1210 = (s_a2_q1 * t1206 + c_a2_q1 * t1209) + (0.1 * t1198 - 0.5 * t1199);
+    let t1210 = mul_add(c_a2_q1, t1209, s_a2_q1 * t1206) + mul_add(0.5, -t1199, 0.1 * t1198);
     dtau_dq[5][10] = t1210;
-    let t1211 = (-t463 + c_a2_q2 * t1205) - (t462 + t1204 * t103);
+    let t1211 = mul_add(c_a2_q2, t1205, -t463) - mul_add(t1204, t103, t462);
     dtau_dq[9][10] = t1211;
-    let t1212 = t1211 + (0.25 * t1198 + 0.5 * t1201);
-    let t1213 = (c_a2_q1 * t1206 - s_a2_q1 * t1209) + (-0.25 * t1199 - 0.1 * t1201);
-    dtau_dq[3][10] = s_roll * t1210 + c_roll * (c_pitch * t1212 - s_pitch * t1213);
-    dtau_dq[4][10] = c_pitch * t1213 + s_pitch * t1212;
+    let t1212 = t1211 + mul_add(0.5, t1201, 0.25 * t1198);
+    let t1213 = mul_add(s_a2_q1, -t1209, c_a2_q1 * t1206) + mul_add(0.1, -t1201, -0.25 * t1199);
+    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1213, c_pitch * t1212), s_roll * t1210);
+    dtau_dq[4][10] = mul_add(s_pitch, t1212, c_pitch * t1213);
     let t1214 = -t344 - t424;
     let t1215 = -w_a2_q3_z;
     let t1216 = w_a2_q3_z * t1215;
     let t1217 = w_a2_q3_y * t1215;
     let t1218 = t423 + (0.5 * (t1216 + t108));
-    let t1219 = (-t450 + 50.0 * c_a2_q3 * t1214) + (t449 + 50.0 * s_a2_q3 * t1218);
-    let t1220 = -(t447 + 50.0 * s_a2_q3 * t1214) + (-t448 + 50.0 * c_a2_q3 * t1218);
-    let t1221 = c_a2_q2 * t1219 + s_a2_q2 * t1220;
-    let t1222 = (c_a2_q3 * t415 - s_a2_q3 * t416) + a2_q3_dot * t1215;
+    let t1219 = mul_add(50.0 * c_a2_q3, t1214, -t450) + mul_add(50.0 * s_a2_q3, t1218, t449);
+    let t1220 = -mul_add(50.0 * s_a2_q3, t1214, t447) + mul_add(50.0 * c_a2_q3, t1218, -t448);
+    let t1221 = mul_add(s_a2_q2, t1220, c_a2_q2 * t1219);
+    let t1222 = mul_add(a2_q3_dot, t1215, mul_add(s_a2_q3, -t416, c_a2_q3 * t415));
     let t1223 = 0.5 * (t1217 + t1222);
     let t1224 = 50.0 * t1223;
-    let t1225 = c_a2_q1 * t1221 - 50.0 * s_a2_q1 * t1223;
-    let t1226 = c_a2_q2 * t1220 - s_a2_q2 * t1219;
-    let t1227 = c_pitch * t1225 + s_pitch * t1226;
-    let t1228 = s_a2_q1 * t1221 + 50.0 * c_a2_q1 * t1223;
-    let t1229 = c_pitch * t1226 - s_pitch * t1225;
-    dtau_dq[2][11] = s_roll * t1228 + c_roll * t1229;
-    let t1230 = c_roll * t1228 - s_roll * t1229;
-    dtau_dq[0][11] = c_yaw * t1227 - s_yaw * t1230;
-    dtau_dq[1][11] = s_yaw * t1227 + c_yaw * t1230;
-    let t1231 = 25.0 * t1223 + (5.0 * (t1217 + t1222));
-    let t1232 = t1224 + (-s_a2_q3 * t446 + c_a2_q3 * t1231);
-    let t1233 = -t1224 + ((t446 * t100 + t1231 * t102) + s_a2_q2 * t1232);
-    let t1234 = -25.0 * t1218 - (5.0 * (t1216 + t108));
+    let t1225 = mul_add(50.0 * s_a2_q1, -t1223, c_a2_q1 * t1221);
+    let t1226 = mul_add(s_a2_q2, -t1219, c_a2_q2 * t1220);
+    let t1227 = mul_add(s_pitch, t1226, c_pitch * t1225);
+    let t1228 = mul_add(50.0 * c_a2_q1, t1223, s_a2_q1 * t1221);
+    let t1229 = mul_add(s_pitch, -t1225, c_pitch * t1226);
+    dtau_dq[2][11] = mul_add(c_roll, t1229, s_roll * t1228);
+    let t1230 = mul_add(s_roll, -t1229, c_roll * t1228);
+    dtau_dq[0][11] = mul_add(s_yaw, -t1230, c_yaw * t1227);
+    dtau_dq[1][11] = mul_add(c_yaw, t1230, s_yaw * t1227);
+    let t1231 = mul_add(25.0, t1223, 5.0 * (t1217 + t1222));
+    let t1232 = t1224 + mul_add(c_a2_q3, t1231, -s_a2_q3 * t446);
+    let t1233 = -t1224 + mul_add(s_a2_q2, t1232, mul_add(t1231, t102, t446 * t100));
+    let t1234 = mul_add(-25.0, t1218, -(5.0 * (t1216 + t108)));
     dtau_dq[11][11] = t1234;
     let t1235 = -t1220 + t1234;
     dtau_dq[10][11] = t1235;
     let t1236 = t1221 + t1235;
-    let t1237 = (s_a2_q1 * t1233 + c_a2_q1 * t1236) + (0.1 * t1225 - 0.5 * t1226);
+    let t1237 = mul_add(c_a2_q1, t1236, s_a2_q1 * t1233) + mul_add(0.5, -t1226, 0.1 * t1225);
     dtau_dq[5][11] = t1237;
-    let t1238 = c_a2_q2 * t1232 - (t446 * t101 + t1231 * t103);
+    let t1238 = mul_add(c_a2_q2, t1232, -mul_add(t1231, t103, t446 * t101));
     dtau_dq[9][11] = t1238;
-    let t1239 = t1238 + (0.25 * t1225 + 0.5 * t1228);
-    let t1240 = (c_a2_q1 * t1233 - s_a2_q1 * t1236) + (-0.25 * t1226 - 0.1 * t1228);
-    dtau_dq[3][11] = s_roll * t1237 + c_roll * (c_pitch * t1239 - s_pitch * t1240);
-    dtau_dq[4][11] = c_pitch * t1240 + s_pitch * t1239;
+    let t1239 = t1238 + mul_add(0.5, t1228, 0.25 * t1225);
+    let t1240 = mul_add(s_a2_q1, -t1236, c_a2_q1 * t1233) + mul_add(0.1, -t1228, -0.25 * t1226);
+    dtau_dq[3][11] = mul_add(c_roll, mul_add(s_pitch, -t1240, c_pitch * t1239), s_roll * t1237);
+    dtau_dq[4][11] = mul_add(s_pitch, t1239, c_pitch * t1240);
     let t1241 = t87;
     let t1242 = w_a2_q1_x * t3;
     let t1243 = -t131;
-    let t1244 = -a2_q1_dot * t85 + (c_a2_q1 * t1 - s_a2_q1 * t1243);
+    let t1244 = mul_add(-a2_q1_dot, t85, mul_add(s_a2_q1, -t1243, c_a2_q1 * t1));
     let t1245 = 0.5 * t1244;
-    let t1246 = t20 * t3 + w_platform_z * t145;
+    let t1246 = mul_add(w_platform_z, t145, t20 * t3);
     let t1247 = 0.25 * t946;
     let t1248 = 0.1 * t1;
-    let t1249 = (-t1246 + (s_roll * t71 + w_platform_y * t140)) + (t1248 + t1247);
-    let t1250 = 0.5 * t946 - 0.1 * t1243;
-    let t1251 = ((t70 * t3 + w_platform_z * t143) - (w_platform_x * t140 - t71 * t5)) + t1250;
-    let t1252 = c_a2_q1 * t1249 + s_a2_q1 * t1251;
+    let t1249 = (-t1246 + mul_add(w_platform_y, t140, s_roll * t71)) + (t1248 + t1247);
+    let t1250 = mul_add(0.1, -t1243, 0.5 * t946);
+    let t1251 = (mul_add(w_platform_z, t143, t70 * t3) - mul_add(t71, -t5, w_platform_x * t140))
+        + t1250;
+    let t1252 = mul_add(s_a2_q1, t1251, c_a2_q1 * t1249);
     let t1253 = (0.5 * (t87 + t1242)) + (t1245 + t1252);
     let t1254 = t88 * w_a2_q2_y;
     let t1255 = w_a2_q2_z * t99;
     let t1256 = (t1241 + t1242) + (t1244 + t1252);
-    let t1257 = w_platform_x * t145 - t20 * t5;
+    let t1257 = mul_add(t20, -t5, w_platform_x * t145);
     let t1258 = 0.25 * t1243;
-    let t1259 = (t1257 - (s_roll * t70 + w_platform_y * t143)) + (-t128 - t1258);
+    let t1259 = (t1257 - mul_add(w_platform_y, t143, s_roll * t70)) + (-t128 - t1258);
     let t1260 = (-2.0 * (t86 + t89)) + t1259;
-    let t1261 = c_a2_q2 * t1256 - s_a2_q2 * t1260;
+    let t1261 = mul_add(s_a2_q2, -t1260, c_a2_q2 * t1256);
     let t1262 = t1261 + (-2.0 * (t1254 + t1255));
     let t1263 = w_a2_q2_z * t97;
     let t1264 = w_a2_q2_x * t99;
-    let t1265 = s_a2_q2 * t1256 + c_a2_q2 * t1260;
+    let t1265 = mul_add(c_a2_q2, t1260, s_a2_q2 * t1256);
     let t1266 = (t1263 + t1264) + (-t1244 + t1265);
-    let t1267 = (-t88 * w_a2_q3_y - w_a2_q3_z * t116) + (c_a2_q3 * t1262 - s_a2_q3 * t1266);
-    let t1268 = (0.5 * (t114 + t117)) + (-t1245 + (s_a2_q3 * t1262 + c_a2_q3 * t1266));
-    let t1269 = 50.0 * ((-t1254 - t1255) + t1261) + (50.0 * (c_a2_q3 * t1267 + s_a2_q3 * t1268));
+    let t1267 = mul_add(w_a2_q3_z, -t116, -t88 * w_a2_q3_y)
+        + mul_add(s_a2_q3, -t1266, c_a2_q3 * t1262);
+    let t1268 = (0.5 * (t114 + t117)) + (-t1245 + mul_add(c_a2_q3, t1266, s_a2_q3 * t1262));
+    let t1269 = mul_add(
+        50.0,
+        (-t1254 - t1255) + t1261,
+        50.0 * mul_add(s_a2_q3, t1268, c_a2_q3 * t1267),
+    );
     let t1270 = (0.5 * (t1263 + t1264)) + (-t1245 + t1265);
-    let t1271 = -50.0 * (s_a2_q3 * t1267 - c_a2_q3 * t1268);
-    let t1272 = 50.0 * t1270 + t1271;
-    let t1273 = c_a2_q2 * t1269 + s_a2_q2 * t1272;
-    let t1274 = 80.0 * t1253 + t1273;
+    let t1271 = -50.0 * mul_add(c_a2_q3, -t1268, s_a2_q3 * t1267);
+    let t1272 = mul_add(50.0, t1270, t1271);
+    let t1273 = mul_add(s_a2_q2, t1272, c_a2_q2 * t1269);
+    let t1274 = mul_add(80.0, t1253, t1273);
     let t1275 = t90;
     let t1276 = w_a2_q1_y * t3;
-    let t1277 = a2_q1_dot * t88 + (c_a2_q1 * t1243 + s_a2_q1 * t1);
-    let t1278 = c_a2_q1 * t1251 - s_a2_q1 * t1249;
-    let t1279 = (0.5 * (t90 + t1276)) + (-0.5 * t1277 + t1278);
+    let t1277 = mul_add(a2_q1_dot, t88, mul_add(s_a2_q1, t1, c_a2_q1 * t1243));
+    let t1278 = mul_add(s_a2_q1, -t1249, c_a2_q1 * t1251);
+    let t1279 = (0.5 * (t90 + t1276)) + mul_add(-0.5, t1277, t1278);
     let t1280 = t98;
     let t1281 = t96;
     let t1282 = (t1275 + t1276) + (-t1277 + t1278);
-    let t1283 = a2_q2_dot * t97 + (s_a2_q2 * t1277 + c_a2_q2 * t946);
-    let t1284 = (0.5 * (t98 + t96)) + (t1282 + 0.5 * t1283);
-    let t1285 = a2_q3_dot * t113
-        + (s_a2_q3 * (-a2_q2_dot * t99 + (c_a2_q2 * t1277 - s_a2_q2 * t946)) + c_a2_q3 * t1283);
-    let t1286 = (0.5 * (t115 + t107)) + (((t1280 + t1281) + (t1282 + t1283)) + 0.5 * t1285);
+    let t1283 = mul_add(a2_q2_dot, t97, mul_add(c_a2_q2, t946, s_a2_q2 * t1277));
+    let t1284 = (0.5 * (t98 + t96)) + mul_add(0.5, t1283, t1282);
+    let t1285 = mul_add(
+        a2_q3_dot,
+        t113,
+        mul_add(
+            c_a2_q3,
+            t1283,
+            s_a2_q3 * mul_add(-a2_q2_dot, t99, mul_add(s_a2_q2, -t946, c_a2_q2 * t1277)),
+        ),
+    );
+    let t1286 = (0.5 * (t115 + t107)) + mul_add(0.5, t1285, (t1280 + t1281) + (t1282 + t1283));
     let t1287 = 50.0 * t1286;
-    let t1288 = 50.0 * t1284 + t1287;
-    let t1289 = 80.0 * t1279 + t1288;
-    let t1290 = c_a2_q1 * t1274 - s_a2_q1 * t1289;
+    let t1288 = mul_add(50.0, t1284, t1287);
+    let t1289 = mul_add(80.0, t1279, t1288);
+    let t1290 = mul_add(s_a2_q1, -t1289, c_a2_q1 * t1274);
     let t1291 = t39;
     let t1292 = w_a1_q1_x * t3;
-    let t1293 = -a1_q1_dot * t37 + (c_a1_q1 * t1 - s_a1_q1 * t1243);
+    let t1293 = mul_add(-a1_q1_dot, t37, mul_add(s_a1_q1, -t1243, c_a1_q1 * t1));
     let t1294 = 0.5 * t1293;
-    let t1295 = (-t1246 + (s_roll * t23 + w_platform_y * t146)) + (t1248 - t1247);
-    let t1296 = t1250 + ((t19 * t3 + w_platform_z * t147) - (w_platform_x * t146 - t23 * t5));
-    let t1297 = c_a1_q1 * t1295 + s_a1_q1 * t1296;
+    let t1295 = (-t1246 + mul_add(w_platform_y, t146, s_roll * t23)) + (t1248 - t1247);
+    let t1296 = t1250
+        + (mul_add(w_platform_z, t147, t19 * t3) - mul_add(t23, -t5, w_platform_x * t146));
+    let t1297 = mul_add(s_a1_q1, t1296, c_a1_q1 * t1295);
     let t1298 = (0.5 * (t39 + t1292)) + (t1294 + t1297);
     let t1299 = t40 * w_a1_q2_y;
     let t1300 = w_a1_q2_z * t51;
     let t1301 = (t1291 + t1292) + (t1293 + t1297);
-    let t1302 = (t1257 - (s_roll * t19 + w_platform_y * t147)) + (-t128 + t1258);
+    let t1302 = (t1257 - mul_add(w_platform_y, t147, s_roll * t19)) + (-t128 + t1258);
     let t1303 = (-2.0 * (t38 + t41)) + t1302;
-    let t1304 = c_a1_q2 * t1301 - s_a1_q2 * t1303;
+    let t1304 = mul_add(s_a1_q2, -t1303, c_a1_q2 * t1301);
     let t1305 = t1304 + (-2.0 * (t1299 + t1300));
     let t1306 = w_a1_q2_z * t49;
     let t1307 = w_a1_q2_x * t51;
-    let t1308 = s_a1_q2 * t1301 + c_a1_q2 * t1303;
+    let t1308 = mul_add(c_a1_q2, t1303, s_a1_q2 * t1301);
     let t1309 = (t1306 + t1307) + (-t1293 + t1308);
-    let t1310 = (-t40 * w_a1_q3_y - w_a1_q3_z * t68) + (c_a1_q3 * t1305 - s_a1_q3 * t1309);
-    let t1311 = (0.5 * (t66 + t69)) + (-t1294 + (s_a1_q3 * t1305 + c_a1_q3 * t1309));
-    let t1312 = 50.0 * ((-t1299 - t1300) + t1304) + (50.0 * (c_a1_q3 * t1310 + s_a1_q3 * t1311));
+    let t1310 = mul_add(w_a1_q3_z, -t68, -t40 * w_a1_q3_y)
+        + mul_add(s_a1_q3, -t1309, c_a1_q3 * t1305);
+    let t1311 = (0.5 * (t66 + t69)) + (-t1294 + mul_add(c_a1_q3, t1309, s_a1_q3 * t1305));
+    let t1312 = mul_add(
+        50.0,
+        (-t1299 - t1300) + t1304,
+        50.0 * mul_add(s_a1_q3, t1311, c_a1_q3 * t1310),
+    );
     let t1313 = (0.5 * (t1306 + t1307)) + (-t1294 + t1308);
-    let t1314 = -50.0 * (s_a1_q3 * t1310 - c_a1_q3 * t1311);
-    let t1315 = 50.0 * t1313 + t1314;
-    let t1316 = c_a1_q2 * t1312 + s_a1_q2 * t1315;
-    let t1317 = 80.0 * t1298 + t1316;
+    let t1314 = -50.0 * mul_add(c_a1_q3, -t1311, s_a1_q3 * t1310);
+    let t1315 = mul_add(50.0, t1313, t1314);
+    let t1316 = mul_add(s_a1_q2, t1315, c_a1_q2 * t1312);
+    let t1317 = mul_add(80.0, t1298, t1316);
     let t1318 = t42;
     let t1319 = w_a1_q1_y * t3;
-    let t1320 = a1_q1_dot * t40 + (c_a1_q1 * t1243 + s_a1_q1 * t1);
-    let t1321 = c_a1_q1 * t1296 - s_a1_q1 * t1295;
-    let t1322 = (0.5 * (t42 + t1319)) + (-0.5 * t1320 + t1321);
+    let t1320 = mul_add(a1_q1_dot, t40, mul_add(s_a1_q1, t1, c_a1_q1 * t1243));
+    let t1321 = mul_add(s_a1_q1, -t1295, c_a1_q1 * t1296);
+    let t1322 = (0.5 * (t42 + t1319)) + mul_add(-0.5, t1320, t1321);
     let t1323 = t50;
     let t1324 = t48;
     let t1325 = (t1318 + t1319) + (-t1320 + t1321);
-    let t1326 = a1_q2_dot * t49 + (s_a1_q2 * t1320 + c_a1_q2 * t946);
-    let t1327 = (0.5 * (t50 + t48)) + (t1325 + 0.5 * t1326);
-    let t1328 = a1_q3_dot * t65
-        + (s_a1_q3 * (-a1_q2_dot * t51 + (c_a1_q2 * t1320 - s_a1_q2 * t946)) + c_a1_q3 * t1326);
-    let t1329 = (0.5 * (t67 + t59)) + (((t1323 + t1324) + (t1325 + t1326)) + 0.5 * t1328);
+    let t1326 = mul_add(a1_q2_dot, t49, mul_add(c_a1_q2, t946, s_a1_q2 * t1320));
+    let t1327 = (0.5 * (t50 + t48)) + mul_add(0.5, t1326, t1325);
+    let t1328 = mul_add(
+        a1_q3_dot,
+        t65,
+        mul_add(
+            c_a1_q3,
+            t1326,
+            s_a1_q3 * mul_add(-a1_q2_dot, t51, mul_add(s_a1_q2, -t946, c_a1_q2 * t1320)),
+        ),
+    );
+    let t1329 = (0.5 * (t67 + t59)) + mul_add(0.5, t1328, (t1323 + t1324) + (t1325 + t1326));
     let t1330 = 50.0 * t1329;
-    let t1331 = 50.0 * t1327 + t1330;
-    let t1332 = 80.0 * t1322 + t1331;
-    let t1333 = c_a1_q1 * t1317 - s_a1_q1 * t1332;
+    let t1331 = mul_add(50.0, t1327, t1330);
+    let t1332 = mul_add(80.0, t1322, t1331);
+    let t1333 = mul_add(s_a1_q1, -t1332, c_a1_q1 * t1317);
     let t1334 = t1290 + t1333;
-    let t1335 = 80.0 * (t1259 + (-t86 - t89)) + (c_a2_q2 * t1272 - s_a2_q2 * t1269);
-    let t1336 = 80.0 * (t1302 + (-t38 - t41)) + (c_a1_q2 * t1315 - s_a1_q2 * t1312);
+    let t1335 = mul_add(80.0, t1259 + (-t86 - t89), mul_add(s_a2_q2, -t1269, c_a2_q2 * t1272));
+    let t1336 = mul_add(80.0, t1302 + (-t38 - t41), mul_add(s_a1_q2, -t1312, c_a1_q2 * t1315));
     let t1337 = t1335 + t1336;
-    let t1338 = c_pitch * t1334 + s_pitch * t1337;
-    let t1339 = s_a2_q1 * t1274 + c_a2_q1 * t1289;
-    let t1340 = s_a1_q1 * t1317 + c_a1_q1 * t1332;
+    let t1338 = mul_add(s_pitch, t1337, c_pitch * t1334);
+    let t1339 = mul_add(c_a2_q1, t1289, s_a2_q1 * t1274);
+    let t1340 = mul_add(c_a1_q1, t1332, s_a1_q1 * t1317);
     let t1341 = t1339 + t1340;
-    let t1342 = c_pitch * t1337 - s_pitch * t1334;
-    dtau_dqd[2][3] = s_roll * t1341 + c_roll * t1342;
-    let t1343 = c_roll * t1341 - s_roll * t1342;
-    dtau_dqd[0][3] = c_yaw * t1338 - s_yaw * t1343;
-    dtau_dqd[1][3] = s_yaw * t1338 + c_yaw * t1343;
-    let t1344 = 25.0 * t1286 + (5.0 * t1285 + (5.0 * (t115 + t107)));
-    let t1345 = (25.0 * t1284 + (5.0 * t1283 + (5.0 * (t1280 + t1281))))
-        + (t1287 + c_a2_q3 * t1344);
-    let t1346 = (-40.0 * t1279 + (8.0 * t1277 - (8.0 * (t1275 + t1276))))
-        + (-t1288 + (t1344 * t102 + s_a2_q2 * t1345));
+    let t1342 = mul_add(s_pitch, -t1334, c_pitch * t1337);
+    dtau_dqd[2][3] = mul_add(c_roll, t1342, s_roll * t1341);
+    let t1343 = mul_add(s_roll, -t1342, c_roll * t1341);
+    dtau_dqd[0][3] = mul_add(s_yaw, -t1343, c_yaw * t1338);
+    dtau_dqd[1][3] = mul_add(c_yaw, t1343, s_yaw * t1338);
+    let t1344 = mul_add(25.0, t1286, mul_add(5.0, t1285, 5.0 * (t115 + t107)));
+    let t1345 = mul_add(25.0, t1284, mul_add(5.0, t1283, 5.0 * (t1280 + t1281)))
+        + mul_add(c_a2_q3, t1344, t1287);
+    let t1346 = mul_add(-40.0, t1279, mul_add(8.0, t1277, -(8.0 * (t1275 + t1276))))
+        + (-t1288 + mul_add(s_a2_q2, t1345, t1344 * t102));
     let t1347 = 5.0 * t1244;
-    let t1348 = -25.0 * t1268 + (t1347 - (5.0 * (t114 + t117)));
+    let t1348 = mul_add(-25.0, t1268, t1347 - (5.0 * (t114 + t117)));
     dtau_dqd[11][3] = t1348;
-    let t1349 = (-25.0 * t1270 + (t1347 - (5.0 * (t1263 + t1264)))) + (-t1271 + t1348);
+    let t1349 = mul_add(-25.0, t1270, t1347 - (5.0 * (t1263 + t1264))) + (-t1271 + t1348);
     dtau_dqd[10][3] = t1349;
-    let t1350 = (40.0 * t1253 + (8.0 * t1244 + (8.0 * (t1241 + t1242)))) + (t1273 + t1349);
-    let t1351 = 25.0 * t1329 + (5.0 * t1328 + (5.0 * (t67 + t59)));
-    let t1352 = (25.0 * t1327 + (5.0 * t1326 + (5.0 * (t1323 + t1324))))
-        + (t1330 + c_a1_q3 * t1351);
-    let t1353 = (-40.0 * t1322 + (8.0 * t1320 - (8.0 * (t1318 + t1319))))
-        + (-t1331 + (t1351 * t54 + s_a1_q2 * t1352));
+    let t1350 = mul_add(40.0, t1253, mul_add(8.0, t1244, 8.0 * (t1241 + t1242))) + (t1273 + t1349);
+    let t1351 = mul_add(25.0, t1329, mul_add(5.0, t1328, 5.0 * (t67 + t59)));
+    let t1352 = mul_add(25.0, t1327, mul_add(5.0, t1326, 5.0 * (t1323 + t1324)))
+        + mul_add(c_a1_q3, t1351, t1330);
+    let t1353 = mul_add(-40.0, t1322, mul_add(8.0, t1320, -(8.0 * (t1318 + t1319))))
+        + (-t1331 + mul_add(s_a1_q2, t1352, t1351 * t54));
     let t1354 = 5.0 * t1293;
-    let t1355 = -25.0 * t1311 + (t1354 - (5.0 * (t66 + t69)));
+    let t1355 = mul_add(-25.0, t1311, t1354 - (5.0 * (t66 + t69)));
     dtau_dqd[8][3] = t1355;
-    let t1356 = (-25.0 * t1313 + (t1354 - (5.0 * (t1306 + t1307)))) + (-t1314 + t1355);
+    let t1356 = mul_add(-25.0, t1313, t1354 - (5.0 * (t1306 + t1307))) + (-t1314 + t1355);
     dtau_dqd[7][3] = t1356;
-    let t1357 = (40.0 * t1298 + (8.0 * t1293 + (8.0 * (t1291 + t1292)))) + (t1316 + t1356);
-    let t1358 = ((1050.0 * t1 - (-1030.0 * (w_platform_z * t5 - w_platform_x * t3)))
-            + ((s_a2_q1 * t1346 + c_a2_q1 * t1350) + (0.1 * t1290 - 0.5 * t1335)))
-        + ((s_a1_q1 * t1353 + c_a1_q1 * t1357) + (0.1 * t1333 - 0.5 * t1336));
+    let t1357 = mul_add(40.0, t1298, mul_add(8.0, t1293, 8.0 * (t1291 + t1292))) + (t1316 + t1356);
+    let t1358 = (mul_add(1050.0, t1, -(-1030.0 * mul_add(w_platform_x, -t3, w_platform_z * t5)))
+            + (mul_add(c_a2_q1, t1350, s_a2_q1 * t1346) + mul_add(0.5, -t1335, 0.1 * t1290)))
+        + (mul_add(c_a1_q1, t1357, s_a1_q1 * t1353) + mul_add(0.5, -t1336, 0.1 * t1333));
     dtau_dqd[5][3] = t1358;
-    let t1359 = c_a2_q2 * t1345 - t1344 * t103;
+    let t1359 = mul_add(t1344, -t103, c_a2_q2 * t1345);
     dtau_dqd[9][3] = t1359;
-    let t1360 = c_a1_q2 * t1352 - t1351 * t55;
+    let t1360 = mul_add(t1351, -t55, c_a1_q2 * t1352);
     dtau_dqd[6][3] = t1360;
-    let t1361 = ((1300.0 * t946 + (-780.0 * (w_platform_y * t5 - s_roll * w_platform_x)))
-            + (t1359 + (0.25 * t1290 + 0.5 * t1339)))
-        + (t1360 + (-0.25 * t1333 + 0.5 * t1340));
-    let t1362 = ((270.0 * t1243 + (250.0 * (w_platform_y * t3 + s_roll * w_platform_z)))
-            + ((c_a2_q1 * t1346 - s_a2_q1 * t1350) + (-0.25 * t1335 - 0.1 * t1339)))
-        + ((c_a1_q1 * t1353 - s_a1_q1 * t1357) + (0.25 * t1336 - 0.1 * t1340));
-    dtau_dqd[3][3] = s_roll * t1358 + c_roll * (c_pitch * t1361 - s_pitch * t1362);
-    dtau_dqd[4][3] = c_pitch * t1362 + s_pitch * t1361;
+    let t1361 = (mul_add(1300.0, t946, -780.0 * mul_add(s_roll, -w_platform_x, w_platform_y * t5))
+            + (t1359 + mul_add(0.5, t1339, 0.25 * t1290)))
+        + (t1360 + mul_add(0.5, t1340, -0.25 * t1333));
+    let t1362 = (mul_add(270.0, t1243, 250.0 * mul_add(s_roll, w_platform_z, w_platform_y * t3))
+            + (mul_add(s_a2_q1, -t1350, c_a2_q1 * t1346) + mul_add(0.1, -t1339, -0.25 * t1335)))
+        + (mul_add(s_a1_q1, -t1357, c_a1_q1 * t1353) + mul_add(0.1, -t1340, 0.25 * t1336));
+    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1362, c_pitch * t1361), s_roll * t1358);
+    dtau_dqd[4][3] = mul_add(s_pitch, t1361, c_pitch * t1362);
     let t1363 = w_a2_q1_z * t72;
     let t1364 = t77;
-    let t1365 = -pitch_dot * s_pitch + t597;
-    let t1366 = -a2_q1_dot * t72 + (t625 - s_a2_q1 * t1365);
+    let t1365 = mul_add(-pitch_dot, s_pitch, t597);
+    let t1366 = mul_add(-a2_q1_dot, t72, mul_add(s_a2_q1, -t1365, t625));
     let t1367 = 0.5 * t1366;
-    let t1368 = s_pitch * t20 + w_platform_z * t152;
+    let t1368 = mul_add(w_platform_z, t152, s_pitch * t20);
     let t1369 = 0.25 * t11;
-    let t1370 = pitch_dot * c_pitch - t602;
+    let t1370 = mul_add(pitch_dot, c_pitch, -t602);
     let t1371 = 0.25 * t1370;
     let t1372 = (-t1368 - t1369) + (t618 + t1371);
     let t1373 = 0.25 * s_pitch * w_platform_z;
     let t1374 = 0.25 * c_pitch * w_platform_x;
-    let t1375 = -0.1 * t1365 + 0.5 * t1370;
-    let t1376 = ((s_pitch * t70 + t1373) - (c_pitch * t71 - t1374)) + t1375;
-    let t1377 = c_a2_q1 * t1372 + s_a2_q1 * t1376;
+    let t1375 = mul_add(0.5, t1370, -0.1 * t1365);
+    let t1376 = (mul_add(s_pitch, t70, t1373) - mul_add(c_pitch, t71, -t1374)) + t1375;
+    let t1377 = mul_add(s_a2_q1, t1376, c_a2_q1 * t1372);
     let t1378 = (0.5 * (t1363 + t77)) + (t1367 + t1377);
     let t1379 = w_a2_q2_y * t74;
     let t1380 = w_a2_q2_z * t153;
     let t1381 = (t1363 + t1364) + (t1366 + t1377);
     let t1382 = w_a2_q1_x * t72;
     let t1383 = w_a2_q1_y * t74;
-    let t1384 = c_pitch * t20 + w_platform_x * t152;
+    let t1384 = mul_add(w_platform_x, t152, c_pitch * t20);
     let t1385 = 0.25 * t12;
     let t1386 = 0.25 * t1365;
     let t1387 = (t1384 - t1385) + (-t612 - t1386);
     let t1388 = (-2.0 * (t1382 - t1383)) + t1387;
-    let t1389 = c_a2_q2 * t1381 - s_a2_q2 * t1388;
+    let t1389 = mul_add(s_a2_q2, -t1388, c_a2_q2 * t1381);
     let t1390 = t1389 + (2.0 * (t1379 - t1380));
     let t1391 = w_a2_q2_z * t154;
     let t1392 = w_a2_q2_x * t153;
-    let t1393 = s_a2_q2 * t1381 + c_a2_q2 * t1388;
+    let t1393 = mul_add(c_a2_q2, t1388, s_a2_q2 * t1381);
     let t1394 = (t1391 + t1392) + (-t1366 + t1393);
-    let t1395 = (w_a2_q3_y * t74 - w_a2_q3_z * t156) + (c_a2_q3 * t1390 - s_a2_q3 * t1394);
-    let t1396 = c_a2_q3 * t154 - s_a2_q3 * t153;
+    let t1395 = mul_add(w_a2_q3_z, -t156, w_a2_q3_y * t74)
+        + mul_add(s_a2_q3, -t1394, c_a2_q3 * t1390);
+    let t1396 = mul_add(s_a2_q3, -t153, c_a2_q3 * t154);
     let t1397 = w_a2_q3_z * t1396;
     let t1398 = w_a2_q3_y * t1396;
-    let t1399 = (0.5 * (t1397 + t157)) + (-t1367 + (s_a2_q3 * t1390 + c_a2_q3 * t1394));
-    let t1400 = 50.0 * ((t1379 - t1380) + t1389) + (50.0 * (c_a2_q3 * t1395 + s_a2_q3 * t1399));
+    let t1399 = (0.5 * (t1397 + t157)) + (-t1367 + mul_add(c_a2_q3, t1394, s_a2_q3 * t1390));
+    let t1400 = mul_add(
+        50.0,
+        (t1379 - t1380) + t1389,
+        50.0 * mul_add(s_a2_q3, t1399, c_a2_q3 * t1395),
+    );
     let t1401 = (0.5 * (t1391 + t1392)) + (-t1367 + t1393);
-    let t1402 = -50.0 * (s_a2_q3 * t1395 - c_a2_q3 * t1399);
-    let t1403 = 50.0 * t1401 + t1402;
-    let t1404 = c_a2_q2 * t1400 + s_a2_q2 * t1403;
-    let t1405 = 80.0 * t1378 + t1404;
+    let t1402 = -50.0 * mul_add(c_a2_q3, -t1399, s_a2_q3 * t1395);
+    let t1403 = mul_add(50.0, t1401, t1402);
+    let t1404 = mul_add(s_a2_q2, t1403, c_a2_q2 * t1400);
+    let t1405 = mul_add(80.0, t1378, t1404);
     let t1406 = w_a2_q1_z * t74;
     let t1407 = t80;
-    let t1408 = -a2_q1_dot * t74 + (t598 + c_a2_q1 * t1365);
-    let t1409 = c_a2_q1 * t1376 - s_a2_q1 * t1372;
-    let t1410 = (-0.5 * (t1406 - t80)) + (-0.5 * t1408 + t1409);
+    let t1408 = mul_add(-a2_q1_dot, t74, mul_add(c_a2_q1, t1365, t598));
+    let t1409 = mul_add(s_a2_q1, -t1372, c_a2_q1 * t1376);
+    let t1410 = (-0.5 * (t1406 - t80)) + mul_add(-0.5, t1408, t1409);
     let t1411 = t155;
     let t1412 = w_a2_q2_x * t74;
     let t1413 = (-t1406 + t1407) + (-t1408 + t1409);
-    let t1414 = a2_q2_dot * t154 + (s_a2_q2 * t1408 + c_a2_q2 * t1370);
-    let t1415 = (0.5 * (t155 - t1412)) + (t1413 + 0.5 * t1414);
+    let t1414 = mul_add(a2_q2_dot, t154, mul_add(c_a2_q2, t1370, s_a2_q2 * t1408));
+    let t1415 = (0.5 * (t155 - t1412)) + mul_add(0.5, t1414, t1413);
     let t1416 = w_a2_q3_x * t74;
-    let t1417 = a2_q3_dot * t1396
-        + (s_a2_q3 * (-a2_q2_dot * t153 + (c_a2_q2 * t1408 - s_a2_q2 * t1370)) + c_a2_q3 * t1414);
-    let t1418 = (0.5 * (t1398 - t1416)) + (((t1411 - t1412) + (t1413 + t1414)) + 0.5 * t1417);
+    let t1417 = mul_add(
+        a2_q3_dot,
+        t1396,
+        mul_add(
+            c_a2_q3,
+            t1414,
+            s_a2_q3 * mul_add(-a2_q2_dot, t153, mul_add(s_a2_q2, -t1370, c_a2_q2 * t1408)),
+        ),
+    );
+    let t1418 = (0.5 * (t1398 - t1416)) + mul_add(0.5, t1417, (t1411 - t1412) + (t1413 + t1414));
     let t1419 = 50.0 * t1418;
-    let t1420 = 50.0 * t1415 + t1419;
-    let t1421 = 80.0 * t1410 + t1420;
-    let t1422 = c_a2_q1 * t1405 - s_a2_q1 * t1421;
+    let t1420 = mul_add(50.0, t1415, t1419);
+    let t1421 = mul_add(80.0, t1410, t1420);
+    let t1422 = mul_add(s_a2_q1, -t1421, c_a2_q1 * t1405);
     let t1423 = w_a1_q1_z * t24;
     let t1424 = t29;
-    let t1425 = -a1_q1_dot * t24 + (t693 - s_a1_q1 * t1365);
+    let t1425 = mul_add(-a1_q1_dot, t24, mul_add(s_a1_q1, -t1365, t693));
     let t1426 = 0.5 * t1425;
     let t1427 = (-t1368 + t1369) + (t618 - t1371);
-    let t1428 = t1375 + ((-t1373 + s_pitch * t19) - (t1374 + c_pitch * t23));
-    let t1429 = c_a1_q1 * t1427 + s_a1_q1 * t1428;
+    let t1428 = t1375 + (mul_add(s_pitch, t19, -t1373) - mul_add(c_pitch, t23, t1374));
+    let t1429 = mul_add(s_a1_q1, t1428, c_a1_q1 * t1427);
     let t1430 = (0.5 * (t1423 + t29)) + (t1426 + t1429);
     let t1431 = w_a1_q2_y * t26;
     let t1432 = w_a1_q2_z * t158;
@@ -2068,53 +2220,65 @@ pub fn inverse_dynamics_derivatives(
     let t1435 = w_a1_q1_y * t26;
     let t1436 = (t1384 + t1385) + (-t612 + t1386);
     let t1437 = (-2.0 * (t1434 - t1435)) + t1436;
-    let t1438 = c_a1_q2 * t1433 - s_a1_q2 * t1437;
+    let t1438 = mul_add(s_a1_q2, -t1437, c_a1_q2 * t1433);
     let t1439 = t1438 + (2.0 * (t1431 - t1432));
     let t1440 = w_a1_q2_z * t159;
     let t1441 = w_a1_q2_x * t158;
-    let t1442 = s_a1_q2 * t1433 + c_a1_q2 * t1437;
+    let t1442 = mul_add(c_a1_q2, t1437, s_a1_q2 * t1433);
     let t1443 = (t1440 + t1441) + (-t1425 + t1442);
-    let t1444 = (w_a1_q3_y * t26 - w_a1_q3_z * t161) + (c_a1_q3 * t1439 - s_a1_q3 * t1443);
-    let t1445 = c_a1_q3 * t159 - s_a1_q3 * t158;
+    let t1444 = mul_add(w_a1_q3_z, -t161, w_a1_q3_y * t26)
+        + mul_add(s_a1_q3, -t1443, c_a1_q3 * t1439);
+    let t1445 = mul_add(s_a1_q3, -t158, c_a1_q3 * t159);
     let t1446 = w_a1_q3_z * t1445;
     let t1447 = w_a1_q3_y * t1445;
-    let t1448 = (0.5 * (t1446 + t162)) + (-t1426 + (s_a1_q3 * t1439 + c_a1_q3 * t1443));
-    let t1449 = 50.0 * ((t1431 - t1432) + t1438) + (50.0 * (c_a1_q3 * t1444 + s_a1_q3 * t1448));
+    let t1448 = (0.5 * (t1446 + t162)) + (-t1426 + mul_add(c_a1_q3, t1443, s_a1_q3 * t1439));
+    let t1449 = mul_add(
+        50.0,
+        (t1431 - t1432) + t1438,
+        50.0 * mul_add(s_a1_q3, t1448, c_a1_q3 * t1444),
+    );
     let t1450 = (0.5 * (t1440 + t1441)) + (-t1426 + t1442);
-    let t1451 = -50.0 * (s_a1_q3 * t1444 - c_a1_q3 * t1448);
-    let t1452 = 50.0 * t1450 + t1451;
-    let t1453 = c_a1_q2 * t1449 + s_a1_q2 * t1452;
-    let t1454 = 80.0 * t1430 + t1453;
+    let t1451 = -50.0 * mul_add(c_a1_q3, -t1448, s_a1_q3 * t1444);
+    let t1452 = mul_add(50.0, t1450, t1451);
+    let t1453 = mul_add(s_a1_q2, t1452, c_a1_q2 * t1449);
+    let t1454 = mul_add(80.0, t1430, t1453);
     let t1455 = w_a1_q1_z * t26;
     let t1456 = t32;
-    let t1457 = -a1_q1_dot * t26 + (t679 + c_a1_q1 * t1365);
-    let t1458 = c_a1_q1 * t1428 - s_a1_q1 * t1427;
-    let t1459 = (-0.5 * (t1455 - t32)) + (-0.5 * t1457 + t1458);
+    let t1457 = mul_add(-a1_q1_dot, t26, mul_add(c_a1_q1, t1365, t679));
+    let t1458 = mul_add(s_a1_q1, -t1427, c_a1_q1 * t1428);
+    let t1459 = (-0.5 * (t1455 - t32)) + mul_add(-0.5, t1457, t1458);
     let t1460 = t160;
     let t1461 = w_a1_q2_x * t26;
     let t1462 = (-t1455 + t1456) + (-t1457 + t1458);
-    let t1463 = a1_q2_dot * t159 + (s_a1_q2 * t1457 + c_a1_q2 * t1370);
-    let t1464 = (0.5 * (t160 - t1461)) + (t1462 + 0.5 * t1463);
+    let t1463 = mul_add(a1_q2_dot, t159, mul_add(c_a1_q2, t1370, s_a1_q2 * t1457));
+    let t1464 = (0.5 * (t160 - t1461)) + mul_add(0.5, t1463, t1462);
     let t1465 = w_a1_q3_x * t26;
-    let t1466 = a1_q3_dot * t1445
-        + (s_a1_q3 * (-a1_q2_dot * t158 + (c_a1_q2 * t1457 - s_a1_q2 * t1370)) + c_a1_q3 * t1463);
-    let t1467 = (0.5 * (t1447 - t1465)) + (((t1460 - t1461) + (t1462 + t1463)) + 0.5 * t1466);
+    let t1466 = mul_add(
+        a1_q3_dot,
+        t1445,
+        mul_add(
+            c_a1_q3,
+            t1463,
+            s_a1_q3 * mul_add(-a1_q2_dot, t158, mul_add(s_a1_q2, -t1370, c_a1_q2 * t1457)),
+        ),
+    );
+    let t1467 = (0.5 * (t1447 - t1465)) + mul_add(0.5, t1466, (t1460 - t1461) + (t1462 + t1463));
     let t1468 = 50.0 * t1467;
-    let t1469 = 50.0 * t1464 + t1468;
-    let t1470 = 80.0 * t1459 + t1469;
-    let t1471 = c_a1_q1 * t1454 - s_a1_q1 * t1470;
+    let t1469 = mul_add(50.0, t1464, t1468);
+    let t1470 = mul_add(80.0, t1459, t1469);
+    let t1471 = mul_add(s_a1_q1, -t1470, c_a1_q1 * t1454);
     let t1472 = t1422 + t1471;
-    let t1473 = 80.0 * (t1387 + (-t1382 + t1383)) + (c_a2_q2 * t1403 - s_a2_q2 * t1400);
-    let t1474 = 80.0 * (t1436 + (-t1434 + t1435)) + (c_a1_q2 * t1452 - s_a1_q2 * t1449);
+    let t1473 = mul_add(80.0, t1387 + (-t1382 + t1383), mul_add(s_a2_q2, -t1400, c_a2_q2 * t1403));
+    let t1474 = mul_add(80.0, t1436 + (-t1434 + t1435), mul_add(s_a1_q2, -t1449, c_a1_q2 * t1452));
     let t1475 = t1473 + t1474;
-    let t1476 = c_pitch * t1472 + s_pitch * t1475;
-    let t1477 = s_a2_q1 * t1405 + c_a2_q1 * t1421;
-    let t1478 = s_a1_q1 * t1454 + c_a1_q1 * t1470;
+    let t1476 = mul_add(s_pitch, t1475, c_pitch * t1472);
+    let t1477 = mul_add(c_a2_q1, t1421, s_a2_q1 * t1405);
+    let t1478 = mul_add(c_a1_q1, t1470, s_a1_q1 * t1454);
     let t1479 = t1477 + t1478;
-    let t1480 = c_pitch * t1475 - s_pitch * t1472;
-    let t1481 = c_roll * t1479 - s_roll * t1480;
-    dtau_dqd[0][4] = c_yaw * t1476 - s_yaw * t1481;
-    dtau_dqd[1][4] = s_yaw * t1476 + c_yaw * t1481;
+    let t1480 = mul_add(s_pitch, -t1472, c_pitch * t1475);
+    let t1481 = mul_add(s_roll, -t1480, c_roll * t1479);
+    dtau_dqd[0][4] = mul_add(s_yaw, -t1481, c_yaw * t1476);
+    dtau_dqd[1][4] = mul_add(c_yaw, t1481, s_yaw * t1476);
     let t1482 = 9000.0 * t766;
     let t1483 = 9000.0 * t767;
     let t1484 = t1482 + t1483;
@@ -2122,391 +2286,434 @@ pub fn inverse_dynamics_derivatives(
     let t1486 = 9000.0 * t769;
     let t1487 = t1485 + t1486;
     let t1488 = t1484 + t1487;
-    dtau_dqd[2][4] = t1488 + (s_roll * t1479 + c_roll * t1480);
-    let t1489 = 25.0 * t1418 + (5.0 * t1417 + (5.0 * (t1398 - t1416)));
-    let t1490 = (25.0 * t1415 + (5.0 * t1414 + (5.0 * (t1411 - t1412))))
-        + (t1419 + c_a2_q3 * t1489);
-    let t1491 = (-40.0 * t1410 + (8.0 * t1408 - (-8.0 * (t1406 - t1407))))
-        + (-t1420 + (t1489 * t102 + s_a2_q2 * t1490));
+    dtau_dqd[2][4] = t1488 + mul_add(c_roll, t1480, s_roll * t1479);
+    let t1489 = mul_add(25.0, t1418, mul_add(5.0, t1417, 5.0 * (t1398 - t1416)));
+    let t1490 = mul_add(25.0, t1415, mul_add(5.0, t1414, 5.0 * (t1411 - t1412)))
+        + mul_add(c_a2_q3, t1489, t1419);
+    let t1491 = mul_add(-40.0, t1410, mul_add(8.0, t1408, -(-8.0 * (t1406 - t1407))))
+        + (-t1420 + mul_add(s_a2_q2, t1490, t1489 * t102));
     let t1492 = 5.0 * t1366;
-    let t1493 = -25.0 * t1399 + (t1492 - (5.0 * (t1397 + t157)));
+    let t1493 = mul_add(-25.0, t1399, t1492 - (5.0 * (t1397 + t157)));
     dtau_dqd[11][4] = t1493;
-    let t1494 = (-25.0 * t1401 + (t1492 - (5.0 * (t1391 + t1392)))) + (-t1402 + t1493);
+    let t1494 = mul_add(-25.0, t1401, t1492 - (5.0 * (t1391 + t1392))) + (-t1402 + t1493);
     dtau_dqd[10][4] = t1494;
-    let t1495 = (40.0 * t1378 + (8.0 * t1366 + (8.0 * (t1363 + t1364)))) + (t1404 + t1494);
-    let t1496 = 25.0 * t1467 + (5.0 * t1466 + (5.0 * (t1447 - t1465)));
-    let t1497 = (25.0 * t1464 + (5.0 * t1463 + (5.0 * (t1460 - t1461))))
-        + (t1468 + c_a1_q3 * t1496);
-    let t1498 = (-40.0 * t1459 + (8.0 * t1457 - (-8.0 * (t1455 - t1456))))
-        + (-t1469 + (t1496 * t54 + s_a1_q2 * t1497));
+    let t1495 = mul_add(40.0, t1378, mul_add(8.0, t1366, 8.0 * (t1363 + t1364))) + (t1404 + t1494);
+    let t1496 = mul_add(25.0, t1467, mul_add(5.0, t1466, 5.0 * (t1447 - t1465)));
+    let t1497 = mul_add(25.0, t1464, mul_add(5.0, t1463, 5.0 * (t1460 - t1461)))
+        + mul_add(c_a1_q3, t1496, t1468);
+    let t1498 = mul_add(-40.0, t1459, mul_add(8.0, t1457, -(-8.0 * (t1455 - t1456))))
+        + (-t1469 + mul_add(s_a1_q2, t1497, t1496 * t54));
     let t1499 = 5.0 * t1425;
-    let t1500 = -25.0 * t1448 + (t1499 - (5.0 * (t1446 + t162)));
+    let t1500 = mul_add(-25.0, t1448, t1499 - (5.0 * (t1446 + t162)));
     dtau_dqd[8][4] = t1500;
-    let t1501 = (-25.0 * t1450 + (t1499 - (5.0 * (t1440 + t1441)))) + (-t1451 + t1500);
+    let t1501 = mul_add(-25.0, t1450, t1499 - (5.0 * (t1440 + t1441))) + (-t1451 + t1500);
     dtau_dqd[7][4] = t1501;
-    let t1502 = (40.0 * t1430 + (8.0 * t1425 + (8.0 * (t1423 + t1424)))) + (t1453 + t1501);
-    let t1503 = ((1050.0 * t0 - (1030.0 * (c_pitch * w_platform_z + s_pitch * w_platform_x)))
-            + ((s_a2_q1 * t1491 + c_a2_q1 * t1495) + (0.1 * t1422 - 0.5 * t1473)))
-        + ((s_a1_q1 * t1498 + c_a1_q1 * t1502) + (0.1 * t1471 - 0.5 * t1474));
-    let t1504 = c_a2_q2 * t1490 - t1489 * t103;
+    let t1502 = mul_add(40.0, t1430, mul_add(8.0, t1425, 8.0 * (t1423 + t1424))) + (t1453 + t1501);
+    let t1503 = (mul_add(
+            1050.0,
+            t0,
+            -(1030.0 * mul_add(s_pitch, w_platform_x, c_pitch * w_platform_z)),
+        )
+            + (mul_add(c_a2_q1, t1495, s_a2_q1 * t1491) + mul_add(0.5, -t1473, 0.1 * t1422)))
+        + (mul_add(c_a1_q1, t1502, s_a1_q1 * t1498) + mul_add(0.5, -t1474, 0.1 * t1471));
+    let t1504 = mul_add(t1489, -t103, c_a2_q2 * t1490);
     dtau_dqd[9][4] = t1504;
-    let t1505 = c_a1_q2 * t1497 - t1496 * t55;
+    let t1505 = mul_add(t1496, -t55, c_a1_q2 * t1497);
     dtau_dqd[6][4] = t1505;
-    let t1506 = ((780.0 * t11 + 1300.0 * t1370) + (t1504 + (0.25 * t1422 + 0.5 * t1477)))
-        + (t1505 + (-0.25 * t1471 + 0.5 * t1478));
-    let t1507 = ((270.0 * t1365 + 250.0 * t12)
-            + ((c_a2_q1 * t1491 - s_a2_q1 * t1495) + (-0.25 * t1473 - 0.1 * t1477)))
-        + ((c_a1_q1 * t1498 - s_a1_q1 * t1502) + (0.25 * t1474 - 0.1 * t1478));
-    dtau_dqd[3][4] = s_roll * t1503 + c_roll * (c_pitch * t1506 - s_pitch * t1507);
+    let t1506 = (mul_add(1300.0, t1370, 780.0 * t11) + (t1504 + mul_add(0.5, t1477, 0.25 * t1422)))
+        + (t1505 + mul_add(0.5, t1478, -0.25 * t1471));
+    let t1507 = (mul_add(250.0, t12, 270.0 * t1365)
+            + (mul_add(s_a2_q1, -t1495, c_a2_q1 * t1491) + mul_add(0.1, -t1477, -0.25 * t1473)))
+        + (mul_add(s_a1_q1, -t1502, c_a1_q1 * t1498) + mul_add(0.1, -t1478, 0.25 * t1474));
+    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1507, c_pitch * t1506), s_roll * t1503);
     let t1508 = -t1488;
     let t1509 = -t1484 + t1487;
-    dtau_dqd[4][4] = (-0.1 * t1508 * t4 - t1509 * t6
-            + 0.5 * c_roll * (t1482 - t1483 + t1485 - t1486))
-        + (c_pitch * t1507 + s_pitch * t1506);
-    dtau_dqd[5][4] = t1503 + (t1509 * t3 - 0.1 * t1508 * t5);
+    dtau_dqd[4][4] = mul_add(
+        0.5 * c_roll,
+        t1482 - t1483 + t1485 - t1486,
+        mul_add(t1509, -t6, -0.1 * t1508 * t4),
+    )
+        + mul_add(s_pitch, t1506, c_pitch * t1507);
+    dtau_dqd[5][4] = t1503 + mul_add(0.1 * t1508, -t5, t1509 * t3);
     let t1510 = t84;
-    let t1511 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1511 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
     let t1512 = 0.5 * t1511;
     let t1513 = t21 + (-t22 + t71);
-    let t1514 = t816 + 0.1 * w_platform_z;
-    let t1515 = c_a2_q1 * t1513 + 2.0 * s_a2_q1 * t1514;
-    let t1516 = 0.5 * t84 + (t1512 + t1515);
+    let t1514 = mul_add(0.1, w_platform_z, t816);
+    let t1515 = mul_add(2.0 * s_a2_q1, t1514, c_a2_q1 * t1513);
+    let t1516 = mul_add(0.5, t84, t1512 + t1515);
     let t1517 = c_a2_q1 * w_a2_q2_y;
     let t1518 = w_a2_q2_z * t94;
     let t1519 = t1510 + (t1511 + t1515);
     let t1520 = t18 - (t17 + t70);
     let t1521 = (-2.0 * (t79 + t82)) + t1520;
-    let t1522 = c_a2_q2 * t1519 - s_a2_q2 * t1521;
+    let t1522 = mul_add(s_a2_q2, -t1521, c_a2_q2 * t1519);
     let t1523 = t1522 + (-2.0 * (t1517 + t1518));
     let t1524 = w_a2_q2_z * t92;
     let t1525 = w_a2_q2_x * t94;
-    let t1526 = s_a2_q2 * t1519 + c_a2_q2 * t1521;
+    let t1526 = mul_add(c_a2_q2, t1521, s_a2_q2 * t1519);
     let t1527 = (t1524 + t1525) + (-t1511 + t1526);
-    let t1528 = (-c_a2_q1 * w_a2_q3_y - w_a2_q3_z * t163) + (c_a2_q3 * t1523 - s_a2_q3 * t1527);
-    let t1529 = s_a2_q1 * t100 - s_a2_q1 * t103;
+    let t1528 = mul_add(w_a2_q3_z, -t163, -c_a2_q1 * w_a2_q3_y)
+        + mul_add(s_a2_q3, -t1527, c_a2_q3 * t1523);
+    let t1529 = mul_add(s_a2_q1, -t103, s_a2_q1 * t100);
     let t1530 = w_a2_q3_z * t1529;
     let t1531 = w_a2_q3_y * t1529;
-    let t1532 = (0.5 * (t1530 + t164)) + (-t1512 + (s_a2_q3 * t1523 + c_a2_q3 * t1527));
-    let t1533 = 50.0 * ((-t1517 - t1518) + t1522) + (50.0 * (c_a2_q3 * t1528 + s_a2_q3 * t1532));
+    let t1532 = (0.5 * (t1530 + t164)) + (-t1512 + mul_add(c_a2_q3, t1527, s_a2_q3 * t1523));
+    let t1533 = mul_add(
+        50.0,
+        (-t1517 - t1518) + t1522,
+        50.0 * mul_add(s_a2_q3, t1532, c_a2_q3 * t1528),
+    );
     let t1534 = (0.5 * (t1524 + t1525)) + (-t1512 + t1526);
-    let t1535 = -50.0 * (s_a2_q3 * t1528 - c_a2_q3 * t1532);
-    let t1536 = 50.0 * t1534 + t1535;
-    let t1537 = c_a2_q2 * t1533 + s_a2_q2 * t1536;
-    let t1538 = 80.0 * t1516 + t1537;
+    let t1535 = -50.0 * mul_add(c_a2_q3, -t1532, s_a2_q3 * t1528);
+    let t1536 = mul_add(50.0, t1534, t1535);
+    let t1537 = mul_add(s_a2_q2, t1536, c_a2_q2 * t1533);
+    let t1538 = mul_add(80.0, t1516, t1537);
     let t1539 = t83;
-    let t1540 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1541 = 2.0 * c_a2_q1 * t1514 - s_a2_q1 * t1513;
-    let t1542 = 0.5 * t83 + (-0.5 * t1540 + t1541);
+    let t1540 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
+    let t1541 = mul_add(s_a2_q1, -t1513, 2.0 * c_a2_q1 * t1514);
+    let t1542 = mul_add(0.5, t83, mul_add(-0.5, t1540, t1541));
     let t1543 = w_a2_q2_y * t92;
     let t1544 = t95;
     let t1545 = t1539 + (-t1540 + t1541);
-    let t1546 = a2_q2_dot * t92 + (t830 + s_a2_q2 * t1540);
-    let t1547 = (0.5 * (t1543 + t95)) + (t1545 + 0.5 * t1546);
-    let t1548 = a2_q3_dot * t1529
-        + (s_a2_q3 * (-a2_q2_dot * t94 + (-t842 + c_a2_q2 * t1540)) + c_a2_q3 * t1546);
-    let t1549 = (0.5 * (t1531 + t106)) + (((t1543 + t1544) + (t1545 + t1546)) + 0.5 * t1548);
+    let t1546 = mul_add(a2_q2_dot, t92, mul_add(s_a2_q2, t1540, t830));
+    let t1547 = (0.5 * (t1543 + t95)) + mul_add(0.5, t1546, t1545);
+    let t1548 = mul_add(
+        a2_q3_dot,
+        t1529,
+        mul_add(c_a2_q3, t1546, s_a2_q3 * mul_add(-a2_q2_dot, t94, mul_add(c_a2_q2, t1540, -t842))),
+    );
+    let t1549 = (0.5 * (t1531 + t106)) + mul_add(0.5, t1548, (t1543 + t1544) + (t1545 + t1546));
     let t1550 = 50.0 * t1549;
-    let t1551 = 50.0 * t1547 + t1550;
-    let t1552 = 80.0 * t1542 + t1551;
-    let t1553 = c_a2_q1 * t1538 - s_a2_q1 * t1552;
+    let t1551 = mul_add(50.0, t1547, t1550);
+    let t1552 = mul_add(80.0, t1542, t1551);
+    let t1553 = mul_add(s_a2_q1, -t1552, c_a2_q1 * t1538);
     let t1554 = t36;
-    let t1555 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1555 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
     let t1556 = 0.5 * t1555;
     let t1557 = -t21 + (-t22 + t23);
-    let t1558 = c_a1_q1 * t1557 + 2.0 * s_a1_q1 * t1514;
-    let t1559 = 0.5 * t36 + (t1556 + t1558);
+    let t1558 = mul_add(2.0 * s_a1_q1, t1514, c_a1_q1 * t1557);
+    let t1559 = mul_add(0.5, t36, t1556 + t1558);
     let t1560 = c_a1_q1 * w_a1_q2_y;
     let t1561 = w_a1_q2_z * t46;
     let t1562 = t1554 + (t1555 + t1558);
     let t1563 = -t18 - (t17 + t19);
     let t1564 = (-2.0 * (t31 + t34)) + t1563;
-    let t1565 = c_a1_q2 * t1562 - s_a1_q2 * t1564;
+    let t1565 = mul_add(s_a1_q2, -t1564, c_a1_q2 * t1562);
     let t1566 = t1565 + (-2.0 * (t1560 + t1561));
     let t1567 = w_a1_q2_z * t44;
     let t1568 = w_a1_q2_x * t46;
-    let t1569 = s_a1_q2 * t1562 + c_a1_q2 * t1564;
+    let t1569 = mul_add(c_a1_q2, t1564, s_a1_q2 * t1562);
     let t1570 = (t1567 + t1568) + (-t1555 + t1569);
-    let t1571 = (-c_a1_q1 * w_a1_q3_y - w_a1_q3_z * t165) + (c_a1_q3 * t1566 - s_a1_q3 * t1570);
-    let t1572 = s_a1_q1 * t52 - s_a1_q1 * t55;
+    let t1571 = mul_add(w_a1_q3_z, -t165, -c_a1_q1 * w_a1_q3_y)
+        + mul_add(s_a1_q3, -t1570, c_a1_q3 * t1566);
+    let t1572 = mul_add(s_a1_q1, -t55, s_a1_q1 * t52);
     let t1573 = w_a1_q3_z * t1572;
     let t1574 = w_a1_q3_y * t1572;
-    let t1575 = (0.5 * (t1573 + t166)) + (-t1556 + (s_a1_q3 * t1566 + c_a1_q3 * t1570));
-    let t1576 = 50.0 * ((-t1560 - t1561) + t1565) + (50.0 * (c_a1_q3 * t1571 + s_a1_q3 * t1575));
+    let t1575 = (0.5 * (t1573 + t166)) + (-t1556 + mul_add(c_a1_q3, t1570, s_a1_q3 * t1566));
+    let t1576 = mul_add(
+        50.0,
+        (-t1560 - t1561) + t1565,
+        50.0 * mul_add(s_a1_q3, t1575, c_a1_q3 * t1571),
+    );
     let t1577 = (0.5 * (t1567 + t1568)) + (-t1556 + t1569);
-    let t1578 = -50.0 * (s_a1_q3 * t1571 - c_a1_q3 * t1575);
-    let t1579 = 50.0 * t1577 + t1578;
-    let t1580 = c_a1_q2 * t1576 + s_a1_q2 * t1579;
-    let t1581 = 80.0 * t1559 + t1580;
+    let t1578 = -50.0 * mul_add(c_a1_q3, -t1575, s_a1_q3 * t1571);
+    let t1579 = mul_add(50.0, t1577, t1578);
+    let t1580 = mul_add(s_a1_q2, t1579, c_a1_q2 * t1576);
+    let t1581 = mul_add(80.0, t1559, t1580);
     let t1582 = t35;
-    let t1583 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1584 = 2.0 * c_a1_q1 * t1514 - s_a1_q1 * t1557;
-    let t1585 = 0.5 * t35 + (-0.5 * t1583 + t1584);
+    let t1583 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
+    let t1584 = mul_add(s_a1_q1, -t1557, 2.0 * c_a1_q1 * t1514);
+    let t1585 = mul_add(0.5, t35, mul_add(-0.5, t1583, t1584));
     let t1586 = w_a1_q2_y * t44;
     let t1587 = t47;
     let t1588 = t1582 + (-t1583 + t1584);
-    let t1589 = a1_q2_dot * t44 + (t889 + s_a1_q2 * t1583);
-    let t1590 = (0.5 * (t1586 + t47)) + (t1588 + 0.5 * t1589);
-    let t1591 = a1_q3_dot * t1572
-        + (s_a1_q3 * (-a1_q2_dot * t46 + (-t898 + c_a1_q2 * t1583)) + c_a1_q3 * t1589);
-    let t1592 = (0.5 * (t1574 + t58)) + (((t1586 + t1587) + (t1588 + t1589)) + 0.5 * t1591);
+    let t1589 = mul_add(a1_q2_dot, t44, mul_add(s_a1_q2, t1583, t889));
+    let t1590 = (0.5 * (t1586 + t47)) + mul_add(0.5, t1589, t1588);
+    let t1591 = mul_add(
+        a1_q3_dot,
+        t1572,
+        mul_add(c_a1_q3, t1589, s_a1_q3 * mul_add(-a1_q2_dot, t46, mul_add(c_a1_q2, t1583, -t898))),
+    );
+    let t1592 = (0.5 * (t1574 + t58)) + mul_add(0.5, t1591, (t1586 + t1587) + (t1588 + t1589));
     let t1593 = 50.0 * t1592;
-    let t1594 = 50.0 * t1590 + t1593;
-    let t1595 = 80.0 * t1585 + t1594;
-    let t1596 = c_a1_q1 * t1581 - s_a1_q1 * t1595;
+    let t1594 = mul_add(50.0, t1590, t1593);
+    let t1595 = mul_add(80.0, t1585, t1594);
+    let t1596 = mul_add(s_a1_q1, -t1595, c_a1_q1 * t1581);
     let t1597 = t1553 + t1596;
-    let t1598 = 80.0 * (t1520 + (-t79 - t82)) + (c_a2_q2 * t1536 - s_a2_q2 * t1533);
-    let t1599 = 80.0 * (t1563 + (-t31 - t34)) + (c_a1_q2 * t1579 - s_a1_q2 * t1576);
+    let t1598 = mul_add(80.0, t1520 + (-t79 - t82), mul_add(s_a2_q2, -t1533, c_a2_q2 * t1536));
+    let t1599 = mul_add(80.0, t1563 + (-t31 - t34), mul_add(s_a1_q2, -t1576, c_a1_q2 * t1579));
     let t1600 = t1598 + t1599;
-    let t1601 = c_pitch * t1597 + s_pitch * t1600;
-    let t1602 = s_a2_q1 * t1538 + c_a2_q1 * t1552;
-    let t1603 = s_a1_q1 * t1581 + c_a1_q1 * t1595;
+    let t1601 = mul_add(s_pitch, t1600, c_pitch * t1597);
+    let t1602 = mul_add(c_a2_q1, t1552, s_a2_q1 * t1538);
+    let t1603 = mul_add(c_a1_q1, t1595, s_a1_q1 * t1581);
     let t1604 = t1602 + t1603;
-    let t1605 = c_pitch * t1600 - s_pitch * t1597;
-    let t1606 = c_roll * t1604 - s_roll * t1605;
-    dtau_dqd[0][5] = c_yaw * t1601 - s_yaw * t1606;
-    dtau_dqd[1][5] = s_yaw * t1601 + c_yaw * t1606;
+    let t1605 = mul_add(s_pitch, -t1597, c_pitch * t1600);
+    let t1606 = mul_add(s_roll, -t1605, c_roll * t1604);
+    dtau_dqd[0][5] = mul_add(s_yaw, -t1606, c_yaw * t1601);
+    dtau_dqd[1][5] = mul_add(c_yaw, t1606, s_yaw * t1601);
     let t1607 = 18000.0 * t951;
     let t1608 = 18000.0 * t952;
     let t1609 = t1607 + t1608;
-    dtau_dqd[2][5] = t1609 + (s_roll * t1604 + c_roll * t1605);
-    let t1610 = 25.0 * t1549 + (5.0 * t1548 + (5.0 * (t1531 + t106)));
-    let t1611 = (25.0 * t1547 + (5.0 * t1546 + (5.0 * (t1543 + t1544))))
-        + (t1550 + c_a2_q3 * t1610);
-    let t1612 = (-40.0 * t1542 + (-8.0 * (t1539 - t1540)))
-        + (-t1551 + (t1610 * t102 + s_a2_q2 * t1611));
+    dtau_dqd[2][5] = t1609 + mul_add(c_roll, t1605, s_roll * t1604);
+    let t1610 = mul_add(25.0, t1549, mul_add(5.0, t1548, 5.0 * (t1531 + t106)));
+    let t1611 = mul_add(25.0, t1547, mul_add(5.0, t1546, 5.0 * (t1543 + t1544)))
+        + mul_add(c_a2_q3, t1610, t1550);
+    let t1612 = mul_add(-40.0, t1542, -8.0 * (t1539 - t1540))
+        + (-t1551 + mul_add(s_a2_q2, t1611, t1610 * t102));
     let t1613 = 5.0 * t1511;
-    let t1614 = -25.0 * t1532 + (t1613 - (5.0 * (t1530 + t164)));
+    let t1614 = mul_add(-25.0, t1532, t1613 - (5.0 * (t1530 + t164)));
     dtau_dqd[11][5] = t1614;
-    let t1615 = (-25.0 * t1534 + (t1613 - (5.0 * (t1524 + t1525)))) + (-t1535 + t1614);
+    let t1615 = mul_add(-25.0, t1534, t1613 - (5.0 * (t1524 + t1525))) + (-t1535 + t1614);
     dtau_dqd[10][5] = t1615;
-    let t1616 = (40.0 * t1516 + (8.0 * (t1510 + t1511))) + (t1537 + t1615);
-    let t1617 = 25.0 * t1592 + (5.0 * t1591 + (5.0 * (t1574 + t58)));
-    let t1618 = (25.0 * t1590 + (5.0 * t1589 + (5.0 * (t1586 + t1587))))
-        + (t1593 + c_a1_q3 * t1617);
-    let t1619 = (-40.0 * t1585 + (-8.0 * (t1582 - t1583)))
-        + (-t1594 + (t1617 * t54 + s_a1_q2 * t1618));
+    let t1616 = mul_add(40.0, t1516, 8.0 * (t1510 + t1511)) + (t1537 + t1615);
+    let t1617 = mul_add(25.0, t1592, mul_add(5.0, t1591, 5.0 * (t1574 + t58)));
+    let t1618 = mul_add(25.0, t1590, mul_add(5.0, t1589, 5.0 * (t1586 + t1587)))
+        + mul_add(c_a1_q3, t1617, t1593);
+    let t1619 = mul_add(-40.0, t1585, -8.0 * (t1582 - t1583))
+        + (-t1594 + mul_add(s_a1_q2, t1618, t1617 * t54));
     let t1620 = 5.0 * t1555;
-    let t1621 = -25.0 * t1575 + (t1620 - (5.0 * (t1573 + t166)));
+    let t1621 = mul_add(-25.0, t1575, t1620 - (5.0 * (t1573 + t166)));
     dtau_dqd[8][5] = t1621;
-    let t1622 = (-25.0 * t1577 + (t1620 - (5.0 * (t1567 + t1568)))) + (-t1578 + t1621);
+    let t1622 = mul_add(-25.0, t1577, t1620 - (5.0 * (t1567 + t1568))) + (-t1578 + t1621);
     dtau_dqd[7][5] = t1622;
-    let t1623 = (40.0 * t1559 + (8.0 * (t1554 + t1555))) + (t1580 + t1622);
-    let t1624 = ((s_a2_q1 * t1612 + c_a2_q1 * t1616) + (0.1 * t1553 - 0.5 * t1598))
-        + ((s_a1_q1 * t1619 + c_a1_q1 * t1623) + (0.1 * t1596 - 0.5 * t1599));
-    let t1625 = c_a2_q2 * t1611 - t1610 * t103;
+    let t1623 = mul_add(40.0, t1559, 8.0 * (t1554 + t1555)) + (t1580 + t1622);
+    let t1624 = (mul_add(c_a2_q1, t1616, s_a2_q1 * t1612) + mul_add(0.5, -t1598, 0.1 * t1553))
+        + (mul_add(c_a1_q1, t1623, s_a1_q1 * t1619) + mul_add(0.5, -t1599, 0.1 * t1596));
+    let t1625 = mul_add(t1610, -t103, c_a2_q2 * t1611);
     dtau_dqd[9][5] = t1625;
-    let t1626 = c_a1_q2 * t1618 - t1617 * t55;
+    let t1626 = mul_add(t1617, -t55, c_a1_q2 * t1618);
     dtau_dqd[6][5] = t1626;
-    let t1627 = (2080.0 * w_platform_x + (t1625 + (0.25 * t1553 + 0.5 * t1602)))
-        + (t1626 + (-0.25 * t1596 + 0.5 * t1603));
-    let t1628 = (-20.0 * w_platform_z
-            + ((c_a2_q1 * t1612 - s_a2_q1 * t1616) + (-0.25 * t1598 - 0.1 * t1602)))
-        + ((c_a1_q1 * t1619 - s_a1_q1 * t1623) + (0.25 * t1599 - 0.1 * t1603));
-    dtau_dqd[3][5] = s_roll * t1624 + c_roll * (c_pitch * t1627 - s_pitch * t1628);
+    let t1627 = mul_add(2080.0, w_platform_x, t1625 + mul_add(0.5, t1602, 0.25 * t1553))
+        + (t1626 + mul_add(0.5, t1603, -0.25 * t1596));
+    let t1628 = mul_add(
+        -20.0,
+        w_platform_z,
+        mul_add(s_a2_q1, -t1616, c_a2_q1 * t1612) + mul_add(0.1, -t1602, -0.25 * t1598),
+    )
+        + (mul_add(s_a1_q1, -t1623, c_a1_q1 * t1619) + mul_add(0.1, -t1603, 0.25 * t1599));
+    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1628, c_pitch * t1627), s_roll * t1624);
     let t1629 = -t1609;
     let t1630 = -t1607 + t1608;
-    dtau_dqd[4][5] = (-0.1 * t1629 * t4 - t1630 * t6) + (c_pitch * t1628 + s_pitch * t1627);
-    dtau_dqd[5][5] = t1624 + (t1630 * t3 - 0.1 * t1629 * t5);
+    dtau_dqd[4][5] = mul_add(t1630, -t6, -0.1 * t1629 * t4)
+        + mul_add(s_pitch, t1627, c_pitch * t1628);
+    dtau_dqd[5][5] = t1624 + mul_add(0.1 * t1629, -t5, t1630 * t3);
     let t1631 = c_a1_q2 * w_a1_q2_x;
     let t1632 = s_a1_q2 * w_a1_q2_z;
     let t1633 = w_a1_q1_x + (t1631 - t1632);
-    let t1634 = -w_a1_q3_z * t168 + (-2.0 * w_a1_q2_z * t52 - s_a1_q3 * t1633);
+    let t1634 = mul_add(-w_a1_q3_z, t168, mul_add(s_a1_q3, -t1633, -2.0 * w_a1_q2_z * t52));
     let t1635 = -t151 - t172;
     let t1636 = w_a1_q3_z * t1635;
     let t1637 = w_a1_q3_y * t1635;
-    let t1638 = (0.5 * (t1636 + t169)) + (t118 + (-2.0 * w_a1_q2_z * t54 + c_a1_q3 * t1633));
-    let t1639 = -50.0 * c_a1_q2 * w_a1_q2_z + (50.0 * (c_a1_q3 * t1634 + s_a1_q3 * t1638));
+    let t1638 = (0.5 * (t1636 + t169)) + (t118 + mul_add(c_a1_q3, t1633, -2.0 * w_a1_q2_z * t54));
+    let t1639 = mul_add(
+        -50.0 * c_a1_q2,
+        w_a1_q2_z,
+        50.0 * mul_add(s_a1_q3, t1638, c_a1_q3 * t1634),
+    );
     let t1640 = t118 + (0.5 * (t1631 - t1632));
-    let t1641 = -50.0 * (s_a1_q3 * t1634 - c_a1_q3 * t1638);
-    let t1642 = 50.0 * t1640 + t1641;
-    let t1643 = c_a1_q2 * t1639 + s_a1_q2 * t1642;
+    let t1641 = -50.0 * mul_add(c_a1_q3, -t1638, s_a1_q3 * t1634);
+    let t1642 = mul_add(50.0, t1640, t1641);
+    let t1643 = mul_add(s_a1_q2, t1642, c_a1_q2 * t1639);
     let t1644 = s_a1_q2 * w_a1_q2_y;
-    let t1645 = t45 - a1_q2_dot * s_a1_q2;
+    let t1645 = mul_add(a1_q2_dot, -s_a1_q2, t45);
     let t1646 = -0.5 * (t1644 - t1645);
-    let t1647 = a1_q3_dot * t1635 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t43) + c_a1_q3 * t1645);
-    let t1648 = 0.5 * t1637 + ((-t1644 + t1645) + 0.5 * t1647);
+    let t1647 = mul_add(
+        a1_q3_dot,
+        t1635,
+        mul_add(c_a1_q3, t1645, s_a1_q3 * mul_add(-a1_q2_dot, c_a1_q2, t43)),
+    );
+    let t1648 = mul_add(0.5, t1637, mul_add(0.5, t1647, -t1644 + t1645));
     let t1649 = 50.0 * t1648;
-    let t1650 = 50.0 * t1646 + t1649;
-    let t1651 = c_a1_q1 * t1643 - s_a1_q1 * t1650;
-    let t1652 = c_a1_q2 * t1642 - s_a1_q2 * t1639;
-    let t1653 = c_pitch * t1651 + s_pitch * t1652;
-    let t1654 = s_a1_q1 * t1643 + c_a1_q1 * t1650;
-    let t1655 = c_pitch * t1652 - s_pitch * t1651;
-    dtau_dqd[2][6] = s_roll * t1654 + c_roll * t1655;
-    let t1656 = c_roll * t1654 - s_roll * t1655;
-    dtau_dqd[0][6] = c_yaw * t1653 - s_yaw * t1656;
-    dtau_dqd[1][6] = s_yaw * t1653 + c_yaw * t1656;
-    let t1657 = 25.0 * t1648 + (5.0 * (t1637 + t1647));
-    let t1658 = (25.0 * t1646 + (-5.0 * (t1644 - t1645))) + (t1649 + c_a1_q3 * t1657);
-    let t1659 = -t1650 + (t1657 * t54 + s_a1_q2 * t1658);
+    let t1650 = mul_add(50.0, t1646, t1649);
+    let t1651 = mul_add(s_a1_q1, -t1650, c_a1_q1 * t1643);
+    let t1652 = mul_add(s_a1_q2, -t1639, c_a1_q2 * t1642);
+    let t1653 = mul_add(s_pitch, t1652, c_pitch * t1651);
+    let t1654 = mul_add(c_a1_q1, t1650, s_a1_q1 * t1643);
+    let t1655 = mul_add(s_pitch, -t1651, c_pitch * t1652);
+    dtau_dqd[2][6] = mul_add(c_roll, t1655, s_roll * t1654);
+    let t1656 = mul_add(s_roll, -t1655, c_roll * t1654);
+    dtau_dqd[0][6] = mul_add(s_yaw, -t1656, c_yaw * t1653);
+    dtau_dqd[1][6] = mul_add(c_yaw, t1656, s_yaw * t1653);
+    let t1657 = mul_add(25.0, t1648, 5.0 * (t1637 + t1647));
+    let t1658 = mul_add(25.0, t1646, -5.0 * (t1644 - t1645)) + mul_add(c_a1_q3, t1657, t1649);
+    let t1659 = -t1650 + mul_add(s_a1_q2, t1658, t1657 * t54);
     let t1660 = 5.0 * w_a1_q1_x;
-    let t1661 = -25.0 * t1638 + (-t1660 - (5.0 * (t1636 + t169)));
+    let t1661 = mul_add(-25.0, t1638, -t1660 - (5.0 * (t1636 + t169)));
     dtau_dqd[8][6] = t1661;
-    let t1662 = (-25.0 * t1640 + (-t1660 - (5.0 * (t1631 - t1632)))) + (-t1641 + t1661);
+    let t1662 = mul_add(-25.0, t1640, -t1660 - (5.0 * (t1631 - t1632))) + (-t1641 + t1661);
     dtau_dqd[7][6] = t1662;
     let t1663 = t1643 + t1662;
-    let t1664 = (s_a1_q1 * t1659 + c_a1_q1 * t1663) + (0.1 * t1651 - 0.5 * t1652);
+    let t1664 = mul_add(c_a1_q1, t1663, s_a1_q1 * t1659) + mul_add(0.5, -t1652, 0.1 * t1651);
     dtau_dqd[5][6] = t1664;
-    let t1665 = c_a1_q2 * t1658 - t1657 * t55;
+    let t1665 = mul_add(t1657, -t55, c_a1_q2 * t1658);
     dtau_dqd[6][6] = t1665;
-    let t1666 = t1665 + (-0.25 * t1651 + 0.5 * t1654);
-    let t1667 = (c_a1_q1 * t1659 - s_a1_q1 * t1663) + (0.25 * t1652 - 0.1 * t1654);
-    dtau_dqd[3][6] = s_roll * t1664 + c_roll * (c_pitch * t1666 - s_pitch * t1667);
-    dtau_dqd[4][6] = c_pitch * t1667 + s_pitch * t1666;
-    let t1668 = -w_a1_q3_y - 2.0 * w_a1_q2_y * c_a1_q3;
-    let t1669 = -50.0 * w_a1_q2_y + (50.0 * c_a1_q3 * t1668 - 100.0 * s_a1_q3 * t56);
-    let t1670 = -50.0 * s_a1_q3 * t1668 - 100.0 * c_a1_q3 * t56;
-    let t1671 = c_a1_q2 * t1669 + s_a1_q2 * t1670;
-    let t1672 = t719 + (2.0 * w_a1_q2_x + t719);
+    let t1666 = t1665 + mul_add(0.5, t1654, -0.25 * t1651);
+    let t1667 = mul_add(s_a1_q1, -t1663, c_a1_q1 * t1659) + mul_add(0.1, -t1654, 0.25 * t1652);
+    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1667, c_pitch * t1666), s_roll * t1664);
+    dtau_dqd[4][6] = mul_add(s_pitch, t1666, c_pitch * t1667);
+    let t1668 = mul_add(2.0 * w_a1_q2_y, -c_a1_q3, -w_a1_q3_y);
+    let t1669 = mul_add(-50.0, w_a1_q2_y, mul_add(100.0 * s_a1_q3, -t56, 50.0 * c_a1_q3 * t1668));
+    let t1670 = mul_add(100.0 * c_a1_q3, -t56, -50.0 * s_a1_q3 * t1668);
+    let t1671 = mul_add(s_a1_q2, t1670, c_a1_q2 * t1669);
+    let t1672 = t719 + mul_add(2.0, w_a1_q2_x, t719);
     let t1673 = 50.0 * t1672;
-    let t1674 = 50.0 * w_a1_q2_x + t1673;
-    let t1675 = c_a1_q1 * t1671 - s_a1_q1 * t1674;
-    let t1676 = c_a1_q2 * t1670 - s_a1_q2 * t1669;
-    let t1677 = c_pitch * t1675 + s_pitch * t1676;
-    let t1678 = s_a1_q1 * t1671 + c_a1_q1 * t1674;
-    let t1679 = c_pitch * t1676 - s_pitch * t1675;
-    dtau_dqd[2][7] = s_roll * t1678 + c_roll * t1679;
-    let t1680 = c_roll * t1678 - s_roll * t1679;
-    dtau_dqd[0][7] = c_yaw * t1677 - s_yaw * t1680;
-    dtau_dqd[1][7] = s_yaw * t1677 + c_yaw * t1680;
-    let t1681 = 10.0 * w_a1_q3_x + 25.0 * t1672;
-    let t1682 = 35.0 * w_a1_q2_x + (t1673 + c_a1_q3 * t1681);
-    let t1683 = -t1674 + (t1681 * t54 + s_a1_q2 * t1682);
+    let t1674 = mul_add(50.0, w_a1_q2_x, t1673);
+    let t1675 = mul_add(s_a1_q1, -t1674, c_a1_q1 * t1671);
+    let t1676 = mul_add(s_a1_q2, -t1669, c_a1_q2 * t1670);
+    let t1677 = mul_add(s_pitch, t1676, c_pitch * t1675);
+    let t1678 = mul_add(c_a1_q1, t1674, s_a1_q1 * t1671);
+    let t1679 = mul_add(s_pitch, -t1675, c_pitch * t1676);
+    dtau_dqd[2][7] = mul_add(c_roll, t1679, s_roll * t1678);
+    let t1680 = mul_add(s_roll, -t1679, c_roll * t1678);
+    dtau_dqd[0][7] = mul_add(s_yaw, -t1680, c_yaw * t1677);
+    dtau_dqd[1][7] = mul_add(c_yaw, t1680, s_yaw * t1677);
+    let t1681 = mul_add(25.0, t1672, 10.0 * w_a1_q3_x);
+    let t1682 = mul_add(35.0, w_a1_q2_x, mul_add(c_a1_q3, t1681, t1673));
+    let t1683 = -t1674 + mul_add(s_a1_q2, t1682, t1681 * t54);
     let t1684 = 50.0 * t56;
     dtau_dqd[8][7] = t1684;
     let t1685 = t1684 - t1670;
     dtau_dqd[7][7] = t1685;
     let t1686 = t1671 + t1685;
-    let t1687 = (s_a1_q1 * t1683 + c_a1_q1 * t1686) + (0.1 * t1675 - 0.5 * t1676);
+    let t1687 = mul_add(c_a1_q1, t1686, s_a1_q1 * t1683) + mul_add(0.5, -t1676, 0.1 * t1675);
     dtau_dqd[5][7] = t1687;
-    let t1688 = c_a1_q2 * t1682 - t1681 * t55;
+    let t1688 = mul_add(t1681, -t55, c_a1_q2 * t1682);
     dtau_dqd[6][7] = t1688;
-    let t1689 = t1688 + (-0.25 * t1675 + 0.5 * t1678);
-    let t1690 = (c_a1_q1 * t1683 - s_a1_q1 * t1686) + (0.25 * t1676 - 0.1 * t1678);
-    dtau_dqd[3][7] = s_roll * t1687 + c_roll * (c_pitch * t1689 - s_pitch * t1690);
-    dtau_dqd[4][7] = c_pitch * t1690 + s_pitch * t1689;
-    let t1691 = -50.0 * (w_a1_q3_y * t52 - w_a1_q3_y * t55);
+    let t1689 = t1688 + mul_add(0.5, t1678, -0.25 * t1675);
+    let t1690 = mul_add(s_a1_q1, -t1686, c_a1_q1 * t1683) + mul_add(0.1, -t1678, 0.25 * t1676);
+    dtau_dqd[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1690, c_pitch * t1689), s_roll * t1687);
+    dtau_dqd[4][7] = mul_add(s_pitch, t1689, c_pitch * t1690);
+    let t1691 = -50.0 * mul_add(w_a1_q3_y, -t55, w_a1_q3_y * t52);
     let t1692 = 50.0 * w_a1_q3_x;
-    let t1693 = c_a1_q1 * t1691 - 50.0 * s_a1_q1 * w_a1_q3_x;
-    let t1694 = 50.0 * (w_a1_q3_y * t54 + w_a1_q3_y * t53);
-    let t1695 = c_pitch * t1693 + s_pitch * t1694;
-    let t1696 = 50.0 * t58 + s_a1_q1 * t1691;
-    let t1697 = c_pitch * t1694 - s_pitch * t1693;
-    dtau_dqd[2][8] = s_roll * t1696 + c_roll * t1697;
-    let t1698 = c_roll * t1696 - s_roll * t1697;
-    dtau_dqd[0][8] = c_yaw * t1695 - s_yaw * t1698;
-    dtau_dqd[1][8] = s_yaw * t1695 + c_yaw * t1698;
-    let t1699 = t1692 + 35.0 * c_a1_q3 * w_a1_q3_x;
-    let t1700 = -t1692 + (35.0 * w_a1_q3_x * t54 + s_a1_q2 * t1699);
-    let t1701 = -50.0 * t63 + t1691;
-    let t1702 = (s_a1_q1 * t1700 + c_a1_q1 * t1701) + (0.1 * t1693 - 0.5 * t1694);
+    let t1693 = mul_add(50.0 * s_a1_q1, -w_a1_q3_x, c_a1_q1 * t1691);
+    let t1694 = 50.0 * mul_add(w_a1_q3_y, t53, w_a1_q3_y * t54);
+    let t1695 = mul_add(s_pitch, t1694, c_pitch * t1693);
+    let t1696 = mul_add(s_a1_q1, t1691, 50.0 * t58);
+    let t1697 = mul_add(s_pitch, -t1693, c_pitch * t1694);
+    dtau_dqd[2][8] = mul_add(c_roll, t1697, s_roll * t1696);
+    let t1698 = mul_add(s_roll, -t1697, c_roll * t1696);
+    dtau_dqd[0][8] = mul_add(s_yaw, -t1698, c_yaw * t1695);
+    dtau_dqd[1][8] = mul_add(c_yaw, t1698, s_yaw * t1695);
+    let t1699 = mul_add(35.0 * c_a1_q3, w_a1_q3_x, t1692);
+    let t1700 = -t1692 + mul_add(s_a1_q2, t1699, 35.0 * w_a1_q3_x * t54);
+    let t1701 = mul_add(-50.0, t63, t1691);
+    let t1702 = mul_add(c_a1_q1, t1701, s_a1_q1 * t1700) + mul_add(0.5, -t1694, 0.1 * t1693);
     dtau_dqd[5][8] = t1702;
-    let t1703 = c_a1_q2 * t1699 - 35.0 * w_a1_q3_x * t55;
+    let t1703 = mul_add(35.0 * w_a1_q3_x, -t55, c_a1_q2 * t1699);
     dtau_dqd[6][8] = t1703;
-    let t1704 = t1703 + (-0.25 * t1693 + 0.5 * t1696);
-    let t1705 = (c_a1_q1 * t1700 - s_a1_q1 * t1701) + (0.25 * t1694 - 0.1 * t1696);
-    dtau_dqd[3][8] = s_roll * t1702 + c_roll * (c_pitch * t1704 - s_pitch * t1705);
-    dtau_dqd[4][8] = c_pitch * t1705 + s_pitch * t1704;
+    let t1704 = t1703 + mul_add(0.5, t1696, -0.25 * t1693);
+    let t1705 = mul_add(s_a1_q1, -t1701, c_a1_q1 * t1700) + mul_add(0.1, -t1696, 0.25 * t1694);
+    dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1705, c_pitch * t1704), s_roll * t1702);
+    dtau_dqd[4][8] = mul_add(s_pitch, t1704, c_pitch * t1705);
     let t1706 = c_a2_q2 * w_a2_q2_x;
     let t1707 = s_a2_q2 * w_a2_q2_z;
     let t1708 = w_a2_q1_x + (t1706 - t1707);
-    let t1709 = -w_a2_q3_z * t184 + (-2.0 * w_a2_q2_z * t100 - s_a2_q3 * t1708);
+    let t1709 = mul_add(-w_a2_q3_z, t184, mul_add(s_a2_q3, -t1708, -2.0 * w_a2_q2_z * t100));
     let t1710 = -t150 - t188;
     let t1711 = w_a2_q3_z * t1710;
     let t1712 = w_a2_q3_y * t1710;
-    let t1713 = (0.5 * (t1711 + t185)) + (t123 + (-2.0 * w_a2_q2_z * t102 + c_a2_q3 * t1708));
-    let t1714 = -50.0 * c_a2_q2 * w_a2_q2_z + (50.0 * (c_a2_q3 * t1709 + s_a2_q3 * t1713));
+    let t1713 = (0.5 * (t1711 + t185)) + (t123 + mul_add(c_a2_q3, t1708, -2.0 * w_a2_q2_z * t102));
+    let t1714 = mul_add(
+        -50.0 * c_a2_q2,
+        w_a2_q2_z,
+        50.0 * mul_add(s_a2_q3, t1713, c_a2_q3 * t1709),
+    );
     let t1715 = t123 + (0.5 * (t1706 - t1707));
-    let t1716 = -50.0 * (s_a2_q3 * t1709 - c_a2_q3 * t1713);
-    let t1717 = 50.0 * t1715 + t1716;
-    let t1718 = c_a2_q2 * t1714 + s_a2_q2 * t1717;
+    let t1716 = -50.0 * mul_add(c_a2_q3, -t1713, s_a2_q3 * t1709);
+    let t1717 = mul_add(50.0, t1715, t1716);
+    let t1718 = mul_add(s_a2_q2, t1717, c_a2_q2 * t1714);
     let t1719 = s_a2_q2 * w_a2_q2_y;
-    let t1720 = t93 - a2_q2_dot * s_a2_q2;
+    let t1720 = mul_add(a2_q2_dot, -s_a2_q2, t93);
     let t1721 = -0.5 * (t1719 - t1720);
-    let t1722 = a2_q3_dot * t1710 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t91) + c_a2_q3 * t1720);
-    let t1723 = 0.5 * t1712 + ((-t1719 + t1720) + 0.5 * t1722);
+    let t1722 = mul_add(
+        a2_q3_dot,
+        t1710,
+        mul_add(c_a2_q3, t1720, s_a2_q3 * mul_add(-a2_q2_dot, c_a2_q2, t91)),
+    );
+    let t1723 = mul_add(0.5, t1712, mul_add(0.5, t1722, -t1719 + t1720));
     let t1724 = 50.0 * t1723;
-    let t1725 = 50.0 * t1721 + t1724;
-    let t1726 = c_a2_q1 * t1718 - s_a2_q1 * t1725;
-    let t1727 = c_a2_q2 * t1717 - s_a2_q2 * t1714;
-    let t1728 = c_pitch * t1726 + s_pitch * t1727;
-    let t1729 = s_a2_q1 * t1718 + c_a2_q1 * t1725;
-    let t1730 = c_pitch * t1727 - s_pitch * t1726;
-    dtau_dqd[2][9] = s_roll * t1729 + c_roll * t1730;
-    let t1731 = c_roll * t1729 - s_roll * t1730;
-    dtau_dqd[0][9] = c_yaw * t1728 - s_yaw * t1731;
-    dtau_dqd[1][9] = s_yaw * t1728 + c_yaw * t1731;
-    let t1732 = 25.0 * t1723 + (5.0 * (t1712 + t1722));
-    let t1733 = (25.0 * t1721 + (-5.0 * (t1719 - t1720))) + (t1724 + c_a2_q3 * t1732);
-    let t1734 = -t1725 + (t1732 * t102 + s_a2_q2 * t1733);
+    let t1725 = mul_add(50.0, t1721, t1724);
+    let t1726 = mul_add(s_a2_q1, -t1725, c_a2_q1 * t1718);
+    let t1727 = mul_add(s_a2_q2, -t1714, c_a2_q2 * t1717);
+    let t1728 = mul_add(s_pitch, t1727, c_pitch * t1726);
+    let t1729 = mul_add(c_a2_q1, t1725, s_a2_q1 * t1718);
+    let t1730 = mul_add(s_pitch, -t1726, c_pitch * t1727);
+    dtau_dqd[2][9] = mul_add(c_roll, t1730, s_roll * t1729);
+    let t1731 = mul_add(s_roll, -t1730, c_roll * t1729);
+    dtau_dqd[0][9] = mul_add(s_yaw, -t1731, c_yaw * t1728);
+    dtau_dqd[1][9] = mul_add(c_yaw, t1731, s_yaw * t1728);
+    let t1732 = mul_add(25.0, t1723, 5.0 * (t1712 + t1722));
+    let t1733 = mul_add(25.0, t1721, -5.0 * (t1719 - t1720)) + mul_add(c_a2_q3, t1732, t1724);
+    let t1734 = -t1725 + mul_add(s_a2_q2, t1733, t1732 * t102);
     let t1735 = 5.0 * w_a2_q1_x;
-    let t1736 = -25.0 * t1713 + (-t1735 - (5.0 * (t1711 + t185)));
+    let t1736 = mul_add(-25.0, t1713, -t1735 - (5.0 * (t1711 + t185)));
     dtau_dqd[11][9] = t1736;
-    let t1737 = (-25.0 * t1715 + (-t1735 - (5.0 * (t1706 - t1707)))) + (-t1716 + t1736);
+    let t1737 = mul_add(-25.0, t1715, -t1735 - (5.0 * (t1706 - t1707))) + (-t1716 + t1736);
     dtau_dqd[10][9] = t1737;
     let t1738 = t1718 + t1737;
-    let t1739 = (s_a2_q1 * t1734 + c_a2_q1 * t1738) + (0.1 * t1726 - 0.5 * t1727);
+    let t1739 = mul_add(c_a2_q1, t1738, s_a2_q1 * t1734) + mul_add(0.5, -t1727, 0.1 * t1726);
     dtau_dqd[5][9] = t1739;
-    let t1740 = c_a2_q2 * t1733 - t1732 * t103;
+    let t1740 = mul_add(t1732, -t103, c_a2_q2 * t1733);
     dtau_dqd[9][9] = t1740;
-    let t1741 = t1740 + (0.25 * t1726 + 0.5 * t1729);
-    let t1742 = (c_a2_q1 * t1734 - s_a2_q1 * t1738) + (-0.25 * t1727 - 0.1 * t1729);
-    dtau_dqd[3][9] = s_roll * t1739 + c_roll * (c_pitch * t1741 - s_pitch * t1742);
-    dtau_dqd[4][9] = c_pitch * t1742 + s_pitch * t1741;
-    let t1743 = -w_a2_q3_y - 2.0 * w_a2_q2_y * c_a2_q3;
-    let t1744 = -50.0 * w_a2_q2_y + (50.0 * c_a2_q3 * t1743 - 100.0 * s_a2_q3 * t104);
-    let t1745 = -50.0 * s_a2_q3 * t1743 - 100.0 * c_a2_q3 * t104;
-    let t1746 = c_a2_q2 * t1744 + s_a2_q2 * t1745;
-    let t1747 = t655 + (2.0 * w_a2_q2_x + t655);
+    let t1741 = t1740 + mul_add(0.5, t1729, 0.25 * t1726);
+    let t1742 = mul_add(s_a2_q1, -t1738, c_a2_q1 * t1734) + mul_add(0.1, -t1729, -0.25 * t1727);
+    dtau_dqd[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1742, c_pitch * t1741), s_roll * t1739);
+    dtau_dqd[4][9] = mul_add(s_pitch, t1741, c_pitch * t1742);
+    let t1743 = mul_add(2.0 * w_a2_q2_y, -c_a2_q3, -w_a2_q3_y);
+    let t1744 = mul_add(-50.0, w_a2_q2_y, mul_add(100.0 * s_a2_q3, -t104, 50.0 * c_a2_q3 * t1743));
+    let t1745 = mul_add(100.0 * c_a2_q3, -t104, -50.0 * s_a2_q3 * t1743);
+    let t1746 = mul_add(s_a2_q2, t1745, c_a2_q2 * t1744);
+    let t1747 = t655 + mul_add(2.0, w_a2_q2_x, t655);
     let t1748 = 50.0 * t1747;
-    let t1749 = 50.0 * w_a2_q2_x + t1748;
-    let t1750 = c_a2_q1 * t1746 - s_a2_q1 * t1749;
-    let t1751 = c_a2_q2 * t1745 - s_a2_q2 * t1744;
-    let t1752 = c_pitch * t1750 + s_pitch * t1751;
-    let t1753 = s_a2_q1 * t1746 + c_a2_q1 * t1749;
-    let t1754 = c_pitch * t1751 - s_pitch * t1750;
-    dtau_dqd[2][10] = s_roll * t1753 + c_roll * t1754;
-    let t1755 = c_roll * t1753 - s_roll * t1754;
-    dtau_dqd[0][10] = c_yaw * t1752 - s_yaw * t1755;
-    dtau_dqd[1][10] = s_yaw * t1752 + c_yaw * t1755;
-    let t1756 = 10.0 * w_a2_q3_x + 25.0 * t1747;
-    let t1757 = 35.0 * w_a2_q2_x + (t1748 + c_a2_q3 * t1756);
-    let t1758 = -t1749 + (t1756 * t102 + s_a2_q2 * t1757);
+    let t1749 = mul_add(50.0, w_a2_q2_x, t1748);
+    let t1750 = mul_add(s_a2_q1, -t1749, c_a2_q1 * t1746);
+    let t1751 = mul_add(s_a2_q2, -t1744, c_a2_q2 * t1745);
+    let t1752 = mul_add(s_pitch, t1751, c_pitch * t1750);
+    let t1753 = mul_add(c_a2_q1, t1749, s_a2_q1 * t1746);
+    let t1754 = mul_add(s_pitch, -t1750, c_pitch * t1751);
+    dtau_dqd[2][10] = mul_add(c_roll, t1754, s_roll * t1753);
+    let t1755 = mul_add(s_roll, -t1754, c_roll * t1753);
+    dtau_dqd[0][10] = mul_add(s_yaw, -t1755, c_yaw * t1752);
+    dtau_dqd[1][10] = mul_add(c_yaw, t1755, s_yaw * t1752);
+    let t1756 = mul_add(25.0, t1747, 10.0 * w_a2_q3_x);
+    let t1757 = mul_add(35.0, w_a2_q2_x, mul_add(c_a2_q3, t1756, t1748));
+    let t1758 = -t1749 + mul_add(s_a2_q2, t1757, t1756 * t102);
     let t1759 = 50.0 * t104;
     dtau_dqd[11][10] = t1759;
     let t1760 = t1759 - t1745;
     dtau_dqd[10][10] = t1760;
     let t1761 = t1746 + t1760;
-    let t1762 = (s_a2_q1 * t1758 + c_a2_q1 * t1761) + (0.1 * t1750 - 0.5 * t1751);
+    let t1762 = mul_add(c_a2_q1, t1761, s_a2_q1 * t1758) + mul_add(0.5, -t1751, 0.1 * t1750);
     dtau_dqd[5][10] = t1762;
-    let t1763 = c_a2_q2 * t1757 - t1756 * t103;
+    let t1763 = mul_add(t1756, -t103, c_a2_q2 * t1757);
     dtau_dqd[9][10] = t1763;
-    let t1764 = t1763 + (0.25 * t1750 + 0.5 * t1753);
-    let t1765 = (c_a2_q1 * t1758 - s_a2_q1 * t1761) + (-0.25 * t1751 - 0.1 * t1753);
-    dtau_dqd[3][10] = s_roll * t1762 + c_roll * (c_pitch * t1764 - s_pitch * t1765);
-    dtau_dqd[4][10] = c_pitch * t1765 + s_pitch * t1764;
-    let t1766 = -50.0 * (w_a2_q3_y * t100 - w_a2_q3_y * t103);
+    let t1764 = t1763 + mul_add(0.5, t1753, 0.25 * t1750);
+    let t1765 = mul_add(s_a2_q1, -t1761, c_a2_q1 * t1758) + mul_add(0.1, -t1753, -0.25 * t1751);
+    dtau_dqd[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1765, c_pitch * t1764), s_roll * t1762);
+    dtau_dqd[4][10] = mul_add(s_pitch, t1764, c_pitch * t1765);
+    let t1766 = -50.0 * mul_add(w_a2_q3_y, -t103, w_a2_q3_y * t100);
     let t1767 = 50.0 * w_a2_q3_x;
-    let t1768 = c_a2_q1 * t1766 - 50.0 * s_a2_q1 * w_a2_q3_x;
-    let t1769 = 50.0 * (w_a2_q3_y * t102 + w_a2_q3_y * t101);
-    let t1770 = c_pitch * t1768 + s_pitch * t1769;
-    let t1771 = 50.0 * t106 + s_a2_q1 * t1766;
-    let t1772 = c_pitch * t1769 - s_pitch * t1768;
-    dtau_dqd[2][11] = s_roll * t1771 + c_roll * t1772;
-    let t1773 = c_roll * t1771 - s_roll * t1772;
-    dtau_dqd[0][11] = c_yaw * t1770 - s_yaw * t1773;
-    dtau_dqd[1][11] = s_yaw * t1770 + c_yaw * t1773;
-    let t1774 = t1767 + 35.0 * c_a2_q3 * w_a2_q3_x;
-    let t1775 = -t1767 + (35.0 * w_a2_q3_x * t102 + s_a2_q2 * t1774);
-    let t1776 = -50.0 * t111 + t1766;
-    let t1777 = (s_a2_q1 * t1775 + c_a2_q1 * t1776) + (0.1 * t1768 - 0.5 * t1769);
+    let t1768 = mul_add(50.0 * s_a2_q1, -w_a2_q3_x, c_a2_q1 * t1766);
+    let t1769 = 50.0 * mul_add(w_a2_q3_y, t101, w_a2_q3_y * t102);
+    let t1770 = mul_add(s_pitch, t1769, c_pitch * t1768);
+    let t1771 = mul_add(s_a2_q1, t1766, 50.0 * t106);
+    let t1772 = mul_add(s_pitch, -t1768, c_pitch * t1769);
+    dtau_dqd[2][11] = mul_add(c_roll, t1772, s_roll * t1771);
+    let t1773 = mul_add(s_roll, -t1772, c_roll * t1771);
+    dtau_dqd[0][11] = mul_add(s_yaw, -t1773, c_yaw * t1770);
+    dtau_dqd[1][11] = mul_add(c_yaw, t1773, s_yaw * t1770);
+    let t1774 = mul_add(35.0 * c_a2_q3, w_a2_q3_x, t1767);
+    let t1775 = -t1767 + mul_add(s_a2_q2, t1774, 35.0 * w_a2_q3_x * t102);
+    let t1776 = mul_add(-50.0, t111, t1766);
+    let t1777 = mul_add(c_a2_q1, t1776, s_a2_q1 * t1775) + mul_add(0.5, -t1769, 0.1 * t1768);
     dtau_dqd[5][11] = t1777;
-    let t1778 = c_a2_q2 * t1774 - 35.0 * w_a2_q3_x * t103;
+    let t1778 = mul_add(35.0 * w_a2_q3_x, -t103, c_a2_q2 * t1774);
     dtau_dqd[9][11] = t1778;
-    let t1779 = t1778 + (0.25 * t1768 + 0.5 * t1771);
-    let t1780 = (c_a2_q1 * t1775 - s_a2_q1 * t1776) + (-0.25 * t1769 - 0.1 * t1771);
-    dtau_dqd[3][11] = s_roll * t1777 + c_roll * (c_pitch * t1779 - s_pitch * t1780);
-    dtau_dqd[4][11] = c_pitch * t1780 + s_pitch * t1779;
+    let t1779 = t1778 + mul_add(0.5, t1771, 0.25 * t1768);
+    let t1780 = mul_add(s_a2_q1, -t1776, c_a2_q1 * t1775) + mul_add(0.1, -t1771, -0.25 * t1769);
+    dtau_dqd[3][11] = mul_add(c_roll, mul_add(s_pitch, -t1780, c_pitch * t1779), s_roll * t1777);
+    dtau_dqd[4][11] = mul_add(s_pitch, t1779, c_pitch * t1780);
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
@@ -2622,8 +2829,8 @@ pub fn forward_dynamics_derivatives(
         let t6 = s_roll * s_pitch;
         let t7 = t5;
         let t8 = t3;
-        let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
-        let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+        let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
         let t9 = w_platform_x * w_platform_z;
         let w_platform_y = t2 + pitch_dot;
         let t10 = w_platform_x * w_platform_y;
@@ -2636,7 +2843,7 @@ pub fn forward_dynamics_derivatives(
         let t17 = 0.1 * w_platform_y;
         let t18 = 0.25 * w_platform_z;
         let t19 = -t18 + t17;
-        let t20 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+        let t20 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
         let t21 = 0.25 * w_platform_x;
         let t22 = 0.5 * w_platform_y;
         let t23 = t21 - t22;
@@ -2646,11 +2853,11 @@ pub fn forward_dynamics_derivatives(
         let t26 = c_pitch * s_a1_q1;
         let t27 = c_a1_q1 * s_a1_q1;
         let t28 = s_a1_q1 * s_a1_q1;
-        let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+        let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
         let t29 = s_pitch * w_a1_q1_x;
         let t30 = w_platform_x * w_a1_q1_x;
         let t31 = s_a1_q1 * w_a1_q1_x;
-        let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+        let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
         let t32 = s_pitch * w_a1_q1_y;
         let t33 = w_platform_x * w_a1_q1_y;
         let t34 = c_a1_q1 * w_a1_q1_y;
@@ -2673,17 +2880,17 @@ pub fn forward_dynamics_derivatives(
         let t49 = s_a1_q1 * c_a1_q2;
         let t50 = w_a1_q1_y * s_a1_q2;
         let t51 = s_a1_q1 * s_a1_q2;
-        let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
+        let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
         let t52 = c_a1_q1 * w_a1_q2_x;
         let t53 = t45 * w_a1_q2_x;
-        let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+        let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
         let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
         let t54 = s_a1_q2 * t3;
         let t55 = c_a1_q2 * t3;
-        let t56 = t39 * s_a1_q2 - 9.81 * t55;
-        let t57 = -t54 + t42 * c_a1_q2;
+        let t56 = mul_add(9.81, -t55, t39 * s_a1_q2);
+        let t57 = mul_add(t42, c_a1_q2, -t54);
         let t58 = w_a1_q2_y * t57;
-        let t59 = t55 + t42 * s_a1_q2;
+        let t59 = mul_add(t42, s_a1_q2, t55);
         let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
         let t60 = c_a1_q2 * c_a1_q3;
         let t61 = s_a1_q2 * c_a1_q3;
@@ -2691,21 +2898,21 @@ pub fn forward_dynamics_derivatives(
         let t63 = s_a1_q2 * s_a1_q3;
         let t64 = w_a1_q2_y * s_a1_q3;
         let t65 = w_a1_q2_x * c_a1_q3;
-        let w_a1_q3_x = t65 - w_a1_q2_z * s_a1_q3;
+        let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, t65);
         let t66 = c_a1_q1 * w_a1_q3_x;
         let t67 = t45 * w_a1_q3_x;
         let t68 = w_a1_q3_x * w_a1_q3_x;
         let t69 = w_a1_q2_x * s_a1_q3;
-        let w_a1_q3_z = t69 + w_a1_q2_z * c_a1_q3;
+        let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, t69);
         let t70 = w_a1_q3_x * w_a1_q3_z;
         let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
         let t71 = s_a1_q3 * w_a1_q3_y;
         let t72 = w_a1_q3_x * w_a1_q3_y;
-        let t73 = (t39 * c_a1_q2 + 9.81 * t54) * s_a1_q3;
-        let t74 = t57 * c_a1_q3 - t59 * s_a1_q3;
+        let t73 = mul_add(9.81, t54, t39 * c_a1_q2) * s_a1_q3;
+        let t74 = mul_add(t59, -s_a1_q3, t57 * c_a1_q3);
         let t75 = w_a1_q3_z * t74;
         let t76 = w_a1_q3_y * t74;
-        let t77 = t57 * s_a1_q3 + t59 * c_a1_q3;
+        let t77 = mul_add(t59, c_a1_q3, t57 * s_a1_q3);
         let t78 = w_a1_q3_x * t77;
         let t79 = t18 + t17;
         let t80 = -t21 - t22;
@@ -2715,11 +2922,11 @@ pub fn forward_dynamics_derivatives(
         let t83 = c_pitch * s_a2_q1;
         let t84 = c_a2_q1 * s_a2_q1;
         let t85 = s_a2_q1 * s_a2_q1;
-        let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+        let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
         let t86 = s_pitch * w_a2_q1_x;
         let t87 = w_platform_x * w_a2_q1_x;
         let t88 = s_a2_q1 * w_a2_q1_x;
-        let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+        let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
         let t89 = s_pitch * w_a2_q1_y;
         let t90 = w_platform_x * w_a2_q1_y;
         let t91 = c_a2_q1 * w_a2_q1_y;
@@ -2742,17 +2949,17 @@ pub fn forward_dynamics_derivatives(
         let t106 = s_a2_q1 * c_a2_q2;
         let t107 = w_a2_q1_y * s_a2_q2;
         let t108 = s_a2_q1 * s_a2_q2;
-        let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
+        let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
         let t109 = c_a2_q1 * w_a2_q2_x;
         let t110 = t102 * w_a2_q2_x;
-        let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+        let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
         let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
         let t111 = s_a2_q2 * t3;
         let t112 = c_a2_q2 * t3;
-        let t113 = t96 * s_a2_q2 - 9.81 * t112;
-        let t114 = -t111 + t99 * c_a2_q2;
+        let t113 = mul_add(9.81, -t112, t96 * s_a2_q2);
+        let t114 = mul_add(t99, c_a2_q2, -t111);
         let t115 = w_a2_q2_y * t114;
-        let t116 = t112 + t99 * s_a2_q2;
+        let t116 = mul_add(t99, s_a2_q2, t112);
         let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
         let t117 = c_a2_q2 * c_a2_q3;
         let t118 = s_a2_q2 * c_a2_q3;
@@ -2760,21 +2967,21 @@ pub fn forward_dynamics_derivatives(
         let t120 = s_a2_q2 * s_a2_q3;
         let t121 = w_a2_q2_y * s_a2_q3;
         let t122 = w_a2_q2_x * c_a2_q3;
-        let w_a2_q3_x = t122 - w_a2_q2_z * s_a2_q3;
+        let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, t122);
         let t123 = c_a2_q1 * w_a2_q3_x;
         let t124 = t102 * w_a2_q3_x;
         let t125 = w_a2_q3_x * w_a2_q3_x;
         let t126 = w_a2_q2_x * s_a2_q3;
-        let w_a2_q3_z = t126 + w_a2_q2_z * c_a2_q3;
+        let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, t126);
         let t127 = w_a2_q3_x * w_a2_q3_z;
         let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
         let t128 = s_a2_q3 * w_a2_q3_y;
         let t129 = w_a2_q3_x * w_a2_q3_y;
-        let t130 = (t96 * c_a2_q2 + 9.81 * t111) * s_a2_q3;
-        let t131 = t114 * c_a2_q3 - t116 * s_a2_q3;
+        let t130 = mul_add(9.81, t111, t96 * c_a2_q2) * s_a2_q3;
+        let t131 = mul_add(t116, -s_a2_q3, t114 * c_a2_q3);
         let t132 = w_a2_q3_z * t131;
         let t133 = w_a2_q3_y * t131;
-        let t134 = t114 * s_a2_q3 + t116 * c_a2_q3;
+        let t134 = mul_add(t116, c_a2_q3, t114 * s_a2_q3);
         let t135 = w_a2_q3_x * t134;
         let t136 = 0.5 * w_a1_q1_x;
         let t137 = w_a1_q1_x * w_a1_q1_x;
@@ -2803,133 +3010,141 @@ pub fn forward_dynamics_derivatives(
         let t160 = 0.1 * s_roll;
         let t161 = t160 + t159;
         let t162 = 0.1 * t7;
-        let t163 = t162 + 0.5 * t8;
+        let t163 = mul_add(0.5, t8, t162);
         let t164 = -t13 - t157;
         let t165 = t160 - t159;
         let t166 = t120;
         let t167 = t63;
         let t168 = t119;
         let t169 = t62;
-        let t170 = -0.1 * c_pitch + 0.5 * s_pitch;
-        let t171 = s_a2_q2 * t81 + s_pitch * c_a2_q2;
-        let t172 = c_a2_q2 * t81 - s_pitch * s_a2_q2;
+        let t170 = mul_add(0.5, s_pitch, -0.1 * c_pitch);
+        let t171 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t81);
+        let t172 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t81);
         let t173 = w_a2_q2_y * t172;
-        let t174 = s_a2_q3 * t172 + c_a2_q3 * t171;
+        let t174 = mul_add(c_a2_q3, t171, s_a2_q3 * t172);
         let t175 = w_a2_q3_x * t174;
-        let t176 = s_a1_q2 * t24 + s_pitch * c_a1_q2;
-        let t177 = c_a1_q2 * t24 - s_pitch * s_a1_q2;
+        let t176 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t24);
+        let t177 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t24);
         let t178 = w_a1_q2_y * t177;
-        let t179 = s_a1_q3 * t177 + c_a1_q3 * t176;
+        let t179 = mul_add(c_a1_q3, t176, s_a1_q3 * t177);
         let t180 = w_a1_q3_x * t179;
-        let t181 = s_a2_q1 * t119 + c_a2_q3 * t108;
+        let t181 = mul_add(c_a2_q3, t108, s_a2_q1 * t119);
         let t182 = w_a2_q3_x * t181;
-        let t183 = s_a1_q1 * t62 + c_a1_q3 * t51;
+        let t183 = mul_add(c_a1_q3, t51, s_a1_q1 * t62);
         let t184 = w_a1_q3_x * t183;
         let t185 = t60;
         let t186 = -t167 + t185;
         let t187 = w_a1_q3_x * t186;
         let t188 = 25.0 * t167;
-        let t189 = t188 - 25.0 * t185;
+        let t189 = mul_add(25.0, -t185, t188);
         let t190 = t61;
         let t191 = 25.0 * t169;
-        let t192 = -t191 - 25.0 * t190;
+        let t192 = mul_add(25.0, -t190, -t191);
         let t193 = s_a1_q1 * t192;
         let t194 = c_a1_q1 * t192;
-        let t195 = s_pitch * t189 + t192 * t24;
-        let t196 = c_pitch * t189 - s_pitch * t194;
-        let t197 = c_roll * t193 - s_roll * t196;
-        let t198 = -0.25 * t194 + 0.5 * t193;
+        let t195 = mul_add(t192, t24, s_pitch * t189);
+        let t196 = mul_add(s_pitch, -t194, c_pitch * t189);
+        let t197 = mul_add(s_roll, -t196, c_roll * t193);
+        let t198 = mul_add(0.5, t193, -0.25 * t194);
         let t199 = 25.0 * c_a1_q3;
         let t200 = t192 + t199 + 17.5;
         let t201 = t117;
         let t202 = -t166 + t201;
         let t203 = w_a2_q3_x * t202;
         let t204 = 25.0 * t166;
-        let t205 = t204 - 25.0 * t201;
+        let t205 = mul_add(25.0, -t201, t204);
         let t206 = t118;
         let t207 = 25.0 * t168;
-        let t208 = -t207 - 25.0 * t206;
+        let t208 = mul_add(25.0, -t206, -t207);
         let t209 = s_a2_q1 * t208;
         let t210 = c_a2_q1 * t208;
-        let t211 = s_pitch * t205 + t208 * t81;
-        let t212 = c_pitch * t205 - s_pitch * t210;
-        let t213 = c_roll * t209 - s_roll * t212;
-        let t214 = 0.25 * t210 + 0.5 * t209;
+        let t211 = mul_add(t208, t81, s_pitch * t205);
+        let t212 = mul_add(s_pitch, -t210, c_pitch * t205);
+        let t213 = mul_add(s_roll, -t212, c_roll * t209);
+        let t214 = mul_add(0.5, t209, 0.25 * t210);
         let t215 = 25.0 * c_a2_q3;
         let t216 = t208 + t215 + 17.5;
-        let t217 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-        let t218 = (t155 + 17.5 * c_a2_q3 * c_a2_q3) + 67.5;
+        let t217 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+        let t218 = mul_add(17.5 * c_a2_q3, c_a2_q3, t155) + 67.5;
         let t219 = t215 + 75.0;
-        let t220 = -t204 + c_a2_q2 * t219;
+        let t220 = mul_add(c_a2_q2, t219, -t204);
         let t221 = c_a2_q1 * t220;
         let t222 = s_a2_q1 * t220;
-        let t223 = -t207 - s_a2_q2 * t219;
+        let t223 = mul_add(s_a2_q2, -t219, -t207);
         let t224 = s_a2_q2 * t217;
-        let t225 = t224 + 17.5 * s_a2_q3 * t119;
+        let t225 = mul_add(17.5 * s_a2_q3, t119, t224);
         let t226 = c_a2_q2 * t217;
-        let t227 = t226 + s_a2_q2 * t218;
-        let t228 = c_a2_q2 * (-t224 + c_a2_q2 * t218) - s_a2_q2 * (t226 - 17.5 * s_a2_q3 * t120);
+        let t227 = mul_add(s_a2_q2, t218, t226);
+        let t228 = mul_add(
+            s_a2_q2,
+            -mul_add(17.5 * s_a2_q3, -t120, t226),
+            c_a2_q2 * mul_add(c_a2_q2, t218, -t224),
+        );
         let t229 = 2.0 * t223;
-        let t230 = -t220 + (c_a2_q2 * t227 - s_a2_q2 * t225);
-        let t231 = (t229 + (c_a2_q2 * t225 + s_a2_q2 * t227)) + 128.0;
+        let t230 = -t220 + mul_add(s_a2_q2, -t225, c_a2_q2 * t227);
+        let t231 = (t229 + mul_add(s_a2_q2, t227, c_a2_q2 * t225)) + 128.0;
         let t232 = (t155 + t229) + 213.0;
         let t233 = t223 + 140.0;
         let t234 = t221;
         let t235 = t222;
-        let t236 = 0.5 * t234 - 0.25 * t235;
-        let t237 = 2.0 * (0.1 * t233 + t236);
+        let t236 = mul_add(0.25, -t235, 0.5 * t234);
+        let t237 = 2.0 * mul_add(0.1, t233, t236);
         let t238 = 0.5 * t235;
-        let t239 = c_a2_q1 * t230 - 0.1 * t234;
-        let t240 = s_a2_q1 * t230 - 0.1 * t235;
-        let t241 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-        let t242 = (t156 + 17.5 * c_a1_q3 * c_a1_q3) + 67.5;
+        let t239 = mul_add(0.1, -t234, c_a2_q1 * t230);
+        let t240 = mul_add(0.1, -t235, s_a2_q1 * t230);
+        let t241 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+        let t242 = mul_add(17.5 * c_a1_q3, c_a1_q3, t156) + 67.5;
         let t243 = t199 + 75.0;
-        let t244 = -t188 + c_a1_q2 * t243;
+        let t244 = mul_add(c_a1_q2, t243, -t188);
         let t245 = c_a1_q1 * t244;
         let t246 = s_a1_q1 * t244;
-        let t247 = -t191 - s_a1_q2 * t243;
+        let t247 = mul_add(s_a1_q2, -t243, -t191);
         let t248 = s_a1_q2 * t241;
-        let t249 = t248 + 17.5 * s_a1_q3 * t62;
+        let t249 = mul_add(17.5 * s_a1_q3, t62, t248);
         let t250 = c_a1_q2 * t241;
-        let t251 = t250 + s_a1_q2 * t242;
-        let t252 = c_a1_q2 * (-t248 + c_a1_q2 * t242) - s_a1_q2 * (t250 - 17.5 * s_a1_q3 * t63);
+        let t251 = mul_add(s_a1_q2, t242, t250);
+        let t252 = mul_add(
+            s_a1_q2,
+            -mul_add(17.5 * s_a1_q3, -t63, t250),
+            c_a1_q2 * mul_add(c_a1_q2, t242, -t248),
+        );
         let t253 = 2.0 * t247;
-        let t254 = -t244 + (c_a1_q2 * t251 - s_a1_q2 * t249);
-        let t255 = (t253 + (c_a1_q2 * t249 + s_a1_q2 * t251)) + 128.0;
+        let t254 = -t244 + mul_add(s_a1_q2, -t249, c_a1_q2 * t251);
+        let t255 = (t253 + mul_add(s_a1_q2, t251, c_a1_q2 * t249)) + 128.0;
         let t256 = (t156 + t253) + 213.0;
         let t257 = t247 + 140.0;
         let t258 = t245;
         let t259 = t246;
-        let t260 = 0.5 * t258 + 0.25 * t259;
-        let t261 = 2.0 * (0.1 * t257 + t260);
+        let t260 = mul_add(0.25, t259, 0.5 * t258);
+        let t261 = 2.0 * mul_add(0.1, t257, t260);
         let t262 = 0.5 * t259;
-        let t263 = c_a1_q1 * t254 - 0.1 * t258;
-        let t264 = s_a1_q1 * t254 - 0.1 * t259;
-        let t265 = (-t234 + (t231 * t82 + t232 * t85) + t237)
-            + (-t258 + (t255 * t25 + t256 * t28) + t261) + 296.1;
-        let t266 = (0.25 * t234 - t238 + (t231 * t84 - t232 * t84))
-            + (-0.25 * t258 - t262 + (t255 * t27 - t256 * t27));
-        let t267 = (-0.5 * t233 + t239) + (-0.5 * t257 + t263) - 18.0;
-        let t268 = (t238 + (t231 * t85 + t232 * t82) + t237)
-            + (-t262 + (t255 * t28 + t256 * t25) + t261) + 1143.6;
-        let t269 = (0.25 * t233 + t240) + (-0.25 * t257 + t264);
-        let t270 = (t228 - 0.2 * t233 + t237) + (t252 - 0.2 * t257 + t261) + 1412.5;
+        let t263 = mul_add(0.1, -t258, c_a1_q1 * t254);
+        let t264 = mul_add(0.1, -t259, s_a1_q1 * t254);
+        let t265 = (-t234 + mul_add(t232, t85, t231 * t82) + t237)
+            + (-t258 + mul_add(t256, t28, t255 * t25) + t261) + 296.1;
+        let t266 = (mul_add(0.25, t234, -t238) + mul_add(t232, -t84, t231 * t84))
+            + (mul_add(-0.25, t258, -t262) + mul_add(t256, -t27, t255 * t27));
+        let t267 = mul_add(-0.5, t233, t239) + mul_add(-0.5, t257, t263) - 18.0;
+        let t268 = (t238 + mul_add(t232, t82, t231 * t85) + t237)
+            + (-t262 + mul_add(t256, t25, t255 * t28) + t261) + 1143.6;
+        let t269 = mul_add(0.25, t233, t240) + mul_add(-0.25, t257, t264);
+        let t270 = (mul_add(0.2, -t233, t228) + t237) + (mul_add(0.2, -t257, t252) + t261) + 1412.5;
         let t271 = t234 + t258 + 180.0;
         let t272 = t235 + t259;
         let t273 = t223 + t247 + 316.0;
-        let t274 = c_pitch * t271 + s_pitch * t273;
-        let t275 = c_pitch * t273 - s_pitch * t271;
+        let t274 = mul_add(s_pitch, t273, c_pitch * t271);
+        let t275 = mul_add(s_pitch, -t271, c_pitch * t273);
         let t276 = s_pitch * t267;
-        let t277 = c_pitch * t265 + t276;
-        let t278 = c_pitch * t266 + s_pitch * t269;
+        let t277 = mul_add(c_pitch, t265, t276);
+        let t278 = mul_add(s_pitch, t269, c_pitch * t266);
         let t279 = c_pitch * t267;
-        let t280 = t279 + s_pitch * t270;
-        let t281 = c_pitch * t269 - s_pitch * t266;
+        let t280 = mul_add(s_pitch, t270, t279);
+        let t281 = mul_add(s_pitch, -t266, c_pitch * t269);
         let t282 = c_roll * t272;
         let t283 = s_roll * t275;
         let t284 = t282 - t283;
-        let t285 = c_roll * t281 + s_roll * t268;
-        let t286 = -s_roll * t272 - c_roll * t275;
+        let t285 = mul_add(s_roll, t268, c_roll * t281);
+        let t286 = mul_add(c_roll, -t275, -s_roll * t272);
         let t287 = -t274;
         let t288 = s_roll * t287;
         let t289 = t263;
@@ -2937,41 +3152,41 @@ pub fn forward_dynamics_derivatives(
         let t291 = t252 + (t260);
         let t292 = t244 * t26;
         let t293 = s_pitch * t246;
-        let t294 = c_roll * t245 - s_roll * t293;
+        let t294 = mul_add(s_roll, -t293, c_roll * t245);
         let t295 = -t243;
-        let t296 = -t191 + s_a1_q2 * t295;
+        let t296 = mul_add(s_a1_q2, t295, -t191);
         let t297 = s_a1_q1 * t296;
         let t298 = c_a1_q1 * t296;
-        let t299 = t188 + c_a1_q2 * t295;
+        let t299 = mul_add(c_a1_q2, t295, t188);
         let t300 = t156 + t296 + 85.0;
-        let t301 = -0.25 * t298 + 0.5 * t297;
-        let t302 = -s_a1_q1 * t300 + (0.25 * t299 - 0.1 * t297);
-        let t303 = c_a1_q1 * t300 + (-0.5 * t299 + 0.1 * t298);
-        let t304 = t296 * t24 + s_pitch * t299;
-        let t305 = c_pitch * t299 - s_pitch * t298;
-        let t306 = c_roll * t297 - s_roll * t305;
-        let t307 = -s_a1_q1 * t200 + (0.25 * t189 - 0.1 * t193);
-        let t308 = c_a1_q1 * t200 + (-0.5 * t189 + 0.1 * t194);
+        let t301 = mul_add(0.5, t297, -0.25 * t298);
+        let t302 = mul_add(-s_a1_q1, t300, mul_add(0.1, -t297, 0.25 * t299));
+        let t303 = mul_add(c_a1_q1, t300, mul_add(0.1, t298, -0.5 * t299));
+        let t304 = mul_add(s_pitch, t299, t296 * t24);
+        let t305 = mul_add(s_pitch, -t298, c_pitch * t299);
+        let t306 = mul_add(s_roll, -t305, c_roll * t297);
+        let t307 = mul_add(-s_a1_q1, t200, mul_add(0.1, -t193, 0.25 * t189));
+        let t308 = mul_add(c_a1_q1, t200, mul_add(0.1, t194, -0.5 * t189));
         let t309 = t239;
         let t310 = t240;
         let t311 = t228 + (t236);
         let t312 = t220 * t83;
         let t313 = s_pitch * t222;
-        let t314 = c_roll * t221 - s_roll * t313;
+        let t314 = mul_add(s_roll, -t313, c_roll * t221);
         let t315 = -t219;
-        let t316 = -t207 + s_a2_q2 * t315;
+        let t316 = mul_add(s_a2_q2, t315, -t207);
         let t317 = s_a2_q1 * t316;
         let t318 = c_a2_q1 * t316;
-        let t319 = t204 + c_a2_q2 * t315;
+        let t319 = mul_add(c_a2_q2, t315, t204);
         let t320 = t155 + t316 + 85.0;
-        let t321 = 0.25 * t318 + 0.5 * t317;
-        let t322 = -s_a2_q1 * t320 + (-0.25 * t319 - 0.1 * t317);
-        let t323 = c_a2_q1 * t320 + (-0.5 * t319 + 0.1 * t318);
-        let t324 = t316 * t81 + s_pitch * t319;
-        let t325 = c_pitch * t319 - s_pitch * t318;
-        let t326 = c_roll * t317 - s_roll * t325;
-        let t327 = -s_a2_q1 * t216 + (-0.25 * t205 - 0.1 * t209);
-        let t328 = c_a2_q1 * t216 + (-0.5 * t205 + 0.1 * t210);
+        let t321 = mul_add(0.5, t317, 0.25 * t318);
+        let t322 = mul_add(-s_a2_q1, t320, mul_add(0.1, -t317, -0.25 * t319));
+        let t323 = mul_add(c_a2_q1, t320, mul_add(0.1, t318, -0.5 * t319));
+        let t324 = mul_add(s_pitch, t319, t316 * t81);
+        let t325 = mul_add(s_pitch, -t318, c_pitch * t319);
+        let t326 = mul_add(s_roll, -t325, c_roll * t317);
+        let t327 = mul_add(-s_a2_q1, t216, mul_add(0.1, -t209, -0.25 * t205));
+        let t328 = mul_add(c_a2_q1, t216, mul_add(0.1, t210, -0.5 * t205));
         let t329 = 9000.0 * (hd_rear_right - (z_dot + (-t154 - t151)));
         let t330 = 9000.0 * (hd_rear_left - (z_dot + (-t154 + t150)));
         let t331 = t329 + t330;
@@ -2991,25 +3206,25 @@ pub fn forward_dynamics_derivatives(
         let t345 = roll_dot * t2;
         let t346 = pitch_dot * w_platform_z;
         let t347 = pitch_dot * w_platform_x;
-        let t348 = s_pitch * t345 - t346;
-        let t349 = -c_pitch * t345 + t347;
+        let t348 = mul_add(s_pitch, t345, -t346);
+        let t349 = mul_add(-c_pitch, t345, t347);
         let t350 = 0.25 * t349;
-        let t351 = -0.1 * t348 + 0.5 * t349;
+        let t351 = mul_add(0.5, t349, -0.1 * t348);
         let t352 = 0.25 * t348;
         let t353 = w_platform_z * t20;
-        let t354 = w_platform_y * t23 - t353;
-        let t355 = w_platform_z * t19 - w_platform_x * t23;
+        let t354 = mul_add(w_platform_y, t23, -t353);
+        let t355 = mul_add(w_platform_x, -t23, w_platform_z * t19);
         let t356 = w_platform_x * t20;
-        let t357 = t356 - w_platform_y * t19;
+        let t357 = mul_add(w_platform_y, -t19, t356);
         let t358 = (t344 - t350) + t354;
         let t359 = t351 + t355;
         let t360 = (-t343 + t352) + t357;
         let t361 = a1_q1_dot * w_a1_q1_y;
         let t362 = a1_q1_dot * w_a1_q1_x;
-        let t363 = (s_a1_q1 * t342 + c_a1_q1 * t348) + t361;
-        let t364 = (c_a1_q1 * t342 - s_a1_q1 * t348) - t362;
-        let t365 = c_a1_q1 * t358 + s_a1_q1 * t359;
-        let t366 = c_a1_q1 * t359 - s_a1_q1 * t358;
+        let t363 = mul_add(c_a1_q1, t348, s_a1_q1 * t342) + t361;
+        let t364 = mul_add(s_a1_q1, -t348, c_a1_q1 * t342) - t362;
+        let t365 = mul_add(s_a1_q1, t359, c_a1_q1 * t358);
+        let t366 = mul_add(s_a1_q1, -t358, c_a1_q1 * t359);
         let t367 = w_a1_q1_x * w_a1_q1_z;
         let t368 = w_a1_q1_y * w_a1_q1_z;
         let t369 = -t137 - t138;
@@ -3018,28 +3233,33 @@ pub fn forward_dynamics_derivatives(
         let t372 = t360 + t369;
         let t373 = a1_q2_dot * w_a1_q2_z;
         let t374 = a1_q2_dot * w_a1_q2_x;
-        let t375 = (s_a1_q2 * t363 + c_a1_q2 * t349) + t374;
-        let t376 = c_a1_q2 * t370 - s_a1_q2 * t372;
-        let t377 = s_a1_q2 * t370 + c_a1_q2 * t372;
+        let t375 = mul_add(c_a1_q2, t349, s_a1_q2 * t363) + t374;
+        let t376 = mul_add(s_a1_q2, -t372, c_a1_q2 * t370);
+        let t377 = mul_add(c_a1_q2, t372, s_a1_q2 * t370);
         let t378 = -t139 - t140;
         let t379 = w_a1_q2_x * w_a1_q2_y;
         let t380 = w_a1_q2_x * w_a1_q2_z;
         let t381 = t376 + t378;
         let t382 = t380 + (-t364 + t377);
         let t383 = a1_q3_dot * w_a1_q3_x;
-        let t384 = (s_a1_q3 * ((c_a1_q2 * t363 - s_a1_q2 * t349) - t373) + c_a1_q3 * t375) + t383;
-        let t385 = -t353 + w_platform_y * t80;
-        let t386 = w_platform_z * t79 - w_platform_x * t80;
-        let t387 = t356 - w_platform_y * t79;
+        let t384 = mul_add(
+            c_a1_q3,
+            t375,
+            s_a1_q3 * (mul_add(s_a1_q2, -t349, c_a1_q2 * t363) - t373),
+        )
+            + t383;
+        let t385 = mul_add(w_platform_y, t80, -t353);
+        let t386 = mul_add(w_platform_x, -t80, w_platform_z * t79);
+        let t387 = mul_add(w_platform_y, -t79, t356);
         let t388 = (t344 + t350) + t385;
         let t389 = t351 + t386;
         let t390 = (-t343 - t352) + t387;
         let t391 = a2_q1_dot * w_a2_q1_y;
         let t392 = a2_q1_dot * w_a2_q1_x;
-        let t393 = (s_a2_q1 * t342 + c_a2_q1 * t348) + t391;
-        let t394 = (c_a2_q1 * t342 - s_a2_q1 * t348) - t392;
-        let t395 = c_a2_q1 * t388 + s_a2_q1 * t389;
-        let t396 = c_a2_q1 * t389 - s_a2_q1 * t388;
+        let t393 = mul_add(c_a2_q1, t348, s_a2_q1 * t342) + t391;
+        let t394 = mul_add(s_a2_q1, -t348, c_a2_q1 * t342) - t392;
+        let t395 = mul_add(s_a2_q1, t389, c_a2_q1 * t388);
+        let t396 = mul_add(s_a2_q1, -t388, c_a2_q1 * t389);
         let t397 = w_a2_q1_x * w_a2_q1_z;
         let t398 = w_a2_q1_y * w_a2_q1_z;
         let t399 = -t142 - t143;
@@ -3048,16 +3268,21 @@ pub fn forward_dynamics_derivatives(
         let t402 = t390 + t399;
         let t403 = a2_q2_dot * w_a2_q2_z;
         let t404 = a2_q2_dot * w_a2_q2_x;
-        let t405 = (s_a2_q2 * t393 + c_a2_q2 * t349) + t404;
-        let t406 = c_a2_q2 * t400 - s_a2_q2 * t402;
-        let t407 = s_a2_q2 * t400 + c_a2_q2 * t402;
+        let t405 = mul_add(c_a2_q2, t349, s_a2_q2 * t393) + t404;
+        let t406 = mul_add(s_a2_q2, -t402, c_a2_q2 * t400);
+        let t407 = mul_add(c_a2_q2, t402, s_a2_q2 * t400);
         let t408 = -t144 - t145;
         let t409 = w_a2_q2_x * w_a2_q2_y;
         let t410 = w_a2_q2_x * w_a2_q2_z;
         let t411 = t406 + t408;
         let t412 = t410 + (-t394 + t407);
         let t413 = a2_q3_dot * w_a2_q3_x;
-        let t414 = (s_a2_q3 * ((c_a2_q2 * t393 - s_a2_q2 * t349) - t403) + c_a2_q3 * t405) + t413;
+        let t414 = mul_add(
+            c_a2_q3,
+            t405,
+            s_a2_q3 * (mul_add(s_a2_q2, -t349, c_a2_q2 * t393) - t403),
+        )
+            + t413;
         let t415 = 250.0 * w_platform_z * w_platform_y;
         let t416 = 780.0 * t10;
         let t417 = 1030.0 * t9;
@@ -3066,103 +3291,105 @@ pub fn forward_dynamics_derivatives(
         let t420 = 0.5 * t368;
         let t421 = -0.5 * (t137 + t138);
         let t422 = t419 + (t418 + t365);
-        let t423 = t420 + (-0.5 * t363 + t366);
+        let t423 = t420 + mul_add(-0.5, t363, t366);
         let t424 = 8.0 * t368;
         let t425 = 8.0 * t367;
         let t426 = w_a1_q1_x * w_a1_q1_y;
         let t427 = -0.5 * (t139 + t140);
         let t428 = 0.5 * t379;
         let t429 = 0.5 * t380;
-        let t430 = t428 + (t371 + 0.5 * t375);
+        let t430 = t428 + mul_add(0.5, t375, t371);
         let t431 = t429 + (-t418 + t377);
         let t432 = 5.0 * t364;
         let t433 = 5.0 * t380;
         let t434 = 5.0 * t379;
-        let t435 = -0.5 * (w_a1_q3_y * w_a1_q3_y + w_a1_q3_z * w_a1_q3_z);
+        let t435 = -0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y);
         let t436 = 0.5 * t72;
         let t437 = 0.5 * t70;
         let t438 = t70;
-        let t439 = (c_a1_q3 * t381 - s_a1_q3 * t382) + t435;
-        let t440 = t436 + ((t379 + (t371 + t375)) + 0.5 * t384);
-        let t441 = t437 + (-t418 + (s_a1_q3 * t381 + c_a1_q3 * t382));
+        let t439 = mul_add(s_a1_q3, -t382, c_a1_q3 * t381) + t435;
+        let t440 = t436 + mul_add(0.5, t384, t379 + (t371 + t375));
+        let t441 = t437 + (-t418 + mul_add(c_a1_q3, t382, s_a1_q3 * t381));
         let t442 = 50.0 * t440;
         let t443 = 5.0 * t438;
         let t444 = 5.0 * t72;
-        let t445 = -25.0 * t441 + (t432 - t443);
-        let t446 = 25.0 * t440 + (5.0 * t384 + t444);
+        let t445 = mul_add(-25.0, t441, t432 - t443);
+        let t446 = mul_add(25.0, t440, mul_add(5.0, t384, t444));
         let t447 = 0.5 * t394;
         let t448 = 0.5 * t397;
         let t449 = 0.5 * t398;
         let t450 = -0.5 * (t142 + t143);
         let t451 = t448 + (t447 + t395);
-        let t452 = t449 + (-0.5 * t393 + t396);
+        let t452 = t449 + mul_add(-0.5, t393, t396);
         let t453 = 8.0 * t398;
         let t454 = 8.0 * t397;
         let t455 = w_a2_q1_x * w_a2_q1_y;
         let t456 = -0.5 * (t144 + t145);
         let t457 = 0.5 * t409;
         let t458 = 0.5 * t410;
-        let t459 = t457 + (t401 + 0.5 * t405);
+        let t459 = t457 + mul_add(0.5, t405, t401);
         let t460 = t458 + (-t447 + t407);
         let t461 = 5.0 * t394;
         let t462 = 5.0 * t410;
         let t463 = 5.0 * t409;
-        let t464 = -0.5 * (w_a2_q3_y * w_a2_q3_y + w_a2_q3_z * w_a2_q3_z);
+        let t464 = -0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y);
         let t465 = 0.5 * t129;
         let t466 = 0.5 * t127;
         let t467 = t127;
-        let t468 = (c_a2_q3 * t411 - s_a2_q3 * t412) + t464;
-        let t469 = t465 + ((t409 + (t401 + t405)) + 0.5 * t414);
-        let t470 = t466 + (-t447 + (s_a2_q3 * t411 + c_a2_q3 * t412));
+        let t468 = mul_add(s_a2_q3, -t412, c_a2_q3 * t411) + t464;
+        let t469 = t465 + mul_add(0.5, t414, t409 + (t401 + t405));
+        let t470 = t466 + (-t447 + mul_add(c_a2_q3, t412, s_a2_q3 * t411));
         let t471 = 50.0 * t469;
         let t472 = 5.0 * t467;
         let t473 = 5.0 * t129;
-        let t474 = -25.0 * t470 + (t461 - t472);
-        let t475 = 25.0 * t469 + (5.0 * t414 + t473);
-        let t476 = -50.0 * (s_a2_q3 * t468 - c_a2_q3 * t470);
-        let t477 = 50.0 * (t406 + t456) + (50.0 * (c_a2_q3 * t468 + s_a2_q3 * t470));
-        let t478 = 50.0 * t459 + t471;
-        let t479 = 50.0 * t460 + t476;
-        let t480 = (-25.0 * t460 + (t461 - t462)) + (t474 - t476);
-        let t481 = (25.0 * t459 + (5.0 * t405 + t463)) + (t471 + c_a2_q3 * t475);
-        let t482 = c_a2_q2 * t477 + s_a2_q2 * t479;
-        let t483 = c_a2_q2 * t481 - t475 * t120;
-        let t484 = 80.0 * t451 + t482;
-        let t485 = 80.0 * t452 + t478;
-        let t486 = 80.0 * (t390 + t450) + (c_a2_q2 * t479 - s_a2_q2 * t477);
-        let t487 = (-40.0 * t452 + (8.0 * t393 - t453)) + (-t478 + (t475 * t119 + s_a2_q2 * t481));
-        let t488 = (40.0 * t451 + (8.0 * t394 + t454)) + (t480 + t482);
-        let t489 = c_a2_q1 * t484 - s_a2_q1 * t485;
-        let t490 = s_a2_q1 * t484 + c_a2_q1 * t485;
-        let t491 = -50.0 * (s_a1_q3 * t439 - c_a1_q3 * t441);
-        let t492 = 50.0 * (t376 + t427) + (50.0 * (c_a1_q3 * t439 + s_a1_q3 * t441));
-        let t493 = 50.0 * t430 + t442;
-        let t494 = 50.0 * t431 + t491;
-        let t495 = (-25.0 * t431 + (t432 - t433)) + (t445 - t491);
-        let t496 = (25.0 * t430 + (5.0 * t375 + t434)) + (t442 + c_a1_q3 * t446);
-        let t497 = c_a1_q2 * t492 + s_a1_q2 * t494;
-        let t498 = c_a1_q2 * t496 - t446 * t63;
-        let t499 = 80.0 * t422 + t497;
-        let t500 = 80.0 * t423 + t493;
-        let t501 = 80.0 * (t360 + t421) + (c_a1_q2 * t494 - s_a1_q2 * t492);
-        let t502 = (-40.0 * t423 + (8.0 * t363 - t424)) + (-t493 + (t446 * t62 + s_a1_q2 * t496));
-        let t503 = (40.0 * t422 + (8.0 * t364 + t425)) + (t495 + t497);
-        let t504 = c_a1_q1 * t499 - s_a1_q1 * t500;
-        let t505 = s_a1_q1 * t499 + c_a1_q1 * t500;
+        let t474 = mul_add(-25.0, t470, t461 - t472);
+        let t475 = mul_add(25.0, t469, mul_add(5.0, t414, t473));
+        let t476 = -50.0 * mul_add(c_a2_q3, -t470, s_a2_q3 * t468);
+        let t477 = mul_add(50.0, t406 + t456, 50.0 * mul_add(s_a2_q3, t470, c_a2_q3 * t468));
+        let t478 = mul_add(50.0, t459, t471);
+        let t479 = mul_add(50.0, t460, t476);
+        let t480 = mul_add(-25.0, t460, t461 - t462) + (t474 - t476);
+        let t481 = mul_add(25.0, t459, mul_add(5.0, t405, t463)) + mul_add(c_a2_q3, t475, t471);
+        let t482 = mul_add(s_a2_q2, t479, c_a2_q2 * t477);
+        let t483 = mul_add(t475, -t120, c_a2_q2 * t481);
+        let t484 = mul_add(80.0, t451, t482);
+        let t485 = mul_add(80.0, t452, t478);
+        let t486 = mul_add(80.0, t390 + t450, mul_add(s_a2_q2, -t477, c_a2_q2 * t479));
+        let t487 = mul_add(-40.0, t452, mul_add(8.0, t393, -t453))
+            + (-t478 + mul_add(s_a2_q2, t481, t475 * t119));
+        let t488 = mul_add(40.0, t451, mul_add(8.0, t394, t454)) + (t480 + t482);
+        let t489 = mul_add(s_a2_q1, -t485, c_a2_q1 * t484);
+        let t490 = mul_add(c_a2_q1, t485, s_a2_q1 * t484);
+        let t491 = -50.0 * mul_add(c_a1_q3, -t441, s_a1_q3 * t439);
+        let t492 = mul_add(50.0, t376 + t427, 50.0 * mul_add(s_a1_q3, t441, c_a1_q3 * t439));
+        let t493 = mul_add(50.0, t430, t442);
+        let t494 = mul_add(50.0, t431, t491);
+        let t495 = mul_add(-25.0, t431, t432 - t433) + (t445 - t491);
+        let t496 = mul_add(25.0, t430, mul_add(5.0, t375, t434)) + mul_add(c_a1_q3, t446, t442);
+        let t497 = mul_add(s_a1_q2, t494, c_a1_q2 * t492);
+        let t498 = mul_add(t446, -t63, c_a1_q2 * t496);
+        let t499 = mul_add(80.0, t422, t497);
+        let t500 = mul_add(80.0, t423, t493);
+        let t501 = mul_add(80.0, t360 + t421, mul_add(s_a1_q2, -t492, c_a1_q2 * t494));
+        let t502 = mul_add(-40.0, t423, mul_add(8.0, t363, -t424))
+            + (-t493 + mul_add(s_a1_q2, t496, t446 * t62));
+        let t503 = mul_add(40.0, t422, mul_add(8.0, t364, t425)) + (t495 + t497);
+        let t504 = mul_add(s_a1_q1, -t500, c_a1_q1 * t499);
+        let t505 = mul_add(c_a1_q1, t500, s_a1_q1 * t499);
         let t506 = t489 + t504;
         let t507 = t490 + t505;
         let t508 = t486 + t501;
-        let t509 = ((270.0 * t348 + t415)
-                + ((c_a2_q1 * t487 - s_a2_q1 * t488) + (-0.25 * t486 - 0.1 * t490)))
-            + ((c_a1_q1 * t502 - s_a1_q1 * t503) + (0.25 * t501 - 0.1 * t505));
-        let t510 = ((1050.0 * t342 - t417)
-                + ((s_a2_q1 * t487 + c_a2_q1 * t488) + (-0.5 * t486 + 0.1 * t489)))
-            + ((s_a1_q1 * t502 + c_a1_q1 * t503) + (-0.5 * t501 + 0.1 * t504));
-        let t511 = ((1300.0 * t349 + t416) + (t483 + (0.25 * t489 + 0.5 * t490)))
-            + (t498 + (-0.25 * t504 + 0.5 * t505));
-        let t512 = c_pitch * t506 + s_pitch * t508;
-        let t513 = c_pitch * t508 - s_pitch * t506;
-        let t514 = c_roll * t507 - s_roll * t513;
+        let t509 = (mul_add(270.0, t348, t415)
+                + (mul_add(s_a2_q1, -t488, c_a2_q1 * t487) + mul_add(0.1, -t490, -0.25 * t486)))
+            + (mul_add(s_a1_q1, -t503, c_a1_q1 * t502) + mul_add(0.1, -t505, 0.25 * t501));
+        let t510 = (mul_add(1050.0, t342, -t417)
+                + (mul_add(c_a2_q1, t488, s_a2_q1 * t487) + mul_add(0.1, t489, -0.5 * t486)))
+            + (mul_add(c_a1_q1, t503, s_a1_q1 * t502) + mul_add(0.1, t504, -0.5 * t501));
+        let t511 = (mul_add(1300.0, t349, t416) + (t483 + mul_add(0.5, t490, 0.25 * t489)))
+            + (t498 + mul_add(0.5, t505, -0.25 * t504));
+        let t512 = mul_add(s_pitch, t508, c_pitch * t506);
+        let t513 = mul_add(s_pitch, -t506, c_pitch * t508);
+        let t514 = mul_add(s_roll, -t513, c_roll * t507);
         let t515 = 180000.0 * (-(z + (-t16 + t15)) + h_rear_right + 0.5);
         let t516 = 180000.0 * (-(z + (-t16 + t14)) + h_rear_left + 0.5);
         let t517 = t515 + t516;
@@ -3172,17 +3399,17 @@ pub fn forward_dynamics_derivatives(
         let t521 = t517 + t520;
         let t522 = -t519 + t518 - t516 + t515;
         let t523 = -t517 + t520;
-        let t524 = s_pitch * t523 + 0.1 * c_pitch * t521;
+        let t524 = mul_add(0.1 * c_pitch, t521, s_pitch * t523);
         let t751 = yaw_dot * t6;
         let t752 = s_a2_q1 * t0;
-        let t753 = c_a2_q1 * t751 + t752;
+        let t753 = mul_add(c_a2_q1, t751, t752);
         let t754 = w_a2_q1_x * t753;
         let t755 = w_a2_q1_z * t753;
         let t756 = yaw_dot * t4;
         let t757 = t755;
         let t758 = w_a2_q1_x * t756;
-        let t763 = -0.1 * t751 - 0.5 * t756;
-        let t764 = w_platform_z * t763 - t20 * t756;
+        let t763 = mul_add(0.5, -t756, -0.1 * t751);
+        let t764 = mul_add(t20, -t756, w_platform_z * t763);
         let t765 = 0.25 * t751;
         let t766 = 0.5 * t0;
         let t767 = -t766 - t765;
@@ -3190,22 +3417,22 @@ pub fn forward_dynamics_derivatives(
         let t773 = 0.25 * t756;
         let t774 = t772 - t773;
         let t779 = c_a2_q1 * t0;
-        let t780 = t779 - s_a2_q1 * t751;
+        let t780 = mul_add(s_a2_q1, -t751, t779);
         let t781 = w_a2_q1_y * t780;
         let t782 = w_a2_q1_z * t780;
         let t783 = w_a2_q2_x * t780;
         let t784 = w_a2_q3_x * t780;
         let t785 = w_a2_q2_y * t780;
-        let t786 = s_a2_q2 * t753 - c_a2_q2 * t756;
+        let t786 = mul_add(c_a2_q2, -t756, s_a2_q2 * t753);
         let t787 = w_a2_q2_z * t786;
-        let t789 = t20 * t751 + w_platform_x * t763;
-        let t796 = c_a2_q2 * t753 + s_a2_q2 * t756;
+        let t789 = mul_add(w_platform_x, t763, t20 * t751);
+        let t796 = mul_add(s_a2_q2, t756, c_a2_q2 * t753);
         let t797 = w_a2_q2_y * t796;
-        let t798 = s_a2_q3 * t796 + c_a2_q3 * t786;
+        let t798 = mul_add(c_a2_q3, t786, s_a2_q3 * t796);
         let t799 = w_a2_q3_x * t798;
         let t801 = w_a2_q2_z * t796;
         let t802 = w_a2_q2_x * t786;
-        let t806 = c_a2_q3 * t796 - s_a2_q3 * t786;
+        let t806 = mul_add(s_a2_q3, -t786, c_a2_q3 * t796);
         let t807 = w_a2_q3_z * t806;
         let t808 = w_a2_q3_y * t806;
         let t809 = 0.5 * w_a2_q3_x;
@@ -3214,7 +3441,7 @@ pub fn forward_dynamics_derivatives(
         let t822 = t797;
         let t823 = t783;
         let t833 = s_a1_q1 * t0;
-        let t834 = c_a1_q1 * t751 + t833;
+        let t834 = mul_add(c_a1_q1, t751, t833);
         let t835 = w_a1_q1_x * t834;
         let t836 = w_a1_q1_z * t834;
         let t837 = t836;
@@ -3222,21 +3449,21 @@ pub fn forward_dynamics_derivatives(
         let t841 = -t766 + t765;
         let t843 = t772 + t773;
         let t847 = c_a1_q1 * t0;
-        let t848 = t847 - s_a1_q1 * t751;
+        let t848 = mul_add(s_a1_q1, -t751, t847);
         let t849 = w_a1_q1_y * t848;
         let t850 = w_a1_q1_z * t848;
         let t851 = w_a1_q2_x * t848;
         let t852 = w_a1_q3_x * t848;
         let t853 = w_a1_q2_y * t848;
-        let t854 = s_a1_q2 * t834 - c_a1_q2 * t756;
+        let t854 = mul_add(c_a1_q2, -t756, s_a1_q2 * t834);
         let t855 = w_a1_q2_z * t854;
-        let t860 = c_a1_q2 * t834 + s_a1_q2 * t756;
+        let t860 = mul_add(s_a1_q2, t756, c_a1_q2 * t834);
         let t861 = w_a1_q2_y * t860;
-        let t862 = s_a1_q3 * t860 + c_a1_q3 * t854;
+        let t862 = mul_add(c_a1_q3, t854, s_a1_q3 * t860);
         let t863 = w_a1_q3_x * t862;
         let t865 = w_a1_q2_z * t860;
         let t866 = w_a1_q2_x * t854;
-        let t870 = c_a1_q3 * t860 - s_a1_q3 * t854;
+        let t870 = mul_add(s_a1_q3, -t854, c_a1_q3 * t860);
         let t871 = w_a1_q3_z * t870;
         let t872 = w_a1_q3_y * t870;
         let t873 = 0.5 * w_a1_q3_x;
@@ -3244,8 +3471,8 @@ pub fn forward_dynamics_derivatives(
         let t882 = w_a1_q1_y * t756;
         let t886 = t861;
         let t887 = t851;
-        let t907 = -pitch_dot * t4 - roll_dot * t5;
-        let t908 = -0.1 * (roll_dot * t3 - pitch_dot * t6);
+        let t907 = mul_add(roll_dot, -t5, -pitch_dot * t4);
+        let t908 = -0.1 * mul_add(pitch_dot, -t6, roll_dot * t3);
         let t909 = t907 + t908;
         let t910 = t907 - t908;
         let t911 = 0.5 * roll_dot * s_roll;
@@ -3285,27 +3512,27 @@ pub fn forward_dynamics_derivatives(
         let t965 = w_a2_q1_z * t963;
         let t966 = t87;
         let t970 = 0.5 * w_platform_x;
-        let t971 = t970 - 0.1 * t959;
-        let t972 = t356 + w_platform_z * t971;
+        let t971 = mul_add(0.1, -t959, t970);
+        let t972 = mul_add(w_platform_z, t971, t356);
         let t973 = 0.25 * t964;
         let t977 = 0.25 * t9;
         let t978 = 0.25 * w_platform_x * t959;
         let t983 = w_a2_q2_y * t961;
         let t984 = w_platform_x * c_a2_q2;
-        let t985 = s_a2_q2 * t963 + t984;
+        let t985 = mul_add(s_a2_q2, t963, t984);
         let t986 = w_a2_q2_z * t985;
         let t988 = w_a2_q1_x * t963;
         let t989 = w_a2_q1_y * t961;
-        let t990 = t20 * t959 + w_platform_x * t971;
+        let t990 = mul_add(w_platform_x, t971, t20 * t959);
         let t991 = 0.25 * t10;
         let t996 = w_platform_x * s_a2_q2;
-        let t997 = c_a2_q2 * t963 - t996;
+        let t997 = mul_add(c_a2_q2, t963, -t996);
         let t998 = w_a2_q2_y * t997;
-        let t999 = s_a2_q3 * t997 + c_a2_q3 * t985;
+        let t999 = mul_add(c_a2_q3, t985, s_a2_q3 * t997);
         let t1000 = w_a2_q3_x * t999;
         let t1002 = w_a2_q2_z * t997;
         let t1003 = w_a2_q2_x * t985;
-        let t1007 = c_a2_q3 * t997 - s_a2_q3 * t985;
+        let t1007 = mul_add(s_a2_q3, -t985, c_a2_q3 * t997);
         let t1008 = w_a2_q3_z * t1007;
         let t1009 = w_a2_q3_y * t1007;
         let t1017 = w_a2_q1_z * t961;
@@ -3317,18 +3544,18 @@ pub fn forward_dynamics_derivatives(
         let t1035 = t30;
         let t1042 = w_a1_q2_y * t960;
         let t1043 = w_platform_x * c_a1_q2;
-        let t1044 = s_a1_q2 * t962 + t1043;
+        let t1044 = mul_add(s_a1_q2, t962, t1043);
         let t1045 = w_a1_q2_z * t1044;
         let t1047 = w_a1_q1_x * t962;
         let t1048 = w_a1_q1_y * t960;
         let t1052 = w_platform_x * s_a1_q2;
-        let t1053 = c_a1_q2 * t962 - t1052;
+        let t1053 = mul_add(c_a1_q2, t962, -t1052);
         let t1054 = w_a1_q2_y * t1053;
-        let t1055 = s_a1_q3 * t1053 + c_a1_q3 * t1044;
+        let t1055 = mul_add(c_a1_q3, t1044, s_a1_q3 * t1053);
         let t1056 = w_a1_q3_x * t1055;
         let t1058 = w_a1_q2_z * t1053;
         let t1059 = w_a1_q2_x * t1044;
-        let t1063 = c_a1_q3 * t1053 - s_a1_q3 * t1044;
+        let t1063 = mul_add(s_a1_q3, -t1044, c_a1_q3 * t1053);
         let t1064 = w_a1_q3_z * t1063;
         let t1065 = w_a1_q3_y * t1063;
         let t1073 = w_a1_q1_z * t960;
@@ -3358,11 +3585,11 @@ pub fn forward_dynamics_derivatives(
         let t1141 = w_a1_q2_y * t1136;
         let t1142 = w_a1_q2_z * t50;
         let t1144 = -2.0 * (t426 + t1137);
-        let t1146 = w_a1_q1_y * t62 + c_a1_q3 * t50;
+        let t1146 = mul_add(c_a1_q3, t50, w_a1_q1_y * t62);
         let t1147 = w_a1_q3_x * t1146;
         let t1149 = w_a1_q2_z * t48;
         let t1150 = w_a1_q2_x * t50;
-        let t1154 = w_a1_q1_y * t60 - w_a1_q1_y * t63;
+        let t1154 = mul_add(w_a1_q1_y, -t63, w_a1_q1_y * t60);
         let t1155 = w_a1_q3_z * t1154;
         let t1156 = w_a1_q3_y * t1154;
         let t1164 = t1138;
@@ -3370,11 +3597,11 @@ pub fn forward_dynamics_derivatives(
         let t1169 = t1139;
         let t1196 = -w_a1_q2_z;
         let t1197 = w_a1_q2_y * t1196;
-        let t1198 = t65 + s_a1_q3 * t1196;
+        let t1198 = mul_add(s_a1_q3, t1196, t65);
         let t1199 = w_a1_q3_x * t1198;
         let t1201 = w_a1_q2_z * t1196;
         let t1202 = w_a1_q2_x * w_a1_q2_x;
-        let t1205 = -t69 + c_a1_q3 * t1196;
+        let t1205 = mul_add(c_a1_q3, t1196, -t69);
         let t1206 = w_a1_q3_z * t1205;
         let t1207 = w_a1_q3_y * t1205;
         let t1214 = t1197;
@@ -3389,11 +3616,11 @@ pub fn forward_dynamics_derivatives(
         let t1272 = w_a2_q2_y * t1267;
         let t1273 = w_a2_q2_z * t107;
         let t1275 = -2.0 * (t455 + t1268);
-        let t1277 = w_a2_q1_y * t119 + c_a2_q3 * t107;
+        let t1277 = mul_add(c_a2_q3, t107, w_a2_q1_y * t119);
         let t1278 = w_a2_q3_x * t1277;
         let t1280 = w_a2_q2_z * t105;
         let t1281 = w_a2_q2_x * t107;
-        let t1285 = w_a2_q1_y * t117 - w_a2_q1_y * t120;
+        let t1285 = mul_add(w_a2_q1_y, -t120, w_a2_q1_y * t117);
         let t1286 = w_a2_q3_z * t1285;
         let t1287 = w_a2_q3_y * t1285;
         let t1295 = t1269;
@@ -3401,11 +3628,11 @@ pub fn forward_dynamics_derivatives(
         let t1300 = t1270;
         let t1327 = -w_a2_q2_z;
         let t1328 = w_a2_q2_y * t1327;
-        let t1329 = t122 + s_a2_q3 * t1327;
+        let t1329 = mul_add(s_a2_q3, t1327, t122);
         let t1330 = w_a2_q3_x * t1329;
         let t1332 = w_a2_q2_z * t1327;
         let t1333 = w_a2_q2_x * w_a2_q2_x;
-        let t1336 = -t126 + c_a2_q3 * t1327;
+        let t1336 = mul_add(c_a2_q3, t1327, -t126);
         let t1337 = w_a2_q3_z * t1336;
         let t1338 = w_a2_q3_y * t1336;
         let t1345 = t1328;
@@ -3415,183 +3642,221 @@ pub fn forward_dynamics_derivatives(
         let t1395 = t101;
         let t1396 = w_a2_q1_x * t3;
         let t1397 = -t149;
-        let t1398 = -a2_q1_dot * t99 + (c_a2_q1 * t1 - s_a2_q1 * t1397);
+        let t1398 = mul_add(-a2_q1_dot, t99, mul_add(s_a2_q1, -t1397, c_a2_q1 * t1));
         let t1399 = 0.5 * t1398;
-        let t1400 = t20 * t3 + w_platform_z * t163;
+        let t1400 = mul_add(w_platform_z, t163, t20 * t3);
         let t1401 = 0.25 * t1100;
         let t1402 = 0.1 * t1;
-        let t1403 = (-t1400 + (s_roll * t80 + w_platform_y * t158)) + (t1402 + t1401);
-        let t1404 = 0.5 * t1100 - 0.1 * t1397;
-        let t1405 = ((t79 * t3 + w_platform_z * t161) - (w_platform_x * t158 - t80 * t5)) + t1404;
-        let t1406 = c_a2_q1 * t1403 + s_a2_q1 * t1405;
+        let t1403 = (-t1400 + mul_add(w_platform_y, t158, s_roll * t80)) + (t1402 + t1401);
+        let t1404 = mul_add(0.1, -t1397, 0.5 * t1100);
+        let t1405 = (mul_add(w_platform_z, t161, t79 * t3) - mul_add(t80, -t5, w_platform_x * t158))
+            + t1404;
+        let t1406 = mul_add(s_a2_q1, t1405, c_a2_q1 * t1403);
         let t1407 = (0.5 * (t101 + t1396)) + (t1399 + t1406);
         let t1408 = t102 * w_a2_q2_y;
         let t1409 = w_a2_q2_z * t116;
         let t1410 = (t1395 + t1396) + (t1398 + t1406);
-        let t1411 = w_platform_x * t163 - t20 * t5;
+        let t1411 = mul_add(t20, -t5, w_platform_x * t163);
         let t1412 = 0.25 * t1397;
-        let t1413 = (t1411 - (s_roll * t79 + w_platform_y * t161)) + (-t146 - t1412);
+        let t1413 = (t1411 - mul_add(w_platform_y, t161, s_roll * t79)) + (-t146 - t1412);
         let t1414 = (-2.0 * (t100 + t103)) + t1413;
-        let t1415 = c_a2_q2 * t1410 - s_a2_q2 * t1414;
+        let t1415 = mul_add(s_a2_q2, -t1414, c_a2_q2 * t1410);
         let t1416 = t1415 + (-2.0 * (t1408 + t1409));
         let t1417 = w_a2_q2_z * t114;
         let t1418 = w_a2_q2_x * t116;
-        let t1419 = s_a2_q2 * t1410 + c_a2_q2 * t1414;
+        let t1419 = mul_add(c_a2_q2, t1414, s_a2_q2 * t1410);
         let t1420 = (t1417 + t1418) + (-t1398 + t1419);
-        let t1421 = (-t102 * w_a2_q3_y - w_a2_q3_z * t134) + (c_a2_q3 * t1416 - s_a2_q3 * t1420);
-        let t1422 = (0.5 * (t132 + t135)) + (-t1399 + (s_a2_q3 * t1416 + c_a2_q3 * t1420));
-        let t1423 = 50.0 * ((-t1408 - t1409) + t1415)
-            + (50.0 * (c_a2_q3 * t1421 + s_a2_q3 * t1422));
+        let t1421 = mul_add(w_a2_q3_z, -t134, -t102 * w_a2_q3_y)
+            + mul_add(s_a2_q3, -t1420, c_a2_q3 * t1416);
+        let t1422 = (0.5 * (t132 + t135)) + (-t1399 + mul_add(c_a2_q3, t1420, s_a2_q3 * t1416));
+        let t1423 = mul_add(
+            50.0,
+            (-t1408 - t1409) + t1415,
+            50.0 * mul_add(s_a2_q3, t1422, c_a2_q3 * t1421),
+        );
         let t1424 = (0.5 * (t1417 + t1418)) + (-t1399 + t1419);
-        let t1425 = -50.0 * (s_a2_q3 * t1421 - c_a2_q3 * t1422);
-        let t1426 = 50.0 * t1424 + t1425;
-        let t1427 = c_a2_q2 * t1423 + s_a2_q2 * t1426;
-        let t1428 = 80.0 * t1407 + t1427;
+        let t1425 = -50.0 * mul_add(c_a2_q3, -t1422, s_a2_q3 * t1421);
+        let t1426 = mul_add(50.0, t1424, t1425);
+        let t1427 = mul_add(s_a2_q2, t1426, c_a2_q2 * t1423);
+        let t1428 = mul_add(80.0, t1407, t1427);
         let t1429 = t104;
         let t1430 = w_a2_q1_y * t3;
-        let t1431 = a2_q1_dot * t102 + (c_a2_q1 * t1397 + s_a2_q1 * t1);
-        let t1432 = c_a2_q1 * t1405 - s_a2_q1 * t1403;
-        let t1433 = (0.5 * (t104 + t1430)) + (-0.5 * t1431 + t1432);
+        let t1431 = mul_add(a2_q1_dot, t102, mul_add(s_a2_q1, t1, c_a2_q1 * t1397));
+        let t1432 = mul_add(s_a2_q1, -t1403, c_a2_q1 * t1405);
+        let t1433 = (0.5 * (t104 + t1430)) + mul_add(-0.5, t1431, t1432);
         let t1434 = t115;
         let t1435 = t110;
         let t1436 = (t1429 + t1430) + (-t1431 + t1432);
-        let t1437 = a2_q2_dot * t114 + (s_a2_q2 * t1431 + c_a2_q2 * t1100);
-        let t1438 = (0.5 * (t115 + t110)) + (t1436 + 0.5 * t1437);
-        let t1439 = a2_q3_dot * t131
-            + (s_a2_q3 * (-a2_q2_dot * t116 + (c_a2_q2 * t1431 - s_a2_q2 * t1100))
-                    + c_a2_q3 * t1437);
-        let t1440 = (0.5 * (t133 + t124)) + (((t1434 + t1435) + (t1436 + t1437)) + 0.5 * t1439);
+        let t1437 = mul_add(a2_q2_dot, t114, mul_add(c_a2_q2, t1100, s_a2_q2 * t1431));
+        let t1438 = (0.5 * (t115 + t110)) + mul_add(0.5, t1437, t1436);
+        let t1439 = mul_add(
+            a2_q3_dot,
+            t131,
+            mul_add(
+                c_a2_q3,
+                t1437,
+                s_a2_q3 * mul_add(-a2_q2_dot, t116, mul_add(s_a2_q2, -t1100, c_a2_q2 * t1431)),
+            ),
+        );
+        let t1440 = (0.5 * (t133 + t124)) + mul_add(0.5, t1439, (t1434 + t1435) + (t1436 + t1437));
         let t1441 = 50.0 * t1440;
-        let t1442 = 50.0 * t1438 + t1441;
-        let t1443 = 80.0 * t1433 + t1442;
-        let t1444 = c_a2_q1 * t1428 - s_a2_q1 * t1443;
+        let t1442 = mul_add(50.0, t1438, t1441);
+        let t1443 = mul_add(80.0, t1433, t1442);
+        let t1444 = mul_add(s_a2_q1, -t1443, c_a2_q1 * t1428);
         let t1445 = t44;
         let t1446 = w_a1_q1_x * t3;
-        let t1447 = -a1_q1_dot * t42 + (c_a1_q1 * t1 - s_a1_q1 * t1397);
+        let t1447 = mul_add(-a1_q1_dot, t42, mul_add(s_a1_q1, -t1397, c_a1_q1 * t1));
         let t1448 = 0.5 * t1447;
-        let t1449 = (-t1400 + (s_roll * t23 + w_platform_y * t164)) + (t1402 - t1401);
-        let t1450 = t1404 + ((t19 * t3 + w_platform_z * t165) - (w_platform_x * t164 - t23 * t5));
-        let t1451 = c_a1_q1 * t1449 + s_a1_q1 * t1450;
+        let t1449 = (-t1400 + mul_add(w_platform_y, t164, s_roll * t23)) + (t1402 - t1401);
+        let t1450 = t1404
+            + (mul_add(w_platform_z, t165, t19 * t3) - mul_add(t23, -t5, w_platform_x * t164));
+        let t1451 = mul_add(s_a1_q1, t1450, c_a1_q1 * t1449);
         let t1452 = (0.5 * (t44 + t1446)) + (t1448 + t1451);
         let t1453 = t45 * w_a1_q2_y;
         let t1454 = w_a1_q2_z * t59;
         let t1455 = (t1445 + t1446) + (t1447 + t1451);
-        let t1456 = (t1411 - (s_roll * t19 + w_platform_y * t165)) + (-t146 + t1412);
+        let t1456 = (t1411 - mul_add(w_platform_y, t165, s_roll * t19)) + (-t146 + t1412);
         let t1457 = (-2.0 * (t43 + t46)) + t1456;
-        let t1458 = c_a1_q2 * t1455 - s_a1_q2 * t1457;
+        let t1458 = mul_add(s_a1_q2, -t1457, c_a1_q2 * t1455);
         let t1459 = t1458 + (-2.0 * (t1453 + t1454));
         let t1460 = w_a1_q2_z * t57;
         let t1461 = w_a1_q2_x * t59;
-        let t1462 = s_a1_q2 * t1455 + c_a1_q2 * t1457;
+        let t1462 = mul_add(c_a1_q2, t1457, s_a1_q2 * t1455);
         let t1463 = (t1460 + t1461) + (-t1447 + t1462);
-        let t1464 = (-t45 * w_a1_q3_y - w_a1_q3_z * t77) + (c_a1_q3 * t1459 - s_a1_q3 * t1463);
-        let t1465 = (0.5 * (t75 + t78)) + (-t1448 + (s_a1_q3 * t1459 + c_a1_q3 * t1463));
-        let t1466 = 50.0 * ((-t1453 - t1454) + t1458)
-            + (50.0 * (c_a1_q3 * t1464 + s_a1_q3 * t1465));
+        let t1464 = mul_add(w_a1_q3_z, -t77, -t45 * w_a1_q3_y)
+            + mul_add(s_a1_q3, -t1463, c_a1_q3 * t1459);
+        let t1465 = (0.5 * (t75 + t78)) + (-t1448 + mul_add(c_a1_q3, t1463, s_a1_q3 * t1459));
+        let t1466 = mul_add(
+            50.0,
+            (-t1453 - t1454) + t1458,
+            50.0 * mul_add(s_a1_q3, t1465, c_a1_q3 * t1464),
+        );
         let t1467 = (0.5 * (t1460 + t1461)) + (-t1448 + t1462);
-        let t1468 = -50.0 * (s_a1_q3 * t1464 - c_a1_q3 * t1465);
-        let t1469 = 50.0 * t1467 + t1468;
-        let t1470 = c_a1_q2 * t1466 + s_a1_q2 * t1469;
-        let t1471 = 80.0 * t1452 + t1470;
+        let t1468 = -50.0 * mul_add(c_a1_q3, -t1465, s_a1_q3 * t1464);
+        let t1469 = mul_add(50.0, t1467, t1468);
+        let t1470 = mul_add(s_a1_q2, t1469, c_a1_q2 * t1466);
+        let t1471 = mul_add(80.0, t1452, t1470);
         let t1472 = t47;
         let t1473 = w_a1_q1_y * t3;
-        let t1474 = a1_q1_dot * t45 + (c_a1_q1 * t1397 + s_a1_q1 * t1);
-        let t1475 = c_a1_q1 * t1450 - s_a1_q1 * t1449;
-        let t1476 = (0.5 * (t47 + t1473)) + (-0.5 * t1474 + t1475);
+        let t1474 = mul_add(a1_q1_dot, t45, mul_add(s_a1_q1, t1, c_a1_q1 * t1397));
+        let t1475 = mul_add(s_a1_q1, -t1449, c_a1_q1 * t1450);
+        let t1476 = (0.5 * (t47 + t1473)) + mul_add(-0.5, t1474, t1475);
         let t1477 = t58;
         let t1478 = t53;
         let t1479 = (t1472 + t1473) + (-t1474 + t1475);
-        let t1480 = a1_q2_dot * t57 + (s_a1_q2 * t1474 + c_a1_q2 * t1100);
-        let t1481 = (0.5 * (t58 + t53)) + (t1479 + 0.5 * t1480);
-        let t1482 = a1_q3_dot * t74
-            + (s_a1_q3 * (-a1_q2_dot * t59 + (c_a1_q2 * t1474 - s_a1_q2 * t1100)) + c_a1_q3 * t1480);
-        let t1483 = (0.5 * (t76 + t67)) + (((t1477 + t1478) + (t1479 + t1480)) + 0.5 * t1482);
+        let t1480 = mul_add(a1_q2_dot, t57, mul_add(c_a1_q2, t1100, s_a1_q2 * t1474));
+        let t1481 = (0.5 * (t58 + t53)) + mul_add(0.5, t1480, t1479);
+        let t1482 = mul_add(
+            a1_q3_dot,
+            t74,
+            mul_add(
+                c_a1_q3,
+                t1480,
+                s_a1_q3 * mul_add(-a1_q2_dot, t59, mul_add(s_a1_q2, -t1100, c_a1_q2 * t1474)),
+            ),
+        );
+        let t1483 = (0.5 * (t76 + t67)) + mul_add(0.5, t1482, (t1477 + t1478) + (t1479 + t1480));
         let t1484 = 50.0 * t1483;
-        let t1485 = 50.0 * t1481 + t1484;
-        let t1486 = 80.0 * t1476 + t1485;
-        let t1487 = c_a1_q1 * t1471 - s_a1_q1 * t1486;
+        let t1485 = mul_add(50.0, t1481, t1484);
+        let t1486 = mul_add(80.0, t1476, t1485);
+        let t1487 = mul_add(s_a1_q1, -t1486, c_a1_q1 * t1471);
         let t1488 = t1444 + t1487;
-        let t1489 = 80.0 * (t1413 + (-t100 - t103)) + (c_a2_q2 * t1426 - s_a2_q2 * t1423);
-        let t1490 = 80.0 * (t1456 + (-t43 - t46)) + (c_a1_q2 * t1469 - s_a1_q2 * t1466);
+        let t1489 = mul_add(
+            80.0,
+            t1413 + (-t100 - t103),
+            mul_add(s_a2_q2, -t1423, c_a2_q2 * t1426),
+        );
+        let t1490 = mul_add(80.0, t1456 + (-t43 - t46), mul_add(s_a1_q2, -t1466, c_a1_q2 * t1469));
         let t1491 = t1489 + t1490;
-        let t1492 = c_pitch * t1488 + s_pitch * t1491;
-        let t1493 = s_a2_q1 * t1428 + c_a2_q1 * t1443;
-        let t1494 = s_a1_q1 * t1471 + c_a1_q1 * t1486;
+        let t1492 = mul_add(s_pitch, t1491, c_pitch * t1488);
+        let t1493 = mul_add(c_a2_q1, t1443, s_a2_q1 * t1428);
+        let t1494 = mul_add(c_a1_q1, t1486, s_a1_q1 * t1471);
         let t1495 = t1493 + t1494;
-        let t1496 = c_pitch * t1491 - s_pitch * t1488;
-        let t1497 = c_roll * t1495 - s_roll * t1496;
-        let t1498 = 25.0 * t1440 + (5.0 * t1439 + (5.0 * (t133 + t124)));
-        let t1499 = (25.0 * t1438 + (5.0 * t1437 + (5.0 * (t1434 + t1435))))
-            + (t1441 + c_a2_q3 * t1498);
-        let t1500 = (-40.0 * t1433 + (8.0 * t1431 - (8.0 * (t1429 + t1430))))
-            + (-t1442 + (t1498 * t119 + s_a2_q2 * t1499));
+        let t1496 = mul_add(s_pitch, -t1488, c_pitch * t1491);
+        let t1497 = mul_add(s_roll, -t1496, c_roll * t1495);
+        let t1498 = mul_add(25.0, t1440, mul_add(5.0, t1439, 5.0 * (t133 + t124)));
+        let t1499 = mul_add(25.0, t1438, mul_add(5.0, t1437, 5.0 * (t1434 + t1435)))
+            + mul_add(c_a2_q3, t1498, t1441);
+        let t1500 = mul_add(-40.0, t1433, mul_add(8.0, t1431, -(8.0 * (t1429 + t1430))))
+            + (-t1442 + mul_add(s_a2_q2, t1499, t1498 * t119));
         let t1501 = 5.0 * t1398;
-        let t1502 = -25.0 * t1422 + (t1501 - (5.0 * (t132 + t135)));
-        let t1503 = (-25.0 * t1424 + (t1501 - (5.0 * (t1417 + t1418)))) + (-t1425 + t1502);
-        let t1504 = (40.0 * t1407 + (8.0 * t1398 + (8.0 * (t1395 + t1396)))) + (t1427 + t1503);
-        let t1505 = 25.0 * t1483 + (5.0 * t1482 + (5.0 * (t76 + t67)));
-        let t1506 = (25.0 * t1481 + (5.0 * t1480 + (5.0 * (t1477 + t1478))))
-            + (t1484 + c_a1_q3 * t1505);
-        let t1507 = (-40.0 * t1476 + (8.0 * t1474 - (8.0 * (t1472 + t1473))))
-            + (-t1485 + (t1505 * t62 + s_a1_q2 * t1506));
+        let t1502 = mul_add(-25.0, t1422, t1501 - (5.0 * (t132 + t135)));
+        let t1503 = mul_add(-25.0, t1424, t1501 - (5.0 * (t1417 + t1418))) + (-t1425 + t1502);
+        let t1504 = mul_add(40.0, t1407, mul_add(8.0, t1398, 8.0 * (t1395 + t1396)))
+            + (t1427 + t1503);
+        let t1505 = mul_add(25.0, t1483, mul_add(5.0, t1482, 5.0 * (t76 + t67)));
+        let t1506 = mul_add(25.0, t1481, mul_add(5.0, t1480, 5.0 * (t1477 + t1478)))
+            + mul_add(c_a1_q3, t1505, t1484);
+        let t1507 = mul_add(-40.0, t1476, mul_add(8.0, t1474, -(8.0 * (t1472 + t1473))))
+            + (-t1485 + mul_add(s_a1_q2, t1506, t1505 * t62));
         let t1508 = 5.0 * t1447;
-        let t1509 = -25.0 * t1465 + (t1508 - (5.0 * (t75 + t78)));
-        let t1510 = (-25.0 * t1467 + (t1508 - (5.0 * (t1460 + t1461)))) + (-t1468 + t1509);
-        let t1511 = (40.0 * t1452 + (8.0 * t1447 + (8.0 * (t1445 + t1446)))) + (t1470 + t1510);
-        let t1512 = ((1050.0 * t1 - (-1030.0 * (w_platform_z * t5 - w_platform_x * t3)))
-                + ((s_a2_q1 * t1500 + c_a2_q1 * t1504) + (0.1 * t1444 - 0.5 * t1489)))
-            + ((s_a1_q1 * t1507 + c_a1_q1 * t1511) + (0.1 * t1487 - 0.5 * t1490));
-        let t1513 = c_a2_q2 * t1499 - t1498 * t120;
-        let t1514 = c_a1_q2 * t1506 - t1505 * t63;
-        let t1515 = ((1300.0 * t1100 + (-780.0 * (w_platform_y * t5 - s_roll * w_platform_x)))
-                + (t1513 + (0.25 * t1444 + 0.5 * t1493)))
-            + (t1514 + (-0.25 * t1487 + 0.5 * t1494));
-        let t1516 = ((270.0 * t1397 + (250.0 * (w_platform_y * t3 + s_roll * w_platform_z)))
-                + ((c_a2_q1 * t1500 - s_a2_q1 * t1504) + (-0.25 * t1489 - 0.1 * t1493)))
-            + ((c_a1_q1 * t1507 - s_a1_q1 * t1511) + (0.25 * t1490 - 0.1 * t1494));
+        let t1509 = mul_add(-25.0, t1465, t1508 - (5.0 * (t75 + t78)));
+        let t1510 = mul_add(-25.0, t1467, t1508 - (5.0 * (t1460 + t1461))) + (-t1468 + t1509);
+        let t1511 = mul_add(40.0, t1452, mul_add(8.0, t1447, 8.0 * (t1445 + t1446)))
+            + (t1470 + t1510);
+        let t1512 = (mul_add(1050.0, t1, -(-1030.0 * mul_add(w_platform_x, -t3, w_platform_z * t5)))
+                + (mul_add(c_a2_q1, t1504, s_a2_q1 * t1500) + mul_add(0.5, -t1489, 0.1 * t1444)))
+            + (mul_add(c_a1_q1, t1511, s_a1_q1 * t1507) + mul_add(0.5, -t1490, 0.1 * t1487));
+        let t1513 = mul_add(t1498, -t120, c_a2_q2 * t1499);
+        let t1514 = mul_add(t1505, -t63, c_a1_q2 * t1506);
+        let t1515 = (mul_add(
+                1300.0,
+                t1100,
+                -780.0 * mul_add(s_roll, -w_platform_x, w_platform_y * t5),
+            )
+                + (t1513 + mul_add(0.5, t1493, 0.25 * t1444)))
+            + (t1514 + mul_add(0.5, t1494, -0.25 * t1487));
+        let t1516 = (mul_add(270.0, t1397, 250.0 * mul_add(s_roll, w_platform_z, w_platform_y * t3))
+                + (mul_add(s_a2_q1, -t1504, c_a2_q1 * t1500) + mul_add(0.1, -t1493, -0.25 * t1489)))
+            + (mul_add(s_a1_q1, -t1511, c_a1_q1 * t1507) + mul_add(0.1, -t1494, 0.25 * t1490));
         let t1517 = w_a2_q1_z * t81;
         let t1518 = t86;
-        let t1519 = -pitch_dot * s_pitch + t751;
-        let t1520 = -a2_q1_dot * t81 + (t779 - s_a2_q1 * t1519);
+        let t1519 = mul_add(-pitch_dot, s_pitch, t751);
+        let t1520 = mul_add(-a2_q1_dot, t81, mul_add(s_a2_q1, -t1519, t779));
         let t1521 = 0.5 * t1520;
-        let t1522 = s_pitch * t20 + w_platform_z * t170;
+        let t1522 = mul_add(w_platform_z, t170, s_pitch * t20);
         let t1523 = 0.25 * t11;
-        let t1524 = pitch_dot * c_pitch - t756;
+        let t1524 = mul_add(pitch_dot, c_pitch, -t756);
         let t1525 = 0.25 * t1524;
         let t1526 = (-t1522 - t1523) + (t772 + t1525);
         let t1527 = 0.25 * s_pitch * w_platform_z;
         let t1528 = 0.25 * c_pitch * w_platform_x;
-        let t1529 = -0.1 * t1519 + 0.5 * t1524;
-        let t1530 = ((s_pitch * t79 + t1527) - (c_pitch * t80 - t1528)) + t1529;
-        let t1531 = c_a2_q1 * t1526 + s_a2_q1 * t1530;
+        let t1529 = mul_add(0.5, t1524, -0.1 * t1519);
+        let t1530 = (mul_add(s_pitch, t79, t1527) - mul_add(c_pitch, t80, -t1528)) + t1529;
+        let t1531 = mul_add(s_a2_q1, t1530, c_a2_q1 * t1526);
         let t1532 = (0.5 * (t1517 + t86)) + (t1521 + t1531);
         let t1533 = w_a2_q2_y * t83;
         let t1534 = w_a2_q2_z * t171;
         let t1535 = (t1517 + t1518) + (t1520 + t1531);
         let t1536 = w_a2_q1_x * t81;
         let t1537 = w_a2_q1_y * t83;
-        let t1538 = c_pitch * t20 + w_platform_x * t170;
+        let t1538 = mul_add(w_platform_x, t170, c_pitch * t20);
         let t1539 = 0.25 * t12;
         let t1540 = 0.25 * t1519;
         let t1541 = (t1538 - t1539) + (-t766 - t1540);
         let t1542 = (-2.0 * (t1536 - t1537)) + t1541;
-        let t1543 = c_a2_q2 * t1535 - s_a2_q2 * t1542;
+        let t1543 = mul_add(s_a2_q2, -t1542, c_a2_q2 * t1535);
         let t1544 = t1543 + (2.0 * (t1533 - t1534));
         let t1545 = w_a2_q2_z * t172;
         let t1546 = w_a2_q2_x * t171;
-        let t1547 = s_a2_q2 * t1535 + c_a2_q2 * t1542;
+        let t1547 = mul_add(c_a2_q2, t1542, s_a2_q2 * t1535);
         let t1548 = (t1545 + t1546) + (-t1520 + t1547);
-        let t1549 = (w_a2_q3_y * t83 - w_a2_q3_z * t174) + (c_a2_q3 * t1544 - s_a2_q3 * t1548);
-        let t1550 = c_a2_q3 * t172 - s_a2_q3 * t171;
+        let t1549 = mul_add(w_a2_q3_z, -t174, w_a2_q3_y * t83)
+            + mul_add(s_a2_q3, -t1548, c_a2_q3 * t1544);
+        let t1550 = mul_add(s_a2_q3, -t171, c_a2_q3 * t172);
         let t1551 = w_a2_q3_z * t1550;
         let t1552 = w_a2_q3_y * t1550;
-        let t1553 = (0.5 * (t1551 + t175)) + (-t1521 + (s_a2_q3 * t1544 + c_a2_q3 * t1548));
-        let t1554 = 50.0 * ((t1533 - t1534) + t1543) + (50.0 * (c_a2_q3 * t1549 + s_a2_q3 * t1553));
+        let t1553 = (0.5 * (t1551 + t175)) + (-t1521 + mul_add(c_a2_q3, t1548, s_a2_q3 * t1544));
+        let t1554 = mul_add(
+            50.0,
+            (t1533 - t1534) + t1543,
+            50.0 * mul_add(s_a2_q3, t1553, c_a2_q3 * t1549),
+        );
         let t1555 = (0.5 * (t1545 + t1546)) + (-t1521 + t1547);
-        let t1556 = -50.0 * (s_a2_q3 * t1549 - c_a2_q3 * t1553);
-        let t1557 = 50.0 * t1555 + t1556;
-        let t1558 = c_a2_q2 * t1554 + s_a2_q2 * t1557;
-        let t1559 = 80.0 * t1532 + t1558;
+        let t1556 = -50.0 * mul_add(c_a2_q3, -t1553, s_a2_q3 * t1549);
+        let t1557 = mul_add(50.0, t1555, t1556);
+        let t1558 = mul_add(s_a2_q2, t1557, c_a2_q2 * t1554);
+        let t1559 = mul_add(80.0, t1532, t1558);
         let t1560 = w_a2_q1_z * t83;
         (
             pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, tau_x,
@@ -3666,30 +3931,37 @@ pub fn forward_dynamics_derivatives(
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let t1561 = t89;
-        let t1562 = -a2_q1_dot * t83 + (t752 + c_a2_q1 * t1519);
-        let t1563 = c_a2_q1 * t1530 - s_a2_q1 * t1526;
-        let t1564 = (-0.5 * (t1560 - t89)) + (-0.5 * t1562 + t1563);
+        let t1562 = mul_add(-a2_q1_dot, t83, mul_add(c_a2_q1, t1519, t752));
+        let t1563 = mul_add(s_a2_q1, -t1526, c_a2_q1 * t1530);
+        let t1564 = (-0.5 * (t1560 - t89)) + mul_add(-0.5, t1562, t1563);
         let t1565 = t173;
         let t1566 = w_a2_q2_x * t83;
         let t1567 = (-t1560 + t1561) + (-t1562 + t1563);
-        let t1568 = a2_q2_dot * t172 + (s_a2_q2 * t1562 + c_a2_q2 * t1524);
-        let t1569 = (0.5 * (t173 - t1566)) + (t1567 + 0.5 * t1568);
+        let t1568 = mul_add(a2_q2_dot, t172, mul_add(c_a2_q2, t1524, s_a2_q2 * t1562));
+        let t1569 = (0.5 * (t173 - t1566)) + mul_add(0.5, t1568, t1567);
         let t1570 = w_a2_q3_x * t83;
-        let t1571 = a2_q3_dot * t1550
-            + (s_a2_q3 * (-a2_q2_dot * t171 + (c_a2_q2 * t1562 - s_a2_q2 * t1524))
-                    + c_a2_q3 * t1568);
-        let t1572 = (0.5 * (t1552 - t1570)) + (((t1565 - t1566) + (t1567 + t1568)) + 0.5 * t1571);
+        let t1571 = mul_add(
+            a2_q3_dot,
+            t1550,
+            mul_add(
+                c_a2_q3,
+                t1568,
+                s_a2_q3 * mul_add(-a2_q2_dot, t171, mul_add(s_a2_q2, -t1524, c_a2_q2 * t1562)),
+            ),
+        );
+        let t1572 = (0.5 * (t1552 - t1570))
+            + mul_add(0.5, t1571, (t1565 - t1566) + (t1567 + t1568));
         let t1573 = 50.0 * t1572;
-        let t1574 = 50.0 * t1569 + t1573;
-        let t1575 = 80.0 * t1564 + t1574;
-        let t1576 = c_a2_q1 * t1559 - s_a2_q1 * t1575;
+        let t1574 = mul_add(50.0, t1569, t1573);
+        let t1575 = mul_add(80.0, t1564, t1574);
+        let t1576 = mul_add(s_a2_q1, -t1575, c_a2_q1 * t1559);
         let t1577 = w_a1_q1_z * t24;
         let t1578 = t29;
-        let t1579 = -a1_q1_dot * t24 + (t847 - s_a1_q1 * t1519);
+        let t1579 = mul_add(-a1_q1_dot, t24, mul_add(s_a1_q1, -t1519, t847));
         let t1580 = 0.5 * t1579;
         let t1581 = (-t1522 + t1523) + (t772 - t1525);
-        let t1582 = t1529 + ((-t1527 + s_pitch * t19) - (t1528 + c_pitch * t23));
-        let t1583 = c_a1_q1 * t1581 + s_a1_q1 * t1582;
+        let t1582 = t1529 + (mul_add(s_pitch, t19, -t1527) - mul_add(c_pitch, t23, t1528));
+        let t1583 = mul_add(s_a1_q1, t1582, c_a1_q1 * t1581);
         let t1584 = (0.5 * (t1577 + t29)) + (t1580 + t1583);
         let t1585 = w_a1_q2_y * t26;
         let t1586 = w_a1_q2_z * t176;
@@ -3698,52 +3970,72 @@ pub fn forward_dynamics_derivatives(
         let t1589 = w_a1_q1_y * t26;
         let t1590 = (t1538 + t1539) + (-t766 + t1540);
         let t1591 = (-2.0 * (t1588 - t1589)) + t1590;
-        let t1592 = c_a1_q2 * t1587 - s_a1_q2 * t1591;
+        let t1592 = mul_add(s_a1_q2, -t1591, c_a1_q2 * t1587);
         let t1593 = t1592 + (2.0 * (t1585 - t1586));
         let t1594 = w_a1_q2_z * t177;
         let t1595 = w_a1_q2_x * t176;
-        let t1596 = s_a1_q2 * t1587 + c_a1_q2 * t1591;
+        let t1596 = mul_add(c_a1_q2, t1591, s_a1_q2 * t1587);
         let t1597 = (t1594 + t1595) + (-t1579 + t1596);
-        let t1598 = (w_a1_q3_y * t26 - w_a1_q3_z * t179) + (c_a1_q3 * t1593 - s_a1_q3 * t1597);
-        let t1599 = c_a1_q3 * t177 - s_a1_q3 * t176;
+        let t1598 = mul_add(w_a1_q3_z, -t179, w_a1_q3_y * t26)
+            + mul_add(s_a1_q3, -t1597, c_a1_q3 * t1593);
+        let t1599 = mul_add(s_a1_q3, -t176, c_a1_q3 * t177);
         let t1600 = w_a1_q3_z * t1599;
         let t1601 = w_a1_q3_y * t1599;
-        let t1602 = (0.5 * (t1600 + t180)) + (-t1580 + (s_a1_q3 * t1593 + c_a1_q3 * t1597));
-        let t1603 = 50.0 * ((t1585 - t1586) + t1592) + (50.0 * (c_a1_q3 * t1598 + s_a1_q3 * t1602));
+        let t1602 = (0.5 * (t1600 + t180)) + (-t1580 + mul_add(c_a1_q3, t1597, s_a1_q3 * t1593));
+        let t1603 = mul_add(
+            50.0,
+            (t1585 - t1586) + t1592,
+            50.0 * mul_add(s_a1_q3, t1602, c_a1_q3 * t1598),
+        );
         let t1604 = (0.5 * (t1594 + t1595)) + (-t1580 + t1596);
-        let t1605 = -50.0 * (s_a1_q3 * t1598 - c_a1_q3 * t1602);
-        let t1606 = 50.0 * t1604 + t1605;
-        let t1607 = c_a1_q2 * t1603 + s_a1_q2 * t1606;
-        let t1608 = 80.0 * t1584 + t1607;
+        let t1605 = -50.0 * mul_add(c_a1_q3, -t1602, s_a1_q3 * t1598);
+        let t1606 = mul_add(50.0, t1604, t1605);
+        let t1607 = mul_add(s_a1_q2, t1606, c_a1_q2 * t1603);
+        let t1608 = mul_add(80.0, t1584, t1607);
         let t1609 = w_a1_q1_z * t26;
         let t1610 = t32;
-        let t1611 = -a1_q1_dot * t26 + (t833 + c_a1_q1 * t1519);
-        let t1612 = c_a1_q1 * t1582 - s_a1_q1 * t1581;
-        let t1613 = (-0.5 * (t1609 - t32)) + (-0.5 * t1611 + t1612);
+        let t1611 = mul_add(-a1_q1_dot, t26, mul_add(c_a1_q1, t1519, t833));
+        let t1612 = mul_add(s_a1_q1, -t1581, c_a1_q1 * t1582);
+        let t1613 = (-0.5 * (t1609 - t32)) + mul_add(-0.5, t1611, t1612);
         let t1614 = t178;
         let t1615 = w_a1_q2_x * t26;
         let t1616 = (-t1609 + t1610) + (-t1611 + t1612);
-        let t1617 = a1_q2_dot * t177 + (s_a1_q2 * t1611 + c_a1_q2 * t1524);
-        let t1618 = (0.5 * (t178 - t1615)) + (t1616 + 0.5 * t1617);
+        let t1617 = mul_add(a1_q2_dot, t177, mul_add(c_a1_q2, t1524, s_a1_q2 * t1611));
+        let t1618 = (0.5 * (t178 - t1615)) + mul_add(0.5, t1617, t1616);
         let t1619 = w_a1_q3_x * t26;
-        let t1620 = a1_q3_dot * t1599
-            + (s_a1_q3 * (-a1_q2_dot * t176 + (c_a1_q2 * t1611 - s_a1_q2 * t1524))
-                    + c_a1_q3 * t1617);
-        let t1621 = (0.5 * (t1601 - t1619)) + (((t1614 - t1615) + (t1616 + t1617)) + 0.5 * t1620);
+        let t1620 = mul_add(
+            a1_q3_dot,
+            t1599,
+            mul_add(
+                c_a1_q3,
+                t1617,
+                s_a1_q3 * mul_add(-a1_q2_dot, t176, mul_add(s_a1_q2, -t1524, c_a1_q2 * t1611)),
+            ),
+        );
+        let t1621 = (0.5 * (t1601 - t1619))
+            + mul_add(0.5, t1620, (t1614 - t1615) + (t1616 + t1617));
         let t1622 = 50.0 * t1621;
-        let t1623 = 50.0 * t1618 + t1622;
-        let t1624 = 80.0 * t1613 + t1623;
-        let t1625 = c_a1_q1 * t1608 - s_a1_q1 * t1624;
+        let t1623 = mul_add(50.0, t1618, t1622);
+        let t1624 = mul_add(80.0, t1613, t1623);
+        let t1625 = mul_add(s_a1_q1, -t1624, c_a1_q1 * t1608);
         let t1626 = t1576 + t1625;
-        let t1627 = 80.0 * (t1541 + (-t1536 + t1537)) + (c_a2_q2 * t1557 - s_a2_q2 * t1554);
-        let t1628 = 80.0 * (t1590 + (-t1588 + t1589)) + (c_a1_q2 * t1606 - s_a1_q2 * t1603);
+        let t1627 = mul_add(
+            80.0,
+            t1541 + (-t1536 + t1537),
+            mul_add(s_a2_q2, -t1554, c_a2_q2 * t1557),
+        );
+        let t1628 = mul_add(
+            80.0,
+            t1590 + (-t1588 + t1589),
+            mul_add(s_a1_q2, -t1603, c_a1_q2 * t1606),
+        );
         let t1629 = t1627 + t1628;
-        let t1630 = c_pitch * t1626 + s_pitch * t1629;
-        let t1631 = s_a2_q1 * t1559 + c_a2_q1 * t1575;
-        let t1632 = s_a1_q1 * t1608 + c_a1_q1 * t1624;
+        let t1630 = mul_add(s_pitch, t1629, c_pitch * t1626);
+        let t1631 = mul_add(c_a2_q1, t1575, s_a2_q1 * t1559);
+        let t1632 = mul_add(c_a1_q1, t1624, s_a1_q1 * t1608);
         let t1633 = t1631 + t1632;
-        let t1634 = c_pitch * t1629 - s_pitch * t1626;
-        let t1635 = c_roll * t1633 - s_roll * t1634;
+        let t1634 = mul_add(s_pitch, -t1626, c_pitch * t1629);
+        let t1635 = mul_add(s_roll, -t1634, c_roll * t1633);
         let t1636 = 9000.0 * t920;
         let t1637 = 9000.0 * t921;
         let t1638 = t1636 + t1637;
@@ -3751,695 +4043,764 @@ pub fn forward_dynamics_derivatives(
         let t1640 = 9000.0 * t923;
         let t1641 = t1639 + t1640;
         let t1642 = t1638 + t1641;
-        let t1643 = 25.0 * t1572 + (5.0 * t1571 + (5.0 * (t1552 - t1570)));
-        let t1644 = (25.0 * t1569 + (5.0 * t1568 + (5.0 * (t1565 - t1566))))
-            + (t1573 + c_a2_q3 * t1643);
-        let t1645 = (-40.0 * t1564 + (8.0 * t1562 - (-8.0 * (t1560 - t1561))))
-            + (-t1574 + (t1643 * t119 + s_a2_q2 * t1644));
+        let t1643 = mul_add(25.0, t1572, mul_add(5.0, t1571, 5.0 * (t1552 - t1570)));
+        let t1644 = mul_add(25.0, t1569, mul_add(5.0, t1568, 5.0 * (t1565 - t1566)))
+            + mul_add(c_a2_q3, t1643, t1573);
+        let t1645 = mul_add(-40.0, t1564, mul_add(8.0, t1562, -(-8.0 * (t1560 - t1561))))
+            + (-t1574 + mul_add(s_a2_q2, t1644, t1643 * t119));
         let t1646 = 5.0 * t1520;
-        let t1647 = -25.0 * t1553 + (t1646 - (5.0 * (t1551 + t175)));
-        let t1648 = (-25.0 * t1555 + (t1646 - (5.0 * (t1545 + t1546)))) + (-t1556 + t1647);
-        let t1649 = (40.0 * t1532 + (8.0 * t1520 + (8.0 * (t1517 + t1518)))) + (t1558 + t1648);
-        let t1650 = 25.0 * t1621 + (5.0 * t1620 + (5.0 * (t1601 - t1619)));
-        let t1651 = (25.0 * t1618 + (5.0 * t1617 + (5.0 * (t1614 - t1615))))
-            + (t1622 + c_a1_q3 * t1650);
-        let t1652 = (-40.0 * t1613 + (8.0 * t1611 - (-8.0 * (t1609 - t1610))))
-            + (-t1623 + (t1650 * t62 + s_a1_q2 * t1651));
+        let t1647 = mul_add(-25.0, t1553, t1646 - (5.0 * (t1551 + t175)));
+        let t1648 = mul_add(-25.0, t1555, t1646 - (5.0 * (t1545 + t1546))) + (-t1556 + t1647);
+        let t1649 = mul_add(40.0, t1532, mul_add(8.0, t1520, 8.0 * (t1517 + t1518)))
+            + (t1558 + t1648);
+        let t1650 = mul_add(25.0, t1621, mul_add(5.0, t1620, 5.0 * (t1601 - t1619)));
+        let t1651 = mul_add(25.0, t1618, mul_add(5.0, t1617, 5.0 * (t1614 - t1615)))
+            + mul_add(c_a1_q3, t1650, t1622);
+        let t1652 = mul_add(-40.0, t1613, mul_add(8.0, t1611, -(-8.0 * (t1609 - t1610))))
+            + (-t1623 + mul_add(s_a1_q2, t1651, t1650 * t62));
         let t1653 = 5.0 * t1579;
-        let t1654 = -25.0 * t1602 + (t1653 - (5.0 * (t1600 + t180)));
-        let t1655 = (-25.0 * t1604 + (t1653 - (5.0 * (t1594 + t1595)))) + (-t1605 + t1654);
-        let t1656 = (40.0 * t1584 + (8.0 * t1579 + (8.0 * (t1577 + t1578)))) + (t1607 + t1655);
-        let t1657 = ((1050.0 * t0 - (1030.0 * (c_pitch * w_platform_z + s_pitch * w_platform_x)))
-                + ((s_a2_q1 * t1645 + c_a2_q1 * t1649) + (0.1 * t1576 - 0.5 * t1627)))
-            + ((s_a1_q1 * t1652 + c_a1_q1 * t1656) + (0.1 * t1625 - 0.5 * t1628));
-        let t1658 = c_a2_q2 * t1644 - t1643 * t120;
-        let t1659 = c_a1_q2 * t1651 - t1650 * t63;
-        let t1660 = ((780.0 * t11 + 1300.0 * t1524) + (t1658 + (0.25 * t1576 + 0.5 * t1631)))
-            + (t1659 + (-0.25 * t1625 + 0.5 * t1632));
-        let t1661 = ((270.0 * t1519 + 250.0 * t12)
-                + ((c_a2_q1 * t1645 - s_a2_q1 * t1649) + (-0.25 * t1627 - 0.1 * t1631)))
-            + ((c_a1_q1 * t1652 - s_a1_q1 * t1656) + (0.25 * t1628 - 0.1 * t1632));
+        let t1654 = mul_add(-25.0, t1602, t1653 - (5.0 * (t1600 + t180)));
+        let t1655 = mul_add(-25.0, t1604, t1653 - (5.0 * (t1594 + t1595))) + (-t1605 + t1654);
+        let t1656 = mul_add(40.0, t1584, mul_add(8.0, t1579, 8.0 * (t1577 + t1578)))
+            + (t1607 + t1655);
+        let t1657 = (mul_add(
+                1050.0,
+                t0,
+                -(1030.0 * mul_add(s_pitch, w_platform_x, c_pitch * w_platform_z)),
+            )
+                + (mul_add(c_a2_q1, t1649, s_a2_q1 * t1645) + mul_add(0.5, -t1627, 0.1 * t1576)))
+            + (mul_add(c_a1_q1, t1656, s_a1_q1 * t1652) + mul_add(0.5, -t1628, 0.1 * t1625));
+        let t1658 = mul_add(t1643, -t120, c_a2_q2 * t1644);
+        let t1659 = mul_add(t1650, -t63, c_a1_q2 * t1651);
+        let t1660 = (mul_add(1300.0, t1524, 780.0 * t11)
+                + (t1658 + mul_add(0.5, t1631, 0.25 * t1576)))
+            + (t1659 + mul_add(0.5, t1632, -0.25 * t1625));
+        let t1661 = (mul_add(250.0, t12, 270.0 * t1519)
+                + (mul_add(s_a2_q1, -t1649, c_a2_q1 * t1645) + mul_add(0.1, -t1631, -0.25 * t1627)))
+            + (mul_add(s_a1_q1, -t1656, c_a1_q1 * t1652) + mul_add(0.1, -t1632, 0.25 * t1628));
         let t1662 = -t1642;
         let t1663 = -t1638 + t1641;
         let t1664 = t93;
-        let t1665 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+        let t1665 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
         let t1666 = 0.5 * t1665;
         let t1667 = t21 + (-t22 + t80);
-        let t1668 = t970 + 0.1 * w_platform_z;
-        let t1669 = c_a2_q1 * t1667 + 2.0 * s_a2_q1 * t1668;
-        let t1670 = 0.5 * t93 + (t1666 + t1669);
+        let t1668 = mul_add(0.1, w_platform_z, t970);
+        let t1669 = mul_add(2.0 * s_a2_q1, t1668, c_a2_q1 * t1667);
+        let t1670 = mul_add(0.5, t93, t1666 + t1669);
         let t1671 = c_a2_q1 * w_a2_q2_y;
         let t1672 = w_a2_q2_z * t108;
         let t1673 = t1664 + (t1665 + t1669);
         let t1674 = t18 - (t17 + t79);
         let t1675 = (-2.0 * (t88 + t91)) + t1674;
-        let t1676 = c_a2_q2 * t1673 - s_a2_q2 * t1675;
+        let t1676 = mul_add(s_a2_q2, -t1675, c_a2_q2 * t1673);
         let t1677 = t1676 + (-2.0 * (t1671 + t1672));
         let t1678 = w_a2_q2_z * t106;
         let t1679 = w_a2_q2_x * t108;
-        let t1680 = s_a2_q2 * t1673 + c_a2_q2 * t1675;
+        let t1680 = mul_add(c_a2_q2, t1675, s_a2_q2 * t1673);
         let t1681 = (t1678 + t1679) + (-t1665 + t1680);
-        let t1682 = (-c_a2_q1 * w_a2_q3_y - w_a2_q3_z * t181) + (c_a2_q3 * t1677 - s_a2_q3 * t1681);
-        let t1683 = s_a2_q1 * t117 - s_a2_q1 * t120;
+        let t1682 = mul_add(w_a2_q3_z, -t181, -c_a2_q1 * w_a2_q3_y)
+            + mul_add(s_a2_q3, -t1681, c_a2_q3 * t1677);
+        let t1683 = mul_add(s_a2_q1, -t120, s_a2_q1 * t117);
         let t1684 = w_a2_q3_z * t1683;
         let t1685 = w_a2_q3_y * t1683;
-        let t1686 = (0.5 * (t1684 + t182)) + (-t1666 + (s_a2_q3 * t1677 + c_a2_q3 * t1681));
-        let t1687 = 50.0 * ((-t1671 - t1672) + t1676)
-            + (50.0 * (c_a2_q3 * t1682 + s_a2_q3 * t1686));
+        let t1686 = (0.5 * (t1684 + t182)) + (-t1666 + mul_add(c_a2_q3, t1681, s_a2_q3 * t1677));
+        let t1687 = mul_add(
+            50.0,
+            (-t1671 - t1672) + t1676,
+            50.0 * mul_add(s_a2_q3, t1686, c_a2_q3 * t1682),
+        );
         let t1688 = (0.5 * (t1678 + t1679)) + (-t1666 + t1680);
-        let t1689 = -50.0 * (s_a2_q3 * t1682 - c_a2_q3 * t1686);
-        let t1690 = 50.0 * t1688 + t1689;
-        let t1691 = c_a2_q2 * t1687 + s_a2_q2 * t1690;
-        let t1692 = 80.0 * t1670 + t1691;
+        let t1689 = -50.0 * mul_add(c_a2_q3, -t1686, s_a2_q3 * t1682);
+        let t1690 = mul_add(50.0, t1688, t1689);
+        let t1691 = mul_add(s_a2_q2, t1690, c_a2_q2 * t1687);
+        let t1692 = mul_add(80.0, t1670, t1691);
         let t1693 = t92;
-        let t1694 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-        let t1695 = 2.0 * c_a2_q1 * t1668 - s_a2_q1 * t1667;
-        let t1696 = 0.5 * t92 + (-0.5 * t1694 + t1695);
+        let t1694 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
+        let t1695 = mul_add(s_a2_q1, -t1667, 2.0 * c_a2_q1 * t1668);
+        let t1696 = mul_add(0.5, t92, mul_add(-0.5, t1694, t1695));
         let t1697 = w_a2_q2_y * t106;
         let t1698 = t109;
         let t1699 = t1693 + (-t1694 + t1695);
-        let t1700 = a2_q2_dot * t106 + (t984 + s_a2_q2 * t1694);
-        let t1701 = (0.5 * (t1697 + t109)) + (t1699 + 0.5 * t1700);
-        let t1702 = a2_q3_dot * t1683
-            + (s_a2_q3 * (-a2_q2_dot * t108 + (-t996 + c_a2_q2 * t1694)) + c_a2_q3 * t1700);
-        let t1703 = (0.5 * (t1685 + t123)) + (((t1697 + t1698) + (t1699 + t1700)) + 0.5 * t1702);
+        let t1700 = mul_add(a2_q2_dot, t106, mul_add(s_a2_q2, t1694, t984));
+        let t1701 = (0.5 * (t1697 + t109)) + mul_add(0.5, t1700, t1699);
+        let t1702 = mul_add(
+            a2_q3_dot,
+            t1683,
+            mul_add(
+                c_a2_q3,
+                t1700,
+                s_a2_q3 * mul_add(-a2_q2_dot, t108, mul_add(c_a2_q2, t1694, -t996)),
+            ),
+        );
+        let t1703 = (0.5 * (t1685 + t123)) + mul_add(0.5, t1702, (t1697 + t1698) + (t1699 + t1700));
         let t1704 = 50.0 * t1703;
-        let t1705 = 50.0 * t1701 + t1704;
-        let t1706 = 80.0 * t1696 + t1705;
-        let t1707 = c_a2_q1 * t1692 - s_a2_q1 * t1706;
+        let t1705 = mul_add(50.0, t1701, t1704);
+        let t1706 = mul_add(80.0, t1696, t1705);
+        let t1707 = mul_add(s_a2_q1, -t1706, c_a2_q1 * t1692);
         let t1708 = t36;
-        let t1709 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+        let t1709 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
         let t1710 = 0.5 * t1709;
         let t1711 = -t21 + (-t22 + t23);
-        let t1712 = c_a1_q1 * t1711 + 2.0 * s_a1_q1 * t1668;
-        let t1713 = 0.5 * t36 + (t1710 + t1712);
+        let t1712 = mul_add(2.0 * s_a1_q1, t1668, c_a1_q1 * t1711);
+        let t1713 = mul_add(0.5, t36, t1710 + t1712);
         let t1714 = c_a1_q1 * w_a1_q2_y;
         let t1715 = w_a1_q2_z * t51;
         let t1716 = t1708 + (t1709 + t1712);
         let t1717 = -t18 - (t17 + t19);
         let t1718 = (-2.0 * (t31 + t34)) + t1717;
-        let t1719 = c_a1_q2 * t1716 - s_a1_q2 * t1718;
+        let t1719 = mul_add(s_a1_q2, -t1718, c_a1_q2 * t1716);
         let t1720 = t1719 + (-2.0 * (t1714 + t1715));
         let t1721 = w_a1_q2_z * t49;
         let t1722 = w_a1_q2_x * t51;
-        let t1723 = s_a1_q2 * t1716 + c_a1_q2 * t1718;
+        let t1723 = mul_add(c_a1_q2, t1718, s_a1_q2 * t1716);
         let t1724 = (t1721 + t1722) + (-t1709 + t1723);
-        let t1725 = (-c_a1_q1 * w_a1_q3_y - w_a1_q3_z * t183) + (c_a1_q3 * t1720 - s_a1_q3 * t1724);
-        let t1726 = s_a1_q1 * t60 - s_a1_q1 * t63;
+        let t1725 = mul_add(w_a1_q3_z, -t183, -c_a1_q1 * w_a1_q3_y)
+            + mul_add(s_a1_q3, -t1724, c_a1_q3 * t1720);
+        let t1726 = mul_add(s_a1_q1, -t63, s_a1_q1 * t60);
         let t1727 = w_a1_q3_z * t1726;
         let t1728 = w_a1_q3_y * t1726;
-        let t1729 = (0.5 * (t1727 + t184)) + (-t1710 + (s_a1_q3 * t1720 + c_a1_q3 * t1724));
-        let t1730 = 50.0 * ((-t1714 - t1715) + t1719)
-            + (50.0 * (c_a1_q3 * t1725 + s_a1_q3 * t1729));
+        let t1729 = (0.5 * (t1727 + t184)) + (-t1710 + mul_add(c_a1_q3, t1724, s_a1_q3 * t1720));
+        let t1730 = mul_add(
+            50.0,
+            (-t1714 - t1715) + t1719,
+            50.0 * mul_add(s_a1_q3, t1729, c_a1_q3 * t1725),
+        );
         let t1731 = (0.5 * (t1721 + t1722)) + (-t1710 + t1723);
-        let t1732 = -50.0 * (s_a1_q3 * t1725 - c_a1_q3 * t1729);
-        let t1733 = 50.0 * t1731 + t1732;
-        let t1734 = c_a1_q2 * t1730 + s_a1_q2 * t1733;
-        let t1735 = 80.0 * t1713 + t1734;
+        let t1732 = -50.0 * mul_add(c_a1_q3, -t1729, s_a1_q3 * t1725);
+        let t1733 = mul_add(50.0, t1731, t1732);
+        let t1734 = mul_add(s_a1_q2, t1733, c_a1_q2 * t1730);
+        let t1735 = mul_add(80.0, t1713, t1734);
         let t1736 = t35;
-        let t1737 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-        let t1738 = 2.0 * c_a1_q1 * t1668 - s_a1_q1 * t1711;
-        let t1739 = 0.5 * t35 + (-0.5 * t1737 + t1738);
+        let t1737 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
+        let t1738 = mul_add(s_a1_q1, -t1711, 2.0 * c_a1_q1 * t1668);
+        let t1739 = mul_add(0.5, t35, mul_add(-0.5, t1737, t1738));
         let t1740 = w_a1_q2_y * t49;
         let t1741 = t52;
         let t1742 = t1736 + (-t1737 + t1738);
-        let t1743 = a1_q2_dot * t49 + (t1043 + s_a1_q2 * t1737);
-        let t1744 = (0.5 * (t1740 + t52)) + (t1742 + 0.5 * t1743);
-        let t1745 = a1_q3_dot * t1726
-            + (s_a1_q3 * (-a1_q2_dot * t51 + (-t1052 + c_a1_q2 * t1737)) + c_a1_q3 * t1743);
-        let t1746 = (0.5 * (t1728 + t66)) + (((t1740 + t1741) + (t1742 + t1743)) + 0.5 * t1745);
+        let t1743 = mul_add(a1_q2_dot, t49, mul_add(s_a1_q2, t1737, t1043));
+        let t1744 = (0.5 * (t1740 + t52)) + mul_add(0.5, t1743, t1742);
+        let t1745 = mul_add(
+            a1_q3_dot,
+            t1726,
+            mul_add(
+                c_a1_q3,
+                t1743,
+                s_a1_q3 * mul_add(-a1_q2_dot, t51, mul_add(c_a1_q2, t1737, -t1052)),
+            ),
+        );
+        let t1746 = (0.5 * (t1728 + t66)) + mul_add(0.5, t1745, (t1740 + t1741) + (t1742 + t1743));
         let t1747 = 50.0 * t1746;
-        let t1748 = 50.0 * t1744 + t1747;
-        let t1749 = 80.0 * t1739 + t1748;
-        let t1750 = c_a1_q1 * t1735 - s_a1_q1 * t1749;
+        let t1748 = mul_add(50.0, t1744, t1747);
+        let t1749 = mul_add(80.0, t1739, t1748);
+        let t1750 = mul_add(s_a1_q1, -t1749, c_a1_q1 * t1735);
         let t1751 = t1707 + t1750;
-        let t1752 = 80.0 * (t1674 + (-t88 - t91)) + (c_a2_q2 * t1690 - s_a2_q2 * t1687);
-        let t1753 = 80.0 * (t1717 + (-t31 - t34)) + (c_a1_q2 * t1733 - s_a1_q2 * t1730);
+        let t1752 = mul_add(80.0, t1674 + (-t88 - t91), mul_add(s_a2_q2, -t1687, c_a2_q2 * t1690));
+        let t1753 = mul_add(80.0, t1717 + (-t31 - t34), mul_add(s_a1_q2, -t1730, c_a1_q2 * t1733));
         let t1754 = t1752 + t1753;
-        let t1755 = c_pitch * t1751 + s_pitch * t1754;
-        let t1756 = s_a2_q1 * t1692 + c_a2_q1 * t1706;
-        let t1757 = s_a1_q1 * t1735 + c_a1_q1 * t1749;
+        let t1755 = mul_add(s_pitch, t1754, c_pitch * t1751);
+        let t1756 = mul_add(c_a2_q1, t1706, s_a2_q1 * t1692);
+        let t1757 = mul_add(c_a1_q1, t1749, s_a1_q1 * t1735);
         let t1758 = t1756 + t1757;
-        let t1759 = c_pitch * t1754 - s_pitch * t1751;
-        let t1760 = c_roll * t1758 - s_roll * t1759;
+        let t1759 = mul_add(s_pitch, -t1751, c_pitch * t1754);
+        let t1760 = mul_add(s_roll, -t1759, c_roll * t1758);
         let t1761 = 18000.0 * t1105;
         let t1762 = 18000.0 * t1106;
         let t1763 = t1761 + t1762;
-        let t1764 = 25.0 * t1703 + (5.0 * t1702 + (5.0 * (t1685 + t123)));
-        let t1765 = (25.0 * t1701 + (5.0 * t1700 + (5.0 * (t1697 + t1698))))
-            + (t1704 + c_a2_q3 * t1764);
-        let t1766 = (-40.0 * t1696 + (-8.0 * (t1693 - t1694)))
-            + (-t1705 + (t1764 * t119 + s_a2_q2 * t1765));
+        let t1764 = mul_add(25.0, t1703, mul_add(5.0, t1702, 5.0 * (t1685 + t123)));
+        let t1765 = mul_add(25.0, t1701, mul_add(5.0, t1700, 5.0 * (t1697 + t1698)))
+            + mul_add(c_a2_q3, t1764, t1704);
+        let t1766 = mul_add(-40.0, t1696, -8.0 * (t1693 - t1694))
+            + (-t1705 + mul_add(s_a2_q2, t1765, t1764 * t119));
         let t1767 = 5.0 * t1665;
-        let t1768 = -25.0 * t1686 + (t1767 - (5.0 * (t1684 + t182)));
-        let t1769 = (-25.0 * t1688 + (t1767 - (5.0 * (t1678 + t1679)))) + (-t1689 + t1768);
-        let t1770 = (40.0 * t1670 + (8.0 * (t1664 + t1665))) + (t1691 + t1769);
-        let t1771 = 25.0 * t1746 + (5.0 * t1745 + (5.0 * (t1728 + t66)));
-        let t1772 = (25.0 * t1744 + (5.0 * t1743 + (5.0 * (t1740 + t1741))))
-            + (t1747 + c_a1_q3 * t1771);
-        let t1773 = (-40.0 * t1739 + (-8.0 * (t1736 - t1737)))
-            + (-t1748 + (t1771 * t62 + s_a1_q2 * t1772));
+        let t1768 = mul_add(-25.0, t1686, t1767 - (5.0 * (t1684 + t182)));
+        let t1769 = mul_add(-25.0, t1688, t1767 - (5.0 * (t1678 + t1679))) + (-t1689 + t1768);
+        let t1770 = mul_add(40.0, t1670, 8.0 * (t1664 + t1665)) + (t1691 + t1769);
+        let t1771 = mul_add(25.0, t1746, mul_add(5.0, t1745, 5.0 * (t1728 + t66)));
+        let t1772 = mul_add(25.0, t1744, mul_add(5.0, t1743, 5.0 * (t1740 + t1741)))
+            + mul_add(c_a1_q3, t1771, t1747);
+        let t1773 = mul_add(-40.0, t1739, -8.0 * (t1736 - t1737))
+            + (-t1748 + mul_add(s_a1_q2, t1772, t1771 * t62));
         let t1774 = 5.0 * t1709;
-        let t1775 = -25.0 * t1729 + (t1774 - (5.0 * (t1727 + t184)));
-        let t1776 = (-25.0 * t1731 + (t1774 - (5.0 * (t1721 + t1722)))) + (-t1732 + t1775);
-        let t1777 = (40.0 * t1713 + (8.0 * (t1708 + t1709))) + (t1734 + t1776);
-        let t1778 = ((s_a2_q1 * t1766 + c_a2_q1 * t1770) + (0.1 * t1707 - 0.5 * t1752))
-            + ((s_a1_q1 * t1773 + c_a1_q1 * t1777) + (0.1 * t1750 - 0.5 * t1753));
-        let t1779 = c_a2_q2 * t1765 - t1764 * t120;
-        let t1780 = c_a1_q2 * t1772 - t1771 * t63;
-        let t1781 = (2080.0 * w_platform_x + (t1779 + (0.25 * t1707 + 0.5 * t1756)))
-            + (t1780 + (-0.25 * t1750 + 0.5 * t1757));
-        let t1782 = (-20.0 * w_platform_z
-                + ((c_a2_q1 * t1766 - s_a2_q1 * t1770) + (-0.25 * t1752 - 0.1 * t1756)))
-            + ((c_a1_q1 * t1773 - s_a1_q1 * t1777) + (0.25 * t1753 - 0.1 * t1757));
+        let t1775 = mul_add(-25.0, t1729, t1774 - (5.0 * (t1727 + t184)));
+        let t1776 = mul_add(-25.0, t1731, t1774 - (5.0 * (t1721 + t1722))) + (-t1732 + t1775);
+        let t1777 = mul_add(40.0, t1713, 8.0 * (t1708 + t1709)) + (t1734 + t1776);
+        let t1778 = (mul_add(c_a2_q1, t1770, s_a2_q1 * t1766) + mul_add(0.5, -t1752, 0.1 * t1707))
+            + (mul_add(c_a1_q1, t1777, s_a1_q1 * t1773) + mul_add(0.5, -t1753, 0.1 * t1750));
+        let t1779 = mul_add(t1764, -t120, c_a2_q2 * t1765);
+        let t1780 = mul_add(t1771, -t63, c_a1_q2 * t1772);
+        let t1781 = mul_add(2080.0, w_platform_x, t1779 + mul_add(0.5, t1756, 0.25 * t1707))
+            + (t1780 + mul_add(0.5, t1757, -0.25 * t1750));
+        let t1782 = mul_add(
+            -20.0,
+            w_platform_z,
+            mul_add(s_a2_q1, -t1770, c_a2_q1 * t1766) + mul_add(0.1, -t1756, -0.25 * t1752),
+        )
+            + (mul_add(s_a1_q1, -t1777, c_a1_q1 * t1773) + mul_add(0.1, -t1757, 0.25 * t1753));
         let t1783 = -t1763;
         let t1784 = -t1761 + t1762;
         let t1785 = c_a1_q2 * w_a1_q2_x;
         let t1786 = s_a1_q2 * w_a1_q2_z;
         let t1787 = w_a1_q1_x + (t1785 - t1786);
-        let t1788 = -w_a1_q3_z * t186 + (-2.0 * w_a1_q2_z * t60 - s_a1_q3 * t1787);
+        let t1788 = mul_add(-w_a1_q3_z, t186, mul_add(s_a1_q3, -t1787, -2.0 * w_a1_q2_z * t60));
         let t1789 = -t169 - t190;
         let t1790 = w_a1_q3_z * t1789;
         let t1791 = w_a1_q3_y * t1789;
-        let t1792 = (0.5 * (t1790 + t187)) + (t136 + (-2.0 * w_a1_q2_z * t62 + c_a1_q3 * t1787));
-        let t1793 = -50.0 * c_a1_q2 * w_a1_q2_z + (50.0 * (c_a1_q3 * t1788 + s_a1_q3 * t1792));
+        let t1792 = (0.5 * (t1790 + t187))
+            + (t136 + mul_add(c_a1_q3, t1787, -2.0 * w_a1_q2_z * t62));
+        let t1793 = mul_add(
+            -50.0 * c_a1_q2,
+            w_a1_q2_z,
+            50.0 * mul_add(s_a1_q3, t1792, c_a1_q3 * t1788),
+        );
         let t1794 = t136 + (0.5 * (t1785 - t1786));
-        let t1795 = -50.0 * (s_a1_q3 * t1788 - c_a1_q3 * t1792);
-        let t1796 = 50.0 * t1794 + t1795;
-        let t1797 = c_a1_q2 * t1793 + s_a1_q2 * t1796;
+        let t1795 = -50.0 * mul_add(c_a1_q3, -t1792, s_a1_q3 * t1788);
+        let t1796 = mul_add(50.0, t1794, t1795);
+        let t1797 = mul_add(s_a1_q2, t1796, c_a1_q2 * t1793);
         let t1798 = s_a1_q2 * w_a1_q2_y;
-        let t1799 = t50 - a1_q2_dot * s_a1_q2;
+        let t1799 = mul_add(a1_q2_dot, -s_a1_q2, t50);
         let t1800 = -0.5 * (t1798 - t1799);
-        let t1801 = a1_q3_dot * t1789 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t48) + c_a1_q3 * t1799);
-        let t1802 = 0.5 * t1791 + ((-t1798 + t1799) + 0.5 * t1801);
+        let t1801 = mul_add(
+            a1_q3_dot,
+            t1789,
+            mul_add(c_a1_q3, t1799, s_a1_q3 * mul_add(-a1_q2_dot, c_a1_q2, t48)),
+        );
+        let t1802 = mul_add(0.5, t1791, mul_add(0.5, t1801, -t1798 + t1799));
         let t1803 = 50.0 * t1802;
-        let t1804 = 50.0 * t1800 + t1803;
-        let t1805 = c_a1_q1 * t1797 - s_a1_q1 * t1804;
-        let t1806 = c_a1_q2 * t1796 - s_a1_q2 * t1793;
-        let t1807 = c_pitch * t1805 + s_pitch * t1806;
-        let t1808 = s_a1_q1 * t1797 + c_a1_q1 * t1804;
-        let t1809 = c_pitch * t1806 - s_pitch * t1805;
-        let t1810 = c_roll * t1808 - s_roll * t1809;
-        let t1811 = 25.0 * t1802 + (5.0 * (t1791 + t1801));
-        let t1812 = (25.0 * t1800 + (-5.0 * (t1798 - t1799))) + (t1803 + c_a1_q3 * t1811);
-        let t1813 = -t1804 + (t1811 * t62 + s_a1_q2 * t1812);
+        let t1804 = mul_add(50.0, t1800, t1803);
+        let t1805 = mul_add(s_a1_q1, -t1804, c_a1_q1 * t1797);
+        let t1806 = mul_add(s_a1_q2, -t1793, c_a1_q2 * t1796);
+        let t1807 = mul_add(s_pitch, t1806, c_pitch * t1805);
+        let t1808 = mul_add(c_a1_q1, t1804, s_a1_q1 * t1797);
+        let t1809 = mul_add(s_pitch, -t1805, c_pitch * t1806);
+        let t1810 = mul_add(s_roll, -t1809, c_roll * t1808);
+        let t1811 = mul_add(25.0, t1802, 5.0 * (t1791 + t1801));
+        let t1812 = mul_add(25.0, t1800, -5.0 * (t1798 - t1799)) + mul_add(c_a1_q3, t1811, t1803);
+        let t1813 = -t1804 + mul_add(s_a1_q2, t1812, t1811 * t62);
         let t1814 = 5.0 * w_a1_q1_x;
-        let t1815 = -25.0 * t1792 + (-t1814 - (5.0 * (t1790 + t187)));
-        let t1816 = (-25.0 * t1794 + (-t1814 - (5.0 * (t1785 - t1786)))) + (-t1795 + t1815);
+        let t1815 = mul_add(-25.0, t1792, -t1814 - (5.0 * (t1790 + t187)));
+        let t1816 = mul_add(-25.0, t1794, -t1814 - (5.0 * (t1785 - t1786))) + (-t1795 + t1815);
         let t1817 = t1797 + t1816;
-        let t1818 = (s_a1_q1 * t1813 + c_a1_q1 * t1817) + (0.1 * t1805 - 0.5 * t1806);
-        let t1819 = c_a1_q2 * t1812 - t1811 * t63;
-        let t1820 = t1819 + (-0.25 * t1805 + 0.5 * t1808);
-        let t1821 = (c_a1_q1 * t1813 - s_a1_q1 * t1817) + (0.25 * t1806 - 0.1 * t1808);
-        let t1822 = -w_a1_q3_y - 2.0 * w_a1_q2_y * c_a1_q3;
-        let t1823 = -50.0 * w_a1_q2_y + (50.0 * c_a1_q3 * t1822 - 100.0 * s_a1_q3 * t64);
-        let t1824 = -50.0 * s_a1_q3 * t1822 - 100.0 * c_a1_q3 * t64;
-        let t1825 = c_a1_q2 * t1823 + s_a1_q2 * t1824;
-        let t1826 = t873 + (2.0 * w_a1_q2_x + t873);
+        let t1818 = mul_add(c_a1_q1, t1817, s_a1_q1 * t1813) + mul_add(0.5, -t1806, 0.1 * t1805);
+        let t1819 = mul_add(t1811, -t63, c_a1_q2 * t1812);
+        let t1820 = t1819 + mul_add(0.5, t1808, -0.25 * t1805);
+        let t1821 = mul_add(s_a1_q1, -t1817, c_a1_q1 * t1813) + mul_add(0.1, -t1808, 0.25 * t1806);
+        let t1822 = mul_add(2.0 * w_a1_q2_y, -c_a1_q3, -w_a1_q3_y);
+        let t1823 = mul_add(
+            -50.0,
+            w_a1_q2_y,
+            mul_add(100.0 * s_a1_q3, -t64, 50.0 * c_a1_q3 * t1822),
+        );
+        let t1824 = mul_add(100.0 * c_a1_q3, -t64, -50.0 * s_a1_q3 * t1822);
+        let t1825 = mul_add(s_a1_q2, t1824, c_a1_q2 * t1823);
+        let t1826 = t873 + mul_add(2.0, w_a1_q2_x, t873);
         let t1827 = 50.0 * t1826;
-        let t1828 = 50.0 * w_a1_q2_x + t1827;
-        let t1829 = c_a1_q1 * t1825 - s_a1_q1 * t1828;
-        let t1830 = c_a1_q2 * t1824 - s_a1_q2 * t1823;
-        let t1831 = c_pitch * t1829 + s_pitch * t1830;
-        let t1832 = s_a1_q1 * t1825 + c_a1_q1 * t1828;
-        let t1833 = c_pitch * t1830 - s_pitch * t1829;
-        let t1834 = c_roll * t1832 - s_roll * t1833;
-        let t1835 = 10.0 * w_a1_q3_x + 25.0 * t1826;
-        let t1836 = 35.0 * w_a1_q2_x + (t1827 + c_a1_q3 * t1835);
-        let t1837 = -t1828 + (t1835 * t62 + s_a1_q2 * t1836);
+        let t1828 = mul_add(50.0, w_a1_q2_x, t1827);
+        let t1829 = mul_add(s_a1_q1, -t1828, c_a1_q1 * t1825);
+        let t1830 = mul_add(s_a1_q2, -t1823, c_a1_q2 * t1824);
+        let t1831 = mul_add(s_pitch, t1830, c_pitch * t1829);
+        let t1832 = mul_add(c_a1_q1, t1828, s_a1_q1 * t1825);
+        let t1833 = mul_add(s_pitch, -t1829, c_pitch * t1830);
+        let t1834 = mul_add(s_roll, -t1833, c_roll * t1832);
+        let t1835 = mul_add(25.0, t1826, 10.0 * w_a1_q3_x);
+        let t1836 = mul_add(35.0, w_a1_q2_x, mul_add(c_a1_q3, t1835, t1827));
+        let t1837 = -t1828 + mul_add(s_a1_q2, t1836, t1835 * t62);
         let t1838 = 50.0 * t64;
         let t1839 = t1838 - t1824;
         let t1840 = t1825 + t1839;
-        let t1841 = (s_a1_q1 * t1837 + c_a1_q1 * t1840) + (0.1 * t1829 - 0.5 * t1830);
-        let t1842 = c_a1_q2 * t1836 - t1835 * t63;
-        let t1843 = t1842 + (-0.25 * t1829 + 0.5 * t1832);
-        let t1844 = (c_a1_q1 * t1837 - s_a1_q1 * t1840) + (0.25 * t1830 - 0.1 * t1832);
-        let t1845 = -50.0 * (w_a1_q3_y * t60 - w_a1_q3_y * t63);
+        let t1841 = mul_add(c_a1_q1, t1840, s_a1_q1 * t1837) + mul_add(0.5, -t1830, 0.1 * t1829);
+        let t1842 = mul_add(t1835, -t63, c_a1_q2 * t1836);
+        let t1843 = t1842 + mul_add(0.5, t1832, -0.25 * t1829);
+        let t1844 = mul_add(s_a1_q1, -t1840, c_a1_q1 * t1837) + mul_add(0.1, -t1832, 0.25 * t1830);
+        let t1845 = -50.0 * mul_add(w_a1_q3_y, -t63, w_a1_q3_y * t60);
         let t1846 = 50.0 * w_a1_q3_x;
-        let t1847 = c_a1_q1 * t1845 - 50.0 * s_a1_q1 * w_a1_q3_x;
-        let t1848 = 50.0 * (w_a1_q3_y * t62 + w_a1_q3_y * t61);
-        let t1849 = c_pitch * t1847 + s_pitch * t1848;
-        let t1850 = 50.0 * t66 + s_a1_q1 * t1845;
-        let t1851 = c_pitch * t1848 - s_pitch * t1847;
-        let t1852 = c_roll * t1850 - s_roll * t1851;
-        let t1853 = t1846 + 35.0 * c_a1_q3 * w_a1_q3_x;
-        let t1854 = -t1846 + (35.0 * w_a1_q3_x * t62 + s_a1_q2 * t1853);
-        let t1855 = -50.0 * t71 + t1845;
-        let t1856 = (s_a1_q1 * t1854 + c_a1_q1 * t1855) + (0.1 * t1847 - 0.5 * t1848);
-        let t1857 = c_a1_q2 * t1853 - 35.0 * w_a1_q3_x * t63;
-        let t1858 = t1857 + (-0.25 * t1847 + 0.5 * t1850);
-        let t1859 = (c_a1_q1 * t1854 - s_a1_q1 * t1855) + (0.25 * t1848 - 0.1 * t1850);
+        let t1847 = mul_add(50.0 * s_a1_q1, -w_a1_q3_x, c_a1_q1 * t1845);
+        let t1848 = 50.0 * mul_add(w_a1_q3_y, t61, w_a1_q3_y * t62);
+        let t1849 = mul_add(s_pitch, t1848, c_pitch * t1847);
+        let t1850 = mul_add(s_a1_q1, t1845, 50.0 * t66);
+        let t1851 = mul_add(s_pitch, -t1847, c_pitch * t1848);
+        let t1852 = mul_add(s_roll, -t1851, c_roll * t1850);
+        let t1853 = mul_add(35.0 * c_a1_q3, w_a1_q3_x, t1846);
+        let t1854 = -t1846 + mul_add(s_a1_q2, t1853, 35.0 * w_a1_q3_x * t62);
+        let t1855 = mul_add(-50.0, t71, t1845);
+        let t1856 = mul_add(c_a1_q1, t1855, s_a1_q1 * t1854) + mul_add(0.5, -t1848, 0.1 * t1847);
+        let t1857 = mul_add(35.0 * w_a1_q3_x, -t63, c_a1_q2 * t1853);
+        let t1858 = t1857 + mul_add(0.5, t1850, -0.25 * t1847);
+        let t1859 = mul_add(s_a1_q1, -t1855, c_a1_q1 * t1854) + mul_add(0.1, -t1850, 0.25 * t1848);
         let t1860 = c_a2_q2 * w_a2_q2_x;
         let t1861 = s_a2_q2 * w_a2_q2_z;
         let t1862 = w_a2_q1_x + (t1860 - t1861);
-        let t1863 = -w_a2_q3_z * t202 + (-2.0 * w_a2_q2_z * t117 - s_a2_q3 * t1862);
+        let t1863 = mul_add(-w_a2_q3_z, t202, mul_add(s_a2_q3, -t1862, -2.0 * w_a2_q2_z * t117));
         let t1864 = -t168 - t206;
         let t1865 = w_a2_q3_z * t1864;
         let t1866 = w_a2_q3_y * t1864;
-        let t1867 = (0.5 * (t1865 + t203)) + (t141 + (-2.0 * w_a2_q2_z * t119 + c_a2_q3 * t1862));
-        let t1868 = -50.0 * c_a2_q2 * w_a2_q2_z + (50.0 * (c_a2_q3 * t1863 + s_a2_q3 * t1867));
+        let t1867 = (0.5 * (t1865 + t203))
+            + (t141 + mul_add(c_a2_q3, t1862, -2.0 * w_a2_q2_z * t119));
+        let t1868 = mul_add(
+            -50.0 * c_a2_q2,
+            w_a2_q2_z,
+            50.0 * mul_add(s_a2_q3, t1867, c_a2_q3 * t1863),
+        );
         let t1869 = t141 + (0.5 * (t1860 - t1861));
-        let t1870 = -50.0 * (s_a2_q3 * t1863 - c_a2_q3 * t1867);
-        let t1871 = 50.0 * t1869 + t1870;
-        let t1872 = c_a2_q2 * t1868 + s_a2_q2 * t1871;
+        let t1870 = -50.0 * mul_add(c_a2_q3, -t1867, s_a2_q3 * t1863);
+        let t1871 = mul_add(50.0, t1869, t1870);
+        let t1872 = mul_add(s_a2_q2, t1871, c_a2_q2 * t1868);
         let t1873 = s_a2_q2 * w_a2_q2_y;
-        let t1874 = t107 - a2_q2_dot * s_a2_q2;
+        let t1874 = mul_add(a2_q2_dot, -s_a2_q2, t107);
         let t1875 = -0.5 * (t1873 - t1874);
-        let t1876 = a2_q3_dot * t1864 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t105) + c_a2_q3 * t1874);
-        let t1877 = 0.5 * t1866 + ((-t1873 + t1874) + 0.5 * t1876);
+        let t1876 = mul_add(
+            a2_q3_dot,
+            t1864,
+            mul_add(c_a2_q3, t1874, s_a2_q3 * mul_add(-a2_q2_dot, c_a2_q2, t105)),
+        );
+        let t1877 = mul_add(0.5, t1866, mul_add(0.5, t1876, -t1873 + t1874));
         let t1878 = 50.0 * t1877;
-        let t1879 = 50.0 * t1875 + t1878;
-        let t1880 = c_a2_q1 * t1872 - s_a2_q1 * t1879;
-        let t1881 = c_a2_q2 * t1871 - s_a2_q2 * t1868;
-        let t1882 = c_pitch * t1880 + s_pitch * t1881;
-        let t1883 = s_a2_q1 * t1872 + c_a2_q1 * t1879;
-        let t1884 = c_pitch * t1881 - s_pitch * t1880;
-        let t1885 = c_roll * t1883 - s_roll * t1884;
-        let t1886 = 25.0 * t1877 + (5.0 * (t1866 + t1876));
-        let t1887 = (25.0 * t1875 + (-5.0 * (t1873 - t1874))) + (t1878 + c_a2_q3 * t1886);
-        let t1888 = -t1879 + (t1886 * t119 + s_a2_q2 * t1887);
+        let t1879 = mul_add(50.0, t1875, t1878);
+        let t1880 = mul_add(s_a2_q1, -t1879, c_a2_q1 * t1872);
+        let t1881 = mul_add(s_a2_q2, -t1868, c_a2_q2 * t1871);
+        let t1882 = mul_add(s_pitch, t1881, c_pitch * t1880);
+        let t1883 = mul_add(c_a2_q1, t1879, s_a2_q1 * t1872);
+        let t1884 = mul_add(s_pitch, -t1880, c_pitch * t1881);
+        let t1885 = mul_add(s_roll, -t1884, c_roll * t1883);
+        let t1886 = mul_add(25.0, t1877, 5.0 * (t1866 + t1876));
+        let t1887 = mul_add(25.0, t1875, -5.0 * (t1873 - t1874)) + mul_add(c_a2_q3, t1886, t1878);
+        let t1888 = -t1879 + mul_add(s_a2_q2, t1887, t1886 * t119);
         let t1889 = 5.0 * w_a2_q1_x;
-        let t1890 = -25.0 * t1867 + (-t1889 - (5.0 * (t1865 + t203)));
-        let t1891 = (-25.0 * t1869 + (-t1889 - (5.0 * (t1860 - t1861)))) + (-t1870 + t1890);
+        let t1890 = mul_add(-25.0, t1867, -t1889 - (5.0 * (t1865 + t203)));
+        let t1891 = mul_add(-25.0, t1869, -t1889 - (5.0 * (t1860 - t1861))) + (-t1870 + t1890);
         let t1892 = t1872 + t1891;
-        let t1893 = (s_a2_q1 * t1888 + c_a2_q1 * t1892) + (0.1 * t1880 - 0.5 * t1881);
-        let t1894 = c_a2_q2 * t1887 - t1886 * t120;
-        let t1895 = t1894 + (0.25 * t1880 + 0.5 * t1883);
-        let t1896 = (c_a2_q1 * t1888 - s_a2_q1 * t1892) + (-0.25 * t1881 - 0.1 * t1883);
-        let t1897 = -w_a2_q3_y - 2.0 * w_a2_q2_y * c_a2_q3;
-        let t1898 = -50.0 * w_a2_q2_y + (50.0 * c_a2_q3 * t1897 - 100.0 * s_a2_q3 * t121);
-        let t1899 = -50.0 * s_a2_q3 * t1897 - 100.0 * c_a2_q3 * t121;
-        let t1900 = c_a2_q2 * t1898 + s_a2_q2 * t1899;
-        let t1901 = t809 + (2.0 * w_a2_q2_x + t809);
+        let t1893 = mul_add(c_a2_q1, t1892, s_a2_q1 * t1888) + mul_add(0.5, -t1881, 0.1 * t1880);
+        let t1894 = mul_add(t1886, -t120, c_a2_q2 * t1887);
+        let t1895 = t1894 + mul_add(0.5, t1883, 0.25 * t1880);
+        let t1896 = mul_add(s_a2_q1, -t1892, c_a2_q1 * t1888) + mul_add(0.1, -t1883, -0.25 * t1881);
+        let t1897 = mul_add(2.0 * w_a2_q2_y, -c_a2_q3, -w_a2_q3_y);
+        let t1898 = mul_add(
+            -50.0,
+            w_a2_q2_y,
+            mul_add(100.0 * s_a2_q3, -t121, 50.0 * c_a2_q3 * t1897),
+        );
+        let t1899 = mul_add(100.0 * c_a2_q3, -t121, -50.0 * s_a2_q3 * t1897);
+        let t1900 = mul_add(s_a2_q2, t1899, c_a2_q2 * t1898);
+        let t1901 = t809 + mul_add(2.0, w_a2_q2_x, t809);
         let t1902 = 50.0 * t1901;
-        let t1903 = 50.0 * w_a2_q2_x + t1902;
-        let t1904 = c_a2_q1 * t1900 - s_a2_q1 * t1903;
-        let t1905 = c_a2_q2 * t1899 - s_a2_q2 * t1898;
-        let t1906 = c_pitch * t1904 + s_pitch * t1905;
-        let t1907 = s_a2_q1 * t1900 + c_a2_q1 * t1903;
-        let t1908 = c_pitch * t1905 - s_pitch * t1904;
-        let t1909 = c_roll * t1907 - s_roll * t1908;
-        let t1910 = 10.0 * w_a2_q3_x + 25.0 * t1901;
-        let t1911 = 35.0 * w_a2_q2_x + (t1902 + c_a2_q3 * t1910);
-        let t1912 = -t1903 + (t1910 * t119 + s_a2_q2 * t1911);
+        let t1903 = mul_add(50.0, w_a2_q2_x, t1902);
+        let t1904 = mul_add(s_a2_q1, -t1903, c_a2_q1 * t1900);
+        let t1905 = mul_add(s_a2_q2, -t1898, c_a2_q2 * t1899);
+        let t1906 = mul_add(s_pitch, t1905, c_pitch * t1904);
+        let t1907 = mul_add(c_a2_q1, t1903, s_a2_q1 * t1900);
+        let t1908 = mul_add(s_pitch, -t1904, c_pitch * t1905);
+        let t1909 = mul_add(s_roll, -t1908, c_roll * t1907);
+        let t1910 = mul_add(25.0, t1901, 10.0 * w_a2_q3_x);
+        let t1911 = mul_add(35.0, w_a2_q2_x, mul_add(c_a2_q3, t1910, t1902));
+        let t1912 = -t1903 + mul_add(s_a2_q2, t1911, t1910 * t119);
         let t1913 = 50.0 * t121;
         let t1914 = t1913 - t1899;
         let t1915 = t1900 + t1914;
-        let t1916 = (s_a2_q1 * t1912 + c_a2_q1 * t1915) + (0.1 * t1904 - 0.5 * t1905);
-        let t1917 = c_a2_q2 * t1911 - t1910 * t120;
-        let t1918 = t1917 + (0.25 * t1904 + 0.5 * t1907);
-        let t1919 = (c_a2_q1 * t1912 - s_a2_q1 * t1915) + (-0.25 * t1905 - 0.1 * t1907);
-        let t1920 = -50.0 * (w_a2_q3_y * t117 - w_a2_q3_y * t120);
+        let t1916 = mul_add(c_a2_q1, t1915, s_a2_q1 * t1912) + mul_add(0.5, -t1905, 0.1 * t1904);
+        let t1917 = mul_add(t1910, -t120, c_a2_q2 * t1911);
+        let t1918 = t1917 + mul_add(0.5, t1907, 0.25 * t1904);
+        let t1919 = mul_add(s_a2_q1, -t1915, c_a2_q1 * t1912) + mul_add(0.1, -t1907, -0.25 * t1905);
+        let t1920 = -50.0 * mul_add(w_a2_q3_y, -t120, w_a2_q3_y * t117);
         let t1921 = 50.0 * w_a2_q3_x;
-        let t1922 = c_a2_q1 * t1920 - 50.0 * s_a2_q1 * w_a2_q3_x;
-        let t1923 = 50.0 * (w_a2_q3_y * t119 + w_a2_q3_y * t118);
-        let t1924 = c_pitch * t1922 + s_pitch * t1923;
-        let t1925 = 50.0 * t123 + s_a2_q1 * t1920;
-        let t1926 = c_pitch * t1923 - s_pitch * t1922;
-        let t1927 = c_roll * t1925 - s_roll * t1926;
-        let t1928 = t1921 + 35.0 * c_a2_q3 * w_a2_q3_x;
-        let t1929 = -t1921 + (35.0 * w_a2_q3_x * t119 + s_a2_q2 * t1928);
-        let t1930 = -50.0 * t128 + t1920;
-        let t1931 = (s_a2_q1 * t1929 + c_a2_q1 * t1930) + (0.1 * t1922 - 0.5 * t1923);
-        let t1932 = c_a2_q2 * t1928 - 35.0 * w_a2_q3_x * t120;
-        let t1933 = t1932 + (0.25 * t1922 + 0.5 * t1925);
-        let t1934 = (c_a2_q1 * t1929 - s_a2_q1 * t1930) + (-0.25 * t1923 - 0.1 * t1925);
+        let t1922 = mul_add(50.0 * s_a2_q1, -w_a2_q3_x, c_a2_q1 * t1920);
+        let t1923 = 50.0 * mul_add(w_a2_q3_y, t118, w_a2_q3_y * t119);
+        let t1924 = mul_add(s_pitch, t1923, c_pitch * t1922);
+        let t1925 = mul_add(s_a2_q1, t1920, 50.0 * t123);
+        let t1926 = mul_add(s_pitch, -t1922, c_pitch * t1923);
+        let t1927 = mul_add(s_roll, -t1926, c_roll * t1925);
+        let t1928 = mul_add(35.0 * c_a2_q3, w_a2_q3_x, t1921);
+        let t1929 = -t1921 + mul_add(s_a2_q2, t1928, 35.0 * w_a2_q3_x * t119);
+        let t1930 = mul_add(-50.0, t128, t1920);
+        let t1931 = mul_add(c_a2_q1, t1930, s_a2_q1 * t1929) + mul_add(0.5, -t1923, 0.1 * t1922);
+        let t1932 = mul_add(35.0 * w_a2_q3_x, -t120, c_a2_q2 * t1928);
+        let t1933 = t1932 + mul_add(0.5, t1925, 0.25 * t1922);
+        let t1934 = mul_add(s_a2_q1, -t1930, c_a2_q1 * t1929) + mul_add(0.1, -t1925, -0.25 * t1923);
         let mut h_0_0 = 3360.0;
         let mut h_1_0 = 0.0;
         let mut h_1_1 = 3360.0;
         let mut h_2_0 = 0.0;
         let mut h_2_1 = 0.0;
         let mut h_2_2 = 3360.0;
-        let mut h_3_0 = -s_yaw * t274 - c_yaw * t284;
-        let mut h_3_1 = c_yaw * t274 - s_yaw * t284;
+        let mut h_3_0 = mul_add(c_yaw, -t284, -s_yaw * t274);
+        let mut h_3_1 = mul_add(s_yaw, -t284, c_yaw * t274);
         let mut h_3_2 = 0.0;
-        let mut h_3_3 = s_roll * t285
-            + c_roll * (s_roll * t281
-                    + c_roll * (c_pitch * (-t276 + c_pitch * t270)
-                            - s_pitch * (t279 - s_pitch * t265)));
+        let mut h_3_3 = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t265, t279),
+                    c_pitch * mul_add(c_pitch, t270, -t276),
+                ),
+                s_roll * t281,
+            ),
+            s_roll * t285,
+        );
         let mut h_4_0 = -s_yaw * t286;
         let mut h_4_1 = c_yaw * t286;
         let mut h_4_2 = t284;
-        let mut h_4_3 = s_roll * t278 + c_roll * (c_pitch * t280 - s_pitch * t277);
-        let mut h_4_4 = c_pitch * t277 + s_pitch * t280;
-        let mut h_5_0 = c_yaw * t275 + s_yaw * t288;
-        let mut h_5_1 = s_yaw * t275 - c_yaw * t288;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t277, c_pitch * t280), s_roll * t278);
+        let mut h_4_4 = mul_add(s_pitch, t280, c_pitch * t277);
+        let mut h_5_0 = mul_add(s_yaw, t288, c_yaw * t275);
+        let mut h_5_1 = mul_add(c_yaw, -t288, s_yaw * t275);
         let mut h_5_2 = c_roll * t287;
         let mut h_5_3 = t285;
         let mut h_5_4 = t278;
         let mut h_5_5 = t268;
-        let h_6_0 = -c_yaw * t292 - s_yaw * t294;
-        let h_6_1 = c_yaw * t294 - s_yaw * t292;
-        let h_6_2 = s_roll * t245 + c_roll * t293;
-        let h_6_3 = s_roll * t290 + c_roll * (c_pitch * t291 - s_pitch * t289);
-        let h_6_4 = c_pitch * t289 + s_pitch * t291;
+        let h_6_0 = mul_add(s_yaw, -t294, -c_yaw * t292);
+        let h_6_1 = mul_add(s_yaw, -t292, c_yaw * t294);
+        let h_6_2 = mul_add(c_roll, t293, s_roll * t245);
+        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t289, c_pitch * t291), s_roll * t290);
+        let h_6_4 = mul_add(s_pitch, t291, c_pitch * t289);
         let h_6_5 = t290;
         let h_6_6 = t252;
-        let mut h_7_0 = c_yaw * t304 - s_yaw * t306;
-        let mut h_7_1 = s_yaw * t304 + c_yaw * t306;
-        let mut h_7_2 = s_roll * t297 + c_roll * t305;
-        let mut h_7_3 = s_roll * t303 + c_roll * (c_pitch * t301 - s_pitch * t302);
-        let mut h_7_4 = c_pitch * t302 + s_pitch * t301;
+        let mut h_7_0 = mul_add(s_yaw, -t306, c_yaw * t304);
+        let mut h_7_1 = mul_add(c_yaw, t306, s_yaw * t304);
+        let mut h_7_2 = mul_add(c_roll, t305, s_roll * t297);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t302, c_pitch * t301), s_roll * t303);
+        let mut h_7_4 = mul_add(s_pitch, t301, c_pitch * t302);
         let mut h_7_5 = t303;
         let mut h_7_7 = t156 + 85.0;
-        let h_8_0 = c_yaw * t195 - s_yaw * t197;
-        let h_8_1 = c_yaw * t197 + s_yaw * t195;
-        let h_8_2 = c_roll * t196 + s_roll * t193;
-        let h_8_3 = s_roll * t308 + c_roll * (c_pitch * t198 - s_pitch * t307);
-        let h_8_4 = s_pitch * t198 + c_pitch * t307;
+        let h_8_0 = mul_add(s_yaw, -t197, c_yaw * t195);
+        let h_8_1 = mul_add(s_yaw, t195, c_yaw * t197);
+        let h_8_2 = mul_add(s_roll, t193, c_roll * t196);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t307, c_pitch * t198), s_roll * t308);
+        let h_8_4 = mul_add(c_pitch, t307, s_pitch * t198);
         let h_8_5 = t308;
         let h_8_7 = t199 + 17.5;
         let h_8_8 = 17.5;
-        let h_9_0 = -c_yaw * t312 - s_yaw * t314;
-        let h_9_1 = c_yaw * t314 - s_yaw * t312;
-        let h_9_2 = s_roll * t221 + c_roll * t313;
-        let h_9_3 = s_roll * t310 + c_roll * (c_pitch * t311 - s_pitch * t309);
-        let h_9_4 = c_pitch * t309 + s_pitch * t311;
+        let h_9_0 = mul_add(s_yaw, -t314, -c_yaw * t312);
+        let h_9_1 = mul_add(s_yaw, -t312, c_yaw * t314);
+        let h_9_2 = mul_add(c_roll, t313, s_roll * t221);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t309, c_pitch * t311), s_roll * t310);
+        let h_9_4 = mul_add(s_pitch, t311, c_pitch * t309);
         let h_9_5 = t310;
         let h_9_9 = t228;
-        let mut h_10_0 = c_yaw * t324 - s_yaw * t326;
-        let mut h_10_1 = s_yaw * t324 + c_yaw * t326;
-        let mut h_10_2 = s_roll * t317 + c_roll * t325;
-        let mut h_10_3 = s_roll * t323 + c_roll * (c_pitch * t321 - s_pitch * t322);
-        let mut h_10_4 = c_pitch * t322 + s_pitch * t321;
+        let mut h_10_0 = mul_add(s_yaw, -t326, c_yaw * t324);
+        let mut h_10_1 = mul_add(c_yaw, t326, s_yaw * t324);
+        let mut h_10_2 = mul_add(c_roll, t325, s_roll * t317);
+        let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t322, c_pitch * t321), s_roll * t323);
+        let mut h_10_4 = mul_add(s_pitch, t321, c_pitch * t322);
         let mut h_10_5 = t323;
         let mut h_10_10 = t155 + 85.0;
-        let h_11_0 = c_yaw * t211 - s_yaw * t213;
-        let h_11_1 = c_yaw * t213 + s_yaw * t211;
-        let h_11_2 = c_roll * t212 + s_roll * t209;
-        let h_11_3 = s_roll * t328 + c_roll * (c_pitch * t214 - s_pitch * t327);
-        let h_11_4 = s_pitch * t214 + c_pitch * t327;
+        let h_11_0 = mul_add(s_yaw, -t213, c_yaw * t211);
+        let h_11_1 = mul_add(s_yaw, t211, c_yaw * t213);
+        let h_11_2 = mul_add(s_roll, t209, c_roll * t212);
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t327, c_pitch * t214), s_roll * t328);
+        let h_11_4 = mul_add(c_pitch, t327, s_pitch * t214);
         let h_11_5 = t328;
         let h_11_10 = t215 + 17.5;
         let h_11_11 = 17.5;
         let inv_d_11 = 1.0 / h_11_11;
         let l_11_10 = h_11_10 * inv_d_11;
-        h_10_10 -= l_11_10 * h_11_10;
-        h_10_5 -= l_11_10 * h_11_5;
-        h_10_4 -= l_11_10 * h_11_4;
-        h_10_3 -= l_11_10 * h_11_3;
-        h_10_2 -= l_11_10 * h_11_2;
-        h_10_1 -= l_11_10 * h_11_1;
-        h_10_0 -= l_11_10 * h_11_0;
+        h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+        h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+        h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+        h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+        h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+        h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+        h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
         let l_11_5 = h_11_5 * inv_d_11;
-        h_5_5 -= l_11_5 * h_11_5;
-        h_5_4 -= l_11_5 * h_11_4;
-        h_5_3 -= l_11_5 * h_11_3;
-        h_5_2 -= l_11_5 * h_11_2;
-        h_5_1 -= l_11_5 * h_11_1;
-        h_5_0 -= l_11_5 * h_11_0;
+        h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+        h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+        h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+        h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+        h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+        h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
         let l_11_4 = h_11_4 * inv_d_11;
-        h_4_4 -= l_11_4 * h_11_4;
-        h_4_3 -= l_11_4 * h_11_3;
-        h_4_2 -= l_11_4 * h_11_2;
-        h_4_1 -= l_11_4 * h_11_1;
-        h_4_0 -= l_11_4 * h_11_0;
+        h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+        h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+        h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+        h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+        h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
         let l_11_3 = h_11_3 * inv_d_11;
-        h_3_3 -= l_11_3 * h_11_3;
-        h_3_2 -= l_11_3 * h_11_2;
-        h_3_1 -= l_11_3 * h_11_1;
-        h_3_0 -= l_11_3 * h_11_0;
+        h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+        h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+        h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+        h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
         let l_11_2 = h_11_2 * inv_d_11;
-        h_2_2 -= l_11_2 * h_11_2;
-        h_2_1 -= l_11_2 * h_11_1;
-        h_2_0 -= l_11_2 * h_11_0;
+        h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+        h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+        h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
         let l_11_1 = h_11_1 * inv_d_11;
-        h_1_1 -= l_11_1 * h_11_1;
-        h_1_0 -= l_11_1 * h_11_0;
+        h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+        h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
         let l_11_0 = h_11_0 * inv_d_11;
-        h_0_0 -= l_11_0 * h_11_0;
+        h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
         let inv_d_10 = 1.0 / h_10_10;
         let l_10_5 = h_10_5 * inv_d_10;
-        h_5_5 -= l_10_5 * h_10_5;
-        h_5_4 -= l_10_5 * h_10_4;
-        h_5_3 -= l_10_5 * h_10_3;
-        h_5_2 -= l_10_5 * h_10_2;
-        h_5_1 -= l_10_5 * h_10_1;
-        h_5_0 -= l_10_5 * h_10_0;
+        h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+        h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+        h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+        h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+        h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+        h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
         let l_10_4 = h_10_4 * inv_d_10;
-        h_4_4 -= l_10_4 * h_10_4;
-        h_4_3 -= l_10_4 * h_10_3;
-        h_4_2 -= l_10_4 * h_10_2;
-        h_4_1 -= l_10_4 * h_10_1;
-        h_4_0 -= l_10_4 * h_10_0;
+        h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+        h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+        h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+        h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+        h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
         let l_10_3 = h_10_3 * inv_d_10;
-        h_3_3 -= l_10_3 * h_10_3;
-        h_3_2 -= l_10_3 * h_10_2;
-        h_3_1 -= l_10_3 * h_10_1;
-        h_3_0 -= l_10_3 * h_10_0;
+        h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+        h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+        h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+        h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
         let l_10_2 = h_10_2 * inv_d_10;
-        h_2_2 -= l_10_2 * h_10_2;
-        h_2_1 -= l_10_2 * h_10_1;
-        h_2_0 -= l_10_2 * h_10_0;
+        h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+        h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+        h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
         let l_10_1 = h_10_1 * inv_d_10;
-        h_1_1 -= l_10_1 * h_10_1;
-        h_1_0 -= l_10_1 * h_10_0;
+        h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+        h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
         let l_10_0 = h_10_0 * inv_d_10;
-        h_0_0 -= l_10_0 * h_10_0;
+        h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
         let inv_d_9 = 1.0 / h_9_9;
         let l_9_5 = h_9_5 * inv_d_9;
-        h_5_5 -= l_9_5 * h_9_5;
-        h_5_4 -= l_9_5 * h_9_4;
-        h_5_3 -= l_9_5 * h_9_3;
-        h_5_2 -= l_9_5 * h_9_2;
-        h_5_1 -= l_9_5 * h_9_1;
-        h_5_0 -= l_9_5 * h_9_0;
+        h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+        h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+        h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+        h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+        h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+        h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
         let l_9_4 = h_9_4 * inv_d_9;
-        h_4_4 -= l_9_4 * h_9_4;
-        h_4_3 -= l_9_4 * h_9_3;
-        h_4_2 -= l_9_4 * h_9_2;
-        h_4_1 -= l_9_4 * h_9_1;
-        h_4_0 -= l_9_4 * h_9_0;
+        h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+        h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+        h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+        h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+        h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
         let l_9_3 = h_9_3 * inv_d_9;
-        h_3_3 -= l_9_3 * h_9_3;
-        h_3_2 -= l_9_3 * h_9_2;
-        h_3_1 -= l_9_3 * h_9_1;
-        h_3_0 -= l_9_3 * h_9_0;
+        h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+        h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+        h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+        h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
         let l_9_2 = h_9_2 * inv_d_9;
-        h_2_2 -= l_9_2 * h_9_2;
-        h_2_1 -= l_9_2 * h_9_1;
-        h_2_0 -= l_9_2 * h_9_0;
+        h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+        h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+        h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
         let l_9_1 = h_9_1 * inv_d_9;
-        h_1_1 -= l_9_1 * h_9_1;
-        h_1_0 -= l_9_1 * h_9_0;
+        h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+        h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
         let l_9_0 = h_9_0 * inv_d_9;
-        h_0_0 -= l_9_0 * h_9_0;
+        h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
         let inv_d_8 = 1.0 / h_8_8;
         let l_8_7 = h_8_7 * inv_d_8;
-        h_7_7 -= l_8_7 * h_8_7;
-        h_7_5 -= l_8_7 * h_8_5;
-        h_7_4 -= l_8_7 * h_8_4;
-        h_7_3 -= l_8_7 * h_8_3;
-        h_7_2 -= l_8_7 * h_8_2;
-        h_7_1 -= l_8_7 * h_8_1;
-        h_7_0 -= l_8_7 * h_8_0;
+        h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+        h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+        h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+        h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+        h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+        h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+        h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
         let l_8_5 = h_8_5 * inv_d_8;
-        h_5_5 -= l_8_5 * h_8_5;
-        h_5_4 -= l_8_5 * h_8_4;
-        h_5_3 -= l_8_5 * h_8_3;
-        h_5_2 -= l_8_5 * h_8_2;
-        h_5_1 -= l_8_5 * h_8_1;
-        h_5_0 -= l_8_5 * h_8_0;
+        h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+        h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+        h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+        h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+        h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+        h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
         let l_8_4 = h_8_4 * inv_d_8;
-        h_4_4 -= l_8_4 * h_8_4;
-        h_4_3 -= l_8_4 * h_8_3;
-        h_4_2 -= l_8_4 * h_8_2;
-        h_4_1 -= l_8_4 * h_8_1;
-        h_4_0 -= l_8_4 * h_8_0;
+        h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+        h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+        h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+        h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+        h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
         let l_8_3 = h_8_3 * inv_d_8;
-        h_3_3 -= l_8_3 * h_8_3;
-        h_3_2 -= l_8_3 * h_8_2;
-        h_3_1 -= l_8_3 * h_8_1;
-        h_3_0 -= l_8_3 * h_8_0;
+        h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+        h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+        h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+        h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
         let l_8_2 = h_8_2 * inv_d_8;
-        h_2_2 -= l_8_2 * h_8_2;
-        h_2_1 -= l_8_2 * h_8_1;
-        h_2_0 -= l_8_2 * h_8_0;
+        h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+        h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+        h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
         let l_8_1 = h_8_1 * inv_d_8;
-        h_1_1 -= l_8_1 * h_8_1;
-        h_1_0 -= l_8_1 * h_8_0;
+        h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+        h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
         let l_8_0 = h_8_0 * inv_d_8;
-        h_0_0 -= l_8_0 * h_8_0;
+        h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
         let inv_d_7 = 1.0 / h_7_7;
         let l_7_5 = h_7_5 * inv_d_7;
-        h_5_5 -= l_7_5 * h_7_5;
-        h_5_4 -= l_7_5 * h_7_4;
-        h_5_3 -= l_7_5 * h_7_3;
-        h_5_2 -= l_7_5 * h_7_2;
-        h_5_1 -= l_7_5 * h_7_1;
-        h_5_0 -= l_7_5 * h_7_0;
+        h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+        h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+        h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+        h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+        h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+        h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
         let l_7_4 = h_7_4 * inv_d_7;
-        h_4_4 -= l_7_4 * h_7_4;
-        h_4_3 -= l_7_4 * h_7_3;
-        h_4_2 -= l_7_4 * h_7_2;
-        h_4_1 -= l_7_4 * h_7_1;
-        h_4_0 -= l_7_4 * h_7_0;
+        h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+        h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+        h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+        h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+        h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
         let l_7_3 = h_7_3 * inv_d_7;
-        h_3_3 -= l_7_3 * h_7_3;
-        h_3_2 -= l_7_3 * h_7_2;
-        h_3_1 -= l_7_3 * h_7_1;
-        h_3_0 -= l_7_3 * h_7_0;
+        h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+        h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+        h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+        h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
         let l_7_2 = h_7_2 * inv_d_7;
-        h_2_2 -= l_7_2 * h_7_2;
-        h_2_1 -= l_7_2 * h_7_1;
-        h_2_0 -= l_7_2 * h_7_0;
+        h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+        h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+        h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
         let l_7_1 = h_7_1 * inv_d_7;
-        h_1_1 -= l_7_1 * h_7_1;
-        h_1_0 -= l_7_1 * h_7_0;
+        h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+        h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
         let l_7_0 = h_7_0 * inv_d_7;
-        h_0_0 -= l_7_0 * h_7_0;
+        h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
         let inv_d_6 = 1.0 / h_6_6;
         let l_6_5 = h_6_5 * inv_d_6;
-        h_5_5 -= l_6_5 * h_6_5;
-        h_5_4 -= l_6_5 * h_6_4;
-        h_5_3 -= l_6_5 * h_6_3;
-        h_5_2 -= l_6_5 * h_6_2;
-        h_5_1 -= l_6_5 * h_6_1;
-        h_5_0 -= l_6_5 * h_6_0;
+        h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+        h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+        h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+        h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+        h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+        h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
         let l_6_4 = h_6_4 * inv_d_6;
-        h_4_4 -= l_6_4 * h_6_4;
-        h_4_3 -= l_6_4 * h_6_3;
-        h_4_2 -= l_6_4 * h_6_2;
-        h_4_1 -= l_6_4 * h_6_1;
-        h_4_0 -= l_6_4 * h_6_0;
+        h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+        h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+        h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+        h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+        h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
         let l_6_3 = h_6_3 * inv_d_6;
-        h_3_3 -= l_6_3 * h_6_3;
-        h_3_2 -= l_6_3 * h_6_2;
-        h_3_1 -= l_6_3 * h_6_1;
-        h_3_0 -= l_6_3 * h_6_0;
+        h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+        h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+        h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+        h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
         let l_6_2 = h_6_2 * inv_d_6;
-        h_2_2 -= l_6_2 * h_6_2;
-        h_2_1 -= l_6_2 * h_6_1;
-        h_2_0 -= l_6_2 * h_6_0;
+        h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+        h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+        h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
         let l_6_1 = h_6_1 * inv_d_6;
-        h_1_1 -= l_6_1 * h_6_1;
-        h_1_0 -= l_6_1 * h_6_0;
+        h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+        h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
         let l_6_0 = h_6_0 * inv_d_6;
-        h_0_0 -= l_6_0 * h_6_0;
+        h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
         let inv_d_5 = 1.0 / h_5_5;
         let l_5_4 = h_5_4 * inv_d_5;
-        h_4_4 -= l_5_4 * h_5_4;
-        h_4_3 -= l_5_4 * h_5_3;
-        h_4_2 -= l_5_4 * h_5_2;
-        h_4_1 -= l_5_4 * h_5_1;
-        h_4_0 -= l_5_4 * h_5_0;
+        h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+        h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+        h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+        h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+        h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
         let l_5_3 = h_5_3 * inv_d_5;
-        h_3_3 -= l_5_3 * h_5_3;
-        h_3_2 -= l_5_3 * h_5_2;
-        h_3_1 -= l_5_3 * h_5_1;
-        h_3_0 -= l_5_3 * h_5_0;
+        h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+        h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+        h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+        h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
         let l_5_2 = h_5_2 * inv_d_5;
-        h_2_2 -= l_5_2 * h_5_2;
-        h_2_1 -= l_5_2 * h_5_1;
-        h_2_0 -= l_5_2 * h_5_0;
+        h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+        h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+        h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
         let l_5_1 = h_5_1 * inv_d_5;
-        h_1_1 -= l_5_1 * h_5_1;
-        h_1_0 -= l_5_1 * h_5_0;
+        h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+        h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
         let l_5_0 = h_5_0 * inv_d_5;
-        h_0_0 -= l_5_0 * h_5_0;
+        h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
         let inv_d_4 = 1.0 / h_4_4;
         let l_4_3 = h_4_3 * inv_d_4;
-        h_3_3 -= l_4_3 * h_4_3;
-        h_3_2 -= l_4_3 * h_4_2;
-        h_3_1 -= l_4_3 * h_4_1;
-        h_3_0 -= l_4_3 * h_4_0;
+        h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+        h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+        h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+        h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
         let l_4_2 = h_4_2 * inv_d_4;
-        h_2_2 -= l_4_2 * h_4_2;
-        h_2_1 -= l_4_2 * h_4_1;
-        h_2_0 -= l_4_2 * h_4_0;
+        h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+        h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+        h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
         let l_4_1 = h_4_1 * inv_d_4;
-        h_1_1 -= l_4_1 * h_4_1;
-        h_1_0 -= l_4_1 * h_4_0;
+        h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+        h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
         let l_4_0 = h_4_0 * inv_d_4;
-        h_0_0 -= l_4_0 * h_4_0;
+        h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
         let inv_d_3 = 1.0 / h_3_3;
         let l_3_2 = h_3_2 * inv_d_3;
-        h_2_2 -= l_3_2 * h_3_2;
-        h_2_1 -= l_3_2 * h_3_1;
-        h_2_0 -= l_3_2 * h_3_0;
+        h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+        h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+        h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
         let l_3_1 = h_3_1 * inv_d_3;
-        h_1_1 -= l_3_1 * h_3_1;
-        h_1_0 -= l_3_1 * h_3_0;
+        h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+        h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
         let l_3_0 = h_3_0 * inv_d_3;
-        h_0_0 -= l_3_0 * h_3_0;
+        h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
         let inv_d_2 = 1.0 / h_2_2;
         let l_2_1 = h_2_1 * inv_d_2;
-        h_1_1 -= l_2_1 * h_2_1;
-        h_1_0 -= l_2_1 * h_2_0;
+        h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+        h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
         let l_2_0 = h_2_0 * inv_d_2;
-        h_0_0 -= l_2_0 * h_2_0;
+        h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
         let inv_d_1 = 1.0 / h_1_1;
         let l_1_0 = h_1_0 * inv_d_1;
-        h_0_0 -= l_1_0 * h_1_0;
+        h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
         let inv_d_0 = 1.0 / h_0_0;
-        let mut x_0 = -(c_yaw * t512 - s_yaw * t514) + tau_x;
-        let mut x_1 = -(s_yaw * t512 + c_yaw * t514) + tau_y;
-        let mut x_2 = -(-t335 + (s_roll * t507 + c_roll * t513)) + t521 + tau_z - 32961.6;
-        let mut x_3 = -(s_roll * t510 + c_roll * (c_pitch * t511 - s_pitch * t509)) + tau_yaw;
-        let mut x_4 = -((-0.1 * t335 * t4 - t336 * t6 + 0.5 * c_roll * t338)
-                + (c_pitch * t509 + s_pitch * t511))
-            - (-(-9.81 * (t282 - t283)) + (0.5 * c_roll * t522 - s_roll * t524)) + tau_roll;
-        let mut x_5 = -((t336 * t3 - 0.1 * t335 * t5) + t510)
-            - (-(9.81 * (t273 * t5 + t271 * t3)) + (t523 * t3 - 0.1 * t521 * t5)) + tau_pitch;
-        let mut x_6 = -t498 + (-9.81 * (t40 + t41)) * t244 + tau_a1_q1;
-        let mut x_7 = -t495 + (-25.0 * t73 - t56 * t243) + tau_a1_q2;
-        let mut x_8 = -25.0 * (t73 + t56 * c_a1_q3) - t445 + tau_a1_q3;
-        let mut x_9 = -t483 + (-9.81 * (t97 + t98)) * t220 + tau_a2_q1;
-        let mut x_10 = -t480 + (-25.0 * t130 - t113 * t219) + tau_a2_q2;
-        let mut x_11 = -25.0 * (t130 + t113 * c_a2_q3) - t474 + tau_a2_q3;
-        x_10 -= l_11_10 * x_11;
-        x_5 -= l_11_5 * x_11;
-        x_4 -= l_11_4 * x_11;
-        x_3 -= l_11_3 * x_11;
-        x_2 -= l_11_2 * x_11;
-        x_1 -= l_11_1 * x_11;
-        x_0 -= l_11_0 * x_11;
-        x_5 -= l_10_5 * x_10;
-        x_4 -= l_10_4 * x_10;
-        x_3 -= l_10_3 * x_10;
-        x_2 -= l_10_2 * x_10;
-        x_1 -= l_10_1 * x_10;
-        x_0 -= l_10_0 * x_10;
-        x_5 -= l_9_5 * x_9;
-        x_4 -= l_9_4 * x_9;
-        x_3 -= l_9_3 * x_9;
-        x_2 -= l_9_2 * x_9;
-        x_1 -= l_9_1 * x_9;
-        x_0 -= l_9_0 * x_9;
-        x_7 -= l_8_7 * x_8;
-        x_5 -= l_8_5 * x_8;
-        x_4 -= l_8_4 * x_8;
-        x_3 -= l_8_3 * x_8;
-        x_2 -= l_8_2 * x_8;
-        x_1 -= l_8_1 * x_8;
-        x_0 -= l_8_0 * x_8;
-        x_5 -= l_7_5 * x_7;
-        x_4 -= l_7_4 * x_7;
-        x_3 -= l_7_3 * x_7;
-        x_2 -= l_7_2 * x_7;
-        x_1 -= l_7_1 * x_7;
-        x_0 -= l_7_0 * x_7;
-        x_5 -= l_6_5 * x_6;
-        x_4 -= l_6_4 * x_6;
-        x_3 -= l_6_3 * x_6;
-        x_2 -= l_6_2 * x_6;
-        x_1 -= l_6_1 * x_6;
-        x_0 -= l_6_0 * x_6;
-        x_4 -= l_5_4 * x_5;
-        x_3 -= l_5_3 * x_5;
-        x_2 -= l_5_2 * x_5;
-        x_1 -= l_5_1 * x_5;
-        x_0 -= l_5_0 * x_5;
-        x_3 -= l_4_3 * x_4;
-        x_2 -= l_4_2 * x_4;
-        x_1 -= l_4_1 * x_4;
-        x_0 -= l_4_0 * x_4;
-        x_2 -= l_3_2 * x_3;
-        x_1 -= l_3_1 * x_3;
-        x_0 -= l_3_0 * x_3;
-        x_1 -= l_2_1 * x_2;
-        x_0 -= l_2_0 * x_2;
-        x_0 -= l_1_0 * x_1;
+        let mut x_0 = -mul_add(s_yaw, -t514, c_yaw * t512) + tau_x;
+        let mut x_1 = -mul_add(c_yaw, t514, s_yaw * t512) + tau_y;
+        let mut x_2 = -(-t335 + mul_add(c_roll, t513, s_roll * t507)) + t521 + tau_z - 32961.6;
+        let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510)
+            + tau_yaw;
+        let mut x_4 = -(mul_add(0.5 * c_roll, t338, mul_add(t336, -t6, -0.1 * t335 * t4))
+                + mul_add(s_pitch, t511, c_pitch * t509))
+            - (-(-9.81 * (t282 - t283)) + mul_add(s_roll, -t524, 0.5 * c_roll * t522)) + tau_roll;
+        let mut x_5 = -(mul_add(0.1 * t335, -t5, t336 * t3) + t510)
+            - (-(9.81 * mul_add(t271, t3, t273 * t5)) + mul_add(0.1 * t521, -t5, t523 * t3))
+            + tau_pitch;
+        let mut x_6 = mul_add(-9.81 * (t40 + t41), t244, -t498) + tau_a1_q1;
+        let mut x_7 = -t495 + mul_add(t56, -t243, -25.0 * t73) + tau_a1_q2;
+        let mut x_8 = mul_add(-25.0, mul_add(t56, c_a1_q3, t73), -t445) + tau_a1_q3;
+        let mut x_9 = mul_add(-9.81 * (t97 + t98), t220, -t483) + tau_a2_q1;
+        let mut x_10 = -t480 + mul_add(t113, -t219, -25.0 * t130) + tau_a2_q2;
+        let mut x_11 = mul_add(-25.0, mul_add(t113, c_a2_q3, t130), -t474) + tau_a2_q3;
+        x_10 = mul_add(l_11_10, -x_11, x_10);
+        x_5 = mul_add(l_11_5, -x_11, x_5);
+        x_4 = mul_add(l_11_4, -x_11, x_4);
+        x_3 = mul_add(l_11_3, -x_11, x_3);
+        x_2 = mul_add(l_11_2, -x_11, x_2);
+        x_1 = mul_add(l_11_1, -x_11, x_1);
+        x_0 = mul_add(l_11_0, -x_11, x_0);
+        x_5 = mul_add(l_10_5, -x_10, x_5);
+        x_4 = mul_add(l_10_4, -x_10, x_4);
+        x_3 = mul_add(l_10_3, -x_10, x_3);
+        x_2 = mul_add(l_10_2, -x_10, x_2);
+        x_1 = mul_add(l_10_1, -x_10, x_1);
+        x_0 = mul_add(l_10_0, -x_10, x_0);
+        x_5 = mul_add(l_9_5, -x_9, x_5);
+        x_4 = mul_add(l_9_4, -x_9, x_4);
+        x_3 = mul_add(l_9_3, -x_9, x_3);
+        x_2 = mul_add(l_9_2, -x_9, x_2);
+        x_1 = mul_add(l_9_1, -x_9, x_1);
+        x_0 = mul_add(l_9_0, -x_9, x_0);
+        x_7 = mul_add(l_8_7, -x_8, x_7);
+        x_5 = mul_add(l_8_5, -x_8, x_5);
+        x_4 = mul_add(l_8_4, -x_8, x_4);
+        x_3 = mul_add(l_8_3, -x_8, x_3);
+        x_2 = mul_add(l_8_2, -x_8, x_2);
+        x_1 = mul_add(l_8_1, -x_8, x_1);
+        x_0 = mul_add(l_8_0, -x_8, x_0);
+        x_5 = mul_add(l_7_5, -x_7, x_5);
+        x_4 = mul_add(l_7_4, -x_7, x_4);
+        x_3 = mul_add(l_7_3, -x_7, x_3);
+        x_2 = mul_add(l_7_2, -x_7, x_2);
+        x_1 = mul_add(l_7_1, -x_7, x_1);
+        x_0 = mul_add(l_7_0, -x_7, x_0);
+        x_5 = mul_add(l_6_5, -x_6, x_5);
+        x_4 = mul_add(l_6_4, -x_6, x_4);
+        x_3 = mul_add(l_6_3, -x_6, x_3);
+        x_2 = mul_add(l_6_2, -x_6, x_2);
+        x_1 = mul_add(l_6_1, -x_6, x_1);
+        x_0 = mul_add(l_6_0, -x_6, x_0);
+        x_4 = mul_add(l_5_4, -x_5, x_4);
+        x_3 = mul_add(l_5_3, -x_5, x_3);
+        x_2 = mul_add(l_5_2, -x_5, x_2);
+        x_1 = mul_add(l_5_1, -x_5, x_1);
+        x_0 = mul_add(l_5_0, -x_5, x_0);
+        x_3 = mul_add(l_4_3, -x_4, x_3);
+        x_2 = mul_add(l_4_2, -x_4, x_2);
+        x_1 = mul_add(l_4_1, -x_4, x_1);
+        x_0 = mul_add(l_4_0, -x_4, x_0);
+        x_2 = mul_add(l_3_2, -x_3, x_2);
+        x_1 = mul_add(l_3_1, -x_3, x_1);
+        x_0 = mul_add(l_3_0, -x_3, x_0);
+        x_1 = mul_add(l_2_1, -x_2, x_1);
+        x_0 = mul_add(l_2_0, -x_2, x_0);
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
         x_2 *= inv_d_2;
@@ -4452,59 +4813,59 @@ pub fn forward_dynamics_derivatives(
         x_9 *= inv_d_9;
         x_10 *= inv_d_10;
         x_11 *= inv_d_11;
-        x_1 -= l_1_0 * x_0;
-        x_2 -= l_2_0 * x_0;
-        x_2 -= l_2_1 * x_1;
-        x_3 -= l_3_0 * x_0;
-        x_3 -= l_3_1 * x_1;
-        x_3 -= l_3_2 * x_2;
-        x_4 -= l_4_0 * x_0;
-        x_4 -= l_4_1 * x_1;
-        x_4 -= l_4_2 * x_2;
-        x_4 -= l_4_3 * x_3;
-        x_5 -= l_5_0 * x_0;
-        x_5 -= l_5_1 * x_1;
-        x_5 -= l_5_2 * x_2;
-        x_5 -= l_5_3 * x_3;
-        x_5 -= l_5_4 * x_4;
-        x_6 -= l_6_0 * x_0;
-        x_6 -= l_6_1 * x_1;
-        x_6 -= l_6_2 * x_2;
-        x_6 -= l_6_3 * x_3;
-        x_6 -= l_6_4 * x_4;
-        x_6 -= l_6_5 * x_5;
-        x_7 -= l_7_0 * x_0;
-        x_7 -= l_7_1 * x_1;
-        x_7 -= l_7_2 * x_2;
-        x_7 -= l_7_3 * x_3;
-        x_7 -= l_7_4 * x_4;
-        x_7 -= l_7_5 * x_5;
-        x_8 -= l_8_0 * x_0;
-        x_8 -= l_8_1 * x_1;
-        x_8 -= l_8_2 * x_2;
-        x_8 -= l_8_3 * x_3;
-        x_8 -= l_8_4 * x_4;
-        x_8 -= l_8_5 * x_5;
-        x_8 -= l_8_7 * x_7;
-        x_9 -= l_9_0 * x_0;
-        x_9 -= l_9_1 * x_1;
-        x_9 -= l_9_2 * x_2;
-        x_9 -= l_9_3 * x_3;
-        x_9 -= l_9_4 * x_4;
-        x_9 -= l_9_5 * x_5;
-        x_10 -= l_10_0 * x_0;
-        x_10 -= l_10_1 * x_1;
-        x_10 -= l_10_2 * x_2;
-        x_10 -= l_10_3 * x_3;
-        x_10 -= l_10_4 * x_4;
-        x_10 -= l_10_5 * x_5;
-        x_11 -= l_11_0 * x_0;
-        x_11 -= l_11_1 * x_1;
-        x_11 -= l_11_2 * x_2;
-        x_11 -= l_11_3 * x_3;
-        x_11 -= l_11_4 * x_4;
-        x_11 -= l_11_5 * x_5;
-        x_11 -= l_11_10 * x_10;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
+        x_2 = mul_add(l_2_0, -x_0, x_2);
+        x_2 = mul_add(l_2_1, -x_1, x_2);
+        x_3 = mul_add(l_3_0, -x_0, x_3);
+        x_3 = mul_add(l_3_1, -x_1, x_3);
+        x_3 = mul_add(l_3_2, -x_2, x_3);
+        x_4 = mul_add(l_4_0, -x_0, x_4);
+        x_4 = mul_add(l_4_1, -x_1, x_4);
+        x_4 = mul_add(l_4_2, -x_2, x_4);
+        x_4 = mul_add(l_4_3, -x_3, x_4);
+        x_5 = mul_add(l_5_0, -x_0, x_5);
+        x_5 = mul_add(l_5_1, -x_1, x_5);
+        x_5 = mul_add(l_5_2, -x_2, x_5);
+        x_5 = mul_add(l_5_3, -x_3, x_5);
+        x_5 = mul_add(l_5_4, -x_4, x_5);
+        x_6 = mul_add(l_6_0, -x_0, x_6);
+        x_6 = mul_add(l_6_1, -x_1, x_6);
+        x_6 = mul_add(l_6_2, -x_2, x_6);
+        x_6 = mul_add(l_6_3, -x_3, x_6);
+        x_6 = mul_add(l_6_4, -x_4, x_6);
+        x_6 = mul_add(l_6_5, -x_5, x_6);
+        x_7 = mul_add(l_7_0, -x_0, x_7);
+        x_7 = mul_add(l_7_1, -x_1, x_7);
+        x_7 = mul_add(l_7_2, -x_2, x_7);
+        x_7 = mul_add(l_7_3, -x_3, x_7);
+        x_7 = mul_add(l_7_4, -x_4, x_7);
+        x_7 = mul_add(l_7_5, -x_5, x_7);
+        x_8 = mul_add(l_8_0, -x_0, x_8);
+        x_8 = mul_add(l_8_1, -x_1, x_8);
+        x_8 = mul_add(l_8_2, -x_2, x_8);
+        x_8 = mul_add(l_8_3, -x_3, x_8);
+        x_8 = mul_add(l_8_4, -x_4, x_8);
+        x_8 = mul_add(l_8_5, -x_5, x_8);
+        x_8 = mul_add(l_8_7, -x_7, x_8);
+        x_9 = mul_add(l_9_0, -x_0, x_9);
+        x_9 = mul_add(l_9_1, -x_1, x_9);
+        x_9 = mul_add(l_9_2, -x_2, x_9);
+        x_9 = mul_add(l_9_3, -x_3, x_9);
+        x_9 = mul_add(l_9_4, -x_4, x_9);
+        x_9 = mul_add(l_9_5, -x_5, x_9);
+        x_10 = mul_add(l_10_0, -x_0, x_10);
+        x_10 = mul_add(l_10_1, -x_1, x_10);
+        x_10 = mul_add(l_10_2, -x_2, x_10);
+        x_10 = mul_add(l_10_3, -x_3, x_10);
+        x_10 = mul_add(l_10_4, -x_4, x_10);
+        x_10 = mul_add(l_10_5, -x_5, x_10);
+        x_11 = mul_add(l_11_0, -x_0, x_11);
+        x_11 = mul_add(l_11_1, -x_1, x_11);
+        x_11 = mul_add(l_11_2, -x_2, x_11);
+        x_11 = mul_add(l_11_3, -x_3, x_11);
+        x_11 = mul_add(l_11_4, -x_4, x_11);
+        x_11 = mul_add(l_11_5, -x_5, x_11);
+        x_11 = mul_add(l_11_10, -x_10, x_11);
         qdd[0] = x_0;
         qdd[1] = x_1;
         qdd[2] = x_2;
@@ -4530,104 +4891,104 @@ pub fn forward_dynamics_derivatives(
         let a2_q2_ddot = qdd[10];
         let a2_q3_ddot = qdd[11];
         let t525 = z_ddot + 9.81;
-        let t526 = c_yaw * x_ddot + s_yaw * y_ddot;
-        let t527 = c_yaw * y_ddot - s_yaw * x_ddot;
-        let t528 = t342 + s_roll * yaw_ddot;
-        let t529 = -t345 + c_roll * yaw_ddot;
-        let t530 = c_roll * t527 + s_roll * t525;
-        let t531 = c_roll * t525 - s_roll * t527;
-        let t532 = c_pitch * roll_ddot - s_pitch * t529;
-        let t533 = s_pitch * roll_ddot + c_pitch * t529;
+        let t526 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t527 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t528 = mul_add(s_roll, yaw_ddot, t342);
+        let t529 = mul_add(c_roll, yaw_ddot, -t345);
+        let t530 = mul_add(s_roll, t525, c_roll * t527);
+        let t531 = mul_add(s_roll, -t527, c_roll * t525);
+        let t532 = mul_add(s_pitch, -t529, c_pitch * roll_ddot);
+        let t533 = mul_add(c_pitch, t529, s_pitch * roll_ddot);
         let t534 = -t346 + t532;
         let t535 = t347 + t533;
-        let t536 = c_pitch * t526 - s_pitch * t531;
-        let t537 = s_pitch * t526 + c_pitch * t531;
+        let t536 = mul_add(s_pitch, -t531, c_pitch * t526);
+        let t537 = mul_add(c_pitch, t531, s_pitch * t526);
         let t538 = t528 + pitch_ddot;
         let t539 = 0.1 * t538;
         let t540 = 0.25 * t535;
         let t541 = 0.25 * t534;
         let t542 = 0.5 * t538;
-        let t543 = t530 + (-0.1 * t534 + 0.5 * t535);
+        let t543 = t530 + mul_add(0.5, t535, -0.1 * t534);
         let t544 = t354 + (t536 + (-t540 + t539));
         let t545 = t355 + t543;
         let t546 = t357 + (t537 + (t541 - t542));
-        let t547 = c_a1_q1 * t534 + s_a1_q1 * t538;
-        let t548 = c_a1_q1 * t538 - s_a1_q1 * t534;
+        let t547 = mul_add(s_a1_q1, t538, c_a1_q1 * t534);
+        let t548 = mul_add(s_a1_q1, -t534, c_a1_q1 * t538);
         let t549 = t361 + t547;
         let t550 = -t362 + t548;
-        let t551 = c_a1_q1 * t544 + s_a1_q1 * t545;
-        let t552 = c_a1_q1 * t545 - s_a1_q1 * t544;
+        let t551 = mul_add(s_a1_q1, t545, c_a1_q1 * t544);
+        let t552 = mul_add(s_a1_q1, -t544, c_a1_q1 * t545);
         let t553 = t535 + a1_q1_ddot;
         let t554 = t367 + (t550 + t551);
         let t555 = t368 + (-t549 + t552);
         let t556 = t369 + t546;
-        let t557 = c_a1_q2 * t549 - s_a1_q2 * t553;
-        let t558 = s_a1_q2 * t549 + c_a1_q2 * t553;
+        let t557 = mul_add(s_a1_q2, -t553, c_a1_q2 * t549);
+        let t558 = mul_add(c_a1_q2, t553, s_a1_q2 * t549);
         let t559 = -t373 + t557;
         let t560 = t374 + t558;
-        let t561 = c_a1_q2 * t554 - s_a1_q2 * t556;
-        let t562 = s_a1_q2 * t554 + c_a1_q2 * t556;
+        let t561 = mul_add(s_a1_q2, -t556, c_a1_q2 * t554);
+        let t562 = mul_add(c_a1_q2, t556, s_a1_q2 * t554);
         let t563 = t550 + a1_q2_ddot;
         let t564 = t378 + t561;
         let t565 = t380 + (t562 - t563);
-        let t566 = t383 + (s_a1_q3 * t559 + c_a1_q3 * t560);
-        let t567 = c_a1_q3 * t564 - s_a1_q3 * t565;
-        let t568 = s_a1_q3 * t564 + c_a1_q3 * t565;
+        let t566 = t383 + mul_add(c_a1_q3, t560, s_a1_q3 * t559);
+        let t567 = mul_add(s_a1_q3, -t565, c_a1_q3 * t564);
+        let t568 = mul_add(c_a1_q3, t565, s_a1_q3 * t564);
         let t569 = t563 + a1_q3_ddot;
         let t570 = t385 + (t536 + (t540 + t539));
         let t571 = t386 + t543;
         let t572 = t387 + (t537 + (-t541 - t542));
-        let t573 = c_a2_q1 * t534 + s_a2_q1 * t538;
-        let t574 = c_a2_q1 * t538 - s_a2_q1 * t534;
+        let t573 = mul_add(s_a2_q1, t538, c_a2_q1 * t534);
+        let t574 = mul_add(s_a2_q1, -t534, c_a2_q1 * t538);
         let t575 = t391 + t573;
         let t576 = -t392 + t574;
-        let t577 = c_a2_q1 * t570 + s_a2_q1 * t571;
-        let t578 = c_a2_q1 * t571 - s_a2_q1 * t570;
+        let t577 = mul_add(s_a2_q1, t571, c_a2_q1 * t570);
+        let t578 = mul_add(s_a2_q1, -t570, c_a2_q1 * t571);
         let t579 = t535 + a2_q1_ddot;
         let t580 = t397 + (t576 + t577);
         let t581 = t398 + (-t575 + t578);
         let t582 = t399 + t572;
-        let t583 = c_a2_q2 * t575 - s_a2_q2 * t579;
-        let t584 = s_a2_q2 * t575 + c_a2_q2 * t579;
+        let t583 = mul_add(s_a2_q2, -t579, c_a2_q2 * t575);
+        let t584 = mul_add(c_a2_q2, t579, s_a2_q2 * t575);
         let t585 = -t403 + t583;
         let t586 = t404 + t584;
-        let t587 = c_a2_q2 * t580 - s_a2_q2 * t582;
-        let t588 = s_a2_q2 * t580 + c_a2_q2 * t582;
+        let t587 = mul_add(s_a2_q2, -t582, c_a2_q2 * t580);
+        let t588 = mul_add(c_a2_q2, t582, s_a2_q2 * t580);
         let t589 = t576 + a2_q2_ddot;
         let t590 = t408 + t587;
         let t591 = t410 + (t588 - t589);
-        let t592 = t413 + (s_a2_q3 * t585 + c_a2_q3 * t586);
-        let t593 = c_a2_q3 * t590 - s_a2_q3 * t591;
-        let t594 = s_a2_q3 * t590 + c_a2_q3 * t591;
+        let t592 = t413 + mul_add(c_a2_q3, t586, s_a2_q3 * t585);
+        let t593 = mul_add(s_a2_q3, -t591, c_a2_q3 * t590);
+        let t594 = mul_add(c_a2_q3, t591, s_a2_q3 * t590);
         let t595 = t589 + a2_q3_ddot;
         let t596 = 3000.0 * t536;
-        let t597 = t419 + (0.5 * t550 + t551);
-        let t598 = t420 + (-0.5 * t549 + t552);
-        let t599 = t428 + (t555 + 0.5 * t560);
-        let t600 = t429 + (t562 - 0.5 * t563);
+        let t597 = t419 + mul_add(0.5, t550, t551);
+        let t598 = t420 + mul_add(-0.5, t549, t552);
+        let t599 = t428 + mul_add(0.5, t560, t555);
+        let t600 = t429 + mul_add(0.5, -t563, t562);
         let t601 = t435 + t567;
-        let t602 = t436 + ((t379 + (t555 + t560)) + 0.5 * t566);
-        let t603 = t437 + (t568 - 0.5 * t569);
+        let t602 = t436 + mul_add(0.5, t566, t379 + (t555 + t560));
+        let t603 = t437 + mul_add(0.5, -t569, t568);
         let t604 = 50.0 * t602;
-        let t605 = 25.0 * t602 + (t444 + 5.0 * t566);
-        let t606 = t448 + (0.5 * t576 + t577);
-        let t607 = t449 + (-0.5 * t575 + t578);
-        let t608 = t457 + (t581 + 0.5 * t586);
-        let t609 = t458 + (t588 - 0.5 * t589);
+        let t605 = mul_add(25.0, t602, mul_add(5.0, t566, t444));
+        let t606 = t448 + mul_add(0.5, t576, t577);
+        let t607 = t449 + mul_add(-0.5, t575, t578);
+        let t608 = t457 + mul_add(0.5, t586, t581);
+        let t609 = t458 + mul_add(0.5, -t589, t588);
         let t610 = t464 + t593;
-        let t611 = t465 + ((t409 + (t581 + t586)) + 0.5 * t592);
-        let t612 = t466 + (t594 - 0.5 * t595);
+        let t611 = t465 + mul_add(0.5, t592, t409 + (t581 + t586));
+        let t612 = t466 + mul_add(0.5, -t595, t594);
         let t613 = 50.0 * t611;
-        let t614 = 25.0 * t611 + (t473 + 5.0 * t592);
+        let t614 = mul_add(25.0, t611, mul_add(5.0, t592, t473));
         let t615 = 50.0 * c_a2_q3 * t610;
         let t616 = 50.0 * s_a2_q3 * t612;
         let t617 = 50.0 * c_a2_q3 * t612;
         let t618 = 50.0 * s_a2_q3 * t610;
         let t619 = -t618 + t617;
-        let t620 = 50.0 * (t456 + t587) + (t615 + t616);
-        let t621 = 50.0 * t608 + t613;
-        let t622 = 50.0 * t609 + t619;
-        let t623 = (25.0 * t608 + (t463 + 5.0 * t586)) + (t613 + c_a2_q3 * t614);
+        let t620 = mul_add(50.0, t456 + t587, t615 + t616);
+        let t621 = mul_add(50.0, t608, t613);
+        let t622 = mul_add(50.0, t609, t619);
+        let t623 = mul_add(25.0, t608, mul_add(5.0, t586, t463)) + mul_add(c_a2_q3, t614, t613);
         let t624 = c_a2_q2 * t620;
         let t625 = s_a2_q2 * t622;
         let t626 = t624 + t625;
@@ -4637,13 +4998,13 @@ pub fn forward_dynamics_derivatives(
         let t630 = s_a2_q2 * t623;
         let t631 = c_a2_q2 * t623;
         let t632 = t614 * t120;
-        let t633 = 80.0 * t606 + t626;
-        let t634 = 80.0 * t607 + t621;
-        let t635 = 80.0 * (t450 + t572) + (t627 - t628);
-        let t636 = (-40.0 * t607 + (-t453 + 8.0 * t575)) + (-t621 + (t629 + t630));
-        let t637 = (40.0 * t606 + (t454 + 8.0 * t576))
-            + (((-25.0 * t609 + (-t462 + 5.0 * t589))
-                        + ((-25.0 * t612 + (-t472 + 5.0 * t595)) - t619))
+        let t633 = mul_add(80.0, t606, t626);
+        let t634 = mul_add(80.0, t607, t621);
+        let t635 = mul_add(80.0, t450 + t572, t627 - t628);
+        let t636 = mul_add(-40.0, t607, mul_add(8.0, t575, -t453)) + (-t621 + (t629 + t630));
+        let t637 = mul_add(40.0, t606, mul_add(8.0, t576, t454))
+            + ((mul_add(-25.0, t609, mul_add(5.0, t589, -t462))
+                        + (mul_add(-25.0, t612, mul_add(5.0, t595, -t472)) - t619))
                     + t626);
         let t638 = c_a2_q1 * t633;
         let t639 = s_a2_q1 * t634;
@@ -4660,10 +5021,10 @@ pub fn forward_dynamics_derivatives(
         let t650 = 50.0 * c_a1_q3 * t603;
         let t651 = 50.0 * s_a1_q3 * t601;
         let t652 = -t651 + t650;
-        let t653 = 50.0 * (t427 + t561) + (t648 + t649);
-        let t654 = 50.0 * t599 + t604;
-        let t655 = 50.0 * t600 + t652;
-        let t656 = (25.0 * t599 + (t434 + 5.0 * t560)) + (t604 + c_a1_q3 * t605);
+        let t653 = mul_add(50.0, t427 + t561, t648 + t649);
+        let t654 = mul_add(50.0, t599, t604);
+        let t655 = mul_add(50.0, t600, t652);
+        let t656 = mul_add(25.0, t599, mul_add(5.0, t560, t434)) + mul_add(c_a1_q3, t605, t604);
         let t657 = c_a1_q2 * t653;
         let t658 = s_a1_q2 * t655;
         let t659 = t657 + t658;
@@ -4673,13 +5034,13 @@ pub fn forward_dynamics_derivatives(
         let t663 = s_a1_q2 * t656;
         let t664 = c_a1_q2 * t656;
         let t665 = t605 * t63;
-        let t666 = 80.0 * t597 + t659;
-        let t667 = 80.0 * t598 + t654;
-        let t668 = 80.0 * (t421 + t546) + (t660 - t661);
-        let t669 = (-40.0 * t598 + (-t424 + 8.0 * t549)) + (-t654 + (t662 + t663));
-        let t670 = (40.0 * t597 + (t425 + 8.0 * t550))
-            + (((-25.0 * t600 + (-t433 + 5.0 * t563))
-                        + ((-25.0 * t603 + (-t443 + 5.0 * t569)) - t652))
+        let t666 = mul_add(80.0, t597, t659);
+        let t667 = mul_add(80.0, t598, t654);
+        let t668 = mul_add(80.0, t421 + t546, t660 - t661);
+        let t669 = mul_add(-40.0, t598, mul_add(8.0, t549, -t424)) + (-t654 + (t662 + t663));
+        let t670 = mul_add(40.0, t597, mul_add(8.0, t550, t425))
+            + ((mul_add(-25.0, t600, mul_add(5.0, t563, -t433))
+                        + (mul_add(-25.0, t603, mul_add(5.0, t569, -t443)) - t652))
                     + t659);
         let t671 = c_a1_q1 * t666;
         let t672 = s_a1_q1 * t667;
@@ -4692,12 +5053,12 @@ pub fn forward_dynamics_derivatives(
         let t679 = s_a1_q1 * t669;
         let t680 = c_a1_q1 * t670;
         let t681 = (t596 + t640) + t673;
-        let t682 = (3000.0 * t530 + t643) + t676;
-        let t683 = (3000.0 * t537 + t635) + t668;
-        let t684 = ((t415 + 270.0 * t534) + ((t644 - t645) + (-0.25 * t635 - 0.1 * t643)))
-            + ((t677 - t678) + (0.25 * t668 - 0.1 * t676));
-        let t685 = ((t416 + 1300.0 * t535) + ((t631 - t632) + (0.25 * t640 + 0.5 * t643)))
-            + ((t664 - t665) + (-0.25 * t673 + 0.5 * t676));
+        let t682 = mul_add(3000.0, t530, t643) + t676;
+        let t683 = mul_add(3000.0, t537, t635) + t668;
+        let t684 = (mul_add(270.0, t534, t415) + ((t644 - t645) + mul_add(0.1, -t643, -0.25 * t635)))
+            + ((t677 - t678) + mul_add(0.1, -t676, 0.25 * t668));
+        let t685 = (mul_add(1300.0, t535, t416) + ((t631 - t632) + mul_add(0.5, t643, 0.25 * t640)))
+            + ((t664 - t665) + mul_add(0.5, t676, -0.25 * t673));
         let t686 = c_pitch * t681;
         let t687 = s_pitch * t683;
         let t688 = t686 + t687;
@@ -4711,333 +5072,414 @@ pub fn forward_dynamics_derivatives(
         let t696 = t694 - t695;
         let t697 = -t526;
         let t698 = c_roll * t697;
-        let t699 = c_pitch * t527 + t697 * t6;
-        let t700 = c_a2_q1 * t699 + s_a2_q1 * t698;
-        let t701 = s_pitch * t527 - t697 * t4;
-        let t702 = c_a2_q2 * t700 - s_a2_q2 * t701;
-        let t703 = s_a2_q2 * t700 + c_a2_q2 * t701;
-        let t704 = c_a2_q3 * t702 - s_a2_q3 * t703;
-        let t705 = s_a2_q3 * t702 + c_a2_q3 * t703;
-        let t706 = 50.0 * t702 + (50.0 * (c_a2_q3 * t704 + s_a2_q3 * t705));
-        let t707 = -50.0 * (s_a2_q3 * t704 - c_a2_q3 * t705);
-        let t708 = 50.0 * t703 + t707;
-        let t709 = c_a2_q2 * t706 + s_a2_q2 * t708;
-        let t710 = 80.0 * t700 + t709;
-        let t711 = c_a2_q1 * t698 - s_a2_q1 * t699;
-        let t712 = c_a2_q1 * t710 - 180.0 * s_a2_q1 * t711;
-        let t713 = c_a1_q1 * t699 + s_a1_q1 * t698;
-        let t714 = c_a1_q2 * t713 - s_a1_q2 * t701;
-        let t715 = s_a1_q2 * t713 + c_a1_q2 * t701;
-        let t716 = c_a1_q3 * t714 - s_a1_q3 * t715;
-        let t717 = s_a1_q3 * t714 + c_a1_q3 * t715;
-        let t718 = 50.0 * t714 + (50.0 * (c_a1_q3 * t716 + s_a1_q3 * t717));
-        let t719 = -50.0 * (s_a1_q3 * t716 - c_a1_q3 * t717);
-        let t720 = 50.0 * t715 + t719;
-        let t721 = c_a1_q2 * t718 + s_a1_q2 * t720;
-        let t722 = 80.0 * t713 + t721;
-        let t723 = c_a1_q1 * t698 - s_a1_q1 * t699;
-        let t724 = c_a1_q1 * t722 - 180.0 * s_a1_q1 * t723;
-        let t725 = (3000.0 * t699 + t712) + t724;
+        let t699 = mul_add(t697, t6, c_pitch * t527);
+        let t700 = mul_add(s_a2_q1, t698, c_a2_q1 * t699);
+        let t701 = mul_add(t697, -t4, s_pitch * t527);
+        let t702 = mul_add(s_a2_q2, -t701, c_a2_q2 * t700);
+        let t703 = mul_add(c_a2_q2, t701, s_a2_q2 * t700);
+        let t704 = mul_add(s_a2_q3, -t703, c_a2_q3 * t702);
+        let t705 = mul_add(c_a2_q3, t703, s_a2_q3 * t702);
+        let t706 = mul_add(50.0, t702, 50.0 * mul_add(s_a2_q3, t705, c_a2_q3 * t704));
+        let t707 = -50.0 * mul_add(c_a2_q3, -t705, s_a2_q3 * t704);
+        let t708 = mul_add(50.0, t703, t707);
+        let t709 = mul_add(s_a2_q2, t708, c_a2_q2 * t706);
+        let t710 = mul_add(80.0, t700, t709);
+        let t711 = mul_add(s_a2_q1, -t699, c_a2_q1 * t698);
+        let t712 = mul_add(180.0 * s_a2_q1, -t711, c_a2_q1 * t710);
+        let t713 = mul_add(s_a1_q1, t698, c_a1_q1 * t699);
+        let t714 = mul_add(s_a1_q2, -t701, c_a1_q2 * t713);
+        let t715 = mul_add(c_a1_q2, t701, s_a1_q2 * t713);
+        let t716 = mul_add(s_a1_q3, -t715, c_a1_q3 * t714);
+        let t717 = mul_add(c_a1_q3, t715, s_a1_q3 * t714);
+        let t718 = mul_add(50.0, t714, 50.0 * mul_add(s_a1_q3, t717, c_a1_q3 * t716));
+        let t719 = -50.0 * mul_add(c_a1_q3, -t717, s_a1_q3 * t716);
+        let t720 = mul_add(50.0, t715, t719);
+        let t721 = mul_add(s_a1_q2, t720, c_a1_q2 * t718);
+        let t722 = mul_add(80.0, t713, t721);
+        let t723 = mul_add(s_a1_q1, -t699, c_a1_q1 * t698);
+        let t724 = mul_add(180.0 * s_a1_q1, -t723, c_a1_q1 * t722);
+        let t725 = mul_add(3000.0, t699, t712) + t724;
         let t726 = 80.0 * t701;
-        let t727 = t726 + (c_a2_q2 * t708 - s_a2_q2 * t706);
-        let t728 = t726 + (c_a1_q2 * t720 - s_a1_q2 * t718);
-        let t729 = (3000.0 * t701 + t727) + t728;
-        let t730 = c_pitch * t725 + s_pitch * t729;
-        let t731 = s_a2_q1 * t710 + 180.0 * c_a2_q1 * t711;
-        let t732 = s_a1_q1 * t722 + 180.0 * c_a1_q1 * t723;
-        let t733 = (3000.0 * t698 + t731) + t732;
-        let t734 = c_pitch * t729 - s_pitch * t725;
-        let t735 = c_roll * t733 - s_roll * t734;
-        let t736 = 25.0 * t711 + (50.0 * t711 + 25.0 * c_a2_q3 * t711);
-        let t737 = -40.0 * t711 + (-100.0 * t711 + (25.0 * t711 * t119 + s_a2_q2 * t736));
-        let t738 = -25.0 * t703 + (-25.0 * t705 - t707);
-        let t739 = 40.0 * t700 + (t709 + t738);
-        let t740 = 25.0 * t723 + (50.0 * t723 + 25.0 * c_a1_q3 * t723);
-        let t741 = -40.0 * t723 + (-100.0 * t723 + (25.0 * t723 * t62 + s_a1_q2 * t740));
-        let t742 = -25.0 * t715 + (-25.0 * t717 - t719);
-        let t743 = 40.0 * t713 + (t721 + t742);
-        let t744 = ((s_a2_q1 * t737 + c_a2_q1 * t739) + (0.1 * t712 - 0.5 * t727))
-            + ((s_a1_q1 * t741 + c_a1_q1 * t743) + (0.1 * t724 - 0.5 * t728));
-        let t745 = c_a2_q2 * t736 - 25.0 * t711 * t120;
-        let t746 = c_a1_q2 * t740 - 25.0 * t723 * t63;
-        let t747 = (t745 + (0.25 * t712 + 0.5 * t731)) + (t746 + (-0.25 * t724 + 0.5 * t732));
-        let t748 = ((c_a2_q1 * t737 - s_a2_q1 * t739) + (-0.25 * t727 - 0.1 * t731))
-            + ((c_a1_q1 * t741 - s_a1_q1 * t743) + (0.25 * t728 - 0.1 * t732));
+        let t727 = t726 + mul_add(s_a2_q2, -t706, c_a2_q2 * t708);
+        let t728 = t726 + mul_add(s_a1_q2, -t718, c_a1_q2 * t720);
+        let t729 = mul_add(3000.0, t701, t727) + t728;
+        let t730 = mul_add(s_pitch, t729, c_pitch * t725);
+        let t731 = mul_add(180.0 * c_a2_q1, t711, s_a2_q1 * t710);
+        let t732 = mul_add(180.0 * c_a1_q1, t723, s_a1_q1 * t722);
+        let t733 = mul_add(3000.0, t698, t731) + t732;
+        let t734 = mul_add(s_pitch, -t725, c_pitch * t729);
+        let t735 = mul_add(s_roll, -t734, c_roll * t733);
+        let t736 = mul_add(25.0, t711, mul_add(25.0 * c_a2_q3, t711, 50.0 * t711));
+        let t737 = mul_add(
+            -40.0,
+            t711,
+            mul_add(-100.0, t711, mul_add(s_a2_q2, t736, 25.0 * t711 * t119)),
+        );
+        let t738 = mul_add(-25.0, t703, mul_add(-25.0, t705, -t707));
+        let t739 = mul_add(40.0, t700, t709 + t738);
+        let t740 = mul_add(25.0, t723, mul_add(25.0 * c_a1_q3, t723, 50.0 * t723));
+        let t741 = mul_add(
+            -40.0,
+            t723,
+            mul_add(-100.0, t723, mul_add(s_a1_q2, t740, 25.0 * t723 * t62)),
+        );
+        let t742 = mul_add(-25.0, t715, mul_add(-25.0, t717, -t719));
+        let t743 = mul_add(40.0, t713, t721 + t742);
+        let t744 = (mul_add(c_a2_q1, t739, s_a2_q1 * t737) + mul_add(0.5, -t727, 0.1 * t712))
+            + (mul_add(c_a1_q1, t743, s_a1_q1 * t741) + mul_add(0.5, -t728, 0.1 * t724));
+        let t745 = mul_add(25.0 * t711, -t120, c_a2_q2 * t736);
+        let t746 = mul_add(25.0 * t723, -t63, c_a1_q2 * t740);
+        let t747 = (t745 + mul_add(0.5, t731, 0.25 * t712))
+            + (t746 + mul_add(0.5, t732, -0.25 * t724));
+        let t748 = (mul_add(s_a2_q1, -t739, c_a2_q1 * t737) + mul_add(0.1, -t731, -0.25 * t727))
+            + (mul_add(s_a1_q1, -t743, c_a1_q1 * t741) + mul_add(0.1, -t732, 0.25 * t728));
         let t749 = -t530;
         let t750 = s_pitch * t749;
         let t759 = -t528;
-        let t760 = pitch_dot * t756 - s_pitch * t759;
-        let t761 = -a2_q1_dot * t753 + (c_a2_q1 * t529 - s_a2_q1 * t760);
+        let t760 = mul_add(s_pitch, -t759, pitch_dot * t756);
+        let t761 = mul_add(-a2_q1_dot, t753, mul_add(s_a2_q1, -t760, c_a2_q1 * t529));
         let t762 = 0.5 * t761;
-        let t768 = pitch_dot * t751 + c_pitch * t759;
+        let t768 = mul_add(c_pitch, t759, pitch_dot * t751);
         let t769 = 0.25 * t768;
         let t770 = 0.1 * t529;
-        let t771 = (-t764 + (t80 * t0 + w_platform_y * t767)) + (-t750 + (t770 + t769));
-        let t775 = t531 + (-0.1 * t760 + 0.5 * t768);
-        let t776 = ((w_platform_z * t774 - t79 * t756) - (t80 * t751 + w_platform_x * t767)) + t775;
-        let t777 = c_a2_q1 * t771 + s_a2_q1 * t776;
+        let t771 = (-t764 + mul_add(w_platform_y, t767, t80 * t0)) + (-t750 + (t770 + t769));
+        let t775 = t531 + mul_add(0.5, t768, -0.1 * t760);
+        let t776 = (mul_add(t79, -t756, w_platform_z * t774)
+                - mul_add(w_platform_x, t767, t80 * t751))
+            + t775;
+        let t777 = mul_add(s_a2_q1, t776, c_a2_q1 * t771);
         let t778 = (0.5 * (t755 - t758)) + (t762 + t777);
         let t788 = (t757 - t758) + (t761 + t777);
         let t790 = c_pitch * t749;
         let t791 = 0.25 * t760;
         let t792 = 0.5 * t529;
-        let t793 = (t789 - (t79 * t0 + w_platform_y * t774)) + (t790 + (-t792 - t791));
+        let t793 = (t789 - mul_add(w_platform_y, t774, t79 * t0)) + (t790 + (-t792 - t791));
         let t794 = (-2.0 * (t754 + t781)) + t793;
-        let t795 = c_a2_q2 * t788 - s_a2_q2 * t794;
+        let t795 = mul_add(s_a2_q2, -t794, c_a2_q2 * t788);
         let t800 = t795 + (-2.0 * (t785 + t787));
-        let t803 = s_a2_q2 * t788 + c_a2_q2 * t794;
+        let t803 = mul_add(c_a2_q2, t794, s_a2_q2 * t788);
         let t804 = (t801 + t802) + (-t761 + t803);
-        let t805 = (-w_a2_q3_y * t780 - w_a2_q3_z * t798) + (c_a2_q3 * t800 - s_a2_q3 * t804);
-        let t810 = (0.5 * (t807 + t799)) + (-t762 + (s_a2_q3 * t800 + c_a2_q3 * t804));
-        let t811 = 50.0 * ((-t785 - t787) + t795) + (50.0 * (c_a2_q3 * t805 + s_a2_q3 * t810));
+        let t805 = mul_add(w_a2_q3_z, -t798, -w_a2_q3_y * t780)
+            + mul_add(s_a2_q3, -t804, c_a2_q3 * t800);
+        let t810 = (0.5 * (t807 + t799)) + (-t762 + mul_add(c_a2_q3, t804, s_a2_q3 * t800));
+        let t811 = mul_add(
+            50.0,
+            (-t785 - t787) + t795,
+            50.0 * mul_add(s_a2_q3, t810, c_a2_q3 * t805),
+        );
         let t812 = (0.5 * (t801 + t802)) + (-t762 + t803);
-        let t813 = -50.0 * (s_a2_q3 * t805 - c_a2_q3 * t810);
-        let t814 = 50.0 * t812 + t813;
-        let t815 = c_a2_q2 * t811 + s_a2_q2 * t814;
-        let t816 = 80.0 * t778 + t815;
-        let t819 = a2_q1_dot * t780 + (c_a2_q1 * t760 + s_a2_q1 * t529);
-        let t820 = c_a2_q1 * t776 - s_a2_q1 * t771;
-        let t821 = (0.5 * (t782 - t818)) + (-0.5 * t819 + t820);
+        let t813 = -50.0 * mul_add(c_a2_q3, -t810, s_a2_q3 * t805);
+        let t814 = mul_add(50.0, t812, t813);
+        let t815 = mul_add(s_a2_q2, t814, c_a2_q2 * t811);
+        let t816 = mul_add(80.0, t778, t815);
+        let t819 = mul_add(a2_q1_dot, t780, mul_add(s_a2_q1, t529, c_a2_q1 * t760));
+        let t820 = mul_add(s_a2_q1, -t771, c_a2_q1 * t776);
+        let t821 = (0.5 * (t782 - t818)) + mul_add(-0.5, t819, t820);
         let t824 = (t817 - t818) + (-t819 + t820);
-        let t825 = a2_q2_dot * t796 + (s_a2_q2 * t819 + c_a2_q2 * t768);
-        let t826 = (0.5 * (t797 + t783)) + (t824 + 0.5 * t825);
-        let t827 = a2_q3_dot * t806
-            + (s_a2_q3 * (-a2_q2_dot * t786 + (c_a2_q2 * t819 - s_a2_q2 * t768)) + c_a2_q3 * t825);
-        let t828 = (0.5 * (t808 + t784)) + (((t822 + t823) + (t824 + t825)) + 0.5 * t827);
+        let t825 = mul_add(a2_q2_dot, t796, mul_add(c_a2_q2, t768, s_a2_q2 * t819));
+        let t826 = (0.5 * (t797 + t783)) + mul_add(0.5, t825, t824);
+        let t827 = mul_add(
+            a2_q3_dot,
+            t806,
+            mul_add(
+                c_a2_q3,
+                t825,
+                s_a2_q3 * mul_add(-a2_q2_dot, t786, mul_add(s_a2_q2, -t768, c_a2_q2 * t819)),
+            ),
+        );
+        let t828 = (0.5 * (t808 + t784)) + mul_add(0.5, t827, (t822 + t823) + (t824 + t825));
         let t829 = 50.0 * t828;
-        let t830 = 50.0 * t826 + t829;
-        let t831 = 80.0 * t821 + t830;
-        let t832 = c_a2_q1 * t816 - s_a2_q1 * t831;
-        let t839 = -a1_q1_dot * t834 + (c_a1_q1 * t529 - s_a1_q1 * t760);
+        let t830 = mul_add(50.0, t826, t829);
+        let t831 = mul_add(80.0, t821, t830);
+        let t832 = mul_add(s_a2_q1, -t831, c_a2_q1 * t816);
+        let t839 = mul_add(-a1_q1_dot, t834, mul_add(s_a1_q1, -t760, c_a1_q1 * t529));
         let t840 = 0.5 * t839;
-        let t842 = (-t764 + (t23 * t0 + w_platform_y * t841)) + (-t750 + (t770 - t769));
-        let t844 = t775 + ((w_platform_z * t843 - t19 * t756) - (t23 * t751 + w_platform_x * t841));
-        let t845 = c_a1_q1 * t842 + s_a1_q1 * t844;
+        let t842 = (-t764 + mul_add(w_platform_y, t841, t23 * t0)) + (-t750 + (t770 - t769));
+        let t844 = t775
+            + (mul_add(t19, -t756, w_platform_z * t843) - mul_add(w_platform_x, t841, t23 * t751));
+        let t845 = mul_add(s_a1_q1, t844, c_a1_q1 * t842);
         let t846 = (0.5 * (t836 - t838)) + (t840 + t845);
         let t856 = (t837 - t838) + (t839 + t845);
-        let t857 = (t789 - (t19 * t0 + w_platform_y * t843)) + (t790 + (-t792 + t791));
+        let t857 = (t789 - mul_add(w_platform_y, t843, t19 * t0)) + (t790 + (-t792 + t791));
         let t858 = (-2.0 * (t835 + t849)) + t857;
-        let t859 = c_a1_q2 * t856 - s_a1_q2 * t858;
+        let t859 = mul_add(s_a1_q2, -t858, c_a1_q2 * t856);
         let t864 = t859 + (-2.0 * (t853 + t855));
-        let t867 = s_a1_q2 * t856 + c_a1_q2 * t858;
+        let t867 = mul_add(c_a1_q2, t858, s_a1_q2 * t856);
         let t868 = (t865 + t866) + (-t839 + t867);
-        let t869 = (-w_a1_q3_y * t848 - w_a1_q3_z * t862) + (c_a1_q3 * t864 - s_a1_q3 * t868);
-        let t874 = (0.5 * (t871 + t863)) + (-t840 + (s_a1_q3 * t864 + c_a1_q3 * t868));
-        let t875 = 50.0 * ((-t853 - t855) + t859) + (50.0 * (c_a1_q3 * t869 + s_a1_q3 * t874));
+        let t869 = mul_add(w_a1_q3_z, -t862, -w_a1_q3_y * t848)
+            + mul_add(s_a1_q3, -t868, c_a1_q3 * t864);
+        let t874 = (0.5 * (t871 + t863)) + (-t840 + mul_add(c_a1_q3, t868, s_a1_q3 * t864));
+        let t875 = mul_add(
+            50.0,
+            (-t853 - t855) + t859,
+            50.0 * mul_add(s_a1_q3, t874, c_a1_q3 * t869),
+        );
         let t876 = (0.5 * (t865 + t866)) + (-t840 + t867);
-        let t877 = -50.0 * (s_a1_q3 * t869 - c_a1_q3 * t874);
-        let t878 = 50.0 * t876 + t877;
-        let t879 = c_a1_q2 * t875 + s_a1_q2 * t878;
-        let t880 = 80.0 * t846 + t879;
-        let t883 = a1_q1_dot * t848 + (c_a1_q1 * t760 + s_a1_q1 * t529);
-        let t884 = c_a1_q1 * t844 - s_a1_q1 * t842;
-        let t885 = (0.5 * (t850 - t882)) + (-0.5 * t883 + t884);
+        let t877 = -50.0 * mul_add(c_a1_q3, -t874, s_a1_q3 * t869);
+        let t878 = mul_add(50.0, t876, t877);
+        let t879 = mul_add(s_a1_q2, t878, c_a1_q2 * t875);
+        let t880 = mul_add(80.0, t846, t879);
+        let t883 = mul_add(a1_q1_dot, t848, mul_add(s_a1_q1, t529, c_a1_q1 * t760));
+        let t884 = mul_add(s_a1_q1, -t842, c_a1_q1 * t844);
+        let t885 = (0.5 * (t850 - t882)) + mul_add(-0.5, t883, t884);
         let t888 = (t881 - t882) + (-t883 + t884);
-        let t889 = a1_q2_dot * t860 + (s_a1_q2 * t883 + c_a1_q2 * t768);
-        let t890 = (0.5 * (t861 + t851)) + (t888 + 0.5 * t889);
-        let t891 = a1_q3_dot * t870
-            + (s_a1_q3 * (-a1_q2_dot * t854 + (c_a1_q2 * t883 - s_a1_q2 * t768)) + c_a1_q3 * t889);
-        let t892 = (0.5 * (t872 + t852)) + (((t886 + t887) + (t888 + t889)) + 0.5 * t891);
+        let t889 = mul_add(a1_q2_dot, t860, mul_add(c_a1_q2, t768, s_a1_q2 * t883));
+        let t890 = (0.5 * (t861 + t851)) + mul_add(0.5, t889, t888);
+        let t891 = mul_add(
+            a1_q3_dot,
+            t870,
+            mul_add(
+                c_a1_q3,
+                t889,
+                s_a1_q3 * mul_add(-a1_q2_dot, t854, mul_add(s_a1_q2, -t768, c_a1_q2 * t883)),
+            ),
+        );
+        let t892 = (0.5 * (t872 + t852)) + mul_add(0.5, t891, (t886 + t887) + (t888 + t889));
         let t893 = 50.0 * t892;
-        let t894 = 50.0 * t890 + t893;
-        let t895 = 80.0 * t885 + t894;
-        let t896 = c_a1_q1 * t880 - s_a1_q1 * t895;
-        let t897 = (-3000.0 * t750 + t832) + t896;
-        let t898 = 80.0 * (t793 + (-t754 - t781)) + (c_a2_q2 * t814 - s_a2_q2 * t811);
-        let t899 = 80.0 * (t857 + (-t835 - t849)) + (c_a1_q2 * t878 - s_a1_q2 * t875);
-        let t900 = (3000.0 * t790 + t898) + t899;
-        let t901 = c_pitch * t897 + s_pitch * t900;
-        let t902 = s_a2_q1 * t816 + c_a2_q1 * t831;
-        let t903 = s_a1_q1 * t880 + c_a1_q1 * t895;
-        let t904 = (3000.0 * t531 + t902) + t903;
-        let t905 = c_pitch * t900 - s_pitch * t897;
-        let t906 = (-s_roll * t682 + c_roll * t904) - (c_roll * t691 + s_roll * t905);
-        let t931 = 25.0 * t828 + (5.0 * t827 + (5.0 * (t808 + t784)));
-        let t932 = (25.0 * t826 + (5.0 * t825 + (5.0 * (t822 + t823)))) + (t829 + c_a2_q3 * t931);
-        let t933 = (-40.0 * t821 + (8.0 * t819 - (8.0 * (t817 - t818))))
-            + (-t830 + (t931 * t119 + s_a2_q2 * t932));
+        let t894 = mul_add(50.0, t890, t893);
+        let t895 = mul_add(80.0, t885, t894);
+        let t896 = mul_add(s_a1_q1, -t895, c_a1_q1 * t880);
+        let t897 = mul_add(-3000.0, t750, t832) + t896;
+        let t898 = mul_add(80.0, t793 + (-t754 - t781), mul_add(s_a2_q2, -t811, c_a2_q2 * t814));
+        let t899 = mul_add(80.0, t857 + (-t835 - t849), mul_add(s_a1_q2, -t875, c_a1_q2 * t878));
+        let t900 = mul_add(3000.0, t790, t898) + t899;
+        let t901 = mul_add(s_pitch, t900, c_pitch * t897);
+        let t902 = mul_add(c_a2_q1, t831, s_a2_q1 * t816);
+        let t903 = mul_add(c_a1_q1, t895, s_a1_q1 * t880);
+        let t904 = mul_add(3000.0, t531, t902) + t903;
+        let t905 = mul_add(s_pitch, -t897, c_pitch * t900);
+        let t906 = mul_add(c_roll, t904, -s_roll * t682) - mul_add(s_roll, t905, c_roll * t691);
+        let t931 = mul_add(25.0, t828, mul_add(5.0, t827, 5.0 * (t808 + t784)));
+        let t932 = mul_add(25.0, t826, mul_add(5.0, t825, 5.0 * (t822 + t823)))
+            + mul_add(c_a2_q3, t931, t829);
+        let t933 = mul_add(-40.0, t821, mul_add(8.0, t819, -(8.0 * (t817 - t818))))
+            + (-t830 + mul_add(s_a2_q2, t932, t931 * t119));
         let t934 = 5.0 * t761;
-        let t935 = -25.0 * t810 + (t934 - (5.0 * (t807 + t799)));
-        let t936 = (-25.0 * t812 + (t934 - (5.0 * (t801 + t802)))) + (-t813 + t935);
-        let t937 = (40.0 * t778 + (8.0 * t761 + (8.0 * (t757 - t758)))) + (t815 + t936);
-        let t938 = 25.0 * t892 + (5.0 * t891 + (5.0 * (t872 + t852)));
-        let t939 = (25.0 * t890 + (5.0 * t889 + (5.0 * (t886 + t887)))) + (t893 + c_a1_q3 * t938);
-        let t940 = (-40.0 * t885 + (8.0 * t883 - (8.0 * (t881 - t882))))
-            + (-t894 + (t938 * t62 + s_a1_q2 * t939));
+        let t935 = mul_add(-25.0, t810, t934 - (5.0 * (t807 + t799)));
+        let t936 = mul_add(-25.0, t812, t934 - (5.0 * (t801 + t802))) + (-t813 + t935);
+        let t937 = mul_add(40.0, t778, mul_add(8.0, t761, 8.0 * (t757 - t758))) + (t815 + t936);
+        let t938 = mul_add(25.0, t892, mul_add(5.0, t891, 5.0 * (t872 + t852)));
+        let t939 = mul_add(25.0, t890, mul_add(5.0, t889, 5.0 * (t886 + t887)))
+            + mul_add(c_a1_q3, t938, t893);
+        let t940 = mul_add(-40.0, t885, mul_add(8.0, t883, -(8.0 * (t881 - t882))))
+            + (-t894 + mul_add(s_a1_q2, t939, t938 * t62));
         let t941 = 5.0 * t839;
-        let t942 = -25.0 * t874 + (t941 - (5.0 * (t871 + t863)));
-        let t943 = (-25.0 * t876 + (t941 - (5.0 * (t865 + t866)))) + (-t877 + t942);
-        let t944 = (40.0 * t846 + (8.0 * t839 + (8.0 * (t837 - t838)))) + (t879 + t943);
-        let t945 = ((1050.0 * t529 - (1030.0 * (w_platform_z * t751 - w_platform_x * t756)))
-                + ((s_a2_q1 * t933 + c_a2_q1 * t937) + (0.1 * t832 - 0.5 * t898)))
-            + ((s_a1_q1 * t940 + c_a1_q1 * t944) + (0.1 * t896 - 0.5 * t899));
-        let t946 = c_a2_q2 * t932 - t931 * t120;
-        let t947 = c_a1_q2 * t939 - t938 * t63;
-        let t948 = ((1300.0 * t768 + (780.0 * (w_platform_y * t751 + w_platform_x * t0)))
-                + (t946 + (0.25 * t832 + 0.5 * t902)))
-            + (t947 + (-0.25 * t896 + 0.5 * t903));
-        let t949 = ((270.0 * t760 + (-250.0 * (w_platform_y * t756 - w_platform_z * t0)))
-                + ((c_a2_q1 * t933 - s_a2_q1 * t937) + (-0.25 * t898 - 0.1 * t902)))
-            + ((c_a1_q1 * t940 - s_a1_q1 * t944) + (0.25 * t899 - 0.1 * t903));
+        let t942 = mul_add(-25.0, t874, t941 - (5.0 * (t871 + t863)));
+        let t943 = mul_add(-25.0, t876, t941 - (5.0 * (t865 + t866))) + (-t877 + t942);
+        let t944 = mul_add(40.0, t846, mul_add(8.0, t839, 8.0 * (t837 - t838))) + (t879 + t943);
+        let t945 = (mul_add(
+                1050.0,
+                t529,
+                -(1030.0 * mul_add(w_platform_x, -t756, w_platform_z * t751)),
+            )
+                + (mul_add(c_a2_q1, t937, s_a2_q1 * t933) + mul_add(0.5, -t898, 0.1 * t832)))
+            + (mul_add(c_a1_q1, t944, s_a1_q1 * t940) + mul_add(0.5, -t899, 0.1 * t896));
+        let t946 = mul_add(t931, -t120, c_a2_q2 * t932);
+        let t947 = mul_add(t938, -t63, c_a1_q2 * t939);
+        let t948 = (mul_add(1300.0, t768, 780.0 * mul_add(w_platform_x, t0, w_platform_y * t751))
+                + (t946 + mul_add(0.5, t902, 0.25 * t832)))
+            + (t947 + mul_add(0.5, t903, -0.25 * t896));
+        let t949 = (mul_add(270.0, t760, -250.0 * mul_add(w_platform_z, -t0, w_platform_y * t756))
+                + (mul_add(s_a2_q1, -t937, c_a2_q1 * t933) + mul_add(0.1, -t902, -0.25 * t898)))
+            + (mul_add(s_a1_q1, -t944, c_a1_q1 * t940) + mul_add(0.1, -t903, 0.25 * t899));
         let t958 = -t537;
         let t967 = -t347 - t533;
-        let t968 = -a2_q1_dot * t963 - s_a2_q1 * t967;
+        let t968 = mul_add(s_a2_q1, -t967, -a2_q1_dot * t963);
         let t969 = 0.5 * t968;
-        let t974 = t532 + pitch_dot * t959;
+        let t974 = mul_add(pitch_dot, t959, t532);
         let t975 = 0.25 * t974;
         let t976 = (-t972 - t973) + (t958 + t975);
-        let t979 = -0.1 * t967 + 0.5 * t974;
-        let t980 = ((t977 + w_platform_x * t79) - (t80 * t959 - t978)) + t979;
-        let t981 = c_a2_q1 * t976 + s_a2_q1 * t980;
+        let t979 = mul_add(0.5, t974, -0.1 * t967);
+        let t980 = (mul_add(w_platform_x, t79, t977) - mul_add(t80, t959, -t978)) + t979;
+        let t981 = mul_add(s_a2_q1, t980, c_a2_q1 * t976);
         let t982 = (0.5 * (t965 + t87)) + (t969 + t981);
         let t987 = (t965 + t966) + (t968 + t981);
         let t992 = 0.25 * t967;
         let t993 = (-t991 + t990) + (t536 - t992);
         let t994 = (-2.0 * (t988 - t989)) + t993;
-        let t995 = c_a2_q2 * t987 - s_a2_q2 * t994;
+        let t995 = mul_add(s_a2_q2, -t994, c_a2_q2 * t987);
         let t1001 = t995 + (2.0 * (t983 - t986));
-        let t1004 = s_a2_q2 * t987 + c_a2_q2 * t994;
+        let t1004 = mul_add(c_a2_q2, t994, s_a2_q2 * t987);
         let t1005 = (t1002 + t1003) + (-t968 + t1004);
-        let t1006 = (w_a2_q3_y * t961 - w_a2_q3_z * t999) + (c_a2_q3 * t1001 - s_a2_q3 * t1005);
-        let t1010 = (0.5 * (t1008 + t1000)) + (-t969 + (s_a2_q3 * t1001 + c_a2_q3 * t1005));
-        let t1011 = 50.0 * ((t983 - t986) + t995) + (50.0 * (c_a2_q3 * t1006 + s_a2_q3 * t1010));
+        let t1006 = mul_add(w_a2_q3_z, -t999, w_a2_q3_y * t961)
+            + mul_add(s_a2_q3, -t1005, c_a2_q3 * t1001);
+        let t1010 = (0.5 * (t1008 + t1000)) + (-t969 + mul_add(c_a2_q3, t1005, s_a2_q3 * t1001));
+        let t1011 = mul_add(
+            50.0,
+            (t983 - t986) + t995,
+            50.0 * mul_add(s_a2_q3, t1010, c_a2_q3 * t1006),
+        );
         let t1012 = (0.5 * (t1002 + t1003)) + (-t969 + t1004);
-        let t1013 = -50.0 * (s_a2_q3 * t1006 - c_a2_q3 * t1010);
-        let t1014 = 50.0 * t1012 + t1013;
-        let t1015 = c_a2_q2 * t1011 + s_a2_q2 * t1014;
-        let t1016 = 80.0 * t982 + t1015;
-        let t1019 = -a2_q1_dot * t961 + c_a2_q1 * t967;
-        let t1020 = c_a2_q1 * t980 - s_a2_q1 * t976;
-        let t1021 = (-0.5 * (t1017 - t90)) + (-0.5 * t1019 + t1020);
+        let t1013 = -50.0 * mul_add(c_a2_q3, -t1010, s_a2_q3 * t1006);
+        let t1014 = mul_add(50.0, t1012, t1013);
+        let t1015 = mul_add(s_a2_q2, t1014, c_a2_q2 * t1011);
+        let t1016 = mul_add(80.0, t982, t1015);
+        let t1019 = mul_add(c_a2_q1, t967, -a2_q1_dot * t961);
+        let t1020 = mul_add(s_a2_q1, -t976, c_a2_q1 * t980);
+        let t1021 = (-0.5 * (t1017 - t90)) + mul_add(-0.5, t1019, t1020);
         let t1024 = (-t1017 + t1018) + (-t1019 + t1020);
-        let t1025 = a2_q2_dot * t997 + (s_a2_q2 * t1019 + c_a2_q2 * t974);
-        let t1026 = (0.5 * (t998 - t1023)) + (t1024 + 0.5 * t1025);
-        let t1028 = a2_q3_dot * t1007
-            + (s_a2_q3 * (-a2_q2_dot * t985 + (c_a2_q2 * t1019 - s_a2_q2 * t974)) + c_a2_q3 * t1025);
-        let t1029 = (0.5 * (t1009 - t1027)) + (((t1022 - t1023) + (t1024 + t1025)) + 0.5 * t1028);
+        let t1025 = mul_add(a2_q2_dot, t997, mul_add(c_a2_q2, t974, s_a2_q2 * t1019));
+        let t1026 = (0.5 * (t998 - t1023)) + mul_add(0.5, t1025, t1024);
+        let t1028 = mul_add(
+            a2_q3_dot,
+            t1007,
+            mul_add(
+                c_a2_q3,
+                t1025,
+                s_a2_q3 * mul_add(-a2_q2_dot, t985, mul_add(s_a2_q2, -t974, c_a2_q2 * t1019)),
+            ),
+        );
+        let t1029 = (0.5 * (t1009 - t1027))
+            + mul_add(0.5, t1028, (t1022 - t1023) + (t1024 + t1025));
         let t1030 = 50.0 * t1029;
-        let t1031 = 50.0 * t1026 + t1030;
-        let t1032 = 80.0 * t1021 + t1031;
-        let t1033 = c_a2_q1 * t1016 - s_a2_q1 * t1032;
-        let t1036 = -a1_q1_dot * t962 - s_a1_q1 * t967;
+        let t1031 = mul_add(50.0, t1026, t1030);
+        let t1032 = mul_add(80.0, t1021, t1031);
+        let t1033 = mul_add(s_a2_q1, -t1032, c_a2_q1 * t1016);
+        let t1036 = mul_add(s_a1_q1, -t967, -a1_q1_dot * t962);
         let t1037 = 0.5 * t1036;
         let t1038 = (-t972 + t973) + (t958 - t975);
-        let t1039 = t979 + ((-t977 + w_platform_x * t19) - (t978 + t23 * t959));
-        let t1040 = c_a1_q1 * t1038 + s_a1_q1 * t1039;
+        let t1039 = t979 + (mul_add(w_platform_x, t19, -t977) - mul_add(t23, t959, t978));
+        let t1040 = mul_add(s_a1_q1, t1039, c_a1_q1 * t1038);
         let t1041 = (0.5 * (t1034 + t30)) + (t1037 + t1040);
         let t1046 = (t1034 + t1035) + (t1036 + t1040);
         let t1049 = (t991 + t990) + (t536 + t992);
         let t1050 = (-2.0 * (t1047 - t1048)) + t1049;
-        let t1051 = c_a1_q2 * t1046 - s_a1_q2 * t1050;
+        let t1051 = mul_add(s_a1_q2, -t1050, c_a1_q2 * t1046);
         let t1057 = t1051 + (2.0 * (t1042 - t1045));
-        let t1060 = s_a1_q2 * t1046 + c_a1_q2 * t1050;
+        let t1060 = mul_add(c_a1_q2, t1050, s_a1_q2 * t1046);
         let t1061 = (t1058 + t1059) + (-t1036 + t1060);
-        let t1062 = (w_a1_q3_y * t960 - w_a1_q3_z * t1055) + (c_a1_q3 * t1057 - s_a1_q3 * t1061);
-        let t1066 = (0.5 * (t1064 + t1056)) + (-t1037 + (s_a1_q3 * t1057 + c_a1_q3 * t1061));
-        let t1067 = 50.0 * ((t1042 - t1045) + t1051) + (50.0 * (c_a1_q3 * t1062 + s_a1_q3 * t1066));
+        let t1062 = mul_add(w_a1_q3_z, -t1055, w_a1_q3_y * t960)
+            + mul_add(s_a1_q3, -t1061, c_a1_q3 * t1057);
+        let t1066 = (0.5 * (t1064 + t1056)) + (-t1037 + mul_add(c_a1_q3, t1061, s_a1_q3 * t1057));
+        let t1067 = mul_add(
+            50.0,
+            (t1042 - t1045) + t1051,
+            50.0 * mul_add(s_a1_q3, t1066, c_a1_q3 * t1062),
+        );
         let t1068 = (0.5 * (t1058 + t1059)) + (-t1037 + t1060);
-        let t1069 = -50.0 * (s_a1_q3 * t1062 - c_a1_q3 * t1066);
-        let t1070 = 50.0 * t1068 + t1069;
-        let t1071 = c_a1_q2 * t1067 + s_a1_q2 * t1070;
-        let t1072 = 80.0 * t1041 + t1071;
-        let t1075 = -a1_q1_dot * t960 + c_a1_q1 * t967;
-        let t1076 = c_a1_q1 * t1039 - s_a1_q1 * t1038;
-        let t1077 = (-0.5 * (t1073 - t33)) + (-0.5 * t1075 + t1076);
+        let t1069 = -50.0 * mul_add(c_a1_q3, -t1066, s_a1_q3 * t1062);
+        let t1070 = mul_add(50.0, t1068, t1069);
+        let t1071 = mul_add(s_a1_q2, t1070, c_a1_q2 * t1067);
+        let t1072 = mul_add(80.0, t1041, t1071);
+        let t1075 = mul_add(c_a1_q1, t967, -a1_q1_dot * t960);
+        let t1076 = mul_add(s_a1_q1, -t1038, c_a1_q1 * t1039);
+        let t1077 = (-0.5 * (t1073 - t33)) + mul_add(-0.5, t1075, t1076);
         let t1080 = (-t1073 + t1074) + (-t1075 + t1076);
-        let t1081 = a1_q2_dot * t1053 + (s_a1_q2 * t1075 + c_a1_q2 * t974);
-        let t1082 = (0.5 * (t1054 - t1079)) + (t1080 + 0.5 * t1081);
-        let t1084 = a1_q3_dot * t1063
-            + (s_a1_q3 * (-a1_q2_dot * t1044 + (c_a1_q2 * t1075 - s_a1_q2 * t974))
-                    + c_a1_q3 * t1081);
-        let t1085 = (0.5 * (t1065 - t1083)) + (((t1078 - t1079) + (t1080 + t1081)) + 0.5 * t1084);
+        let t1081 = mul_add(a1_q2_dot, t1053, mul_add(c_a1_q2, t974, s_a1_q2 * t1075));
+        let t1082 = (0.5 * (t1054 - t1079)) + mul_add(0.5, t1081, t1080);
+        let t1084 = mul_add(
+            a1_q3_dot,
+            t1063,
+            mul_add(
+                c_a1_q3,
+                t1081,
+                s_a1_q3 * mul_add(-a1_q2_dot, t1044, mul_add(s_a1_q2, -t974, c_a1_q2 * t1075)),
+            ),
+        );
+        let t1085 = (0.5 * (t1065 - t1083))
+            + mul_add(0.5, t1084, (t1078 - t1079) + (t1080 + t1081));
         let t1086 = 50.0 * t1085;
-        let t1087 = 50.0 * t1082 + t1086;
-        let t1088 = 80.0 * t1077 + t1087;
-        let t1089 = c_a1_q1 * t1072 - s_a1_q1 * t1088;
-        let t1090 = (3000.0 * t958 + t1033) + t1089;
-        let t1091 = 80.0 * (t993 + (-t988 + t989)) + (c_a2_q2 * t1014 - s_a2_q2 * t1011);
-        let t1092 = 80.0 * (t1049 + (-t1047 + t1048)) + (c_a1_q2 * t1070 - s_a1_q2 * t1067);
+        let t1087 = mul_add(50.0, t1082, t1086);
+        let t1088 = mul_add(80.0, t1077, t1087);
+        let t1089 = mul_add(s_a1_q1, -t1088, c_a1_q1 * t1072);
+        let t1090 = mul_add(3000.0, t958, t1033) + t1089;
+        let t1091 = mul_add(80.0, t993 + (-t988 + t989), mul_add(s_a2_q2, -t1011, c_a2_q2 * t1014));
+        let t1092 = mul_add(
+            80.0,
+            t1049 + (-t1047 + t1048),
+            mul_add(s_a1_q2, -t1067, c_a1_q2 * t1070),
+        );
         let t1093 = (t596 + t1091) + t1092;
-        let t1094 = (-t690 + c_pitch * t1090) + (t689 + s_pitch * t1093);
-        let t1095 = s_a2_q1 * t1016 + c_a2_q1 * t1032;
-        let t1096 = s_a1_q1 * t1072 + c_a1_q1 * t1088;
+        let t1094 = mul_add(c_pitch, t1090, -t690) + mul_add(s_pitch, t1093, t689);
+        let t1095 = mul_add(c_a2_q1, t1032, s_a2_q1 * t1016);
+        let t1096 = mul_add(c_a1_q1, t1088, s_a1_q1 * t1072);
         let t1097 = t1095 + t1096;
-        let t1098 = (-t687 + c_pitch * t1093) - (t686 + s_pitch * t1090);
-        let t1099 = c_roll * t1097 - s_roll * t1098;
-        let t1110 = 25.0 * t1029 + (5.0 * t1028 + (5.0 * (t1009 - t1027)));
-        let t1111 = (25.0 * t1026 + (5.0 * t1025 + (5.0 * (t1022 - t1023))))
-            + (t1030 + c_a2_q3 * t1110);
-        let t1112 = (-40.0 * t1021 + (8.0 * t1019 - (-8.0 * (t1017 - t1018))))
-            + (-t1031 + (t1110 * t119 + s_a2_q2 * t1111));
+        let t1098 = mul_add(c_pitch, t1093, -t687) - mul_add(s_pitch, t1090, t686);
+        let t1099 = mul_add(s_roll, -t1098, c_roll * t1097);
+        let t1110 = mul_add(25.0, t1029, mul_add(5.0, t1028, 5.0 * (t1009 - t1027)));
+        let t1111 = mul_add(25.0, t1026, mul_add(5.0, t1025, 5.0 * (t1022 - t1023)))
+            + mul_add(c_a2_q3, t1110, t1030);
+        let t1112 = mul_add(-40.0, t1021, mul_add(8.0, t1019, -(-8.0 * (t1017 - t1018))))
+            + (-t1031 + mul_add(s_a2_q2, t1111, t1110 * t119));
         let t1113 = 5.0 * t968;
-        let t1114 = -25.0 * t1010 + (t1113 - (5.0 * (t1008 + t1000)));
-        let t1115 = (-25.0 * t1012 + (t1113 - (5.0 * (t1002 + t1003)))) + (-t1013 + t1114);
-        let t1116 = (40.0 * t982 + (8.0 * t968 + (8.0 * (t965 + t966)))) + (t1015 + t1115);
-        let t1117 = 25.0 * t1085 + (5.0 * t1084 + (5.0 * (t1065 - t1083)));
-        let t1118 = (25.0 * t1082 + (5.0 * t1081 + (5.0 * (t1078 - t1079))))
-            + (t1086 + c_a1_q3 * t1117);
-        let t1119 = (-40.0 * t1077 + (8.0 * t1075 - (-8.0 * (t1073 - t1074))))
-            + (-t1087 + (t1117 * t62 + s_a1_q2 * t1118));
+        let t1114 = mul_add(-25.0, t1010, t1113 - (5.0 * (t1008 + t1000)));
+        let t1115 = mul_add(-25.0, t1012, t1113 - (5.0 * (t1002 + t1003))) + (-t1013 + t1114);
+        let t1116 = mul_add(40.0, t982, mul_add(8.0, t968, 8.0 * (t965 + t966))) + (t1015 + t1115);
+        let t1117 = mul_add(25.0, t1085, mul_add(5.0, t1084, 5.0 * (t1065 - t1083)));
+        let t1118 = mul_add(25.0, t1082, mul_add(5.0, t1081, 5.0 * (t1078 - t1079)))
+            + mul_add(c_a1_q3, t1117, t1086);
+        let t1119 = mul_add(-40.0, t1077, mul_add(8.0, t1075, -(-8.0 * (t1073 - t1074))))
+            + (-t1087 + mul_add(s_a1_q2, t1118, t1117 * t62));
         let t1120 = 5.0 * t1036;
-        let t1121 = -25.0 * t1066 + (t1120 - (5.0 * (t1064 + t1056)));
-        let t1122 = (-25.0 * t1068 + (t1120 - (5.0 * (t1058 + t1059)))) + (-t1069 + t1121);
-        let t1123 = (40.0 * t1041 + (8.0 * t1036 + (8.0 * (t1034 + t1035)))) + (t1071 + t1122);
-        let t1124 = (-(1030.0 * (w_platform_x * w_platform_x + w_platform_z * t959))
-                + ((s_a2_q1 * t1112 + c_a2_q1 * t1116) + (0.1 * t1033 - 0.5 * t1091)))
-            + ((s_a1_q1 * t1119 + c_a1_q1 * t1123) + (0.1 * t1089 - 0.5 * t1092));
-        let t1125 = c_a2_q2 * t1111 - t1110 * t120;
-        let t1126 = c_a1_q2 * t1118 - t1117 * t63;
-        let t1127 = ((780.0 * t964 + 1300.0 * t974) + (t1125 + (0.25 * t1033 + 0.5 * t1095)))
-            + (t1126 + (-0.25 * t1089 + 0.5 * t1096));
-        let t1128 = ((250.0 * t10 + 270.0 * t967)
-                + ((c_a2_q1 * t1112 - s_a2_q1 * t1116) + (-0.25 * t1091 - 0.1 * t1095)))
-            + ((c_a1_q1 * t1119 - s_a1_q1 * t1123) + (0.25 * t1092 - 0.1 * t1096));
+        let t1121 = mul_add(-25.0, t1066, t1120 - (5.0 * (t1064 + t1056)));
+        let t1122 = mul_add(-25.0, t1068, t1120 - (5.0 * (t1058 + t1059))) + (-t1069 + t1121);
+        let t1123 = mul_add(40.0, t1041, mul_add(8.0, t1036, 8.0 * (t1034 + t1035)))
+            + (t1071 + t1122);
+        let t1124 = (-(1030.0 * mul_add(w_platform_z, t959, w_platform_x * w_platform_x))
+                + (mul_add(c_a2_q1, t1116, s_a2_q1 * t1112) + mul_add(0.5, -t1091, 0.1 * t1033)))
+            + (mul_add(c_a1_q1, t1123, s_a1_q1 * t1119) + mul_add(0.5, -t1092, 0.1 * t1089));
+        let t1125 = mul_add(t1110, -t120, c_a2_q2 * t1111);
+        let t1126 = mul_add(t1117, -t63, c_a1_q2 * t1118);
+        let t1127 = (mul_add(1300.0, t974, 780.0 * t964)
+                + (t1125 + mul_add(0.5, t1095, 0.25 * t1033)))
+            + (t1126 + mul_add(0.5, t1096, -0.25 * t1089));
+        let t1128 = (mul_add(270.0, t967, 250.0 * t10)
+                + (mul_add(s_a2_q1, -t1116, c_a2_q1 * t1112) + mul_add(0.1, -t1095, -0.25 * t1091)))
+            + (mul_add(s_a1_q1, -t1123, c_a1_q1 * t1119) + mul_add(0.1, -t1096, 0.25 * t1092));
         let t1133 = -t361 - t547;
         let t1134 = 0.5 * t1133;
         let t1135 = t420 + (t552 + t1134);
         let t1143 = t368 + (t552 + t1133);
-        let t1145 = c_a1_q2 * t1143 - s_a1_q2 * t1144;
+        let t1145 = mul_add(s_a1_q2, -t1144, c_a1_q2 * t1143);
         let t1148 = t1145 + (-2.0 * (t1141 + t1142));
-        let t1151 = s_a1_q2 * t1143 + c_a1_q2 * t1144;
+        let t1151 = mul_add(c_a1_q2, t1144, s_a1_q2 * t1143);
         let t1152 = (t1149 + t1150) + (-t1133 + t1151);
-        let t1153 = (-w_a1_q3_y * t1136 - w_a1_q3_z * t1146) + (c_a1_q3 * t1148 - s_a1_q3 * t1152);
-        let t1157 = (0.5 * (t1155 + t1147)) + (-t1134 + (s_a1_q3 * t1148 + c_a1_q3 * t1152));
-        let t1158 = 50.0 * ((-t1141 - t1142) + t1145)
-            + (50.0 * (c_a1_q3 * t1153 + s_a1_q3 * t1157));
+        let t1153 = mul_add(w_a1_q3_z, -t1146, -w_a1_q3_y * t1136)
+            + mul_add(s_a1_q3, -t1152, c_a1_q3 * t1148);
+        let t1157 = (0.5 * (t1155 + t1147)) + (-t1134 + mul_add(c_a1_q3, t1152, s_a1_q3 * t1148));
+        let t1158 = mul_add(
+            50.0,
+            (-t1141 - t1142) + t1145,
+            50.0 * mul_add(s_a1_q3, t1157, c_a1_q3 * t1153),
+        );
         let t1159 = (0.5 * (t1149 + t1150)) + (-t1134 + t1151);
-        let t1160 = -50.0 * (s_a1_q3 * t1153 - c_a1_q3 * t1157);
-        let t1161 = 50.0 * t1159 + t1160;
-        let t1162 = c_a1_q2 * t1158 + s_a1_q2 * t1161;
-        let t1163 = 80.0 * t1135 + t1162;
-        let t1165 = t548 + a1_q1_dot * t1136;
+        let t1160 = -50.0 * mul_add(c_a1_q3, -t1157, s_a1_q3 * t1153);
+        let t1161 = mul_add(50.0, t1159, t1160);
+        let t1162 = mul_add(s_a1_q2, t1161, c_a1_q2 * t1158);
+        let t1163 = mul_add(80.0, t1135, t1162);
+        let t1165 = mul_add(a1_q1_dot, t1136, t548);
         let t1166 = -t551;
-        let t1167 = 0.5 * t1138 + (-0.5 * t1165 + t1166);
+        let t1167 = mul_add(0.5, t1138, mul_add(-0.5, t1165, t1166));
         let t1170 = t1164 + (-t1165 + t1166);
-        let t1171 = a1_q2_dot * t48 + s_a1_q2 * t1165;
-        let t1172 = (0.5 * (t1168 + t1139)) + (t1170 + 0.5 * t1171);
-        let t1173 = a1_q3_dot * t1154
-            + (s_a1_q3 * (-a1_q2_dot * t50 + c_a1_q2 * t1165) + c_a1_q3 * t1171);
-        let t1174 = (0.5 * (t1156 + t1140)) + (((t1168 + t1169) + (t1170 + t1171)) + 0.5 * t1173);
+        let t1171 = mul_add(s_a1_q2, t1165, a1_q2_dot * t48);
+        let t1172 = (0.5 * (t1168 + t1139)) + mul_add(0.5, t1171, t1170);
+        let t1173 = mul_add(
+            a1_q3_dot,
+            t1154,
+            mul_add(c_a1_q3, t1171, s_a1_q3 * mul_add(c_a1_q2, t1165, -a1_q2_dot * t50)),
+        );
+        let t1174 = (0.5 * (t1156 + t1140))
+            + mul_add(0.5, t1173, (t1168 + t1169) + (t1170 + t1171));
         let t1175 = 50.0 * t1174;
-        let t1176 = 50.0 * t1172 + t1175;
-        let t1177 = 80.0 * t1167 + t1176;
-        let t1178 = (-t674 + c_a1_q1 * t1163) - (t675 + s_a1_q1 * t1177);
-        let t1179 = 80.0 * (-t426 - t1137) + (c_a1_q2 * t1161 - s_a1_q2 * t1158);
-        let t1180 = c_pitch * t1178 + s_pitch * t1179;
-        let t1181 = (t671 + s_a1_q1 * t1163) + (-t672 + c_a1_q1 * t1177);
-        let t1182 = c_pitch * t1179 - s_pitch * t1178;
-        let t1183 = c_roll * t1181 - s_roll * t1182;
-        let t1184 = 25.0 * t1174 + (5.0 * t1173 + (5.0 * (t1156 + t1140)));
-        let t1185 = (25.0 * t1172 + (5.0 * t1171 + (5.0 * (t1168 + t1169))))
-            + (t1175 + c_a1_q3 * t1184);
-        let t1186 = (-40.0 * t1167 + (-8.0 * (t1164 - t1165)))
-            + (-t1176 + (t1184 * t62 + s_a1_q2 * t1185));
+        let t1176 = mul_add(50.0, t1172, t1175);
+        let t1177 = mul_add(80.0, t1167, t1176);
+        let t1178 = mul_add(c_a1_q1, t1163, -t674) - mul_add(s_a1_q1, t1177, t675);
+        let t1179 = mul_add(80.0, -t426 - t1137, mul_add(s_a1_q2, -t1158, c_a1_q2 * t1161));
+        let t1180 = mul_add(s_pitch, t1179, c_pitch * t1178);
+        let t1181 = mul_add(s_a1_q1, t1163, t671) + mul_add(c_a1_q1, t1177, -t672);
+        let t1182 = mul_add(s_pitch, -t1178, c_pitch * t1179);
+        let t1183 = mul_add(s_roll, -t1182, c_roll * t1181);
+        let t1184 = mul_add(25.0, t1174, mul_add(5.0, t1173, 5.0 * (t1156 + t1140)));
+        let t1185 = mul_add(25.0, t1172, mul_add(5.0, t1171, 5.0 * (t1168 + t1169)))
+            + mul_add(c_a1_q3, t1184, t1175);
+        let t1186 = mul_add(-40.0, t1167, -8.0 * (t1164 - t1165))
+            + (-t1176 + mul_add(s_a1_q2, t1185, t1184 * t62));
         let t1187 = 5.0 * t1133;
-        let t1188 = -25.0 * t1157 + (t1187 - (5.0 * (t1155 + t1147)));
-        let t1189 = (-25.0 * t1159 + (t1187 - (5.0 * (t1149 + t1150)))) + (-t1160 + t1188);
-        let t1190 = (40.0 * t1135 + (t424 + 8.0 * t1133)) + (t1162 + t1189);
-        let t1191 = ((t677 + s_a1_q1 * t1186) + (-t678 + c_a1_q1 * t1190))
-            + (0.1 * t1178 - 0.5 * t1179);
+        let t1188 = mul_add(-25.0, t1157, t1187 - (5.0 * (t1155 + t1147)));
+        let t1189 = mul_add(-25.0, t1159, t1187 - (5.0 * (t1149 + t1150))) + (-t1160 + t1188);
+        let t1190 = mul_add(40.0, t1135, mul_add(8.0, t1133, t424)) + (t1162 + t1189);
+        let t1191 = (mul_add(s_a1_q1, t1186, t677) + mul_add(c_a1_q1, t1190, -t678))
+            + mul_add(0.5, -t1179, 0.1 * t1178);
         (
             t1630, t1633, t1634, t1635, t1636, t1637, t1639, t1640, t1642, t1647, t1648, t1654,
             t1655, t1657, t1658, t1659, t1660, t1661, t1662, t1663, t1755, t1758, t1759, t1760,
@@ -5064,251 +5506,268 @@ pub fn forward_dynamics_derivatives(
             t1185, t1186, t1188, t1189, t1190, t1191,
         )
     };
-    let t1192 = c_a1_q2 * t1185 - t1184 * t63;
-    let t1193 = t1192 + (-0.25 * t1178 + 0.5 * t1181);
-    let t1194 = ((-t679 + c_a1_q1 * t1186) - (t680 + s_a1_q1 * t1190))
-        + (0.25 * t1179 - 0.1 * t1181);
+    let t1192 = mul_add(t1184, -t63, c_a1_q2 * t1185);
+    let t1193 = t1192 + mul_add(0.5, t1181, -0.25 * t1178);
+    let t1194 = (mul_add(c_a1_q1, t1186, -t679) - mul_add(s_a1_q1, t1190, t680))
+        + mul_add(0.1, -t1181, 0.25 * t1179);
     let t1195 = -t562;
-    let t1200 = -2.0 * t380 + t1195;
+    let t1200 = mul_add(-2.0, t380, t1195);
     let t1203 = t561 + (t1201 + t1202);
-    let t1204 = -w_a1_q3_z * t1198 + (c_a1_q3 * t1200 - s_a1_q3 * t1203);
-    let t1208 = (0.5 * (t1206 + t1199)) + (s_a1_q3 * t1200 + c_a1_q3 * t1203);
-    let t1209 = 50.0 * (-t380 + t1195) + (50.0 * (c_a1_q3 * t1204 + s_a1_q3 * t1208));
+    let t1204 = mul_add(-w_a1_q3_z, t1198, mul_add(s_a1_q3, -t1203, c_a1_q3 * t1200));
+    let t1208 = (0.5 * (t1206 + t1199)) + mul_add(c_a1_q3, t1203, s_a1_q3 * t1200);
+    let t1209 = mul_add(50.0, -t380 + t1195, 50.0 * mul_add(s_a1_q3, t1208, c_a1_q3 * t1204));
     let t1210 = t561 + (0.5 * (t1201 + t1202));
-    let t1211 = -50.0 * (s_a1_q3 * t1204 - c_a1_q3 * t1208);
-    let t1212 = 50.0 * t1210 + t1211;
-    let t1213 = (-t661 + c_a1_q2 * t1209) + (t660 + s_a1_q2 * t1212);
-    let t1215 = t557 + a1_q2_dot * t1196;
+    let t1211 = -50.0 * mul_add(c_a1_q3, -t1208, s_a1_q3 * t1204);
+    let t1212 = mul_add(50.0, t1210, t1211);
+    let t1213 = mul_add(c_a1_q2, t1209, -t661) + mul_add(s_a1_q2, t1212, t660);
+    let t1215 = mul_add(a1_q2_dot, t1196, t557);
     let t1216 = 0.5 * (t1197 + t1215);
-    let t1217 = a1_q3_dot * t1205 + (s_a1_q3 * (-t374 - t558) + c_a1_q3 * t1215);
-    let t1218 = 0.5 * t1207 + ((t1214 + t1215) + 0.5 * t1217);
+    let t1217 = mul_add(a1_q3_dot, t1205, mul_add(c_a1_q3, t1215, s_a1_q3 * (-t374 - t558)));
+    let t1218 = mul_add(0.5, t1207, mul_add(0.5, t1217, t1214 + t1215));
     let t1219 = 50.0 * t1218;
-    let t1220 = 50.0 * t1216 + t1219;
-    let t1221 = c_a1_q1 * t1213 - s_a1_q1 * t1220;
-    let t1222 = (-t658 + c_a1_q2 * t1212) - (t657 + s_a1_q2 * t1209);
-    let t1223 = c_pitch * t1221 + s_pitch * t1222;
-    let t1224 = s_a1_q1 * t1213 + c_a1_q1 * t1220;
-    let t1225 = c_pitch * t1222 - s_pitch * t1221;
-    let t1226 = c_roll * t1224 - s_roll * t1225;
-    let t1227 = 25.0 * t1218 + (5.0 * (t1207 + t1217));
-    let t1228 = (25.0 * t1216 + (5.0 * (t1214 + t1215))) + (t1219 + c_a1_q3 * t1227);
-    let t1229 = -t1220 + ((-t665 + t1227 * t62) + (t664 + s_a1_q2 * t1228));
-    let t1230 = -25.0 * t1208 - (5.0 * (t1206 + t1199));
-    let t1231 = (-25.0 * t1210 - (5.0 * (t1201 + t1202))) + (-t1211 + t1230);
+    let t1220 = mul_add(50.0, t1216, t1219);
+    let t1221 = mul_add(s_a1_q1, -t1220, c_a1_q1 * t1213);
+    let t1222 = mul_add(c_a1_q2, t1212, -t658) - mul_add(s_a1_q2, t1209, t657);
+    let t1223 = mul_add(s_pitch, t1222, c_pitch * t1221);
+    let t1224 = mul_add(c_a1_q1, t1220, s_a1_q1 * t1213);
+    let t1225 = mul_add(s_pitch, -t1221, c_pitch * t1222);
+    let t1226 = mul_add(s_roll, -t1225, c_roll * t1224);
+    let t1227 = mul_add(25.0, t1218, 5.0 * (t1207 + t1217));
+    let t1228 = mul_add(25.0, t1216, 5.0 * (t1214 + t1215)) + mul_add(c_a1_q3, t1227, t1219);
+    let t1229 = -t1220 + (mul_add(t1227, t62, -t665) + mul_add(s_a1_q2, t1228, t664));
+    let t1230 = mul_add(-25.0, t1208, -(5.0 * (t1206 + t1199)));
+    let t1231 = mul_add(-25.0, t1210, -(5.0 * (t1201 + t1202))) + (-t1211 + t1230);
     let t1232 = t1213 + t1231;
-    let t1233 = (s_a1_q1 * t1229 + c_a1_q1 * t1232) + (0.1 * t1221 - 0.5 * t1222);
-    let t1234 = (-t663 + c_a1_q2 * t1228) - (t662 + t1227 * t63);
-    let t1235 = t1234 + (-0.25 * t1221 + 0.5 * t1224);
-    let t1236 = (c_a1_q1 * t1229 - s_a1_q1 * t1232) + (0.25 * t1222 - 0.1 * t1224);
+    let t1233 = mul_add(c_a1_q1, t1232, s_a1_q1 * t1229) + mul_add(0.5, -t1222, 0.1 * t1221);
+    let t1234 = mul_add(c_a1_q2, t1228, -t663) - mul_add(t1227, t63, t662);
+    let t1235 = t1234 + mul_add(0.5, t1224, -0.25 * t1221);
+    let t1236 = mul_add(s_a1_q1, -t1232, c_a1_q1 * t1229) + mul_add(0.1, -t1224, 0.25 * t1222);
     let t1237 = -t438 - t568;
     let t1241 = t567 + (0.5 * (t1239 + t68));
-    let t1242 = (-t651 + 50.0 * c_a1_q3 * t1237) + (t650 + 50.0 * s_a1_q3 * t1241);
-    let t1243 = -(t648 + 50.0 * s_a1_q3 * t1237) + (-t649 + 50.0 * c_a1_q3 * t1241);
-    let t1244 = c_a1_q2 * t1242 + s_a1_q2 * t1243;
-    let t1245 = (c_a1_q3 * t559 - s_a1_q3 * t560) + a1_q3_dot * t1238;
+    let t1242 = mul_add(50.0 * c_a1_q3, t1237, -t651) + mul_add(50.0 * s_a1_q3, t1241, t650);
+    let t1243 = -mul_add(50.0 * s_a1_q3, t1237, t648) + mul_add(50.0 * c_a1_q3, t1241, -t649);
+    let t1244 = mul_add(s_a1_q2, t1243, c_a1_q2 * t1242);
+    let t1245 = mul_add(a1_q3_dot, t1238, mul_add(s_a1_q3, -t560, c_a1_q3 * t559));
     let t1246 = 0.5 * (t1240 + t1245);
     let t1247 = 50.0 * t1246;
-    let t1248 = c_a1_q1 * t1244 - 50.0 * s_a1_q1 * t1246;
-    let t1249 = c_a1_q2 * t1243 - s_a1_q2 * t1242;
-    let t1250 = c_pitch * t1248 + s_pitch * t1249;
-    let t1251 = s_a1_q1 * t1244 + 50.0 * c_a1_q1 * t1246;
-    let t1252 = c_pitch * t1249 - s_pitch * t1248;
-    let t1253 = c_roll * t1251 - s_roll * t1252;
-    let t1254 = 25.0 * t1246 + (5.0 * (t1240 + t1245));
-    let t1255 = t1247 + (-s_a1_q3 * t605 + c_a1_q3 * t1254);
-    let t1256 = -t1247 + ((t605 * t60 + t1254 * t62) + s_a1_q2 * t1255);
-    let t1257 = -25.0 * t1241 - (5.0 * (t1239 + t68));
+    let t1248 = mul_add(50.0 * s_a1_q1, -t1246, c_a1_q1 * t1244);
+    let t1249 = mul_add(s_a1_q2, -t1242, c_a1_q2 * t1243);
+    let t1250 = mul_add(s_pitch, t1249, c_pitch * t1248);
+    let t1251 = mul_add(50.0 * c_a1_q1, t1246, s_a1_q1 * t1244);
+    let t1252 = mul_add(s_pitch, -t1248, c_pitch * t1249);
+    let t1253 = mul_add(s_roll, -t1252, c_roll * t1251);
+    let t1254 = mul_add(25.0, t1246, 5.0 * (t1240 + t1245));
+    let t1255 = t1247 + mul_add(c_a1_q3, t1254, -s_a1_q3 * t605);
+    let t1256 = -t1247 + mul_add(s_a1_q2, t1255, mul_add(t1254, t62, t605 * t60));
+    let t1257 = mul_add(-25.0, t1241, -(5.0 * (t1239 + t68)));
     let t1258 = -t1243 + t1257;
     let t1259 = t1244 + t1258;
-    let t1260 = (s_a1_q1 * t1256 + c_a1_q1 * t1259) + (0.1 * t1248 - 0.5 * t1249);
-    let t1261 = c_a1_q2 * t1255 - (t605 * t61 + t1254 * t63);
-    let t1262 = t1261 + (-0.25 * t1248 + 0.5 * t1251);
-    let t1263 = (c_a1_q1 * t1256 - s_a1_q1 * t1259) + (0.25 * t1249 - 0.1 * t1251);
+    let t1260 = mul_add(c_a1_q1, t1259, s_a1_q1 * t1256) + mul_add(0.5, -t1249, 0.1 * t1248);
+    let t1261 = mul_add(c_a1_q2, t1255, -mul_add(t1254, t63, t605 * t61));
+    let t1262 = t1261 + mul_add(0.5, t1251, -0.25 * t1248);
+    let t1263 = mul_add(s_a1_q1, -t1259, c_a1_q1 * t1256) + mul_add(0.1, -t1251, 0.25 * t1249);
     let t1264 = -t391 - t573;
     let t1265 = 0.5 * t1264;
     let t1266 = t449 + (t578 + t1265);
     let t1274 = t398 + (t578 + t1264);
-    let t1276 = c_a2_q2 * t1274 - s_a2_q2 * t1275;
+    let t1276 = mul_add(s_a2_q2, -t1275, c_a2_q2 * t1274);
     let t1279 = t1276 + (-2.0 * (t1272 + t1273));
-    let t1282 = s_a2_q2 * t1274 + c_a2_q2 * t1275;
+    let t1282 = mul_add(c_a2_q2, t1275, s_a2_q2 * t1274);
     let t1283 = (t1280 + t1281) + (-t1264 + t1282);
-    let t1284 = (-w_a2_q3_y * t1267 - w_a2_q3_z * t1277) + (c_a2_q3 * t1279 - s_a2_q3 * t1283);
-    let t1288 = (0.5 * (t1286 + t1278)) + (-t1265 + (s_a2_q3 * t1279 + c_a2_q3 * t1283));
-    let t1289 = 50.0 * ((-t1272 - t1273) + t1276) + (50.0 * (c_a2_q3 * t1284 + s_a2_q3 * t1288));
+    let t1284 = mul_add(w_a2_q3_z, -t1277, -w_a2_q3_y * t1267)
+        + mul_add(s_a2_q3, -t1283, c_a2_q3 * t1279);
+    let t1288 = (0.5 * (t1286 + t1278)) + (-t1265 + mul_add(c_a2_q3, t1283, s_a2_q3 * t1279));
+    let t1289 = mul_add(
+        50.0,
+        (-t1272 - t1273) + t1276,
+        50.0 * mul_add(s_a2_q3, t1288, c_a2_q3 * t1284),
+    );
     let t1290 = (0.5 * (t1280 + t1281)) + (-t1265 + t1282);
-    let t1291 = -50.0 * (s_a2_q3 * t1284 - c_a2_q3 * t1288);
-    let t1292 = 50.0 * t1290 + t1291;
-    let t1293 = c_a2_q2 * t1289 + s_a2_q2 * t1292;
-    let t1294 = 80.0 * t1266 + t1293;
-    let t1296 = t574 + a2_q1_dot * t1267;
+    let t1291 = -50.0 * mul_add(c_a2_q3, -t1288, s_a2_q3 * t1284);
+    let t1292 = mul_add(50.0, t1290, t1291);
+    let t1293 = mul_add(s_a2_q2, t1292, c_a2_q2 * t1289);
+    let t1294 = mul_add(80.0, t1266, t1293);
+    let t1296 = mul_add(a2_q1_dot, t1267, t574);
     let t1297 = -t577;
-    let t1298 = 0.5 * t1269 + (-0.5 * t1296 + t1297);
+    let t1298 = mul_add(0.5, t1269, mul_add(-0.5, t1296, t1297));
     let t1301 = t1295 + (-t1296 + t1297);
-    let t1302 = a2_q2_dot * t105 + s_a2_q2 * t1296;
-    let t1303 = (0.5 * (t1299 + t1270)) + (t1301 + 0.5 * t1302);
-    let t1304 = a2_q3_dot * t1285
-        + (s_a2_q3 * (-a2_q2_dot * t107 + c_a2_q2 * t1296) + c_a2_q3 * t1302);
-    let t1305 = (0.5 * (t1287 + t1271)) + (((t1299 + t1300) + (t1301 + t1302)) + 0.5 * t1304);
+    let t1302 = mul_add(s_a2_q2, t1296, a2_q2_dot * t105);
+    let t1303 = (0.5 * (t1299 + t1270)) + mul_add(0.5, t1302, t1301);
+    let t1304 = mul_add(
+        a2_q3_dot,
+        t1285,
+        mul_add(c_a2_q3, t1302, s_a2_q3 * mul_add(c_a2_q2, t1296, -a2_q2_dot * t107)),
+    );
+    let t1305 = (0.5 * (t1287 + t1271)) + mul_add(0.5, t1304, (t1299 + t1300) + (t1301 + t1302));
     let t1306 = 50.0 * t1305;
-    let t1307 = 50.0 * t1303 + t1306;
-    let t1308 = 80.0 * t1298 + t1307;
-    let t1309 = (-t641 + c_a2_q1 * t1294) - (t642 + s_a2_q1 * t1308);
-    let t1310 = 80.0 * (-t455 - t1268) + (c_a2_q2 * t1292 - s_a2_q2 * t1289);
-    let t1311 = c_pitch * t1309 + s_pitch * t1310;
-    let t1312 = (t638 + s_a2_q1 * t1294) + (-t639 + c_a2_q1 * t1308);
-    let t1313 = c_pitch * t1310 - s_pitch * t1309;
-    let t1314 = c_roll * t1312 - s_roll * t1313;
-    let t1315 = 25.0 * t1305 + (5.0 * t1304 + (5.0 * (t1287 + t1271)));
-    let t1316 = (25.0 * t1303 + (5.0 * t1302 + (5.0 * (t1299 + t1300))))
-        + (t1306 + c_a2_q3 * t1315);
-    let t1317 = (-40.0 * t1298 + (-8.0 * (t1295 - t1296)))
-        + (-t1307 + (t1315 * t119 + s_a2_q2 * t1316));
+    let t1307 = mul_add(50.0, t1303, t1306);
+    let t1308 = mul_add(80.0, t1298, t1307);
+    let t1309 = mul_add(c_a2_q1, t1294, -t641) - mul_add(s_a2_q1, t1308, t642);
+    let t1310 = mul_add(80.0, -t455 - t1268, mul_add(s_a2_q2, -t1289, c_a2_q2 * t1292));
+    let t1311 = mul_add(s_pitch, t1310, c_pitch * t1309);
+    let t1312 = mul_add(s_a2_q1, t1294, t638) + mul_add(c_a2_q1, t1308, -t639);
+    let t1313 = mul_add(s_pitch, -t1309, c_pitch * t1310);
+    let t1314 = mul_add(s_roll, -t1313, c_roll * t1312);
+    let t1315 = mul_add(25.0, t1305, mul_add(5.0, t1304, 5.0 * (t1287 + t1271)));
+    let t1316 = mul_add(25.0, t1303, mul_add(5.0, t1302, 5.0 * (t1299 + t1300)))
+        + mul_add(c_a2_q3, t1315, t1306);
+    let t1317 = mul_add(-40.0, t1298, -8.0 * (t1295 - t1296))
+        + (-t1307 + mul_add(s_a2_q2, t1316, t1315 * t119));
     let t1318 = 5.0 * t1264;
-    let t1319 = -25.0 * t1288 + (t1318 - (5.0 * (t1286 + t1278)));
-    let t1320 = (-25.0 * t1290 + (t1318 - (5.0 * (t1280 + t1281)))) + (-t1291 + t1319);
-    let t1321 = (40.0 * t1266 + (t453 + 8.0 * t1264)) + (t1293 + t1320);
-    let t1322 = ((t644 + s_a2_q1 * t1317) + (-t645 + c_a2_q1 * t1321))
-        + (0.1 * t1309 - 0.5 * t1310);
-    let t1323 = c_a2_q2 * t1316 - t1315 * t120;
-    let t1324 = t1323 + (0.25 * t1309 + 0.5 * t1312);
-    let t1325 = ((-t646 + c_a2_q1 * t1317) - (t647 + s_a2_q1 * t1321))
-        + (-0.25 * t1310 - 0.1 * t1312);
+    let t1319 = mul_add(-25.0, t1288, t1318 - (5.0 * (t1286 + t1278)));
+    let t1320 = mul_add(-25.0, t1290, t1318 - (5.0 * (t1280 + t1281))) + (-t1291 + t1319);
+    let t1321 = mul_add(40.0, t1266, mul_add(8.0, t1264, t453)) + (t1293 + t1320);
+    let t1322 = (mul_add(s_a2_q1, t1317, t644) + mul_add(c_a2_q1, t1321, -t645))
+        + mul_add(0.5, -t1310, 0.1 * t1309);
+    let t1323 = mul_add(t1315, -t120, c_a2_q2 * t1316);
+    let t1324 = t1323 + mul_add(0.5, t1312, 0.25 * t1309);
+    let t1325 = (mul_add(c_a2_q1, t1317, -t646) - mul_add(s_a2_q1, t1321, t647))
+        + mul_add(0.1, -t1312, -0.25 * t1310);
     let t1326 = -t588;
-    let t1331 = -2.0 * t410 + t1326;
+    let t1331 = mul_add(-2.0, t410, t1326);
     let t1334 = t587 + (t1332 + t1333);
-    let t1335 = -w_a2_q3_z * t1329 + (c_a2_q3 * t1331 - s_a2_q3 * t1334);
-    let t1339 = (0.5 * (t1337 + t1330)) + (s_a2_q3 * t1331 + c_a2_q3 * t1334);
-    let t1340 = 50.0 * (-t410 + t1326) + (50.0 * (c_a2_q3 * t1335 + s_a2_q3 * t1339));
+    let t1335 = mul_add(-w_a2_q3_z, t1329, mul_add(s_a2_q3, -t1334, c_a2_q3 * t1331));
+    let t1339 = (0.5 * (t1337 + t1330)) + mul_add(c_a2_q3, t1334, s_a2_q3 * t1331);
+    let t1340 = mul_add(50.0, -t410 + t1326, 50.0 * mul_add(s_a2_q3, t1339, c_a2_q3 * t1335));
     let t1341 = t587 + (0.5 * (t1332 + t1333));
-    let t1342 = -50.0 * (s_a2_q3 * t1335 - c_a2_q3 * t1339);
-    let t1343 = 50.0 * t1341 + t1342;
-    let t1344 = (-t628 + c_a2_q2 * t1340) + (t627 + s_a2_q2 * t1343);
-    let t1346 = t583 + a2_q2_dot * t1327;
+    let t1342 = -50.0 * mul_add(c_a2_q3, -t1339, s_a2_q3 * t1335);
+    let t1343 = mul_add(50.0, t1341, t1342);
+    let t1344 = mul_add(c_a2_q2, t1340, -t628) + mul_add(s_a2_q2, t1343, t627);
+    let t1346 = mul_add(a2_q2_dot, t1327, t583);
     let t1347 = 0.5 * (t1328 + t1346);
-    let t1348 = a2_q3_dot * t1336 + (s_a2_q3 * (-t404 - t584) + c_a2_q3 * t1346);
-    let t1349 = 0.5 * t1338 + ((t1345 + t1346) + 0.5 * t1348);
+    let t1348 = mul_add(a2_q3_dot, t1336, mul_add(c_a2_q3, t1346, s_a2_q3 * (-t404 - t584)));
+    let t1349 = mul_add(0.5, t1338, mul_add(0.5, t1348, t1345 + t1346));
     let t1350 = 50.0 * t1349;
-    let t1351 = 50.0 * t1347 + t1350;
-    let t1352 = c_a2_q1 * t1344 - s_a2_q1 * t1351;
-    let t1353 = (-t625 + c_a2_q2 * t1343) - (t624 + s_a2_q2 * t1340);
-    let t1354 = c_pitch * t1352 + s_pitch * t1353;
-    let t1355 = s_a2_q1 * t1344 + c_a2_q1 * t1351;
-    let t1356 = c_pitch * t1353 - s_pitch * t1352;
-    let t1357 = c_roll * t1355 - s_roll * t1356;
-    let t1358 = 25.0 * t1349 + (5.0 * (t1338 + t1348));
-    let t1359 = (25.0 * t1347 + (5.0 * (t1345 + t1346))) + (t1350 + c_a2_q3 * t1358);
-    let t1360 = -t1351 + ((-t632 + t1358 * t119) + (t631 + s_a2_q2 * t1359));
-    let t1361 = -25.0 * t1339 - (5.0 * (t1337 + t1330));
-    let t1362 = (-25.0 * t1341 - (5.0 * (t1332 + t1333))) + (-t1342 + t1361);
+    let t1351 = mul_add(50.0, t1347, t1350);
+    let t1352 = mul_add(s_a2_q1, -t1351, c_a2_q1 * t1344);
+    let t1353 = mul_add(c_a2_q2, t1343, -t625) - mul_add(s_a2_q2, t1340, t624);
+    let t1354 = mul_add(s_pitch, t1353, c_pitch * t1352);
+    let t1355 = mul_add(c_a2_q1, t1351, s_a2_q1 * t1344);
+    let t1356 = mul_add(s_pitch, -t1352, c_pitch * t1353);
+    let t1357 = mul_add(s_roll, -t1356, c_roll * t1355);
+    let t1358 = mul_add(25.0, t1349, 5.0 * (t1338 + t1348));
+    let t1359 = mul_add(25.0, t1347, 5.0 * (t1345 + t1346)) + mul_add(c_a2_q3, t1358, t1350);
+    let t1360 = -t1351 + (mul_add(t1358, t119, -t632) + mul_add(s_a2_q2, t1359, t631));
+    let t1361 = mul_add(-25.0, t1339, -(5.0 * (t1337 + t1330)));
+    let t1362 = mul_add(-25.0, t1341, -(5.0 * (t1332 + t1333))) + (-t1342 + t1361);
     let t1363 = t1344 + t1362;
-    let t1364 = (s_a2_q1 * t1360 + c_a2_q1 * t1363) + (0.1 * t1352 - 0.5 * t1353);
-    let t1365 = (-t630 + c_a2_q2 * t1359) - (t629 + t1358 * t120);
-    let t1366 = t1365 + (0.25 * t1352 + 0.5 * t1355);
-    let t1367 = (c_a2_q1 * t1360 - s_a2_q1 * t1363) + (-0.25 * t1353 - 0.1 * t1355);
+    let t1364 = mul_add(c_a2_q1, t1363, s_a2_q1 * t1360) + mul_add(0.5, -t1353, 0.1 * t1352);
+    let t1365 = mul_add(c_a2_q2, t1359, -t630) - mul_add(t1358, t120, t629);
+    let t1366 = t1365 + mul_add(0.5, t1355, 0.25 * t1352);
+    let t1367 = mul_add(s_a2_q1, -t1363, c_a2_q1 * t1360) + mul_add(0.1, -t1355, -0.25 * t1353);
     let t1368 = -t467 - t594;
     let t1372 = t593 + (0.5 * (t1370 + t125));
-    let t1373 = (-t618 + 50.0 * c_a2_q3 * t1368) + (t617 + 50.0 * s_a2_q3 * t1372);
-    let t1374 = -(t615 + 50.0 * s_a2_q3 * t1368) + (-t616 + 50.0 * c_a2_q3 * t1372);
-    let t1375 = c_a2_q2 * t1373 + s_a2_q2 * t1374;
-    let t1376 = (c_a2_q3 * t585 - s_a2_q3 * t586) + a2_q3_dot * t1369;
+    let t1373 = mul_add(50.0 * c_a2_q3, t1368, -t618) + mul_add(50.0 * s_a2_q3, t1372, t617);
+    let t1374 = -mul_add(50.0 * s_a2_q3, t1368, t615) + mul_add(50.0 * c_a2_q3, t1372, -t616);
+    let t1375 = mul_add(s_a2_q2, t1374, c_a2_q2 * t1373);
+    let t1376 = mul_add(a2_q3_dot, t1369, mul_add(s_a2_q3, -t586, c_a2_q3 * t585));
     let t1377 = 0.5 * (t1371 + t1376);
     let t1378 = 50.0 * t1377;
-    let t1379 = c_a2_q1 * t1375 - 50.0 * s_a2_q1 * t1377;
-    let t1380 = c_a2_q2 * t1374 - s_a2_q2 * t1373;
-    let t1381 = c_pitch * t1379 + s_pitch * t1380;
-    let t1382 = s_a2_q1 * t1375 + 50.0 * c_a2_q1 * t1377;
-    let t1383 = c_pitch * t1380 - s_pitch * t1379;
-    let t1384 = c_roll * t1382 - s_roll * t1383;
-    let t1385 = 25.0 * t1377 + (5.0 * (t1371 + t1376));
-    let t1386 = t1378 + (-s_a2_q3 * t614 + c_a2_q3 * t1385);
-    let t1387 = -t1378 + ((t614 * t117 + t1385 * t119) + s_a2_q2 * t1386);
-    let t1388 = -25.0 * t1372 - (5.0 * (t1370 + t125));
+    let t1379 = mul_add(50.0 * s_a2_q1, -t1377, c_a2_q1 * t1375);
+    let t1380 = mul_add(s_a2_q2, -t1373, c_a2_q2 * t1374);
+    let t1381 = mul_add(s_pitch, t1380, c_pitch * t1379);
+    let t1382 = mul_add(50.0 * c_a2_q1, t1377, s_a2_q1 * t1375);
+    let t1383 = mul_add(s_pitch, -t1379, c_pitch * t1380);
+    let t1384 = mul_add(s_roll, -t1383, c_roll * t1382);
+    let t1385 = mul_add(25.0, t1377, 5.0 * (t1371 + t1376));
+    let t1386 = t1378 + mul_add(c_a2_q3, t1385, -s_a2_q3 * t614);
+    let t1387 = -t1378 + mul_add(s_a2_q2, t1386, mul_add(t1385, t119, t614 * t117));
+    let t1388 = mul_add(-25.0, t1372, -(5.0 * (t1370 + t125)));
     let t1389 = -t1374 + t1388;
     let t1390 = t1375 + t1389;
-    let t1391 = (s_a2_q1 * t1387 + c_a2_q1 * t1390) + (0.1 * t1379 - 0.5 * t1380);
-    let t1392 = c_a2_q2 * t1386 - (t614 * t118 + t1385 * t120);
-    let t1393 = t1392 + (0.25 * t1379 + 0.5 * t1382);
-    let t1394 = (c_a2_q1 * t1387 - s_a2_q1 * t1390) + (-0.25 * t1380 - 0.1 * t1382);
+    let t1391 = mul_add(c_a2_q1, t1390, s_a2_q1 * t1387) + mul_add(0.5, -t1380, 0.1 * t1379);
+    let t1392 = mul_add(c_a2_q2, t1386, -mul_add(t1385, t120, t614 * t118));
+    let t1393 = t1392 + mul_add(0.5, t1382, 0.25 * t1379);
+    let t1394 = mul_add(s_a2_q1, -t1390, c_a2_q1 * t1387) + mul_add(0.1, -t1382, -0.25 * t1380);
     dqdd_dq[0][0] = 0.0;
     dqdd_dq[0][1] = 0.0;
     dqdd_dq[0][2] = 0.0;
-    dqdd_dq[0][3] = -((-s_yaw * t688 + c_yaw * t730) - (c_yaw * t696 + s_yaw * t735));
-    dqdd_dq[0][4] = -(c_yaw * t901 - s_yaw * t906);
-    dqdd_dq[0][5] = -(c_yaw * t1094 - s_yaw * t1099);
-    dqdd_dq[0][6] = -(c_yaw * t1180 - s_yaw * t1183);
-    dqdd_dq[0][7] = -(c_yaw * t1223 - s_yaw * t1226);
-    dqdd_dq[0][8] = -(c_yaw * t1250 - s_yaw * t1253);
-    dqdd_dq[0][9] = -(c_yaw * t1311 - s_yaw * t1314);
-    dqdd_dq[0][10] = -(c_yaw * t1354 - s_yaw * t1357);
-    dqdd_dq[0][11] = -(c_yaw * t1381 - s_yaw * t1384);
+    dqdd_dq[0][3] = -(mul_add(c_yaw, t730, -s_yaw * t688) - mul_add(s_yaw, t735, c_yaw * t696));
+    dqdd_dq[0][4] = -mul_add(s_yaw, -t906, c_yaw * t901);
+    dqdd_dq[0][5] = -mul_add(s_yaw, -t1099, c_yaw * t1094);
+    dqdd_dq[0][6] = -mul_add(s_yaw, -t1183, c_yaw * t1180);
+    dqdd_dq[0][7] = -mul_add(s_yaw, -t1226, c_yaw * t1223);
+    dqdd_dq[0][8] = -mul_add(s_yaw, -t1253, c_yaw * t1250);
+    dqdd_dq[0][9] = -mul_add(s_yaw, -t1314, c_yaw * t1311);
+    dqdd_dq[0][10] = -mul_add(s_yaw, -t1357, c_yaw * t1354);
+    dqdd_dq[0][11] = -mul_add(s_yaw, -t1384, c_yaw * t1381);
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = 0.0;
     dqdd_dq[1][2] = 0.0;
-    dqdd_dq[1][3] = -((c_yaw * t688 + s_yaw * t730) + (-s_yaw * t696 + c_yaw * t735));
-    dqdd_dq[1][4] = -(s_yaw * t901 + c_yaw * t906);
-    dqdd_dq[1][5] = -(s_yaw * t1094 + c_yaw * t1099);
-    dqdd_dq[1][6] = -(s_yaw * t1180 + c_yaw * t1183);
-    dqdd_dq[1][7] = -(s_yaw * t1223 + c_yaw * t1226);
-    dqdd_dq[1][8] = -(s_yaw * t1250 + c_yaw * t1253);
-    dqdd_dq[1][9] = -(s_yaw * t1311 + c_yaw * t1314);
-    dqdd_dq[1][10] = -(s_yaw * t1354 + c_yaw * t1357);
-    dqdd_dq[1][11] = -(s_yaw * t1381 + c_yaw * t1384);
+    dqdd_dq[1][3] = -(mul_add(s_yaw, t730, c_yaw * t688) + mul_add(c_yaw, t735, -s_yaw * t696));
+    dqdd_dq[1][4] = -mul_add(c_yaw, t906, s_yaw * t901);
+    dqdd_dq[1][5] = -mul_add(c_yaw, t1099, s_yaw * t1094);
+    dqdd_dq[1][6] = -mul_add(c_yaw, t1183, s_yaw * t1180);
+    dqdd_dq[1][7] = -mul_add(c_yaw, t1226, s_yaw * t1223);
+    dqdd_dq[1][8] = -mul_add(c_yaw, t1253, s_yaw * t1250);
+    dqdd_dq[1][9] = -mul_add(c_yaw, t1314, s_yaw * t1311);
+    dqdd_dq[1][10] = -mul_add(c_yaw, t1357, s_yaw * t1354);
+    dqdd_dq[1][11] = -mul_add(c_yaw, t1384, s_yaw * t1381);
     dqdd_dq[2][0] = 0.0;
     dqdd_dq[2][1] = 0.0;
     dqdd_dq[2][2] = -(720000.0);
-    dqdd_dq[2][3] = -(s_roll * t733 + c_roll * t734);
-    dqdd_dq[2][4] = -(t918 + t930 + ((t694 + s_roll * t904) + (-t695 + c_roll * t905)));
-    dqdd_dq[2][5] = -(t1104 + t1109 + (s_roll * t1097 + c_roll * t1098));
-    dqdd_dq[2][6] = -(s_roll * t1181 + c_roll * t1182);
-    dqdd_dq[2][7] = -(s_roll * t1224 + c_roll * t1225);
-    dqdd_dq[2][8] = -(s_roll * t1251 + c_roll * t1252);
-    dqdd_dq[2][9] = -(s_roll * t1312 + c_roll * t1313);
-    dqdd_dq[2][10] = -(s_roll * t1355 + c_roll * t1356);
-    dqdd_dq[2][11] = -(s_roll * t1382 + c_roll * t1383);
+    dqdd_dq[2][3] = -mul_add(c_roll, t734, s_roll * t733);
+    dqdd_dq[2][4] = -(t918 + t930 + (mul_add(s_roll, t904, t694) + mul_add(c_roll, t905, -t695)));
+    dqdd_dq[2][5] = -(t1104 + t1109 + mul_add(c_roll, t1098, s_roll * t1097));
+    dqdd_dq[2][6] = -mul_add(c_roll, t1182, s_roll * t1181);
+    dqdd_dq[2][7] = -mul_add(c_roll, t1225, s_roll * t1224);
+    dqdd_dq[2][8] = -mul_add(c_roll, t1252, s_roll * t1251);
+    dqdd_dq[2][9] = -mul_add(c_roll, t1313, s_roll * t1312);
+    dqdd_dq[2][10] = -mul_add(c_roll, t1356, s_roll * t1355);
+    dqdd_dq[2][11] = -mul_add(c_roll, t1383, s_roll * t1382);
     dqdd_dq[3][0] = 0.0;
     dqdd_dq[3][1] = 0.0;
     dqdd_dq[3][2] = 0.0;
-    dqdd_dq[3][3] = -(s_roll * t744 + c_roll * (c_pitch * t747 - s_pitch * t748));
-    dqdd_dq[3][4] = -((c_roll * (((-t417 + 1050.0 * t538)
-                        + ((t646 + t647) + (-0.5 * t635 + 0.1 * t640)))
-                    + ((t679 + t680) + (-0.5 * t668 + 0.1 * t673)))
-                + s_roll * t945)
-            + (-s_roll * (t692 - t693) + c_roll * (c_pitch * t948 - s_pitch * t949)));
-    dqdd_dq[3][5] = -(s_roll * t1124
-            + c_roll * ((-s_pitch * t685 + c_pitch * t1127) - (c_pitch * t684 + s_pitch * t1128)));
-    dqdd_dq[3][6] = -(s_roll * t1191 + c_roll * (c_pitch * t1193 - s_pitch * t1194));
-    dqdd_dq[3][7] = -(s_roll * t1233 + c_roll * (c_pitch * t1235 - s_pitch * t1236));
-    dqdd_dq[3][8] = -(s_roll * t1260 + c_roll * (c_pitch * t1262 - s_pitch * t1263));
-    dqdd_dq[3][9] = -(s_roll * t1322 + c_roll * (c_pitch * t1324 - s_pitch * t1325));
-    dqdd_dq[3][10] = -(s_roll * t1364 + c_roll * (c_pitch * t1366 - s_pitch * t1367));
-    dqdd_dq[3][11] = -(s_roll * t1391 + c_roll * (c_pitch * t1393 - s_pitch * t1394));
+    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t748, c_pitch * t747), s_roll * t744);
+    dqdd_dq[3][4] = -(mul_add(
+            s_roll,
+            t945,
+            c_roll * ((mul_add(1050.0, t538, -t417)
+                        + ((t646 + t647) + mul_add(0.1, t640, -0.5 * t635)))
+                    + ((t679 + t680) + mul_add(0.1, t673, -0.5 * t668))),
+        )
+            + mul_add(c_roll, mul_add(s_pitch, -t949, c_pitch * t948), -s_roll * (t692 - t693)));
+    dqdd_dq[3][5] = -mul_add(
+        c_roll,
+        mul_add(c_pitch, t1127, -s_pitch * t685) - mul_add(s_pitch, t1128, c_pitch * t684),
+        s_roll * t1124,
+    );
+    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1194, c_pitch * t1193), s_roll * t1191);
+    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1236, c_pitch * t1235), s_roll * t1233);
+    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1263, c_pitch * t1262), s_roll * t1260);
+    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1325, c_pitch * t1324), s_roll * t1322);
+    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1367, c_pitch * t1366), s_roll * t1364);
+    dqdd_dq[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1394, c_pitch * t1393), s_roll * t1391);
     dqdd_dq[4][0] = 0.0;
     dqdd_dq[4][1] = 0.0;
     dqdd_dq[4][2] = -(72000.0 * t4);
-    dqdd_dq[4][3] = -(c_pitch * t748 + s_pitch * t747);
-    dqdd_dq[4][4] = -((-0.1 * (t950 + t951 * t4) - (t952 + t953 * t6)
-                + (-0.5 * (s_roll * t338 - c_roll * (t912 - t913 + t915 - t916))))
-            + ((-0.5 * (s_roll * t522 - c_roll * (t924 - t925 + t927 - t928)))
-                    - (c_roll * t524 + s_roll * (s_pitch * t954 + 0.1 * c_pitch * t955)))
-            + (c_pitch * t949 + s_pitch * t948));
-    dqdd_dq[4][5] = -((-0.1 * (-t957 + t1129 * t4) - (t956 + t1130 * t6))
-            - s_roll * ((c_pitch * t523 + s_pitch * t1131)
-                    + (-0.1 * (s_pitch * t521 - c_pitch * t1132)))
-            + ((-t693 + c_pitch * t1128) + (t692 + s_pitch * t1127)));
-    dqdd_dq[4][6] = -(c_pitch * t1194 + s_pitch * t1193);
-    dqdd_dq[4][7] = -(c_pitch * t1236 + s_pitch * t1235);
-    dqdd_dq[4][8] = -(c_pitch * t1263 + s_pitch * t1262);
-    dqdd_dq[4][9] = -(c_pitch * t1325 + s_pitch * t1324);
-    dqdd_dq[4][10] = -(c_pitch * t1367 + s_pitch * t1366);
-    dqdd_dq[4][11] = -(c_pitch * t1394 + s_pitch * t1393);
+    dqdd_dq[4][3] = -mul_add(s_pitch, t747, c_pitch * t748);
+    dqdd_dq[4][4] = -((mul_add(-0.1, mul_add(t951, t4, t950), -mul_add(t953, t6, t952))
+                + (-0.5 * mul_add(c_roll, -(t912 - t913 + t915 - t916), s_roll * t338)))
+            + ((-0.5 * mul_add(c_roll, -(t924 - t925 + t927 - t928), s_roll * t522))
+                    - mul_add(s_roll, mul_add(0.1 * c_pitch, t955, s_pitch * t954), c_roll * t524))
+            + mul_add(s_pitch, t948, c_pitch * t949));
+    dqdd_dq[4][5] = -(mul_add(
+            s_roll,
+            -(mul_add(s_pitch, t1131, c_pitch * t523)
+                    + (-0.1 * mul_add(c_pitch, -t1132, s_pitch * t521))),
+            mul_add(-0.1, mul_add(t1129, t4, -t957), -mul_add(t1130, t6, t956)),
+        )
+            + (mul_add(c_pitch, t1128, -t693) + mul_add(s_pitch, t1127, t692)));
+    dqdd_dq[4][6] = -mul_add(s_pitch, t1193, c_pitch * t1194);
+    dqdd_dq[4][7] = -mul_add(s_pitch, t1235, c_pitch * t1236);
+    dqdd_dq[4][8] = -mul_add(s_pitch, t1262, c_pitch * t1263);
+    dqdd_dq[4][9] = -mul_add(s_pitch, t1324, c_pitch * t1325);
+    dqdd_dq[4][10] = -mul_add(s_pitch, t1366, c_pitch * t1367);
+    dqdd_dq[4][11] = -mul_add(s_pitch, t1393, c_pitch * t1394);
     dqdd_dq[5][0] = 0.0;
     dqdd_dq[5][1] = 0.0;
     dqdd_dq[5][2] = -(72000.0 * t7);
     dqdd_dq[5][3] = -(t744);
-    dqdd_dq[5][4] = -(t945 + ((t953 * t3 - t956) - 0.1 * (t951 * t5 - t957))
-            + ((t954 * t3 - t523 * t4) - 0.1 * (t955 * t5 - t521 * t6)));
-    dqdd_dq[5][5] = -(t1124 + ((-t952 + t1130 * t3) - 0.1 * (t950 + t1129 * t5))
-            + ((t1131 * t3 - t523 * t5) - 0.1 * (t521 * t3 + t1132 * t5)));
+    dqdd_dq[5][4] = -(t945 + mul_add(0.1, -mul_add(t951, t5, -t957), mul_add(t953, t3, -t956))
+            + mul_add(0.1, -mul_add(t521, -t6, t955 * t5), mul_add(t523, -t4, t954 * t3)));
+    dqdd_dq[5][5] = -(t1124 + mul_add(0.1, -mul_add(t1129, t5, t950), mul_add(t1130, t3, -t952))
+            + mul_add(0.1, -mul_add(t1132, t5, t521 * t3), mul_add(t523, -t5, t1131 * t3)));
     dqdd_dq[5][6] = -(t1191);
     dqdd_dq[5][7] = -(t1233);
     dqdd_dq[5][8] = -(t1260);
@@ -5400,59 +5859,59 @@ pub fn forward_dynamics_derivatives(
         let mut x_9 = dqdd_dq[9][j];
         let mut x_10 = dqdd_dq[10][j];
         let mut x_11 = dqdd_dq[11][j];
-        x_10 -= l_11_10 * x_11;
-        x_5 -= l_11_5 * x_11;
-        x_4 -= l_11_4 * x_11;
-        x_3 -= l_11_3 * x_11;
-        x_2 -= l_11_2 * x_11;
-        x_1 -= l_11_1 * x_11;
-        x_0 -= l_11_0 * x_11;
-        x_5 -= l_10_5 * x_10;
-        x_4 -= l_10_4 * x_10;
-        x_3 -= l_10_3 * x_10;
-        x_2 -= l_10_2 * x_10;
-        x_1 -= l_10_1 * x_10;
-        x_0 -= l_10_0 * x_10;
-        x_5 -= l_9_5 * x_9;
-        x_4 -= l_9_4 * x_9;
-        x_3 -= l_9_3 * x_9;
-        x_2 -= l_9_2 * x_9;
-        x_1 -= l_9_1 * x_9;
-        x_0 -= l_9_0 * x_9;
-        x_7 -= l_8_7 * x_8;
-        x_5 -= l_8_5 * x_8;
-        x_4 -= l_8_4 * x_8;
-        x_3 -= l_8_3 * x_8;
-        x_2 -= l_8_2 * x_8;
-        x_1 -= l_8_1 * x_8;
-        x_0 -= l_8_0 * x_8;
-        x_5 -= l_7_5 * x_7;
-        x_4 -= l_7_4 * x_7;
-        x_3 -= l_7_3 * x_7;
-        x_2 -= l_7_2 * x_7;
-        x_1 -= l_7_1 * x_7;
-        x_0 -= l_7_0 * x_7;
-        x_5 -= l_6_5 * x_6;
-        x_4 -= l_6_4 * x_6;
-        x_3 -= l_6_3 * x_6;
-        x_2 -= l_6_2 * x_6;
-        x_1 -= l_6_1 * x_6;
-        x_0 -= l_6_0 * x_6;
-        x_4 -= l_5_4 * x_5;
-        x_3 -= l_5_3 * x_5;
-        x_2 -= l_5_2 * x_5;
-        x_1 -= l_5_1 * x_5;
-        x_0 -= l_5_0 * x_5;
-        x_3 -= l_4_3 * x_4;
-        x_2 -= l_4_2 * x_4;
-        x_1 -= l_4_1 * x_4;
-        x_0 -= l_4_0 * x_4;
-        x_2 -= l_3_2 * x_3;
-        x_1 -= l_3_1 * x_3;
-        x_0 -= l_3_0 * x_3;
-        x_1 -= l_2_1 * x_2;
-        x_0 -= l_2_0 * x_2;
-        x_0 -= l_1_0 * x_1;
+        x_10 = mul_add(l_11_10, -x_11, x_10);
+        x_5 = mul_add(l_11_5, -x_11, x_5);
+        x_4 = mul_add(l_11_4, -x_11, x_4);
+        x_3 = mul_add(l_11_3, -x_11, x_3);
+        x_2 = mul_add(l_11_2, -x_11, x_2);
+        x_1 = mul_add(l_11_1, -x_11, x_1);
+        x_0 = mul_add(l_11_0, -x_11, x_0);
+        x_5 = mul_add(l_10_5, -x_10, x_5);
+        x_4 = mul_add(l_10_4, -x_10, x_4);
+        x_3 = mul_add(l_10_3, -x_10, x_3);
+        x_2 = mul_add(l_10_2, -x_10, x_2);
+        x_1 = mul_add(l_10_1, -x_10, x_1);
+        x_0 = mul_add(l_10_0, -x_10, x_0);
+        x_5 = mul_add(l_9_5, -x_9, x_5);
+        x_4 = mul_add(l_9_4, -x_9, x_4);
+        x_3 = mul_add(l_9_3, -x_9, x_3);
+        x_2 = mul_add(l_9_2, -x_9, x_2);
+        x_1 = mul_add(l_9_1, -x_9, x_1);
+        x_0 = mul_add(l_9_0, -x_9, x_0);
+        x_7 = mul_add(l_8_7, -x_8, x_7);
+        x_5 = mul_add(l_8_5, -x_8, x_5);
+        x_4 = mul_add(l_8_4, -x_8, x_4);
+        x_3 = mul_add(l_8_3, -x_8, x_3);
+        x_2 = mul_add(l_8_2, -x_8, x_2);
+        x_1 = mul_add(l_8_1, -x_8, x_1);
+        x_0 = mul_add(l_8_0, -x_8, x_0);
+        x_5 = mul_add(l_7_5, -x_7, x_5);
+        x_4 = mul_add(l_7_4, -x_7, x_4);
+        x_3 = mul_add(l_7_3, -x_7, x_3);
+        x_2 = mul_add(l_7_2, -x_7, x_2);
+        x_1 = mul_add(l_7_1, -x_7, x_1);
+        x_0 = mul_add(l_7_0, -x_7, x_0);
+        x_5 = mul_add(l_6_5, -x_6, x_5);
+        x_4 = mul_add(l_6_4, -x_6, x_4);
+        x_3 = mul_add(l_6_3, -x_6, x_3);
+        x_2 = mul_add(l_6_2, -x_6, x_2);
+        x_1 = mul_add(l_6_1, -x_6, x_1);
+        x_0 = mul_add(l_6_0, -x_6, x_0);
+        x_4 = mul_add(l_5_4, -x_5, x_4);
+        x_3 = mul_add(l_5_3, -x_5, x_3);
+        x_2 = mul_add(l_5_2, -x_5, x_2);
+        x_1 = mul_add(l_5_1, -x_5, x_1);
+        x_0 = mul_add(l_5_0, -x_5, x_0);
+        x_3 = mul_add(l_4_3, -x_4, x_3);
+        x_2 = mul_add(l_4_2, -x_4, x_2);
+        x_1 = mul_add(l_4_1, -x_4, x_1);
+        x_0 = mul_add(l_4_0, -x_4, x_0);
+        x_2 = mul_add(l_3_2, -x_3, x_2);
+        x_1 = mul_add(l_3_1, -x_3, x_1);
+        x_0 = mul_add(l_3_0, -x_3, x_0);
+        x_1 = mul_add(l_2_1, -x_2, x_1);
+        x_0 = mul_add(l_2_0, -x_2, x_0);
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
         x_2 *= inv_d_2;
@@ -5465,59 +5924,59 @@ pub fn forward_dynamics_derivatives(
         x_9 *= inv_d_9;
         x_10 *= inv_d_10;
         x_11 *= inv_d_11;
-        x_1 -= l_1_0 * x_0;
-        x_2 -= l_2_0 * x_0;
-        x_2 -= l_2_1 * x_1;
-        x_3 -= l_3_0 * x_0;
-        x_3 -= l_3_1 * x_1;
-        x_3 -= l_3_2 * x_2;
-        x_4 -= l_4_0 * x_0;
-        x_4 -= l_4_1 * x_1;
-        x_4 -= l_4_2 * x_2;
-        x_4 -= l_4_3 * x_3;
-        x_5 -= l_5_0 * x_0;
-        x_5 -= l_5_1 * x_1;
-        x_5 -= l_5_2 * x_2;
-        x_5 -= l_5_3 * x_3;
-        x_5 -= l_5_4 * x_4;
-        x_6 -= l_6_0 * x_0;
-        x_6 -= l_6_1 * x_1;
-        x_6 -= l_6_2 * x_2;
-        x_6 -= l_6_3 * x_3;
-        x_6 -= l_6_4 * x_4;
-        x_6 -= l_6_5 * x_5;
-        x_7 -= l_7_0 * x_0;
-        x_7 -= l_7_1 * x_1;
-        x_7 -= l_7_2 * x_2;
-        x_7 -= l_7_3 * x_3;
-        x_7 -= l_7_4 * x_4;
-        x_7 -= l_7_5 * x_5;
-        x_8 -= l_8_0 * x_0;
-        x_8 -= l_8_1 * x_1;
-        x_8 -= l_8_2 * x_2;
-        x_8 -= l_8_3 * x_3;
-        x_8 -= l_8_4 * x_4;
-        x_8 -= l_8_5 * x_5;
-        x_8 -= l_8_7 * x_7;
-        x_9 -= l_9_0 * x_0;
-        x_9 -= l_9_1 * x_1;
-        x_9 -= l_9_2 * x_2;
-        x_9 -= l_9_3 * x_3;
-        x_9 -= l_9_4 * x_4;
-        x_9 -= l_9_5 * x_5;
-        x_10 -= l_10_0 * x_0;
-        x_10 -= l_10_1 * x_1;
-        x_10 -= l_10_2 * x_2;
-        x_10 -= l_10_3 * x_3;
-        x_10 -= l_10_4 * x_4;
-        x_10 -= l_10_5 * x_5;
-        x_11 -= l_11_0 * x_0;
-        x_11 -= l_11_1 * x_1;
-        x_11 -= l_11_2 * x_2;
-        x_11 -= l_11_3 * x_3;
-        x_11 -= l_11_4 * x_4;
-        x_11 -= l_11_5 * x_5;
-        x_11 -= l_11_10 * x_10;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
+        x_2 = mul_add(l_2_0, -x_0, x_2);
+        x_2 = mul_add(l_2_1, -x_1, x_2);
+        x_3 = mul_add(l_3_0, -x_0, x_3);
+        x_3 = mul_add(l_3_1, -x_1, x_3);
+        x_3 = mul_add(l_3_2, -x_2, x_3);
+        x_4 = mul_add(l_4_0, -x_0, x_4);
+        x_4 = mul_add(l_4_1, -x_1, x_4);
+        x_4 = mul_add(l_4_2, -x_2, x_4);
+        x_4 = mul_add(l_4_3, -x_3, x_4);
+        x_5 = mul_add(l_5_0, -x_0, x_5);
+        x_5 = mul_add(l_5_1, -x_1, x_5);
+        x_5 = mul_add(l_5_2, -x_2, x_5);
+        x_5 = mul_add(l_5_3, -x_3, x_5);
+        x_5 = mul_add(l_5_4, -x_4, x_5);
+        x_6 = mul_add(l_6_0, -x_0, x_6);
+        x_6 = mul_add(l_6_1, -x_1, x_6);
+        x_6 = mul_add(l_6_2, -x_2, x_6);
+        x_6 = mul_add(l_6_3, -x_3, x_6);
+        x_6 = mul_add(l_6_4, -x_4, x_6);
+        x_6 = mul_add(l_6_5, -x_5, x_6);
+        x_7 = mul_add(l_7_0, -x_0, x_7);
+        x_7 = mul_add(l_7_1, -x_1, x_7);
+        x_7 = mul_add(l_7_2, -x_2, x_7);
+        x_7 = mul_add(l_7_3, -x_3, x_7);
+        x_7 = mul_add(l_7_4, -x_4, x_7);
+        x_7 = mul_add(l_7_5, -x_5, x_7);
+        x_8 = mul_add(l_8_0, -x_0, x_8);
+        x_8 = mul_add(l_8_1, -x_1, x_8);
+        x_8 = mul_add(l_8_2, -x_2, x_8);
+        x_8 = mul_add(l_8_3, -x_3, x_8);
+        x_8 = mul_add(l_8_4, -x_4, x_8);
+        x_8 = mul_add(l_8_5, -x_5, x_8);
+        x_8 = mul_add(l_8_7, -x_7, x_8);
+        x_9 = mul_add(l_9_0, -x_0, x_9);
+        x_9 = mul_add(l_9_1, -x_1, x_9);
+        x_9 = mul_add(l_9_2, -x_2, x_9);
+        x_9 = mul_add(l_9_3, -x_3, x_9);
+        x_9 = mul_add(l_9_4, -x_4, x_9);
+        x_9 = mul_add(l_9_5, -x_5, x_9);
+        x_10 = mul_add(l_10_0, -x_0, x_10);
+        x_10 = mul_add(l_10_1, -x_1, x_10);
+        x_10 = mul_add(l_10_2, -x_2, x_10);
+        x_10 = mul_add(l_10_3, -x_3, x_10);
+        x_10 = mul_add(l_10_4, -x_4, x_10);
+        x_10 = mul_add(l_10_5, -x_5, x_10);
+        x_11 = mul_add(l_11_0, -x_0, x_11);
+        x_11 = mul_add(l_11_1, -x_1, x_11);
+        x_11 = mul_add(l_11_2, -x_2, x_11);
+        x_11 = mul_add(l_11_3, -x_3, x_11);
+        x_11 = mul_add(l_11_4, -x_4, x_11);
+        x_11 = mul_add(l_11_5, -x_5, x_11);
+        x_11 = mul_add(l_11_10, -x_10, x_11);
         dqdd_dq[0][j] = x_0;
         dqdd_dq[1][j] = x_1;
         dqdd_dq[2][j] = x_2;
@@ -5534,71 +5993,75 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[0][0] = 0.0;
     dqdd_dqd[0][1] = 0.0;
     dqdd_dqd[0][2] = 0.0;
-    dqdd_dqd[0][3] = -(c_yaw * t1492 - s_yaw * t1497);
-    dqdd_dqd[0][4] = -(c_yaw * t1630 - s_yaw * t1635);
-    dqdd_dqd[0][5] = -(c_yaw * t1755 - s_yaw * t1760);
-    dqdd_dqd[0][6] = -(c_yaw * t1807 - s_yaw * t1810);
-    dqdd_dqd[0][7] = -(c_yaw * t1831 - s_yaw * t1834);
-    dqdd_dqd[0][8] = -(c_yaw * t1849 - s_yaw * t1852);
-    dqdd_dqd[0][9] = -(c_yaw * t1882 - s_yaw * t1885);
-    dqdd_dqd[0][10] = -(c_yaw * t1906 - s_yaw * t1909);
-    dqdd_dqd[0][11] = -(c_yaw * t1924 - s_yaw * t1927);
+    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1497, c_yaw * t1492);
+    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1635, c_yaw * t1630);
+    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1760, c_yaw * t1755);
+    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1810, c_yaw * t1807);
+    dqdd_dqd[0][7] = -mul_add(s_yaw, -t1834, c_yaw * t1831);
+    dqdd_dqd[0][8] = -mul_add(s_yaw, -t1852, c_yaw * t1849);
+    dqdd_dqd[0][9] = -mul_add(s_yaw, -t1885, c_yaw * t1882);
+    dqdd_dqd[0][10] = -mul_add(s_yaw, -t1909, c_yaw * t1906);
+    dqdd_dqd[0][11] = -mul_add(s_yaw, -t1927, c_yaw * t1924);
     dqdd_dqd[1][0] = 0.0;
     dqdd_dqd[1][1] = 0.0;
     dqdd_dqd[1][2] = 0.0;
-    dqdd_dqd[1][3] = -(s_yaw * t1492 + c_yaw * t1497);
-    dqdd_dqd[1][4] = -(s_yaw * t1630 + c_yaw * t1635);
-    dqdd_dqd[1][5] = -(s_yaw * t1755 + c_yaw * t1760);
-    dqdd_dqd[1][6] = -(s_yaw * t1807 + c_yaw * t1810);
-    dqdd_dqd[1][7] = -(s_yaw * t1831 + c_yaw * t1834);
-    dqdd_dqd[1][8] = -(s_yaw * t1849 + c_yaw * t1852);
-    dqdd_dqd[1][9] = -(s_yaw * t1882 + c_yaw * t1885);
-    dqdd_dqd[1][10] = -(s_yaw * t1906 + c_yaw * t1909);
-    dqdd_dqd[1][11] = -(s_yaw * t1924 + c_yaw * t1927);
+    dqdd_dqd[1][3] = -mul_add(c_yaw, t1497, s_yaw * t1492);
+    dqdd_dqd[1][4] = -mul_add(c_yaw, t1635, s_yaw * t1630);
+    dqdd_dqd[1][5] = -mul_add(c_yaw, t1760, s_yaw * t1755);
+    dqdd_dqd[1][6] = -mul_add(c_yaw, t1810, s_yaw * t1807);
+    dqdd_dqd[1][7] = -mul_add(c_yaw, t1834, s_yaw * t1831);
+    dqdd_dqd[1][8] = -mul_add(c_yaw, t1852, s_yaw * t1849);
+    dqdd_dqd[1][9] = -mul_add(c_yaw, t1885, s_yaw * t1882);
+    dqdd_dqd[1][10] = -mul_add(c_yaw, t1909, s_yaw * t1906);
+    dqdd_dqd[1][11] = -mul_add(c_yaw, t1927, s_yaw * t1924);
     dqdd_dqd[2][0] = 0.0;
     dqdd_dqd[2][1] = 0.0;
     dqdd_dqd[2][2] = -(36000.0);
-    dqdd_dqd[2][3] = -(s_roll * t1495 + c_roll * t1496);
-    dqdd_dqd[2][4] = -(t1642 + (s_roll * t1633 + c_roll * t1634));
-    dqdd_dqd[2][5] = -(t1763 + (s_roll * t1758 + c_roll * t1759));
-    dqdd_dqd[2][6] = -(s_roll * t1808 + c_roll * t1809);
-    dqdd_dqd[2][7] = -(s_roll * t1832 + c_roll * t1833);
-    dqdd_dqd[2][8] = -(s_roll * t1850 + c_roll * t1851);
-    dqdd_dqd[2][9] = -(s_roll * t1883 + c_roll * t1884);
-    dqdd_dqd[2][10] = -(s_roll * t1907 + c_roll * t1908);
-    dqdd_dqd[2][11] = -(s_roll * t1925 + c_roll * t1926);
+    dqdd_dqd[2][3] = -mul_add(c_roll, t1496, s_roll * t1495);
+    dqdd_dqd[2][4] = -(t1642 + mul_add(c_roll, t1634, s_roll * t1633));
+    dqdd_dqd[2][5] = -(t1763 + mul_add(c_roll, t1759, s_roll * t1758));
+    dqdd_dqd[2][6] = -mul_add(c_roll, t1809, s_roll * t1808);
+    dqdd_dqd[2][7] = -mul_add(c_roll, t1833, s_roll * t1832);
+    dqdd_dqd[2][8] = -mul_add(c_roll, t1851, s_roll * t1850);
+    dqdd_dqd[2][9] = -mul_add(c_roll, t1884, s_roll * t1883);
+    dqdd_dqd[2][10] = -mul_add(c_roll, t1908, s_roll * t1907);
+    dqdd_dqd[2][11] = -mul_add(c_roll, t1926, s_roll * t1925);
     dqdd_dqd[3][0] = 0.0;
     dqdd_dqd[3][1] = 0.0;
     dqdd_dqd[3][2] = 0.0;
-    dqdd_dqd[3][3] = -(s_roll * t1512 + c_roll * (c_pitch * t1515 - s_pitch * t1516));
-    dqdd_dqd[3][4] = -(s_roll * t1657 + c_roll * (c_pitch * t1660 - s_pitch * t1661));
-    dqdd_dqd[3][5] = -(s_roll * t1778 + c_roll * (c_pitch * t1781 - s_pitch * t1782));
-    dqdd_dqd[3][6] = -(s_roll * t1818 + c_roll * (c_pitch * t1820 - s_pitch * t1821));
-    dqdd_dqd[3][7] = -(s_roll * t1841 + c_roll * (c_pitch * t1843 - s_pitch * t1844));
-    dqdd_dqd[3][8] = -(s_roll * t1856 + c_roll * (c_pitch * t1858 - s_pitch * t1859));
-    dqdd_dqd[3][9] = -(s_roll * t1893 + c_roll * (c_pitch * t1895 - s_pitch * t1896));
-    dqdd_dqd[3][10] = -(s_roll * t1916 + c_roll * (c_pitch * t1918 - s_pitch * t1919));
-    dqdd_dqd[3][11] = -(s_roll * t1931 + c_roll * (c_pitch * t1933 - s_pitch * t1934));
+    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1516, c_pitch * t1515), s_roll * t1512);
+    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1661, c_pitch * t1660), s_roll * t1657);
+    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1782, c_pitch * t1781), s_roll * t1778);
+    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1821, c_pitch * t1820), s_roll * t1818);
+    dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1844, c_pitch * t1843), s_roll * t1841);
+    dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1859, c_pitch * t1858), s_roll * t1856);
+    dqdd_dqd[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1896, c_pitch * t1895), s_roll * t1893);
+    dqdd_dqd[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1919, c_pitch * t1918), s_roll * t1916);
+    dqdd_dqd[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1934, c_pitch * t1933), s_roll * t1931);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
     dqdd_dqd[4][2] = -(3600.0 * t4);
-    dqdd_dqd[4][3] = -(c_pitch * t1516 + s_pitch * t1515);
-    dqdd_dqd[4][4] = -((-0.1 * t1662 * t4 - t1663 * t6
-                + 0.5 * c_roll * (t1636 - t1637 + t1639 - t1640))
-            + (c_pitch * t1661 + s_pitch * t1660));
-    dqdd_dqd[4][5] = -((-0.1 * t1783 * t4 - t1784 * t6) + (c_pitch * t1782 + s_pitch * t1781));
-    dqdd_dqd[4][6] = -(c_pitch * t1821 + s_pitch * t1820);
-    dqdd_dqd[4][7] = -(c_pitch * t1844 + s_pitch * t1843);
-    dqdd_dqd[4][8] = -(c_pitch * t1859 + s_pitch * t1858);
-    dqdd_dqd[4][9] = -(c_pitch * t1896 + s_pitch * t1895);
-    dqdd_dqd[4][10] = -(c_pitch * t1919 + s_pitch * t1918);
-    dqdd_dqd[4][11] = -(c_pitch * t1934 + s_pitch * t1933);
+    dqdd_dqd[4][3] = -mul_add(s_pitch, t1515, c_pitch * t1516);
+    dqdd_dqd[4][4] = -(mul_add(
+            0.5 * c_roll,
+            t1636 - t1637 + t1639 - t1640,
+            mul_add(t1663, -t6, -0.1 * t1662 * t4),
+        )
+            + mul_add(s_pitch, t1660, c_pitch * t1661));
+    dqdd_dqd[4][5] = -(mul_add(t1784, -t6, -0.1 * t1783 * t4)
+            + mul_add(s_pitch, t1781, c_pitch * t1782));
+    dqdd_dqd[4][6] = -mul_add(s_pitch, t1820, c_pitch * t1821);
+    dqdd_dqd[4][7] = -mul_add(s_pitch, t1843, c_pitch * t1844);
+    dqdd_dqd[4][8] = -mul_add(s_pitch, t1858, c_pitch * t1859);
+    dqdd_dqd[4][9] = -mul_add(s_pitch, t1895, c_pitch * t1896);
+    dqdd_dqd[4][10] = -mul_add(s_pitch, t1918, c_pitch * t1919);
+    dqdd_dqd[4][11] = -mul_add(s_pitch, t1933, c_pitch * t1934);
     dqdd_dqd[5][0] = 0.0;
     dqdd_dqd[5][1] = 0.0;
     dqdd_dqd[5][2] = -(3600.0 * t7);
     dqdd_dqd[5][3] = -(t1512);
-    dqdd_dqd[5][4] = -(t1657 + (t1663 * t3 - 0.1 * t1662 * t5));
-    dqdd_dqd[5][5] = -(t1778 + (t1784 * t3 - 0.1 * t1783 * t5));
+    dqdd_dqd[5][4] = -(t1657 + mul_add(0.1 * t1662, -t5, t1663 * t3));
+    dqdd_dqd[5][5] = -(t1778 + mul_add(0.1 * t1783, -t5, t1784 * t3));
     dqdd_dqd[5][6] = -(t1818);
     dqdd_dqd[5][7] = -(t1841);
     dqdd_dqd[5][8] = -(t1856);
@@ -5690,59 +6153,59 @@ pub fn forward_dynamics_derivatives(
         let mut x_9 = dqdd_dqd[9][j];
         let mut x_10 = dqdd_dqd[10][j];
         let mut x_11 = dqdd_dqd[11][j];
-        x_10 -= l_11_10 * x_11;
-        x_5 -= l_11_5 * x_11;
-        x_4 -= l_11_4 * x_11;
-        x_3 -= l_11_3 * x_11;
-        x_2 -= l_11_2 * x_11;
-        x_1 -= l_11_1 * x_11;
-        x_0 -= l_11_0 * x_11;
-        x_5 -= l_10_5 * x_10;
-        x_4 -= l_10_4 * x_10;
-        x_3 -= l_10_3 * x_10;
-        x_2 -= l_10_2 * x_10;
-        x_1 -= l_10_1 * x_10;
-        x_0 -= l_10_0 * x_10;
-        x_5 -= l_9_5 * x_9;
-        x_4 -= l_9_4 * x_9;
-        x_3 -= l_9_3 * x_9;
-        x_2 -= l_9_2 * x_9;
-        x_1 -= l_9_1 * x_9;
-        x_0 -= l_9_0 * x_9;
-        x_7 -= l_8_7 * x_8;
-        x_5 -= l_8_5 * x_8;
-        x_4 -= l_8_4 * x_8;
-        x_3 -= l_8_3 * x_8;
-        x_2 -= l_8_2 * x_8;
-        x_1 -= l_8_1 * x_8;
-        x_0 -= l_8_0 * x_8;
-        x_5 -= l_7_5 * x_7;
-        x_4 -= l_7_4 * x_7;
-        x_3 -= l_7_3 * x_7;
-        x_2 -= l_7_2 * x_7;
-        x_1 -= l_7_1 * x_7;
-        x_0 -= l_7_0 * x_7;
-        x_5 -= l_6_5 * x_6;
-        x_4 -= l_6_4 * x_6;
-        x_3 -= l_6_3 * x_6;
-        x_2 -= l_6_2 * x_6;
-        x_1 -= l_6_1 * x_6;
-        x_0 -= l_6_0 * x_6;
-        x_4 -= l_5_4 * x_5;
-        x_3 -= l_5_3 * x_5;
-        x_2 -= l_5_2 * x_5;
-        x_1 -= l_5_1 * x_5;
-        x_0 -= l_5_0 * x_5;
-        x_3 -= l_4_3 * x_4;
-        x_2 -= l_4_2 * x_4;
-        x_1 -= l_4_1 * x_4;
-        x_0 -= l_4_0 * x_4;
-        x_2 -= l_3_2 * x_3;
-        x_1 -= l_3_1 * x_3;
-        x_0 -= l_3_0 * x_3;
-        x_1 -= l_2_1 * x_2;
-        x_0 -= l_2_0 * x_2;
-        x_0 -= l_1_0 * x_1;
+        x_10 = mul_add(l_11_10, -x_11, x_10);
+        x_5 = mul_add(l_11_5, -x_11, x_5);
+        x_4 = mul_add(l_11_4, -x_11, x_4);
+        x_3 = mul_add(l_11_3, -x_11, x_3);
+        x_2 = mul_add(l_11_2, -x_11, x_2);
+        x_1 = mul_add(l_11_1, -x_11, x_1);
+        x_0 = mul_add(l_11_0, -x_11, x_0);
+        x_5 = mul_add(l_10_5, -x_10, x_5);
+        x_4 = mul_add(l_10_4, -x_10, x_4);
+        x_3 = mul_add(l_10_3, -x_10, x_3);
+        x_2 = mul_add(l_10_2, -x_10, x_2);
+        x_1 = mul_add(l_10_1, -x_10, x_1);
+        x_0 = mul_add(l_10_0, -x_10, x_0);
+        x_5 = mul_add(l_9_5, -x_9, x_5);
+        x_4 = mul_add(l_9_4, -x_9, x_4);
+        x_3 = mul_add(l_9_3, -x_9, x_3);
+        x_2 = mul_add(l_9_2, -x_9, x_2);
+        x_1 = mul_add(l_9_1, -x_9, x_1);
+        x_0 = mul_add(l_9_0, -x_9, x_0);
+        x_7 = mul_add(l_8_7, -x_8, x_7);
+        x_5 = mul_add(l_8_5, -x_8, x_5);
+        x_4 = mul_add(l_8_4, -x_8, x_4);
+        x_3 = mul_add(l_8_3, -x_8, x_3);
+        x_2 = mul_add(l_8_2, -x_8, x_2);
+        x_1 = mul_add(l_8_1, -x_8, x_1);
+        x_0 = mul_add(l_8_0, -x_8, x_0);
+        x_5 = mul_add(l_7_5, -x_7, x_5);
+        x_4 = mul_add(l_7_4, -x_7, x_4);
+        x_3 = mul_add(l_7_3, -x_7, x_3);
+        x_2 = mul_add(l_7_2, -x_7, x_2);
+        x_1 = mul_add(l_7_1, -x_7, x_1);
+        x_0 = mul_add(l_7_0, -x_7, x_0);
+        x_5 = mul_add(l_6_5, -x_6, x_5);
+        x_4 = mul_add(l_6_4, -x_6, x_4);
+        x_3 = mul_add(l_6_3, -x_6, x_3);
+        x_2 = mul_add(l_6_2, -x_6, x_2);
+        x_1 = mul_add(l_6_1, -x_6, x_1);
+        x_0 = mul_add(l_6_0, -x_6, x_0);
+        x_4 = mul_add(l_5_4, -x_5, x_4);
+        x_3 = mul_add(l_5_3, -x_5, x_3);
+        x_2 = mul_add(l_5_2, -x_5, x_2);
+        x_1 = mul_add(l_5_1, -x_5, x_1);
+        x_0 = mul_add(l_5_0, -x_5, x_0);
+        x_3 = mul_add(l_4_3, -x_4, x_3);
+        x_2 = mul_add(l_4_2, -x_4, x_2);
+        x_1 = mul_add(l_4_1, -x_4, x_1);
+        x_0 = mul_add(l_4_0, -x_4, x_0);
+        x_2 = mul_add(l_3_2, -x_3, x_2);
+        x_1 = mul_add(l_3_1, -x_3, x_1);
+        x_0 = mul_add(l_3_0, -x_3, x_0);
+        x_1 = mul_add(l_2_1, -x_2, x_1);
+        x_0 = mul_add(l_2_0, -x_2, x_0);
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
         x_2 *= inv_d_2;
@@ -5755,59 +6218,59 @@ pub fn forward_dynamics_derivatives(
         x_9 *= inv_d_9;
         x_10 *= inv_d_10;
         x_11 *= inv_d_11;
-        x_1 -= l_1_0 * x_0;
-        x_2 -= l_2_0 * x_0;
-        x_2 -= l_2_1 * x_1;
-        x_3 -= l_3_0 * x_0;
-        x_3 -= l_3_1 * x_1;
-        x_3 -= l_3_2 * x_2;
-        x_4 -= l_4_0 * x_0;
-        x_4 -= l_4_1 * x_1;
-        x_4 -= l_4_2 * x_2;
-        x_4 -= l_4_3 * x_3;
-        x_5 -= l_5_0 * x_0;
-        x_5 -= l_5_1 * x_1;
-        x_5 -= l_5_2 * x_2;
-        x_5 -= l_5_3 * x_3;
-        x_5 -= l_5_4 * x_4;
-        x_6 -= l_6_0 * x_0;
-        x_6 -= l_6_1 * x_1;
-        x_6 -= l_6_2 * x_2;
-        x_6 -= l_6_3 * x_3;
-        x_6 -= l_6_4 * x_4;
-        x_6 -= l_6_5 * x_5;
-        x_7 -= l_7_0 * x_0;
-        x_7 -= l_7_1 * x_1;
-        x_7 -= l_7_2 * x_2;
-        x_7 -= l_7_3 * x_3;
-        x_7 -= l_7_4 * x_4;
-        x_7 -= l_7_5 * x_5;
-        x_8 -= l_8_0 * x_0;
-        x_8 -= l_8_1 * x_1;
-        x_8 -= l_8_2 * x_2;
-        x_8 -= l_8_3 * x_3;
-        x_8 -= l_8_4 * x_4;
-        x_8 -= l_8_5 * x_5;
-        x_8 -= l_8_7 * x_7;
-        x_9 -= l_9_0 * x_0;
-        x_9 -= l_9_1 * x_1;
-        x_9 -= l_9_2 * x_2;
-        x_9 -= l_9_3 * x_3;
-        x_9 -= l_9_4 * x_4;
-        x_9 -= l_9_5 * x_5;
-        x_10 -= l_10_0 * x_0;
-        x_10 -= l_10_1 * x_1;
-        x_10 -= l_10_2 * x_2;
-        x_10 -= l_10_3 * x_3;
-        x_10 -= l_10_4 * x_4;
-        x_10 -= l_10_5 * x_5;
-        x_11 -= l_11_0 * x_0;
-        x_11 -= l_11_1 * x_1;
-        x_11 -= l_11_2 * x_2;
-        x_11 -= l_11_3 * x_3;
-        x_11 -= l_11_4 * x_4;
-        x_11 -= l_11_5 * x_5;
-        x_11 -= l_11_10 * x_10;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
+        x_2 = mul_add(l_2_0, -x_0, x_2);
+        x_2 = mul_add(l_2_1, -x_1, x_2);
+        x_3 = mul_add(l_3_0, -x_0, x_3);
+        x_3 = mul_add(l_3_1, -x_1, x_3);
+        x_3 = mul_add(l_3_2, -x_2, x_3);
+        x_4 = mul_add(l_4_0, -x_0, x_4);
+        x_4 = mul_add(l_4_1, -x_1, x_4);
+        x_4 = mul_add(l_4_2, -x_2, x_4);
+        x_4 = mul_add(l_4_3, -x_3, x_4);
+        x_5 = mul_add(l_5_0, -x_0, x_5);
+        x_5 = mul_add(l_5_1, -x_1, x_5);
+        x_5 = mul_add(l_5_2, -x_2, x_5);
+        x_5 = mul_add(l_5_3, -x_3, x_5);
+        x_5 = mul_add(l_5_4, -x_4, x_5);
+        x_6 = mul_add(l_6_0, -x_0, x_6);
+        x_6 = mul_add(l_6_1, -x_1, x_6);
+        x_6 = mul_add(l_6_2, -x_2, x_6);
+        x_6 = mul_add(l_6_3, -x_3, x_6);
+        x_6 = mul_add(l_6_4, -x_4, x_6);
+        x_6 = mul_add(l_6_5, -x_5, x_6);
+        x_7 = mul_add(l_7_0, -x_0, x_7);
+        x_7 = mul_add(l_7_1, -x_1, x_7);
+        x_7 = mul_add(l_7_2, -x_2, x_7);
+        x_7 = mul_add(l_7_3, -x_3, x_7);
+        x_7 = mul_add(l_7_4, -x_4, x_7);
+        x_7 = mul_add(l_7_5, -x_5, x_7);
+        x_8 = mul_add(l_8_0, -x_0, x_8);
+        x_8 = mul_add(l_8_1, -x_1, x_8);
+        x_8 = mul_add(l_8_2, -x_2, x_8);
+        x_8 = mul_add(l_8_3, -x_3, x_8);
+        x_8 = mul_add(l_8_4, -x_4, x_8);
+        x_8 = mul_add(l_8_5, -x_5, x_8);
+        x_8 = mul_add(l_8_7, -x_7, x_8);
+        x_9 = mul_add(l_9_0, -x_0, x_9);
+        x_9 = mul_add(l_9_1, -x_1, x_9);
+        x_9 = mul_add(l_9_2, -x_2, x_9);
+        x_9 = mul_add(l_9_3, -x_3, x_9);
+        x_9 = mul_add(l_9_4, -x_4, x_9);
+        x_9 = mul_add(l_9_5, -x_5, x_9);
+        x_10 = mul_add(l_10_0, -x_0, x_10);
+        x_10 = mul_add(l_10_1, -x_1, x_10);
+        x_10 = mul_add(l_10_2, -x_2, x_10);
+        x_10 = mul_add(l_10_3, -x_3, x_10);
+        x_10 = mul_add(l_10_4, -x_4, x_10);
+        x_10 = mul_add(l_10_5, -x_5, x_10);
+        x_11 = mul_add(l_11_0, -x_0, x_11);
+        x_11 = mul_add(l_11_1, -x_1, x_11);
+        x_11 = mul_add(l_11_2, -x_2, x_11);
+        x_11 = mul_add(l_11_3, -x_3, x_11);
+        x_11 = mul_add(l_11_4, -x_4, x_11);
+        x_11 = mul_add(l_11_5, -x_5, x_11);
+        x_11 = mul_add(l_11_10, -x_10, x_11);
         dqdd_dqd[0][j] = x_0;
         dqdd_dqd[1][j] = x_1;
         dqdd_dqd[2][j] = x_2;
@@ -5978,59 +6441,59 @@ pub fn forward_dynamics_derivatives(
         let mut x_9 = dqdd_dtau[9][j];
         let mut x_10 = dqdd_dtau[10][j];
         let mut x_11 = dqdd_dtau[11][j];
-        x_10 -= l_11_10 * x_11;
-        x_5 -= l_11_5 * x_11;
-        x_4 -= l_11_4 * x_11;
-        x_3 -= l_11_3 * x_11;
-        x_2 -= l_11_2 * x_11;
-        x_1 -= l_11_1 * x_11;
-        x_0 -= l_11_0 * x_11;
-        x_5 -= l_10_5 * x_10;
-        x_4 -= l_10_4 * x_10;
-        x_3 -= l_10_3 * x_10;
-        x_2 -= l_10_2 * x_10;
-        x_1 -= l_10_1 * x_10;
-        x_0 -= l_10_0 * x_10;
-        x_5 -= l_9_5 * x_9;
-        x_4 -= l_9_4 * x_9;
-        x_3 -= l_9_3 * x_9;
-        x_2 -= l_9_2 * x_9;
-        x_1 -= l_9_1 * x_9;
-        x_0 -= l_9_0 * x_9;
-        x_7 -= l_8_7 * x_8;
-        x_5 -= l_8_5 * x_8;
-        x_4 -= l_8_4 * x_8;
-        x_3 -= l_8_3 * x_8;
-        x_2 -= l_8_2 * x_8;
-        x_1 -= l_8_1 * x_8;
-        x_0 -= l_8_0 * x_8;
-        x_5 -= l_7_5 * x_7;
-        x_4 -= l_7_4 * x_7;
-        x_3 -= l_7_3 * x_7;
-        x_2 -= l_7_2 * x_7;
-        x_1 -= l_7_1 * x_7;
-        x_0 -= l_7_0 * x_7;
-        x_5 -= l_6_5 * x_6;
-        x_4 -= l_6_4 * x_6;
-        x_3 -= l_6_3 * x_6;
-        x_2 -= l_6_2 * x_6;
-        x_1 -= l_6_1 * x_6;
-        x_0 -= l_6_0 * x_6;
-        x_4 -= l_5_4 * x_5;
-        x_3 -= l_5_3 * x_5;
-        x_2 -= l_5_2 * x_5;
-        x_1 -= l_5_1 * x_5;
-        x_0 -= l_5_0 * x_5;
-        x_3 -= l_4_3 * x_4;
-        x_2 -= l_4_2 * x_4;
-        x_1 -= l_4_1 * x_4;
-        x_0 -= l_4_0 * x_4;
-        x_2 -= l_3_2 * x_3;
-        x_1 -= l_3_1 * x_3;
-        x_0 -= l_3_0 * x_3;
-        x_1 -= l_2_1 * x_2;
-        x_0 -= l_2_0 * x_2;
-        x_0 -= l_1_0 * x_1;
+        x_10 = mul_add(l_11_10, -x_11, x_10);
+        x_5 = mul_add(l_11_5, -x_11, x_5);
+        x_4 = mul_add(l_11_4, -x_11, x_4);
+        x_3 = mul_add(l_11_3, -x_11, x_3);
+        x_2 = mul_add(l_11_2, -x_11, x_2);
+        x_1 = mul_add(l_11_1, -x_11, x_1);
+        x_0 = mul_add(l_11_0, -x_11, x_0);
+        x_5 = mul_add(l_10_5, -x_10, x_5);
+        x_4 = mul_add(l_10_4, -x_10, x_4);
+        x_3 = mul_add(l_10_3, -x_10, x_3);
+        x_2 = mul_add(l_10_2, -x_10, x_2);
+        x_1 = mul_add(l_10_1, -x_10, x_1);
+        x_0 = mul_add(l_10_0, -x_10, x_0);
+        x_5 = mul_add(l_9_5, -x_9, x_5);
+        x_4 = mul_add(l_9_4, -x_9, x_4);
+        x_3 = mul_add(l_9_3, -x_9, x_3);
+        x_2 = mul_add(l_9_2, -x_9, x_2);
+        x_1 = mul_add(l_9_1, -x_9, x_1);
+        x_0 = mul_add(l_9_0, -x_9, x_0);
+        x_7 = mul_add(l_8_7, -x_8, x_7);
+        x_5 = mul_add(l_8_5, -x_8, x_5);
+        x_4 = mul_add(l_8_4, -x_8, x_4);
+        x_3 = mul_add(l_8_3, -x_8, x_3);
+        x_2 = mul_add(l_8_2, -x_8, x_2);
+        x_1 = mul_add(l_8_1, -x_8, x_1);
+        x_0 = mul_add(l_8_0, -x_8, x_0);
+        x_5 = mul_add(l_7_5, -x_7, x_5);
+        x_4 = mul_add(l_7_4, -x_7, x_4);
+        x_3 = mul_add(l_7_3, -x_7, x_3);
+        x_2 = mul_add(l_7_2, -x_7, x_2);
+        x_1 = mul_add(l_7_1, -x_7, x_1);
+        x_0 = mul_add(l_7_0, -x_7, x_0);
+        x_5 = mul_add(l_6_5, -x_6, x_5);
+        x_4 = mul_add(l_6_4, -x_6, x_4);
+        x_3 = mul_add(l_6_3, -x_6, x_3);
+        x_2 = mul_add(l_6_2, -x_6, x_2);
+        x_1 = mul_add(l_6_1, -x_6, x_1);
+        x_0 = mul_add(l_6_0, -x_6, x_0);
+        x_4 = mul_add(l_5_4, -x_5, x_4);
+        x_3 = mul_add(l_5_3, -x_5, x_3);
+        x_2 = mul_add(l_5_2, -x_5, x_2);
+        x_1 = mul_add(l_5_1, -x_5, x_1);
+        x_0 = mul_add(l_5_0, -x_5, x_0);
+        x_3 = mul_add(l_4_3, -x_4, x_3);
+        x_2 = mul_add(l_4_2, -x_4, x_2);
+        x_1 = mul_add(l_4_1, -x_4, x_1);
+        x_0 = mul_add(l_4_0, -x_4, x_0);
+        x_2 = mul_add(l_3_2, -x_3, x_2);
+        x_1 = mul_add(l_3_1, -x_3, x_1);
+        x_0 = mul_add(l_3_0, -x_3, x_0);
+        x_1 = mul_add(l_2_1, -x_2, x_1);
+        x_0 = mul_add(l_2_0, -x_2, x_0);
+        x_0 = mul_add(l_1_0, -x_1, x_0);
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
         x_2 *= inv_d_2;
@@ -6043,59 +6506,59 @@ pub fn forward_dynamics_derivatives(
         x_9 *= inv_d_9;
         x_10 *= inv_d_10;
         x_11 *= inv_d_11;
-        x_1 -= l_1_0 * x_0;
-        x_2 -= l_2_0 * x_0;
-        x_2 -= l_2_1 * x_1;
-        x_3 -= l_3_0 * x_0;
-        x_3 -= l_3_1 * x_1;
-        x_3 -= l_3_2 * x_2;
-        x_4 -= l_4_0 * x_0;
-        x_4 -= l_4_1 * x_1;
-        x_4 -= l_4_2 * x_2;
-        x_4 -= l_4_3 * x_3;
-        x_5 -= l_5_0 * x_0;
-        x_5 -= l_5_1 * x_1;
-        x_5 -= l_5_2 * x_2;
-        x_5 -= l_5_3 * x_3;
-        x_5 -= l_5_4 * x_4;
-        x_6 -= l_6_0 * x_0;
-        x_6 -= l_6_1 * x_1;
-        x_6 -= l_6_2 * x_2;
-        x_6 -= l_6_3 * x_3;
-        x_6 -= l_6_4 * x_4;
-        x_6 -= l_6_5 * x_5;
-        x_7 -= l_7_0 * x_0;
-        x_7 -= l_7_1 * x_1;
-        x_7 -= l_7_2 * x_2;
-        x_7 -= l_7_3 * x_3;
-        x_7 -= l_7_4 * x_4;
-        x_7 -= l_7_5 * x_5;
-        x_8 -= l_8_0 * x_0;
-        x_8 -= l_8_1 * x_1;
-        x_8 -= l_8_2 * x_2;
-        x_8 -= l_8_3 * x_3;
-        x_8 -= l_8_4 * x_4;
-        x_8 -= l_8_5 * x_5;
-        x_8 -= l_8_7 * x_7;
-        x_9 -= l_9_0 * x_0;
-        x_9 -= l_9_1 * x_1;
-        x_9 -= l_9_2 * x_2;
-        x_9 -= l_9_3 * x_3;
-        x_9 -= l_9_4 * x_4;
-        x_9 -= l_9_5 * x_5;
-        x_10 -= l_10_0 * x_0;
-        x_10 -= l_10_1 * x_1;
-        x_10 -= l_10_2 * x_2;
-        x_10 -= l_10_3 * x_3;
-        x_10 -= l_10_4 * x_4;
-        x_10 -= l_10_5 * x_5;
-        x_11 -= l_11_0 * x_0;
-        x_11 -= l_11_1 * x_1;
-        x_11 -= l_11_2 * x_2;
-        x_11 -= l_11_3 * x_3;
-        x_11 -= l_11_4 * x_4;
-        x_11 -= l_11_5 * x_5;
-        x_11 -= l_11_10 * x_10;
+        x_1 = mul_add(l_1_0, -x_0, x_1);
+        x_2 = mul_add(l_2_0, -x_0, x_2);
+        x_2 = mul_add(l_2_1, -x_1, x_2);
+        x_3 = mul_add(l_3_0, -x_0, x_3);
+        x_3 = mul_add(l_3_1, -x_1, x_3);
+        x_3 = mul_add(l_3_2, -x_2, x_3);
+        x_4 = mul_add(l_4_0, -x_0, x_4);
+        x_4 = mul_add(l_4_1, -x_1, x_4);
+        x_4 = mul_add(l_4_2, -x_2, x_4);
+        x_4 = mul_add(l_4_3, -x_3, x_4);
+        x_5 = mul_add(l_5_0, -x_0, x_5);
+        x_5 = mul_add(l_5_1, -x_1, x_5);
+        x_5 = mul_add(l_5_2, -x_2, x_5);
+        x_5 = mul_add(l_5_3, -x_3, x_5);
+        x_5 = mul_add(l_5_4, -x_4, x_5);
+        x_6 = mul_add(l_6_0, -x_0, x_6);
+        x_6 = mul_add(l_6_1, -x_1, x_6);
+        x_6 = mul_add(l_6_2, -x_2, x_6);
+        x_6 = mul_add(l_6_3, -x_3, x_6);
+        x_6 = mul_add(l_6_4, -x_4, x_6);
+        x_6 = mul_add(l_6_5, -x_5, x_6);
+        x_7 = mul_add(l_7_0, -x_0, x_7);
+        x_7 = mul_add(l_7_1, -x_1, x_7);
+        x_7 = mul_add(l_7_2, -x_2, x_7);
+        x_7 = mul_add(l_7_3, -x_3, x_7);
+        x_7 = mul_add(l_7_4, -x_4, x_7);
+        x_7 = mul_add(l_7_5, -x_5, x_7);
+        x_8 = mul_add(l_8_0, -x_0, x_8);
+        x_8 = mul_add(l_8_1, -x_1, x_8);
+        x_8 = mul_add(l_8_2, -x_2, x_8);
+        x_8 = mul_add(l_8_3, -x_3, x_8);
+        x_8 = mul_add(l_8_4, -x_4, x_8);
+        x_8 = mul_add(l_8_5, -x_5, x_8);
+        x_8 = mul_add(l_8_7, -x_7, x_8);
+        x_9 = mul_add(l_9_0, -x_0, x_9);
+        x_9 = mul_add(l_9_1, -x_1, x_9);
+        x_9 = mul_add(l_9_2, -x_2, x_9);
+        x_9 = mul_add(l_9_3, -x_3, x_9);
+        x_9 = mul_add(l_9_4, -x_4, x_9);
+        x_9 = mul_add(l_9_5, -x_5, x_9);
+        x_10 = mul_add(l_10_0, -x_0, x_10);
+        x_10 = mul_add(l_10_1, -x_1, x_10);
+        x_10 = mul_add(l_10_2, -x_2, x_10);
+        x_10 = mul_add(l_10_3, -x_3, x_10);
+        x_10 = mul_add(l_10_4, -x_4, x_10);
+        x_10 = mul_add(l_10_5, -x_5, x_10);
+        x_11 = mul_add(l_11_0, -x_0, x_11);
+        x_11 = mul_add(l_11_1, -x_1, x_11);
+        x_11 = mul_add(l_11_2, -x_2, x_11);
+        x_11 = mul_add(l_11_3, -x_3, x_11);
+        x_11 = mul_add(l_11_4, -x_4, x_11);
+        x_11 = mul_add(l_11_5, -x_5, x_11);
+        x_11 = mul_add(l_11_10, -x_10, x_11);
         dqdd_dtau[0][j] = x_0;
         dqdd_dtau[1][j] = x_1;
         dqdd_dtau[2][j] = x_2;

@@ -15,12 +15,12 @@
 //   dynamics_terms      516 add   669 mul   0 div  18 sin/cos
 //   inverse_dynamics    328 add   348 mul   0 div  18 sin/cos
 //   forward_dynamics    818 add  1015 mul  12 div  18 sin/cos
-// Content sha256: ff02e91c83c5fcffbfd42e9bc4ee79e3f59793eb48afd7b5ea140215e21dd1ca
+// Content sha256: 8d43a7c80e82c836af7690f29fd38988d3b78d30c831b4df13e471cae9fd5e54
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
 use super::{CORNERS, DOF, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
 #[inline]
@@ -97,144 +97,160 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t11 = 50.0 * c_a1_q3;
     h[7][7] = t11 + 85.0;
     let t12 = 25.0 * t4;
-    let t13 = t12 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t13 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t12);
     let t14 = 25.0 * t3;
-    let t15 = -t14 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t15 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t14);
     let t16 = c_a1_q1 * t15;
     let t17 = s_a1_q1 * t15;
-    let t18 = s_pitch * t13 + c_pitch * t16;
-    let t19 = c_pitch * t13 - s_pitch * t16;
-    let h_2_8 = c_roll * t19 + s_roll * t17;
+    let t18 = mul_add(c_pitch, t16, s_pitch * t13);
+    let t19 = mul_add(s_pitch, -t16, c_pitch * t13);
+    let h_2_8 = mul_add(s_roll, t17, c_roll * t19);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t20 = c_roll * t17 - s_roll * t19;
-    let h_0_8 = c_yaw * t18 - s_yaw * t20;
+    let t20 = mul_add(s_roll, -t19, c_roll * t17);
+    let h_0_8 = mul_add(s_yaw, -t20, c_yaw * t18);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = c_yaw * t20 + s_yaw * t18;
+    let h_1_8 = mul_add(s_yaw, t18, c_yaw * t20);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t21 = -0.25 * t16 + 0.5 * t17;
+    let t21 = mul_add(0.5, t17, -0.25 * t16);
     let t22 = 25.0 * c_a1_q3;
     let h_7_8 = t22 + 17.5;
     h[7][8] = h_7_8;
     h[8][7] = h_7_8;
     let t23 = t15 + t22 + 17.5;
     let t24 = 25.0 * t9;
-    let t25 = t24 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t25 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t24);
     let t26 = 25.0 * t8;
-    let t27 = -t26 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t27 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t26);
     let t28 = c_a2_q1 * t27;
     let t29 = s_a2_q1 * t27;
-    let t30 = s_pitch * t25 + c_pitch * t28;
-    let t31 = c_pitch * t25 - s_pitch * t28;
-    let h_2_11 = c_roll * t31 + s_roll * t29;
+    let t30 = mul_add(c_pitch, t28, s_pitch * t25);
+    let t31 = mul_add(s_pitch, -t28, c_pitch * t25);
+    let h_2_11 = mul_add(s_roll, t29, c_roll * t31);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t32 = c_roll * t29 - s_roll * t31;
-    let h_0_11 = c_yaw * t30 - s_yaw * t32;
+    let t32 = mul_add(s_roll, -t31, c_roll * t29);
+    let h_0_11 = mul_add(s_yaw, -t32, c_yaw * t30);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_yaw * t32 + s_yaw * t30;
+    let h_1_11 = mul_add(s_yaw, t30, c_yaw * t32);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
-    let t33 = 0.25 * t28 + 0.5 * t29;
+    let t33 = mul_add(0.5, t29, 0.25 * t28);
     let t34 = 25.0 * c_a2_q3;
     let h_10_11 = t34 + 17.5;
     h[10][11] = h_10_11;
     h[11][10] = h_10_11;
     let t35 = t27 + t34 + 17.5;
-    let t36 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-    let t37 = (t10 + 17.5 * c_a2_q3 * c_a2_q3) + 67.5;
+    let t36 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t37 = mul_add(17.5 * c_a2_q3, c_a2_q3, t10) + 67.5;
     let t38 = t34 + 75.0;
-    let t39 = -t24 + c_a2_q2 * t38;
+    let t39 = mul_add(c_a2_q2, t38, -t24);
     let t40 = c_a2_q1 * t39;
     let t41 = s_a2_q1 * t39;
-    let t42 = -t26 - s_a2_q2 * t38;
+    let t42 = mul_add(s_a2_q2, -t38, -t26);
     let t43 = s_a2_q2 * t36;
-    let t44 = t43 + 17.5 * s_a2_q3 * t8;
+    let t44 = mul_add(17.5 * s_a2_q3, t8, t43);
     let t45 = c_a2_q2 * t36;
-    let t46 = t45 + s_a2_q2 * t37;
-    let t47 = c_a2_q2 * (-t43 + c_a2_q2 * t37) - s_a2_q2 * (t45 - 17.5 * s_a2_q3 * t9);
+    let t46 = mul_add(s_a2_q2, t37, t45);
+    let t47 = mul_add(
+        s_a2_q2,
+        -mul_add(17.5 * s_a2_q3, -t9, t45),
+        c_a2_q2 * mul_add(c_a2_q2, t37, -t43),
+    );
     h[9][9] = t47;
     let t48 = 2.0 * t42;
-    let t49 = -t39 + (c_a2_q2 * t46 - s_a2_q2 * t44);
-    let t50 = (t48 + (c_a2_q2 * t44 + s_a2_q2 * t46)) + 128.0;
+    let t49 = -t39 + mul_add(s_a2_q2, -t44, c_a2_q2 * t46);
+    let t50 = (t48 + mul_add(s_a2_q2, t46, c_a2_q2 * t44)) + 128.0;
     let t51 = (t10 + t48) + 213.0;
     let t52 = t42 + 140.0;
     let t53 = t40;
     let t54 = t41;
-    let t55 = 0.5 * t53 - 0.25 * t54;
-    let t56 = 2.0 * (0.1 * t52 + t55);
+    let t55 = mul_add(0.25, -t54, 0.5 * t53);
+    let t56 = 2.0 * mul_add(0.1, t52, t55);
     let t57 = 0.5 * t54;
-    let t58 = c_a2_q1 * t49 - 0.1 * t53;
-    let t59 = s_a2_q1 * t49 - 0.1 * t54;
-    let t60 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-    let t61 = (t11 + 17.5 * c_a1_q3 * c_a1_q3) + 67.5;
+    let t58 = mul_add(0.1, -t53, c_a2_q1 * t49);
+    let t59 = mul_add(0.1, -t54, s_a2_q1 * t49);
+    let t60 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t61 = mul_add(17.5 * c_a1_q3, c_a1_q3, t11) + 67.5;
     let t62 = t22 + 75.0;
-    let t63 = -t12 + c_a1_q2 * t62;
+    let t63 = mul_add(c_a1_q2, t62, -t12);
     let t64 = c_a1_q1 * t63;
     let t65 = s_a1_q1 * t63;
-    let t66 = -t14 - s_a1_q2 * t62;
+    let t66 = mul_add(s_a1_q2, -t62, -t14);
     let t67 = s_a1_q2 * t60;
-    let t68 = t67 + 17.5 * s_a1_q3 * t3;
+    let t68 = mul_add(17.5 * s_a1_q3, t3, t67);
     let t69 = c_a1_q2 * t60;
-    let t70 = t69 + s_a1_q2 * t61;
-    let t71 = c_a1_q2 * (-t67 + c_a1_q2 * t61) - s_a1_q2 * (t69 - 17.5 * s_a1_q3 * t4);
+    let t70 = mul_add(s_a1_q2, t61, t69);
+    let t71 = mul_add(
+        s_a1_q2,
+        -mul_add(17.5 * s_a1_q3, -t4, t69),
+        c_a1_q2 * mul_add(c_a1_q2, t61, -t67),
+    );
     h[6][6] = t71;
     let t72 = 2.0 * t66;
-    let t73 = -t63 + (c_a1_q2 * t70 - s_a1_q2 * t68);
-    let t74 = (t72 + (c_a1_q2 * t68 + s_a1_q2 * t70)) + 128.0;
+    let t73 = -t63 + mul_add(s_a1_q2, -t68, c_a1_q2 * t70);
+    let t74 = (t72 + mul_add(s_a1_q2, t70, c_a1_q2 * t68)) + 128.0;
     let t75 = (t11 + t72) + 213.0;
     let t76 = t66 + 140.0;
     let t77 = t64;
     let t78 = t65;
-    let t79 = 0.5 * t77 + 0.25 * t78;
-    let t80 = 2.0 * (0.1 * t76 + t79);
+    let t79 = mul_add(0.25, t78, 0.5 * t77);
+    let t80 = 2.0 * mul_add(0.1, t76, t79);
     let t81 = 0.5 * t78;
-    let t82 = c_a1_q1 * t73 - 0.1 * t77;
-    let t83 = s_a1_q1 * t73 - 0.1 * t78;
-    let t84 = (-t53 + (t50 * t5 + t51 * t7) + t56) + (-t77 + (t74 * t0 + t75 * t2) + t80) + 296.1;
-    let t85 = (0.25 * t53 - t57 + (t50 * t6 - t51 * t6))
-        + (-0.25 * t77 - t81 + (t74 * t1 - t75 * t1));
-    let t86 = (-0.5 * t52 + t58) + (-0.5 * t76 + t82) - 18.0;
-    let t87 = (t57 + (t50 * t7 + t51 * t5) + t56) + (-t81 + (t74 * t2 + t75 * t0) + t80) + 1143.6;
+    let t82 = mul_add(0.1, -t77, c_a1_q1 * t73);
+    let t83 = mul_add(0.1, -t78, s_a1_q1 * t73);
+    let t84 = (-t53 + mul_add(t51, t7, t50 * t5) + t56) + (-t77 + mul_add(t75, t2, t74 * t0) + t80)
+        + 296.1;
+    let t85 = (mul_add(0.25, t53, -t57) + mul_add(t51, -t6, t50 * t6))
+        + (mul_add(-0.25, t77, -t81) + mul_add(t75, -t1, t74 * t1));
+    let t86 = mul_add(-0.5, t52, t58) + mul_add(-0.5, t76, t82) - 18.0;
+    let t87 = (t57 + mul_add(t51, t5, t50 * t7) + t56) + (-t81 + mul_add(t75, t0, t74 * t2) + t80)
+        + 1143.6;
     h[5][5] = t87;
-    let t88 = (0.25 * t52 + t59) + (-0.25 * t76 + t83);
-    let t89 = (t47 - 0.2 * t52 + t56) + (t71 - 0.2 * t76 + t80) + 1412.5;
+    let t88 = mul_add(0.25, t52, t59) + mul_add(-0.25, t76, t83);
+    let t89 = (mul_add(0.2, -t52, t47) + t56) + (mul_add(0.2, -t76, t71) + t80) + 1412.5;
     let t90 = t53 + t77 + 180.0;
     let t91 = t54 + t78;
     let t92 = t42 + t66 + 316.0;
-    let t93 = c_pitch * t90 + s_pitch * t92;
-    let t94 = c_pitch * t92 - s_pitch * t90;
+    let t93 = mul_add(s_pitch, t92, c_pitch * t90);
+    let t94 = mul_add(s_pitch, -t90, c_pitch * t92);
     let t95 = s_pitch * t86;
-    let t96 = c_pitch * t84 + t95;
-    let t97 = c_pitch * t85 + s_pitch * t88;
+    let t96 = mul_add(c_pitch, t84, t95);
+    let t97 = mul_add(s_pitch, t88, c_pitch * t85);
     h[4][5] = t97;
     h[5][4] = t97;
     let t98 = c_pitch * t86;
-    let t99 = t98 + s_pitch * t89;
-    let h_3_4 = s_roll * t97 + c_roll * (c_pitch * t99 - s_pitch * t96);
+    let t99 = mul_add(s_pitch, t89, t98);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t96, c_pitch * t99), s_roll * t97);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t96 + s_pitch * t99;
-    let t100 = c_pitch * t88 - s_pitch * t85;
-    let t101 = c_roll * t91 - s_roll * t94;
-    let h_0_3 = -s_yaw * t93 - c_yaw * t101;
+    h[4][4] = mul_add(s_pitch, t99, c_pitch * t96);
+    let t100 = mul_add(s_pitch, -t85, c_pitch * t88);
+    let t101 = mul_add(s_roll, -t94, c_roll * t91);
+    let h_0_3 = mul_add(c_yaw, -t101, -s_yaw * t93);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t93 - s_yaw * t101;
+    let h_1_3 = mul_add(s_yaw, -t101, c_yaw * t93);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t101;
     h[4][2] = t101;
-    let t102 = c_roll * t100 + s_roll * t87;
-    h[3][3] = s_roll * t102
-        + c_roll * (s_roll * t100
-                + c_roll * (c_pitch * (-t95 + c_pitch * t89) - s_pitch * (t98 - s_pitch * t84)));
+    let t102 = mul_add(s_roll, t87, c_roll * t100);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(s_pitch, -mul_add(s_pitch, -t84, t98), c_pitch * mul_add(c_pitch, t89, -t95)),
+            s_roll * t100,
+        ),
+        s_roll * t102,
+    );
     h[3][5] = t102;
     h[5][3] = t102;
-    let t103 = -s_roll * t91 - c_roll * t94;
+    let t103 = mul_add(c_roll, -t94, -s_roll * t91);
     let h_0_4 = -s_yaw * t103;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -246,10 +262,10 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t105 = s_roll * t104;
-    let h_0_5 = c_yaw * t94 + s_yaw * t105;
+    let h_0_5 = mul_add(s_yaw, t105, c_yaw * t94);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t94 - c_yaw * t105;
+    let h_1_5 = mul_add(c_yaw, -t105, s_yaw * t94);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let t106 = t82;
@@ -257,59 +273,59 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[5][6] = t107;
     h[6][5] = t107;
     let t108 = t71 + (t79);
-    let h_3_6 = s_roll * t107 + c_roll * (c_pitch * t108 - s_pitch * t106);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t106, c_pitch * t108), s_roll * t107);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t106 + s_pitch * t108;
+    let h_4_6 = mul_add(s_pitch, t108, c_pitch * t106);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
     let t109 = c_pitch * t65;
     let t110 = s_pitch * t65;
-    let h_2_6 = s_roll * t64 + c_roll * t110;
+    let h_2_6 = mul_add(c_roll, t110, s_roll * t64);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t111 = c_roll * t64 - s_roll * t110;
-    let h_0_6 = -c_yaw * t109 - s_yaw * t111;
+    let t111 = mul_add(s_roll, -t110, c_roll * t64);
+    let h_0_6 = mul_add(s_yaw, -t111, -c_yaw * t109);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = c_yaw * t111 - s_yaw * t109;
+    let h_1_6 = mul_add(s_yaw, -t109, c_yaw * t111);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t112 = -t62;
-    let t113 = -t14 + s_a1_q2 * t112;
+    let t113 = mul_add(s_a1_q2, t112, -t14);
     let t114 = c_a1_q1 * t113;
     let t115 = s_a1_q1 * t113;
-    let t116 = t12 + c_a1_q2 * t112;
+    let t116 = mul_add(c_a1_q2, t112, t12);
     let t117 = t11 + t113 + 85.0;
-    let t118 = -0.25 * t114 + 0.5 * t115;
-    let t119 = -s_a1_q1 * t117 + (0.25 * t116 - 0.1 * t115);
-    let h_4_7 = c_pitch * t119 + s_pitch * t118;
+    let t118 = mul_add(0.5, t115, -0.25 * t114);
+    let t119 = mul_add(-s_a1_q1, t117, mul_add(0.1, -t115, 0.25 * t116));
+    let h_4_7 = mul_add(s_pitch, t118, c_pitch * t119);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t120 = c_a1_q1 * t117 + (-0.5 * t116 + 0.1 * t114);
-    let h_3_7 = s_roll * t120 + c_roll * (c_pitch * t118 - s_pitch * t119);
+    let t120 = mul_add(c_a1_q1, t117, mul_add(0.1, t114, -0.5 * t116));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t119, c_pitch * t118), s_roll * t120);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
     h[5][7] = t120;
     h[7][5] = t120;
-    let t121 = c_pitch * t114 + s_pitch * t116;
-    let t122 = c_pitch * t116 - s_pitch * t114;
-    let h_2_7 = s_roll * t115 + c_roll * t122;
+    let t121 = mul_add(s_pitch, t116, c_pitch * t114);
+    let t122 = mul_add(s_pitch, -t114, c_pitch * t116);
+    let h_2_7 = mul_add(c_roll, t122, s_roll * t115);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t123 = c_roll * t115 - s_roll * t122;
-    let h_0_7 = c_yaw * t121 - s_yaw * t123;
+    let t123 = mul_add(s_roll, -t122, c_roll * t115);
+    let h_0_7 = mul_add(s_yaw, -t123, c_yaw * t121);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t121 + c_yaw * t123;
+    let h_1_7 = mul_add(c_yaw, t123, s_yaw * t121);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t124 = -s_a1_q1 * t23 + (0.25 * t13 - 0.1 * t17);
-    let h_4_8 = s_pitch * t21 + c_pitch * t124;
+    let t124 = mul_add(-s_a1_q1, t23, mul_add(0.1, -t17, 0.25 * t13));
+    let h_4_8 = mul_add(c_pitch, t124, s_pitch * t21);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t125 = c_a1_q1 * t23 + (-0.5 * t13 + 0.1 * t16);
-    let h_3_8 = s_roll * t125 + c_roll * (c_pitch * t21 - s_pitch * t124);
+    let t125 = mul_add(c_a1_q1, t23, mul_add(0.1, t16, -0.5 * t13));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t124, c_pitch * t21), s_roll * t125);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
     h[5][8] = t125;
@@ -319,59 +335,59 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[5][9] = t127;
     h[9][5] = t127;
     let t128 = t47 + (t55);
-    let h_3_9 = s_roll * t127 + c_roll * (c_pitch * t128 - s_pitch * t126);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t126, c_pitch * t128), s_roll * t127);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t126 + s_pitch * t128;
+    let h_4_9 = mul_add(s_pitch, t128, c_pitch * t126);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
     let t129 = c_pitch * t41;
     let t130 = s_pitch * t41;
-    let h_2_9 = s_roll * t40 + c_roll * t130;
+    let h_2_9 = mul_add(c_roll, t130, s_roll * t40);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t131 = c_roll * t40 - s_roll * t130;
-    let h_0_9 = -c_yaw * t129 - s_yaw * t131;
+    let t131 = mul_add(s_roll, -t130, c_roll * t40);
+    let h_0_9 = mul_add(s_yaw, -t131, -c_yaw * t129);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = c_yaw * t131 - s_yaw * t129;
+    let h_1_9 = mul_add(s_yaw, -t129, c_yaw * t131);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
     let t132 = -t38;
-    let t133 = -t26 + s_a2_q2 * t132;
+    let t133 = mul_add(s_a2_q2, t132, -t26);
     let t134 = c_a2_q1 * t133;
     let t135 = s_a2_q1 * t133;
-    let t136 = t24 + c_a2_q2 * t132;
+    let t136 = mul_add(c_a2_q2, t132, t24);
     let t137 = t10 + t133 + 85.0;
-    let t138 = 0.25 * t134 + 0.5 * t135;
-    let t139 = -s_a2_q1 * t137 + (-0.25 * t136 - 0.1 * t135);
-    let h_4_10 = c_pitch * t139 + s_pitch * t138;
+    let t138 = mul_add(0.5, t135, 0.25 * t134);
+    let t139 = mul_add(-s_a2_q1, t137, mul_add(0.1, -t135, -0.25 * t136));
+    let h_4_10 = mul_add(s_pitch, t138, c_pitch * t139);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t140 = c_a2_q1 * t137 + (-0.5 * t136 + 0.1 * t134);
-    let h_3_10 = s_roll * t140 + c_roll * (c_pitch * t138 - s_pitch * t139);
+    let t140 = mul_add(c_a2_q1, t137, mul_add(0.1, t134, -0.5 * t136));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t139, c_pitch * t138), s_roll * t140);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
     h[5][10] = t140;
     h[10][5] = t140;
-    let t141 = c_pitch * t134 + s_pitch * t136;
-    let t142 = c_pitch * t136 - s_pitch * t134;
-    let h_2_10 = s_roll * t135 + c_roll * t142;
+    let t141 = mul_add(s_pitch, t136, c_pitch * t134);
+    let t142 = mul_add(s_pitch, -t134, c_pitch * t136);
+    let h_2_10 = mul_add(c_roll, t142, s_roll * t135);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t143 = c_roll * t135 - s_roll * t142;
-    let h_0_10 = c_yaw * t141 - s_yaw * t143;
+    let t143 = mul_add(s_roll, -t142, c_roll * t135);
+    let h_0_10 = mul_add(s_yaw, -t143, c_yaw * t141);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t141 + c_yaw * t143;
+    let h_1_10 = mul_add(c_yaw, t143, s_yaw * t141);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t144 = -s_a2_q1 * t35 + (-0.25 * t25 - 0.1 * t29);
-    let h_4_11 = s_pitch * t33 + c_pitch * t144;
+    let t144 = mul_add(-s_a2_q1, t35, mul_add(0.1, -t29, -0.25 * t25));
+    let h_4_11 = mul_add(c_pitch, t144, s_pitch * t33);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t145 = c_a2_q1 * t35 + (-0.5 * t25 + 0.1 * t28);
-    let h_3_11 = s_roll * t145 + c_roll * (c_pitch * t33 - s_pitch * t144);
+    let t145 = mul_add(c_a2_q1, t35, mul_add(0.1, t28, -0.5 * t25));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t144, c_pitch * t33), s_roll * t145);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
     h[5][11] = t145;
@@ -416,43 +432,43 @@ pub fn velocity_terms(
     let t1 = roll_dot * s_roll;
     let t2 = c_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - s_pitch * t0;
-    let w_platform_z = roll_dot * s_pitch + c_pitch * t0;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_x = mul_add(s_pitch, -t0, roll_dot * c_pitch);
+    let w_platform_z = mul_add(c_pitch, t0, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t3 = 0.1 * w_platform_y;
     let t4 = 0.25 * w_platform_z;
     let t5 = -t4 + t3;
-    let t6 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t6 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
     let t7 = 0.25 * w_platform_x;
     let t8 = 0.5 * w_platform_y;
     let t9 = t7 - t8;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t10 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t11 = w_a1_q3_x * w_a1_q3_y;
     let t12 = t4 + t3;
     let t13 = -t7 - t8;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t14 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t15 = w_a2_q3_x * w_a2_q3_y;
@@ -465,10 +481,10 @@ pub fn velocity_terms(
     let t22 = w_a2_q2_y * w_a2_q2_y;
     let t23 = w_a2_q2_z * w_a2_q2_z;
     let t24 = 0.5 * roll_dot * c_roll;
-    let t25 = c_pitch * t2 - s_pitch * t1;
+    let t25 = mul_add(s_pitch, -t1, c_pitch * t2);
     let t26 = t24 + t25;
     let t27 = t24 - t25;
-    let t28 = -0.1 * (c_pitch * t1 + s_pitch * t2);
+    let t28 = -0.1 * mul_add(s_pitch, t2, c_pitch * t1);
     let t29 = 9000.0 * (hd_rear_right - (z_dot + (-t28 - t27)));
     let t30 = 9000.0 * (hd_rear_left - (z_dot + (-t28 + t26)));
     let t31 = t29 + t30;
@@ -481,142 +497,169 @@ pub fn velocity_terms(
     let t38 = 0.5 * t37;
     let t39 = 0.1 * t37;
     let t40 = yaw_dot * t1;
-    let t41 = s_pitch * t40 - pitch_dot * w_platform_z;
-    let t42 = -c_pitch * t40 + pitch_dot * w_platform_x;
+    let t41 = mul_add(pitch_dot, -w_platform_z, s_pitch * t40);
+    let t42 = mul_add(pitch_dot, w_platform_x, -c_pitch * t40);
     let t43 = 0.25 * t42;
-    let t44 = -0.1 * t41 + 0.5 * t42;
+    let t44 = mul_add(0.5, t42, -0.1 * t41);
     let t45 = 0.25 * t41;
     let t46 = w_platform_z * t6;
     let t47 = w_platform_x * t6;
-    let t48 = (t39 - t43) + (w_platform_y * t9 - t46);
-    let t49 = t44 + (w_platform_z * t5 - w_platform_x * t9);
-    let t50 = (-t38 + t45) + (t47 - w_platform_y * t5);
-    let t51 = (s_a1_q1 * t37 + c_a1_q1 * t41) + a1_q1_dot * w_a1_q1_y;
-    let t52 = (c_a1_q1 * t37 - s_a1_q1 * t41) - a1_q1_dot * w_a1_q1_x;
-    let t53 = c_a1_q1 * t48 + s_a1_q1 * t49;
-    let t54 = c_a1_q1 * t49 - s_a1_q1 * t48;
+    let t48 = (t39 - t43) + mul_add(w_platform_y, t9, -t46);
+    let t49 = t44 + mul_add(w_platform_x, -t9, w_platform_z * t5);
+    let t50 = (-t38 + t45) + mul_add(w_platform_y, -t5, t47);
+    let t51 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t41, s_a1_q1 * t37));
+    let t52 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t41, c_a1_q1 * t37));
+    let t53 = mul_add(s_a1_q1, t49, c_a1_q1 * t48);
+    let t54 = mul_add(s_a1_q1, -t48, c_a1_q1 * t49);
     let t55 = w_a1_q1_x * w_a1_q1_z;
     let t56 = w_a1_q1_y * w_a1_q1_z;
     let t57 = t55 + (t52 + t53);
     let t58 = t56 + (-t51 + t54);
     let t59 = t50 + (-t16 - t17);
-    let t60 = (s_a1_q2 * t51 + c_a1_q2 * t42) + a1_q2_dot * w_a1_q2_x;
-    let t61 = c_a1_q2 * t57 - s_a1_q2 * t59;
-    let t62 = s_a1_q2 * t57 + c_a1_q2 * t59;
+    let t60 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t42, s_a1_q2 * t51));
+    let t61 = mul_add(s_a1_q2, -t59, c_a1_q2 * t57);
+    let t62 = mul_add(c_a1_q2, t59, s_a1_q2 * t57);
     let t63 = w_a1_q2_x * w_a1_q2_y;
     let t64 = w_a1_q2_x * w_a1_q2_z;
     let t65 = t61 + (-t18 - t19);
     let t66 = t64 + (-t52 + t62);
-    let t67 = (s_a1_q3 * ((c_a1_q2 * t51 - s_a1_q2 * t42) - a1_q2_dot * w_a1_q2_z) + c_a1_q3 * t60)
-        + a1_q3_dot * w_a1_q3_x;
-    let t68 = (t39 + t43) + (-t46 + w_platform_y * t13);
-    let t69 = t44 + (w_platform_z * t12 - w_platform_x * t13);
-    let t70 = (-t38 - t45) + (t47 - w_platform_y * t12);
-    let t71 = (s_a2_q1 * t37 + c_a2_q1 * t41) + a2_q1_dot * w_a2_q1_y;
-    let t72 = (c_a2_q1 * t37 - s_a2_q1 * t41) - a2_q1_dot * w_a2_q1_x;
-    let t73 = c_a2_q1 * t68 + s_a2_q1 * t69;
-    let t74 = c_a2_q1 * t69 - s_a2_q1 * t68;
+    let t67 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t60,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t42, c_a1_q2 * t51)),
+        ),
+    );
+    let t68 = (t39 + t43) + mul_add(w_platform_y, t13, -t46);
+    let t69 = t44 + mul_add(w_platform_x, -t13, w_platform_z * t12);
+    let t70 = (-t38 - t45) + mul_add(w_platform_y, -t12, t47);
+    let t71 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t41, s_a2_q1 * t37));
+    let t72 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t41, c_a2_q1 * t37));
+    let t73 = mul_add(s_a2_q1, t69, c_a2_q1 * t68);
+    let t74 = mul_add(s_a2_q1, -t68, c_a2_q1 * t69);
     let t75 = w_a2_q1_x * w_a2_q1_z;
     let t76 = w_a2_q1_y * w_a2_q1_z;
     let t77 = t75 + (t72 + t73);
     let t78 = t76 + (-t71 + t74);
     let t79 = t70 + (-t20 - t21);
-    let t80 = (s_a2_q2 * t71 + c_a2_q2 * t42) + a2_q2_dot * w_a2_q2_x;
-    let t81 = c_a2_q2 * t77 - s_a2_q2 * t79;
-    let t82 = s_a2_q2 * t77 + c_a2_q2 * t79;
+    let t80 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t42, s_a2_q2 * t71));
+    let t81 = mul_add(s_a2_q2, -t79, c_a2_q2 * t77);
+    let t82 = mul_add(c_a2_q2, t79, s_a2_q2 * t77);
     let t83 = w_a2_q2_x * w_a2_q2_y;
     let t84 = w_a2_q2_x * w_a2_q2_z;
     let t85 = t81 + (-t22 - t23);
     let t86 = t84 + (-t72 + t82);
-    let t87 = (s_a2_q3 * ((c_a2_q2 * t71 - s_a2_q2 * t42) - a2_q2_dot * w_a2_q2_z) + c_a2_q3 * t80)
-        + a2_q3_dot * w_a2_q3_x;
+    let t87 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t80,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t42, c_a2_q2 * t71)),
+        ),
+    );
     let t88 = 0.5 * t52;
-    let t89 = 0.5 * t55 + (t88 + t53);
-    let t90 = 0.5 * t56 + (-0.5 * t51 + t54);
-    let t91 = 0.5 * t63 + (t58 + 0.5 * t60);
-    let t92 = 0.5 * t64 + (-t88 + t62);
+    let t89 = mul_add(0.5, t55, t88 + t53);
+    let t90 = mul_add(0.5, t56, mul_add(-0.5, t51, t54));
+    let t91 = mul_add(0.5, t63, mul_add(0.5, t60, t58));
+    let t92 = mul_add(0.5, t64, -t88 + t62);
     let t93 = 5.0 * t52;
-    let t94 = (c_a1_q3 * t65 - s_a1_q3 * t66)
-        + (-0.5 * (w_a1_q3_y * w_a1_q3_y + w_a1_q3_z * w_a1_q3_z));
-    let t95 = 0.5 * t11 + ((t63 + (t58 + t60)) + 0.5 * t67);
-    let t96 = 0.5 * t10 + (-t88 + (s_a1_q3 * t65 + c_a1_q3 * t66));
+    let t94 = mul_add(s_a1_q3, -t66, c_a1_q3 * t65)
+        + (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y));
+    let t95 = mul_add(0.5, t11, mul_add(0.5, t67, t63 + (t58 + t60)));
+    let t96 = mul_add(0.5, t10, -t88 + mul_add(c_a1_q3, t66, s_a1_q3 * t65));
     let t97 = 50.0 * t95;
-    let t98 = -25.0 * t96 + (t93 - 5.0 * t10);
+    let t98 = mul_add(-25.0, t96, mul_add(5.0, -t10, t93));
     c[8] = t98;
-    let t99 = 25.0 * t95 + (5.0 * (t67 + t11));
+    let t99 = mul_add(25.0, t95, 5.0 * (t67 + t11));
     let t100 = s_a1_q3 * t99;
     let t101 = 0.5 * t72;
-    let t102 = 0.5 * t75 + (t101 + t73);
-    let t103 = 0.5 * t76 + (-0.5 * t71 + t74);
-    let t104 = 0.5 * t83 + (t78 + 0.5 * t80);
-    let t105 = 0.5 * t84 + (-t101 + t82);
+    let t102 = mul_add(0.5, t75, t101 + t73);
+    let t103 = mul_add(0.5, t76, mul_add(-0.5, t71, t74));
+    let t104 = mul_add(0.5, t83, mul_add(0.5, t80, t78));
+    let t105 = mul_add(0.5, t84, -t101 + t82);
     let t106 = 5.0 * t72;
-    let t107 = (c_a2_q3 * t85 - s_a2_q3 * t86)
-        + (-0.5 * (w_a2_q3_y * w_a2_q3_y + w_a2_q3_z * w_a2_q3_z));
-    let t108 = 0.5 * t15 + ((t83 + (t78 + t80)) + 0.5 * t87);
-    let t109 = 0.5 * t14 + (-t101 + (s_a2_q3 * t85 + c_a2_q3 * t86));
+    let t107 = mul_add(s_a2_q3, -t86, c_a2_q3 * t85)
+        + (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y));
+    let t108 = mul_add(0.5, t15, mul_add(0.5, t87, t83 + (t78 + t80)));
+    let t109 = mul_add(0.5, t14, -t101 + mul_add(c_a2_q3, t86, s_a2_q3 * t85));
     let t110 = 50.0 * t108;
-    let t111 = -25.0 * t109 + (t106 - 5.0 * t14);
+    let t111 = mul_add(-25.0, t109, mul_add(5.0, -t14, t106));
     c[11] = t111;
-    let t112 = 25.0 * t108 + (5.0 * (t87 + t15));
+    let t112 = mul_add(25.0, t108, 5.0 * (t87 + t15));
     let t113 = s_a2_q3 * t112;
-    let t114 = -50.0 * (s_a2_q3 * t107 - c_a2_q3 * t109);
-    let t115 = 50.0 * (t81 + (-0.5 * (t22 + t23))) + (50.0 * (c_a2_q3 * t107 + s_a2_q3 * t109));
-    let t116 = 50.0 * t104 + t110;
-    let t117 = 50.0 * t105 + t114;
-    let t118 = (-25.0 * t105 + (t106 - 5.0 * t84)) + (t111 - t114);
+    let t114 = -50.0 * mul_add(c_a2_q3, -t109, s_a2_q3 * t107);
+    let t115 = mul_add(
+        50.0,
+        t81 + (-0.5 * (t22 + t23)),
+        50.0 * mul_add(s_a2_q3, t109, c_a2_q3 * t107),
+    );
+    let t116 = mul_add(50.0, t104, t110);
+    let t117 = mul_add(50.0, t105, t114);
+    let t118 = mul_add(-25.0, t105, mul_add(5.0, -t84, t106)) + (t111 - t114);
     c[10] = t118;
-    let t119 = (25.0 * t104 + (5.0 * (t80 + t83))) + (t110 + c_a2_q3 * t112);
-    let t120 = c_a2_q2 * t115 + s_a2_q2 * t117;
-    let t121 = c_a2_q2 * t119 - s_a2_q2 * t113;
+    let t119 = mul_add(25.0, t104, 5.0 * (t80 + t83)) + mul_add(c_a2_q3, t112, t110);
+    let t120 = mul_add(s_a2_q2, t117, c_a2_q2 * t115);
+    let t121 = mul_add(s_a2_q2, -t113, c_a2_q2 * t119);
     c[9] = t121;
-    let t122 = 80.0 * t102 + t120;
-    let t123 = 80.0 * t103 + t116;
-    let t124 = 80.0 * (t70 + (-0.5 * (t20 + t21))) + (c_a2_q2 * t117 - s_a2_q2 * t115);
-    let t125 = (-40.0 * t103 + (8.0 * (t71 - t76))) + (-t116 + (c_a2_q2 * t113 + s_a2_q2 * t119));
-    let t126 = (40.0 * t102 + (8.0 * (t72 + t75))) + (t118 + t120);
-    let t127 = c_a2_q1 * t122 - s_a2_q1 * t123;
-    let t128 = s_a2_q1 * t122 + c_a2_q1 * t123;
-    let t129 = -50.0 * (s_a1_q3 * t94 - c_a1_q3 * t96);
-    let t130 = 50.0 * (t61 + (-0.5 * (t18 + t19))) + (50.0 * (c_a1_q3 * t94 + s_a1_q3 * t96));
-    let t131 = 50.0 * t91 + t97;
-    let t132 = 50.0 * t92 + t129;
-    let t133 = (-25.0 * t92 + (t93 - 5.0 * t64)) + (t98 - t129);
+    let t122 = mul_add(80.0, t102, t120);
+    let t123 = mul_add(80.0, t103, t116);
+    let t124 = mul_add(80.0, t70 + (-0.5 * (t20 + t21)), mul_add(s_a2_q2, -t115, c_a2_q2 * t117));
+    let t125 = mul_add(-40.0, t103, 8.0 * (t71 - t76))
+        + (-t116 + mul_add(s_a2_q2, t119, c_a2_q2 * t113));
+    let t126 = mul_add(40.0, t102, 8.0 * (t72 + t75)) + (t118 + t120);
+    let t127 = mul_add(s_a2_q1, -t123, c_a2_q1 * t122);
+    let t128 = mul_add(c_a2_q1, t123, s_a2_q1 * t122);
+    let t129 = -50.0 * mul_add(c_a1_q3, -t96, s_a1_q3 * t94);
+    let t130 = mul_add(
+        50.0,
+        t61 + (-0.5 * (t18 + t19)),
+        50.0 * mul_add(s_a1_q3, t96, c_a1_q3 * t94),
+    );
+    let t131 = mul_add(50.0, t91, t97);
+    let t132 = mul_add(50.0, t92, t129);
+    let t133 = mul_add(-25.0, t92, mul_add(5.0, -t64, t93)) + (t98 - t129);
     c[7] = t133;
-    let t134 = (25.0 * t91 + (5.0 * (t60 + t63))) + (t97 + c_a1_q3 * t99);
-    let t135 = c_a1_q2 * t130 + s_a1_q2 * t132;
-    let t136 = c_a1_q2 * t134 - s_a1_q2 * t100;
+    let t134 = mul_add(25.0, t91, 5.0 * (t60 + t63)) + mul_add(c_a1_q3, t99, t97);
+    let t135 = mul_add(s_a1_q2, t132, c_a1_q2 * t130);
+    let t136 = mul_add(s_a1_q2, -t100, c_a1_q2 * t134);
     c[6] = t136;
-    let t137 = 80.0 * t89 + t135;
-    let t138 = 80.0 * t90 + t131;
-    let t139 = 80.0 * (t50 + (-0.5 * (t16 + t17))) + (c_a1_q2 * t132 - s_a1_q2 * t130);
-    let t140 = (-40.0 * t90 + (8.0 * (t51 - t56))) + (-t131 + (c_a1_q2 * t100 + s_a1_q2 * t134));
-    let t141 = (40.0 * t89 + (8.0 * (t52 + t55))) + (t133 + t135);
-    let t142 = c_a1_q1 * t137 - s_a1_q1 * t138;
-    let t143 = s_a1_q1 * t137 + c_a1_q1 * t138;
+    let t137 = mul_add(80.0, t89, t135);
+    let t138 = mul_add(80.0, t90, t131);
+    let t139 = mul_add(80.0, t50 + (-0.5 * (t16 + t17)), mul_add(s_a1_q2, -t130, c_a1_q2 * t132));
+    let t140 = mul_add(-40.0, t90, 8.0 * (t51 - t56))
+        + (-t131 + mul_add(s_a1_q2, t134, c_a1_q2 * t100));
+    let t141 = mul_add(40.0, t89, 8.0 * (t52 + t55)) + (t133 + t135);
+    let t142 = mul_add(s_a1_q1, -t138, c_a1_q1 * t137);
+    let t143 = mul_add(c_a1_q1, t138, s_a1_q1 * t137);
     let t144 = t127 + t142;
     let t145 = t128 + t143;
     let t146 = t124 + t139;
-    let t147 = ((270.0 * t41 + 250.0 * w_platform_z * w_platform_y)
-            + ((c_a2_q1 * t125 - s_a2_q1 * t126) + (-0.25 * t124 - 0.1 * t128)))
-        + ((c_a1_q1 * t140 - s_a1_q1 * t141) + (0.25 * t139 - 0.1 * t143));
-    let t148 = ((1050.0 * t37 - 1030.0 * w_platform_x * w_platform_z)
-            + ((s_a2_q1 * t125 + c_a2_q1 * t126) + (-0.5 * t124 + 0.1 * t127)))
-        + ((s_a1_q1 * t140 + c_a1_q1 * t141) + (-0.5 * t139 + 0.1 * t142));
-    c[5] = (c_roll * c_pitch * t36 - 0.1 * c_roll * s_pitch * t35) + t148;
-    let t149 = ((1300.0 * t42 + 780.0 * w_platform_x * w_platform_y)
-            + (t121 + (0.25 * t127 + 0.5 * t128)))
-        + (t136 + (-0.25 * t142 + 0.5 * t143));
-    c[3] = s_roll * t148 + c_roll * (c_pitch * t149 - s_pitch * t147);
-    c[4] = (-0.1 * s_roll * c_pitch * t35 - s_roll * s_pitch * t36
-            + 0.5 * c_roll * (-t33 + t32 - t30 + t29))
-        + (c_pitch * t147 + s_pitch * t149);
-    let t150 = c_pitch * t144 + s_pitch * t146;
-    let t151 = c_pitch * t146 - s_pitch * t144;
-    c[2] = -t35 + (s_roll * t145 + c_roll * t151);
-    let t152 = c_roll * t145 - s_roll * t151;
-    c[0] = c_yaw * t150 - s_yaw * t152;
-    c[1] = s_yaw * t150 + c_yaw * t152;
+    let t147 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t41)
+            + (mul_add(s_a2_q1, -t126, c_a2_q1 * t125) + mul_add(0.1, -t128, -0.25 * t124)))
+        + (mul_add(s_a1_q1, -t141, c_a1_q1 * t140) + mul_add(0.1, -t143, 0.25 * t139));
+    let t148 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t37)
+            + (mul_add(c_a2_q1, t126, s_a2_q1 * t125) + mul_add(0.1, t127, -0.5 * t124)))
+        + (mul_add(c_a1_q1, t141, s_a1_q1 * t140) + mul_add(0.1, t142, -0.5 * t139));
+    c[5] = mul_add(0.1 * c_roll * s_pitch, -t35, c_roll * c_pitch * t36) + t148;
+    let t149 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t42)
+            + (t121 + mul_add(0.5, t128, 0.25 * t127)))
+        + (t136 + mul_add(0.5, t143, -0.25 * t142));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t147, c_pitch * t149), s_roll * t148);
+    c[4] = mul_add(
+        0.5 * c_roll,
+        -t33 + t32 - t30 + t29,
+        mul_add(s_roll * s_pitch, -t36, -0.1 * s_roll * c_pitch * t35),
+    )
+        + mul_add(s_pitch, t149, c_pitch * t147);
+    let t150 = mul_add(s_pitch, t146, c_pitch * t144);
+    let t151 = mul_add(s_pitch, -t144, c_pitch * t146);
+    c[2] = -t35 + mul_add(c_roll, t151, s_roll * t145);
+    let t152 = mul_add(s_roll, -t151, c_roll * t145);
+    c[0] = mul_add(s_yaw, -t152, c_yaw * t150);
+    c[1] = mul_add(c_yaw, t152, s_yaw * t150);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -648,30 +691,30 @@ pub fn gravity_terms(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut
     let t5 = t2 - t3;
     let t6 = 0.1 * t0;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t7 = 9.81 * (c_a1_q1 * t1 - s_roll * s_a1_q1);
+    let t7 = 9.81 * mul_add(s_roll, -s_a1_q1, c_a1_q1 * t1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t8 = t7 * s_a1_q2 - 9.81 * c_a1_q2 * t0;
+    let t8 = mul_add(9.81 * c_a1_q2, -t0, t7 * s_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t9 = (t7 * c_a1_q2 + 9.81 * s_a1_q2 * t0) * s_a1_q3;
-    g[8] = 25.0 * (t9 + t8 * c_a1_q3);
+    let t9 = mul_add(9.81 * s_a1_q2, t0, t7 * c_a1_q2) * s_a1_q3;
+    g[8] = 25.0 * mul_add(t8, c_a1_q3, t9);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t10 = 9.81 * (c_a2_q1 * t1 - s_roll * s_a2_q1);
+    let t10 = 9.81 * mul_add(s_roll, -s_a2_q1, c_a2_q1 * t1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t11 = t10 * s_a2_q2 - 9.81 * c_a2_q2 * t0;
+    let t11 = mul_add(9.81 * c_a2_q2, -t0, t10 * s_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t12 = (t10 * c_a2_q2 + 9.81 * s_a2_q2 * t0) * s_a2_q3;
-    g[11] = 25.0 * (t12 + t11 * c_a2_q3);
-    let t13 = 25.0 * c_a2_q3 + 75.0;
-    g[10] = -(-25.0 * t12 - t11 * t13);
-    let t14 = -25.0 * s_a2_q2 * s_a2_q3 + c_a2_q2 * t13;
-    g[9] = -(-9.81 * (s_a2_q1 * t1 + s_roll * c_a2_q1)) * t14;
-    let t15 = 25.0 * c_a1_q3 + 75.0;
-    g[7] = -(-25.0 * t9 - t8 * t15);
-    let t16 = -25.0 * s_a1_q2 * s_a1_q3 + c_a1_q2 * t15;
-    g[6] = -(-9.81 * (s_a1_q1 * t1 + s_roll * c_a1_q1)) * t16;
-    let t17 = c_a2_q1 * t14 + c_a1_q1 * t16 + 180.0;
-    let t18 = (-25.0 * c_a2_q2 * s_a2_q3 - s_a2_q2 * t13)
-        + (-25.0 * c_a1_q2 * s_a1_q3 - s_a1_q2 * t15) + 316.0;
+    let t12 = mul_add(9.81 * s_a2_q2, t0, t10 * c_a2_q2) * s_a2_q3;
+    g[11] = 25.0 * mul_add(t11, c_a2_q3, t12);
+    let t13 = mul_add(25.0, c_a2_q3, 75.0);
+    g[10] = -mul_add(t11, -t13, -25.0 * t12);
+    let t14 = mul_add(c_a2_q2, t13, -25.0 * s_a2_q2 * s_a2_q3);
+    g[9] = -(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t1)) * t14;
+    let t15 = mul_add(25.0, c_a1_q3, 75.0);
+    g[7] = -mul_add(t8, -t15, -25.0 * t9);
+    let t16 = mul_add(c_a1_q2, t15, -25.0 * s_a1_q2 * s_a1_q3);
+    g[6] = -(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t1)) * t16;
+    let t17 = mul_add(c_a1_q1, t16, mul_add(c_a2_q1, t14, 180.0));
+    let t18 = mul_add(s_a2_q2, -t13, -25.0 * c_a2_q2 * s_a2_q3)
+        + mul_add(s_a1_q2, -t15, -25.0 * c_a1_q2 * s_a1_q3) + 316.0;
     let t19 = 180000.0 * (-(z + (-t6 + t5)) + h_rear_right + 0.5);
     let t20 = 180000.0 * (-(z + (-t6 + t4)) + h_rear_left + 0.5);
     let t21 = t19 + t20;
@@ -681,10 +724,17 @@ pub fn gravity_terms(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut
     let t25 = t21 + t24;
     g[2] = -t25 + 32961.6;
     let t26 = -t21 + t24;
-    g[4] = -(-9.81 * (c_roll * (s_a2_q1 * t14 + s_a1_q1 * t16)
-                - s_roll * (c_pitch * t18 - s_pitch * t17)))
-        + (0.5 * c_roll * (-t23 + t22 - t20 + t19) - s_roll * (s_pitch * t26 + 0.1 * c_pitch * t25));
-    g[5] = -(9.81 * (t18 * t1 + t17 * t0)) + (t26 * t0 - 0.1 * t25 * t1);
+    g[4] = -(-9.81 * mul_add(
+            s_roll,
+            -mul_add(s_pitch, -t17, c_pitch * t18),
+            c_roll * mul_add(s_a1_q1, t16, s_a2_q1 * t14),
+        ))
+        + mul_add(
+            s_roll,
+            -mul_add(0.1 * c_pitch, t25, s_pitch * t26),
+            0.5 * c_roll * (-t23 + t22 - t20 + t19),
+        );
+    g[5] = -(9.81 * mul_add(t17, t0, t18 * t1)) + mul_add(0.1 * t25, -t1, t26 * t0);
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -793,91 +843,118 @@ pub fn kinetic_energy(_p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let t0 = mul_add(y_dot, s_yaw, x_dot * c_yaw);
+    let t1 = mul_add(x_dot, -s_yaw, y_dot * c_yaw);
     let (s_roll, c_roll) = sincos(roll);
     let t2 = yaw_dot * c_roll;
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t3 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = mul_add(z_dot, s_roll, t1 * c_roll);
+    let t3 = mul_add(t1, -s_roll, z_dot * c_roll);
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - s_pitch * t2;
-    let w_platform_z = roll_dot * s_pitch + c_pitch * t2;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t3 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t3 * c_pitch;
+    let w_platform_x = mul_add(s_pitch, -t2, roll_dot * c_pitch);
+    let w_platform_z = mul_add(c_pitch, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let v_platform_x = mul_add(t3, -s_pitch, t0 * c_pitch);
+    let v_platform_z = mul_add(t3, c_pitch, t0 * s_pitch);
     let t4 = 0.1 * w_platform_y;
     let t5 = 0.25 * w_platform_z;
     let t6 = 0.25 * w_platform_x;
     let t7 = 0.5 * w_platform_y;
     let t8 = v_platform_x + (-t5 + t4);
-    let t9 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
+    let t9 = v_platform_y + mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
     let v_a1_q1_z = v_platform_z + (t6 - t7);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t8 * c_a1_q1 + t9 * s_a1_q1;
-    let v_a1_q1_y = t9 * c_a1_q1 - t8 * s_a1_q1;
+    let v_a1_q1_x = mul_add(t9, s_a1_q1, t8 * c_a1_q1);
+    let v_a1_q1_y = mul_add(t8, -s_a1_q1, t9 * c_a1_q1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
     let t10 = w_a1_q1_y + v_a1_q1_x;
     let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
-    let v_a1_q2_x = c_a1_q2 * t10 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t10 + v_a1_q1_z * c_a1_q2;
+    let v_a1_q2_x = mul_add(v_a1_q1_z, -s_a1_q2, c_a1_q2 * t10);
+    let v_a1_q2_z = mul_add(v_a1_q1_z, c_a1_q2, s_a1_q2 * t10);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_z = mul_add(
+        w_a1_q2_z,
+        c_a1_q3,
+        mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2) * s_a1_q3,
+    );
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t11 = -w_a1_q2_y + v_a1_q2_z;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t11;
+    let v_a1_q3_x = mul_add(s_a1_q3, -t11, v_a1_q2_x * c_a1_q3);
     let t12 = v_platform_x + (t5 + t4);
     let v_a2_q1_z = v_platform_z + (-t6 - t7);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t12 * c_a2_q1 + t9 * s_a2_q1;
-    let v_a2_q1_y = t9 * c_a2_q1 - t12 * s_a2_q1;
+    let v_a2_q1_x = mul_add(t9, s_a2_q1, t12 * c_a2_q1);
+    let v_a2_q1_y = mul_add(t12, -s_a2_q1, t9 * c_a2_q1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
     let t13 = w_a2_q1_y + v_a2_q1_x;
     let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
-    let v_a2_q2_x = c_a2_q2 * t13 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t13 + v_a2_q1_z * c_a2_q2;
+    let v_a2_q2_x = mul_add(v_a2_q1_z, -s_a2_q2, c_a2_q2 * t13);
+    let v_a2_q2_z = mul_add(v_a2_q1_z, c_a2_q2, s_a2_q2 * t13);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_z = mul_add(
+        w_a2_q2_z,
+        c_a2_q3,
+        mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2) * s_a2_q3,
+    );
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t14 = -w_a2_q2_y + v_a2_q2_z;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t14;
-    let t15 = 0.5 * w_a1_q1_y + v_a1_q1_x;
-    let t16 = -0.5 * w_a1_q1_x + v_a1_q1_y;
-    let t17 = 0.5 * w_a1_q2_z + v_a1_q2_y;
-    let t18 = -0.5 * w_a1_q2_y + v_a1_q2_z;
-    let t19 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
-    let t20 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t11);
-    let t21 = 0.5 * w_a2_q1_y + v_a2_q1_x;
-    let t22 = -0.5 * w_a2_q1_x + v_a2_q1_y;
-    let t23 = 0.5 * w_a2_q2_z + v_a2_q2_y;
-    let t24 = -0.5 * w_a2_q2_y + v_a2_q2_z;
-    let t25 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
-    let t26 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t14);
-    1500.0 * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
-            + v_platform_z * v_platform_z)
-        + 0.5 * ((270.0 * w_platform_x * w_platform_x + 1050.0 * w_platform_y * w_platform_y
-                    + 1300.0 * w_platform_z * w_platform_z)
-                + (8.0 * (w_a1_q1_x * w_a1_q1_x + w_a1_q1_y * w_a1_q1_y))
-                + (5.0 * (w_a1_q2_y * w_a1_q2_y + w_a1_q2_z * w_a1_q2_z))
-                + (5.0 * (w_a1_q3_y * w_a1_q3_y + w_a1_q3_z * w_a1_q3_z))
-                + (8.0 * (w_a2_q1_x * w_a2_q1_x + w_a2_q1_y * w_a2_q1_y))
-                + (5.0 * (w_a2_q2_y * w_a2_q2_y + w_a2_q2_z * w_a2_q2_z))
-                + (5.0 * (w_a2_q3_y * w_a2_q3_y + w_a2_q3_z * w_a2_q3_z)))
-        + 40.0 * ((t15 * t15 + t16 * t16 + v_a1_q1_z * v_a1_q1_z)
-                + (t21 * t21 + t22 * t22 + v_a2_q1_z * v_a2_q1_z))
-        + 25.0 * ((v_a1_q2_x * v_a1_q2_x + t17 * t17 + t18 * t18)
-                + (v_a1_q3_x * v_a1_q3_x + t19 * t19 + t20 * t20)
-                + (v_a2_q2_x * v_a2_q2_x + t23 * t23 + t24 * t24)
-                + (v_a2_q3_x * v_a2_q3_x + t25 * t25 + t26 * t26))
+    let v_a2_q3_x = mul_add(s_a2_q3, -t14, v_a2_q2_x * c_a2_q3);
+    let t15 = mul_add(0.5, w_a1_q1_y, v_a1_q1_x);
+    let t16 = mul_add(-0.5, w_a1_q1_x, v_a1_q1_y);
+    let t17 = mul_add(0.5, w_a1_q2_z, v_a1_q2_y);
+    let t18 = mul_add(-0.5, w_a1_q2_y, v_a1_q2_z);
+    let t19 = mul_add(0.5, w_a1_q3_z, w_a1_q2_z + v_a1_q2_y);
+    let t20 = mul_add(-0.5, w_a1_q3_y, mul_add(c_a1_q3, t11, v_a1_q2_x * s_a1_q3));
+    let t21 = mul_add(0.5, w_a2_q1_y, v_a2_q1_x);
+    let t22 = mul_add(-0.5, w_a2_q1_x, v_a2_q1_y);
+    let t23 = mul_add(0.5, w_a2_q2_z, v_a2_q2_y);
+    let t24 = mul_add(-0.5, w_a2_q2_y, v_a2_q2_z);
+    let t25 = mul_add(0.5, w_a2_q3_z, w_a2_q2_z + v_a2_q2_y);
+    let t26 = mul_add(-0.5, w_a2_q3_y, mul_add(c_a2_q3, t14, v_a2_q2_x * s_a2_q3));
+    mul_add(
+        25.0,
+        mul_add(t18, t18, mul_add(t17, t17, v_a1_q2_x * v_a1_q2_x))
+            + mul_add(t20, t20, mul_add(t19, t19, v_a1_q3_x * v_a1_q3_x))
+            + mul_add(t24, t24, mul_add(t23, t23, v_a2_q2_x * v_a2_q2_x))
+            + mul_add(t26, t26, mul_add(t25, t25, v_a2_q3_x * v_a2_q3_x)),
+        mul_add(
+            40.0,
+            mul_add(v_a1_q1_z, v_a1_q1_z, mul_add(t16, t16, t15 * t15))
+                + mul_add(v_a2_q1_z, v_a2_q1_z, mul_add(t22, t22, t21 * t21)),
+            mul_add(
+                0.5,
+                mul_add(
+                    1300.0 * w_platform_z,
+                    w_platform_z,
+                    mul_add(
+                        1050.0 * w_platform_y,
+                        w_platform_y,
+                        270.0 * w_platform_x * w_platform_x,
+                    ),
+                )
+                    + (8.0 * mul_add(w_a1_q1_y, w_a1_q1_y, w_a1_q1_x * w_a1_q1_x))
+                    + (5.0 * mul_add(w_a1_q2_z, w_a1_q2_z, w_a1_q2_y * w_a1_q2_y))
+                    + (5.0 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y))
+                    + ((8.0 * mul_add(w_a2_q1_y, w_a2_q1_y, w_a2_q1_x * w_a2_q1_x))
+                            + (5.0 * mul_add(w_a2_q2_z, w_a2_q2_z, w_a2_q2_y * w_a2_q2_y))
+                            + (5.0 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y))),
+                1500.0 * mul_add(
+                    v_platform_z,
+                    v_platform_z,
+                    mul_add(v_platform_y, v_platform_y, v_platform_x * v_platform_x),
+                ),
+            ),
+        ),
+    )
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -906,21 +983,21 @@ pub fn potential_energy(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f
     let t5 = t2 - t3;
     let t6 = 0.1 * t0;
     let t7 = 2.4525 * s_roll;
-    let t8 = 4.905 * t2 - 0.9810000000000001 * t0;
+    let t8 = mul_add(0.9810000000000001, -t0, 4.905 * t2);
     let t9 = 9.81 * z;
     let t10 = -t9 + (-t7 + t8);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t11 = 9.81 * (c_a1_q1 * t1 - s_roll * s_a1_q1);
+    let t11 = 9.81 * mul_add(s_roll, -s_a1_q1, c_a1_q1 * t1);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t12 = t11 * c_a1_q2 + 9.81 * s_a1_q2 * t0;
+    let t12 = mul_add(9.81 * s_a1_q2, t0, t11 * c_a1_q2);
     let t13 = 9.81 * t0;
     let t14 = -t13 + t10;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t15 = -t9 + (t7 + t8);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t16 = 9.81 * (c_a2_q1 * t1 - s_roll * s_a2_q1);
+    let t16 = 9.81 * mul_add(s_roll, -s_a2_q1, c_a2_q1 * t1);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t17 = t16 * c_a2_q2 + 9.81 * s_a2_q2 * t0;
+    let t17 = mul_add(9.81 * s_a2_q2, t0, t16 * c_a2_q2);
     let t18 = -t13 + t15;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let deflection_front_left = -(z + (-t6 - t5)) + h_front_left + 0.5;
@@ -928,17 +1005,43 @@ pub fn potential_energy(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f
     let deflection_rear_left = -(z + (-t6 + t4)) + h_rear_left + 0.5;
     let deflection_rear_right = -(z + (-t6 + t5)) + h_rear_right + 0.5;
     let t19 = 4.905 * t0;
-    (90000.0 * (deflection_front_left * deflection_front_left
-                + deflection_front_right * deflection_front_right
-                + deflection_rear_left * deflection_rear_left
-                + deflection_rear_right * deflection_rear_right))
-        + (29430.0 * z - 80.0 * ((-t19 + t10) + (-t19 + t15))
-                - 50.0 * ((0.5 * t12 + t14)
-                        + (0.5 * (t12 * c_a1_q3 - (t11 * s_a1_q2 - 9.81 * c_a1_q2 * t0) * s_a1_q3)
-                                + (t12 + t14))
-                        + (0.5 * t17 + t18)
-                        + (0.5 * (t17 * c_a2_q3 - (t16 * s_a2_q2 - 9.81 * c_a2_q2 * t0) * s_a2_q3)
-                                + (t17 + t18))))
+    (90000.0 * mul_add(
+            deflection_rear_right,
+            deflection_rear_right,
+            mul_add(
+                deflection_rear_left,
+                deflection_rear_left,
+                mul_add(
+                    deflection_front_right,
+                    deflection_front_right,
+                    deflection_front_left * deflection_front_left,
+                ),
+            ),
+        ))
+        + mul_add(
+            50.0,
+            -(mul_add(0.5, t12, t14)
+                    + mul_add(
+                        0.5,
+                        mul_add(
+                            mul_add(9.81 * c_a1_q2, -t0, t11 * s_a1_q2),
+                            -s_a1_q3,
+                            t12 * c_a1_q3,
+                        ),
+                        t12 + t14,
+                    )
+                    + mul_add(0.5, t17, t18)
+                    + mul_add(
+                        0.5,
+                        mul_add(
+                            mul_add(9.81 * c_a2_q2, -t0, t16 * s_a2_q2),
+                            -s_a2_q3,
+                            t17 * c_a2_q3,
+                        ),
+                        t17 + t18,
+                    )),
+            mul_add(80.0, -((-t19 + t10) + (-t19 + t15)), 29430.0 * z),
+        )
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -963,18 +1066,27 @@ pub fn dissipation(
     let t1 = c_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
     let t2 = 0.5 * roll_dot * c_roll;
-    let t3 = c_pitch * t1 - s_pitch * t0;
+    let t3 = mul_add(s_pitch, -t0, c_pitch * t1);
     let t4 = t2 + t3;
     let t5 = t2 - t3;
-    let t6 = -0.1 * (c_pitch * t0 + s_pitch * t1);
+    let t6 = -0.1 * mul_add(s_pitch, t1, c_pitch * t0);
     let deflection_rate_front_left = hd_front_left - (z_dot + (-t6 + t5));
     let deflection_rate_front_right = hd_front_right - (z_dot + (-t6 - t4));
     let deflection_rate_rear_left = hd_rear_left - (z_dot + (-t6 + t4));
     let deflection_rate_rear_right = hd_rear_right - (z_dot + (-t6 - t5));
-    4500.0 * (deflection_rate_front_left * deflection_rate_front_left
-            + deflection_rate_front_right * deflection_rate_front_right
-            + deflection_rate_rear_left * deflection_rate_rear_left
-            + deflection_rate_rear_right * deflection_rate_rear_right)
+    4500.0 * mul_add(
+        deflection_rate_rear_right,
+        deflection_rate_rear_right,
+        mul_add(
+            deflection_rate_rear_left,
+            deflection_rate_rear_left,
+            mul_add(
+                deflection_rate_front_right,
+                deflection_rate_front_right,
+                deflection_rate_front_left * deflection_rate_front_left,
+            ),
+        ),
+    )
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -1068,9 +1180,9 @@ pub fn dynamics_terms(
     let t2 = c_roll * c_pitch;
     let t3 = c_roll * s_pitch;
     let t4 = t3;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t3;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_x = mul_add(yaw_dot, -t3, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t5 = 0.5 * s_roll;
     let t6 = t4 + t5;
     let t7 = t4 - t5;
@@ -1078,7 +1190,7 @@ pub fn dynamics_terms(
     let t9 = 0.1 * w_platform_y;
     let t10 = 0.25 * w_platform_z;
     let t11 = -t10 + t9;
-    let t12 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t12 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
     let t13 = 0.25 * w_platform_x;
     let t14 = 0.5 * w_platform_y;
     let t15 = t13 - t14;
@@ -1086,50 +1198,50 @@ pub fn dynamics_terms(
     let t16 = c_a1_q1 * c_a1_q1;
     let t17 = c_a1_q1 * s_a1_q1;
     let t18 = s_a1_q1 * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t19 = 9.81 * (c_a1_q1 * t3 - s_roll * s_a1_q1);
+    let t19 = 9.81 * mul_add(s_roll, -s_a1_q1, c_a1_q1 * t3);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t20 = t19 * s_a1_q2 - 9.81 * c_a1_q2 * t2;
+    let t20 = mul_add(9.81 * c_a1_q2, -t2, t19 * s_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t21 = c_a1_q2 * s_a1_q3;
     let t22 = s_a1_q2 * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t23 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t24 = w_a1_q3_x * w_a1_q3_y;
-    let t25 = (t19 * c_a1_q2 + 9.81 * s_a1_q2 * t2) * s_a1_q3;
-    g[8] = 25.0 * (t25 + t20 * c_a1_q3);
+    let t25 = mul_add(9.81 * s_a1_q2, t2, t19 * c_a1_q2) * s_a1_q3;
+    g[8] = 25.0 * mul_add(t20, c_a1_q3, t25);
     let t26 = t10 + t9;
     let t27 = -t13 - t14;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t28 = c_a2_q1 * c_a2_q1;
     let t29 = c_a2_q1 * s_a2_q1;
     let t30 = s_a2_q1 * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t31 = 9.81 * (c_a2_q1 * t3 - s_roll * s_a2_q1);
+    let t31 = 9.81 * mul_add(s_roll, -s_a2_q1, c_a2_q1 * t3);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t32 = t31 * s_a2_q2 - 9.81 * c_a2_q2 * t2;
+    let t32 = mul_add(9.81 * c_a2_q2, -t2, t31 * s_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t33 = c_a2_q2 * s_a2_q3;
     let t34 = s_a2_q2 * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t35 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t36 = w_a2_q3_x * w_a2_q3_y;
-    let t37 = (t31 * c_a2_q2 + 9.81 * s_a2_q2 * t2) * s_a2_q3;
-    g[11] = 25.0 * (t37 + t32 * c_a2_q3);
+    let t37 = mul_add(9.81 * s_a2_q2, t2, t31 * c_a2_q2) * s_a2_q3;
+    g[11] = 25.0 * mul_add(t32, c_a2_q3, t37);
     let t38 = w_a1_q1_x * w_a1_q1_x;
     let t39 = w_a1_q1_y * w_a1_q1_y;
     let t40 = w_a1_q2_y * w_a1_q2_y;
@@ -1139,161 +1251,179 @@ pub fn dynamics_terms(
     let t44 = w_a2_q2_y * w_a2_q2_y;
     let t45 = w_a2_q2_z * w_a2_q2_z;
     let t46 = 0.5 * t0;
-    let t47 = pitch_dot * t2 - s_pitch * t1;
+    let t47 = mul_add(s_pitch, -t1, pitch_dot * t2);
     let t48 = t46 + t47;
     let t49 = t46 - t47;
-    let t50 = -0.1 * (c_pitch * t1 + pitch_dot * t3);
+    let t50 = -0.1 * mul_add(pitch_dot, t3, c_pitch * t1);
     let t51 = 50.0 * c_a2_q3;
     h[10][10] = t51 + 85.0;
     let t52 = 50.0 * c_a1_q3;
     h[7][7] = t52 + 85.0;
     let t53 = 25.0 * t22;
-    let t54 = t53 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t54 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t53);
     let t55 = 25.0 * t21;
-    let t56 = -t55 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t56 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t55);
     let t57 = c_a1_q1 * t56;
     let t58 = s_a1_q1 * t56;
-    let t59 = s_pitch * t54 + c_pitch * t57;
-    let t60 = c_pitch * t54 - s_pitch * t57;
-    let h_2_8 = c_roll * t60 + s_roll * t58;
+    let t59 = mul_add(c_pitch, t57, s_pitch * t54);
+    let t60 = mul_add(s_pitch, -t57, c_pitch * t54);
+    let h_2_8 = mul_add(s_roll, t58, c_roll * t60);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t61 = c_roll * t58 - s_roll * t60;
-    let h_0_8 = c_yaw * t59 - s_yaw * t61;
+    let t61 = mul_add(s_roll, -t60, c_roll * t58);
+    let h_0_8 = mul_add(s_yaw, -t61, c_yaw * t59);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = c_yaw * t61 + s_yaw * t59;
+    let h_1_8 = mul_add(s_yaw, t59, c_yaw * t61);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t62 = -0.25 * t57 + 0.5 * t58;
+    let t62 = mul_add(0.5, t58, -0.25 * t57);
     let t63 = 25.0 * c_a1_q3;
     let h_7_8 = t63 + 17.5;
     h[7][8] = h_7_8;
     h[8][7] = h_7_8;
     let t64 = t56 + t63 + 17.5;
     let t65 = 25.0 * t34;
-    let t66 = t65 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t66 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t65);
     let t67 = 25.0 * t33;
-    let t68 = -t67 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t68 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t67);
     let t69 = c_a2_q1 * t68;
     let t70 = s_a2_q1 * t68;
-    let t71 = s_pitch * t66 + c_pitch * t69;
-    let t72 = c_pitch * t66 - s_pitch * t69;
-    let h_2_11 = c_roll * t72 + s_roll * t70;
+    let t71 = mul_add(c_pitch, t69, s_pitch * t66);
+    let t72 = mul_add(s_pitch, -t69, c_pitch * t66);
+    let h_2_11 = mul_add(s_roll, t70, c_roll * t72);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t73 = c_roll * t70 - s_roll * t72;
-    let h_0_11 = c_yaw * t71 - s_yaw * t73;
+    let t73 = mul_add(s_roll, -t72, c_roll * t70);
+    let h_0_11 = mul_add(s_yaw, -t73, c_yaw * t71);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = c_yaw * t73 + s_yaw * t71;
+    let h_1_11 = mul_add(s_yaw, t71, c_yaw * t73);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
-    let t74 = 0.25 * t69 + 0.5 * t70;
+    let t74 = mul_add(0.5, t70, 0.25 * t69);
     let t75 = 25.0 * c_a2_q3;
     let h_10_11 = t75 + 17.5;
     h[10][11] = h_10_11;
     h[11][10] = h_10_11;
     let t76 = t68 + t75 + 17.5;
-    let t77 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-    let t78 = (t51 + 17.5 * c_a2_q3 * c_a2_q3) + 67.5;
+    let t77 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t78 = mul_add(17.5 * c_a2_q3, c_a2_q3, t51) + 67.5;
     let t79 = t75 + 75.0;
-    g[10] = -(-25.0 * t37 - t32 * t79);
-    let t80 = -t65 + c_a2_q2 * t79;
-    g[9] = -(-9.81 * (s_a2_q1 * t3 + s_roll * c_a2_q1)) * t80;
+    g[10] = -mul_add(t32, -t79, -25.0 * t37);
+    let t80 = mul_add(c_a2_q2, t79, -t65);
+    g[9] = -(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3)) * t80;
     let t81 = c_a2_q1 * t80;
     let t82 = s_a2_q1 * t80;
-    let t83 = -t67 - s_a2_q2 * t79;
+    let t83 = mul_add(s_a2_q2, -t79, -t67);
     let t84 = s_a2_q2 * t77;
-    let t85 = t84 + 17.5 * s_a2_q3 * t33;
+    let t85 = mul_add(17.5 * s_a2_q3, t33, t84);
     let t86 = c_a2_q2 * t77;
-    let t87 = t86 + s_a2_q2 * t78;
-    let t88 = c_a2_q2 * (-t84 + c_a2_q2 * t78) - s_a2_q2 * (t86 - 17.5 * s_a2_q3 * t34);
+    let t87 = mul_add(s_a2_q2, t78, t86);
+    let t88 = mul_add(
+        s_a2_q2,
+        -mul_add(17.5 * s_a2_q3, -t34, t86),
+        c_a2_q2 * mul_add(c_a2_q2, t78, -t84),
+    );
     h[9][9] = t88;
     let t89 = 2.0 * t83;
-    let t90 = -t80 + (c_a2_q2 * t87 - s_a2_q2 * t85);
-    let t91 = (t89 + (c_a2_q2 * t85 + s_a2_q2 * t87)) + 128.0;
+    let t90 = -t80 + mul_add(s_a2_q2, -t85, c_a2_q2 * t87);
+    let t91 = (t89 + mul_add(s_a2_q2, t87, c_a2_q2 * t85)) + 128.0;
     let t92 = (t51 + t89) + 213.0;
     let t93 = t83 + 140.0;
     let t94 = t81;
     let t95 = t82;
-    let t96 = 0.5 * t94 - 0.25 * t95;
-    let t97 = 2.0 * (0.1 * t93 + t96);
+    let t96 = mul_add(0.25, -t95, 0.5 * t94);
+    let t97 = 2.0 * mul_add(0.1, t93, t96);
     let t98 = 0.5 * t95;
-    let t99 = c_a2_q1 * t90 - 0.1 * t94;
-    let t100 = s_a2_q1 * t90 - 0.1 * t95;
-    let t101 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-    let t102 = (t52 + 17.5 * c_a1_q3 * c_a1_q3) + 67.5;
+    let t99 = mul_add(0.1, -t94, c_a2_q1 * t90);
+    let t100 = mul_add(0.1, -t95, s_a2_q1 * t90);
+    let t101 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t102 = mul_add(17.5 * c_a1_q3, c_a1_q3, t52) + 67.5;
     let t103 = t63 + 75.0;
-    g[7] = -(-25.0 * t25 - t20 * t103);
-    let t104 = -t53 + c_a1_q2 * t103;
-    g[6] = -(-9.81 * (s_a1_q1 * t3 + s_roll * c_a1_q1)) * t104;
+    g[7] = -mul_add(t20, -t103, -25.0 * t25);
+    let t104 = mul_add(c_a1_q2, t103, -t53);
+    g[6] = -(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3)) * t104;
     let t105 = c_a1_q1 * t104;
     let t106 = s_a1_q1 * t104;
-    let t107 = -t55 - s_a1_q2 * t103;
+    let t107 = mul_add(s_a1_q2, -t103, -t55);
     let t108 = s_a1_q2 * t101;
-    let t109 = t108 + 17.5 * s_a1_q3 * t21;
+    let t109 = mul_add(17.5 * s_a1_q3, t21, t108);
     let t110 = c_a1_q2 * t101;
-    let t111 = t110 + s_a1_q2 * t102;
-    let t112 = c_a1_q2 * (-t108 + c_a1_q2 * t102) - s_a1_q2 * (t110 - 17.5 * s_a1_q3 * t22);
+    let t111 = mul_add(s_a1_q2, t102, t110);
+    let t112 = mul_add(
+        s_a1_q2,
+        -mul_add(17.5 * s_a1_q3, -t22, t110),
+        c_a1_q2 * mul_add(c_a1_q2, t102, -t108),
+    );
     h[6][6] = t112;
     let t113 = 2.0 * t107;
-    let t114 = -t104 + (c_a1_q2 * t111 - s_a1_q2 * t109);
-    let t115 = (t113 + (c_a1_q2 * t109 + s_a1_q2 * t111)) + 128.0;
+    let t114 = -t104 + mul_add(s_a1_q2, -t109, c_a1_q2 * t111);
+    let t115 = (t113 + mul_add(s_a1_q2, t111, c_a1_q2 * t109)) + 128.0;
     let t116 = (t52 + t113) + 213.0;
     let t117 = t107 + 140.0;
     let t118 = t105;
     let t119 = t106;
-    let t120 = 0.5 * t118 + 0.25 * t119;
-    let t121 = 2.0 * (0.1 * t117 + t120);
+    let t120 = mul_add(0.25, t119, 0.5 * t118);
+    let t121 = 2.0 * mul_add(0.1, t117, t120);
     let t122 = 0.5 * t119;
-    let t123 = c_a1_q1 * t114 - 0.1 * t118;
-    let t124 = s_a1_q1 * t114 - 0.1 * t119;
-    let t125 = (-t94 + (t91 * t28 + t92 * t30) + t97) + (-t118 + (t115 * t16 + t116 * t18) + t121)
-        + 296.1;
-    let t126 = (0.25 * t94 - t98 + (t91 * t29 - t92 * t29))
-        + (-0.25 * t118 - t122 + (t115 * t17 - t116 * t17));
-    let t127 = (-0.5 * t93 + t99) + (-0.5 * t117 + t123) - 18.0;
-    let t128 = (t98 + (t91 * t30 + t92 * t28) + t97) + (-t122 + (t115 * t18 + t116 * t16) + t121)
-        + 1143.6;
+    let t123 = mul_add(0.1, -t118, c_a1_q1 * t114);
+    let t124 = mul_add(0.1, -t119, s_a1_q1 * t114);
+    let t125 = (-t94 + mul_add(t92, t30, t91 * t28) + t97)
+        + (-t118 + mul_add(t116, t18, t115 * t16) + t121) + 296.1;
+    let t126 = (mul_add(0.25, t94, -t98) + mul_add(t92, -t29, t91 * t29))
+        + (mul_add(-0.25, t118, -t122) + mul_add(t116, -t17, t115 * t17));
+    let t127 = mul_add(-0.5, t93, t99) + mul_add(-0.5, t117, t123) - 18.0;
+    let t128 = (t98 + mul_add(t92, t28, t91 * t30) + t97)
+        + (-t122 + mul_add(t116, t16, t115 * t18) + t121) + 1143.6;
     h[5][5] = t128;
-    let t129 = (0.25 * t93 + t100) + (-0.25 * t117 + t124);
-    let t130 = (t88 - 0.2 * t93 + t97) + (t112 - 0.2 * t117 + t121) + 1412.5;
+    let t129 = mul_add(0.25, t93, t100) + mul_add(-0.25, t117, t124);
+    let t130 = (mul_add(0.2, -t93, t88) + t97) + (mul_add(0.2, -t117, t112) + t121) + 1412.5;
     let t131 = t94 + t118 + 180.0;
     let t132 = t95 + t119;
     let t133 = t83 + t107 + 316.0;
-    let t134 = c_pitch * t131 + s_pitch * t133;
-    let t135 = c_pitch * t133 - s_pitch * t131;
+    let t134 = mul_add(s_pitch, t133, c_pitch * t131);
+    let t135 = mul_add(s_pitch, -t131, c_pitch * t133);
     let t136 = s_pitch * t127;
-    let t137 = c_pitch * t125 + t136;
-    let t138 = c_pitch * t126 + s_pitch * t129;
+    let t137 = mul_add(c_pitch, t125, t136);
+    let t138 = mul_add(s_pitch, t129, c_pitch * t126);
     h[4][5] = t138;
     h[5][4] = t138;
     let t139 = c_pitch * t127;
-    let t140 = t139 + s_pitch * t130;
-    let h_3_4 = s_roll * t138 + c_roll * (c_pitch * t140 - s_pitch * t137);
+    let t140 = mul_add(s_pitch, t130, t139);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t137, c_pitch * t140), s_roll * t138);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = c_pitch * t137 + s_pitch * t140;
-    let t141 = c_pitch * t129 - s_pitch * t126;
+    h[4][4] = mul_add(s_pitch, t140, c_pitch * t137);
+    let t141 = mul_add(s_pitch, -t126, c_pitch * t129);
     let t142 = c_roll * t132;
     let t143 = s_roll * t135;
     let t144 = t142 - t143;
-    let h_0_3 = -s_yaw * t134 - c_yaw * t144;
+    let h_0_3 = mul_add(c_yaw, -t144, -s_yaw * t134);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = c_yaw * t134 - s_yaw * t144;
+    let h_1_3 = mul_add(s_yaw, -t144, c_yaw * t134);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
     h[2][4] = t144;
     h[4][2] = t144;
-    let t145 = c_roll * t141 + s_roll * t128;
-    h[3][3] = s_roll * t145
-        + c_roll * (s_roll * t141
-                + c_roll * (c_pitch * (-t136 + c_pitch * t130) - s_pitch * (t139 - s_pitch * t125)));
+    let t145 = mul_add(s_roll, t128, c_roll * t141);
+    h[3][3] = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t125, t139),
+                c_pitch * mul_add(c_pitch, t130, -t136),
+            ),
+            s_roll * t141,
+        ),
+        s_roll * t145,
+    );
     h[3][5] = t145;
     h[5][3] = t145;
-    let t146 = -s_roll * t132 - c_roll * t135;
+    let t146 = mul_add(c_roll, -t135, -s_roll * t132);
     let h_0_4 = -s_yaw * t146;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
@@ -1305,10 +1435,10 @@ pub fn dynamics_terms(
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
     let t148 = s_roll * t147;
-    let h_0_5 = c_yaw * t135 + s_yaw * t148;
+    let h_0_5 = mul_add(s_yaw, t148, c_yaw * t135);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = s_yaw * t135 - c_yaw * t148;
+    let h_1_5 = mul_add(c_yaw, -t148, s_yaw * t135);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
     let t149 = t123;
@@ -1316,59 +1446,59 @@ pub fn dynamics_terms(
     h[5][6] = t150;
     h[6][5] = t150;
     let t151 = t112 + (t120);
-    let h_3_6 = s_roll * t150 + c_roll * (c_pitch * t151 - s_pitch * t149);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = c_pitch * t149 + s_pitch * t151;
+    let h_4_6 = mul_add(s_pitch, t151, c_pitch * t149);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
     let t152 = c_pitch * t106;
     let t153 = s_pitch * t106;
-    let h_2_6 = s_roll * t105 + c_roll * t153;
+    let h_2_6 = mul_add(c_roll, t153, s_roll * t105);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t154 = c_roll * t105 - s_roll * t153;
-    let h_0_6 = -c_yaw * t152 - s_yaw * t154;
+    let t154 = mul_add(s_roll, -t153, c_roll * t105);
+    let h_0_6 = mul_add(s_yaw, -t154, -c_yaw * t152);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = c_yaw * t154 - s_yaw * t152;
+    let h_1_6 = mul_add(s_yaw, -t152, c_yaw * t154);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
     let t155 = -t103;
-    let t156 = -t55 + s_a1_q2 * t155;
+    let t156 = mul_add(s_a1_q2, t155, -t55);
     let t157 = c_a1_q1 * t156;
     let t158 = s_a1_q1 * t156;
-    let t159 = t53 + c_a1_q2 * t155;
+    let t159 = mul_add(c_a1_q2, t155, t53);
     let t160 = t52 + t156 + 85.0;
-    let t161 = -0.25 * t157 + 0.5 * t158;
-    let t162 = -s_a1_q1 * t160 + (0.25 * t159 - 0.1 * t158);
-    let h_4_7 = c_pitch * t162 + s_pitch * t161;
+    let t161 = mul_add(0.5, t158, -0.25 * t157);
+    let t162 = mul_add(-s_a1_q1, t160, mul_add(0.1, -t158, 0.25 * t159));
+    let h_4_7 = mul_add(s_pitch, t161, c_pitch * t162);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t163 = c_a1_q1 * t160 + (-0.5 * t159 + 0.1 * t157);
-    let h_3_7 = s_roll * t163 + c_roll * (c_pitch * t161 - s_pitch * t162);
+    let t163 = mul_add(c_a1_q1, t160, mul_add(0.1, t157, -0.5 * t159));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t162, c_pitch * t161), s_roll * t163);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
     h[5][7] = t163;
     h[7][5] = t163;
-    let t164 = c_pitch * t157 + s_pitch * t159;
-    let t165 = c_pitch * t159 - s_pitch * t157;
-    let h_2_7 = s_roll * t158 + c_roll * t165;
+    let t164 = mul_add(s_pitch, t159, c_pitch * t157);
+    let t165 = mul_add(s_pitch, -t157, c_pitch * t159);
+    let h_2_7 = mul_add(c_roll, t165, s_roll * t158);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t166 = c_roll * t158 - s_roll * t165;
-    let h_0_7 = c_yaw * t164 - s_yaw * t166;
+    let t166 = mul_add(s_roll, -t165, c_roll * t158);
+    let h_0_7 = mul_add(s_yaw, -t166, c_yaw * t164);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = s_yaw * t164 + c_yaw * t166;
+    let h_1_7 = mul_add(c_yaw, t166, s_yaw * t164);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t167 = -s_a1_q1 * t64 + (0.25 * t54 - 0.1 * t58);
-    let h_4_8 = s_pitch * t62 + c_pitch * t167;
+    let t167 = mul_add(-s_a1_q1, t64, mul_add(0.1, -t58, 0.25 * t54));
+    let h_4_8 = mul_add(c_pitch, t167, s_pitch * t62);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t168 = c_a1_q1 * t64 + (-0.5 * t54 + 0.1 * t57);
-    let h_3_8 = s_roll * t168 + c_roll * (c_pitch * t62 - s_pitch * t167);
+    let t168 = mul_add(c_a1_q1, t64, mul_add(0.1, t57, -0.5 * t54));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t167, c_pitch * t62), s_roll * t168);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
     h[5][8] = t168;
@@ -1378,59 +1508,59 @@ pub fn dynamics_terms(
     h[5][9] = t170;
     h[9][5] = t170;
     let t171 = t88 + (t96);
-    let h_3_9 = s_roll * t170 + c_roll * (c_pitch * t171 - s_pitch * t169);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t169, c_pitch * t171), s_roll * t170);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = c_pitch * t169 + s_pitch * t171;
+    let h_4_9 = mul_add(s_pitch, t171, c_pitch * t169);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
     let t172 = c_pitch * t82;
     let t173 = s_pitch * t82;
-    let h_2_9 = s_roll * t81 + c_roll * t173;
+    let h_2_9 = mul_add(c_roll, t173, s_roll * t81);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t174 = c_roll * t81 - s_roll * t173;
-    let h_0_9 = -c_yaw * t172 - s_yaw * t174;
+    let t174 = mul_add(s_roll, -t173, c_roll * t81);
+    let h_0_9 = mul_add(s_yaw, -t174, -c_yaw * t172);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = c_yaw * t174 - s_yaw * t172;
+    let h_1_9 = mul_add(s_yaw, -t172, c_yaw * t174);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
     let t175 = -t79;
-    let t176 = -t67 + s_a2_q2 * t175;
+    let t176 = mul_add(s_a2_q2, t175, -t67);
     let t177 = c_a2_q1 * t176;
     let t178 = s_a2_q1 * t176;
-    let t179 = t65 + c_a2_q2 * t175;
+    let t179 = mul_add(c_a2_q2, t175, t65);
     let t180 = t51 + t176 + 85.0;
-    let t181 = 0.25 * t177 + 0.5 * t178;
-    let t182 = -s_a2_q1 * t180 + (-0.25 * t179 - 0.1 * t178);
-    let h_4_10 = c_pitch * t182 + s_pitch * t181;
+    let t181 = mul_add(0.5, t178, 0.25 * t177);
+    let t182 = mul_add(-s_a2_q1, t180, mul_add(0.1, -t178, -0.25 * t179));
+    let h_4_10 = mul_add(s_pitch, t181, c_pitch * t182);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t183 = c_a2_q1 * t180 + (-0.5 * t179 + 0.1 * t177);
-    let h_3_10 = s_roll * t183 + c_roll * (c_pitch * t181 - s_pitch * t182);
+    let t183 = mul_add(c_a2_q1, t180, mul_add(0.1, t177, -0.5 * t179));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t182, c_pitch * t181), s_roll * t183);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
     h[5][10] = t183;
     h[10][5] = t183;
-    let t184 = c_pitch * t177 + s_pitch * t179;
-    let t185 = c_pitch * t179 - s_pitch * t177;
-    let h_2_10 = s_roll * t178 + c_roll * t185;
+    let t184 = mul_add(s_pitch, t179, c_pitch * t177);
+    let t185 = mul_add(s_pitch, -t177, c_pitch * t179);
+    let h_2_10 = mul_add(c_roll, t185, s_roll * t178);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t186 = c_roll * t178 - s_roll * t185;
-    let h_0_10 = c_yaw * t184 - s_yaw * t186;
+    let t186 = mul_add(s_roll, -t185, c_roll * t178);
+    let h_0_10 = mul_add(s_yaw, -t186, c_yaw * t184);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = s_yaw * t184 + c_yaw * t186;
+    let h_1_10 = mul_add(c_yaw, t186, s_yaw * t184);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t187 = -s_a2_q1 * t76 + (-0.25 * t66 - 0.1 * t70);
-    let h_4_11 = s_pitch * t74 + c_pitch * t187;
+    let t187 = mul_add(-s_a2_q1, t76, mul_add(0.1, -t70, -0.25 * t66));
+    let h_4_11 = mul_add(c_pitch, t187, s_pitch * t74);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t188 = c_a2_q1 * t76 + (-0.5 * t66 + 0.1 * t69);
-    let h_3_11 = s_roll * t188 + c_roll * (c_pitch * t74 - s_pitch * t187);
+    let t188 = mul_add(c_a2_q1, t76, mul_add(0.1, t69, -0.5 * t66));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t187, c_pitch * t74), s_roll * t188);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
     h[5][11] = t188;
@@ -1447,142 +1577,167 @@ pub fn dynamics_terms(
     let t198 = 0.5 * t197;
     let t199 = 0.1 * t197;
     let t200 = yaw_dot * t1;
-    let t201 = s_pitch * t200 - pitch_dot * w_platform_z;
-    let t202 = -c_pitch * t200 + pitch_dot * w_platform_x;
+    let t201 = mul_add(pitch_dot, -w_platform_z, s_pitch * t200);
+    let t202 = mul_add(pitch_dot, w_platform_x, -c_pitch * t200);
     let t203 = 0.25 * t202;
-    let t204 = -0.1 * t201 + 0.5 * t202;
+    let t204 = mul_add(0.5, t202, -0.1 * t201);
     let t205 = 0.25 * t201;
     let t206 = w_platform_z * t12;
     let t207 = w_platform_x * t12;
-    let t208 = (t199 - t203) + (w_platform_y * t15 - t206);
-    let t209 = t204 + (w_platform_z * t11 - w_platform_x * t15);
-    let t210 = (-t198 + t205) + (t207 - w_platform_y * t11);
-    let t211 = (s_a1_q1 * t197 + c_a1_q1 * t201) + a1_q1_dot * w_a1_q1_y;
-    let t212 = (c_a1_q1 * t197 - s_a1_q1 * t201) - a1_q1_dot * w_a1_q1_x;
-    let t213 = c_a1_q1 * t208 + s_a1_q1 * t209;
-    let t214 = c_a1_q1 * t209 - s_a1_q1 * t208;
+    let t208 = (t199 - t203) + mul_add(w_platform_y, t15, -t206);
+    let t209 = t204 + mul_add(w_platform_x, -t15, w_platform_z * t11);
+    let t210 = (-t198 + t205) + mul_add(w_platform_y, -t11, t207);
+    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t201, s_a1_q1 * t197));
+    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t201, c_a1_q1 * t197));
+    let t213 = mul_add(s_a1_q1, t209, c_a1_q1 * t208);
+    let t214 = mul_add(s_a1_q1, -t208, c_a1_q1 * t209);
     let t215 = w_a1_q1_x * w_a1_q1_z;
     let t216 = w_a1_q1_y * w_a1_q1_z;
     let t217 = t215 + (t212 + t213);
     let t218 = t216 + (-t211 + t214);
     let t219 = t210 + (-t38 - t39);
-    let t220 = (s_a1_q2 * t211 + c_a1_q2 * t202) + a1_q2_dot * w_a1_q2_x;
-    let t221 = c_a1_q2 * t217 - s_a1_q2 * t219;
-    let t222 = s_a1_q2 * t217 + c_a1_q2 * t219;
+    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t202, s_a1_q2 * t211));
+    let t221 = mul_add(s_a1_q2, -t219, c_a1_q2 * t217);
+    let t222 = mul_add(c_a1_q2, t219, s_a1_q2 * t217);
     let t223 = w_a1_q2_x * w_a1_q2_y;
     let t224 = w_a1_q2_x * w_a1_q2_z;
     let t225 = t221 + (-t40 - t41);
     let t226 = t224 + (-t212 + t222);
-    let t227 = (s_a1_q3 * ((c_a1_q2 * t211 - s_a1_q2 * t202) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t220)
-        + a1_q3_dot * w_a1_q3_x;
-    let t228 = (t199 + t203) + (-t206 + w_platform_y * t27);
-    let t229 = t204 + (w_platform_z * t26 - w_platform_x * t27);
-    let t230 = (-t198 - t205) + (t207 - w_platform_y * t26);
-    let t231 = (s_a2_q1 * t197 + c_a2_q1 * t201) + a2_q1_dot * w_a2_q1_y;
-    let t232 = (c_a2_q1 * t197 - s_a2_q1 * t201) - a2_q1_dot * w_a2_q1_x;
-    let t233 = c_a2_q1 * t228 + s_a2_q1 * t229;
-    let t234 = c_a2_q1 * t229 - s_a2_q1 * t228;
+    let t227 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t220,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t202, c_a1_q2 * t211)),
+        ),
+    );
+    let t228 = (t199 + t203) + mul_add(w_platform_y, t27, -t206);
+    let t229 = t204 + mul_add(w_platform_x, -t27, w_platform_z * t26);
+    let t230 = (-t198 - t205) + mul_add(w_platform_y, -t26, t207);
+    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t201, s_a2_q1 * t197));
+    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t201, c_a2_q1 * t197));
+    let t233 = mul_add(s_a2_q1, t229, c_a2_q1 * t228);
+    let t234 = mul_add(s_a2_q1, -t228, c_a2_q1 * t229);
     let t235 = w_a2_q1_x * w_a2_q1_z;
     let t236 = w_a2_q1_y * w_a2_q1_z;
     let t237 = t235 + (t232 + t233);
     let t238 = t236 + (-t231 + t234);
     let t239 = t230 + (-t42 - t43);
-    let t240 = (s_a2_q2 * t231 + c_a2_q2 * t202) + a2_q2_dot * w_a2_q2_x;
-    let t241 = c_a2_q2 * t237 - s_a2_q2 * t239;
-    let t242 = s_a2_q2 * t237 + c_a2_q2 * t239;
+    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t202, s_a2_q2 * t231));
+    let t241 = mul_add(s_a2_q2, -t239, c_a2_q2 * t237);
+    let t242 = mul_add(c_a2_q2, t239, s_a2_q2 * t237);
     let t243 = w_a2_q2_x * w_a2_q2_y;
     let t244 = w_a2_q2_x * w_a2_q2_z;
     let t245 = t241 + (-t44 - t45);
     let t246 = t244 + (-t232 + t242);
-    let t247 = (s_a2_q3 * ((c_a2_q2 * t231 - s_a2_q2 * t202) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t240)
-        + a2_q3_dot * w_a2_q3_x;
+    let t247 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t240,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t202, c_a2_q2 * t231)),
+        ),
+    );
     let t248 = 0.5 * t212;
-    let t249 = 0.5 * t215 + (t248 + t213);
-    let t250 = 0.5 * t216 + (-0.5 * t211 + t214);
-    let t251 = 0.5 * t223 + (t218 + 0.5 * t220);
-    let t252 = 0.5 * t224 + (-t248 + t222);
+    let t249 = mul_add(0.5, t215, t248 + t213);
+    let t250 = mul_add(0.5, t216, mul_add(-0.5, t211, t214));
+    let t251 = mul_add(0.5, t223, mul_add(0.5, t220, t218));
+    let t252 = mul_add(0.5, t224, -t248 + t222);
     let t253 = 5.0 * t212;
-    let t254 = (c_a1_q3 * t225 - s_a1_q3 * t226)
-        + (-0.5 * (w_a1_q3_y * w_a1_q3_y + w_a1_q3_z * w_a1_q3_z));
-    let t255 = 0.5 * t24 + ((t223 + (t218 + t220)) + 0.5 * t227);
-    let t256 = 0.5 * t23 + (-t248 + (s_a1_q3 * t225 + c_a1_q3 * t226));
+    let t254 = mul_add(s_a1_q3, -t226, c_a1_q3 * t225)
+        + (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y));
+    let t255 = mul_add(0.5, t24, mul_add(0.5, t227, t223 + (t218 + t220)));
+    let t256 = mul_add(0.5, t23, -t248 + mul_add(c_a1_q3, t226, s_a1_q3 * t225));
     let t257 = 50.0 * t255;
-    let t258 = -25.0 * t256 + (t253 - 5.0 * t23);
+    let t258 = mul_add(-25.0, t256, mul_add(5.0, -t23, t253));
     c[8] = t258;
-    let t259 = 25.0 * t255 + (5.0 * (t227 + t24));
+    let t259 = mul_add(25.0, t255, 5.0 * (t227 + t24));
     let t260 = 0.5 * t232;
-    let t261 = 0.5 * t235 + (t260 + t233);
-    let t262 = 0.5 * t236 + (-0.5 * t231 + t234);
-    let t263 = 0.5 * t243 + (t238 + 0.5 * t240);
-    let t264 = 0.5 * t244 + (-t260 + t242);
+    let t261 = mul_add(0.5, t235, t260 + t233);
+    let t262 = mul_add(0.5, t236, mul_add(-0.5, t231, t234));
+    let t263 = mul_add(0.5, t243, mul_add(0.5, t240, t238));
+    let t264 = mul_add(0.5, t244, -t260 + t242);
     let t265 = 5.0 * t232;
-    let t266 = (c_a2_q3 * t245 - s_a2_q3 * t246)
-        + (-0.5 * (w_a2_q3_y * w_a2_q3_y + w_a2_q3_z * w_a2_q3_z));
-    let t267 = 0.5 * t36 + ((t243 + (t238 + t240)) + 0.5 * t247);
-    let t268 = 0.5 * t35 + (-t260 + (s_a2_q3 * t245 + c_a2_q3 * t246));
+    let t266 = mul_add(s_a2_q3, -t246, c_a2_q3 * t245)
+        + (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y));
+    let t267 = mul_add(0.5, t36, mul_add(0.5, t247, t243 + (t238 + t240)));
+    let t268 = mul_add(0.5, t35, -t260 + mul_add(c_a2_q3, t246, s_a2_q3 * t245));
     let t269 = 50.0 * t267;
-    let t270 = -25.0 * t268 + (t265 - 5.0 * t35);
+    let t270 = mul_add(-25.0, t268, mul_add(5.0, -t35, t265));
     c[11] = t270;
-    let t271 = 25.0 * t267 + (5.0 * (t247 + t36));
-    let t272 = -50.0 * (s_a2_q3 * t266 - c_a2_q3 * t268);
-    let t273 = 50.0 * (t241 + (-0.5 * (t44 + t45))) + (50.0 * (c_a2_q3 * t266 + s_a2_q3 * t268));
-    let t274 = 50.0 * t263 + t269;
-    let t275 = 50.0 * t264 + t272;
-    let t276 = (-25.0 * t264 + (t265 - 5.0 * t244)) + (t270 - t272);
+    let t271 = mul_add(25.0, t267, 5.0 * (t247 + t36));
+    let t272 = -50.0 * mul_add(c_a2_q3, -t268, s_a2_q3 * t266);
+    let t273 = mul_add(
+        50.0,
+        t241 + (-0.5 * (t44 + t45)),
+        50.0 * mul_add(s_a2_q3, t268, c_a2_q3 * t266),
+    );
+    let t274 = mul_add(50.0, t263, t269);
+    let t275 = mul_add(50.0, t264, t272);
+    let t276 = mul_add(-25.0, t264, mul_add(5.0, -t244, t265)) + (t270 - t272);
     c[10] = t276;
-    let t277 = (25.0 * t263 + (5.0 * (t240 + t243))) + (t269 + c_a2_q3 * t271);
-    let t278 = c_a2_q2 * t273 + s_a2_q2 * t275;
-    let t279 = c_a2_q2 * t277 - t271 * t34;
+    let t277 = mul_add(25.0, t263, 5.0 * (t240 + t243)) + mul_add(c_a2_q3, t271, t269);
+    let t278 = mul_add(s_a2_q2, t275, c_a2_q2 * t273);
+    let t279 = mul_add(t271, -t34, c_a2_q2 * t277);
     c[9] = t279;
-    let t280 = 80.0 * t261 + t278;
-    let t281 = 80.0 * t262 + t274;
-    let t282 = 80.0 * (t230 + (-0.5 * (t42 + t43))) + (c_a2_q2 * t275 - s_a2_q2 * t273);
-    let t283 = (-40.0 * t262 + (8.0 * (t231 - t236))) + (-t274 + (t271 * t33 + s_a2_q2 * t277));
-    let t284 = (40.0 * t261 + (8.0 * (t232 + t235))) + (t276 + t278);
-    let t285 = c_a2_q1 * t280 - s_a2_q1 * t281;
-    let t286 = s_a2_q1 * t280 + c_a2_q1 * t281;
-    let t287 = -50.0 * (s_a1_q3 * t254 - c_a1_q3 * t256);
-    let t288 = 50.0 * (t221 + (-0.5 * (t40 + t41))) + (50.0 * (c_a1_q3 * t254 + s_a1_q3 * t256));
-    let t289 = 50.0 * t251 + t257;
-    let t290 = 50.0 * t252 + t287;
-    let t291 = (-25.0 * t252 + (t253 - 5.0 * t224)) + (t258 - t287);
+    let t280 = mul_add(80.0, t261, t278);
+    let t281 = mul_add(80.0, t262, t274);
+    let t282 = mul_add(80.0, t230 + (-0.5 * (t42 + t43)), mul_add(s_a2_q2, -t273, c_a2_q2 * t275));
+    let t283 = mul_add(-40.0, t262, 8.0 * (t231 - t236))
+        + (-t274 + mul_add(s_a2_q2, t277, t271 * t33));
+    let t284 = mul_add(40.0, t261, 8.0 * (t232 + t235)) + (t276 + t278);
+    let t285 = mul_add(s_a2_q1, -t281, c_a2_q1 * t280);
+    let t286 = mul_add(c_a2_q1, t281, s_a2_q1 * t280);
+    let t287 = -50.0 * mul_add(c_a1_q3, -t256, s_a1_q3 * t254);
+    let t288 = mul_add(
+        50.0,
+        t221 + (-0.5 * (t40 + t41)),
+        50.0 * mul_add(s_a1_q3, t256, c_a1_q3 * t254),
+    );
+    let t289 = mul_add(50.0, t251, t257);
+    let t290 = mul_add(50.0, t252, t287);
+    let t291 = mul_add(-25.0, t252, mul_add(5.0, -t224, t253)) + (t258 - t287);
     c[7] = t291;
-    let t292 = (25.0 * t251 + (5.0 * (t220 + t223))) + (t257 + c_a1_q3 * t259);
-    let t293 = c_a1_q2 * t288 + s_a1_q2 * t290;
-    let t294 = c_a1_q2 * t292 - t259 * t22;
+    let t292 = mul_add(25.0, t251, 5.0 * (t220 + t223)) + mul_add(c_a1_q3, t259, t257);
+    let t293 = mul_add(s_a1_q2, t290, c_a1_q2 * t288);
+    let t294 = mul_add(t259, -t22, c_a1_q2 * t292);
     c[6] = t294;
-    let t295 = 80.0 * t249 + t293;
-    let t296 = 80.0 * t250 + t289;
-    let t297 = 80.0 * (t210 + (-0.5 * (t38 + t39))) + (c_a1_q2 * t290 - s_a1_q2 * t288);
-    let t298 = (-40.0 * t250 + (8.0 * (t211 - t216))) + (-t289 + (t259 * t21 + s_a1_q2 * t292));
-    let t299 = (40.0 * t249 + (8.0 * (t212 + t215))) + (t291 + t293);
-    let t300 = c_a1_q1 * t295 - s_a1_q1 * t296;
-    let t301 = s_a1_q1 * t295 + c_a1_q1 * t296;
+    let t295 = mul_add(80.0, t249, t293);
+    let t296 = mul_add(80.0, t250, t289);
+    let t297 = mul_add(80.0, t210 + (-0.5 * (t38 + t39)), mul_add(s_a1_q2, -t288, c_a1_q2 * t290));
+    let t298 = mul_add(-40.0, t250, 8.0 * (t211 - t216))
+        + (-t289 + mul_add(s_a1_q2, t292, t259 * t21));
+    let t299 = mul_add(40.0, t249, 8.0 * (t212 + t215)) + (t291 + t293);
+    let t300 = mul_add(s_a1_q1, -t296, c_a1_q1 * t295);
+    let t301 = mul_add(c_a1_q1, t296, s_a1_q1 * t295);
     let t302 = t285 + t300;
     let t303 = t286 + t301;
     let t304 = t282 + t297;
-    let t305 = ((270.0 * t201 + 250.0 * w_platform_z * w_platform_y)
-            + ((c_a2_q1 * t283 - s_a2_q1 * t284) + (-0.25 * t282 - 0.1 * t286)))
-        + ((c_a1_q1 * t298 - s_a1_q1 * t299) + (0.25 * t297 - 0.1 * t301));
-    let t306 = ((1050.0 * t197 - 1030.0 * w_platform_x * w_platform_z)
-            + ((s_a2_q1 * t283 + c_a2_q1 * t284) + (-0.5 * t282 + 0.1 * t285)))
-        + ((s_a1_q1 * t298 + c_a1_q1 * t299) + (-0.5 * t297 + 0.1 * t300));
-    c[5] = (t196 * t2 - 0.1 * t195 * t3) + t306;
-    let t307 = ((1300.0 * t202 + 780.0 * w_platform_x * w_platform_y)
-            + (t279 + (0.25 * t285 + 0.5 * t286)))
-        + (t294 + (-0.25 * t300 + 0.5 * t301));
-    c[3] = s_roll * t306 + c_roll * (c_pitch * t307 - s_pitch * t305);
-    c[4] = (-0.1 * s_roll * c_pitch * t195 - s_roll * s_pitch * t196
-            + 0.5 * c_roll * (-t193 + t192 - t190 + t189))
-        + (c_pitch * t305 + s_pitch * t307);
-    let t308 = c_pitch * t302 + s_pitch * t304;
-    let t309 = c_pitch * t304 - s_pitch * t302;
-    c[2] = -t195 + (s_roll * t303 + c_roll * t309);
-    let t310 = c_roll * t303 - s_roll * t309;
-    c[0] = c_yaw * t308 - s_yaw * t310;
-    c[1] = s_yaw * t308 + c_yaw * t310;
+    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t201)
+            + (mul_add(s_a2_q1, -t284, c_a2_q1 * t283) + mul_add(0.1, -t286, -0.25 * t282)))
+        + (mul_add(s_a1_q1, -t299, c_a1_q1 * t298) + mul_add(0.1, -t301, 0.25 * t297));
+    let t306 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t197)
+            + (mul_add(c_a2_q1, t284, s_a2_q1 * t283) + mul_add(0.1, t285, -0.5 * t282)))
+        + (mul_add(c_a1_q1, t299, s_a1_q1 * t298) + mul_add(0.1, t300, -0.5 * t297));
+    c[5] = mul_add(0.1 * t195, -t3, t196 * t2) + t306;
+    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t202)
+            + (t279 + mul_add(0.5, t286, 0.25 * t285)))
+        + (t294 + mul_add(0.5, t301, -0.25 * t300));
+    c[3] = mul_add(c_roll, mul_add(s_pitch, -t305, c_pitch * t307), s_roll * t306);
+    c[4] = mul_add(
+        0.5 * c_roll,
+        -t193 + t192 - t190 + t189,
+        mul_add(s_roll * s_pitch, -t196, -0.1 * s_roll * c_pitch * t195),
+    )
+        + mul_add(s_pitch, t307, c_pitch * t305);
+    let t308 = mul_add(s_pitch, t304, c_pitch * t302);
+    let t309 = mul_add(s_pitch, -t302, c_pitch * t304);
+    c[2] = -t195 + mul_add(c_roll, t309, s_roll * t303);
+    let t310 = mul_add(s_roll, -t309, c_roll * t303);
+    c[0] = mul_add(s_yaw, -t310, c_yaw * t308);
+    c[1] = mul_add(c_yaw, t310, s_yaw * t308);
     let t311 = 180000.0 * (-(z + (-t8 + t7)) + h_rear_right + 0.5);
     let t312 = 180000.0 * (-(z + (-t8 + t6)) + h_rear_left + 0.5);
     let t313 = t311 + t312;
@@ -1593,9 +1748,12 @@ pub fn dynamics_terms(
     g[2] = -t317 + 32961.6;
     let t318 = -t313 + t316;
     g[4] = -(-9.81 * (t142 - t143))
-        + (0.5 * c_roll * (-t315 + t314 - t312 + t311)
-                - s_roll * (s_pitch * t318 + 0.1 * c_pitch * t317));
-    g[5] = -(9.81 * (t133 * t3 + t131 * t2)) + (t318 * t2 - 0.1 * t317 * t3);
+        + mul_add(
+            s_roll,
+            -mul_add(0.1 * c_pitch, t317, s_pitch * t318),
+            0.5 * c_roll * (-t315 + t314 - t312 + t311),
+        );
+    g[5] = -(9.81 * mul_add(t131, t2, t133 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -1657,9 +1815,9 @@ pub fn inverse_dynamics(
     let t2 = c_roll * c_pitch;
     let t3 = c_roll * s_pitch;
     let t4 = t3;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t3;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_x = mul_add(yaw_dot, -t3, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t5 = 0.5 * s_roll;
     let t6 = t4 + t5;
     let t7 = t4 - t5;
@@ -1667,37 +1825,37 @@ pub fn inverse_dynamics(
     let t9 = 0.1 * w_platform_y;
     let t10 = 0.25 * w_platform_z;
     let t11 = -t10 + t9;
-    let t12 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t12 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
     let t13 = 0.25 * w_platform_x;
     let t14 = 0.5 * w_platform_y;
     let t15 = t13 - t14;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t16 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t17 = w_a1_q3_x * w_a1_q3_y;
     let t18 = t10 + t9;
     let t19 = -t13 - t14;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t20 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t21 = w_a2_q3_x * w_a2_q3_y;
@@ -1710,10 +1868,10 @@ pub fn inverse_dynamics(
     let t28 = w_a2_q2_y * w_a2_q2_y;
     let t29 = w_a2_q2_z * w_a2_q2_z;
     let t30 = 0.5 * t0;
-    let t31 = pitch_dot * t2 - s_pitch * t1;
+    let t31 = mul_add(s_pitch, -t1, pitch_dot * t2);
     let t32 = t30 + t31;
     let t33 = t30 - t31;
-    let t34 = -0.1 * (c_pitch * t1 + pitch_dot * t3);
+    let t34 = -0.1 * mul_add(pitch_dot, t3, c_pitch * t1);
     let t35 = 9000.0 * (hd_rear_right - (z_dot + (-t34 - t33)));
     let t36 = 9000.0 * (hd_rear_left - (z_dot + (-t34 + t32)));
     let t37 = t35 + t36;
@@ -1741,145 +1899,176 @@ pub fn inverse_dynamics(
     let t59 = t55 + t58;
     let t60 = -t55 + t58;
     let t61 = z_ddot + 9.81;
-    let t62 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t63 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t64 = -yaw_dot * t1 + c_roll * yaw_ddot;
-    let t65 = c_roll * t63 + s_roll * t61;
-    let t66 = c_roll * t61 - s_roll * t63;
-    let t67 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t64);
-    let t68 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t64);
-    let t69 = c_pitch * t62 - s_pitch * t66;
-    let t70 = s_pitch * t62 + c_pitch * t66;
-    let t71 = (yaw_dot * t0 + s_roll * yaw_ddot) + pitch_ddot;
+    let t62 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t63 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t64 = mul_add(c_roll, yaw_ddot, -yaw_dot * t1);
+    let t65 = mul_add(s_roll, t61, c_roll * t63);
+    let t66 = mul_add(s_roll, -t63, c_roll * t61);
+    let t67 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t64, c_pitch * roll_ddot));
+    let t68 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t64, s_pitch * roll_ddot));
+    let t69 = mul_add(s_pitch, -t66, c_pitch * t62);
+    let t70 = mul_add(c_pitch, t66, s_pitch * t62);
+    let t71 = mul_add(s_roll, yaw_ddot, yaw_dot * t0) + pitch_ddot;
     let t72 = 0.1 * t71;
     let t73 = 0.25 * t68;
     let t74 = 0.25 * t67;
     let t75 = 0.5 * t71;
-    let t76 = t65 + (-0.1 * t67 + 0.5 * t68);
-    let t77 = (w_platform_y * t15 - t43) + (t69 + (-t73 + t72));
-    let t78 = (w_platform_z * t11 - w_platform_x * t15) + t76;
-    let t79 = (t44 - w_platform_y * t11) + (t70 + (t74 - t75));
-    let t80 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t67 + s_a1_q1 * t71);
-    let t81 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t71 - s_a1_q1 * t67);
-    let t82 = c_a1_q1 * t77 + s_a1_q1 * t78;
-    let t83 = c_a1_q1 * t78 - s_a1_q1 * t77;
+    let t76 = t65 + mul_add(0.5, t68, -0.1 * t67);
+    let t77 = mul_add(w_platform_y, t15, -t43) + (t69 + (-t73 + t72));
+    let t78 = mul_add(w_platform_x, -t15, w_platform_z * t11) + t76;
+    let t79 = mul_add(w_platform_y, -t11, t44) + (t70 + (t74 - t75));
+    let t80 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t71, c_a1_q1 * t67));
+    let t81 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t67, c_a1_q1 * t71));
+    let t82 = mul_add(s_a1_q1, t78, c_a1_q1 * t77);
+    let t83 = mul_add(s_a1_q1, -t77, c_a1_q1 * t78);
     let t84 = t68 + a1_q1_ddot;
     let t85 = t45 + (t81 + t82);
     let t86 = t46 + (-t80 + t83);
     let t87 = (-t22 - t23) + t79;
-    let t88 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t80 + c_a1_q2 * t84);
-    let t89 = c_a1_q2 * t85 - s_a1_q2 * t87;
-    let t90 = s_a1_q2 * t85 + c_a1_q2 * t87;
+    let t88 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t84, s_a1_q2 * t80));
+    let t89 = mul_add(s_a1_q2, -t87, c_a1_q2 * t85);
+    let t90 = mul_add(c_a1_q2, t87, s_a1_q2 * t85);
     let t91 = t81 + a1_q2_ddot;
     let t92 = (-t24 - t25) + t89;
     let t93 = t48 + (t90 - t91);
-    let t94 = a1_q3_dot * w_a1_q3_x
-        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t80 - s_a1_q2 * t84)) + c_a1_q3 * t88);
+    let t94 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t88,
+            s_a1_q3 * mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t84, c_a1_q2 * t80)),
+        ),
+    );
     let t95 = t91 + a1_q3_ddot;
-    let t96 = (-t43 + w_platform_y * t19) + (t69 + (t73 + t72));
-    let t97 = (w_platform_z * t18 - w_platform_x * t19) + t76;
-    let t98 = (t44 - w_platform_y * t18) + (t70 + (-t74 - t75));
-    let t99 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t67 + s_a2_q1 * t71);
-    let t100 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t71 - s_a2_q1 * t67);
-    let t101 = c_a2_q1 * t96 + s_a2_q1 * t97;
-    let t102 = c_a2_q1 * t97 - s_a2_q1 * t96;
+    let t96 = mul_add(w_platform_y, t19, -t43) + (t69 + (t73 + t72));
+    let t97 = mul_add(w_platform_x, -t19, w_platform_z * t18) + t76;
+    let t98 = mul_add(w_platform_y, -t18, t44) + (t70 + (-t74 - t75));
+    let t99 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t71, c_a2_q1 * t67));
+    let t100 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t67, c_a2_q1 * t71));
+    let t101 = mul_add(s_a2_q1, t97, c_a2_q1 * t96);
+    let t102 = mul_add(s_a2_q1, -t96, c_a2_q1 * t97);
     let t103 = t68 + a2_q1_ddot;
     let t104 = t49 + (t100 + t101);
     let t105 = t50 + (-t99 + t102);
     let t106 = (-t26 - t27) + t98;
-    let t107 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t99 + c_a2_q2 * t103);
-    let t108 = c_a2_q2 * t104 - s_a2_q2 * t106;
-    let t109 = s_a2_q2 * t104 + c_a2_q2 * t106;
+    let t107 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t103, s_a2_q2 * t99));
+    let t108 = mul_add(s_a2_q2, -t106, c_a2_q2 * t104);
+    let t109 = mul_add(c_a2_q2, t106, s_a2_q2 * t104);
     let t110 = t100 + a2_q2_ddot;
     let t111 = (-t28 - t29) + t108;
     let t112 = t52 + (t109 - t110);
-    let t113 = a2_q3_dot * w_a2_q3_x
-        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t99 - s_a2_q2 * t103)) + c_a2_q3 * t107);
+    let t113 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t107,
+            s_a2_q3 * mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t103, c_a2_q2 * t99)),
+        ),
+    );
     let t114 = t110 + a2_q3_ddot;
-    let t115 = 0.5 * t45 + (0.5 * t81 + t82);
-    let t116 = 0.5 * t46 + (-0.5 * t80 + t83);
-    let t117 = 0.5 * t47 + (t86 + 0.5 * t88);
-    let t118 = 0.5 * t48 + (t90 - 0.5 * t91);
-    let t119 = (-0.5 * (w_a1_q3_y * w_a1_q3_y + w_a1_q3_z * w_a1_q3_z))
-        + (c_a1_q3 * t92 - s_a1_q3 * t93);
-    let t120 = 0.5 * t17 + ((t47 + (t86 + t88)) + 0.5 * t94);
-    let t121 = 0.5 * t16 + ((s_a1_q3 * t92 + c_a1_q3 * t93) - 0.5 * t95);
+    let t115 = mul_add(0.5, t45, mul_add(0.5, t81, t82));
+    let t116 = mul_add(0.5, t46, mul_add(-0.5, t80, t83));
+    let t117 = mul_add(0.5, t47, mul_add(0.5, t88, t86));
+    let t118 = mul_add(0.5, t48, mul_add(0.5, -t91, t90));
+    let t119 = (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y))
+        + mul_add(s_a1_q3, -t93, c_a1_q3 * t92);
+    let t120 = mul_add(0.5, t17, mul_add(0.5, t94, t47 + (t86 + t88)));
+    let t121 = mul_add(0.5, t16, mul_add(0.5, -t95, mul_add(c_a1_q3, t93, s_a1_q3 * t92)));
     let t122 = 50.0 * t120;
-    let t123 = -25.0 * t121 + (-5.0 * (t16 - t95));
+    let t123 = mul_add(-25.0, t121, -5.0 * (t16 - t95));
     tau[8] = t123;
-    let t124 = 25.0 * t120 + (5.0 * (t17 + t94));
+    let t124 = mul_add(25.0, t120, 5.0 * (t17 + t94));
     let t125 = s_a1_q3 * t124;
-    let t126 = 0.5 * t49 + (0.5 * t100 + t101);
-    let t127 = 0.5 * t50 + (-0.5 * t99 + t102);
-    let t128 = 0.5 * t51 + (t105 + 0.5 * t107);
-    let t129 = 0.5 * t52 + (t109 - 0.5 * t110);
-    let t130 = (-0.5 * (w_a2_q3_y * w_a2_q3_y + w_a2_q3_z * w_a2_q3_z))
-        + (c_a2_q3 * t111 - s_a2_q3 * t112);
-    let t131 = 0.5 * t21 + ((t51 + (t105 + t107)) + 0.5 * t113);
-    let t132 = 0.5 * t20 + ((s_a2_q3 * t111 + c_a2_q3 * t112) - 0.5 * t114);
+    let t126 = mul_add(0.5, t49, mul_add(0.5, t100, t101));
+    let t127 = mul_add(0.5, t50, mul_add(-0.5, t99, t102));
+    let t128 = mul_add(0.5, t51, mul_add(0.5, t107, t105));
+    let t129 = mul_add(0.5, t52, mul_add(0.5, -t110, t109));
+    let t130 = (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y))
+        + mul_add(s_a2_q3, -t112, c_a2_q3 * t111);
+    let t131 = mul_add(0.5, t21, mul_add(0.5, t113, t51 + (t105 + t107)));
+    let t132 = mul_add(0.5, t20, mul_add(0.5, -t114, mul_add(c_a2_q3, t112, s_a2_q3 * t111)));
     let t133 = 50.0 * t131;
-    let t134 = -25.0 * t132 + (-5.0 * (t20 - t114));
+    let t134 = mul_add(-25.0, t132, -5.0 * (t20 - t114));
     tau[11] = t134;
-    let t135 = 25.0 * t131 + (5.0 * (t21 + t113));
+    let t135 = mul_add(25.0, t131, 5.0 * (t21 + t113));
     let t136 = s_a2_q3 * t135;
-    let t137 = -50.0 * (s_a2_q3 * t130 - c_a2_q3 * t132);
-    let t138 = 50.0 * ((-0.5 * (t28 + t29)) + t108) + (50.0 * (c_a2_q3 * t130 + s_a2_q3 * t132));
-    let t139 = 50.0 * t128 + t133;
-    let t140 = 50.0 * t129 + t137;
-    let t141 = (-25.0 * t129 + (-5.0 * (t52 - t110))) + (t134 - t137);
+    let t137 = -50.0 * mul_add(c_a2_q3, -t132, s_a2_q3 * t130);
+    let t138 = mul_add(
+        50.0,
+        (-0.5 * (t28 + t29)) + t108,
+        50.0 * mul_add(s_a2_q3, t132, c_a2_q3 * t130),
+    );
+    let t139 = mul_add(50.0, t128, t133);
+    let t140 = mul_add(50.0, t129, t137);
+    let t141 = mul_add(-25.0, t129, -5.0 * (t52 - t110)) + (t134 - t137);
     tau[10] = t141;
-    let t142 = (25.0 * t128 + (5.0 * (t51 + t107))) + (t133 + c_a2_q3 * t135);
-    let t143 = c_a2_q2 * t138 + s_a2_q2 * t140;
-    let t144 = c_a2_q2 * t142 - s_a2_q2 * t136;
+    let t142 = mul_add(25.0, t128, 5.0 * (t51 + t107)) + mul_add(c_a2_q3, t135, t133);
+    let t143 = mul_add(s_a2_q2, t140, c_a2_q2 * t138);
+    let t144 = mul_add(s_a2_q2, -t136, c_a2_q2 * t142);
     tau[9] = t144;
-    let t145 = 80.0 * t126 + t143;
-    let t146 = 80.0 * t127 + t139;
-    let t147 = 80.0 * ((-0.5 * (t26 + t27)) + t98) + (c_a2_q2 * t140 - s_a2_q2 * t138);
-    let t148 = (-40.0 * t127 + (-8.0 * (t50 - t99))) + (-t139 + (c_a2_q2 * t136 + s_a2_q2 * t142));
-    let t149 = (40.0 * t126 + (8.0 * (t49 + t100))) + (t141 + t143);
-    let t150 = c_a2_q1 * t145 - s_a2_q1 * t146;
-    let t151 = s_a2_q1 * t145 + c_a2_q1 * t146;
-    let t152 = -50.0 * (s_a1_q3 * t119 - c_a1_q3 * t121);
-    let t153 = 50.0 * ((-0.5 * (t24 + t25)) + t89) + (50.0 * (c_a1_q3 * t119 + s_a1_q3 * t121));
-    let t154 = 50.0 * t117 + t122;
-    let t155 = 50.0 * t118 + t152;
-    let t156 = (-25.0 * t118 + (-5.0 * (t48 - t91))) + (t123 - t152);
+    let t145 = mul_add(80.0, t126, t143);
+    let t146 = mul_add(80.0, t127, t139);
+    let t147 = mul_add(80.0, (-0.5 * (t26 + t27)) + t98, mul_add(s_a2_q2, -t138, c_a2_q2 * t140));
+    let t148 = mul_add(-40.0, t127, -8.0 * (t50 - t99))
+        + (-t139 + mul_add(s_a2_q2, t142, c_a2_q2 * t136));
+    let t149 = mul_add(40.0, t126, 8.0 * (t49 + t100)) + (t141 + t143);
+    let t150 = mul_add(s_a2_q1, -t146, c_a2_q1 * t145);
+    let t151 = mul_add(c_a2_q1, t146, s_a2_q1 * t145);
+    let t152 = -50.0 * mul_add(c_a1_q3, -t121, s_a1_q3 * t119);
+    let t153 = mul_add(
+        50.0,
+        (-0.5 * (t24 + t25)) + t89,
+        50.0 * mul_add(s_a1_q3, t121, c_a1_q3 * t119),
+    );
+    let t154 = mul_add(50.0, t117, t122);
+    let t155 = mul_add(50.0, t118, t152);
+    let t156 = mul_add(-25.0, t118, -5.0 * (t48 - t91)) + (t123 - t152);
     tau[7] = t156;
-    let t157 = (25.0 * t117 + (5.0 * (t47 + t88))) + (t122 + c_a1_q3 * t124);
-    let t158 = c_a1_q2 * t153 + s_a1_q2 * t155;
-    let t159 = c_a1_q2 * t157 - s_a1_q2 * t125;
+    let t157 = mul_add(25.0, t117, 5.0 * (t47 + t88)) + mul_add(c_a1_q3, t124, t122);
+    let t158 = mul_add(s_a1_q2, t155, c_a1_q2 * t153);
+    let t159 = mul_add(s_a1_q2, -t125, c_a1_q2 * t157);
     tau[6] = t159;
-    let t160 = 80.0 * t115 + t158;
-    let t161 = 80.0 * t116 + t154;
-    let t162 = 80.0 * ((-0.5 * (t22 + t23)) + t79) + (c_a1_q2 * t155 - s_a1_q2 * t153);
-    let t163 = (-40.0 * t116 + (-8.0 * (t46 - t80))) + (-t154 + (c_a1_q2 * t125 + s_a1_q2 * t157));
-    let t164 = (40.0 * t115 + (8.0 * (t45 + t81))) + (t156 + t158);
-    let t165 = c_a1_q1 * t160 - s_a1_q1 * t161;
-    let t166 = s_a1_q1 * t160 + c_a1_q1 * t161;
-    let t167 = (3000.0 * t69 + t150) + t165;
-    let t168 = (3000.0 * t65 + t151) + t166;
-    let t169 = (3000.0 * t70 + t147) + t162;
-    let t170 = ((250.0 * w_platform_z * w_platform_y + 270.0 * t67)
-            + ((c_a2_q1 * t148 - s_a2_q1 * t149) + (-0.25 * t147 - 0.1 * t151)))
-        + ((c_a1_q1 * t163 - s_a1_q1 * t164) + (0.25 * t162 - 0.1 * t166));
-    let t171 = ((-1030.0 * w_platform_x * w_platform_z + 1050.0 * t71)
-            + ((s_a2_q1 * t148 + c_a2_q1 * t149) + (-0.5 * t147 + 0.1 * t150)))
-        + ((s_a1_q1 * t163 + c_a1_q1 * t164) + (-0.5 * t162 + 0.1 * t165));
-    tau[5] = (t42 * t2 - 0.1 * t41 * t3) + (t60 * t2 - 0.1 * t59 * t3) + t171;
-    let t172 = ((780.0 * w_platform_x * w_platform_y + 1300.0 * t68)
-            + (t144 + (0.25 * t150 + 0.5 * t151)))
-        + (t159 + (-0.25 * t165 + 0.5 * t166));
-    tau[3] = s_roll * t171 + c_roll * (c_pitch * t172 - s_pitch * t170);
-    tau[4] = (-0.1 * s_roll * c_pitch * t41 - s_roll * s_pitch * t42
-            + 0.5 * c_roll * (-t39 + t38 - t36 + t35))
-        + (0.5 * c_roll * (-t57 + t56 - t54 + t53) - s_roll * (s_pitch * t60 + 0.1 * c_pitch * t59))
-        + (c_pitch * t170 + s_pitch * t172);
-    let t173 = c_pitch * t167 + s_pitch * t169;
-    let t174 = c_pitch * t169 - s_pitch * t167;
-    tau[2] = -t41 - t59 + (s_roll * t168 + c_roll * t174);
-    let t175 = c_roll * t168 - s_roll * t174;
-    tau[0] = c_yaw * t173 - s_yaw * t175;
-    tau[1] = s_yaw * t173 + c_yaw * t175;
+    let t160 = mul_add(80.0, t115, t158);
+    let t161 = mul_add(80.0, t116, t154);
+    let t162 = mul_add(80.0, (-0.5 * (t22 + t23)) + t79, mul_add(s_a1_q2, -t153, c_a1_q2 * t155));
+    let t163 = mul_add(-40.0, t116, -8.0 * (t46 - t80))
+        + (-t154 + mul_add(s_a1_q2, t157, c_a1_q2 * t125));
+    let t164 = mul_add(40.0, t115, 8.0 * (t45 + t81)) + (t156 + t158);
+    let t165 = mul_add(s_a1_q1, -t161, c_a1_q1 * t160);
+    let t166 = mul_add(c_a1_q1, t161, s_a1_q1 * t160);
+    let t167 = mul_add(3000.0, t69, t150) + t165;
+    let t168 = mul_add(3000.0, t65, t151) + t166;
+    let t169 = mul_add(3000.0, t70, t147) + t162;
+    let t170 = (mul_add(270.0, t67, 250.0 * w_platform_z * w_platform_y)
+            + (mul_add(s_a2_q1, -t149, c_a2_q1 * t148) + mul_add(0.1, -t151, -0.25 * t147)))
+        + (mul_add(s_a1_q1, -t164, c_a1_q1 * t163) + mul_add(0.1, -t166, 0.25 * t162));
+    let t171 = (mul_add(1050.0, t71, -1030.0 * w_platform_x * w_platform_z)
+            + (mul_add(c_a2_q1, t149, s_a2_q1 * t148) + mul_add(0.1, t150, -0.5 * t147)))
+        + (mul_add(c_a1_q1, t164, s_a1_q1 * t163) + mul_add(0.1, t165, -0.5 * t162));
+    tau[5] = mul_add(0.1 * t41, -t3, t42 * t2) + mul_add(0.1 * t59, -t3, t60 * t2) + t171;
+    let t172 = (mul_add(1300.0, t68, 780.0 * w_platform_x * w_platform_y)
+            + (t144 + mul_add(0.5, t151, 0.25 * t150)))
+        + (t159 + mul_add(0.5, t166, -0.25 * t165));
+    tau[3] = mul_add(c_roll, mul_add(s_pitch, -t170, c_pitch * t172), s_roll * t171);
+    tau[4] = mul_add(
+        0.5 * c_roll,
+        -t39 + t38 - t36 + t35,
+        mul_add(s_roll * s_pitch, -t42, -0.1 * s_roll * c_pitch * t41),
+    )
+        + mul_add(
+            s_roll,
+            -mul_add(0.1 * c_pitch, t59, s_pitch * t60),
+            0.5 * c_roll * (-t57 + t56 - t54 + t53),
+        )
+        + mul_add(s_pitch, t172, c_pitch * t170);
+    let t173 = mul_add(s_pitch, t169, c_pitch * t167);
+    let t174 = mul_add(s_pitch, -t167, c_pitch * t169);
+    tau[2] = -t41 - t59 + mul_add(c_roll, t174, s_roll * t168);
+    let t175 = mul_add(s_roll, -t174, c_roll * t168);
+    tau[0] = mul_add(s_yaw, -t175, c_yaw * t173);
+    tau[1] = mul_add(c_yaw, t175, s_yaw * t173);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -1941,9 +2130,9 @@ pub fn forward_dynamics(
     let t2 = c_roll * c_pitch;
     let t3 = c_roll * s_pitch;
     let t4 = t3;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t3;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let w_platform_x = mul_add(yaw_dot, -t3, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
     let t5 = 0.5 * s_roll;
     let t6 = t4 + t5;
     let t7 = t4 - t5;
@@ -1951,7 +2140,7 @@ pub fn forward_dynamics(
     let t9 = 0.1 * w_platform_y;
     let t10 = 0.25 * w_platform_z;
     let t11 = -t10 + t9;
-    let t12 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t12 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
     let t13 = 0.25 * w_platform_x;
     let t14 = 0.5 * w_platform_y;
     let t15 = t13 - t14;
@@ -1959,48 +2148,48 @@ pub fn forward_dynamics(
     let t16 = c_a1_q1 * c_a1_q1;
     let t17 = c_a1_q1 * s_a1_q1;
     let t18 = s_a1_q1 * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t19 = 9.81 * (c_a1_q1 * t3 - s_roll * s_a1_q1);
+    let t19 = 9.81 * mul_add(s_roll, -s_a1_q1, c_a1_q1 * t3);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t20 = t19 * s_a1_q2 - 9.81 * c_a1_q2 * t2;
+    let t20 = mul_add(9.81 * c_a1_q2, -t2, t19 * s_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t21 = c_a1_q2 * s_a1_q3;
     let t22 = s_a1_q2 * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let t23 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t24 = w_a1_q3_x * w_a1_q3_y;
-    let t25 = (t19 * c_a1_q2 + 9.81 * s_a1_q2 * t2) * s_a1_q3;
+    let t25 = mul_add(9.81 * s_a1_q2, t2, t19 * c_a1_q2) * s_a1_q3;
     let t26 = t10 + t9;
     let t27 = -t13 - t14;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let t28 = c_a2_q1 * c_a2_q1;
     let t29 = c_a2_q1 * s_a2_q1;
     let t30 = s_a2_q1 * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t31 = 9.81 * (c_a2_q1 * t3 - s_roll * s_a2_q1);
+    let t31 = 9.81 * mul_add(s_roll, -s_a2_q1, c_a2_q1 * t3);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t32 = t31 * s_a2_q2 - 9.81 * c_a2_q2 * t2;
+    let t32 = mul_add(9.81 * c_a2_q2, -t2, t31 * s_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t33 = c_a2_q2 * s_a2_q3;
     let t34 = s_a2_q2 * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let t35 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t36 = w_a2_q3_x * w_a2_q3_y;
-    let t37 = (t31 * c_a2_q2 + 9.81 * s_a2_q2 * t2) * s_a2_q3;
+    let t37 = mul_add(9.81 * s_a2_q2, t2, t31 * c_a2_q2) * s_a2_q3;
     let t38 = w_a1_q1_x * w_a1_q1_x;
     let t39 = w_a1_q1_y * w_a1_q1_y;
     let t40 = w_a1_q2_y * w_a1_q2_y;
@@ -2010,109 +2199,117 @@ pub fn forward_dynamics(
     let t44 = w_a2_q2_y * w_a2_q2_y;
     let t45 = w_a2_q2_z * w_a2_q2_z;
     let t46 = 0.5 * t0;
-    let t47 = pitch_dot * t2 - s_pitch * t1;
+    let t47 = mul_add(s_pitch, -t1, pitch_dot * t2);
     let t48 = t46 + t47;
     let t49 = t46 - t47;
-    let t50 = -0.1 * (c_pitch * t1 + pitch_dot * t3);
+    let t50 = -0.1 * mul_add(pitch_dot, t3, c_pitch * t1);
     let t51 = 50.0 * c_a2_q3;
     let t52 = 50.0 * c_a1_q3;
     let t53 = 25.0 * t22;
-    let t54 = t53 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t54 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t53);
     let t55 = 25.0 * t21;
-    let t56 = -t55 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t56 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t55);
     let t57 = c_a1_q1 * t56;
     let t58 = s_a1_q1 * t56;
-    let t59 = s_pitch * t54 + c_pitch * t57;
-    let t60 = c_pitch * t54 - s_pitch * t57;
-    let t61 = c_roll * t58 - s_roll * t60;
-    let t62 = -0.25 * t57 + 0.5 * t58;
+    let t59 = mul_add(c_pitch, t57, s_pitch * t54);
+    let t60 = mul_add(s_pitch, -t57, c_pitch * t54);
+    let t61 = mul_add(s_roll, -t60, c_roll * t58);
+    let t62 = mul_add(0.5, t58, -0.25 * t57);
     let t63 = 25.0 * c_a1_q3;
     let t64 = t56 + t63 + 17.5;
     let t65 = 25.0 * t34;
-    let t66 = t65 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t66 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t65);
     let t67 = 25.0 * t33;
-    let t68 = -t67 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t68 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t67);
     let t69 = c_a2_q1 * t68;
     let t70 = s_a2_q1 * t68;
-    let t71 = s_pitch * t66 + c_pitch * t69;
-    let t72 = c_pitch * t66 - s_pitch * t69;
-    let t73 = c_roll * t70 - s_roll * t72;
-    let t74 = 0.25 * t69 + 0.5 * t70;
+    let t71 = mul_add(c_pitch, t69, s_pitch * t66);
+    let t72 = mul_add(s_pitch, -t69, c_pitch * t66);
+    let t73 = mul_add(s_roll, -t72, c_roll * t70);
+    let t74 = mul_add(0.5, t70, 0.25 * t69);
     let t75 = 25.0 * c_a2_q3;
     let t76 = t68 + t75 + 17.5;
-    let t77 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-    let t78 = (t51 + 17.5 * c_a2_q3 * c_a2_q3) + 67.5;
+    let t77 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t78 = mul_add(17.5 * c_a2_q3, c_a2_q3, t51) + 67.5;
     let t79 = t75 + 75.0;
-    let t80 = -t65 + c_a2_q2 * t79;
+    let t80 = mul_add(c_a2_q2, t79, -t65);
     let t81 = c_a2_q1 * t80;
     let t82 = s_a2_q1 * t80;
-    let t83 = -t67 - s_a2_q2 * t79;
+    let t83 = mul_add(s_a2_q2, -t79, -t67);
     let t84 = s_a2_q2 * t77;
-    let t85 = t84 + 17.5 * s_a2_q3 * t33;
+    let t85 = mul_add(17.5 * s_a2_q3, t33, t84);
     let t86 = c_a2_q2 * t77;
-    let t87 = t86 + s_a2_q2 * t78;
-    let t88 = c_a2_q2 * (-t84 + c_a2_q2 * t78) - s_a2_q2 * (t86 - 17.5 * s_a2_q3 * t34);
+    let t87 = mul_add(s_a2_q2, t78, t86);
+    let t88 = mul_add(
+        s_a2_q2,
+        -mul_add(17.5 * s_a2_q3, -t34, t86),
+        c_a2_q2 * mul_add(c_a2_q2, t78, -t84),
+    );
     let t89 = 2.0 * t83;
-    let t90 = -t80 + (c_a2_q2 * t87 - s_a2_q2 * t85);
-    let t91 = (t89 + (c_a2_q2 * t85 + s_a2_q2 * t87)) + 128.0;
+    let t90 = -t80 + mul_add(s_a2_q2, -t85, c_a2_q2 * t87);
+    let t91 = (t89 + mul_add(s_a2_q2, t87, c_a2_q2 * t85)) + 128.0;
     let t92 = (t51 + t89) + 213.0;
     let t93 = t83 + 140.0;
     let t94 = t81;
     let t95 = t82;
-    let t96 = 0.5 * t94 - 0.25 * t95;
-    let t97 = 2.0 * (0.1 * t93 + t96);
+    let t96 = mul_add(0.25, -t95, 0.5 * t94);
+    let t97 = 2.0 * mul_add(0.1, t93, t96);
     let t98 = 0.5 * t95;
-    let t99 = c_a2_q1 * t90 - 0.1 * t94;
-    let t100 = s_a2_q1 * t90 - 0.1 * t95;
-    let t101 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-    let t102 = (t52 + 17.5 * c_a1_q3 * c_a1_q3) + 67.5;
+    let t99 = mul_add(0.1, -t94, c_a2_q1 * t90);
+    let t100 = mul_add(0.1, -t95, s_a2_q1 * t90);
+    let t101 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t102 = mul_add(17.5 * c_a1_q3, c_a1_q3, t52) + 67.5;
     let t103 = t63 + 75.0;
-    let t104 = -t53 + c_a1_q2 * t103;
+    let t104 = mul_add(c_a1_q2, t103, -t53);
     let t105 = c_a1_q1 * t104;
     let t106 = s_a1_q1 * t104;
-    let t107 = -t55 - s_a1_q2 * t103;
+    let t107 = mul_add(s_a1_q2, -t103, -t55);
     let t108 = s_a1_q2 * t101;
-    let t109 = t108 + 17.5 * s_a1_q3 * t21;
+    let t109 = mul_add(17.5 * s_a1_q3, t21, t108);
     let t110 = c_a1_q2 * t101;
-    let t111 = t110 + s_a1_q2 * t102;
-    let t112 = c_a1_q2 * (-t108 + c_a1_q2 * t102) - s_a1_q2 * (t110 - 17.5 * s_a1_q3 * t22);
+    let t111 = mul_add(s_a1_q2, t102, t110);
+    let t112 = mul_add(
+        s_a1_q2,
+        -mul_add(17.5 * s_a1_q3, -t22, t110),
+        c_a1_q2 * mul_add(c_a1_q2, t102, -t108),
+    );
     let t113 = 2.0 * t107;
-    let t114 = -t104 + (c_a1_q2 * t111 - s_a1_q2 * t109);
-    let t115 = (t113 + (c_a1_q2 * t109 + s_a1_q2 * t111)) + 128.0;
+    let t114 = -t104 + mul_add(s_a1_q2, -t109, c_a1_q2 * t111);
+    let t115 = (t113 + mul_add(s_a1_q2, t111, c_a1_q2 * t109)) + 128.0;
     let t116 = (t52 + t113) + 213.0;
     let t117 = t107 + 140.0;
     let t118 = t105;
     let t119 = t106;
-    let t120 = 0.5 * t118 + 0.25 * t119;
-    let t121 = 2.0 * (0.1 * t117 + t120);
+    let t120 = mul_add(0.25, t119, 0.5 * t118);
+    let t121 = 2.0 * mul_add(0.1, t117, t120);
     let t122 = 0.5 * t119;
-    let t123 = c_a1_q1 * t114 - 0.1 * t118;
-    let t124 = s_a1_q1 * t114 - 0.1 * t119;
-    let t125 = (-t94 + (t91 * t28 + t92 * t30) + t97) + (-t118 + (t115 * t16 + t116 * t18) + t121)
-        + 296.1;
-    let t126 = (0.25 * t94 - t98 + (t91 * t29 - t92 * t29))
-        + (-0.25 * t118 - t122 + (t115 * t17 - t116 * t17));
-    let t127 = (-0.5 * t93 + t99) + (-0.5 * t117 + t123) - 18.0;
-    let t128 = (t98 + (t91 * t30 + t92 * t28) + t97) + (-t122 + (t115 * t18 + t116 * t16) + t121)
-        + 1143.6;
-    let t129 = (0.25 * t93 + t100) + (-0.25 * t117 + t124);
-    let t130 = (t88 - 0.2 * t93 + t97) + (t112 - 0.2 * t117 + t121) + 1412.5;
+    let t123 = mul_add(0.1, -t118, c_a1_q1 * t114);
+    let t124 = mul_add(0.1, -t119, s_a1_q1 * t114);
+    let t125 = (-t94 + mul_add(t92, t30, t91 * t28) + t97)
+        + (-t118 + mul_add(t116, t18, t115 * t16) + t121) + 296.1;
+    let t126 = (mul_add(0.25, t94, -t98) + mul_add(t92, -t29, t91 * t29))
+        + (mul_add(-0.25, t118, -t122) + mul_add(t116, -t17, t115 * t17));
+    let t127 = mul_add(-0.5, t93, t99) + mul_add(-0.5, t117, t123) - 18.0;
+    let t128 = (t98 + mul_add(t92, t28, t91 * t30) + t97)
+        + (-t122 + mul_add(t116, t16, t115 * t18) + t121) + 1143.6;
+    let t129 = mul_add(0.25, t93, t100) + mul_add(-0.25, t117, t124);
+    let t130 = (mul_add(0.2, -t93, t88) + t97) + (mul_add(0.2, -t117, t112) + t121) + 1412.5;
     let t131 = t94 + t118 + 180.0;
     let t132 = t95 + t119;
     let t133 = t83 + t107 + 316.0;
-    let t134 = c_pitch * t131 + s_pitch * t133;
-    let t135 = c_pitch * t133 - s_pitch * t131;
+    let t134 = mul_add(s_pitch, t133, c_pitch * t131);
+    let t135 = mul_add(s_pitch, -t131, c_pitch * t133);
     let t136 = s_pitch * t127;
-    let t137 = c_pitch * t125 + t136;
-    let t138 = c_pitch * t126 + s_pitch * t129;
+    let t137 = mul_add(c_pitch, t125, t136);
+    let t138 = mul_add(s_pitch, t129, c_pitch * t126);
     let t139 = c_pitch * t127;
-    let t140 = t139 + s_pitch * t130;
-    let t141 = c_pitch * t129 - s_pitch * t126;
+    let t140 = mul_add(s_pitch, t130, t139);
+    let t141 = mul_add(s_pitch, -t126, c_pitch * t129);
     let t142 = c_roll * t132;
     let t143 = s_roll * t135;
     let t144 = t142 - t143;
-    let t145 = c_roll * t141 + s_roll * t128;
-    let t146 = -s_roll * t132 - c_roll * t135;
+    let t145 = mul_add(s_roll, t128, c_roll * t141);
+    let t146 = mul_add(c_roll, -t135, -s_roll * t132);
     let t147 = -t134;
     let t148 = s_roll * t147;
     let t149 = t123;
@@ -2120,41 +2317,41 @@ pub fn forward_dynamics(
     let t151 = t112 + (t120);
     let t152 = c_pitch * t106;
     let t153 = s_pitch * t106;
-    let t154 = c_roll * t105 - s_roll * t153;
+    let t154 = mul_add(s_roll, -t153, c_roll * t105);
     let t155 = -t103;
-    let t156 = -t55 + s_a1_q2 * t155;
+    let t156 = mul_add(s_a1_q2, t155, -t55);
     let t157 = c_a1_q1 * t156;
     let t158 = s_a1_q1 * t156;
-    let t159 = t53 + c_a1_q2 * t155;
+    let t159 = mul_add(c_a1_q2, t155, t53);
     let t160 = t52 + t156 + 85.0;
-    let t161 = -0.25 * t157 + 0.5 * t158;
-    let t162 = -s_a1_q1 * t160 + (0.25 * t159 - 0.1 * t158);
-    let t163 = c_a1_q1 * t160 + (-0.5 * t159 + 0.1 * t157);
-    let t164 = c_pitch * t157 + s_pitch * t159;
-    let t165 = c_pitch * t159 - s_pitch * t157;
-    let t166 = c_roll * t158 - s_roll * t165;
-    let t167 = -s_a1_q1 * t64 + (0.25 * t54 - 0.1 * t58);
-    let t168 = c_a1_q1 * t64 + (-0.5 * t54 + 0.1 * t57);
+    let t161 = mul_add(0.5, t158, -0.25 * t157);
+    let t162 = mul_add(-s_a1_q1, t160, mul_add(0.1, -t158, 0.25 * t159));
+    let t163 = mul_add(c_a1_q1, t160, mul_add(0.1, t157, -0.5 * t159));
+    let t164 = mul_add(s_pitch, t159, c_pitch * t157);
+    let t165 = mul_add(s_pitch, -t157, c_pitch * t159);
+    let t166 = mul_add(s_roll, -t165, c_roll * t158);
+    let t167 = mul_add(-s_a1_q1, t64, mul_add(0.1, -t58, 0.25 * t54));
+    let t168 = mul_add(c_a1_q1, t64, mul_add(0.1, t57, -0.5 * t54));
     let t169 = t99;
     let t170 = t100;
     let t171 = t88 + (t96);
     let t172 = c_pitch * t82;
     let t173 = s_pitch * t82;
-    let t174 = c_roll * t81 - s_roll * t173;
+    let t174 = mul_add(s_roll, -t173, c_roll * t81);
     let t175 = -t79;
-    let t176 = -t67 + s_a2_q2 * t175;
+    let t176 = mul_add(s_a2_q2, t175, -t67);
     let t177 = c_a2_q1 * t176;
     let t178 = s_a2_q1 * t176;
-    let t179 = t65 + c_a2_q2 * t175;
+    let t179 = mul_add(c_a2_q2, t175, t65);
     let t180 = t51 + t176 + 85.0;
-    let t181 = 0.25 * t177 + 0.5 * t178;
-    let t182 = -s_a2_q1 * t180 + (-0.25 * t179 - 0.1 * t178);
-    let t183 = c_a2_q1 * t180 + (-0.5 * t179 + 0.1 * t177);
-    let t184 = c_pitch * t177 + s_pitch * t179;
-    let t185 = c_pitch * t179 - s_pitch * t177;
-    let t186 = c_roll * t178 - s_roll * t185;
-    let t187 = -s_a2_q1 * t76 + (-0.25 * t66 - 0.1 * t70);
-    let t188 = c_a2_q1 * t76 + (-0.5 * t66 + 0.1 * t69);
+    let t181 = mul_add(0.5, t178, 0.25 * t177);
+    let t182 = mul_add(-s_a2_q1, t180, mul_add(0.1, -t178, -0.25 * t179));
+    let t183 = mul_add(c_a2_q1, t180, mul_add(0.1, t177, -0.5 * t179));
+    let t184 = mul_add(s_pitch, t179, c_pitch * t177);
+    let t185 = mul_add(s_pitch, -t177, c_pitch * t179);
+    let t186 = mul_add(s_roll, -t185, c_roll * t178);
+    let t187 = mul_add(-s_a2_q1, t76, mul_add(0.1, -t70, -0.25 * t66));
+    let t188 = mul_add(c_a2_q1, t76, mul_add(0.1, t69, -0.5 * t66));
     let t189 = 9000.0 * (hd_rear_right - (z_dot + (-t50 - t49)));
     let t190 = 9000.0 * (hd_rear_left - (z_dot + (-t50 + t48)));
     let t191 = t189 + t190;
@@ -2167,128 +2364,150 @@ pub fn forward_dynamics(
     let t198 = 0.5 * t197;
     let t199 = 0.1 * t197;
     let t200 = yaw_dot * t1;
-    let t201 = s_pitch * t200 - pitch_dot * w_platform_z;
-    let t202 = -c_pitch * t200 + pitch_dot * w_platform_x;
+    let t201 = mul_add(pitch_dot, -w_platform_z, s_pitch * t200);
+    let t202 = mul_add(pitch_dot, w_platform_x, -c_pitch * t200);
     let t203 = 0.25 * t202;
-    let t204 = -0.1 * t201 + 0.5 * t202;
+    let t204 = mul_add(0.5, t202, -0.1 * t201);
     let t205 = 0.25 * t201;
     let t206 = w_platform_z * t12;
     let t207 = w_platform_x * t12;
-    let t208 = (t199 - t203) + (w_platform_y * t15 - t206);
-    let t209 = t204 + (w_platform_z * t11 - w_platform_x * t15);
-    let t210 = (-t198 + t205) + (t207 - w_platform_y * t11);
-    let t211 = (s_a1_q1 * t197 + c_a1_q1 * t201) + a1_q1_dot * w_a1_q1_y;
-    let t212 = (c_a1_q1 * t197 - s_a1_q1 * t201) - a1_q1_dot * w_a1_q1_x;
-    let t213 = c_a1_q1 * t208 + s_a1_q1 * t209;
-    let t214 = c_a1_q1 * t209 - s_a1_q1 * t208;
+    let t208 = (t199 - t203) + mul_add(w_platform_y, t15, -t206);
+    let t209 = t204 + mul_add(w_platform_x, -t15, w_platform_z * t11);
+    let t210 = (-t198 + t205) + mul_add(w_platform_y, -t11, t207);
+    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t201, s_a1_q1 * t197));
+    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t201, c_a1_q1 * t197));
+    let t213 = mul_add(s_a1_q1, t209, c_a1_q1 * t208);
+    let t214 = mul_add(s_a1_q1, -t208, c_a1_q1 * t209);
     let t215 = w_a1_q1_x * w_a1_q1_z;
     let t216 = w_a1_q1_y * w_a1_q1_z;
     let t217 = t215 + (t212 + t213);
     let t218 = t216 + (-t211 + t214);
     let t219 = t210 + (-t38 - t39);
-    let t220 = (s_a1_q2 * t211 + c_a1_q2 * t202) + a1_q2_dot * w_a1_q2_x;
-    let t221 = c_a1_q2 * t217 - s_a1_q2 * t219;
-    let t222 = s_a1_q2 * t217 + c_a1_q2 * t219;
+    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t202, s_a1_q2 * t211));
+    let t221 = mul_add(s_a1_q2, -t219, c_a1_q2 * t217);
+    let t222 = mul_add(c_a1_q2, t219, s_a1_q2 * t217);
     let t223 = w_a1_q2_x * w_a1_q2_y;
     let t224 = w_a1_q2_x * w_a1_q2_z;
     let t225 = t221 + (-t40 - t41);
     let t226 = t224 + (-t212 + t222);
-    let t227 = (s_a1_q3 * ((c_a1_q2 * t211 - s_a1_q2 * t202) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t220)
-        + a1_q3_dot * w_a1_q3_x;
-    let t228 = (t199 + t203) + (-t206 + w_platform_y * t27);
-    let t229 = t204 + (w_platform_z * t26 - w_platform_x * t27);
-    let t230 = (-t198 - t205) + (t207 - w_platform_y * t26);
-    let t231 = (s_a2_q1 * t197 + c_a2_q1 * t201) + a2_q1_dot * w_a2_q1_y;
-    let t232 = (c_a2_q1 * t197 - s_a2_q1 * t201) - a2_q1_dot * w_a2_q1_x;
-    let t233 = c_a2_q1 * t228 + s_a2_q1 * t229;
-    let t234 = c_a2_q1 * t229 - s_a2_q1 * t228;
+    let t227 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t220,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t202, c_a1_q2 * t211)),
+        ),
+    );
+    let t228 = (t199 + t203) + mul_add(w_platform_y, t27, -t206);
+    let t229 = t204 + mul_add(w_platform_x, -t27, w_platform_z * t26);
+    let t230 = (-t198 - t205) + mul_add(w_platform_y, -t26, t207);
+    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t201, s_a2_q1 * t197));
+    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t201, c_a2_q1 * t197));
+    let t233 = mul_add(s_a2_q1, t229, c_a2_q1 * t228);
+    let t234 = mul_add(s_a2_q1, -t228, c_a2_q1 * t229);
     let t235 = w_a2_q1_x * w_a2_q1_z;
     let t236 = w_a2_q1_y * w_a2_q1_z;
     let t237 = t235 + (t232 + t233);
     let t238 = t236 + (-t231 + t234);
     let t239 = t230 + (-t42 - t43);
-    let t240 = (s_a2_q2 * t231 + c_a2_q2 * t202) + a2_q2_dot * w_a2_q2_x;
-    let t241 = c_a2_q2 * t237 - s_a2_q2 * t239;
-    let t242 = s_a2_q2 * t237 + c_a2_q2 * t239;
+    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t202, s_a2_q2 * t231));
+    let t241 = mul_add(s_a2_q2, -t239, c_a2_q2 * t237);
+    let t242 = mul_add(c_a2_q2, t239, s_a2_q2 * t237);
     let t243 = w_a2_q2_x * w_a2_q2_y;
     let t244 = w_a2_q2_x * w_a2_q2_z;
     let t245 = t241 + (-t44 - t45);
     let t246 = t244 + (-t232 + t242);
-    let t247 = (s_a2_q3 * ((c_a2_q2 * t231 - s_a2_q2 * t202) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t240)
-        + a2_q3_dot * w_a2_q3_x;
+    let t247 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t240,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t202, c_a2_q2 * t231)),
+        ),
+    );
     let t248 = 0.5 * t212;
-    let t249 = 0.5 * t215 + (t248 + t213);
-    let t250 = 0.5 * t216 + (-0.5 * t211 + t214);
-    let t251 = 0.5 * t223 + (t218 + 0.5 * t220);
-    let t252 = 0.5 * t224 + (-t248 + t222);
+    let t249 = mul_add(0.5, t215, t248 + t213);
+    let t250 = mul_add(0.5, t216, mul_add(-0.5, t211, t214));
+    let t251 = mul_add(0.5, t223, mul_add(0.5, t220, t218));
+    let t252 = mul_add(0.5, t224, -t248 + t222);
     let t253 = 5.0 * t212;
-    let t254 = (c_a1_q3 * t225 - s_a1_q3 * t226)
-        + (-0.5 * (w_a1_q3_y * w_a1_q3_y + w_a1_q3_z * w_a1_q3_z));
-    let t255 = 0.5 * t24 + ((t223 + (t218 + t220)) + 0.5 * t227);
-    let t256 = 0.5 * t23 + (-t248 + (s_a1_q3 * t225 + c_a1_q3 * t226));
+    let t254 = mul_add(s_a1_q3, -t226, c_a1_q3 * t225)
+        + (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y));
+    let t255 = mul_add(0.5, t24, mul_add(0.5, t227, t223 + (t218 + t220)));
+    let t256 = mul_add(0.5, t23, -t248 + mul_add(c_a1_q3, t226, s_a1_q3 * t225));
     let t257 = 50.0 * t255;
-    let t258 = -25.0 * t256 + (t253 - 5.0 * t23);
-    let t259 = 25.0 * t255 + (5.0 * (t227 + t24));
+    let t258 = mul_add(-25.0, t256, mul_add(5.0, -t23, t253));
+    let t259 = mul_add(25.0, t255, 5.0 * (t227 + t24));
     let t260 = 0.5 * t232;
-    let t261 = 0.5 * t235 + (t260 + t233);
-    let t262 = 0.5 * t236 + (-0.5 * t231 + t234);
-    let t263 = 0.5 * t243 + (t238 + 0.5 * t240);
-    let t264 = 0.5 * t244 + (-t260 + t242);
+    let t261 = mul_add(0.5, t235, t260 + t233);
+    let t262 = mul_add(0.5, t236, mul_add(-0.5, t231, t234));
+    let t263 = mul_add(0.5, t243, mul_add(0.5, t240, t238));
+    let t264 = mul_add(0.5, t244, -t260 + t242);
     let t265 = 5.0 * t232;
-    let t266 = (c_a2_q3 * t245 - s_a2_q3 * t246)
-        + (-0.5 * (w_a2_q3_y * w_a2_q3_y + w_a2_q3_z * w_a2_q3_z));
-    let t267 = 0.5 * t36 + ((t243 + (t238 + t240)) + 0.5 * t247);
-    let t268 = 0.5 * t35 + (-t260 + (s_a2_q3 * t245 + c_a2_q3 * t246));
+    let t266 = mul_add(s_a2_q3, -t246, c_a2_q3 * t245)
+        + (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y));
+    let t267 = mul_add(0.5, t36, mul_add(0.5, t247, t243 + (t238 + t240)));
+    let t268 = mul_add(0.5, t35, -t260 + mul_add(c_a2_q3, t246, s_a2_q3 * t245));
     let t269 = 50.0 * t267;
-    let t270 = -25.0 * t268 + (t265 - 5.0 * t35);
-    let t271 = 25.0 * t267 + (5.0 * (t247 + t36));
-    let t272 = -50.0 * (s_a2_q3 * t266 - c_a2_q3 * t268);
-    let t273 = 50.0 * (t241 + (-0.5 * (t44 + t45))) + (50.0 * (c_a2_q3 * t266 + s_a2_q3 * t268));
-    let t274 = 50.0 * t263 + t269;
-    let t275 = 50.0 * t264 + t272;
-    let t276 = (-25.0 * t264 + (t265 - 5.0 * t244)) + (t270 - t272);
-    let t277 = (25.0 * t263 + (5.0 * (t240 + t243))) + (t269 + c_a2_q3 * t271);
-    let t278 = c_a2_q2 * t273 + s_a2_q2 * t275;
-    let t279 = c_a2_q2 * t277 - t271 * t34;
-    let t280 = 80.0 * t261 + t278;
-    let t281 = 80.0 * t262 + t274;
-    let t282 = 80.0 * (t230 + (-0.5 * (t42 + t43))) + (c_a2_q2 * t275 - s_a2_q2 * t273);
-    let t283 = (-40.0 * t262 + (8.0 * (t231 - t236))) + (-t274 + (t271 * t33 + s_a2_q2 * t277));
-    let t284 = (40.0 * t261 + (8.0 * (t232 + t235))) + (t276 + t278);
-    let t285 = c_a2_q1 * t280 - s_a2_q1 * t281;
-    let t286 = s_a2_q1 * t280 + c_a2_q1 * t281;
-    let t287 = -50.0 * (s_a1_q3 * t254 - c_a1_q3 * t256);
-    let t288 = 50.0 * (t221 + (-0.5 * (t40 + t41))) + (50.0 * (c_a1_q3 * t254 + s_a1_q3 * t256));
-    let t289 = 50.0 * t251 + t257;
-    let t290 = 50.0 * t252 + t287;
-    let t291 = (-25.0 * t252 + (t253 - 5.0 * t224)) + (t258 - t287);
-    let t292 = (25.0 * t251 + (5.0 * (t220 + t223))) + (t257 + c_a1_q3 * t259);
-    let t293 = c_a1_q2 * t288 + s_a1_q2 * t290;
-    let t294 = c_a1_q2 * t292 - t259 * t22;
-    let t295 = 80.0 * t249 + t293;
-    let t296 = 80.0 * t250 + t289;
-    let t297 = 80.0 * (t210 + (-0.5 * (t38 + t39))) + (c_a1_q2 * t290 - s_a1_q2 * t288);
-    let t298 = (-40.0 * t250 + (8.0 * (t211 - t216))) + (-t289 + (t259 * t21 + s_a1_q2 * t292));
-    let t299 = (40.0 * t249 + (8.0 * (t212 + t215))) + (t291 + t293);
-    let t300 = c_a1_q1 * t295 - s_a1_q1 * t296;
-    let t301 = s_a1_q1 * t295 + c_a1_q1 * t296;
+    let t270 = mul_add(-25.0, t268, mul_add(5.0, -t35, t265));
+    let t271 = mul_add(25.0, t267, 5.0 * (t247 + t36));
+    let t272 = -50.0 * mul_add(c_a2_q3, -t268, s_a2_q3 * t266);
+    let t273 = mul_add(
+        50.0,
+        t241 + (-0.5 * (t44 + t45)),
+        50.0 * mul_add(s_a2_q3, t268, c_a2_q3 * t266),
+    );
+    let t274 = mul_add(50.0, t263, t269);
+    let t275 = mul_add(50.0, t264, t272);
+    let t276 = mul_add(-25.0, t264, mul_add(5.0, -t244, t265)) + (t270 - t272);
+    let t277 = mul_add(25.0, t263, 5.0 * (t240 + t243)) + mul_add(c_a2_q3, t271, t269);
+    let t278 = mul_add(s_a2_q2, t275, c_a2_q2 * t273);
+    let t279 = mul_add(t271, -t34, c_a2_q2 * t277);
+    let t280 = mul_add(80.0, t261, t278);
+    let t281 = mul_add(80.0, t262, t274);
+    let t282 = mul_add(80.0, t230 + (-0.5 * (t42 + t43)), mul_add(s_a2_q2, -t273, c_a2_q2 * t275));
+    let t283 = mul_add(-40.0, t262, 8.0 * (t231 - t236))
+        + (-t274 + mul_add(s_a2_q2, t277, t271 * t33));
+    let t284 = mul_add(40.0, t261, 8.0 * (t232 + t235)) + (t276 + t278);
+    let t285 = mul_add(s_a2_q1, -t281, c_a2_q1 * t280);
+    let t286 = mul_add(c_a2_q1, t281, s_a2_q1 * t280);
+    let t287 = -50.0 * mul_add(c_a1_q3, -t256, s_a1_q3 * t254);
+    let t288 = mul_add(
+        50.0,
+        t221 + (-0.5 * (t40 + t41)),
+        50.0 * mul_add(s_a1_q3, t256, c_a1_q3 * t254),
+    );
+    let t289 = mul_add(50.0, t251, t257);
+    let t290 = mul_add(50.0, t252, t287);
+    let t291 = mul_add(-25.0, t252, mul_add(5.0, -t224, t253)) + (t258 - t287);
+    let t292 = mul_add(25.0, t251, 5.0 * (t220 + t223)) + mul_add(c_a1_q3, t259, t257);
+    let t293 = mul_add(s_a1_q2, t290, c_a1_q2 * t288);
+    let t294 = mul_add(t259, -t22, c_a1_q2 * t292);
+    let t295 = mul_add(80.0, t249, t293);
+    let t296 = mul_add(80.0, t250, t289);
+    let t297 = mul_add(80.0, t210 + (-0.5 * (t38 + t39)), mul_add(s_a1_q2, -t288, c_a1_q2 * t290));
+    let t298 = mul_add(-40.0, t250, 8.0 * (t211 - t216))
+        + (-t289 + mul_add(s_a1_q2, t292, t259 * t21));
+    let t299 = mul_add(40.0, t249, 8.0 * (t212 + t215)) + (t291 + t293);
+    let t300 = mul_add(s_a1_q1, -t296, c_a1_q1 * t295);
+    let t301 = mul_add(c_a1_q1, t296, s_a1_q1 * t295);
     let t302 = t285 + t300;
     let t303 = t286 + t301;
     let t304 = t282 + t297;
-    let t305 = ((270.0 * t201 + 250.0 * w_platform_z * w_platform_y)
-            + ((c_a2_q1 * t283 - s_a2_q1 * t284) + (-0.25 * t282 - 0.1 * t286)))
-        + ((c_a1_q1 * t298 - s_a1_q1 * t299) + (0.25 * t297 - 0.1 * t301));
-    let t306 = ((1050.0 * t197 - 1030.0 * w_platform_x * w_platform_z)
-            + ((s_a2_q1 * t283 + c_a2_q1 * t284) + (-0.5 * t282 + 0.1 * t285)))
-        + ((s_a1_q1 * t298 + c_a1_q1 * t299) + (-0.5 * t297 + 0.1 * t300));
-    let t307 = ((1300.0 * t202 + 780.0 * w_platform_x * w_platform_y)
-            + (t279 + (0.25 * t285 + 0.5 * t286)))
-        + (t294 + (-0.25 * t300 + 0.5 * t301));
-    let t308 = c_pitch * t302 + s_pitch * t304;
-    let t309 = c_pitch * t304 - s_pitch * t302;
-    let t310 = c_roll * t303 - s_roll * t309;
+    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t201)
+            + (mul_add(s_a2_q1, -t284, c_a2_q1 * t283) + mul_add(0.1, -t286, -0.25 * t282)))
+        + (mul_add(s_a1_q1, -t299, c_a1_q1 * t298) + mul_add(0.1, -t301, 0.25 * t297));
+    let t306 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t197)
+            + (mul_add(c_a2_q1, t284, s_a2_q1 * t283) + mul_add(0.1, t285, -0.5 * t282)))
+        + (mul_add(c_a1_q1, t299, s_a1_q1 * t298) + mul_add(0.1, t300, -0.5 * t297));
+    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t202)
+            + (t279 + mul_add(0.5, t286, 0.25 * t285)))
+        + (t294 + mul_add(0.5, t301, -0.25 * t300));
+    let t308 = mul_add(s_pitch, t304, c_pitch * t302);
+    let t309 = mul_add(s_pitch, -t302, c_pitch * t304);
+    let t310 = mul_add(s_roll, -t309, c_roll * t303);
     let t311 = 180000.0 * (-(z + (-t8 + t7)) + h_rear_right + 0.5);
     let t312 = 180000.0 * (-(z + (-t8 + t6)) + h_rear_left + 0.5);
     let t313 = t311 + t312;
@@ -2303,379 +2522,397 @@ pub fn forward_dynamics(
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = 3360.0;
-    let mut h_3_0 = -s_yaw * t134 - c_yaw * t144;
-    let mut h_3_1 = c_yaw * t134 - s_yaw * t144;
+    let mut h_3_0 = mul_add(c_yaw, -t144, -s_yaw * t134);
+    let mut h_3_1 = mul_add(s_yaw, -t144, c_yaw * t134);
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t145
-        + c_roll * (s_roll * t141
-                + c_roll * (c_pitch * (-t136 + c_pitch * t130) - s_pitch * (t139 - s_pitch * t125)));
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t125, t139),
+                c_pitch * mul_add(c_pitch, t130, -t136),
+            ),
+            s_roll * t141,
+        ),
+        s_roll * t145,
+    );
     let mut h_4_0 = -s_yaw * t146;
     let mut h_4_1 = c_yaw * t146;
     let mut h_4_2 = t144;
-    let mut h_4_3 = s_roll * t138 + c_roll * (c_pitch * t140 - s_pitch * t137);
-    let mut h_4_4 = c_pitch * t137 + s_pitch * t140;
-    let mut h_5_0 = c_yaw * t135 + s_yaw * t148;
-    let mut h_5_1 = s_yaw * t135 - c_yaw * t148;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t137, c_pitch * t140), s_roll * t138);
+    let mut h_4_4 = mul_add(s_pitch, t140, c_pitch * t137);
+    let mut h_5_0 = mul_add(s_yaw, t148, c_yaw * t135);
+    let mut h_5_1 = mul_add(c_yaw, -t148, s_yaw * t135);
     let mut h_5_2 = c_roll * t147;
     let mut h_5_3 = t145;
     let mut h_5_4 = t138;
     let mut h_5_5 = t128;
-    let h_6_0 = -c_yaw * t152 - s_yaw * t154;
-    let h_6_1 = c_yaw * t154 - s_yaw * t152;
-    let h_6_2 = s_roll * t105 + c_roll * t153;
-    let h_6_3 = s_roll * t150 + c_roll * (c_pitch * t151 - s_pitch * t149);
-    let h_6_4 = c_pitch * t149 + s_pitch * t151;
+    let h_6_0 = mul_add(s_yaw, -t154, -c_yaw * t152);
+    let h_6_1 = mul_add(s_yaw, -t152, c_yaw * t154);
+    let h_6_2 = mul_add(c_roll, t153, s_roll * t105);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
+    let h_6_4 = mul_add(s_pitch, t151, c_pitch * t149);
     let h_6_5 = t150;
     let h_6_6 = t112;
-    let mut h_7_0 = c_yaw * t164 - s_yaw * t166;
-    let mut h_7_1 = s_yaw * t164 + c_yaw * t166;
-    let mut h_7_2 = s_roll * t158 + c_roll * t165;
-    let mut h_7_3 = s_roll * t163 + c_roll * (c_pitch * t161 - s_pitch * t162);
-    let mut h_7_4 = c_pitch * t162 + s_pitch * t161;
+    let mut h_7_0 = mul_add(s_yaw, -t166, c_yaw * t164);
+    let mut h_7_1 = mul_add(c_yaw, t166, s_yaw * t164);
+    let mut h_7_2 = mul_add(c_roll, t165, s_roll * t158);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t162, c_pitch * t161), s_roll * t163);
+    let mut h_7_4 = mul_add(s_pitch, t161, c_pitch * t162);
     let mut h_7_5 = t163;
     let mut h_7_7 = t52 + 85.0;
-    let h_8_0 = c_yaw * t59 - s_yaw * t61;
-    let h_8_1 = c_yaw * t61 + s_yaw * t59;
-    let h_8_2 = c_roll * t60 + s_roll * t58;
-    let h_8_3 = s_roll * t168 + c_roll * (c_pitch * t62 - s_pitch * t167);
-    let h_8_4 = s_pitch * t62 + c_pitch * t167;
+    let h_8_0 = mul_add(s_yaw, -t61, c_yaw * t59);
+    let h_8_1 = mul_add(s_yaw, t59, c_yaw * t61);
+    let h_8_2 = mul_add(s_roll, t58, c_roll * t60);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t167, c_pitch * t62), s_roll * t168);
+    let h_8_4 = mul_add(c_pitch, t167, s_pitch * t62);
     let h_8_5 = t168;
     let h_8_7 = t63 + 17.5;
     let h_8_8 = 17.5;
-    let h_9_0 = -c_yaw * t172 - s_yaw * t174;
-    let h_9_1 = c_yaw * t174 - s_yaw * t172;
-    let h_9_2 = s_roll * t81 + c_roll * t173;
-    let h_9_3 = s_roll * t170 + c_roll * (c_pitch * t171 - s_pitch * t169);
-    let h_9_4 = c_pitch * t169 + s_pitch * t171;
+    let h_9_0 = mul_add(s_yaw, -t174, -c_yaw * t172);
+    let h_9_1 = mul_add(s_yaw, -t172, c_yaw * t174);
+    let h_9_2 = mul_add(c_roll, t173, s_roll * t81);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t169, c_pitch * t171), s_roll * t170);
+    let h_9_4 = mul_add(s_pitch, t171, c_pitch * t169);
     let h_9_5 = t170;
     let h_9_9 = t88;
-    let mut h_10_0 = c_yaw * t184 - s_yaw * t186;
-    let mut h_10_1 = s_yaw * t184 + c_yaw * t186;
-    let mut h_10_2 = s_roll * t178 + c_roll * t185;
-    let mut h_10_3 = s_roll * t183 + c_roll * (c_pitch * t181 - s_pitch * t182);
-    let mut h_10_4 = c_pitch * t182 + s_pitch * t181;
+    let mut h_10_0 = mul_add(s_yaw, -t186, c_yaw * t184);
+    let mut h_10_1 = mul_add(c_yaw, t186, s_yaw * t184);
+    let mut h_10_2 = mul_add(c_roll, t185, s_roll * t178);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t182, c_pitch * t181), s_roll * t183);
+    let mut h_10_4 = mul_add(s_pitch, t181, c_pitch * t182);
     let mut h_10_5 = t183;
     let mut h_10_10 = t51 + 85.0;
-    let h_11_0 = c_yaw * t71 - s_yaw * t73;
-    let h_11_1 = c_yaw * t73 + s_yaw * t71;
-    let h_11_2 = c_roll * t72 + s_roll * t70;
-    let h_11_3 = s_roll * t188 + c_roll * (c_pitch * t74 - s_pitch * t187);
-    let h_11_4 = s_pitch * t74 + c_pitch * t187;
+    let h_11_0 = mul_add(s_yaw, -t73, c_yaw * t71);
+    let h_11_1 = mul_add(s_yaw, t71, c_yaw * t73);
+    let h_11_2 = mul_add(s_roll, t70, c_roll * t72);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t187, c_pitch * t74), s_roll * t188);
+    let h_11_4 = mul_add(c_pitch, t187, s_pitch * t74);
     let h_11_5 = t188;
     let h_11_10 = t75 + 17.5;
     let h_11_11 = 17.5;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 -= l_11_10 * h_11_10;
-    h_10_5 -= l_11_10 * h_11_5;
-    h_10_4 -= l_11_10 * h_11_4;
-    h_10_3 -= l_11_10 * h_11_3;
-    h_10_2 -= l_11_10 * h_11_2;
-    h_10_1 -= l_11_10 * h_11_1;
-    h_10_0 -= l_11_10 * h_11_0;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
     let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 -= l_11_5 * h_11_5;
-    h_5_4 -= l_11_5 * h_11_4;
-    h_5_3 -= l_11_5 * h_11_3;
-    h_5_2 -= l_11_5 * h_11_2;
-    h_5_1 -= l_11_5 * h_11_1;
-    h_5_0 -= l_11_5 * h_11_0;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
     let l_11_4 = h_11_4 * inv_d_11;
-    h_4_4 -= l_11_4 * h_11_4;
-    h_4_3 -= l_11_4 * h_11_3;
-    h_4_2 -= l_11_4 * h_11_2;
-    h_4_1 -= l_11_4 * h_11_1;
-    h_4_0 -= l_11_4 * h_11_0;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
     let l_11_3 = h_11_3 * inv_d_11;
-    h_3_3 -= l_11_3 * h_11_3;
-    h_3_2 -= l_11_3 * h_11_2;
-    h_3_1 -= l_11_3 * h_11_1;
-    h_3_0 -= l_11_3 * h_11_0;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
     let l_11_2 = h_11_2 * inv_d_11;
-    h_2_2 -= l_11_2 * h_11_2;
-    h_2_1 -= l_11_2 * h_11_1;
-    h_2_0 -= l_11_2 * h_11_0;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
     let l_11_1 = h_11_1 * inv_d_11;
-    h_1_1 -= l_11_1 * h_11_1;
-    h_1_0 -= l_11_1 * h_11_0;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
     let l_11_0 = h_11_0 * inv_d_11;
-    h_0_0 -= l_11_0 * h_11_0;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_5 = h_10_5 * inv_d_10;
-    h_5_5 -= l_10_5 * h_10_5;
-    h_5_4 -= l_10_5 * h_10_4;
-    h_5_3 -= l_10_5 * h_10_3;
-    h_5_2 -= l_10_5 * h_10_2;
-    h_5_1 -= l_10_5 * h_10_1;
-    h_5_0 -= l_10_5 * h_10_0;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
     let l_10_4 = h_10_4 * inv_d_10;
-    h_4_4 -= l_10_4 * h_10_4;
-    h_4_3 -= l_10_4 * h_10_3;
-    h_4_2 -= l_10_4 * h_10_2;
-    h_4_1 -= l_10_4 * h_10_1;
-    h_4_0 -= l_10_4 * h_10_0;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
     let l_10_3 = h_10_3 * inv_d_10;
-    h_3_3 -= l_10_3 * h_10_3;
-    h_3_2 -= l_10_3 * h_10_2;
-    h_3_1 -= l_10_3 * h_10_1;
-    h_3_0 -= l_10_3 * h_10_0;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
     let l_10_2 = h_10_2 * inv_d_10;
-    h_2_2 -= l_10_2 * h_10_2;
-    h_2_1 -= l_10_2 * h_10_1;
-    h_2_0 -= l_10_2 * h_10_0;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
     let l_10_1 = h_10_1 * inv_d_10;
-    h_1_1 -= l_10_1 * h_10_1;
-    h_1_0 -= l_10_1 * h_10_0;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
     let l_10_0 = h_10_0 * inv_d_10;
-    h_0_0 -= l_10_0 * h_10_0;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
     let inv_d_9 = 1.0 / h_9_9;
     let l_9_5 = h_9_5 * inv_d_9;
-    h_5_5 -= l_9_5 * h_9_5;
-    h_5_4 -= l_9_5 * h_9_4;
-    h_5_3 -= l_9_5 * h_9_3;
-    h_5_2 -= l_9_5 * h_9_2;
-    h_5_1 -= l_9_5 * h_9_1;
-    h_5_0 -= l_9_5 * h_9_0;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
     let l_9_4 = h_9_4 * inv_d_9;
-    h_4_4 -= l_9_4 * h_9_4;
-    h_4_3 -= l_9_4 * h_9_3;
-    h_4_2 -= l_9_4 * h_9_2;
-    h_4_1 -= l_9_4 * h_9_1;
-    h_4_0 -= l_9_4 * h_9_0;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
     let l_9_3 = h_9_3 * inv_d_9;
-    h_3_3 -= l_9_3 * h_9_3;
-    h_3_2 -= l_9_3 * h_9_2;
-    h_3_1 -= l_9_3 * h_9_1;
-    h_3_0 -= l_9_3 * h_9_0;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
     let l_9_2 = h_9_2 * inv_d_9;
-    h_2_2 -= l_9_2 * h_9_2;
-    h_2_1 -= l_9_2 * h_9_1;
-    h_2_0 -= l_9_2 * h_9_0;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
     let l_9_1 = h_9_1 * inv_d_9;
-    h_1_1 -= l_9_1 * h_9_1;
-    h_1_0 -= l_9_1 * h_9_0;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
     let l_9_0 = h_9_0 * inv_d_9;
-    h_0_0 -= l_9_0 * h_9_0;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
     let inv_d_8 = 1.0 / h_8_8;
     let l_8_7 = h_8_7 * inv_d_8;
-    h_7_7 -= l_8_7 * h_8_7;
-    h_7_5 -= l_8_7 * h_8_5;
-    h_7_4 -= l_8_7 * h_8_4;
-    h_7_3 -= l_8_7 * h_8_3;
-    h_7_2 -= l_8_7 * h_8_2;
-    h_7_1 -= l_8_7 * h_8_1;
-    h_7_0 -= l_8_7 * h_8_0;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
     let l_8_5 = h_8_5 * inv_d_8;
-    h_5_5 -= l_8_5 * h_8_5;
-    h_5_4 -= l_8_5 * h_8_4;
-    h_5_3 -= l_8_5 * h_8_3;
-    h_5_2 -= l_8_5 * h_8_2;
-    h_5_1 -= l_8_5 * h_8_1;
-    h_5_0 -= l_8_5 * h_8_0;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
     let l_8_4 = h_8_4 * inv_d_8;
-    h_4_4 -= l_8_4 * h_8_4;
-    h_4_3 -= l_8_4 * h_8_3;
-    h_4_2 -= l_8_4 * h_8_2;
-    h_4_1 -= l_8_4 * h_8_1;
-    h_4_0 -= l_8_4 * h_8_0;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
     let l_8_3 = h_8_3 * inv_d_8;
-    h_3_3 -= l_8_3 * h_8_3;
-    h_3_2 -= l_8_3 * h_8_2;
-    h_3_1 -= l_8_3 * h_8_1;
-    h_3_0 -= l_8_3 * h_8_0;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
     let l_8_2 = h_8_2 * inv_d_8;
-    h_2_2 -= l_8_2 * h_8_2;
-    h_2_1 -= l_8_2 * h_8_1;
-    h_2_0 -= l_8_2 * h_8_0;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
     let l_8_1 = h_8_1 * inv_d_8;
-    h_1_1 -= l_8_1 * h_8_1;
-    h_1_0 -= l_8_1 * h_8_0;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
     let l_8_0 = h_8_0 * inv_d_8;
-    h_0_0 -= l_8_0 * h_8_0;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
     let inv_d_7 = 1.0 / h_7_7;
     let l_7_5 = h_7_5 * inv_d_7;
-    h_5_5 -= l_7_5 * h_7_5;
-    h_5_4 -= l_7_5 * h_7_4;
-    h_5_3 -= l_7_5 * h_7_3;
-    h_5_2 -= l_7_5 * h_7_2;
-    h_5_1 -= l_7_5 * h_7_1;
-    h_5_0 -= l_7_5 * h_7_0;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
     let l_7_4 = h_7_4 * inv_d_7;
-    h_4_4 -= l_7_4 * h_7_4;
-    h_4_3 -= l_7_4 * h_7_3;
-    h_4_2 -= l_7_4 * h_7_2;
-    h_4_1 -= l_7_4 * h_7_1;
-    h_4_0 -= l_7_4 * h_7_0;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
     let l_7_3 = h_7_3 * inv_d_7;
-    h_3_3 -= l_7_3 * h_7_3;
-    h_3_2 -= l_7_3 * h_7_2;
-    h_3_1 -= l_7_3 * h_7_1;
-    h_3_0 -= l_7_3 * h_7_0;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
     let l_7_2 = h_7_2 * inv_d_7;
-    h_2_2 -= l_7_2 * h_7_2;
-    h_2_1 -= l_7_2 * h_7_1;
-    h_2_0 -= l_7_2 * h_7_0;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
     let l_7_1 = h_7_1 * inv_d_7;
-    h_1_1 -= l_7_1 * h_7_1;
-    h_1_0 -= l_7_1 * h_7_0;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
     let l_7_0 = h_7_0 * inv_d_7;
-    h_0_0 -= l_7_0 * h_7_0;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
     let inv_d_6 = 1.0 / h_6_6;
     let l_6_5 = h_6_5 * inv_d_6;
-    h_5_5 -= l_6_5 * h_6_5;
-    h_5_4 -= l_6_5 * h_6_4;
-    h_5_3 -= l_6_5 * h_6_3;
-    h_5_2 -= l_6_5 * h_6_2;
-    h_5_1 -= l_6_5 * h_6_1;
-    h_5_0 -= l_6_5 * h_6_0;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
     let l_6_4 = h_6_4 * inv_d_6;
-    h_4_4 -= l_6_4 * h_6_4;
-    h_4_3 -= l_6_4 * h_6_3;
-    h_4_2 -= l_6_4 * h_6_2;
-    h_4_1 -= l_6_4 * h_6_1;
-    h_4_0 -= l_6_4 * h_6_0;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
     let l_6_3 = h_6_3 * inv_d_6;
-    h_3_3 -= l_6_3 * h_6_3;
-    h_3_2 -= l_6_3 * h_6_2;
-    h_3_1 -= l_6_3 * h_6_1;
-    h_3_0 -= l_6_3 * h_6_0;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
     let l_6_2 = h_6_2 * inv_d_6;
-    h_2_2 -= l_6_2 * h_6_2;
-    h_2_1 -= l_6_2 * h_6_1;
-    h_2_0 -= l_6_2 * h_6_0;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
     let l_6_1 = h_6_1 * inv_d_6;
-    h_1_1 -= l_6_1 * h_6_1;
-    h_1_0 -= l_6_1 * h_6_0;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
     let l_6_0 = h_6_0 * inv_d_6;
-    h_0_0 -= l_6_0 * h_6_0;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
     let inv_d_5 = 1.0 / h_5_5;
     let l_5_4 = h_5_4 * inv_d_5;
-    h_4_4 -= l_5_4 * h_5_4;
-    h_4_3 -= l_5_4 * h_5_3;
-    h_4_2 -= l_5_4 * h_5_2;
-    h_4_1 -= l_5_4 * h_5_1;
-    h_4_0 -= l_5_4 * h_5_0;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
     let l_5_3 = h_5_3 * inv_d_5;
-    h_3_3 -= l_5_3 * h_5_3;
-    h_3_2 -= l_5_3 * h_5_2;
-    h_3_1 -= l_5_3 * h_5_1;
-    h_3_0 -= l_5_3 * h_5_0;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
     let l_5_2 = h_5_2 * inv_d_5;
-    h_2_2 -= l_5_2 * h_5_2;
-    h_2_1 -= l_5_2 * h_5_1;
-    h_2_0 -= l_5_2 * h_5_0;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
     let l_5_1 = h_5_1 * inv_d_5;
-    h_1_1 -= l_5_1 * h_5_1;
-    h_1_0 -= l_5_1 * h_5_0;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
     let l_5_0 = h_5_0 * inv_d_5;
-    h_0_0 -= l_5_0 * h_5_0;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
     let inv_d_4 = 1.0 / h_4_4;
     let l_4_3 = h_4_3 * inv_d_4;
-    h_3_3 -= l_4_3 * h_4_3;
-    h_3_2 -= l_4_3 * h_4_2;
-    h_3_1 -= l_4_3 * h_4_1;
-    h_3_0 -= l_4_3 * h_4_0;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
     let l_4_2 = h_4_2 * inv_d_4;
-    h_2_2 -= l_4_2 * h_4_2;
-    h_2_1 -= l_4_2 * h_4_1;
-    h_2_0 -= l_4_2 * h_4_0;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
     let l_4_1 = h_4_1 * inv_d_4;
-    h_1_1 -= l_4_1 * h_4_1;
-    h_1_0 -= l_4_1 * h_4_0;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
     let l_4_0 = h_4_0 * inv_d_4;
-    h_0_0 -= l_4_0 * h_4_0;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
     let inv_d_3 = 1.0 / h_3_3;
     let l_3_2 = h_3_2 * inv_d_3;
-    h_2_2 -= l_3_2 * h_3_2;
-    h_2_1 -= l_3_2 * h_3_1;
-    h_2_0 -= l_3_2 * h_3_0;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
     let l_3_1 = h_3_1 * inv_d_3;
-    h_1_1 -= l_3_1 * h_3_1;
-    h_1_0 -= l_3_1 * h_3_0;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
     let l_3_0 = h_3_0 * inv_d_3;
-    h_0_0 -= l_3_0 * h_3_0;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
     let inv_d_2 = 1.0 / h_2_2;
     let l_2_1 = h_2_1 * inv_d_2;
-    h_1_1 -= l_2_1 * h_2_1;
-    h_1_0 -= l_2_1 * h_2_0;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
     let l_2_0 = h_2_0 * inv_d_2;
-    h_0_0 -= l_2_0 * h_2_0;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t308 - s_yaw * t310) + tau_x;
-    let mut x_1 = -(s_yaw * t308 + c_yaw * t310) + tau_y;
-    let mut x_2 = -(-t195 + (s_roll * t303 + c_roll * t309)) + t317 + tau_z - 32961.6;
-    let mut x_3 = -(s_roll * t306 + c_roll * (c_pitch * t307 - s_pitch * t305)) + tau_yaw;
-    let mut x_4 = -((-0.1 * s_roll * c_pitch * t195 - s_roll * s_pitch * t196
-                + 0.5 * c_roll * (-t193 + t192 - t190 + t189))
-            + (c_pitch * t305 + s_pitch * t307))
+    let mut x_0 = -mul_add(s_yaw, -t310, c_yaw * t308) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t310, s_yaw * t308) + tau_y;
+    let mut x_2 = -(-t195 + mul_add(c_roll, t309, s_roll * t303)) + t317 + tau_z - 32961.6;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t305, c_pitch * t307), s_roll * t306)
+        + tau_yaw;
+    let mut x_4 = -(mul_add(
+            0.5 * c_roll,
+            -t193 + t192 - t190 + t189,
+            mul_add(s_roll * s_pitch, -t196, -0.1 * s_roll * c_pitch * t195),
+        )
+            + mul_add(s_pitch, t307, c_pitch * t305))
         - (-(-9.81 * (t142 - t143))
-                + (0.5 * c_roll * (-t315 + t314 - t312 + t311)
-                        - s_roll * (s_pitch * t318 + 0.1 * c_pitch * t317)))
+                + mul_add(
+                    s_roll,
+                    -mul_add(0.1 * c_pitch, t317, s_pitch * t318),
+                    0.5 * c_roll * (-t315 + t314 - t312 + t311),
+                ))
         + tau_roll;
-    let mut x_5 = -((t196 * t2 - 0.1 * t195 * t3) + t306)
-        - (-(9.81 * (t133 * t3 + t131 * t2)) + (t318 * t2 - 0.1 * t317 * t3)) + tau_pitch;
-    let mut x_6 = -t294 + (-9.81 * (s_a1_q1 * t3 + s_roll * c_a1_q1)) * t104 + tau_a1_q1;
-    let mut x_7 = -t291 + (-25.0 * t25 - t20 * t103) + tau_a1_q2;
-    let mut x_8 = -25.0 * (t25 + t20 * c_a1_q3) - t258 + tau_a1_q3;
-    let mut x_9 = -t279 + (-9.81 * (s_a2_q1 * t3 + s_roll * c_a2_q1)) * t80 + tau_a2_q1;
-    let mut x_10 = -t276 + (-25.0 * t37 - t32 * t79) + tau_a2_q2;
-    let mut x_11 = -25.0 * (t37 + t32 * c_a2_q3) - t270 + tau_a2_q3;
-    x_10 -= l_11_10 * x_11;
-    x_5 -= l_11_5 * x_11;
-    x_4 -= l_11_4 * x_11;
-    x_3 -= l_11_3 * x_11;
-    x_2 -= l_11_2 * x_11;
-    x_1 -= l_11_1 * x_11;
-    x_0 -= l_11_0 * x_11;
-    x_5 -= l_10_5 * x_10;
-    x_4 -= l_10_4 * x_10;
-    x_3 -= l_10_3 * x_10;
-    x_2 -= l_10_2 * x_10;
-    x_1 -= l_10_1 * x_10;
-    x_0 -= l_10_0 * x_10;
-    x_5 -= l_9_5 * x_9;
-    x_4 -= l_9_4 * x_9;
-    x_3 -= l_9_3 * x_9;
-    x_2 -= l_9_2 * x_9;
-    x_1 -= l_9_1 * x_9;
-    x_0 -= l_9_0 * x_9;
-    x_7 -= l_8_7 * x_8;
-    x_5 -= l_8_5 * x_8;
-    x_4 -= l_8_4 * x_8;
-    x_3 -= l_8_3 * x_8;
-    x_2 -= l_8_2 * x_8;
-    x_1 -= l_8_1 * x_8;
-    x_0 -= l_8_0 * x_8;
-    x_5 -= l_7_5 * x_7;
-    x_4 -= l_7_4 * x_7;
-    x_3 -= l_7_3 * x_7;
-    x_2 -= l_7_2 * x_7;
-    x_1 -= l_7_1 * x_7;
-    x_0 -= l_7_0 * x_7;
-    x_5 -= l_6_5 * x_6;
-    x_4 -= l_6_4 * x_6;
-    x_3 -= l_6_3 * x_6;
-    x_2 -= l_6_2 * x_6;
-    x_1 -= l_6_1 * x_6;
-    x_0 -= l_6_0 * x_6;
-    x_4 -= l_5_4 * x_5;
-    x_3 -= l_5_3 * x_5;
-    x_2 -= l_5_2 * x_5;
-    x_1 -= l_5_1 * x_5;
-    x_0 -= l_5_0 * x_5;
-    x_3 -= l_4_3 * x_4;
-    x_2 -= l_4_2 * x_4;
-    x_1 -= l_4_1 * x_4;
-    x_0 -= l_4_0 * x_4;
-    x_2 -= l_3_2 * x_3;
-    x_1 -= l_3_1 * x_3;
-    x_0 -= l_3_0 * x_3;
-    x_1 -= l_2_1 * x_2;
-    x_0 -= l_2_0 * x_2;
-    x_0 -= l_1_0 * x_1;
+    let mut x_5 = -(mul_add(0.1 * t195, -t3, t196 * t2) + t306)
+        - (-(9.81 * mul_add(t131, t2, t133 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2))
+        + tau_pitch;
+    let mut x_6 = mul_add(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3), t104, -t294) + tau_a1_q1;
+    let mut x_7 = -t291 + mul_add(t20, -t103, -25.0 * t25) + tau_a1_q2;
+    let mut x_8 = mul_add(-25.0, mul_add(t20, c_a1_q3, t25), -t258) + tau_a1_q3;
+    let mut x_9 = mul_add(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3), t80, -t279) + tau_a2_q1;
+    let mut x_10 = -t276 + mul_add(t32, -t79, -25.0 * t37) + tau_a2_q2;
+    let mut x_11 = mul_add(-25.0, mul_add(t32, c_a2_q3, t37), -t270) + tau_a2_q3;
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
     x_2 *= inv_d_2;
@@ -2688,59 +2925,59 @@ pub fn forward_dynamics(
     x_9 *= inv_d_9;
     x_10 *= inv_d_10;
     x_11 *= inv_d_11;
-    x_1 -= l_1_0 * x_0;
-    x_2 -= l_2_0 * x_0;
-    x_2 -= l_2_1 * x_1;
-    x_3 -= l_3_0 * x_0;
-    x_3 -= l_3_1 * x_1;
-    x_3 -= l_3_2 * x_2;
-    x_4 -= l_4_0 * x_0;
-    x_4 -= l_4_1 * x_1;
-    x_4 -= l_4_2 * x_2;
-    x_4 -= l_4_3 * x_3;
-    x_5 -= l_5_0 * x_0;
-    x_5 -= l_5_1 * x_1;
-    x_5 -= l_5_2 * x_2;
-    x_5 -= l_5_3 * x_3;
-    x_5 -= l_5_4 * x_4;
-    x_6 -= l_6_0 * x_0;
-    x_6 -= l_6_1 * x_1;
-    x_6 -= l_6_2 * x_2;
-    x_6 -= l_6_3 * x_3;
-    x_6 -= l_6_4 * x_4;
-    x_6 -= l_6_5 * x_5;
-    x_7 -= l_7_0 * x_0;
-    x_7 -= l_7_1 * x_1;
-    x_7 -= l_7_2 * x_2;
-    x_7 -= l_7_3 * x_3;
-    x_7 -= l_7_4 * x_4;
-    x_7 -= l_7_5 * x_5;
-    x_8 -= l_8_0 * x_0;
-    x_8 -= l_8_1 * x_1;
-    x_8 -= l_8_2 * x_2;
-    x_8 -= l_8_3 * x_3;
-    x_8 -= l_8_4 * x_4;
-    x_8 -= l_8_5 * x_5;
-    x_8 -= l_8_7 * x_7;
-    x_9 -= l_9_0 * x_0;
-    x_9 -= l_9_1 * x_1;
-    x_9 -= l_9_2 * x_2;
-    x_9 -= l_9_3 * x_3;
-    x_9 -= l_9_4 * x_4;
-    x_9 -= l_9_5 * x_5;
-    x_10 -= l_10_0 * x_0;
-    x_10 -= l_10_1 * x_1;
-    x_10 -= l_10_2 * x_2;
-    x_10 -= l_10_3 * x_3;
-    x_10 -= l_10_4 * x_4;
-    x_10 -= l_10_5 * x_5;
-    x_11 -= l_11_0 * x_0;
-    x_11 -= l_11_1 * x_1;
-    x_11 -= l_11_2 * x_2;
-    x_11 -= l_11_3 * x_3;
-    x_11 -= l_11_4 * x_4;
-    x_11 -= l_11_5 * x_5;
-    x_11 -= l_11_10 * x_10;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
     qdd[0] = x_0;
     qdd[1] = x_1;
     qdd[2] = x_2;

@@ -13,12 +13,12 @@
 //   center_of_mass             397 add   495 mul   0 div  18 sin/cos
 //   total_mass                   0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 38 add    21 mul   0 div   4 sin/cos
-// Content sha256: 19b1b44db97166e7d0d5e587929306a1f78e949fa91cfdfcf2cce74609b9859b
+// Content sha256: f07de3d6fc89b447af89b921829b4a3a35317d89d24de76a9709cf81f891adde
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::math::sincos;
+use crate::math::{mul_add, sincos};
 
 /// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
 #[inline]
@@ -49,69 +49,69 @@ pub fn frame_poses(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = t4;
     let t11 = 0.25 * s_roll;
-    let t12 = 0.1 * t10 - 0.5 * t5;
+    let t12 = mul_add(0.5, -t5, 0.1 * t10);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    rotation[0][0][1] = -c_a1_q1 * t1 - t6 * s_a1_q1;
-    rotation[0][1][1] = c_a1_q1 * t0 - t8 * s_a1_q1;
-    rotation[0][2][1] = s_a1_q1 * t5 + s_roll * c_a1_q1;
-    let t13 = -c_a1_q1 * t5 + s_roll * s_a1_q1;
+    rotation[0][0][1] = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
+    rotation[0][1][1] = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    rotation[0][2][1] = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
+    let t13 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t5);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t14 = -s_a1_q2 * t4 + t13 * c_a1_q2;
-    let t15 = c_a1_q2 * t4 + t13 * s_a1_q2;
+    let t14 = mul_add(t13, c_a1_q2, -s_a1_q2 * t4);
+    let t15 = mul_add(t13, s_a1_q2, c_a1_q2 * t4);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    rotation[0][2][2] = t14 * s_a1_q3 + t15 * c_a1_q3;
-    let t16 = t14 * c_a1_q3 - t15 * s_a1_q3;
+    rotation[0][2][2] = mul_add(t15, c_a1_q3, t14 * s_a1_q3);
+    let t16 = mul_add(t15, -s_a1_q3, t14 * c_a1_q3);
     position[0][2] = t16 + (t14 + (t10 + (z + (t11 + t12))));
     rotation[0][2][0] = t16;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    rotation[1][0][1] = -c_a2_q1 * t1 - t6 * s_a2_q1;
-    rotation[1][1][1] = c_a2_q1 * t0 - t8 * s_a2_q1;
-    rotation[1][2][1] = s_a2_q1 * t5 + s_roll * c_a2_q1;
-    let t17 = -c_a2_q1 * t5 + s_roll * s_a2_q1;
+    rotation[1][0][1] = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
+    rotation[1][1][1] = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    rotation[1][2][1] = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
+    let t17 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t5);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t18 = -s_a2_q2 * t4 + t17 * c_a2_q2;
-    let t19 = c_a2_q2 * t4 + t17 * s_a2_q2;
+    let t18 = mul_add(t17, c_a2_q2, -s_a2_q2 * t4);
+    let t19 = mul_add(t17, s_a2_q2, c_a2_q2 * t4);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    rotation[1][2][2] = t18 * s_a2_q3 + t19 * c_a2_q3;
-    let t20 = t18 * c_a2_q3 - t19 * s_a2_q3;
+    rotation[1][2][2] = mul_add(t19, c_a2_q3, t18 * s_a2_q3);
+    let t20 = mul_add(t19, -s_a2_q3, t18 * c_a2_q3);
     position[1][2] = t20 + (t18 + (t10 + (z + (-t11 + t12))));
     rotation[1][2][0] = t20;
-    let t21 = t6 * c_a2_q1 - s_a2_q1 * t1;
-    let t22 = s_a2_q2 * t21 + t7 * c_a2_q2;
-    let t23 = c_a2_q2 * t21 - t7 * s_a2_q2;
-    rotation[1][0][2] = s_a2_q3 * t23 + c_a2_q3 * t22;
-    let t24 = c_a2_q3 * t23 - s_a2_q3 * t22;
+    let t21 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t22 = mul_add(t7, c_a2_q2, s_a2_q2 * t21);
+    let t23 = mul_add(t7, -s_a2_q2, c_a2_q2 * t21);
+    rotation[1][0][2] = mul_add(c_a2_q3, t22, s_a2_q3 * t23);
+    let t24 = mul_add(s_a2_q3, -t22, c_a2_q3 * t23);
     rotation[1][0][0] = t24;
-    let t25 = t6 * c_a1_q1 - s_a1_q1 * t1;
-    let t26 = s_a1_q2 * t25 + t7 * c_a1_q2;
-    let t27 = c_a1_q2 * t25 - t7 * s_a1_q2;
-    rotation[0][0][2] = s_a1_q3 * t27 + c_a1_q3 * t26;
-    let t28 = c_a1_q3 * t27 - s_a1_q3 * t26;
+    let t25 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t26 = mul_add(t7, c_a1_q2, s_a1_q2 * t25);
+    let t27 = mul_add(t7, -s_a1_q2, c_a1_q2 * t25);
+    rotation[0][0][2] = mul_add(c_a1_q3, t26, s_a1_q3 * t27);
+    let t28 = mul_add(s_a1_q3, -t26, c_a1_q3 * t27);
     rotation[0][0][0] = t28;
-    let t29 = t8 * c_a2_q1 + s_a2_q1 * t0;
-    let t30 = s_a2_q2 * t29 + t9 * c_a2_q2;
-    let t31 = c_a2_q2 * t29 - t9 * s_a2_q2;
-    rotation[1][1][2] = s_a2_q3 * t31 + c_a2_q3 * t30;
-    let t32 = c_a2_q3 * t31 - s_a2_q3 * t30;
+    let t29 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t30 = mul_add(t9, c_a2_q2, s_a2_q2 * t29);
+    let t31 = mul_add(t9, -s_a2_q2, c_a2_q2 * t29);
+    rotation[1][1][2] = mul_add(c_a2_q3, t30, s_a2_q3 * t31);
+    let t32 = mul_add(s_a2_q3, -t30, c_a2_q3 * t31);
     rotation[1][1][0] = t32;
-    let t33 = t8 * c_a1_q1 + s_a1_q1 * t0;
-    let t34 = s_a1_q2 * t33 + t9 * c_a1_q2;
-    let t35 = c_a1_q2 * t33 - t9 * s_a1_q2;
-    rotation[0][1][2] = s_a1_q3 * t35 + c_a1_q3 * t34;
-    let t36 = c_a1_q3 * t35 - s_a1_q3 * t34;
+    let t33 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t34 = mul_add(t9, c_a1_q2, s_a1_q2 * t33);
+    let t35 = mul_add(t9, -s_a1_q2, c_a1_q2 * t33);
+    rotation[0][1][2] = mul_add(c_a1_q3, t34, s_a1_q3 * t35);
+    let t36 = mul_add(s_a1_q3, -t34, c_a1_q3 * t35);
     rotation[0][1][0] = t36;
-    let t37 = 0.5 * t6 + 0.1 * t7;
+    let t37 = mul_add(0.1, t7, 0.5 * t6);
     let t38 = 0.25 * t1;
     position[0][0] = t28 + (t27 + (t7 + (x + (-t38 + t37))));
     position[1][0] = t24 + (t23 + (t7 + (x + (t38 + t37))));
     let t39 = 0.25 * t0;
-    let t40 = 0.5 * t8 + 0.1 * t9;
+    let t40 = mul_add(0.1, t9, 0.5 * t8);
     position[0][1] = t36 + (t35 + (t9 + (y + (t39 + t40))));
     position[1][1] = t32 + (t31 + (t9 + (y + (-t39 + t40))));
 }
@@ -234,65 +234,65 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let (s_pitch, c_pitch) = sincos(pitch);
     let t6 = c_roll * c_pitch;
     let t7 = c_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_pitch * t3;
-    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, t3, c_yaw * s_pitch);
     jacobian[0][3][6] = t9;
     jacobian[1][3][9] = t9;
-    let t10 = s_yaw * c_pitch + s_pitch * t2;
-    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t11 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     jacobian[0][4][6] = t11;
     jacobian[1][4][9] = t11;
     let t12 = t6;
     jacobian[0][5][6] = t12;
     jacobian[1][5][9] = t12;
     let t13 = 0.25 * s_roll;
-    let t14 = 0.1 * t12 - 0.5 * t7;
+    let t14 = mul_add(0.5, -t7, 0.1 * t12);
     let t15 = z + (t13 + t14);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t16 = -c_a1_q1 * t7 + s_roll * s_a1_q1;
-    let t17 = s_a1_q1 * t7 + s_roll * c_a1_q1;
+    let t16 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t7);
+    let t17 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t7);
     jacobian[0][5][7] = t17;
     jacobian[0][5][8] = t17;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t18 = -s_a1_q2 * t6 + t16 * c_a1_q2;
+    let t18 = mul_add(t16, c_a1_q2, -s_a1_q2 * t6);
     let t19 = t12 + t15;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let t20 = t18 + t19;
     let t21 = z + (-t13 + t14);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t22 = -c_a2_q1 * t7 + s_roll * s_a2_q1;
-    let t23 = s_a2_q1 * t7 + s_roll * c_a2_q1;
+    let t22 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t7);
+    let t23 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t7);
     jacobian[1][5][10] = t23;
     jacobian[1][5][11] = t23;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t24 = -s_a2_q2 * t6 + t22 * c_a2_q2;
+    let t24 = mul_add(t22, c_a2_q2, -s_a2_q2 * t6);
     let t25 = t12 + t21;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t26 = t24 + t25;
-    let t27 = t8 * c_a2_q1 - s_a2_q1 * t0;
-    let t28 = c_a2_q2 * t27 - t9 * s_a2_q2;
-    let t29 = t8 * c_a1_q1 - s_a1_q1 * t0;
-    let t30 = c_a1_q2 * t29 - t9 * s_a1_q2;
-    let t31 = -c_a2_q1 * t0 - t8 * s_a2_q1;
+    let t27 = mul_add(s_a2_q1, -t0, t8 * c_a2_q1);
+    let t28 = mul_add(t9, -s_a2_q2, c_a2_q2 * t27);
+    let t29 = mul_add(s_a1_q1, -t0, t8 * c_a1_q1);
+    let t30 = mul_add(t9, -s_a1_q2, c_a1_q2 * t29);
+    let t31 = mul_add(t8, -s_a2_q1, -c_a2_q1 * t0);
     jacobian[1][3][10] = t31;
     jacobian[1][3][11] = t31;
-    let t32 = -c_a1_q1 * t0 - t8 * s_a1_q1;
+    let t32 = mul_add(t8, -s_a1_q1, -c_a1_q1 * t0);
     jacobian[0][3][7] = t32;
     jacobian[0][3][8] = t32;
-    let t33 = t10 * c_a2_q1 + s_a2_q1 * t1;
-    let t34 = c_a2_q2 * t33 - t11 * s_a2_q2;
-    let t35 = t10 * c_a1_q1 + s_a1_q1 * t1;
-    let t36 = c_a1_q2 * t35 - t11 * s_a1_q2;
-    let t37 = c_a2_q1 * t1 - t10 * s_a2_q1;
+    let t33 = mul_add(s_a2_q1, t1, t10 * c_a2_q1);
+    let t34 = mul_add(t11, -s_a2_q2, c_a2_q2 * t33);
+    let t35 = mul_add(s_a1_q1, t1, t10 * c_a1_q1);
+    let t36 = mul_add(t11, -s_a1_q2, c_a1_q2 * t35);
+    let t37 = mul_add(t10, -s_a2_q1, c_a2_q1 * t1);
     jacobian[1][4][10] = t37;
     jacobian[1][4][11] = t37;
-    let t38 = c_a1_q1 * t1 - t10 * s_a1_q1;
+    let t38 = mul_add(t10, -s_a1_q1, c_a1_q1 * t1);
     jacobian[0][4][7] = t38;
     jacobian[0][4][8] = t38;
-    let t39 = 0.5 * t8 + 0.1 * t9;
+    let t39 = mul_add(0.1, t9, 0.5 * t8);
     let t40 = 0.25 * t0;
     let t41 = 0.25 * t5;
-    let t42 = 0.5 * t10 + 0.1 * t11;
+    let t42 = mul_add(0.1, t11, 0.5 * t10);
     let t43 = x + (-t40 + t39);
     let t44 = y + (t41 + t42);
     let t45 = t9 + t43;
@@ -305,70 +305,70 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let t52 = t11 + t50;
     let t53 = t28 + t51;
     let t54 = t34 + t52;
-    let t55 = (c_a1_q3 * t30 - s_a1_q3 * (s_a1_q2 * t29 + t9 * c_a1_q2)) + t47;
-    let t56 = (c_a1_q3 * t36 - s_a1_q3 * (s_a1_q2 * t35 + t11 * c_a1_q2)) + t48;
-    let t57 = (t18 * c_a1_q3 - (c_a1_q2 * t6 + t16 * s_a1_q2) * s_a1_q3) + t20;
+    let t55 = mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t29), c_a1_q3 * t30) + t47;
+    let t56 = mul_add(s_a1_q3, -mul_add(t11, c_a1_q2, s_a1_q2 * t35), c_a1_q3 * t36) + t48;
+    let t57 = mul_add(mul_add(t16, s_a1_q2, c_a1_q2 * t6), -s_a1_q3, t18 * c_a1_q3) + t20;
     let t58 = -t47 + t55;
     let t59 = -t48 + t56;
-    jacobian[0][2][8] = t32 * t59 - t38 * t58;
+    jacobian[0][2][8] = mul_add(t38, -t58, t32 * t59);
     let t60 = -t20 + t57;
-    jacobian[0][0][8] = t38 * t60 - t17 * t59;
-    jacobian[0][1][8] = t17 * t58 - t32 * t60;
+    jacobian[0][0][8] = mul_add(t17, -t59, t38 * t60);
+    jacobian[0][1][8] = mul_add(t32, -t60, t17 * t58);
     let t61 = -t45 + t55;
     let t62 = -t46 + t56;
-    jacobian[0][2][7] = t32 * t62 - t38 * t61;
+    jacobian[0][2][7] = mul_add(t38, -t61, t32 * t62);
     let t63 = -t19 + t57;
-    jacobian[0][0][7] = t38 * t63 - t17 * t62;
-    jacobian[0][1][7] = t17 * t61 - t32 * t63;
+    jacobian[0][0][7] = mul_add(t17, -t62, t38 * t63);
+    jacobian[0][1][7] = mul_add(t32, -t63, t17 * t61);
     let t64 = -t43 + t55;
     let t65 = -t44 + t56;
-    jacobian[0][2][6] = t9 * t65 - t11 * t64;
+    jacobian[0][2][6] = mul_add(t11, -t64, t9 * t65);
     let t66 = -t15 + t57;
-    jacobian[0][0][6] = t11 * t66 - t65 * t6;
-    jacobian[0][1][6] = t64 * t6 - t9 * t66;
+    jacobian[0][0][6] = mul_add(t65, -t6, t11 * t66);
+    jacobian[0][1][6] = mul_add(t9, -t66, t64 * t6);
     let t67 = -x + t55;
     jacobian[0][1][3] = t67;
     let t68 = -y + t56;
     jacobian[0][0][3] = -t68;
-    jacobian[0][2][4] = c_yaw * t68 - s_yaw * t67;
-    jacobian[0][2][5] = -t67 * t1 - t68 * t0;
+    jacobian[0][2][4] = mul_add(s_yaw, -t67, c_yaw * t68);
+    jacobian[0][2][5] = mul_add(t68, -t0, -t67 * t1);
     let t69 = -z + t57;
     jacobian[0][0][4] = s_yaw * t69;
-    jacobian[0][0][5] = t69 * t1 - s_roll * t68;
+    jacobian[0][0][5] = mul_add(s_roll, -t68, t69 * t1);
     jacobian[0][1][4] = -c_yaw * t69;
-    jacobian[0][1][5] = s_roll * t67 + t69 * t0;
-    let t70 = (c_a2_q3 * t28 - s_a2_q3 * (s_a2_q2 * t27 + t9 * c_a2_q2)) + t53;
-    let t71 = (c_a2_q3 * t34 - s_a2_q3 * (s_a2_q2 * t33 + t11 * c_a2_q2)) + t54;
-    let t72 = (t24 * c_a2_q3 - (c_a2_q2 * t6 + t22 * s_a2_q2) * s_a2_q3) + t26;
+    jacobian[0][1][5] = mul_add(t69, t0, s_roll * t67);
+    let t70 = mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t27), c_a2_q3 * t28) + t53;
+    let t71 = mul_add(s_a2_q3, -mul_add(t11, c_a2_q2, s_a2_q2 * t33), c_a2_q3 * t34) + t54;
+    let t72 = mul_add(mul_add(t22, s_a2_q2, c_a2_q2 * t6), -s_a2_q3, t24 * c_a2_q3) + t26;
     let t73 = -t53 + t70;
     let t74 = -t54 + t71;
-    jacobian[1][2][11] = t31 * t74 - t37 * t73;
+    jacobian[1][2][11] = mul_add(t37, -t73, t31 * t74);
     let t75 = -t26 + t72;
-    jacobian[1][0][11] = t37 * t75 - t23 * t74;
-    jacobian[1][1][11] = t23 * t73 - t31 * t75;
+    jacobian[1][0][11] = mul_add(t23, -t74, t37 * t75);
+    jacobian[1][1][11] = mul_add(t31, -t75, t23 * t73);
     let t76 = -t51 + t70;
     let t77 = -t52 + t71;
-    jacobian[1][2][10] = t31 * t77 - t37 * t76;
+    jacobian[1][2][10] = mul_add(t37, -t76, t31 * t77);
     let t78 = -t25 + t72;
-    jacobian[1][0][10] = t37 * t78 - t23 * t77;
-    jacobian[1][1][10] = t23 * t76 - t31 * t78;
+    jacobian[1][0][10] = mul_add(t23, -t77, t37 * t78);
+    jacobian[1][1][10] = mul_add(t31, -t78, t23 * t76);
     let t79 = -t49 + t70;
     let t80 = -t50 + t71;
-    jacobian[1][2][9] = t9 * t80 - t11 * t79;
+    jacobian[1][2][9] = mul_add(t11, -t79, t9 * t80);
     let t81 = -t21 + t72;
-    jacobian[1][0][9] = t11 * t81 - t80 * t6;
-    jacobian[1][1][9] = t79 * t6 - t9 * t81;
+    jacobian[1][0][9] = mul_add(t80, -t6, t11 * t81);
+    jacobian[1][1][9] = mul_add(t9, -t81, t79 * t6);
     let t82 = -x + t70;
     jacobian[1][1][3] = t82;
     let t83 = -y + t71;
     jacobian[1][0][3] = -t83;
-    jacobian[1][2][4] = c_yaw * t83 - s_yaw * t82;
-    jacobian[1][2][5] = -t82 * t1 - t83 * t0;
+    jacobian[1][2][4] = mul_add(s_yaw, -t82, c_yaw * t83);
+    jacobian[1][2][5] = mul_add(t83, -t0, -t82 * t1);
     let t84 = -z + t72;
     jacobian[1][0][4] = s_yaw * t84;
-    jacobian[1][0][5] = t84 * t1 - s_roll * t83;
+    jacobian[1][0][5] = mul_add(s_roll, -t83, t84 * t1);
     jacobian[1][1][4] = -c_yaw * t84;
-    jacobian[1][1][5] = s_roll * t82 + t84 * t0;
+    jacobian[1][1][5] = mul_add(t84, t0, s_roll * t82);
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -409,96 +409,96 @@ pub fn frame_velocities(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t4 = c_roll * c_pitch;
     let t5 = c_roll * s_pitch;
-    let t6 = c_yaw * c_pitch - s_pitch * t3;
-    let t7 = c_yaw * s_pitch + c_pitch * t3;
-    let t8 = s_yaw * c_pitch + s_pitch * t2;
-    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t6 = mul_add(s_pitch, -t3, c_yaw * c_pitch);
+    let t7 = mul_add(c_pitch, t3, c_yaw * s_pitch);
+    let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
+    let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let t10 = 0.25 * s_roll;
-    let t11 = 0.1 * t4 - 0.5 * t5;
+    let t11 = mul_add(0.5, -t5, 0.1 * t4);
     let t12 = t10 + t11;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t13 = -c_a1_q1 * t5 + s_roll * s_a1_q1;
-    let t14 = s_a1_q1 * t5 + s_roll * c_a1_q1;
+    let t13 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t5);
+    let t14 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t15 = -s_a1_q2 * t4 + t13 * c_a1_q2;
+    let t15 = mul_add(t13, c_a1_q2, -s_a1_q2 * t4);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t16 = t15 * c_a1_q3 - (c_a1_q2 * t4 + t13 * s_a1_q2) * s_a1_q3;
+    let t16 = mul_add(mul_add(t13, s_a1_q2, c_a1_q2 * t4), -s_a1_q3, t15 * c_a1_q3);
     let t17 = -t10 + t11;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t18 = -c_a2_q1 * t5 + s_roll * s_a2_q1;
-    let t19 = s_a2_q1 * t5 + s_roll * c_a2_q1;
+    let t18 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t5);
+    let t19 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t20 = -s_a2_q2 * t4 + t18 * c_a2_q2;
+    let t20 = mul_add(t18, c_a2_q2, -s_a2_q2 * t4);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t21 = t20 * c_a2_q3 - (c_a2_q2 * t4 + t18 * s_a2_q2) * s_a2_q3;
-    let t22 = t6 * c_a2_q1 - s_a2_q1 * t1;
-    let t23 = c_a2_q2 * t22 - t7 * s_a2_q2;
-    let t24 = c_a2_q3 * t23 - s_a2_q3 * (s_a2_q2 * t22 + t7 * c_a2_q2);
-    let t25 = t6 * c_a1_q1 - s_a1_q1 * t1;
-    let t26 = c_a1_q2 * t25 - t7 * s_a1_q2;
-    let t27 = c_a1_q3 * t26 - s_a1_q3 * (s_a1_q2 * t25 + t7 * c_a1_q2);
-    let t28 = -c_a2_q1 * t1 - t6 * s_a2_q1;
-    let t29 = -c_a1_q1 * t1 - t6 * s_a1_q1;
-    let t30 = t8 * c_a2_q1 + s_a2_q1 * t0;
-    let t31 = c_a2_q2 * t30 - t9 * s_a2_q2;
-    let t32 = c_a2_q3 * t31 - s_a2_q3 * (s_a2_q2 * t30 + t9 * c_a2_q2);
-    let t33 = t8 * c_a1_q1 + s_a1_q1 * t0;
-    let t34 = c_a1_q2 * t33 - t9 * s_a1_q2;
-    let t35 = c_a1_q3 * t34 - s_a1_q3 * (s_a1_q2 * t33 + t9 * c_a1_q2);
-    let t36 = c_a2_q1 * t0 - t8 * s_a2_q1;
-    let t37 = c_a1_q1 * t0 - t8 * s_a1_q1;
-    let t38 = 0.5 * t6 + 0.1 * t7;
+    let t21 = mul_add(mul_add(t18, s_a2_q2, c_a2_q2 * t4), -s_a2_q3, t20 * c_a2_q3);
+    let t22 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t23 = mul_add(t7, -s_a2_q2, c_a2_q2 * t22);
+    let t24 = mul_add(s_a2_q3, -mul_add(t7, c_a2_q2, s_a2_q2 * t22), c_a2_q3 * t23);
+    let t25 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t26 = mul_add(t7, -s_a1_q2, c_a1_q2 * t25);
+    let t27 = mul_add(s_a1_q3, -mul_add(t7, c_a1_q2, s_a1_q2 * t25), c_a1_q3 * t26);
+    let t28 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
+    let t29 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
+    let t30 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t31 = mul_add(t9, -s_a2_q2, c_a2_q2 * t30);
+    let t32 = mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t30), c_a2_q3 * t31);
+    let t33 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t34 = mul_add(t9, -s_a1_q2, c_a1_q2 * t33);
+    let t35 = mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t33), c_a1_q3 * t34);
+    let t36 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    let t37 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    let t38 = mul_add(0.1, t7, 0.5 * t6);
     let t39 = 0.25 * t1;
     let t40 = -t39 + t38;
     let t41 = 0.25 * t0;
-    let t42 = 0.5 * t8 + 0.1 * t9;
+    let t42 = mul_add(0.1, t9, 0.5 * t8);
     let t43 = t41 + t42;
     let t44 = t39 + t38;
     let t45 = -t41 + t42;
-    let t46 = c_yaw * roll_dot - pitch_dot * t1;
-    let t47 = s_yaw * roll_dot + pitch_dot * t0;
-    let t48 = yaw_dot + s_roll * pitch_dot;
-    let t49 = t46 + t7 * a1_q1_dot;
-    let t50 = t47 + t9 * a1_q1_dot;
-    let t51 = t48 + a1_q1_dot * t4;
-    let t52 = t49 + a1_q2_dot * t29;
-    let t53 = t50 + a1_q2_dot * t37;
-    let t54 = t51 + t14 * a1_q2_dot;
-    let t55 = t52 + a1_q3_dot * t29;
+    let t46 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
+    let t47 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
+    let t48 = mul_add(s_roll, pitch_dot, yaw_dot);
+    let t49 = mul_add(t7, a1_q1_dot, t46);
+    let t50 = mul_add(t9, a1_q1_dot, t47);
+    let t51 = mul_add(a1_q1_dot, t4, t48);
+    let t52 = mul_add(a1_q2_dot, t29, t49);
+    let t53 = mul_add(a1_q2_dot, t37, t50);
+    let t54 = mul_add(t14, a1_q2_dot, t51);
+    let t55 = mul_add(a1_q3_dot, t29, t52);
     velocity[0][3] = t55;
-    let t56 = t53 + a1_q3_dot * t37;
-    velocity[0][2] = (((z_dot + (t43 * t46 - t40 * t47)) + (t9 * t49 - t7 * t50))
-            + (t34 * t52 - t26 * t53))
-        + (t35 * t55 - t27 * t56);
+    let t56 = mul_add(a1_q3_dot, t37, t53);
+    velocity[0][2] = (((z_dot + mul_add(t40, -t47, t43 * t46)) + mul_add(t7, -t50, t9 * t49))
+            + mul_add(t26, -t53, t34 * t52))
+        + mul_add(t27, -t56, t35 * t55);
     velocity[0][4] = t56;
-    let t57 = t54 + t14 * a1_q3_dot;
-    velocity[0][0] = (((x_dot + (t12 * t47 - t43 * t48)) + (t50 * t4 - t9 * t51))
-            + (t15 * t53 - t34 * t54))
-        + (t16 * t56 - t35 * t57);
-    velocity[0][1] = (((y_dot + (t40 * t48 - t12 * t46)) + (t7 * t51 - t49 * t4))
-            + (t26 * t54 - t15 * t52))
-        + (t27 * t57 - t16 * t55);
+    let t57 = mul_add(t14, a1_q3_dot, t54);
+    velocity[0][0] = (((x_dot + mul_add(t43, -t48, t12 * t47)) + mul_add(t9, -t51, t50 * t4))
+            + mul_add(t34, -t54, t15 * t53))
+        + mul_add(t35, -t57, t16 * t56);
+    velocity[0][1] = (((y_dot + mul_add(t12, -t46, t40 * t48)) + mul_add(t49, -t4, t7 * t51))
+            + mul_add(t15, -t52, t26 * t54))
+        + mul_add(t16, -t55, t27 * t57);
     velocity[0][5] = t57;
-    let t58 = t46 + t7 * a2_q1_dot;
-    let t59 = t47 + t9 * a2_q1_dot;
-    let t60 = t48 + a2_q1_dot * t4;
-    let t61 = t58 + a2_q2_dot * t28;
-    let t62 = t59 + a2_q2_dot * t36;
-    let t63 = t60 + t19 * a2_q2_dot;
-    let t64 = t61 + a2_q3_dot * t28;
+    let t58 = mul_add(t7, a2_q1_dot, t46);
+    let t59 = mul_add(t9, a2_q1_dot, t47);
+    let t60 = mul_add(a2_q1_dot, t4, t48);
+    let t61 = mul_add(a2_q2_dot, t28, t58);
+    let t62 = mul_add(a2_q2_dot, t36, t59);
+    let t63 = mul_add(t19, a2_q2_dot, t60);
+    let t64 = mul_add(a2_q3_dot, t28, t61);
     velocity[1][3] = t64;
-    let t65 = t62 + a2_q3_dot * t36;
-    velocity[1][2] = (((z_dot + (t45 * t46 - t44 * t47)) + (t9 * t58 - t7 * t59))
-            + (t31 * t61 - t23 * t62))
-        + (t32 * t64 - t24 * t65);
+    let t65 = mul_add(a2_q3_dot, t36, t62);
+    velocity[1][2] = (((z_dot + mul_add(t44, -t47, t45 * t46)) + mul_add(t7, -t59, t9 * t58))
+            + mul_add(t23, -t62, t31 * t61))
+        + mul_add(t24, -t65, t32 * t64);
     velocity[1][4] = t65;
-    let t66 = t63 + t19 * a2_q3_dot;
-    velocity[1][0] = (((x_dot + (t17 * t47 - t45 * t48)) + (t59 * t4 - t9 * t60))
-            + (t20 * t62 - t31 * t63))
-        + (t21 * t65 - t32 * t66);
-    velocity[1][1] = (((y_dot + (t44 * t48 - t17 * t46)) + (t7 * t60 - t58 * t4))
-            + (t23 * t63 - t20 * t61))
-        + (t24 * t66 - t21 * t64);
+    let t66 = mul_add(t19, a2_q3_dot, t63);
+    velocity[1][0] = (((x_dot + mul_add(t45, -t48, t17 * t47)) + mul_add(t9, -t60, t59 * t4))
+            + mul_add(t31, -t63, t20 * t62))
+        + mul_add(t32, -t66, t21 * t65);
+    velocity[1][1] = (((y_dot + mul_add(t17, -t46, t44 * t48)) + mul_add(t58, -t4, t7 * t60))
+            + mul_add(t20, -t61, t23 * t63))
+        + mul_add(t21, -t64, t24 * t66);
     velocity[1][5] = t66;
 }
 
@@ -540,168 +540,168 @@ pub fn frame_bias_accelerations(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = 0.25 * s_roll;
-    let t14 = 0.1 * t7 - 0.5 * t8;
+    let t14 = mul_add(0.5, -t8, 0.1 * t7);
     let t15 = t13 + t14;
     let t16 = t10 * a1_q1_dot;
     let t17 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t18 = -c_a1_q1 * t8 + s_roll * s_a1_q1;
-    let t19 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t18 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t8);
+    let t19 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
     let t20 = t19 * a1_q2_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t21 = -s_a1_q2 * t7 + t18 * c_a1_q2;
+    let t21 = mul_add(t18, c_a1_q2, -s_a1_q2 * t7);
     let t22 = t19 * a1_q3_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t23 = t21 * c_a1_q3 - (c_a1_q2 * t7 + t18 * s_a1_q2) * s_a1_q3;
+    let t23 = mul_add(mul_add(t18, s_a1_q2, c_a1_q2 * t7), -s_a1_q3, t21 * c_a1_q3);
     let t24 = -t13 + t14;
     let t25 = t10 * a2_q1_dot;
     let t26 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t27 = -c_a2_q1 * t8 + s_roll * s_a2_q1;
-    let t28 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t27 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t8);
+    let t28 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
     let t29 = t28 * a2_q2_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t30 = -s_a2_q2 * t7 + t27 * c_a2_q2;
+    let t30 = mul_add(t27, c_a2_q2, -s_a2_q2 * t7);
     let t31 = t28 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t32 = t30 * c_a2_q3 - (c_a2_q2 * t7 + t27 * s_a2_q2) * s_a2_q3;
-    let t33 = t9 * c_a2_q1 - s_a2_q1 * t3;
-    let t34 = c_a2_q2 * t33 - t10 * s_a2_q2;
-    let t35 = c_a2_q3 * t34 - s_a2_q3 * (s_a2_q2 * t33 + t10 * c_a2_q2);
-    let t36 = t9 * c_a1_q1 - s_a1_q1 * t3;
-    let t37 = c_a1_q2 * t36 - t10 * s_a1_q2;
-    let t38 = c_a1_q3 * t37 - s_a1_q3 * (s_a1_q2 * t36 + t10 * c_a1_q2);
-    let t39 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t32 = mul_add(mul_add(t27, s_a2_q2, c_a2_q2 * t7), -s_a2_q3, t30 * c_a2_q3);
+    let t33 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t34 = mul_add(t10, -s_a2_q2, c_a2_q2 * t33);
+    let t35 = mul_add(s_a2_q3, -mul_add(t10, c_a2_q2, s_a2_q2 * t33), c_a2_q3 * t34);
+    let t36 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t37 = mul_add(t10, -s_a1_q2, c_a1_q2 * t36);
+    let t38 = mul_add(s_a1_q3, -mul_add(t10, c_a1_q2, s_a1_q2 * t36), c_a1_q3 * t37);
+    let t39 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
     let t40 = a2_q2_dot * t39;
     let t41 = a2_q3_dot * t39;
-    let t42 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t42 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
     let t43 = a1_q2_dot * t42;
     let t44 = a1_q3_dot * t42;
-    let t45 = t11 * c_a2_q1 + s_a2_q1 * t2;
-    let t46 = c_a2_q2 * t45 - t12 * s_a2_q2;
-    let t47 = c_a2_q3 * t46 - s_a2_q3 * (s_a2_q2 * t45 + t12 * c_a2_q2);
-    let t48 = t11 * c_a1_q1 + s_a1_q1 * t2;
-    let t49 = c_a1_q2 * t48 - t12 * s_a1_q2;
-    let t50 = c_a1_q3 * t49 - s_a1_q3 * (s_a1_q2 * t48 + t12 * c_a1_q2);
-    let t51 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t45 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t46 = mul_add(t12, -s_a2_q2, c_a2_q2 * t45);
+    let t47 = mul_add(s_a2_q3, -mul_add(t12, c_a2_q2, s_a2_q2 * t45), c_a2_q3 * t46);
+    let t48 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t49 = mul_add(t12, -s_a1_q2, c_a1_q2 * t48);
+    let t50 = mul_add(s_a1_q3, -mul_add(t12, c_a1_q2, s_a1_q2 * t48), c_a1_q3 * t49);
+    let t51 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
     let t52 = a2_q2_dot * t51;
     let t53 = a2_q3_dot * t51;
-    let t54 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t54 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
     let t55 = a1_q2_dot * t54;
     let t56 = a1_q3_dot * t54;
-    let t57 = 0.5 * t9 + 0.1 * t10;
+    let t57 = mul_add(0.1, t10, 0.5 * t9);
     let t58 = 0.25 * t3;
     let t59 = -t58 + t57;
     let t60 = 0.25 * t2;
-    let t61 = 0.5 * t11 + 0.1 * t12;
+    let t61 = mul_add(0.1, t12, 0.5 * t11);
     let t62 = t60 + t61;
     let t63 = t58 + t57;
     let t64 = -t60 + t61;
     let t65 = pitch_dot * t2;
     let t66 = pitch_dot * t3;
-    let t67 = t65 * t0 + t66 * t1;
+    let t67 = mul_add(t66, t1, t65 * t0);
     let t68 = t0 - t66;
     let t69 = t1 + t65;
     let t70 = yaw_dot + t6;
-    let t71 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t65);
-    let t72 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t66);
-    let t73 = t15 * t69 - t62 * t70;
-    let t74 = t59 * t70 - t15 * t68;
-    let t75 = t62 * t68 - t59 * t69;
+    let t71 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t65, t1 * t6));
+    let t72 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t66, -t0 * t6));
+    let t73 = mul_add(t62, -t70, t15 * t69);
+    let t74 = mul_add(t15, -t68, t59 * t70);
+    let t75 = mul_add(t59, -t69, t62 * t68);
     let t76 = a1_q1_dot * t7;
     let t77 = t68 + t16;
     let t78 = t69 + t17;
     let t79 = t70 + t76;
-    let t80 = t71 + (t69 * t76 - t70 * t17);
-    let t81 = t72 + (t70 * t16 - t68 * t76);
-    let t82 = t67 + (t68 * t17 - t69 * t16);
-    let t83 = t78 * t7 - t12 * t79;
-    let t84 = t10 * t79 - t77 * t7;
-    let t85 = t12 * t77 - t10 * t78;
+    let t80 = t71 + mul_add(t70, -t17, t69 * t76);
+    let t81 = t72 + mul_add(t68, -t76, t70 * t16);
+    let t82 = t67 + mul_add(t69, -t16, t68 * t17);
+    let t83 = mul_add(t12, -t79, t78 * t7);
+    let t84 = mul_add(t77, -t7, t10 * t79);
+    let t85 = mul_add(t10, -t78, t12 * t77);
     let t86 = t77 + t43;
     let t87 = t78 + t55;
     let t88 = t79 + t20;
-    let t89 = t80 + (t78 * t20 - t79 * t55);
-    let t90 = t81 + (t79 * t43 - t77 * t20);
-    let t91 = t82 + (t77 * t55 - t78 * t43);
-    let t92 = t21 * t87 - t49 * t88;
-    let t93 = t37 * t88 - t21 * t86;
-    let t94 = t49 * t86 - t37 * t87;
+    let t89 = t80 + mul_add(t79, -t55, t78 * t20);
+    let t90 = t81 + mul_add(t77, -t20, t79 * t43);
+    let t91 = t82 + mul_add(t78, -t43, t77 * t55);
+    let t92 = mul_add(t49, -t88, t21 * t87);
+    let t93 = mul_add(t21, -t86, t37 * t88);
+    let t94 = mul_add(t37, -t87, t49 * t86);
     let t95 = t86 + t44;
     let t96 = t87 + t56;
     let t97 = t88 + t22;
-    let t98 = t89 + (t87 * t22 - t88 * t56);
+    let t98 = t89 + mul_add(t88, -t56, t87 * t22);
     bias[0][3] = t98;
-    let t99 = t90 + (t88 * t44 - t86 * t22);
+    let t99 = t90 + mul_add(t86, -t22, t88 * t44);
     bias[0][4] = t99;
-    let t100 = t91 + (t86 * t56 - t87 * t44);
+    let t100 = t91 + mul_add(t87, -t44, t86 * t56);
     bias[0][5] = t100;
-    let t101 = t24 * t69 - t64 * t70;
-    let t102 = t63 * t70 - t24 * t68;
-    let t103 = t64 * t68 - t63 * t69;
+    let t101 = mul_add(t64, -t70, t24 * t69);
+    let t102 = mul_add(t24, -t68, t63 * t70);
+    let t103 = mul_add(t63, -t69, t64 * t68);
     let t104 = a2_q1_dot * t7;
     let t105 = t68 + t25;
     let t106 = t69 + t26;
     let t107 = t70 + t104;
-    let t108 = t71 + (t69 * t104 - t70 * t26);
-    let t109 = t72 + (t70 * t25 - t68 * t104);
-    let t110 = t67 + (t68 * t26 - t69 * t25);
-    let t111 = t106 * t7 - t12 * t107;
-    let t112 = t10 * t107 - t105 * t7;
-    let t113 = t12 * t105 - t10 * t106;
+    let t108 = t71 + mul_add(t70, -t26, t69 * t104);
+    let t109 = t72 + mul_add(t68, -t104, t70 * t25);
+    let t110 = t67 + mul_add(t69, -t25, t68 * t26);
+    let t111 = mul_add(t12, -t107, t106 * t7);
+    let t112 = mul_add(t105, -t7, t10 * t107);
+    let t113 = mul_add(t10, -t106, t12 * t105);
     let t114 = t105 + t40;
     let t115 = t106 + t52;
     let t116 = t107 + t29;
-    let t117 = t108 + (t106 * t29 - t107 * t52);
-    let t118 = t109 + (t107 * t40 - t105 * t29);
-    let t119 = t110 + (t105 * t52 - t106 * t40);
-    let t120 = t30 * t115 - t46 * t116;
-    let t121 = t34 * t116 - t30 * t114;
-    let t122 = t46 * t114 - t34 * t115;
+    let t117 = t108 + mul_add(t107, -t52, t106 * t29);
+    let t118 = t109 + mul_add(t105, -t29, t107 * t40);
+    let t119 = t110 + mul_add(t106, -t40, t105 * t52);
+    let t120 = mul_add(t46, -t116, t30 * t115);
+    let t121 = mul_add(t30, -t114, t34 * t116);
+    let t122 = mul_add(t34, -t115, t46 * t114);
     let t123 = t114 + t41;
     let t124 = t115 + t53;
     let t125 = t116 + t31;
-    let t126 = t117 + (t115 * t31 - t116 * t53);
+    let t126 = t117 + mul_add(t116, -t53, t115 * t31);
     bias[1][3] = t126;
-    let t127 = t118 + (t116 * t41 - t114 * t31);
+    let t127 = t118 + mul_add(t114, -t31, t116 * t41);
     bias[1][4] = t127;
-    let t128 = t119 + (t114 * t53 - t115 * t41);
+    let t128 = t119 + mul_add(t115, -t41, t114 * t53);
     bias[1][5] = t128;
-    let t129 = t23 * t96 - t50 * t97;
-    let t130 = t38 * t97 - t23 * t95;
-    bias[0][2] = ((((t62 * t71 - t59 * t72) + (t68 * t74 - t69 * t73))
-                + ((t12 * t80 - t10 * t81) + (t77 * t84 - t78 * t83)))
-            + ((t49 * t89 - t37 * t90) + (t86 * t93 - t87 * t92)))
-        + ((t50 * t98 - t38 * t99) + (t95 * t130 - t96 * t129));
-    let t131 = t50 * t95 - t38 * t96;
-    bias[0][0] = ((((t15 * t72 - t62 * t67) + (t69 * t75 - t70 * t74))
-                + ((t81 * t7 - t12 * t82) + (t78 * t85 - t79 * t84)))
-            + ((t21 * t90 - t49 * t91) + (t87 * t94 - t88 * t93)))
-        + ((t23 * t99 - t50 * t100) + (t96 * t131 - t97 * t130));
-    bias[0][1] = ((((t59 * t67 - t15 * t71) + (t70 * t73 - t68 * t75))
-                + ((t10 * t82 - t80 * t7) + (t79 * t83 - t77 * t85)))
-            + ((t37 * t91 - t21 * t89) + (t88 * t92 - t86 * t94)))
-        + ((t38 * t100 - t23 * t98) + (t97 * t129 - t95 * t131));
-    let t132 = t32 * t124 - t47 * t125;
-    let t133 = t35 * t125 - t32 * t123;
-    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
-                + ((t12 * t108 - t10 * t109) + (t105 * t112 - t106 * t111)))
-            + ((t46 * t117 - t34 * t118) + (t114 * t121 - t115 * t120)))
-        + ((t47 * t126 - t35 * t127) + (t123 * t133 - t124 * t132));
-    let t134 = t47 * t123 - t35 * t124;
-    bias[1][0] = ((((t24 * t72 - t64 * t67) + (t69 * t103 - t70 * t102))
-                + ((t109 * t7 - t12 * t110) + (t106 * t113 - t107 * t112)))
-            + ((t30 * t118 - t46 * t119) + (t115 * t122 - t116 * t121)))
-        + ((t32 * t127 - t47 * t128) + (t124 * t134 - t125 * t133));
-    bias[1][1] = ((((t63 * t67 - t24 * t71) + (t70 * t101 - t68 * t103))
-                + ((t10 * t110 - t108 * t7) + (t107 * t111 - t105 * t113)))
-            + ((t34 * t119 - t30 * t117) + (t116 * t120 - t114 * t122)))
-        + ((t35 * t128 - t32 * t126) + (t125 * t132 - t123 * t134));
+    let t129 = mul_add(t50, -t97, t23 * t96);
+    let t130 = mul_add(t23, -t95, t38 * t97);
+    bias[0][2] = (((mul_add(t59, -t72, t62 * t71) + mul_add(t69, -t73, t68 * t74))
+                + (mul_add(t10, -t81, t12 * t80) + mul_add(t78, -t83, t77 * t84)))
+            + (mul_add(t37, -t90, t49 * t89) + mul_add(t87, -t92, t86 * t93)))
+        + (mul_add(t38, -t99, t50 * t98) + mul_add(t96, -t129, t95 * t130));
+    let t131 = mul_add(t38, -t96, t50 * t95);
+    bias[0][0] = (((mul_add(t62, -t67, t15 * t72) + mul_add(t70, -t74, t69 * t75))
+                + (mul_add(t12, -t82, t81 * t7) + mul_add(t79, -t84, t78 * t85)))
+            + (mul_add(t49, -t91, t21 * t90) + mul_add(t88, -t93, t87 * t94)))
+        + (mul_add(t50, -t100, t23 * t99) + mul_add(t97, -t130, t96 * t131));
+    bias[0][1] = (((mul_add(t15, -t71, t59 * t67) + mul_add(t68, -t75, t70 * t73))
+                + (mul_add(t80, -t7, t10 * t82) + mul_add(t77, -t85, t79 * t83)))
+            + (mul_add(t21, -t89, t37 * t91) + mul_add(t86, -t94, t88 * t92)))
+        + (mul_add(t23, -t98, t38 * t100) + mul_add(t95, -t131, t97 * t129));
+    let t132 = mul_add(t47, -t125, t32 * t124);
+    let t133 = mul_add(t32, -t123, t35 * t125);
+    bias[1][2] = (((mul_add(t63, -t72, t64 * t71) + mul_add(t69, -t101, t68 * t102))
+                + (mul_add(t10, -t109, t12 * t108) + mul_add(t106, -t111, t105 * t112)))
+            + (mul_add(t34, -t118, t46 * t117) + mul_add(t115, -t120, t114 * t121)))
+        + (mul_add(t35, -t127, t47 * t126) + mul_add(t124, -t132, t123 * t133));
+    let t134 = mul_add(t35, -t124, t47 * t123);
+    bias[1][0] = (((mul_add(t64, -t67, t24 * t72) + mul_add(t70, -t102, t69 * t103))
+                + (mul_add(t12, -t110, t109 * t7) + mul_add(t107, -t112, t106 * t113)))
+            + (mul_add(t46, -t119, t30 * t118) + mul_add(t116, -t121, t115 * t122)))
+        + (mul_add(t47, -t128, t32 * t127) + mul_add(t125, -t133, t124 * t134));
+    bias[1][1] = (((mul_add(t24, -t71, t63 * t67) + mul_add(t68, -t103, t70 * t101))
+                + (mul_add(t108, -t7, t10 * t110) + mul_add(t105, -t113, t107 * t111)))
+            + (mul_add(t30, -t117, t34 * t119) + mul_add(t114, -t122, t116 * t120)))
+        + (mul_add(t32, -t126, t35 * t128) + mul_add(t123, -t134, t125 * t132));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -842,38 +842,38 @@ pub fn frame_kinematics(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t9 = c_roll * c_pitch;
     let t10 = c_roll * s_pitch;
-    let t11 = c_yaw * c_pitch - s_pitch * t5;
-    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, t5, c_yaw * s_pitch);
     jacobian[0][3][6] = t12;
     jacobian[1][3][9] = t12;
-    let t13 = s_yaw * c_pitch + s_pitch * t4;
-    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t14 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     jacobian[0][4][6] = t14;
     jacobian[1][4][9] = t14;
     let t15 = t9;
     jacobian[0][5][6] = t15;
     jacobian[1][5][9] = t15;
     let t16 = 0.25 * s_roll;
-    let t17 = 0.1 * t15 - 0.5 * t10;
+    let t17 = mul_add(0.5, -t10, 0.1 * t15);
     let t18 = t16 + t17;
     let t19 = z + t18;
     let t20 = t12 * a1_q1_dot;
     let t21 = t14 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t22 = -c_a1_q1 * t10 + s_roll * s_a1_q1;
-    let t23 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    let t22 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t10);
+    let t23 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t10);
     rotation[0][2][1] = t23;
     jacobian[0][5][7] = t23;
     jacobian[0][5][8] = t23;
     let t24 = t23 * a1_q2_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t25 = -s_a1_q2 * t9 + t22 * c_a1_q2;
-    let t26 = c_a1_q2 * t9 + t22 * s_a1_q2;
+    let t25 = mul_add(t22, c_a1_q2, -s_a1_q2 * t9);
+    let t26 = mul_add(t22, s_a1_q2, c_a1_q2 * t9);
     let t27 = t15 + t19;
     let t28 = t23 * a1_q3_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
-    let t29 = t25 * c_a1_q3 - t26 * s_a1_q3;
+    rotation[0][2][2] = mul_add(t26, c_a1_q3, t25 * s_a1_q3);
+    let t29 = mul_add(t26, -s_a1_q3, t25 * c_a1_q3);
     rotation[0][2][0] = t29;
     let t30 = t25 + t27;
     let t31 = -t16 + t17;
@@ -881,75 +881,75 @@ pub fn frame_kinematics(
     let t33 = t12 * a2_q1_dot;
     let t34 = t14 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t35 = -c_a2_q1 * t10 + s_roll * s_a2_q1;
-    let t36 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    let t35 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t10);
+    let t36 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t10);
     rotation[1][2][1] = t36;
     jacobian[1][5][10] = t36;
     jacobian[1][5][11] = t36;
     let t37 = t36 * a2_q2_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t38 = -s_a2_q2 * t9 + t35 * c_a2_q2;
-    let t39 = c_a2_q2 * t9 + t35 * s_a2_q2;
+    let t38 = mul_add(t35, c_a2_q2, -s_a2_q2 * t9);
+    let t39 = mul_add(t35, s_a2_q2, c_a2_q2 * t9);
     let t40 = t15 + t32;
     let t41 = t36 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    rotation[1][2][2] = t38 * s_a2_q3 + t39 * c_a2_q3;
-    let t42 = t38 * c_a2_q3 - t39 * s_a2_q3;
+    rotation[1][2][2] = mul_add(t39, c_a2_q3, t38 * s_a2_q3);
+    let t42 = mul_add(t39, -s_a2_q3, t38 * c_a2_q3);
     rotation[1][2][0] = t42;
     let t43 = t38 + t40;
-    let t44 = t11 * c_a2_q1 - s_a2_q1 * t2;
-    let t45 = s_a2_q2 * t44 + t12 * c_a2_q2;
-    let t46 = c_a2_q2 * t44 - t12 * s_a2_q2;
-    rotation[1][0][2] = s_a2_q3 * t46 + c_a2_q3 * t45;
-    let t47 = c_a2_q3 * t46 - s_a2_q3 * t45;
+    let t44 = mul_add(s_a2_q1, -t2, t11 * c_a2_q1);
+    let t45 = mul_add(t12, c_a2_q2, s_a2_q2 * t44);
+    let t46 = mul_add(t12, -s_a2_q2, c_a2_q2 * t44);
+    rotation[1][0][2] = mul_add(c_a2_q3, t45, s_a2_q3 * t46);
+    let t47 = mul_add(s_a2_q3, -t45, c_a2_q3 * t46);
     rotation[1][0][0] = t47;
-    let t48 = t11 * c_a1_q1 - s_a1_q1 * t2;
-    let t49 = s_a1_q2 * t48 + t12 * c_a1_q2;
-    let t50 = c_a1_q2 * t48 - t12 * s_a1_q2;
-    rotation[0][0][2] = s_a1_q3 * t50 + c_a1_q3 * t49;
-    let t51 = c_a1_q3 * t50 - s_a1_q3 * t49;
+    let t48 = mul_add(s_a1_q1, -t2, t11 * c_a1_q1);
+    let t49 = mul_add(t12, c_a1_q2, s_a1_q2 * t48);
+    let t50 = mul_add(t12, -s_a1_q2, c_a1_q2 * t48);
+    rotation[0][0][2] = mul_add(c_a1_q3, t49, s_a1_q3 * t50);
+    let t51 = mul_add(s_a1_q3, -t49, c_a1_q3 * t50);
     rotation[0][0][0] = t51;
-    let t52 = -c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t52 = mul_add(t11, -s_a2_q1, -c_a2_q1 * t2);
     rotation[1][0][1] = t52;
     jacobian[1][3][10] = t52;
     jacobian[1][3][11] = t52;
     let t53 = a2_q2_dot * t52;
     let t54 = a2_q3_dot * t52;
-    let t55 = -c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t55 = mul_add(t11, -s_a1_q1, -c_a1_q1 * t2);
     rotation[0][0][1] = t55;
     jacobian[0][3][7] = t55;
     jacobian[0][3][8] = t55;
     let t56 = a1_q2_dot * t55;
     let t57 = a1_q3_dot * t55;
-    let t58 = t13 * c_a2_q1 + s_a2_q1 * t3;
-    let t59 = s_a2_q2 * t58 + t14 * c_a2_q2;
-    let t60 = c_a2_q2 * t58 - t14 * s_a2_q2;
-    rotation[1][1][2] = s_a2_q3 * t60 + c_a2_q3 * t59;
-    let t61 = c_a2_q3 * t60 - s_a2_q3 * t59;
+    let t58 = mul_add(s_a2_q1, t3, t13 * c_a2_q1);
+    let t59 = mul_add(t14, c_a2_q2, s_a2_q2 * t58);
+    let t60 = mul_add(t14, -s_a2_q2, c_a2_q2 * t58);
+    rotation[1][1][2] = mul_add(c_a2_q3, t59, s_a2_q3 * t60);
+    let t61 = mul_add(s_a2_q3, -t59, c_a2_q3 * t60);
     rotation[1][1][0] = t61;
-    let t62 = t13 * c_a1_q1 + s_a1_q1 * t3;
-    let t63 = s_a1_q2 * t62 + t14 * c_a1_q2;
-    let t64 = c_a1_q2 * t62 - t14 * s_a1_q2;
-    rotation[0][1][2] = s_a1_q3 * t64 + c_a1_q3 * t63;
-    let t65 = c_a1_q3 * t64 - s_a1_q3 * t63;
+    let t62 = mul_add(s_a1_q1, t3, t13 * c_a1_q1);
+    let t63 = mul_add(t14, c_a1_q2, s_a1_q2 * t62);
+    let t64 = mul_add(t14, -s_a1_q2, c_a1_q2 * t62);
+    rotation[0][1][2] = mul_add(c_a1_q3, t63, s_a1_q3 * t64);
+    let t65 = mul_add(s_a1_q3, -t63, c_a1_q3 * t64);
     rotation[0][1][0] = t65;
-    let t66 = c_a2_q1 * t3 - t13 * s_a2_q1;
+    let t66 = mul_add(t13, -s_a2_q1, c_a2_q1 * t3);
     rotation[1][1][1] = t66;
     jacobian[1][4][10] = t66;
     jacobian[1][4][11] = t66;
     let t67 = a2_q2_dot * t66;
     let t68 = a2_q3_dot * t66;
-    let t69 = c_a1_q1 * t3 - t13 * s_a1_q1;
+    let t69 = mul_add(t13, -s_a1_q1, c_a1_q1 * t3);
     rotation[0][1][1] = t69;
     jacobian[0][4][7] = t69;
     jacobian[0][4][8] = t69;
     let t70 = a1_q2_dot * t69;
     let t71 = a1_q3_dot * t69;
-    let t72 = 0.5 * t11 + 0.1 * t12;
+    let t72 = mul_add(0.1, t12, 0.5 * t11);
     let t73 = 0.25 * t2;
     let t74 = -t73 + t72;
     let t75 = 0.25 * t7;
-    let t76 = 0.5 * t13 + 0.1 * t14;
+    let t76 = mul_add(0.1, t14, 0.5 * t13);
     let t77 = t75 + t76;
     let t78 = x + t74;
     let t79 = y + t77;
@@ -967,73 +967,73 @@ pub fn frame_kinematics(
     let t91 = t60 + t89;
     let t92 = pitch_dot * t3;
     let t93 = pitch_dot * t2;
-    let t94 = t92 * t0 + t93 * t1;
+    let t94 = mul_add(t93, t1, t92 * t0);
     let t95 = t0 - t93;
     let t96 = t1 + t92;
     let t97 = yaw_dot + t8;
-    let t98 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t92);
-    let t99 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t93);
-    let t100 = t18 * t96 - t77 * t97;
-    let t101 = t74 * t97 - t18 * t95;
-    let t102 = t77 * t95 - t74 * t96;
+    let t98 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t92, t1 * t8));
+    let t99 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t93, -t0 * t8));
+    let t100 = mul_add(t77, -t97, t18 * t96);
+    let t101 = mul_add(t18, -t95, t74 * t97);
+    let t102 = mul_add(t74, -t96, t77 * t95);
     let t103 = a1_q1_dot * t9;
     let t104 = t95 + t20;
     let t105 = t96 + t21;
     let t106 = t97 + t103;
-    let t107 = t98 + (t96 * t103 - t97 * t21);
-    let t108 = t99 + (t97 * t20 - t95 * t103);
-    let t109 = t94 + (t95 * t21 - t96 * t20);
-    let t110 = t105 * t9 - t14 * t106;
-    let t111 = t12 * t106 - t104 * t9;
-    let t112 = t14 * t104 - t12 * t105;
+    let t107 = t98 + mul_add(t97, -t21, t96 * t103);
+    let t108 = t99 + mul_add(t95, -t103, t97 * t20);
+    let t109 = t94 + mul_add(t96, -t20, t95 * t21);
+    let t110 = mul_add(t14, -t106, t105 * t9);
+    let t111 = mul_add(t104, -t9, t12 * t106);
+    let t112 = mul_add(t12, -t105, t14 * t104);
     let t113 = t104 + t56;
     let t114 = t105 + t70;
     let t115 = t106 + t24;
-    let t116 = t107 + (t105 * t24 - t106 * t70);
-    let t117 = t108 + (t106 * t56 - t104 * t24);
-    let t118 = t109 + (t104 * t70 - t105 * t56);
-    let t119 = t25 * t114 - t64 * t115;
-    let t120 = t50 * t115 - t25 * t113;
-    let t121 = t64 * t113 - t50 * t114;
+    let t116 = t107 + mul_add(t106, -t70, t105 * t24);
+    let t117 = t108 + mul_add(t104, -t24, t106 * t56);
+    let t118 = t109 + mul_add(t105, -t56, t104 * t70);
+    let t119 = mul_add(t64, -t115, t25 * t114);
+    let t120 = mul_add(t25, -t113, t50 * t115);
+    let t121 = mul_add(t50, -t114, t64 * t113);
     let t122 = t113 + t57;
     let t123 = t114 + t71;
     let t124 = t115 + t28;
-    let t125 = t116 + (t114 * t28 - t115 * t71);
+    let t125 = t116 + mul_add(t115, -t71, t114 * t28);
     bias[0][3] = t125;
-    let t126 = t117 + (t115 * t57 - t113 * t28);
+    let t126 = t117 + mul_add(t113, -t28, t115 * t57);
     bias[0][4] = t126;
-    let t127 = t118 + (t113 * t71 - t114 * t57);
+    let t127 = t118 + mul_add(t114, -t57, t113 * t71);
     bias[0][5] = t127;
-    let t128 = t31 * t96 - t85 * t97;
-    let t129 = t84 * t97 - t31 * t95;
-    let t130 = t85 * t95 - t84 * t96;
+    let t128 = mul_add(t85, -t97, t31 * t96);
+    let t129 = mul_add(t31, -t95, t84 * t97);
+    let t130 = mul_add(t84, -t96, t85 * t95);
     let t131 = a2_q1_dot * t9;
     let t132 = t95 + t33;
     let t133 = t96 + t34;
     let t134 = t97 + t131;
-    let t135 = t98 + (t96 * t131 - t97 * t34);
-    let t136 = t99 + (t97 * t33 - t95 * t131);
-    let t137 = t94 + (t95 * t34 - t96 * t33);
-    let t138 = t133 * t9 - t14 * t134;
-    let t139 = t12 * t134 - t132 * t9;
-    let t140 = t14 * t132 - t12 * t133;
+    let t135 = t98 + mul_add(t97, -t34, t96 * t131);
+    let t136 = t99 + mul_add(t95, -t131, t97 * t33);
+    let t137 = t94 + mul_add(t96, -t33, t95 * t34);
+    let t138 = mul_add(t14, -t134, t133 * t9);
+    let t139 = mul_add(t132, -t9, t12 * t134);
+    let t140 = mul_add(t12, -t133, t14 * t132);
     let t141 = t132 + t53;
     let t142 = t133 + t67;
     let t143 = t134 + t37;
-    let t144 = t135 + (t133 * t37 - t134 * t67);
-    let t145 = t136 + (t134 * t53 - t132 * t37);
-    let t146 = t137 + (t132 * t67 - t133 * t53);
-    let t147 = t38 * t142 - t60 * t143;
-    let t148 = t46 * t143 - t38 * t141;
-    let t149 = t60 * t141 - t46 * t142;
+    let t144 = t135 + mul_add(t134, -t67, t133 * t37);
+    let t145 = t136 + mul_add(t132, -t37, t134 * t53);
+    let t146 = t137 + mul_add(t133, -t53, t132 * t67);
+    let t147 = mul_add(t60, -t143, t38 * t142);
+    let t148 = mul_add(t38, -t141, t46 * t143);
+    let t149 = mul_add(t46, -t142, t60 * t141);
     let t150 = t141 + t54;
     let t151 = t142 + t68;
     let t152 = t143 + t41;
-    let t153 = t144 + (t142 * t41 - t143 * t68);
+    let t153 = t144 + mul_add(t143, -t68, t142 * t41);
     bias[1][3] = t153;
-    let t154 = t145 + (t143 * t54 - t141 * t41);
+    let t154 = t145 + mul_add(t141, -t41, t143 * t54);
     bias[1][4] = t154;
-    let t155 = t146 + (t141 * t68 - t142 * t54);
+    let t155 = t146 + mul_add(t142, -t54, t141 * t68);
     bias[1][5] = t155;
     let t156 = t51 + t82;
     position[0][0] = t156;
@@ -1041,100 +1041,100 @@ pub fn frame_kinematics(
     position[0][1] = t157;
     let t158 = t29 + t30;
     position[0][2] = t158;
-    let t159 = t29 * t123 - t65 * t124;
-    let t160 = t51 * t124 - t29 * t122;
-    bias[0][2] = ((((t77 * t98 - t74 * t99) + (t95 * t101 - t96 * t100))
-                + ((t14 * t107 - t12 * t108) + (t104 * t111 - t105 * t110)))
-            + ((t64 * t116 - t50 * t117) + (t113 * t120 - t114 * t119)))
-        + ((t65 * t125 - t51 * t126) + (t122 * t160 - t123 * t159));
-    let t161 = t65 * t122 - t51 * t123;
-    bias[0][0] = ((((t18 * t99 - t77 * t94) + (t96 * t102 - t97 * t101))
-                + ((t108 * t9 - t14 * t109) + (t105 * t112 - t106 * t111)))
-            + ((t25 * t117 - t64 * t118) + (t114 * t121 - t115 * t120)))
-        + ((t29 * t126 - t65 * t127) + (t123 * t161 - t124 * t160));
-    bias[0][1] = ((((t74 * t94 - t18 * t98) + (t97 * t100 - t95 * t102))
-                + ((t12 * t109 - t107 * t9) + (t106 * t110 - t104 * t112)))
-            + ((t50 * t118 - t25 * t116) + (t115 * t119 - t113 * t121)))
-        + ((t51 * t127 - t29 * t125) + (t124 * t159 - t122 * t161));
+    let t159 = mul_add(t65, -t124, t29 * t123);
+    let t160 = mul_add(t29, -t122, t51 * t124);
+    bias[0][2] = (((mul_add(t74, -t99, t77 * t98) + mul_add(t96, -t100, t95 * t101))
+                + (mul_add(t12, -t108, t14 * t107) + mul_add(t105, -t110, t104 * t111)))
+            + (mul_add(t50, -t117, t64 * t116) + mul_add(t114, -t119, t113 * t120)))
+        + (mul_add(t51, -t126, t65 * t125) + mul_add(t123, -t159, t122 * t160));
+    let t161 = mul_add(t51, -t123, t65 * t122);
+    bias[0][0] = (((mul_add(t77, -t94, t18 * t99) + mul_add(t97, -t101, t96 * t102))
+                + (mul_add(t14, -t109, t108 * t9) + mul_add(t106, -t111, t105 * t112)))
+            + (mul_add(t64, -t118, t25 * t117) + mul_add(t115, -t120, t114 * t121)))
+        + (mul_add(t65, -t127, t29 * t126) + mul_add(t124, -t160, t123 * t161));
+    bias[0][1] = (((mul_add(t18, -t98, t74 * t94) + mul_add(t95, -t102, t97 * t100))
+                + (mul_add(t107, -t9, t12 * t109) + mul_add(t104, -t112, t106 * t110)))
+            + (mul_add(t25, -t116, t50 * t118) + mul_add(t113, -t121, t115 * t119)))
+        + (mul_add(t29, -t125, t51 * t127) + mul_add(t122, -t161, t124 * t159));
     let t162 = -t82 + t156;
     let t163 = -t83 + t157;
-    jacobian[0][2][8] = t55 * t163 - t69 * t162;
+    jacobian[0][2][8] = mul_add(t69, -t162, t55 * t163);
     let t164 = -t30 + t158;
-    jacobian[0][0][8] = t69 * t164 - t23 * t163;
-    jacobian[0][1][8] = t23 * t162 - t55 * t164;
+    jacobian[0][0][8] = mul_add(t23, -t163, t69 * t164);
+    jacobian[0][1][8] = mul_add(t55, -t164, t23 * t162);
     let t165 = -t80 + t156;
     let t166 = -t81 + t157;
-    jacobian[0][2][7] = t55 * t166 - t69 * t165;
+    jacobian[0][2][7] = mul_add(t69, -t165, t55 * t166);
     let t167 = -t27 + t158;
-    jacobian[0][0][7] = t69 * t167 - t23 * t166;
-    jacobian[0][1][7] = t23 * t165 - t55 * t167;
+    jacobian[0][0][7] = mul_add(t23, -t166, t69 * t167);
+    jacobian[0][1][7] = mul_add(t55, -t167, t23 * t165);
     let t168 = -t78 + t156;
     let t169 = -t79 + t157;
-    jacobian[0][2][6] = t12 * t169 - t14 * t168;
+    jacobian[0][2][6] = mul_add(t14, -t168, t12 * t169);
     let t170 = -t19 + t158;
-    jacobian[0][0][6] = t14 * t170 - t169 * t9;
-    jacobian[0][1][6] = t168 * t9 - t12 * t170;
+    jacobian[0][0][6] = mul_add(t169, -t9, t14 * t170);
+    jacobian[0][1][6] = mul_add(t12, -t170, t168 * t9);
     let t171 = -x + t156;
     jacobian[0][1][3] = t171;
     let t172 = -y + t157;
     jacobian[0][0][3] = -t172;
-    jacobian[0][2][4] = c_yaw * t172 - s_yaw * t171;
-    jacobian[0][2][5] = -t171 * t3 - t172 * t2;
+    jacobian[0][2][4] = mul_add(s_yaw, -t171, c_yaw * t172);
+    jacobian[0][2][5] = mul_add(t172, -t2, -t171 * t3);
     let t173 = -z + t158;
     jacobian[0][0][4] = s_yaw * t173;
-    jacobian[0][0][5] = t173 * t3 - s_roll * t172;
+    jacobian[0][0][5] = mul_add(s_roll, -t172, t173 * t3);
     jacobian[0][1][4] = -c_yaw * t173;
-    jacobian[0][1][5] = s_roll * t171 + t173 * t2;
+    jacobian[0][1][5] = mul_add(t173, t2, s_roll * t171);
     let t174 = t47 + t90;
     position[1][0] = t174;
     let t175 = t61 + t91;
     position[1][1] = t175;
     let t176 = t42 + t43;
     position[1][2] = t176;
-    let t177 = t42 * t151 - t61 * t152;
-    let t178 = t47 * t152 - t42 * t150;
-    bias[1][2] = ((((t85 * t98 - t84 * t99) + (t95 * t129 - t96 * t128))
-                + ((t14 * t135 - t12 * t136) + (t132 * t139 - t133 * t138)))
-            + ((t60 * t144 - t46 * t145) + (t141 * t148 - t142 * t147)))
-        + ((t61 * t153 - t47 * t154) + (t150 * t178 - t151 * t177));
-    let t179 = t61 * t150 - t47 * t151;
-    bias[1][0] = ((((t31 * t99 - t85 * t94) + (t96 * t130 - t97 * t129))
-                + ((t136 * t9 - t14 * t137) + (t133 * t140 - t134 * t139)))
-            + ((t38 * t145 - t60 * t146) + (t142 * t149 - t143 * t148)))
-        + ((t42 * t154 - t61 * t155) + (t151 * t179 - t152 * t178));
-    bias[1][1] = ((((t84 * t94 - t31 * t98) + (t97 * t128 - t95 * t130))
-                + ((t12 * t137 - t135 * t9) + (t134 * t138 - t132 * t140)))
-            + ((t46 * t146 - t38 * t144) + (t143 * t147 - t141 * t149)))
-        + ((t47 * t155 - t42 * t153) + (t152 * t177 - t150 * t179));
+    let t177 = mul_add(t61, -t152, t42 * t151);
+    let t178 = mul_add(t42, -t150, t47 * t152);
+    bias[1][2] = (((mul_add(t84, -t99, t85 * t98) + mul_add(t96, -t128, t95 * t129))
+                + (mul_add(t12, -t136, t14 * t135) + mul_add(t133, -t138, t132 * t139)))
+            + (mul_add(t46, -t145, t60 * t144) + mul_add(t142, -t147, t141 * t148)))
+        + (mul_add(t47, -t154, t61 * t153) + mul_add(t151, -t177, t150 * t178));
+    let t179 = mul_add(t47, -t151, t61 * t150);
+    bias[1][0] = (((mul_add(t85, -t94, t31 * t99) + mul_add(t97, -t129, t96 * t130))
+                + (mul_add(t14, -t137, t136 * t9) + mul_add(t134, -t139, t133 * t140)))
+            + (mul_add(t60, -t146, t38 * t145) + mul_add(t143, -t148, t142 * t149)))
+        + (mul_add(t61, -t155, t42 * t154) + mul_add(t152, -t178, t151 * t179));
+    bias[1][1] = (((mul_add(t31, -t98, t84 * t94) + mul_add(t95, -t130, t97 * t128))
+                + (mul_add(t135, -t9, t12 * t137) + mul_add(t132, -t140, t134 * t138)))
+            + (mul_add(t38, -t144, t46 * t146) + mul_add(t141, -t149, t143 * t147)))
+        + (mul_add(t42, -t153, t47 * t155) + mul_add(t150, -t179, t152 * t177));
     let t180 = -t90 + t174;
     let t181 = -t91 + t175;
-    jacobian[1][2][11] = t52 * t181 - t66 * t180;
+    jacobian[1][2][11] = mul_add(t66, -t180, t52 * t181);
     let t182 = -t43 + t176;
-    jacobian[1][0][11] = t66 * t182 - t36 * t181;
-    jacobian[1][1][11] = t36 * t180 - t52 * t182;
+    jacobian[1][0][11] = mul_add(t36, -t181, t66 * t182);
+    jacobian[1][1][11] = mul_add(t52, -t182, t36 * t180);
     let t183 = -t88 + t174;
     let t184 = -t89 + t175;
-    jacobian[1][2][10] = t52 * t184 - t66 * t183;
+    jacobian[1][2][10] = mul_add(t66, -t183, t52 * t184);
     let t185 = -t40 + t176;
-    jacobian[1][0][10] = t66 * t185 - t36 * t184;
-    jacobian[1][1][10] = t36 * t183 - t52 * t185;
+    jacobian[1][0][10] = mul_add(t36, -t184, t66 * t185);
+    jacobian[1][1][10] = mul_add(t52, -t185, t36 * t183);
     let t186 = -t86 + t174;
     let t187 = -t87 + t175;
-    jacobian[1][2][9] = t12 * t187 - t14 * t186;
+    jacobian[1][2][9] = mul_add(t14, -t186, t12 * t187);
     let t188 = -t32 + t176;
-    jacobian[1][0][9] = t14 * t188 - t187 * t9;
-    jacobian[1][1][9] = t186 * t9 - t12 * t188;
+    jacobian[1][0][9] = mul_add(t187, -t9, t14 * t188);
+    jacobian[1][1][9] = mul_add(t12, -t188, t186 * t9);
     let t189 = -x + t174;
     jacobian[1][1][3] = t189;
     let t190 = -y + t175;
     jacobian[1][0][3] = -t190;
-    jacobian[1][2][4] = c_yaw * t190 - s_yaw * t189;
-    jacobian[1][2][5] = -t189 * t3 - t190 * t2;
+    jacobian[1][2][4] = mul_add(s_yaw, -t189, c_yaw * t190);
+    jacobian[1][2][5] = mul_add(t190, -t2, -t189 * t3);
     let t191 = -z + t176;
     jacobian[1][0][4] = s_yaw * t191;
-    jacobian[1][0][5] = t191 * t3 - s_roll * t190;
+    jacobian[1][0][5] = mul_add(s_roll, -t190, t191 * t3);
     jacobian[1][1][4] = -c_yaw * t191;
-    jacobian[1][1][5] = s_roll * t189 + t191 * t2;
+    jacobian[1][1][5] = mul_add(t191, t2, s_roll * t189);
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1190,73 +1190,73 @@ pub fn center_of_mass(
     let (s_pitch, c_pitch) = sincos(pitch);
     let t7 = c_roll * c_pitch;
     let t8 = c_roll * s_pitch;
-    let t9 = c_yaw * c_pitch - s_pitch * t5;
-    let t10 = c_yaw * s_pitch + c_pitch * t5;
-    let t11 = s_yaw * c_pitch + s_pitch * t4;
-    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t9 = mul_add(s_pitch, -t5, c_yaw * c_pitch);
+    let t10 = mul_add(c_pitch, t5, c_yaw * s_pitch);
+    let t11 = mul_add(s_pitch, t4, s_yaw * c_pitch);
+    let t12 = mul_add(c_pitch, -t4, s_yaw * s_pitch);
     let t13 = t7;
     let t14 = 0.25 * s_roll;
-    let t15 = 0.1 * t13 - 0.5 * t8;
+    let t15 = mul_add(0.5, -t8, 0.1 * t13);
     let t16 = t14 + t15;
     let t17 = z + t16;
     let t18 = t10 * a1_q1_dot;
     let t19 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t20 = -c_a1_q1 * t8 + s_roll * s_a1_q1;
-    let t21 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t20 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t8);
+    let t21 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t8);
     let t22 = t21 * a1_q2_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t23 = -s_a1_q2 * t7 + t20 * c_a1_q2;
+    let t23 = mul_add(t20, c_a1_q2, -s_a1_q2 * t7);
     let t24 = t13 + t17;
     let t25 = t21 * a1_q3_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t26 = t23 * c_a1_q3 - (c_a1_q2 * t7 + t20 * s_a1_q2) * s_a1_q3;
+    let t26 = mul_add(mul_add(t20, s_a1_q2, c_a1_q2 * t7), -s_a1_q3, t23 * c_a1_q3);
     let t27 = t23 + t24;
     let t28 = -t14 + t15;
     let t29 = z + t28;
     let t30 = t10 * a2_q1_dot;
     let t31 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t32 = -c_a2_q1 * t8 + s_roll * s_a2_q1;
-    let t33 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t32 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t8);
+    let t33 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t8);
     let t34 = t33 * a2_q2_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t35 = -s_a2_q2 * t7 + t32 * c_a2_q2;
+    let t35 = mul_add(t32, c_a2_q2, -s_a2_q2 * t7);
     let t36 = t13 + t29;
     let t37 = t33 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t38 = t35 * c_a2_q3 - (c_a2_q2 * t7 + t32 * s_a2_q2) * s_a2_q3;
+    let t38 = mul_add(mul_add(t32, s_a2_q2, c_a2_q2 * t7), -s_a2_q3, t35 * c_a2_q3);
     let t39 = t35 + t36;
-    let t40 = t9 * c_a2_q1 - s_a2_q1 * t3;
-    let t41 = c_a2_q2 * t40 - t10 * s_a2_q2;
-    let t42 = c_a2_q3 * t41 - s_a2_q3 * (s_a2_q2 * t40 + t10 * c_a2_q2);
-    let t43 = t9 * c_a1_q1 - s_a1_q1 * t3;
-    let t44 = c_a1_q2 * t43 - t10 * s_a1_q2;
-    let t45 = c_a1_q3 * t44 - s_a1_q3 * (s_a1_q2 * t43 + t10 * c_a1_q2);
-    let t46 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t40 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t41 = mul_add(t10, -s_a2_q2, c_a2_q2 * t40);
+    let t42 = mul_add(s_a2_q3, -mul_add(t10, c_a2_q2, s_a2_q2 * t40), c_a2_q3 * t41);
+    let t43 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t44 = mul_add(t10, -s_a1_q2, c_a1_q2 * t43);
+    let t45 = mul_add(s_a1_q3, -mul_add(t10, c_a1_q2, s_a1_q2 * t43), c_a1_q3 * t44);
+    let t46 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
     let t47 = a2_q2_dot * t46;
     let t48 = a2_q3_dot * t46;
-    let t49 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t49 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
     let t50 = a1_q2_dot * t49;
     let t51 = a1_q3_dot * t49;
-    let t52 = t11 * c_a2_q1 + s_a2_q1 * t2;
-    let t53 = c_a2_q2 * t52 - t12 * s_a2_q2;
-    let t54 = c_a2_q3 * t53 - s_a2_q3 * (s_a2_q2 * t52 + t12 * c_a2_q2);
-    let t55 = t11 * c_a1_q1 + s_a1_q1 * t2;
-    let t56 = c_a1_q2 * t55 - t12 * s_a1_q2;
-    let t57 = c_a1_q3 * t56 - s_a1_q3 * (s_a1_q2 * t55 + t12 * c_a1_q2);
-    let t58 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t52 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t53 = mul_add(t12, -s_a2_q2, c_a2_q2 * t52);
+    let t54 = mul_add(s_a2_q3, -mul_add(t12, c_a2_q2, s_a2_q2 * t52), c_a2_q3 * t53);
+    let t55 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t56 = mul_add(t12, -s_a1_q2, c_a1_q2 * t55);
+    let t57 = mul_add(s_a1_q3, -mul_add(t12, c_a1_q2, s_a1_q2 * t55), c_a1_q3 * t56);
+    let t58 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
     let t59 = a2_q2_dot * t58;
     let t60 = a2_q3_dot * t58;
-    let t61 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t61 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
     let t62 = a1_q2_dot * t61;
     let t63 = a1_q3_dot * t61;
     let t64 = 0.5 * t13;
-    let t65 = 0.5 * t9 + 0.1 * t10;
+    let t65 = mul_add(0.1, t10, 0.5 * t9);
     let t66 = 0.25 * t3;
     let t67 = -t66 + t65;
     let t68 = 0.25 * t2;
-    let t69 = 0.5 * t11 + 0.1 * t12;
+    let t69 = mul_add(0.1, t12, 0.5 * t11);
     let t70 = t68 + t69;
     let t71 = x + t67;
     let t72 = y + t70;
@@ -1274,25 +1274,25 @@ pub fn center_of_mass(
     let t84 = t53 + t82;
     let t85 = pitch_dot * t2;
     let t86 = pitch_dot * t3;
-    let t87 = t85 * t0 + t86 * t1;
+    let t87 = mul_add(t86, t1, t85 * t0);
     let t88 = t0 - t86;
     let t89 = t1 + t85;
     let t90 = yaw_dot + t6;
-    let t91 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t85);
-    let t92 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t86);
-    let t93 = t16 * t89 - t70 * t90;
-    let t94 = t67 * t90 - t16 * t88;
-    let t95 = t70 * t88 - t67 * t89;
-    let t96 = (t16 * t92 - t70 * t87) + (t89 * t95 - t90 * t94);
-    let t97 = (t67 * t87 - t16 * t91) + (t90 * t93 - t88 * t95);
-    let t98 = (t70 * t91 - t67 * t92) + (t88 * t94 - t89 * t93);
+    let t91 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t85, t1 * t6));
+    let t92 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t86, -t0 * t6));
+    let t93 = mul_add(t70, -t90, t16 * t89);
+    let t94 = mul_add(t16, -t88, t67 * t90);
+    let t95 = mul_add(t67, -t89, t70 * t88);
+    let t96 = mul_add(t70, -t87, t16 * t92) + mul_add(t90, -t94, t89 * t95);
+    let t97 = mul_add(t16, -t91, t67 * t87) + mul_add(t88, -t95, t90 * t93);
+    let t98 = mul_add(t67, -t92, t70 * t91) + mul_add(t89, -t93, t88 * t94);
     let t99 = a1_q1_dot * t7;
     let t100 = t88 + t18;
     let t101 = t89 + t19;
     let t102 = t90 + t99;
-    let t103 = t91 + (t89 * t99 - t90 * t19);
-    let t104 = t92 + (t90 * t18 - t88 * t99);
-    let t105 = t87 + (t88 * t19 - t89 * t18);
+    let t103 = t91 + mul_add(t90, -t19, t89 * t99);
+    let t104 = t92 + mul_add(t88, -t99, t90 * t18);
+    let t105 = t87 + mul_add(t89, -t18, t88 * t19);
     let t106 = t101 * t7;
     let t107 = t12 * t102;
     let t108 = t106 - t107;
@@ -1308,15 +1308,15 @@ pub fn center_of_mass(
     let t118 = t103 * t7;
     let t119 = t12 * t103;
     let t120 = t10 * t104;
-    let t121 = t96 + ((t115 - t116) + (t101 * t114 - t102 * t111));
-    let t122 = t97 + ((t117 - t118) + (t102 * t108 - t100 * t114));
-    let t123 = t98 + ((t119 - t120) + (t100 * t111 - t101 * t108));
+    let t121 = t96 + ((t115 - t116) + mul_add(t102, -t111, t101 * t114));
+    let t122 = t97 + ((t117 - t118) + mul_add(t100, -t114, t102 * t108));
+    let t123 = t98 + ((t119 - t120) + mul_add(t101, -t108, t100 * t111));
     let t124 = t100 + t50;
     let t125 = t101 + t62;
     let t126 = t102 + t22;
-    let t127 = t103 + (t101 * t22 - t102 * t62);
-    let t128 = t104 + (t102 * t50 - t100 * t22);
-    let t129 = t105 + (t100 * t62 - t101 * t50);
+    let t127 = t103 + mul_add(t102, -t62, t101 * t22);
+    let t128 = t104 + mul_add(t100, -t22, t102 * t50);
+    let t129 = t105 + mul_add(t101, -t50, t100 * t62);
     let t130 = t23 * t125;
     let t131 = t56 * t126;
     let t132 = t130 - t131;
@@ -1335,22 +1335,22 @@ pub fn center_of_mass(
     let t145 = t124 + t51;
     let t146 = t125 + t63;
     let t147 = t126 + t25;
-    let t148 = t127 + (t125 * t25 - t126 * t63);
-    let t149 = t128 + (t126 * t51 - t124 * t25);
-    let t150 = t129 + (t124 * t63 - t125 * t51);
-    let t151 = t28 * t89 - t78 * t90;
-    let t152 = t77 * t90 - t28 * t88;
-    let t153 = t78 * t88 - t77 * t89;
-    let t154 = (t28 * t92 - t78 * t87) + (t89 * t153 - t90 * t152);
-    let t155 = (t77 * t87 - t28 * t91) + (t90 * t151 - t88 * t153);
-    let t156 = (t78 * t91 - t77 * t92) + (t88 * t152 - t89 * t151);
+    let t148 = t127 + mul_add(t126, -t63, t125 * t25);
+    let t149 = t128 + mul_add(t124, -t25, t126 * t51);
+    let t150 = t129 + mul_add(t125, -t51, t124 * t63);
+    let t151 = mul_add(t78, -t90, t28 * t89);
+    let t152 = mul_add(t28, -t88, t77 * t90);
+    let t153 = mul_add(t77, -t89, t78 * t88);
+    let t154 = mul_add(t78, -t87, t28 * t92) + mul_add(t90, -t152, t89 * t153);
+    let t155 = mul_add(t28, -t91, t77 * t87) + mul_add(t88, -t153, t90 * t151);
+    let t156 = mul_add(t77, -t92, t78 * t91) + mul_add(t89, -t151, t88 * t152);
     let t157 = a2_q1_dot * t7;
     let t158 = t88 + t30;
     let t159 = t89 + t31;
     let t160 = t90 + t157;
-    let t161 = t91 + (t89 * t157 - t90 * t31);
-    let t162 = t92 + (t90 * t30 - t88 * t157);
-    let t163 = t87 + (t88 * t31 - t89 * t30);
+    let t161 = t91 + mul_add(t90, -t31, t89 * t157);
+    let t162 = t92 + mul_add(t88, -t157, t90 * t30);
+    let t163 = t87 + mul_add(t89, -t30, t88 * t31);
     let t164 = t159 * t7;
     let t165 = t12 * t160;
     let t166 = t164 - t165;
@@ -1366,15 +1366,15 @@ pub fn center_of_mass(
     let t176 = t161 * t7;
     let t177 = t12 * t161;
     let t178 = t10 * t162;
-    let t179 = t154 + ((t173 - t174) + (t159 * t172 - t160 * t169));
-    let t180 = t155 + ((t175 - t176) + (t160 * t166 - t158 * t172));
-    let t181 = t156 + ((t177 - t178) + (t158 * t169 - t159 * t166));
+    let t179 = t154 + ((t173 - t174) + mul_add(t160, -t169, t159 * t172));
+    let t180 = t155 + ((t175 - t176) + mul_add(t158, -t172, t160 * t166));
+    let t181 = t156 + ((t177 - t178) + mul_add(t159, -t166, t158 * t169));
     let t182 = t158 + t47;
     let t183 = t159 + t59;
     let t184 = t160 + t34;
-    let t185 = t161 + (t159 * t34 - t160 * t59);
-    let t186 = t162 + (t160 * t47 - t158 * t34);
-    let t187 = t163 + (t158 * t59 - t159 * t47);
+    let t185 = t161 + mul_add(t160, -t59, t159 * t34);
+    let t186 = t162 + mul_add(t158, -t34, t160 * t47);
+    let t187 = t163 + mul_add(t159, -t47, t158 * t59);
     let t188 = t35 * t183;
     let t189 = t53 * t184;
     let t190 = t188 - t189;
@@ -1393,9 +1393,9 @@ pub fn center_of_mass(
     let t203 = t182 + t48;
     let t204 = t183 + t60;
     let t205 = t184 + t37;
-    let t206 = t185 + (t183 * t37 - t184 * t60);
-    let t207 = t186 + (t184 * t48 - t182 * t37);
-    let t208 = t187 + (t182 * t60 - t183 * t48);
+    let t206 = t185 + mul_add(t184, -t60, t183 * t37);
+    let t207 = t186 + mul_add(t182, -t37, t184 * t48);
+    let t208 = t187 + mul_add(t183, -t48, t182 * t60);
     let t209 = 0.5 * t10;
     let t210 = 0.5 * t12;
     let t211 = 80.0 * (t209 + t71);
@@ -1407,15 +1407,15 @@ pub fn center_of_mass(
     let t217 = 0.5 * (t130 - t131);
     let t218 = 0.5 * (t133 - t134);
     let t219 = 0.5 * (t136 - t137);
-    let t220 = 50.0 * (0.5 * t45 + t75);
-    let t221 = 50.0 * (0.5 * t44 + t73) + t220;
-    let t222 = 50.0 * (0.5 * t57 + t76);
-    let t223 = 50.0 * (0.5 * t56 + t74) + t222;
-    let t224 = 50.0 * (0.5 * t26 + t27);
-    let t225 = 50.0 * (0.5 * t23 + t24) + t224;
-    let t226 = 0.5 * (t26 * t146 - t57 * t147);
-    let t227 = 0.5 * (t45 * t147 - t26 * t145);
-    let t228 = 0.5 * (t57 * t145 - t45 * t146);
+    let t220 = 50.0 * mul_add(0.5, t45, t75);
+    let t221 = mul_add(50.0, mul_add(0.5, t44, t73), t220);
+    let t222 = 50.0 * mul_add(0.5, t57, t76);
+    let t223 = mul_add(50.0, mul_add(0.5, t56, t74), t222);
+    let t224 = 50.0 * mul_add(0.5, t26, t27);
+    let t225 = mul_add(50.0, mul_add(0.5, t23, t24), t224);
+    let t226 = 0.5 * mul_add(t57, -t147, t26 * t146);
+    let t227 = 0.5 * mul_add(t26, -t145, t45 * t147);
+    let t228 = 0.5 * mul_add(t45, -t146, t57 * t145);
     let t229 = 80.0 * (t209 + t79);
     let t230 = 80.0 * (t210 + t80);
     let t231 = 80.0 * (t64 + t29);
@@ -1425,95 +1425,101 @@ pub fn center_of_mass(
     let t235 = 0.5 * (t188 - t189);
     let t236 = 0.5 * (t191 - t192);
     let t237 = 0.5 * (t194 - t195);
-    let t238 = 50.0 * (0.5 * t42 + t83);
-    let t239 = 50.0 * (0.5 * t41 + t81) + t238;
-    let t240 = 50.0 * (0.5 * t54 + t84);
-    let t241 = 50.0 * (0.5 * t53 + t82) + t240;
-    let t242 = 50.0 * (0.5 * t38 + t39);
-    let t243 = 50.0 * (0.5 * t35 + t36) + t242;
-    let t244 = 0.5 * (t38 * t204 - t54 * t205);
-    let t245 = 0.5 * (t42 * t205 - t38 * t203);
-    com_bias[2] = 0.00029761904761904765 * (80.0 * ((t98
-                    + ((0.5 * (t119 - t120)) + (t100 * t215 - t101 * t214)))
-                + (t156 + ((0.5 * (t177 - t178)) + (t158 * t233 - t159 * t232))))
-            + 50.0 * ((t123 + ((0.5 * (t143 - t144)) + (t124 * t218 - t125 * t217)))
-                    + ((t123 + ((t143 - t144) + (t124 * t135 - t125 * t132)))
-                            + ((0.5 * (t57 * t148 - t45 * t149)) + (t145 * t227 - t146 * t226)))
-                    + (t181 + ((0.5 * (t201 - t202)) + (t182 * t236 - t183 * t235)))
-                    + ((t181 + ((t201 - t202) + (t182 * t193 - t183 * t190)))
-                            + ((0.5 * (t54 * t206 - t42 * t207)) + (t203 * t245 - t204 * t244)))));
-    let t246 = 0.5 * (t54 * t203 - t42 * t204);
-    com_bias[0] = 0.00029761904761904765 * (80.0 * ((t96
-                    + ((0.5 * (t115 - t116)) + (t101 * t216 - t102 * t215)))
-                + (t154 + ((0.5 * (t173 - t174)) + (t159 * t234 - t160 * t233))))
-            + 50.0 * ((t121 + ((0.5 * (t139 - t140)) + (t125 * t219 - t126 * t218)))
-                    + ((t121 + ((t139 - t140) + (t125 * t138 - t126 * t135)))
-                            + ((0.5 * (t26 * t149 - t57 * t150)) + (t146 * t228 - t147 * t227)))
-                    + (t179 + ((0.5 * (t197 - t198)) + (t183 * t237 - t184 * t236)))
-                    + ((t179 + ((t197 - t198) + (t183 * t196 - t184 * t193)))
-                            + ((0.5 * (t38 * t207 - t54 * t208)) + (t204 * t246 - t205 * t245)))));
-    com_bias[1] = 0.00029761904761904765 * (80.0 * ((t97
-                    + ((0.5 * (t117 - t118)) + (t102 * t214 - t100 * t216)))
-                + (t155 + ((0.5 * (t175 - t176)) + (t160 * t232 - t158 * t234))))
-            + 50.0 * ((t122 + ((0.5 * (t141 - t142)) + (t126 * t217 - t124 * t219)))
-                    + ((t122 + ((t141 - t142) + (t126 * t132 - t124 * t138)))
-                            + ((0.5 * (t45 * t150 - t26 * t148)) + (t147 * t226 - t145 * t228)))
-                    + (t180 + ((0.5 * (t199 - t200)) + (t184 * t235 - t182 * t237)))
-                    + ((t180 + ((t199 - t200) + (t184 * t190 - t182 * t196)))
-                            + ((0.5 * (t42 * t208 - t38 * t206)) + (t205 * t244 - t203 * t246)))));
-    let t247 = 3000.0 * x + t211 + t229 + t221 + t239;
+    let t238 = 50.0 * mul_add(0.5, t42, t83);
+    let t239 = mul_add(50.0, mul_add(0.5, t41, t81), t238);
+    let t240 = 50.0 * mul_add(0.5, t54, t84);
+    let t241 = mul_add(50.0, mul_add(0.5, t53, t82), t240);
+    let t242 = 50.0 * mul_add(0.5, t38, t39);
+    let t243 = mul_add(50.0, mul_add(0.5, t35, t36), t242);
+    let t244 = 0.5 * mul_add(t54, -t205, t38 * t204);
+    let t245 = 0.5 * mul_add(t38, -t203, t42 * t205);
+    com_bias[2] = 0.00029761904761904765 * mul_add(
+        50.0,
+        (t123 + ((0.5 * (t143 - t144)) + mul_add(t125, -t217, t124 * t218)))
+            + ((t123 + ((t143 - t144) + mul_add(t125, -t132, t124 * t135)))
+                    + ((0.5 * mul_add(t45, -t149, t57 * t148)) + mul_add(t146, -t226, t145 * t227)))
+            + (t181 + ((0.5 * (t201 - t202)) + mul_add(t183, -t235, t182 * t236)))
+            + ((t181 + ((t201 - t202) + mul_add(t183, -t190, t182 * t193)))
+                    + ((0.5 * mul_add(t42, -t207, t54 * t206)) + mul_add(t204, -t244, t203 * t245))),
+        80.0 * ((t98 + ((0.5 * (t119 - t120)) + mul_add(t101, -t214, t100 * t215)))
+                + (t156 + ((0.5 * (t177 - t178)) + mul_add(t159, -t232, t158 * t233)))),
+    );
+    let t246 = 0.5 * mul_add(t42, -t204, t54 * t203);
+    com_bias[0] = 0.00029761904761904765 * mul_add(
+        50.0,
+        (t121 + ((0.5 * (t139 - t140)) + mul_add(t126, -t218, t125 * t219)))
+            + ((t121 + ((t139 - t140) + mul_add(t126, -t135, t125 * t138)))
+                    + ((0.5 * mul_add(t57, -t150, t26 * t149)) + mul_add(t147, -t227, t146 * t228)))
+            + (t179 + ((0.5 * (t197 - t198)) + mul_add(t184, -t236, t183 * t237)))
+            + ((t179 + ((t197 - t198) + mul_add(t184, -t193, t183 * t196)))
+                    + ((0.5 * mul_add(t54, -t208, t38 * t207)) + mul_add(t205, -t245, t204 * t246))),
+        80.0 * ((t96 + ((0.5 * (t115 - t116)) + mul_add(t102, -t215, t101 * t216)))
+                + (t154 + ((0.5 * (t173 - t174)) + mul_add(t160, -t233, t159 * t234)))),
+    );
+    com_bias[1] = 0.00029761904761904765 * mul_add(
+        50.0,
+        (t122 + ((0.5 * (t141 - t142)) + mul_add(t124, -t219, t126 * t217)))
+            + ((t122 + ((t141 - t142) + mul_add(t124, -t138, t126 * t132)))
+                    + ((0.5 * mul_add(t26, -t148, t45 * t150)) + mul_add(t145, -t228, t147 * t226)))
+            + (t180 + ((0.5 * (t199 - t200)) + mul_add(t182, -t237, t184 * t235)))
+            + ((t180 + ((t199 - t200) + mul_add(t182, -t196, t184 * t190)))
+                    + ((0.5 * mul_add(t38, -t206, t42 * t208)) + mul_add(t203, -t246, t205 * t244))),
+        80.0 * ((t97 + ((0.5 * (t117 - t118)) + mul_add(t100, -t216, t102 * t214)))
+                + (t155 + ((0.5 * (t175 - t176)) + mul_add(t158, -t234, t160 * t232)))),
+    );
+    let t247 = mul_add(3000.0, x, t211) + t229 + t221 + t239;
     com[0] = 0.00029761904761904765 * t247;
-    let t248 = 3000.0 * y + t212 + t230 + t223 + t241;
+    let t248 = mul_add(3000.0, y, t212) + t230 + t223 + t241;
     com[1] = 0.00029761904761904765 * t248;
-    let t249 = 3000.0 * z + t213 + t231 + t225 + t243;
+    let t249 = mul_add(3000.0, z, t213) + t231 + t225 + t243;
     com[2] = 0.00029761904761904765 * t249;
-    let t250 = -3360.0 * x + t247;
+    let t250 = mul_add(-3360.0, x, t247);
     com_jacobian[1][3] = 0.00029761904761904765 * t250;
-    let t251 = -3360.0 * y + t248;
+    let t251 = mul_add(-3360.0, y, t248);
     com_jacobian[0][3] = -0.00029761904761904765 * t251;
-    com_jacobian[2][4] = 0.00029761904761904765 * (c_yaw * t251 - s_yaw * t250);
-    com_jacobian[2][5] = 0.00029761904761904765 * (-t250 * t2 - t251 * t3);
-    let t252 = -3360.0 * z + t249;
+    com_jacobian[2][4] = 0.00029761904761904765 * mul_add(s_yaw, -t250, c_yaw * t251);
+    com_jacobian[2][5] = 0.00029761904761904765 * mul_add(t251, -t3, -t250 * t2);
+    let t252 = mul_add(-3360.0, z, t249);
     com_jacobian[0][4] = 0.00029761904761904765 * s_yaw * t252;
-    com_jacobian[0][5] = 0.00029761904761904765 * (t252 * t2 - s_roll * t251);
+    com_jacobian[0][5] = 0.00029761904761904765 * mul_add(s_roll, -t251, t252 * t2);
     com_jacobian[1][4] = -0.00029761904761904765 * c_yaw * t252;
-    com_jacobian[1][5] = 0.00029761904761904765 * (s_roll * t250 + t252 * t3);
-    let t253 = -180.0 * t71 + (t211 + t221);
-    let t254 = -180.0 * t72 + (t212 + t223);
-    com_jacobian[2][6] = 0.00029761904761904765 * (t10 * t254 - t12 * t253);
-    let t255 = -180.0 * t17 + (t213 + t225);
-    com_jacobian[0][6] = 0.00029761904761904765 * (t12 * t255 - t254 * t7);
-    com_jacobian[1][6] = 0.00029761904761904765 * (t253 * t7 - t10 * t255);
-    let t256 = -100.0 * t73 + (t221);
-    let t257 = -100.0 * t74 + (t223);
-    com_jacobian[2][7] = 0.00029761904761904765 * (t49 * t257 - t61 * t256);
-    let t258 = -100.0 * t24 + (t225);
-    com_jacobian[0][7] = 0.00029761904761904765 * (t61 * t258 - t21 * t257);
-    com_jacobian[1][7] = 0.00029761904761904765 * (t21 * t256 - t49 * t258);
-    let t259 = -50.0 * t75 + t220;
-    let t260 = -50.0 * t76 + t222;
-    com_jacobian[2][8] = 0.00029761904761904765 * (t49 * t260 - t61 * t259);
-    let t261 = -50.0 * t27 + t224;
-    com_jacobian[0][8] = 0.00029761904761904765 * (t61 * t261 - t21 * t260);
-    com_jacobian[1][8] = 0.00029761904761904765 * (t21 * t259 - t49 * t261);
-    let t262 = -180.0 * t79 + (t229 + t239);
-    let t263 = -180.0 * t80 + (t230 + t241);
-    com_jacobian[2][9] = 0.00029761904761904765 * (t10 * t263 - t12 * t262);
-    let t264 = -180.0 * t29 + (t231 + t243);
-    com_jacobian[0][9] = 0.00029761904761904765 * (t12 * t264 - t263 * t7);
-    com_jacobian[1][9] = 0.00029761904761904765 * (t262 * t7 - t10 * t264);
-    let t265 = -100.0 * t81 + (t239);
-    let t266 = -100.0 * t82 + (t241);
-    com_jacobian[2][10] = 0.00029761904761904765 * (t46 * t266 - t58 * t265);
-    let t267 = -100.0 * t36 + (t243);
-    com_jacobian[0][10] = 0.00029761904761904765 * (t58 * t267 - t33 * t266);
-    com_jacobian[1][10] = 0.00029761904761904765 * (t33 * t265 - t46 * t267);
-    let t268 = -50.0 * t83 + t238;
-    let t269 = -50.0 * t84 + t240;
-    com_jacobian[2][11] = 0.00029761904761904765 * (t46 * t269 - t58 * t268);
-    let t270 = -50.0 * t39 + t242;
-    com_jacobian[0][11] = 0.00029761904761904765 * (t58 * t270 - t33 * t269);
-    com_jacobian[1][11] = 0.00029761904761904765 * (t33 * t268 - t46 * t270);
+    com_jacobian[1][5] = 0.00029761904761904765 * mul_add(t252, t3, s_roll * t250);
+    let t253 = mul_add(-180.0, t71, t211 + t221);
+    let t254 = mul_add(-180.0, t72, t212 + t223);
+    com_jacobian[2][6] = 0.00029761904761904765 * mul_add(t12, -t253, t10 * t254);
+    let t255 = mul_add(-180.0, t17, t213 + t225);
+    com_jacobian[0][6] = 0.00029761904761904765 * mul_add(t254, -t7, t12 * t255);
+    com_jacobian[1][6] = 0.00029761904761904765 * mul_add(t10, -t255, t253 * t7);
+    let t256 = mul_add(-100.0, t73, t221);
+    let t257 = mul_add(-100.0, t74, t223);
+    com_jacobian[2][7] = 0.00029761904761904765 * mul_add(t61, -t256, t49 * t257);
+    let t258 = mul_add(-100.0, t24, t225);
+    com_jacobian[0][7] = 0.00029761904761904765 * mul_add(t21, -t257, t61 * t258);
+    com_jacobian[1][7] = 0.00029761904761904765 * mul_add(t49, -t258, t21 * t256);
+    let t259 = mul_add(-50.0, t75, t220);
+    let t260 = mul_add(-50.0, t76, t222);
+    com_jacobian[2][8] = 0.00029761904761904765 * mul_add(t61, -t259, t49 * t260);
+    let t261 = mul_add(-50.0, t27, t224);
+    com_jacobian[0][8] = 0.00029761904761904765 * mul_add(t21, -t260, t61 * t261);
+    com_jacobian[1][8] = 0.00029761904761904765 * mul_add(t49, -t261, t21 * t259);
+    let t262 = mul_add(-180.0, t79, t229 + t239);
+    let t263 = mul_add(-180.0, t80, t230 + t241);
+    com_jacobian[2][9] = 0.00029761904761904765 * mul_add(t12, -t262, t10 * t263);
+    let t264 = mul_add(-180.0, t29, t231 + t243);
+    com_jacobian[0][9] = 0.00029761904761904765 * mul_add(t263, -t7, t12 * t264);
+    com_jacobian[1][9] = 0.00029761904761904765 * mul_add(t10, -t264, t262 * t7);
+    let t265 = mul_add(-100.0, t81, t239);
+    let t266 = mul_add(-100.0, t82, t241);
+    com_jacobian[2][10] = 0.00029761904761904765 * mul_add(t58, -t265, t46 * t266);
+    let t267 = mul_add(-100.0, t36, t243);
+    com_jacobian[0][10] = 0.00029761904761904765 * mul_add(t33, -t266, t58 * t267);
+    com_jacobian[1][10] = 0.00029761904761904765 * mul_add(t46, -t267, t33 * t265);
+    let t268 = mul_add(-50.0, t83, t238);
+    let t269 = mul_add(-50.0, t84, t240);
+    com_jacobian[2][11] = 0.00029761904761904765 * mul_add(t58, -t268, t46 * t269);
+    let t270 = mul_add(-50.0, t39, t242);
+    com_jacobian[0][11] = 0.00029761904761904765 * mul_add(t33, -t269, t58 * t270);
+    com_jacobian[1][11] = 0.00029761904761904765 * mul_add(t46, -t270, t33 * t268);
 }
 
 /// Total mass of the platform and every link, kg.
@@ -1556,16 +1562,28 @@ pub fn wheel_loads(
     let t5 = t2 - t3;
     let t6 = 0.1 * c_roll * c_pitch;
     let t7 = 0.5 * roll_dot * c_roll;
-    let t8 = c_pitch * t1 - s_pitch * t0;
+    let t8 = mul_add(s_pitch, -t0, c_pitch * t1);
     let t9 = t7 + t8;
     let t10 = t7 - t8;
-    let t11 = -0.1 * (c_pitch * t0 + s_pitch * t1);
-    loads[0] = 180000.0 * (-(z + (-t6 - t5)) + h_front_left + 0.5)
-        + 9000.0 * (hd_front_left - (z_dot + (-t11 + t10)));
-    loads[1] = 180000.0 * (-(z + (-t6 - t4)) + h_front_right + 0.5)
-        + 9000.0 * (hd_front_right - (z_dot + (-t11 - t9)));
-    loads[2] = 180000.0 * (-(z + (-t6 + t4)) + h_rear_left + 0.5)
-        + 9000.0 * (hd_rear_left - (z_dot + (-t11 + t9)));
-    loads[3] = 180000.0 * (-(z + (-t6 + t5)) + h_rear_right + 0.5)
-        + 9000.0 * (hd_rear_right - (z_dot + (-t11 - t10)));
+    let t11 = -0.1 * mul_add(s_pitch, t1, c_pitch * t0);
+    loads[0] = mul_add(
+        9000.0,
+        hd_front_left - (z_dot + (-t11 + t10)),
+        180000.0 * (-(z + (-t6 - t5)) + h_front_left + 0.5),
+    );
+    loads[1] = mul_add(
+        9000.0,
+        hd_front_right - (z_dot + (-t11 - t9)),
+        180000.0 * (-(z + (-t6 - t4)) + h_front_right + 0.5),
+    );
+    loads[2] = mul_add(
+        9000.0,
+        hd_rear_left - (z_dot + (-t11 + t9)),
+        180000.0 * (-(z + (-t6 + t4)) + h_rear_left + 0.5),
+    );
+    loads[3] = mul_add(
+        9000.0,
+        hd_rear_right - (z_dot + (-t11 - t10)),
+        180000.0 * (-(z + (-t6 + t5)) + h_rear_right + 0.5),
+    );
 }

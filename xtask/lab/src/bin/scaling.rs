@@ -140,9 +140,10 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
             generated.display().to_string()
         ),
     )?;
-    // The family's modules call the same libm functions as the generated crate's `math`.
+    // The family's modules call the same libm functions as the generated crate's `math`, and
+    // its multiply-add (one instruction here: the crate is built for this CPU).
     let mut main = String::from(
-        "#[allow(dead_code)]\nmod trig {\n    pub fn sin(x: f64) -> f64 { libm::sin(x) }\n    pub fn cos(x: f64) -> f64 { libm::cos(x) }\n    pub fn sincos(x: f64) -> (f64, f64) { libm::sincos(x) }\n    pub fn tanh(x: f64) -> f64 { libm::tanh(x) }\n}\n",
+        "#[allow(dead_code)]\nmod trig {\n    pub fn sin(x: f64) -> f64 { libm::sin(x) }\n    pub fn cos(x: f64) -> f64 { libm::cos(x) }\n    pub fn sincos(x: f64) -> (f64, f64) { libm::sincos(x) }\n    pub fn tanh(x: f64) -> f64 { libm::tanh(x) }\n    #[cfg(any(target_feature = \"fma\", target_arch = \"aarch64\"))]\n    pub fn mul_add(a: f64, b: f64, c: f64) -> f64 { a.mul_add(b, c) }\n    #[cfg(not(any(target_feature = \"fma\", target_arch = \"aarch64\")))]\n    pub fn mul_add(a: f64, b: f64, c: f64) -> f64 { a * b + c }\n}\n",
     );
     main.push_str(TIMING);
     let mut calls = String::new();
