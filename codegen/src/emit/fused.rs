@@ -35,7 +35,11 @@ fn statement(statement: Statement) -> Statement {
 /// One statement as written by the emitter: `let x = e;`, `target = e;`, `x -= e;`, `x += e;`,
 /// `x *= e;` or a function's final expression `e`.
 fn line_fused(line: &str) -> Option<String> {
-    if line.starts_with("//") {
+    // Most lines have no product or no sum: nothing to fuse, nothing to parse.
+    let has_sum = [" + ", " - ", " += ", " -= "]
+        .iter()
+        .any(|op| line.contains(op));
+    if line.starts_with("//") || !line.contains(" * ") || !has_sum {
         return None;
     }
     let Some(body) = line.strip_suffix(';') else {
@@ -45,18 +49,15 @@ fn line_fused(line: &str) -> Option<String> {
         if let Some((target, value)) = body.split_once(op)
             && is_place(target)
         {
-            let value = parse(value)?;
             // `x -= a * b` is `x = mul_add(a, -b, x)`.
-            if let Some((a, b)) = as_product(&value) {
-                let b = if sign < 0.0 {
-                    negate(b.clone())
-                } else {
-                    b.clone()
-                };
-                let fused = mul_add(fuse(a.clone()), fuse(b), Expr::Atom(target.to_string()));
-                return Some(format!("{target} = {};", print(&fused)));
-            }
-            return Some(format!("{target}{op}{};", print(&fuse(value))));
+            return Some(match parse(value)? {
+                Expr::Binary('*', a, b) => {
+                    let b = if sign < 0.0 { negate(*b) } else { *b };
+                    let fused = mul_add(fuse(*a), fuse(b), Expr::Atom(target));
+                    format!("{target} = {};", print(&fused))
+                }
+                value => format!("{target}{op}{};", print(&fuse(value))),
+            });
         }
     }
     let (head, value) = body.split_once(" = ").or_else(|| body.split_once(" *= "))?;
@@ -77,28 +78,28 @@ fn is_place(text: &str) -> bool {
 }
 
 /// An expression as the emitter writes them.
-#[derive(Clone, Debug, PartialEq)]
-enum Expr {
+#[derive(Debug, PartialEq)]
+enum Expr<'t> {
     /// A name, a number, a field (`p.mass`) or an element (`qdd[3]`), as written.
-    Atom(String),
+    Atom(&'t str),
     /// `(e)`, kept as the emitter wrote it: its sums' shape is what lets additions run in
     /// parallel.
-    Paren(Box<Expr>),
+    Paren(Box<Expr<'t>>),
     /// `-e`.
-    Neg(Box<Expr>),
+    Neg(Box<Expr<'t>>),
     /// `l op r`, `op` one of `+ - * /`.
-    Binary(char, Box<Expr>, Box<Expr>),
+    Binary(char, Box<Expr<'t>>, Box<Expr<'t>>),
     /// `f(a, b, ...)`.
-    Call(String, Vec<Expr>),
+    Call(&'t str, Vec<Expr<'t>>),
 }
 
 /// `mul_add(a, b, c)`; an argument needs no parentheses of its own.
-fn mul_add(a: Expr, b: Expr, c: Expr) -> Expr {
-    let bare = |e: Expr| match e {
+fn mul_add<'t>(a: Expr<'t>, b: Expr<'t>, c: Expr<'t>) -> Expr<'t> {
+    let bare = |e: Expr<'t>| match e {
         Expr::Paren(inner) => *inner,
         other => other,
     };
-    Expr::Call("mul_add".to_string(), vec![bare(a), bare(b), bare(c)])
+    Expr::Call("mul_add", vec![bare(a), bare(b), bare(c)])
 }
 
 /// The most terms one chain of multiply-adds takes: a longer sum is cut into chains of this
@@ -106,7 +107,7 @@ fn mul_add(a: Expr, b: Expr, c: Expr) -> Expr {
 const CHAIN: usize = 4;
 
 /// Every sum and difference below and at `e` with its products fused (see [`chain`]).
-fn fuse(e: Expr) -> Expr {
+fn fuse(e: Expr<'_>) -> Expr<'_> {
     match e {
         Expr::Atom(_) => e,
         // A sum fused into one call needs its parentheses no more.
@@ -121,15 +122,26 @@ fn fuse(e: Expr) -> Expr {
                 .into_iter()
                 .map(|(minus, t)| (minus, fuse(t)))
                 .collect();
-            let mut groups = terms.chunks(CHAIN);
-            let first = groups
-                .next()
-                .map_or(Expr::Atom("0.0".into()), |g| chain(g, true).1);
-            groups
-                .map(|g| chain(g, false))
-                .fold(first, |sum, (minus, g)| {
-                    Expr::Binary(if minus { '-' } else { '+' }, Box::new(sum), Box::new(g))
-                })
+            // A sum without a product is left as it was written.
+            if !terms.iter().any(|(_, t)| is_product(t)) {
+                let mut terms = terms.into_iter();
+                let first = terms.next().map_or(Expr::Atom("0.0"), |(_, t)| t);
+                return terms.fold(first, |sum, (minus, t)| {
+                    let op = if minus { '-' } else { '+' };
+                    Expr::Binary(op, Box::new(sum), Box::new(t))
+                });
+            }
+            let mut terms = terms.into_iter();
+            let mut sum = chain(terms.by_ref().take(CHAIN).collect(), true).1;
+            loop {
+                let group: Vec<(bool, Expr)> = terms.by_ref().take(CHAIN).collect();
+                if group.is_empty() {
+                    return sum;
+                }
+                let (minus, g) = chain(group, false);
+                let op = if minus { '-' } else { '+' };
+                sum = Expr::Binary(op, Box::new(sum), Box::new(g));
+            }
         }
         Expr::Binary(op, l, r) => Expr::Binary(op, Box::new(fuse(*l)), Box::new(fuse(*r))),
     }
@@ -137,7 +149,7 @@ fn fuse(e: Expr) -> Expr {
 
 /// The terms of a sum written `t1 ± t2 ± ...` (not into parentheses), each with whether it is
 /// subtracted.
-fn terms(e: Expr) -> Vec<(bool, Expr)> {
+fn terms(e: Expr<'_>) -> Vec<(bool, Expr<'_>)> {
     let mut out = Vec::new();
     let mut e = e;
     while let Expr::Binary(op @ ('+' | '-'), l, r) = e {
@@ -153,50 +165,36 @@ fn terms(e: Expr) -> Vec<(bool, Expr)> {
 /// product fused onto what is before it, `mul_add(a, ±b, sum)`. The `leading` chain of a sum
 /// is its value (`(false, chain)`); a later one is written for its first term added, with
 /// `true` when the whole chain is to be subtracted.
-fn chain(terms: &[(bool, Expr)], leading: bool) -> (bool, Expr) {
-    let base = terms
-        .iter()
-        .position(|(_, t)| as_product(t).is_none())
-        .unwrap_or(0);
-    let (minus, first) = terms[base].clone();
+fn chain(mut terms: Vec<(bool, Expr<'_>)>, leading: bool) -> (bool, Expr<'_>) {
+    let base = terms.iter().position(|(_, t)| !is_product(t)).unwrap_or(0);
+    let (minus, first) = terms.remove(base);
     let (minus, mut sum) = match (leading, minus) {
         (true, true) => (false, negate(first)),
         _ => (minus, first),
     };
-    for (k, (m, t)) in terms.iter().enumerate() {
-        if k == base {
-            continue;
-        }
-        let subtract = *m != minus;
-        sum = match as_product(t) {
-            Some((a, b)) => {
-                let b = if subtract {
-                    negate(b.clone())
-                } else {
-                    b.clone()
-                };
-                mul_add(a.clone(), b, sum)
+    for (m, t) in terms {
+        let subtract = m != minus;
+        sum = match t {
+            Expr::Binary('*', a, b) => {
+                let b = if subtract { negate(*b) } else { *b };
+                mul_add(*a, b, sum)
             }
-            None => Expr::Binary(
-                if subtract { '-' } else { '+' },
-                Box::new(sum),
-                Box::new(t.clone()),
-            ),
+            t => {
+                let op = if subtract { '-' } else { '+' };
+                Expr::Binary(op, Box::new(sum), Box::new(t))
+            }
         };
     }
     (minus, sum)
 }
 
-/// `(a, b)` when `e` is the product `a * b` (`a` the product of the factors before the last).
-fn as_product(e: &Expr) -> Option<(&Expr, &Expr)> {
-    match e {
-        Expr::Binary('*', a, b) => Some((a, b)),
-        _ => None,
-    }
+/// Whether `e` is a product `a * b` (`a` the product of the factors before the last).
+fn is_product(e: &Expr) -> bool {
+    matches!(e, Expr::Binary('*', ..))
 }
 
 /// `-e`, written without a double negation, a product as `-a * b`.
-fn negate(e: Expr) -> Expr {
+fn negate(e: Expr<'_>) -> Expr<'_> {
     match e {
         Expr::Neg(inner) => *inner,
         Expr::Binary('*', a, b) => Expr::Binary('*', Box::new(negate(*a)), b),
@@ -265,7 +263,7 @@ fn write_wrapped(e: &Expr, wrap: bool, out: &mut String) {
 }
 
 /// The expression `text`, or `None` when it is not one of the emitter's.
-fn parse(text: &str) -> Option<Expr> {
+fn parse(text: &str) -> Option<Expr<'_>> {
     let mut parser = Parser {
         bytes: text.as_bytes(),
         text,
@@ -282,7 +280,7 @@ struct Parser<'t> {
     at: usize,
 }
 
-impl Parser<'_> {
+impl<'t> Parser<'t> {
     fn skip_spaces(&mut self) {
         while self.bytes.get(self.at) == Some(&b' ') {
             self.at += 1;
@@ -305,7 +303,7 @@ impl Parser<'_> {
         }
     }
 
-    fn sum(&mut self) -> Option<Expr> {
+    fn sum(&mut self) -> Option<Expr<'t>> {
         let mut e = self.product()?;
         while let Some(op) = self.operator(b"+-") {
             let r = self.product()?;
@@ -314,7 +312,7 @@ impl Parser<'_> {
         Some(e)
     }
 
-    fn product(&mut self) -> Option<Expr> {
+    fn product(&mut self) -> Option<Expr<'t>> {
         let mut e = self.unary()?;
         while let Some(op) = self.operator(b"*/") {
             let r = self.unary()?;
@@ -323,7 +321,7 @@ impl Parser<'_> {
         Some(e)
     }
 
-    fn unary(&mut self) -> Option<Expr> {
+    fn unary(&mut self) -> Option<Expr<'t>> {
         self.skip_spaces();
         if self.bytes.get(self.at) == Some(&b'-') {
             self.at += 1;
@@ -332,7 +330,7 @@ impl Parser<'_> {
         self.primary()
     }
 
-    fn primary(&mut self) -> Option<Expr> {
+    fn primary(&mut self) -> Option<Expr<'t>> {
         self.skip_spaces();
         let start = self.at;
         match *self.bytes.get(self.at)? {
@@ -353,12 +351,12 @@ impl Parser<'_> {
                     }
                     self.at += 1;
                 }
-                Some(Expr::Atom(self.text[start..self.at].to_string()))
+                Some(Expr::Atom(&self.text[start..self.at]))
             }
             c if c.is_ascii_alphabetic() || c == b'_' => {
                 self.name();
                 if self.bytes.get(self.at) == Some(&b'(') {
-                    let name = self.text[start..self.at].to_string();
+                    let name = &self.text[start..self.at];
                     self.at += 1;
                     return Some(Expr::Call(name, self.arguments()?));
                 }
@@ -376,7 +374,7 @@ impl Parser<'_> {
                         _ => break,
                     }
                 }
-                Some(Expr::Atom(self.text[start..self.at].to_string()))
+                Some(Expr::Atom(&self.text[start..self.at]))
             }
             _ => None,
         }
@@ -392,7 +390,7 @@ impl Parser<'_> {
     }
 
     /// `a, b, ...)` after a call's `(`.
-    fn arguments(&mut self) -> Option<Vec<Expr>> {
+    fn arguments(&mut self) -> Option<Vec<Expr<'t>>> {
         let mut args = Vec::new();
         loop {
             args.push(self.sum()?);

@@ -14,7 +14,7 @@
 //   center_of_mass            1463 add  1629 mul  62 div  34 sin/cos
 //   total_mass                  17 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: acf70c2fb0e27bc39c382932b4b80b9c51b821d3574a25d5c53bb3eaaf0998cd
+// Content sha256: 71499ede73da1549af47789f34eeed1ccd0341260e181cc0e61d385ea97b09b0
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -5864,7 +5864,7 @@ pub fn center_of_mass(
     let t683 = mul_add(t529, -t675, t531 * t673);
     let t684 = mul_add(t530, -t673, t529 * t674);
     let t685 = p.platform_mass + p.left_base_mass + p.left_left_s0_mass + p.right_right_s0_mass
-        + (t162 + t88 + t165 + t68) + (t138 + t46 + t116);
+        + t162 + t88 + t165 + t68 + t138 + t46 + t116;
     com_jacobian[0][20] = p.right_r_gripper_l_finger_joint_mass * t200 / t685
         - p.right_r_gripper_r_finger_joint_mass * t200 / t685;
     com_jacobian[1][20] = p.right_r_gripper_l_finger_joint_mass * t265 / t685
@@ -6221,12 +6221,11 @@ pub fn center_of_mass(
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.left_base_mass + p.left_left_s0_mass + p.left_left_s1_mass
-        + (p.left_left_e0_mass + p.left_left_e1_mass + p.left_left_w0_mass + p.left_left_w1_mass)
-        + (p.left_left_w2_mass + p.right_right_s0_mass + p.right_right_s1_mass
-                + p.right_right_e0_mass)
-        + (p.right_right_e1_mass + p.right_right_w0_mass + p.right_right_w1_mass
-                + p.right_right_w2_mass)
-        + (p.right_r_gripper_l_finger_joint_mass + p.right_r_gripper_r_finger_joint_mass)
+        + p.left_left_e0_mass + p.left_left_e1_mass + p.left_left_w0_mass + p.left_left_w1_mass
+        + p.left_left_w2_mass + p.right_right_s0_mass + p.right_right_s1_mass
+        + p.right_right_e0_mass + p.right_right_e1_mass + p.right_right_w0_mass
+        + p.right_right_w1_mass + p.right_right_w2_mass + p.right_r_gripper_l_finger_joint_mass
+        + p.right_r_gripper_r_finger_joint_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 13374 add 15373 mul  15 div  24 sin/cos
-// Content sha256: 45aa7db2b934af69e0b74af2e4766b2e9b76e0725ac879c05731363ec47c8efd
+// Content sha256: 292854040aca0f1952accd51ed38e7248b5590486cc60f4387bdd9d8d6d7824e
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -4180,8 +4180,8 @@ pub fn inverse_dynamics_derivatives(
         dtau_dq[4][4] = (mul_add(t1442, -t814, t1480) + mul_add(t1443, -t822, t1481)
                 - mul_add(t1442, -t808, t1482)
                 - mul_add(t1442, -t1483, -s_cos * p.rear_point_y * t451)
-                - (mul_add(t1443, -t816, t1484)
-                        + mul_add(t1443, -t1485, -s_cos * p.front_point_y * t448)))
+                - mul_add(t1443, -t816, t1484)
+                - mul_add(t1443, -t1485, -s_cos * p.front_point_y * t448))
             + (mul_add(s_cos, -t875, c_cos * mul_add(t1445, t446, t1444 * t449))
                     - mul_add(
                         s_cos,
@@ -4193,7 +4193,7 @@ pub fn inverse_dynamics_derivatives(
                         c_cos * t876,
                     ))
             + mul_add(s_sincos, t1475, c_sincos * t1479);
-        dtau_dqd[4][2] = -t814 - t822 + t808 + t1483 + (t816 + t1485);
+        dtau_dqd[4][2] = -t814 - t822 + t808 + t1483 + t816 + t1485;
         let t1486 = p.rear_point_x * t7 * t451;
         let t1487 = p.rear_point_z * t12 * t451;
         let t1488 = p.front_point_x * t7 * t448;
@@ -15006,8 +15006,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dq[4][4] = -((mul_add(t1669, -t818, t1707) + mul_add(t1670, -t826, t1708)
                 - mul_add(t1669, -t812, t1709)
                 - mul_add(t1669, -t1710, -s_cos * p.rear_point_y * t454)
-                - (mul_add(t1670, -t820, t1711)
-                        + mul_add(t1670, -t1712, -s_cos * p.front_point_y * t451)))
+                - mul_add(t1670, -t820, t1711)
+                - mul_add(t1670, -t1712, -s_cos * p.front_point_y * t451))
             + (mul_add(s_cos, -t1121, c_cos * mul_add(t1672, t449, t1671 * t452))
                     - mul_add(
                         s_cos,
@@ -15455,7 +15455,7 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[3][14] = -mul_add(c_cos, mul_add(s_sincos, -t2562, c_sincos * t2560), s_cos * t2559);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
-    dqdd_dqd[4][2] = -(-t818 - t826 + t812 + t1710 + (t820 + t1712));
+    dqdd_dqd[4][2] = -(-t818 - t826 + t812 + t1710 + t820 + t1712);
     dqdd_dqd[4][3] = -mul_add(s_sincos, t2191, c_sincos * t2195);
     dqdd_dqd[4][4] = -((mul_add(
                 t1671,

@@ -13,7 +13,7 @@
 //   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: 9ae1b1fbaee0a93879a2e4b11bd4b8759a86a03767152ebb02c9f21e13befb8f
+// Content sha256: 8d4bebae6ef2cb1b4e9e17dbdd986e758840bfc5163161f6cd5a4266e4718041
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -633,9 +633,9 @@ pub fn center_of_mass(
     let t300 = mul_add(t218, -t295, t217 * t296);
     let t301 = mul_add(t216, -t296, t218 * t294);
     let t302 = mul_add(t217, -t294, t216 * t295);
-    let t303 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass
-        + (p.tau_t0_mass + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass)
-        + (p.inv_d_0_mass + p.deflection_front_mass);
+    let t303 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
+        + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
+        + p.deflection_front_mass;
     com_bias[0] = (mul_add(
             p.tau_t0_mass,
             ((mul_add(t63, -t88, t26 * t100) + mul_add(t95, -t143, t93 * t144))
@@ -903,9 +903,9 @@ pub fn center_of_mass(
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass
-        + (p.tau_t0_mass + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass)
-        + (p.inv_d_0_mass + p.deflection_front_mass)
+    p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
+        + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
+        + p.deflection_front_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

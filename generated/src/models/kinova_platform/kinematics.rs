@@ -13,7 +13,7 @@
 //   center_of_mass             556 add   669 mul  32 div  18 sin/cos
 //   total_mass                   6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 3f0d9a8d3b148a902edb09a11eaf155e8dc68894998e489e1bdcb93777e92528
+// Content sha256: 2a6f330913309ec4e805bba53d51060f07d4b6480cc32e92ee19b9cb966b274f
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -2968,9 +2968,8 @@ pub fn center_of_mass(
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.jaco_j2s6s200_joint_1_mass + p.jaco_j2s6s200_joint_2_mass
-        + p.jaco_j2s6s200_joint_3_mass
-        + (p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass
-                + p.jaco_j2s6s200_joint_6_mass)
+        + p.jaco_j2s6s200_joint_3_mass + p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass
+        + p.jaco_j2s6s200_joint_6_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

@@ -14,7 +14,7 @@
 //   center_of_mass             720 add   844 mul  41 div  20 sin/cos
 //   total_mass                  10 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 00885fca73871797e7ea059d27e66fd32a64c5d4d4dfc4be56d6da0553fbf3c3
+// Content sha256: cd91097d7a403b2221735d957ccd1c83a31b45adca368928991d816b21edbf2d
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -3419,8 +3419,7 @@ pub fn center_of_mass(
     let t319 = mul_add(p.arm_panda_joint6_mass, t145 + t302, t318);
     let t320 = (t58 + t64) * p.arm_panda_finger_joint2_mass;
     let t321 = mul_add(p.arm_panda_joint6_mass, t47 + t303, t320);
-    let t322 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t63
-        + (t65 + t48 + t35);
+    let t322 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
     com_jacobian[0][13] = p.arm_panda_finger_joint1_mass * t97 / t322
         - p.arm_panda_finger_joint2_mass * t97 / t322;
     com_jacobian[1][13] = p.arm_panda_finger_joint1_mass * t130 / t322
@@ -3637,10 +3636,9 @@ pub fn center_of_mass(
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + p.arm_panda_joint2_mass
-        + (p.arm_panda_joint3_mass + p.arm_panda_joint4_mass + p.arm_panda_joint5_mass
-                + p.arm_panda_joint6_mass)
-        + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass
-                + p.arm_panda_finger_joint2_mass)
+        + p.arm_panda_joint3_mass + p.arm_panda_joint4_mass + p.arm_panda_joint5_mass
+        + p.arm_panda_joint6_mass + p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass
+        + p.arm_panda_finger_joint2_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

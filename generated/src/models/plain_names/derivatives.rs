@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 13374 add 15373 mul  15 div  24 sin/cos
-// Content sha256: d58c9c2de72c9dfd5c61ed4a9623ce3540c4ad319191e303f856558a22528d01
+// Content sha256: be06a28472163d4956bbcce6db26c6393862842535ae9564ab629c2da9cd7a5f
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -4062,8 +4062,8 @@ pub fn inverse_dynamics_derivatives(
         dtau_dq[4][4] = (mul_add(t1442, -t814, t1480) + mul_add(t1443, -t822, t1481)
                 - mul_add(t1442, -t808, t1482)
                 - mul_add(t1442, -t1483, -s_ang_b * p.corner_two_point_y * t451)
-                - (mul_add(t1443, -t816, t1484)
-                        + mul_add(t1443, -t1485, -s_ang_b * p.corner_one_point_y * t448)))
+                - mul_add(t1443, -t816, t1484)
+                - mul_add(t1443, -t1485, -s_ang_b * p.corner_one_point_y * t448))
             + (mul_add(s_ang_b, -t875, c_ang_b * mul_add(t1445, t446, t1444 * t449))
                     - mul_add(
                         s_ang_b,
@@ -4075,7 +4075,7 @@ pub fn inverse_dynamics_derivatives(
                         c_ang_b * t876,
                     ))
             + mul_add(s_ang_c, t1475, c_ang_c * t1479);
-        dtau_dqd[4][2] = -t814 - t822 + t808 + t1483 + (t816 + t1485);
+        dtau_dqd[4][2] = -t814 - t822 + t808 + t1483 + t816 + t1485;
         let t1486 = p.corner_two_point_x * t7 * t451;
         let t1487 = p.corner_two_point_z * t12 * t451;
         let t1488 = p.corner_one_point_x * t7 * t448;
@@ -14421,8 +14421,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dq[4][4] = -((mul_add(t1669, -t818, t1707) + mul_add(t1670, -t826, t1708)
                 - mul_add(t1669, -t812, t1709)
                 - mul_add(t1669, -t1710, -s_ang_b * p.corner_two_point_y * t454)
-                - (mul_add(t1670, -t820, t1711)
-                        + mul_add(t1670, -t1712, -s_ang_b * p.corner_one_point_y * t451)))
+                - mul_add(t1670, -t820, t1711)
+                - mul_add(t1670, -t1712, -s_ang_b * p.corner_one_point_y * t451))
             + (mul_add(s_ang_b, -t1121, c_ang_b * mul_add(t1672, t449, t1671 * t452))
                     - mul_add(
                         s_ang_b,
@@ -14871,7 +14871,7 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[3][14] = -mul_add(c_ang_b, mul_add(s_ang_c, -t2562, c_ang_c * t2560), s_ang_b * t2559);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
-    dqdd_dqd[4][2] = -(-t818 - t826 + t812 + t1710 + (t820 + t1712));
+    dqdd_dqd[4][2] = -(-t818 - t826 + t812 + t1710 + t820 + t1712);
     dqdd_dqd[4][3] = -mul_add(s_ang_c, t2191, c_ang_c * t2195);
     dqdd_dqd[4][4] = -((mul_add(
                 t1671,

@@ -13,7 +13,7 @@
 //   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: e85e5b2621a6342c413d2d5fddc07fa7bbe1ed630b1627440438340e53269e8f
+// Content sha256: 2829f9f7a8c7be6454bf444cfe6eaca19371d15f5ede60089fe30a957adc8a2a
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -641,9 +641,8 @@ pub fn center_of_mass(
     let t299 = mul_add(t217, -t294, t216 * t295);
     let t300 = mul_add(t215, -t295, t217 * t293);
     let t301 = mul_add(t216, -t293, t215 * t294);
-    let t302 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass
-        + (p.arm_d_j_mass + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass)
-        + (p.arm_h_j_mass + p.arm_i_j_mass);
+    let t302 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
+        + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass;
     com_bias[0] = (mul_add(
             p.arm_d_j_mass,
             ((mul_add(t62, -t87, t25 * t99) + mul_add(t94, -t142, t92 * t143))
@@ -900,9 +899,8 @@ pub fn center_of_mass(
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass
-        + (p.arm_d_j_mass + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass)
-        + (p.arm_h_j_mass + p.arm_i_j_mass)
+    p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
+        + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

@@ -13,7 +13,7 @@
 //   center_of_mass            1452 add  1744 mul  68 div  40 sin/cos
 //   total_mass                  19 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 10d301e8cc74537d9b0754b86a47cd78dd92795ad50a3bc70c893db61ee2c8e5
+// Content sha256: d956c814c81ba6d78b963bf6bae5694b678833ebd48055c4abd974a8e1ba3b8f
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -6650,8 +6650,8 @@ pub fn center_of_mass(
     let t691 = mul_add(t552, -t683, t551 * t684);
     let t692 = mul_add(t550, -t684, t552 * t682);
     let t693 = mul_add(t551, -t682, t550 * t683);
-    let t694 = p.platform_mass + p.xarm_joint1_mass + t150 + t49 + (t108 + t141 + t44 + t89)
-        + (t128 + t31 + t72);
+    let t694 = p.platform_mass + p.xarm_joint1_mass + t150 + t49 + t108 + t141 + t44 + t89 + t128
+        + t31 + t72;
     com_bias[0] = (mul_add(
             p.ur5_wrist_1_joint_mass,
             t387,
@@ -7022,14 +7022,12 @@ pub fn center_of_mass(
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
     p.platform_mass + p.ur5_shoulder_pan_joint_mass + p.ur5_shoulder_lift_joint_mass
-        + p.ur5_elbow_joint_mass
-        + (p.ur5_wrist_1_joint_mass + p.ur5_wrist_2_joint_mass + p.ur5_wrist_3_joint_mass
-                + p.jaco_j2s6s200_joint_1_mass)
-        + (p.jaco_j2s6s200_joint_2_mass + p.jaco_j2s6s200_joint_3_mass
-                + p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass)
-        + (p.jaco_j2s6s200_joint_6_mass + p.xarm_joint1_mass + p.xarm_joint2_mass
-                + p.xarm_joint3_mass)
-        + (p.xarm_joint4_mass + p.xarm_joint5_mass + p.xarm_joint6_mass + p.xarm_joint7_mass)
+        + p.ur5_elbow_joint_mass + p.ur5_wrist_1_joint_mass + p.ur5_wrist_2_joint_mass
+        + p.ur5_wrist_3_joint_mass + p.jaco_j2s6s200_joint_1_mass + p.jaco_j2s6s200_joint_2_mass
+        + p.jaco_j2s6s200_joint_3_mass + p.jaco_j2s6s200_joint_4_mass + p.jaco_j2s6s200_joint_5_mass
+        + p.jaco_j2s6s200_joint_6_mass + p.xarm_joint1_mass + p.xarm_joint2_mass
+        + p.xarm_joint3_mass + p.xarm_joint4_mass + p.xarm_joint5_mass + p.xarm_joint6_mass
+        + p.xarm_joint7_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

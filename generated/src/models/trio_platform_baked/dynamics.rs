@@ -15,7 +15,7 @@
 //   dynamics_terms     2899 add  3881 mul   0 div  51 sin/cos
 //   inverse_dynamics   1346 add  1733 mul   0 div  51 sin/cos
 //   forward_dynamics   4091 add  5226 mul  25 div  51 sin/cos
-// Content sha256: 78d9e1b50895ea11121c9a98e63cb35534bb6cb80590b1522204204db79a63ce
+// Content sha256: 57581e6f43724facd8fd80b491408e36da7538b7f7a4f0da5cfd7c73bb76edfb
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -6436,217 +6436,217 @@ pub fn kinetic_energy(_p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
                             ),
                             0.004095 * w_ur5_elbow_joint_z * w_ur5_elbow_joint_z,
                         )
+                        + mul_add(
+                            0.111172755531,
+                            mul_add(
+                                w_ur5_wrist_1_joint_y,
+                                w_ur5_wrist_1_joint_y,
+                                w_ur5_wrist_1_joint_x * w_ur5_wrist_1_joint_x,
+                            ),
+                            0.21942 * w_ur5_wrist_1_joint_z * w_ur5_wrist_1_joint_z,
+                        )
+                        + mul_add(
+                            0.111172755531,
+                            mul_add(
+                                w_ur5_wrist_2_joint_y,
+                                w_ur5_wrist_2_joint_y,
+                                w_ur5_wrist_2_joint_x * w_ur5_wrist_2_joint_x,
+                            ),
+                            0.21942 * w_ur5_wrist_2_joint_z * w_ur5_wrist_2_joint_z,
+                        )
+                        + mul_add(
+                            0.0171364731454,
+                            mul_add(
+                                w_ur5_wrist_3_joint_y,
+                                w_ur5_wrist_3_joint_y,
+                                w_ur5_wrist_3_joint_x * w_ur5_wrist_3_joint_x,
+                            ),
+                            0.033822 * w_ur5_wrist_3_joint_z * w_ur5_wrist_3_joint_z,
+                        )
+                        + mul_add(
+                            0.00152031725204,
+                            mul_add(
+                                w_jaco_j2s6s200_joint_1_y,
+                                w_jaco_j2s6s200_joint_1_y,
+                                w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x,
+                            ),
+                            0.00059816 * w_jaco_j2s6s200_joint_1_z * w_jaco_j2s6s200_joint_1_z,
+                        )
+                        + mul_add(
+                            0.010502207991,
+                            mul_add(
+                                w_jaco_j2s6s200_joint_2_z,
+                                w_jaco_j2s6s200_joint_2_z,
+                                w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x,
+                            ),
+                            0.000792 * w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_y,
+                        )
+                        + mul_add(
+                            0.00142022431908,
+                            mul_add(
+                                w_jaco_j2s6s200_joint_3_z,
+                                w_jaco_j2s6s200_joint_3_z,
+                                w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x,
+                            ),
+                            0.000304335 * w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_y,
+                        )
+                        + mul_add(
+                            0.0004321316048,
+                            mul_add(
+                                w_jaco_j2s6s200_joint_4_y,
+                                w_jaco_j2s6s200_joint_4_y,
+                                w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x,
+                            ),
+                            0.0000926 * w_jaco_j2s6s200_joint_4_z * w_jaco_j2s6s200_joint_4_z,
+                        )
+                        + mul_add(
+                            0.0004321316048,
+                            mul_add(
+                                w_jaco_j2s6s200_joint_5_z,
+                                w_jaco_j2s6s200_joint_5_z,
+                                w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x,
+                            ),
+                            0.0000926 * w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_y,
+                        )
                         + (mul_add(
-                                0.111172755531,
+                                0.0006020465870755484 * w_jaco_j2s6s200_joint_6_y,
+                                w_jaco_j2s6s200_joint_6_y,
                                 mul_add(
-                                    w_ur5_wrist_1_joint_y,
-                                    w_ur5_wrist_1_joint_y,
-                                    w_ur5_wrist_1_joint_x * w_ur5_wrist_1_joint_x,
+                                    0.00001542238650725361 * w_jaco_j2s6s200_joint_6_x,
+                                    -w_jaco_j2s6s200_joint_6_z,
+                                    mul_add(
+                                        0.0000000000000013959467194918189 * w_jaco_j2s6s200_joint_6_x,
+                                        w_jaco_j2s6s200_joint_6_y,
+                                        0.0007916006852657285 * w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_x,
+                                    ),
                                 ),
-                                0.21942 * w_ur5_wrist_1_joint_z * w_ur5_wrist_1_joint_z,
                             )
                                 + mul_add(
-                                    0.111172755531,
-                                    mul_add(
-                                        w_ur5_wrist_2_joint_y,
-                                        w_ur5_wrist_2_joint_y,
-                                        w_ur5_wrist_2_joint_x * w_ur5_wrist_2_joint_x,
-                                    ),
-                                    0.21942 * w_ur5_wrist_2_joint_z * w_ur5_wrist_2_joint_z,
-                                )
-                                + mul_add(
-                                    0.0171364731454,
-                                    mul_add(
-                                        w_ur5_wrist_3_joint_y,
-                                        w_ur5_wrist_3_joint_y,
-                                        w_ur5_wrist_3_joint_x * w_ur5_wrist_3_joint_x,
-                                    ),
-                                    0.033822 * w_ur5_wrist_3_joint_z * w_ur5_wrist_3_joint_z,
-                                )
-                                + mul_add(
-                                    0.00152031725204,
-                                    mul_add(
-                                        w_jaco_j2s6s200_joint_1_y,
-                                        w_jaco_j2s6s200_joint_1_y,
-                                        w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x,
-                                    ),
-                                    0.00059816 * w_jaco_j2s6s200_joint_1_z * w_jaco_j2s6s200_joint_1_z,
+                                    0.0007776346554344521 * w_jaco_j2s6s200_joint_6_z,
+                                    w_jaco_j2s6s200_joint_6_z,
+                                    0.00000000000000000002710505431213761 * w_jaco_j2s6s200_joint_6_y * w_jaco_j2s6s200_joint_6_z,
                                 ))
                         + (mul_add(
-                                0.010502207991,
+                                0.0049566 * w_xarm_joint1_y,
+                                w_xarm_joint1_y,
                                 mul_add(
-                                    w_jaco_j2s6s200_joint_2_z,
-                                    w_jaco_j2s6s200_joint_2_z,
-                                    w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x,
+                                    0.00001025 * w_xarm_joint1_x,
+                                    w_xarm_joint1_z,
+                                    mul_add(
+                                        0.00003158 * w_xarm_joint1_x,
+                                        -w_xarm_joint1_y,
+                                        0.0056905 * w_xarm_joint1_x * w_xarm_joint1_x,
+                                    ),
                                 ),
-                                0.000792 * w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_y,
                             )
-                                + mul_add(
-                                    0.00142022431908,
-                                    mul_add(
-                                        w_jaco_j2s6s200_joint_3_z,
-                                        w_jaco_j2s6s200_joint_3_z,
-                                        w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x,
-                                    ),
-                                    0.000304335 * w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_y,
-                                )
-                                + mul_add(
-                                    0.0004321316048,
-                                    mul_add(
-                                        w_jaco_j2s6s200_joint_4_y,
-                                        w_jaco_j2s6s200_joint_4_y,
-                                        w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x,
-                                    ),
-                                    0.0000926 * w_jaco_j2s6s200_joint_4_z * w_jaco_j2s6s200_joint_4_z,
-                                )
-                                + mul_add(
-                                    0.0004321316048,
-                                    mul_add(
-                                        w_jaco_j2s6s200_joint_5_z,
-                                        w_jaco_j2s6s200_joint_5_z,
-                                        w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x,
-                                    ),
-                                    0.0000926 * w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_y,
+                                - mul_add(
+                                    0.003316654 * w_xarm_joint1_z,
+                                    -w_xarm_joint1_z,
+                                    0.001746756 * w_xarm_joint1_y * w_xarm_joint1_z,
                                 ))
-                        + ((mul_add(
-                                    0.0006020465870755484 * w_jaco_j2s6s200_joint_6_y,
-                                    w_jaco_j2s6s200_joint_6_y,
+                        + (mul_add(
+                                0.00382472 * w_xarm_joint2_y,
+                                w_xarm_joint2_y,
+                                mul_add(
+                                    0.00001112 * w_xarm_joint2_x,
+                                    w_xarm_joint2_z,
                                     mul_add(
-                                        0.00001542238650725361 * w_jaco_j2s6s200_joint_6_x,
-                                        -w_jaco_j2s6s200_joint_6_z,
-                                        mul_add(
-                                            0.0000000000000013959467194918189 * w_jaco_j2s6s200_joint_6_x,
-                                            w_jaco_j2s6s200_joint_6_y,
-                                            0.0007916006852657285 * w_jaco_j2s6s200_joint_6_x * w_jaco_j2s6s200_joint_6_x,
-                                        ),
-                                    ),
-                                )
-                                    + mul_add(
-                                        0.0007776346554344521 * w_jaco_j2s6s200_joint_6_z,
-                                        w_jaco_j2s6s200_joint_6_z,
-                                        0.00000000000000000002710505431213761 * w_jaco_j2s6s200_joint_6_y * w_jaco_j2s6s200_joint_6_z,
-                                    ))
-                                + (mul_add(
-                                        0.0049566 * w_xarm_joint1_y,
-                                        w_xarm_joint1_y,
-                                        mul_add(
-                                            0.00001025 * w_xarm_joint1_x,
-                                            w_xarm_joint1_z,
-                                            mul_add(
-                                                0.00003158 * w_xarm_joint1_x,
-                                                -w_xarm_joint1_y,
-                                                0.0056905 * w_xarm_joint1_x * w_xarm_joint1_x,
-                                            ),
-                                        ),
-                                    )
-                                        - mul_add(
-                                            0.003316654 * w_xarm_joint1_z,
-                                            -w_xarm_joint1_z,
-                                            0.001746756 * w_xarm_joint1_y * w_xarm_joint1_z,
-                                        ))
-                                + (mul_add(
-                                        0.00382472 * w_xarm_joint2_y,
+                                        0.000003082 * w_xarm_joint2_x,
                                         w_xarm_joint2_y,
-                                        mul_add(
-                                            0.00001112 * w_xarm_joint2_x,
-                                            w_xarm_joint2_z,
-                                            mul_add(
-                                                0.000003082 * w_xarm_joint2_x,
-                                                w_xarm_joint2_y,
-                                                0.0095989 * w_xarm_joint2_x * w_xarm_joint2_x,
-                                            ),
-                                        ),
-                                    )
-                                        - mul_add(
-                                            0.007565669 * w_xarm_joint2_z,
-                                            -w_xarm_joint2_z,
-                                            0.00634312 * w_xarm_joint2_y * w_xarm_joint2_z,
-                                        ))
-                                + (mul_add(
-                                        0.00264483 * w_xarm_joint3_y,
+                                        0.0095989 * w_xarm_joint2_x * w_xarm_joint2_x,
+                                    ),
+                                ),
+                            )
+                                - mul_add(
+                                    0.007565669 * w_xarm_joint2_z,
+                                    -w_xarm_joint2_z,
+                                    0.00634312 * w_xarm_joint2_y * w_xarm_joint2_z,
+                                ))
+                        + (mul_add(
+                                0.00264483 * w_xarm_joint3_y,
+                                w_xarm_joint3_y,
+                                mul_add(
+                                    0.00116906 * w_xarm_joint3_x,
+                                    -w_xarm_joint3_z,
+                                    mul_add(
+                                        0.00061674 * w_xarm_joint3_x,
                                         w_xarm_joint3_y,
-                                        mul_add(
-                                            0.00116906 * w_xarm_joint3_x,
-                                            -w_xarm_joint3_z,
-                                            mul_add(
-                                                0.00061674 * w_xarm_joint3_x,
-                                                w_xarm_joint3_y,
-                                                0.00310955 * w_xarm_joint3_x * w_xarm_joint3_x,
-                                            ),
-                                        ),
-                                    )
-                                        + mul_add(
-                                            0.0026624 * w_xarm_joint3_z,
-                                            w_xarm_joint3_z,
-                                            0.000677786 * w_xarm_joint3_y * w_xarm_joint3_z,
-                                        )))
-                        + ((mul_add(
-                                    0.00359703 * w_xarm_joint4_y,
-                                    w_xarm_joint4_y,
-                                    mul_add(
-                                        0.00176286 * w_xarm_joint4_x,
-                                        w_xarm_joint4_z,
-                                        mul_add(
-                                            0.00274224 * w_xarm_joint4_x,
-                                            w_xarm_joint4_y,
-                                            0.005889 * w_xarm_joint4_x * w_xarm_joint4_x,
-                                        ),
+                                        0.00310955 * w_xarm_joint3_x * w_xarm_joint3_x,
                                     ),
-                                )
-                                    - mul_add(
-                                        0.00543244 * w_xarm_joint4_z,
-                                        -w_xarm_joint4_z,
-                                        0.00352431 * w_xarm_joint4_y * w_xarm_joint4_z,
-                                    ))
-                                + (mul_add(
-                                        0.0049779 * w_xarm_joint5_y,
-                                        w_xarm_joint5_y,
-                                        mul_add(
-                                            0.000000738 * w_xarm_joint5_x,
-                                            -w_xarm_joint5_z,
-                                            mul_add(
-                                                0.000030234 * w_xarm_joint5_x,
-                                                w_xarm_joint5_y,
-                                                0.00534665 * w_xarm_joint5_x * w_xarm_joint5_x,
-                                            ),
-                                        ),
-                                    )
-                                        - mul_add(
-                                            0.0013624 * w_xarm_joint5_z,
-                                            -w_xarm_joint5_z,
-                                            0.00044264 * w_xarm_joint5_y * w_xarm_joint5_z,
-                                        ))
-                                + (mul_add(
-                                        0.0019037 * w_xarm_joint6_y,
-                                        w_xarm_joint6_y,
-                                        mul_add(
-                                            0.0005906 * w_xarm_joint6_x,
-                                            w_xarm_joint6_z,
-                                            mul_add(
-                                                0.000976 * w_xarm_joint6_x,
-                                                -w_xarm_joint6_y,
-                                                0.0014745 * w_xarm_joint6_x * w_xarm_joint6_x,
-                                            ),
-                                        ),
-                                    )
-                                        + mul_add(
-                                            0.0023652 * w_xarm_joint6_z,
-                                            w_xarm_joint6_z,
-                                            0.00029498 * w_xarm_joint6_y * w_xarm_joint6_z,
-                                        ))
+                                ),
+                            )
                                 + mul_add(
-                                    0.000132 * w_xarm_joint7_z,
-                                    w_xarm_joint7_z,
+                                    0.0026624 * w_xarm_joint3_z,
+                                    w_xarm_joint3_z,
+                                    0.000677786 * w_xarm_joint3_y * w_xarm_joint3_z,
+                                ))
+                        + (mul_add(
+                                0.00359703 * w_xarm_joint4_y,
+                                w_xarm_joint4_y,
+                                mul_add(
+                                    0.00176286 * w_xarm_joint4_x,
+                                    w_xarm_joint4_z,
                                     mul_add(
-                                        0.0000072 * w_xarm_joint7_y,
-                                        -w_xarm_joint7_z,
-                                        mul_add(
-                                            0.0000587 * w_xarm_joint7_y,
-                                            w_xarm_joint7_y,
-                                            0.000093 * w_xarm_joint7_x * w_xarm_joint7_x,
-                                        ),
+                                        0.00274224 * w_xarm_joint4_x,
+                                        w_xarm_joint4_y,
+                                        0.005889 * w_xarm_joint4_x * w_xarm_joint4_x,
                                     ),
-                                ))),
+                                ),
+                            )
+                                - mul_add(
+                                    0.00543244 * w_xarm_joint4_z,
+                                    -w_xarm_joint4_z,
+                                    0.00352431 * w_xarm_joint4_y * w_xarm_joint4_z,
+                                ))
+                        + (mul_add(
+                                0.0049779 * w_xarm_joint5_y,
+                                w_xarm_joint5_y,
+                                mul_add(
+                                    0.000000738 * w_xarm_joint5_x,
+                                    -w_xarm_joint5_z,
+                                    mul_add(
+                                        0.000030234 * w_xarm_joint5_x,
+                                        w_xarm_joint5_y,
+                                        0.00534665 * w_xarm_joint5_x * w_xarm_joint5_x,
+                                    ),
+                                ),
+                            )
+                                - mul_add(
+                                    0.0013624 * w_xarm_joint5_z,
+                                    -w_xarm_joint5_z,
+                                    0.00044264 * w_xarm_joint5_y * w_xarm_joint5_z,
+                                ))
+                        + (mul_add(
+                                0.0019037 * w_xarm_joint6_y,
+                                w_xarm_joint6_y,
+                                mul_add(
+                                    0.0005906 * w_xarm_joint6_x,
+                                    w_xarm_joint6_z,
+                                    mul_add(
+                                        0.000976 * w_xarm_joint6_x,
+                                        -w_xarm_joint6_y,
+                                        0.0014745 * w_xarm_joint6_x * w_xarm_joint6_x,
+                                    ),
+                                ),
+                            )
+                                + mul_add(
+                                    0.0023652 * w_xarm_joint6_z,
+                                    w_xarm_joint6_z,
+                                    0.00029498 * w_xarm_joint6_y * w_xarm_joint6_z,
+                                ))
+                        + mul_add(
+                            0.000132 * w_xarm_joint7_z,
+                            w_xarm_joint7_z,
+                            mul_add(
+                                0.0000072 * w_xarm_joint7_y,
+                                -w_xarm_joint7_z,
+                                mul_add(
+                                    0.0000587 * w_xarm_joint7_y,
+                                    w_xarm_joint7_y,
+                                    0.000093 * w_xarm_joint7_x * w_xarm_joint7_x,
+                                ),
+                            ),
+                        )),
             ),
         )
 }

@@ -7,7 +7,7 @@
 // Operation counts:
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  7620 add  9222 mul  12 div  18 sin/cos
-// Content sha256: 8c87e74171190165ba6d067d349f4029df5c43aa69fb46569622d9df74ffe468
+// Content sha256: 884355296202ed38075f49d5b14c73496c0ce449ec63b4ddb8c9d0854620471c
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -940,7 +940,7 @@ pub fn inverse_dynamics_derivatives(
         let t408 = p.front_left_damping * t407;
         let t409 = p.front_left_point_z * t8;
         let t410 = p.front_left_damping * t409;
-        dtau_dqd[5][2] = -t384 - t386 - t392 - t394 - (t400 + t402 + t408 + t410);
+        dtau_dqd[5][2] = -t384 - t386 - t392 - t394 - t400 - t402 - t408 - t410;
         let t411 = p.front_left_point_z * t5;
         let t412 = p.front_left_damping * t411;
         let t413 = pitch_dot * w_platform_x;
@@ -1258,7 +1258,7 @@ pub fn inverse_dynamics_derivatives(
         let t639 = p.front_left_stiffness * t27;
         dtau_dq[4][2] = mul_add(
             s_roll,
-            -(-t632 - t633 - t634 - t635 + (t636 + t637 + t638 + t639)),
+            -(-t632 - t633 - t634 - t635 + t636 + t637 + t638 + t639),
             c_roll * (t195 + t192 + t189 + t186),
         );
         let t640 = p.rear_right_stiffness * t46;
@@ -1700,14 +1700,14 @@ pub fn inverse_dynamics_derivatives(
         let t857 = p.front_left_damping * t26;
         dtau_dq[4][4] = (mul_add(t817, -t388, t846) + mul_add(t818, -t396, t847)
                 + mul_add(t819, -t404, t848) + mul_add(t820, -t412, t849)
-                - (mul_add(t817, -t382, t850)
-                        + mul_add(t817, -t851, -s_roll * p.rear_right_point_y * t197)
-                        + mul_add(t818, -t390, t852)
-                        + mul_add(t818, -t853, -s_roll * p.rear_left_point_y * t194))
-                - (mul_add(t819, -t398, t854)
-                        + mul_add(t819, -t855, -s_roll * p.front_right_point_y * t191)
-                        + mul_add(t820, -t406, t856)
-                        + mul_add(t820, -t857, -s_roll * p.front_left_point_y * t188)))
+                - mul_add(t817, -t382, t850)
+                - mul_add(t817, -t851, -s_roll * p.rear_right_point_y * t197)
+                - mul_add(t818, -t390, t852)
+                - mul_add(t818, -t853, -s_roll * p.rear_left_point_y * t194)
+                - mul_add(t819, -t398, t854)
+                - mul_add(t819, -t855, -s_roll * p.front_right_point_y * t191)
+                - mul_add(t820, -t406, t856)
+                - mul_add(t820, -t857, -s_roll * p.front_left_point_y * t188))
             + (mul_add(
                     s_roll,
                     -t443,
@@ -1732,8 +1732,8 @@ pub fn inverse_dynamics_derivatives(
                         c_roll * t444,
                     ))
             + mul_add(s_pitch, t844, c_pitch * t845);
-        dtau_dqd[4][2] = -t388 - t396 - t404 - t412 + (t382 + t851 + t390 + t853)
-            + (t398 + t855 + t406 + t857);
+        dtau_dqd[4][2] = -t388 - t396 - t404 - t412 + t382 + t851 + t390 + t853 + t398 + t855 + t406
+            + t857;
         let t858 = p.rear_right_point_x * t5 * t197;
         let t859 = p.rear_right_point_z * t9 * t197;
         let t860 = p.rear_left_point_x * t5 * t194;
@@ -1753,8 +1753,8 @@ pub fn inverse_dynamics_derivatives(
         dtau_dq[5][4] = t841
             + (mul_add(-t817, t384, -t858) + mul_add(-t817, t386, -t859)
                     + mul_add(-t818, t392, -t860) + mul_add(-t818, t394, -t861)
-                    + (mul_add(-t819, t400, -t862) + mul_add(-t819, t402, -t863)
-                            + mul_add(-t820, t408, -t864) + mul_add(-t820, t410, -t865)))
+                    + mul_add(-t819, t400, -t862) + mul_add(-t819, t402, -t863)
+                    + mul_add(-t820, t408, -t864) + mul_add(-t820, t410, -t865))
             + mul_add(
                 s_pitch,
                 -(-mul_add(t644, -t821, -s_roll * t870) - mul_add(t645, -t822, -s_roll * t871)
@@ -2066,9 +2066,9 @@ pub fn inverse_dynamics_derivatives(
                 + mul_add(p.a1_mount_x, -t963, p.a1_mount_z * t960));
     dtau_dq[5][5] = t995
         + (mul_add(t971, -t384, -t850) + mul_add(t971, -t386, t846) + mul_add(t972, -t392, -t852)
-                + mul_add(t972, -t394, t847)
-                + (mul_add(t973, -t400, -t854) + mul_add(t973, -t402, t848)
-                        + mul_add(t974, -t408, -t856) + mul_add(t974, -t410, t849)))
+                + mul_add(t972, -t394, t847) + mul_add(t973, -t400, -t854)
+                + mul_add(t973, -t402, t848) + mul_add(t974, -t408, -t856)
+                + mul_add(t974, -t410, t849))
         + (mul_add(
                 s_pitch,
                 -t441,
@@ -2118,10 +2118,8 @@ pub fn inverse_dynamics_derivatives(
             s_roll,
             -(mul_add(t632, -t975, c_pitch * t866) + mul_add(t633, -t976, c_pitch * t867)
                     + mul_add(t634, -t977, c_pitch * t868) + mul_add(t635, -t978, c_pitch * t869)
-                    - (mul_add(t636, -t975, -s_pitch * t870)
-                            + mul_add(t637, -t976, -s_pitch * t871)
-                            + mul_add(t638, -t977, -s_pitch * t872)
-                            + mul_add(t639, -t978, -s_pitch * t873))),
+                    - mul_add(t636, -t975, -s_pitch * t870) - mul_add(t637, -t976, -s_pitch * t871)
+                    - mul_add(t638, -t977, -s_pitch * t872) - mul_add(t639, -t978, -s_pitch * t873)),
             c_roll * mul_add(t978, t186, mul_add(t977, t189, mul_add(t976, t192, t975 * t195))),
         )
         + (mul_add(c_pitch, t999, -t621) + mul_add(s_pitch, t998, t620));
@@ -7170,20 +7168,20 @@ pub fn forward_dynamics_derivatives(
     dqdd_dq[4][1] = 0.0;
     dqdd_dq[4][2] = -mul_add(
         s_roll,
-        -(-t769 - t770 - t771 - t772 + (t773 + t774 + t775 + t776)),
+        -(-t769 - t770 - t771 - t772 + t773 + t774 + t775 + t776),
         c_roll * (t204 + t201 + t198 + t195),
     );
     dqdd_dq[4][3] = -mul_add(s_pitch, t842, c_pitch * t843);
     dqdd_dq[4][4] = -((mul_add(t954, -t398, t983) + mul_add(t955, -t406, t984)
                 + mul_add(t956, -t414, t985) + mul_add(t957, -t422, t986)
-                - (mul_add(t954, -t392, t987)
-                        + mul_add(t954, -t988, -s_roll * p.rear_right_point_y * t206)
-                        + mul_add(t955, -t400, t989)
-                        + mul_add(t955, -t990, -s_roll * p.rear_left_point_y * t203))
-                - (mul_add(t956, -t408, t991)
-                        + mul_add(t956, -t992, -s_roll * p.front_right_point_y * t200)
-                        + mul_add(t957, -t416, t993)
-                        + mul_add(t957, -t994, -s_roll * p.front_left_point_y * t197)))
+                - mul_add(t954, -t392, t987)
+                - mul_add(t954, -t988, -s_roll * p.rear_right_point_y * t206)
+                - mul_add(t955, -t400, t989)
+                - mul_add(t955, -t990, -s_roll * p.rear_left_point_y * t203)
+                - mul_add(t956, -t408, t991)
+                - mul_add(t956, -t992, -s_roll * p.front_right_point_y * t200)
+                - mul_add(t957, -t416, t993)
+                - mul_add(t957, -t994, -s_roll * p.front_left_point_y * t197))
             + (mul_add(
                     s_roll,
                     -t596,
@@ -7227,10 +7225,10 @@ pub fn forward_dynamics_derivatives(
                 -(mul_add(t769, -t1112, c_pitch * t1003) + mul_add(t770, -t1113, c_pitch * t1004)
                         + mul_add(t771, -t1114, c_pitch * t1005)
                         + mul_add(t772, -t1115, c_pitch * t1006)
-                        - (mul_add(t773, -t1112, -s_pitch * t1007)
-                                + mul_add(t774, -t1113, -s_pitch * t1008)
-                                + mul_add(t775, -t1114, -s_pitch * t1009)
-                                + mul_add(t776, -t1115, -s_pitch * t1010))),
+                        - mul_add(t773, -t1112, -s_pitch * t1007)
+                        - mul_add(t774, -t1113, -s_pitch * t1008)
+                        - mul_add(t775, -t1114, -s_pitch * t1009)
+                        - mul_add(t776, -t1115, -s_pitch * t1010)),
                 c_roll * mul_add(
                     t1115,
                     t195,
@@ -7255,8 +7253,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dq[5][4] = -(t978
             + (mul_add(-t954, t394, -t995) + mul_add(-t954, t396, -t996)
                     + mul_add(-t955, t402, -t997) + mul_add(-t955, t404, -t998)
-                    + (mul_add(-t956, t410, -t999) + mul_add(-t956, t412, -t1000)
-                            + mul_add(-t957, t418, -t1001) + mul_add(-t957, t420, -t1002)))
+                    + mul_add(-t956, t410, -t999) + mul_add(-t956, t412, -t1000)
+                    + mul_add(-t957, t418, -t1001) + mul_add(-t957, t420, -t1002))
             + mul_add(
                 s_pitch,
                 -(-mul_add(t781, -t958, -s_roll * t1007) - mul_add(t782, -t959, -s_roll * t1008)
@@ -7270,8 +7268,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dq[5][5] = -(t1132
             + (mul_add(t1108, -t394, -t987) + mul_add(t1108, -t396, t983)
                     + mul_add(t1109, -t402, -t989) + mul_add(t1109, -t404, t984)
-                    + (mul_add(t1110, -t410, -t991) + mul_add(t1110, -t412, t985)
-                            + mul_add(t1111, -t418, -t993) + mul_add(t1111, -t420, t986)))
+                    + mul_add(t1110, -t410, -t991) + mul_add(t1110, -t412, t985)
+                    + mul_add(t1111, -t418, -t993) + mul_add(t1111, -t420, t986))
             + (mul_add(
                     s_pitch,
                     -t594,
@@ -7581,8 +7579,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1805, c_pitch * t1804), s_roll * t1802);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
-    dqdd_dqd[4][2] = -(-t398 - t406 - t414 - t422 + (t392 + t988 + t400 + t990)
-            + (t408 + t992 + t416 + t994));
+    dqdd_dqd[4][2] = -(-t398 - t406 - t414 - t422 + t392 + t988 + t400 + t990 + t408 + t992 + t416
+            + t994);
     dqdd_dqd[4][3] = -mul_add(s_pitch, t1450, c_pitch * t1451);
     dqdd_dqd[4][4] = -((mul_add(
                 t961,
@@ -7608,7 +7606,7 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[4][11] = -mul_add(s_pitch, t1804, c_pitch * t1805);
     dqdd_dqd[5][0] = 0.0;
     dqdd_dqd[5][1] = 0.0;
-    dqdd_dqd[5][2] = -(-t394 - t396 - t402 - t404 - (t410 + t412 + t418 + t420));
+    dqdd_dqd[5][2] = -(-t394 - t396 - t402 - t404 - t410 - t412 - t418 - t420);
     dqdd_dqd[5][3] = -(t1447);
     dqdd_dqd[5][4] = -(t1544
             + (mul_add(t959, -t404, mul_add(t959, -t402, mul_add(t958, -t396, -t958 * t394)))

@@ -13,7 +13,7 @@
 //   center_of_mass             408 add   511 mul  32 div  18 sin/cos
 //   total_mass                   6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: f0e8538ed6402e0c23cc49d01b6e68de5cbb67cfb0cc01f74fa161ef24d8560b
+// Content sha256: 10d48b38a97d56ddda7986a47b5d4d780e011823ab570edd077a821f1f5e0fc6
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -1702,8 +1702,8 @@ pub fn center_of_mass(
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass
-        + (p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass)
+    p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + p.a2_q2_mass
+        + p.a2_q3_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

@@ -9,7 +9,7 @@
 //   standard_parameters           12 add    16 mul   0 div   0 sin/cos
 //   base_regressor              1024 add  1591 mul   0 div  24 sin/cos
 //   base_parameters               95 add    34 mul   0 div   0 sin/cos
-// Content sha256: c88956494510a28817a2d65f2aef8033801d0cbdce4eb94d589a052e7cc17758
+// Content sha256: 7b77fa8534d25dd8095ecdaf58a1f4d1470fa7f52b15e6be8891d9c97f2e25a1
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
@@ -4196,17 +4196,17 @@ pub fn base_regressor(
 /// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.
 #[inline]
 pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
-    beta[0] = p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass
-        + (p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass);
-    beta[1] = 0.5 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass
-            + (p.a2_q2_mass + p.a2_q3_mass));
-    beta[2] = 0.25 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass
-            - (p.a2_q2_mass + p.a2_q3_mass));
-    beta[5] = -0.125 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass
-            - (p.a2_q2_mass + p.a2_q3_mass));
+    beta[0] = p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass
+        + p.a2_q2_mass + p.a2_q3_mass;
+    beta[1] = 0.5 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + p.a2_q2_mass
+            + p.a2_q3_mass);
+    beta[2] = 0.25 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
+            - p.a2_q3_mass);
+    beta[5] = -0.125 * (p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
+            - p.a2_q3_mass);
     beta[9] = mul_add(
         0.3125,
-        p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + (p.a2_q2_mass + p.a2_q3_mass),
+        p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass,
         p.platform_inertia_zz,
     );
     beta[10] = 0.0;

@@ -13,7 +13,7 @@
 //   center_of_mass             793 add   949 mul  50 div  26 sin/cos
 //   total_mass                  11 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 575048ad1149e15b3e63d83987335041572674180a4ace1605998f6e519eb73b
+// Content sha256: 2877c118b4bcbd1f9043df8ebb69be8435379e0f568edc86ef4ae2a571e14036
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -3641,7 +3641,7 @@ pub fn center_of_mass(
     let t394 = mul_add(t263, -t166, t262 * t83);
     let t395 = mul_add(t261, -t83, t263 * t124);
     let t396 = mul_add(t262, -t124, t261 * t166);
-    let t397 = p.platform_mass + p.a2_q2_mass + t82 + t80 + (t44 + t72 + t33);
+    let t397 = p.platform_mass + p.a2_q2_mass + t82 + t80 + t44 + t72 + t33;
     com_bias[0] = (mul_add(
             p.a1_q5_mass,
             t255,
@@ -3872,9 +3872,8 @@ pub fn center_of_mass(
 /// Total mass of the platform and every link, kg.
 #[inline]
 pub fn total_mass(p: &Params) -> f64 {
-    p.platform_mass + p.a1_q2_mass + p.a1_q3_mass + p.a1_q4_mass
-        + (p.a1_q5_mass + p.a1_q6_mass + p.a2_q2_mass + p.a2_q3_mass)
-        + (p.a2_q4_mass + p.a2_q5_mass + p.a2_q6_mass + p.object_mass)
+    p.platform_mass + p.a1_q2_mass + p.a1_q3_mass + p.a1_q4_mass + p.a1_q5_mass + p.a1_q6_mass
+        + p.a2_q2_mass + p.a2_q3_mass + p.a2_q4_mass + p.a2_q5_mass + p.a2_q6_mass + p.object_mass
 }
 
 /// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.

@@ -15,7 +15,7 @@
 //   dynamics_terms      516 add   669 mul   0 div  18 sin/cos
 //   inverse_dynamics    328 add   348 mul   0 div  18 sin/cos
 //   forward_dynamics    818 add  1015 mul  12 div  18 sin/cos
-// Content sha256: 8d43a7c80e82c836af7690f29fd38988d3b78d30c831b4df13e471cae9fd5e54
+// Content sha256: 600c48a231c0d8ba5e022b3f22e437f9b144c765fd1d5d802db429319580f998
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -944,9 +944,9 @@ pub fn kinetic_energy(_p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
                     + (8.0 * mul_add(w_a1_q1_y, w_a1_q1_y, w_a1_q1_x * w_a1_q1_x))
                     + (5.0 * mul_add(w_a1_q2_z, w_a1_q2_z, w_a1_q2_y * w_a1_q2_y))
                     + (5.0 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y))
-                    + ((8.0 * mul_add(w_a2_q1_y, w_a2_q1_y, w_a2_q1_x * w_a2_q1_x))
-                            + (5.0 * mul_add(w_a2_q2_z, w_a2_q2_z, w_a2_q2_y * w_a2_q2_y))
-                            + (5.0 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y))),
+                    + (8.0 * mul_add(w_a2_q1_y, w_a2_q1_y, w_a2_q1_x * w_a2_q1_x))
+                    + (5.0 * mul_add(w_a2_q2_z, w_a2_q2_z, w_a2_q2_y * w_a2_q2_y))
+                    + (5.0 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y)),
                 1500.0 * mul_add(
                     v_platform_z,
                     v_platform_z,
