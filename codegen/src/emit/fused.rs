@@ -35,11 +35,7 @@ fn statement(statement: Statement) -> Statement {
 /// One statement as written by the emitter: `let x = e;`, `target = e;`, `x -= e;`, `x += e;`,
 /// `x *= e;` or a function's final expression `e`.
 fn line_fused(line: &str) -> Option<String> {
-    // Most lines have no product or no sum: nothing to fuse, nothing to parse.
-    let has_sum = [" + ", " - ", " += ", " -= "]
-        .iter()
-        .any(|op| line.contains(op));
-    if line.starts_with("//") || !line.contains(" * ") || !has_sum {
+    if line.starts_with("//") || !has_product_and_sum(line) {
         return None;
     }
     let Some(body) = line.strip_suffix(';') else {
@@ -67,6 +63,26 @@ fn line_fused(line: &str) -> Option<String> {
         " *= "
     };
     Some(format!("{head}{op}{};", print(&fuse(parse(value)?))))
+}
+
+/// Whether `line` has a binary `*` and a binary `+` or `-` (or `+=`, `-=`): most lines have no
+/// product or no sum, nothing to fuse, and are not parsed. One pass over the bytes.
+fn has_product_and_sum(line: &str) -> bool {
+    let (mut product, mut sum) = (false, false);
+    for w in line.as_bytes().windows(3) {
+        if w[0] != b' ' {
+            continue;
+        }
+        match (w[1], w[2]) {
+            (b'*', b' ') => product = true,
+            (b'+' | b'-', b' ' | b'=') => sum = true,
+            _ => {}
+        }
+        if product && sum {
+            return true;
+        }
+    }
+    false
 }
 
 /// A local or an element of an output (`x_3`, `h[2][1]`): what a compound assignment changes.
