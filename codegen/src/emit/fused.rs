@@ -6,10 +6,12 @@
 //! Where it is one instruction the largest functions get a tenth shorter, and their size is
 //! what they cost once it passes the instruction cache (see README, "The instruction cache").
 //!
-//! The rewrite works on the text the schedule wrote, one statement at a time: each expression
-//! is parsed, every sum or difference with a product as an operand is fused, bottom up, and the
-//! expression is printed again with the parentheses it had. A line it cannot parse is left as
-//! it is.
+//! The rewrite works on the text the schedule wrote, one statement at a time: a line with a
+//! product and a sum is parsed, and in every sum that has a product among its terms the
+//! products are fused onto the other terms, bottom up, in chains of at most four terms
+//! (`mul_add(a3, b3, mul_add(a2, b2, t1))`), the chains added up. A sum without a product, and
+//! every other expression, is printed again as it was, with its parentheses; a line it cannot
+//! parse is left as it is.
 
 use super::text::Statement;
 
