@@ -79,23 +79,10 @@ fn trio_table(
     chain: &[(String, f64)],
     free: &[(String, f64)],
 ) -> Result<String> {
-    let rows = [
-        ("H", "mass_matrix", "crba", "crba"),
-        ("C + G", "c_plus_g", "nle", "nle"),
-        ("H + C + G (fused)", "h_c_g_fused", "crba_nle", "crba + nle"),
-        (
-            "H + C + G (3 calls)",
-            "h_c_g_separately",
-            "crba_nle",
-            "crba + nle",
-        ),
-        ("forward dynamics", "forward_dynamics", "aba", "aba"),
-        ("inverse dynamics", "inverse_dynamics", "rnea", "rnea"),
-    ];
     side_by_side(
         "\ntrio_platform (25 coordinates, UR5 + Jaco + xArm7 from URDF), nanoseconds per call (median)",
         ("trio_runtime", "trio_baked"),
-        &rows,
+        &DYNAMICS_ROWS,
         ours,
         (chain, free),
     )
@@ -417,19 +404,9 @@ fn table(
     chain: &[(String, f64)],
     free: &[(String, f64)],
 ) -> Result<String> {
-    // (our row, our function, Pinocchio's function, as the table names it)
-    let rows = [
-        ("H", "mass_matrix", "crba", "crba"),
-        ("C + G", "c_plus_g", "nle", "nle"),
-        ("H + C + G (fused)", "h_c_g_fused", "crba_nle", "crba + nle"),
-        (
-            "H + C + G (3 calls)",
-            "h_c_g_separately",
-            "crba_nle",
-            "crba + nle",
-        ),
-        ("forward dynamics", "forward_dynamics", "aba", "aba"),
-        ("inverse dynamics", "inverse_dynamics", "rnea", "rnea"),
+    // two_puma's own rows after the dynamics (our row, our function, Pinocchio's function, as
+    // the table names it).
+    let own = [
         (
             "ID derivatives",
             "inverse_dynamics_derivatives",
@@ -462,6 +439,7 @@ fn table(
             "jacobianCoM",
         ),
     ];
+    let rows: Vec<Row> = DYNAMICS_ROWS.iter().chain(&own).copied().collect();
     let mut out = side_by_side(
         "two_puma, nanoseconds per call (median), one core",
         ("runtime", "baked"),
@@ -479,13 +457,31 @@ fn table(
 /// A benchmark's output: `(name, nanoseconds)` per timing.
 type Timings = [(String, f64)];
 
+/// A row of a table: its label, our function, Pinocchio's function, and its name in the table.
+type Row = (&'static str, &'static str, &'static str, &'static str);
+
+/// The rows every model's table has: the equations of motion.
+const DYNAMICS_ROWS: [Row; 6] = [
+    ("H", "mass_matrix", "crba", "crba"),
+    ("C + G", "c_plus_g", "nle", "nle"),
+    ("H + C + G (fused)", "h_c_g_fused", "crba_nle", "crba + nle"),
+    (
+        "H + C + G (3 calls)",
+        "h_c_g_separately",
+        "crba_nle",
+        "crba + nle",
+    ),
+    ("forward dynamics", "forward_dynamics", "aba", "aba"),
+    ("inverse dynamics", "inverse_dynamics", "rnea", "rnea"),
+];
+
 /// A table of `rows` (label, our function, Pinocchio's, as the table names it): our timings
 /// with runtime and with baked parameters (`prefixes` of their names) beside Pinocchio's on the
 /// chain and the free-flyer base, with the baked / Pinocchio ratios.
 fn side_by_side(
     title: &str,
     prefixes: (&str, &str),
-    rows: &[(&str, &str, &str, &str)],
+    rows: &[Row],
     ours: &Timings,
     (chain, free): (&Timings, &Timings),
 ) -> Result<String> {
