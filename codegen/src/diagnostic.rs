@@ -112,27 +112,68 @@ fn suggestion(message: &str) -> Option<String> {
     nearest(unknown, candidates).map(|best| format!("did you mean `{best}`?"))
 }
 
+/// The largest magnitude a number of a model or scenario file may have, in SI units. Physical
+/// values of robots lie far inside it (a platform of 1e6 kg, a spring of 1e9 N/m); products of
+/// a few such values stay far from f64's overflow, so the derived equations stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
+/// The smallest magnitude a non-zero number may have: near it an f64 loses precision
+/// (subnormal below 2.2e-308) and its reciprocal overflows.
+pub const MIN_MAGNITUDE: f64 = 1e-300;
+
 /// The first number of the TOML `text` that is not finite (`nan`, `inf`, or a literal too
 /// large for f64), with its span and how it is written; `None` when there is none or the text
 /// does not parse (the typed parse reports that).
 pub fn first_non_finite(text: &str) -> Option<(Range<usize>, String)> {
+    first_number_where(text, |x| !x.is_finite())
+}
+
+/// The first number of the TOML `text` that is finite but out of range: larger in magnitude
+/// than [`MAX_MAGNITUDE`], or non-zero and smaller than [`MIN_MAGNITUDE`]; with its span and
+/// what is wrong, naming the value as written.
+pub fn first_out_of_range(text: &str) -> Option<(Range<usize>, String)> {
+    let (span, written) = first_number_where(text, |x| x.is_finite() && out_of_range(x))?;
+    Some((span, out_of_range_message(&written)))
+}
+
+/// Whether a finite `x` is outside the range every number of a model must lie in.
+pub fn out_of_range(x: f64) -> bool {
+    x.abs() > MAX_MAGNITUDE || (x != 0.0 && x.abs() < MIN_MAGNITUDE)
+}
+
+/// Why the value written `written` is out of range.
+pub fn out_of_range_message(written: &str) -> String {
+    format!(
+        "`{written}` is out of range: every number must be 0 or of a magnitude between {MIN_MAGNITUDE:e} and {MAX_MAGNITUDE:e} (SI units)"
+    )
+}
+
+/// The first number (float or integer) of the TOML `text` for which `bad` holds.
+fn first_number_where(text: &str, bad: impl Fn(f64) -> bool) -> Option<(Range<usize>, String)> {
     let table = toml::de::DeTable::parse(text).ok()?;
-    first_in_table(table.get_ref())
+    first_in_table(table.get_ref(), &bad)
 }
 
-fn first_in_table(table: &toml::de::DeTable<'_>) -> Option<(Range<usize>, String)> {
-    table.values().find_map(first_in_value)
+fn first_in_table(
+    table: &toml::de::DeTable<'_>,
+    bad: &dyn Fn(f64) -> bool,
+) -> Option<(Range<usize>, String)> {
+    table.values().find_map(|v| first_in_value(v, bad))
 }
 
-fn first_in_value(value: &toml::Spanned<toml::de::DeValue<'_>>) -> Option<(Range<usize>, String)> {
+fn first_in_value(
+    value: &toml::Spanned<toml::de::DeValue<'_>>,
+    bad: &dyn Fn(f64) -> bool,
+) -> Option<(Range<usize>, String)> {
+    let number = |written: &str| {
+        let parsed = written.replace('_', "").parse::<f64>().unwrap_or(f64::NAN);
+        bad(parsed).then(|| (value.span(), written.to_string()))
+    };
     match value.get_ref() {
-        toml::de::DeValue::Float(f) => {
-            let written = f.as_str();
-            let parsed: Option<f64> = written.replace('_', "").parse().ok();
-            (!parsed.is_some_and(f64::is_finite)).then(|| (value.span(), written.to_string()))
-        }
-        toml::de::DeValue::Array(items) => items.iter().find_map(first_in_value),
-        toml::de::DeValue::Table(table) => first_in_table(table),
+        toml::de::DeValue::Float(f) => number(f.as_str()),
+        toml::de::DeValue::Integer(i) if i.radix() == 10 => number(i.as_str()),
+        toml::de::DeValue::Array(items) => items.iter().find_map(|v| first_in_value(v, bad)),
+        toml::de::DeValue::Table(table) => first_in_table(table, bad),
         _ => None,
     }
 }

@@ -174,6 +174,9 @@ pub struct Arm {
     /// mount (`base_mass = "platform"`), in the mount frame; `None` when the arm's base adds
     /// nothing to the dynamics.
     pub base_body: Option<Link>,
+    /// For an arm from a URDF file: the joints the model file holds at a value (`locked`), by
+    /// URDF name, with the value (rad or m), for the banner.
+    pub locked: Vec<(String, f64)>,
 }
 
 impl Arm {
@@ -390,6 +393,11 @@ pub fn parse_in(text: &str, path: &str, dir: &Path) -> Result<Model, ModelError>
     };
     let raw: RawModel = toml::from_str(text)
         .map_err(|e| located(e.span().unwrap_or(0..0), e.message().trim_end().to_string()))?;
+    // A value far outside physical sizes would overflow once multiplied by others and be
+    // reported as whatever check it breaks first; name it instead.
+    if let Some((span, message)) = crate::diagnostic::first_out_of_range(text) {
+        return Err(located(span, message));
+    }
     let mut notes = Vec::new();
     let mut model = raw
         .validate(text, &mut notes, dir)
@@ -660,7 +668,7 @@ impl RawModel {
             payloads,
             regressor: self.regressor,
             friction_smoothing: match &self.friction_smoothing {
-                Some(v) => positive(v, "friction_smoothing")?,
+                Some(v) => friction_smoothing(v)?,
                 None => DEFAULT_FRICTION_SMOOTHING,
             },
             warnings: Vec::new(),
@@ -981,12 +989,14 @@ impl RawArm {
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
         let mut urdf_links = Vec::new();
         let mut base_body = None;
+        let mut locked = Vec::new();
         let (joints, spans) = match (self.joints, self.urdf) {
             (Some(joints), None) => toml_joints(&name, joints, warnings)?,
             (None, Some(urdf)) => {
                 let span = urdf.span();
                 let chain = urdf_joints(urdf, dir, warnings, has_platform)?;
                 urdf_links = chain.links;
+                locked = chain.locked;
                 base_body = chain.base_body;
                 let coordinates = chain
                     .joints
@@ -1017,6 +1027,7 @@ impl RawArm {
             joints,
             urdf_links,
             base_body,
+            locked,
         };
         Ok((arm, spans))
     }
@@ -1073,7 +1084,7 @@ fn urdf_joints(
         locked: &locked,
         base_mass,
     };
-    let mut chain = crate::urdf::chain(&dir.join(&file), &base, &tip, &options)
+    let mut chain = crate::urdf::chain(&dir.join(&file), &file, &base, &tip, &options)
         .or_else(|message| fail(span.clone(), message))?;
     warnings.extend(chain.warnings.drain(..).map(|message| Located {
         span: span.clone(),
@@ -1109,6 +1120,7 @@ fn urdf_joints(
     }
     // Vendors name joints as they like (`FR_hip_joint`, `J1`, `joint_8.0`): a name that is not
     // snake_case becomes one, unless the model file renames it.
+    // Only the names the tool chose are worth a warning: a `rename` is the user's own choice.
     let mut mapped = Vec::new();
     for joint in &mut chain.joints {
         let name = match rename.get(&joint.name) {
@@ -1116,9 +1128,12 @@ fn urdf_joints(
             None if is_snake_case(&joint.name) && !RUST_KEYWORDS.contains(&joint.name.as_str()) => {
                 continue;
             }
-            None => snake_case_of(&joint.name),
+            None => {
+                let name = snake_case_of(&joint.name);
+                mapped.push(format!("`{}` as `{name}`", joint.name));
+                name
+            }
         };
-        mapped.push(format!("`{}` as `{name}`", joint.name));
         joint.name = name;
     }
     if !mapped.is_empty() {
@@ -1375,6 +1390,24 @@ fn positive(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
     Ok(v)
 }
 
+/// The smallest `friction_smoothing`, rad/s or m/s: the slope of `f tanh(qd / v_s)` at rest is
+/// `f / v_s`, and below this the friction is a step that no integrator resolves and whose
+/// derivatives overflow.
+pub const MIN_FRICTION_SMOOTHING: f64 = 1e-6;
+
+fn friction_smoothing(value: &Spanned<f64>) -> Result<f64, Located> {
+    let v = positive(value, "friction_smoothing")?;
+    if v < MIN_FRICTION_SMOOTHING {
+        return fail(
+            value.span(),
+            format!(
+                "friction_smoothing must be at least {MIN_FRICTION_SMOOTHING:e} rad/s (or m/s), got {v:e}: below it the friction's slope f / v_s is too steep to integrate or differentiate"
+            ),
+        );
+    }
+    Ok(v)
+}
+
 fn non_negative(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
     let v = finite(value, what)?;
     if v < 0.0 {
@@ -1523,10 +1556,23 @@ fn euler_order(value: &Spanned<String>) -> Result<EulerOrder, Located> {
     }
 }
 
+/// The largest magnitude of an orientation angle (roll, pitch, yaw), rad: any orientation is
+/// reached within ±π, and vendors' files write up to 2π; beyond a few turns a number is a
+/// mistake (a value in degrees, a pasted length).
+pub const MAX_ANGLE: f64 = 4.0 * std::f64::consts::PI;
+
 /// The rotation `Rz(yaw) Ry(pitch) Rx(roll)` of URDF's roll-pitch-yaw, identity when absent.
 fn rotation(rpy: Option<&RawVec3>) -> Result<Mat3, Located> {
     let Some(rpy) = rpy else { return Ok(IDENTITY) };
     let [r, p, y] = finite_vec(rpy, "roll-pitch-yaw")?;
+    if let Some(a) = [r, p, y].into_iter().find(|a| a.abs() > MAX_ANGLE) {
+        return fail(
+            rpy.span(),
+            format!(
+                "the roll-pitch-yaw angle {a} rad is out of range: angles must lie within ±{MAX_ANGLE:.4} rad (±4π)"
+            ),
+        );
+    }
     let (sr, cr, sp, cp, sy, cy) = (r.sin(), r.cos(), p.sin(), p.cos(), y.sin(), y.cos());
     Ok([
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
@@ -1625,11 +1671,14 @@ link = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[0.0, 0.0, 0.0], [0.0, 0.
         }
         assert!(unit_vector([0.0; 3]).is_none());
         let m = parse(
-            &PENDULUM.replace("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 1e200, 1e200]"),
+            &PENDULUM.replace("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 1e11, 1e11]"),
             "m.toml",
         )
         .unwrap();
         assert!((m.arms[0].joints[0].axis[1] - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15);
+        // Beyond the range of every model value, an axis is refused like any other number.
+        let e = error_of(&PENDULUM.replace("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 1e200, 1e200]"));
+        assert!(e.contains("`1e200` is out of range"), "{e}");
     }
 
     #[test]

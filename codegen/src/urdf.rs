@@ -45,23 +45,35 @@ pub struct Chain {
     /// The base link and everything fixed to it, in the base link's frame, when
     /// [`BaseMass::Platform`] asks for it and it has mass.
     pub base_body: Option<Link>,
+    /// The joints held at a value by `locked`, by URDF name, with the value.
+    pub locked: Vec<(String, f64)>,
     /// What was ignored or changed, for the user.
     pub warnings: Vec<String>,
 }
 
-/// The chain of `file` from link `base` to link `tip`, read as `options` say.
-pub fn chain(file: &Path, base: &str, tip: &str, options: &Options) -> Result<Chain, String> {
+/// The chain of `file` from link `base` to link `tip`, read as `options` say; `display` names
+/// the file in errors (as the model file writes it).
+pub fn chain(
+    file: &Path,
+    display: &str,
+    base: &str,
+    tip: &str,
+    options: &Options,
+) -> Result<Chain, String> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| format!("cannot read the URDF file {}: {e}", file.display()))?;
-    let text =
-        crate::urdf_text::dynamics_only(&text).map_err(|e| format!("{}:{e}", file.display()))?;
-    let robot = urdf_rs::read_from_string(&text)
-        .map_err(|e| format!("{} is not a valid URDF file: {e}", file.display()))?;
+    let parsed = crate::urdf_text::dynamics_only(&text).map_err(|e| format!("{display}:{e}"))?;
+    let robot = urdf_rs::read_from_string(&parsed)
+        .map_err(|e| format!("{display} is not a valid URDF file: {e}"))?;
     check_tree(&robot)?;
     let path = joints_between(&robot, base, tip)?;
-    let mut walk = Walk::new(&robot, &path, options)?;
+    let source = Source {
+        file: display,
+        text: &text,
+    };
+    let mut walk = Walk::new(&robot, base, &path, options, source)?;
     let base_link = link(&robot, base)?;
-    check_inertial(base_link, &mut walk.warnings)?;
+    check_inertial(base_link, &source, &mut walk.warnings)?;
     let (mass, com, inertia) = inertial(base_link);
     let mut base_body = Link {
         mass: 0.0,
@@ -77,7 +89,32 @@ pub fn chain(file: &Path, base: &str, tip: &str, options: &Options) -> Result<Ch
         rotation: IDENTITY,
     });
     walk.visit(base, None, (IDENTITY, [0.0; 3]))?;
-    walk.finish(base, tip, options.base_mass)
+    let mut chain = walk.finish(base, tip, options.base_mass)?;
+    chain.locked = options
+        .locked
+        .iter()
+        .map(|(name, value)| (name.clone(), *value))
+        .collect();
+    Ok(chain)
+}
+
+/// The URDF file being read, to locate what is wrong in it.
+#[derive(Clone, Copy)]
+struct Source<'a> {
+    /// The file as the model file names it.
+    file: &'a str,
+    /// The file's text as it is on disk, so that lines are the file's.
+    text: &'a str,
+}
+
+impl Source<'_> {
+    /// `file:line:column` of the element `<kind name="name"`, or the file alone.
+    fn at(&self, kind: &str, name: &str) -> String {
+        match crate::urdf_text::element_position(self.text, kind, name) {
+            Some(position) => format!("{}:{position}", self.file),
+            None => self.file.to_string(),
+        }
+    }
 }
 
 /// What becomes of one URDF joint below the base.
@@ -110,13 +147,16 @@ struct Walk<'a> {
     left_out: Vec<String>,
     /// What the user should know of the links themselves.
     warnings: Vec<String>,
+    source: Source<'a>,
 }
 
 impl<'a> Walk<'a> {
     fn new(
         robot: &'a urdf_rs::Robot,
+        base: &str,
         path: &[&'a urdf_rs::Joint],
         options: &Options,
+        source: Source<'a>,
     ) -> Result<Self, String> {
         let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
         for (index, joint) in robot.joints.iter().enumerate() {
@@ -141,7 +181,8 @@ impl<'a> Walk<'a> {
             }
         }
         let on_path: HashSet<&str> = path.iter().map(|j| j.name.as_str()).collect();
-        let roles = roles(robot, &on_path, options.locked)?;
+        let below = subtree(robot, &children, base);
+        let roles = roles(robot, &on_path, &below, options.locked, &source)?;
         Ok(Self {
             robot,
             children,
@@ -157,6 +198,7 @@ impl<'a> Walk<'a> {
             },
             left_out: Vec::new(),
             warnings: Vec::new(),
+            source,
         })
     }
 
@@ -172,7 +214,7 @@ impl<'a> Walk<'a> {
             finite(&joint.origin.xyz.0, || {
                 format!("the origin xyz of joint `{}`", joint.name)
             })?;
-            finite(&joint.origin.rpy.0, || {
+            angles(&joint.origin.rpy.0, || {
                 format!("the origin rpy of joint `{}`", joint.name)
             })?;
             let at = compose(&pose, &(rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
@@ -208,7 +250,7 @@ impl<'a> Walk<'a> {
         origin: &(Mat3, Vec3),
     ) -> Result<usize, String> {
         let child = link(self.robot, &joint.child.link)?;
-        check_inertial(child, &mut self.warnings)?;
+        check_inertial(child, &self.source, &mut self.warnings)?;
         let (mass, com, inertia) = inertial(child);
         let kind = match joint.joint_type {
             urdf_rs::JointType::Prismatic => JointKind::Prismatic,
@@ -281,7 +323,7 @@ impl<'a> Walk<'a> {
         body: Option<usize>,
         at: &(Mat3, Vec3),
     ) -> Result<(), String> {
-        check_inertial(child, &mut self.warnings)?;
+        check_inertial(child, &self.source, &mut self.warnings)?;
         let (mass, com, inertia) = inertial(child);
         let target = match body {
             Some(j) => &mut self.joints[j].link,
@@ -338,6 +380,7 @@ impl<'a> Walk<'a> {
             joints: self.joints,
             links: self.links,
             base_body,
+            locked: Vec::new(),
             warnings,
         })
     }
@@ -371,7 +414,9 @@ fn is_moving(joint: &urdf_rs::Joint) -> bool {
 fn roles(
     robot: &urdf_rs::Robot,
     on_path: &HashSet<&str>,
+    below: &HashSet<usize>,
     locked: &BTreeMap<String, f64>,
+    source: &Source,
 ) -> Result<Vec<Role>, String> {
     let index_of = |name: &str| robot.joints.iter().position(|j| j.name == name);
     // Each mimic joint resolved to the joint at the end of its chain of <mimic>s, with the
@@ -397,10 +442,21 @@ fn roles(
             })?;
             let Some(next) = index_of(&mimic.joint) else {
                 return Err(format!(
-                    "joint `{}` follows joint `{}` (<mimic>), which the URDF file does not have",
-                    joint.name, mimic.joint
+                    "{}: joint `{}` follows joint `{}` (<mimic>), which the URDF file does not have",
+                    source.at("joint", &joint.name),
+                    joint.name,
+                    mimic.joint
                 ));
             };
+            if !is_moving(&robot.joints[next]) {
+                return Err(format!(
+                    "{}: joint `{}` follows joint `{}` (<mimic>), which is {}: a mimic joint follows a revolute, continuous or prismatic joint",
+                    source.at("joint", &joint.name),
+                    joint.name,
+                    mimic.joint,
+                    format!("{:?}", robot.joints[next].joint_type).to_lowercase()
+                ));
+            }
             // q_at = m q_next + o, and q_start = multiplier q_at + offset.
             offset += multiplier * o;
             multiplier *= m;
@@ -423,7 +479,11 @@ fn roles(
     }
     let mut out = Vec::with_capacity(robot.joints.len());
     for (i, joint) in robot.joints.iter().enumerate() {
-        let role = if !is_moving(joint) {
+        // What lies outside the subtree is never visited: a broken tag there is not this
+        // chain's concern (another chain of the file may not reach it either).
+        let role = if !below.contains(&i) {
+            Role::LeftOut
+        } else if !is_moving(joint) {
             match joint.joint_type {
                 urdf_rs::JointType::Fixed => Role::Rigid(0.0),
                 ref other if on_path.contains(joint.name.as_str()) => {
@@ -459,6 +519,25 @@ fn roles(
         out.push(role);
     }
     Ok(out)
+}
+
+/// The indices of the joints in the subtree below link `root`.
+fn subtree(
+    robot: &urdf_rs::Robot,
+    children: &HashMap<&str, Vec<usize>>,
+    root: &str,
+) -> HashSet<usize> {
+    let mut found = HashSet::new();
+    let mut stack = vec![root];
+    while let Some(link) = stack.pop() {
+        for &j in children.get(link).into_iter().flatten() {
+            // A loop of joints is reported by the walk; here each joint is taken once.
+            if found.insert(j) {
+                stack.push(robot.joints[j].child.link.as_str());
+            }
+        }
+    }
+    found
 }
 
 /// The motion of a moving joint held at `value`: a turn about its axis, or a slide along it.
@@ -574,44 +653,74 @@ fn normalized(joint: &urdf_rs::Joint) -> Result<Vec3, String> {
         .ok_or_else(|| format!("the axis of joint `{}` is the zero vector", joint.name))
 }
 
-/// Every number of `values` finite; `what` names them for the error.
+/// Every number of `values` finite and of a physical size (as every number of a model file,
+/// [`crate::diagnostic::out_of_range`]); `what` names them for the error.
 fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), String> {
-    match values.iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(format!("{} must be finite, got {v}", what())),
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(format!("{} must be finite, got {v}", what()));
+    }
+    match values.iter().find(|v| crate::diagnostic::out_of_range(**v)) {
+        Some(v) => Err(format!(
+            "{}: {}",
+            what(),
+            crate::diagnostic::out_of_range_message(&format!("{v:e}"))
+        )),
         None => Ok(()),
     }
 }
 
-/// The inertial element of `link` holds finite numbers and a mass that is not negative. An
-/// inertia that no rigid body has (a principal moment below zero or above the sum of the other
-/// two, as vendors' files have from rounding noise in tiny links or a CAD export) is a warning,
-/// pushed to `warnings`: Pinocchio takes it as it is, and so do we; the check of `H` at
-/// generation still rejects a model that it makes singular.
-fn check_inertial(link: &urdf_rs::Link, warnings: &mut Vec<String>) -> Result<(), String> {
+/// Roll, pitch and yaw finite and within [`crate::model::MAX_ANGLE`].
+fn angles(rpy: &[f64; 3], what: impl Fn() -> String) -> Result<(), String> {
+    finite(rpy, &what)?;
+    match rpy.iter().find(|a| a.abs() > crate::model::MAX_ANGLE) {
+        Some(a) => Err(format!(
+            "{}: the angle {a} rad is out of range: angles must lie within ±{:.4} rad (±4π)",
+            what(),
+            crate::model::MAX_ANGLE
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The inertial element of `link` holds finite numbers, a mass that is not negative and an
+/// inertia with no negative principal moment: anything else is no body at all, and would make
+/// `H` indefinite; the error names the link's line in the URDF file. An inertia whose principal
+/// moments break the triangle inequality (as vendors' files have from rounding noise in tiny
+/// links or a CAD export, and lumped published values) is a warning, pushed to `warnings`:
+/// Pinocchio takes it as it is, and so do we.
+fn check_inertial(
+    link: &urdf_rs::Link,
+    source: &Source,
+    warnings: &mut Vec<String>,
+) -> Result<(), String> {
     let i = &link.inertial;
     let m = &i.inertia;
     let name = &link.name;
+    let at = || source.at("link", name);
     finite(&[i.mass.value], || format!("the mass of link `{name}`"))?;
     if i.mass.value < 0.0 {
         return Err(format!(
-            "the mass of link `{name}` is negative ({})",
+            "{}: the mass of link `{name}` is negative ({})",
+            at(),
             i.mass.value
         ));
     }
     finite(&i.origin.xyz.0, || {
         format!("the inertial origin xyz of link `{name}`")
     })?;
-    finite(&i.origin.rpy.0, || {
+    angles(&i.origin.rpy.0, || {
         format!("the inertial origin rpy of link `{name}`")
     })?;
     finite(&[m.ixx, m.ixy, m.ixz, m.iyy, m.iyz, m.izz], || {
         format!("the inertia of link `{name}`")
     })?;
     let (_, _, inertia) = inertial(link);
-    if let Some(problem) = crate::model::inertia_problem(&inertia) {
-        warnings.push(format!(
+    match crate::model::inertia_problem(&inertia) {
+        Some(problem @ crate::model::InertiaProblem::Triangle(_)) => warnings.push(format!(
             "link `{name}`: {problem}; used as the URDF file gives it"
-        ));
+        )),
+        Some(problem) => return Err(format!("{}: link `{name}`: {problem}", at())),
+        None => {}
     }
     Ok(())
 }

@@ -64,6 +64,20 @@ pub fn dynamics_only(text: &str) -> Result<String, String> {
     Ok(out)
 }
 
+/// `line:column` (1-based) of the element `<kind name="name"` in `text`, if it has one.
+pub fn element_position(text: &str, kind: &str, name: &str) -> Option<String> {
+    let open = format!("<{kind}");
+    text.match_indices(&open).find_map(|(at, _)| {
+        let rest = &text[at + open.len()..];
+        let tag = &rest[..rest.find('>').unwrap_or(rest.len())];
+        let named = [format!("name=\"{name}\""), format!("name='{name}'")]
+            .iter()
+            .any(|attribute| tag.contains(attribute.as_str()));
+        let whole_word = rest.starts_with(char::is_whitespace);
+        (named && whole_word).then(|| line_column(text, at))
+    })
+}
+
 /// `line:column` (1-based) of byte `at` of `text`.
 fn line_column(text: &str, at: usize) -> String {
     let at = at.min(text.len());
@@ -76,6 +90,14 @@ fn line_column(text: &str, at: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn elements_are_found_by_kind_and_name() {
+        let text = "<robot>\n  <link name=\"a\"/>\n  <linked name=\"b\"/>\n  <link\n name='b'>\n</link></robot>";
+        assert_eq!(element_position(text, "link", "a").as_deref(), Some("2:3"));
+        assert_eq!(element_position(text, "link", "b").as_deref(), Some("4:3"));
+        assert_eq!(element_position(text, "joint", "a"), None);
+    }
 
     #[test]
     fn visuals_go_and_the_rest_stays() {

@@ -513,3 +513,95 @@ fn a_urdf_joint_takes_its_armature_from_the_urdf_table() {
         "{e}"
     );
 }
+
+#[test]
+fn a_broken_mimic_tag_outside_the_chain_s_subtree_is_not_its_concern() {
+    // A second branch from another root link, with a <mimic> of a joint the file does not
+    // have: Pinocchio reads the file, and a chain that never reaches the branch imports.
+    let broken_elsewhere = hip(5.0, "").replace(
+        "</robot>",
+        "  <link name=\"stand\"/>\n  <link name=\"flag\"/>\n  <joint name=\"flag_joint\" type=\"revolute\"><parent link=\"stand\"/><child link=\"flag\"/><axis xyz=\"0 0 1\"/><mimic joint=\"nowhere\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n</robot>",
+    );
+    let g = generate_hip(&broken_elsewhere, "mimic-elsewhere").unwrap();
+    assert_eq!(g.model.coordinate_names(), ["leg_hip_x", "leg_hip_y"]);
+    assert_eq!(
+        body(&g),
+        body(&generate_hip(&hip(5.0, ""), "mimic-plain").unwrap()),
+        "the branch has no say in the dynamics"
+    );
+}
+
+#[test]
+fn a_mimic_of_a_fixed_joint_is_refused_at_its_line_in_the_urdf_file() {
+    let urdf = hip(5.0, "")
+        .replace(
+            "<axis xyz=\"0 1 0\"/>",
+            "<axis xyz=\"0 1 0\"/><mimic joint=\"sensor_joint\"/>",
+        )
+        .replace(
+            "</robot>",
+            "  <link name=\"sensor\"/>\n  <joint name=\"sensor_joint\" type=\"fixed\"><parent link=\"pelvis\"/><child link=\"sensor\"/></joint>\n</robot>",
+        );
+    let e = generate_hip(&urdf, "mimic-fixed").unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "hip.urdf:11:3: joint `hip_y` follows joint `sensor_joint` (<mimic>), which is fixed"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_negative_principal_inertia_in_a_urdf_is_an_error_at_the_link() {
+    let negative = hip(5.0, "").replace("ixx=\"0.1\"", "ixx=\"-1\"");
+    assert_ne!(negative, hip(5.0, ""), "the leg's ixx is 0.02 * 5");
+    let e = generate_hip(&negative, "negative").unwrap_err().to_string();
+    assert!(
+        e.contains("hip.urdf:5:3: link `leg`: the inertia matrix is not positive semi-definite"),
+        "{e}"
+    );
+    let negative_mass = hip(-5.0, "");
+    let e = generate_hip(&negative_mass, "negative-mass")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("hip.urdf:5:3: the mass of link `leg` is negative"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_rename_asked_for_gets_no_warning_and_locked_joints_are_in_the_banner() {
+    let vendor = hip(5.0, "").replace("\"hip_y\"", "\"J2\"");
+    let renamed = generate_hip_with(
+        &vendor,
+        "renamed-quiet",
+        ", rename = { \"J2\" = \"pitch\" }",
+    )
+    .unwrap();
+    assert!(
+        renamed.model.warnings.iter().all(|w| !w.contains("rename")),
+        "{:?}",
+        renamed.model.warnings
+    );
+    let locked = generate_hip_with(
+        &hip(5.0, ""),
+        "locked-banner",
+        ", locked = { hip_x = 0.25 }",
+    )
+    .unwrap();
+    assert_eq!(locked.model.coordinate_names(), ["leg_hip_y"]);
+    let module = &locked
+        .files
+        .iter()
+        .find(|f| f.path.ends_with("mod.rs"))
+        .unwrap()
+        .source;
+    assert!(
+        module.contains(
+            "joint `hip_x` of arm `leg` is not a coordinate: it is locked at 0.25 (`locked`)"
+        ),
+        "{}",
+        &module[..module.len().min(1500)]
+    );
+}

@@ -378,8 +378,8 @@ fn banner(model: &Model, d: &Derivation, origin: &Origin, functions: &[FunctionR
 }
 
 /// What a reader of the generated code needs to know of the URDF joints: a coordinate whose name
-/// is not the URDF joint's (`fr_hip_joint` for `FR_hip_joint`), and each mimic joint, which is
-/// not a coordinate.
+/// is not the URDF joint's (`fr_hip_joint` for `FR_hip_joint`), each mimic joint and each joint
+/// the model file locks, which are not coordinates.
 pub(super) fn urdf_notes(model: &Model) -> Vec<String> {
     let mut notes = Vec::new();
     for arm in &model.arms {
@@ -400,6 +400,12 @@ pub(super) fn urdf_notes(model: &Model) -> Vec<String> {
                     arm.name, arm.name, arm.joints[leader].name
                 )),
             }
+        }
+        for (urdf, value) in &arm.locked {
+            notes.push(format!(
+                "joint `{urdf}` of arm `{}` is not a coordinate: it is locked at {value:?} (`locked`)",
+                arm.name
+            ));
         }
     }
     notes

@@ -285,6 +285,9 @@ impl Scenario {
                 ),
             ));
         }
+        if let Some((span, message)) = codegen::diagnostic::first_out_of_range(&text) {
+            return Err(locate(&text, path, span, message));
+        }
         Ok(Scenario {
             path: path.to_string(),
             text,

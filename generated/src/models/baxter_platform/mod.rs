@@ -2,11 +2,12 @@
 // change the model file or the generator, then regenerate.
 // Model: models/baxter_platform.toml, sha256 c07c4b9205d2d773de63b505b5f81631bac810264d3ba19112d19ee6810763d9
 // Coordinates q (N = 21): x, y, z, yaw, roll, pitch, left_left_s0, left_left_s1, left_left_e0, left_left_e1, left_left_w0, left_left_w1, left_left_w2, right_right_s0, right_right_s1, right_right_e0, right_right_e1, right_right_w0, right_right_w1, right_right_w2, right_r_gripper_l_finger_joint
+// URDF: joint `l_gripper_l_finger_joint` of arm `left` is not a coordinate: it is locked at 0.01 (`locked`)
 // URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 241 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: d2b94053ccfec4d91c77307f73492a169410ee94f8aff2b00bcd963a1265b46c
+// Content sha256: 750c6f16754d376a79edf472e6593819459e14917e693efa40eb40c0893bba85
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `baxter_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -18,7 +19,7 @@ pub const DOF: usize = 21;
 /// Number of suspension corners, each with a road height and rate as inputs.
 pub const CORNERS: usize = 4;
 
-/// Names of the generalized coordinates, in order. URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>).
+/// Names of the generalized coordinates, in order. URDF: joint `l_gripper_l_finger_joint` of arm `left` is not a coordinate: it is locked at 0.01 (`locked`). URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>).
 pub const COORDINATES: [&str; DOF] = [
     "x",
     "y",
