@@ -658,3 +658,195 @@ fn constraint_mistakes_are_located() {
         );
     }
 }
+
+/// A short scenario of `model` with `extra` tables, explicit start at rest.
+fn short_scenario(model: &str, integrator: &str, extra: &str) -> String {
+    format!(
+        "model = \"{model}\"\nduration = 10.0\noutput_interval = 0.01\n\n[integrator]\n{integrator}\n\n[initial]\nkind = \"explicit\"\n{extra}"
+    )
+}
+
+fn scenario_error(text: String, path: &str) -> String {
+    let root = verification::root();
+    match Scenario::parse(text, path) {
+        Err(e) => e.to_string(),
+        Ok(s) => match simulation::run(&s, &root.join("models"), false) {
+            Err(e) => format!("{e:#}"),
+            Ok(_) => "accepted".to_string(),
+        },
+    }
+}
+
+#[test]
+fn overrides_obey_the_rules_of_the_model_file() {
+    let rk4 = "kind = \"rk4\"\nstep = 0.001";
+    for (parameters, message) in [
+        (
+            "arm_q_friction = -1.0",
+            "parameter `arm_q_friction` must not be negative, got -1",
+        ),
+        (
+            "arm_q_armature = -0.5",
+            "parameter `arm_q_armature` must not be negative, got -0.5",
+        ),
+        ("arm_q_mass = 1e300", "`1e300` is out of range"),
+    ] {
+        let text = short_scenario(
+            "geared_pendulum",
+            rk4,
+            &format!("\n[parameters]\n{parameters}\n"),
+        );
+        let e = scenario_error(text, "pendulum.toml");
+        assert!(
+            e.starts_with("pendulum.toml:13:") && e.contains(message),
+            "{e}"
+        );
+    }
+    // An off-diagonal entry is any number alone, but with the diagonal it keeps it must leave
+    // the inertia positive semi-definite.
+    let text = short_scenario(
+        "plain_names",
+        rk4,
+        "\n[parameters]\nplatform_inertia_xy = 5000.0\n",
+    );
+    let e = scenario_error(text, "plain.toml");
+    assert!(
+        e.starts_with("plain.toml:13:")
+            && e.contains("with `platform_inertia_xy` = 5000, `platform_inertia`: the inertia matrix is not positive semi-definite"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_run_too_stiff_to_finish_stops_early_and_names_the_likely_cause() {
+    // A Coulomb friction of 1e9 N m over the model's friction_smoothing: a slope no explicit
+    // integrator follows at a useful step. The run stops at its first check of progress.
+    let adaptive = "kind = \"adaptive\"\ntolerance = 1e-9\nmax_step = 0.01";
+    let text = short_scenario(
+        "geared_pendulum",
+        adaptive,
+        "q = { arm_q = 0.5 }\n\n[parameters]\narm_q_friction = 1e9\n",
+    );
+    let e = scenario_error(text, "stiff.toml");
+    assert!(
+        e.contains("step attempts, more than it allows") && e.contains("friction_smoothing"),
+        "{e}"
+    );
+}
+
+#[test]
+fn constraints_that_hold_nothing_new_are_refused_with_their_place() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml"))
+        .unwrap()
+        .replace("duration = 12.5", "duration = 0.05");
+    let second = |kind: &str, a: &str, b: &str, extra: &str| {
+        let at = text.find("[controller]").unwrap();
+        format!(
+            "{}[[constraint]]\nname = \"second\"\nkind = \"{kind}\"\na = \"{a}\"\nb = \"{b}\"\n{extra}\n{}",
+            &text[..at],
+            &text[at..]
+        )
+    };
+    let cases = [
+        (
+            second("point", "a2_tool", "a1_tool", ""),
+            "carry.toml:40:8: constraint `second` joins the frames that constraint `grip` (carry.toml:33:8) joins already",
+        ),
+        (
+            second(
+                "point",
+                "deck",
+                "a1_tool",
+                "stabilization = { frequency = 5.0, damping_ratio = 1.0 }",
+            ),
+            "constraint `second` asks for another stabilization than constraint `grip` (carry.toml:33:8)",
+        ),
+        (
+            text.replace(
+                "stabilization = { frequency = 20.0,",
+                "stabilization = { frequency = 1e200,",
+            ),
+            "`1e200` is out of range",
+        ),
+        (
+            text.replace(
+                "stabilization = { frequency = 20.0,",
+                "stabilization = { frequency = 1e6,",
+            ),
+            "must be at most 1e4 rad/s",
+        ),
+        (
+            format!("{text}\n[prescribed]\na1_q1 = {{ kind = \"constant\", value = 0.0 }}\n"),
+            "coordinate `a1_q1` is prescribed, and a scenario with [[constraint]] tables (`grip`, carry.toml:33:8) has no [prescribed] coordinates yet",
+        ),
+    ];
+    for (broken, message) in cases {
+        let e = scenario_error(broken, "carry.toml");
+        assert!(e.contains(message), "{e}");
+    }
+    // Three constraints each of which holds, but whose rows together hold one thing twice:
+    // a1's hand welded to the platform and a2's hand pinned to it make a2's hand pinned to a1's.
+    let mut redundant = text.clone();
+    let at = redundant.find("[controller]").unwrap();
+    redundant.truncate(at);
+    let start = redundant.find("[[constraint]]").unwrap();
+    redundant.truncate(start);
+    redundant.push_str(
+        "[[constraint]]\nname = \"weld_1\"\nkind = \"weld\"\na = \"deck\"\nb = \"a1_tool\"\n\n[[constraint]]\nname = \"pin_2\"\nkind = \"point\"\na = \"deck\"\nb = \"a2_tool\"\n\n[[constraint]]\nname = \"pin_12\"\nkind = \"point\"\na = \"a1_tool\"\nb = \"a2_tool\"\n",
+    );
+    let e = scenario_error(redundant, "carry.toml");
+    assert!(
+        e.contains("constraints `weld_1` (carry.toml:") && e.contains("hold the same motion twice"),
+        "{e}"
+    );
+}
+
+#[test]
+fn two_frames_of_one_body_make_no_constraint() {
+    let root = verification::root();
+    let model_text = std::fs::read_to_string(root.join("models/two_puma6.toml")).unwrap()
+        + "\n[[frame]]\nname = \"bumper\"\nbody = \"platform\"\nposition = [1.0, 0.0, 0.0]\n";
+    let model =
+        codegen::model::parse_in(&model_text, "two_puma6.toml", &root.join("models")).unwrap();
+    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml"))
+        .unwrap()
+        .replace(
+            "a = \"a1_tool\"\nb = \"a2_tool\"",
+            "a = \"deck\"\nb = \"bumper\"",
+        );
+    let scenario = Scenario::parse(text, "carry.toml").unwrap();
+    let e = scenario.check_against(&model).unwrap_err().to_string();
+    assert!(
+        e.starts_with("carry.toml:33:8: constraint `grip` joins frames `deck` and `bumper`, which are both fixed to the platform"),
+        "{e}"
+    );
+}
+
+#[test]
+fn initial_rates_that_break_a_constraint_are_changed_with_a_warning() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml"))
+        .unwrap()
+        .replace("duration = 12.5", "duration = 0.02")
+        .replace("rates = { x = 1.5 }", "rates = { x = 1.5, a1_q1 = 0.3 }");
+    let scenario = Scenario::parse(text, "carry.toml").unwrap();
+    let report = simulation::run(&scenario, &root.join("models"), false).unwrap();
+    let warning = report
+        .warnings
+        .iter()
+        .find(|w| w.contains("the initial rates violate the constraints (grip)"))
+        .unwrap_or_else(|| panic!("{:?}", report.warnings));
+    // The nearest rates in the metric of H: every coordinate may change, a1's waist among them.
+    assert!(warning.contains("a1_q1 0.3 -> "), "{warning}");
+}
+
+#[test]
+fn csv_columns_are_named_once() {
+    let columns = |names: &[&str]| names.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+    assert!(lab::run::unique_columns(&columns(&["t", "x", "x_rate", "tau_t0"])).is_ok());
+    let e = lab::run::unique_columns(&columns(&["t", "tau_t0", "t0", "tau_t0"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("two columns `tau_t0` (columns 2 and 4)"), "{e}");
+}

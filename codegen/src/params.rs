@@ -108,3 +108,103 @@ impl Parameters {
         m
     }
 }
+
+/// What is wrong with `value` for the parameter field `name`, by the kind of value its name
+/// says it is (every field is named `<body>_mass`, `<corner>_stiffness`, `<joint>_friction`,
+/// ...): the same rules the model file's values obey, for values from any other source (a
+/// scenario's overrides, a controller's). `None` when it is fine.
+pub fn value_problem(name: &str, value: f64) -> Option<&'static str> {
+    const POSITIVE: [&str; 3] = ["_mass", "_stiffness", "_free_length"];
+    const NOT_NEGATIVE: [&str; 6] = [
+        "_damping",
+        "_friction",
+        "_armature",
+        "_inertia_xx",
+        "_inertia_yy",
+        "_inertia_zz",
+    ];
+    if !value.is_finite() {
+        return Some("must be a finite number");
+    }
+    if crate::diagnostic::out_of_range(value) {
+        return Some("is out of range (0 or a magnitude between 1e-300 and 1e12)");
+    }
+    if POSITIVE.iter().any(|s| name.ends_with(s)) && value <= 0.0 {
+        return Some("must be positive");
+    }
+    if NOT_NEGATIVE.iter().any(|s| name.ends_with(s)) && value < 0.0 {
+        return Some("must not be negative");
+    }
+    None
+}
+
+/// For a field of an inertia matrix (`<body>_inertia_xy`): the matrix's name (`<body>_inertia`)
+/// and the entry's row and column.
+pub fn inertia_entry(name: &str) -> Option<(&str, usize, usize)> {
+    let (matrix, entry) = name.rsplit_once('_')?;
+    if !matrix.ends_with("_inertia") {
+        return None;
+    }
+    let axis = |c: u8| match c {
+        b'x' => Some(0),
+        b'y' => Some(1),
+        b'z' => Some(2),
+        _ => None,
+    };
+    match entry.as_bytes() {
+        &[a, b] => Some((matrix, axis(a)?, axis(b)?)),
+        _ => None,
+    }
+}
+
+/// The inertia matrix `matrix` (`<body>_inertia`) as the fields give it, each entry from
+/// `value` (a field that does not exist is a structural zero).
+pub fn inertia_matrix(matrix: &str, value: impl Fn(&str) -> Option<f64>) -> [[f64; 3]; 3] {
+    let axes = ["x", "y", "z"];
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let (a, b) = (i.min(j), i.max(j));
+            value(&format!("{matrix}_{}{}", axes[a], axes[b])).unwrap_or(0.0)
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_obey_the_rules_of_their_kind() {
+        assert_eq!(value_problem("a1_q1_mass", 0.0), Some("must be positive"));
+        assert_eq!(
+            value_problem("a1_q1_friction", -1.0),
+            Some("must not be negative")
+        );
+        assert_eq!(
+            value_problem("a1_q1_armature", -0.1),
+            Some("must not be negative")
+        );
+        assert_eq!(
+            value_problem("a1_q1_inertia_xy", -0.1),
+            None,
+            "off-diagonal"
+        );
+        assert_eq!(value_problem("gravity_z", -9.81), None);
+        assert!(value_problem("object_mass", 1e300).is_some());
+        assert!(value_problem("object_mass", f64::NAN).is_some());
+    }
+
+    #[test]
+    fn inertia_fields_name_their_matrix_and_entry() {
+        assert_eq!(
+            inertia_entry("a1_q2_inertia_xz"),
+            Some(("a1_q2_inertia", 0, 2))
+        );
+        assert_eq!(inertia_entry("a1_q2_inertia"), None);
+        assert_eq!(inertia_entry("a1_q2_mass"), None);
+        let m = inertia_matrix("b_inertia", |n| (n == "b_inertia_xy").then_some(2.0));
+        assert_eq!(m[0][1], 2.0);
+        assert_eq!(m[1][0], 2.0);
+        assert_eq!(m[2][2], 0.0);
+    }
+}

@@ -123,6 +123,9 @@ pub struct Adaptive<const N: usize> {
     pub accepted: usize,
     /// Rejected step attempts so far.
     pub rejected: usize,
+    /// The run's time span `(start, end)`, when known: the rate of progress over it tells early
+    /// that a run would spend its whole [`STEP_BUDGET`] (see [`StepFailure::TooSlow`]).
+    pub horizon: Option<(f64, f64)>,
 }
 
 impl<const N: usize> Adaptive<N> {
@@ -134,7 +137,30 @@ impl<const N: usize> Adaptive<N> {
             step: max_step / 100.0,
             accepted: 0,
             rejected: 0,
+            horizon: None,
         }
+    }
+
+    /// The attempts the whole run would take at the rate of progress so far, checked every
+    /// [`PROGRESS_CHECK`] attempts: a failure when that exceeds [`STEP_BUDGET`].
+    fn check_progress(&self, t: f64) -> Result<(), StepFailure> {
+        let attempts = self.accepted + self.rejected;
+        let Some((start, end)) = self.horizon else {
+            return Ok(());
+        };
+        if attempts == 0 || !attempts.is_multiple_of(PROGRESS_CHECK) {
+            return Ok(());
+        }
+        let done = (t - start).max(0.0);
+        let projected = attempts as f64 * (end - start) / done;
+        if projected > STEP_BUDGET as f64 {
+            return Err(StepFailure::TooSlow {
+                t,
+                step: self.step,
+                projected,
+            });
+        }
+        Ok(())
     }
 
     /// Advances `(t, y)` to exactly `t_end`, in as many accepted steps as the tolerance needs;
@@ -155,6 +181,7 @@ impl<const N: usize> Adaptive<N> {
             if h < remaining && *t + h == *t {
                 return Err(StepFailure::Underflow { t: *t, step: h }.into());
             }
+            self.check_progress(*t)?;
             if self.accepted + self.rejected >= STEP_BUDGET {
                 let attempts = self.accepted + self.rejected;
                 return Err(StepFailure::Budget { t: *t, attempts }.into());
@@ -187,6 +214,9 @@ impl<const N: usize> Adaptive<N> {
 /// thousand): a bound on the work of a run that cannot progress.
 pub const STEP_BUDGET: usize = 50_000_000;
 
+/// How often, in attempts, an adaptive integrator with a horizon checks its rate of progress.
+pub const PROGRESS_CHECK: usize = 100_000;
+
 /// Why an adaptive integration stopped.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepFailure {
@@ -203,6 +233,16 @@ pub enum StepFailure {
         t: f64,
         /// Attempts made.
         attempts: usize,
+    },
+    /// At the rate of progress so far, the run would need more than [`STEP_BUDGET`] attempts:
+    /// the equations are stiff for an explicit integrator (a steep friction, a stiff spring).
+    TooSlow {
+        /// Time reached, s.
+        t: f64,
+        /// The step the integrator is held to, s.
+        step: f64,
+        /// The attempts the whole run would take.
+        projected: f64,
     },
 }
 
@@ -230,6 +270,15 @@ impl<const N: usize> Stepper<N> {
                 max_step,
             } => Stepper::Adaptive(Adaptive::new(tolerance, max_step)),
         }
+    }
+
+    /// The same stepper, told the run's time span so that an adaptive one stops early, with
+    /// [`StepFailure::TooSlow`], when the run would spend its whole budget.
+    pub fn with_horizon(mut self, start: f64, end: f64) -> Self {
+        if let Stepper::Adaptive(a) = &mut self {
+            a.horizon = Some((start, end));
+        }
+        self
     }
 
     /// Advances `(t, y)` to exactly `t_end`.

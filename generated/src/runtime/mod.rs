@@ -105,6 +105,16 @@ pub enum SimError {
         /// Attempts made.
         attempts: usize,
     },
+    /// At its rate of progress the adaptive integrator would need more attempts than a run
+    /// allows: the equations are stiff for it.
+    TooStiff {
+        /// Time reached, s.
+        t: f64,
+        /// The step it is held to, s.
+        step: f64,
+        /// The attempts the run would take.
+        projected: f64,
+    },
     /// The constrained dynamics could not be evaluated.
     Constraint(ConstraintError),
 }
@@ -120,6 +130,9 @@ impl From<integrate::StepFailure> for SimError {
         match failure {
             integrate::StepFailure::Underflow { t, step } => SimError::StepUnderflow { t, step },
             integrate::StepFailure::Budget { t, attempts } => SimError::StepBudget { t, attempts },
+            integrate::StepFailure::TooSlow { t, step, projected } => {
+                SimError::TooStiff { t, step, projected }
+            }
         }
     }
 }
@@ -142,6 +155,11 @@ impl fmt::Display for SimError {
             SimError::StepBudget { t, attempts } => write!(
                 f,
                 "the integrator made {attempts} step attempts and reached only t = {t} s: stopped (loosen the tolerance or shorten the run)"
+            ),
+            SimError::TooStiff { t, step, projected } => write!(
+                f,
+                "at t = {t} s the integrator is held to steps of {step:.1e} s: the run would take {projected:.1e} step attempts, more than it allows ({}), so it stops now. The equations are stiff: a Coulomb friction with a small friction_smoothing (its slope is friction / friction_smoothing), a stiff spring or stabilization; raise friction_smoothing, soften what is stiff, or use fixed-step rk4 with a step it tolerates",
+                integrate::STEP_BUDGET
             ),
             SimError::Constraint(error) => write!(f, "constrained dynamics: {error}"),
             SimError::InvalidRun => write!(
@@ -372,7 +390,7 @@ where
         if !(duration.is_finite() && duration >= 0.0 && interval.is_finite() && interval > 0.0) {
             return Err(SimError::InvalidRun);
         }
-        let mut stepper = Stepper::new(integrator);
+        let mut stepper = Stepper::new(integrator).with_horizon(t0, t0 + duration);
         let mut t = t0;
         let mut state = state;
         self.enforce(t, &mut state);

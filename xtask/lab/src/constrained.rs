@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use generated::runtime::{
-    Applied, Constraint, ConstraintKind, SimError, State, Stepper, constrained_forward_dynamics,
-    constraint_errors, project, static_equilibrium,
+    Applied, Constraint, ConstraintError, ConstraintKind, SimError, State, Stepper,
+    constrained_forward_dynamics, constraint_errors, project, static_equilibrium,
 };
 use generated::{Dynamics, Kinematics, Parameters, generalized_forces};
 
@@ -26,11 +26,8 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     scenario: &Resolved<N, R>,
     mut csv: Option<&mut dyn std::io::Write>,
 ) -> Result<Report> {
-    if scenario.prescribed.iter().any(Option::is_some) {
-        bail!(
-            "a scenario with [[constraint]] tables has no [prescribed] coordinates yet: let a controller drive them"
-        );
-    }
+    // Scenario::resolve refuses prescribed coordinates with constraints, at their line.
+    debug_assert!(scenario.prescribed.iter().all(Option::is_none));
     let mut params = M::Params::default();
     for (name, value) in &scenario.parameters {
         params.set(name, *value);
@@ -42,6 +39,8 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     let mut state = initial_state::<M, N, R>(&params, scenario)?;
     let initial = state.q.to_vec();
     let constraints = placed::<M, N, R, F>(&params, &state.q, scenario);
+    check_rank::<M, N, R, F>(&params, &state, scenario, &constraints)?;
+    let rates = state.qd;
     project::<M, N, R, F>(
         &params,
         &mut state.q,
@@ -51,6 +50,10 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         10,
     )
     .context("putting the initial state on the constraints")?;
+    let mut warnings = Vec::new();
+    if let Some(warning) = changed_rates::<M, N, R, F>(&rates, &state.qd, scenario) {
+        warnings.push(warning);
+    }
     let mut controller = match &scenario.controller {
         Some(spec) => {
             Some(Carry::<N>::new::<M, R, F>(spec, &params, &state.q).map_err(anyhow::Error::msg)?)
@@ -102,13 +105,14 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     };
 
     let columns = columns::<M, N, R, F>(scenario, controller.is_some());
+    crate::run::unique_columns(&columns)?;
     if let Some(out) = csv.as_mut() {
         writeln!(out, "{}", columns.join(","))?;
     }
     let samples = (scenario.duration / scenario.interval).round() as usize;
     let stride = (samples + 1).div_ceil(KEPT_ROWS).max(1);
     let mut rows = Vec::with_capacity((samples + 1).min(KEPT_ROWS));
-    let mut stepper = Stepper::new(scenario.integrator);
+    let mut stepper = Stepper::new(scenario.integrator).with_horizon(0.0, scenario.duration);
     let mut t = 0.0;
     let (mut worst_before, mut worst_after) = (0.0f64, 0.0f64);
     let start = Instant::now();
@@ -190,9 +194,9 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     if let Some(out) = csv.as_mut() {
         out.flush().context("writing the CSV")?;
     }
-    let warnings = vec![format!(
+    warnings.push(format!(
         "constraint error: at most {worst_before:.1e} (m or rad) after each output interval before the projection, {worst_after:.1e} after it"
-    )];
+    ));
     Ok(Report {
         columns,
         rows,
@@ -226,6 +230,83 @@ fn initial_state<M: Dynamics<N, R>, const N: usize, const R: usize>(
     }
     state.qd = scenario.qd;
     Ok(state)
+}
+
+/// Each constraint alone, then all of them, must have independent rows at the initial state
+/// (`Jc H⁻¹ Jcᵀ` invertible), or the run could not solve for their forces: a point constraint
+/// whose frames cannot move apart in some direction, an arm at a singularity, two constraints
+/// that hold the same thing. The error names the constraint and where it is written.
+fn check_rank<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    params: &M::Params,
+    state: &State<N>,
+    scenario: &Resolved<N, R>,
+    constraints: &[Constraint],
+) -> Result<()> {
+    let road = scenario.road.clone().map(|r| r.height_and_rate(0.0));
+    let singular = |subset: &[Constraint]| {
+        constrained_forward_dynamics::<M, N, R, F>(
+            params,
+            &state.q,
+            &state.qd,
+            &[0.0; N],
+            &road.map(|h| h.0),
+            &road.map(|h| h.1),
+            subset,
+            generated::runtime::Stabilization::NONE,
+        )
+        .err()
+        .filter(|e| *e == ConstraintError::SingularConstraints)
+        .is_some()
+    };
+    for (spec, constraint) in scenario.constraints.iter().zip(constraints) {
+        if singular(std::slice::from_ref(constraint)) {
+            bail!(
+                "{}: constraint `{}`: its rows are not independent at the initial state (Jc H⁻¹ Jcᵀ is singular): its frames cannot move relative to each other in every direction it holds (an arm stretched to a singularity, or frames whose bodies do not move apart)",
+                spec.location,
+                spec.name
+            );
+        }
+    }
+    if singular(constraints) {
+        let names: Vec<String> = scenario
+            .constraints
+            .iter()
+            .map(|c| format!("`{}` ({})", c.name, c.location))
+            .collect();
+        bail!(
+            "constraints {} hold the same motion twice: together their rows are not independent at the initial state (Jc H⁻¹ Jcᵀ is singular)",
+            names.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// What the projection onto the constraints changed of the scenario's initial rates, as a
+/// warning (the rates must satisfy the constraints, and silently changed ones would surprise).
+fn changed_rates<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    given: &[f64; N],
+    kept: &[f64; N],
+    scenario: &Resolved<N, R>,
+) -> Option<String> {
+    let changed: Vec<String> = M::COORDINATES
+        .iter()
+        .zip(given.iter().zip(kept))
+        .filter(|(_, (g, k))| (*g - *k).abs() > 1e-9 * (1.0 + g.abs()))
+        .map(|(name, (g, k))| format!("{name} {g} -> {k:.6}"))
+        .collect();
+    if changed.is_empty() {
+        return None;
+    }
+    let names: Vec<&str> = scenario
+        .constraints
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    Some(format!(
+        "the initial rates violate the constraints ({}); the run starts from the nearest rates that keep them: {}",
+        names.join(", "),
+        changed.join(", ")
+    ))
 }
 
 /// The scenario's constraints, placed as the frames are at `q`.

@@ -112,6 +112,7 @@ impl ModelVisitor for Run<'_, '_> {
             &M::COORDINATES,
             &M::CORNER_NAMES,
             M::Params::NAMES,
+            &|name| M::Params::default().get(name),
             &M::FRAME_NAMES,
             &self.base,
         )?;
@@ -136,6 +137,24 @@ pub(crate) fn applied<const N: usize>(forces: &[crate::scenario::Force], t: f64)
         }
     }
     out
+}
+
+/// Every CSV column named once. Columns are named from the model's names (`<coordinate>`,
+/// `<coordinate>_rate`, `tau_<coordinate>`, `<frame>_x`, `load_<corner>`, `<constraint>_fx`),
+/// and names the model validator accepts can spell one column twice (a coordinate `tau_t0` beside
+/// the torque of a prescribed `t0`, a coordinate named `t`): the run is refused before anything is
+/// written, rather than writing a CSV that no reader can take apart.
+pub fn unique_columns(columns: &[String]) -> Result<()> {
+    for (i, column) in columns.iter().enumerate() {
+        if let Some(j) = columns[..i].iter().position(|c| c == column) {
+            anyhow::bail!(
+                "the CSV would have two columns `{column}` (columns {} and {}): the columns are named `t`, `<coordinate>`, `<coordinate>_rate`, `tau_<coordinate>`, `<frame>_x|y|z`, `load_<corner>` and `<constraint>_fx...`, and the model's names spell this one twice; rename a coordinate, frame, corner or constraint",
+                j + 1,
+                i + 1
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Runs a resolved scenario on `M`.
@@ -172,6 +191,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         columns.extend(["x", "y", "z"].map(|axis| format!("{frame}_{axis}")));
     }
     columns.extend(M::CORNER_NAMES.iter().map(|c| format!("load_{c}")));
+    unique_columns(&columns)?;
     let (params, road) = (sim.params.clone(), scenario.road.clone());
     let mut lifted: [Option<f64>; R] = [None; R];
 

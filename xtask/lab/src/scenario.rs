@@ -119,6 +119,9 @@ pub struct ConstraintSpec {
     pub b: usize,
     /// Baumgarte stabilization.
     pub stabilization: Stabilization,
+    /// Where the constraint is written, `file:line:column`, for what the run finds wrong
+    /// with it.
+    pub location: String,
 }
 
 #[derive(Debug, Deserialize)]
@@ -321,13 +324,15 @@ impl Scenario {
         }
     }
 
-    /// Checks every name against the model's and builds the runtime's types; `base` is the
-    /// folder relative table files are read from.
+    /// Checks every name against the model's and builds the runtime's types; `defaults` gives
+    /// the model's value of each parameter, `base` is the folder relative table files are read
+    /// from.
     pub fn resolve<const N: usize, const R: usize>(
         &self,
         coordinates: &[&str; N],
         corners: &[&str; R],
         parameters: &[&str],
+        defaults: &dyn Fn(&str) -> Option<f64>,
         frames: &[&str],
         base: &Path,
     ) -> Result<Resolved<N, R>, ScenarioError> {
@@ -411,25 +416,7 @@ impl Scenario {
         for (name, value) in &raw.initial.rates {
             qd[coordinate(name)?] = *value.get_ref();
         }
-        let mut overrides = Vec::new();
-        for (name, value) in &raw.parameters {
-            if !parameters.contains(&name.get_ref().as_str()) {
-                return Err(self.unknown(
-                    name.span(),
-                    format!("the model has no parameter `{}`", name.get_ref()),
-                    name.get_ref(),
-                    parameters,
-                ));
-            }
-            let v = *value.get_ref();
-            if let Some(rule) = parameter_rule(name.get_ref(), v) {
-                return Err(self.error(
-                    value.span(),
-                    format!("parameter `{}` {rule}, got {v}", name.get_ref()),
-                ));
-            }
-            overrides.push((name.get_ref().clone(), v));
-        }
+        let overrides = self.overrides(parameters, defaults)?;
         let road = self.roads(corners, base)?;
         let mut prescribed: [Option<Trajectory>; N] = std::array::from_fn(|_| None);
         for (name, trajectory) in &raw.prescribed {
@@ -440,6 +427,18 @@ impl Scenario {
             forces.push(self.force(force, &coordinate, duration)?);
         }
         let constraints = self.constraints(frames)?;
+        if let (Some(first), Some((name, _))) = (constraints.first(), raw.prescribed.iter().next())
+        {
+            return Err(self.error(
+                name.span(),
+                format!(
+                    "coordinate `{}` is prescribed, and a scenario with [[constraint]] tables (`{}`, {}) has no [prescribed] coordinates yet: let a controller drive it",
+                    name.get_ref(),
+                    first.name,
+                    first.location
+                ),
+            ));
+        }
         let controller = match &raw.controller {
             Some(c) => {
                 c.get_ref()
@@ -469,6 +468,104 @@ impl Scenario {
             constraints,
             controller,
         })
+    }
+
+    /// Checks the constraints against the bodies of the model's frames: a constraint between
+    /// two frames of one rigid body (the platform and the arms' mounts on it, or one link with
+    /// everything fixed to it) holds nothing, and its rows are zero. Frame names the model does
+    /// not have are left to [`Scenario::resolve`].
+    pub fn check_against(&self, model: &codegen::Model) -> Result<(), ScenarioError> {
+        use codegen::model::FrameBody;
+        let body = |name: &str| {
+            let frame = model.frames.iter().find(|f| f.name == name)?;
+            Some(match frame.body {
+                FrameBody::Platform | FrameBody::Mount(_) => None,
+                FrameBody::Link { arm, joint } => Some((arm, joint)),
+            })
+        };
+        for c in &self.raw.constraints {
+            let (Some(a), Some(b)) = (body(c.a.get_ref()), body(c.b.get_ref())) else {
+                continue;
+            };
+            if a == b {
+                let what = match a {
+                    None if model.platform.is_some() => {
+                        "the platform (or an arm's mount on it)".to_string()
+                    }
+                    None => "the ground (the arms' fixed mounts)".to_string(),
+                    Some((arm, joint)) => format!(
+                        "the link of joint `{}` of arm `{}`",
+                        model.arms[arm].joints[joint].name, model.arms[arm].name
+                    ),
+                };
+                return Err(self.error(
+                    c.name.span(),
+                    format!(
+                        "constraint `{}` joins frames `{}` and `{}`, which are both fixed to {what}: nothing moves between them, so it holds nothing",
+                        c.name.get_ref(),
+                        c.a.get_ref(),
+                        c.b.get_ref()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The `[parameters]` overrides, each checked as the model file's values are: by the kind
+    /// of value its name says (a mass positive, a friction not negative, ...), and an inertia
+    /// matrix with an overridden entry positive semi-definite with the entries it keeps
+    /// (`defaults` gives the model's value of each field).
+    fn overrides(
+        &self,
+        parameters: &[&str],
+        defaults: &dyn Fn(&str) -> Option<f64>,
+    ) -> Result<Vec<(String, f64)>, ScenarioError> {
+        let mut overrides: Vec<(String, f64)> = Vec::new();
+        for (name, value) in &self.raw.parameters {
+            if !parameters.contains(&name.get_ref().as_str()) {
+                return Err(self.unknown(
+                    name.span(),
+                    format!("the model has no parameter `{}`", name.get_ref()),
+                    name.get_ref(),
+                    parameters,
+                ));
+            }
+            let v = *value.get_ref();
+            if let Some(rule) = codegen::params::value_problem(name.get_ref(), v) {
+                return Err(self.error(
+                    value.span(),
+                    format!("parameter `{}` {rule}, got {v}", name.get_ref()),
+                ));
+            }
+            overrides.push((name.get_ref().clone(), v));
+        }
+        let value_of = |field: &str| {
+            overrides
+                .iter()
+                .find(|(n, _)| n == field)
+                .map(|(_, v)| *v)
+                .or_else(|| defaults(field))
+        };
+        for (name, value) in &self.raw.parameters {
+            let Some((matrix, _, _)) = codegen::params::inertia_entry(name.get_ref()) else {
+                continue;
+            };
+            let inertia = codegen::params::inertia_matrix(matrix, value_of);
+            if let Some(problem @ codegen::model::InertiaProblem::NotPositive(_)) =
+                codegen::model::inertia_problem(&inertia)
+            {
+                return Err(self.error(
+                    value.span(),
+                    format!(
+                        "with `{}` = {}, `{matrix}`: {problem}",
+                        name.get_ref(),
+                        value.get_ref()
+                    ),
+                ));
+            }
+        }
+        Ok(overrides)
     }
 
     /// The `[[constraint]]` tables, their frames checked against the model's.
@@ -521,25 +618,30 @@ impl Scenario {
             if a == b {
                 return Err(self.error(c.b.span(), "a constraint joins two different frames"));
             }
-            let stabilization = match &c.stabilization {
-                None => Stabilization {
-                    frequency: 20.0,
-                    damping_ratio: 1.0,
-                },
-                Some(s) => {
-                    let v = s.get_ref();
-                    if !(v.frequency >= 0.0 && v.damping_ratio >= 0.0) {
-                        return Err(self.error(
-                            s.span(),
-                            "the stabilization's frequency and damping ratio must not be negative",
-                        ));
-                    }
-                    Stabilization {
-                        frequency: v.frequency,
-                        damping_ratio: v.damping_ratio,
-                    }
-                }
-            };
+            if let Some(twin) = out
+                .iter()
+                .find(|o| (o.a, o.b) == (a, b) || (o.a, o.b) == (b, a))
+            {
+                return Err(self.error(
+                    c.name.span(),
+                    format!(
+                        "constraint `{name}` joins the frames that constraint `{}` ({}) joins already: its rows would be redundant",
+                        twin.name, twin.location
+                    ),
+                ));
+            }
+            let stabilization = self.stabilization(c)?;
+            if let Some(first) = out.first()
+                && first.stabilization != stabilization
+            {
+                return Err(self.error(
+                    c.stabilization.as_ref().map_or(c.name.span(), |s| s.span()),
+                    format!(
+                        "constraint `{name}` asks for another stabilization than constraint `{}` ({}): the runtime applies one to every constraint row, so give them all the same",
+                        first.name, first.location
+                    ),
+                ));
+            }
             rows += kind.rows();
             if rows > generated::runtime::MAX_ROWS {
                 return Err(self.error(
@@ -550,15 +652,51 @@ impl Scenario {
                     ),
                 ));
             }
+            let location = {
+                let (line, column) =
+                    codegen::diagnostic::line_column(&self.text, c.name.span().start);
+                format!("{}:{line}:{column}", self.path)
+            };
             out.push(ConstraintSpec {
                 name,
                 kind,
                 a,
                 b,
                 stabilization,
+                location,
             });
         }
         Ok(out)
+    }
+
+    /// A constraint's Baumgarte stabilization: 20 rad/s, critically damped, unless it says.
+    fn stabilization(&self, c: &RawConstraint) -> Result<Stabilization, ScenarioError> {
+        let Some(s) = &c.stabilization else {
+            return Ok(Stabilization {
+                frequency: 20.0,
+                damping_ratio: 1.0,
+            });
+        };
+        let v = s.get_ref();
+        if !(v.frequency >= 0.0 && v.damping_ratio >= 0.0) {
+            return Err(self.error(
+                s.span(),
+                "the stabilization's frequency and damping ratio must not be negative",
+            ));
+        }
+        if v.frequency > MAX_STABILIZATION_FREQUENCY || v.damping_ratio > MAX_DAMPING_RATIO {
+            return Err(self.error(
+                s.span(),
+                format!(
+                    "the stabilization's frequency {} rad/s and damping ratio {} must be at most {MAX_STABILIZATION_FREQUENCY:e} rad/s and {MAX_DAMPING_RATIO}: stiffer terms make the run stiff without holding the constraint any better",
+                    v.frequency, v.damping_ratio
+                ),
+            ));
+        }
+        Ok(Stabilization {
+            frequency: v.frequency,
+            damping_ratio: v.damping_ratio,
+        })
     }
 
     /// Rejects a run whose integrator cannot meet what it is asked or whose work is unbounded
@@ -803,26 +941,18 @@ fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
     Ok((times, heights))
 }
 
+/// The highest Baumgarte frequency a constraint accepts, rad/s: the drift it corrects builds up
+/// over an integrator step, so far above the motion's own frequencies nothing is gained.
+const MAX_STABILIZATION_FREQUENCY: f64 = 1e4;
+/// The highest Baumgarte damping ratio a constraint accepts.
+const MAX_DAMPING_RATIO: f64 = 100.0;
+
 /// The smallest adaptive tolerance a run accepts: a few units of f64's rounding error.
 const MIN_TOLERANCE: f64 = 1e-14;
 /// The most fixed steps a run takes.
 const MAX_STEPS: f64 = 1e8;
 /// The most output rows a run writes (streamed to its CSV; about a gigabyte for two_puma).
 const MAX_ROWS: f64 = 1e7;
-
-/// What is wrong with `value` for the parameter `name`, by the kind of value its name says it
-/// is (the generated `Params` names every field `<body>_mass`, `<corner>_stiffness`, ...).
-fn parameter_rule(name: &str, value: f64) -> Option<&'static str> {
-    let positive = ["_mass", "_stiffness", "_free_length"];
-    let not_negative = ["_damping", "_inertia_xx", "_inertia_yy", "_inertia_zz"];
-    if positive.iter().any(|s| name.ends_with(s)) && value <= 0.0 {
-        return Some("must be positive");
-    }
-    if not_negative.iter().any(|s| name.ends_with(s)) && value < 0.0 {
-        return Some("must not be negative");
-    }
-    None
-}
 
 fn locate(text: &str, path: &str, span: Range<usize>, message: String) -> ScenarioError {
     ScenarioError::Invalid(Box::new(SourceError::new(text, path, span, message)))

@@ -88,6 +88,7 @@ fn simulate(root: &Path, cli: &Cli) -> Result<()> {
             generated.model.name
         );
     }
+    scenario.check_against(&generated.model)?;
     let base = scenario_file.parent().unwrap_or(root).to_path_buf();
     let stem = scenario_file
         .file_stem()
