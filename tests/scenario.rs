@@ -71,9 +71,10 @@ fn the_animation_has_a_frame_every_forty_milliseconds() {
     let roads = scenario.road_under(&corners, &root.join("models")).unwrap();
     let out = scratch("animation");
     let file = out.join("animation.gif");
-    let frames = lab::animate::animation(&file, &model, &ours, &roads, false).unwrap();
+    let animation = lab::animate::animation(&file, &model, &ours, &roads, false).unwrap();
     // 5 s from t = 0, both ends included.
-    assert_eq!(frames, 126);
+    assert_eq!(animation.frames, 126);
+    assert_eq!(animation.interval, lab::animate::FRAME_INTERVAL);
     assert_eq!(&std::fs::read(&file).unwrap()[..6], b"GIF89a");
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -97,6 +98,37 @@ fn a_reference_that_is_not_a_table_of_numbers_is_refused_with_the_place() {
     let e = simulation::Table::parse("t,z\n0,1,2\n").unwrap_err();
     assert_eq!(e.to_string(), "line 2 has 3 fields, the header 2");
     assert!(simulation::Table::parse("").is_err());
+    for (text, message) in [
+        (
+            "t,z\n0,1\n0.01,nan\n",
+            "line 3, field 2: `nan` is not a finite number",
+        ),
+        (
+            "t,z\n0,inf\n0.01,1\n",
+            "line 2, field 2: `inf` is not a finite number",
+        ),
+        (
+            "time,z\n0,1\n0.01,1\n",
+            "line 1: the header has no column `t` (time)",
+        ),
+        (
+            "t,z,z\n0,1,1\n0.01,1,1\n",
+            "line 1: the CSV would have two columns `z`",
+        ),
+        ("t,z\n", "the reference has 0 rows of numbers"),
+        ("t,z\n0,1\n", "the reference has 1 rows of numbers"),
+        (
+            "t,z\n0,1\n0.02,1\n0.01,1\n",
+            "line 4: the time 0.01 does not come after the time before it, 0.02",
+        ),
+        (
+            "t,z\n0,1\n0,1\n",
+            "line 3: the time 0 does not come after the time before it, 0",
+        ),
+    ] {
+        let e = simulation::Table::parse(text).unwrap_err().to_string();
+        assert!(e.starts_with(message), "{text:?}: {e}");
+    }
 }
 
 #[test]

@@ -18,21 +18,41 @@ use crate::view::{Scene, View, Window, draw_panel};
 /// Time between two frames of the animation, s (25 frames per second of simulated time).
 pub const FRAME_INTERVAL: f64 = 0.04;
 
+/// The most frames an animation has (30 s of a run at [`FRAME_INTERVAL`]): a longer run is shown
+/// with frames further apart, so that the work and the file stay bounded.
+pub const MAX_FRAMES: usize = 750;
+
+/// The most points of each wheel's road that are drawn (every frame draws them all).
+const MAX_TRACK_POINTS: usize = 2000;
+
+/// What [`animation`] wrote.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Animation {
+    /// Frames written.
+    pub frames: usize,
+    /// Simulated time between two frames, s: [`FRAME_INTERVAL`], or more for a run longer than
+    /// [`MAX_FRAMES`] of them.
+    pub interval: f64,
+}
+
 /// The two views of each frame, side by side.
 const VIEWS: [View; 2] = [View::Side, View::Top];
 const PANEL: (u32, u32) = (560, 420);
 
 /// Writes the animation of `report` (a run of `model` with `roads` under its corners) to `path`;
-/// a progress bar on the terminal when `progress`. Returns the number of frames written.
+/// a progress bar on the terminal when `progress`. Returns how many frames it wrote, how far
+/// apart.
 pub fn animation(
     path: &Path,
     model: &codegen::Model,
     report: &Report,
     roads: &[Road],
     progress: bool,
-) -> Result<usize> {
+) -> Result<Animation> {
     register_font();
-    let (frames, tracks) = skeletons(model, report, roads)?;
+    let t = report.column("t")?;
+    let plan = frame_plan(&t);
+    let (frames, tracks) = skeletons(model, report, roads, &plan)?;
     if frames.is_empty() {
         return Err(anyhow!("the run has no samples to animate"));
     }
@@ -66,23 +86,62 @@ pub fn animation(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(frames.len())
+    Ok(Animation {
+        frames: frames.len(),
+        interval: plan.interval,
+    })
+}
+
+/// Which rows of a run become frames, and which rows' road points are drawn.
+#[derive(Clone, Debug, PartialEq)]
+struct FramePlan {
+    /// The rows shown, in order: the first, then one every `interval` (at most [`MAX_FRAMES`]).
+    rows: Vec<usize>,
+    /// Simulated time between frames, s.
+    interval: f64,
+    /// Every `track_stride`-th row gives a point of each wheel's road.
+    track_stride: usize,
+}
+
+/// The frames of a run sampled at the times `t`: one every [`FRAME_INTERVAL`], or further
+/// apart so that there are at most [`MAX_FRAMES`].
+fn frame_plan(t: &[f64]) -> FramePlan {
+    let (first, last) = (
+        t.first().copied().unwrap_or(0.0),
+        t.last().copied().unwrap_or(0.0),
+    );
+    let interval = FRAME_INTERVAL.max((last - first) / (MAX_FRAMES - 1) as f64);
+    let mut rows = Vec::new();
+    let mut next = first;
+    for (row, &time) in t.iter().enumerate() {
+        if time + 1e-9 >= next && rows.len() < MAX_FRAMES {
+            next = time + interval;
+            rows.push(row);
+        }
+    }
+    FramePlan {
+        rows,
+        interval,
+        track_stride: t.len().div_ceil(MAX_TRACK_POINTS).max(1),
+    }
 }
 
 /// One frame of the animation.
 struct Frame {
     time: f64,
-    /// The report's row it shows.
+    /// How far along the wheels' tracks it is (the index of its point).
     row: usize,
     skeleton: Skeleton,
 }
 
-/// The skeleton at every frame time, from the report's coordinates and the roads, and for each
-/// corner the road point under it at every row of the report: the road its wheel travels.
+/// The skeleton at every frame of `plan`, from the report's coordinates and the roads, and for
+/// each corner the road point under it at every `plan.track_stride`-th row: the road its wheel
+/// travels.
 fn skeletons(
     model: &codegen::Model,
     report: &Report,
     roads: &[Road],
+    plan: &FramePlan,
 ) -> Result<(Vec<Frame>, Vec<Vec<Vec3>>)> {
     let t = report.column("t")?;
     let columns: Vec<Vec<f64>> = model
@@ -90,25 +149,26 @@ fn skeletons(
         .iter()
         .map(|name| report.column(name))
         .collect::<Result<_>>()?;
-    let mut frames = Vec::new();
-    let mut tracks = vec![Vec::with_capacity(t.len()); model.corners.len()];
-    let mut next = t.first().copied().unwrap_or(0.0);
-    for (row, &time) in t.iter().enumerate() {
+    let at = |row: usize| {
         let q: Vec<f64> = columns.iter().map(|c| c[row]).collect();
-        let road: Vec<f64> = roads.iter().map(|r| r.height_and_rate(time).0).collect();
-        let skeleton = skeleton::at(model, &q, &road);
-        for (track, spring) in tracks.iter_mut().zip(&skeleton.springs) {
+        let road: Vec<f64> = roads.iter().map(|r| r.height_and_rate(t[row]).0).collect();
+        skeleton::at(model, &q, &road)
+    };
+    let mut tracks = vec![Vec::new(); model.corners.len()];
+    for row in (0..t.len()).step_by(plan.track_stride) {
+        for (track, spring) in tracks.iter_mut().zip(&at(row).springs) {
             track.push(spring.bottom);
         }
-        if time + 1e-9 >= next {
-            next = time + FRAME_INTERVAL;
-            frames.push(Frame {
-                time,
-                row,
-                skeleton,
-            });
-        }
     }
+    let frames = plan
+        .rows
+        .iter()
+        .map(|&row| Frame {
+            time: t[row],
+            row: row / plan.track_stride,
+            skeleton: at(row),
+        })
+        .collect();
     Ok((frames, tracks))
 }
 
@@ -162,4 +222,24 @@ fn windows(frames: &[Frame]) -> Vec<Follow> {
             scale,
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frame_every_forty_milliseconds_and_never_more_than_the_most() {
+        let times = |n: usize, dt: f64| (0..n).map(|k| k as f64 * dt).collect::<Vec<f64>>();
+        let short = frame_plan(&times(501, 0.01));
+        assert_eq!(short.rows.len(), 126);
+        assert_eq!(short.interval, FRAME_INTERVAL);
+        assert_eq!(short.rows[1], 4);
+        // 200 s at 0.01 s: 5001 frames at 25 per second; at most MAX_FRAMES, evenly apart.
+        let long = frame_plan(&times(20_001, 0.01));
+        assert!(long.rows.len() <= MAX_FRAMES && long.rows.len() > MAX_FRAMES - 10);
+        assert!((long.interval - 200.0 / (MAX_FRAMES - 1) as f64).abs() < 1e-12);
+        assert_eq!(long.track_stride, 11);
+        assert!(frame_plan(&[]).rows.is_empty());
+    }
 }

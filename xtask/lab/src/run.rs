@@ -348,14 +348,17 @@ pub struct Table {
 }
 
 impl Table {
-    /// Reads the CSV file at `path`; an error names the line and field that is not a number.
+    /// Reads the reference CSV file at `path`; an error names the file, and the line and field
+    /// of what is wrong (see [`Table::parse`]).
     pub fn load(path: &Path) -> Result<Table> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading the reference {}", path.display()))?;
         Table::parse(&text).with_context(|| format!("in the reference {}", path.display()))
     }
 
-    /// Parses CSV text: a header of names, then rows of as many numbers.
+    /// Parses the CSV text of a reference run: a header of distinct names with `t` among them,
+    /// then at least two rows of as many finite numbers, their times strictly increasing (a
+    /// reference is compared by interpolation in time, which needs all of it).
     pub fn parse(text: &str) -> Result<Table> {
         let mut lines = text
             .lines()
@@ -363,19 +366,31 @@ impl Table {
             .filter(|(_, l)| !l.trim().is_empty());
         let (_, header) = lines.next().ok_or_else(|| anyhow!("the file is empty"))?;
         let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
-        let mut rows = Vec::new();
+        if let Err(e) = unique_columns(&columns) {
+            anyhow::bail!("line 1: {e}");
+        }
+        let time = columns
+            .iter()
+            .position(|c| c == "t")
+            .ok_or_else(|| anyhow!("line 1: the header has no column `t` (time)"))?;
+        let mut rows: Vec<Vec<f64>> = Vec::new();
         for (index, line) in lines {
             let row = line
                 .split(',')
                 .enumerate()
-                .map(|(k, field)| {
-                    field.trim().parse::<f64>().map_err(|_| {
-                        anyhow!(
-                            "line {}, field {}: `{field}` is not a number",
-                            index + 1,
-                            k + 1
-                        )
-                    })
+                .map(|(k, field)| match field.trim().parse::<f64>() {
+                    Ok(x) if x.is_finite() => Ok(x),
+                    Ok(_) => Err(anyhow!(
+                        "line {}, field {}: `{}` is not a finite number",
+                        index + 1,
+                        k + 1,
+                        field.trim()
+                    )),
+                    Err(_) => Err(anyhow!(
+                        "line {}, field {}: `{field}` is not a number",
+                        index + 1,
+                        k + 1
+                    )),
                 })
                 .collect::<Result<Vec<f64>>>()?;
             if row.len() != columns.len() {
@@ -386,7 +401,23 @@ impl Table {
                     columns.len()
                 );
             }
+            if let Some(last) = rows.last()
+                && row[time] <= last[time]
+            {
+                anyhow::bail!(
+                    "line {}: the time {} does not come after the time before it, {}: a reference's times must increase",
+                    index + 1,
+                    row[time],
+                    last[time]
+                );
+            }
             rows.push(row);
+        }
+        if rows.len() < 2 {
+            anyhow::bail!(
+                "the reference has {} rows of numbers; a curve to compare with needs at least 2",
+                rows.len()
+            );
         }
         Ok(Table { columns, rows })
     }
@@ -411,9 +442,8 @@ impl<'a> Curves<'a> {
     fn new(report: &'a Report, reference: Option<&'a Table>) -> Result<Self> {
         let reference = match reference {
             Some(table) => {
-                let t = table
-                    .column("t")
-                    .ok_or_else(|| anyhow!("the reference has no column `t` (time)"))?;
+                // Table::parse refuses a reference without one.
+                let t = table.column("t").unwrap_or_default();
                 Some((table, t))
             }
             None => None,

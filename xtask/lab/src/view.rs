@@ -302,6 +302,25 @@ fn grid_step(span: f64) -> f64 {
         .unwrap_or(10.0 * power)
 }
 
+/// The most grid lines a panel draws along one axis: far more than a step of a tenth of the
+/// span gives, so only a window of no size (or one far from the origin, where a step is below
+/// the coordinates' resolution) reaches it.
+const MAX_GRID_LINES: i64 = 200;
+
+/// The multiples of `step` from `lo` to `hi`, each computed from its index: adding the step
+/// again and again would stand still where the step is below the coordinates' resolution. None
+/// when there would be more than [`MAX_GRID_LINES`].
+fn grid_lines(lo: f64, hi: f64, step: f64) -> impl Iterator<Item = f64> {
+    let (first, last) = ((lo / step).ceil(), (hi / step + 1e-9).floor());
+    let count = last - first + 1.0;
+    let drawn = if count.is_finite() && count > 0.0 && count <= MAX_GRID_LINES as f64 {
+        first as i64..=last as i64
+    } else {
+        1..=0
+    };
+    drawn.map(move |k| k as f64 * step)
+}
+
 /// A grid coordinate as a label: `0.5`, `-1`, `2`.
 fn metres(x: f64) -> String {
     let text = format!("{:.3}", x);
@@ -327,8 +346,7 @@ fn draw_grid<DB: DrawingBackend>(
         return draw_ground_grid(area, panel, skeleton, step);
     };
     let label = font(12, &RGBColor(110, 110, 110));
-    let mut u = (lo.0 / step).ceil() * step;
-    while u <= hi.0 {
+    for u in grid_lines(lo.0, hi.0, step) {
         let (x, _) = panel.pixel_of((u, 0.0));
         area.draw(&PathElement::new(vec![(x, 0), (x, panel.size.1)], GRID))?;
         // Not under the column of the v labels, nor cut off at the right edge.
@@ -336,10 +354,8 @@ fn draw_grid<DB: DrawingBackend>(
             let text = format!("{nu} {}", metres(su * u));
             area.draw(&Text::new(text, (x + 3, panel.size.1 - 16), label.clone()))?;
         }
-        u += step;
     }
-    let mut v = (lo.1 / step).ceil() * step;
-    while v <= hi.1 {
+    for v in grid_lines(lo.1, hi.1, step) {
         let (_, y) = panel.pixel_of((0.0, v));
         area.draw(&PathElement::new(vec![(0, y), (panel.size.0, y)], GRID))?;
         // Not under the panel's title, nor beside the u labels at the bottom.
@@ -347,7 +363,6 @@ fn draw_grid<DB: DrawingBackend>(
             let text = format!("{nv} {}", metres(sv * v));
             area.draw(&Text::new(text, (4, y - 14), label.clone()))?;
         }
-        v += step;
     }
     area.draw(&Text::new(
         format!("grid {} m", metres(step)),
@@ -387,8 +402,7 @@ fn draw_ground_grid<DB: DrawingBackend>(
         hi.map(|x| (x / step).ceil() * step + step),
     );
     for axis in 0..2 {
-        let mut c = lo[axis];
-        while c <= hi[axis] + 1e-9 {
+        for c in grid_lines(lo[axis], hi[axis], step) {
             let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
             a[axis] = c;
             b[axis] = c;
@@ -398,7 +412,6 @@ fn draw_ground_grid<DB: DrawingBackend>(
                 vec![panel.pixel(a), panel.pixel(b)],
                 GRID,
             ))?;
-            c += step;
         }
     }
     area.draw(&Text::new(
@@ -684,6 +697,21 @@ mod tests {
             u.hypot(v)
         });
         assert!((lengths[0] - lengths[1]).abs() < 1e-15 && (lengths[0] - lengths[2]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn grid_lines_are_bounded_wherever_the_window_is() {
+        let lines: Vec<f64> = grid_lines(-1.0, 1.0, 0.5).collect();
+        assert_eq!(lines, [-1.0, -0.5, 0.0, 0.5, 1.0]);
+        // Far from the origin a step of 0.5 is below the coordinates' resolution: a loop that
+        // adds it never ends; by index, the count is what it is, and bounded.
+        assert!(grid_lines(1e17, 1e17 + 3.0, 0.5).count() <= MAX_GRID_LINES as usize);
+        assert_eq!(
+            grid_lines(0.0, 1e9, 1e-6).count(),
+            0,
+            "too many: none drawn"
+        );
+        assert_eq!(grid_lines(f64::NAN, 1.0, 0.5).count(), 0);
     }
 
     #[test]

@@ -147,8 +147,21 @@ fn simulate(root: &Path, cli: &Cli) -> Result<()> {
             .collect();
         let roads = scenario.road_under(&corners, &base)?;
         let path = out.join("animation.gif");
-        let frames = lab::animate::animation(&path, &generated.model, &report, &roads, true)?;
-        println!("wrote {} ({frames} frames)", path.display());
+        let animation = lab::animate::animation(&path, &generated.model, &report, &roads, true)?;
+        let pace = if animation.interval > lab::animate::FRAME_INTERVAL {
+            format!(
+                ", one every {:.3} s of the run: at most {} frames are drawn",
+                animation.interval,
+                lab::animate::MAX_FRAMES
+            )
+        } else {
+            String::new()
+        };
+        println!(
+            "wrote {} ({} frames{pace})",
+            path.display(),
+            animation.frames
+        );
     }
     Ok(())
 }

@@ -23,7 +23,8 @@ struct Cli {
     /// held where `--q` puts them); needs the model's generated code to be fresh.
     #[arg(long)]
     equilibrium: bool,
-    /// The PNG to write; target/view/<model>.png when not given.
+    /// The PNG to write (`.png` is added to a name without an extension); target/view/<model>.png
+    /// when not given.
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -70,10 +71,7 @@ fn view(root: &Path, cli: &Cli) -> Result<PathBuf> {
                 names.join(", ")
             )
         })?;
-        q[k] = value
-            .trim()
-            .parse()
-            .map_err(|_| anyhow!("`--q {assignment}`: `{}` is not a number", value.trim()))?;
+        q[k] = coordinate_value(assignment, value.trim())?;
         given[k] = true;
     }
     let mut title = format!("{} ({display})", model.name);
@@ -103,7 +101,7 @@ fn view(root: &Path, cli: &Cli) -> Result<PathBuf> {
     }
     let skeleton = codegen::skeleton::at(&model, &q, &[]);
     let out = match &cli.out {
-        Some(o) => cwd.join(o),
+        Some(o) => png_path(&cwd.join(o))?,
         None => root.join("target/view").join(format!("{}.png", model.name)),
     };
     if let Some(dir) = out.parent() {
@@ -111,6 +109,38 @@ fn view(root: &Path, cli: &Cli) -> Result<PathBuf> {
     }
     lab::view::picture(&out, &skeleton, &title)?;
     Ok(out)
+}
+
+/// The largest coordinate `--q` takes, m or rad: beyond it a picture's geometry is lost in the
+/// rounding of its coordinates (at 1e17 m, one f64 step is 16 m).
+const MAX_COORDINATE: f64 = 1e6;
+
+/// The value of `--q NAME=VALUE`: a finite number within ±[`MAX_COORDINATE`].
+fn coordinate_value(assignment: &str, value: &str) -> Result<f64> {
+    let x: f64 = value
+        .parse()
+        .map_err(|_| anyhow!("`--q {assignment}`: `{value}` is not a number"))?;
+    if !x.is_finite() {
+        anyhow::bail!("`--q {assignment}`: `{value}` is not a finite number");
+    }
+    if x.abs() > MAX_COORDINATE {
+        anyhow::bail!(
+            "`--q {assignment}`: {value} is out of range: a coordinate is drawn within ±{MAX_COORDINATE:e} (m or rad)"
+        );
+    }
+    Ok(x)
+}
+
+/// The picture is a PNG: a path without an extension gets `.png`, one with another is refused.
+fn png_path(path: &Path) -> Result<PathBuf> {
+    match path.extension().and_then(|e| e.to_str()) {
+        None => Ok(path.with_extension("png")),
+        Some(e) if e.eq_ignore_ascii_case("png") => Ok(path.to_path_buf()),
+        Some(e) => anyhow::bail!(
+            "--out {}: the picture is written as PNG; give a file ending in .png (not .{e})",
+            path.display()
+        ),
+    }
 }
 
 /// The platform height at which every spring has its free length, on flat ground.
@@ -138,4 +168,52 @@ fn ensure_fresh(root: &Path, file: &Path, display: &str) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_coordinate_must_be_a_finite_number_of_a_drawable_size() {
+        assert_eq!(coordinate_value("x=2", "2").unwrap(), 2.0);
+        for (value, message) in [
+            ("inf", "`--q x=inf`: `inf` is not a finite number"),
+            ("nan", "`--q x=nan`: `nan` is not a finite number"),
+            ("1e17", "`--q x=1e17`: 1e17 is out of range"),
+            ("two", "`--q x=two`: `two` is not a number"),
+        ] {
+            let e = coordinate_value(&format!("x={value}"), value)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(message), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_extension_of_the_picture_is_png() {
+        assert_eq!(
+            png_path(Path::new("a/picture")).unwrap(),
+            Path::new("a/picture.png")
+        );
+        assert_eq!(png_path(Path::new("p.PNG")).unwrap(), Path::new("p.PNG"));
+        let e = png_path(Path::new("p.svg")).unwrap_err().to_string();
+        assert!(e.contains("the picture is written as PNG"), "{e}");
+    }
+
+    #[test]
+    fn a_model_far_from_the_origin_is_drawn() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let out = std::env::temp_dir().join(format!("view-far-{}", std::process::id()));
+        let cli = Cli {
+            model: root.join("models/two_puma.toml"),
+            q: vec!["x=1e6".into(), "z=0.5".into()],
+            equilibrium: false,
+            out: Some(out.clone()),
+        };
+        let written = view(&root, &cli).unwrap();
+        assert_eq!(written, out.with_extension("png"));
+        assert!(std::fs::metadata(&written).unwrap().len() > 1000);
+        let _ = std::fs::remove_file(written);
+    }
 }
