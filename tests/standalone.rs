@@ -132,3 +132,93 @@ fn a_model_with_a_mistake_writes_nothing_and_names_the_place() {
     assert!(!dir.exists());
     let _ = std::fs::remove_dir_all(&repo);
 }
+
+#[test]
+fn a_folder_inside_the_workspace_is_refused() {
+    let root = verification::root();
+    for dir in [
+        root.clone(),
+        root.join("generated"),
+        root.join("models"),
+        root.join("target/anything/new"),
+        root.join("generated/../xtask"),
+    ] {
+        let e = standalone::refuse_inside_workspace(&dir, &root)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("the folder is inside this tool's workspace"),
+            "{e}"
+        );
+    }
+    let outside = scratch("outside");
+    assert!(standalone::refuse_inside_workspace(&outside.join("crate"), &root).is_ok());
+    // A link from outside into the workspace is followed.
+    let link = outside.join("link");
+    std::os::unix::fs::symlink(root.join("generated"), &link).unwrap();
+    assert!(standalone::refuse_inside_workspace(&link.join("x"), &root).is_err());
+    let _ = std::fs::remove_dir_all(&outside);
+}
+
+#[test]
+fn a_folder_that_holds_something_else_is_refused_and_force_deletes_nothing_of_others() {
+    let repo = scratch("foreign");
+    let pendulum = users_model(&repo, "pendulum");
+    let cart_pole = users_model(&repo, "cart_pole");
+    let dir = repo.join("dynamics");
+    let krate = standalone::generate(&pendulum, &dir).unwrap();
+    standalone::write(&krate, &dir, false, false).unwrap();
+    // Another model's crate in the same folder: refused, with the model it holds.
+    let other = standalone::generate(&cart_pole, &dir).unwrap();
+    for force in [false, true] {
+        let e = standalone::write(&other, &dir, false, force)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("the folder holds the crate of the model `pendulum`, not of `cart_pole`"),
+            "{e}"
+        );
+    }
+    // A folder of the user's: refused unless empty.
+    let mine = repo.join("mine");
+    std::fs::create_dir_all(&mine).unwrap();
+    std::fs::write(mine.join("Cargo.toml"), "[package]\n").unwrap();
+    let e = standalone::write(&krate, &mine, false, true)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("holds no crate this tool wrote for `pendulum`") && e.contains("`Cargo.toml`"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(mine.join("Cargo.toml")).unwrap(),
+        "[package]\n"
+    );
+    // A file in place of the folder.
+    let e = standalone::write(&krate, &mine.join("Cargo.toml"), false, false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("this is a file, not a folder"), "{e}");
+    // In the model's own crate, a file of the user's where a generated one goes is kept even
+    // with --force, and a generated-looking file outside the model's module is not removed.
+    let lib = dir.join("src/lib.rs");
+    let generated_lib = std::fs::read_to_string(&lib).unwrap();
+    let math = dir.join("src/math.rs");
+    std::fs::write(&math, "// my own math\n").unwrap();
+    let e = standalone::write(&krate, &dir, false, true)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("src/math.rs exists and was not written by this tool"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read_to_string(&math).unwrap(), "// my own math\n");
+    std::fs::remove_file(&math).unwrap();
+    let elsewhere = dir.join("src/models/cart_pole/mod.rs");
+    std::fs::create_dir_all(elsewhere.parent().unwrap()).unwrap();
+    std::fs::write(&elsewhere, &generated_lib).unwrap();
+    let outcome = standalone::write(&krate, &dir, false, true).unwrap();
+    assert!(outcome.removed.is_empty(), "{:?}", outcome.removed);
+    assert!(elsewhere.exists() && math.exists());
+    let _ = std::fs::remove_dir_all(&repo);
+}

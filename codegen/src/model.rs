@@ -1346,17 +1346,24 @@ fn check_model_name(value: &Spanned<String>) -> Result<String, Located> {
         return fail(
             value.span(),
             format!(
-                "model name `{name}` would name the model's type `{type_name}`, which its generated module already uses; choose another name"
+                "model name `{name}` would name the model's type `{type_name}`, which the generated code already uses; choose another name"
             ),
         );
     }
     Ok(name)
 }
 
-/// Model names whose CamelCase is a type or trait the generated module names (`Params`, the
-/// derives, `Option`), or whose module would hide a crate of the standard library.
+/// Model names whose CamelCase is a type or trait the generated code names (`Params`, the
+/// derives, `Option`, the traits a crate of its own re-exports beside the model's items), or
+/// whose module would hide a crate of the standard library.
 const RESERVED_MODEL_NAMES: &[&str] = &[
     "params",
+    // The traits a crate of its own re-exports at its root beside the model's items.
+    "dynamics",
+    "kinematics",
+    "linearization",
+    "parameters",
+    "model_visitor",
     "default",
     "clone",
     "copy",

@@ -308,6 +308,7 @@ fn standalone(models: &[PathBuf], dir: &Path, mode: Mode) -> Result<ExitCode> {
             models.len()
         );
     };
+    codegen::standalone::refuse_inside_workspace(dir, &workspace_root())?;
     let start = Instant::now();
     let krate = codegen::standalone::generate(model, dir)?;
     for warning in &krate.generated.model.warnings {
