@@ -102,11 +102,9 @@ fn the_base_regressor_has_full_rank_and_the_same_torques() {
         }
         // The geometry stays the model's: the base parameters' coefficients are its.
         let defaults = Params::default();
-        for name in <Params as generated::Parameters>::NAMES {
-            if name.contains("_origin_") || name.contains("_mount_") || name.contains("_point_") {
-                let value = generated::Parameters::get(&defaults, name).unwrap();
-                generated::Parameters::set(&mut p, name, value);
-            }
+        for name in two_puma::BASE_REGRESSOR_GEOMETRY {
+            let value = generated::Parameters::get(&defaults, name).unwrap();
+            generated::Parameters::set(&mut p, name, value);
         }
         let q: [f64; DOF] = rng.array(-1.0, 1.0);
         let qd: [f64; DOF] = rng.array(-1.0, 1.0);
@@ -143,4 +141,72 @@ fn the_base_regressor_has_full_rank_and_the_same_torques() {
     assert!(worst < 1e-10, "{worst}");
     assert_eq!(rank(&base_rows), BASE_PARAMETERS);
     assert_eq!(rank(&full_rows), BASE_PARAMETERS);
+}
+
+/// The base regressor holds at the model file's geometry, which it bakes in: with a geometry
+/// field changed (a mount, a joint origin, gravity) the dynamics change, the full regressor
+/// follows them exactly, and `Y_base β` stays the dynamics of the model file's geometry with
+/// the inertial parameters of `p`, as its documentation says.
+#[test]
+fn the_base_regressor_keeps_the_geometry_it_was_found_at() {
+    use generated::Parameters;
+    use two_puma::{BASE_PARAMETERS, BASE_REGRESSOR_GEOMETRY, CORNERS, DOF, PARAMETERS, Params};
+    assert!(BASE_REGRESSOR_GEOMETRY.contains(&"gravity_z"));
+    assert!(BASE_REGRESSOR_GEOMETRY.contains(&"a1_q2_origin_z"));
+    let mut rng = Rng::new(28);
+    let defaults = Params::default();
+    let mut moved = defaults;
+    for (name, value) in [
+        ("a1_q2_origin_z", 1.3),
+        ("a2_mount_y", -0.4),
+        ("gravity_z", -3.0),
+    ] {
+        assert!(moved.set(name, value), "{name}");
+    }
+    moved.set("a1_q3_mass", 65.0);
+    let mut inertial_only = defaults;
+    inertial_only.set("a1_q3_mass", 65.0);
+    let mut worst_full = 0.0f64;
+    let mut worst_base = 0.0f64;
+    let mut changed = 0.0f64;
+    for _ in 0..10 {
+        let q: [f64; DOF] = rng.array(-1.0, 1.0);
+        let qd: [f64; DOF] = rng.array(-1.0, 1.0);
+        let qdd: [f64; DOF] = rng.array(-1.0, 1.0);
+        let road: [f64; CORNERS] = rng.array(-0.1, 0.1);
+        let road_rate: [f64; CORNERS] = rng.array(-0.5, 0.5);
+        let tau_of = |p: &Params| {
+            let mut tau = [0.0; DOF];
+            two_puma::TwoPuma::inverse_dynamics(p, &q, &qd, &qdd, &road, &road_rate, &mut tau);
+            tau
+        };
+        // The full regressor follows the new geometry.
+        let mut y = [[0.0; PARAMETERS]; DOF];
+        two_puma::inverse_dynamics_regressor(&moved, &q, &qd, &qdd, &road, &road_rate, &mut y);
+        let mut pi = [0.0; PARAMETERS];
+        two_puma::standard_parameters(&moved, &mut pi);
+        let full: Vec<f64> = y
+            .iter()
+            .map(|r| r.iter().zip(&pi).map(|(a, b)| a * b).sum())
+            .collect();
+        worst_full = worst_full.max(relative_deviation(&full, &tau_of(&moved)));
+        // The base regressor does not read the geometry: the same with either Params.
+        let base_of = |p: &Params| {
+            let mut y = [[0.0; BASE_PARAMETERS]; DOF];
+            two_puma::base_regressor(p, &q, &qd, &qdd, &road, &road_rate, &mut y);
+            y
+        };
+        assert_eq!(base_of(&moved), base_of(&inertial_only));
+        let mut beta = [0.0; BASE_PARAMETERS];
+        two_puma::base_parameters(&moved, &mut beta);
+        let base: Vec<f64> = base_of(&moved)
+            .iter()
+            .map(|r| r.iter().zip(&beta).map(|(a, b)| a * b).sum())
+            .collect();
+        worst_base = worst_base.max(relative_deviation(&base, &tau_of(&inertial_only)));
+        changed = changed.max(relative_deviation(&tau_of(&moved), &tau_of(&inertial_only)));
+    }
+    assert!(worst_full < 1e-10, "{worst_full}");
+    assert!(worst_base < 1e-10, "{worst_base}");
+    assert!(changed > 1e-2, "the geometry moved the dynamics: {changed}");
 }

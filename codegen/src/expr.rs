@@ -431,6 +431,52 @@ impl Arena {
         }
     }
 
+    /// `roots` with every symbol for which `value` gives a number replaced by that constant,
+    /// rebuilt through the canonical constructors (so constants fold and structural zeros
+    /// propagate). Iterative, in id order: operands always come before what uses them.
+    pub fn substitute(&mut self, roots: &[Id], value: &dyn Fn(Symbol) -> Option<f64>) -> Vec<Id> {
+        let mut reachable = std::collections::HashSet::new();
+        let mut stack: Vec<Id> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if reachable.insert(id) {
+                self.for_each_operand(id, |o| stack.push(o));
+            }
+        }
+        let mut order: Vec<Id> = reachable.into_iter().collect();
+        order.sort_unstable();
+        let mut new: HashMap<Id, Id> = HashMap::default();
+        for id in order {
+            let rebuilt = match self.node(id).clone() {
+                Node::Const(_) => id,
+                Node::Symbol(s) => match value(s) {
+                    Some(x) => self.constant(x),
+                    None => id,
+                },
+                Node::Sum { constant, terms } => {
+                    let mut items: Vec<(Id, f64)> = terms
+                        .iter()
+                        .map(|&(t, c)| (new[&t], self::value(c)))
+                        .collect();
+                    items.push((self.constant(self::value(constant)), 1.0));
+                    self.linear_combination(&items)
+                }
+                Node::Product {
+                    coefficient,
+                    factors,
+                } => {
+                    let items: Vec<(Id, i32)> =
+                        factors.iter().map(|&(b, e)| (new[&b], e)).collect();
+                    self.power_product(self::value(coefficient), &items)
+                }
+                Node::Sin(a) => self.sin(new[&a]),
+                Node::Cos(a) => self.cos(new[&a]),
+                Node::Tanh(a) => self.tanh(new[&a]),
+            };
+            new.insert(id, rebuilt);
+        }
+        roots.iter().map(|r| new[r]).collect()
+    }
+
     /// Evaluates `id` numerically, with `leaf` giving the value of every symbol.
     pub fn eval(&self, id: Id, leaf: &dyn Fn(Symbol) -> f64) -> f64 {
         let mut cache: HashMap<Id, f64> = HashMap::default();
@@ -513,6 +559,31 @@ mod tests {
             Symbol::Speed(i) => -0.7 + 0.5 * i as f64,
             _ => 1.5,
         }
+    }
+
+    #[test]
+    fn substituting_a_symbol_folds_what_it_reaches_and_keeps_the_value() {
+        let mut a = Arena::new();
+        let q = a.symbol(Symbol::Coordinate(0));
+        let p = a.symbol(Symbol::Param(0));
+        let s = a.sin(q);
+        let ps = a.mul(p, s);
+        let e = a.linear_combination(&[(ps, 2.0), (p, -1.0), (q, 1.0)]);
+        let root = a.tanh(e);
+        let [baked] = a.substitute(&[root], &|s| (s == Symbol::Param(0)).then_some(1.5))[..] else {
+            panic!("one root")
+        };
+        let at = |value: f64| {
+            move |s: Symbol| match s {
+                Symbol::Param(_) => value,
+                other => leaf(other),
+            }
+        };
+        // Whatever the parameter holds now, the baked expression has its value 1.5.
+        assert_eq!(a.eval(baked, &at(99.0)), a.eval(root, &at(1.5)));
+        // The parameter is gone; a zero folds its product away.
+        let zero = a.substitute(&[ps], &|s| matches!(s, Symbol::Param(_)).then_some(0.0));
+        assert!(a.is_zero(zero[0]));
     }
 
     #[test]

@@ -40,6 +40,13 @@ pub struct Regressor {
     pub base: crate::base_parameters::BaseParameters,
     /// `β`, one expression of the model's parameters per base parameter.
     pub base_values: Vec<Id>,
+    /// `Y_base`: the kept columns of `Y`, N rows, with the geometry baked in: every parameter
+    /// they depend on (joint origins, mounts, corner points, gravity) at the model file's
+    /// value, the geometry the coefficients of `β` were found at. Evaluated with another
+    /// geometry, `Y_base β` would not be `Y π` (off by up to a fifth on two_puma).
+    pub base_columns: Vec<Vec<Id>>,
+    /// The names of the `Params` fields baked into `Y_base`, in field order.
+    pub geometry: Vec<String>,
 }
 
 impl Regressor {
@@ -129,6 +136,23 @@ pub fn build(
     let values: Vec<f64> = params.list().iter().map(|p| p.value).collect();
     let base = crate::base_parameters::find(arena, &columns, &values, dof, model.corners.len());
     let base_values = crate::base_parameters::expressions(arena, &base, &standard);
+    let kept: Vec<Id> = columns
+        .iter()
+        .flat_map(|row| base.kept.iter().map(|&k| row[k]))
+        .collect();
+    let geometry = params_in(arena, &kept)
+        .into_iter()
+        .filter_map(|i| params.list().get(i).map(|p| p.name.clone()))
+        .collect();
+    let baked = arena.substitute(&kept, &|s| match s {
+        Symbol::Param(i) => values.get(i).copied(),
+        _ => None,
+    });
+    let base_columns = if base.kept.is_empty() {
+        vec![Vec::new(); columns.len()]
+    } else {
+        baked.chunks(base.kept.len()).map(<[Id]>::to_vec).collect()
+    };
     Regressor {
         names,
         docs,
@@ -136,7 +160,26 @@ pub fn build(
         standard,
         base,
         base_values,
+        base_columns,
+        geometry,
     }
+}
+
+/// The indices of the parameters that `roots` mention, in order.
+fn params_in(arena: &Arena, roots: &[Id]) -> std::collections::BTreeSet<usize> {
+    let mut found = std::collections::BTreeSet::new();
+    let mut seen = std::collections::HashSet::new();
+    let mut stack = roots.to_vec();
+    while let Some(x) = stack.pop() {
+        if !seen.insert(x) {
+            continue;
+        }
+        if let crate::expr::Node::Symbol(Symbol::Param(i)) = arena.node(x) {
+            found.insert(*i);
+        }
+        arena.for_each_operand(x, |o| stack.push(o));
+    }
+    found
 }
 
 /// `[m, m c, I_c + m (|c|² E - c cᵀ)]` of a body (the parallel-axis theorem to its frame's

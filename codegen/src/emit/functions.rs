@@ -299,22 +299,17 @@ fn regressor_specs(r: &crate::regressor::Regressor) -> [FunctionSpec; 4] {
         },
         FunctionSpec {
             name: "base_regressor",
-            doc: "The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs.",
+            doc: "The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs. The geometry is baked in: the fields `BASE_REGRESSOR_GEOMETRY` (joint origins, mounts, corner points, gravity) are taken at the model file's values whatever `p` holds, the geometry the combinations were found at; with another geometry, identify with `inverse_dynamics_regressor` and `standard_parameters`.",
             inputs: &[Coordinates, Speeds, Accelerations, Road, RoadRate],
             outputs: vec![Output::Array {
                 name: "y",
                 ty: "[[f64; BASE_PARAMETERS]; DOF]",
-                entries: indexed_rows(
-                    &r.columns
-                        .iter()
-                        .map(|row| r.base.kept.iter().map(|&k| row[k]).collect())
-                        .collect::<Vec<_>>(),
-                ),
+                entries: indexed_rows(&r.base_columns),
             }],
         },
         FunctionSpec {
             name: "base_parameters",
-            doc: "The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.",
+            doc: "The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β` at the model file's geometry (`BASE_REGRESSOR_GEOMETRY`), with the coefficients found there.",
             inputs: &[],
             outputs: vec![Output::Array {
                 name: "beta",

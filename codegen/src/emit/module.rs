@@ -37,6 +37,8 @@ impl Context<'_> {
                     r.base.zero.iter().map(|&k| &r.names[k]).collect();
                 let unidentifiable_count = index(unidentifiable.len());
                 let (kept_residual, dropped_residual) = r.base.gap;
+                let geometry = &r.geometry;
+                let geometry_count = index(geometry.len());
                 let base_doc = doc(&format!(
                     "Number of base parameters: the combinations of the standard parameters that the motion determines (found at generation from the regressor at random states; the smallest relative residual of a kept column was {kept_residual:.1e}, the largest of a dropped one {dropped_residual:.1e}, the threshold {:.0e}).",
                     crate::base_parameters::RANK_TOLERANCE
@@ -58,6 +60,12 @@ impl Context<'_> {
                     /// The standard parameters that have no effect on the dynamics at all (their
                     /// columns of the regressor are zero).
                     pub const UNIDENTIFIABLE_PARAMETERS: [&str; #unidentifiable_count] = [#(#unidentifiable),*];
+                    /// The fields of `Params` that `base_regressor` takes at their `Default`
+                    /// (the model file's values) whatever `p` holds: the geometry the
+                    /// coefficients of `BASE_PARAMETER_COMBINATIONS` were found at. Changing one
+                    /// changes the dynamics but not `Y_base β`; with another geometry, identify
+                    /// with `inverse_dynamics_regressor` and `standard_parameters` instead.
+                    pub const BASE_REGRESSOR_GEOMETRY: [&str; #geometry_count] = [#(#geometry),*];
                 }
             }
             None => quote!(),
@@ -171,7 +179,11 @@ impl Context<'_> {
         let struct_doc = doc(if model.bake_parameters {
             "Model parameters: none at run time, every value is baked into the code (`bake_parameters = true`)."
         } else {
-            "Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field."
+            if model.regressor {
+                "Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field. `base_regressor` does not read the geometry fields (`BASE_REGRESSOR_GEOMETRY`): the base parameters hold at the model file's geometry."
+            } else {
+                "Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field."
+            }
         });
         // With no field, `Default` is derived (clippy asks for it); otherwise it holds the values.
         let (derive_default, default_impl) = if fields.is_empty() {

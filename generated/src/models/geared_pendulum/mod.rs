@@ -5,7 +5,7 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, regressor.rs, each file with the operation counts of its own
-// Content sha256: c3623b74292bd6ff7f034574fa82ef416859d496ce37dfb49c17af0c78faf8a8
+// Content sha256: 6f17e96304e8ba73ba70354c126a60925d31dc59c2f8e772e7496d3624bc94c4
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `geared_pendulum` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -98,7 +98,14 @@ pub const UNIDENTIFIABLE_PARAMETERS: [&str; 7] = [
     "arm_q_izz",
 ];
 
-/// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
+/// The fields of `Params` that `base_regressor` takes at their `Default`
+/// (the model file's values) whatever `p` holds: the geometry the
+/// coefficients of `BASE_PARAMETER_COMBINATIONS` were found at. Changing one
+/// changes the dynamics but not `Y_base β`; with another geometry, identify
+/// with `inverse_dynamics_regressor` and `standard_parameters` instead.
+pub const BASE_REGRESSOR_GEOMETRY: [&str; 1] = ["gravity_z"];
+
+/// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field. `base_regressor` does not read the geometry fields (`BASE_REGRESSOR_GEOMETRY`): the base parameters hold at the model file's geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
     /// gravity in the inertial frame, m/s^2, z component

@@ -9,7 +9,7 @@
 //   standard_parameters            2 add     2 mul   0 div   0 sin/cos
 //   base_regressor                 0 add     3 mul   0 div   3 sin/cos
 //   base_parameters                2 add     2 mul   0 div   0 sin/cos
-// Content sha256: 51d4a33ad8061876220a12291dac45970f7f5ca66bc7970efdc461b176e5702c
+// Content sha256: d02704671b55d9e63fbeb322f39d92c18b8329c0b25e0162b9af1c24cea1b198
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
@@ -67,10 +67,10 @@ pub fn standard_parameters(p: &Params, pi: &mut [f64; PARAMETERS]) {
     pi[9] = p.arm_q_inertia_zz + t1;
 }
 
-/// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs.
+/// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs. The geometry is baked in: the fields `BASE_REGRESSOR_GEOMETRY` (joint origins, mounts, corner points, gravity) are taken at the model file's values whatever `p` holds, the geometry the combinations were found at; with another geometry, identify with `inverse_dynamics_regressor` and `standard_parameters`.
 #[inline]
 pub fn base_regressor(
-    p: &Params,
+    _p: &Params,
     q: &[f64; DOF],
     qd: &[f64; DOF],
     qdd: &[f64; DOF],
@@ -84,13 +84,13 @@ pub fn base_regressor(
     let arm_q_ddot = qdd[0];
     y[0][2] = arm_q_ddot;
     let (s_arm_q, c_arm_q) = sincos(arm_q);
-    y[0][0] = p.gravity_z * c_arm_q;
-    y[0][1] = p.gravity_z * s_arm_q;
+    y[0][0] = -9.81 * c_arm_q;
+    y[0][1] = -9.81 * s_arm_q;
     let t0 = tanh(20.0 * arm_q_dot);
     y[0][4] = t0;
 }
 
-/// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.
+/// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β` at the model file's geometry (`BASE_REGRESSOR_GEOMETRY`), with the coefficients found there.
 #[inline]
 pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[1] = 0.0;

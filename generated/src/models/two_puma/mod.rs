@@ -5,7 +5,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, regressor.rs, each file with the operation counts of its own
-// Content sha256: 48be26a419edaea7931b85b6dd5f17cf9ab65caad9f01f720b94a7cf5216f0f2
+// Content sha256: 77c4a1db40df3672fc2bf9a85e3a81989d888ca395b6e7a1ef67d120f33b6645
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -436,7 +436,38 @@ pub const BASE_PARAMETER_COMBINATIONS: [&str; BASE_PARAMETERS] = [
 /// columns of the regressor are zero).
 pub const UNIDENTIFIABLE_PARAMETERS: [&str; 0] = [];
 
-/// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
+/// The fields of `Params` that `base_regressor` takes at their `Default`
+/// (the model file's values) whatever `p` holds: the geometry the
+/// coefficients of `BASE_PARAMETER_COMBINATIONS` were found at. Changing one
+/// changes the dynamics but not `Y_base β`; with another geometry, identify
+/// with `inverse_dynamics_regressor` and `standard_parameters` instead.
+pub const BASE_REGRESSOR_GEOMETRY: [&str; 23] = [
+    "gravity_z",
+    "front_left_point_x",
+    "front_left_point_y",
+    "front_left_point_z",
+    "front_right_point_x",
+    "front_right_point_y",
+    "front_right_point_z",
+    "rear_left_point_x",
+    "rear_left_point_y",
+    "rear_left_point_z",
+    "rear_right_point_x",
+    "rear_right_point_y",
+    "rear_right_point_z",
+    "a1_mount_x",
+    "a1_mount_y",
+    "a1_mount_z",
+    "a1_q2_origin_z",
+    "a1_q3_origin_x",
+    "a2_mount_x",
+    "a2_mount_y",
+    "a2_mount_z",
+    "a2_q2_origin_z",
+    "a2_q3_origin_x",
+];
+
+/// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field. `base_regressor` does not read the geometry fields (`BASE_REGRESSOR_GEOMETRY`): the base parameters hold at the model file's geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
     /// gravity in the inertial frame, m/s^2, z component

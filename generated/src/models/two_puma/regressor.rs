@@ -7,9 +7,9 @@
 // Operation counts:
 //   inverse_dynamics_regressor  1266 add  1925 mul   0 div  24 sin/cos
 //   standard_parameters           12 add    16 mul   0 div   0 sin/cos
-//   base_regressor              1024 add  1591 mul   0 div  24 sin/cos
+//   base_regressor              1007 add  1503 mul   0 div  24 sin/cos
 //   base_parameters               95 add    34 mul   0 div   0 sin/cos
-// Content sha256: 7b77fa8534d25dd8095ecdaf58a1f4d1470fa7f52b15e6be8891d9c97f2e25a1
+// Content sha256: 3abd97884878450a1a0a882fd46ab70a4595d0c10dacaaabb7ca77be25e2822e
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
@@ -2189,10 +2189,10 @@ pub fn standard_parameters(p: &Params, pi: &mut [f64; PARAMETERS]) {
     pi[47] = p.a2_q1_inertia_yy + t11;
 }
 
-/// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs.
+/// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs. The geometry is baked in: the fields `BASE_REGRESSOR_GEOMETRY` (joint origins, mounts, corner points, gravity) are taken at the model file's values whatever `p` holds, the geometry the combinations were found at; with another geometry, identify with `inverse_dynamics_regressor` and `standard_parameters`.
 #[inline]
 pub fn base_regressor(
-    p: &Params,
+    _p: &Params,
     q: &[f64; DOF],
     qd: &[f64; DOF],
     qdd: &[f64; DOF],
@@ -2906,1294 +2906,1233 @@ pub fn base_regressor(
     let t8 = mul_add(c_pitch, t4, c_yaw * s_pitch);
     let t9 = mul_add(s_pitch, t3, s_yaw * c_pitch);
     let t10 = mul_add(c_pitch, -t3, s_yaw * s_pitch);
+    let t11 = t6;
+    let t12 = t5;
     let w_platform_x = mul_add(yaw_dot, -t6, roll_dot * c_pitch);
     let w_platform_z = mul_add(yaw_dot, t5, roll_dot * s_pitch);
     y[5][6] = mul_add(w_platform_x, -w_platform_x, w_platform_z * w_platform_z);
-    let t11 = w_platform_x * w_platform_z;
-    y[5][4] = t11;
-    y[5][9] = -t11;
+    let t13 = w_platform_x * w_platform_z;
+    y[5][4] = t13;
+    y[5][9] = -t13;
     let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
-    let t12 = c_pitch * w_platform_y;
-    let t13 = s_pitch * w_platform_y;
-    let t14 = c_pitch * p.a1_mount_y;
-    let t15 = s_pitch * p.a1_mount_y;
-    let t16 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
-    let t17 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
-    let t18 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
+    let t14 = c_pitch * w_platform_y;
+    let t15 = s_pitch * w_platform_y;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t19 = c_pitch * c_a1_q1;
-    let t20 = p.a1_mount_z * c_a1_q1;
-    let t21 = c_pitch * s_a1_q1;
-    let t22 = p.a1_mount_z * s_a1_q1;
+    let t16 = c_pitch * c_a1_q1;
+    let t17 = c_pitch * s_a1_q1;
     let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
-    let t23 = w_a1_q1_x * w_a1_q1_x;
     let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
     y[6][12] = -w_a1_q1_x * w_a1_q1_y;
-    let t24 = w_a1_q1_y * w_a1_q1_y;
-    y[6][13] = -t24 + t23;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t25 = w_a1_q1_x * w_a1_q1_z;
-    let t26 = w_a1_q1_y * w_a1_q1_z;
-    let t27 = w_a1_q1_z * w_a1_q1_z;
-    let t28 = mul_add(c_a1_q1, -t6, s_roll * s_a1_q1);
-    let t29 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t6);
+    let t18 = c_a1_q1 * w_a1_q1_z;
+    let t19 = s_a1_q1 * w_a1_q1_z;
+    let t20 = mul_add(c_a1_q1, -t6, s_roll * s_a1_q1);
+    let t21 = mul_add(s_roll, c_a1_q1, s_a1_q1 * t6);
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t30 = s_a1_q1 * c_a1_q2;
-    let t31 = s_a1_q1 * s_a1_q2;
+    let t22 = s_a1_q1 * c_a1_q2;
+    let t23 = s_a1_q1 * s_a1_q2;
     let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
     let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
-    let t32 = w_a1_q2_x * w_a1_q2_z;
-    y[7][19] = t32;
-    let t33 = w_a1_q2_z * w_a1_q2_z;
-    y[7][21] = mul_add(w_a1_q2_x, -w_a1_q2_x, t33);
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t34 = w_a1_q2_x * w_a1_q2_y;
-    let t35 = w_a1_q2_y * w_a1_q2_y;
-    let t36 = w_a1_q2_z * w_a1_q2_y;
-    let t37 = mul_add(s_a1_q2, -t5, t28 * c_a1_q2);
-    let t38 = mul_add(c_a1_q2, t5, t28 * s_a1_q2);
-    let t39 = c_a1_q2 * p.a1_q3_origin_x;
+    let t24 = c_a1_q2 * w_a1_q2_y;
+    let t25 = s_a1_q2 * w_a1_q2_y;
+    let t26 = mul_add(s_a1_q2, -t5, t20 * c_a1_q2);
+    let t27 = mul_add(c_a1_q2, t5, t20 * s_a1_q2);
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t40 = p.a1_q3_origin_x * c_a1_q3;
-    let t41 = p.a1_q3_origin_x * s_a1_q3;
     let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
     let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t42 = w_a1_q3_x * w_a1_q3_y;
-    let t43 = w_a1_q3_z * w_a1_q3_y;
-    let t44 = w_a1_q3_y * w_a1_q3_y;
-    let t45 = mul_add(t38, -s_a1_q3, t37 * c_a1_q3);
-    let t46 = mul_add(t38, c_a1_q3, t37 * s_a1_q3);
-    let t47 = c_pitch * p.a2_mount_y;
-    let t48 = s_pitch * p.a2_mount_y;
-    let t49 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
-    let t50 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
-    let t51 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
+    let t28 = w_a1_q3_x * w_a1_q3_y;
+    let t29 = w_a1_q3_y * w_a1_q3_y;
+    let t30 = w_a1_q3_z * w_a1_q3_y;
+    let t31 = mul_add(t27, -s_a1_q3, t26 * c_a1_q3);
+    let t32 = mul_add(t27, c_a1_q3, t26 * s_a1_q3);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t52 = c_pitch * c_a2_q1;
-    let t53 = p.a2_mount_z * c_a2_q1;
-    let t54 = c_pitch * s_a2_q1;
-    let t55 = p.a2_mount_z * s_a2_q1;
+    let t33 = c_pitch * c_a2_q1;
+    let t34 = c_pitch * s_a2_q1;
     let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
-    let t56 = w_a2_q1_x * w_a2_q1_x;
     let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
     y[9][33] = -w_a2_q1_x * w_a2_q1_y;
-    let t57 = w_a2_q1_y * w_a2_q1_y;
-    y[9][34] = -t57 + t56;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t58 = w_a2_q1_x * w_a2_q1_z;
-    let t59 = w_a2_q1_y * w_a2_q1_z;
-    let t60 = w_a2_q1_z * w_a2_q1_z;
-    let t61 = mul_add(c_a2_q1, -t6, s_roll * s_a2_q1);
-    let t62 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t6);
+    let t35 = c_a2_q1 * w_a2_q1_z;
+    let t36 = s_a2_q1 * w_a2_q1_z;
+    let t37 = mul_add(c_a2_q1, -t6, s_roll * s_a2_q1);
+    let t38 = mul_add(s_roll, c_a2_q1, s_a2_q1 * t6);
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t63 = s_a2_q1 * c_a2_q2;
-    let t64 = s_a2_q1 * s_a2_q2;
+    let t39 = s_a2_q1 * c_a2_q2;
+    let t40 = s_a2_q1 * s_a2_q2;
     let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
     let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
-    let t65 = w_a2_q2_x * w_a2_q2_z;
-    y[10][40] = t65;
-    let t66 = w_a2_q2_z * w_a2_q2_z;
-    y[10][42] = mul_add(w_a2_q2_x, -w_a2_q2_x, t66);
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t67 = w_a2_q2_x * w_a2_q2_y;
-    let t68 = w_a2_q2_y * w_a2_q2_y;
-    let t69 = w_a2_q2_z * w_a2_q2_y;
-    let t70 = mul_add(s_a2_q2, -t5, t61 * c_a2_q2);
-    let t71 = mul_add(c_a2_q2, t5, t61 * s_a2_q2);
-    let t72 = c_a2_q2 * p.a2_q3_origin_x;
+    let t41 = c_a2_q2 * w_a2_q2_y;
+    let t42 = s_a2_q2 * w_a2_q2_y;
+    let t43 = mul_add(s_a2_q2, -t5, t37 * c_a2_q2);
+    let t44 = mul_add(c_a2_q2, t5, t37 * s_a2_q2);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t73 = p.a2_q3_origin_x * c_a2_q3;
-    let t74 = p.a2_q3_origin_x * s_a2_q3;
     let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
     let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t75 = w_a2_q3_x * w_a2_q3_y;
-    let t76 = w_a2_q3_z * w_a2_q3_y;
-    let t77 = w_a2_q3_y * w_a2_q3_y;
-    let t78 = mul_add(t71, -s_a2_q3, t70 * c_a2_q3);
-    let t79 = mul_add(t71, c_a2_q3, t70 * s_a2_q3);
-    let t80 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
-    let t81 = mul_add(t8, c_a2_q2, s_a2_q2 * t80);
-    let t82 = mul_add(t8, -s_a2_q2, c_a2_q2 * t80);
-    let t83 = mul_add(c_a2_q3, t81, s_a2_q3 * t82);
-    let t84 = mul_add(s_a2_q3, -t81, c_a2_q3 * t82);
-    let t85 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
-    let t86 = mul_add(t8, c_a1_q2, s_a1_q2 * t85);
-    let t87 = mul_add(t8, -s_a1_q2, c_a1_q2 * t85);
-    let t88 = mul_add(c_a1_q3, t86, s_a1_q3 * t87);
-    let t89 = mul_add(s_a1_q3, -t86, c_a1_q3 * t87);
-    let t90 = mul_add(t7, -s_a2_q1, -c_a2_q1 * t2);
-    let t91 = mul_add(t7, -s_a1_q1, -c_a1_q1 * t2);
-    let t92 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
-    let t93 = mul_add(t10, c_a2_q2, s_a2_q2 * t92);
-    let t94 = mul_add(t10, -s_a2_q2, c_a2_q2 * t92);
-    let t95 = mul_add(c_a2_q3, t93, s_a2_q3 * t94);
-    let t96 = mul_add(s_a2_q3, -t93, c_a2_q3 * t94);
-    let t97 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
-    let t98 = mul_add(t10, c_a1_q2, s_a1_q2 * t97);
-    let t99 = mul_add(t10, -s_a1_q2, c_a1_q2 * t97);
-    let t100 = mul_add(c_a1_q3, t98, s_a1_q3 * t99);
-    let t101 = mul_add(s_a1_q3, -t98, c_a1_q3 * t99);
-    let t102 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
-    let t103 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
-    let t104 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t6);
-    let t105 = mul_add(p.a2_mount_y, -t5, s_roll * p.a2_mount_z);
-    let t106 = mul_add(p.a2_mount_z, t6, p.a2_mount_x * t5);
-    let t107 = mul_add(s_a2_q1, t106, c_a2_q1 * t105);
-    let t108 = mul_add(t62, p.a2_q2_origin_z, t107);
-    let t109 = mul_add(c_a2_q2, t104, s_a2_q2 * t108);
-    let t110 = mul_add(s_a2_q2, -t104, c_a2_q2 * t108);
-    let t111 = mul_add(t62, -p.a2_q3_origin_x, t109);
-    let t112 = mul_add(c_a2_q3, t111, s_a2_q3 * t110);
-    let t113 = mul_add(s_a2_q3, -t111, c_a2_q3 * t110);
-    let t114 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t6);
-    let t115 = mul_add(p.a1_mount_y, -t5, s_roll * p.a1_mount_z);
-    let t116 = mul_add(p.a1_mount_z, t6, p.a1_mount_x * t5);
-    let t117 = mul_add(s_a1_q1, t116, c_a1_q1 * t115);
-    let t118 = mul_add(t29, p.a1_q2_origin_z, t117);
-    let t119 = mul_add(c_a1_q2, t114, s_a1_q2 * t118);
-    let t120 = mul_add(s_a1_q2, -t114, c_a1_q2 * t118);
-    let t121 = mul_add(t29, -p.a1_q3_origin_x, t119);
-    let t122 = mul_add(c_a1_q3, t121, s_a1_q3 * t120);
-    let t123 = mul_add(s_a1_q3, -t121, c_a1_q3 * t120);
-    let t124 = mul_add(s_a2_q1, -t105, c_a2_q1 * t106);
-    let t125 = mul_add(t61, -p.a2_q2_origin_z, t124);
-    let t126 = mul_add(t71, p.a2_q3_origin_x, t125);
-    let t127 = mul_add(s_a1_q1, -t115, c_a1_q1 * t116);
-    let t128 = mul_add(t28, -p.a1_q2_origin_z, t127);
-    let t129 = mul_add(t38, p.a1_q3_origin_x, t128);
-    let t130 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
-    let t131 = mul_add(s_a2_q1, t130, -c_a2_q1 * t48);
-    let t132 = mul_add(p.a2_q2_origin_z, -t54, t131);
-    let t133 = mul_add(c_a2_q2, t47, s_a2_q2 * t132);
-    let t134 = mul_add(s_a2_q2, -t47, c_a2_q2 * t132);
-    let t135 = mul_add(p.a2_q3_origin_x, t54, t133);
-    let t136 = mul_add(c_a2_q3, t135, s_a2_q3 * t134);
-    let t137 = mul_add(s_a2_q3, -t135, c_a2_q3 * t134);
-    let t138 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
-    let t139 = mul_add(s_a1_q1, t138, -c_a1_q1 * t15);
-    let t140 = mul_add(p.a1_q2_origin_z, -t21, t139);
-    let t141 = mul_add(c_a1_q2, t14, s_a1_q2 * t140);
-    let t142 = mul_add(s_a1_q2, -t14, c_a1_q2 * t140);
-    let t143 = mul_add(p.a1_q3_origin_x, t21, t141);
-    let t144 = mul_add(c_a1_q3, t143, s_a1_q3 * t142);
-    let t145 = mul_add(s_a1_q3, -t143, c_a1_q3 * t142);
-    let t146 = mul_add(s_a2_q1, t48, c_a2_q1 * t130);
-    let t147 = mul_add(p.a2_q2_origin_z, -t52, t146);
-    let t148 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t52);
-    let t149 = mul_add(p.a2_q3_origin_x, t148, t147);
-    let t150 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t52);
-    let t151 = mul_add(c_a2_q3, t148, s_a2_q3 * t150);
-    let t152 = mul_add(s_a1_q1, t15, c_a1_q1 * t138);
-    let t153 = mul_add(p.a1_q2_origin_z, -t19, t152);
-    let t154 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t19);
-    let t155 = mul_add(p.a1_q3_origin_x, t154, t153);
-    let t156 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t19);
-    let t157 = mul_add(c_a1_q3, t154, s_a1_q3 * t156);
-    let t158 = mul_add(c_a2_q1, p.a2_q2_origin_z, t53);
-    let t159 = mul_add(p.a2_mount_x, -c_a2_q2, s_a2_q2 * t158);
-    let t160 = mul_add(p.a2_mount_x, s_a2_q2, c_a2_q2 * t158);
-    let t161 = mul_add(c_a2_q1, -p.a2_q3_origin_x, t159);
-    let t162 = mul_add(c_a2_q3, t161, s_a2_q3 * t160);
-    let t163 = mul_add(s_a2_q3, -t161, c_a2_q3 * t160);
-    let t164 = mul_add(c_a1_q1, p.a1_q2_origin_z, t20);
-    let t165 = mul_add(p.a1_mount_x, -c_a1_q2, s_a1_q2 * t164);
-    let t166 = mul_add(p.a1_mount_x, s_a1_q2, c_a1_q2 * t164);
-    let t167 = mul_add(c_a1_q1, -p.a1_q3_origin_x, t165);
-    let t168 = mul_add(c_a1_q3, t167, s_a1_q3 * t166);
-    let t169 = mul_add(s_a1_q3, -t167, c_a1_q3 * t166);
-    let t170 = mul_add(s_a2_q1, -p.a2_q2_origin_z, -t55);
-    let t171 = mul_add(p.a2_q3_origin_x, t64, t170);
-    let t172 = mul_add(c_a2_q3, t64, s_a2_q3 * t63);
-    let t173 = mul_add(s_a1_q1, -p.a1_q2_origin_z, -t22);
-    let t174 = mul_add(p.a1_q3_origin_x, t31, t173);
-    let t175 = mul_add(c_a1_q3, t31, s_a1_q3 * t30);
-    let t176 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
-    let t177 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
-    let t178 = -p.gravity_z + z_ddot;
-    let t179 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t180 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t181 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
-    let t182 = mul_add(s_roll, t178, c_roll * t180);
-    y[4][1] = s_pitch * t182;
-    y[4][3] = -c_pitch * t182;
-    let t183 = mul_add(s_roll, -t180, c_roll * t178);
-    let t184 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t181, c_pitch * roll_ddot));
-    y[4][4] = mul_add(w_platform_x, -t13, c_pitch * t184);
-    y[5][5] = mul_add(w_platform_z, w_platform_y, t184);
-    let t185 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t181, s_pitch * roll_ddot));
+    let t45 = w_a2_q3_x * w_a2_q3_y;
+    let t46 = w_a2_q3_y * w_a2_q3_y;
+    let t47 = w_a2_q3_z * w_a2_q3_y;
+    let t48 = mul_add(t44, -s_a2_q3, t43 * c_a2_q3);
+    let t49 = mul_add(t44, c_a2_q3, t43 * s_a2_q3);
+    let t50 = w_a2_q2_z * w_a2_q2_z;
+    y[10][42] = mul_add(w_a2_q2_x, -w_a2_q2_x, t50);
+    let t51 = w_a2_q1_y * w_a2_q1_y;
+    let t52 = w_a2_q1_x * w_a2_q1_x;
+    y[9][34] = -t51 + t52;
+    let t53 = w_a1_q2_z * w_a1_q2_z;
+    y[7][21] = mul_add(w_a1_q2_x, -w_a1_q2_x, t53);
+    let t54 = w_a1_q1_y * w_a1_q1_y;
+    let t55 = w_a1_q1_x * w_a1_q1_x;
+    y[6][13] = -t54 + t55;
+    let t56 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
+    let t57 = mul_add(t8, c_a2_q2, s_a2_q2 * t56);
+    let t58 = mul_add(t8, -s_a2_q2, c_a2_q2 * t56);
+    let t59 = mul_add(c_a2_q3, t57, s_a2_q3 * t58);
+    let t60 = mul_add(s_a2_q3, -t57, c_a2_q3 * t58);
+    let t61 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
+    let t62 = mul_add(t8, c_a1_q2, s_a1_q2 * t61);
+    let t63 = mul_add(t8, -s_a1_q2, c_a1_q2 * t61);
+    let t64 = mul_add(c_a1_q3, t62, s_a1_q3 * t63);
+    let t65 = mul_add(s_a1_q3, -t62, c_a1_q3 * t63);
+    let t66 = mul_add(t7, -s_a2_q1, -c_a2_q1 * t2);
+    let t67 = mul_add(t7, -s_a1_q1, -c_a1_q1 * t2);
+    let t68 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
+    let t69 = mul_add(t10, c_a2_q2, s_a2_q2 * t68);
+    let t70 = mul_add(t10, -s_a2_q2, c_a2_q2 * t68);
+    let t71 = mul_add(c_a2_q3, t69, s_a2_q3 * t70);
+    let t72 = mul_add(s_a2_q3, -t69, c_a2_q3 * t70);
+    let t73 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
+    let t74 = mul_add(t10, c_a1_q2, s_a1_q2 * t73);
+    let t75 = mul_add(t10, -s_a1_q2, c_a1_q2 * t73);
+    let t76 = mul_add(c_a1_q3, t74, s_a1_q3 * t75);
+    let t77 = mul_add(s_a1_q3, -t74, c_a1_q3 * t75);
+    let t78 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
+    let t79 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
+    let t80 = t34;
+    let t81 = t17;
+    let t82 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t33);
+    let t83 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t33);
+    let t84 = mul_add(c_a2_q3, t82, s_a2_q3 * t83);
+    let t85 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t16);
+    let t86 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t16);
+    let t87 = mul_add(c_a1_q3, t85, s_a1_q3 * t86);
+    let t88 = mul_add(c_a2_q3, t40, s_a2_q3 * t39);
+    let t89 = mul_add(c_a1_q3, t23, s_a1_q3 * t22);
+    let t90 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
+    let t91 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
+    let t92 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t93 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t94 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t95 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t94, c_pitch * roll_ddot));
+    y[4][4] = mul_add(w_platform_x, -t15, c_pitch * t95);
+    y[5][5] = mul_add(w_platform_z, w_platform_y, t95);
+    let t96 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t94, s_pitch * roll_ddot));
     y[4][6] = mul_add(
         w_platform_z,
-        -t13,
-        mul_add(c_pitch, t185, mul_add(s_pitch, t184, w_platform_x * t12)),
+        -t15,
+        mul_add(c_pitch, t96, mul_add(s_pitch, t95, w_platform_x * t14)),
     );
-    y[4][9] = mul_add(s_pitch, t185, w_platform_z * t12);
-    y[5][8] = mul_add(w_platform_x, -w_platform_y, t185);
-    let t186 = mul_add(s_pitch, -t183, c_pitch * t179);
-    y[3][3] = mul_add(t182, t6, s_roll * t186);
-    y[5][3] = t186;
-    let t187 = mul_add(c_pitch, t183, s_pitch * t179);
-    y[0][0] = mul_add(t182, -t2, mul_add(t7, t186, t8 * t187));
-    y[1][0] = mul_add(t9, t186, mul_add(t182, t1, t10 * t187));
-    y[2][0] = mul_add(t186, -t6, mul_add(s_roll, t182, t187 * t5));
-    y[3][1] = mul_add(s_roll, -t187, t182 * t5);
-    y[3][2] = mul_add(t187, -t6, -t186 * t5);
-    y[4][2] = mul_add(s_pitch, -t186, c_pitch * t187);
-    y[5][1] = -t187;
-    let t188 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
-    y[5][7] = t188;
-    let t189 = mul_add(w_platform_z, -t17, w_platform_y * t18)
-        + (t186 + mul_add(p.a1_mount_y, -t185, p.a1_mount_z * t188));
-    let t190 = mul_add(w_platform_x, -t18, w_platform_z * t16)
-        + (t182 + mul_add(p.a1_mount_z, -t184, p.a1_mount_x * t185));
-    let t191 = mul_add(w_platform_y, -t16, w_platform_x * t17)
-        + (t187 + mul_add(p.a1_mount_x, -t188, p.a1_mount_y * t184));
-    let t192 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t188, c_a1_q1 * t184));
-    y[5][12] = mul_add(s_a1_q1, t192, c_a1_q1 * t25);
-    y[6][14] = t192 - t26;
-    let t193 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t184, c_a1_q1 * t188));
+    y[4][9] = mul_add(s_pitch, t96, w_platform_z * t14);
+    y[5][8] = mul_add(w_platform_x, -w_platform_y, t96);
+    let t97 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
+    y[5][7] = t97;
+    let t98 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t97, c_a1_q1 * t95));
+    y[5][12] = mul_add(s_a1_q1, t98, w_a1_q1_x * t18);
+    let t99 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t95, c_a1_q1 * t97));
     y[5][13] = mul_add(
-        s_a1_q1,
-        -t25,
-        mul_add(s_a1_q1, t193, mul_add(c_a1_q1, t192, c_a1_q1 * t26)),
+        w_a1_q1_x,
+        -t19,
+        mul_add(s_a1_q1, t99, mul_add(c_a1_q1, t98, w_a1_q1_y * t18)),
     );
-    y[6][15] = t193 + t25;
-    let t194 = mul_add(s_a1_q1, t190, c_a1_q1 * t189);
-    y[6][11] = -t194;
-    let t195 = mul_add(s_a1_q1, -t189, c_a1_q1 * t190);
-    y[6][10] = t195;
-    let t196 = t185 + a1_q1_ddot;
-    y[6][16] = t196;
-    let t197 = mul_add(p.a1_q2_origin_z, t25, mul_add(p.a1_q2_origin_z, t193, t194));
-    let t198 = mul_add(p.a1_q2_origin_z, t26, mul_add(p.a1_q2_origin_z, -t192, t195));
-    y[6][17] = c_a1_q2 * t198;
-    y[6][18] = s_a1_q2 * t198;
-    let t199 = mul_add(p.a1_q2_origin_z, -t23, -p.a1_q2_origin_z * t24) + t191;
-    let t200 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t196, c_a1_q2 * t192));
-    y[6][19] = mul_add(s_a1_q2, -t200, -c_a1_q2 * t34);
-    y[7][20] = t200 + t36;
-    let t201 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t196, s_a1_q2 * t192));
+    let t100 = t96 + a1_q1_ddot;
+    y[6][16] = t100;
+    let t101 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t100, c_a1_q2 * t98));
+    y[6][19] = mul_add(s_a1_q2, -t101, -w_a1_q2_x * t24);
+    y[7][20] = mul_add(w_a1_q2_z, w_a1_q2_y, t101);
+    let t102 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t100, s_a1_q2 * t98));
     y[6][21] = mul_add(
         s_a1_q2,
-        -t201,
-        mul_add(c_a1_q2, -t36, mul_add(s_a1_q2, -t34, c_a1_q2 * t200)),
+        -t102,
+        mul_add(w_a1_q2_z, -t24, mul_add(w_a1_q2_x, -t25, c_a1_q2 * t101)),
     );
-    y[7][23] = t201 - t34;
-    let t202 = mul_add(s_a1_q2, -t199, c_a1_q2 * t197);
-    y[7][18] = t202;
-    let t203 = mul_add(c_a1_q2, t199, s_a1_q2 * t197);
-    y[7][17] = -t203;
-    let t204 = t193 + a1_q2_ddot;
-    y[7][22] = t204;
-    let t205 = mul_add(p.a1_q3_origin_x, -t35, -p.a1_q3_origin_x * t33) + t202;
-    let t206 = mul_add(p.a1_q3_origin_x, t34, mul_add(p.a1_q3_origin_x, t201, t198));
-    let t207 = mul_add(p.a1_q3_origin_x, t32, mul_add(p.a1_q3_origin_x, -t204, t203));
-    let t208 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t201, c_a1_q3 * t200));
-    let t209 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t201, s_a1_q3 * t200));
-    y[6][24] = mul_add(t209, t39, mul_add(w_a1_q3_y * w_a1_q3_x, t39, t176 * t206));
-    let t210 = mul_add(s_a1_q3, -t207, c_a1_q3 * t205);
-    y[8][25] = t210;
-    let t211 = mul_add(c_a1_q3, t207, s_a1_q3 * t205);
-    y[8][24] = -t211;
-    let t212 = t204 + a1_q3_ddot;
-    y[7][29] = t212;
-    y[8][29] = t212;
-    let t213 = mul_add(w_platform_z, -t50, w_platform_y * t51)
-        + (t186 + mul_add(p.a2_mount_y, -t185, p.a2_mount_z * t188));
-    let t214 = mul_add(w_platform_x, -t51, w_platform_z * t49)
-        + (t182 + mul_add(p.a2_mount_z, -t184, p.a2_mount_x * t185));
-    let t215 = mul_add(w_platform_y, -t49, w_platform_x * t50)
-        + (t187 + mul_add(p.a2_mount_x, -t188, p.a2_mount_y * t184));
-    let t216 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t188, c_a2_q1 * t184));
-    y[5][33] = mul_add(s_a2_q1, t216, c_a2_q1 * t58);
-    y[9][35] = t216 - t59;
-    let t217 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t184, c_a2_q1 * t188));
+    let t103 = t99 + a1_q2_ddot;
+    y[7][22] = t103;
+    let t104 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t102, c_a1_q3 * t101));
+    let t105 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t102, s_a1_q3 * t101));
+    let t106 = t103 + a1_q3_ddot;
+    y[7][29] = t106;
+    y[8][29] = t106;
+    let t107 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t97, c_a2_q1 * t95));
+    y[5][33] = mul_add(s_a2_q1, t107, w_a2_q1_x * t35);
+    let t108 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t95, c_a2_q1 * t97));
     y[5][34] = mul_add(
-        s_a2_q1,
-        -t58,
-        mul_add(s_a2_q1, t217, mul_add(c_a2_q1, t216, c_a2_q1 * t59)),
+        w_a2_q1_x,
+        -t36,
+        mul_add(s_a2_q1, t108, mul_add(c_a2_q1, t107, w_a2_q1_y * t35)),
     );
-    y[9][36] = t217 + t58;
-    let t218 = mul_add(s_a2_q1, t214, c_a2_q1 * t213);
-    y[9][32] = -t218;
-    let t219 = mul_add(s_a2_q1, -t213, c_a2_q1 * t214);
-    y[9][31] = t219;
-    let t220 = t185 + a2_q1_ddot;
-    y[9][37] = t220;
-    let t221 = mul_add(p.a2_q2_origin_z, t58, mul_add(p.a2_q2_origin_z, t217, t218));
-    let t222 = mul_add(p.a2_q2_origin_z, t59, mul_add(p.a2_q2_origin_z, -t216, t219));
-    y[9][38] = c_a2_q2 * t222;
-    y[9][39] = s_a2_q2 * t222;
-    let t223 = mul_add(p.a2_q2_origin_z, -t56, -p.a2_q2_origin_z * t57) + t215;
-    let t224 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t220, c_a2_q2 * t216));
-    y[9][40] = mul_add(s_a2_q2, -t224, -c_a2_q2 * t67);
-    y[10][41] = t224 + t69;
-    let t225 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t220, s_a2_q2 * t216));
+    let t109 = t96 + a2_q1_ddot;
+    y[9][37] = t109;
+    let t110 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t109, c_a2_q2 * t107));
+    y[9][40] = mul_add(s_a2_q2, -t110, -w_a2_q2_x * t41);
+    y[10][41] = mul_add(w_a2_q2_z, w_a2_q2_y, t110);
+    let t111 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t109, s_a2_q2 * t107));
     y[9][42] = mul_add(
         s_a2_q2,
-        -t225,
-        mul_add(c_a2_q2, -t69, mul_add(s_a2_q2, -t67, c_a2_q2 * t224)),
+        -t111,
+        mul_add(w_a2_q2_z, -t41, mul_add(w_a2_q2_x, -t42, c_a2_q2 * t110)),
     );
-    y[10][44] = t225 - t67;
-    let t226 = mul_add(s_a2_q2, -t223, c_a2_q2 * t221);
-    y[10][39] = t226;
-    let t227 = mul_add(c_a2_q2, t223, s_a2_q2 * t221);
-    y[10][38] = -t227;
-    let t228 = t217 + a2_q2_ddot;
-    y[10][43] = t228;
-    let t229 = mul_add(p.a2_q3_origin_x, -t68, -p.a2_q3_origin_x * t66) + t226;
-    let t230 = mul_add(p.a2_q3_origin_x, t67, mul_add(p.a2_q3_origin_x, t225, t222));
-    let t231 = mul_add(p.a2_q3_origin_x, t65, mul_add(p.a2_q3_origin_x, -t228, t227));
-    let t232 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t225, c_a2_q3 * t224));
-    let t233 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t225, s_a2_q3 * t224));
-    y[9][45] = mul_add(t233, t72, mul_add(w_a2_q3_y * w_a2_q3_x, t72, t177 * t230));
-    let t234 = mul_add(s_a2_q3, -t231, c_a2_q3 * t229);
-    y[11][46] = t234;
-    let t235 = mul_add(c_a2_q3, t231, s_a2_q3 * t229);
-    y[11][45] = -t235;
-    let t236 = t228 + a2_q3_ddot;
-    y[10][50] = t236;
-    y[11][50] = t236;
-    let t237 = mul_add(p.rear_right_point_z, -t6, -p.rear_right_point_x * t5);
-    let t238 = mul_add(p.rear_left_point_z, -t6, -p.rear_left_point_x * t5);
-    y[5][59] = -t238;
-    let t239 = mul_add(p.front_right_point_z, -t6, -p.front_right_point_x * t5);
-    y[5][56] = -t239;
-    let t240 = mul_add(p.front_left_point_z, -t6, -p.front_left_point_x * t5);
-    y[5][53] = -t240;
-    let t241 = mul_add(s_a2_q3, -t148, c_a2_q3 * t150);
-    let t242 = mul_add(s_a1_q3, -t154, c_a1_q3 * t156);
-    let t243 = mul_add(s_a2_q3, -t64, c_a2_q3 * t63);
-    let t244 = mul_add(s_a1_q3, -t31, c_a1_q3 * t30);
-    let t245 = mul_add(s_a1_q2, -c_a1_q3, -c_a1_q2 * s_a1_q3);
-    y[6][25] = mul_add(t208, -t39, mul_add(t206, -t245, w_a1_q3_y * w_a1_q3_z * t39));
-    y[6][26] = mul_add(t176, -t42, t208 * t245);
-    y[6][28] = mul_add(t176, -t43, mul_add(t209, t245, mul_add(t176, t208, t245 * t42)));
-    let t246 = mul_add(s_a2_q2, -c_a2_q3, -c_a2_q2 * s_a2_q3);
-    y[9][46] = mul_add(t232, -t72, mul_add(t230, -t246, w_a2_q3_y * w_a2_q3_z * t72));
-    y[9][47] = mul_add(t177, -t75, t232 * t246);
-    y[9][49] = mul_add(t177, -t76, mul_add(t233, t246, mul_add(t177, t232, t246 * t75)));
-    let t247 = mul_add(w_a2_q3_z, -t84, w_a2_q3_x * t83);
+    let t112 = t108 + a2_q2_ddot;
+    y[10][43] = t112;
+    let t113 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t111, c_a2_q3 * t110));
+    let t114 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t111, s_a2_q3 * t110));
+    let t115 = t112 + a2_q3_ddot;
+    y[10][50] = t115;
+    y[11][50] = t115;
+    let t116 = mul_add(s_a2_q3, -t82, c_a2_q3 * t83);
+    let t117 = mul_add(s_a1_q3, -t85, c_a1_q3 * t86);
+    let t118 = mul_add(s_a2_q3, -t40, c_a2_q3 * t39);
+    let t119 = mul_add(s_a1_q3, -t23, c_a1_q3 * t22);
+    let t120 = mul_add(s_a1_q2, -c_a1_q3, -c_a1_q2 * s_a1_q3);
+    y[6][26] = mul_add(t90, -t28, t104 * t120);
+    y[6][28] = mul_add(t90, -t30, mul_add(t105, t120, mul_add(t90, t104, t120 * t28)));
+    let t121 = mul_add(s_a2_q2, -c_a2_q3, -c_a2_q2 * s_a2_q3);
+    y[9][47] = mul_add(t91, -t45, t113 * t121);
+    y[9][49] = mul_add(t91, -t47, mul_add(t114, t121, mul_add(t91, t113, t121 * t45)));
+    let t122 = mul_add(w_a2_q3_z, -t60, w_a2_q3_x * t59);
     y[0][45] = mul_add(
-        t83,
-        -t236,
+        t59,
+        -t115,
         mul_add(
             w_a2_q3_y,
-            -mul_add(w_a2_q3_x, -t90, w_a2_q3_y * t84),
-            mul_add(t90, t233, w_a2_q3_z * t247),
+            -mul_add(w_a2_q3_x, -t66, w_a2_q3_y * t60),
+            mul_add(t66, t114, w_a2_q3_z * t122),
         ),
     );
     y[0][46] = mul_add(
-        t90,
-        -t232,
+        t66,
+        -t113,
         mul_add(
             w_a2_q3_x,
-            -t247,
-            mul_add(t84, t236, w_a2_q3_y * mul_add(w_a2_q3_y, -t83, w_a2_q3_z * t90)),
+            -t122,
+            mul_add(t60, t115, w_a2_q3_y * mul_add(w_a2_q3_y, -t59, w_a2_q3_z * t66)),
         ),
     );
-    let t248 = mul_add(w_a2_q2_z, -t82, w_a2_q2_x * t81);
+    let t123 = mul_add(w_a2_q2_z, -t58, w_a2_q2_x * t57);
     y[0][38] = mul_add(
-        t81,
-        -t228,
+        t57,
+        -t112,
         mul_add(
             w_a2_q2_y,
-            -mul_add(w_a2_q2_x, -t90, w_a2_q2_y * t82),
-            mul_add(t90, t225, w_a2_q2_z * t248),
+            -mul_add(w_a2_q2_x, -t66, w_a2_q2_y * t58),
+            mul_add(t66, t111, w_a2_q2_z * t123),
         ),
     );
     y[0][39] = mul_add(
-        t90,
-        -t224,
+        t66,
+        -t110,
         mul_add(
             w_a2_q2_x,
-            -t248,
-            mul_add(t82, t228, w_a2_q2_y * mul_add(w_a2_q2_y, -t81, w_a2_q2_z * t90)),
+            -t123,
+            mul_add(t58, t112, w_a2_q2_y * mul_add(w_a2_q2_y, -t57, w_a2_q2_z * t66)),
         ),
     );
-    let t249 = mul_add(w_a2_q1_x, -t90, w_a2_q1_y * t80);
+    let t124 = mul_add(w_a2_q1_x, -t66, w_a2_q1_y * t56);
     y[0][31] = mul_add(
         t8,
-        -t217,
+        -t108,
         mul_add(
             w_a2_q1_y,
-            -t249,
-            mul_add(t90, t220, w_a2_q1_z * mul_add(w_a2_q1_z, -t80, t8 * w_a2_q1_x)),
+            -t124,
+            mul_add(t66, t109, w_a2_q1_z * mul_add(w_a2_q1_z, -t56, t8 * w_a2_q1_x)),
         ),
     );
     y[0][32] = mul_add(
-        t80,
-        -t220,
+        t56,
+        -t109,
         mul_add(
             w_a2_q1_z,
-            -mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t90),
-            mul_add(t8, t216, w_a2_q1_x * t249),
+            -mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t66),
+            mul_add(t8, t107, w_a2_q1_x * t124),
         ),
     );
-    let t250 = mul_add(w_a1_q3_z, -t89, w_a1_q3_x * t88);
+    let t125 = mul_add(w_a1_q3_z, -t65, w_a1_q3_x * t64);
     y[0][24] = mul_add(
-        t88,
-        -t212,
+        t64,
+        -t106,
         mul_add(
             w_a1_q3_y,
-            -mul_add(w_a1_q3_x, -t91, w_a1_q3_y * t89),
-            mul_add(t91, t209, w_a1_q3_z * t250),
+            -mul_add(w_a1_q3_x, -t67, w_a1_q3_y * t65),
+            mul_add(t67, t105, w_a1_q3_z * t125),
         ),
     );
     y[0][25] = mul_add(
-        t91,
-        -t208,
+        t67,
+        -t104,
         mul_add(
             w_a1_q3_x,
-            -t250,
-            mul_add(t89, t212, w_a1_q3_y * mul_add(w_a1_q3_y, -t88, w_a1_q3_z * t91)),
+            -t125,
+            mul_add(t65, t106, w_a1_q3_y * mul_add(w_a1_q3_y, -t64, w_a1_q3_z * t67)),
         ),
     );
-    let t251 = mul_add(w_a1_q2_z, -t87, w_a1_q2_x * t86);
+    let t126 = mul_add(w_a1_q2_z, -t63, w_a1_q2_x * t62);
     y[0][17] = mul_add(
-        t86,
-        -t204,
+        t62,
+        -t103,
         mul_add(
             w_a1_q2_y,
-            -mul_add(w_a1_q2_x, -t91, w_a1_q2_y * t87),
-            mul_add(t91, t201, w_a1_q2_z * t251),
+            -mul_add(w_a1_q2_x, -t67, w_a1_q2_y * t63),
+            mul_add(t67, t102, w_a1_q2_z * t126),
         ),
     );
     y[0][18] = mul_add(
-        t91,
-        -t200,
+        t67,
+        -t101,
         mul_add(
             w_a1_q2_x,
-            -t251,
-            mul_add(t87, t204, w_a1_q2_y * mul_add(w_a1_q2_y, -t86, w_a1_q2_z * t91)),
+            -t126,
+            mul_add(t63, t103, w_a1_q2_y * mul_add(w_a1_q2_y, -t62, w_a1_q2_z * t67)),
         ),
     );
-    let t252 = mul_add(w_a1_q1_x, -t91, w_a1_q1_y * t85);
+    let t127 = mul_add(w_a1_q1_x, -t67, w_a1_q1_y * t61);
     y[0][10] = mul_add(
         t8,
-        -t193,
+        -t99,
         mul_add(
             w_a1_q1_y,
-            -t252,
-            mul_add(t91, t196, w_a1_q1_z * mul_add(w_a1_q1_z, -t85, t8 * w_a1_q1_x)),
+            -t127,
+            mul_add(t67, t100, w_a1_q1_z * mul_add(w_a1_q1_z, -t61, t8 * w_a1_q1_x)),
         ),
     );
     y[0][11] = mul_add(
-        t85,
-        -t196,
+        t61,
+        -t100,
         mul_add(
             w_a1_q1_z,
-            -mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t91),
-            mul_add(t8, t192, w_a1_q1_x * t252),
+            -mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t67),
+            mul_add(t8, t98, w_a1_q1_x * t127),
         ),
     );
-    let t253 = mul_add(t7, w_platform_y, w_platform_x * t2);
-    let t254 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
+    let t128 = mul_add(t7, w_platform_y, w_platform_x * t2);
+    let t129 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
     y[0][1] = mul_add(
-        t185,
+        t96,
         -t2,
-        mul_add(t8, -t188, mul_add(w_platform_y, -t253, w_platform_z * t254)),
+        mul_add(t8, -t97, mul_add(w_platform_y, -t128, w_platform_z * t129)),
     );
-    let t255 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
+    let t130 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
     y[0][2] = mul_add(
         t7,
-        -t185,
-        mul_add(w_platform_z, -t255, mul_add(t8, t184, w_platform_x * t253)),
+        -t96,
+        mul_add(w_platform_z, -t130, mul_add(t8, t95, w_platform_x * t128)),
     );
-    y[0][3] = mul_add(
-        w_platform_x,
-        -t254,
-        mul_add(t7, t188, mul_add(t184, t2, w_platform_y * t255)),
-    );
-    let t256 = mul_add(w_a2_q3_z, -t96, w_a2_q3_x * t95);
+    y[0][3] = mul_add(w_platform_x, -t129, mul_add(t7, t97, mul_add(t95, t2, w_platform_y * t130)));
+    let t131 = mul_add(w_a2_q3_z, -t72, w_a2_q3_x * t71);
     y[1][45] = mul_add(
-        t95,
-        -t236,
+        t71,
+        -t115,
         mul_add(
             w_a2_q3_y,
-            -mul_add(w_a2_q3_x, -t102, w_a2_q3_y * t96),
-            mul_add(t102, t233, w_a2_q3_z * t256),
+            -mul_add(w_a2_q3_x, -t78, w_a2_q3_y * t72),
+            mul_add(t78, t114, w_a2_q3_z * t131),
         ),
     );
     y[1][46] = mul_add(
-        t102,
-        -t232,
+        t78,
+        -t113,
         mul_add(
             w_a2_q3_x,
-            -t256,
-            mul_add(t96, t236, w_a2_q3_y * mul_add(w_a2_q3_y, -t95, w_a2_q3_z * t102)),
+            -t131,
+            mul_add(t72, t115, w_a2_q3_y * mul_add(w_a2_q3_y, -t71, w_a2_q3_z * t78)),
         ),
     );
-    let t257 = mul_add(w_a2_q2_z, -t94, w_a2_q2_x * t93);
+    let t132 = mul_add(w_a2_q2_z, -t70, w_a2_q2_x * t69);
     y[1][38] = mul_add(
-        t93,
-        -t228,
+        t69,
+        -t112,
         mul_add(
             w_a2_q2_y,
-            -mul_add(w_a2_q2_x, -t102, w_a2_q2_y * t94),
-            mul_add(t102, t225, w_a2_q2_z * t257),
+            -mul_add(w_a2_q2_x, -t78, w_a2_q2_y * t70),
+            mul_add(t78, t111, w_a2_q2_z * t132),
         ),
     );
     y[1][39] = mul_add(
-        t102,
-        -t224,
+        t78,
+        -t110,
         mul_add(
             w_a2_q2_x,
-            -t257,
-            mul_add(t94, t228, w_a2_q2_y * mul_add(w_a2_q2_y, -t93, w_a2_q2_z * t102)),
+            -t132,
+            mul_add(t70, t112, w_a2_q2_y * mul_add(w_a2_q2_y, -t69, w_a2_q2_z * t78)),
         ),
     );
-    let t258 = mul_add(w_a2_q1_x, -t102, w_a2_q1_y * t92);
+    let t133 = mul_add(w_a2_q1_x, -t78, w_a2_q1_y * t68);
     y[1][31] = mul_add(
         t10,
-        -t217,
+        -t108,
         mul_add(
             w_a2_q1_y,
-            -t258,
-            mul_add(t102, t220, w_a2_q1_z * mul_add(w_a2_q1_z, -t92, t10 * w_a2_q1_x)),
+            -t133,
+            mul_add(t78, t109, w_a2_q1_z * mul_add(w_a2_q1_z, -t68, t10 * w_a2_q1_x)),
         ),
     );
     y[1][32] = mul_add(
-        t92,
-        -t220,
+        t68,
+        -t109,
         mul_add(
             w_a2_q1_z,
-            -mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t102),
-            mul_add(t10, t216, w_a2_q1_x * t258),
+            -mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t78),
+            mul_add(t10, t107, w_a2_q1_x * t133),
         ),
     );
-    let t259 = mul_add(w_a1_q3_z, -t101, w_a1_q3_x * t100);
+    let t134 = mul_add(w_a1_q3_z, -t77, w_a1_q3_x * t76);
     y[1][24] = mul_add(
-        t100,
-        -t212,
+        t76,
+        -t106,
         mul_add(
             w_a1_q3_y,
-            -mul_add(w_a1_q3_x, -t103, w_a1_q3_y * t101),
-            mul_add(t103, t209, w_a1_q3_z * t259),
+            -mul_add(w_a1_q3_x, -t79, w_a1_q3_y * t77),
+            mul_add(t79, t105, w_a1_q3_z * t134),
         ),
     );
     y[1][25] = mul_add(
-        t103,
-        -t208,
+        t79,
+        -t104,
         mul_add(
             w_a1_q3_x,
-            -t259,
-            mul_add(t101, t212, w_a1_q3_y * mul_add(w_a1_q3_y, -t100, w_a1_q3_z * t103)),
+            -t134,
+            mul_add(t77, t106, w_a1_q3_y * mul_add(w_a1_q3_y, -t76, w_a1_q3_z * t79)),
         ),
     );
-    let t260 = mul_add(w_a1_q2_z, -t99, w_a1_q2_x * t98);
+    let t135 = mul_add(w_a1_q2_z, -t75, w_a1_q2_x * t74);
     y[1][17] = mul_add(
-        t98,
-        -t204,
+        t74,
+        -t103,
         mul_add(
             w_a1_q2_y,
-            -mul_add(w_a1_q2_x, -t103, w_a1_q2_y * t99),
-            mul_add(t103, t201, w_a1_q2_z * t260),
+            -mul_add(w_a1_q2_x, -t79, w_a1_q2_y * t75),
+            mul_add(t79, t102, w_a1_q2_z * t135),
         ),
     );
     y[1][18] = mul_add(
-        t103,
-        -t200,
+        t79,
+        -t101,
         mul_add(
             w_a1_q2_x,
-            -t260,
-            mul_add(t99, t204, w_a1_q2_y * mul_add(w_a1_q2_y, -t98, w_a1_q2_z * t103)),
+            -t135,
+            mul_add(t75, t103, w_a1_q2_y * mul_add(w_a1_q2_y, -t74, w_a1_q2_z * t79)),
         ),
     );
-    let t261 = mul_add(w_a1_q1_x, -t103, w_a1_q1_y * t97);
+    let t136 = mul_add(w_a1_q1_x, -t79, w_a1_q1_y * t73);
     y[1][10] = mul_add(
         t10,
-        -t193,
+        -t99,
         mul_add(
             w_a1_q1_y,
-            -t261,
-            mul_add(t103, t196, w_a1_q1_z * mul_add(w_a1_q1_z, -t97, t10 * w_a1_q1_x)),
+            -t136,
+            mul_add(t79, t100, w_a1_q1_z * mul_add(w_a1_q1_z, -t73, t10 * w_a1_q1_x)),
         ),
     );
     y[1][11] = mul_add(
-        t97,
-        -t196,
+        t73,
+        -t100,
         mul_add(
             w_a1_q1_z,
-            -mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t103),
-            mul_add(t10, t192, w_a1_q1_x * t261),
+            -mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t79),
+            mul_add(t10, t98, w_a1_q1_x * t136),
         ),
     );
-    let t262 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
-    let t263 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    let t137 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
+    let t138 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
     y[1][1] = mul_add(
         t10,
-        -t188,
-        mul_add(w_platform_y, -t262, mul_add(t185, t1, w_platform_z * t263)),
+        -t97,
+        mul_add(w_platform_y, -t137, mul_add(t96, t1, w_platform_z * t138)),
     );
-    let t264 = mul_add(t10, -w_platform_y, w_platform_z * t1);
+    let t139 = mul_add(t10, -w_platform_y, w_platform_z * t1);
     y[1][2] = mul_add(
         t9,
-        -t185,
-        mul_add(w_platform_z, -t264, mul_add(t10, t184, w_platform_x * t262)),
+        -t96,
+        mul_add(w_platform_z, -t139, mul_add(t10, t95, w_platform_x * t137)),
     );
     y[1][3] = mul_add(
-        t184,
+        t95,
         -t1,
-        mul_add(w_platform_x, -t263, mul_add(t9, t188, w_platform_y * t264)),
+        mul_add(w_platform_x, -t138, mul_add(t9, t97, w_platform_y * t139)),
     );
-    let t265 = mul_add(t62, -w_a2_q3_x, w_a2_q3_y * t78);
-    let t266 = mul_add(w_a2_q3_z, -t78, w_a2_q3_x * t79);
-    y[3][50] = mul_add(t62, t236, w_a2_q3_y * t266);
-    let t267 = mul_add(w_a2_q3_y, -t79, t62 * w_a2_q3_z);
-    y[3][47] = mul_add(t78, t232, w_a2_q3_x * t267);
-    y[3][49] = mul_add(t78, t233, mul_add(w_a2_q3_z, t267, mul_add(t79, t232, w_a2_q3_x * t265)));
-    let t268 = mul_add(t62, t233, w_a2_q3_z * t266);
-    let t269 = mul_add(t78, t236, w_a2_q3_y * t267);
-    let t270 = mul_add(t62, -w_a2_q2_x, w_a2_q2_y * t70);
-    let t271 = mul_add(w_a2_q2_z, -t70, w_a2_q2_x * t71);
-    y[3][43] = mul_add(t62, t228, w_a2_q2_y * t271);
-    let t272 = mul_add(w_a2_q2_y, -t71, t62 * w_a2_q2_z);
-    y[3][40] = mul_add(t70, t224, w_a2_q2_x * t272);
-    y[3][42] = mul_add(t70, t225, mul_add(w_a2_q2_z, t272, mul_add(t71, t224, w_a2_q2_x * t270)));
-    let t273 = mul_add(t62, t225, w_a2_q2_z * t271);
-    let t274 = mul_add(t70, t228, w_a2_q2_y * t272);
-    let t275 = mul_add(w_a2_q1_x, -t62, w_a2_q1_y * t61);
-    y[3][37] = mul_add(t220, t5, w_a2_q1_z * t275);
-    let t276 = mul_add(w_a2_q1_z, -t61, w_a2_q1_x * t5);
-    let t277 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t62);
-    y[3][33] = mul_add(t61, t216, w_a2_q1_x * t277);
-    y[3][34] = mul_add(t62, t216, mul_add(w_a2_q1_x, t276, mul_add(t61, t217, w_a2_q1_y * t277)));
-    let t278 = mul_add(t216, t5, w_a2_q1_x * t275);
-    let t279 = mul_add(t62, t220, w_a2_q1_z * t276);
-    let t280 = mul_add(t29, -w_a1_q3_x, w_a1_q3_y * t45);
-    let t281 = mul_add(w_a1_q3_z, -t45, w_a1_q3_x * t46);
-    y[3][29] = mul_add(t29, t212, w_a1_q3_y * t281);
-    let t282 = mul_add(w_a1_q3_y, -t46, t29 * w_a1_q3_z);
-    y[3][26] = mul_add(t45, t208, w_a1_q3_x * t282);
-    y[3][28] = mul_add(t45, t209, mul_add(w_a1_q3_z, t282, mul_add(t46, t208, w_a1_q3_x * t280)));
-    let t283 = mul_add(t29, t209, w_a1_q3_z * t281);
-    let t284 = mul_add(t45, t212, w_a1_q3_y * t282);
-    let t285 = mul_add(t29, -w_a1_q2_x, w_a1_q2_y * t37);
-    let t286 = mul_add(w_a1_q2_z, -t37, w_a1_q2_x * t38);
-    y[3][22] = mul_add(t29, t204, w_a1_q2_y * t286);
-    let t287 = mul_add(w_a1_q2_y, -t38, t29 * w_a1_q2_z);
-    y[3][19] = mul_add(t37, t200, w_a1_q2_x * t287);
-    y[3][21] = mul_add(t37, t201, mul_add(w_a1_q2_z, t287, mul_add(t38, t200, w_a1_q2_x * t285)));
-    let t288 = mul_add(t29, t201, w_a1_q2_z * t286);
-    let t289 = mul_add(t37, t204, w_a1_q2_y * t287);
-    let t290 = mul_add(w_a1_q1_x, -t29, w_a1_q1_y * t28);
-    y[3][16] = mul_add(t196, t5, w_a1_q1_z * t290);
-    let t291 = mul_add(w_a1_q1_z, -t28, w_a1_q1_x * t5);
-    let t292 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t29);
-    y[3][12] = mul_add(t28, t192, w_a1_q1_x * t292);
-    y[3][13] = mul_add(t29, t192, mul_add(w_a1_q1_x, t291, mul_add(t28, t193, w_a1_q1_y * t292)));
-    let t293 = mul_add(t192, t5, w_a1_q1_x * t290);
-    let t294 = mul_add(t29, t196, w_a1_q1_z * t291);
-    let t295 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
-    y[3][9] = mul_add(t185, t5, w_platform_z * t295);
-    let t296 = mul_add(w_platform_z, t6, w_platform_x * t5);
-    y[3][7] = mul_add(s_roll, t188, w_platform_y * t296);
-    let t297 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
-    y[3][4] = mul_add(t184, -t6, w_platform_x * t297);
-    let t298 = mul_add(t184, t5, w_platform_x * t295);
-    let t299 = mul_add(s_roll, t185, w_platform_z * t296);
-    let t300 = mul_add(t62, t232, w_a2_q3_x * t266);
-    y[2][46] = t269 - t300;
-    y[3][48] = t269 + t300;
-    let t301 = mul_add(t79, t236, w_a2_q3_y * t265);
-    y[2][45] = t268 - t301;
-    y[3][51] = t268 + t301;
-    let t302 = mul_add(t62, t224, w_a2_q2_x * t271);
-    y[2][39] = t274 - t302;
-    y[3][41] = t274 + t302;
-    let t303 = mul_add(t71, t228, w_a2_q2_y * t270);
-    y[2][38] = t273 - t303;
-    y[3][44] = t273 + t303;
-    let t304 = mul_add(t61, t220, w_a2_q1_z * t277);
-    y[2][32] = t278 - t304;
-    y[3][35] = t278 + t304;
-    let t305 = mul_add(t217, t5, w_a2_q1_y * t275);
-    y[2][31] = t279 - t305;
-    y[3][36] = t279 + t305;
-    let t306 = mul_add(t29, t208, w_a1_q3_x * t281);
-    y[2][25] = t284 - t306;
-    y[3][27] = t284 + t306;
-    let t307 = mul_add(t46, t212, w_a1_q3_y * t280);
-    y[2][24] = t283 - t307;
-    y[3][30] = t283 + t307;
-    let t308 = mul_add(t29, t200, w_a1_q2_x * t286);
-    y[2][18] = t289 - t308;
-    y[3][20] = t289 + t308;
-    let t309 = mul_add(t38, t204, w_a1_q2_y * t285);
-    y[2][17] = t288 - t309;
-    y[3][23] = t288 + t309;
-    let t310 = mul_add(t28, t196, w_a1_q1_z * t292);
-    y[2][11] = t293 - t310;
-    y[3][14] = t293 + t310;
-    let t311 = mul_add(t193, t5, w_a1_q1_y * t290);
-    y[2][10] = t294 - t311;
-    y[3][15] = t294 + t311;
-    let t312 = mul_add(s_roll, t184, w_platform_x * t296);
-    let t313 = mul_add(t188, -t6, w_platform_y * t297);
-    y[2][3] = t313 - t312;
-    y[3][5] = t313 + t312;
-    let t314 = mul_add(w_platform_z, -t297, t185 * t6);
-    y[2][2] = t298 + t314;
-    y[3][6] = t298 - t314;
-    let t315 = mul_add(t188, t5, w_platform_y * t295);
-    y[2][1] = t299 - t315;
-    y[3][8] = t299 + t315;
-    let t316 = mul_add(w_a2_q3_z, -t113, w_a2_q3_x * t112);
-    y[3][45] = mul_add(t62, -t235, mul_add(t126, t233, mul_add(w_a2_q3_z, t316, t79 * t230)))
-        - mul_add(t112, t236, w_a2_q3_y * mul_add(w_a2_q3_x, -t126, w_a2_q3_y * t113));
-    y[3][46] = mul_add(
-        t78,
-        -t230,
-        mul_add(
-            t113,
-            t236,
-            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t112, w_a2_q3_z * t126), t62 * t234),
-        ),
-    )
-        - mul_add(t126, t232, w_a2_q3_x * t316);
-    let t317 = mul_add(w_a2_q2_z, -t110, w_a2_q2_x * t109);
-    y[3][38] = mul_add(t62, -t227, mul_add(t125, t225, mul_add(w_a2_q2_z, t317, t71 * t222)))
-        - mul_add(t109, t228, w_a2_q2_y * mul_add(w_a2_q2_x, -t125, w_a2_q2_y * t110));
-    y[3][39] = mul_add(
-        t70,
-        -t222,
-        mul_add(
-            t110,
-            t228,
-            mul_add(w_a2_q2_y, mul_add(w_a2_q2_y, -t109, w_a2_q2_z * t125), t62 * t226),
-        ),
-    )
-        - mul_add(t125, t224, w_a2_q2_x * t317);
-    let t318 = mul_add(w_a2_q1_x, -t124, w_a2_q1_y * t107);
-    y[3][31] = mul_add(
-        t62,
-        -t215,
-        mul_add(
-            t124,
-            t220,
-            mul_add(w_a2_q1_z, mul_add(w_a2_q1_z, -t107, w_a2_q1_x * t104), t219 * t5),
-        ),
-    )
-        - mul_add(t104, t217, w_a2_q1_y * t318);
-    y[3][32] = mul_add(t218, -t5, mul_add(t104, t216, mul_add(w_a2_q1_x, t318, t61 * t215)))
-        - mul_add(t107, t220, w_a2_q1_z * mul_add(w_a2_q1_y, -t104, w_a2_q1_z * t124));
-    let t319 = mul_add(w_a1_q3_z, -t123, w_a1_q3_x * t122);
-    y[3][24] = mul_add(t29, -t211, mul_add(t129, t209, mul_add(w_a1_q3_z, t319, t46 * t206)))
-        - mul_add(t122, t212, w_a1_q3_y * mul_add(w_a1_q3_x, -t129, w_a1_q3_y * t123));
-    y[3][25] = mul_add(
-        t45,
-        -t206,
-        mul_add(
-            t123,
-            t212,
-            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t122, w_a1_q3_z * t129), t29 * t210),
-        ),
-    )
-        - mul_add(t129, t208, w_a1_q3_x * t319);
-    let t320 = mul_add(w_a1_q2_z, -t120, w_a1_q2_x * t119);
-    y[3][17] = mul_add(t29, -t203, mul_add(t128, t201, mul_add(w_a1_q2_z, t320, t38 * t198)))
-        - mul_add(t119, t204, w_a1_q2_y * mul_add(w_a1_q2_x, -t128, w_a1_q2_y * t120));
-    y[3][18] = mul_add(
-        t37,
-        -t198,
-        mul_add(
-            t120,
-            t204,
-            mul_add(w_a1_q2_y, mul_add(w_a1_q2_y, -t119, w_a1_q2_z * t128), t29 * t202),
-        ),
-    )
-        - mul_add(t128, t200, w_a1_q2_x * t320);
-    let t321 = mul_add(w_a1_q1_x, -t127, w_a1_q1_y * t117);
-    y[3][10] = mul_add(
-        t29,
-        -t191,
-        mul_add(
-            t127,
-            t196,
-            mul_add(w_a1_q1_z, mul_add(w_a1_q1_z, -t117, w_a1_q1_x * t114), t195 * t5),
-        ),
-    )
-        - mul_add(t114, t193, w_a1_q1_y * t321);
-    y[3][11] = mul_add(t194, -t5, mul_add(t114, t192, mul_add(w_a1_q1_x, t321, t28 * t191)))
-        - mul_add(t117, t196, w_a1_q1_z * mul_add(w_a1_q1_y, -t114, w_a1_q1_z * t127));
-    let t322 = mul_add(w_a2_q3_y, t241, w_a2_q3_x * t54);
-    let t323 = mul_add(w_a2_q3_z, -t241, w_a2_q3_x * t151);
-    y[4][50] = mul_add(t236, -t54, w_a2_q3_y * t323);
-    y[4][51] = mul_add(t233, -t54, mul_add(t151, t236, mul_add(w_a2_q3_z, t323, w_a2_q3_y * t322)));
-    let t324 = mul_add(w_a2_q3_z, -t54, -w_a2_q3_y * t151);
-    y[4][47] = mul_add(t232, t241, w_a2_q3_x * t324);
-    y[4][48] = mul_add(t232, -t54, mul_add(t236, t241, mul_add(w_a2_q3_y, t324, w_a2_q3_x * t323)));
-    y[4][49] = mul_add(t233, t241, mul_add(t151, t232, mul_add(w_a2_q3_z, t324, w_a2_q3_x * t322)));
-    let t325 = mul_add(w_a2_q3_z, -t137, w_a2_q3_x * t136);
-    y[4][45] = mul_add(t149, t233, mul_add(w_a2_q3_z, t325, mul_add(t235, t54, t151 * t230)))
-        - mul_add(t136, t236, w_a2_q3_y * mul_add(w_a2_q3_x, -t149, w_a2_q3_y * t137));
-    y[4][46] = mul_add(
-        t230,
-        -t241,
-        mul_add(
-            t234,
-            -t54,
-            mul_add(t137, t236, w_a2_q3_y * mul_add(w_a2_q3_y, -t136, w_a2_q3_z * t149)),
-        ),
-    )
-        - mul_add(t149, t232, w_a2_q3_x * t325);
-    let t326 = mul_add(w_a2_q2_y, t150, w_a2_q2_x * t54);
-    let t327 = mul_add(w_a2_q2_z, -t150, w_a2_q2_x * t148);
-    y[4][43] = mul_add(t228, -t54, w_a2_q2_y * t327);
-    y[4][44] = mul_add(t225, -t54, mul_add(t148, t228, mul_add(w_a2_q2_z, t327, w_a2_q2_y * t326)));
-    let t328 = mul_add(w_a2_q2_z, -t54, -w_a2_q2_y * t148);
-    y[4][40] = mul_add(t150, t224, w_a2_q2_x * t328);
-    y[4][41] = mul_add(t224, -t54, mul_add(t150, t228, mul_add(w_a2_q2_y, t328, w_a2_q2_x * t327)));
-    y[4][42] = mul_add(t150, t225, mul_add(t148, t224, mul_add(w_a2_q2_z, t328, w_a2_q2_x * t326)));
-    let t329 = mul_add(w_a2_q2_z, -t134, w_a2_q2_x * t133);
-    y[4][38] = mul_add(t147, t225, mul_add(w_a2_q2_z, t329, mul_add(t227, t54, t148 * t222)))
-        - mul_add(t133, t228, w_a2_q2_y * mul_add(w_a2_q2_x, -t147, w_a2_q2_y * t134));
-    y[4][39] = mul_add(
-        t150,
-        -t222,
-        mul_add(
-            t226,
-            -t54,
-            mul_add(t134, t228, w_a2_q2_y * mul_add(w_a2_q2_y, -t133, w_a2_q2_z * t147)),
-        ),
-    )
-        - mul_add(t147, t224, w_a2_q2_x * t329);
-    let t330 = mul_add(w_a2_q1_y, t52, w_a2_q1_x * t54);
-    y[4][37] = mul_add(s_pitch, t220, w_a2_q1_z * t330);
-    let t331 = mul_add(w_a2_q1_z, -t52, s_pitch * w_a2_q1_x);
+    let t140 = mul_add(t38, -w_a2_q3_x, w_a2_q3_y * t48);
+    let t141 = mul_add(w_a2_q3_z, -t48, w_a2_q3_x * t49);
+    y[3][50] = mul_add(t38, t115, w_a2_q3_y * t141);
+    let t142 = mul_add(w_a2_q3_y, -t49, t38 * w_a2_q3_z);
+    y[3][47] = mul_add(t48, t113, w_a2_q3_x * t142);
+    y[3][49] = mul_add(t48, t114, mul_add(w_a2_q3_z, t142, mul_add(t49, t113, w_a2_q3_x * t140)));
+    let t143 = mul_add(t38, t114, w_a2_q3_z * t141);
+    let t144 = mul_add(t48, t115, w_a2_q3_y * t142);
+    let t145 = mul_add(t38, -w_a2_q2_x, w_a2_q2_y * t43);
+    let t146 = mul_add(w_a2_q2_z, -t43, w_a2_q2_x * t44);
+    y[3][43] = mul_add(t38, t112, w_a2_q2_y * t146);
+    let t147 = mul_add(w_a2_q2_y, -t44, t38 * w_a2_q2_z);
+    y[3][40] = mul_add(t43, t110, w_a2_q2_x * t147);
+    y[3][42] = mul_add(t43, t111, mul_add(w_a2_q2_z, t147, mul_add(t44, t110, w_a2_q2_x * t145)));
+    let t148 = mul_add(t38, t111, w_a2_q2_z * t146);
+    let t149 = mul_add(t43, t112, w_a2_q2_y * t147);
+    let t150 = mul_add(w_a2_q1_x, -t38, w_a2_q1_y * t37);
+    y[3][37] = mul_add(t109, t5, w_a2_q1_z * t150);
+    let t151 = mul_add(w_a2_q1_z, -t37, w_a2_q1_x * t5);
+    let t152 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t38);
+    y[3][33] = mul_add(t37, t107, w_a2_q1_x * t152);
+    y[3][34] = mul_add(t38, t107, mul_add(w_a2_q1_x, t151, mul_add(t37, t108, w_a2_q1_y * t152)));
+    let t153 = mul_add(t107, t5, w_a2_q1_x * t150);
+    let t154 = mul_add(t38, t109, w_a2_q1_z * t151);
+    let t155 = mul_add(t21, -w_a1_q3_x, w_a1_q3_y * t31);
+    let t156 = mul_add(w_a1_q3_z, -t31, w_a1_q3_x * t32);
+    y[3][29] = mul_add(t21, t106, w_a1_q3_y * t156);
+    let t157 = mul_add(w_a1_q3_y, -t32, t21 * w_a1_q3_z);
+    y[3][26] = mul_add(t31, t104, w_a1_q3_x * t157);
+    y[3][28] = mul_add(t31, t105, mul_add(w_a1_q3_z, t157, mul_add(t32, t104, w_a1_q3_x * t155)));
+    let t158 = mul_add(t21, t105, w_a1_q3_z * t156);
+    let t159 = mul_add(t31, t106, w_a1_q3_y * t157);
+    let t160 = mul_add(t21, -w_a1_q2_x, w_a1_q2_y * t26);
+    let t161 = mul_add(w_a1_q2_z, -t26, w_a1_q2_x * t27);
+    y[3][22] = mul_add(t21, t103, w_a1_q2_y * t161);
+    let t162 = mul_add(w_a1_q2_y, -t27, t21 * w_a1_q2_z);
+    y[3][19] = mul_add(t26, t101, w_a1_q2_x * t162);
+    y[3][21] = mul_add(t26, t102, mul_add(w_a1_q2_z, t162, mul_add(t27, t101, w_a1_q2_x * t160)));
+    let t163 = mul_add(t21, t102, w_a1_q2_z * t161);
+    let t164 = mul_add(t26, t103, w_a1_q2_y * t162);
+    let t165 = mul_add(w_a1_q1_x, -t21, w_a1_q1_y * t20);
+    y[3][16] = mul_add(t100, t5, w_a1_q1_z * t165);
+    let t166 = mul_add(w_a1_q1_z, -t20, w_a1_q1_x * t5);
+    let t167 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t21);
+    y[3][12] = mul_add(t20, t98, w_a1_q1_x * t167);
+    y[3][13] = mul_add(t21, t98, mul_add(w_a1_q1_x, t166, mul_add(t20, t99, w_a1_q1_y * t167)));
+    let t168 = mul_add(t98, t5, w_a1_q1_x * t165);
+    let t169 = mul_add(t21, t100, w_a1_q1_z * t166);
+    let t170 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
+    y[3][9] = mul_add(t96, t5, w_platform_z * t170);
+    let t171 = mul_add(w_platform_z, t6, w_platform_x * t5);
+    y[3][7] = mul_add(s_roll, t97, w_platform_y * t171);
+    let t172 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
+    y[3][4] = mul_add(t95, -t6, w_platform_x * t172);
+    let t173 = mul_add(t95, t5, w_platform_x * t170);
+    let t174 = mul_add(s_roll, t96, w_platform_z * t171);
+    let t175 = mul_add(t38, t113, w_a2_q3_x * t141);
+    y[2][46] = t144 - t175;
+    y[3][48] = t144 + t175;
+    let t176 = mul_add(t49, t115, w_a2_q3_y * t140);
+    y[2][45] = t143 - t176;
+    y[3][51] = t143 + t176;
+    let t177 = mul_add(t38, t110, w_a2_q2_x * t146);
+    y[2][39] = t149 - t177;
+    y[3][41] = t149 + t177;
+    let t178 = mul_add(t44, t112, w_a2_q2_y * t145);
+    y[2][38] = t148 - t178;
+    y[3][44] = t148 + t178;
+    let t179 = mul_add(t37, t109, w_a2_q1_z * t152);
+    y[2][32] = t153 - t179;
+    y[3][35] = t153 + t179;
+    let t180 = mul_add(t108, t5, w_a2_q1_y * t150);
+    y[2][31] = t154 - t180;
+    y[3][36] = t154 + t180;
+    let t181 = mul_add(t21, t104, w_a1_q3_x * t156);
+    y[2][25] = t159 - t181;
+    y[3][27] = t159 + t181;
+    let t182 = mul_add(t32, t106, w_a1_q3_y * t155);
+    y[2][24] = t158 - t182;
+    y[3][30] = t158 + t182;
+    let t183 = mul_add(t21, t101, w_a1_q2_x * t161);
+    y[2][18] = t164 - t183;
+    y[3][20] = t164 + t183;
+    let t184 = mul_add(t27, t103, w_a1_q2_y * t160);
+    y[2][17] = t163 - t184;
+    y[3][23] = t163 + t184;
+    let t185 = mul_add(t20, t100, w_a1_q1_z * t167);
+    y[2][11] = t168 - t185;
+    y[3][14] = t168 + t185;
+    let t186 = mul_add(t99, t5, w_a1_q1_y * t165);
+    y[2][10] = t169 - t186;
+    y[3][15] = t169 + t186;
+    let t187 = mul_add(s_roll, t95, w_platform_x * t171);
+    let t188 = mul_add(t97, -t6, w_platform_y * t172);
+    y[2][3] = t188 - t187;
+    y[3][5] = t188 + t187;
+    let t189 = mul_add(w_platform_z, -t172, t96 * t6);
+    y[2][2] = t173 + t189;
+    y[3][6] = t173 - t189;
+    let t190 = mul_add(t97, t5, w_platform_y * t170);
+    y[2][1] = t174 - t190;
+    y[3][8] = t174 + t190;
+    let t191 = mul_add(w_a2_q3_y, t116, w_a2_q3_x * t34);
+    let t192 = mul_add(w_a2_q3_z, -t116, w_a2_q3_x * t84);
+    y[4][50] = mul_add(t115, -t34, w_a2_q3_y * t192);
+    y[4][51] = mul_add(t114, -t34, mul_add(t84, t115, mul_add(w_a2_q3_z, t192, w_a2_q3_y * t191)));
+    let t193 = mul_add(w_a2_q3_z, -t34, -w_a2_q3_y * t84);
+    y[4][47] = mul_add(t113, t116, w_a2_q3_x * t193);
+    y[4][48] = mul_add(t113, -t34, mul_add(t115, t116, mul_add(w_a2_q3_y, t193, w_a2_q3_x * t192)));
+    y[4][49] = mul_add(t114, t116, mul_add(t84, t113, mul_add(w_a2_q3_z, t193, w_a2_q3_x * t191)));
+    let t194 = mul_add(w_a2_q2_y, t83, w_a2_q2_x * t34);
+    let t195 = mul_add(w_a2_q2_z, -t83, w_a2_q2_x * t82);
+    y[4][43] = mul_add(t112, -t34, w_a2_q2_y * t195);
+    y[4][44] = mul_add(t111, -t34, mul_add(t82, t112, mul_add(w_a2_q2_z, t195, w_a2_q2_y * t194)));
+    let t196 = mul_add(w_a2_q2_z, -t34, -w_a2_q2_y * t82);
+    y[4][40] = mul_add(t83, t110, w_a2_q2_x * t196);
+    y[4][41] = mul_add(t110, -t34, mul_add(t83, t112, mul_add(w_a2_q2_y, t196, w_a2_q2_x * t195)));
+    y[4][42] = mul_add(t83, t111, mul_add(t82, t110, mul_add(w_a2_q2_z, t196, w_a2_q2_x * t194)));
+    let t197 = mul_add(w_a2_q1_y, t33, w_a2_q1_x * t34);
+    y[4][37] = mul_add(s_pitch, t109, w_a2_q1_z * t197);
+    let t198 = mul_add(w_a2_q1_z, -t33, s_pitch * w_a2_q1_x);
     y[4][36] = mul_add(
-        t220,
-        -t54,
-        mul_add(s_pitch, t217, mul_add(w_a2_q1_z, t331, w_a2_q1_y * t330)),
+        t109,
+        -t34,
+        mul_add(s_pitch, t108, mul_add(w_a2_q1_z, t198, w_a2_q1_y * t197)),
     );
-    let t332 = mul_add(w_a2_q1_z, -t54, -s_pitch * w_a2_q1_y);
-    y[4][33] = mul_add(t216, t52, w_a2_q1_x * t332);
-    y[4][34] = mul_add(t216, -t54, mul_add(t217, t52, mul_add(w_a2_q1_y, t332, w_a2_q1_x * t331)));
+    let t199 = mul_add(w_a2_q1_z, -t34, -s_pitch * w_a2_q1_y);
+    y[4][33] = mul_add(t107, t33, w_a2_q1_x * t199);
+    y[4][34] = mul_add(t107, -t34, mul_add(t108, t33, mul_add(w_a2_q1_y, t199, w_a2_q1_x * t198)));
     y[4][35] = mul_add(
-        t220,
-        t52,
-        mul_add(s_pitch, t216, mul_add(w_a2_q1_z, t332, w_a2_q1_x * t330)),
+        t109,
+        t33,
+        mul_add(s_pitch, t107, mul_add(w_a2_q1_z, t199, w_a2_q1_x * t197)),
     );
-    let t333 = mul_add(w_a2_q1_x, -t146, w_a2_q1_y * t131);
-    y[4][31] = mul_add(
-        t146,
-        t220,
-        mul_add(
-            w_a2_q1_z,
-            mul_add(w_a2_q1_z, -t131, w_a2_q1_x * t47),
-            mul_add(t215, t54, s_pitch * t219),
-        ),
-    )
-        - mul_add(t217, t47, w_a2_q1_y * t333);
-    y[4][32] = mul_add(s_pitch, -t218, mul_add(t216, t47, mul_add(w_a2_q1_x, t333, t215 * t52)))
-        - mul_add(t131, t220, w_a2_q1_z * mul_add(w_a2_q1_y, -t47, w_a2_q1_z * t146));
-    let t334 = mul_add(w_a1_q3_y, t242, w_a1_q3_x * t21);
-    let t335 = mul_add(w_a1_q3_z, -t242, w_a1_q3_x * t157);
-    y[4][29] = mul_add(t212, -t21, w_a1_q3_y * t335);
-    y[4][30] = mul_add(t209, -t21, mul_add(t157, t212, mul_add(w_a1_q3_z, t335, w_a1_q3_y * t334)));
-    let t336 = mul_add(w_a1_q3_z, -t21, -w_a1_q3_y * t157);
-    y[4][26] = mul_add(t208, t242, w_a1_q3_x * t336);
-    y[4][27] = mul_add(t208, -t21, mul_add(t212, t242, mul_add(w_a1_q3_y, t336, w_a1_q3_x * t335)));
-    y[4][28] = mul_add(t209, t242, mul_add(t157, t208, mul_add(w_a1_q3_z, t336, w_a1_q3_x * t334)));
-    let t337 = mul_add(w_a1_q3_z, -t145, w_a1_q3_x * t144);
-    y[4][24] = mul_add(t155, t209, mul_add(w_a1_q3_z, t337, mul_add(t211, t21, t157 * t206)))
-        - mul_add(t144, t212, w_a1_q3_y * mul_add(w_a1_q3_x, -t155, w_a1_q3_y * t145));
-    y[4][25] = mul_add(
-        t206,
-        -t242,
-        mul_add(
-            t210,
-            -t21,
-            mul_add(t145, t212, w_a1_q3_y * mul_add(w_a1_q3_y, -t144, w_a1_q3_z * t155)),
-        ),
-    )
-        - mul_add(t155, t208, w_a1_q3_x * t337);
-    let t338 = mul_add(w_a1_q2_y, t156, w_a1_q2_x * t21);
-    let t339 = mul_add(w_a1_q2_z, -t156, w_a1_q2_x * t154);
-    y[4][22] = mul_add(t204, -t21, w_a1_q2_y * t339);
-    y[4][23] = mul_add(t201, -t21, mul_add(t154, t204, mul_add(w_a1_q2_z, t339, w_a1_q2_y * t338)));
-    let t340 = mul_add(w_a1_q2_z, -t21, -w_a1_q2_y * t154);
-    y[4][19] = mul_add(t156, t200, w_a1_q2_x * t340);
-    y[4][20] = mul_add(t200, -t21, mul_add(t156, t204, mul_add(w_a1_q2_y, t340, w_a1_q2_x * t339)));
-    y[4][21] = mul_add(t156, t201, mul_add(t154, t200, mul_add(w_a1_q2_z, t340, w_a1_q2_x * t338)));
-    let t341 = mul_add(w_a1_q2_z, -t142, w_a1_q2_x * t141);
-    y[4][17] = mul_add(t153, t201, mul_add(w_a1_q2_z, t341, mul_add(t203, t21, t154 * t198)))
-        - mul_add(t141, t204, w_a1_q2_y * mul_add(w_a1_q2_x, -t153, w_a1_q2_y * t142));
-    y[4][18] = mul_add(
-        t156,
-        -t198,
-        mul_add(
-            t202,
-            -t21,
-            mul_add(t142, t204, w_a1_q2_y * mul_add(w_a1_q2_y, -t141, w_a1_q2_z * t153)),
-        ),
-    )
-        - mul_add(t153, t200, w_a1_q2_x * t341);
-    let t342 = mul_add(w_a1_q1_y, t19, w_a1_q1_x * t21);
-    y[4][16] = mul_add(s_pitch, t196, w_a1_q1_z * t342);
-    let t343 = mul_add(w_a1_q1_z, -t19, s_pitch * w_a1_q1_x);
+    let t200 = mul_add(w_a1_q3_y, t117, w_a1_q3_x * t17);
+    let t201 = mul_add(w_a1_q3_z, -t117, w_a1_q3_x * t87);
+    y[4][29] = mul_add(t106, -t17, w_a1_q3_y * t201);
+    y[4][30] = mul_add(t105, -t17, mul_add(t87, t106, mul_add(w_a1_q3_z, t201, w_a1_q3_y * t200)));
+    let t202 = mul_add(w_a1_q3_z, -t17, -w_a1_q3_y * t87);
+    y[4][26] = mul_add(t104, t117, w_a1_q3_x * t202);
+    y[4][27] = mul_add(t104, -t17, mul_add(t106, t117, mul_add(w_a1_q3_y, t202, w_a1_q3_x * t201)));
+    y[4][28] = mul_add(t105, t117, mul_add(t87, t104, mul_add(w_a1_q3_z, t202, w_a1_q3_x * t200)));
+    let t203 = mul_add(w_a1_q2_y, t86, w_a1_q2_x * t17);
+    let t204 = mul_add(w_a1_q2_z, -t86, w_a1_q2_x * t85);
+    y[4][22] = mul_add(t103, -t17, w_a1_q2_y * t204);
+    y[4][23] = mul_add(t102, -t17, mul_add(t85, t103, mul_add(w_a1_q2_z, t204, w_a1_q2_y * t203)));
+    let t205 = mul_add(w_a1_q2_z, -t17, -w_a1_q2_y * t85);
+    y[4][19] = mul_add(t86, t101, w_a1_q2_x * t205);
+    y[4][20] = mul_add(t101, -t17, mul_add(t86, t103, mul_add(w_a1_q2_y, t205, w_a1_q2_x * t204)));
+    y[4][21] = mul_add(t86, t102, mul_add(t85, t101, mul_add(w_a1_q2_z, t205, w_a1_q2_x * t203)));
+    let t206 = mul_add(w_a1_q1_y, t16, w_a1_q1_x * t17);
+    y[4][16] = mul_add(s_pitch, t100, w_a1_q1_z * t206);
+    let t207 = mul_add(w_a1_q1_z, -t16, s_pitch * w_a1_q1_x);
     y[4][15] = mul_add(
-        t196,
-        -t21,
-        mul_add(s_pitch, t193, mul_add(w_a1_q1_z, t343, w_a1_q1_y * t342)),
+        t100,
+        -t17,
+        mul_add(s_pitch, t99, mul_add(w_a1_q1_z, t207, w_a1_q1_y * t206)),
     );
-    let t344 = mul_add(w_a1_q1_z, -t21, -s_pitch * w_a1_q1_y);
-    y[4][12] = mul_add(t192, t19, w_a1_q1_x * t344);
-    y[4][13] = mul_add(t192, -t21, mul_add(t193, t19, mul_add(w_a1_q1_y, t344, w_a1_q1_x * t343)));
+    let t208 = mul_add(w_a1_q1_z, -t17, -s_pitch * w_a1_q1_y);
+    y[4][12] = mul_add(t98, t16, w_a1_q1_x * t208);
+    y[4][13] = mul_add(t98, -t17, mul_add(t99, t16, mul_add(w_a1_q1_y, t208, w_a1_q1_x * t207)));
     y[4][14] = mul_add(
-        t196,
-        t19,
-        mul_add(s_pitch, t192, mul_add(w_a1_q1_z, t344, w_a1_q1_x * t342)),
+        t100,
+        t16,
+        mul_add(s_pitch, t98, mul_add(w_a1_q1_z, t208, w_a1_q1_x * t206)),
     );
-    let t345 = mul_add(w_a1_q1_x, -t152, w_a1_q1_y * t139);
-    y[4][10] = mul_add(
-        t152,
-        t196,
-        mul_add(
-            w_a1_q1_z,
-            mul_add(w_a1_q1_z, -t139, w_a1_q1_x * t14),
-            mul_add(t191, t21, s_pitch * t195),
-        ),
-    )
-        - mul_add(t193, t14, w_a1_q1_y * t345);
-    y[4][11] = mul_add(s_pitch, -t194, mul_add(t192, t14, mul_add(w_a1_q1_x, t345, t191 * t19)))
-        - mul_add(t139, t196, w_a1_q1_z * mul_add(w_a1_q1_y, -t14, w_a1_q1_z * t152));
-    let t346 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
-    y[4][5] = mul_add(w_platform_y, -t13, mul_add(c_pitch, t188, w_platform_x * t346));
-    y[4][7] = w_platform_y * t346;
-    y[4][8] = mul_add(s_pitch, t188, mul_add(w_platform_z, t346, w_platform_y * t12));
-    let t347 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t243);
-    let t348 = mul_add(w_a2_q3_z, -t243, w_a2_q3_x * t172);
-    y[5][50] = mul_add(c_a2_q1, t236, w_a2_q3_y * t348);
+    let t209 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    y[4][5] = mul_add(w_platform_y, -t15, mul_add(c_pitch, t97, w_platform_x * t209));
+    y[4][7] = w_platform_y * t209;
+    y[4][8] = mul_add(s_pitch, t97, mul_add(w_platform_z, t209, w_platform_y * t14));
+    let t210 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t118);
+    let t211 = mul_add(w_a2_q3_z, -t118, w_a2_q3_x * t88);
+    y[5][50] = mul_add(c_a2_q1, t115, w_a2_q3_y * t211);
     y[5][51] = mul_add(
         c_a2_q1,
-        t233,
-        mul_add(t172, t236, mul_add(w_a2_q3_z, t348, w_a2_q3_y * t347)),
+        t114,
+        mul_add(t88, t115, mul_add(w_a2_q3_z, t211, w_a2_q3_y * t210)),
     );
-    let t349 = mul_add(w_a2_q3_y, -t172, c_a2_q1 * w_a2_q3_z);
-    y[5][47] = mul_add(t232, t243, w_a2_q3_x * t349);
+    let t212 = mul_add(w_a2_q3_y, -t88, c_a2_q1 * w_a2_q3_z);
+    y[5][47] = mul_add(t113, t118, w_a2_q3_x * t212);
     y[5][48] = mul_add(
-        t236,
-        t243,
-        mul_add(c_a2_q1, t232, mul_add(w_a2_q3_y, t349, w_a2_q3_x * t348)),
+        t115,
+        t118,
+        mul_add(c_a2_q1, t113, mul_add(w_a2_q3_y, t212, w_a2_q3_x * t211)),
     );
-    y[5][49] = mul_add(t233, t243, mul_add(t172, t232, mul_add(w_a2_q3_z, t349, w_a2_q3_x * t347)));
-    let t350 = mul_add(w_a2_q3_z, -t163, w_a2_q3_x * t162);
-    y[5][45] = mul_add(c_a2_q1, -t235, mul_add(t171, t233, mul_add(w_a2_q3_z, t350, t172 * t230)))
-        - mul_add(t162, t236, w_a2_q3_y * mul_add(w_a2_q3_x, -t171, w_a2_q3_y * t163));
-    y[5][46] = mul_add(
-        t230,
-        -t243,
-        mul_add(
-            t163,
-            t236,
-            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t162, w_a2_q3_z * t171), c_a2_q1 * t234),
-        ),
-    )
-        - mul_add(t171, t232, w_a2_q3_x * t350);
-    let t351 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t63);
-    let t352 = mul_add(w_a2_q2_z, -t63, w_a2_q2_x * t64);
-    y[5][43] = mul_add(c_a2_q1, t228, w_a2_q2_y * t352);
+    y[5][49] = mul_add(t114, t118, mul_add(t88, t113, mul_add(w_a2_q3_z, t212, w_a2_q3_x * t210)));
+    let t213 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t39);
+    let t214 = mul_add(w_a2_q2_z, -t39, w_a2_q2_x * t40);
+    y[5][43] = mul_add(c_a2_q1, t112, w_a2_q2_y * t214);
     y[5][44] = mul_add(
         c_a2_q1,
-        t225,
-        mul_add(t228, t64, mul_add(w_a2_q2_z, t352, w_a2_q2_y * t351)),
+        t111,
+        mul_add(t112, t40, mul_add(w_a2_q2_z, t214, w_a2_q2_y * t213)),
     );
-    let t353 = mul_add(w_a2_q2_y, -t64, c_a2_q1 * w_a2_q2_z);
-    y[5][40] = mul_add(t224, t63, w_a2_q2_x * t353);
+    let t215 = mul_add(w_a2_q2_y, -t40, c_a2_q1 * w_a2_q2_z);
+    y[5][40] = mul_add(t110, t39, w_a2_q2_x * t215);
     y[5][41] = mul_add(
-        t228,
-        t63,
-        mul_add(c_a2_q1, t224, mul_add(w_a2_q2_y, t353, w_a2_q2_x * t352)),
+        t112,
+        t39,
+        mul_add(c_a2_q1, t110, mul_add(w_a2_q2_y, t215, w_a2_q2_x * t214)),
     );
-    y[5][42] = mul_add(t225, t63, mul_add(t224, t64, mul_add(w_a2_q2_z, t353, w_a2_q2_x * t351)));
-    let t354 = mul_add(w_a2_q2_z, -t160, w_a2_q2_x * t159);
-    y[5][38] = mul_add(c_a2_q1, -t227, mul_add(t170, t225, mul_add(w_a2_q2_z, t354, t222 * t64)))
-        - mul_add(t159, t228, w_a2_q2_y * mul_add(w_a2_q2_x, -t170, w_a2_q2_y * t160));
-    y[5][39] = mul_add(
-        t222,
-        -t63,
-        mul_add(
-            t160,
-            t228,
-            mul_add(w_a2_q2_y, mul_add(w_a2_q2_y, -t159, w_a2_q2_z * t170), c_a2_q1 * t226),
-        ),
-    )
-        - mul_add(t170, t224, w_a2_q2_x * t354);
-    let t355 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
-    y[5][35] = mul_add(s_a2_q1, t220, mul_add(c_a2_q1, t60, w_a2_q1_x * t355));
-    y[5][36] = mul_add(s_a2_q1, -t60, mul_add(c_a2_q1, t220, w_a2_q1_y * t355));
-    y[5][37] = w_a2_q1_z * t355;
-    let t356 = mul_add(w_a2_q1_y, t53, w_a2_q1_x * t55);
-    y[5][31] = mul_add(
-        w_a2_q1_y,
-        -t356,
-        mul_add(
-            c_a2_q1,
-            -t215,
-            mul_add(
-                p.a2_mount_x,
-                t217,
-                w_a2_q1_z * mul_add(w_a2_q1_z, -t53, -p.a2_mount_x * w_a2_q1_x),
-            ),
-        ),
-    )
-        - t220 * t55;
-    y[5][32] = mul_add(
-        p.a2_mount_x,
-        -t216,
-        mul_add(
-            w_a2_q1_z,
-            -mul_add(w_a2_q1_z, -t55, p.a2_mount_x * w_a2_q1_y),
-            mul_add(w_a2_q1_x, t356, s_a2_q1 * t215),
-        ),
-    )
-        - t220 * t53;
-    let t357 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t244);
-    let t358 = mul_add(w_a1_q3_z, -t244, w_a1_q3_x * t175);
-    y[5][29] = mul_add(c_a1_q1, t212, w_a1_q3_y * t358);
+    y[5][42] = mul_add(t111, t39, mul_add(t110, t40, mul_add(w_a2_q2_z, t215, w_a2_q2_x * t213)));
+    let t216 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
+    y[5][37] = w_a2_q1_z * t216;
+    let t217 = c_a2_q1 * t109;
+    y[5][36] = mul_add(w_a2_q1_z, -t36, mul_add(w_a2_q1_y, t216, t217));
+    let t218 = s_a2_q1 * t109;
+    y[5][35] = mul_add(w_a2_q1_z, t35, mul_add(w_a2_q1_x, t216, t218));
+    let t219 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t119);
+    let t220 = mul_add(w_a1_q3_z, -t119, w_a1_q3_x * t89);
+    y[5][29] = mul_add(c_a1_q1, t106, w_a1_q3_y * t220);
     y[5][30] = mul_add(
         c_a1_q1,
-        t209,
-        mul_add(t175, t212, mul_add(w_a1_q3_z, t358, w_a1_q3_y * t357)),
+        t105,
+        mul_add(t89, t106, mul_add(w_a1_q3_z, t220, w_a1_q3_y * t219)),
     );
-    let t359 = mul_add(w_a1_q3_y, -t175, c_a1_q1 * w_a1_q3_z);
-    y[5][26] = mul_add(t208, t244, w_a1_q3_x * t359);
+    let t221 = mul_add(w_a1_q3_y, -t89, c_a1_q1 * w_a1_q3_z);
+    y[5][26] = mul_add(t104, t119, w_a1_q3_x * t221);
     y[5][27] = mul_add(
-        t212,
-        t244,
-        mul_add(c_a1_q1, t208, mul_add(w_a1_q3_y, t359, w_a1_q3_x * t358)),
+        t106,
+        t119,
+        mul_add(c_a1_q1, t104, mul_add(w_a1_q3_y, t221, w_a1_q3_x * t220)),
     );
-    y[5][28] = mul_add(t209, t244, mul_add(t175, t208, mul_add(w_a1_q3_z, t359, w_a1_q3_x * t357)));
-    let t360 = mul_add(w_a1_q3_z, -t169, w_a1_q3_x * t168);
-    y[5][24] = mul_add(c_a1_q1, -t211, mul_add(t174, t209, mul_add(w_a1_q3_z, t360, t175 * t206)))
-        - mul_add(t168, t212, w_a1_q3_y * mul_add(w_a1_q3_x, -t174, w_a1_q3_y * t169));
-    y[5][25] = mul_add(
-        t206,
-        -t244,
-        mul_add(
-            t169,
-            t212,
-            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t168, w_a1_q3_z * t174), c_a1_q1 * t210),
-        ),
-    )
-        - mul_add(t174, t208, w_a1_q3_x * t360);
-    let t361 = mul_add(c_a1_q1, -w_a1_q2_x, w_a1_q2_y * t30);
-    let t362 = mul_add(w_a1_q2_z, -t30, w_a1_q2_x * t31);
-    y[5][22] = mul_add(c_a1_q1, t204, w_a1_q2_y * t362);
+    y[5][28] = mul_add(t105, t119, mul_add(t89, t104, mul_add(w_a1_q3_z, t221, w_a1_q3_x * t219)));
+    let t222 = mul_add(c_a1_q1, -w_a1_q2_x, w_a1_q2_y * t22);
+    let t223 = mul_add(w_a1_q2_z, -t22, w_a1_q2_x * t23);
+    y[5][22] = mul_add(c_a1_q1, t103, w_a1_q2_y * t223);
     y[5][23] = mul_add(
         c_a1_q1,
-        t201,
-        mul_add(t204, t31, mul_add(w_a1_q2_z, t362, w_a1_q2_y * t361)),
+        t102,
+        mul_add(t103, t23, mul_add(w_a1_q2_z, t223, w_a1_q2_y * t222)),
     );
-    let t363 = mul_add(w_a1_q2_y, -t31, c_a1_q1 * w_a1_q2_z);
-    y[5][19] = mul_add(t200, t30, w_a1_q2_x * t363);
+    let t224 = mul_add(w_a1_q2_y, -t23, c_a1_q1 * w_a1_q2_z);
+    y[5][19] = mul_add(t101, t22, w_a1_q2_x * t224);
     y[5][20] = mul_add(
-        t204,
-        t30,
-        mul_add(c_a1_q1, t200, mul_add(w_a1_q2_y, t363, w_a1_q2_x * t362)),
+        t103,
+        t22,
+        mul_add(c_a1_q1, t101, mul_add(w_a1_q2_y, t224, w_a1_q2_x * t223)),
     );
-    y[5][21] = mul_add(t201, t30, mul_add(t200, t31, mul_add(w_a1_q2_z, t363, w_a1_q2_x * t361)));
-    let t364 = mul_add(w_a1_q2_z, -t166, w_a1_q2_x * t165);
-    y[5][17] = mul_add(c_a1_q1, -t203, mul_add(t173, t201, mul_add(w_a1_q2_z, t364, t198 * t31)))
-        - mul_add(t165, t204, w_a1_q2_y * mul_add(w_a1_q2_x, -t173, w_a1_q2_y * t166));
-    y[5][18] = mul_add(
-        t198,
-        -t30,
+    y[5][21] = mul_add(t102, t22, mul_add(t101, t23, mul_add(w_a1_q2_z, t224, w_a1_q2_x * t222)));
+    let t225 = mul_add(c_a1_q1, -w_a1_q1_x, s_a1_q1 * w_a1_q1_y);
+    y[5][16] = w_a1_q1_z * t225;
+    let t226 = c_a1_q1 * t100;
+    y[5][15] = mul_add(w_a1_q1_z, -t19, mul_add(w_a1_q1_y, t225, t226));
+    let t227 = s_a1_q1 * t100;
+    y[5][14] = mul_add(w_a1_q1_z, t18, mul_add(w_a1_q1_x, t225, t227));
+    let t228 = mul_add(w_a1_q3_z, -t120, w_a1_q3_x * t90);
+    y[6][27] = mul_add(t90, -t29, mul_add(t106, t120, w_a1_q3_x * t228));
+    y[6][29] = w_a1_q3_y * t228;
+    y[6][30] = mul_add(t90, t106, mul_add(w_a1_q3_z, t228, t120 * t29));
+    let t229 = mul_add(s_a1_q2, w_a1_q2_z, c_a1_q2 * w_a1_q2_x);
+    y[6][20] = mul_add(s_a1_q2, -t103, mul_add(w_a1_q2_y, -t24, w_a1_q2_x * t229));
+    y[6][22] = w_a1_q2_y * t229;
+    y[6][23] = mul_add(w_a1_q2_y, -t25, mul_add(c_a1_q2, t103, w_a1_q2_z * t229));
+    let t230 = w_a1_q1_x * w_a1_q1_z;
+    y[6][15] = t99 + t230;
+    let t231 = w_a1_q1_y * w_a1_q1_z;
+    y[6][14] = t98 - t231;
+    let t232 = w_a1_q3_x * w_a1_q3_z;
+    y[7][26] = t232;
+    y[8][26] = t232;
+    let t233 = w_a1_q2_x * w_a1_q2_z;
+    y[7][19] = t233;
+    let t234 = t105 - t28;
+    y[7][30] = t234;
+    y[8][30] = t234;
+    let t235 = mul_add(w_a1_q3_x, -w_a1_q3_x, w_a1_q3_z * w_a1_q3_z);
+    y[7][28] = t235;
+    y[8][28] = t235;
+    let t236 = t104 + t30;
+    y[7][27] = t236;
+    y[8][27] = t236;
+    let t237 = w_a1_q2_x * w_a1_q2_y;
+    y[7][23] = t102 - t237;
+    let t238 = mul_add(w_a2_q3_z, -t121, w_a2_q3_x * t91);
+    y[9][48] = mul_add(t91, -t46, mul_add(t115, t121, w_a2_q3_x * t238));
+    y[9][50] = w_a2_q3_y * t238;
+    y[9][51] = mul_add(t91, t115, mul_add(w_a2_q3_z, t238, t121 * t46));
+    let t239 = mul_add(s_a2_q2, w_a2_q2_z, c_a2_q2 * w_a2_q2_x);
+    y[9][41] = mul_add(s_a2_q2, -t112, mul_add(w_a2_q2_y, -t41, w_a2_q2_x * t239));
+    y[9][43] = w_a2_q2_y * t239;
+    y[9][44] = mul_add(w_a2_q2_y, -t42, mul_add(c_a2_q2, t112, w_a2_q2_z * t239));
+    let t240 = w_a2_q1_x * w_a2_q1_z;
+    y[9][36] = t108 + t240;
+    let t241 = w_a2_q1_y * w_a2_q1_z;
+    y[9][35] = t107 - t241;
+    let t242 = w_a2_q3_x * w_a2_q3_z;
+    y[10][47] = t242;
+    y[11][47] = t242;
+    let t243 = w_a2_q2_x * w_a2_q2_z;
+    y[10][40] = t243;
+    let t244 = t114 - t45;
+    y[10][51] = t244;
+    y[11][51] = t244;
+    let t245 = mul_add(w_a2_q3_x, -w_a2_q3_x, w_a2_q3_z * w_a2_q3_z);
+    y[10][49] = t245;
+    y[11][49] = t245;
+    let t246 = t113 + t47;
+    y[10][48] = t246;
+    y[11][48] = t246;
+    let t247 = w_a2_q2_x * w_a2_q2_y;
+    y[10][44] = t111 - t247;
+    let t248 = tanh(100.0 * a1_q1_dot);
+    y[6][65] = t248;
+    let t249 = tanh(100.0 * a1_q2_dot);
+    y[7][68] = t249;
+    let t250 = tanh(100.0 * a1_q3_dot);
+    y[8][71] = t250;
+    let t251 = tanh(100.0 * a2_q1_dot);
+    y[9][74] = t251;
+    let t252 = tanh(100.0 * a2_q2_dot);
+    y[10][77] = t252;
+    let t253 = tanh(100.0 * a2_q3_dot);
+    y[11][80] = t253;
+    let t254 = 0.5 * s_roll;
+    let t255 = t11 + t254;
+    let t256 = t11 - t254;
+    let t257 = 0.1 * t12;
+    let t258 = 0.1 * w_platform_y;
+    let t259 = 0.25 * w_platform_z;
+    let t260 = -t259 + t258;
+    let t261 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
+    let t262 = 0.25 * w_platform_x;
+    let t263 = 0.5 * w_platform_y;
+    let t264 = t262 - t263;
+    let t265 = t259 + t258;
+    let t266 = -t262 - t263;
+    let t267 = 0.25 * t11;
+    let t268 = -t254 + t267;
+    let t269 = 0.1 * s_roll;
+    let t270 = 0.25 * t12;
+    let t271 = t269 + t270;
+    let t272 = 0.1 * t11;
+    let t273 = mul_add(0.5, t12, t272);
+    let t274 = mul_add(s_a2_q1, t273, c_a2_q1 * t271);
+    let t275 = t38 + t274;
+    let t276 = mul_add(c_a2_q2, t268, s_a2_q2 * t275);
+    let t277 = mul_add(s_a2_q2, -t268, c_a2_q2 * t275);
+    let t278 = -t38 + t276;
+    let t279 = mul_add(c_a2_q3, t278, s_a2_q3 * t277);
+    let t280 = mul_add(s_a2_q3, -t278, c_a2_q3 * t277);
+    let t281 = -t254 - t267;
+    let t282 = t269 - t270;
+    let t283 = mul_add(s_a1_q1, t273, c_a1_q1 * t282);
+    let t284 = t21 + t283;
+    let t285 = mul_add(c_a1_q2, t281, s_a1_q2 * t284);
+    let t286 = mul_add(s_a1_q2, -t281, c_a1_q2 * t284);
+    let t287 = -t21 + t285;
+    let t288 = mul_add(c_a1_q3, t287, s_a1_q3 * t286);
+    let t289 = mul_add(s_a1_q3, -t287, c_a1_q3 * t286);
+    let t290 = mul_add(s_a2_q1, -t271, c_a2_q1 * t273);
+    let t291 = -t37 + t290;
+    let t292 = t44 + t291;
+    let t293 = mul_add(s_a1_q1, -t282, c_a1_q1 * t273);
+    let t294 = -t20 + t293;
+    let t295 = t27 + t294;
+    let t296 = 0.1 * c_pitch;
+    let t297 = mul_add(0.5, s_pitch, -t296);
+    let t298 = mul_add(0.25 * s_pitch, c_a2_q1, s_a2_q1 * t297);
+    let t299 = -t80 + t298;
+    let t300 = mul_add(0.25 * c_pitch, -c_a2_q2, s_a2_q2 * t299);
+    let t301 = mul_add(0.25 * c_pitch, s_a2_q2, c_a2_q2 * t299);
+    let t302 = t80 + t300;
+    let t303 = mul_add(c_a2_q3, t302, s_a2_q3 * t301);
+    let t304 = mul_add(s_a2_q3, -t302, c_a2_q3 * t301);
+    let t305 = mul_add(0.25 * s_pitch, -c_a1_q1, s_a1_q1 * t297);
+    let t306 = -t81 + t305;
+    let t307 = mul_add(0.25 * c_pitch, c_a1_q2, s_a1_q2 * t306);
+    let t308 = mul_add(0.25 * c_pitch, -s_a1_q2, c_a1_q2 * t306);
+    let t309 = t81 + t307;
+    let t310 = mul_add(c_a1_q3, t309, s_a1_q3 * t308);
+    let t311 = mul_add(s_a1_q3, -t309, c_a1_q3 * t308);
+    let t312 = mul_add(0.25 * s_pitch, -s_a2_q1, c_a2_q1 * t297);
+    let t313 = -t33 + t312;
+    let t314 = t82 + t313;
+    let t315 = mul_add(0.25 * s_pitch, s_a1_q1, c_a1_q1 * t297);
+    let t316 = -t16 + t315;
+    let t317 = t85 + t316;
+    let t318 = mul_add(1.1 * c_a2_q1, s_a2_q2, -0.5 * c_a2_q2);
+    let t319 = mul_add(1.1 * c_a2_q1, c_a2_q2, 0.5 * s_a2_q2);
+    let t320 = -c_a2_q1 + t318;
+    let t321 = mul_add(c_a2_q3, t320, s_a2_q3 * t319);
+    let t322 = mul_add(s_a2_q3, -t320, c_a2_q3 * t319);
+    let t323 = mul_add(1.1 * c_a1_q1, s_a1_q2, -0.5 * c_a1_q2);
+    let t324 = mul_add(1.1 * c_a1_q1, c_a1_q2, 0.5 * s_a1_q2);
+    let t325 = -c_a1_q1 + t323;
+    let t326 = mul_add(c_a1_q3, t325, s_a1_q3 * t324);
+    let t327 = mul_add(s_a1_q3, -t325, c_a1_q3 * t324);
+    let t328 = mul_add(-1.1, s_a2_q1, t40);
+    let t329 = mul_add(-1.1, s_a1_q1, t23);
+    let t330 = 0.5 * c_roll;
+    let t331 = w_platform_z * t261;
+    let t332 = w_platform_x * t261;
+    let t333 = z_ddot + 9.81;
+    let t334 = mul_add(s_roll, t333, c_roll * t93);
+    y[4][1] = s_pitch * t334;
+    y[4][3] = -c_pitch * t334;
+    let t335 = mul_add(c_roll, t333, -s_roll * t93);
+    let t336 = mul_add(s_pitch, -t335, c_pitch * t92);
+    y[3][3] = mul_add(t334, t6, s_roll * t336);
+    y[5][3] = t336;
+    let t337 = mul_add(c_pitch, t335, s_pitch * t92);
+    y[0][0] = mul_add(t334, -t2, mul_add(t7, t336, t8 * t337));
+    y[1][0] = mul_add(t9, t336, mul_add(t334, t1, t10 * t337));
+    y[2][0] = mul_add(t336, -t6, mul_add(s_roll, t334, t337 * t5));
+    y[3][1] = mul_add(s_roll, -t337, t334 * t5);
+    y[3][2] = mul_add(t337, -t6, -t336 * t5);
+    y[4][2] = mul_add(s_pitch, -t336, c_pitch * t337);
+    y[5][1] = -t337;
+    let t338 = 0.1 * t97;
+    let t339 = 0.25 * t96;
+    let t340 = 0.25 * t95;
+    let t341 = 0.5 * t97;
+    let t342 = t334 + mul_add(0.5, t96, -0.1 * t95);
+    let t343 = mul_add(w_platform_y, t264, -t331) + (t336 + (-t339 + t338));
+    let t344 = mul_add(w_platform_x, -t264, w_platform_z * t260) + t342;
+    let t345 = mul_add(w_platform_y, -t260, t332) + (t337 + (t340 - t341));
+    let t346 = mul_add(s_a1_q1, t344, c_a1_q1 * t343);
+    y[6][11] = -t346;
+    let t347 = mul_add(s_a1_q1, -t343, c_a1_q1 * t344);
+    y[6][10] = t347;
+    let t348 = t230 + (t99 + t346);
+    let t349 = t231 + (-t98 + t347);
+    y[6][17] = c_a1_q2 * t349;
+    y[6][18] = s_a1_q2 * t349;
+    let t350 = (-t54 - t55) + t345;
+    let t351 = mul_add(s_a1_q2, -t350, c_a1_q2 * t348);
+    y[7][18] = t351;
+    let t352 = mul_add(c_a1_q2, t350, s_a1_q2 * t348);
+    y[7][17] = -t352;
+    let t353 = mul_add(w_a1_q2_y, -w_a1_q2_y, -t53) + t351;
+    let t354 = t237 + (t102 + t349);
+    y[6][24] = mul_add(c_a1_q2, t105, mul_add(c_a1_q2, t28, t90 * t354));
+    y[6][25] = mul_add(c_a1_q2, -t104, mul_add(t120, -t354, c_a1_q2 * t30));
+    let t355 = t233 + (-t103 + t352);
+    let t356 = mul_add(s_a1_q3, -t355, c_a1_q3 * t353);
+    y[8][25] = t356;
+    let t357 = mul_add(c_a1_q3, t355, s_a1_q3 * t353);
+    y[8][24] = -t357;
+    let t358 = mul_add(w_platform_y, t266, -t331) + (t336 + (t339 + t338));
+    let t359 = mul_add(w_platform_x, -t266, w_platform_z * t265) + t342;
+    let t360 = mul_add(w_platform_y, -t265, t332) + (t337 + (-t340 - t341));
+    let t361 = mul_add(s_a2_q1, t359, c_a2_q1 * t358);
+    y[9][32] = -t361;
+    let t362 = mul_add(s_a2_q1, -t358, c_a2_q1 * t359);
+    y[9][31] = t362;
+    let t363 = t240 + (t108 + t361);
+    let t364 = t241 + (-t107 + t362);
+    y[9][38] = c_a2_q2 * t364;
+    y[9][39] = s_a2_q2 * t364;
+    let t365 = (-t51 - t52) + t360;
+    let t366 = mul_add(s_a2_q2, -t365, c_a2_q2 * t363);
+    y[10][39] = t366;
+    let t367 = mul_add(c_a2_q2, t365, s_a2_q2 * t363);
+    y[10][38] = -t367;
+    let t368 = mul_add(w_a2_q2_y, -w_a2_q2_y, -t50) + t366;
+    let t369 = t247 + (t111 + t364);
+    y[9][45] = mul_add(c_a2_q2, t114, mul_add(c_a2_q2, t45, t91 * t369));
+    y[9][46] = mul_add(c_a2_q2, -t113, mul_add(t121, -t369, c_a2_q2 * t47));
+    let t370 = t243 + (-t112 + t367);
+    let t371 = mul_add(s_a2_q3, -t370, c_a2_q3 * t368);
+    y[11][46] = t371;
+    let t372 = mul_add(c_a2_q3, t370, s_a2_q3 * t368);
+    y[11][45] = -t372;
+    let t373 = t272 + t12;
+    y[5][59] = -t373;
+    let t374 = t272 - t12;
+    let t375 = -t374;
+    y[5][53] = t375;
+    y[5][56] = t375;
+    let t376 = mul_add(w_a2_q3_z, -t280, w_a2_q3_x * t279);
+    y[3][45] = mul_add(t38, -t372, mul_add(t114, t292, mul_add(w_a2_q3_z, t376, t49 * t369)))
+        - mul_add(t115, t279, w_a2_q3_y * mul_add(w_a2_q3_x, -t292, w_a2_q3_y * t280));
+    y[3][46] = mul_add(
+        t48,
+        -t369,
         mul_add(
-            t166,
-            t204,
-            mul_add(w_a1_q2_y, mul_add(w_a1_q2_y, -t165, w_a1_q2_z * t173), c_a1_q1 * t202),
+            t115,
+            t280,
+            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t279, w_a2_q3_z * t292), t38 * t371),
         ),
     )
-        - mul_add(t173, t200, w_a1_q2_x * t364);
-    let t365 = mul_add(c_a1_q1, -w_a1_q1_x, s_a1_q1 * w_a1_q1_y);
-    y[5][14] = mul_add(s_a1_q1, t196, mul_add(c_a1_q1, t27, w_a1_q1_x * t365));
-    y[5][15] = mul_add(s_a1_q1, -t27, mul_add(c_a1_q1, t196, w_a1_q1_y * t365));
-    y[5][16] = w_a1_q1_z * t365;
-    let t366 = mul_add(w_a1_q1_y, t20, w_a1_q1_x * t22);
-    y[5][10] = mul_add(
-        w_a1_q1_y,
-        -t366,
+        - mul_add(t113, t292, w_a2_q3_x * t376);
+    let t377 = mul_add(w_a2_q2_z, -t277, w_a2_q2_x * t276);
+    y[3][38] = mul_add(t38, -t367, mul_add(t111, t291, mul_add(w_a2_q2_z, t377, t44 * t364)))
+        - mul_add(t112, t276, w_a2_q2_y * mul_add(w_a2_q2_x, -t291, w_a2_q2_y * t277));
+    y[3][39] = mul_add(
+        t43,
+        -t364,
         mul_add(
-            c_a1_q1,
-            -t191,
+            t112,
+            t277,
+            mul_add(w_a2_q2_y, mul_add(w_a2_q2_y, -t276, w_a2_q2_z * t291), t38 * t366),
+        ),
+    )
+        - mul_add(t110, t291, w_a2_q2_x * t377);
+    let t378 = mul_add(w_a2_q1_x, -t290, w_a2_q1_y * t274);
+    y[3][31] = mul_add(
+        t38,
+        -t360,
+        mul_add(
+            t109,
+            t290,
+            mul_add(w_a2_q1_z, mul_add(w_a2_q1_z, -t274, w_a2_q1_x * t268), t362 * t5),
+        ),
+    )
+        - mul_add(t108, t268, w_a2_q1_y * t378);
+    y[3][32] = mul_add(t361, -t5, mul_add(t107, t268, mul_add(w_a2_q1_x, t378, t37 * t360)))
+        - mul_add(t109, t274, w_a2_q1_z * mul_add(w_a2_q1_y, -t268, w_a2_q1_z * t290));
+    let t379 = mul_add(w_a1_q3_z, -t289, w_a1_q3_x * t288);
+    y[3][24] = mul_add(t21, -t357, mul_add(t105, t295, mul_add(w_a1_q3_z, t379, t32 * t354)))
+        - mul_add(t106, t288, w_a1_q3_y * mul_add(w_a1_q3_x, -t295, w_a1_q3_y * t289));
+    y[3][25] = mul_add(
+        t31,
+        -t354,
+        mul_add(
+            t106,
+            t289,
+            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t288, w_a1_q3_z * t295), t21 * t356),
+        ),
+    )
+        - mul_add(t104, t295, w_a1_q3_x * t379);
+    let t380 = mul_add(w_a1_q2_z, -t286, w_a1_q2_x * t285);
+    y[3][17] = mul_add(t21, -t352, mul_add(t102, t294, mul_add(w_a1_q2_z, t380, t27 * t349)))
+        - mul_add(t103, t285, w_a1_q2_y * mul_add(w_a1_q2_x, -t294, w_a1_q2_y * t286));
+    y[3][18] = mul_add(
+        t26,
+        -t349,
+        mul_add(
+            t103,
+            t286,
+            mul_add(w_a1_q2_y, mul_add(w_a1_q2_y, -t285, w_a1_q2_z * t294), t21 * t351),
+        ),
+    )
+        - mul_add(t101, t294, w_a1_q2_x * t380);
+    let t381 = mul_add(w_a1_q1_x, -t293, w_a1_q1_y * t283);
+    y[3][10] = mul_add(
+        t21,
+        -t345,
+        mul_add(
+            t100,
+            t293,
+            mul_add(w_a1_q1_z, mul_add(w_a1_q1_z, -t283, w_a1_q1_x * t281), t347 * t5),
+        ),
+    )
+        - mul_add(t99, t281, w_a1_q1_y * t381);
+    y[3][11] = mul_add(t346, -t5, mul_add(t98, t281, mul_add(w_a1_q1_x, t381, t20 * t345)))
+        - mul_add(t100, t283, w_a1_q1_z * mul_add(w_a1_q1_y, -t281, w_a1_q1_z * t293));
+    let t382 = mul_add(w_a2_q3_z, -t304, w_a2_q3_x * t303);
+    y[4][45] = mul_add(t114, t314, mul_add(w_a2_q3_z, t382, mul_add(t372, t34, t84 * t369)))
+        - mul_add(t115, t303, w_a2_q3_y * mul_add(w_a2_q3_x, -t314, w_a2_q3_y * t304));
+    y[4][46] = mul_add(
+        t116,
+        -t369,
+        mul_add(
+            t371,
+            -t34,
+            mul_add(t115, t304, w_a2_q3_y * mul_add(w_a2_q3_y, -t303, w_a2_q3_z * t314)),
+        ),
+    )
+        - mul_add(t113, t314, w_a2_q3_x * t382);
+    let t383 = mul_add(w_a2_q2_z, -t301, w_a2_q2_x * t300);
+    y[4][38] = mul_add(t111, t313, mul_add(w_a2_q2_z, t383, mul_add(t367, t34, t82 * t364)))
+        - mul_add(t112, t300, w_a2_q2_y * mul_add(w_a2_q2_x, -t313, w_a2_q2_y * t301));
+    y[4][39] = mul_add(
+        t83,
+        -t364,
+        mul_add(
+            t366,
+            -t34,
+            mul_add(t112, t301, w_a2_q2_y * mul_add(w_a2_q2_y, -t300, w_a2_q2_z * t313)),
+        ),
+    )
+        - mul_add(t110, t313, w_a2_q2_x * t383);
+    let t384 = mul_add(w_a2_q1_x, -t312, w_a2_q1_y * t298);
+    y[4][31] = mul_add(
+        t109,
+        t312,
+        mul_add(
+            w_a2_q1_z,
+            mul_add(0.25 * c_pitch, -w_a2_q1_x, -w_a2_q1_z * t298),
+            mul_add(t360, t34, s_pitch * t362),
+        ),
+    )
+        - mul_add(0.25 * c_pitch, -t108, w_a2_q1_y * t384);
+    y[4][32] = mul_add(
+        w_a2_q1_z,
+        -mul_add(0.25 * c_pitch, w_a2_q1_y, w_a2_q1_z * t312),
+        mul_add(s_pitch, -t361, mul_add(w_a2_q1_x, t384, t360 * t33)),
+    )
+        - mul_add(0.25 * c_pitch, t107, t109 * t298);
+    let t385 = mul_add(w_a1_q3_z, -t311, w_a1_q3_x * t310);
+    y[4][24] = mul_add(t105, t317, mul_add(w_a1_q3_z, t385, mul_add(t357, t17, t87 * t354)))
+        - mul_add(t106, t310, w_a1_q3_y * mul_add(w_a1_q3_x, -t317, w_a1_q3_y * t311));
+    y[4][25] = mul_add(
+        t117,
+        -t354,
+        mul_add(
+            t356,
+            -t17,
+            mul_add(t106, t311, w_a1_q3_y * mul_add(w_a1_q3_y, -t310, w_a1_q3_z * t317)),
+        ),
+    )
+        - mul_add(t104, t317, w_a1_q3_x * t385);
+    let t386 = mul_add(w_a1_q2_z, -t308, w_a1_q2_x * t307);
+    y[4][17] = mul_add(t102, t316, mul_add(w_a1_q2_z, t386, mul_add(t352, t17, t85 * t349)))
+        - mul_add(t103, t307, w_a1_q2_y * mul_add(w_a1_q2_x, -t316, w_a1_q2_y * t308));
+    y[4][18] = mul_add(
+        t86,
+        -t349,
+        mul_add(
+            t351,
+            -t17,
+            mul_add(t103, t308, w_a1_q2_y * mul_add(w_a1_q2_y, -t307, w_a1_q2_z * t316)),
+        ),
+    )
+        - mul_add(t101, t316, w_a1_q2_x * t386);
+    let t387 = mul_add(w_a1_q1_x, -t315, w_a1_q1_y * t305);
+    y[4][10] = mul_add(
+        t100,
+        t315,
+        mul_add(
+            w_a1_q1_z,
+            mul_add(0.25 * c_pitch, w_a1_q1_x, -w_a1_q1_z * t305),
+            mul_add(t345, t17, s_pitch * t347),
+        ),
+    )
+        - mul_add(0.25 * c_pitch, t99, w_a1_q1_y * t387);
+    y[4][11] = mul_add(
+        w_a1_q1_z,
+        -mul_add(0.25 * c_pitch, -w_a1_q1_y, w_a1_q1_z * t315),
+        mul_add(s_pitch, -t346, mul_add(w_a1_q1_x, t387, t345 * t16)),
+    )
+        - mul_add(0.25 * c_pitch, -t98, t100 * t305);
+    let t388 = mul_add(w_a2_q3_z, -t322, w_a2_q3_x * t321);
+    y[5][45] = mul_add(c_a2_q1, -t372, mul_add(t114, t328, mul_add(w_a2_q3_z, t388, t88 * t369)))
+        - mul_add(t115, t321, w_a2_q3_y * mul_add(w_a2_q3_x, -t328, w_a2_q3_y * t322));
+    y[5][46] = mul_add(
+        t118,
+        -t369,
+        mul_add(
+            t115,
+            t322,
+            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t321, w_a2_q3_z * t328), c_a2_q1 * t371),
+        ),
+    )
+        - mul_add(t113, t328, w_a2_q3_x * t388);
+    let t389 = mul_add(w_a2_q2_z, -t319, w_a2_q2_x * t318);
+    y[5][38] = mul_add(
+        w_a2_q2_y,
+        -mul_add(1.1 * s_a2_q1, w_a2_q2_x, w_a2_q2_y * t319),
+        mul_add(c_a2_q1, -t367, mul_add(w_a2_q2_z, t389, t364 * t40)),
+    )
+        - mul_add(1.1 * s_a2_q1, t111, t112 * t318);
+    y[5][39] = mul_add(
+        t364,
+        -t39,
+        mul_add(
+            t112,
+            t319,
             mul_add(
-                p.a1_mount_x,
-                t193,
-                w_a1_q1_z * mul_add(w_a1_q1_z, -t20, -p.a1_mount_x * w_a1_q1_x),
+                w_a2_q2_y,
+                mul_add(1.1 * s_a2_q1, -w_a2_q2_z, -w_a2_q2_y * t318),
+                c_a2_q1 * t366,
             ),
         ),
     )
-        - t196 * t22;
-    y[5][11] = mul_add(
-        p.a1_mount_x,
-        -t192,
+        - mul_add(1.1 * s_a2_q1, -t110, w_a2_q2_x * t389);
+    let t390 = 0.1 * mul_add(c_a2_q1, w_a2_q1_y, s_a2_q1 * w_a2_q1_x);
+    y[5][31] = mul_add(
+        c_a2_q1,
+        -t360,
+        mul_add(w_a2_q1_z, mul_add(0.1, -t35, -0.5 * w_a2_q1_x), mul_add(0.1, -t218, 0.5 * t108)),
+    )
+        - w_a2_q1_y * t390;
+    y[5][32] = mul_add(w_a2_q1_x, t390, mul_add(s_a2_q1, t360, mul_add(0.1, -t217, -0.5 * t107)))
+        - w_a2_q1_z * mul_add(0.1, -t36, 0.5 * w_a2_q1_y);
+    let t391 = mul_add(w_a1_q3_z, -t327, w_a1_q3_x * t326);
+    y[5][24] = mul_add(c_a1_q1, -t357, mul_add(t105, t329, mul_add(w_a1_q3_z, t391, t89 * t354)))
+        - mul_add(t106, t326, w_a1_q3_y * mul_add(w_a1_q3_x, -t329, w_a1_q3_y * t327));
+    y[5][25] = mul_add(
+        t119,
+        -t354,
         mul_add(
-            w_a1_q1_z,
-            -mul_add(w_a1_q1_z, -t22, p.a1_mount_x * w_a1_q1_y),
-            mul_add(w_a1_q1_x, t366, s_a1_q1 * t191),
+            t106,
+            t327,
+            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t326, w_a1_q3_z * t329), c_a1_q1 * t356),
         ),
     )
-        - t196 * t20;
-    let t367 = mul_add(w_a1_q3_z, -t245, w_a1_q3_x * t176);
-    y[6][27] = mul_add(t176, -t44, mul_add(t212, t245, w_a1_q3_x * t367));
-    y[6][29] = w_a1_q3_y * t367;
-    y[6][30] = mul_add(t176, t212, mul_add(w_a1_q3_z, t367, t245 * t44));
-    let t368 = mul_add(s_a1_q2, w_a1_q2_z, c_a1_q2 * w_a1_q2_x);
-    y[6][20] = mul_add(s_a1_q2, -t204, mul_add(c_a1_q2, -t35, w_a1_q2_x * t368));
-    y[6][22] = w_a1_q2_y * t368;
-    y[6][23] = mul_add(s_a1_q2, -t35, mul_add(c_a1_q2, t204, w_a1_q2_z * t368));
-    let t369 = w_a1_q3_x * w_a1_q3_z;
-    y[7][26] = t369;
-    y[8][26] = t369;
-    let t370 = mul_add(w_a1_q3_z, -t41, -w_a1_q3_x * t40);
-    y[7][24] = mul_add(
-        w_a1_q3_y * w_a1_q3_y,
-        -t41,
-        mul_add(t212, t40, mul_add(w_a1_q3_z, t370, -t211)),
-    );
-    y[7][25] = mul_add(
-        w_a1_q3_x,
-        -t370,
-        mul_add(t212, t41, mul_add(w_a1_q3_y * w_a1_q3_y, t40, t210)),
-    );
-    let t371 = t209 - t42;
-    y[7][30] = t371;
-    y[8][30] = t371;
-    let t372 = mul_add(w_a1_q3_x, -w_a1_q3_x, w_a1_q3_z * w_a1_q3_z);
-    y[7][28] = t372;
-    y[8][28] = t372;
-    let t373 = t208 + t43;
-    y[7][27] = t373;
-    y[8][27] = t373;
-    let t374 = mul_add(w_a2_q3_z, -t246, w_a2_q3_x * t177);
-    y[9][48] = mul_add(t177, -t77, mul_add(t236, t246, w_a2_q3_x * t374));
-    y[9][50] = w_a2_q3_y * t374;
-    y[9][51] = mul_add(t177, t236, mul_add(w_a2_q3_z, t374, t246 * t77));
-    let t375 = mul_add(s_a2_q2, w_a2_q2_z, c_a2_q2 * w_a2_q2_x);
-    y[9][41] = mul_add(s_a2_q2, -t228, mul_add(c_a2_q2, -t68, w_a2_q2_x * t375));
-    y[9][43] = w_a2_q2_y * t375;
-    y[9][44] = mul_add(s_a2_q2, -t68, mul_add(c_a2_q2, t228, w_a2_q2_z * t375));
-    let t376 = w_a2_q3_x * w_a2_q3_z;
-    y[10][47] = t376;
-    y[11][47] = t376;
-    let t377 = mul_add(w_a2_q3_z, -t74, -w_a2_q3_x * t73);
-    y[10][45] = mul_add(
-        w_a2_q3_y * w_a2_q3_y,
-        -t74,
-        mul_add(t236, t73, mul_add(w_a2_q3_z, t377, -t235)),
-    );
-    y[10][46] = mul_add(
-        w_a2_q3_x,
-        -t377,
-        mul_add(t236, t74, mul_add(w_a2_q3_y * w_a2_q3_y, t73, t234)),
-    );
-    let t378 = t233 - t75;
-    y[10][51] = t378;
-    y[11][51] = t378;
-    let t379 = mul_add(w_a2_q3_x, -w_a2_q3_x, w_a2_q3_z * w_a2_q3_z);
-    y[10][49] = t379;
-    y[11][49] = t379;
-    let t380 = t232 + t76;
-    y[10][48] = t380;
-    y[11][48] = t380;
-    let t381 = mul_add(
-        s_roll,
-        -mul_add(s_pitch, -p.front_left_point_x, c_pitch * p.front_left_point_z),
-        c_roll * p.front_left_point_y,
-    );
-    y[4][53] = -t381;
-    let t382 = (z
-            + mul_add(
-                p.front_left_point_x,
-                -t6,
-                mul_add(p.front_left_point_z, t5, s_roll * p.front_left_point_y),
-            ))
-        - h_front_left;
-    y[2][52] = t382;
-    y[4][52] = t381 * t382;
-    y[5][52] = t240 * t382;
-    let t383 = -hd_front_left + mul_add(pitch_dot, t240, mul_add(roll_dot, t381, z_dot));
-    y[2][54] = t383;
-    y[4][54] = t381 * t383;
-    y[5][54] = t240 * t383;
-    let t384 = mul_add(
-        s_roll,
-        -mul_add(s_pitch, -p.front_right_point_x, c_pitch * p.front_right_point_z),
-        c_roll * p.front_right_point_y,
-    );
-    y[4][56] = -t384;
-    let t385 = (z
-            + mul_add(
-                p.front_right_point_x,
-                -t6,
-                mul_add(p.front_right_point_z, t5, s_roll * p.front_right_point_y),
-            ))
-        - h_front_right;
-    y[2][55] = t385;
-    y[4][55] = t384 * t385;
-    y[5][55] = t239 * t385;
-    let t386 = -hd_front_right + mul_add(pitch_dot, t239, mul_add(roll_dot, t384, z_dot));
-    y[2][57] = t386;
-    y[4][57] = t384 * t386;
-    y[5][57] = t239 * t386;
-    let t387 = mul_add(
-        s_roll,
-        -mul_add(s_pitch, -p.rear_left_point_x, c_pitch * p.rear_left_point_z),
-        c_roll * p.rear_left_point_y,
-    );
-    y[4][59] = -t387;
-    let t388 = (z
-            + mul_add(
-                p.rear_left_point_x,
-                -t6,
-                mul_add(p.rear_left_point_z, t5, s_roll * p.rear_left_point_y),
-            ))
-        - h_rear_left;
-    y[2][58] = t388;
-    y[4][58] = t387 * t388;
-    y[5][58] = t238 * t388;
-    let t389 = -hd_rear_left + mul_add(pitch_dot, t238, mul_add(roll_dot, t387, z_dot));
-    y[2][60] = t389;
-    y[4][60] = t387 * t389;
-    y[5][60] = t238 * t389;
-    let t390 = mul_add(
-        s_roll,
-        -mul_add(s_pitch, -p.rear_right_point_x, c_pitch * p.rear_right_point_z),
-        c_roll * p.rear_right_point_y,
-    );
-    let t391 = (z
-            + mul_add(
-                p.rear_right_point_x,
-                -t6,
-                mul_add(p.rear_right_point_z, t5, s_roll * p.rear_right_point_y),
-            ))
-        - h_rear_right;
-    y[2][61] = t391;
-    y[4][61] = t390 * t391;
-    y[5][61] = t237 * t391;
-    let t392 = -hd_rear_right + mul_add(pitch_dot, t237, mul_add(roll_dot, t390, z_dot));
-    y[2][62] = t392;
-    y[4][62] = t390 * t392;
-    y[5][62] = t237 * t392;
-    let t393 = tanh(100.0 * a1_q1_dot);
-    y[6][65] = t393;
-    let t394 = tanh(100.0 * a1_q2_dot);
-    y[7][68] = t394;
-    let t395 = tanh(100.0 * a1_q3_dot);
-    y[8][71] = t395;
-    let t396 = tanh(100.0 * a2_q1_dot);
-    y[9][74] = t396;
-    let t397 = tanh(100.0 * a2_q2_dot);
-    y[10][77] = t397;
-    let t398 = tanh(100.0 * a2_q3_dot);
-    y[11][80] = t398;
+        - mul_add(t104, t329, w_a1_q3_x * t391);
+    let t392 = mul_add(w_a1_q2_z, -t324, w_a1_q2_x * t323);
+    y[5][17] = mul_add(
+        w_a1_q2_y,
+        -mul_add(1.1 * s_a1_q1, w_a1_q2_x, w_a1_q2_y * t324),
+        mul_add(c_a1_q1, -t352, mul_add(w_a1_q2_z, t392, t349 * t23)),
+    )
+        - mul_add(1.1 * s_a1_q1, t102, t103 * t323);
+    y[5][18] = mul_add(
+        t349,
+        -t22,
+        mul_add(
+            t103,
+            t324,
+            mul_add(
+                w_a1_q2_y,
+                mul_add(1.1 * s_a1_q1, -w_a1_q2_z, -w_a1_q2_y * t323),
+                c_a1_q1 * t351,
+            ),
+        ),
+    )
+        - mul_add(1.1 * s_a1_q1, -t101, w_a1_q2_x * t392);
+    let t393 = 0.1 * mul_add(c_a1_q1, w_a1_q1_y, s_a1_q1 * w_a1_q1_x);
+    y[5][10] = mul_add(
+        c_a1_q1,
+        -t345,
+        mul_add(w_a1_q1_z, mul_add(0.1, -t18, -0.5 * w_a1_q1_x), mul_add(0.1, -t227, 0.5 * t99)),
+    )
+        - w_a1_q1_y * t393;
+    y[5][11] = mul_add(w_a1_q1_x, t393, mul_add(s_a1_q1, t345, mul_add(0.1, -t226, -0.5 * t98)))
+        - w_a1_q1_z * mul_add(0.1, -t19, 0.5 * w_a1_q1_y);
+    let t394 = mul_add(s_a1_q3, -w_a1_q3_z, -c_a1_q3 * w_a1_q3_x);
+    y[7][24] = mul_add(s_a1_q3, -t29, mul_add(c_a1_q3, t106, mul_add(w_a1_q3_z, t394, -t357)));
+    y[7][25] = mul_add(w_a1_q3_x, -t394, mul_add(s_a1_q3, t106, mul_add(c_a1_q3, t29, t356)));
+    let t395 = mul_add(s_a2_q3, -w_a2_q3_z, -c_a2_q3 * w_a2_q3_x);
+    y[10][45] = mul_add(s_a2_q3, -t46, mul_add(c_a2_q3, t115, mul_add(w_a2_q3_z, t395, -t372)));
+    y[10][46] = mul_add(w_a2_q3_x, -t395, mul_add(s_a2_q3, t115, mul_add(c_a2_q3, t46, t371)));
+    let t396 = s_roll * (-t296 - s_pitch);
+    let t397 = t330 - t396;
+    y[4][53] = -t397;
+    let t398 = mul_add(pitch_dot, t374, z_dot);
+    let t399 = -h_front_left + (z + (-t257 - t256));
+    y[2][52] = t399;
+    y[4][52] = t397 * t399;
+    y[5][52] = t374 * t399;
+    let t400 = -hd_front_left + mul_add(roll_dot, t397, t398);
+    y[2][54] = t400;
+    y[4][54] = t397 * t400;
+    y[5][54] = t374 * t400;
+    let t401 = -t330 - t396;
+    y[4][56] = -t401;
+    let t402 = -h_front_right + (z + (-t257 - t255));
+    y[2][55] = t402;
+    y[4][55] = t401 * t402;
+    y[5][55] = t374 * t402;
+    let t403 = -hd_front_right + mul_add(roll_dot, t401, t398);
+    y[2][57] = t403;
+    y[4][57] = t401 * t403;
+    y[5][57] = t374 * t403;
+    let t404 = s_roll * (-t296 + s_pitch);
+    let t405 = t330 - t404;
+    y[4][59] = -t405;
+    let t406 = mul_add(pitch_dot, t373, z_dot);
+    let t407 = -h_rear_left + (z + (-t257 + t255));
+    y[2][58] = t407;
+    y[4][58] = t405 * t407;
+    y[5][58] = t373 * t407;
+    let t408 = -hd_rear_left + mul_add(roll_dot, t405, t406);
+    y[2][60] = t408;
+    y[4][60] = t405 * t408;
+    y[5][60] = t373 * t408;
+    let t409 = -t330 - t404;
+    let t410 = -h_rear_right + (z + (-t257 + t256));
+    y[2][61] = t410;
+    y[4][61] = t409 * t410;
+    y[5][61] = t373 * t410;
+    let t411 = -hd_rear_right + mul_add(roll_dot, t409, t406);
+    y[2][62] = t411;
+    y[4][62] = t409 * t411;
+    y[5][62] = t373 * t411;
 }
 
-/// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.
+/// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β` at the model file's geometry (`BASE_REGRESSOR_GEOMETRY`), with the coefficients found there.
 #[inline]
 pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[0] = p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass
