@@ -314,11 +314,11 @@ fn grid_lines(lo: f64, hi: f64, step: f64) -> impl Iterator<Item = f64> {
     let (first, last) = ((lo / step).ceil(), (hi / step + 1e-9).floor());
     let count = last - first + 1.0;
     let drawn = if count.is_finite() && count > 0.0 && count <= MAX_GRID_LINES as f64 {
-        first as i64..=last as i64
+        count as i64
     } else {
-        1..=0
+        0
     };
-    drawn.map(move |k| k as f64 * step)
+    (0..drawn).map(move |k| (first as i64 + k) as f64 * step)
 }
 
 /// A grid coordinate as a label: `0.5`, `-1`, `2`.
