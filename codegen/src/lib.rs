@@ -24,6 +24,7 @@ pub mod linearization;
 pub mod model;
 pub mod newton_euler;
 pub mod params;
+pub mod python;
 pub mod regressor;
 pub mod skeleton;
 pub mod standalone;
@@ -37,7 +38,7 @@ use std::time::{Duration, Instant};
 
 use sha2::{Digest, Sha256};
 
-pub use emit::{FunctionReport, OpCount};
+pub use emit::{Argument, FunctionReport, OpCount, Sizes};
 pub use model::{Model, ModelError};
 
 /// Any failure of [`generate`].
@@ -80,6 +81,10 @@ pub struct Generated {
     pub functions: Vec<FunctionReport>,
     /// Number of nodes the symbolic engine built.
     pub nodes: usize,
+    /// The sizes the generated array types name.
+    pub sizes: Sizes,
+    /// The fields of `Params`, in order.
+    pub params: Vec<params::Parameter>,
     /// Stage timings.
     pub timings: Timings,
 }
@@ -121,6 +126,8 @@ pub fn generate_as(
         files: emitted.files,
         functions: emitted.functions,
         nodes: derivation.arena.len(),
+        sizes: emitted.sizes,
+        params: derivation.params.list().to_vec(),
         timings: Timings {
             parse: parsed - start,
             derive: derived - parsed,

@@ -48,6 +48,12 @@ pub struct Model {
     /// Also generate the inverse dynamics regressor `Y` with `tau = Y π` (`regressor = true`),
     /// for identification.
     pub regressor: bool,
+    /// Also generate a C interface (`c_abi = true`): `extern "C"` functions over every
+    /// generated function, a `#[repr(C)]` `Params` and a C header.
+    pub c_abi: bool,
+    /// Also generate a Python package (`python = true`) beside a crate of its own
+    /// (`cargo xtask gen MODEL --crate DIR` writes it to `DIR/python`).
+    pub python: bool,
     /// Where the model file names each coordinate (byte range), in coordinate order: for the
     /// errors that only the derived equations reveal, such as a coordinate that moves no inertia.
     pub coordinate_spans: Vec<Range<usize>>,
@@ -463,6 +469,10 @@ struct RawModel {
     friction_smoothing: Option<Spanned<f64>>,
     #[serde(default)]
     regressor: bool,
+    #[serde(default)]
+    c_abi: bool,
+    #[serde(default)]
+    python: bool,
     platform: Option<RawPlatform>,
     #[serde(default, rename = "corner")]
     corners: Vec<RawCorner>,
@@ -667,6 +677,8 @@ impl RawModel {
             frames,
             payloads,
             regressor: self.regressor,
+            c_abi: self.c_abi,
+            python: self.python,
             friction_smoothing: match &self.friction_smoothing {
                 Some(v) => friction_smoothing(v)?,
                 None => DEFAULT_FRICTION_SMOOTHING,

@@ -83,10 +83,19 @@ pub fn model_names(root: &Path) -> std::io::Result<Vec<String>> {
 /// matches was edited by hand.
 pub const CONTENT_HASH: &str = "// Content sha256: ";
 
-/// `banner` (ending in a newline), the content-hash line, then `body`.
+/// The content-hash line of a generated file whose comments start with `#` (CMake, Python).
+pub const HASH_CONTENT_HASH: &str = "# Content sha256: ";
+
+/// `banner` (ending in a newline), the content-hash line, then `body`. A banner of `#`
+/// comments gets a `#` hash line, any other a `//` one.
 pub fn seal(banner: &str, body: &str) -> String {
+    let marker = if banner.starts_with('#') {
+        HASH_CONTENT_HASH
+    } else {
+        CONTENT_HASH
+    };
     format!(
-        "{banner}{CONTENT_HASH}{}\n{body}",
+        "{banner}{marker}{}\n{body}",
         sha256_hex(&format!("{banner}{body}"))
     )
 }
@@ -94,11 +103,16 @@ pub fn seal(banner: &str, body: &str) -> String {
 /// Whether a generated file's banner or content no longer matches the hash in its banner (or
 /// it has none).
 pub fn edited_by_hand(text: &str) -> bool {
-    let Some(start) = text.find(CONTENT_HASH) else {
+    let marker = if text.starts_with('#') {
+        HASH_CONTENT_HASH
+    } else {
+        CONTENT_HASH
+    };
+    let Some(start) = text.find(marker) else {
         return true;
     };
     let banner = &text[..start];
-    let after = &text[start + CONTENT_HASH.len()..];
+    let after = &text[start + marker.len()..];
     let Some((hash, body)) = after.split_once('\n') else {
         return true;
     };

@@ -24,6 +24,7 @@
 compile_error!("enable the feature `std` or `libm`: the generated code needs sin and cos");
 
 mod dynamics;
+pub mod ffi;
 mod kinematics;
 mod linearization;
 mod math;

@@ -113,13 +113,25 @@ pub(super) enum Input {
 
 pub(super) struct FunctionSpec {
     pub(super) name: &'static str,
-    doc: &'static str,
+    pub(super) doc: &'static str,
     inputs: &'static [Input],
     outputs: Vec<Output>,
 }
 
+/// A function as written: its text, its cost and its signature.
+pub(super) struct Written {
+    /// From its doc comment to its closing brace.
+    pub(super) text: String,
+    /// Its operation count.
+    pub(super) ops: OpCount,
+    /// Its arguments as written, `p: &Params` first.
+    pub(super) arguments: Vec<String>,
+    /// Whether it returns an `f64`.
+    pub(super) returns: bool,
+}
+
 /// The code that writes one output, and what else the signature needs for it.
-struct Written {
+struct WrittenOutput {
     /// The `&mut` arguments it writes through.
     arguments: Vec<String>,
     /// Whether the function returns the value.
@@ -502,7 +514,7 @@ fn derivative_specs(d: &Derivation, derivatives: &InverseDynamicsDerivatives) ->
 
 impl Context<'_> {
     /// The function's source text, with its operation count.
-    pub(super) fn function(&self, spec: &FunctionSpec) -> (String, OpCount) {
+    pub(super) fn function(&self, spec: &FunctionSpec) -> Written {
         let roots: Vec<Id> = spec.outputs.iter().flat_map(Output::roots).collect();
         let computes_accelerations = spec
             .outputs
@@ -593,12 +605,17 @@ impl Context<'_> {
         render(&mut out, &body, 1);
         out.push_str("}\n");
         let ops = count_ops(&out[start..], self.coordinates.len());
-        (out, ops)
+        Written {
+            text: out,
+            ops,
+            arguments: args,
+            returns,
+        }
     }
 
-    fn output(&self, output: &Output, schedule: &Schedule) -> Written {
+    fn output(&self, output: &Output, schedule: &Schedule) -> WrittenOutput {
         match output {
-            Output::Scalar(id) => Written {
+            Output::Scalar(id) => WrittenOutput {
                 arguments: Vec::new(),
                 returns: true,
                 code: vec![Statement::Line(schedule.expr(self, *id))],
@@ -606,7 +623,7 @@ impl Context<'_> {
             Output::Solve { name, matrix, rhs } => {
                 let (factors, mut code) = Factorization::emit(self, schedule, matrix);
                 code.extend(self.vector_solve(&factors, schedule, rhs, name));
-                Written {
+                WrittenOutput {
                     arguments: vec![format!("{name}: &mut [f64; DOF]")],
                     returns: false,
                     code,
@@ -632,7 +649,7 @@ impl Context<'_> {
                     .collect();
                 // An array with no entry (no frames, no corners) is not written.
                 let unused = if entries.is_empty() { "_" } else { "" };
-                Written {
+                WrittenOutput {
                     arguments: vec![format!("{unused}{name}: &mut {ty}")],
                     returns: false,
                     code,
@@ -649,7 +666,7 @@ impl Context<'_> {
                     };
                     code.push(format!("{name}[{i}] = {value};"));
                 }
-                Written {
+                WrittenOutput {
                     arguments: vec![format!("{name}: &mut [f64; DOF]")],
                     returns: false,
                     code: code.into_iter().map(Statement::Line).collect(),
@@ -686,7 +703,7 @@ impl Context<'_> {
                         }
                     }
                 }
-                Written {
+                WrittenOutput {
                     arguments: vec![format!("{name}: &mut [[f64; DOF]; {row_len}]")],
                     returns: false,
                     code: code.into_iter().map(Statement::Line).collect(),
@@ -724,7 +741,7 @@ impl Context<'_> {
         rhs: &[Id],
         partials: &[(&'static str, Vec<Vec<Id>>)],
         inverse: &'static str,
-    ) -> Written {
+    ) -> WrittenOutput {
         let n = rhs.len();
         let (factors, mut code) = Factorization::emit(self, schedule, matrix);
         code.extend(self.vector_solve(&factors, schedule, rhs, "qdd"));
@@ -758,7 +775,7 @@ impl Context<'_> {
             }
         }
         code.extend(factors.solve_columns(inverse));
-        Written {
+        WrittenOutput {
             arguments,
             returns: false,
             code,

@@ -8,6 +8,7 @@
 //! are in-process and deterministic: the same model gives the same bytes on every run.
 //! (Formatting everything through syn and prettyplease took two thirds of the generator's time.)
 
+mod c_abi;
 mod factorization;
 mod functions;
 mod fused;
@@ -61,7 +62,7 @@ impl fmt::Display for OpCount {
     }
 }
 
-/// What one generated function costs.
+/// What one generated function costs, and its signature (for the C and Python interfaces).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FunctionReport {
     /// Function name.
@@ -70,6 +71,94 @@ pub struct FunctionReport {
     pub ops: OpCount,
     /// Lines of the formatted function, signature and doc comment included.
     pub lines: usize,
+    /// Its documentation.
+    pub doc: &'static str,
+    /// Its arguments after `p: &Params`, in order.
+    pub arguments: Vec<Argument>,
+    /// Whether it returns an `f64` (an energy) rather than writing through its arguments.
+    pub returns_scalar: bool,
+}
+
+/// One argument of a generated function after `p`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Argument {
+    /// Its name (`q`, `h`, `dqdd_dq`).
+    pub name: String,
+    /// Its Rust type without the reference: `[f64; DOF]`, `[[[f64; DOF]; 6]; FRAMES]`.
+    pub ty: String,
+    /// Whether the function writes it (`&mut`) rather than reads it.
+    pub output: bool,
+}
+
+impl Argument {
+    /// Parses `name: &ty` or `name: &mut ty` (a leading `_` of an unused one dropped).
+    fn parse(text: &str) -> Option<Argument> {
+        let (name, ty) = text.split_once(": &")?;
+        let (ty, output) = match ty.strip_prefix("mut ") {
+            Some(ty) => (ty, true),
+            None => (ty, false),
+        };
+        Some(Argument {
+            name: name.trim_start_matches('_').to_string(),
+            ty: ty.to_string(),
+            output,
+        })
+    }
+
+    /// The array's dimensions, outermost first, with `DOF`, `CORNERS`, ... as `sizes` says.
+    pub fn dimensions(&self, sizes: &dyn Fn(&str) -> Option<usize>) -> Vec<usize> {
+        let mut dims = Vec::new();
+        let mut ty = self.ty.as_str();
+        while let Some(inner) = ty.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+            let Some((element, count)) = inner.rsplit_once("; ") else {
+                break;
+            };
+            let count = count.parse().ok().or_else(|| sizes(count)).unwrap_or(0);
+            dims.push(count);
+            ty = element;
+        }
+        dims
+    }
+}
+
+/// The sizes the generated array types name (`DOF`, `CORNERS`, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sizes {
+    /// `DOF`: generalized coordinates.
+    pub dof: usize,
+    /// `CORNERS`: suspension corners.
+    pub corners: usize,
+    /// `FRAMES`: named frames.
+    pub frames: usize,
+    /// `PARAMETERS` and `BASE_PARAMETERS`, with a regressor.
+    pub parameters: Option<(usize, usize)>,
+}
+
+impl Sizes {
+    /// The sizes of `model` as derived.
+    pub(crate) fn of(model: &Model, d: &Derivation) -> Sizes {
+        Sizes {
+            dof: d.dof,
+            corners: d.corners,
+            frames: model.frames.len(),
+            parameters: d
+                .regressor
+                .as_ref()
+                .map(|r| (r.names.len(), r.base.kept.len())),
+        }
+    }
+
+    /// The size a constant of the generated code names, if it is one of them.
+    pub fn size(&self, name: &str) -> Option<usize> {
+        match name {
+            "DOF" => Some(self.dof),
+            "CORNERS" => Some(self.corners),
+            "FRAMES" => Some(self.frames),
+            "PARAMETERS" => self.parameters.map(|p| p.0),
+            "BASE_PARAMETERS" => self.parameters.map(|p| p.1),
+            _ => None,
+        }
+    }
 }
 
 /// One file of a generated model's folder.
@@ -91,6 +180,8 @@ pub struct Emitted {
     pub functions: Vec<FunctionReport>,
     /// Wall time of formatting the items around the functions and laying out the files.
     pub format_time: std::time::Duration,
+    /// The sizes its array types name.
+    pub sizes: Sizes,
 }
 
 /// The model cannot be written as Rust: a folded value overflowed, or (a generator bug) the
@@ -102,7 +193,7 @@ pub struct EmitError(String);
 /// The text and operation count of each function of `specs`, in their order. The functions
 /// are independent (each reads the shared arena and plans its own schedule), so they are
 /// written on every core: the largest model's emission is most of the generator's time.
-fn emit_all(context: &Context, specs: &[&FunctionSpec]) -> Vec<(String, OpCount)> {
+fn emit_all(context: &Context, specs: &[&FunctionSpec]) -> Vec<functions::Written> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = threads.min(specs.len()).max(1);
     if threads == 1 {
@@ -110,7 +201,7 @@ fn emit_all(context: &Context, specs: &[&FunctionSpec]) -> Vec<(String, OpCount)
     }
     // Each thread takes the next function not yet taken: their sizes differ by a hundredfold.
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut done: Vec<(usize, (String, OpCount))> = std::thread::scope(|scope| {
+    let mut done: Vec<(usize, functions::Written)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads)
             .map(|_| {
                 scope.spawn(|| {
@@ -168,15 +259,23 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
         let mut functions = String::new();
         let mut part_reports = Vec::new();
         for spec in specs {
-            let Some((text, ops)) = texts.next() else {
+            let Some(written) = texts.next() else {
                 unreachable!("emit_all returns one text per function")
             };
-            functions.push_str(&text);
+            functions.push_str(&written.text);
             part_reports.push(FunctionReport {
                 name: spec.name,
-                ops,
+                ops: written.ops,
                 // The text is the function from its doc comment to its closing brace.
-                lines: text.lines().count(),
+                lines: written.text.lines().count(),
+                doc: spec.doc,
+                arguments: written
+                    .arguments
+                    .iter()
+                    .skip(1)
+                    .filter_map(|a| Argument::parse(a))
+                    .collect(),
+                returns_scalar: written.returns,
             });
         }
         let names: Vec<&'static str> = specs.iter().map(|s| s.name).collect();
@@ -189,6 +288,23 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
         });
         reports.extend(part_reports);
     }
+    if model.c_abi {
+        let banner = banner(model, derivation, origin, &[]);
+        part_files.push(EmittedFile {
+            path: format!("{folder}/c_abi.rs"),
+            source: crate::workspace::seal(
+                &banner,
+                &format!("\n{}", c_abi::rust_module(model, &reports)),
+            ),
+        });
+        part_files.push(EmittedFile {
+            path: format!("{folder}/{folder}.h"),
+            source: crate::workspace::seal(
+                &banner,
+                &format!("\n{}", c_abi::header(model, derivation, &reports)),
+            ),
+        });
+    }
     let format_start = std::time::Instant::now();
     let tail = format_items(context.tail(model))?;
     // Import exactly the functions of crate::math that the module calls.
@@ -197,7 +313,11 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
         .filter(|name| text::calls(&tail, name) > 0)
         .collect();
     let head = format_items(context.head(model, derivation, &imports))?;
-    let body = separate_items(&format!("{head}{}{tail}", submodules(&modules)));
+    let mut declared = submodules(&modules);
+    if model.c_abi {
+        declared.push_str("pub mod c_abi;\n");
+    }
+    let body = separate_items(&format!("{head}{declared}{tail}"));
     let format_time = format_start.elapsed();
     let mut banner = banner(model, derivation, origin, &[]);
     let listed: Vec<String> = modules
@@ -217,6 +337,7 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
         files,
         functions: reports,
         format_time,
+        sizes: Sizes::of(model, derivation),
     })
 }
 

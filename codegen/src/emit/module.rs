@@ -198,9 +198,16 @@ impl Context<'_> {
             };
             (quote!(), default_impl)
         };
+        // The C interface passes `Params` by pointer, as the header's struct of doubles.
+        let repr = if model.c_abi {
+            quote!(#[repr(C)])
+        } else {
+            quote!()
+        };
         quote! {
             #struct_doc
             #[derive(Clone, Copy, Debug, #derive_default PartialEq)]
+            #repr
             pub struct Params {
                 #(#docs pub #fields: f64,)*
             }

@@ -1,0 +1,601 @@
+//! The Python package of a model (`python = true`), beside a crate of its own: a PyO3 module
+//! built by maturin (`pip install DIR/python`), whose functions take and return numpy arrays.
+//!
+//! Written from the generated functions' signatures ([`crate::FunctionReport`]), as the C
+//! interface is. Every function takes each input as an array of its shape, `(n,)` for one state,
+//! or `(M, n)` for `M` states at once (an input of one state is shared by all); it returns an
+//! array of the output's shape, with `M` in front for a batch, or a tuple of them. A batch is
+//! evaluated in one call with the interpreter's lock released: no Python work per state. Inputs
+//! must be real numbers, finite, of the documented shapes; anything else is a `TypeError` or
+//! `ValueError` that names the argument and the shape expected.
+
+use crate::{Argument, FunctionReport, Generated, Sizes};
+
+/// The pinned versions of the Python bindings' Rust dependencies.
+const PYO3: &str = "0.30";
+const NUMPY: &str = "0.30";
+
+/// `python/Cargo.toml`: the extension module's package, depending on the model's crate.
+pub fn cargo_toml(model: &str, package: &str) -> String {
+    format!(
+        r#"[package]
+name = "{model}_python"
+version = "0.1.0"
+edition = "2024"
+description = "Python bindings of {package} (numpy arrays in and out)"
+publish = false
+
+[lib]
+name = "{model}"
+crate-type = ["cdylib"]
+
+[dependencies]
+{package} = {{ path = ".." }}
+numpy = "{NUMPY}"
+pyo3 = {{ version = "{PYO3}", features = ["extension-module"] }}
+
+[profile.release]
+codegen-units = 1
+"#
+    )
+}
+
+/// `python/pyproject.toml`: how pip builds it (maturin from PyPI).
+pub fn pyproject(model: &str, package: &str) -> String {
+    format!(
+        r#"[build-system]
+requires = ["maturin>=1.9,<2"]
+build-backend = "maturin"
+
+[project]
+name = "{model}"
+version = "0.1.0"
+description = "The explicit dynamics of the model `{model}` ({package}), numpy arrays in and out"
+requires-python = ">=3.9"
+dependencies = ["numpy>=1.21"]
+
+[tool.maturin]
+module-name = "{model}"
+"#
+    )
+}
+
+/// The Rust type of one state's value of `a`, with zeros: `[[0.0; DOF]; 6]`.
+fn zeros(a: &Argument) -> String {
+    a.ty.replace("f64", "0.0")
+}
+
+/// The numbers of the local `a` as one slice: `&c`, `h.as_flattened()`.
+fn flattened(a: &Argument, sizes: &Sizes) -> String {
+    let depth = a.dimensions(&|n| sizes.size(n)).len();
+    if depth <= 1 {
+        format!("&{}", a.name)
+    } else {
+        format!("{}{}", a.name, ".as_flattened()".repeat(depth - 1))
+    }
+}
+
+/// The shape of one state's value of `a`, as Rust code: `[DOF, DOF]`.
+fn shape_code(a: &Argument) -> String {
+    let mut dims = Vec::new();
+    let mut ty = a.ty.as_str();
+    while let Some(inner) = ty.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+        let Some((element, count)) = inner.rsplit_once("; ") else {
+            break;
+        };
+        dims.push(if count.chars().all(|c| c.is_ascii_digit()) {
+            count.to_string()
+        } else {
+            format!("model::{count}")
+        });
+        ty = element;
+    }
+    format!("[{}]", dims.join(", "))
+}
+
+/// A type or value of the generated code with its sizes named from the model's crate:
+/// `[[f64; DOF]; 6]` as `[[f64; model::DOF]; 6]`.
+fn qualified(code: &str) -> String {
+    let mut out = String::with_capacity(code.len() + 16);
+    for (i, part) in code.split("; ").enumerate() {
+        if i > 0 {
+            out.push_str("; ");
+            if part.starts_with(|c: char| c.is_ascii_uppercase()) {
+                out.push_str("model::");
+            }
+        }
+        out.push_str(part);
+    }
+    out
+}
+
+fn is_road(a: &Argument) -> bool {
+    a.name == "road" || a.name == "road_rate"
+}
+
+/// `python/src/lib.rs`, after the banner.
+pub fn module(generated: &Generated, package: &str) -> String {
+    let model = &generated.model.name;
+    let sizes = &generated.sizes;
+    let mut out = format!(
+        "//! Python bindings of the model `{model}`: `import {model}`. Each function takes numpy\n\
+         //! arrays, `(n,)` for one state or `(M, n)` for M states in one call, and returns arrays\n\
+         //! (a tuple of them when it has several outputs).\n\n\
+         use {package} as model;\n\
+         use model::Parameters as _;\n\
+         use numpy::{{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods}};\n\
+         use pyo3::exceptions::{{PyAttributeError, PyTypeError, PyValueError}};\n\
+         use pyo3::prelude::*;\n\
+         use pyo3::types::{{PyDict, PyTuple}};\n\n"
+    );
+    out.push_str(RUNTIME);
+    out.push_str(&params_class(model));
+    let mut registered = Vec::new();
+    for f in &generated.functions {
+        out.push('\n');
+        out.push_str(&function(f, sizes));
+        registered.push(f.name);
+    }
+    out.push_str(&module_init(generated, &registered));
+    out
+}
+
+/// What every model's bindings share: reading inputs, writing outputs.
+const RUNTIME: &str = r#"/// One input: one state's value `(n,)`, shared by every state of a batch, or one per state
+/// `(M, n)`; its numbers in row-major order.
+struct Input {
+    values: Vec<f64>,
+    n: usize,
+    states: Option<usize>,
+}
+
+impl Input {
+    /// `object` as an input `name` of `n` numbers per state: a float64 array (or anything numpy
+    /// turns into one without loss), of shape `(n,)` or `(M, n)`, every number finite.
+    fn new(name: &str, object: &Bound<'_, PyAny>, n: usize) -> PyResult<Input> {
+        let expected = format!("`{name}` must be a real array of shape ({n},) or (M, {n})");
+        let array = match object.cast::<PyArrayDyn<f64>>() {
+            Ok(array) => array.clone(),
+            Err(_) => {
+                let numpy = object.py().import("numpy")?;
+                let converted = numpy
+                    .call_method1("asarray", (object,))
+                    .and_then(|a| {
+                        let kwargs = PyDict::new(object.py());
+                        kwargs.set_item("casting", "safe")?;
+                        a.call_method("astype", ("float64",), Some(&kwargs))
+                    })
+                    .map_err(|e| PyTypeError::new_err(format!("{expected}: {e}")))?;
+                converted
+                    .cast::<PyArrayDyn<f64>>()
+                    .map_err(|e| PyTypeError::new_err(format!("{expected}: {e}")))?
+                    .clone()
+            }
+        };
+        let shape = array.shape().to_vec();
+        let states = match shape.as_slice() {
+            [k] if *k == n => None,
+            [m, k] if *k == n => Some(*m),
+            other => {
+                return Err(PyValueError::new_err(format!("{expected}, got shape {other:?}")));
+            }
+        };
+        let readonly = array.readonly();
+        let values: Vec<f64> = match readonly.as_slice() {
+            Ok(slice) => slice.to_vec(),
+            Err(_) => readonly.as_array().iter().copied().collect(),
+        };
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "`{name}` holds {} at flat index {k}: inputs must be finite",
+                values[k]
+            )));
+        }
+        Ok(Input { values, n, states })
+    }
+
+    /// An input of zeros, for a road left out.
+    fn zeros(n: usize) -> Input {
+        Input {
+            values: vec![0.0; n],
+            n,
+            states: None,
+        }
+    }
+
+    /// The value of state `k` (the shared one when there is no batch).
+    fn state<const N: usize>(&self, k: usize) -> &[f64; N] {
+        let start = if self.states.is_some() { k * self.n } else { 0 };
+        self.values[start..start + N]
+            .try_into()
+            .expect("the shape was checked")
+    }
+}
+
+/// The number of states of a call: `None` for one, `Some(M)` when an input has `M` rows (every
+/// input that has rows must have as many).
+fn states(inputs: &[(&str, &Input)]) -> PyResult<Option<usize>> {
+    let mut found: Option<(&str, usize)> = None;
+    for (name, input) in inputs {
+        if let Some(m) = input.states {
+            match found {
+                Some((first, count)) if count != m => {
+                    return Err(PyValueError::new_err(format!(
+                        "`{first}` has {count} states (rows) and `{name}` has {m}: a batch has one count"
+                    )));
+                }
+                _ => found = Some((name, m)),
+            }
+        }
+    }
+    Ok(found.map(|(_, m)| m))
+}
+
+/// An output: `states` times `shape` numbers, row-major.
+struct Output {
+    values: Vec<f64>,
+    shape: Vec<usize>,
+    size: usize,
+}
+
+impl Output {
+    fn new(states: Option<usize>, shape: &[usize]) -> Output {
+        let size: usize = shape.iter().product();
+        let mut full = Vec::with_capacity(shape.len() + 1);
+        full.extend(states);
+        full.extend_from_slice(shape);
+        Output {
+            values: vec![0.0; size * states.unwrap_or(1)],
+            shape: full,
+            size,
+        }
+    }
+
+    /// Where state `k`'s value goes.
+    fn state(&mut self, k: usize) -> &mut [f64] {
+        &mut self.values[k * self.size..(k + 1) * self.size]
+    }
+
+    /// The numpy array (a float for a scalar of one state).
+    fn into_python(self, py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+        if self.shape.is_empty() {
+            return Ok(self.values[0].into_pyobject(py)?.into_any());
+        }
+        let array = numpy::PyArray1::from_vec(py, self.values);
+        Ok(array.reshape(self.shape)?.into_any())
+    }
+}
+
+/// One output as an array, several as a tuple.
+fn results(py: Python<'_>, outputs: Vec<Output>) -> PyResult<Bound<'_, PyAny>> {
+    let mut arrays = Vec::with_capacity(outputs.len());
+    for output in outputs {
+        arrays.push(output.into_python(py)?);
+    }
+    if arrays.len() == 1 {
+        return Ok(arrays.remove(0));
+    }
+    Ok(PyTuple::new(py, arrays)?.into_any())
+}
+
+/// The parameters of a call: the given ones, or the model file's.
+fn parameters(params: Option<PyRef<'_, Params>>) -> model::Params {
+    params.map_or_else(model::Params::default, |p| p.inner)
+}
+
+"#;
+
+fn params_class(model: &str) -> String {
+    format!(
+        r#"/// The model's parameters (`Params` of the Rust crate): one float attribute per field,
+/// the model file's values by default. `Params(a1_q3_mass=60.0)` sets some; `to_dict()` and
+/// `Params.from_dict(d)` convert; `Params.names()` lists the fields.
+#[pyclass(name = "Params", module = "{model}", from_py_object)]
+#[derive(Clone)]
+struct Params {{
+    inner: model::Params,
+}}
+
+#[pymethods]
+impl Params {{
+    #[new]
+    #[pyo3(signature = (**values))]
+    fn new(values: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {{
+        let mut params = Params {{
+            inner: model::Params::default(),
+        }};
+        if let Some(values) = values {{
+            params.update(values)?;
+        }}
+        Ok(params)
+    }}
+
+    /// A `Params` with the fields of `values` set (the others the model file's).
+    #[staticmethod]
+    fn from_dict(values: &Bound<'_, PyDict>) -> PyResult<Self> {{
+        Self::new(Some(values))
+    }}
+
+    /// Every field and its value.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {{
+        let out = PyDict::new(py);
+        for name in <model::Params as model::Parameters>::NAMES {{
+            out.set_item(name, self.inner.get(name))?;
+        }}
+        Ok(out)
+    }}
+
+    /// The names of the fields, in order.
+    #[staticmethod]
+    fn names() -> Vec<&'static str> {{
+        <model::Params as model::Parameters>::NAMES.to_vec()
+    }}
+
+    fn __getattr__(&self, name: &str) -> PyResult<f64> {{
+        self.inner
+            .get(name)
+            .ok_or_else(|| PyAttributeError::new_err(format!("Params has no field `{{name}}`")))
+    }}
+
+    fn __setattr__(&mut self, name: &str, value: f64) -> PyResult<()> {{
+        if !value.is_finite() {{
+            return Err(PyValueError::new_err(format!("`{{name}}` must be finite, got {{value}}")));
+        }}
+        if self.inner.set(name, value) {{
+            Ok(())
+        }} else {{
+            Err(PyAttributeError::new_err(format!("Params has no field `{{name}}`")))
+        }}
+    }}
+
+    fn __dir__(&self) -> Vec<&'static str> {{
+        Self::names()
+    }}
+
+    fn __repr__(&self) -> String {{
+        let fields: Vec<String> = <model::Params as model::Parameters>::NAMES
+            .iter()
+            .map(|n| format!("{{n}}={{:?}}", self.inner.get(n).unwrap_or(f64::NAN)))
+            .collect();
+        format!("Params({{}})", fields.join(", "))
+    }}
+}}
+
+impl Params {{
+    fn update(&mut self, values: &Bound<'_, PyDict>) -> PyResult<()> {{
+        for (key, value) in values.iter() {{
+            let name: String = key.extract()?;
+            let value: f64 = value.extract()?;
+            self.__setattr__(&name, value)?;
+        }}
+        Ok(())
+    }}
+}}
+"#
+    )
+}
+
+/// The `#[pyfunction]` over one generated function.
+fn function(f: &FunctionReport, sizes: &Sizes) -> String {
+    let inputs: Vec<&Argument> = f.arguments.iter().filter(|a| !a.output).collect();
+    let outputs: Vec<&Argument> = f.arguments.iter().filter(|a| a.output).collect();
+    let mut signature: Vec<String> = inputs
+        .iter()
+        .map(|a| {
+            if is_road(a) {
+                format!("{}=None", a.name)
+            } else {
+                a.name.clone()
+            }
+        })
+        .collect();
+    signature.push("*".to_string());
+    signature.push("params=None".to_string());
+    let mut arguments = vec!["py: Python<'py>".to_string()];
+    for a in &inputs {
+        if is_road(a) {
+            arguments.push(format!("{}: Option<&Bound<'py, PyAny>>", a.name));
+        } else {
+            arguments.push(format!("{}: &Bound<'py, PyAny>", a.name));
+        }
+    }
+    arguments.push("params: Option<PyRef<'py, Params>>".to_string());
+    let mut body = String::from("    let p = parameters(params);\n");
+    for a in &inputs {
+        let n = shape_code(a)
+            .trim_start_matches('[')
+            .trim_end_matches(']')
+            .to_string();
+        if is_road(a) {
+            body.push_str(&format!(
+                "    let {0} = match {0} {{\n        Some(x) => Input::new(\"{0}\", x, {n})?,\n        None => Input::zeros({n}),\n    }};\n",
+                a.name
+            ));
+        } else {
+            body.push_str(&format!(
+                "    let {0} = Input::new(\"{0}\", {0}, {n})?;\n",
+                a.name
+            ));
+        }
+    }
+    let listed: Vec<String> = inputs
+        .iter()
+        .map(|a| format!("(\"{0}\", &{0})", a.name))
+        .collect();
+    body.push_str(&format!(
+        "    let states = states(&[{}])?;\n",
+        listed.join(", ")
+    ));
+    let mut results = Vec::new();
+    for a in &outputs {
+        body.push_str(&format!(
+            "    let mut out_{} = Output::new(states, &{});\n",
+            a.name,
+            shape_code(a)
+        ));
+        results.push(format!("out_{}", a.name));
+    }
+    if f.returns_scalar {
+        body.push_str("    let mut out_value = Output::new(states, &[]);\n");
+        results.push("out_value".to_string());
+    }
+    // The loop over the states, without the interpreter's lock.
+    let mut step = String::new();
+    for a in &outputs {
+        step.push_str(&format!(
+            "            let mut {}: {} = {};\n",
+            a.name,
+            qualified(&a.ty),
+            qualified(&zeros(a))
+        ));
+    }
+    let mut call_args = vec!["&p".to_string()];
+    for a in &f.arguments {
+        if a.output {
+            call_args.push(format!("&mut {}", a.name));
+        } else {
+            call_args.push(format!("{}.state(k)", a.name));
+        }
+    }
+    let call = format!("model::{}({})", f.name, call_args.join(", "));
+    if f.returns_scalar {
+        step.push_str(&format!("            out_value.state(k)[0] = {call};\n"));
+    } else {
+        step.push_str(&format!("            {call};\n"));
+    }
+    for a in &outputs {
+        step.push_str(&format!(
+            "            out_{}.state(k).copy_from_slice({});\n",
+            a.name,
+            flattened(a, sizes)
+        ));
+    }
+    body.push_str(&format!(
+        "    py.detach(|| {{\n        for k in 0..states.unwrap_or(1) {{\n{step}        }}\n    }});\n"
+    ));
+    body.push_str(&format!("    results(py, vec![{}])\n", results.join(", ")));
+    let doc: String = f.doc.lines().map(|l| format!("/// {l}\n")).collect();
+    format!(
+        "{doc}#[pyfunction]\n#[pyo3(signature = ({}))]\n#[allow(clippy::too_many_arguments)]\nfn {}<'py>(\n{}) -> PyResult<Bound<'py, PyAny>> {{\n{body}}}\n",
+        signature.join(", "),
+        f.name,
+        arguments
+            .iter()
+            .map(|a| format!("    {a},\n"))
+            .collect::<String>()
+    )
+}
+
+fn module_init(generated: &Generated, functions: &[&str]) -> String {
+    let model = &generated.model.name;
+    let mut out = format!(
+        "\n/// The module `{model}`.\n#[pymodule]\nfn {model}(m: &Bound<'_, PyModule>) -> PyResult<()> {{\n"
+    );
+    out.push_str("    m.add_class::<Params>()?;\n");
+    for f in functions {
+        out.push_str(&format!(
+            "    m.add_function(wrap_pyfunction!({f}, m)?)?;\n"
+        ));
+    }
+    out.push_str("    m.add(\"DOF\", model::DOF)?;\n");
+    out.push_str("    m.add(\"CORNERS\", model::CORNERS)?;\n");
+    out.push_str("    m.add(\"FRAMES\", model::FRAMES)?;\n");
+    out.push_str("    m.add(\"COORDINATES\", model::COORDINATES.to_vec())?;\n");
+    out.push_str("    m.add(\"CORNER_NAMES\", model::CORNER_NAMES.to_vec())?;\n");
+    out.push_str("    m.add(\"FRAME_NAMES\", model::FRAME_NAMES.to_vec())?;\n");
+    if generated.sizes.parameters.is_some() {
+        for constant in [
+            "PARAMETER_NAMES",
+            "BASE_PARAMETER_NAMES",
+            "BASE_PARAMETER_COMBINATIONS",
+            "BASE_REGRESSOR_GEOMETRY",
+        ] {
+            out.push_str(&format!(
+                "    m.add(\"{constant}\", model::{constant}.to_vec())?;\n"
+            ));
+        }
+    }
+    out.push_str("    Ok(())\n}\n");
+    out
+}
+
+/// The Python shape of `a` for the stub's documentation: `(12, 12)`.
+fn python_shape(a: &Argument, sizes: &Sizes) -> String {
+    let dims: Vec<String> = a
+        .dimensions(&|n| sizes.size(n))
+        .iter()
+        .map(usize::to_string)
+        .collect();
+    match dims.len() {
+        1 => format!("({},)", dims[0]),
+        _ => format!("({})", dims.join(", ")),
+    }
+}
+
+/// `python/<model>.pyi`, after the banner: what editors complete.
+pub fn stub(generated: &Generated) -> String {
+    let sizes = &generated.sizes;
+    let mut out = String::from(
+        "\"\"\"Type stubs of the model's Python bindings (numpy arrays in and out).\"\"\"\n\n\
+         from typing import Any, Optional\n\nimport numpy as np\nimport numpy.typing as npt\n\n\
+         Array = npt.NDArray[np.float64]\nArrayLike = npt.ArrayLike\n\n",
+    );
+    out.push_str(&format!(
+        "DOF: int  # {}\nCORNERS: int  # {}\nFRAMES: int  # {}\nCOORDINATES: list[str]\nCORNER_NAMES: list[str]\nFRAME_NAMES: list[str]\n",
+        sizes.dof, sizes.corners, sizes.frames
+    ));
+    if sizes.parameters.is_some() {
+        out.push_str("PARAMETER_NAMES: list[str]\nBASE_PARAMETER_NAMES: list[str]\nBASE_PARAMETER_COMBINATIONS: list[str]\nBASE_REGRESSOR_GEOMETRY: list[str]\n");
+    }
+    out.push_str("\nclass Params:\n    \"\"\"The model's parameters; the model file's values by default.\"\"\"\n\n");
+    for p in &generated.params {
+        out.push_str(&format!(
+            "    {}: float\n    \"\"\"{}\"\"\"\n",
+            p.name,
+            p.doc.replace('"', "'")
+        ));
+    }
+    out.push_str(
+        "    def __init__(self, **values: float) -> None: ...\n    @staticmethod\n    def from_dict(values: dict[str, float]) -> \"Params\": ...\n    def to_dict(self) -> dict[str, float]: ...\n    @staticmethod\n    def names() -> list[str]: ...\n",
+    );
+    for f in &generated.functions {
+        let inputs: Vec<&Argument> = f.arguments.iter().filter(|a| !a.output).collect();
+        let outputs: Vec<&Argument> = f.arguments.iter().filter(|a| a.output).collect();
+        let mut args: Vec<String> = inputs
+            .iter()
+            .map(|a| {
+                if is_road(a) {
+                    format!("{}: Optional[ArrayLike] = None", a.name)
+                } else {
+                    format!("{}: ArrayLike", a.name)
+                }
+            })
+            .collect();
+        args.push("*".into());
+        args.push("params: Optional[Params] = None".into());
+        let returns = match (outputs.len(), f.returns_scalar) {
+            (0, true) => "Any".to_string(),
+            (1, false) => "Array".to_string(),
+            (n, _) => format!("tuple[{}]", vec!["Array"; n].join(", ")),
+        };
+        let mut doc = f.doc.replace('\\', "\\\\").replace('"', "'");
+        doc.push_str("\n\n        Shapes (one state; a batch of M states adds M in front):");
+        for a in &f.arguments {
+            doc.push_str(&format!(
+                "\n        {} {}: {}",
+                if a.output { "returns" } else { "takes" },
+                a.name,
+                python_shape(a, sizes)
+            ));
+        }
+        if f.returns_scalar {
+            doc.push_str("\n        returns a float (an array of M for a batch)");
+        }
+        out.push_str(&format!(
+            "\ndef {}({}) -> {returns}:\n    \"\"\"{doc}\n    \"\"\"\n",
+            f.name,
+            args.join(", ")
+        ));
+    }
+    out
+}
