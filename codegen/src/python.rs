@@ -60,19 +60,30 @@ module-name = "{model}"
     )
 }
 
-/// The Rust type of one state's value of `a`, with zeros: `[[0.0; DOF]; 6]`.
-fn zeros(a: &Argument) -> String {
-    a.ty.replace("f64", "0.0")
-}
-
-/// The numbers of the local `a` as one slice: `&c`, `h.as_flattened()`.
-fn flattened(a: &Argument, sizes: &Sizes) -> String {
-    let depth = a.dimensions(&|n| sizes.size(n)).len();
-    if depth <= 1 {
-        format!("&{}", a.name)
-    } else {
-        format!("{}{}", a.name, ".as_flattened()".repeat(depth - 1))
+/// What turns a flat slice of `a`'s numbers into its nested arrays, innermost first:
+/// `.as_chunks_mut::<{ model::DOF }>().0` for `[[f64; DOF]; DOF]` (then `try_into`).
+fn chunks(a: &Argument) -> String {
+    let mut sizes = Vec::new();
+    let mut ty = a.ty.as_str();
+    while let Some(inner) = ty.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+        let Some((element, count)) = inner.rsplit_once("; ") else {
+            break;
+        };
+        sizes.push(qualified(&format!("; {count}")).trim_start_matches("; ").to_string());
+        ty = element;
     }
+    sizes
+        .iter()
+        .skip(1)
+        .rev()
+        .map(|n| {
+            if n.starts_with(|c: char| c.is_ascii_digit()) {
+                format!(".as_chunks_mut::<{n}>().0")
+            } else {
+                format!(".as_chunks_mut::<{{ {n} }}>().0")
+            }
+        })
+        .collect()
 }
 
 /// The shape of one state's value of `a`, as Rust code: `[DOF, DOF]`.
@@ -142,18 +153,31 @@ pub fn module(generated: &Generated, package: &str) -> String {
 
 /// What every model's bindings share: reading inputs, writing outputs.
 const RUNTIME: &str = r#"/// One input: one state's value `(n,)`, shared by every state of a batch, or one per state
-/// `(M, n)`; its numbers in row-major order.
-struct Input {
-    values: Vec<f64>,
+/// `(M, n)`; its numbers borrowed from the array when it is a contiguous float64 one.
+struct Input<'py> {
+    numbers: Numbers<'py>,
     n: usize,
     states: Option<usize>,
 }
 
-impl Input {
+enum Numbers<'py> {
+    Borrowed(numpy::PyReadonlyArrayDyn<'py, f64>),
+    Owned(Vec<f64>),
+}
+
+/// An input's numbers as the evaluation reads them, without the interpreter.
+#[derive(Clone, Copy)]
+struct View<'a> {
+    values: &'a [f64],
+    n: usize,
+    batched: bool,
+}
+
+impl<'py> Input<'py> {
     /// `object` as an input `name` of `n` numbers per state: a float64 array (or anything numpy
     /// turns into one without loss), of shape `(n,)` or `(M, n)`, every number finite.
-    fn new(name: &str, object: &Bound<'_, PyAny>, n: usize) -> PyResult<Input> {
-        let expected = format!("`{name}` must be a real array of shape ({n},) or (M, {n})");
+    fn new(name: &str, object: &Bound<'py, PyAny>, n: usize) -> PyResult<Input<'py>> {
+        let expected = || format!("`{name}` must be a real array of shape ({n},) or (M, {n})");
         let array = match object.cast::<PyArrayDyn<f64>>() {
             Ok(array) => array.clone(),
             Err(_) => {
@@ -165,47 +189,68 @@ impl Input {
                         kwargs.set_item("casting", "safe")?;
                         a.call_method("astype", ("float64",), Some(&kwargs))
                     })
-                    .map_err(|e| PyTypeError::new_err(format!("{expected}: {e}")))?;
+                    .map_err(|e| PyTypeError::new_err(format!("{}: {e}", expected())))?;
                 converted
                     .cast::<PyArrayDyn<f64>>()
-                    .map_err(|e| PyTypeError::new_err(format!("{expected}: {e}")))?
+                    .map_err(|e| PyTypeError::new_err(format!("{}: {e}", expected())))?
                     .clone()
             }
         };
-        let shape = array.shape().to_vec();
-        let states = match shape.as_slice() {
+        let states = match array.shape() {
             [k] if *k == n => None,
             [m, k] if *k == n => Some(*m),
             other => {
-                return Err(PyValueError::new_err(format!("{expected}, got shape {other:?}")));
+                return Err(PyValueError::new_err(format!(
+                    "{}, got shape {other:?}",
+                    expected()
+                )));
             }
         };
-        let readonly = array.readonly();
-        let values: Vec<f64> = match readonly.as_slice() {
-            Ok(slice) => slice.to_vec(),
-            Err(_) => readonly.as_array().iter().copied().collect(),
+        // One state is copied at once, with the interpreter's lock held: nothing can change
+        // it meanwhile, and it saves the cost of a tracked borrow. A batch is borrowed.
+        let numbers = match (states, array.is_c_contiguous()) {
+            // SAFETY: the lock is held, and the numbers are copied before it is released.
+            (None, true) => Numbers::Owned(unsafe { array.as_slice() }.unwrap_or(&[]).to_vec()),
+            (Some(_), true) => Numbers::Borrowed(array.readonly()),
+            (_, false) => Numbers::Owned(array.readonly().as_array().iter().copied().collect()),
         };
+        let input = Input { numbers, n, states };
+        let values = input.view().values;
         if let Some(k) = values.iter().position(|v| !v.is_finite()) {
             return Err(PyValueError::new_err(format!(
                 "`{name}` holds {} at flat index {k}: inputs must be finite",
                 values[k]
             )));
         }
-        Ok(Input { values, n, states })
+        Ok(input)
     }
 
     /// An input of zeros, for a road left out.
-    fn zeros(n: usize) -> Input {
+    fn zeros(n: usize) -> Input<'py> {
         Input {
-            values: vec![0.0; n],
+            numbers: Numbers::Owned(vec![0.0; n]),
             n,
             states: None,
         }
     }
 
+    fn view(&self) -> View<'_> {
+        let values = match &self.numbers {
+            Numbers::Borrowed(array) => array.as_slice().unwrap_or(&[]),
+            Numbers::Owned(values) => values,
+        };
+        View {
+            values,
+            n: self.n,
+            batched: self.states.is_some(),
+        }
+    }
+}
+
+impl View<'_> {
     /// The value of state `k` (the shared one when there is no batch).
     fn state<const N: usize>(&self, k: usize) -> &[f64; N] {
-        let start = if self.states.is_some() { k * self.n } else { 0 };
+        let start = if self.batched { k * self.n } else { 0 };
         self.values[start..start + N]
             .try_into()
             .expect("the shape was checked")
@@ -214,7 +259,7 @@ impl Input {
 
 /// The number of states of a call: `None` for one, `Some(M)` when an input has `M` rows (every
 /// input that has rows must have as many).
-fn states(inputs: &[(&str, &Input)]) -> PyResult<Option<usize>> {
+fn states(inputs: &[(&str, &Input<'_>)]) -> PyResult<Option<usize>> {
     let mut found: Option<(&str, usize)> = None;
     for (name, input) in inputs {
         if let Some(m) = input.states {
@@ -231,51 +276,58 @@ fn states(inputs: &[(&str, &Input)]) -> PyResult<Option<usize>> {
     Ok(found.map(|(_, m)| m))
 }
 
-/// An output: `states` times `shape` numbers, row-major.
-struct Output {
-    values: Vec<f64>,
-    shape: Vec<usize>,
-    size: usize,
+/// An output: a new float64 array of `M` (for a batch) times `shape` numbers.
+struct Output<'py> {
+    array: Bound<'py, PyArrayDyn<f64>>,
+    scalar: bool,
 }
 
-impl Output {
-    fn new(states: Option<usize>, shape: &[usize]) -> Output {
-        let size: usize = shape.iter().product();
+impl<'py> Output<'py> {
+    fn new(py: Python<'py>, states: Option<usize>, shape: &[usize]) -> Output<'py> {
         let mut full = Vec::with_capacity(shape.len() + 1);
         full.extend(states);
         full.extend_from_slice(shape);
+        let scalar = full.is_empty();
+        if scalar {
+            full.push(1);
+        }
         Output {
-            values: vec![0.0; size * states.unwrap_or(1)],
-            shape: full,
-            size,
+            array: PyArrayDyn::zeros(py, full, false),
+            scalar,
         }
     }
 
-    /// Where state `k`'s value goes.
-    fn state(&mut self, k: usize) -> &mut [f64] {
-        &mut self.values[k * self.size..(k + 1) * self.size]
+    /// Its numbers, to be written.
+    fn values(&mut self) -> &mut [f64] {
+        // SAFETY: the array was just made, contiguous, and nothing else holds it yet.
+        unsafe { self.array.as_slice_mut() }.expect("a new array is contiguous")
     }
 
-    /// The numpy array (a float for a scalar of one state).
-    fn into_python(self, py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-        if self.shape.is_empty() {
-            return Ok(self.values[0].into_pyobject(py)?.into_any());
+    /// The array (a float for a scalar of one state).
+    fn into_python(self) -> PyResult<Bound<'py, PyAny>> {
+        if self.scalar {
+            return self.array.get_item(0);
         }
-        let array = numpy::PyArray1::from_vec(py, self.values);
-        Ok(array.reshape(self.shape)?.into_any())
+        Ok(self.array.into_any())
     }
 }
 
 /// One output as an array, several as a tuple.
-fn results(py: Python<'_>, outputs: Vec<Output>) -> PyResult<Bound<'_, PyAny>> {
+fn results<'py>(py: Python<'py>, outputs: Vec<Output<'py>>) -> PyResult<Bound<'py, PyAny>> {
     let mut arrays = Vec::with_capacity(outputs.len());
     for output in outputs {
-        arrays.push(output.into_python(py)?);
+        arrays.push(output.into_python()?);
     }
     if arrays.len() == 1 {
         return Ok(arrays.remove(0));
     }
     Ok(PyTuple::new(py, arrays)?.into_any())
+}
+
+/// Evaluates `work` without the interpreter's lock when it is a batch (one state is too quick
+/// for releasing the lock to pay).
+fn evaluate<F: FnOnce() + Send>(py: Python<'_>, batched: bool, work: F) {
+    if batched { py.detach(work) } else { work() }
 }
 
 /// The parameters of a call: the given ones, or the model file's.
@@ -422,56 +474,55 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
         .iter()
         .map(|a| format!("(\"{0}\", &{0})", a.name))
         .collect();
-    body.push_str(&format!(
-        "    let states = states(&[{}])?;\n",
-        listed.join(", ")
-    ));
+    body.push_str(&format!("    let states = states(&[{}])?;\n", listed.join(", ")));
     let mut results = Vec::new();
     for a in &outputs {
         body.push_str(&format!(
-            "    let mut out_{} = Output::new(states, &{});\n",
+            "    let mut out_{} = Output::new(py, states, &{});\n",
             a.name,
             shape_code(a)
         ));
         results.push(format!("out_{}", a.name));
     }
     if f.returns_scalar {
-        body.push_str("    let mut out_value = Output::new(states, &[]);\n");
+        body.push_str("    let mut out_value = Output::new(py, states, &[]);\n");
         results.push("out_value".to_string());
     }
-    // The loop over the states, without the interpreter's lock.
+    for a in &inputs {
+        body.push_str(&format!("    let {0} = {0}.view();\n", a.name));
+    }
+    for r in &results {
+        body.push_str(&format!("    let {r}_values = {r}.values();\n"));
+    }
+    // The loop over the states, without the interpreter's lock for a batch; each output
+    // written in place, its state's numbers seen as the Rust array.
     let mut step = String::new();
     for a in &outputs {
+        let size: usize = a.dimensions(&|n| sizes.size(n)).iter().product();
         step.push_str(&format!(
-            "            let mut {}: {} = {};\n",
+            "            let {}: &mut {} = (&mut out_{}_values[k * {size}..(k + 1) * {size}]){}\n                .try_into()\n                .expect(\"the shape is the type's\");\n",
             a.name,
             qualified(&a.ty),
-            qualified(&zeros(a))
+            a.name,
+            chunks(a)
         ));
     }
     let mut call_args = vec!["&p".to_string()];
     for a in &f.arguments {
         if a.output {
-            call_args.push(format!("&mut {}", a.name));
+            call_args.push(a.name.clone());
         } else {
             call_args.push(format!("{}.state(k)", a.name));
         }
     }
     let call = format!("model::{}({})", f.name, call_args.join(", "));
     if f.returns_scalar {
-        step.push_str(&format!("            out_value.state(k)[0] = {call};\n"));
+        step.push_str(&format!("            out_value_values[k] = {call};\n"));
     } else {
         step.push_str(&format!("            {call};\n"));
     }
-    for a in &outputs {
-        step.push_str(&format!(
-            "            out_{}.state(k).copy_from_slice({});\n",
-            a.name,
-            flattened(a, sizes)
-        ));
-    }
     body.push_str(&format!(
-        "    py.detach(|| {{\n        for k in 0..states.unwrap_or(1) {{\n{step}        }}\n    }});\n"
+        "    evaluate(py, states.is_some(), || {{\n        for k in 0..states.unwrap_or(1) {{\n{step}        }}\n    }});\n"
     ));
     body.push_str(&format!("    results(py, vec![{}])\n", results.join(", ")));
     let doc: String = f.doc.lines().map(|l| format!("/// {l}\n")).collect();
