@@ -212,4 +212,10 @@ fn the_python_package_installs_and_matches_the_golden_data_and_pinocchio() {
     );
     println!("{report}");
     assert!(report.trim_end().ends_with("all checks passed"), "{report}");
+    // The user's example: identifying a payload with the base regressor and numpy.
+    let example = run(
+        Command::new(&python).arg(root.join("generated/examples/python/identify_payload.py")),
+        "generated/examples/python/identify_payload.py",
+    );
+    println!("{example}");
 }

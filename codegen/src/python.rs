@@ -69,7 +69,11 @@ fn chunks(a: &Argument) -> String {
         let Some((element, count)) = inner.rsplit_once("; ") else {
             break;
         };
-        sizes.push(qualified(&format!("; {count}")).trim_start_matches("; ").to_string());
+        sizes.push(
+            qualified(&format!("; {count}"))
+                .trim_start_matches("; ")
+                .to_string(),
+        );
         ty = element;
     }
     sizes
@@ -474,7 +478,10 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
         .iter()
         .map(|a| format!("(\"{0}\", &{0})", a.name))
         .collect();
-    body.push_str(&format!("    let states = states(&[{}])?;\n", listed.join(", ")));
+    body.push_str(&format!(
+        "    let states = states(&[{}])?;\n",
+        listed.join(", ")
+    ));
     let mut results = Vec::new();
     for a in &outputs {
         body.push_str(&format!(

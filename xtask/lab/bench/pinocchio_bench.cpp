@@ -25,7 +25,12 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
 
+#ifdef TWO_PUMA_C_ABI
+#include "two_puma.h"
+#endif
+
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -243,6 +248,39 @@ int main(int argc, char** argv) {
       sink += data.ddq[0];
     }));
   }
+#ifdef TWO_PUMA_C_ABI
+  // Our generated functions through their C interface, in the same binary and the same loop
+  // (built with -DTWO_PUMA_C_ABI against two_puma's static library): what a C++ user calls.
+  // The states are the chain's (ours are exactly its q and v), whichever base Pinocchio has.
+  {
+    constexpr int n = TWO_PUMA_DOF;
+    std::vector<std::vector<double>> oq(states, std::vector<double>(n)), ov = oq, oa = oq, ot = oq;
+    for (int k = 0; k < states; ++k) {
+      for (int i = 0; i < n; ++i) {
+        oq[k][i] = 0.3 * std::sin(k + i) + (i == 2 ? 0.55 : 0.0);
+        ov[k][i] = std::cos(0.7 * k + i);
+        oa[k][i] = 0.5;
+        ot[k][i] = 10.0;
+      }
+    }
+    two_puma_params p;
+    two_puma_params_default(&p);
+    const double road[TWO_PUMA_CORNERS] = {0.0};
+    std::vector<double> h(n * n), c(n), g(n), out(n);
+    report("c_dynamics_terms", median_ns([&](int i) {
+      two_puma_dynamics_terms(&p, oq[i % states].data(), ov[i % states].data(), road, road, h.data(), c.data(), g.data());
+      sink += h[0] + c[0] + g[0];
+    }));
+    report("c_forward_dynamics", median_ns([&](int i) {
+      two_puma_forward_dynamics(&p, oq[i % states].data(), ov[i % states].data(), ot[i % states].data(), road, road, out.data());
+      sink += out[0];
+    }));
+    report("c_inverse_dynamics", median_ns([&](int i) {
+      two_puma_inverse_dynamics(&p, oq[i % states].data(), ov[i % states].data(), oa[i % states].data(), road, road, out.data());
+      sink += out[0];
+    }));
+  }
+#endif
   std::fprintf(stderr, "nq = %d, nv = %d, checksum %g\n", model.nq, model.nv, sink);
   return 0;
 }

@@ -69,7 +69,7 @@ pub fn run(root: &Path) -> Result<()> {
     );
     print!("{}", constrained_table(&ours, &six_chain, &six_free)?);
     print!("{}", trio_table(&ours, &trio_chain, &trio_free)?);
-    Ok(())
+    crate::bindings_bench::run(root, &dir, &prefix, &description)
 }
 
 /// The dynamics of trio_platform (25 coordinates: a UR5, a Jaco and an xArm7 from their URDF
@@ -89,7 +89,7 @@ fn trio_table(
 }
 
 /// The timing named `name` of a benchmark's output.
-fn find(list: &[(String, f64)], name: &str) -> Result<f64> {
+pub(crate) fn find(list: &[(String, f64)], name: &str) -> Result<f64> {
     list.iter()
         .find(|(n, _)| n == name)
         .map(|(_, v)| *v)
@@ -232,7 +232,7 @@ pub fn describe(model: &Model) -> String {
 }
 
 /// `site-packages/cmeel.prefix` of a virtual environment with `pin` and Eigen, made if missing.
-fn pinocchio_prefix(dir: &Path) -> Result<PathBuf> {
+pub(crate) fn pinocchio_prefix(dir: &Path) -> Result<PathBuf> {
     let venv = dir.join("venv");
     let python = venv.join("bin/python");
     if !python.exists() {
@@ -265,11 +265,26 @@ fn pinocchio_prefix(dir: &Path) -> Result<PathBuf> {
 
 /// Compiles the C++ benchmark unless its binary is newer than its source.
 fn build_pinocchio_bench(root: &Path, dir: &Path, prefix: &Path) -> Result<PathBuf> {
+    compile_pinocchio_bench(root, &dir.join("pinocchio_bench"), prefix, &[], &[])
+}
+
+/// Compiles the C++ benchmark into `binary` with `extra` arguments (defines, include folders,
+/// libraries), unless it is newer than its source and every file of `inputs`.
+pub(crate) fn compile_pinocchio_bench(
+    root: &Path,
+    binary: &Path,
+    prefix: &Path,
+    extra: &[std::ffi::OsString],
+    inputs: &[PathBuf],
+) -> Result<PathBuf> {
     let source = root.join(SOURCE);
-    let binary = dir.join("pinocchio_bench");
-    let fresh = match (std::fs::metadata(&binary), std::fs::metadata(&source)) {
-        (Ok(b), Ok(s)) => b.modified()? >= s.modified()?,
-        _ => false,
+    let dir = binary.parent().unwrap_or(root);
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    let fresh = match modified(binary) {
+        Some(built) => std::iter::once(source.as_path())
+            .chain(inputs.iter().map(PathBuf::as_path))
+            .all(|input| modified(input).is_some_and(|m| m <= built)),
+        None => false,
     };
     if !fresh {
         eprintln!("bench: compiling {SOURCE} against Pinocchio (a few minutes)");
@@ -287,8 +302,9 @@ fn build_pinocchio_bench(root: &Path, dir: &Path, prefix: &Path) -> Result<PathB
                 .arg(format!("-I{}", include.display()))
                 .arg(format!("-I{}", include.join("eigen3").display()))
                 .arg(&source)
+                .args(extra)
                 .arg("-o")
-                .arg(&binary)
+                .arg(binary)
                 .arg(format!("-L{}", lib.display()))
                 .arg("-lpinocchio_default")
                 .arg(format!("-Wl,-rpath,{}", lib.display())),
@@ -296,7 +312,7 @@ fn build_pinocchio_bench(root: &Path, dir: &Path, prefix: &Path) -> Result<PathB
             &dir.join("compile.log"),
         )?;
     }
-    Ok(binary)
+    Ok(binary.to_path_buf())
 }
 
 /// Builds generated/benches/side_by_side.rs for this CPU and returns its executable.
@@ -366,7 +382,7 @@ pub fn run_pinned(binary: &Path, args: &[&str]) -> Result<String> {
 /// Runs `command` with its output appended to `log` (Pinocchio's and Eigen's headers make g++
 /// print thousands of warning lines): the user sees the stage's one line, and the log's path
 /// only when it fails.
-fn logged(command: &mut Command, what: &str, log: &Path) -> Result<()> {
+pub(crate) fn logged(command: &mut Command, what: &str, log: &Path) -> Result<()> {
     let file = std::fs::OpenOptions::new()
         .create(true)
         .append(true)

@@ -6,6 +6,7 @@
 
 pub mod animate;
 pub mod bench;
+pub mod bindings_bench;
 pub mod carry;
 pub mod constrained;
 pub mod family;
