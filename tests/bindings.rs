@@ -42,20 +42,34 @@ fn venv() -> &'static Path {
     })
 }
 
-/// two_puma's crate of its own, generated once into a folder outside the workspace (kept
-/// between runs, so that Cargo's builds in it are reused).
+/// two_puma's crate of its own (see [`model_crate`]).
 fn two_puma_crate() -> &'static Path {
     static CRATE: OnceLock<PathBuf> = OnceLock::new();
-    CRATE.get_or_init(|| {
-        let repo = std::env::temp_dir().join("dynamics-bindings");
-        std::fs::create_dir_all(&repo).unwrap();
-        let model = repo.join("two_puma.toml");
-        std::fs::copy(verification::root().join("models/two_puma.toml"), &model).unwrap();
-        let dir = repo.join("two_puma_dynamics");
-        let krate = codegen::standalone::generate(&model, &dir).unwrap();
-        codegen::standalone::write(&krate, &dir, false, true).unwrap();
-        dir
-    })
+    CRATE.get_or_init(|| model_crate("two_puma"))
+}
+
+/// The crate of its own of `models/<name>.toml` (and the URDF files it names), generated into a
+/// folder outside the workspace (kept between runs, so that Cargo's builds in it are reused).
+fn model_crate(name: &str) -> PathBuf {
+    let root = verification::root();
+    let repo = std::env::temp_dir().join("dynamics-bindings");
+    std::fs::create_dir_all(&repo).unwrap();
+    let model = repo.join(format!("{name}.toml"));
+    std::fs::copy(root.join(format!("models/{name}.toml")), &model).unwrap();
+    // A model's URDF files, where its model file says they are.
+    copy_tree(&root.join("models/urdf"), &repo.join("urdf"));
+    let dir = repo.join(format!("{name}_dynamics"));
+    let krate = codegen::standalone::generate(&model, &dir).unwrap();
+    codegen::standalone::write(&krate, &dir, false, true).unwrap();
+    dir
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    for file in codegen::workspace::files_under(from) {
+        let target = to.join(&file);
+        std::fs::create_dir_all(target.parent().unwrap()).unwrap();
+        std::fs::copy(from.join(&file), target).unwrap();
+    }
 }
 
 /// Runs `command` to success, or fails the test with what it printed.
@@ -189,29 +203,37 @@ fn the_cpp_example_links_the_static_library_and_matches_the_golden_data() {
 }
 
 #[test]
-fn the_python_package_installs_and_matches_the_golden_data_and_pinocchio() {
+fn the_python_packages_install_and_match_the_golden_data_and_pinocchio() {
     let root = verification::root();
     let python = venv().join("bin/python");
-    run(
-        Command::new(&python)
-            .env("PATH", path_with_venv())
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "--force-reinstall",
-                "--no-deps",
-            ])
-            .arg(two_puma_crate().join("python")),
-        "pip install <crate>/python (maturin)",
-    );
-    let report = run(
-        Command::new(&python).arg(root.join("tests/bindings/check_python.py")),
-        "tests/bindings/check_python.py",
-    );
-    println!("{report}");
-    assert!(report.trim_end().ends_with("all checks passed"), "{report}");
+    // The paper's system, and a vendor's URDF arm with a mimic finger on a branch.
+    for (name, krate) in [
+        ("two_puma", two_puma_crate().to_path_buf()),
+        ("panda_platform", model_crate("panda_platform")),
+    ] {
+        run(
+            Command::new(&python)
+                .env("PATH", path_with_venv())
+                .args([
+                    "-m",
+                    "pip",
+                    "install",
+                    "--quiet",
+                    "--force-reinstall",
+                    "--no-deps",
+                ])
+                .arg(krate.join("python")),
+            &format!("pip install {name}_dynamics/python (maturin)"),
+        );
+        let report = run(
+            Command::new(&python)
+                .arg(root.join("tests/bindings/check_python.py"))
+                .arg(name),
+            &format!("tests/bindings/check_python.py {name}"),
+        );
+        println!("{name}:\n{report}");
+        assert!(report.trim_end().ends_with("all checks passed"), "{report}");
+    }
     // The user's example: identifying a payload with the base regressor and numpy.
     let example = run(
         Command::new(&python).arg(root.join("generated/examples/python/identify_payload.py")),

@@ -1,8 +1,11 @@
-"""Checks the Python package of two_puma (built from its generated crate by tests/bindings.rs)
+"""Checks the Python package of a model (built from its generated crate by tests/bindings.rs)
 against the committed Pinocchio golden data and against Pinocchio's own Python bindings, and
 checks that bad input is refused with a clear exception. Prints one line per check and exits
-non-zero on the first that fails."""
+non-zero on the first that fails.
 
+    python check_python.py MODEL      # two_puma, panda_platform: the package `import MODEL`"""
+
+import importlib
 import json
 import pathlib
 import sys
@@ -11,11 +14,12 @@ import tomllib
 import numpy as np
 import pinocchio as pin
 
-import two_puma
+NAME = sys.argv[1] if len(sys.argv) > 1 else "two_puma"
+model_package = importlib.import_module(NAME)
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "reference"))
-import make_golden  # noqa: E402  (the reference's own model of two_puma in Pinocchio)
+import make_golden  # noqa: E402  (the reference's own model in Pinocchio)
 
 TOLERANCE = 1e-12
 
@@ -45,47 +49,47 @@ def refused(what, exception, call, words):
 
 
 def main():
-    golden = json.loads((ROOT / "tests" / "golden" / "two_puma.json").read_text())
+    golden = json.loads((ROOT / "tests" / "golden" / f"{NAME}.json").read_text())
     states = golden["states"]
     q = np.array([s["q"] for s in states])
     qd = np.array([s["qd"] for s in states])
     road = np.array([s["road"] for s in states])
     road_rate = np.array([s["road_rate"] for s in states])
-    assert two_puma.DOF == q.shape[1] == 12 and two_puma.COORDINATES[6] == "a1_q1"
+    n = model_package.DOF
+    assert q.shape[1] == n and len(model_package.COORDINATES) == n
 
     # One state at a time, and all of them in one batched call, against the golden data.
-    one = np.array([two_puma.mass_matrix(x) for x in q])
+    one = np.array([model_package.mass_matrix(x) for x in q])
     agree("mass_matrix, per call, against the golden data", one, [s["mass_matrix"] for s in states])
-    h, c, g = two_puma.dynamics_terms(q, qd, road, road_rate)
+    h, c, g = model_package.dynamics_terms(q, qd, road, road_rate)
     agree("dynamics_terms H, batched", h, [s["mass_matrix"] for s in states])
     agree("dynamics_terms C, batched", c, [s["velocity_terms"] for s in states])
     agree("dynamics_terms G, batched", g, [s["gravity_terms"] for s in states])
     tau = np.array([s["tau"] for s in states])
-    agree("forward_dynamics, batched", two_puma.forward_dynamics(q, qd, tau, road, road_rate),
+    agree("forward_dynamics, batched", model_package.forward_dynamics(q, qd, tau, road, road_rate),
           [s["forward_dynamics"] for s in states])
     qdd = np.array([s["qdd"] for s in states])
-    agree("inverse_dynamics, batched", two_puma.inverse_dynamics(q, qd, qdd, road, road_rate),
+    agree("inverse_dynamics, batched", model_package.inverse_dynamics(q, qd, qdd, road, road_rate),
           [s["inverse_dynamics"] for s in states])
-    energies = two_puma.kinetic_energy(q, qd)
+    energies = model_package.kinetic_energy(q, qd)
     agree("kinetic_energy, batched", energies, [s["kinetic_energy"] for s in states])
-    assert isinstance(two_puma.kinetic_energy(q[0], qd[0]), float)
+    assert isinstance(model_package.kinetic_energy(q[0], qd[0]), float)
 
-    # Against Pinocchio's Python bindings directly: crba, nonLinearEffects (with the springs
-    # and dampers from their definitions, as the golden data has them), the frames.
-    spec = tomllib.loads((ROOT / "models" / "two_puma.toml").read_text())
+    # Against Pinocchio's Python bindings directly: crba, nonLinearEffects and the generalized
+    # gravity on the reference's own model (mimic joints through its coupling, the springs and
+    # dampers from their definitions), and the frames' placements.
+    spec = tomllib.loads((ROOT / "models" / f"{NAME}.toml").read_text())
     model, base, corners, frames, coupling = make_golden.build(spec)
     data = model.createData()
     worst_h = worst_cg = worst_frames = 0.0
     for k in range(len(states)):
-        pin_h = pin.crba(model, data, q[k])
-        pin_h = np.triu(pin_h) + np.triu(pin_h, 1).T
+        pin_h, pin_c, pin_g = make_golden.evaluate(model, data, coupling, base, corners,
+                                                  q[k], qd[k], road[k], road_rate[k])[:3]
         worst_h = max(worst_h, relative(h[k], pin_h))
-        nle = pin.nonLinearEffects(model, data, q[k], qd[k])
-        springs = make_golden.suspension(model, data, corners, q[k], qd[k], road[k], road_rate[k])
-        worst_cg = max(worst_cg, relative(c[k] + g[k], nle + springs[0]))
-    positions, rotations = two_puma.frame_poses(q)
+        worst_cg = max(worst_cg, relative(c[k] + g[k], pin_c + pin_g))
+    positions, rotations = model_package.frame_poses(q)
     for k in range(len(states)):
-        pin.framesForwardKinematics(model, data, q[k])
+        pin.framesForwardKinematics(model, data, coupling.full_q(q[k]))
         for f, fid in enumerate(frames):
             placement = data.oMf[fid]
             worst_frames = max(worst_frames, relative(positions[k, f], placement.translation))
@@ -97,27 +101,28 @@ def main():
             sys.exit(f"against {what}: {deviation:.1e}")
 
     # Params: attributes, dictionaries, and a changed value changes the dynamics.
-    p = two_puma.Params()
-    assert p.a1_q3_mass == 50.0 and set(p.to_dict()) == set(two_puma.Params.names())
-    heavier = two_puma.Params(a1_q3_mass=60.0)
-    assert two_puma.Params.from_dict(heavier.to_dict()).a1_q3_mass == 60.0
-    difference = two_puma.mass_matrix(q[0], params=heavier) - two_puma.mass_matrix(q[0])
-    assert np.abs(difference).max() > 1.0, "a heavier forearm weighs more"
-    print("Params: attributes, to_dict/from_dict, a changed mass changes H")
+    p = model_package.Params()
+    mass = next(name for name in model_package.Params.names() if name.endswith("_mass") and not name.startswith("platform"))
+    assert set(p.to_dict()) == set(model_package.Params.names())
+    heavier = model_package.Params(**{mass: getattr(p, mass) + 10.0})
+    assert model_package.Params.from_dict(heavier.to_dict()).to_dict()[mass] == getattr(p, mass) + 10.0
+    difference = model_package.mass_matrix(q[0], params=heavier) - model_package.mass_matrix(q[0])
+    assert np.abs(difference).max() > 1e-3, f"a heavier {mass} weighs more"
+    print(f"Params: attributes, to_dict/from_dict, a changed `{mass}` changes H")
 
     # Bad input: clear exceptions naming the argument and the shape expected.
-    refused("a state of 11 numbers", ValueError, lambda: two_puma.mass_matrix(np.zeros(11)),
-            "`q` must be a real array of shape (12,) or (M, 12), got shape [11]")
-    refused("NaN", ValueError, lambda: two_puma.mass_matrix(np.full(12, np.nan)),
+    refused("a state one number short", ValueError, lambda: model_package.mass_matrix(np.zeros(n - 1)),
+            f"`q` must be a real array of shape ({n},) or (M, {n}), got shape [{n - 1}]")
+    refused("NaN", ValueError, lambda: model_package.mass_matrix(np.full(n, np.nan)),
             "`q` holds NaN at flat index 0")
-    refused("complex numbers", TypeError, lambda: two_puma.mass_matrix(np.zeros(12, dtype=complex)),
+    refused("complex numbers", TypeError, lambda: model_package.mass_matrix(np.zeros(n, dtype=complex)),
             "`q` must be a real array")
     refused("batches of two sizes", ValueError,
-            lambda: two_puma.velocity_terms(np.zeros((3, 12)), np.zeros((4, 12))), "a batch has one count")
-    refused("an unknown parameter", AttributeError, lambda: two_puma.Params(a1_q9_mass=1.0),
-            "Params has no field `a1_q9_mass`")
+            lambda: model_package.velocity_terms(np.zeros((3, n)), np.zeros((4, n))), "a batch has one count")
+    refused("an unknown parameter", AttributeError, lambda: model_package.Params(no_such_mass=1.0),
+            "Params has no field `no_such_mass`")
     # Integers and lists are real numbers too.
-    agree("a list of integers", two_puma.mass_matrix([0] * 12), two_puma.mass_matrix(np.zeros(12)))
+    agree("a list of integers", model_package.mass_matrix([0] * n), model_package.mass_matrix(np.zeros(n)))
     print("all checks passed")
 
 
