@@ -65,23 +65,7 @@ pub(super) fn rust_module(model: &Model, functions: &[FunctionReport]) -> String
         body.push('\n');
         body.push_str(&rust_function(name, f));
     }
-    let code: String = body
-        .lines()
-        .filter(|l| !l.trim_start().starts_with("///"))
-        .collect::<Vec<_>>()
-        .join("\n");
-    let from_module: Vec<&str> = [
-        "BASE_PARAMETERS",
-        "CORNERS",
-        "DOF",
-        "FRAMES",
-        "PARAMETERS",
-        "Params",
-    ]
-    .into_iter()
-    .filter(|n| super::mentions(&code, n))
-    .collect();
-    out.push_str(&super::use_line("super", &from_module));
+    out.push_str(&super::module_items_used(&body));
     out.push_str("use crate::ffi::{INVALID_POINTER, OK, input, output};\n\n");
     out.push_str(&body);
     out

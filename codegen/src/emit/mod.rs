@@ -345,13 +345,33 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
 /// `crate::math`, and its functions.
 fn part_body(part: Part, functions: &str) -> String {
     let mut out = format!("//! {}\n\n", part.doc());
-    // What the code uses, not what the documentation mentions.
-    let code: String = functions
+    out.push_str(&module_items_used(functions));
+    let code = code_of(functions);
+    let math: Vec<&str> = ["cos", "mul_add", "sin", "sincos", "tanh"]
+        .into_iter()
+        .filter(|name| text::calls(&code, name) > 0)
+        .collect();
+    out.push_str(&use_line("crate::math", &math));
+    out.push('\n');
+    out.push_str(&separate_items(functions));
+    out
+}
+
+/// `functions` without their doc comments: what the code uses, not what the documentation
+/// mentions.
+fn code_of(functions: &str) -> String {
+    functions
         .lines()
         .filter(|l| !l.trim_start().starts_with("///"))
         .collect::<Vec<_>>()
-        .join("\n");
-    let from_module: Vec<&str> = [
+        .join("\n")
+}
+
+/// The `use super::{...};` line of the model module's items (`DOF`, `Params`, ...) that the
+/// code of `functions` names, nothing when it names none.
+fn module_items_used(functions: &str) -> String {
+    let code = code_of(functions);
+    let used: Vec<&str> = [
         "BASE_PARAMETERS",
         "CORNERS",
         "DOF",
@@ -362,15 +382,7 @@ fn part_body(part: Part, functions: &str) -> String {
     .into_iter()
     .filter(|name| mentions(&code, name))
     .collect();
-    out.push_str(&use_line("super", &from_module));
-    let math: Vec<&str> = ["cos", "mul_add", "sin", "sincos", "tanh"]
-        .into_iter()
-        .filter(|name| text::calls(&code, name) > 0)
-        .collect();
-    out.push_str(&use_line("crate::math", &math));
-    out.push('\n');
-    out.push_str(&separate_items(functions));
-    out
+    use_line("super", &used)
 }
 
 /// `use path::name;` or `use path::{a, b};`, nothing for no name.
