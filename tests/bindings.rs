@@ -52,7 +52,7 @@ fn two_puma_crate() -> &'static Path {
 /// folder outside the workspace (kept between runs, so that Cargo's builds in it are reused).
 fn model_crate(name: &str) -> PathBuf {
     let root = verification::root();
-    let repo = std::env::temp_dir().join("dynamics-bindings");
+    let repo = scratch_repository(&root);
     std::fs::create_dir_all(&repo).unwrap();
     let model = repo.join(format!("{name}.toml"));
     std::fs::copy(root.join(format!("models/{name}.toml")), &model).unwrap();
@@ -62,6 +62,15 @@ fn model_crate(name: &str) -> PathBuf {
     let krate = codegen::standalone::generate(&model, &dir).unwrap();
     codegen::standalone::write(&krate, &dir, false, true).unwrap();
     dir
+}
+
+/// A folder outside the workspace for its crates, one per checkout (two clones on one machine
+/// must not share CMake's build folder, which remembers its source).
+fn scratch_repository(root: &Path) -> PathBuf {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    root.hash(&mut hasher);
+    std::env::temp_dir().join(format!("dynamics-bindings-{:016x}", hasher.finish()))
 }
 
 fn copy_tree(from: &Path, to: &Path) {

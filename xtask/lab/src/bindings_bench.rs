@@ -72,7 +72,13 @@ pub fn run(root: &Path, dir: &Path, prefix: &Path, description: &Path) -> Result
 
 /// two_puma's crate of its own, generated into a folder outside the workspace.
 fn two_puma_crate(root: &Path) -> Result<PathBuf> {
-    let repo = std::env::temp_dir().join("dynamics-bench");
+    // Outside the workspace (Cargo would take it for a member), one per checkout.
+    let repo = {
+        use std::hash::{Hash, Hasher};
+        let mut hasher = std::hash::DefaultHasher::new();
+        root.hash(&mut hasher);
+        std::env::temp_dir().join(format!("dynamics-bench-{:016x}", hasher.finish()))
+    };
     std::fs::create_dir_all(&repo)?;
     let model = repo.join("two_puma.toml");
     std::fs::copy(root.join("models/two_puma.toml"), &model)?;
