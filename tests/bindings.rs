@@ -52,7 +52,7 @@ fn two_puma_crate() -> &'static Path {
 /// folder outside the workspace (kept between runs, so that Cargo's builds in it are reused).
 fn model_crate(name: &str) -> PathBuf {
     let root = verification::root();
-    let repo = scratch_repository(&root);
+    let repo = lab::bindings_bench::scratch_folder(&root, "bindings");
     std::fs::create_dir_all(&repo).unwrap();
     let model = repo.join(format!("{name}.toml"));
     std::fs::copy(root.join(format!("models/{name}.toml")), &model).unwrap();
@@ -62,15 +62,6 @@ fn model_crate(name: &str) -> PathBuf {
     let krate = codegen::standalone::generate(&model, &dir).unwrap();
     codegen::standalone::write(&krate, &dir, false, true).unwrap();
     dir
-}
-
-/// A folder outside the workspace for its crates, one per checkout (two clones on one machine
-/// must not share CMake's build folder, which remembers its source).
-fn scratch_repository(root: &Path) -> PathBuf {
-    use std::hash::{Hash, Hasher};
-    let mut hasher = std::hash::DefaultHasher::new();
-    root.hash(&mut hasher);
-    std::env::temp_dir().join(format!("dynamics-bindings-{:016x}", hasher.finish()))
 }
 
 fn copy_tree(from: &Path, to: &Path) {
@@ -95,11 +86,7 @@ fn run(command: &mut Command, what: &str) -> String {
 
 /// `PATH` with the virtual environment's tools first.
 fn path_with_venv() -> std::ffi::OsString {
-    let mut paths = vec![venv().join("bin")];
-    paths.extend(std::env::split_paths(
-        &std::env::var_os("PATH").unwrap_or_default(),
-    ));
-    std::env::join_paths(paths).unwrap()
+    lab::bindings_bench::path_with(&venv().join("bin")).unwrap()
 }
 
 fn relative(ours: &[f64], theirs: &[f64]) -> f64 {

@@ -70,15 +70,28 @@ pub fn run(root: &Path, dir: &Path, prefix: &Path, description: &Path) -> Result
     python(root, dir, &krate)
 }
 
+/// A folder for generated crates outside the workspace of `root` (Cargo would take a crate
+/// inside it for a member), one per checkout and `purpose`: two clones on one machine must not
+/// share one (CMake's build folder remembers its source).
+pub fn scratch_folder(root: &Path, purpose: &str) -> PathBuf {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    root.hash(&mut hasher);
+    std::env::temp_dir().join(format!("dynamics-{purpose}-{:016x}", hasher.finish()))
+}
+
+/// `PATH` with `bin` (a virtual environment's tools) first.
+pub fn path_with(bin: &Path) -> Result<OsString> {
+    let mut paths = vec![bin.to_path_buf()];
+    paths.extend(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    ));
+    Ok(std::env::join_paths(paths)?)
+}
+
 /// two_puma's crate of its own, generated into a folder outside the workspace.
 fn two_puma_crate(root: &Path) -> Result<PathBuf> {
-    // Outside the workspace (Cargo would take it for a member), one per checkout.
-    let repo = {
-        use std::hash::{Hash, Hasher};
-        let mut hasher = std::hash::DefaultHasher::new();
-        root.hash(&mut hasher);
-        std::env::temp_dir().join(format!("dynamics-bench-{:016x}", hasher.finish()))
-    };
+    let repo = scratch_folder(root, "bench");
     std::fs::create_dir_all(&repo)?;
     let model = repo.join("two_puma.toml");
     std::fs::copy(root.join("models/two_puma.toml"), &model)?;
@@ -100,14 +113,10 @@ fn python(root: &Path, dir: &Path, krate: &Path) -> Result<()> {
         "pip install maturin numpy",
         &log,
     )?;
-    let mut path = vec![dir.join("venv/bin")];
-    path.extend(std::env::split_paths(
-        &std::env::var_os("PATH").unwrap_or_default(),
-    ));
     logged(
         Command::new(&python)
             .env("RUSTFLAGS", "-C target-cpu=native")
-            .env("PATH", std::env::join_paths(path)?)
+            .env("PATH", path_with(&dir.join("venv/bin"))?)
             .args([
                 "-m",
                 "pip",
