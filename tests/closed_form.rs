@@ -1,7 +1,7 @@
 //! Models with textbook dynamics: the generated H, C, G against the closed forms, with the
 //! parameters varied away from the model file's values to show `Params` is honoured.
 
-use generated::models::{cart_pole, double_pendulum, geared_pendulum, pendulum};
+use generated::models::{cart_pole, double_pendulum, geared_pendulum, pendulum, torso_tree};
 use verification::{Rng, relative_deviation};
 
 const STATES: usize = 50;
@@ -166,4 +166,85 @@ fn cart_pole_matches_its_closed_form() {
         cart_pole::gravity_terms(&p, &q, &[], &mut gt);
         close(&gt, &[0.0, m * g * l * s], "G");
     }
+}
+
+/// A kinematic tree: a torso lift (prismatic along the platform's z) carrying two planar 2-link
+/// arms (`on = { arm = "torso", joint = "lift" }`). In closed form, whatever the platform and
+/// the joints do: the two arms never couple (`H[left][right] = 0`, Featherstone's
+/// branch-induced sparsity); each arm's own block is the planar 2-link arm's, which depends on
+/// its elbow alone; the lift moves the whole mass above it along its axis `a = R e_z`, so
+/// `H[lift][lift] = m`, `H[lift][x, y, z] = m a` and `G[lift] = -m g · a` (the springs act on the
+/// platform only).
+#[test]
+fn a_torso_carrying_two_arms_matches_its_closed_form() {
+    use torso_tree::{DOF, Params};
+    let mut rng = Rng::new(22);
+    for _ in 0..STATES {
+        let p = Params {
+            torso_lift_mass: rng.uniform(5.0, 20.0),
+            left_shoulder_mass: rng.uniform(0.5, 3.0),
+            left_shoulder_com_x: rng.uniform(0.05, 0.3),
+            left_shoulder_inertia_zz: rng.uniform(0.005, 0.05),
+            left_elbow_origin_x: rng.uniform(0.2, 0.4),
+            left_elbow_mass: rng.uniform(0.5, 3.0),
+            left_elbow_com_x: rng.uniform(0.05, 0.3),
+            left_elbow_inertia_zz: rng.uniform(0.005, 0.05),
+            right_elbow_mass: rng.uniform(0.5, 3.0),
+            ..Params::default()
+        };
+        let q: [f64; DOF] = rng.array(-1.2, 1.2);
+        let mut h = [[0.0; DOF]; DOF];
+        torso_tree::mass_matrix(&p, &q, &mut h);
+        // Coordinates: platform 0..6, lift 6, left 7..9, right 9..11.
+        for (i, row) in h.iter().enumerate().take(9).skip(7) {
+            for (j, &entry) in row.iter().enumerate().take(11).skip(9) {
+                assert_eq!(entry, 0.0, "H[{i}][{j}] couples the two arms");
+                assert_eq!(h[j][i], 0.0, "H[{j}][{i}] couples the two arms");
+            }
+        }
+        let (m1, c1, i1) = (
+            p.left_shoulder_mass,
+            p.left_shoulder_com_x,
+            p.left_shoulder_inertia_zz,
+        );
+        let (l, m2, c2, i2) = (
+            p.left_elbow_origin_x,
+            p.left_elbow_mass,
+            p.left_elbow_com_x,
+            p.left_elbow_inertia_zz,
+        );
+        let elbow = q[8].cos();
+        let arm = [
+            i1 + m1 * c1 * c1 + i2 + m2 * (l * l + c2 * c2 + 2.0 * l * c2 * elbow),
+            i2 + m2 * (c2 * c2 + l * c2 * elbow),
+            i2 + m2 * c2 * c2,
+        ];
+        close(
+            &[h[7][7], h[7][8], h[8][8]],
+            &arm,
+            "the left arm's block of H",
+        );
+        let above = p.torso_lift_mass
+            + p.left_shoulder_mass
+            + p.left_elbow_mass
+            + p.right_shoulder_mass
+            + p.right_elbow_mass;
+        let axis = platform_z_axis(q[3], q[4], q[5]);
+        close(&[h[6][6]], &[above], "H[lift][lift]");
+        close(&h[6][..3], &axis.map(|a| above * a), "H[lift][x, y, z]");
+        let mut g = [0.0; DOF];
+        torso_tree::gravity_terms(&p, &q, &[0.0; 4], &mut g);
+        close(&[g[6]], &[-above * p.gravity_z * axis[2]], "G[lift]");
+    }
+}
+
+/// The platform's z axis in the inertial frame for the model's Euler order zxy:
+/// `Rz(yaw) Rx(roll) Ry(pitch) e_z`.
+fn platform_z_axis(yaw: f64, roll: f64, pitch: f64) -> [f64; 3] {
+    let (sy, cy) = yaw.sin_cos();
+    let (sr, cr) = roll.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    // Ry(pitch) e_z = (sp, 0, cp); then Rx(roll): (sp, -sr cp, cr cp); then Rz(yaw).
+    let v = [sp, -sr * cp, cr * cp];
+    [cy * v[0] - sy * v[1], sy * v[0] + cy * v[1], v[2]]
 }

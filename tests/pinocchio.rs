@@ -2,7 +2,8 @@
 
 use generated::models::{
     baxter_platform, cart_pole, double_pendulum, geared_pendulum, kinova_platform, panda_platform,
-    pendulum, trio_platform, trio_platform_baked, two_puma, two_puma_baked, two_puma6,
+    pendulum, pr2_platform, tiago_dual_platform, torso_tree, trio_platform, trio_platform_baked,
+    two_puma, two_puma_baked, two_puma6,
 };
 use generated::{Dynamics, Linearization};
 use verification::{array, golden, relative_deviation};
@@ -272,6 +273,51 @@ fn baxter_with_locked_and_mimic_fingers_matches_pinocchio() {
         { baxter_platform::FRAMES },
     >("baxter_platform");
     assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{t:?}");
+}
+
+/// Whole robots as trees: TIAGo++ and PR2 from one URDF file each (the platform from the file's
+/// base link, the torso carrying both arms and the head as one tree), against Pinocchio's own
+/// parse of the whole file; and a tree written in the model file (arms mounted on a torso's
+/// link).
+fn tree_deviation<M, const N: usize, const R: usize, const F: usize>(name: &str)
+where
+    M: generated::Kinematics<N, R, F>,
+{
+    let d = deviation::<M, N, R>(name);
+    assert!(d.worst() < REAL_ROBOT_TOLERANCE, "{name}: {d:?}");
+    let t = task_space_deviation::<M, N, R, F>(name);
+    assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{name}: {t:?}");
+    println!("{name}: worst {:.1e} over H, C, G, ID, FD", d.worst());
+}
+
+#[test]
+fn tiago_dual_as_one_tree_matches_pinocchio() {
+    tree_deviation::<
+        tiago_dual_platform::TiagoDualPlatform,
+        { tiago_dual_platform::DOF },
+        { tiago_dual_platform::CORNERS },
+        { tiago_dual_platform::FRAMES },
+    >("tiago_dual_platform");
+}
+
+#[test]
+fn pr2_as_one_tree_with_mimic_grippers_matches_pinocchio() {
+    tree_deviation::<
+        pr2_platform::Pr2Platform,
+        { pr2_platform::DOF },
+        { pr2_platform::CORNERS },
+        { pr2_platform::FRAMES },
+    >("pr2_platform");
+}
+
+#[test]
+fn arms_mounted_on_a_torso_match_pinocchio() {
+    tree_deviation::<
+        torso_tree::TorsoTree,
+        { torso_tree::DOF },
+        { torso_tree::CORNERS },
+        { torso_tree::FRAMES },
+    >("torso_tree");
 }
 
 /// The generated derivatives against Pinocchio's computeRNEADerivatives and

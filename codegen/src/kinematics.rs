@@ -233,19 +233,34 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
     let mut mounts = Vec::with_capacity(model.arms.len());
     let mut joint_frames: Vec<Vec<usize>> = Vec::with_capacity(model.arms.len());
     for arm in &model.arms {
-        let doc = format!("mount point of arm `{}` in the platform frame, m", arm.name);
+        // A carried arm hangs from its carrier's link, which an earlier arm built.
+        let (carrier_index, on) = match arm.carrier {
+            Some(c) => {
+                let carrier = &model.arms[c.arm];
+                let name = format!("{}_{}", carrier.name, carrier.joints[c.joint].name);
+                (
+                    joint_frames[c.arm][c.joint],
+                    format!("the frame of link `{name}`"),
+                )
+            }
+            None => (base_index, "the platform frame".to_string()),
+        };
+        let carrier_frame = states[carrier_index]
+            .clone()
+            .expect("a carrier link is built before the arms it carries");
+        let doc = format!("mount point of arm `{}` in {on}, m", arm.name);
         let mount = Step {
             rotation: vector::constant_matrix(arena, arm.mount_rotation),
             offset: params.vector(arena, &format!("{}_mount", arm.name), arm.mount, &doc),
             angular_rate: vector::zero_vector(arena),
             linear_rate: vector::zero_vector(arena),
         };
-        let mount_frame = base.child(arena, &mount);
+        let mount_frame = carrier_frame.child(arena, &mount);
         let mount_index = tree.len();
         keep(&mut states, mount_index, &mount_frame);
         mounts.push(mount_index);
         tree.push(TreeFrame {
-            parent: Some(base_index),
+            parent: Some(carrier_index),
             rotation: mount.rotation,
             offset: mount.offset,
             joint: None,

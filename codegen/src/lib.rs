@@ -30,6 +30,7 @@ pub mod skeleton;
 pub mod standalone;
 pub mod task_space;
 pub mod urdf;
+pub mod urdf_platform;
 pub mod urdf_text;
 pub mod vector;
 pub mod workspace;

@@ -12,6 +12,8 @@ use toml::Spanned;
 
 use crate::diagnostic::SourceError;
 
+mod mounts;
+
 /// A 3-vector of numbers from the model file.
 pub type Vec3 = [f64; 3];
 /// A 3x3 matrix of numbers from the model file, row-major.
@@ -117,6 +119,22 @@ pub struct Platform {
     pub euler_order: EulerOrder,
     /// Names of the six coordinates: three positions, then the three angles in Euler order.
     pub coordinate_names: [String; 6],
+    /// Where the platform came from when it came from a URDF link (`urdf = { file, link }`).
+    pub urdf: Option<UrdfBase>,
+}
+
+/// A platform read from a URDF link and everything rigid to it: its frame has the link's axes
+/// and its origin at the CM of the whole, which is where the URDF's base frame is not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UrdfBase {
+    /// The URDF file, as the model file names it.
+    pub file: String,
+    /// The platform link.
+    pub link: String,
+    /// The origin of the link's frame in the platform frame (relative to the CM), m.
+    pub origin: Vec3,
+    /// The moving joints the platform holds rigid at zero (wheels, casters), by URDF name.
+    pub held: Vec<String>,
 }
 
 /// A coordinate axis of a frame.
@@ -166,9 +184,11 @@ pub struct Corner {
 pub struct Arm {
     /// Name of the arm, unique in the model; its coordinates are named `<arm>_<joint>`.
     pub name: String,
-    /// Mount point in the platform frame, relative to the CM, m.
+    /// Mount point in the platform frame, relative to the CM (or in the frame of the
+    /// [`Carrier`] link), m.
     pub mount: Vec3,
-    /// Orientation of the mount frame in the platform frame (from roll-pitch-yaw).
+    /// Orientation of the mount frame in the platform frame, or the carrier link's (from
+    /// roll-pitch-yaw).
     pub mount_rotation: Mat3,
     /// The joints from the mount outwards.
     pub joints: Vec<Joint>,
@@ -183,6 +203,24 @@ pub struct Arm {
     /// For an arm from a URDF file: the joints the model file holds at a value (`locked`), by
     /// URDF name, with the value (rad or m), for the banner.
     pub locked: Vec<(String, f64)>,
+    /// For an arm from a URDF file: the moving joints held rigid because they are on no path
+    /// to a tip (`others = "locked"`, at zero) or follow a locked joint, by URDF name with the
+    /// value, for the banner.
+    pub held: Vec<(String, f64)>,
+    /// The link of an earlier arm this arm is mounted on (`on = { arm, joint }`), which makes
+    /// the model a kinematic tree; `None`: mounted on the platform (or the fixed base). The
+    /// mount point and orientation are then in that link's frame.
+    pub carrier: Option<Carrier>,
+}
+
+/// The link an arm is mounted on: the one moved by joint `joint` of arm `arm`, which comes
+/// before it in the model (so coordinates stay numbered parents first).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Carrier {
+    /// The carrying arm's index, less than the carried arm's.
+    pub arm: usize,
+    /// The index of the joint in the carrying arm whose link carries the mount.
+    pub joint: usize,
 }
 
 impl Arm {
@@ -520,17 +558,35 @@ struct RawFrame {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPlatform {
-    mass: Spanned<f64>,
-    inertia: RawMat3,
+    #[serde(default)]
+    mass: Option<Spanned<f64>>,
+    #[serde(default)]
+    inertia: Option<RawMat3>,
     euler_order: Spanned<String>,
     coordinates: Option<Spanned<Vec<Spanned<String>>>>,
+    /// The platform's body from a URDF link and what is rigid to it, instead of `mass` and
+    /// `inertia`.
+    #[serde(default)]
+    urdf: Option<Spanned<RawPlatformUrdf>>,
+}
+
+/// `[platform] urdf = { file, link }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlatformUrdf {
+    file: String,
+    link: String,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCorner {
     name: Spanned<String>,
-    point: RawVec3,
+    #[serde(default)]
+    point: Option<RawVec3>,
+    /// A link of the platform's URDF body whose origin is the upper point, instead of `point`.
+    #[serde(default)]
+    link: Option<Spanned<String>>,
     stiffness: Spanned<f64>,
     damping: Spanned<f64>,
     free_length: Spanned<f64>,
@@ -540,7 +596,11 @@ struct RawCorner {
 #[serde(deny_unknown_fields)]
 struct RawArm {
     name: Spanned<String>,
-    mount: RawVec3,
+    #[serde(default)]
+    mount: Option<RawVec3>,
+    /// The link of an earlier arm this one is mounted on.
+    #[serde(default)]
+    on: Option<Spanned<RawCarrier>>,
     #[serde(default)]
     mount_rpy: Option<RawVec3>,
     #[serde(default, rename = "joint")]
@@ -549,13 +609,32 @@ struct RawArm {
     urdf: Option<Spanned<RawUrdf>>,
 }
 
-/// An arm taken from a URDF file: the chain from link `base` to link `tip`.
+/// `on = { arm = "torso", joint = "lift" }`, or `link = "..."` of a URDF arm.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCarrier {
+    arm: String,
+    #[serde(default)]
+    joint: Option<String>,
+    #[serde(default)]
+    link: Option<String>,
+}
+
+/// An arm taken from a URDF file: the chain from link `base` to link `tip`, or the tree from
+/// `base` to the links `tips`, or (neither) everything below `base`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawUrdf {
     file: String,
     base: String,
-    tip: String,
+    #[serde(default)]
+    tip: Option<String>,
+    #[serde(default)]
+    tips: Option<Vec<String>>,
+    /// What becomes of the moving joints on no path to a tip: `"left_out"` (the default) or
+    /// `"locked"` (held at zero, their links kept).
+    #[serde(default)]
+    others: Option<Spanned<String>>,
     /// Coordinate names for URDF joints whose own names are not snake_case, by URDF name.
     #[serde(default)]
     rename: std::collections::BTreeMap<String, String>,
@@ -608,13 +687,33 @@ impl RawModel {
     ) -> Result<Model, Located> {
         let name = check_model_name(&self.name)?;
         let gravity = finite_vec(&self.gravity, "gravity")?;
-        let (platform, mut coordinate_spans) = match self.platform.map(|p| p.validate(warnings)) {
-            Some(result) => {
-                let (platform, spans) = result?;
-                (Some(platform), spans.to_vec())
+        // Arms first: a platform read from URDF stops where the arms' joints begin.
+        let has_platform = self.platform.is_some();
+        let mut arms = Vec::with_capacity(self.arms.len());
+        let mut arm_names: Vec<String> = Vec::new();
+        let mut arm_spans = Vec::new();
+        let mut placements = Vec::with_capacity(self.arms.len());
+        for raw in self.arms {
+            let span = raw.name.span();
+            let (arm, joint_spans, placement) = raw.validate(warnings, dir, has_platform)?;
+            arm_spans.extend(joint_spans);
+            if arm_names.contains(&arm.name) {
+                return fail(span, format!("arm name `{}` is used twice", arm.name));
             }
-            None => (None, Vec::new()),
+            arm_names.push(arm.name.clone());
+            arms.push(arm);
+            placements.push(placement);
+        }
+        let (platform, mut coordinate_spans, platform_body) = match self.platform {
+            Some(raw) => {
+                let (platform, spans, body) = raw.validate(warnings, dir, &arms, &placements)?;
+                (Some(platform), spans.to_vec(), body)
+            }
+            None => (None, Vec::new(), None),
         };
+        coordinate_spans.extend(arm_spans);
+        let urdf_platform = platform_body.as_ref();
+        mounts::place_arms(&mut arms, placements, urdf_platform)?;
         let mut corners = Vec::with_capacity(self.corners.len());
         let mut corner_names: Vec<String> = Vec::new();
         let mut corner_spans = Vec::new();
@@ -626,25 +725,13 @@ impl RawModel {
                 );
             }
             let span = raw.name.span();
-            let corner = raw.validate()?;
+            let corner = raw.validate(urdf_platform)?;
             if corner_names.contains(&corner.name) {
                 return fail(span, format!("corner name `{}` is used twice", corner.name));
             }
             corner_names.push(corner.name.clone());
             corner_spans.push(span);
             corners.push(corner);
-        }
-        let mut arms = Vec::with_capacity(self.arms.len());
-        let mut arm_names: Vec<String> = Vec::new();
-        for raw in self.arms {
-            let span = raw.name.span();
-            let (arm, joint_spans) = raw.validate(warnings, dir, platform.is_some())?;
-            coordinate_spans.extend(joint_spans);
-            if arm_names.contains(&arm.name) {
-                return fail(span, format!("arm name `{}` is used twice", arm.name));
-            }
-            arm_names.push(arm.name.clone());
-            arms.push(arm);
         }
         // A corner's `<corner>_damping` and a joint's `<arm>_<joint>_damping` are both Params
         // fields: a corner may not be named as a joint's coordinate.
@@ -924,14 +1011,43 @@ pub(crate) fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
 }
 
+/// A platform, the spans of its coordinates' names, and its URDF body when it has one.
+type ReadPlatform = (Platform, [Range<usize>; 6], Option<mounts::UrdfPlatform>);
+
 impl RawPlatform {
-    /// The platform, with the source span of each coordinate's name (for errors about them).
+    /// The platform, with the source span of each coordinate's name (for errors about them),
+    /// and its URDF body when it is read from one.
     fn validate(
         self,
         warnings: &mut Vec<Located>,
-    ) -> Result<(Platform, [Range<usize>; 6]), Located> {
-        let mass = positive(&self.mass, "platform mass")?;
-        let inertia = inertia(&self.inertia, warnings)?;
+        dir: &Path,
+        arms: &[Arm],
+        placements: &[mounts::ArmPlacement],
+    ) -> Result<ReadPlatform, Located> {
+        let (mass, inertia, urdf) = match (self.urdf, &self.mass, &self.inertia) {
+            (Some(raw), None, None) => {
+                let read = mounts::urdf_platform(raw, dir, arms, placements, warnings)?;
+                (read.body.body.mass, read.body.body.inertia, Some(read))
+            }
+            (None, Some(mass), Some(matrix)) => (
+                positive(mass, "platform mass")?,
+                inertia(matrix, warnings)?,
+                None,
+            ),
+            (Some(raw), _, _) => {
+                return fail(
+                    raw.span(),
+                    "the platform's mass and inertia come from `urdf` or from `mass` and `inertia`, not both",
+                );
+            }
+            (None, mass, _) => {
+                let span = mass.as_ref().map_or(self.euler_order.span(), |m| m.span());
+                return fail(
+                    span,
+                    "the [platform] needs `mass` and `inertia`, or `urdf = { file, link }` to read them from a URDF link",
+                );
+            }
+        };
         let euler_order = euler_order(&self.euler_order)?;
         let (coordinate_names, spans) = match self.coordinates {
             Some(names) => {
@@ -971,16 +1087,33 @@ impl RawPlatform {
             inertia,
             euler_order,
             coordinate_names,
+            urdf: urdf.as_ref().map(|u| u.base.clone()),
         };
-        Ok((platform, spans))
+        Ok((platform, spans, urdf))
     }
 }
 
 impl RawCorner {
-    fn validate(self) -> Result<Corner, Located> {
+    fn validate(self, urdf_platform: Option<&mounts::UrdfPlatform>) -> Result<Corner, Located> {
+        let point = match (&self.point, &self.link) {
+            (Some(point), None) => finite_vec(point, "corner point")?,
+            (None, Some(link)) => mounts::corner_point(link, urdf_platform)?,
+            (Some(point), Some(_)) => {
+                return fail(
+                    point.span(),
+                    "a corner's upper point is its `point` or the origin of its URDF `link`, not both",
+                );
+            }
+            (None, None) => {
+                return fail(
+                    self.name.span(),
+                    "a corner needs its upper `point` on the platform, or the URDF `link` whose origin it is",
+                );
+            }
+        };
         Ok(Corner {
             name: identifier(&self.name, "corner name")?,
-            point: finite_vec(&self.point, "corner point")?,
+            point,
             stiffness: positive(&self.stiffness, "stiffness")?,
             damping: non_negative(&self.damping, "damping")?,
             free_length: positive(&self.free_length, "free length")?,
@@ -989,26 +1122,52 @@ impl RawCorner {
 }
 
 impl RawArm {
-    /// The arm, with the source span that names each of its joints.
+    /// The arm, with the source span that names each of its joints and what [`mounts`] needs to
+    /// place it (its mount comes from the platform's URDF body or a carrying arm's link).
     fn validate(
         self,
         warnings: &mut Vec<Located>,
         dir: &Path,
         has_platform: bool,
-    ) -> Result<(Arm, Vec<Range<usize>>), Located> {
+    ) -> Result<(Arm, Vec<Range<usize>>, mounts::ArmPlacement), Located> {
         let name = identifier(&self.name, "arm name")?;
-        let mount = finite_vec(&self.mount, "mount point")?;
+        let mount = match &self.mount {
+            Some(mount) => finite_vec(mount, "mount point")?,
+            None => [0.0; 3],
+        };
+        if let (None, None, Some(rpy)) = (&self.mount, &self.on, &self.mount_rpy) {
+            return fail(
+                rpy.span(),
+                "`mount_rpy` without a `mount`: an arm mounted where the platform's URDF file places its base link takes that link's orientation",
+            );
+        }
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
+        // Neither a mount nor a carrier: the base link is part of the platform's URDF body.
+        let of_platform = self.mount.is_none() && self.on.is_none();
+        let mut placement = mounts::ArmPlacement {
+            name_span: self.name.span(),
+            mount_given: self.mount.is_some(),
+            on: self.on,
+            urdf: None,
+        };
         let mut urdf_links = Vec::new();
         let mut base_body = None;
         let mut locked = Vec::new();
+        let mut held = Vec::new();
         let (joints, spans) = match (self.joints, self.urdf) {
             (Some(joints), None) => toml_joints(&name, joints, warnings)?,
             (None, Some(urdf)) => {
                 let span = urdf.span();
-                let chain = urdf_joints(urdf, dir, warnings, has_platform)?;
+                placement.urdf = Some(mounts::UrdfArm {
+                    path: dir.join(&urdf.get_ref().file),
+                    base: urdf.get_ref().base.clone(),
+                    span: span.clone(),
+                    locked: urdf.get_ref().locked.clone(),
+                });
+                let chain = urdf_joints(urdf, dir, warnings, has_platform, of_platform)?;
                 urdf_links = chain.links;
                 locked = chain.locked;
+                held = chain.held;
                 base_body = chain.base_body;
                 let coordinates = chain
                     .joints
@@ -1040,8 +1199,10 @@ impl RawArm {
             urdf_links,
             base_body,
             locked,
+            held,
+            carrier: None,
         };
-        Ok((arm, spans))
+        Ok((arm, spans, placement))
     }
 }
 
@@ -1080,23 +1241,63 @@ fn urdf_joints(
     dir: &Path,
     warnings: &mut Vec<Located>,
     has_platform: bool,
+    of_platform: bool,
 ) -> Result<crate::urdf::Chain, Located> {
     let span = urdf.span();
     let RawUrdf {
         file,
         base,
         tip,
+        tips,
+        others,
         rename,
         locked,
         armature,
         base_mass,
     } = urdf.into_inner();
-    let base_mass = base_mass_of(base_mass.as_ref(), has_platform)?;
+    let base_mass = match (of_platform, &base_mass) {
+        (true, Some(value)) => {
+            return fail(
+                value.span(),
+                "an arm without a `mount` stands on the platform's URDF body, which already holds its base link: `base_mass` has nothing to say (give a `mount` to place the arm yourself)",
+            );
+        }
+        (true, None) => crate::urdf::BaseMass::OfPlatform,
+        (false, _) => base_mass_of(base_mass.as_ref(), has_platform)?,
+    };
+    let tips = match (tip, tips) {
+        (Some(tip), None) => vec![tip],
+        (None, Some(tips)) if tips.is_empty() => {
+            return fail(
+                span,
+                "`tips` is empty: name the links the tree reaches, or leave `tips` out for everything below `base`",
+            );
+        }
+        (None, Some(tips)) => tips,
+        (None, None) => Vec::new(),
+        (Some(_), Some(_)) => {
+            return fail(
+                span,
+                "a URDF arm names one `tip` or a list of `tips`, not both",
+            );
+        }
+    };
+    let others = match others.as_ref().map(|o| (o.get_ref().as_str(), o.span())) {
+        None | Some(("left_out", _)) => crate::urdf::Others::LeftOut,
+        Some(("locked", _)) => crate::urdf::Others::Locked,
+        Some((other, span)) => {
+            return fail(
+                span,
+                format!("unknown `others` `{other}`, expected \"left_out\" or \"locked\""),
+            );
+        }
+    };
     let options = crate::urdf::Options {
         locked: &locked,
         base_mass,
+        others,
     };
-    let mut chain = crate::urdf::chain(&dir.join(&file), &file, &base, &tip, &options)
+    let mut chain = crate::urdf::chain(&dir.join(&file), &file, &base, &tips, &options)
         .or_else(|message| fail(span.clone(), message))?;
     warnings.extend(chain.warnings.drain(..).map(|message| Located {
         span: span.clone(),

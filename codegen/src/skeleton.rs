@@ -83,6 +83,12 @@ pub struct Skeleton {
     pub springs: Vec<Spring>,
     /// Each arm's mount frame, named after the arm.
     pub mounts: Vec<(String, Pose)>,
+    /// For each mount, the origin of the body it is fixed to: the platform's, or the carrying
+    /// link's for an arm mounted on another; `None` on a fixed base.
+    pub mount_carriers: Vec<Option<Vec3>>,
+    /// The URDF link a platform was read from, at its frame (which is not the platform's: that
+    /// one is at the CM).
+    pub urdf_base: Option<FrameMark>,
     /// Every joint of every arm, by arm then joint.
     pub joints: Vec<JointMark>,
     /// The centre of mass of every body with mass: the platform, carried arm bases, links,
@@ -125,12 +131,22 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
         platform_box: Vec::new(),
         springs: Vec::new(),
         mounts: Vec::new(),
+        mount_carriers: Vec::new(),
+        urdf_base: None,
         joints: Vec::new(),
         centers_of_mass: Vec::new(),
         frames: Vec::new(),
     };
     if let Some(platform) = &model.platform {
         skeleton.platform_box = platform_box(model, &base);
+        skeleton.urdf_base = platform.urdf.as_ref().map(|urdf| FrameMark {
+            name: urdf.link.clone(),
+            pose: base.then(&Pose {
+                origin: urdf.origin,
+                rotation: IDENTITY,
+            }),
+            body_origin: base.origin,
+        });
         if platform.mass > 0.0 {
             skeleton.centers_of_mass.push(Point {
                 name: "platform".into(),
@@ -151,11 +167,19 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
     let mut next_coordinate = if model.platform.is_some() { 6 } else { 0 };
     let mut link_poses: Vec<Vec<Pose>> = Vec::with_capacity(model.arms.len());
     for arm in &model.arms {
-        let mount = base.then(&Pose {
+        let carrier = match arm.carrier {
+            Some(c) => link_poses[c.arm][c.joint],
+            None => base,
+        };
+        let mount = carrier.then(&Pose {
             origin: arm.mount,
             rotation: arm.mount_rotation,
         });
         skeleton.mounts.push((arm.name.clone(), mount));
+        let fixed_base = model.platform.is_none() && arm.carrier.is_none();
+        skeleton
+            .mount_carriers
+            .push((!fixed_base).then_some(carrier.origin));
         if let Some(body) = arm.base_body.as_ref().filter(|b| b.mass > 0.0) {
             skeleton.centers_of_mass.push(Point {
                 name: format!("{}_base", arm.name),

@@ -24,8 +24,22 @@ pub enum BaseMass {
     Platform,
     /// It is already part of the platform's mass (`base_mass = "ignore"`).
     Ignore,
+    /// The base link is a link of the platform's own URDF body (`[platform] urdf`), which holds
+    /// it and everything rigid to it: the moving joints left out at the base are the platform's
+    /// (its wheels), so they are not warned about.
+    OfPlatform,
     /// The model file does not say: ignored, with a warning.
     Unstated,
+}
+
+/// What becomes of the moving joints below the base that are on no path to a tip.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Others {
+    /// Left out, with everything beyond them, and named in a warning (the default).
+    LeftOut,
+    /// Held at zero (or at their `locked` value): their links merge rigidly into the body they
+    /// hang from (`others = "locked"`), so a hand's mass is kept without its coordinates.
+    Locked,
 }
 
 /// How the model file asks for a URDF chain to be read.
@@ -34,6 +48,8 @@ pub struct Options<'a> {
     pub locked: &'a BTreeMap<String, f64>,
     /// What becomes of the base link's mass.
     pub base_mass: BaseMass,
+    /// What becomes of the moving joints that are on no path to a tip.
+    pub others: Others,
 }
 
 /// What the URDF chain became, with notes on what was dropped.
@@ -47,33 +63,38 @@ pub struct Chain {
     pub base_body: Option<Link>,
     /// The joints held at a value by `locked`, by URDF name, with the value.
     pub locked: Vec<(String, f64)>,
+    /// The moving joints held rigid because they are on no path (`others = "locked"`), or
+    /// follow a locked joint, by URDF name with their value, in the file's order.
+    pub held: Vec<(String, f64)>,
     /// What was ignored or changed, for the user.
     pub warnings: Vec<String>,
 }
 
-/// The chain of `file` from link `base` to link `tip`, read as `options` say; `display` names
-/// the file in errors (as the model file writes it).
+/// The tree of `file` from link `base` to the links `tips` (every moving joint on the paths
+/// from `base` to them; with no tips, every moving joint below `base`), read as `options` say;
+/// `display` names the file in errors (as the model file writes it). Coordinates come in the
+/// walk's order, depth first with children in the file's order: parents before children.
 pub fn chain(
     file: &Path,
     display: &str,
     base: &str,
-    tip: &str,
+    tips: &[String],
     options: &Options,
 ) -> Result<Chain, String> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| format!("cannot read the URDF file {}: {e}", file.display()))?;
-    let parsed = crate::urdf_text::dynamics_only(&text).map_err(|e| format!("{display}:{e}"))?;
-    let robot = urdf_rs::read_from_string(&parsed)
-        .map_err(|e| format!("{display} is not a valid URDF file: {e}"))?;
-    check_tree(&robot)?;
-    let path = joints_between(&robot, base, tip)?;
+    let (text, robot) = read(file, display)?;
+    let path = paths_to(&robot, base, tips)?;
+    let tip = match tips {
+        [] => "every leaf".to_string(),
+        [one] => format!("`{one}`"),
+        many => format!("`{}`", many.join("`, `")),
+    };
     let source = Source {
         file: display,
         text: &text,
     };
     let mut walk = Walk::new(&robot, base, &path, options, source)?;
     let base_link = link(&robot, base)?;
-    check_inertial(base_link, &source, &mut walk.warnings)?;
+    check_inertial(base_link, &source, Merged::Yes, &mut walk.warnings)?;
     let (mass, com, inertia) = inertial(base_link);
     let mut base_body = Link {
         mass: 0.0,
@@ -89,7 +110,7 @@ pub fn chain(
         rotation: IDENTITY,
     });
     walk.visit(base, None, (IDENTITY, [0.0; 3]))?;
-    let mut chain = walk.finish(base, tip, options.base_mass)?;
+    let mut chain = walk.finish(base, &tip, options.base_mass)?;
     chain.locked = options
         .locked
         .iter()
@@ -98,18 +119,73 @@ pub fn chain(
     Ok(chain)
 }
 
+/// The text of the URDF `file` and the robot it describes, checked to be a tree.
+pub(crate) fn read(file: &Path, display: &str) -> Result<(String, urdf_rs::Robot), String> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| format!("cannot read the URDF file {}: {e}", file.display()))?;
+    let parsed = crate::urdf_text::dynamics_only(&text).map_err(|e| format!("{display}:{e}"))?;
+    let robot = urdf_rs::read_from_string(&parsed)
+        .map_err(|e| format!("{display} is not a valid URDF file: {e}"))?;
+    check_tree(&robot)?;
+    Ok((text, robot))
+}
+
+/// The joints on the paths from `base` to each of `tips` (every joint below `base` when there
+/// are none). Two tips on one path are an error: the nearer one adds nothing, and naming it is
+/// most likely a mistake for a link on another branch.
+fn paths_to<'a>(
+    robot: &'a urdf_rs::Robot,
+    base: &str,
+    tips: &[String],
+) -> Result<Vec<&'a urdf_rs::Joint>, String> {
+    link(robot, base)?;
+    if tips.is_empty() {
+        let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
+        for (index, joint) in robot.joints.iter().enumerate() {
+            children
+                .entry(joint.parent.link.as_str())
+                .or_default()
+                .push(index);
+        }
+        let mut below: Vec<usize> = subtree(robot, &children, base).into_iter().collect();
+        below.sort_unstable();
+        return Ok(below.into_iter().map(|i| &robot.joints[i]).collect());
+    }
+    let mut paths: Vec<Vec<&urdf_rs::Joint>> = Vec::with_capacity(tips.len());
+    for (i, tip) in tips.iter().enumerate() {
+        if tips[..i].contains(tip) {
+            return Err(format!("`tips` names link `{tip}` twice"));
+        }
+        if tip == base {
+            return Err(format!("tip `{tip}` is the base link itself"));
+        }
+        paths.push(joints_between(robot, base, tip)?);
+    }
+    for (a, tip_a) in tips.iter().enumerate() {
+        for (b, path_b) in paths.iter().enumerate() {
+            if a != b && path_b.iter().any(|j| &j.parent.link == tip_a) {
+                return Err(format!(
+                    "tips `{tip_a}` and `{}` are on one path (`{}` is below `{tip_a}`): name only the farther one",
+                    tips[b], tips[b]
+                ));
+            }
+        }
+    }
+    Ok(paths.into_iter().flatten().collect())
+}
+
 /// The URDF file being read, to locate what is wrong in it.
 #[derive(Clone, Copy)]
-struct Source<'a> {
+pub(crate) struct Source<'a> {
     /// The file as the model file names it.
-    file: &'a str,
+    pub(crate) file: &'a str,
     /// The file's text as it is on disk, so that lines are the file's.
-    text: &'a str,
+    pub(crate) text: &'a str,
 }
 
 impl Source<'_> {
     /// `file:line:column` of the element `<kind name="name"`, or the file alone.
-    fn at(&self, kind: &str, name: &str) -> String {
+    pub(crate) fn at(&self, kind: &str, name: &str) -> String {
         match crate::urdf_text::element_position(self.text, kind, name) {
             Some(position) => format!("{}:{position}", self.file),
             None => self.file.to_string(),
@@ -144,7 +220,10 @@ struct Walk<'a> {
     pending: Vec<(usize, usize)>,
     links: Vec<LinkPlacement>,
     base_body: Link,
-    left_out: Vec<String>,
+    /// The moving joints left out, with the body they hang from.
+    left_out: Vec<(String, Option<usize>)>,
+    /// The moving joints held rigid that `locked` does not name, with their value.
+    held: Vec<(String, f64)>,
     /// What the user should know of the links themselves.
     warnings: Vec<String>,
     source: Source<'a>,
@@ -182,7 +261,17 @@ impl<'a> Walk<'a> {
         }
         let on_path: HashSet<&str> = path.iter().map(|j| j.name.as_str()).collect();
         let below = subtree(robot, &children, base);
-        let roles = roles(robot, &on_path, &below, options.locked, &source)?;
+        let roles = roles(robot, &on_path, &below, options, &source)?;
+        let held = robot
+            .joints
+            .iter()
+            .zip(&roles)
+            .filter(|(j, _)| is_moving(j) && !options.locked.contains_key(&j.name))
+            .filter_map(|(j, role)| match role {
+                Role::Rigid(value) => Some((j.name.clone(), *value)),
+                _ => None,
+            })
+            .collect();
         Ok(Self {
             robot,
             children,
@@ -197,6 +286,7 @@ impl<'a> Walk<'a> {
                 inertia: [[0.0; 3]; 3],
             },
             left_out: Vec::new(),
+            held,
             warnings: Vec::new(),
             source,
         })
@@ -220,7 +310,7 @@ impl<'a> Walk<'a> {
             let at = compose(&pose, &(rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
             let child = link(self.robot, &joint.child.link)?;
             match self.roles[index] {
-                Role::LeftOut => self.left_out.push(joint.name.clone()),
+                Role::LeftOut => self.left_out.push((joint.name.clone(), body)),
                 Role::Rigid(value) => {
                     let at = compose(&at, &motion(joint, value)?);
                     self.attach(child, body, &at)?;
@@ -250,7 +340,7 @@ impl<'a> Walk<'a> {
         origin: &(Mat3, Vec3),
     ) -> Result<usize, String> {
         let child = link(self.robot, &joint.child.link)?;
-        check_inertial(child, &self.source, &mut self.warnings)?;
+        check_inertial(child, &self.source, Merged::No, &mut self.warnings)?;
         let (mass, com, inertia) = inertial(child);
         let kind = match joint.joint_type {
             urdf_rs::JointType::Prismatic => JointKind::Prismatic,
@@ -323,7 +413,7 @@ impl<'a> Walk<'a> {
         body: Option<usize>,
         at: &(Mat3, Vec3),
     ) -> Result<(), String> {
-        check_inertial(child, &self.source, &mut self.warnings)?;
+        check_inertial(child, &self.source, Merged::Yes, &mut self.warnings)?;
         let (mass, com, inertia) = inertial(child);
         let target = match body {
             Some(j) => &mut self.joints[j].link,
@@ -352,9 +442,22 @@ impl<'a> Walk<'a> {
                 *leader = l;
             }
         }
+        for joint in &self.joints {
+            check_body(
+                &joint.link,
+                &format!(
+                    "the link of joint `{}` with the links fixed to it",
+                    joint.name
+                ),
+            )?;
+        }
+        check_body(
+            &self.base_body,
+            &format!("the base link `{base}` with the links fixed to it"),
+        )?;
         if !self.joints.iter().any(|j| j.drive == Drive::Coordinate) {
             return Err(format!(
-                "the chain from `{base}` to `{tip}` has no moving joint"
+                "the chain from `{base}` to {tip} has no moving joint"
             ));
         }
         let mut warnings = std::mem::take(&mut self.warnings);
@@ -369,11 +472,19 @@ impl<'a> Walk<'a> {
             }
             _ => None,
         };
-        if !self.left_out.is_empty() {
+        // The platform's own moving joints (its wheels) hang from the base body when the base
+        // is part of the platform: the platform holds them, so they are nobody's loss.
+        let left_out: Vec<&str> = self
+            .left_out
+            .iter()
+            .filter(|(_, body)| base_mass != BaseMass::OfPlatform || body.is_some())
+            .map(|(name, _)| name.as_str())
+            .collect();
+        if !left_out.is_empty() {
             warnings.push(format!(
-                "moving joints `{}` are not on the chain from `{base}` to `{tip}`: they and the links beyond them are left out (hold one at a value with `locked = {{ {} = 0.0 }}` to keep its links)",
-                self.left_out.join("`, `"),
-                toml_key(&self.left_out[0])
+                "moving joints `{}` are not on the paths from `{base}` to {tip}: they and the links beyond them are left out (hold one at a value with `locked = {{ {} = 0.0 }}` to keep its links, or all with `others = \"locked\"`)",
+                left_out.join("`, `"),
+                toml_key(left_out[0])
             ));
         }
         Ok(Chain {
@@ -381,6 +492,7 @@ impl<'a> Walk<'a> {
             links: self.links,
             base_body,
             locked: Vec::new(),
+            held: self.held,
             warnings,
         })
     }
@@ -399,7 +511,7 @@ fn toml_key(name: &str) -> String {
     }
 }
 
-fn is_moving(joint: &urdf_rs::Joint) -> bool {
+pub(crate) fn is_moving(joint: &urdf_rs::Joint) -> bool {
     matches!(
         joint.joint_type,
         urdf_rs::JointType::Revolute
@@ -415,9 +527,15 @@ fn roles(
     robot: &urdf_rs::Robot,
     on_path: &HashSet<&str>,
     below: &HashSet<usize>,
-    locked: &BTreeMap<String, f64>,
+    options: &Options,
     source: &Source,
 ) -> Result<Vec<Role>, String> {
+    let locked = options.locked;
+    // A joint on no path: left out, or held at zero with its links kept.
+    let other = |value: f64| match options.others {
+        Others::LeftOut => Role::LeftOut,
+        Others::Locked => Role::Rigid(value),
+    };
     let index_of = |name: &str| robot.joints.iter().position(|j| j.name == name);
     // Each mimic joint resolved to the joint at the end of its chain of <mimic>s, with the
     // combined multiplier and offset.
@@ -506,14 +624,14 @@ fn roles(
                 if coordinates.contains(&i) {
                     Role::Coordinate
                 } else {
-                    Role::LeftOut
+                    other(0.0)
                 }
             } else if let Some(&value) = locked.get(&leader_joint.name) {
                 Role::Rigid(multiplier * value + offset)
             } else if coordinates.contains(&leader) {
                 Role::Follows(leader, multiplier, offset)
             } else {
-                Role::LeftOut
+                other(offset)
             }
         };
         out.push(role);
@@ -541,7 +659,7 @@ fn subtree(
 }
 
 /// The motion of a moving joint held at `value`: a turn about its axis, or a slide along it.
-fn motion(joint: &urdf_rs::Joint, value: f64) -> Result<(Mat3, Vec3), String> {
+pub(crate) fn motion(joint: &urdf_rs::Joint, value: f64) -> Result<(Mat3, Vec3), String> {
     if value == 0.0 || !is_moving(joint) {
         return Ok((IDENTITY, [0.0; 3]));
     }
@@ -564,7 +682,7 @@ fn axis_rotation(axis: &Vec3, angle: f64) -> Mat3 {
     ]
 }
 
-fn link<'a>(robot: &'a urdf_rs::Robot, name: &str) -> Result<&'a urdf_rs::Link, String> {
+pub(crate) fn link<'a>(robot: &'a urdf_rs::Robot, name: &str) -> Result<&'a urdf_rs::Link, String> {
     robot
         .links
         .iter()
@@ -599,7 +717,7 @@ fn joints_between<'a>(
 }
 
 /// Mass, centre of mass and inertia about it, in the link's frame.
-fn inertial(link: &urdf_rs::Link) -> (f64, Vec3, Mat3) {
+pub(crate) fn inertial(link: &urdf_rs::Link) -> (f64, Vec3, Mat3) {
     let i = &link.inertial;
     let m = &i.inertia;
     let principal = [
@@ -613,7 +731,7 @@ fn inertial(link: &urdf_rs::Link) -> (f64, Vec3, Mat3) {
 
 /// Adds a body of `mass` at `com` with `inertia` (both in the frame `pending` maps into the
 /// link's frame) to `link`.
-fn merge(link: &mut Link, pending: &(Mat3, Vec3), mass: f64, com: Vec3, inertia: Mat3) {
+pub(crate) fn merge(link: &mut Link, pending: &(Mat3, Vec3), mass: f64, com: Vec3, inertia: Mat3) {
     let (r, p) = pending;
     if mass == 0.0 {
         // No mass, so no parallel-axis terms; a rotational inertia of its own still counts (a
@@ -655,7 +773,7 @@ fn normalized(joint: &urdf_rs::Joint) -> Result<Vec3, String> {
 
 /// Every number of `values` finite and of a physical size (as every number of a model file,
 /// [`crate::diagnostic::out_of_range`]); `what` names them for the error.
-fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), String> {
+pub(crate) fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), String> {
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
         return Err(format!("{} must be finite, got {v}", what()));
     }
@@ -670,7 +788,7 @@ fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), String> {
 }
 
 /// Roll, pitch and yaw finite and within [`crate::model::MAX_ANGLE`].
-fn angles(rpy: &[f64; 3], what: impl Fn() -> String) -> Result<(), String> {
+pub(crate) fn angles(rpy: &[f64; 3], what: impl Fn() -> String) -> Result<(), String> {
     finite(rpy, &what)?;
     match rpy.iter().find(|a| a.abs() > crate::model::MAX_ANGLE) {
         Some(a) => Err(format!(
@@ -682,15 +800,28 @@ fn angles(rpy: &[f64; 3], what: impl Fn() -> String) -> Result<(), String> {
     }
 }
 
+/// Whether a link's inertia is merged into a body before it (by a fixed or locked joint), so
+/// that the body's, not the link's, is what the dynamics see.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Merged {
+    /// Merged into the body before it.
+    Yes,
+    /// A body of its own, moved by a joint.
+    No,
+}
+
 /// The inertial element of `link` holds finite numbers, a mass that is not negative and an
 /// inertia with no negative principal moment: anything else is no body at all, and would make
 /// `H` indefinite; the error names the link's line in the URDF file. An inertia whose principal
 /// moments break the triangle inequality (as vendors' files have from rounding noise in tiny
 /// links or a CAD export, and lumped published values) is a warning, pushed to `warnings`:
-/// Pinocchio takes it as it is, and so do we.
-fn check_inertial(
+/// Pinocchio takes it as it is, and so do we. So is a negative principal moment of a link that
+/// is merged into another body (TIAGo's antennas: 1e-6 kg, moments of 1e-8 with rounding's
+/// signs), whose merged inertia is then checked whole by [`check_body`].
+pub(crate) fn check_inertial(
     link: &urdf_rs::Link,
     source: &Source,
+    merged: Merged,
     warnings: &mut Vec<String>,
 ) -> Result<(), String> {
     let i = &link.inertial;
@@ -719,10 +850,26 @@ fn check_inertial(
         Some(problem @ crate::model::InertiaProblem::Triangle(_)) => warnings.push(format!(
             "link `{name}`: {problem}; used as the URDF file gives it"
         )),
+        Some(problem @ crate::model::InertiaProblem::NotPositive(_)) if merged == Merged::Yes => {
+            warnings.push(format!(
+                "{}: link `{name}`: {problem}; merged as the URDF file gives it into the body it is fixed to, whose inertia is checked whole",
+                at()
+            ));
+        }
         Some(problem) => return Err(format!("{}: link `{name}`: {problem}", at())),
         None => {}
     }
     Ok(())
+}
+
+/// A body made of merged links has an inertia with no negative principal moment (the triangle
+/// inequality, which rounding in tiny links breaks, stays a warning of the links'); `what`
+/// names the body.
+pub(crate) fn check_body(body: &Link, what: &str) -> Result<(), String> {
+    match crate::model::inertia_problem(&body.inertia) {
+        Some(crate::model::InertiaProblem::Triangle(_)) | None => Ok(()),
+        Some(problem) => Err(format!("{what}: {problem}")),
+    }
 }
 
 /// Each link is the child of at most one joint: a URDF file is a tree.
@@ -747,7 +894,7 @@ fn check_tree(robot: &urdf_rs::Robot) -> Result<(), String> {
 }
 
 /// URDF's roll-pitch-yaw: `Rz(yaw) Ry(pitch) Rx(roll)`; exactly the identity for zero angles.
-fn rpy(a: &[f64; 3]) -> Mat3 {
+pub(crate) fn rpy(a: &[f64; 3]) -> Mat3 {
     if *a == [0.0; 3] {
         return IDENTITY;
     }
@@ -775,7 +922,7 @@ fn add(a: &Vec3, b: &Vec3) -> Vec3 {
 }
 
 /// `(R1, p1) ∘ (R2, p2) = (R1 R2, p1 + R1 p2)`, exact when either rotation is the identity.
-fn compose(a: &(Mat3, Vec3), b: &(Mat3, Vec3)) -> (Mat3, Vec3) {
+pub(crate) fn compose(a: &(Mat3, Vec3), b: &(Mat3, Vec3)) -> (Mat3, Vec3) {
     let r = if a.0 == IDENTITY {
         b.0
     } else if b.0 == IDENTITY {

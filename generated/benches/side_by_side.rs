@@ -5,7 +5,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use generated::models::{trio_platform, trio_platform_baked, two_puma, two_puma_baked, two_puma6};
+use generated::models::{
+    tiago_dual_platform, trio_platform, trio_platform_baked, two_puma, two_puma_baked, two_puma6,
+};
 use generated::{Dynamics, Kinematics, Linearization};
 
 const STATES: usize = 16;
@@ -431,4 +433,9 @@ fn main() {
         { trio_platform_baked::DOF },
         { trio_platform_baked::CORNERS },
     >("trio_baked");
+    time_dynamics::<
+        tiago_dual_platform::TiagoDualPlatform,
+        { tiago_dual_platform::DOF },
+        { tiago_dual_platform::CORNERS },
+    >("tiago_runtime");
 }

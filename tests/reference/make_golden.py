@@ -39,12 +39,14 @@ Pinocchio's Jacobian (error ~1e-13).
 
 Run from the workspace root:
     python3 -m venv .venv && .venv/bin/pip install -r tests/reference/requirements.txt
-    .venv/bin/python tests/reference/make_golden.py
-It writes tests/golden/<model>.json.
+    .venv/bin/python tests/reference/make_golden.py [MODEL ...]
+It writes tests/golden/<model>.json, for every model or the ones named.
 """
 
+import copy
 import json
 import pathlib
+import sys
 import tempfile
 import tomllib
 import xml.etree.ElementTree as ET
@@ -92,18 +94,33 @@ def build(spec):
         for k, axis in enumerate(platform["euler_order"].upper()):
             parent = model.addJoint(parent, getattr(pin, f"JointModelR{axis}")(), pin.SE3.Identity(), f"base_r{k}{axis}")
             platform_joints.append(f"base_r{k}{axis}")
-        model.appendBodyToJoint(parent, inertia(platform["mass"], [0, 0, 0], platform["inertia"]), pin.SE3.Identity())
+        if "urdf" not in platform:
+            model.appendBodyToJoint(parent, inertia(platform["mass"], [0, 0, 0], platform["inertia"]), pin.SE3.Identity())
         base = parent
-    for corner in spec.get("corner", []):
-        frame = pin.Frame(corner["name"], base, pin.SE3(np.eye(3), np.asarray(corner["point"], dtype=float)), pin.FrameType.OP_FRAME)
-        model.addFrame(frame)
     coupling = Coupling(platform_joints)
+    # A platform from URDF: one parse of the file below the platform link, the arms of that file
+    # in it (their mounts are where the file puts their base links).
+    centre = np.zeros(3)
+    if platform and "urdf" in platform:
+        model, centre = append_urdf_platform(model, base, spec, coupling)
+    for corner in spec.get("corner", []):
+        if "link" in corner:
+            link = model.frames[model.getFrameId(f"P/{corner['link']}")]
+            assert link.parentJoint == base, f"corner link {corner['link']} is not on the platform"
+            point = link.placement.translation
+        else:
+            point = np.asarray(corner["point"], dtype=float)
+        frame = pin.Frame(corner["name"], base, pin.SE3(np.eye(3), point), pin.FrameType.OP_FRAME)
+        model.addFrame(frame)
     for arm in spec.get("arm", []):
-        mount = pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
+        if "mount" not in arm and "on" not in arm:
+            continue  # read with the platform
+        parent, mount = carrier(model, spec, base, arm)
+        mount = mount * pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm.get("mount", [0, 0, 0]), dtype=float))
         if "urdf" in arm:
-            model = append_urdf_arm(model, base, mount, arm, coupling)
+            model = append_urdf_arm(model, parent, mount, arm, coupling)
             continue
-        parent, placement = base, mount
+        parent, placement = parent, mount
         for joint in arm["joint"]:
             placement = placement * pin.SE3(rotation(joint.get("origin_rpy")), np.asarray(joint["origin"], dtype=float))
             name = f"{arm['name']}_{joint['name']}"
@@ -126,13 +143,13 @@ def build(spec):
         else:
             arm = next(a for a in spec["arm"] if a["name"] == f["arm"])
             if "link" in f:
-                link = model.frames[model.getFrameId(f"{arm['name']}/{f['link']}")]
+                link = model.frames[model.getFrameId(f"{link_prefix(arm)}/{f['link']}")]
                 parent, mount = link.parentJoint, link.placement
             elif "joint" in f:
                 parent, mount = model.getJointId(f"{arm['name']}_{f['joint']}"), pin.SE3.Identity()
             else:
-                parent = base
-                mount = pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
+                parent, mount = carrier(model, spec, base, arm)
+                mount = mount * pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
         placement = mount * pin.SE3(rotation(f.get("rpy")), np.asarray(f.get("position", [0, 0, 0]), dtype=float))
         frames.append(model.addFrame(pin.Frame(f["name"], parent, placement, pin.FrameType.OP_FRAME)))
     for payload in spec.get("payload", []):
@@ -142,6 +159,180 @@ def build(spec):
     coupling.finish(model)
     coupling.smoothing = spec.get("friction_smoothing", 0.01)
     return model, base, corners, frames, coupling
+
+
+def link_prefix(arm):
+    """The prefix of an arm's URDF links in the Pinocchio model: `P` for an arm read with the
+    platform (no mount of its own), the arm's name otherwise."""
+    return "P" if "mount" not in arm and "on" not in arm else arm["name"]
+
+
+def carrier(model, spec, base, arm):
+    """The joint and placement an arm's mount is given in: the platform's, or (`on`) the link of
+    an earlier arm, by the joint that moves it or by its URDF link."""
+    on = arm.get("on")
+    if on is None:
+        return base, pin.SE3.Identity()
+    carrying = next(a for a in spec["arm"] if a["name"] == on["arm"])
+    if "link" in on:
+        link = model.frames[model.getFrameId(f"{link_prefix(carrying)}/{on['link']}")]
+        return link.parentJoint, link.placement
+    if "urdf" in carrying:
+        return model.getJointId(f"{link_prefix(carrying)}:{on['joint']}"), pin.SE3.Identity()
+    return model.getJointId(f"{carrying['name']}_{on['joint']}"), pin.SE3.Identity()
+
+
+def urdf_tree(root):
+    """The joints of a URDF file by name, each link's parent joint, and each link's child joints
+    in the file's order."""
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    parent_joint = {j.find("child").get("link"): j for j in joints.values()}
+    children = {}
+    for name, j in joints.items():
+        children.setdefault(j.find("parent").get("link"), []).append(name)
+    return joints, parent_joint, children
+
+
+def subtree_links(joints, base):
+    below = {base}
+    changed = True
+    while changed:
+        changed = False
+        for j in joints.values():
+            if j.find("parent").get("link") in below and j.find("child").get("link") not in below:
+                below.add(j.find("child").get("link"))
+                changed = True
+    return below
+
+
+def mimic_tags(joints, names):
+    out = {}
+    for n in names:
+        tag = joints[n].find("mimic")
+        if tag is not None:
+            out[n] = (tag.get("joint"), float(tag.get("multiplier", 1.0)), float(tag.get("offset", 0.0)))
+    return out
+
+
+MOVING = ("revolute", "continuous", "prismatic")
+
+
+def tree_roles(root, urdf):
+    """What one URDF arm makes of the joints below its base, by the rules README.md states:
+    the coordinates (the moving joints on the paths from `base` to the `tips`, or to `tip`, or
+    every one below `base`; not locked, not mimic joints), in depth-first order with children in
+    the file's order; the mimic joints of coordinates; the locked joints with their values
+    (`locked`, mimic joints of locked joints, and with `others = "locked"` every other moving
+    joint at zero)."""
+    joints, parent_joint, children = urdf_tree(root)
+    base = urdf["base"]
+    below = subtree_links(joints, base)
+    moving = {n for n, j in joints.items() if j.get("type") in MOVING and j.find("parent").get("link") in below}
+    tips = urdf.get("tips", [urdf["tip"]] if "tip" in urdf else None)
+    if tips is None:
+        path = set(moving)
+    else:
+        path = set()
+        for tip in tips:
+            link = tip
+            while link != base:
+                path.add(parent_joint[link].get("name"))
+                link = parent_joint[link].find("parent").get("link")
+    locked = dict(urdf.get("locked", {}))
+    mimic = mimic_tags(joints, moving)
+    for n, (leader, m, o) in mimic.items():
+        if leader in locked and n not in locked:
+            locked[n] = m * locked[leader] + o
+    # A mimic joint on the path makes its leader a coordinate.
+    on_path = {mimic[n][0] if n in mimic else n for n in path if n in moving}
+    coordinates = []
+    def visit(link):
+        for n in children.get(link, []):
+            if n in on_path and n not in locked and n not in mimic:
+                coordinates.append(n)
+            visit(joints[n].find("child").get("link"))
+    visit(base)
+    followers = {n: v for n, v in mimic.items() if n not in locked and v[0] in coordinates}
+    for n in moving - set(locked) - set(coordinates) - set(followers):
+        if urdf.get("others") == "locked":
+            leader, m, o = mimic.get(n, (None, 0.0, 0.0))
+            locked[n] = m * locked.get(leader, 0.0) + o if leader else 0.0
+        else:
+            raise NotImplementedError(f"joint {n} is neither on the paths, locked nor a mimic joint of one")
+    return coordinates, followers, locked
+
+
+def prefixed_subtree(root, base, prefix):
+    """The URDF subtree below `base` as a robot of its own, joints `prefix:name` and links
+    `prefix/name` (Pinocchio's frame look-up by name is ambiguous when a joint and a link share a
+    name), <mimic> tags removed (the coupling handles them)."""
+    joints, _, _ = urdf_tree(root)
+    below = subtree_links(joints, base)
+    robot = ET.Element("robot", name=prefix)
+    for l in root.findall("link"):
+        if l.get("name") in below:
+            l = copy.deepcopy(l)
+            l.set("name", f"{prefix}/{l.get('name')}")
+            robot.append(l)
+    for n, j in joints.items():
+        if j.find("parent").get("link") in below:
+            j = copy.deepcopy(j)
+            j.set("name", f"{prefix}:{n}")
+            for end in ("parent", "child"):
+                j.find(end).set("link", f"{prefix}/{j.find(end).get('link')}")
+            if j.find("mimic") is not None:
+                j.remove(j.find("mimic"))
+            robot.append(j)
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
+        f.write(ET.tostring(robot, encoding="unicode"))
+    full = pin.buildModelFromUrdf(f.name)
+    pathlib.Path(f.name).unlink()
+    return full
+
+
+def lock(full, prefix, locked):
+    q_ref = pin.neutral(full)
+    ids = []
+    for n, value in sorted(locked.items()):
+        jid = full.getJointId(f"{prefix}:{n}")
+        ids.append(jid)
+        idx, nq = full.joints[jid].idx_q, full.joints[jid].nq
+        q_ref[idx:idx + nq] = [value] if nq == 1 else [np.cos(value), np.sin(value)]
+    return pin.buildReducedModel(full, ids, q_ref) if ids else full
+
+
+def append_urdf_platform(model, base, spec, coupling):
+    """The platform from its URDF link: Pinocchio's parse of the file below that link, every
+    moving joint that no arm of the same file moves (wheels, casters) locked at zero by
+    buildReducedModel (which merges their links into the platform link's body), the arms of that
+    file (those without a mount) in the same parse; appended with the platform link's frame at
+    minus the CM of that body, which Pinocchio's merge gives, so that the platform's coordinates
+    are its CM's. Returns the model and the CM."""
+    platform = spec["platform"]["urdf"]
+    root = ET.parse(ROOT / "models" / platform["file"]).getroot()
+    joints, _, _ = urdf_tree(root)
+    below = subtree_links(joints, platform["link"])
+    moving = {n for n, j in joints.items() if j.get("type") in MOVING and j.find("parent").get("link") in below}
+    locked, coordinates, followers = {}, [], {}
+    for arm in spec.get("arm", []):
+        if "mount" in arm or "on" in arm:
+            continue
+        if arm["urdf"]["file"] != platform["file"]:
+            raise NotImplementedError("an arm without a mount from another file")
+        c, f, l = tree_roles(root, arm["urdf"])
+        coordinates += c
+        followers.update(f)
+        locked.update(l)
+        coupling.coordinates += [f"P:{n}" for n in c]
+    for n in moving - set(coordinates) - set(followers):
+        locked.setdefault(n, 0.0)
+    for n, (leader, m, o) in followers.items():
+        coupling.mimics[f"P:{n}"] = (f"P:{leader}", m, o)
+    full = prefixed_subtree(root, platform["link"], "P")
+    reduced = lock(full, "P", locked)
+    centre = np.asarray(reduced.inertias[0].lever).copy()
+    fid = model.addFrame(pin.Frame("P/placement", base, pin.SE3(np.eye(3), -centre), pin.FrameType.OP_FRAME))
+    return pin.appendModel(model, reduced, fid, pin.SE3.Identity()), centre
 
 
 class Coupling:
@@ -184,77 +375,20 @@ class Coupling:
 
 def append_urdf_arm(model, base, mount, arm, coupling):
     """Appends the URDF subtree below the arm's base link (names prefixed `<arm>:` and `<arm>/`) at the mount;
-    the reduced coordinates are the moving joints of the path from base to tip, the locked joints
-    (and the mimic joints of locked joints) locked, every other moving joint a mimic joint."""
+    the reduced coordinates are those of tree_roles, the locked joints locked by
+    buildReducedModel, the mimic joints of coordinates followers in the coupling."""
     urdf = arm["urdf"]
     name = arm["name"]
     root = ET.parse(ROOT / "models" / urdf["file"]).getroot()
-    joints = {j.get("name"): j for j in root.findall("joint")}
-    parent_joint = {j.find("child").get("link"): j for j in joints.values()}
-    below = {urdf["base"]}
-    changed = True
-    while changed:
-        changed = False
-        for j in joints.values():
-            if j.find("parent").get("link") in below and j.find("child").get("link") not in below:
-                below.add(j.find("child").get("link"))
-                changed = True
-    moving = {n for n, j in joints.items() if j.get("type") in ("revolute", "continuous", "prismatic")
-              and j.find("parent").get("link") in below}
-    path, link = [], urdf["tip"]
-    while link != urdf["base"]:
-        path.insert(0, parent_joint[link].get("name"))
-        link = parent_joint[link].find("parent").get("link")
-    locked = dict(urdf.get("locked", {}))
-    mimic = {}
-    for n in moving:
-        tag = joints[n].find("mimic")
-        if tag is not None:
-            mimic[n] = (tag.get("joint"), float(tag.get("multiplier", 1.0)), float(tag.get("offset", 0.0)))
-    for n, (leader, m, o) in mimic.items():
-        if leader in locked and n not in locked:
-            locked[n] = m * locked[leader] + o
-    coordinates = [n for n in path if n in moving and n not in locked]
-    for n in moving - set(locked) - set(coordinates):
-        if n not in mimic or mimic[n][0] not in coordinates:
-            raise NotImplementedError(f"{name}: joint {n} is neither on the path, locked nor a mimic joint of one")
-    if any(n in mimic for n in coordinates):
-        raise NotImplementedError(f"{name}: a mimic joint on the path")
-    robot = ET.Element("robot", name=name)
-    for l in root.findall("link"):
-        if l.get("name") in below:
-            l.set("name", f"{name}/{l.get('name')}")
-            robot.append(l)
-    for n, j in joints.items():
-        if j.find("parent").get("link") in below:
-            # Joints and links apart (`arm:joint`, `arm/link`): Pinocchio's frame look-up by name
-            # is ambiguous when a joint and a link share a name.
-            j.set("name", f"{name}:{n}")
-            for end in ("parent", "child"):
-                j.find(end).set("link", f"{name}/{j.find(end).get('link')}")
-            if j.find("mimic") is not None:
-                j.remove(j.find("mimic"))
-            robot.append(j)
-    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
-        f.write(ET.tostring(robot, encoding="unicode"))
-    full = pin.buildModelFromUrdf(f.name)
-    pathlib.Path(f.name).unlink()
-    q_ref = pin.neutral(full)
-    ids = []
-    for n, value in sorted(locked.items()):
-        jid = full.getJointId(f"{name}:{n}")
-        ids.append(jid)
-        idx, nq = full.joints[jid].idx_q, full.joints[jid].nq
-        q_ref[idx:idx + nq] = [value] if nq == 1 else [np.cos(value), np.sin(value)]
-    reduced = pin.buildReducedModel(full, ids, q_ref) if ids else full
+    coordinates, followers, locked = tree_roles(root, urdf)
+    reduced = lock(prefixed_subtree(root, urdf["base"], name), name, locked)
     if urdf.get("base_mass") != "platform":
         reduced.inertias[0] = pin.Inertia.Zero()
     fid = model.addFrame(pin.Frame(f"{name}/mount", base, mount, pin.FrameType.OP_FRAME))
     out = pin.appendModel(model, reduced, fid, pin.SE3.Identity())
     coupling.coordinates += [f"{name}:{n}" for n in coordinates]
-    for n, (leader, m, o) in mimic.items():
-        if n not in locked:
-            coupling.mimics[f"{name}:{n}"] = (f"{name}:{leader}", m, o)
+    for n, (leader, m, o) in followers.items():
+        coupling.mimics[f"{name}:{n}"] = (f"{name}:{leader}", m, o)
     return out
 
 
@@ -438,8 +572,9 @@ def rigid_regressor(model, data, spec, q, qd, qdd):
 def main():
     out_dir = ROOT / "tests" / "golden"
     out_dir.mkdir(parents=True, exist_ok=True)
+    only = set(sys.argv[1:])
     for path in sorted((ROOT / "models").glob("*.toml")):
-        if "." in path.stem or path.stem in SKIP:
+        if "." in path.stem or path.stem in SKIP or (only and path.stem not in only):
             continue
         spec = tomllib.loads(path.read_text())
         model, base, corners, frames, coupling = build(spec)

@@ -473,7 +473,7 @@ fn banner(model: &Model, d: &Derivation, origin: &Origin, functions: &[FunctionR
         ),
         urdf_notes(model)
             .iter()
-            .map(|note| format!("// URDF: {note}"))
+            .map(|note| format!("// {note}"))
             .collect::<Vec<_>>()
             .join("\n"),
         format!(
@@ -510,7 +510,8 @@ fn banner(model: &Model, d: &Derivation, origin: &Origin, functions: &[FunctionR
     lines.join("\n") + "\n"
 }
 
-/// What a reader of the generated code needs to know of the URDF joints: a coordinate whose name
+/// What a reader of the generated code needs to know of the URDF joints and the tree, each note
+/// with its prefix (`URDF:`, `Tree:`): a coordinate whose name
 /// is not the URDF joint's (`fr_hip_joint` for `FR_hip_joint`), each mimic joint and each joint
 /// the model file locks, which are not coordinates.
 pub(super) fn urdf_notes(model: &Model) -> Vec<String> {
@@ -520,7 +521,7 @@ pub(super) fn urdf_notes(model: &Model) -> Vec<String> {
             let urdf = joint.urdf_name.as_deref().unwrap_or(&joint.name);
             match joint.drive {
                 crate::model::Drive::Coordinate if urdf != joint.name => notes.push(format!(
-                    "coordinate `{}_{}` is joint `{urdf}`",
+                    "URDF: coordinate `{}_{}` is joint `{urdf}`",
                     arm.name, joint.name
                 )),
                 crate::model::Drive::Coordinate => {}
@@ -529,15 +530,46 @@ pub(super) fn urdf_notes(model: &Model) -> Vec<String> {
                     multiplier,
                     offset,
                 } => notes.push(format!(
-                    "joint `{urdf}` of arm `{}` is not a coordinate: it follows `{}_{}` as {multiplier:?} q + {offset:?} (<mimic>)",
+                    "URDF: joint `{urdf}` of arm `{}` is not a coordinate: it follows `{}_{}` as {multiplier:?} q + {offset:?} (<mimic>)",
                     arm.name, arm.name, arm.joints[leader].name
                 )),
             }
         }
         for (urdf, value) in &arm.locked {
             notes.push(format!(
-                "joint `{urdf}` of arm `{}` is not a coordinate: it is locked at {value:?} (`locked`)",
+                "URDF: joint `{urdf}` of arm `{}` is not a coordinate: it is locked at {value:?} (`locked`)",
                 arm.name
+            ));
+        }
+        if !arm.held.is_empty() {
+            let held: Vec<String> = arm
+                .held
+                .iter()
+                .map(|(name, value)| format!("`{name}` at {value:?}"))
+                .collect();
+            notes.push(format!(
+                "URDF: joints of arm `{}` held rigid, on no path to a tip (`others = \"locked\"`) or following a locked joint: {}",
+                arm.name,
+                held.join(", ")
+            ));
+        }
+        if let Some(c) = arm.carrier {
+            let carrier = &model.arms[c.arm];
+            notes.push(format!(
+                "Tree: arm `{}` is mounted on the link of `{}_{}` (a tree)",
+                arm.name, carrier.name, carrier.joints[c.joint].name
+            ));
+        }
+    }
+    if let Some(urdf) = model.platform.as_ref().and_then(|p| p.urdf.as_ref()) {
+        notes.push(format!(
+            "URDF: the platform is link `{}` of {} with everything rigid to it; its frame (at the CM) has the link's axes, and the link's origin lies at {:?} in it",
+            urdf.link, urdf.file, urdf.origin
+        ));
+        if !urdf.held.is_empty() {
+            notes.push(format!(
+                "URDF: the platform holds its moving joints rigid at zero: `{}`",
+                urdf.held.join("`, `")
             ));
         }
     }

@@ -72,7 +72,7 @@ impl Context<'_> {
         };
         let mut coordinates_doc = "Names of the generalized coordinates, in order.".to_string();
         for note in super::urdf_notes(model) {
-            coordinates_doc.push_str(&format!(" URDF: {note}."));
+            coordinates_doc.push_str(&format!(" {note}."));
         }
         let coordinates_doc = doc(&coordinates_doc);
         let imports: Vec<_> = imports.iter().map(|name| format_ident!("{name}")).collect();

@@ -61,16 +61,18 @@ static JointModel axis_joint(const std::string& kind, const Eigen::Vector3d& axi
   return revolute ? JointModel(JointModelRevoluteUnaligned(axis)) : JointModel(JointModelPrismaticUnaligned(axis));
 }
 
-// Records: "gravity gx gy gz", "platform mass I(9) euler", "arm mount(3) R(9)",
-// "joint kind axis(3) origin(3) R(9) mass com(3) I(9)", "frame k position(3) R(9)" (on the k-th
-// joint record's link, or on the platform for k = -1).
+// Records: "gravity gx gy gz", "platform mass I(9) euler", "arm mount(3) R(9) carrier" (the
+// mount on the link of the carrier-th joint record, or on the platform for -1),
+// "joint parent kind axis(3) origin(3) R(9) mass com(3) I(9)" (hanging from the parent-th joint
+// record's link, or from its arm's mount for -1), "frame k position(3) R(9)" (on the k-th joint
+// record's link, or on the platform for k = -1).
 static Model build(const std::string& path, bool freeflyer, std::vector<FrameIndex>& frames) {
   Model model;
   std::vector<JointIndex> joints;
   std::ifstream file(path);
   std::string line;
-  JointIndex base = 0, parent = 0;
-  SE3 placement = SE3::Identity();
+  JointIndex base = 0, mount_joint = 0;
+  SE3 mount = SE3::Identity();
   while (std::getline(file, line)) {
     std::istringstream in(line);
     std::string record;
@@ -102,13 +104,16 @@ static Model build(const std::string& path, bool freeflyer, std::vector<FrameInd
       }
       model.appendBodyToJoint(base, Inertia(mass, Eigen::Vector3d::Zero(), inertia), SE3::Identity());
     } else if (record == "arm") {
-      Eigen::Vector3d mount = read_vector(in);
+      Eigen::Vector3d offset = read_vector(in);
       Eigen::Matrix3d rotation = read_matrix(in);
-      parent = base;
-      placement = SE3(rotation, mount);
+      int carrier;
+      in >> carrier;
+      mount_joint = carrier < 0 ? base : joints.at(carrier);
+      mount = SE3(rotation, offset);
     } else if (record == "joint") {
+      int up;
       std::string kind;
-      in >> kind;
+      in >> up >> kind;
       Eigen::Vector3d axis = read_vector(in);
       Eigen::Vector3d origin = read_vector(in);
       Eigen::Matrix3d rotation = read_matrix(in);
@@ -116,12 +121,11 @@ static Model build(const std::string& path, bool freeflyer, std::vector<FrameInd
       in >> mass;
       Eigen::Vector3d com = read_vector(in);
       Eigen::Matrix3d inertia = read_matrix(in);
-      placement = placement * SE3(rotation, origin);
+      const JointIndex parent = up < 0 ? mount_joint : joints.at(up);
+      const SE3 placement = up < 0 ? mount * SE3(rotation, origin) : SE3(rotation, origin);
       JointIndex j = model.addJoint(parent, axis_joint(kind, axis), placement, "j" + std::to_string(model.njoints));
       model.appendBodyToJoint(j, Inertia(mass, com, inertia), SE3::Identity());
       joints.push_back(j);
-      parent = j;
-      placement = SE3::Identity();
     } else if (record == "frame") {
       int k;
       in >> k;
@@ -166,6 +170,8 @@ int main(int argc, char** argv) {
   std::vector<FrameIndex> frames;
   Model model = build(argv[1], freeflyer, frames);
   Data data(model);
+  // What was built, for a reader to hold against the model file (the coordinates and the mass).
+  std::fprintf(stderr, "%s: nv = %d, total mass %.6f kg\n", argv[1], model.nv, computeTotalMass(model));
   const int states = 16;
   std::vector<Eigen::VectorXd> q(states), v(states), a(states), tau(states);
   for (int k = 0; k < states; ++k) {

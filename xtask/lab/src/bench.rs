@@ -33,6 +33,9 @@ pub fn run(root: &Path) -> Result<()> {
     let trio = codegen::model::load(&root.join("models/trio_platform.toml"))?;
     let trio_description = dir.join("trio_platform.txt");
     std::fs::write(&trio_description, describe(&trio))?;
+    let tiago = codegen::model::load(&root.join("models/tiago_dual_platform.toml"))?;
+    let tiago_description = dir.join("tiago_dual_platform.txt");
+    std::fs::write(&tiago_description, describe(&tiago))?;
     let prefix = pinocchio_prefix(&dir)?;
     let pinocchio = build_pinocchio_bench(root, &dir, &prefix)?;
     eprintln!("bench: building ours for this CPU");
@@ -43,6 +46,9 @@ pub fn run(root: &Path) -> Result<()> {
     let trio_path = trio_description.to_str().unwrap_or_default();
     let trio_chain = parse(&run_pinned(&pinocchio, &[trio_path, "chain"])?)?;
     let trio_free = parse(&run_pinned(&pinocchio, &[trio_path, "freeflyer"])?)?;
+    let tiago_path = tiago_description.to_str().unwrap_or_default();
+    let tiago_chain = parse(&run_pinned(&pinocchio, &[tiago_path, "chain"])?)?;
+    let tiago_free = parse(&run_pinned(&pinocchio, &[tiago_path, "freeflyer"])?)?;
     let six_chain = parse(&run_pinned(&pinocchio, &[six_path, "chain"])?)?;
     let six_free = parse(&run_pinned(&pinocchio, &[six_path, "freeflyer"])?)?;
     let chain = parse(&run_pinned(
@@ -69,6 +75,7 @@ pub fn run(root: &Path) -> Result<()> {
     );
     print!("{}", constrained_table(&ours, &six_chain, &six_free)?);
     print!("{}", trio_table(&ours, &trio_chain, &trio_free)?);
+    print!("{}", tiago_table(&ours, &tiago_chain, &tiago_free)?);
     crate::bindings_bench::run(root, &dir, &prefix, &description)
 }
 
@@ -86,6 +93,37 @@ fn trio_table(
         ours,
         (chain, free),
     )
+}
+
+/// The dynamics of tiago_dual_platform (23 coordinates: TIAGo++ from its URDF file, a tree of
+/// a torso lift carrying two arms and a head), runtime parameters, against Pinocchio on the
+/// same tree.
+fn tiago_table(
+    ours: &[(String, f64)],
+    chain: &[(String, f64)],
+    free: &[(String, f64)],
+) -> Result<String> {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "\ntiago_dual_platform (23 coordinates, TIAGo++ as one tree from its URDF), nanoseconds per call (median)"
+    );
+    let _ = writeln!(
+        out,
+        "{:<20} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
+        "ours", "runtime p", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
+    );
+    for &(label, ours_name, pin_name, pin_label) in &DYNAMICS_ROWS {
+        let runtime = find(ours, &format!("tiago_runtime/{ours_name}"))?;
+        let (c, f) = (find(chain, pin_name)?, find(free, pin_name)?);
+        let _ = writeln!(
+            out,
+            "{label:<20} {runtime:>9.0} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
+            runtime / c,
+            runtime / f
+        );
+    }
+    Ok(out)
 }
 
 /// The timing named `name` of a benchmark's output.
@@ -139,9 +177,10 @@ fn constrained_table(
     Ok(out)
 }
 
-/// The model as the C++ side reads it: one record per line (see pinocchio_bench.cpp). The C++
-/// side builds serial arms: the benchmarked models have neither mimic joints nor branches, nor
-/// base bodies.
+/// The model as the C++ side reads it: one record per line (see pinocchio_bench.cpp), every
+/// joint with the index among the joint records of the joint it hangs from (-1: its arm's
+/// mount), every arm with that of the link it is mounted on (-1: the platform), so that trees
+/// are described as they are. The benchmarked models have no mimic joints and no base bodies.
 pub fn describe(model: &Model) -> String {
     let mut out = String::new();
     let numbers = |v: &[f64]| {
@@ -165,10 +204,21 @@ pub fn describe(model: &Model) -> String {
             numbers(p.inertia.as_flattened())
         );
     }
-    for arm in &model.arms {
+    // The index of each arm's first joint record.
+    let first: Vec<usize> = model
+        .arms
+        .iter()
+        .scan(0, |next, arm| {
+            let here = *next;
+            *next += arm.joints.len();
+            Some(here)
+        })
+        .collect();
+    for (a, arm) in model.arms.iter().enumerate() {
+        let carrier = arm.carrier.map_or(-1, |c| (first[c.arm] + c.joint) as i64);
         let _ = writeln!(
             out,
-            "arm {} {}",
+            "arm {} {} {carrier}",
             numbers(&arm.mount),
             numbers(arm.mount_rotation.as_flattened())
         );
@@ -177,9 +227,10 @@ pub fn describe(model: &Model) -> String {
                 JointKind::Revolute => "revolute",
                 JointKind::Prismatic => "prismatic",
             };
+            let parent = j.parent.map_or(-1, |p| (first[a] + p) as i64);
             let _ = writeln!(
                 out,
-                "joint {kind} {} {} {} {:?} {} {}",
+                "joint {parent} {kind} {} {} {} {:?} {} {}",
                 numbers(&j.axis),
                 numbers(&j.origin),
                 numbers(j.origin_rotation.as_flattened()),
@@ -207,7 +258,8 @@ pub fn describe(model: &Model) -> String {
                 let turned: [[f64; 3]; 3] = std::array::from_fn(|i| {
                     std::array::from_fn(|j| (0..3).map(|k| r[i][k] * f.rotation[k][j]).sum())
                 });
-                (-1, moved, turned)
+                let on = arm.carrier.map_or(-1, |c| (first[c.arm] + c.joint) as i64);
+                (on, moved, turned)
             }
         };
         let _ = writeln!(

@@ -490,9 +490,10 @@ fn draw_arms<DB: DrawingBackend>(
     for (k, (name, mount)) in skeleton.mounts.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
         let at = panel.pixel(mount.origin);
-        if let Some(platform) = &skeleton.platform {
+        if let Some(carrier) = skeleton.mount_carriers[k] {
+            // Joined to what carries it: the platform, or another arm's link.
             area.draw(&PathElement::new(
-                vec![panel.pixel(platform.origin), at],
+                vec![panel.pixel(carrier), at],
                 PLATFORM.mix(0.5),
             ))?;
         }
@@ -545,7 +546,7 @@ fn draw_frames<DB: DrawingBackend>(
     skeleton: &Skeleton,
     labels: &mut Labels,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    for frame in &skeleton.frames {
+    for frame in skeleton.frames.iter().chain(&skeleton.urdf_base) {
         let at = panel.pixel(frame.pose.origin);
         area.draw(&PathElement::new(
             vec![panel.pixel(frame.body_origin), at],

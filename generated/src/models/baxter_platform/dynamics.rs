@@ -3,6 +3,7 @@
 // Model: models/baxter_platform.toml, sha256 c07c4b9205d2d773de63b505b5f81631bac810264d3ba19112d19ee6810763d9
 // Coordinates q (N = 21): x, y, z, yaw, roll, pitch, left_left_s0, left_left_s1, left_left_e0, left_left_e1, left_left_w0, left_left_w1, left_left_w2, right_right_s0, right_right_s1, right_right_e0, right_right_e1, right_right_w0, right_right_w1, right_right_w2, right_r_gripper_l_finger_joint
 // URDF: joint `l_gripper_l_finger_joint` of arm `left` is not a coordinate: it is locked at 0.01 (`locked`)
+// URDF: joints of arm `left` held rigid, on no path to a tip (`others = "locked"`) or following a locked joint: `l_gripper_r_finger_joint` at -0.01
 // URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 241 fields of `Params`, structural zeros folded
@@ -17,7 +18,7 @@
 //   dynamics_terms     3767 add  4667 mul   0 div  34 sin/cos
 //   inverse_dynamics   1571 add  1922 mul   0 div  34 sin/cos
 //   forward_dynamics   4883 add  5918 mul  21 div  34 sin/cos
-// Content sha256: b3e39744099ce85f26d8f883898d116c017f6ae47c00a0449290716e7803801d
+// Content sha256: d89e6c4def744fe31eccb96d4c1851d1a19c22ee660df0bb03882ac0ac4803ce
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 

@@ -3,6 +3,7 @@
 // Model: models/baxter_platform.toml, sha256 c07c4b9205d2d773de63b505b5f81631bac810264d3ba19112d19ee6810763d9
 // Coordinates q (N = 21): x, y, z, yaw, roll, pitch, left_left_s0, left_left_s1, left_left_e0, left_left_e1, left_left_w0, left_left_w1, left_left_w2, right_right_s0, right_right_s1, right_right_e0, right_right_e1, right_right_w0, right_right_w1, right_right_w2, right_r_gripper_l_finger_joint
 // URDF: joint `l_gripper_l_finger_joint` of arm `left` is not a coordinate: it is locked at 0.01 (`locked`)
+// URDF: joints of arm `left` held rigid, on no path to a tip (`others = "locked"`) or following a locked joint: `l_gripper_r_finger_joint` at -0.01
 // URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 241 fields of `Params`, structural zeros folded
@@ -15,7 +16,7 @@
 //   center_of_mass            1463 add  1629 mul  62 div  34 sin/cos
 //   total_mass                  17 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: cc58bd9b2a68fac3e09880735df9a3a1de0806dc1fe4e78b65c9327edc7cd0d7
+// Content sha256: 844ac4dae41fd7bdd0f127466d4431087d25fb9dec41ba8334fb9a33ba9e6dee
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 

@@ -3,11 +3,12 @@
 // Model: models/baxter_platform.toml, sha256 c07c4b9205d2d773de63b505b5f81631bac810264d3ba19112d19ee6810763d9
 // Coordinates q (N = 21): x, y, z, yaw, roll, pitch, left_left_s0, left_left_s1, left_left_e0, left_left_e1, left_left_w0, left_left_w1, left_left_w2, right_right_s0, right_right_s1, right_right_e0, right_right_e1, right_right_w0, right_right_w1, right_right_w2, right_r_gripper_l_finger_joint
 // URDF: joint `l_gripper_l_finger_joint` of arm `left` is not a coordinate: it is locked at 0.01 (`locked`)
+// URDF: joints of arm `left` held rigid, on no path to a tip (`others = "locked"`) or following a locked joint: `l_gripper_r_finger_joint` at -0.01
 // URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 241 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 750c6f16754d376a79edf472e6593819459e14917e693efa40eb40c0893bba85
+// Content sha256: a0674e6cc7385ebec6cf490a2e301585decf7c98a9b80bc3208ce944300b04a3
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `baxter_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -19,7 +20,7 @@ pub const DOF: usize = 21;
 /// Number of suspension corners, each with a road height and rate as inputs.
 pub const CORNERS: usize = 4;
 
-/// Names of the generalized coordinates, in order. URDF: joint `l_gripper_l_finger_joint` of arm `left` is not a coordinate: it is locked at 0.01 (`locked`). URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>).
+/// Names of the generalized coordinates, in order. URDF: joint `l_gripper_l_finger_joint` of arm `left` is not a coordinate: it is locked at 0.01 (`locked`). URDF: joints of arm `left` held rigid, on no path to a tip (`others = "locked"`) or following a locked joint: `l_gripper_r_finger_joint` at -0.01. URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>).
 pub const COORDINATES: [&str; DOF] = [
     "x",
     "y",
