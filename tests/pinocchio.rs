@@ -395,6 +395,9 @@ fn derivatives_match_pinocchio() {
             { double_pendulum::DOF },
             { double_pendulum::CORNERS },
         >("double_pendulum"),
+        derivative_deviation::<torso_tree::TorsoTree, { torso_tree::DOF }, { torso_tree::CORNERS }>(
+            "torso_tree",
+        ),
     ];
     for worst in all {
         assert!(worst.iter().all(|&w| w < DERIVATIVE_TOLERANCE), "{worst:?}");

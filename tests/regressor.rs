@@ -3,7 +3,7 @@
 //! rigid-body columns against Pinocchio's computeJointTorqueRegressor (golden data).
 
 use generated::Dynamics;
-use generated::models::{geared_pendulum, two_puma};
+use generated::models::{geared_pendulum, torso_tree, two_puma};
 use verification::{Rng, array, golden, relative_deviation};
 
 /// `Y(q, qd, qdd, road, road_rate) π(p) = inverse_dynamics(p, ...)` at random states, with the
@@ -44,8 +44,14 @@ macro_rules! regressor_identity {
 fn the_regressor_times_the_standard_parameters_is_the_inverse_dynamics() {
     let puma = regressor_identity!(two_puma, two_puma::TwoPuma, 14);
     let geared = regressor_identity!(geared_pendulum, geared_pendulum::GearedPendulum, 15);
-    println!("Y π against the inverse dynamics: two_puma {puma:.1e}, geared_pendulum {geared:.1e}");
-    assert!(puma < 1e-12 && geared < 1e-12, "{puma} {geared}");
+    let tree = regressor_identity!(torso_tree, torso_tree::TorsoTree, 16);
+    println!(
+        "Y π against the inverse dynamics: two_puma {puma:.1e}, geared_pendulum {geared:.1e}, torso_tree {tree:.1e}"
+    );
+    assert!(
+        puma < 1e-12 && geared < 1e-12 && tree < 1e-12,
+        "{puma} {geared} {tree}"
+    );
     assert_eq!(two_puma::PARAMETERS, 7 * 10 + 4 * 3 + 6 * 3);
     assert_eq!(two_puma::PARAMETER_NAMES[0], "platform_m");
     assert_eq!(two_puma::PARAMETER_NAMES[70], "front_left_k");
@@ -79,6 +85,39 @@ fn the_rigid_body_columns_match_pinocchio() {
     }
     println!(
         "two_puma rigid-body regressor vs {} ({states} states): {worst:.1e}",
+        data.reference
+    );
+    assert!(states >= 20);
+    assert!(worst < 1e-12, "{worst}");
+}
+
+/// The same on a kinematic tree (a torso lift carrying two arms): the platform's and the five
+/// links' columns against Pinocchio's.
+#[test]
+fn the_rigid_body_columns_of_a_tree_match_pinocchio() {
+    use torso_tree::{CORNERS, DOF, PARAMETERS};
+    let data = golden("torso_tree");
+    let p = torso_tree::Params::default();
+    let mut worst = 0.0f64;
+    let mut states = 0;
+    for s in &data.states {
+        let Some(want) = &s.rigid_regressor else {
+            continue;
+        };
+        states += 1;
+        let q: [f64; DOF] = array(&s.q, "q");
+        let qd: [f64; DOF] = array(&s.qd, "qd");
+        let qdd: [f64; DOF] = array(&s.qdd, "qdd");
+        let road: [f64; CORNERS] = array(&s.road, "road");
+        let road_rate: [f64; CORNERS] = array(&s.road_rate, "road_rate");
+        let mut y = [[0.0; PARAMETERS]; DOF];
+        torso_tree::inverse_dynamics_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut y);
+        let ours: Vec<f64> = y.iter().flat_map(|row| row[..60].to_vec()).collect();
+        let theirs: Vec<f64> = want.concat();
+        worst = worst.max(relative_deviation(&ours, &theirs));
+    }
+    println!(
+        "torso_tree rigid-body regressor vs {} ({states} states): {worst:.1e}",
         data.reference
     );
     assert!(states >= 20);

@@ -882,3 +882,40 @@ fn csv_columns_are_named_once() {
         .to_string();
     assert!(e.contains("two columns `tau_t0` (columns 2 and 4)"), "{e}");
 }
+
+/// The whole robots (trees) on the paper's scenario, shortened and on flat ground: at the start
+/// the wheels carry the weight of the whole tree, Pinocchio's total mass of the same URDF parse
+/// (tests/golden), and the run goes through with its prescribed joints on their trajectories.
+#[test]
+fn the_trees_stand_on_their_wheels_and_run_the_paper_scenario() {
+    let root = verification::root();
+    for model in ["torso_tree", "tiago_dual_platform", "pr2_platform"] {
+        let path = format!("models/{model}.road.toml");
+        let text = std::fs::read_to_string(root.join(&path)).unwrap();
+        let flat: String = text
+            .replace("duration = 5.0", "duration = 0.2")
+            .lines()
+            .filter(|l| !(l.starts_with("front_") || l.starts_with("rear_")))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let scenario = Scenario::parse(flat, &path).unwrap_or_else(|e| panic!("{e}"));
+        let report = simulation::run(&scenario, &root.join("models"), false)
+            .unwrap_or_else(|e| panic!("{path}: {e:#}"));
+        let start: f64 = ["front_left", "front_right", "rear_left", "rear_right"]
+            .iter()
+            .map(|c| report.column(&format!("load_{c}")).unwrap()[0])
+            .sum();
+        let mass = verification::golden(model).states[0]
+            .task_space
+            .as_ref()
+            .unwrap()
+            .total_mass;
+        let weight = mass * 9.81;
+        assert!(
+            (start - weight).abs() < 1e-6 * weight,
+            "{model}: the wheels carry {start} N, the robot weighs {weight} N"
+        );
+        let time = report.column("t").unwrap();
+        assert!((time[time.len() - 1] - 0.2).abs() < 1e-12, "{model}");
+    }
+}

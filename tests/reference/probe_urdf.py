@@ -9,10 +9,14 @@ make_golden.build on the same model file: Pinocchio's own parse of the URDF, its
 the locked joints and the projection of the mimic joints. Prints one row per file (coordinates,
 worst normwise relative deviation of H, C, G, or why the file was rejected) and a summary.
 
+With --tree, each file is imported whole, as one tree from its root link: every moving joint
+below the root a coordinate (legs, arms, head, hands and grippers included), the mimic joints
+following their leaders (`urdf = { file, base }` with no `tip` or `tips`).
+
 Run from the workspace root:
     .venv/bin/pip install -r tests/reference/requirements.txt example-robot-data
     cargo build --release -p lab --bin urdf_probe
-    .venv/bin/python tests/reference/probe_urdf.py
+    .venv/bin/python tests/reference/probe_urdf.py [--tree]
 """
 
 import collections
@@ -78,11 +82,19 @@ def longest_chain(root):
 
 def model_text(file, base, tip, locked):
     lock = ", ".join(f"{json.dumps(n)} = 0.0" for n in locked)
+    tip = "" if tip is None else f"tip = {json.dumps(tip)}\n"
     return (
         'name = "probe"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = "r"\nmount = [0.0, 0.0, 0.0]\n\n'
-        f"[arm.urdf]\nfile = {json.dumps(str(file))}\nbase = {json.dumps(base)}\ntip = {json.dumps(tip)}\n"
+        f"[arm.urdf]\nfile = {json.dumps(str(file))}\nbase = {json.dumps(base)}\n{tip}"
         f'base_mass = "ignore"\nlocked = {{ {lock} }}\n'
     )
+
+
+def whole_tree(root):
+    """The root link, no tip (the whole tree), the count of moving joints, nothing locked."""
+    base, _, _, _ = longest_chain(root)
+    count = sum(j.get("type") in MOVING for j in root.findall("joint"))
+    return base, None, count, []
 
 
 def deviation(a, b):
@@ -98,6 +110,7 @@ def reason(error):
 
 
 def main():
+    tree = "--tree" in sys.argv[1:]
     robots = robots_dir()
     files = sorted(robots.rglob("*.urdf"))
     rng = np.random.default_rng(2011)
@@ -107,7 +120,8 @@ def main():
         for file in files:
             rel = file.relative_to(robots)
             try:
-                base, tip, count, locked = longest_chain(ET.parse(file).getroot())
+                pick = whole_tree if tree else longest_chain
+                base, tip, count, locked = pick(ET.parse(file).getroot())
             except (ET.ParseError, ValueError) as e:
                 rows.append((rel, "-", f"not probed: {e}"))
                 reasons[f"not probed: {reason(str(e))}"] += 1
@@ -115,8 +129,8 @@ def main():
             text = model_text(file, base, tip, locked)
             model_path.write_text(text)
             spec = tomllib.loads(text)
-            q = rng.uniform(-1.0, 1.0, 64)
-            qd = rng.normal(0.0, 1.0, 64)
+            q = rng.uniform(-1.0, 1.0, 128)
+            qd = rng.normal(0.0, 1.0, 128)
             state = [",".join(repr(float(x)) for x in v) for v in (q, qd)]
             out = subprocess.run([PROBE, model_path, *state],
                                  capture_output=True, text=True, check=True)
