@@ -58,70 +58,50 @@ fn the_regressor_times_the_standard_parameters_is_the_inverse_dynamics() {
     assert_eq!(two_puma::PARAMETER_NAMES[82], "a1_q1_armature");
 }
 
-/// The columns of the bodies' inertial parameters against Pinocchio's joint torque regressor
-/// (its per-joint parameters `[m, m c, I]` about the joint frame, which is our body frame; the
-/// order of the inertia entries mapped), on the golden states that have it.
-#[test]
-fn the_rigid_body_columns_match_pinocchio() {
-    let data = golden("two_puma");
-    let p = two_puma::Params::default();
-    let mut worst = 0.0f64;
-    let mut states = 0;
-    for s in &data.states {
-        let Some(want) = &s.rigid_regressor else {
-            continue;
-        };
-        states += 1;
-        let q: [f64; 12] = array(&s.q, "q");
-        let qd: [f64; 12] = array(&s.qd, "qd");
-        let qdd: [f64; 12] = array(&s.qdd, "qdd");
-        let road: [f64; 4] = array(&s.road, "road");
-        let road_rate: [f64; 4] = array(&s.road_rate, "road_rate");
-        let mut y = [[0.0; two_puma::PARAMETERS]; 12];
-        two_puma::inverse_dynamics_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut y);
-        let ours: Vec<f64> = y.iter().flat_map(|row| row[..70].to_vec()).collect();
-        let theirs: Vec<f64> = want.concat();
-        worst = worst.max(relative_deviation(&ours, &theirs));
-    }
-    println!(
-        "two_puma rigid-body regressor vs {} ({states} states): {worst:.1e}",
-        data.reference
-    );
-    assert!(states >= 20);
-    assert!(worst < 1e-12, "{worst}");
+/// The largest deviation of the first `$columns` columns of the regressor (the bodies' inertial
+/// parameters) from Pinocchio's joint torque regressor (its per-joint parameters `[m, m c, I]`
+/// about the joint frame, which is our body frame; the order of the inertia entries mapped),
+/// over the golden states that have it, with the count of those states.
+macro_rules! rigid_columns {
+    ($module:ident, $columns:expr) => {{
+        use $module::{CORNERS, DOF, PARAMETERS};
+        let data = golden(stringify!($module));
+        let p = $module::Params::default();
+        let mut worst = 0.0f64;
+        let mut states = 0;
+        for s in &data.states {
+            let Some(want) = &s.rigid_regressor else {
+                continue;
+            };
+            states += 1;
+            let q: [f64; DOF] = array(&s.q, "q");
+            let qd: [f64; DOF] = array(&s.qd, "qd");
+            let qdd: [f64; DOF] = array(&s.qdd, "qdd");
+            let road: [f64; CORNERS] = array(&s.road, "road");
+            let road_rate: [f64; CORNERS] = array(&s.road_rate, "road_rate");
+            let mut y = [[0.0; PARAMETERS]; DOF];
+            $module::inverse_dynamics_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut y);
+            let ours: Vec<f64> = y.iter().flat_map(|row| row[..$columns].to_vec()).collect();
+            let theirs: Vec<f64> = want.concat();
+            worst = worst.max(relative_deviation(&ours, &theirs));
+        }
+        println!(
+            "{} rigid-body regressor vs {} ({states} states): {worst:.1e}",
+            stringify!($module),
+            data.reference
+        );
+        (worst, states)
+    }};
 }
 
-/// The same on a kinematic tree (a torso lift carrying two arms): the platform's and the five
-/// links' columns against Pinocchio's.
+/// The bodies' columns against Pinocchio's, on two_puma (the platform and six links) and on a
+/// kinematic tree (torso_tree: the platform, a torso lift and the two arms it carries).
 #[test]
-fn the_rigid_body_columns_of_a_tree_match_pinocchio() {
-    use torso_tree::{CORNERS, DOF, PARAMETERS};
-    let data = golden("torso_tree");
-    let p = torso_tree::Params::default();
-    let mut worst = 0.0f64;
-    let mut states = 0;
-    for s in &data.states {
-        let Some(want) = &s.rigid_regressor else {
-            continue;
-        };
-        states += 1;
-        let q: [f64; DOF] = array(&s.q, "q");
-        let qd: [f64; DOF] = array(&s.qd, "qd");
-        let qdd: [f64; DOF] = array(&s.qdd, "qdd");
-        let road: [f64; CORNERS] = array(&s.road, "road");
-        let road_rate: [f64; CORNERS] = array(&s.road_rate, "road_rate");
-        let mut y = [[0.0; PARAMETERS]; DOF];
-        torso_tree::inverse_dynamics_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut y);
-        let ours: Vec<f64> = y.iter().flat_map(|row| row[..60].to_vec()).collect();
-        let theirs: Vec<f64> = want.concat();
-        worst = worst.max(relative_deviation(&ours, &theirs));
+fn the_rigid_body_columns_match_pinocchio() {
+    for (worst, states) in [rigid_columns!(two_puma, 70), rigid_columns!(torso_tree, 60)] {
+        assert!(states >= 20);
+        assert!(worst < 1e-12, "{worst}");
     }
-    println!(
-        "torso_tree rigid-body regressor vs {} ({states} states): {worst:.1e}",
-        data.reference
-    );
-    assert!(states >= 20);
-    assert!(worst < 1e-12, "{worst}");
 }
 
 /// `Y_base β = Y π` (so `= inverse_dynamics`) at random states with the parameters varied, and

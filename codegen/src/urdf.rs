@@ -140,13 +140,7 @@ fn paths_to<'a>(
 ) -> Result<Vec<&'a urdf_rs::Joint>, String> {
     link(robot, base)?;
     if tips.is_empty() {
-        let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
-        for (index, joint) in robot.joints.iter().enumerate() {
-            children
-                .entry(joint.parent.link.as_str())
-                .or_default()
-                .push(index);
-        }
+        let children = children_of(robot);
         let mut below: Vec<usize> = subtree(robot, &children, base).into_iter().collect();
         below.sort_unstable();
         return Ok(below.into_iter().map(|i| &robot.joints[i]).collect());
@@ -237,13 +231,7 @@ impl<'a> Walk<'a> {
         options: &Options,
         source: Source<'a>,
     ) -> Result<Self, String> {
-        let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
-        for (index, joint) in robot.joints.iter().enumerate() {
-            children
-                .entry(joint.parent.link.as_str())
-                .or_default()
-                .push(index);
-        }
+        let children = children_of(robot);
         for name in options.locked.keys() {
             match robot.joints.iter().find(|j| &j.name == name) {
                 None => {
@@ -637,6 +625,18 @@ fn roles(
         out.push(role);
     }
     Ok(out)
+}
+
+/// By link name: the indices in the file of the joints that hang from it, in the file's order.
+fn children_of(robot: &urdf_rs::Robot) -> HashMap<&str, Vec<usize>> {
+    let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
+    for (index, joint) in robot.joints.iter().enumerate() {
+        children
+            .entry(joint.parent.link.as_str())
+            .or_default()
+            .push(index);
+    }
+    children
 }
 
 /// The indices of the joints in the subtree below link `root`.
