@@ -1,7 +1,7 @@
 //! The model file: parsing (TOML with spans) and validation into a typed [`Model`].
 //!
 //! Every error names the file, the line and the column of the offending value, and what is
-//! wrong. The format is documented in the workspace README, with `models/two_puma.toml` as the
+//! wrong. The format is documented in docs/model-file.md, with `models/two_puma.toml` as the
 //! example.
 
 use std::ops::Range;

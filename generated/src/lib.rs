@@ -42,3 +42,13 @@ pub use linearization::Linearization;
 #[cfg(doctest)]
 #[doc = include_str!("../../README.md")]
 pub struct ReadmeDoctests;
+
+/// The examples of the manual's task-space page (docs/task-space.md), run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/task-space.md")]
+pub struct TaskSpaceDoctests;
+
+/// The examples of the manual's linearization page (docs/linearization.md), run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/linearization.md")]
+pub struct LinearizationDoctests;

@@ -218,7 +218,7 @@ MOVING = ("revolute", "continuous", "prismatic")
 
 
 def tree_roles(root, urdf):
-    """What one URDF arm makes of the joints below its base, by the rules README.md states:
+    """What one URDF arm makes of the joints below its base, by the rules docs/model-file.md states:
     the coordinates (the moving joints on the paths from `base` to the `tips`, or to `tip`, or
     every one below `base`; not locked, not mimic joints), in depth-first order with children in
     the file's order; the mimic joints of coordinates; the locked joints with their values

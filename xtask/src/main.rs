@@ -16,79 +16,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use clap::Parser;
+use cli::{Cli, Command};
 use codegen::workspace::{self, GENERATED_DIR, REGENERATE};
+
+mod cli;
 
 // The generator builds and drops millions of small vectors and strings (expression nodes,
 // lines of code): with mimalloc it runs in four fifths of the time it takes with the system's.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
-#[derive(Parser)]
-#[command(
-    name = "cargo xtask",
-    about = "Generate and check the explicit dynamics of the models"
-)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Generate the dynamics of model files into generated/src/models/.
-    Gen {
-        /// Model files; every models/*.toml when none is given.
-        models: Vec<PathBuf>,
-        /// Write nothing; fail if a checked-in generated file differs from what would be written.
-        #[arg(long)]
-        check: bool,
-        /// Overwrite generated files even when they were edited by hand.
-        #[arg(long)]
-        force: bool,
-        /// Write a self-contained crate for the one model given into this folder instead of
-        /// the workspace's `generated` crate; the model file may live anywhere.
-        #[arg(long = "crate", value_name = "DIR")]
-        crate_dir: Option<PathBuf>,
-    },
-    /// Benchmark the generated code against Pinocchio (C++) on models/two_puma.toml.
-    Bench,
-    /// The scaling study: generator time, operation counts and evaluation time from one arm of
-    /// two links to four arms of six; writes docs/scaling.md.
-    Scaling,
-    /// Simulate a scenario on a generated model; write a CSV and plots.
-    Sim {
-        /// The model file (its generated code must be fresh).
-        model: PathBuf,
-        /// The scenario file.
-        scenario: PathBuf,
-        /// Output folder; target/sim/<scenario name> when not given.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// A CSV of a reference run (a header of column names, `t` among them): every time
-        /// series whose column it has too is drawn against it, with the difference below.
-        #[arg(long, value_name = "FILE.csv")]
-        reference: Option<PathBuf>,
-        /// Also write animation.gif: the side and top views of the model over the run.
-        #[arg(long)]
-        animate: bool,
-    },
-    /// Draw a model at a configuration (PNG, front, side, top and isometric views): platform,
-    /// springs, links, joint axes, centres of mass, named frames.
-    View {
-        /// The model file.
-        model: PathBuf,
-        /// A coordinate's value, `NAME=VALUE` (m or rad); repeat for more. Others are 0.
-        #[arg(long = "q", value_name = "NAME=VALUE")]
-        q: Vec<String>,
-        /// Balance the platform on its springs first (static equilibrium on flat ground).
-        #[arg(long)]
-        equilibrium: bool,
-        /// The PNG to write; target/view/<model>.png when not given.
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
-}
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {

@@ -4,7 +4,7 @@
 //! instead of twice), so the generated code asks for it: `crate::math::mul_add` is one
 //! instruction where the target has it (x86-64 with `fma`, AArch64) and `a * b + c` elsewhere.
 //! Where it is one instruction the largest functions get a tenth shorter, and their size is
-//! what they cost once it passes the instruction cache (see README, "The instruction cache").
+//! what they cost once it passes the instruction cache (see docs/performance.md, "The instruction cache").
 //!
 //! The rewrite works on the text the schedule wrote, one statement at a time: a line with a
 //! product and a sum is parsed, and in every sum that has a product among its terms the
