@@ -75,7 +75,7 @@ fn a_40_link_chain_and_a_20_dof_model_with_derivatives_build_in_debug() {
         let g = codegen::generate(text, "large.toml").expect("the model generates");
         let name = &g.model.name;
         lab::foreign::write_module(&dir.join("src"), &g).unwrap();
-        let ty = codegen::emit::camel_case(name);
+        let ty = codegen::naming::camel_case(name);
         let _ = writeln!(main, "#[allow(dead_code)]\nmod {name};");
         let _ = writeln!(
             calls,

@@ -9,9 +9,9 @@
 
 use std::ops::Range;
 
+use crate::derivation::Derivation;
 use crate::diagnostic::SourceError;
 use crate::expr::Symbol;
-use crate::lagrange::Derivation;
 use crate::model::{Model, ModelError};
 
 /// States at which `H` is factored.

@@ -256,7 +256,7 @@ Depend on it by path or git:
 }
 
 fn lib_rs(name: &str, package: &str) -> String {
-    let ty = crate::emit::camel_case(name);
+    let ty = crate::naming::camel_case(name);
     format!(
         r#"
 //! Explicit equations of motion `H(q) qdd + C(q, qd) + G(q) = Q` of the model `{name}`,

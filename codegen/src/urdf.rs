@@ -15,7 +15,7 @@
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::Path;
 
-use crate::model::{Drive, IDENTITY, Joint, JointKind, Link, LinkPlacement, Mat3, Vec3};
+use crate::rigid::{Drive, IDENTITY, Joint, JointKind, Link, LinkPlacement, Mat3, Vec3};
 
 /// What the arm's model does with the mass of the URDF base link and of the links fixed to it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -384,7 +384,7 @@ impl<'a> Walk<'a> {
             parent: body,
             drive,
             urdf_name: Some(joint.name.clone()),
-            drive_train: crate::model::DriveTrain {
+            drive_train: crate::rigid::DriveTrain {
                 damping: dynamics.0,
                 friction: dynamics.1,
                 armature: 0.0,
@@ -766,7 +766,7 @@ pub(crate) fn merge(link: &mut Link, pending: &(Mat3, Vec3), mass: f64, com: Vec
 fn normalized(joint: &urdf_rs::Joint) -> Result<Vec3, String> {
     let axis = joint.axis.xyz.0;
     finite(&axis, || format!("the axis of joint `{}`", joint.name))?;
-    crate::model::unit_vector(axis)
+    crate::rigid::unit_vector(axis)
         .map(|(unit, _)| unit)
         .ok_or_else(|| format!("the axis of joint `{}` is the zero vector", joint.name))
 }
@@ -787,14 +787,14 @@ pub(crate) fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), St
     }
 }
 
-/// Roll, pitch and yaw finite and within [`crate::model::MAX_ANGLE`].
+/// Roll, pitch and yaw finite and within [`crate::rigid::MAX_ANGLE`].
 pub(crate) fn angles(rpy: &[f64; 3], what: impl Fn() -> String) -> Result<(), String> {
     finite(rpy, &what)?;
-    match rpy.iter().find(|a| a.abs() > crate::model::MAX_ANGLE) {
+    match rpy.iter().find(|a| a.abs() > crate::rigid::MAX_ANGLE) {
         Some(a) => Err(format!(
             "{}: the angle {a} rad is out of range: angles must lie within ±{:.4} rad (±4π)",
             what(),
-            crate::model::MAX_ANGLE
+            crate::rigid::MAX_ANGLE
         )),
         None => Ok(()),
     }
@@ -846,11 +846,11 @@ pub(crate) fn check_inertial(
         format!("the inertia of link `{name}`")
     })?;
     let (_, _, inertia) = inertial(link);
-    match crate::model::inertia_problem(&inertia) {
-        Some(problem @ crate::model::InertiaProblem::Triangle(_)) => warnings.push(format!(
+    match crate::rigid::inertia_problem(&inertia) {
+        Some(problem @ crate::rigid::InertiaProblem::Triangle(_)) => warnings.push(format!(
             "link `{name}`: {problem}; used as the URDF file gives it"
         )),
-        Some(problem @ crate::model::InertiaProblem::NotPositive(_)) if merged == Merged::Yes => {
+        Some(problem @ crate::rigid::InertiaProblem::NotPositive(_)) if merged == Merged::Yes => {
             warnings.push(format!(
                 "{}: link `{name}`: {problem}; merged as the URDF file gives it into the body it is fixed to, whose inertia is checked whole",
                 at()
@@ -866,8 +866,8 @@ pub(crate) fn check_inertial(
 /// inequality, which rounding in tiny links breaks, stays a warning of the links'); `what`
 /// names the body.
 pub(crate) fn check_body(body: &Link, what: &str) -> Result<(), String> {
-    match crate::model::inertia_problem(&body.inertia) {
-        Some(crate::model::InertiaProblem::Triangle(_)) | None => Ok(()),
+    match crate::rigid::inertia_problem(&body.inertia) {
+        Some(crate::rigid::InertiaProblem::Triangle(_)) | None => Ok(()),
         Some(problem) => Err(format!("{what}: {problem}")),
     }
 }

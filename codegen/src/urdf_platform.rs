@@ -12,7 +12,7 @@
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 
-use crate::model::{IDENTITY, Link, Mat3, Vec3};
+use crate::rigid::{IDENTITY, Link, Mat3, Vec3};
 use crate::urdf::{self, Source};
 
 /// The rigid body a URDF link and what is rigid to it make, in that link's frame.

@@ -157,7 +157,7 @@ pub fn module_index_as(names: &[String], command: &str, doc: &str) -> String {
     );
     out.push_str("    match name {\n");
     for n in &names {
-        let ty = crate::emit::camel_case(n);
+        let ty = crate::naming::camel_case(n);
         out.push_str(&format!("        {n:?} => Some(visitor.visit::<{n}::{ty}, {{ {n}::DOF }}, {{ {n}::CORNERS }}, {{ {n}::FRAMES }}>()),\n"));
     }
     out.push_str("        _ => None,\n    }\n}\n");

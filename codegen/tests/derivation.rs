@@ -1,7 +1,7 @@
 //! Properties of the derivation itself, before any code is emitted.
 
+use codegen::derivation::{Derivation, derive};
 use codegen::expr::Symbol;
-use codegen::lagrange::{Derivation, derive};
 use codegen::model::{self, Model};
 
 fn two_puma() -> Model {

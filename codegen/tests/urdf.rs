@@ -279,7 +279,7 @@ fn panda(tip: &str, extra: &str) -> Result<codegen::Model, codegen::ModelError> 
 /// `H` and `G` of a model at `q` (coordinates beyond `q` at `rest`), with its file's values.
 fn mass_matrix_and_gravity(model: &codegen::Model, q: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>) {
     use codegen::expr::Symbol;
-    let d = codegen::lagrange::derive(model);
+    let d = codegen::derivation::derive(model);
     let params = d.params.list();
     let value = |s: Symbol| match s {
         Symbol::Coordinate(i) => q[i],
@@ -678,7 +678,7 @@ fn a_urdf_tree_by_its_tips_is_the_tree_of_arms_mounted_on_each_other() {
         mounted.arms[1].carrier,
         Some(codegen::model::Carrier { arm: 0, joint: 0 })
     );
-    let d = codegen::lagrange::derive(&tips);
+    let d = codegen::derivation::derive(&tips);
     for k in 0..4 {
         let q: Vec<f64> = (0..12)
             .map(|i| 0.2 + 0.9 * ((k * 12 + i) as f64).sin())

@@ -9,7 +9,7 @@
 //! never panics and never allocates.
 
 use super::{Argument, FunctionReport, Sizes};
-use crate::lagrange::Derivation;
+use crate::derivation::Derivation;
 use crate::model::Model;
 
 impl Sizes {

@@ -4,8 +4,8 @@ use super::factorization::Factorization;
 use super::schedule::Schedule;
 use super::text::{Statement, WIDTH, count_ops, render};
 use super::{Context, OpCount};
+use crate::derivation::Derivation;
 use crate::expr::{Id, Symbol};
-use crate::lagrange::Derivation;
 use crate::linearization::InverseDynamicsDerivatives;
 use crate::task_space::FrameTerms;
 

@@ -26,8 +26,8 @@ use std::fmt;
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
+use crate::derivation::Derivation;
 use crate::expr::{Arena, Symbol};
-use crate::lagrange::Derivation;
 use crate::model::Model;
 use functions::{FunctionSpec, Part, parts};
 
@@ -605,19 +605,6 @@ impl<'a> Context<'a> {
             Symbol::Force(i) => format!("tau_{}", self.coordinates[i]),
         }
     }
-}
-
-/// `two_puma` -> `TwoPuma`.
-pub fn camel_case(name: &str) -> String {
-    name.split('_')
-        .filter(|w| !w.is_empty())
-        .map(|w| {
-            let mut c = w.chars();
-            c.next()
-                .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
-                .unwrap_or_default()
-        })
-        .collect()
 }
 
 /// An integer literal without the `usize` suffix quote would give it.

@@ -3,9 +3,10 @@
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-use super::{Context, camel_case, doc, index, signed_literal};
-use crate::lagrange::Derivation;
+use super::{Context, doc, index, signed_literal};
+use crate::derivation::Derivation;
 use crate::model::Model;
+use crate::naming::camel_case;
 
 impl Context<'_> {
     /// The items before the functions: documentation, the imports of `crate::math` named in

@@ -150,7 +150,7 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
     for m in members {
         lab::foreign::write_module(&dir.join("src"), &m.generated)?;
         let _ = writeln!(main, "mod {};", m.name);
-        let ty = codegen::emit::camel_case(&m.name);
+        let ty = codegen::naming::camel_case(&m.name);
         let _ = writeln!(
             calls,
             "    time::<{0}::{ty}, {{ {0}::DOF }}, {{ {0}::CORNERS }}>(\"{0}\");",

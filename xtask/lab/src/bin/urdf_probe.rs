@@ -33,7 +33,7 @@ fn probe(path: &str, q: &[f64], qd: &[f64]) -> Result<serde_json::Value, String>
     let text = std::fs::read_to_string(file).map_err(|e| e.to_string())?;
     let dir = file.parent().unwrap_or(std::path::Path::new("."));
     let model = codegen::model::parse_in(&text, path, dir).map_err(|e| e.to_string())?;
-    let d = codegen::lagrange::derive(&model);
+    let d = codegen::derivation::derive(&model);
     codegen::check::derived_equations(&text, path, &model, &d).map_err(|e| e.to_string())?;
     let n = d.dof;
     if q.len() < n || qd.len() < n {

@@ -1,0 +1,190 @@
+//! The derivation: everything a model's generated code is made of, assembled in one arena
+//! (paper eq. 33 and what is built on it). The energies and Lagrange's equations come from
+//! [`crate::lagrange`], the recursions from [`crate::composite`] and [`crate::newton_euler`],
+//! the task space, derivatives and regressor from their modules; [`derive`] puts them together
+//! in the order the emitted code needs.
+
+use crate::diff::gradient;
+use crate::expr::{Arena, Id, Symbol};
+use crate::kinematics;
+use crate::lagrange::{SpringTerms, gravity_energy, kinetic_energy, mass_matrix, motion_tangent};
+use crate::linearization::{InverseDynamicsDerivatives, inverse_dynamics_derivatives};
+use crate::model::Model;
+use crate::params::Parameters;
+
+/// The derived equations of motion `H qdd + C + G = Q` (paper eq. 33) and the energies, as
+/// expressions in one arena.
+pub struct Derivation {
+    /// The arena that holds every expression below.
+    pub arena: Arena,
+    /// The parameters the expressions refer to.
+    pub params: Parameters,
+    /// Number of generalized coordinates.
+    pub dof: usize,
+    /// Wall time of building the kinematics.
+    pub kinematics_time: std::time::Duration,
+    /// Number of suspension corners (road inputs).
+    pub corners: usize,
+    /// Mass matrix H (paper eq. 34), N x N, symmetric: `[i][j]` and `[j][i]` are the same node.
+    pub mass_matrix: Vec<Vec<Id>>,
+    /// The same mass matrix as the Hessian of `T` in `qd`, kept to check the composite-body
+    /// recursion against.
+    pub lagrangian_mass_matrix: Vec<Vec<Id>>,
+    /// Velocity terms C = C1 qd + C2 including the dampers (paper eqs 35-37).
+    pub velocity_terms: Vec<Id>,
+    /// The same velocity terms by differentiating `T` through Lagrange's equation; equal to
+    /// `velocity_terms`, kept to check the recursion against.
+    pub lagrangian_velocity_terms: Vec<Id>,
+    /// Gravity and spring terms G (paper eq. 38).
+    pub gravity_terms: Vec<Id>,
+    /// Platform Jacobian J_b, 6 x N (paper eq. 32).
+    pub platform_jacobian: Vec<Vec<Id>>,
+    /// Kinetic energy T (paper eqs 4-11).
+    pub kinetic_energy: Id,
+    /// Potential energy U of gravity and springs (paper eqs 12-16).
+    pub potential_energy: Id,
+    /// Rayleigh dissipation function D of the dampers (paper eqs 17-20).
+    pub dissipation: Id,
+    /// Inverse dynamics `τ = H qdd + C + G` in the accelerations `qdd` (symbols), by one
+    /// Newton–Euler pass with gravity plus the suspension's terms.
+    pub inverse_dynamics: Vec<Id>,
+    /// The right-hand side `τ - C - G` of the forward dynamics `H qdd = τ - C - G`, in the
+    /// generalized forces `τ` (symbols).
+    pub forward_rhs: Vec<Id>,
+    /// `∂τ/∂q` and `∂τ/∂qd` of `inverse_dynamics`, when the model asks for derivatives.
+    pub derivatives: Option<InverseDynamicsDerivatives>,
+    /// Named frames, centre of mass.
+    pub task_space: crate::task_space::TaskSpace,
+    /// The inverse dynamics regressor, when the model asks for it.
+    pub regressor: Option<crate::regressor::Regressor>,
+    /// The force of each corner's spring-damper on the platform along the vertical,
+    /// `K δ + C δ̇` (paper eqs 15-18): the wheel's normal load; positive while it pushes up.
+    pub wheel_loads: Vec<Id>,
+}
+
+/// Derives the equations of motion of a validated model.
+pub fn derive(model: &Model) -> Derivation {
+    let mut arena = Arena::new();
+    let mut params = Parameters::new(model.bake_parameters);
+    let start = std::time::Instant::now();
+    let kin = kinematics::build(model, &mut arena, &mut params);
+    let kinematics_time = start.elapsed();
+    let n = model.dof();
+    let bodies_energy = kinetic_energy(&mut arena, &kin.bodies);
+    let springs = SpringTerms::build(model, &kin, &mut arena, &mut params);
+    let drives = crate::drive_train::terms(&mut arena, &kin, n, model.friction_smoothing);
+    let kinetic_energy = add_unless_zero(&mut arena, bodies_energy, drives.energy);
+    let gravity_energy = gravity_energy(&mut arena, &kin.bodies);
+    let potential_energy = arena.add(gravity_energy, springs.potential);
+    let dissipation = add_unless_zero(&mut arena, springs.dissipation, drives.dissipation);
+
+    let coordinates: Vec<Symbol> = (0..n).map(Symbol::Coordinate).collect();
+    let speeds: Vec<Symbol> = (0..n).map(Symbol::Speed).collect();
+    let wrt: Vec<Symbol> = coordinates.iter().chain(&speeds).copied().collect();
+    let grad_t = gradient(&mut arena, kinetic_energy, &wrt);
+    let (dt_dq, momenta) = grad_t.split_at(n);
+    let names = model.coordinate_names();
+    for (p, name) in momenta.iter().zip(&names) {
+        arena.hint(*p, format!("p_{name}"));
+    }
+
+    // H by differentiating the momenta (kept as a cross-check), and by composite bodies (emitted).
+    let lagrangian_mass_matrix = mass_matrix(&mut arena, momenta);
+    let mut mass_matrix = crate::composite::mass_matrix(&mut arena, &kin, n);
+    for &(i, armature) in &drives.diagonal {
+        mass_matrix[i][i] = arena.add(mass_matrix[i][i], armature);
+    }
+    let mut along_motion = motion_tangent(&mut arena, n, kin.corner_heights.len());
+    let dd_dqd = gradient(&mut arena, dissipation, &speeds);
+    // C by differentiating T (kept as a cross-check of the recursion, which is what is emitted).
+    let lagrangian_velocity_terms: Vec<Id> = (0..n)
+        .map(|i| {
+            let dp_dt = along_motion.apply(&mut arena, momenta[i]);
+            arena.linear_combination(&[
+                (dp_dt, 1.0),
+                (dt_dq[i], -1.0),
+                (dd_dqd[i], 1.0),
+                (drives.friction[i], 1.0),
+            ])
+        })
+        .collect();
+    let rigid = crate::newton_euler::velocity_terms(&mut arena, &kin, n);
+    let velocity_terms: Vec<Id> = (0..n)
+        .map(|i| arena.sum(&[rigid[i], dd_dqd[i], drives.friction[i]]))
+        .collect();
+    // G: gravity from composite masses and first moments, the springs from their potential.
+    let gravity = crate::composite::gravity_terms(&mut arena, &kin, n);
+    let springs_gradient = gradient(&mut arena, springs.potential, &coordinates);
+    let gravity_terms: Vec<Id> = (0..n)
+        .map(|i| arena.add(gravity[i], springs_gradient[i]))
+        .collect();
+    let forward_rhs = forward_right_hand_side(&mut arena, &velocity_terms, &gravity_terms);
+    // Inverse dynamics by one Newton–Euler pass with the accelerations and gravity, plus the
+    // suspension's springs and dampers.
+    let rigid_inverse = crate::newton_euler::inverse_dynamics(&mut arena, &kin, n);
+    let inverse_dynamics: Vec<Id> = (0..n)
+        .map(|i| {
+            arena.sum(&[
+                rigid_inverse[i],
+                dd_dqd[i],
+                springs_gradient[i],
+                drives.friction[i],
+                drives.inertial[i],
+            ])
+        })
+        .collect();
+    let derivatives = model
+        .derivatives
+        .then(|| inverse_dynamics_derivatives(&mut arena, &inverse_dynamics));
+    // Task space last, so that its nodes and parameters come after the dynamics'.
+    let task_space = crate::task_space::build(model, &kin, &mut arena, &mut params);
+    let regressor = model
+        .regressor
+        .then(|| crate::regressor::build(model, &kin, &mut arena, &mut params, n));
+    let wheel_loads = springs
+        .corners
+        .iter()
+        .map(|&[k, c, deflection, rate]| {
+            let spring = arena.mul(k, deflection);
+            let damper = arena.mul(c, rate);
+            arena.add(spring, damper)
+        })
+        .collect();
+    Derivation {
+        arena,
+        params,
+        dof: n,
+        kinematics_time,
+        corners: kin.corner_heights.len(),
+        mass_matrix,
+        lagrangian_mass_matrix,
+        velocity_terms,
+        lagrangian_velocity_terms,
+        gravity_terms,
+        platform_jacobian: kin.platform_jacobian,
+        kinetic_energy,
+        potential_energy,
+        dissipation,
+        inverse_dynamics,
+        forward_rhs,
+        derivatives,
+        task_space,
+        regressor,
+        wheel_loads,
+    }
+}
+
+/// `a + b`, exactly `a` when `b` is zero (so that models without drives keep their nodes).
+fn add_unless_zero(arena: &mut Arena, a: Id, b: Id) -> Id {
+    if arena.is_zero(b) { a } else { arena.add(a, b) }
+}
+
+/// The right-hand side `τ - C - G` of the forward dynamics (paper eq. 33), in the symbols `τ`.
+fn forward_right_hand_side(arena: &mut Arena, c: &[Id], g: &[Id]) -> Vec<Id> {
+    (0..c.len())
+        .map(|i| {
+            let tau = arena.symbol(Symbol::Force(i));
+            arena.linear_combination(&[(tau, 1.0), (c[i], -1.0), (g[i], -1.0)])
+        })
+        .collect()
+}

@@ -1,0 +1,117 @@
+//! The `[platform]` and `[[corner]]` tables, the platform written in the model file or read
+//! from a URDF link.
+
+use super::*;
+
+/// A platform, the spans of its coordinates' names, and its URDF body when it has one.
+pub(super) type ReadPlatform = (Platform, [Range<usize>; 6], Option<mounts::UrdfPlatform>);
+
+impl RawPlatform {
+    /// The platform, with the source span of each coordinate's name (for errors about them),
+    /// and its URDF body when it is read from one.
+    pub(super) fn validate(
+        self,
+        warnings: &mut Vec<Located>,
+        dir: &Path,
+        arms: &[Arm],
+        placements: &[mounts::ArmPlacement],
+    ) -> Result<ReadPlatform, Located> {
+        let (mass, inertia, urdf) = match (self.urdf, &self.mass, &self.inertia) {
+            (Some(raw), None, None) => {
+                let read = mounts::urdf_platform(raw, dir, arms, placements, warnings)?;
+                (read.body.body.mass, read.body.body.inertia, Some(read))
+            }
+            (None, Some(mass), Some(matrix)) => (
+                positive(mass, "platform mass")?,
+                inertia(matrix, warnings)?,
+                None,
+            ),
+            (Some(raw), _, _) => {
+                return fail(
+                    raw.span(),
+                    "the platform's mass and inertia come from `urdf` or from `mass` and `inertia`, not both",
+                );
+            }
+            (None, mass, _) => {
+                let span = mass.as_ref().map_or(self.euler_order.span(), |m| m.span());
+                return fail(
+                    span,
+                    "the [platform] needs `mass` and `inertia`, or `urdf = { file, link }` to read them from a URDF link",
+                );
+            }
+        };
+        let euler_order = euler_order(&self.euler_order)?;
+        let (coordinate_names, spans) = match self.coordinates {
+            Some(names) => {
+                let list = names.get_ref();
+                if list.len() != 6 {
+                    return fail(
+                        names.span(),
+                        format!(
+                            "the platform has 6 coordinates (3 positions, then the 3 Euler angles); `coordinates` names {}",
+                            list.len()
+                        ),
+                    );
+                }
+                for n in list {
+                    check_identifier(n.get_ref(), n.span(), "coordinate name")?;
+                }
+                (
+                    std::array::from_fn(|i| list[i].get_ref().clone()),
+                    std::array::from_fn(|i| list[i].span()),
+                )
+            }
+            None => {
+                let angle = |a: Axis| match a {
+                    Axis::X => "roll",
+                    Axis::Y => "pitch",
+                    Axis::Z => "yaw",
+                };
+                let [a, b, c] = euler_order.0;
+                (
+                    ["x", "y", "z", angle(a), angle(b), angle(c)].map(String::from),
+                    std::array::from_fn(|_| self.euler_order.span()),
+                )
+            }
+        };
+        let platform = Platform {
+            mass,
+            inertia,
+            euler_order,
+            coordinate_names,
+            urdf: urdf.as_ref().map(|u| u.base.clone()),
+        };
+        Ok((platform, spans, urdf))
+    }
+}
+
+impl RawCorner {
+    pub(super) fn validate(
+        self,
+        urdf_platform: Option<&mounts::UrdfPlatform>,
+    ) -> Result<Corner, Located> {
+        let point = match (&self.point, &self.link) {
+            (Some(point), None) => finite_vec(point, "corner point")?,
+            (None, Some(link)) => mounts::corner_point(link, urdf_platform)?,
+            (Some(point), Some(_)) => {
+                return fail(
+                    point.span(),
+                    "a corner's upper point is its `point` or the origin of its URDF `link`, not both",
+                );
+            }
+            (None, None) => {
+                return fail(
+                    self.name.span(),
+                    "a corner needs its upper `point` on the platform, or the URDF `link` whose origin it is",
+                );
+            }
+        };
+        Ok(Corner {
+            name: identifier(&self.name, "corner name")?,
+            point,
+            stiffness: positive(&self.stiffness, "stiffness")?,
+            damping: non_negative(&self.damping, "damping")?,
+            free_length: positive(&self.free_length, "free length")?,
+        })
+    }
+}
