@@ -52,7 +52,7 @@ fn two_puma_crate() -> &'static Path {
 /// folder outside the workspace (kept between runs, so that Cargo's builds in it are reused).
 fn model_crate(name: &str) -> PathBuf {
     let root = verification::root();
-    let repo = lab::bindings_bench::scratch_folder(&root, "bindings");
+    let repo = lab::bench::bindings::scratch_folder(&root, "bindings");
     std::fs::create_dir_all(&repo).unwrap();
     let model = repo.join(format!("{name}.toml"));
     std::fs::copy(root.join(format!("models/{name}.toml")), &model).unwrap();
@@ -86,7 +86,7 @@ fn run(command: &mut Command, what: &str) -> String {
 
 /// `PATH` with the virtual environment's tools first.
 fn path_with_venv() -> std::ffi::OsString {
-    lab::bindings_bench::path_with(&venv().join("bin")).unwrap()
+    lab::bench::bindings::path_with(&venv().join("bin")).unwrap()
 }
 
 fn relative(ours: &[f64], theirs: &[f64]) -> f64 {

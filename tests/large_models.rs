@@ -58,7 +58,11 @@ fn a_40_link_chain_and_a_20_dof_model_with_derivatives_build_in_debug() {
     let models = [
         chain("chain40", 40),
         // The scaling study's platform (the paper's, with its suspension) with one 14-link arm.
-        lab::family::model_text(1, 14).replacen("gravity =", "derivatives = true\ngravity =", 1),
+        lab::bench::family::model_text(1, 14).replacen(
+            "gravity =",
+            "derivatives = true\ngravity =",
+            1,
+        ),
     ];
     // Nothing left from an earlier layout of the generated modules.
     let _ = std::fs::remove_dir_all(dir.join("src"));
@@ -69,12 +73,12 @@ fn a_40_link_chain_and_a_20_dof_model_with_derivatives_build_in_debug() {
         generated.display().to_string()
     );
     std::fs::write(dir.join("Cargo.toml"), manifest).unwrap();
-    let mut main = format!("{}{MAIN}", lab::foreign::TRIG);
+    let mut main = format!("{}{MAIN}", lab::bench::foreign::TRIG);
     let mut calls = String::new();
     for text in &models {
         let g = codegen::generate(text, "large.toml").expect("the model generates");
         let name = &g.model.name;
-        lab::foreign::write_module(&dir.join("src"), &g).unwrap();
+        lab::bench::foreign::write_module(&dir.join("src"), &g).unwrap();
         let ty = codegen::naming::camel_case(name);
         let _ = writeln!(main, "#[allow(dead_code)]\nmod {name};");
         let _ = writeln!(

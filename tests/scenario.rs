@@ -49,7 +49,7 @@ fn the_figures_compare_every_plotted_column_with_the_reference() {
     let table = reference_table();
     let model = codegen::model::load(&verification::root().join("models/two_puma.toml")).unwrap();
     let out = scratch("figures");
-    let figures = simulation::plot_report(&ours, &model, &out, Some(&table)).unwrap();
+    let figures = lab::pictures::figures::plot_report(&ours, &model, &out, Some(&table)).unwrap();
     // The reference has t, x, y (not plotted), then z, the angles and the torques.
     let expected: Vec<&str> = table.columns[3..].iter().map(String::as_str).collect();
     assert_eq!(figures.compared, expected);
@@ -71,10 +71,10 @@ fn the_animation_has_a_frame_every_forty_milliseconds() {
     let roads = scenario.road_under(&corners, &root.join("models")).unwrap();
     let out = scratch("animation");
     let file = out.join("animation.gif");
-    let animation = lab::animate::animation(&file, &model, &ours, &roads, false).unwrap();
+    let animation = lab::pictures::animate::animation(&file, &model, &ours, &roads, false).unwrap();
     // 5 s from t = 0, both ends included.
     assert_eq!(animation.frames, 126);
-    assert_eq!(animation.interval, lab::animate::FRAME_INTERVAL);
+    assert_eq!(animation.interval, lab::pictures::animate::FRAME_INTERVAL);
     assert_eq!(&std::fs::read(&file).unwrap()[..6], b"GIF89a");
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -86,7 +86,7 @@ fn the_picture_of_a_model_has_its_four_views() {
     let skeleton = codegen::skeleton::at(&model, &vec![0.0; model.dof()], &[]);
     let out = scratch("picture");
     let file = out.join("two_puma6.png");
-    lab::view::picture(&file, &skeleton, "two_puma6").unwrap();
+    lab::pictures::view::picture(&file, &skeleton, "two_puma6").unwrap();
     assert_eq!(png_size(&file), (1600, 1270));
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -4,15 +4,13 @@
 
 #![warn(missing_docs)]
 
-pub mod animate;
+//!
+//! Rooms by job: [`scenario`] (scenario files and their validation), [`run`] (runs and their
+//! CSV), [`pictures`] (plots, the model's picture, animations), [`bench`] (benchmarks and the
+//! scaling study), [`controllers`] (the example controllers).
+
 pub mod bench;
-pub mod bindings_bench;
-pub mod carry;
-pub mod constrained;
-pub mod family;
-pub mod foreign;
-pub mod glyphs;
-pub mod plot;
+pub mod controllers;
+pub mod pictures;
 pub mod run;
 pub mod scenario;
-pub mod view;

@@ -13,9 +13,9 @@ use std::process::{Command, ExitCode};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
+use lab::bench::family::model_text;
 use lab::bench::{parse, run_pinned};
-use lab::family::model_text;
-use lab::plot::{Series, line_plot};
+use lab::pictures::plot::{Series, line_plot};
 
 // The generator builds and drops millions of small vectors and strings (expression nodes,
 // lines of code): with mimalloc the times measured here are those `cargo xtask gen` has.
@@ -148,7 +148,7 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
     main.push_str(TIMING);
     let mut calls = String::new();
     for m in members {
-        lab::foreign::write_module(&dir.join("src"), &m.generated)?;
+        lab::bench::foreign::write_module(&dir.join("src"), &m.generated)?;
         let _ = writeln!(main, "mod {};", m.name);
         let ty = codegen::naming::camel_case(&m.name);
         let _ = writeln!(

@@ -118,7 +118,8 @@ fn simulate(root: &Path, cli: &Cli) -> Result<()> {
     for warning in &report.warnings {
         eprintln!("warning: {warning}");
     }
-    let figures = lab::run::plot_report(&report, &generated.model, &out, reference.as_ref())?;
+    let figures =
+        lab::pictures::figures::plot_report(&report, &generated.model, &out, reference.as_ref())?;
     summarize(&report, &generated.model);
     if let Some(file) = &cli.reference {
         if figures.compared.is_empty() {
@@ -147,12 +148,13 @@ fn simulate(root: &Path, cli: &Cli) -> Result<()> {
             .collect();
         let roads = scenario.road_under(&corners, &base)?;
         let path = out.join("animation.gif");
-        let animation = lab::animate::animation(&path, &generated.model, &report, &roads, true)?;
-        let pace = if animation.interval > lab::animate::FRAME_INTERVAL {
+        let animation =
+            lab::pictures::animate::animation(&path, &generated.model, &report, &roads, true)?;
+        let pace = if animation.interval > lab::pictures::animate::FRAME_INTERVAL {
             format!(
                 ", one every {:.3} s of the run: at most {} frames are drawn",
                 animation.interval,
-                lab::animate::MAX_FRAMES
+                lab::pictures::animate::MAX_FRAMES
             )
         } else {
             String::new()

@@ -81,7 +81,7 @@ fn view(root: &Path, cli: &Cli) -> Result<PathBuf> {
             // Start from the height where the springs have their free length.
             q[2] = rest_height(&model);
         }
-        q = lab::view::equilibrium(&model.name, &q).context("the static equilibrium")?;
+        q = lab::pictures::view::equilibrium(&model.name, &q).context("the static equilibrium")?;
         title.push_str(&format!(
             ", static equilibrium: z = {:.4} m",
             q.get(2).copied().unwrap_or(0.0)
@@ -107,7 +107,7 @@ fn view(root: &Path, cli: &Cli) -> Result<PathBuf> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    lab::view::picture(&out, &skeleton, &title)?;
+    lab::pictures::view::picture(&out, &skeleton, &title)?;
     Ok(out)
 }
 

@@ -10,10 +10,10 @@ use codegen::skeleton::{self, Skeleton};
 use generated::runtime::Road;
 use plotters::prelude::*;
 
-use crate::glyphs::Glyphs;
-use crate::plot::register_font;
+use crate::pictures::glyphs::Glyphs;
+use crate::pictures::plot::register_font;
+use crate::pictures::view::{Scene, View, Window, draw_panel};
 use crate::run::{Report, progress_bar};
-use crate::view::{Scene, View, Window, draw_panel};
 
 /// Time between two frames of the animation, s (25 frames per second of simulated time).
 pub const FRAME_INTERVAL: f64 = 0.04;

@@ -7,7 +7,7 @@ use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::glyphs::Glyphs;
+use crate::pictures::glyphs::Glyphs;
 
 /// One named curve of `(x, y)` points.
 pub struct Series<'a> {

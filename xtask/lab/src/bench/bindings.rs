@@ -14,7 +14,7 @@ use std::process::Command;
 
 use anyhow::{Context, Result};
 
-use crate::bench::{compile_pinocchio_bench, find, logged, parse, run_pinned};
+use super::tools::{compile_pinocchio_bench, find, logged, parse, run_pinned};
 
 /// What the Python side needs beside Pinocchio (which the bench's environment has).
 const PYTHON_TOOLS: [&str; 2] = ["maturin==1.16.0", "numpy==2.4.6"];

@@ -2,7 +2,7 @@
 //! object): the runtime's constrained forward dynamics, integrated with the scenario's
 //! integrator, `q` and `qd` projected back onto the constraints after every output interval, and
 //! the loop closed by the scenario's controller (`[controller] kind = "carry"`, see
-//! [`crate::carry`]) or its applied forces.
+//! [`crate::controllers::carry`]) or its applied forces.
 
 use std::io::Write as _;
 use std::time::Instant;
@@ -14,8 +14,8 @@ use generated::runtime::{
 };
 use generated::{Dynamics, Kinematics, Parameters, generalized_forces};
 
-use crate::carry::{Carry, CarryReport};
-use crate::run::{KEPT_ROWS, Report, applied, csv_line};
+use super::report::{KEPT_ROWS, Report, applied, csv_line, unique_columns};
+use crate::controllers::carry::{Carry, CarryReport};
 use crate::scenario::{Resolved, Start};
 
 /// Position errors below this are left to the Baumgarte terms; above, [`project`] corrects.
@@ -105,7 +105,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     };
 
     let columns = columns::<M, N, R, F>(scenario, controller.is_some());
-    crate::run::unique_columns(&columns)?;
+    unique_columns(&columns)?;
     if let Some(out) = csv.as_mut() {
         writeln!(out, "{}", columns.join(","))?;
     }

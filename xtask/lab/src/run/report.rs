@@ -1,0 +1,99 @@
+//! What a run gives: its samples and warnings ([`Report`]), the CSV rows, the columns' names,
+//! and the forces a scenario applies at a time; shared by the plain and the constrained run.
+
+use std::time::Duration;
+
+use anyhow::{Result, anyhow};
+use generated::runtime::Applied;
+
+use crate::scenario::Load;
+
+/// The outcome of a run: a table of samples and what it took.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Column names: `t`, every coordinate, every `<coordinate>_rate`, `tau_<coordinate>` for
+    /// every prescribed coordinate (the generalized force it needs), `<frame>_x`, `_y`, `_z` for
+    /// every named frame (its origin, inertial frame), then `load_<corner>` for every corner
+    /// (the wheel's normal load).
+    pub columns: Vec<String>,
+    /// One row per `stride`-th output sample (every sample of a run of at most
+    /// [`KEPT_ROWS`]); the CSV a run streams has every one.
+    pub rows: Vec<Vec<f64>>,
+    /// How many samples each row of `rows` stands for.
+    pub stride: usize,
+    /// What the run noticed and the user must know: a wheel load that reached zero (the wheel
+    /// left the ground), with the corner and the time.
+    pub warnings: Vec<String>,
+    /// The initial coordinates (the static equilibrium when the scenario asks for one).
+    pub initial: Vec<f64>,
+    /// Accepted integrator steps.
+    pub steps: usize,
+    /// Wall time of the integration.
+    pub wall: Duration,
+}
+
+impl Report {
+    /// The column named `name`, or an error naming the columns there are.
+    pub fn column(&self, name: &str) -> Result<Vec<f64>> {
+        let k = self
+            .columns
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| anyhow!("no column `{name}` in {:?}", self.columns))?;
+        Ok(self.rows.iter().map(|r| r[k]).collect())
+    }
+
+    /// The CSV text of the rows held: a header line, then one line per row at full precision.
+    pub fn csv(&self) -> String {
+        let mut out = self.columns.join(",");
+        out.push('\n');
+        for row in &self.rows {
+            out.push_str(&csv_line(row));
+        }
+        out
+    }
+}
+
+/// The most rows a [`Report`] holds (for the figures and the summary); a longer run keeps every
+/// k-th sample in memory and streams all of them to its CSV.
+pub const KEPT_ROWS: usize = 100_000;
+
+/// One CSV line of a row, at full precision.
+pub(crate) fn csv_line(row: &[f64]) -> String {
+    let fields: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+    fields.join(",") + "\n"
+}
+
+/// The applied forces of the scenario at time `t`.
+pub(crate) fn applied<const N: usize>(forces: &[crate::scenario::Force], t: f64) -> Applied<N> {
+    let mut out = Applied::NONE;
+    for f in forces.iter().filter(|f| f.start <= t && t < f.end) {
+        match f.load {
+            Load::Coordinate { index, value } => out.joint[index] += value,
+            Load::Platform(w) => {
+                for (o, x) in out.wrench.iter_mut().zip(w) {
+                    *o += x;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Every CSV column named once. Columns are named from the model's names (`<coordinate>`,
+/// `<coordinate>_rate`, `tau_<coordinate>`, `<frame>_x`, `load_<corner>`, `<constraint>_fx`),
+/// and names the model validator accepts can spell one column twice (a coordinate `tau_t0` beside
+/// the torque of a prescribed `t0`, a coordinate named `t`): the run is refused before anything is
+/// written, rather than writing a CSV that no reader can take apart.
+pub fn unique_columns(columns: &[String]) -> Result<()> {
+    for (i, column) in columns.iter().enumerate() {
+        if let Some(j) = columns[..i].iter().position(|c| c == column) {
+            anyhow::bail!(
+                "the CSV would have two columns `{column}` (columns {} and {}): the columns are named `t`, `<coordinate>`, `<coordinate>_rate`, `tau_<coordinate>`, `<frame>_x|y|z`, `load_<corner>` and `<constraint>_fx...`, and the model's names spell this one twice; rename a coordinate, frame, corner or constraint",
+                j + 1,
+                i + 1
+            );
+        }
+    }
+    Ok(())
+}
