@@ -95,7 +95,7 @@ fn trio_table(
 ) -> Result<String> {
     side_by_side(
         "\ntrio_platform (25 coordinates, UR5 + Jaco + xArm7 from URDF), nanoseconds per call (median)",
-        ("trio_runtime", "trio_baked"),
+        ("trio_runtime", Some("trio_baked")),
         &DYNAMICS_ROWS,
         ours,
         (chain, free),
@@ -110,27 +110,13 @@ fn tiago_table(
     chain: &[(String, f64)],
     free: &[(String, f64)],
 ) -> Result<String> {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "\ntiago_dual_platform (23 coordinates, TIAGo++ as one tree from its URDF), nanoseconds per call (median)"
-    );
-    let _ = writeln!(
-        out,
-        "{:<20} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
-        "ours", "runtime p", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
-    );
-    for &(label, ours_name, pin_name, pin_label) in &DYNAMICS_ROWS {
-        let runtime = find(ours, &format!("tiago_runtime/{ours_name}"))?;
-        let (c, f) = (find(chain, pin_name)?, find(free, pin_name)?);
-        let _ = writeln!(
-            out,
-            "{label:<20} {runtime:>9.0} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
-            runtime / c,
-            runtime / f
-        );
-    }
-    Ok(out)
+    side_by_side(
+        "\ntiago_dual_platform (23 coordinates, TIAGo++ as one tree from its URDF), nanoseconds per call (median); ratios of the runtime-parameter code",
+        ("tiago_runtime", None),
+        &DYNAMICS_ROWS,
+        ours,
+        (chain, free),
+    )
 }
 
 /// The constrained forward dynamics of two_puma6 (a weld between the two tools) against
@@ -219,7 +205,7 @@ fn table(
     let rows: Vec<Row> = DYNAMICS_ROWS.iter().chain(&own).copied().collect();
     let mut out = side_by_side(
         "two_puma, nanoseconds per call (median), one core",
-        ("runtime", "baked"),
+        ("runtime", Some("baked")),
         &rows,
         ours,
         (chain, free),
@@ -257,28 +243,67 @@ const DYNAMICS_ROWS: [Row; 6] = [
 /// chain and the free-flyer base, with the baked / Pinocchio ratios.
 fn side_by_side(
     title: &str,
-    prefixes: (&str, &str),
+    prefixes: (&str, Option<&str>),
     rows: &[Row],
     ours: &Timings,
     (chain, free): (&Timings, &Timings),
 ) -> Result<String> {
     let mut out = String::new();
     let _ = writeln!(out, "{title}");
+    let baked_head = if prefixes.1.is_some() { "baked" } else { "" };
     let _ = writeln!(
         out,
         "{:<20} {:>9} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
-        "ours", "runtime p", "baked", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
+        "ours", "runtime p", baked_head, "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
     );
     for &(label, ours_name, pin_name, pin_label) in rows {
         let runtime = find(ours, &format!("{}/{ours_name}", prefixes.0))?;
-        let baked = find(ours, &format!("{}/{ours_name}", prefixes.1))?;
+        // The ratios are the fastest of ours against Pinocchio: baked when there is a baked twin.
+        let (baked, best) = match prefixes.1 {
+            Some(prefix) => {
+                let baked = find(ours, &format!("{prefix}/{ours_name}"))?;
+                (format!("{baked:.0}"), baked)
+            }
+            None => (String::new(), runtime),
+        };
         let (c, f) = (find(chain, pin_name)?, find(free, pin_name)?);
         let _ = writeln!(
             out,
-            "{label:<20} {runtime:>9.0} {baked:>9.0} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
-            baked / c,
-            baked / f
+            "{label:<20} {runtime:>9.0} {baked:>9} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
+            best / c,
+            best / f
         );
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn timings(list: &[(&str, f64)]) -> Vec<(String, f64)> {
+        list.iter().map(|(n, v)| (n.to_string(), *v)).collect()
+    }
+
+    /// A model without a baked twin: the ratios are of the runtime-parameter code.
+    #[test]
+    fn a_table_without_baked_code_takes_its_ratios_from_the_runtime_code() {
+        let row: [Row; 1] = [("H", "mass_matrix", "crba", "crba")];
+        let ours = timings(&[("m_runtime/mass_matrix", 200.0)]);
+        let chain = timings(&[("crba", 1000.0)]);
+        let free = timings(&[("crba", 800.0)]);
+        let table = side_by_side("t", ("m_runtime", None), &row, &ours, (&chain, &free)).unwrap();
+        let line = table.lines().nth(2).unwrap();
+        assert!(
+            line.contains(" 0.200 ") && line.ends_with(" 0.250"),
+            "{line}"
+        );
+        let ours = timings(&[("r/mass_matrix", 200.0), ("b/mass_matrix", 100.0)]);
+        let table = side_by_side("t", ("r", Some("b")), &row, &ours, (&chain, &free)).unwrap();
+        let line = table.lines().nth(2).unwrap();
+        assert!(
+            line.contains(" 0.100 ") && line.ends_with(" 0.125"),
+            "{line}"
+        );
+    }
 }
