@@ -44,7 +44,6 @@ impl RawArm {
                     path: dir.join(&urdf.get_ref().file),
                     base: urdf.get_ref().base.clone(),
                     span: span.clone(),
-                    locked: urdf.get_ref().locked.clone(),
                 });
                 let chain = urdf_joints(urdf, dir, warnings, has_platform, of_platform)?;
                 urdf_links = chain.links;

@@ -35,8 +35,6 @@ pub(super) struct UrdfArm {
     pub base: String,
     /// The `urdf` table, where errors about it point.
     pub span: Range<usize>,
-    /// The joints the arm holds at a value.
-    pub locked: BTreeMap<String, f64>,
 }
 
 /// A platform read from a URDF link: its body, its file and where the link's frame is.
@@ -97,7 +95,7 @@ pub(super) fn urdf_platform(
             }
             moved.insert(name);
         }
-        locked.extend(source.locked.iter().map(|(k, v)| (k.clone(), *v)));
+        locked.extend(arm.locked.iter().cloned());
     }
     let body = crate::urdf_platform::body(&path, &file, &link, &moved, &locked)
         .or_else(|message| fail(span.clone(), message))?;
